@@ -1,0 +1,63 @@
+/* alloc.c - the allocator hook, and the status strings that every library shares. */
+#include "alloc.h"
+
+#include <stdint.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "npsoff/npsoff.h"
+
+static void *libc_malloc(size_t size, void *user) { (void)user; return malloc(size); }
+static void *libc_realloc(void *p, size_t size, void *user) { (void)user; return realloc(p, size); }
+static void libc_free(void *p, void *user) { (void)user; free(p); }
+
+static const npsoff_allocator libc_allocator = {libc_malloc, libc_realloc, libc_free, NULL};
+static npsoff_allocator current = {libc_malloc, libc_realloc, libc_free, NULL};
+
+void npsoff_set_allocator(const npsoff_allocator *allocator) {
+    current = allocator ? *allocator : libc_allocator;
+}
+
+void *offc_malloc(size_t size) { return current.malloc_fn(size ? size : 1, current.user); }
+
+void *offc_realloc(void *ptr, size_t size) {
+    return current.realloc_fn(ptr, size ? size : 1, current.user);
+}
+
+void offc_free(void *ptr) {
+    if (ptr) current.free_fn(ptr, current.user);
+}
+
+void *offc_calloc(size_t n, size_t size) {
+    if (size != 0 && n > SIZE_MAX / size) return NULL;
+    void *p = offc_malloc(n * size);
+    if (p) memset(p, 0, n * size);
+    return p;
+}
+
+int offc_grow(void **buf, size_t *cap, size_t need, size_t size) {
+    if (need <= *cap) return 0;
+    size_t ncap = *cap ? *cap : 16;
+    while (ncap < need) {
+        if (ncap > SIZE_MAX / 2) return -1;
+        ncap *= 2;
+    }
+    if (size != 0 && ncap > SIZE_MAX / size) return -1;
+    void *p = offc_realloc(*buf, ncap * size);
+    if (!p) return -1;
+    *buf = p;
+    *cap = ncap;
+    return 0;
+}
+
+const char *npsoff_status_string(npsoff_status status) {
+    switch (status) {
+    case NPSOFF_OK: return "success";
+    case NPSOFF_ERR_NOMEM: return "out of memory";
+    case NPSOFF_ERR_IO: return "input/output error";
+    case NPSOFF_ERR_INVALID: return "the input has errors";
+    case NPSOFF_ERR_ARGUMENT: return "invalid argument";
+    case NPSOFF_ERR_LIMIT: return "input exceeds a limit";
+    }
+    return "unknown status";
+}

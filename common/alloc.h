@@ -1,0 +1,15 @@
+/* alloc.h - the one door every library allocation goes through (see npsoff_set_allocator). */
+#ifndef OFFC_ALLOC_H
+#define OFFC_ALLOC_H
+
+#include <stddef.h>
+
+void *offc_malloc(size_t size);
+void *offc_realloc(void *ptr, size_t size);
+void offc_free(void *ptr);
+/* offc_malloc(n * size) with the product checked; zero-filled. */
+void *offc_calloc(size_t n, size_t size);
+/* Grow *buf (holding *cap elements of `size` bytes) so it can hold `need`; doubles. */
+int offc_grow(void **buf, size_t *cap, size_t need, size_t size);
+
+#endif

@@ -1,0 +1,253 @@
+/* lang.c - the keyword, field and dimension tables, built from the .def lists. */
+#include "lang.h"
+
+#include <string.h>
+#include <threads.h>
+
+typedef struct kwinfo {
+    const char *spelling;
+    lang_kwclass cls;
+} kwinfo;
+
+static const kwinfo keywords[KW_COUNT] = {
+    [KW_NONE] = {"", KWC_FIELD},
+#define KEYWORD(id, spelling, cls) [KW_##id] = {spelling, KWC_##cls},
+#include "keywords.def"
+#undef KEYWORD
+};
+
+static const struct {
+    char letter;
+    const char *name;
+    signed char exp[BASE_COUNT];
+} dims[DIM_COUNT] = {
+#define DIM(id, letter, name, l, f, m, t, a) [DIM_##id] = {letter, name, {l, f, m, t, a}},
+#include "dims.def"
+#undef DIM
+};
+
+#define NAME_NONE_ NAME_NONE
+static const lang_block blocks[] = {
+#define BLOCKDEF(kw, name, doc) {KW_##kw, name, doc},
+#define FIELD(ctx, kw, need, shape, def, doc)
+#include "fields.def"
+#undef FIELD
+#undef BLOCKDEF
+};
+
+#define REQ true
+#define OPT false
+static lang_field fields[] = {
+#define BLOCKDEF(kw, name, doc)
+#define FIELD(ctx, kw, need, shape, def, doc) {KW_##ctx, KW_##kw, need, shape, def, doc, 0, {{0}}, false},
+#include "fields.def"
+#undef FIELD
+#undef BLOCKDEF
+};
+#undef REQ
+#undef OPT
+
+enum { NFIELDS = sizeof fields / sizeof fields[0], NBLOCKS = sizeof blocks / sizeof blocks[0] };
+
+/* Keywords sorted by spelling, for binary search from the lexer. */
+static lang_kw sorted_kw[KW_COUNT - 1];
+static once_flag init_once = ONCE_FLAG_INIT;
+
+static int dim_of_letter(char c) {
+    for (int d = 0; d < DIM_COUNT; d++)
+        if (dims[d].letter == c) return d;
+    return -1;
+}
+
+static lang_refkind ref_of(const char *s, size_t n) {
+    static const char *names[REF_COUNT] = {"", "name", "material", "texture", "light", "lmodel",
+                                           "force", "control"};
+    for (int r = 1; r < REF_COUNT; r++)
+        if (strlen(names[r]) == n && memcmp(names[r], s, n) == 0) return (lang_refkind)r;
+    return REF_NONE;
+}
+
+static lang_base base_of(const char *s, size_t n) {
+    for (int b = 0; b < BASE_COUNT; b++)
+        if (strlen(lang_base_name((lang_base)b)) == n && memcmp(lang_base_name((lang_base)b), s, n) == 0)
+            return (lang_base)b;
+    return BASE_COUNT;
+}
+
+/* Word lists ({a|b}, =word) point into this pool; fields.def is small, so it never fills. */
+static char word_pool[2048];
+static size_t word_used;
+
+static const char *pool_word(const char *s, size_t n) {
+    if (word_used + n + 1 > sizeof word_pool) return "";
+    char *p = word_pool + word_used;
+    memcpy(p, s, n);
+    p[n] = '\0';
+    word_used += n + 1;
+    return p;
+}
+
+static void add_slot(lang_field *f, lang_slot slot) {
+    if (f->nslots < LANG_MAX_SLOTS) f->slots[f->nslots++] = slot;
+}
+
+/* Turns a shape string from fields.def into slots (the notation is described there). */
+static void parse_shape(lang_field *f) {
+    const char *p = f->shape;
+    while (*p) {
+        while (*p == ' ') p++;
+        const char *start = p;
+        while (*p && *p != ' ') p++;
+        size_t n = (size_t)(p - start);
+        if (n == 0) break;
+        lang_slot slot;
+        memset(&slot, 0, sizeof slot);
+        if (start[0] == '@') {
+            slot.kind = SLOT_REF;
+            slot.ref = ref_of(start + 1, n - 1);
+            add_slot(f, slot);
+        } else if (start[0] == '$') {
+            slot.kind = SLOT_UNIT;
+            slot.base = base_of(start + 1, n - 1);
+            add_slot(f, slot);
+        } else if (start[0] == '?' && n == 1) {
+            slot.kind = SLOT_BOOL;
+            add_slot(f, slot);
+        } else if (start[0] == '"' && n == 1) {
+            slot.kind = SLOT_STRING;
+            add_slot(f, slot);
+        } else if (start[0] == '=') {
+            slot.kind = SLOT_LITERAL;
+            slot.nwords = 1;
+            slot.words[0] = pool_word(start + 1, n - 1);
+            add_slot(f, slot);
+        } else if (start[0] == '{') {
+            slot.kind = SLOT_ENUM;
+            const char *w = start + 1, *end = start + n - 1;
+            while (w < end && slot.nwords < LANG_MAX_WORDS) {
+                const char *bar = w;
+                while (bar < end && *bar != '|') bar++;
+                slot.words[slot.nwords++] = pool_word(w, (size_t)(bar - w));
+                w = bar + 1;
+            }
+            add_slot(f, slot);
+        } else if (start[0] == '*') {
+            static const struct { const char *name; lang_slotkind kind; } lists[] = {
+                {"poly", SLOT_POLY}, {"line", SLOT_LINE}, {"verts", SLOT_VERTS}, {"faces", SLOT_FACES}};
+            for (size_t i = 0; i < sizeof lists / sizeof lists[0]; i++)
+                if (strlen(lists[i].name) == n - 1 && memcmp(lists[i].name, start + 1, n - 1) == 0)
+                    slot.kind = lists[i].kind;
+            slot.dim = DIM_LENGTH;
+            add_slot(f, slot);
+            f->variadic = true;
+        } else {
+            for (size_t i = 0; i < n; i++) {
+                int d = dim_of_letter(start[i]);
+                lang_slot num;
+                memset(&num, 0, sizeof num);
+                num.kind = d == DIM_WHOLE ? SLOT_COUNT : SLOT_NUMBER;
+                num.dim = d < 0 ? DIM_NONE : (lang_dim)d;
+                add_slot(f, num);
+            }
+        }
+    }
+}
+
+static int kw_cmp(const void *a, const void *b) {
+    return strcmp(keywords[*(const lang_kw *)a].spelling, keywords[*(const lang_kw *)b].spelling);
+}
+
+#include <stdlib.h>
+
+static void init_tables(void) {
+    for (int k = 1; k < KW_COUNT; k++) sorted_kw[k - 1] = (lang_kw)k;
+    qsort(sorted_kw, KW_COUNT - 1, sizeof sorted_kw[0], kw_cmp);
+    for (size_t i = 0; i < NFIELDS; i++) parse_shape(&fields[i]);
+}
+
+static void ensure_init(void) { call_once(&init_once, init_tables); }
+
+lang_kw lang_keyword(const char *s, size_t len) {
+    ensure_init();
+    size_t lo = 0, hi = KW_COUNT - 1;
+    while (lo < hi) {
+        size_t mid = lo + (hi - lo) / 2;
+        const char *k = keywords[sorted_kw[mid]].spelling;
+        int c = strncmp(k, s, len);
+        if (c == 0 && k[len] != '\0') c = 1;
+        if (c == 0) return sorted_kw[mid];
+        if (c < 0) lo = mid + 1;
+        else hi = mid;
+    }
+    return KW_NONE;
+}
+
+const char *lang_kw_spelling(lang_kw kw) {
+    return (unsigned)kw < KW_COUNT ? keywords[kw].spelling : "";
+}
+lang_kwclass lang_kw_class(lang_kw kw) {
+    return (unsigned)kw < KW_COUNT ? keywords[kw].cls : KWC_FIELD;
+}
+
+const lang_field *lang_field_find(lang_kw ctx, lang_kw kw) {
+    ensure_init();
+    for (size_t i = 0; i < NFIELDS; i++)
+        if (fields[i].ctx == ctx && fields[i].kw == kw) return &fields[i];
+    return NULL;
+}
+
+const lang_field *lang_fields(size_t *count) {
+    ensure_init();
+    *count = NFIELDS;
+    return fields;
+}
+
+const lang_block *lang_block_find(lang_kw kw) {
+    for (size_t i = 0; i < NBLOCKS; i++)
+        if (blocks[i].kw == kw) return &blocks[i];
+    return NULL;
+}
+
+const lang_block *lang_blocks(size_t *count) {
+    *count = NBLOCKS;
+    return blocks;
+}
+
+const char *lang_dim_name(lang_dim d) { return (unsigned)d < DIM_COUNT ? dims[d].name : ""; }
+char lang_dim_letter(lang_dim d) { return (unsigned)d < DIM_COUNT ? dims[d].letter : '?'; }
+int lang_dim_exponent(lang_dim d, lang_base b) {
+    return (unsigned)d < DIM_COUNT && (unsigned)b < BASE_COUNT ? dims[d].exp[b] : 0;
+}
+const char *lang_base_name(lang_base b) {
+    static const char *names[BASE_COUNT] = {"length", "force", "mass", "time", "angle"};
+    return (unsigned)b < BASE_COUNT ? names[b] : "";
+}
+const char *lang_ref_name(lang_refkind r) {
+    static const char *names[REF_COUNT] = {"", "name", "material", "texture", "light",
+                                           "light model", "force", "control"};
+    return (unsigned)r < REF_COUNT ? names[r] : "";
+}
+
+unsigned lang_edit_distance(const char *a, size_t alen, const char *b, size_t blen, unsigned cap) {
+    if (alen > 64 || blen > 64) return cap + 1;
+    if ((alen > blen ? alen - blen : blen - alen) > cap) return cap + 1;
+    unsigned row[65];
+    for (size_t j = 0; j <= blen; j++) row[j] = (unsigned)j;
+    for (size_t i = 1; i <= alen; i++) {
+        unsigned diag = row[0], best;
+        row[0] = (unsigned)i;
+        best = row[0];
+        for (size_t j = 1; j <= blen; j++) {
+            unsigned up = row[j];
+            unsigned cost = a[i - 1] == b[j - 1] ? 0 : 1;
+            unsigned v = diag + cost;
+            if (up + 1 < v) v = up + 1;
+            if (row[j - 1] + 1 < v) v = row[j - 1] + 1;
+            row[j] = v;
+            diag = up;
+            if (v < best) best = v;
+        }
+        if (best > cap) return cap + 1;
+    }
+    return row[blen] > cap ? cap + 1 : row[blen];
+}

@@ -1,0 +1,278 @@
+/* lexer.l - the NPSOFF scanner: bytes to tokens, with exact positions.
+ *
+ * Every rule matches a bounded number of bytes, so the scanner's buffer never grows past
+ * LEX_MAX_TOKEN plus a read block, whatever the input: a 2 GB line, a 2 GB name or a file of
+ * NUL bytes cost no more memory than a small file.  Tokens that reach the bound are followed
+ * in the LONGTOK state and reported once.  Keywords are matched as names and looked up in the
+ * table (lang.c), so keywords.def stays the one list. */
+
+%option reentrant bison-bridge bison-locations
+%option noyywrap nounput noinput nodefault warn 8bit
+%option never-interactive
+%option prefix="gr_"
+%option extra-type="parse_ctx *"
+
+%top{
+#include <stdint.h>
+#include <string.h>
+}
+
+%{
+#include "parser.h"
+#define YYSTYPE GR_STYPE
+#define YYLTYPE GR_LTYPE
+
+/* Input comes through parse.c, which serves the sniffed prefix first. */
+#define YY_INPUT(buf, result, max) ((result) = gr_read(yyextra, (buf), (size_t)(max)))
+
+/* Every match advances the column by its length; newline rules then reset it. */
+#define YY_USER_ACTION lex_step(yyextra, yylloc, (size_t)yyleng);
+
+static void lex_step(parse_ctx *ctx, GR_LTYPE *loc, size_t len) {
+    loc->first_line = loc->last_line = ctx->line;
+    loc->first_column = ctx->col;
+    uint64_t end = (uint64_t)ctx->col + len;
+    ctx->col = end > UINT32_MAX ? UINT32_MAX : (uint32_t)end;
+    loc->last_column = ctx->col > loc->first_column ? ctx->col - 1 : loc->first_column;
+}
+
+static void lex_newline(parse_ctx *ctx) {
+    if (ctx->line < UINT32_MAX) ctx->line++;
+    ctx->col = 1;
+}
+
+static void flush_bad(parse_ctx *ctx);
+static int keyword_or_name(parse_ctx *ctx, const char *text, size_t len, GR_STYPE *lval, GR_LTYPE *loc);
+static int number(parse_ctx *ctx, const char *text, size_t len, GR_STYPE *lval, GR_LTYPE *loc);
+static int finish_long(parse_ctx *ctx, GR_STYPE *lval, GR_LTYPE *loc);
+static void set_arg(ast_arg *a, ast_argkind kind, GR_LTYPE *loc, size_t len);
+
+#define TOKEN(t) do { yyextra->last_tok = (t); yyextra->last_loc = *yylloc; return (t); } while (0)
+%}
+
+NAME    [A-Za-z_][A-Za-z0-9_.-]{0,254}
+NUMBER  [-+]?[0-9.][0-9A-Za-z_.+-]{0,254}
+MORE    [A-Za-z0-9_.+-]{1,255}
+
+%x COMMENT LONGTOK STRSKIP
+
+%%
+
+<INITIAL>{
+\n                      { lex_newline(yyextra); }
+[ \t\r\f\v]{1,64}       { /* white space */ }
+"/*"                    { yyextra->comment_loc = *yylloc; BEGIN(COMMENT); }
+"*/"                    { flush_bad(yyextra);
+                          gr_error_at(yyextra, NPSOFF_RULE_SYNTAX_ERROR, *yylloc,
+                                      "'*/' outside any comment"); }
+{NAME}                  { flush_bad(yyextra);
+                          if (yyleng == LEX_MAX_TOKEN) {
+                              memcpy(yyextra->longtok, yytext, LEX_MAX_TOKEN);
+                              yyextra->longtok_len = LEX_MAX_TOKEN;
+                              yyextra->longtok_more = 0;
+                              yyextra->longtok_loc = *yylloc;
+                              yyextra->longtok_isname = 1;
+                              BEGIN(LONGTOK);
+                          } else {
+                              int t = keyword_or_name(yyextra, yytext, (size_t)yyleng, yylval, yylloc);
+                              if (t) TOKEN(t);
+                          } }
+{NUMBER}                { flush_bad(yyextra);
+                          if (yyleng == LEX_MAX_TOKEN) {
+                              memcpy(yyextra->longtok, yytext, LEX_MAX_TOKEN);
+                              yyextra->longtok_len = LEX_MAX_TOKEN;
+                              yyextra->longtok_more = 0;
+                              yyextra->longtok_loc = *yylloc;
+                              yyextra->longtok_isname = 0;
+                              BEGIN(LONGTOK);
+                          } else {
+                              int t = number(yyextra, yytext, (size_t)yyleng, yylval, yylloc);
+                              if (t) TOKEN(t);
+                          } }
+\"[^"\n]{0,1023}\"      { flush_bad(yyextra);
+                          ast_arg *a = &yylval->TOK_ARG;
+                          set_arg(a, ARG_STRING, yylloc, (size_t)yyleng);
+                          a->v.text = arena_strndup(&yyextra->ast->mem, yytext + 1, (size_t)yyleng - 2);
+                          if (!a->v.text) { yyextra->nomem = true; a->v.text = ""; }
+                          yyextra->last_arg = *a;
+                          TOKEN(TOK_ARG); }
+\"[^"\n]{0,1023}        { flush_bad(yyextra);
+                          ast_arg *a = &yylval->TOK_ARG;
+                          set_arg(a, ARG_STRING, yylloc, (size_t)yyleng);
+                          if (yyleng > 1024) {
+                              gr_error_at(yyextra, NPSOFF_RULE_BAD_STRING, *yylloc,
+                                          "string longer than 1022 bytes");
+                              yyextra->string_loc = *yylloc;
+                              BEGIN(STRSKIP);
+                          } else {
+                              gr_error_at(yyextra, NPSOFF_RULE_BAD_STRING, *yylloc,
+                                          "string not closed by '\"' before the end of the line");
+                          }
+                          a->v.text = arena_strndup(&yyextra->ast->mem, yytext + 1, (size_t)yyleng - 1);
+                          if (!a->v.text) { yyextra->nomem = true; a->v.text = ""; }
+                          yyextra->last_arg = *a;
+                          TOKEN(TOK_ARG); }
+.                       { parse_ctx *c = yyextra;
+                          if (c->bad_pending && c->bad_loc.last_line == yylloc->first_line &&
+                              c->bad_loc.last_column + 1 == yylloc->first_column && c->bad_count < 1000000) {
+                              c->bad_loc.last_column = yylloc->last_column;
+                              c->bad_count++;
+                          } else {
+                              flush_bad(c);
+                              c->bad_pending = true;
+                              c->bad_loc = *yylloc;
+                              c->bad_count = 1;
+                              c->bad_first = (unsigned char)yytext[0];
+                          } }
+<<EOF>>                 { flush_bad(yyextra);
+                          yylloc->first_line = yylloc->last_line = yyextra->line;
+                          yylloc->first_column = yylloc->last_column = yyextra->col;
+                          yyextra->last_tok = -1;
+                          yyextra->last_loc = *yylloc;
+                          return 0; }
+}
+
+<COMMENT>{
+"*/"                    { BEGIN(INITIAL); }
+"/*"                    { gr_warning_at(yyextra, NPSOFF_RULE_NESTED_COMMENT, *yylloc,
+                                        "'/*' within a comment");
+                          npsoff_diags_note(yyextra->sink, yyextra->path, gr_span(yyextra->comment_loc),
+                                            "the comment opened here is still open; comments do not nest"); }
+[^*/\n]{1,255}          { }
+"*"                     { }
+"/"                     { }
+\n                      { lex_newline(yyextra); }
+<<EOF>>                 { gr_error_at(yyextra, NPSOFF_RULE_UNTERMINATED_COMMENT, yyextra->comment_loc,
+                                      "comment opened here is never closed by '*/'");
+                          BEGIN(INITIAL);
+                          yylloc->first_line = yylloc->last_line = yyextra->line;
+                          yylloc->first_column = yylloc->last_column = yyextra->col;
+                          yyextra->last_tok = -1;
+                          yyextra->last_loc = *yylloc;
+                          return 0; }
+}
+
+<LONGTOK>{
+{MORE}                  { yyextra->longtok_more += (uint64_t)yyleng; }
+.|\n                    { yyless(0);
+                          yyextra->col = yylloc->first_column;
+                          BEGIN(INITIAL);
+                          int t = finish_long(yyextra, yylval, yylloc);
+                          if (t) TOKEN(t); }
+<<EOF>>                 { BEGIN(INITIAL);
+                          int t = finish_long(yyextra, yylval, yylloc);
+                          if (t) TOKEN(t); }
+}
+
+<STRSKIP>{
+[^"\n]{1,255}           { }
+\"                      { BEGIN(INITIAL); }
+\n                      { lex_newline(yyextra); BEGIN(INITIAL); }
+<<EOF>>                 { BEGIN(INITIAL); }
+}
+
+%%
+
+static void set_arg(ast_arg *a, ast_argkind kind, GR_LTYPE *loc, size_t len) {
+    memset(a, 0, sizeof *a);
+    a->kind = (uint8_t)kind;
+    a->line = loc->first_line;
+    a->col = loc->first_column;
+    a->len = len > UINT32_MAX ? UINT32_MAX : (uint32_t)len;
+}
+
+/* Reports a run of invalid bytes as one diagnostic, so binary garbage gives one line, not
+ * thousands. */
+static void flush_bad(parse_ctx *ctx) {
+    if (!ctx->bad_pending) return;
+    ctx->bad_pending = false;
+    unsigned char c = ctx->bad_first;
+    char shown[16];
+    if (c >= 0x21 && c < 0x7f) snprintf(shown, sizeof shown, "'%c'", c);
+    else snprintf(shown, sizeof shown, "byte 0x%02X", c);
+    if (ctx->bad_count == 1)
+        gr_error_at(ctx, NPSOFF_RULE_BAD_CHARACTER, ctx->bad_loc, "unexpected character %s", shown);
+    else
+        gr_error_at(ctx, NPSOFF_RULE_BAD_CHARACTER, ctx->bad_loc,
+                    "%u unexpected characters, starting with %s", (unsigned)ctx->bad_count, shown);
+    if (c >= 0x80)
+        npsoff_diags_hint(ctx->sink, "NPSOFF text is ASCII outside comments");
+    else if (c == '-' || c == '+')
+        npsoff_diags_hint(ctx->sink, "a sign must be written against its number, as in '-1.0'");
+}
+
+static int keyword_or_name(parse_ctx *ctx, const char *text, size_t len, GR_STYPE *lval, GR_LTYPE *loc) {
+    lang_kw kw = lang_keyword(text, len);
+    if (kw != KW_NONE) {
+        ctx->last_kw = kw;
+        switch (lang_kw_class(kw)) {
+        case KWC_BLOCK: lval->TOK_BLOCK_KW = kw; return TOK_BLOCK_KW;
+        case KWC_TOP:   lval->TOK_TOP_KW = kw; return TOK_TOP_KW;
+        case KWC_FIELD: lval->TOK_FIELD_KW = kw; return TOK_FIELD_KW;
+        case KWC_END:   return TOK_DEFEND;
+        }
+    }
+    ast_arg *a = &lval->TOK_ARG;
+    if (len == 3 && memcmp(text, "yes", 3) == 0) set_arg(a, ARG_YES, loc, len);
+    else if (len == 2 && memcmp(text, "no", 2) == 0) set_arg(a, ARG_NO, loc, len);
+    else {
+        set_arg(a, ARG_NAME, loc, len);
+        a->v.text = arena_strndup(&ctx->ast->mem, text, len);
+        if (!a->v.text) { ctx->nomem = true; a->v.text = ""; }
+    }
+    ctx->last_arg = *a;
+    return TOK_ARG;
+}
+
+static int number(parse_ctx *ctx, const char *text, size_t len, GR_STYPE *lval, GR_LTYPE *loc) {
+    ast_arg *a = &lval->TOK_ARG;
+    double v;
+    bool integer;
+    if (gr_number(text, len, &v, &integer)) {
+        set_arg(a, ARG_NUMBER, loc, len);
+        a->v.num = v;
+        a->is_integer = integer;
+        if (v - v != 0) {   /* overflowed to infinity */
+            gr_error_at(ctx, NPSOFF_RULE_NON_FINITE, *loc, "number '%.*s' is too large to be finite",
+                        (int)len, text);
+            a->kind = ARG_BADNUM;
+            a->v.num = 0;
+        }
+    } else {
+        set_arg(a, ARG_BADNUM, loc, len);
+        gr_error_at(ctx, NPSOFF_RULE_BAD_NUMBER, *loc, "malformed number '%.*s'", (int)len, text);
+        const char *dot = memchr(text, '.', len);
+        if (dot && memchr(dot + 1, '.', len - (size_t)(dot - text) - 1))
+            npsoff_diags_hint(ctx->sink, "two numbers must be separated by white space");
+        else if (len > 1 && memchr(text + 1, '-', len - 1))
+            npsoff_diags_hint(ctx->sink, "two numbers must be separated by white space");
+    }
+    ctx->last_arg = *a;
+    return TOK_ARG;
+}
+
+static int finish_long(parse_ctx *ctx, GR_STYPE *lval, GR_LTYPE *loc) {
+    GR_LTYPE start = ctx->longtok_loc;
+    if (ctx->longtok_more == 0) {
+        /* Exactly the longest allowed: an ordinary token after all. */
+        *loc = start;
+        return ctx->longtok_isname
+                   ? keyword_or_name(ctx, ctx->longtok, ctx->longtok_len, lval, loc)
+                   : number(ctx, ctx->longtok, ctx->longtok_len, lval, loc);
+    }
+    uint64_t total = ctx->longtok_more + ctx->longtok_len;
+    uint64_t last = (uint64_t)start.first_column + total - 1;
+    start.last_column = last > UINT32_MAX ? UINT32_MAX : (uint32_t)last;
+    gr_error_at(ctx, NPSOFF_RULE_TOKEN_TOO_LONG, start, "%s of %llu bytes; the limit is %d",
+                ctx->longtok_isname ? "name" : "number", (unsigned long long)total, LEX_MAX_TOKEN);
+    *loc = start;
+    ast_arg *a = &lval->TOK_ARG;
+    set_arg(a, ctx->longtok_isname ? ARG_NAME : ARG_BADNUM, loc, LEX_MAX_TOKEN);
+    a->len = total > UINT32_MAX ? UINT32_MAX : (uint32_t)total;
+    if (ctx->longtok_isname) {
+        a->v.text = arena_strndup(&ctx->ast->mem, ctx->longtok, ctx->longtok_len);
+        if (!a->v.text) { ctx->nomem = true; a->v.text = ""; }
+    }
+    ctx->last_arg = *a;
+    return TOK_ARG;
+}

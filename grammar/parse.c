@@ -1,0 +1,578 @@
+/* parse.c - drives the scanner and parser over a stream or a buffer: input, sniffing, AST
+ * construction and the wording of syntax errors.  The only file that sees the scanner type. */
+#include "grammar.h"
+
+#include <errno.h>
+#include <stdarg.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "../common/alloc.h"
+#include "parse_internal.h"
+#include "parser.h"
+#define YYSTYPE GR_STYPE
+#define YYLTYPE GR_LTYPE
+#include "lexer.h"
+
+/* ---- AST basics ---- */
+
+void ast_file_init(ast_file *f, const char *path) {
+    memset(f, 0, sizeof *f);
+    f->path = path ? path : "";
+    arena_init(&f->mem);
+}
+
+void ast_file_release(ast_file *f) {
+    arena_release(&f->mem);
+    f->items = NULL;
+    f->nitems = 0;
+}
+
+npsoff_span ast_arg_span(const ast_arg *a) {
+    npsoff_span s;
+    s.line = s.end_line = a->line;
+    s.col = a->col;
+    uint64_t end = (uint64_t)a->col + (a->len ? a->len - 1 : 0);
+    s.end_col = end > UINT32_MAX ? UINT32_MAX : (uint32_t)end;
+    return s;
+}
+
+const ast_node *ast_block_field(const ast_node *block, lang_kw kw) {
+    const ast_node *found = NULL;
+    for (const ast_node *f = block->fields; f; f = f->next)
+        if (f->kw == kw) found = f;
+    return found;
+}
+
+const ast_arg *ast_block_name(const ast_node *block) {
+    if (block->nargs >= 1 && block->args[0].kind == ARG_NAME) return &block->args[0];
+    return NULL;
+}
+
+/* ---- diagnostics ---- */
+
+npsoff_span gr_span(gr_loc loc) {
+    npsoff_span s = {loc.first_line, loc.first_column, loc.last_line, loc.last_column};
+    return s;
+}
+
+static void report(parse_ctx *ctx, npsoff_severity sev, npsoff_rule rule, gr_loc loc,
+                   const char *fmt, va_list ap) {
+    char buf[512];
+    vsnprintf(buf, sizeof buf, fmt, ap);
+    npsoff_diags_add(ctx->sink, sev, rule, ctx->path, gr_span(loc), "%s", buf);
+}
+
+void gr_error_at(parse_ctx *ctx, npsoff_rule rule, gr_loc loc, const char *fmt, ...) {
+    va_list ap;
+    va_start(ap, fmt);
+    report(ctx, NPSOFF_SEV_ERROR, rule, loc, fmt, ap);
+    va_end(ap);
+}
+
+void gr_warning_at(parse_ctx *ctx, npsoff_rule rule, gr_loc loc, const char *fmt, ...) {
+    va_list ap;
+    va_start(ap, fmt);
+    report(ctx, NPSOFF_SEV_WARNING, rule, loc, fmt, ap);
+    va_end(ap);
+}
+
+/* ---- input ---- */
+
+size_t gr_read(parse_ctx *ctx, char *buf, size_t max) {
+    size_t n = 0;
+    if (ctx->prefix_pos < ctx->prefix_len) {
+        n = ctx->prefix_len - ctx->prefix_pos;
+        if (n > max) n = max;
+        memcpy(buf, ctx->prefix + ctx->prefix_pos, n);
+        ctx->prefix_pos += n;
+    } else if (ctx->fp) {
+        n = fread(buf, 1, max, ctx->fp);
+        if (n < max && ferror(ctx->fp)) ctx->io_error = true;
+    } else if (ctx->mem) {
+        n = ctx->mem_len - ctx->mem_pos;
+        if (n > max) n = max;
+        memcpy(buf, ctx->mem + ctx->mem_pos, n);
+        ctx->mem_pos += n;
+    }
+    ctx->bytes += n;
+    return n;
+}
+
+/* Fills the prefix buffer with the first bytes, for sniffing; the scanner reads them again. */
+static void fill_prefix(parse_ctx *ctx) {
+    if (ctx->fp) {
+        ctx->prefix_len = fread(ctx->prefix, 1, sizeof ctx->prefix, ctx->fp);
+        if (ctx->prefix_len < sizeof ctx->prefix && ferror(ctx->fp)) ctx->io_error = true;
+    } else {
+        size_t n = ctx->mem_len < sizeof ctx->prefix ? ctx->mem_len : sizeof ctx->prefix;
+        memcpy(ctx->prefix, ctx->mem, n);
+        ctx->prefix_len = n;
+        ctx->mem_pos = n;
+    }
+    /* A UTF-8 byte order mark is not part of the text. */
+    if (ctx->prefix_len >= 3 && memcmp(ctx->prefix, "\xEF\xBB\xBF", 3) == 0) {
+        ctx->prefix_pos = 3;
+        ctx->bytes = 3;
+    }
+}
+
+/* ---- numbers ---- */
+
+/* Parses a C decimal number.  Most numbers in object files have few digits and a small
+ * exponent; for those, mantissa and power of ten are both exact doubles and one IEEE
+ * multiplication or division rounds correctly (Clinger's fast path), which is several times
+ * faster than strtod.  Everything else goes to strtod. */
+bool gr_number(const char *s, size_t len, double *out, bool *is_integer) {
+    static const double pow10[] = {1e0,  1e1,  1e2,  1e3,  1e4,  1e5,  1e6,  1e7,
+                                   1e8,  1e9,  1e10, 1e11, 1e12, 1e13, 1e14, 1e15,
+                                   1e16, 1e17, 1e18, 1e19, 1e20, 1e21, 1e22};
+    size_t i = 0;
+    bool neg = false;
+    if (i < len && (s[i] == '+' || s[i] == '-')) neg = s[i++] == '-';
+    uint64_t mant = 0;
+    int digits = 0, frac_digits = 0;
+    size_t int_digits = 0, fdigits = 0;
+    while (i < len && s[i] >= '0' && s[i] <= '9') {
+        if (mant != 0 || s[i] != '0') {
+            if (digits < 19) mant = mant * 10 + (uint64_t)(s[i] - '0');
+            digits++;
+        }
+        int_digits++;
+        i++;
+    }
+    bool dot = false;
+    if (i < len && s[i] == '.') {
+        dot = true;
+        i++;
+        while (i < len && s[i] >= '0' && s[i] <= '9') {
+            if (mant != 0 || s[i] != '0') {
+                if (digits < 19) mant = mant * 10 + (uint64_t)(s[i] - '0');
+                digits++;
+            }
+            if (digits <= 19) frac_digits++;
+            fdigits++;
+            i++;
+        }
+    }
+    if (int_digits + fdigits == 0) return false;
+    long exp10 = 0;
+    bool has_exp = false;
+    if (i < len && (s[i] == 'e' || s[i] == 'E')) {
+        has_exp = true;
+        i++;
+        bool eneg = false;
+        if (i < len && (s[i] == '+' || s[i] == '-')) eneg = s[i++] == '-';
+        size_t estart = i;
+        while (i < len && s[i] >= '0' && s[i] <= '9') {
+            if (exp10 < 100000) exp10 = exp10 * 10 + (s[i] - '0');
+            i++;
+        }
+        if (i == estart) return false;
+        if (eneg) exp10 = -exp10;
+    }
+    if (i != len) return false;
+    *is_integer = !dot && !has_exp;
+    long e = exp10 - frac_digits;
+    if (digits <= 15 && e >= -22 && e <= 22) {
+        double v = (double)mant;
+        v = e < 0 ? v / pow10[-e] : v * pow10[e];
+        *out = neg ? -v : v;
+        return true;
+    }
+    char buf[LEX_MAX_TOKEN + 1];
+    memcpy(buf, s, len);
+    buf[len] = '\0';
+    errno = 0;
+    *out = strtod(buf, NULL);
+    return true;
+}
+
+/* ---- argument vectors and nodes ---- */
+
+void gr_argvec_take(parse_ctx *ctx, argvec *out) {
+    *out = ctx->spare;
+    out->n = 0;
+    memset(&ctx->spare, 0, sizeof ctx->spare);
+}
+
+void gr_argvec_push(parse_ctx *ctx, argvec *v, const ast_arg *a) {
+    if (offc_grow((void **)&v->v, &v->cap, v->n + 1, sizeof *v->v) != 0) {
+        ctx->nomem = true;
+        return;
+    }
+    v->v[v->n++] = *a;
+}
+
+void gr_argvec_give_back(parse_ctx *ctx, argvec *v) {
+    if (!ctx->spare.v) {
+        ctx->spare = *v;
+        ctx->spare.n = 0;
+    } else if (ctx->spare.cap < v->cap) {
+        offc_free(ctx->spare.v);
+        ctx->spare = *v;
+        ctx->spare.n = 0;
+    } else {
+        offc_free(v->v);
+    }
+    memset(v, 0, sizeof *v);
+}
+
+ast_node *gr_node(parse_ctx *ctx, ast_nodekind kind, lang_kw kw, gr_loc kwloc, gr_loc loc, argvec *args) {
+    ast_node *n = arena_alloc(&ctx->ast->mem, sizeof *n);
+    ast_arg *copy = NULL;
+    if (n && args->n) copy = arena_alloc_array(&ctx->ast->mem, args->n, sizeof *copy);
+    if (!n || (args->n && !copy)) {
+        ctx->nomem = true;
+        gr_argvec_give_back(ctx, args);
+        return NULL;
+    }
+    memset(n, 0, sizeof *n);
+    n->kind = kind;
+    n->kw = kw;
+    n->kw_span = gr_span(kwloc);
+    n->span = gr_span(kwloc);
+    if (args->n) {
+        memcpy(copy, args->v, args->n * sizeof *copy);
+        const ast_arg *last = &copy[args->n - 1];
+        npsoff_span ls = ast_arg_span(last);
+        n->span.end_line = ls.end_line;
+        n->span.end_col = ls.end_col;
+    }
+    (void)loc;
+    n->args = copy;
+    n->nargs = (uint32_t)(args->n > UINT32_MAX ? UINT32_MAX : args->n);
+    ctx->ast->nargs += args->n;
+    gr_argvec_give_back(ctx, args);
+    return n;
+}
+
+void gr_finish_block(parse_ctx *ctx, ast_node *block, ast_node *fields, bool closed, gr_loc end) {
+    bool defer = ctx->defer_missing;
+    ctx->defer_missing = false;
+    if (!block) return;
+    block->fields = fields;
+    block->closed = closed;
+    if (closed) {
+        block->end_span = gr_span(end);
+        block->span.end_line = end.last_line;
+        block->span.end_col = end.last_column;
+        return;
+    }
+    ast_node *last = NULL;
+    for (ast_node *f = fields; f; f = f->next) last = f;
+    if (last) {
+        block->span.end_line = last->span.end_line;
+        block->span.end_col = last->span.end_col;
+    }
+    if (defer) {
+        ctx->pending = block;
+        ctx->pending_tail = last;
+        ctx->pending_cause_loc = ctx->last_loc;
+        ctx->pending_cause_kw = ctx->last_kw;
+        ctx->pending_reattached = false;
+    }
+}
+
+void gr_append_item(parse_ctx *ctx, ast_node *node) {
+    if (!node) return;
+    if (ctx->tail) ctx->tail->next = node;
+    else ctx->ast->items = node;
+    ctx->tail = node;
+    ctx->ast->nitems++;
+}
+
+/* ---- syntax errors ---- */
+
+/* Bison reports only what the grammar cannot: every token sequence has a parse, so this is
+ * reached only when the parser itself fails (its stack cannot grow). */
+void gr_syntax_error(parse_ctx *ctx, gr_loc loc, const char *bison_message) {
+    gr_error_at(ctx, NPSOFF_RULE_SYNTAX_ERROR, loc, "%s", bison_message);
+}
+
+static void report_missing_defend(parse_ctx *ctx, lang_kw block, gr_loc opened, gr_loc at,
+                                  int before_tok, lang_kw before_kw) {
+    char before[96];
+    if (before_tok == TOK_BLOCK_KW || before_tok == TOK_TOP_KW)
+        snprintf(before, sizeof before, "'%s'", lang_kw_spelling(before_kw));
+    else
+        snprintf(before, sizeof before, "the end of the file");
+    gr_error_at(ctx, NPSOFF_RULE_MISSING_DEFEND, at, "expected 'defend' to close '%s' (line %u) before %s",
+                lang_kw_spelling(block), (unsigned)opened.first_line, before);
+    npsoff_diags_note(ctx->sink, ctx->path, gr_span(opened), "'%s' opened here", lang_kw_spelling(block));
+}
+
+void gr_block_opens(parse_ctx *ctx, lang_kw kw, gr_loc loc) {
+    gr_flush_pending(ctx);
+    ctx->open_kw = kw;
+    ctx->open_loc = loc;
+}
+
+void gr_missing_defend(parse_ctx *ctx) {
+    if (ctx->last_tok == TOK_TOP_KW) {
+        ctx->defer_missing = true;   /* gr_finish_block makes the block pending */
+        return;
+    }
+    report_missing_defend(ctx, ctx->open_kw, ctx->open_loc, ctx->last_loc, ctx->last_tok, ctx->last_kw);
+}
+
+/* The pending block's fate is known: it really lacked its 'defend'. */
+void gr_flush_pending(parse_ctx *ctx) {
+    ast_node *b = ctx->pending;
+    if (!b) return;
+    ctx->pending = NULL;
+    gr_loc opened = {b->kw_span.line, b->kw_span.col, b->kw_span.end_line, b->kw_span.end_col};
+    if (!ctx->pending_reattached)
+        report_missing_defend(ctx, b->kw, opened, ctx->pending_cause_loc, TOK_TOP_KW, ctx->pending_cause_kw);
+    else
+        report_missing_defend(ctx, b->kw, opened, ctx->last_loc, ctx->last_tok, ctx->last_kw);
+}
+
+static void misplaced_statement(parse_ctx *ctx) {
+    gr_error_at(ctx, NPSOFF_RULE_MISPLACED_KEYWORD, ctx->pending_cause_loc, "'%s' cannot stand inside '%s'",
+                lang_kw_spelling(ctx->pending_cause_kw), lang_kw_spelling(ctx->pending->kw));
+    npsoff_diags_hint(ctx->sink, "statements go between blocks: move it after 'defend'");
+    ctx->pending_reattached = true;
+}
+
+/* Lists the blocks that take field kw, as "'defphysics'" or "'defmaterial', 'deflight'". */
+static void blocks_taking(lang_kw kw, char *buf, size_t n) {
+    size_t count, used = 0;
+    const lang_field *fields = lang_fields(&count);
+    buf[0] = '\0';
+    for (size_t i = 0; i < count; i++) {
+        if (fields[i].kw != kw || fields[i].ctx == KW_TOP) continue;
+        int w = snprintf(buf + used, n - used, "%s'%s'", used ? ", " : "", lang_kw_spelling(fields[i].ctx));
+        if (w < 0 || (size_t)w >= n - used) break;
+        used += (size_t)w;
+    }
+}
+
+void gr_stray_field(parse_ctx *ctx, ast_node *field) {
+    if (!field) return;
+    ast_node *b = ctx->pending;
+    if (b && lang_field_find(b->kw, field->kw)) {
+        /* The block was not over: the statement before this field was inside it. */
+        if (!ctx->pending_reattached) misplaced_statement(ctx);
+        if (ctx->pending_tail) ctx->pending_tail->next = field;
+        else b->fields = field;
+        ctx->pending_tail = field;
+        b->span.end_line = field->span.end_line;
+        b->span.end_col = field->span.end_col;
+        return;
+    }
+    gr_flush_pending(ctx);
+    char where[256];
+    blocks_taking(field->kw, where, sizeof where);
+    npsoff_diags_add(ctx->sink, NPSOFF_SEV_ERROR, NPSOFF_RULE_MISPLACED_KEYWORD, ctx->path, field->kw_span,
+                     "'%s' outside a block", lang_kw_spelling(field->kw));
+    npsoff_diags_hint(ctx->sink, "'%s' belongs in %s", lang_kw_spelling(field->kw), where);
+}
+
+/* The closest block or statement keyword to a misspelled word, or NULL. */
+static const char *closest_top_keyword(const char *word) {
+    size_t len = strlen(word);
+    const char *best = NULL;
+    unsigned best_d = len <= 3 ? 1 : len <= 6 ? 2 : 3;
+    for (int k = 1; k < KW_COUNT; k++) {
+        lang_kwclass c = lang_kw_class((lang_kw)k);
+        if (c != KWC_BLOCK && c != KWC_TOP) continue;
+        const char *sp = lang_kw_spelling((lang_kw)k);
+        unsigned d = lang_edit_distance(word, len, sp, strlen(sp), best_d);
+        if (d < best_d || (d == best_d && !best)) {
+            if (d <= best_d) {
+                best = sp;
+                best_d = d;
+            }
+        }
+    }
+    return best;
+}
+
+static void describe_arg(const ast_arg *a, char *buf, size_t n) {
+    switch ((ast_argkind)a->kind) {
+    case ARG_NUMBER: snprintf(buf, n, "number %g", a->v.num); break;
+    case ARG_BADNUM: snprintf(buf, n, "malformed number"); break;
+    case ARG_NAME: snprintf(buf, n, "'%.60s'", a->v.text); break;
+    case ARG_STRING: snprintf(buf, n, "string \"%.60s\"", a->v.text); break;
+    case ARG_YES: snprintf(buf, n, "'yes'"); break;
+    case ARG_NO: snprintf(buf, n, "'no'"); break;
+    }
+}
+
+/* Words where a keyword must be: the first one is reported, the rest are skipped with it. */
+static void unexpected_words(parse_ctx *ctx, const ast_arg *a, gr_loc loc, const char *where) {
+    if (a->kind == ARG_NAME) {
+        gr_error_at(ctx, NPSOFF_RULE_UNKNOWN_KEYWORD, loc, "unknown keyword '%.60s'", a->v.text);
+        const char *best = closest_top_keyword(a->v.text);
+        if (best) npsoff_diags_hint(ctx->sink, "did you mean '%s'?", best);
+        return;
+    }
+    if (a->kind == ARG_BADNUM) return;   /* the scanner said so already */
+    char what[128];
+    describe_arg(a, what, sizeof what);
+    gr_error_at(ctx, NPSOFF_RULE_SYNTAX_ERROR, loc, "unexpected %s %s", what, where);
+}
+
+void gr_stray_argument(parse_ctx *ctx, const ast_arg *arg, gr_loc loc) {
+    if (ctx->leading_reported) return;
+    ctx->leading_reported = true;
+    unexpected_words(ctx, arg, loc, "before the first keyword");
+}
+
+void gr_defend_args(parse_ctx *ctx, argvec *args) {
+    if (args->n) {
+        const ast_arg *a = &args->v[0];
+        gr_loc loc = {a->line, a->col, a->line, a->col + (a->len ? a->len - 1 : 0)};
+        unexpected_words(ctx, a, loc, "after 'defend'");
+    }
+    gr_argvec_give_back(ctx, args);
+}
+
+void gr_stray_defend(parse_ctx *ctx, gr_loc loc, argvec *args) {
+    ast_node *b = ctx->pending;
+    if (b) {
+        /* 'defend' after a statement inside a block: the statement was misplaced. */
+        if (!ctx->pending_reattached) misplaced_statement(ctx);
+        b->closed = true;
+        b->end_span = gr_span(loc);
+        b->span.end_line = loc.last_line;
+        b->span.end_col = loc.last_column;
+        ctx->pending = NULL;
+    } else {
+        gr_error_at(ctx, NPSOFF_RULE_UNMATCHED_DEFEND, loc, "'defend' with no open block");
+    }
+    gr_defend_args(ctx, args);
+}
+
+/* ---- sniffing ---- */
+
+/* Reads the next word of a line-oriented header: skips blanks and '#' comment lines. */
+static size_t next_word(const unsigned char *d, size_t n, size_t *pos, const unsigned char **w) {
+    size_t i = *pos;
+    for (;;) {
+        while (i < n && (d[i] == ' ' || d[i] == '\t' || d[i] == '\r' || d[i] == '\n')) i++;
+        if (i < n && d[i] == '#') {
+            while (i < n && d[i] != '\n') i++;
+            continue;
+        }
+        break;
+    }
+    size_t start = i;
+    while (i < n && d[i] > ' ' && d[i] < 0x7f) i++;
+    *w = d + start;
+    *pos = i;
+    return i - start;
+}
+
+static bool word_is(const unsigned char *w, size_t len, const char *s) {
+    return strlen(s) == len && memcmp(w, s, len) == 0;
+}
+
+static bool is_number_word(const unsigned char *w, size_t len) {
+    double v;
+    bool integer;
+    return len > 0 && gr_number((const char *)w, len, &v, &integer);
+}
+
+const char *grammar_sniff(const unsigned char *d, size_t n) {
+    size_t pos = 0;
+    const unsigned char *w;
+    if (n >= 3 && memcmp(d, "\xEF\xBB\xBF", 3) == 0) pos = 3;
+    size_t len = next_word(d, n, &pos, &w);
+    if (len == 0) return NULL;
+    /* Geomview: [ST][C][N][4][n]OFF, then counts (or BINARY). */
+    if (len >= 3 && len <= 10 && memcmp(w + len - 3, "OFF", 3) == 0) {
+        bool prefix_ok = true;
+        for (size_t i = 0; i + 3 < len; i++)
+            if (!strchr("STCN4n", w[i])) prefix_ok = false;
+        const unsigned char *w2;
+        size_t len2 = next_word(d, n, &pos, &w2);
+        if (prefix_ok && (is_number_word(w2, len2) || word_is(w2, len2, "BINARY") || len2 == 0))
+            return "Geomview OFF";
+    }
+    /* DEC OFF (.aoff): header lines "keyword value"; it must have 'type' or 'geometry'. */
+    static const char *aoff[] = {"name", "author", "description", "copyright", "type", "geometry"};
+    for (size_t k = 0; k < sizeof aoff / sizeof aoff[0]; k++) {
+        if (!word_is(w, len, aoff[k])) continue;
+        size_t p = 0;
+        int header_lines = 0;
+        bool has_type = false;
+        while (p < n) {
+            size_t line_end = p;
+            while (line_end < n && d[line_end] != '\n') line_end++;
+            size_t q = p;
+            while (q < line_end && (d[q] == ' ' || d[q] == '\t')) q++;
+            for (size_t j = 0; j < sizeof aoff / sizeof aoff[0]; j++) {
+                size_t l = strlen(aoff[j]);
+                if (line_end - q > l && memcmp(d + q, aoff[j], l) == 0 && (d[q + l] == ' ' || d[q + l] == '\t')) {
+                    header_lines++;
+                    if (j >= 4) has_type = true;
+                }
+            }
+            p = line_end + 1;
+        }
+        if (header_lines >= 2 && has_type) return "DEC OFF";
+        break;
+    }
+    /* NFF: a viewpoint 'v' followed by 'from', or the first primitive letters with numbers. */
+    if (word_is(w, len, "v")) {
+        const unsigned char *w2;
+        size_t len2 = next_word(d, n, &pos, &w2);
+        if (word_is(w2, len2, "from")) return "NFF";
+    }
+    return NULL;
+}
+
+/* ---- the driver loop ---- */
+
+static npsoff_status run(parse_ctx *ctx) {
+    ctx->line = 1;
+    ctx->col = 1;
+    fill_prefix(ctx);
+    const char *foreign = grammar_sniff(ctx->prefix, ctx->prefix_len);
+    if (foreign) {
+        npsoff_span whole = {1, 1, 1, 1};
+        npsoff_diags_add(ctx->sink, NPSOFF_SEV_ERROR, NPSOFF_RULE_FOREIGN_FORMAT, ctx->path, whole,
+                         "this is a %s file, not an NPSOFF file", foreign);
+        npsoff_diags_hint(ctx->sink, "offc reads the NPS Object File Format; convert the file first");
+        ctx->ast->foreign = true;
+        return ctx->io_error ? NPSOFF_ERR_IO : NPSOFF_OK;
+    }
+    yyscan_t scanner;
+    if (gr_lex_init_extra(ctx, &scanner) != 0) return NPSOFF_ERR_NOMEM;
+    int rc = gr_parse(scanner, ctx);
+    gr_flush_pending(ctx);
+    gr_lex_destroy(scanner);
+    offc_free(ctx->spare.v);
+    memset(&ctx->spare, 0, sizeof ctx->spare);
+    ctx->ast->bytes = ctx->bytes;
+    if (ctx->io_error) return NPSOFF_ERR_IO;
+    if (ctx->nomem || rc == 2) return NPSOFF_ERR_NOMEM;
+    return NPSOFF_OK;
+}
+
+npsoff_status grammar_parse_stream(FILE *fp, ast_file *out, npsoff_diags *sink) {
+    parse_ctx *ctx = offc_calloc(1, sizeof *ctx);
+    if (!ctx) return NPSOFF_ERR_NOMEM;
+    ctx->ast = out;
+    ctx->sink = sink;
+    ctx->path = out->path;
+    ctx->fp = fp;
+    npsoff_status st = run(ctx);
+    offc_free(ctx);
+    return st;
+}
+
+npsoff_status grammar_parse_buffer(const void *data, size_t size, ast_file *out, npsoff_diags *sink) {
+    parse_ctx *ctx = offc_calloc(1, sizeof *ctx);
+    if (!ctx) return NPSOFF_ERR_NOMEM;
+    ctx->ast = out;
+    ctx->sink = sink;
+    ctx->path = out->path;
+    ctx->mem = data;
+    ctx->mem_len = size;
+    npsoff_status st = run(ctx);
+    offc_free(ctx);
+    return st;
+}

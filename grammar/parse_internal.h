@@ -1,0 +1,124 @@
+/* parse_internal.h - state shared by the scanner, the parser and their wrapper (parse.c).
+ * Nothing outside grammar/ includes this. */
+#ifndef OFFC_PARSE_INTERNAL_H
+#define OFFC_PARSE_INTERNAL_H
+
+#include <stdbool.h>
+#include <stdint.h>
+#include <stdio.h>
+
+#include "ast.h"
+#include "npsoff/diag.h"
+
+/* Bison's location type.  The default YYLLOC_DEFAULT works with these field names. */
+typedef struct gr_loc {
+    uint32_t first_line, first_column;
+    uint32_t last_line, last_column;
+} gr_loc;
+
+/* The arguments of the statement being parsed.  It is heap memory owned by the parser stack
+ * (hence the %destructor); one spare is kept so most statements allocate nothing. */
+typedef struct argvec {
+    ast_arg *v;
+    size_t n, cap;
+} argvec;
+
+typedef struct node_list {
+    ast_node *head, *tail;
+} node_list;
+
+enum { LEX_MAX_TOKEN = 255, LEX_PREFIX = 4096 };
+
+typedef struct parse_ctx {
+    ast_file *ast;
+    npsoff_diags *sink;
+    const char *path;
+
+    /* input: a FILE or a memory buffer; the first bytes are read early for sniffing */
+    FILE *fp;
+    const unsigned char *mem;
+    size_t mem_len, mem_pos;
+    unsigned char prefix[LEX_PREFIX];
+    size_t prefix_len, prefix_pos;
+    bool io_error;
+    uint64_t bytes;
+
+    /* position of the next byte */
+    uint32_t line, col;
+
+    /* the last token handed to the parser, for error messages */
+    int last_tok;
+    lang_kw last_kw;
+    ast_arg last_arg;
+    gr_loc last_loc;
+
+    /* the block being parsed, for 'missing defend' */
+    lang_kw open_kw;
+    gr_loc open_loc;
+    /* A block that a statement keyword cut short may only hold a misplaced statement: its
+     * 'missing defend' waits until the next token shows which (see gr_stray_field). */
+    bool defer_missing;
+    ast_node *pending;
+    ast_node *pending_tail;
+    gr_loc pending_cause_loc;
+    lang_kw pending_cause_kw;
+    bool pending_reattached;
+    bool leading_reported;
+
+    /* a run of invalid bytes, reported as one diagnostic when it ends */
+    bool bad_pending;
+    gr_loc bad_loc;
+    uint32_t bad_count;
+    unsigned char bad_first;
+
+    /* a token that reached LEX_MAX_TOKEN bytes and may go on */
+    char longtok[LEX_MAX_TOKEN + 1];
+    size_t longtok_len;
+    uint64_t longtok_more;
+    gr_loc longtok_loc;
+    int longtok_isname;
+
+    gr_loc comment_loc;
+    gr_loc string_loc;
+
+    argvec spare;
+    ast_node *tail;
+    bool nomem;
+} parse_ctx;
+
+/* Diagnostics from scanner and parser. */
+npsoff_span gr_span(gr_loc loc);
+void gr_error_at(parse_ctx *ctx, npsoff_rule rule, gr_loc loc, const char *fmt, ...)
+#if defined(__GNUC__)
+    __attribute__((format(printf, 4, 5)))
+#endif
+    ;
+void gr_warning_at(parse_ctx *ctx, npsoff_rule rule, gr_loc loc, const char *fmt, ...)
+#if defined(__GNUC__)
+    __attribute__((format(printf, 4, 5)))
+#endif
+    ;
+
+/* Reads up to max bytes of input for the scanner; 0 at the end. */
+size_t gr_read(parse_ctx *ctx, char *buf, size_t max);
+
+/* Converts a number token; false when it is not a C decimal number (ARG_BADNUM). */
+bool gr_number(const char *s, size_t len, double *out, bool *is_integer);
+
+/* Argument vectors and AST construction, called from parser actions. */
+void gr_argvec_take(parse_ctx *ctx, argvec *out);
+void gr_argvec_push(parse_ctx *ctx, argvec *v, const ast_arg *a);
+void gr_argvec_give_back(parse_ctx *ctx, argvec *v);
+ast_node *gr_node(parse_ctx *ctx, ast_nodekind kind, lang_kw kw, gr_loc kwloc, gr_loc loc, argvec *args);
+void gr_append_item(parse_ctx *ctx, ast_node *node);
+void gr_finish_block(parse_ctx *ctx, ast_node *block, ast_node *fields, bool closed, gr_loc end);
+void gr_syntax_error(parse_ctx *ctx, gr_loc loc, const char *bison_message);
+void gr_block_opens(parse_ctx *ctx, lang_kw kw, gr_loc loc);
+void gr_missing_defend(parse_ctx *ctx);
+void gr_flush_pending(parse_ctx *ctx);
+void gr_stray_argument(parse_ctx *ctx, const ast_arg *arg, gr_loc loc);
+void gr_stray_field(parse_ctx *ctx, ast_node *field);
+void gr_stray_defend(parse_ctx *ctx, gr_loc loc, argvec *args);
+void gr_defend_args(parse_ctx *ctx, argvec *args);
+
+#endif

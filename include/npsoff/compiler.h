@@ -1,0 +1,44 @@
+/* compiler.h - the offc compiler library: read NPSOFF text and check it. */
+#ifndef NPSOFF_COMPILER_H
+#define NPSOFF_COMPILER_H
+
+#include <stdbool.h>
+#include <stddef.h>
+#include <stdint.h>
+
+#include "diag.h"
+#include "npsoff.h"
+
+#ifdef __cplusplus
+extern "C" {
+#endif
+
+/* Zero-initialised options mean the defaults. */
+typedef struct npsoff_lint_options {
+    bool verbose;        /* also report notes on what was computed or assumed */
+} npsoff_lint_options;
+
+/* What a lint run saw, for summaries and benchmarks. */
+typedef struct npsoff_lint_stats {
+    uint64_t bytes;      /* bytes read */
+    uint64_t items;      /* top-level blocks and statements */
+    uint64_t arguments;  /* numbers, names and strings */
+    uint64_t polygons;   /* polygons and mesh faces */
+    uint64_t ast_bytes;  /* memory the syntax tree took */
+} npsoff_lint_stats;
+
+/* Lint one NPSOFF file.  Diagnostics go to sink, tagged with `path`.  Returns NPSOFF_OK when
+ * the file was read (whatever it contains: count the errors in the sink), NPSOFF_ERR_IO when it
+ * could not be opened or read, NPSOFF_ERR_NOMEM when memory ran out.  stats may be NULL. */
+npsoff_status npsoff_lint_file(const char *path, const npsoff_lint_options *options,
+                               npsoff_diags *sink, npsoff_lint_stats *stats);
+
+/* The same for text already in memory; `name` labels the diagnostics. */
+npsoff_status npsoff_lint_buffer(const char *name, const void *data, size_t size,
+                                 const npsoff_lint_options *options, npsoff_diags *sink,
+                                 npsoff_lint_stats *stats);
+
+#ifdef __cplusplus
+}
+#endif
+#endif

@@ -1,0 +1,44 @@
+/* npsoff.h - the shared vocabulary of every offc library: version, status codes, allocator. */
+#ifndef NPSOFF_NPSOFF_H
+#define NPSOFF_NPSOFF_H
+
+#include <stddef.h>
+
+#ifdef __cplusplus
+extern "C" {
+#endif
+
+#define NPSOFF_VERSION_MAJOR 0
+#define NPSOFF_VERSION_MINOR 1
+#define NPSOFF_VERSION_PATCH 0
+#define NPSOFF_VERSION_STRING "0.1.0"
+
+/* One status enum for the whole API.  The numeric values are stable: never reuse one. */
+typedef enum npsoff_status {
+    NPSOFF_OK = 0,
+    NPSOFF_ERR_NOMEM = 1,    /* an allocation failed (or the allocator hook refused) */
+    NPSOFF_ERR_IO = 2,       /* a file could not be opened, read or written */
+    NPSOFF_ERR_INVALID = 3,  /* the input has errors: see the diagnostics */
+    NPSOFF_ERR_ARGUMENT = 4, /* the caller passed a bad argument */
+    NPSOFF_ERR_LIMIT = 5     /* the input exceeds a documented limit */
+} npsoff_status;
+
+/* A short English phrase for a status, never NULL. */
+const char *npsoff_status_string(npsoff_status status);
+
+/* Every allocation the libraries make goes through these three functions, so a test or an
+ * embedding program can count, cap or fail them (SQLite's habit).  realloc(NULL, n) must act as
+ * malloc(n); free(NULL) must be harmless.  A NULL hook restores the C library's functions. */
+typedef struct npsoff_allocator {
+    void *(*malloc_fn)(size_t size, void *user);
+    void *(*realloc_fn)(void *ptr, size_t size, void *user);
+    void (*free_fn)(void *ptr, void *user);
+    void *user;
+} npsoff_allocator;
+
+void npsoff_set_allocator(const npsoff_allocator *allocator);
+
+#ifdef __cplusplus
+}
+#endif
+#endif

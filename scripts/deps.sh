@@ -1,0 +1,28 @@
+#!/bin/sh
+# deps.sh - make sure the Debian packages offc builds and tests with are installed.
+# As root it installs what is missing (apt-get update, then apt-get install -y); otherwise it
+# prints the exact command to run and fails.  Called by the Makefile before every build.
+set -eu
+
+# Build: flex, bison, a C compiler.  Tests: cmocka, valgrind, clang with libFuzzer.
+PACKAGES="make gcc flex bison libcmocka-dev pkg-config clang libclang-rt-14-dev valgrind"
+
+missing=""
+for p in $PACKAGES; do
+    if ! dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed"; then
+        missing="$missing $p"
+    fi
+done
+[ -z "$missing" ] && exit 0
+
+if [ "$(id -u)" -eq 0 ]; then
+    echo "deps: installing:$missing"
+    export DEBIAN_FRONTEND=noninteractive
+    apt-get update
+    # shellcheck disable=SC2086
+    apt-get install -y --no-install-recommends $missing
+else
+    echo "deps: missing Debian packages:$missing" >&2
+    echo "deps: run: sudo apt-get update && sudo apt-get install -y$missing" >&2
+    exit 1
+fi
