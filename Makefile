@@ -160,14 +160,14 @@ check: deps all unit golden docs-check asan valgrind fuzz-smoke
 	@echo "check: all suites passed"
 
 # ---- benchmarks ----
-BENCH_BIN := $(BUILD)/bench/genobj
+BENCH_BIN := $(BUILD)/bench/genobj $(BUILD)/bench/measure
 
-$(BUILD)/bench/genobj: bench/genobj.c
+$(BUILD)/bench/%: bench/%.c
 	@mkdir -p $(dir $@)
 	$(CC) $(ALL_CFLAGS) $(WARN) -o $@ $< $(LDLIBS)
 
 bench: deps $(OFFC) $(BENCH_BIN)
-	sh bench/lint_bench.sh $(OFFC) $(BENCH_BIN)
+	sh bench/lint_bench.sh $(OFFC) $(BUILD)/bench
 
 # ---- installation ----
 install: all

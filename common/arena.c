@@ -7,6 +7,10 @@
 
 #include "alloc.h"
 
+#if defined(__linux__)
+#include <sys/mman.h>
+#endif
+
 struct arena_chunk {
     arena_chunk *next;
     size_t cap;
@@ -16,6 +20,22 @@ struct arena_chunk {
 enum { ARENA_MIN_CHUNK = 64 * 1024 };
 
 void arena_init(arena *a) { memset(a, 0, sizeof *a); }
+
+/* A large AST is written once, front to back: on Linux, ask for transparent huge pages so
+ * the kernel takes one fault per 2 MB instead of one per 4 kB (a third of the parse time on a
+ * 100 MB file was page faults).  Only a hint: nothing depends on it being granted. */
+static void advise_huge(void *p, size_t size) {
+#if defined(__linux__) && defined(MADV_HUGEPAGE)
+    const uintptr_t huge = (uintptr_t)2 << 20;
+    if (size < 2 * huge) return;
+    uintptr_t start = ((uintptr_t)p + huge - 1) & ~(huge - 1);
+    uintptr_t end = ((uintptr_t)p + size) & ~(huge - 1);
+    if (end > start) (void)madvise((void *)start, end - start, MADV_HUGEPAGE);
+#else
+    (void)p;
+    (void)size;
+#endif
+}
 
 void arena_release(arena *a) {
     arena_chunk *c = a->head;
@@ -33,12 +53,14 @@ void *arena_alloc(arena *a, size_t size) {
     size = (size + align - 1) & ~(align - 1);
     if (size == 0) size = align;
     if (!a->head || a->cap - a->used < size) {
-        /* Chunks double with the arena so a huge AST costs O(log n) mallocs, not O(n). */
-        size_t cap = a->total < ARENA_MIN_CHUNK ? ARENA_MIN_CHUNK : a->total;
-        if (cap > (size_t)1 << 28) cap = (size_t)1 << 28;
+        /* Chunks grow with the arena, a quarter of what it holds, so a huge AST costs few
+         * mallocs while the unused tail of the newest chunk stays under a fifth of the total. */
+        size_t cap = a->total / 4 < ARENA_MIN_CHUNK ? ARENA_MIN_CHUNK : a->total / 4;
+        if (cap > (size_t)1 << 26) cap = (size_t)1 << 26;
         if (cap < size) cap = size;
         arena_chunk *c = offc_malloc(sizeof *c + cap);
         if (!c) return NULL;
+        advise_huge(c, sizeof *c + cap);
         c->next = a->head;
         c->cap = cap;
         a->head = c;

@@ -20,6 +20,9 @@ typedef struct check_ctx {
 void check_names(check_ctx *c);
 /* Polygons, lines, meshes and primitives. */
 void check_geometry(check_ctx *c);
+/* One top-level geometry statement (defpoly, defline), shape-checked: lint streams these
+ * through a parser hook instead of keeping them in the AST. */
+void check_geometry_statement(check_ctx *c, const ast_node *stmt);
 /* Physics, forces, global forces, materials, lights, controls and mappings: values, ranges. */
 void check_physics(check_ctx *c);
 

@@ -28,10 +28,21 @@ npsoff_span check_args_span(const ast_node *n, uint32_t i, uint32_t j) {
     return s;
 }
 
-static npsoff_status lint_ast(ast_file *ast, npsoff_status st, const npsoff_lint_options *options,
-                              npsoff_diags *sink, npsoff_lint_stats *stats) {
-    static const npsoff_lint_options defaults;
-    check_ctx c = {ast, sink, options ? options : &defaults, 1.0, 0, false};
+/* Polygons and lines are most of a large file and each is checked on its own, so lint
+ * checks them as they are parsed and keeps none of them: its memory does not grow with the
+ * geometry.  Everything else (blocks, state tokens) is small and stays for the later passes. */
+static bool stream_geometry(void *user, ast_file *file, ast_node *stmt) {
+    check_ctx *c = user;
+    if (stmt->kw != KW_DEFPOLY && stmt->kw != KW_DEFLINE) return false;
+    grammar_check_statement(file, c->sink, stmt);
+    if (stmt->ok) check_geometry_statement(c, stmt);
+    return true;
+}
+
+static npsoff_status lint_ast(check_ctx *cp, npsoff_status st, npsoff_lint_stats *stats) {
+    check_ctx c = *cp;
+    ast_file *ast = (ast_file *)c.file;
+    npsoff_diags *sink = c.sink;
     if (st == NPSOFF_OK && !ast->foreign) {
         grammar_check_shapes(ast, sink);
         check_names(&c);
@@ -49,6 +60,8 @@ static npsoff_status lint_ast(ast_file *ast, npsoff_status st, const npsoff_lint
     return st;
 }
 
+static const npsoff_lint_options default_options;
+
 npsoff_status npsoff_lint_file(const char *path, const npsoff_lint_options *options,
                                npsoff_diags *sink, npsoff_lint_stats *stats) {
     if (!path || !sink) return NPSOFF_ERR_ARGUMENT;
@@ -56,9 +69,11 @@ npsoff_status npsoff_lint_file(const char *path, const npsoff_lint_options *opti
     if (!fp) return NPSOFF_ERR_IO;
     ast_file ast;
     ast_file_init(&ast, path);
-    npsoff_status st = grammar_parse_stream(fp, &ast, sink);
+    check_ctx c = {&ast, sink, options ? options : &default_options, 1.0, 0, false};
+    grammar_hook hook = {stream_geometry, &c};
+    npsoff_status st = grammar_parse_stream(fp, &ast, sink, &hook);
     fclose(fp);
-    st = lint_ast(&ast, st, options, sink, stats);
+    st = lint_ast(&c, st, stats);
     ast_file_release(&ast);
     return st;
 }
@@ -69,8 +84,10 @@ npsoff_status npsoff_lint_buffer(const char *name, const void *data, size_t size
     if (!sink || (!data && size)) return NPSOFF_ERR_ARGUMENT;
     ast_file ast;
     ast_file_init(&ast, name ? name : "<buffer>");
-    npsoff_status st = grammar_parse_buffer(data ? data : "", size, &ast, sink);
-    st = lint_ast(&ast, st, options, sink, stats);
+    check_ctx c = {&ast, sink, options ? options : &default_options, 1.0, 0, false};
+    grammar_hook hook = {stream_geometry, &c};
+    npsoff_status st = grammar_parse_buffer(data ? data : "", size, &ast, sink, &hook);
+    st = lint_ast(&c, st, stats);
     ast_file_release(&ast);
     return st;
 }

@@ -31,6 +31,7 @@ typedef struct ast_arg {
     uint32_t len;           /* bytes in the source */
     uint8_t kind;           /* ast_argkind */
     uint8_t is_integer;     /* a number written without '.', exponent or fraction */
+    uint8_t bad;            /* the scanner reported this token already: say nothing more */
 } ast_arg;
 
 typedef enum ast_nodekind { NODE_STMT, NODE_BLOCK } ast_nodekind;

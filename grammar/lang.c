@@ -49,9 +49,19 @@ static lang_field fields[] = {
 
 enum { NFIELDS = sizeof fields / sizeof fields[0], NBLOCKS = sizeof blocks / sizeof blocks[0] };
 
-/* Keywords sorted by spelling, for binary search from the lexer. */
-static lang_kw sorted_kw[KW_COUNT - 1];
+/* Keywords by hash of their spelling, for the lexer: one probe on average.  Open addressing
+ * in a table four times the keyword count. */
+enum { KW_HASH = 512 };
+static lang_kw kw_hash[KW_HASH];
+/* Fields by (context, keyword): the shape checker asks once per statement. */
+static const lang_field *field_index[KW_COUNT][KW_COUNT];
 static once_flag init_once = ONCE_FLAG_INIT;
+
+static unsigned hash_word(const char *s, size_t len) {
+    unsigned h = 2166136261u;
+    for (size_t i = 0; i < len; i++) h = (h ^ (unsigned char)s[i]) * 16777619u;
+    return h & (KW_HASH - 1);
+}
 
 static int dim_of_letter(char c) {
     for (int d = 0; d < DIM_COUNT; d++)
@@ -153,31 +163,26 @@ static void parse_shape(lang_field *f) {
     }
 }
 
-static int kw_cmp(const void *a, const void *b) {
-    return strcmp(keywords[*(const lang_kw *)a].spelling, keywords[*(const lang_kw *)b].spelling);
-}
-
-#include <stdlib.h>
-
 static void init_tables(void) {
-    for (int k = 1; k < KW_COUNT; k++) sorted_kw[k - 1] = (lang_kw)k;
-    qsort(sorted_kw, KW_COUNT - 1, sizeof sorted_kw[0], kw_cmp);
-    for (size_t i = 0; i < NFIELDS; i++) parse_shape(&fields[i]);
+    for (int k = 1; k < KW_COUNT; k++) {
+        const char *sp = keywords[k].spelling;
+        unsigned h = hash_word(sp, strlen(sp));
+        while (kw_hash[h] != KW_NONE) h = (h + 1) & (KW_HASH - 1);
+        kw_hash[h] = (lang_kw)k;
+    }
+    for (size_t i = 0; i < NFIELDS; i++) {
+        parse_shape(&fields[i]);
+        field_index[fields[i].ctx][fields[i].kw] = &fields[i];
+    }
 }
 
 static void ensure_init(void) { call_once(&init_once, init_tables); }
 
 lang_kw lang_keyword(const char *s, size_t len) {
     ensure_init();
-    size_t lo = 0, hi = KW_COUNT - 1;
-    while (lo < hi) {
-        size_t mid = lo + (hi - lo) / 2;
-        const char *k = keywords[sorted_kw[mid]].spelling;
-        int c = strncmp(k, s, len);
-        if (c == 0 && k[len] != '\0') c = 1;
-        if (c == 0) return sorted_kw[mid];
-        if (c < 0) lo = mid + 1;
-        else hi = mid;
+    for (unsigned h = hash_word(s, len); kw_hash[h] != KW_NONE; h = (h + 1) & (KW_HASH - 1)) {
+        const char *k = keywords[kw_hash[h]].spelling;
+        if (strncmp(k, s, len) == 0 && k[len] == '\0') return kw_hash[h];
     }
     return KW_NONE;
 }
@@ -191,9 +196,7 @@ lang_kwclass lang_kw_class(lang_kw kw) {
 
 const lang_field *lang_field_find(lang_kw ctx, lang_kw kw) {
     ensure_init();
-    for (size_t i = 0; i < NFIELDS; i++)
-        if (fields[i].ctx == ctx && fields[i].kw == kw) return &fields[i];
-    return NULL;
+    return (unsigned)ctx < KW_COUNT && (unsigned)kw < KW_COUNT ? field_index[ctx][kw] : NULL;
 }
 
 const lang_field *lang_fields(size_t *count) {

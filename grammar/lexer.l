@@ -8,7 +8,7 @@
 
 %option reentrant bison-bridge bison-locations
 %option noyywrap nounput noinput nodefault warn 8bit
-%option never-interactive
+%option never-interactive full
 %option prefix="gr_"
 %option extra-type="parse_ctx *"
 
@@ -51,7 +51,7 @@ static void set_arg(ast_arg *a, ast_argkind kind, GR_LTYPE *loc, size_t len);
 %}
 
 NAME    [A-Za-z_][A-Za-z0-9_.-]{0,254}
-NUMBER  [-+]?[0-9.][0-9A-Za-z_.+-]{0,254}
+NUMBER  [0-9.][0-9A-Za-z_.+-]{0,254}|[-+][0-9.][0-9A-Za-z_.+-]{0,253}
 MORE    [A-Za-z0-9_.+-]{1,255}
 
 %x COMMENT LONGTOK STRSKIP
@@ -89,7 +89,7 @@ MORE    [A-Za-z0-9_.+-]{1,255}
                               int t = number(yyextra, yytext, (size_t)yyleng, yylval, yylloc);
                               if (t) TOKEN(t);
                           } }
-\"[^"\n]{0,1023}\"      { flush_bad(yyextra);
+\"[^"\n]{0,1022}\"      { flush_bad(yyextra);
                           ast_arg *a = &yylval->TOK_ARG;
                           set_arg(a, ARG_STRING, yylloc, (size_t)yyleng);
                           a->v.text = arena_strndup(&yyextra->ast->mem, yytext + 1, (size_t)yyleng - 2);
@@ -99,7 +99,8 @@ MORE    [A-Za-z0-9_.+-]{1,255}
 \"[^"\n]{0,1023}        { flush_bad(yyextra);
                           ast_arg *a = &yylval->TOK_ARG;
                           set_arg(a, ARG_STRING, yylloc, (size_t)yyleng);
-                          if (yyleng > 1024) {
+                          a->bad = 1;
+                          if (yyleng == 1024) {
                               gr_error_at(yyextra, NPSOFF_RULE_BAD_STRING, *yylloc,
                                           "string longer than 1022 bytes");
                               yyextra->string_loc = *yylloc;
@@ -268,6 +269,7 @@ static int finish_long(parse_ctx *ctx, GR_STYPE *lval, GR_LTYPE *loc) {
     *loc = start;
     ast_arg *a = &lval->TOK_ARG;
     set_arg(a, ctx->longtok_isname ? ARG_NAME : ARG_BADNUM, loc, LEX_MAX_TOKEN);
+    a->bad = 1;
     a->len = total > UINT32_MAX ? UINT32_MAX : (uint32_t)total;
     if (ctx->longtok_isname) {
         a->v.text = arena_strndup(&ctx->ast->mem, ctx->longtok, ctx->longtok_len);

@@ -8,6 +8,7 @@
 #include <string.h>
 
 #include "../common/alloc.h"
+#include "grammar.h"
 #include "parse_internal.h"
 #include "parser.h"
 #define YYSTYPE GR_STYPE
@@ -124,6 +125,7 @@ static void fill_prefix(parse_ctx *ctx) {
  * multiplication or division rounds correctly (Clinger's fast path), which is several times
  * faster than strtod.  Everything else goes to strtod. */
 bool gr_number(const char *s, size_t len, double *out, bool *is_integer) {
+    if (len == 0 || len > LEX_MAX_TOKEN) return false;
     static const double pow10[] = {1e0,  1e1,  1e2,  1e3,  1e4,  1e5,  1e6,  1e7,
                                    1e8,  1e9,  1e10, 1e11, 1e12, 1e13, 1e14, 1e15,
                                    1e16, 1e17, 1e18, 1e19, 1e20, 1e21, 1e22};
@@ -218,6 +220,39 @@ void gr_argvec_give_back(parse_ctx *ctx, argvec *v) {
     memset(v, 0, sizeof *v);
 }
 
+/* Fills a node's header from its keyword and arguments (which it does not copy). */
+static void node_init(ast_node *n, ast_nodekind kind, lang_kw kw, gr_loc kwloc, ast_arg *args, size_t nargs) {
+    memset(n, 0, sizeof *n);
+    n->kind = kind;
+    n->kw = kw;
+    n->kw_span = gr_span(kwloc);
+    n->span = gr_span(kwloc);
+    if (nargs) {
+        npsoff_span ls = ast_arg_span(&args[nargs - 1]);
+        n->span.end_line = ls.end_line;
+        n->span.end_col = ls.end_col;
+    }
+    n->args = args;
+    n->nargs = (uint32_t)(nargs > UINT32_MAX ? UINT32_MAX : nargs);
+}
+
+void gr_top_statement(parse_ctx *ctx, lang_kw kw, gr_loc kwloc, argvec *args) {
+    if (ctx->hook && ctx->hook->statement) {
+        /* Let the hook look first, straight from the argument vector: a consumed statement
+         * never costs AST memory. */
+        ast_node tmp;
+        node_init(&tmp, NODE_STMT, kw, kwloc, args->v, args->n);
+        if (ctx->hook->statement(ctx->hook->user, ctx->ast, &tmp)) {
+            ctx->ast->nargs += args->n;
+            ctx->ast->nitems++;
+            gr_argvec_give_back(ctx, args);
+            return;
+        }
+    }
+    gr_loc unused = kwloc;
+    gr_append_item(ctx, gr_node(ctx, NODE_STMT, kw, kwloc, unused, args));
+}
+
 ast_node *gr_node(parse_ctx *ctx, ast_nodekind kind, lang_kw kw, gr_loc kwloc, gr_loc loc, argvec *args) {
     ast_node *n = arena_alloc(&ctx->ast->mem, sizeof *n);
     ast_arg *copy = NULL;
@@ -227,21 +262,9 @@ ast_node *gr_node(parse_ctx *ctx, ast_nodekind kind, lang_kw kw, gr_loc kwloc, g
         gr_argvec_give_back(ctx, args);
         return NULL;
     }
-    memset(n, 0, sizeof *n);
-    n->kind = kind;
-    n->kw = kw;
-    n->kw_span = gr_span(kwloc);
-    n->span = gr_span(kwloc);
-    if (args->n) {
-        memcpy(copy, args->v, args->n * sizeof *copy);
-        const ast_arg *last = &copy[args->n - 1];
-        npsoff_span ls = ast_arg_span(last);
-        n->span.end_line = ls.end_line;
-        n->span.end_col = ls.end_col;
-    }
     (void)loc;
-    n->args = copy;
-    n->nargs = (uint32_t)(args->n > UINT32_MAX ? UINT32_MAX : args->n);
+    if (args->n) memcpy(copy, args->v, args->n * sizeof *copy);
+    node_init(n, kind, kw, kwloc, copy, args->n);
     ctx->ast->nargs += args->n;
     gr_argvec_give_back(ctx, args);
     return n;
@@ -408,7 +431,7 @@ static void unexpected_words(parse_ctx *ctx, const ast_arg *a, gr_loc loc, const
         if (best) npsoff_diags_hint(ctx->sink, "did you mean '%s'?", best);
         return;
     }
-    if (a->kind == ARG_BADNUM) return;   /* the scanner said so already */
+    if (a->kind == ARG_BADNUM || a->bad) return;   /* the scanner said so already */
     char what[128];
     describe_arg(a, what, sizeof what);
     gr_error_at(ctx, NPSOFF_RULE_SYNTAX_ERROR, loc, "unexpected %s %s", what, where);
@@ -552,19 +575,21 @@ static npsoff_status run(parse_ctx *ctx) {
     return NPSOFF_OK;
 }
 
-npsoff_status grammar_parse_stream(FILE *fp, ast_file *out, npsoff_diags *sink) {
+npsoff_status grammar_parse_stream(FILE *fp, ast_file *out, npsoff_diags *sink, const grammar_hook *hook) {
     parse_ctx *ctx = offc_calloc(1, sizeof *ctx);
     if (!ctx) return NPSOFF_ERR_NOMEM;
     ctx->ast = out;
     ctx->sink = sink;
     ctx->path = out->path;
     ctx->fp = fp;
+    ctx->hook = hook;
     npsoff_status st = run(ctx);
     offc_free(ctx);
     return st;
 }
 
-npsoff_status grammar_parse_buffer(const void *data, size_t size, ast_file *out, npsoff_diags *sink) {
+npsoff_status grammar_parse_buffer(const void *data, size_t size, ast_file *out, npsoff_diags *sink,
+                                   const grammar_hook *hook) {
     parse_ctx *ctx = offc_calloc(1, sizeof *ctx);
     if (!ctx) return NPSOFF_ERR_NOMEM;
     ctx->ast = out;
@@ -572,6 +597,7 @@ npsoff_status grammar_parse_buffer(const void *data, size_t size, ast_file *out,
     ctx->path = out->path;
     ctx->mem = data;
     ctx->mem_len = size;
+    ctx->hook = hook;
     npsoff_status st = run(ctx);
     offc_free(ctx);
     return st;

@@ -81,6 +81,7 @@ typedef struct parse_ctx {
     gr_loc comment_loc;
     gr_loc string_loc;
 
+    const struct grammar_hook *hook;
     argvec spare;
     ast_node *tail;
     bool nomem;
@@ -111,6 +112,7 @@ void gr_argvec_push(parse_ctx *ctx, argvec *v, const ast_arg *a);
 void gr_argvec_give_back(parse_ctx *ctx, argvec *v);
 ast_node *gr_node(parse_ctx *ctx, ast_nodekind kind, lang_kw kw, gr_loc kwloc, gr_loc loc, argvec *args);
 void gr_append_item(parse_ctx *ctx, ast_node *node);
+void gr_top_statement(parse_ctx *ctx, lang_kw kw, gr_loc kwloc, argvec *args);
 void gr_finish_block(parse_ctx *ctx, ast_node *block, ast_node *fields, bool closed, gr_loc end);
 void gr_syntax_error(parse_ctx *ctx, gr_loc loc, const char *bison_message);
 void gr_block_opens(parse_ctx *ctx, lang_kw kw, gr_loc loc);

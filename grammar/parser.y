@@ -89,7 +89,7 @@ item
             gr_append_item(ctx, n);
         }
     | TOP_KW args
-        { gr_append_item(ctx, gr_node(ctx, NODE_STMT, $1, @1, @$, &$2)); }
+        { gr_top_statement(ctx, $1, @1, &$2); }
     | FIELD_KW args
         { gr_stray_field(ctx, gr_node(ctx, NODE_STMT, $1, @1, @$, &$2)); }
     | DEFEND args

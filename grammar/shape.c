@@ -139,10 +139,18 @@ static npsoff_span span_of_args(const ast_arg *first, const ast_arg *last) {
  * an argument, since an unknown word cannot start a statement. */
 static void extra_args(shape_ctx *c, lang_kw ctx, const ast_node *n, uint32_t i, const char *takes) {
     const ast_arg *a = &n->args[i];
-    if (a->kind == ARG_NAME) {
+    if (a->kind == ARG_NAME && !a->bad) {
         error_at(c, NPSOFF_RULE_UNKNOWN_KEYWORD, ast_arg_span(a), "unknown keyword '%.60s'", a->v.text);
         const char *best = closest_field(ctx, a->v.text);
         if (best) npsoff_diags_hint(c->sink, "did you mean '%s'?", best);
+        /* Later words may be the unknown keyword's own arguments; only those that look like a
+         * misspelled keyword too are reported. */
+        for (uint32_t j = i + 1; j < n->nargs; j++) {
+            const ast_arg *b = &n->args[j];
+            if (b->kind != ARG_NAME || b->bad || !(best = closest_field(ctx, b->v.text))) continue;
+            error_at(c, NPSOFF_RULE_UNKNOWN_KEYWORD, ast_arg_span(b), "unknown keyword '%.60s'", b->v.text);
+            npsoff_diags_hint(c->sink, "did you mean '%s'?", best);
+        }
         return;
     }
     error_at(c, NPSOFF_RULE_WRONG_ARG_COUNT, span_of_args(a, &n->args[n->nargs - 1]),
@@ -157,6 +165,26 @@ static bool unit_word_ok(const char *w) {
         if (!((*p >= 'A' && *p <= 'Z') || (*p >= 'a' && *p <= 'z') || (*p >= '0' && *p <= '9') || *p == '_'))
             return false;
     return true;
+}
+
+/* The classic mistakes: a pound is a mass, a newton is a force.  UDUNITS would take
+ * 'force pounds' as a mass and silently convert through g; we reject it with the fix. */
+static bool unit_of_other_kind(shape_ctx *c, const ast_arg *a, lang_base base) {
+    static const struct { const char *word; lang_base is; const char *use; } mixups[] = {
+        {"pound", BASE_MASS, "lbf"},   {"pounds", BASE_MASS, "lbf"}, {"lb", BASE_MASS, "lbf"},
+        {"lbs", BASE_MASS, "lbf"},     {"newton", BASE_FORCE, "kilograms"}, {"newtons", BASE_FORCE, "kilograms"},
+        {"N", BASE_FORCE, "kilograms"}, {"lbf", BASE_FORCE, "lb"},   {"kip", BASE_FORCE, "slug"},
+    };
+    for (size_t i = 0; i < sizeof mixups / sizeof mixups[0]; i++) {
+        if (strcmp(a->v.text, mixups[i].word) != 0 || mixups[i].is == base) continue;
+        if (base != BASE_FORCE && base != BASE_MASS) continue;
+        error_at(c, NPSOFF_RULE_BAD_UNIT, ast_arg_span(a), "'%s' is a unit of %s, not %s", a->v.text,
+                 lang_base_name(mixups[i].is), lang_base_name(base));
+        npsoff_diags_hint(c->sink, "use '%s'%s", base == BASE_FORCE ? "lbf" : mixups[i].use,
+                          base == BASE_FORCE ? " (pound-force)" : "");
+        return true;
+    }
+    return false;
 }
 
 /* Checks one argument against one fixed slot; reports and returns false when it does not fit. */
@@ -190,6 +218,7 @@ static bool check_slot(shape_ctx *c, const ast_node *n, const lang_slot *s, cons
             npsoff_diags_hint(c->sink, "a unit is one word of letters, digits and '_', such as 'meters' or 'lbf'");
             return false;
         }
+        if (unit_of_other_kind(c, a, s->base)) return false;
         if (s->base == BASE_ANGLE && strcmp(a->v.text, "degrees") != 0 && strcmp(a->v.text, "radians") != 0) {
             error_at(c, NPSOFF_RULE_BAD_UNIT, ast_arg_span(a), "angle unit '%.60s' is not 'degrees' or 'radians'",
                      a->v.text);
@@ -418,6 +447,12 @@ static void check_block(shape_ctx *c, ast_node *b) {
                      block_label(b, label, sizeof label), lang_kw_spelling(all[i].kw));
             b->ok = false;
         }
+}
+
+void grammar_check_statement(ast_file *file, npsoff_diags *sink, ast_node *stmt) {
+    shape_ctx c = {file, sink};
+    const lang_field *f = lang_field_find(KW_TOP, stmt->kw);
+    if (f) check_field(&c, KW_TOP, f, stmt);
 }
 
 void grammar_check_shapes(ast_file *file, npsoff_diags *sink) {

@@ -1,0 +1,303 @@
+/* cmd_lint.c - `offc lint`: check files, directories of *.off files, or standard input. */
+#ifndef _POSIX_C_SOURCE /* the Makefile defines it; a bare compiler command may not */
+#define _POSIX_C_SOURCE 200809L
+#endif
+
+#include <dirent.h>
+#include <errno.h>
+#include <stdarg.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <sys/stat.h>
+#include <unistd.h>
+
+#include "commands.h"
+#include "exitcodes.h"
+#include "npsoff/compiler.h"
+#include "render.h"
+#include "suggest.h"
+
+const char cmd_lint_usage[] =
+    "usage: offc lint [options] FILE|DIR...\n"
+    "\n"
+    "Check NPSOFF files.  A directory is searched for *.off files; '-' reads standard input.\n"
+    "\n"
+    "Options:\n"
+    "  --format=FORMAT   text (default, on stderr), json or sarif (on stdout)\n"
+    "  --werror          treat warnings as errors\n"
+    "  --disable=RULE    switch RULE off (repeatable; also a comma-separated list)\n"
+    "  --verbose         also report notes on what was computed or assumed\n"
+    "  --color=WHEN      auto (default), always or never\n"
+    "  -q, --quiet       no summary line\n"
+    "  -h, --help        show this help\n";
+
+typedef struct lint_run {
+    npsoff_lint_options options;
+    bool disabled[NPSOFF_RULE_COUNT];
+    offc_render render;
+    bool failed; /* a file could not be read: exit 2, whatever the diagnostics say */
+} lint_run;
+
+static const char *const format_names[] = {"text", "json", "sarif"}; /* offc_format order */
+enum color_when { COLOR_AUTO, COLOR_ALWAYS, COLOR_NEVER };
+static const char *const color_names[] = {"auto", "always", "never"};
+static const char *const option_names[] = {"--format", "--werror", "--disable", "--verbose",
+                                           "--color",  "--quiet",  "--help"};
+#define COUNT(a) (sizeof(a) / sizeof((a)[0]))
+
+static int usage_error(const char *what, const char *word, const char *const *choices, size_t n) {
+    const char *guess = offc_suggest(word, choices, n);
+    fprintf(stderr, "offc: unknown %s '%s'", what, word);
+    if (guess) fprintf(stderr, "; did you mean '%s'?", guess);
+    fputs("\nTry 'offc lint --help' for more information.\n", stderr);
+    return OFFC_EXIT_USAGE;
+}
+
+static int choose(const char *what, const char *value, const char *const *choices, size_t n) {
+    for (size_t i = 0; i < n; i++)
+        if (strcmp(value, choices[i]) == 0) return (int)i;
+    usage_error(what, value, choices, n);
+    return -1;
+}
+
+/* "--name=VALUE" or "--name VALUE"; NULL when arg is another option.  A missing value is the
+ * empty string that ends "--name", which then fails validation with a message. */
+static char *option_value(int argc, char **argv, int *i, const char *name) {
+    size_t n = strlen(name);
+    if (strncmp(argv[*i], name, n) != 0) return NULL;
+    if (argv[*i][n] == '=') return argv[*i] + n + 1;
+    if (argv[*i][n] != '\0') return NULL;
+    return *i + 1 < argc ? argv[++*i] : argv[*i] + n;
+}
+
+/* "--disable=a,b" and repeated --disable both land here; the list is split in place. */
+static bool disable_rules(lint_run *run, char *list) {
+    const char *names[NPSOFF_RULE_COUNT];
+    for (int i = 0; i < NPSOFF_RULE_COUNT; i++)
+        names[i] = npsoff_rule_name((npsoff_rule)i);
+    for (char *name = list;;) {
+        char *comma = strchr(name, ',');
+        if (comma) *comma = '\0';
+        npsoff_rule rule = npsoff_rule_lookup(name);
+        if (rule == NPSOFF_RULE_COUNT) {
+            usage_error("rule", name, names, NPSOFF_RULE_COUNT);
+            return false;
+        }
+        run->disabled[rule] = true;
+        if (!comma) return true;
+        name = comma + 1;
+    }
+}
+
+/* Report a file that could not be linted; the run then exits 2. */
+static void fail(lint_run *run, const char *fmt, ...)
+#if defined(__GNUC__)
+    __attribute__((format(printf, 2, 3)))
+#endif
+    ;
+static void fail(lint_run *run, const char *fmt, ...) {
+    va_list ap;
+    va_start(ap, fmt);
+    fputs("offc: ", stderr);
+    vfprintf(stderr, fmt, ap);
+    putc('\n', stderr);
+    va_end(ap);
+    run->failed = true;
+}
+
+/* Lint one file (data == NULL) or bytes in memory, then render and forget its diagnostics:
+ * one sink per file keeps memory bounded over thousands of files. */
+static void lint_one(lint_run *run, const char *path, const void *data, size_t size) {
+    npsoff_diags *sink = npsoff_diags_new(0);
+    if (!sink) {
+        fail(run, "out of memory while linting '%s'", path);
+        return;
+    }
+    for (int i = 0; i < NPSOFF_RULE_COUNT; i++)
+        if (run->disabled[i]) npsoff_diags_disable(sink, (npsoff_rule)i);
+    errno = 0;
+    npsoff_status status = data ? npsoff_lint_buffer(path, data, size, &run->options, sink, NULL)
+                                : npsoff_lint_file(path, &run->options, sink, NULL);
+    int err = errno;
+    if (status == NPSOFF_ERR_IO) {
+        fail(run, "cannot read '%s': %s", path, err ? strerror(err) : npsoff_status_string(status));
+    } else if (status != NPSOFF_OK) {
+        fail(run, "cannot lint '%s': %s", path, npsoff_status_string(status));
+    } else {
+        if (!npsoff_diags_ok(sink)) fail(run, "out of memory: diagnostics for '%s' were lost", path);
+        offc_render_file(&run->render, path, sink, data, size);
+    }
+    npsoff_diags_free(sink);
+}
+
+/* Read to the end, keeping the bytes: the text renderer shows source lines from them. */
+static void lint_stdin(lint_run *run) {
+    size_t size = 0, cap = 65536, got;
+    unsigned char *buf = malloc(cap);
+    while (buf && (got = fread(buf + size, 1, cap - size, stdin)) > 0) {
+        size += got;
+        if (size == cap) {
+            unsigned char *bigger = cap <= SIZE_MAX / 2 ? realloc(buf, cap * 2) : NULL;
+            if (!bigger) free(buf);
+            buf = bigger;
+            cap *= 2;
+        }
+    }
+    if (!buf)
+        fail(run, "out of memory reading '<stdin>'");
+    else if (ferror(stdin))
+        fail(run, "cannot read '<stdin>': %s", strerror(errno));
+    else
+        lint_one(run, "<stdin>", buf, size);
+    free(buf);
+}
+
+static int compare_names(const void *a, const void *b) {
+    return strcmp(*(char *const *)a, *(char *const *)b);
+}
+
+static bool is_off_name(const char *name) {
+    size_t n = strlen(name);
+    return n >= 4 && strcmp(name + n - 4, ".off") == 0;
+}
+
+static char *join_path(const char *dir, const char *name) {
+    size_t n = strlen(dir), m = strlen(name);
+    bool slash = n > 0 && dir[n - 1] == '/';
+    char *path = malloc(n + !slash + m + 1);
+    if (path) snprintf(path, n + !slash + m + 1, "%s%s%s", dir, slash ? "" : "/", name);
+    return path;
+}
+
+static void lint_dir(lint_run *run, const char *dir);
+
+/* lstat, so a symlink to a directory is never followed (no loops); a symlink to a *.off file
+ * is linted like the file. */
+static void lint_entry(lint_run *run, const char *path, const char *name) {
+    struct stat st;
+    if (lstat(path, &st) != 0)
+        fail(run, "cannot read '%s': %s", path, strerror(errno));
+    else if (S_ISDIR(st.st_mode))
+        lint_dir(run, path);
+    else if (is_off_name(name)) {
+        if (S_ISLNK(st.st_mode) && stat(path, &st) != 0)
+            fail(run, "cannot read '%s': %s", path, strerror(errno));
+        else if (S_ISREG(st.st_mode))
+            lint_one(run, path, NULL, 0);
+    }
+}
+
+/* Names are read and the directory closed before descending, so deep trees do not hold one
+ * open descriptor per level; sorting makes the output the same on every file system. */
+static void lint_dir(lint_run *run, const char *dir) {
+    DIR *dp = opendir(dir);
+    if (!dp) {
+        fail(run, "cannot read '%s': %s", dir, strerror(errno));
+        return;
+    }
+    char **names = NULL;
+    size_t n = 0, cap = 0;
+    struct dirent *e;
+    while ((errno = 0, e = readdir(dp)) != NULL) {
+        if (strcmp(e->d_name, ".") == 0 || strcmp(e->d_name, "..") == 0) continue;
+        if (n == cap) {
+            size_t bigger_cap = cap ? cap * 2 : 64;
+            char **bigger = realloc(names, bigger_cap * sizeof *names);
+            if (!bigger) break;
+            names = bigger;
+            cap = bigger_cap;
+        }
+        if ((names[n] = strdup(e->d_name)) == NULL) break;
+        n++;
+    }
+    if (e) /* the loop stopped early */
+        fail(run, "out of memory reading '%s'", dir);
+    else if (errno)
+        fail(run, "cannot read '%s': %s", dir, strerror(errno));
+    closedir(dp);
+    if (n > 0) qsort(names, n, sizeof *names, compare_names); /* names is NULL when n == 0 */
+    for (size_t i = 0; i < n; i++) {
+        char *path = join_path(dir, names[i]);
+        if (path)
+            lint_entry(run, path, names[i]);
+        else
+            fail(run, "out of memory in '%s'", dir);
+        free(path);
+        free(names[i]);
+    }
+    free(names);
+}
+
+/* A path named on the command line is followed even through a symlink, and linted whatever
+ * its name; only directories are filtered to *.off. */
+static void lint_arg(lint_run *run, const char *path) {
+    struct stat st;
+    if (strcmp(path, "-") == 0)
+        lint_stdin(run);
+    else if (stat(path, &st) != 0)
+        fail(run, "cannot read '%s': %s", path, strerror(errno));
+    else if (S_ISDIR(st.st_mode))
+        lint_dir(run, path);
+    else if (S_ISREG(st.st_mode))
+        lint_one(run, path, NULL, 0);
+    else
+        fail(run, "cannot read '%s': not a regular file or directory", path);
+}
+
+/* no-color.org: set and not empty means no colour. */
+static bool want_color(enum color_when when) {
+    const char *no_color = getenv("NO_COLOR");
+    return when == COLOR_ALWAYS ||
+           (when == COLOR_AUTO && isatty(fileno(stderr)) && !(no_color && no_color[0]));
+}
+
+int cmd_lint(int argc, char **argv) {
+    lint_run run;
+    offc_render_options render = {OFFC_FORMAT_TEXT, false, false, false};
+    int color = COLOR_AUTO, nfiles = 0;
+    bool options_done = false;
+    memset(&run, 0, sizeof run);
+    /* Options may come between the files; the files are gathered at the front of argv. */
+    for (int i = 1; i < argc; i++) {
+        char *arg = argv[i];
+        char *value;
+        if (options_done || arg[0] != '-' || arg[1] == '\0')
+            argv[nfiles++] = arg;
+        else if (strcmp(arg, "--") == 0)
+            options_done = true;
+        else if (strcmp(arg, "--werror") == 0)
+            render.werror = true;
+        else if (strcmp(arg, "--verbose") == 0)
+            run.options.verbose = true;
+        else if (strcmp(arg, "-q") == 0 || strcmp(arg, "--quiet") == 0)
+            render.quiet = true;
+        else if ((value = option_value(argc, argv, &i, "--format")) != NULL) {
+            int f = choose("format", value, format_names, COUNT(format_names));
+            if (f < 0) return OFFC_EXIT_USAGE;
+            render.format = (offc_format)f;
+        } else if ((value = option_value(argc, argv, &i, "--color")) != NULL) {
+            if ((color = choose("colour mode", value, color_names, COUNT(color_names))) < 0)
+                return OFFC_EXIT_USAGE;
+        } else if ((value = option_value(argc, argv, &i, "--disable")) != NULL) {
+            if (!disable_rules(&run, value)) return OFFC_EXIT_USAGE;
+        } else {
+            arg[strcspn(arg, "=")] = '\0'; /* "--frmat=json" is a mistyped "--format" */
+            return usage_error("option", arg, option_names, COUNT(option_names));
+        }
+    }
+    if (nfiles == 0) {
+        fputs("offc: 'lint' needs a FILE or DIR ('-' for standard input)\n"
+              "Try 'offc lint --help' for more information.\n",
+              stderr);
+        return OFFC_EXIT_USAGE;
+    }
+    render.color = want_color((enum color_when)color);
+
+    offc_render_begin(&run.render, &render);
+    for (int i = 0; i < nfiles; i++)
+        lint_arg(&run, argv[i]);
+    offc_render_end(&run.render);
+    if (run.failed) return OFFC_EXIT_USAGE;
+    return run.render.errors ? OFFC_EXIT_ERRORS : OFFC_EXIT_OK;
+}

@@ -1,0 +1,17 @@
+/* commands.h - the list of offc commands; command NAME is cmd_NAME() in cmd_NAME.c. */
+#ifndef OFFC_COMMANDS_H
+#define OFFC_COMMANDS_H
+
+/* One line per command, in the order `offc --help` lists them.  main.c builds its command
+ * table from this list, so adding a command is one line here plus its cmd_NAME.c. */
+#define OFFC_COMMANDS(X) X(lint, "check NPSOFF files and report their problems")
+
+/* A command gets its own name as argv[0] and returns the exit status (exitcodes.h).  Its usage
+ * text is what `offc help NAME` and `offc NAME --help` print. */
+#define OFFC_DECLARE_COMMAND(name, summary)                                                                  \
+    int cmd_##name(int argc, char **argv);                                                                   \
+    extern const char cmd_##name##_usage[];
+OFFC_COMMANDS(OFFC_DECLARE_COMMAND)
+#undef OFFC_DECLARE_COMMAND
+
+#endif

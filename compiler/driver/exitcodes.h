@@ -1,0 +1,12 @@
+/* exitcodes.h - what offc's exit status means: the only place these numbers are written. */
+#ifndef OFFC_EXITCODES_H
+#define OFFC_EXITCODES_H
+
+/* Scripts and CI branch on these, so their meanings never change. */
+enum offc_exit {
+    OFFC_EXIT_OK = 0,     /* no errors (warnings allowed) */
+    OFFC_EXIT_ERRORS = 1, /* an input has errors */
+    OFFC_EXIT_USAGE = 2   /* a usage error, or a file that could not be read or written */
+};
+
+#endif

@@ -1,0 +1,80 @@
+/* testutil.h - shared helpers for the cmocka suites: lint a string, find diagnostics. */
+#ifndef OFFC_TESTUTIL_H
+#define OFFC_TESTUTIL_H
+
+#include <setjmp.h>
+#include <stdarg.h>
+#include <stddef.h>
+#include <stdint.h>
+#include <stdio.h>
+#include <string.h>
+
+#include <cmocka.h>
+
+#include "npsoff/compiler.h"
+#include "npsoff/diag.h"
+
+/* Lints text into a fresh sink (sorted); the caller frees it. */
+static inline npsoff_diags *lint_text(const char *text) {
+    npsoff_diags *s = npsoff_diags_new(0);
+    assert_non_null(s);
+    assert_int_equal(npsoff_lint_buffer("t.off", text, strlen(text), NULL, s, NULL), NPSOFF_OK);
+    npsoff_diags_sort(s);
+    return s;
+}
+
+/* The number of diagnostics with this rule name (notes not counted). */
+static inline int count_rule(const npsoff_diags *s, const char *rule) {
+    int n = 0;
+    for (uint32_t i = 0; i < npsoff_diags_count(s); i++) {
+        const npsoff_diag *d = npsoff_diags_get(s, i);
+        if (d->severity != NPSOFF_SEV_NOTE && strcmp(npsoff_rule_name(d->rule), rule) == 0) n++;
+    }
+    return n;
+}
+
+/* The k-th (from 0) non-note diagnostic with this rule, or NULL. */
+static inline const npsoff_diag *find_rule(const npsoff_diags *s, const char *rule, int k) {
+    for (uint32_t i = 0; i < npsoff_diags_count(s); i++) {
+        const npsoff_diag *d = npsoff_diags_get(s, i);
+        if (d->severity != NPSOFF_SEV_NOTE && strcmp(npsoff_rule_name(d->rule), rule) == 0 && k-- == 0)
+            return d;
+    }
+    return NULL;
+}
+
+/* All diagnostics as "line:col: severity: message [rule]" lines, for exact comparisons. */
+static inline void render_all(const npsoff_diags *s, char *buf, size_t n) {
+    size_t used = 0;
+    buf[0] = '\0';
+    for (uint32_t i = 0; i < npsoff_diags_count(s); i++) {
+        const npsoff_diag *d = npsoff_diags_get(s, i);
+        int w = snprintf(buf + used, n - used, "%u:%u: %s: %s%s%s [%s]\n", d->span.line, d->span.col,
+                         npsoff_severity_name(d->severity), d->message, d->hint ? "; " : "",
+                         d->hint ? d->hint : "", npsoff_rule_name(d->rule));
+        if (w < 0 || (size_t)w >= n - used) return;
+        used += (size_t)w;
+    }
+}
+
+/* A complete, lint-clean prelude so a test's own lines are the only source of diagnostics. */
+#define UNITS "defunits dimension meters force newtons mass kilos defend\n"
+
+#endif
+
+/* Routes every library allocation through cmocka's checked allocator, so a test that leaks
+ * library memory fails.  Call from a group setup; undo with testutil_libc_alloc. */
+static void *tu_malloc(size_t n, void *u) { (void)u; return test_malloc(n); }
+static void *tu_realloc(void *p, size_t n, void *u) { (void)u; return test_realloc(p, n); }
+static void tu_free(void *p, void *u) { (void)u; test_free(p); }
+static inline int testutil_cmocka_alloc(void **state) {
+    (void)state;
+    static const npsoff_allocator a = {tu_malloc, tu_realloc, tu_free, NULL};
+    npsoff_set_allocator(&a);
+    return 0;
+}
+static inline int testutil_libc_alloc(void **state) {
+    (void)state;
+    npsoff_set_allocator(NULL);
+    return 0;
+}
