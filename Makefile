@@ -140,8 +140,10 @@ $(FUZZ_DIR)/fuzz_parse: tests/fuzz/fuzz_parse.c $(COMMON_SRC) $(GRAMMAR_SRC) $(C
 # A short run seeded with the examples and golden inputs: part of `make check`.
 fuzz-smoke: deps $(FUZZ_DIR)/fuzz_parse
 	@mkdir -p $(FUZZ_DIR)/corpus-parse
-	$(FUZZ_DIR)/fuzz_parse -max_total_time=20 -max_len=65536 -timeout=10 -rss_limit_mb=2048 \
-	  -print_final_stats=1 $(FUZZ_DIR)/corpus-parse examples tests/golden tests/golden/rules 2>&1 | tail -12
+	@rc=0; $(FUZZ_DIR)/fuzz_parse -max_total_time=20 -max_len=65536 -timeout=10 -rss_limit_mb=2048 \
+	  -print_final_stats=1 $(FUZZ_DIR)/corpus-parse examples tests/golden tests/golden/rules \
+	  > $(FUZZ_DIR)/smoke.log 2>&1 || rc=$$?; tail -8 $(FUZZ_DIR)/smoke.log; \
+	  [ $$rc -eq 0 ] || { echo "fuzz-smoke: the fuzzer failed (exit $$rc); see $(FUZZ_DIR)/smoke.log"; exit 1; }
 
 # The long run: FUZZ_SECONDS (default 600).
 fuzz: deps $(FUZZ_DIR)/fuzz_parse

@@ -189,13 +189,15 @@ static void flush_bad(parse_ctx *ctx) {
     ctx->bad_pending = false;
     unsigned char c = ctx->bad_first;
     char shown[16];
-    if (c >= 0x21 && c < 0x7f) snprintf(shown, sizeof shown, "'%c'", c);
-    else snprintf(shown, sizeof shown, "byte 0x%02X", c);
+    bool printable = c >= 0x21 && c < 0x7f;
+    if (printable) snprintf(shown, sizeof shown, "'%c'", c);
+    else snprintf(shown, sizeof shown, "0x%02X", c);
     if (ctx->bad_count == 1)
-        gr_error_at(ctx, NPSOFF_RULE_BAD_CHARACTER, ctx->bad_loc, "unexpected character %s", shown);
+        gr_error_at(ctx, NPSOFF_RULE_BAD_CHARACTER, ctx->bad_loc, "unexpected %s %s",
+                    printable ? "character" : "byte", shown);
     else
-        gr_error_at(ctx, NPSOFF_RULE_BAD_CHARACTER, ctx->bad_loc,
-                    "%u unexpected characters, starting with %s", (unsigned)ctx->bad_count, shown);
+        gr_error_at(ctx, NPSOFF_RULE_BAD_CHARACTER, ctx->bad_loc, "%u unexpected %s, starting with %s",
+                    (unsigned)ctx->bad_count, printable ? "characters" : "bytes", shown);
     if (c >= 0x80)
         npsoff_diags_hint(ctx->sink, "NPSOFF text is ASCII outside comments");
     else if (c == '-' || c == '+')

@@ -557,7 +557,7 @@ static npsoff_status run(parse_ctx *ctx) {
     if (foreign) {
         npsoff_span whole = {1, 1, 1, 1};
         npsoff_diags_add(ctx->sink, NPSOFF_SEV_ERROR, NPSOFF_RULE_FOREIGN_FORMAT, ctx->path, whole,
-                         "this is a %s file, not an NPSOFF file", foreign);
+                         "this is %s %s file, not an NPSOFF file", foreign[0] == 'N' ? "an" : "a", foreign);
         npsoff_diags_hint(ctx->sink, "offc reads the NPS Object File Format; convert the file first");
         ctx->ast->foreign = true;
         return ctx->io_error ? NPSOFF_ERR_IO : NPSOFF_OK;

@@ -153,9 +153,10 @@ static void extra_args(shape_ctx *c, lang_kw ctx, const ast_node *n, uint32_t i,
         }
         return;
     }
+    uint32_t extra = n->nargs - i;
     error_at(c, NPSOFF_RULE_WRONG_ARG_COUNT, span_of_args(a, &n->args[n->nargs - 1]),
-             "too many arguments: '%s' takes %s; %u given", lang_kw_spelling(n->kw), takes,
-             (unsigned)n->nargs);
+             "'%s' takes %s; %u extra argument%s follow%s", lang_kw_spelling(n->kw), takes,
+             (unsigned)extra, extra == 1 ? "" : "s", extra == 1 ? "s" : "");
 }
 
 /* A unit word: letters, digits and underscores, starting with a letter. */
@@ -193,7 +194,7 @@ static bool check_slot(shape_ctx *c, const ast_node *n, const lang_slot *s, cons
     switch (s->kind) {
     case SLOT_NUMBER:
         if (is_num(a)) return a->kind == ARG_NUMBER;
-        error_at(c, NPSOFF_RULE_WRONG_ARG_TYPE, ast_arg_span(a), "'%s' takes numbers; found %s",
+        error_at(c, NPSOFF_RULE_WRONG_ARG_TYPE, ast_arg_span(a), "'%s' takes a number here; found %s",
                  kw, arg_kind_name(a));
         return false;
     case SLOT_COUNT:
@@ -383,9 +384,11 @@ static void check_field(shape_ctx *c, lang_kw ctx, const lang_field *f, ast_node
         i++;
     }
     if (i < n->nargs) {
+        /* Reported, then dropped: what the field does take is still checked and used, so a
+         * stray word does not also hide an undefined material or a bad value. */
         describe_shape(f, takes, sizeof takes);
         extra_args(c, ctx, n, i, takes);
-        ok = false;
+        n->nargs = i;
     }
     n->ok = ok;
 }
@@ -411,7 +414,7 @@ static void check_block(shape_ctx *c, ast_node *b) {
         b->ok = false;
     } else if (b->nargs > named) {
         extra_args(c, b->kw, b, named, info->name == NAME_NONE ? "no arguments" : "only a name");
-        if (b->nargs > named && b->args[named].kind != ARG_NAME) b->ok = false;
+        b->nargs = named;
     }
     const ast_node *seen[KW_COUNT];
     memset(seen, 0, sizeof seen);

@@ -547,17 +547,20 @@ static void test_mass_and_values(void **state) {
 }
 
 /* Malformed fields were reported by the shape checker; no pass reads them. */
+/* A field with too few arguments is not checked further; one with too many has the extras
+ * reported and dropped, and what it does take is checked as usual. */
 static void test_malformed_fields_ignored(void **state) {
     (void)state;
     npsoff_diags *s = lint(UNITS "defphysics elasticity 2 3 location_lower 1 1 defend\n"
                                  "defpoly 0 0 1 3  0 0 0  0 0 0\n"
                                  "defcylinder radius -1 x height 1 defend\n");
-    expect_count(s, count_rule(s, "wrong-arg-count") + count_rule(s, "unknown-keyword") +
-                        count_rule(s, "vertex-count-mismatch") + count_rule(s, "wrong-arg-type"));
-    assert_int_equal(count_rule(s, "bad-elasticity"), 0);
-    assert_int_equal(count_rule(s, "bad-primitive"), 0);
-    assert_int_equal(count_rule(s, "degenerate-polygon"), 0);
-    assert_true(reported(s) >= 3);
+    expect_count(s, 6);
+    assert_int_equal(count_rule(s, "wrong-arg-count"), 2);     /* elasticity's extra, location_lower's missing */
+    assert_int_equal(count_rule(s, "bad-elasticity"), 1);      /* 2 is still checked */
+    assert_int_equal(count_rule(s, "vertex-count-mismatch"), 1);
+    assert_int_equal(count_rule(s, "degenerate-polygon"), 0);  /* the short polygon is not checked */
+    assert_int_equal(count_rule(s, "bad-primitive"), 1);       /* radius -1 is still checked */
+    assert_int_equal(count_rule(s, "unknown-keyword"), 1);     /* 'x' */
     assert_int_equal(last_stats.polygons, 0);
 }
 

@@ -87,7 +87,7 @@ static void test_argument_shapes(void **state) {
                        "defforce force_direction 1 0 0 defend\n"
                        "defforce g force_magnitude 1 defend\n",
                  "3:2: error: 'location' takes 3 numbers; 2 given [wrong-arg-count]\n"
-                 "4:13: error: 'elasticity' takes numbers; found yes/no [wrong-arg-type]\n"
+                 "4:13: error: 'elasticity' takes a number here; found yes/no [wrong-arg-type]\n"
                  "6:41: error: 'asleep' takes yes or no; found a name [wrong-arg-type]\n"
                  "6:58: error: unknown force_type 'bent' [bad-value]\n"
                  "7:1: error: 'defforce' needs a name [missing-name]\n"
@@ -124,7 +124,7 @@ static void test_lexical_errors(void **state) {
     assert_string_equal(buf,
         "2:21: error: malformed number '1.5-2'; two numbers must be separated by white space [bad-number]\n"
         "3:1: error: 5 unexpected characters, starting with '#' [bad-character]\n"
-        "3:7: error: 2 unexpected characters, starting with byte 0xC3; NPSOFF text is ASCII outside comments [bad-character]\n"
+        "3:7: error: 2 unexpected bytes, starting with 0xC3; NPSOFF text is ASCII outside comments [bad-character]\n"
         "4:1: error: string not closed by '\"' before the end of the line [bad-string]\n");
     npsoff_diags_free(s);
 }
@@ -136,7 +136,7 @@ static void test_nul_bytes(void **state) {
     assert_int_equal(npsoff_lint_buffer("t.off", text, sizeof text - 1, NULL, s, NULL), NPSOFF_OK);
     char buf[1024];
     render_all(s, buf, sizeof buf);
-    assert_string_equal(buf, "1:9: error: 3 unexpected characters, starting with byte 0x00 [bad-character]\n");
+    assert_string_equal(buf, "1:9: error: 3 unexpected bytes, starting with 0x00 [bad-character]\n");
     npsoff_diags_free(s);
 }
 
@@ -166,7 +166,7 @@ static void test_foreign_formats(void **state) {
                  "1:1: error: this is a DEC OFF file, not an NPSOFF file; "
                  "offc reads the NPS Object File Format; convert the file first [foreign-format]\n");
     expect_diags("v\nfrom 0 0 5\nat 0 0 0\nup 0 1 0\n",
-                 "1:1: error: this is a NFF file, not an NPSOFF file; "
+                 "1:1: error: this is an NFF file, not an NPSOFF file; "
                  "offc reads the NPS Object File Format; convert the file first [foreign-format]\n");
     /* A material called OFF is not a Geomview file. */
     expect_diags(UNITS "defmaterial OFF defend setmaterial OFF\n", "");
