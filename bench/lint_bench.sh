@@ -39,6 +39,13 @@ printf '  cat  > /dev/null  %8.3f s  %8.0f MB/s\n' "$t_cat" "$(echo "$mb / $t_ca
 printf '  wc -l             %8.3f s  %8.0f MB/s\n' "$t_wc" "$(echo "$mb / $t_wc" | bc -l)"
 printf '  offc lint         %8.3f s  %8.0f MB/s   (%.1fx cat, %.1fx wc -l)\n' "$t_lint" \
     "$(echo "$mb / $t_lint" | bc -l)" "$(echo "$t_lint / $t_cat" | bc -l)" "$(echo "$t_lint / $t_wc" | bc -l)"
+passes_r=$("$dir/passes" "$big")
+t_fe=$(echo "$passes_r" | cut -d' ' -f1); t_all=$(echo "$passes_r" | cut -d' ' -f2)
+per_m=$(echo "$passes_r" | cut -d' ' -f4)
+printf '  front end alone   %8.3f s  %8.0f MB/s   (scan, parse, shape checks; %.1fx cat)\n' "$t_fe" \
+    "$(echo "$mb / $t_fe" | bc -l)" "$(echo "$t_fe / $t_cat" | bc -l)"
+printf '  compile (IR)      %8.3f s  %8.0f MB/s   (IR pass: %.3f s per million polygons)\n' "$t_all" \
+    "$(echo "$mb / $t_all" | bc -l)" "$per_m"
 printf '  peak memory       %8.0f MB at %.0f MB of text, %.0f MB at half that (%.2f bytes of memory per byte of text)\n' \
     "$(echo "$rss_big / 1024" | bc -l)" "$mb" "$(echo "$rss_half / 1024" | bc -l)" \
     "$(echo "($rss_big - $rss_half) * 1024 / ($bytes / 2)" | bc -l)"

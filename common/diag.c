@@ -190,11 +190,11 @@ void npsoff_diags_note(npsoff_diags *s, const char *file, npsoff_span span, cons
     va_list ap;
     va_start(ap, fmt);
     /* Notes may pass the limit by a little: a kept diagnostic always keeps its notes. */
-    push(s, NPSOFF_SEV_NOTE, rule, file, span, fmt, ap);
+    if (push(s, NPSOFF_SEV_NOTE, rule, file, span, fmt, ap)) s->items[s->count - 1].attached = true;
     va_end(ap);
 }
 
-/* Groups (a diagnostic and its notes) are sorted by the diagnostic's position; a stable merge
+/* Groups (a diagnostic and its attached notes) are sorted by the diagnostic's position; a stable merge
  * sort keeps equal positions in arrival order, so output is deterministic. */
 typedef struct { size_t start, len; uint64_t key_line, key_col; size_t seq; } group;
 
@@ -216,7 +216,7 @@ void npsoff_diags_sort(npsoff_diags *s) {
     }
     size_t ng = 0;
     for (size_t i = 0; i < s->count; i++) {
-        if (s->items[i].severity != NPSOFF_SEV_NOTE || ng == 0) {
+        if (!s->items[i].attached || ng == 0) {
             g[ng].start = i;
             g[ng].len = 1;
             g[ng].key_line = s->items[i].span.line;

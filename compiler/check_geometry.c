@@ -406,9 +406,16 @@ static void check_primitive(check_ctx *c, const ast_node *b) {
                              "'size' %c is %g; it must be positive", "XYZ"[k], size -> args[k].v.num);
     }
     const ast_node *q = good_field(b, KW_QUALITY);
+    /* A ceiling too: a primitive's tessellation is real memory (a million polygons is about
+     * 100 MB), and no display needs more. */
+    const double max_quality = 1000000;
     if (q && q->args[0].v.num < (double)min_quality)
         check_report(c, NPSOFF_RULE_BAD_PRIMITIVE, ast_arg_span(&q->args[0]),
                      "'quality' %g is below the minimum of %u for '%s'", q->args[0].v.num, min_quality,
+                     lang_kw_spelling(b->kw));
+    else if (q && q->args[0].v.num > max_quality)
+        check_report(c, NPSOFF_RULE_BAD_PRIMITIVE, ast_arg_span(&q->args[0]),
+                     "'quality' %g is above the maximum of %g for '%s'", q->args[0].v.num, max_quality,
                      lang_kw_spelling(b->kw));
     if (tall) {
         const ast_node *axis = good_field(b, KW_AXIS);

@@ -1,12 +1,18 @@
-/* lint.c - the lint pipeline: parse, check shapes, then the passes that need meaning. */
+/* lint.c - the compiler pipeline: parse (streaming geometry into the IR builder), check
+ * shapes, names, units, geometry and physics, then lower to the IR and compute defaults.
+ * Lint is this pipeline with the IR thrown away. */
 #include <errno.h>
+#include <math.h>
 #include <stdarg.h>
 #include <stdio.h>
 #include <string.h>
 
-#include "check.h"
+#include "../common/alloc.h"
+#include "compile.h"
 #include "grammar.h"
 #include "npsoff/compiler.h"
+#include "npsoff/ir.h"
+#include "units.h"
 
 void check_report(check_ctx *c, npsoff_rule rule, npsoff_span span, const char *fmt, ...) {
     char buf[512];
@@ -28,66 +34,220 @@ npsoff_span check_args_span(const ast_node *n, uint32_t i, uint32_t j) {
     return s;
 }
 
-/* Polygons and lines are most of a large file and each is checked on its own, so lint
- * checks them as they are parsed and keeps none of them: its memory does not grow with the
- * geometry.  Everything else (blocks, state tokens) is small and stays for the later passes. */
-static bool stream_geometry(void *user, ast_file *file, ast_node *stmt) {
-    check_ctx *c = user;
-    if (stmt->kw != KW_DEFPOLY && stmt->kw != KW_DEFLINE) return false;
-    grammar_check_statement(file, c->sink, stmt);
-    if (stmt->ok) check_geometry_statement(c, stmt);
+/* ---- the parser hooks ---- */
+
+/* Polygons and lines are most of a large file and each is checked on its own, so they are
+ * checked as they are parsed and go straight into the IR's vertex pool: the AST never holds
+ * them, and memory grows with the unique vertices, not with the text. */
+static void add_geometry(compile_ctx *cc, const ast_node *stmt) {
+    irb *g = &cc->geometry;
+    irb_begin(g);
+    if (stmt->kw == KW_DEFPOLY) {
+        uint32_t n = (uint32_t)stmt->args[3].v.num;
+        for (uint32_t i = 0; i < n; i++) {
+            double v[3];
+            check_vec3(stmt, 4 + 3 * i, v);
+            irb_corner(g, v);
+        }
+        double normal[3];
+        check_vec3(stmt, 0, normal);
+        irb_end_polygon(g, normal, NPSOFF_FROM_DEFPOLY, 0, stmt->kw_span.line);
+    } else {
+        uint32_t n = (uint32_t)stmt->args[0].v.num;
+        for (uint32_t i = 0; i < n; i++) {
+            double v[3];
+            check_vec3(stmt, 1 + 3 * i, v);
+            irb_corner(g, v);
+        }
+        irb_end_line(g, stmt->kw_span.line);
+    }
+}
+
+/* State tokens stay in the AST (the name checks read them) and set the builder's state. */
+static void track_state(compile_ctx *cc, const ast_node *stmt) {
+    irb *g = &cc->geometry;
+    bool named = stmt->nargs >= 1 && stmt->args[0].kind == ARG_NAME;
+    switch (stmt->kw) {
+    case KW_SETMATERIAL: irb_set_material(g, named ? stmt->args[0].v.text : NULL); break;
+    case KW_SETTEXTURE: irb_set_texture(g, named ? stmt->args[0].v.text : NULL); break;
+    case KW_SETLIGHT: irb_set_light(g, named ? stmt->args[0].v.text : NULL); break;
+    case KW_SETLMODEL: irb_set_lmodel(g, named ? stmt->args[0].v.text : NULL); break;
+    case KW_SETTHRESHOLD:
+        if (stmt->nargs >= 4 && stmt->args[1].kind == ARG_NUMBER && stmt->args[3].kind == ARG_NUMBER)
+            irb_set_thresholds(g, stmt->args[1].v.num, stmt->args[3].v.num);
+        break;
+    default: break;
+    }
+}
+
+static bool on_statement(void *user, ast_file *file, ast_node *stmt) {
+    compile_ctx *cc = user;
+    if (stmt->kw != KW_DEFPOLY && stmt->kw != KW_DEFLINE) {
+        track_state(cc, stmt);
+        return false;
+    }
+    grammar_check_statement(file, cc->check.sink, stmt);
+    if (stmt->ok) {
+        check_geometry_statement(&cc->check, stmt);
+        add_geometry(cc, stmt);
+    }
     return true;
 }
 
-static npsoff_status lint_ast(check_ctx *cp, npsoff_status st, npsoff_lint_stats *stats) {
-    check_ctx c = *cp;
-    ast_file *ast = (ast_file *)c.file;
-    npsoff_diags *sink = c.sink;
+/* Meshes and primitives take the drawing state in force where they stand. */
+static void on_block(void *user, ast_file *file, ast_node *block) {
+    compile_ctx *cc = user;
+    (void)file;
+    if (block->kw != KW_DEFPMESH && block->kw != KW_DEFCYLINDER && block->kw != KW_DEFCONE &&
+        block->kw != KW_DEFSPHERE && block->kw != KW_DEFBOX)
+        return;
+    if (offc_grow((void **)&cc->block_states, &cc->block_states_cap, cc->nblock_states + 1,
+                  sizeof *cc->block_states) != 0) {
+        cc->nomem = true;
+        return;
+    }
+    cc->block_states[cc->nblock_states].block = block;
+    cc->block_states[cc->nblock_states].state = cc->geometry.current;
+    cc->nblock_states++;
+}
+
+/* ---- the pipeline ---- */
+
+static void compile_init(compile_ctx *cc, ast_file *ast, npsoff_diags *sink, const npsoff_lint_options *options) {
+    static const npsoff_lint_options defaults;
+    memset(cc, 0, sizeof *cc);
+    cc->check.file = ast;
+    cc->check.sink = sink;
+    cc->check.options = options ? options : &defaults;
+    cc->check.angle_to_degrees = 1.0;
+    for (int b = 0; b < BASE_COUNT; b++) cc->check.base_to_si[b] = 1.0;
+    cc->check.base_to_si[BASE_ANGLE] = acos(-1.0) / 180.0;
+    irb_init(&cc->geometry);
+    cc->errors_at_start = npsoff_diags_errors(sink);
+}
+
+static void compile_release(compile_ctx *cc) {
+    irb_release(&cc->geometry);
+    offc_free(cc->block_states);
+}
+
+/* Everything after parsing.  *out receives the IR when wanted and the file has no errors. */
+static npsoff_status finish(compile_ctx *cc, npsoff_status st, npsoff_lint_stats *stats, npsoff_ir **out) {
+    ast_file *ast = (ast_file *)cc->check.file;
+    npsoff_diags *sink = cc->check.sink;
+    uint32_t errors_before = cc->errors_at_start;
+    npsoff_ir *ir = NULL;
+    if (st == NPSOFF_OK && cc->nomem) st = NPSOFF_ERR_NOMEM;
     if (st == NPSOFF_OK && !ast->foreign) {
         grammar_check_shapes(ast, sink);
-        check_names(&c);
-        check_geometry(&c);
-        check_physics(&c);
+        check_names(&cc->check);
+        check_units(&cc->check);
+        check_geometry(&cc->check);
+        check_physics(&cc->check);
+        if (cc->check.nomem || cc->geometry.nomem) st = NPSOFF_ERR_NOMEM;
+    }
+    /* The IR pass runs only on a file without errors: its numbers would mean nothing. */
+    bool clean = npsoff_diags_errors(sink) == errors_before && !ast->foreign;
+    if (st == NPSOFF_OK && clean) {
+        ir = offc_calloc(1, sizeof *ir);
+        ir_internal *in = ir ? offc_calloc(1, sizeof *in) : NULL;
+        if (!in) {
+            offc_free(ir);
+            ir = NULL;
+            st = NPSOFF_ERR_NOMEM;
+        } else {
+            ir->internal = in;
+            arena_init(&in->mem);
+            if (!lower_ir(cc, ir) || !compute_defaults(cc, ir)) st = NPSOFF_ERR_NOMEM;
+            /* The IR owns the geometry from here on. */
+            in->geometry = cc->geometry;
+            irb_init(&cc->geometry);
+        }
     }
     if (stats) {
         stats->bytes = ast->bytes;
         stats->items = ast->nitems;
         stats->arguments = ast->nargs;
-        stats->polygons = c.polygons;
+        stats->polygons = cc->check.polygons;
         stats->ast_bytes = ast->mem.total;
     }
-    if (st == NPSOFF_OK && (c.nomem || !npsoff_diags_ok(sink))) st = NPSOFF_ERR_NOMEM;
+    if (st == NPSOFF_OK && !npsoff_diags_ok(sink)) st = NPSOFF_ERR_NOMEM;
+    if (st == NPSOFF_OK && npsoff_diags_errors(sink) != errors_before) st = NPSOFF_ERR_INVALID;
+    if (st != NPSOFF_OK || !out) {
+        npsoff_ir_free(ir);
+        ir = NULL;
+    }
+    if (out) *out = ir;
     return st;
 }
 
-static const npsoff_lint_options default_options;
-
-npsoff_status npsoff_lint_file(const char *path, const npsoff_lint_options *options,
-                               npsoff_diags *sink, npsoff_lint_stats *stats) {
+static npsoff_status compile_path(const char *path, const npsoff_lint_options *options, npsoff_diags *sink,
+                                  npsoff_lint_stats *stats, npsoff_ir **out) {
+    if (out) *out = NULL;
     if (!path || !sink) return NPSOFF_ERR_ARGUMENT;
     FILE *fp = fopen(path, "rb");
     if (!fp) return NPSOFF_ERR_IO;
     ast_file ast;
     ast_file_init(&ast, path);
-    check_ctx c = {&ast, sink, options ? options : &default_options, 1.0, 0, false};
-    grammar_hook hook = {stream_geometry, &c};
+    compile_ctx cc;
+    compile_init(&cc, &ast, sink, options);
+    grammar_hook hook = {on_statement, on_block, &cc};
     npsoff_status st = grammar_parse_stream(fp, &ast, sink, &hook);
     fclose(fp);
-    st = lint_ast(&c, st, stats);
+    st = finish(&cc, st, stats, out);
+    compile_release(&cc);
     ast_file_release(&ast);
     return st;
 }
 
-npsoff_status npsoff_lint_buffer(const char *name, const void *data, size_t size,
-                                 const npsoff_lint_options *options, npsoff_diags *sink,
-                                 npsoff_lint_stats *stats) {
+static npsoff_status compile_memory(const char *name, const void *data, size_t size, const npsoff_lint_options *options,
+                                    npsoff_diags *sink, npsoff_lint_stats *stats, npsoff_ir **out) {
+    if (out) *out = NULL;
     if (!sink || (!data && size)) return NPSOFF_ERR_ARGUMENT;
     ast_file ast;
     ast_file_init(&ast, name ? name : "<buffer>");
-    check_ctx c = {&ast, sink, options ? options : &default_options, 1.0, 0, false};
-    grammar_hook hook = {stream_geometry, &c};
+    compile_ctx cc;
+    compile_init(&cc, &ast, sink, options);
+    grammar_hook hook = {on_statement, on_block, &cc};
     npsoff_status st = grammar_parse_buffer(data ? data : "", size, &ast, sink, &hook);
-    st = lint_ast(&c, st, stats);
+    st = finish(&cc, st, stats, out);
+    compile_release(&cc);
     ast_file_release(&ast);
     return st;
+}
+
+/* Lint reports errors through the sink, not the status: a file with errors is a successful lint. */
+static npsoff_status lint_status(npsoff_status st) { return st == NPSOFF_ERR_INVALID ? NPSOFF_OK : st; }
+
+npsoff_status npsoff_lint_file(const char *path, const npsoff_lint_options *options, npsoff_diags *sink,
+                               npsoff_lint_stats *stats) {
+    return lint_status(compile_path(path, options, sink, stats, NULL));
+}
+
+npsoff_status npsoff_lint_buffer(const char *name, const void *data, size_t size, const npsoff_lint_options *options,
+                                 npsoff_diags *sink, npsoff_lint_stats *stats) {
+    return lint_status(compile_memory(name, data, size, options, sink, stats, NULL));
+}
+
+npsoff_status npsoff_compile_file(const char *path, const npsoff_lint_options *options, npsoff_diags *sink,
+                                  npsoff_ir **out) {
+    return compile_path(path, options, sink, NULL, out);
+}
+
+npsoff_status npsoff_compile_buffer(const char *name, const void *data, size_t size, const npsoff_lint_options *options,
+                                    npsoff_diags *sink, npsoff_ir **out) {
+    return compile_memory(name, data, size, options, sink, NULL, out);
+}
+
+void npsoff_shutdown(void) { units_shutdown(); }
+
+void npsoff_ir_free(npsoff_ir *ir) {
+    if (!ir) return;
+    ir_internal *in = ir->internal;
+    if (in) {
+        arena_release(&in->mem);
+        irb_release(&in->geometry);
+        offc_free(in);
+    }
+    offc_free(ir);
 }

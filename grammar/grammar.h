@@ -14,6 +14,9 @@
  * kept, so its node and arguments are valid only during the call.  Blocks are always kept. */
 typedef struct grammar_hook {
     bool (*statement)(void *user, ast_file *file, ast_node *stmt);
+    /* Told of each block as it joins the AST (it stays there), in file order with the
+     * statements, so a hook can note what state was in force where it stood.  May be NULL. */
+    void (*block)(void *user, ast_file *file, ast_node *block);
     void *user;
 } grammar_hook;
 

@@ -299,6 +299,7 @@ void gr_finish_block(parse_ctx *ctx, ast_node *block, ast_node *fields, bool clo
 
 void gr_append_item(parse_ctx *ctx, ast_node *node) {
     if (!node) return;
+    if (node->kind == NODE_BLOCK && ctx->hook && ctx->hook->block) ctx->hook->block(ctx->hook->user, ctx->ast, node);
     if (ctx->tail) ctx->tail->next = node;
     else ctx->ast->items = node;
     ctx->tail = node;

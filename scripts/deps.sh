@@ -4,8 +4,9 @@
 # prints the exact command to run and fails.  Called by the Makefile before every build.
 set -eu
 
-# Build: flex, bison, a C compiler.  Tests: cmocka, valgrind, clang with libFuzzer.
-PACKAGES="make gcc flex bison libcmocka-dev pkg-config clang libclang-rt-14-dev valgrind"
+# Build: flex, bison, a C compiler, UDUNITS-2 (unit words; its data package comes with it).
+# Tests: cmocka, valgrind, clang with libFuzzer.
+PACKAGES="make gcc flex bison libudunits2-dev libcmocka-dev pkg-config clang libclang-rt-14-dev valgrind"
 
 missing=""
 for p in $PACKAGES; do

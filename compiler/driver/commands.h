@@ -4,7 +4,10 @@
 
 /* One line per command, in the order `offc --help` lists them.  main.c builds its command
  * table from this list, so adding a command is one line here plus its cmd_NAME.c. */
-#define OFFC_COMMANDS(X) X(lint, "check NPSOFF files and report their problems")
+#define OFFC_COMMANDS(X)                                                                                     \
+    X(lint, "check NPSOFF files and report their problems")                                                  \
+    X(info, "show what offc knows about an object: mass properties, bounds, forces")                        \
+    X(normalise, "rewrite a file into other units, keeping its comments and layout")
 
 /* A command gets its own name as argv[0] and returns the exit status (exitcodes.h).  Its usage
  * text is what `offc help NAME` and `offc NAME --help` print. */

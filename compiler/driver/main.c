@@ -6,6 +6,7 @@
 
 #include "commands.h"
 #include "exitcodes.h"
+#include "npsoff/compiler.h"
 #include "npsoff/npsoff.h"
 #include "suggest.h"
 
@@ -72,6 +73,7 @@ static int help(const char *name) {
 /* Output that never reached its file is a failure: `offc lint --format=json x.off >/dev/full`
  * must not exit 0. */
 static int finish(int status) {
+    npsoff_shutdown();
     bool failed = ferror(stdout) != 0;
     if (fflush(stdout) != 0) failed = true;
     if (!failed) return status;

@@ -72,10 +72,24 @@ static void json_escape(FILE *f, const char *s) {
     }
 }
 
-static void json_string(FILE *f, const char *s) {
+void offc_json_string(FILE *f, const char *s) {
     putc('"', f);
     json_escape(f, s);
     putc('"', f);
+}
+
+void offc_json_number(FILE *f, double v) {
+    if (v != v || v - v != 0) {   /* JSON has no NaN or infinity */
+        fputs("null", f);
+        return;
+    }
+    /* The shortest of %.15g, %.16g, %.17g that reads back to the same double. */
+    char buf[40];
+    for (int digits = 15; digits <= 17; digits++) {
+        snprintf(buf, sizeof buf, "%.*g", digits, v);
+        if (strtod(buf, NULL) == v) break;
+    }
+    fputs(buf, f);
 }
 
 /* The message as every format shows it: the hint joins it after "; ". */
@@ -255,7 +269,7 @@ static void text_header(const offc_render *r, const npsoff_diag *d) {
         fputs("; ", stderr);
         put_clean(d->hint);
     }
-    if (d->severity != NPSOFF_SEV_NOTE) fprintf(stderr, " [%s]", npsoff_rule_name(d->rule));
+    if (!d->attached) fprintf(stderr, " [%s]", npsoff_rule_name(d->rule));
     putc('\n', stderr);
 }
 
@@ -333,13 +347,13 @@ static void json_file(offc_render *r, const char *path, const npsoff_diags *sink
     if (r->need_comma) putc(',', stdout);
     r->need_comma = true;
     fputs("{\"path\":", stdout);
-    json_string(stdout, path);
+    offc_json_string(stdout, path);
     fputs(",\"diagnostics\":[", stdout);
     for (uint32_t i = 0; i < npsoff_diags_count(sink); i++) {
         const npsoff_diag *d = npsoff_diags_get(sink, i);
         fprintf(stdout, "%s{\"severity\":\"%s\",\"rule\":", i ? "," : "",
                 npsoff_severity_name(shown_severity(r, d)));
-        json_string(stdout, npsoff_rule_name(d->rule));
+        offc_json_string(stdout, npsoff_rule_name(d->rule));
         fprintf(stdout,
                 ",\"line\":%" PRIu32 ",\"column\":%" PRIu32 ",\"end_line\":%" PRIu32
                 ",\"end_column\":%" PRIu32 ",\"message\":",
@@ -360,9 +374,9 @@ static void sarif_begin(void) {
     for (int i = 0; i < NPSOFF_RULE_COUNT; i++) {
         npsoff_rule rule = (npsoff_rule)i;
         fputs(i ? ",{\"id\":" : "{\"id\":", stdout);
-        json_string(stdout, npsoff_rule_name(rule));
+        offc_json_string(stdout, npsoff_rule_name(rule));
         fputs(",\"shortDescription\":{\"text\":", stdout);
-        json_string(stdout, npsoff_rule_summary(rule));
+        offc_json_string(stdout, npsoff_rule_summary(rule));
         fprintf(stdout, "},\"defaultConfiguration\":{\"level\":\"%s\"}}",
                 npsoff_severity_name(npsoff_rule_severity(rule)));
     }
@@ -406,7 +420,7 @@ static void sarif_file(offc_render *r, const npsoff_diags *sink) {
         if (r->need_comma) putc(',', stdout);
         r->need_comma = true;
         fputs("{\"ruleId\":", stdout);
-        json_string(stdout, npsoff_rule_name(d->rule));
+        offc_json_string(stdout, npsoff_rule_name(d->rule));
         fprintf(stdout, ",\"ruleIndex\":%d,\"level\":\"%s\",\"message\":{\"text\":", (int)d->rule,
                 npsoff_severity_name(shown_severity(r, d)));
         json_message(stdout, d);
@@ -414,7 +428,7 @@ static void sarif_file(offc_render *r, const npsoff_diags *sink) {
         sarif_location(d);
         fputs("}]", stdout);
         bool related = false;
-        for (; i < n && npsoff_diags_get(sink, i)->severity == NPSOFF_SEV_NOTE; i++) {
+        for (; i < n && npsoff_diags_get(sink, i)->attached; i++) {
             const npsoff_diag *note = npsoff_diags_get(sink, i);
             fputs(related ? ",{" : ",\"relatedLocations\":[{", stdout);
             related = true;

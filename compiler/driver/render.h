@@ -6,6 +6,8 @@
 #include <stddef.h>
 #include <stdint.h>
 
+#include <stdio.h>
+
 #include "npsoff/diag.h"
 
 typedef enum offc_format { OFFC_FORMAT_TEXT, OFFC_FORMAT_JSON, OFFC_FORMAT_SARIF } offc_format;
@@ -31,5 +33,10 @@ void offc_render_begin(offc_render *r, const offc_render_options *options);
 void offc_render_file(offc_render *r, const char *path, npsoff_diags *sink, const void *data, size_t size);
 /* Finish the document: the totals, or the text summary line. */
 void offc_render_end(offc_render *r);
+
+/* JSON pieces other commands share: a quoted, escaped string (invalid UTF-8 becomes U+FFFD)
+ * and a number in the shortest form that reads back to the same double (null if not finite). */
+void offc_json_string(FILE *f, const char *s);
+void offc_json_number(FILE *f, double v);
 
 #endif

@@ -38,6 +38,10 @@ npsoff_status npsoff_lint_buffer(const char *name, const void *data, size_t size
                                  const npsoff_lint_options *options, npsoff_diags *sink,
                                  npsoff_lint_stats *stats);
 
+/* Releases what the library loads once per process (the UDUNITS-2 unit database), so leak
+ * checkers see a clean exit.  Optional; the library may be used again afterwards. */
+void npsoff_shutdown(void);
+
 #ifdef __cplusplus
 }
 #endif

@@ -39,8 +39,11 @@ typedef struct npsoff_diag {
     npsoff_span span;
     char *message;      /* owned by the sink; no trailing newline, no rule name */
     char *hint;         /* "did you mean 'x'?" and the like, or NULL */
-    /* A note belongs to the diagnostic just before it that is not a note.  Notes point at a
-     * related place: the first definition of a duplicate, the opener of an unclosed block. */
+    /* An attached note (from npsoff_diags_note) belongs to the diagnostic just before it and
+     * points at a related place: the first definition of a duplicate, the opener of an
+     * unclosed block.  A note added with npsoff_diags_add stands alone (information such as
+     * "mass computed from the geometry"). */
+    bool attached;
 } npsoff_diag;
 
 typedef struct npsoff_diags npsoff_diags;

@@ -3,6 +3,7 @@
  *   NAME.off   the input
  *   NAME.txt   the text report (stderr, no colour), then a last line "exit: N"
  *   NAME.json  the JSON report (stdout)
+ *   NAME.args  optional: extra lint options, one per line (e.g. --verbose)
  * With GOLDEN_UPDATE=1 in the environment the expectations are rewritten instead: review the
  * diff by hand before committing, never regenerate blindly. */
 #define _GNU_SOURCE
@@ -104,8 +105,19 @@ static void test_golden(void **state) {
     snprintf(txt, sizeof txt, "%s.txt", base);
     snprintf(json, sizeof json, "%s.json", base);
 
+    /* Extra options from NAME.args, one per line. */
+    char args_path[1100], *extra[8] = {NULL};
+    int nextra = 0;
+    snprintf(args_path, sizeof args_path, "%s.args", base);
+    char *args_text = slurp(args_path, NULL);
+    for (char *line = args_text ? strtok(args_text, "\n") : NULL; line && nextra < 8; line = strtok(NULL, "\n"))
+        extra[nextra++] = line;
+
     char *out, *err;
-    char *text_args[] = {(char *)offc, "lint", "--color=never", gc->path, NULL};
+    char *text_args[16] = {(char *)offc, "lint", "--color=never"};
+    char *json_args[16] = {(char *)offc, "lint", "--format=json"};
+    for (int i = 0; i < nextra; i++) text_args[3 + i] = json_args[3 + i] = extra[i];
+    text_args[3 + nextra] = json_args[3 + nextra] = gc->path;
     int rc = run_offc(text_args, &out, &err);
     size_t n = strlen(err);
     char *report = malloc(n + 32);
@@ -116,13 +128,13 @@ static void test_golden(void **state) {
     free(out);
     free(err);
 
-    char *json_args[] = {(char *)offc, "lint", "--format=json", gc->path, NULL};
     int rc2 = run_offc(json_args, &out, &err);
     assert_string_equal(err, "");
     assert_int_equal(rc2, rc);   /* the format never changes the verdict */
     expect_file(json, out);
     free(out);
     free(err);
+    free(args_text);
 }
 
 static int by_name(const void *a, const void *b) {

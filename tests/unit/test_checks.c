@@ -38,6 +38,10 @@ static npsoff_diags *lint(const char *text) {
     npsoff_diags_free(current);
     npsoff_diags *s = current = npsoff_diags_new(0);
     assert_non_null(s);
+    /* These inputs are single polygons, not solids: the IR pass's whole-object rules are
+     * tested in test_ir.c. */
+    npsoff_diags_disable(s, NPSOFF_RULE_OPEN_GEOMETRY);
+    npsoff_diags_disable(s, NPSOFF_RULE_NO_MASS);
     memset(&last_stats, 0, sizeof last_stats);
     assert_int_equal(npsoff_lint_buffer("t.off", text, strlen(text), NULL, s, &last_stats), NPSOFF_OK);
     npsoff_diags_sort(s);
@@ -535,7 +539,7 @@ static void test_mass_and_values(void **state) {
     expect_at(s, "bad-value", 10, "'bv_vertical' is -0.5; it must be positive");
     expect_count(s, 9);
 
-    s = lint(UNITS "defphysics mass_amount 0.000001 density 1e-9 inertia 1 1 1 -9 -9 -9 elasticity 0 "
+    s = lint(UNITS "defphysics mass_amount 0.000001 density 1e-9 inertia 1 1 1 -0.1 -0.1 -0.1 elasticity 0 "
                    "bv_radius 0.1 bv_latitude 0.1 bv_longitude 0.1 bv_vertical 0.1 defend\n");
     expect_count(s, 0);
     s = lint(UNITS "defphysics elasticity 1 defend\ndefphysics elasticity -0.1 defend\n");

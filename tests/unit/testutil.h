@@ -18,6 +18,10 @@
 static inline npsoff_diags *lint_text(const char *text) {
     npsoff_diags *s = npsoff_diags_new(0);
     assert_non_null(s);
+    /* Test inputs are fragments (a polygon, a block), not solids: the whole-object rules of
+     * the IR pass are switched off here and tested on their own in test_ir.c. */
+    npsoff_diags_disable(s, NPSOFF_RULE_OPEN_GEOMETRY);
+    npsoff_diags_disable(s, NPSOFF_RULE_NO_MASS);
     assert_int_equal(npsoff_lint_buffer("t.off", text, strlen(text), NULL, s, NULL), NPSOFF_OK);
     npsoff_diags_sort(s);
     return s;

@@ -1,0 +1,249 @@
+/* cmd_normalise.c - `offc normalise`: rewrite a file into other units (formats/rewrite.c does
+ * the work); this file only reads, reports and writes. */
+#ifndef _POSIX_C_SOURCE /* the Makefile defines it; a bare compiler command may not */
+#define _POSIX_C_SOURCE 200809L
+#endif
+
+#include <errno.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <sys/stat.h>
+#include <unistd.h>
+
+#include "atomic.h"
+#include "commands.h"
+#include "exitcodes.h"
+#include "render.h"
+#include "rewrite.h"
+#include "suggest.h"
+
+const char cmd_normalise_usage[] =
+    "usage: offc normalise [options] FILE\n"
+    "\n"
+    "Rewrite an NPSOFF file into other units.  Every number is converted by its dimension and\n"
+    "replaced where it stands; defunits is updated; comments, layout and everything else are\n"
+    "kept.  A file with errors is refused: its diagnostics are printed and nothing is written.\n"
+    "The result goes to standard output unless -o or --in-place is given; '-' reads standard\n"
+    "input.\n"
+    "\n"
+    "Options:\n"
+    "  -o, --output=OUT  write to OUT instead (atomically: OUT is whole or untouched)\n"
+    "  -i, --in-place    replace FILE itself (atomically, keeping its permissions)\n"
+    "  --to=si           the target units: meters, newtons, kilograms, seconds, radians\n"
+    "                    (the default; the options below override one quantity each)\n"
+    "  --length=UNIT     the unit of length to write, such as feet or millimeters\n"
+    "  --force=UNIT      the unit of force, such as lbf or kilonewtons\n"
+    "  --mass=UNIT       the unit of mass, such as slugs or grams\n"
+    "  --angle=UNIT      degrees or radians\n"
+    "  --time=UNIT       the unit of time, such as minutes\n"
+    "  --color=WHEN      colour the diagnostics of a refused file: auto (default), always, never\n"
+    "  -h, --help        show this help\n"
+    "\n"
+    "Exit status: 0 written, 1 the file has errors, 2 a usage error or a file that could not\n"
+    "be read or written.\n";
+
+static const char *const option_names[] = {"--output", "--in-place", "--to",   "--length", "--force",
+                                           "--mass",   "--angle",    "--time", "--color",  "--help"};
+static const char *const color_names[] = {"auto", "always", "never"};
+/* The option that sets each base quantity's unit, in lang_base order. */
+static const char *const base_options[BASE_COUNT] = {"--length", "--force", "--mass", "--time", "--angle"};
+#define COUNT(a) (sizeof(a) / sizeof((a)[0]))
+
+static int usage(const char *fmt, const char *arg) {
+    fputs("offc: ", stderr);
+    fprintf(stderr, fmt, arg);
+    fputs("\nTry 'offc normalise --help' for more information.\n", stderr);
+    return OFFC_EXIT_USAGE;
+}
+
+/* "--name=VALUE" or "--name VALUE" (also "-o VALUE"); NULL when arg is another option.  A
+ * missing value is the empty string, which then fails validation with a message. */
+static char *option_value(int argc, char **argv, int *i, const char *name) {
+    size_t n = strlen(name);
+    if (strncmp(argv[*i], name, n) != 0) return NULL;
+    if (argv[*i][n] == '=') return argv[*i] + n + 1;
+    if (argv[*i][n] != '\0') return NULL;
+    return *i + 1 < argc ? argv[++*i] : argv[*i] + n;
+}
+
+/* The whole of a file, or of standard input for "-". */
+static char *slurp(const char *path, size_t *len, int *err) {
+    FILE *f = strcmp(path, "-") == 0 ? stdin : fopen(path, "rb");
+    *err = 0;
+    if (!f) {
+        *err = errno;
+        return NULL;
+    }
+    size_t cap = 65536, n = 0, got;
+    char *buf = malloc(cap + 1);
+    while (buf && (got = fread(buf + n, 1, cap - n, f)) > 0) {
+        n += got;
+        if (n == cap) {
+            char *bigger = cap <= (SIZE_MAX - 1) / 2 ? realloc(buf, cap * 2 + 1) : NULL;
+            if (!bigger) free(buf);
+            buf = bigger;
+            cap *= 2;
+        }
+    }
+    if (!buf) *err = ENOMEM;
+    else if (ferror(f)) *err = errno ? errno : EIO;
+    if (f != stdin) fclose(f);
+    if (*err) {
+        free(buf);
+        return NULL;
+    }
+    buf[n] = '\0';
+    *len = n;
+    return buf;
+}
+
+static bool want_color(int when) {
+    const char *no_color = getenv("NO_COLOR");
+    return when == 1 || (when == 0 && isatty(fileno(stderr)) && !(no_color && no_color[0]));
+}
+
+/* Prints a refused file's diagnostics as `offc lint` would. */
+static void report(const char *path, npsoff_diags *sink, const char *data, size_t size, int color) {
+    offc_render_options options = {OFFC_FORMAT_TEXT, false, want_color(color), false};
+    offc_render r;
+    offc_render_begin(&r, &options);
+    offc_render_file(&r, path, sink, data, size);
+    offc_render_end(&r);
+}
+
+typedef struct normalise_args {
+    const char *file, *output;
+    bool in_place;
+    int color;
+    rewrite_target target;
+} normalise_args;
+
+static int parse_args(int argc, char **argv, normalise_args *a) {
+    bool options_done = false;
+    memset(a, 0, sizeof *a);
+    rewrite_target_si(&a->target);
+    for (int i = 1; i < argc; i++) {
+        char *arg = argv[i], *value;
+        bool matched = false;
+        if (options_done || arg[0] != '-' || arg[1] == '\0') {
+            if (a->file) return usage("'normalise' takes one FILE; '%s' is a second", arg);
+            a->file = arg;
+            continue;
+        }
+        if (strcmp(arg, "--") == 0) {
+            options_done = true;
+            continue;
+        }
+        if (strcmp(arg, "-i") == 0 || strcmp(arg, "--in-place") == 0) {
+            a->in_place = true;
+            continue;
+        }
+        if ((value = option_value(argc, argv, &i, "--output")) != NULL ||
+            (value = option_value(argc, argv, &i, "-o")) != NULL) {
+            if (!*value) return usage("%s needs a file name", "--output");
+            a->output = value;
+            continue;
+        }
+        if ((value = option_value(argc, argv, &i, "--to")) != NULL) {
+            if (strcmp(value, "si") != 0)
+                return usage("unknown target '%s': --to takes 'si' (use --length and the like for others)", value);
+            rewrite_target_si(&a->target);
+            continue;
+        }
+        if ((value = option_value(argc, argv, &i, "--color")) != NULL) {
+            a->color = -1;
+            for (int c = 0; c < (int)COUNT(color_names); c++)
+                if (strcmp(value, color_names[c]) == 0) a->color = c;
+            if (a->color < 0) return usage("unknown colour mode '%s': auto, always or never", value);
+            continue;
+        }
+        for (int b = 0; b < BASE_COUNT && !matched; b++) {
+            if ((value = option_value(argc, argv, &i, base_options[b])) == NULL) continue;
+            char why[320];
+            if (!rewrite_unit_ok((lang_base)b, value, why, sizeof why)) {
+                fprintf(stderr, "offc: %s: %s\nTry 'offc normalise --help' for more information.\n",
+                        base_options[b], why);
+                return OFFC_EXIT_USAGE;
+            }
+            a->target.unit[b] = value;
+            matched = true;
+        }
+        if (matched) continue;
+        arg[strcspn(arg, "=")] = '\0'; /* "--lenght=ft" is a mistyped "--length" */
+        const char *guess = offc_suggest(arg, option_names, COUNT(option_names));
+        fprintf(stderr, "offc: unknown option '%s'", arg);
+        if (guess) fprintf(stderr, "; did you mean '%s'?", guess);
+        fputs("\nTry 'offc normalise --help' for more information.\n", stderr);
+        return OFFC_EXIT_USAGE;
+    }
+    if (!a->file) return usage("%s", "'normalise' needs a FILE ('-' for standard input)");
+    if (a->in_place && a->output) return usage("%s", "--in-place and --output cannot be used together");
+    if (a->in_place && strcmp(a->file, "-") == 0)
+        return usage("%s", "--in-place needs a FILE: standard input cannot be replaced");
+    return OFFC_EXIT_OK;
+}
+
+static int normalise(int argc, char **argv) {
+    normalise_args a;
+    int rc = parse_args(argc, argv, &a);
+    if (rc != OFFC_EXIT_OK) return rc;
+    const char *label = strcmp(a.file, "-") == 0 ? "<stdin>" : a.file;
+
+    struct stat st;
+    if (strcmp(a.file, "-") != 0 && stat(a.file, &st) == 0 && !S_ISREG(st.st_mode)) {
+        fprintf(stderr, "offc: cannot read '%s': not a regular file\n", a.file);
+        return OFFC_EXIT_USAGE;
+    }
+    size_t len = 0;
+    int err;
+    char *text = slurp(a.file, &len, &err);
+    if (!text) {
+        fprintf(stderr, "offc: cannot read '%s': %s\n", label, strerror(err));
+        return OFFC_EXIT_USAGE;
+    }
+    npsoff_diags *sink = npsoff_diags_new(0);
+    if (!sink) {
+        free(text);
+        fputs("offc: out of memory\n", stderr);
+        return OFFC_EXIT_USAGE;
+    }
+
+    char *out = NULL;
+    size_t out_len = 0;
+    npsoff_status status = rewrite_units(text, len, label, &a.target, sink, &out, &out_len);
+    if (status == NPSOFF_OK) {
+        if (a.in_place && out_len == len && memcmp(out, text, len) == 0) {
+            rc = OFFC_EXIT_OK; /* already in these units: leave the file (and its mtime) alone */
+        } else if (a.in_place || (a.output && strcmp(a.output, "-") != 0)) {
+            const char *dest = a.in_place ? a.file : a.output;
+            offc_atomic_step step;
+            int werr = offc_atomic_write(dest, out, out_len, &step);
+            if (werr) {
+                fprintf(stderr, "offc: cannot write '%s' (%s): %s; it is unchanged\n", dest,
+                        offc_atomic_step_name(step), strerror(werr));
+                rc = OFFC_EXIT_USAGE;
+            }
+        } else if (fwrite(out, 1, out_len, stdout) != out_len) {
+            rc = OFFC_EXIT_USAGE; /* main reports the failed standard output */
+        }
+    } else if (npsoff_diags_errors(sink) > 0) {
+        report(label, sink, text, len, a.color);
+        rc = OFFC_EXIT_ERRORS;
+    } else if (status == NPSOFF_ERR_INVALID) {
+        fprintf(stderr, "offc: cannot normalise '%s': it has errors\n", label);
+        rc = OFFC_EXIT_ERRORS;
+    } else {
+        fprintf(stderr, "offc: cannot normalise '%s': %s\n", label, npsoff_status_string(status));
+        rc = OFFC_EXIT_USAGE;
+    }
+    rewrite_free(out);
+    npsoff_diags_free(sink);
+    free(text);
+    return rc;
+}
+
+int cmd_normalise(int argc, char **argv) {
+    int rc = normalise(argc, argv);
+    return rc;
+}

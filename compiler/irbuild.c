@@ -1,0 +1,192 @@
+/* irbuild.c - the IR geometry builder: vertex pool with exact-duplicate merging. */
+#include "irbuild.h"
+
+#include <math.h>
+#include <string.h>
+
+#include "../common/alloc.h"
+
+void irb_init(irb *b) {
+    memset(b, 0, sizeof *b);
+    b->current.break_threshold = INFINITY;
+    b->current.bend_threshold = INFINITY;
+    b->state_changed = true;
+}
+
+void irb_release(irb *b) {
+    offc_free(b->verts);
+    offc_free(b->slots);
+    offc_free(b->corners);
+    offc_free(b->polys);
+    offc_free(b->lines);
+    offc_free(b->states);
+    memset(b, 0, sizeof *b);
+}
+
+static uint64_t vertex_hash(const double v[3]) {
+    uint64_t h = 0x9E3779B97F4A7C15ull;
+    for (int k = 0; k < 3; k++) {
+        double x = v[k] == 0 ? 0.0 : v[k];   /* -0 and +0 are the same point */
+        uint64_t bits;
+        memcpy(&bits, &x, sizeof bits);
+        h = (h ^ bits) * 0xFF51AFD7ED558CCDull;
+        h ^= h >> 32;
+    }
+    return h;
+}
+
+static bool same_point(const double a[3], const double b[3]) {
+    return a[0] == b[0] && a[1] == b[1] && a[2] == b[2];
+}
+
+static bool rehash(irb *b, size_t cap) {
+    uint32_t *slots = offc_calloc(cap, sizeof *slots);
+    if (!slots) return false;
+    for (size_t i = 0; i < b->nverts; i++) {
+        size_t s = (size_t)vertex_hash(b->verts[i]) & (cap - 1);
+        while (slots[s]) s = (s + 1) & (cap - 1);
+        slots[s] = (uint32_t)(i + 1);
+    }
+    offc_free(b->slots);
+    b->slots = slots;
+    b->slots_cap = cap;
+    return true;
+}
+
+static uint32_t hashed_index(irb *b, const double v[3]);
+
+/* The index of v in the pool, adding it if new.  UINT32_MAX when out of memory or when the
+ * pool would pass 2^32 - 2 vertices (the IR's index width). */
+static uint32_t vertex_index(irb *b, const double v[3]) {
+    /* Neighbouring polygons share corners, so most lookups hit one of the last few vertices
+     * used; checking those first saves a cache miss in a table of millions. */
+    if (b->nverts >= 8)
+        for (unsigned k = 0; k < 8; k++)
+            if (same_point(b->verts[b->recent[k]], v)) return b->recent[k];
+    uint32_t i = hashed_index(b, v);
+    if (i != UINT32_MAX) {
+        b->recent[b->recent_next] = i;
+        b->recent_next = (b->recent_next + 1) & 7;
+    }
+    return i;
+}
+
+static uint32_t hashed_index(irb *b, const double v[3]) {
+    if ((b->nverts + 1) * 2 > b->slots_cap && !rehash(b, b->slots_cap ? b->slots_cap * 2 : 1024)) return UINT32_MAX;
+    size_t s = (size_t)vertex_hash(v) & (b->slots_cap - 1);
+    while (b->slots[s]) {
+        uint32_t i = b->slots[s] - 1;
+        if (same_point(b->verts[i], v)) return i;
+        s = (s + 1) & (b->slots_cap - 1);
+    }
+    if (b->nverts >= UINT32_MAX - 2) return UINT32_MAX;
+    if (offc_grow((void **)&b->verts, &b->verts_cap, b->nverts + 1, sizeof *b->verts) != 0) return UINT32_MAX;
+    memcpy(b->verts[b->nverts], v, sizeof b->verts[0]);
+    b->slots[s] = (uint32_t)(b->nverts + 1);
+    return (uint32_t)b->nverts++;
+}
+
+static void state_name(irb *b, const char **slot, const char *name) {
+    *slot = name;
+    b->state_changed = true;
+}
+void irb_set_material(irb *b, const char *name) { state_name(b, &b->current.material, name); }
+void irb_set_texture(irb *b, const char *name) { state_name(b, &b->current.texture, name); }
+void irb_set_light(irb *b, const char *name) { state_name(b, &b->current.light, name); }
+void irb_set_lmodel(irb *b, const char *name) { state_name(b, &b->current.lmodel, name); }
+void irb_set_thresholds(irb *b, double brk, double bend) {
+    b->current.break_threshold = brk;
+    b->current.bend_threshold = bend;
+    b->state_changed = true;
+}
+
+/* The index of the current state, recording it once per change. */
+static uint32_t state_index(irb *b) {
+    if (b->state_changed) {
+        if (offc_grow((void **)&b->states, &b->states_cap, b->nstates + 1, sizeof *b->states) != 0) {
+            b->nomem = true;
+            return 0;
+        }
+        b->states[b->nstates++] = b->current;
+        b->state_changed = false;
+    }
+    return (uint32_t)(b->nstates - 1);
+}
+
+const irb_state *irb_state_of(const irb *b, uint32_t i) { return i < b->nstates ? &b->states[i] : NULL; }
+
+void irb_begin(irb *b) { b->poly_start = b->ncorners; }
+
+void irb_corner(irb *b, const double v[3]) {
+    uint32_t i = vertex_index(b, v);
+    if (i == UINT32_MAX ||
+        offc_grow((void **)&b->corners, &b->corners_cap, b->ncorners + 1, sizeof *b->corners) != 0) {
+        b->nomem = true;
+        return;
+    }
+    b->corners[b->ncorners++] = i;
+}
+
+static void newell(const irb *b, size_t first, size_t n, double out[3]) {
+    out[0] = out[1] = out[2] = 0;
+    for (size_t i = 0; i < n; i++) {
+        const double *p = b->verts[b->corners[first + i]];
+        const double *q = b->verts[b->corners[first + (i + 1) % n]];
+        out[0] += (p[1] - q[1]) * (p[2] + q[2]);
+        out[1] += (p[2] - q[2]) * (p[0] + q[0]);
+        out[2] += (p[0] - q[0]) * (p[1] + q[1]);
+    }
+    double len = sqrt(out[0] * out[0] + out[1] * out[1] + out[2] * out[2]);
+    if (len > 0)
+        for (int k = 0; k < 3; k++) out[k] /= len;
+}
+
+void irb_end_polygon(irb *b, const double normal[3], npsoff_poly_source source, uint32_t group, uint32_t line) {
+    if (b->nomem) return;
+    if (b->ncorners - b->poly_start > UINT32_MAX || b->ncorners > UINT32_MAX) {
+        b->nomem = true;
+        return;
+    }
+    if (offc_grow((void **)&b->polys, &b->polys_cap, b->npolys + 1, sizeof *b->polys) != 0) {
+        b->nomem = true;
+        return;
+    }
+    npsoff_polygon *p = &b->polys[b->npolys];
+    memset(p, 0, sizeof *p);
+    p->first = (uint32_t)b->poly_start;
+    p->count = (uint32_t)(b->ncorners - b->poly_start);
+    p->material = state_index(b);
+    p->texture = p->light = p->lmodel = NPSOFF_NONE;
+    if (normal) {
+        double len = sqrt(normal[0] * normal[0] + normal[1] * normal[1] + normal[2] * normal[2]);
+        for (int k = 0; k < 3; k++) p->normal[k] = len > 0 ? normal[k] / len : 0;
+    } else {
+        newell(b, p->first, p->count, p->normal);
+    }
+    p->source = source;
+    p->group = group;
+    p->line = line;
+    b->npolys++;
+}
+
+void irb_end_line(irb *b, uint32_t line) {
+    if (b->nomem) return;
+    if (offc_grow((void **)&b->lines, &b->lines_cap, b->nlines + 1, sizeof *b->lines) != 0) {
+        b->nomem = true;
+        return;
+    }
+    npsoff_line *l = &b->lines[b->nlines++];
+    l->first = (uint32_t)b->poly_start;
+    l->count = (uint32_t)(b->ncorners - b->poly_start);
+    l->material = state_index(b);
+    l->line = line;
+}
+
+void irb_scale(irb *b, double factor) {
+    if (factor == 1.0) return;
+    for (size_t i = 0; i < b->nverts; i++)
+        for (int k = 0; k < 3; k++) b->verts[i][k] *= factor;
+    /* Scaling by a non-zero factor keeps distinct points distinct, but their hashes change:
+     * rebuild the table so later merges still find them. */
+    if (b->slots_cap && !rehash(b, b->slots_cap)) b->nomem = true;
+}

@@ -1,0 +1,218 @@
+/* ir.h - the compiled form of an NPSOFF object: names resolved, every value in SI, every
+ * default filled in, and a record of which values offc computed rather than read.
+ * Units: metres, kilograms, newtons, seconds, radians.  Axes as in the paper: X longitudinal,
+ * Y vertical, Z lateral.  The structures are plain data; the IR owns all its memory. */
+#ifndef NPSOFF_IR_H
+#define NPSOFF_IR_H
+
+#include <stdbool.h>
+#include <stddef.h>
+#include <stdint.h>
+
+#include "compiler.h"
+#include "diag.h"
+#include "npsoff.h"
+
+#ifdef __cplusplus
+extern "C" {
+#endif
+
+#define NPSOFF_NONE UINT32_MAX   /* "no material", "no texture": an absent index */
+
+/* Which physics values were computed (bit set in npsoff_physics.computed). */
+typedef enum npsoff_computed {
+    NPSOFF_COMPUTED_MASS = 1u << 0,
+    NPSOFF_COMPUTED_CENTER_OF_MASS = 1u << 1,
+    NPSOFF_COMPUTED_INERTIA = 1u << 2,
+    NPSOFF_COMPUTED_BOUNDING_SPHERE = 1u << 3,
+    NPSOFF_COMPUTED_BOUNDING_BOX = 1u << 4,
+    NPSOFF_COMPUTED_VIEWPOINT = 1u << 5,
+    NPSOFF_COMPUTED_ELASTICITY = 1u << 6,
+    NPSOFF_COMPUTED_DENSITY = 1u << 7      /* the default density was used */
+} npsoff_computed;
+
+/* The units the file declared (as written), and their factors to SI. */
+typedef struct npsoff_units {
+    char length[64], force[64], mass[64], angle[64], time[64];
+    double length_to_si, force_to_si, mass_to_si, angle_to_si, time_to_si;
+    bool declared;               /* the file had a defunits block */
+} npsoff_units;
+
+typedef struct npsoff_physics {
+    /* Initial state and bounds.  Location bounds are relative to the initial location;
+     * the others are absolute.  An unbounded component is -INFINITY / +INFINITY. */
+    double location[3], location_lower[3], location_upper[3];
+    double orientation[3], orientation_lower[3], orientation_upper[3];   /* roll, yaw, pitch */
+    double linear[3], linear_lower[3], linear_upper[3];                  /* object frame */
+    double angular[3], angular_lower[3], angular_upper[3];
+    /* Mass properties. */
+    double mass;
+    double density;
+    double center_of_mass[3];
+    double inertia[3][3];        /* about the centre of mass, object axes; products negated */
+    double elasticity;
+    /* Geometry measures (always computed). */
+    double volume;               /* of the closed solids and primitives */
+    double surface_area;
+    bool closed;                 /* every polygon set forms a closed, consistently wound surface */
+    /* Bounding volumes: the smallest enclosing sphere and the axis-aligned box.  The bv_*
+     * extents are the box's full lengths along X (longitude), Y (vertical), Z (latitude). */
+    double sphere_center[3], sphere_radius;
+    double box_min[3], box_max[3];
+    double bv_longitude, bv_vertical, bv_latitude;
+    double viewpoint[3];
+    uint32_t computed;           /* npsoff_computed bits */
+} npsoff_physics;
+
+typedef enum npsoff_force_type { NPSOFF_NON_DEFORMING = 0, NPSOFF_DEFORMING = 1 } npsoff_force_type;
+
+typedef struct npsoff_force {
+    const char *name;
+    npsoff_force_type type;
+    double origin[3], origin_low[3], origin_high[3];   /* object frame */
+    double direction[3];                                 /* unit */
+    double magnitude, magnitude_low, magnitude_high;     /* +-INFINITY when unconstrained */
+    double duration;                                     /* deforming forces */
+    bool asleep;
+} npsoff_force;
+
+typedef enum npsoff_global_type { NPSOFF_GRAVITY = 0, NPSOFF_CONSTANT = 1, NPSOFF_DRAG = 2 } npsoff_global_type;
+
+typedef struct npsoff_global_force {
+    const char *name;
+    npsoff_global_type type;
+    double direction[3];         /* world frame, unit */
+    double magnitude;            /* constant: newtons */
+    double acceleration;         /* gravity: m/s^2 */
+    double linear_drag;          /* drag: N s/m */
+    double quadratic_drag;       /* drag: N s^2/m^2 */
+    bool asleep;
+} npsoff_global_force;
+
+typedef struct npsoff_material {
+    const char *name;
+    double emission[3], ambient[3], diffuse[3], specular[3];
+    double shininess, alpha;
+} npsoff_material;
+
+typedef struct npsoff_light {
+    const char *name;
+    double color[3], ambient[3];
+    double position[4];          /* x y z w (metres when w != 0) */
+    double spot_direction[3];
+    double spot_exponent, spot_cutoff;   /* cutoff in radians; pi means no spot */
+} npsoff_light;
+
+typedef struct npsoff_lmodel {
+    const char *name;
+    double ambient[3];
+    bool local_viewer, two_side;
+    double attenuation[3];       /* constant, linear (1/m), quadratic (1/m^2) */
+} npsoff_lmodel;
+
+typedef struct npsoff_texture {
+    const char *name;
+    const char *file;
+} npsoff_texture;
+
+typedef struct npsoff_control {
+    const char *name;
+    double translation[3], translation_lower[3], translation_upper[3];
+    double rotation[3], rotation_lower[3], rotation_upper[3];
+} npsoff_control;
+
+typedef struct npsoff_mapping {
+    const char *name;
+    uint32_t control;            /* index into controls */
+    uint32_t force;              /* index into forces */
+    double rot_to_force_origin[9], rot_to_force_vector[9];       /* row-major 3x3 */
+    double trans_to_force_origin[9], trans_to_force_vector[9];
+} npsoff_mapping;
+
+/* Where a polygon came from. */
+typedef enum npsoff_poly_source {
+    NPSOFF_FROM_DEFPOLY = 0,     /* a defpoly statement */
+    NPSOFF_FROM_MESH = 1,        /* a face of defpmesh number `group` */
+    NPSOFF_FROM_PRIMITIVE = 2    /* the tessellation of primitive number `group` */
+} npsoff_poly_source;
+
+typedef struct npsoff_polygon {
+    uint32_t first, count;       /* corners[first .. first + count - 1] index vertices */
+    uint32_t material, texture, light, lmodel;   /* state in force, or NPSOFF_NONE */
+    double normal[3];            /* unit, outward (as stated for defpoly, else computed) */
+    double break_threshold, bend_threshold;      /* N/m^2; INFINITY when not set */
+    npsoff_poly_source source;
+    uint32_t group;              /* mesh or primitive index */
+    uint32_t line;               /* source line of its statement or face, for diagnostics */
+} npsoff_polygon;
+
+typedef struct npsoff_line {
+    uint32_t first, count;       /* corners, as for polygons */
+    uint32_t material;
+    uint32_t line;
+} npsoff_line;
+
+typedef enum npsoff_primitive_type {
+    NPSOFF_CYLINDER = 0,
+    NPSOFF_CONE = 1,
+    NPSOFF_SPHERE = 2,
+    NPSOFF_BOX = 3
+} npsoff_primitive_type;
+
+typedef struct npsoff_primitive {
+    const char *name;            /* or NULL */
+    npsoff_primitive_type type;
+    double radius, height;
+    double size[3];
+    double center[3], axis[3], orientation[3];
+    uint32_t quality;
+    uint32_t material, texture;
+    double break_threshold, bend_threshold;
+    uint32_t first_polygon, npolygons;   /* its tessellation */
+} npsoff_primitive;
+
+typedef struct npsoff_mesh {
+    const char *name;            /* or NULL */
+    uint32_t first_polygon, npolygons;
+} npsoff_mesh;
+
+typedef struct npsoff_ir {
+    const char *path;
+    npsoff_units units;
+    npsoff_physics physics;
+    const char *physics_name;    /* the defphysics block's name, or NULL */
+
+    npsoff_force *forces;                size_t nforces;
+    npsoff_global_force *global_forces;  size_t nglobal_forces;
+    npsoff_material *materials;          size_t nmaterials;
+    npsoff_light *lights;                size_t nlights;
+    npsoff_lmodel *lmodels;              size_t nlmodels;
+    npsoff_texture *textures;            size_t ntextures;
+    npsoff_control *controls;            size_t ncontrols;
+    npsoff_mapping *mappings;            size_t nmappings;
+
+    /* Geometry on one vertex pool: vertices shared between polygons are stored once. */
+    double (*vertices)[3];               size_t nvertices;
+    uint32_t *corners;                   size_t ncorners;
+    npsoff_polygon *polygons;            size_t npolygons;
+    npsoff_line *lines;                  size_t nlines;
+    npsoff_mesh *meshes;                 size_t nmeshes;
+    npsoff_primitive *primitives;        size_t nprimitives;
+
+    void *internal;                      /* the memory behind all of this */
+} npsoff_ir;
+
+/* Compile a file: parse, check, resolve, convert to SI, compute defaults.  Diagnostics go to
+ * sink.  On NPSOFF_OK *out is the IR (free it with npsoff_ir_free); when the file has
+ * errors the result is NPSOFF_ERR_INVALID and *out is NULL. */
+npsoff_status npsoff_compile_file(const char *path, const npsoff_lint_options *options,
+                                  npsoff_diags *sink, npsoff_ir **out);
+npsoff_status npsoff_compile_buffer(const char *name, const void *data, size_t size,
+                                    const npsoff_lint_options *options, npsoff_diags *sink,
+                                    npsoff_ir **out);
+void npsoff_ir_free(npsoff_ir *ir);
+
+#ifdef __cplusplus
+}
+#endif
+#endif

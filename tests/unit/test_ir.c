@@ -1,0 +1,217 @@
+/* test_ir.c - the IR pass: SI conversion, name resolution, computed defaults and the lint
+ * rules that need them, checked against closed forms. */
+#include "testutil.h"
+
+#include <math.h>
+
+#include "npsoff/ir.h"
+
+static npsoff_diags *sink;
+static npsoff_ir *ir;
+
+static int teardown(void **state) {
+    (void)state;
+    npsoff_ir_free(ir);
+    ir = NULL;
+    npsoff_diags_free(sink);
+    sink = NULL;
+    return 0;
+}
+
+/* Compiles text that must compile; returns the IR. */
+static npsoff_ir *compile(const char *text) {
+    npsoff_ir_free(ir);
+    npsoff_diags_free(sink);
+    sink = npsoff_diags_new(0);
+    assert_non_null(sink);
+    npsoff_status st = npsoff_compile_buffer("t.off", text, strlen(text), NULL, sink, &ir);
+    if (st != NPSOFF_OK) {
+        char buf[4096];
+        npsoff_diags_sort(sink);
+        render_all(sink, buf, sizeof buf);
+        fail_msg("compile failed (%d):\n%s", st, buf);
+    }
+    assert_non_null(ir);
+    return ir;
+}
+
+static void near(double got, double want, double rel) {
+    double tol = rel * (fabs(want) > 1 ? fabs(want) : 1);
+    if (!(fabs(got - want) <= tol)) fail_msg("%.17g is not %.17g (tolerance %g)", got, want, tol);
+}
+
+#define CUBE(s)                                                                                    \
+    "defpmesh cube vertices 8  -" s " -" s " -" s "  " s " -" s " -" s "  " s " " s " -" s "  -" s " " s " -" s \
+    "  -" s " -" s " " s "  " s " -" s " " s "  " s " " s " " s "  -" s " " s " " s "\n"                     \
+    " faces 6  4 0 3 2 1  4 4 5 6 7  4 0 1 5 4  4 2 3 7 6  4 1 2 6 5  4 0 4 7 3 defend\n"
+
+static void test_cube_defaults(void **state) {
+    (void)state;
+    compile(UNITS "defphysics density 700 defend\n" CUBE("0.5"));
+    const npsoff_physics *p = &ir->physics;
+    near(p->volume, 1, 1e-12);
+    near(p->surface_area, 6, 1e-12);
+    assert_true(p->closed);
+    near(p->mass, 700, 1e-12);
+    for (int k = 0; k < 3; k++) near(p->center_of_mass[k], 0, 1e-12);
+    near(p->inertia[0][0], 700.0 / 6, 1e-12);
+    near(p->inertia[1][1], 700.0 / 6, 1e-12);
+    near(p->inertia[0][1], 0, 1e-12);
+    near(p->sphere_radius, sqrt(3) / 2, 1e-12);
+    near(p->bv_longitude, 1, 1e-12);
+    near(p->viewpoint[1], 0.5, 1e-12);
+    near(p->elasticity, 0.5, 0);
+    assert_int_equal(p->computed & (NPSOFF_COMPUTED_MASS | NPSOFF_COMPUTED_INERTIA | NPSOFF_COMPUTED_VIEWPOINT),
+                     NPSOFF_COMPUTED_MASS | NPSOFF_COMPUTED_INERTIA | NPSOFF_COMPUTED_VIEWPOINT);
+    assert_false(p->computed & NPSOFF_COMPUTED_DENSITY);
+    assert_int_equal(ir->nvertices, 8);
+    assert_int_equal(ir->npolygons, 6);
+}
+
+/* Far from the origin the integrals lose nothing: same inertia to 1e-9. */
+static void test_far_away_box_keeps_precision(void **state) {
+    (void)state;
+    compile(UNITS "defphysics density 1 defend\n"
+                  "defpmesh vertices 8  9999.5 -0.5 -0.5  10000.5 -0.5 -0.5  10000.5 0.5 -0.5  9999.5 0.5 -0.5"
+                  "  9999.5 -0.5 0.5  10000.5 -0.5 0.5  10000.5 0.5 0.5  9999.5 0.5 0.5\n"
+                  " faces 6  4 0 3 2 1  4 4 5 6 7  4 0 1 5 4  4 2 3 7 6  4 1 2 6 5  4 0 4 7 3 defend\n");
+    near(ir->physics.mass, 1, 1e-12);
+    near(ir->physics.center_of_mass[0], 10000, 1e-12);
+    near(ir->physics.inertia[0][0], 1.0 / 6, 1e-9);
+    near(ir->physics.inertia[1][1], 1.0 / 6, 1e-9);
+}
+
+/* Units: a 1 ft cube of 1 slug, in SI. */
+static void test_units_to_si(void **state) {
+    (void)state;
+    compile("defunits dimension feet force lbf mass slug defend\n"
+            "defphysics mass_amount 1 linear 10 0 0 defend\n"
+            "defforce thrust force_origin 1 0 0 force_direction 1 0 0 force_magnitude 2 defend\n" CUBE("0.5"));
+    near(ir->units.length_to_si, 0.3048, 1e-12);
+    near(ir->physics.mass, 14.593902937206364, 1e-9);
+    near(ir->physics.linear[0], 3.048, 1e-12);
+    near(ir->vertices[0][0], -0.1524, 1e-12);
+    near(ir->physics.volume, 0.3048 * 0.3048 * 0.3048, 1e-12);
+    near(ir->forces[0].origin[0], 0.3048, 1e-12);
+    near(ir->forces[0].magnitude, 2 * 4.4482216152605, 1e-12);
+    /* inertia of a cube: m a^2 / 6 */
+    near(ir->physics.inertia[2][2], 14.593902937206364 * 0.3048 * 0.3048 / 6, 1e-9);
+    assert_string_equal(ir->units.length, "feet");
+}
+
+static void test_mass_amount_scales_inertia_and_given_center_shifts(void **state) {
+    (void)state;
+    compile(UNITS "defphysics mass_amount 60 mass_center 0 0.1 0 defend\n" CUBE("0.5"));
+    near(ir->physics.mass, 60, 1e-12);
+    near(ir->physics.center_of_mass[1], 0.1, 1e-12);
+    /* parallel axis: Ixx = m/6 + m d^2 with d = 0.1 along Y; Iyy unchanged */
+    near(ir->physics.inertia[0][0], 10 + 60 * 0.01, 1e-12);
+    near(ir->physics.inertia[1][1], 10, 1e-12);
+    assert_false(ir->physics.computed & NPSOFF_COMPUTED_MASS);
+    assert_false(ir->physics.computed & NPSOFF_COMPUTED_CENTER_OF_MASS);
+    assert_true(ir->physics.computed & NPSOFF_COMPUTED_INERTIA);
+}
+
+static void test_primitives_are_analytic(void **state) {
+    (void)state;
+    compile(UNITS "defphysics density 1 defend\n"
+                  "defsphere radius 2 center 0 0 0 quality 64 defend\n"
+                  "defcone radius 1 height 4 center 10 0 0 axis 0 1 0 quality 16 defend\n");
+    const double pi = acos(-1.0);
+    double vs = 4.0 / 3 * pi * 8, vc = pi * 1 * 4 / 3;
+    near(ir->physics.volume, vs + vc, 1e-12);
+    near(ir->physics.mass, vs + vc, 1e-12);
+    /* centre of mass: the cone's is a quarter of its height above its base */
+    near(ir->physics.center_of_mass[0], 10 * vc / (vs + vc), 1e-12);
+    near(ir->physics.center_of_mass[1], 1 * vc / (vs + vc), 1e-12);
+    assert_int_equal(ir->nprimitives, 2);
+    assert_true(ir->primitives[0].npolygons <= 64);
+    assert_true(ir->primitives[1].npolygons <= 16);
+}
+
+static void test_open_mesh_uses_shell_and_warns(void **state) {
+    (void)state;
+    compile(UNITS "defphysics density 1000 defend\n"
+                  "defpmesh lid vertices 4  0 0 0  1 0 0  1 0 1  0 0 1 faces 1  4 0 3 2 1 defend\n");
+    assert_int_equal(count_rule(sink, "open-geometry"), 1);
+    assert_false(ir->physics.closed);
+    /* a 1 m^2 shell 1 cm thick at 1000 kg/m^3 */
+    near(ir->physics.mass, 10, 1e-12);
+    near(ir->physics.volume, 0, 0);
+}
+
+static void test_state_resolution_and_thresholds(void **state) {
+    (void)state;
+    compile("defunits dimension meters force kip defend\n"
+            "defmaterial red diffuse 1 0 0 defend defmaterial blue diffuse 0 0 1 defend\n"
+            "setmaterial blue setthreshold break 2 bend 1\n"
+            "defpoly 0 0 1 3  0 0 0  1 0 0  0 1 0\n"
+            "setmaterial red\n"
+            "defpoly 0 0 -1 3  0 0 0  0 1 0  1 0 0\n");
+    assert_int_equal(ir->npolygons, 2);
+    assert_int_equal(ir->nvertices, 3);   /* shared corners are stored once */
+    assert_string_equal(ir->materials[ir->polygons[0].material].name, "blue");
+    assert_string_equal(ir->materials[ir->polygons[1].material].name, "red");
+    near(ir->polygons[0].break_threshold, 2 * 4448.2216152605, 1e-12);   /* kip per m^2 */
+    near(ir->polygons[1].normal[2], -1, 1e-15);
+}
+
+static void test_errors_give_no_ir(void **state) {
+    (void)state;
+    sink = npsoff_diags_new(0);
+    static const char text[] = UNITS "defphysics elasticity 2 defend\n";
+    assert_int_equal(npsoff_compile_buffer("t.off", text, sizeof text - 1, NULL, sink, &ir), NPSOFF_ERR_INVALID);
+    assert_null(ir);
+    assert_int_equal(count_rule(sink, "bad-elasticity"), 1);
+}
+
+static void test_impossible_inertia_and_small_bounds(void **state) {
+    (void)state;
+    sink = npsoff_diags_new(0);
+    static const char bad[] = UNITS "defphysics mass_amount 1 inertia 1 1 3 0 0 0 defend\ndefbox size 1 1 1 defend\n";
+    assert_int_equal(npsoff_compile_buffer("t.off", bad, sizeof bad - 1, NULL, sink, &ir), NPSOFF_ERR_INVALID);
+    assert_int_equal(count_rule(sink, "impossible-inertia"), 1);
+    /* A moment equal to the sum of the others is the limit (a flat plate): allowed. */
+    compile(UNITS "defphysics mass_amount 1 inertia 1 1 2 0 0 0 bv_radius 0.8 defend\ndefbox size 1 1 1 defend\n");
+    assert_int_equal(count_rule(sink, "impossible-inertia"), 0);
+    assert_int_equal(count_rule(sink, "bounds-too-small"), 1);
+    near(ir->physics.sphere_radius, 0.8, 0);   /* the given value is kept */
+}
+
+static void test_verbose_notes_stand_alone(void **state) {
+    (void)state;
+    sink = npsoff_diags_new(0);
+    npsoff_lint_options o = {.verbose = true};
+    static const char text[] = UNITS "defbox size 1 2 3 defend\n";
+    assert_int_equal(npsoff_lint_buffer("t.off", text, sizeof text - 1, &o, sink, NULL), NPSOFF_OK);
+    const npsoff_diag *d = find_rule(sink, "computed-value", 0);
+    assert_null(d);   /* notes are not counted by find_rule: look directly */
+    uint32_t notes = 0;
+    for (uint32_t i = 0; i < npsoff_diags_count(sink); i++) {
+        const npsoff_diag *n = npsoff_diags_get(sink, i);
+        assert_int_equal(n->severity, NPSOFF_SEV_NOTE);
+        assert_false(n->attached);
+        notes++;
+    }
+    assert_int_equal(notes, 3);
+    assert_string_equal(npsoff_diags_get(sink, 0)->message, "mass computed from the geometry: 6000 kg (6 m^3 at 1000 kg/m^3)");
+    assert_int_equal(npsoff_diags_errors(sink) + npsoff_diags_warnings(sink), 0);
+}
+
+int main(void) {
+    const struct CMUnitTest tests[] = {
+        cmocka_unit_test_teardown(test_cube_defaults, teardown),
+        cmocka_unit_test_teardown(test_far_away_box_keeps_precision, teardown),
+        cmocka_unit_test_teardown(test_units_to_si, teardown),
+        cmocka_unit_test_teardown(test_mass_amount_scales_inertia_and_given_center_shifts, teardown),
+        cmocka_unit_test_teardown(test_primitives_are_analytic, teardown),
+        cmocka_unit_test_teardown(test_open_mesh_uses_shell_and_warns, teardown),
+        cmocka_unit_test_teardown(test_state_resolution_and_thresholds, teardown),
+        cmocka_unit_test_teardown(test_errors_give_no_ir, teardown),
+        cmocka_unit_test_teardown(test_impossible_inertia_and_small_bounds, teardown),
+        cmocka_unit_test_teardown(test_verbose_notes_stand_alone, teardown),
+    };
+    /* The IR outlives each test body until teardown, which cmocka's checked allocator does not
+     * allow: this suite uses malloc, and ASan/valgrind (make check) watch it for leaks. */
+    return cmocka_run_group_tests_name("ir", tests, NULL, NULL);
+}
