@@ -41,7 +41,7 @@ ALL_CFLAGS = $(CSTD) $(OPT) $(INCLUDES) $(CFLAGS)
 LDLIBS   += -lm
 
 # ---- sources ----
-COMMON_SRC   := common/alloc.c common/arena.c common/diag.c
+COMMON_SRC   := common/alloc.c common/arena.c common/diag.c common/ir.c
 GRAMMAR_SRC  := grammar/lang.c grammar/parse.c grammar/shape.c
 COMPILER_SRC := $(filter-out compiler/driver/%,$(wildcard compiler/*.c))
 FORMATS_SRC  := $(wildcard formats/*.c)
@@ -162,6 +162,10 @@ fuzz: deps $(FUZZ_DIR)/fuzz_parse
 demo: all
 	@echo "== offc lint examples/"
 	$(OFFC) lint examples/
+	@echo "== offc info examples/su25.off  (what the compiler computed from the geometry)"
+	$(OFFC) info examples/su25.off
+	@echo "== offc normalise examples/auv.off --to si  (feet, lbf and slugs to SI; first lines)"
+	$(OFFC) normalise examples/auv.off --to si | sed -n '1,24p'
 	@echo "== offc lint tests/golden/paper_sample.off  (the paper's sample as printed: it fails)"
 	-$(OFFC) lint tests/golden/paper_sample.off
 

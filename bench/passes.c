@@ -6,6 +6,7 @@
 #include <time.h>
 
 #include "grammar.h"
+#include "npsoff/compiler.h"
 #include "npsoff/ir.h"
 
 static double now(void) {

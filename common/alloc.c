@@ -7,6 +7,10 @@
 
 #include "npsoff/npsoff.h"
 
+#if defined(__linux__)
+#include <sys/mman.h>
+#endif
+
 static void *libc_malloc(size_t size, void *user) { (void)user; return malloc(size); }
 static void *libc_realloc(void *p, size_t size, void *user) { (void)user; return realloc(p, size); }
 static void libc_free(void *p, void *user) { (void)user; free(p); }
@@ -35,6 +39,21 @@ void *offc_calloc(size_t n, size_t size) {
     return p;
 }
 
+/* Page faults were a third of lint's time on a 130 MB file on a virtual machine: the kernel
+ * clears and maps every fresh 4 kB page.  Huge pages cut that 512-fold where granted. */
+void offc_advise_huge(void *p, size_t size) {
+#if defined(__linux__) && defined(MADV_HUGEPAGE)
+    const uintptr_t huge = (uintptr_t)2 << 20;
+    if (size < 2 * huge) return;
+    uintptr_t start = ((uintptr_t)p + huge - 1) & ~(huge - 1);
+    uintptr_t end = ((uintptr_t)p + size) & ~(huge - 1);
+    if (end > start) (void)madvise((void *)start, end - start, MADV_HUGEPAGE);
+#else
+    (void)p;
+    (void)size;
+#endif
+}
+
 int offc_grow(void **buf, size_t *cap, size_t need, size_t size) {
     if (need <= *cap) return 0;
     size_t ncap = *cap ? *cap : 16;
@@ -45,6 +64,7 @@ int offc_grow(void **buf, size_t *cap, size_t need, size_t size) {
     if (size != 0 && ncap > SIZE_MAX / size) return -1;
     void *p = offc_realloc(*buf, ncap * size);
     if (!p) return -1;
+    offc_advise_huge(p, ncap * size);
     *buf = p;
     *cap = ncap;
     return 0;

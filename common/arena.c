@@ -7,9 +7,6 @@
 
 #include "alloc.h"
 
-#if defined(__linux__)
-#include <sys/mman.h>
-#endif
 
 struct arena_chunk {
     arena_chunk *next;
@@ -20,22 +17,6 @@ struct arena_chunk {
 enum { ARENA_MIN_CHUNK = 64 * 1024 };
 
 void arena_init(arena *a) { memset(a, 0, sizeof *a); }
-
-/* A large AST is written once, front to back: on Linux, ask for transparent huge pages so
- * the kernel takes one fault per 2 MB instead of one per 4 kB (a third of the parse time on a
- * 100 MB file was page faults).  Only a hint: nothing depends on it being granted. */
-static void advise_huge(void *p, size_t size) {
-#if defined(__linux__) && defined(MADV_HUGEPAGE)
-    const uintptr_t huge = (uintptr_t)2 << 20;
-    if (size < 2 * huge) return;
-    uintptr_t start = ((uintptr_t)p + huge - 1) & ~(huge - 1);
-    uintptr_t end = ((uintptr_t)p + size) & ~(huge - 1);
-    if (end > start) (void)madvise((void *)start, end - start, MADV_HUGEPAGE);
-#else
-    (void)p;
-    (void)size;
-#endif
-}
 
 void arena_release(arena *a) {
     arena_chunk *c = a->head;
@@ -60,7 +41,7 @@ void *arena_alloc(arena *a, size_t size) {
         if (cap < size) cap = size;
         arena_chunk *c = offc_malloc(sizeof *c + cap);
         if (!c) return NULL;
-        advise_huge(c, sizeof *c + cap);
+        offc_advise_huge(c, sizeof *c + cap);
         c->next = a->head;
         c->cap = cap;
         a->head = c;

@@ -131,6 +131,8 @@ static void compile_release(compile_ctx *cc) {
     offc_free(cc->block_states);
 }
 
+static void release_compiled(npsoff_ir *ir);
+
 /* Everything after parsing.  *out receives the IR when wanted and the file has no errors. */
 static npsoff_status finish(compile_ctx *cc, npsoff_status st, npsoff_lint_stats *stats, npsoff_ir **out) {
     ast_file *ast = (ast_file *)cc->check.file;
@@ -157,6 +159,7 @@ static npsoff_status finish(compile_ctx *cc, npsoff_status st, npsoff_lint_stats
             st = NPSOFF_ERR_NOMEM;
         } else {
             ir->internal = in;
+            ir->release = release_compiled;
             arena_init(&in->mem);
             if (!lower_ir(cc, ir) || !compute_defaults(cc, ir)) st = NPSOFF_ERR_NOMEM;
             /* The IR owns the geometry from here on. */
@@ -241,8 +244,7 @@ npsoff_status npsoff_compile_buffer(const char *name, const void *data, size_t s
 
 void npsoff_shutdown(void) { units_shutdown(); }
 
-void npsoff_ir_free(npsoff_ir *ir) {
-    if (!ir) return;
+static void release_compiled(npsoff_ir *ir) {
     ir_internal *in = ir->internal;
     if (in) {
         arena_release(&in->mem);

@@ -6,6 +6,7 @@
 
 #include "commands.h"
 #include "exitcodes.h"
+#include "npsoff/compiler.h"
 #include "npsoff/ir.h"
 #include "render.h"
 

@@ -7,6 +7,7 @@
 #include <stdint.h>
 
 #include "diag.h"
+#include "ir.h"
 #include "npsoff.h"
 
 #ifdef __cplusplus
@@ -37,6 +38,15 @@ npsoff_status npsoff_lint_file(const char *path, const npsoff_lint_options *opti
 npsoff_status npsoff_lint_buffer(const char *name, const void *data, size_t size,
                                  const npsoff_lint_options *options, npsoff_diags *sink,
                                  npsoff_lint_stats *stats);
+
+/* Compile a file: parse, check, resolve, convert to SI, compute defaults.  Diagnostics go to
+ * sink.  On NPSOFF_OK *out is the IR (free it with npsoff_ir_free); when the file has
+ * errors the result is NPSOFF_ERR_INVALID and *out is NULL. */
+npsoff_status npsoff_compile_file(const char *path, const npsoff_lint_options *options,
+                                  npsoff_diags *sink, npsoff_ir **out);
+npsoff_status npsoff_compile_buffer(const char *name, const void *data, size_t size,
+                                    const npsoff_lint_options *options, npsoff_diags *sink,
+                                    npsoff_ir **out);
 
 /* Releases what the library loads once per process (the UDUNITS-2 unit database), so leak
  * checkers see a clean exit.  Optional; the library may be used again afterwards. */

@@ -9,8 +9,6 @@
 #include <stddef.h>
 #include <stdint.h>
 
-#include "compiler.h"
-#include "diag.h"
 #include "npsoff.h"
 
 #ifdef __cplusplus
@@ -199,17 +197,13 @@ typedef struct npsoff_ir {
     npsoff_mesh *meshes;                 size_t nmeshes;
     npsoff_primitive *primitives;        size_t nprimitives;
 
-    void *internal;                      /* the memory behind all of this */
+    /* The memory behind all of this, and how to give it back: the compiler and the binary
+     * loader (which may point into a mapped file) each set their own. */
+    void *internal;
+    void (*release)(struct npsoff_ir *ir);
 } npsoff_ir;
 
-/* Compile a file: parse, check, resolve, convert to SI, compute defaults.  Diagnostics go to
- * sink.  On NPSOFF_OK *out is the IR (free it with npsoff_ir_free); when the file has
- * errors the result is NPSOFF_ERR_INVALID and *out is NULL. */
-npsoff_status npsoff_compile_file(const char *path, const npsoff_lint_options *options,
-                                  npsoff_diags *sink, npsoff_ir **out);
-npsoff_status npsoff_compile_buffer(const char *name, const void *data, size_t size,
-                                    const npsoff_lint_options *options, npsoff_diags *sink,
-                                    npsoff_ir **out);
+/* Frees an IR however it was made (compiled or loaded).  NULL is harmless. */
 void npsoff_ir_free(npsoff_ir *ir);
 
 #ifdef __cplusplus

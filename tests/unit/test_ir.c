@@ -4,6 +4,7 @@
 
 #include <math.h>
 
+#include "npsoff/compiler.h"
 #include "npsoff/ir.h"
 
 static npsoff_diags *sink;
@@ -140,6 +141,33 @@ static void test_open_mesh_uses_shell_and_warns(void **state) {
     near(ir->physics.volume, 0, 0);
 }
 
+/* A tetrahedron with one face flipped: the edge is named, and the shell model is used. */
+static void test_flipped_face_names_edge(void **state) {
+    (void)state;
+    compile(UNITS "defphysics density 1000 defend\n"
+                  "defpmesh tet vertices 4  0 0 0  1 0 0  0 1 0  0 0 1\n"
+                  " faces 4  3 0 2 1  3 0 1 3  3 1 2 3  3 0 3 2\n"
+                  "defend\n");
+    npsoff_diags_free(sink);
+    sink = npsoff_diags_new(0);
+    npsoff_ir_free(ir);
+    ir = NULL;
+    /* the same mesh with its last face reversed */
+    static const char flipped[] = UNITS "defphysics density 1000 defend\n"
+                                        "defpmesh tet vertices 4  0 0 0  1 0 0  0 1 0  0 0 1\n"
+                                        " faces 4  3 0 2 1  3 0 1 3  3 1 2 3  3 0 2 3\n"
+                                        "defend\n";
+    assert_int_equal(npsoff_compile_buffer("t.off", flipped, sizeof flipped - 1, NULL, sink, &ir), NPSOFF_OK);
+    const npsoff_diag *d = find_rule(sink, "open-geometry", 0);
+    assert_non_null(d);
+    assert_string_equal(d->message, "mesh 'tet' does not form a closed surface: the edge from (0, 0, 0) to (0, 1, 0) "
+                                    "is traversed twice in the same direction (a polygon is flipped)");
+    assert_false(ir->physics.closed);
+    /* shell: the four faces' area, 1 cm thick, 1000 kg/m^3 */
+    double area = 1.5 + sqrt(3) / 2;
+    near(ir->physics.mass, area * 0.01 * 1000, 1e-12);
+}
+
 static void test_state_resolution_and_thresholds(void **state) {
     (void)state;
     compile("defunits dimension meters force kip defend\n"
@@ -206,6 +234,7 @@ int main(void) {
         cmocka_unit_test_teardown(test_mass_amount_scales_inertia_and_given_center_shifts, teardown),
         cmocka_unit_test_teardown(test_primitives_are_analytic, teardown),
         cmocka_unit_test_teardown(test_open_mesh_uses_shell_and_warns, teardown),
+        cmocka_unit_test_teardown(test_flipped_face_names_edge, teardown),
         cmocka_unit_test_teardown(test_state_resolution_and_thresholds, teardown),
         cmocka_unit_test_teardown(test_errors_give_no_ir, teardown),
         cmocka_unit_test_teardown(test_impossible_inertia_and_small_bounds, teardown),
