@@ -80,13 +80,18 @@ static size_t compact_exp(const char *e, char *out, size_t n) {
 size_t rewrite_format_number(double v, char buf[32]) {
     if (v == 0.0) return (size_t)snprintf(buf, 32, "%s", signbit(v) ? "-0" : "0");
     if (!isfinite(v)) return (size_t)snprintf(buf, 32, "%s", "0"); /* callers never pass these */
+    /* The fewest significant digits that read back exactly.  Reading back is monotone in the
+     * digit count (a correctly rounded longer decimal is never farther from v), so a binary
+     * search over 1..17 needs five conversions where a scan needs up to seventeen. */
     char e[48];
-    int p = 1;
-    for (; p < 17; p++) {
-        snprintf(e, sizeof e, "%.*e", p - 1, v);
-        if (strtod(e, NULL) == v) break;
+    int lo = 1, hi = 17;
+    while (lo < hi) {
+        int mid = (lo + hi) / 2;
+        snprintf(e, sizeof e, "%.*e", mid - 1, v);
+        if (strtod(e, NULL) == v) hi = mid;
+        else lo = mid + 1;
     }
-    if (p == 17) snprintf(e, sizeof e, "%.*e", 16, v);
+    snprintf(e, sizeof e, "%.*e", lo - 1, v);
     char plain[32], expo[32];
     size_t np = plain_from_exp(e, plain, sizeof plain);
     size_t ne = compact_exp(e, expo, sizeof expo);

@@ -4,9 +4,10 @@
 # prints the exact command to run and fails.  Called by the Makefile before every build.
 set -eu
 
-# Build: flex, bison, a C compiler, UDUNITS-2 (unit words; its data package comes with it).
+# Build: flex, bison, a C compiler, UDUNITS-2 (unit words; its data package comes with it),
+# zlib (the CRC-32 of the binary format, in the writer and the runtime's loader).
 # Tests: cmocka, valgrind, clang with libFuzzer.
-PACKAGES="make gcc flex bison libudunits2-dev libcmocka-dev pkg-config clang libclang-rt-14-dev valgrind"
+PACKAGES="make gcc flex bison libudunits2-dev zlib1g-dev libcmocka-dev pkg-config clang libclang-rt-14-dev valgrind"
 
 missing=""
 for p in $PACKAGES; do

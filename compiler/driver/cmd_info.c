@@ -8,6 +8,8 @@
 #include "exitcodes.h"
 #include "npsoff/compiler.h"
 #include "npsoff/ir.h"
+#include "npsoff/load.h"
+#include "npsoff/offb.h"
 #include "render.h"
 
 const char cmd_info_usage[] =
@@ -15,7 +17,9 @@ const char cmd_info_usage[] =
     "\n"
     "Compile FILE and print what offc knows about the object, in SI units: mass properties,\n"
     "bounding volumes, viewpoint, forces, and which values were computed from the geometry.\n"
-    "Problems in the file are reported on stderr as 'offc lint' reports them.\n"
+    "Problems in the file are reported on stderr as 'offc lint' reports them.  A binary .offb\n"
+    "file (known by its content) is loaded instead, and shows what its text showed, the\n"
+    "computed markers and the name of that text included.\n"
     "\n"
     "Options:\n"
     "  --format=FORMAT   text (default) or json\n"
@@ -51,10 +55,10 @@ static void json_key(const char *key, bool first) {
     putchar(':');
 }
 
-static void print_json(const npsoff_ir *ir) {
+static void print_json(const npsoff_ir *ir, const char *path) {
     const npsoff_physics *p = &ir->physics;
     const npsoff_units *u = &ir->units;
-    json_key("path", true), offc_json_string(stdout, ir->path);
+    json_key("path", true), offc_json_string(stdout, path);
     printf(",\"units\":{");
     json_key("length", true), offc_json_string(stdout, u->length);
     json_key("force", false), offc_json_string(stdout, u->force);
@@ -134,10 +138,10 @@ static void print_json(const npsoff_ir *ir) {
 
 static const char *mark(const npsoff_physics *p, uint32_t bit) { return p->computed & bit ? "  (computed)" : ""; }
 
-static void print_text(const npsoff_ir *ir) {
+static void print_text(const npsoff_ir *ir, const char *path) {
     const npsoff_physics *p = &ir->physics;
     const npsoff_units *u = &ir->units;
-    printf("%s\n", ir->path);
+    printf("%s\n", path);
     printf("  units            %s, %s, %s, %s, %s%s\n", u->length, u->force, u->mass, u->angle, u->time,
            u->declared ? "" : "  (none declared: SI assumed)");
     printf("  geometry         %zu polygons, %zu vertices, %zu lines, %zu primitives, %s\n", ir->npolygons,
@@ -178,6 +182,32 @@ static void print_text(const npsoff_ir *ir) {
                ir->nmaterials, ir->nlights, ir->nlmodels, ir->ntextures, ir->ncontrols, ir->nmappings);
 }
 
+/* Whether the file starts as an .offb does (the first four bytes of its signature: a file
+ * mangled in transfer is still binary, and the loader says what happened to it). */
+static bool is_binary(const char *path) {
+    unsigned char head[4];
+    FILE *f = fopen(path, "rb");
+    if (!f) return false; /* the compiler then reports why it cannot be read */
+    size_t n = fread(head, 1, sizeof head, f);
+    fclose(f);
+    return n == sizeof head && memcmp(head, NPSOFF_OFFB_SIGNATURE, sizeof head) == 0;
+}
+
+/* Loads an .offb; a file the loader rejects is one [bad-binary] error in the sink. */
+static npsoff_status load_binary(const char *path, npsoff_diags *sink, npsoff_ir **ir) {
+    npsoff_load_error err;
+    memset(&err, 0, sizeof err);
+    npsoff_load_status st = npsoff_load_file(path, ir, &err);
+    if (st == NPSOFF_LOAD_OK) return NPSOFF_OK;
+    *ir = NULL;
+    if (st == NPSOFF_LOAD_IO) return NPSOFF_ERR_IO;
+    if (st == NPSOFF_LOAD_NOMEM) return NPSOFF_ERR_NOMEM;
+    npsoff_span whole = {0, 0, 0, 0};
+    npsoff_diags_add(sink, NPSOFF_SEV_ERROR, NPSOFF_RULE_BAD_BINARY, path, whole, "%s",
+                     err.message[0] ? err.message : npsoff_load_status_string(st));
+    return NPSOFF_ERR_INVALID;
+}
+
 int cmd_info(int argc, char **argv) {
     bool json = false;
     const char *path = NULL;
@@ -208,7 +238,8 @@ int cmd_info(int argc, char **argv) {
         return OFFC_EXIT_USAGE;
     }
     npsoff_ir *ir = NULL;
-    npsoff_status st = npsoff_compile_file(path, NULL, sink, &ir);
+    npsoff_status st =
+        is_binary(path) ? load_binary(path, sink, &ir) : npsoff_compile_file(path, NULL, sink, &ir);
     if (st == NPSOFF_ERR_IO || st == NPSOFF_ERR_NOMEM || st == NPSOFF_ERR_ARGUMENT) {
         fprintf(stderr, "offc: cannot read '%s': %s\n", path, npsoff_status_string(st));
         npsoff_diags_free(sink);
@@ -224,12 +255,14 @@ int cmd_info(int argc, char **argv) {
     }
     npsoff_diags_free(sink);
     if (!ir) return OFFC_EXIT_ERRORS;
+    /* A loaded .offb names the text it was compiled from, as that text's own info does. */
+    const char *shown = ir->path && ir->path[0] ? ir->path : path;
     if (json) {
         putchar('{');
-        print_json(ir);
+        print_json(ir, shown);
         puts("}");
     } else {
-        print_text(ir);
+        print_text(ir, shown);
     }
     npsoff_ir_free(ir);
     return OFFC_EXIT_OK;

@@ -1,4 +1,4 @@
-/* cmd_lint.c - `offc lint`: check files, directories of *.off files, or standard input. */
+/* cmd_lint.c - `offc lint`: check files, directories of *.off and *.offb files, or standard input. */
 #ifndef _POSIX_C_SOURCE /* the Makefile defines it; a bare compiler command may not */
 #define _POSIX_C_SOURCE 200809L
 #endif
@@ -15,13 +15,17 @@
 #include "commands.h"
 #include "exitcodes.h"
 #include "npsoff/compiler.h"
+#include "npsoff/load.h"
+#include "npsoff/offb.h"
 #include "render.h"
 #include "suggest.h"
 
 const char cmd_lint_usage[] =
     "usage: offc lint [options] FILE|DIR...\n"
     "\n"
-    "Check NPSOFF files.  A directory is searched for *.off files; '-' reads standard input.\n"
+    "Check NPSOFF files.  A directory is searched for *.off and *.offb files; '-' reads\n"
+    "standard input.  A binary .offb file (known by its content, whatever its name) is\n"
+    "loaded, and a file the loader rejects is a [bad-binary] error.\n"
     "\n"
     "Options:\n"
     "  --format=FORMAT   text (default, on stderr), json or sarif (on stdout)\n"
@@ -106,6 +110,41 @@ static void fail(lint_run *run, const char *fmt, ...) {
     run->failed = true;
 }
 
+/* Whether bytes start as an .offb does.  Only the first four bytes of the signature are
+ * asked for: a file mangled in transfer (CR LF turned into LF) is still binary, and the
+ * loader then says what happened to it.  No NPSOFF text can start with the byte 0x89. */
+static bool looks_binary(const void *head, size_t n) {
+    return n >= 4 && memcmp(head, NPSOFF_OFFB_SIGNATURE, 4) == 0;
+}
+
+/* The first bytes of a file, to tell text from binary; false when it cannot be read (the
+ * text path then reports why). */
+static bool file_looks_binary(const char *path) {
+    unsigned char head[4];
+    FILE *f = fopen(path, "rb");
+    if (!f) return false;
+    size_t n = fread(head, 1, sizeof head, f);
+    fclose(f);
+    return looks_binary(head, n);
+}
+
+/* An .offb: the runtime's loader checks it, and its verdict is the one diagnostic. */
+static npsoff_status lint_binary(const char *path, const void *data, size_t size, npsoff_diags *sink) {
+    npsoff_ir *ir = NULL;
+    npsoff_load_error err;
+    memset(&err, 0, sizeof err);
+    npsoff_load_status st =
+        data ? npsoff_load_memory(data, size, &ir, &err) : npsoff_load_file(path, &ir, &err);
+    npsoff_ir_free(ir);
+    if (st == NPSOFF_LOAD_OK) return NPSOFF_OK;
+    if (st == NPSOFF_LOAD_IO) return NPSOFF_ERR_IO;
+    if (st == NPSOFF_LOAD_NOMEM) return NPSOFF_ERR_NOMEM;
+    npsoff_span whole = {0, 0, 0, 0};
+    npsoff_diags_add(sink, NPSOFF_SEV_ERROR, NPSOFF_RULE_BAD_BINARY, path, whole, "%s",
+                     err.message[0] ? err.message : npsoff_load_status_string(st));
+    return NPSOFF_OK;
+}
+
 /* Lint one file (data == NULL) or bytes in memory, then render and forget its diagnostics:
  * one sink per file keeps memory bounded over thousands of files. */
 static void lint_one(lint_run *run, const char *path, const void *data, size_t size) {
@@ -116,10 +155,13 @@ static void lint_one(lint_run *run, const char *path, const void *data, size_t s
     }
     for (int i = 0; i < NPSOFF_RULE_COUNT; i++)
         if (run->disabled[i]) npsoff_diags_disable(sink, (npsoff_rule)i);
+    bool binary = data ? looks_binary(data, size) : file_looks_binary(path);
     errno = 0;
-    npsoff_status status = data ? npsoff_lint_buffer(path, data, size, &run->options, sink, NULL)
-                                : npsoff_lint_file(path, &run->options, sink, NULL);
+    npsoff_status status = binary ? lint_binary(path, data, size, sink)
+                           : data ? npsoff_lint_buffer(path, data, size, &run->options, sink, NULL)
+                                  : npsoff_lint_file(path, &run->options, sink, NULL);
     int err = errno;
+    if (binary) data = NULL, size = 0; /* no source lines to show from binary bytes */
     if (status == NPSOFF_ERR_IO) {
         fail(run, "cannot read '%s': %s", path, err ? strerror(err) : npsoff_status_string(status));
     } else if (status != NPSOFF_OK) {
@@ -159,7 +201,7 @@ static int compare_names(const void *a, const void *b) {
 
 static bool is_off_name(const char *name) {
     size_t n = strlen(name);
-    return n >= 4 && strcmp(name + n - 4, ".off") == 0;
+    return (n >= 4 && strcmp(name + n - 4, ".off") == 0) || (n >= 5 && strcmp(name + n - 5, ".offb") == 0);
 }
 
 static char *join_path(const char *dir, const char *name) {
@@ -172,8 +214,8 @@ static char *join_path(const char *dir, const char *name) {
 
 static void lint_dir(lint_run *run, const char *dir);
 
-/* lstat, so a symlink to a directory is never followed (no loops); a symlink to a *.off file
- * is linted like the file. */
+/* lstat, so a symlink to a directory is never followed (no loops); a symlink to a *.off or
+ * *.offb file is linted like the file. */
 static void lint_entry(lint_run *run, const char *path, const char *name) {
     struct stat st;
     if (lstat(path, &st) != 0)
@@ -230,7 +272,7 @@ static void lint_dir(lint_run *run, const char *dir) {
 }
 
 /* A path named on the command line is followed even through a symlink, and linted whatever
- * its name; only directories are filtered to *.off. */
+ * its name; only directories are filtered to *.off and *.offb. */
 static void lint_arg(lint_run *run, const char *path) {
     struct stat st;
     if (strcmp(path, "-") == 0)

@@ -1,0 +1,436 @@
+/* cmd_convert.c - `offc convert`: NPSOFF text to .offb and back (formats/ascii.c and
+ * formats/binary.c write, the compiler and the runtime's loader read); this file only picks
+ * the direction, reports and writes. */
+#ifndef _POSIX_C_SOURCE /* the Makefile defines it; a bare compiler command may not */
+#define _POSIX_C_SOURCE 200809L
+#endif
+
+#include <errno.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <sys/stat.h>
+#include <unistd.h>
+
+#include "atomic.h"
+#include "commands.h"
+#include "exitcodes.h"
+#include "npsoff/compiler.h"
+#include "npsoff/formats.h"
+#include "npsoff/load.h"
+#include "npsoff/offb.h"
+#include "render.h"
+#include "suggest.h"
+
+const char cmd_convert_usage[] =
+    "usage: offc convert [options] IN... (-o OUT | --out-dir DIR)\n"
+    "\n"
+    "Convert objects between NPSOFF text (.off) and the binary form (.offb).  An input is\n"
+    "binary when its content says so (the .offb signature), whatever its name.  Text is\n"
+    "compiled first: its diagnostics are printed as 'offc lint' prints them, and a file with\n"
+    "errors is not converted.  An .offb the loader rejects is reported as a [bad-binary]\n"
+    "error.  Text is written in canonical form: SI units, one stable layout, the values offc\n"
+    "computes left out (so they are computed again, and stay marked computed).  Every output\n"
+    "is written atomically: it is whole or untouched.  One failed input does not stop the\n"
+    "others; the failures are named at the end.\n"
+    "\n"
+    "The output form is --to if given; else, for -o, the extension of OUT (.off or .offb);\n"
+    "else the other form of the input.\n"
+    "\n"
+    "Options:\n"
+    "  -o, --output=OUT  write the one input's conversion to OUT\n"
+    "  --out-dir=DIR     write each input's conversion into DIR (made if missing), named\n"
+    "                    after the input: NAME.off becomes NAME.offb, NAME.offb NAME.off\n"
+    "  --to=FORM         binary or ascii, whatever the names say\n"
+    "  --compact         binary output: quantise the geometry (float32 vertices, compressed\n"
+    "                    normals); the largest error that introduced is printed on stderr\n"
+    "  --color=WHEN      colour the diagnostics: auto (default), always, never\n"
+    "  -h, --help        show this help\n"
+    "\n"
+    "Exit status: 0 every input converted, 1 an input has errors or is not a valid .offb,\n"
+    "2 a usage error or a file that could not be read or written.\n";
+
+static const char *const option_names[] = {"--output", "--out-dir", "--to", "--compact", "--color", "--help"};
+static const char *const form_names[] = {"binary", "ascii"};
+static const char *const color_names[] = {"auto", "always", "never"};
+#define COUNT(a) (sizeof(a) / sizeof((a)[0]))
+
+typedef enum form { FORM_BINARY, FORM_ASCII, FORM_UNSET } form;
+
+typedef struct convert_args {
+    const char **inputs;
+    int ninputs;
+    const char *output, *out_dir;
+    form to;
+    bool compact;
+    int color;
+} convert_args;
+
+/* What one input came to, for the exit status and the summary. */
+typedef enum outcome { DONE = 0, FAILED_INPUT = 1, FAILED_IO = 2 } outcome;
+
+typedef struct convert_run {
+    convert_args args;
+    bool progress; /* stderr is a terminal and there are several inputs */
+    bool progress_shown;
+    char **written; /* outputs so far, so two inputs cannot write one file */
+    size_t nwritten;
+} convert_run;
+
+static int usage(const char *fmt, const char *arg) {
+    fputs("offc: ", stderr);
+    fprintf(stderr, fmt, arg);
+    fputs("\nTry 'offc convert --help' for more information.\n", stderr);
+    return OFFC_EXIT_USAGE;
+}
+
+/* "--name=VALUE" or "--name VALUE" (also "-o VALUE"); NULL when arg is another option. */
+static char *option_value(int argc, char **argv, int *i, const char *name) {
+    size_t n = strlen(name);
+    if (strncmp(argv[*i], name, n) != 0) return NULL;
+    if (argv[*i][n] == '=') return argv[*i] + n + 1;
+    if (argv[*i][n] != '\0') return NULL;
+    return *i + 1 < argc ? argv[++*i] : argv[*i] + n;
+}
+
+static int choose(const char *what, const char *value, const char *const *choices, size_t n) {
+    for (size_t i = 0; i < n; i++)
+        if (strcmp(value, choices[i]) == 0) return (int)i;
+    const char *guess = offc_suggest(value, choices, n);
+    fprintf(stderr, "offc: unknown %s '%s'", what, value);
+    if (guess) fprintf(stderr, "; did you mean '%s'?", guess);
+    fputs("\nTry 'offc convert --help' for more information.\n", stderr);
+    return -1;
+}
+
+static bool ends_with(const char *s, const char *suffix) {
+    size_t n = strlen(s), m = strlen(suffix);
+    return n >= m && strcmp(s + n - m, suffix) == 0;
+}
+
+static int parse_args(int argc, char **argv, convert_args *a) {
+    bool options_done = false;
+    memset(a, 0, sizeof *a);
+    a->to = FORM_UNSET;
+    a->inputs = (const char **)argv; /* the inputs are gathered at the front of argv */
+    for (int i = 1; i < argc; i++) {
+        char *arg = argv[i], *value;
+        if (options_done || arg[0] != '-') {
+            a->inputs[a->ninputs++] = arg;
+            continue;
+        }
+        if (strcmp(arg, "--") == 0) {
+            options_done = true;
+        } else if (strcmp(arg, "-") == 0) {
+            return usage("%s", "convert reads files, not standard input ('-')");
+        } else if (strcmp(arg, "--compact") == 0) {
+            a->compact = true;
+        } else if ((value = option_value(argc, argv, &i, "--output")) != NULL ||
+                   (value = option_value(argc, argv, &i, "-o")) != NULL) {
+            if (!*value) return usage("%s needs a file name", "--output");
+            a->output = value;
+        } else if ((value = option_value(argc, argv, &i, "--out-dir")) != NULL) {
+            if (!*value) return usage("%s needs a directory", "--out-dir");
+            a->out_dir = value;
+        } else if ((value = option_value(argc, argv, &i, "--to")) != NULL) {
+            int f = choose("form", value, form_names, COUNT(form_names));
+            if (f < 0) return OFFC_EXIT_USAGE;
+            a->to = (form)f;
+        } else if ((value = option_value(argc, argv, &i, "--color")) != NULL) {
+            if ((a->color = choose("colour mode", value, color_names, COUNT(color_names))) < 0)
+                return OFFC_EXIT_USAGE;
+        } else {
+            arg[strcspn(arg, "=")] = '\0'; /* "--too=ascii" is a mistyped "--to" */
+            const char *guess = offc_suggest(arg, option_names, COUNT(option_names));
+            fprintf(stderr, "offc: unknown option '%s'", arg);
+            if (guess) fprintf(stderr, "; did you mean '%s'?", guess);
+            fputs("\nTry 'offc convert --help' for more information.\n", stderr);
+            return OFFC_EXIT_USAGE;
+        }
+    }
+    if (a->ninputs == 0) return usage("%s", "'convert' needs an input file");
+    if (a->output && a->out_dir) return usage("%s", "-o and --out-dir cannot be used together");
+    if (!a->output && !a->out_dir) return usage("%s", "'convert' needs -o OUT (one input) or --out-dir DIR");
+    if (a->output && a->ninputs > 1)
+        return usage("-o writes one file, but %s inputs were given; use --out-dir for several",
+                     a->ninputs == 2 ? "two" : "several");
+    if (a->compact && a->to == FORM_ASCII)
+        return usage("%s", "--compact applies to binary output, not --to=ascii");
+    if (a->output && a->to == FORM_UNSET) {
+        /* The name of OUT says which form, when it is one of ours. */
+        if (ends_with(a->output, ".offb"))
+            a->to = FORM_BINARY;
+        else if (ends_with(a->output, ".off"))
+            a->to = FORM_ASCII;
+    }
+    return OFFC_EXIT_OK;
+}
+
+static bool want_color(int when) {
+    const char *no_color = getenv("NO_COLOR");
+    return when == 1 || (when == 0 && isatty(fileno(stderr)) && !(no_color && no_color[0]));
+}
+
+/* ---- progress ---- */
+
+/* "[3/10] name" on a terminal, overwritten in place; erased before anything else is said. */
+static void progress_clear(convert_run *run) {
+    if (!run->progress_shown) return;
+    fputs("\r\033[K", stderr);
+    fflush(stderr);
+    run->progress_shown = false;
+}
+
+static void progress_show(convert_run *run, int i, const char *name) {
+    if (!run->progress) return;
+    fprintf(stderr, "\r[%d/%d] %s\033[K", i + 1, run->args.ninputs, name);
+    fflush(stderr);
+    run->progress_shown = true;
+}
+
+/* ---- one input ---- */
+
+/* Whether the file starts as an .offb does.  Only the first four bytes of the signature are
+ * asked for: a file mangled in transfer (CR LF turned into LF) is still binary, and the
+ * loader then says what happened to it.  No NPSOFF text can start with the byte 0x89. */
+static bool is_binary(const char *path, int *err) {
+    FILE *f = fopen(path, "rb");
+    *err = 0;
+    if (!f) {
+        *err = errno;
+        return false;
+    }
+    unsigned char head[4];
+    size_t n = fread(head, 1, sizeof head, f);
+    if (ferror(f)) *err = errno ? errno : EIO;
+    fclose(f);
+    return n == sizeof head && memcmp(head, NPSOFF_OFFB_SIGNATURE, sizeof head) == 0;
+}
+
+/* Prints a file's diagnostics as lint does (without lint's summary line). */
+static void report(convert_run *run, const char *path, npsoff_diags *sink) {
+    if (!npsoff_diags_count(sink)) return;
+    progress_clear(run);
+    offc_render_options options = {OFFC_FORMAT_TEXT, false, want_color(run->args.color), true};
+    offc_render r;
+    offc_render_begin(&r, &options);
+    offc_render_file(&r, path, sink, NULL, 0);
+    offc_render_end(&r);
+}
+
+static outcome read_text(convert_run *run, const char *path, npsoff_ir **ir) {
+    npsoff_diags *sink = npsoff_diags_new(0);
+    if (!sink) {
+        progress_clear(run);
+        fputs("offc: out of memory\n", stderr);
+        return FAILED_IO;
+    }
+    errno = 0;
+    npsoff_status st = npsoff_compile_file(path, NULL, sink, ir);
+    int err = errno;
+    report(run, path, sink);
+    npsoff_diags_free(sink);
+    if (st == NPSOFF_OK) return DONE;
+    if (st == NPSOFF_ERR_INVALID) return FAILED_INPUT; /* its errors were just printed */
+    progress_clear(run);
+    if (st == NPSOFF_ERR_IO)
+        fprintf(stderr, "offc: cannot read '%s': %s\n", path, err ? strerror(err) : "I/O error");
+    else
+        fprintf(stderr, "offc: cannot convert '%s': %s\n", path, npsoff_status_string(st));
+    return FAILED_IO;
+}
+
+static outcome read_binary(convert_run *run, const char *path, npsoff_ir **ir) {
+    npsoff_load_error err;
+    memset(&err, 0, sizeof err);
+    errno = 0;
+    npsoff_load_status st = npsoff_load_file(path, ir, &err);
+    int e = errno;
+    if (st == NPSOFF_LOAD_OK) return DONE;
+    if (st == NPSOFF_LOAD_IO || st == NPSOFF_LOAD_NOMEM) {
+        progress_clear(run);
+        fprintf(stderr, "offc: cannot read '%s': %s\n", path,
+                st == NPSOFF_LOAD_IO && e ? strerror(e) : npsoff_load_status_string(st));
+        return FAILED_IO;
+    }
+    /* A rejected file is a diagnostic like any other, so it reads as lint's would. */
+    npsoff_diags *sink = npsoff_diags_new(0);
+    npsoff_span whole = {0, 0, 0, 0};
+    if (sink) {
+        npsoff_diags_add(sink, NPSOFF_SEV_ERROR, NPSOFF_RULE_BAD_BINARY, path, whole, "%s",
+                         err.message[0] ? err.message : npsoff_load_status_string(st));
+        report(run, path, sink);
+        npsoff_diags_free(sink);
+    } else {
+        progress_clear(run);
+        fprintf(stderr, "%s: error: %s [bad-binary]\n", path, npsoff_load_status_string(st));
+    }
+    return FAILED_INPUT;
+}
+
+/* DIR/NAME with NAME's extension replaced by the output form's. */
+static char *output_path(const char *dir, const char *input, form to) {
+    const char *base = strrchr(input, '/');
+    base = base ? base + 1 : input;
+    size_t n = strlen(base);
+    if (ends_with(base, ".offb"))
+        n -= 5;
+    else if (ends_with(base, ".off"))
+        n -= 4;
+    const char *ext = to == FORM_BINARY ? ".offb" : ".off";
+    size_t dn = strlen(dir);
+    bool slash = dn > 0 && dir[dn - 1] == '/';
+    size_t size = dn + 1 + n + strlen(ext) + 1;
+    char *path = malloc(size);
+    if (path) snprintf(path, size, "%s%s%.*s%s", dir, slash ? "" : "/", (int)n, base, ext);
+    return path;
+}
+
+static outcome write_output(convert_run *run, const char *out, const void *data, size_t size) {
+    offc_atomic_step step = OFFC_ATOMIC_NONE;
+    int err = offc_atomic_write(out, data, size, &step);
+    if (!err) return DONE;
+    progress_clear(run);
+    fprintf(stderr, "offc: cannot write '%s' (%s): %s; it is unchanged\n", out, offc_atomic_step_name(step),
+            strerror(err));
+    return FAILED_IO;
+}
+
+/* The bytes of ir in the output form. */
+static outcome encode(convert_run *run, const npsoff_ir *ir, const char *in, const char *out, form to,
+                      void **data, size_t *size) {
+    npsoff_status st;
+    if (to == FORM_ASCII) {
+        char *text = NULL;
+        st = npsoff_write_ascii(ir, &text, size);
+        *data = text;
+    } else {
+        npsoff_binary_options options = {run->args.compact};
+        double max_error = 0, max_normal_error = 0;
+        st = npsoff_write_binary(ir, &options, data, size, &max_error, &max_normal_error);
+        if (st == NPSOFF_OK && run->args.compact) {
+            progress_clear(run);
+            fprintf(stderr, "offc: %s: compact: vertices moved by up to %g m, normals by up to %g rad\n", out,
+                    max_error, max_normal_error);
+        }
+    }
+    if (st == NPSOFF_OK) return DONE;
+    progress_clear(run);
+    fprintf(stderr, "offc: cannot convert '%s' to %s: %s\n", in, to == FORM_ASCII ? "NPSOFF text" : ".offb",
+            st == NPSOFF_ERR_INVALID ? "the object has a value the format cannot express"
+                                     : npsoff_status_string(st));
+    return st == NPSOFF_ERR_INVALID ? FAILED_INPUT : FAILED_IO;
+}
+
+static outcome convert_one(convert_run *run, const char *in) {
+    struct stat st;
+    if (stat(in, &st) != 0) {
+        progress_clear(run);
+        fprintf(stderr, "offc: cannot read '%s': %s\n", in, strerror(errno));
+        return FAILED_IO;
+    }
+    if (!S_ISREG(st.st_mode)) {
+        progress_clear(run);
+        fprintf(stderr, "offc: cannot read '%s': not a regular file\n", in);
+        return FAILED_IO;
+    }
+    int err;
+    bool binary = is_binary(in, &err);
+    if (err) {
+        progress_clear(run);
+        fprintf(stderr, "offc: cannot read '%s': %s\n", in, strerror(err));
+        return FAILED_IO;
+    }
+    form to = run->args.to != FORM_UNSET ? run->args.to : binary ? FORM_ASCII : FORM_BINARY;
+
+    char *out = run->args.output ? NULL : output_path(run->args.out_dir, in, to);
+    const char *dest = run->args.output ? run->args.output : out;
+    if (!dest) {
+        progress_clear(run);
+        fputs("offc: out of memory\n", stderr);
+        return FAILED_IO;
+    }
+    for (size_t i = 0; i < run->nwritten; i++)
+        if (strcmp(run->written[i], dest) == 0) {
+            progress_clear(run);
+            fprintf(stderr, "offc: '%s' would write '%s' again, over an earlier input's output; skipped\n",
+                    in, dest);
+            free(out);
+            return FAILED_INPUT;
+        }
+
+    npsoff_ir *ir = NULL;
+    outcome o = binary ? read_binary(run, in, &ir) : read_text(run, in, &ir);
+    void *data = NULL;
+    size_t size = 0;
+    if (o == DONE) o = encode(run, ir, in, dest, to, &data, &size);
+    /* A loaded object may point into its mapped file: encode before freeing it. */
+    npsoff_ir_free(ir);
+    if (o == DONE) o = write_output(run, dest, data, size);
+    npsoff_free(data);
+    if (o == DONE) {
+        char **grown = realloc(run->written, (run->nwritten + 1) * sizeof *grown);
+        char *copy = strdup(dest);
+        if (grown) run->written = grown;
+        if (grown && copy)
+            run->written[run->nwritten++] = copy;
+        else
+            free(copy);
+    }
+    free(out);
+    return o;
+}
+
+/* "converted 8 of 10 files; failed: a.off, b.offb" */
+static void summary(convert_run *run, const outcome *outcomes) {
+    int n = run->args.ninputs, done = 0;
+    for (int i = 0; i < n; i++)
+        done += outcomes[i] == DONE;
+    fprintf(stderr, "converted %d of %d file%s", done, n, n == 1 ? "" : "s");
+    const char *sep = "; failed: ";
+    for (int i = 0; i < n; i++)
+        if (outcomes[i] != DONE) {
+            fprintf(stderr, "%s%s", sep, run->args.inputs[i]);
+            sep = ", ";
+        }
+    fputc('\n', stderr);
+}
+
+int cmd_convert(int argc, char **argv) {
+    convert_run run;
+    memset(&run, 0, sizeof run);
+    int rc = parse_args(argc, argv, &run.args);
+    if (rc != OFFC_EXIT_OK) return rc;
+    const convert_args *a = &run.args;
+    if (a->out_dir) {
+        struct stat st;
+        if (stat(a->out_dir, &st) != 0) {
+            if (errno != ENOENT || mkdir(a->out_dir, 0777) != 0) {
+                fprintf(stderr, "offc: cannot make the output directory '%s': %s\n", a->out_dir,
+                        strerror(errno));
+                return OFFC_EXIT_USAGE;
+            }
+        } else if (!S_ISDIR(st.st_mode)) {
+            return usage("--out-dir '%s' is not a directory", a->out_dir);
+        }
+    }
+    run.progress = a->ninputs > 1 && isatty(fileno(stderr));
+    outcome *outcomes = calloc((size_t)a->ninputs, sizeof *outcomes);
+    if (!outcomes) {
+        fputs("offc: out of memory\n", stderr);
+        return OFFC_EXIT_USAGE;
+    }
+    int worst = DONE;
+    for (int i = 0; i < a->ninputs; i++) {
+        progress_show(&run, i, a->inputs[i]);
+        outcomes[i] = convert_one(&run, a->inputs[i]);
+        if ((int)outcomes[i] > worst) worst = (int)outcomes[i];
+    }
+    progress_clear(&run);
+    if (a->ninputs > 1) summary(&run, outcomes);
+    for (size_t i = 0; i < run.nwritten; i++)
+        free(run.written[i]);
+    free(run.written);
+    free(outcomes);
+    return worst == DONE ? OFFC_EXIT_OK : worst == FAILED_INPUT ? OFFC_EXIT_ERRORS : OFFC_EXIT_USAGE;
+}

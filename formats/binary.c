@@ -1,0 +1,727 @@
+/* binary.c - the .offb writer (formats/offb.md): interns the strings, lays the sections out
+ * on 64-byte boundaries, writes every record field by field in little-endian order, then
+ * the CRCs.  It refuses an IR that the loader would reject, so every file it writes loads. */
+#include <float.h>
+#include <math.h>
+#include <stdbool.h>
+#include <stdint.h>
+#include <string.h>
+#include <zlib.h>
+
+#include "../common/alloc.h"
+#include "npsoff/formats.h"
+#include "npsoff/ir.h"
+#include "npsoff/offb.h"
+
+/* ---- the string table ---- */
+
+/* Distinct strings stored once, in order of first use; found again through an
+ * open-addressing hash of their offsets (offset 0 is the absent string, never hashed). */
+typedef struct strtab {
+    char *buf;
+    size_t len, cap;
+    uint32_t *slots; /* string offsets; 0 = empty slot */
+    size_t mask;     /* slot count - 1 (a power of two) */
+    bool nomem, limit;
+} strtab;
+
+static uint64_t str_hash(const char *s, size_t n) {
+    uint64_t h = 1469598103934665603ull; /* FNV-1a */
+    for (size_t i = 0; i < n; i++)
+        h = (h ^ (unsigned char)s[i]) * 1099511628211ull;
+    return h;
+}
+
+static bool strtab_init(strtab *t, size_t nstrings) {
+    memset(t, 0, sizeof *t);
+    size_t nslots = 16;
+    while (nslots < 2 * nstrings) {
+        if (nslots > SIZE_MAX / 4) return false;
+        nslots *= 2;
+    }
+    t->slots = offc_calloc(nslots, sizeof *t->slots);
+    t->buf = offc_malloc(256);
+    if (!t->slots || !t->buf) {
+        offc_free(t->slots);
+        offc_free(t->buf);
+        t->slots = NULL;
+        t->buf = NULL;
+        return false;
+    }
+    t->mask = nslots - 1;
+    t->cap = 256;
+    t->buf[0] = '\0'; /* reference 0: the absent string */
+    t->len = 1;
+    return true;
+}
+
+static void strtab_release(strtab *t) {
+    offc_free(t->slots);
+    offc_free(t->buf);
+}
+
+/* The reference of s, adding it when `add` and it is new; 0 for NULL (and on failure, with
+ * nomem or limit set).  References are u32, so the table may not pass 4 GiB. */
+static uint32_t strtab_ref(strtab *t, const char *s, bool add) {
+    if (!s) return 0;
+    size_t n = strlen(s);
+    size_t i = (size_t)str_hash(s, n) & t->mask;
+    for (;; i = (i + 1) & t->mask) {
+        uint32_t off = t->slots[i];
+        if (off == 0) break;
+        if (strncmp(t->buf + off, s, n + 1) == 0) return off;
+    }
+    if (!add) return 0;
+    if (n >= UINT32_MAX - t->len) {
+        t->limit = true;
+        return 0;
+    }
+    size_t need = t->len + n + 1;
+    if (need > t->cap) {
+        size_t cap = t->cap;
+        while (cap < need)
+            cap = cap > SIZE_MAX / 2 ? need : cap * 2;
+        char *p = offc_realloc(t->buf, cap);
+        if (!p) {
+            t->nomem = true;
+            return 0;
+        }
+        t->buf = p;
+        t->cap = cap;
+    }
+    uint32_t off = (uint32_t)t->len;
+    memcpy(t->buf + off, s, n + 1);
+    t->len = need;
+    t->slots[i] = off;
+    return off;
+}
+
+/* ---- the writer ---- */
+
+typedef struct writer {
+    const npsoff_ir *ir;
+    bool compact;
+    strtab st;
+    bool invalid; /* the IR holds something the format forbids */
+    bool limit;   /* or something it cannot hold (compact: beyond binary32) */
+    double max_error, max_normal_error;
+} writer;
+
+static unsigned char *put_u16(unsigned char *p, uint16_t v) {
+    p[0] = (unsigned char)(v & 0xFF);
+    p[1] = (unsigned char)(v >> 8);
+    return p + 2;
+}
+
+static unsigned char *put_u32(unsigned char *p, uint32_t v) {
+    for (int k = 0; k < 4; k++)
+        p[k] = (unsigned char)((v >> (8 * k)) & 0xFF);
+    return p + 4;
+}
+
+static unsigned char *put_u64(unsigned char *p, uint64_t v) {
+    for (int k = 0; k < 8; k++)
+        p[k] = (unsigned char)((v >> (8 * k)) & 0xFF);
+    return p + 8;
+}
+
+/* Doubles go out as their bit patterns, so -0 and infinities survive exactly.  NaN never
+ * does, nor infinity where the format wants a finite value (inf_ok false). */
+static unsigned char *put_f64(writer *w, unsigned char *p, double x, bool inf_ok) {
+    if (isnan(x) || (!inf_ok && isinf(x))) w->invalid = true;
+    uint64_t bits;
+    memcpy(&bits, &x, sizeof bits);
+    return put_u64(p, bits);
+}
+
+static unsigned char *put_f64s(writer *w, unsigned char *p, const double *x, int n, bool inf_ok) {
+    for (int i = 0; i < n; i++)
+        p = put_f64(w, p, x[i], inf_ok);
+    return p;
+}
+
+/* A name the IR must have (the loader refuses reference 0 there). */
+static unsigned char *put_str(writer *w, unsigned char *p, const char *s) {
+    if (!s) w->invalid = true;
+    return put_u32(p, strtab_ref(&w->st, s, false));
+}
+
+/* A string that may be absent: a mesh's or primitive's name, the physics name, the path. */
+static unsigned char *put_opt_str(writer *w, unsigned char *p, const char *s) {
+    return put_u32(p, strtab_ref(&w->st, s, false));
+}
+
+/* An index below n, or NONE where none_ok. */
+static unsigned char *put_index(writer *w, unsigned char *p, uint32_t v, size_t n, bool none_ok) {
+    if (!(v < n || (none_ok && v == NPSOFF_NONE))) w->invalid = true;
+    return put_u32(p, v);
+}
+
+/* A corner range [first, first + count) within n. */
+static void check_range(writer *w, uint32_t first, uint32_t count, size_t n) {
+    if ((uint64_t)first + count > n) w->invalid = true;
+}
+
+/* A unit word, from its fixed array: "" is reference 0. */
+static uint32_t unit_ref(writer *w, const char word[64], bool add) {
+    size_t n = strnlen(word, 64);
+    if (n > NPSOFF_OFFB_UNIT_WORD_MAX) {
+        w->invalid = true;
+        return 0;
+    }
+    return n ? strtab_ref(&w->st, word, add) : 0;
+}
+
+/* Every string, in the order the sections use them (formats/offb.md 7.1). */
+static void intern_all(writer *w) {
+    const bool add = true;
+    const npsoff_ir *ir = w->ir;
+    strtab *t = &w->st;
+    unit_ref(w, ir->units.length, add);
+    unit_ref(w, ir->units.force, add);
+    unit_ref(w, ir->units.mass, add);
+    unit_ref(w, ir->units.angle, add);
+    unit_ref(w, ir->units.time, add);
+    strtab_ref(t, ir->physics_name, add);
+    strtab_ref(t, ir->path, add);
+    for (size_t i = 0; i < ir->nforces; i++)
+        strtab_ref(t, ir->forces[i].name, add);
+    for (size_t i = 0; i < ir->nglobal_forces; i++)
+        strtab_ref(t, ir->global_forces[i].name, add);
+    for (size_t i = 0; i < ir->nmaterials; i++)
+        strtab_ref(t, ir->materials[i].name, add);
+    for (size_t i = 0; i < ir->nlights; i++)
+        strtab_ref(t, ir->lights[i].name, add);
+    for (size_t i = 0; i < ir->nlmodels; i++)
+        strtab_ref(t, ir->lmodels[i].name, add);
+    for (size_t i = 0; i < ir->ntextures; i++) {
+        strtab_ref(t, ir->textures[i].name, add);
+        strtab_ref(t, ir->textures[i].file, add);
+    }
+    for (size_t i = 0; i < ir->ncontrols; i++)
+        strtab_ref(t, ir->controls[i].name, add);
+    for (size_t i = 0; i < ir->nmappings; i++)
+        strtab_ref(t, ir->mappings[i].name, add);
+    for (size_t i = 0; i < ir->nmeshes; i++)
+        strtab_ref(t, ir->meshes[i].name, add);
+    for (size_t i = 0; i < ir->nprimitives; i++)
+        strtab_ref(t, ir->primitives[i].name, add);
+}
+
+/* ---- sections ---- */
+
+static void write_strings(writer *w, unsigned char *p) { memcpy(p, w->st.buf, w->st.len); }
+
+static void write_units(writer *w, unsigned char *p) {
+    const npsoff_units *u = &w->ir->units;
+    p = put_u32(p, unit_ref(w, u->length, false));
+    p = put_u32(p, unit_ref(w, u->force, false));
+    p = put_u32(p, unit_ref(w, u->mass, false));
+    p = put_u32(p, unit_ref(w, u->angle, false));
+    p = put_u32(p, unit_ref(w, u->time, false));
+    p = put_u32(p, u->declared ? NPSOFF_OFFB_UNITS_DECLARED : 0);
+    p = put_f64(w, p, u->length_to_si, false);
+    p = put_f64(w, p, u->force_to_si, false);
+    p = put_f64(w, p, u->mass_to_si, false);
+    p = put_f64(w, p, u->angle_to_si, false);
+    put_f64(w, p, u->time_to_si, false);
+}
+
+static void write_physics(writer *w, unsigned char *p) {
+    const npsoff_ir *ir = w->ir;
+    const npsoff_physics *ph = &ir->physics;
+    if (ph->computed & ~NPSOFF_OFFB_COMPUTED_KNOWN) w->invalid = true;
+    p = put_opt_str(w, p, ir->physics_name);
+    p = put_opt_str(w, p, ir->path);
+    p = put_u32(p, ph->computed);
+    p = put_u32(p, ph->closed ? NPSOFF_OFFB_PHYSICS_CLOSED : 0);
+    p = put_f64s(w, p, ph->location, 3, false);
+    p = put_f64s(w, p, ph->location_lower, 3, true);
+    p = put_f64s(w, p, ph->location_upper, 3, true);
+    p = put_f64s(w, p, ph->orientation, 3, false);
+    p = put_f64s(w, p, ph->orientation_lower, 3, true);
+    p = put_f64s(w, p, ph->orientation_upper, 3, true);
+    p = put_f64s(w, p, ph->linear, 3, false);
+    p = put_f64s(w, p, ph->linear_lower, 3, true);
+    p = put_f64s(w, p, ph->linear_upper, 3, true);
+    p = put_f64s(w, p, ph->angular, 3, false);
+    p = put_f64s(w, p, ph->angular_lower, 3, true);
+    p = put_f64s(w, p, ph->angular_upper, 3, true);
+    p = put_f64(w, p, ph->mass, false);
+    p = put_f64(w, p, ph->density, false);
+    p = put_f64s(w, p, ph->center_of_mass, 3, false);
+    p = put_f64s(w, p, &ph->inertia[0][0], 9, false);
+    p = put_f64(w, p, ph->elasticity, false);
+    p = put_f64(w, p, ph->volume, false);
+    p = put_f64(w, p, ph->surface_area, false);
+    p = put_f64s(w, p, ph->sphere_center, 3, false);
+    p = put_f64(w, p, ph->sphere_radius, false);
+    p = put_f64s(w, p, ph->box_min, 3, false);
+    p = put_f64s(w, p, ph->box_max, 3, false);
+    p = put_f64(w, p, ph->bv_longitude, false);
+    p = put_f64(w, p, ph->bv_vertical, false);
+    p = put_f64(w, p, ph->bv_latitude, false);
+    put_f64s(w, p, ph->viewpoint, 3, false);
+}
+
+static void write_forces(writer *w, unsigned char *p) {
+    for (size_t i = 0; i < w->ir->nforces; i++) {
+        const npsoff_force *f = &w->ir->forces[i];
+        unsigned char *q = p + i * NPSOFF_OFFB_SIZE_FORCES;
+        if ((unsigned)f->type > NPSOFF_DEFORMING) w->invalid = true;
+        q = put_str(w, q, f->name);
+        q = put_u32(q, (uint32_t)f->type);
+        q = put_u32(q, f->asleep ? NPSOFF_OFFB_FORCE_ASLEEP : 0);
+        q = put_u32(q, 0);
+        q = put_f64s(w, q, f->origin, 3, false);
+        q = put_f64s(w, q, f->origin_low, 3, true);
+        q = put_f64s(w, q, f->origin_high, 3, true);
+        q = put_f64s(w, q, f->direction, 3, false);
+        q = put_f64(w, q, f->magnitude, false);
+        q = put_f64(w, q, f->magnitude_low, true);
+        q = put_f64(w, q, f->magnitude_high, true);
+        put_f64(w, q, f->duration, false);
+    }
+}
+
+static void write_global_forces(writer *w, unsigned char *p) {
+    for (size_t i = 0; i < w->ir->nglobal_forces; i++) {
+        const npsoff_global_force *g = &w->ir->global_forces[i];
+        unsigned char *q = p + i * NPSOFF_OFFB_SIZE_GLOBAL_FORCES;
+        if ((unsigned)g->type > NPSOFF_DRAG) w->invalid = true;
+        q = put_str(w, q, g->name);
+        q = put_u32(q, (uint32_t)g->type);
+        q = put_u32(q, g->asleep ? NPSOFF_OFFB_FORCE_ASLEEP : 0);
+        q = put_u32(q, 0);
+        q = put_f64s(w, q, g->direction, 3, false);
+        q = put_f64(w, q, g->magnitude, false);
+        q = put_f64(w, q, g->acceleration, false);
+        q = put_f64(w, q, g->linear_drag, false);
+        put_f64(w, q, g->quadratic_drag, false);
+    }
+}
+
+static void write_materials(writer *w, unsigned char *p) {
+    for (size_t i = 0; i < w->ir->nmaterials; i++) {
+        const npsoff_material *m = &w->ir->materials[i];
+        unsigned char *q = p + i * NPSOFF_OFFB_SIZE_MATERIALS;
+        q = put_str(w, q, m->name);
+        q = put_u32(q, 0);
+        q = put_f64s(w, q, m->emission, 3, false);
+        q = put_f64s(w, q, m->ambient, 3, false);
+        q = put_f64s(w, q, m->diffuse, 3, false);
+        q = put_f64s(w, q, m->specular, 3, false);
+        q = put_f64(w, q, m->shininess, false);
+        put_f64(w, q, m->alpha, false);
+    }
+}
+
+static void write_lights(writer *w, unsigned char *p) {
+    for (size_t i = 0; i < w->ir->nlights; i++) {
+        const npsoff_light *g = &w->ir->lights[i];
+        unsigned char *q = p + i * NPSOFF_OFFB_SIZE_LIGHTS;
+        q = put_str(w, q, g->name);
+        q = put_u32(q, 0);
+        q = put_f64s(w, q, g->color, 3, false);
+        q = put_f64s(w, q, g->ambient, 3, false);
+        q = put_f64s(w, q, g->position, 4, false);
+        q = put_f64s(w, q, g->spot_direction, 3, false);
+        q = put_f64(w, q, g->spot_exponent, false);
+        put_f64(w, q, g->spot_cutoff, false);
+    }
+}
+
+static void write_lmodels(writer *w, unsigned char *p) {
+    for (size_t i = 0; i < w->ir->nlmodels; i++) {
+        const npsoff_lmodel *m = &w->ir->lmodels[i];
+        unsigned char *q = p + i * NPSOFF_OFFB_SIZE_LMODELS;
+        q = put_str(w, q, m->name);
+        q = put_u32(q, (m->local_viewer ? NPSOFF_OFFB_LMODEL_LOCAL_VIEWER : 0u) |
+                           (m->two_side ? NPSOFF_OFFB_LMODEL_TWO_SIDE : 0u));
+        q = put_f64s(w, q, m->ambient, 3, false);
+        put_f64s(w, q, m->attenuation, 3, false);
+    }
+}
+
+static void write_textures(writer *w, unsigned char *p) {
+    for (size_t i = 0; i < w->ir->ntextures; i++) {
+        unsigned char *q = p + i * NPSOFF_OFFB_SIZE_TEXTURES;
+        q = put_str(w, q, w->ir->textures[i].name);
+        put_str(w, q, w->ir->textures[i].file);
+    }
+}
+
+static void write_controls(writer *w, unsigned char *p) {
+    for (size_t i = 0; i < w->ir->ncontrols; i++) {
+        const npsoff_control *c = &w->ir->controls[i];
+        unsigned char *q = p + i * NPSOFF_OFFB_SIZE_CONTROLS;
+        q = put_str(w, q, c->name);
+        q = put_u32(q, 0);
+        q = put_f64s(w, q, c->translation, 3, false);
+        q = put_f64s(w, q, c->translation_lower, 3, true);
+        q = put_f64s(w, q, c->translation_upper, 3, true);
+        q = put_f64s(w, q, c->rotation, 3, false);
+        q = put_f64s(w, q, c->rotation_lower, 3, true);
+        put_f64s(w, q, c->rotation_upper, 3, true);
+    }
+}
+
+static void write_mappings(writer *w, unsigned char *p) {
+    const npsoff_ir *ir = w->ir;
+    for (size_t i = 0; i < ir->nmappings; i++) {
+        const npsoff_mapping *m = &ir->mappings[i];
+        unsigned char *q = p + i * NPSOFF_OFFB_SIZE_MAPPINGS;
+        q = put_str(w, q, m->name);
+        q = put_index(w, q, m->control, ir->ncontrols, false);
+        q = put_index(w, q, m->force, ir->nforces, false);
+        q = put_u32(q, 0);
+        q = put_f64s(w, q, m->rot_to_force_origin, 9, false);
+        q = put_f64s(w, q, m->rot_to_force_vector, 9, false);
+        q = put_f64s(w, q, m->trans_to_force_origin, 9, false);
+        put_f64s(w, q, m->trans_to_force_vector, 9, false);
+    }
+}
+
+static void write_vertices(writer *w, unsigned char *p) {
+    const npsoff_ir *ir = w->ir;
+    for (size_t i = 0; i < ir->nvertices; i++)
+        for (int k = 0; k < 3; k++) {
+            double x = ir->vertices[i][k];
+            if (!w->compact) {
+                p = put_f64(w, p, x, false);
+                continue;
+            }
+            float f = 0.0f;
+            if (!isfinite(x))
+                w->invalid = true;
+            else if (fabs(x) > FLT_MAX)
+                w->limit = true; /* beyond binary32: cannot be compact */
+            else {
+                f = (float)x; /* round to nearest, ties to even */
+                double err = fabs((double)f - x);
+                if (err > w->max_error) w->max_error = err;
+            }
+            uint32_t bits;
+            memcpy(&bits, &f, sizeof bits);
+            p = put_u32(p, bits);
+        }
+}
+
+static void write_corners(writer *w, unsigned char *p) {
+    const npsoff_ir *ir = w->ir;
+    for (size_t i = 0; i < ir->ncorners; i++)
+        p = put_index(w, p, ir->corners[i], ir->nvertices, false);
+}
+
+/* ---- compact normals: octahedral, snorm16 (formats/offb.md section 8) ---- */
+
+static double sign_nz(double t) { return t >= 0 ? 1.0 : -1.0; }
+
+static void oct_decode(int qu, int qv, double n[3]) {
+    double u = qu / (double)NPSOFF_OFFB_OCT_SCALE, v = qv / (double)NPSOFF_OFFB_OCT_SCALE;
+    double z = 1.0 - fabs(u) - fabs(v);
+    if (z < 0) {
+        double fu = (1.0 - fabs(v)) * sign_nz(u), fv = (1.0 - fabs(u)) * sign_nz(v);
+        u = fu;
+        v = fv;
+    }
+    double len = sqrt(u * u + v * v + z * z);
+    n[0] = u / len;
+    n[1] = v / len;
+    n[2] = z / len;
+}
+
+/* The angle between two vectors, accurate for small angles too (atan2 of |a x b| and a.b). */
+static double angle_between(const double a[3], const double b[3]) {
+    double c[3] = {a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]};
+    return atan2(sqrt(c[0] * c[0] + c[1] * c[1] + c[2] * c[2]), a[0] * b[0] + a[1] * b[1] + a[2] * b[2]);
+}
+
+static int clamp_q(double t) {
+    if (t < -NPSOFF_OFFB_OCT_SCALE) return -NPSOFF_OFFB_OCT_SCALE;
+    if (t > NPSOFF_OFFB_OCT_SCALE) return NPSOFF_OFFB_OCT_SCALE;
+    return (int)t;
+}
+
+/* Encodes n as the nearest of the four roundings around its octahedral projection. */
+static void oct_encode(writer *w, const double n[3], int16_t q[2]) {
+    double l1 = fabs(n[0]) + fabs(n[1]) + fabs(n[2]);
+    if (!(l1 > 0) || !isfinite(l1)) {
+        if (!(l1 == 0)) w->invalid = true; /* NaN or infinite: not a normal */
+        q[0] = q[1] = NPSOFF_OFFB_OCT_ZERO;
+        return;
+    }
+    double u = n[0] / l1, v = n[1] / l1;
+    if (n[2] < 0) {
+        double fu = (1.0 - fabs(v)) * sign_nz(u), fv = (1.0 - fabs(u)) * sign_nz(v);
+        u = fu;
+        v = fv;
+    }
+    double len = sqrt(n[0] * n[0] + n[1] * n[1] + n[2] * n[2]);
+    double unit[3] = {n[0] / len, n[1] / len, n[2] / len};
+    double su = u * NPSOFF_OFFB_OCT_SCALE, sv = v * NPSOFF_OFFB_OCT_SCALE;
+    int fu = clamp_q(floor(su)), cu = clamp_q(ceil(su)), fv = clamp_q(floor(sv)), cv = clamp_q(ceil(sv));
+    const int cand[4][2] = {{fu, fv}, {cu, fv}, {fu, cv}, {cu, cv}};
+    double best = INFINITY;
+    q[0] = (int16_t)fu;
+    q[1] = (int16_t)fv;
+    for (int k = 0; k < 4; k++) {
+        double d[3];
+        oct_decode(cand[k][0], cand[k][1], d);
+        double a = angle_between(unit, d);
+        if (a < best) {
+            best = a;
+            q[0] = (int16_t)cand[k][0];
+            q[1] = (int16_t)cand[k][1];
+        }
+    }
+    if (best > w->max_normal_error) w->max_normal_error = best;
+}
+
+static void write_polygons(writer *w, unsigned char *p) {
+    const npsoff_ir *ir = w->ir;
+    size_t size = w->compact ? NPSOFF_OFFB_SIZE_POLYGONS_COMPACT : NPSOFF_OFFB_SIZE_POLYGONS;
+    for (size_t i = 0; i < ir->npolygons; i++) {
+        const npsoff_polygon *g = &ir->polygons[i];
+        unsigned char *q = p + i * size;
+        check_range(w, g->first, g->count, ir->ncorners);
+        q = put_u32(q, g->first);
+        q = put_u32(q, g->count);
+        q = put_index(w, q, g->material, ir->nmaterials, true);
+        q = put_index(w, q, g->texture, ir->ntextures, true);
+        q = put_index(w, q, g->light, ir->nlights, true);
+        q = put_index(w, q, g->lmodel, ir->nlmodels, true);
+        q = put_u32(q, (uint32_t)g->source);
+        switch (g->source) {
+        case NPSOFF_FROM_DEFPOLY: q = put_index(w, q, g->group, 1, false); break;
+        case NPSOFF_FROM_MESH: q = put_index(w, q, g->group, ir->nmeshes, false); break;
+        case NPSOFF_FROM_PRIMITIVE: q = put_index(w, q, g->group, ir->nprimitives, false); break;
+        default:
+            w->invalid = true;
+            q = put_u32(q, g->group);
+            break;
+        }
+        q = put_u32(q, g->line);
+        if (w->compact) {
+            int16_t oct[2];
+            oct_encode(w, g->normal, oct);
+            q = put_u16(q, (uint16_t)oct[0]);
+            q = put_u16(q, (uint16_t)oct[1]);
+        } else {
+            q = put_u32(q, 0);
+            q = put_f64s(w, q, g->normal, 3, false);
+        }
+        q = put_f64(w, q, g->break_threshold, true);
+        put_f64(w, q, g->bend_threshold, true);
+    }
+}
+
+static void write_lines(writer *w, unsigned char *p) {
+    const npsoff_ir *ir = w->ir;
+    for (size_t i = 0; i < ir->nlines; i++) {
+        const npsoff_line *l = &ir->lines[i];
+        check_range(w, l->first, l->count, ir->ncorners);
+        p = put_u32(p, l->first);
+        p = put_u32(p, l->count);
+        p = put_index(w, p, l->material, ir->nmaterials, true);
+        p = put_u32(p, l->line);
+    }
+}
+
+static void write_meshes(writer *w, unsigned char *p) {
+    const npsoff_ir *ir = w->ir;
+    for (size_t i = 0; i < ir->nmeshes; i++) {
+        const npsoff_mesh *m = &ir->meshes[i];
+        check_range(w, m->first_polygon, m->npolygons, ir->npolygons);
+        p = put_opt_str(w, p, m->name);
+        p = put_u32(p, m->first_polygon);
+        p = put_u32(p, m->npolygons);
+        p = put_u32(p, 0);
+    }
+}
+
+static void write_primitives(writer *w, unsigned char *p) {
+    const npsoff_ir *ir = w->ir;
+    for (size_t i = 0; i < ir->nprimitives; i++) {
+        const npsoff_primitive *m = &ir->primitives[i];
+        unsigned char *q = p + i * NPSOFF_OFFB_SIZE_PRIMITIVES;
+        if ((unsigned)m->type > NPSOFF_BOX) w->invalid = true;
+        check_range(w, m->first_polygon, m->npolygons, ir->npolygons);
+        q = put_opt_str(w, q, m->name);
+        q = put_u32(q, (uint32_t)m->type);
+        q = put_u32(q, m->quality);
+        q = put_index(w, q, m->material, ir->nmaterials, true);
+        q = put_index(w, q, m->texture, ir->ntextures, true);
+        q = put_u32(q, m->first_polygon);
+        q = put_u32(q, m->npolygons);
+        q = put_u32(q, 0);
+        q = put_f64(w, q, m->radius, false);
+        q = put_f64(w, q, m->height, false);
+        q = put_f64s(w, q, m->size, 3, false);
+        q = put_f64s(w, q, m->center, 3, false);
+        q = put_f64s(w, q, m->axis, 3, false);
+        q = put_f64s(w, q, m->orientation, 3, false);
+        q = put_f64(w, q, m->break_threshold, true);
+        put_f64(w, q, m->bend_threshold, true);
+    }
+}
+
+/* ---- layout ---- */
+
+typedef struct section_plan {
+    uint32_t type, flags;
+    uint64_t count; /* records (or 0 for strings) */
+    uint64_t offset, length;
+    void (*write)(writer *, unsigned char *);
+} section_plan;
+
+enum { NSECTIONS = NPSOFF_OFFB_SEC_LAST };
+
+static uint64_t align_up(uint64_t x) {
+    return (x + NPSOFF_OFFB_ALIGN - 1) & ~(uint64_t)(NPSOFF_OFFB_ALIGN - 1);
+}
+
+/* Every array the IR claims to have is there (a count with a NULL array is a broken IR). */
+static bool arrays_present(const npsoff_ir *ir) {
+#define HAS(a, n) (ir->n == 0 || ir->a != NULL)
+    return HAS(forces, nforces) && HAS(global_forces, nglobal_forces) && HAS(materials, nmaterials) &&
+           HAS(lights, nlights) && HAS(lmodels, nlmodels) && HAS(textures, ntextures) &&
+           HAS(controls, ncontrols) && HAS(mappings, nmappings) && HAS(vertices, nvertices) &&
+           HAS(corners, ncorners) && HAS(polygons, npolygons) && HAS(lines, nlines) && HAS(meshes, nmeshes) &&
+           HAS(primitives, nprimitives);
+#undef HAS
+}
+
+static void plan_sections(const writer *w, section_plan s[NSECTIONS]) {
+    const npsoff_ir *ir = w->ir;
+    const uint32_t crit = NPSOFF_OFFB_SF_CRITICAL, comp = w->compact ? NPSOFF_OFFB_SF_COMPACT : 0;
+    const section_plan plan[NSECTIONS] = {
+        {NPSOFF_OFFB_SEC_STRINGS, crit, 0, 0, w->st.len, write_strings},
+        {NPSOFF_OFFB_SEC_UNITS, crit, 1, 0, NPSOFF_OFFB_SIZE_UNITS, write_units},
+        {NPSOFF_OFFB_SEC_PHYSICS, crit, 1, 0, NPSOFF_OFFB_SIZE_PHYSICS, write_physics},
+        {NPSOFF_OFFB_SEC_FORCES, crit, ir->nforces, 0, NPSOFF_OFFB_SIZE_FORCES, write_forces},
+        {NPSOFF_OFFB_SEC_GLOBAL_FORCES, crit, ir->nglobal_forces, 0, NPSOFF_OFFB_SIZE_GLOBAL_FORCES,
+         write_global_forces},
+        {NPSOFF_OFFB_SEC_MATERIALS, crit, ir->nmaterials, 0, NPSOFF_OFFB_SIZE_MATERIALS, write_materials},
+        {NPSOFF_OFFB_SEC_LIGHTS, crit, ir->nlights, 0, NPSOFF_OFFB_SIZE_LIGHTS, write_lights},
+        {NPSOFF_OFFB_SEC_LMODELS, crit, ir->nlmodels, 0, NPSOFF_OFFB_SIZE_LMODELS, write_lmodels},
+        {NPSOFF_OFFB_SEC_TEXTURES, crit, ir->ntextures, 0, NPSOFF_OFFB_SIZE_TEXTURES, write_textures},
+        {NPSOFF_OFFB_SEC_CONTROLS, crit, ir->ncontrols, 0, NPSOFF_OFFB_SIZE_CONTROLS, write_controls},
+        {NPSOFF_OFFB_SEC_MAPPINGS, crit, ir->nmappings, 0, NPSOFF_OFFB_SIZE_MAPPINGS, write_mappings},
+        {NPSOFF_OFFB_SEC_VERTICES, crit | comp, ir->nvertices, 0,
+         w->compact ? NPSOFF_OFFB_SIZE_VERTICES_COMPACT : NPSOFF_OFFB_SIZE_VERTICES, write_vertices},
+        {NPSOFF_OFFB_SEC_CORNERS, crit, ir->ncorners, 0, NPSOFF_OFFB_SIZE_CORNERS, write_corners},
+        {NPSOFF_OFFB_SEC_POLYGONS, crit | comp, ir->npolygons, 0,
+         w->compact ? NPSOFF_OFFB_SIZE_POLYGONS_COMPACT : NPSOFF_OFFB_SIZE_POLYGONS, write_polygons},
+        {NPSOFF_OFFB_SEC_LINES, crit, ir->nlines, 0, NPSOFF_OFFB_SIZE_LINES, write_lines},
+        {NPSOFF_OFFB_SEC_MESHES, crit, ir->nmeshes, 0, NPSOFF_OFFB_SIZE_MESHES, write_meshes},
+        {NPSOFF_OFFB_SEC_PRIMITIVES, crit, ir->nprimitives, 0, NPSOFF_OFFB_SIZE_PRIMITIVES, write_primitives},
+    };
+    /* In the plan `length` holds the record size until multiplied out below. */
+    memcpy(s, plan, sizeof plan);
+}
+
+/* CRC-32 of any length: zlib's length argument may be narrower than size_t. */
+static uint32_t crc_of(const unsigned char *p, size_t n) {
+    uLong crc = crc32(0L, Z_NULL, 0);
+    while (n > 0) {
+        uInt chunk = n > (1u << 30) ? (1u << 30) : (uInt)n;
+        crc = crc32(crc, p, chunk);
+        p += chunk;
+        n -= chunk;
+    }
+    return (uint32_t)crc;
+}
+
+npsoff_status npsoff_write_binary(const npsoff_ir *ir, const npsoff_binary_options *options, void **data,
+                                  size_t *size, double *max_error, double *max_normal_error) {
+    if (data) *data = NULL;
+    if (size) *size = 0;
+    if (max_error) *max_error = 0;
+    if (max_normal_error) *max_normal_error = 0;
+    if (!ir || !data || !size) return NPSOFF_ERR_ARGUMENT;
+    if (!arrays_present(ir)) return NPSOFF_ERR_INVALID;
+    const size_t counts[] = {ir->nforces,   ir->nglobal_forces, ir->nmaterials, ir->nlights,    ir->nlmodels,
+                             ir->ntextures, ir->ncontrols,      ir->nmappings,  ir->nvertices,  ir->ncorners,
+                             ir->npolygons, ir->nlines,         ir->nmeshes,    ir->nprimitives};
+    uint64_t nstrings = 7;
+    for (size_t i = 0; i < sizeof counts / sizeof counts[0]; i++) {
+        /* Counts and indices are u32 in the file. */
+        if (counts[i] > UINT32_MAX) return NPSOFF_ERR_LIMIT;
+        nstrings += counts[i];
+    }
+    nstrings += ir->ntextures; /* names and files; each term is below 2^32 */
+    if (nstrings > SIZE_MAX / 4) return NPSOFF_ERR_LIMIT;
+
+    writer w;
+    memset(&w, 0, sizeof w);
+    w.ir = ir;
+    w.compact = options && options->compact;
+    if (!strtab_init(&w.st, (size_t)nstrings)) return NPSOFF_ERR_NOMEM;
+    intern_all(&w);
+    npsoff_status st = NPSOFF_OK;
+    if (w.st.nomem)
+        st = NPSOFF_ERR_NOMEM;
+    else if (w.st.limit)
+        st = NPSOFF_ERR_LIMIT;
+    else if (w.invalid)
+        st = NPSOFF_ERR_INVALID;
+
+    section_plan s[NSECTIONS];
+    plan_sections(&w, s);
+    uint64_t end = align_up(NPSOFF_OFFB_HEADER_SIZE + (uint64_t)NSECTIONS * NPSOFF_OFFB_ENTRY_SIZE);
+    for (int i = 0; st == NPSOFF_OK && i < NSECTIONS; i++) {
+        uint64_t rec = s[i].length;
+        s[i].length = s[i].type == NPSOFF_OFFB_SEC_STRINGS ? w.st.len : s[i].count * rec; /* < 2^32 * 568 */
+        s[i].offset = end;
+        end = s[i].offset + s[i].length;
+        if (i + 1 < NSECTIONS) end = align_up(end);
+        if ((uint64_t)(size_t)end != end) st = NPSOFF_ERR_LIMIT; /* a 32-bit host */
+    }
+    unsigned char *out = NULL;
+    if (st == NPSOFF_OK) {
+        out = offc_calloc(1, (size_t)end); /* zeroed: padding and reserved fields */
+        if (!out) st = NPSOFF_ERR_NOMEM;
+    }
+    if (st == NPSOFF_OK) {
+        for (int i = 0; i < NSECTIONS; i++)
+            s[i].write(&w, out + s[i].offset);
+        if (w.invalid)
+            st = NPSOFF_ERR_INVALID;
+        else if (w.limit)
+            st = NPSOFF_ERR_LIMIT;
+    }
+    strtab_release(&w.st);
+    if (st != NPSOFF_OK) {
+        offc_free(out);
+        return st;
+    }
+
+    unsigned char *h = out;
+    memcpy(h, NPSOFF_OFFB_SIGNATURE, NPSOFF_OFFB_SIGNATURE_SIZE);
+    put_u16(h + NPSOFF_OFFB_H_MAJOR, NPSOFF_OFFB_MAJOR);
+    put_u16(h + NPSOFF_OFFB_H_MINOR, NPSOFF_OFFB_MINOR);
+    put_u32(h + NPSOFF_OFFB_H_FLAGS, w.compact ? NPSOFF_OFFB_FILE_COMPACT : 0);
+    put_u64(h + NPSOFF_OFFB_H_LENGTH, end);
+    put_f64(&w, h + NPSOFF_OFFB_H_CHECK, NPSOFF_OFFB_CHECK_VALUE, false);
+    put_u32(h + NPSOFF_OFFB_H_NSECTIONS, NSECTIONS);
+    for (int i = 0; i < NSECTIONS; i++) {
+        unsigned char *e = h + NPSOFF_OFFB_HEADER_SIZE + (size_t)i * NPSOFF_OFFB_ENTRY_SIZE;
+        put_u32(e + NPSOFF_OFFB_E_TYPE, s[i].type);
+        put_u32(e + NPSOFF_OFFB_E_FLAGS, s[i].flags);
+        put_u64(e + NPSOFF_OFFB_E_OFFSET, s[i].offset);
+        put_u64(e + NPSOFF_OFFB_E_LENGTH, s[i].length);
+        put_u32(e + NPSOFF_OFFB_E_CRC, crc_of(out + s[i].offset, (size_t)s[i].length));
+        put_u32(e + NPSOFF_OFFB_E_COUNT, (uint32_t)s[i].count);
+    }
+    put_u32(h + NPSOFF_OFFB_H_CRC,
+            crc_of(h, NPSOFF_OFFB_HEADER_SIZE + (size_t)NSECTIONS * NPSOFF_OFFB_ENTRY_SIZE));
+
+    *data = out;
+    *size = (size_t)end;
+    if (max_error) *max_error = w.max_error;
+    if (max_normal_error) *max_normal_error = w.max_normal_error;
+    return NPSOFF_OK;
+}
+
+void npsoff_free(void *buffer) { offc_free(buffer); }
