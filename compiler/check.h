@@ -37,6 +37,9 @@ void check_report(check_ctx *c, npsoff_rule rule, npsoff_span span, const char *
     ;
 /* The three numbers at args[i..i+2] of a well-formed statement. */
 void check_vec3(const ast_node *n, uint32_t i, double out[3]);
+/* A direction field (three numbers): never zero, and with `unit`, of length 1 to 1e-4
+ * (bad-direction, with the normalised vector as a hint). */
+void check_direction(check_ctx *c, const ast_node *f, bool unit);
 /* The span from args[i] to args[j] (inclusive). */
 npsoff_span check_args_span(const ast_node *n, uint32_t i, uint32_t j);
 

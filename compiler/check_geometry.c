@@ -14,7 +14,6 @@
 #define ZERO_AREA_TOL 1e-12
 #define PLANAR_TOL 1e-6
 #define COS_NORMAL_TOL 0.99984769515639124 /* cos(1 degree): a stated normal may be that far off */
-#define UNIT_TOL 1e-4
 
 /* Polygons up to this many vertices are copied to the stack, so the second pass over them reads
  * 24 contiguous bytes per vertex instead of three scattered 24-byte arguments. */
@@ -355,28 +354,6 @@ static void check_positive(check_ctx *c, const ast_node *b, lang_kw kw) {
                      "'%s' is %g; it must be positive", lang_kw_spelling(kw), f->args[0].v.num);
 }
 
-/* A direction that must be a unit vector: zero, or a length off 1 by more than UNIT_TOL. */
-static void check_unit(check_ctx *c, const ast_node *f) {
-    double v[3];
-    check_vec3(f, 0, v);
-    npsoff_span span = check_args_span(f, 0, 2);
-    const char *kw = lang_kw_spelling(f->kw);
-    double m = fmax(fabs(v[0]), fmax(fabs(v[1]), fabs(v[2])));
-    if (m == 0) {
-        check_report(c, NPSOFF_RULE_BAD_DIRECTION, span, "'%s' is zero", kw);
-        return;
-    }
-    /* Scaled by the largest component, so no square overflows. */
-    double s[3] = {v[0] / m, v[1] / m, v[2] / m};
-    double sl = sqrt(s[0] * s[0] + s[1] * s[1] + s[2] * s[2]);
-    double len = m * sl;
-    if (fabs(len - 1.0) <= UNIT_TOL) return;
-    check_report(c, NPSOFF_RULE_BAD_DIRECTION, span, "'%s' has length %.4g; it must be a unit vector", kw,
-                 len);
-    /* Adding 0.0 turns -0 into 0, which reads better in a suggestion. */
-    npsoff_diags_hint(c->sink, "use %.6g %.6g %.6g", s[0] / sl + 0.0, s[1] / sl + 0.0, s[2] / sl + 0.0);
-}
-
 static void check_primitive(check_ctx *c, const ast_node *b) {
     unsigned min_quality = 0;
     bool round = true, tall = false;
@@ -419,7 +396,7 @@ static void check_primitive(check_ctx *c, const ast_node *b) {
                      lang_kw_spelling(b->kw));
     if (tall) {
         const ast_node *axis = good_field(b, KW_AXIS);
-        if (axis) check_unit(c, axis);
+        if (axis) check_direction(c, axis, true);
     }
 }
 

@@ -7,7 +7,6 @@
 #include "check.h"
 
 /* A direction is a unit vector when its length is within this of 1 (six-decimal input). */
-#define UNIT_TOL 1e-4
 /* Angles in radians are decimal approximations of fractions of pi: 3.14159 is 179.99985 degrees.
  * Such a value this close to 90, 180 or a full turn is taken to mean it exactly. */
 #define RADIAN_TOL_DEGREES 1e-3
@@ -71,29 +70,6 @@ static void field_colour(check_ctx *c, const ast_node *b, lang_kw kw) {
 }
 
 /* ---- directions ---- */
-
-/* A direction: never zero, and (when unit is set) of length 1 within UNIT_TOL. */
-static void check_direction(check_ctx *c, const ast_node *f, bool unit) {
-    double v[3];
-    check_vec3(f, 0, v);
-    npsoff_span span = check_args_span(f, 0, 2);
-    const char *kw = lang_kw_spelling(f->kw);
-    double m = fmax(fabs(v[0]), fmax(fabs(v[1]), fabs(v[2])));
-    if (m == 0) {
-        check_report(c, NPSOFF_RULE_BAD_DIRECTION, span, "'%s' is zero", kw);
-        return;
-    }
-    if (!unit) return;
-    /* Scaled by the largest component, so no square overflows. */
-    double s[3] = {v[0] / m, v[1] / m, v[2] / m};
-    double sl = sqrt(s[0] * s[0] + s[1] * s[1] + s[2] * s[2]);
-    double len = m * sl;
-    if (fabs(len - 1.0) <= UNIT_TOL) return;
-    check_report(c, NPSOFF_RULE_BAD_DIRECTION, span, "'%s' has length %.4g; it must be a unit vector", kw,
-                 len);
-    /* Adding 0.0 turns -0 into 0, which reads better in a suggestion. */
-    npsoff_diags_hint(c->sink, "use %.6g %.6g %.6g", s[0] / sl + 0.0, s[1] / sl + 0.0, s[2] / sl + 0.0);
-}
 
 /* ---- bounds ---- */
 
