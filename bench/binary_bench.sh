@@ -45,3 +45,9 @@ for form in lossless compact; do
     printf '  load %-8s (memory)   %8.3f s  %6.0f MB/s   (%.1fx memcpy)\n' "$form" "$t_mem" \
         "$(echo "$mb / $t_mem" | bc -l)" "$(echo "$t_mem / $t_copy" | bc -l)"
 done
+
+# Loading against compiling the text (parse, check, IR pass), best of three, same run.
+compile_s=$("$dir/passes" "$big" | cut -d' ' -f2)
+t_load=$(field "$lb" 1)
+printf '  load vs compile          %8.3f s to compile the text; loading is %.1fx faster (aim: 50x)\n' \
+    "$compile_s" "$(echo "$compile_s / $t_load" | bc -l)"
