@@ -15,6 +15,7 @@
 #include "atomic.h"
 #include "commands.h"
 #include "exitcodes.h"
+#include "options.h"
 #include "npsoff/compiler.h"
 #include "npsoff/formats.h"
 #include "npsoff/load.h"
@@ -84,15 +85,6 @@ static int usage(const char *fmt, const char *arg) {
     return OFFC_EXIT_USAGE;
 }
 
-/* "--name=VALUE" or "--name VALUE" (also "-o VALUE"); NULL when arg is another option. */
-static char *option_value(int argc, char **argv, int *i, const char *name) {
-    size_t n = strlen(name);
-    if (strncmp(argv[*i], name, n) != 0) return NULL;
-    if (argv[*i][n] == '=') return argv[*i] + n + 1;
-    if (argv[*i][n] != '\0') return NULL;
-    return *i + 1 < argc ? argv[++*i] : argv[*i] + n;
-}
-
 static int choose(const char *what, const char *value, const char *const *choices, size_t n) {
     for (size_t i = 0; i < n; i++)
         if (strcmp(value, choices[i]) == 0) return (int)i;
@@ -125,18 +117,18 @@ static int parse_args(int argc, char **argv, convert_args *a) {
             return usage("%s", "convert reads files, not standard input ('-')");
         } else if (strcmp(arg, "--compact") == 0) {
             a->compact = true;
-        } else if ((value = option_value(argc, argv, &i, "--output")) != NULL ||
-                   (value = option_value(argc, argv, &i, "-o")) != NULL) {
+        } else if ((value = offc_option_value(argc, argv, &i, "--output")) != NULL ||
+                   (value = offc_option_value(argc, argv, &i, "-o")) != NULL) {
             if (!*value) return usage("%s needs a file name", "--output");
             a->output = value;
-        } else if ((value = option_value(argc, argv, &i, "--out-dir")) != NULL) {
+        } else if ((value = offc_option_value(argc, argv, &i, "--out-dir")) != NULL) {
             if (!*value) return usage("%s needs a directory", "--out-dir");
             a->out_dir = value;
-        } else if ((value = option_value(argc, argv, &i, "--to")) != NULL) {
+        } else if ((value = offc_option_value(argc, argv, &i, "--to")) != NULL) {
             int f = choose("form", value, form_names, COUNT(form_names));
             if (f < 0) return OFFC_EXIT_USAGE;
             a->to = (form)f;
-        } else if ((value = option_value(argc, argv, &i, "--color")) != NULL) {
+        } else if ((value = offc_option_value(argc, argv, &i, "--color")) != NULL) {
             if ((a->color = choose("colour mode", value, color_names, COUNT(color_names))) < 0)
                 return OFFC_EXIT_USAGE;
         } else {

@@ -14,6 +14,7 @@
 
 #include "commands.h"
 #include "exitcodes.h"
+#include "options.h"
 #include "npsoff/compiler.h"
 #include "npsoff/load.h"
 #include "npsoff/offb.h"
@@ -63,16 +64,6 @@ static int choose(const char *what, const char *value, const char *const *choice
         if (strcmp(value, choices[i]) == 0) return (int)i;
     usage_error(what, value, choices, n);
     return -1;
-}
-
-/* "--name=VALUE" or "--name VALUE"; NULL when arg is another option.  A missing value is the
- * empty string that ends "--name", which then fails validation with a message. */
-static char *option_value(int argc, char **argv, int *i, const char *name) {
-    size_t n = strlen(name);
-    if (strncmp(argv[*i], name, n) != 0) return NULL;
-    if (argv[*i][n] == '=') return argv[*i] + n + 1;
-    if (argv[*i][n] != '\0') return NULL;
-    return *i + 1 < argc ? argv[++*i] : argv[*i] + n;
 }
 
 /* "--disable=a,b" and repeated --disable both land here; the list is split in place. */
@@ -314,14 +305,14 @@ int cmd_lint(int argc, char **argv) {
             run.options.verbose = true;
         else if (strcmp(arg, "-q") == 0 || strcmp(arg, "--quiet") == 0)
             render.quiet = true;
-        else if ((value = option_value(argc, argv, &i, "--format")) != NULL) {
+        else if ((value = offc_option_value(argc, argv, &i, "--format")) != NULL) {
             int f = choose("format", value, format_names, COUNT(format_names));
             if (f < 0) return OFFC_EXIT_USAGE;
             render.format = (offc_format)f;
-        } else if ((value = option_value(argc, argv, &i, "--color")) != NULL) {
+        } else if ((value = offc_option_value(argc, argv, &i, "--color")) != NULL) {
             if ((color = choose("colour mode", value, color_names, COUNT(color_names))) < 0)
                 return OFFC_EXIT_USAGE;
-        } else if ((value = option_value(argc, argv, &i, "--disable")) != NULL) {
+        } else if ((value = offc_option_value(argc, argv, &i, "--disable")) != NULL) {
             if (!disable_rules(&run, value)) return OFFC_EXIT_USAGE;
         } else {
             arg[strcspn(arg, "=")] = '\0'; /* "--frmat=json" is a mistyped "--format" */

@@ -14,6 +14,7 @@
 #include "atomic.h"
 #include "commands.h"
 #include "exitcodes.h"
+#include "options.h"
 #include "render.h"
 #include "rewrite.h"
 #include "suggest.h"
@@ -55,16 +56,6 @@ static int usage(const char *fmt, const char *arg) {
     fprintf(stderr, fmt, arg);
     fputs("\nTry 'offc normalise --help' for more information.\n", stderr);
     return OFFC_EXIT_USAGE;
-}
-
-/* "--name=VALUE" or "--name VALUE" (also "-o VALUE"); NULL when arg is another option.  A
- * missing value is the empty string, which then fails validation with a message. */
-static char *option_value(int argc, char **argv, int *i, const char *name) {
-    size_t n = strlen(name);
-    if (strncmp(argv[*i], name, n) != 0) return NULL;
-    if (argv[*i][n] == '=') return argv[*i] + n + 1;
-    if (argv[*i][n] != '\0') return NULL;
-    return *i + 1 < argc ? argv[++*i] : argv[*i] + n;
 }
 
 /* The whole of a file, or of standard input for "-". */
@@ -139,19 +130,19 @@ static int parse_args(int argc, char **argv, normalise_args *a) {
             a->in_place = true;
             continue;
         }
-        if ((value = option_value(argc, argv, &i, "--output")) != NULL ||
-            (value = option_value(argc, argv, &i, "-o")) != NULL) {
+        if ((value = offc_option_value(argc, argv, &i, "--output")) != NULL ||
+            (value = offc_option_value(argc, argv, &i, "-o")) != NULL) {
             if (!*value) return usage("%s needs a file name", "--output");
             a->output = value;
             continue;
         }
-        if ((value = option_value(argc, argv, &i, "--to")) != NULL) {
+        if ((value = offc_option_value(argc, argv, &i, "--to")) != NULL) {
             if (strcmp(value, "si") != 0)
                 return usage("unknown target '%s': --to takes 'si' (use --length and the like for others)", value);
             rewrite_target_si(&a->target);
             continue;
         }
-        if ((value = option_value(argc, argv, &i, "--color")) != NULL) {
+        if ((value = offc_option_value(argc, argv, &i, "--color")) != NULL) {
             a->color = -1;
             for (int c = 0; c < (int)COUNT(color_names); c++)
                 if (strcmp(value, color_names[c]) == 0) a->color = c;
@@ -159,7 +150,7 @@ static int parse_args(int argc, char **argv, normalise_args *a) {
             continue;
         }
         for (int b = 0; b < BASE_COUNT && !matched; b++) {
-            if ((value = option_value(argc, argv, &i, base_options[b])) == NULL) continue;
+            if ((value = offc_option_value(argc, argv, &i, base_options[b])) == NULL) continue;
             char why[320];
             if (!rewrite_unit_ok((lang_base)b, value, why, sizeof why)) {
                 fprintf(stderr, "offc: %s: %s\nTry 'offc normalise --help' for more information.\n",
