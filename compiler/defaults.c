@@ -2,6 +2,7 @@
  * inertia, bounding volumes, viewpoint, elasticity; and the lint rules that compare what the
  * author gave with what the geometry says. */
 #include <math.h>
+#include <stdarg.h>
 #include <stdio.h>
 #include <string.h>
 
@@ -21,21 +22,10 @@ typedef struct defaults_ctx {
     double radius;     /* the geometry's bounding sphere, whatever bv_radius says */
 } defaults_ctx;
 
-static void report(defaults_ctx *d, npsoff_rule rule, uint32_t line, const char *fmt, ...)
-#if defined(__GNUC__)
-    __attribute__((format(printf, 4, 5)))
-#endif
-    ;
-
-#include <stdarg.h>
-static void report(defaults_ctx *d, npsoff_rule rule, uint32_t line, const char *fmt, ...) {
-    char buf[512];
-    va_list ap;
-    va_start(ap, fmt);
-    vsnprintf(buf, sizeof buf, fmt, ap);
-    va_end(ap);
+/* Whole-object findings point at the line of the polygon they concern (0: the whole file). */
+static npsoff_span line_span(uint32_t line) {
     npsoff_span at = {line, line ? 1 : 0, line, line ? 1 : 0};
-    npsoff_diags_add(d->cc->check.sink, npsoff_rule_severity(rule), rule, d->cc->check.file->path, at, "%s", buf);
+    return at;
 }
 
 /* The span of a physics field, for diagnostics about given values. */
@@ -66,8 +56,10 @@ static void note_computed(defaults_ctx *d, const char *fmt, ...) {
 
 /* Mass properties of one polygon set (polygons [first, first + n)), as a solid when closed and
  * as a shell otherwise.  *is_solid says which; returns false when memory runs out. */
-static bool polygon_set(defaults_ctx *d, size_t first, size_t n, const char *what, const char *solid_name,
+static bool polygon_set(defaults_ctx *d, size_t first, size_t n, const char *solid_name, bool plural,
                         mp_props *out, bool *is_solid, double *volume, double *area) {
+    char what[160];
+    snprintf(what, sizeof what, "%s %s", solid_name, plural ? "do not" : "does not");
     npsoff_ir *ir = d->ir;
     uint32_t *starts = offc_malloc(n * sizeof *starts), *counts = offc_malloc(n * sizeof *counts);
     if (!starts || !counts) {
@@ -93,7 +85,7 @@ static bool polygon_set(defaults_ctx *d, size_t first, size_t n, const char *wha
         if (s.volume < 0) {
             /* Wound inside out: the integrals all carry the wrong sign. */
             mp_scale(out, -1);
-            report(d, NPSOFF_RULE_INSIDE_OUT, ir->polygons[first].line,
+            check_report(&d->cc->check, NPSOFF_RULE_INSIDE_OUT, line_span(ir->polygons[first].line),
                    "%s: the surface encloses a negative volume (%g m^3), so its polygons face inward", solid_name,
                    s.volume);
             npsoff_diags_hint(d->cc->check.sink, "list each polygon's vertices counter-clockwise as seen from outside");
@@ -102,7 +94,7 @@ static bool polygon_set(defaults_ctx *d, size_t first, size_t n, const char *wha
     }
     if (s.closure == MP_CLOSED) {
         /* Closed but enclosing nothing: a sheet modelled front and back. */
-        report(d, NPSOFF_RULE_OPEN_GEOMETRY, ir->polygons[first].line, "%s: the surface is closed but encloses no volume",
+        check_report(&d->cc->check, NPSOFF_RULE_OPEN_GEOMETRY, line_span(ir->polygons[first].line), "%s: the surface is closed but encloses no volume",
                solid_name);
         npsoff_diags_hint(d->cc->check.sink, "a flat, two-sided surface has no inside; mass properties use a %g m "
                                              "thin shell over it", SHELL_THICKNESS);
@@ -116,7 +108,7 @@ static bool polygon_set(defaults_ctx *d, size_t first, size_t n, const char *wha
     const double *a = ir->vertices[s.bad_edge[0]], *b = ir->vertices[s.bad_edge[1]];
     static const char *why[] = {"", "is used by only one polygon (the surface has a hole)",
                                 "is shared by more than two polygons", "is traversed twice in the same direction (a polygon is flipped)"};
-    report(d, NPSOFF_RULE_OPEN_GEOMETRY, bad->line,
+    check_report(&d->cc->check, NPSOFF_RULE_OPEN_GEOMETRY, line_span(bad->line),
            "%s form a closed surface: the edge from (%g, %g, %g) to (%g, %g, %g) %s", what, a[0], a[1], a[2], b[0], b[1],
            b[2], why[s.closure]);
     npsoff_diags_hint(d->cc->check.sink, "mass properties use a %g m thin shell over its surface instead; give "
@@ -138,6 +130,17 @@ static double polygon_area(const npsoff_ir *ir, const npsoff_polygon *p) {
         n[2] += (a[0] - b[0]) * (a[1] + b[1]);
     }
     return 0.5 * sqrt(n[0] * n[0] + n[1] * n[1] + n[2] * n[2]);
+}
+
+/* Adds one piece to the body so far (parallel-axis theorem). */
+static void accumulate(mp_props *acc, bool *have, const mp_props *part) {
+    if (!*have) {
+        *acc = *part;
+        *have = true;
+        return;
+    }
+    mp_props both[2] = {*acc, *part};
+    mp_combine(both, 2, acc);
 }
 
 static void primitive_props(const npsoff_primitive *p, mp_props *out) {
@@ -177,68 +180,39 @@ static void shift_inertia(const mp_props *props, const double p[3], double out[3
 static void mass_properties(defaults_ctx *d, bool *ok) {
     npsoff_ir *ir = d->ir;
     npsoff_physics *ph = &ir->physics;
-    mp_props parts[2];
     double volume = 0, area = 0;
-    bool closed = true, any_geometry = false;
+    bool closed = true, have = false;
+    mp_props acc = {0}, part;
 
     /* The defpoly polygons come first in the IR and form one polygon set; each mesh is one. */
     size_t ndefpoly = 0;
     while (ndefpoly < ir->npolygons && ir->polygons[ndefpoly].source == NPSOFF_FROM_DEFPOLY) ndefpoly++;
-    mp_props acc = {0};
-    bool have_acc = false;
-    if (ndefpoly) {
+    for (size_t m = 0; m <= ir->nmeshes; m++) {
+        size_t first = m == 0 ? 0 : ir->meshes[m - 1].first_polygon;
+        size_t n = m == 0 ? ndefpoly : ir->meshes[m - 1].npolygons;
+        if (n == 0) continue;
+        char name[128];
+        if (m == 0) snprintf(name, sizeof name, "the object's polygons");
+        else if (ir->meshes[m - 1].name) snprintf(name, sizeof name, "mesh '%s'", ir->meshes[m - 1].name);
+        else snprintf(name, sizeof name, "mesh %zu", m);
         bool solid;
         double v, a;
-        if (!polygon_set(d, 0, ndefpoly, "the object's polygons do not", "the object's polygons", &parts[0], &solid, &v, &a)) {
+        if (!polygon_set(d, first, n, name, m == 0, &part, &solid, &v, &a)) {
             *ok = false;
             return;
         }
         closed &= solid;
         volume += v;
         area += a;
-        acc = parts[0];
-        have_acc = true;
-        any_geometry = true;
-    }
-    for (size_t m = 0; m < ir->nmeshes; m++) {
-        if (!ir->meshes[m].npolygons) continue;
-        char what[128], name[128];
-        if (ir->meshes[m].name) snprintf(name, sizeof name, "mesh '%s'", ir->meshes[m].name);
-        else snprintf(name, sizeof name, "mesh %zu", m + 1);
-        if (ir->meshes[m].name) snprintf(what, sizeof what, "mesh '%s' does not", ir->meshes[m].name);
-        else snprintf(what, sizeof what, "mesh %zu does not", m + 1);
-        bool solid;
-        double v, a;
-        if (!polygon_set(d, ir->meshes[m].first_polygon, ir->meshes[m].npolygons, what, name, &parts[1], &solid, &v, &a)) {
-            *ok = false;
-            return;
-        }
-        closed &= solid;
-        volume += v;
-        area += a;
-        if (have_acc) {
-            parts[0] = acc;
-            mp_combine(parts, 2, &acc);
-        } else {
-            acc = parts[1];
-            have_acc = true;
-        }
-        any_geometry = true;
+        accumulate(&acc, &have, &part);
     }
     for (size_t i = 0; i < ir->nprimitives; i++) {
         const npsoff_primitive *p = &ir->primitives[i];
-        primitive_props(p, &parts[1]);
-        volume += parts[1].mass;
+        primitive_props(p, &part);
+        volume += part.mass;
         /* The exact shape gives the mass; its surface area comes from the tessellation. */
         for (uint32_t k = 0; k < p->npolygons; k++) area += polygon_area(ir, &ir->polygons[p->first_polygon + k]);
-        if (have_acc) {
-            parts[0] = acc;
-            mp_combine(parts, 2, &acc);
-        } else {
-            acc = parts[1];
-            have_acc = true;
-        }
-        any_geometry = true;
+        accumulate(&acc, &have, &part);
     }
     ph->volume = volume;
     ph->surface_area = area;
@@ -250,14 +224,14 @@ static void mass_properties(defaults_ctx *d, bool *ok) {
         ph->computed |= NPSOFF_COMPUTED_DENSITY;
     }
     bool mass_given = !isnan(ph->mass);
-    if (!any_geometry || !(acc.mass > 0)) {
+    if (!have || !(acc.mass > 0)) {
         /* Nothing to integrate: keep what was given, and say what is unknown. */
         if (!mass_given) {
             ph->mass = 0;
             ph->computed |= NPSOFF_COMPUTED_MASS;
             /* Only an object meant to move needs a mass: one with physics or forces. */
             if (d->physics || ir->nforces)
-                report(d, NPSOFF_RULE_NO_MASS, 0,
+                check_report(&d->cc->check, NPSOFF_RULE_NO_MASS, line_span(0),
                        "the object has physics but no solid geometry and no 'mass_amount': its mass is unknown");
         }
         if (isnan(ph->center_of_mass[0])) {
@@ -301,7 +275,7 @@ static void mass_properties(defaults_ctx *d, bool *ok) {
         shift_inertia(&body, ph->center_of_mass, ph->inertia);
         ph->computed |= NPSOFF_COMPUTED_INERTIA;
         if (!inertia_possible(ph, 1e-6)) {
-            report(d, NPSOFF_RULE_IMPOSSIBLE_INERTIA, 0,
+            check_report(&d->cc->check, NPSOFF_RULE_IMPOSSIBLE_INERTIA, line_span(0),
                    "the computed inertia (%g, %g, %g) is not physically possible; the geometry is inconsistent",
                    ph->inertia[0][0], ph->inertia[1][1], ph->inertia[2][2]);
         }

@@ -223,19 +223,6 @@ static void expect_ir_equal(const char *what, const npsoff_ir *a, const npsoff_i
     if (!ir_equal(a, b, flags, why, sizeof why)) fail_msg("%s: the IRs differ: %s", what, why);
 }
 
-static char *slurp_file(const char *path, size_t *len) {
-    FILE *f = fopen(path, "rb");
-    if (!f) fail_msg("cannot read %s", path);
-    size_t cap = 1 << 16, n = 0, got;
-    char *buf = malloc(cap + 1);
-    while ((got = fread(buf + n, 1, cap - n, f)) > 0)
-        if ((n += got) == cap) buf = realloc(buf, (cap *= 2) + 1);
-    fclose(f);
-    buf[n] = '\0';
-    if (len) *len = n;
-    return buf;
-}
-
 /* ---- the examples ---- */
 
 static int compare_strings(const void *a, const void *b) {
@@ -987,7 +974,7 @@ static void test_deterministic(void **state) {
     char **paths = example_paths(&n);
     for (size_t i = 0; i < n; i++) {
         size_t len;
-        char *text = slurp_file(paths[i], &len);
+        char *text = tu_read_file(paths[i], &len);
         npsoff_ir *ir = compile_clean(paths[i], text, len);
         size_t n1, n2;
         char *a = write_text(ir, &n1), *b = write_text(ir, &n2);
@@ -1008,7 +995,7 @@ static void test_examples_round_trip(void **state) {
     char **paths = example_paths(&n);
     for (size_t i = 0; i < n; i++) {
         size_t len;
-        char *text = slurp_file(paths[i], &len);
+        char *text = tu_read_file(paths[i], &len);
         npsoff_free(check_round_trip(paths[i], text, len));
         free(text);
     }
@@ -1022,7 +1009,7 @@ static void test_examples_si_and_computed_bits(void **state) {
     char **paths = example_paths(&n);
     for (size_t i = 0; i < n; i++) {
         size_t len, tlen;
-        char *text = slurp_file(paths[i], &len);
+        char *text = tu_read_file(paths[i], &len);
         npsoff_ir *ir = compile_clean(paths[i], text, len);
         char *canonical = write_text(ir, &tlen);
         npsoff_ir *back = compile_clean("canonical.off", canonical, tlen);
@@ -1246,7 +1233,7 @@ static void failing_free(void *p, void *u) {
 static void test_out_of_memory(void **state) {
     (void)state;
     size_t len;
-    char *text = slurp_file("examples/primitives.off", &len);
+    char *text = tu_read_file("examples/primitives.off", &len);
     npsoff_ir *ir = compile_clean("primitives.off", text, len);
     free(text);
     char *good = write_text(ir, NULL);

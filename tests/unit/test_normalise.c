@@ -30,19 +30,6 @@ static char offc[PATH_MAX]; /* the driver, beside the tests' folder */
 
 /* ---- helpers ---- */
 
-static char *slurp(const char *path, size_t *len) {
-    FILE *f = fopen(path, "rb");
-    if (!f) fail_msg("cannot read %s", path);
-    size_t cap = 1 << 16, n = 0, got;
-    char *buf = malloc(cap + 1);
-    while ((got = fread(buf + n, 1, cap - n, f)) > 0)
-        if ((n += got) == cap) buf = realloc(buf, (cap *= 2) + 1);
-    fclose(f);
-    buf[n] = '\0';
-    if (len) *len = n;
-    return buf;
-}
-
 static void spit(const char *path, const char *data) {
     FILE *f = fopen(path, "wb");
     assert_non_null(f);
@@ -478,7 +465,7 @@ static void test_examples_idempotent(void **state) {
     (void)state;
     rewrite_target targets[3] = {si(), imperial(false), imperial(true)};
     for (size_t i = 0; i < NEXAMPLES; i++) {
-        char *text = slurp(examples[i], NULL);
+        char *text = tu_read_file(examples[i], NULL);
         for (size_t k = 0; k < 3; k++) {
             char *once = rewrite(text, &targets[k], NULL, NULL);
             char *twice = rewrite(once, &targets[k], NULL, NULL);
@@ -495,7 +482,7 @@ static void test_examples_round_trip(void **state) {
     (void)state;
     rewrite_target to_si = si(), to_ft = imperial(false), to_ftdeg = imperial(true);
     for (size_t i = 0; i < NEXAMPLES; i++) {
-        char *text = slurp(examples[i], NULL);
+        char *text = tu_read_file(examples[i], NULL);
         char *direct = rewrite(text, &to_si, NULL, NULL);
         for (int deg = 0; deg < 2; deg++) {
             char *ft = rewrite(text, deg ? &to_ftdeg : &to_ft, NULL, NULL);
@@ -532,7 +519,7 @@ static void test_examples_stay_lint_clean(void **state) {
     (void)state;
     rewrite_target targets[3] = {si(), imperial(false), imperial(true)};
     for (size_t i = 0; i < NEXAMPLES; i++) {
-        char *text = slurp(examples[i], NULL);
+        char *text = tu_read_file(examples[i], NULL);
         expect_lint_clean(examples[i], text);
         for (size_t k = 0; k < 3; k++) {
             char *out = rewrite(text, &targets[k], NULL, NULL);
@@ -614,7 +601,7 @@ static void test_atomic_write_replaces_and_keeps_mode(void **state) {
     offc_atomic_step step;
     assert_int_equal(offc_atomic_write(path, "new bytes", 9, &step), 0);
     assert_int_equal(step, OFFC_ATOMIC_NONE);
-    char *got = slurp(path, NULL);
+    char *got = tu_read_file(path, NULL);
     assert_string_equal(got, "new bytes");
     free(got);
     struct stat st;
@@ -626,7 +613,7 @@ static void test_atomic_write_replaces_and_keeps_mode(void **state) {
     assert_int_equal(offc_atomic_write(link, "via link", 8, NULL), 0);
     assert_int_equal(lstat(link, &st), 0);
     assert_true(S_ISLNK(st.st_mode));
-    got = slurp(path, NULL);
+    got = tu_read_file(path, NULL);
     assert_string_equal(got, "via link");
     free(got);
     /* a new file gets 0666 less the umask */
@@ -653,7 +640,7 @@ static void test_atomic_write_failures_leave_original(void **state) {
         offc_atomic_step failed;
         assert_int_equal(offc_atomic_write(path, "replacement", 11, &failed), EIO);
         assert_int_equal(failed, steps[i]);
-        char *got = slurp(path, NULL);
+        char *got = tu_read_file(path, NULL);
         assert_string_equal(got, "original bytes\n");
         free(got);
         listing(list, sizeof list);
@@ -673,7 +660,7 @@ static void test_atomic_write_failures_leave_original(void **state) {
         assert_int_equal(offc_atomic_write(path, "replacement", 11, &failed), EACCES);
         assert_int_equal(failed, OFFC_ATOMIC_CREATE);
         assert_int_equal(chmod(scratch_dir, 0700), 0);
-        char *got = slurp(path, NULL);
+        char *got = tu_read_file(path, NULL);
         assert_string_equal(got, "original bytes\n");
         free(got);
     }
@@ -726,8 +713,8 @@ static int run(const run_opts *o, char **out, char **err, ...) {
     assert_int_equal(waitpid(pid, &status, 0), pid);
     close(fo);
     close(fe);
-    *out = slurp(out_path, NULL);
-    *err = slurp(err_path, NULL);
+    *out = tu_read_file(out_path, NULL);
+    *err = tu_read_file(err_path, NULL);
     unlink(out_path);
     unlink(err_path);
     assert_true(WIFEXITED(status));
@@ -754,17 +741,17 @@ static void test_cli_writes_and_exit_codes(void **state) {
     assert_string_equal(out, "");
     free(out);
     free(err);
-    char *got = slurp(out_file, NULL);
+    char *got = tu_read_file(out_file, NULL);
     assert_string_equal(got, want);
     free(got);
-    got = slurp(in, NULL);
+    got = tu_read_file(in, NULL);
     assert_string_equal(got, crate);
     free(got);
     /* --in-place keeps the permissions; the flags override --to */
     assert_int_equal(run(NULL, &out, &err, "normalise", "--in-place", "--length", "inches", "--angle=degrees", in, NULL), 0);
     free(out);
     free(err);
-    got = slurp(in, NULL);
+    got = tu_read_file(in, NULL);
     assert_non_null(strstr(got, "dimension inches"));
     assert_non_null(strstr(got, "size 120 60 30"));
     assert_non_null(strstr(got, "orientation 0 90 0"));
@@ -793,7 +780,7 @@ static void test_cli_refuses_and_reports(void **state) {
     assert_int_equal(run(NULL, &out, &err, "normalise", "--in-place", in, NULL), 1);
     free(out);
     free(err);
-    char *got = slurp(in, NULL);
+    char *got = tu_read_file(in, NULL);
     assert_string_equal(got, "defunits\n    dimension furlongz\ndefend\n");
     free(got);
     listing(list, sizeof list);
@@ -840,7 +827,7 @@ static void test_cli_failed_write_leaves_original(void **state) {
     (void)state;
     char in[PATH_MAX + 64], list[512];
     size_t len;
-    char *text = slurp("examples/su25.off", &len);
+    char *text = tu_read_file("examples/su25.off", &len);
     scratch_path(in, sizeof in, "su25.off");
     spit(in, text);
     char *out, *err;
@@ -851,7 +838,7 @@ static void test_cli_failed_write_leaves_original(void **state) {
     free(out);
     free(err);
     size_t got_len;
-    char *got = slurp(in, &got_len);
+    char *got = tu_read_file(in, &got_len);
     assert_int_equal(got_len, len);
     assert_memory_equal(got, text, len);
     free(got);

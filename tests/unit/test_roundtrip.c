@@ -125,7 +125,7 @@ static void test_examples(void **state) {
     char **paths = example_paths(&n);
     for (size_t i = 0; i < n; i++) {
         size_t len;
-        char *text = slurp_file(paths[i], &len);
+        char *text = tu_read_file(paths[i], &len);
         round_trip(paths[i], text, len);
         free(text);
     }
@@ -155,7 +155,7 @@ static void test_compact_examples(void **state) {
     char **paths = example_paths(&n);
     for (size_t i = 0; i < n; i++) {
         size_t len;
-        char *text = slurp_file(paths[i], &len);
+        char *text = tu_read_file(paths[i], &len);
         npsoff_ir *ir0 = compile_clean(paths[i], text, len);
         npsoff_binary_options options = {true};
         blob b = {NULL, 0};
@@ -299,8 +299,8 @@ static int run(const run_opts *o, char **out, char **err, ...) {
     assert_int_equal(waitpid(pid, &status, 0), pid);
     close(fo);
     close(fe);
-    *out = slurp_file(out_path, NULL);
-    if (master < 0) *err = slurp_file(err_path, NULL);
+    *out = tu_read_file(out_path, NULL);
+    if (master < 0) *err = tu_read_file(err_path, NULL);
     unlink(out_path);
     unlink(err_path);
     assert_true(WIFEXITED(status));
@@ -330,14 +330,14 @@ static char *expect_run(int want, const run_opts *o, ...) {
 
 static blob file_blob(const char *path) {
     blob b;
-    b.data = slurp_file(path, &b.size);
+    b.data = tu_read_file(path, &b.size);
     return b;
 }
 
 /* What the library makes of an example: its IR, binary and text. */
 static void library_forms(const char *path, blob *binary, char **text) {
     size_t len;
-    char *src = slurp_file(path, &len);
+    char *src = tu_read_file(path, &len);
     npsoff_ir *ir = compile_clean(path, src, len);
     *binary = write_binary(ir, false);
     *text = write_text(ir, NULL);

@@ -7,6 +7,7 @@
 #include <stddef.h>
 #include <stdint.h>
 #include <stdio.h>
+#include <stdlib.h>
 #include <string.h>
 
 #include <cmocka.h>
@@ -59,6 +60,21 @@ static inline void render_all(const npsoff_diags *s, char *buf, size_t n) {
         if (w < 0 || (size_t)w >= n - used) return;
         used += (size_t)w;
     }
+}
+
+/* The whole of a file, NUL-terminated (the test fails if it cannot be read); free() it. */
+static inline char *tu_read_file(const char *path, size_t *len) {
+    FILE *f = fopen(path, "rb");
+    if (!f) fail_msg("cannot read %s", path);
+    size_t cap = 1 << 16, n = 0, got;
+    char *buf = malloc(cap + 1);
+    if (!buf) fail_msg("out of memory reading %s", path);
+    while ((got = fread(buf + n, 1, cap - n, f)) > 0)
+        if ((n += got) == cap && !(buf = realloc(buf, (cap *= 2) + 1))) fail_msg("out of memory reading %s", path);
+    fclose(f);
+    buf[n] = '\0';
+    if (len) *len = n;
+    return buf;
 }
 
 /* A complete, lint-clean prelude so a test's own lines are the only source of diagnostics. */
