@@ -78,6 +78,9 @@ const char *npsoff_status_string(npsoff_status status) {
     case NPSOFF_ERR_INVALID: return "the input has errors";
     case NPSOFF_ERR_ARGUMENT: return "invalid argument";
     case NPSOFF_ERR_LIMIT: return "input exceeds a limit";
+    case NPSOFF_ERR_STALE: return "stale or null handle";
+    case NPSOFF_ERR_NOT_FOUND: return "no such name";
+    case NPSOFF_ERR_FROZEN: return "object frozen (its state became non-finite)";
     }
     return "unknown status";
 }

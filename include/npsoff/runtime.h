@@ -1,0 +1,318 @@
+/* runtime.h - the simulation runtime: an environment of objects and forces, advanced in real
+ * time.  Part of libnpsoffrt.a with load.h: it needs neither the compiler, flex, bison nor
+ * UDUNITS-2.  docs/runtime.md explains the physics, the conventions and every decision.
+ *
+ * Conventions (formats/npsoff.md, section 6):
+ * - SI throughout: metres, kilograms, newtons, seconds, radians.
+ * - Axes: X longitudinal (forward), Y vertical (up), Z lateral; right-handed.
+ * - An orientation triple is (roll, yaw, pitch), the rotations about (X, Y, Z).  The rotation
+ *   taking object vectors to world vectors is R = R_Y(yaw) . R_Z(pitch) . R_X(roll).
+ * - Linear and angular velocities, their bounds, force origins and directions are in the
+ *   object frame unless a name says WORLD.  Position bounds are relative to the position the
+ *   object was created with (or last given by NPSOFF_POSITION); the others are absolute.
+ * - Unbounded is -INFINITY / +INFINITY.
+ *
+ * Objects and forces are addressed by value handles: an index and a generation, zero is null.
+ * A handle to something destroyed is stale: every call taking it returns NPSOFF_ERR_STALE and
+ * changes nothing.  Every call that takes a value rejects NaN, infinities where a finite value
+ * is needed, non-positive masses and the like with NPSOFF_ERR_ARGUMENT, changing nothing.
+ *
+ * Threads: an environment is not safe to call from two threads at once.  The step may use
+ * worker threads of its own (npsoff_env_def.threads); results do not depend on their number. */
+#ifndef NPSOFF_RUNTIME_H
+#define NPSOFF_RUNTIME_H
+
+#include <stdbool.h>
+#include <stddef.h>
+#include <stdint.h>
+
+#include "ir.h"
+#include "load.h"
+#include "npsoff.h"
+
+#ifdef __cplusplus
+extern "C" {
+#endif
+
+/* ---- handles ---- */
+
+typedef struct npsoff_object_id { uint32_t index1, generation; } npsoff_object_id;  /* index + 1 */
+typedef struct npsoff_force_id { uint32_t index1, generation; } npsoff_force_id;    /* a local force */
+typedef struct npsoff_global_id { uint32_t index1, generation; } npsoff_global_id;  /* a global force */
+
+#define NPSOFF_NULL_OBJECT ((npsoff_object_id){0, 0})
+#define NPSOFF_NULL_FORCE ((npsoff_force_id){0, 0})
+#define NPSOFF_NULL_GLOBAL ((npsoff_global_id){0, 0})
+
+static inline bool npsoff_object_is_null(npsoff_object_id id) { return id.index1 == 0; }
+static inline bool npsoff_force_is_null(npsoff_force_id id) { return id.index1 == 0; }
+static inline bool npsoff_global_is_null(npsoff_global_id id) { return id.index1 == 0; }
+
+/* ---- the environment ---- */
+
+typedef enum npsoff_integrator {
+    /* Classical fourth-order Runge-Kutta over position, velocity, orientation and angular
+     * velocity.  The default: constant acceleration is reproduced exactly (to rounding) and a
+     * torque-free body keeps its angular momentum to 1e-6 over 10,000 steps at dt = 0.01 s. */
+    NPSOFF_INTEGRATOR_RK4 = 0,
+    /* Semi-implicit (symplectic) Euler: velocities first, then positions with the new
+     * velocities.  First order; the cheapest. */
+    NPSOFF_INTEGRATOR_SEMI_IMPLICIT = 1,
+    /* The paper's "modified Euler" exactly as printed: v1 = v0 + a dt, p1 = p0 + v1 dt +
+     * a dt^2 / 2 (and the same for rotation).  Its position error is a dt^2 per step (it
+     * overshoots constant acceleration); kept for comparison with the paper. */
+    NPSOFF_INTEGRATOR_PAPER = 2,
+    NPSOFF_INTEGRATOR_COUNT
+} npsoff_integrator;
+
+typedef struct npsoff_env_def {
+    npsoff_integrator integrator;
+    unsigned threads;            /* worker threads for the step: 0 = as many as pay (at most
+                                    the cores), 1 = the caller's thread only */
+    size_t object_capacity;      /* hints: storage reserved up front (0 = grow as needed) */
+    size_t force_capacity;
+} npsoff_env_def;
+
+npsoff_env_def npsoff_env_default_def(void);
+
+typedef struct npsoff_env npsoff_env;
+
+/* initialize_environment().  def may be NULL for the defaults. */
+npsoff_status npsoff_env_create(const npsoff_env_def *def, npsoff_env **out);
+/* Destroys the environment, its objects and forces, and the IRs it owns.  NULL is harmless. */
+void npsoff_env_destroy(npsoff_env *env);
+
+npsoff_status npsoff_env_set_integrator(npsoff_env *env, npsoff_integrator integrator);
+npsoff_integrator npsoff_env_integrator(const npsoff_env *env);
+const char *npsoff_integrator_name(npsoff_integrator integrator);  /* "rk4", "semi-implicit", "paper" */
+/* Parses a name as printed by npsoff_integrator_name; NPSOFF_ERR_NOT_FOUND if unknown. */
+npsoff_status npsoff_integrator_parse(const char *name, npsoff_integrator *out);
+
+/* update_environment(): advances every awake object by dt seconds (dt > 0, finite).  Objects
+ * whose state becomes non-finite are frozen at their last finite state and counted in the
+ * statistics; the others are unaffected.  A paused environment does not move (NPSOFF_OK). */
+npsoff_status npsoff_env_step(npsoff_env *env, double dt);
+void npsoff_env_pause(npsoff_env *env);
+void npsoff_env_resume(npsoff_env *env);
+bool npsoff_env_paused(const npsoff_env *env);
+
+typedef struct npsoff_env_stats {
+    size_t objects, awake_objects, frozen_objects;
+    size_t forces, awake_forces;         /* local forces, on all objects */
+    size_t global_forces, awake_global_forces;
+    uint64_t steps;                      /* npsoff_env_step calls that advanced time */
+    double time;                         /* seconds simulated */
+} npsoff_env_stats;
+
+void npsoff_env_stats_get(const npsoff_env *env, npsoff_env_stats *out);
+
+/* ---- objects ---- */
+
+typedef struct npsoff_object_def {
+    const char *name;            /* copied; NULL or "" for an unnamed object */
+    double position[3], position_lower[3], position_upper[3];   /* world; bounds relative */
+    double orientation[3], orientation_lower[3], orientation_upper[3];  /* roll yaw pitch */
+    double linear_velocity[3], linear_velocity_lower[3], linear_velocity_upper[3];
+    double angular_velocity[3], angular_velocity_lower[3], angular_velocity_upper[3];
+    double mass;                 /* kg, > 0 */
+    double center_of_mass[3];    /* object frame */
+    double inertia[3][3];        /* about the centre of mass, object axes, symmetric positive
+                                    definite (products of inertia negated, as in the IR) */
+    double elasticity;           /* 0 .. 1: the rebound at a position bound */
+    double bounding_radius;      /* the bounds of modify_object_bounds(): not used by the */
+    double bounding_extent[3];   /* dynamics; X longitude, Y vertical, Z latitude lengths */
+    double viewpoint[3];         /* object frame */
+    bool asleep;                 /* created suspended */
+} npsoff_object_def;
+
+/* A unit-mass unit-sphere-ish body at the origin: mass 1, inertia the identity, every bound
+ * unbounded, elasticity 0, at rest. */
+npsoff_object_def npsoff_object_default_def(void);
+
+/* Fills def from a compiled or loaded object's physics (name: the defphysics name, else NULL). */
+void npsoff_object_def_from_ir(const npsoff_ir *ir, npsoff_object_def *def);
+
+/* add_object_to_environment() for a definition made by hand: no geometry, no forces. */
+npsoff_status npsoff_env_add_object(npsoff_env *env, const npsoff_object_def *def, npsoff_object_id *out);
+
+/* What to take from an object file besides its physics and local forces. */
+typedef enum npsoff_add_flags {
+    NPSOFF_ADD_GLOBAL_FORCES = 1u << 0   /* also add its global forces to the environment,
+                                            unless one of the same name is there already */
+} npsoff_add_flags;
+
+/* read_object() + add_object_to_environment(): an object made from an IR (compiled from text
+ * by the compiler library, or loaded from .offb): its physics and its local forces.  On
+ * success the environment owns ir and frees it when the object is destroyed (the geometry
+ * stays readable through npsoff_object_ir); on failure the caller still owns it. */
+npsoff_status npsoff_env_add_ir(npsoff_env *env, npsoff_ir *ir, unsigned flags, npsoff_object_id *out);
+
+/* Loads a .offb file (zero-copy: mapped, see load.h) and adds it as npsoff_env_add_ir does.
+ * A load failure returns NPSOFF_ERR_INVALID (NPSOFF_ERR_IO if unreadable) and fills err. */
+npsoff_status npsoff_env_load_file(npsoff_env *env, const char *path, unsigned flags,
+                                   npsoff_object_id *out, npsoff_load_error *err);
+
+/* delete_object_from_environment(): its forces go with it; its handle becomes stale. */
+npsoff_status npsoff_env_remove_object(npsoff_env *env, npsoff_object_id id);
+
+bool npsoff_object_valid(const npsoff_env *env, npsoff_object_id id);
+/* Iteration in creation order: the null handle starts, the null handle ends. */
+npsoff_object_id npsoff_env_next_object(const npsoff_env *env, npsoff_object_id prev);
+/* The first object of that name, or the null handle. */
+npsoff_object_id npsoff_env_find_object(const npsoff_env *env, const char *name);
+const char *npsoff_object_name(const npsoff_env *env, npsoff_object_id id);  /* "" if unnamed, NULL if stale */
+/* The object's IR when it was made from one (read-only), else NULL. */
+const npsoff_ir *npsoff_object_ir(const npsoff_env *env, npsoff_object_id id);
+
+/* The three-vector parameters, read and modified through one pair of calls. */
+typedef enum npsoff_object_param {
+    NPSOFF_POSITION = 0,                 /* world position of the object's origin; setting it
+                                            also moves the origin of the position bounds */
+    NPSOFF_POSITION_LOWER, NPSOFF_POSITION_UPPER,           /* relative to that origin */
+    NPSOFF_ORIENTATION,                  /* roll yaw pitch */
+    NPSOFF_ORIENTATION_LOWER, NPSOFF_ORIENTATION_UPPER,     /* a range >= 2 pi is unbounded */
+    NPSOFF_LINEAR_VELOCITY,              /* object frame */
+    NPSOFF_LINEAR_VELOCITY_LOWER, NPSOFF_LINEAR_VELOCITY_UPPER,
+    NPSOFF_ANGULAR_VELOCITY,             /* object frame */
+    NPSOFF_ANGULAR_VELOCITY_LOWER, NPSOFF_ANGULAR_VELOCITY_UPPER,
+    NPSOFF_CENTER_OF_MASS,               /* object frame; the position of the origin is kept */
+    NPSOFF_WORLD_LINEAR_VELOCITY,        /* the linear velocity in the world frame */
+    NPSOFF_WORLD_CENTER_OF_MASS,         /* read-only: NPSOFF_ERR_ARGUMENT when set */
+    NPSOFF_VIEWPOINT,                    /* object frame */
+    NPSOFF_BOUNDING_EXTENT,              /* X longitude, Y vertical, Z latitude */
+    NPSOFF_OBJECT_PARAM_COUNT
+} npsoff_object_param;
+
+npsoff_status npsoff_object_get(const npsoff_env *env, npsoff_object_id id, npsoff_object_param param, double out[3]);
+npsoff_status npsoff_object_set(npsoff_env *env, npsoff_object_id id, npsoff_object_param param, const double value[3]);
+
+/* The orientation as a unit quaternion (w, x, y, z), world from object; set normalises it
+ * (a zero or non-finite quaternion is NPSOFF_ERR_ARGUMENT). */
+npsoff_status npsoff_object_get_quaternion(const npsoff_env *env, npsoff_object_id id, double q[4]);
+npsoff_status npsoff_object_set_quaternion(npsoff_env *env, npsoff_object_id id, const double q[4]);
+
+/* modify_object_mass(): mass (> 0) and centre of mass.  The inertia tensor is scaled by the
+ * ratio of the masses (same shape, new density); set it afterwards to change it otherwise. */
+npsoff_status npsoff_object_set_mass(npsoff_env *env, npsoff_object_id id, double mass, const double center_of_mass[3]);
+npsoff_status npsoff_object_mass(const npsoff_env *env, npsoff_object_id id, double *mass);
+/* Symmetric positive definite, about the centre of mass, object axes. */
+npsoff_status npsoff_object_set_inertia(npsoff_env *env, npsoff_object_id id, const double inertia[3][3]);
+npsoff_status npsoff_object_inertia(const npsoff_env *env, npsoff_object_id id, double inertia[3][3]);
+npsoff_status npsoff_object_set_elasticity(npsoff_env *env, npsoff_object_id id, double elasticity);
+npsoff_status npsoff_object_elasticity(const npsoff_env *env, npsoff_object_id id, double *elasticity);
+/* modify_object_bounds(radius, latitude, longitude, vertical). */
+npsoff_status npsoff_object_set_bounds(npsoff_env *env, npsoff_object_id id, double radius,
+                                       double latitude, double longitude, double vertical);
+npsoff_status npsoff_object_bounds(const npsoff_env *env, npsoff_object_id id, double *radius,
+                                   double *latitude, double *longitude, double *vertical);
+
+/* suspend_object() / wakeup_object(): a suspended object ignores every force (local and
+ * global) and coasts: it keeps moving and spinning freely. */
+npsoff_status npsoff_object_suspend(npsoff_env *env, npsoff_object_id id);
+npsoff_status npsoff_object_wake(npsoff_env *env, npsoff_object_id id);
+
+typedef enum npsoff_object_flags {
+    NPSOFF_OBJECT_ASLEEP = 1u << 0,
+    NPSOFF_OBJECT_FROZEN = 1u << 1       /* its state became non-finite: it no longer moves */
+} npsoff_object_flags;
+
+/* NPSOFF_OBJECT_* bits; 0 for a stale handle (check npsoff_object_valid). */
+unsigned npsoff_object_flags_get(const npsoff_env *env, npsoff_object_id id);
+/* Lets a frozen object move again, from the state it was frozen in (set a new one first). */
+npsoff_status npsoff_object_unfreeze(npsoff_env *env, npsoff_object_id id);
+
+/* update_only_this_object(): advances one object by dt as npsoff_env_step would.  Returns
+ * NPSOFF_ERR_FROZEN when this step froze it (or it was frozen already). */
+npsoff_status npsoff_object_step(npsoff_env *env, npsoff_object_id id, double dt);
+
+/* object_matrix(): world from object, column-major 4x4 (OpenGL's glMultMatrixd order). */
+npsoff_status npsoff_object_matrix(const npsoff_env *env, npsoff_object_id id, double m[16]);
+/* The viewing transform from the object's viewpoint (OpenGL's modelview for a camera at the
+ * viewpoint looking along the object's +X with its +Y up): eye from world, column-major.  In
+ * eye coordinates the object's +X is -Z, +Y is +Y and +Z is +X. */
+npsoff_status npsoff_object_view_matrix(const npsoff_env *env, npsoff_object_id id, double m[16]);
+
+/* ---- local forces ---- */
+
+typedef struct npsoff_force_def {
+    const char *name;            /* copied; may be NULL */
+    npsoff_force_type type;      /* NPSOFF_NON_DEFORMING, NPSOFF_DEFORMING */
+    double origin[3], origin_low[3], origin_high[3];     /* object frame */
+    double direction[3];         /* any non-zero length: normalised */
+    double magnitude, magnitude_low, magnitude_high;     /* newtons */
+    double duration;             /* deforming forces: seconds */
+    bool asleep;
+} npsoff_force_def;
+
+/* A 0 N force at the origin along +X, origin and magnitude unconstrained, awake. */
+npsoff_force_def npsoff_force_default_def(void);
+
+/* add_local_force(). */
+npsoff_status npsoff_object_add_force(npsoff_env *env, npsoff_object_id obj, const npsoff_force_def *def,
+                                      npsoff_force_id *out);
+/* delete_local_force(). */
+npsoff_status npsoff_object_remove_force(npsoff_env *env, npsoff_force_id force);
+bool npsoff_force_valid(const npsoff_env *env, npsoff_force_id force);
+npsoff_force_id npsoff_object_next_force(const npsoff_env *env, npsoff_object_id obj, npsoff_force_id prev);
+npsoff_force_id npsoff_object_find_force(const npsoff_env *env, npsoff_object_id obj, const char *name);
+npsoff_object_id npsoff_force_object(const npsoff_env *env, npsoff_force_id force);
+const char *npsoff_force_name(const npsoff_env *env, npsoff_force_id force);
+
+/* The values as given; the force applies them clamped: the origin to [origin_low,
+ * origin_high] component by component, the magnitude to [magnitude_low, magnitude_high]. */
+npsoff_status npsoff_force_get_def(const npsoff_env *env, npsoff_force_id force, npsoff_force_def *out);
+/* modify_force_origin(), _origin_lower(), _origin_upper(), _direction(). */
+npsoff_status npsoff_force_set_origin(npsoff_env *env, npsoff_force_id force, const double origin[3]);
+npsoff_status npsoff_force_set_origin_range(npsoff_env *env, npsoff_force_id force, const double low[3],
+                                            const double high[3]);
+npsoff_status npsoff_force_set_direction(npsoff_env *env, npsoff_force_id force, const double direction[3]);
+/* modify_force_magnitude(), modify_force_magnitude_constraints(), modify_force_type(). */
+npsoff_status npsoff_force_set_magnitude(npsoff_env *env, npsoff_force_id force, double magnitude);
+npsoff_status npsoff_force_set_magnitude_range(npsoff_env *env, npsoff_force_id force, double low, double high);
+npsoff_status npsoff_force_set_type(npsoff_env *env, npsoff_force_id force, npsoff_force_type type);
+/* What the force applies now, after clamping: origin and force vector (newtons), object frame. */
+npsoff_status npsoff_force_applied(const npsoff_env *env, npsoff_force_id force, double origin[3], double vector[3]);
+/* suspend_force() / wakeup_force(): an asleep force has no effect and keeps its settings. */
+npsoff_status npsoff_force_suspend(npsoff_env *env, npsoff_force_id force);
+npsoff_status npsoff_force_wake(npsoff_env *env, npsoff_force_id force);
+bool npsoff_force_asleep(const npsoff_env *env, npsoff_force_id force);
+
+/* ---- global forces ---- */
+
+typedef struct npsoff_global_def {
+    const char *name;            /* copied; may be NULL */
+    npsoff_global_type type;     /* gravity, constant (wind), drag (the paper's pseudo forces) */
+    double direction[3];         /* world frame, any non-zero length (gravity, constant) */
+    double magnitude;            /* constant: newtons on every object */
+    double acceleration;         /* gravity: m/s^2 on every object */
+    double linear_drag;          /* drag: F = -linear_drag v - quadratic_drag |v| v */
+    double quadratic_drag;
+    bool asleep;
+} npsoff_global_def;
+
+/* Gravity: 9.80665 m/s^2 along -Y. */
+npsoff_global_def npsoff_global_default_def(void);
+
+npsoff_status npsoff_env_add_global(npsoff_env *env, const npsoff_global_def *def, npsoff_global_id *out);
+npsoff_status npsoff_env_remove_global(npsoff_env *env, npsoff_global_id id);
+bool npsoff_global_valid(const npsoff_env *env, npsoff_global_id id);
+npsoff_global_id npsoff_env_next_global(const npsoff_env *env, npsoff_global_id prev);
+npsoff_global_id npsoff_env_find_global(const npsoff_env *env, const char *name);
+const char *npsoff_global_name(const npsoff_env *env, npsoff_global_id id);
+npsoff_status npsoff_global_get_def(const npsoff_env *env, npsoff_global_id id, npsoff_global_def *out);
+/* Replaces every setting but the name (validated as for add). */
+npsoff_status npsoff_global_set_def(npsoff_env *env, npsoff_global_id id, const npsoff_global_def *def);
+npsoff_status npsoff_global_suspend(npsoff_env *env, npsoff_global_id id);
+npsoff_status npsoff_global_wake(npsoff_env *env, npsoff_global_id id);
+
+/* ---- angles ---- */
+
+/* (roll, yaw, pitch) radians <-> unit quaternion (w, x, y, z), world from object, with the
+ * rotation order above.  The inverse returns pitch in [-pi/2, pi/2], roll and yaw in (-pi, pi]. */
+void npsoff_quat_from_euler(const double rollyawpitch[3], double q[4]);
+void npsoff_euler_from_quat(const double q[4], double rollyawpitch[3]);
+
+#ifdef __cplusplus
+}
+#endif
+#endif
