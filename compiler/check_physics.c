@@ -1,6 +1,7 @@
 /* check_physics.c - the values of physics, forces, global forces, materials, lights, lighting
- * models, thresholds and controls: bounds the right way round, initial values inside them, unit
- * directions, and every number within the range its field allows. */
+ * models, thresholds, controls and mappings: bounds the right way round, initial values inside
+ * them, unit directions, key poses that make a curve, and every number within the range its
+ * field allows. */
 #include <math.h>
 #include <string.h>
 
@@ -178,6 +179,18 @@ static void check_defphysics(check_ctx *c, const ast_node *b) {
     field_sign(c, NPSOFF_RULE_BAD_VALUE, b, KW_BV_LATITUDE, true);
     field_sign(c, NPSOFF_RULE_BAD_VALUE, b, KW_BV_LONGITUDE, true);
     field_sign(c, NPSOFF_RULE_BAD_VALUE, b, KW_BV_VERTICAL, true);
+
+    /* A bend spring of zero stiffness would leave a bent polygon bent for ever: that is what
+     * the break threshold is for, so zero is a mistake, not a setting.  Zero damping is an
+     * undamped spring, which is allowed. */
+    const ast_node *ks = good_field(b, KW_BEND_STIFFNESS);
+    if (ks && ks->args[0].v.num == 0)
+        check_report(c, NPSOFF_RULE_BAD_VALUE, ast_arg_span(&ks->args[0]),
+                     "'bend_stiffness' is 0: a bent polygon's point of impact would never spring back; "
+                     "give a positive stiffness, or leave it out to have it computed");
+    else if (ks)
+        check_sign(c, NPSOFF_RULE_BAD_VALUE, ks, 0, NULL, true);
+    field_sign(c, NPSOFF_RULE_BAD_VALUE, b, KW_BEND_DAMPING, false);
 }
 
 static void check_defforce(check_ctx *c, const ast_node *b) {
@@ -305,6 +318,75 @@ static void check_defcontrol(check_ctx *c, const ast_node *b) {
     check_within(c, NPSOFF_RULE_VALUE_OUT_OF_BOUNDS, b, KW_ROTATION, lo, hi, inv);
 }
 
+static bool is_key(lang_kw kw) { return kw == KW_KEY_ROTATION || kw == KW_KEY_TRANSLATION; }
+
+static bool is_matrix(lang_kw kw) {
+    return kw == KW_ROT_TO_FORCE_ORIGIN || kw == KW_ROT_TO_FORCE_VECTOR || kw == KW_TRANS_TO_FORCE_ORIGIN ||
+           kw == KW_TRANS_TO_FORCE_VECTOR;
+}
+
+/* A key's keyword and axis word, "key_rotation pitch": what the axis checks point at. */
+static npsoff_span key_head_span(const ast_node *key) {
+    npsoff_span s = key->kw_span, e = ast_arg_span(&key->args[0]);
+    s.end_line = e.end_line;
+    s.end_col = e.end_col;
+    return s;
+}
+
+/* Key poses are a piecewise-linear curve over one component of the control: every key on the
+ * same axis, the values strictly increasing as written (so the curve is a function and needs
+ * no sorting, which would hide a typing slip), and at least two of them.  Matrices and keys
+ * are two ways to say one thing; a mapping uses one. */
+static void check_defmapping(check_ctx *c, const ast_node *b) {
+    const ast_arg *name = ast_block_name(b);
+    const char *label = name ? name->v.text : "";
+    const ast_node *first = NULL, *prev = NULL, *matrix = NULL;
+    uint32_t nkeys = 0;
+    for (const ast_node *f = b->fields; f; f = f->next) {
+        if (is_matrix(f->kw) && !matrix) matrix = f;
+        if (!is_key(f->kw)) continue;
+        nkeys++; /* a malformed key still counts as written; it is only not compared */
+        if (!f->ok) continue;
+        if (!first) {
+            first = prev = f;
+            continue;
+        }
+        if (f->kw != first->kw || strcmp(f->args[0].v.text, first->args[0].v.text) != 0) {
+            check_report(c, NPSOFF_RULE_BAD_KEYS, key_head_span(f),
+                         "'%s %s' in mapping '%.60s', whose first key is '%s %s': all keys of one mapping "
+                         "follow one axis",
+                         lang_kw_spelling(f->kw), f->args[0].v.text, label, lang_kw_spelling(first->kw),
+                         first->args[0].v.text);
+            npsoff_diags_note(c->sink, c->file->path, key_head_span(first), "the first key is here");
+            continue;
+        }
+        double v = f->args[1].v.num, before = prev->args[1].v.num;
+        if (!(v > before)) {
+            check_report(c, NPSOFF_RULE_BAD_KEYS, ast_arg_span(&f->args[1]),
+                         "key value %g is not above the key before it, %g: the values of a mapping's keys "
+                         "must increase strictly, in the order written",
+                         v, before);
+            npsoff_diags_note(c->sink, c->file->path, ast_arg_span(&prev->args[1]), "the key before");
+        }
+        prev = f;
+    }
+    if (nkeys == 1 && first) {
+        check_report(c, NPSOFF_RULE_BAD_KEYS, key_head_span(first),
+                     "mapping '%.60s' has only one key pose; interpolating needs at least two", label);
+        npsoff_diags_hint(c->sink, "add a key at another value, or use the matrices");
+    }
+    if (nkeys > 0 && matrix) {
+        const ast_node *key = first;
+        for (const ast_node *f = b->fields; !key && f; f = f->next)
+            if (is_key(f->kw)) key = f;
+        check_report(c, NPSOFF_RULE_MIXED_MAPPING, matrix->kw_span,
+                     "mapping '%.60s' has both key poses and '%s': a mapping gives one or the other", label,
+                     lang_kw_spelling(matrix->kw));
+        npsoff_diags_hint(c->sink, "split it into two mappings of the same force: their changes add up");
+        npsoff_diags_note(c->sink, c->file->path, key->kw_span, "its first key pose is here");
+    }
+}
+
 void check_physics(check_ctx *c) {
     bool physics_seen = false;
     for (const ast_node *n = c->file->items; n; n = n->next) {
@@ -326,7 +408,8 @@ void check_physics(check_ctx *c) {
                 check_sign(c, NPSOFF_RULE_BAD_VALUE, n, 3, "bend threshold", false);
             }
             break;
-        default: break; /* defmapping: its names are check_names's business */
+        case KW_DEFMAPPING: check_defmapping(c, n); break; /* its names: check_names */
+        default: break;
         }
     }
 }

@@ -1,6 +1,7 @@
 /* defaults.c - what the author left out, computed from the geometry: mass, centre of mass,
- * inertia, bounding volumes, viewpoint, elasticity; and the lint rules that compare what the
- * author gave with what the geometry says. */
+ * inertia, bounding volumes, viewpoint, elasticity (and the bend spring marked for the runtime
+ * to compute); and the lint rules that compare what the author gave with what the geometry
+ * says. */
 #include <math.h>
 #include <stdarg.h>
 #include <stdio.h>
@@ -359,6 +360,17 @@ bool compute_defaults(compile_ctx *cc, npsoff_ir *ir) {
     if (isnan(ph->elasticity)) {
         ph->elasticity = DEFAULT_ELASTICITY;
         ph->computed |= NPSOFF_COMPUTED_ELASTICITY;
+    }
+    /* Left out, the bend spring is tuned to each bendable polygon's own share of the mass (no
+     * one constant suits a small panel and a large one alike), so the runtime computes it
+     * polygon by polygon: here it is only marked. */
+    if (isnan(ph->bend_stiffness)) {
+        ph->bend_stiffness = 0;
+        ph->computed |= NPSOFF_COMPUTED_BEND_STIFFNESS;
+    }
+    if (isnan(ph->bend_damping)) {
+        ph->bend_damping = 0;
+        ph->computed |= NPSOFF_COMPUTED_BEND_DAMPING;
     }
     return true;
 }

@@ -102,6 +102,7 @@ static void lower_physics(lower_ctx *l, const ast_node *b) {
     fill(p->linear, 3, 0);
     fill(p->angular, 3, 0);
     p->elasticity = NAN;
+    p->bend_stiffness = p->bend_damping = NAN;
     p->mass = NAN;
     p->density = NAN;
     fill(p->center_of_mass, 3, NAN);
@@ -144,6 +145,8 @@ static void lower_physics(lower_ctx *l, const ast_node *b) {
         p->inertia[1][2] = p->inertia[2][1] = in[5];
     }
     nums(l, b, KW_ELASTICITY, &p->elasticity, 1);
+    nums(l, b, KW_BEND_STIFFNESS, &p->bend_stiffness, 1);
+    nums(l, b, KW_BEND_DAMPING, &p->bend_damping, 1);
     nums(l, b, KW_BV_RADIUS, &p->sphere_radius, 1);
     nums(l, b, KW_BV_LONGITUDE, &p->bv_longitude, 1);
     nums(l, b, KW_BV_VERTICAL, &p->bv_vertical, 1);
@@ -256,6 +259,40 @@ static uint32_t find_named(const void *array, size_t n, size_t stride, const cha
     return NPSOFF_NONE;
 }
 
+/* The axis a key field names: its keyword says rotation or translation, its word which one. */
+static npsoff_key_axis key_axis_of(const ast_node *key) {
+    const lang_field *field = lang_field_find(KW_DEFMAPPING, key->kw);
+    const char *w = key->args[0].v.text;
+    npsoff_key_axis first = key->kw == KW_KEY_ROTATION ? NPSOFF_KEY_ROT_ROLL : NPSOFF_KEY_TRANS_X;
+    for (uint8_t i = 0; i < field->slots[0].nwords; i++)
+        if (strcmp(w, field->slots[0].words[i]) == 0) return (npsoff_key_axis)(first + i);
+    return NPSOFF_KEY_NONE; /* the shape check admits only the words above */
+}
+
+/* Every key pose, in the order written, into the IR's one key array: value, origin, vector,
+ * each number in SI by its slot's dimension.  Lint has seen to it that they share one axis. */
+static void lower_keys(lower_ctx *l, const ast_node *b, npsoff_mapping *m) {
+    npsoff_ir *ir = l->ir;
+    m->key_axis = NPSOFF_KEY_NONE;
+    m->first_key = (uint32_t)ir->nkeys;
+    m->nkeys = 0;
+    for (const ast_node *f = b->fields; f; f = f->next) {
+        if ((f->kw != KW_KEY_ROTATION && f->kw != KW_KEY_TRANSLATION) || !f->ok) continue;
+        const lang_field *field = lang_field_find(KW_DEFMAPPING, f->kw);
+        double v[7];
+        uint32_t k = 0;
+        for (uint32_t i = 1; i < f->nargs && i < field->nslots && k < 7; i++)
+            v[k++] = f->args[i].v.num * factor(l, field->slots[i].dim);
+        if (k != 7) continue;
+        npsoff_mapping_key *key = next_slot(ir->keys, &ir->nkeys, sizeof *ir->keys);
+        key->value = v[0];
+        set3(key->origin, v[1], v[2], v[3]);
+        set3(key->vector, v[4], v[5], v[6]);
+        if (m->nkeys++ == 0) m->key_axis = key_axis_of(f);
+    }
+    if (m->nkeys == 0) m->first_key = 0; /* a matrix mapping owns no keys: one way to say so */
+}
+
 static void lower_mapping(lower_ctx *l, const ast_node *b, npsoff_mapping *m) {
     npsoff_ir *ir = l->ir;
     m->name = copy_str(l, ast_block_name(b)->v.text);
@@ -267,13 +304,18 @@ static void lower_mapping(lower_ctx *l, const ast_node *b, npsoff_mapping *m) {
     nums(l, b, KW_ROT_TO_FORCE_VECTOR, m->rot_to_force_vector, 9);
     nums(l, b, KW_TRANS_TO_FORCE_ORIGIN, m->trans_to_force_origin, 9);
     nums(l, b, KW_TRANS_TO_FORCE_VECTOR, m->trans_to_force_vector, 9);
+    lower_keys(l, b, m);
 }
 
 /* Sizes every definition array from the AST, so each is one allocation. */
 static bool allocate_tables(lower_ctx *l) {
     size_t n[KW_COUNT] = {0};
-    for (const ast_node *it = l->cc->check.file->items; it; it = it->next)
+    for (const ast_node *it = l->cc->check.file->items; it; it = it->next) {
         if (it->kind == NODE_BLOCK || it->kw == KW_DEFTEXTURE) n[it->kw]++;
+        if (it->kw != KW_DEFMAPPING) continue;
+        for (const ast_node *f = it->fields; f; f = f->next)
+            if (f->kw == KW_KEY_ROTATION || f->kw == KW_KEY_TRANSLATION) n[f->kw]++;
+    }
     npsoff_ir *ir = l->ir;
 #define ALLOC(field, kw)                                                               \
     do {                                                                               \
@@ -289,6 +331,8 @@ static bool allocate_tables(lower_ctx *l) {
     ALLOC(textures, KW_DEFTEXTURE);
     ALLOC(controls, KW_DEFCONTROL);
     ALLOC(mappings, KW_DEFMAPPING);
+    ir->keys = arena_alloc_array(l->mem, n[KW_KEY_ROTATION] + n[KW_KEY_TRANSLATION] + 1, sizeof *ir->keys);
+    if (!ir->keys) return false;
     ALLOC(meshes, KW_DEFPMESH);
     ir->primitives = arena_alloc_array(l->mem, n[KW_DEFCYLINDER] + n[KW_DEFCONE] + n[KW_DEFSPHERE] + n[KW_DEFBOX] + 1,
                                        sizeof *ir->primitives);

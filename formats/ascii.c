@@ -39,6 +39,7 @@ typedef struct writer {
     size_t len, cap;
     npsoff_status status; /* the first failure; NPSOFF_OK while all is well */
     bool gap;             /* a blank line is due before the next line */
+    size_t next_key;      /* the first key the next keyed mapping must start at */
 } writer;
 
 static void fail(writer *w, npsoff_status st) {
@@ -356,6 +357,8 @@ static void write_physics(writer *w, const npsoff_ir *ir) {
         field(w, KW_INERTIA, in, 6);
     }
     if (!(computed & NPSOFF_COMPUTED_ELASTICITY)) field(w, KW_ELASTICITY, &p->elasticity, 1);
+    if (!(computed & NPSOFF_COMPUTED_BEND_STIFFNESS)) field(w, KW_BEND_STIFFNESS, &p->bend_stiffness, 1);
+    if (!(computed & NPSOFF_COMPUTED_BEND_DAMPING)) field(w, KW_BEND_DAMPING, &p->bend_damping, 1);
     if (!(computed & NPSOFF_COMPUTED_BOUNDING_SPHERE)) field(w, KW_BV_RADIUS, &p->sphere_radius, 1);
     /* The box is always computed, but each extent may be given: one that is not the box's own
      * length was given. */
@@ -489,6 +492,51 @@ static void matrix(writer *w, lang_kw kw, const double m[9]) {
     }
 }
 
+/* A mapping's key poses, one a line in order: "key_rotation pitch value  ox oy oz  fx fy fz".
+ * Only keys lint accepts are written (at least two, on one axis, values strictly increasing,
+ * no matrices beside them), and only key arrays laid out as the compiler lays them out (each
+ * keyed mapping's keys right after the previous one's; a matrix mapping has first_key 0), so
+ * the text compiles to the same IR. */
+static void write_keys(writer *w, const npsoff_ir *ir, const npsoff_mapping *m) {
+    static const double zero[9] = {0};
+    if (m->nkeys == 0) {
+        if (m->key_axis != NPSOFF_KEY_NONE || m->first_key != 0) fail(w, NPSOFF_ERR_INVALID);
+        return;
+    }
+    bool rotation = m->key_axis >= NPSOFF_KEY_ROT_ROLL && m->key_axis <= NPSOFF_KEY_ROT_PITCH;
+    bool translation = m->key_axis >= NPSOFF_KEY_TRANS_X && m->key_axis <= NPSOFF_KEY_TRANS_Z;
+    if ((!rotation && !translation) || m->nkeys < 2 || m->first_key != w->next_key ||
+        m->first_key > ir->nkeys || m->nkeys > ir->nkeys - m->first_key ||
+        !same_n(m->rot_to_force_origin, zero, 9) || !same_n(m->rot_to_force_vector, zero, 9) ||
+        !same_n(m->trans_to_force_origin, zero, 9) || !same_n(m->trans_to_force_vector, zero, 9)) {
+        fail(w, NPSOFF_ERR_INVALID);
+        return;
+    }
+    lang_kw kw = rotation ? KW_KEY_ROTATION : KW_KEY_TRANSLATION;
+    const lang_field *f = lang_field_find(KW_DEFMAPPING, kw);
+    unsigned word = (unsigned)m->key_axis - (rotation ? NPSOFF_KEY_ROT_ROLL : NPSOFF_KEY_TRANS_X);
+    if (!f || f->nslots < 1 || f->slots[0].kind != SLOT_ENUM || word >= f->slots[0].nwords) {
+        fail(w, NPSOFF_ERR_INVALID);
+        return;
+    }
+    const npsoff_mapping_key *keys = ir->keys + m->first_key;
+    w->next_key += m->nkeys;
+    for (uint32_t i = 0; i < m->nkeys; i++) {
+        if (i > 0 && !(keys[i].value > keys[i - 1].value)) fail(w, NPSOFF_ERR_INVALID);
+        keyword(w, 1, kw);
+        put(w, " ", 1);
+        puts_(w, f->slots[0].words[word]);
+        num(w, keys[i].value);
+        put(w, " ", 1); /* value, origin and vector stand apart, as in the docs */
+        for (int k = 0; k < 3; k++)
+            num(w, keys[i].origin[k]);
+        put(w, " ", 1);
+        for (int k = 0; k < 3; k++)
+            num(w, keys[i].vector[k]);
+        end_line(w);
+    }
+}
+
 static void write_mapping(writer *w, const npsoff_ir *ir, const npsoff_mapping *m) {
     block_start(w, KW_DEFMAPPING);
     name(w, m->name);
@@ -507,6 +555,7 @@ static void write_mapping(writer *w, const npsoff_ir *ir, const npsoff_mapping *
     matrix(w, KW_ROT_TO_FORCE_VECTOR, m->rot_to_force_vector);
     matrix(w, KW_TRANS_TO_FORCE_ORIGIN, m->trans_to_force_origin);
     matrix(w, KW_TRANS_TO_FORCE_VECTOR, m->trans_to_force_vector);
+    write_keys(w, ir, m);
     block_end(w);
 }
 
@@ -975,6 +1024,7 @@ npsoff_status npsoff_write_ascii(const npsoff_ir *ir, char **text, size_t *size)
         write_control(&w, &ir->controls[i]);
     for (size_t i = 0; i < ir->nmappings; i++)
         write_mapping(&w, ir, &ir->mappings[i]);
+    if (w.next_key != ir->nkeys) fail(&w, NPSOFF_ERR_INVALID); /* keys no mapping owns */
     write_geometry(&w, ir);
     if (w.status != NPSOFF_OK) {
         offc_free(w.buf);

@@ -35,17 +35,20 @@ static const lang_block blocks[] = {
 #undef BLOCKDEF
 };
 
-#define REQ true
-#define OPT false
+/* A need word of fields.def is two members of lang_field: required, then repeatable. */
+#define NEED_REQ true, false
+#define NEED_OPT false, false
+#define NEED_MULTI false, true
 static lang_field fields[] = {
 #define BLOCKDEF(kw, name, doc)
-#define FIELD(ctx, kw, need, shape, def, doc) {KW_##ctx, KW_##kw, need, shape, def, doc, 0, {{0}}, false},
+#define FIELD(ctx, kw, need, shape, def, doc) {KW_##ctx, KW_##kw, NEED_##need, shape, def, doc, 0, {{0}}, false},
 #include "fields.def"
 #undef FIELD
 #undef BLOCKDEF
 };
-#undef REQ
-#undef OPT
+#undef NEED_REQ
+#undef NEED_OPT
+#undef NEED_MULTI
 
 enum { NFIELDS = sizeof fields / sizeof fields[0], NBLOCKS = sizeof blocks / sizeof blocks[0] };
 

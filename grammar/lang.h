@@ -75,6 +75,7 @@ typedef struct lang_field {
     lang_kw ctx;         /* block keyword, or KW_TOP */
     lang_kw kw;
     bool required;
+    bool repeatable;     /* MULTI: every occurrence counts, in order (no repeated-field) */
     const char *shape;   /* as written in fields.def */
     const char *default_text;
     const char *doc;

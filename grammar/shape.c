@@ -435,7 +435,7 @@ static void check_block(shape_ctx *c, ast_node *b) {
             continue;
         }
         check_field(c, b->kw, field, f);
-        if (seen[f->kw]) {
+        if (seen[f->kw] && !field->repeatable) {
             error_at(c, NPSOFF_RULE_REPEATED_FIELD, f->kw_span, "'%s' given again in %s; this one wins",
                      lang_kw_spelling(f->kw), block_label(b, label, sizeof label));
             npsoff_diags_note(c->sink, c->file->path, seen[f->kw]->kw_span, "first given here");

@@ -26,7 +26,10 @@ typedef enum npsoff_computed {
     NPSOFF_COMPUTED_BOUNDING_BOX = 1u << 4,
     NPSOFF_COMPUTED_VIEWPOINT = 1u << 5,
     NPSOFF_COMPUTED_ELASTICITY = 1u << 6,
-    NPSOFF_COMPUTED_DENSITY = 1u << 7      /* the default density was used */
+    NPSOFF_COMPUTED_DENSITY = 1u << 7,     /* the default density was used */
+    /* Left out, so computed at run time for each bendable polygon (see npsoff_physics). */
+    NPSOFF_COMPUTED_BEND_STIFFNESS = 1u << 8,
+    NPSOFF_COMPUTED_BEND_DAMPING = 1u << 9
 } npsoff_computed;
 
 /* The units the file declared (as written), and their factors to SI. */
@@ -49,6 +52,12 @@ typedef struct npsoff_physics {
     double center_of_mass[3];
     double inertia[3][3];        /* about the centre of mass, object axes; products negated */
     double elasticity;
+    /* The damped spring that pulls a bent polygon's point of impact back: stiffness k_s (N/m)
+     * and damping k_d (N s/m).  Left out, each is 0 here with its computed bit set, and the
+     * runtime computes it for each bendable polygon from the mass m_p its point of impact
+     * carries (the polygon's area share of the mass): k_s = m_p (2 pi 10 Hz)^2,
+     * k_d = 2 sqrt(k_s m_p), a spring critically damped at 10 Hz. */
+    double bend_stiffness, bend_damping;
     /* Geometry measures (always computed). */
     double volume;               /* of the closed solids and primitives */
     double surface_area;
@@ -119,12 +128,37 @@ typedef struct npsoff_control {
     double rotation[3], rotation_lower[3], rotation_upper[3];
 } npsoff_control;
 
+/* The component of its control a mapping's key poses follow.  Stable values: stored in files. */
+typedef enum npsoff_key_axis {
+    NPSOFF_KEY_NONE = 0,         /* no keys: the matrices apply */
+    NPSOFF_KEY_ROT_ROLL = 1,     /* rotation about X */
+    NPSOFF_KEY_ROT_YAW = 2,      /* rotation about Y */
+    NPSOFF_KEY_ROT_PITCH = 3,    /* rotation about Z */
+    NPSOFF_KEY_TRANS_X = 4,
+    NPSOFF_KEY_TRANS_Y = 5,
+    NPSOFF_KEY_TRANS_Z = 6
+} npsoff_key_axis;
+
+/* A key pose: when the control's component equals value, the force acts at origin with force
+ * vector `vector` (absolute, object frame).  Between keys both are interpolated linearly;
+ * outside the first and last key they stay at that key's. */
+typedef struct npsoff_mapping_key {
+    double value;                /* radians (a rotation key) or metres (a translation key) */
+    double origin[3];            /* metres */
+    double vector[3];            /* newtons */
+} npsoff_mapping_key;
+
 typedef struct npsoff_mapping {
     const char *name;
     uint32_t control;            /* index into controls */
     uint32_t force;              /* index into forces */
     double rot_to_force_origin[9], rot_to_force_vector[9];       /* row-major 3x3 */
     double trans_to_force_origin[9], trans_to_force_vector[9];
+    /* A keyed mapping (its matrices all zero): ir->keys[first_key .. first_key + nkeys - 1],
+     * at least two, values strictly increasing; each keyed mapping's keys follow the previous
+     * one's.  A matrix mapping: key_axis NONE, first_key and nkeys 0. */
+    npsoff_key_axis key_axis;
+    uint32_t first_key, nkeys;
 } npsoff_mapping;
 
 /* Where a polygon came from. */
@@ -188,6 +222,7 @@ typedef struct npsoff_ir {
     npsoff_texture *textures;            size_t ntextures;
     npsoff_control *controls;            size_t ncontrols;
     npsoff_mapping *mappings;            size_t nmappings;
+    npsoff_mapping_key *keys;            size_t nkeys;   /* every mapping's keys, mapping by mapping */
 
     /* Geometry on one vertex pool: vertices shared between polygons are stored once. */
     double (*vertices)[3];               size_t nvertices;

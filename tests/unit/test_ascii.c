@@ -75,6 +75,7 @@ static void cmp_physics(ir_cmp *c, const npsoff_physics *x, const npsoff_physics
     DV(linear, 3), DV(linear_lower, 3), DV(linear_upper, 3);
     DV(angular, 3), DV(angular_lower, 3), DV(angular_upper, 3);
     D(mass), D(density), DV(center_of_mass, 3), DV(inertia, 9), D(elasticity);
+    D(bend_stiffness), D(bend_damping);
     D(volume), D(surface_area), U(closed);
     DV(sphere_center, 3), D(sphere_radius), DV(box_min, 3), DV(box_max, 3);
     D(bv_longitude), D(bv_vertical), D(bv_latitude), DV(viewpoint, 3), U(computed);
@@ -103,6 +104,7 @@ static bool ir_equal(const npsoff_ir *a, const npsoff_ir *b, unsigned flags, cha
 #define COUNT_EQUAL(field) cmp_u(c, #field, 0, a->field, b->field)
     COUNT_EQUAL(nforces), COUNT_EQUAL(nglobal_forces), COUNT_EQUAL(nmaterials), COUNT_EQUAL(nlights);
     COUNT_EQUAL(nlmodels), COUNT_EQUAL(ntextures), COUNT_EQUAL(ncontrols), COUNT_EQUAL(nmappings);
+    COUNT_EQUAL(nkeys);
     COUNT_EQUAL(nvertices), COUNT_EQUAL(ncorners), COUNT_EQUAL(npolygons), COUNT_EQUAL(nlines);
     COUNT_EQUAL(nmeshes), COUNT_EQUAL(nprimitives);
 #undef COUNT_EQUAL
@@ -143,6 +145,11 @@ static bool ir_equal(const npsoff_ir *a, const npsoff_ir *b, unsigned flags, cha
         const npsoff_mapping *x = &a->mappings[i], *y = &b->mappings[i];
         S(name), U(control), U(force), DV(rot_to_force_origin, 9), DV(rot_to_force_vector, 9);
         DV(trans_to_force_origin, 9), DV(trans_to_force_vector, 9);
+        U(key_axis), U(first_key), U(nkeys);
+    }
+    for (i = 0; i < a->nkeys; i++) {
+        const npsoff_mapping_key *x = &a->keys[i], *y = &b->keys[i];
+        D(value), DV(origin, 3), DV(vector, 3);
     }
     for (i = 0; i < a->nvertices; i++)
         cmp_dv(c, "vertices", i, a->vertices[i], b->vertices[i], 3);
@@ -1073,14 +1080,22 @@ static void test_given_and_computed_values(void **state) {
     (void)state;
     const char *given = UNITS "defphysics mass_amount 1000 mass_center 0 0 0 density 1000 elasticity 0.5\n"
                               "  inertia 166.66666666666666 166.66666666666666 166.66666666666666 0 0 0\n"
-                              "  bv_radius 0.8660254037844386 bv_longitude 2 setviewpoint 0 0.5 0 defend\n"
+                              "  bv_radius 0.8660254037844386 bv_longitude 2 setviewpoint 0 0.5 0\n"
+                              "  bend_stiffness 3.5e5 bend_damping 0 defend\n"
                               "defbox size 1 1 1 defend\n";
     npsoff_ir *ir = compile_clean("given.off", given, strlen(given));
     assert_int_equal(ir->physics.computed, NPSOFF_COMPUTED_BOUNDING_BOX);
     char *out = write_text(ir, NULL);
-    static const char *const fields[] = {
-        "mass_amount 1000", "mass_center 0 0 0", "density 1000",   "elasticity 0.5",
-        "inertia ",         "bv_radius ",        "bv_longitude 2", "setviewpoint 0 0.5 0"};
+    static const char *const fields[] = {"mass_amount 1000",
+                                         "mass_center 0 0 0",
+                                         "density 1000",
+                                         "elasticity 0.5",
+                                         "inertia ",
+                                         "bv_radius ",
+                                         "bv_longitude 2",
+                                         "setviewpoint 0 0.5 0",
+                                         "bend_stiffness 350000",
+                                         "bend_damping 0"};
     for (size_t i = 0; i < sizeof fields / sizeof *fields; i++)
         if (!strstr(out, fields[i])) fail_msg("'%s' missing from:\n%s", fields[i], out);
     npsoff_free(out);
@@ -1089,8 +1104,126 @@ static void test_given_and_computed_values(void **state) {
 
     const char *computed = UNITS "defbox size 1 1 1 defend\n";
     ir = compile_clean("computed.off", computed, strlen(computed));
+    assert_true(ir->physics.computed & NPSOFF_COMPUTED_BEND_STIFFNESS);
+    assert_true(ir->physics.computed & NPSOFF_COMPUTED_BEND_DAMPING);
     out = write_text(ir, NULL);
     assert_null(strstr(out, "defphysics"));
+    assert_null(strstr(out, "bend_"));
+    npsoff_free(out);
+    npsoff_ir_free(ir);
+}
+
+/* Key poses in order, on their axis, in SI; the bend spring only where the source gave it. */
+static void test_keys_and_bend_spring(void **state) {
+    (void)state;
+    expect_text("defunits dimension feet force lbf mass slugs angle degrees defend\n"
+                "defphysics mass_amount 2 bend_stiffness 100 bend_damping 0 defend\n"
+                "defcontrol stick rotation_lower 0 0 -30 rotation_upper 0 0 30 defend\n"
+                "defcontrol pedals translation_lower 0 0 -0.25 translation_upper 0 0 0.25 defend\n"
+                "defforce elevator force_origin -10 0 0 force_direction 0 1 0 defend\n"
+                "defmapping stick_to_elevator\n"
+                "    object stick\n"
+                "    force elevator\n"
+                "    key_rotation pitch -30  -10 0 0  0 -50 0\n"
+                "    key_rotation pitch 0    -10 0 0  0 0 0\n"
+                "    key_rotation pitch 30   -10.5 0 0  0 80 0\n"
+                "defend\n"
+                "defmapping pedals_to_elevator object pedals force elevator\n"
+                "    key_translation z -0.25  -10 0 1  0 0 -5\n"
+                "    key_translation z 0.25  -10 0 -1  0 0 5\n"
+                "defend\n",
+                HEADER SI_UNITS
+                "\n"
+                "defphysics\n"
+                "    mass_amount 29.187805874412728\n"
+                "    bend_stiffness 1459.3902937206362\n"
+                "    bend_damping 0\n"
+                "defend\n"
+                "\n"
+                "defforce elevator\n"
+                "    force_origin -3.048 0 0\n"
+                "    force_direction 0 1 0\n"
+                "defend\n"
+                "\n"
+                "defcontrol stick\n"
+                "    rotation_lower 0 0 -0.5235987755982988\n"
+                "    rotation_upper 0 0 0.5235987755982988\n"
+                "defend\n"
+                "\n"
+                "defcontrol pedals\n"
+                "    translation_lower 0 0 -0.0762\n"
+                "    translation_upper 0 0 0.0762\n"
+                "defend\n"
+                "\n"
+                "defmapping stick_to_elevator\n"
+                "    object stick\n"
+                "    force elevator\n"
+                "    key_rotation pitch -0.5235987755982988  -3.048 0 0  0 -222.41108076302498 0\n"
+                "    key_rotation pitch 0  -3.048 0 0  0 0 0\n"
+                "    key_rotation pitch 0.5235987755982988  -3.2004 0 0  0 355.85772922084 0\n"
+                "defend\n"
+                "\n"
+                "defmapping pedals_to_elevator\n"
+                "    object pedals\n"
+                "    force elevator\n"
+                "    key_translation z -0.0762  -3.048 0 0.3048  0 0 -22.2411080763025\n"
+                "    key_translation z 0.0762  -3.048 0 -0.3048  0 0 22.2411080763025\n"
+                "defend\n");
+}
+
+/* Keys the text cannot say as they are (lint would reject them, or they would read back as
+ * something else) are refused, not written. */
+static void test_unwritable_keys_refused(void **state) {
+    (void)state;
+    const char *text =
+        UNITS "defphysics mass_amount 1 defend\n"
+              "defcontrol c rotation_upper 10 0 0 defend defforce f force_direction 1 0 0 defend\n"
+              "defmapping m object c force f key_rotation roll 0 0 0 0 0 0 0\n"
+              "  key_rotation roll 10 0 0 0 1 0 0 defend\n";
+    npsoff_ir *ir = compile_clean("t.off", text, strlen(text));
+    npsoff_mapping *m = &ir->mappings[0];
+    assert_int_equal(m->key_axis, NPSOFF_KEY_ROT_ROLL);
+    char *out = (char *)1;
+    size_t n = 7;
+    m->key_axis = NPSOFF_KEY_NONE; /* keys without an axis */
+    assert_int_equal(npsoff_write_ascii(ir, &out, &n), NPSOFF_ERR_INVALID);
+    assert_null(out);
+    m->key_axis = (npsoff_key_axis)7; /* no such axis */
+    assert_int_equal(npsoff_write_ascii(ir, &out, &n), NPSOFF_ERR_INVALID);
+    m->key_axis = NPSOFF_KEY_ROT_ROLL;
+    m->nkeys = 1; /* one key is no curve */
+    assert_int_equal(npsoff_write_ascii(ir, &out, &n), NPSOFF_ERR_INVALID);
+    m->nkeys = 3; /* past the key array */
+    assert_int_equal(npsoff_write_ascii(ir, &out, &n), NPSOFF_ERR_INVALID);
+    m->nkeys = 2;
+    m->first_key = 1;
+    assert_int_equal(npsoff_write_ascii(ir, &out, &n), NPSOFF_ERR_INVALID);
+    m->first_key = 0;
+    ir->keys[1].value = ir->keys[0].value; /* not strictly increasing */
+    assert_int_equal(npsoff_write_ascii(ir, &out, &n), NPSOFF_ERR_INVALID);
+    ir->keys[1].value = 10;
+    ir->keys[1].vector[2] = INFINITY;
+    assert_int_equal(npsoff_write_ascii(ir, &out, &n), NPSOFF_ERR_INVALID);
+    ir->keys[1].vector[2] = 0;
+    m->rot_to_force_vector[4] = 1; /* keys beside a matrix */
+    assert_int_equal(npsoff_write_ascii(ir, &out, &n), NPSOFF_ERR_INVALID);
+    m->rot_to_force_vector[4] = 0;
+    m->nkeys = 0; /* a matrix mapping with an axis */
+    assert_int_equal(npsoff_write_ascii(ir, &out, &n), NPSOFF_ERR_INVALID);
+    m->key_axis = NPSOFF_KEY_NONE; /* a matrix mapping, but two keys nobody owns */
+    assert_int_equal(npsoff_write_ascii(ir, &out, &n), NPSOFF_ERR_INVALID);
+    m->first_key = 1; /* ... and a matrix mapping that says it starts somewhere */
+    ir->nkeys = 0;
+    assert_int_equal(npsoff_write_ascii(ir, &out, &n), NPSOFF_ERR_INVALID);
+    m->first_key = 0; /* a plain matrix mapping now: written, without keys */
+    assert_int_equal(npsoff_write_ascii(ir, &out, &n), NPSOFF_OK);
+    assert_null(strstr(out, "key_"));
+    npsoff_free(out);
+    ir->nkeys = 2;
+    m->key_axis = NPSOFF_KEY_ROT_ROLL;
+    m->nkeys = 2;
+    assert_int_equal(npsoff_write_ascii(ir, &out, &n), NPSOFF_OK);
+    assert_non_null(strstr(out, "    key_rotation roll 10  0 0 0  1 0 0\n"));
     npsoff_free(out);
     npsoff_ir_free(ir);
 }
@@ -1272,6 +1405,8 @@ int main(void) {
         cmocka_unit_test(test_random_objects_round_trip),
         cmocka_unit_test(test_state_never_has_to_go_back),
         cmocka_unit_test(test_given_and_computed_values),
+        cmocka_unit_test(test_keys_and_bend_spring),
+        cmocka_unit_test(test_unwritable_keys_refused),
         cmocka_unit_test(test_unit_vectors_and_awkward_numbers),
         cmocka_unit_test(test_many_normals),
         cmocka_unit_test(test_unbounded_orientation_axis),

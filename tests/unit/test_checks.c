@@ -793,6 +793,104 @@ static void test_control(void **state) {
     expect_count(s, 3); /* an all-zero mapping matrix is no mistake */
 }
 
+/* Key poses: one axis per mapping, values strictly increasing as written, at least two, and
+ * never beside matrices.  A repeated key is not a repeated field. */
+static void test_mapping_keys(void **state) {
+    (void)state;
+    npsoff_diags *s = lint(UNITS "defcontrol stick rotation_lower -20 0 -15 rotation_upper 20 0 15 defend\n"
+                                 "defforce f force_direction 0 1 0 defend\n"
+                                 "defmapping good object stick force f\n"
+                                 "  key_rotation pitch -15  0 0 0  0 -500 0\n"
+                                 "  key_rotation pitch 0  0 0 0  0 0 0\n"
+                                 "  key_rotation pitch 15  0 0 0  0 500 0\n"
+                                 "defend\n"
+                                 "defmapping axes object stick force f\n"
+                                 "  key_rotation pitch -15  0 0 0  0 -500 0\n"
+                                 "  key_rotation roll 0  0 0 0  0 0 0\n"
+                                 "  key_translation x 0.1  0 0 0  0 0 0\n"
+                                 "  key_rotation pitch 15  0 0 0  0 500 0\n"
+                                 "defend\n"
+                                 "defmapping order object stick force f\n"
+                                 "  key_rotation yaw 10  0 0 0  0 0 0\n"
+                                 "  key_rotation yaw 5  0 0 0  0 0 0\n"
+                                 "  key_rotation yaw 5  0 0 0  0 0 0\n"
+                                 "defend\n"
+                                 "defmapping lonely object stick force f key_translation y 1 0 0 0 0 0 0 defend\n"
+                                 "defmapping mixed object stick force f\n"
+                                 "  key_rotation roll -20 0 0 0 0 0 0\n"
+                                 "  rot_to_force_vector 0 0 0 0 0 0 0 0 0\n"
+                                 "  key_rotation roll 20 0 0 0 0 0 0\n"
+                                 "defend\n");
+    uint32_t i = expect_at(s, "bad-keys", 11,
+                           "'key_rotation roll' in mapping 'axes', whose first key is 'key_rotation pitch': all "
+                           "keys of one mapping follow one axis");
+    expect_span(s, i, 3, 19);
+    expect_note(s, i, 10, "the first key is here");
+    i = expect_at(s, "bad-keys", 12,
+                  "'key_translation x' in mapping 'axes', whose first key is 'key_rotation pitch': all keys of "
+                  "one mapping follow one axis");
+    expect_note(s, i, 10, "the first key is here");
+    i = expect_at(s, "bad-keys", 17,
+                  "key value 5 is not above the key before it, 10: the values of a mapping's keys must "
+                  "increase strictly, in the order written");
+    expect_span(s, i, 20, 20);
+    expect_note(s, i, 16, "the key before");
+    i = expect_at(s, "bad-keys", 18,
+                  "key value 5 is not above the key before it, 5: the values of a mapping's keys must increase "
+                  "strictly, in the order written");
+    expect_note(s, i, 17, "the key before");
+    i = expect_at(s, "bad-keys", 20, "mapping 'lonely' has only one key pose; interpolating needs at least two");
+    expect_hint(s, i, "add a key at another value, or use the matrices");
+    expect_span(s, i, 40, 56);
+    i = expect_at(s, "mixed-mapping", 23,
+                  "mapping 'mixed' has both key poses and 'rot_to_force_vector': a mapping gives one or the other");
+    expect_hint(s, i, "split it into two mappings of the same force: their changes add up");
+    expect_note(s, i, 22, "its first key pose is here");
+    assert_int_equal(count_rule(s, "repeated-field"), 0);
+    expect_count(s, 6);
+}
+
+/* Malformed keys are reported by the shape check and then left alone: no curve is judged
+ * from them, and a mapping whose every key is malformed is not "only one key". */
+static void test_malformed_keys(void **state) {
+    (void)state;
+    npsoff_diags *s = lint(UNITS "defcontrol stick rotation_upper 10 0 0 defend\n"
+                                 "defforce f force_direction 0 1 0 defend\n"
+                                 "defmapping m object stick force f\n"
+                                 "  key_rotation sideways 1 0 0 0 0 0 0\n"
+                                 "  key_rotation pitch 1 2 3\n"
+                                 "  key_translation 1 0 0 0 0 0 0 0\n"
+                                 "defend\n");
+    expect_at(s, "bad-value", 5, "unknown key_rotation 'sideways'");
+    expect_at(s, "wrong-arg-count", 6, "'key_rotation' takes 'roll', 'yaw' or 'pitch' and 7 numbers; 4 given");
+    expect_at(s, "wrong-arg-type", 7, "'key_translation' takes a word; found a number");
+    expect_count(s, 3);
+}
+
+/* The bend spring: stiffness positive, damping not negative (zero is an undamped spring). */
+static void test_bend_spring(void **state) {
+    (void)state;
+    npsoff_diags *s = lint(UNITS "defphysics bend_stiffness 0 bend_damping -1 defend\n");
+    uint32_t i = expect_at(s, "bad-value", 2,
+                           "'bend_stiffness' is 0: a bent polygon's point of impact would never spring back; "
+                           "give a positive stiffness, or leave it out to have it computed");
+    expect_span(s, i, 27, 27);
+    expect_at(s, "bad-value", 2, "'bend_damping' is -1; it must not be negative");
+    expect_count(s, 2);
+    s = lint(UNITS "defphysics bend_stiffness -5 bend_damping 0 defend\n");
+    expect_at(s, "bad-value", 2, "'bend_stiffness' is -5; it must be positive");
+    expect_count(s, 1);
+    s = lint(UNITS "defphysics bend_stiffness 2e5 bend_damping 300 defend\n");
+    expect_count(s, 0);
+    s = lint(UNITS "defphysics bend_stiffness 1e999 defend\n");
+    expect_at(s, "non-finite", 2, "number '1e999' is too large to be finite");
+    expect_count(s, 1);
+    s = lint(UNITS "defforce f force_direction 1 0 0 bend_damping 5 defend\n");
+    i = expect_at(s, "misplaced-keyword", 2, "'bend_damping' is not a field of 'defforce'");
+    expect_hint(s, i, "'bend_damping' belongs in 'defphysics'");
+    expect_count(s, 1);
+}
+
 int main(void) {
     const struct CMUnitTest tests[] = {
         cmocka_unit_test_teardown(test_defpoly_clean, teardown),
@@ -822,6 +920,9 @@ int main(void) {
         cmocka_unit_test_teardown(test_lmodel, teardown),
         cmocka_unit_test_teardown(test_threshold, teardown),
         cmocka_unit_test_teardown(test_control, teardown),
+        cmocka_unit_test_teardown(test_mapping_keys, teardown),
+        cmocka_unit_test_teardown(test_malformed_keys, teardown),
+        cmocka_unit_test_teardown(test_bend_spring, teardown),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }

@@ -226,6 +226,142 @@ static void test_verbose_notes_stand_alone(void **state) {
     assert_int_equal(npsoff_diags_errors(sink) + npsoff_diags_warnings(sink), 0);
 }
 
+/* Key poses in feet, pounds-force and degrees come out in metres, newtons and radians, in the
+ * order written, in one array shared by the mappings, with the axis each follows. */
+static void test_mapping_keys_in_si(void **state) {
+    (void)state;
+    compile("defunits dimension feet force lbf angle degrees defend\n"
+            "defcontrol stick rotation_lower 0 0 -30 rotation_upper 0 0 30 defend\n"
+            "defcontrol throttle translation_upper 0.5 0 0 defend\n"
+            "defforce thrust force_direction 1 0 0 defend\n"
+            "defforce lift force_direction 0 1 0 defend\n"
+            "defmapping m0 object stick force lift trans_to_force_vector 1 0 0 0 0 0 0 0 0 defend\n"
+            "defmapping m1 object stick force thrust\n"
+            "  key_rotation pitch -30  1 2 3  10 0 0\n"
+            "  key_rotation pitch 0  0 0 0  0 0 0\n"
+            "  key_rotation pitch 30  -1 -2 -3  0 -10 0\n"
+            "defend\n"
+            "defmapping m2 object throttle force thrust\n"
+            "  key_translation x 0  0 0 0  0 0 0  key_translation x 0.5  0 0 0  100 0 0\n"
+            "defend\n"
+            "defmapping m3 object throttle force lift rot_to_force_vector 0 0 0 0 0 0 0 0 1 defend\n");
+    const double ft = 0.3048, lbf = 4.4482216152605, deg = acos(-1.0) / 180;
+    /* The values are part of the binary format: they must never change. */
+    assert_int_equal(NPSOFF_KEY_NONE, 0);
+    assert_int_equal(NPSOFF_KEY_ROT_ROLL, 1);
+    assert_int_equal(NPSOFF_KEY_ROT_YAW, 2);
+    assert_int_equal(NPSOFF_KEY_ROT_PITCH, 3);
+    assert_int_equal(NPSOFF_KEY_TRANS_X, 4);
+    assert_int_equal(NPSOFF_KEY_TRANS_Y, 5);
+    assert_int_equal(NPSOFF_KEY_TRANS_Z, 6);
+    assert_int_equal(ir->nmappings, 4);
+    assert_int_equal(ir->nkeys, 5);
+    const npsoff_mapping *m0 = &ir->mappings[0], *m1 = &ir->mappings[1], *m2 = &ir->mappings[2];
+    assert_int_equal(m0->key_axis, NPSOFF_KEY_NONE);
+    assert_int_equal(m0->nkeys, 0);
+    assert_int_equal(m0->first_key, 0);
+    /* A matrix mapping after keyed ones owns no keys either: first_key 0, not the count. */
+    assert_int_equal(ir->mappings[3].key_axis, NPSOFF_KEY_NONE);
+    assert_int_equal(ir->mappings[3].nkeys, 0);
+    assert_int_equal(ir->mappings[3].first_key, 0);
+    near(m0->trans_to_force_vector[0], lbf / ft, 1e-15);
+    assert_int_equal(m1->key_axis, NPSOFF_KEY_ROT_PITCH);
+    assert_int_equal(m1->first_key, 0);
+    assert_int_equal(m1->nkeys, 3);
+    assert_int_equal(m2->key_axis, NPSOFF_KEY_TRANS_X);
+    assert_int_equal(m2->first_key, 3);
+    assert_int_equal(m2->nkeys, 2);
+    const npsoff_mapping_key *k = ir->keys;
+    near(k[0].value, -30 * deg, 1e-15);
+    near(k[0].origin[0], 1 * ft, 1e-15);
+    near(k[0].origin[1], 2 * ft, 1e-15);
+    near(k[0].origin[2], 3 * ft, 1e-15);
+    near(k[0].vector[0], 10 * lbf, 1e-15);
+    near(k[0].vector[1], 0, 0);
+    near(k[1].value, 0, 0);
+    near(k[2].value, 30 * deg, 1e-15);
+    near(k[2].origin[2], -3 * ft, 1e-15);
+    near(k[2].vector[1], -10 * lbf, 1e-15);
+    near(k[3].value, 0, 0);
+    near(k[4].value, 0.5 * ft, 1e-15);
+    near(k[4].vector[0], 100 * lbf, 1e-15);
+    /* Keys are not matrices: a keyed mapping's matrices stay zero. */
+    for (int e = 0; e < 9; e++) near(m1->rot_to_force_vector[e], 0, 0);
+    assert_int_equal(count_rule(sink, "repeated-field"), 0);
+}
+
+/* Bend constants: converted when given (zero damping is given, not computed), else 0 with their
+ * computed bits set for the runtime. */
+static void test_bend_spring_in_si(void **state) {
+    (void)state;
+    const uint32_t both = NPSOFF_COMPUTED_BEND_STIFFNESS | NPSOFF_COMPUTED_BEND_DAMPING;
+    assert_int_equal(NPSOFF_COMPUTED_BEND_STIFFNESS, 1u << 8);
+    assert_int_equal(NPSOFF_COMPUTED_BEND_DAMPING, 1u << 9);
+    compile("defunits dimension feet force lbf defend\n"
+            "defphysics mass_amount 1 bend_stiffness 100 bend_damping 2 defend\n" CUBE("0.5"));
+    near(ir->physics.bend_stiffness, 100 * 4.4482216152605 / 0.3048, 1e-15);
+    near(ir->physics.bend_damping, 2 * 4.4482216152605 / 0.3048, 1e-15);
+    assert_int_equal(ir->physics.computed & both, 0);
+    compile(UNITS "defphysics mass_amount 1 bend_damping 0 defend\n" CUBE("0.5"));
+    near(ir->physics.bend_stiffness, 0, 0);
+    near(ir->physics.bend_damping, 0, 0);
+    assert_int_equal(ir->physics.computed & both, NPSOFF_COMPUTED_BEND_STIFFNESS);
+    compile(UNITS CUBE("0.5"));
+    near(ir->physics.bend_stiffness, 0, 0);
+    near(ir->physics.bend_damping, 0, 0);
+    assert_int_equal(ir->physics.computed & both, both);
+}
+
+/* Out of memory at every allocation of a compile with key poses: NPSOFF_ERR_NOMEM and no IR,
+ * or an IR with every key in place; never a crash (ASan and valgrind watch for leaks). */
+static int fail_after;
+static void *failing_malloc(size_t n, void *u) {
+    (void)u;
+    return fail_after-- > 0 ? malloc(n) : NULL;
+}
+static void *failing_realloc(void *p, size_t n, void *u) {
+    (void)u;
+    return fail_after-- > 0 ? realloc(p, n) : NULL;
+}
+static void failing_free(void *p, void *u) {
+    (void)u;
+    free(p);
+}
+
+static void test_keys_out_of_memory(void **state) {
+    (void)state;
+    static const char text[] = UNITS "defphysics mass_amount 1 bend_damping 3 defend\n"
+                                     "defcontrol c rotation_upper 10 0 0 defend defforce f force_direction 1 0 0 defend\n"
+                                     "defmapping m object c force f key_rotation roll 0 0 0 0 0 0 0\n"
+                                     "  key_rotation roll 5 1 0 0 2 0 0  key_rotation roll 10 0 0 0 1 0 0 defend\n";
+    static const npsoff_allocator failing = {failing_malloc, failing_realloc, failing_free, NULL};
+    bool finished = false;
+    for (int k = 0; k < 2000 && !finished; k++) {
+        sink = npsoff_diags_new(0);
+        assert_non_null(sink);
+        fail_after = k;
+        npsoff_set_allocator(&failing);
+        npsoff_status st = npsoff_compile_buffer("t.off", text, sizeof text - 1, NULL, sink, &ir);
+        npsoff_set_allocator(NULL);
+        if (st == NPSOFF_OK) {
+            assert_int_equal(ir->nkeys, 3);
+            assert_int_equal(ir->mappings[0].key_axis, NPSOFF_KEY_ROT_ROLL);
+            near(ir->keys[1].origin[0], 1, 0);
+            near(ir->keys[2].value, 10 * acos(-1.0) / 180, 1e-15);
+            near(ir->physics.bend_damping, 3, 0);
+            finished = true;
+        } else {
+            assert_int_equal(st, NPSOFF_ERR_NOMEM);
+            assert_null(ir);
+        }
+        npsoff_ir_free(ir);
+        ir = NULL;
+        npsoff_diags_free(sink);
+        sink = NULL;
+    }
+    assert_true(finished);
+}
+
 int main(void) {
     const struct CMUnitTest tests[] = {
         cmocka_unit_test_teardown(test_cube_defaults, teardown),
@@ -239,6 +375,9 @@ int main(void) {
         cmocka_unit_test_teardown(test_errors_give_no_ir, teardown),
         cmocka_unit_test_teardown(test_impossible_inertia_and_small_bounds, teardown),
         cmocka_unit_test_teardown(test_verbose_notes_stand_alone, teardown),
+        cmocka_unit_test_teardown(test_mapping_keys_in_si, teardown),
+        cmocka_unit_test_teardown(test_bend_spring_in_si, teardown),
+        cmocka_unit_test_teardown(test_keys_out_of_memory, teardown),
     };
     /* The IR outlives each test body until teardown, which cmocka's checked allocator does not
      * allow: this suite uses malloc, and ASan/valgrind (make check) watch it for leaks. */
