@@ -106,6 +106,11 @@ typedef struct npsoff_env_stats {
 
 void npsoff_env_stats_get(const npsoff_env *env, npsoff_env_stats *out);
 
+/* The bytes one step reads plus writes per awake object with the current integrator: the hot
+ * state it streams through (docs/runtime.md, "Data layout").  Times the number of objects,
+ * over the memory bandwidth, it is the floor a step's time is measured against. */
+size_t npsoff_env_step_bytes_per_object(const npsoff_env *env);
+
 /* ---- objects ---- */
 
 typedef struct npsoff_object_def {

@@ -1,0 +1,1019 @@
+/* env.c - the environment and its objects: creation and destruction, handles, the dense hot
+ * arrays and their three runs (awake, asleep, frozen), iteration, and every object parameter.
+ * Forces live in force.c, the step in step.c, the constraints in constrain.c. */
+#include <math.h>
+#include <string.h>
+#include <unistd.h>
+
+#include "../common/alloc.h"
+#include "rt_internal.h"
+
+/* Each hot array starts this many doubles after the previous one ends, so that the 32 arrays
+ * do not all sit at the same offset modulo 4 kB (which would make them evict each other from
+ * the same cache sets when the step streams through them together). */
+enum { RT_PAD = 8 };
+
+/* ---- small helpers ---- */
+
+bool rt_finite3(const double v[3]) { return isfinite(v[0]) && isfinite(v[1]) && isfinite(v[2]); }
+
+static bool no_nan3(const double v[3]) { return !isnan(v[0]) && !isnan(v[1]) && !isnan(v[2]); }
+
+static bool ordered3(const double lo[3], const double hi[3]) {
+    return no_nan3(lo) && no_nan3(hi) && lo[0] <= hi[0] && lo[1] <= hi[1] && lo[2] <= hi[2];
+}
+
+static void copy3(double dst[3], const double src[3]) { memcpy(dst, src, 3 * sizeof(double)); }
+
+static npsoff_object_id object_id(const npsoff_env *env, uint32_t slot) {
+    return (npsoff_object_id){slot + 1, env->objects[slot].generation};
+}
+
+rt_object *rt_object_get(const npsoff_env *env, npsoff_object_id id) {
+    if (!env || id.index1 == 0 || id.index1 > env->nslots) return NULL;
+    rt_object *o = &env->objects[id.index1 - 1];
+    if (!(o->flags & RT_LIVE) || o->generation != id.generation) return NULL;
+    return o;
+}
+
+static uint32_t slot_of(const npsoff_env *env, const rt_object *o) { return (uint32_t)(o - env->objects); }
+
+/* ---- the inertia tensor ---- */
+
+/* A symmetric 3x3 as (xx, xy, xz, yy, yz, zz).  Symmetry is checked to a relative 1e-9 (a
+ * tensor computed in floating point is rarely symmetric to the bit) and the two halves are
+ * averaged; positive definiteness by Sylvester's criterion.  The inverse is the adjugate over
+ * the determinant, and must come out finite. */
+static bool inertia_pack(const double in[3][3], double s[6], double inv[6]) {
+    double scale = 0;
+    for (int i = 0; i < 3; i++)
+        for (int j = 0; j < 3; j++) {
+            if (!isfinite(in[i][j])) return false;
+            if (fabs(in[i][j]) > scale) scale = fabs(in[i][j]);
+        }
+    for (int i = 0; i < 3; i++)
+        for (int j = i + 1; j < 3; j++)
+            if (fabs(in[i][j] - in[j][i]) > 1e-9 * scale) return false;
+    double a = in[0][0], b = 0.5 * (in[0][1] + in[1][0]), c = 0.5 * (in[0][2] + in[2][0]);
+    double d = in[1][1], e = 0.5 * (in[1][2] + in[2][1]), f = in[2][2];
+    double m2 = a * d - b * b;
+    double det = a * (d * f - e * e) - b * (b * f - c * e) + c * (b * e - c * d);
+    if (!(a > 0) || !(m2 > 0) || !(det > 0)) return false;
+    double j[6] = {(d * f - e * e) / det, (c * e - b * f) / det, (b * e - c * d) / det,
+                   (a * f - c * c) / det, (b * c - a * e) / det, m2 / det};
+    for (int k = 0; k < 6; k++)
+        if (!isfinite(j[k])) return false;
+    s[0] = a, s[1] = b, s[2] = c, s[3] = d, s[4] = e, s[5] = f;
+    memcpy(inv, j, sizeof j);
+    return true;
+}
+
+static void inertia_put(npsoff_env *env, uint32_t d, const double s[6], const double j[6]) {
+    for (int k = 0; k < 6; k++) {
+        env->hot[RT_IXX + k][d] = s[k];
+        env->hot[RT_JXX + k][d] = j[k];
+    }
+}
+
+/* ---- capacity ---- */
+
+static npsoff_status grow_array(void **p, size_t *cap, size_t need, size_t size) {
+    return offc_grow(p, cap, need, size) == 0 ? NPSOFF_OK : NPSOFF_ERR_NOMEM;
+}
+
+/* Room for `more` new objects: hot arrays, the dense map, slots, and the dirty and bounded
+ * lists (sized to the live objects, so marking never allocates).  Either everything grows
+ * or nothing changes. */
+static npsoff_status reserve_objects(npsoff_env *env, size_t more) {
+    if (more > SIZE_MAX / 2 - env->nobjects) return NPSOFF_ERR_NOMEM;
+    size_t need = env->nobjects + more;
+    if (need > (size_t)UINT32_MAX - 1) return NPSOFF_ERR_LIMIT;
+    if (need > env->capacity) {
+        size_t cap = env->capacity ? env->capacity : 16;
+        while (cap < need) cap *= 2;
+        size_t stride = cap + RT_PAD;
+        if (stride > SIZE_MAX / sizeof(double) / RT_NFIELDS - 1) return NPSOFF_ERR_NOMEM;
+        void *block = offc_malloc(stride * RT_NFIELDS * sizeof(double) + 64);
+        if (!block) return NPSOFF_ERR_NOMEM;
+        uint32_t *map = offc_realloc(env->dense_slot, cap * sizeof *map);
+        if (!map) {
+            offc_free(block);
+            return NPSOFF_ERR_NOMEM;
+        }
+        env->dense_slot = map;
+        offc_advise_huge(block, stride * RT_NFIELDS * sizeof(double));
+        double *base = (double *)(((uintptr_t)block + 63) & ~(uintptr_t)63);
+        for (int f = 0; f < RT_NFIELDS; f++) {
+            double *a = base + (size_t)f * stride;
+            if (env->nobjects) memcpy(a, env->hot[f], env->nobjects * sizeof(double));
+            env->hot[f] = a;
+        }
+        offc_free(env->hot_block);
+        env->hot_block = block;
+        env->capacity = cap;
+    }
+    /* Slots: as if none were free (a free one is then merely spare). */
+    if (grow_array((void **)&env->objects, &env->slot_capacity, env->nslots + more, sizeof(rt_object)) != NPSOFF_OK)
+        return NPSOFF_ERR_NOMEM;
+    if (need > env->list_capacity) {
+        size_t cap = env->list_capacity, cap2 = env->list_capacity;
+        if (grow_array((void **)&env->dirty, &cap, need, sizeof(uint32_t)) != NPSOFF_OK) return NPSOFF_ERR_NOMEM;
+        if (grow_array((void **)&env->bounded, &cap2, need, sizeof(uint32_t)) != NPSOFF_OK) return NPSOFF_ERR_NOMEM;
+        /* Both were grown from the same capacity by the same doubling: they agree. */
+        env->list_capacity = cap < cap2 ? cap : cap2;
+    }
+    return NPSOFF_OK;
+}
+
+/* ---- the dense runs ---- */
+
+static void dense_swap(npsoff_env *env, size_t i, size_t j) {
+    if (i == j) return;
+    for (int f = 0; f < RT_NFIELDS; f++) {
+        double t = env->hot[f][i];
+        env->hot[f][i] = env->hot[f][j];
+        env->hot[f][j] = t;
+    }
+    uint32_t si = env->dense_slot[i], sj = env->dense_slot[j];
+    env->dense_slot[i] = sj;
+    env->dense_slot[j] = si;
+    env->objects[sj].dense = (uint32_t)i;
+    env->objects[si].dense = (uint32_t)j;
+}
+
+static int run_of(const npsoff_env *env, size_t d) { return d < env->nawake ? 0 : d < env->nmoving ? 1 : 2; }
+
+static int run_wanted(const rt_object *o) {
+    return (o->flags & RT_FROZEN) ? 2 : (o->flags & RT_ASLEEP) ? 1 : 0;
+}
+
+/* Walks the object across run boundaries one swap at a time: to leave a run upwards it
+ * trades places with that run's last element and the boundary moves down past it; downwards,
+ * with the first.  At most two swaps. */
+void rt_place(npsoff_env *env, uint32_t slot) {
+    size_t *bound[2] = {&env->nawake, &env->nmoving};
+    size_t d = env->objects[slot].dense;
+    int cur = run_of(env, d), want = run_wanted(&env->objects[slot]);
+    while (cur < want) {
+        size_t last = *bound[cur] - 1;
+        dense_swap(env, d, last);
+        d = last;
+        (*bound[cur])--;
+        cur++;
+    }
+    while (cur > want) {
+        size_t first = *bound[cur - 1];
+        dense_swap(env, d, first);
+        d = first;
+        (*bound[cur - 1])++;
+        cur--;
+    }
+}
+
+/* ---- the dirty and bounded lists ---- */
+
+void rt_mark_dirty(npsoff_env *env, uint32_t slot) {
+    rt_object *o = &env->objects[slot];
+    if (o->flags & RT_DIRTY) return;
+    o->flags |= RT_DIRTY;
+    o->dirty_pos = (uint32_t)env->ndirty;
+    env->dirty[env->ndirty++] = slot;
+}
+
+static void unlist(uint32_t *list, size_t *n, rt_object *objects, uint32_t pos, bool dirty) {
+    uint32_t moved = list[--*n];
+    list[pos] = moved;
+    if (dirty)
+        objects[moved].dirty_pos = pos;
+    else
+        objects[moved].bounded_pos = pos;
+}
+
+static bool orientation_bounded(const double lo, const double hi) {
+    /* A full turn or more is no constraint.  Angles converted from degrees land within
+     * rounding of 2 pi, so "a full turn" allows 0.001 degree (formats/npsoff.md 7.1). */
+    return hi - lo < RT_TWO_PI - 1.75e-5;
+}
+
+void rt_update_bound_flags(npsoff_env *env, uint32_t slot) {
+    rt_object *o = &env->objects[slot];
+    uint32_t bits = 0;
+    const rt_bounds *b = o->bounds;
+    if (b) {
+        for (int k = 0; k < 3; k++) {
+            if (b->lower[RT_B_POSITION][k] > -INFINITY || b->upper[RT_B_POSITION][k] < INFINITY)
+                bits |= RT_BOUND_POSITION;
+            if (orientation_bounded(b->lower[RT_B_ORIENTATION][k], b->upper[RT_B_ORIENTATION][k]))
+                bits |= RT_BOUND_ORIENTATION;
+            if (b->lower[RT_B_LINEAR][k] > -INFINITY || b->upper[RT_B_LINEAR][k] < INFINITY)
+                bits |= RT_BOUND_LINEAR;
+            if (b->lower[RT_B_ANGULAR][k] > -INFINITY || b->upper[RT_B_ANGULAR][k] < INFINITY)
+                bits |= RT_BOUND_ANGULAR;
+        }
+    }
+    o->flags = (o->flags & ~(uint32_t)RT_BOUND_ANY) | bits;
+    if (bits && o->bounded_pos == RT_NONE) {
+        o->bounded_pos = (uint32_t)env->nbounded;
+        env->bounded[env->nbounded++] = slot;
+    } else if (!bits && o->bounded_pos != RT_NONE) {
+        unlist(env->bounded, &env->nbounded, env->objects, o->bounded_pos, false);
+        o->bounded_pos = RT_NONE;
+    }
+}
+
+/* ---- the environment ---- */
+
+npsoff_env_def npsoff_env_default_def(void) {
+    npsoff_env_def def = {NPSOFF_INTEGRATOR_RK4, 0, 0, 0};
+    return def;
+}
+
+static unsigned cores(void) {
+    long n = sysconf(_SC_NPROCESSORS_ONLN);
+    if (n < 1) return 1;
+    return n > RT_MAX_THREADS ? RT_MAX_THREADS : (unsigned)n;
+}
+
+npsoff_status npsoff_env_create(const npsoff_env_def *def, npsoff_env **out) {
+    if (!out) return NPSOFF_ERR_ARGUMENT;
+    *out = NULL;
+    npsoff_env_def d = def ? *def : npsoff_env_default_def();
+    if ((unsigned)d.integrator >= NPSOFF_INTEGRATOR_COUNT || d.threads > RT_MAX_THREADS) return NPSOFF_ERR_ARGUMENT;
+    npsoff_env *env = offc_calloc(1, sizeof *env);
+    if (!env) return NPSOFF_ERR_NOMEM;
+    env->integrator = d.integrator;
+    env->free_object = env->free_force = env->free_global = RT_NONE;
+    env->head = env->tail = env->global_head = env->global_tail = RT_NONE;
+    env->threads = 1;
+    npsoff_status st = NPSOFF_OK;
+    if (d.object_capacity) st = reserve_objects(env, d.object_capacity);
+    if (st == NPSOFF_OK && d.force_capacity) st = rt_reserve_forces(env, d.force_capacity);
+    unsigned threads = d.threads == 0 ? cores() : d.threads;
+    if (st == NPSOFF_OK && threads > 1) st = rt_pool_create(threads - 1, &env->pool);
+    if (st != NPSOFF_OK) {
+        npsoff_env_destroy(env);
+        return st;
+    }
+    env->threads = rt_pool_parts(env->pool);
+    *out = env;
+    return NPSOFF_OK;
+}
+
+static void object_release(npsoff_env *env, rt_object *o) {
+    while (o->force_head != RT_NONE) rt_force_release(env, o->force_head);
+    if (o->flags & RT_NAME_OWNED) offc_free((void *)o->name);
+    o->name = NULL;
+    npsoff_ir_free(o->ir);
+    o->ir = NULL;
+    offc_free(o->bounds);
+    o->bounds = NULL;
+}
+
+void npsoff_env_destroy(npsoff_env *env) {
+    if (!env) return;
+    rt_pool_destroy(env->pool);
+    for (size_t i = 0; i < env->nslots; i++)
+        if (env->objects[i].flags & RT_LIVE) object_release(env, &env->objects[i]);
+    for (size_t i = 0; i < env->nglobal_slots; i++)
+        if (env->globals[i].live) offc_free((void *)env->globals[i].def.name);
+    offc_free(env->globals);
+    offc_free(env->forces);
+    offc_free(env->objects);
+    offc_free(env->dirty);
+    offc_free(env->bounded);
+    offc_free(env->dense_slot);
+    offc_free(env->hot_block);
+    offc_free(env);
+}
+
+npsoff_status npsoff_env_set_integrator(npsoff_env *env, npsoff_integrator integrator) {
+    if (!env || (unsigned)integrator >= NPSOFF_INTEGRATOR_COUNT) return NPSOFF_ERR_ARGUMENT;
+    env->integrator = integrator;
+    return NPSOFF_OK;
+}
+
+npsoff_integrator npsoff_env_integrator(const npsoff_env *env) {
+    return env ? env->integrator : NPSOFF_INTEGRATOR_RK4;
+}
+
+static const char *const integrator_names[NPSOFF_INTEGRATOR_COUNT] = {"rk4", "semi-implicit", "paper"};
+
+const char *npsoff_integrator_name(npsoff_integrator integrator) {
+    return (unsigned)integrator < NPSOFF_INTEGRATOR_COUNT ? integrator_names[integrator] : "unknown";
+}
+
+npsoff_status npsoff_integrator_parse(const char *name, npsoff_integrator *out) {
+    if (!name || !out) return NPSOFF_ERR_ARGUMENT;
+    for (int i = 0; i < NPSOFF_INTEGRATOR_COUNT; i++)
+        if (strcmp(name, integrator_names[i]) == 0) {
+            *out = (npsoff_integrator)i;
+            return NPSOFF_OK;
+        }
+    return NPSOFF_ERR_NOT_FOUND;
+}
+
+void npsoff_env_pause(npsoff_env *env) {
+    if (env) env->paused = true;
+}
+
+void npsoff_env_resume(npsoff_env *env) {
+    if (env) env->paused = false;
+}
+
+bool npsoff_env_paused(const npsoff_env *env) { return env && env->paused; }
+
+void npsoff_env_stats_get(const npsoff_env *env, npsoff_env_stats *out) {
+    if (!out) return;
+    memset(out, 0, sizeof *out);
+    if (!env) return;
+    out->objects = env->nobjects;
+    out->awake_objects = env->nawake;
+    out->frozen_objects = env->nobjects - env->nmoving;
+    out->forces = env->nforces;
+    out->awake_forces = env->nawake_forces;
+    out->global_forces = env->nglobals;
+    out->awake_global_forces = env->nawake_globals;
+    out->steps = env->steps;
+    out->time = env->time;
+}
+
+/* ---- objects ---- */
+
+npsoff_object_def npsoff_object_default_def(void) {
+    npsoff_object_def d;
+    memset(&d, 0, sizeof d);
+    for (int k = 0; k < 3; k++) {
+        d.position_lower[k] = d.orientation_lower[k] = d.linear_velocity_lower[k] = d.angular_velocity_lower[k] = -INFINITY;
+        d.position_upper[k] = d.orientation_upper[k] = d.linear_velocity_upper[k] = d.angular_velocity_upper[k] = INFINITY;
+        d.inertia[k][k] = 1;
+        d.bounding_extent[k] = 2;
+    }
+    d.mass = 1;
+    d.bounding_radius = 1;
+    return d;
+}
+
+void npsoff_object_def_from_ir(const npsoff_ir *ir, npsoff_object_def *def) {
+    if (!def) return;
+    *def = npsoff_object_default_def();
+    if (!ir) return;
+    const npsoff_physics *p = &ir->physics;
+    def->name = ir->physics_name;
+    copy3(def->position, p->location);
+    copy3(def->position_lower, p->location_lower);
+    copy3(def->position_upper, p->location_upper);
+    copy3(def->orientation, p->orientation);
+    copy3(def->orientation_lower, p->orientation_lower);
+    copy3(def->orientation_upper, p->orientation_upper);
+    copy3(def->linear_velocity, p->linear);
+    copy3(def->linear_velocity_lower, p->linear_lower);
+    copy3(def->linear_velocity_upper, p->linear_upper);
+    copy3(def->angular_velocity, p->angular);
+    copy3(def->angular_velocity_lower, p->angular_lower);
+    copy3(def->angular_velocity_upper, p->angular_upper);
+    def->mass = p->mass;
+    copy3(def->center_of_mass, p->center_of_mass);
+    memcpy(def->inertia, p->inertia, sizeof def->inertia);
+    def->elasticity = p->elasticity;
+    def->bounding_radius = p->sphere_radius;
+    def->bounding_extent[0] = p->bv_longitude;
+    def->bounding_extent[1] = p->bv_vertical;
+    def->bounding_extent[2] = p->bv_latitude;
+    copy3(def->viewpoint, p->viewpoint);
+}
+
+static bool size_ok(double x) { return isfinite(x) && x >= 0; }
+
+static npsoff_status check_object_def(const npsoff_object_def *d, double inertia[6], double inverse[6]) {
+    if (!rt_finite3(d->position) || !rt_finite3(d->orientation) || !rt_finite3(d->linear_velocity) ||
+        !rt_finite3(d->angular_velocity) || !rt_finite3(d->center_of_mass) || !rt_finite3(d->viewpoint))
+        return NPSOFF_ERR_ARGUMENT;
+    if (!ordered3(d->position_lower, d->position_upper) || !ordered3(d->orientation_lower, d->orientation_upper) ||
+        !ordered3(d->linear_velocity_lower, d->linear_velocity_upper) ||
+        !ordered3(d->angular_velocity_lower, d->angular_velocity_upper))
+        return NPSOFF_ERR_ARGUMENT;
+    if (!isfinite(d->mass) || !(d->mass > 0)) return NPSOFF_ERR_ARGUMENT;
+    if (!(d->elasticity >= 0 && d->elasticity <= 1)) return NPSOFF_ERR_ARGUMENT;
+    if (!size_ok(d->bounding_radius) || !size_ok(d->bounding_extent[0]) || !size_ok(d->bounding_extent[1]) ||
+        !size_ok(d->bounding_extent[2]))
+        return NPSOFF_ERR_ARGUMENT;
+    if (!inertia_pack(d->inertia, inertia, inverse)) return NPSOFF_ERR_ARGUMENT;
+    return NPSOFF_OK;
+}
+
+static bool def_has_bounds(const npsoff_object_def *d) {
+    for (int k = 0; k < 3; k++)
+        if (d->position_lower[k] != -INFINITY || d->position_upper[k] != INFINITY ||
+            d->orientation_lower[k] != -INFINITY || d->orientation_upper[k] != INFINITY ||
+            d->linear_velocity_lower[k] != -INFINITY || d->linear_velocity_upper[k] != INFINITY ||
+            d->angular_velocity_lower[k] != -INFINITY || d->angular_velocity_upper[k] != INFINITY)
+            return true;
+    return false;
+}
+
+static rt_bounds *bounds_new(void) {
+    rt_bounds *b = offc_malloc(sizeof *b);
+    if (!b) return NULL;
+    for (int i = 0; i < 4; i++)
+        for (int k = 0; k < 3; k++) {
+            b->lower[i][k] = -INFINITY;
+            b->upper[i][k] = INFINITY;
+        }
+    return b;
+}
+
+/* Everything an object needs that can fail, made before anything changes. */
+typedef struct object_prep {
+    double inertia[6], inverse[6];
+    const char *name;
+    bool name_owned;
+    rt_bounds *bounds;
+} object_prep;
+
+static npsoff_status object_prepare(npsoff_env *env, const npsoff_object_def *def, bool copy_name, object_prep *p) {
+    memset(p, 0, sizeof *p);
+    npsoff_status st = check_object_def(def, p->inertia, p->inverse);
+    if (st != NPSOFF_OK) return st;
+    if ((st = reserve_objects(env, 1)) != NPSOFF_OK) return st;
+    if (def_has_bounds(def) && !(p->bounds = bounds_new())) return NPSOFF_ERR_NOMEM;
+    if (def->name && def->name[0]) {
+        if (copy_name) {
+            char *c = rt_strdup(def->name, &st);
+            if (!c) {
+                offc_free(p->bounds);
+                p->bounds = NULL;
+                return st;
+            }
+            p->name = c;
+            p->name_owned = true;
+        } else {
+            p->name = def->name;
+        }
+    }
+    return NPSOFF_OK;
+}
+
+/* Commits a prepared object: cannot fail. */
+static uint32_t object_insert(npsoff_env *env, const npsoff_object_def *def, object_prep *p, npsoff_ir *ir) {
+    uint32_t slot;
+    if (env->free_object != RT_NONE) {
+        slot = env->free_object;
+        env->free_object = env->objects[slot].dense;
+    } else {
+        slot = (uint32_t)env->nslots++;
+        env->objects[slot].generation = 1;
+    }
+    rt_object *o = &env->objects[slot];
+    uint32_t gen = o->generation;
+    memset(o, 0, sizeof *o);
+    o->generation = gen;
+    o->flags = RT_LIVE | (p->name_owned ? RT_NAME_OWNED : 0) | (def->asleep ? RT_ASLEEP : 0);
+    o->name = p->name;
+    o->ir = ir;
+    o->bounds = p->bounds;
+    o->force_head = o->force_tail = RT_NONE;
+    o->dirty_pos = o->bounded_pos = RT_NONE;
+    o->prev = env->tail;
+    o->next = RT_NONE;
+    if (env->tail != RT_NONE)
+        env->objects[env->tail].next = slot;
+    else
+        env->head = slot;
+    env->tail = slot;
+    copy3(o->origin0, def->position);
+    copy3(o->com, def->center_of_mass);
+    o->mass = def->mass;
+    o->elasticity = def->elasticity;
+    o->radius = def->bounding_radius;
+    copy3(o->extent, def->bounding_extent);
+    copy3(o->viewpoint, def->viewpoint);
+    if (o->bounds) {
+        const double *lo[4] = {def->position_lower, def->orientation_lower, def->linear_velocity_lower,
+                               def->angular_velocity_lower};
+        const double *hi[4] = {def->position_upper, def->orientation_upper, def->linear_velocity_upper,
+                               def->angular_velocity_upper};
+        for (int i = 0; i < 4; i++) {
+            copy3(o->bounds->lower[i], lo[i]);
+            copy3(o->bounds->upper[i], hi[i]);
+        }
+    }
+
+    /* The new object enters at the end of the frozen run, then walks to its own. */
+    uint32_t d = (uint32_t)env->nobjects++;
+    o->dense = d;
+    env->dense_slot[d] = slot;
+    double q[4], rc[3];
+    npsoff_quat_from_euler(def->orientation, q);
+    rt_rotate(q, def->center_of_mass, rc);
+    double **h = env->hot;
+    h[RT_PX][d] = def->position[0] + rc[0];
+    h[RT_PY][d] = def->position[1] + rc[1];
+    h[RT_PZ][d] = def->position[2] + rc[2];
+    double v[3];
+    rt_rotate(q, def->linear_velocity, v);
+    h[RT_VX][d] = v[0], h[RT_VY][d] = v[1], h[RT_VZ][d] = v[2];
+    rt_quat_put(env, d, q);
+    h[RT_WX][d] = def->angular_velocity[0];
+    h[RT_WY][d] = def->angular_velocity[1];
+    h[RT_WZ][d] = def->angular_velocity[2];
+    for (int f = RT_FX; f <= RT_TZ; f++) h[f][d] = 0;
+    h[RT_IM][d] = 1 / def->mass;
+    inertia_put(env, d, p->inertia, p->inverse);
+    rt_place(env, slot);
+    rt_update_bound_flags(env, slot);
+    rt_mark_dirty(env, slot);
+    memset(p, 0, sizeof *p);
+    return slot;
+}
+
+npsoff_status npsoff_env_add_object(npsoff_env *env, const npsoff_object_def *def, npsoff_object_id *out) {
+    if (out) *out = NPSOFF_NULL_OBJECT;
+    if (!env || !def) return NPSOFF_ERR_ARGUMENT;
+    object_prep p;
+    npsoff_status st = object_prepare(env, def, true, &p);
+    if (st != NPSOFF_OK) return st;
+    uint32_t slot = object_insert(env, def, &p, NULL);
+    if (out) *out = object_id(env, slot);
+    return NPSOFF_OK;
+}
+
+static npsoff_force_def force_def_from_ir(const npsoff_force *f) {
+    npsoff_force_def d = npsoff_force_default_def();
+    d.name = f->name;
+    d.type = f->type;
+    copy3(d.origin, f->origin);
+    copy3(d.origin_low, f->origin_low);
+    copy3(d.origin_high, f->origin_high);
+    copy3(d.direction, f->direction);
+    d.magnitude = f->magnitude;
+    d.magnitude_low = f->magnitude_low;
+    d.magnitude_high = f->magnitude_high;
+    d.duration = f->duration;
+    d.asleep = f->asleep;
+    return d;
+}
+
+static npsoff_global_def global_def_from_ir(const npsoff_global_force *g) {
+    npsoff_global_def d = npsoff_global_default_def();
+    d.name = g->name;
+    d.type = g->type;
+    copy3(d.direction, g->direction);
+    d.magnitude = g->magnitude;
+    d.acceleration = g->acceleration;
+    d.linear_drag = g->linear_drag;
+    d.quadratic_drag = g->quadratic_drag;
+    d.asleep = g->asleep;
+    return d;
+}
+
+/* Whether global k of ir is to be added: named like none in the environment and none before
+ * it in the same file. */
+static bool global_wanted(const npsoff_env *env, const npsoff_ir *ir, size_t k) {
+    const char *name = ir->global_forces[k].name;
+    if (!name) return true;
+    if (!npsoff_global_is_null(npsoff_env_find_global(env, name))) return false;
+    for (size_t i = 0; i < k; i++)
+        if (ir->global_forces[i].name && strcmp(ir->global_forces[i].name, name) == 0) return false;
+    return true;
+}
+
+/* Validates everything, reserves every array and copies every name first, so that the
+ * commit cannot fail half-way and leave a partial object behind. */
+npsoff_status npsoff_env_add_ir(npsoff_env *env, npsoff_ir *ir, unsigned flags, npsoff_object_id *out) {
+    if (out) *out = NPSOFF_NULL_OBJECT;
+    if (!env || !ir || (flags & ~(unsigned)NPSOFF_ADD_GLOBAL_FORCES)) return NPSOFF_ERR_ARGUMENT;
+    if ((ir->nforces && !ir->forces) || (ir->nglobal_forces && !ir->global_forces)) return NPSOFF_ERR_ARGUMENT;
+    npsoff_status st;
+    for (size_t i = 0; i < ir->nforces; i++) {
+        npsoff_force_def fd = force_def_from_ir(&ir->forces[i]);
+        if ((st = rt_check_force_def(&fd)) != NPSOFF_OK) return st;
+    }
+    size_t nglobals = 0;
+    if (flags & NPSOFF_ADD_GLOBAL_FORCES)
+        for (size_t i = 0; i < ir->nglobal_forces; i++) {
+            npsoff_global_def gd = global_def_from_ir(&ir->global_forces[i]);
+            if ((st = rt_check_global_def(&gd)) != NPSOFF_OK) return st;
+            if (global_wanted(env, ir, i)) nglobals++;
+        }
+    npsoff_object_def def;
+    npsoff_object_def_from_ir(ir, &def);
+    if ((st = rt_reserve_forces(env, ir->nforces)) != NPSOFF_OK) return st;
+    if ((st = rt_reserve_globals(env, nglobals)) != NPSOFF_OK) return st;
+    char **names = NULL;
+    if (nglobals) {
+        names = offc_calloc(nglobals, sizeof *names);
+        if (!names) return NPSOFF_ERR_NOMEM;
+        for (size_t i = 0, k = 0; i < ir->nglobal_forces; i++) {
+            if (!global_wanted(env, ir, i)) continue;
+            if (ir->global_forces[i].name && !(names[k] = rt_strdup(ir->global_forces[i].name, &st))) {
+                for (size_t j = 0; j < k; j++) offc_free(names[j]);
+                offc_free(names);
+                return st;
+            }
+            k++;
+        }
+    }
+    /* The object's own name and its forces' names stay in the IR, which the object owns. */
+    object_prep p;
+    if ((st = object_prepare(env, &def, false, &p)) != NPSOFF_OK) {
+        for (size_t j = 0; j < nglobals; j++) offc_free(names[j]);
+        offc_free(names);
+        return st;
+    }
+    uint32_t slot = object_insert(env, &def, &p, ir);
+    for (size_t i = 0; i < ir->nforces; i++) {
+        npsoff_force_def fd = force_def_from_ir(&ir->forces[i]);
+        rt_force_insert(env, slot, &fd, false, NULL);
+    }
+    for (size_t i = 0, k = 0; i < ir->nglobal_forces && k < nglobals; i++) {
+        if (!global_wanted(env, ir, i)) continue;
+        npsoff_global_def gd = global_def_from_ir(&ir->global_forces[i]);
+        rt_global_insert(env, &gd, names[k++]);
+    }
+    offc_free(names);
+    if (out) *out = object_id(env, slot);
+    return NPSOFF_OK;
+}
+
+npsoff_status npsoff_env_load_file(npsoff_env *env, const char *path, unsigned flags, npsoff_object_id *out,
+                                   npsoff_load_error *err) {
+    npsoff_load_error local;
+    if (!err) err = &local;
+    memset(err, 0, sizeof *err);
+    if (out) *out = NPSOFF_NULL_OBJECT;
+    if (!env || !path) return NPSOFF_ERR_ARGUMENT;
+    npsoff_ir *ir = NULL;
+    npsoff_load_status ls = npsoff_load_file(path, &ir, err);
+    if (ls != NPSOFF_LOAD_OK)
+        return ls == NPSOFF_LOAD_IO ? NPSOFF_ERR_IO : ls == NPSOFF_LOAD_NOMEM ? NPSOFF_ERR_NOMEM : NPSOFF_ERR_INVALID;
+    npsoff_status st = npsoff_env_add_ir(env, ir, flags, out);
+    if (st != NPSOFF_OK) npsoff_ir_free(ir);
+    return st;
+}
+
+npsoff_status npsoff_env_remove_object(npsoff_env *env, npsoff_object_id id) {
+    rt_object *o = rt_object_get(env, id);
+    if (!o) return NPSOFF_ERR_STALE;
+    uint32_t slot = slot_of(env, o);
+    object_release(env, o);
+    if (o->flags & RT_DIRTY) unlist(env->dirty, &env->ndirty, env->objects, o->dirty_pos, true);
+    if (o->bounded_pos != RT_NONE) unlist(env->bounded, &env->nbounded, env->objects, o->bounded_pos, false);
+    if (o->prev != RT_NONE)
+        env->objects[o->prev].next = o->next;
+    else
+        env->head = o->next;
+    if (o->next != RT_NONE)
+        env->objects[o->next].prev = o->prev;
+    else
+        env->tail = o->prev;
+    /* To the frozen run, then to the very end, then off it. */
+    o->flags |= RT_FROZEN;
+    rt_place(env, slot);
+    dense_swap(env, o->dense, env->nobjects - 1);
+    env->nobjects--;
+    o->flags = 0;
+    /* A slot whose generation would wrap is retired, so that no handle ever comes back. */
+    if (++o->generation != 0) {
+        o->dense = env->free_object;
+        env->free_object = slot;
+    }
+    return NPSOFF_OK;
+}
+
+bool npsoff_object_valid(const npsoff_env *env, npsoff_object_id id) { return rt_object_get(env, id) != NULL; }
+
+npsoff_object_id npsoff_env_next_object(const npsoff_env *env, npsoff_object_id prev) {
+    if (!env) return NPSOFF_NULL_OBJECT;
+    uint32_t slot;
+    if (npsoff_object_is_null(prev)) {
+        slot = env->head;
+    } else {
+        const rt_object *o = rt_object_get(env, prev);
+        if (!o) return NPSOFF_NULL_OBJECT;
+        slot = o->next;
+    }
+    return slot == RT_NONE ? NPSOFF_NULL_OBJECT : object_id(env, slot);
+}
+
+npsoff_object_id npsoff_env_find_object(const npsoff_env *env, const char *name) {
+    if (!env || !name || !name[0]) return NPSOFF_NULL_OBJECT;
+    for (uint32_t s = env->head; s != RT_NONE; s = env->objects[s].next)
+        if (env->objects[s].name && strcmp(env->objects[s].name, name) == 0) return object_id(env, s);
+    return NPSOFF_NULL_OBJECT;
+}
+
+const char *npsoff_object_name(const npsoff_env *env, npsoff_object_id id) {
+    const rt_object *o = rt_object_get(env, id);
+    if (!o) return NULL;
+    return o->name ? o->name : "";
+}
+
+const npsoff_ir *npsoff_object_ir(const npsoff_env *env, npsoff_object_id id) {
+    const rt_object *o = rt_object_get(env, id);
+    return o ? o->ir : NULL;
+}
+
+/* ---- object parameters ---- */
+
+static void hot_get3(const npsoff_env *env, int f, uint32_t d, double out[3]) {
+    out[0] = env->hot[f][d];
+    out[1] = env->hot[f + 1][d];
+    out[2] = env->hot[f + 2][d];
+}
+
+static void hot_put3(npsoff_env *env, int f, uint32_t d, const double v[3]) {
+    env->hot[f][d] = v[0];
+    env->hot[f + 1][d] = v[1];
+    env->hot[f + 2][d] = v[2];
+}
+
+/* The world position of the object's origin: the centre of mass less R c. */
+static void origin_get(const npsoff_env *env, const rt_object *o, double out[3]) {
+    double q[4], p[3], rc[3];
+    rt_quat_get(env, o->dense, q);
+    hot_get3(env, RT_PX, o->dense, p);
+    rt_rotate(q, o->com, rc);
+    for (int k = 0; k < 3; k++) out[k] = p[k] - rc[k];
+}
+
+/* Puts the centre of mass where an origin at `origin` with orientation q and centre c puts it. */
+static void com_put(npsoff_env *env, uint32_t d, const double origin[3], const double q[4], const double c[3]) {
+    double rc[3], p[3];
+    rt_rotate(q, c, rc);
+    for (int k = 0; k < 3; k++) p[k] = origin[k] + rc[k];
+    hot_put3(env, RT_PX, d, p);
+}
+
+/* The bound pair a parameter names: kind and side, or -1. */
+static int bound_kind(npsoff_object_param param, bool *upper) {
+    switch (param) {
+    case NPSOFF_POSITION_LOWER: *upper = false; return RT_B_POSITION;
+    case NPSOFF_POSITION_UPPER: *upper = true; return RT_B_POSITION;
+    case NPSOFF_ORIENTATION_LOWER: *upper = false; return RT_B_ORIENTATION;
+    case NPSOFF_ORIENTATION_UPPER: *upper = true; return RT_B_ORIENTATION;
+    case NPSOFF_LINEAR_VELOCITY_LOWER: *upper = false; return RT_B_LINEAR;
+    case NPSOFF_LINEAR_VELOCITY_UPPER: *upper = true; return RT_B_LINEAR;
+    case NPSOFF_ANGULAR_VELOCITY_LOWER: *upper = false; return RT_B_ANGULAR;
+    case NPSOFF_ANGULAR_VELOCITY_UPPER: *upper = true; return RT_B_ANGULAR;
+    default: return -1;
+    }
+}
+
+npsoff_status npsoff_object_get(const npsoff_env *env, npsoff_object_id id, npsoff_object_param param, double out[3]) {
+    const rt_object *o = rt_object_get(env, id);
+    if (!o) return NPSOFF_ERR_STALE;
+    if (!out) return NPSOFF_ERR_ARGUMENT;
+    uint32_t d = o->dense;
+    double q[4], v[3];
+    bool upper;
+    int kind = bound_kind(param, &upper);
+    if (kind >= 0) {
+        if (o->bounds)
+            copy3(out, upper ? o->bounds->upper[kind] : o->bounds->lower[kind]);
+        else
+            out[0] = out[1] = out[2] = upper ? INFINITY : -INFINITY;
+        return NPSOFF_OK;
+    }
+    switch (param) {
+    case NPSOFF_POSITION: origin_get(env, o, out); return NPSOFF_OK;
+    case NPSOFF_ORIENTATION:
+        rt_quat_get(env, d, q);
+        npsoff_euler_from_quat(q, out);
+        return NPSOFF_OK;
+    case NPSOFF_LINEAR_VELOCITY:
+        rt_quat_get(env, d, q);
+        hot_get3(env, RT_VX, d, v);
+        rt_rotate_inv(q, v, out);
+        return NPSOFF_OK;
+    case NPSOFF_ANGULAR_VELOCITY: hot_get3(env, RT_WX, d, out); return NPSOFF_OK;
+    case NPSOFF_CENTER_OF_MASS: copy3(out, o->com); return NPSOFF_OK;
+    case NPSOFF_WORLD_LINEAR_VELOCITY: hot_get3(env, RT_VX, d, out); return NPSOFF_OK;
+    case NPSOFF_WORLD_CENTER_OF_MASS: hot_get3(env, RT_PX, d, out); return NPSOFF_OK;
+    case NPSOFF_VIEWPOINT: copy3(out, o->viewpoint); return NPSOFF_OK;
+    case NPSOFF_BOUNDING_EXTENT: copy3(out, o->extent); return NPSOFF_OK;
+    default: return NPSOFF_ERR_ARGUMENT;
+    }
+}
+
+/* One side of a bound pair.  The new side must not cross the other; a first finite bound
+ * allocates the object's bound record (the only allocation an object parameter needs). */
+static npsoff_status set_bound(npsoff_env *env, rt_object *o, int kind, bool upper, const double v[3]) {
+    if (!no_nan3(v)) return NPSOFF_ERR_ARGUMENT;
+    double other[3];
+    for (int k = 0; k < 3; k++)
+        other[k] = o->bounds ? (upper ? o->bounds->lower[kind][k] : o->bounds->upper[kind][k]) : (upper ? -INFINITY : INFINITY);
+    if (upper ? !ordered3(other, v) : !ordered3(v, other)) return NPSOFF_ERR_ARGUMENT;
+    if (!o->bounds) {
+        double unbounded = upper ? INFINITY : -INFINITY;
+        if (v[0] == unbounded && v[1] == unbounded && v[2] == unbounded) return NPSOFF_OK;
+        if (!(o->bounds = bounds_new())) return NPSOFF_ERR_NOMEM;
+    }
+    copy3(upper ? o->bounds->upper[kind] : o->bounds->lower[kind], v);
+    rt_update_bound_flags(env, slot_of(env, o));
+    return NPSOFF_OK;
+}
+
+npsoff_status npsoff_object_set(npsoff_env *env, npsoff_object_id id, npsoff_object_param param, const double value[3]) {
+    rt_object *o = rt_object_get(env, id);
+    if (!o) return NPSOFF_ERR_STALE;
+    if (!value) return NPSOFF_ERR_ARGUMENT;
+    uint32_t d = o->dense;
+    bool upper;
+    int kind = bound_kind(param, &upper);
+    if (kind >= 0) return set_bound(env, o, kind, upper, value);
+    if (param == NPSOFF_BOUNDING_EXTENT) {
+        if (!size_ok(value[0]) || !size_ok(value[1]) || !size_ok(value[2])) return NPSOFF_ERR_ARGUMENT;
+    } else if (!rt_finite3(value)) {
+        return NPSOFF_ERR_ARGUMENT;
+    }
+    double q[4], origin[3], v[3];
+    switch (param) {
+    case NPSOFF_POSITION:
+        rt_quat_get(env, d, q);
+        com_put(env, d, value, q, o->com);
+        copy3(o->origin0, value);
+        return NPSOFF_OK;
+    case NPSOFF_ORIENTATION: /* turns the object about its origin */
+        origin_get(env, o, origin);
+        npsoff_quat_from_euler(value, q);
+        rt_quat_put(env, d, q);
+        com_put(env, d, origin, q, o->com);
+        return NPSOFF_OK;
+    case NPSOFF_LINEAR_VELOCITY:
+        rt_quat_get(env, d, q);
+        rt_rotate(q, value, v);
+        hot_put3(env, RT_VX, d, v);
+        return NPSOFF_OK;
+    case NPSOFF_ANGULAR_VELOCITY: hot_put3(env, RT_WX, d, value); return NPSOFF_OK;
+    case NPSOFF_CENTER_OF_MASS: /* the origin stays where it is; the centre moves */
+        origin_get(env, o, origin);
+        rt_quat_get(env, d, q);
+        copy3(o->com, value);
+        com_put(env, d, origin, q, o->com);
+        rt_mark_dirty(env, slot_of(env, o));
+        return NPSOFF_OK;
+    case NPSOFF_WORLD_LINEAR_VELOCITY: hot_put3(env, RT_VX, d, value); return NPSOFF_OK;
+    case NPSOFF_VIEWPOINT: copy3(o->viewpoint, value); return NPSOFF_OK;
+    case NPSOFF_BOUNDING_EXTENT: copy3(o->extent, value); return NPSOFF_OK;
+    case NPSOFF_WORLD_CENTER_OF_MASS: /* read-only: derived from the position */
+    default: return NPSOFF_ERR_ARGUMENT;
+    }
+}
+
+npsoff_status npsoff_object_get_quaternion(const npsoff_env *env, npsoff_object_id id, double q[4]) {
+    const rt_object *o = rt_object_get(env, id);
+    if (!o) return NPSOFF_ERR_STALE;
+    if (!q) return NPSOFF_ERR_ARGUMENT;
+    rt_quat_get(env, o->dense, q);
+    return NPSOFF_OK;
+}
+
+npsoff_status npsoff_object_set_quaternion(npsoff_env *env, npsoff_object_id id, const double q[4]) {
+    rt_object *o = rt_object_get(env, id);
+    if (!o) return NPSOFF_ERR_STALE;
+    if (!q) return NPSOFF_ERR_ARGUMENT;
+    /* Scaled by the largest component first, so that a huge but finite quaternion still
+     * normalises instead of overflowing. */
+    double m = 0;
+    for (int i = 0; i < 4; i++) {
+        if (!isfinite(q[i])) return NPSOFF_ERR_ARGUMENT;
+        if (fabs(q[i]) > m) m = fabs(q[i]);
+    }
+    if (!(m > 0)) return NPSOFF_ERR_ARGUMENT;
+    double u[4] = {q[0] / m, q[1] / m, q[2] / m, q[3] / m}, origin[3];
+    rt_quat_normalize(u);
+    origin_get(env, o, origin);
+    rt_quat_put(env, o->dense, u);
+    com_put(env, o->dense, origin, u, o->com);
+    return NPSOFF_OK;
+}
+
+npsoff_status npsoff_object_set_mass(npsoff_env *env, npsoff_object_id id, double mass, const double center_of_mass[3]) {
+    rt_object *o = rt_object_get(env, id);
+    if (!o) return NPSOFF_ERR_STALE;
+    if (!center_of_mass || !isfinite(mass) || !(mass > 0) || !rt_finite3(center_of_mass)) return NPSOFF_ERR_ARGUMENT;
+    uint32_t d = o->dense;
+    double ratio = mass / o->mass, t[3][3], s[6], j[6];
+    static const int at[3][3] = {{0, 1, 2}, {1, 3, 4}, {2, 4, 5}};
+    for (int r = 0; r < 3; r++)
+        for (int c = 0; c < 3; c++) t[r][c] = env->hot[RT_IXX + at[r][c]][d] * ratio;
+    /* (ISO C before C2x needs the cast to add const to a pointer to arrays.) */
+    if (!isfinite(ratio) || !inertia_pack((const double(*)[3])t, s, j)) return NPSOFF_ERR_ARGUMENT;
+    double origin[3], q[4];
+    origin_get(env, o, origin);
+    rt_quat_get(env, d, q);
+    o->mass = mass;
+    env->hot[RT_IM][d] = 1 / mass;
+    inertia_put(env, d, s, j);
+    copy3(o->com, center_of_mass);
+    com_put(env, d, origin, q, o->com);
+    rt_mark_dirty(env, slot_of(env, o));
+    return NPSOFF_OK;
+}
+
+npsoff_status npsoff_object_mass(const npsoff_env *env, npsoff_object_id id, double *mass) {
+    const rt_object *o = rt_object_get(env, id);
+    if (!o) return NPSOFF_ERR_STALE;
+    if (!mass) return NPSOFF_ERR_ARGUMENT;
+    *mass = o->mass;
+    return NPSOFF_OK;
+}
+
+npsoff_status npsoff_object_set_inertia(npsoff_env *env, npsoff_object_id id, const double inertia[3][3]) {
+    rt_object *o = rt_object_get(env, id);
+    if (!o) return NPSOFF_ERR_STALE;
+    double s[6], j[6];
+    if (!inertia || !inertia_pack(inertia, s, j)) return NPSOFF_ERR_ARGUMENT;
+    inertia_put(env, o->dense, s, j);
+    return NPSOFF_OK;
+}
+
+npsoff_status npsoff_object_inertia(const npsoff_env *env, npsoff_object_id id, double inertia[3][3]) {
+    const rt_object *o = rt_object_get(env, id);
+    if (!o) return NPSOFF_ERR_STALE;
+    if (!inertia) return NPSOFF_ERR_ARGUMENT;
+    static const int at[3][3] = {{0, 1, 2}, {1, 3, 4}, {2, 4, 5}};
+    for (int r = 0; r < 3; r++)
+        for (int c = 0; c < 3; c++) inertia[r][c] = env->hot[RT_IXX + at[r][c]][o->dense];
+    return NPSOFF_OK;
+}
+
+npsoff_status npsoff_object_set_elasticity(npsoff_env *env, npsoff_object_id id, double elasticity) {
+    rt_object *o = rt_object_get(env, id);
+    if (!o) return NPSOFF_ERR_STALE;
+    if (!(elasticity >= 0 && elasticity <= 1)) return NPSOFF_ERR_ARGUMENT;
+    o->elasticity = elasticity;
+    return NPSOFF_OK;
+}
+
+npsoff_status npsoff_object_elasticity(const npsoff_env *env, npsoff_object_id id, double *elasticity) {
+    const rt_object *o = rt_object_get(env, id);
+    if (!o) return NPSOFF_ERR_STALE;
+    if (!elasticity) return NPSOFF_ERR_ARGUMENT;
+    *elasticity = o->elasticity;
+    return NPSOFF_OK;
+}
+
+npsoff_status npsoff_object_set_bounds(npsoff_env *env, npsoff_object_id id, double radius, double latitude,
+                                       double longitude, double vertical) {
+    rt_object *o = rt_object_get(env, id);
+    if (!o) return NPSOFF_ERR_STALE;
+    if (!size_ok(radius) || !size_ok(latitude) || !size_ok(longitude) || !size_ok(vertical)) return NPSOFF_ERR_ARGUMENT;
+    o->radius = radius;
+    o->extent[0] = longitude;
+    o->extent[1] = vertical;
+    o->extent[2] = latitude;
+    return NPSOFF_OK;
+}
+
+npsoff_status npsoff_object_bounds(const npsoff_env *env, npsoff_object_id id, double *radius, double *latitude,
+                                   double *longitude, double *vertical) {
+    const rt_object *o = rt_object_get(env, id);
+    if (!o) return NPSOFF_ERR_STALE;
+    if (radius) *radius = o->radius;
+    if (latitude) *latitude = o->extent[2];
+    if (longitude) *longitude = o->extent[0];
+    if (vertical) *vertical = o->extent[1];
+    return NPSOFF_OK;
+}
+
+/* Suspending zeroes the cached resultant (rt_resum sees the flag), so the step's loops treat
+ * a sleeping object like any other, with no forces and no global forces. */
+npsoff_status npsoff_object_suspend(npsoff_env *env, npsoff_object_id id) {
+    rt_object *o = rt_object_get(env, id);
+    if (!o) return NPSOFF_ERR_STALE;
+    if (o->flags & RT_ASLEEP) return NPSOFF_OK;
+    uint32_t slot = slot_of(env, o);
+    o->flags |= RT_ASLEEP;
+    rt_place(env, slot);
+    rt_mark_dirty(env, slot);
+    return NPSOFF_OK;
+}
+
+npsoff_status npsoff_object_wake(npsoff_env *env, npsoff_object_id id) {
+    rt_object *o = rt_object_get(env, id);
+    if (!o) return NPSOFF_ERR_STALE;
+    if (!(o->flags & RT_ASLEEP)) return NPSOFF_OK;
+    uint32_t slot = slot_of(env, o);
+    o->flags &= ~(uint32_t)RT_ASLEEP;
+    rt_place(env, slot);
+    rt_mark_dirty(env, slot);
+    return NPSOFF_OK;
+}
+
+unsigned npsoff_object_flags_get(const npsoff_env *env, npsoff_object_id id) {
+    const rt_object *o = rt_object_get(env, id);
+    if (!o) return 0;
+    return ((o->flags & RT_ASLEEP) ? NPSOFF_OBJECT_ASLEEP : 0u) | ((o->flags & RT_FROZEN) ? NPSOFF_OBJECT_FROZEN : 0u);
+}
+
+npsoff_status npsoff_object_unfreeze(npsoff_env *env, npsoff_object_id id) {
+    rt_object *o = rt_object_get(env, id);
+    if (!o) return NPSOFF_ERR_STALE;
+    if (!(o->flags & RT_FROZEN)) return NPSOFF_OK;
+    uint32_t slot = slot_of(env, o);
+    o->flags &= ~(uint32_t)RT_FROZEN;
+    rt_place(env, slot);
+    rt_mark_dirty(env, slot);
+    return NPSOFF_OK;
+}

@@ -1,0 +1,504 @@
+/* force.c - local forces (on one object, in its frame) and global forces (on every object, in
+ * the world frame): their slots and handles, validation, and every parameter.  A change to a
+ * local force marks its object dirty; the step sums dirty objects again (step.c, rt_resum), so
+ * the steady-state step never walks a force list.  A change to a global force marks the
+ * environment's sums stale. */
+#include <math.h>
+#include <string.h>
+
+#include "../common/alloc.h"
+#include "rt_internal.h"
+
+char *rt_strdup(const char *s, npsoff_status *status) {
+    *status = NPSOFF_OK;
+    if (!s) return NULL;
+    size_t n = strlen(s) + 1;
+    char *c = offc_malloc(n);
+    if (!c) {
+        *status = NPSOFF_ERR_NOMEM;
+        return NULL;
+    }
+    memcpy(c, s, n);
+    return c;
+}
+
+static bool no_nan3(const double v[3]) { return !isnan(v[0]) && !isnan(v[1]) && !isnan(v[2]); }
+
+static bool ordered3(const double lo[3], const double hi[3]) {
+    return no_nan3(lo) && no_nan3(hi) && lo[0] <= hi[0] && lo[1] <= hi[1] && lo[2] <= hi[2];
+}
+
+static bool ordered(double lo, double hi) { return !isnan(lo) && !isnan(hi) && lo <= hi; }
+
+/* A direction must be finite and not zero; any length will do. */
+static bool direction_ok(const double d[3]) {
+    return rt_finite3(d) && (d[0] != 0 || d[1] != 0 || d[2] != 0);
+}
+
+/* d / |d|, scaled by the largest component first so that no length overflows or underflows;
+ * a unit axis comes back bit for bit. */
+static void unit(const double d[3], double u[3]) {
+    double m = fmax(fabs(d[0]), fmax(fabs(d[1]), fabs(d[2])));
+    double s[3] = {d[0] / m, d[1] / m, d[2] / m};
+    double n = sqrt(s[0] * s[0] + s[1] * s[1] + s[2] * s[2]);
+    for (int k = 0; k < 3; k++) u[k] = s[k] / n;
+}
+
+/* ---- local forces ---- */
+
+npsoff_force_def npsoff_force_default_def(void) {
+    npsoff_force_def d;
+    memset(&d, 0, sizeof d);
+    d.type = NPSOFF_NON_DEFORMING;
+    for (int k = 0; k < 3; k++) {
+        d.origin_low[k] = -INFINITY;
+        d.origin_high[k] = INFINITY;
+    }
+    d.direction[0] = 1;
+    d.magnitude_low = -INFINITY;
+    d.magnitude_high = INFINITY;
+    d.duration = 0.1;
+    return d;
+}
+
+npsoff_status rt_check_force_def(const npsoff_force_def *d) {
+    if (d->type != NPSOFF_NON_DEFORMING && d->type != NPSOFF_DEFORMING) return NPSOFF_ERR_ARGUMENT;
+    if (!rt_finite3(d->origin) || !ordered3(d->origin_low, d->origin_high)) return NPSOFF_ERR_ARGUMENT;
+    if (!direction_ok(d->direction)) return NPSOFF_ERR_ARGUMENT;
+    if (!isfinite(d->magnitude) || !ordered(d->magnitude_low, d->magnitude_high)) return NPSOFF_ERR_ARGUMENT;
+    if (!isfinite(d->duration) || !(d->duration > 0)) return NPSOFF_ERR_ARGUMENT;
+    return NPSOFF_OK;
+}
+
+npsoff_status rt_reserve_forces(npsoff_env *env, size_t more) {
+    if (more > (size_t)UINT32_MAX - 1 - env->nforce_slots) return NPSOFF_ERR_LIMIT;
+    return offc_grow((void **)&env->forces, &env->force_capacity, env->nforce_slots + more, sizeof(rt_force)) == 0
+               ? NPSOFF_OK
+               : NPSOFF_ERR_NOMEM;
+}
+
+static rt_force *force_get(const npsoff_env *env, npsoff_force_id id) {
+    if (!env || id.index1 == 0 || id.index1 > env->nforce_slots) return NULL;
+    rt_force *f = &env->forces[id.index1 - 1];
+    if (!f->live || f->generation != id.generation) return NULL;
+    return f;
+}
+
+static npsoff_force_id force_id(const npsoff_env *env, uint32_t slot) {
+    return (npsoff_force_id){slot + 1, env->forces[slot].generation};
+}
+
+npsoff_force_id rt_force_insert(npsoff_env *env, uint32_t object, const npsoff_force_def *def, bool copy_name,
+                                char *name_copy) {
+    uint32_t slot;
+    if (env->free_force != RT_NONE) {
+        slot = env->free_force;
+        env->free_force = env->forces[slot].object;
+    } else {
+        slot = (uint32_t)env->nforce_slots++;
+        env->forces[slot].generation = 1;
+    }
+    rt_force *f = &env->forces[slot];
+    f->live = 1;
+    f->object = object;
+    f->def = *def;
+    unit(def->direction, f->unit);
+    f->name_owned = copy_name;
+    f->def.name = copy_name ? name_copy : def->name;
+    rt_object *o = &env->objects[object];
+    f->prev = o->force_tail;
+    f->next = RT_NONE;
+    if (o->force_tail != RT_NONE)
+        env->forces[o->force_tail].next = slot;
+    else
+        o->force_head = slot;
+    o->force_tail = slot;
+    o->nforces++;
+    env->nforces++;
+    if (!def->asleep) env->nawake_forces++;
+    rt_mark_dirty(env, object);
+    return force_id(env, slot);
+}
+
+void rt_force_release(npsoff_env *env, uint32_t slot) {
+    rt_force *f = &env->forces[slot];
+    rt_object *o = &env->objects[f->object];
+    if (f->prev != RT_NONE)
+        env->forces[f->prev].next = f->next;
+    else
+        o->force_head = f->next;
+    if (f->next != RT_NONE)
+        env->forces[f->next].prev = f->prev;
+    else
+        o->force_tail = f->prev;
+    o->nforces--;
+    env->nforces--;
+    if (!f->def.asleep) env->nawake_forces--;
+    if (f->name_owned) offc_free((void *)f->def.name);
+    rt_mark_dirty(env, f->object);
+    f->live = 0;
+    f->def.name = NULL;
+    if (++f->generation != 0) {
+        f->object = env->free_force;
+        env->free_force = slot;
+    }
+}
+
+npsoff_status npsoff_object_add_force(npsoff_env *env, npsoff_object_id obj, const npsoff_force_def *def,
+                                      npsoff_force_id *out) {
+    if (out) *out = NPSOFF_NULL_FORCE;
+    rt_object *o = rt_object_get(env, obj);
+    if (!o) return NPSOFF_ERR_STALE;
+    if (!def) return NPSOFF_ERR_ARGUMENT;
+    npsoff_status st = rt_check_force_def(def);
+    if (st != NPSOFF_OK) return st;
+    if ((st = rt_reserve_forces(env, 1)) != NPSOFF_OK) return st;
+    char *name = NULL;
+    if (def->name && !(name = rt_strdup(def->name, &st))) return st;
+    npsoff_force_id id = rt_force_insert(env, obj.index1 - 1, def, true, name);
+    if (out) *out = id;
+    return NPSOFF_OK;
+}
+
+npsoff_status npsoff_object_remove_force(npsoff_env *env, npsoff_force_id force) {
+    if (!force_get(env, force)) return NPSOFF_ERR_STALE;
+    rt_force_release(env, force.index1 - 1);
+    return NPSOFF_OK;
+}
+
+bool npsoff_force_valid(const npsoff_env *env, npsoff_force_id force) { return force_get(env, force) != NULL; }
+
+npsoff_force_id npsoff_object_next_force(const npsoff_env *env, npsoff_object_id obj, npsoff_force_id prev) {
+    const rt_object *o = rt_object_get(env, obj);
+    if (!o) return NPSOFF_NULL_FORCE;
+    uint32_t slot;
+    if (npsoff_force_is_null(prev)) {
+        slot = o->force_head;
+    } else {
+        const rt_force *f = force_get(env, prev);
+        if (!f || f->object != obj.index1 - 1) return NPSOFF_NULL_FORCE;
+        slot = f->next;
+    }
+    return slot == RT_NONE ? NPSOFF_NULL_FORCE : force_id(env, slot);
+}
+
+npsoff_force_id npsoff_object_find_force(const npsoff_env *env, npsoff_object_id obj, const char *name) {
+    const rt_object *o = rt_object_get(env, obj);
+    if (!o || !name) return NPSOFF_NULL_FORCE;
+    for (uint32_t s = o->force_head; s != RT_NONE; s = env->forces[s].next)
+        if (env->forces[s].def.name && strcmp(env->forces[s].def.name, name) == 0) return force_id(env, s);
+    return NPSOFF_NULL_FORCE;
+}
+
+npsoff_object_id npsoff_force_object(const npsoff_env *env, npsoff_force_id force) {
+    const rt_force *f = force_get(env, force);
+    if (!f) return NPSOFF_NULL_OBJECT;
+    return (npsoff_object_id){f->object + 1, env->objects[f->object].generation};
+}
+
+const char *npsoff_force_name(const npsoff_env *env, npsoff_force_id force) {
+    const rt_force *f = force_get(env, force);
+    if (!f) return NULL;
+    return f->def.name ? f->def.name : "";
+}
+
+npsoff_status npsoff_force_get_def(const npsoff_env *env, npsoff_force_id force, npsoff_force_def *out) {
+    const rt_force *f = force_get(env, force);
+    if (!f) return NPSOFF_ERR_STALE;
+    if (!out) return NPSOFF_ERR_ARGUMENT;
+    *out = f->def;
+    return NPSOFF_OK;
+}
+
+/* Every setter checks the handle and only the values it changes (the rest were checked when
+ * they were set), stores them and marks the object dirty: a throttle that moves every force
+ * every frame pays for one field, not for the whole definition. */
+static npsoff_status force_changed(npsoff_env *env, rt_force *f) {
+    rt_mark_dirty(env, f->object);
+    return NPSOFF_OK;
+}
+
+npsoff_status npsoff_force_set_origin(npsoff_env *env, npsoff_force_id force, const double origin[3]) {
+    rt_force *f = force_get(env, force);
+    if (!f) return NPSOFF_ERR_STALE;
+    if (!origin || !rt_finite3(origin)) return NPSOFF_ERR_ARGUMENT;
+    memcpy(f->def.origin, origin, sizeof f->def.origin);
+    return force_changed(env, f);
+}
+
+npsoff_status npsoff_force_set_origin_range(npsoff_env *env, npsoff_force_id force, const double low[3],
+                                            const double high[3]) {
+    rt_force *f = force_get(env, force);
+    if (!f) return NPSOFF_ERR_STALE;
+    if (!low || !high || !ordered3(low, high)) return NPSOFF_ERR_ARGUMENT;
+    memcpy(f->def.origin_low, low, sizeof f->def.origin_low);
+    memcpy(f->def.origin_high, high, sizeof f->def.origin_high);
+    return force_changed(env, f);
+}
+
+npsoff_status npsoff_force_set_direction(npsoff_env *env, npsoff_force_id force, const double direction[3]) {
+    rt_force *f = force_get(env, force);
+    if (!f) return NPSOFF_ERR_STALE;
+    if (!direction || !direction_ok(direction)) return NPSOFF_ERR_ARGUMENT;
+    memcpy(f->def.direction, direction, sizeof f->def.direction);
+    unit(direction, f->unit);
+    return force_changed(env, f);
+}
+
+npsoff_status npsoff_force_set_magnitude(npsoff_env *env, npsoff_force_id force, double magnitude) {
+    rt_force *f = force_get(env, force);
+    if (!f) return NPSOFF_ERR_STALE;
+    if (!isfinite(magnitude)) return NPSOFF_ERR_ARGUMENT;
+    f->def.magnitude = magnitude;
+    return force_changed(env, f);
+}
+
+npsoff_status npsoff_force_set_magnitude_range(npsoff_env *env, npsoff_force_id force, double low, double high) {
+    rt_force *f = force_get(env, force);
+    if (!f) return NPSOFF_ERR_STALE;
+    if (!ordered(low, high)) return NPSOFF_ERR_ARGUMENT;
+    f->def.magnitude_low = low;
+    f->def.magnitude_high = high;
+    return force_changed(env, f);
+}
+
+npsoff_status npsoff_force_set_type(npsoff_env *env, npsoff_force_id force, npsoff_force_type type) {
+    rt_force *f = force_get(env, force);
+    if (!f) return NPSOFF_ERR_STALE;
+    if (type != NPSOFF_NON_DEFORMING && type != NPSOFF_DEFORMING) return NPSOFF_ERR_ARGUMENT;
+    f->def.type = type;
+    return force_changed(env, f);
+}
+
+npsoff_status npsoff_force_applied(const npsoff_env *env, npsoff_force_id force, double origin[3], double vector[3]) {
+    const rt_force *f = force_get(env, force);
+    if (!f) return NPSOFF_ERR_STALE;
+    if (!origin || !vector) return NPSOFF_ERR_ARGUMENT;
+    rt_force_applied(f, origin, vector);
+    return NPSOFF_OK;
+}
+
+static npsoff_status force_sleep(npsoff_env *env, npsoff_force_id force, bool asleep) {
+    rt_force *f = force_get(env, force);
+    if (!f) return NPSOFF_ERR_STALE;
+    if (f->def.asleep == asleep) return NPSOFF_OK;
+    f->def.asleep = asleep;
+    if (asleep)
+        env->nawake_forces--;
+    else
+        env->nawake_forces++;
+    rt_mark_dirty(env, f->object);
+    return NPSOFF_OK;
+}
+
+npsoff_status npsoff_force_suspend(npsoff_env *env, npsoff_force_id force) { return force_sleep(env, force, true); }
+
+npsoff_status npsoff_force_wake(npsoff_env *env, npsoff_force_id force) { return force_sleep(env, force, false); }
+
+bool npsoff_force_asleep(const npsoff_env *env, npsoff_force_id force) {
+    const rt_force *f = force_get(env, force);
+    return f && f->def.asleep;
+}
+
+/* ---- global forces ---- */
+
+npsoff_global_def npsoff_global_default_def(void) {
+    npsoff_global_def d;
+    memset(&d, 0, sizeof d);
+    d.type = NPSOFF_GRAVITY;
+    d.direction[1] = -1;
+    d.acceleration = 9.80665;
+    return d;
+}
+
+/* As the language's checks (formats/npsoff.md section 9): a direction is needed whatever the
+ * type, and negative gravity or drag (which would feed energy in) is refused. */
+npsoff_status rt_check_global_def(const npsoff_global_def *d) {
+    if (d->type != NPSOFF_GRAVITY && d->type != NPSOFF_CONSTANT && d->type != NPSOFF_DRAG) return NPSOFF_ERR_ARGUMENT;
+    if (!direction_ok(d->direction) || !isfinite(d->magnitude)) return NPSOFF_ERR_ARGUMENT;
+    if (!isfinite(d->acceleration) || !(d->acceleration >= 0)) return NPSOFF_ERR_ARGUMENT;
+    if (!isfinite(d->linear_drag) || !(d->linear_drag >= 0)) return NPSOFF_ERR_ARGUMENT;
+    if (!isfinite(d->quadratic_drag) || !(d->quadratic_drag >= 0)) return NPSOFF_ERR_ARGUMENT;
+    return NPSOFF_OK;
+}
+
+npsoff_status rt_reserve_globals(npsoff_env *env, size_t more) {
+    if (more > (size_t)UINT32_MAX - 1 - env->nglobal_slots) return NPSOFF_ERR_LIMIT;
+    return offc_grow((void **)&env->globals, &env->global_capacity, env->nglobal_slots + more, sizeof(rt_global)) == 0
+               ? NPSOFF_OK
+               : NPSOFF_ERR_NOMEM;
+}
+
+static rt_global *global_get(const npsoff_env *env, npsoff_global_id id) {
+    if (!env || id.index1 == 0 || id.index1 > env->nglobal_slots) return NULL;
+    rt_global *g = &env->globals[id.index1 - 1];
+    if (!g->live || g->generation != id.generation) return NULL;
+    return g;
+}
+
+static npsoff_global_id global_id(const npsoff_env *env, uint32_t slot) {
+    return (npsoff_global_id){slot + 1, env->globals[slot].generation};
+}
+
+npsoff_global_id rt_global_insert(npsoff_env *env, const npsoff_global_def *def, char *name_copy) {
+    uint32_t slot;
+    if (env->free_global != RT_NONE) {
+        slot = env->free_global;
+        env->free_global = env->globals[slot].next;
+    } else {
+        slot = (uint32_t)env->nglobal_slots++;
+        env->globals[slot].generation = 1;
+    }
+    rt_global *g = &env->globals[slot];
+    g->live = 1;
+    g->def = *def;
+    g->def.name = name_copy;
+    g->prev = env->global_tail;
+    g->next = RT_NONE;
+    if (env->global_tail != RT_NONE)
+        env->globals[env->global_tail].next = slot;
+    else
+        env->global_head = slot;
+    env->global_tail = slot;
+    env->nglobals++;
+    if (!def->asleep) env->nawake_globals++;
+    env->globals_dirty = true;
+    return global_id(env, slot);
+}
+
+npsoff_status npsoff_env_add_global(npsoff_env *env, const npsoff_global_def *def, npsoff_global_id *out) {
+    if (out) *out = NPSOFF_NULL_GLOBAL;
+    if (!env || !def) return NPSOFF_ERR_ARGUMENT;
+    npsoff_status st = rt_check_global_def(def);
+    if (st != NPSOFF_OK) return st;
+    if ((st = rt_reserve_globals(env, 1)) != NPSOFF_OK) return st;
+    char *name = NULL;
+    if (def->name && !(name = rt_strdup(def->name, &st))) return st;
+    npsoff_global_id id = rt_global_insert(env, def, name);
+    if (out) *out = id;
+    return NPSOFF_OK;
+}
+
+npsoff_status npsoff_env_remove_global(npsoff_env *env, npsoff_global_id id) {
+    rt_global *g = global_get(env, id);
+    if (!g) return NPSOFF_ERR_STALE;
+    uint32_t slot = id.index1 - 1;
+    if (g->prev != RT_NONE)
+        env->globals[g->prev].next = g->next;
+    else
+        env->global_head = g->next;
+    if (g->next != RT_NONE)
+        env->globals[g->next].prev = g->prev;
+    else
+        env->global_tail = g->prev;
+    env->nglobals--;
+    if (!g->def.asleep) env->nawake_globals--;
+    offc_free((void *)g->def.name);
+    g->def.name = NULL;
+    g->live = 0;
+    env->globals_dirty = true;
+    if (++g->generation != 0) {
+        g->next = env->free_global;
+        env->free_global = slot;
+    }
+    return NPSOFF_OK;
+}
+
+bool npsoff_global_valid(const npsoff_env *env, npsoff_global_id id) { return global_get(env, id) != NULL; }
+
+npsoff_global_id npsoff_env_next_global(const npsoff_env *env, npsoff_global_id prev) {
+    if (!env) return NPSOFF_NULL_GLOBAL;
+    uint32_t slot;
+    if (npsoff_global_is_null(prev)) {
+        slot = env->global_head;
+    } else {
+        const rt_global *g = global_get(env, prev);
+        if (!g) return NPSOFF_NULL_GLOBAL;
+        slot = g->next;
+    }
+    return slot == RT_NONE ? NPSOFF_NULL_GLOBAL : global_id(env, slot);
+}
+
+npsoff_global_id npsoff_env_find_global(const npsoff_env *env, const char *name) {
+    if (!env || !name) return NPSOFF_NULL_GLOBAL;
+    for (uint32_t s = env->global_head; s != RT_NONE; s = env->globals[s].next)
+        if (env->globals[s].def.name && strcmp(env->globals[s].def.name, name) == 0) return global_id(env, s);
+    return NPSOFF_NULL_GLOBAL;
+}
+
+const char *npsoff_global_name(const npsoff_env *env, npsoff_global_id id) {
+    const rt_global *g = global_get(env, id);
+    if (!g) return NULL;
+    return g->def.name ? g->def.name : "";
+}
+
+npsoff_status npsoff_global_get_def(const npsoff_env *env, npsoff_global_id id, npsoff_global_def *out) {
+    const rt_global *g = global_get(env, id);
+    if (!g) return NPSOFF_ERR_STALE;
+    if (!out) return NPSOFF_ERR_ARGUMENT;
+    *out = g->def;
+    return NPSOFF_OK;
+}
+
+npsoff_status npsoff_global_set_def(npsoff_env *env, npsoff_global_id id, const npsoff_global_def *def) {
+    rt_global *g = global_get(env, id);
+    if (!g) return NPSOFF_ERR_STALE;
+    if (!def) return NPSOFF_ERR_ARGUMENT;
+    npsoff_status st = rt_check_global_def(def);
+    if (st != NPSOFF_OK) return st;
+    const char *name = g->def.name;
+    if (g->def.asleep != def->asleep) {
+        if (def->asleep)
+            env->nawake_globals--;
+        else
+            env->nawake_globals++;
+    }
+    g->def = *def;
+    g->def.name = name;
+    env->globals_dirty = true;
+    return NPSOFF_OK;
+}
+
+static npsoff_status global_sleep(npsoff_env *env, npsoff_global_id id, bool asleep) {
+    rt_global *g = global_get(env, id);
+    if (!g) return NPSOFF_ERR_STALE;
+    if (g->def.asleep == asleep) return NPSOFF_OK;
+    g->def.asleep = asleep;
+    if (asleep)
+        env->nawake_globals--;
+    else
+        env->nawake_globals++;
+    env->globals_dirty = true;
+    return NPSOFF_OK;
+}
+
+npsoff_status npsoff_global_suspend(npsoff_env *env, npsoff_global_id id) { return global_sleep(env, id, true); }
+
+npsoff_status npsoff_global_wake(npsoff_env *env, npsoff_global_id id) { return global_sleep(env, id, false); }
+
+/* The sums the kernels use, in creation order so that they are the same on every run. */
+void rt_globals_sum(const npsoff_env *env, rt_globals *out) {
+    memset(out, 0, sizeof *out);
+    for (uint32_t s = env->global_head; s != RT_NONE; s = env->globals[s].next) {
+        const npsoff_global_def *d = &env->globals[s].def;
+        if (d->asleep) continue;
+        double u[3];
+        unit(d->direction, u);
+        switch (d->type) {
+        case NPSOFF_GRAVITY:
+            out->gx += d->acceleration * u[0];
+            out->gy += d->acceleration * u[1];
+            out->gz += d->acceleration * u[2];
+            break;
+        case NPSOFF_CONSTANT:
+            out->cx += d->magnitude * u[0];
+            out->cy += d->magnitude * u[1];
+            out->cz += d->magnitude * u[2];
+            break;
+        case NPSOFF_DRAG:
+            out->k1 += d->linear_drag;
+            out->k2 += d->quadratic_drag;
+            break;
+        }
+    }
+}

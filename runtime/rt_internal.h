@@ -1,0 +1,210 @@
+/* rt_internal.h - the simulation runtime's private layout: the environment, object and force
+ * slots, the hot arrays the step streams through, and the functions the runtime's files share.
+ * docs/runtime.md ("Data layout") explains why the data is split the way it is. */
+#ifndef OFFC_RT_INTERNAL_H
+#define OFFC_RT_INTERNAL_H
+
+#include <stdbool.h>
+#include <stddef.h>
+#include <stdint.h>
+
+#include "npsoff/runtime.h"
+
+#define RT_NONE UINT32_MAX
+#define RT_PI 3.14159265358979323846
+#define RT_TWO_PI 6.28318530717958647692
+
+enum {
+    RT_MAX_THREADS = 64,     /* npsoff_env_def.threads above this is NPSOFF_ERR_ARGUMENT */
+    RT_BLOCK = 256,          /* objects per kernel call: its finiteness record stays in L1 */
+    RT_PARALLEL_MIN = 4096   /* below this many moving objects a wake-up costs more than it saves */
+};
+
+/* ---- hot data: one double array per field, indexed by the dense index ----
+ * The first RT_NSTATE fields are the state the step reads and writes; the rest it only reads.
+ * Objects occupy dense indices in three runs: [0, nawake) awake, [nawake, nmoving) asleep
+ * (coasting), [nmoving, nobjects) frozen, so the step's loops need no per-object flag. */
+typedef enum rt_field {
+    RT_PX, RT_PY, RT_PZ,             /* world position of the centre of mass */
+    RT_VX, RT_VY, RT_VZ,             /* world velocity of the centre of mass */
+    RT_QW, RT_QX, RT_QY, RT_QZ,      /* unit quaternion, world from object */
+    RT_WX, RT_WY, RT_WZ,             /* angular velocity, object frame */
+    RT_NSTATE,
+    RT_FX = RT_NSTATE, RT_FY, RT_FZ, /* resultant of the awake local forces, object frame */
+    RT_TX, RT_TY, RT_TZ,             /* their torque about the centre of mass, object frame */
+    RT_IM,                           /* 1 / mass */
+    RT_IXX, RT_IXY, RT_IXZ, RT_IYY, RT_IYZ, RT_IZZ,   /* inertia (symmetric) */
+    RT_JXX, RT_JXY, RT_JXZ, RT_JYY, RT_JYZ, RT_JZZ,   /* its inverse */
+    RT_NFIELDS
+} rt_field;
+
+/* ---- cold data: per slot, touched by API calls and by the constraint pass ---- */
+
+enum {
+    RT_LIVE = 1u << 0,
+    RT_ASLEEP = 1u << 1,     /* = NPSOFF_OBJECT_ASLEEP's meaning */
+    RT_FROZEN = 1u << 2,
+    RT_DIRTY = 1u << 3,      /* its cached F and tau must be summed again */
+    RT_NAME_OWNED = 1u << 4, /* name was copied (else it points into the object's IR) */
+    /* Which constraint kinds are active (narrower than unbounded). */
+    RT_BOUND_POSITION = 1u << 5,
+    RT_BOUND_ORIENTATION = 1u << 6,
+    RT_BOUND_LINEAR = 1u << 7,
+    RT_BOUND_ANGULAR = 1u << 8,
+    RT_BOUND_ANY = RT_BOUND_POSITION | RT_BOUND_ORIENTATION | RT_BOUND_LINEAR | RT_BOUND_ANGULAR
+};
+
+/* The four bound pairs, allocated only for an object that has one. */
+typedef struct rt_bounds {
+    double lower[4][3], upper[4][3];  /* position (relative), orientation, linear, angular */
+} rt_bounds;
+
+enum { RT_B_POSITION = 0, RT_B_ORIENTATION = 1, RT_B_LINEAR = 2, RT_B_ANGULAR = 3 };
+
+typedef struct rt_object {
+    uint32_t generation;     /* the live object's, or the next one's while free */
+    uint32_t flags;          /* RT_* bits */
+    uint32_t dense;          /* index into the hot arrays; next free slot while free */
+    uint32_t prev, next;     /* creation order */
+    uint32_t force_head, force_tail, nforces;   /* its local forces, in creation order */
+    uint32_t dirty_pos;      /* position in env->dirty, or RT_NONE */
+    uint32_t bounded_pos;    /* position in env->bounded, or RT_NONE */
+    const char *name;        /* NULL when unnamed */
+    npsoff_ir *ir;           /* owned, or NULL */
+    rt_bounds *bounds;       /* NULL when no bound was ever set */
+    double origin0[3];       /* where the position bounds are measured from */
+    double com[3];           /* centre of mass, object frame */
+    double mass, elasticity, radius;
+    double extent[3];        /* X longitude, Y vertical, Z latitude */
+    double viewpoint[3];
+} rt_object;
+
+typedef struct rt_force {
+    uint32_t generation;
+    uint32_t live;           /* 0 while free; then `object` holds the next free slot */
+    uint32_t object;         /* owning object slot */
+    uint32_t prev, next;     /* in the object's list */
+    bool name_owned;
+    double unit[3];          /* def.direction / |def.direction|, kept with it */
+    npsoff_force_def def;    /* as given (def.name is the stored name) */
+} rt_force;
+
+typedef struct rt_global {
+    uint32_t generation;
+    uint32_t live;           /* 0 while free; then `next` holds the next free slot */
+    uint32_t prev, next;     /* creation order */
+    npsoff_global_def def;   /* as given; def.name is owned */
+} rt_global;
+
+/* The global forces summed, as the kernels use them: an acceleration, a force, and the two
+ * drag coefficients (sums of each term are exact rewrites of the sum of the forces). */
+typedef struct rt_globals {
+    double gx, gy, gz;       /* m/s^2, world */
+    double cx, cy, cz;       /* N, world */
+    double k1, k2;           /* N s/m, N s^2/m^2 */
+} rt_globals;
+
+typedef struct rt_pool rt_pool;
+
+struct npsoff_env {
+    npsoff_integrator integrator;
+    bool paused;
+    uint64_t steps;
+    double time;
+
+    /* hot arrays */
+    double *hot[RT_NFIELDS];
+    void *hot_block;         /* the one allocation behind hot[] */
+    uint32_t *dense_slot;    /* dense index -> object slot */
+    size_t capacity;         /* of the hot arrays and dense_slot */
+    size_t nobjects, nawake, nmoving;
+
+    /* object slots */
+    rt_object *objects;
+    size_t nslots, slot_capacity;
+    uint32_t free_object;    /* head of the free list, RT_NONE if empty */
+    uint32_t head, tail;     /* creation order */
+
+    uint32_t *dirty;         /* slots whose cached resultant is stale */
+    size_t ndirty;
+    uint32_t *bounded;       /* slots with an active constraint */
+    size_t nbounded;
+    size_t list_capacity;    /* of dirty and bounded: always >= live objects */
+
+    /* local forces */
+    rt_force *forces;
+    size_t nforce_slots, force_capacity;
+    uint32_t free_force;
+    size_t nforces, nawake_forces;
+
+    /* global forces */
+    rt_global *globals;
+    size_t nglobal_slots, global_capacity;
+    uint32_t free_global;
+    uint32_t global_head, global_tail;
+    size_t nglobals, nawake_globals;
+    bool globals_dirty;
+    rt_globals sums;
+
+    unsigned threads;        /* parts the step is split into (1 = no pool) */
+    rt_pool *pool;
+};
+
+/* ---- shared between the runtime's files ---- */
+
+/* env.c */
+rt_object *rt_object_get(const npsoff_env *env, npsoff_object_id id);   /* NULL if stale */
+void rt_mark_dirty(npsoff_env *env, uint32_t slot);
+/* Moves the object in `slot` into the dense run its flags call for. */
+void rt_place(npsoff_env *env, uint32_t slot);
+/* Recomputes the RT_BOUND_* bits and the bounded list entry. */
+void rt_update_bound_flags(npsoff_env *env, uint32_t slot);
+bool rt_finite3(const double v[3]);
+
+/* force.c */
+npsoff_status rt_check_force_def(const npsoff_force_def *def);
+npsoff_status rt_check_global_def(const npsoff_global_def *def);
+/* Adds a checked force; capacity must have been reserved (cannot fail then). */
+npsoff_force_id rt_force_insert(npsoff_env *env, uint32_t object, const npsoff_force_def *def, bool copy_name,
+                                char *name_copy);
+npsoff_status rt_reserve_forces(npsoff_env *env, size_t more);
+npsoff_status rt_reserve_globals(npsoff_env *env, size_t more);
+npsoff_global_id rt_global_insert(npsoff_env *env, const npsoff_global_def *def, char *name_copy);
+void rt_force_release(npsoff_env *env, uint32_t force);   /* unlinks and frees one force */
+/* The applied origin and force vector of a force (clamped), object frame.  Inline: the
+ * step's re-sum calls it for every force of every dirty object. */
+static inline double rt_clamp(double x, double lo, double hi) { return x < lo ? lo : x > hi ? hi : x; }
+static inline void rt_force_applied(const rt_force *f, double origin[3], double vector[3]) {
+    const npsoff_force_def *d = &f->def;
+    double m = rt_clamp(d->magnitude, d->magnitude_low, d->magnitude_high);
+    for (int k = 0; k < 3; k++) {
+        origin[k] = rt_clamp(d->origin[k], d->origin_low[k], d->origin_high[k]);
+        vector[k] = m * f->unit[k];
+    }
+}
+char *rt_strdup(const char *s, npsoff_status *status);  /* NULL name -> NULL, status OK */
+void rt_globals_sum(const npsoff_env *env, rt_globals *out);
+
+/* step.c */
+void rt_resum(npsoff_env *env, uint32_t slot);   /* the cached resultant of one object */
+void rt_prepare(npsoff_env *env);                /* dirty resultants and global sums */
+
+/* constrain.c: the constraints of one object after its update (not frozen). */
+void rt_constrain(npsoff_env *env, uint32_t slot);
+
+/* rotation.c */
+void rt_quat_normalize(double q[4]);
+void rt_quat_to_matrix(const double q[4], double r[3][3]);   /* world from object, row-major */
+void rt_rotate(const double q[4], const double v[3], double out[3]);     /* R v */
+void rt_rotate_inv(const double q[4], const double v[3], double out[3]); /* R^T v */
+void rt_quat_get(const npsoff_env *env, uint32_t dense, double q[4]);
+void rt_quat_put(npsoff_env *env, uint32_t dense, const double q[4]);
+
+/* pool.c: a persistent pool of worker threads.  run() calls fn(ctx, part, nparts) for every
+ * part in 0 .. nparts - 1, part 0 on the caller's thread, and returns when all are done. */
+npsoff_status rt_pool_create(unsigned workers, rt_pool **out);
+void rt_pool_destroy(rt_pool *pool);
+unsigned rt_pool_parts(const rt_pool *pool);    /* workers + 1 */
+void rt_pool_run(rt_pool *pool, void (*fn)(void *ctx, unsigned part, unsigned nparts), void *ctx);
+
+#endif
