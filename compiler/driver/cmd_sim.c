@@ -1,0 +1,904 @@
+/* cmd_sim.c - `offc sim`: load objects into one runtime environment (runtime/), step it and
+ * print samples of every object's state; this file only reads options, reports and prints. */
+#ifndef _POSIX_C_SOURCE /* the Makefile defines it; a bare compiler command may not */
+#define _POSIX_C_SOURCE 200809L
+#endif
+
+#include <errno.h>
+#include <math.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <sys/stat.h>
+#include <unistd.h>
+
+#include "commands.h"
+#include "exitcodes.h"
+#include "options.h"
+#include "npsoff/compiler.h"
+#include "npsoff/offb.h"
+#include "npsoff/runtime.h"
+#include "render.h"
+#include "suggest.h"
+
+const char cmd_sim_usage[] =
+    "usage: offc sim [options] FILE...\n"
+    "\n"
+    "Load every FILE into one simulation environment, step it and print samples of each\n"
+    "object's state on standard output, in SI units.  A FILE is NPSOFF text (compiled first:\n"
+    "its diagnostics are printed as 'offc lint' prints them, and a file with errors stops the\n"
+    "run before it starts) or a binary .offb (known by its content, whatever its name).  Each\n"
+    "object brings its local forces, and its global forces unless one of the same name is\n"
+    "there already.\n"
+    "\n"
+    "Options:\n"
+    "  --duration=S      seconds to simulate, > 0 (default 10): ceil(S/dt) steps of dt\n"
+    "  --dt=S            the time step in seconds, > 0 and at most S (default 0.01)\n"
+    "  --every=N         print a sample every N steps (default 10); time 0 and the last\n"
+    "                    step are always printed\n"
+    "  --integrator=NAME rk4 (default), semi-implicit, or paper (its modified Euler)\n"
+    "  --gravity=G       replace the files' gravity by G m/s^2 along -Y (G >= 0; 0 removes\n"
+    "                    gravity).  Without it the files' own global forces act, and an\n"
+    "                    object whose files have none feels no gravity.\n"
+    "  --set=FORCE.FIELD=VALUE\n"
+    "                    change a local force before the run.  FIELD is magnitude (N),\n"
+    "                    origin (x,y,z: m, object frame), direction (x,y,z: object frame,\n"
+    "                    not zero) or asleep (true or false).  FORCE may be OBJECT/FORCE,\n"
+    "                    and must be when several objects have a force of that name.  The\n"
+    "                    force still clamps what it applies to its constraints (a warning\n"
+    "                    says so).  Repeatable; applied in order.\n"
+    "  --format=FORMAT   csv (default: a header row, then one row per object per sample) or\n"
+    "                    json (one document: the run's settings, objects, global forces,\n"
+    "                    samples and frozen objects)\n"
+    "  --color=WHEN      colour the diagnostics: auto (default), always, never\n"
+    "  -h, --help        show this help\n"
+    "\n"
+    "Columns: t (s), object, x y z (m: the world position of the object's origin), roll yaw\n"
+    "pitch (degrees: rotations about X, Y, Z), vx vy vz (m/s, world frame), wx wy wz (rad/s,\n"
+    "object frame).  The velocities are the centre of mass's, as the runtime keeps them (the\n"
+    "file's 'linear' and 'angular').  An object is named by its defphysics name, else by its\n"
+    "file's name without the extension (a second object of one name gets '#2').  Numbers are\n"
+    "printed in the shortest form that reads back to the same double; the output is\n"
+    "deterministic.\n"
+    "\n"
+    "An object whose state becomes non-finite is frozen at its last finite state: stderr\n"
+    "says when, and it is sampled as it stands.\n"
+    "\n"
+    "Exit status: 0 the run completed, 1 a file has errors or an object froze, 2 a usage\n"
+    "error or a file that could not be read.\n";
+
+static const char *const option_names[] = {"--duration", "--dt",     "--every",  "--integrator", "--gravity",
+                                           "--set",      "--format", "--color",  "--help"};
+static const char *const format_names[] = {"csv", "json"};
+static const char *const color_names[] = {"auto", "always", "never"};
+static const char *const field_names[] = {"magnitude", "origin", "direction", "asleep"};
+#define COUNT(a) (sizeof(a) / sizeof((a)[0]))
+
+/* A run longer than this is a typo (--dt 1e-9), not a plan: it would print for hours. */
+#define SIM_MAX_STEPS 100000000.0
+
+static const double DEG_PER_RAD = 57.295779513082320876798154814105;
+
+typedef enum sim_format { SIM_CSV = 0, SIM_JSON = 1 } sim_format;
+typedef enum set_field { SET_MAGNITUDE = 0, SET_ORIGIN, SET_DIRECTION, SET_ASLEEP } set_field;
+
+/* One --set, checked for form when the options are read; its force is found after loading. */
+typedef struct set_spec {
+    const char *text;    /* the option's value as given, for messages */
+    char force[128];     /* "FORCE" or "OBJECT/FORCE" */
+    set_field field;
+    double value[3];     /* magnitude in value[0]; origin and direction in all three */
+    bool asleep;
+} set_spec;
+
+typedef struct sim_args {
+    const char **files;
+    int nfiles;
+    double duration, dt, gravity;
+    bool has_gravity;
+    unsigned long every;
+    uint64_t steps;      /* ceil(duration / dt), within rounding */
+    npsoff_integrator integrator;
+    set_spec *sets;
+    int nsets;
+    sim_format format;
+    int color;
+} sim_args;
+
+/* One loaded object: its handle, its name in the output and the file it came from. */
+typedef struct sim_object {
+    npsoff_object_id id;
+    char *label;
+    const char *source;
+    bool frozen;
+} sim_object;
+
+typedef struct sim_run {
+    sim_args args;
+    npsoff_env *env;
+    sim_object *objects;
+    size_t nobjects;
+} sim_run;
+
+/* ---- options ---- */
+
+static int usage(const char *fmt, const char *arg) {
+    fputs("offc: ", stderr);
+    fprintf(stderr, fmt, arg);
+    fputs("\nTry 'offc sim --help' for more information.\n", stderr);
+    return OFFC_EXIT_USAGE;
+}
+
+/* The index of value among choices, or -1 after saying what was meant. */
+static int choose(const char *what, const char *value, const char *const *choices, size_t n) {
+    for (size_t i = 0; i < n; i++)
+        if (strcmp(value, choices[i]) == 0) return (int)i;
+    const char *guess = offc_suggest(value, choices, n);
+    fprintf(stderr, "offc: unknown %s '%s'", what, value);
+    if (guess) fprintf(stderr, "; did you mean '%s'?", guess);
+    fputs("\nTry 'offc sim --help' for more information.\n", stderr);
+    return -1;
+}
+
+/* A whole string that is one finite number. */
+static bool parse_number(const char *s, double *out) {
+    if (!*s) return false;
+    char *end;
+    errno = 0;
+    double v = strtod(s, &end);
+    if (*end != '\0' || !isfinite(v)) return false;
+    *out = v;
+    return true;
+}
+
+/* "x,y,z": three finite numbers. */
+static bool parse_vector(const char *s, double out[3]) {
+    char buf[256];
+    if (strlen(s) >= sizeof buf) return false;
+    strcpy(buf, s);
+    char *p = buf;
+    for (int k = 0; k < 3; k++) {
+        char *comma = strchr(p, ',');
+        if ((comma != NULL) != (k < 2)) return false;
+        if (comma) *comma = '\0';
+        if (!parse_number(p, &out[k])) return false;
+        p = comma ? comma + 1 : p;
+    }
+    return true;
+}
+
+/* "FORCE.FIELD=VALUE", checked for form; the force's name is looked up once objects exist. */
+static int parse_set(const char *text, set_spec *s) {
+    memset(s, 0, sizeof *s);
+    s->text = text;
+    const char *eq = strchr(text, '=');
+    const char *dot = NULL;
+    for (const char *p = text; eq && p < eq; p++)
+        if (*p == '.') dot = p;
+    if (!eq || !dot || dot == text || dot + 1 == eq)
+        return usage("--set '%s' is not FORCE.FIELD=VALUE (FIELD: magnitude, origin, direction or asleep)",
+                     text);
+    size_t nforce = (size_t)(dot - text), nfield = (size_t)(eq - dot - 1);
+    char field[32];
+    if (nforce >= sizeof s->force) return usage("--set '%s': the force's name is too long", text);
+    memcpy(s->force, text, nforce);
+    s->force[nforce] = '\0';
+    snprintf(field, sizeof field, "%.*s", (int)(nfield < sizeof field ? nfield : sizeof field - 1), dot + 1);
+    int f = -1;
+    for (size_t i = 0; i < COUNT(field_names); i++)
+        if (nfield == strlen(field_names[i]) && strncmp(dot + 1, field_names[i], nfield) == 0) f = (int)i;
+    if (f < 0) {
+        const char *guess = offc_suggest(field, field_names, COUNT(field_names));
+        fprintf(stderr, "offc: --set '%s': unknown field '%s'", text, field);
+        if (guess)
+            fprintf(stderr, "; did you mean '%s'?", guess);
+        else
+            fputs(" (magnitude, origin, direction or asleep)", stderr);
+        fputs("\nTry 'offc sim --help' for more information.\n", stderr);
+        return OFFC_EXIT_USAGE;
+    }
+    s->field = (set_field)f;
+    const char *value = eq + 1;
+    switch (s->field) {
+    case SET_MAGNITUDE:
+        if (!parse_number(value, &s->value[0]))
+            return usage("--set '%s': magnitude takes a finite number of newtons", text);
+        break;
+    case SET_ORIGIN:
+        if (!parse_vector(value, s->value))
+            return usage("--set '%s': origin takes three finite numbers x,y,z (metres, object frame)", text);
+        break;
+    case SET_DIRECTION:
+        if (!parse_vector(value, s->value) || (s->value[0] == 0 && s->value[1] == 0 && s->value[2] == 0))
+            return usage("--set '%s': direction takes three finite numbers x,y,z, not all zero (object frame)",
+                         text);
+        break;
+    case SET_ASLEEP:
+        if (strcmp(value, "true") == 0)
+            s->asleep = true;
+        else if (strcmp(value, "false") == 0)
+            s->asleep = false;
+        else
+            return usage("--set '%s': asleep takes true or false", text);
+        break;
+    }
+    return OFFC_EXIT_OK;
+}
+
+/* A positive finite number of seconds. */
+static int parse_seconds(const char *option, const char *value, double *out) {
+    if (!*value) return usage("%s needs a value", option);
+    double v;
+    if (!parse_number(value, &v) || !(v > 0)) {
+        fprintf(stderr, "offc: %s takes a finite number of seconds > 0, not '%s'\n", option, value);
+        fputs("Try 'offc sim --help' for more information.\n", stderr);
+        return OFFC_EXIT_USAGE;
+    }
+    *out = v;
+    return OFFC_EXIT_OK;
+}
+
+static int parse_args(int argc, char **argv, sim_args *a) {
+    bool options_done = false;
+    memset(a, 0, sizeof *a);
+    a->duration = 10.0;
+    a->dt = 0.01;
+    a->every = 10;
+    a->integrator = NPSOFF_INTEGRATOR_RK4;
+    a->files = (const char **)argv; /* the files are gathered at the front of argv */
+    a->sets = malloc((size_t)argc * sizeof *a->sets);
+    if (!a->sets) {
+        fputs("offc: out of memory\n", stderr);
+        return OFFC_EXIT_USAGE;
+    }
+    for (int i = 1; i < argc; i++) {
+        char *arg = argv[i], *value;
+        int rc = OFFC_EXIT_OK;
+        if (!options_done && strcmp(arg, "-") == 0) {
+            rc = usage("%s", "sim reads files, not standard input ('-')");
+        } else if (options_done || arg[0] != '-') {
+            a->files[a->nfiles++] = arg;
+        } else if (strcmp(arg, "--") == 0) {
+            options_done = true;
+        } else if ((value = offc_option_value(argc, argv, &i, "--duration")) != NULL) {
+            rc = parse_seconds("--duration", value, &a->duration);
+        } else if ((value = offc_option_value(argc, argv, &i, "--dt")) != NULL) {
+            rc = parse_seconds("--dt", value, &a->dt);
+        } else if ((value = offc_option_value(argc, argv, &i, "--every")) != NULL) {
+            if (!*value) return usage("%s needs a value", "--every");
+            char *end;
+            errno = 0;
+            unsigned long n = strtoul(value, &end, 10);
+            if (value[0] < '0' || value[0] > '9' || *end != '\0' || errno == ERANGE || n == 0 ||
+                (double)n > SIM_MAX_STEPS)
+                return usage("--every takes a whole number of steps >= 1, not '%s'", value);
+            a->every = n;
+        } else if ((value = offc_option_value(argc, argv, &i, "--gravity")) != NULL) {
+            if (!*value) return usage("%s needs a value", "--gravity");
+            if (!parse_number(value, &a->gravity) || !(a->gravity >= 0))
+                return usage("--gravity takes a finite number of m/s^2 >= 0 (0 removes gravity), not '%s'", value);
+            a->gravity += 0.0; /* -0 is 0 */
+            a->has_gravity = true;
+        } else if ((value = offc_option_value(argc, argv, &i, "--integrator")) != NULL) {
+            if (!*value) return usage("%s needs a value", "--integrator");
+            npsoff_integrator in = NPSOFF_INTEGRATOR_RK4;
+            if (npsoff_integrator_parse(value, &in) != NPSOFF_OK) {
+                /* The runtime's own names, so a new integrator is suggested without a change here. */
+                const char *names[NPSOFF_INTEGRATOR_COUNT];
+                for (int k = 0; k < NPSOFF_INTEGRATOR_COUNT; k++)
+                    names[k] = npsoff_integrator_name((npsoff_integrator)k);
+                int k = choose("integrator", value, names, COUNT(names));
+                if (k < 0) return OFFC_EXIT_USAGE;
+                in = (npsoff_integrator)k;
+            }
+            a->integrator = in;
+        } else if ((value = offc_option_value(argc, argv, &i, "--set")) != NULL) {
+            if (!*value) return usage("%s needs FORCE.FIELD=VALUE", "--set");
+            rc = parse_set(value, &a->sets[a->nsets]);
+            if (rc == OFFC_EXIT_OK) a->nsets++;
+        } else if ((value = offc_option_value(argc, argv, &i, "--format")) != NULL) {
+            int f = choose("format", value, format_names, COUNT(format_names));
+            if (f < 0) return OFFC_EXIT_USAGE;
+            a->format = (sim_format)f;
+        } else if ((value = offc_option_value(argc, argv, &i, "--color")) != NULL) {
+            if ((a->color = choose("colour mode", value, color_names, COUNT(color_names))) < 0)
+                return OFFC_EXIT_USAGE;
+        } else {
+            arg[strcspn(arg, "=")] = '\0'; /* "--durration=5" is a mistyped "--duration" */
+            const char *guess = offc_suggest(arg, option_names, COUNT(option_names));
+            fprintf(stderr, "offc: unknown option '%s'", arg);
+            if (guess) fprintf(stderr, "; did you mean '%s'?", guess);
+            fputs("\nTry 'offc sim --help' for more information.\n", stderr);
+            return OFFC_EXIT_USAGE;
+        }
+        if (rc != OFFC_EXIT_OK) return rc;
+    }
+    if (a->nfiles == 0) return usage("%s", "'sim' needs a FILE");
+    if (a->dt > a->duration) {
+        fprintf(stderr, "offc: --dt ");
+        offc_json_number(stderr, a->dt);
+        fprintf(stderr, " is longer than --duration ");
+        offc_json_number(stderr, a->duration);
+        fputs("\nTry 'offc sim --help' for more information.\n", stderr);
+        return OFFC_EXIT_USAGE;
+    }
+    /* ceil, but 10 / 0.01 (999.99999999999997... in doubles, or a hair over 1000) is 1000. */
+    double ratio = a->duration / a->dt, nearest = round(ratio);
+    double steps = fabs(ratio - nearest) <= 1e-9 * nearest ? nearest : ceil(ratio);
+    if (!(steps <= SIM_MAX_STEPS)) {
+        fprintf(stderr, "offc: --duration / --dt is %.6g steps; at most %.0f are allowed\n", steps, SIM_MAX_STEPS);
+        fputs("Try 'offc sim --help' for more information.\n", stderr);
+        return OFFC_EXIT_USAGE;
+    }
+    a->steps = (uint64_t)steps;
+    return OFFC_EXIT_OK;
+}
+
+/* ---- loading ---- */
+
+/* What loading one file came to, for the exit status. */
+typedef enum outcome { DONE = 0, FAILED_INPUT = 1, FAILED_IO = 2 } outcome;
+
+static bool want_color(int when) {
+    const char *no_color = getenv("NO_COLOR");
+    return when == 1 || (when == 0 && isatty(fileno(stderr)) && !(no_color && no_color[0]));
+}
+
+/* Prints a file's diagnostics as lint does (without lint's summary line). */
+static void report(const sim_run *run, const char *path, npsoff_diags *sink) {
+    if (!npsoff_diags_count(sink)) return;
+    offc_render_options options = {OFFC_FORMAT_TEXT, false, want_color(run->args.color), true};
+    offc_render r;
+    offc_render_begin(&r, &options);
+    offc_render_file(&r, path, sink, NULL, 0);
+    offc_render_end(&r);
+}
+
+/* Whether the file starts as an .offb does (the first four bytes of the signature: a file
+ * mangled in transfer is still binary, and the loader says what happened to it). */
+static bool is_binary(const char *path) {
+    unsigned char head[4];
+    FILE *f = fopen(path, "rb");
+    if (!f) return false; /* the compiler then says why it cannot be read */
+    size_t n = fread(head, 1, sizeof head, f);
+    fclose(f);
+    return n == sizeof head && memcmp(head, NPSOFF_OFFB_SIGNATURE, sizeof head) == 0;
+}
+
+static outcome load_text(sim_run *run, const char *path, npsoff_object_id *id) {
+    npsoff_diags *sink = npsoff_diags_new(0);
+    if (!sink) {
+        fputs("offc: out of memory\n", stderr);
+        return FAILED_IO;
+    }
+    npsoff_ir *ir = NULL;
+    errno = 0;
+    npsoff_status st = npsoff_compile_file(path, NULL, sink, &ir);
+    int err = errno;
+    report(run, path, sink);
+    npsoff_diags_free(sink);
+    if (st == NPSOFF_ERR_INVALID) return FAILED_INPUT; /* its errors were just printed */
+    if (st != NPSOFF_OK) {
+        if (st == NPSOFF_ERR_IO)
+            fprintf(stderr, "offc: cannot read '%s': %s\n", path, err ? strerror(err) : "I/O error");
+        else
+            fprintf(stderr, "offc: cannot read '%s': %s\n", path, npsoff_status_string(st));
+        return FAILED_IO;
+    }
+    st = npsoff_env_add_ir(run->env, ir, NPSOFF_ADD_GLOBAL_FORCES, id);
+    if (st == NPSOFF_OK) return DONE;
+    npsoff_ir_free(ir); /* still ours: the environment takes it only on success */
+    fprintf(stderr, "offc: cannot simulate '%s': %s\n", path, npsoff_status_string(st));
+    return st == NPSOFF_ERR_NOMEM ? FAILED_IO : FAILED_INPUT;
+}
+
+static outcome load_binary(sim_run *run, const char *path, npsoff_object_id *id) {
+    npsoff_load_error err;
+    memset(&err, 0, sizeof err);
+    errno = 0;
+    npsoff_status st = npsoff_env_load_file(run->env, path, NPSOFF_ADD_GLOBAL_FORCES, id, &err);
+    int e = errno;
+    if (st == NPSOFF_OK) return DONE;
+    if (st == NPSOFF_ERR_IO || st == NPSOFF_ERR_NOMEM) {
+        fprintf(stderr, "offc: cannot read '%s': %s\n", path,
+                st == NPSOFF_ERR_IO && e ? strerror(e) : npsoff_status_string(st));
+        return FAILED_IO;
+    }
+    if (st != NPSOFF_ERR_INVALID || !err.message[0]) {
+        fprintf(stderr, "offc: cannot simulate '%s': %s\n", path, npsoff_status_string(st));
+        return FAILED_INPUT;
+    }
+    /* A rejected file is a diagnostic like any other, so it reads as lint's would. */
+    npsoff_diags *sink = npsoff_diags_new(0);
+    if (!sink) {
+        fprintf(stderr, "%s: error: %s [bad-binary]\n", path, err.message);
+        return FAILED_INPUT;
+    }
+    npsoff_span whole = {0, 0, 0, 0};
+    npsoff_diags_add(sink, NPSOFF_SEV_ERROR, NPSOFF_RULE_BAD_BINARY, path, whole, "%s", err.message);
+    report(run, path, sink);
+    npsoff_diags_free(sink);
+    return FAILED_INPUT;
+}
+
+/* The file's name without folder and .off/.offb: "examples/jet.off" is "jet". */
+static char *file_stem(const char *path) {
+    const char *base = strrchr(path, '/');
+    base = base ? base + 1 : path;
+    size_t n = strlen(base);
+    if (n > 5 && strcmp(base + n - 5, ".offb") == 0)
+        n -= 5;
+    else if (n > 4 && strcmp(base + n - 4, ".off") == 0)
+        n -= 4;
+    char *s = malloc(n + 1);
+    if (s) {
+        memcpy(s, base, n);
+        s[n] = '\0';
+    }
+    return s;
+}
+
+/* The object's name in the output: its defphysics name, else its file's stem; "#2" and on
+ * for later objects of a name already taken, so every row says which object it is.  A
+ * loaded .offb is named after the text it was compiled from, so both forms print alike. */
+static char *make_label(const sim_run *run, npsoff_object_id id, const char *path) {
+    const char *name = npsoff_object_name(run->env, id);
+    const npsoff_ir *ir = npsoff_object_ir(run->env, id);
+    char *base = name && name[0] ? strdup(name) : file_stem(ir && ir->path && ir->path[0] ? ir->path : path);
+    if (!base) return NULL;
+    for (unsigned k = 1;; k++) {
+        size_t size = strlen(base) + 16;
+        char *label = malloc(size);
+        if (!label) break;
+        if (k == 1)
+            snprintf(label, size, "%s", base);
+        else
+            snprintf(label, size, "%s#%u", base, k);
+        bool taken = false;
+        for (size_t i = 0; i < run->nobjects && !taken; i++)
+            taken = strcmp(run->objects[i].label, label) == 0;
+        if (!taken) {
+            free(base);
+            return label;
+        }
+        free(label);
+    }
+    free(base);
+    return NULL;
+}
+
+static int load_all(sim_run *run) {
+    int worst = OFFC_EXIT_OK;
+    run->objects = calloc((size_t)run->args.nfiles, sizeof *run->objects);
+    if (!run->objects) {
+        fputs("offc: out of memory\n", stderr);
+        return OFFC_EXIT_USAGE;
+    }
+    for (int i = 0; i < run->args.nfiles; i++) {
+        const char *path = run->args.files[i];
+        struct stat st;
+        outcome o;
+        npsoff_object_id id = NPSOFF_NULL_OBJECT;
+        if (stat(path, &st) != 0) {
+            fprintf(stderr, "offc: cannot read '%s': %s\n", path, strerror(errno));
+            o = FAILED_IO;
+        } else if (!S_ISREG(st.st_mode)) {
+            fprintf(stderr, "offc: cannot read '%s': not a regular file\n", path);
+            o = FAILED_IO;
+        } else {
+            o = is_binary(path) ? load_binary(run, path, &id) : load_text(run, path, &id);
+        }
+        if (o == DONE) {
+            sim_object *obj = &run->objects[run->nobjects];
+            obj->id = id;
+            obj->source = path;
+            const npsoff_ir *ir = npsoff_object_ir(run->env, id);
+            if (ir && ir->path && ir->path[0]) obj->source = ir->path;
+            obj->label = make_label(run, id, path);
+            if (!obj->label) {
+                fputs("offc: out of memory\n", stderr);
+                return OFFC_EXIT_USAGE;
+            }
+            run->nobjects++;
+        }
+        if (o == FAILED_IO)
+            worst = OFFC_EXIT_USAGE;
+        else if (o == FAILED_INPUT && worst == OFFC_EXIT_OK)
+            worst = OFFC_EXIT_ERRORS;
+    }
+    return worst;
+}
+
+/* ---- the environment's set-up ---- */
+
+/* --gravity: every gravity the files brought goes, and one of G m/s^2 along -Y comes. */
+static int apply_gravity(sim_run *run) {
+    if (!run->args.has_gravity) return OFFC_EXIT_OK;
+    npsoff_global_id g = npsoff_env_next_global(run->env, NPSOFF_NULL_GLOBAL);
+    while (!npsoff_global_is_null(g)) {
+        npsoff_global_id next = npsoff_env_next_global(run->env, g);
+        npsoff_global_def def;
+        if (npsoff_global_get_def(run->env, g, &def) == NPSOFF_OK && def.type == NPSOFF_GRAVITY &&
+            npsoff_env_remove_global(run->env, g) != NPSOFF_OK) {
+            fputs("offc: cannot remove the files' gravity\n", stderr);
+            return OFFC_EXIT_USAGE;
+        }
+        g = next;
+    }
+    if (run->args.gravity == 0) return OFFC_EXIT_OK;
+    npsoff_global_def def = npsoff_global_default_def();
+    def.name = "gravity";
+    def.type = NPSOFF_GRAVITY;
+    def.direction[0] = 0, def.direction[1] = -1, def.direction[2] = 0;
+    def.acceleration = run->args.gravity;
+    npsoff_status st = npsoff_env_add_global(run->env, &def, NULL);
+    if (st != NPSOFF_OK) {
+        fprintf(stderr, "offc: cannot add gravity: %s\n", npsoff_status_string(st));
+        return OFFC_EXIT_USAGE;
+    }
+    return OFFC_EXIT_OK;
+}
+
+/* The candidates for a did-you-mean: every object's label, or every force's name (on one
+ * object, or on all).  The names stay owned by the environment and the run. */
+static size_t force_names(const sim_run *run, const sim_object *only, const char **names, size_t cap) {
+    size_t n = 0;
+    for (size_t i = 0; i < run->nobjects; i++) {
+        if (only && only != &run->objects[i]) continue;
+        npsoff_object_id obj = run->objects[i].id;
+        for (npsoff_force_id f = npsoff_object_next_force(run->env, obj, NPSOFF_NULL_FORCE);
+             !npsoff_force_is_null(f) && n < cap; f = npsoff_object_next_force(run->env, obj, f)) {
+            const char *name = npsoff_force_name(run->env, f);
+            if (name && name[0]) names[n++] = name;
+        }
+    }
+    return n;
+}
+
+static int set_error(const set_spec *s, const char *what, const char *name, const char *guess) {
+    fprintf(stderr, "offc: --set '%s': no %s '%s'", s->text, what, name);
+    if (guess) fprintf(stderr, "; did you mean '%s'?", guess);
+    fputs("\nTry 'offc sim --help' for more information.\n", stderr);
+    return OFFC_EXIT_USAGE;
+}
+
+/* The force a --set names: "FORCE" on whichever object has it (one only), "OBJECT/FORCE". */
+static int find_force(const sim_run *run, const set_spec *s, npsoff_force_id *out) {
+    enum { NAMES = 256 };
+    const char *names[NAMES];
+    const char *slash = strchr(s->force, '/');
+    const char *fname = slash ? slash + 1 : s->force;
+    const sim_object *only = NULL;
+    if (slash) {
+        char object[128];
+        snprintf(object, sizeof object, "%.*s", (int)(slash - s->force), s->force);
+        size_t n = 0;
+        for (size_t i = 0; i < run->nobjects; i++) {
+            if (strcmp(run->objects[i].label, object) == 0) only = &run->objects[i];
+            if (n < NAMES) names[n++] = run->objects[i].label;
+        }
+        if (!only) return set_error(s, "object", object, offc_suggest(object, names, n));
+    }
+    const sim_object *owner = NULL;
+    for (size_t i = 0; i < run->nobjects; i++) {
+        const sim_object *obj = &run->objects[i];
+        if (only && only != obj) continue;
+        npsoff_force_id f = npsoff_object_find_force(run->env, obj->id, fname);
+        if (npsoff_force_is_null(f)) continue;
+        if (owner) {
+            fprintf(stderr,
+                    "offc: --set '%s': '%s' and '%s' both have a force '%s'; name one as OBJECT/FORCE\n"
+                    "Try 'offc sim --help' for more information.\n",
+                    s->text, owner->label, obj->label, fname);
+            return OFFC_EXIT_USAGE;
+        }
+        owner = obj;
+        *out = f;
+    }
+    if (owner) return OFFC_EXIT_OK;
+    size_t n = force_names(run, only, names, NAMES);
+    if (only) {
+        char what[160];
+        snprintf(what, sizeof what, "force on '%s' named", only->label);
+        return set_error(s, what, fname, offc_suggest(fname, names, n));
+    }
+    return set_error(s, "force", fname, offc_suggest(fname, names, n));
+}
+
+static void warn_number(const char *label, double v) {
+    fputs(label, stderr);
+    offc_json_number(stderr, v);
+}
+
+/* A value the force clamps is applied clamped: say so, since the designer asked otherwise. */
+static void warn_clamped(const sim_run *run, const set_spec *s, npsoff_force_id f) {
+    npsoff_force_def def;
+    double origin[3], vector[3];
+    if (npsoff_force_get_def(run->env, f, &def) != NPSOFF_OK ||
+        npsoff_force_applied(run->env, f, origin, vector) != NPSOFF_OK)
+        return;
+    if (s->field == SET_MAGNITUDE && (s->value[0] < def.magnitude_low || s->value[0] > def.magnitude_high)) {
+        fprintf(stderr, "offc: warning: --set '%s': outside the force's magnitude constraints", s->text);
+        warn_number(" ", def.magnitude_low);
+        warn_number(" to ", def.magnitude_high);
+        warn_number(" N; it applies ", s->value[0] < def.magnitude_low ? def.magnitude_low : def.magnitude_high);
+        fputs(" N\n", stderr);
+    }
+    if (s->field == SET_ORIGIN &&
+        (origin[0] != s->value[0] || origin[1] != s->value[1] || origin[2] != s->value[2])) {
+        fprintf(stderr, "offc: warning: --set '%s': outside the force's origin range; it applies", s->text);
+        for (int k = 0; k < 3; k++)
+            warn_number(k ? "," : " ", origin[k]);
+        fputc('\n', stderr);
+    }
+}
+
+static int apply_sets(sim_run *run) {
+    for (int i = 0; i < run->args.nsets; i++) {
+        const set_spec *s = &run->args.sets[i];
+        npsoff_force_id f = NPSOFF_NULL_FORCE;
+        int rc = find_force(run, s, &f);
+        if (rc != OFFC_EXIT_OK) return rc;
+        npsoff_status st = NPSOFF_OK;
+        switch (s->field) {
+        case SET_MAGNITUDE: st = npsoff_force_set_magnitude(run->env, f, s->value[0]); break;
+        case SET_ORIGIN: st = npsoff_force_set_origin(run->env, f, s->value); break;
+        case SET_DIRECTION: st = npsoff_force_set_direction(run->env, f, s->value); break;
+        case SET_ASLEEP:
+            st = s->asleep ? npsoff_force_suspend(run->env, f) : npsoff_force_wake(run->env, f);
+            break;
+        }
+        if (st != NPSOFF_OK) {
+            fprintf(stderr, "offc: --set '%s': %s\nTry 'offc sim --help' for more information.\n", s->text,
+                    npsoff_status_string(st));
+            return OFFC_EXIT_USAGE;
+        }
+        warn_clamped(run, s, f);
+    }
+    return OFFC_EXIT_OK;
+}
+
+/* ---- output ---- */
+
+/* -0 prints as 0: the sign of a zero says nothing about the motion. */
+static void number(double v) { offc_json_number(stdout, v + 0.0); }
+
+static void json_vec(const double v[3]) {
+    putchar('[');
+    for (int k = 0; k < 3; k++) {
+        if (k) putchar(',');
+        number(v[k]);
+    }
+    putchar(']');
+}
+
+/* A CSV field, quoted (RFC 4180) only when it must be. */
+static void csv_field(const char *s) {
+    if (!strpbrk(s, ",\"\r\n")) {
+        fputs(s, stdout);
+        return;
+    }
+    putchar('"');
+    for (; *s; s++) {
+        if (*s == '"') putchar('"');
+        putchar(*s);
+    }
+    putchar('"');
+}
+
+typedef struct sample {
+    double position[3], orientation[3], velocity[3], angular[3];
+} sample;
+
+static npsoff_status take_sample(const sim_run *run, const sim_object *obj, sample *s) {
+    npsoff_status st = npsoff_object_get(run->env, obj->id, NPSOFF_POSITION, s->position);
+    if (st == NPSOFF_OK) st = npsoff_object_get(run->env, obj->id, NPSOFF_ORIENTATION, s->orientation);
+    if (st == NPSOFF_OK) st = npsoff_object_get(run->env, obj->id, NPSOFF_WORLD_LINEAR_VELOCITY, s->velocity);
+    if (st == NPSOFF_OK) st = npsoff_object_get(run->env, obj->id, NPSOFF_ANGULAR_VELOCITY, s->angular);
+    for (int k = 0; k < 3; k++)
+        s->orientation[k] *= DEG_PER_RAD;
+    return st;
+}
+
+static const char csv_header[] = "t,object,x,y,z,roll_deg,yaw_deg,pitch_deg,vx_world,vy_world,vz_world,"
+                                 "wx_object,wy_object,wz_object\n";
+
+/* One row (CSV) or one element of "samples" (JSON) per object. */
+static int print_samples(const sim_run *run, double t, bool first) {
+    for (size_t i = 0; i < run->nobjects; i++) {
+        const sim_object *obj = &run->objects[i];
+        sample s;
+        npsoff_status st = take_sample(run, obj, &s);
+        if (st != NPSOFF_OK) {
+            fprintf(stderr, "offc: cannot read the state of '%s': %s\n", obj->label, npsoff_status_string(st));
+            return OFFC_EXIT_USAGE;
+        }
+        if (run->args.format == SIM_CSV) {
+            number(t);
+            putchar(',');
+            csv_field(obj->label);
+            const double *vs[4] = {s.position, s.orientation, s.velocity, s.angular};
+            for (int v = 0; v < 4; v++)
+                for (int k = 0; k < 3; k++) {
+                    putchar(',');
+                    number(vs[v][k]);
+                }
+            putchar('\n');
+        } else {
+            fputs(first && i == 0 ? "\n{\"t\":" : ",\n{\"t\":", stdout);
+            number(t);
+            fputs(",\"object\":", stdout);
+            offc_json_string(stdout, obj->label);
+            fputs(",\"position\":", stdout);
+            json_vec(s.position);
+            fputs(",\"orientation_deg\":", stdout);
+            json_vec(s.orientation);
+            fputs(",\"velocity_world\":", stdout);
+            json_vec(s.velocity);
+            fputs(",\"angular_velocity_object\":", stdout);
+            json_vec(s.angular);
+            putchar('}');
+        }
+    }
+    return OFFC_EXIT_OK;
+}
+
+/* The JSON document's head: how the run was set up, before the samples. */
+static void json_head(const sim_run *run) {
+    const sim_args *a = &run->args;
+    fputs("{\"integrator\":", stdout);
+    offc_json_string(stdout, npsoff_integrator_name(a->integrator));
+    fputs(",\"dt\":", stdout);
+    number(a->dt);
+    fputs(",\"duration\":", stdout);
+    number(a->duration);
+    printf(",\"steps\":%llu,\"every\":%lu", (unsigned long long)run->args.steps, a->every);
+    fputs(",\"gravity\":", stdout);
+    if (a->has_gravity)
+        number(a->gravity);
+    else
+        fputs("null", stdout);
+    fputs(",\n\"units\":{\"t\":\"s\",\"position\":\"m\",\"orientation_deg\":\"deg\",\"velocity_world\":\"m/s\","
+          "\"angular_velocity_object\":\"rad/s\"}",
+          stdout);
+    fputs(",\n\"objects\":[", stdout);
+    for (size_t i = 0; i < run->nobjects; i++) {
+        const sim_object *obj = &run->objects[i];
+        double mass = 0;
+        npsoff_object_mass(run->env, obj->id, &mass);
+        fputs(i ? ",{\"name\":" : "{\"name\":", stdout);
+        offc_json_string(stdout, obj->label);
+        fputs(",\"source\":", stdout);
+        offc_json_string(stdout, obj->source);
+        fputs(",\"mass\":", stdout);
+        number(mass);
+        fputs(",\"forces\":[", stdout);
+        bool first = true;
+        for (npsoff_force_id f = npsoff_object_next_force(run->env, obj->id, NPSOFF_NULL_FORCE);
+             !npsoff_force_is_null(f); f = npsoff_object_next_force(run->env, obj->id, f)) {
+            const char *name = npsoff_force_name(run->env, f);
+            if (!first) putchar(',');
+            offc_json_string(stdout, name ? name : "");
+            first = false;
+        }
+        fputs("]}", stdout);
+    }
+    fputs("],\n\"global_forces\":[", stdout);
+    static const char *const gtypes[] = {"gravity", "constant", "drag"};
+    bool first = true;
+    for (npsoff_global_id g = npsoff_env_next_global(run->env, NPSOFF_NULL_GLOBAL); !npsoff_global_is_null(g);
+         g = npsoff_env_next_global(run->env, g)) {
+        npsoff_global_def def;
+        if (npsoff_global_get_def(run->env, g, &def) != NPSOFF_OK) continue;
+        fputs(first ? "{\"name\":" : ",{\"name\":", stdout);
+        offc_json_string(stdout, def.name ? def.name : "");
+        fputs(",\"type\":", stdout);
+        offc_json_string(stdout, (unsigned)def.type < COUNT(gtypes) ? gtypes[def.type] : "unknown");
+        if (def.type == NPSOFF_GRAVITY) {
+            fputs(",\"acceleration\":", stdout);
+            number(def.acceleration);
+        } else if (def.type == NPSOFF_CONSTANT) {
+            fputs(",\"magnitude\":", stdout);
+            number(def.magnitude);
+        } else {
+            fputs(",\"linear_drag\":", stdout);
+            number(def.linear_drag);
+            fputs(",\"quadratic_drag\":", stdout);
+            number(def.quadratic_drag);
+        }
+        if (def.type != NPSOFF_DRAG) {
+            fputs(",\"direction\":", stdout);
+            json_vec(def.direction);
+        }
+        printf(",\"asleep\":%s}", def.asleep ? "true" : "false");
+        first = false;
+    }
+    fputs("],\n\"samples\":[", stdout);
+}
+
+/* ---- the run ---- */
+
+static int simulate(sim_run *run) {
+    const sim_args *a = &run->args;
+    double *frozen_at = calloc(run->nobjects ? run->nobjects : 1, sizeof *frozen_at);
+    if (!frozen_at) {
+        fputs("offc: out of memory\n", stderr);
+        return OFFC_EXIT_USAGE;
+    }
+    if (a->format == SIM_CSV)
+        fputs(csv_header, stdout);
+    else
+        json_head(run);
+    int rc = print_samples(run, 0.0, true);
+    bool any_frozen = false;
+    for (uint64_t k = 1; k <= run->args.steps && rc == OFFC_EXIT_OK; k++) {
+        /* k dt rather than a running sum: the times print as 0.1, 0.2, not 0.30000000000000004. */
+        double t = (double)k * a->dt;
+        npsoff_status st = npsoff_env_step(run->env, a->dt);
+        if (st != NPSOFF_OK) {
+            fprintf(stderr, "offc: the step to t=%.17g s failed: %s\n", t, npsoff_status_string(st));
+            rc = OFFC_EXIT_USAGE;
+            break;
+        }
+        for (size_t i = 0; i < run->nobjects; i++) {
+            sim_object *obj = &run->objects[i];
+            if (obj->frozen || !(npsoff_object_flags_get(run->env, obj->id) & NPSOFF_OBJECT_FROZEN)) continue;
+            obj->frozen = any_frozen = true;
+            frozen_at[i] = t;
+            fprintf(stderr, "offc: object '%s' froze at t=", obj->label);
+            offc_json_number(stderr, t);
+            fputs(" s: its state became non-finite; it stays as it was at t=", stderr);
+            offc_json_number(stderr, (double)(k - 1) * a->dt);
+            fputs(" s\n", stderr);
+        }
+        if (k % a->every == 0 || k == run->args.steps) rc = print_samples(run, t, false);
+    }
+    if (a->format == SIM_JSON) {
+        fputs("],\n\"frozen\":[", stdout);
+        bool first = true;
+        for (size_t i = 0; i < run->nobjects; i++) {
+            if (!run->objects[i].frozen) continue;
+            fputs(first ? "{\"object\":" : ",{\"object\":", stdout);
+            offc_json_string(stdout, run->objects[i].label);
+            fputs(",\"t\":", stdout);
+            number(frozen_at[i]);
+            putchar('}');
+            first = false;
+        }
+        fputs("]}\n", stdout);
+    }
+    free(frozen_at);
+    if (rc == OFFC_EXIT_OK && any_frozen) rc = OFFC_EXIT_ERRORS;
+    return rc;
+}
+
+static int sim(sim_run *run) {
+    const sim_args *a = &run->args;
+    npsoff_env_def def = npsoff_env_default_def();
+    def.integrator = a->integrator;
+    def.threads = 1; /* one object or a few: worker threads would cost more than they save */
+    npsoff_status st = npsoff_env_create(&def, &run->env);
+    if (st != NPSOFF_OK) {
+        fprintf(stderr, "offc: cannot create the environment: %s\n", npsoff_status_string(st));
+        return OFFC_EXIT_USAGE;
+    }
+    int rc = load_all(run);
+    /* Nothing is simulated unless every file loaded: a run with an object missing misleads. */
+    if (rc == OFFC_EXIT_OK) rc = apply_gravity(run);
+    if (rc == OFFC_EXIT_OK) rc = apply_sets(run);
+    if (rc == OFFC_EXIT_OK) rc = simulate(run);
+    return rc;
+}
+
+int cmd_sim(int argc, char **argv) {
+    sim_run run;
+    memset(&run, 0, sizeof run);
+    int rc = parse_args(argc, argv, &run.args);
+    if (rc == OFFC_EXIT_OK) rc = sim(&run);
+    for (size_t i = 0; i < run.nobjects; i++)
+        free(run.objects[i].label);
+    free(run.objects);
+    free(run.args.sets);
+    npsoff_env_destroy(run.env);
+    return rc;
+}

@@ -1,0 +1,645 @@
+/* test_sim.c - `offc sim`, run as a user runs it: the CSV header and row counts, free fall
+ * against the closed form for each integrator, JSON carrying the same numbers as CSV, --set on
+ * the jet's forces (F/m), --gravity replacing a file's gravity, .offb input printing exactly
+ * what its text prints, frozen objects, and every usage error with its exact message. */
+#define _GNU_SOURCE
+#include "testutil.h"
+
+#include <fcntl.h>
+#include <limits.h>
+#include <math.h>
+#include <sys/stat.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+static char offc[PATH_MAX];    /* the driver, beside the tests' folder */
+static char scratch[PATH_MAX]; /* a fresh folder per test */
+
+/* A 1 kg body with no forces and no geometry: only what the runtime does moves it. */
+static const char box_off[] =
+    "/* box.off - a 1 kg body with no forces. */\n"
+    "defunits dimension meters force newtons mass kilograms angle degrees time seconds defend\n"
+    "defphysics\n"
+    "    mass_amount 1.0\n"
+    "    inertia 1.0 1.0 1.0 0.0 0.0 0.0\n"
+    "defend\n";
+
+/* The same body under its own, weak gravity of 1 m/s^2. */
+static const char fall_off[] =
+    "defunits dimension meters force newtons mass kilograms angle degrees time seconds defend\n"
+    "defphysics\n"
+    "    mass_amount 1.0\n"
+    "    inertia 1.0 1.0 1.0 0.0 0.0 0.0\n"
+    "defend\n"
+    "defglobalforce gravity\n"
+    "    force_type gravity\n"
+    "    force_direction 0.0 -1.0 0.0\n"
+    "    acceleration 1.0\n"
+    "defend\n";
+
+/* A light body with a force through its centre of mass, idle until --set wakes it up. */
+static const char kick_off[] =
+    "defunits dimension meters force newtons mass kilograms angle degrees time seconds defend\n"
+    "defphysics\n"
+    "    mass_amount 0.001\n"
+    "    inertia 1.0 1.0 1.0 0.0 0.0 0.0\n"
+    "defend\n"
+    "defforce kick\n"
+    "    force_origin 0.0 0.0 0.0\n"
+    "    force_direction 1.0 0.0 0.0\n"
+    "    force_magnitude 0.0\n"
+    "defend\n";
+
+static const char csv_header[] =
+    "t,object,x,y,z,roll_deg,yaw_deg,pitch_deg,vx_world,vy_world,vz_world,wx_object,wy_object,wz_object\n";
+
+static const char more_info[] = "Try 'offc sim --help' for more information.\n";
+
+/* ---- helpers ---- */
+
+static int scratch_setup(void **state) {
+    (void)state;
+    snprintf(scratch, sizeof scratch, "/tmp/offc-sim-XXXXXX");
+    assert_non_null(mkdtemp(scratch));
+    return 0;
+}
+
+static int scratch_teardown(void **state) {
+    (void)state;
+    char cmd[PATH_MAX + 16];
+    snprintf(cmd, sizeof cmd, "rm -rf '%s'", scratch);
+    assert_int_equal(system(cmd), 0);
+    return 0;
+}
+
+/* scratch/NAME, in one of a few rotating buffers. */
+static const char *at(const char *name) {
+    static char paths[8][PATH_MAX + 512];
+    static int next;
+    char *p = paths[next++ % 8];
+    snprintf(p, sizeof paths[0], "%s/%s", scratch, name);
+    return p;
+}
+
+static const char *spit(const char *name, const char *text) {
+    const char *path = at(name);
+    FILE *f = fopen(path, "wb");
+    assert_non_null(f);
+    assert_int_equal(fwrite(text, 1, strlen(text), f), strlen(text));
+    assert_int_equal(fclose(f), 0);
+    return path;
+}
+
+/* Runs offc with argv (NULL-terminated, without the program); stdout and stderr are captured
+ * (malloc'd).  Returns the exit status. */
+static int runv(char **out, char **err, const char *const *argv) {
+    const char *args[40];
+    int n = 0;
+    args[n++] = offc;
+    for (; argv[n - 1] && n < 39; n++)
+        args[n] = argv[n - 1];
+    args[n] = NULL;
+    char out_path[] = "/tmp/offc-sim-out-XXXXXX", err_path[] = "/tmp/offc-sim-err-XXXXXX";
+    int fo = mkstemp(out_path), fe = mkstemp(err_path);
+    assert_true(fo >= 0 && fe >= 0);
+    pid_t pid = fork();
+    assert_true(pid >= 0);
+    if (pid == 0) {
+        dup2(fo, 1);
+        dup2(fe, 2);
+        int in = open("/dev/null", O_RDONLY);
+        dup2(in, 0);
+        execv(offc, (char *const *)args);
+        _exit(127);
+    }
+    int status;
+    assert_int_equal(waitpid(pid, &status, 0), pid);
+    close(fo);
+    close(fe);
+    *out = tu_read_file(out_path, NULL);
+    *err = tu_read_file(err_path, NULL);
+    unlink(out_path);
+    unlink(err_path);
+    assert_true(WIFEXITED(status));
+    return WEXITSTATUS(status);
+}
+
+#define RUN(out, err, ...) runv(out, err, (const char *const[]){__VA_ARGS__, NULL})
+
+/* Runs offc, which must exit with `want` and print nothing on stderr unless allowed; returns
+ * stdout (malloc'd). */
+static char *sim_ok(int want, const char *const *argv) {
+    char *out, *err;
+    int rc = runv(&out, &err, argv);
+    if (rc != want || (want == 0 && err[0])) fail_msg("offc sim: exit %d (expected %d); stderr:\n%s", rc, want, err);
+    free(err);
+    return out;
+}
+#define SIM(...) sim_ok(0, (const char *const[]){"sim", __VA_ARGS__, NULL})
+
+static size_t count_lines(const char *s) {
+    size_t n = 0;
+    for (; *s; s++)
+        n += *s == '\n';
+    return n;
+}
+
+static size_t count_text(const char *s, const char *what) {
+    size_t n = 0;
+    for (const char *p = s; (p = strstr(p, what)) != NULL; p += strlen(what))
+        n++;
+    return n;
+}
+
+/* The row of the CSV whose first two fields are t and object ("1,box"), or a failure. */
+static const char *row(const char *csv, const char *t_object) {
+    char want[128];
+    snprintf(want, sizeof want, "\n%s,", t_object);
+    const char *p = strstr(csv, want);
+    if (!p) fail_msg("no row '%s' in:\n%s", t_object, csv);
+    return p + 1;
+}
+
+/* Field k (0 = t) of a CSV row, as a number. */
+static double field(const char *line, int k) {
+    for (int i = 0; i < k; i++) {
+        line = strchr(line, ',');
+        assert_non_null(line);
+        line++;
+    }
+    char *end;
+    double v = strtod(line, &end);
+    assert_true(end != line && (*end == ',' || *end == '\n'));
+    return v;
+}
+
+/* Field k of a CSV row, as its text. */
+static void field_text(const char *line, int k, char *buf, size_t n) {
+    for (int i = 0; i < k; i++) {
+        line = strchr(line, ',');
+        assert_non_null(line);
+        line++;
+    }
+    size_t len = strcspn(line, ",\n");
+    assert_true(len < n);
+    memcpy(buf, line, len);
+    buf[len] = '\0';
+}
+
+static void expect_near(double got, double want, double tol, const char *what) {
+    if (!(fabs(got - want) <= tol)) fail_msg("%s: %.17g, expected %.17g (within %g)", what, got, want, tol);
+}
+
+/* ---- CSV ---- */
+
+/* Free fall from rest under --gravity 9.8: RK4 is exact for constant acceleration. */
+static void test_csv_free_fall(void **state) {
+    (void)state;
+    const char *box = spit("box.off", box_off);
+    char *csv = SIM(box, "--gravity", "9.8", "--duration", "2", "--dt", "0.01", "--every", "10");
+    assert_memory_equal(csv, csv_header, strlen(csv_header));
+    /* 200 steps, a sample every 10 and at 0: 21 rows after the header. */
+    assert_int_equal(count_lines(csv), 22);
+    assert_non_null(strstr(csv, "\n0,box,0,0,0,0,0,0,0,0,0,0,0,0\n"));
+    const char *r = row(csv, "1,box");
+    expect_near(field(r, 3), -4.9, 1e-9, "y at t=1");
+    expect_near(field(r, 9), -9.8, 1e-9, "vy at t=1");
+    for (int k = 2; k <= 13; k++)
+        if (k != 3 && k != 9) expect_near(field(r, k), 0, 0, "x, z, angles, vx, vz, w at t=1");
+    r = row(csv, "2,box");
+    expect_near(field(r, 3), -19.6, 1e-9, "y at t=2");
+    /* the last row ends the output */
+    assert_int_equal(strlen(r) - strcspn(r, "\n"), 1);
+    free(csv);
+}
+
+/* The defaults: 10 s at 0.01 s, a sample every 10 steps; no gravity unless a file has it. */
+static void test_csv_defaults_and_counts(void **state) {
+    (void)state;
+    const char *box = spit("box.off", box_off);
+    char *csv = SIM(box);
+    assert_int_equal(count_lines(csv), 1 + 101);
+    assert_non_null(strstr(csv, "\n10,box,0,0,0,0,0,0,0,0,0,0,0,0\n"));
+    assert_non_null(strstr(csv, "\n0.1,box,")); /* sample 1 is at step 10 */
+    free(csv);
+
+    /* 10 steps, every 3: steps 0, 3, 6, 9 and the last, 10; times are k dt */
+    csv = SIM(box, "--duration", "1", "--dt", "0.1", "--every", "3");
+    assert_string_equal(csv, "t,object,x,y,z,roll_deg,yaw_deg,pitch_deg,vx_world,vy_world,vz_world,"
+                             "wx_object,wy_object,wz_object\n"
+                             "0,box,0,0,0,0,0,0,0,0,0,0,0,0\n"
+                             "0.30000000000000004,box,0,0,0,0,0,0,0,0,0,0,0,0\n"
+                             "0.6000000000000001,box,0,0,0,0,0,0,0,0,0,0,0,0\n"
+                             "0.9,box,0,0,0,0,0,0,0,0,0,0,0,0\n"
+                             "1,box,0,0,0,0,0,0,0,0,0,0,0,0\n");
+    free(csv);
+
+    /* a duration that is not a whole number of steps is rounded up: 1 / 0.3 is 4 steps */
+    csv = SIM(box, "--duration", "1", "--dt", "0.3", "--every", "1");
+    assert_int_equal(count_lines(csv), 1 + 5);
+    assert_non_null(strstr(csv, "\n1.2,box,"));
+    free(csv);
+    /* --every larger than the run: the first and the last step only */
+    csv = SIM(box, "--duration", "1", "--every", "100000");
+    assert_int_equal(count_lines(csv), 1 + 2);
+    assert_non_null(strstr(csv, "\n1,box,"));
+    free(csv);
+}
+
+/* Each integrator, by the closed form of its own update under constant acceleration a:
+ * rk4 y = a t^2 / 2; semi-implicit y = a (t^2 + t dt) / 2; the paper's y = a (t^2 / 2 + t dt). */
+static void test_integrators(void **state) {
+    (void)state;
+    const char *box = spit("box.off", box_off);
+    static const struct {
+        const char *name;
+        double y1;
+    } cases[] = {{"rk4", -4.9}, {"semi-implicit", -9.8 * 0.505}, {"paper", -9.8 * 0.51}};
+    for (size_t i = 0; i < sizeof cases / sizeof *cases; i++) {
+        char *csv = SIM(box, "--gravity=9.8", "--duration=1", "--integrator", cases[i].name);
+        expect_near(field(row(csv, "1,box"), 3), cases[i].y1, 1e-9, cases[i].name);
+        expect_near(field(row(csv, "1,box"), 9), -9.8, 1e-9, cases[i].name);
+        free(csv);
+    }
+}
+
+/* The frames: yawed 90 degrees (nose left, to -Z) and flying 1 m/s along its nose while it
+ * rolls at 10 degrees/s, the object's world velocity is along -Z and its angular velocity
+ * is given about its own X. */
+static void test_frames(void **state) {
+    (void)state;
+    const char *turned = spit("turned.off",
+                              "defunits dimension meters force newtons mass kilograms angle degrees time seconds defend\n"
+                              "defphysics\n"
+                              "    orientation 0.0 90.0 0.0\n"
+                              "    linear 1.0 0.0 0.0\n"
+                              "    angular 10.0 0.0 0.0\n"
+                              "    mass_amount 1.0\n"
+                              "    inertia 1.0 1.0 1.0 0.0 0.0 0.0\n"
+                              "defend\n");
+    char *csv = SIM(turned, "--duration", "1", "--every", "100");
+    const char *r = row(csv, "0,turned");
+    expect_near(field(r, 5), 0, 1e-12, "roll at 0");
+    expect_near(field(r, 6), 90, 1e-12, "yaw in degrees");
+    expect_near(field(r, 8), 0, 1e-12, "vx_world");
+    expect_near(field(r, 10), -1, 1e-12, "vz_world");
+    expect_near(field(r, 11), 10 * M_PI / 180, 1e-12, "wx_object in rad/s");
+    expect_near(field(r, 12), 0, 1e-12, "wy_object");
+    expect_near(field(r, 13), 0, 1e-12, "wz_object");
+    /* a second on, it has rolled 10 degrees about its nose and flown 1 m along -Z */
+    r = row(csv, "1,turned");
+    expect_near(field(r, 5), 10, 1e-9, "roll at 1");
+    expect_near(field(r, 6), 90, 1e-9, "yaw at 1");
+    expect_near(field(r, 4), -1, 1e-9, "z at 1");
+    expect_near(field(r, 11), 10 * M_PI / 180, 1e-12, "wx_object at 1");
+    free(csv);
+}
+
+/* ---- JSON ---- */
+
+/* The JSON document carries exactly the CSV's numbers: every CSV row appears in it, spelt the
+ * same, as one sample. */
+static void test_json_matches_csv(void **state) {
+    (void)state;
+    const char *box = spit("box.off", box_off);
+    char *csv = SIM(box, "--gravity", "9.8", "--duration", "2", "--every", "25");
+    char *json = SIM(box, "--gravity", "9.8", "--duration", "2", "--every", "25", "--format", "json");
+    static const char head[] =
+        "{\"integrator\":\"rk4\",\"dt\":0.01,\"duration\":2,\"steps\":200,\"every\":25,\"gravity\":9.8,\n"
+        "\"units\":{\"t\":\"s\",\"position\":\"m\",\"orientation_deg\":\"deg\",\"velocity_world\":\"m/s\","
+        "\"angular_velocity_object\":\"rad/s\"},\n"
+        "\"objects\":[{\"name\":\"box\",\"source\":\"";
+    assert_memory_equal(json, head, strlen(head));
+    assert_non_null(strstr(json, "/box.off\",\"mass\":1,\"forces\":[]}],\n"
+                                 "\"global_forces\":[{\"name\":\"gravity\",\"type\":\"gravity\","
+                                 "\"acceleration\":9.8,\"direction\":[0,-1,0],\"asleep\":false}],\n"
+                                 "\"samples\":[\n{\"t\":0,\"object\":\"box\",\"position\":[0,0,0],"));
+    size_t n = strlen(json);
+    assert_true(n > 16);
+    assert_string_equal(json + n - 16, "],\n\"frozen\":[]}\n");
+    assert_int_equal(count_text(json, "\n{\"t\":"), 9);
+    assert_int_equal(count_lines(csv), 1 + 9);
+
+    for (const char *line = strchr(csv, '\n') + 1; *line; line = strchr(line, '\n') + 1) {
+        char f[14][40], want[700];
+        for (int k = 0; k < 14; k++)
+            field_text(line, k, f[k], sizeof f[k]);
+        snprintf(want, sizeof want,
+                 "{\"t\":%s,\"object\":\"%s\",\"position\":[%s,%s,%s],\"orientation_deg\":[%s,%s,%s],"
+                 "\"velocity_world\":[%s,%s,%s],\"angular_velocity_object\":[%s,%s,%s]}",
+                 f[0], f[1], f[2], f[3], f[4], f[5], f[6], f[7], f[8], f[9], f[10], f[11], f[12], f[13]);
+        if (!strstr(json, want)) fail_msg("the JSON has no sample\n%s\n%s", want, json);
+    }
+    /* and the number at t=1 reads back as the free-fall value */
+    const char *s = strstr(json, "{\"t\":1,\"object\":\"box\",\"position\":[0,");
+    assert_non_null(s);
+    expect_near(strtod(s + strlen("{\"t\":1,\"object\":\"box\",\"position\":[0,"), NULL), -4.9, 1e-9, "JSON y");
+    free(csv);
+    free(json);
+}
+
+/* ---- forces ---- */
+
+/* The jet with one engine's thrust turned through its centre of mass, and the other forces
+ * asleep: it accelerates at F/m along the thrust, and does not turn. */
+static void test_set_jet_thrust(void **state) {
+    (void)state;
+    char *out, *err;
+    const char *const argv[] = {"sim", "examples/jet.off", "--gravity", "0", "--duration", "1", "--every", "100",
+                                "--set", "left_engine.magnitude=32000",
+                                "--set", "left_engine.direction=5.16,0.15,0.55",
+                                "--set", "left_aileron.asleep=true", "--set", "right_aileron.asleep=true",
+                                "--set=stabilizer.asleep=true", NULL};
+    int rc = runv(&out, &err, argv);
+    if (rc != 0) fail_msg("exit %d: %s", rc, err);
+    assert_string_equal(err, "");
+    double len = sqrt(5.16 * 5.16 + 0.15 * 0.15 + 0.55 * 0.55), a = 32000.0 / 16000.0;
+    double u[3] = {5.16 / len, 0.15 / len, 0.55 / len};
+    const char *r = row(out, "1,jet");
+    /* created at 150 m/s along +X: x = 150 t + a u t^2 / 2, v = 150 + a u t */
+    expect_near(field(r, 2), 150 + a * u[0] / 2, 1e-9, "x");
+    expect_near(field(r, 3), a * u[1] / 2, 1e-9, "y");
+    expect_near(field(r, 4), a * u[2] / 2, 1e-9, "z");
+    expect_near(field(r, 8), 150 + a * u[0], 1e-9, "vx");
+    expect_near(field(r, 9), a * u[1], 1e-9, "vy");
+    expect_near(field(r, 10), a * u[2], 1e-9, "vz");
+    for (int k = 5; k <= 7; k++)
+        expect_near(field(r, k), 0, 1e-9, "orientation");
+    for (int k = 11; k <= 13; k++)
+        expect_near(field(r, k), 0, 1e-9, "angular velocity");
+    free(out);
+    free(err);
+
+    /* beyond its constraints, the force applies its limit and a warning says so */
+    const char *const over[] = {"sim", "examples/jet.off", "--duration", "0.1", "--set",
+                                "left_engine.magnitude=100000", NULL};
+    assert_int_equal(runv(&out, &err, over), 0);
+    assert_string_equal(err, "offc: warning: --set 'left_engine.magnitude=100000': outside the force's magnitude "
+                             "constraints 0 to 80000 N; it applies 80000 N\n");
+    free(out);
+    free(err);
+}
+
+/* Names: a force on no object gets a did-you-mean; OBJECT/FORCE picks one of two objects. */
+static void test_set_names(void **state) {
+    (void)state;
+    char *out, *err;
+    assert_int_equal(RUN(&out, &err, "sim", "examples/jet.off", "--set", "left_engin.magnitude=1"), 2);
+    assert_string_equal(out, "");
+    char want[512];
+    snprintf(want, sizeof want, "offc: --set 'left_engin.magnitude=1': no force 'left_engin'; did you mean "
+                                "'left_engine'?\n%s", more_info);
+    assert_string_equal(err, want);
+    free(out);
+    free(err);
+
+    assert_int_equal(RUN(&out, &err, "sim", "examples/jet.off", "--set", "jte/left_engine.magnitude=1"), 2);
+    snprintf(want, sizeof want, "offc: --set 'jte/left_engine.magnitude=1': no object 'jte'; did you mean "
+                                "'jet'?\n%s", more_info);
+    assert_string_equal(err, want);
+    free(out);
+    free(err);
+
+    assert_int_equal(RUN(&out, &err, "sim", "examples/jet.off", "--set", "jet/rudderr.asleep=true"), 2);
+    snprintf(want, sizeof want, "offc: --set 'jet/rudderr.asleep=true': no force on 'jet' named 'rudderr'; did "
+                                "you mean 'rudder'?\n%s", more_info);
+    assert_string_equal(err, want);
+    free(out);
+    free(err);
+
+    /* two jets: the second is jet#2, and a bare force name is ambiguous */
+    assert_int_equal(RUN(&out, &err, "sim", "examples/jet.off", "examples/jet.off", "--set",
+                         "left_engine.magnitude=1"), 2);
+    snprintf(want, sizeof want, "offc: --set 'left_engine.magnitude=1': 'jet' and 'jet#2' both have a force "
+                                "'left_engine'; name one as OBJECT/FORCE\n%s", more_info);
+    assert_string_equal(err, want);
+    free(out);
+    free(err);
+
+    /* with the turning forces asleep on both, only jet#2 has thrust: 16 kN on 16 t is 1 m/s^2 */
+    char *csv = SIM("examples/jet.off", "examples/jet.off", "--duration", "1", "--every", "100", "--gravity", "0",
+                    "--set", "jet#2/left_engine.magnitude=16000", "--set", "jet#2/left_engine.direction=5.16,0.15,0.55",
+                    "--set", "jet/left_aileron.asleep=true", "--set", "jet/right_aileron.asleep=true",
+                    "--set", "jet/stabilizer.asleep=true", "--set", "jet#2/left_aileron.asleep=true",
+                    "--set", "jet#2/right_aileron.asleep=true", "--set", "jet#2/stabilizer.asleep=true");
+    const char *r1 = row(csv, "1,jet"), *r2 = row(csv, "1,jet#2");
+    double len = sqrt(5.16 * 5.16 + 0.15 * 0.15 + 0.55 * 0.55);
+    expect_near(field(r2, 8) - field(r1, 8), 5.16 / len, 1e-9, "jet#2 gains 1 m/s along the thrust");
+    free(csv);
+}
+
+/* --gravity replaces the file's own gravity (it does not add to it); 0 removes it. */
+static void test_gravity_replaces(void **state) {
+    (void)state;
+    const char *fall = spit("fall.off", fall_off);
+    char *csv = SIM(fall, "--duration", "1");
+    expect_near(field(row(csv, "1,fall"), 3), -0.5, 1e-9, "the file's 1 m/s^2");
+    free(csv);
+    csv = SIM(fall, "--duration", "1", "--gravity", "9.8");
+    expect_near(field(row(csv, "1,fall"), 3), -4.9, 1e-9, "replaced by 9.8");
+    free(csv);
+    csv = SIM(fall, "--duration", "1", "--gravity", "0");
+    assert_non_null(strstr(csv, "\n1,fall,0,0,0,0,0,0,0,0,0,0,0,0\n"));
+    free(csv);
+    char *json = SIM(fall, "--duration", "0.01", "--gravity", "0", "--format=json");
+    assert_non_null(strstr(json, "\"gravity\":0,"));
+    assert_non_null(strstr(json, "\n\"global_forces\":[],\n"));
+    free(json);
+    json = SIM(fall, "--duration", "0.01", "--format=json");
+    assert_non_null(strstr(json, "\"gravity\":null,"));
+    assert_non_null(strstr(json, "\n\"global_forces\":[{\"name\":\"gravity\",\"type\":\"gravity\",\"acceleration\":1,"
+                                 "\"direction\":[0,-1,0],\"asleep\":false}],\n"));
+    free(json);
+}
+
+/* ---- binary input ---- */
+
+/* An .offb prints byte for byte what its text prints, CSV and JSON. */
+static void test_binary_input_same_output(void **state) {
+    (void)state;
+    const char *box = spit("box.off", box_off);
+    const char *boxb = at("box.offb"), *jetb = at("jet.offb");
+    char *out, *err;
+    assert_int_equal(RUN(&out, &err, "convert", box, "-o", boxb), 0);
+    free(out), free(err);
+    assert_int_equal(RUN(&out, &err, "convert", "examples/jet.off", "-o", jetb), 0);
+    free(out), free(err);
+    static const char *const formats[] = {"--format=csv", "--format=json"};
+    for (int i = 0; i < 2; i++) {
+        char *a = SIM(box, "examples/jet.off", "--gravity", "9.8", "--duration", "3", formats[i],
+                      "--set", "right_engine.magnitude=50000");
+        char *b = SIM(boxb, jetb, "--gravity", "9.8", "--duration", "3", formats[i],
+                      "--set", "right_engine.magnitude=50000");
+        assert_true(strlen(a) > 1000);
+        assert_string_equal(a, b);
+        free(a);
+        free(b);
+    }
+    /* a rejected binary is a [bad-binary] error, exit 1 */
+    FILE *f = fopen(boxb, "r+b");
+    assert_non_null(f);
+    assert_int_equal(fseek(f, 40, SEEK_SET), 0);
+    assert_int_equal(fputc(0x55, f), 0x55);
+    assert_int_equal(fclose(f), 0);
+    assert_int_equal(RUN(&out, &err, "sim", boxb), 1);
+    assert_string_equal(out, "");
+    assert_non_null(strstr(err, "[bad-binary]"));
+    assert_memory_equal(err, boxb, strlen(boxb));
+    free(out), free(err);
+}
+
+/* ---- failures ---- */
+
+/* A file with errors: its diagnostics exactly as lint prints them, exit 1, nothing run. */
+static void test_file_with_errors(void **state) {
+    (void)state;
+    const char *bad = spit("bad.off", "defmaterial defend\n");
+    const char *box = spit("box.off", box_off);
+    char *lint_out, *lint_err, *out, *err;
+    assert_int_equal(RUN(&lint_out, &lint_err, "lint", "--color=never", bad), 1);
+    assert_int_equal(RUN(&out, &err, "sim", "--color=never", box, bad), 1);
+    assert_string_equal(out, "");
+    assert_non_null(strstr(lint_err, "error: 'defmaterial' needs a name [missing-name]"));
+    /* lint's summary line is lint's own */
+    static const char summary[] = "1 error, 1 warning in 1 file\n";
+    size_t n = strlen(lint_err);
+    assert_true(n > strlen(summary));
+    assert_string_equal(lint_err + n - strlen(summary), summary);
+    lint_err[n - strlen(summary)] = '\0';
+    assert_string_equal(err, lint_err);
+    free(lint_out), free(lint_err), free(out), free(err);
+}
+
+/* A state that overflows freezes the object: stderr says when, the exit status is 1, and it
+ * is sampled as it stood. */
+static void test_frozen_object(void **state) {
+    (void)state;
+    const char *kick = spit("kick.off", kick_off);
+    char *out, *err;
+    assert_int_equal(RUN(&out, &err, "sim", kick, "--duration", "0.05", "--every", "1", "--set",
+                         "kick.magnitude=1e308"), 1);
+    /* 1e308 N on 1 g is an infinite acceleration: the first step freezes it at rest */
+    assert_string_equal(err, "offc: object 'kick' froze at t=0.01 s: its state became non-finite; it stays as it "
+                             "was at t=0 s\n");
+    assert_int_equal(count_lines(out), 1 + 6);
+    assert_non_null(strstr(out, "\n0.05,kick,0,0,0,0,0,0,0,0,0,0,0,0\n"));
+    free(out), free(err);
+    assert_int_equal(RUN(&out, &err, "sim", kick, "--duration", "0.05", "--format=json", "--set",
+                         "kick.magnitude=1e308"), 1);
+    assert_non_null(strstr(out, "],\n\"frozen\":[{\"object\":\"kick\",\"t\":0.01}]}\n"));
+    free(out), free(err);
+    /* asleep, the same force does nothing */
+    char *csv = SIM(kick, "--duration", "0.05", "--set", "kick.magnitude=1e308", "--set", "kick.asleep=true");
+    assert_non_null(strstr(csv, "\n0.05,kick,0,0,0,0,0,0,0,0,0,0,0,0\n"));
+    free(csv);
+    /* and a sane force moves it: 0.001 N on 1 g is 1 m/s^2 */
+    csv = SIM(kick, "--duration", "1", "--set", "kick.magnitude=0.001");
+    expect_near(field(row(csv, "1,kick"), 2), 0.5, 1e-9, "x");
+    free(csv);
+}
+
+/* Every bad option value: exit 2, nothing on stdout, this exact message. */
+static void test_usage_errors(void **state) {
+    (void)state;
+    const char *box = spit("box.off", box_off);
+    static const struct {
+        const char *args[4];
+        const char *message; /* the first line; "Try..." follows */
+    } cases[] = {
+        {{"--dt", "-1"}, "offc: --dt takes a finite number of seconds > 0, not '-1'"},
+        {{"--dt", "0"}, "offc: --dt takes a finite number of seconds > 0, not '0'"},
+        {{"--dt=nan"}, "offc: --dt takes a finite number of seconds > 0, not 'nan'"},
+        {{"--dt=0.01s"}, "offc: --dt takes a finite number of seconds > 0, not '0.01s'"},
+        {{"--dt="}, "offc: --dt needs a value"},
+        {{"--duration", "0"}, "offc: --duration takes a finite number of seconds > 0, not '0'"},
+        {{"--duration", "inf"}, "offc: --duration takes a finite number of seconds > 0, not 'inf'"},
+        {{"--duration", "1", "--dt", "2"}, "offc: --dt 2 is longer than --duration 1"},
+        {{"--duration", "1e9", "--dt", "1"}, "offc: --duration / --dt is 1e+09 steps; at most 100000000 are allowed"},
+        {{"--every", "0"}, "offc: --every takes a whole number of steps >= 1, not '0'"},
+        {{"--every", "1.5"}, "offc: --every takes a whole number of steps >= 1, not '1.5'"},
+        {{"--every", "-3"}, "offc: --every takes a whole number of steps >= 1, not '-3'"},
+        {{"--every="}, "offc: --every needs a value"},
+        {{"--gravity", "-9.8"}, "offc: --gravity takes a finite number of m/s^2 >= 0 (0 removes gravity), not '-9.8'"},
+        {{"--integrator", "rk5"}, "offc: unknown integrator 'rk5'; did you mean 'rk4'?"},
+        {{"--integrator", "semi_implicit"}, "offc: unknown integrator 'semi_implicit'; did you mean 'semi-implicit'?"},
+        {{"--integrator", "verlet"}, "offc: unknown integrator 'verlet'"},
+        {{"--format", "jsn"}, "offc: unknown format 'jsn'; did you mean 'json'?"},
+        {{"--format", "xml"}, "offc: unknown format 'xml'"},
+        {{"--durashun", "5"}, "offc: unknown option '--durashun'; did you mean '--duration'?"},
+        {{"--set", "thrust"}, "offc: --set 'thrust' is not FORCE.FIELD=VALUE (FIELD: magnitude, origin, direction or asleep)"},
+        {{"--set", "thrust=1"}, "offc: --set 'thrust=1' is not FORCE.FIELD=VALUE (FIELD: magnitude, origin, direction or asleep)"},
+        {{"--set", ".magnitude=1"}, "offc: --set '.magnitude=1' is not FORCE.FIELD=VALUE (FIELD: magnitude, origin, direction or asleep)"},
+        {{"--set", "thrust.magnitud=1"}, "offc: --set 'thrust.magnitud=1': unknown field 'magnitud'; did you mean 'magnitude'?"},
+        {{"--set", "thrust.colour=1"}, "offc: --set 'thrust.colour=1': unknown field 'colour' (magnitude, origin, direction or asleep)"},
+        {{"--set", "thrust.magnitude=lots"}, "offc: --set 'thrust.magnitude=lots': magnitude takes a finite number of newtons"},
+        {{"--set", "thrust.origin=1,2"}, "offc: --set 'thrust.origin=1,2': origin takes three finite numbers x,y,z (metres, object frame)"},
+        {{"--set", "thrust.origin=1,2,3,4"}, "offc: --set 'thrust.origin=1,2,3,4': origin takes three finite numbers x,y,z (metres, object frame)"},
+        {{"--set", "thrust.direction=0,0,0"}, "offc: --set 'thrust.direction=0,0,0': direction takes three finite numbers x,y,z, not all zero (object frame)"},
+        {{"--set", "thrust.asleep=yes"}, "offc: --set 'thrust.asleep=yes': asleep takes true or false"},
+        {{"--set="}, "offc: --set needs FORCE.FIELD=VALUE"},
+        {{"-"}, "offc: sim reads files, not standard input ('-')"},
+    };
+    for (size_t i = 0; i < sizeof cases / sizeof *cases; i++) {
+        const char *argv[8] = {"sim", box};
+        int n = 2;
+        for (int k = 0; k < 4 && cases[i].args[k]; k++)
+            argv[n++] = cases[i].args[k];
+        argv[n] = NULL;
+        char *out, *err, want[512];
+        int rc = runv(&out, &err, argv);
+        snprintf(want, sizeof want, "%s\n%s", cases[i].message, more_info);
+        if (rc != 2 || strcmp(err, want) != 0)
+            fail_msg("case %zu (%s %s): exit %d\n--- expected\n%s--- got\n%s", i, cases[i].args[0],
+                     cases[i].args[1] ? cases[i].args[1] : "", rc, want, err);
+        assert_string_equal(out, "");
+        free(out), free(err);
+    }
+    char *out, *err, want[512];
+    assert_int_equal(RUN(&out, &err, "sim"), 2);
+    snprintf(want, sizeof want, "offc: 'sim' needs a FILE\n%s", more_info);
+    assert_string_equal(err, want);
+    free(out), free(err);
+    assert_int_equal(RUN(&out, &err, "sim", "/nonexistent/offc/none.off"), 2);
+    assert_string_equal(err, "offc: cannot read '/nonexistent/offc/none.off': No such file or directory\n");
+    assert_string_equal(out, "");
+    free(out), free(err);
+}
+
+/* The command is listed, and its help says what the columns are. */
+static void test_help(void **state) {
+    (void)state;
+    char *out, *err;
+    assert_int_equal(RUN(&out, &err, "--help"), 0);
+    assert_non_null(strstr(out, "\n   sim        step objects in the runtime"));
+    free(out), free(err);
+    assert_int_equal(RUN(&out, &err, "help", "sim"), 0);
+    assert_memory_equal(out, "usage: offc sim [options] FILE...\n", 34);
+    assert_non_null(strstr(out, "vx vy vz (m/s, world frame), wx wy wz (rad/s,\nobject frame)"));
+    free(out), free(err);
+    assert_int_equal(RUN(&out, &err, "sim", "--dt", "5", "--help"), 0);
+    assert_memory_equal(out, "usage: offc sim", 15);
+    free(out), free(err);
+}
+
+int main(int argc, char **argv) {
+    (void)argc;
+    /* build/tests/test_sim -> build/offc */
+    snprintf(offc, sizeof offc, "%s", argv[0]);
+    char *slash = strrchr(offc, '/');
+    if (slash) *slash = '\0';
+    slash = strrchr(offc, '/');
+    if (slash)
+        snprintf(slash + 1, sizeof offc - (size_t)(slash + 1 - offc), "offc");
+    else
+        snprintf(offc, sizeof offc, "offc");
+#define T(test) cmocka_unit_test_setup_teardown(test, scratch_setup, scratch_teardown)
+    const struct CMUnitTest tests[] = {
+        T(test_csv_free_fall),     T(test_csv_defaults_and_counts), T(test_integrators),
+        T(test_json_matches_csv),  T(test_set_jet_thrust),          T(test_set_names),
+        T(test_gravity_replaces),  T(test_binary_input_same_output), T(test_file_with_errors),
+        T(test_frozen_object),     T(test_usage_errors),            T(test_help),
+        T(test_frames),
+    };
+#undef T
+    return cmocka_run_group_tests_name("sim", tests, NULL, NULL);
+}
