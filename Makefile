@@ -24,7 +24,9 @@ WARN     := -Wall -Wextra -Wpedantic -Wshadow -Wconversion -Wstrict-prototypes
 # Generated scanner and parser code is not ours to fix: it gets a narrower set.
 GENWARN  := -Wall -Wno-unused-function -Wno-sign-compare -Wno-unused-but-set-variable
 OPT      ?= -O2 -g
-CSTD     := -std=c11 -D_POSIX_C_SOURCE=200809L -D_FILE_OFFSET_BITS=64
+# -ffp-contract=off: the binary format's polygon normal (common/normal.c) must come out bit for
+# bit the same from every compiler, so no multiply-add may be fused.
+CSTD     := -std=c11 -D_POSIX_C_SOURCE=200809L -D_FILE_OFFSET_BITS=64 -ffp-contract=off
 # UDUNITS-2 resolves unit words; Debian's header needs no -I, other systems may.
 UDUNITS_CFLAGS := $(shell pkg-config --cflags udunits 2>/dev/null)
 UDUNITS_LIBS   := $(shell pkg-config --libs udunits 2>/dev/null || echo -ludunits2)
@@ -41,10 +43,11 @@ CFLAGS   ?=
 ALL_CFLAGS = $(CSTD) $(OPT) $(INCLUDES) $(CFLAGS)
 # zlib's crc32 guards the binary format (the writer and the runtime's loader).
 ZLIB_LIBS := $(shell pkg-config --libs zlib 2>/dev/null || echo -lz)
-LDLIBS   += $(ZLIB_LIBS) -lm
+# -pthread: the runtime's step runs on a pool of worker threads (runtime/pool.c).
+LDLIBS   += $(ZLIB_LIBS) -lm -pthread
 
 # ---- sources ----
-COMMON_SRC   := common/alloc.c common/arena.c common/diag.c common/ir.c
+COMMON_SRC   := common/alloc.c common/arena.c common/diag.c common/ir.c common/crc32.c common/normal.c
 GRAMMAR_SRC  := grammar/lang.c grammar/parse.c grammar/shape.c
 COMPILER_SRC := $(filter-out compiler/driver/%,$(wildcard compiler/*.c))
 FORMATS_SRC  := $(wildcard formats/*.c)
@@ -66,7 +69,7 @@ UNIT_BIN   := $(patsubst tests/unit/%.c,$(BUILD)/tests/%,$(UNIT_SRC))
 GOLDEN_BIN := $(BUILD)/tests/golden
 
 .PHONY: all demo check test unit golden golden-update asan fuzz fuzz-smoke bench deps \
-        install uninstall clean docs-check valgrind runtime-check
+        install uninstall clean docs-check valgrind runtime-check runtime-demo
 
 all: deps $(OFFC)
 
@@ -100,7 +103,13 @@ $(LIB): $(LIB_OBJ)
 RT_INCLUDES := -Iinclude -Icommon
 $(BUILD)/obj/runtime/%.o: runtime/%.c
 	@mkdir -p $(dir $@)
-	$(CC) $(CSTD) $(OPT) $(RT_INCLUDES) $(CFLAGS) $(WARN) -MMD -MP -c $< -o $@
+	$(CC) $(CSTD) $(OPT) $(RT_INCLUDES) $(CFLAGS) $(RT_FILE_CFLAGS) $(WARN) -MMD -MP -c $< -o $@
+
+# The step's kernels (runtime/step.c) are written to be vectorised: sqrt without errno is an
+# instruction rather than a call, and the dynamic cost model lets -O2 vectorise loops that
+# need a scalar epilogue.  Contraction stays off (CSTD): the same bits on every machine.
+# Add -fopt-info-vec to CFLAGS to see which loops vectorised.
+$(BUILD)/obj/runtime/step.o: RT_FILE_CFLAGS := -fno-math-errno -ftree-vectorize -fvect-cost-model=dynamic
 
 $(RTLIB): $(RT_OBJ)
 	@rm -f $@
@@ -119,6 +128,7 @@ $(BUILD)/tests/%: tests/unit/%.c $(LIB) $(RTLIB) tests/unit/testutil.h
 # test_normalise runs the driver too (exit codes, atomic writes), so it needs offc built first.
 $(BUILD)/tests/test_normalise: $(OFFC)
 $(BUILD)/tests/test_roundtrip: $(OFFC)
+$(BUILD)/tests/test_sim: $(OFFC)
 
 $(GOLDEN_BIN): tests/golden/golden.c tests/unit/testutil.h
 	@mkdir -p $(dir $@)
@@ -151,7 +161,7 @@ valgrind: $(OFFC)
 
 # ---- fuzzing (libFuzzer, clang) ----
 FUZZ_DIR    := build-fuzz
-FUZZ_CFLAGS := -std=c11 -D_POSIX_C_SOURCE=200809L -g -O1 -fsanitize=fuzzer,address,undefined \
+FUZZ_CFLAGS := -std=c11 -D_POSIX_C_SOURCE=200809L -ffp-contract=off -g -O1 -fsanitize=fuzzer,address,undefined \
                -Iinclude -Icommon -Igrammar -Icompiler -Iformats -I$(FUZZ_DIR)/gen $(UDUNITS_CFLAGS)
 FUZZ_SECONDS ?= 600
 
@@ -212,6 +222,9 @@ demo: all
 	$(OFFC) normalise examples/auv.off --to si | sed -n '1,24p'
 	@echo "== offc lint tests/golden/paper_sample.off  (the paper's sample as printed: it fails)"
 	-$(OFFC) lint tests/golden/paper_sample.off
+	@echo "== offc sim examples/jet.off --gravity 9.80665 --duration 2 --every 50  (does it fly?)"
+	$(OFFC) sim examples/jet.off --gravity 9.80665 --duration 2 --every 50
+	$(MAKE) --no-print-directory runtime-demo
 
 # The runtime stands alone (DESIGN.md): its sources include only public headers other than
 # the compiler's, common/ and runtime/ headers; and its archive needs no symbol it does not
@@ -229,16 +242,42 @@ runtime-check: $(RTLIB)
 	if [ -n "$$need" ]; then echo "runtime-check: libnpsoffrt.a needs symbols it does not define:"; echo "$$need"; exit 1; fi
 	@echo "runtime-check: the runtime stands alone"
 
-check: deps all unit golden docs-check runtime-check asan valgrind fuzz-smoke
+# The paper's integration sample as a program (examples/runtime_demo.c): only include/npsoff/
+# is on its include path, as for any simulator; it fails the build if a call or outcome does.
+DEMO_BIN := $(BUILD)/examples/runtime_demo
+$(DEMO_BIN): examples/runtime_demo.c $(LIB) $(RTLIB)
+	@mkdir -p $(dir $@)
+	$(CC) $(CSTD) $(OPT) -Iinclude $(CFLAGS) $(WARN) $(LDFLAGS) -o $@ $< $(LIB) $(RTLIB) $(UDUNITS_LIBS) $(LDLIBS)
+
+runtime-demo: deps $(DEMO_BIN)
+	$(DEMO_BIN) examples/jet.off $(BUILD)/examples/jet.offb
+
+check: deps all unit golden docs-check runtime-check runtime-demo asan valgrind fuzz-smoke
 	@echo "check: all suites passed"
 
 # ---- benchmarks ----
-BENCH_BIN := $(BUILD)/bench/genobj $(BUILD)/bench/measure $(BUILD)/bench/passes $(BUILD)/bench/loadbench
+BENCH_BIN := $(BUILD)/bench/genobj $(BUILD)/bench/measure $(BUILD)/bench/passes $(BUILD)/bench/loadbench \
+             $(BUILD)/bench/simbench $(BUILD)/bench/odebench
 
 # The loader's benchmark links only the runtime library, as a simulator would.
 $(BUILD)/bench/loadbench: bench/loadbench.c $(RTLIB)
 	@mkdir -p $(dir $@)
 	$(CC) $(CSTD) $(OPT) $(RT_INCLUDES) $(CFLAGS) $(WARN) -o $@ $< $(RTLIB) $(ZLIB_LIBS) -lm
+
+# The simulation benchmark links only the runtime library; its ODE peer (Debian libode-dev) is
+# a separate program, so the runtime is never linked with ODE.  simbench is built at -O3 so the
+# loop of its memory-bandwidth floor is vectorised: the floor is the memory's, not the loop's.
+# ODE's flags are expanded when the recipe runs (=, not :=), after deps.sh has installed it.
+ODE_CFLAGS   = $(shell pkg-config --cflags ode 2>/dev/null)
+ODE_LIBS     = $(shell pkg-config --libs ode 2>/dev/null || echo -lode)
+ODE_VERSION  = $(shell pkg-config --modversion ode 2>/dev/null)
+$(BUILD)/bench/simbench: bench/simbench.c bench/simscene.h $(RTLIB)
+	@mkdir -p $(dir $@)
+	$(CC) $(CSTD) $(OPT) -O3 -pthread $(RT_INCLUDES) $(CFLAGS) $(WARN) -o $@ $< $(RTLIB) $(ZLIB_LIBS) -lm
+
+$(BUILD)/bench/odebench: bench/odebench.c bench/simscene.h
+	@mkdir -p $(dir $@)
+	$(CC) $(CSTD) $(OPT) $(ODE_CFLAGS) '-DODEBENCH_VERSION="$(ODE_VERSION)"' $(CFLAGS) $(WARN) -o $@ $< $(ODE_LIBS) -lm
 
 $(BUILD)/bench/passes: bench/passes.c $(LIB)
 	@mkdir -p $(dir $@)
@@ -251,6 +290,7 @@ $(BUILD)/bench/%: bench/%.c
 bench: deps $(OFFC) $(BENCH_BIN)
 	sh bench/lint_bench.sh $(OFFC) $(BUILD)/bench
 	sh bench/binary_bench.sh $(OFFC) $(BUILD)/bench
+	sh bench/sim_bench.sh $(BUILD)/bench
 
 # ---- installation ----
 install: all

@@ -1,7 +1,9 @@
 #!/bin/sh
-# binary_bench.sh - the .offb form of the generated million-polygon object: its size beside the
-# text's (lossless and --compact), and the runtime loader's time beside memcpy of the same
-# bytes, measured in the same run.  usage: binary_bench.sh OFFC BUILD_BENCH_DIR
+# binary_bench.sh - the .offb form of the generated million-polygon object against issue 4's
+# aims, every figure measured in this run: its size beside the text's (lossless and
+# --compact), the validated view load beside memcpy of the same bytes and beside compiling
+# the text, and the full IR's materialisation on a line of its own.
+# usage: binary_bench.sh OFFC BUILD_BENCH_DIR
 set -eu
 offc=$1
 dir=$2
@@ -21,33 +23,40 @@ lossless=$(wc -c < "$bin")
 small=$(wc -c < "$compact")
 polys=$(grep -c '^defpoly' "$big")
 pct() { echo "100 * $1 / $text" | bc -l; }
+verdict() { if [ "$(echo "$1" | bc -l)" = 1 ]; then echo PASS; else echo MISS; fi; }
 
-# "LOAD_FILE_S LOAD_MEMORY_S MEMCPY_S BYTES POLYGONS", best of 5 each.
+# "VIEW_S MEMCPY_S VFILE_S IR_S BYTES POLYGONS", best of 9 each, interleaved.
 lb=$("$dir/loadbench" "$bin")
 lc=$("$dir/loadbench" "$compact")
 field() { echo "$1" | cut -d' ' -f"$2"; }
+# Compiling the text (parse, check, IR pass), best of three, in this run too.
+compile_s=$("$dir/passes" "$big" | cut -d' ' -f2)
 
 printf 'binary benchmark: %s polygons, %.1f MB of text\n' "$polys" "$(echo "$text / 1000000" | bc -l)"
 printf '  offc convert             %8.3f s   (compile and write .offb)\n' "${conv_r%% *}"
 printf '  offc convert --compact   %8.3f s\n' "${conc_r%% *}"
-aim=""
-[ "$(echo "$lossless * 100 > $text * 35" | bc -l)" = 1 ] && aim="   (above the 35% aim)"
-printf '  .offb lossless           %8.1f MB   %5.1f%% of the text%s\n' "$(echo "$lossless / 1000000" | bc -l)" \
-    "$(pct "$lossless")" "$aim"
+printf '  compile the text         %8.3f s   (best of 3: parse, check, IR)\n' "$compile_s"
+printf '  .offb lossless           %8.1f MB   %5.1f%% of the text   aim <= 35%%: %s\n' \
+    "$(echo "$lossless / 1000000" | bc -l)" "$(pct "$lossless")" "$(verdict "$lossless * 100 <= $text * 35")"
 printf '  .offb --compact          %8.1f MB   %5.1f%% of the text\n' "$(echo "$small / 1000000" | bc -l)" "$(pct "$small")"
 for form in lossless compact; do
     if [ "$form" = lossless ]; then r=$lb; else r=$lc; fi
-    t_file=$(field "$r" 1); t_mem=$(field "$r" 2); t_copy=$(field "$r" 3); bytes=$(field "$r" 4)
-    mb=$(echo "$bytes / 1000000" | bc -l)
-    printf '  load %-8s (file)     %8.3f s  %6.0f MB/s   (%.1fx memcpy of the same bytes: %.3f s, %.0f MB/s)\n' \
-        "$form" "$t_file" "$(echo "$mb / $t_file" | bc -l)" "$(echo "$t_file / $t_copy" | bc -l)" "$t_copy" \
-        "$(echo "$mb / $t_copy" | bc -l)"
-    printf '  load %-8s (memory)   %8.3f s  %6.0f MB/s   (%.1fx memcpy)\n' "$form" "$t_mem" \
-        "$(echo "$mb / $t_mem" | bc -l)" "$(echo "$t_mem / $t_copy" | bc -l)"
+    t_view=$(field "$r" 1); t_copy=$(field "$r" 2); t_vfile=$(field "$r" 3); t_ir=$(field "$r" 4)
+    mb=$(echo "$(field "$r" 5) / 1000000" | bc -l)
+    echo "  $form:"
+    printf '    memcpy of the same bytes   %8.4f s  %6.0f MB/s\n' "$t_copy" "$(echo "$mb / $t_copy" | bc -l)"
+    if [ "$form" = lossless ]; then
+        printf '    view load (memory)         %8.4f s  %6.0f MB/s   %.2fx memcpy, aim <= 3x: %s\n' "$t_view" \
+            "$(echo "$mb / $t_view" | bc -l)" "$(echo "$t_view / $t_copy" | bc -l)" \
+            "$(verdict "$t_view <= 3 * $t_copy")"
+        printf '    view load vs compile       %8.1fx faster than compiling the text, aim >= 50x: %s\n' \
+            "$(echo "$compile_s / $t_view" | bc -l)" "$(verdict "$compile_s >= 50 * $t_view")"
+    else
+        printf '    view load (memory)         %8.4f s  %6.0f MB/s   %.2fx memcpy\n' "$t_view" \
+            "$(echo "$mb / $t_view" | bc -l)" "$(echo "$t_view / $t_copy" | bc -l)"
+    fi
+    printf '    view load (file, mapped)   %8.4f s  %6.0f MB/s   %.2fx memcpy\n' "$t_vfile" \
+        "$(echo "$mb / $t_vfile" | bc -l)" "$(echo "$t_vfile / $t_copy" | bc -l)"
+    printf '    full IR (npsoff_load_file) %8.4f s              %.1fx faster than compiling (80 B a polygon, fresh memory)\n' \
+        "$t_ir" "$(echo "$compile_s / $t_ir" | bc -l)"
 done
-
-# Loading against compiling the text (parse, check, IR pass), best of three, same run.
-compile_s=$("$dir/passes" "$big" | cut -d' ' -f2)
-t_load=$(field "$lb" 1)
-printf '  load vs compile          %8.3f s to compile the text; loading is %.1fx faster (aim: 50x)\n' \
-    "$compile_s" "$(echo "$compile_s / $t_load" | bc -l)"

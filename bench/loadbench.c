@@ -1,7 +1,12 @@
-/* loadbench.c - times the runtime loader on one .offb file beside the memory-bandwidth floor:
- * npsoff_load_file and npsoff_load_memory (best of 5 each), and memcpy of the same number of
- * bytes (best of 5), all in this run so the machine's state is the same for the three.
- * Prints "LOAD_FILE_S LOAD_MEMORY_S MEMCPY_S BYTES POLYGONS".  usage: loadbench FILE.offb */
+/* loadbench.c - times the runtime's loader on one .offb file beside the memory-bandwidth floor,
+ * every figure from this one run so the machine's state is the same for all of them (best of
+ * RUNS each, the measurements interleaved round by round):
+ *   view     npsoff_load_view on the bytes in memory: full validation (every CRC, length,
+ *            index, run and value), the geometry left where it lies
+ *   memcpy   a plain copy of the same bytes into memory already touched
+ *   vfile    npsoff_load_view_file: the same from the file, mapped
+ *   ir       npsoff_load_file: the view and then the full IR, one npsoff_polygon per polygon
+ * Prints "VIEW_S MEMCPY_S VFILE_S IR_S BYTES POLYGONS".  usage: loadbench FILE.offb */
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
@@ -10,7 +15,7 @@
 #include "npsoff/ir.h"
 #include "npsoff/load.h"
 
-#define RUNS 5
+#define RUNS 9
 
 static double now(void) {
     struct timespec t;
@@ -37,6 +42,11 @@ static unsigned char *read_all(const char *path, size_t *size) {
     return buf;
 }
 
+static void keep_best(double *best, double t0) {
+    double t = now() - t0;
+    if (t < *best) *best = t;
+}
+
 int main(int argc, char **argv) {
     if (argc != 2) {
         fprintf(stderr, "usage: loadbench FILE.offb\n");
@@ -49,43 +59,51 @@ int main(int argc, char **argv) {
         fprintf(stderr, "loadbench: cannot read '%s'\n", argv[1]);
         return 1;
     }
-    /* Touch the destination first so memcpy is not charged for its page faults... */
+    /* Touch the destination first so memcpy is not charged for its page faults (the view
+     * load allocates nothing large: it is not charged for any either). */
     memset(dst, 1, size);
-    double t_file = 1e30, t_mem = 1e30, t_copy = 1e30;
+    double t_view = 1e30, t_copy = 1e30, t_vfile = 1e30, t_ir = 1e30;
     size_t polygons = 0;
     for (int i = 0; i < RUNS; i++) {
-        npsoff_ir *ir = NULL;
+        npsoff_view *v = NULL;
         npsoff_load_error err;
         double t0 = now();
-        npsoff_load_status st = npsoff_load_file(argv[1], &ir, &err);
-        double t = now() - t0;
+        npsoff_load_status st = npsoff_load_view(src, size, &v, &err);
+        keep_best(&t_view, t0);
         if (st != NPSOFF_LOAD_OK) {
             fprintf(stderr, "loadbench: '%s': %s\n", argv[1], err.message);
             return 1;
         }
-        polygons = ir->npolygons;
-        npsoff_ir_free(ir);
-        if (t < t_file) t_file = t;
-
-        t0 = now();
-        st = npsoff_load_memory(src, size, &ir, &err);
-        t = now() - t0;
-        if (st != NPSOFF_LOAD_OK) {
-            fprintf(stderr, "loadbench: '%s' from memory: %s\n", argv[1], err.message);
-            return 1;
-        }
-        npsoff_ir_free(ir);
-        if (t < t_mem) t_mem = t;
+        polygons = v->npolygons;
+        npsoff_view_free(v);
 
         t0 = now();
         memcpy(dst, src, size);
-        /* ...and read one byte back so the copy cannot be optimised away. */
+        /* Read one byte back so the copy cannot be optimised away. */
         volatile unsigned char sink = dst[size / 2];
         (void)sink;
-        t = now() - t0;
-        if (t < t_copy) t_copy = t;
+        keep_best(&t_copy, t0);
+
+        t0 = now();
+        st = npsoff_load_view_file(argv[1], &v, &err);
+        keep_best(&t_vfile, t0);
+        if (st != NPSOFF_LOAD_OK) {
+            fprintf(stderr, "loadbench: '%s' as a file: %s\n", argv[1], err.message);
+            return 1;
+        }
+        npsoff_view_free(v);
+
+        npsoff_ir *ir = NULL;
+        t0 = now();
+        st = npsoff_load_file(argv[1], &ir, &err);
+        keep_best(&t_ir, t0);
+        if (st != NPSOFF_LOAD_OK) {
+            fprintf(stderr, "loadbench: '%s' as an IR: %s\n", argv[1], err.message);
+            return 1;
+        }
+        npsoff_ir_free(ir);
     }
-    printf("%.6f %.6f %.6f %zu %zu\n", t_file, t_mem, t_copy, size, polygons);
+    printf("%.6f %.6f %.6f %.6f %zu %zu\n", t_view, t_copy, t_vfile, t_ir, size, polygons);
     free(dst);
     free(src);
     return 0;

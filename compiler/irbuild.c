@@ -5,6 +5,7 @@
 #include <string.h>
 
 #include "../common/alloc.h"
+#include "../common/normal.h"
 
 void irb_init(irb *b) {
     memset(b, 0, sizeof *b);
@@ -127,20 +128,6 @@ void irb_corner(irb *b, const double v[3]) {
     b->corners[b->ncorners++] = i;
 }
 
-static void newell(const irb *b, size_t first, size_t n, double out[3]) {
-    out[0] = out[1] = out[2] = 0;
-    for (size_t i = 0; i < n; i++) {
-        const double *p = b->verts[b->corners[first + i]];
-        const double *q = b->verts[b->corners[first + (i + 1) % n]];
-        out[0] += (p[1] - q[1]) * (p[2] + q[2]);
-        out[1] += (p[2] - q[2]) * (p[0] + q[0]);
-        out[2] += (p[0] - q[0]) * (p[1] + q[1]);
-    }
-    double len = sqrt(out[0] * out[0] + out[1] * out[1] + out[2] * out[2]);
-    if (len > 0)
-        for (int k = 0; k < 3; k++) out[k] /= len;
-}
-
 void irb_end_polygon(irb *b, const double normal[3], npsoff_poly_source source, uint32_t group, uint32_t line) {
     if (b->nomem) return;
     if (b->ncorners - b->poly_start > UINT32_MAX || b->ncorners > UINT32_MAX) {
@@ -161,7 +148,9 @@ void irb_end_polygon(irb *b, const double normal[3], npsoff_poly_source source, 
         double len = sqrt(normal[0] * normal[0] + normal[1] * normal[1] + normal[2] * normal[2]);
         for (int k = 0; k < 3; k++) p->normal[k] = len > 0 ? normal[k] / len : 0;
     } else {
-        newell(b, p->first, p->count, p->normal);
+        /* The normal the binary format defines (common/normal.c), so a .offb file never stores
+         * it: computed normals are left out and computed again by the loader, bit for bit. */
+        offc_newell_normal((const double(*)[3])b->verts, b->corners + p->first, p->count, p->normal);
     }
     p->source = source;
     p->group = group;

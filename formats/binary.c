@@ -1,14 +1,18 @@
-/* binary.c - the .offb writer (formats/offb.md): interns the strings, lays the sections out
- * on 64-byte boundaries, writes every record field by field in little-endian order, then
- * the CRCs.  It refuses an IR that the loader would reject, so every file it writes loads. */
+/* binary.c - the .offb writer, format version 2 (formats/offb.md): interns the strings, plans
+ * the geometry (runs of polygons that share a corner count, attributes or a line step; which
+ * normals differ from the one the format computes, and how each of those is stored), lays the
+ * sections out on 64-byte boundaries, writes every field in little-endian order, then the
+ * CRCs.  It refuses an IR that the loader would reject, so every file it writes loads.  What
+ * it writes is the canonical encoding of the IR: the same IR always gives the same bytes. */
 #include <float.h>
 #include <math.h>
 #include <stdbool.h>
 #include <stdint.h>
 #include <string.h>
-#include <zlib.h>
 
 #include "../common/alloc.h"
+#include "../common/crc32.h"
+#include "../common/normal.h"
 #include "npsoff/formats.h"
 #include "npsoff/ir.h"
 #include "npsoff/offb.h"
@@ -98,13 +102,22 @@ static uint32_t strtab_ref(strtab *t, const char *s, bool add) {
 
 /* ---- the writer ---- */
 
+/* How a polygon's normal is stored (formats/offb.md, section 8). */
+enum { NORMAL_COMPUTED = 0, NORMAL_EXACT = 1, NORMAL_PACKED = 2 };
+
 typedef struct writer {
     const npsoff_ir *ir;
     bool compact;
     strtab st;
     bool invalid; /* the IR holds something the format forbids */
     bool limit;   /* or something it cannot hold (compact: beyond binary32) */
+    bool nomem;
     double max_error, max_normal_error;
+    /* The geometry plan: run counts, and each polygon's normal storage. */
+    uint8_t *normal_kind;    /* NORMAL_*, one per polygon */
+    float (*quantised)[3];   /* compact: the vertices as the file will hold them */
+    size_t ncorner_runs, nattribute_runs, nline_runs, nnormal_runs, nexact, npacked;
+    bool corner_offsets;     /* corner_offsets rather than corner_runs */
 } writer;
 
 static unsigned char *put_u16(unsigned char *p, uint16_t v) {
@@ -261,7 +274,9 @@ static void write_physics(writer *w, unsigned char *p) {
     p = put_f64(w, p, ph->bv_longitude, false);
     p = put_f64(w, p, ph->bv_vertical, false);
     p = put_f64(w, p, ph->bv_latitude, false);
-    put_f64s(w, p, ph->viewpoint, 3, false);
+    p = put_f64s(w, p, ph->viewpoint, 3, false);
+    p = put_f64(w, p, ph->bend_stiffness, false);
+    put_f64(w, p, ph->bend_damping, false);
 }
 
 static void write_forces(writer *w, unsigned char *p) {
@@ -366,43 +381,63 @@ static void write_controls(writer *w, unsigned char *p) {
     }
 }
 
+/* ---- mappings and their keys ---- */
+
+/* A keyed mapping's keys: in range, at least two, values strictly increasing; a matrix mapping
+ * has none (formats/offb.md 7.11; the loader checks the same). */
+static void check_keys(writer *w, const npsoff_mapping *m) {
+    const npsoff_ir *ir = w->ir;
+    if ((unsigned)m->key_axis > NPSOFF_OFFB_KEY_AXIS_LAST || (m->key_axis == NPSOFF_KEY_NONE) != (m->nkeys == 0) ||
+        m->nkeys == 1 || (uint64_t)m->first_key + m->nkeys > ir->nkeys) {
+        w->invalid = true;
+        return;
+    }
+    for (uint32_t k = 1; k < m->nkeys; k++)
+        if (!(ir->keys[m->first_key + k].value > ir->keys[m->first_key + k - 1].value)) w->invalid = true;
+}
+
 static void write_mappings(writer *w, unsigned char *p) {
     const npsoff_ir *ir = w->ir;
     for (size_t i = 0; i < ir->nmappings; i++) {
         const npsoff_mapping *m = &ir->mappings[i];
         unsigned char *q = p + i * NPSOFF_OFFB_SIZE_MAPPINGS;
+        check_keys(w, m);
         q = put_str(w, q, m->name);
         q = put_index(w, q, m->control, ir->ncontrols, false);
         q = put_index(w, q, m->force, ir->nforces, false);
-        q = put_u32(q, 0);
+        q = put_u32(q, (uint32_t)m->key_axis);
         q = put_f64s(w, q, m->rot_to_force_origin, 9, false);
         q = put_f64s(w, q, m->rot_to_force_vector, 9, false);
         q = put_f64s(w, q, m->trans_to_force_origin, 9, false);
-        put_f64s(w, q, m->trans_to_force_vector, 9, false);
+        q = put_f64s(w, q, m->trans_to_force_vector, 9, false);
+        q = put_u32(q, m->first_key);
+        put_u32(q, m->nkeys);
     }
 }
+
+static void write_mapping_keys(writer *w, unsigned char *p) {
+    const npsoff_ir *ir = w->ir;
+    for (size_t i = 0; i < ir->nkeys; i++) {
+        const npsoff_mapping_key *k = &ir->keys[i];
+        unsigned char *q = p + i * NPSOFF_OFFB_SIZE_MAPPING_KEYS;
+        q = put_f64(w, q, k->value, false);
+        q = put_f64s(w, q, k->origin, 3, false);
+        put_f64s(w, q, k->vector, 3, false);
+    }
+}
+
+/* ---- vertices and corners ---- */
 
 static void write_vertices(writer *w, unsigned char *p) {
     const npsoff_ir *ir = w->ir;
     for (size_t i = 0; i < ir->nvertices; i++)
         for (int k = 0; k < 3; k++) {
-            double x = ir->vertices[i][k];
             if (!w->compact) {
-                p = put_f64(w, p, x, false);
+                p = put_f64(w, p, ir->vertices[i][k], false);
                 continue;
             }
-            float f = 0.0f;
-            if (!isfinite(x))
-                w->invalid = true;
-            else if (fabs(x) > FLT_MAX)
-                w->limit = true; /* beyond binary32: cannot be compact */
-            else {
-                f = (float)x; /* round to nearest, ties to even */
-                double err = fabs((double)f - x);
-                if (err > w->max_error) w->max_error = err;
-            }
             uint32_t bits;
-            memcpy(&bits, &f, sizeof bits);
+            memcpy(&bits, &w->quantised[i][k], sizeof bits);
             p = put_u32(p, bits);
         }
 }
@@ -410,31 +445,26 @@ static void write_vertices(writer *w, unsigned char *p) {
 static void write_corners(writer *w, unsigned char *p) {
     const npsoff_ir *ir = w->ir;
     for (size_t i = 0; i < ir->ncorners; i++)
-        p = put_index(w, p, ir->corners[i], ir->nvertices, false);
+        p = put_u32(p, ir->corners[i]);
 }
 
-/* ---- compact normals: octahedral, snorm16 (formats/offb.md section 8) ---- */
+/* ---- compact normals: octahedral, snorm16 (formats/offb.md section 9) ---- */
 
 static double sign_nz(double t) { return t >= 0 ? 1.0 : -1.0; }
-
-static void oct_decode(int qu, int qv, double n[3]) {
-    double u = qu / (double)NPSOFF_OFFB_OCT_SCALE, v = qv / (double)NPSOFF_OFFB_OCT_SCALE;
-    double z = 1.0 - fabs(u) - fabs(v);
-    if (z < 0) {
-        double fu = (1.0 - fabs(v)) * sign_nz(u), fv = (1.0 - fabs(u)) * sign_nz(v);
-        u = fu;
-        v = fv;
-    }
-    double len = sqrt(u * u + v * v + z * z);
-    n[0] = u / len;
-    n[1] = v / len;
-    n[2] = z / len;
-}
 
 /* The angle between two vectors, accurate for small angles too (atan2 of |a x b| and a.b). */
 static double angle_between(const double a[3], const double b[3]) {
     double c[3] = {a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]};
     return atan2(sqrt(c[0] * c[0] + c[1] * c[1] + c[2] * c[2]), a[0] * b[0] + a[1] * b[1] + a[2] * b[2]);
+}
+
+static bool is_zero3(const double v[3]) { return v[0] == 0 && v[1] == 0 && v[2] == 0; }
+
+/* How far a normal moved: 0 between two zero normals, a half turn between a zero one and
+ * another (no direction is near none). */
+static double normal_error(const double a[3], const double b[3]) {
+    if (is_zero3(a) || is_zero3(b)) return is_zero3(a) && is_zero3(b) ? 0.0 : acos(-1.0);
+    return angle_between(a, b);
 }
 
 static int clamp_q(double t) {
@@ -457,8 +487,6 @@ static void oct_encode(writer *w, const double n[3], int16_t q[2]) {
         u = fu;
         v = fv;
     }
-    double len = sqrt(n[0] * n[0] + n[1] * n[1] + n[2] * n[2]);
-    double unit[3] = {n[0] / len, n[1] / len, n[2] / len};
     double su = u * NPSOFF_OFFB_OCT_SCALE, sv = v * NPSOFF_OFFB_OCT_SCALE;
     int fu = clamp_q(floor(su)), cu = clamp_q(ceil(su)), fv = clamp_q(floor(sv)), cv = clamp_q(ceil(sv));
     const int cand[4][2] = {{fu, fv}, {cu, fv}, {fu, cv}, {cu, cv}};
@@ -467,8 +495,8 @@ static void oct_encode(writer *w, const double n[3], int16_t q[2]) {
     q[1] = (int16_t)fv;
     for (int k = 0; k < 4; k++) {
         double d[3];
-        oct_decode(cand[k][0], cand[k][1], d);
-        double a = angle_between(unit, d);
+        offc_oct_decode(cand[k][0], cand[k][1], d);
+        double a = angle_between(n, d);
         if (a < best) {
             best = a;
             q[0] = (int16_t)cand[k][0];
@@ -478,41 +506,287 @@ static void oct_encode(writer *w, const double n[3], int16_t q[2]) {
     if (best > w->max_normal_error) w->max_normal_error = best;
 }
 
-static void write_polygons(writer *w, unsigned char *p) {
+/* ---- the polygons: runs and normals (formats/offb.md section 8) ---- */
+
+static bool same_bits(double a, double b) { return memcmp(&a, &b, sizeof a) == 0; }
+
+static bool same_attributes(const npsoff_polygon *a, const npsoff_polygon *b) {
+    return a->material == b->material && a->texture == b->texture && a->light == b->light &&
+           a->lmodel == b->lmodel && a->source == b->source && a->group == b->group &&
+           same_bits(a->break_threshold, b->break_threshold) && same_bits(a->bend_threshold, b->bend_threshold);
+}
+
+/* The canonical runs are greedy and maximal: each is as long as it can be from where the one
+ * before it ended.  These give a run's length from its first polygon i. */
+static size_t corner_run_at(const npsoff_ir *ir, size_t i) {
+    const npsoff_polygon *s = &ir->polygons[i];
+    size_t j = i + 1;
+    while (j < ir->npolygons && ir->polygons[j].count == s->count &&
+           (uint64_t)ir->polygons[j].first == s->first + (uint64_t)(j - i) * s->count)
+        j++;
+    return j - i;
+}
+
+static size_t attribute_run_at(const npsoff_ir *ir, size_t i) {
+    size_t j = i + 1;
+    while (j < ir->npolygons && same_attributes(&ir->polygons[j], &ir->polygons[i]))
+        j++;
+    return j - i;
+}
+
+/* A line run: base, then base + step, base + 2 step...; a run of one has step 0. */
+static size_t line_run_at(const npsoff_ir *ir, size_t i, uint32_t *step) {
+    const uint32_t base = ir->polygons[i].line;
+    *step = 0;
+    if (i + 1 >= ir->npolygons || ir->polygons[i + 1].line < base) return 1;
+    *step = ir->polygons[i + 1].line - base;
+    size_t j = i + 2;
+    while (j < ir->npolygons && (uint64_t)ir->polygons[j].line == base + (uint64_t)(j - i) * *step)
+        j++;
+    return j - i;
+}
+
+/* A run of stored normals of one kind starting at i (not NORMAL_COMPUTED). */
+static size_t normal_run_at(const writer *w, size_t i) {
+    size_t j = i + 1;
+    while (j < w->ir->npolygons && w->normal_kind[j] == w->normal_kind[i])
+        j++;
+    return j - i;
+}
+
+/* Everything about a polygon the loader checks, so that nothing planned below can read out of
+ * bounds: its corner range (not empty, after the polygon before's) and every corner's vertex,
+ * its indices, source and group, its thresholds (never NaN) and its normal (finite). */
+static bool polygons_valid(writer *w) {
     const npsoff_ir *ir = w->ir;
-    size_t size = w->compact ? NPSOFF_OFFB_SIZE_POLYGONS_COMPACT : NPSOFF_OFFB_SIZE_POLYGONS;
+    for (size_t i = 0; i < ir->ncorners; i++)
+        if (ir->corners[i] >= ir->nvertices) return false;
     for (size_t i = 0; i < ir->npolygons; i++) {
         const npsoff_polygon *g = &ir->polygons[i];
-        unsigned char *q = p + i * size;
-        check_range(w, g->first, g->count, ir->ncorners);
-        q = put_u32(q, g->first);
-        q = put_u32(q, g->count);
-        q = put_index(w, q, g->material, ir->nmaterials, true);
-        q = put_index(w, q, g->texture, ir->ntextures, true);
-        q = put_index(w, q, g->light, ir->nlights, true);
-        q = put_index(w, q, g->lmodel, ir->nlmodels, true);
-        q = put_u32(q, (uint32_t)g->source);
-        switch (g->source) {
-        case NPSOFF_FROM_DEFPOLY: q = put_index(w, q, g->group, 1, false); break;
-        case NPSOFF_FROM_MESH: q = put_index(w, q, g->group, ir->nmeshes, false); break;
-        case NPSOFF_FROM_PRIMITIVE: q = put_index(w, q, g->group, ir->nprimitives, false); break;
-        default:
-            w->invalid = true;
-            q = put_u32(q, g->group);
-            break;
+        size_t ngroups = g->source == NPSOFF_FROM_DEFPOLY  ? 1
+                         : g->source == NPSOFF_FROM_MESH   ? ir->nmeshes
+                         : g->source == NPSOFF_FROM_PRIMITIVE ? ir->nprimitives
+                                                               : 0;
+        /* At least one corner, and after the polygon before's (formats/offb.md 8.3). */
+        bool ordered = g->count > 0 && (i == 0 || g->first >= (uint64_t)ir->polygons[i - 1].first +
+                                                                 ir->polygons[i - 1].count);
+        bool ok = ordered && (uint64_t)g->first + g->count <= ir->ncorners && g->group < ngroups &&
+                  (g->material < ir->nmaterials || g->material == NPSOFF_NONE) &&
+                  (g->texture < ir->ntextures || g->texture == NPSOFF_NONE) &&
+                  (g->light < ir->nlights || g->light == NPSOFF_NONE) &&
+                  (g->lmodel < ir->nlmodels || g->lmodel == NPSOFF_NONE) && !isnan(g->break_threshold) &&
+                  !isnan(g->bend_threshold) && isfinite(g->normal[0]) && isfinite(g->normal[1]) &&
+                  isfinite(g->normal[2]);
+        if (!ok) return false;
+    }
+    return true;
+}
+
+/* Compact: every coordinate rounded to the nearest binary32, the largest change noted. */
+static bool quantise(writer *w) {
+    const npsoff_ir *ir = w->ir;
+    w->quantised = offc_malloc(ir->nvertices ? ir->nvertices * sizeof *w->quantised : 1);
+    if (!w->quantised) return false;
+    for (size_t i = 0; i < ir->nvertices; i++)
+        for (int k = 0; k < 3; k++) {
+            double x = ir->vertices[i][k];
+            float f = 0.0f;
+            if (!isfinite(x))
+                w->invalid = true;
+            else if (fabs(x) > FLT_MAX)
+                w->limit = true; /* beyond binary32: cannot be compact */
+            else {
+                f = (float)x; /* round to nearest, ties to even */
+                double err = fabs((double)f - x);
+                if (err > w->max_error) w->max_error = err;
+            }
+            w->quantised[i][k] = f;
         }
-        q = put_u32(q, g->line);
+    return true;
+}
+
+/* Decides how each polygon's normal is stored, and counts the runs of every kind.  Lossless,
+ * a normal bit for bit the format's own (Newell's, common/normal.c) is left out; another is
+ * packed where the packed form gives it back exactly, else stored whole.  Compact, the loader
+ * computes the normal from the binary32 vertices: left out when that is within the octahedral
+ * encoding's own error of the IR's normal, else stored octahedral. */
+static void plan_geometry(writer *w) {
+    const npsoff_ir *ir = w->ir;
+    const size_t P = ir->npolygons;
+    if (w->compact && !quantise(w)) {
+        w->nomem = true;
+        return;
+    }
+    if (!polygons_valid(w)) {
+        w->invalid = true;
+        return;
+    }
+    w->normal_kind = offc_malloc(P ? P : 1);
+    if (!w->normal_kind) {
+        w->nomem = true;
+        return;
+    }
+    bool contiguous = true;
+    for (size_t i = 0; i < P; i++) {
+        const npsoff_polygon *g = &ir->polygons[i];
+        if (i > 0 && (uint64_t)g->first != (uint64_t)ir->polygons[i - 1].first + ir->polygons[i - 1].count)
+            contiguous = false;
+        const uint32_t *c = ir->corners + g->first;
+        double n[3], ab[2];
+        uint8_t code;
         if (w->compact) {
-            int16_t oct[2];
-            oct_encode(w, g->normal, oct);
-            q = put_u16(q, (uint16_t)oct[0]);
-            q = put_u16(q, (uint16_t)oct[1]);
-        } else {
-            q = put_u32(q, 0);
-            q = put_f64s(w, q, g->normal, 3, false);
+            offc_newell_normal_f32((const float(*)[3])w->quantised, c, g->count, n);
+            double err = normal_error(g->normal, n);
+            if (err <= NPSOFF_OFFB_OCT_MAX_ERROR) {
+                w->normal_kind[i] = NORMAL_COMPUTED;
+                if (err > w->max_normal_error) w->max_normal_error = err;
+            } else {
+                w->normal_kind[i] = NORMAL_EXACT;
+            }
+            continue;
         }
-        q = put_f64(w, q, g->break_threshold, true);
-        put_f64(w, q, g->bend_threshold, true);
+        offc_newell_normal((const double(*)[3])ir->vertices, c, g->count, n);
+        if (memcmp(n, g->normal, sizeof n) == 0)
+            w->normal_kind[i] = NORMAL_COMPUTED;
+        else if (offc_normal_pack(g->normal, ab, &code))
+            w->normal_kind[i] = NORMAL_PACKED;
+        else
+            w->normal_kind[i] = NORMAL_EXACT;
+    }
+    for (size_t i = 0; i < P; i += corner_run_at(ir, i))
+        w->ncorner_runs++;
+    /* An offsets array costs 4 bytes a polygon, a run 16: offsets where the corner counts
+     * change so often that they are smaller (and the polygons' corners follow one another). */
+    w->corner_offsets = P > 0 && contiguous && 4 * ((uint64_t)P + 1) < 16 * (uint64_t)w->ncorner_runs;
+    for (size_t i = 0; i < P; i += attribute_run_at(ir, i))
+        w->nattribute_runs++;
+    uint32_t step;
+    for (size_t i = 0; i < P; i += line_run_at(ir, i, &step))
+        w->nline_runs++;
+    for (size_t i = 0; i < P;) {
+        if (w->normal_kind[i] == NORMAL_COMPUTED) {
+            i++;
+            continue;
+        }
+        size_t n = normal_run_at(w, i);
+        if (w->normal_kind[i] == NORMAL_EXACT)
+            w->nexact += n;
+        else
+            w->npacked += n;
+        w->nnormal_runs++;
+        i += n;
+    }
+}
+
+static void write_polygons(writer *w, unsigned char *p) {
+    p = put_u32(p, (uint32_t)w->ir->npolygons);
+    put_u32(p, 0);
+}
+
+static void write_corner_runs(writer *w, unsigned char *p) {
+    const npsoff_ir *ir = w->ir;
+    if (w->corner_offsets) return;
+    for (size_t i = 0, n; i < ir->npolygons; i += n) {
+        n = corner_run_at(ir, i);
+        p = put_u32(p, (uint32_t)i);
+        p = put_u32(p, (uint32_t)n);
+        p = put_u32(p, ir->polygons[i].first);
+        p = put_u32(p, ir->polygons[i].count);
+    }
+}
+
+static void write_corner_offsets(writer *w, unsigned char *p) {
+    const npsoff_ir *ir = w->ir;
+    if (!w->corner_offsets) return;
+    for (size_t i = 0; i < ir->npolygons; i++)
+        p = put_u32(p, ir->polygons[i].first);
+    const npsoff_polygon *last = &ir->polygons[ir->npolygons - 1];
+    put_u32(p, last->first + last->count); /* within the corners: polygons_valid */
+}
+
+static void write_attribute_runs(writer *w, unsigned char *p) {
+    const npsoff_ir *ir = w->ir;
+    for (size_t i = 0, n; i < ir->npolygons; i += n) {
+        const npsoff_polygon *g = &ir->polygons[i];
+        n = attribute_run_at(ir, i);
+        p = put_u32(p, (uint32_t)i);
+        p = put_u32(p, (uint32_t)n);
+        p = put_u32(p, g->material);
+        p = put_u32(p, g->texture);
+        p = put_u32(p, g->light);
+        p = put_u32(p, g->lmodel);
+        p = put_u32(p, (uint32_t)g->source);
+        p = put_u32(p, g->group);
+        p = put_f64(w, p, g->break_threshold, true);
+        p = put_f64(w, p, g->bend_threshold, true);
+    }
+}
+
+static void write_normal_runs(writer *w, unsigned char *p) {
+    const npsoff_ir *ir = w->ir;
+    uint32_t next_exact = 0, next_packed = 0;
+    for (size_t i = 0, n; i < ir->npolygons; i += n) {
+        if (w->normal_kind[i] == NORMAL_COMPUTED) {
+            n = 1;
+            continue;
+        }
+        n = normal_run_at(w, i);
+        bool exact = w->normal_kind[i] == NORMAL_EXACT;
+        p = put_u32(p, (uint32_t)i);
+        p = put_u32(p, (uint32_t)n);
+        p = put_u32(p, exact ? next_exact : next_packed);
+        p = put_u32(p, exact ? NPSOFF_OFFB_NORMAL_EXACT : NPSOFF_OFFB_NORMAL_PACKED);
+        *(exact ? &next_exact : &next_packed) += (uint32_t)n;
+    }
+}
+
+static void write_normals(writer *w, unsigned char *p) {
+    const npsoff_ir *ir = w->ir;
+    for (size_t i = 0; i < ir->npolygons; i++) {
+        if (w->normal_kind[i] != NORMAL_EXACT) continue;
+        const double *n = ir->polygons[i].normal;
+        if (!w->compact) {
+            p = put_f64s(w, p, n, 3, false);
+            continue;
+        }
+        int16_t oct[2];
+        oct_encode(w, n, oct);
+        p = put_u16(p, (uint16_t)oct[0]);
+        p = put_u16(p, (uint16_t)oct[1]);
+    }
+}
+
+static void write_packed_normals(writer *w, unsigned char *p) {
+    const npsoff_ir *ir = w->ir;
+    for (size_t i = 0; i < ir->npolygons; i++) {
+        if (w->normal_kind[i] != NORMAL_PACKED) continue;
+        double ab[2];
+        uint8_t code;
+        (void)offc_normal_pack(ir->polygons[i].normal, ab, &code); /* succeeded when planned */
+        p = put_f64s(w, p, ab, 2, false);
+    }
+}
+
+static void write_normal_codes(writer *w, unsigned char *p) {
+    const npsoff_ir *ir = w->ir;
+    for (size_t i = 0; i < ir->npolygons; i++) {
+        if (w->normal_kind[i] != NORMAL_PACKED) continue;
+        double ab[2];
+        uint8_t code = 0;
+        (void)offc_normal_pack(ir->polygons[i].normal, ab, &code);
+        *p++ = code;
+    }
+}
+
+static void write_line_runs(writer *w, unsigned char *p) {
+    const npsoff_ir *ir = w->ir;
+    uint32_t step;
+    for (size_t i = 0, n; i < ir->npolygons; i += n) {
+        n = line_run_at(ir, i, &step);
+        p = put_u32(p, (uint32_t)i);
+        p = put_u32(p, (uint32_t)n);
+        p = put_u32(p, ir->polygons[i].line);
+        p = put_u32(p, step);
     }
 }
 
@@ -570,12 +844,13 @@ static void write_primitives(writer *w, unsigned char *p) {
 
 typedef struct section_plan {
     uint32_t type, flags;
-    uint64_t count; /* records (or 0 for strings) */
-    uint64_t offset, length;
+    uint64_t count;  /* the entry's count field */
+    uint64_t length; /* bytes */
+    uint64_t offset;
     void (*write)(writer *, unsigned char *);
 } section_plan;
 
-enum { NSECTIONS = NPSOFF_OFFB_SEC_LAST };
+enum { NSECTIONS = NPSOFF_OFFB_SEC_COUNT };
 
 static uint64_t align_up(uint64_t x) {
     return (x + NPSOFF_OFFB_ALIGN - 1) & ~(uint64_t)(NPSOFF_OFFB_ALIGN - 1);
@@ -586,51 +861,65 @@ static bool arrays_present(const npsoff_ir *ir) {
 #define HAS(a, n) (ir->n == 0 || ir->a != NULL)
     return HAS(forces, nforces) && HAS(global_forces, nglobal_forces) && HAS(materials, nmaterials) &&
            HAS(lights, nlights) && HAS(lmodels, nlmodels) && HAS(textures, ntextures) &&
-           HAS(controls, ncontrols) && HAS(mappings, nmappings) && HAS(vertices, nvertices) &&
+           HAS(controls, ncontrols) && HAS(mappings, nmappings) && HAS(keys, nkeys) && HAS(vertices, nvertices) &&
            HAS(corners, ncorners) && HAS(polygons, npolygons) && HAS(lines, nlines) && HAS(meshes, nmeshes) &&
            HAS(primitives, nprimitives);
 #undef HAS
 }
 
+/* The sections in file order (offb.h's list), with what each holds for this IR. */
 static void plan_sections(const writer *w, section_plan s[NSECTIONS]) {
     const npsoff_ir *ir = w->ir;
-    const uint32_t crit = NPSOFF_OFFB_SF_CRITICAL, comp = w->compact ? NPSOFF_OFFB_SF_COMPACT : 0;
-    const section_plan plan[NSECTIONS] = {
-        {NPSOFF_OFFB_SEC_STRINGS, crit, 0, 0, w->st.len, write_strings},
-        {NPSOFF_OFFB_SEC_UNITS, crit, 1, 0, NPSOFF_OFFB_SIZE_UNITS, write_units},
-        {NPSOFF_OFFB_SEC_PHYSICS, crit, 1, 0, NPSOFF_OFFB_SIZE_PHYSICS, write_physics},
-        {NPSOFF_OFFB_SEC_FORCES, crit, ir->nforces, 0, NPSOFF_OFFB_SIZE_FORCES, write_forces},
-        {NPSOFF_OFFB_SEC_GLOBAL_FORCES, crit, ir->nglobal_forces, 0, NPSOFF_OFFB_SIZE_GLOBAL_FORCES,
-         write_global_forces},
-        {NPSOFF_OFFB_SEC_MATERIALS, crit, ir->nmaterials, 0, NPSOFF_OFFB_SIZE_MATERIALS, write_materials},
-        {NPSOFF_OFFB_SEC_LIGHTS, crit, ir->nlights, 0, NPSOFF_OFFB_SIZE_LIGHTS, write_lights},
-        {NPSOFF_OFFB_SEC_LMODELS, crit, ir->nlmodels, 0, NPSOFF_OFFB_SIZE_LMODELS, write_lmodels},
-        {NPSOFF_OFFB_SEC_TEXTURES, crit, ir->ntextures, 0, NPSOFF_OFFB_SIZE_TEXTURES, write_textures},
-        {NPSOFF_OFFB_SEC_CONTROLS, crit, ir->ncontrols, 0, NPSOFF_OFFB_SIZE_CONTROLS, write_controls},
-        {NPSOFF_OFFB_SEC_MAPPINGS, crit, ir->nmappings, 0, NPSOFF_OFFB_SIZE_MAPPINGS, write_mappings},
-        {NPSOFF_OFFB_SEC_VERTICES, crit | comp, ir->nvertices, 0,
-         w->compact ? NPSOFF_OFFB_SIZE_VERTICES_COMPACT : NPSOFF_OFFB_SIZE_VERTICES, write_vertices},
-        {NPSOFF_OFFB_SEC_CORNERS, crit, ir->ncorners, 0, NPSOFF_OFFB_SIZE_CORNERS, write_corners},
-        {NPSOFF_OFFB_SEC_POLYGONS, crit | comp, ir->npolygons, 0,
-         w->compact ? NPSOFF_OFFB_SIZE_POLYGONS_COMPACT : NPSOFF_OFFB_SIZE_POLYGONS, write_polygons},
-        {NPSOFF_OFFB_SEC_LINES, crit, ir->nlines, 0, NPSOFF_OFFB_SIZE_LINES, write_lines},
-        {NPSOFF_OFFB_SEC_MESHES, crit, ir->nmeshes, 0, NPSOFF_OFFB_SIZE_MESHES, write_meshes},
-        {NPSOFF_OFFB_SEC_PRIMITIVES, crit, ir->nprimitives, 0, NPSOFF_OFFB_SIZE_PRIMITIVES, write_primitives},
+    const uint32_t comp = w->compact ? NPSOFF_OFFB_SF_COMPACT : 0;
+    const uint64_t P = ir->npolygons;
+    const struct {
+        uint64_t count;
+        uint32_t flags;
+        void (*write)(writer *, unsigned char *);
+    } what[NSECTIONS] = {
+        {0, 0, write_strings},
+        {1, 0, write_units},
+        {1, 0, write_physics},
+        {ir->nforces, 0, write_forces},
+        {ir->nglobal_forces, 0, write_global_forces},
+        {ir->nmaterials, 0, write_materials},
+        {ir->nlights, 0, write_lights},
+        {ir->nlmodels, 0, write_lmodels},
+        {ir->ntextures, 0, write_textures},
+        {ir->ncontrols, 0, write_controls},
+        {ir->nmappings, 0, write_mappings},
+        {ir->nkeys, 0, write_mapping_keys},
+        {ir->nvertices, comp, write_vertices},
+        {ir->ncorners, 0, write_corners},
+        {1, 0, write_polygons},
+        {w->corner_offsets ? 0 : w->ncorner_runs, 0, write_corner_runs},
+        {w->corner_offsets ? P + 1 : 0, 0, write_corner_offsets},
+        {w->nattribute_runs, 0, write_attribute_runs},
+        {w->nnormal_runs, 0, write_normal_runs},
+        {w->nexact, comp, write_normals},
+        {w->npacked, 0, write_packed_normals},
+        {w->npacked, 0, write_normal_codes},
+        {ir->nlines, 0, write_lines},
+        {ir->nmeshes, 0, write_meshes},
+        {ir->nprimitives, 0, write_primitives},
+        {w->nline_runs, 0, write_line_runs},
     };
-    /* In the plan `length` holds the record size until multiplied out below. */
-    memcpy(s, plan, sizeof plan);
-}
-
-/* CRC-32 of any length: zlib's length argument may be narrower than size_t. */
-static uint32_t crc_of(const unsigned char *p, size_t n) {
-    uLong crc = crc32(0L, Z_NULL, 0);
-    while (n > 0) {
-        uInt chunk = n > (1u << 30) ? (1u << 30) : (uInt)n;
-        crc = crc32(crc, p, chunk);
-        p += chunk;
-        n -= chunk;
+    static const struct {
+        uint32_t type, size, csize, critical;
+    } layout[NSECTIONS] = {
+#define X_LAYOUT(id, value, name, size, csize, critical) {value, size, csize, critical},
+        NPSOFF_OFFB_SECTIONS(X_LAYOUT)
+#undef X_LAYOUT
+    };
+    for (int i = 0; i < NSECTIONS; i++) {
+        s[i].type = layout[i].type;
+        s[i].flags = (layout[i].critical ? NPSOFF_OFFB_SF_CRITICAL : 0u) | what[i].flags;
+        s[i].count = what[i].count;
+        uint64_t size = (what[i].flags & NPSOFF_OFFB_SF_COMPACT) ? layout[i].csize : layout[i].size;
+        s[i].length = s[i].type == NPSOFF_OFFB_SEC_STRINGS ? w->st.len : what[i].count * size; /* < 2^32 * 584 */
+        s[i].offset = 0;
+        s[i].write = what[i].write;
     }
-    return (uint32_t)crc;
 }
 
 npsoff_status npsoff_write_binary(const npsoff_ir *ir, const npsoff_binary_options *options, void **data,
@@ -641,15 +930,17 @@ npsoff_status npsoff_write_binary(const npsoff_ir *ir, const npsoff_binary_optio
     if (max_normal_error) *max_normal_error = 0;
     if (!ir || !data || !size) return NPSOFF_ERR_ARGUMENT;
     if (!arrays_present(ir)) return NPSOFF_ERR_INVALID;
-    const size_t counts[] = {ir->nforces,   ir->nglobal_forces, ir->nmaterials, ir->nlights,    ir->nlmodels,
-                             ir->ntextures, ir->ncontrols,      ir->nmappings,  ir->nvertices,  ir->ncorners,
-                             ir->npolygons, ir->nlines,         ir->nmeshes,    ir->nprimitives};
+    const size_t counts[] = {ir->nforces,   ir->nglobal_forces, ir->nmaterials, ir->nlights,   ir->nlmodels,
+                             ir->ntextures, ir->ncontrols,      ir->nmappings,  ir->nkeys,     ir->nvertices,
+                             ir->ncorners,  ir->nlines,         ir->nmeshes,    ir->nprimitives};
     uint64_t nstrings = 7;
     for (size_t i = 0; i < sizeof counts / sizeof counts[0]; i++) {
         /* Counts and indices are u32 in the file. */
         if (counts[i] > UINT32_MAX) return NPSOFF_ERR_LIMIT;
         nstrings += counts[i];
     }
+    /* npolygons + 1 corner offsets must fit the count field too. */
+    if (ir->npolygons >= UINT32_MAX) return NPSOFF_ERR_LIMIT;
     nstrings += ir->ntextures; /* names and files; each term is below 2^32 */
     if (nstrings > SIZE_MAX / 4) return NPSOFF_ERR_LIMIT;
 
@@ -664,18 +955,20 @@ npsoff_status npsoff_write_binary(const npsoff_ir *ir, const npsoff_binary_optio
         st = NPSOFF_ERR_NOMEM;
     else if (w.st.limit)
         st = NPSOFF_ERR_LIMIT;
-    else if (w.invalid)
-        st = NPSOFF_ERR_INVALID;
+    if (st == NPSOFF_OK) {
+        plan_geometry(&w);
+        st = w.nomem ? NPSOFF_ERR_NOMEM : w.invalid ? NPSOFF_ERR_INVALID : w.limit ? NPSOFF_ERR_LIMIT : NPSOFF_OK;
+    }
 
     section_plan s[NSECTIONS];
-    plan_sections(&w, s);
     uint64_t end = align_up(NPSOFF_OFFB_HEADER_SIZE + (uint64_t)NSECTIONS * NPSOFF_OFFB_ENTRY_SIZE);
-    for (int i = 0; st == NPSOFF_OK && i < NSECTIONS; i++) {
-        uint64_t rec = s[i].length;
-        s[i].length = s[i].type == NPSOFF_OFFB_SEC_STRINGS ? w.st.len : s[i].count * rec; /* < 2^32 * 568 */
-        s[i].offset = end;
-        end = s[i].offset + s[i].length;
-        if (i + 1 < NSECTIONS) end = align_up(end);
+    if (st == NPSOFF_OK) {
+        plan_sections(&w, s);
+        for (int i = 0; i < NSECTIONS; i++) {
+            s[i].offset = end;
+            end = s[i].offset + s[i].length;
+            if (i + 1 < NSECTIONS) end = align_up(end);
+        }
         if ((uint64_t)(size_t)end != end) st = NPSOFF_ERR_LIMIT; /* a 32-bit host */
     }
     unsigned char *out = NULL;
@@ -692,6 +985,8 @@ npsoff_status npsoff_write_binary(const npsoff_ir *ir, const npsoff_binary_optio
             st = NPSOFF_ERR_LIMIT;
     }
     strtab_release(&w.st);
+    offc_free(w.normal_kind);
+    offc_free(w.quantised);
     if (st != NPSOFF_OK) {
         offc_free(out);
         return st;
@@ -711,11 +1006,11 @@ npsoff_status npsoff_write_binary(const npsoff_ir *ir, const npsoff_binary_optio
         put_u32(e + NPSOFF_OFFB_E_FLAGS, s[i].flags);
         put_u64(e + NPSOFF_OFFB_E_OFFSET, s[i].offset);
         put_u64(e + NPSOFF_OFFB_E_LENGTH, s[i].length);
-        put_u32(e + NPSOFF_OFFB_E_CRC, crc_of(out + s[i].offset, (size_t)s[i].length));
+        put_u32(e + NPSOFF_OFFB_E_CRC, offc_crc32(0, out + s[i].offset, (size_t)s[i].length));
         put_u32(e + NPSOFF_OFFB_E_COUNT, (uint32_t)s[i].count);
     }
     put_u32(h + NPSOFF_OFFB_H_CRC,
-            crc_of(h, NPSOFF_OFFB_HEADER_SIZE + (size_t)NSECTIONS * NPSOFF_OFFB_ENTRY_SIZE));
+            offc_crc32(0, h, NPSOFF_OFFB_HEADER_SIZE + (size_t)NSECTIONS * NPSOFF_OFFB_ENTRY_SIZE));
 
     *data = out;
     *size = (size_t)end;

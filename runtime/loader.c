@@ -1,8 +1,11 @@
-/* loader.c - the runtime's validating .offb loader (formats/offb.md section 9): the file's
- * structure first (signature, header, section table, CRCs, lengths), then one pass that
- * decodes every record field by field and remembers the first bad string, index and value.
- * Where the file's bytes are already in the host's form (vertices, corners, names) the
- * object points into them instead of copying. */
+/* loader.c - the runtime's validating .offb reader, format version 2 (formats/offb.md
+ * section 11): the file's structure first (signature, header, section table, lengths), then
+ * one pass over every section's bytes that checks its CRC and, while a block is still in the
+ * cache, the values of the big arrays (vertices finite, corners below the vertex count, stored
+ * normals finite); then the small sections decoded field by field and every run checked.
+ * Problems are remembered per kind, the earliest in the file winning, and reported in the
+ * order strings, indices, values.  What passes becomes an npsoff_view whose geometry points
+ * into the file's bytes (view.c builds the full IR from it). */
 #include <errno.h>
 #include <fcntl.h>
 #include <inttypes.h>
@@ -15,12 +18,13 @@
 #include <sys/mman.h>
 #include <sys/stat.h>
 #include <unistd.h>
-#include <zlib.h>
 
 #include "../common/alloc.h"
+#include "../common/crc32.h"
 #include "npsoff/ir.h"
 #include "npsoff/load.h"
 #include "npsoff/offb.h"
+#include "view_internal.h"
 
 const char *npsoff_load_status_string(npsoff_load_status status) {
     switch (status) {
@@ -45,31 +49,38 @@ const char *npsoff_load_status_string(npsoff_load_status status) {
     return "unknown load status";
 }
 
-/* ---- the section table, from offb.h's list ---- */
+/* ---- the section types, from offb.h's list, indexed by type id ---- */
 
-enum { NSEC = NPSOFF_OFFB_SEC_LAST + 1 }; /* indexed by type id; 0 unused */
+enum { NTYPES = NPSOFF_OFFB_SEC_LAST + 1 };
 
-static const char *const section_name[NSEC] = {
-#define X_NAME(id, value, name, size, csize) [value] = name,
+static const char *const section_name[NTYPES] = {
+#define X_NAME(id, value, name, size, csize, critical) [value] = name,
     NPSOFF_OFFB_SECTIONS(X_NAME)
 #undef X_NAME
 };
 
-static const uint32_t record_size[NSEC] = {
-#define X_SIZE(id, value, name, size, csize) [value] = size,
+static const uint32_t record_size[NTYPES] = {
+#define X_SIZE(id, value, name, size, csize, critical) [value] = size,
     NPSOFF_OFFB_SECTIONS(X_SIZE)
 #undef X_SIZE
 };
 
-static const uint32_t compact_size[NSEC] = {
-#define X_CSIZE(id, value, name, size, csize) [value] = csize,
+static const uint32_t compact_size[NTYPES] = {
+#define X_CSIZE(id, value, name, size, csize, critical) [value] = csize,
     NPSOFF_OFFB_SECTIONS(X_CSIZE)
 #undef X_CSIZE
 };
 
-static bool known_type(uint32_t type) { return type >= 1 && type < NSEC; }
+/* Required: a file without it is refused.  Only line_runs may be left out. */
+static const bool required[NTYPES] = {
+#define X_REQ(id, value, name, size, csize, critical) [value] = critical,
+    NPSOFF_OFFB_SECTIONS(X_REQ)
+#undef X_REQ
+};
 
-/* ---- little-endian reads: memcpy-free byte assembly works on any host ---- */
+static bool known_type(uint32_t type) { return type < NTYPES && section_name[type] != NULL; }
+
+/* ---- little-endian reads ---- */
 
 static uint16_t le16(const unsigned char *p) { return (uint16_t)(p[0] | (p[1] << 8)); }
 
@@ -79,21 +90,15 @@ static uint32_t le32(const unsigned char *p) {
 
 static uint64_t le64(const unsigned char *p) { return (uint64_t)le32(p) | (uint64_t)le32(p + 4) << 32; }
 
-/* Step 4 proved that the host's doubles are IEEE 754 with the integers' byte order, so the
- * bits go straight into a double. */
+/* Step 4 proved that the host's doubles are IEEE 754 little-endian, as its integers are, so
+ * the bits go straight into a double. */
 static double bits_f64(uint64_t bits) {
     double x;
     memcpy(&x, &bits, sizeof x);
     return x;
 }
 
-static float bits_f32(uint32_t bits) {
-    float x;
-    memcpy(&x, &bits, sizeof x);
-    return x;
-}
-
-/* Little-endian with IEEE doubles: the file's vertex and corner arrays are the host's. */
+/* Little-endian with IEEE doubles: the file's arrays are the host's own. */
 static bool host_native(void) {
     const uint32_t one = 1;
     unsigned char first;
@@ -101,18 +106,7 @@ static bool host_native(void) {
     const double check = NPSOFF_OFFB_CHECK_VALUE;
     uint64_t bits;
     memcpy(&bits, &check, sizeof bits);
-    return first == 1 && bits == NPSOFF_OFFB_CHECK_BITS;
-}
-
-/* CRC-32 of any length: zlib's length argument may be narrower than size_t. */
-static uLong crc_add(uLong crc, const unsigned char *p, uint64_t n) {
-    while (n > 0) {
-        uInt chunk = n > (1u << 30) ? (1u << 30) : (uInt)n;
-        crc = crc32(crc, p, chunk);
-        p += chunk;
-        n -= chunk;
-    }
-    return crc;
+    return first == 1 && bits == NPSOFF_OFFB_CHECK_BITS && sizeof(float) == 4;
 }
 
 /* ---- the loader's state ---- */
@@ -124,21 +118,23 @@ typedef struct section {
     uint64_t entry; /* file offset of its table entry, for messages */
 } section;
 
+enum { KIND_STRING, KIND_INDEX, KIND_VALUE, NKINDS };
+
 typedef struct loader {
     const unsigned char *d;
     size_t n;
     npsoff_load_error *err;
-    section sec[NSEC];
-    bool native;
-    /* The decoding pass: where it is, for messages. */
+    section sec[NTYPES];
+    /* Where the checks are, for messages. */
     int sec_id;
     size_t rec;
     /* The string table, once checked (ok false: no reference can be followed). */
     const char *strings;
     size_t nstrings;
     bool strings_ok;
-    /* The first problem of each kind the decoding pass met; the earliest kind wins. */
-    npsoff_load_error first_string, first_index, first_value;
+    uint32_t npolygons; /* from the polygons record */
+    /* The earliest problem of each kind found after the CRCs passed. */
+    npsoff_load_error first[NKINDS];
 } loader;
 
 static void vset(npsoff_load_error *e, npsoff_load_status status, const char *section_label, uint64_t offset,
@@ -161,12 +157,12 @@ static npsoff_load_status fail(loader *L, npsoff_load_status status, const char 
     return status;
 }
 
-/* A problem found while decoding: kept when it is the first of its kind. */
+/* A problem with a value: kept when it is the earliest of its kind in the file. */
 static void note(loader *L, npsoff_load_status status, uint64_t offset, const char *fmt, ...) {
-    npsoff_load_error *e = status == NPSOFF_LOAD_BAD_STRING  ? &L->first_string
-                           : status == NPSOFF_LOAD_BAD_INDEX ? &L->first_index
-                                                             : &L->first_value;
-    if (e->status != NPSOFF_LOAD_OK) return;
+    npsoff_load_error *e = &L->first[status == NPSOFF_LOAD_BAD_STRING  ? KIND_STRING
+                                     : status == NPSOFF_LOAD_BAD_INDEX ? KIND_INDEX
+                                                                       : KIND_VALUE];
+    if (e->status != NPSOFF_LOAD_OK && e->offset <= offset) return;
     char detail[160];
     va_list ap;
     va_start(ap, fmt);
@@ -179,7 +175,7 @@ static void note(loader *L, npsoff_load_status status, uint64_t offset, const ch
              offset, L->rec, detail);
 }
 
-/* ---- steps 1 to 12: the file's structure ---- */
+/* ---- steps 1 to 6: the header ---- */
 
 static const char *signature_hint(const unsigned char *d, size_t n) {
     static const unsigned char crlf_to_lf[] = {0x89, 'O', 'F', 'B', '\n', 0x1a, '\n'};
@@ -211,19 +207,21 @@ static npsoff_load_status check_header(loader *L, uint64_t *table_end) {
     if (n > length)
         return fail(L, NPSOFF_LOAD_BAD_HEADER, "header", NPSOFF_OFFB_H_LENGTH,
                     "the header declares %" PRIu64 " bytes but the file has %zu", length, n);
-    /* 3: a later major version may lay the header out differently: nothing more is read. */
+    /* 3: another major version may lay the header out differently: nothing more is read. */
     unsigned major = le16(d + NPSOFF_OFFB_H_MAJOR), minor = le16(d + NPSOFF_OFFB_H_MINOR);
     if (major != NPSOFF_OFFB_MAJOR)
         return fail(L, NPSOFF_LOAD_BAD_VERSION, "header", NPSOFF_OFFB_H_MAJOR,
-                    "format version %u.%u; this reader knows %u.x", major, minor, NPSOFF_OFFB_MAJOR);
-    /* 4: the float check, on the file's bits and then on this host's reading of them. */
+                    "format version %u.%u; this reader knows %u.x%s", major, minor, NPSOFF_OFFB_MAJOR,
+                    major == 1 ? " (convert the text again with this offc)" : "");
+    /* 4: the float check, on the file's bits; then this host must read the arrays as they lie. */
     uint64_t check = le64(d + NPSOFF_OFFB_H_CHECK);
     if (check != NPSOFF_OFFB_CHECK_BITS)
         return fail(L, NPSOFF_LOAD_BAD_FLOAT, "header", NPSOFF_OFFB_H_CHECK,
                     "the float check value is 0x%016" PRIx64 ", not 370.5 as IEEE 754 little-endian", check);
-    if (bits_f64(check) != NPSOFF_OFFB_CHECK_VALUE)
+    if (!host_native())
         return fail(L, NPSOFF_LOAD_BAD_FLOAT, "header", NPSOFF_OFFB_H_CHECK,
-                    "this host does not read IEEE 754 doubles in the integers' byte order");
+                    "this reader uses the file's arrays in place and needs a little-endian host with "
+                    "IEEE 754 floats");
     /* 5: the table must fit before its CRC can be taken. */
     uint32_t nsec = le32(d + NPSOFF_OFFB_H_NSECTIONS);
     uint64_t end = NPSOFF_OFFB_HEADER_SIZE + (uint64_t)nsec * NPSOFF_OFFB_ENTRY_SIZE; /* < 2^38 */
@@ -232,15 +230,13 @@ static npsoff_load_status check_header(loader *L, uint64_t *table_end) {
                     "%" PRIu32 " sections need a %" PRIu64 "-byte table; the file has %" PRIu64 " bytes",
                     nsec, end, length);
     static const unsigned char zero[4] = {0, 0, 0, 0};
-    uLong crc = crc32(0L, Z_NULL, 0);
-    crc = crc_add(crc, d, NPSOFF_OFFB_H_CRC);
-    crc = crc_add(crc, zero, sizeof zero);
-    crc = crc_add(crc, d + NPSOFF_OFFB_HEADER_SIZE, end - NPSOFF_OFFB_HEADER_SIZE);
+    uint32_t crc = offc_crc32(0, d, NPSOFF_OFFB_H_CRC);
+    crc = offc_crc32(crc, zero, sizeof zero);
+    crc = offc_crc32(crc, d + NPSOFF_OFFB_HEADER_SIZE, (size_t)(end - NPSOFF_OFFB_HEADER_SIZE));
     uint32_t want = le32(d + NPSOFF_OFFB_H_CRC);
-    if ((uint32_t)crc != want)
+    if (crc != want)
         return fail(L, NPSOFF_LOAD_BAD_CRC, "header", NPSOFF_OFFB_H_CRC,
-                    "header CRC is 0x%08" PRIx32 ", the header and table give 0x%08" PRIx32, want,
-                    (uint32_t)crc);
+                    "header CRC is 0x%08" PRIx32 ", the header and table give 0x%08" PRIx32, want, crc);
     /* 6 */
     uint32_t flags = le32(d + NPSOFF_OFFB_H_FLAGS);
     if (flags & NPSOFF_OFFB_FILE_RESERVED)
@@ -250,9 +246,13 @@ static npsoff_load_status check_header(loader *L, uint64_t *table_end) {
     return NPSOFF_LOAD_OK;
 }
 
+/* ---- steps 7 to 11: the section table ---- */
+
 static const char *type_label(uint32_t type) {
     return known_type(type) ? section_name[type] : "section table";
 }
+
+static uint64_t entry_at(uint32_t i) { return NPSOFF_OFFB_HEADER_SIZE + (uint64_t)i * NPSOFF_OFFB_ENTRY_SIZE; }
 
 static npsoff_load_status check_table(loader *L, uint64_t table_end) {
     const unsigned char *d = L->d;
@@ -261,7 +261,7 @@ static npsoff_load_status check_table(loader *L, uint64_t table_end) {
     /* 7: bounds, alignment, order.  Offsets increasing makes overlap one comparison. */
     uint64_t prev_end = table_end;
     for (uint32_t i = 0; i < nsec; i++) {
-        uint64_t e = NPSOFF_OFFB_HEADER_SIZE + (uint64_t)i * NPSOFF_OFFB_ENTRY_SIZE;
+        uint64_t e = entry_at(i);
         uint32_t type = le32(d + e + NPSOFF_OFFB_E_TYPE);
         uint64_t off = le64(d + e + NPSOFF_OFFB_E_OFFSET), len = le64(d + e + NPSOFF_OFFB_E_LENGTH);
         if (off > n || len > n - off)
@@ -282,7 +282,7 @@ static npsoff_load_status check_table(loader *L, uint64_t table_end) {
     }
     /* 8 */
     for (uint32_t i = 0; i < nsec; i++) {
-        uint64_t e = NPSOFF_OFFB_HEADER_SIZE + (uint64_t)i * NPSOFF_OFFB_ENTRY_SIZE;
+        uint64_t e = entry_at(i);
         uint32_t type = le32(d + e + NPSOFF_OFFB_E_TYPE), flags = le32(d + e + NPSOFF_OFFB_E_FLAGS);
         if (!known_type(type) && (flags & NPSOFF_OFFB_SF_CRITICAL))
             return fail(L, NPSOFF_LOAD_UNKNOWN_CRITICAL, "section table", e + NPSOFF_OFFB_E_TYPE,
@@ -292,7 +292,7 @@ static npsoff_load_status check_table(loader *L, uint64_t table_end) {
     }
     /* 9 */
     for (uint32_t i = 0; i < nsec; i++) {
-        uint64_t e = NPSOFF_OFFB_HEADER_SIZE + (uint64_t)i * NPSOFF_OFFB_ENTRY_SIZE;
+        uint64_t e = entry_at(i);
         uint32_t type = le32(d + e + NPSOFF_OFFB_E_TYPE), flags = le32(d + e + NPSOFF_OFFB_E_FLAGS);
         if (!known_type(type)) continue;
         uint32_t allowed = NPSOFF_OFFB_SF_CRITICAL | (compact_size[type] ? NPSOFF_OFFB_SF_COMPACT : 0u);
@@ -302,20 +302,7 @@ static npsoff_load_status check_table(loader *L, uint64_t table_end) {
     }
     /* 10: unknown sections are skipped unread. */
     for (uint32_t i = 0; i < nsec; i++) {
-        uint64_t e = NPSOFF_OFFB_HEADER_SIZE + (uint64_t)i * NPSOFF_OFFB_ENTRY_SIZE;
-        uint32_t type = le32(d + e + NPSOFF_OFFB_E_TYPE);
-        if (!known_type(type)) continue;
-        uint64_t off = le64(d + e + NPSOFF_OFFB_E_OFFSET), len = le64(d + e + NPSOFF_OFFB_E_LENGTH);
-        uint32_t want = le32(d + e + NPSOFF_OFFB_E_CRC);
-        uint32_t got = (uint32_t)crc_add(crc32(0L, Z_NULL, 0), d + off, len);
-        if (got != want)
-            return fail(L, NPSOFF_LOAD_BAD_CRC, section_name[type], off,
-                        "section CRC is 0x%08" PRIx32 " in the table, its bytes give 0x%08" PRIx32, want,
-                        got);
-    }
-    /* 11 */
-    for (uint32_t i = 0; i < nsec; i++) {
-        uint64_t e = NPSOFF_OFFB_HEADER_SIZE + (uint64_t)i * NPSOFF_OFFB_ENTRY_SIZE;
+        uint64_t e = entry_at(i);
         uint32_t type = le32(d + e + NPSOFF_OFFB_E_TYPE);
         if (!known_type(type)) continue;
         section *s = &L->sec[type];
@@ -330,13 +317,14 @@ static npsoff_load_status check_table(loader *L, uint64_t table_end) {
         s->crc = le32(d + e + NPSOFF_OFFB_E_CRC);
         s->count = le32(d + e + NPSOFF_OFFB_E_COUNT);
     }
-    for (int t = 1; t < NSEC; t++)
-        if (!L->sec[t].present)
+    for (int t = 1; t < NTYPES; t++)
+        if (known_type((uint32_t)t) && required[t] && !L->sec[t].present)
             return fail(L, NPSOFF_LOAD_MISSING_SECTION, section_name[t], table_end,
                         "the required section '%s' (type %d) is missing", section_name[t], t);
-    /* 12: length = count x record size, the product checked before it is trusted. */
-    for (int t = 1; t < NSEC; t++) {
+    /* 11: length = count x record size, the product checked before it is trusted. */
+    for (int t = 1; t < NTYPES; t++) {
         const section *s = &L->sec[t];
+        if (!s->present) continue;
         uint64_t at = s->entry + NPSOFF_OFFB_E_COUNT;
         if (t == NPSOFF_OFFB_SEC_STRINGS) {
             if (s->count != 0)
@@ -348,7 +336,8 @@ static npsoff_load_status check_table(loader *L, uint64_t table_end) {
                             "the string table is empty; it must hold at least the NUL of reference 0");
             continue;
         }
-        if ((t == NPSOFF_OFFB_SEC_UNITS || t == NPSOFF_OFFB_SEC_PHYSICS) && s->count != 1)
+        if ((t == NPSOFF_OFFB_SEC_UNITS || t == NPSOFF_OFFB_SEC_PHYSICS || t == NPSOFF_OFFB_SEC_POLYGONS) &&
+            s->count != 1)
             return fail(L, NPSOFF_LOAD_BAD_LENGTH, section_name[t], at,
                         "count %" PRIu32 ": this section holds one record", s->count);
         uint64_t size = (s->flags & NPSOFF_OFFB_SF_COMPACT) ? compact_size[t] : record_size[t];
@@ -357,10 +346,281 @@ static npsoff_load_status check_table(loader *L, uint64_t table_end) {
                         "%" PRIu64 " bytes for %" PRIu32 " records of %" PRIu64 " bytes", s->length, s->count,
                         size);
     }
+    const section *pk = &L->sec[NPSOFF_OFFB_SEC_PACKED_NORMALS], *cd = &L->sec[NPSOFF_OFFB_SEC_NORMAL_CODES];
+    if (pk->count != cd->count)
+        return fail(L, NPSOFF_LOAD_BAD_LENGTH, section_name[NPSOFF_OFFB_SEC_NORMAL_CODES],
+                    cd->entry + NPSOFF_OFFB_E_COUNT,
+                    "%" PRIu32 " codes for %" PRIu32 " packed normals: one each", cd->count, pk->count);
     return NPSOFF_LOAD_OK;
 }
 
-/* ---- the decoding pass (steps 13 to 15) ---- */
+/* ---- step 12: the CRCs, and the big arrays' values while their bytes are in the cache ---- */
+
+/* 64 kB: small enough to stay in the L2 cache between the CRC and the scan, a multiple of
+ * every element size, so no element straddles two blocks. */
+enum { BLOCK = 64 * 1024 };
+
+typedef enum scan_kind { SCAN_NONE, SCAN_F64, SCAN_F32, SCAN_VERTEX_INDEX, SCAN_CODES, SCAN_OCT, SCAN_OFFSETS } scan_kind;
+
+#define EXP64 0x7FF0000000000000ull
+#define EXP32 0x7F800000u
+
+/* The scans below are the only per-element work a view load does, so they are written for
+ * the vector unit: GCC and clang's vector types (plain SSE2 on x86-64), 64 bytes a step, and
+ * a scalar loop for the rest and for other compilers.  Each folds a whole block into one
+ * accumulator and tests it once; only a block that fails is looked at element by element. */
+#if defined(__GNUC__) || defined(__clang__)
+#define SCAN_VECTORS 1
+typedef uint64_t u64x2 __attribute__((vector_size(16)));
+typedef uint32_t u32x4 __attribute__((vector_size(16)));
+typedef uint8_t u8x16 __attribute__((vector_size(16)));
+#endif
+
+/* True when some double in p[0 .. n) is NaN or infinite.  (x & EXP) + 2^52 carries into the
+ * sign bit exactly when the exponent is all ones, so the OR of those sums has its top bit set
+ * exactly when some element is not finite. */
+static bool any_nonfinite64(const unsigned char *p, size_t n) {
+    uint64_t acc = 0;
+    size_t i = 0;
+#ifdef SCAN_VECTORS
+    const u64x2 exp = {EXP64, EXP64}, one = {1ull << 52, 1ull << 52};
+    u64x2 v = {0, 0};
+    for (; i + 8 <= n; i += 8)
+        for (size_t k = 0; k < 8; k += 2) {
+            u64x2 x;
+            memcpy(&x, p + 8 * (i + k), sizeof x);
+            v |= (x & exp) + one;
+        }
+    acc = v[0] | v[1];
+#endif
+    for (; i < n; i++) {
+        uint64_t x;
+        memcpy(&x, p + 8 * i, sizeof x);
+        acc |= (x & EXP64) + (1ull << 52);
+    }
+    return (acc >> 63) != 0;
+}
+
+static bool any_nonfinite32(const unsigned char *p, size_t n) {
+    uint32_t acc = 0;
+    size_t i = 0;
+#ifdef SCAN_VECTORS
+    const u32x4 exp = {EXP32, EXP32, EXP32, EXP32}, one = {1u << 23, 1u << 23, 1u << 23, 1u << 23};
+    u32x4 v = {0, 0, 0, 0};
+    for (; i + 16 <= n; i += 16)
+        for (size_t k = 0; k < 16; k += 4) {
+            u32x4 x;
+            memcpy(&x, p + 4 * (i + k), sizeof x);
+            v |= (x & exp) + one;
+        }
+    acc = v[0] | v[1] | v[2] | v[3];
+#endif
+    for (; i < n; i++) {
+        uint32_t x;
+        memcpy(&x, p + 4 * i, sizeof x);
+        acc |= (x & EXP32) + (1u << 23);
+    }
+    return (acc >> 31) != 0;
+}
+
+/* True when some u32 in p[0 .. n) is not below limit.  For limit <= 2^31, c < limit exactly
+ * when c's top bit is clear and that of c - limit (mod 2^32) is set: AND-ing ~c & (c - limit)
+ * over the array keeps the top bit only if every corner is in range. */
+static bool any_not_below(const unsigned char *p, size_t n, uint64_t limit) {
+    if (limit > (1ull << 31)) {
+        uint32_t worst = 0;
+        for (size_t i = 0; i < n; i++) {
+            uint32_t c;
+            memcpy(&c, p + 4 * i, sizeof c);
+            worst = c > worst ? c : worst;
+        }
+        return n > 0 && worst >= limit;
+    }
+    const uint32_t lim = (uint32_t)limit;
+    uint32_t acc = 0xFFFFFFFFu;
+    size_t i = 0;
+#ifdef SCAN_VECTORS
+    const u32x4 l4 = {lim, lim, lim, lim};
+    u32x4 v = {0xFFFFFFFFu, 0xFFFFFFFFu, 0xFFFFFFFFu, 0xFFFFFFFFu};
+    for (; i + 16 <= n; i += 16)
+        for (size_t k = 0; k < 16; k += 4) {
+            u32x4 c;
+            memcpy(&c, p + 4 * (i + k), sizeof c);
+            v &= ~c & (c - l4);
+        }
+    acc = v[0] & v[1] & v[2] & v[3];
+#endif
+    for (; i < n; i++) {
+        uint32_t c;
+        memcpy(&c, p + 4 * i, sizeof c);
+        acc &= ~c & (c - lim);
+    }
+    return (acc >> 31) == 0;
+}
+
+/* A code byte names component 0, 1 or 2 in bits 0-1: (k & 3) + 1 has bit 2 set only for 3. */
+static bool any_bad_code(const unsigned char *p, size_t n) {
+    unsigned acc = 0;
+    size_t i = 0;
+#ifdef SCAN_VECTORS
+    const u8x16 three = {3, 3, 3, 3, 3, 3, 3, 3, 3, 3, 3, 3, 3, 3, 3, 3};
+    const u8x16 one = {1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1};
+    u8x16 v = {0};
+    for (; i + 64 <= n; i += 64)
+        for (size_t k = 0; k < 64; k += 16) {
+            u8x16 x;
+            memcpy(&x, p + i + k, sizeof x);
+            v |= (x & three) + one;
+        }
+    for (int k = 0; k < 16; k++)
+        acc |= v[k];
+#endif
+    for (; i < n; i++)
+        acc |= (p[i] & 3u) + 1u;
+    return (acc & 4u) != 0;
+}
+
+static void note_scan(loader *L, int type, uint64_t at, const char *fmt, uint64_t a, uint64_t b);
+
+/* Scans one block of a big array (its bytes p, `at` bytes into the section) and notes the
+ * first problem; returns true when it found one (the section needs no more scanning). */
+static bool scan_block(loader *L, int type, scan_kind kind, const unsigned char *p, uint64_t at, size_t len,
+                       uint64_t *prev) {
+    switch (kind) {
+    case SCAN_NONE: return false;
+    case SCAN_F64:
+        if (!any_nonfinite64(p, len / 8)) return false;
+        for (size_t i = 0; i < len / 8; i++) {
+            uint64_t x;
+            memcpy(&x, p + 8 * i, sizeof x);
+            if ((x & EXP64) == EXP64) {
+                note_scan(L, type, at + 8 * i, (x & 0x000FFFFFFFFFFFFFull) ? "is NaN" : "is infinite", 0, 0);
+                return true;
+            }
+        }
+        return false;
+    case SCAN_F32:
+        if (!any_nonfinite32(p, len / 4)) return false;
+        for (size_t i = 0; i < len / 4; i++) {
+            uint32_t x;
+            memcpy(&x, p + 4 * i, sizeof x);
+            if ((x & EXP32) == EXP32) {
+                note_scan(L, type, at + 4 * i, (x & 0x007FFFFFu) ? "is NaN" : "is infinite", 0, 0);
+                return true;
+            }
+        }
+        return false;
+    case SCAN_VERTEX_INDEX: {
+        uint64_t nverts = L->sec[NPSOFF_OFFB_SEC_VERTICES].count;
+        if (!any_not_below(p, len / 4, nverts)) return false;
+        for (size_t i = 0; i < len / 4; i++) {
+            uint32_t c;
+            memcpy(&c, p + 4 * i, sizeof c);
+            if (c >= nverts) {
+                note_scan(L, type, at + 4 * i, "corner refers to vertex %" PRIu64 " of %" PRIu64, c, nverts);
+                return true;
+            }
+        }
+        return false;
+    }
+    case SCAN_CODES:
+        if (!any_bad_code(p, len)) return false;
+        for (size_t i = 0; i < len; i++)
+            if ((p[i] & 3u) == 3u) {
+                note_scan(L, type, at + i, "code 0x%02" PRIx64 " names component 3 (0 to 2 only)", p[i], 0);
+                return true;
+            }
+        return false;
+    case SCAN_OCT:
+        for (size_t i = 0; i < len / 4; i++) {
+            int qu = (int)(int16_t)le16(p + 4 * i), qv = (int)(int16_t)le16(p + 4 * i + 2);
+            if ((qu == NPSOFF_OFFB_OCT_ZERO) != (qv == NPSOFF_OFFB_OCT_ZERO)) {
+                note_scan(L, type, at + 4 * i, "compact normal: -32768 only in the zero pair", 0, 0);
+                return true;
+            }
+        }
+        return false;
+    case SCAN_OFFSETS:
+        /* Strictly increasing: every polygon has a corner (formats/offb.md 8.3). */
+        for (size_t i = 0; i < len / 4; i++) {
+            uint32_t o = le32(p + 4 * i);
+            if (*prev != UINT64_MAX && o <= *prev) {
+                note_scan(L, type, at + 4 * i, "offset %" PRIu64 " does not pass the one before, %" PRIu64, o,
+                          *prev);
+                return true;
+            }
+            *prev = o;
+        }
+        return false;
+    }
+    return false;
+}
+
+/* The scan each section's bytes get with their CRC. */
+static scan_kind scan_of(const loader *L, int type) {
+    bool compact = (L->sec[type].flags & NPSOFF_OFFB_SF_COMPACT) != 0;
+    switch (type) {
+    case NPSOFF_OFFB_SEC_VERTICES: return compact ? SCAN_F32 : SCAN_F64;
+    case NPSOFF_OFFB_SEC_CORNERS: return SCAN_VERTEX_INDEX;
+    case NPSOFF_OFFB_SEC_NORMALS: return compact ? SCAN_OCT : SCAN_F64;
+    case NPSOFF_OFFB_SEC_PACKED_NORMALS: return SCAN_F64;
+    case NPSOFF_OFFB_SEC_NORMAL_CODES: return SCAN_CODES;
+    case NPSOFF_OFFB_SEC_CORNER_OFFSETS: return SCAN_OFFSETS;
+    default: return SCAN_NONE;
+    }
+}
+
+/* Element size of a section's records, for a record number in a message. */
+static uint64_t element_size(const loader *L, int type) {
+    return (L->sec[type].flags & NPSOFF_OFFB_SF_COMPACT) ? compact_size[type] : record_size[type];
+}
+
+static void note_scan(loader *L, int type, uint64_t at, const char *fmt, uint64_t a, uint64_t b) {
+    static const char *const xyz[] = {"x", "y", "z"};
+    uint64_t rsize = element_size(L, type);
+    L->sec_id = type;
+    L->rec = (size_t)(at / rsize);
+    uint64_t off = L->sec[type].offset + at;
+    npsoff_load_status st = type == NPSOFF_OFFB_SEC_CORNERS ? NPSOFF_LOAD_BAD_INDEX : NPSOFF_LOAD_BAD_VALUE;
+    char what[96];
+    snprintf(what, sizeof what, fmt, a, b);
+    if (type == NPSOFF_OFFB_SEC_VERTICES)
+        note(L, st, off, "'%s' %s", xyz[(at % rsize) / (rsize / 3)], what);
+    else if (type == NPSOFF_OFFB_SEC_NORMALS || type == NPSOFF_OFFB_SEC_PACKED_NORMALS)
+        note(L, st, off, "component %" PRIu64 " %s", (at % rsize) / 8, what);
+    else
+        note(L, st, off, "%s", what);
+}
+
+/* Every known section's CRC; the big arrays scanned block by block on the way.  The CRC
+ * mismatch reported is the first in table order. */
+static npsoff_load_status check_crcs(loader *L) {
+    const unsigned char *d = L->d;
+    uint32_t nsec = le32(d + NPSOFF_OFFB_H_NSECTIONS);
+    for (uint32_t i = 0; i < nsec; i++) {
+        uint64_t e = entry_at(i);
+        uint32_t type = le32(d + e + NPSOFF_OFFB_E_TYPE);
+        if (!known_type(type)) continue; /* skipped unread */
+        const section *s = &L->sec[type];
+        const unsigned char *p = d + s->offset;
+        scan_kind kind = scan_of(L, (int)type);
+        uint32_t crc = 0;
+        uint64_t prev = UINT64_MAX; /* the offset before, for SCAN_OFFSETS: none yet */
+        bool scanned = kind == SCAN_NONE;
+        for (uint64_t at = 0; at < s->length; at += BLOCK) {
+            size_t len = (size_t)(s->length - at < BLOCK ? s->length - at : BLOCK);
+            crc = offc_crc32(crc, p + at, len);
+            if (!scanned) scanned = scan_block(L, (int)type, kind, p + at, at, len, &prev);
+        }
+        if (crc != s->crc)
+            return fail(L, NPSOFF_LOAD_BAD_CRC, section_name[type], s->offset,
+                        "section CRC is 0x%08" PRIx32 " in the table, its bytes give 0x%08" PRIx32, s->crc,
+                        crc);
+    }
+    return NPSOFF_LOAD_OK;
+}
+
+/* ---- steps 13 to 15: the records, field by field ---- */
 
 /* A cursor over one record: the bytes and their file offset, for messages. */
 typedef struct cursor {
@@ -440,14 +700,21 @@ static void get_f64s(loader *L, cursor *c, double *out, int n, bool inf_ok, cons
         out[i] = get_f64(L, c, inf_ok, field);
 }
 
+/* A range [first, first + count) within n, overflow-safe. */
+static void check_range(loader *L, uint64_t at, uint64_t first, uint64_t count, uint64_t n, const char *what) {
+    if (first + count > n)
+        note(L, NPSOFF_LOAD_BAD_INDEX, at, "%s %" PRIu64 " + %" PRIu64 " run past the %" PRIu64 " there are", what,
+             first, count, n);
+}
+
 /* A string reference: NULL for 0, a pointer into the table otherwise (which step 13 proved
  * ends in NUL, so every offset inside it starts a terminated string).  Where the IR always has
  * a string (every name but a mesh's, a primitive's and the physics block's), 0 is refused. */
-static const char *get_ref(loader *L, cursor *c, const char *field, bool required) {
+static const char *get_ref(loader *L, cursor *c, const char *field, bool required_ref) {
     uint64_t at = c->off;
     uint32_t ref = get_u32(c);
     if (ref == 0) {
-        if (required)
+        if (required_ref)
             note(L, NPSOFF_LOAD_BAD_STRING, at, "'%s' is required but is reference 0 (absent)", field);
         return NULL;
     }
@@ -494,6 +761,24 @@ static void check_strings(loader *L) {
         L->strings_ok = true;
 }
 
+/* The view's decoded arrays, written here, handed out const. */
+typedef struct decoded {
+    npsoff_force *forces;
+    npsoff_global_force *global_forces;
+    npsoff_material *materials;
+    npsoff_light *lights;
+    npsoff_lmodel *lmodels;
+    npsoff_texture *textures;
+    npsoff_control *controls;
+    npsoff_mapping *mappings;
+    npsoff_mapping_key *keys;
+    npsoff_line *lines;
+    npsoff_mesh *meshes;
+    npsoff_primitive *primitives;
+} decoded;
+
+static size_t count_of(const loader *L, int type) { return L->sec[type].count; }
+
 static void decode_units(loader *L, npsoff_units *u) {
     cursor c = record_at(L, NPSOFF_OFFB_SEC_UNITS, 0, NPSOFF_OFFB_SIZE_UNITS);
     get_unit_word(L, &c, u->length, "length");
@@ -509,11 +794,11 @@ static void decode_units(loader *L, npsoff_units *u) {
     u->time_to_si = get_f64(L, &c, false, "time_to_si");
 }
 
-static void decode_physics(loader *L, npsoff_ir *ir) {
-    npsoff_physics *p = &ir->physics;
+static void decode_physics(loader *L, npsoff_view *v) {
+    npsoff_physics *p = &v->physics;
     cursor c = record_at(L, NPSOFF_OFFB_SEC_PHYSICS, 0, NPSOFF_OFFB_SIZE_PHYSICS);
-    ir->physics_name = get_opt_str(L, &c, "name");
-    ir->path = get_opt_str(L, &c, "source");
+    v->physics_name = get_opt_str(L, &c, "name");
+    v->path = get_opt_str(L, &c, "source");
     p->computed = get_flags(L, &c, NPSOFF_OFFB_COMPUTED_KNOWN, "computed");
     p->closed = get_flags(L, &c, NPSOFF_OFFB_PHYSICS_CLOSED, "flags") & NPSOFF_OFFB_PHYSICS_CLOSED;
     get_f64s(L, &c, p->location, 3, false, "location");
@@ -543,11 +828,13 @@ static void decode_physics(loader *L, npsoff_ir *ir) {
     p->bv_vertical = get_f64(L, &c, false, "bv_vertical");
     p->bv_latitude = get_f64(L, &c, false, "bv_latitude");
     get_f64s(L, &c, p->viewpoint, 3, false, "viewpoint");
+    p->bend_stiffness = get_f64(L, &c, false, "bend_stiffness");
+    p->bend_damping = get_f64(L, &c, false, "bend_damping");
 }
 
-static void decode_forces(loader *L, npsoff_ir *ir) {
-    for (size_t i = 0; i < ir->nforces; i++) {
-        npsoff_force *f = &ir->forces[i];
+static void decode_forces(loader *L, npsoff_force *out) {
+    for (size_t i = 0; i < count_of(L, NPSOFF_OFFB_SEC_FORCES); i++) {
+        npsoff_force *f = &out[i];
         cursor c = record_at(L, NPSOFF_OFFB_SEC_FORCES, i, NPSOFF_OFFB_SIZE_FORCES);
         f->name = get_str(L, &c, "name");
         f->type = (npsoff_force_type)get_enum(L, &c, NPSOFF_DEFORMING, "type");
@@ -564,9 +851,9 @@ static void decode_forces(loader *L, npsoff_ir *ir) {
     }
 }
 
-static void decode_global_forces(loader *L, npsoff_ir *ir) {
-    for (size_t i = 0; i < ir->nglobal_forces; i++) {
-        npsoff_global_force *g = &ir->global_forces[i];
+static void decode_global_forces(loader *L, npsoff_global_force *out) {
+    for (size_t i = 0; i < count_of(L, NPSOFF_OFFB_SEC_GLOBAL_FORCES); i++) {
+        npsoff_global_force *g = &out[i];
         cursor c = record_at(L, NPSOFF_OFFB_SEC_GLOBAL_FORCES, i, NPSOFF_OFFB_SIZE_GLOBAL_FORCES);
         g->name = get_str(L, &c, "name");
         g->type = (npsoff_global_type)get_enum(L, &c, NPSOFF_DRAG, "type");
@@ -580,9 +867,9 @@ static void decode_global_forces(loader *L, npsoff_ir *ir) {
     }
 }
 
-static void decode_materials(loader *L, npsoff_ir *ir) {
-    for (size_t i = 0; i < ir->nmaterials; i++) {
-        npsoff_material *m = &ir->materials[i];
+static void decode_materials(loader *L, npsoff_material *out) {
+    for (size_t i = 0; i < count_of(L, NPSOFF_OFFB_SEC_MATERIALS); i++) {
+        npsoff_material *m = &out[i];
         cursor c = record_at(L, NPSOFF_OFFB_SEC_MATERIALS, i, NPSOFF_OFFB_SIZE_MATERIALS);
         m->name = get_str(L, &c, "name");
         get_reserved(L, &c);
@@ -595,9 +882,9 @@ static void decode_materials(loader *L, npsoff_ir *ir) {
     }
 }
 
-static void decode_lights(loader *L, npsoff_ir *ir) {
-    for (size_t i = 0; i < ir->nlights; i++) {
-        npsoff_light *g = &ir->lights[i];
+static void decode_lights(loader *L, npsoff_light *out) {
+    for (size_t i = 0; i < count_of(L, NPSOFF_OFFB_SEC_LIGHTS); i++) {
+        npsoff_light *g = &out[i];
         cursor c = record_at(L, NPSOFF_OFFB_SEC_LIGHTS, i, NPSOFF_OFFB_SIZE_LIGHTS);
         g->name = get_str(L, &c, "name");
         get_reserved(L, &c);
@@ -610,10 +897,10 @@ static void decode_lights(loader *L, npsoff_ir *ir) {
     }
 }
 
-static void decode_lmodels(loader *L, npsoff_ir *ir) {
+static void decode_lmodels(loader *L, npsoff_lmodel *out) {
     const uint32_t known = NPSOFF_OFFB_LMODEL_LOCAL_VIEWER | NPSOFF_OFFB_LMODEL_TWO_SIDE;
-    for (size_t i = 0; i < ir->nlmodels; i++) {
-        npsoff_lmodel *m = &ir->lmodels[i];
+    for (size_t i = 0; i < count_of(L, NPSOFF_OFFB_SEC_LMODELS); i++) {
+        npsoff_lmodel *m = &out[i];
         cursor c = record_at(L, NPSOFF_OFFB_SEC_LMODELS, i, NPSOFF_OFFB_SIZE_LMODELS);
         m->name = get_str(L, &c, "name");
         uint32_t flags = get_flags(L, &c, known, "flags");
@@ -624,17 +911,17 @@ static void decode_lmodels(loader *L, npsoff_ir *ir) {
     }
 }
 
-static void decode_textures(loader *L, npsoff_ir *ir) {
-    for (size_t i = 0; i < ir->ntextures; i++) {
+static void decode_textures(loader *L, npsoff_texture *out) {
+    for (size_t i = 0; i < count_of(L, NPSOFF_OFFB_SEC_TEXTURES); i++) {
         cursor c = record_at(L, NPSOFF_OFFB_SEC_TEXTURES, i, NPSOFF_OFFB_SIZE_TEXTURES);
-        ir->textures[i].name = get_str(L, &c, "name");
-        ir->textures[i].file = get_str(L, &c, "file");
+        out[i].name = get_str(L, &c, "name");
+        out[i].file = get_str(L, &c, "file");
     }
 }
 
-static void decode_controls(loader *L, npsoff_ir *ir) {
-    for (size_t i = 0; i < ir->ncontrols; i++) {
-        npsoff_control *k = &ir->controls[i];
+static void decode_controls(loader *L, npsoff_control *out) {
+    for (size_t i = 0; i < count_of(L, NPSOFF_OFFB_SEC_CONTROLS); i++) {
+        npsoff_control *k = &out[i];
         cursor c = record_at(L, NPSOFF_OFFB_SEC_CONTROLS, i, NPSOFF_OFFB_SIZE_CONTROLS);
         k->name = get_str(L, &c, "name");
         get_reserved(L, &c);
@@ -647,169 +934,89 @@ static void decode_controls(loader *L, npsoff_ir *ir) {
     }
 }
 
-static void decode_mappings(loader *L, npsoff_ir *ir) {
-    for (size_t i = 0; i < ir->nmappings; i++) {
-        npsoff_mapping *m = &ir->mappings[i];
+static void decode_keys(loader *L, npsoff_mapping_key *out) {
+    for (size_t i = 0; i < count_of(L, NPSOFF_OFFB_SEC_MAPPING_KEYS); i++) {
+        npsoff_mapping_key *k = &out[i];
+        cursor c = record_at(L, NPSOFF_OFFB_SEC_MAPPING_KEYS, i, NPSOFF_OFFB_SIZE_MAPPING_KEYS);
+        k->value = get_f64(L, &c, false, "value");
+        get_f64s(L, &c, k->origin, 3, false, "origin");
+        get_f64s(L, &c, k->vector, 3, false, "vector");
+    }
+}
+
+/* Keys come after mappings in the file but are decoded first: a keyed mapping's values must
+ * increase, which is checked here once its key range is known to be in bounds. */
+static void decode_mappings(loader *L, npsoff_mapping *out, const npsoff_mapping_key *keys) {
+    const size_t nkeys = count_of(L, NPSOFF_OFFB_SEC_MAPPING_KEYS);
+    for (size_t i = 0; i < count_of(L, NPSOFF_OFFB_SEC_MAPPINGS); i++) {
+        npsoff_mapping *m = &out[i];
         cursor c = record_at(L, NPSOFF_OFFB_SEC_MAPPINGS, i, NPSOFF_OFFB_SIZE_MAPPINGS);
         m->name = get_str(L, &c, "name");
-        m->control = get_index(L, &c, ir->ncontrols, false, "control");
-        m->force = get_index(L, &c, ir->nforces, false, "force");
-        get_reserved(L, &c);
+        m->control = get_index(L, &c, count_of(L, NPSOFF_OFFB_SEC_CONTROLS), false, "control");
+        m->force = get_index(L, &c, count_of(L, NPSOFF_OFFB_SEC_FORCES), false, "force");
+        uint64_t axis_at = c.off;
+        m->key_axis = (npsoff_key_axis)get_enum(L, &c, NPSOFF_OFFB_KEY_AXIS_LAST, "key_axis");
         get_f64s(L, &c, m->rot_to_force_origin, 9, false, "rot_to_force_origin");
         get_f64s(L, &c, m->rot_to_force_vector, 9, false, "rot_to_force_vector");
         get_f64s(L, &c, m->trans_to_force_origin, 9, false, "trans_to_force_origin");
         get_f64s(L, &c, m->trans_to_force_vector, 9, false, "trans_to_force_vector");
-    }
-}
-
-/* Vertices: checked for finiteness in place; copied only when they are not already doubles
- * in the host's form (compact, a big-endian host, or a misaligned buffer). */
-static void decode_vertices(loader *L, npsoff_ir *ir, bool in_place) {
-    const section *s = &L->sec[NPSOFF_OFFB_SEC_VERTICES];
-    bool compact = s->flags & NPSOFF_OFFB_SF_COMPACT;
-    L->sec_id = NPSOFF_OFFB_SEC_VERTICES;
-    const unsigned char *p = L->d + s->offset;
-    for (size_t i = 0; i < ir->nvertices; i++) {
-        L->rec = i;
-        for (int k = 0; k < 3; k++) {
-            uint64_t at = s->offset + (uint64_t)i * (compact ? 12u : 24u) + (uint64_t)k * (compact ? 4u : 8u);
-            double x = compact ? (double)bits_f32(le32(p)) : bits_f64(le64(p));
-            p += compact ? 4 : 8;
-            check_f64(L, at, x, false, k == 0 ? "x" : k == 1 ? "y" : "z");
-            if (!in_place) ir->vertices[i][k] = x;
-        }
-    }
-}
-
-static void decode_corners(loader *L, npsoff_ir *ir, bool in_place) {
-    const section *s = &L->sec[NPSOFF_OFFB_SEC_CORNERS];
-    L->sec_id = NPSOFF_OFFB_SEC_CORNERS;
-    const unsigned char *p = L->d + s->offset;
-    for (size_t i = 0; i < ir->ncorners; i++, p += 4) {
-        uint32_t v = le32(p);
-        if (v >= ir->nvertices) {
-            L->rec = i;
-            note(L, NPSOFF_LOAD_BAD_INDEX, s->offset + (uint64_t)i * 4,
-                 "corner refers to vertex %" PRIu32 " of %zu", v, ir->nvertices);
-        }
-        if (!in_place) ir->corners[i] = v;
-    }
-}
-
-static void check_range(loader *L, uint64_t at, uint32_t first, uint32_t count, size_t n, const char *what) {
-    if ((uint64_t)first + count > n)
-        note(L, NPSOFF_LOAD_BAD_INDEX, at, "%s %" PRIu32 " + %" PRIu32 " run past the %zu there are", what,
-             first, count, n);
-}
-
-/* Two's complement, whatever the host's conversion rules. */
-static int snorm16(uint16_t bits) { return bits >= 0x8000u ? (int)bits - 0x10000 : (int)bits; }
-
-static void oct_decode(int qu, int qv, double n[3]) {
-    double u = qu / (double)NPSOFF_OFFB_OCT_SCALE, v = qv / (double)NPSOFF_OFFB_OCT_SCALE;
-    double z = 1.0 - fabs(u) - fabs(v);
-    if (z < 0) {
-        double fu = (1.0 - fabs(v)) * (u >= 0 ? 1.0 : -1.0), fv = (1.0 - fabs(u)) * (v >= 0 ? 1.0 : -1.0);
-        u = fu;
-        v = fv;
-    }
-    double len = sqrt(u * u + v * v + z * z);
-    n[0] = u / len;
-    n[1] = v / len;
-    n[2] = z / len;
-}
-
-static void decode_polygons(loader *L, npsoff_ir *ir) {
-    const section *s = &L->sec[NPSOFF_OFFB_SEC_POLYGONS];
-    bool compact = s->flags & NPSOFF_OFFB_SF_COMPACT;
-    size_t size = compact ? NPSOFF_OFFB_SIZE_POLYGONS_COMPACT : NPSOFF_OFFB_SIZE_POLYGONS;
-    for (size_t i = 0; i < ir->npolygons; i++) {
-        npsoff_polygon *g = &ir->polygons[i];
-        cursor c = record_at(L, NPSOFF_OFFB_SEC_POLYGONS, i, size);
         uint64_t at = c.off;
-        g->first = get_u32(&c);
-        g->count = get_u32(&c);
-        check_range(L, at, g->first, g->count, ir->ncorners, "corners");
-        g->material = get_index(L, &c, ir->nmaterials, true, "material");
-        g->texture = get_index(L, &c, ir->ntextures, true, "texture");
-        g->light = get_index(L, &c, ir->nlights, true, "light");
-        g->lmodel = get_index(L, &c, ir->nlmodels, true, "lmodel");
-        uint64_t source_at = c.off;
-        uint32_t source = get_u32(&c);
-        switch (source) {
-        case NPSOFF_FROM_DEFPOLY: g->group = get_index(L, &c, 1, false, "group"); break;
-        case NPSOFF_FROM_MESH: g->group = get_index(L, &c, ir->nmeshes, false, "group"); break;
-        case NPSOFF_FROM_PRIMITIVE: g->group = get_index(L, &c, ir->nprimitives, false, "group"); break;
-        default:
-            note(L, NPSOFF_LOAD_BAD_VALUE, source_at, "'source' is %" PRIu32 ", not a known value (0 to 2)",
-                 source);
-            source = NPSOFF_FROM_DEFPOLY;
-            g->group = get_u32(&c);
-            break;
-        }
-        g->source = (npsoff_poly_source)source;
-        g->line = get_u32(&c);
-        if (compact) {
-            uint64_t oct_at = c.off;
-            int qu = snorm16(le16(c.p)), qv = snorm16(le16(c.p + 2));
-            c.p += 4;
-            c.off += 4;
-            if (qu == NPSOFF_OFFB_OCT_ZERO && qv == NPSOFF_OFFB_OCT_ZERO) {
-                g->normal[0] = g->normal[1] = g->normal[2] = 0;
-            } else {
-                if (qu == NPSOFF_OFFB_OCT_ZERO || qv == NPSOFF_OFFB_OCT_ZERO)
-                    note(L, NPSOFF_LOAD_BAD_VALUE, oct_at,
-                         "compact normal (%d, %d): -32768 only in the zero pair", qu, qv);
-                oct_decode(qu, qv, g->normal);
+        m->first_key = get_u32(&c);
+        m->nkeys = get_u32(&c);
+        if ((m->key_axis == NPSOFF_KEY_NONE) != (m->nkeys == 0) || m->nkeys == 1)
+            note(L, NPSOFF_LOAD_BAD_VALUE, axis_at,
+                 "key_axis %u with %" PRIu32 " keys: a keyed mapping has two or more, a matrix mapping none",
+                 (unsigned)m->key_axis, m->nkeys);
+        check_range(L, at, m->first_key, m->nkeys, nkeys, "keys");
+        if ((uint64_t)m->first_key + m->nkeys > nkeys) continue;
+        for (uint32_t k = 1; k < m->nkeys; k++)
+            if (!(keys[m->first_key + k].value > keys[m->first_key + k - 1].value)) {
+                note(L, NPSOFF_LOAD_BAD_VALUE, at, "key %" PRIu32 "'s value does not increase", m->first_key + k);
+                break;
             }
-        } else {
-            get_reserved(L, &c);
-            get_f64s(L, &c, g->normal, 3, false, "normal");
-        }
-        g->break_threshold = get_f64(L, &c, true, "break_threshold");
-        g->bend_threshold = get_f64(L, &c, true, "bend_threshold");
     }
 }
 
-static void decode_lines(loader *L, npsoff_ir *ir) {
-    for (size_t i = 0; i < ir->nlines; i++) {
-        npsoff_line *l = &ir->lines[i];
+static void decode_lines(loader *L, npsoff_line *out) {
+    const size_t ncorners = count_of(L, NPSOFF_OFFB_SEC_CORNERS);
+    for (size_t i = 0; i < count_of(L, NPSOFF_OFFB_SEC_LINES); i++) {
+        npsoff_line *l = &out[i];
         cursor c = record_at(L, NPSOFF_OFFB_SEC_LINES, i, NPSOFF_OFFB_SIZE_LINES);
         uint64_t at = c.off;
         l->first = get_u32(&c);
         l->count = get_u32(&c);
-        check_range(L, at, l->first, l->count, ir->ncorners, "corners");
-        l->material = get_index(L, &c, ir->nmaterials, true, "material");
+        check_range(L, at, l->first, l->count, ncorners, "corners");
+        l->material = get_index(L, &c, count_of(L, NPSOFF_OFFB_SEC_MATERIALS), true, "material");
         l->line = get_u32(&c);
     }
 }
 
-static void decode_meshes(loader *L, npsoff_ir *ir) {
-    for (size_t i = 0; i < ir->nmeshes; i++) {
-        npsoff_mesh *m = &ir->meshes[i];
+static void decode_meshes(loader *L, npsoff_mesh *out) {
+    for (size_t i = 0; i < count_of(L, NPSOFF_OFFB_SEC_MESHES); i++) {
+        npsoff_mesh *m = &out[i];
         cursor c = record_at(L, NPSOFF_OFFB_SEC_MESHES, i, NPSOFF_OFFB_SIZE_MESHES);
         m->name = get_opt_str(L, &c, "name");
         uint64_t at = c.off;
         m->first_polygon = get_u32(&c);
         m->npolygons = get_u32(&c);
-        check_range(L, at, m->first_polygon, m->npolygons, ir->npolygons, "polygons");
+        check_range(L, at, m->first_polygon, m->npolygons, L->npolygons, "polygons");
         get_reserved(L, &c);
     }
 }
 
-static void decode_primitives(loader *L, npsoff_ir *ir) {
-    for (size_t i = 0; i < ir->nprimitives; i++) {
-        npsoff_primitive *m = &ir->primitives[i];
+static void decode_primitives(loader *L, npsoff_primitive *out) {
+    for (size_t i = 0; i < count_of(L, NPSOFF_OFFB_SEC_PRIMITIVES); i++) {
+        npsoff_primitive *m = &out[i];
         cursor c = record_at(L, NPSOFF_OFFB_SEC_PRIMITIVES, i, NPSOFF_OFFB_SIZE_PRIMITIVES);
         m->name = get_opt_str(L, &c, "name");
         m->type = (npsoff_primitive_type)get_enum(L, &c, NPSOFF_BOX, "type");
         m->quality = get_u32(&c);
-        m->material = get_index(L, &c, ir->nmaterials, true, "material");
-        m->texture = get_index(L, &c, ir->ntextures, true, "texture");
+        m->material = get_index(L, &c, count_of(L, NPSOFF_OFFB_SEC_MATERIALS), true, "material");
+        m->texture = get_index(L, &c, count_of(L, NPSOFF_OFFB_SEC_TEXTURES), true, "texture");
         uint64_t at = c.off;
         m->first_polygon = get_u32(&c);
         m->npolygons = get_u32(&c);
-        check_range(L, at, m->first_polygon, m->npolygons, ir->npolygons, "polygons");
+        check_range(L, at, m->first_polygon, m->npolygons, L->npolygons, "polygons");
         get_reserved(L, &c);
         m->radius = get_f64(L, &c, false, "radius");
         m->height = get_f64(L, &c, false, "height");
@@ -822,22 +1029,158 @@ static void decode_primitives(loader *L, npsoff_ir *ir) {
     }
 }
 
-/* ---- the object's memory: one block for the IR and every decoded array ---- */
+/* ---- the polygons: their count and the runs that describe them ---- */
 
-typedef struct loaded {
-    npsoff_ir ir;
-    void *map; /* the file's mapping (npsoff_load_file), or NULL */
-    size_t map_size;
-    void *buffer; /* the file read into memory when mapping failed, or NULL */
-} loaded;
-
-static void release_loaded(npsoff_ir *ir) {
-    loaded *ld = ir->internal;
-    if (!ld) return;
-    if (ld->map) munmap(ld->map, ld->map_size);
-    offc_free(ld->buffer);
-    offc_free(ld);
+static void decode_polygon_count(loader *L) {
+    cursor c = record_at(L, NPSOFF_OFFB_SEC_POLYGONS, 0, NPSOFF_OFFB_SIZE_POLYGONS);
+    L->npolygons = get_u32(&c);
+    get_reserved(L, &c);
 }
+
+/* A tiling run table: run r must start where run r-1 ended and hold at least one polygon, and
+ * the last must end at the polygon count.  `first` is where it says it starts. */
+static void check_tiling(loader *L, uint64_t at, uint64_t *next, uint32_t first, uint32_t n) {
+    if (first != *next)
+        note(L, NPSOFF_LOAD_BAD_VALUE, at, "the run starts at polygon %" PRIu32 ", not at %" PRIu64 " where the one before ended",
+             first, *next);
+    if (n == 0) note(L, NPSOFF_LOAD_BAD_VALUE, at + 4, "the run holds no polygons");
+    *next = (uint64_t)first + n;
+}
+
+static void check_tiling_end(loader *L, int type, uint64_t next) {
+    const section *s = &L->sec[type];
+    L->sec_id = type;
+    L->rec = s->count;
+    if (next != L->npolygons)
+        note(L, NPSOFF_LOAD_BAD_VALUE, s->offset + s->length,
+             "the runs end at polygon %" PRIu64 ", not at the polygon count %" PRIu32, next, L->npolygons);
+}
+
+static void check_corner_encoding(loader *L) {
+    const section *runs = &L->sec[NPSOFF_OFFB_SEC_CORNER_RUNS], *offs = &L->sec[NPSOFF_OFFB_SEC_CORNER_OFFSETS];
+    const uint64_t P = L->npolygons, ncorners = count_of(L, NPSOFF_OFFB_SEC_CORNERS);
+    L->sec_id = NPSOFF_OFFB_SEC_CORNER_OFFSETS;
+    L->rec = 0;
+    if (offs->count != 0) {
+        /* Offsets instead of runs: one per polygon and one past the last, increasing (the scan
+         * saw to that), the last within the corners. */
+        if (offs->count != P + 1 || runs->count != 0) {
+            note(L, NPSOFF_LOAD_BAD_VALUE, offs->entry + NPSOFF_OFFB_E_COUNT,
+                 "%" PRIu32 " corner offsets and %" PRIu32 " corner runs for %" PRIu64
+                 " polygons: offsets need one more than the polygons, and no runs",
+                 offs->count, runs->count, P);
+            return;
+        }
+        uint32_t last = le32(L->d + offs->offset + 4 * P);
+        L->rec = (size_t)P;
+        if (last > ncorners)
+            note(L, NPSOFF_LOAD_BAD_INDEX, offs->offset + 4 * P,
+                 "the last offset, %" PRIu32 ", runs past the %" PRIu64 " corners", last, ncorners);
+        return;
+    }
+    /* Every polygon has a corner and starts where the one before ended or later: so there are
+     * no more polygons than corners, which bounds what an IR of them costs by the file. */
+    uint64_t next = 0, corner_end = 0;
+    for (size_t i = 0; i < runs->count; i++) {
+        cursor c = record_at(L, NPSOFF_OFFB_SEC_CORNER_RUNS, i, NPSOFF_OFFB_SIZE_CORNER_RUNS);
+        uint64_t at = c.off;
+        uint32_t first = get_u32(&c), n = get_u32(&c), first_corner = get_u32(&c), corners = get_u32(&c);
+        check_tiling(L, at, &next, first, n);
+        if (first_corner < corner_end)
+            note(L, NPSOFF_LOAD_BAD_VALUE, at + 8,
+                 "the run's corners start at %" PRIu32 ", inside the run before's (which end at %" PRIu64 ")",
+                 first_corner, corner_end);
+        if (corners == 0) note(L, NPSOFF_LOAD_BAD_VALUE, at + 12, "polygons of no corners");
+        check_range(L, at + 8, first_corner, (uint64_t)n * corners, ncorners, "corners");
+        corner_end = first_corner + (uint64_t)n * corners;
+    }
+    check_tiling_end(L, NPSOFF_OFFB_SEC_CORNER_RUNS, next);
+}
+
+static void check_attribute_runs(loader *L) {
+    const section *s = &L->sec[NPSOFF_OFFB_SEC_ATTRIBUTE_RUNS];
+    uint64_t next = 0;
+    for (size_t i = 0; i < s->count; i++) {
+        cursor c = record_at(L, NPSOFF_OFFB_SEC_ATTRIBUTE_RUNS, i, NPSOFF_OFFB_SIZE_ATTRIBUTE_RUNS);
+        uint64_t at = c.off;
+        uint32_t first = get_u32(&c), n = get_u32(&c);
+        check_tiling(L, at, &next, first, n);
+        get_index(L, &c, count_of(L, NPSOFF_OFFB_SEC_MATERIALS), true, "material");
+        get_index(L, &c, count_of(L, NPSOFF_OFFB_SEC_TEXTURES), true, "texture");
+        get_index(L, &c, count_of(L, NPSOFF_OFFB_SEC_LIGHTS), true, "light");
+        get_index(L, &c, count_of(L, NPSOFF_OFFB_SEC_LMODELS), true, "lmodel");
+        uint64_t source_at = c.off;
+        uint32_t source = get_u32(&c);
+        switch (source) {
+        case NPSOFF_FROM_DEFPOLY: get_index(L, &c, 1, false, "group"); break;
+        case NPSOFF_FROM_MESH: get_index(L, &c, count_of(L, NPSOFF_OFFB_SEC_MESHES), false, "group"); break;
+        case NPSOFF_FROM_PRIMITIVE:
+            get_index(L, &c, count_of(L, NPSOFF_OFFB_SEC_PRIMITIVES), false, "group");
+            break;
+        default:
+            note(L, NPSOFF_LOAD_BAD_VALUE, source_at, "'source' is %" PRIu32 ", not a known value (0 to 2)",
+                 source);
+            get_u32(&c);
+            break;
+        }
+        get_f64(L, &c, true, "break_threshold");
+        get_f64(L, &c, true, "bend_threshold");
+    }
+    check_tiling_end(L, NPSOFF_OFFB_SEC_ATTRIBUTE_RUNS, next);
+}
+
+/* Stored normals: runs in polygon order, apart, within the polygons; each kind's normals used
+ * in order, every one of them. */
+static void check_normal_runs(loader *L) {
+    const section *s = &L->sec[NPSOFF_OFFB_SEC_NORMAL_RUNS];
+    uint64_t next = 0, used[2] = {0, 0};
+    const uint64_t have[2] = {count_of(L, NPSOFF_OFFB_SEC_NORMALS), count_of(L, NPSOFF_OFFB_SEC_PACKED_NORMALS)};
+    for (size_t i = 0; i < s->count; i++) {
+        cursor c = record_at(L, NPSOFF_OFFB_SEC_NORMAL_RUNS, i, NPSOFF_OFFB_SIZE_NORMAL_RUNS);
+        uint64_t at = c.off;
+        uint32_t first = get_u32(&c), n = get_u32(&c), index = get_u32(&c), kind = get_u32(&c);
+        if (first < next)
+            note(L, NPSOFF_LOAD_BAD_VALUE, at,
+                 "the run starts at polygon %" PRIu32 ", before the one before ended (%" PRIu64 ")", first, next);
+        if (n == 0) note(L, NPSOFF_LOAD_BAD_VALUE, at + 4, "the run holds no polygons");
+        check_range(L, at, first, n, L->npolygons, "polygons");
+        next = (uint64_t)first + n;
+        if (kind > NPSOFF_OFFB_NORMAL_PACKED) {
+            note(L, NPSOFF_LOAD_BAD_VALUE, at + 12, "'kind' is %" PRIu32 ", not a known value (0 or 1)", kind);
+            continue;
+        }
+        if (index != used[kind])
+            note(L, NPSOFF_LOAD_BAD_VALUE, at + 8,
+                 "the run's normals start at %" PRIu32 "; the runs before used %" PRIu64, index, used[kind]);
+        check_range(L, at + 8, index, n, have[kind], kind ? "packed normals" : "normals");
+        used[kind] = (uint64_t)index + n;
+    }
+    L->sec_id = NPSOFF_OFFB_SEC_NORMAL_RUNS;
+    L->rec = s->count;
+    for (int k = 0; k < 2; k++)
+        if (used[k] < have[k])
+            note(L, NPSOFF_LOAD_BAD_VALUE, s->offset + s->length,
+                 "the runs use %" PRIu64 " of the %" PRIu64 " %s", used[k], have[k],
+                 k ? "packed normals" : "normals");
+}
+
+static void check_line_runs(loader *L) {
+    const section *s = &L->sec[NPSOFF_OFFB_SEC_LINE_RUNS];
+    if (!s->present) return;
+    uint64_t next = 0;
+    for (size_t i = 0; i < s->count; i++) {
+        cursor c = record_at(L, NPSOFF_OFFB_SEC_LINE_RUNS, i, NPSOFF_OFFB_SIZE_LINE_RUNS);
+        uint64_t at = c.off;
+        uint32_t first = get_u32(&c), n = get_u32(&c), base = get_u32(&c), step = get_u32(&c);
+        check_tiling(L, at, &next, first, n);
+        if (n > 0 && base + (uint64_t)(n - 1) * step > UINT32_MAX)
+            note(L, NPSOFF_LOAD_BAD_VALUE, at + 8,
+                 "line %" PRIu32 " + %" PRIu32 " x %" PRIu32 " passes the largest line number", base, n - 1, step);
+    }
+    check_tiling_end(L, NPSOFF_OFFB_SEC_LINE_RUNS, next);
+}
+
+/* ---- the view ---- */
 
 /* Reserves room for n elements of `size` bytes in the block being planned; false on overflow.
  * Every n here is at most its section's length divided by its record size, so the block is
@@ -852,8 +1195,22 @@ static bool reserve(size_t *total, size_t *at, uint64_t n, size_t size) {
     return true;
 }
 
-static npsoff_load_status load(const void *data, size_t size, void *map, void *buffer, npsoff_ir **out,
-                               npsoff_load_error *err) {
+npsoff_load_status view_error(npsoff_load_error *err, npsoff_load_status status, const char *label,
+                              const char *message) {
+    err->status = status;
+    snprintf(err->section, sizeof err->section, "%s", label);
+    err->offset = 0;
+    snprintf(err->message, sizeof err->message, "%s", message);
+    return status;
+}
+
+static const void *at_section(const loader *L, int type) {
+    const section *s = &L->sec[type];
+    return s->present && s->count ? (const void *)(L->d + s->offset) : NULL;
+}
+
+npsoff_load_status view_load(const void *data, size_t size, void *map, void *buffer, npsoff_view **out,
+                             npsoff_load_error *err) {
     loader L;
     memset(&L, 0, sizeof L);
     L.d = data;
@@ -862,155 +1219,142 @@ static npsoff_load_status load(const void *data, size_t size, void *map, void *b
     uint64_t table_end = 0;
     npsoff_load_status st = check_header(&L, &table_end);
     if (st == NPSOFF_LOAD_OK) st = check_table(&L, table_end);
+    if (st == NPSOFF_LOAD_OK) st = check_crcs(&L);
     if (st != NPSOFF_LOAD_OK) return st;
 
-    const section *S = L.sec;
-    L.native = host_native();
-    const unsigned char *vbase = L.d + S[NPSOFF_OFFB_SEC_VERTICES].offset;
-    const unsigned char *cbase = L.d + S[NPSOFF_OFFB_SEC_CORNERS].offset;
-    bool vert_in_place = L.native && !(S[NPSOFF_OFFB_SEC_VERTICES].flags & NPSOFF_OFFB_SF_COMPACT) &&
-                         (uintptr_t)vbase % 8 == 0;
-    bool corn_in_place = L.native && (uintptr_t)cbase % 8 == 0;
-
-    size_t total = 0, at[16] = {0};
-    bool ok =
-        reserve(&total, &at[0], 1, sizeof(loaded)) &&
-        reserve(&total, &at[1], S[NPSOFF_OFFB_SEC_FORCES].count, sizeof(npsoff_force)) &&
-        reserve(&total, &at[2], S[NPSOFF_OFFB_SEC_GLOBAL_FORCES].count, sizeof(npsoff_global_force)) &&
-        reserve(&total, &at[3], S[NPSOFF_OFFB_SEC_MATERIALS].count, sizeof(npsoff_material)) &&
-        reserve(&total, &at[4], S[NPSOFF_OFFB_SEC_LIGHTS].count, sizeof(npsoff_light)) &&
-        reserve(&total, &at[5], S[NPSOFF_OFFB_SEC_LMODELS].count, sizeof(npsoff_lmodel)) &&
-        reserve(&total, &at[6], S[NPSOFF_OFFB_SEC_TEXTURES].count, sizeof(npsoff_texture)) &&
-        reserve(&total, &at[7], S[NPSOFF_OFFB_SEC_CONTROLS].count, sizeof(npsoff_control)) &&
-        reserve(&total, &at[8], S[NPSOFF_OFFB_SEC_MAPPINGS].count, sizeof(npsoff_mapping)) &&
-        reserve(&total, &at[9], vert_in_place ? 0 : S[NPSOFF_OFFB_SEC_VERTICES].count, sizeof(double[3])) &&
-        reserve(&total, &at[10], corn_in_place ? 0 : S[NPSOFF_OFFB_SEC_CORNERS].count, sizeof(uint32_t)) &&
-        reserve(&total, &at[11], S[NPSOFF_OFFB_SEC_POLYGONS].count, sizeof(npsoff_polygon)) &&
-        reserve(&total, &at[12], S[NPSOFF_OFFB_SEC_LINES].count, sizeof(npsoff_line)) &&
-        reserve(&total, &at[13], S[NPSOFF_OFFB_SEC_MESHES].count, sizeof(npsoff_mesh)) &&
-        reserve(&total, &at[14], S[NPSOFF_OFFB_SEC_PRIMITIVES].count, sizeof(npsoff_primitive));
+    size_t total = 0, at[13] = {0};
+    bool ok = reserve(&total, &at[0], 1, sizeof(view_block)) &&
+              reserve(&total, &at[1], count_of(&L, NPSOFF_OFFB_SEC_FORCES), sizeof(npsoff_force)) &&
+              reserve(&total, &at[2], count_of(&L, NPSOFF_OFFB_SEC_GLOBAL_FORCES), sizeof(npsoff_global_force)) &&
+              reserve(&total, &at[3], count_of(&L, NPSOFF_OFFB_SEC_MATERIALS), sizeof(npsoff_material)) &&
+              reserve(&total, &at[4], count_of(&L, NPSOFF_OFFB_SEC_LIGHTS), sizeof(npsoff_light)) &&
+              reserve(&total, &at[5], count_of(&L, NPSOFF_OFFB_SEC_LMODELS), sizeof(npsoff_lmodel)) &&
+              reserve(&total, &at[6], count_of(&L, NPSOFF_OFFB_SEC_TEXTURES), sizeof(npsoff_texture)) &&
+              reserve(&total, &at[7], count_of(&L, NPSOFF_OFFB_SEC_CONTROLS), sizeof(npsoff_control)) &&
+              reserve(&total, &at[8], count_of(&L, NPSOFF_OFFB_SEC_MAPPINGS), sizeof(npsoff_mapping)) &&
+              reserve(&total, &at[9], count_of(&L, NPSOFF_OFFB_SEC_MAPPING_KEYS), sizeof(npsoff_mapping_key)) &&
+              reserve(&total, &at[10], count_of(&L, NPSOFF_OFFB_SEC_LINES), sizeof(npsoff_line)) &&
+              reserve(&total, &at[11], count_of(&L, NPSOFF_OFFB_SEC_MESHES), sizeof(npsoff_mesh)) &&
+              reserve(&total, &at[12], count_of(&L, NPSOFF_OFFB_SEC_PRIMITIVES), sizeof(npsoff_primitive));
     unsigned char *block = ok ? offc_calloc(1, total) : NULL;
     if (!block)
-        return fail(&L, NPSOFF_LOAD_NOMEM, "object", 0, "no memory for the %zu-byte object",
-                    ok ? total : SIZE_MAX);
-
-    loaded *ld = (loaded *)(void *)block;
-    npsoff_ir *ir = &ld->ir;
-    ir->internal = ld;
-    ir->release = release_loaded;
+        return fail(&L, NPSOFF_LOAD_NOMEM, "object", 0, "no memory for the %zu-byte view", ok ? total : SIZE_MAX);
     /* The casts are safe: every offset is 16-aligned within a malloc'd block. */
-    ir->forces = (npsoff_force *)(void *)(block + at[1]);
-    ir->nforces = S[NPSOFF_OFFB_SEC_FORCES].count;
-    ir->global_forces = (npsoff_global_force *)(void *)(block + at[2]);
-    ir->nglobal_forces = S[NPSOFF_OFFB_SEC_GLOBAL_FORCES].count;
-    ir->materials = (npsoff_material *)(void *)(block + at[3]);
-    ir->nmaterials = S[NPSOFF_OFFB_SEC_MATERIALS].count;
-    ir->lights = (npsoff_light *)(void *)(block + at[4]);
-    ir->nlights = S[NPSOFF_OFFB_SEC_LIGHTS].count;
-    ir->lmodels = (npsoff_lmodel *)(void *)(block + at[5]);
-    ir->nlmodels = S[NPSOFF_OFFB_SEC_LMODELS].count;
-    ir->textures = (npsoff_texture *)(void *)(block + at[6]);
-    ir->ntextures = S[NPSOFF_OFFB_SEC_TEXTURES].count;
-    ir->controls = (npsoff_control *)(void *)(block + at[7]);
-    ir->ncontrols = S[NPSOFF_OFFB_SEC_CONTROLS].count;
-    ir->mappings = (npsoff_mapping *)(void *)(block + at[8]);
-    ir->nmappings = S[NPSOFF_OFFB_SEC_MAPPINGS].count;
-    /* In place, the arrays point into read-only file bytes: see load.h. */
-    ir->vertices = vert_in_place ? (double(*)[3])(uintptr_t)vbase : (double(*)[3])(void *)(block + at[9]);
-    ir->nvertices = S[NPSOFF_OFFB_SEC_VERTICES].count;
-    ir->corners = corn_in_place ? (uint32_t *)(uintptr_t)cbase : (uint32_t *)(void *)(block + at[10]);
-    ir->ncorners = S[NPSOFF_OFFB_SEC_CORNERS].count;
-    ir->polygons = (npsoff_polygon *)(void *)(block + at[11]);
-    ir->npolygons = S[NPSOFF_OFFB_SEC_POLYGONS].count;
-    ir->lines = (npsoff_line *)(void *)(block + at[12]);
-    ir->nlines = S[NPSOFF_OFFB_SEC_LINES].count;
-    ir->meshes = (npsoff_mesh *)(void *)(block + at[13]);
-    ir->nmeshes = S[NPSOFF_OFFB_SEC_MESHES].count;
-    ir->primitives = (npsoff_primitive *)(void *)(block + at[14]);
-    ir->nprimitives = S[NPSOFF_OFFB_SEC_PRIMITIVES].count;
+    decoded dec = {
+        (npsoff_force *)(void *)(block + at[1]),        (npsoff_global_force *)(void *)(block + at[2]),
+        (npsoff_material *)(void *)(block + at[3]),     (npsoff_light *)(void *)(block + at[4]),
+        (npsoff_lmodel *)(void *)(block + at[5]),       (npsoff_texture *)(void *)(block + at[6]),
+        (npsoff_control *)(void *)(block + at[7]),      (npsoff_mapping *)(void *)(block + at[8]),
+        (npsoff_mapping_key *)(void *)(block + at[9]),  (npsoff_line *)(void *)(block + at[10]),
+        (npsoff_mesh *)(void *)(block + at[11]),        (npsoff_primitive *)(void *)(block + at[12]),
+    };
+    view_block *vb = (view_block *)(void *)block;
+    npsoff_view *v = &vb->view;
 
-    /* 13 to 15, in one pass: a problem is noted, decoding goes on (nothing decoded is followed
-     * until the pass is over), and the earliest kind of problem is reported. */
+    /* 13 to 15: every problem is noted and the checks go on; nothing decoded is followed until
+     * they are over, and the earliest problem of the first kind is reported. */
     check_strings(&L);
-    decode_units(&L, &ir->units);
-    decode_physics(&L, ir);
-    decode_forces(&L, ir);
-    decode_global_forces(&L, ir);
-    decode_materials(&L, ir);
-    decode_lights(&L, ir);
-    decode_lmodels(&L, ir);
-    decode_textures(&L, ir);
-    decode_controls(&L, ir);
-    decode_mappings(&L, ir);
-    decode_vertices(&L, ir, vert_in_place);
-    decode_corners(&L, ir, corn_in_place);
-    decode_polygons(&L, ir);
-    decode_lines(&L, ir);
-    decode_meshes(&L, ir);
-    decode_primitives(&L, ir);
+    decode_polygon_count(&L);
+    decode_units(&L, &v->units);
+    decode_physics(&L, v);
+    decode_forces(&L, dec.forces);
+    decode_global_forces(&L, dec.global_forces);
+    decode_materials(&L, dec.materials);
+    decode_lights(&L, dec.lights);
+    decode_lmodels(&L, dec.lmodels);
+    decode_textures(&L, dec.textures);
+    decode_controls(&L, dec.controls);
+    decode_keys(&L, dec.keys);
+    decode_mappings(&L, dec.mappings, dec.keys);
+    check_corner_encoding(&L);
+    check_attribute_runs(&L);
+    check_normal_runs(&L);
+    decode_lines(&L, dec.lines);
+    decode_meshes(&L, dec.meshes);
+    decode_primitives(&L, dec.primitives);
+    check_line_runs(&L);
+    for (int k = 0; k < NKINDS; k++)
+        if (L.first[k].status != NPSOFF_LOAD_OK) {
+            *err = L.first[k];
+            offc_free(block);
+            return err->status;
+        }
 
-    const npsoff_load_error *first = L.first_string.status  ? &L.first_string
-                                     : L.first_index.status ? &L.first_index
-                                     : L.first_value.status ? &L.first_value
-                                                            : NULL;
-    if (first) {
-        *err = *first;
-        offc_free(block);
-        return first->status;
-    }
-    ld->map = map;
-    ld->map_size = map ? size : 0;
-    ld->buffer = buffer;
-    *out = ir;
+    v->compact = (L.sec[NPSOFF_OFFB_SEC_VERTICES].flags & NPSOFF_OFFB_SF_COMPACT) != 0;
+    v->forces = dec.forces;
+    v->nforces = count_of(&L, NPSOFF_OFFB_SEC_FORCES);
+    v->global_forces = dec.global_forces;
+    v->nglobal_forces = count_of(&L, NPSOFF_OFFB_SEC_GLOBAL_FORCES);
+    v->materials = dec.materials;
+    v->nmaterials = count_of(&L, NPSOFF_OFFB_SEC_MATERIALS);
+    v->lights = dec.lights;
+    v->nlights = count_of(&L, NPSOFF_OFFB_SEC_LIGHTS);
+    v->lmodels = dec.lmodels;
+    v->nlmodels = count_of(&L, NPSOFF_OFFB_SEC_LMODELS);
+    v->textures = dec.textures;
+    v->ntextures = count_of(&L, NPSOFF_OFFB_SEC_TEXTURES);
+    v->controls = dec.controls;
+    v->ncontrols = count_of(&L, NPSOFF_OFFB_SEC_CONTROLS);
+    v->mappings = dec.mappings;
+    v->nmappings = count_of(&L, NPSOFF_OFFB_SEC_MAPPINGS);
+    v->keys = dec.keys;
+    v->nkeys = count_of(&L, NPSOFF_OFFB_SEC_MAPPING_KEYS);
+    v->lines = dec.lines;
+    v->nlines = count_of(&L, NPSOFF_OFFB_SEC_LINES);
+    v->meshes = dec.meshes;
+    v->nmeshes = count_of(&L, NPSOFF_OFFB_SEC_MESHES);
+    v->primitives = dec.primitives;
+    v->nprimitives = count_of(&L, NPSOFF_OFFB_SEC_PRIMITIVES);
+
+    /* In place.  The casts are safe: the data are 8-byte aligned (npsoff_load_view sees to
+     * that), every section starts on a 64-byte boundary, and step 4 proved the host reads the
+     * file's integers and floats as they lie. */
+    bool compact_normals = (L.sec[NPSOFF_OFFB_SEC_NORMALS].flags & NPSOFF_OFFB_SF_COMPACT) != 0;
+    const void *verts = at_section(&L, NPSOFF_OFFB_SEC_VERTICES), *norms = at_section(&L, NPSOFF_OFFB_SEC_NORMALS);
+    v->vertices = v->compact ? NULL : (const double(*)[3])verts;
+    v->vertices_f32 = v->compact ? (const float(*)[3])verts : NULL;
+    v->nvertices = count_of(&L, NPSOFF_OFFB_SEC_VERTICES);
+    v->corners = at_section(&L, NPSOFF_OFFB_SEC_CORNERS);
+    v->ncorners = count_of(&L, NPSOFF_OFFB_SEC_CORNERS);
+    v->npolygons = L.npolygons;
+    v->corner_runs = at_section(&L, NPSOFF_OFFB_SEC_CORNER_RUNS);
+    v->ncorner_runs = count_of(&L, NPSOFF_OFFB_SEC_CORNER_RUNS);
+    v->corner_offsets = at_section(&L, NPSOFF_OFFB_SEC_CORNER_OFFSETS);
+    v->attribute_runs = at_section(&L, NPSOFF_OFFB_SEC_ATTRIBUTE_RUNS);
+    v->nattribute_runs = count_of(&L, NPSOFF_OFFB_SEC_ATTRIBUTE_RUNS);
+    v->line_runs = at_section(&L, NPSOFF_OFFB_SEC_LINE_RUNS);
+    v->nline_runs = L.sec[NPSOFF_OFFB_SEC_LINE_RUNS].present ? count_of(&L, NPSOFF_OFFB_SEC_LINE_RUNS) : 0;
+    v->normal_runs = at_section(&L, NPSOFF_OFFB_SEC_NORMAL_RUNS);
+    v->nnormal_runs = count_of(&L, NPSOFF_OFFB_SEC_NORMAL_RUNS);
+    v->normals = compact_normals ? NULL : (const double(*)[3])norms;
+    v->normals_oct = compact_normals ? (const int16_t(*)[2])norms : NULL;
+    v->nnormals = count_of(&L, NPSOFF_OFFB_SEC_NORMALS);
+    v->packed_normals = (const double(*)[2])at_section(&L, NPSOFF_OFFB_SEC_PACKED_NORMALS);
+    v->normal_codes = at_section(&L, NPSOFF_OFFB_SEC_NORMAL_CODES);
+    v->npacked_normals = count_of(&L, NPSOFF_OFFB_SEC_PACKED_NORMALS);
+    v->internal = vb;
+    vb->map = map;
+    vb->map_size = map ? size : 0;
+    vb->buffer = buffer;
+    *out = v;
     return NPSOFF_LOAD_OK;
 }
 
-static void clear_error(npsoff_load_error *err) {
-    memset(err, 0, sizeof *err);
-    err->status = NPSOFF_LOAD_OK;
-}
-
-npsoff_load_status npsoff_load_memory(const void *data, size_t size, npsoff_ir **out,
-                                      npsoff_load_error *err) {
-    npsoff_load_error local;
-    if (!err) err = &local;
-    clear_error(err);
-    if (out) *out = NULL;
-    if (!out || (!data && size)) {
-        err->status = NPSOFF_LOAD_IO;
-        snprintf(err->section, sizeof err->section, "%s", "arguments");
-        snprintf(err->message, sizeof err->message, "%s",
-                 "invalid arguments: no data or no place for the result");
-        return NPSOFF_LOAD_IO;
-    }
-    return load(data ? data : "", size, NULL, NULL, out, err);
-}
+/* ---- from a file ---- */
 
 /* The open file, mapped read-only; when mapping is refused (some file systems, some
  * sandboxes) it is read into a buffer instead, which malloc aligns for any element type. */
-npsoff_load_status npsoff_load_file(const char *path, npsoff_ir **out, npsoff_load_error *err) {
-    npsoff_load_error local;
-    if (!err) err = &local;
-    clear_error(err);
-    if (out) *out = NULL;
-    if (!path || !out) {
-        err->status = NPSOFF_LOAD_IO;
-        snprintf(err->section, sizeof err->section, "%s", "arguments");
-        snprintf(err->message, sizeof err->message, "%s",
-                 "invalid arguments: no path or no place for the result");
-        return NPSOFF_LOAD_IO;
-    }
+npsoff_load_status view_load_file(const char *path, npsoff_view **out, npsoff_load_error *err) {
     int fd = open(path, O_RDONLY | O_CLOEXEC);
     struct stat sb;
     if (fd < 0 || fstat(fd, &sb) != 0 || !S_ISREG(sb.st_mode) || sb.st_size < 0 ||
         (uint64_t)(size_t)sb.st_size != (uint64_t)sb.st_size) {
         int e = fd < 0 ? errno : 0;
         if (fd >= 0) close(fd);
-        err->status = NPSOFF_LOAD_IO;
-        snprintf(err->section, sizeof err->section, "%s", "file");
-        snprintf(err->message, sizeof err->message, "'%s' cannot be opened as a regular file%s%s", path,
-                 e ? ": " : "", e ? strerror(e) : "");
-        return NPSOFF_LOAD_IO;
+        char msg[sizeof err->message];
+        snprintf(msg, sizeof msg, "'%s' cannot be opened as a regular file%s%s", path, e ? ": " : "",
+                 e ? strerror(e) : "");
+        return view_error(err, NPSOFF_LOAD_IO, "file", msg);
     }
     size_t size = (size_t)sb.st_size;
     void *map = NULL, *buffer = NULL;
@@ -1024,10 +1368,9 @@ npsoff_load_status npsoff_load_file(const char *path, npsoff_ir **out, npsoff_lo
             buffer = offc_malloc(size);
             if (!buffer) {
                 close(fd);
-                err->status = NPSOFF_LOAD_NOMEM;
-                snprintf(err->section, sizeof err->section, "%s", "file");
-                snprintf(err->message, sizeof err->message, "no memory to read the %zu-byte file", size);
-                return NPSOFF_LOAD_NOMEM;
+                char msg[sizeof err->message];
+                snprintf(msg, sizeof msg, "no memory to read the %zu-byte file", size);
+                return view_error(err, NPSOFF_LOAD_NOMEM, "file", msg);
             }
             size_t got = 0;
             while (got < size) {
@@ -1039,17 +1382,15 @@ npsoff_load_status npsoff_load_file(const char *path, npsoff_ir **out, npsoff_lo
             if (got < size) {
                 close(fd);
                 offc_free(buffer);
-                err->status = NPSOFF_LOAD_IO;
-                snprintf(err->section, sizeof err->section, "%s", "file");
-                snprintf(err->message, sizeof err->message, "'%s' could not be read (%zu of %zu bytes)", path,
-                         got, size);
-                return NPSOFF_LOAD_IO;
+                char msg[sizeof err->message];
+                snprintf(msg, sizeof msg, "'%s' could not be read (%zu of %zu bytes)", path, got, size);
+                return view_error(err, NPSOFF_LOAD_IO, "file", msg);
             }
             data = buffer;
         }
     }
     close(fd);
-    npsoff_load_status st = load(data, size, map, buffer, out, err);
+    npsoff_load_status st = view_load(data, size, map, buffer, out, err);
     if (st != NPSOFF_LOAD_OK) {
         if (map) munmap(map, size);
         offc_free(buffer);

@@ -6,8 +6,8 @@ set -eu
 
 # Build: flex, bison, a C compiler, UDUNITS-2 (unit words; its data package comes with it),
 # zlib (the CRC-32 of the binary format, in the writer and the runtime's loader).
-# Tests: cmocka, valgrind, clang with libFuzzer.
-PACKAGES="make gcc flex bison libudunits2-dev zlib1g-dev libcmocka-dev pkg-config clang libclang-rt-14-dev valgrind"
+# Tests: cmocka, valgrind, clang with libFuzzer.  Benchmarks: ODE, the simulation peer (libode-dev).
+PACKAGES="make gcc flex bison libudunits2-dev zlib1g-dev libcmocka-dev pkg-config clang libclang-rt-14-dev valgrind libode-dev"
 
 missing=""
 for p in $PACKAGES; do

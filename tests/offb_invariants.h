@@ -1,7 +1,7 @@
-/* offb_invariants.h - what every successfully loaded object must satisfy, shared by the
- * exhaustive corruption test and the loader's fuzz target, plus little-endian helpers for
- * editing .offb bytes.  The includer defines EXPECT(cond): a cmocka failure in the test, a
- * trap in the fuzzer. */
+/* offb_invariants.h - what every successfully loaded object and view must satisfy, shared by
+ * the exhaustive corruption test and the loader's fuzz target; a bit-for-bit comparison of two
+ * objects; and little-endian helpers for editing .offb bytes.  The includer defines
+ * EXPECT(cond): a cmocka failure in the test, a trap in the fuzzer. */
 #ifndef OFFC_OFFB_INVARIANTS_H
 #define OFFC_OFFB_INVARIANTS_H
 
@@ -12,6 +12,7 @@
 #include <string.h>
 
 #include "npsoff/ir.h"
+#include "npsoff/load.h"
 
 #ifndef EXPECT
 #error "define EXPECT(cond) before including offb_invariants.h"
@@ -89,7 +90,14 @@ static void check_object(const npsoff_ir *ir) {
         const npsoff_mapping *m = &ir->mappings[i];
         EXPECT(str_ok(m->name));
         EXPECT(m->control < ir->ncontrols && m->force < ir->nforces);
+        EXPECT((m->key_axis == NPSOFF_KEY_NONE) == (m->nkeys == 0) && m->nkeys != 1);
+        EXPECT(range_ok(m->first_key, m->nkeys, ir->nkeys));
+        for (uint32_t k = 1; k < m->nkeys && range_ok(m->first_key, m->nkeys, ir->nkeys); k++)
+            EXPECT(ir->keys[m->first_key + k].value > ir->keys[m->first_key + k - 1].value);
     }
+    EXPECT(ir->nkeys == 0 || ir->keys);
+    for (size_t i = 0; i < ir->nkeys; i++)
+        EXPECT(isfinite(ir->keys[i].value) && all_finite(ir->keys[i].origin, 3) && all_finite(ir->keys[i].vector, 3));
 
     EXPECT(ir->nvertices == 0 || ir->vertices);
     for (size_t i = 0; i < ir->nvertices; i++)
@@ -127,6 +135,188 @@ static void check_object(const npsoff_ir *ir) {
         EXPECT(range_ok(p->first_polygon, p->npolygons, ir->npolygons));
     }
 }
+
+/* ---- a view: its runs tile the polygons, and every accessor can be followed ---- */
+
+static void check_view(const npsoff_view *v) {
+    EXPECT(v != NULL);
+    const size_t P = v->npolygons;
+    EXPECT(P <= v->ncorners); /* what bounds an IR's memory by the file's size */
+    EXPECT((v->vertices == NULL) != (v->vertices_f32 == NULL) || v->nvertices == 0);
+    EXPECT(v->ncorners == 0 || v->corners);
+    if (v->corner_offsets) {
+        EXPECT(v->ncorner_runs == 0);
+        for (size_t i = 0; i < P; i++)
+            EXPECT(v->corner_offsets[i] < v->corner_offsets[i + 1]);
+        EXPECT(v->corner_offsets[P] <= v->ncorners);
+    } else {
+        uint64_t next = 0, corner_end = 0;
+        for (size_t r = 0; r < v->ncorner_runs; r++) {
+            const npsoff_corner_run *c = &v->corner_runs[r];
+            EXPECT(c->first_polygon == next && c->npolygons > 0 && c->corners > 0);
+            EXPECT(c->first_corner >= corner_end);
+            EXPECT((uint64_t)c->first_corner + (uint64_t)c->npolygons * c->corners <= v->ncorners);
+            next += c->npolygons;
+            corner_end = (uint64_t)c->first_corner + (uint64_t)c->npolygons * c->corners;
+        }
+        EXPECT(next == P);
+    }
+    uint64_t next = 0;
+    for (size_t r = 0; r < v->nattribute_runs; r++) {
+        const npsoff_attribute_run *a = &v->attribute_runs[r];
+        EXPECT(a->first_polygon == next && a->npolygons > 0);
+        EXPECT(idx_ok(a->material, v->nmaterials) && idx_ok(a->texture, v->ntextures) &&
+               idx_ok(a->light, v->nlights) && idx_ok(a->lmodel, v->nlmodels));
+        EXPECT((a->source == NPSOFF_FROM_DEFPOLY && a->group == 0) ||
+               (a->source == NPSOFF_FROM_MESH && a->group < v->nmeshes) ||
+               (a->source == NPSOFF_FROM_PRIMITIVE && a->group < v->nprimitives));
+        EXPECT(!isnan(a->break_threshold) && !isnan(a->bend_threshold));
+        next += a->npolygons;
+    }
+    EXPECT(next == P);
+    next = 0;
+    for (size_t r = 0; r < v->nline_runs; r++) {
+        const npsoff_line_run *l = &v->line_runs[r];
+        EXPECT(l->first_polygon == next && l->npolygons > 0);
+        EXPECT(l->base + (uint64_t)(l->npolygons - 1) * l->step <= UINT32_MAX);
+        next += l->npolygons;
+    }
+    EXPECT(v->nline_runs == 0 || next == P);
+    next = 0;
+    uint64_t used[2] = {0, 0};
+    for (size_t r = 0; r < v->nnormal_runs; r++) {
+        const npsoff_normal_run *n = &v->normal_runs[r];
+        EXPECT(n->first_polygon >= next && n->npolygons > 0 && range_ok(n->first_polygon, n->npolygons, P));
+        EXPECT(n->kind <= NPSOFF_NORMAL_PACKED);
+        if (n->kind > NPSOFF_NORMAL_PACKED) continue;
+        EXPECT(n->first == used[n->kind]);
+        used[n->kind] += n->npolygons;
+        next = (uint64_t)n->first_polygon + n->npolygons;
+    }
+    EXPECT(used[0] == v->nnormals && used[1] == v->npacked_normals);
+    for (size_t i = 0; i < v->npacked_normals; i++)
+        EXPECT((v->normal_codes[i] & 3) != 3 && all_finite(v->packed_normals[i], 2));
+    for (size_t i = 0; i < v->nvertices; i++) {
+        double x[3];
+        npsoff_view_vertex(v, i, x);
+        EXPECT(all_finite(x, 3));
+    }
+    for (size_t i = 0; i < P; i++) {
+        uint32_t first, count;
+        npsoff_view_polygon_corners(v, i, &first, &count);
+        EXPECT(range_ok(first, count, v->ncorners));
+        for (uint32_t k = 0; k < count && range_ok(first, count, v->ncorners); k++)
+            EXPECT(v->corners[first + k] < v->nvertices);
+        const npsoff_attribute_run *a = npsoff_view_polygon_attributes(v, i);
+        EXPECT(i >= a->first_polygon && i - a->first_polygon < a->npolygons);
+        double n[3];
+        npsoff_view_polygon_normal(v, i, n);
+        EXPECT(all_finite(n, 3));
+        (void)npsoff_view_polygon_line(v, i);
+    }
+}
+
+/* ---- two objects, field by field, doubles by their bits, names by their text ---- */
+
+static bool same_bits(const void *a, const void *b, size_t n) { return n == 0 || memcmp(a, b, n) == 0; }
+static bool same_name(const char *a, const char *b) { return (!a && !b) || (a && b && strcmp(a, b) == 0); }
+#define SAME_D(f) same_bits(&x->f, &y->f, sizeof x->f)
+
+static void expect_same_object(const npsoff_ir *a, const npsoff_ir *b) {
+    EXPECT(same_name(a->path, b->path) && same_name(a->physics_name, b->physics_name));
+    EXPECT(same_bits(&a->units.length_to_si, &b->units.length_to_si, 5 * sizeof(double)));
+    EXPECT(strcmp(a->units.length, b->units.length) == 0 && strcmp(a->units.force, b->units.force) == 0 &&
+           strcmp(a->units.mass, b->units.mass) == 0 && strcmp(a->units.angle, b->units.angle) == 0 &&
+           strcmp(a->units.time, b->units.time) == 0 && a->units.declared == b->units.declared);
+    {
+        const npsoff_physics *x = &a->physics, *y = &b->physics;
+        EXPECT(SAME_D(location) && SAME_D(location_lower) && SAME_D(location_upper) && SAME_D(orientation) &&
+               SAME_D(orientation_lower) && SAME_D(orientation_upper) && SAME_D(linear) && SAME_D(linear_lower) &&
+               SAME_D(linear_upper) && SAME_D(angular) && SAME_D(angular_lower) && SAME_D(angular_upper));
+        EXPECT(SAME_D(mass) && SAME_D(density) && SAME_D(center_of_mass) && SAME_D(inertia) &&
+               SAME_D(elasticity) && SAME_D(bend_stiffness) && SAME_D(bend_damping) && SAME_D(volume) &&
+               SAME_D(surface_area) && SAME_D(sphere_center) && SAME_D(sphere_radius) && SAME_D(box_min) &&
+               SAME_D(box_max) && SAME_D(bv_longitude) && SAME_D(bv_vertical) && SAME_D(bv_latitude) &&
+               SAME_D(viewpoint));
+        EXPECT(x->closed == y->closed && x->computed == y->computed);
+    }
+    EXPECT(a->nforces == b->nforces && a->nglobal_forces == b->nglobal_forces && a->nmaterials == b->nmaterials &&
+           a->nlights == b->nlights && a->nlmodels == b->nlmodels && a->ntextures == b->ntextures &&
+           a->ncontrols == b->ncontrols && a->nmappings == b->nmappings && a->nkeys == b->nkeys &&
+           a->nvertices == b->nvertices && a->ncorners == b->ncorners && a->npolygons == b->npolygons &&
+           a->nlines == b->nlines && a->nmeshes == b->nmeshes && a->nprimitives == b->nprimitives);
+    for (size_t i = 0; i < a->nforces && i < b->nforces; i++) {
+        const npsoff_force *x = &a->forces[i], *y = &b->forces[i];
+        EXPECT(same_name(x->name, y->name) && x->type == y->type && x->asleep == y->asleep);
+        EXPECT(SAME_D(origin) && SAME_D(origin_low) && SAME_D(origin_high) && SAME_D(direction) &&
+               SAME_D(magnitude) && SAME_D(magnitude_low) && SAME_D(magnitude_high) && SAME_D(duration));
+    }
+    for (size_t i = 0; i < a->nglobal_forces && i < b->nglobal_forces; i++) {
+        const npsoff_global_force *x = &a->global_forces[i], *y = &b->global_forces[i];
+        EXPECT(same_name(x->name, y->name) && x->type == y->type && x->asleep == y->asleep);
+        EXPECT(SAME_D(direction) && SAME_D(magnitude) && SAME_D(acceleration) && SAME_D(linear_drag) &&
+               SAME_D(quadratic_drag));
+    }
+    for (size_t i = 0; i < a->nmaterials && i < b->nmaterials; i++) {
+        const npsoff_material *x = &a->materials[i], *y = &b->materials[i];
+        EXPECT(same_name(x->name, y->name) && SAME_D(emission) && SAME_D(ambient) && SAME_D(diffuse) &&
+               SAME_D(specular) && SAME_D(shininess) && SAME_D(alpha));
+    }
+    for (size_t i = 0; i < a->nlights && i < b->nlights; i++) {
+        const npsoff_light *x = &a->lights[i], *y = &b->lights[i];
+        EXPECT(same_name(x->name, y->name) && SAME_D(color) && SAME_D(ambient) && SAME_D(position) &&
+               SAME_D(spot_direction) && SAME_D(spot_exponent) && SAME_D(spot_cutoff));
+    }
+    for (size_t i = 0; i < a->nlmodels && i < b->nlmodels; i++) {
+        const npsoff_lmodel *x = &a->lmodels[i], *y = &b->lmodels[i];
+        EXPECT(same_name(x->name, y->name) && SAME_D(ambient) && SAME_D(attenuation) &&
+               x->local_viewer == y->local_viewer && x->two_side == y->two_side);
+    }
+    for (size_t i = 0; i < a->ntextures && i < b->ntextures; i++)
+        EXPECT(same_name(a->textures[i].name, b->textures[i].name) && same_name(a->textures[i].file, b->textures[i].file));
+    for (size_t i = 0; i < a->ncontrols && i < b->ncontrols; i++) {
+        const npsoff_control *x = &a->controls[i], *y = &b->controls[i];
+        EXPECT(same_name(x->name, y->name) && SAME_D(translation) && SAME_D(translation_lower) &&
+               SAME_D(translation_upper) && SAME_D(rotation) && SAME_D(rotation_lower) && SAME_D(rotation_upper));
+    }
+    for (size_t i = 0; i < a->nmappings && i < b->nmappings; i++) {
+        const npsoff_mapping *x = &a->mappings[i], *y = &b->mappings[i];
+        EXPECT(same_name(x->name, y->name) && x->control == y->control && x->force == y->force &&
+               x->key_axis == y->key_axis && x->first_key == y->first_key && x->nkeys == y->nkeys);
+        EXPECT(SAME_D(rot_to_force_origin) && SAME_D(rot_to_force_vector) && SAME_D(trans_to_force_origin) &&
+               SAME_D(trans_to_force_vector));
+    }
+    for (size_t i = 0; i < a->nkeys && i < b->nkeys; i++) {
+        const npsoff_mapping_key *x = &a->keys[i], *y = &b->keys[i];
+        EXPECT(SAME_D(value) && SAME_D(origin) && SAME_D(vector));
+    }
+    if (a->nvertices == b->nvertices) EXPECT(same_bits(a->vertices, b->vertices, a->nvertices * sizeof *a->vertices));
+    if (a->ncorners == b->ncorners) EXPECT(same_bits(a->corners, b->corners, a->ncorners * sizeof *a->corners));
+    for (size_t i = 0; i < a->npolygons && i < b->npolygons; i++) {
+        const npsoff_polygon *x = &a->polygons[i], *y = &b->polygons[i];
+        EXPECT(x->first == y->first && x->count == y->count && x->material == y->material &&
+               x->texture == y->texture && x->light == y->light && x->lmodel == y->lmodel &&
+               x->source == y->source && x->group == y->group && x->line == y->line);
+        EXPECT(SAME_D(normal) && SAME_D(break_threshold) && SAME_D(bend_threshold));
+    }
+    for (size_t i = 0; i < a->nlines && i < b->nlines; i++) {
+        const npsoff_line *x = &a->lines[i], *y = &b->lines[i];
+        EXPECT(x->first == y->first && x->count == y->count && x->material == y->material && x->line == y->line);
+    }
+    for (size_t i = 0; i < a->nmeshes && i < b->nmeshes; i++) {
+        const npsoff_mesh *x = &a->meshes[i], *y = &b->meshes[i];
+        EXPECT(same_name(x->name, y->name) && x->first_polygon == y->first_polygon && x->npolygons == y->npolygons);
+    }
+    for (size_t i = 0; i < a->nprimitives && i < b->nprimitives; i++) {
+        const npsoff_primitive *x = &a->primitives[i], *y = &b->primitives[i];
+        EXPECT(same_name(x->name, y->name) && x->type == y->type && x->quality == y->quality &&
+               x->material == y->material && x->texture == y->texture && x->first_polygon == y->first_polygon &&
+               x->npolygons == y->npolygons);
+        EXPECT(SAME_D(radius) && SAME_D(height) && SAME_D(size) && SAME_D(center) && SAME_D(axis) &&
+               SAME_D(orientation) && SAME_D(break_threshold) && SAME_D(bend_threshold));
+    }
+}
+#undef SAME_D
 
 static uint32_t rd32(const uint8_t *p) {
     return (uint32_t)p[0] | (uint32_t)p[1] << 8 | (uint32_t)p[2] << 16 | (uint32_t)p[3] << 24;

@@ -1,8 +1,9 @@
 /* fuzz_load.c - libFuzzer target: the runtime's validating loader on arbitrary bytes.  Any
- * crash, leak, hang or sanitizer report is a bug, and so is an object that loads but breaks an
- * invariant the loader promises (formats/offb.md, section 9: every index can be followed).
- * Each input is loaded three ways:
- *   - from an 8-byte-aligned copy, which lets the loader use the bytes in place (zero-copy);
+ * crash, leak, hang or sanitizer report is a bug, and so is an object or view that loads but
+ * breaks an invariant the loader promises (formats/offb.md, section 11: every index can be
+ * followed, every run tiles the polygons).  Each input is loaded three ways:
+ *   - from an 8-byte-aligned copy, which lets the loader use the bytes in place (zero-copy),
+ *     as a view and as an IR, which must agree on the status and on the object;
  *   - from a misaligned copy, which makes it copy: the answer must be the same;
  *   - with the header's file length and every CRC made to agree with the bytes, so the
  *     fuzzer's mutations reach the checks behind the CRCs instead of stopping at them.
@@ -45,21 +46,31 @@ static void fix_crcs(uint8_t *buf, size_t size) {
     wr32(buf + NPSOFF_OFFB_H_CRC, (uint32_t)crc32(0L, buf, (uInt)table_end));
 }
 
-/* Loads buf and checks the outcome; returns the status. */
+/* Loads buf as an IR and as a view and checks the outcome; returns the status. */
 static npsoff_load_status load_check(const uint8_t *buf, size_t size) {
     npsoff_ir *ir = NULL;
-    npsoff_load_error err;
+    npsoff_view *view = NULL;
+    npsoff_load_error err, verr;
     npsoff_load_status st = npsoff_load_memory(buf, size, &ir, &err);
+    npsoff_load_status vst = npsoff_load_view(buf, size, &view, &verr);
     EXPECT((unsigned)st < NPSOFF_LOAD_STATUS_COUNT);
     /* Reading memory cannot fail for I/O reasons. */
     EXPECT(st != NPSOFF_LOAD_IO);
+    EXPECT(vst == st);
     if (st == NPSOFF_LOAD_OK) {
         check_object(ir);
+        check_view(view);
+        npsoff_ir *from_view = NULL;
+        EXPECT(npsoff_view_to_ir(view, &from_view, NULL) == NPSOFF_LOAD_OK);
+        expect_same_object(ir, from_view);
+        npsoff_ir_free(from_view);
+        npsoff_view_free(view);
         npsoff_ir_free(ir);
     } else {
-        EXPECT(ir == NULL);
+        EXPECT(ir == NULL && view == NULL);
         EXPECT(err.status == st && memchr(err.message, '\0', sizeof err.message) != NULL &&
                memchr(err.section, '\0', sizeof err.section) != NULL);
+        EXPECT(strcmp(err.message, verr.message) == 0);
     }
     return st;
 }

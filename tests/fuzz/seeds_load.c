@@ -1,6 +1,9 @@
 /* seeds_load.c - writes the seed corpus of fuzz_load: every example compiled with the library
- * and written as .offb, lossless and compact, so the fuzzer starts from well-formed files that
- * reach every section.  usage: seeds_load OUTDIR FILE.off... */
+ * and written as .offb, lossless and compact, and once more with its first polygon's normal
+ * zeroed (a normal the file must store whole), so the fuzzer starts from well-formed files
+ * that reach every section: runs and offsets, packed and exact normals.
+ * usage: seeds_load OUTDIR FILE.off... */
+#include <stdbool.h>
 #include <stdio.h>
 #include <string.h>
 
@@ -34,13 +37,16 @@ int main(int argc, char **argv) {
         const char *base = strrchr(argv[i], '/');
         base = base ? base + 1 : argv[i];
         size_t stem = strcspn(base, ".");
-        for (int compact = 0; compact <= 1; compact++) {
-            npsoff_binary_options opt = {.compact = compact != 0};
+        for (int form = 0; form <= 2; form++) {
+            bool compact = form == 1;
+            npsoff_binary_options opt = {.compact = compact};
+            if (form == 2 && ir->npolygons == 0) continue;
+            if (form == 2) ir->polygons[0].normal[0] = ir->polygons[0].normal[1] = ir->polygons[0].normal[2] = 0;
             void *data = NULL;
             size_t size = 0;
             char path[4096];
             snprintf(path, sizeof path, "%s/%.*s%s.offb", argv[1], (int)stem, base,
-                     compact ? "-compact" : "");
+                     form == 1 ? "-compact" : form == 2 ? "-exact-normal" : "");
             if (npsoff_write_binary(ir, &opt, &data, &size, NULL, NULL) != NPSOFF_OK ||
                 write_file(path, data, size) != 0) {
                 fprintf(stderr, "seeds_load: cannot write '%s'\n", path);

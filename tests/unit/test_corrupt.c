@@ -1,13 +1,18 @@
-/* test_corrupt.c - exhaustive corruption of a small .offb file (examples/cube.off, 2.3 kB):
- * every truncation and every single-byte change must either be rejected with a status or load
- * to an object whose every index can be followed safely; never a crash, a hang or a read out
- * of bounds (`make asan` runs it).
+/* test_corrupt.c - exhaustive corruption of a small .offb file (examples/cube.off with one
+ * polygon's normal turned off Newell's, so that the file stores a normal too; 2.5 kB): every
+ * truncation and every single-byte change must either be rejected with a status or load to an
+ * object and a view whose every index can be followed safely; never a crash, a hang or a read
+ * out of bounds (`make asan` runs it).  A mutant is loaded both as a view and as an IR: the
+ * two must agree on the status, and on the object.
  *
  * A changed byte almost always breaks a CRC, so the single-byte pass is run twice: as is
  * (where a change may load only in bytes no CRC covers), and with the section CRCs and the
  * header CRC recomputed after the change (formats/offb.md, sections 4 and 5), so that the
  * checks behind the CRCs see every mutant too; some of the mutants that load are also written
- * back and must give their own bytes.  The compact file differs from the lossless one only in
+ * back.  Where a section has one encoding of its contents the rewrite must be the mutant's own
+ * bytes; in the polygon sections (runs, stored normals), where a reader accepts encodings the
+ * writer would not choose (formats/offb.md 8.6), it must load to the very same object, bit
+ * for bit, and write again to itself.  The compact file differs from the lossless one only in
  * its geometry sections, and only those are changed in it.  Truncations are tried as cut, and
  * with the header's length and the CRCs made to agree, which leaves them to the section table
  * checks. */
@@ -18,6 +23,7 @@
 #include <stdlib.h>
 #include <zlib.h>
 
+#include "normal.h"
 #include "npsoff/compiler.h"
 #include "npsoff/formats.h"
 #include "npsoff/ir.h"
@@ -70,7 +76,7 @@ typedef struct tally {
  * unless the change was in the string table, which the writer rebuilds in its one canonical
  * order: then the bytes written must load, and write again to themselves. */
 static bool rewrite_check, rewrite_exact;
-static unsigned long rewritten;
+static unsigned long rewritten, rewritten_exact;
 
 static uint8_t *write_back(const npsoff_ir *ir, size_t *n) {
     npsoff_binary_options lossless = {0};
@@ -96,12 +102,14 @@ static void check_rewrite(const npsoff_ir *ir, const uint8_t *buf, size_t size) 
     uint8_t *data = write_back(ir, &n);
     if (rewrite_exact) {
         same_bytes(data, n, buf, size, "loaded, but written again it");
+        rewritten_exact++;
     } else {
         npsoff_ir *again = NULL;
         npsoff_load_error err;
         if (npsoff_load_memory(data, n, &again, &err) != NPSOFF_LOAD_OK)
             fail_msg("%s, byte %zu = 0x%02x: loaded, but what it writes does not: %s", mutant_what,
                      mutant_off, mutant_val, err.message);
+        expect_same_object(ir, again);
         size_t n2 = 0;
         uint8_t *data2 = write_back(again, &n2);
         same_bytes(data2, n2, data, n, "written, loaded and written again, it");
@@ -114,23 +122,35 @@ static void check_rewrite(const npsoff_ir *ir, const uint8_t *buf, size_t size) 
 
 static void load_one(const uint8_t *buf, size_t size, tally *t) {
     npsoff_ir *ir = NULL;
-    npsoff_load_error err;
+    npsoff_view *view = NULL;
+    npsoff_load_error err, verr;
     memset(&err, 0x5a, sizeof err); /* the loader must fill it in: no stale bytes read as text */
+    memset(&verr, 0x5a, sizeof verr);
     npsoff_load_status st = npsoff_load_memory(buf, size, &ir, &err);
+    npsoff_load_status vst = npsoff_load_view(buf, size, &view, &verr);
     if ((unsigned)st >= NPSOFF_LOAD_STATUS_COUNT) {
         fail_msg("%s, byte %zu = 0x%02x: status %d is not a load status", mutant_what, mutant_off, mutant_val,
                  st);
         return;
     }
+    if (vst != st || (st != NPSOFF_LOAD_OK && strcmp(err.message, verr.message) != 0))
+        fail_msg("%s, byte %zu = 0x%02x: the view says %d (%s), the IR %d (%s)", mutant_what, mutant_off,
+                 mutant_val, vst, vst ? verr.message : "", st, st ? err.message : "");
     t->n[st]++;
     t->total++;
     if (st == NPSOFF_LOAD_OK) {
         check_object(ir);
+        check_view(view);
+        npsoff_ir *from_view = NULL;
+        assert_int_equal(npsoff_view_to_ir(view, &from_view, NULL), NPSOFF_LOAD_OK);
+        expect_same_object(ir, from_view);
+        npsoff_ir_free(from_view);
+        npsoff_view_free(view);
         if (rewrite_check) check_rewrite(ir, buf, size);
         npsoff_ir_free(ir);
         return;
     }
-    if (ir != NULL)
+    if (ir != NULL || view != NULL)
         fail_msg("%s, byte %zu = 0x%02x: rejected, yet *out was set", mutant_what, mutant_off, mutant_val);
     if (err.status != st || !memchr(err.message, '\0', sizeof err.message) || err.message[0] == '\0' ||
         !memchr(err.section, '\0', sizeof err.section))
@@ -183,7 +203,12 @@ static int setup(void **state) {
     npsoff_diags *sink = npsoff_diags_new(0);
     npsoff_status st = sink ? npsoff_compile_file(CUBE, NULL, sink, &cube_ir) : NPSOFF_ERR_NOMEM;
     npsoff_diags_free(sink);
-    if (st != NPSOFF_OK) return -1;
+    if (st != NPSOFF_OK || cube_ir->npolygons < 2) return -1;
+    /* The cube's stated normals are Newell's own, so none would be stored: tilt one (by
+     * 0.008 rad, beyond what compact mode leaves to the loader) so that the lossless file holds
+     * a packed normal and the compact one an octahedral one.  The tilted normal is the
+     * octahedral code (32511, 256)'s own, so that one changed byte can make -32768 of it. */
+    offc_oct_decode(32511, 256, cube_ir->polygons[1].normal);
     npsoff_binary_options lo = {0}, co = {.compact = true};
     void *d = NULL;
     /* Copies in blocks of exactly their size from the C library, so ASan sees a read past the end. */
@@ -326,6 +351,23 @@ static bool in_string_ref(const subject *j, int k, size_t off) {
     return (off - rd64(e + NPSOFF_OFFB_E_OFFSET)) % record < refs;
 }
 
+/* Whether section k holds the polygons' encoding, where a reader accepts more than one
+ * encoding of the same object (formats/offb.md 8.6). */
+static bool in_encoding(const subject *j, int k) {
+    switch (section_type(j, k)) {
+    case NPSOFF_OFFB_SEC_POLYGONS:
+    case NPSOFF_OFFB_SEC_CORNER_RUNS:
+    case NPSOFF_OFFB_SEC_CORNER_OFFSETS:
+    case NPSOFF_OFFB_SEC_ATTRIBUTE_RUNS:
+    case NPSOFF_OFFB_SEC_NORMAL_RUNS:
+    case NPSOFF_OFFB_SEC_NORMALS:
+    case NPSOFF_OFFB_SEC_PACKED_NORMALS:
+    case NPSOFF_OFFB_SEC_NORMAL_CODES:
+    case NPSOFF_OFFB_SEC_LINE_RUNS: return true;
+    default: return false;
+    }
+}
+
 /* Recomputes the CRC of section k and then the header's, the table being pristine. */
 static void fix_section_crc(uint8_t *buf, int k, size_t table_end) {
     uint8_t *e = buf + NPSOFF_OFFB_HEADER_SIZE + (size_t)(k - 1) * NPSOFF_OFFB_ENTRY_SIZE;
@@ -383,7 +425,7 @@ static void mutate_all(const subject *j, bool fix, scope sc) {
              * 255 would add half again to the run time for little more. */
             rewrite_check =
                 fix && sc == EVERY_BYTE && region > 0 && (v == (orig ^ 0x01u) || v == (orig ^ 0x80u));
-            rewrite_exact = region > 0 && !in_string_ref(j, region, off);
+            rewrite_exact = region > 0 && !in_string_ref(j, region, off) && !in_encoding(j, region);
             load_one(buf, j->size, &t);
             rewrite_check = false;
             buf[off] = orig;
@@ -407,9 +449,10 @@ static void mutate_all(const subject *j, bool fix, scope sc) {
     }
     report(what, &t);
     if (rewritten)
-        print_message("  (%lu of those loaded were written back: byte for byte the mutant, or a fixpoint)\n",
-                      rewritten);
-    rewritten = 0;
+        print_message("  (%lu of those loaded were written back: %lu byte for byte the mutant, the others the\n"
+                      "   same object and a fixpoint)\n",
+                      rewritten, rewritten_exact);
+    rewritten = rewritten_exact = 0;
 }
 
 /* cube.offb, every byte.  The compact file differs only in its geometry sections, so only

@@ -279,9 +279,9 @@ static bool stage_write_ascii(void *ctx) {
 
 typedef struct load_ctx {
     const subject *j;
-    const void *data; /* for npsoff_load_memory */
+    const void *data; /* for npsoff_load_memory and npsoff_load_view */
     size_t size;
-    const char *path; /* for npsoff_load_file */
+    const char *path; /* for npsoff_load_file and npsoff_load_view_file */
 } load_ctx;
 
 /* The load statuses allowed: NOMEM exactly when an allocation was refused. */
@@ -311,6 +311,33 @@ static bool stage_load(void *ctx) {
         l->path ? npsoff_load_file(l->path, &ir, &err) : npsoff_load_memory(l->data, l->size, &ir, &err);
     bool done = load_verdict(l, l->path ? "load file" : "load memory", st, &err, ir);
     npsoff_ir_free(ir);
+    return done;
+}
+
+/* The zero-copy view, and the IR made from it afterwards (one more allocation). */
+static bool stage_load_view(void *ctx) {
+    const load_ctx *l = ctx;
+    npsoff_view *v = NULL;
+    npsoff_load_error err;
+    memset(&err, 0, sizeof err);
+    npsoff_load_status st =
+        l->path ? npsoff_load_view_file(l->path, &v, &err) : npsoff_load_view(l->data, l->size, &v, &err);
+    const char *what = l->path ? "load view file" : "load view";
+    if (st != NPSOFF_LOAD_OK) {
+        if (st != NPSOFF_LOAD_NOMEM)
+            fail_msg("%s: status %d (%s: %s) with allocation %lu refused, not NOMEM", what, st,
+                     npsoff_load_status_string(st), err.message, oom.target);
+        if (!oom.failures) fail_msg("%s: NOMEM with no allocation refused", what);
+        assert_null(v);
+        return false;
+    }
+    assert_int_equal(v->npolygons, l->j->ir->npolygons);
+    assert_int_equal(v->nvertices, l->j->ir->nvertices);
+    npsoff_ir *ir = NULL;
+    st = npsoff_view_to_ir(v, &ir, &err);
+    bool done = load_verdict(l, "view to IR", st, &err, ir);
+    npsoff_ir_free(ir);
+    npsoff_view_free(v);
     return done;
 }
 
@@ -403,7 +430,20 @@ static void test_load_memory(void **state) {
             load_ctx l = {j, copy, size, NULL};
             oom_loop(what, stage_load, &l, true);
             oom_loop(what, stage_load, &l, false);
+            snprintf(what, sizeof what, "load view %s%s", base(j->path), compact ? " --compact" : "");
+            oom_loop(what, stage_load_view, &l, true);
+            oom_loop(what, stage_load_view, &l, false);
             free(copy);
+            /* Misaligned: the loader copies the input first, one allocation more. */
+            unsigned char *shifted = malloc(size + 1);
+            assert_non_null(shifted);
+            memcpy(shifted + 1, compact ? j->compact : j->bin, size);
+            snprintf(what, sizeof what, "load memory %s%s, misaligned", base(j->path), compact ? " --compact" : "");
+            load_ctx m = {j, shifted + 1, size, NULL};
+            unsigned long runs = oom_loop(what, stage_load, &m, true);
+            assert_int_equal(runs, 4); /* the copy, the view, the IR: three allocations */
+            oom_loop(what, stage_load, &m, false);
+            free(shifted);
         }
 }
 
@@ -421,6 +461,9 @@ static void test_load_file(void **state) {
         load_ctx l = {j, NULL, 0, path};
         oom_loop(what, stage_load, &l, true);
         oom_loop(what, stage_load, &l, false);
+        snprintf(what, sizeof what, "load view file %s", base(j->path));
+        oom_loop(what, stage_load_view, &l, true);
+        oom_loop(what, stage_load_view, &l, false);
         unlink(path);
     }
 }
