@@ -1,4 +1,5 @@
 /* alloc.c - the allocator hook, and the status strings that every library shares. */
+#define _DEFAULT_SOURCE /* madvise's MADV_HUGEPAGE, which the strict POSIX mode we build in hides */
 #include "alloc.h"
 
 #include <stdint.h>
