@@ -38,6 +38,8 @@ static const struct {
     {NPSOFF_COMPUTED_VIEWPOINT, "viewpoint"},
     {NPSOFF_COMPUTED_ELASTICITY, "elasticity"},
     {NPSOFF_COMPUTED_DENSITY, "density"},
+    {NPSOFF_COMPUTED_BEND_STIFFNESS, "bend_stiffness"},
+    {NPSOFF_COMPUTED_BEND_DAMPING, "bend_damping"},
 };
 
 static void json_vec(const double *v, int n) {
@@ -92,6 +94,9 @@ static void print_json(const npsoff_ir *ir, const char *path) {
     json_key("bv_latitude", false), offc_json_number(stdout, p->bv_latitude);
     json_key("viewpoint", false), json_vec(p->viewpoint, 3);
     json_key("elasticity", false), offc_json_number(stdout, p->elasticity);
+    /* 0 when computed: the runtime derives them per bent polygon from its mass share. */
+    json_key("bend_stiffness", false), offc_json_number(stdout, p->bend_stiffness);
+    json_key("bend_damping", false), offc_json_number(stdout, p->bend_damping);
     json_key("polygons", false), printf("%zu", ir->npolygons);
     json_key("vertices", false), printf("%zu", ir->nvertices);
     json_key("lines", false), printf("%zu", ir->nlines);
@@ -165,6 +170,14 @@ static void print_text(const npsoff_ir *ir, const char *path) {
     printf("  viewpoint        %.6g %.6g %.6g m%s\n", p->viewpoint[0], p->viewpoint[1], p->viewpoint[2],
            mark(p, NPSOFF_COMPUTED_VIEWPOINT));
     printf("  elasticity       %.6g%s\n", p->elasticity, mark(p, NPSOFF_COMPUTED_ELASTICITY));
+    if (p->computed & NPSOFF_COMPUTED_BEND_STIFFNESS)
+        printf("  bend stiffness   per polygon, critically damped at 10 Hz  (computed)\n");
+    else
+        printf("  bend stiffness   %.6g N/m\n", p->bend_stiffness);
+    if (p->computed & NPSOFF_COMPUTED_BEND_DAMPING)
+        printf("  bend damping     per polygon, critical  (computed)\n");
+    else
+        printf("  bend damping     %.6g N s/m\n", p->bend_damping);
     if (ir->nforces) printf("  forces\n");
     for (size_t i = 0; i < ir->nforces; i++) {
         const npsoff_force *f = &ir->forces[i];
