@@ -1,0 +1,888 @@
+/* simbench.c - the runtime's step on the scenes of simscene.h (N objects x F forces), beside
+ * ODE stepping the same bodies (odebench's lines, read from a file) and beside the
+ * memory-bandwidth floor measured in this run; prints the tables and the aims of issue 5,
+ * section 5: steps per second, ns per body-step and per force, RK4 and semi-implicit, one
+ * thread and auto, static forces and every force modified every step (with the linear fit
+ * over F), the paper's frame rates, the floor, a check that both engines step the same scene
+ * and that the thread count does not change the result.  Links only libnpsoffrt.a, as a
+ * simulator would.  usage: simbench [--ode FILE] [--max-n N] */
+#define _DEFAULT_SOURCE /* madvise's MADV_HUGEPAGE */
+#include <math.h>
+#include <pthread.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <sys/mman.h>
+#include <unistd.h>
+
+#include "npsoff/runtime.h"
+
+#include "simscene.h"
+
+/* The issue's aims. */
+#define AIM_ODE_RATIO 100.0 /* at least 100x ODE per body-step */
+#define AIM_BIG_MS 8.0      /* 1,000,000 objects x 5 forces in under 8 ms */
+#define AIM_FLOOR_RATIO 2.0 /* within 2x of the memory-bandwidth floor */
+#define AIM_LINEAR_R2 0.99  /* "linear in total forces": the straight line explains 99% */
+#define SAME_SCENE_MM 10.0  /* the two engines' positions after the check steps (simscene.h) */
+#define SAME_SCENE_Q 0.02   /* and their quaternions, component by component */
+#define BIG_N 100000        /* threads=auto and the modified-forces regime from this N up */
+#define FIT_N 100000        /* the N of the linear fit */
+#define FLOOR_N 1000000
+#define AUTO_SHORT_N 1000000 /* from this N, threads=auto is measured for F = 1 and 5 only */
+#define DET_N 100000         /* the determinism check: threads=1 against threads=auto */
+#define DET_F 5
+#define DET_STEPS 20
+
+enum { INT_RK4, INT_SEMI, NINT };
+enum { THR_ONE, THR_AUTO, NTHR };
+enum { REG_STATIC, REG_MODIFIED, NREG };
+static const npsoff_integrator integrators[NINT] = {NPSOFF_INTEGRATOR_RK4, NPSOFF_INTEGRATOR_SEMI_IMPLICIT};
+static const unsigned thread_counts[NTHR] = {1, 0};
+static const char *const thread_names[NTHR] = {"1", "auto"};
+
+static void die(const char *what, npsoff_status st) {
+    fprintf(stderr, "simbench: %s: %s\n", what, npsoff_status_string(st));
+    exit(1);
+}
+
+static void check(npsoff_status st, const char *what) {
+    if (st != NPSOFF_OK) die(what, st);
+}
+
+static void *xmalloc(size_t n) {
+    void *p = malloc(n ? n : 1);
+    if (!p) {
+        fprintf(stderr, "simbench: out of memory (%zu bytes)\n", n);
+        exit(1);
+    }
+    return p;
+}
+
+/* ---- one scene in our runtime ---- */
+
+typedef struct sim_scene {
+    size_t n;
+    unsigned f;
+    npsoff_env *env;
+    npsoff_object_id *objects;
+    npsoff_force_id *forces; /* n * f */
+    double *base;            /* n * f base magnitudes, for the throttle */
+    scene_object *init;      /* to put the objects back (see SCENE_RESET_STEPS) */
+    unsigned since_reset;
+    uint64_t throttle; /* steps of the modified regime so far */
+} sim_scene;
+
+static void set_state(sim_scene *s, size_t i) {
+    const scene_object *o = &s->init[i];
+    npsoff_object_id id = s->objects[i];
+    /* The orientation first: the world velocity is turned into the object frame with it. */
+    check(npsoff_object_set_quaternion(s->env, id, o->quat), "set quaternion");
+    check(npsoff_object_set(s->env, id, NPSOFF_POSITION, o->position), "set position");
+    check(npsoff_object_set(s->env, id, NPSOFF_WORLD_LINEAR_VELOCITY, o->velocity), "set velocity");
+    check(npsoff_object_set(s->env, id, NPSOFF_ANGULAR_VELOCITY, o->omega), "set angular velocity");
+}
+
+static void scene_reset(sim_scene *s) {
+    for (size_t i = 0; i < s->n; i++)
+        set_state(s, i);
+    s->since_reset = 0;
+}
+
+static void add_forces(sim_scene *s, size_t i, const scene_force *fs, unsigned from, unsigned to) {
+    for (unsigned k = from; k < to; k++) {
+        npsoff_force_def fd = npsoff_force_default_def();
+        memcpy(fd.origin, fs[k].origin, sizeof fd.origin);
+        memcpy(fd.direction, fs[k].direction, sizeof fd.direction);
+        fd.magnitude = fs[k].magnitude;
+        npsoff_force_id fid;
+        check(npsoff_object_add_force(s->env, s->objects[i], &fd, &fid), "add a force");
+        if (s->forces) { /* only scenes built afresh keep them: their stride is `to` */
+            s->forces[i * to + k] = fid;
+            s->base[i * to + k] = fs[k].magnitude;
+        }
+    }
+}
+
+/* The scene of n objects with f forces each, as a simulator builds it: object after object,
+ * each with its forces.  Room is reserved for max_f forces an object (scene_grow).  Only a
+ * scene built with keep_forces can be stepped in the modified regime (it keeps the handles). */
+static void scene_build(sim_scene *s, size_t n, unsigned f, unsigned max_f, unsigned threads,
+                        int keep_forces) {
+    memset(s, 0, sizeof *s);
+    s->n = n;
+    s->f = f;
+    npsoff_env_def def = npsoff_env_default_def();
+    def.threads = threads;
+    def.object_capacity = n;
+    def.force_capacity = n * max_f;
+    check(npsoff_env_create(&def, &s->env), "create the environment");
+    npsoff_global_def g = npsoff_global_default_def(); /* gravity, 9.80665 m/s^2 along -Y */
+    g.acceleration = SCENE_GRAVITY;
+    npsoff_global_id gid;
+    check(npsoff_env_add_global(s->env, &g, &gid), "add gravity");
+    s->objects = xmalloc(n * sizeof *s->objects);
+    s->forces = keep_forces ? xmalloc(n * f * sizeof *s->forces) : NULL;
+    s->base = keep_forces ? xmalloc(n * f * sizeof *s->base) : NULL;
+    s->init = xmalloc(n * sizeof *s->init);
+    scene_force *fs = xmalloc(f * sizeof *fs);
+    for (size_t i = 0; i < n; i++) {
+        scene_object *o = &s->init[i];
+        scene_object_get(i, o, f, fs);
+        npsoff_object_def od = npsoff_object_default_def();
+        od.mass = o->mass;
+        memcpy(od.inertia, o->inertia, sizeof od.inertia);
+        check(npsoff_env_add_object(s->env, &od, &s->objects[i]), "add an object");
+        set_state(s, i);
+        add_forces(s, i, fs, 0, f);
+    }
+    free(fs);
+}
+
+/* Adds forces f..new_f-1 to every object: the scene of new_f forces (simscene.h draws an
+ * object's forces in order), for the price of the new forces only.  Building each scene of a
+ * million objects afresh would spend most of the run creating forces. */
+static void scene_grow(sim_scene *s, unsigned new_f) {
+    scene_force *fs = xmalloc(new_f * sizeof *fs);
+    scene_object o;
+    for (size_t i = 0; i < s->n; i++) {
+        scene_object_get(i, &o, new_f, fs);
+        add_forces(s, i, fs, s->f, new_f);
+    }
+    s->f = new_f;
+    free(fs);
+}
+
+static void scene_free(sim_scene *s) {
+    npsoff_env_destroy(s->env);
+    free(s->objects);
+    free(s->forces);
+    free(s->base);
+    free(s->init);
+}
+
+typedef struct timing {
+    double step_s; /* seconds per step (the whole frame in the modified regime) */
+    double set_s;  /* of which setting the magnitudes */
+    int valid;
+} timing;
+
+/* Seconds spent in nsteps frames; the resets are outside the timed region. */
+static double run_steps(sim_scene *s, int regime, unsigned long nsteps, double *set_s) {
+    double total = 0, set = 0;
+    while (nsteps > 0) {
+        if (s->since_reset >= SCENE_RESET_STEPS) scene_reset(s);
+        unsigned long batch = SCENE_RESET_STEPS - s->since_reset;
+        if (batch > nsteps) batch = nsteps;
+        if (regime == REG_STATIC) {
+            double t0 = scene_now();
+            for (unsigned long k = 0; k < batch; k++)
+                check(npsoff_env_step(s->env, SCENE_DT), "step");
+            total += scene_now() - t0;
+        } else {
+            size_t nf = s->n * s->f;
+            for (unsigned long k = 0; k < batch; k++) {
+                double t0 = scene_now();
+                for (size_t j = 0; j < nf; j++)
+                    check(npsoff_force_set_magnitude(s->env, s->forces[j],
+                                                     scene_throttle(s->base[j], s->throttle)),
+                          "set a magnitude");
+                double t1 = scene_now();
+                check(npsoff_env_step(s->env, SCENE_DT), "step");
+                total += scene_now() - t0;
+                set += t1 - t0;
+                s->throttle++;
+            }
+        }
+        s->since_reset += (unsigned)batch;
+        nsteps -= batch;
+    }
+    if (set_s) *set_s = set;
+    return total;
+}
+
+/* Puts the objects back, steps once, warms up; returns the steps a repetition needs. */
+static unsigned long warm_up(sim_scene *s, int regime) {
+    unsigned long warm = 0;
+    double tw = 0;
+    scene_reset(s);
+    /* The first step sums every cached resultant and faults the hot arrays in: it says nothing
+     * about the steps after it, so it is left out of the estimate of how many to run. */
+    run_steps(s, regime, 1, NULL);
+    do {
+        tw += run_steps(s, regime, 1, NULL);
+        warm++;
+    } while (tw < SCENE_WARMUP_S);
+    unsigned long per_rep = (unsigned long)ceil(SCENE_MEASURE_S / (tw / (double)warm));
+    return per_rep < 1 ? 1 : per_rep;
+}
+
+/* One repetition, kept in t if it is the best so far. */
+static void repetition(sim_scene *s, int regime, unsigned long per_rep, timing *t) {
+    double set = 0;
+    double total = run_steps(s, regime, per_rep, &set) / (double)per_rep;
+    if (total < t->step_s) {
+        t->step_s = total;
+        t->set_s = set / (double)per_rep;
+    }
+}
+
+static void validate(const sim_scene *s, timing *t) {
+    npsoff_env_stats st;
+    npsoff_env_stats_get(s->env, &st);
+    /* A frozen object would no longer cost anything: such a figure would be a lie. */
+    t->valid = st.frozen_objects == 0 && st.awake_objects == s->n;
+    if (!t->valid)
+        fprintf(stderr, "simbench: N=%zu F=%u: %zu objects frozen, %zu awake: figure discarded\n", s->n, s->f,
+                st.frozen_objects, st.awake_objects);
+}
+
+/* Several scenes measured together, their repetitions taken in turn: a burst of load from
+ * another program then costs one repetition of each scene rather than every repetition of one,
+ * so the scenes compare fairly (the linear fit over F needs that).  Each figure is the best of
+ * SCENE_REPS repetitions of at least SCENE_MEASURE_S, after a warm-up. */
+static void measure_group(sim_scene *ss, size_t count, int regime, timing *out) {
+    unsigned long per_rep[SCENE_NF];
+    for (size_t i = 0; i < count; i++) {
+        per_rep[i] = warm_up(&ss[i], regime);
+        out[i] = (timing){1e30, 0, 0};
+    }
+    for (int r = 0; r < SCENE_REPS; r++)
+        for (size_t i = 0; i < count; i++)
+            repetition(&ss[i], regime, per_rep[i], &out[i]);
+    for (size_t i = 0; i < count; i++)
+        validate(&ss[i], &out[i]);
+}
+
+static timing measure(sim_scene *s, int regime) {
+    timing t;
+    measure_group(s, 1, regime, &t);
+    return t;
+}
+
+/* ---- ODE's figures, from odebench ---- */
+
+typedef struct ode_figure {
+    double steps_per_s, ns_body, ns_force;
+    int reps, valid;
+} ode_figure;
+
+static ode_figure ode[SCENE_NN][SCENE_NF];
+static char ode_config[512] = "not measured";
+static double ode_check[SCENE_CHECK_N][7]; /* ODE's position and quaternion after the check steps */
+static int ode_check_count;
+
+static int scene_index_n(size_t n) {
+    for (size_t i = 0; i < SCENE_NN; i++)
+        if (scene_ns[i] == n) return (int)i;
+    return -1;
+}
+
+static int scene_index_f(unsigned f) {
+    for (size_t i = 0; i < SCENE_NF; i++)
+        if (scene_fs[i] == f) return (int)i;
+    return -1;
+}
+
+static void read_ode(const char *path) {
+    FILE *fp = fopen(path, "r");
+    if (!fp) {
+        fprintf(stderr, "simbench: cannot read ODE's figures '%s'\n", path);
+        return;
+    }
+    char line[512];
+    while (fgets(line, sizeof line, fp)) {
+        size_t n;
+        unsigned f;
+        double sps, nb, nf;
+        int reps;
+        unsigned long per;
+        size_t i;
+        double p[7];
+        if (sscanf(line, "ode-state %zu %lf %lf %lf %lf %lf %lf %lf", &i, &p[0], &p[1], &p[2], &p[3], &p[4],
+                   &p[5], &p[6]) == 8) {
+            if (i < SCENE_CHECK_N && i == (size_t)ode_check_count) {
+                memcpy(ode_check[i], p, sizeof p);
+                ode_check_count++;
+            }
+        } else if (strncmp(line, "# odebench: ", 12) == 0) {
+            snprintf(ode_config, sizeof ode_config, "%s", line + 12);
+            ode_config[strcspn(ode_config, "\n")] = 0;
+        } else if (sscanf(line, "ode %zu %u %lf %lf %lf %d %lu", &n, &f, &sps, &nb, &nf, &reps, &per) == 7) {
+            int ni = scene_index_n(n), fi = scene_index_f(f);
+            if (ni >= 0 && fi >= 0) ode[ni][fi] = (ode_figure){sps, nb, nf, reps, 1};
+        }
+    }
+    fclose(fp);
+}
+
+/* ---- the memory-bandwidth floor ---- */
+
+/* The STREAM-like pass a[i] = a[i] * k + b[i]: per element it reads 16 bytes and writes 8,
+ * and what it writes it has read, as the step updates its state in place, so the write needs
+ * no extra read for ownership.  24 bytes of traffic an element, counted as the runtime counts
+ * its bytes per object (each byte read and each byte written). */
+typedef struct floor_part {
+    double *restrict a;
+    const double *restrict b;
+    size_t n;
+    pthread_barrier_t *start, *end;
+    int reps;
+} floor_part;
+
+static void floor_pass(double *restrict a, const double *restrict b, size_t n) {
+    const double k = 0.999;
+    for (size_t i = 0; i < n; i++)
+        a[i] = a[i] * k + b[i];
+}
+
+static void *floor_worker(void *arg) {
+    floor_part *p = arg;
+    for (int r = 0; r < p->reps; r++) {
+        pthread_barrier_wait(p->start);
+        floor_pass(p->a, p->b, p->n);
+        pthread_barrier_wait(p->end);
+    }
+    return NULL;
+}
+
+static double *floor_alloc(size_t n) {
+    void *p = NULL;
+    size_t bytes = n * sizeof(double);
+    if (posix_memalign(&p, 2u << 20, bytes ? bytes : 1) != 0) {
+        fprintf(stderr, "simbench: out of memory (%zu bytes)\n", bytes);
+        exit(1);
+    }
+#ifdef MADV_HUGEPAGE
+    madvise(p, bytes, MADV_HUGEPAGE); /* a hint: the runtime asks for the same */
+#endif
+    return p;
+}
+
+/* Best of 10 passes moving `bytes` bytes, with `threads` threads (1 or 2): seconds. */
+static double floor_measure(size_t bytes, unsigned threads) {
+    size_t n = bytes / 24;
+    double *a = floor_alloc(n);
+    double *b = floor_alloc(n);
+    for (size_t i = 0; i < n; i++) {
+        a[i] = 1;
+        b[i] = 1e-3;
+    }
+    enum { REPS = 11 }; /* the first pass is the warm-up */
+    pthread_barrier_t start, end;
+    pthread_barrier_init(&start, NULL, threads);
+    pthread_barrier_init(&end, NULL, threads);
+    floor_part parts[2];
+    size_t half = threads > 1 ? n / 2 : n;
+    parts[0] = (floor_part){a, b, half, &start, &end, REPS};
+    parts[1] = (floor_part){a + half, b + half, n - half, &start, &end, REPS};
+    pthread_t helper;
+    if (threads > 1 && pthread_create(&helper, NULL, floor_worker, &parts[1]) != 0) {
+        fprintf(stderr, "simbench: cannot start a thread\n");
+        exit(1);
+    }
+    double best = 1e30;
+    for (int r = 0; r < REPS; r++) {
+        pthread_barrier_wait(&start);
+        double t0 = scene_now();
+        floor_pass(parts[0].a, parts[0].b, parts[0].n);
+        pthread_barrier_wait(&end);
+        double t = scene_now() - t0;
+        if (r > 0 && t < best) best = t;
+    }
+    if (threads > 1) pthread_join(helper, NULL);
+    pthread_barrier_destroy(&start);
+    pthread_barrier_destroy(&end);
+    /* Read the result so the passes cannot be optimised away. */
+    volatile double sink = a[n / 3];
+    (void)sink;
+    free(a);
+    free(b);
+    return best;
+}
+
+/* ---- the determinism check ---- */
+
+/* The same scene stepped with threads=1 and threads=auto, then every object's state compared
+ * bit for bit: the header promises results do not depend on the number of threads. */
+static int determinism_check(npsoff_integrator integ) {
+    sim_scene one, many;
+    scene_build(&one, DET_N, DET_F, DET_F, 1, 0);
+    scene_build(&many, DET_N, DET_F, DET_F, 0, 0);
+    check(npsoff_env_set_integrator(one.env, integ), "set the integrator");
+    check(npsoff_env_set_integrator(many.env, integ), "set the integrator");
+    for (int k = 0; k < DET_STEPS; k++) {
+        check(npsoff_env_step(one.env, SCENE_DT), "step");
+        check(npsoff_env_step(many.env, SCENE_DT), "step");
+    }
+    static const npsoff_object_param params[] = {NPSOFF_POSITION, NPSOFF_LINEAR_VELOCITY,
+                                                 NPSOFF_ANGULAR_VELOCITY};
+    int same = 1;
+    for (size_t i = 0; i < DET_N && same; i++) {
+        double qa[4], qb[4], va[3], vb[3];
+        check(npsoff_object_get_quaternion(one.env, one.objects[i], qa), "get quaternion");
+        check(npsoff_object_get_quaternion(many.env, many.objects[i], qb), "get quaternion");
+        same = memcmp(qa, qb, sizeof qa) == 0;
+        for (size_t p = 0; p < sizeof params / sizeof params[0] && same; p++) {
+            check(npsoff_object_get(one.env, one.objects[i], params[p], va), "get state");
+            check(npsoff_object_get(many.env, many.objects[i], params[p], vb), "get state");
+            same = memcmp(va, vb, sizeof va) == 0;
+        }
+    }
+    scene_free(&one);
+    scene_free(&many);
+    return same;
+}
+
+/* The same check scene as odebench's, stepped by our semi-implicit Euler: the largest
+ * distance between the two engines' positions, the largest distance an object moved, and the
+ * largest difference of their quaternions' components (q and -q are the same rotation). */
+static int same_scene_check(double *max_diff, double *max_moved, double *max_qdiff) {
+    if (ode_check_count != SCENE_CHECK_N) return 0;
+    sim_scene s;
+    scene_build(&s, SCENE_CHECK_N, SCENE_CHECK_F, SCENE_CHECK_F, 1, 0);
+    check(npsoff_env_set_integrator(s.env, NPSOFF_INTEGRATOR_SEMI_IMPLICIT), "set the integrator");
+    for (int k = 0; k < SCENE_CHECK_STEPS; k++)
+        check(npsoff_env_step(s.env, SCENE_DT), "step");
+    *max_diff = *max_moved = *max_qdiff = 0;
+    for (size_t i = 0; i < SCENE_CHECK_N; i++) {
+        double p[3], q[4];
+        check(npsoff_object_get(s.env, s.objects[i], NPSOFF_POSITION, p), "get the position");
+        check(npsoff_object_get_quaternion(s.env, s.objects[i], q), "get the orientation");
+        for (int c = 0; c < 3; c++) {
+            *max_diff = fmax(*max_diff, fabs(p[c] - ode_check[i][c]));
+            *max_moved = fmax(*max_moved, fabs(p[c] - s.init[i].position[c]));
+        }
+        double dot = 0;
+        for (int c = 0; c < 4; c++)
+            dot += q[c] * ode_check[i][3 + c];
+        for (int c = 0; c < 4; c++)
+            *max_qdiff = fmax(*max_qdiff, fabs((dot < 0 ? -q[c] : q[c]) - ode_check[i][3 + c]));
+    }
+    scene_free(&s);
+    return 1;
+}
+
+/* ---- printing ---- */
+
+/* Least squares y = a + b x; r2 the fraction of the variance explained. */
+static void fit_line(const double *x, const double *y, int n, double *a, double *b, double *r2) {
+    double sx = 0, sy = 0, sxx = 0, sxy = 0, syy = 0;
+    for (int i = 0; i < n; i++) {
+        sx += x[i];
+        sy += y[i];
+        sxx += x[i] * x[i];
+        sxy += x[i] * y[i];
+        syy += y[i] * y[i];
+    }
+    double dn = (double)n, vx = sxx - sx * sx / dn, vy = syy - sy * sy / dn, cxy = sxy - sx * sy / dn;
+    *b = vx > 0 ? cxy / vx : 0;
+    *a = (sy - *b * sx) / dn;
+    *r2 = vx > 0 && vy > 0 ? cxy * cxy / (vx * vy) : 1;
+}
+
+static const char *pass(int ok) { return ok ? "PASS" : "MISS"; }
+
+/* The first three fields of /proc/loadavg: other programs on the machine skew every figure,
+ * so the report says how busy it was. */
+static void load_average(char *out, size_t size) {
+    snprintf(out, size, "unknown");
+    FILE *fp = fopen("/proc/loadavg", "r");
+    if (!fp) return;
+    double a, b, c;
+    if (fscanf(fp, "%lf %lf %lf", &a, &b, &c) == 3) snprintf(out, size, "%.2f %.2f %.2f", a, b, c);
+    fclose(fp);
+}
+
+/* Every figure of the run, [integrator][threads][regime][N][F]. */
+static timing results[NINT][NTHR][NREG][SCENE_NN][SCENE_NF];
+static size_t bytes_per_object[NINT][SCENE_NN][SCENE_NF];
+
+static double ns_body(const timing *t, size_t n) { return t->step_s * 1e9 / (double)n; }
+
+int main(int argc, char **argv) {
+    const char *ode_path = NULL;
+    size_t max_n = (size_t)-1;
+    for (int i = 1; i < argc; i++) {
+        if (strcmp(argv[i], "--ode") == 0 && i + 1 < argc) {
+            ode_path = argv[++i];
+        } else if (strcmp(argv[i], "--max-n") == 0 && i + 1 < argc) {
+            max_n = (size_t)strtoull(argv[++i], NULL, 10);
+        } else {
+            fprintf(stderr, "usage: simbench [--ode FILE] [--max-n N]\n");
+            return 2;
+        }
+    }
+    if (ode_path) read_ode(ode_path);
+    double t_start = scene_now();
+    char load_start[64];
+    load_average(load_start, sizeof load_start);
+
+    size_t nn = 0;
+    while (nn < SCENE_NN && scene_ns[nn] <= max_n)
+        nn++;
+    double t_build = 0;
+    unsigned max_f = scene_fs[SCENE_NF - 1];
+    for (size_t ni = 0; ni < nn; ni++) {
+        size_t n = scene_ns[ni];
+        for (int th = 0; th < NTHR; th++) {
+            if (th == THR_AUTO && n < BIG_N) continue;
+            if (n == FIT_N) {
+                /* The linear fit: the four scenes built afresh (the modified regime walks every
+                 * force handle in order, so the forces lie packed as a simulator's would) and
+                 * measured together. */
+                sim_scene group[SCENE_NF];
+                timing t[SCENE_NF];
+                double t0 = scene_now();
+                for (size_t fi = 0; fi < SCENE_NF; fi++)
+                    scene_build(&group[fi], n, scene_fs[fi], scene_fs[fi], thread_counts[th], 1);
+                t_build += scene_now() - t0;
+                for (int ig = 0; ig < NINT; ig++) {
+                    for (size_t fi = 0; fi < SCENE_NF; fi++) {
+                        check(npsoff_env_set_integrator(group[fi].env, integrators[ig]),
+                              "set the integrator");
+                        bytes_per_object[ig][ni][fi] = npsoff_env_step_bytes_per_object(group[fi].env);
+                    }
+                    for (int reg = 0; reg < NREG; reg++) {
+                        measure_group(group, SCENE_NF, reg, t);
+                        for (size_t fi = 0; fi < SCENE_NF; fi++)
+                            results[ig][th][reg][ni][fi] = t[fi];
+                    }
+                }
+                t0 = scene_now();
+                for (size_t fi = 0; fi < SCENE_NF; fi++)
+                    scene_free(&group[fi]);
+                t_build += scene_now() - t0;
+                continue;
+            }
+            /* The other sizes grow one scene from F = 1 to 20 (the static step never reads the
+             * forces, so where they lie does not matter).  At a million objects threads=auto
+             * stops at F = 5: the static step does not depend on F (the 1-thread rows show it)
+             * and the runtime spends about a microsecond creating each force, so 15 million
+             * more would cost the run half a minute. */
+            size_t nf = th == THR_AUTO && n >= AUTO_SHORT_N ? (size_t)scene_index_f(5) + 1 : SCENE_NF;
+            sim_scene s;
+            for (size_t fi = 0; fi < nf; fi++) {
+                double t0 = scene_now();
+                if (fi == 0)
+                    scene_build(&s, n, scene_fs[fi], max_f, thread_counts[th], 0);
+                else
+                    scene_grow(&s, scene_fs[fi]);
+                t_build += scene_now() - t0;
+                for (int ig = 0; ig < NINT; ig++) {
+                    check(npsoff_env_set_integrator(s.env, integrators[ig]), "set the integrator");
+                    results[ig][th][REG_STATIC][ni][fi] = measure(&s, REG_STATIC);
+                    bytes_per_object[ig][ni][fi] = npsoff_env_step_bytes_per_object(s.env);
+                }
+            }
+            double t0 = scene_now();
+            scene_free(&s);
+            t_build += scene_now() - t0;
+        }
+    }
+    int have_big = nn == SCENE_NN; /* N = 1,000,000 measured */
+    int fit_ni = scene_index_n(FIT_N), floor_ni = scene_index_n(FLOOR_N), f5 = scene_index_f(5);
+    int have_fit = fit_ni >= 0 && (size_t)fit_ni < nn;
+    int det[NINT] = {1, 1};
+    if (max_n >= DET_N)
+        for (int ig = 0; ig < NINT; ig++)
+            det[ig] = determinism_check(integrators[ig]);
+
+    /* The floor for the bytes the 1,000,000 x 5 step moves (or the largest N measured). */
+    int fl_ni = have_big ? floor_ni : (int)nn - 1;
+    size_t fl_n = scene_ns[fl_ni];
+    double floor_s[NINT][2];
+    for (int ig = 0; ig < NINT; ig++)
+        for (unsigned t = 1; t <= 2; t++)
+            floor_s[ig][t - 1] = ig > 0 && bytes_per_object[ig][fl_ni][f5] == bytes_per_object[0][fl_ni][f5]
+                                     ? floor_s[0][t - 1]
+                                     : floor_measure(bytes_per_object[ig][fl_ni][f5] * fl_n, t);
+
+    /* ---- the tables ---- */
+    printf("simulation benchmark: N objects x F forces each, dt = %g s, gravity a global force; each figure "
+           "the best\n"
+           "of %d runs of >= %.1f s after a warm-up; objects put back to their initial state every %d steps "
+           "(untimed)\n",
+           SCENE_DT, SCENE_REPS, SCENE_MEASURE_S, SCENE_RESET_STEPS);
+    printf("peer: the same bodies and forces in %s, one thread\n"
+           "      (dBodyAddRelForceAtRelPos for each force every step, dWorldQuickStep; free bodies, no "
+           "collision)\n\n",
+           ode_config);
+
+    printf("static forces (the runtime caches each object's resultant while its forces do not change), 1 "
+           "thread\n");
+    printf("                 ------- rk4 (the default) -------   --------- semi-implicit ---------   --- ODE "
+           "QuickStep ---   ODE/ours per body\n");
+    printf("        N   F      steps/s  ns/body  ns/force          steps/s  ns/body  ns/force        steps/s "
+           "  ns/body      rk4    semi\n");
+    for (size_t ni = 0; ni < nn; ni++) {
+        for (size_t fi = 0; fi < SCENE_NF; fi++) {
+            size_t n = scene_ns[ni];
+            const timing *r = &results[INT_RK4][THR_ONE][REG_STATIC][ni][fi];
+            const timing *e = &results[INT_SEMI][THR_ONE][REG_STATIC][ni][fi];
+            const ode_figure *o = &ode[ni][fi];
+            printf("%9zu %3u  %11.0f %8.2f %9.3f      %11.0f %8.2f %9.3f  ", n, scene_fs[fi], 1 / r->step_s,
+                   ns_body(r, n), ns_body(r, n) / scene_fs[fi], 1 / e->step_s, ns_body(e, n),
+                   ns_body(e, n) / scene_fs[fi]);
+            if (o->valid)
+                printf("%13.1f %9.1f  %7.0fx %6.0fx\n", o->steps_per_s, o->ns_body,
+                       o->ns_body / ns_body(r, n), o->ns_body / ns_body(e, n));
+            else
+                printf("%13s %9s  %8s %7s\n", "-", "-", "-", "-");
+        }
+    }
+    int ode_short = 0, ode_missing = 0;
+    for (size_t ni = 0; ni < nn; ni++)
+        for (size_t fi = 0; fi < SCENE_NF; fi++) {
+            ode_missing += !ode[ni][fi].valid;
+            ode_short += ode[ni][fi].valid && ode[ni][fi].reps < SCENE_REPS;
+        }
+    if (ode_missing) printf("  (\"-\": ODE did not run that scene: see odebench's output)\n");
+    if (ode_short)
+        printf("  (%d ODE figures are the best of fewer than %d runs: its time budget per scene)\n",
+               ode_short, SCENE_REPS);
+
+    if (nn > (size_t)scene_index_n(BIG_N)) {
+        printf("\nthreads (static forces): ms per step with threads=1 and threads=0 (auto: as many as pay, "
+               "at most the\n"
+               "machine's cores); at N = 1,000,000 auto for F = 1 and 5 only (the static step does not "
+               "depend on F)\n");
+        printf("        N   F    rk4: 1 thread    auto  speedup    semi: 1 thread    auto  speedup     ODE "
+               "ms/step\n");
+        for (size_t ni = (size_t)scene_index_n(BIG_N); ni < nn; ni++) {
+            for (size_t fi = 0; fi < SCENE_NF; fi++) {
+                const timing *r1 = &results[INT_RK4][THR_ONE][REG_STATIC][ni][fi];
+                const timing *ra = &results[INT_RK4][THR_AUTO][REG_STATIC][ni][fi];
+                const timing *e1 = &results[INT_SEMI][THR_ONE][REG_STATIC][ni][fi];
+                const timing *ea = &results[INT_SEMI][THR_AUTO][REG_STATIC][ni][fi];
+                if (ra->step_s > 0)
+                    printf("%9zu %3u   %14.3f %7.3f %7.2fx   %15.3f %7.3f %7.2fx", scene_ns[ni], scene_fs[fi],
+                           r1->step_s * 1e3, ra->step_s * 1e3, r1->step_s / ra->step_s, e1->step_s * 1e3,
+                           ea->step_s * 1e3, e1->step_s / ea->step_s);
+                else
+                    printf("%9zu %3u   %14.3f %7s %8s   %15.3f %7s %8s", scene_ns[ni], scene_fs[fi],
+                           r1->step_s * 1e3, "-", "-", e1->step_s * 1e3, "-", "-");
+                if (ode[ni][fi].valid)
+                    printf("   %13.1f\n", 1e3 / ode[ni][fi].steps_per_s);
+                else
+                    printf("   %13s\n", "-");
+            }
+        }
+    }
+
+    /* The modified regime and the linear fits: t/N = a + b F. */
+    double fit_a[NINT][NTHR], fit_b[NINT][NTHR], fit_r2[NINT][NTHR], ode_a = 0, ode_b = 0, ode_r2 = 0;
+    int ode_fit = 0;
+    if (have_fit) {
+        printf("\nevery force modified every step (npsoff_force_set_magnitude on every force, then the step; "
+               "like a\n"
+               "throttle), N = %d: ns per force = the whole frame / (N F); \"set\" the share of the frame "
+               "spent setting\n",
+               FIT_N);
+        printf("    F     forces   rk4 1 thread: ns/force (set)   auto   semi 1 thread: ns/force (set)   "
+               "auto   ODE ns/force\n");
+        double x[SCENE_NF], y[NINT][NTHR][SCENE_NF], yo[SCENE_NF];
+        ode_fit = 1;
+        for (size_t fi = 0; fi < SCENE_NF; fi++) {
+            unsigned f = scene_fs[fi];
+            double nf = (double)FIT_N * f;
+            x[fi] = f;
+            printf("  %3u %10.0f", f, nf);
+            for (int ig = 0; ig < NINT; ig++) {
+                for (int th = 0; th < NTHR; th++) {
+                    const timing *t = &results[ig][th][REG_MODIFIED][fit_ni][fi];
+                    y[ig][th][fi] = t->step_s * 1e9 / FIT_N;
+                    if (th == THR_ONE)
+                        printf("   %22.2f (%2.0f%%)", t->step_s * 1e9 / nf, 100 * t->set_s / t->step_s);
+                    else
+                        printf(" %6.2f", t->step_s * 1e9 / nf);
+                }
+            }
+            const ode_figure *o = &ode[fit_ni][fi];
+            if (o->valid)
+                printf("   %12.2f\n", o->ns_force);
+            else
+                printf("   %12s\n", "-");
+            yo[fi] = o->ns_body;
+            ode_fit &= o->valid;
+        }
+        printf("  linear fit, ns per step / N = a + b F  (a: ns per body-step, b: ns per force):\n");
+        for (int ig = 0; ig < NINT; ig++)
+            for (int th = 0; th < NTHR; th++) {
+                fit_line(x, y[ig][th], (int)SCENE_NF, &fit_a[ig][th], &fit_b[ig][th], &fit_r2[ig][th]);
+                printf("    %-13s threads=%-4s  a = %7.2f ns   b = %6.2f ns per force   R^2 = %.4f\n",
+                       npsoff_integrator_name(integrators[ig]), thread_names[th], fit_a[ig][th],
+                       fit_b[ig][th], fit_r2[ig][th]);
+            }
+        if (ode_fit) {
+            fit_line(x, yo, (int)SCENE_NF, &ode_a, &ode_b, &ode_r2);
+            printf("    %-13s threads=%-4s  a = %7.2f ns   b = %6.2f ns per force   R^2 = %.4f\n", "ODE", "1",
+                   ode_a, ode_b, ode_r2);
+        }
+    }
+
+    /* The paper's frame rates beside ours. */
+    printf("\nthe paper's frame rates (SGI 4D/240VGX, one CPU; THEIRS INCLUDE RENDERING) beside our steps "
+           "per second\n"
+           "for the same scene (rk4, 1 thread, static forces; physics only, no rendering)\n");
+    static const double t4[4][3] = {{17.117, 16.547, 11.174},
+                                    {20.083, 18.166, 11.864},
+                                    {19.923, 18.063, 11.519},
+                                    {19.525, 17.876, 10.765}};
+    static const double t5[3][2] = {{11.861, 8.441}, {11.525, 8.179}, {10.935, 8.025}};
+    printf(
+        "  Table 4, one object:  F   6 polygons  165 polygons  960 polygons      ours (N=1)    ODE (N=1)\n");
+    for (size_t fi = 0; fi < SCENE_NF; fi++) {
+        printf("                      %3u %12.3f %13.3f %13.3f %15.0f", scene_fs[fi], t4[fi][0], t4[fi][1],
+               t4[fi][2], 1 / results[INT_RK4][THR_ONE][REG_STATIC][0][fi].step_s);
+        if (ode[0][fi].valid)
+            printf(" %12.0f\n", ode[0][fi].steps_per_s);
+        else
+            printf(" %12s\n", "-");
+    }
+    int n5 = scene_index_n(5), n10 = scene_index_n(10);
+    if ((size_t)n10 < nn) {
+        printf("  Table 5, 165 polygons:  F   5 objects    ours (N=5)   ODE (N=5)   10 objects   ours (N=10) "
+               " ODE (N=10)\n");
+        for (size_t fi = 1; fi < SCENE_NF; fi++) {
+            printf("                        %3u %11.3f %13.0f", scene_fs[fi], t5[fi - 1][0],
+                   1 / results[INT_RK4][THR_ONE][REG_STATIC][n5][fi].step_s);
+            if (ode[n5][fi].valid)
+                printf(" %11.0f", ode[n5][fi].steps_per_s);
+            else
+                printf(" %11s", "-");
+            printf(" %12.3f %13.0f", t5[fi - 1][1],
+                   1 / results[INT_RK4][THR_ONE][REG_STATIC][n10][fi].step_s);
+            if (ode[n10][fi].valid)
+                printf(" %11.0f\n", ode[n10][fi].steps_per_s);
+            else
+                printf(" %11s\n", "-");
+        }
+    }
+
+    /* The floor. */
+    double ours_big[NINT], floor_best[NINT];
+    printf("\nmemory-bandwidth floor, measured in this run: a[i] = a[i] * k + b[i] over two arrays moving as "
+           "many\n"
+           "bytes as the step of N = %zu x F = 5 (static forces) reads and writes "
+           "(npsoff_env_step_bytes_per_object)\n",
+           fl_n);
+    for (int ig = 0; ig < NINT; ig++) {
+        size_t bpo = bytes_per_object[ig][fl_ni][f5];
+        double mb = (double)(bpo * fl_n) / 1e6;
+        const timing *t1 = &results[ig][THR_ONE][REG_STATIC][fl_ni][f5];
+        const timing *ta = &results[ig][THR_AUTO][REG_STATIC][fl_ni][f5];
+        ours_big[ig] = ta->step_s < t1->step_s ? ta->step_s : t1->step_s;
+        if (fl_n < BIG_N) ours_big[ig] = t1->step_s;
+        floor_best[ig] = floor_s[ig][0] < floor_s[ig][1] ? floor_s[ig][0] : floor_s[ig][1];
+        printf("  %-13s %4zu bytes per object = %.1f MB per step; floor %.3f ms with 1 thread (%.1f GB/s), "
+               "%.3f ms with 2"
+               " (%.1f GB/s)\n",
+               npsoff_integrator_name(integrators[ig]), bpo, mb, floor_s[ig][0] * 1e3,
+               mb / 1e3 / floor_s[ig][0], floor_s[ig][1] * 1e3, mb / 1e3 / floor_s[ig][1]);
+        printf("  %-13s ours %.3f ms per step (best of threads=1 and auto) = %.2fx the floor (%.3f ms)\n", "",
+               ours_big[ig] * 1e3, ours_big[ig] / floor_best[ig], floor_best[ig] * 1e3);
+    }
+
+    /* ---- the aims ---- */
+    printf("\naims\n");
+    for (int reg = 0; reg < NREG; reg++) {
+        for (int ig = 0; ig < NINT; ig++) {
+            double worst = 1e30;
+            size_t wn = 0;
+            unsigned wf = 0;
+            int any = 0, ok = 1;
+            for (size_t ni = (size_t)scene_index_n(1000); ni < nn; ni++) {
+                for (size_t fi = 0; fi < SCENE_NF; fi++) {
+                    const timing *t = &results[ig][THR_ONE][reg][ni][fi];
+                    if (!ode[ni][fi].valid || (reg == REG_MODIFIED && scene_ns[ni] != FIT_N)) continue;
+                    double ratio = ode[ni][fi].ns_body / ns_body(t, scene_ns[ni]);
+                    ok &= t->valid;
+                    any = 1;
+                    if (ratio < worst) {
+                        worst = ratio;
+                        wn = scene_ns[ni];
+                        wf = scene_fs[fi];
+                    }
+                }
+            }
+            if (reg == REG_MODIFIED) {
+                /* Not an aim: with every force set through the API each frame the cost is the
+                 * calls', but the figure belongs beside the aim. */
+                if (any)
+                    printf("  [info] %s, every force modified every step, N = %d: worst %.0fx ODE per "
+                           "body-step at F=%u\n",
+                           npsoff_integrator_name(integrators[ig]), FIT_N, worst, wf);
+                continue;
+            }
+            if (!any) {
+                printf("  [MISS] >= %.0fx ODE per body-step (%s): no ODE figures to compare with\n",
+                       AIM_ODE_RATIO, npsoff_integrator_name(integrators[ig]));
+                continue;
+            }
+            printf("  [%s] >= %.0fx ODE per body-step (%s, 1 thread, static forces, every N >= 1000): worst "
+                   "%.0fx at"
+                   " N=%zu F=%u\n",
+                   pass(ok && worst >= AIM_ODE_RATIO), AIM_ODE_RATIO, npsoff_integrator_name(integrators[ig]),
+                   worst, wn, wf);
+        }
+    }
+    if (have_fit) {
+        /* Judged on one thread, where nothing but the work varies with F; threads=auto for
+         * information (two threads share the machine with whatever else runs). */
+        int ok = fit_r2[INT_RK4][THR_ONE] >= AIM_LINEAR_R2 && fit_r2[INT_SEMI][THR_ONE] >= AIM_LINEAR_R2;
+        printf("  [%s] cost linear in total forces (every force modified every step, N = %d, F = 1..20, 1 "
+               "thread):\n"
+               "         R^2 %.4f rk4, %.4f semi-implicit (aim >= %.2f); %.1f and %.1f ns per force"
+               " (threads=auto: R^2 %.4f, %.4f)\n",
+               pass(ok), FIT_N, fit_r2[INT_RK4][THR_ONE], fit_r2[INT_SEMI][THR_ONE], AIM_LINEAR_R2,
+               fit_b[INT_RK4][THR_ONE], fit_b[INT_SEMI][THR_ONE], fit_r2[INT_RK4][THR_AUTO],
+               fit_r2[INT_SEMI][THR_AUTO]);
+    } else {
+        printf("  [MISS] cost linear in total forces: N = %d not measured\n", FIT_N);
+    }
+    for (int ig = 0; ig < NINT; ig++) {
+        const timing *ta = &results[ig][THR_AUTO][REG_STATIC][floor_ni][f5];
+        if (have_big)
+            printf("  [%s] 1,000,000 objects x 5 forces in under %.0f ms (%s, threads=auto): %.3f ms\n",
+                   pass(ta->valid && ta->step_s * 1e3 < AIM_BIG_MS), AIM_BIG_MS,
+                   npsoff_integrator_name(integrators[ig]), ta->step_s * 1e3);
+        else
+            printf("  [MISS] 1,000,000 objects x 5 forces in under %.0f ms: not measured (--max-n)\n",
+                   AIM_BIG_MS);
+    }
+    for (int ig = 0; ig < NINT; ig++)
+        printf("  [%s] within %.0fx of the memory-bandwidth floor (%s, N = %zu x 5, %zu bytes per object): "
+               "%.3f ms ="
+               " %.2fx the floor's %.3f ms\n",
+               pass(have_big && ours_big[ig] <= AIM_FLOOR_RATIO * floor_best[ig]), AIM_FLOOR_RATIO,
+               npsoff_integrator_name(integrators[ig]), fl_n, bytes_per_object[ig][fl_ni][f5],
+               ours_big[ig] * 1e3, ours_big[ig] / floor_best[ig], floor_best[ig] * 1e3);
+    double diff, moved, qdiff;
+    if (same_scene_check(&diff, &moved, &qdiff))
+        /* The angular motion differs a little (QuickStep treats the gyroscopic term its own
+         * way), which turns the forces a little differently: millimetres, not metres.  A wrong
+         * convention (inertia, frames, quaternion order) would be off by metres and by O(1). */
+        printf("  [%s] both engines step the same scene: after %d steps of N = %d x F = %d, ODE's and our "
+               "semi-implicit\n"
+               "         positions differ by at most %.3g mm (the objects moved up to %.1f m; aim < %.0f "
+               "mm), their"
+               " quaternions by %.2g (aim < %.2g)\n",
+               pass(diff < SAME_SCENE_MM / 1e3 && qdiff < SAME_SCENE_Q), SCENE_CHECK_STEPS, SCENE_CHECK_N,
+               SCENE_CHECK_F, diff * 1e3, moved, SAME_SCENE_MM, qdiff, SAME_SCENE_Q);
+    else
+        printf("  [MISS] both engines step the same scene: no states from odebench to compare with\n");
+    if (max_n >= DET_N)
+        printf("  [%s] deterministic: threads=1 and threads=auto give bit-identical states after %d steps (N "
+               "= %d x %d;"
+               " rk4 %s, semi-implicit %s)\n",
+               pass(det[INT_RK4] && det[INT_SEMI]), DET_STEPS, DET_N, DET_F,
+               det[INT_RK4] ? "same" : "DIFFERENT", det[INT_SEMI] ? "same" : "DIFFERENT");
+    char load_end[64];
+    load_average(load_end, sizeof load_end);
+    printf(
+        "(simbench ran %.0f s, %.0f s of it creating and destroying scenes; load average %s at its start,\n"
+        " %s at its end, on %ld cores)\n",
+        scene_now() - t_start, t_build, load_start, load_end, sysconf(_SC_NPROCESSORS_ONLN));
+    return 0;
+}
