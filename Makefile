@@ -110,6 +110,8 @@ $(BUILD)/obj/runtime/%.o: runtime/%.c
 # need a scalar epilogue.  Contraction stays off (CSTD): the same bits on every machine.
 # Add -fopt-info-vec to CFLAGS to see which loops vectorised.
 $(BUILD)/obj/runtime/step.o: RT_FILE_CFLAGS := -fno-math-errno -ftree-vectorize -fvect-cost-model=dynamic
+# The shards' kernels (runtime/deform.c) are written the same way.
+$(BUILD)/obj/runtime/deform.o: RT_FILE_CFLAGS := -fno-math-errno -ftree-vectorize -fvect-cost-model=dynamic
 
 $(RTLIB): $(RT_OBJ)
 	@rm -f $@
@@ -129,6 +131,7 @@ $(BUILD)/tests/%: tests/unit/%.c $(LIB) $(RTLIB) tests/unit/testutil.h
 $(BUILD)/tests/test_normalise: $(OFFC)
 $(BUILD)/tests/test_roundtrip: $(OFFC)
 $(BUILD)/tests/test_sim: $(OFFC)
+$(BUILD)/tests/test_drive: $(OFFC)
 
 $(GOLDEN_BIN): tests/golden/golden.c tests/unit/testutil.h
 	@mkdir -p $(dir $@)
@@ -224,6 +227,9 @@ demo: all
 	-$(OFFC) lint tests/golden/paper_sample.off
 	@echo "== offc sim examples/jet.off --gravity 9.80665 --duration 2 --every 50  (does it fly?)"
 	$(OFFC) sim examples/jet.off --gravity 9.80665 --duration 2 --every 50
+	@echo "== offc sim examples/jet.off --control ...  (test-drive: full throttle, stick back 10 degrees, released at 1 s)"
+	$(OFFC) sim examples/jet.off --gravity 9.80665 --duration 2 --every 50 \
+	  --control throttle.trans=0.1,0,0 --control stick.rot=0,0,10 --control stick.rot=0,0,0@1
 	$(MAKE) --no-print-directory runtime-demo
 
 # The runtime stands alone (DESIGN.md): its sources include only public headers other than
@@ -257,7 +263,7 @@ check: deps all unit golden docs-check runtime-check runtime-demo asan valgrind 
 
 # ---- benchmarks ----
 BENCH_BIN := $(BUILD)/bench/genobj $(BUILD)/bench/measure $(BUILD)/bench/passes $(BUILD)/bench/loadbench \
-             $(BUILD)/bench/simbench $(BUILD)/bench/odebench
+             $(BUILD)/bench/simbench $(BUILD)/bench/odebench $(BUILD)/bench/deformbench
 
 # The loader's benchmark links only the runtime library, as a simulator would.
 $(BUILD)/bench/loadbench: bench/loadbench.c $(RTLIB)
@@ -275,6 +281,11 @@ $(BUILD)/bench/simbench: bench/simbench.c bench/simscene.h $(RTLIB)
 	@mkdir -p $(dir $@)
 	$(CC) $(CSTD) $(OPT) -O3 -pthread $(RT_INCLUDES) $(CFLAGS) $(WARN) -o $@ $< $(RTLIB) $(ZLIB_LIBS) -lm
 
+# The deforming-force benchmark links only the runtime library; its objects are IRs it makes.
+$(BUILD)/bench/deformbench: bench/deformbench.c $(RTLIB)
+	@mkdir -p $(dir $@)
+	$(CC) $(CSTD) $(OPT) $(RT_INCLUDES) $(CFLAGS) $(WARN) -o $@ $< $(RTLIB) $(ZLIB_LIBS) -lm -pthread
+
 $(BUILD)/bench/odebench: bench/odebench.c bench/simscene.h
 	@mkdir -p $(dir $@)
 	$(CC) $(CSTD) $(OPT) $(ODE_CFLAGS) '-DODEBENCH_VERSION="$(ODE_VERSION)"' $(CFLAGS) $(WARN) -o $@ $< $(ODE_LIBS) -lm
@@ -291,6 +302,7 @@ bench: deps $(OFFC) $(BENCH_BIN)
 	sh bench/lint_bench.sh $(OFFC) $(BUILD)/bench
 	sh bench/binary_bench.sh $(OFFC) $(BUILD)/bench
 	sh bench/sim_bench.sh $(BUILD)/bench
+	$(BUILD)/bench/deformbench
 
 # ---- installation ----
 install: all

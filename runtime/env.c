@@ -224,7 +224,7 @@ void rt_update_bound_flags(npsoff_env *env, uint32_t slot) {
 /* ---- the environment ---- */
 
 npsoff_env_def npsoff_env_default_def(void) {
-    npsoff_env_def def = {NPSOFF_INTEGRATOR_RK4, 0, 0, 0};
+    npsoff_env_def def = {NPSOFF_INTEGRATOR_RK4, 0, 0, 0, 0};
     return def;
 }
 
@@ -239,9 +239,11 @@ npsoff_status npsoff_env_create(const npsoff_env_def *def, npsoff_env **out) {
     *out = NULL;
     npsoff_env_def d = def ? *def : npsoff_env_default_def();
     if ((unsigned)d.integrator >= NPSOFF_INTEGRATOR_COUNT || d.threads > RT_MAX_THREADS) return NPSOFF_ERR_ARGUMENT;
+    if (!(d.shard_max_edge >= 0)) return NPSOFF_ERR_ARGUMENT; /* NaN or negative */
     npsoff_env *env = offc_calloc(1, sizeof *env);
     if (!env) return NPSOFF_ERR_NOMEM;
     env->integrator = d.integrator;
+    env->shard_max_edge = d.shard_max_edge;
     env->free_object = env->free_force = env->free_global = RT_NONE;
     env->head = env->tail = env->global_head = env->global_tail = RT_NONE;
     env->threads = 1;
@@ -260,6 +262,8 @@ npsoff_status npsoff_env_create(const npsoff_env_def *def, npsoff_env **out) {
 }
 
 static void object_release(npsoff_env *env, rt_object *o) {
+    rt_controls_release(env, slot_of(env, o));
+    rt_deform_object_release(env, slot_of(env, o));
     while (o->force_head != RT_NONE) rt_force_release(env, o->force_head);
     if (o->flags & RT_NAME_OWNED) offc_free((void *)o->name);
     o->name = NULL;
@@ -276,6 +280,8 @@ void npsoff_env_destroy(npsoff_env *env) {
         if (env->objects[i].flags & RT_LIVE) object_release(env, &env->objects[i]);
     for (size_t i = 0; i < env->nglobal_slots; i++)
         if (env->globals[i].live) offc_free((void *)env->globals[i].def.name);
+    rt_controls_free(env);
+    rt_deform_free(env);
     offc_free(env->globals);
     offc_free(env->forces);
     offc_free(env->objects);
@@ -472,6 +478,7 @@ static uint32_t object_insert(npsoff_env *env, const npsoff_object_def *def, obj
     o->ir = ir;
     o->bounds = p->bounds;
     o->force_head = o->force_tail = RT_NONE;
+    o->control_head = o->control_tail = RT_NONE;
     o->dirty_pos = o->bounded_pos = RT_NONE;
     o->prev = env->tail;
     o->next = RT_NONE;
@@ -588,6 +595,7 @@ npsoff_status npsoff_env_add_ir(npsoff_env *env, npsoff_ir *ir, unsigned flags, 
         npsoff_force_def fd = force_def_from_ir(&ir->forces[i]);
         if ((st = rt_check_force_def(&fd)) != NPSOFF_OK) return st;
     }
+    if ((st = rt_check_ir_controls(ir)) != NPSOFF_OK) return st;
     size_t nglobals = 0;
     if (flags & NPSOFF_ADD_GLOBAL_FORCES)
         for (size_t i = 0; i < ir->nglobal_forces; i++) {
@@ -599,6 +607,7 @@ npsoff_status npsoff_env_add_ir(npsoff_env *env, npsoff_ir *ir, unsigned flags, 
     npsoff_object_def_from_ir(ir, &def);
     if ((st = rt_reserve_forces(env, ir->nforces)) != NPSOFF_OK) return st;
     if ((st = rt_reserve_globals(env, nglobals)) != NPSOFF_OK) return st;
+    if ((st = rt_reserve_controls(env, ir)) != NPSOFF_OK) return st;
     char **names = NULL;
     if (nglobals) {
         names = offc_calloc(nglobals, sizeof *names);
@@ -613,7 +622,8 @@ npsoff_status npsoff_env_add_ir(npsoff_env *env, npsoff_ir *ir, unsigned flags, 
             k++;
         }
     }
-    /* The object's own name and its forces' names stay in the IR, which the object owns. */
+    /* The object's own name, its forces' and controls' names and its mappings' keys stay in the
+     * IR, which the object owns. */
     object_prep p;
     if ((st = object_prepare(env, &def, false, &p)) != NPSOFF_OK) {
         for (size_t j = 0; j < nglobals; j++) offc_free(names[j]);
@@ -625,6 +635,7 @@ npsoff_status npsoff_env_add_ir(npsoff_env *env, npsoff_ir *ir, unsigned flags, 
         npsoff_force_def fd = force_def_from_ir(&ir->forces[i]);
         rt_force_insert(env, slot, &fd, false, NULL);
     }
+    rt_controls_from_ir(env, slot, ir);
     for (size_t i = 0, k = 0; i < ir->nglobal_forces && k < nglobals; i++) {
         if (!global_wanted(env, ir, i)) continue;
         npsoff_global_def gd = global_def_from_ir(&ir->global_forces[i]);
@@ -908,6 +919,34 @@ npsoff_status npsoff_object_set_mass(npsoff_env *env, npsoff_object_id id, doubl
     copy3(o->com, center_of_mass);
     com_put(env, d, origin, q, o->com);
     rt_mark_dirty(env, slot_of(env, o));
+    return NPSOFF_OK;
+}
+
+npsoff_status rt_object_reshape(npsoff_env *env, uint32_t slot, double mass, const double com[3],
+                                const double inertia[3][3]) {
+    rt_object *o = &env->objects[slot];
+    double s[6], j[6];
+    if (!isfinite(mass) || !(mass > 0) || !rt_finite3(com) || !inertia_pack(inertia, s, j)) return NPSOFF_ERR_ARGUMENT;
+    uint32_t d = o->dense;
+    double origin[3], q[4], shift[3], rs[3], w[3], ww[3], v[3];
+    origin_get(env, o, origin);
+    rt_quat_get(env, d, q);
+    /* The new centre is a point of the rigid body: v + omega x R (com - old com), world. */
+    for (int k = 0; k < 3; k++) shift[k] = com[k] - o->com[k];
+    rt_rotate(q, shift, rs);
+    hot_get3(env, RT_WX, d, w);
+    rt_rotate(q, w, ww);
+    hot_get3(env, RT_VX, d, v);
+    v[0] += ww[1] * rs[2] - ww[2] * rs[1];
+    v[1] += ww[2] * rs[0] - ww[0] * rs[2];
+    v[2] += ww[0] * rs[1] - ww[1] * rs[0];
+    hot_put3(env, RT_VX, d, v);
+    o->mass = mass;
+    env->hot[RT_IM][d] = 1 / mass;
+    inertia_put(env, d, s, j);
+    copy3(o->com, com);
+    com_put(env, d, origin, q, o->com);
+    rt_mark_dirty(env, slot);
     return NPSOFF_OK;
 }
 

@@ -103,6 +103,10 @@ npsoff_force_id rt_force_insert(npsoff_env *env, uint32_t object, const npsoff_f
     f->object = object;
     f->def = *def;
     unit(def->direction, f->unit);
+    f->map_head = f->map_tail = RT_NONE;
+    f->nkeyed = 0;
+    memset(f->map_origin, 0, sizeof f->map_origin);
+    memset(f->map_vector, 0, sizeof f->map_vector);
     f->name_owned = copy_name;
     f->def.name = copy_name ? name_copy : def->name;
     rt_object *o = &env->objects[object];
@@ -122,6 +126,7 @@ npsoff_force_id rt_force_insert(npsoff_env *env, uint32_t object, const npsoff_f
 
 void rt_force_release(npsoff_env *env, uint32_t slot) {
     rt_force *f = &env->forces[slot];
+    if (f->map_head != RT_NONE) rt_force_unmap(env, slot);
     rt_object *o = &env->objects[f->object];
     if (f->prev != RT_NONE)
         env->forces[f->prev].next = f->next;

@@ -51,7 +51,8 @@ enum {
     RT_BOUND_ORIENTATION = 1u << 6,
     RT_BOUND_LINEAR = 1u << 7,
     RT_BOUND_ANGULAR = 1u << 8,
-    RT_BOUND_ANY = RT_BOUND_POSITION | RT_BOUND_ORIENTATION | RT_BOUND_LINEAR | RT_BOUND_ANGULAR
+    RT_BOUND_ANY = RT_BOUND_POSITION | RT_BOUND_ORIENTATION | RT_BOUND_LINEAR | RT_BOUND_ANGULAR,
+    RT_DEFORM_ARMED = 1u << 9 /* an awake deforming force of it waits to fire (deform.c) */
 };
 
 /* The four bound pairs, allocated only for an object that has one. */
@@ -67,11 +68,13 @@ typedef struct rt_object {
     uint32_t dense;          /* index into the hot arrays; next free slot while free */
     uint32_t prev, next;     /* creation order */
     uint32_t force_head, force_tail, nforces;   /* its local forces, in creation order */
+    uint32_t control_head, control_tail;        /* its controls (control.c), in creation order */
     uint32_t dirty_pos;      /* position in env->dirty, or RT_NONE */
     uint32_t bounded_pos;    /* position in env->bounded, or RT_NONE */
     const char *name;        /* NULL when unnamed */
     npsoff_ir *ir;           /* owned, or NULL */
     rt_bounds *bounds;       /* NULL when no bound was ever set */
+    struct rt_deform *deform; /* its polygons' states, bends (deform.c); NULL until a blast */
     double origin0[3];       /* where the position bounds are measured from */
     double com[3];           /* centre of mass, object frame */
     double mass, elasticity, radius;
@@ -87,6 +90,11 @@ typedef struct rt_force {
     bool name_owned;
     double unit[3];          /* def.direction / |def.direction|, kept with it */
     npsoff_force_def def;    /* as given (def.name is the stored name) */
+    /* The mappings that change it (control.c), in creation order, RT_NONE when none; their
+     * sums, kept up to date whenever a control moves: matrix mappings add their change from
+     * neutral, keyed ones their absolute pose (nkeyed of them), see rt_force_mapped. */
+    uint32_t map_head, map_tail, nkeyed;
+    double map_origin[3], map_vector[3];
 } rt_force;
 
 typedef struct rt_global {
@@ -105,6 +113,7 @@ typedef struct rt_globals {
 } rt_globals;
 
 typedef struct rt_pool rt_pool;
+typedef struct rt_ctl rt_ctl;    /* controls and mappings: control.c */
 
 struct npsoff_env {
     npsoff_integrator integrator;
@@ -148,6 +157,13 @@ struct npsoff_env {
 
     unsigned threads;        /* parts the step is split into (1 = no pool) */
     rt_pool *pool;
+
+    rt_ctl *ctl;             /* controls and mappings; NULL until the first is added */
+
+    struct rt_deform_env *deform;   /* shards, burning deforming forces (deform.c); NULL until
+                                       the first explosion */
+    size_t deform_armed;     /* objects with RT_DEFORM_ARMED set */
+    double shard_max_edge;   /* npsoff_env_def's */
 };
 
 /* ---- shared between the runtime's files ---- */
@@ -174,7 +190,12 @@ void rt_force_release(npsoff_env *env, uint32_t force);   /* unlinks and frees o
 /* The applied origin and force vector of a force (clamped), object frame.  Inline: the
  * step's re-sum calls it for every force of every dirty object. */
 static inline double rt_clamp(double x, double lo, double hi) { return x < lo ? lo : x > hi ? hi : x; }
+void rt_force_mapped(const rt_force *f, double origin[3], double vector[3]);   /* control.c */
 static inline void rt_force_applied(const rt_force *f, double origin[3], double vector[3]) {
+    if (f->map_head != RT_NONE) {
+        rt_force_mapped(f, origin, vector);
+        return;
+    }
     const npsoff_force_def *d = &f->def;
     double m = rt_clamp(d->magnitude, d->magnitude_low, d->magnitude_high);
     for (int k = 0; k < 3; k++) {
@@ -184,6 +205,34 @@ static inline void rt_force_applied(const rt_force *f, double origin[3], double 
 }
 char *rt_strdup(const char *s, npsoff_status *status);  /* NULL name -> NULL, status OK */
 void rt_globals_sum(const npsoff_env *env, rt_globals *out);
+
+/* control.c: controls and mappings of objects made from an IR, and their teardown. */
+npsoff_status rt_check_ir_controls(const npsoff_ir *ir);          /* before anything changes */
+npsoff_status rt_reserve_controls(npsoff_env *env, const npsoff_ir *ir);
+/* After the object's forces were inserted in IR order: cannot fail once reserved. */
+void rt_controls_from_ir(npsoff_env *env, uint32_t object, const npsoff_ir *ir);
+void rt_controls_release(npsoff_env *env, uint32_t object);       /* before its forces go */
+void rt_force_unmap(npsoff_env *env, uint32_t force);             /* its mappings go */
+void rt_controls_free(npsoff_env *env);                           /* at destroy */
+
+/* env.c: new mass properties for an object that lost matter (deform.c).  The origin stays
+ * put and the centre of mass, moving to com, takes the body's velocity at that point; the
+ * resultant is marked dirty.  NPSOFF_ERR_ARGUMENT (nothing changes) for a tensor that is not
+ * symmetric positive definite. */
+npsoff_status rt_object_reshape(npsoff_env *env, uint32_t slot, double mass, const double com[3],
+                                const double inertia[3][3]);
+
+/* deform.c: deforming forces, shards and bent polygons (docs/deforming.md). */
+typedef struct rt_deform rt_deform;          /* an object's polygon states and bends */
+typedef struct rt_deform_env rt_deform_env;  /* the shards and the burning forces */
+/* From rt_resum, for each deforming force of a dirty object: arms it, or forgets that it fired. */
+void rt_deform_note(npsoff_env *env, uint32_t object, uint32_t force);
+/* Fires the armed deforming forces (allocates; all or nothing per force). */
+npsoff_status rt_deform_fire(npsoff_env *env);
+/* After the bodies moved: the shards fly, the bends spring, spent forces fall asleep. */
+void rt_deform_step(npsoff_env *env, double dt);
+void rt_deform_object_release(npsoff_env *env, uint32_t object);
+void rt_deform_free(npsoff_env *env);
 
 /* step.c */
 void rt_resum(npsoff_env *env, uint32_t slot);   /* the cached resultant of one object */

@@ -38,8 +38,13 @@ void rt_resum(npsoff_env *env, uint32_t slot) {
     if (!(o->flags & RT_ASLEEP))
         for (uint32_t s = o->force_head; s != RT_NONE; s = env->forces[s].next) {
             const rt_force *fr = &env->forces[s];
-            /* Deforming forces do not push the body here; the deformation layer uses them. */
-            if (fr->def.asleep || fr->def.type != NPSOFF_NON_DEFORMING) continue;
+            /* Deforming forces do not push the body: deform.c fires them (this is where it
+             * learns that one was added or woken, since that marked the object dirty). */
+            if (fr->def.type == NPSOFF_DEFORMING) {
+                rt_deform_note(env, slot, s);
+                continue;
+            }
+            if (fr->def.asleep) continue;
             double at[3], v[3];
             rt_force_applied(fr, at, v);
             double r[3] = {at[0] - o->com[0], at[1] - o->com[1], at[2] - o->com[2]};
@@ -382,6 +387,12 @@ npsoff_status npsoff_env_step(npsoff_env *env, double dt) {
     if (!env || !isfinite(dt) || !(dt > 0)) return NPSOFF_ERR_ARGUMENT;
     if (env->paused) return NPSOFF_OK;
     rt_prepare(env);
+    if (env->deform_armed) {
+        /* An explosion changes mass properties: their resultants are summed again. */
+        npsoff_status st = rt_deform_fire(env);
+        if (st != NPSOFF_OK) return st;
+        rt_prepare(env);
+    }
     step_job job;
     memset(&job, 0, sizeof job);
     job.env = env;
@@ -412,6 +423,7 @@ npsoff_status npsoff_env_step(npsoff_env *env, double dt) {
     }
     env->steps++;
     env->time += dt;
+    if (env->deform) rt_deform_step(env, dt);
     return NPSOFF_OK;
 }
 

@@ -19,6 +19,8 @@
 #include "npsoff/offb.h"
 #include "npsoff/runtime.h"
 #include "render.h"
+#include "sim_control.h"
+#include "sim_explode.h"
 #include "suggest.h"
 
 const char cmd_sim_usage[] =
@@ -47,6 +49,24 @@ const char cmd_sim_usage[] =
     "                    and must be when several objects have a force of that name.  The\n"
     "                    force still clamps what it applies to its constraints (a warning\n"
     "                    says so).  Repeatable; applied in order.\n"
+    "  --control=NAME.rot=ROLL,YAW,PITCH[@TIME]\n"
+    "  --control=NAME.trans=X,Y,Z[@TIME]\n"
+    "                    move a control (defcontrol) of an object: its rotation in degrees\n"
+    "                    (about X, Y, Z, like the printed orientation) or its translation in\n"
+    "                    metres, absolute, in the object frame.  Its mappings change their\n"
+    "                    forces.  Applied before the first step that starts at or after TIME\n"
+    "                    seconds (default 0: from the start); several make a schedule.  NAME\n"
+    "                    may be OBJECT/NAME, and must be when several objects have a control\n"
+    "                    of that name.  A value outside the control's range is applied\n"
+    "                    clamped (a warning says so).  Repeatable.\n"
+    "  --explode=X,Y,Z,MAGNITUDE[@TIME]\n"
+    "                    fire an explosion at X,Y,Z (world frame, metres) of MAGNITUDE\n"
+    "                    newtons (the pressure at 1 m, face on, in N/m^2), lasting 0.1 s,\n"
+    "                    before the first step that starts at or after TIME seconds\n"
+    "                    (default 0).  Polygons at or above their break threshold break into\n"
+    "                    shards, those at or above their bend threshold bend, the others are\n"
+    "                    pushed; stderr (and the JSON document) says how many of each.\n"
+    "                    Repeatable.\n"
     "  --format=FORMAT   csv (default: a header row, then one row per object per sample) or\n"
     "                    json (one document: the run's settings, objects, global forces,\n"
     "                    samples and frozen objects)\n"
@@ -68,7 +88,8 @@ const char cmd_sim_usage[] =
     "error or a file that could not be read.\n";
 
 static const char *const option_names[] = {"--duration", "--dt",     "--every",  "--integrator", "--gravity",
-                                           "--set",      "--format", "--color",  "--help"};
+                                           "--set",      "--format", "--color",  "--help",       "--control",
+                                           "--explode"};
 static const char *const format_names[] = {"csv", "json"};
 static const char *const color_names[] = {"auto", "always", "never"};
 static const char *const field_names[] = {"magnitude", "origin", "direction", "asleep"};
@@ -101,6 +122,10 @@ typedef struct sim_args {
     npsoff_integrator integrator;
     set_spec *sets;
     int nsets;
+    sim_control_spec *controls;   /* --control, in command-line order until resolved */
+    size_t ncontrols;
+    sim_explode_spec *explodes;   /* --explode, in command-line order until scheduled */
+    size_t nexplodes;
     sim_format format;
     int color;
 } sim_args;
@@ -247,7 +272,9 @@ static int parse_args(int argc, char **argv, sim_args *a) {
     a->integrator = NPSOFF_INTEGRATOR_RK4;
     a->files = (const char **)argv; /* the files are gathered at the front of argv */
     a->sets = malloc((size_t)argc * sizeof *a->sets);
-    if (!a->sets) {
+    a->controls = malloc((size_t)argc * sizeof *a->controls);
+    a->explodes = malloc((size_t)argc * sizeof *a->explodes);
+    if (!a->sets || !a->controls || !a->explodes) {
         fputs("offc: out of memory\n", stderr);
         return OFFC_EXIT_USAGE;
     }
@@ -296,6 +323,14 @@ static int parse_args(int argc, char **argv, sim_args *a) {
             if (!*value) return usage("%s needs FORCE.FIELD=VALUE", "--set");
             rc = parse_set(value, &a->sets[a->nsets]);
             if (rc == OFFC_EXIT_OK) a->nsets++;
+        } else if ((value = offc_option_value(argc, argv, &i, "--control")) != NULL) {
+            if (!*value) return usage("%s needs NAME.rot=ROLL,YAW,PITCH or NAME.trans=X,Y,Z", "--control");
+            rc = sim_control_parse(value, a->ncontrols, &a->controls[a->ncontrols]);
+            if (rc == OFFC_EXIT_OK) a->ncontrols++;
+        } else if ((value = offc_option_value(argc, argv, &i, "--explode")) != NULL) {
+            if (!*value) return usage("%s needs X,Y,Z,MAGNITUDE", "--explode");
+            rc = sim_explode_parse(value, a->nexplodes, &a->explodes[a->nexplodes]);
+            if (rc == OFFC_EXIT_OK) a->nexplodes++;
         } else if ((value = offc_option_value(argc, argv, &i, "--format")) != NULL) {
             int f = choose("format", value, format_names, COUNT(format_names));
             if (f < 0) return OFFC_EXIT_USAGE;
@@ -658,6 +693,24 @@ static int apply_sets(sim_run *run) {
     return OFFC_EXIT_OK;
 }
 
+/* --control: finds each control once the objects are loaded (sim_control.c). */
+static int resolve_controls(sim_run *run) {
+    if (!run->args.ncontrols) return OFFC_EXIT_OK;
+    sim_control_object *objects = calloc(run->nobjects ? run->nobjects : 1, sizeof *objects);
+    if (!objects) {
+        fputs("offc: out of memory\n", stderr);
+        return OFFC_EXIT_USAGE;
+    }
+    for (size_t i = 0; i < run->nobjects; i++) {
+        objects[i].id = run->objects[i].id;
+        objects[i].label = run->objects[i].label;
+    }
+    int rc = sim_control_resolve(run->env, objects, run->nobjects, run->args.controls, run->args.ncontrols,
+                                 run->args.dt, run->args.steps);
+    free(objects);
+    return rc;
+}
+
 /* ---- output ---- */
 
 /* -0 prints as 0: the sign of a zero says nothing about the motion. */
@@ -813,7 +866,9 @@ static void json_head(const sim_run *run) {
         printf(",\"asleep\":%s}", def.asleep ? "true" : "false");
         first = false;
     }
-    fputs("],\n\"samples\":[", stdout);
+    putchar(']');
+    if (a->ncontrols) sim_control_json(a->controls, a->ncontrols, a->dt);
+    fputs(",\n\"samples\":[", stdout);
 }
 
 /* ---- the run ---- */
@@ -831,9 +886,15 @@ static int simulate(sim_run *run) {
         json_head(run);
     int rc = print_samples(run, 0.0, true);
     bool any_frozen = false;
+    size_t next_control = 0, next_explode = 0;
     for (uint64_t k = 1; k <= run->args.steps && rc == OFFC_EXIT_OK; k++) {
         /* k dt rather than a running sum: the times print as 0.1, 0.2, not 0.30000000000000004. */
         double t = (double)k * a->dt;
+        /* The controls due by the time this step starts ((k - 1) dt). */
+        rc = sim_control_apply(run->env, a->controls, a->ncontrols, k - 1, &next_control);
+        if (rc != OFFC_EXIT_OK) break;
+        rc = sim_explode_apply(run->env, a->explodes, a->nexplodes, k - 1, a->dt, &next_explode);
+        if (rc != OFFC_EXIT_OK) break;
         npsoff_status st = npsoff_env_step(run->env, a->dt);
         if (st != NPSOFF_OK) {
             fprintf(stderr, "offc: the step to t=%.17g s failed: %s\n", t, npsoff_status_string(st));
@@ -865,7 +926,9 @@ static int simulate(sim_run *run) {
             putchar('}');
             first = false;
         }
-        fputs("]}\n", stdout);
+        putchar(']');
+        if (a->nexplodes) sim_explode_json(a->explodes, a->nexplodes, a->dt);
+        fputs("}\n", stdout);
     }
     free(frozen_at);
     if (rc == OFFC_EXIT_OK && any_frozen) rc = OFFC_EXIT_ERRORS;
@@ -886,6 +949,8 @@ static int sim(sim_run *run) {
     /* Nothing is simulated unless every file loaded: a run with an object missing misleads. */
     if (rc == OFFC_EXIT_OK) rc = apply_gravity(run);
     if (rc == OFFC_EXIT_OK) rc = apply_sets(run);
+    if (rc == OFFC_EXIT_OK) rc = resolve_controls(run);
+    if (rc == OFFC_EXIT_OK) sim_explode_schedule(run->args.explodes, run->args.nexplodes, a->dt, a->steps);
     if (rc == OFFC_EXIT_OK) rc = simulate(run);
     return rc;
 }
@@ -899,6 +964,8 @@ int cmd_sim(int argc, char **argv) {
         free(run.objects[i].label);
     free(run.objects);
     free(run.args.sets);
+    free(run.args.controls);
+    free(run.args.explodes);
     npsoff_env_destroy(run.env);
     return rc;
 }

@@ -71,6 +71,9 @@ typedef struct npsoff_env_def {
                                     the cores), 1 = the caller's thread only */
     size_t object_capacity;      /* hints: storage reserved up front (0 = grow as needed) */
     size_t force_capacity;
+    double shard_max_edge;       /* m: the longest edge a shard of a broken polygon may have
+                                    (docs/deforming.md); 0 = half each object's bounding
+                                    radius, INFINITY = no limit (n - 2 shards per n-gon) */
 } npsoff_env_def;
 
 npsoff_env_def npsoff_env_default_def(void);
@@ -90,7 +93,10 @@ npsoff_status npsoff_integrator_parse(const char *name, npsoff_integrator *out);
 
 /* update_environment(): advances every awake object by dt seconds (dt > 0, finite).  Objects
  * whose state becomes non-finite are frozen at their last finite state and counted in the
- * statistics; the others are unaffected.  A paused environment does not move (NPSOFF_OK). */
+ * statistics; the others are unaffected.  A paused environment does not move (NPSOFF_OK).
+ * The shards of broken polygons fly and bent polygons spring back in the same step.  A step
+ * that fires a deforming force (see "deforming forces") may allocate; if memory runs out it
+ * returns NPSOFF_ERR_NOMEM before anything moves, and the next step tries again. */
 npsoff_status npsoff_env_step(npsoff_env *env, double dt);
 void npsoff_env_pause(npsoff_env *env);
 void npsoff_env_resume(npsoff_env *env);
@@ -227,7 +233,8 @@ unsigned npsoff_object_flags_get(const npsoff_env *env, npsoff_object_id id);
 npsoff_status npsoff_object_unfreeze(npsoff_env *env, npsoff_object_id id);
 
 /* update_only_this_object(): advances one object by dt as npsoff_env_step would.  Returns
- * NPSOFF_ERR_FROZEN when this step froze it (or it was frozen already). */
+ * NPSOFF_ERR_FROZEN when this step froze it (or it was frozen already).  Deforming forces,
+ * shards and bent polygons wait for the next npsoff_env_step. */
 npsoff_status npsoff_object_step(npsoff_env *env, npsoff_object_id id, double dt);
 
 /* object_matrix(): world from object, column-major 4x4 (OpenGL's glMultMatrixd order). */
@@ -264,7 +271,8 @@ npsoff_object_id npsoff_force_object(const npsoff_env *env, npsoff_force_id forc
 const char *npsoff_force_name(const npsoff_env *env, npsoff_force_id force);
 
 /* The values as given; the force applies them clamped: the origin to [origin_low,
- * origin_high] component by component, the magnitude to [magnitude_low, magnitude_high]. */
+ * origin_high] component by component, the magnitude to [magnitude_low, magnitude_high].  For
+ * a mapped force they are its neutral state, which the mappings change (docs/runtime.md 12). */
 npsoff_status npsoff_force_get_def(const npsoff_env *env, npsoff_force_id force, npsoff_force_def *out);
 /* modify_force_origin(), _origin_lower(), _origin_upper(), _direction(). */
 npsoff_status npsoff_force_set_origin(npsoff_env *env, npsoff_force_id force, const double origin[3]);
@@ -275,12 +283,84 @@ npsoff_status npsoff_force_set_direction(npsoff_env *env, npsoff_force_id force,
 npsoff_status npsoff_force_set_magnitude(npsoff_env *env, npsoff_force_id force, double magnitude);
 npsoff_status npsoff_force_set_magnitude_range(npsoff_env *env, npsoff_force_id force, double low, double high);
 npsoff_status npsoff_force_set_type(npsoff_env *env, npsoff_force_id force, npsoff_force_type type);
-/* What the force applies now, after clamping: origin and force vector (newtons), object frame. */
+/* What the force applies now, after its mappings (controls, below) and clamping: origin and
+ * force vector (newtons), object frame. */
 npsoff_status npsoff_force_applied(const npsoff_env *env, npsoff_force_id force, double origin[3], double vector[3]);
 /* suspend_force() / wakeup_force(): an asleep force has no effect and keeps its settings. */
 npsoff_status npsoff_force_suspend(npsoff_env *env, npsoff_force_id force);
 npsoff_status npsoff_force_wake(npsoff_env *env, npsoff_force_id force);
 bool npsoff_force_asleep(const npsoff_env *env, npsoff_force_id force);
+
+/* ---- controls and mappings (Layer 3: formats/npsoff.md section 11; docs/runtime.md 12) ----
+ * A control is an input (a stick, a throttle, pedals) with a neutral pose and a range; each
+ * mapping turns its control's change from neutral into changes of one local force of the same
+ * object.  An object made from an IR brings the file's controls and mappings.  The force's
+ * own values (npsoff_force_get_def) stay its neutral state; npsoff_force_applied and the step
+ * use the mapped, clamped values. */
+
+typedef struct npsoff_control_id { uint32_t index1, generation; } npsoff_control_id;
+typedef struct npsoff_mapping_id { uint32_t index1, generation; } npsoff_mapping_id;
+
+#define NPSOFF_NULL_CONTROL ((npsoff_control_id){0, 0})
+#define NPSOFF_NULL_MAPPING ((npsoff_mapping_id){0, 0})
+
+static inline bool npsoff_control_is_null(npsoff_control_id id) { return id.index1 == 0; }
+static inline bool npsoff_mapping_is_null(npsoff_mapping_id id) { return id.index1 == 0; }
+
+typedef struct npsoff_control_def {
+    const char *name;            /* copied; may be NULL */
+    double translation[3], translation_lower[3], translation_upper[3];   /* metres, object frame */
+    double rotation[3], rotation_lower[3], rotation_upper[3];            /* radians: roll yaw pitch */
+} npsoff_control_def;            /* neutral, lowest, highest; lower <= neutral <= upper; bounds
+                                    may be infinite, the neutral must be finite */
+
+/* Neutral at zero with a range of zero (it cannot move: give it a range). */
+npsoff_control_def npsoff_control_default_def(void);
+
+npsoff_status npsoff_object_add_control(npsoff_env *env, npsoff_object_id obj, const npsoff_control_def *def,
+                                        npsoff_control_id *out);
+/* Its mappings go with it (their forces return to what the remaining mappings give). */
+npsoff_status npsoff_object_remove_control(npsoff_env *env, npsoff_control_id control);
+bool npsoff_control_valid(const npsoff_env *env, npsoff_control_id control);
+npsoff_control_id npsoff_object_next_control(const npsoff_env *env, npsoff_object_id obj, npsoff_control_id prev);
+npsoff_control_id npsoff_object_find_control(const npsoff_env *env, npsoff_object_id obj, const char *name);
+npsoff_object_id npsoff_control_object(const npsoff_env *env, npsoff_control_id control);
+const char *npsoff_control_name(const npsoff_env *env, npsoff_control_id control);  /* "" unnamed, NULL stale */
+npsoff_status npsoff_control_get_def(const npsoff_env *env, npsoff_control_id control, npsoff_control_def *out);
+
+/* Moves the control (translation in metres, rotation in radians; either NULL = unchanged).
+ * Each component is clamped into the control's range; *clamped (may be NULL) says whether any
+ * was.  A NaN or infinity anywhere is NPSOFF_ERR_ARGUMENT and changes nothing.  The mapped
+ * forces are evaluated again at once (npsoff_force_applied shows them) and the object's
+ * resultant before the next step; a pose equal to the current one costs nothing. */
+npsoff_status npsoff_control_set_pose(npsoff_env *env, npsoff_control_id control, const double translation[3],
+                                      const double rotation[3], bool *clamped);
+/* The current pose, as clamped; either pointer may be NULL. */
+npsoff_status npsoff_control_get_pose(const npsoff_env *env, npsoff_control_id control, double translation[3],
+                                      double rotation[3]);
+
+/* A mapping made by hand: the matrices (3x3 row-major, SI: N/rad, m/rad, N/m, m/m) or key
+ * poses (key_axis not NONE, nkeys >= 2, values strictly increasing, matrices all zero), never
+ * both.  The keys are copied. */
+typedef struct npsoff_mapping_def {
+    npsoff_control_id control;
+    npsoff_force_id force;       /* a local force of the control's object */
+    double rot_to_force_origin[9], rot_to_force_vector[9];
+    double trans_to_force_origin[9], trans_to_force_vector[9];
+    npsoff_key_axis key_axis;
+    const npsoff_mapping_key *keys;
+    size_t nkeys;
+} npsoff_mapping_def;
+
+/* No control, no force, every matrix zero, no keys. */
+npsoff_mapping_def npsoff_mapping_default_def(void);
+
+/* The control and the force must both belong to obj (else NPSOFF_ERR_ARGUMENT). */
+npsoff_status npsoff_object_add_mapping(npsoff_env *env, npsoff_object_id obj, const npsoff_mapping_def *def,
+                                        npsoff_mapping_id *out);
+/* A mapping also goes when its control or its force is removed (its handle becomes stale). */
+npsoff_status npsoff_object_remove_mapping(npsoff_env *env, npsoff_mapping_id mapping);
+bool npsoff_mapping_valid(const npsoff_env *env, npsoff_mapping_id mapping);
 
 /* ---- global forces ---- */
 
@@ -309,6 +389,115 @@ npsoff_status npsoff_global_get_def(const npsoff_env *env, npsoff_global_id id, 
 npsoff_status npsoff_global_set_def(npsoff_env *env, npsoff_global_id id, const npsoff_global_def *def);
 npsoff_status npsoff_global_suspend(npsoff_env *env, npsoff_global_id id);
 npsoff_status npsoff_global_wake(npsoff_env *env, npsoff_global_id id);
+
+/* ---- deforming forces (docs/deforming.md) ----
+ * An explosion presses on every polygon it reaches with |magnitude| / d^2 (N/m^2) times the
+ * cosine of its incidence, d the distance from its origin to the polygon's nearest point (at
+ * least 0.1 m), either side of the polygon.  A polygon whose pressure reaches its break
+ * threshold is replaced by triangular shards that fly as small bodies; one that reaches only
+ * its bend threshold bends: its point of impact moves and springs back; any other is only
+ * pushed, which moves nothing but the shards already flying.  The blast gives its whole
+ * impulse (pressure x area x duration) at the instant it fires; it never pushes the rigid
+ * body itself, which only loses the mass, centre of mass and inertia of what broke off.
+ *
+ * A local force of type NPSOFF_DEFORMING fires once, at its applied origin (object frame)
+ * with its applied magnitude, when a step first finds it awake on an awake object: after it
+ * was added, woken, or its object woken.  It then stays awake for its duration and falls
+ * asleep, spent; waking it again fires it again.  It presses on its own object's polygons and
+ * on every shard. */
+
+typedef struct npsoff_explosion_def {
+    double origin[3];            /* world frame, m */
+    double magnitude;            /* N: the pressure at 1 m, face on, is |magnitude| N/m^2 */
+    double duration;             /* s, > 0: how long it presses (its impulse's length) */
+    double shard_max_edge;       /* m, as npsoff_env_def's; 0 = the environment's */
+} npsoff_explosion_def;
+
+/* Origin 0, magnitude 0, duration 0.1 s (force_duration's default), the environment's shards. */
+npsoff_explosion_def npsoff_explosion_default_def(void);
+
+/* What an explosion did.  Each polygon reached is counted once, in broke, bent, pushed or
+ * refused (it should have broken or bent but could not: a polygon that crosses itself, more
+ * than 65,536 shards, or spring constants out of range; it stays as it was). */
+typedef struct npsoff_explosion_report {
+    size_t objects;              /* objects with polygons it reached */
+    size_t broke, bent, pushed, refused;
+    size_t shards_made;          /* by the polygons that broke */
+    size_t shards_pushed;        /* shards already flying that it pressed on */
+} npsoff_explosion_report;
+
+/* Fires an explosion now, at any point of the world, against every awake object that is not
+ * frozen and every shard.  out may be NULL.  NPSOFF_ERR_ARGUMENT for a non-finite value, a
+ * duration <= 0 or a negative or NaN shard_max_edge; NPSOFF_ERR_NOMEM when memory runs out,
+ * and then nothing has changed. */
+npsoff_status npsoff_env_explode(npsoff_env *env, const npsoff_explosion_def *def, npsoff_explosion_report *out);
+
+typedef enum npsoff_polygon_state {
+    NPSOFF_POLYGON_INTACT = 0,
+    NPSOFF_POLYGON_BENT = 1,     /* drawn as a fan of triangles round its moving point */
+    NPSOFF_POLYGON_BROKEN = 2    /* gone: its shards fly in the environment */
+} npsoff_polygon_state;
+
+/* A bent polygon: the paper's moving point of impact Pc = Pi + offset, pulled back to Pi by
+ * F = -(k_s offset + k_d velocity).  Object frame. */
+typedef struct npsoff_bend {
+    uint32_t polygon;            /* index into the IR's polygons */
+    double impact[3];            /* Pi, on the polygon: where the blast struck it */
+    double point[3];             /* Pc = impact + offset: the moving vertex to draw */
+    double offset[3];            /* m */
+    double velocity[3];          /* m/s */
+} npsoff_bend;
+
+/* An object's geometry as it stands, for a renderer: the IR's polygons on the IR's vertex pool
+ * (object frame; the corners never move), each intact, bent or broken.  A bent polygon is
+ * drawn as the triangles (point, corner i, corner i+1) round its bend's point, so its outline,
+ * which it shares with its neighbours, stays where it was.  Every pointer is valid until the
+ * next step or the next change to the environment; an object made without an IR has none. */
+typedef struct npsoff_geometry {
+    const double (*vertices)[3];
+    size_t nvertices;
+    const uint32_t *corners;
+    size_t ncorners;
+    const npsoff_polygon *polygons;     /* first/count into corners, normal, material, ... */
+    size_t npolygons;
+    const uint8_t *state;               /* per polygon, npsoff_polygon_state; NULL: all intact */
+    const uint32_t *bend_of;            /* per polygon, its index in bends or NPSOFF_NONE; NULL
+                                           with state */
+    const npsoff_bend *bends;
+    size_t nbends, nbroken;
+} npsoff_geometry;
+
+npsoff_status npsoff_object_geometry(const npsoff_env *env, npsoff_object_id id, npsoff_geometry *out);
+
+/* Every shard flying in the environment, in the order they were made: structure of arrays,
+ * world frame.  A shard keeps the orientation it broke off with (it does not spin) and moves
+ * under the global forces as any object does: gravity, the constant force / its mass, drag /
+ * its mass.  Valid until the next step or change. */
+typedef struct npsoff_shard_view {
+    size_t count;
+    const double *triangles;     /* 9 per shard: corners x0 y0 z0 x1 ... z2, counter-clockwise
+                                    about the normal */
+    const double *normals;       /* 3 per shard, unit */
+    const double *px, *py, *pz;  /* centroid, m */
+    const double *vx, *vy, *vz;  /* its velocity, m/s */
+    const double *mass;          /* kg */
+    const double *area;          /* m^2 */
+    const npsoff_object_id *object;     /* what it broke from (the handle may be stale now) */
+    const uint32_t *polygon;            /* its polygon in that object's IR */
+} npsoff_shard_view;
+
+npsoff_status npsoff_env_shards(const npsoff_env *env, npsoff_shard_view *out);
+/* Removes every shard (a simulator that has let them fall out of sight). */
+npsoff_status npsoff_env_clear_shards(npsoff_env *env);
+
+typedef struct npsoff_deform_stats {
+    uint64_t explosions;               /* fired: npsoff_env_explode calls and deforming forces */
+    npsoff_explosion_report total;     /* their reports, summed */
+    size_t shards;                     /* flying now */
+    size_t bends;                      /* polygons bent now */
+} npsoff_deform_stats;
+
+void npsoff_env_deform_stats_get(const npsoff_env *env, npsoff_deform_stats *out);
 
 /* ---- angles ---- */
 

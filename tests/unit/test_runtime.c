@@ -1248,7 +1248,10 @@ static void test_deforming_not_applied(void **state) {
     snap s = state_of(env, id);
     assert_true(s.p[0] == 0 && s.v[0] == 0);
     assert_true(npsoff_force_valid(env, npsoff_object_find_force(env, id, "blast")));
+    /* It fired at the first step and, its 0.05 s over, fell asleep (docs/deforming.md). */
+    assert_true(npsoff_force_asleep(env, fid));
     assert_int_equal(npsoff_force_set_type(env, fid, NPSOFF_NON_DEFORMING), NPSOFF_OK);
+    assert_int_equal(npsoff_force_wake(env, fid), NPSOFF_OK);
     steps(env, 1, 0.01);
     s = state_of(env, id);
     near(s.v[0], 10, 1e-12, "non-deforming now");

@@ -605,6 +605,102 @@ static void test_usage_errors(void **state) {
     free(out), free(err);
 }
 
+/* --control: every form error and unknown name with its exact message (exit 2, nothing on
+ * stdout), the warnings for a value the control clamps and a time after the run, and the
+ * schedule in the JSON document. */
+static void test_control_option(void **state) {
+    (void)state;
+    static const struct {
+        const char *args[4];
+        const char *message; /* the first line; "Try..." follows */
+    } cases[] = {
+        {{"--control", "stick"}, "offc: --control 'stick': expected NAME.rot=ROLL,YAW,PITCH (degrees) or "
+                                 "NAME.trans=X,Y,Z (metres), optionally followed by @TIME (seconds)"},
+        {{"--control", ".rot=1,2,3"}, "offc: --control '.rot=1,2,3': expected NAME.rot=ROLL,YAW,PITCH (degrees) or "
+                                      "NAME.trans=X,Y,Z (metres), optionally followed by @TIME (seconds)"},
+        {{"--control", "stick.rott=0,0,1"}, "offc: --control 'stick.rott=0,0,1': unknown field 'rott'; did you mean 'rot'?"},
+        {{"--control", "stick.tran=0,0,1"}, "offc: --control 'stick.tran=0,0,1': unknown field 'tran'; did you mean 'trans'?"},
+        {{"--control", "stick.angle=0,0,1"}, "offc: --control 'stick.angle=0,0,1': unknown field 'angle' (rot or trans)"},
+        {{"--control", "stick.rot=0,0"}, "offc: --control 'stick.rot=0,0': rot takes three finite numbers ROLL,YAW,PITCH (degrees)"},
+        {{"--control", "stick.rot=0,0,nan"}, "offc: --control 'stick.rot=0,0,nan': rot takes three finite numbers ROLL,YAW,PITCH (degrees)"},
+        {{"--control", "throttle.trans=a,0,0"}, "offc: --control 'throttle.trans=a,0,0': trans takes three finite numbers X,Y,Z (metres)"},
+        {{"--control", "stick.rot=0,0,1@-1"}, "offc: --control 'stick.rot=0,0,1@-1': @TIME takes a finite number of seconds >= 0"},
+        {{"--control", "stick.rot=0,0,1@"}, "offc: --control 'stick.rot=0,0,1@': @TIME takes a finite number of seconds >= 0"},
+        {{"--control="}, "offc: --control needs NAME.rot=ROLL,YAW,PITCH or NAME.trans=X,Y,Z"},
+        {{"--contrl", "stick.rot=0,0,1"}, "offc: unknown option '--contrl'; did you mean '--control'?"},
+        {{"--control", "stik.rot=0,0,1"}, "offc: --control 'stik.rot=0,0,1': no control 'stik'; did you mean 'stick'?"},
+        {{"--control", "jte/stick.rot=0,0,1"}, "offc: --control 'jte/stick.rot=0,0,1': no object 'jte'; did you mean 'jet'?"},
+        {{"--control", "jet/pedal.rot=0,1,0"}, "offc: --control 'jet/pedal.rot=0,1,0': no control on 'jet' named 'pedal'; did you mean 'pedals'?"},
+        {{"--control", "airbrake.rot=0,1,0"}, "offc: --control 'airbrake.rot=0,1,0': no control 'airbrake'"},
+    };
+    for (size_t i = 0; i < sizeof cases / sizeof *cases; i++) {
+        const char *argv[8] = {"sim", "examples/jet.off", "--duration", "0.01"};
+        int n = 4;
+        for (int k = 0; k < 4 && cases[i].args[k]; k++)
+            argv[n++] = cases[i].args[k];
+        argv[n] = NULL;
+        char *out, *err, want[512];
+        int rc = runv(&out, &err, argv);
+        snprintf(want, sizeof want, "%s\n%s", cases[i].message, more_info);
+        if (rc != 2 || strcmp(err, want) != 0)
+            fail_msg("case %zu (%s %s): exit %d\n--- expected\n%s--- got\n%s", i, cases[i].args[0],
+                     cases[i].args[1] ? cases[i].args[1] : "", rc, want, err);
+        assert_string_equal(out, "");
+        free(out), free(err);
+    }
+
+    /* two jets: a bare name is ambiguous, OBJECT/NAME picks one */
+    char *out, *err, want[512];
+    assert_int_equal(RUN(&out, &err, "sim", "examples/jet.off", "examples/jet.off", "--control", "stick.rot=0,0,1"), 2);
+    snprintf(want, sizeof want, "offc: --control 'stick.rot=0,0,1': 'jet' and 'jet#2' both have a control 'stick'; "
+                                "name one as OBJECT/CONTROL\n%s", more_info);
+    assert_string_equal(err, want);
+    free(out), free(err);
+    char *csv = SIM("examples/jet.off", "examples/jet.off", "--duration", "0.01", "--gravity", "0", "--integrator",
+                    "semi-implicit", "--control", "jet#2/throttle.trans=0.1,0,0");
+    expect_near(field(row(csv, "0.01,jet#2"), 8) - field(row(csv, "0.01,jet"), 8), 0.1, 1e-12,
+                "jet#2 at full throttle: 160 kN / 16 t for one step of 0.01 s");
+    free(csv);
+
+    /* outside the range: applied clamped, and a warning says what is applied; a time after the
+     * run is never applied */
+    assert_int_equal(RUN(&out, &err, "sim", "examples/jet.off", "--duration", "0.1", "--control", "stick.rot=25,0,-30",
+                         "--control", "throttle.trans=0.5,0,0@0.1", "--control", "pedals.rot=0,-20,0@0.09"), 0);
+    assert_string_equal(err, "offc: warning: --control 'stick.rot=25,0,-30': outside the control's rotation range "
+                             "-20,0,-20 to 20,0,20 degrees; it applies 20,0,-20\n"
+                             "offc: warning: --control 'throttle.trans=0.5,0,0@0.1': outside the control's "
+                             "translation range 0,0,0 to 0.1,0,0 m; it applies 0.1,0,0\n"
+                             "offc: warning: --control 'throttle.trans=0.5,0,0@0.1': the run's last step starts at "
+                             "0.09 s, before 0.1 s; it is never applied\n");
+    free(out), free(err);
+    /* the clamped value is what a value at the limit gives */
+    char *a;
+    assert_int_equal(RUN(&a, &err, "sim", "examples/jet.off", "--duration", "0.1", "--control", "stick.rot=25,0,-30"), 0);
+    free(err);
+    char *b = SIM("examples/jet.off", "--duration", "0.1", "--control", "stick.rot=20,0,-20");
+    assert_string_equal(a, b);
+    free(a), free(b);
+
+    /* JSON: the schedule in time order, as applied */
+    char *json;
+    assert_int_equal(RUN(&json, &err, "sim", "examples/jet.off", "--duration", "0.1", "--format=json", "--control",
+                         "stick.rot=0,0,5@0.05", "--control", "throttle.trans=0.05,0,0", "--control",
+                         "stick.rot=0,0,0@0.2"), 0);
+    assert_string_equal(err, "offc: warning: --control 'stick.rot=0,0,0@0.2': the run's last step starts at 0.09 s, "
+                             "before 0.2 s; it is never applied\n");
+    free(err);
+    assert_non_null(strstr(json, "\n\"global_forces\":[],\n\"controls\":["
+                                 "{\"object\":\"jet\",\"control\":\"throttle\",\"translation\":[0.05,0,0],\"t\":0,\"applied_at\":0},"
+                                 "{\"object\":\"jet\",\"control\":\"stick\",\"rotation_deg\":[0,0,5],\"t\":0.05,\"applied_at\":0.05},"
+                                 "{\"object\":\"jet\",\"control\":\"stick\",\"rotation_deg\":[0,0,0],\"t\":0.2,\"applied_at\":null}],"
+                                 "\n\"samples\":["));
+    free(json);
+    /* without --control the document has no "controls" */
+    json = SIM("examples/jet.off", "--duration", "0.01", "--format=json");
+    assert_null(strstr(json, "\"controls\""));
+    free(json);
+}
+
 /* The command is listed, and its help says what the columns are. */
 static void test_help(void **state) {
     (void)state;
@@ -619,6 +715,97 @@ static void test_help(void **state) {
     assert_int_equal(RUN(&out, &err, "sim", "--dt", "5", "--help"), 0);
     assert_memory_equal(out, "usage: offc sim", 15);
     free(out), free(err);
+}
+
+/* A shell cube of side 2 (6 kg): only its +X face, last, can break (100 N/m^2) or bend (10). */
+static const char thresholds_off[] =
+    "defunits dimension meters force newtons mass kilograms angle degrees time seconds defend\n"
+    "defphysics\n"
+    "    mass_amount 6.0\n"
+    "    mass_center 0 0 0\n"
+    "    inertia 6.666666666666667 6.666666666666667 6.666666666666667 0 0 0\n"
+    "defend\n"
+    "defpoly -1 0 0 4  -1 -1 -1  -1 -1 1  -1 1 1  -1 1 -1\n"
+    "defpoly 0 -1 0 4  -1 -1 -1  1 -1 -1  1 -1 1  -1 -1 1\n"
+    "defpoly 0 1 0 4  -1 1 -1  -1 1 1  1 1 1  1 1 -1\n"
+    "defpoly 0 0 -1 4  -1 -1 -1  -1 1 -1  1 1 -1  1 -1 -1\n"
+    "defpoly 0 0 1 4  -1 -1 1  1 -1 1  1 1 1  -1 1 1\n"
+    "setthreshold break 100 bend 10\n"
+    "defpoly 1 0 0 4  1 -1 -1  1 1 -1  1 1 1  1 -1 1\n";
+
+/* --explode: 1000 N at 1, 5 and 20 m from the +X face breaks it (into 32 shards: the default
+ * shard size is half the bounding radius), bends it, only pushes it; a schedule fires in time
+ * order whatever the command line's; a time after the run warns; the JSON document carries the
+ * counts; the body itself is not pushed; every form error has its exact message. */
+static void test_explode_option(void **state) {
+    (void)state;
+    const char *cube = spit("cube.off", thresholds_off);
+    static const struct {
+        const char *at, *report;
+    } distances[] = {
+        {"2,0,0,1000", "polygons 1 broke, 0 bent, 5 pushed, 0 refused; shards 32 made, 0 pushed"},
+        {"6,0,0,1000", "polygons 0 broke, 1 bent, 5 pushed, 0 refused; shards 0 made, 0 pushed"},
+        {"21,0,0,1000", "polygons 0 broke, 0 bent, 6 pushed, 0 refused; shards 0 made, 0 pushed"},
+    };
+    char *out, *err, want[512];
+    for (size_t i = 0; i < 3; i++) {
+        assert_int_equal(RUN(&out, &err, "sim", cube, "--duration", "0.01", "--explode", distances[i].at), 0);
+        snprintf(want, sizeof want, "offc: explosion '%s' at t=0 s: %s\n", distances[i].at, distances[i].report);
+        assert_string_equal(err, want);
+        free(out), free(err);
+    }
+    assert_int_equal(RUN(&out, &err, "sim", cube, "--duration", "0.05", "--every", "1", "--explode",
+                         "6,0,0,1000@0.02", "--explode", "2,0,0,1000", "--explode", "1,2,3,4@9"),
+                     0);
+    assert_string_equal(err, "offc: warning: --explode '1,2,3,4@9': the run's last step starts at 0.04 s, before 9 s; "
+                             "it never fires\n"
+                             "offc: explosion '2,0,0,1000' at t=0 s: polygons 1 broke, 0 bent, 5 pushed, 0 refused; "
+                             "shards 32 made, 0 pushed\n"
+                             "offc: explosion '6,0,0,1000@0.02' at t=0.02 s: polygons 0 broke, 0 bent, 5 pushed, "
+                             "0 refused; shards 0 made, 32 pushed\n");
+    /* The blast presses on polygons and shards, never on the body: it stays at rest. */
+    static const char rest[] = "0.05,cube,0,0,0,0,0,0,0,0,0,0,0,0\n";
+    assert_memory_equal(row(out, "0.05,cube"), rest, strlen(rest));
+    free(out), free(err);
+    assert_int_equal(RUN(&out, &err, "sim", cube, "--duration", "0.05", "--format", "json", "--explode",
+                         "2,0,0,1000@0.01", "--explode", "1,2,3,4@9"),
+                     0);
+    assert_non_null(strstr(out, "\"frozen\":[],\n\"explosions\":[{\"origin\":[2,0,0],\"magnitude\":1000,\"t\":0.01,"
+                                "\"fired_at\":0.01,\"broke\":1,\"bent\":0,\"pushed\":5,\"refused\":0,"
+                                "\"shards_made\":32,\"shards_pushed\":0},{\"origin\":[1,2,3],\"magnitude\":4,\"t\":9,"
+                                "\"fired_at\":null,\"broke\":0,\"bent\":0,\"pushed\":0,\"refused\":0,"
+                                "\"shards_made\":0,\"shards_pushed\":0}]}\n"));
+    free(out), free(err);
+
+    static const struct {
+        const char *args[2];
+        const char *message; /* the first line; "Try..." follows */
+    } cases[] = {
+        {{"--explode", "1,2,3"}, "offc: --explode '1,2,3': expected X,Y,Z,MAGNITUDE (world frame: metres, newtons), "
+                                 "optionally followed by @TIME (seconds)"},
+        {{"--explode", "1,2,3,4,5"}, "offc: --explode '1,2,3,4,5': expected X,Y,Z,MAGNITUDE (world frame: metres, "
+                                     "newtons), optionally followed by @TIME (seconds)"},
+        {{"--explode", "1,2,3,lots"}, "offc: --explode '1,2,3,lots': expected X,Y,Z,MAGNITUDE (world frame: metres, "
+                                      "newtons), optionally followed by @TIME (seconds)"},
+        {{"--explode", "1,2,inf,4"}, "offc: --explode '1,2,inf,4': expected X,Y,Z,MAGNITUDE (world frame: metres, "
+                                     "newtons), optionally followed by @TIME (seconds)"},
+        {{"--explode", "1,2,3,4@-1"}, "offc: --explode '1,2,3,4@-1': @TIME takes a finite number of seconds >= 0"},
+        {{"--explode", "1,2,3,4@"}, "offc: --explode '1,2,3,4@': @TIME takes a finite number of seconds >= 0"},
+        {{"--explode="}, "offc: --explode needs X,Y,Z,MAGNITUDE"},
+        {{"--exploed", "1,2,3,4"}, "offc: unknown option '--exploed'; did you mean '--explode'?"},
+    };
+    for (size_t i = 0; i < sizeof cases / sizeof *cases; i++) {
+        const char *argv[8] = {"sim", cube, "--duration", "0.01"};
+        int n = 4;
+        for (int k = 0; k < 2 && cases[i].args[k]; k++) argv[n++] = cases[i].args[k];
+        argv[n] = NULL;
+        int rc = runv(&out, &err, argv);
+        snprintf(want, sizeof want, "%s\n%s", cases[i].message, more_info);
+        if (rc != 2 || strcmp(err, want) != 0)
+            fail_msg("case %zu (%s): exit %d\n--- expected\n%s--- got\n%s", i, cases[i].args[0], rc, want, err);
+        assert_string_equal(out, "");
+        free(out), free(err);
+    }
 }
 
 int main(int argc, char **argv) {
@@ -638,7 +825,7 @@ int main(int argc, char **argv) {
         T(test_json_matches_csv),  T(test_set_jet_thrust),          T(test_set_names),
         T(test_gravity_replaces),  T(test_binary_input_same_output), T(test_file_with_errors),
         T(test_frozen_object),     T(test_usage_errors),            T(test_help),
-        T(test_frames),
+        T(test_frames),            T(test_control_option),          T(test_explode_option),
     };
 #undef T
     return cmocka_run_group_tests_name("sim", tests, NULL, NULL);

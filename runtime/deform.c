@@ -1,0 +1,994 @@
+/* deform.c - deforming forces in the environment (docs/deforming.md, section 5): firing an
+ * explosion at objects' polygons, breaking polygons into shards that fly as small bodies,
+ * bending them on a damped spring, the mass an object loses, and the views a renderer reads.
+ * The geometry is shatter.c's and the spring spring.c's; this file keeps the state.
+ *
+ * An explosion is planned, reserved, then committed: every shard is cut and every array grown
+ * before anything changes, so running out of memory leaves the environment as it was.  The
+ * step (rt_deform_step) only moves what exists: it never allocates. */
+#include <math.h>
+#include <string.h>
+
+#include "../common/alloc.h"
+#include "rt_internal.h"
+#include "shatter.h"
+#include "spring.h"
+
+/* An object never drops below this fraction of the mass it had when a blast first reached it:
+ * a frame stripped of every polygon must still be a body the integrators can move. */
+#define DEFORM_MIN_MASS_FRACTION 1e-3
+/* A bend is over, and its polygon intact again, when its offset is below this fraction of the
+ * polygon's size (the square root of its area) and its speed below that size times omega_n. */
+#define DEFORM_REST 1e-9
+/* A deforming force is spent when the time since it fired is its duration within rounding of
+ * the running sum of steps. */
+#define DEFORM_SPENT_SLACK 1e-9
+
+/* ---- state ---- */
+
+/* The half of a bend the API does not show: its spring and the exact step for the last dt. */
+typedef struct rt_spring {
+    spring_def def;
+    spring_transition tr;
+    double tr_dt;          /* the dt tr was made for; 0 before the first step */
+    double rest_x, rest_v; /* below both the bend is over */
+} rt_spring;
+
+struct rt_deform {
+    uint32_t npolygons;
+    uint8_t *state;    /* npsoff_polygon_state per polygon */
+    uint32_t *bend_of; /* per polygon: its index in bends, or NPSOFF_NONE */
+    double *area;      /* per polygon, m^2; 0 for one that cannot be hit (degenerate) */
+    double area_left;  /* of the polygons not broken: the mass shares' denominator */
+    double mass0;      /* the object's mass when the first blast reached it */
+    size_t nbroken;
+    npsoff_bend *bends; /* public half of each bend */
+    rt_spring *springs; /* private half, same index */
+    size_t nbends, bend_cap;
+    uint32_t bending_pos; /* position in rt_deform_env.bending, or RT_NONE */
+};
+
+/* A deforming force that fired and has not been spent yet. */
+typedef struct rt_burn {
+    uint32_t force, generation;
+    double start, duration; /* when it fired (environment time) and how long it burns, s */
+} rt_burn;
+
+struct rt_deform_env {
+    /* The shards, one array per field (the step streams through the first six). */
+    size_t nshards, shard_cap;
+    void *shard_block;
+    double *px, *py, *pz, *vx, *vy, *vz, *mass, *area;
+    double *rel;    /* 9 per shard: corners less the centroid, world (no spin) */
+    double *tri;    /* 9 per shard: the world corners, rewritten every step */
+    double *normal; /* 3 per shard */
+    npsoff_object_id *source;
+    uint32_t *polygon;
+    rt_burn *burn;
+    size_t nburn, burn_cap;
+    uint32_t *bending; /* object slots with bends, so the step visits only those */
+    size_t nbending, bending_cap;
+    npsoff_deform_stats stats; /* explosions and totals; shards and bends filled on read */
+};
+
+/* ---- small helpers ---- */
+
+static void cross(const double a[3], const double b[3], double out[3]) {
+    double x = a[1] * b[2] - a[2] * b[1], y = a[2] * b[0] - a[0] * b[2], z = a[0] * b[1] - a[1] * b[0];
+    out[0] = x, out[1] = y, out[2] = z;
+}
+
+static void mat_apply(const double r[3][3], const double v[3], double out[3]) {
+    for (int i = 0; i < 3; i++)
+        out[i] = r[i][0] * v[0] + r[i][1] * v[1] + r[i][2] * v[2];
+}
+
+static double max_abs3(const double v[3]) { return fmax(fabs(v[0]), fmax(fabs(v[1]), fabs(v[2]))); }
+
+static npsoff_object_id object_id(const npsoff_env *env, uint32_t slot) {
+    return (npsoff_object_id){slot + 1, env->objects[slot].generation};
+}
+
+/* The environment's half, made on the first explosion. */
+static npsoff_status denv_get(npsoff_env *env, rt_deform_env **out) {
+    if (!env->deform && !(env->deform = offc_calloc(1, sizeof *env->deform))) return NPSOFF_ERR_NOMEM;
+    *out = env->deform;
+    return NPSOFF_OK;
+}
+
+/* Room for `more` shards: a new block with every array, the old contents copied; all or
+ * nothing. */
+static npsoff_status reserve_shards(rt_deform_env *de, size_t more) {
+    if (more > SIZE_MAX / 2 - de->nshards) return NPSOFF_ERR_NOMEM;
+    size_t need = de->nshards + more;
+    if (need <= de->shard_cap) return NPSOFF_OK;
+    size_t cap = de->shard_cap ? de->shard_cap : 64;
+    while (cap < need)
+        cap *= 2;
+    /* 8 scalars, rel, tri and normal: 29 doubles; then the source handle and the polygon. */
+    const size_t per = 29 * sizeof(double) + sizeof(npsoff_object_id) + sizeof(uint32_t);
+    if (cap > SIZE_MAX / per) return NPSOFF_ERR_NOMEM;
+    unsigned char *block = offc_malloc(cap * per);
+    if (!block) return NPSOFF_ERR_NOMEM;
+    double *d = (double *)block;
+    double **scalars[8] = {&de->px, &de->py, &de->pz, &de->vx, &de->vy, &de->vz, &de->mass, &de->area};
+    size_t n = de->nshards;
+    for (int f = 0; f < 8; f++, d += cap) {
+        if (n) memcpy(d, *scalars[f], n * sizeof(double));
+        *scalars[f] = d;
+    }
+    double **wide[3] = {&de->rel, &de->tri, &de->normal};
+    const size_t width[3] = {9, 9, 3};
+    for (int f = 0; f < 3; f++) {
+        if (n) memcpy(d, *wide[f], n * width[f] * sizeof(double));
+        *wide[f] = d;
+        d += cap * width[f];
+    }
+    npsoff_object_id *src = (npsoff_object_id *)d;
+    if (n) memcpy(src, de->source, n * sizeof *src);
+    uint32_t *poly = (uint32_t *)(src + cap);
+    if (n) memcpy(poly, de->polygon, n * sizeof *poly);
+    de->source = src;
+    de->polygon = poly;
+    offc_free(de->shard_block);
+    de->shard_block = block;
+    de->shard_cap = cap;
+    return NPSOFF_OK;
+}
+
+/* ---- an object's polygons ---- */
+
+/* The area of polygon p: half its Newell vector, taken about its first corner so that
+ * far-away polygons keep their digits; 0 when it has fewer than 3 corners or one out of range. */
+static double polygon_area(const npsoff_ir *ir, const npsoff_polygon *p) {
+    if (p->count < 3 || p->first > ir->ncorners || p->count > ir->ncorners - p->first) return 0;
+    const uint32_t *c = ir->corners + p->first;
+    for (uint32_t i = 0; i < p->count; i++)
+        if (c[i] >= ir->nvertices) return 0;
+    const double *o = ir->vertices[c[0]];
+    double n[3] = {0, 0, 0};
+    for (uint32_t i = 1; i + 1 < p->count; i++) {
+        const double *a = ir->vertices[c[i]], *b = ir->vertices[c[i + 1]];
+        double u[3] = {a[0] - o[0], a[1] - o[1], a[2] - o[2]}, v[3] = {b[0] - o[0], b[1] - o[1], b[2] - o[2]},
+               w[3];
+        cross(u, v, w);
+        n[0] += w[0], n[1] += w[1], n[2] += w[2];
+    }
+    double a = 0.5 * sqrt(n[0] * n[0] + n[1] * n[1] + n[2] * n[2]);
+    return isfinite(a) ? a : 0;
+}
+
+static npsoff_status deform_new(const npsoff_ir *ir, double mass, rt_deform **out) {
+    *out = NULL;
+    if (ir->npolygons > UINT32_MAX - 1) return NPSOFF_ERR_LIMIT;
+    size_t n = ir->npolygons;
+    rt_deform *d = offc_calloc(1, sizeof *d);
+    if (!d) return NPSOFF_ERR_NOMEM;
+    unsigned char *block = offc_malloc(n * (sizeof(double) + sizeof(uint32_t) + 1));
+    if (!block) {
+        offc_free(d);
+        return NPSOFF_ERR_NOMEM;
+    }
+    d->area = (double *)block;
+    d->bend_of = (uint32_t *)(d->area + n);
+    d->state = (uint8_t *)(d->bend_of + n);
+    d->npolygons = (uint32_t)n;
+    d->mass0 = mass;
+    d->bending_pos = RT_NONE;
+    for (size_t p = 0; p < n; p++) {
+        d->area[p] = polygon_area(ir, &ir->polygons[p]);
+        d->area_left += d->area[p];
+        d->bend_of[p] = NPSOFF_NONE;
+        d->state[p] = NPSOFF_POLYGON_INTACT;
+    }
+    *out = d;
+    return NPSOFF_OK;
+}
+
+static void deform_free(rt_deform *d) {
+    if (!d) return;
+    offc_free(d->area); /* the block */
+    offc_free(d->bends);
+    offc_free(d->springs);
+    offc_free(d);
+}
+
+static npsoff_status reserve_bends(rt_deform *d, size_t more) {
+    size_t need = d->nbends + more;
+    if (need <= d->bend_cap) return NPSOFF_OK;
+    size_t cap = d->bend_cap, cap2 = d->bend_cap;
+    if (offc_grow((void **)&d->bends, &cap, need, sizeof *d->bends) != 0) return NPSOFF_ERR_NOMEM;
+    if (offc_grow((void **)&d->springs, &cap2, need, sizeof *d->springs) != 0) return NPSOFF_ERR_NOMEM;
+    /* Both grew from the same capacity by the same doubling. */
+    d->bend_cap = cap < cap2 ? cap : cap2;
+    return NPSOFF_OK;
+}
+
+static void bend_remove(rt_deform *d, uint32_t polygon) {
+    uint32_t j = d->bend_of[polygon];
+    size_t last = d->nbends - 1;
+    if (j != last) {
+        d->bends[j] = d->bends[last];
+        d->springs[j] = d->springs[last];
+        d->bend_of[d->bends[j].polygon] = j;
+    }
+    d->bend_of[polygon] = NPSOFF_NONE;
+    d->nbends--;
+}
+
+static void bending_remove(rt_deform_env *de, npsoff_env *env, rt_deform *d) {
+    uint32_t pos = d->bending_pos;
+    uint32_t moved = de->bending[--de->nbending];
+    de->bending[pos] = moved;
+    env->objects[moved].deform->bending_pos = pos;
+    d->bending_pos = RT_NONE;
+}
+
+/* The spring of a polygon whose point of impact carries mass m: the file's constants, or the
+ * defaults of formats/npsoff.md section 8 for those it left out. */
+static spring_def spring_for(const npsoff_physics *ph, double m) {
+    spring_def s = spring_default_def(m);
+    if (!(ph->computed & NPSOFF_COMPUTED_BEND_STIFFNESS) && ph->bend_stiffness > 0) s.ks = ph->bend_stiffness;
+    if (!(ph->computed & NPSOFF_COMPUTED_BEND_DAMPING))
+        s.kd = ph->bend_damping;
+    else
+        s.kd = 2 * sqrt(s.ks * m);
+    return s;
+}
+
+/* ---- planning an explosion ---- */
+
+/* One polygon that breaks or bends. */
+typedef struct plan_poly {
+    uint32_t polygon;
+    shatter_effect effect;
+    shatter_shard *shards; /* BREAK: owned until committed */
+    size_t nshards;
+    double impact[3], dv[3]; /* BEND, object frame */
+    spring_def spring;
+} plan_poly;
+
+typedef struct plan_obj {
+    uint32_t slot;
+    rt_deform *fresh;    /* made for this explosion: attached on commit, else freed */
+    size_t first, count; /* its entries in polys */
+    size_t new_bends;
+} plan_obj;
+
+typedef struct plan {
+    plan_poly *polys;
+    size_t npolys, polys_cap;
+    plan_obj *objs;
+    size_t nobjs, objs_cap;
+    double (*pts)[3]; /* one polygon's corners */
+    size_t pts_cap;
+    size_t nshards;
+    npsoff_explosion_report rep;
+} plan;
+
+static void plan_release(plan *pl) {
+    for (size_t i = 0; i < pl->npolys; i++)
+        offc_free(pl->polys[i].shards);
+    for (size_t i = 0; i < pl->nobjs; i++)
+        deform_free(pl->objs[i].fresh);
+    offc_free(pl->polys);
+    offc_free(pl->objs);
+    offc_free(pl->pts);
+    memset(pl, 0, sizeof *pl);
+}
+
+/* The longest edge a shard of this object may have. */
+static double max_edge_for(const npsoff_env *env, const rt_object *o, double asked) {
+    if (asked > 0) return asked;
+    if (env->shard_max_edge > 0) return env->shard_max_edge;
+    return o->radius > 0 ? 0.5 * o->radius : INFINITY;
+}
+
+/* What a blast at `origin` (object frame) does to every polygon of one object, cut and
+ * counted but not yet applied. */
+static npsoff_status plan_object(npsoff_env *env, plan *pl, uint32_t slot, const double origin[3],
+                                 double magnitude, double duration, double max_edge) {
+    rt_object *o = &env->objects[slot];
+    const npsoff_ir *ir = o->ir;
+    if (!ir || ir->npolygons == 0 || !ir->polygons) return NPSOFF_OK;
+    if (offc_grow((void **)&pl->objs, &pl->objs_cap, pl->nobjs + 1, sizeof *pl->objs) != 0)
+        return NPSOFF_ERR_NOMEM;
+    plan_obj *po = &pl->objs[pl->nobjs++];
+    memset(po, 0, sizeof *po);
+    po->slot = slot;
+    po->first = pl->npolys;
+    rt_deform *d = o->deform;
+    if (!d) {
+        npsoff_status st = deform_new(ir, o->mass, &po->fresh);
+        if (st != NPSOFF_OK) return st;
+        d = po->fresh;
+    }
+    shatter_def sdef = shatter_default_def();
+    memcpy(sdef.blast.origin, origin, sizeof sdef.blast.origin);
+    sdef.blast.magnitude = magnitude;
+    sdef.duration = duration;
+    sdef.max_edge = max_edge_for(env, o, max_edge);
+    const double mass = o->mass, area_left = d->area_left;
+    bool reached = false;
+    for (uint32_t p = 0; p < d->npolygons; p++) {
+        if (d->state[p] == NPSOFF_POLYGON_BROKEN || !(d->area[p] > 0)) continue;
+        const npsoff_polygon *poly = &ir->polygons[p];
+        if (offc_grow((void **)&pl->pts, &pl->pts_cap, poly->count, sizeof *pl->pts) != 0)
+            return NPSOFF_ERR_NOMEM;
+        for (uint32_t i = 0; i < poly->count; i++)
+            memcpy(pl->pts[i], ir->vertices[ir->corners[poly->first + i]], sizeof pl->pts[i]);
+        const double(*pts)[3] = (const double(*)[3])pl->pts;
+        shatter_hit hit;
+        if (shatter_pressure(pts, poly->count, poly->normal, &sdef.blast, &hit) != NPSOFF_OK) continue;
+        shatter_effect effect = shatter_classify(hit.pressure, poly->break_threshold, poly->bend_threshold);
+        if (effect == SHATTER_PUSH) {
+            if (hit.pressure > 0) pl->rep.pushed++, reached = true;
+            continue;
+        }
+        reached = true;
+        /* The polygon's share of the mass: the object as a shell, what is left of it by area. */
+        double share = mass * (d->area[p] / area_left);
+        plan_poly pp;
+        memset(&pp, 0, sizeof pp);
+        pp.polygon = p;
+        pp.effect = effect;
+        if (effect == SHATTER_BREAK) {
+            sdef.mass = share;
+            npsoff_status st =
+                shatter_polygon(pts, poly->count, poly->normal, &sdef, &pp.shards, &pp.nshards);
+            if (st == NPSOFF_ERR_NOMEM) return st;
+            if (st != NPSOFF_OK || pp.nshards == 0) {
+                offc_free(pp.shards);
+                pl->rep.refused++;
+                continue;
+            }
+        } else {
+            pp.spring = spring_for(&ir->physics, share);
+            spring_modes modes;
+            if (!(share > 0) || spring_modes_get(&pp.spring, &modes) != NPSOFF_OK) {
+                pl->rep.refused++;
+                continue;
+            }
+            /* The whole impulse at once: the speed a shard of this polygon would get. */
+            double speed = hit.pressure * d->area[p] * duration / share;
+            if (!isfinite(speed)) {
+                pl->rep.refused++;
+                continue;
+            }
+            memcpy(pp.impact, hit.nearest, sizeof pp.impact);
+            for (int k = 0; k < 3; k++)
+                pp.dv[k] = speed * hit.push[k];
+        }
+        if (offc_grow((void **)&pl->polys, &pl->polys_cap, pl->npolys + 1, sizeof *pl->polys) != 0) {
+            offc_free(pp.shards);
+            return NPSOFF_ERR_NOMEM;
+        }
+        pl->polys[pl->npolys++] = pp;
+        po->count++;
+        if (effect == SHATTER_BREAK) {
+            pl->rep.broke++;
+            pl->nshards += pp.nshards;
+            pl->rep.shards_made += pp.nshards;
+        } else {
+            pl->rep.bent++;
+            if (d->bend_of[p] == NPSOFF_NONE) po->new_bends++;
+        }
+    }
+    if (reached) pl->rep.objects++;
+    return NPSOFF_OK;
+}
+
+/* Every array the commit writes to, grown first. */
+static npsoff_status plan_reserve(npsoff_env *env, rt_deform_env *de, plan *pl) {
+    npsoff_status st = reserve_shards(de, pl->nshards);
+    size_t starting = 0; /* objects that will start bending */
+    for (size_t i = 0; st == NPSOFF_OK && i < pl->nobjs; i++) {
+        plan_obj *po = &pl->objs[i];
+        rt_deform *d = po->fresh ? po->fresh : env->objects[po->slot].deform;
+        st = reserve_bends(d, po->new_bends);
+        if (po->new_bends && d->bending_pos == RT_NONE) starting++;
+    }
+    if (st == NPSOFF_OK &&
+        offc_grow((void **)&de->bending, &de->bending_cap, de->nbending + starting, sizeof *de->bending) != 0)
+        st = NPSOFF_ERR_NOMEM;
+    return st;
+}
+
+/* ---- committing it: cannot fail ---- */
+
+/* The mass an object lost to its shards: the sum of the masses, of their first moments and of
+ * their second moments S = sum m (x x^T) about the old centre of mass, object frame. */
+typedef struct loss {
+    double mass, moment[3], second[3][3];
+} loss;
+
+/* A shard's second moment about the centre c: a uniform triangle's about its centroid,
+ * (m / 12) sum r_k r_k^T with r_k its corners less the centroid, plus m d d^T with d the
+ * centroid less c. */
+static void loss_add(loss *l, const shatter_shard *s, const double c[3]) {
+    double d[3] = {s->centroid[0] - c[0], s->centroid[1] - c[1], s->centroid[2] - c[2]};
+    l->mass += s->mass;
+    for (int i = 0; i < 3; i++) {
+        l->moment[i] += s->mass * s->centroid[i];
+        for (int j = 0; j < 3; j++) {
+            double own = 0;
+            for (int k = 0; k < 3; k++)
+                own += (s->p[k][i] - s->centroid[i]) * (s->p[k][j] - s->centroid[j]);
+            l->second[i][j] += s->mass * (own / 12 + d[i] * d[j]);
+        }
+    }
+}
+
+/* New mass properties for an object that lost `l`: the shards' inertia (tr(S) E - S) comes
+ * off the tensor about the old centre, which is then moved to the new centre by the
+ * parallel-axis theorem.  A result that is not positive definite (a stated inertia smaller
+ * than its polygons' plates) keeps the old tensor's shape, scaled by the mass ratio; so does
+ * an object at its mass floor, which also keeps its centre of mass. */
+static void apply_loss(npsoff_env *env, uint32_t slot, const rt_deform *d, const loss *l) {
+    rt_object *o = &env->objects[slot];
+    uint32_t dn = o->dense;
+    static const int at[3][3] = {{0, 1, 2}, {1, 3, 4}, {2, 4, 5}};
+    double inertia[3][3], com[3], mass = o->mass - l->mass, least = DEFORM_MIN_MASS_FRACTION * d->mass0;
+    for (int r = 0; r < 3; r++)
+        for (int c = 0; c < 3; c++)
+            inertia[r][c] = env->hot[RT_IXX + at[r][c]][dn];
+    double scaled[3][3];
+    bool shaped = mass > least;
+    if (!shaped) mass = least < o->mass ? least : o->mass;
+    for (int r = 0; r < 3; r++)
+        for (int c = 0; c < 3; c++)
+            scaled[r][c] = inertia[r][c] * (mass / o->mass);
+    memcpy(com, o->com, sizeof com);
+    if (shaped) {
+        double e[3], tr = l->second[0][0] + l->second[1][1] + l->second[2][2];
+        for (int k = 0; k < 3; k++) {
+            com[k] = (o->mass * o->com[k] - l->moment[k]) / mass;
+            e[k] = com[k] - o->com[k];
+        }
+        double ee = e[0] * e[0] + e[1] * e[1] + e[2] * e[2];
+        for (int r = 0; r < 3; r++)
+            for (int c = 0; c < 3; c++) {
+                double eye = r == c ? 1 : 0;
+                inertia[r][c] -= tr * eye - l->second[r][c];
+                inertia[r][c] -= mass * (ee * eye - e[r] * e[c]);
+            }
+        if (rt_finite3(com) &&
+            rt_object_reshape(env, slot, mass, com, (const double(*)[3])inertia) == NPSOFF_OK)
+            return;
+        if (!rt_finite3(com)) memcpy(com, o->com, sizeof com);
+    }
+    (void)rt_object_reshape(env, slot, mass, com, (const double(*)[3])scaled);
+}
+
+/* Where the object's frame is in the world, for turning shards into world bodies. */
+typedef struct placement {
+    double r[3][3];          /* world from object */
+    double p[3], v[3], w[3]; /* centre of mass, its velocity, angular velocity: world */
+    double com[3];           /* object frame */
+} placement;
+
+static void placement_of(const npsoff_env *env, const rt_object *o, placement *pl) {
+    double q[4], w[3];
+    rt_quat_get(env, o->dense, q);
+    rt_quat_to_matrix(q, pl->r);
+    for (int k = 0; k < 3; k++) {
+        pl->p[k] = env->hot[RT_PX + k][o->dense];
+        pl->v[k] = env->hot[RT_VX + k][o->dense];
+        w[k] = env->hot[RT_WX + k][o->dense];
+    }
+    mat_apply((const double(*)[3])pl->r, w, pl->w);
+    memcpy(pl->com, o->com, sizeof pl->com);
+}
+
+/* Appends one shard to the pool (room reserved): a world body at the point it broke from,
+ * moving as that point of the object did, plus the blast's push. */
+static void shard_append(rt_deform_env *de, const placement *pl, const shatter_shard *s,
+                         npsoff_object_id source, uint32_t polygon) {
+    size_t i = de->nshards++;
+    double arm[3], warm[3], c[3], v[3];
+    for (int k = 0; k < 3; k++)
+        arm[k] = s->centroid[k] - pl->com[k];
+    mat_apply(pl->r, arm, c);
+    cross(pl->w, c, warm);
+    mat_apply(pl->r, s->velocity, v);
+    de->px[i] = pl->p[0] + c[0], de->py[i] = pl->p[1] + c[1], de->pz[i] = pl->p[2] + c[2];
+    de->vx[i] = pl->v[0] + warm[0] + v[0];
+    de->vy[i] = pl->v[1] + warm[1] + v[1];
+    de->vz[i] = pl->v[2] + warm[2] + v[2];
+    de->mass[i] = s->mass;
+    de->area[i] = s->area;
+    const double pos[3] = {de->px[i], de->py[i], de->pz[i]};
+    for (int k = 0; k < 3; k++) {
+        double rel[3] = {s->p[k][0] - s->centroid[0], s->p[k][1] - s->centroid[1],
+                         s->p[k][2] - s->centroid[2]};
+        mat_apply(pl->r, rel, &de->rel[9 * i + 3 * (size_t)k]);
+        for (int j = 0; j < 3; j++)
+            de->tri[9 * i + 3 * (size_t)k + (size_t)j] = pos[j] + de->rel[9 * i + 3 * (size_t)k + (size_t)j];
+    }
+    mat_apply(pl->r, s->normal, &de->normal[3 * i]);
+    de->source[i] = source;
+    de->polygon[i] = polygon;
+}
+
+static void commit_object(npsoff_env *env, rt_deform_env *de, plan *pl, plan_obj *po) {
+    rt_object *o = &env->objects[po->slot];
+    if (po->fresh) {
+        o->deform = po->fresh;
+        po->fresh = NULL;
+    }
+    rt_deform *d = o->deform;
+    placement where;
+    placement_of(env, o, &where);
+    npsoff_object_id id = object_id(env, po->slot);
+    loss l;
+    memset(&l, 0, sizeof l);
+    for (size_t i = po->first; i < po->first + po->count; i++) {
+        plan_poly *pp = &pl->polys[i];
+        uint32_t p = pp->polygon;
+        if (pp->effect == SHATTER_BREAK) {
+            if (d->bend_of[p] != NPSOFF_NONE) bend_remove(d, p);
+            d->state[p] = NPSOFF_POLYGON_BROKEN;
+            d->nbroken++;
+            for (size_t k = 0; k < pp->nshards; k++) {
+                shard_append(de, &where, &pp->shards[k], id, p);
+                loss_add(&l, &pp->shards[k], o->com);
+            }
+            offc_free(pp->shards);
+            pp->shards = NULL;
+        } else if (d->bend_of[p] == NPSOFF_NONE) {
+            uint32_t j = (uint32_t)d->nbends++;
+            npsoff_bend *b = &d->bends[j];
+            rt_spring *s = &d->springs[j];
+            b->polygon = p;
+            memcpy(b->impact, pp->impact, sizeof b->impact);
+            memcpy(b->point, pp->impact, sizeof b->point);
+            memset(b->offset, 0, sizeof b->offset);
+            memcpy(b->velocity, pp->dv, sizeof b->velocity);
+            memset(s, 0, sizeof *s);
+            s->def = pp->spring;
+            double size = sqrt(d->area[p]);
+            s->rest_x = DEFORM_REST * size;
+            s->rest_v = DEFORM_REST * size * sqrt(s->def.ks / s->def.mass);
+            d->bend_of[p] = j;
+            d->state[p] = NPSOFF_POLYGON_BENT;
+        } else {
+            /* Bent again: the new impulse adds to the moving point's velocity. */
+            npsoff_bend *b = &d->bends[d->bend_of[p]];
+            for (int k = 0; k < 3; k++)
+                b->velocity[k] += pp->dv[k];
+        }
+    }
+    if (l.mass > 0) {
+        /* Summed again rather than decremented: a small polygon left after large ones broke
+         * must not see its share's denominator lost to cancellation. */
+        d->area_left = 0;
+        for (uint32_t p = 0; p < d->npolygons; p++)
+            if (d->state[p] != NPSOFF_POLYGON_BROKEN) d->area_left += d->area[p];
+        apply_loss(env, po->slot, d, &l);
+    }
+    if (d->nbends && d->bending_pos == RT_NONE) {
+        d->bending_pos = (uint32_t)de->nbending;
+        de->bending[de->nbending++] = po->slot;
+    } else if (!d->nbends && d->bending_pos != RT_NONE) {
+        bending_remove(de, env, d);
+    }
+}
+
+/* The blast on the shards that were flying before it (the first n): each is pushed by the
+ * pressure on its own triangle, its whole impulse at once. */
+static void push_shards(rt_deform_env *de, size_t n, const double origin[3], double magnitude,
+                        double duration, npsoff_explosion_report *rep) {
+    shatter_blast blast = shatter_default_blast();
+    memcpy(blast.origin, origin, sizeof blast.origin);
+    blast.magnitude = magnitude;
+    for (size_t i = 0; i < n; i++) {
+        shatter_hit hit;
+        const double(*tri)[3] = (const double(*)[3]) & de->tri[9 * i];
+        if (shatter_pressure(tri, 3, &de->normal[3 * i], &blast, &hit) != NPSOFF_OK || !(hit.pressure > 0))
+            continue;
+        double speed = hit.pressure * de->area[i] * duration / de->mass[i];
+        if (!isfinite(speed)) continue;
+        de->vx[i] += speed * hit.push[0];
+        de->vy[i] += speed * hit.push[1];
+        de->vz[i] += speed * hit.push[2];
+        rep->shards_pushed++;
+    }
+}
+
+static void report_add(npsoff_explosion_report *t, const npsoff_explosion_report *r) {
+    t->objects += r->objects;
+    t->broke += r->broke;
+    t->bent += r->bent;
+    t->pushed += r->pushed;
+    t->refused += r->refused;
+    t->shards_made += r->shards_made;
+    t->shards_pushed += r->shards_pushed;
+}
+
+/* One explosion: at world point `world` against every awake, unfrozen object (only ==
+ * RT_NONE), or at `local` (object frame) against object `only`; then against the shards. */
+static npsoff_status explode(npsoff_env *env, const double world[3], const double local[3], uint32_t only,
+                             double magnitude, double duration, double max_edge,
+                             npsoff_explosion_report *rep) {
+    rt_deform_env *de;
+    npsoff_status st = denv_get(env, &de);
+    if (st != NPSOFF_OK) return st;
+    plan pl;
+    memset(&pl, 0, sizeof pl);
+    if (only != RT_NONE) {
+        st = plan_object(env, &pl, only, local, magnitude, duration, max_edge);
+    } else {
+        for (uint32_t s = env->head; s != RT_NONE && st == NPSOFF_OK; s = env->objects[s].next) {
+            const rt_object *o = &env->objects[s];
+            if ((o->flags & (RT_ASLEEP | RT_FROZEN)) || !o->ir || !o->ir->npolygons) continue;
+            /* The origin in the object frame: R^T (world - centre) + com. */
+            double q[4], rel[3], at[3];
+            rt_quat_get(env, o->dense, q);
+            for (int k = 0; k < 3; k++)
+                rel[k] = world[k] - env->hot[RT_PX + k][o->dense];
+            rt_rotate_inv(q, rel, at);
+            for (int k = 0; k < 3; k++)
+                at[k] += o->com[k];
+            st = plan_object(env, &pl, s, at, magnitude, duration, max_edge);
+        }
+    }
+    if (st == NPSOFF_OK) st = plan_reserve(env, de, &pl);
+    if (st != NPSOFF_OK) {
+        plan_release(&pl);
+        return st;
+    }
+    size_t before = de->nshards;
+    for (size_t i = 0; i < pl.nobjs; i++)
+        commit_object(env, de, &pl, &pl.objs[i]);
+    push_shards(de, before, world, magnitude, duration, &pl.rep);
+    de->stats.explosions++;
+    report_add(&de->stats.total, &pl.rep);
+    if (rep) *rep = pl.rep;
+    plan_release(&pl);
+    return NPSOFF_OK;
+}
+
+/* ---- the public calls ---- */
+
+npsoff_explosion_def npsoff_explosion_default_def(void) {
+    npsoff_explosion_def d;
+    memset(&d, 0, sizeof d);
+    d.duration = 0.1;
+    return d;
+}
+
+npsoff_status npsoff_env_explode(npsoff_env *env, const npsoff_explosion_def *def,
+                                 npsoff_explosion_report *out) {
+    if (out) memset(out, 0, sizeof *out);
+    if (!env || !def || !rt_finite3(def->origin) || !isfinite(def->magnitude) || !isfinite(def->duration) ||
+        !(def->duration > 0) || !(def->shard_max_edge >= 0))
+        return NPSOFF_ERR_ARGUMENT;
+    return explode(env, def->origin, NULL, RT_NONE, def->magnitude, def->duration, def->shard_max_edge, out);
+}
+
+npsoff_status npsoff_object_geometry(const npsoff_env *env, npsoff_object_id id, npsoff_geometry *out) {
+    const rt_object *o = rt_object_get(env, id);
+    if (!o) return NPSOFF_ERR_STALE;
+    if (!out) return NPSOFF_ERR_ARGUMENT;
+    memset(out, 0, sizeof *out);
+    const npsoff_ir *ir = o->ir;
+    if (!ir) return NPSOFF_OK;
+    out->vertices = (const double(*)[3])ir->vertices;
+    out->nvertices = ir->nvertices;
+    out->corners = ir->corners;
+    out->ncorners = ir->ncorners;
+    out->polygons = ir->polygons;
+    out->npolygons = ir->npolygons;
+    const rt_deform *d = o->deform;
+    if (d) {
+        out->state = d->state;
+        out->bend_of = d->bend_of;
+        out->bends = d->bends;
+        out->nbends = d->nbends;
+        out->nbroken = d->nbroken;
+    }
+    return NPSOFF_OK;
+}
+
+npsoff_status npsoff_env_shards(const npsoff_env *env, npsoff_shard_view *out) {
+    if (!env || !out) return NPSOFF_ERR_ARGUMENT;
+    memset(out, 0, sizeof *out);
+    const rt_deform_env *de = env->deform;
+    if (!de || !de->nshards) return NPSOFF_OK;
+    out->count = de->nshards;
+    out->triangles = de->tri;
+    out->normals = de->normal;
+    out->px = de->px, out->py = de->py, out->pz = de->pz;
+    out->vx = de->vx, out->vy = de->vy, out->vz = de->vz;
+    out->mass = de->mass;
+    out->area = de->area;
+    out->object = de->source;
+    out->polygon = de->polygon;
+    return NPSOFF_OK;
+}
+
+npsoff_status npsoff_env_clear_shards(npsoff_env *env) {
+    if (!env) return NPSOFF_ERR_ARGUMENT;
+    if (env->deform) env->deform->nshards = 0;
+    return NPSOFF_OK;
+}
+
+void npsoff_env_deform_stats_get(const npsoff_env *env, npsoff_deform_stats *out) {
+    if (!out) return;
+    memset(out, 0, sizeof *out);
+    if (!env || !env->deform) return;
+    const rt_deform_env *de = env->deform;
+    *out = de->stats;
+    out->shards = de->nshards;
+    for (size_t i = 0; i < de->nbending; i++)
+        out->bends += env->objects[de->bending[i]].deform->nbends;
+}
+
+/* ---- deforming local forces ---- */
+
+static size_t burn_find(const rt_deform_env *de, uint32_t force, uint32_t generation) {
+    for (size_t i = 0; i < de->nburn; i++)
+        if (de->burn[i].force == force && de->burn[i].generation == generation) return i;
+    return SIZE_MAX;
+}
+
+static void burn_remove(rt_deform_env *de, size_t i) {
+    memmove(&de->burn[i], &de->burn[i + 1], (de->nburn - i - 1) * sizeof *de->burn);
+    de->nburn--;
+}
+
+void rt_deform_note(npsoff_env *env, uint32_t object, uint32_t force) {
+    rt_object *o = &env->objects[object];
+    const rt_force *f = &env->forces[force];
+    rt_deform_env *de = env->deform;
+    size_t at = de ? burn_find(de, force, f->generation) : SIZE_MAX;
+    if (f->def.asleep) {
+        /* Put to sleep before it was spent: waking it will fire it again. */
+        if (at != SIZE_MAX) burn_remove(de, at);
+        return;
+    }
+    if (at != SIZE_MAX || (o->flags & (RT_ASLEEP | RT_FROZEN | RT_DEFORM_ARMED))) return;
+    o->flags |= RT_DEFORM_ARMED;
+    env->deform_armed++;
+}
+
+/* One deforming force fires: at its applied origin with its applied magnitude, on its object's
+ * polygons and every shard; it burns for its duration. */
+static npsoff_status fire_force(npsoff_env *env, uint32_t slot, uint32_t force) {
+    rt_deform_env *de;
+    npsoff_status st = denv_get(env, &de);
+    if (st != NPSOFF_OK) return st;
+    if (offc_grow((void **)&de->burn, &de->burn_cap, de->nburn + 1, sizeof *de->burn) != 0)
+        return NPSOFF_ERR_NOMEM;
+    const rt_force *f = &env->forces[force];
+    const rt_object *o = &env->objects[slot];
+    double origin[3], vector[3], q[4], arm[3], world[3];
+    rt_force_applied(f, origin, vector);
+    double magnitude = sqrt(vector[0] * vector[0] + vector[1] * vector[1] + vector[2] * vector[2]);
+    rt_quat_get(env, o->dense, q);
+    for (int k = 0; k < 3; k++)
+        arm[k] = origin[k] - o->com[k];
+    rt_rotate(q, arm, world);
+    for (int k = 0; k < 3; k++)
+        world[k] += env->hot[RT_PX + k][o->dense];
+    st = explode(env, world, origin, slot, magnitude, f->def.duration, 0, NULL);
+    if (st != NPSOFF_OK) return st;
+    de->burn[de->nburn++] = (rt_burn){force, f->generation, env->time, f->def.duration};
+    return NPSOFF_OK;
+}
+
+npsoff_status rt_deform_fire(npsoff_env *env) {
+    for (uint32_t s = env->head; s != RT_NONE && env->deform_armed; s = env->objects[s].next) {
+        rt_object *o = &env->objects[s];
+        if (!(o->flags & RT_DEFORM_ARMED)) continue;
+        /* Suspended or frozen since it was armed: waking or thawing it arms it again. */
+        if (!(o->flags & (RT_ASLEEP | RT_FROZEN)))
+            for (uint32_t f = o->force_head; f != RT_NONE; f = env->forces[f].next) {
+                const rt_force *fr = &env->forces[f];
+                if (fr->def.type != NPSOFF_DEFORMING || fr->def.asleep) continue;
+                if (env->deform && burn_find(env->deform, f, fr->generation) != SIZE_MAX) continue;
+                npsoff_status st = fire_force(env, s, f);
+                if (st != NPSOFF_OK) return st; /* those that fired stay fired */
+            }
+        o->flags &= ~(uint32_t)RT_DEFORM_ARMED;
+        env->deform_armed--;
+    }
+    return NPSOFF_OK;
+}
+
+/* ---- the step ---- */
+
+/* The shard kernels are written as step.c's are, for GCC's loop vectoriser: restrict
+ * pointers passed by value, every helper inlined, no branch (a state that is not finite is
+ * refused with a select), compiled with -fno-math-errno (the Makefile) and, on x86-64 Linux,
+ * cloned for AVX2 and AVX-512 with the same bits in every width. */
+#if defined(__GNUC__)
+#define DEFORM_INLINE static inline __attribute__((always_inline))
+#else
+#define DEFORM_INLINE static inline
+#endif
+#if defined(__GNUC__) && !defined(__clang__) && defined(__x86_64__) && defined(__linux__) &&                 \
+    !defined(__SANITIZE_ADDRESS__) && !defined(__SANITIZE_THREAD__) && !defined(OFFC_NO_CLONES)
+#define DEFORM_KERNEL __attribute__((target_clones("default", "avx2", "avx512f"))) static
+#else
+#define DEFORM_KERNEL static
+#endif
+
+typedef struct shard_lanes {
+    double *restrict px, *restrict py, *restrict pz, *restrict vx, *restrict vy, *restrict vz;
+    const double *restrict mass;
+} shard_lanes;
+
+/* The acceleration of a shard: the global forces as the object kernels apply them with no
+ * local force (step.c, accel), so a shard that got no push falls exactly as a bare body. */
+typedef struct vec {
+    double x, y, z;
+} vec;
+
+DEFORM_INLINE vec shard_accel(const rt_globals *g, double im, vec v) {
+    double drag = g->k1 + g->k2 * sqrt(v.x * v.x + v.y * v.y + v.z * v.z);
+    vec a = {im * (g->cx - drag * v.x) + g->gx, im * (g->cy - drag * v.y) + g->gy,
+             im * (g->cz - drag * v.z) + g->gz};
+    return a;
+}
+
+DEFORM_INLINE vec vstep(vec v, double h, vec a) {
+    vec r = {v.x + h * a.x, v.y + h * a.y, v.z + h * a.z};
+    return r;
+}
+
+/* Keeps the new state when all of it is finite (sum - sum is 0 exactly then, NaN otherwise):
+ * a shard whose state stops being finite stays where it was, as a frozen object does. */
+DEFORM_INLINE void shard_commit(const shard_lanes *h, size_t i, vec p, vec v) {
+    double sum = p.x + p.y + p.z + v.x + v.y + v.z;
+    bool ok = sum - sum == 0;
+    h->px[i] = ok ? p.x : h->px[i];
+    h->py[i] = ok ? p.y : h->py[i];
+    h->pz[i] = ok ? p.z : h->pz[i];
+    h->vx[i] = ok ? v.x : h->vx[i];
+    h->vy[i] = ok ? v.y : h->vy[i];
+    h->vz[i] = ok ? v.z : h->vz[i];
+}
+
+/* Translation only, each with the environment's integrator as step.c writes it. */
+DEFORM_KERNEL void shards_rk4(shard_lanes h, size_t n, rt_globals g, double dt) {
+    const double half = 0.5 * dt, sixth = dt / 6;
+    for (size_t i = 0; i < n; i++) {
+        const double im = 1 / h.mass[i];
+        const vec v0 = {h.vx[i], h.vy[i], h.vz[i]};
+        const vec k1 = shard_accel(&g, im, v0);
+        const vec s1 = vstep(v0, half, k1);
+        const vec k2 = shard_accel(&g, im, s1);
+        const vec s2 = vstep(v0, half, k2);
+        const vec k3 = shard_accel(&g, im, s2);
+        const vec s3 = vstep(v0, dt, k3);
+        const vec k4 = shard_accel(&g, im, s3);
+        vec p = {h.px[i] + sixth * ((v0.x + s3.x) + 2 * (s1.x + s2.x)),
+                 h.py[i] + sixth * ((v0.y + s3.y) + 2 * (s1.y + s2.y)),
+                 h.pz[i] + sixth * ((v0.z + s3.z) + 2 * (s1.z + s2.z))};
+        vec v = {v0.x + sixth * ((k1.x + k4.x) + 2 * (k2.x + k3.x)),
+                 v0.y + sixth * ((k1.y + k4.y) + 2 * (k2.y + k3.y)),
+                 v0.z + sixth * ((k1.z + k4.z) + 2 * (k2.z + k3.z))};
+        shard_commit(&h, i, p, v);
+    }
+}
+
+DEFORM_KERNEL void shards_semi(shard_lanes h, size_t n, rt_globals g, double dt) {
+    for (size_t i = 0; i < n; i++) {
+        const vec v0 = {h.vx[i], h.vy[i], h.vz[i]};
+        const vec a = shard_accel(&g, 1 / h.mass[i], v0);
+        const vec v = vstep(v0, dt, a);
+        const vec p = {h.px[i] + dt * v.x, h.py[i] + dt * v.y, h.pz[i] + dt * v.z};
+        shard_commit(&h, i, p, v);
+    }
+}
+
+DEFORM_KERNEL void shards_paper(shard_lanes h, size_t n, rt_globals g, double dt) {
+    const double half_dt2 = 0.5 * dt * dt;
+    for (size_t i = 0; i < n; i++) {
+        const vec v0 = {h.vx[i], h.vy[i], h.vz[i]};
+        const vec a = shard_accel(&g, 1 / h.mass[i], v0);
+        const vec v = {v0.x + a.x * dt, v0.y + a.y * dt, v0.z + a.z * dt};
+        const vec p = {h.px[i] + v.x * dt + a.x * half_dt2, h.py[i] + v.y * dt + a.y * half_dt2,
+                       h.pz[i] + v.z * dt + a.z * half_dt2};
+        shard_commit(&h, i, p, v);
+    }
+}
+
+/* The world corners a renderer reads: the centroid plus the corners' fixed offsets. */
+DEFORM_KERNEL void shards_corners(double *restrict tri, const double *restrict rel, const double *restrict px,
+                                  const double *restrict py, const double *restrict pz, size_t n) {
+    for (size_t i = 0; i < n; i++) {
+        double *t = tri + 9 * i;
+        const double *r = rel + 9 * i;
+        t[0] = px[i] + r[0], t[1] = py[i] + r[1], t[2] = pz[i] + r[2];
+        t[3] = px[i] + r[3], t[4] = py[i] + r[4], t[5] = pz[i] + r[5];
+        t[6] = px[i] + r[6], t[7] = py[i] + r[7], t[8] = pz[i] + r[8];
+    }
+}
+
+static void shards_step(npsoff_env *env, rt_deform_env *de, double dt) {
+    shard_lanes h = {de->px, de->py, de->pz, de->vx, de->vy, de->vz, de->mass};
+    switch (env->integrator) {
+    case NPSOFF_INTEGRATOR_SEMI_IMPLICIT: shards_semi(h, de->nshards, env->sums, dt); break;
+    case NPSOFF_INTEGRATOR_PAPER: shards_paper(h, de->nshards, env->sums, dt); break;
+    case NPSOFF_INTEGRATOR_RK4:
+    default: shards_rk4(h, de->nshards, env->sums, dt); break;
+    }
+    shards_corners(de->tri, de->rel, de->px, de->py, de->pz, de->nshards);
+}
+
+/* Every bend of one object over dt: the exact spring step, then the point; a bend at rest is
+ * over and its polygon intact again. */
+static void bends_step(rt_deform *d, double dt) {
+    for (size_t j = 0; j < d->nbends;) {
+        npsoff_bend *b = &d->bends[j];
+        rt_spring *s = &d->springs[j];
+        if (s->tr_dt != dt) {
+            /* The constants were checked when the bend began: this cannot fail. */
+            if (spring_transition_get(&s->def, dt, &s->tr) != NPSOFF_OK) memset(&s->tr, 0, sizeof s->tr);
+            s->tr_dt = dt;
+        }
+        spring_apply(&s->tr, b->offset, b->velocity);
+        for (int k = 0; k < 3; k++)
+            b->point[k] = b->impact[k] + b->offset[k];
+        if (max_abs3(b->offset) <= s->rest_x && max_abs3(b->velocity) <= s->rest_v) {
+            uint32_t p = b->polygon;
+            bend_remove(d, p);
+            d->state[p] = NPSOFF_POLYGON_INTACT;
+            continue; /* j now holds the bend that was last */
+        }
+        j++;
+    }
+}
+
+void rt_deform_step(npsoff_env *env, double dt) {
+    rt_deform_env *de = env->deform;
+    if (de->nshards) shards_step(env, de, dt);
+    for (size_t i = 0; i < de->nbending;) {
+        rt_deform *d = env->objects[de->bending[i]].deform;
+        bends_step(d, dt);
+        if (d->nbends == 0)
+            bending_remove(de, env, d); /* i now holds the object that was last */
+        else
+            i++;
+    }
+    /* Spent forces fall asleep (marking their objects dirty, which needs no memory); a record
+     * whose force is gone is dropped. */
+    for (size_t i = 0; i < de->nburn;) {
+        rt_burn b = de->burn[i];
+        const rt_force *f = b.force < env->nforce_slots ? &env->forces[b.force] : NULL;
+        if (!f || !f->live || f->generation != b.generation) {
+            burn_remove(de, i);
+            continue;
+        }
+        if (env->time - b.start >= b.duration * (1 - DEFORM_SPENT_SLACK)) {
+            burn_remove(de, i);
+            (void)npsoff_force_suspend(env, (npsoff_force_id){b.force + 1, b.generation});
+            continue;
+        }
+        i++;
+    }
+}
+
+void rt_deform_object_release(npsoff_env *env, uint32_t object) {
+    rt_object *o = &env->objects[object];
+    if (o->flags & RT_DEFORM_ARMED) {
+        o->flags &= ~(uint32_t)RT_DEFORM_ARMED;
+        env->deform_armed--;
+    }
+    if (!o->deform) return;
+    if (o->deform->bending_pos != RT_NONE) bending_remove(env->deform, env, o->deform);
+    deform_free(o->deform);
+    o->deform = NULL;
+}
+
+void rt_deform_free(npsoff_env *env) {
+    rt_deform_env *de = env->deform;
+    if (!de) return;
+    offc_free(de->shard_block);
+    offc_free(de->burn);
+    offc_free(de->bending);
+    offc_free(de);
+    env->deform = NULL;
+}
