@@ -85,16 +85,6 @@ static int usage(const char *fmt, const char *arg) {
     return OFFC_EXIT_USAGE;
 }
 
-static int choose(const char *what, const char *value, const char *const *choices, size_t n) {
-    for (size_t i = 0; i < n; i++)
-        if (strcmp(value, choices[i]) == 0) return (int)i;
-    const char *guess = offc_suggest(value, choices, n);
-    fprintf(stderr, "offc: unknown %s '%s'", what, value);
-    if (guess) fprintf(stderr, "; did you mean '%s'?", guess);
-    fputs("\nTry 'offc convert --help' for more information.\n", stderr);
-    return -1;
-}
-
 static bool ends_with(const char *s, const char *suffix) {
     size_t n = strlen(s), m = strlen(suffix);
     return n >= m && strcmp(s + n - m, suffix) == 0;
@@ -125,11 +115,11 @@ static int parse_args(int argc, char **argv, convert_args *a) {
             if (!*value) return usage("%s needs a directory", "--out-dir");
             a->out_dir = value;
         } else if ((value = offc_option_value(argc, argv, &i, "--to")) != NULL) {
-            int f = choose("form", value, form_names, COUNT(form_names));
+            int f = offc_option_choose("convert", "form", value, form_names, COUNT(form_names));
             if (f < 0) return OFFC_EXIT_USAGE;
             a->to = (form)f;
         } else if ((value = offc_option_value(argc, argv, &i, "--color")) != NULL) {
-            if ((a->color = choose("colour mode", value, color_names, COUNT(color_names))) < 0)
+            if ((a->color = offc_option_choose("convert", "colour mode", value, color_names, COUNT(color_names))) < 0)
                 return OFFC_EXIT_USAGE;
         } else {
             arg[strcspn(arg, "=")] = '\0'; /* "--too=ascii" is a mistyped "--to" */

@@ -15,6 +15,7 @@
 #include "commands.h"
 #include "exitcodes.h"
 #include "options.h"
+#include "sim_time.h"
 #include "npsoff/compiler.h"
 #include "npsoff/offb.h"
 #include "npsoff/runtime.h"
@@ -154,44 +155,6 @@ static int usage(const char *fmt, const char *arg) {
     return OFFC_EXIT_USAGE;
 }
 
-/* The index of value among choices, or -1 after saying what was meant. */
-static int choose(const char *what, const char *value, const char *const *choices, size_t n) {
-    for (size_t i = 0; i < n; i++)
-        if (strcmp(value, choices[i]) == 0) return (int)i;
-    const char *guess = offc_suggest(value, choices, n);
-    fprintf(stderr, "offc: unknown %s '%s'", what, value);
-    if (guess) fprintf(stderr, "; did you mean '%s'?", guess);
-    fputs("\nTry 'offc sim --help' for more information.\n", stderr);
-    return -1;
-}
-
-/* A whole string that is one finite number. */
-static bool parse_number(const char *s, double *out) {
-    if (!*s) return false;
-    char *end;
-    errno = 0;
-    double v = strtod(s, &end);
-    if (*end != '\0' || !isfinite(v)) return false;
-    *out = v;
-    return true;
-}
-
-/* "x,y,z": three finite numbers. */
-static bool parse_vector(const char *s, double out[3]) {
-    char buf[256];
-    if (strlen(s) >= sizeof buf) return false;
-    strcpy(buf, s);
-    char *p = buf;
-    for (int k = 0; k < 3; k++) {
-        char *comma = strchr(p, ',');
-        if ((comma != NULL) != (k < 2)) return false;
-        if (comma) *comma = '\0';
-        if (!parse_number(p, &out[k])) return false;
-        p = comma ? comma + 1 : p;
-    }
-    return true;
-}
-
 /* "FORCE.FIELD=VALUE", checked for form; the force's name is looked up once objects exist. */
 static int parse_set(const char *text, set_spec *s) {
     memset(s, 0, sizeof *s);
@@ -226,15 +189,15 @@ static int parse_set(const char *text, set_spec *s) {
     const char *value = eq + 1;
     switch (s->field) {
     case SET_MAGNITUDE:
-        if (!parse_number(value, &s->value[0]))
+        if (!offc_parse_number(value, NULL, &s->value[0]))
             return usage("--set '%s': magnitude takes a finite number of newtons", text);
         break;
     case SET_ORIGIN:
-        if (!parse_vector(value, s->value))
+        if (!offc_parse_vec3(value, NULL, s->value))
             return usage("--set '%s': origin takes three finite numbers x,y,z (metres, object frame)", text);
         break;
     case SET_DIRECTION:
-        if (!parse_vector(value, s->value) || (s->value[0] == 0 && s->value[1] == 0 && s->value[2] == 0))
+        if (!offc_parse_vec3(value, NULL, s->value) || (s->value[0] == 0 && s->value[1] == 0 && s->value[2] == 0))
             return usage("--set '%s': direction takes three finite numbers x,y,z, not all zero (object frame)",
                          text);
         break;
@@ -254,7 +217,7 @@ static int parse_set(const char *text, set_spec *s) {
 static int parse_seconds(const char *option, const char *value, double *out) {
     if (!*value) return usage("%s needs a value", option);
     double v;
-    if (!parse_number(value, &v) || !(v > 0)) {
+    if (!offc_parse_number(value, NULL, &v) || !(v > 0)) {
         fprintf(stderr, "offc: %s takes a finite number of seconds > 0, not '%s'\n", option, value);
         fputs("Try 'offc sim --help' for more information.\n", stderr);
         return OFFC_EXIT_USAGE;
@@ -302,7 +265,7 @@ static int parse_args(int argc, char **argv, sim_args *a) {
             a->every = n;
         } else if ((value = offc_option_value(argc, argv, &i, "--gravity")) != NULL) {
             if (!*value) return usage("%s needs a value", "--gravity");
-            if (!parse_number(value, &a->gravity) || !(a->gravity >= 0))
+            if (!offc_parse_number(value, NULL, &a->gravity) || !(a->gravity >= 0))
                 return usage("--gravity takes a finite number of m/s^2 >= 0 (0 removes gravity), not '%s'", value);
             a->gravity += 0.0; /* -0 is 0 */
             a->has_gravity = true;
@@ -314,7 +277,7 @@ static int parse_args(int argc, char **argv, sim_args *a) {
                 const char *names[NPSOFF_INTEGRATOR_COUNT];
                 for (int k = 0; k < NPSOFF_INTEGRATOR_COUNT; k++)
                     names[k] = npsoff_integrator_name((npsoff_integrator)k);
-                int k = choose("integrator", value, names, COUNT(names));
+                int k = offc_option_choose("sim", "integrator", value, names, COUNT(names));
                 if (k < 0) return OFFC_EXIT_USAGE;
                 in = (npsoff_integrator)k;
             }
@@ -332,11 +295,11 @@ static int parse_args(int argc, char **argv, sim_args *a) {
             rc = sim_explode_parse(value, a->nexplodes, &a->explodes[a->nexplodes]);
             if (rc == OFFC_EXIT_OK) a->nexplodes++;
         } else if ((value = offc_option_value(argc, argv, &i, "--format")) != NULL) {
-            int f = choose("format", value, format_names, COUNT(format_names));
+            int f = offc_option_choose("sim", "format", value, format_names, COUNT(format_names));
             if (f < 0) return OFFC_EXIT_USAGE;
             a->format = (sim_format)f;
         } else if ((value = offc_option_value(argc, argv, &i, "--color")) != NULL) {
-            if ((a->color = choose("colour mode", value, color_names, COUNT(color_names))) < 0)
+            if ((a->color = offc_option_choose("sim", "colour mode", value, color_names, COUNT(color_names))) < 0)
                 return OFFC_EXIT_USAGE;
         } else {
             arg[strcspn(arg, "=")] = '\0'; /* "--durration=5" is a mistyped "--duration" */
@@ -357,9 +320,7 @@ static int parse_args(int argc, char **argv, sim_args *a) {
         fputs("\nTry 'offc sim --help' for more information.\n", stderr);
         return OFFC_EXIT_USAGE;
     }
-    /* ceil, but 10 / 0.01 (999.99999999999997... in doubles, or a hair over 1000) is 1000. */
-    double ratio = a->duration / a->dt, nearest = round(ratio);
-    double steps = fabs(ratio - nearest) <= 1e-9 * nearest ? nearest : ceil(ratio);
+    double steps = sim_steps_in(a->duration, a->dt);
     if (!(steps <= SIM_MAX_STEPS)) {
         fprintf(stderr, "offc: --duration / --dt is %.6g steps; at most %.0f are allowed\n", steps, SIM_MAX_STEPS);
         fputs("Try 'offc sim --help' for more information.\n", stderr);

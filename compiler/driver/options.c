@@ -1,7 +1,12 @@
 /* options.c - command-line option parsing shared by the offc commands. */
 #include "options.h"
 
+#include <math.h>
+#include <stdio.h>
+#include <stdlib.h>
 #include <string.h>
+
+#include "suggest.h"
 
 char *offc_option_value(int argc, char **argv, int *i, const char *name) {
     size_t n = strlen(name);
@@ -9,4 +14,40 @@ char *offc_option_value(int argc, char **argv, int *i, const char *name) {
     if (argv[*i][n] == '=') return argv[*i] + n + 1;
     if (argv[*i][n] != '\0') return NULL;
     return *i + 1 < argc ? argv[++*i] : argv[*i] + n;
+}
+
+int offc_option_choose(const char *command, const char *what, const char *value, const char *const *choices,
+                       size_t n) {
+    for (size_t i = 0; i < n; i++)
+        if (strcmp(value, choices[i]) == 0) return (int)i;
+    const char *guess = offc_suggest(value, choices, n);
+    fprintf(stderr, "offc: unknown %s '%s'", what, value);
+    if (guess) fprintf(stderr, "; did you mean '%s'?", guess);
+    fprintf(stderr, "\nTry 'offc %s --help' for more information.\n", command);
+    return -1;
+}
+
+bool offc_parse_number(const char *s, const char *end, double *out) {
+    char buf[64];
+    size_t n = end ? (size_t)(end - s) : strlen(s);
+    if (n == 0 || n >= sizeof buf) return false;   /* no number is that long; strtod needs a terminator */
+    memcpy(buf, s, n);
+    buf[n] = '\0';
+    char *stop;
+    double v = strtod(buf, &stop);
+    if (*stop != '\0' || !isfinite(v)) return false;
+    *out = v;
+    return true;
+}
+
+bool offc_parse_vec3(const char *s, const char *end, double out[3]) {
+    if (!end) end = s + strlen(s);
+    for (int k = 0; k < 3; k++) {
+        const char *comma = memchr(s, ',', (size_t)(end - s));
+        if ((comma != NULL) != (k < 2)) return false;
+        const char *stop = comma ? comma : end;
+        if (!offc_parse_number(s, stop, &out[k])) return false;
+        s = stop + 1;
+    }
+    return true;
 }

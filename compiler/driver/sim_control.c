@@ -14,7 +14,9 @@
 #include <string.h>
 
 #include "exitcodes.h"
+#include "options.h"
 #include "render.h"
+#include "sim_time.h"
 #include "suggest.h"
 
 /* pi / 180 rounded once, as the compiler converts a file's degrees (compiler/units.c): 20
@@ -29,32 +31,6 @@ static const char more_info[] = "Try 'offc sim --help' for more information.\n";
 static int usage(const char *text, const char *what) {
     fprintf(stderr, "offc: --control '%s': %s\n%s", text, what, more_info);
     return OFFC_EXIT_USAGE;
-}
-
-/* A whole string that is one finite number. */
-static bool number(const char *s, const char *end, double *out) {
-    char buf[64];
-    size_t n = (size_t)(end - s);
-    if (n == 0 || n >= sizeof buf) return false;
-    memcpy(buf, s, n);
-    buf[n] = '\0';
-    char *stop;
-    double v = strtod(buf, &stop);
-    if (*stop != '\0' || !isfinite(v)) return false;
-    *out = v;
-    return true;
-}
-
-/* "x,y,z" in [s, end): three finite numbers. */
-static bool vector(const char *s, const char *end, double out[3]) {
-    for (int k = 0; k < 3; k++) {
-        const char *comma = memchr(s, ',', (size_t)(end - s));
-        if ((comma != NULL) != (k < 2)) return false;
-        const char *stop = comma ? comma : end;
-        if (!number(s, stop, &out[k])) return false;
-        s = stop + 1;
-    }
-    return true;
 }
 
 int sim_control_parse(const char *text, size_t order, sim_control_spec *s) {
@@ -89,10 +65,10 @@ int sim_control_parse(const char *text, size_t order, sim_control_spec *s) {
     }
     s->field = (sim_control_field)f;
     const char *value = eq + 1, *at = strchr(value, '@'), *end = at ? at : value + strlen(value);
-    if (!vector(value, end, s->value))
+    if (!offc_parse_vec3(value, end, s->value))
         return usage(text, s->field == SIM_CONTROL_ROT ? "rot takes three finite numbers ROLL,YAW,PITCH (degrees)"
                                                        : "trans takes three finite numbers X,Y,Z (metres)");
-    if (at && (!number(at + 1, at + 1 + strlen(at + 1), &s->time) || !(s->time >= 0)))
+    if (at && (!offc_parse_number(at + 1, NULL, &s->time) || !(s->time >= 0)))
         return usage(text, "@TIME takes a finite number of seconds >= 0");
     s->time += 0.0; /* -0 is 0 */
     return OFFC_EXIT_OK;
@@ -200,11 +176,9 @@ static void warn_range(const npsoff_env *env, const sim_control_spec *s) {
     fputc('\n', stderr);
 }
 
-/* The first step that starts at or after the time: ceil(time / dt), with a quotient within
- * rounding of a whole number taken as that number (0.5 / 0.01 is step 50, not 51). */
+/* The first step that starts at or after the time. */
 static uint64_t first_step(double time, double dt) {
-    double ratio = time / dt, nearest = round(ratio);
-    double k = fabs(ratio - nearest) <= 1e-9 * fmax(nearest, 1) ? nearest : ceil(ratio);
+    double k = sim_steps_in(time, dt);
     return k >= 18446744073709549568.0 ? UINT64_MAX : (uint64_t)k;
 }
 

@@ -13,27 +13,15 @@
 #include <string.h>
 
 #include "exitcodes.h"
+#include "options.h"
 #include "render.h"
+#include "sim_time.h"
 
 static const char more_info[] = "Try 'offc sim --help' for more information.\n";
 
 static int usage(const char *text, const char *what) {
     fprintf(stderr, "offc: --explode '%s': %s\n%s", text, what, more_info);
     return OFFC_EXIT_USAGE;
-}
-
-/* [s, end) is one finite number. */
-static bool number(const char *s, const char *end, double *out) {
-    char buf[64];
-    size_t n = (size_t)(end - s);
-    if (n == 0 || n >= sizeof buf) return false;
-    memcpy(buf, s, n);
-    buf[n] = '\0';
-    char *stop;
-    double v = strtod(buf, &stop);
-    if (*stop != '\0' || !isfinite(v)) return false;
-    *out = v;
-    return true;
 }
 
 int sim_explode_parse(const char *text, size_t order, sim_explode_spec *s) {
@@ -45,25 +33,22 @@ int sim_explode_parse(const char *text, size_t order, sim_explode_spec *s) {
     for (int k = 0; k < 4; k++) {
         const char *comma = memchr(p, ',', (size_t)(end - p));
         const char *stop = comma ? comma : end;
-        if ((comma != NULL) != (k < 3) || !number(p, stop, &v[k]))
+        if ((comma != NULL) != (k < 3) || !offc_parse_number(p, stop, &v[k]))
             return usage(text, "expected X,Y,Z,MAGNITUDE (world frame: metres, newtons), optionally followed "
                                "by @TIME (seconds)");
         p = stop + 1;
     }
     memcpy(s->origin, v, sizeof s->origin);
     s->magnitude = v[3];
-    if (at && (!number(at + 1, at + 1 + strlen(at + 1), &s->time) || !(s->time >= 0)))
+    if (at && (!offc_parse_number(at + 1, NULL, &s->time) || !(s->time >= 0)))
         return usage(text, "@TIME takes a finite number of seconds >= 0");
     s->time += 0.0; /* -0 is 0 */
     return OFFC_EXIT_OK;
 }
 
-/* The first step that starts at or after the time: ceil(time / dt), with a quotient within
- * rounding of a whole number taken as that number (0.5 / 0.01 is step 50, not 51), as for
- * --control. */
+/* The first step that starts at or after the time. */
 static uint64_t first_step(double time, double dt) {
-    double ratio = time / dt, nearest = round(ratio);
-    double k = fabs(ratio - nearest) <= 1e-9 * fmax(nearest, 1) ? nearest : ceil(ratio);
+    double k = sim_steps_in(time, dt);
     return k >= 18446744073709549568.0 ? UINT64_MAX : (uint64_t)k;
 }
 
