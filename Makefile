@@ -123,7 +123,7 @@ $(OFFC): $(DRIVER_OBJ) $(LIB) $(RTLIB)
 # ---- tests ----
 CMOCKA_LIBS := $(shell pkg-config --libs cmocka 2>/dev/null || echo -lcmocka)
 
-$(BUILD)/tests/%: tests/unit/%.c $(LIB) $(RTLIB) tests/unit/testutil.h
+$(BUILD)/tests/%: tests/unit/%.c $(LIB) $(RTLIB) tests/unit/testutil.h tests/unit/testcli.h
 	@mkdir -p $(dir $@)
 	$(CC) $(ALL_CFLAGS) $(WARN) -Itests/unit $(LDFLAGS) -o $@ $< $(LIB) $(RTLIB) $(UDUNITS_LIBS) $(CMOCKA_LIBS) $(LDLIBS)
 

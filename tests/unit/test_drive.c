@@ -6,14 +6,9 @@
  * and w1 - w0 = I^-1 tau dt exactly (the body has not turned yet when they are taken). */
 #define _GNU_SOURCE
 #include "testutil.h"
+#include "testcli.h"
 
-#include <fcntl.h>
-#include <limits.h>
 #include <math.h>
-#include <sys/wait.h>
-#include <unistd.h>
-
-static char offc[PATH_MAX]; /* the driver, beside the tests' folder */
 
 /* The jet (examples/jet.off): 16 t; inertia Ixx 35000, Iyy 210000, Izz 185000 kg m^2 and a
  * product of 1500 between x and y, so the roll-yaw block inverts with this determinant. */
@@ -24,36 +19,6 @@ static char offc[PATH_MAX]; /* the driver, beside the tests' folder */
 #define IXY 1500.0
 #define DET (IXX * IYY - IXY * IXY)
 #define DT 0.01
-
-/* Runs offc with argv (NULL-terminated, without the program); stdout and stderr captured. */
-static int runv(char **out, char **err, const char *const *argv) {
-    const char *args[48];
-    int n = 0;
-    args[n++] = offc;
-    for (; argv[n - 1] && n < 47; n++) args[n] = argv[n - 1];
-    args[n] = NULL;
-    char out_path[] = "/tmp/offc-drive-out-XXXXXX", err_path[] = "/tmp/offc-drive-err-XXXXXX";
-    int fo = mkstemp(out_path), fe = mkstemp(err_path);
-    assert_true(fo >= 0 && fe >= 0);
-    pid_t pid = fork();
-    assert_true(pid >= 0);
-    if (pid == 0) {
-        dup2(fo, 1);
-        dup2(fe, 2);
-        execv(offc, (char *const *)args);
-        _exit(127);
-    }
-    int status;
-    assert_int_equal(waitpid(pid, &status, 0), pid);
-    close(fo);
-    close(fe);
-    *out = tu_read_file(out_path, NULL);
-    *err = tu_read_file(err_path, NULL);
-    unlink(out_path);
-    unlink(err_path);
-    assert_true(WIFEXITED(status));
-    return WEXITSTATUS(status);
-}
 
 /* The state after the first step of a drive with up to three --control options. */
 typedef struct state {
@@ -101,7 +66,7 @@ static state drive(const char *c1, const char *c2, const char *c3) {
         if (cs[i]) argv[n++] = "--control", argv[n++] = cs[i];
     argv[n] = NULL;
     char *out, *err;
-    int rc = runv(&out, &err, argv);
+    int rc = tcli_run(NULL, &out, &err, argv);
     if (rc != 0 || err[0]) fail_msg("offc sim: exit %d, stderr:\n%s", rc, err);
     state s;
     parse_row(row(out, "0.01"), &s);
@@ -221,14 +186,14 @@ static void test_schedule(void **st) {
     memcpy(argv, base, sizeof base);
     argv[12] = NULL;
     char *neutral, *out, *err;
-    assert_int_equal(runv(&neutral, &err, argv), 0);
+    assert_int_equal(tcli_run(NULL, &neutral, &err, argv), 0);
     free(err);
     argv[12] = "--control";
     argv[13] = "stick.rot=0,0,0@0.06"; /* given first, applied second */
     argv[14] = "--control";
     argv[15] = "stick.rot=0,0,20@0.03";
     argv[16] = NULL;
-    assert_int_equal(runv(&out, &err, argv), 0);
+    assert_int_equal(tcli_run(NULL, &out, &err, argv), 0);
     assert_string_equal(err, "");
     static const char *const same[] = {"0", "0.01", "0.02", "0.03"};
     for (size_t i = 0; i < 4; i++) {
@@ -254,15 +219,7 @@ static void test_schedule(void **st) {
 
 int main(int argc, char **argv) {
     (void)argc;
-    /* build/tests/test_drive -> build/offc */
-    snprintf(offc, sizeof offc, "%s", argv[0]);
-    char *slash = strrchr(offc, '/');
-    if (slash) *slash = '\0';
-    slash = strrchr(offc, '/');
-    if (slash)
-        snprintf(slash + 1, sizeof offc - (size_t)(slash + 1 - offc), "offc");
-    else
-        snprintf(offc, sizeof offc, "offc");
+    tcli_init(argv[0], "offc-drive");
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(test_stick_back_raises_the_nose),
         cmocka_unit_test(test_stick_right_rolls_right),

@@ -6,17 +6,11 @@
 #include "../../compiler/driver/atomic.c"
 
 #include "testutil.h"
+#include "testcli.h"
 
 #include <dirent.h>
-#include <fcntl.h>
-#include <limits.h>
 #include <math.h>
-#include <signal.h>
 #include <stdlib.h>
-#include <sys/resource.h>
-#include <sys/stat.h>
-#include <sys/wait.h>
-#include <unistd.h>
 
 #include "grammar.h"
 #include "rewrite.h"
@@ -26,16 +20,7 @@ static const char *const examples[] = {"examples/auv.off", "examples/cube.off", 
                                        "examples/primitives.off", "examples/su25.off"};
 #define NEXAMPLES (sizeof examples / sizeof *examples)
 
-static char offc[PATH_MAX]; /* the driver, beside the tests' folder */
-
 /* ---- helpers ---- */
-
-static void spit(const char *path, const char *data) {
-    FILE *f = fopen(path, "wb");
-    assert_non_null(f);
-    assert_int_equal(fwrite(data, 1, strlen(data), f), strlen(data));
-    assert_int_equal(fclose(f), 0);
-}
 
 static rewrite_target si(void) {
     rewrite_target t;
@@ -534,47 +519,21 @@ static void test_examples_stay_lint_clean(void **state) {
 
 /* ---- atomic writes ---- */
 
-static char scratch_dir[PATH_MAX];
-
-static void make_scratch(void) {
-    snprintf(scratch_dir, sizeof scratch_dir, "/tmp/offc-normalise-XXXXXX");
-    assert_non_null(mkdtemp(scratch_dir));
-}
-
-static void remove_scratch(void) {
-    DIR *d = opendir(scratch_dir);
-    if (!d) return;
-    struct dirent *e;
-    char path[PATH_MAX + 300];
-    while ((e = readdir(d)))
-        if (strcmp(e->d_name, ".") && strcmp(e->d_name, "..")) {
-            snprintf(path, sizeof path, "%s/%s", scratch_dir, e->d_name);
-            unlink(path);
-        }
-    closedir(d);
-    chmod(scratch_dir, 0700);
-    rmdir(scratch_dir);
-}
-
 static int scratch_setup(void **state) {
-    (void)state;
-    make_scratch();
     offc_atomic_fail_at = OFFC_ATOMIC_NONE;
-    return 0;
+    return tcli_scratch_setup(state);
 }
 
 static int scratch_teardown(void **state) {
-    (void)state;
     offc_atomic_fail_at = OFFC_ATOMIC_NONE;
-    remove_scratch();
-    return 0;
+    return tcli_scratch_teardown(state);
 }
 
 static int compare_names(const void *a, const void *b) { return strcmp(a, b); }
 
 /* The names in the scratch folder, sorted and joined with spaces. */
 static void listing(char *buf, size_t n) {
-    DIR *d = opendir(scratch_dir);
+    DIR *d = opendir(tcli_scratch);
     assert_non_null(d);
     char names[16][256];
     int count = 0;
@@ -590,13 +549,13 @@ static void listing(char *buf, size_t n) {
     }
 }
 
-static void scratch_path(char *buf, size_t n, const char *name) { snprintf(buf, n, "%s/%s", scratch_dir, name); }
+static void scratch_path(char *buf, size_t n, const char *name) { snprintf(buf, n, "%s/%s", tcli_scratch, name); }
 
 static void test_atomic_write_replaces_and_keeps_mode(void **state) {
     (void)state;
     char path[PATH_MAX + 64], link[PATH_MAX + 64], list[512];
     scratch_path(path, sizeof path, "a.off");
-    spit(path, "old");
+    tcli_write_text(path, "old");
     assert_int_equal(chmod(path, 0640), 0);
     offc_atomic_step step;
     assert_int_equal(offc_atomic_write(path, "new bytes", 9, &step), 0);
@@ -632,7 +591,7 @@ static void test_atomic_write_failures_leave_original(void **state) {
     (void)state;
     char path[PATH_MAX + 64], list[512];
     scratch_path(path, sizeof path, "keep.off");
-    spit(path, "original bytes\n");
+    tcli_write_text(path, "original bytes\n");
     static const offc_atomic_step steps[] = {OFFC_ATOMIC_CREATE, OFFC_ATOMIC_WRITE, OFFC_ATOMIC_MODE,
                                              OFFC_ATOMIC_SYNC, OFFC_ATOMIC_RENAME};
     for (size_t i = 0; i < sizeof steps / sizeof *steps; i++) {
@@ -655,11 +614,11 @@ static void test_atomic_write_failures_leave_original(void **state) {
     assert_int_equal(rmdir(sub), 0);
     /* and a read-only folder, which stops everyone but root */
     if (geteuid() != 0) {
-        assert_int_equal(chmod(scratch_dir, 0500), 0);
+        assert_int_equal(chmod(tcli_scratch, 0500), 0);
         offc_atomic_step failed;
         assert_int_equal(offc_atomic_write(path, "replacement", 11, &failed), EACCES);
         assert_int_equal(failed, OFFC_ATOMIC_CREATE);
-        assert_int_equal(chmod(scratch_dir, 0700), 0);
+        assert_int_equal(chmod(tcli_scratch, 0700), 0);
         char *got = tu_read_file(path, NULL);
         assert_string_equal(got, "original bytes\n");
         free(got);
@@ -670,66 +629,15 @@ static void test_atomic_write_failures_leave_original(void **state) {
 
 /* ---- the command ---- */
 
-typedef struct run_opts {
-    const char *input;      /* file for standard input, or NULL for /dev/null */
-    const char *env;        /* "NAME=VALUE" to add, or NULL */
-    rlim_t max_file_size;   /* RLIMIT_FSIZE for the child, or 0 for none */
-} run_opts;
-
-/* Runs offc with args; captures stdout and stderr (malloc'd); returns the exit status. */
-static int run(const run_opts *o, char **out, char **err, ...) {
-    char *args[16];
-    int n = 0;
-    args[n++] = offc;
-    va_list ap;
-    va_start(ap, err);
-    for (char *a; n < 15 && (a = va_arg(ap, char *)) != NULL;) args[n++] = a;
-    va_end(ap);
-    args[n] = NULL;
-    char out_path[PATH_MAX + 64], err_path[PATH_MAX + 64];
-    snprintf(out_path, sizeof out_path, "/tmp/offc-nz-out-XXXXXX");
-    snprintf(err_path, sizeof err_path, "/tmp/offc-nz-err-XXXXXX");
-    int fo = mkstemp(out_path), fe = mkstemp(err_path);
-    assert_true(fo >= 0 && fe >= 0);
-    pid_t pid = fork();
-    assert_true(pid >= 0);
-    if (pid == 0) {
-        dup2(fo, 1);
-        dup2(fe, 2);
-        int in = open(o && o->input ? o->input : "/dev/null", O_RDONLY);
-        dup2(in, 0);
-        if (o && o->env) putenv((char *)o->env);
-        if (o && o->max_file_size) {
-            /* A write past the limit then fails with EFBIG, as on a full disk, instead of
-             * killing the process. */
-            signal(SIGXFSZ, SIG_IGN);
-            struct rlimit rl = {o->max_file_size, o->max_file_size};
-            setrlimit(RLIMIT_FSIZE, &rl);
-        }
-        execv(offc, args);
-        _exit(127);
-    }
-    int status;
-    assert_int_equal(waitpid(pid, &status, 0), pid);
-    close(fo);
-    close(fe);
-    *out = tu_read_file(out_path, NULL);
-    *err = tu_read_file(err_path, NULL);
-    unlink(out_path);
-    unlink(err_path);
-    assert_true(WIFEXITED(status));
-    return WEXITSTATUS(status);
-}
-
 static void test_cli_writes_and_exit_codes(void **state) {
     (void)state;
     char in[PATH_MAX + 64], out_file[PATH_MAX + 64], list[512];
     char *out, *err;
     scratch_path(in, sizeof in, "crate.off");
-    spit(in, crate);
+    tcli_write_text(in, crate);
     assert_int_equal(chmod(in, 0604), 0);
     /* standard output */
-    assert_int_equal(run(NULL, &out, &err, "normalise", in, NULL), 0);
+    assert_int_equal(TCLI_RUN(NULL, &out, &err, "normalise", in), 0);
     char *want = rewrite(crate, &(rewrite_target){{"meters", "newtons", "kilograms", "seconds", "radians"}}, NULL, NULL);
     assert_string_equal(out, want);
     assert_string_equal(err, "");
@@ -737,7 +645,7 @@ static void test_cli_writes_and_exit_codes(void **state) {
     free(err);
     /* -o: a new file, the input untouched */
     scratch_path(out_file, sizeof out_file, "crate.si.off");
-    assert_int_equal(run(NULL, &out, &err, "normalise", "--to=si", in, "-o", out_file, NULL), 0);
+    assert_int_equal(TCLI_RUN(NULL, &out, &err, "normalise", "--to=si", in, "-o", out_file), 0);
     assert_string_equal(out, "");
     free(out);
     free(err);
@@ -748,7 +656,9 @@ static void test_cli_writes_and_exit_codes(void **state) {
     assert_string_equal(got, crate);
     free(got);
     /* --in-place keeps the permissions; the flags override --to */
-    assert_int_equal(run(NULL, &out, &err, "normalise", "--in-place", "--length", "inches", "--angle=degrees", in, NULL), 0);
+    assert_int_equal(
+        TCLI_RUN(NULL, &out, &err, "normalise", "--in-place", "--length", "inches", "--angle=degrees", in),
+        0);
     free(out);
     free(err);
     got = tu_read_file(in, NULL);
@@ -769,15 +679,15 @@ static void test_cli_refuses_and_reports(void **state) {
     char in[PATH_MAX + 64], out_file[PATH_MAX + 64], list[512];
     char *out, *err;
     scratch_path(in, sizeof in, "bad.off");
-    spit(in, "defunits\n    dimension furlongz\ndefend\n");
+    tcli_write_text(in, "defunits\n    dimension furlongz\ndefend\n");
     scratch_path(out_file, sizeof out_file, "never.off");
-    assert_int_equal(run(NULL, &out, &err, "normalise", "--color=never", in, "-o", out_file, NULL), 1);
+    assert_int_equal(TCLI_RUN(NULL, &out, &err, "normalise", "--color=never", in, "-o", out_file), 1);
     assert_string_equal(out, "");
     assert_non_null(strstr(err, "bad.off:2:15: error: unknown unit 'furlongz'; did you mean 'furlongs'? [unknown-unit]"));
     assert_non_null(strstr(err, "1 error, 0 warnings in 1 file"));
     free(out);
     free(err);
-    assert_int_equal(run(NULL, &out, &err, "normalise", "--in-place", in, NULL), 1);
+    assert_int_equal(TCLI_RUN(NULL, &out, &err, "normalise", "--in-place", in), 1);
     free(out);
     free(err);
     char *got = tu_read_file(in, NULL);
@@ -788,16 +698,15 @@ static void test_cli_refuses_and_reports(void **state) {
 }
 
 static void expect_usage_error(const char *needle, ...) {
-    char *args[12];
-    int n = 0;
+    const char *args[12] = {"normalise"};
+    int n = 1;
     va_list ap;
     va_start(ap, needle);
-    for (char *a; n < 11 && (a = va_arg(ap, char *)) != NULL;) args[n++] = a;
+    for (const char *a; n < 11 && (a = va_arg(ap, const char *)) != NULL;) args[n++] = a;
     va_end(ap);
     args[n] = NULL;
     char *out, *err;
-    int rc = run(NULL, &out, &err, "normalise", n > 0 ? args[0] : NULL, n > 1 ? args[1] : NULL,
-                 n > 2 ? args[2] : NULL, n > 3 ? args[3] : NULL, NULL);
+    int rc = tcli_run(NULL, &out, &err, args);
     if (rc != 2 || !strstr(err, needle)) fail_msg("exit %d, stderr:\n%s\nwanted exit 2 and '%s'", rc, err, needle);
     assert_string_equal(out, "");
     free(out);
@@ -829,10 +738,10 @@ static void test_cli_failed_write_leaves_original(void **state) {
     size_t len;
     char *text = tu_read_file("examples/su25.off", &len);
     scratch_path(in, sizeof in, "su25.off");
-    spit(in, text);
+    tcli_write_text(in, text);
     char *out, *err;
-    run_opts o = {NULL, NULL, 4096};
-    assert_int_equal(run(&o, &out, &err, "normalise", "--length=feet", "--in-place", in, NULL), 2);
+    tcli_opts o = {.max_file_size = 4096};
+    assert_int_equal(TCLI_RUN(&o, &out, &err, "normalise", "--length=feet", "--in-place", in), 2);
     assert_non_null(strstr(err, "cannot write"));
     assert_non_null(strstr(err, "it is unchanged"));
     free(out);
@@ -851,14 +760,14 @@ static void test_cli_failed_write_leaves_original(void **state) {
 static void test_cli_lint_si_without_database(void **state) {
     (void)state;
     char *out, *err;
-    run_opts o = {NULL, "UDUNITS2_XML_PATH=/nonexistent/offc/udunits2.xml", 0};
-    assert_int_equal(run(&o, &out, &err, "lint", "--color=never", "examples/cube.off", "examples/jet.off",
-                         "examples/primitives.off", "examples/su25.off", NULL),
+    tcli_opts o = {.env = "UDUNITS2_XML_PATH=/nonexistent/offc/udunits2.xml"};
+    assert_int_equal(TCLI_RUN(&o, &out, &err, "lint", "--color=never", "examples/cube.off",
+                              "examples/jet.off", "examples/primitives.off", "examples/su25.off"),
                      0);
     assert_string_equal(err, "0 errors, 0 warnings in 4 files\n");
     free(out);
     free(err);
-    assert_int_equal(run(&o, &out, &err, "lint", "--color=never", "examples/auv.off", NULL), 1);
+    assert_int_equal(TCLI_RUN(&o, &out, &err, "lint", "--color=never", "examples/auv.off"), 1);
     assert_non_null(strstr(err, "/nonexistent/offc/udunits2.xml"));
     assert_non_null(strstr(err, "[no-unit-database]"));
     free(out);
@@ -867,13 +776,7 @@ static void test_cli_lint_si_without_database(void **state) {
 
 int main(int argc, char **argv) {
     (void)argc;
-    /* build/tests/test_normalise -> build/offc */
-    snprintf(offc, sizeof offc, "%s", argv[0]);
-    char *slash = strrchr(offc, '/');
-    if (slash) *slash = '\0';
-    slash = strrchr(offc, '/');
-    if (slash) snprintf(slash + 1, sizeof offc - (size_t)(slash + 1 - offc), "offc");
-    else snprintf(offc, sizeof offc, "offc");
+    tcli_init(argv[0], "offc-normalise");
 
     const struct CMUnitTest rewriter[] = {
         cmocka_unit_test(test_shortest_numbers),

@@ -9,13 +9,7 @@
 #define TEST_ASCII_SHARED_ONLY
 #include "test_ascii.c"
 
-#include <fcntl.h>
-#include <limits.h>
-#include <signal.h>
-#include <sys/resource.h>
-#include <sys/stat.h>
-#include <sys/wait.h>
-#include <unistd.h>
+#include "testcli.h"
 
 #include "npsoff/load.h"
 #include "npsoff/offb.h"
@@ -192,135 +186,24 @@ static void test_compact_examples(void **state) {
 
 /* ---- the commands ---- */
 
-static char offc[PATH_MAX];    /* the driver, beside the tests' folder */
-static char scratch[PATH_MAX]; /* a fresh folder per test */
-
-static int scratch_setup(void **state) {
-    (void)state;
-    snprintf(scratch, sizeof scratch, "/tmp/offc-convert-XXXXXX");
-    assert_non_null(mkdtemp(scratch));
-    return 0;
-}
-
-static int scratch_teardown(void **state) {
-    (void)state;
-    char cmd[PATH_MAX + 16];
-    snprintf(cmd, sizeof cmd, "rm -rf '%s'", scratch);
-    assert_int_equal(system(cmd), 0);
-    return 0;
-}
-
-static const char *at(const char *name) {
-    static char paths[8][PATH_MAX + 512];
-    static int next;
-    char *p = paths[next++ % 8];
-    snprintf(p, sizeof paths[0], "%s/%s", scratch, name);
-    return p;
-}
-
-static void spit_bytes(const char *path, const void *data, size_t n) {
-    FILE *f = fopen(path, "wb");
-    assert_non_null(f);
-    assert_int_equal(fwrite(data, 1, n, f), n);
-    assert_int_equal(fclose(f), 0);
-}
-
 static bool exists(const char *path) {
     struct stat st;
     return stat(path, &st) == 0;
 }
 
-typedef struct run_opts {
-    const char *input;    /* standard input from this file, or /dev/null */
-    rlim_t max_file_size; /* RLIMIT_FSIZE for the child, or 0 */
-    bool terminal;        /* standard error is a pseudo-terminal */
-} run_opts;
-
-/* Runs offc with the arguments (NULL-terminated); stdout and stderr are captured (malloc'd).
- * Returns the exit status. */
-static int run(const run_opts *o, char **out, char **err, ...) {
-    char *args[32];
-    int n = 0;
-    args[n++] = offc;
-    va_list ap;
-    va_start(ap, err);
-    for (char *a; n < 31 && (a = va_arg(ap, char *)) != NULL;)
-        args[n++] = a;
-    va_end(ap);
-    args[n] = NULL;
-    char out_path[] = "/tmp/offc-cv-out-XXXXXX", err_path[] = "/tmp/offc-cv-err-XXXXXX";
-    int fo = mkstemp(out_path), fe = mkstemp(err_path);
-    assert_true(fo >= 0 && fe >= 0);
-    int master = -1;
-    char *slave = NULL;
-    if (o && o->terminal) {
-        master = posix_openpt(O_RDWR | O_NOCTTY);
-        assert_true(master >= 0);
-        assert_int_equal(grantpt(master), 0);
-        assert_int_equal(unlockpt(master), 0);
-        slave = ptsname(master);
-        assert_non_null(slave);
-    }
-    pid_t pid = fork();
-    assert_true(pid >= 0);
-    if (pid == 0) {
-        dup2(fo, 1);
-        if (slave) {
-            int t = open(slave, O_RDWR | O_NOCTTY);
-            dup2(t, 2);
-        } else {
-            dup2(fe, 2);
-        }
-        int in = open(o && o->input ? o->input : "/dev/null", O_RDONLY);
-        dup2(in, 0);
-        if (o && o->max_file_size) {
-            signal(SIGXFSZ, SIG_IGN); /* a write past the limit fails with EFBIG instead */
-            struct rlimit rl = {o->max_file_size, o->max_file_size};
-            setrlimit(RLIMIT_FSIZE, &rl);
-        }
-        execv(offc, args);
-        _exit(127);
-    }
-    int status;
-    if (master >= 0) {
-        /* Drain the terminal while the child runs, so it never blocks on a full buffer. */
-        size_t cap = 1 << 16, len = 0;
-        char *buf = malloc(cap);
-        for (;;) {
-            ssize_t k = read(master, buf + len, cap - len - 1);
-            if (k <= 0) break; /* EIO once the child has closed its side */
-            len += (size_t)k;
-            if (len + 1 == cap) buf = realloc(buf, cap *= 2);
-        }
-        buf[len] = '\0';
-        close(master);
-        *err = buf;
-    }
-    assert_int_equal(waitpid(pid, &status, 0), pid);
-    close(fo);
-    close(fe);
-    *out = tu_read_file(out_path, NULL);
-    if (master < 0) *err = tu_read_file(err_path, NULL);
-    unlink(out_path);
-    unlink(err_path);
-    assert_true(WIFEXITED(status));
-    return WEXITSTATUS(status);
-}
-
 /* Runs offc, expects an exit status, frees the output; returns stderr (malloc'd). */
-static char *expect_run(int want, const run_opts *o, ...) {
-    char *args[32];
+static char *expect_run(int want, const tcli_opts *o, ...) {
+    const char *args[32];
     int n = 0;
     va_list ap;
     va_start(ap, o);
-    for (char *a; n < 31 && (a = va_arg(ap, char *)) != NULL;)
+    for (const char *a; n < 31 && (a = va_arg(ap, const char *)) != NULL;)
         args[n++] = a;
     va_end(ap);
     for (int i = n; i < 32; i++)
         args[i] = NULL;
     char *out, *err;
-    int rc = run(o, &out, &err, args[0], args[1], args[2], args[3], args[4], args[5], args[6], args[7],
-                 args[8], args[9], args[10], args[11], NULL);
+    int rc = tcli_run(o, &out, &err, args);
     if (rc != want)
         fail_msg("offc %s %s: exit %d, expected %d; stderr:\n%s", args[0], args[1] ? args[1] : "", rc, want,
                  err);
@@ -395,8 +278,8 @@ static void test_cli_batch(void **state) {
     (void)state;
     size_t n;
     char **paths = example_paths(&n);
-    spit_bytes(at("broken.off"), "defmaterial defend\n", 19);
-    spit_bytes(at("short.offb"), NPSOFF_OFFB_SIGNATURE "\1\0", 10);
+    tcli_write(at("broken.off"), "defmaterial defend\n", 19);
+    tcli_write(at("short.offb"), NPSOFF_OFFB_SIGNATURE "\1\0", 10);
     char *err = expect_run(1, NULL, "convert", "--out-dir", at("out"), paths[0], at("broken.off"), paths[1],
                            at("short.offb"), paths[2], NULL);
     assert_null(strchr(err, '\r'));
@@ -428,8 +311,8 @@ static void test_cli_batch(void **state) {
     assert_int_equal(mkdir(at("a"), 0700), 0);
     assert_int_equal(mkdir(at("b"), 0700), 0);
     blob cube = file_blob("examples/cube.off");
-    spit_bytes(at("a/x.off"), cube.data, cube.size);
-    spit_bytes(at("b/x.off"), cube.data, cube.size);
+    tcli_write(at("a/x.off"), cube.data, cube.size);
+    tcli_write(at("b/x.off"), cube.data, cube.size);
     free(cube.data);
     err = expect_run(1, NULL, "convert", "--out-dir", at("out3"), at("a/x.off"), at("b/x.off"), NULL);
     assert_non_null(strstr(err, "would write"));
@@ -440,7 +323,7 @@ static void test_cli_batch(void **state) {
 /* On a terminal, "[i/n] name" lines, each overwritten by the next and erased at the end. */
 static void test_cli_progress_on_a_terminal(void **state) {
     (void)state;
-    run_opts tty = {NULL, 0, true};
+    tcli_opts tty = {.terminal = true};
     char *err =
         expect_run(0, &tty, "convert", "--out-dir", at("out"), "examples/cube.off", "examples/auv.off", NULL);
     assert_non_null(strstr(err, "\r[1/2] examples/cube.off"));
@@ -489,8 +372,8 @@ static void test_cli_usage_errors(void **state) {
 /* A write that fails (the disk fills: a file size limit) leaves the old file whole. */
 static void test_cli_failed_write_leaves_original(void **state) {
     (void)state;
-    spit_bytes(at("old.offb"), "old bytes", 9);
-    run_opts small = {NULL, 4096, false};
+    tcli_write(at("old.offb"), "old bytes", 9);
+    tcli_opts small = {.max_file_size = 4096};
     char *err = expect_run(2, &small, "convert", "examples/su25.off", "-o", at("old.offb"), NULL);
     assert_non_null(strstr(err, "cannot write"));
     assert_non_null(strstr(err, "it is unchanged"));
@@ -512,18 +395,18 @@ static void test_cli_lint_and_info_on_binary(void **state) {
     /* Corruptions: truncated, a flipped byte in the first section (its CRC), CR LF turned
      * into LF in transfer. */
     blob good = file_blob(at("auv.offb"));
-    spit_bytes(at("cut.offb"), good.data, good.size / 2);
+    tcli_write(at("cut.offb"), good.data, good.size / 2);
     uint64_t first;
     memcpy(&first, (const unsigned char *)good.data + NPSOFF_OFFB_HEADER_SIZE + NPSOFF_OFFB_E_OFFSET,
            sizeof first);
     assert_true(first < good.size);
     ((unsigned char *)good.data)[first] ^= 0x40;
-    spit_bytes(at("flipped.offb"), good.data, good.size);
+    tcli_write(at("flipped.offb"), good.data, good.size);
     ((unsigned char *)good.data)[first] ^= 0x40;
     unsigned char *mangled = malloc(good.size);
     memcpy(mangled, good.data, 4);
     memcpy(mangled + 4, (const unsigned char *)good.data + 5, good.size - 5); /* "\r\n" -> "\n" */
-    spit_bytes(at("mangled.off"), mangled, good.size - 1);
+    tcli_write(at("mangled.off"), mangled, good.size - 1);
     free(mangled);
     static const char *const bad[] = {"cut.offb", "flipped.offb", "mangled.off"};
     for (size_t i = 0; i < 3; i++) {
@@ -539,16 +422,16 @@ static void test_cli_lint_and_info_on_binary(void **state) {
         free(err);
     }
     char *out;
-    assert_int_equal(run(NULL, &out, &err, "lint", "--format=json", at("cut.offb"), NULL), 1);
+    assert_int_equal(TCLI_RUN(NULL, &out, &err, "lint", "--format=json", at("cut.offb")), 1);
     assert_non_null(strstr(out, "\"rule\":\"bad-binary\",\"line\":0"));
     free(out);
     free(err);
     /* standard input, and a directory holding .offb files */
-    run_opts from_file = {at("flipped.offb"), 0, false};
+    tcli_opts from_file = {.input = at("flipped.offb")};
     err = expect_run(1, &from_file, "lint", "-", NULL);
     assert_non_null(strstr(err, "<stdin>: error: "));
     free(err);
-    err = expect_run(1, NULL, "lint", scratch, NULL); /* auv.offb, cut.offb, flipped.offb, mangled.off */
+    err = expect_run(1, NULL, "lint", tcli_scratch, NULL); /* auv.offb, cut.offb, flipped.offb, mangled.off */
     assert_non_null(strstr(err, "3 errors, 0 warnings in 4 files\n"));
     free(err);
     err = expect_run(0, NULL, "lint", "--disable=bad-binary", at("cut.offb"), NULL);
@@ -556,8 +439,8 @@ static void test_cli_lint_and_info_on_binary(void **state) {
 
     /* info on the binary says what info on its text says, byte for byte. */
     char *text_out, *bin_out, *e1, *e2;
-    assert_int_equal(run(NULL, &text_out, &e1, "info", "examples/auv.off", NULL), 0);
-    assert_int_equal(run(NULL, &bin_out, &e2, "info", at("auv.offb"), NULL), 0);
+    assert_int_equal(TCLI_RUN(NULL, &text_out, &e1, "info", "examples/auv.off"), 0);
+    assert_int_equal(TCLI_RUN(NULL, &bin_out, &e2, "info", at("auv.offb")), 0);
     assert_string_equal(bin_out, text_out);
     /* The bend spring constants the file left out are computed per polygon at run time. */
     assert_non_null(strstr(text_out, "\n  bend stiffness   per polygon, critically damped at 10 Hz  (computed)\n"
@@ -569,15 +452,15 @@ static void test_cli_lint_and_info_on_binary(void **state) {
         fputs("defphysics\n  mass_amount 2\n  inertia 1 1 1 0 0 0\n  bend_stiffness 2500\n"
               "  bend_damping 40\ndefend\n", f);
         assert_int_equal(fclose(f), 0);
-        assert_int_equal(run(NULL, &text_out, &e1, "info", at("bend.off"), NULL), 0);
+        assert_int_equal(TCLI_RUN(NULL, &text_out, &e1, "info", at("bend.off")), 0);
         assert_non_null(strstr(text_out, "\n  bend stiffness   2500 N/m\n  bend damping     40 N s/m\n"));
         free(text_out), free(e1);
-        assert_int_equal(run(NULL, &text_out, &e1, "info", "--format=json", at("bend.off"), NULL), 0);
+        assert_int_equal(TCLI_RUN(NULL, &text_out, &e1, "info", "--format=json", at("bend.off")), 0);
         assert_non_null(strstr(text_out, "\"bend_stiffness\":2500,\"bend_damping\":40,"));
         free(text_out), free(e1);
     }
-    assert_int_equal(run(NULL, &text_out, &e1, "info", "--format=json", "examples/auv.off", NULL), 0);
-    assert_int_equal(run(NULL, &bin_out, &e2, "info", "--format=json", at("auv.offb"), NULL), 0);
+    assert_int_equal(TCLI_RUN(NULL, &text_out, &e1, "info", "--format=json", "examples/auv.off"), 0);
+    assert_int_equal(TCLI_RUN(NULL, &bin_out, &e2, "info", "--format=json", at("auv.offb")), 0);
     assert_string_equal(bin_out, text_out);
     free(text_out), free(bin_out), free(e1), free(e2);
     free(good.data);
@@ -591,22 +474,14 @@ static int teardown(void **state) {
 
 int main(int argc, char **argv) {
     (void)argc;
-    /* build/tests/test_roundtrip -> build/offc */
-    snprintf(offc, sizeof offc, "%s", argv[0]);
-    char *slash = strrchr(offc, '/');
-    if (slash) *slash = '\0';
-    slash = strrchr(offc, '/');
-    if (slash)
-        snprintf(slash + 1, sizeof offc - (size_t)(slash + 1 - offc), "offc");
-    else
-        snprintf(offc, sizeof offc, "offc");
+    tcli_init(argv[0], "offc-convert");
 
     const struct CMUnitTest trips[] = {
         cmocka_unit_test(test_examples),
         cmocka_unit_test(test_random_objects),
         cmocka_unit_test(test_compact_examples),
     };
-#define CLI(test) cmocka_unit_test_setup_teardown(test, scratch_setup, scratch_teardown)
+#define CLI(test) cmocka_unit_test_setup_teardown(test, tcli_scratch_setup, tcli_scratch_teardown)
     const struct CMUnitTest commands[] = {
         CLI(test_cli_converts_both_ways),
         CLI(test_cli_batch),

@@ -4,16 +4,9 @@
  * what its text prints, frozen objects, and every usage error with its exact message. */
 #define _GNU_SOURCE
 #include "testutil.h"
+#include "testcli.h"
 
-#include <fcntl.h>
-#include <limits.h>
 #include <math.h>
-#include <sys/stat.h>
-#include <sys/wait.h>
-#include <unistd.h>
-
-static char offc[PATH_MAX];    /* the driver, beside the tests' folder */
-static char scratch[PATH_MAX]; /* a fresh folder per test */
 
 /* A 1 kg body with no forces and no geometry: only what the runtime does moves it. */
 static const char box_off[] =
@@ -57,80 +50,11 @@ static const char more_info[] = "Try 'offc sim --help' for more information.\n";
 
 /* ---- helpers ---- */
 
-static int scratch_setup(void **state) {
-    (void)state;
-    snprintf(scratch, sizeof scratch, "/tmp/offc-sim-XXXXXX");
-    assert_non_null(mkdtemp(scratch));
-    return 0;
-}
-
-static int scratch_teardown(void **state) {
-    (void)state;
-    char cmd[PATH_MAX + 16];
-    snprintf(cmd, sizeof cmd, "rm -rf '%s'", scratch);
-    assert_int_equal(system(cmd), 0);
-    return 0;
-}
-
-/* scratch/NAME, in one of a few rotating buffers. */
-static const char *at(const char *name) {
-    static char paths[8][PATH_MAX + 512];
-    static int next;
-    char *p = paths[next++ % 8];
-    snprintf(p, sizeof paths[0], "%s/%s", scratch, name);
-    return p;
-}
-
-static const char *spit(const char *name, const char *text) {
-    const char *path = at(name);
-    FILE *f = fopen(path, "wb");
-    assert_non_null(f);
-    assert_int_equal(fwrite(text, 1, strlen(text), f), strlen(text));
-    assert_int_equal(fclose(f), 0);
-    return path;
-}
-
-/* Runs offc with argv (NULL-terminated, without the program); stdout and stderr are captured
- * (malloc'd).  Returns the exit status. */
-static int runv(char **out, char **err, const char *const *argv) {
-    const char *args[40];
-    int n = 0;
-    args[n++] = offc;
-    for (; argv[n - 1] && n < 39; n++)
-        args[n] = argv[n - 1];
-    args[n] = NULL;
-    char out_path[] = "/tmp/offc-sim-out-XXXXXX", err_path[] = "/tmp/offc-sim-err-XXXXXX";
-    int fo = mkstemp(out_path), fe = mkstemp(err_path);
-    assert_true(fo >= 0 && fe >= 0);
-    pid_t pid = fork();
-    assert_true(pid >= 0);
-    if (pid == 0) {
-        dup2(fo, 1);
-        dup2(fe, 2);
-        int in = open("/dev/null", O_RDONLY);
-        dup2(in, 0);
-        execv(offc, (char *const *)args);
-        _exit(127);
-    }
-    int status;
-    assert_int_equal(waitpid(pid, &status, 0), pid);
-    close(fo);
-    close(fe);
-    *out = tu_read_file(out_path, NULL);
-    *err = tu_read_file(err_path, NULL);
-    unlink(out_path);
-    unlink(err_path);
-    assert_true(WIFEXITED(status));
-    return WEXITSTATUS(status);
-}
-
-#define RUN(out, err, ...) runv(out, err, (const char *const[]){__VA_ARGS__, NULL})
-
 /* Runs offc, which must exit with `want` and print nothing on stderr unless allowed; returns
  * stdout (malloc'd). */
 static char *sim_ok(int want, const char *const *argv) {
     char *out, *err;
-    int rc = runv(&out, &err, argv);
+    int rc = tcli_run(NULL, &out, &err, argv);
     if (rc != want || (want == 0 && err[0])) fail_msg("offc sim: exit %d (expected %d); stderr:\n%s", rc, want, err);
     free(err);
     return out;
@@ -195,7 +119,7 @@ static void expect_near(double got, double want, double tol, const char *what) {
 /* Free fall from rest under --gravity 9.8: RK4 is exact for constant acceleration. */
 static void test_csv_free_fall(void **state) {
     (void)state;
-    const char *box = spit("box.off", box_off);
+    const char *box = tcli_spit("box.off", box_off);
     char *csv = SIM(box, "--gravity", "9.8", "--duration", "2", "--dt", "0.01", "--every", "10");
     assert_memory_equal(csv, csv_header, strlen(csv_header));
     /* 200 steps, a sample every 10 and at 0: 21 rows after the header. */
@@ -216,7 +140,7 @@ static void test_csv_free_fall(void **state) {
 /* The defaults: 10 s at 0.01 s, a sample every 10 steps; no gravity unless a file has it. */
 static void test_csv_defaults_and_counts(void **state) {
     (void)state;
-    const char *box = spit("box.off", box_off);
+    const char *box = tcli_spit("box.off", box_off);
     char *csv = SIM(box);
     assert_int_equal(count_lines(csv), 1 + 101);
     assert_non_null(strstr(csv, "\n10,box,0,0,0,0,0,0,0,0,0,0,0,0\n"));
@@ -250,7 +174,7 @@ static void test_csv_defaults_and_counts(void **state) {
  * rk4 y = a t^2 / 2; semi-implicit y = a (t^2 + t dt) / 2; the paper's y = a (t^2 / 2 + t dt). */
 static void test_integrators(void **state) {
     (void)state;
-    const char *box = spit("box.off", box_off);
+    const char *box = tcli_spit("box.off", box_off);
     static const struct {
         const char *name;
         double y1;
@@ -268,7 +192,7 @@ static void test_integrators(void **state) {
  * is given about its own X. */
 static void test_frames(void **state) {
     (void)state;
-    const char *turned = spit("turned.off",
+    const char *turned = tcli_spit("turned.off",
                               "defunits dimension meters force newtons mass kilograms angle degrees time seconds defend\n"
                               "defphysics\n"
                               "    orientation 0.0 90.0 0.0\n"
@@ -301,7 +225,7 @@ static void test_frames(void **state) {
  * same, as one sample. */
 static void test_json_matches_csv(void **state) {
     (void)state;
-    const char *box = spit("box.off", box_off);
+    const char *box = tcli_spit("box.off", box_off);
     char *csv = SIM(box, "--gravity", "9.8", "--duration", "2", "--every", "25");
     char *json = SIM(box, "--gravity", "9.8", "--duration", "2", "--every", "25", "--format", "json");
     static const char head[] =
@@ -350,7 +274,7 @@ static void test_set_jet_thrust(void **state) {
                                 "--set", "left_engine.direction=5.16,0.15,0.55",
                                 "--set", "left_aileron.asleep=true", "--set", "right_aileron.asleep=true",
                                 "--set=stabilizer.asleep=true", NULL};
-    int rc = runv(&out, &err, argv);
+    int rc = tcli_run(NULL, &out, &err, argv);
     if (rc != 0) fail_msg("exit %d: %s", rc, err);
     assert_string_equal(err, "");
     double len = sqrt(5.16 * 5.16 + 0.15 * 0.15 + 0.55 * 0.55), a = 32000.0 / 16000.0;
@@ -373,7 +297,7 @@ static void test_set_jet_thrust(void **state) {
     /* beyond its constraints, the force applies its limit and a warning says so */
     const char *const over[] = {"sim", "examples/jet.off", "--duration", "0.1", "--set",
                                 "left_engine.magnitude=100000", NULL};
-    assert_int_equal(runv(&out, &err, over), 0);
+    assert_int_equal(tcli_run(NULL, &out, &err, over), 0);
     assert_string_equal(err, "offc: warning: --set 'left_engine.magnitude=100000': outside the force's magnitude "
                              "constraints 0 to 80000 N; it applies 80000 N\n");
     free(out);
@@ -384,7 +308,8 @@ static void test_set_jet_thrust(void **state) {
 static void test_set_names(void **state) {
     (void)state;
     char *out, *err;
-    assert_int_equal(RUN(&out, &err, "sim", "examples/jet.off", "--set", "left_engin.magnitude=1"), 2);
+    assert_int_equal(TCLI_RUN(NULL, &out, &err, "sim", "examples/jet.off", "--set", "left_engin.magnitude=1"),
+                     2);
     assert_string_equal(out, "");
     char want[512];
     snprintf(want, sizeof want, "offc: --set 'left_engin.magnitude=1': no force 'left_engin'; did you mean "
@@ -393,14 +318,16 @@ static void test_set_names(void **state) {
     free(out);
     free(err);
 
-    assert_int_equal(RUN(&out, &err, "sim", "examples/jet.off", "--set", "jte/left_engine.magnitude=1"), 2);
+    assert_int_equal(
+        TCLI_RUN(NULL, &out, &err, "sim", "examples/jet.off", "--set", "jte/left_engine.magnitude=1"), 2);
     snprintf(want, sizeof want, "offc: --set 'jte/left_engine.magnitude=1': no object 'jte'; did you mean "
                                 "'jet'?\n%s", more_info);
     assert_string_equal(err, want);
     free(out);
     free(err);
 
-    assert_int_equal(RUN(&out, &err, "sim", "examples/jet.off", "--set", "jet/rudderr.asleep=true"), 2);
+    assert_int_equal(
+        TCLI_RUN(NULL, &out, &err, "sim", "examples/jet.off", "--set", "jet/rudderr.asleep=true"), 2);
     snprintf(want, sizeof want, "offc: --set 'jet/rudderr.asleep=true': no force on 'jet' named 'rudderr'; did "
                                 "you mean 'rudder'?\n%s", more_info);
     assert_string_equal(err, want);
@@ -408,7 +335,7 @@ static void test_set_names(void **state) {
     free(err);
 
     /* two jets: the second is jet#2, and a bare force name is ambiguous */
-    assert_int_equal(RUN(&out, &err, "sim", "examples/jet.off", "examples/jet.off", "--set",
+    assert_int_equal(TCLI_RUN(NULL, &out, &err, "sim", "examples/jet.off", "examples/jet.off", "--set",
                          "left_engine.magnitude=1"), 2);
     snprintf(want, sizeof want, "offc: --set 'left_engine.magnitude=1': 'jet' and 'jet#2' both have a force "
                                 "'left_engine'; name one as OBJECT/FORCE\n%s", more_info);
@@ -431,7 +358,7 @@ static void test_set_names(void **state) {
 /* --gravity replaces the file's own gravity (it does not add to it); 0 removes it. */
 static void test_gravity_replaces(void **state) {
     (void)state;
-    const char *fall = spit("fall.off", fall_off);
+    const char *fall = tcli_spit("fall.off", fall_off);
     char *csv = SIM(fall, "--duration", "1");
     expect_near(field(row(csv, "1,fall"), 3), -0.5, 1e-9, "the file's 1 m/s^2");
     free(csv);
@@ -457,12 +384,12 @@ static void test_gravity_replaces(void **state) {
 /* An .offb prints byte for byte what its text prints, CSV and JSON. */
 static void test_binary_input_same_output(void **state) {
     (void)state;
-    const char *box = spit("box.off", box_off);
+    const char *box = tcli_spit("box.off", box_off);
     const char *boxb = at("box.offb"), *jetb = at("jet.offb");
     char *out, *err;
-    assert_int_equal(RUN(&out, &err, "convert", box, "-o", boxb), 0);
+    assert_int_equal(TCLI_RUN(NULL, &out, &err, "convert", box, "-o", boxb), 0);
     free(out), free(err);
-    assert_int_equal(RUN(&out, &err, "convert", "examples/jet.off", "-o", jetb), 0);
+    assert_int_equal(TCLI_RUN(NULL, &out, &err, "convert", "examples/jet.off", "-o", jetb), 0);
     free(out), free(err);
     static const char *const formats[] = {"--format=csv", "--format=json"};
     for (int i = 0; i < 2; i++) {
@@ -481,7 +408,7 @@ static void test_binary_input_same_output(void **state) {
     assert_int_equal(fseek(f, 40, SEEK_SET), 0);
     assert_int_equal(fputc(0x55, f), 0x55);
     assert_int_equal(fclose(f), 0);
-    assert_int_equal(RUN(&out, &err, "sim", boxb), 1);
+    assert_int_equal(TCLI_RUN(NULL, &out, &err, "sim", boxb), 1);
     assert_string_equal(out, "");
     assert_non_null(strstr(err, "[bad-binary]"));
     assert_memory_equal(err, boxb, strlen(boxb));
@@ -493,11 +420,11 @@ static void test_binary_input_same_output(void **state) {
 /* A file with errors: its diagnostics exactly as lint prints them, exit 1, nothing run. */
 static void test_file_with_errors(void **state) {
     (void)state;
-    const char *bad = spit("bad.off", "defmaterial defend\n");
-    const char *box = spit("box.off", box_off);
+    const char *bad = tcli_spit("bad.off", "defmaterial defend\n");
+    const char *box = tcli_spit("box.off", box_off);
     char *lint_out, *lint_err, *out, *err;
-    assert_int_equal(RUN(&lint_out, &lint_err, "lint", "--color=never", bad), 1);
-    assert_int_equal(RUN(&out, &err, "sim", "--color=never", box, bad), 1);
+    assert_int_equal(TCLI_RUN(NULL, &lint_out, &lint_err, "lint", "--color=never", bad), 1);
+    assert_int_equal(TCLI_RUN(NULL, &out, &err, "sim", "--color=never", box, bad), 1);
     assert_string_equal(out, "");
     assert_non_null(strstr(lint_err, "error: 'defmaterial' needs a name [missing-name]"));
     /* lint's summary line is lint's own */
@@ -514,9 +441,9 @@ static void test_file_with_errors(void **state) {
  * is sampled as it stood. */
 static void test_frozen_object(void **state) {
     (void)state;
-    const char *kick = spit("kick.off", kick_off);
+    const char *kick = tcli_spit("kick.off", kick_off);
     char *out, *err;
-    assert_int_equal(RUN(&out, &err, "sim", kick, "--duration", "0.05", "--every", "1", "--set",
+    assert_int_equal(TCLI_RUN(NULL, &out, &err, "sim", kick, "--duration", "0.05", "--every", "1", "--set",
                          "kick.magnitude=1e308"), 1);
     /* 1e308 N on 1 g is an infinite acceleration: the first step freezes it at rest */
     assert_string_equal(err, "offc: object 'kick' froze at t=0.01 s: its state became non-finite; it stays as it "
@@ -524,7 +451,7 @@ static void test_frozen_object(void **state) {
     assert_int_equal(count_lines(out), 1 + 6);
     assert_non_null(strstr(out, "\n0.05,kick,0,0,0,0,0,0,0,0,0,0,0,0\n"));
     free(out), free(err);
-    assert_int_equal(RUN(&out, &err, "sim", kick, "--duration", "0.05", "--format=json", "--set",
+    assert_int_equal(TCLI_RUN(NULL, &out, &err, "sim", kick, "--duration", "0.05", "--format=json", "--set",
                          "kick.magnitude=1e308"), 1);
     assert_non_null(strstr(out, "],\n\"frozen\":[{\"object\":\"kick\",\"t\":0.01}]}\n"));
     free(out), free(err);
@@ -541,7 +468,7 @@ static void test_frozen_object(void **state) {
 /* Every bad option value: exit 2, nothing on stdout, this exact message. */
 static void test_usage_errors(void **state) {
     (void)state;
-    const char *box = spit("box.off", box_off);
+    const char *box = tcli_spit("box.off", box_off);
     static const struct {
         const char *args[4];
         const char *message; /* the first line; "Try..." follows */
@@ -586,7 +513,7 @@ static void test_usage_errors(void **state) {
             argv[n++] = cases[i].args[k];
         argv[n] = NULL;
         char *out, *err, want[512];
-        int rc = runv(&out, &err, argv);
+        int rc = tcli_run(NULL, &out, &err, argv);
         snprintf(want, sizeof want, "%s\n%s", cases[i].message, more_info);
         if (rc != 2 || strcmp(err, want) != 0)
             fail_msg("case %zu (%s %s): exit %d\n--- expected\n%s--- got\n%s", i, cases[i].args[0],
@@ -595,11 +522,11 @@ static void test_usage_errors(void **state) {
         free(out), free(err);
     }
     char *out, *err, want[512];
-    assert_int_equal(RUN(&out, &err, "sim"), 2);
+    assert_int_equal(TCLI_RUN(NULL, &out, &err, "sim"), 2);
     snprintf(want, sizeof want, "offc: 'sim' needs a FILE\n%s", more_info);
     assert_string_equal(err, want);
     free(out), free(err);
-    assert_int_equal(RUN(&out, &err, "sim", "/nonexistent/offc/none.off"), 2);
+    assert_int_equal(TCLI_RUN(NULL, &out, &err, "sim", "/nonexistent/offc/none.off"), 2);
     assert_string_equal(err, "offc: cannot read '/nonexistent/offc/none.off': No such file or directory\n");
     assert_string_equal(out, "");
     free(out), free(err);
@@ -640,7 +567,7 @@ static void test_control_option(void **state) {
             argv[n++] = cases[i].args[k];
         argv[n] = NULL;
         char *out, *err, want[512];
-        int rc = runv(&out, &err, argv);
+        int rc = tcli_run(NULL, &out, &err, argv);
         snprintf(want, sizeof want, "%s\n%s", cases[i].message, more_info);
         if (rc != 2 || strcmp(err, want) != 0)
             fail_msg("case %zu (%s %s): exit %d\n--- expected\n%s--- got\n%s", i, cases[i].args[0],
@@ -651,7 +578,7 @@ static void test_control_option(void **state) {
 
     /* two jets: a bare name is ambiguous, OBJECT/NAME picks one */
     char *out, *err, want[512];
-    assert_int_equal(RUN(&out, &err, "sim", "examples/jet.off", "examples/jet.off", "--control", "stick.rot=0,0,1"), 2);
+    assert_int_equal(TCLI_RUN(NULL, &out, &err, "sim", "examples/jet.off", "examples/jet.off", "--control", "stick.rot=0,0,1"), 2);
     snprintf(want, sizeof want, "offc: --control 'stick.rot=0,0,1': 'jet' and 'jet#2' both have a control 'stick'; "
                                 "name one as OBJECT/CONTROL\n%s", more_info);
     assert_string_equal(err, want);
@@ -664,7 +591,7 @@ static void test_control_option(void **state) {
 
     /* outside the range: applied clamped, and a warning says what is applied; a time after the
      * run is never applied */
-    assert_int_equal(RUN(&out, &err, "sim", "examples/jet.off", "--duration", "0.1", "--control", "stick.rot=25,0,-30",
+    assert_int_equal(TCLI_RUN(NULL, &out, &err, "sim", "examples/jet.off", "--duration", "0.1", "--control", "stick.rot=25,0,-30",
                          "--control", "throttle.trans=0.5,0,0@0.1", "--control", "pedals.rot=0,-20,0@0.09"), 0);
     assert_string_equal(err, "offc: warning: --control 'stick.rot=25,0,-30': outside the control's rotation range "
                              "-20,0,-20 to 20,0,20 degrees; it applies 20,0,-20\n"
@@ -675,7 +602,7 @@ static void test_control_option(void **state) {
     free(out), free(err);
     /* the clamped value is what a value at the limit gives */
     char *a;
-    assert_int_equal(RUN(&a, &err, "sim", "examples/jet.off", "--duration", "0.1", "--control", "stick.rot=25,0,-30"), 0);
+    assert_int_equal(TCLI_RUN(NULL, &a, &err, "sim", "examples/jet.off", "--duration", "0.1", "--control", "stick.rot=25,0,-30"), 0);
     free(err);
     char *b = SIM("examples/jet.off", "--duration", "0.1", "--control", "stick.rot=20,0,-20");
     assert_string_equal(a, b);
@@ -683,7 +610,7 @@ static void test_control_option(void **state) {
 
     /* JSON: the schedule in time order, as applied */
     char *json;
-    assert_int_equal(RUN(&json, &err, "sim", "examples/jet.off", "--duration", "0.1", "--format=json", "--control",
+    assert_int_equal(TCLI_RUN(NULL, &json, &err, "sim", "examples/jet.off", "--duration", "0.1", "--format=json", "--control",
                          "stick.rot=0,0,5@0.05", "--control", "throttle.trans=0.05,0,0", "--control",
                          "stick.rot=0,0,0@0.2"), 0);
     assert_string_equal(err, "offc: warning: --control 'stick.rot=0,0,0@0.2': the run's last step starts at 0.09 s, "
@@ -705,14 +632,14 @@ static void test_control_option(void **state) {
 static void test_help(void **state) {
     (void)state;
     char *out, *err;
-    assert_int_equal(RUN(&out, &err, "--help"), 0);
+    assert_int_equal(TCLI_RUN(NULL, &out, &err, "--help"), 0);
     assert_non_null(strstr(out, "\n   sim        step objects in the runtime"));
     free(out), free(err);
-    assert_int_equal(RUN(&out, &err, "help", "sim"), 0);
+    assert_int_equal(TCLI_RUN(NULL, &out, &err, "help", "sim"), 0);
     assert_memory_equal(out, "usage: offc sim [options] FILE...\n", 34);
     assert_non_null(strstr(out, "vx vy vz (m/s, world frame), wx wy wz (rad/s,\nobject frame)"));
     free(out), free(err);
-    assert_int_equal(RUN(&out, &err, "sim", "--dt", "5", "--help"), 0);
+    assert_int_equal(TCLI_RUN(NULL, &out, &err, "sim", "--dt", "5", "--help"), 0);
     assert_memory_equal(out, "usage: offc sim", 15);
     free(out), free(err);
 }
@@ -739,7 +666,7 @@ static const char thresholds_off[] =
  * counts; the body itself is not pushed; every form error has its exact message. */
 static void test_explode_option(void **state) {
     (void)state;
-    const char *cube = spit("cube.off", thresholds_off);
+    const char *cube = tcli_spit("cube.off", thresholds_off);
     static const struct {
         const char *at, *report;
     } distances[] = {
@@ -749,13 +676,14 @@ static void test_explode_option(void **state) {
     };
     char *out, *err, want[512];
     for (size_t i = 0; i < 3; i++) {
-        assert_int_equal(RUN(&out, &err, "sim", cube, "--duration", "0.01", "--explode", distances[i].at), 0);
+        assert_int_equal(TCLI_RUN(NULL, &out, &err, "sim", cube, "--duration", "0.01", "--explode", distances[i].at), 0);
         snprintf(want, sizeof want, "offc: explosion '%s' at t=0 s: %s\n", distances[i].at, distances[i].report);
         assert_string_equal(err, want);
         free(out), free(err);
     }
-    assert_int_equal(RUN(&out, &err, "sim", cube, "--duration", "0.05", "--every", "1", "--explode",
-                         "6,0,0,1000@0.02", "--explode", "2,0,0,1000", "--explode", "1,2,3,4@9"),
+    assert_int_equal(TCLI_RUN(NULL, &out, &err, "sim", cube, "--duration", "0.05", "--every", "1",
+                              "--explode", "6,0,0,1000@0.02", "--explode", "2,0,0,1000", "--explode",
+                              "1,2,3,4@9"),
                      0);
     assert_string_equal(err, "offc: warning: --explode '1,2,3,4@9': the run's last step starts at 0.04 s, before 9 s; "
                              "it never fires\n"
@@ -767,8 +695,8 @@ static void test_explode_option(void **state) {
     static const char rest[] = "0.05,cube,0,0,0,0,0,0,0,0,0,0,0,0\n";
     assert_memory_equal(row(out, "0.05,cube"), rest, strlen(rest));
     free(out), free(err);
-    assert_int_equal(RUN(&out, &err, "sim", cube, "--duration", "0.05", "--format", "json", "--explode",
-                         "2,0,0,1000@0.01", "--explode", "1,2,3,4@9"),
+    assert_int_equal(TCLI_RUN(NULL, &out, &err, "sim", cube, "--duration", "0.05", "--format", "json",
+                              "--explode", "2,0,0,1000@0.01", "--explode", "1,2,3,4@9"),
                      0);
     assert_non_null(strstr(out, "\"frozen\":[],\n\"explosions\":[{\"origin\":[2,0,0],\"magnitude\":1000,\"t\":0.01,"
                                 "\"fired_at\":0.01,\"broke\":1,\"bent\":0,\"pushed\":5,\"refused\":0,"
@@ -799,7 +727,7 @@ static void test_explode_option(void **state) {
         int n = 4;
         for (int k = 0; k < 2 && cases[i].args[k]; k++) argv[n++] = cases[i].args[k];
         argv[n] = NULL;
-        int rc = runv(&out, &err, argv);
+        int rc = tcli_run(NULL, &out, &err, argv);
         snprintf(want, sizeof want, "%s\n%s", cases[i].message, more_info);
         if (rc != 2 || strcmp(err, want) != 0)
             fail_msg("case %zu (%s): exit %d\n--- expected\n%s--- got\n%s", i, cases[i].args[0], rc, want, err);
@@ -810,16 +738,8 @@ static void test_explode_option(void **state) {
 
 int main(int argc, char **argv) {
     (void)argc;
-    /* build/tests/test_sim -> build/offc */
-    snprintf(offc, sizeof offc, "%s", argv[0]);
-    char *slash = strrchr(offc, '/');
-    if (slash) *slash = '\0';
-    slash = strrchr(offc, '/');
-    if (slash)
-        snprintf(slash + 1, sizeof offc - (size_t)(slash + 1 - offc), "offc");
-    else
-        snprintf(offc, sizeof offc, "offc");
-#define T(test) cmocka_unit_test_setup_teardown(test, scratch_setup, scratch_teardown)
+    tcli_init(argv[0], "offc-sim");
+#define T(test) cmocka_unit_test_setup_teardown(test, tcli_scratch_setup, tcli_scratch_teardown)
     const struct CMUnitTest tests[] = {
         T(test_csv_free_fall),     T(test_csv_defaults_and_counts), T(test_integrators),
         T(test_json_matches_csv),  T(test_set_jet_thrust),          T(test_set_names),

@@ -80,8 +80,6 @@ static inline char *tu_read_file(const char *path, size_t *len) {
 /* A complete, lint-clean prelude so a test's own lines are the only source of diagnostics. */
 #define UNITS "defunits dimension meters force newtons mass kilos defend\n"
 
-#endif
-
 /* Routes every library allocation through cmocka's checked allocator, so a test that leaks
  * library memory fails.  Call from a group setup; undo with testutil_libc_alloc. */
 static void *tu_malloc(size_t n, void *u) { (void)u; return test_malloc(n); }
@@ -98,3 +96,5 @@ static inline int testutil_libc_alloc(void **state) {
     npsoff_set_allocator(NULL);
     return 0;
 }
+
+#endif
