@@ -344,6 +344,46 @@ static void test_dimensions_of_every_field(void **state) {
     free(out);
 }
 
+/* The fields issue 6 added: key poses (an angle or a length, then a length and a force triple)
+ * and the bend spring constants (force/length, force*time/length). */
+static void test_dimensions_of_keys_and_bend(void **state) {
+    (void)state;
+    rewrite_target t = si();
+    const char *text = "defunits dimension feet force lbf mass slugs angle degrees time minutes defend\n"
+                       "defphysics mass_amount 1 bend_stiffness 1 bend_damping 1 defend\n"
+                       "defforce f force_direction 1 0 0 defend\n"
+                       "defcontrol c defend\n"
+                       "defmapping r object c force f\n"
+                       "  key_rotation pitch 0  1 2 3  4 5 6\n"
+                       "  key_rotation pitch 10  1 2 3  4 5 6\n"
+                       "defend\n"
+                       "defmapping s object c force f\n"
+                       "  key_translation x 0  0 0 0  0 0 0\n"
+                       "  key_translation x 2  0 0 0  0 0 0\n"
+                       "defend\n";
+    char *out = rewrite(text, &t, NULL, NULL);
+    assert_non_null(strstr(out, "\n  key_rotation pitch 0  "));
+    assert_non_null(strstr(out, "\n  key_translation x 0  "));
+    const double ft = 0.3048, lbf = 4.4482216152605, slug = lbf / ft, min = 60, deg = 3.14159265358979323846 / 180;
+    const double want[] = {
+        slug,                                   /* mass */
+        lbf / ft, lbf * min / ft,               /* bend stiffness and damping */
+        1, 0, 0,                                /* a direction stays */
+        0, ft, 2 * ft, 3 * ft, 4 * lbf, 5 * lbf, 6 * lbf, /* a key: angle, origin, vector */
+        10 * deg, ft, 2 * ft, 3 * ft, 4 * lbf, 5 * lbf, 6 * lbf,
+        0, 0, 0, 0, 0, 0, 0,                    /* a translation key: length, origin, vector */
+        2 * ft, 0, 0, 0, 0, 0, 0,
+    };
+    double got[64];
+    size_t n = numbers_of(out, got, 64);
+    assert_int_equal(n, sizeof want / sizeof *want);
+    for (size_t i = 0; i < n; i++) {
+        double err = want[i] == 0 ? fabs(got[i]) : fabs(got[i] - want[i]) / want[i];
+        if (err > 1e-15) fail_msg("number %zu: %.17g, want %.17g", i, got[i], want[i]);
+    }
+    free(out);
+}
+
 /* Extended precision: decimal-defined units convert to the decimal a person would write. */
 static void test_clean_decimals(void **state) {
     (void)state;
@@ -786,6 +826,7 @@ int main(int argc, char **argv) {
         cmocka_unit_test(test_defunits_inserted),
         cmocka_unit_test(test_missing_fields_inserted),
         cmocka_unit_test(test_dimensions_of_every_field),
+        cmocka_unit_test(test_dimensions_of_keys_and_bend),
         cmocka_unit_test(test_clean_decimals),
         cmocka_unit_test(test_refuses_files_with_errors),
         cmocka_unit_test(test_refuses_bad_targets),
