@@ -138,13 +138,21 @@ static npsoff_status reserve_shards(rt_deform_env *de, size_t more) {
 
 /* ---- an object's polygons ---- */
 
+/* The corners of polygon p, or NULL when it has fewer than 3 or one out of range: such a
+ * polygon is never hit and is drawn as nothing. */
+static const uint32_t *polygon_corners(const npsoff_ir *ir, const npsoff_polygon *p) {
+    if (p->count < 3 || p->first > ir->ncorners || p->count > ir->ncorners - p->first) return NULL;
+    const uint32_t *c = ir->corners + p->first;
+    for (uint32_t i = 0; i < p->count; i++)
+        if (c[i] >= ir->nvertices) return NULL;
+    return c;
+}
+
 /* The area of polygon p: half its Newell vector, taken about its first corner so that
  * far-away polygons keep their digits; 0 when it has fewer than 3 corners or one out of range. */
 static double polygon_area(const npsoff_ir *ir, const npsoff_polygon *p) {
-    if (p->count < 3 || p->first > ir->ncorners || p->count > ir->ncorners - p->first) return 0;
-    const uint32_t *c = ir->corners + p->first;
-    for (uint32_t i = 0; i < p->count; i++)
-        if (c[i] >= ir->nvertices) return 0;
+    const uint32_t *c = polygon_corners(ir, p);
+    if (!c) return 0;
     const double *o = ir->vertices[c[0]];
     double n[3] = {0, 0, 0};
     for (uint32_t i = 1; i + 1 < p->count; i++) {
@@ -690,6 +698,77 @@ npsoff_status npsoff_object_geometry(const npsoff_env *env, npsoff_object_id id,
     return NPSOFF_OK;
 }
 
+/* The triangles polygon p is drawn as: n - 2 intact, n bent, none broken or degenerate. */
+static size_t polygon_triangles(const npsoff_ir *ir, const rt_deform *d, uint32_t p) {
+    uint8_t st = d ? d->state[p] : NPSOFF_POLYGON_INTACT;
+    const npsoff_polygon *poly = &ir->polygons[p];
+    if (st == NPSOFF_POLYGON_BROKEN || !polygon_corners(ir, poly)) return 0;
+    return st == NPSOFF_POLYGON_BENT ? poly->count : poly->count - 2;
+}
+
+/* Writes one triangle (object frame in, `frame` out) and its normal.  World points are
+ * m (x, y, z, 1) with npsoff_object_matrix's m, summed in that order, so a renderer that
+ * applies the matrix itself gets the same bits. */
+static void triangle_put(const double *a, const double *b, const double *c, const double pn[3], bool bent,
+                         const double *m, double *xyz, double *normal) {
+    const double *v[3] = {a, b, c};
+    for (int k = 0; k < 3; k++)
+        for (int j = 0; j < 3; j++)
+            xyz[3 * k + j] =
+                m ? m[j] * v[k][0] + m[4 + j] * v[k][1] + m[8 + j] * v[k][2] + m[12 + j] : v[k][j];
+    if (!normal) return;
+    double n[3] = {pn[0], pn[1], pn[2]};
+    if (bent) {
+        double u[3] = {b[0] - a[0], b[1] - a[1], b[2] - a[2]}, w[3] = {c[0] - a[0], c[1] - a[1], c[2] - a[2]},
+               t[3];
+        cross(u, w, t);
+        double len = sqrt(t[0] * t[0] + t[1] * t[1] + t[2] * t[2]);
+        if (len > 0 && isfinite(len)) {
+            double s = t[0] * pn[0] + t[1] * pn[1] + t[2] * pn[2] < 0 ? -1 / len : 1 / len;
+            for (int j = 0; j < 3; j++)
+                n[j] = s * t[j];
+        }
+    }
+    for (int j = 0; j < 3; j++)
+        normal[j] = m ? m[j] * n[0] + m[4 + j] * n[1] + m[8 + j] * n[2] : n[j];
+}
+
+npsoff_status npsoff_object_triangles(const npsoff_env *env, npsoff_object_id id, npsoff_frame frame,
+                                      double *xyz, double *normals, size_t capacity, size_t *count) {
+    const rt_object *o = rt_object_get(env, id);
+    if (!o) return NPSOFF_ERR_STALE;
+    if (!count || (frame != NPSOFF_FRAME_OBJECT && frame != NPSOFF_FRAME_WORLD) || (!xyz && capacity))
+        return NPSOFF_ERR_ARGUMENT;
+    *count = 0;
+    const npsoff_ir *ir = o->ir;
+    if (!ir || !ir->polygons) return NPSOFF_OK;
+    const rt_deform *d = o->deform;
+    size_t need = 0;
+    for (uint32_t p = 0; p < ir->npolygons; p++)
+        need += polygon_triangles(ir, d, p);
+    *count = need;
+    if (!xyz) return NPSOFF_OK;
+    double m[16];
+    if (frame == NPSOFF_FRAME_WORLD) (void)npsoff_object_matrix(env, id, m);
+    const double *mp = frame == NPSOFF_FRAME_WORLD ? m : NULL;
+    size_t t = 0;
+    for (uint32_t p = 0; p < ir->npolygons && t < capacity; p++) {
+        size_t n = polygon_triangles(ir, d, p);
+        if (!n) continue;
+        const npsoff_polygon *poly = &ir->polygons[p];
+        const uint32_t *c = ir->corners + poly->first;
+        bool bent = d && d->state[p] == NPSOFF_POLYGON_BENT;
+        const double *apex = bent ? d->bends[d->bend_of[p]].point : ir->vertices[c[0]];
+        for (size_t i = 0; i < n && t < capacity; i++, t++) {
+            /* Bent: (point, ci, ci+1) round the whole outline; intact: (c0, ci+1, ci+2). */
+            size_t j = bent ? i : i + 1, k = j + 1 == poly->count ? 0 : j + 1;
+            triangle_put(apex, ir->vertices[c[j]], ir->vertices[c[k]], poly->normal, bent, mp, xyz + 9 * t,
+                         normals ? normals + 3 * t : NULL);
+        }
+    }
+    return t < need ? NPSOFF_ERR_LIMIT : NPSOFF_OK;
+}
+
 npsoff_status npsoff_env_shards(const npsoff_env *env, npsoff_shard_view *out) {
     if (!env || !out) return NPSOFF_ERR_ARGUMENT;
     memset(out, 0, sizeof *out);
@@ -737,17 +816,21 @@ static void burn_remove(rt_deform_env *de, size_t i) {
     de->nburn--;
 }
 
+void rt_deform_forget(npsoff_env *env, uint32_t force) {
+    rt_deform_env *de = env->deform;
+    size_t at = de ? burn_find(de, force, env->forces[force].generation) : SIZE_MAX;
+    if (at != SIZE_MAX) burn_remove(de, at);
+}
+
 void rt_deform_note(npsoff_env *env, uint32_t object, uint32_t force) {
     rt_object *o = &env->objects[object];
     const rt_force *f = &env->forces[force];
     rt_deform_env *de = env->deform;
-    size_t at = de ? burn_find(de, force, f->generation) : SIZE_MAX;
-    if (f->def.asleep) {
-        /* Put to sleep before it was spent: waking it will fire it again. */
-        if (at != SIZE_MAX) burn_remove(de, at);
+    /* Asleep: it forgot that it fired when it was suspended (rt_deform_forget). */
+    if (f->def.asleep) return;
+    if ((de && burn_find(de, force, f->generation) != SIZE_MAX) ||
+        (o->flags & (RT_ASLEEP | RT_FROZEN | RT_DEFORM_ARMED)))
         return;
-    }
-    if (at != SIZE_MAX || (o->flags & (RT_ASLEEP | RT_FROZEN | RT_DEFORM_ARMED))) return;
     o->flags |= RT_DEFORM_ARMED;
     env->deform_armed++;
 }

@@ -292,6 +292,7 @@ static npsoff_status force_sleep(npsoff_env *env, npsoff_force_id force, bool as
         env->nawake_forces--;
     else
         env->nawake_forces++;
+    if (asleep) rt_deform_forget(env, force.index1 - 1); /* a burning force's record, if any */
     rt_mark_dirty(env, f->object);
     return NPSOFF_OK;
 }

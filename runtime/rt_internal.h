@@ -225,8 +225,11 @@ npsoff_status rt_object_reshape(npsoff_env *env, uint32_t slot, double mass, con
 /* deform.c: deforming forces, shards and bent polygons (docs/deforming.md). */
 typedef struct rt_deform rt_deform;          /* an object's polygon states and bends */
 typedef struct rt_deform_env rt_deform_env;  /* the shards and the burning forces */
-/* From rt_resum, for each deforming force of a dirty object: arms it, or forgets that it fired. */
+/* From rt_resum, for each deforming force of a dirty object: arms it if it is awake and not burning. */
 void rt_deform_note(npsoff_env *env, uint32_t object, uint32_t force);
+/* From npsoff_force_suspend: a force put to sleep while it burns forgets that it fired, so
+ * waking it fires it again even when no step saw it asleep. */
+void rt_deform_forget(npsoff_env *env, uint32_t force);
 /* Fires the armed deforming forces (allocates; all or nothing per force). */
 npsoff_status rt_deform_fire(npsoff_env *env);
 /* After the bodies moved: the shards fly, the bends spring, spent forces fall asleep. */

@@ -469,6 +469,30 @@ typedef struct npsoff_geometry {
 
 npsoff_status npsoff_object_geometry(const npsoff_env *env, npsoff_object_id id, npsoff_geometry *out);
 
+typedef enum npsoff_frame {
+    NPSOFF_FRAME_OBJECT = 0,     /* as the IR: draw under npsoff_object_matrix */
+    NPSOFF_FRAME_WORLD = 1       /* npsoff_object_matrix applied: draw as is */
+} npsoff_frame;
+
+/* The object's polygons as it stands, as triangles ready to draw: 9 doubles each (x0 y0 z0
+ * x1 ... z2), in polygon order.  An intact polygon of n corners is the fan (c0, ci, ci+1),
+ * i = 1 .. n - 2, in the file's corner order: right for the convex polygons a file holds; a
+ * concave one needs the renderer's own tessellation of npsoff_object_geometry.  A bent one is
+ * the n triangles (point, ci, c(i+1 mod n)) round its bend's moving point; a broken one gives
+ * none (its shards are npsoff_env_shards'), nor does one with fewer than 3 corners or a corner
+ * out of range.  normals (may be NULL) gets 3 per triangle: an intact polygon's own normal; a
+ * bent triangle's unit normal, turned to the polygon normal's side (the polygon's when the
+ * triangle has no area).
+ *
+ * Two calls: with xyz NULL and capacity 0, *count is the number of triangles there are.
+ * Otherwise capacity is in triangles and min(capacity, needed) are written; *count is always
+ * the number needed, and a capacity too small for them is NPSOFF_ERR_LIMIT (what fits is
+ * written).  NPSOFF_ERR_STALE for a stale handle; NPSOFF_ERR_ARGUMENT for a NULL count, an
+ * unknown frame, or xyz NULL with a capacity.  Allocates nothing; an object made without an IR
+ * has no triangles. */
+npsoff_status npsoff_object_triangles(const npsoff_env *env, npsoff_object_id id, npsoff_frame frame,
+                                      double *xyz, double *normals, size_t capacity, size_t *count);
+
 /* Every shard flying in the environment, in the order they were made: structure of arrays,
  * world frame.  A shard keeps the orientation it broke off with (it does not spin) and moves
  * under the global forces as any object does: gravity, the constant force / its mass, drag /

@@ -3,7 +3,8 @@
  * the mass, centre of mass, inertia and momentum after breaking; shards falling under gravity
  * and drag against the closed forms; the bent point against the damped oscillator; deforming
  * local forces firing, burning and re-firing; a step that allocates nothing; two runs bit for
- * bit the same; and out of memory at every allocation an explosion makes. */
+ * bit the same; out of memory at every allocation an explosion makes; and the triangles a
+ * renderer draws (npsoff_object_triangles). */
 #include "testutil.h"
 
 #include <float.h>
@@ -713,6 +714,203 @@ static void test_local_force_by_hand(void **state) {
     npsoff_env_destroy(env);
 }
 
+/* ---- triangles to draw ---- */
+
+/* The cube again, with thresholds on the last two faces: +Z (break 1000, bend 10) and +X
+ * (break 100, bend 10).  1000 N at (2, 0, 0) presses +X face on with 1000 N/m^2 (breaks) and
+ * +Z at its edge point (1, 0, 1), d^2 = 2, cosine 1/sqrt(2), with 1000 / 2^1.5 = 354 N/m^2
+ * (bends); the other four are only pushed. */
+static npsoff_ir *cube_two_thresholds(void) {
+    return compile(UNITS "defphysics\n"
+                         "    mass_amount 6.0\n"
+                         "    mass_center 0 0 0\n"
+                         "    inertia 6.666666666666667 6.666666666666667 6.666666666666667 0 0 0\n"
+                         "defend\n"
+                         "defpoly -1 0 0 4  -1 -1 -1  -1 -1 1  -1 1 1  -1 1 -1\n"
+                         "defpoly 0 -1 0 4  -1 -1 -1  1 -1 -1  1 -1 1  -1 -1 1\n"
+                         "defpoly 0 1 0 4  -1 1 -1  -1 1 1  1 1 1  1 1 -1\n"
+                         "defpoly 0 0 -1 4  -1 -1 -1  -1 1 -1  1 1 -1  1 -1 -1\n"
+                         "setthreshold break 1000 bend 10\n"
+                         "defpoly 0 0 1 4  -1 -1 1  1 -1 1  1 1 1  -1 1 1\n"
+                         "setthreshold break 100 bend 10\n"
+                         "defpoly 1 0 0 4  1 -1 -1  1 1 -1  1 1 1  1 -1 1\n");
+}
+
+/* The triangles against the geometry they come from: faces 0-3 intact as fans (c0, ci, ci+1)
+ * with the polygon's normal, face 4 bent as the fan (point, ci, ci+1 mod 4) with each
+ * triangle's own normal, face 5 broken and absent. */
+static void check_cube_triangles(const npsoff_geometry *g, const double *tri, const double *nrm, bool moved) {
+    size_t t = 0;
+    for (uint32_t p = 0; p < 4; p++) {
+        const npsoff_polygon *poly = &g->polygons[p];
+        const uint32_t *c = g->corners + poly->first;
+        for (uint32_t i = 1; i + 1 < poly->count; i++, t++) {
+            assert_memory_equal(&tri[9 * t], g->vertices[c[0]], 3 * sizeof(double));
+            assert_memory_equal(&tri[9 * t + 3], g->vertices[c[i]], 3 * sizeof(double));
+            assert_memory_equal(&tri[9 * t + 6], g->vertices[c[i + 1]], 3 * sizeof(double));
+            assert_memory_equal(&nrm[3 * t], poly->normal, 3 * sizeof(double));
+        }
+    }
+    assert_int_equal(t, 8);
+    const npsoff_polygon *bent = &g->polygons[4];
+    const uint32_t *c = g->corners + bent->first;
+    const double *pc = g->bends[g->bend_of[4]].point;
+    int tilted = 0;
+    for (uint32_t i = 0; i < 4; i++, t++) {
+        assert_memory_equal(&tri[9 * t], pc, 3 * sizeof(double)); /* the apex is the moving point */
+        assert_memory_equal(&tri[9 * t + 3], g->vertices[c[i]], 3 * sizeof(double));
+        assert_memory_equal(&tri[9 * t + 6], g->vertices[c[(i + 1) % 4]], 3 * sizeof(double));
+        const double *n = &nrm[3 * t];
+        near(n[0] * n[0] + n[1] * n[1] + n[2] * n[2], 1, 1e-15, "unit normal");
+        /* On the polygon's side; the triangle on the struck edge stands at right angles. */
+        assert_true(n[2] >= 0);
+        if (n[0] != 0 || n[1] != 0) tilted++;
+    }
+    if (!moved) {
+        /* The point is still on the face's edge (1, 0, 1): every triangle lies in z = 1, and
+         * the one on that edge has no area and takes the polygon's normal. */
+        for (size_t k = 8; k < 12; k++) {
+            near(nrm[3 * k], 0, 0, "flat normal x");
+            near(nrm[3 * k + 1], 0, 0, "flat normal y");
+            near(nrm[3 * k + 2], 1, 0, "flat normal z");
+        }
+    } else {
+        assert_int_equal(tilted, 4);
+    }
+}
+
+static void test_triangles(void **state) {
+    (void)state;
+    npsoff_env *env = env_new(NPSOFF_INTEGRATOR_RK4);
+    npsoff_object_id id = add_ir(env, cube_two_thresholds());
+    size_t n = 99;
+    /* Before any blast: six intact squares, two triangles each. */
+    assert_int_equal(npsoff_object_triangles(env, id, NPSOFF_FRAME_OBJECT, NULL, NULL, 0, &n), NPSOFF_OK);
+    assert_int_equal(n, 12);
+    npsoff_explosion_report r = explode_at(env, 2, 0, 0, 1000);
+    expect_report(&r, 1, 1, 1, 4, 2, 0);
+    npsoff_geometry g;
+    assert_int_equal(npsoff_object_geometry(env, id, &g), NPSOFF_OK);
+    assert_int_equal(g.state[4], NPSOFF_POLYGON_BENT);
+    assert_int_equal(g.state[5], NPSOFF_POLYGON_BROKEN);
+    near(g.bends[0].impact[0], 1, 0, "impact x");
+    near(g.bends[0].impact[2], 1, 0, "impact z");
+    /* The two-call pattern: 4 intact x 2 + 1 bent x 4 + 0 broken. */
+    assert_int_equal(npsoff_object_triangles(env, id, NPSOFF_FRAME_OBJECT, NULL, NULL, 0, &n), NPSOFF_OK);
+    assert_int_equal(n, 12);
+    double tri[13 * 9], nrm[13 * 3];
+    assert_int_equal(npsoff_object_triangles(env, id, NPSOFF_FRAME_OBJECT, tri, nrm, 13, &n), NPSOFF_OK);
+    assert_int_equal(n, 12);
+    check_cube_triangles(&g, tri, nrm, false);
+    /* Every step: the point moves out along +Z, the fan follows it, the corners stay. */
+    steps(env, 3, 0.01);
+    assert_int_equal(npsoff_object_geometry(env, id, &g), NPSOFF_OK);
+    assert_int_equal(g.nbends, 1);
+    assert_true(g.bends[0].point[2] > 1);
+    assert_int_equal(npsoff_object_triangles(env, id, NPSOFF_FRAME_OBJECT, tri, nrm, 12, &n), NPSOFF_OK);
+    assert_int_equal(n, 12);
+    check_cube_triangles(&g, tri, nrm, true);
+    /* World frame: the object frame's points under npsoff_object_matrix, bit for bit, and its
+     * normals under the matrix's rotation. */
+    const double at[3] = {100, -3, 7}, turn[3] = {0.3, 1.1, -0.4};
+    assert_int_equal(npsoff_object_set(env, id, NPSOFF_POSITION, at), NPSOFF_OK);
+    assert_int_equal(npsoff_object_set(env, id, NPSOFF_ORIENTATION, turn), NPSOFF_OK);
+    double m[16], wtri[12 * 9], wnrm[12 * 3];
+    assert_int_equal(npsoff_object_matrix(env, id, m), NPSOFF_OK);
+    assert_int_equal(npsoff_object_triangles(env, id, NPSOFF_FRAME_WORLD, wtri, wnrm, 12, &n), NPSOFF_OK);
+    assert_int_equal(n, 12);
+    for (size_t k = 0; k < 36; k++) {
+        const double *v = &tri[3 * k];
+        for (int j = 0; j < 3; j++) {
+            double want = m[j] * v[0] + m[4 + j] * v[1] + m[8 + j] * v[2] + m[12 + j];
+            if (wtri[3 * k + (size_t)j] != want)
+                fail_msg("world point %zu.%d: got %.17g, want %.17g", k, j, wtri[3 * k + (size_t)j], want);
+        }
+    }
+    for (size_t k = 0; k < 12; k++) {
+        const double *v = &nrm[3 * k];
+        for (int j = 0; j < 3; j++)
+            near(wnrm[3 * k + (size_t)j], m[j] * v[0] + m[4 + j] * v[1] + m[8 + j] * v[2], 0, "world normal");
+    }
+    assert_true(fabs(wtri[0] - tri[0]) > 50); /* it did move */
+    /* Too small: what fits is written, the rest untouched, *count the number needed. */
+    double small[6 * 9], snrm[6 * 3];
+    for (size_t k = 0; k < 6 * 9; k++)
+        small[k] = -7;
+    assert_int_equal(npsoff_object_triangles(env, id, NPSOFF_FRAME_WORLD, small, snrm, 5, &n),
+                     NPSOFF_ERR_LIMIT);
+    assert_int_equal(n, 12);
+    assert_memory_equal(small, wtri, 5 * 9 * sizeof(double));
+    assert_memory_equal(snrm, wnrm, 5 * 3 * sizeof(double));
+    for (size_t k = 5 * 9; k < 6 * 9; k++)
+        near(small[k], -7, 0, "past the capacity");
+    /* Points only. */
+    assert_int_equal(npsoff_object_triangles(env, id, NPSOFF_FRAME_WORLD, small, NULL, 1, &n),
+                     NPSOFF_ERR_LIMIT);
+    assert_memory_equal(small, wtri, 9 * sizeof(double));
+    /* Bad arguments; a hand-made object has no triangles; a stale handle. */
+    assert_int_equal(npsoff_object_triangles(env, id, NPSOFF_FRAME_WORLD, NULL, NULL, 0, NULL),
+                     NPSOFF_ERR_ARGUMENT);
+    assert_int_equal(npsoff_object_triangles(env, id, (npsoff_frame)2, NULL, NULL, 0, &n),
+                     NPSOFF_ERR_ARGUMENT);
+    assert_int_equal(npsoff_object_triangles(env, id, NPSOFF_FRAME_OBJECT, NULL, NULL, 3, &n),
+                     NPSOFF_ERR_ARGUMENT);
+    npsoff_object_def d = npsoff_object_default_def();
+    npsoff_object_id bare;
+    assert_int_equal(npsoff_env_add_object(env, &d, &bare), NPSOFF_OK);
+    n = 99;
+    assert_int_equal(npsoff_object_triangles(env, bare, NPSOFF_FRAME_WORLD, tri, nrm, 12, &n), NPSOFF_OK);
+    assert_int_equal(n, 0);
+    assert_int_equal(npsoff_env_remove_object(env, id), NPSOFF_OK);
+    assert_int_equal(npsoff_object_triangles(env, id, NPSOFF_FRAME_OBJECT, NULL, NULL, 0, &n),
+                     NPSOFF_ERR_STALE);
+    assert_int_equal(npsoff_object_triangles(NULL, id, NPSOFF_FRAME_OBJECT, NULL, NULL, 0, &n),
+                     NPSOFF_ERR_STALE);
+    assert_int_equal(npsoff_object_triangles(env, NPSOFF_NULL_OBJECT, NPSOFF_FRAME_OBJECT, NULL, NULL, 0, &n),
+                     NPSOFF_ERR_STALE);
+    npsoff_env_destroy(env);
+}
+
+/* A deforming force suspended and woken between two steps while it still burns fires again
+ * at the next step (waking it fires it again), though no step saw it asleep; suspended alone
+ * it stays asleep and fires nothing. */
+static void test_rewake_while_burning(void **state) {
+    (void)state;
+    char *t = cube_text("", blast_force);
+    npsoff_env *env = env_new(NPSOFF_INTEGRATOR_RK4);
+    npsoff_object_id id = add_ir(env, compile(t));
+    free(t);
+    npsoff_force_id f = npsoff_object_find_force(env, id, "blast");
+    npsoff_deform_stats ds;
+    steps(env, 1, 0.01);
+    npsoff_env_deform_stats_get(env, &ds);
+    assert_int_equal(ds.explosions, 1);
+    steps(env, 1, 0.01); /* burning: no second fire */
+    npsoff_env_deform_stats_get(env, &ds);
+    assert_int_equal(ds.explosions, 1);
+    assert_false(npsoff_force_asleep(env, f));
+    assert_int_equal(npsoff_force_suspend(env, f), NPSOFF_OK);
+    assert_int_equal(npsoff_force_wake(env, f), NPSOFF_OK);
+    steps(env, 1, 0.01);
+    npsoff_env_deform_stats_get(env, &ds);
+    assert_int_equal(ds.explosions, 2);
+    assert_int_equal(ds.total.bent, 2);
+    /* It burns its whole duration again from the second fire: 5 steps of 0.01 s. */
+    steps(env, 3, 0.01);
+    assert_false(npsoff_force_asleep(env, f));
+    steps(env, 1, 0.01);
+    assert_true(npsoff_force_asleep(env, f));
+    npsoff_env_deform_stats_get(env, &ds);
+    assert_int_equal(ds.explosions, 2);
+    /* Woken, then suspended before a step: it never fires. */
+    assert_int_equal(npsoff_force_wake(env, f), NPSOFF_OK);
+    assert_int_equal(npsoff_force_suspend(env, f), NPSOFF_OK);
+    steps(env, 3, 0.01);
+    npsoff_env_deform_stats_get(env, &ds);
+    assert_int_equal(ds.explosions, 2);
+    npsoff_env_destroy(env);
+}
+
 /* ---- the step allocates nothing ---- */
 
 static struct {
@@ -772,6 +970,11 @@ static void test_step_allocates_nothing(void **state) {
         npsoff_shard_view v;
         assert_int_equal(npsoff_object_geometry(env, id, &g), NPSOFF_OK);
         assert_int_equal(npsoff_env_shards(env, &v), NPSOFF_OK);
+        double tri[14 * 9], nrm[14 * 3];
+        size_t ntri;
+        assert_int_equal(npsoff_object_triangles(env, id, NPSOFF_FRAME_WORLD, tri, nrm, 14, &ntri),
+                         NPSOFF_OK);
+        assert_int_equal(ntri, 12 + 2 * g.nbends); /* +X bent (4) or intact again (2) */
     }
     assert_int_equal(oom.calls, before);
     npsoff_set_allocator(NULL);
@@ -1014,14 +1217,24 @@ static void test_out_of_memory(void **state) {
 
 int main(void) {
     const struct CMUnitTest tests[] = {
-        cmocka_unit_test(test_three_distances),           cmocka_unit_test(test_threshold_edges),
-        cmocka_unit_test(test_shard_counts_and_mass),     cmocka_unit_test(test_mass_properties_after_break),
-        cmocka_unit_test(test_inertia_of_other_bodies),   cmocka_unit_test(test_shards_fall),
-        cmocka_unit_test(test_shards_drag_and_bare_body), cmocka_unit_test(test_bend_underdamped),
-        cmocka_unit_test(test_bend_default_critical),     cmocka_unit_test(test_bend_then_break),
-        cmocka_unit_test(test_local_force_fires),         cmocka_unit_test(test_local_force_by_hand),
-        cmocka_unit_test(test_step_allocates_nothing),    cmocka_unit_test(test_deterministic),
-        cmocka_unit_test(test_invalid_and_removal),       cmocka_unit_test(test_out_of_memory),
+        cmocka_unit_test(test_three_distances),
+        cmocka_unit_test(test_threshold_edges),
+        cmocka_unit_test(test_shard_counts_and_mass),
+        cmocka_unit_test(test_mass_properties_after_break),
+        cmocka_unit_test(test_inertia_of_other_bodies),
+        cmocka_unit_test(test_shards_fall),
+        cmocka_unit_test(test_shards_drag_and_bare_body),
+        cmocka_unit_test(test_bend_underdamped),
+        cmocka_unit_test(test_bend_default_critical),
+        cmocka_unit_test(test_bend_then_break),
+        cmocka_unit_test(test_local_force_fires),
+        cmocka_unit_test(test_local_force_by_hand),
+        cmocka_unit_test(test_step_allocates_nothing),
+        cmocka_unit_test(test_deterministic),
+        cmocka_unit_test(test_invalid_and_removal),
+        cmocka_unit_test(test_out_of_memory),
+        cmocka_unit_test(test_triangles),
+        cmocka_unit_test(test_rewake_while_burning),
     };
     int rc = cmocka_run_group_tests_name("deform", tests, NULL, NULL);
     npsoff_shutdown();
