@@ -4,7 +4,7 @@
  *
  * The kernels are written for GCC's loop vectoriser: one loop over objects, a struct of
  * restrict pointers passed by value (GCC trusts restrict there, so it needs no aliasing
- * checks), every helper inlined, no branch (a non-finite result is undone with a bit mask).
+ * checks), every helper inlined, no branch (a non-finite result is undone with a select).
  * The Makefile compiles this file with -fno-math-errno (so sqrt is an instruction, not a call
  * that may set errno) and -ffp-contract=off (no fused multiply-adds: the same bits on every
  * machine and in every vector width). */
@@ -109,16 +109,26 @@ typedef struct rate { double ax, ay, az, dqw, dqx, dqy, dqz, bx, by, bz; } rate;
 
 #define DYN_AT(h, i) {(h).vx[i], (h).vy[i], (h).vz[i], (h).qw[i], (h).qx[i], (h).qy[i], (h).qz[i], (h).wx[i], (h).wy[i], (h).wz[i]}
 
+/* The drag coefficient k1 + k2 |v|.  With quad false (the caller saw k2 == 0, +0 or -0) the
+ * square root is left out: k2 |v|^2 is then the same zero as k2 |v| when |v|^2 is finite (of
+ * k2's sign: |v|^2 >= +0 and sqrt(+0) = +0) and the same NaN when it is not, so the result is
+ * bit for bit the one with the root, one vector square root per evaluation cheaper. */
+RT_INLINE double drag_of(const rt_globals *g, const dyn *s, bool quad) {
+    double vv = s->vx * s->vx + s->vy * s->vy + s->vz * s->vz;
+    return g->k1 + g->k2 * (quad ? sqrt(vv) : vv);
+}
+
 /* World acceleration of the centre of mass: the local resultant turned into the world frame
- * by q (any length: q F q* / |q|^2, since RK4's intermediate quaternions are not unit), then
- * the global forces: F/m, constant force / m, drag / m, gravity. */
-RT_INLINE void accel(const body *b, const rt_globals *g, const dyn *s, double a[3]) {
-    double k = 2 / (s->qw * s->qw + s->qx * s->qx + s->qy * s->qy + s->qz * s->qz);
+ * by q, then the global forces: F/m, constant force / m, drag / m, gravity.  q F q* / |q|^2
+ * for RK4, whose intermediate quaternions are not unit; unit (semi-implicit and the paper's
+ * Euler, whose q is always a normalised one) takes |q|^2 as 1, which saves a division. */
+RT_INLINE void accel(const body *b, const rt_globals *g, const dyn *s, bool unit, bool quad, double a[3]) {
+    double k = unit ? 2 : 2 / (s->qw * s->qw + s->qx * s->qx + s->qy * s->qy + s->qz * s->qz);
     double ux = s->qy * b->fz - s->qz * b->fy, uy = s->qz * b->fx - s->qx * b->fz, uz = s->qx * b->fy - s->qy * b->fx;
     double rx = b->fx + k * (s->qw * ux + (s->qy * uz - s->qz * uy));
     double ry = b->fy + k * (s->qw * uy + (s->qz * ux - s->qx * uz));
     double rz = b->fz + k * (s->qw * uz + (s->qx * uy - s->qy * ux));
-    double drag = g->k1 + g->k2 * sqrt(s->vx * s->vx + s->vy * s->vy + s->vz * s->vz);
+    double drag = drag_of(g, s, quad);
     a[0] = b->im * (rx + g->cx - drag * s->vx) + g->gx;
     a[1] = b->im * (ry + g->cy - drag * s->vy) + g->gy;
     a[2] = b->im * (rz + g->cz - drag * s->vz) + g->gz;
@@ -143,9 +153,9 @@ RT_INLINE void qdot(double qw, double qx, double qy, double qz, double wx, doubl
     out[3] = 0.5 * (qw * wz + (qx * wy - qy * wx));
 }
 
-RT_INLINE rate rates(const body *b, const rt_globals *g, const dyn *s) {
+RT_INLINE rate rates(const body *b, const rt_globals *g, const dyn *s, bool quad) {
     double a[3], dq[4], w[3];
-    accel(b, g, s, a);
+    accel(b, g, s, false, quad, a);
     qdot(s->qw, s->qx, s->qy, s->qz, s->wx, s->wy, s->wz, dq);
     angular(b, s->wx, s->wy, s->wz, w);
     rate r = {a[0], a[1], a[2], dq[0], dq[1], dq[2], dq[3], w[0], w[1], w[2]};
@@ -164,22 +174,19 @@ typedef struct next { double px, py, pz, vx, vy, vz, qw, qx, qy, qz, wx, wy, wz;
 /* Keeps the new state if it is finite, else the old one, without a branch: z = sum - sum is
  * +0 exactly when every value is finite and NaN otherwise, and a NaN has bit 62 set.  (A sum
  * of finite values that overflows counts as non-finite too; such a state is lost anyway.)
- * Writes z for the caller, who finds the frozen objects from it, and returns its bits. */
+ * The choice is a select the vectoriser turns into one blend a field (a masked move with
+ * AVX-512), not a branch.  Writes z for the caller, who finds the frozen objects from it, and
+ * returns its bits. */
 RT_INLINE uint64_t commit(const rt_lanes *h, size_t i, const next *n, double *z_out) {
     double sum = n->px + n->py + n->pz + n->vx + n->vy + n->vz + n->qw + n->qx + n->qy + n->qz + n->wx + n->wy + n->wz;
     double z = sum - sum;
     uint64_t zb;
     memcpy(&zb, &z, sizeof zb);
-    const uint64_t keep = ((zb >> 62) & 1u) - 1u;
-#define RT_PICK(field)                                                 \
-    do {                                                               \
-        uint64_t nb, ob;                                               \
-        double o = h->field[i], r;                                     \
-        memcpy(&nb, &n->field, sizeof nb);                             \
-        memcpy(&ob, &o, sizeof ob);                                    \
-        nb = (nb & keep) | (ob & ~keep);                               \
-        memcpy(&r, &nb, sizeof r);                                     \
-        h->field[i] = r;                                               \
+    const bool keep = z == 0;
+#define RT_PICK(field)                                  \
+    do {                                                \
+        double o = h->field[i];                         \
+        h->field[i] = keep ? n->field : o;              \
     } while (0)
     RT_PICK(px);
     RT_PICK(py);
@@ -204,21 +211,35 @@ RT_INLINE void normalize4(double *w, double *x, double *y, double *z) {
     *w *= r, *x *= r, *y *= r, *z *= r;
 }
 
+/* Each kernel's loop is written once, as an inlined body taking quad (is there quadratic
+ * drag, see drag_of) as a constant, and compiled twice: the test is made once per block, not
+ * per object, and each loop stays branch-free. */
+#define RT_KERNEL_PAIR(name, body)                                                                     \
+    RT_KERNEL uint64_t name##_lin(rt_lanes h, size_t lo, size_t hi, rt_globals g, double dt,              \
+                                  double *restrict chk) {                                               \
+        return body(h, lo, hi, &g, dt, chk, false);                                                     \
+    }                                                                                                   \
+    RT_KERNEL uint64_t name##_quad(rt_lanes h, size_t lo, size_t hi, rt_globals g, double dt,             \
+                                   double *restrict chk) {                                              \
+        return body(h, lo, hi, &g, dt, chk, true);                                                      \
+    }
+
 /* Classical RK4 over (p, v, q, w).  For constant acceleration it is exact: the stage
  * velocities average to v0 + a dt / 2. */
-RT_KERNEL uint64_t kernel_rk4(rt_lanes h, size_t lo, size_t hi, rt_globals g, double dt, double *restrict chk) {
+RT_INLINE uint64_t rk4_loop(rt_lanes h, size_t lo, size_t hi, const rt_globals *g, double dt, double *restrict chk,
+                            bool quad) {
     const double half = 0.5 * dt, sixth = dt / 6;
     uint64_t bad = 0;
     for (size_t i = lo; i < hi; i++) {
         const body b = BODY_AT(h, i);
         const dyn s0 = DYN_AT(h, i);
-        const rate k1 = rates(&b, &g, &s0);
+        const rate k1 = rates(&b, g, &s0, quad);
         const dyn s1 = advance(&s0, &k1, half);
-        const rate k2 = rates(&b, &g, &s1);
+        const rate k2 = rates(&b, g, &s1, quad);
         const dyn s2 = advance(&s0, &k2, half);
-        const rate k3 = rates(&b, &g, &s2);
+        const rate k3 = rates(&b, g, &s2, quad);
         const dyn s3 = advance(&s0, &k3, dt);
-        const rate k4 = rates(&b, &g, &s3);
+        const rate k4 = rates(&b, g, &s3, quad);
         next n;
         n.px = h.px[i] + sixth * ((s0.vx + s3.vx) + 2 * (s1.vx + s2.vx));
         n.py = h.py[i] + sixth * ((s0.vy + s3.vy) + 2 * (s1.vy + s2.vy));
@@ -238,17 +259,20 @@ RT_KERNEL uint64_t kernel_rk4(rt_lanes h, size_t lo, size_t hi, rt_globals g, do
     }
     return bad;
 }
+RT_KERNEL_PAIR(kernel_rk4, rk4_loop)
 
 /* Semi-implicit Euler: the velocities from the old state, then the positions from the new
  * velocities; the orientation moves by the new angular velocity, q + dt q (0, w1) / 2,
  * normalised. */
-RT_KERNEL uint64_t kernel_semi(rt_lanes h, size_t lo, size_t hi, rt_globals g, double dt, double *restrict chk) {
+RT_INLINE uint64_t semi_loop(rt_lanes h, size_t lo, size_t hi, const rt_globals *g, double dt, double *restrict chk,
+                             bool quad) {
+    const double hdt = 0.5 * dt;
     uint64_t bad = 0;
     for (size_t i = lo; i < hi; i++) {
         const body b = BODY_AT(h, i);
         const dyn s0 = DYN_AT(h, i);
-        double a[3], al[3], dq[4];
-        accel(&b, &g, &s0, a);
+        double a[3], al[3];
+        accel(&b, g, &s0, true, quad, a);
         angular(&b, s0.wx, s0.wy, s0.wz, al);
         next n;
         n.vx = s0.vx + dt * a[0];
@@ -260,29 +284,32 @@ RT_KERNEL uint64_t kernel_semi(rt_lanes h, size_t lo, size_t hi, rt_globals g, d
         n.wx = s0.wx + dt * al[0];
         n.wy = s0.wy + dt * al[1];
         n.wz = s0.wz + dt * al[2];
-        qdot(s0.qw, s0.qx, s0.qy, s0.qz, n.wx, n.wy, n.wz, dq);
-        n.qw = s0.qw + dt * dq[0];
-        n.qx = s0.qx + dt * dq[1];
-        n.qy = s0.qy + dt * dq[2];
-        n.qz = s0.qz + dt * dq[3];
+        /* q + dt qdot(q, w1), with qdot's 1/2 taken into dt/2 (exact: halving commutes with
+         * rounding), four multiplies fewer. */
+        n.qw = s0.qw - hdt * (s0.qx * n.wx + s0.qy * n.wy + s0.qz * n.wz);
+        n.qx = s0.qx + hdt * (s0.qw * n.wx + (s0.qy * n.wz - s0.qz * n.wy));
+        n.qy = s0.qy + hdt * (s0.qw * n.wy + (s0.qz * n.wx - s0.qx * n.wz));
+        n.qz = s0.qz + hdt * (s0.qw * n.wz + (s0.qx * n.wy - s0.qy * n.wx));
         normalize4(&n.qw, &n.qx, &n.qy, &n.qz);
         bad |= commit(&h, i, &n, &chk[i - lo]);
     }
     return bad;
 }
+RT_KERNEL_PAIR(kernel_semi, semi_loop)
 
 /* The paper's modified Euler as printed: v1 = v0 + a dt, p1 = p0 + v1 dt + a dt^2 / 2, and the
  * same for rotation in the object frame: w1 = w0 + alpha dt, theta = w1 dt + alpha dt^2 / 2,
  * q1 = q0 exp(theta) (an exact turn by |theta| about theta).  sin and cos are library calls,
  * so this loop stays scalar; it exists to compare with the paper, not to be fast. */
-static uint64_t kernel_paper(rt_lanes h, size_t lo, size_t hi, rt_globals g, double dt, double *restrict chk) {
+static uint64_t kernel_paper(rt_lanes h, size_t lo, size_t hi, const rt_globals *g, double dt, double *restrict chk) {
+    const bool quad = g->k2 != 0;
     const double half_dt2 = 0.5 * dt * dt;
     uint64_t bad = 0;
     for (size_t i = lo; i < hi; i++) {
         const body b = BODY_AT(h, i);
         const dyn s0 = DYN_AT(h, i);
         double a[3], al[3];
-        accel(&b, &g, &s0, a);
+        accel(&b, g, &s0, true, quad, a);
         angular(&b, s0.wx, s0.wy, s0.wz, al);
         next n;
         n.vx = s0.vx + a[0] * dt;
@@ -319,11 +346,13 @@ static uint64_t kernel_paper(rt_lanes h, size_t lo, size_t hi, rt_globals g, dou
 
 static uint64_t kernel_run(npsoff_integrator integrator, rt_lanes h, size_t lo, size_t hi, const rt_globals *g,
                            double dt, double *chk) {
+    const bool quad = g->k2 != 0;
     switch (integrator) {
-    case NPSOFF_INTEGRATOR_SEMI_IMPLICIT: return kernel_semi(h, lo, hi, *g, dt, chk);
-    case NPSOFF_INTEGRATOR_PAPER: return kernel_paper(h, lo, hi, *g, dt, chk);
+    case NPSOFF_INTEGRATOR_SEMI_IMPLICIT:
+        return quad ? kernel_semi_quad(h, lo, hi, *g, dt, chk) : kernel_semi_lin(h, lo, hi, *g, dt, chk);
+    case NPSOFF_INTEGRATOR_PAPER: return kernel_paper(h, lo, hi, g, dt, chk);
     case NPSOFF_INTEGRATOR_RK4:
-    default: return kernel_rk4(h, lo, hi, *g, dt, chk);
+    default: return quad ? kernel_rk4_quad(h, lo, hi, *g, dt, chk) : kernel_rk4_lin(h, lo, hi, *g, dt, chk);
     }
 }
 
