@@ -913,37 +913,6 @@ static void test_rewake_while_burning(void **state) {
 
 /* ---- the step allocates nothing ---- */
 
-static struct {
-    unsigned long target, calls;
-    long live;
-} oom;
-
-static void *oom_malloc(size_t n, void *u) {
-    (void)u;
-    ++oom.calls;
-    if (oom.target && oom.calls >= oom.target) return NULL;
-    void *p = malloc(n);
-    if (p) oom.live++;
-    return p;
-}
-
-static void *oom_realloc(void *p, size_t n, void *u) {
-    (void)u;
-    ++oom.calls;
-    if (oom.target && oom.calls >= oom.target) return NULL;
-    void *q = realloc(p, n);
-    if (q && !p) oom.live++;
-    return q;
-}
-
-static void oom_free(void *p, void *u) {
-    (void)u;
-    if (!p) return;
-    oom.live--;
-    free(p);
-}
-
-static const npsoff_allocator oom_hook = {oom_malloc, oom_realloc, oom_free, NULL};
 
 /* After an explosion that broke, bent and pushed, stepping (shards flying, a bend springing, a
  * force burning out), reading the geometry and the shards make no allocation at all. */
@@ -958,12 +927,12 @@ static void test_step_allocates_nothing(void **state) {
     npsoff_object_id other = add_ir(env, cube(""));
     const double away[3] = {0, 0, 50};
     assert_int_equal(npsoff_object_set(env, other, NPSOFF_POSITION, away), NPSOFF_OK);
-    npsoff_set_allocator(&oom_hook);
-    oom.target = 0;
-    oom.calls = 0;
+    npsoff_set_allocator(tu_oom_hook());
+    tu_oom()->target = 0;
+    tu_oom()->calls = 0;
     steps(env, 1, 0.01);             /* the file's force fires: this step may allocate */
     explode_at(env, 2, 0, 50, 1000); /* breaks the other cube's +X face */
-    unsigned long before = oom.calls;
+    unsigned long before = tu_oom()->calls;
     for (int k = 0; k < 100; k++) {
         assert_int_equal(npsoff_env_step(env, 0.01), NPSOFF_OK);
         npsoff_geometry g;
@@ -976,7 +945,7 @@ static void test_step_allocates_nothing(void **state) {
                          NPSOFF_OK);
         assert_int_equal(ntri, 12 + 2 * g.nbends); /* +X bent (4) or intact again (2) */
     }
-    assert_int_equal(oom.calls, before);
+    assert_int_equal(tu_oom()->calls, before);
     npsoff_set_allocator(NULL);
     npsoff_deform_stats ds;
     npsoff_env_deform_stats_get(env, &ds);
@@ -1137,20 +1106,20 @@ static void test_out_of_memory(void **state) {
     unsigned long target;
     int failures = 0;
     for (target = 1; target < 1000; target++) {
-        npsoff_set_allocator(&oom_hook);
-        oom.target = 0;
-        oom.live = 0;
+        npsoff_set_allocator(tu_oom_hook());
+        tu_oom()->target = 0;
+        tu_oom()->live = 0;
         npsoff_env *env = env_new(NPSOFF_INTEGRATOR_RK4);
         npsoff_object_id id = add_ir(env, cube(""));
         npsoff_explosion_def e = npsoff_explosion_default_def();
         e.origin[0] = 2;
         e.magnitude = 1000;
         e.shard_max_edge = 0.5;
-        oom.target = target;
-        oom.calls = 0;
+        tu_oom()->target = target;
+        tu_oom()->calls = 0;
         npsoff_explosion_report r;
         npsoff_status st = npsoff_env_explode(env, &e, &r);
-        oom.target = 0;
+        tu_oom()->target = 0;
         double mass;
         assert_int_equal(npsoff_object_mass(env, id, &mass), NPSOFF_OK);
         npsoff_shard_view v;
@@ -1174,24 +1143,24 @@ static void test_out_of_memory(void **state) {
         }
         npsoff_env_destroy(env);
         npsoff_set_allocator(NULL);
-        if (oom.live != 0) fail_msg("allocation %lu refused: %ld blocks leaked", target, oom.live);
-        if (st == NPSOFF_OK && oom.calls < target) break;
+        if (tu_oom()->live != 0) fail_msg("allocation %lu refused: %ld blocks leaked", target, tu_oom()->live);
+        if (st == NPSOFF_OK && tu_oom()->calls < target) break;
     }
     assert_true(failures > 5 && target < 1000);
     print_message("explosion out of memory: each of %lu allocations refused in turn, no leak\n", target - 1);
 
     for (target = 1; target < 1000; target++) {
-        npsoff_set_allocator(&oom_hook);
-        oom.target = 0;
-        oom.live = 0;
+        npsoff_set_allocator(tu_oom_hook());
+        tu_oom()->target = 0;
+        tu_oom()->live = 0;
         npsoff_env *env = env_new(NPSOFF_INTEGRATOR_RK4);
         npsoff_object_id id = add_ir(env, compile(text));
         double p0[3], p1[3];
         assert_int_equal(npsoff_object_get(env, id, NPSOFF_POSITION, p0), NPSOFF_OK);
-        oom.target = target;
-        oom.calls = 0;
+        tu_oom()->target = target;
+        tu_oom()->calls = 0;
         npsoff_status st = npsoff_env_step(env, 0.01);
-        oom.target = 0;
+        tu_oom()->target = 0;
         npsoff_env_stats es;
         npsoff_env_stats_get(env, &es);
         npsoff_deform_stats ds;
@@ -1208,8 +1177,8 @@ static void test_out_of_memory(void **state) {
         assert_int_equal(ds.bends, 1);
         npsoff_env_destroy(env);
         npsoff_set_allocator(NULL);
-        if (oom.live != 0) fail_msg("step allocation %lu refused: %ld blocks leaked", target, oom.live);
-        if (st == NPSOFF_OK && oom.calls < target) break;
+        if (tu_oom()->live != 0) fail_msg("step allocation %lu refused: %ld blocks leaked", target, tu_oom()->live);
+        if (st == NPSOFF_OK && tu_oom()->calls < target) break;
     }
     assert_true(target > 2 && target < 1000);
     free(text);

@@ -24,55 +24,15 @@
 /* A run that still reaches new allocations after this many is looping, not recovering. */
 #define MAX_RUNS 200000ul
 
-/* ---- the failing allocator ---- */
-
-static struct {
-    unsigned long target;   /* the allocation to fail (1-based); 0 fails none */
-    bool persistent;        /* fail every allocation from the target on, not only it */
-    unsigned long calls;    /* malloc and realloc calls since arming */
-    unsigned long failures; /* how many were refused */
-    long live;              /* blocks handed out and not yet freed */
-} oom;
-
-static bool oom_refuse(void) {
-    oom.calls++;
-    if (oom.target == 0 || oom.calls < oom.target) return false;
-    if (oom.calls > oom.target && !oom.persistent) return false;
-    oom.failures++;
-    return true;
-}
-
-static void *oom_malloc(size_t n, void *u) {
-    (void)u;
-    if (oom_refuse()) return NULL;
-    void *p = malloc(n);
-    if (p) oom.live++;
-    return p;
-}
-
-static void *oom_realloc(void *p, size_t n, void *u) {
-    (void)u;
-    if (oom_refuse()) return NULL; /* the old block stays valid, and live */
-    void *q = realloc(p, n);
-    if (q && !p) oom.live++;
-    return q;
-}
-
-static void oom_free(void *p, void *u) {
-    (void)u;
-    if (!p) return;
-    oom.live--;
-    free(p);
-}
+/* ---- the failing allocator (testutil.h's tu_oom) ---- */
 
 static void oom_arm(unsigned long target, bool persistent) {
-    static const npsoff_allocator hook = {oom_malloc, oom_realloc, oom_free, NULL};
-    oom.target = target;
-    oom.persistent = persistent;
-    oom.calls = 0;
-    oom.failures = 0;
-    oom.live = 0;
-    npsoff_set_allocator(&hook);
+    tu_oom()->target = target;
+    tu_oom()->persistent = persistent;
+    tu_oom()->calls = 0;
+    tu_oom()->failures = 0;
+    tu_oom()->live = 0;
+    npsoff_set_allocator(tu_oom_hook());
 }
 
 static void oom_disarm(void) { npsoff_set_allocator(NULL); }
@@ -92,10 +52,10 @@ static unsigned long oom_loop(const char *what, stage_fn stage, void *ctx, bool 
         oom_arm(n, persistent);
         bool done = stage(ctx);
         oom_disarm();
-        if (oom.live != 0)
+        if (tu_oom()->live != 0)
             fail_msg("%s, allocation %lu failing (%s): %ld blocks leaked", what, n,
-                     persistent ? "and all after it" : "alone", oom.live);
-        if (oom.failures == 0) {
+                     persistent ? "and all after it" : "alone", tu_oom()->live);
+        if (tu_oom()->failures == 0) {
             if (!done) fail_msg("%s: reported no memory with no allocation refused (run %lu)", what, n);
             break;
         }
@@ -109,13 +69,13 @@ static unsigned long oom_loop(const char *what, stage_fn stage, void *ctx, bool 
 /* The strict rule: success only when no allocation was refused, NOMEM only when one was. */
 static bool verdict(const char *what, npsoff_status st) {
     if (st == NPSOFF_OK) {
-        if (oom.failures) fail_msg("%s: OK although allocation %lu was refused", what, oom.target);
+        if (tu_oom()->failures) fail_msg("%s: OK although allocation %lu was refused", what, tu_oom()->target);
         return true;
     }
     if (st != NPSOFF_ERR_NOMEM)
         fail_msg("%s: status %d (%s) with allocation %lu refused, not NOMEM", what, st,
-                 npsoff_status_string(st), oom.target);
-    if (!oom.failures) fail_msg("%s: NOMEM with no allocation refused", what);
+                 npsoff_status_string(st), tu_oom()->target);
+    if (!tu_oom()->failures) fail_msg("%s: NOMEM with no allocation refused", what);
     return false;
 }
 
@@ -203,16 +163,16 @@ static bool stage_compile(void *ctx) {
     const subject *j = ctx;
     npsoff_diags *sink = npsoff_diags_new(0);
     if (!sink) {
-        assert_true(oom.failures > 0);
+        assert_true(tu_oom()->failures > 0);
         return false;
     }
     npsoff_ir *ir = NULL;
     npsoff_status st = npsoff_compile_file(j->path, NULL, sink, &ir);
     bool done;
-    if (st == NPSOFF_OK && oom.failures) {
+    if (st == NPSOFF_OK && tu_oom()->failures) {
         /* Compare what was made with the reference: stop refusing, but keep counting blocks. */
-        unsigned long target = oom.target;
-        oom.target = 0;
+        unsigned long target = tu_oom()->target;
+        tu_oom()->target = 0;
         npsoff_binary_options lossless = {0};
         void *data = NULL;
         size_t size = 0;
@@ -222,7 +182,7 @@ static bool stage_compile(void *ctx) {
                      "compile",
                      j->path, target);
         npsoff_free(data);
-        oom.target = target;
+        tu_oom()->target = target;
         benign++;
         done = false; /* a refusal was seen: the loop goes on */
     } else {
@@ -288,7 +248,7 @@ typedef struct load_ctx {
 static bool load_verdict(const load_ctx *l, const char *what, npsoff_load_status st,
                          const npsoff_load_error *err, npsoff_ir *ir) {
     if (st == NPSOFF_LOAD_OK) {
-        if (oom.failures) fail_msg("%s: OK although allocation %lu was refused", what, oom.target);
+        if (tu_oom()->failures) fail_msg("%s: OK although allocation %lu was refused", what, tu_oom()->target);
         check_ir(ir);
         assert_int_equal(ir->npolygons, l->j->ir->npolygons);
         assert_int_equal(ir->nvertices, l->j->ir->nvertices);
@@ -296,8 +256,8 @@ static bool load_verdict(const load_ctx *l, const char *what, npsoff_load_status
     }
     if (st != NPSOFF_LOAD_NOMEM)
         fail_msg("%s: status %d (%s: %s) with allocation %lu refused, not NOMEM", what, st,
-                 npsoff_load_status_string(st), err->message, oom.target);
-    if (!oom.failures) fail_msg("%s: NOMEM with no allocation refused", what);
+                 npsoff_load_status_string(st), err->message, tu_oom()->target);
+    if (!tu_oom()->failures) fail_msg("%s: NOMEM with no allocation refused", what);
     assert_null(ir);
     return false;
 }
@@ -326,8 +286,8 @@ static bool stage_load_view(void *ctx) {
     if (st != NPSOFF_LOAD_OK) {
         if (st != NPSOFF_LOAD_NOMEM)
             fail_msg("%s: status %d (%s: %s) with allocation %lu refused, not NOMEM", what, st,
-                     npsoff_load_status_string(st), err.message, oom.target);
-        if (!oom.failures) fail_msg("%s: NOMEM with no allocation refused", what);
+                     npsoff_load_status_string(st), err.message, tu_oom()->target);
+        if (!tu_oom()->failures) fail_msg("%s: NOMEM with no allocation refused", what);
         assert_null(v);
         return false;
     }
@@ -347,15 +307,15 @@ static bool stage_lint(void *ctx) {
     const char *path = ctx;
     npsoff_diags *sink = npsoff_diags_new(0);
     if (!sink) {
-        assert_true(oom.failures > 0);
+        assert_true(tu_oom()->failures > 0);
         return false;
     }
     npsoff_lint_stats stats;
     npsoff_status st = npsoff_lint_file(path, NULL, sink, &stats);
     bool done;
-    if (st == NPSOFF_OK && oom.failures) {
+    if (st == NPSOFF_OK && tu_oom()->failures) {
         if (npsoff_diags_ok(sink))
-            fail_msg("lint %s: OK, sink intact, although allocation %lu was refused", path, oom.target);
+            fail_msg("lint %s: OK, sink intact, although allocation %lu was refused", path, tu_oom()->target);
         done = false;
     } else {
         done = verdict("lint", st);

@@ -1510,34 +1510,6 @@ static void test_load_offb(void **state) {
 
 /* ---- out of memory ---- */
 
-static struct {
-    unsigned long target, calls;
-    long live;
-} oom;
-
-static void *oom_malloc(size_t n, void *u) {
-    (void)u;
-    if (oom.target && ++oom.calls >= oom.target) return NULL;
-    void *p = malloc(n);
-    if (p) oom.live++;
-    return p;
-}
-
-static void *oom_realloc(void *p, size_t n, void *u) {
-    (void)u;
-    if (oom.target && ++oom.calls >= oom.target) return NULL;
-    void *q = realloc(p, n);
-    if (q && !p) oom.live++;
-    return q;
-}
-
-static void oom_free(void *p, void *u) {
-    (void)u;
-    if (!p) return;
-    oom.live--;
-    free(p);
-}
-
 /* Everything the API allocates for, run with the Nth allocation and all after it refused, for
  * N = 1, 2, ... until a run needs no refusal.  Each call either succeeds or fails with
  * NPSOFF_ERR_NOMEM and changes nothing: the counts stay consistent, and the environment
@@ -1604,22 +1576,21 @@ static int oom_scenario(npsoff_ir *ir) {
 
 static void test_out_of_memory(void **state) {
     (void)state;
-    static const npsoff_allocator hook = {oom_malloc, oom_realloc, oom_free, NULL};
     npsoff_diags *sink = npsoff_diags_new(0);
     unsigned long target;
     for (target = 1; target < 5000; target++) {
         /* The IR is made through the hook (refusing nothing) so its blocks are counted. */
         npsoff_ir *ir = NULL;
-        oom.target = 0;
-        oom.live = 0;
-        npsoff_set_allocator(&hook);
+        tu_oom()->target = 0;
+        tu_oom()->live = 0;
+        npsoff_set_allocator(tu_oom_hook());
         assert_int_equal(npsoff_compile_file("examples/auv.off", NULL, sink, &ir), NPSOFF_OK);
-        oom.target = target;
-        oom.calls = 0;
+        tu_oom()->target = target;
+        tu_oom()->calls = 0;
         int failures = oom_scenario(ir);
         npsoff_set_allocator(NULL);
-        if (oom.live != 0) fail_msg("allocation %lu refused: %ld blocks leaked", target, oom.live);
-        if (failures == 0 && oom.calls < target) break;
+        if (tu_oom()->live != 0) fail_msg("allocation %lu refused: %ld blocks leaked", target, tu_oom()->live);
+        if (failures == 0 && tu_oom()->calls < target) break;
     }
     npsoff_diags_free(sink);
     assert_true(target > 10 && target < 5000);

@@ -97,4 +97,57 @@ static inline int testutil_libc_alloc(void **state) {
     return 0;
 }
 
+/* A failing allocator, SQLite's way: it refuses allocation number `target` (1-based; 0
+ * refuses none) and, when `persistent`, every one after it, counting calls, refusals and the
+ * blocks handed out and not yet freed.  Install with npsoff_set_allocator(tu_oom_hook()). */
+typedef struct tu_oom_state {
+    unsigned long target;
+    bool persistent;
+    unsigned long calls;    /* malloc and realloc calls */
+    unsigned long failures; /* how many were refused */
+    long live;
+} tu_oom_state;
+
+static inline tu_oom_state *tu_oom(void) {
+    static tu_oom_state state = {0, true, 0, 0, 0};
+    return &state;
+}
+
+static inline bool tu_oom_refuse(void) {
+    tu_oom_state *o = tu_oom();
+    o->calls++;
+    if (o->target == 0 || o->calls < o->target) return false;
+    if (o->calls > o->target && !o->persistent) return false;
+    o->failures++;
+    return true;
+}
+
+static inline void *tu_oom_malloc(size_t n, void *u) {
+    (void)u;
+    if (tu_oom_refuse()) return NULL;
+    void *p = malloc(n);
+    if (p) tu_oom()->live++;
+    return p;
+}
+
+static inline void *tu_oom_realloc(void *p, size_t n, void *u) {
+    (void)u;
+    if (tu_oom_refuse()) return NULL; /* the old block stays valid, and live */
+    void *q = realloc(p, n);
+    if (q && !p) tu_oom()->live++;
+    return q;
+}
+
+static inline void tu_oom_free(void *p, void *u) {
+    (void)u;
+    if (!p) return;
+    tu_oom()->live--;
+    free(p);
+}
+
+static inline const npsoff_allocator *tu_oom_hook(void) {
+    static const npsoff_allocator hook = {tu_oom_malloc, tu_oom_realloc, tu_oom_free, NULL};
+    return &hook;
+}
+
 #endif
