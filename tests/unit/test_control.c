@@ -953,16 +953,12 @@ static void test_out_of_memory(void **state) {
     unsigned long target;
     for (target = 1; target < 5000; target++) {
         npsoff_ir *ir = NULL;
-        tu_oom()->target = 0;
-        tu_oom()->live = 0;
-        npsoff_set_allocator(tu_oom_hook());
+        tu_oom_begin(false);
         assert_int_equal(npsoff_compile_buffer("mapped.off", mapped_off, strlen(mapped_off), NULL, sink, &ir),
                          NPSOFF_OK);
-        tu_oom()->target = target;
-        tu_oom()->calls = 0;
+        tu_oom_refuse_from(target);
         int failures = oom_scenario(ir);
-        npsoff_set_allocator(NULL);
-        if (tu_oom()->live != 0) fail_msg("allocation %lu refused: %ld blocks leaked", target, tu_oom()->live);
+        tu_oom_end("allocation", target);
         if (failures == 0 && tu_oom()->calls < target) break;
     }
     npsoff_diags_free(sink);

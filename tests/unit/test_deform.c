@@ -927,9 +927,7 @@ static void test_step_allocates_nothing(void **state) {
     npsoff_object_id other = add_ir(env, cube(""));
     const double away[3] = {0, 0, 50};
     assert_int_equal(npsoff_object_set(env, other, NPSOFF_POSITION, away), NPSOFF_OK);
-    npsoff_set_allocator(tu_oom_hook());
-    tu_oom()->target = 0;
-    tu_oom()->calls = 0;
+    tu_oom_begin(false); /* counts the allocations, refuses none */
     steps(env, 1, 0.01);             /* the file's force fires: this step may allocate */
     explode_at(env, 2, 0, 50, 1000); /* breaks the other cube's +X face */
     unsigned long before = tu_oom()->calls;
@@ -1106,17 +1104,14 @@ static void test_out_of_memory(void **state) {
     unsigned long target;
     int failures = 0;
     for (target = 1; target < 1000; target++) {
-        npsoff_set_allocator(tu_oom_hook());
-        tu_oom()->target = 0;
-        tu_oom()->live = 0;
+        tu_oom_begin(false);
         npsoff_env *env = env_new(NPSOFF_INTEGRATOR_RK4);
         npsoff_object_id id = add_ir(env, cube(""));
         npsoff_explosion_def e = npsoff_explosion_default_def();
         e.origin[0] = 2;
         e.magnitude = 1000;
         e.shard_max_edge = 0.5;
-        tu_oom()->target = target;
-        tu_oom()->calls = 0;
+        tu_oom_refuse_from(target);
         npsoff_explosion_report r;
         npsoff_status st = npsoff_env_explode(env, &e, &r);
         tu_oom()->target = 0;
@@ -1142,23 +1137,19 @@ static void test_out_of_memory(void **state) {
             assert_int_equal(ds.explosions, 0);
         }
         npsoff_env_destroy(env);
-        npsoff_set_allocator(NULL);
-        if (tu_oom()->live != 0) fail_msg("allocation %lu refused: %ld blocks leaked", target, tu_oom()->live);
+        tu_oom_end("allocation", target);
         if (st == NPSOFF_OK && tu_oom()->calls < target) break;
     }
     assert_true(failures > 5 && target < 1000);
     print_message("explosion out of memory: each of %lu allocations refused in turn, no leak\n", target - 1);
 
     for (target = 1; target < 1000; target++) {
-        npsoff_set_allocator(tu_oom_hook());
-        tu_oom()->target = 0;
-        tu_oom()->live = 0;
+        tu_oom_begin(false);
         npsoff_env *env = env_new(NPSOFF_INTEGRATOR_RK4);
         npsoff_object_id id = add_ir(env, compile(text));
         double p0[3], p1[3];
         assert_int_equal(npsoff_object_get(env, id, NPSOFF_POSITION, p0), NPSOFF_OK);
-        tu_oom()->target = target;
-        tu_oom()->calls = 0;
+        tu_oom_refuse_from(target);
         npsoff_status st = npsoff_env_step(env, 0.01);
         tu_oom()->target = 0;
         npsoff_env_stats es;
@@ -1176,8 +1167,7 @@ static void test_out_of_memory(void **state) {
         assert_int_equal(ds.explosions, 1);
         assert_int_equal(ds.bends, 1);
         npsoff_env_destroy(env);
-        npsoff_set_allocator(NULL);
-        if (tu_oom()->live != 0) fail_msg("step allocation %lu refused: %ld blocks leaked", target, tu_oom()->live);
+        tu_oom_end("step allocation", target);
         if (st == NPSOFF_OK && tu_oom()->calls < target) break;
     }
     assert_true(target > 2 && target < 1000);

@@ -189,30 +189,11 @@ static void box_mesh(tmesh *m, const double lo[3], const double hi[3]) {
 
 /* ---- allocators ---- */
 
-/* Fails the allocation numbered `fail_at` (from 0) and every later one, counting from the last
- * arm(); otherwise cmocka's checked allocator. */
-static long alloc_calls, fail_at = -1;
-static void *fail_malloc(size_t n, void *u) {
-    (void)u;
-    return fail_at >= 0 && alloc_calls++ >= fail_at ? NULL : test_malloc(n);
-}
-static void *fail_realloc(void *p, size_t n, void *u) {
-    (void)u;
-    return fail_at >= 0 && alloc_calls++ >= fail_at ? NULL : test_realloc(p, n);
-}
-static void fail_free(void *p, void *u) {
-    (void)u;
-    test_free(p);
-}
+/* Refuses the allocation numbered `at` (from 0) and every later one, counting from now;
+ * the others come from cmocka's checked allocator. */
 static void arm_failure(long at) {
-    static const npsoff_allocator a = {fail_malloc, fail_realloc, fail_free, NULL};
-    alloc_calls = 0;
-    fail_at = at;
-    npsoff_set_allocator(&a);
-}
-static int restore_alloc(void **state) {
-    fail_at = -1;
-    return testutil_cmocka_alloc(state);
+    tu_oom_begin(true);
+    tu_oom_refuse_from((unsigned long)at + 1);
 }
 
 /* ---- solids from meshes ---- */
@@ -649,7 +630,7 @@ static void test_analyse_out_of_memory(void **state) {
     }
     arm_failure(3);
     assert_true(mp_analyse(&v, &s));
-    restore_alloc(state);
+    testutil_cmocka_alloc(state);
     tmesh_free(&m);
 
     /* And when the edge map has to grow: the bigger keys, then the bigger counts. */
@@ -659,7 +640,7 @@ static void test_analyse_out_of_memory(void **state) {
         arm_failure(at);
         assert_false(mp_analyse(&v, &s));
     }
-    restore_alloc(state);
+    testutil_cmocka_alloc(state);
     assert_true(mp_analyse(&v, &s));
     assert_int_equal(s.closure, MP_OPEN);
     tmesh_free(&m);
@@ -1142,7 +1123,7 @@ static void test_sphere_out_of_memory(void **state) {
     mp_bounding_sphere((const double(*)[3])p, N, c0, &r0);
     arm_failure(0);
     mp_bounding_sphere((const double(*)[3])p, N, c1, &r1);
-    restore_alloc(state);
+    testutil_cmocka_alloc(state);
     assert_encloses((const double(*)[3])p, N, c1, r1);
     assert_close(r1, r0, 1e-12 * r0);
     for (int k = 0; k < 3; k++)
@@ -1310,7 +1291,7 @@ static void test_tessellate_failures(void **state) {
     assert_false(mp_tessellate_cylinder(1, 1, c, a, 12, emit_limited, NULL));
     assert_false(mp_tessellate_cone(1, 1, c, a, 12, emit_limited, NULL));
     assert_false(mp_tessellate_sphere(1, c, 12, emit_limited, NULL));
-    restore_alloc(state);
+    testutil_cmocka_alloc(state);
 }
 
 /* A zero axis is taken as the format's default, +Y. */
@@ -1337,7 +1318,7 @@ int main(void) {
         cmocka_unit_test(test_closure_oracle),
         cmocka_unit_test(test_degenerate_meshes),
         cmocka_unit_test(test_edge_map_growth),
-        cmocka_unit_test_teardown(test_analyse_out_of_memory, restore_alloc),
+        cmocka_unit_test_teardown(test_analyse_out_of_memory, testutil_cmocka_alloc),
         cmocka_unit_test(test_shell_cube),
         cmocka_unit_test(test_shell_triangle),
         cmocka_unit_test(test_cylinder_analytic),
@@ -1349,10 +1330,10 @@ int main(void) {
         cmocka_unit_test(test_sphere_known),
         cmocka_unit_test(test_sphere_minimal),
         cmocka_unit_test(test_sphere_many),
-        cmocka_unit_test_teardown(test_sphere_out_of_memory, restore_alloc),
+        cmocka_unit_test_teardown(test_sphere_out_of_memory, testutil_cmocka_alloc),
         cmocka_unit_test(test_tessellate_minimums),
         cmocka_unit_test(test_tessellate_convergence),
-        cmocka_unit_test_teardown(test_tessellate_failures, restore_alloc),
+        cmocka_unit_test_teardown(test_tessellate_failures, testutil_cmocka_alloc),
         cmocka_unit_test(test_default_axis),
     };
     return cmocka_run_group_tests(tests, testutil_cmocka_alloc, testutil_libc_alloc);

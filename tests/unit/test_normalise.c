@@ -301,6 +301,17 @@ static size_t numbers_of(const char *text, double *out, size_t max) {
     return n;
 }
 
+/* The numbers of a rewritten text, in order, are `want` to 1e-15 relative (zeros exactly). */
+static void expect_numbers(const char *out, const double *want, size_t nwant) {
+    double got[64];
+    size_t n = numbers_of(out, got, 64);
+    assert_int_equal(n, nwant);
+    for (size_t i = 0; i < n; i++) {
+        double err = want[i] == 0 ? fabs(got[i]) : fabs(got[i] - want[i]) / fabs(want[i]);
+        if (err > 1e-15) fail_msg("number %zu: %.17g, want %.17g", i, got[i], want[i]);
+    }
+}
+
 /* Every kind of number: derived dimensions, lists, and what must not move. */
 static void test_dimensions_of_every_field(void **state) {
     (void)state;
@@ -334,13 +345,7 @@ static void test_dimensions_of_every_field(void **state) {
         0, 0, 1, 3, 0, 0, 0, ft, 0, 0, 0, ft, 0,        /* the polygon: its normal and count stay */
         3, 0, 0, 0, ft, 0, 0, 0, ft, 0, 1, 3, 0, 1, 2,  /* the mesh: counts and indices stay */
     };
-    double got[64];
-    size_t n = numbers_of(out, got, 64);
-    assert_int_equal(n, sizeof want / sizeof *want);
-    for (size_t i = 0; i < n; i++) {
-        double err = want[i] == 0 ? fabs(got[i]) : fabs(got[i] - want[i]) / want[i];
-        if (err > 1e-15) fail_msg("number %zu: %.17g, want %.17g", i, got[i], want[i]);
-    }
+    expect_numbers(out, want, sizeof want / sizeof *want);
     free(out);
 }
 
@@ -374,13 +379,7 @@ static void test_dimensions_of_keys_and_bend(void **state) {
         0, 0, 0, 0, 0, 0, 0,                    /* a translation key: length, origin, vector */
         2 * ft, 0, 0, 0, 0, 0, 0,
     };
-    double got[64];
-    size_t n = numbers_of(out, got, 64);
-    assert_int_equal(n, sizeof want / sizeof *want);
-    for (size_t i = 0; i < n; i++) {
-        double err = want[i] == 0 ? fabs(got[i]) : fabs(got[i] - want[i]) / want[i];
-        if (err > 1e-15) fail_msg("number %zu: %.17g, want %.17g", i, got[i], want[i]);
-    }
+    expect_numbers(out, want, sizeof want / sizeof *want);
     free(out);
 }
 

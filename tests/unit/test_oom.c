@@ -27,12 +27,9 @@
 /* ---- the failing allocator (testutil.h's tu_oom) ---- */
 
 static void oom_arm(unsigned long target, bool persistent) {
-    tu_oom()->target = target;
+    tu_oom_begin(false);
     tu_oom()->persistent = persistent;
-    tu_oom()->calls = 0;
-    tu_oom()->failures = 0;
-    tu_oom()->live = 0;
-    npsoff_set_allocator(tu_oom_hook());
+    tu_oom_refuse_from(target);
 }
 
 static void oom_disarm(void) { npsoff_set_allocator(NULL); }

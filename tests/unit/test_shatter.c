@@ -1007,28 +1007,11 @@ static void test_shards_errors(void **state) {
 
 /* ---- out of memory ---- */
 
-static long alloc_calls, fail_at = -1;
-static void *fail_malloc(size_t n, void *u) {
-    (void)u;
-    return fail_at >= 0 && alloc_calls++ >= fail_at ? NULL : test_malloc(n);
-}
-static void *fail_realloc(void *p, size_t n, void *u) {
-    (void)u;
-    return fail_at >= 0 && alloc_calls++ >= fail_at ? NULL : test_realloc(p, n);
-}
-static void fail_free(void *p, void *u) {
-    (void)u;
-    test_free(p);
-}
+/* Refuses the allocation numbered `at` (from 0) and every later one, counting from now;
+ * the others come from cmocka's checked allocator. */
 static void arm_failure(long at) {
-    static const npsoff_allocator a = {fail_malloc, fail_realloc, fail_free, NULL};
-    alloc_calls = 0;
-    fail_at = at;
-    npsoff_set_allocator(&a);
-}
-static int restore_alloc(void **state) {
-    fail_at = -1;
-    return testutil_cmocka_alloc(state);
+    tu_oom_begin(true);
+    tu_oom_refuse_from((unsigned long)at + 1);
 }
 
 /* Fails the first, second, ... allocation until a run needs no more: each failure must come
@@ -1076,7 +1059,7 @@ static void test_out_of_memory(void **state) {
     arm_failure(1); /* the first block holds 16; the growth to 32 fails */
     assert_int_equal(shatter_refine(RT, 0.1, &list), NPSOFF_ERR_NOMEM);
     assert_int_equal(list.count, 0);
-    restore_alloc(state);
+    testutil_cmocka_alloc(state);
     shatter_tris_release(&list);
 }
 
@@ -1106,7 +1089,7 @@ int main(void) {
         cmocka_unit_test(test_shards_square),
         cmocka_unit_test(test_shards_concave),
         cmocka_unit_test(test_shards_errors),
-        cmocka_unit_test_teardown(test_out_of_memory, restore_alloc),
+        cmocka_unit_test_teardown(test_out_of_memory, testutil_cmocka_alloc),
     };
     return cmocka_run_group_tests(tests, testutil_cmocka_alloc, testutil_libc_alloc);
 }

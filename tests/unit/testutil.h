@@ -99,17 +99,20 @@ static inline int testutil_libc_alloc(void **state) {
 
 /* A failing allocator, SQLite's way: it refuses allocation number `target` (1-based; 0
  * refuses none) and, when `persistent`, every one after it, counting calls, refusals and the
- * blocks handed out and not yet freed.  Install with npsoff_set_allocator(tu_oom_hook()). */
+ * blocks handed out and not yet freed.  The blocks come from the C library, or from cmocka's
+ * checked allocator when `checked` (so cmocka's own leak check holds too).  Use it through
+ * tu_oom_begin, tu_oom_refuse_from and tu_oom_end, or install tu_oom_hook() directly. */
 typedef struct tu_oom_state {
     unsigned long target;
     bool persistent;
+    bool checked;
     unsigned long calls;    /* malloc and realloc calls */
     unsigned long failures; /* how many were refused */
     long live;
 } tu_oom_state;
 
 static inline tu_oom_state *tu_oom(void) {
-    static tu_oom_state state = {0, true, 0, 0, 0};
+    static tu_oom_state state = {0, true, false, 0, 0, 0};
     return &state;
 }
 
@@ -125,7 +128,7 @@ static inline bool tu_oom_refuse(void) {
 static inline void *tu_oom_malloc(size_t n, void *u) {
     (void)u;
     if (tu_oom_refuse()) return NULL;
-    void *p = malloc(n);
+    void *p = tu_oom()->checked ? test_malloc(n) : malloc(n);
     if (p) tu_oom()->live++;
     return p;
 }
@@ -133,7 +136,7 @@ static inline void *tu_oom_malloc(size_t n, void *u) {
 static inline void *tu_oom_realloc(void *p, size_t n, void *u) {
     (void)u;
     if (tu_oom_refuse()) return NULL; /* the old block stays valid, and live */
-    void *q = realloc(p, n);
+    void *q = tu_oom()->checked ? test_realloc(p, n) : realloc(p, n);
     if (q && !p) tu_oom()->live++;
     return q;
 }
@@ -142,12 +145,40 @@ static inline void tu_oom_free(void *p, void *u) {
     (void)u;
     if (!p) return;
     tu_oom()->live--;
-    free(p);
+    if (tu_oom()->checked)
+        test_free(p);
+    else
+        free(p);
 }
 
 static inline const npsoff_allocator *tu_oom_hook(void) {
     static const npsoff_allocator hook = {tu_oom_malloc, tu_oom_realloc, tu_oom_free, NULL};
     return &hook;
+}
+
+/* Routes every allocation through the failing allocator from now on, refusing none and
+ * counting the blocks live from here. */
+static inline void tu_oom_begin(bool checked) {
+    tu_oom_state *o = tu_oom();
+    o->target = 0;
+    o->persistent = true;
+    o->checked = checked;
+    o->calls = o->failures = 0;
+    o->live = 0;
+    npsoff_set_allocator(tu_oom_hook());
+}
+
+/* Refuses allocation number `target` counted from now (1-based), and every one after it. */
+static inline void tu_oom_refuse_from(unsigned long target) {
+    tu_oom()->target = target;
+    tu_oom()->calls = 0;
+}
+
+/* Back to the C library's allocator; fails the test if a block handed out since
+ * tu_oom_begin is still live ("WHAT TARGET refused: N blocks leaked"). */
+static inline void tu_oom_end(const char *what, unsigned long target) {
+    npsoff_set_allocator(NULL);
+    if (tu_oom()->live != 0) fail_msg("%s %lu refused: %ld blocks leaked", what, target, tu_oom()->live);
 }
 
 #endif
