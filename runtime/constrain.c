@@ -6,7 +6,7 @@
 
 #include "rt_internal.h"
 
-static double *at(npsoff_env *env, int field, uint32_t d) { return &env->hot[field][d]; }
+static double *at(npsoff_env *env, int field, uint32_t d) { return rt_hot(env, field, d); }
 
 /* Position: each world component of the origin's offset from origin0 is kept within
  * [lower, upper].  On crossing, the origin is put back on the bound and the velocity
@@ -79,14 +79,13 @@ static void bound_orientation(npsoff_env *env, uint32_t d, const rt_bounds *b) {
     if (!moved) return;
     npsoff_quat_from_euler(e, q);
     rt_quat_put(env, d, q);
-    double w[3] = {*at(env, RT_WX, d), *at(env, RT_WY, d), *at(env, RT_WZ, d)}, r[3];
+    double w[3], r[3];
+    rt_omega_get(env, d, w);
     rates_from_omega(e, w, r);
     for (int k = 0; k < 3; k++)
         if (side[k] * r[k] > 0) r[k] = 0;
     omega_from_rates(e, r, w);
-    *at(env, RT_WX, d) = w[0];
-    *at(env, RT_WY, d) = w[1];
-    *at(env, RT_WZ, d) = w[2];
+    rt_omega_put(env, d, w);
 }
 
 static bool clamp3(double v[3], const double lo[3], const double hi[3]) {
@@ -115,9 +114,8 @@ void rt_constrain(npsoff_env *env, uint32_t slot) {
         }
     }
     if (o->flags & RT_BOUND_ANGULAR) {
-        double w[3] = {*at(env, RT_WX, d), *at(env, RT_WY, d), *at(env, RT_WZ, d)};
-        if (clamp3(w, b->lower[RT_B_ANGULAR], b->upper[RT_B_ANGULAR])) {
-            *at(env, RT_WX, d) = w[0], *at(env, RT_WY, d) = w[1], *at(env, RT_WZ, d) = w[2];
-        }
+        double w[3];
+        rt_omega_get(env, d, w);
+        if (clamp3(w, b->lower[RT_B_ANGULAR], b->upper[RT_B_ANGULAR])) rt_omega_put(env, d, w);
     }
 }

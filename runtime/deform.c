@@ -434,12 +434,11 @@ static void loss_add(loss *l, const shatter_shard *s, const double c[3]) {
  * an object at its mass floor, which also keeps its centre of mass. */
 static void apply_loss(npsoff_env *env, uint32_t slot, const rt_deform *d, const loss *l) {
     rt_object *o = &env->objects[slot];
-    uint32_t dn = o->dense;
     static const int at[3][3] = {{0, 1, 2}, {1, 3, 4}, {2, 4, 5}};
     double inertia[3][3], com[3], mass = o->mass - l->mass, least = DEFORM_MIN_MASS_FRACTION * d->mass0;
     for (int r = 0; r < 3; r++)
         for (int c = 0; c < 3; c++)
-            inertia[r][c] = env->hot[RT_IXX + at[r][c]][dn];
+            inertia[r][c] = o->inertia[at[r][c]];
     double scaled[3][3];
     bool shaped = mass > least;
     if (!shaped) mass = least < o->mass ? least : o->mass;
@@ -480,10 +479,10 @@ static void placement_of(const npsoff_env *env, const rt_object *o, placement *p
     rt_quat_get(env, o->dense, q);
     rt_quat_to_matrix(q, pl->r);
     for (int k = 0; k < 3; k++) {
-        pl->p[k] = env->hot[RT_PX + k][o->dense];
-        pl->v[k] = env->hot[RT_VX + k][o->dense];
-        w[k] = env->hot[RT_WX + k][o->dense];
+        pl->p[k] = *rt_hot(env, RT_PX + k, o->dense);
+        pl->v[k] = *rt_hot(env, RT_VX + k, o->dense);
     }
+    rt_omega_get(env, o->dense, w);
     mat_apply((const double(*)[3])pl->r, w, pl->w);
     memcpy(pl->com, o->com, sizeof pl->com);
 }
@@ -633,7 +632,7 @@ static npsoff_status explode(npsoff_env *env, const double world[3], const doubl
             double q[4], rel[3], at[3];
             rt_quat_get(env, o->dense, q);
             for (int k = 0; k < 3; k++)
-                rel[k] = world[k] - env->hot[RT_PX + k][o->dense];
+                rel[k] = world[k] - *rt_hot(env, RT_PX + k, o->dense);
             rt_rotate_inv(q, rel, at);
             for (int k = 0; k < 3; k++)
                 at[k] += o->com[k];
@@ -853,7 +852,7 @@ static npsoff_status fire_force(npsoff_env *env, uint32_t slot, uint32_t force) 
         arm[k] = origin[k] - o->com[k];
     rt_rotate(q, arm, world);
     for (int k = 0; k < 3; k++)
-        world[k] += env->hot[RT_PX + k][o->dense];
+        world[k] += *rt_hot(env, RT_PX + k, o->dense);
     st = explode(env, world, origin, slot, magnitude, f->def.duration, 0, NULL);
     if (st != NPSOFF_OK) return st;
     de->burn[de->nburn++] = (rt_burn){force, f->generation, env->time, f->def.duration};

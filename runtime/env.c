@@ -8,10 +8,6 @@
 #include "../common/alloc.h"
 #include "rt_internal.h"
 
-/* Each hot array starts this many doubles after the previous one ends, so that the 32 arrays
- * do not all sit at the same offset modulo 4 kB (which would make them evict each other from
- * the same cache sets when the step streams through them together). */
-enum { RT_PAD = 8 };
 
 /* ---- small helpers ---- */
 
@@ -24,6 +20,14 @@ static bool ordered3(const double lo[3], const double hi[3]) {
 }
 
 static void copy3(double dst[3], const double src[3]) { memcpy(dst, src, 3 * sizeof(double)); }
+
+static void hot_get3(const npsoff_env *env, int f, uint32_t d, double out[3]) {
+    for (int k = 0; k < 3; k++) out[k] = *rt_hot(env, f + k, d);
+}
+
+static void hot_put3(npsoff_env *env, int f, uint32_t d, const double v[3]) {
+    for (int k = 0; k < 3; k++) *rt_hot(env, f + k, d) = v[k];
+}
 
 static npsoff_object_id object_id(const npsoff_env *env, uint32_t slot) {
     return (npsoff_object_id){slot + 1, env->objects[slot].generation};
@@ -40,11 +44,17 @@ static uint32_t slot_of(const npsoff_env *env, const rt_object *o) { return (uin
 
 /* ---- the inertia tensor ---- */
 
+/* A tensor checked and in its principal frame, made before anything changes. */
+typedef struct rt_shape {
+    double s[6];             /* xx, xy, xz, yy, yz, zz */
+    double axes[4], moment[3];
+} rt_shape;
+
 /* A symmetric 3x3 as (xx, xy, xz, yy, yz, zz).  Symmetry is checked to a relative 1e-9 (a
  * tensor computed in floating point is rarely symmetric to the bit) and the two halves are
- * averaged; positive definiteness by Sylvester's criterion.  The inverse is the adjugate over
- * the determinant, and must come out finite. */
-static bool inertia_pack(const double in[3][3], double s[6], double inv[6]) {
+ * averaged; positive definiteness by Sylvester's criterion, and again by the principal
+ * moments, which must come out positive with finite inverses. */
+static bool inertia_prepare(const double in[3][3], rt_shape *out) {
     double scale = 0;
     for (int i = 0; i < 3; i++)
         for (int j = 0; j < 3; j++) {
@@ -59,23 +69,57 @@ static bool inertia_pack(const double in[3][3], double s[6], double inv[6]) {
     double m2 = a * d - b * b;
     double det = a * (d * f - e * e) - b * (b * f - c * e) + c * (b * e - c * d);
     if (!(a > 0) || !(m2 > 0) || !(det > 0)) return false;
-    double j[6] = {(d * f - e * e) / det, (c * e - b * f) / det, (b * e - c * d) / det,
-                   (a * f - c * c) / det, (b * c - a * e) / det, m2 / det};
-    for (int k = 0; k < 6; k++)
-        if (!isfinite(j[k])) return false;
-    s[0] = a, s[1] = b, s[2] = c, s[3] = d, s[4] = e, s[5] = f;
-    memcpy(inv, j, sizeof j);
+    out->s[0] = a, out->s[1] = b, out->s[2] = c, out->s[3] = d, out->s[4] = e, out->s[5] = f;
+    if (!rt_principal(out->s, out->axes, out->moment)) return false;
+    for (int k = 0; k < 3; k++)
+        if (!isfinite(1 / out->moment[k])) return false;
     return true;
 }
 
-static void inertia_put(npsoff_env *env, uint32_t d, const double s[6], const double j[6]) {
-    for (int k = 0; k < 6; k++) {
-        env->hot[RT_IXX + k][d] = s[k];
-        env->hot[RT_JXX + k][d] = j[k];
+/* Gives the object a new (prepared) tensor.  The orientation and angular velocity are the
+ * object frame's, so when the state exists (keep) they are read in the old principal frame
+ * and put back in the new one.  The gyroscopic coefficients are written here; the resultant,
+ * divided by the moments, is summed again (marked dirty). */
+static void inertia_apply(npsoff_env *env, uint32_t slot, const rt_shape *sh, bool keep) {
+    rt_object *o = &env->objects[slot];
+    uint32_t d = o->dense;
+    double q[4], w[3];
+    if (keep) {
+        rt_quat_get(env, d, q);
+        rt_omega_get(env, d, w);
     }
+    memcpy(o->inertia, sh->s, sizeof o->inertia);
+    memcpy(o->axes, sh->axes, sizeof o->axes);
+    memcpy(o->moment, sh->moment, sizeof o->moment);
+    if (sh->axes[0] == 1 && sh->axes[1] == 0 && sh->axes[2] == 0 && sh->axes[3] == 0)
+        o->flags &= ~(uint32_t)RT_TURNED;
+    else
+        o->flags |= RT_TURNED;
+    const double *m = sh->moment;
+    *rt_hot(env, RT_GX, d) = (m[1] - m[2]) / m[0];
+    *rt_hot(env, RT_GY, d) = (m[2] - m[0]) / m[1];
+    *rt_hot(env, RT_GZ, d) = (m[0] - m[1]) / m[2];
+    if (keep) {
+        rt_quat_put(env, d, q);
+        rt_omega_put(env, d, w);
+    }
+    rt_mark_dirty(env, slot);
+}
+
+static void inertia_unpack(const double s[6], double out[3][3]) {
+    static const int at[3][3] = {{0, 1, 2}, {1, 3, 4}, {2, 4, 5}};
+    for (int r = 0; r < 3; r++)
+        for (int c = 0; c < 3; c++) out[r][c] = s[at[r][c]];
 }
 
 /* ---- capacity ---- */
+
+/* A lane no object uses: at rest, unit quaternion, no mass.  The kernels compute such lanes
+ * (a block is one vector) but never keep what they compute there. */
+static void lane_clear(npsoff_env *env, size_t d) {
+    for (int f = 0; f < RT_NFIELDS; f++) *rt_hot(env, f, d) = 0;
+    *rt_hot(env, RT_QW, d) = 1;
+}
 
 static npsoff_status grow_array(void **p, size_t *cap, size_t need, size_t size) {
     return offc_grow(p, cap, need, size) == 0 ? NPSOFF_OK : NPSOFF_ERR_NOMEM;
@@ -89,11 +133,11 @@ static npsoff_status reserve_objects(npsoff_env *env, size_t more) {
     size_t need = env->nobjects + more;
     if (need > (size_t)UINT32_MAX - 1) return NPSOFF_ERR_LIMIT;
     if (need > env->capacity) {
-        size_t cap = env->capacity ? env->capacity : 16;
+        size_t cap = env->capacity ? env->capacity : 16;   /* a multiple of RT_LANES */
         while (cap < need) cap *= 2;
-        size_t stride = cap + RT_PAD;
-        if (stride > SIZE_MAX / sizeof(double) / RT_NFIELDS - 1) return NPSOFF_ERR_NOMEM;
-        void *block = offc_malloc(stride * RT_NFIELDS * sizeof(double) + 64);
+        if (cap > SIZE_MAX / sizeof(double) / RT_NFIELDS - 64) return NPSOFF_ERR_NOMEM;
+        size_t bytes = cap * RT_NFIELDS * sizeof(double);
+        void *block = offc_malloc(bytes + 64);
         if (!block) return NPSOFF_ERR_NOMEM;
         uint32_t *map = offc_realloc(env->dense_slot, cap * sizeof *map);
         if (!map) {
@@ -101,16 +145,16 @@ static npsoff_status reserve_objects(npsoff_env *env, size_t more) {
             return NPSOFF_ERR_NOMEM;
         }
         env->dense_slot = map;
-        offc_advise_huge(block, stride * RT_NFIELDS * sizeof(double));
-        double *base = (double *)(((uintptr_t)block + 63) & ~(uintptr_t)63);
-        for (int f = 0; f < RT_NFIELDS; f++) {
-            double *a = base + (size_t)f * stride;
-            if (env->nobjects) memcpy(a, env->hot[f], env->nobjects * sizeof(double));
-            env->hot[f] = a;
-        }
+        offc_advise_huge(block, bytes);
+        double *hot = (double *)(((uintptr_t)block + 63) & ~(uintptr_t)63);
+        /* The blocks keep their layout: the used ones are copied whole. */
+        size_t used = (env->nobjects + RT_LANES - 1) / RT_LANES * RT_LANES;
+        if (used) memcpy(hot, env->hot, used * RT_NFIELDS * sizeof(double));
         offc_free(env->hot_block);
         env->hot_block = block;
+        env->hot = hot;
         env->capacity = cap;
+        for (size_t d = env->nobjects; d < cap; d++) lane_clear(env, d);
     }
     /* Slots: as if none were free (a free one is then merely spare). */
     if (grow_array((void **)&env->objects, &env->slot_capacity, env->nslots + more, sizeof(rt_object)) != NPSOFF_OK)
@@ -130,9 +174,9 @@ static npsoff_status reserve_objects(npsoff_env *env, size_t more) {
 static void dense_swap(npsoff_env *env, size_t i, size_t j) {
     if (i == j) return;
     for (int f = 0; f < RT_NFIELDS; f++) {
-        double t = env->hot[f][i];
-        env->hot[f][i] = env->hot[f][j];
-        env->hot[f][j] = t;
+        double *a = rt_hot(env, f, i), *b = rt_hot(env, f, j), t = *a;
+        *a = *b;
+        *b = t;
     }
     uint32_t si = env->dense_slot[i], sj = env->dense_slot[j];
     env->dense_slot[i] = sj;
@@ -390,7 +434,7 @@ void npsoff_object_def_from_ir(const npsoff_ir *ir, npsoff_object_def *def) {
 
 static bool size_ok(double x) { return isfinite(x) && x >= 0; }
 
-static npsoff_status check_object_def(const npsoff_object_def *d, double inertia[6], double inverse[6]) {
+static npsoff_status check_object_def(const npsoff_object_def *d, rt_shape *shape) {
     if (!rt_finite3(d->position) || !rt_finite3(d->orientation) || !rt_finite3(d->linear_velocity) ||
         !rt_finite3(d->angular_velocity) || !rt_finite3(d->center_of_mass) || !rt_finite3(d->viewpoint))
         return NPSOFF_ERR_ARGUMENT;
@@ -403,7 +447,7 @@ static npsoff_status check_object_def(const npsoff_object_def *d, double inertia
     if (!size_ok(d->bounding_radius) || !size_ok(d->bounding_extent[0]) || !size_ok(d->bounding_extent[1]) ||
         !size_ok(d->bounding_extent[2]))
         return NPSOFF_ERR_ARGUMENT;
-    if (!inertia_pack(d->inertia, inertia, inverse)) return NPSOFF_ERR_ARGUMENT;
+    if (!inertia_prepare(d->inertia, shape)) return NPSOFF_ERR_ARGUMENT;
     return NPSOFF_OK;
 }
 
@@ -430,7 +474,7 @@ static rt_bounds *bounds_new(void) {
 
 /* Everything an object needs that can fail, made before anything changes. */
 typedef struct object_prep {
-    double inertia[6], inverse[6];
+    rt_shape shape;
     const char *name;
     bool name_owned;
     rt_bounds *bounds;
@@ -438,7 +482,7 @@ typedef struct object_prep {
 
 static npsoff_status object_prepare(npsoff_env *env, const npsoff_object_def *def, bool copy_name, object_prep *p) {
     memset(p, 0, sizeof *p);
-    npsoff_status st = check_object_def(def, p->inertia, p->inverse);
+    npsoff_status st = check_object_def(def, &p->shape);
     if (st != NPSOFF_OK) return st;
     if ((st = reserve_objects(env, 1)) != NPSOFF_OK) return st;
     if (def_has_bounds(def) && !(p->bounds = bounds_new())) return NPSOFF_ERR_NOMEM;
@@ -512,20 +556,15 @@ static uint32_t object_insert(npsoff_env *env, const npsoff_object_def *def, obj
     double q[4], rc[3];
     npsoff_quat_from_euler(def->orientation, q);
     rt_rotate(q, def->center_of_mass, rc);
-    double **h = env->hot;
-    h[RT_PX][d] = def->position[0] + rc[0];
-    h[RT_PY][d] = def->position[1] + rc[1];
-    h[RT_PZ][d] = def->position[2] + rc[2];
-    double v[3];
+    double p0[3] = {def->position[0] + rc[0], def->position[1] + rc[1], def->position[2] + rc[2]}, v[3];
+    hot_put3(env, RT_PX, d, p0);
     rt_rotate(q, def->linear_velocity, v);
-    h[RT_VX][d] = v[0], h[RT_VY][d] = v[1], h[RT_VZ][d] = v[2];
+    hot_put3(env, RT_VX, d, v);
+    for (int f = RT_AX; f <= RT_BZ; f++) *rt_hot(env, f, d) = 0;
+    *rt_hot(env, RT_IM, d) = 1 / def->mass;
+    inertia_apply(env, slot, &p->shape, false);
     rt_quat_put(env, d, q);
-    h[RT_WX][d] = def->angular_velocity[0];
-    h[RT_WY][d] = def->angular_velocity[1];
-    h[RT_WZ][d] = def->angular_velocity[2];
-    for (int f = RT_FX; f <= RT_TZ; f++) h[f][d] = 0;
-    h[RT_IM][d] = 1 / def->mass;
-    inertia_put(env, d, p->inertia, p->inverse);
+    rt_omega_put(env, d, def->angular_velocity);
     rt_place(env, slot);
     rt_update_bound_flags(env, slot);
     rt_mark_dirty(env, slot);
@@ -682,6 +721,7 @@ npsoff_status npsoff_env_remove_object(npsoff_env *env, npsoff_object_id id) {
     rt_place(env, slot);
     dense_swap(env, o->dense, env->nobjects - 1);
     env->nobjects--;
+    lane_clear(env, env->nobjects);
     o->flags = 0;
     /* A slot whose generation would wrap is retired, so that no handle ever comes back. */
     if (++o->generation != 0) {
@@ -725,18 +765,6 @@ const npsoff_ir *npsoff_object_ir(const npsoff_env *env, npsoff_object_id id) {
 }
 
 /* ---- object parameters ---- */
-
-static void hot_get3(const npsoff_env *env, int f, uint32_t d, double out[3]) {
-    out[0] = env->hot[f][d];
-    out[1] = env->hot[f + 1][d];
-    out[2] = env->hot[f + 2][d];
-}
-
-static void hot_put3(npsoff_env *env, int f, uint32_t d, const double v[3]) {
-    env->hot[f][d] = v[0];
-    env->hot[f + 1][d] = v[1];
-    env->hot[f + 2][d] = v[2];
-}
 
 /* The world position of the object's origin: the centre of mass less R c. */
 static void origin_get(const npsoff_env *env, const rt_object *o, double out[3]) {
@@ -796,7 +824,7 @@ npsoff_status npsoff_object_get(const npsoff_env *env, npsoff_object_id id, npso
         hot_get3(env, RT_VX, d, v);
         rt_rotate_inv(q, v, out);
         return NPSOFF_OK;
-    case NPSOFF_ANGULAR_VELOCITY: hot_get3(env, RT_WX, d, out); return NPSOFF_OK;
+    case NPSOFF_ANGULAR_VELOCITY: rt_omega_get(env, d, out); return NPSOFF_OK;
     case NPSOFF_CENTER_OF_MASS: copy3(out, o->com); return NPSOFF_OK;
     case NPSOFF_WORLD_LINEAR_VELOCITY: hot_get3(env, RT_VX, d, out); return NPSOFF_OK;
     case NPSOFF_WORLD_CENTER_OF_MASS: hot_get3(env, RT_PX, d, out); return NPSOFF_OK;
@@ -855,7 +883,7 @@ npsoff_status npsoff_object_set(npsoff_env *env, npsoff_object_id id, npsoff_obj
         rt_rotate(q, value, v);
         hot_put3(env, RT_VX, d, v);
         return NPSOFF_OK;
-    case NPSOFF_ANGULAR_VELOCITY: hot_put3(env, RT_WX, d, value); return NPSOFF_OK;
+    case NPSOFF_ANGULAR_VELOCITY: rt_omega_put(env, d, value); return NPSOFF_OK;
     case NPSOFF_CENTER_OF_MASS: /* the origin stays where it is; the centre moves */
         origin_get(env, o, origin);
         rt_quat_get(env, d, q);
@@ -904,29 +932,29 @@ npsoff_status npsoff_object_set_mass(npsoff_env *env, npsoff_object_id id, doubl
     if (!o) return NPSOFF_ERR_STALE;
     if (!center_of_mass || !isfinite(mass) || !(mass > 0) || !rt_finite3(center_of_mass)) return NPSOFF_ERR_ARGUMENT;
     uint32_t d = o->dense;
-    double ratio = mass / o->mass, t[3][3], s[6], j[6];
-    static const int at[3][3] = {{0, 1, 2}, {1, 3, 4}, {2, 4, 5}};
+    double ratio = mass / o->mass, t[3][3];
+    inertia_unpack(o->inertia, t);
     for (int r = 0; r < 3; r++)
-        for (int c = 0; c < 3; c++) t[r][c] = env->hot[RT_IXX + at[r][c]][d] * ratio;
+        for (int c = 0; c < 3; c++) t[r][c] *= ratio;
+    rt_shape sh;
     /* (ISO C before C2x needs the cast to add const to a pointer to arrays.) */
-    if (!isfinite(ratio) || !inertia_pack((const double(*)[3])t, s, j)) return NPSOFF_ERR_ARGUMENT;
+    if (!isfinite(ratio) || !inertia_prepare((const double(*)[3])t, &sh)) return NPSOFF_ERR_ARGUMENT;
     double origin[3], q[4];
     origin_get(env, o, origin);
     rt_quat_get(env, d, q);
     o->mass = mass;
-    env->hot[RT_IM][d] = 1 / mass;
-    inertia_put(env, d, s, j);
+    *rt_hot(env, RT_IM, d) = 1 / mass;
+    inertia_apply(env, slot_of(env, o), &sh, true);
     copy3(o->com, center_of_mass);
     com_put(env, d, origin, q, o->com);
-    rt_mark_dirty(env, slot_of(env, o));
     return NPSOFF_OK;
 }
 
 npsoff_status rt_object_reshape(npsoff_env *env, uint32_t slot, double mass, const double com[3],
                                 const double inertia[3][3]) {
     rt_object *o = &env->objects[slot];
-    double s[6], j[6];
-    if (!isfinite(mass) || !(mass > 0) || !rt_finite3(com) || !inertia_pack(inertia, s, j)) return NPSOFF_ERR_ARGUMENT;
+    rt_shape sh;
+    if (!isfinite(mass) || !(mass > 0) || !rt_finite3(com) || !inertia_prepare(inertia, &sh)) return NPSOFF_ERR_ARGUMENT;
     uint32_t d = o->dense;
     double origin[3], q[4], shift[3], rs[3], w[3], ww[3], v[3];
     origin_get(env, o, origin);
@@ -934,7 +962,7 @@ npsoff_status rt_object_reshape(npsoff_env *env, uint32_t slot, double mass, con
     /* The new centre is a point of the rigid body: v + omega x R (com - old com), world. */
     for (int k = 0; k < 3; k++) shift[k] = com[k] - o->com[k];
     rt_rotate(q, shift, rs);
-    hot_get3(env, RT_WX, d, w);
+    rt_omega_get(env, d, w);
     rt_rotate(q, w, ww);
     hot_get3(env, RT_VX, d, v);
     v[0] += ww[1] * rs[2] - ww[2] * rs[1];
@@ -942,11 +970,10 @@ npsoff_status rt_object_reshape(npsoff_env *env, uint32_t slot, double mass, con
     v[2] += ww[0] * rs[1] - ww[1] * rs[0];
     hot_put3(env, RT_VX, d, v);
     o->mass = mass;
-    env->hot[RT_IM][d] = 1 / mass;
-    inertia_put(env, d, s, j);
+    *rt_hot(env, RT_IM, d) = 1 / mass;
+    inertia_apply(env, slot, &sh, true);
     copy3(o->com, com);
     com_put(env, d, origin, q, o->com);
-    rt_mark_dirty(env, slot);
     return NPSOFF_OK;
 }
 
@@ -961,9 +988,9 @@ npsoff_status npsoff_object_mass(const npsoff_env *env, npsoff_object_id id, dou
 npsoff_status npsoff_object_set_inertia(npsoff_env *env, npsoff_object_id id, const double inertia[3][3]) {
     rt_object *o = rt_object_get(env, id);
     if (!o) return NPSOFF_ERR_STALE;
-    double s[6], j[6];
-    if (!inertia || !inertia_pack(inertia, s, j)) return NPSOFF_ERR_ARGUMENT;
-    inertia_put(env, o->dense, s, j);
+    rt_shape sh;
+    if (!inertia || !inertia_prepare(inertia, &sh)) return NPSOFF_ERR_ARGUMENT;
+    inertia_apply(env, slot_of(env, o), &sh, true);
     return NPSOFF_OK;
 }
 
@@ -971,9 +998,7 @@ npsoff_status npsoff_object_inertia(const npsoff_env *env, npsoff_object_id id, 
     const rt_object *o = rt_object_get(env, id);
     if (!o) return NPSOFF_ERR_STALE;
     if (!inertia) return NPSOFF_ERR_ARGUMENT;
-    static const int at[3][3] = {{0, 1, 2}, {1, 3, 4}, {2, 4, 5}};
-    for (int r = 0; r < 3; r++)
-        for (int c = 0; c < 3; c++) inertia[r][c] = env->hot[RT_IXX + at[r][c]][o->dense];
+    inertia_unpack(o->inertia, inertia);
     return NPSOFF_OK;
 }
 

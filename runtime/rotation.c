@@ -80,18 +80,137 @@ void rt_rotate_inv(const double q[4], const double v[3], double out[3]) {
     rt_rotate(c, v, out);
 }
 
+void rt_quat_mul(const double a[4], const double b[4], double out[4]) {
+    double w = a[0] * b[0] - (a[1] * b[1] + a[2] * b[2] + a[3] * b[3]);
+    double x = a[0] * b[1] + a[1] * b[0] + (a[2] * b[3] - a[3] * b[2]);
+    double y = a[0] * b[2] + a[2] * b[0] + (a[3] * b[1] - a[1] * b[3]);
+    double z = a[0] * b[3] + a[3] * b[0] + (a[1] * b[2] - a[2] * b[1]);
+    out[0] = w, out[1] = x, out[2] = y, out[3] = z;
+}
+
+static const rt_object *object_at(const npsoff_env *env, uint32_t d) { return &env->objects[env->dense_slot[d]]; }
+
+/* world from object = (world from principal) (principal from object) = q_hot axes*. */
 void rt_quat_get(const npsoff_env *env, uint32_t d, double q[4]) {
-    q[0] = env->hot[RT_QW][d];
-    q[1] = env->hot[RT_QX][d];
-    q[2] = env->hot[RT_QY][d];
-    q[3] = env->hot[RT_QZ][d];
+    double h[4];
+    for (int k = 0; k < 4; k++) h[k] = *rt_hot(env, RT_QW + k, d);
+    const rt_object *o = object_at(env, d);
+    if (o->flags & RT_TURNED) {
+        const double c[4] = {o->axes[0], -o->axes[1], -o->axes[2], -o->axes[3]};
+        rt_quat_mul(h, c, q);
+    } else {
+        for (int k = 0; k < 4; k++) q[k] = h[k];
+    }
 }
 
 void rt_quat_put(npsoff_env *env, uint32_t d, const double q[4]) {
-    env->hot[RT_QW][d] = q[0];
-    env->hot[RT_QX][d] = q[1];
-    env->hot[RT_QY][d] = q[2];
-    env->hot[RT_QZ][d] = q[3];
+    double h[4];
+    const rt_object *o = object_at(env, d);
+    if (o->flags & RT_TURNED)
+        rt_quat_mul(q, o->axes, h);
+    else
+        for (int k = 0; k < 4; k++) h[k] = q[k];
+    for (int k = 0; k < 4; k++) *rt_hot(env, RT_QW + k, d) = h[k];
+}
+
+void rt_omega_get(const npsoff_env *env, uint32_t d, double w[3]) {
+    double h[3];
+    for (int k = 0; k < 3; k++) h[k] = *rt_hot(env, RT_WX + k, d);
+    const rt_object *o = object_at(env, d);
+    if (o->flags & RT_TURNED)
+        rt_rotate(o->axes, h, w);
+    else
+        for (int k = 0; k < 3; k++) w[k] = h[k];
+}
+
+void rt_omega_put(npsoff_env *env, uint32_t d, const double w[3]) {
+    double h[3];
+    const rt_object *o = object_at(env, d);
+    if (o->flags & RT_TURNED)
+        rt_rotate_inv(o->axes, w, h);
+    else
+        for (int k = 0; k < 3; k++) h[k] = w[k];
+    for (int k = 0; k < 3; k++) *rt_hot(env, RT_WX + k, d) = h[k];
+}
+
+/* ---- principal axes ---- */
+
+/* The unit quaternion of a rotation matrix, from its largest diagonal combination (so the
+ * divisor is at least 1/2), with w >= 0. */
+static void quat_from_matrix(const double r[3][3], double q[4]) {
+    double tr = r[0][0] + r[1][1] + r[2][2];
+    if (tr >= r[0][0] && tr >= r[1][1] && tr >= r[2][2]) {
+        double w = 0.5 * sqrt(1 + tr), k = 0.25 / w;
+        q[0] = w, q[1] = (r[2][1] - r[1][2]) * k, q[2] = (r[0][2] - r[2][0]) * k, q[3] = (r[1][0] - r[0][1]) * k;
+    } else if (r[0][0] >= r[1][1] && r[0][0] >= r[2][2]) {
+        double x = 0.5 * sqrt(1 + r[0][0] - r[1][1] - r[2][2]), k = 0.25 / x;
+        q[0] = (r[2][1] - r[1][2]) * k, q[1] = x, q[2] = (r[0][1] + r[1][0]) * k, q[3] = (r[0][2] + r[2][0]) * k;
+    } else if (r[1][1] >= r[2][2]) {
+        double y = 0.5 * sqrt(1 - r[0][0] + r[1][1] - r[2][2]), k = 0.25 / y;
+        q[0] = (r[0][2] - r[2][0]) * k, q[1] = (r[0][1] + r[1][0]) * k, q[2] = y, q[3] = (r[1][2] + r[2][1]) * k;
+    } else {
+        double z = 0.5 * sqrt(1 - r[0][0] - r[1][1] + r[2][2]), k = 0.25 / z;
+        q[0] = (r[1][0] - r[0][1]) * k, q[1] = (r[0][2] + r[2][0]) * k, q[2] = (r[1][2] + r[2][1]) * k, q[3] = z;
+    }
+    if (q[0] < 0)
+        for (int i = 0; i < 4; i++) q[i] = -q[i];
+    rt_quat_normalize(q);
+}
+
+/* Cyclic Jacobi: each rotation in the (p, q) plane zeroes a[p][q]; the product of the
+ * rotations, v, has the eigenvectors for columns (object frame), so a = v diag v^T.  A 3x3
+ * settles in a handful of sweeps; an off-diagonal under 1e-17 of the diagonal counts as zero. */
+bool rt_principal(const double s[6], double axes[4], double moment[3]) {
+    double a[3][3] = {{s[0], s[1], s[2]}, {s[1], s[3], s[4]}, {s[2], s[4], s[5]}};
+    double v[3][3] = {{1, 0, 0}, {0, 1, 0}, {0, 0, 1}};
+    static const int plane[3][2] = {{0, 1}, {0, 2}, {1, 2}};
+    bool settled = false;
+    for (int sweep = 0; sweep < 32 && !settled; sweep++) {
+        double diag = fabs(a[0][0]) + fabs(a[1][1]) + fabs(a[2][2]);
+        settled = true;
+        for (int k = 0; k < 3; k++) {
+            int p = plane[k][0], q = plane[k][1];
+            double apq = a[p][q];
+            if (fabs(apq) <= 1e-17 * diag) {
+                a[p][q] = a[q][p] = 0;
+                continue;
+            }
+            settled = false;
+            /* tan of the turn: the smaller root of t^2 + 2 theta t - 1 = 0 */
+            double theta = (a[q][q] - a[p][p]) / (2 * apq);
+            double t = fabs(theta) > 1e150 ? 0.5 / fabs(theta) : 1 / (fabs(theta) + sqrt(theta * theta + 1));
+            if (theta < 0) t = -t;
+            double c = 1 / sqrt(t * t + 1), sn = t * c;
+            for (int i = 0; i < 3; i++) {
+                double x = a[i][p], y = a[i][q];
+                a[i][p] = c * x - sn * y;
+                a[i][q] = sn * x + c * y;
+            }
+            for (int i = 0; i < 3; i++) {
+                double x = a[p][i], y = a[q][i];
+                a[p][i] = c * x - sn * y;
+                a[q][i] = sn * x + c * y;
+            }
+            a[p][q] = a[q][p] = 0;
+            for (int i = 0; i < 3; i++) {
+                double x = v[i][p], y = v[i][q];
+                v[i][p] = c * x - sn * y;
+                v[i][q] = sn * x + c * y;
+            }
+        }
+    }
+    if (!settled) return false;
+    for (int k = 0; k < 3; k++) {
+        moment[k] = a[k][k];
+        if (!(moment[k] > 0) || !isfinite(moment[k])) return false;
+    }
+    if (v[0][1] == 0 && v[0][2] == 0 && v[1][0] == 0 && v[1][2] == 0 && v[2][0] == 0 && v[2][1] == 0) {
+        axes[0] = 1, axes[1] = axes[2] = axes[3] = 0;   /* no turn: the object's own axes, exactly */
+        return true;
+    }
+    /* Jacobi rotations are proper: det v = +1 up to rounding. */
+    quat_from_matrix((const double(*)[3])v, axes);
+    return true;
 }
 
 /* ---- the object's transforms, for a renderer ---- */
@@ -108,7 +227,7 @@ npsoff_status npsoff_object_matrix(const npsoff_env *env, npsoff_object_id id, d
     for (int col = 0; col < 3; col++) {
         for (int row = 0; row < 3; row++) m[col * 4 + row] = r[row][col];
         m[col * 4 + 3] = 0;
-        m[12 + col] = env->hot[RT_PX + col][o->dense] - rc[col];
+        m[12 + col] = *rt_hot(env, RT_PX + col, o->dense) - rc[col];
     }
     m[15] = 1;
     return NPSOFF_OK;
@@ -127,7 +246,7 @@ npsoff_status npsoff_object_view_matrix(const npsoff_env *env, npsoff_object_id 
     rt_quat_to_matrix(q, r);
     for (int k = 0; k < 3; k++) rel[k] = o->viewpoint[k] - o->com[k];
     rt_rotate(q, rel, e);
-    for (int k = 0; k < 3; k++) e[k] += env->hot[RT_PX + k][o->dense];
+    for (int k = 0; k < 3; k++) e[k] += *rt_hot(env, RT_PX + k, o->dense);
     double rows[3][3];
     for (int k = 0; k < 3; k++) {
         rows[0][k] = r[k][2];

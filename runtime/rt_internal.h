@@ -20,21 +20,29 @@ enum {
     RT_PARALLEL_MIN = 4096   /* below this many moving objects a wake-up costs more than it saves */
 };
 
-/* ---- hot data: one double array per field, indexed by the dense index ----
- * The first RT_NSTATE fields are the state the step reads and writes; the rest it only reads.
- * Objects occupy dense indices in three runs: [0, nawake) awake, [nawake, nmoving) asleep
- * (coasting), [nmoving, nobjects) frozen, so the step's loops need no per-object flag. */
+/* ---- hot data: the record the step streams through ----
+ * Blocks of RT_LANES objects, and in each block every field's RT_LANES values side by side
+ * (an array of structures of arrays): element (field, dense) lives at rt_hot(env, field,
+ * dense).  A kernel reaches every field of a block from one pointer at fixed offsets, and the
+ * whole record is one sequential stream.  The first RT_NSTATE fields are the state the step
+ * reads and writes; the rest it only reads.  Objects occupy dense indices in three runs:
+ * [0, nawake) awake, [nawake, nmoving) asleep (coasting), [nmoving, nobjects) frozen, so the
+ * step's loops need no per-object flag.
+ *
+ * The rotational state is held in the body's principal frame (the eigenvectors of its inertia
+ * tensor, rt_object.axes), where Euler's equations need only the three moments: the API turns
+ * it to and from the object frame (rt_quat_get/put, rt_omega_get/put). */
+enum { RT_LANES = 8 };
 typedef enum rt_field {
     RT_PX, RT_PY, RT_PZ,             /* world position of the centre of mass */
     RT_VX, RT_VY, RT_VZ,             /* world velocity of the centre of mass */
-    RT_QW, RT_QX, RT_QY, RT_QZ,      /* unit quaternion, world from object */
-    RT_WX, RT_WY, RT_WZ,             /* angular velocity, object frame */
+    RT_QW, RT_QX, RT_QY, RT_QZ,      /* unit quaternion, world from the principal frame */
+    RT_WX, RT_WY, RT_WZ,             /* angular velocity, principal frame */
     RT_NSTATE,
-    RT_FX = RT_NSTATE, RT_FY, RT_FZ, /* resultant of the awake local forces, object frame */
-    RT_TX, RT_TY, RT_TZ,             /* their torque about the centre of mass, object frame */
-    RT_IM,                           /* 1 / mass */
-    RT_IXX, RT_IXY, RT_IXZ, RT_IYY, RT_IYZ, RT_IZZ,   /* inertia (symmetric) */
-    RT_JXX, RT_JXY, RT_JXZ, RT_JYY, RT_JYZ, RT_JZZ,   /* its inverse */
+    RT_AX = RT_NSTATE, RT_AY, RT_AZ, /* resultant of the awake local forces / mass, principal frame */
+    RT_BX, RT_BY, RT_BZ,             /* their torque about the centre of mass / moment, principal frame */
+    RT_GX, RT_GY, RT_GZ,             /* (I2 - I3) / I1, (I3 - I1) / I2, (I1 - I2) / I3: the gyroscopic term */
+    RT_IM,                           /* 1 / mass, for the global forces */
     RT_NFIELDS
 } rt_field;
 
@@ -52,7 +60,8 @@ enum {
     RT_BOUND_LINEAR = 1u << 7,
     RT_BOUND_ANGULAR = 1u << 8,
     RT_BOUND_ANY = RT_BOUND_POSITION | RT_BOUND_ORIENTATION | RT_BOUND_LINEAR | RT_BOUND_ANGULAR,
-    RT_DEFORM_ARMED = 1u << 9 /* an awake deforming force of it waits to fire (deform.c) */
+    RT_DEFORM_ARMED = 1u << 9, /* an awake deforming force of it waits to fire (deform.c) */
+    RT_TURNED = 1u << 10       /* its principal axes are not the object's (axes is not (1, 0, 0, 0)) */
 };
 
 /* The four bound pairs, allocated only for an object that has one. */
@@ -78,6 +87,9 @@ typedef struct rt_object {
     double origin0[3];       /* where the position bounds are measured from */
     double com[3];           /* centre of mass, object frame */
     double mass, elasticity, radius;
+    double inertia[6];       /* as set: xx, xy, xz, yy, yz, zz about the centre of mass, object frame */
+    double axes[4];          /* unit quaternion, object from principal frame (rt_principal) */
+    double moment[3];        /* the principal moments */
     double extent[3];        /* X longitude, Y vertical, Z latitude */
     double viewpoint[3];
 } rt_object;
@@ -121,11 +133,11 @@ struct npsoff_env {
     uint64_t steps;
     double time;
 
-    /* hot arrays */
-    double *hot[RT_NFIELDS];
-    void *hot_block;         /* the one allocation behind hot[] */
+    /* the hot record */
+    double *hot;             /* capacity / RT_LANES blocks of RT_NFIELDS x RT_LANES, 64-byte aligned */
+    void *hot_block;         /* the allocation behind hot */
     uint32_t *dense_slot;    /* dense index -> object slot */
-    size_t capacity;         /* of the hot arrays and dense_slot */
+    size_t capacity;         /* of the hot record and dense_slot, a multiple of RT_LANES */
     size_t nobjects, nawake, nmoving;
 
     /* object slots */
@@ -167,6 +179,11 @@ struct npsoff_env {
 };
 
 /* ---- shared between the runtime's files ---- */
+
+/* Field f of the object at dense index d. */
+static inline double *rt_hot(const npsoff_env *env, int f, size_t d) {
+    return env->hot + (d / RT_LANES) * (RT_NFIELDS * RT_LANES) + (size_t)f * RT_LANES + d % RT_LANES;
+}
 
 /* env.c */
 rt_object *rt_object_get(const npsoff_env *env, npsoff_object_id id);   /* NULL if stale */
@@ -249,8 +266,17 @@ void rt_quat_normalize(double q[4]);
 void rt_quat_to_matrix(const double q[4], double r[3][3]);   /* world from object, row-major */
 void rt_rotate(const double q[4], const double v[3], double out[3]);     /* R v */
 void rt_rotate_inv(const double q[4], const double v[3], double out[3]); /* R^T v */
+/* The orientation (world from object) and angular velocity (object frame) of the object at a
+ * dense index, to and from the principal-frame state; put needs the object's axes set. */
 void rt_quat_get(const npsoff_env *env, uint32_t dense, double q[4]);
 void rt_quat_put(npsoff_env *env, uint32_t dense, const double q[4]);
+void rt_omega_get(const npsoff_env *env, uint32_t dense, double w[3]);
+void rt_omega_put(npsoff_env *env, uint32_t dense, const double w[3]);
+void rt_quat_mul(const double a[4], const double b[4], double out[4]);   /* a b */
+/* The principal frame of a symmetric tensor (xx, xy, xz, yy, yz, zz): axes, the unit
+ * quaternion object from principal (exactly (1, 0, 0, 0) for a diagonal tensor), and the
+ * moments.  Jacobi's method; false if a moment is not positive or the sweep does not settle. */
+bool rt_principal(const double s[6], double axes[4], double moment[3]);
 
 /* pool.c: a persistent pool of worker threads.  run() calls fn(ctx, part, nparts) for every
  * part in 0 .. nparts - 1, part 0 on the caller's thread, and returns when all are done. */

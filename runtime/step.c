@@ -53,9 +53,20 @@ void rt_resum(npsoff_env *env, uint32_t slot) {
             t[1] += r[2] * v[0] - r[0] * v[2];
             t[2] += r[0] * v[1] - r[1] * v[0];
         }
+    /* Into the principal frame, then divided by the mass and the moments. */
+    double fp[3], tp[3];
+    if (o->flags & RT_TURNED) {
+        rt_rotate_inv(o->axes, f, fp);
+        rt_rotate_inv(o->axes, t, tp);
+    } else {
+        memcpy(fp, f, sizeof fp);
+        memcpy(tp, t, sizeof tp);
+    }
     uint32_t d = o->dense;
-    env->hot[RT_FX][d] = f[0], env->hot[RT_FY][d] = f[1], env->hot[RT_FZ][d] = f[2];
-    env->hot[RT_TX][d] = t[0], env->hot[RT_TY][d] = t[1], env->hot[RT_TZ][d] = t[2];
+    for (int k = 0; k < 3; k++) {
+        *rt_hot(env, RT_AX + k, d) = fp[k] / o->mass;
+        *rt_hot(env, RT_BX + k, d) = tp[k] / o->moment[k];
+    }
 }
 
 void rt_prepare(npsoff_env *env) {
@@ -74,78 +85,85 @@ void rt_prepare(npsoff_env *env) {
 
 /* ---- the kernels ---- */
 
-typedef struct rt_lanes {
-    double *restrict px, *restrict py, *restrict pz, *restrict vx, *restrict vy, *restrict vz;
-    double *restrict qw, *restrict qx, *restrict qy, *restrict qz, *restrict wx, *restrict wy, *restrict wz;
-    const double *restrict fx, *restrict fy, *restrict fz, *restrict tx, *restrict ty, *restrict tz;
-    const double *restrict im;
-    const double *restrict ixx, *restrict ixy, *restrict ixz, *restrict iyy, *restrict iyz, *restrict izz;
-    const double *restrict jxx, *restrict jxy, *restrict jxz, *restrict jyy, *restrict jyz, *restrict jzz;
-} rt_lanes;
+/* A kernel steps blocks [b0, b1) of the hot record, and in them the lanes whose `off` is 0
+ * (all eight but in a run's partial first or last block, where the others are NaN).  Every
+ * lane of a block is computed, one vector; off is added into the finiteness test (below), so
+ * a lane outside the span keeps its old state as a lane whose new state is not finite does.
+ * (A test on a lane flag instead would let the compiler branch around the lane's work, and
+ * the loop would no longer vectorise.)  The caller reads chk only for the lanes in the span. */
+typedef struct span {
+    size_t b0, b1;
+    double off[RT_LANES];
+} span;
 
-static rt_lanes lanes_of(npsoff_env *env) {
-    double **h = env->hot;
-    rt_lanes l = {h[RT_PX], h[RT_PY], h[RT_PZ], h[RT_VX], h[RT_VY], h[RT_VZ], h[RT_QW], h[RT_QX], h[RT_QY],
-                  h[RT_QZ], h[RT_WX], h[RT_WY], h[RT_WZ], h[RT_FX], h[RT_FY], h[RT_FZ], h[RT_TX], h[RT_TY],
-                  h[RT_TZ], h[RT_IM], h[RT_IXX], h[RT_IXY], h[RT_IXZ], h[RT_IYY], h[RT_IYZ], h[RT_IZZ],
-                  h[RT_JXX], h[RT_JXY], h[RT_JXZ], h[RT_JYY], h[RT_JYZ], h[RT_JZZ]};
-    return l;
+/* The global forces the kernel sees: none (only gravity), or constant force and linear drag,
+ * or quadratic drag as well.  The test is made once per call, and each mode is its own loop
+ * with no branch in it. */
+typedef enum mode { MODE_FREE, MODE_LINEAR, MODE_QUADRATIC } mode;
+
+static mode mode_of(const rt_globals *g) {
+    if (g->k2 != 0) return MODE_QUADRATIC;
+    if (g->k1 != 0 || g->cx != 0 || g->cy != 0 || g->cz != 0) return MODE_LINEAR;
+    return MODE_FREE;
 }
 
+#define AT(blk, f, l) (blk)[(f) * RT_LANES + (l)]
+
 /* What one object brings to its update that the update does not change. */
-typedef struct body {
-    double fx, fy, fz, tx, ty, tz, im;
-    double ixx, ixy, ixz, iyy, iyz, izz, jxx, jxy, jxz, jyy, jyz, jzz;
-} body;
+typedef struct body { double ax, ay, az, bx, by, bz, gx, gy, gz, im; } body;
 
 /* The state the rates depend on (position does not), and the rates. */
 typedef struct dyn { double vx, vy, vz, qw, qx, qy, qz, wx, wy, wz; } dyn;
 typedef struct rate { double ax, ay, az, dqw, dqx, dqy, dqz, bx, by, bz; } rate;
 
-#define BODY_AT(h, i)                                                                                   \
-    {(h).fx[i], (h).fy[i], (h).fz[i], (h).tx[i], (h).ty[i], (h).tz[i], (h).im[i], (h).ixx[i], (h).ixy[i], \
-     (h).ixz[i], (h).iyy[i], (h).iyz[i], (h).izz[i], (h).jxx[i], (h).jxy[i], (h).jxz[i], (h).jyy[i],      \
-     (h).jyz[i], (h).jzz[i]}
-
-#define DYN_AT(h, i) {(h).vx[i], (h).vy[i], (h).vz[i], (h).qw[i], (h).qx[i], (h).qy[i], (h).qz[i], (h).wx[i], (h).wy[i], (h).wz[i]}
-
-/* The drag coefficient k1 + k2 |v|.  With quad false (the caller saw k2 == 0, +0 or -0) the
- * square root is left out: k2 |v|^2 is then the same zero as k2 |v| when |v|^2 is finite (of
- * k2's sign: |v|^2 >= +0 and sqrt(+0) = +0) and the same NaN when it is not, so the result is
- * bit for bit the one with the root, one vector square root per evaluation cheaper. */
-RT_INLINE double drag_of(const rt_globals *g, const dyn *s, bool quad) {
-    double vv = s->vx * s->vx + s->vy * s->vy + s->vz * s->vz;
-    return g->k1 + g->k2 * (quad ? sqrt(vv) : vv);
+RT_INLINE body body_at(const double *blk, unsigned l, mode m) {
+    body b = {AT(blk, RT_AX, l), AT(blk, RT_AY, l), AT(blk, RT_AZ, l), AT(blk, RT_BX, l), AT(blk, RT_BY, l),
+              AT(blk, RT_BZ, l), AT(blk, RT_GX, l), AT(blk, RT_GY, l), AT(blk, RT_GZ, l),
+              m == MODE_FREE ? 0.0 : AT(blk, RT_IM, l)};
+    return b;
 }
 
-/* World acceleration of the centre of mass: the local resultant turned into the world frame
- * by q, then the global forces: F/m, constant force / m, drag / m, gravity.  q F q* / |q|^2
- * for RK4, whose intermediate quaternions are not unit; unit (semi-implicit and the paper's
- * Euler, whose q is always a normalised one) takes |q|^2 as 1, which saves a division. */
-RT_INLINE void accel(const body *b, const rt_globals *g, const dyn *s, bool unit, bool quad, double a[3]) {
+RT_INLINE dyn dyn_at(const double *blk, unsigned l) {
+    dyn s = {AT(blk, RT_VX, l), AT(blk, RT_VY, l), AT(blk, RT_VZ, l), AT(blk, RT_QW, l), AT(blk, RT_QX, l),
+             AT(blk, RT_QY, l), AT(blk, RT_QZ, l), AT(blk, RT_WX, l), AT(blk, RT_WY, l), AT(blk, RT_WZ, l)};
+    return s;
+}
+
+/* World acceleration of the centre of mass: the local resultant (already divided by the
+ * mass) turned into the world by q, then the global forces: constant force / m, drag / m and
+ * gravity.  q a q* / |q|^2 for RK4, whose intermediate quaternions are not unit; unit
+ * (semi-implicit and the paper's Euler, whose q is always a normalised one) takes |q|^2 as 1,
+ * which saves a division.  The drag coefficient is k1 + k2 |v|; with no quadratic drag (k2 a
+ * zero) it is taken as k1 + k2 |v|^2, the same bits without the square root (k2 |v|^2 is then
+ * the same zero as k2 |v|). */
+RT_INLINE void accel(const body *b, const rt_globals *g, const dyn *s, bool unit, mode m, double a[3]) {
     double k = unit ? 2 : 2 / (s->qw * s->qw + s->qx * s->qx + s->qy * s->qy + s->qz * s->qz);
-    double ux = s->qy * b->fz - s->qz * b->fy, uy = s->qz * b->fx - s->qx * b->fz, uz = s->qx * b->fy - s->qy * b->fx;
-    double rx = b->fx + k * (s->qw * ux + (s->qy * uz - s->qz * uy));
-    double ry = b->fy + k * (s->qw * uy + (s->qz * ux - s->qx * uz));
-    double rz = b->fz + k * (s->qw * uz + (s->qx * uy - s->qy * ux));
-    double drag = drag_of(g, s, quad);
-    a[0] = b->im * (rx + g->cx - drag * s->vx) + g->gx;
-    a[1] = b->im * (ry + g->cy - drag * s->vy) + g->gy;
-    a[2] = b->im * (rz + g->cz - drag * s->vz) + g->gz;
+    double ux = s->qy * b->az - s->qz * b->ay, uy = s->qz * b->ax - s->qx * b->az, uz = s->qx * b->ay - s->qy * b->ax;
+    double rx = b->ax + k * (s->qw * ux + (s->qy * uz - s->qz * uy));
+    double ry = b->ay + k * (s->qw * uy + (s->qz * ux - s->qx * uz));
+    double rz = b->az + k * (s->qw * uz + (s->qx * uy - s->qy * ux));
+    if (m == MODE_FREE) {
+        a[0] = rx + g->gx;
+        a[1] = ry + g->gy;
+        a[2] = rz + g->gz;
+        return;
+    }
+    double vv = s->vx * s->vx + s->vy * s->vy + s->vz * s->vz;
+    double drag = g->k1 + g->k2 * (m == MODE_QUADRATIC ? sqrt(vv) : vv);
+    a[0] = (rx + b->im * (g->cx - drag * s->vx)) + g->gx;
+    a[1] = (ry + b->im * (g->cy - drag * s->vy)) + g->gy;
+    a[2] = (rz + b->im * (g->cz - drag * s->vz)) + g->gz;
 }
 
-/* Euler's equations in the object frame: I dw/dt = tau - w x (I w). */
+/* Euler's equations in the principal frame: I1 dw1/dt = tau1 + (I2 - I3) w2 w3 and its
+ * cyclic turns, with tau1 / I1 and (I2 - I3) / I1 kept in the record. */
 RT_INLINE void angular(const body *b, double wx, double wy, double wz, double out[3]) {
-    double lx = b->ixx * wx + b->ixy * wy + b->ixz * wz;
-    double ly = b->ixy * wx + b->iyy * wy + b->iyz * wz;
-    double lz = b->ixz * wx + b->iyz * wy + b->izz * wz;
-    double ex = b->tx - (wy * lz - wz * ly), ey = b->ty - (wz * lx - wx * lz), ez = b->tz - (wx * ly - wy * lx);
-    out[0] = b->jxx * ex + b->jxy * ey + b->jxz * ez;
-    out[1] = b->jxy * ex + b->jyy * ey + b->jyz * ez;
-    out[2] = b->jxz * ex + b->jyz * ey + b->jzz * ez;
+    out[0] = b->bx + b->gx * (wy * wz);
+    out[1] = b->by + b->gy * (wz * wx);
+    out[2] = b->bz + b->gz * (wx * wy);
 }
 
-/* dq/dt = q (0, w) / 2, w in the object frame. */
+/* dq/dt = q (0, w) / 2, w in the body's frame. */
 RT_INLINE void qdot(double qw, double qx, double qy, double qz, double wx, double wy, double wz, double out[4]) {
     out[0] = -0.5 * (qx * wx + qy * wy + qz * wz);
     out[1] = 0.5 * (qw * wx + (qy * wz - qz * wy));
@@ -153,9 +171,9 @@ RT_INLINE void qdot(double qw, double qx, double qy, double qz, double wx, doubl
     out[3] = 0.5 * (qw * wz + (qx * wy - qy * wx));
 }
 
-RT_INLINE rate rates(const body *b, const rt_globals *g, const dyn *s, bool quad) {
+RT_INLINE rate rates(const body *b, const rt_globals *g, const dyn *s, mode m) {
     double a[3], dq[4], w[3];
-    accel(b, g, s, false, quad, a);
+    accel(b, g, s, false, m, a);
     qdot(s->qw, s->qx, s->qy, s->qz, s->wx, s->wy, s->wz, dq);
     angular(b, s->wx, s->wy, s->wz, w);
     rate r = {a[0], a[1], a[2], dq[0], dq[1], dq[2], dq[3], w[0], w[1], w[2]};
@@ -171,36 +189,37 @@ RT_INLINE dyn advance(const dyn *s, const rate *k, double h) {
 /* The new state of one object, before it is kept or refused. */
 typedef struct next { double px, py, pz, vx, vy, vz, qw, qx, qy, qz, wx, wy, wz; } next;
 
-/* Keeps the new state if it is finite, else the old one, without a branch: z = sum - sum is
- * +0 exactly when every value is finite and NaN otherwise, and a NaN has bit 62 set.  (A sum
- * of finite values that overflows counts as non-finite too; such a state is lost anyway.)
- * The choice is a select the vectoriser turns into one blend a field (a masked move with
- * AVX-512), not a branch.  Writes z for the caller, who finds the frozen objects from it, and
- * returns its bits. */
-RT_INLINE uint64_t commit(const rt_lanes *h, size_t i, const next *n, double *z_out) {
-    double sum = n->px + n->py + n->pz + n->vx + n->vy + n->vz + n->qw + n->qx + n->qy + n->qz + n->wx + n->wy + n->wz;
+/* Keeps the new state if it is finite (and the lane in the span: off is 0), else the old
+ * one, without a branch: z = sum - sum is +0 exactly when every value is finite and NaN
+ * otherwise, and a NaN has bit 62 set.  (A sum of finite values that overflows counts as
+ * non-finite too; such a state is lost anyway.)  The choice is a select the vectoriser turns
+ * into one blend a field, not a branch.  Writes z for the caller, who finds the frozen
+ * objects from it, and returns its bits. */
+RT_INLINE uint64_t commit(double *blk, unsigned l, double off, const next *n, double *z_out) {
+    double sum = ((n->px + n->py) + (n->pz + n->vx)) + ((n->vy + n->vz) + (n->qw + n->qx)) +
+                 (((n->qy + n->qz) + (n->wx + n->wy)) + (n->wz + off));
     double z = sum - sum;
     uint64_t zb;
     memcpy(&zb, &z, sizeof zb);
     const bool keep = z == 0;
-#define RT_PICK(field)                                  \
+#define RT_PICK(field, name)                            \
     do {                                                \
-        double o = h->field[i];                         \
-        h->field[i] = keep ? n->field : o;              \
+        double o = AT(blk, field, l);                   \
+        AT(blk, field, l) = keep ? n->name : o;         \
     } while (0)
-    RT_PICK(px);
-    RT_PICK(py);
-    RT_PICK(pz);
-    RT_PICK(vx);
-    RT_PICK(vy);
-    RT_PICK(vz);
-    RT_PICK(qw);
-    RT_PICK(qx);
-    RT_PICK(qy);
-    RT_PICK(qz);
-    RT_PICK(wx);
-    RT_PICK(wy);
-    RT_PICK(wz);
+    RT_PICK(RT_PX, px);
+    RT_PICK(RT_PY, py);
+    RT_PICK(RT_PZ, pz);
+    RT_PICK(RT_VX, vx);
+    RT_PICK(RT_VY, vy);
+    RT_PICK(RT_VZ, vz);
+    RT_PICK(RT_QW, qw);
+    RT_PICK(RT_QX, qx);
+    RT_PICK(RT_QY, qy);
+    RT_PICK(RT_QZ, qz);
+    RT_PICK(RT_WX, wx);
+    RT_PICK(RT_WY, wy);
+    RT_PICK(RT_WZ, wz);
 #undef RT_PICK
     *z_out = z;
     return zb;
@@ -211,195 +230,243 @@ RT_INLINE void normalize4(double *w, double *x, double *y, double *z) {
     *w *= r, *x *= r, *y *= r, *z *= r;
 }
 
-/* Each kernel's loop is written once, as an inlined body taking quad (is there quadratic
- * drag, see drag_of) as a constant, and compiled twice: the test is made once per block, not
- * per object, and each loop stays branch-free. */
-#define RT_KERNEL_PAIR(name, body)                                                                     \
-    RT_KERNEL uint64_t name##_lin(rt_lanes h, size_t lo, size_t hi, rt_globals g, double dt,              \
-                                  double *restrict chk) {                                               \
-        return body(h, lo, hi, &g, dt, chk, false);                                                     \
-    }                                                                                                   \
-    RT_KERNEL uint64_t name##_quad(rt_lanes h, size_t lo, size_t hi, rt_globals g, double dt,             \
-                                   double *restrict chk) {                                              \
-        return body(h, lo, hi, &g, dt, chk, true);                                                      \
+/* A block's fields are read in the order the arithmetic wants, not in address order, which
+ * the hardware prefetchers do not follow well; so each block asks for the one RT_AHEAD
+ * blocks further on, every line of it, the state lines for writing.  (A prefetch past the
+ * end of the record is harmless: it never faults.) */
+enum { RT_AHEAD = 6 };
+RT_INLINE void prefetch_ahead(const double *blk) {
+#if defined(__GNUC__)
+    const double *ahead = blk + RT_AHEAD * (RT_NFIELDS * RT_LANES);
+    for (int f = 0; f < RT_NSTATE; f++) __builtin_prefetch(ahead + f * RT_LANES, 1, 3);
+    for (int f = RT_NSTATE; f < RT_NFIELDS; f++) __builtin_prefetch(ahead + f * RT_LANES, 0, 3);
+#else
+    (void)blk;
+#endif
+}
+
+/* Each kernel's loop over one lane is written once, as an inlined function taking the mode
+ * as a constant, and compiled three times. */
+#define RT_KERNEL_SET(name, lane)                                                                        \
+    RT_INLINE uint64_t name##_loop(double *restrict hot, span sp, const rt_globals *g, double dt,        \
+                                   double *restrict chk, mode m) {                                       \
+        uint64_t bad = 0;                                                                                \
+        for (size_t b = sp.b0; b < sp.b1; b++) {                                                         \
+            double *restrict blk = hot + b * (RT_NFIELDS * RT_LANES);                                    \
+            double *restrict z = chk + (b - sp.b0) * RT_LANES;                                           \
+            prefetch_ahead(blk);                                                                         \
+            for (unsigned l = 0; l < RT_LANES; l++) bad |= lane(blk, l, sp.off[l], g, dt, &z[l], m); \
+        }                                                                                                \
+        return bad;                                                                                      \
+    }                                                                                                    \
+    RT_KERNEL uint64_t name##_free(double *restrict hot, span sp, rt_globals g, double dt, double *restrict chk) { \
+        return name##_loop(hot, sp, &g, dt, chk, MODE_FREE);                                             \
+    }                                                                                                    \
+    RT_KERNEL uint64_t name##_lin(double *restrict hot, span sp, rt_globals g, double dt, double *restrict chk) {  \
+        return name##_loop(hot, sp, &g, dt, chk, MODE_LINEAR);                                           \
+    }                                                                                                    \
+    RT_KERNEL uint64_t name##_quad(double *restrict hot, span sp, rt_globals g, double dt, double *restrict chk) { \
+        return name##_loop(hot, sp, &g, dt, chk, MODE_QUADRATIC);                                        \
     }
 
 /* Classical RK4 over (p, v, q, w).  For constant acceleration it is exact: the stage
  * velocities average to v0 + a dt / 2. */
-RT_INLINE uint64_t rk4_loop(rt_lanes h, size_t lo, size_t hi, const rt_globals *g, double dt, double *restrict chk,
-                            bool quad) {
+RT_INLINE uint64_t rk4_lane(double *blk, unsigned l, double off, const rt_globals *g, double dt, double *z, mode m) {
     const double half = 0.5 * dt, sixth = dt / 6;
-    uint64_t bad = 0;
-    for (size_t i = lo; i < hi; i++) {
-        const body b = BODY_AT(h, i);
-        const dyn s0 = DYN_AT(h, i);
-        const rate k1 = rates(&b, g, &s0, quad);
-        const dyn s1 = advance(&s0, &k1, half);
-        const rate k2 = rates(&b, g, &s1, quad);
-        const dyn s2 = advance(&s0, &k2, half);
-        const rate k3 = rates(&b, g, &s2, quad);
-        const dyn s3 = advance(&s0, &k3, dt);
-        const rate k4 = rates(&b, g, &s3, quad);
-        next n;
-        n.px = h.px[i] + sixth * ((s0.vx + s3.vx) + 2 * (s1.vx + s2.vx));
-        n.py = h.py[i] + sixth * ((s0.vy + s3.vy) + 2 * (s1.vy + s2.vy));
-        n.pz = h.pz[i] + sixth * ((s0.vz + s3.vz) + 2 * (s1.vz + s2.vz));
-        n.vx = s0.vx + sixth * ((k1.ax + k4.ax) + 2 * (k2.ax + k3.ax));
-        n.vy = s0.vy + sixth * ((k1.ay + k4.ay) + 2 * (k2.ay + k3.ay));
-        n.vz = s0.vz + sixth * ((k1.az + k4.az) + 2 * (k2.az + k3.az));
-        n.qw = s0.qw + sixth * ((k1.dqw + k4.dqw) + 2 * (k2.dqw + k3.dqw));
-        n.qx = s0.qx + sixth * ((k1.dqx + k4.dqx) + 2 * (k2.dqx + k3.dqx));
-        n.qy = s0.qy + sixth * ((k1.dqy + k4.dqy) + 2 * (k2.dqy + k3.dqy));
-        n.qz = s0.qz + sixth * ((k1.dqz + k4.dqz) + 2 * (k2.dqz + k3.dqz));
-        n.wx = s0.wx + sixth * ((k1.bx + k4.bx) + 2 * (k2.bx + k3.bx));
-        n.wy = s0.wy + sixth * ((k1.by + k4.by) + 2 * (k2.by + k3.by));
-        n.wz = s0.wz + sixth * ((k1.bz + k4.bz) + 2 * (k2.bz + k3.bz));
-        normalize4(&n.qw, &n.qx, &n.qy, &n.qz);
-        bad |= commit(&h, i, &n, &chk[i - lo]);
-    }
-    return bad;
+    const body b = body_at(blk, l, m);
+    const dyn s0 = dyn_at(blk, l);
+    const rate k1 = rates(&b, g, &s0, m);
+    const dyn s1 = advance(&s0, &k1, half);
+    const rate k2 = rates(&b, g, &s1, m);
+    const dyn s2 = advance(&s0, &k2, half);
+    const rate k3 = rates(&b, g, &s2, m);
+    const dyn s3 = advance(&s0, &k3, dt);
+    const rate k4 = rates(&b, g, &s3, m);
+    next n;
+    n.px = AT(blk, RT_PX, l) + sixth * ((s0.vx + s3.vx) + 2 * (s1.vx + s2.vx));
+    n.py = AT(blk, RT_PY, l) + sixth * ((s0.vy + s3.vy) + 2 * (s1.vy + s2.vy));
+    n.pz = AT(blk, RT_PZ, l) + sixth * ((s0.vz + s3.vz) + 2 * (s1.vz + s2.vz));
+    n.vx = s0.vx + sixth * ((k1.ax + k4.ax) + 2 * (k2.ax + k3.ax));
+    n.vy = s0.vy + sixth * ((k1.ay + k4.ay) + 2 * (k2.ay + k3.ay));
+    n.vz = s0.vz + sixth * ((k1.az + k4.az) + 2 * (k2.az + k3.az));
+    n.qw = s0.qw + sixth * ((k1.dqw + k4.dqw) + 2 * (k2.dqw + k3.dqw));
+    n.qx = s0.qx + sixth * ((k1.dqx + k4.dqx) + 2 * (k2.dqx + k3.dqx));
+    n.qy = s0.qy + sixth * ((k1.dqy + k4.dqy) + 2 * (k2.dqy + k3.dqy));
+    n.qz = s0.qz + sixth * ((k1.dqz + k4.dqz) + 2 * (k2.dqz + k3.dqz));
+    n.wx = s0.wx + sixth * ((k1.bx + k4.bx) + 2 * (k2.bx + k3.bx));
+    n.wy = s0.wy + sixth * ((k1.by + k4.by) + 2 * (k2.by + k3.by));
+    n.wz = s0.wz + sixth * ((k1.bz + k4.bz) + 2 * (k2.bz + k3.bz));
+    normalize4(&n.qw, &n.qx, &n.qy, &n.qz);
+    return commit(blk, l, off, &n, z);
 }
-RT_KERNEL_PAIR(kernel_rk4, rk4_loop)
+RT_KERNEL_SET(kernel_rk4, rk4_lane)
 
 /* Semi-implicit Euler: the velocities from the old state, then the positions from the new
  * velocities; the orientation moves by the new angular velocity, q + dt q (0, w1) / 2,
  * normalised. */
-RT_INLINE uint64_t semi_loop(rt_lanes h, size_t lo, size_t hi, const rt_globals *g, double dt, double *restrict chk,
-                             bool quad) {
+RT_INLINE uint64_t semi_lane(double *blk, unsigned l, double off, const rt_globals *g, double dt, double *z, mode m) {
     const double hdt = 0.5 * dt;
-    uint64_t bad = 0;
-    for (size_t i = lo; i < hi; i++) {
-        const body b = BODY_AT(h, i);
-        const dyn s0 = DYN_AT(h, i);
-        double a[3], al[3];
-        accel(&b, g, &s0, true, quad, a);
-        angular(&b, s0.wx, s0.wy, s0.wz, al);
-        next n;
-        n.vx = s0.vx + dt * a[0];
-        n.vy = s0.vy + dt * a[1];
-        n.vz = s0.vz + dt * a[2];
-        n.px = h.px[i] + dt * n.vx;
-        n.py = h.py[i] + dt * n.vy;
-        n.pz = h.pz[i] + dt * n.vz;
-        n.wx = s0.wx + dt * al[0];
-        n.wy = s0.wy + dt * al[1];
-        n.wz = s0.wz + dt * al[2];
-        /* q + dt qdot(q, w1), with qdot's 1/2 taken into dt/2 (exact: halving commutes with
-         * rounding), four multiplies fewer. */
-        n.qw = s0.qw - hdt * (s0.qx * n.wx + s0.qy * n.wy + s0.qz * n.wz);
-        n.qx = s0.qx + hdt * (s0.qw * n.wx + (s0.qy * n.wz - s0.qz * n.wy));
-        n.qy = s0.qy + hdt * (s0.qw * n.wy + (s0.qz * n.wx - s0.qx * n.wz));
-        n.qz = s0.qz + hdt * (s0.qw * n.wz + (s0.qx * n.wy - s0.qy * n.wx));
-        normalize4(&n.qw, &n.qx, &n.qy, &n.qz);
-        bad |= commit(&h, i, &n, &chk[i - lo]);
-    }
-    return bad;
+    const body b = body_at(blk, l, m);
+    const dyn s0 = dyn_at(blk, l);
+    double a[3], al[3];
+    accel(&b, g, &s0, true, m, a);
+    angular(&b, s0.wx, s0.wy, s0.wz, al);
+    next n;
+    n.vx = s0.vx + dt * a[0];
+    n.vy = s0.vy + dt * a[1];
+    n.vz = s0.vz + dt * a[2];
+    n.px = AT(blk, RT_PX, l) + dt * n.vx;
+    n.py = AT(blk, RT_PY, l) + dt * n.vy;
+    n.pz = AT(blk, RT_PZ, l) + dt * n.vz;
+    n.wx = s0.wx + dt * al[0];
+    n.wy = s0.wy + dt * al[1];
+    n.wz = s0.wz + dt * al[2];
+    /* q + dt qdot(q, w1), with qdot's 1/2 taken into dt/2 (exact: halving commutes with
+     * rounding), four multiplies fewer. */
+    n.qw = s0.qw - hdt * (s0.qx * n.wx + s0.qy * n.wy + s0.qz * n.wz);
+    n.qx = s0.qx + hdt * (s0.qw * n.wx + (s0.qy * n.wz - s0.qz * n.wy));
+    n.qy = s0.qy + hdt * (s0.qw * n.wy + (s0.qz * n.wx - s0.qx * n.wz));
+    n.qz = s0.qz + hdt * (s0.qw * n.wz + (s0.qx * n.wy - s0.qy * n.wx));
+    normalize4(&n.qw, &n.qx, &n.qy, &n.qz);
+    return commit(blk, l, off, &n, z);
 }
-RT_KERNEL_PAIR(kernel_semi, semi_loop)
+RT_KERNEL_SET(kernel_semi, semi_lane)
 
 /* The paper's modified Euler as printed: v1 = v0 + a dt, p1 = p0 + v1 dt + a dt^2 / 2, and the
- * same for rotation in the object frame: w1 = w0 + alpha dt, theta = w1 dt + alpha dt^2 / 2,
+ * same for rotation in the body frame: w1 = w0 + alpha dt, theta = w1 dt + alpha dt^2 / 2,
  * q1 = q0 exp(theta) (an exact turn by |theta| about theta).  sin and cos are library calls,
  * so this loop stays scalar; it exists to compare with the paper, not to be fast. */
-static uint64_t kernel_paper(rt_lanes h, size_t lo, size_t hi, const rt_globals *g, double dt, double *restrict chk) {
-    const bool quad = g->k2 != 0;
+static uint64_t paper_lane(double *blk, unsigned l, double off, const rt_globals *g, double dt, double *z, mode m) {
     const double half_dt2 = 0.5 * dt * dt;
+    const body b = body_at(blk, l, m);
+    const dyn s0 = dyn_at(blk, l);
+    double a[3], al[3];
+    accel(&b, g, &s0, true, m, a);
+    angular(&b, s0.wx, s0.wy, s0.wz, al);
+    next n;
+    n.vx = s0.vx + a[0] * dt;
+    n.vy = s0.vy + a[1] * dt;
+    n.vz = s0.vz + a[2] * dt;
+    n.px = AT(blk, RT_PX, l) + n.vx * dt + a[0] * half_dt2;
+    n.py = AT(blk, RT_PY, l) + n.vy * dt + a[1] * half_dt2;
+    n.pz = AT(blk, RT_PZ, l) + n.vz * dt + a[2] * half_dt2;
+    n.wx = s0.wx + al[0] * dt;
+    n.wy = s0.wy + al[1] * dt;
+    n.wz = s0.wz + al[2] * dt;
+    double th[3] = {n.wx * dt + al[0] * half_dt2, n.wy * dt + al[1] * half_dt2, n.wz * dt + al[2] * half_dt2};
+    double angle = sqrt(th[0] * th[0] + th[1] * th[1] + th[2] * th[2]);
+    double c, s; /* cos(angle / 2) and sin(angle / 2) / angle; the series below 1e-6 rad */
+    if (angle < 1e-6) {
+        c = 1 - angle * angle / 8;
+        s = 0.5 - angle * angle / 48;
+    } else {
+        c = cos(0.5 * angle);
+        s = sin(0.5 * angle) / angle;
+    }
+    double ex = s * th[0], ey = s * th[1], ez = s * th[2];
+    n.qw = s0.qw * c - (s0.qx * ex + s0.qy * ey + s0.qz * ez);
+    n.qx = s0.qw * ex + c * s0.qx + (s0.qy * ez - s0.qz * ey);
+    n.qy = s0.qw * ey + c * s0.qy + (s0.qz * ex - s0.qx * ez);
+    n.qz = s0.qw * ez + c * s0.qz + (s0.qx * ey - s0.qy * ex);
+    normalize4(&n.qw, &n.qx, &n.qy, &n.qz);
+    return commit(blk, l, off, &n, z);
+}
+
+static uint64_t kernel_paper(double *hot, span sp, const rt_globals *g, double dt, double *chk) {
+    const mode m = mode_of(g);
     uint64_t bad = 0;
-    for (size_t i = lo; i < hi; i++) {
-        const body b = BODY_AT(h, i);
-        const dyn s0 = DYN_AT(h, i);
-        double a[3], al[3];
-        accel(&b, g, &s0, true, quad, a);
-        angular(&b, s0.wx, s0.wy, s0.wz, al);
-        next n;
-        n.vx = s0.vx + a[0] * dt;
-        n.vy = s0.vy + a[1] * dt;
-        n.vz = s0.vz + a[2] * dt;
-        n.px = h.px[i] + n.vx * dt + a[0] * half_dt2;
-        n.py = h.py[i] + n.vy * dt + a[1] * half_dt2;
-        n.pz = h.pz[i] + n.vz * dt + a[2] * half_dt2;
-        n.wx = s0.wx + al[0] * dt;
-        n.wy = s0.wy + al[1] * dt;
-        n.wz = s0.wz + al[2] * dt;
-        double th[3] = {n.wx * dt + al[0] * half_dt2, n.wy * dt + al[1] * half_dt2, n.wz * dt + al[2] * half_dt2};
-        double angle = sqrt(th[0] * th[0] + th[1] * th[1] + th[2] * th[2]);
-        double c, s; /* cos(angle / 2) and sin(angle / 2) / angle; the series below 1e-6 rad */
-        if (angle < 1e-6) {
-            c = 1 - angle * angle / 8;
-            s = 0.5 - angle * angle / 48;
-        } else {
-            c = cos(0.5 * angle);
-            s = sin(0.5 * angle) / angle;
-        }
-        double ex = s * th[0], ey = s * th[1], ez = s * th[2];
-        n.qw = s0.qw * c - (s0.qx * ex + s0.qy * ey + s0.qz * ez);
-        n.qx = s0.qw * ex + c * s0.qx + (s0.qy * ez - s0.qz * ey);
-        n.qy = s0.qw * ey + c * s0.qy + (s0.qz * ex - s0.qx * ez);
-        n.qz = s0.qw * ez + c * s0.qz + (s0.qx * ey - s0.qy * ex);
-        normalize4(&n.qw, &n.qx, &n.qy, &n.qz);
-        bad |= commit(&h, i, &n, &chk[i - lo]);
+    for (size_t b = sp.b0; b < sp.b1; b++) {
+        double *blk = hot + b * (RT_NFIELDS * RT_LANES);
+        for (unsigned l = 0; l < RT_LANES; l++)
+            bad |= paper_lane(blk, l, sp.off[l], g, dt, &chk[(b - sp.b0) * RT_LANES + l], m);
     }
     return bad;
 }
 
 /* ---- the driver ---- */
 
-static uint64_t kernel_run(npsoff_integrator integrator, rt_lanes h, size_t lo, size_t hi, const rt_globals *g,
-                           double dt, double *chk) {
-    const bool quad = g->k2 != 0;
+static uint64_t kernel_run(npsoff_integrator integrator, double *hot, span sp, const rt_globals *g, double dt,
+                           double *chk) {
+    const mode m = mode_of(g);
     switch (integrator) {
     case NPSOFF_INTEGRATOR_SEMI_IMPLICIT:
-        return quad ? kernel_semi_quad(h, lo, hi, *g, dt, chk) : kernel_semi_lin(h, lo, hi, *g, dt, chk);
-    case NPSOFF_INTEGRATOR_PAPER: return kernel_paper(h, lo, hi, g, dt, chk);
+        return m == MODE_FREE     ? kernel_semi_free(hot, sp, *g, dt, chk)
+               : m == MODE_LINEAR ? kernel_semi_lin(hot, sp, *g, dt, chk)
+                                  : kernel_semi_quad(hot, sp, *g, dt, chk);
+    case NPSOFF_INTEGRATOR_PAPER: return kernel_paper(hot, sp, g, dt, chk);
     case NPSOFF_INTEGRATOR_RK4:
-    default: return quad ? kernel_rk4_quad(h, lo, hi, *g, dt, chk) : kernel_rk4_lin(h, lo, hi, *g, dt, chk);
+    default:
+        return m == MODE_FREE     ? kernel_rk4_free(hot, sp, *g, dt, chk)
+               : m == MODE_LINEAR ? kernel_rk4_lin(hot, sp, *g, dt, chk)
+                                  : kernel_rk4_quad(hot, sp, *g, dt, chk);
     }
 }
 
-/* Advances dense [lo, hi) block by block; marks (but does not yet move) the objects whose new
- * state was not finite and kept their old one.  Returns how many. */
+/* Advances dense [lo, hi): a partial block alone, whole blocks RT_BLOCK objects at a time.
+ * Marks (but does not yet move) the objects whose new state was not finite and kept their
+ * old one.  Returns how many. */
 static size_t advance_range(npsoff_env *env, size_t lo, size_t hi, const rt_globals *g, double dt) {
-    rt_lanes h = lanes_of(env);
     size_t frozen = 0;
     double chk[RT_BLOCK];
-    for (size_t b = lo; b < hi; b += RT_BLOCK) {
-        size_t e = hi - b < RT_BLOCK ? hi : b + RT_BLOCK;
-        if (kernel_run(env->integrator, h, b, e, g, dt, chk) == 0) continue;
-        for (size_t i = b; i < e; i++) {
-            uint64_t bits;
-            memcpy(&bits, &chk[i - b], sizeof bits);
-            if (bits) {
-                env->objects[env->dense_slot[i]].flags |= RT_FROZEN;
-                frozen++;
-            }
+    while (lo < hi) {
+        span sp;
+        sp.b0 = lo / RT_LANES;
+        size_t start = sp.b0 * RT_LANES, end;
+        if (lo != start || hi - lo < RT_LANES) {
+            end = hi - start < RT_LANES ? hi : start + RT_LANES;
+            sp.b1 = sp.b0 + 1;
+        } else {
+            size_t blocks = (hi - lo) / RT_LANES;
+            if (blocks > RT_BLOCK / RT_LANES) blocks = RT_BLOCK / RT_LANES;
+            sp.b1 = sp.b0 + blocks;
+            end = sp.b1 * RT_LANES;
         }
+        for (size_t l = 0; l < RT_LANES; l++) sp.off[l] = start + l >= lo && start + l < end ? 0.0 : NAN;
+        if (kernel_run(env->integrator, env->hot, sp, g, dt, chk) != 0)
+            for (size_t i = lo; i < end; i++) {
+                uint64_t bits;
+                memcpy(&bits, &chk[i - start], sizeof bits);
+                if (bits) {
+                    env->objects[env->dense_slot[i]].flags |= RT_FROZEN;
+                    frozen++;
+                }
+            }
+        lo = end;
     }
     return frozen;
 }
 
-/* The k-th of n cut points of [lo, hi), on a multiple of 8 (one cache line of doubles) so
- * that two threads never write the same line. */
+/* The k-th of n cut points of [lo, hi), on a block boundary, so that two threads never write
+ * the same block. */
 static size_t cut(size_t lo, size_t hi, unsigned k, unsigned n) {
     if (k == 0) return lo;
     if (k >= n) return hi;
-    size_t c = (lo + (hi - lo) * k / n) & ~(size_t)7;
+    size_t c = (lo + (hi - lo) * k / n) / RT_LANES * RT_LANES;
     return c < lo ? lo : c > hi ? hi : c;
 }
 
+static size_t round_up(size_t x) { return (x + RT_LANES - 1) / RT_LANES * RT_LANES; }
+static size_t round_down(size_t x) { return x / RT_LANES * RT_LANES; }
+
+/* The runs' whole blocks, split between the threads; the partial blocks at the ends of the
+ * runs (where a block holds objects of two runs) are left to the caller, after the split
+ * part, so that no block is written by two threads. */
 typedef struct step_job {
     npsoff_env *env;
     double dt;
     rt_globals awake, coast;
+    size_t awake_hi;           /* awake: [0, awake_hi) split, [awake_hi, nawake) left */
+    size_t coast_lo, coast_hi; /* asleep: [coast_lo, coast_hi) split, the rest left */
     size_t frozen[RT_MAX_THREADS];
 } step_job;
 
 static void step_part(void *ctx, unsigned part, unsigned nparts) {
     step_job *job = ctx;
     npsoff_env *env = job->env;
-    size_t n = advance_range(env, cut(0, env->nawake, part, nparts), cut(0, env->nawake, part + 1, nparts),
+    size_t n = advance_range(env, cut(0, job->awake_hi, part, nparts), cut(0, job->awake_hi, part + 1, nparts),
                              &job->awake, job->dt);
-    n += advance_range(env, cut(env->nawake, env->nmoving, part, nparts),
-                       cut(env->nawake, env->nmoving, part + 1, nparts), &job->coast, job->dt);
+    n += advance_range(env, cut(job->coast_lo, job->coast_hi, part, nparts),
+                       cut(job->coast_lo, job->coast_hi, part + 1, nparts), &job->coast, job->dt);
     job->frozen[part] = n;
 }
 
@@ -427,12 +494,20 @@ npsoff_status npsoff_env_step(npsoff_env *env, double dt) {
     job.env = env;
     job.dt = dt;
     job.awake = env->sums;
-    bool parallel = env->pool && env->nmoving >= RT_PARALLEL_MIN;
-    if (parallel)
-        rt_pool_run(env->pool, step_part, &job);
-    else
-        step_part(&job, 0, 1);
     size_t frozen = 0;
+    if (env->pool && env->nmoving >= RT_PARALLEL_MIN) {
+        job.awake_hi = round_down(env->nawake);
+        job.coast_lo = round_up(env->nawake) < env->nmoving ? round_up(env->nawake) : env->nmoving;
+        job.coast_hi = round_down(env->nmoving) > job.coast_lo ? round_down(env->nmoving) : job.coast_lo;
+        rt_pool_run(env->pool, step_part, &job);
+        frozen += advance_range(env, job.awake_hi, env->nawake, &job.awake, dt);
+        frozen += advance_range(env, env->nawake, job.coast_lo, &job.coast, dt);
+        frozen += advance_range(env, job.coast_hi, env->nmoving, &job.coast, dt);
+    } else {
+        job.awake_hi = job.coast_lo = env->nawake;
+        job.coast_hi = env->nmoving;
+        step_part(&job, 0, 1);
+    }
     for (unsigned p = 0; p < RT_MAX_THREADS; p++) frozen += job.frozen[p];
     /* Rare: move the newly frozen to the frozen run.  Every element a move brings to index i
      * comes from above i, so i is looked at again rather than passed. */
@@ -475,9 +550,9 @@ npsoff_status npsoff_object_step(npsoff_env *env, npsoff_object_id id, double dt
     return NPSOFF_OK;
 }
 
-/* Every kernel reads the whole hot record (RT_NFIELDS doubles) and writes the state back
- * (RT_NSTATE doubles); the finiteness record stays in L1 and the cached resultants are only
- * rewritten for objects whose forces changed. */
+/* Every kernel streams the whole hot record (RT_NFIELDS doubles: one block is one sequential
+ * run of cache lines) and writes the state back (RT_NSTATE doubles); the finiteness record
+ * stays in L1 and the cached resultants are only rewritten for objects whose forces changed. */
 size_t npsoff_env_step_bytes_per_object(const npsoff_env *env) {
     switch (env ? env->integrator : NPSOFF_INTEGRATOR_RK4) {
     case NPSOFF_INTEGRATOR_RK4:

@@ -313,6 +313,77 @@ static void test_torque_free_conservation(void **state) {
     npsoff_env_destroy(env);
 }
 
+/* The runtime steps rotation in the principal frame of the tensor.  That frame must not
+ * show: a body whose tensor is P^T D P (not diagonal) turned by P against a body with D
+ * moves, under torque-free spin and an off-centre force given in its own frame, exactly as
+ * the other one turned by P, and its tensor reads back as it was set. */
+static void quat_mul(const double a[4], const double b[4], double out[4]) {
+    out[0] = a[0] * b[0] - a[1] * b[1] - a[2] * b[2] - a[3] * b[3];
+    out[1] = a[0] * b[1] + a[1] * b[0] + a[2] * b[3] - a[3] * b[2];
+    out[2] = a[0] * b[2] - a[1] * b[3] + a[2] * b[0] + a[3] * b[1];
+    out[3] = a[0] * b[3] + a[1] * b[2] - a[2] * b[1] + a[3] * b[0];
+}
+
+static void test_principal_frame_hidden(void **state) {
+    (void)state;
+    const double half = 0.35, axis[3] = {0.48, -0.6, 0.64}; /* a unit axis, a turn of 0.7 rad */
+    const double p[4] = {cos(half), sin(half) * axis[0], sin(half) * axis[1], sin(half) * axis[2]};
+    double pm[3][3], pt[3][3];
+    quat_matrix(p, pm);
+    for (int i = 0; i < 3; i++)
+        for (int j = 0; j < 3; j++) pt[i][j] = pm[j][i];
+    const double dm[3] = {1.0, 2.0, 3.5};
+    double ib[3][3]; /* P^T D P */
+    for (int i = 0; i < 3; i++)
+        for (int j = 0; j < 3; j++) {
+            ib[i][j] = 0;
+            for (int k = 0; k < 3; k++) ib[i][j] += pt[i][k] * dm[k] * pm[k][j];
+        }
+    for (int i = 0; i < 3; i++)
+        for (int j = 0; j < i; j++) ib[i][j] = ib[j][i] = 0.5 * (ib[i][j] + ib[j][i]);
+    for (int integ = 0; integ < 2; integ++) {
+        npsoff_env *env = env_new(integ ? NPSOFF_INTEGRATOR_SEMI_IMPLICIT : NPSOFF_INTEGRATOR_RK4, 1);
+        npsoff_object_def a = npsoff_object_default_def();
+        a.inertia[0][0] = dm[0], a.inertia[1][1] = dm[1], a.inertia[2][2] = dm[2];
+        a.orientation[0] = 0.2, a.orientation[1] = -0.4, a.orientation[2] = 0.9;
+        a.angular_velocity[0] = 0.7, a.angular_velocity[1] = 1.5, a.angular_velocity[2] = -0.3;
+        npsoff_object_id ia = add(env, &a);
+        npsoff_object_id ib_id = add(env, &a);
+        double qa[4], qb[4], wb[3], inertia[3][3];
+        assert_int_equal(npsoff_object_set_inertia(env, ib_id, (const double(*)[3])ib), NPSOFF_OK);
+        assert_int_equal(npsoff_object_inertia(env, ib_id, inertia), NPSOFF_OK);
+        assert_memory_equal(inertia, ib, sizeof inertia);
+        assert_int_equal(npsoff_object_get_quaternion(env, ia, qa), NPSOFF_OK);
+        quat_mul(qa, p, qb);
+        assert_int_equal(npsoff_object_set_quaternion(env, ib_id, qb), NPSOFF_OK);
+        mat_vec(&pt[0][0], a.angular_velocity, wb);
+        set3(env, ib_id, NPSOFF_ANGULAR_VELOCITY, wb[0], wb[1], wb[2]);
+        double back[3];
+        get3(env, ib_id, NPSOFF_ANGULAR_VELOCITY, back);
+        near3(back, wb, 1e-15, "angular velocity read back");
+        const double oa[3] = {0.3, -0.5, 0.2}, da[3] = {0.0, 1.0, 2.0};
+        double ob[3], db[3];
+        mat_vec(&pt[0][0], oa, ob);
+        mat_vec(&pt[0][0], da, db);
+        add_force(env, ia, oa, da, 2.0);
+        add_force(env, ib_id, ob, db, 2.0);
+        steps(env, 500, 0.01);
+        snap sa = state_of(env, ia), sb = state_of(env, ib_id);
+        double want_q[4], want_w[3];
+        quat_mul(sa.q, p, want_q);
+        if (want_q[0] * sb.q[0] + want_q[1] * sb.q[1] + want_q[2] * sb.q[2] + want_q[3] * sb.q[3] < 0)
+            for (int k = 0; k < 4; k++) want_q[k] = -want_q[k];
+        for (int k = 0; k < 4; k++) near(sb.q[k], want_q[k], 1e-11, "orientation");
+        mat_vec(&pt[0][0], sa.w, want_w);
+        near3(sb.w, want_w, 1e-11, "angular velocity");
+        near3(sb.p, sa.p, 1e-11, "position");
+        near3(sb.v, sa.v, 1e-11, "velocity");
+        /* and it did turn */
+        assert_true(fabs(sa.q[0] - qa[0]) > 0.1);
+        npsoff_env_destroy(env);
+    }
+}
+
 /* The tennis-racket theorem: spin about the intermediate axis with a small perturbation
  * flips over (w_y reverses) and back, while spin about the largest axis stays put. */
 static void test_intermediate_axis_flip(void **state) {
@@ -956,6 +1027,67 @@ static void test_threads_bit_identical(void **state) {
     }
 }
 
+/* Objects are stepped eight to a vector, in blocks that may hold awake, asleep and frozen
+ * objects side by side, split between threads on block boundaries.  None of that may show:
+ * every object of a crowd, whatever its place, ends bit for bit where the same object ends
+ * stepped alone, for crowds that fill blocks exactly, partly, or cross the threads' limit. */
+static npsoff_object_def crowd_member(size_t i) {
+    double u = (double)(i % 29) / 29, w = (double)(i % 5) / 5;
+    npsoff_object_def d = npsoff_object_default_def();
+    d.mass = 2 + u;
+    d.inertia[0][0] = 1 + u, d.inertia[1][1] = 2 + w, d.inertia[2][2] = 3;
+    d.inertia[1][2] = d.inertia[2][1] = 0.2 * u; /* a turned principal frame for most */
+    d.position[0] = (double)i, d.linear_velocity[1] = 3 * w, d.angular_velocity[0] = u, d.angular_velocity[2] = 1;
+    d.asleep = i % 3 == 1;
+    return d;
+}
+
+static void crowd_force(npsoff_env *env, npsoff_object_id id, size_t i) {
+    const double at[3] = {0.5, -0.2, (double)(i % 4) / 4}, dir[3] = {1, 2, 0};
+    add_force(env, id, at, dir, 3 + (double)(i % 7));
+}
+
+static void test_lanes_independent(void **state) {
+    (void)state;
+    static const size_t sizes[] = {1, 7, 8, 9, 23, 4096 + 29};
+    for (int integ = 0; integ < 2; integ++) {
+        npsoff_integrator which = integ ? NPSOFF_INTEGRATOR_SEMI_IMPLICIT : NPSOFF_INTEGRATOR_RK4;
+        for (size_t s = 0; s < sizeof sizes / sizeof sizes[0]; s++) {
+            size_t n = sizes[s];
+            npsoff_env *env = env_new(which, 2);
+            add_gravity(env);
+            npsoff_object_id *ids = test_malloc(n * sizeof *ids);
+            for (size_t i = 0; i < n; i++) {
+                npsoff_object_def d = crowd_member(i);
+                ids[i] = add(env, &d);
+                crowd_force(env, ids[i], i);
+            }
+            steps(env, 5, 0.01);
+            for (size_t i = 0; i < n; i++) {
+                npsoff_env *alone = env_new(which, 1);
+                add_gravity(alone);
+                npsoff_object_def d = crowd_member(i);
+                npsoff_object_id id = add(alone, &d);
+                crowd_force(alone, id, i);
+                steps(alone, 5, 0.01);
+                snap a = state_of(env, ids[i]), b = state_of(alone, id);
+                if (memcmp(&a, &b, sizeof a) != 0) fail_msg("object %zu of %zu differs from itself stepped alone", i, n);
+                npsoff_env_destroy(alone);
+            }
+            /* And they moved as they should: awake ones fell, asleep ones coasted. */
+            double v[3];
+            get3(env, ids[0], NPSOFF_WORLD_LINEAR_VELOCITY, v);
+            assert_true(v[1] < -0.3);
+            if (n > 1) {
+                get3(env, ids[1], NPSOFF_WORLD_LINEAR_VELOCITY, v);
+                assert_true(v[1] == 3 * 0.2);
+            }
+            test_free(ids);
+            npsoff_env_destroy(env);
+        }
+    }
+}
+
 /* Random adds, removals, suspensions, wakes, freezes, unfreezes and steps, against a model:
  * the dense arrays are reordered by every one of them, and every object must still read back
  * its own state, flags and place in the creation order. */
@@ -1395,7 +1527,7 @@ static void test_integrator_names_and_pause(void **state) {
     steps(env, 5, 0.1);
     get3(env, id, NPSOFF_POSITION, p);
     near(p[0], 0.5, 1e-15, "moves after resume");
-    assert_int_equal(npsoff_env_step_bytes_per_object(env), 360);
+    assert_int_equal(npsoff_env_step_bytes_per_object(env), 288);
     npsoff_env_destroy(env);
     npsoff_env_destroy(NULL);
 }
@@ -1600,6 +1732,7 @@ int main(void) {
         cmocka_unit_test(test_thrust_through_com),
         cmocka_unit_test(test_off_centre_thrust),
         cmocka_unit_test(test_torque_free_conservation),
+        cmocka_unit_test(test_principal_frame_hidden),
         cmocka_unit_test(test_intermediate_axis_flip),
         cmocka_unit_test(test_paper_integrator),
         cmocka_unit_test(test_global_wind_and_drag),
@@ -1614,6 +1747,7 @@ int main(void) {
         cmocka_unit_test(test_freeze),
         cmocka_unit_test(test_deterministic_runs),
         cmocka_unit_test(test_threads_bit_identical),
+        cmocka_unit_test(test_lanes_independent),
         cmocka_unit_test(test_object_step_matches),
         cmocka_unit_test(test_random_operations),
         cmocka_unit_test(test_euler_quaternion),
