@@ -33,6 +33,7 @@
 #define DET_N 100000         /* the determinism check: threads=1 against threads=auto */
 #define DET_F 5
 #define DET_STEPS 20
+#define STATE_BYTES (2 * 13 * 8) /* p, v, q, w: 13 doubles, read and written */
 
 enum { INT_RK4, INT_SEMI, NINT };
 enum { THR_ONE, THR_AUTO, NTHR };
@@ -825,6 +826,36 @@ int main(int argc, char **argv) {
                    " N=%zu F=%u\n",
                    pass(ok && worst >= AIM_ODE_RATIO), AIM_ODE_RATIO, npsoff_integrator_name(integrators[ig]),
                    worst, wn, wf);
+        }
+    }
+    if (have_big) {
+        /* Why the per-body aim cannot hold at N = 1,000,000 on one thread: the state alone,
+         * 13 doubles read and written, needs more time at this run's single-thread bandwidth
+         * than ODE's time / 100, whatever the arithmetic. */
+        double bw = (double)(bytes_per_object[INT_SEMI][fl_ni][f5] * fl_n) / floor_s[INT_SEMI][0];
+        double state_ns = STATE_BYTES / bw * 1e9, ode_min = 1e30;
+        for (size_t fi = 0; fi < SCENE_NF; fi++)
+            if (ode[floor_ni][fi].valid && ode[floor_ni][fi].ns_body < ode_min) ode_min = ode[floor_ni][fi].ns_body;
+        if (ode_min < 1e30)
+            printf("  [limit] N = %zu, 1 thread: the state alone (%d bytes read and written) takes %.2f ns per "
+                   "object\n"
+                   "          at this run's %.1f GB/s; ODE's best / %.0f is %.2f ns, so no double-precision step "
+                   "reaches %.0fx here\n",
+                   fl_n, STATE_BYTES, state_ns, bw / 1e9, AIM_ODE_RATIO, ode_min / AIM_ODE_RATIO, AIM_ODE_RATIO);
+        /* For information: our two threads against ODE's one, where two threads pay. */
+        for (int ig = 0; ig < NINT; ig++) {
+            double worst = 1e30;
+            size_t wn = 0;
+            for (size_t ni = (size_t)scene_index_n(BIG_N); ni < nn; ni++) {
+                const timing *t = &results[ig][THR_AUTO][REG_STATIC][ni][f5];
+                if (!ode[ni][f5].valid || !t->valid) continue;
+                double ratio = ode[ni][f5].ns_body / ns_body(t, scene_ns[ni]);
+                if (ratio < worst) worst = ratio, wn = scene_ns[ni];
+            }
+            if (worst < 1e30)
+                printf("  [info] %s, threads=auto against ODE's one thread, F = 5, N >= %d: worst %.0fx ODE per "
+                       "body-step (N=%zu)\n",
+                       npsoff_integrator_name(integrators[ig]), BIG_N, worst, wn);
         }
     }
     if (have_fit) {
