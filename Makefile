@@ -277,9 +277,13 @@ $(BUILD)/bench/loadbench: bench/loadbench.c $(RTLIB)
 ODE_CFLAGS   = $(shell pkg-config --cflags ode 2>/dev/null)
 ODE_LIBS     = $(shell pkg-config --libs ode 2>/dev/null || echo -lode)
 ODE_VERSION  = $(shell pkg-config --modversion ode 2>/dev/null)
-$(BUILD)/bench/simbench: bench/simbench.c bench/simscene.h $(RTLIB)
+# Its arithmetic floor (bench/flopfloor.c) is built as runtime/step.c is: -fno-math-errno, and
+# the same target clones.
+$(BUILD)/bench/simbench: bench/simbench.c bench/simscene.h bench/flopfloor.c bench/flopfloor.h $(RTLIB)
 	@mkdir -p $(dir $@)
-	$(CC) $(CSTD) $(OPT) -O3 -pthread $(RT_INCLUDES) $(CFLAGS) $(WARN) -o $@ $< $(RTLIB) $(ZLIB_LIBS) -lm
+	$(CC) $(CSTD) $(OPT) -fno-math-errno $(CFLAGS) $(WARN) -c -o $(BUILD)/bench/flopfloor.o bench/flopfloor.c
+	$(CC) $(CSTD) $(OPT) -O3 -pthread $(RT_INCLUDES) $(CFLAGS) $(WARN) -o $@ $< $(BUILD)/bench/flopfloor.o $(RTLIB) \
+	    $(ZLIB_LIBS) -lm
 
 # The deforming-force benchmark links only the runtime library; its objects are IRs it makes.
 $(BUILD)/bench/deformbench: bench/deformbench.c $(RTLIB)

@@ -5,7 +5,7 @@
  * thread and auto, static forces and every force modified every step (with the linear fit
  * over F), the paper's frame rates, the floor, a check that both engines step the same scene
  * and that the thread count does not change the result.  Links only libnpsoffrt.a, as a
- * simulator would.  usage: simbench [--ode FILE] [--max-n N] */
+ * simulator would.  usage: simbench [--ode FILE] [--max-n N] [--flops INTEGRATOR=MUL,ADD,DIV,SQRT]... */
 #define _DEFAULT_SOURCE /* madvise's MADV_HUGEPAGE */
 #include <math.h>
 #include <pthread.h>
@@ -17,6 +17,7 @@
 
 #include "npsoff/runtime.h"
 
+#include "flopfloor.h"
 #include "simscene.h"
 
 /* The aims. */
@@ -34,6 +35,16 @@
 #define DET_F 5
 #define DET_STEPS 20
 #define STATE_BYTES (2 * 13 * 8) /* p, v, q, w: 13 doubles, read and written */
+#define FLOP_N 1000                /* the in-cache N whose step is set against the arithmetic floor */
+
+/* The kernels the scenes run (gravity only: the "free" mode of runtime/step.c), their vector
+ * operations per object counted from the loops of the AVX-512 clones (see flopfloor.h).
+ * sim_bench.sh counts them again from the build's step.o and passes them with --flops; these
+ * are the counts of GCC 12 at the time of writing, for a run without it. */
+static flop_count kernel_flops[2] = {
+    {"rk4", 227, 228, 5, 1},
+    {"semi-implicit", 54, 59, 1, 1},
+};
 
 enum { INT_RK4, INT_SEMI, NINT };
 enum { THR_ONE, THR_AUTO, NTHR };
@@ -509,8 +520,20 @@ int main(int argc, char **argv) {
             ode_path = argv[++i];
         } else if (strcmp(argv[i], "--max-n") == 0 && i + 1 < argc) {
             max_n = (size_t)strtoull(argv[++i], NULL, 10);
+        } else if (strcmp(argv[i], "--flops") == 0 && i + 1 < argc) {
+            /* INTEGRATOR=MUL,ADD,DIV,SQRT */
+            const char *arg = argv[++i];
+            int k = strncmp(arg, "rk4=", 4) == 0 ? INT_RK4 : strncmp(arg, "semi-implicit=", 14) == 0 ? INT_SEMI : -1;
+            flop_count c;
+            if (k < 0 || sscanf(strchr(arg, '=') + 1, "%d,%d,%d,%d", &c.mul, &c.add, &c.div, &c.sqrt) != 4 ||
+                c.mul < 0 || c.add < 0 || c.div < 0 || c.sqrt < 0 || c.mul + c.add > 100000) {
+                fprintf(stderr, "simbench: bad --flops %s (want rk4=M,A,D,S or semi-implicit=M,A,D,S)\n", arg);
+                return 2;
+            }
+            c.name = kernel_flops[k].name;
+            kernel_flops[k] = c;
         } else {
-            fprintf(stderr, "usage: simbench [--ode FILE] [--max-n N]\n");
+            fprintf(stderr, "usage: simbench [--ode FILE] [--max-n N] [--flops INTEGRATOR=MUL,ADD,DIV,SQRT]...\n");
             return 2;
         }
     }
@@ -785,6 +808,23 @@ int main(int argc, char **argv) {
                ours_big[ig] * 1e3, ours_big[ig] / floor_best[ig], floor_best[ig] * 1e3);
     }
 
+    /* The arithmetic floor. */
+    double flop_ns[NINT] = {0, 0};
+    int flop_ni = scene_index_n(FLOP_N);
+    if (flop_ni >= 0 && (size_t)flop_ni < nn) {
+        printf("\narithmetic floor, measured in this run: each kernel's vector multiplies, adds, divisions and roots\n"
+               "per object (counted from its AVX-512 loop), in independent chains with no memory traffic\n");
+        for (int ig = 0; ig < NINT; ig++) {
+            const flop_count *c = &kernel_flops[ig];
+            flop_ns[ig] = flop_floor_ns(c);
+            const timing *t = &results[ig][THR_ONE][REG_STATIC][flop_ni][0];
+            double ours = ns_body(t, FLOP_N);
+            printf("  %-13s %3d mul %3d add %d div %d sqrt: floor %.2f ns per object; ours at N = %d, 1 thread: "
+                   "%.2f ns = %.2fx\n",
+                   c->name, c->mul, c->add, c->div, c->sqrt, flop_ns[ig], FLOP_N, ours, ours / flop_ns[ig]);
+        }
+    }
+
     /* ---- the aims ---- */
     printf("\naims\n");
     for (int reg = 0; reg < NREG; reg++) {
@@ -842,6 +882,20 @@ int main(int argc, char **argv) {
                    "          at this run's %.1f GB/s; ODE's best / %.0f is %.2f ns, so no double-precision step "
                    "reaches %.0fx here\n",
                    fl_n, STATE_BYTES, state_ns, bw / 1e9, AIM_ODE_RATIO, ode_min / AIM_ODE_RATIO, AIM_ODE_RATIO);
+        /* And where the arithmetic alone is too much: the floor against ODE's best / 100 in cache. */
+        if (flop_ni >= 0 && (size_t)flop_ni < nn)
+            for (int ig = 0; ig < NINT; ig++) {
+                double best = 1e30;
+                for (size_t fi = 0; fi < SCENE_NF; fi++)
+                    if (ode[flop_ni][fi].valid && ode[flop_ni][fi].ns_body < best) best = ode[flop_ni][fi].ns_body;
+                if (best < 1e30 && flop_ns[ig] > 0)
+                    printf("  [limit] N = %d, 1 thread, %s: its arithmetic alone takes %.2f ns per object, ODE's "
+                           "best / %.0f is %.2f ns:\n"
+                           "          %s\n",
+                           FLOP_N, kernel_flops[ig].name, flop_ns[ig], AIM_ODE_RATIO, best / AIM_ODE_RATIO,
+                           flop_ns[ig] > best / AIM_ODE_RATIO ? "no implementation of these operations reaches the aim here"
+                                                              : "within reach of these operations, not reached by the kernel");
+            }
         /* For information: our two threads against ODE's one, where two threads pay. */
         for (int ig = 0; ig < NINT; ig++) {
             double worst = 1e30;
