@@ -150,7 +150,7 @@ static rt_mapping *mapping_get(const npsoff_env *env, npsoff_mapping_id id) {
 static rt_force *force_get(const npsoff_env *env, npsoff_force_id id) {
     if (!env || id.index1 == 0 || id.index1 > env->nforce_slots) return NULL;
     rt_force *f = &env->forces[id.index1 - 1];
-    if (!f->live || f->generation != id.generation) return NULL;
+    if (!(f->flags & RT_F_LIVE) || f->generation != id.generation) return NULL;
     return f;
 }
 
@@ -248,7 +248,7 @@ static uint32_t mapping_insert(npsoff_env *env, uint32_t control, uint32_t force
     else
         k->map_head = slot;
     k->map_tail = slot;
-    rt_force *f = &env->forces[force];
+    rt_force_cold *f = &env->force_cold[force];
     p->fprev = f->map_tail;
     p->fnext = RT_NONE;
     if (f->map_tail != RT_NONE)
@@ -256,6 +256,7 @@ static uint32_t mapping_insert(npsoff_env *env, uint32_t control, uint32_t force
     else
         f->map_head = slot;
     f->map_tail = slot;
+    env->forces[force].flags |= RT_F_MAPPED;
     c->nmappings++;
     return slot;
 }
@@ -314,7 +315,7 @@ static void add_product(const double m[9], const double v[3], double out[3]) {
 /* Evaluates every mapping of one force into its sums, in creation order, and marks its
  * object dirty so that the resultant is summed again before the next step. */
 static void force_remap(npsoff_env *env, uint32_t fslot) {
-    rt_force *f = &env->forces[fslot];
+    rt_force_cold *f = &env->force_cold[fslot];
     const rt_ctl *c = env->ctl;
     double so[3] = {0, 0, 0}, sv[3] = {0, 0, 0};
     uint32_t nkeyed = 0;
@@ -343,7 +344,7 @@ static void force_remap(npsoff_env *env, uint32_t fslot) {
     copy3(f->map_origin, so);
     copy3(f->map_vector, sv);
     f->nkeyed = nkeyed;
-    rt_mark_dirty(env, f->object);
+    rt_mark_dirty(env, env->forces[fslot].object);
 }
 
 /* The lengths a magnitude range allows, whatever the sign: a mapped force takes its direction
@@ -365,20 +366,22 @@ static void length_range(double low, double high, double *lo, double *hi) {
  * a force with one keyed mapping alone is then exactly at its key poses.  An unclamped F is
  * applied as it is (no division and product to round it).  When F is zero the direction is
  * left as it was: the neutral F0's, else the force's own. */
-void rt_force_mapped(const rt_force *f, double origin[3], double vector[3]) {
-    const npsoff_force_def *d = &f->def;
+void rt_force_mapped(const npsoff_env *env, uint32_t slot, double origin[3], double vector[3]) {
+    const rt_force_cold *f = &env->force_cold[slot];
+    const rt_force_shape *sh = &env->force_shape[slot];
+    double magnitude = env->force_magnitude[slot];
     double w = 1.0 - (double)f->nkeyed, F0[3], F[3];
     for (int k = 0; k < 3; k++) {
-        origin[k] = rt_clamp(w * d->origin[k] + f->map_origin[k], d->origin_low[k], d->origin_high[k]);
-        F0[k] = d->magnitude * f->unit[k];
+        origin[k] = rt_clamp(w * f->origin[k] + f->map_origin[k], f->origin_low[k], f->origin_high[k]);
+        F0[k] = magnitude * sh->unit[k];
         F[k] = w * F0[k] + f->map_vector[k];
     }
     double lo, hi;
-    length_range(d->magnitude_low, d->magnitude_high, &lo, &hi);
+    length_range(f->magnitude_low, f->magnitude_high, &lo, &hi);
     double big = fmax(fabs(F[0]), fmax(fabs(F[1]), fabs(F[2])));
     if (!(big > 0)) {
-        double sign = d->magnitude < 0 ? -1.0 : 1.0;
-        for (int k = 0; k < 3; k++) vector[k] = lo * sign * f->unit[k];
+        double sign = magnitude < 0 ? -1.0 : 1.0;
+        for (int k = 0; k < 3; k++) vector[k] = lo * sign * sh->unit[k];
         return;
     }
     /* Scaled by the largest component so that no square overflows or underflows. */
@@ -399,7 +402,7 @@ static void mapping_release(npsoff_env *env, uint32_t slot, bool remap) {
     rt_ctl *c = env->ctl;
     rt_mapping *p = &c->mappings[slot];
     rt_control *k = &c->controls[p->control];
-    rt_force *f = &env->forces[p->force];
+    rt_force_cold *f = &env->force_cold[p->force];
     if (p->cprev != RT_NONE)
         c->mappings[p->cprev].cnext = p->cnext;
     else
@@ -417,6 +420,7 @@ static void mapping_release(npsoff_env *env, uint32_t slot, bool remap) {
     else
         f->map_tail = p->fprev;
     uint32_t force = p->force;
+    if (f->map_head == RT_NONE) env->forces[force].flags &= ~(uint32_t)RT_F_MAPPED;
     if (p->keys_owned) offc_free((void *)p->keys);
     p->keys = NULL;
     p->live = 0;
@@ -431,7 +435,7 @@ static void mapping_release(npsoff_env *env, uint32_t slot, bool remap) {
             f->nkeyed = 0;
             memset(f->map_origin, 0, sizeof f->map_origin);
             memset(f->map_vector, 0, sizeof f->map_vector);
-            rt_mark_dirty(env, f->object);
+            rt_mark_dirty(env, env->forces[force].object);
         } else {
             force_remap(env, force);
         }
@@ -469,7 +473,7 @@ void rt_controls_release(npsoff_env *env, uint32_t object) {
 }
 
 void rt_force_unmap(npsoff_env *env, uint32_t force) {
-    rt_force *f = &env->forces[force];
+    rt_force_cold *f = &env->force_cold[force];
     while (f->map_head != RT_NONE) mapping_release(env, f->map_head, false);
     f->nkeyed = 0;
 }
@@ -534,7 +538,7 @@ void rt_controls_from_ir(npsoff_env *env, uint32_t object, const npsoff_ir *ir) 
                        m->nkeys ? ir->keys + m->first_key : NULL, m->nkeys, false);
     }
     for (uint32_t s = o->force_head; s != RT_NONE; s = env->forces[s].next)
-        if (env->forces[s].map_head != RT_NONE) force_remap(env, s);
+        if (env->forces[s].flags & RT_F_MAPPED) force_remap(env, s);
 }
 
 /* ---- the API: controls ---- */

@@ -826,7 +826,7 @@ void rt_deform_note(npsoff_env *env, uint32_t object, uint32_t force) {
     const rt_force *f = &env->forces[force];
     rt_deform_env *de = env->deform;
     /* Asleep: it forgot that it fired when it was suspended (rt_deform_forget). */
-    if (f->def.asleep) return;
+    if (f->flags & RT_F_ASLEEP) return;
     if ((de && burn_find(de, force, f->generation) != SIZE_MAX) ||
         (o->flags & (RT_ASLEEP | RT_FROZEN | RT_DEFORM_ARMED)))
         return;
@@ -845,7 +845,7 @@ static npsoff_status fire_force(npsoff_env *env, uint32_t slot, uint32_t force) 
     const rt_force *f = &env->forces[force];
     const rt_object *o = &env->objects[slot];
     double origin[3], vector[3], q[4], arm[3], world[3];
-    rt_force_applied(f, origin, vector);
+    rt_force_applied(env, force, origin, vector);
     double magnitude = sqrt(vector[0] * vector[0] + vector[1] * vector[1] + vector[2] * vector[2]);
     rt_quat_get(env, o->dense, q);
     for (int k = 0; k < 3; k++)
@@ -853,9 +853,10 @@ static npsoff_status fire_force(npsoff_env *env, uint32_t slot, uint32_t force) 
     rt_rotate(q, arm, world);
     for (int k = 0; k < 3; k++)
         world[k] += *rt_hot(env, RT_PX + k, o->dense);
-    st = explode(env, world, origin, slot, magnitude, f->def.duration, 0, NULL);
+    double duration = env->force_cold[force].duration;
+    st = explode(env, world, origin, slot, magnitude, duration, 0, NULL);
     if (st != NPSOFF_OK) return st;
-    de->burn[de->nburn++] = (rt_burn){force, f->generation, env->time, f->def.duration};
+    de->burn[de->nburn++] = (rt_burn){force, f->generation, env->time, duration};
     return NPSOFF_OK;
 }
 
@@ -867,7 +868,7 @@ npsoff_status rt_deform_fire(npsoff_env *env) {
         if (!(o->flags & (RT_ASLEEP | RT_FROZEN)))
             for (uint32_t f = o->force_head; f != RT_NONE; f = env->forces[f].next) {
                 const rt_force *fr = &env->forces[f];
-                if (fr->def.type != NPSOFF_DEFORMING || fr->def.asleep) continue;
+                if ((fr->flags & (RT_F_DEFORMING | RT_F_ASLEEP)) != RT_F_DEFORMING) continue;
                 if (env->deform && burn_find(env->deform, f, fr->generation) != SIZE_MAX) continue;
                 npsoff_status st = fire_force(env, s, f);
                 if (st != NPSOFF_OK) return st; /* those that fired stay fired */
@@ -1040,7 +1041,7 @@ void rt_deform_step(npsoff_env *env, double dt) {
     for (size_t i = 0; i < de->nburn;) {
         rt_burn b = de->burn[i];
         const rt_force *f = b.force < env->nforce_slots ? &env->forces[b.force] : NULL;
-        if (!f || !f->live || f->generation != b.generation) {
+        if (!f || !(f->flags & RT_F_LIVE) || f->generation != b.generation) {
             burn_remove(de, i);
             continue;
         }

@@ -328,6 +328,9 @@ void npsoff_env_destroy(npsoff_env *env) {
     rt_deform_free(env);
     offc_free(env->globals);
     offc_free(env->forces);
+    offc_free(env->force_magnitude);
+    offc_free(env->force_shape);
+    offc_free(env->force_cold);
     offc_free(env->objects);
     offc_free(env->dirty);
     offc_free(env->bounded);

@@ -70,22 +70,57 @@ npsoff_status rt_check_force_def(const npsoff_force_def *d) {
     return NPSOFF_OK;
 }
 
-npsoff_status rt_reserve_forces(npsoff_env *env, size_t more) {
-    if (more > (size_t)UINT32_MAX - 1 - env->nforce_slots) return NPSOFF_ERR_LIMIT;
-    return offc_grow((void **)&env->forces, &env->force_capacity, env->nforce_slots + more, sizeof(rt_force)) == 0
-               ? NPSOFF_OK
-               : NPSOFF_ERR_NOMEM;
+/* One array of the forces to n slots; false (it is as it was) when that fails. */
+static bool grow_array(void **p, size_t n, size_t size) {
+    if (n > SIZE_MAX / size) return false;
+    void *q = offc_realloc(*p, n * size);
+    if (!q) return false;
+    offc_advise_huge(q, n * size);
+    *p = q;
+    return true;
 }
 
-static rt_force *force_get(const npsoff_env *env, npsoff_force_id id) {
-    if (!env || id.index1 == 0 || id.index1 > env->nforce_slots) return NULL;
-    rt_force *f = &env->forces[id.index1 - 1];
-    if (!f->live || f->generation != id.generation) return NULL;
-    return f;
+/* The four arrays grow together (doubling); force_capacity is raised once all four have.  One
+ * that grew while a later one failed keeps its room, which the next attempt finds again. */
+npsoff_status rt_reserve_forces(npsoff_env *env, size_t more) {
+    if (more > (size_t)UINT32_MAX - 1 - env->nforce_slots) return NPSOFF_ERR_LIMIT;
+    size_t need = env->nforce_slots + more;
+    if (need <= env->force_capacity) return NPSOFF_OK;
+    size_t cap = env->force_capacity ? env->force_capacity : 16;
+    while (cap < need) {
+        if (cap > SIZE_MAX / 2) return NPSOFF_ERR_NOMEM;
+        cap *= 2;
+    }
+    if (!grow_array((void **)&env->forces, cap, sizeof *env->forces) ||
+        !grow_array((void **)&env->force_magnitude, cap, sizeof *env->force_magnitude) ||
+        !grow_array((void **)&env->force_shape, cap, sizeof *env->force_shape) ||
+        !grow_array((void **)&env->force_cold, cap, sizeof *env->force_cold))
+        return NPSOFF_ERR_NOMEM;
+    env->force_capacity = cap;
+    return NPSOFF_OK;
+}
+
+/* The slot of a live force, or RT_NONE for a stale or null handle. */
+static uint32_t force_slot(const npsoff_env *env, npsoff_force_id id) {
+    if (!env || id.index1 == 0 || id.index1 > env->nforce_slots) return RT_NONE;
+    const rt_force *f = &env->forces[id.index1 - 1];
+    if (!(f->flags & RT_F_LIVE) || f->generation != id.generation) return RT_NONE;
+    return id.index1 - 1;
 }
 
 static npsoff_force_id force_id(const npsoff_env *env, uint32_t slot) {
     return (npsoff_force_id){slot + 1, env->forces[slot].generation};
+}
+
+/* Whether the magnitude range can change a (finite) magnitude: the re-sum of the others need
+ * not read it. */
+static bool clamped(const rt_force_cold *c) { return c->magnitude_low != -INFINITY || c->magnitude_high != INFINITY; }
+
+/* The origin a force applies when no mapping moves it, kept with the values it comes from. */
+static void clamp_origin(npsoff_env *env, uint32_t slot) {
+    const rt_force_cold *c = &env->force_cold[slot];
+    double *at = env->force_shape[slot].origin;
+    for (int k = 0; k < 3; k++) at[k] = rt_clamp(c->origin[k], c->origin_low[k], c->origin_high[k]);
 }
 
 npsoff_force_id rt_force_insert(npsoff_env *env, uint32_t object, const npsoff_force_def *def, bool copy_name,
@@ -99,18 +134,29 @@ npsoff_force_id rt_force_insert(npsoff_env *env, uint32_t object, const npsoff_f
         env->forces[slot].generation = 1;
     }
     rt_force *f = &env->forces[slot];
-    f->live = 1;
+    rt_force_cold *c = &env->force_cold[slot];
+    rt_force_shape *sh = &env->force_shape[slot];
+    f->flags = RT_F_LIVE | (def->asleep ? RT_F_ASLEEP : 0u) | (def->type == NPSOFF_DEFORMING ? RT_F_DEFORMING : 0u) |
+               (copy_name ? RT_F_NAME_OWNED : 0u);
     f->object = object;
-    f->def = *def;
-    unit(def->direction, f->unit);
-    f->map_head = f->map_tail = RT_NONE;
-    f->nkeyed = 0;
-    memset(f->map_origin, 0, sizeof f->map_origin);
-    memset(f->map_vector, 0, sizeof f->map_vector);
-    f->name_owned = copy_name;
-    f->def.name = copy_name ? name_copy : def->name;
+    env->force_magnitude[slot] = def->magnitude;
+    unit(def->direction, sh->unit);
+    c->name = copy_name ? name_copy : def->name;
+    memcpy(c->origin, def->origin, sizeof c->origin);
+    memcpy(c->origin_low, def->origin_low, sizeof c->origin_low);
+    memcpy(c->origin_high, def->origin_high, sizeof c->origin_high);
+    memcpy(c->direction, def->direction, sizeof c->direction);
+    c->magnitude_low = def->magnitude_low;
+    c->magnitude_high = def->magnitude_high;
+    if (clamped(c)) f->flags |= RT_F_CLAMPED;
+    c->duration = def->duration;
+    c->map_head = c->map_tail = RT_NONE;
+    c->nkeyed = 0;
+    memset(c->map_origin, 0, sizeof c->map_origin);
+    memset(c->map_vector, 0, sizeof c->map_vector);
+    clamp_origin(env, slot);
     rt_object *o = &env->objects[object];
-    f->prev = o->force_tail;
+    c->prev = o->force_tail;
     f->next = RT_NONE;
     if (o->force_tail != RT_NONE)
         env->forces[o->force_tail].next = slot;
@@ -126,23 +172,24 @@ npsoff_force_id rt_force_insert(npsoff_env *env, uint32_t object, const npsoff_f
 
 void rt_force_release(npsoff_env *env, uint32_t slot) {
     rt_force *f = &env->forces[slot];
-    if (f->map_head != RT_NONE) rt_force_unmap(env, slot);
+    rt_force_cold *c = &env->force_cold[slot];
+    if (f->flags & RT_F_MAPPED) rt_force_unmap(env, slot);
     rt_object *o = &env->objects[f->object];
-    if (f->prev != RT_NONE)
-        env->forces[f->prev].next = f->next;
+    if (c->prev != RT_NONE)
+        env->forces[c->prev].next = f->next;
     else
         o->force_head = f->next;
     if (f->next != RT_NONE)
-        env->forces[f->next].prev = f->prev;
+        env->force_cold[f->next].prev = c->prev;
     else
-        o->force_tail = f->prev;
+        o->force_tail = c->prev;
     o->nforces--;
     env->nforces--;
-    if (!f->def.asleep) env->nawake_forces--;
-    if (f->name_owned) offc_free((void *)f->def.name);
+    if (!(f->flags & RT_F_ASLEEP)) env->nawake_forces--;
+    if (f->flags & RT_F_NAME_OWNED) offc_free((void *)c->name);
     rt_mark_dirty(env, f->object);
-    f->live = 0;
-    f->def.name = NULL;
+    f->flags = 0;
+    c->name = NULL;
     if (++f->generation != 0) {
         f->object = env->free_force;
         env->free_force = slot;
@@ -166,12 +213,13 @@ npsoff_status npsoff_object_add_force(npsoff_env *env, npsoff_object_id obj, con
 }
 
 npsoff_status npsoff_object_remove_force(npsoff_env *env, npsoff_force_id force) {
-    if (!force_get(env, force)) return NPSOFF_ERR_STALE;
-    rt_force_release(env, force.index1 - 1);
+    uint32_t s = force_slot(env, force);
+    if (s == RT_NONE) return NPSOFF_ERR_STALE;
+    rt_force_release(env, s);
     return NPSOFF_OK;
 }
 
-bool npsoff_force_valid(const npsoff_env *env, npsoff_force_id force) { return force_get(env, force) != NULL; }
+bool npsoff_force_valid(const npsoff_env *env, npsoff_force_id force) { return force_slot(env, force) != RT_NONE; }
 
 npsoff_force_id npsoff_object_next_force(const npsoff_env *env, npsoff_object_id obj, npsoff_force_id prev) {
     const rt_object *o = rt_object_get(env, obj);
@@ -180,9 +228,9 @@ npsoff_force_id npsoff_object_next_force(const npsoff_env *env, npsoff_object_id
     if (npsoff_force_is_null(prev)) {
         slot = o->force_head;
     } else {
-        const rt_force *f = force_get(env, prev);
-        if (!f || f->object != obj.index1 - 1) return NPSOFF_NULL_FORCE;
-        slot = f->next;
+        uint32_t s = force_slot(env, prev);
+        if (s == RT_NONE || env->forces[s].object != obj.index1 - 1) return NPSOFF_NULL_FORCE;
+        slot = env->forces[s].next;
     }
     return slot == RT_NONE ? NPSOFF_NULL_FORCE : force_id(env, slot);
 }
@@ -191,108 +239,139 @@ npsoff_force_id npsoff_object_find_force(const npsoff_env *env, npsoff_object_id
     const rt_object *o = rt_object_get(env, obj);
     if (!o || !name) return NPSOFF_NULL_FORCE;
     for (uint32_t s = o->force_head; s != RT_NONE; s = env->forces[s].next)
-        if (env->forces[s].def.name && strcmp(env->forces[s].def.name, name) == 0) return force_id(env, s);
+        if (env->force_cold[s].name && strcmp(env->force_cold[s].name, name) == 0) return force_id(env, s);
     return NPSOFF_NULL_FORCE;
 }
 
 npsoff_object_id npsoff_force_object(const npsoff_env *env, npsoff_force_id force) {
-    const rt_force *f = force_get(env, force);
-    if (!f) return NPSOFF_NULL_OBJECT;
-    return (npsoff_object_id){f->object + 1, env->objects[f->object].generation};
+    uint32_t s = force_slot(env, force);
+    if (s == RT_NONE) return NPSOFF_NULL_OBJECT;
+    uint32_t object = env->forces[s].object;
+    return (npsoff_object_id){object + 1, env->objects[object].generation};
 }
 
 const char *npsoff_force_name(const npsoff_env *env, npsoff_force_id force) {
-    const rt_force *f = force_get(env, force);
-    if (!f) return NULL;
-    return f->def.name ? f->def.name : "";
+    uint32_t s = force_slot(env, force);
+    if (s == RT_NONE) return NULL;
+    return env->force_cold[s].name ? env->force_cold[s].name : "";
 }
 
 npsoff_status npsoff_force_get_def(const npsoff_env *env, npsoff_force_id force, npsoff_force_def *out) {
-    const rt_force *f = force_get(env, force);
-    if (!f) return NPSOFF_ERR_STALE;
+    uint32_t s = force_slot(env, force);
+    if (s == RT_NONE) return NPSOFF_ERR_STALE;
     if (!out) return NPSOFF_ERR_ARGUMENT;
-    *out = f->def;
+    const rt_force *f = &env->forces[s];
+    const rt_force_cold *c = &env->force_cold[s];
+    memset(out, 0, sizeof *out);
+    out->name = c->name;
+    out->type = f->flags & RT_F_DEFORMING ? NPSOFF_DEFORMING : NPSOFF_NON_DEFORMING;
+    memcpy(out->origin, c->origin, sizeof out->origin);
+    memcpy(out->origin_low, c->origin_low, sizeof out->origin_low);
+    memcpy(out->origin_high, c->origin_high, sizeof out->origin_high);
+    memcpy(out->direction, c->direction, sizeof out->direction);
+    out->magnitude = env->force_magnitude[s];
+    out->magnitude_low = c->magnitude_low;
+    out->magnitude_high = c->magnitude_high;
+    out->duration = c->duration;
+    out->asleep = (f->flags & RT_F_ASLEEP) != 0;
     return NPSOFF_OK;
 }
 
 /* Every setter checks the handle and only the values it changes (the rest were checked when
- * they were set), stores them and marks the object dirty: a throttle that moves every force
- * every frame pays for one field, not for the whole definition. */
-static npsoff_status force_changed(npsoff_env *env, rt_force *f) {
-    rt_mark_dirty(env, f->object);
+ * they were set), stores them (and what the re-sum derives from them) and marks the object
+ * dirty: a throttle that moves every force every frame pays for one field, not for the whole
+ * definition.  The flag is tested here so that the call (another file's) is made once for an
+ * object's forces, not once for each. */
+static npsoff_status force_changed(npsoff_env *env, uint32_t slot) {
+    uint32_t object = env->forces[slot].object;
+    if (!(env->objects[object].flags & RT_DIRTY)) rt_mark_dirty(env, object);
     return NPSOFF_OK;
 }
 
 npsoff_status npsoff_force_set_origin(npsoff_env *env, npsoff_force_id force, const double origin[3]) {
-    rt_force *f = force_get(env, force);
-    if (!f) return NPSOFF_ERR_STALE;
+    uint32_t s = force_slot(env, force);
+    if (s == RT_NONE) return NPSOFF_ERR_STALE;
     if (!origin || !rt_finite3(origin)) return NPSOFF_ERR_ARGUMENT;
-    memcpy(f->def.origin, origin, sizeof f->def.origin);
-    return force_changed(env, f);
+    memcpy(env->force_cold[s].origin, origin, sizeof env->force_cold[s].origin);
+    clamp_origin(env, s);
+    return force_changed(env, s);
 }
 
 npsoff_status npsoff_force_set_origin_range(npsoff_env *env, npsoff_force_id force, const double low[3],
                                             const double high[3]) {
-    rt_force *f = force_get(env, force);
-    if (!f) return NPSOFF_ERR_STALE;
+    uint32_t s = force_slot(env, force);
+    if (s == RT_NONE) return NPSOFF_ERR_STALE;
     if (!low || !high || !ordered3(low, high)) return NPSOFF_ERR_ARGUMENT;
-    memcpy(f->def.origin_low, low, sizeof f->def.origin_low);
-    memcpy(f->def.origin_high, high, sizeof f->def.origin_high);
-    return force_changed(env, f);
+    rt_force_cold *c = &env->force_cold[s];
+    memcpy(c->origin_low, low, sizeof c->origin_low);
+    memcpy(c->origin_high, high, sizeof c->origin_high);
+    clamp_origin(env, s);
+    return force_changed(env, s);
 }
 
 npsoff_status npsoff_force_set_direction(npsoff_env *env, npsoff_force_id force, const double direction[3]) {
-    rt_force *f = force_get(env, force);
-    if (!f) return NPSOFF_ERR_STALE;
+    uint32_t s = force_slot(env, force);
+    if (s == RT_NONE) return NPSOFF_ERR_STALE;
     if (!direction || !direction_ok(direction)) return NPSOFF_ERR_ARGUMENT;
-    memcpy(f->def.direction, direction, sizeof f->def.direction);
-    unit(direction, f->unit);
-    return force_changed(env, f);
+    memcpy(env->force_cold[s].direction, direction, sizeof env->force_cold[s].direction);
+    unit(direction, env->force_shape[s].unit);
+    return force_changed(env, s);
 }
 
 npsoff_status npsoff_force_set_magnitude(npsoff_env *env, npsoff_force_id force, double magnitude) {
-    rt_force *f = force_get(env, force);
-    if (!f) return NPSOFF_ERR_STALE;
+    uint32_t s = force_slot(env, force);
+    if (s == RT_NONE) return NPSOFF_ERR_STALE;
     if (!isfinite(magnitude)) return NPSOFF_ERR_ARGUMENT;
-    f->def.magnitude = magnitude;
-    return force_changed(env, f);
+    env->force_magnitude[s] = magnitude;
+    return force_changed(env, s);
 }
 
 npsoff_status npsoff_force_set_magnitude_range(npsoff_env *env, npsoff_force_id force, double low, double high) {
-    rt_force *f = force_get(env, force);
-    if (!f) return NPSOFF_ERR_STALE;
+    uint32_t s = force_slot(env, force);
+    if (s == RT_NONE) return NPSOFF_ERR_STALE;
     if (!ordered(low, high)) return NPSOFF_ERR_ARGUMENT;
-    f->def.magnitude_low = low;
-    f->def.magnitude_high = high;
-    return force_changed(env, f);
+    rt_force_cold *c = &env->force_cold[s];
+    c->magnitude_low = low;
+    c->magnitude_high = high;
+    if (clamped(c))
+        env->forces[s].flags |= RT_F_CLAMPED;
+    else
+        env->forces[s].flags &= ~(uint32_t)RT_F_CLAMPED;
+    return force_changed(env, s);
 }
 
 npsoff_status npsoff_force_set_type(npsoff_env *env, npsoff_force_id force, npsoff_force_type type) {
-    rt_force *f = force_get(env, force);
-    if (!f) return NPSOFF_ERR_STALE;
+    uint32_t s = force_slot(env, force);
+    if (s == RT_NONE) return NPSOFF_ERR_STALE;
     if (type != NPSOFF_NON_DEFORMING && type != NPSOFF_DEFORMING) return NPSOFF_ERR_ARGUMENT;
-    f->def.type = type;
-    return force_changed(env, f);
+    if (type == NPSOFF_DEFORMING)
+        env->forces[s].flags |= RT_F_DEFORMING;
+    else
+        env->forces[s].flags &= ~(uint32_t)RT_F_DEFORMING;
+    return force_changed(env, s);
 }
 
 npsoff_status npsoff_force_applied(const npsoff_env *env, npsoff_force_id force, double origin[3], double vector[3]) {
-    const rt_force *f = force_get(env, force);
-    if (!f) return NPSOFF_ERR_STALE;
+    uint32_t s = force_slot(env, force);
+    if (s == RT_NONE) return NPSOFF_ERR_STALE;
     if (!origin || !vector) return NPSOFF_ERR_ARGUMENT;
-    rt_force_applied(f, origin, vector);
+    rt_force_applied(env, s, origin, vector);
     return NPSOFF_OK;
 }
 
 static npsoff_status force_sleep(npsoff_env *env, npsoff_force_id force, bool asleep) {
-    rt_force *f = force_get(env, force);
-    if (!f) return NPSOFF_ERR_STALE;
-    if (f->def.asleep == asleep) return NPSOFF_OK;
-    f->def.asleep = asleep;
-    if (asleep)
+    uint32_t s = force_slot(env, force);
+    if (s == RT_NONE) return NPSOFF_ERR_STALE;
+    rt_force *f = &env->forces[s];
+    if (((f->flags & RT_F_ASLEEP) != 0) == asleep) return NPSOFF_OK;
+    if (asleep) {
+        f->flags |= RT_F_ASLEEP;
         env->nawake_forces--;
-    else
+        rt_deform_forget(env, s); /* a burning force's record, if any */
+    } else {
+        f->flags &= ~(uint32_t)RT_F_ASLEEP;
         env->nawake_forces++;
-    if (asleep) rt_deform_forget(env, force.index1 - 1); /* a burning force's record, if any */
+    }
     rt_mark_dirty(env, f->object);
     return NPSOFF_OK;
 }
@@ -302,8 +381,8 @@ npsoff_status npsoff_force_suspend(npsoff_env *env, npsoff_force_id force) { ret
 npsoff_status npsoff_force_wake(npsoff_env *env, npsoff_force_id force) { return force_sleep(env, force, false); }
 
 bool npsoff_force_asleep(const npsoff_env *env, npsoff_force_id force) {
-    const rt_force *f = force_get(env, force);
-    return f && f->def.asleep;
+    uint32_t s = force_slot(env, force);
+    return s != RT_NONE && (env->forces[s].flags & RT_F_ASLEEP);
 }
 
 /* ---- global forces ---- */

@@ -94,20 +94,48 @@ typedef struct rt_object {
     double viewpoint[3];
 } rt_object;
 
+/* ---- local forces: four arrays indexed by the force slot ----
+ * A throttle sets a force every frame and the step then sums its object again, so what those
+ * two read is kept apart from the rest: a setter reads the 16-byte record and writes one
+ * value (the magnitude has an array of its own, so that only 8 bytes a force come back
+ * dirty); the re-sum reads the record, the magnitude and the 48-byte shape, 72 bytes a force,
+ * and the cold record only for a mapped force or one whose magnitude range is finite.  Every
+ * value lives in one place: npsoff_force_get_def puts the definition back together. */
+enum {
+    RT_F_LIVE = 1u << 0,      /* 0 while free */
+    RT_F_ASLEEP = 1u << 1,
+    RT_F_DEFORMING = 1u << 2, /* type NPSOFF_DEFORMING, else NPSOFF_NON_DEFORMING */
+    RT_F_MAPPED = 1u << 3,    /* it has mappings: its cold map_head is not RT_NONE */
+    RT_F_NAME_OWNED = 1u << 4, /* name was copied (else it points into the object's IR) */
+    RT_F_CLAMPED = 1u << 5     /* its magnitude range is narrower than (-inf, inf) */
+};
+
 typedef struct rt_force {
     uint32_t generation;
-    uint32_t live;           /* 0 while free; then `object` holds the next free slot */
-    uint32_t object;         /* owning object slot */
-    uint32_t prev, next;     /* in the object's list */
-    bool name_owned;
-    double unit[3];          /* def.direction / |def.direction|, kept with it */
-    npsoff_force_def def;    /* as given (def.name is the stored name) */
+    uint32_t flags;          /* RT_F_* */
+    uint32_t object;         /* owning object slot; while free, the next free slot */
+    uint32_t next;           /* in the object's list (creation order) */
+} rt_force;
+
+/* What the re-sum needs besides the magnitude (and, for an RT_F_CLAMPED one, its range). */
+typedef struct rt_force_shape {
+    double unit[3];          /* direction / |direction|, kept with it */
+    double origin[3];        /* the origin clamped into its range, kept with them */
+} rt_force_shape;
+
+typedef struct rt_force_cold {
+    const char *name;        /* the stored name, NULL when unnamed */
+    uint32_t prev;           /* in the object's list */
     /* The mappings that change it (control.c), in creation order, RT_NONE when none; their
      * sums, kept up to date whenever a control moves: matrix mappings add their change from
      * neutral, keyed ones their absolute pose (nkeyed of them), see rt_force_mapped. */
     uint32_t map_head, map_tail, nkeyed;
+    double origin[3], origin_low[3], origin_high[3];   /* as given */
+    double direction[3];     /* as given */
+    double magnitude_low, magnitude_high;
+    double duration;
     double map_origin[3], map_vector[3];
-} rt_force;
+} rt_force_cold;
 
 typedef struct rt_global {
     uint32_t generation;
@@ -152,8 +180,11 @@ struct npsoff_env {
     size_t nbounded;
     size_t list_capacity;    /* of dirty and bounded: always >= live objects */
 
-    /* local forces */
+    /* local forces: four arrays of force_capacity slots (see rt_force) */
     rt_force *forces;
+    double *force_magnitude; /* as given */
+    rt_force_shape *force_shape;
+    rt_force_cold *force_cold;
     size_t nforce_slots, force_capacity;
     uint32_t free_force;
     size_t nforces, nawake_forces;
@@ -204,20 +235,23 @@ npsoff_status rt_reserve_forces(npsoff_env *env, size_t more);
 npsoff_status rt_reserve_globals(npsoff_env *env, size_t more);
 npsoff_global_id rt_global_insert(npsoff_env *env, const npsoff_global_def *def, char *name_copy);
 void rt_force_release(npsoff_env *env, uint32_t force);   /* unlinks and frees one force */
-/* The applied origin and force vector of a force (clamped), object frame.  Inline: the
- * step's re-sum calls it for every force of every dirty object. */
+/* The applied origin and force vector of the force in `slot` (clamped), object frame.
+ * Inline: the step's re-sum calls it for every force of every dirty object. */
 static inline double rt_clamp(double x, double lo, double hi) { return x < lo ? lo : x > hi ? hi : x; }
-void rt_force_mapped(const rt_force *f, double origin[3], double vector[3]);   /* control.c */
-static inline void rt_force_applied(const rt_force *f, double origin[3], double vector[3]) {
-    if (f->map_head != RT_NONE) {
-        rt_force_mapped(f, origin, vector);
+void rt_force_mapped(const npsoff_env *env, uint32_t slot, double origin[3], double vector[3]);   /* control.c */
+static inline void rt_force_applied(const npsoff_env *env, uint32_t slot, double origin[3], double vector[3]) {
+    if (env->forces[slot].flags & RT_F_MAPPED) {
+        rt_force_mapped(env, slot, origin, vector);
         return;
     }
-    const npsoff_force_def *d = &f->def;
-    double m = rt_clamp(d->magnitude, d->magnitude_low, d->magnitude_high);
+    const rt_force_shape *sh = &env->force_shape[slot];
+    double m = env->force_magnitude[slot];
+    /* (Unclamped, rt_clamp would give back the finite m.) */
+    if (env->forces[slot].flags & RT_F_CLAMPED)
+        m = rt_clamp(m, env->force_cold[slot].magnitude_low, env->force_cold[slot].magnitude_high);
     for (int k = 0; k < 3; k++) {
-        origin[k] = rt_clamp(d->origin[k], d->origin_low[k], d->origin_high[k]);
-        vector[k] = m * f->unit[k];
+        origin[k] = sh->origin[k];
+        vector[k] = m * sh->unit[k];
     }
 }
 char *rt_strdup(const char *s, npsoff_status *status);  /* NULL name -> NULL, status OK */

@@ -34,25 +34,45 @@
 
 void rt_resum(npsoff_env *env, uint32_t slot) {
     rt_object *o = &env->objects[slot];
-    double f[3] = {0, 0, 0}, t[3] = {0, 0, 0};
+    /* Scalars, not arrays: the sums stay in registers. */
+    double f0 = 0, f1 = 0, f2 = 0, t0 = 0, t1 = 0, t2 = 0;
+    const double cx = o->com[0], cy = o->com[1], cz = o->com[2];
     if (!(o->flags & RT_ASLEEP))
         for (uint32_t s = o->force_head; s != RT_NONE; s = env->forces[s].next) {
-            const rt_force *fr = &env->forces[s];
+            uint32_t flags = env->forces[s].flags;
             /* Deforming forces do not push the body: deform.c fires them (this is where it
              * learns that one was added or woken, since that marked the object dirty). */
-            if (fr->def.type == NPSOFF_DEFORMING) {
+            if (flags & RT_F_DEFORMING) {
                 rt_deform_note(env, slot, s);
                 continue;
             }
-            if (fr->def.asleep) continue;
-            double at[3], v[3];
-            rt_force_applied(fr, at, v);
-            double r[3] = {at[0] - o->com[0], at[1] - o->com[1], at[2] - o->com[2]};
-            f[0] += v[0], f[1] += v[1], f[2] += v[2];
-            t[0] += r[1] * v[2] - r[2] * v[1];
-            t[1] += r[2] * v[0] - r[0] * v[2];
-            t[2] += r[0] * v[1] - r[1] * v[0];
+            if (flags & RT_F_ASLEEP) continue;
+            /* rt_force_applied, the same operations, with the common case (no mapping)
+             * written out in scalars: through its arrays the vectoriser pairs loads and stores
+             * that then miss store forwarding, and the re-sum took three times as long.  It
+             * reads the record, the magnitude and the shape, 72 bytes a force. */
+            double a0, a1, a2, v0, v1, v2;
+            if (flags & RT_F_MAPPED) {
+                double at[3], v[3];
+                rt_force_mapped(env, s, at, v);
+                a0 = at[0], a1 = at[1], a2 = at[2], v0 = v[0], v1 = v[1], v2 = v[2];
+            } else {
+                const rt_force_shape *sh = &env->force_shape[s];
+                double m = env->force_magnitude[s];
+                if (flags & RT_F_CLAMPED) {
+                    const rt_force_cold *c = &env->force_cold[s];
+                    m = rt_clamp(m, c->magnitude_low, c->magnitude_high);
+                }
+                a0 = sh->origin[0], a1 = sh->origin[1], a2 = sh->origin[2];
+                v0 = m * sh->unit[0], v1 = m * sh->unit[1], v2 = m * sh->unit[2];
+            }
+            double r0 = a0 - cx, r1 = a1 - cy, r2 = a2 - cz;
+            f0 += v0, f1 += v1, f2 += v2;
+            t0 += r1 * v2 - r2 * v1;
+            t1 += r2 * v0 - r0 * v2;
+            t2 += r0 * v1 - r1 * v0;
         }
+    double f[3] = {f0, f1, f2}, t[3] = {t0, t1, t2};
     /* Into the principal frame, then divided by the mass and the moments. */
     double fp[3], tp[3];
     if (o->flags & RT_TURNED) {
