@@ -134,7 +134,7 @@ typedef struct body { double ax, ay, az, bx, by, bz, gx, gy, gz, im; } body;
 
 /* The state the rates depend on (position does not), and the rates. */
 typedef struct dyn { double vx, vy, vz, qw, qx, qy, qz, wx, wy, wz; } dyn;
-typedef struct rate { double ax, ay, az, dqw, dqx, dqy, dqz, bx, by, bz; } rate;
+typedef struct rate { double ax, ay, az, dqw, dqx, dqy, dqz, bx, by, bz; } rate;   /* dq: twice q' */
 
 RT_INLINE body body_at(const double *blk, unsigned l, mode m) {
     body b = {AT(blk, RT_AX, l), AT(blk, RT_AY, l), AT(blk, RT_AZ, l), AT(blk, RT_BX, l), AT(blk, RT_BY, l),
@@ -183,26 +183,28 @@ RT_INLINE void angular(const body *b, double wx, double wy, double wz, double ou
     out[2] = b->bz + b->gz * (wx * wy);
 }
 
-/* dq/dt = q (0, w) / 2, w in the body's frame. */
-RT_INLINE void qdot(double qw, double qx, double qy, double qz, double wx, double wy, double wz, double out[4]) {
-    out[0] = -0.5 * (qx * wx + qy * wy + qz * wz);
-    out[1] = 0.5 * (qw * wx + (qy * wz - qz * wy));
-    out[2] = 0.5 * (qw * wy + (qz * wx - qx * wz));
-    out[3] = 0.5 * (qw * wz + (qx * wy - qy * wx));
+/* Twice dq/dt: q (0, w), w in the body's frame.  RK4 takes the 1/2 into its step sizes, which
+ * gives the same bits (halving is exact) for 16 multiplies fewer an object. */
+RT_INLINE void qdot2(double qw, double qx, double qy, double qz, double wx, double wy, double wz, double out[4]) {
+    out[0] = -(qx * wx + qy * wy + qz * wz);
+    out[1] = qw * wx + (qy * wz - qz * wy);
+    out[2] = qw * wy + (qz * wx - qx * wz);
+    out[3] = qw * wz + (qx * wy - qy * wx);
 }
 
 RT_INLINE rate rates(const body *b, const rt_globals *g, const dyn *s, mode m) {
     double a[3], dq[4], w[3];
     accel(b, g, s, false, m, a);
-    qdot(s->qw, s->qx, s->qy, s->qz, s->wx, s->wy, s->wz, dq);
+    qdot2(s->qw, s->qx, s->qy, s->qz, s->wx, s->wy, s->wz, dq);
     angular(b, s->wx, s->wy, s->wz, w);
     rate r = {a[0], a[1], a[2], dq[0], dq[1], dq[2], dq[3], w[0], w[1], w[2]};
     return r;
 }
 
-RT_INLINE dyn advance(const dyn *s, const rate *k, double h) {
-    dyn n = {s->vx + h * k->ax,  s->vy + h * k->ay,  s->vz + h * k->az,  s->qw + h * k->dqw, s->qx + h * k->dqx,
-             s->qy + h * k->dqy, s->qz + h * k->dqz, s->wx + h * k->bx, s->wy + h * k->by, s->wz + h * k->bz};
+/* s + h k, with hq = h / 2 for the quaternion (k holds twice its rate). */
+RT_INLINE dyn advance(const dyn *s, const rate *k, double h, double hq) {
+    dyn n = {s->vx + h * k->ax,   s->vy + h * k->ay,   s->vz + h * k->az,   s->qw + hq * k->dqw, s->qx + hq * k->dqx,
+             s->qy + hq * k->dqy, s->qz + hq * k->dqz, s->wx + h * k->bx,   s->wy + h * k->by,   s->wz + h * k->bz};
     return n;
 }
 
@@ -292,15 +294,15 @@ RT_INLINE void prefetch_ahead(const double *blk) {
 /* Classical RK4 over (p, v, q, w).  For constant acceleration it is exact: the stage
  * velocities average to v0 + a dt / 2. */
 RT_INLINE uint64_t rk4_lane(double *blk, unsigned l, double off, const rt_globals *g, double dt, double *z, mode m) {
-    const double half = 0.5 * dt, sixth = dt / 6;
+    const double half = 0.5 * dt, quarter = 0.5 * half, sixth = dt / 6, twelfth = 0.5 * sixth;
     const body b = body_at(blk, l, m);
     const dyn s0 = dyn_at(blk, l);
     const rate k1 = rates(&b, g, &s0, m);
-    const dyn s1 = advance(&s0, &k1, half);
+    const dyn s1 = advance(&s0, &k1, half, quarter);
     const rate k2 = rates(&b, g, &s1, m);
-    const dyn s2 = advance(&s0, &k2, half);
+    const dyn s2 = advance(&s0, &k2, half, quarter);
     const rate k3 = rates(&b, g, &s2, m);
-    const dyn s3 = advance(&s0, &k3, dt);
+    const dyn s3 = advance(&s0, &k3, dt, half);
     const rate k4 = rates(&b, g, &s3, m);
     next n;
     n.px = AT(blk, RT_PX, l) + sixth * ((s0.vx + s3.vx) + 2 * (s1.vx + s2.vx));
@@ -309,10 +311,10 @@ RT_INLINE uint64_t rk4_lane(double *blk, unsigned l, double off, const rt_global
     n.vx = s0.vx + sixth * ((k1.ax + k4.ax) + 2 * (k2.ax + k3.ax));
     n.vy = s0.vy + sixth * ((k1.ay + k4.ay) + 2 * (k2.ay + k3.ay));
     n.vz = s0.vz + sixth * ((k1.az + k4.az) + 2 * (k2.az + k3.az));
-    n.qw = s0.qw + sixth * ((k1.dqw + k4.dqw) + 2 * (k2.dqw + k3.dqw));
-    n.qx = s0.qx + sixth * ((k1.dqx + k4.dqx) + 2 * (k2.dqx + k3.dqx));
-    n.qy = s0.qy + sixth * ((k1.dqy + k4.dqy) + 2 * (k2.dqy + k3.dqy));
-    n.qz = s0.qz + sixth * ((k1.dqz + k4.dqz) + 2 * (k2.dqz + k3.dqz));
+    n.qw = s0.qw + twelfth * ((k1.dqw + k4.dqw) + 2 * (k2.dqw + k3.dqw));
+    n.qx = s0.qx + twelfth * ((k1.dqx + k4.dqx) + 2 * (k2.dqx + k3.dqx));
+    n.qy = s0.qy + twelfth * ((k1.dqy + k4.dqy) + 2 * (k2.dqy + k3.dqy));
+    n.qz = s0.qz + twelfth * ((k1.dqz + k4.dqz) + 2 * (k2.dqz + k3.dqz));
     n.wx = s0.wx + sixth * ((k1.bx + k4.bx) + 2 * (k2.bx + k3.bx));
     n.wy = s0.wy + sixth * ((k1.by + k4.by) + 2 * (k2.by + k3.by));
     n.wz = s0.wz + sixth * ((k1.bz + k4.bz) + 2 * (k2.bz + k3.bz));
