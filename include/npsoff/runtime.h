@@ -206,7 +206,11 @@ npsoff_status npsoff_object_set_quaternion(npsoff_env *env, npsoff_object_id id,
  * ratio of the masses (same shape, new density); set it afterwards to change it otherwise. */
 npsoff_status npsoff_object_set_mass(npsoff_env *env, npsoff_object_id id, double mass, const double center_of_mass[3]);
 npsoff_status npsoff_object_mass(const npsoff_env *env, npsoff_object_id id, double *mass);
-/* Symmetric positive definite, about the centre of mass, object axes. */
+/* Symmetric positive definite, about the centre of mass, object axes; read back as set (the
+ * halves averaged).  The step works in the tensor's principal axes: for a tensor that is not
+ * diagonal, the orientation and angular velocity are turned to and from them on every get
+ * and set, so a get after a set may differ from the value set in the last bit or two
+ * (docs/runtime.md, "The principal frame"). */
 npsoff_status npsoff_object_set_inertia(npsoff_env *env, npsoff_object_id id, const double inertia[3][3]);
 npsoff_status npsoff_object_inertia(const npsoff_env *env, npsoff_object_id id, double inertia[3][3]);
 npsoff_status npsoff_object_set_elasticity(npsoff_env *env, npsoff_object_id id, double elasticity);
