@@ -323,16 +323,24 @@ RT_INLINE uint64_t rk4_lane(double *blk, unsigned l, double off, const rt_global
 }
 RT_KERNEL_SET(kernel_rk4, rk4_lane)
 
+/* Where both Euler methods start: the old state, and its acceleration and angular
+ * acceleration (q is unit there). */
+RT_INLINE void euler_start(const double *blk, unsigned l, const rt_globals *g, mode m, dyn *s0, double a[3],
+                           double al[3]) {
+    const body b = body_at(blk, l, m);
+    *s0 = dyn_at(blk, l);
+    accel(&b, g, s0, true, m, a);
+    angular(&b, s0->wx, s0->wy, s0->wz, al);
+}
+
 /* Semi-implicit Euler: the velocities from the old state, then the positions from the new
  * velocities; the orientation moves by the new angular velocity, q + dt q (0, w1) / 2,
  * normalised. */
 RT_INLINE uint64_t semi_lane(double *blk, unsigned l, double off, const rt_globals *g, double dt, double *z, mode m) {
     const double hdt = 0.5 * dt;
-    const body b = body_at(blk, l, m);
-    const dyn s0 = dyn_at(blk, l);
+    dyn s0;
     double a[3], al[3];
-    accel(&b, g, &s0, true, m, a);
-    angular(&b, s0.wx, s0.wy, s0.wz, al);
+    euler_start(blk, l, g, m, &s0, a, al);
     next n;
     n.vx = s0.vx + dt * a[0];
     n.vy = s0.vy + dt * a[1];
@@ -360,11 +368,9 @@ RT_KERNEL_SET(kernel_semi, semi_lane)
  * so this loop stays scalar; it exists to compare with the paper, not to be fast. */
 static uint64_t paper_lane(double *blk, unsigned l, double off, const rt_globals *g, double dt, double *z, mode m) {
     const double half_dt2 = 0.5 * dt * dt;
-    const body b = body_at(blk, l, m);
-    const dyn s0 = dyn_at(blk, l);
+    dyn s0;
     double a[3], al[3];
-    accel(&b, g, &s0, true, m, a);
-    angular(&b, s0.wx, s0.wy, s0.wz, al);
+    euler_start(blk, l, g, m, &s0, a, al);
     next n;
     n.vx = s0.vx + a[0] * dt;
     n.vy = s0.vy + a[1] * dt;
