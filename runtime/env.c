@@ -268,7 +268,9 @@ void rt_update_bound_flags(npsoff_env *env, uint32_t slot) {
 /* ---- the environment ---- */
 
 npsoff_env_def npsoff_env_default_def(void) {
-    npsoff_env_def def = {NPSOFF_INTEGRATOR_RK4, 0, 0, 0, 0};
+    npsoff_env_def def;
+    memset(&def, 0, sizeof def);
+    def.integrator = NPSOFF_INTEGRATOR_RK4;
     return def;
 }
 
@@ -288,6 +290,7 @@ npsoff_status npsoff_env_create(const npsoff_env_def *def, npsoff_env **out) {
     if (!env) return NPSOFF_ERR_NOMEM;
     env->integrator = d.integrator;
     env->shard_max_edge = d.shard_max_edge;
+    env->parallel_min = d.parallel_min;
     env->free_object = env->free_force = env->free_global = RT_NONE;
     env->head = env->tail = env->global_head = env->global_tail = RT_NONE;
     env->threads = 1;

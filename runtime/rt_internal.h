@@ -17,7 +17,13 @@
 enum {
     RT_MAX_THREADS = 64,     /* npsoff_env_def.threads above this is NPSOFF_ERR_ARGUMENT */
     RT_BLOCK = 256,          /* objects per kernel call: its finiteness record stays in L1 */
-    RT_PARALLEL_MIN = 4096   /* below this many moving objects a wake-up costs more than it saves */
+    RT_PARALLEL_MIN = 4096,  /* below this many bounded objects a wake-up costs more than it saves */
+    /* The same for the step, by integrator (npsoff_env_def.parallel_min = 0): a wake-up of the
+     * pool costs 20-30 us on the 2-core machine we measure on, and an object 6-8 ns with RK4,
+     * 2-3 with semi-implicit, some 30 with the paper's scalar Euler. */
+    RT_PARALLEL_RK4 = 8192,
+    RT_PARALLEL_SEMI = 32768,
+    RT_PARALLEL_PAPER = 2048
 };
 
 /* ---- hot data: the record the step streams through ----
@@ -199,6 +205,7 @@ struct npsoff_env {
     rt_globals sums;
 
     unsigned threads;        /* parts the step is split into (1 = no pool) */
+    size_t parallel_min;     /* npsoff_env_def's; 0 = by integrator */
     rt_pool *pool;
 
     rt_ctl *ctl;             /* controls and mappings; NULL until the first is added */

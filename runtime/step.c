@@ -260,7 +260,10 @@ enum { RT_AHEAD = 6 };
 RT_INLINE void prefetch_ahead(const double *blk) {
 #if defined(__GNUC__)
     const double *ahead = blk + RT_AHEAD * (RT_NFIELDS * RT_LANES);
+    /* unrolled: a loop of prefetches costs a counter and a branch a line */
+#pragma GCC unroll 32
     for (int f = 0; f < RT_NSTATE; f++) __builtin_prefetch(ahead + f * RT_LANES, 1, 3);
+#pragma GCC unroll 32
     for (int f = RT_NSTATE; f < RT_NFIELDS; f++) __builtin_prefetch(ahead + f * RT_LANES, 0, 3);
 #else
     (void)blk;
@@ -507,6 +510,17 @@ static void constrain_part(void *ctx, unsigned part, unsigned nparts) {
     }
 }
 
+/* From how many moving objects the step is split between the threads. */
+static size_t parallel_min(const npsoff_env *env) {
+    if (env->parallel_min) return env->parallel_min;
+    switch (env->integrator) {
+    case NPSOFF_INTEGRATOR_SEMI_IMPLICIT: return RT_PARALLEL_SEMI;
+    case NPSOFF_INTEGRATOR_PAPER: return RT_PARALLEL_PAPER;
+    case NPSOFF_INTEGRATOR_RK4:
+    default: return RT_PARALLEL_RK4;
+    }
+}
+
 npsoff_status npsoff_env_step(npsoff_env *env, double dt) {
     if (!env || !isfinite(dt) || !(dt > 0)) return NPSOFF_ERR_ARGUMENT;
     if (env->paused) return NPSOFF_OK;
@@ -523,7 +537,7 @@ npsoff_status npsoff_env_step(npsoff_env *env, double dt) {
     job.dt = dt;
     job.awake = env->sums;
     size_t frozen = 0;
-    if (env->pool && env->nmoving >= RT_PARALLEL_MIN) {
+    if (env->pool && env->nmoving >= parallel_min(env)) {
         job.awake_hi = round_down(env->nawake);
         job.coast_lo = round_up(env->nawake) < env->nmoving ? round_up(env->nawake) : env->nmoving;
         job.coast_hi = round_down(env->nmoving) > job.coast_lo ? round_down(env->nmoving) : job.coast_lo;

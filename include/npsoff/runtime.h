@@ -69,6 +69,9 @@ typedef struct npsoff_env_def {
     npsoff_integrator integrator;
     unsigned threads;            /* worker threads for the step: 0 = as many as pay (at most
                                     the cores), 1 = the caller's thread only */
+    size_t parallel_min;         /* split a step between the threads from this many moving
+                                    objects; 0 = the runtime's break-even for the integrator
+                                    (docs/runtime.md, "Threads") */
     size_t object_capacity;      /* hints: storage reserved up front (0 = grow as needed) */
     size_t force_capacity;
     double shard_max_edge;       /* m: the longest edge a shard of a broken polygon may have

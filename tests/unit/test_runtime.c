@@ -34,10 +34,14 @@ static void near3(const double got[3], const double want[3], double rel, const c
     }
 }
 
+/* With threads other than 1 the step is split from 16 moving objects on (the default waits
+ * for thousands), so that small scenes test the split and its partial blocks too. */
 static npsoff_env *env_new(npsoff_integrator integrator, unsigned threads) {
     npsoff_env_def d = npsoff_env_default_def();
+    assert_int_equal(d.parallel_min, 0);
     d.integrator = integrator;
     d.threads = threads;
+    if (threads != 1) d.parallel_min = 16;
     npsoff_env *env = NULL;
     assert_int_equal(npsoff_env_create(&d, &env), NPSOFF_OK);
     assert_non_null(env);
