@@ -537,69 +537,24 @@ static int apply_gravity(sim_run *run) {
 
 /* The candidates for a did-you-mean: every object's label, or every force's name (on one
  * object, or on all).  The names stay owned by the environment and the run. */
-static size_t force_names(const sim_run *run, const sim_object *only, const char **names, size_t cap) {
+static bool find_force(const npsoff_env *env, npsoff_object_id obj, const char *name, void *out) {
+    npsoff_force_id f = npsoff_object_find_force(env, obj, name);
+    if (npsoff_force_is_null(f)) return false;
+    *(npsoff_force_id *)out = f;
+    return true;
+}
+
+static size_t force_names(const npsoff_env *env, npsoff_object_id obj, const char **names, size_t cap) {
     size_t n = 0;
-    for (size_t i = 0; i < run->nobjects; i++) {
-        if (only && only != &run->objects[i]) continue;
-        npsoff_object_id obj = run->objects[i].id;
-        for (npsoff_force_id f = npsoff_object_next_force(run->env, obj, NPSOFF_NULL_FORCE);
-             !npsoff_force_is_null(f) && n < cap; f = npsoff_object_next_force(run->env, obj, f)) {
-            const char *name = npsoff_force_name(run->env, f);
-            if (name && name[0]) names[n++] = name;
-        }
+    for (npsoff_force_id f = npsoff_object_next_force(env, obj, NPSOFF_NULL_FORCE);
+         !npsoff_force_is_null(f) && n < cap; f = npsoff_object_next_force(env, obj, f)) {
+        const char *name = npsoff_force_name(env, f);
+        if (name && name[0]) names[n++] = name;
     }
     return n;
 }
 
-static int set_error(const set_spec *s, const char *what, const char *name, const char *guess) {
-    fprintf(stderr, "offc: --set '%s': no %s '%s'", s->text, what, name);
-    if (guess) fprintf(stderr, "; did you mean '%s'?", guess);
-    fputs("\nTry 'offc sim --help' for more information.\n", stderr);
-    return OFFC_EXIT_USAGE;
-}
-
-/* The force a --set names: "FORCE" on whichever object has it (one only), "OBJECT/FORCE". */
-static int find_force(const sim_run *run, const set_spec *s, npsoff_force_id *out) {
-    enum { NAMES = 256 };
-    const char *names[NAMES];
-    const char *slash = strchr(s->force, '/');
-    const char *fname = slash ? slash + 1 : s->force;
-    const sim_object *only = NULL;
-    if (slash) {
-        char object[128];
-        snprintf(object, sizeof object, "%.*s", (int)(slash - s->force), s->force);
-        size_t n = 0;
-        for (size_t i = 0; i < run->nobjects; i++) {
-            if (strcmp(run->objects[i].label, object) == 0) only = &run->objects[i];
-            if (n < NAMES) names[n++] = run->objects[i].label;
-        }
-        if (!only) return set_error(s, "object", object, offc_suggest(object, names, n));
-    }
-    const sim_object *owner = NULL;
-    for (size_t i = 0; i < run->nobjects; i++) {
-        const sim_object *obj = &run->objects[i];
-        if (only && only != obj) continue;
-        npsoff_force_id f = npsoff_object_find_force(run->env, obj->id, fname);
-        if (npsoff_force_is_null(f)) continue;
-        if (owner) {
-            fprintf(stderr,
-                    "offc: --set '%s': '%s' and '%s' both have a force '%s'; name one as OBJECT/FORCE\n"
-                    "Try 'offc sim --help' for more information.\n",
-                    s->text, owner->label, obj->label, fname);
-            return OFFC_EXIT_USAGE;
-        }
-        owner = obj;
-        *out = f;
-    }
-    if (owner) return OFFC_EXIT_OK;
-    size_t n = force_names(run, only, names, NAMES);
-    if (only) {
-        char what[160];
-        snprintf(what, sizeof what, "force on '%s' named", only->label);
-        return set_error(s, what, fname, offc_suggest(fname, names, n));
-    }
-    return set_error(s, "force", fname, offc_suggest(fname, names, n));
-}
+static const sim_lookup forces = {"--set", "force", "FORCE", find_force, force_names};
 
 static void warn_number(const char *label, double v) {
     fputs(label, stderr);
@@ -629,11 +584,12 @@ static void warn_clamped(const sim_run *run, const set_spec *s, npsoff_force_id 
     }
 }
 
-static int apply_sets(sim_run *run) {
+static int apply_sets(sim_run *run, const sim_named_object *objects) {
     for (int i = 0; i < run->args.nsets; i++) {
         const set_spec *s = &run->args.sets[i];
         npsoff_force_id f = NPSOFF_NULL_FORCE;
-        int rc = find_force(run, s, &f);
+        size_t owner;
+        int rc = sim_find_named(run->env, objects, run->nobjects, &forces, s->text, s->force, &f, &owner);
         if (rc != OFFC_EXIT_OK) return rc;
         npsoff_status st = NPSOFF_OK;
         switch (s->field) {
@@ -655,21 +611,10 @@ static int apply_sets(sim_run *run) {
 }
 
 /* --control: finds each control once the objects are loaded (sim_control.c). */
-static int resolve_controls(sim_run *run) {
+static int resolve_controls(sim_run *run, const sim_named_object *objects) {
     if (!run->args.ncontrols) return OFFC_EXIT_OK;
-    sim_control_object *objects = calloc(run->nobjects ? run->nobjects : 1, sizeof *objects);
-    if (!objects) {
-        fputs("offc: out of memory\n", stderr);
-        return OFFC_EXIT_USAGE;
-    }
-    for (size_t i = 0; i < run->nobjects; i++) {
-        objects[i].id = run->objects[i].id;
-        objects[i].label = run->objects[i].label;
-    }
-    int rc = sim_control_resolve(run->env, objects, run->nobjects, run->args.controls, run->args.ncontrols,
-                                 run->args.dt, run->args.steps);
-    free(objects);
-    return rc;
+    return sim_control_resolve(run->env, objects, run->nobjects, run->args.controls, run->args.ncontrols,
+                               run->args.dt, run->args.steps);
 }
 
 /* ---- output ---- */
@@ -909,8 +854,16 @@ static int sim(sim_run *run) {
     int rc = load_all(run);
     /* Nothing is simulated unless every file loaded: a run with an object missing misleads. */
     if (rc == OFFC_EXIT_OK) rc = apply_gravity(run);
-    if (rc == OFFC_EXIT_OK) rc = apply_sets(run);
-    if (rc == OFFC_EXIT_OK) rc = resolve_controls(run);
+    /* The objects by label, for the options that name their forces and controls. */
+    sim_named_object *named = NULL;
+    if (rc == OFFC_EXIT_OK && !(named = calloc(run->nobjects ? run->nobjects : 1, sizeof *named))) {
+        fputs("offc: out of memory\n", stderr);
+        rc = OFFC_EXIT_USAGE;
+    }
+    for (size_t i = 0; named && i < run->nobjects; i++) named[i] = (sim_named_object){run->objects[i].id, run->objects[i].label};
+    if (rc == OFFC_EXIT_OK) rc = apply_sets(run, named);
+    if (rc == OFFC_EXIT_OK) rc = resolve_controls(run, named);
+    free(named);
     if (rc == OFFC_EXIT_OK) sim_explode_schedule(run->args.explodes, run->args.nexplodes, a->dt, a->steps);
     if (rc == OFFC_EXIT_OK) rc = simulate(run);
     return rc;

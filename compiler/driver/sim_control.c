@@ -76,67 +76,30 @@ int sim_control_parse(const char *text, size_t order, sim_control_spec *s) {
 
 /* ---- finding the controls ---- */
 
-static int not_found(const sim_control_spec *s, const char *what, const char *name, const char *guess) {
-    fprintf(stderr, "offc: --control '%s': no %s '%s'", s->text, what, name);
-    if (guess) fprintf(stderr, "; did you mean '%s'?", guess);
-    fprintf(stderr, "\n%s", more_info);
-    return OFFC_EXIT_USAGE;
+static bool find_control(const npsoff_env *env, npsoff_object_id obj, const char *name, void *out) {
+    npsoff_control_id c = npsoff_object_find_control(env, obj, name);
+    if (npsoff_control_is_null(c)) return false;
+    *(npsoff_control_id *)out = c;
+    return true;
 }
 
-/* Every control's name on one object (or on all), for a did-you-mean. */
-static size_t control_names(const npsoff_env *env, const sim_control_object *objects, size_t nobjects,
-                            const sim_control_object *only, const char **names, size_t cap) {
+static size_t control_names(const npsoff_env *env, npsoff_object_id obj, const char **names, size_t cap) {
     size_t n = 0;
-    for (size_t i = 0; i < nobjects; i++) {
-        if (only && only != &objects[i]) continue;
-        for (npsoff_control_id c = npsoff_object_next_control(env, objects[i].id, NPSOFF_NULL_CONTROL);
-             !npsoff_control_is_null(c) && n < cap; c = npsoff_object_next_control(env, objects[i].id, c)) {
-            const char *name = npsoff_control_name(env, c);
-            if (name && name[0]) names[n++] = name;
-        }
+    for (npsoff_control_id c = npsoff_object_next_control(env, obj, NPSOFF_NULL_CONTROL);
+         !npsoff_control_is_null(c) && n < cap; c = npsoff_object_next_control(env, obj, c)) {
+        const char *name = npsoff_control_name(env, c);
+        if (name && name[0]) names[n++] = name;
     }
     return n;
 }
 
+static const sim_lookup controls = {"--control", "control", "CONTROL", find_control, control_names};
+
 static int find(const npsoff_env *env, const sim_control_object *objects, size_t nobjects, sim_control_spec *s) {
-    enum { NAMES = 256 };
-    const char *names[NAMES];
-    const char *slash = strchr(s->control, '/');
-    const char *cname = slash ? slash + 1 : s->control;
-    const sim_control_object *only = NULL;
-    if (slash) {
-        char object[128];
-        snprintf(object, sizeof object, "%.*s", (int)(slash - s->control), s->control);
-        size_t n = 0;
-        for (size_t i = 0; i < nobjects; i++) {
-            if (strcmp(objects[i].label, object) == 0) only = &objects[i];
-            if (n < NAMES) names[n++] = objects[i].label;
-        }
-        if (!only) return not_found(s, "object", object, offc_suggest(object, names, n));
-    }
-    const sim_control_object *owner = NULL;
-    for (size_t i = 0; i < nobjects; i++) {
-        if (only && only != &objects[i]) continue;
-        npsoff_control_id c = npsoff_object_find_control(env, objects[i].id, cname);
-        if (npsoff_control_is_null(c)) continue;
-        if (owner) {
-            fprintf(stderr, "offc: --control '%s': '%s' and '%s' both have a control '%s'; name one as "
-                            "OBJECT/CONTROL\n%s",
-                    s->text, owner->label, objects[i].label, cname, more_info);
-            return OFFC_EXIT_USAGE;
-        }
-        owner = &objects[i];
-        s->id = c;
-        s->object = objects[i].label;
-    }
-    if (owner) return OFFC_EXIT_OK;
-    size_t n = control_names(env, objects, nobjects, only, names, NAMES);
-    if (only) {
-        char what[160];
-        snprintf(what, sizeof what, "control on '%s' named", only->label);
-        return not_found(s, what, cname, offc_suggest(cname, names, n));
-    }
-    return not_found(s, "control", cname, offc_suggest(cname, names, n));
+    size_t owner;
+    int rc = sim_find_named(env, objects, nobjects, &controls, s->text, s->control, &s->id, &owner);
+    if (rc == OFFC_EXIT_OK) s->object = objects[owner].label;
+    return rc;
 }
 
 /* The value in SI (radians for a rotation). */

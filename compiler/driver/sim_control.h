@@ -8,6 +8,7 @@
 #include <stdint.h>
 
 #include "npsoff/runtime.h"
+#include "sim_names.h"
 
 typedef enum sim_control_field { SIM_CONTROL_ROT = 0, SIM_CONTROL_TRANS = 1 } sim_control_field;
 
@@ -27,10 +28,7 @@ typedef struct sim_control_spec {
 } sim_control_spec;
 
 /* An object as offc sim names it. */
-typedef struct sim_control_object {
-    npsoff_object_id id;
-    const char *label;
-} sim_control_object;
+typedef sim_named_object sim_control_object;
 
 /* Reads the form of "NAME.rot=R,Y,P" or "NAME.trans=X,Y,Z", each optionally "@TIME".
  * Returns OFFC_EXIT_OK, or OFFC_EXIT_USAGE after saying what is expected. */
