@@ -434,11 +434,8 @@ static void loss_add(loss *l, const shatter_shard *s, const double c[3]) {
  * an object at its mass floor, which also keeps its centre of mass. */
 static void apply_loss(npsoff_env *env, uint32_t slot, const rt_deform *d, const loss *l) {
     rt_object *o = &env->objects[slot];
-    static const int at[3][3] = {{0, 1, 2}, {1, 3, 4}, {2, 4, 5}};
     double inertia[3][3], com[3], mass = o->mass - l->mass, least = DEFORM_MIN_MASS_FRACTION * d->mass0;
-    for (int r = 0; r < 3; r++)
-        for (int c = 0; c < 3; c++)
-            inertia[r][c] = o->inertia[at[r][c]];
+    rt_inertia_unpack(o->inertia, inertia);
     double scaled[3][3];
     bool shaped = mass > least;
     if (!shaped) mass = least < o->mass ? least : o->mass;

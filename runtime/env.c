@@ -8,7 +8,6 @@
 #include "../common/alloc.h"
 #include "rt_internal.h"
 
-
 /* ---- small helpers ---- */
 
 bool rt_finite3(const double v[3]) { return isfinite(v[0]) && isfinite(v[1]) && isfinite(v[2]); }
@@ -106,7 +105,7 @@ static void inertia_apply(npsoff_env *env, uint32_t slot, const rt_shape *sh, bo
     rt_mark_dirty(env, slot);
 }
 
-static void inertia_unpack(const double s[6], double out[3][3]) {
+void rt_inertia_unpack(const double s[6], double out[3][3]) {
     static const int at[3][3] = {{0, 1, 2}, {1, 3, 4}, {2, 4, 5}};
     for (int r = 0; r < 3; r++)
         for (int c = 0; c < 3; c++) out[r][c] = s[at[r][c]];
@@ -939,7 +938,7 @@ npsoff_status npsoff_object_set_mass(npsoff_env *env, npsoff_object_id id, doubl
     if (!center_of_mass || !isfinite(mass) || !(mass > 0) || !rt_finite3(center_of_mass)) return NPSOFF_ERR_ARGUMENT;
     uint32_t d = o->dense;
     double ratio = mass / o->mass, t[3][3];
-    inertia_unpack(o->inertia, t);
+    rt_inertia_unpack(o->inertia, t);
     for (int r = 0; r < 3; r++)
         for (int c = 0; c < 3; c++) t[r][c] *= ratio;
     rt_shape sh;
@@ -1004,7 +1003,7 @@ npsoff_status npsoff_object_inertia(const npsoff_env *env, npsoff_object_id id, 
     const rt_object *o = rt_object_get(env, id);
     if (!o) return NPSOFF_ERR_STALE;
     if (!inertia) return NPSOFF_ERR_ARGUMENT;
-    inertia_unpack(o->inertia, inertia);
+    rt_inertia_unpack(o->inertia, inertia);
     return NPSOFF_OK;
 }
 

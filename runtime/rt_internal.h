@@ -273,6 +273,9 @@ void rt_controls_release(npsoff_env *env, uint32_t object);       /* before its 
 void rt_force_unmap(npsoff_env *env, uint32_t force);             /* its mappings go */
 void rt_controls_free(npsoff_env *env);                           /* at destroy */
 
+/* env.c: an object's tensor as stored (xx, xy, xz, yy, yz, zz) as a 3x3. */
+void rt_inertia_unpack(const double s[6], double out[3][3]);
+
 /* env.c: new mass properties for an object that lost matter (deform.c).  The origin stays
  * put and the centre of mass, moving to com, takes the body's velocity at that point; the
  * resultant is marked dirty.  NPSOFF_ERR_ARGUMENT (nothing changes) for a tensor that is not

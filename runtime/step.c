@@ -403,8 +403,7 @@ static uint64_t paper_lane(double *blk, unsigned l, double off, const rt_globals
     return commit(blk, l, off, &n, z);
 }
 
-static uint64_t kernel_paper(double *hot, span sp, const rt_globals *g, double dt, double *chk) {
-    const mode m = mode_of(g);
+static uint64_t kernel_paper(double *hot, span sp, const rt_globals *g, double dt, double *chk, mode m) {
     uint64_t bad = 0;
     for (size_t b = sp.b0; b < sp.b1; b++) {
         double *blk = hot + b * (RT_NFIELDS * RT_LANES);
@@ -424,7 +423,7 @@ static uint64_t kernel_run(npsoff_integrator integrator, double *hot, span sp, c
         return m == MODE_FREE     ? kernel_semi_free(hot, sp, *g, dt, chk)
                : m == MODE_LINEAR ? kernel_semi_lin(hot, sp, *g, dt, chk)
                                   : kernel_semi_quad(hot, sp, *g, dt, chk);
-    case NPSOFF_INTEGRATOR_PAPER: return kernel_paper(hot, sp, g, dt, chk);
+    case NPSOFF_INTEGRATOR_PAPER: return kernel_paper(hot, sp, g, dt, chk, m);
     case NPSOFF_INTEGRATOR_RK4:
     default:
         return m == MODE_FREE     ? kernel_rk4_free(hot, sp, *g, dt, chk)
