@@ -163,21 +163,80 @@ valgrind: $(OFFC)
 	done; echo "valgrind: clean on examples and golden inputs"
 
 # ---- fuzzing (libFuzzer, clang) ----
-FUZZ_DIR    := build-fuzz
-FUZZ_CFLAGS := -std=c11 -D_POSIX_C_SOURCE=200809L -ffp-contract=off -g -O1 -fsanitize=fuzzer,address,undefined \
-               -Iinclude -Icommon -Igrammar -Icompiler -Iformats -I$(FUZZ_DIR)/gen $(UDUNITS_CFLAGS)
+# One target per stage (docs/fuzzing.md): fuzz_parse (scanner, parser, shapes), fuzz_compile
+# (text to IR), fuzz_normalise (the unit rewriter), fuzz_write (the text and binary writers and
+# their round trips), and fuzz_load (the runtime's loader).  Every source is compiled twice
+# under ASan+UBSan: with coverage instrumentation (obj/cov) for the stage a target tests, and
+# without (obj/plain) for the stages it only passes through, so libFuzzer's bookkeeping, which
+# costs per covered edge an input reaches, is spent on the stage alone.
+FUZZ_DIR     := build-fuzz
+FUZZ_SAN     := -fsanitize=address,undefined -fno-sanitize-recover=all -fno-omit-frame-pointer
+FUZZ_BASE    := -std=c11 -D_POSIX_C_SOURCE=200809L -D_FILE_OFFSET_BITS=64 -ffp-contract=off -g -O1 $(FUZZ_SAN) \
+                -Iinclude -Icommon -Igrammar -Icompiler -Iformats -I$(FUZZ_DIR)/gen $(UDUNITS_CFLAGS)
+FUZZ_CFLAGS  := $(FUZZ_BASE) -fsanitize=fuzzer
+FUZZ_LIBS    := $(UDUNITS_LIBS) $(ZLIB_LIBS) -lm -pthread
 FUZZ_SECONDS ?= 600
+FUZZ_SMOKE_SECONDS ?= 5
+FUZZ_TEXT    := parse compile normalise write
+FUZZ_ALL     := $(FUZZ_TEXT) load
+FUZZ_GEN_SRC := $(FUZZ_DIR)/gen/parser.c $(FUZZ_DIR)/gen/lexer.c
+FUZZ_GEN_HDR := $(FUZZ_DIR)/gen/parser.h $(FUZZ_DIR)/gen/lexer.h
+FZ_COV       := $(FUZZ_DIR)/obj/cov
+FZ_PLAIN     := $(FUZZ_DIR)/obj/plain
 
-$(FUZZ_DIR)/fuzz_parse: tests/fuzz/fuzz_parse.c $(COMMON_SRC) $(GRAMMAR_SRC) $(COMPILER_SRC) $(FORMATS_SRC) grammar/parser.y grammar/lexer.l
+# What each text target instruments: its own stage.
+FUZZ_COV_parse     := $(GRAMMAR_SRC) $(FUZZ_GEN_SRC)
+FUZZ_COV_compile   := $(COMPILER_SRC)
+FUZZ_COV_normalise := formats/rewrite.c
+FUZZ_COV_write     := formats/ascii.c formats/binary.c common/normal.c
+
+# Grouped targets (&:): one bison run makes both files, even under make -j.
+$(FUZZ_DIR)/gen/parser.c $(FUZZ_DIR)/gen/parser.h &: grammar/parser.y
 	@mkdir -p $(FUZZ_DIR)/gen
-	$(BISON) -Wall -Werror -d -o $(FUZZ_DIR)/gen/parser.c grammar/parser.y
-	$(FLEX) -o $(FUZZ_DIR)/gen/lexer.c --header-file=$(FUZZ_DIR)/gen/lexer.h grammar/lexer.l
-	$(FUZZ_CC) $(FUZZ_CFLAGS) -o $@ tests/fuzz/fuzz_parse.c $(COMMON_SRC) $(GRAMMAR_SRC) $(COMPILER_SRC) $(FORMATS_SRC) \
-	  $(FUZZ_DIR)/gen/parser.c $(FUZZ_DIR)/gen/lexer.c $(UDUNITS_LIBS) $(ZLIB_LIBS) -lm
+	$(BISON) -Wall -Werror -d -o $(FUZZ_DIR)/gen/parser.c $<
+
+$(FUZZ_DIR)/gen/lexer.c $(FUZZ_DIR)/gen/lexer.h &: grammar/lexer.l $(FUZZ_DIR)/gen/parser.h
+	@mkdir -p $(FUZZ_DIR)/gen
+	$(FLEX) -o $(FUZZ_DIR)/gen/lexer.c --header-file=$(FUZZ_DIR)/gen/lexer.h $<
+
+$(FZ_COV)/%.o: %.c $(FUZZ_GEN_HDR)
+	@mkdir -p $(dir $@)
+	$(FUZZ_CC) $(FUZZ_BASE) -fsanitize=fuzzer-no-link -MMD -MP -c $< -o $@
+
+# The generated scanner and parser are table-driven: their comparisons are of states against
+# table entries, never of input bytes against constants, so tracing them (trace-cmp, which
+# feeds libFuzzer's table of compared values) costs a call per input byte and finds nothing;
+# their edges are still counted.
+$(FZ_COV)/$(FUZZ_DIR)/gen/%.o: $(FUZZ_DIR)/gen/%.c $(FUZZ_GEN_HDR)
+	@mkdir -p $(dir $@)
+	$(FUZZ_CC) $(FUZZ_BASE) -fsanitize-coverage=inline-8bit-counters,pc-table -MMD -MP -c $< -o $@
+
+$(FZ_PLAIN)/%.o: %.c $(FUZZ_GEN_HDR)
+	@mkdir -p $(dir $@)
+	$(FUZZ_CC) $(FUZZ_BASE) -MMD -MP -c $< -o $@
+
+# The harnesses are ours: the project's warnings apply.
+$(FUZZ_DIR)/obj/harness/%.o: tests/fuzz/%.c tests/fuzz/fuzz_util.h tests/offb_invariants.h $(FUZZ_GEN_HDR)
+	@mkdir -p $(dir $@)
+	$(FUZZ_CC) $(FUZZ_BASE) $(WARN) -MMD -MP -c $< -o $@
+
+# Everything uninstrumented, as an archive: a target's instrumented objects come first on its
+# command line, so the linker never takes their uninstrumented twins.
+FUZZ_PLAIN_OBJ := $(patsubst %.c,$(FZ_PLAIN)/%.o,$(COMMON_SRC) $(GRAMMAR_SRC) $(COMPILER_SRC) $(FORMATS_SRC) \
+                    $(FUZZ_GEN_SRC) $(filter-out $(COMMON_SRC),$(RUNTIME_SRC)))
+$(FUZZ_DIR)/libplain.a: $(FUZZ_PLAIN_OBJ)
+	@rm -f $@
+	ar rcs $@ $^
+
+define FUZZ_TEXT_TARGET
+$(FUZZ_DIR)/fuzz_$(1): $(FUZZ_DIR)/obj/harness/fuzz_$(1).o $(patsubst %.c,$(FZ_COV)/%.o,$(FUZZ_COV_$(1))) $(FUZZ_DIR)/libplain.a
+	$(FUZZ_CC) $(FUZZ_CFLAGS) -o $$@ $$^ $(FUZZ_LIBS)
+endef
+$(foreach t,$(FUZZ_TEXT),$(eval $(call FUZZ_TEXT_TARGET,$(t))))
 
 # The loader's fuzzer links only what libnpsoffrt.a holds (common/ and runtime/), as a
-# simulator would.  Its seeds are every example compiled and written as .offb, lossless and
-# compact, by a small program built against the compiler library.
+# simulator would, all of it instrumented.  Its seeds are every example compiled and written
+# as .offb, lossless and compact, by a small program built against the compiler library.
 FUZZ_LOAD_SRC := tests/fuzz/fuzz_load.c $(COMMON_SRC) $(RUNTIME_SRC)
 SEEDS_LOAD    := $(FUZZ_DIR)/seeds-load
 
@@ -194,26 +253,40 @@ $(SEEDS_LOAD).stamp: $(BUILD)/fuzz/seeds_load $(wildcard examples/*.off)
 	$(BUILD)/fuzz/seeds_load $(SEEDS_LOAD) $(wildcard examples/*.off)
 	@touch $@
 
-# Short runs seeded with the examples and golden inputs (parse) and the examples as .offb
-# (load): part of `make check`.  Either failing fails the build.
-fuzz-smoke: deps $(FUZZ_DIR)/fuzz_parse $(FUZZ_DIR)/fuzz_load $(SEEDS_LOAD).stamp
-	@mkdir -p $(FUZZ_DIR)/corpus-parse $(FUZZ_DIR)/corpus-load
-	@rc=0; $(FUZZ_DIR)/fuzz_parse -max_total_time=20 -max_len=65536 -timeout=10 -rss_limit_mb=2048 \
-	  -print_final_stats=1 $(FUZZ_DIR)/corpus-parse examples tests/golden tests/golden/rules \
-	  > $(FUZZ_DIR)/smoke.log 2>&1 || rc=$$?; tail -8 $(FUZZ_DIR)/smoke.log; \
-	  [ $$rc -eq 0 ] || { echo "fuzz-smoke: the fuzzer failed (exit $$rc); see $(FUZZ_DIR)/smoke.log"; exit 1; }
-	@rc=0; $(FUZZ_DIR)/fuzz_load -max_total_time=15 -max_len=65536 -timeout=10 -rss_limit_mb=2048 \
-	  -print_final_stats=1 $(FUZZ_DIR)/corpus-load $(SEEDS_LOAD) \
-	  > $(FUZZ_DIR)/smoke-load.log 2>&1 || rc=$$?; tail -8 $(FUZZ_DIR)/smoke-load.log; \
-	  [ $$rc -eq 0 ] || { echo "fuzz-smoke: the loader's fuzzer failed (exit $$rc); see $(FUZZ_DIR)/smoke-load.log"; exit 1; }
+# The text targets' seeds: every example and every golden input, one folder of .off files
+# (the folders hold expected outputs and sources too, which are no seeds).
+SEEDS_TEXT     := $(FUZZ_DIR)/seeds-text
+SEEDS_TEXT_SRC := $(sort $(wildcard examples/*.off tests/golden/*.off tests/golden/*/*.off))
+$(SEEDS_TEXT).stamp: $(SEEDS_TEXT_SRC)
+	@rm -rf $(SEEDS_TEXT) && mkdir -p $(SEEDS_TEXT)
+	@for f in $(SEEDS_TEXT_SRC); do cp "$$f" "$(SEEDS_TEXT)/$$(echo "$$f" | tr / _)"; done
+	@echo "seeds: $(words $(SEEDS_TEXT_SRC)) text files in $(SEEDS_TEXT)"
+	@touch $@
 
-# The long runs: FUZZ_SECONDS (default 600) each.
-fuzz: deps $(FUZZ_DIR)/fuzz_parse $(FUZZ_DIR)/fuzz_load $(SEEDS_LOAD).stamp
-	@mkdir -p $(FUZZ_DIR)/corpus-parse $(FUZZ_DIR)/corpus-load
-	$(FUZZ_DIR)/fuzz_parse -max_total_time=$(FUZZ_SECONDS) -timeout=10 -rss_limit_mb=2048 \
-	  -print_final_stats=1 $(FUZZ_DIR)/corpus-parse examples tests/golden tests/golden/rules
-	$(FUZZ_DIR)/fuzz_load -max_total_time=$(FUZZ_SECONDS) -max_len=65536 -timeout=10 -rss_limit_mb=2048 \
-	  -print_final_stats=1 $(FUZZ_DIR)/corpus-load $(SEEDS_LOAD)
+# The text targets' dictionary, generated from the language tables (tests/fuzz/fuzz_dict.c).
+FUZZ_DICT := $(FUZZ_DIR)/npsoff.dict
+$(BUILD)/fuzz/fuzz_dict: tests/fuzz/fuzz_dict.c $(LIB) grammar/keywords.def grammar/fields.def grammar/dims.def \
+                         include/npsoff/rules.def
+	@mkdir -p $(dir $@)
+	$(CC) $(ALL_CFLAGS) $(WARN) $(LDFLAGS) -o $@ $< $(LIB) $(UDUNITS_LIBS) $(LDLIBS)
+
+$(FUZZ_DICT): $(BUILD)/fuzz/fuzz_dict
+	@mkdir -p $(dir $@)
+	$(BUILD)/fuzz/fuzz_dict $@.tmp && mv $@.tmp $@
+
+FUZZ_INPUTS := $(addprefix $(FUZZ_DIR)/fuzz_,$(FUZZ_ALL)) $(SEEDS_LOAD).stamp $(SEEDS_TEXT).stamp $(FUZZ_DICT)
+
+# Short runs of every target from its seeds and the corpus earlier runs kept: part of
+# `make check`.  Any crash, leak, hang or sanitizer report fails the build; each target's
+# executions and executions a second are printed.
+fuzz-smoke: deps $(FUZZ_INPUTS)
+	@sh tests/fuzz/run.sh $(FUZZ_DIR) $(FUZZ_SMOKE_SECONDS) $(FUZZ_ALL)
+
+# The long runs: FUZZ_SECONDS (default 600) each, then a table of what each did.
+fuzz: deps $(FUZZ_INPUTS)
+	@sh tests/fuzz/run.sh $(FUZZ_DIR) $(FUZZ_SECONDS) $(FUZZ_ALL)
+
+-include $(shell find $(FUZZ_DIR)/obj -name '*.d' 2>/dev/null)
 
 # ---- the two commands of the README ----
 demo: all

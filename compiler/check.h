@@ -28,6 +28,13 @@ void check_geometry(check_ctx *c);
 void check_geometry_statement(check_ctx *c, const ast_node *stmt);
 /* Physics, forces, global forces, materials, lights, controls and mappings: values, ranges. */
 void check_physics(check_ctx *c);
+/* Every number still finite once converted to SI (after check_units). */
+void check_finite_numbers(check_ctx *c);
+/* The IR's vertices finite (after lower_ir; false when one is not), and its computed values
+ * (after compute_defaults): the formats hold no NaN, and infinity only in unset bounds and
+ * thresholds. */
+bool check_finite_vertices(check_ctx *c, const npsoff_ir *ir);
+void check_finite_ir(check_ctx *c, const npsoff_ir *ir);
 
 /* Shared helpers. */
 void check_report(check_ctx *c, npsoff_rule rule, npsoff_span span, const char *fmt, ...)

@@ -275,7 +275,11 @@ static void mass_properties(defaults_ctx *d, bool *ok) {
     if (isnan(ph->inertia[0][0])) {
         shift_inertia(&body, ph->center_of_mass, ph->inertia);
         ph->computed |= NPSOFF_COMPUTED_INERTIA;
-        if (!inertia_possible(ph, 1e-6)) {
+        /* A tensor past a double is check_finite_ir's to report: one mistake, one message. */
+        bool overflowed = false;
+        for (int i = 0; i < 9; i++)
+            overflowed |= !isfinite(ph->inertia[i / 3][i % 3]);
+        if (!overflowed && !inertia_possible(ph, 1e-6)) {
             check_report(&d->cc->check, NPSOFF_RULE_IMPOSSIBLE_INERTIA, line_span(0),
                    "the computed inertia (%g, %g, %g) is not physically possible; the geometry is inconsistent",
                    ph->inertia[0][0], ph->inertia[1][1], ph->inertia[2][2]);

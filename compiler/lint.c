@@ -172,6 +172,7 @@ static npsoff_status finish(compile_ctx *cc, npsoff_status st, npsoff_lint_stats
         check_units(&cc->check);
         check_geometry(&cc->check);
         check_physics(&cc->check);
+        check_finite_numbers(&cc->check);
         if (cc->check.nomem || cc->geometry.nomem) st = NPSOFF_ERR_NOMEM;
     }
     /* The IR pass runs only on a file without errors: its numbers would mean nothing. */
@@ -187,7 +188,15 @@ static npsoff_status finish(compile_ctx *cc, npsoff_status st, npsoff_lint_stats
             ir->internal = in;
             ir->release = release_compiled;
             arena_init(&in->mem);
-            if (!lower_ir(cc, ir) || !compute_defaults(cc, ir)) st = NPSOFF_ERR_NOMEM;
+            /* Nothing can be computed from a vertex past a double: one error says so. */
+            if (!lower_ir(cc, ir)) {
+                st = NPSOFF_ERR_NOMEM;
+            } else if (check_finite_vertices(&cc->check, ir)) {
+                if (!compute_defaults(cc, ir))
+                    st = NPSOFF_ERR_NOMEM;
+                else
+                    check_finite_ir(&cc->check, ir);
+            }
             /* The IR owns the geometry from here on. */
             in->geometry = cc->geometry;
             irb_init(&cc->geometry);

@@ -280,11 +280,89 @@ static void test_huge_and_tiny_coordinates(void **state) {
                    "  -5e199 -8.66025e199 0  5e199 -8.66025e199 0\n");
     expect_at(s, "normal-mismatch", 4, "stated normal is 54.7 degrees from the winding's normal");
     expect_at(s, "degenerate-polygon", 5, "polygon has zero area");
-    /* Differences of +-1e308 overflow: line 6 cannot be judged and is left alone. */
+    /* Differences of +-1e308 overflow: line 6 cannot be judged and is left alone.  The object
+     * as a whole cannot be measured (its area and extents overflow), said once, at the polygon
+     * farthest out. */
     expect_at(s, "normal-mismatch", 7, "stated normal is 54.7 degrees from the winding's normal");
     expect_at(s, "non-planar-polygon", 8, "polygon is not planar: vertex 4 is 5e+198 off its plane");
     expect_at(s, "normal-mismatch", 8, "stated normal is 1.91 degrees from the winding's normal");
-    expect_count(s, 5);
+    expect_at(
+        s, "non-finite", 6,
+        "the object is too large for a double: its surface area, bounding sphere and extents are not finite");
+    expect_count(s, 6);
+}
+
+/* A finite number can overflow on its way to SI: one error at the number, wherever it stands
+ * (fuzz_write found an object that linted clean and that `offc convert` could not write). */
+static void test_non_finite_in_si(void **state) {
+    (void)state;
+    npsoff_diags *s = lint("defunits dimension miles defend\ndefphysics location 1e306 0 0 defend\n");
+    uint32_t i = expect_at(s, "non-finite", 2,
+                           "'location' 1e+306 is too large for a double once converted to SI units");
+    expect_span(s, i, 21, 25);
+    expect_hint(s, i, "write it in a larger unit, or as a smaller number");
+    expect_count(s, 1);
+    /* A mesh's vertices: the first too large. */
+    s = lint("defunits dimension miles defend\n"
+             "defpmesh\nvertices 3  0 0 0  1e300 0 0  0 1e307 0\nfaces 1  3 0 1 2\ndefend\n");
+    i = expect_at(s, "non-finite", 3,
+                  "'vertices' 1e+307 is too large for a double once converted to SI units");
+    expect_span(s, i, 33, 37);
+    expect_count(s, 1);
+    /* A composite dimension: force in kips, 4448 N each. */
+    s = lint(
+        "defunits force kips defend\ndefglobalforce g force_type constant force_magnitude 1e305 defend\n");
+    expect_at(s, "non-finite", 2,
+              "'force_magnitude' 1e+305 is too large for a double once converted to SI units");
+    expect_count(s, 1);
+    /* In range, nothing is said. */
+    s = lint("defunits dimension miles defend\ndefphysics location 1e300 0 0 mass_amount 1 inertia 1 1 1 0 0 "
+             "0 defend\n");
+    expect_count(s, 0);
+}
+
+/* Polygons and lines stream into the IR: their vertices are checked there, once for all. */
+static void test_non_finite_vertices(void **state) {
+    (void)state;
+    npsoff_diags *s = lint("defunits dimension miles defend\n"
+                           "defpoly 0 0 1 3  0 0 0  1 0 0  0 1 0\n"
+                           "defpoly 0 0 1 3  0 0 0  1e306 0 0  0 1 0\n"
+                           "defline 2  0 0 0  0 0 -1e306\n"
+                           "defpoly 0 0 1 3  0 0 0  1e306 0 0  0 1 0\n");
+    uint32_t i = expect_at(
+        s, "non-finite", 3,
+        "a vertex here is too large for a double once converted to meters (and 2 more polygons and lines)");
+    expect_hint(s, i, "write the geometry in a larger unit, or with smaller numbers");
+    /* Nothing is computed from them: no cascade of open-geometry or impossible-inertia. */
+    assert_int_equal(count_rule(s, "non-finite"), 1);
+    assert_int_equal(count_rule(s, "impossible-inertia"), 0);
+}
+
+/* Values offc computes can overflow when the object is too large, even from finite input:
+ * one error naming them all, and no other finding built on them. */
+static void test_too_large_to_measure(void **state) {
+    (void)state;
+    npsoff_diags *s = lint(UNITS "defsphere radius 1e200 defend\n");
+    uint32_t i = expect_at(
+        s, "non-finite", 2,
+        "the object is too large for a double: its mass, inertia, volume, surface area and bounding "
+        "sphere are not finite");
+    expect_hint(
+        s, i,
+        "scale the geometry down or write it in a larger unit, or give 'mass_amount', 'mass_center' and "
+        "'inertia' in 'defphysics'");
+    expect_count(s, 1);
+    /* Mass properties given: the geometry still has no finite area. */
+    s = lint(UNITS "defphysics mass_amount 1 inertia 1 1 1 0 0 0 defend\n"
+                   "defpoly 0 0 1 3  0 0 0  1e200 0 0  0 1e200 0\n");
+    i = expect_at(
+        s, "non-finite", 3,
+        "the object is too large for a double: its surface area and bounding sphere are not finite");
+    expect_hint(s, i, "scale the geometry down, or write it in a larger unit");
+    expect_count(s, 1);
+    /* Large but measurable: nothing is said. */
+    s = lint(UNITS "defsphere radius 1e50 defend\n");
+    expect_count(s, 0);
 }
 
 /* ---- defpmesh ---- */
@@ -900,6 +978,9 @@ int main(void) {
         cmocka_unit_test_teardown(test_normal_mismatch, teardown),
         cmocka_unit_test_teardown(test_big_polygons, teardown),
         cmocka_unit_test_teardown(test_huge_and_tiny_coordinates, teardown),
+        cmocka_unit_test_teardown(test_non_finite_in_si, teardown),
+        cmocka_unit_test_teardown(test_non_finite_vertices, teardown),
+        cmocka_unit_test_teardown(test_too_large_to_measure, teardown),
         cmocka_unit_test_teardown(test_pmesh_bad_index, teardown),
         cmocka_unit_test_teardown(test_pmesh_faces, teardown),
         cmocka_unit_test_teardown(test_pmesh_zero_area_and_big_faces, teardown),

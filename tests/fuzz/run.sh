@@ -1,0 +1,78 @@
+#!/bin/sh
+# run.sh - runs fuzz targets one after another and prints a table of what each did.
+#
+#   tests/fuzz/run.sh FUZZ_DIR SECONDS TARGET...
+#
+# TARGET is a stage: parse, compile, normalise, write (text inputs: seeded with every example
+# and golden input, with the dictionary generated from the language tables) or load (.offb
+# inputs: seeded with the examples compiled).  Each runs SECONDS from FUZZ_DIR/corpus-TARGET,
+# which keeps what it finds for the next run; its log is FUZZ_DIR/TARGET.log and anything it
+# catches is saved as FUZZ_DIR/artifacts/TARGET-crash-... (or -leak-, -timeout-, -oom-).
+# Every target runs even when one fails; the exit status is 1 when any failed (a crash, a leak,
+# a sanitizer report, a hang past 10 s or 2 GB of memory), 2 on misuse.  Used by `make fuzz`
+# and `make fuzz-smoke` (docs/fuzzing.md).
+set -u
+
+if [ $# -lt 3 ]; then
+    echo "usage: run.sh FUZZ_DIR SECONDS TARGET..." >&2
+    exit 2
+fi
+dir=$1
+seconds=$2
+shift 2
+case $seconds in
+'' | *[!0-9]*)
+    echo "run.sh: SECONDS must be a whole number, not '$seconds'" >&2
+    exit 2
+    ;;
+esac
+
+mkdir -p "$dir/artifacts"
+failed=""
+rows=""
+for t in "$@"; do
+    bin=$dir/fuzz_$t
+    case $t in
+    load) seeds=$dir/seeds-load dict="" ;;
+    parse | compile | normalise | write) seeds=$dir/seeds-text dict=-dict=$dir/npsoff.dict ;;
+    *)
+        echo "run.sh: no fuzz target '$t'" >&2
+        exit 2
+        ;;
+    esac
+    if [ ! -x "$bin" ] || [ ! -d "$seeds" ]; then
+        echo "run.sh: '$bin' or its seeds '$seeds' are missing; run make first" >&2
+        exit 2
+    fi
+    corpus=$dir/corpus-$t
+    log=$dir/$t.log
+    mkdir -p "$corpus"
+    # -max_len: 64 kB, past the scanner's 16 kB read buffer and 4 kB sniffing prefix.
+    rc=0
+    "$bin" -max_total_time="$seconds" -max_len=65536 -timeout=10 -rss_limit_mb=2048 -print_final_stats=1 \
+        -artifact_prefix="$dir/artifacts/$t-" $dict "$corpus" "$seeds" >"$log" 2>&1 || rc=$?
+    runs=$(sed -n 's/^stat::number_of_executed_units: *//p' "$log")
+    rate=$(sed -n 's/^stat::average_exec_per_sec: *//p' "$log")
+    new=$(sed -n 's/^stat::new_units_added: *//p' "$log")
+    cov=$(sed -n 's/.* cov: \([0-9]*\) .*/\1/p' "$log" | tail -1)
+    kept=$(find "$corpus" -type f | wc -l | tr -d ' ')
+    status=ok
+    if [ "$rc" -ne 0 ]; then
+        status="FAILED (exit $rc)"
+        failed="$failed $t"
+        echo "== fuzz_$t failed (exit $rc); the end of $log:"
+        tail -n 30 "$log"
+    fi
+    echo "fuzz_$t: ${runs:-?} executions in ${seconds} s, ${rate:-?} a second; coverage ${cov:-?} edges, ${kept} inputs kept; $status"
+    rows="$rows$(printf '%-16s %12s %10s %9s %8s %8s  %s' "fuzz_$t" "${runs:-?}" "${rate:-?}" "${cov:-?}" "${new:-?}" \
+        "$kept" "$status")
+"
+done
+
+echo
+printf '%-16s %12s %10s %9s %8s %8s  %s\n' target executions "per second" coverage new corpus status
+printf '%s' "$rows"
+if [ -n "$failed" ]; then
+    echo "fuzz: failed:$failed (logs in $dir, inputs in $dir/artifacts)"
+    exit 1
+fi
