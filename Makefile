@@ -276,13 +276,14 @@ $(FUZZ_DICT): $(BUILD)/fuzz/fuzz_dict
 
 FUZZ_INPUTS := $(addprefix $(FUZZ_DIR)/fuzz_,$(FUZZ_ALL)) $(SEEDS_LOAD).stamp $(SEEDS_TEXT).stamp $(FUZZ_DICT)
 
-# Short runs of every target from its seeds and the corpus earlier runs kept: part of
+# Short runs of every target from its seeds (FUZZ_SMOKE_SECONDS, default 5, each): part of
 # `make check`.  Any crash, leak, hang or sanitizer report fails the build; each target's
 # executions and executions a second are printed.
 fuzz-smoke: deps $(FUZZ_INPUTS)
-	@sh tests/fuzz/run.sh $(FUZZ_DIR) $(FUZZ_SMOKE_SECONDS) $(FUZZ_ALL)
+	@sh tests/fuzz/run.sh --fresh $(FUZZ_DIR) $(FUZZ_SMOKE_SECONDS) $(FUZZ_ALL)
 
-# The long runs: FUZZ_SECONDS (default 600) each, then a table of what each did.
+# The long runs: FUZZ_SECONDS (default 600) each, from the seeds and the corpus earlier runs
+# kept in $(FUZZ_DIR)/corpus-TARGET, then a table of what each did.
 fuzz: deps $(FUZZ_INPUTS)
 	@sh tests/fuzz/run.sh $(FUZZ_DIR) $(FUZZ_SECONDS) $(FUZZ_ALL)
 

@@ -426,8 +426,12 @@ static size_t block_position(const rewriter *rw, bool *comment) {
     *comment = false;
     while (p < rw->len && is_blank(rw->text[p])) p++;
     if (p + 1 >= rw->len || rw->text[p] != '/' || rw->text[p + 1] != '*') return rw->bom;
+    /* The comment ends where the scanner ends it: a slash and a star inside are a nested
+     * opener, one token to the scanner (which warns about it), so that star never starts the
+     * closing star and slash: "src/ * /x" written without its spaces closes nothing. */
     size_t q = p + 2;
-    while (q + 1 < rw->len && !(rw->text[q] == '*' && rw->text[q + 1] == '/')) q++;
+    while (q + 1 < rw->len && !(rw->text[q] == '*' && rw->text[q + 1] == '/'))
+        q += rw->text[q] == '/' && rw->text[q + 1] == '*' ? 2 : 1;
     if (q + 1 >= rw->len) return rw->bom; /* unterminated: the file was refused already */
     q += 2;
     while (q < rw->len && (rw->text[q] == ' ' || rw->text[q] == '\t' || rw->text[q] == '\r')) q++;

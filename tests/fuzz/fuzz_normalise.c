@@ -1,5 +1,5 @@
 /* fuzz_normalise.c - libFuzzer target for `offc normalise` (formats/rewrite.c): arbitrary
- * text rewritten into SI and into US customary units.  Only rewrite.c is instrumented for
+ * text rewritten into SI (inputs of even length) or into US customary units (odd).  Only rewrite.c is instrumented for
  * coverage (see the Makefile).  Besides any crash, leak or sanitizer report, these are bugs:
  *   - a status other than NPSOFF_OK, NPSOFF_ERR_INVALID (the file has errors: then and only
  *     then the sink holds one) or NPSOFF_ERR_LIMIT (a number overflows in the new units);
@@ -61,8 +61,8 @@ static void rewrite_into(const rewrite_target *to, const char *text, size_t size
 }
 
 int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size) {
-    uint64_t lines = fuzz_lines(data, size);
-    rewrite_into(&si, (const char *)data, size, lines);
-    rewrite_into(&customary, (const char *)data, size, lines);
+    /* One target an input, chosen by its length so that the same input always takes the same
+     * one: both at every run would halve the executions for no more coverage. */
+    rewrite_into(size % 2 ? &customary : &si, (const char *)data, size, fuzz_lines(data, size));
     return 0;
 }

@@ -2,9 +2,9 @@
  * Each input is compiled once; when it gives an IR, that IR is written as canonical text and
  * as .offb (lossless and compact), and the round trips the writers promise are checked
  * (formats/npsoff.md section 19, formats/offb.md section 1):
- *   - the same IR gives the same bytes, written twice (text and binary);
  *   - the loader accepts every binary the writer makes, and the lossless one gives back the
- *     object bit for bit (offb_invariants.h), whose text is the IR's text;
+ *     object bit for bit (offb_invariants.h), whose text is the IR's text and whose binary is
+ *     the same bytes again (so the writers are deterministic, too);
  *   - text -> binary -> text is stable: the canonical text compiles (without a diagnostic when
  *     the source had none), its binary loads, and that object's text is the same bytes.
  * Only the writers are instrumented for coverage (see the Makefile): the compiler that makes
@@ -85,18 +85,15 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size) {
     npsoff_diags_free(sink);
     if (st != NPSOFF_OK) return 0;
 
-    blob t1 = text_of(ir0), t1_again = text_of(ir0);
-    EXPECT(same_blob(t1, t1_again));
-    free_blob(t1_again);
-
-    blob b1 = binary_of(ir0), b1_again = binary_of(ir0);
-    EXPECT(same_blob(b1, b1_again));
-    free_blob(b1_again);
+    /* binary -> text, and a loaded object written again: the same bytes both ways. */
+    blob t1 = text_of(ir0), b1 = binary_of(ir0);
     npsoff_ir *ir1 = load(b1);
     expect_same_object(ir0, ir1);
-    blob t_loaded = text_of(ir1);
+    blob t_loaded = text_of(ir1), b_loaded = binary_of(ir1);
     EXPECT(same_blob(t1, t_loaded));
+    EXPECT(same_blob(b1, b_loaded));
     free_blob(t_loaded);
+    free_blob(b_loaded);
     npsoff_ir_free(ir1);
 
     /* Compact: quantised, so only that it is written (or refused for a vertex beyond float32)

@@ -1,20 +1,29 @@
 #!/bin/sh
 # run.sh - runs fuzz targets one after another and prints a table of what each did.
 #
-#   tests/fuzz/run.sh FUZZ_DIR SECONDS TARGET...
+#   tests/fuzz/run.sh [--fresh] FUZZ_DIR SECONDS TARGET...
 #
 # TARGET is a stage: parse, compile, normalise, write (text inputs: seeded with every example
 # and golden input, with the dictionary generated from the language tables) or load (.offb
 # inputs: seeded with the examples compiled).  Each runs SECONDS from FUZZ_DIR/corpus-TARGET,
-# which keeps what it finds for the next run; its log is FUZZ_DIR/TARGET.log and anything it
+# which keeps what it finds for the next run (with --fresh, from an empty FUZZ_DIR/smoke-TARGET
+# instead, so that a short run's time goes to fuzzing, not to replaying a corpus grown by
+# earlier runs); its log is FUZZ_DIR/TARGET.log and anything it
 # catches is saved as FUZZ_DIR/artifacts/TARGET-crash-... (or -leak-, -timeout-, -oom-).
+# Beside the executions a second of wall-clock time, the table gives them per second of CPU
+# time the target used: on a shared machine that is what one idle core would do.
 # Every target runs even when one fails; the exit status is 1 when any failed (a crash, a leak,
 # a sanitizer report, a hang past 10 s or 2 GB of memory), 2 on misuse.  Used by `make fuzz`
 # and `make fuzz-smoke` (docs/fuzzing.md).
 set -u
 
+fresh=""
+if [ "${1:-}" = --fresh ]; then
+    fresh=1
+    shift
+fi
 if [ $# -lt 3 ]; then
-    echo "usage: run.sh FUZZ_DIR SECONDS TARGET..." >&2
+    echo "usage: run.sh [--fresh] FUZZ_DIR SECONDS TARGET..." >&2
     exit 2
 fi
 dir=$1
@@ -28,6 +37,17 @@ case $seconds in
 esac
 
 mkdir -p "$dir/artifacts"
+# The CPU seconds (user + system) this shell's children have used so far.  `times` must run
+# in this shell (in a subshell it would count the subshell's children), so it writes a file.
+child_cpu() {
+    times >"$dir/times.txt"
+    awk 'NR == 2 {
+        t = 0
+        for (i = 1; i <= 2; i++) { split($i, p, "m"); sub("s", "", p[2]); t += p[1] * 60 + p[2] }
+        printf "%.2f", t
+    }' "$dir/times.txt"
+}
+
 failed=""
 rows=""
 for t in "$@"; do
@@ -45,13 +65,21 @@ for t in "$@"; do
         exit 2
     fi
     corpus=$dir/corpus-$t
+    if [ -n "$fresh" ]; then
+        corpus=$dir/smoke-$t
+        rm -rf "$corpus"
+    fi
     log=$dir/$t.log
     mkdir -p "$corpus"
     # -max_len: 64 kB, past the scanner's 16 kB read buffer and 4 kB sniffing prefix.
     rc=0
+    child_cpu >"$dir/cpu0.txt"
     "$bin" -max_total_time="$seconds" -max_len=65536 -timeout=10 -rss_limit_mb=2048 -print_final_stats=1 \
         -artifact_prefix="$dir/artifacts/$t-" $dict "$corpus" "$seeds" >"$log" 2>&1 || rc=$?
+    child_cpu >"$dir/cpu1.txt"
+    cpu=$(awk 'NR == FNR { a = $1; next } { printf "%.1f", $1 - a }' "$dir/cpu0.txt" "$dir/cpu1.txt")
     runs=$(sed -n 's/^stat::number_of_executed_units: *//p' "$log")
+    per_cpu=$(awk -v n="${runs:-0}" -v c="$cpu" 'BEGIN { if (c > 0 && n > 0) printf "%.0f", n / c; else print "?" }')
     rate=$(sed -n 's/^stat::average_exec_per_sec: *//p' "$log")
     new=$(sed -n 's/^stat::new_units_added: *//p' "$log")
     cov=$(sed -n 's/.* cov: \([0-9]*\) .*/\1/p' "$log" | tail -1)
@@ -63,14 +91,14 @@ for t in "$@"; do
         echo "== fuzz_$t failed (exit $rc); the end of $log:"
         tail -n 30 "$log"
     fi
-    echo "fuzz_$t: ${runs:-?} executions in ${seconds} s, ${rate:-?} a second; coverage ${cov:-?} edges, ${kept} inputs kept; $status"
-    rows="$rows$(printf '%-16s %12s %10s %9s %8s %8s  %s' "fuzz_$t" "${runs:-?}" "${rate:-?}" "${cov:-?}" "${new:-?}" \
-        "$kept" "$status")
+    echo "fuzz_$t: ${runs:-?} executions in ${seconds} s, ${rate:-?} a second (${per_cpu} a CPU second); coverage ${cov:-?} edges, ${kept} inputs kept; $status"
+    rows="$rows$(printf '%-15s %11s %8s %7s %8s %8s %6s %7s  %s' "fuzz_$t" "${runs:-?}" "${rate:-?}" "$cpu" "$per_cpu" \
+        "${cov:-?}" "${new:-?}" "$kept" "$status")
 "
 done
 
 echo
-printf '%-16s %12s %10s %9s %8s %8s  %s\n' target executions "per second" coverage new corpus status
+printf '%-15s %11s %8s %7s %8s %8s %6s %7s  %s\n' target executions "per s" "CPU s" "per CPU" coverage new corpus status
 printf '%s' "$rows"
 if [ -n "$failed" ]; then
     echo "fuzz: failed:$failed (logs in $dir, inputs in $dir/artifacts)"

@@ -254,6 +254,14 @@ static void test_defunits_inserted(void **state) {
     expect_rewrite("/* header */\ndefbox b size 1 0.3048 0.3048 defend\n", &t, want);
     snprintf(want, sizeof want, "/* header */\n\n%s\n/* more */\ndefbox b size 1 1 1 defend\n", block);
     expect_rewrite("/* header */\n\n/* more */\ndefbox b size 0.3048 0.3048 0.3048 defend\n", &t, want);
+    /* A slash and a star inside the comment are a nested opener, so that star followed by a
+     * slash closes nothing: the block goes after the real end of the comment, as the scanner
+     * reads it (it went inside the comment, which left the new units commented out and the
+     * converted numbers read in the old ones; found by fuzz_normalise). */
+    snprintf(want, sizeof want, "/* from src/*/crate.off */\n\n%s\ndefbox b size 1 1 1 defend\n", block);
+    expect_rewrite("/* from src/*/crate.off */\ndefbox b size 0.3048 0.3048 0.3048 defend\n", &t, want);
+    snprintf(want, sizeof want, "/*//*/ */\n\n%s\ndefbox b size 1 1 1 defend\n", block);
+    expect_rewrite("/*//*/ */\ndefbox b size 0.3048 0.3048 0.3048 defend\n", &t, want);
     /* no comment: at the top */
     snprintf(want, sizeof want, "%s\ndefbox b size 1 1 1 defend\n", block);
     expect_rewrite("defbox b size 0.3048 0.3048 0.3048 defend\n", &t, want);
