@@ -145,8 +145,21 @@ void irb_end_polygon(irb *b, const double normal[3], npsoff_poly_source source, 
     p->material = state_index(b);
     p->texture = p->light = p->lmodel = NPSOFF_NONE;
     if (normal) {
-        double len = sqrt(normal[0] * normal[0] + normal[1] * normal[1] + normal[2] * normal[2]);
-        for (int k = 0; k < 3; k++) p->normal[k] = len > 0 ? normal[k] / len : 0;
+        /* The plain formula, which ascii.c's normalises_to mirrors operation for operation.  A
+         * stated normal so long that its squares overflow, or so short that they underflow,
+         * is first scaled by its largest component: the plain formula would make it zero. */
+        double n[3] = {normal[0], normal[1], normal[2]};
+        double len = sqrt(n[0] * n[0] + n[1] * n[1] + n[2] * n[2]);
+        if (!(len >= 1e-150 && len <= 1e150)) {
+            double m = fmax(fabs(n[0]), fmax(fabs(n[1]), fabs(n[2])));
+            if (m > 0 && isfinite(m)) {
+                for (int k = 0; k < 3; k++)
+                    n[k] /= m;
+                len = sqrt(n[0] * n[0] + n[1] * n[1] + n[2] * n[2]);
+            }
+        }
+        for (int k = 0; k < 3; k++)
+            p->normal[k] = len > 0 ? n[k] / len : 0;
     } else {
         /* The normal the binary format defines (common/normal.c), so a .offb file never stores
          * it: computed normals are left out and computed again by the loader, bit for bit. */

@@ -184,6 +184,25 @@ static void test_state_resolution_and_thresholds(void **state) {
     near(ir->polygons[1].normal[2], -1, 1e-15);
 }
 
+/* A stated normal is normalised whatever its length: squares that overflow or underflow made
+ * it zero, and a zero normal with a negative zero in it did not survive the binary format
+ * (found by fuzz_write: text -> binary -> text changed '0 0 -0' to '0 0 0'). */
+static void test_huge_and_tiny_normals(void **state) {
+    (void)state;
+    compile("defpoly 1e301 0 -1 3  0 0 0  0 1 0  0 0 1\n"
+            "defpoly 0 -1e-200 0 3  0 0 0  0 0 1  1 0 0\n"
+            "defpoly 0 0 3e-160 3  0 0 0  1 0 0  0 1 0\n"
+            "defpoly 0 0 2 3  0 0 0  1 0 0  0 1 0\n");
+    assert_int_equal(ir->npolygons, 4);
+    const double want[4][3] = {{1, 0, -1e-301}, {0, -1, 0}, {0, 0, 1}, {0, 0, 1}};
+    for (int i = 0; i < 4; i++)
+        for (int k = 0; k < 3; k++) {
+            double got = ir->polygons[i].normal[k];
+            if (!(fabs(got - want[i][k]) <= 1e-15 * fabs(want[i][k])) || signbit(got) != signbit(want[i][k]))
+                fail_msg("polygon %d: normal[%d] is %.17g, not %.17g", i, k, got, want[i][k]);
+        }
+}
+
 static void test_errors_give_no_ir(void **state) {
     (void)state;
     sink = npsoff_diags_new(0);
@@ -365,6 +384,7 @@ static void test_keys_out_of_memory(void **state) {
 int main(void) {
     const struct CMUnitTest tests[] = {
         cmocka_unit_test_teardown(test_cube_defaults, teardown),
+        cmocka_unit_test_teardown(test_huge_and_tiny_normals, teardown),
         cmocka_unit_test_teardown(test_far_away_box_keeps_precision, teardown),
         cmocka_unit_test_teardown(test_units_to_si, teardown),
         cmocka_unit_test_teardown(test_mass_amount_scales_inertia_and_given_center_shifts, teardown),
