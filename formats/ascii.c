@@ -262,21 +262,31 @@ static bool normalises_to(const double c[3], const double want[3]) {
  * changes its last bit about a third of the time: writing the stored vector would not read
  * back as itself.  So look for a vector that normalises to it: for a length L, each component
  * must be one of the (at most three) doubles next to want*L that divide back to want; try
- * lengths spread over 1 +- 1e-6 (still a unit vector to lint, whose tolerance for an axis is
- * 1e-4) until the computed length comes out right.  Most vectors need a few tries; a quarter
- * of a million is a bound no vector of a million random ones came near.  A vector that is
- * not a normalised one (a quantised normal from a compact binary) has no such preimage, and
+ * lengths until the computed length comes out right.  Most vectors need a few tries within
+ * 1 +- 1e-6 of unit length.  A vector with one component near 1 and the others tiny
+ * (-0.999971 0.0000021 0) leaves that component no choice, and its computed length is then
+ * off the same way for every L near 1: after 2^16 tries the lengths spread to 1 +- 5e-5 (still
+ * a unit vector to lint, whose tolerance for an axis is 1e-4; every axis has a preimage there,
+ * the one its file stated), and for a defpoly normal, which may have any length, after 2^17
+ * over [1, 2), where one normalised from another length (-714087 -0.696311 0.696311) is found.
+ * Of a million random vectors of either kind none needed more than 2^18 tries.  A vector that
+ * is not a normalised one (a quantised normal from a compact binary) has no such preimage, and
  * is written as it is. */
-static void unit_preimage(const double want[3], double out[3]) {
+static void unit_preimage(const double want[3], bool any_length, double out[3]) {
     memcpy(out, want, 3 * sizeof *out);
     if (normalises_to(want, want)) return;
     double s = want[0] * want[0] + want[1] * want[1] + want[2] * want[2];
     if (!(fabs(s - 1) <= 1e-14)) return;
     for (uint32_t t = 1; t <= (1u << 18); t++) {
         /* A Weyl sequence: deterministic, so the same IR always gives the same bytes. */
-        double frac = (double)t * 0.6180339887498949;
+        double frac = (double)t * 0.6180339887498949, u = frac - floor(frac);
         /* The first tries stay closest to 1, so the text stays closest to the vector. */
-        double L = 1 + (frac - floor(frac) - 0.5) * 2e-6 * fmin(1.0, t / 4096.0);
+        double L = 1 + (u - 0.5) * 2e-6 * fmin(1.0, t / 4096.0);
+        if (t > (1u << 17) && !any_length) break;
+        if (t > (1u << 17))
+            L = 1 + u;
+        else if (t > (1u << 16))
+            L = 1 + (u - 0.5) * 1e-4;
         double opt[3][3];
         int nopt[3];
         bool any = true;
@@ -737,7 +747,7 @@ static void corner(geometry_ctx *g, uint32_t corner_index) {
 static void write_defpoly(geometry_ctx *g, const npsoff_polygon *p) {
     writer *w = g->w;
     double n[3];
-    unit_preimage(p->normal, n);
+    unit_preimage(p->normal, true, n);
     keyword(w, 0, KW_DEFPOLY);
     vertex(w, n);
     count(w, p->count);
@@ -819,7 +829,7 @@ static void write_primitive(geometry_ctx *g, const npsoff_primitive *p) {
     field_unless(w, KW_CENTER, p->center, ZERO3, 3);
     if ((p->type == NPSOFF_CYLINDER || p->type == NPSOFF_CONE) && !same_n(p->axis, up, 3)) {
         double axis[3];
-        unit_preimage(p->axis, axis);
+        unit_preimage(p->axis, false, axis);
         field(w, KW_AXIS, axis, 3);
     }
     if (p->type == NPSOFF_BOX) field_unless(w, KW_ORIENTATION, p->orientation, ZERO3, 3);

@@ -1293,6 +1293,49 @@ static void test_many_normals(void **state) {
     free(text);
 }
 
+/* Vectors with one component near 1 and the others tiny leave the writer no choice for that
+ * component within 1e-6 of unit length, and the stored vector came back one bit off (found by
+ * fuzz_write as an unstable text -> binary -> text): such normals and axes, typed and random,
+ * and a normal normalised from a length far from 1. */
+static void test_dominant_unit_vectors(void **state) {
+    (void)state;
+    gen g;
+    memset(&g, 0, sizeof g);
+    g.rng = 11;
+    size_t cap = 1 << 20, len = 0;
+    char *text = malloc(cap);
+    assert_non_null(text);
+    len += (size_t)snprintf(
+        text, cap, "%s%s", UNITS,
+        "defcylinder radius 1 height 1 axis -0.999971 0.0000021 0 defend\n"
+        "defcone radius 1 height 1 axis 0.0000032 0.999985 0 defend\n"
+        "defpoly -0.999971 0.0000021 0 3  0 0 0  0 0 -1  0 1 0\n"
+        "defpoly -714087 -0.696311 0.696311 3  -8.4 0.4 0.25  -8.4 0.3 0.15  -7.8 0.35 0.35\n");
+    for (int i = 0; i < 1000; i++) {
+        /* Within 1e-4 of unit length, as an axis must be; tiny components from 1e-1 to 1e-12. */
+        double e = pow(10, -1 - (int)gen_range(&g, 0, 12));
+        double n[3] = {(i % 2 ? 1 : -1) * gen_range(&g, 1 - 5e-5, 1 + 5e-5), e * gen_range(&g, -0.5, 0.5),
+                       e * gen_range(&g, -0.5, 0.5)};
+        len += (size_t)snprintf(text + len, cap - len, "defpoly %.17g %.17g %.17g 3 0 0 %d  0 1 %d  0 0 %d\n",
+                                n[0], n[1], n[2], i, i, i + 1);
+    }
+    npsoff_diags *s = npsoff_diags_new(0);
+    npsoff_diags_disable(s, NPSOFF_RULE_OPEN_GEOMETRY);
+    npsoff_diags_disable(s, NPSOFF_RULE_NORMAL_MISMATCH);
+    npsoff_ir *ir = NULL;
+    assert_int_equal(npsoff_compile_buffer("d.off", text, len, NULL, s, &ir), NPSOFF_OK);
+    char *out = write_text(ir, NULL);
+    npsoff_ir *back = NULL;
+    assert_int_equal(npsoff_compile_buffer("c.off", out, strlen(out), NULL, s, &back), NPSOFF_OK);
+    assert_int_equal(npsoff_diags_errors(s), 0);
+    expect_ir_equal("dominant", ir, back, CMP_SKIP_SOURCE);
+    npsoff_ir_free(back);
+    npsoff_free(out);
+    npsoff_ir_free(ir);
+    npsoff_diags_free(s);
+    free(text);
+}
+
 /* Full-turn orientation ranges (unbounded in the IR) are written as ranges wider than a turn. */
 static void test_unbounded_orientation_axis(void **state) {
     (void)state;
@@ -1409,6 +1452,7 @@ int main(void) {
         cmocka_unit_test(test_unwritable_keys_refused),
         cmocka_unit_test(test_unit_vectors_and_awkward_numbers),
         cmocka_unit_test(test_many_normals),
+        cmocka_unit_test(test_dominant_unit_vectors),
         cmocka_unit_test(test_unbounded_orientation_axis),
         cmocka_unit_test(test_unwritable_ir_refused),
         cmocka_unit_test(test_out_of_memory),
