@@ -281,8 +281,15 @@ static void convert(rewriter *rw, const ast_arg *a, lang_dim dim) {
         fail(rw, NPSOFF_ERR_LIMIT);
         return;
     }
-    char buf[32];
-    size_t n = rewrite_format_number(v, buf);
+    /* A signed number may follow a word with no space ("center+1.5" is 'center' and '+1.5'):
+     * the new spelling, which may lose the sign or gain a '-', would join the word, so it
+     * keeps a space before it. */
+    char buf[33];
+    char c = off > 0 ? rw->text[off - 1] : ' ';
+    bool joins = (c >= 'A' && c <= 'Z') || (c >= 'a' && c <= 'z') || (c >= '0' && c <= '9') || c == '_' ||
+                 c == '.' || c == '-' || c == '+';
+    if (joins) buf[0] = ' ';
+    size_t n = rewrite_format_number(v, buf + joins) + joins;
     add_edit(rw, off, a->len, keep(rw, buf, n), n);
 }
 

@@ -53,8 +53,12 @@ rows=""
 for t in "$@"; do
     bin=$dir/fuzz_$t
     case $t in
-    load) seeds=$dir/seeds-load dict="" ;;
-    parse | compile | normalise | write) seeds=$dir/seeds-text dict=-dict=$dir/npsoff.dict ;;
+    load) seeds=$dir/seeds-load opts="" ;;
+    # The text targets: the generated dictionary, and a schedule that mutates an input less the
+    # longer it takes (the 25 kB examples cost twenty times a small input reaching the same code).
+    parse | compile | normalise | write)
+        seeds=$dir/seeds-text opts="-dict=$dir/npsoff.dict -entropic_scale_per_exec_time=1"
+        ;;
     *)
         echo "run.sh: no fuzz target '$t'" >&2
         exit 2
@@ -75,7 +79,7 @@ for t in "$@"; do
     rc=0
     child_cpu >"$dir/cpu0.txt"
     "$bin" -max_total_time="$seconds" -max_len=65536 -timeout=10 -rss_limit_mb=2048 -print_final_stats=1 \
-        -artifact_prefix="$dir/artifacts/$t-" $dict "$corpus" "$seeds" >"$log" 2>&1 || rc=$?
+        -artifact_prefix="$dir/artifacts/$t-" $opts "$corpus" "$seeds" >"$log" 2>&1 || rc=$?
     child_cpu >"$dir/cpu1.txt"
     cpu=$(awk 'NR == FNR { a = $1; next } { printf "%.1f", $1 - a }' "$dir/cpu0.txt" "$dir/cpu1.txt")
     runs=$(sed -n 's/^stat::number_of_executed_units: *//p' "$log")

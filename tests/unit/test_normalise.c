@@ -262,6 +262,10 @@ static void test_defunits_inserted(void **state) {
     expect_rewrite("/* from src/*/crate.off */\ndefbox b size 0.3048 0.3048 0.3048 defend\n", &t, want);
     snprintf(want, sizeof want, "/*//*/ */\n\n%s\ndefbox b size 1 1 1 defend\n", block);
     expect_rewrite("/*//*/ */\ndefbox b size 0.3048 0.3048 0.3048 defend\n", &t, want);
+    /* A signed number against its keyword keeps apart from it ("size+0.3048" is 'size' and
+     * '+0.3048'; "size1" would be one word: found by fuzz_normalise). */
+    snprintf(want, sizeof want, "%s\ndefbox b size 1 1 1 defend\n", block);
+    expect_rewrite("defbox b size+0.3048 0.3048 0.3048 defend\n", &t, want);
     /* no comment: at the top */
     snprintf(want, sizeof want, "%s\ndefbox b size 1 1 1 defend\n", block);
     expect_rewrite("defbox b size 0.3048 0.3048 0.3048 defend\n", &t, want);
