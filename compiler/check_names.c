@@ -194,11 +194,14 @@ void check_names(check_ctx *c) {
                          lang_ref_name(kind), name->v.text);
     }
 
-    if (!units) {
+    /* A file of nothing but comments and white space is [empty-object] (lint.c): that its units
+     * are missing is no news. */
+    if (!units && c->file->nitems > 0) {
         npsoff_span whole = {0, 0, 0, 0};
         check_report(c, NPSOFF_RULE_MISSING_UNITS, whole,
                      "no 'defunits' block: SI units (meters, newtons, kilograms, degrees, seconds) are assumed");
-    } else {
+    }
+    if (units) {
         const ast_node *angle = ast_block_field(units, KW_ANGLE);
         if (angle && angle->ok && strcmp(angle->args[0].v.text, "radians") == 0)
             c->angle_to_degrees = 180.0 / acos(-1.0);

@@ -10,17 +10,29 @@
 #include "../common/alloc.h"
 #include "compile.h"
 #include "massprops.h"
+#include "npsoff/defaults.h"
 
-/* Open geometry gets a thin-shell model: a skin this thick, of the object's density. */
-static const double SHELL_THICKNESS = 0.01;   /* metres */
-static const double DEFAULT_DENSITY = 1000;   /* kg/m^3: water, as good a guess as any */
-static const double DEFAULT_ELASTICITY = 0.5;
+/* Open geometry gets a thin-shell model: a skin npsoff_default.shell_thickness thick, of the
+ * object's density (the defaults table, include/npsoff/defaults.def). */
+#define SHELL_THICKNESS (npsoff_default.shell_thickness)
+
+static const double PI = 3.14159265358979323846;
 
 typedef struct defaults_ctx {
     compile_ctx *cc;
     npsoff_ir *ir;
     const ast_node *physics;
-    double radius;     /* the geometry's bounding sphere, whatever bv_radius says */
+    /* The geometry's bounds (drawn vertices and the exact solids of primitives), whatever the
+     * bv_* fields say; `any` is false when there is no geometry at all. */
+    double box_lo[3], box_hi[3], center[3], radius;
+    bool any;
+    /* Nothing to weigh: the solid sphere that stands in for the body, at its centre of mass. */
+    bool standin;
+    double standin_radius;
+    /* The geometry's own inertia about the centre of mass at the object's mass, for the
+     * comparisons with a stated tensor (valid when weighed). */
+    bool weighed;
+    double geometry_inertia[3][3];
 } defaults_ctx;
 
 /* Whole-object findings point at the line of the polygon they concern (0: the whole file). */
@@ -153,20 +165,59 @@ static void primitive_props(const npsoff_primitive *p, mp_props *out) {
     }
 }
 
-/* Inertia a body can have: positive principal moments that satisfy the triangle inequality
- * (no moment exceeds the sum of the other two), i.e. a positive definite tensor whose mass
- * distribution is real.  tol is relative. */
-static bool inertia_possible(const npsoff_physics *ph, double tol) {
-    const double(*I)[3] = ph->inertia;
+/* ---- inertia: what a body can have ---- */
+
+/* The eigenvalues of a symmetric tensor, largest first (the trigonometric method: no iteration,
+ * good to rounding relative to the largest). */
+static void principal_moments(const double I[3][3], double out[3]) {
     double a = I[0][0], b = I[1][1], c = I[2][2];
-    if (!(a > 0 && b > 0 && c > 0)) return false;
-    double scale = a + b + c;
-    if (a > b + c + tol * scale || b > a + c + tol * scale || c > a + b + tol * scale) return false;
-    /* Leading principal minors of a symmetric matrix: all positive iff positive definite. */
-    double m2 = a * b - I[0][1] * I[1][0];
-    double det = a * (b * c - I[1][2] * I[2][1]) - I[0][1] * (I[1][0] * c - I[1][2] * I[2][0]) +
-                 I[0][2] * (I[1][0] * I[2][1] - b * I[2][0]);
-    return m2 > -tol * scale * scale && det > -tol * scale * scale * scale;
+    double p1 = I[0][1] * I[0][1] + I[0][2] * I[0][2] + I[1][2] * I[1][2];
+    if (p1 == 0) {
+        out[0] = fmax(a, fmax(b, c));
+        out[2] = fmin(a, fmin(b, c));
+        out[1] = a + b + c - out[0] - out[2];
+        return;
+    }
+    double q = (a + b + c) / 3;
+    double p2 = (a - q) * (a - q) + (b - q) * (b - q) + (c - q) * (c - q) + 2 * p1;
+    double p = sqrt(p2 / 6);
+    double B[3][3];
+    for (int i = 0; i < 3; i++)
+        for (int j = 0; j < 3; j++) B[i][j] = (I[i][j] - (i == j ? q : 0)) / p;
+    double r = (B[0][0] * (B[1][1] * B[2][2] - B[1][2] * B[2][1]) - B[0][1] * (B[1][0] * B[2][2] - B[1][2] * B[2][0]) +
+                B[0][2] * (B[1][0] * B[2][1] - B[1][1] * B[2][0])) /
+               2;
+    double phi = r <= -1 ? PI / 3 : r >= 1 ? 0 : acos(r) / 3;
+    out[0] = q + 2 * p * cos(phi);
+    out[2] = q + 2 * p * cos(phi + 2 * PI / 3);
+    out[1] = 3 * q - out[0] - out[2];
+}
+
+/* Why a tensor is impossible, or NULL when a real body can have it.  The runtime's own test
+ * comes first, computed as it computes it (runtime/env.c: finite, positive leading principal
+ * minors, so positive definite, and moments whose reciprocals are finite): what this accepts
+ * the runtime accepts.  Then the triangle inequality, which every real mass distribution
+ * meets (no moment exceeds the sum of the other two), on the diagonal and on the principal
+ * moments, within tol relative (a flat plate meets it with equality). */
+static const char *inertia_problem(const double I[3][3], double tol) {
+    for (int i = 0; i < 3; i++)
+        for (int j = 0; j < 3; j++)
+            if (!isfinite(I[i][j])) return "it is not finite";
+    double a = I[0][0], b = I[0][1], c = I[0][2], dd = I[1][1], e = I[1][2], f = I[2][2];
+    double m2 = a * dd - b * b;
+    double det = a * (dd * f - e * e) - b * (b * f - c * e) + c * (b * e - c * dd);
+    if (!(a > 0 && dd > 0 && f > 0)) return "a moment is not positive";
+    if (!(m2 > 0) || !(det > 0)) return "the tensor is not positive definite";
+    double scale = a + dd + f;
+    if (a > dd + f + tol * scale || dd > a + f + tol * scale || f > a + dd + tol * scale)
+        return "a moment is larger than the sum of the other two";
+    double pm[3];
+    principal_moments(I, pm);
+    if (pm[0] > pm[1] + pm[2] + tol * scale) return "a principal moment is larger than the sum of the other two";
+    /* The smallest moment from the determinant (the trigonometric one loses it to rounding). */
+    double smallest = det / (pm[0] * pm[1]);
+    if (!(smallest > 0) || !isfinite(1 / smallest)) return "the smallest principal moment is too small for a double";
+    return NULL;
 }
 
 /* The inertia of props (about its own centre of mass) moved to point p: parallel axes. */
@@ -176,6 +227,50 @@ static void shift_inertia(const mp_props *props, const double p[3], double out[3
     for (int i = 0; i < 3; i++)
         for (int j = 0; j < 3; j++)
             out[i][j] = props->inertia[i][j] + props->mass * ((i == j ? d2 : 0) - dvec[i] * dvec[j]);
+}
+
+/* ---- mass properties ---- */
+
+/* Nothing to weigh (no polygon, mesh face or primitive with area or volume; lines have none):
+ * the body is a uniform solid sphere of the object's density centred at its centre of mass,
+ * of the stated mass, or of radius npsoff_default.standin_radius when no mass is stated.  An
+ * object meant to move (physics or forces) without a stated mass is an error: its mass would
+ * be a guess. */
+static void stand_in(defaults_ctx *d, bool mass_given) {
+    npsoff_ir *ir = d->ir;
+    npsoff_physics *ph = &ir->physics;
+    double rho = ph->density, r;
+    if (mass_given) {
+        r = cbrt(3 * ph->mass / (4 * PI * rho));
+    } else {
+        r = npsoff_default.standin_radius;
+        ph->mass = 4 * PI * r * r * r / 3 * rho;
+        ph->computed |= NPSOFF_COMPUTED_MASS;
+        if (d->physics || ir->nforces) {
+            check_report(&d->cc->check, NPSOFF_RULE_NO_MASS, line_span(0),
+                         "the object has %s but nothing to weigh (%s) and no 'mass_amount': its mass is unknown",
+                         d->physics ? "physics" : "forces",
+                         ir->nlines ? "only lines, which have no mass" : "no polygons, meshes or primitives");
+            npsoff_diags_hint(d->cc->check.sink,
+                              "give 'mass_amount' in 'defphysics' (offc then weighs it as a solid sphere of that "
+                              "mass at its density), or add the geometry that has the mass");
+        }
+    }
+    if (isnan(ph->center_of_mass[0])) {
+        memset(ph->center_of_mass, 0, sizeof ph->center_of_mass);
+        ph->computed |= NPSOFF_COMPUTED_CENTER_OF_MASS;
+    }
+    if (isnan(ph->inertia[0][0])) {
+        memset(ph->inertia, 0, sizeof ph->inertia);
+        for (int k = 0; k < 3; k++) ph->inertia[k][k] = 0.4 * ph->mass * r * r;
+        ph->computed |= NPSOFF_COMPUTED_INERTIA;
+    }
+    d->standin = true;
+    d->standin_radius = r;
+    note_computed(d,
+                  "nothing to weigh: the object is weighed as a solid sphere of radius %g m at %g kg/m^3, %g kg, "
+                  "centred at its centre of mass (inertia %g kg m^2 about each axis)",
+                  r, rho, ph->mass, 0.4 * ph->mass * r * r);
 }
 
 static void mass_properties(defaults_ctx *d, bool *ok) {
@@ -209,9 +304,10 @@ static void mass_properties(defaults_ctx *d, bool *ok) {
     }
     for (size_t i = 0; i < ir->nprimitives; i++) {
         const npsoff_primitive *p = &ir->primitives[i];
+        /* The exact solid is weighed (a cylinder drawn as a prism still weighs pi r^2 h), and the
+         * bounding volumes enclose it; its surface area is the drawn polygons'. */
         primitive_props(p, &part);
         volume += part.mass;
-        /* The exact shape gives the mass; its surface area comes from the tessellation. */
         for (uint32_t k = 0; k < p->npolygons; k++) area += polygon_area(ir, &ir->polygons[p->first_polygon + k]);
         accumulate(&acc, &have, &part);
     }
@@ -221,28 +317,12 @@ static void mass_properties(defaults_ctx *d, bool *ok) {
 
     bool density_given = !isnan(ph->density);
     if (!density_given) {
-        ph->density = DEFAULT_DENSITY;
+        ph->density = npsoff_default.density;
         ph->computed |= NPSOFF_COMPUTED_DENSITY;
     }
     bool mass_given = !isnan(ph->mass);
     if (!have || !(acc.mass > 0)) {
-        /* Nothing to integrate: keep what was given, and say what is unknown. */
-        if (!mass_given) {
-            ph->mass = 0;
-            ph->computed |= NPSOFF_COMPUTED_MASS;
-            /* Only an object meant to move needs a mass: one with physics or forces. */
-            if (d->physics || ir->nforces)
-                check_report(&d->cc->check, NPSOFF_RULE_NO_MASS, line_span(0),
-                       "the object has physics but no solid geometry and no 'mass_amount': its mass is unknown");
-        }
-        if (isnan(ph->center_of_mass[0])) {
-            memset(ph->center_of_mass, 0, sizeof ph->center_of_mass);
-            ph->computed |= NPSOFF_COMPUTED_CENTER_OF_MASS;
-        }
-        if (isnan(ph->inertia[0][0])) {
-            memset(ph->inertia, 0, sizeof ph->inertia);
-            ph->computed |= NPSOFF_COMPUTED_INERTIA;
-        }
+        stand_in(d, mass_given);
         return;
     }
     /* Scale the unit-density body to the given mass, or by the density. */
@@ -252,6 +332,10 @@ static void mass_properties(defaults_ctx *d, bool *ok) {
         ph->mass = body.mass;
         ph->computed |= NPSOFF_COMPUTED_MASS;
         note_computed(d, "mass computed from the geometry: %g kg (%g m^3 at %g kg/m^3)", ph->mass, volume, ph->density);
+    } else if (!density_given) {
+        /* The density the object has: its mass over what is weighed (solids and shells). */
+        ph->density = ph->mass / acc.mass;
+        note_computed(d, "density computed from 'mass_amount': %g kg/m^3", ph->density);
     }
     double radius = d->radius;
     if (isnan(ph->center_of_mass[0])) {
@@ -272,13 +356,17 @@ static void mass_properties(defaults_ctx *d, bool *ok) {
             npsoff_diags_hint(d->cc->check.sink, "a uniform object of this shape balances there; check the value or its units");
         }
     }
+    shift_inertia(&body, ph->center_of_mass, d->geometry_inertia);
+    d->weighed = true;
     if (isnan(ph->inertia[0][0])) {
-        shift_inertia(&body, ph->center_of_mass, ph->inertia);
+        memcpy(ph->inertia, d->geometry_inertia, sizeof ph->inertia);
         ph->computed |= NPSOFF_COMPUTED_INERTIA;
-        if (!inertia_possible(ph, 1e-6)) {
+        const char *why = inertia_problem((const double(*)[3])ph->inertia, 1e-6);
+        if (why) {
             check_report(&d->cc->check, NPSOFF_RULE_IMPOSSIBLE_INERTIA, line_span(0),
-                   "the computed inertia (%g, %g, %g) is not physically possible; the geometry is inconsistent",
-                   ph->inertia[0][0], ph->inertia[1][1], ph->inertia[2][2]);
+                         "the computed inertia (%g, %g, %g) is not physically possible (%s); the geometry is "
+                         "inconsistent",
+                         ph->inertia[0][0], ph->inertia[1][1], ph->inertia[2][2], why);
         }
         note_computed(d, "inertia computed from the geometry: Ixx %g, Iyy %g, Izz %g kg m^2", ph->inertia[0][0],
                       ph->inertia[1][1], ph->inertia[2][2]);
@@ -288,56 +376,230 @@ static void mass_properties(defaults_ctx *d, bool *ok) {
 static void check_given_inertia(defaults_ctx *d) {
     npsoff_physics *ph = &d->ir->physics;
     if (ph->computed & NPSOFF_COMPUTED_INERTIA) return;
-    if (inertia_possible(ph, 1e-9)) return;
+    const char *why = inertia_problem((const double(*)[3])ph->inertia, 1e-9);
+    if (!why) return;
     npsoff_span at = field_span(d, KW_INERTIA);
     npsoff_diags_add(d->cc->check.sink, NPSOFF_SEV_ERROR, NPSOFF_RULE_IMPOSSIBLE_INERTIA, d->cc->check.file->path, at,
-                     "'inertia' is not physically possible: the moments (%g, %g, %g) must be positive, none larger "
-                     "than the sum of the other two, and the tensor positive definite",
-                     ph->inertia[0][0], ph->inertia[1][1], ph->inertia[2][2]);
+                     "'inertia' is not physically possible: %s (Ixx %g, Iyy %g, Izz %g)", why, ph->inertia[0][0],
+                     ph->inertia[1][1], ph->inertia[2][2]);
+    npsoff_diags_hint(d->cc->check.sink, "a real body's moments are positive, none larger than the sum of the other "
+                                         "two, and its tensor positive definite; leave 'inertia' out to compute it");
 }
 
-static void bounds(defaults_ctx *d) {
-    npsoff_ir *ir = d->ir;
-    npsoff_physics *ph = &ir->physics;
-    double lo[3] = {0, 0, 0}, hi[3] = {0, 0, 0};
+/* A stated tensor whose products of inertia have the signs opposite to those of the geometry
+ * the object is drawn with: the products were most likely written in the aerospace convention
+ * (P_xy = +integral x y dm) where 'inertia' takes the tensor's entries (I_xy = -integral x y
+ * dm).  A product counts when it is at least 1% of the geometric mean of its two moments in
+ * both tensors: a small product may differ in sign for a body that is not uniform. */
+static void check_product_signs(defaults_ctx *d) {
+    const npsoff_physics *ph = &d->ir->physics;
+    if ((ph->computed & NPSOFF_COMPUTED_INERTIA) || !d->weighed) return;
+    if (inertia_problem((const double(*)[3])ph->inertia, 1e-9)) return; /* reported as impossible */
+    static const int pairs[3][2] = {{0, 1}, {0, 2}, {1, 2}};
+    static const char *const names[3] = {"Ixy", "Ixz", "Iyz"};
+    const double(*S)[3] = ph->inertia, (*G)[3] = (const double(*)[3])d->geometry_inertia;
+    char stated[160] = "", geometry[160] = "";
+    size_t ns = 0, ng = 0;
+    int opposite = 0;
+    for (int k = 0; k < 3; k++) {
+        int i = pairs[k][0], j = pairs[k][1];
+        double s = S[i][j], g = G[i][j];
+        bool s_big = fabs(s) >= 0.01 * sqrt(S[i][i] * S[j][j]), g_big = fabs(g) >= 0.01 * sqrt(G[i][i] * G[j][j]);
+        if (!s_big || !g_big) continue;
+        if ((s > 0) == (g > 0)) continue;
+        opposite++;
+        int w = snprintf(stated + ns, sizeof stated - ns, "%s%s %g", ns ? ", " : "", names[k], s);
+        if (w > 0 && (size_t)w < sizeof stated - ns) ns += (size_t)w;
+        w = snprintf(geometry + ng, sizeof geometry - ng, "%s%g", ng ? ", " : "", g);
+        if (w > 0 && (size_t)w < sizeof geometry - ng) ng += (size_t)w;
+    }
+    if (!opposite) return;
+    npsoff_diags_add(d->cc->check.sink, npsoff_rule_severity(NPSOFF_RULE_INERTIA_PRODUCT_SIGN),
+                     NPSOFF_RULE_INERTIA_PRODUCT_SIGN, d->cc->check.file->path, field_span(d, KW_INERTIA),
+                     "'inertia' gives %s, but the geometry's %s %s: the opposite sign%s", stated,
+                     opposite > 1 ? "are" : "is", geometry, opposite > 1 ? "s" : "");
+    npsoff_diags_hint(d->cc->check.sink,
+                      "'inertia' takes the tensor's entries, Ixy = -(integral of x y dm); a product of inertia in "
+                      "the aerospace convention (+integral of x y dm) is written with its sign changed");
+}
+
+/* ---- bounding volumes ---- */
+
+static void grow_box(double lo[3], double hi[3], const double p[3], double r) {
+    for (int k = 0; k < 3; k++) {
+        lo[k] = fmin(lo[k], p[k] - r);
+        hi[k] = fmax(hi[k], p[k] + r);
+    }
+}
+
+/* A disc (centre p, unit normal a, radius r) into the box, exactly: along axis k it reaches
+ * r sqrt(1 - a_k^2) either side of its centre. */
+static void box_disc(double lo[3], double hi[3], const double p[3], const double a[3], double r) {
+    for (int k = 0; k < 3; k++) {
+        double e = r * sqrt(fmax(0.0, 1 - a[k] * a[k]));
+        lo[k] = fmin(lo[k], p[k] - e);
+        hi[k] = fmax(hi[k], p[k] + e);
+    }
+}
+
+/* The distance from c to the farthest point of that disc. */
+static double far_disc(const double c[3], const double p[3], const double a[3], double r) {
+    double v[3] = {p[0] - c[0], p[1] - c[1], p[2] - c[2]};
+    double h = v[0] * a[0] + v[1] * a[1] + v[2] * a[2];
+    double w[3] = {v[0] - h * a[0], v[1] - h * a[1], v[2] - h * a[2]};
+    double rho = sqrt(w[0] * w[0] + w[1] * w[1] + w[2] * w[2]) + r;
+    return sqrt(h * h + rho * rho);
+}
+
+static double dist(const double a[3], const double b[3]) {
+    double v[3] = {a[0] - b[0], a[1] - b[1], a[2] - b[2]};
+    return sqrt(v[0] * v[0] + v[1] * v[1] + v[2] * v[2]);
+}
+
+/* The bounds of the geometry: the drawn vertices, and the exact solid of every primitive (a
+ * cylinder drawn at a low quality as a prism still weighs, and is bounded as, a cylinder).  The
+ * sphere is the smallest enclosing the vertices (Welzl), grown about its centre where a
+ * primitive's solid reaches past it. */
+static void geometry_bounds(defaults_ctx *d) {
+    const npsoff_ir *ir = d->ir;
+    double *lo = d->box_lo, *hi = d->box_hi;
+    memset(lo, 0, 3 * sizeof *lo);
+    memset(hi, 0, 3 * sizeof *hi);
     for (size_t i = 0; i < ir->nvertices; i++)
         for (int k = 0; k < 3; k++) {
             double v = ir->vertices[i][k];
             if (i == 0 || v < lo[k]) lo[k] = v;
             if (i == 0 || v > hi[k]) hi[k] = v;
         }
+    mp_bounding_sphere((const double (*)[3])ir->vertices, ir->nvertices, d->center, &d->radius);
+    d->any = ir->nvertices > 0;
+    for (size_t i = 0; i < ir->nprimitives; i++) {
+        const npsoff_primitive *p = &ir->primitives[i];
+        if (!d->any) {
+            memcpy(lo, p->center, sizeof p->center);
+            memcpy(hi, p->center, sizeof p->center);
+            memcpy(d->center, p->center, sizeof p->center);
+            d->radius = 0;
+            d->any = true;
+        }
+        double top[3] = {p->center[0] + p->height * p->axis[0], p->center[1] + p->height * p->axis[1],
+                         p->center[2] + p->height * p->axis[2]};
+        double far = 0;
+        switch (p->type) {
+        case NPSOFF_CYLINDER:
+            box_disc(lo, hi, p->center, p->axis, p->radius);
+            box_disc(lo, hi, top, p->axis, p->radius);
+            far = fmax(far_disc(d->center, p->center, p->axis, p->radius), far_disc(d->center, top, p->axis, p->radius));
+            break;
+        case NPSOFF_CONE:
+            box_disc(lo, hi, p->center, p->axis, p->radius);
+            grow_box(lo, hi, top, 0);
+            far = fmax(far_disc(d->center, p->center, p->axis, p->radius), dist(d->center, top));
+            break;
+        case NPSOFF_SPHERE:
+            grow_box(lo, hi, p->center, p->radius);
+            far = dist(d->center, p->center) + p->radius;
+            break;
+        case NPSOFF_BOX: break; /* drawn exactly: its corners are vertices */
+        }
+        d->radius = fmax(d->radius, far);
+    }
+}
+
+/* The bounds written to the IR: the geometry's, and the stand-in sphere's when there was
+ * nothing to weigh; a stated bv_* is kept, and warned about when smaller than the geometry
+ * (the stand-in is no geometry: a stated bound is taken as the better word about it). */
+static void bounds(defaults_ctx *d) {
+    npsoff_ir *ir = d->ir;
+    npsoff_physics *ph = &ir->physics;
+    double lo[3], hi[3], center[3], radius = d->radius;
+    memcpy(lo, d->box_lo, sizeof lo);
+    memcpy(hi, d->box_hi, sizeof hi);
+    memcpy(center, d->center, sizeof center);
+    if (d->standin) {
+        const double *c = ph->center_of_mass, r = d->standin_radius;
+        if (!d->any) {
+            memcpy(lo, c, sizeof lo);
+            memcpy(hi, c, sizeof hi);
+            memcpy(center, c, sizeof center);
+            radius = 0;
+        }
+        grow_box(lo, hi, c, r);
+        radius = fmax(radius, dist(center, c) + r);
+    }
     memcpy(ph->box_min, lo, sizeof lo);
     memcpy(ph->box_max, hi, sizeof hi);
     ph->computed |= NPSOFF_COMPUTED_BOUNDING_BOX;
-    double radius;
-    mp_bounding_sphere((const double (*)[3])ir->vertices, ir->nvertices, ph->sphere_center, &radius);
-    d->radius = radius;
+    memcpy(ph->sphere_center, center, sizeof center);
     const double slack = 1e-9;
     if (isnan(ph->sphere_radius)) {
         ph->sphere_radius = radius;
         ph->computed |= NPSOFF_COMPUTED_BOUNDING_SPHERE;
-    } else if (ph->sphere_radius < radius * (1 - slack) && ir->nvertices) {
+    } else if (ph->sphere_radius < d->radius * (1 - slack) && d->any) {
         npsoff_diags_add(d->cc->check.sink, NPSOFF_SEV_WARNING, NPSOFF_RULE_BOUNDS_TOO_SMALL, d->cc->check.file->path,
                          field_span(d, KW_BV_RADIUS), "'bv_radius' %g is smaller than the geometry's bounding sphere (%g m)",
-                         ph->sphere_radius, radius);
+                         ph->sphere_radius, d->radius);
     }
     static const struct { lang_kw kw; int axis; const char *name; } extents[] = {
         {KW_BV_LONGITUDE, 0, "bv_longitude"}, {KW_BV_VERTICAL, 1, "bv_vertical"}, {KW_BV_LATITUDE, 2, "bv_latitude"}};
     for (size_t e = 0; e < 3; e++) {
         double *slot = extents[e].axis == 0 ? &ph->bv_longitude : extents[e].axis == 1 ? &ph->bv_vertical : &ph->bv_latitude;
-        double size = hi[extents[e].axis] - lo[extents[e].axis];
+        int k = extents[e].axis;
+        double size = hi[k] - lo[k], geometry = d->box_hi[k] - d->box_lo[k];
         if (isnan(*slot)) {
             *slot = size;
-        } else if (*slot < size * (1 - slack)) {
+        } else if (*slot < geometry * (1 - slack) && d->any) {
             npsoff_diags_add(d->cc->check.sink, NPSOFF_SEV_WARNING, NPSOFF_RULE_BOUNDS_TOO_SMALL, d->cc->check.file->path,
                              field_span(d, extents[e].kw), "'%s' %g is smaller than the geometry's extent along %c (%g m)",
-                             extents[e].name, *slot, "XYZ"[extents[e].axis], size);
+                             extents[e].name, *slot, "XYZ"[k], geometry);
         }
     }
 }
 
+/* ---- what the runtime will refuse ---- */
+
+/* Values that computing made non-finite (a geometry too large for a double, a density too
+ * high): the runtime refuses them, so lint does.  The given ones were checked as converted. */
+static void expect_finite(defaults_ctx *d, const char *what, const double *v, size_t n) {
+    for (size_t i = 0; i < n; i++)
+        if (!isfinite(v[i])) {
+            if (isnan(v[i]))
+                check_report(&d->cc->check, NPSOFF_RULE_NON_FINITE, line_span(0),
+                             "the object's %s cannot be computed: the numbers overflow a double on the way", what);
+            else
+                check_report(&d->cc->check, NPSOFF_RULE_NON_FINITE, line_span(0),
+                             "the object's %s is %s: it overflows a double", what, v[i] > 0 ? "infinite" : "-infinite");
+            npsoff_diags_hint(d->cc->check.sink, "the geometry is too large for its units, or the density too high");
+            return;
+        }
+}
+
+static void check_finite(defaults_ctx *d) {
+    const npsoff_physics *ph = &d->ir->physics;
+    expect_finite(d, "volume", &ph->volume, 1);
+    expect_finite(d, "surface area", &ph->surface_area, 1);
+    expect_finite(d, "mass", &ph->mass, 1);
+    expect_finite(d, "centre of mass", ph->center_of_mass, 3);
+    expect_finite(d, "inertia", &ph->inertia[0][0], 9);
+    expect_finite(d, "bounding sphere", ph->sphere_center, 3);
+    expect_finite(d, "bounding sphere radius", &ph->sphere_radius, 1);
+    expect_finite(d, "bounding box", ph->box_min, 3);
+    expect_finite(d, "bounding box", ph->box_max, 3);
+    expect_finite(d, "extent along X", &ph->bv_longitude, 1);
+    expect_finite(d, "extent along Y", &ph->bv_vertical, 1);
+    expect_finite(d, "extent along Z", &ph->bv_latitude, 1);
+    expect_finite(d, "viewpoint", ph->viewpoint, 3);
+    /* A mass the runtime cannot take the reciprocal of. */
+    if (isfinite(ph->mass) && !isfinite(1 / ph->mass))
+        check_report(&d->cc->check, NPSOFF_RULE_BAD_MASS, field_span(d, KW_MASS_AMOUNT),
+                     "the mass %g kg is too small: its reciprocal overflows a double", ph->mass);
+}
+
 bool compute_defaults(compile_ctx *cc, npsoff_ir *ir) {
-    defaults_ctx d = {cc, ir, NULL, 0};
+    defaults_ctx d;
+    memset(&d, 0, sizeof d);
+    d.cc = cc;
+    d.ir = ir;
     for (const ast_node *it = cc->check.file->items; it; it = it->next)
         if (it->kw == KW_DEFPHYSICS) {
             d.physics = it;
@@ -345,10 +607,12 @@ bool compute_defaults(compile_ctx *cc, npsoff_ir *ir) {
         }
     npsoff_physics *ph = &ir->physics;
     bool ok = true;
-    bounds(&d);
+    geometry_bounds(&d);
     mass_properties(&d, &ok);
     if (!ok) return false;
+    bounds(&d);
     check_given_inertia(&d);
+    check_product_signs(&d);
     if (isnan(ph->viewpoint[0])) {
         /* The paper's Mover Tool computes a viewpoint; ours is the top centre of the box, where
          * a pilot's eye would be on most vehicles. */
@@ -358,7 +622,7 @@ bool compute_defaults(compile_ctx *cc, npsoff_ir *ir) {
         ph->computed |= NPSOFF_COMPUTED_VIEWPOINT;
     }
     if (isnan(ph->elasticity)) {
-        ph->elasticity = DEFAULT_ELASTICITY;
+        ph->elasticity = npsoff_default.elasticity;
         ph->computed |= NPSOFF_COMPUTED_ELASTICITY;
     }
     /* Left out, the bend spring is tuned to each bendable polygon's own share of the mass (no
@@ -372,5 +636,6 @@ bool compute_defaults(compile_ctx *cc, npsoff_ir *ir) {
         ph->bend_damping = 0;
         ph->computed |= NPSOFF_COMPUTED_BEND_DAMPING;
     }
+    check_finite(&d);
     return true;
 }

@@ -171,11 +171,17 @@ void irb_end_line(irb *b, uint32_t line) {
     l->line = line;
 }
 
-void irb_scale(irb *b, double factor) {
-    if (factor == 1.0) return;
+size_t irb_scale(irb *b, units_factor factor) {
+    if (factor.hi == 1.0 && factor.lo == 0.0) return SIZE_MAX;
+    size_t bad = SIZE_MAX;
     for (size_t i = 0; i < b->nverts; i++)
-        for (int k = 0; k < 3; k++) b->verts[i][k] *= factor;
+        for (int k = 0; k < 3; k++) {
+            double v = b->verts[i][k], r = units_apply(v, factor);
+            if (bad == SIZE_MAX && (!isfinite(r) || (r == 0 && v != 0))) bad = i;
+            b->verts[i][k] = r;
+        }
     /* Scaling by a non-zero factor keeps distinct points distinct, but their hashes change:
      * rebuild the table so later merges still find them. */
     if (b->slots_cap && !rehash(b, b->slots_cap)) b->nomem = true;
+    return bad;
 }

@@ -146,8 +146,7 @@ static void compile_init(compile_ctx *cc, ast_file *ast, npsoff_diags *sink, con
     cc->check.sink = sink;
     cc->check.options = options ? options : &defaults;
     cc->check.angle_to_degrees = 1.0;
-    for (int b = 0; b < BASE_COUNT; b++) cc->check.base_to_si[b] = 1.0;
-    cc->check.base_to_si[BASE_ANGLE] = acos(-1.0) / 180.0;
+    units_defaults(cc->check.base_to_si);
     irb_init(&cc->geometry);
     cc->errors_at_start = npsoff_diags_errors(sink);
 }
@@ -176,6 +175,14 @@ static npsoff_status finish(compile_ctx *cc, npsoff_status st, npsoff_lint_stats
     }
     /* The IR pass runs only on a file without errors: its numbers would mean nothing. */
     bool clean = npsoff_diags_errors(sink) == errors_before && !ast->foreign;
+    /* Nothing but comments and white space (a comment left open is its own error). */
+    if (st == NPSOFF_OK && clean && ast->nitems == 0) {
+        npsoff_span whole = {0, 0, 0, 0};
+        npsoff_diags_add(sink, npsoff_rule_severity(NPSOFF_RULE_EMPTY_OBJECT), NPSOFF_RULE_EMPTY_OBJECT, ast->path,
+                         whole, "the file defines nothing: it has no blocks or statements, only %s",
+                         ast->bytes ? "comments and white space" : "no bytes at all");
+        npsoff_diags_hint(sink, "an object needs geometry, physics or definitions; is this the file you meant?");
+    }
     if (st == NPSOFF_OK && clean) {
         ir = offc_calloc(1, sizeof *ir);
         ir_internal *in = ir ? offc_calloc(1, sizeof *in) : NULL;

@@ -6,6 +6,7 @@
 
 #include "../common/alloc.h"
 #include "compile.h"
+#include "npsoff/defaults.h"
 #include "massprops.h"
 #include "units.h"
 
@@ -13,10 +14,29 @@ typedef struct lower_ctx {
     compile_ctx *cc;
     npsoff_ir *ir;
     arena *mem;
+    units_table units;   /* the file's units to SI, by dimension */
     bool nomem;
 } lower_ctx;
 
-static double factor(const lower_ctx *l, lang_dim dim) { return units_dim_factor(dim, l->cc->check.base_to_si); }
+static units_factor factor(const lower_ctx *l, lang_dim dim) { return l->units.dim[dim]; }
+
+/* One number of the file in SI, converted by its dimension (units_apply, the conversion
+ * `offc normalise` uses too).  A number that overflows to infinity on the way, or underflows
+ * from non-zero to 0, is an error: the runtime refuses the first, and the second is not the
+ * number written.  `what` names the field. */
+static double to_si(lower_ctx *l, const char *what, const ast_arg *a, lang_dim dim) {
+    double v = a->v.num, r = units_apply(v, factor(l, dim));
+    if (!isfinite(r)) {
+        check_report(&l->cc->check, NPSOFF_RULE_NON_FINITE, ast_arg_span(a),
+                     "'%s' %g overflows a double when converted to SI units (%s)", what, v, lang_dim_name(dim));
+        npsoff_diags_hint(l->cc->check.sink, "check the value and the units of defunits");
+    } else if (r == 0 && v != 0) {
+        check_report(&l->cc->check, NPSOFF_RULE_BAD_NUMBER, ast_arg_span(a),
+                     "'%s' %g underflows to 0 when converted to SI units (%s)", what, v, lang_dim_name(dim));
+        npsoff_diags_hint(l->cc->check.sink, "check the value and the units of defunits");
+    }
+    return r;
+}
 
 static const char *copy_str(lower_ctx *l, const char *s) {
     if (!s) return NULL;
@@ -27,14 +47,14 @@ static const char *copy_str(lower_ctx *l, const char *s) {
 
 /* The field's numbers converted to SI by the dimension of each slot; false (out untouched)
  * when the field is absent or malformed. */
-static bool nums(const lower_ctx *l, const ast_node *block, lang_kw kw, double *out, uint32_t n) {
+static bool nums(lower_ctx *l, const ast_node *block, lang_kw kw, double *out, uint32_t n) {
     const ast_node *f = ast_block_field(block, kw);
     if (!f || !f->ok) return false;
     const lang_field *field = lang_field_find(block->kw, kw);
     uint32_t k = 0;
     for (uint32_t i = 0; i < f->nargs && k < n && i < field->nslots; i++) {
         if (field->slots[i].kind != SLOT_NUMBER && field->slots[i].kind != SLOT_COUNT) continue;
-        out[k++] = f->args[i].v.num * factor(l, field->slots[i].dim);
+        out[k++] = to_si(l, lang_kw_spelling(kw), &f->args[i], field->slots[i].dim);
     }
     return k == n;
 }
@@ -172,7 +192,7 @@ static void lower_force(lower_ctx *l, const ast_node *b, npsoff_force *f) {
     nums(l, b, KW_FORCE_MAGNITUDE_CONSTRAINTS, mc, 2);
     f->magnitude_low = mc[0];
     f->magnitude_high = mc[1];
-    f->duration = 0.1;
+    f->duration = npsoff_default.force_duration;
     nums(l, b, KW_FORCE_DURATION, &f->duration, 1);
     f->asleep = yes(b, KW_ASLEEP, false);
 }
@@ -181,11 +201,11 @@ static void lower_global(lower_ctx *l, const ast_node *b, npsoff_global_force *g
     g->name = copy_str(l, ast_block_name(b)->v.text);
     const char *t = word(b, KW_FORCE_TYPE);
     g->type = !t || strcmp(t, "gravity") == 0 ? NPSOFF_GRAVITY : strcmp(t, "constant") == 0 ? NPSOFF_CONSTANT : NPSOFF_DRAG;
-    set3(g->direction, 0, -1, 0);
+    memcpy(g->direction, npsoff_default.global_direction, sizeof g->direction);
     nums(l, b, KW_FORCE_DIRECTION, g->direction, 3);
     g->magnitude = 0;
     nums(l, b, KW_FORCE_MAGNITUDE, &g->magnitude, 1);
-    g->acceleration = 9.80665;
+    g->acceleration = npsoff_default.gravity_acceleration;
     nums(l, b, KW_ACCELERATION, &g->acceleration, 1);
     g->linear_drag = g->quadratic_drag = 0;
     nums(l, b, KW_LINEAR_DRAG, &g->linear_drag, 1);
@@ -195,9 +215,11 @@ static void lower_global(lower_ctx *l, const ast_node *b, npsoff_global_force *g
 
 static void lower_material(lower_ctx *l, const ast_node *b, npsoff_material *m) {
     m->name = copy_str(l, ast_block_name(b)->v.text);
-    fill(m->emission, 3, 0), fill(m->ambient, 3, 0.2), fill(m->diffuse, 3, 0.8), fill(m->specular, 3, 0);
+    fill(m->emission, 3, 0), fill(m->specular, 3, 0);
+    memcpy(m->ambient, npsoff_default.material_ambient, sizeof m->ambient);
+    memcpy(m->diffuse, npsoff_default.material_diffuse, sizeof m->diffuse);
     m->shininess = 0;
-    m->alpha = 1;
+    m->alpha = npsoff_default.material_alpha;
     nums(l, b, KW_EMISSION, m->emission, 3);
     nums(l, b, KW_AMBIENT, m->ambient, 3);
     nums(l, b, KW_DIFFUSE, m->diffuse, 3);
@@ -208,12 +230,15 @@ static void lower_material(lower_ctx *l, const ast_node *b, npsoff_material *m) 
 
 static void lower_light(lower_ctx *l, const ast_node *b, npsoff_light *g) {
     g->name = copy_str(l, ast_block_name(b)->v.text);
-    fill(g->color, 3, 1), fill(g->ambient, 3, 0);
-    g->position[0] = g->position[1] = g->position[3] = 0;
-    g->position[2] = 1;
-    set3(g->spot_direction, 0, 0, -1);
+    memcpy(g->color, npsoff_default.light_color, sizeof g->color);
+    fill(g->ambient, 3, 0);
+    memcpy(g->position, npsoff_default.light_position, sizeof g->position);
+    memcpy(g->spot_direction, npsoff_default.light_spot_direction, sizeof g->spot_direction);
     g->spot_exponent = 0;
-    g->spot_cutoff = acos(-1.0);
+    /* The table gives this one in degrees (180: no spot), whatever the file's angle unit. */
+    double degrees[BASE_COUNT];
+    units_defaults(degrees);
+    g->spot_cutoff = units_apply(npsoff_default.light_spot_cutoff, units_dim_factor(DIM_ANGLE, degrees));
     nums(l, b, KW_COLOR, g->color, 3);
     nums(l, b, KW_AMBIENT, g->ambient, 3);
     nums(l, b, KW_POSITION, g->position, 4);
@@ -224,8 +249,8 @@ static void lower_light(lower_ctx *l, const ast_node *b, npsoff_light *g) {
 
 static void lower_lmodel(lower_ctx *l, const ast_node *b, npsoff_lmodel *m) {
     m->name = copy_str(l, ast_block_name(b)->v.text);
-    fill(m->ambient, 3, 0.2);
-    m->attenuation[0] = 1, m->attenuation[1] = 0, m->attenuation[2] = 0;
+    memcpy(m->ambient, npsoff_default.lmodel_ambient, sizeof m->ambient);
+    m->attenuation[0] = npsoff_default.lmodel_attenuation, m->attenuation[1] = 0, m->attenuation[2] = 0;
     nums(l, b, KW_AMBIENT, m->ambient, 3);
     nums(l, b, KW_ATTENUATION, m->attenuation, 2);
     nums(l, b, KW_ATTENUATION2, &m->attenuation[2], 1);
@@ -282,8 +307,14 @@ static void lower_keys(lower_ctx *l, const ast_node *b, npsoff_mapping *m) {
         double v[7];
         uint32_t k = 0;
         for (uint32_t i = 1; i < f->nargs && i < field->nslots && k < 7; i++)
-            v[k++] = f->args[i].v.num * factor(l, field->slots[i].dim);
+            v[k++] = to_si(l, lang_kw_spelling(f->kw), &f->args[i], field->slots[i].dim);
         if (k != 7) continue;
+        /* Lint saw the values increase as written; two that close can meet in SI. */
+        if (m->nkeys > 0 && !(v[0] > ir->keys[ir->nkeys - 1].value))
+            check_report(&l->cc->check, NPSOFF_RULE_BAD_KEYS, ast_arg_span(&f->args[1]),
+                         "key value %g is no longer above the key before it when converted to SI units (both are "
+                         "%.17g)",
+                         f->args[1].v.num, v[0]);
         npsoff_mapping_key *key = next_slot(ir->keys, &ir->nkeys, sizeof *ir->keys);
         key->value = v[0];
         set3(key->origin, v[1], v[2], v[3]);
@@ -360,13 +391,13 @@ static void apply_state(irb *g, const irb_state *s) {
 }
 
 static void lower_mesh(lower_ctx *l, const ast_node *b, uint32_t group) {
+    const char *what = lang_kw_spelling(KW_VERTICES);
     const ast_node *v = ast_block_field(b, KW_VERTICES), *f = ast_block_field(b, KW_FACES);
     npsoff_mesh *m = &l->ir->meshes[group];
     m->name = copy_str(l, ast_block_name(b) ? ast_block_name(b)->v.text : NULL);
     irb *g = &l->cc->geometry;
     m->first_polygon = (uint32_t)g->npolys;
     if (!v || !f || !v->ok || !f->ok) return;
-    double s = factor(l, DIM_LENGTH);
     uint32_t nv = (uint32_t)v->args[0].v.num;
     uint32_t p = 1;
     uint32_t nf = (uint32_t)f->args[0].v.num;
@@ -376,8 +407,9 @@ static void lower_mesh(lower_ctx *l, const ast_node *b, uint32_t group) {
         for (uint32_t j = 0; j < k; j++) {
             uint32_t idx = (uint32_t)f->args[p + 1 + j].v.num;
             if (idx >= nv) continue;   /* reported as bad-index; the IR is not produced then */
-            double pt[3] = {v->args[1 + 3 * idx].v.num * s, v->args[2 + 3 * idx].v.num * s,
-                            v->args[3 + 3 * idx].v.num * s};
+            double pt[3] = {to_si(l, what, &v->args[1 + 3 * idx], DIM_LENGTH),
+                            to_si(l, what, &v->args[2 + 3 * idx], DIM_LENGTH),
+                            to_si(l, what, &v->args[3 + 3 * idx], DIM_LENGTH)};
             irb_corner(g, pt);
         }
         irb_end_polygon(g, NULL, NPSOFF_FROM_MESH, group, f->args[p].line);
@@ -408,21 +440,24 @@ static void lower_primitive(lower_ctx *l, const ast_node *b, const irb_state *st
     p->name = copy_str(l, ast_block_name(b) ? ast_block_name(b)->v.text : NULL);
     p->type = b->kw == KW_DEFCYLINDER ? NPSOFF_CYLINDER : b->kw == KW_DEFCONE ? NPSOFF_CONE
               : b->kw == KW_DEFSPHERE ? NPSOFF_SPHERE : NPSOFF_BOX;
-    set3(p->axis, 0, 1, 0);
+    memcpy(p->axis, npsoff_default.primitive_axis, sizeof p->axis);
     nums(l, b, KW_RADIUS, &p->radius, 1);
     nums(l, b, KW_HEIGHT, &p->height, 1);
     nums(l, b, KW_SIZE, p->size, 3);
     nums(l, b, KW_CENTER, p->center, 3);
     nums(l, b, KW_AXIS, p->axis, 3);
     nums(l, b, KW_ORIENTATION, p->orientation, 3);
-    double q = p->type == NPSOFF_CYLINDER ? 64 : p->type == NPSOFF_CONE ? 64 : p->type == NPSOFF_SPHERE ? 128 : 6;
+    double q = p->type == NPSOFF_CYLINDER ? npsoff_default.cylinder_quality
+               : p->type == NPSOFF_CONE   ? npsoff_default.cone_quality
+               : p->type == NPSOFF_SPHERE ? npsoff_default.sphere_quality
+                                          : npsoff_default.box_quality;
     nums(l, b, KW_QUALITY, &q, 1);
     p->quality = q > 1e6 ? 1000000u : (uint32_t)q;   /* lint rejects more; see check_geometry */
     double alen = sqrt(p->axis[0] * p->axis[0] + p->axis[1] * p->axis[1] + p->axis[2] * p->axis[2]);
     if (alen > 0)
         for (int k = 0; k < 3; k++) p->axis[k] /= alen;
-    p->break_threshold = st ? st->break_threshold * factor(l, DIM_PRESSURE) : INFINITY;
-    p->bend_threshold = st ? st->bend_threshold * factor(l, DIM_PRESSURE) : INFINITY;
+    p->break_threshold = st ? units_apply(st->break_threshold, factor(l, DIM_PRESSURE)) : INFINITY;
+    p->bend_threshold = st ? units_apply(st->bend_threshold, factor(l, DIM_PRESSURE)) : INFINITY;
     p->material = p->texture = NPSOFF_NONE;   /* resolved with the polygons' states */
     irb *g = &l->cc->geometry;
     p->first_polygon = (uint32_t)g->npolys;
@@ -443,7 +478,7 @@ static void lower_primitive(lower_ctx *l, const ast_node *b, const irb_state *st
 static void resolve_states(lower_ctx *l) {
     npsoff_ir *ir = l->ir;
     irb *g = &l->cc->geometry;
-    double pressure = factor(l, DIM_PRESSURE);
+    units_factor pressure = factor(l, DIM_PRESSURE);
     /* Polygons come in long runs under one state: resolve each state once per run. */
     uint32_t last = UINT32_MAX;
     npsoff_polygon resolved = {0};
@@ -457,8 +492,8 @@ static void resolve_states(lower_ctx *l) {
             resolved.texture = find_named(ir->textures, ir->ntextures, sizeof *ir->textures, s->texture);
             resolved.light = find_named(ir->lights, ir->nlights, sizeof *ir->lights, s->light);
             resolved.lmodel = find_named(ir->lmodels, ir->nlmodels, sizeof *ir->lmodels, s->lmodel);
-            resolved.break_threshold = s->break_threshold * pressure;
-            resolved.bend_threshold = s->bend_threshold * pressure;
+            resolved.break_threshold = units_apply(s->break_threshold, pressure);
+            resolved.bend_threshold = units_apply(s->bend_threshold, pressure);
         }
         p->material = resolved.material;
         p->texture = resolved.texture;
@@ -481,9 +516,39 @@ static void resolve_states(lower_ctx *l) {
     }
 }
 
+/* The thresholds of every setthreshold, converted once here to report what overflows or
+ * underflows where it is written; the polygons' own are converted with their states. */
+static void check_thresholds(lower_ctx *l) {
+    for (const ast_node *it = l->cc->check.file->items; it; it = it->next)
+        if (it->kw == KW_SETTHRESHOLD && it->ok && it->nargs >= 4) {
+            to_si(l, "setthreshold", &it->args[1], DIM_PRESSURE);
+            to_si(l, "setthreshold", &it->args[3], DIM_PRESSURE);
+        }
+}
+
+/* A vertex of a defpoly or defline that overflowed or underflowed in SI: reported at the
+ * first polygon or line that uses it (their statements are not kept). */
+static void report_vertex(lower_ctx *l, const irb *g, size_t bad) {
+    uint32_t line = 0;
+    for (size_t i = 0; i < g->npolys && !line; i++)
+        for (uint32_t k = 0; k < g->polys[i].count; k++)
+            if (g->corners[g->polys[i].first + k] == bad) line = g->polys[i].line;
+    for (size_t i = 0; i < g->nlines && !line; i++)
+        for (uint32_t k = 0; k < g->lines[i].count; k++)
+            if (g->corners[g->lines[i].first + k] == bad) line = g->lines[i].line;
+    npsoff_span at = {line, line ? 1 : 0, line, line ? 1 : 0};
+    const double *v = g->verts[bad];
+    bool over = !isfinite(v[0]) || !isfinite(v[1]) || !isfinite(v[2]);
+    check_report(&l->cc->check, over ? NPSOFF_RULE_NON_FINITE : NPSOFF_RULE_BAD_NUMBER, at,
+                 "a vertex coordinate %s when converted to SI units (length)",
+                 over ? "overflows a double" : "underflows to 0");
+    npsoff_diags_hint(l->cc->check.sink, "check the coordinates and the unit of 'dimension'");
+}
+
 bool lower_ir(compile_ctx *cc, npsoff_ir *ir) {
     ir_internal *in = ir->internal;
-    lower_ctx l = {cc, ir, &in->mem, false};
+    lower_ctx l = {cc, ir, &in->mem, {{{0, 0}}}, false};
+    units_table_init(&l.units, cc->check.base_to_si);
     const ast_file *file = cc->check.file;
     ir->path = copy_str(&l, file->path);
     if (!allocate_tables(&l)) return false;
@@ -525,8 +590,10 @@ bool lower_ir(compile_ctx *cc, npsoff_ir *ir) {
             lower_mapping(&l, it, next_slot(ir->mappings, &ir->nmappings, sizeof *ir->mappings));
 
     /* The streamed polygons are in file units; meshes and primitives are added in SI. */
+    check_thresholds(&l);
     irb *g = &cc->geometry;
-    irb_scale(g, factor(&l, DIM_LENGTH));
+    size_t bad = irb_scale(g, factor(&l, DIM_LENGTH));
+    if (bad != SIZE_MAX) report_vertex(&l, g, bad);
     irb_state saved = g->current;
     for (const ast_node *it = file->items; it; it = it->next) {
         if (it->kind != NODE_BLOCK) continue;

@@ -11,7 +11,7 @@
 
 #include <udunits2.h>
 
-/* pi/180 rounded once: the same double UDUNITS-2 gives for its degree. */
+/* pi/180 rounded once: the same double UDUNITS-2 gives for its degree (0.017453292519943295). */
 #define DEGREE_TO_RADIAN (3.14159265358979323846 / 180.0)
 
 /* The spellings known without the database: the paper's, SI's, and degrees/radians.
@@ -254,16 +254,135 @@ void units_defaults(double base_to_si[BASE_COUNT]) {
     base_to_si[BASE_ANGLE] = DEGREE_TO_RADIAN;
 }
 
-/* Repeated multiplication, numerator and denominator apart: exact whenever the factors' powers
- * are, and never the last-bit drift of pow(). */
-double units_dim_factor(lang_dim dim, const double base_to_si[BASE_COUNT]) {
-    double num = 1.0, den = 1.0;
+/* ---- conversion ---- */
+
+/* The parts below the double of the two factors that are not decimals, from their definitions
+ * to 40 digits: pi/180 = 0.0174532925199432957692369076848861271344..., and the slug
+ * 0.45359237 * 9.80665 / 0.3048 = 14.5939029372063648293963254593175853018... kg. */
+#define DEGREE_TO_RADIAN_LO 2.9486522708701687e-19
+#define SLUG_TO_KG_LO 8.282970796619405e-16
+
+/* a * b exactly, as p + e (fma computes the rounding error of a product exactly). */
+static units_factor two_prod(double a, double b) {
+    units_factor r;
+    r.hi = a * b;
+    r.lo = fma(a, b, -r.hi);
+    return r;
+}
+
+/* hi + lo with |lo| at most half an ulp of hi. */
+static units_factor renormalise(double hi, double lo) {
+    units_factor r;
+    r.hi = hi + lo;
+    r.lo = lo - (r.hi - hi);
+    return r;
+}
+
+static units_factor dd_mul(units_factor a, units_factor b) {
+    units_factor p = two_prod(a.hi, b.hi);
+    return renormalise(p.hi, p.lo + (a.hi * b.lo + a.lo * b.hi));
+}
+
+static units_factor dd_div(units_factor a, units_factor b) {
+    double q1 = a.hi / b.hi;
+    units_factor p = two_prod(q1, b.hi);
+    /* a - q1 b: the leading terms cancel exactly (Sterbenz), the rest is the remainder. */
+    double r = ((a.hi - p.hi) - p.lo) + a.lo - q1 * b.lo;
+    return renormalise(q1, r / b.hi);
+}
+
+static const double pow10_exact[] = {1e0,  1e1,  1e2,  1e3,  1e4,  1e5,  1e6,  1e7,  1e8,  1e9,  1e10, 1e11,
+                                     1e12, 1e13, 1e14, 1e15, 1e16, 1e17, 1e18, 1e19, 1e20, 1e21, 1e22};
+
+/* The decimal of at most 15 digits whose double f is, as hi + lo: f = M 10^-k with M a whole
+ * number, lo = (M - f 10^k) / 10^k, computed exactly but for the last division. */
+static units_factor from_decimal(double f) {
+    units_factor r = {f, 0};
+    char buf[40];
+    for (int p = 1; p <= 15; p++) {
+        snprintf(buf, sizeof buf, "%.*e", p - 1, f);
+        if (strtod(buf, NULL) != f) continue;
+        /* buf is "d.ddde[+-]x": the digits, then the exponent of the first. */
+        double m = 0;
+        const char *c = buf;
+        for (; *c && *c != 'e'; c++)
+            if (*c >= '0' && *c <= '9') m = m * 10 + (*c - '0');
+        int e = *c == 'e' ? atoi(c + 1) : 0;
+        int k = (p - 1) - e; /* f = m / 10^k */
+        if (k <= 0) {
+            if (-k > 22) return r;
+            units_factor x = two_prod(m, pow10_exact[-k]);
+            r.lo = (x.hi - f) + x.lo;
+        } else {
+            if (k > 22) return r;
+            units_factor x = two_prod(f, pow10_exact[k]);
+            r.lo = ((m - x.hi) - x.lo) / pow10_exact[k];
+        }
+        return r;
+    }
+    return r;
+}
+
+units_factor units_base_factor(double to_si) {
+    units_factor r = {to_si, 0};
+    if (!(to_si > 0) || !isfinite(to_si) || to_si == 1.0) return r;
+    if (to_si == DEGREE_TO_RADIAN) r.lo = DEGREE_TO_RADIAN_LO;
+    else if (to_si == SLUG_TO_KG) r.lo = SLUG_TO_KG_LO;
+    else r = from_decimal(to_si);
+    return r;
+}
+
+/* Repeated multiplication, numerator and denominator apart, then one division: exact whenever
+ * the factors' powers are, and never the last-bit drift of pow(). */
+units_factor units_dim_factor(lang_dim dim, const double base_to_si[BASE_COUNT]) {
+    units_factor num = {1, 0}, den = {1, 0};
     for (int b = 0; b < BASE_COUNT; b++) {
         int e = lang_dim_exponent(dim, (lang_base)b);
-        for (int k = 0; k < e; k++) num *= base_to_si[b];
-        for (int k = 0; k < -e; k++) den *= base_to_si[b];
+        if (e == 0) continue;
+        units_factor f = units_base_factor(base_to_si[b]);
+        for (int k = 0; k < e; k++) num = dd_mul(num, f);
+        for (int k = 0; k < -e; k++) den = dd_mul(den, f);
     }
-    return num / den;
+    return den.hi == 1 && den.lo == 0 ? num : dd_div(num, den);
+}
+
+void units_table_init(units_table *t, const double base_to_si[BASE_COUNT]) {
+    for (int d = 0; d < DIM_COUNT; d++) t->dim[d] = units_dim_factor((lang_dim)d, base_to_si);
+}
+
+static bool is_one(units_factor f) { return f.hi == 1.0 && f.lo == 0.0; }
+
+double units_apply(double v, units_factor f) {
+    if (is_one(f)) return v;
+    double p = v * f.hi;
+    if (!isfinite(p) || p == 0) return p;
+    /* The product's rounding error, exactly, plus the factor's low part: one rounding at the
+     * end.  (A subnormal product loses the error term's exactness, not its sense.) */
+    double e = fma(v, f.hi, -p) + v * f.lo;
+    return p + e;
+}
+
+units_factor units_ratio(units_factor from, units_factor to) {
+    if (is_one(to)) return from;
+    return dd_div(from, to);
+}
+
+double units_rewrite_value(double v, units_factor from, units_factor to, bool *exact) {
+    double want = units_apply(v, from);
+    *exact = true;
+    if (is_one(to)) return want;
+    double x = units_apply(v, units_ratio(from, to));
+    if (!isfinite(x) || !isfinite(want) || units_apply(x, to) == want) return x;
+    /* The nearest double either side that converts back to the same value. */
+    double up = x, down = x;
+    for (int k = 0; k < 8; k++) {
+        up = nextafter(up, INFINITY);
+        down = nextafter(down, -INFINITY);
+        if (units_apply(up, to) == want) return up;
+        if (units_apply(down, to) == want) return down;
+    }
+    *exact = false;
+    return x;
 }
 
 const char *units_suggest(const char *word, lang_base base) {

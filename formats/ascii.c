@@ -28,6 +28,7 @@
 
 #include "../common/alloc.h"
 #include "lang.h"
+#include "npsoff/defaults.h"
 #include "npsoff/formats.h"
 #include "rewrite.h"
 #include "units.h"
@@ -393,20 +394,19 @@ static void write_force(writer *w, const npsoff_force *f) {
         const double mc[2] = {f->magnitude_low, f->magnitude_high};
         field(w, KW_FORCE_MAGNITUDE_CONSTRAINTS, mc, 2);
     }
-    field1_unless(w, KW_FORCE_DURATION, f->duration, 0.1);
+    field1_unless(w, KW_FORCE_DURATION, f->duration, npsoff_default.force_duration);
     field_yes(w, KW_ASLEEP, f->asleep);
     block_end(w);
 }
 
 static void write_global(writer *w, const npsoff_global_force *g) {
-    static const double down[3] = {0, -1, 0};
     block_start(w, KW_DEFGLOBALFORCE);
     name(w, g->name);
     end_line(w);
     field_word(w, KW_DEFGLOBALFORCE, KW_FORCE_TYPE, (unsigned)g->type);
-    field_unless(w, KW_FORCE_DIRECTION, g->direction, down, 3);
+    field_unless(w, KW_FORCE_DIRECTION, g->direction, npsoff_default.global_direction, 3);
     field1_unless(w, KW_FORCE_MAGNITUDE, g->magnitude, 0);
-    field1_unless(w, KW_ACCELERATION, g->acceleration, 9.80665);
+    field1_unless(w, KW_ACCELERATION, g->acceleration, npsoff_default.gravity_acceleration);
     field1_unless(w, KW_LINEAR_DRAG, g->linear_drag, 0);
     field1_unless(w, KW_QUADRATIC_DRAG, g->quadratic_drag, 0);
     field_yes(w, KW_ASLEEP, g->asleep);
@@ -414,39 +414,42 @@ static void write_global(writer *w, const npsoff_global_force *g) {
 }
 
 static void write_material(writer *w, const npsoff_material *m) {
-    static const double ambient[3] = {0.2, 0.2, 0.2}, diffuse[3] = {0.8, 0.8, 0.8};
     block_start(w, KW_DEFMATERIAL);
     name(w, m->name);
     end_line(w);
     field_unless(w, KW_EMISSION, m->emission, ZERO3, 3);
-    field_unless(w, KW_AMBIENT, m->ambient, ambient, 3);
-    field_unless(w, KW_DIFFUSE, m->diffuse, diffuse, 3);
+    field_unless(w, KW_AMBIENT, m->ambient, npsoff_default.material_ambient, 3);
+    field_unless(w, KW_DIFFUSE, m->diffuse, npsoff_default.material_diffuse, 3);
     field_unless(w, KW_SPECULAR, m->specular, ZERO3, 3);
     field1_unless(w, KW_SHININESS, m->shininess, 0);
-    field1_unless(w, KW_ALPHA, m->alpha, 1);
+    field1_unless(w, KW_ALPHA, m->alpha, npsoff_default.material_alpha);
     block_end(w);
 }
 
 static void write_light(writer *w, const npsoff_light *l) {
-    static const double white[3] = {1, 1, 1}, position[4] = {0, 0, 1, 0}, spot[3] = {0, 0, -1};
+    const npsoff_defaults *dflt = &npsoff_default;
+    /* The table gives the cutoff in degrees; the compiler converts it as every angle. */
+    double degrees[BASE_COUNT];
+    units_defaults(degrees);
+    double no_spot = units_apply(dflt->light_spot_cutoff, units_dim_factor(DIM_ANGLE, degrees));
     block_start(w, KW_DEFLIGHT);
     name(w, l->name);
     end_line(w);
-    field_unless(w, KW_COLOR, l->color, white, 3);
+    field_unless(w, KW_COLOR, l->color, dflt->light_color, 3);
     field_unless(w, KW_AMBIENT, l->ambient, ZERO3, 3);
-    field_unless(w, KW_POSITION, l->position, position, 4);
-    field_unless(w, KW_SPOT_DIRECTION, l->spot_direction, spot, 3);
+    field_unless(w, KW_POSITION, l->position, dflt->light_position, 4);
+    field_unless(w, KW_SPOT_DIRECTION, l->spot_direction, dflt->light_spot_direction, 3);
     field1_unless(w, KW_SPOT_EXPONENT, l->spot_exponent, 0);
-    field1_unless(w, KW_SPOT_CUTOFF, l->spot_cutoff, acos(-1.0)); /* the compiler's "no spot" */
+    field1_unless(w, KW_SPOT_CUTOFF, l->spot_cutoff, no_spot);
     block_end(w);
 }
 
 static void write_lmodel(writer *w, const npsoff_lmodel *m) {
-    static const double ambient[3] = {0.2, 0.2, 0.2}, attenuation[2] = {1, 0};
+    const double attenuation[2] = {npsoff_default.lmodel_attenuation, 0};
     block_start(w, KW_DEFLMODEL);
     name(w, m->name);
     end_line(w);
-    field_unless(w, KW_AMBIENT, m->ambient, ambient, 3);
+    field_unless(w, KW_AMBIENT, m->ambient, npsoff_default.lmodel_ambient, 3);
     field_yes(w, KW_LOCAL_VIEWER, m->local_viewer);
     field_unless(w, KW_ATTENUATION, m->attenuation, attenuation, 2);
     field1_unless(w, KW_ATTENUATION2, m->attenuation[2], 0);
@@ -800,8 +803,9 @@ static void write_mesh(geometry_ctx *g, const npsoff_mesh *m) {
  * its kind: the others hold the compiler's defaults. */
 static void write_primitive(geometry_ctx *g, const npsoff_primitive *p) {
     static const lang_kw kws[4] = {KW_DEFCYLINDER, KW_DEFCONE, KW_DEFSPHERE, KW_DEFBOX};
-    static const uint32_t quality[4] = {64, 64, 128, 6};
-    static const double up[3] = {0, 1, 0};
+    const double quality[4] = {npsoff_default.cylinder_quality, npsoff_default.cone_quality,
+                               npsoff_default.sphere_quality, npsoff_default.box_quality};
+    const double *up = npsoff_default.primitive_axis;
     writer *w = g->w;
     if ((unsigned)p->type > NPSOFF_BOX) {
         fail(w, NPSOFF_ERR_INVALID);

@@ -170,7 +170,7 @@ typedef struct rewriter {
     size_t nedits, cap;
     const char *word[BASE_COUNT];   /* the unit word to write, or NULL to keep the file's */
     double from[BASE_COUNT], to[BASE_COUNT], defaults[BASE_COUNT];
-    long double from_ext[BASE_COUNT], to_ext[BASE_COUNT];
+    units_table from_units, to_units; /* by dimension, for units_rewrite_value */
     size_t bom;                     /* 3 when the text starts with a UTF-8 byte order mark */
     const char *eol; /* the file's line ending, for inserted lines */
     npsoff_status st;
@@ -222,33 +222,7 @@ static size_t offset_of(const rewriter *rw, uint32_t line, uint32_t col, uint32_
     return off;
 }
 
-/* ---- conversion, in extended precision ---- */
-
-/* The product of the base factors to the powers of dim, numerator and denominator apart. */
-static long double dim_factor(lang_dim dim, const long double base[BASE_COUNT]) {
-    long double num = 1.0L, den = 1.0L;
-    for (int b = 0; b < BASE_COUNT; b++) {
-        int e = lang_dim_exponent(dim, (lang_base)b);
-        for (int k = 0; k < e; k++) num *= base[b];
-        for (int k = 0; k < -e; k++) den *= base[b];
-    }
-    return num / den;
-}
-
-/* A base factor in extended precision.  Most units are defined by decimals (a foot is 0.3048 m
- * exactly) and their double is the one nearest that decimal, so reading its shortest decimal
- * back as a long double recovers the definition to about 1e-19: then 3 ft is 0.9144 m, not
- * 0.9144000000000001, and 10 ft is 120 in, not 119.99999999999999.  The degree and the slug
- * are not decimals: they are computed from their definitions. */
-static long double extended_factor(double f) {
-    static const long double degree = 3.141592653589793238462643383279502884L / 180.0L;
-    static const long double slug = 0.45359237L * 9.80665L / 0.3048L; /* lbf s^2/ft */
-    if (f == (double)degree) return degree;
-    if (f == (double)slug) return slug;
-    char buf[32];
-    rewrite_format_number(f, buf);
-    return strtold(buf, NULL);
-}
+/* ---- conversion ---- */
 
 /* Whether a number of dimension dim changes: some base it depends on changes factor. */
 static bool dim_changes(const rewriter *rw, lang_dim dim) {
@@ -268,12 +242,11 @@ static void convert(rewriter *rw, const ast_arg *a, lang_dim dim) {
         fail(rw, NPSOFF_ERR_LIMIT);
         return;
     }
-    /* The token's own decimal, times the factors, rounded to a double once. */
-    char tok[256];
-    memcpy(tok, rw->text + off, a->len);
-    tok[a->len] = '\0';
+    /* The compiler's own conversion (units.h): the number written is one that compiles to the
+     * double the original compiles to, bit for bit (into SI always; see units_rewrite_value). */
     double old = a->v.num;
-    double v = (double)(strtold(tok, NULL) * dim_factor(dim, rw->from_ext) / dim_factor(dim, rw->to_ext));
+    bool exact;
+    double v = units_rewrite_value(old, rw->from_units.dim[dim], rw->to_units.dim[dim], &exact);
     if (v == old && signbit(v) == signbit(old)) return; /* zero, mostly: keep "0.00" */
     if (!isfinite(v)) {
         npsoff_diags_add(rw->sink, NPSOFF_SEV_ERROR, NPSOFF_RULE_NON_FINITE, rw->path, ast_arg_span(a),
@@ -586,9 +559,9 @@ npsoff_status rewrite_units(const char *text, size_t len, const char *path, cons
             rw.word[b] = to->unit[b];
             rw.to[b] = rw.from[b];
             if (to->unit[b] && units_resolve(to->unit[b], (lang_base)b, &r) == UNITS_OK) rw.to[b] = r.to_si;
-            rw.from_ext[b] = extended_factor(rw.from[b]);
-            rw.to_ext[b] = extended_factor(rw.to[b]);
         }
+        units_table_init(&rw.from_units, rw.from);
+        units_table_init(&rw.to_units, rw.to);
         if (!build_lines(&rw)) fail(&rw, NPSOFF_ERR_NOMEM);
     }
     for (const ast_node *n = rw.st == NPSOFF_OK ? rw.ast.items : NULL; n && rw.st == NPSOFF_OK; n = n->next) {

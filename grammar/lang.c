@@ -26,6 +26,18 @@ static const struct {
 #undef DIM
 };
 
+/* The default text of a field whose default is a number of defaults.def: the numbers as
+ * written there, then the unit (fields.def says DEFAULT_TEXT(name)). */
+#define DEFAULT(name, value, unit, doc) static const char default_text_##name[] = #value unit;
+#define DEFAULT3(name, x, y, z, unit, doc) static const char default_text_##name[] = #x " " #y " " #z unit;
+#define DEFAULT4(name, x, y, z, w, unit, doc) \
+    static const char default_text_##name[] = #x " " #y " " #z " " #w unit;
+#include "npsoff/defaults.def"
+#undef DEFAULT
+#undef DEFAULT3
+#undef DEFAULT4
+#define DEFAULT_TEXT(name) default_text_##name
+
 #define NAME_NONE_ NAME_NONE
 static const lang_block blocks[] = {
 #define BLOCKDEF(kw, name, doc) {KW_##kw, name, doc},

@@ -240,6 +240,13 @@ static int number(parse_ctx *ctx, const char *text, size_t len, GR_STYPE *lval, 
                         (int)len, text);
             a->kind = ARG_BADNUM;
             a->v.num = 0;
+        } else if (v == 0 && gr_number_nonzero(text, len)) {   /* underflowed to zero */
+            gr_error_at(ctx, NPSOFF_RULE_BAD_NUMBER, *loc,
+                        "number '%.*s' underflows to 0: it is below the smallest double, about 4.9e-324",
+                        (int)len, text);
+            npsoff_diags_hint(ctx->sink, "write 0 if zero is meant, or check the exponent");
+            a->kind = ARG_BADNUM;
+            a->v.num = 0;
         }
     } else {
         set_arg(a, ARG_BADNUM, loc, len);

@@ -190,6 +190,12 @@ bool gr_number(const char *s, size_t len, double *out, bool *is_integer) {
     return true;
 }
 
+bool gr_number_nonzero(const char *s, size_t len) {
+    for (size_t i = 0; i < len && s[i] != 'e' && s[i] != 'E'; i++)
+        if (s[i] >= '1' && s[i] <= '9') return true;
+    return false;
+}
+
 /* ---- argument vectors and nodes ---- */
 
 void gr_argvec_take(parse_ctx *ctx, argvec *out) {

@@ -105,6 +105,9 @@ size_t gr_read(parse_ctx *ctx, char *buf, size_t max);
 
 /* Converts a number token; false when it is not a C decimal number (ARG_BADNUM). */
 bool gr_number(const char *s, size_t len, double *out, bool *is_integer);
+/* Whether a number gr_number accepted has a non-zero digit in its mantissa (so that a value of
+ * 0 means it underflowed). */
+bool gr_number_nonzero(const char *s, size_t len);
 
 /* Argument vectors and AST construction, called from parser actions. */
 void gr_argvec_take(parse_ctx *ctx, argvec *out);

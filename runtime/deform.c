@@ -657,7 +657,7 @@ static npsoff_status explode(npsoff_env *env, const double world[3], const doubl
 npsoff_explosion_def npsoff_explosion_default_def(void) {
     npsoff_explosion_def d;
     memset(&d, 0, sizeof d);
-    d.duration = 0.1;
+    d.duration = npsoff_default.force_duration;
     return d;
 }
 

@@ -57,7 +57,7 @@ npsoff_force_def npsoff_force_default_def(void) {
     d.direction[0] = 1;
     d.magnitude_low = -INFINITY;
     d.magnitude_high = INFINITY;
-    d.duration = 0.1;
+    d.duration = npsoff_default.force_duration;
     return d;
 }
 
@@ -391,8 +391,8 @@ npsoff_global_def npsoff_global_default_def(void) {
     npsoff_global_def d;
     memset(&d, 0, sizeof d);
     d.type = NPSOFF_GRAVITY;
-    d.direction[1] = -1;
-    d.acceleration = 9.80665;
+    for (int k = 0; k < 3; k++) d.direction[k] = npsoff_default.global_direction[k];
+    d.acceleration = npsoff_default.gravity_acceleration;
     return d;
 }
 

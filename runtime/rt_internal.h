@@ -8,6 +8,7 @@
 #include <stddef.h>
 #include <stdint.h>
 
+#include "npsoff/defaults.h"
 #include "npsoff/runtime.h"
 
 #define RT_NONE UINT32_MAX

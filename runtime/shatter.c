@@ -649,7 +649,7 @@ npsoff_status shatter_refine(const double tri[3][3], double max_edge, shatter_tr
 shatter_def shatter_default_def(void) {
     shatter_def d;
     d.blast = shatter_default_blast();
-    d.duration = 0.1;
+    d.duration = npsoff_default.force_duration;
     d.mass = 1;
     d.max_edge = SHATTER_MAX_EDGE;
     return d;

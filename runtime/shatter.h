@@ -19,6 +19,7 @@
 #include <stddef.h>
 #include <stdint.h>
 
+#include "npsoff/defaults.h"
 #include "npsoff/npsoff.h"
 
 /* ---- pressure ---- */

@@ -13,6 +13,7 @@
 #ifndef OFFC_SPRING_H
 #define OFFC_SPRING_H
 
+#include "npsoff/defaults.h"
 #include "npsoff/npsoff.h"
 
 typedef struct spring_def {
@@ -21,8 +22,8 @@ typedef struct spring_def {
     double kd;   /* N s/m, >= 0: the damping constant */
 } spring_def;
 
-#define SPRING_DEFAULT_HZ 10.0  /* the default natural frequency */
-#define SPRING_DEFAULT_ZETA 1.0 /* the default damping ratio: critical, no overshoot */
+#define SPRING_DEFAULT_HZ (npsoff_default.bend_frequency)        /* the default natural frequency */
+#define SPRING_DEFAULT_ZETA (npsoff_default.bend_damping_ratio) /* the default damping ratio: critical */
 
 /* The constants a polygon of this mass gets when the file gives none: natural frequency
  * SPRING_DEFAULT_HZ, critically damped: ks = m (2 pi f)^2, kd = 2 m (2 pi f). */

@@ -585,8 +585,10 @@ static void gen_physics(gen *g) {
         gen_printf(g, "    inertia");
         for (int k = 0; k < 3; k++)
             gen_num(g, s * gen_range(g, 1, 1.5));
+        /* Products under 1% of the moments: a larger one whose sign is the geometry's
+         * opposite is warned about [inertia-product-sign]. */
         for (int k = 0; k < 3; k++)
-            gen_num(g, s * gen_range(g, -0.05, 0.05));
+            gen_num(g, s * gen_range(g, -0.005, 0.005));
         gen_printf(g, "\n");
     }
     if (gen_chance(g, 0.5)) gen_printf(g, "    elasticity"), gen_num(g, gen_unit(g)), gen_printf(g, "\n");
@@ -946,7 +948,7 @@ static void test_small_object_exact_text(void **state) {
                         "setmaterial brass\n"
                         "defsphere knob\n"
                         "    radius 0.0762\n"
-                        "    center 0 0.9144000000000001 0\n"
+                        "    center 0 0.9144 0\n"
                         "    quality 16\n"
                         "defend\n"
                         "\n"
@@ -964,8 +966,8 @@ static void test_small_object_exact_text(void **state) {
                         "    vertices 4\n"
                         "        1.2192 0 -0.1524\n"
                         "        1.0668 0 0.1524\n"
-                        "        0.9144000000000001 0 -0.1524\n"
-                        "        1.0668 0.3048 -0.030480000000000004\n"
+                        "        0.9144 0 -0.1524\n"
+                        "        1.0668 0.3048 -0.03048\n"
                         "    faces 4\n"
                         "        3  0 1 2\n"
                         "        3  3 0 2\n"
@@ -1136,7 +1138,7 @@ static void test_keys_and_bend_spring(void **state) {
                 "\n"
                 "defphysics\n"
                 "    mass_amount 29.187805874412728\n"
-                "    bend_stiffness 1459.3902937206362\n"
+                "    bend_stiffness 1459.3902937206365\n"
                 "    bend_damping 0\n"
                 "defend\n"
                 "\n"
@@ -1146,8 +1148,8 @@ static void test_keys_and_bend_spring(void **state) {
                 "defend\n"
                 "\n"
                 "defcontrol stick\n"
-                "    rotation_lower 0 0 -0.5235987755982988\n"
-                "    rotation_upper 0 0 0.5235987755982988\n"
+                "    rotation_lower 0 0 -0.5235987755982989\n"
+                "    rotation_upper 0 0 0.5235987755982989\n"
                 "defend\n"
                 "\n"
                 "defcontrol pedals\n"
@@ -1158,9 +1160,9 @@ static void test_keys_and_bend_spring(void **state) {
                 "defmapping stick_to_elevator\n"
                 "    object stick\n"
                 "    force elevator\n"
-                "    key_rotation pitch -0.5235987755982988  -3.048 0 0  0 -222.41108076302498 0\n"
+                "    key_rotation pitch -0.5235987755982989  -3.048 0 0  0 -222.411080763025 0\n"
                 "    key_rotation pitch 0  -3.048 0 0  0 0 0\n"
-                "    key_rotation pitch 0.5235987755982988  -3.2004 0 0  0 355.85772922084 0\n"
+                "    key_rotation pitch 0.5235987755982989  -3.2004 0 0  0 355.85772922084 0\n"
                 "defend\n"
                 "\n"
                 "defmapping pedals_to_elevator\n"
@@ -1233,7 +1235,9 @@ static void test_unwritable_keys_refused(void **state) {
 static void test_unit_vectors_and_awkward_numbers(void **state) {
     (void)state;
     const char *text =
-        UNITS "defcylinder radius 0.1 height 0.30000000000000004 axis 0.6 0.8 0 defend\n"
+        /* The needle of a cone has no inertia a body can have: it is stated instead. */
+        UNITS "defphysics mass_amount 1 inertia 1 1 1 0 0 0 defend\n"
+              "defcylinder radius 0.1 height 0.30000000000000004 axis 0.6 0.8 0 defend\n"
               "defcone radius 1e-7 height 1e21 center -0 0 -0 axis 0.57735 0.57735 0.57735 defend\n"
               "defline 2 -0 -0 -0 1 1 1\n"
               "defpoly 0.123 0.456 0.789 3  0 0 0  1 -2 1  1e-300 2 0\n";

@@ -10,8 +10,9 @@
 
 #include <math.h>
 
-/* The jet (examples/jet.off): 16 t; inertia Ixx 35000, Iyy 210000, Izz 185000 kg m^2 and a
- * product of 1500 between x and y, so the roll-yaw block inverts with this determinant. */
+/* The jet (examples/jet.off): 16 t; inertia Ixx 35000, Iyy 210000, Izz 185000 kg m^2 and the
+ * tensor entry Ixy = -(integral of x y dm) = 1500, so the roll-yaw block [[IXX, IXY], [IXY,
+ * IYY]] inverts to [[IYY, -IXY], [-IXY, IXX]] / DET. */
 #define MASS 16000.0
 #define IXX 35000.0
 #define IYY 210000.0
@@ -122,7 +123,7 @@ static void test_stick_right_rolls_right(void **st) {
     delta(&s, &n, dv, dw);
     assert_true(s.w[0] > 0);
     near(dw[0], IYY / DET * 80000 * DT, 1e-12, "roll rate");
-    near(dw[1], IXY / DET * 80000 * DT, 1e-12, "the yaw the product of inertia couples in");
+    near(dw[1], -IXY / DET * 80000 * DT, 1e-12, "the yaw the product of inertia couples in");
     near(dw[2], 0, 1e-15, "no pitch");
     near(dv[1], 0, 1e-12, "the lift changes cancel");
     /* stick left: the mirror image */
@@ -141,13 +142,13 @@ static void test_pedals_yaw(void **st) {
     double dv[3], dw[3];
     delta(&s, &n, dv, dw);
     assert_true(s.w[1] > 0);
-    near(dw[1], (IXY * 9250 + IXX * 22800) / DET * DT, 1e-12, "yaw rate");
-    near(dw[0], (IYY * 9250 + IXY * 22800) / DET * DT, 1e-12, "roll from the fin");
+    near(dw[1], (-IXY * 9250 + IXX * 22800) / DET * DT, 1e-12, "yaw rate");
+    near(dw[0], (IYY * 9250 - IXY * 22800) / DET * DT, 1e-12, "roll from the fin");
     near(dv[2], 5000 / MASS * DT, 1e-15, "side force");
     /* the other pedal */
     s = drive("pedals.rot=0,-20,0", NULL, NULL);
     delta(&s, &n, dv, dw);
-    near(dw[1], -(IXY * 9250 + IXX * 22800) / DET * DT, 1e-12, "right pedal");
+    near(dw[1], -(-IXY * 9250 + IXX * 22800) / DET * DT, 1e-12, "right pedal");
     near(dv[2], -5000 / MASS * DT, 1e-15, "side force the other way");
 }
 

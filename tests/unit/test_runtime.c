@@ -1553,7 +1553,7 @@ static void check_jet(npsoff_env *env, npsoff_object_id id) {
     assert_int_equal(npsoff_object_mass(env, id, &m), NPSOFF_OK);
     assert_true(m == 16000);
     assert_int_equal(npsoff_object_inertia(env, id, inertia), NPSOFF_OK);
-    assert_true(inertia[0][0] == 35000 && inertia[0][1] == -1500 && inertia[1][1] == 210000);
+    assert_true(inertia[0][0] == 35000 && inertia[0][1] == 1500 && inertia[1][1] == 210000);
     const char *want[] = {"left_engine", "right_engine", "left_aileron", "right_aileron", "stabilizer", "rudder"};
     int k = 0;
     for (npsoff_force_id f = npsoff_object_next_force(env, id, NPSOFF_NULL_FORCE); !npsoff_force_is_null(f);

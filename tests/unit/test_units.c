@@ -114,6 +114,13 @@ static void test_kilos_is_kilograms(void **state) {
     assert_string_equal(r.actual, "mass");
 }
 
+/* A dimension's factor as one double (hi + lo rounded: hi). */
+static double factor_of(lang_dim dim, const double base[BASE_COUNT]) {
+    units_factor f = units_dim_factor(dim, base);
+    assert_true(f.hi + f.lo == f.hi);
+    return f.hi;
+}
+
 static void test_derived_factors(void **state) {
     (void)state;
     const double ft = 0.3048, lbf = 4.4482216152605, lb = 0.45359237, slug = 14.593902937206;
@@ -122,19 +129,114 @@ static void test_derived_factors(void **state) {
     us[BASE_MASS] = resolve_ok("lb", BASE_MASS);
     slugs[BASE_MASS] = resolve_ok("slug", BASE_MASS);
     /* Exact compositions of the definitions, and the rounded values NIST prints. */
-    expect_close(units_dim_factor(DIM_DENSITY, us), lb / (ft * ft * ft), 1e-15, "lb/ft^3");
-    expect_close(units_dim_factor(DIM_DENSITY, us), 16.01846, 1e-6, "lb/ft^3 (NIST)");
-    expect_close(units_dim_factor(DIM_PRESSURE, us), lbf / (ft * ft), 1e-15, "psf");
-    expect_close(units_dim_factor(DIM_PRESSURE, us), 47.88026, 1e-6, "psf (NIST)");
-    expect_close(units_dim_factor(DIM_VELOCITY, us), 0.3048, 1e-15, "ft/s");
-    expect_close(units_dim_factor(DIM_INERTIA, slugs), slug * ft * ft, 1e-9, "slug ft^2");
-    expect_close(units_dim_factor(DIM_INERTIA, slugs), 1.355818, 1e-6, "slug ft^2 (NIST)");
-    expect_close(units_dim_factor(DIM_ANGVEL, us), PI / 180.0, 1e-15, "deg/s");
-    expect_close(units_dim_factor(DIM_QDRAG, us), lbf / (ft * ft), 1e-15, "lbf s^2/ft^2");
-    assert_true(units_dim_factor(DIM_NONE, us) == 1.0);
-    assert_true(units_dim_factor(DIM_WHOLE, us) == 1.0);
-    /* Integer powers by multiplication: a cube of 0.3048 is three multiplications, not pow(). */
-    assert_true(units_dim_factor(DIM_INV_LENGTH2, us) == 1.0 / (ft * ft));
+    expect_close(factor_of(DIM_DENSITY, us), lb / (ft * ft * ft), 1e-15, "lb/ft^3");
+    expect_close(factor_of(DIM_DENSITY, us), 16.01846, 1e-6, "lb/ft^3 (NIST)");
+    expect_close(factor_of(DIM_PRESSURE, us), lbf / (ft * ft), 1e-15, "psf");
+    expect_close(factor_of(DIM_PRESSURE, us), 47.88026, 1e-6, "psf (NIST)");
+    expect_close(factor_of(DIM_VELOCITY, us), 0.3048, 1e-15, "ft/s");
+    expect_close(factor_of(DIM_INERTIA, slugs), slug * ft * ft, 1e-9, "slug ft^2");
+    expect_close(factor_of(DIM_INERTIA, slugs), 1.355818, 1e-6, "slug ft^2 (NIST)");
+    expect_close(factor_of(DIM_ANGVEL, us), PI / 180.0, 1e-15, "deg/s");
+    expect_close(factor_of(DIM_QDRAG, us), lbf / (ft * ft), 1e-15, "lbf s^2/ft^2");
+    assert_true(factor_of(DIM_NONE, us) == 1.0);
+    assert_true(factor_of(DIM_WHOLE, us) == 1.0);
+    /* Each is the double nearest the exact composition of the definitions (the values from
+     * 50-digit decimal arithmetic), not the product of doubles: 1 / (ft * ft) in doubles is
+     * 10.763910416709721. */
+    assert_true(factor_of(DIM_INV_LENGTH2, us) == 10.763910416709722);
+    assert_true(factor_of(DIM_PRESSURE, us) == 47.880258980335846);
+    assert_true(factor_of(DIM_INERTIA, slugs) == 1.3558179483314003);
+    assert_true(factor_of(DIM_DENSITY, us) == 16.018463373960138);
+}
+
+/* The conversion rounds once: the double nearest the number written times the unit's
+ * definition (the expected values from 50-digit decimal arithmetic). */
+static void test_conversion_rounds_once(void **state) {
+    (void)state;
+    double feet[BASE_COUNT], si[BASE_COUNT];
+    units_defaults(si);
+    units_defaults(feet);
+    feet[BASE_LENGTH] = resolve_ok("feet", BASE_LENGTH);
+    feet[BASE_MASS] = resolve_ok("slugs", BASE_MASS);
+    feet[BASE_FORCE] = resolve_ok("lbf", BASE_FORCE);
+    units_table t, s, inch;
+    units_table_init(&t, feet);
+    units_table_init(&s, si);
+    double inches[BASE_COUNT];
+    memcpy(inches, si, sizeof inches);
+    inches[BASE_LENGTH] = resolve_ok("inches", BASE_LENGTH);
+    units_table_init(&inch, inches);
+    /* 3 * 0.3048 in doubles is 0.9144000000000001; 2.5 * 14.593902937206364 is
+     * 36.48475734301591, one ulp below the nearest. */
+    assert_true(units_apply(3, t.dim[DIM_LENGTH]) == 0.9144);
+    assert_true(units_apply(2.5, t.dim[DIM_MASS]) == 36.484757343015914);
+    assert_true(units_apply(0.1, t.dim[DIM_LENGTH]) == 0.03048);
+    /* pi/6 rounds to ...989, not to M_PI / 6 = ...988. */
+    assert_true(units_apply(30, s.dim[DIM_ANGLE]) == 0.5235987755982989);
+    assert_true(units_apply(90, s.dim[DIM_ANGLE]) == 1.5707963267948966);
+    assert_true(units_apply(180, s.dim[DIM_ANGLE]) == 3.141592653589793);
+    /* A factor of 1 is the identity, -0 included; the ends of the range saturate. */
+    assert_true(units_apply(-0.0, s.dim[DIM_LENGTH]) == 0 && signbit(units_apply(-0.0, s.dim[DIM_LENGTH])));
+    assert_true(isinf(units_apply(1e308, t.dim[DIM_MASS])));
+    assert_true(units_apply(5e-324, t.dim[DIM_LENGTH]) == 0);
+    /* From feet to inches: 10 ft is 120 in, and 120 in compiles to what 10 ft does. */
+    bool exact;
+    double x = units_rewrite_value(10, t.dim[DIM_LENGTH], inch.dim[DIM_LENGTH], &exact);
+    assert_true(exact && x == 120);
+    assert_true(units_apply(x, inch.dim[DIM_LENGTH]) == units_apply(10, t.dim[DIM_LENGTH]));
+}
+
+/* What `offc normalise` writes compiles back to what the original compiles to: into SI for
+ * every double, and between other units whenever a double that does exists. */
+static void test_rewrite_values_compile_back(void **state) {
+    (void)state;
+    static const char *const lengths[] = {"meters", "feet", "inches", "miles", "nautical_miles", "millimeters"};
+    static const char *const masses[] = {"kilograms", "slugs", "pounds", "grams"};
+    uint64_t seed = 0x2545F4914F6CDD1Dull;
+    size_t tried = 0, inexact = 0;
+    for (size_t a = 0; a < sizeof lengths / sizeof *lengths; a++)
+        for (size_t b = 0; b < sizeof masses / sizeof *masses; b++) {
+            double from[BASE_COUNT], to[BASE_COUNT], si[BASE_COUNT];
+            units_defaults(from);
+            units_defaults(si);
+            si[BASE_ANGLE] = 1;
+            from[BASE_LENGTH] = resolve_ok(lengths[a], BASE_LENGTH);
+            from[BASE_MASS] = resolve_ok(masses[b], BASE_MASS);
+            memcpy(to, from, sizeof to);
+            to[BASE_LENGTH] = resolve_ok(lengths[(a + 1) % (sizeof lengths / sizeof *lengths)], BASE_LENGTH);
+            to[BASE_MASS] = resolve_ok(masses[(b + 3) % (sizeof masses / sizeof *masses)], BASE_MASS);
+            units_table f, t, s;
+            units_table_init(&f, from);
+            units_table_init(&t, to);
+            units_table_init(&s, si);
+            for (int i = 0; i < 2000; i++) {
+                seed ^= seed << 13, seed ^= seed >> 7, seed ^= seed << 17;
+                /* decimals as people write them, and raw doubles over a wide range */
+                double v = i % 2 ? (double)(seed % 2000001) / 1000.0 - 1000.0
+                                 : ldexp((double)(seed >> 11) / 9007199254740992.0, (int)(seed % 200) - 100);
+                lang_dim dim = (lang_dim)(seed % DIM_COUNT);
+                double want = units_apply(v, f.dim[dim]);
+                bool exact;
+                double x = units_rewrite_value(v, f.dim[dim], s.dim[dim], &exact);
+                if (!exact || x != want) fail_msg("%.17g to SI: %.17g, want %.17g", v, x, want);
+                x = units_rewrite_value(v, f.dim[dim], t.dim[dim], &exact);
+                tried++;
+                if (!exact) {
+                    /* No double compiles back exactly: the nearest is one ulp off. */
+                    double got = units_apply(x, t.dim[dim]);
+                    if (got != nextafter(want, INFINITY) && got != nextafter(want, -INFINITY))
+                        fail_msg("%.17g %s/%s: %.17g compiles to %.17g, more than an ulp from %.17g", v, lengths[a],
+                                 masses[b], x, got, want);
+                    inexact++;
+                    continue;
+                }
+                if (units_apply(x, t.dim[dim]) != want)
+                    fail_msg("%.17g %s/%s: %.17g compiles to %.17g, want %.17g", v, lengths[a], masses[b], x,
+                             units_apply(x, t.dim[dim]), want);
+            }
+        }
+    /* Between units other than SI a value sometimes has no exact rewrite (5% of these). */
+    if (inexact * 10 > tried) fail_msg("%zu of %zu values had no exact rewrite", inexact, tried);
 }
 
 static void test_defaults_and_si_words(void **state) {
@@ -368,6 +470,8 @@ int main(void) {
         cmocka_unit_test(test_builtins_need_no_database),
         cmocka_unit_test(test_kilos_is_kilograms),
         cmocka_unit_test(test_derived_factors),
+        cmocka_unit_test(test_conversion_rounds_once),
+        cmocka_unit_test(test_rewrite_values_compile_back),
         cmocka_unit_test(test_defaults_and_si_words),
         cmocka_unit_test(test_dimension_mismatches),
         cmocka_unit_test(test_malformed_words),
