@@ -207,7 +207,15 @@ static const char *inertia_problem(const double I[3][3], double tol) {
     double m2 = a * dd - b * b;
     double det = a * (dd * f - e * e) - b * (b * f - c * e) + c * (b * e - c * dd);
     if (!(a > 0 && dd > 0 && f > 0)) return "a moment is not positive";
-    if (!(m2 > 0) || !(det > 0)) return "the tensor is not positive definite";
+    if (!(m2 > 0) || !(det > 0)) {
+        /* The same test on the tensor scaled to order 1 tells a tiny tensor from a singular one. */
+        double k = 1 / fmax(a, fmax(dd, f));
+        double sa = a * k, sb = b * k, sc = c * k, sd = dd * k, se = e * k, sf = f * k;
+        double sm2 = sa * sd - sb * sb;
+        double sdet = sa * (sd * sf - se * se) - sb * (sb * sf - sc * se) + sc * (sb * se - sc * sd);
+        if (isfinite(k) && sm2 > 0 && sdet > 0) return "its moments are too small for a double: their determinant underflows";
+        return "the tensor is not positive definite";
+    }
     double scale = a + dd + f;
     if (a > dd + f + tol * scale || dd > a + f + tol * scale || f > a + dd + tol * scale)
         return "a moment is larger than the sum of the other two";
@@ -267,6 +275,11 @@ static void stand_in(defaults_ctx *d, bool mass_given) {
     }
     d->standin = true;
     d->standin_radius = r;
+    const char *why = ph->computed & NPSOFF_COMPUTED_INERTIA ? inertia_problem((const double(*)[3])ph->inertia, 1e-6)
+                                                              : NULL;
+    if (why && isfinite(ph->mass))
+        check_report(&d->cc->check, NPSOFF_RULE_IMPOSSIBLE_INERTIA, field_span(d, KW_MASS_AMOUNT),
+                     "the inertia of a solid sphere of %g kg at %g kg/m^3 cannot be simulated (%s)", ph->mass, rho, why);
     note_computed(d,
                   "nothing to weigh: the object is weighed as a solid sphere of radius %g m at %g kg/m^3, %g kg, "
                   "centred at its centre of mass (inertia %g kg m^2 about each axis)",
@@ -559,8 +572,9 @@ static void bounds(defaults_ctx *d) {
 /* ---- what the runtime will refuse ---- */
 
 /* Values that computing made non-finite (a geometry too large for a double, a density too
- * high): the runtime refuses them, so lint does.  The given ones were checked as converted. */
-static void expect_finite(defaults_ctx *d, const char *what, const double *v, size_t n) {
+ * high): the runtime refuses them, so lint does, naming the first (the rest follow from it).
+ * The given ones were checked as converted.  False once one is reported. */
+static bool expect_finite(defaults_ctx *d, const char *what, const double *v, size_t n) {
     for (size_t i = 0; i < n; i++)
         if (!isfinite(v[i])) {
             if (isnan(v[i]))
@@ -570,25 +584,24 @@ static void expect_finite(defaults_ctx *d, const char *what, const double *v, si
                 check_report(&d->cc->check, NPSOFF_RULE_NON_FINITE, line_span(0),
                              "the object's %s is %s: it overflows a double", what, v[i] > 0 ? "infinite" : "-infinite");
             npsoff_diags_hint(d->cc->check.sink, "the geometry is too large for its units, or the density too high");
-            return;
+            return false;
         }
+    return true;
 }
 
 static void check_finite(defaults_ctx *d) {
     const npsoff_physics *ph = &d->ir->physics;
-    expect_finite(d, "volume", &ph->volume, 1);
-    expect_finite(d, "surface area", &ph->surface_area, 1);
-    expect_finite(d, "mass", &ph->mass, 1);
-    expect_finite(d, "centre of mass", ph->center_of_mass, 3);
-    expect_finite(d, "inertia", &ph->inertia[0][0], 9);
-    expect_finite(d, "bounding sphere", ph->sphere_center, 3);
-    expect_finite(d, "bounding sphere radius", &ph->sphere_radius, 1);
-    expect_finite(d, "bounding box", ph->box_min, 3);
-    expect_finite(d, "bounding box", ph->box_max, 3);
-    expect_finite(d, "extent along X", &ph->bv_longitude, 1);
-    expect_finite(d, "extent along Y", &ph->bv_vertical, 1);
-    expect_finite(d, "extent along Z", &ph->bv_latitude, 1);
-    expect_finite(d, "viewpoint", ph->viewpoint, 3);
+    bool ok = expect_finite(d, "volume", &ph->volume, 1) && expect_finite(d, "surface area", &ph->surface_area, 1) &&
+              expect_finite(d, "mass", &ph->mass, 1) && expect_finite(d, "centre of mass", ph->center_of_mass, 3) &&
+              expect_finite(d, "inertia", &ph->inertia[0][0], 9) &&
+              expect_finite(d, "bounding sphere", ph->sphere_center, 3) &&
+              expect_finite(d, "bounding sphere radius", &ph->sphere_radius, 1) &&
+              expect_finite(d, "bounding box", ph->box_min, 3) && expect_finite(d, "bounding box", ph->box_max, 3) &&
+              expect_finite(d, "extent along X", &ph->bv_longitude, 1) &&
+              expect_finite(d, "extent along Y", &ph->bv_vertical, 1) &&
+              expect_finite(d, "extent along Z", &ph->bv_latitude, 1) &&
+              expect_finite(d, "viewpoint", ph->viewpoint, 3);
+    if (!ok) return;
     /* A mass the runtime cannot take the reciprocal of. */
     if (isfinite(ph->mass) && !isfinite(1 / ph->mass))
         check_report(&d->cc->check, NPSOFF_RULE_BAD_MASS, field_span(d, KW_MASS_AMOUNT),

@@ -194,7 +194,9 @@ static npsoff_status finish(compile_ctx *cc, npsoff_status st, npsoff_lint_stats
             ir->internal = in;
             ir->release = release_compiled;
             arena_init(&in->mem);
-            if (!lower_ir(cc, ir) || !compute_defaults(cc, ir)) st = NPSOFF_ERR_NOMEM;
+            /* A number that overflows in SI stops here: what is computed from it means nothing. */
+            if (!lower_ir(cc, ir)) st = NPSOFF_ERR_NOMEM;
+            else if (npsoff_diags_errors(sink) == errors_before && !compute_defaults(cc, ir)) st = NPSOFF_ERR_NOMEM;
             /* The IR owns the geometry from here on. */
             in->geometry = cc->geometry;
             irb_init(&cc->geometry);
