@@ -284,12 +284,10 @@ static void test_huge_and_tiny_coordinates(void **state) {
     expect_at(s, "normal-mismatch", 7, "stated normal is 54.7 degrees from the winding's normal");
     expect_at(s, "non-planar-polygon", 8, "polygon is not planar: vertex 4 is 5e+198 off its plane");
     expect_at(s, "normal-mismatch", 8, "stated normal is 1.91 degrees from the winding's normal");
-    /* The whole object is 2e308 m across: its bounds and area hold in no double, and the
-     * runtime would refuse it, so lint does (once for each value it cannot hold). */
+    /* The whole object is 2e308 m across: its area and bounds hold in no double, and the
+     * runtime would refuse it, so lint does (once: the first value it cannot hold). */
     expect_at(s, "non-finite", 0, "the object's surface area cannot be computed: the numbers overflow a double on the way");
-    expect_at(s, "non-finite", 0, "the object's bounding sphere radius is infinite: it overflows a double");
-    expect_at(s, "non-finite", 0, "the object's extent along X is infinite: it overflows a double");
-    expect_count(s, 8);
+    expect_count(s, 6);
 }
 
 /* ---- defpmesh ---- */
