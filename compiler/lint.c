@@ -179,8 +179,8 @@ static npsoff_status finish(compile_ctx *cc, npsoff_status st, npsoff_lint_stats
     if (st == NPSOFF_OK && clean && ast->nitems == 0) {
         npsoff_span whole = {0, 0, 0, 0};
         npsoff_diags_add(sink, npsoff_rule_severity(NPSOFF_RULE_EMPTY_OBJECT), NPSOFF_RULE_EMPTY_OBJECT, ast->path,
-                         whole, "the file defines nothing: it has no blocks or statements, only %s",
-                         ast->bytes ? "comments and white space" : "no bytes at all");
+                         whole, "the file defines nothing: %s",
+                         ast->bytes ? "it has only comments and white space" : "it is empty");
         npsoff_diags_hint(sink, "an object needs geometry, physics or definitions; is this the file you meant?");
     }
     if (st == NPSOFF_OK && clean) {

@@ -4,6 +4,9 @@
  *   NAME.txt   the text report (stderr, no colour), then a last line "exit: N"
  *   NAME.json  the JSON report (stdout)
  *   NAME.args  optional: extra lint options, one per line (e.g. --verbose)
+ * Inputs in a folder named info/ are run through `offc info` instead: NAME.txt is its text
+ * output (stdout), then its diagnostics after a line "--- stderr", then "exit: N"; NAME.json
+ * its JSON output (the diagnostics are the same either way).
  * With GOLDEN_UPDATE=1 in the environment the expectations are rewritten instead: review the
  * diff by hand before committing, never regenerate blindly. */
 #define _GNU_SOURCE
@@ -114,6 +117,23 @@ static void test_golden(void **state) {
         extra[nextra++] = line;
 
     char *out, *err;
+    if (strstr(gc->path, "/info/")) {
+        char *info_args[8] = {(char *)offc, "info", gc->path, NULL};
+        char *json_info_args[8] = {(char *)offc, "info", "--format=json", gc->path, NULL};
+        int rc = run_offc(info_args, &out, &err);
+        size_t n = strlen(out) + strlen(err) + 64;
+        char *report = malloc(n);
+        snprintf(report, n, "%s--- stderr\n%sexit: %d\n", out, err, rc);
+        expect_file(txt, report);
+        free(report);
+        char *jout, *jerr;
+        int rc2 = run_offc(json_info_args, &jout, &jerr);
+        assert_string_equal(jerr, err); /* the format never changes the diagnostics */
+        assert_int_equal(rc2, rc);
+        expect_file(json, jout);
+        free(out), free(err), free(jout), free(jerr), free(args_text);
+        return;
+    }
     char *text_args[16] = {(char *)offc, "lint", "--color=never"};
     char *json_args[16] = {(char *)offc, "lint", "--format=json"};
     for (int i = 0; i < nextra; i++) text_args[3 + i] = json_args[3 + i] = extra[i];

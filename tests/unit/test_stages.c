@@ -6,8 +6,11 @@
  * that are weighed; and a stated tensor with the aerospace sign of its products is caught.
  *
  * The IR comparison, the example list and the random object generator are test_ascii.c's. */
+#define _GNU_SOURCE /* testcli.h: mkdtemp, nftw */
 #define TEST_ASCII_SHARED_ONLY
 #include "test_ascii.c"
+
+#include "testcli.h"
 
 #include "lang.h"
 #include "npsoff/defaults.h"
@@ -406,8 +409,8 @@ static void test_nothing_to_weigh_stands_in_as_a_sphere(void **state) {
     npsoff_ir_free(ir);
 
     /* An empty file is said to be one, and only that. */
-    expect_rule("", "empty-object", 1, "no bytes at all");
-    expect_rule("/* a comment */\n", "empty-object", 1, "only comments and white space");
+    expect_rule("", "empty-object", 1, "the file defines nothing: it is empty");
+    expect_rule("/* a comment */\n", "empty-object", 1, "it has only comments and white space");
     expect_rule("/* a comment */\n", "missing-units", 0, NULL);
     expect_rule(UNITS_SI, "empty-object", 0, NULL);
     expect_rule("/* never closed\n", "empty-object", 0, NULL);
@@ -517,13 +520,57 @@ static void test_inertia_product_sign(void **state) {
     expect_rule(UNITS_SI "defphysics mass_amount 1 inertia 1 1 1 0.3 0 0 defend\n", "inertia-product-sign", 0, NULL);
 }
 
+/* ======== offc info ======== */
+
+/* Several files, as lint takes them: each shown in turn, the errors of one on stderr, the
+ * exit status the worst; JSON one object per line. */
+static void test_info_takes_several_files(void **state) {
+    (void)state;
+    tcli_spit("crate.off", edge_objects[0].text);
+    tcli_spit("bad.off", UNITS_SI "defphysics mass_amount -1 defend\n");
+    char crate[PATH_MAX], bad[PATH_MAX];
+    snprintf(crate, sizeof crate, "%s", at("crate.off"));
+    snprintf(bad, sizeof bad, "%s", at("bad.off"));
+    char *out, *err;
+    assert_int_equal(TCLI_RUN(NULL, &out, &err, "info", crate, bad, "examples/jet.off"), 1);
+    char *second = strstr(out, "\n\nexamples/jet.off\n");
+    assert_non_null(second);
+    assert_true(strncmp(out, crate, strlen(crate)) == 0);
+    assert_null(strstr(out, "bad.off"));
+    assert_non_null(strstr(err, "'mass_amount' is -1; it must be positive [bad-mass]"));
+    /* what the user asks next: the density the jet has, its state, bounds, forces, controls */
+    assert_non_null(strstr(second, "\n  density          462.722 kg/m^3  (computed: mass_amount over the volume weighed)\n"));
+    assert_non_null(strstr(second, "\n  linear velocity  150 0 0 m/s (object frame)\n"));
+    assert_non_null(strstr(second, "\n                   linear velocity: x [0, 600], y [-200, 200], z [-50, 50] m/s\n"));
+    assert_non_null(strstr(second, "origin within -5.66 -0.15 -0.55 to -5.16 -0.15 -0.55 m, magnitude 0 to 80000 N\n"));
+    assert_non_null(strstr(second, "\n    throttle             translation 0 0 0 m, from 0 0 0 to 0.1 0 0 m\n"));
+    assert_non_null(strstr(second, "\n    pedals_rudder        pedals -> rudder: matrices rot_to_force_vector\n"));
+    /* the crate says how its inertia came about */
+    assert_non_null(strstr(out, "(computed: nothing to weigh, a solid sphere of radius 0.205751 m)\n"));
+    free(out), free(err);
+
+    assert_int_equal(TCLI_RUN(NULL, &out, &err, "info", "--format=json", crate, "examples/jet.off"), 0);
+    char *nl = strchr(out, '\n');
+    assert_non_null(nl);
+    assert_true(out[0] == '{' && nl[-1] == '}' && nl[1] == '{');
+    assert_int_equal(strchr(nl + 1, '\n')[1], '\0'); /* two lines, two objects */
+    assert_non_null(strstr(out, "\"stand_in\":{\"shape\":\"sphere\",\"radius\":0.20575052447917566}"));
+    /* no placeholder for the bend spring: the runtime computes it, and says how */
+    assert_null(strstr(out, "\"bend_stiffness\":0"));
+    assert_non_null(strstr(out, "\"bend_spring\":{\"frequency\":10,\"damping_ratio\":1}"));
+    assert_non_null(strstr(out, "\"magnitude_low\":0,\"magnitude_high\":80000"));
+    free(out), free(err);
+}
+
 static int setup(void **state) { return testutil_cmocka_alloc(state); }
 static int teardown(void **state) {
     npsoff_shutdown();
     return testutil_libc_alloc(state);
 }
 
-int main(void) {
+int main(int argc, char **argv) {
+    (void)argc;
+    tcli_init(argv[0], "offc-stages");
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(test_defaults_fields_show_the_table),
         cmocka_unit_test(test_defaults_every_stage_reads_the_table),
@@ -536,6 +583,7 @@ int main(void) {
         cmocka_unit_test(test_density_is_the_objects),
         cmocka_unit_test(test_bounds_enclose_the_weighed_solid),
         cmocka_unit_test(test_inertia_product_sign),
+        cmocka_unit_test_setup_teardown(test_info_takes_several_files, tcli_scratch_setup, tcli_scratch_teardown),
     };
     return cmocka_run_group_tests_name("stages", tests, setup, teardown);
 }
