@@ -183,8 +183,10 @@ static void principal_moments(const double I[3][3], double out[3]) {
     double p = sqrt(p2 / 6);
     double B[3][3];
     for (int i = 0; i < 3; i++)
-        for (int j = 0; j < 3; j++) B[i][j] = (I[i][j] - (i == j ? q : 0)) / p;
-    double r = (B[0][0] * (B[1][1] * B[2][2] - B[1][2] * B[2][1]) - B[0][1] * (B[1][0] * B[2][2] - B[1][2] * B[2][0]) +
+        for (int j = 0; j < 3; j++)
+            B[i][j] = (I[i][j] - (i == j ? q : 0)) / p;
+    double r = (B[0][0] * (B[1][1] * B[2][2] - B[1][2] * B[2][1]) -
+                B[0][1] * (B[1][0] * B[2][2] - B[1][2] * B[2][0]) +
                 B[0][2] * (B[1][0] * B[2][1] - B[1][1] * B[2][0])) /
                2;
     double phi = r <= -1 ? PI / 3 : r >= 1 ? 0 : acos(r) / 3;
@@ -213,7 +215,8 @@ static const char *inertia_problem(const double I[3][3], double tol) {
         double sa = a * k, sb = b * k, sc = c * k, sd = dd * k, se = e * k, sf = f * k;
         double sm2 = sa * sd - sb * sb;
         double sdet = sa * (sd * sf - se * se) - sb * (sb * sf - sc * se) + sc * (sb * se - sc * sd);
-        if (isfinite(k) && sm2 > 0 && sdet > 0) return "its moments are too small for a double: their determinant underflows";
+        if (isfinite(k) && sm2 > 0 && sdet > 0)
+            return "its moments are too small for a double: their determinant underflows";
         return "the tensor is not positive definite";
     }
     double scale = a + dd + f;
@@ -221,10 +224,12 @@ static const char *inertia_problem(const double I[3][3], double tol) {
         return "a moment is larger than the sum of the other two";
     double pm[3];
     principal_moments(I, pm);
-    if (pm[0] > pm[1] + pm[2] + tol * scale) return "a principal moment is larger than the sum of the other two";
+    if (pm[0] > pm[1] + pm[2] + tol * scale)
+        return "a principal moment is larger than the sum of the other two";
     /* The smallest moment from the determinant (the trigonometric one loses it to rounding). */
     double smallest = det / (pm[0] * pm[1]);
-    if (!(smallest > 0) || !isfinite(1 / smallest)) return "the smallest principal moment is too small for a double";
+    if (!(smallest > 0) || !isfinite(1 / smallest))
+        return "the smallest principal moment is too small for a double";
     return NULL;
 }
 
@@ -255,13 +260,15 @@ static void stand_in(defaults_ctx *d, bool mass_given) {
         ph->mass = 4 * PI * r * r * r / 3 * rho;
         ph->computed |= NPSOFF_COMPUTED_MASS;
         if (d->physics || ir->nforces) {
-            check_report(&d->cc->check, NPSOFF_RULE_NO_MASS, line_span(0),
-                         "the object has %s but nothing to weigh (%s) and no 'mass_amount': its mass is unknown",
-                         d->physics ? "physics" : "forces",
-                         ir->nlines ? "only lines, which have no mass" : "no polygons, meshes or primitives");
-            npsoff_diags_hint(d->cc->check.sink,
-                              "give 'mass_amount' in 'defphysics' (offc then weighs it as a solid sphere of that "
-                              "mass at its density), or add the geometry that has the mass");
+            check_report(
+                &d->cc->check, NPSOFF_RULE_NO_MASS, line_span(0),
+                "the object has %s but nothing to weigh (%s) and no 'mass_amount': its mass is unknown",
+                d->physics ? "physics" : "forces",
+                ir->nlines ? "only lines, which have no mass" : "no polygons, meshes or primitives");
+            npsoff_diags_hint(
+                d->cc->check.sink,
+                "give 'mass_amount' in 'defphysics' (offc then weighs it as a solid sphere of that "
+                "mass at its density), or add the geometry that has the mass");
         }
     }
     if (isnan(ph->center_of_mass[0])) {
@@ -270,20 +277,24 @@ static void stand_in(defaults_ctx *d, bool mass_given) {
     }
     if (isnan(ph->inertia[0][0])) {
         memset(ph->inertia, 0, sizeof ph->inertia);
-        for (int k = 0; k < 3; k++) ph->inertia[k][k] = 0.4 * ph->mass * r * r;
+        for (int k = 0; k < 3; k++)
+            ph->inertia[k][k] = 0.4 * ph->mass * r * r;
         ph->computed |= NPSOFF_COMPUTED_INERTIA;
     }
     d->standin = true;
     d->standin_radius = r;
-    const char *why = ph->computed & NPSOFF_COMPUTED_INERTIA ? inertia_problem((const double(*)[3])ph->inertia, 1e-6)
-                                                              : NULL;
+    const char *why = ph->computed & NPSOFF_COMPUTED_INERTIA
+                          ? inertia_problem((const double(*)[3])ph->inertia, 1e-6)
+                          : NULL;
     if (why && isfinite(ph->mass))
         check_report(&d->cc->check, NPSOFF_RULE_IMPOSSIBLE_INERTIA, field_span(d, KW_MASS_AMOUNT),
-                     "the inertia of a solid sphere of %g kg at %g kg/m^3 cannot be simulated (%s)", ph->mass, rho, why);
-    note_computed(d,
-                  "nothing to weigh: the object is weighed as a solid sphere of radius %g m at %g kg/m^3, %g kg, "
-                  "centred at its centre of mass (inertia %g kg m^2 about each axis)",
-                  r, rho, ph->mass, 0.4 * ph->mass * r * r);
+                     "the inertia of a solid sphere of %g kg at %g kg/m^3 cannot be simulated (%s)", ph->mass,
+                     rho, why);
+    note_computed(
+        d,
+        "nothing to weigh: the object is weighed as a solid sphere of radius %g m at %g kg/m^3, %g kg, "
+        "centred at its centre of mass (inertia %g kg m^2 about each axis)",
+        r, rho, ph->mass, 0.4 * ph->mass * r * r);
 }
 
 static void mass_properties(defaults_ctx *d, bool *ok) {
@@ -392,11 +403,13 @@ static void check_given_inertia(defaults_ctx *d) {
     const char *why = inertia_problem((const double(*)[3])ph->inertia, 1e-9);
     if (!why) return;
     npsoff_span at = field_span(d, KW_INERTIA);
-    npsoff_diags_add(d->cc->check.sink, NPSOFF_SEV_ERROR, NPSOFF_RULE_IMPOSSIBLE_INERTIA, d->cc->check.file->path, at,
-                     "'inertia' is not physically possible: %s (Ixx %g, Iyy %g, Izz %g)", why, ph->inertia[0][0],
-                     ph->inertia[1][1], ph->inertia[2][2]);
-    npsoff_diags_hint(d->cc->check.sink, "a real body's moments are positive, none larger than the sum of the other "
-                                         "two, and its tensor positive definite; leave 'inertia' out to compute it");
+    npsoff_diags_add(d->cc->check.sink, NPSOFF_SEV_ERROR, NPSOFF_RULE_IMPOSSIBLE_INERTIA,
+                     d->cc->check.file->path, at,
+                     "'inertia' is not physically possible: %s (Ixx %g, Iyy %g, Izz %g)", why,
+                     ph->inertia[0][0], ph->inertia[1][1], ph->inertia[2][2]);
+    npsoff_diags_hint(d->cc->check.sink,
+                      "a real body's moments are positive, none larger than the sum of the other "
+                      "two, and its tensor positive definite; leave 'inertia' out to compute it");
 }
 
 /* A stated tensor whose products of inertia have the signs opposite to those of the geometry
@@ -417,7 +430,8 @@ static void check_product_signs(defaults_ctx *d) {
     for (int k = 0; k < 3; k++) {
         int i = pairs[k][0], j = pairs[k][1];
         double s = S[i][j], g = G[i][j];
-        bool s_big = fabs(s) >= 0.01 * sqrt(S[i][i] * S[j][j]), g_big = fabs(g) >= 0.01 * sqrt(G[i][i] * G[j][j]);
+        bool s_big = fabs(s) >= 0.01 * sqrt(S[i][i] * S[j][j]),
+             g_big = fabs(g) >= 0.01 * sqrt(G[i][i] * G[j][j]);
         if (!s_big || !g_big) continue;
         if ((s > 0) == (g > 0)) continue;
         opposite++;
@@ -431,9 +445,10 @@ static void check_product_signs(defaults_ctx *d) {
                      NPSOFF_RULE_INERTIA_PRODUCT_SIGN, d->cc->check.file->path, field_span(d, KW_INERTIA),
                      "'inertia' gives %s, but the geometry's %s %s: the opposite sign%s", stated,
                      opposite > 1 ? "are" : "is", geometry, opposite > 1 ? "s" : "");
-    npsoff_diags_hint(d->cc->check.sink,
-                      "'inertia' takes the tensor's entries, Ixy = -(integral of x y dm); a product of inertia in "
-                      "the aerospace convention (+integral of x y dm) is written with its sign changed");
+    npsoff_diags_hint(
+        d->cc->check.sink,
+        "'inertia' takes the tensor's entries, Ixy = -(integral of x y dm); a product of inertia in "
+        "the aerospace convention (+integral of x y dm) is written with its sign changed");
 }
 
 /* ---- bounding volumes ---- */
@@ -484,7 +499,7 @@ static void geometry_bounds(defaults_ctx *d) {
             if (i == 0 || v < lo[k]) lo[k] = v;
             if (i == 0 || v > hi[k]) hi[k] = v;
         }
-    mp_bounding_sphere((const double (*)[3])ir->vertices, ir->nvertices, d->center, &d->radius);
+    mp_bounding_sphere((const double(*)[3])ir->vertices, ir->nvertices, d->center, &d->radius);
     d->any = ir->nvertices > 0;
     for (size_t i = 0; i < ir->nprimitives; i++) {
         const npsoff_primitive *p = &ir->primitives[i];
@@ -502,7 +517,8 @@ static void geometry_bounds(defaults_ctx *d) {
         case NPSOFF_CYLINDER:
             box_disc(lo, hi, p->center, p->axis, p->radius);
             box_disc(lo, hi, top, p->axis, p->radius);
-            far = fmax(far_disc(d->center, p->center, p->axis, p->radius), far_disc(d->center, top, p->axis, p->radius));
+            far = fmax(far_disc(d->center, p->center, p->axis, p->radius),
+                       far_disc(d->center, top, p->axis, p->radius));
             break;
         case NPSOFF_CONE:
             box_disc(lo, hi, p->center, p->axis, p->radius);
@@ -549,8 +565,9 @@ static void bounds(defaults_ctx *d) {
         ph->sphere_radius = radius;
         ph->computed |= NPSOFF_COMPUTED_BOUNDING_SPHERE;
     } else if (ph->sphere_radius < d->radius * (1 - slack) && d->any) {
-        npsoff_diags_add(d->cc->check.sink, NPSOFF_SEV_WARNING, NPSOFF_RULE_BOUNDS_TOO_SMALL, d->cc->check.file->path,
-                         field_span(d, KW_BV_RADIUS), "'bv_radius' %g is smaller than the geometry's bounding sphere (%g m)",
+        npsoff_diags_add(d->cc->check.sink, NPSOFF_SEV_WARNING, NPSOFF_RULE_BOUNDS_TOO_SMALL,
+                         d->cc->check.file->path, field_span(d, KW_BV_RADIUS),
+                         "'bv_radius' %g is smaller than the geometry's bounding sphere (%g m)",
                          ph->sphere_radius, d->radius);
     }
     static const struct { lang_kw kw; int axis; const char *name; } extents[] = {
@@ -562,9 +579,10 @@ static void bounds(defaults_ctx *d) {
         if (isnan(*slot)) {
             *slot = size;
         } else if (*slot < geometry * (1 - slack) && d->any) {
-            npsoff_diags_add(d->cc->check.sink, NPSOFF_SEV_WARNING, NPSOFF_RULE_BOUNDS_TOO_SMALL, d->cc->check.file->path,
-                             field_span(d, extents[e].kw), "'%s' %g is smaller than the geometry's extent along %c (%g m)",
-                             extents[e].name, *slot, "XYZ"[k], geometry);
+            npsoff_diags_add(d->cc->check.sink, NPSOFF_SEV_WARNING, NPSOFF_RULE_BOUNDS_TOO_SMALL,
+                             d->cc->check.file->path, field_span(d, extents[e].kw),
+                             "'%s' %g is smaller than the geometry's extent along %c (%g m)", extents[e].name,
+                             *slot, "XYZ"[k], geometry);
         }
     }
 }
@@ -579,11 +597,14 @@ static bool expect_finite(defaults_ctx *d, const char *what, const double *v, si
         if (!isfinite(v[i])) {
             if (isnan(v[i]))
                 check_report(&d->cc->check, NPSOFF_RULE_NON_FINITE, line_span(0),
-                             "the object's %s cannot be computed: the numbers overflow a double on the way", what);
+                             "the object's %s cannot be computed: the numbers overflow a double on the way",
+                             what);
             else
                 check_report(&d->cc->check, NPSOFF_RULE_NON_FINITE, line_span(0),
-                             "the object's %s is %s: it overflows a double", what, v[i] > 0 ? "infinite" : "-infinite");
-            npsoff_diags_hint(d->cc->check.sink, "the geometry is too large for its units, or the density too high");
+                             "the object's %s is %s: it overflows a double", what,
+                             v[i] > 0 ? "infinite" : "-infinite");
+            npsoff_diags_hint(d->cc->check.sink,
+                              "the geometry is too large for its units, or the density too high");
             return false;
         }
     return true;
@@ -591,12 +612,15 @@ static bool expect_finite(defaults_ctx *d, const char *what, const double *v, si
 
 static void check_finite(defaults_ctx *d) {
     const npsoff_physics *ph = &d->ir->physics;
-    bool ok = expect_finite(d, "volume", &ph->volume, 1) && expect_finite(d, "surface area", &ph->surface_area, 1) &&
-              expect_finite(d, "mass", &ph->mass, 1) && expect_finite(d, "centre of mass", ph->center_of_mass, 3) &&
+    bool ok = expect_finite(d, "volume", &ph->volume, 1) &&
+              expect_finite(d, "surface area", &ph->surface_area, 1) &&
+              expect_finite(d, "mass", &ph->mass, 1) &&
+              expect_finite(d, "centre of mass", ph->center_of_mass, 3) &&
               expect_finite(d, "inertia", &ph->inertia[0][0], 9) &&
               expect_finite(d, "bounding sphere", ph->sphere_center, 3) &&
               expect_finite(d, "bounding sphere radius", &ph->sphere_radius, 1) &&
-              expect_finite(d, "bounding box", ph->box_min, 3) && expect_finite(d, "bounding box", ph->box_max, 3) &&
+              expect_finite(d, "bounding box", ph->box_min, 3) &&
+              expect_finite(d, "bounding box", ph->box_max, 3) &&
               expect_finite(d, "extent along X", &ph->bv_longitude, 1) &&
               expect_finite(d, "extent along Y", &ph->bv_vertical, 1) &&
               expect_finite(d, "extent along Z", &ph->bv_latitude, 1) &&

@@ -178,10 +178,11 @@ static npsoff_status finish(compile_ctx *cc, npsoff_status st, npsoff_lint_stats
     /* Nothing but comments and white space (a comment left open is its own error). */
     if (st == NPSOFF_OK && clean && ast->nitems == 0) {
         npsoff_span whole = {0, 0, 0, 0};
-        npsoff_diags_add(sink, npsoff_rule_severity(NPSOFF_RULE_EMPTY_OBJECT), NPSOFF_RULE_EMPTY_OBJECT, ast->path,
-                         whole, "the file defines nothing: %s",
+        npsoff_diags_add(sink, npsoff_rule_severity(NPSOFF_RULE_EMPTY_OBJECT), NPSOFF_RULE_EMPTY_OBJECT,
+                         ast->path, whole, "the file defines nothing: %s",
                          ast->bytes ? "it has only comments and white space" : "it is empty");
-        npsoff_diags_hint(sink, "an object needs geometry, physics or definitions; is this the file you meant?");
+        npsoff_diags_hint(sink,
+                          "an object needs geometry, physics or definitions; is this the file you meant?");
     }
     if (st == NPSOFF_OK && clean) {
         ir = offc_calloc(1, sizeof *ir);
@@ -195,8 +196,10 @@ static npsoff_status finish(compile_ctx *cc, npsoff_status st, npsoff_lint_stats
             ir->release = release_compiled;
             arena_init(&in->mem);
             /* A number that overflows in SI stops here: what is computed from it means nothing. */
-            if (!lower_ir(cc, ir)) st = NPSOFF_ERR_NOMEM;
-            else if (npsoff_diags_errors(sink) == errors_before && !compute_defaults(cc, ir)) st = NPSOFF_ERR_NOMEM;
+            if (!lower_ir(cc, ir))
+                st = NPSOFF_ERR_NOMEM;
+            else if (npsoff_diags_errors(sink) == errors_before && !compute_defaults(cc, ir))
+                st = NPSOFF_ERR_NOMEM;
             /* The IR owns the geometry from here on. */
             in->geometry = cc->geometry;
             irb_init(&cc->geometry);

@@ -14,7 +14,7 @@ typedef struct lower_ctx {
     compile_ctx *cc;
     npsoff_ir *ir;
     arena *mem;
-    units_table units;   /* the file's units to SI, by dimension */
+    units_table units; /* the file's units to SI, by dimension */
     bool nomem;
 } lower_ctx;
 
@@ -28,7 +28,8 @@ static double to_si(lower_ctx *l, const char *what, const ast_arg *a, lang_dim d
     double v = a->v.num, r = units_apply(v, factor(l, dim));
     if (!isfinite(r)) {
         check_report(&l->cc->check, NPSOFF_RULE_NON_FINITE, ast_arg_span(a),
-                     "'%s' %g overflows a double when converted to SI units (%s)", what, v, lang_dim_name(dim));
+                     "'%s' %g overflows a double when converted to SI units (%s)", what, v,
+                     lang_dim_name(dim));
         npsoff_diags_hint(l->cc->check.sink, "check the value and the units of defunits");
     } else if (r == 0 && v != 0) {
         check_report(&l->cc->check, NPSOFF_RULE_BAD_NUMBER, ast_arg_span(a),
@@ -311,10 +312,11 @@ static void lower_keys(lower_ctx *l, const ast_node *b, npsoff_mapping *m) {
         if (k != 7) continue;
         /* Lint saw the values increase as written; two that close can meet in SI. */
         if (m->nkeys > 0 && !(v[0] > ir->keys[ir->nkeys - 1].value))
-            check_report(&l->cc->check, NPSOFF_RULE_BAD_KEYS, ast_arg_span(&f->args[1]),
-                         "key value %g is no longer above the key before it when converted to SI units (both are "
-                         "%.17g)",
-                         f->args[1].v.num, v[0]);
+            check_report(
+                &l->cc->check, NPSOFF_RULE_BAD_KEYS, ast_arg_span(&f->args[1]),
+                "key value %g is no longer above the key before it when converted to SI units (both are "
+                "%.17g)",
+                f->args[1].v.num, v[0]);
         npsoff_mapping_key *key = next_slot(ir->keys, &ir->nkeys, sizeof *ir->keys);
         key->value = v[0];
         set3(key->origin, v[1], v[2], v[3]);

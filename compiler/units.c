@@ -326,9 +326,12 @@ static units_factor from_decimal(double f) {
 units_factor units_base_factor(double to_si) {
     units_factor r = {to_si, 0};
     if (!(to_si > 0) || !isfinite(to_si) || to_si == 1.0) return r;
-    if (to_si == DEGREE_TO_RADIAN) r.lo = DEGREE_TO_RADIAN_LO;
-    else if (to_si == SLUG_TO_KG) r.lo = SLUG_TO_KG_LO;
-    else r = from_decimal(to_si);
+    if (to_si == DEGREE_TO_RADIAN)
+        r.lo = DEGREE_TO_RADIAN_LO;
+    else if (to_si == SLUG_TO_KG)
+        r.lo = SLUG_TO_KG_LO;
+    else
+        r = from_decimal(to_si);
     return r;
 }
 
@@ -340,14 +343,17 @@ units_factor units_dim_factor(lang_dim dim, const double base_to_si[BASE_COUNT])
         int e = lang_dim_exponent(dim, (lang_base)b);
         if (e == 0) continue;
         units_factor f = units_base_factor(base_to_si[b]);
-        for (int k = 0; k < e; k++) num = dd_mul(num, f);
-        for (int k = 0; k < -e; k++) den = dd_mul(den, f);
+        for (int k = 0; k < e; k++)
+            num = dd_mul(num, f);
+        for (int k = 0; k < -e; k++)
+            den = dd_mul(den, f);
     }
     return den.hi == 1 && den.lo == 0 ? num : dd_div(num, den);
 }
 
 void units_table_init(units_table *t, const double base_to_si[BASE_COUNT]) {
-    for (int d = 0; d < DIM_COUNT; d++) t->dim[d] = units_dim_factor((lang_dim)d, base_to_si);
+    for (int d = 0; d < DIM_COUNT; d++)
+        t->dim[d] = units_dim_factor((lang_dim)d, base_to_si);
 }
 
 static bool is_one(units_factor f) { return f.hi == 1.0 && f.lo == 0.0; }

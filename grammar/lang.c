@@ -30,7 +30,7 @@ static const struct {
  * written there, then the unit (fields.def says DEFAULT_TEXT(name)). */
 #define DEFAULT(name, value, unit, doc) static const char default_text_##name[] = #value unit;
 #define DEFAULT3(name, x, y, z, unit, doc) static const char default_text_##name[] = #x " " #y " " #z unit;
-#define DEFAULT4(name, x, y, z, w, unit, doc) \
+#define DEFAULT4(name, x, y, z, w, unit, doc)                                                                \
     static const char default_text_##name[] = #x " " #y " " #z " " #w unit;
 #include "npsoff/defaults.def"
 #undef DEFAULT

@@ -391,7 +391,8 @@ npsoff_global_def npsoff_global_default_def(void) {
     npsoff_global_def d;
     memset(&d, 0, sizeof d);
     d.type = NPSOFF_GRAVITY;
-    for (int k = 0; k < 3; k++) d.direction[k] = npsoff_default.global_direction[k];
+    for (int k = 0; k < 3; k++)
+        d.direction[k] = npsoff_default.global_direction[k];
     d.acceleration = npsoff_default.gravity_acceleration;
     return d;
 }

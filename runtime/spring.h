@@ -22,7 +22,7 @@ typedef struct spring_def {
     double kd;   /* N s/m, >= 0: the damping constant */
 } spring_def;
 
-#define SPRING_DEFAULT_HZ (npsoff_default.bend_frequency)        /* the default natural frequency */
+#define SPRING_DEFAULT_HZ (npsoff_default.bend_frequency)       /* the default natural frequency */
 #define SPRING_DEFAULT_ZETA (npsoff_default.bend_damping_ratio) /* the default damping ratio: critical */
 
 /* The constants a polygon of this mass gets when the file gives none: natural frequency

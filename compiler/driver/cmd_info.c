@@ -65,7 +65,9 @@ static const char *const key_axes[] = {"none", "roll", "yaw", "pitch", "x", "y",
 
 /* Whether the object had nothing to weigh, so that a sphere stands in for its solid (the
  * compiler's rule, formats/npsoff.md section 7.2): no volume and no area. */
-static bool stands_in(const npsoff_ir *ir) { return ir->physics.volume == 0 && ir->physics.surface_area == 0; }
+static bool stands_in(const npsoff_ir *ir) {
+    return ir->physics.volume == 0 && ir->physics.surface_area == 0;
+}
 
 /* The stand-in sphere's radius: of its mass at its density. */
 static double standin_radius(const npsoff_physics *p) {
@@ -136,7 +138,8 @@ static void json_bounds(const char *key, const double lo[3], const double hi[3])
 static void json_force(const npsoff_force *f) {
     putchar('{');
     json_key("name", true), offc_json_string(stdout, f->name);
-    json_key("type", false), offc_json_string(stdout, f->type == NPSOFF_DEFORMING ? "deforming" : "non-deforming");
+    json_key("type", false),
+        offc_json_string(stdout, f->type == NPSOFF_DEFORMING ? "deforming" : "non-deforming");
     json_vkey("origin", f->origin, 3, false);
     json_vkey("origin_low", f->origin_low, 3, false);
     json_vkey("origin_high", f->origin_high, 3, false);
@@ -157,7 +160,8 @@ static void json_global(const npsoff_global_force *g) {
     if (g->type != NPSOFF_DRAG) json_vkey("direction", g->direction, 3, false);
     if (g->type == NPSOFF_GRAVITY) json_num("acceleration", g->acceleration);
     if (g->type == NPSOFF_CONSTANT) json_num("magnitude", g->magnitude);
-    if (g->type == NPSOFF_DRAG) json_num("linear_drag", g->linear_drag), json_num("quadratic_drag", g->quadratic_drag);
+    if (g->type == NPSOFF_DRAG)
+        json_num("linear_drag", g->linear_drag), json_num("quadratic_drag", g->quadratic_drag);
     json_bool("asleep", g->asleep);
     putchar('}');
 }
@@ -185,7 +189,8 @@ static void json_mapping(const npsoff_ir *ir, const npsoff_mapping *m) {
         json_vkey("trans_to_force_origin", m->trans_to_force_origin, 9, false);
         json_vkey("trans_to_force_vector", m->trans_to_force_vector, 9, false);
     } else {
-        json_key("key_axis", false), offc_json_string(stdout, key_axes[m->key_axis <= NPSOFF_KEY_TRANS_Z ? m->key_axis : 0]);
+        json_key("key_axis", false),
+            offc_json_string(stdout, key_axes[m->key_axis <= NPSOFF_KEY_TRANS_Z ? m->key_axis : 0]);
         json_key("keys", false);
         putchar('[');
         for (uint32_t k = 0; k < m->nkeys; k++) {
@@ -206,8 +211,10 @@ static void print_json(const npsoff_ir *ir, const char *path) {
     const npsoff_units *u = &ir->units;
     json_key("path", true), offc_json_string(stdout, path);
     json_key("name", false);
-    if (ir->physics_name && ir->physics_name[0]) offc_json_string(stdout, ir->physics_name);
-    else fputs("null", stdout);
+    if (ir->physics_name && ir->physics_name[0])
+        offc_json_string(stdout, ir->physics_name);
+    else
+        fputs("null", stdout);
     printf(",\"units\":{");
     json_key("length", true), offc_json_string(stdout, u->length);
     json_key("force", false), offc_json_string(stdout, u->force);
@@ -324,13 +331,17 @@ static const char *mark(const npsoff_physics *p, uint32_t bit) { return p->compu
 
 /* "-inf" and "inf" for the open ends of a range. */
 static void print_g(double v) {
-    if (v == INFINITY) fputs("inf", stdout);
-    else if (v == -INFINITY) fputs("-inf", stdout);
-    else printf("%.6g", v);
+    if (v == INFINITY)
+        fputs("inf", stdout);
+    else if (v == -INFINITY)
+        fputs("-inf", stdout);
+    else
+        printf("%.6g", v);
 }
 
 /* The bounded components of a pair of bounds, "x [lo, hi]", or "none"; names[] the components. */
-static void print_range3(const double lo[3], const double hi[3], const char *const names[3], const char *unit) {
+static void print_range3(const double lo[3], const double hi[3], const char *const names[3],
+                         const char *unit) {
     bool any = false;
     for (int k = 0; k < 3; k++) {
         if (lo[k] == -INFINITY && hi[k] == INFINITY) continue;
@@ -349,9 +360,12 @@ static void print_motion(const npsoff_physics *p) {
     printf("  location         %.6g %.6g %.6g m\n", p->location[0], p->location[1], p->location[2]);
     printf("  orientation      %.6g %.6g %.6g rad (roll, yaw, pitch)\n", p->orientation[0], p->orientation[1],
            p->orientation[2]);
-    printf("  linear velocity  %.6g %.6g %.6g m/s (object frame)\n", p->linear[0], p->linear[1], p->linear[2]);
-    printf("  angular velocity %.6g %.6g %.6g rad/s (object frame)\n", p->angular[0], p->angular[1], p->angular[2]);
-    bool loc = bounded3(p->location_lower, p->location_upper), ori = bounded3(p->orientation_lower, p->orientation_upper);
+    printf("  linear velocity  %.6g %.6g %.6g m/s (object frame)\n", p->linear[0], p->linear[1],
+           p->linear[2]);
+    printf("  angular velocity %.6g %.6g %.6g rad/s (object frame)\n", p->angular[0], p->angular[1],
+           p->angular[2]);
+    bool loc = bounded3(p->location_lower, p->location_upper),
+         ori = bounded3(p->orientation_lower, p->orientation_upper);
     bool lin = bounded3(p->linear_lower, p->linear_upper), ang = bounded3(p->angular_lower, p->angular_upper);
     if (!loc && !ori && !lin && !ang) {
         printf("  motion bounds    none\n");
@@ -388,15 +402,16 @@ static void print_forces(const npsoff_ir *ir) {
     for (size_t i = 0; i < ir->nforces; i++) {
         const npsoff_force *f = &ir->forces[i];
         printf("    %-20s %-13s origin %.6g %.6g %.6g m, direction %.6g %.6g %.6g, %.6g N%s\n", f->name,
-               f->type == NPSOFF_DEFORMING ? "deforming" : "non-deforming", f->origin[0], f->origin[1], f->origin[2],
-               f->direction[0], f->direction[1], f->direction[2], f->magnitude, f->asleep ? ", asleep" : "");
+               f->type == NPSOFF_DEFORMING ? "deforming" : "non-deforming", f->origin[0], f->origin[1],
+               f->origin[2], f->direction[0], f->direction[1], f->direction[2], f->magnitude,
+               f->asleep ? ", asleep" : "");
         bool moves = memcmp(f->origin_low, f->origin, sizeof f->origin) != 0 ||
                      memcmp(f->origin_high, f->origin, sizeof f->origin) != 0;
         bool limited = f->magnitude_low != -INFINITY || f->magnitude_high != INFINITY;
         printf("    %-20s origin ", "");
         if (moves)
-            printf("within %.6g %.6g %.6g to %.6g %.6g %.6g m", f->origin_low[0], f->origin_low[1], f->origin_low[2],
-                   f->origin_high[0], f->origin_high[1], f->origin_high[2]);
+            printf("within %.6g %.6g %.6g to %.6g %.6g %.6g m", f->origin_low[0], f->origin_low[1],
+                   f->origin_low[2], f->origin_high[0], f->origin_high[1], f->origin_high[2]);
         else
             printf("fixed");
         printf(", magnitude ");
@@ -420,12 +435,16 @@ static void print_globals(const npsoff_ir *ir) {
         printf("    %-20s %-13s ", g->name, global_types[g->type]);
         switch (g->type) {
         case NPSOFF_GRAVITY:
-            printf("%.6g m/s^2 along %.6g %.6g %.6g", g->acceleration, g->direction[0], g->direction[1], g->direction[2]);
+            printf("%.6g m/s^2 along %.6g %.6g %.6g", g->acceleration, g->direction[0], g->direction[1],
+                   g->direction[2]);
             break;
         case NPSOFF_CONSTANT:
-            printf("%.6g N along %.6g %.6g %.6g", g->magnitude, g->direction[0], g->direction[1], g->direction[2]);
+            printf("%.6g N along %.6g %.6g %.6g", g->magnitude, g->direction[0], g->direction[1],
+                   g->direction[2]);
             break;
-        case NPSOFF_DRAG: printf("linear %.6g N s/m, quadratic %.6g N s^2/m^2", g->linear_drag, g->quadratic_drag); break;
+        case NPSOFF_DRAG:
+            printf("linear %.6g N s/m, quadratic %.6g N s^2/m^2", g->linear_drag, g->quadratic_drag);
+            break;
         }
         printf("%s\n", g->asleep ? ", asleep" : "");
     }
@@ -438,7 +457,8 @@ static bool print_control_part(const char *what, const double v[3], const double
     bool fixed = memcmp(lo, v, 3 * sizeof *v) == 0 && memcmp(hi, v, 3 * sizeof *v) == 0;
     if (zero && fixed) return first;
     printf("%s%s %.6g %.6g %.6g %s", first ? "" : "; ", what, v[0], v[1], v[2], unit);
-    if (!fixed) printf(", from %.6g %.6g %.6g to %.6g %.6g %.6g %s", lo[0], lo[1], lo[2], hi[0], hi[1], hi[2], unit);
+    if (!fixed)
+        printf(", from %.6g %.6g %.6g to %.6g %.6g %.6g %s", lo[0], lo[1], lo[2], hi[0], hi[1], hi[2], unit);
     return false;
 }
 
@@ -447,9 +467,10 @@ static void print_controls(const npsoff_ir *ir) {
     for (size_t i = 0; i < ir->ncontrols; i++) {
         const npsoff_control *c = &ir->controls[i];
         printf("    %-20s ", c->name);
-        bool first = print_control_part("translation", c->translation, c->translation_lower, c->translation_upper,
-                                        "m", true);
-        first = print_control_part("rotation", c->rotation, c->rotation_lower, c->rotation_upper, "rad", first);
+        bool first = print_control_part("translation", c->translation, c->translation_lower,
+                                        c->translation_upper, "m", true);
+        first =
+            print_control_part("rotation", c->rotation, c->rotation_lower, c->rotation_upper, "rad", first);
         printf("%s\n", first ? "fixed at its neutral" : "");
     }
     if (ir->nmappings) printf("  mappings\n");
@@ -459,11 +480,12 @@ static void print_controls(const npsoff_ir *ir) {
         if (m->key_axis != NPSOFF_KEY_NONE && m->nkeys && m->first_key + (size_t)m->nkeys <= ir->nkeys) {
             bool rot = m->key_axis <= NPSOFF_KEY_ROT_PITCH;
             printf("%u key poses on %s, from %.6g to %.6g %s\n", m->nkeys, key_axes[m->key_axis],
-                   ir->keys[m->first_key].value, ir->keys[m->first_key + m->nkeys - 1].value, rot ? "rad" : "m");
+                   ir->keys[m->first_key].value, ir->keys[m->first_key + m->nkeys - 1].value,
+                   rot ? "rad" : "m");
             continue;
         }
-        static const char *const names[4] = {"rot_to_force_origin", "rot_to_force_vector", "trans_to_force_origin",
-                                              "trans_to_force_vector"};
+        static const char *const names[4] = {"rot_to_force_origin", "rot_to_force_vector",
+                                             "trans_to_force_origin", "trans_to_force_vector"};
         const double *mats[4] = {m->rot_to_force_origin, m->rot_to_force_vector, m->trans_to_force_origin,
                                  m->trans_to_force_vector};
         bool any = false;
@@ -486,8 +508,9 @@ static void print_text(const npsoff_ir *ir, const char *path) {
     printf("  surface area     %.6g m^2\n", p->surface_area);
     /* The density the object has, and where it came from. */
     const char *from = !(p->computed & NPSOFF_COMPUTED_DENSITY) ? ""
-                       : !(p->computed & NPSOFF_COMPUTED_MASS)  ? "  (computed: mass_amount over the volume weighed)"
-                                                                : "  (computed: the default)";
+                       : !(p->computed & NPSOFF_COMPUTED_MASS)
+                           ? "  (computed: mass_amount over the volume weighed)"
+                           : "  (computed: the default)";
     if (stands_in(ir) && (p->computed & NPSOFF_COMPUTED_DENSITY)) from = "  (computed: the default)";
     printf("  density          %.6g kg/m^3%s\n", p->density, from);
     printf("  mass             %.6g kg%s\n", p->mass, mark(p, NPSOFF_COMPUTED_MASS));
@@ -501,8 +524,8 @@ static void print_text(const npsoff_ir *ir, const char *path) {
         else
             snprintf(how, sizeof how, "  (computed)");
     }
-    printf("  inertia          %12.6g %12.6g %12.6g kg m^2%s\n", p->inertia[0][0], p->inertia[0][1], p->inertia[0][2],
-           how);
+    printf("  inertia          %12.6g %12.6g %12.6g kg m^2%s\n", p->inertia[0][0], p->inertia[0][1],
+           p->inertia[0][2], how);
     for (int i = 1; i < 3; i++)
         printf("                   %12.6g %12.6g %12.6g\n", p->inertia[i][0], p->inertia[i][1], p->inertia[i][2]);
     printf("  bounding sphere  centre %.6g %.6g %.6g m, radius %.6g m%s\n", p->sphere_center[0], p->sphere_center[1],
@@ -515,7 +538,8 @@ static void print_text(const npsoff_ir *ir, const char *path) {
            mark(p, NPSOFF_COMPUTED_VIEWPOINT));
     printf("  elasticity       %.6g%s\n", p->elasticity, mark(p, NPSOFF_COMPUTED_ELASTICITY));
     if (p->computed & NPSOFF_COMPUTED_BEND_STIFFNESS)
-        printf("  bend stiffness   per polygon, critically damped at %g Hz  (computed)\n", npsoff_default.bend_frequency);
+        printf("  bend stiffness   per polygon, critically damped at %g Hz  (computed)\n",
+               npsoff_default.bend_frequency);
     else
         printf("  bend stiffness   %.6g N/m\n", p->bend_stiffness);
     if (p->computed & NPSOFF_COMPUTED_BEND_DAMPING)
@@ -600,14 +624,16 @@ int cmd_info(int argc, char **argv) {
     bool json = false;
     int nfiles = 0;
     for (int i = 1; i < argc; i++) {
-        if (strcmp(argv[i], "--format=json") == 0 || (strcmp(argv[i], "--format") == 0 && i + 1 < argc &&
-                                                      strcmp(argv[i + 1], "json") == 0 && ++i)) {
+        if (strcmp(argv[i], "--format=json") == 0 ||
+            (strcmp(argv[i], "--format") == 0 && i + 1 < argc && strcmp(argv[i + 1], "json") == 0 && ++i)) {
             json = true;
         } else if (strcmp(argv[i], "--format=text") == 0 ||
-                   (strcmp(argv[i], "--format") == 0 && i + 1 < argc && strcmp(argv[i + 1], "text") == 0 && ++i)) {
+                   (strcmp(argv[i], "--format") == 0 && i + 1 < argc && strcmp(argv[i + 1], "text") == 0 &&
+                    ++i)) {
             json = false;
         } else if (argv[i][0] == '-' && argv[i][1] != '\0') {
-            fprintf(stderr, "offc: unknown option '%s'\nTry 'offc info --help' for more information.\n", argv[i]);
+            fprintf(stderr, "offc: unknown option '%s'\nTry 'offc info --help' for more information.\n",
+                    argv[i]);
             return OFFC_EXIT_USAGE;
         } else {
             nfiles++;

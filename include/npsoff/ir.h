@@ -26,7 +26,7 @@ typedef enum npsoff_computed {
     NPSOFF_COMPUTED_BOUNDING_BOX = 1u << 4,
     NPSOFF_COMPUTED_VIEWPOINT = 1u << 5,
     NPSOFF_COMPUTED_ELASTICITY = 1u << 6,
-    NPSOFF_COMPUTED_DENSITY = 1u << 7,     /* the default density was used */
+    NPSOFF_COMPUTED_DENSITY = 1u << 7,     /* not stated: the default, or mass_amount over the volume weighed */
     /* Left out, so computed at run time for each bendable polygon (see npsoff_physics). */
     NPSOFF_COMPUTED_BEND_STIFFNESS = 1u << 8,
     NPSOFF_COMPUTED_BEND_DAMPING = 1u << 9
@@ -48,22 +48,28 @@ typedef struct npsoff_physics {
     double angular[3], angular_lower[3], angular_upper[3];
     /* Mass properties. */
     double mass;
-    double density;
+    double density;              /* the object's: stated, or mass over what is weighed, or the default */
     double center_of_mass[3];
-    double inertia[3][3];        /* about the centre of mass, object axes; products negated */
+    /* About the centre of mass, object axes: I = integral of (|r|^2 1 - r r^T) dm, so the
+     * off-diagonal entries are the negated products of inertia, inertia[0][1] = -integral x y dm
+     * (formats/npsoff.md section 7.2).  Always positive definite in a compiled IR. */
+    double inertia[3][3];
     double elasticity;
     /* The damped spring that pulls a bent polygon's point of impact back: stiffness k_s (N/m)
      * and damping k_d (N s/m).  Left out, each is 0 here with its computed bit set, and the
      * runtime computes it for each bendable polygon from the mass m_p its point of impact
      * carries (the polygon's area share of the mass): k_s = m_p (2 pi 10 Hz)^2,
-     * k_d = 2 sqrt(k_s m_p), a spring critically damped at 10 Hz. */
+     * k_d = 2 sqrt(k_s m_p), a spring critically damped at 10 Hz (npsoff_default.bend_frequency
+     * and .bend_damping_ratio, defaults.h). */
     double bend_stiffness, bend_damping;
     /* Geometry measures (always computed). */
-    double volume;               /* of the closed solids and primitives */
-    double surface_area;
+    double volume;               /* of the closed solids and the primitives' exact solids */
+    double surface_area;         /* of the polygons drawn */
     bool closed;                 /* every polygon set forms a closed, consistently wound surface */
-    /* Bounding volumes: the smallest enclosing sphere and the axis-aligned box.  The bv_*
-     * extents are the box's full lengths along X (longitude), Y (vertical), Z (latitude). */
+    /* Bounding volumes: an enclosing sphere and the axis-aligned box, of what is drawn and what
+     * is weighed (primitives' exact solids, the stand-in sphere of an object with nothing to
+     * weigh).  The bv_* extents are the box's full lengths along X (longitude), Y (vertical),
+     * Z (latitude). */
     double sphere_center[3], sphere_radius;
     double box_min[3], box_max[3];
     double bv_longitude, bv_vertical, bv_latitude;

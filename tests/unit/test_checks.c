@@ -286,7 +286,8 @@ static void test_huge_and_tiny_coordinates(void **state) {
     expect_at(s, "normal-mismatch", 8, "stated normal is 1.91 degrees from the winding's normal");
     /* The whole object is 2e308 m across: its area and bounds hold in no double, and the
      * runtime would refuse it, so lint does (once: the first value it cannot hold). */
-    expect_at(s, "non-finite", 0, "the object's surface area cannot be computed: the numbers overflow a double on the way");
+    expect_at(s, "non-finite", 0,
+              "the object's surface area cannot be computed: the numbers overflow a double on the way");
     expect_count(s, 6);
 }
 

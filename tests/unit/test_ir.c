@@ -231,6 +231,7 @@ static void test_verbose_notes_stand_alone(void **state) {
 static void test_mapping_keys_in_si(void **state) {
     (void)state;
     compile("defunits dimension feet force lbf angle degrees defend\n"
+            "defphysics mass_amount 1 defend\n" /* forces need a mass: nothing else is weighed */
             "defcontrol stick rotation_lower 0 0 -30 rotation_upper 0 0 30 defend\n"
             "defcontrol throttle translation_upper 0.5 0 0 defend\n"
             "defforce thrust force_direction 1 0 0 defend\n"

@@ -51,12 +51,13 @@ static void expect_rule(const char *text, const char *rule, int count, const cha
     npsoff_diags_sort(s);
     int n = count_rule(s, rule);
     bool found = !message;
-    for (int k = 0; !found && k < n; k++) found = strstr(find_rule(s, rule, k)->message, message) != NULL;
+    for (int k = 0; !found && k < n; k++)
+        found = strstr(find_rule(s, rule, k)->message, message) != NULL;
     if (n != count || !found) {
         char buf[4096];
         render_all(s, buf, sizeof buf);
-        fail_msg("wanted %d [%s]%s%s in:\n%s\ngot:\n%s", count, rule, message ? " saying " : "", message ? message : "",
-                 text, buf);
+        fail_msg("wanted %d [%s]%s%s in:\n%s\ngot:\n%s", count, rule, message ? " saying " : "",
+                 message ? message : "", text, buf);
     }
     npsoff_diags_free(s);
 }
@@ -106,20 +107,22 @@ static void test_defaults_fields_show_the_table(void **state) {
                 npsoff_default.force_duration);
     assert_true(strtod(lang_field_find(KW_DEFGLOBALFORCE, KW_ACCELERATION)->default_text, NULL) ==
                 npsoff_default.gravity_acceleration);
-    assert_true(strtod(lang_field_find(KW_DEFPHYSICS, KW_DENSITY)->default_text, NULL) == npsoff_default.density);
+    assert_true(strtod(lang_field_find(KW_DEFPHYSICS, KW_DENSITY)->default_text, NULL) ==
+                npsoff_default.density);
 }
 
 /* The compiler fills the table's values, the writer leaves out what equals them, and the
  * runtime's own default definitions start from them. */
 static void test_defaults_every_stage_reads_the_table(void **state) {
     (void)state;
-    npsoff_ir *ir = compile_ok(UNITS_SI "defphysics mass_amount 1 defend\n"
-                                        "defforce boom force_type deforming force_direction 1 0 0 defend\n"
-                                        "defglobalforce g force_type gravity defend\n"
-                                        "defmaterial m defend deflight l defend deflmodel lm defend\n"
-                                        "setmaterial m setlight l setlmodel lm\n"
-                                        "defcylinder radius 1 height 1 defend defcone radius 1 height 1 defend\n"
-                                        "defsphere radius 1 defend defbox size 1 1 1 defend\n");
+    npsoff_ir *ir =
+        compile_ok(UNITS_SI "defphysics mass_amount 1 defend\n"
+                            "defforce boom force_type deforming force_direction 1 0 0 defend\n"
+                            "defglobalforce g force_type gravity defend\n"
+                            "defmaterial m defend deflight l defend deflmodel lm defend\n"
+                            "setmaterial m setlight l setlmodel lm\n"
+                            "defcylinder radius 1 height 1 defend defcone radius 1 height 1 defend\n"
+                            "defsphere radius 1 defend defbox size 1 1 1 defend\n");
     const npsoff_defaults *t = &npsoff_default;
     assert_true(ir->forces[0].duration == t->force_duration);
     assert_true(ir->global_forces[0].acceleration == t->gravity_acceleration);
@@ -129,7 +132,8 @@ static void test_defaults_every_stage_reads_the_table(void **state) {
     assert_true(ir->materials[0].alpha == t->material_alpha);
     assert_memory_equal(ir->lights[0].color, t->light_color, sizeof t->light_color);
     assert_memory_equal(ir->lights[0].position, t->light_position, sizeof t->light_position);
-    assert_memory_equal(ir->lights[0].spot_direction, t->light_spot_direction, sizeof t->light_spot_direction);
+    assert_memory_equal(ir->lights[0].spot_direction, t->light_spot_direction,
+                        sizeof t->light_spot_direction);
     assert_true(ir->lights[0].spot_cutoff == 3.141592653589793); /* 180 degrees */
     assert_memory_equal(ir->lmodels[0].ambient, t->lmodel_ambient, sizeof t->lmodel_ambient);
     assert_true(ir->lmodels[0].attenuation[0] == t->lmodel_attenuation);
@@ -143,11 +147,12 @@ static void test_defaults_every_stage_reads_the_table(void **state) {
 
     /* The canonical text says none of them: each equals its default. */
     char *text = write_text(ir, NULL);
-    static const char *const absent[] = {"force_duration", "acceleration", "ambient", "diffuse", "alpha", "color",
-                                         "position", "spot_direction", "spot_cutoff", "attenuation", "quality",
-                                         "axis", "elasticity", "density"};
+    static const char *const absent[] = {
+        "force_duration", "acceleration", "ambient",     "diffuse", "alpha", "color",      "position",
+        "spot_direction", "spot_cutoff",  "attenuation", "quality", "axis",  "elasticity", "density"};
     for (size_t i = 0; i < sizeof absent / sizeof *absent; i++)
-        if (strstr(text, absent[i])) fail_msg("the canonical text writes the default '%s':\n%s", absent[i], text);
+        if (strstr(text, absent[i]))
+            fail_msg("the canonical text writes the default '%s':\n%s", absent[i], text);
     npsoff_free(text);
     npsoff_ir_free(ir);
 
@@ -165,10 +170,9 @@ static void test_defaults_every_stage_reads_the_table(void **state) {
 static const struct {
     const char *name, *text;
 } edge_objects[] = {
-    {"crate (physics only, README)",
-     "/* crate.off - a crate, measured in feet. */\n"
-     "defunits dimension feet force lbf mass slugs defend\n"
-     "defphysics location 0 3 0 linear 10 0 0 mass_amount 2.5 defend\n"},
+    {"crate (physics only, README)", "/* crate.off - a crate, measured in feet. */\n"
+                                     "defunits dimension feet force lbf mass slugs defend\n"
+                                     "defphysics location 0 3 0 linear 10 0 0 mass_amount 2.5 defend\n"},
     {"lines only", "defline 2 0 0 0 1 0 0\ndefline 3 0 0 0 0 1 0 0 0 1\n"},
     {"lines with a mass", UNITS_SI "defphysics mass_amount 3 defend\ndefline 2 0 0 0 1 0 0\n"},
     {"empty", ""},
@@ -176,13 +180,15 @@ static const struct {
     {"units only", UNITS_SI},
     {"gravity only", UNITS_SI "defglobalforce g force_type gravity defend\n"},
     {"materials only", UNITS_SI "defmaterial red diffuse 1 0 0 defend\nsetmaterial red\n"},
-    {"physics-only with a stated tensor", UNITS_SI "defphysics mass_amount 5 inertia 1 2 2.5 0.1 0 0 defend\n"},
+    {"physics-only with a stated tensor",
+     UNITS_SI "defphysics mass_amount 5 inertia 1 2 2.5 0.1 0 0 defend\n"},
     {"a flat plate (Izz = Ixx + Iyy)", UNITS_SI "defpoly 0 0 1 4 0 0 0 1 0 0 1 1 0 0 1 0\n"},
     {"a long thin rod", UNITS_SI "defcylinder radius 0.001 height 10 quality 5 defend\n"},
-    {"primitives at their lowest quality",
-     UNITS_SI "defcylinder radius 1 height 2 quality 5 defend defcone radius 1 height 1 quality 4 center 3 0 0 defend\n"
-              "defsphere radius 0.5 quality 8 center 0 3 0 defend\n"},
-    {"a force on a stated mass", UNITS_SI "defphysics mass_amount 2 defend\ndefforce f force_direction 0 1 0 defend\n"},
+    {"primitives at their lowest quality", UNITS_SI "defcylinder radius 1 height 2 quality 5 defend defcone "
+                                                    "radius 1 height 1 quality 4 center 3 0 0 defend\n"
+                                                    "defsphere radius 0.5 quality 8 center 0 3 0 defend\n"},
+    {"a force on a stated mass",
+     UNITS_SI "defphysics mass_amount 2 defend\ndefforce f force_direction 0 1 0 defend\n"},
     {"a small stated mass", UNITS_SI "defphysics mass_amount 1e-6 density 1e-9 defend\n"},
     {"open geometry", UNITS_SI "defphysics location 0 1 0 defend\ndefpoly 0 0 1 3 0 0 0 1 0 0 0 1 0\n"},
 };
@@ -193,10 +199,12 @@ static void test_lint_clean_means_runtime_accepts_edges(void **state) {
         npsoff_ir *ir = NULL;
         const char *text = edge_objects[i].text;
         npsoff_status st = compile_with("t.off", text, strlen(text), NULL, &ir);
-        if (st != NPSOFF_OK) fail_msg("%s: does not compile (%s)", edge_objects[i].name, npsoff_status_string(st));
+        if (st != NPSOFF_OK)
+            fail_msg("%s: does not compile (%s)", edge_objects[i].name, npsoff_status_string(st));
         st = runtime_accepts(ir);
-        if (st != NPSOFF_OK) fail_msg("%s: lint accepts it, the runtime refuses it (%s)", edge_objects[i].name,
-                                      npsoff_status_string(st));
+        if (st != NPSOFF_OK)
+            fail_msg("%s: lint accepts it, the runtime refuses it (%s)", edge_objects[i].name,
+                     npsoff_status_string(st));
     }
 }
 
@@ -218,11 +226,12 @@ static void test_lint_refuses_what_the_runtime_would(void **state) {
     expect_rule(UNITS_SI "defphysics mass_amount 1e-310 defend\ndefbox size 1 1 1 defend\n", "bad-mass", 1,
                 "its reciprocal overflows");
     /* keys that are increasing as written but meet in SI */
-    expect_rule("defunits dimension millimeters defend\n"
-                "defphysics mass_amount 1 defend defforce f force_direction 1 0 0 defend defcontrol c defend\n"
-                "defmapping m object c force f key_translation x 5e-324 0 0 0 0 0 0 "
-                "key_translation x 1e-323 0 0 0 0 0 0 defend\n",
-                "bad-number", 2, "underflows to 0 when converted to SI units");
+    expect_rule(
+        "defunits dimension millimeters defend\n"
+        "defphysics mass_amount 1 defend defforce f force_direction 1 0 0 defend defcontrol c defend\n"
+        "defmapping m object c force f key_translation x 5e-324 0 0 0 0 0 0 "
+        "key_translation x 1e-323 0 0 0 0 0 0 defend\n",
+        "bad-number", 2, "underflows to 0 when converted to SI units");
 }
 
 /* Every example, every golden input and 200 random objects: when it compiles, the runtime
@@ -232,7 +241,8 @@ static void check_accepted(const char *name, const char *text, size_t len, size_
     if (compile_with(name, text, len, NULL, &ir) != NPSOFF_OK) return;
     (*compiled)++;
     npsoff_status st = runtime_accepts(ir);
-    if (st != NPSOFF_OK) fail_msg("%s: lint accepts it, the runtime refuses it (%s)", name, npsoff_status_string(st));
+    if (st != NPSOFF_OK)
+        fail_msg("%s: lint accepts it, the runtime refuses it (%s)", name, npsoff_status_string(st));
 }
 
 static void collect_golden(const char *dir, char ***paths, size_t *n) {
@@ -366,8 +376,8 @@ static void test_underflow_and_overflow_are_named(void **state) {
                 "defbox size 1 1 1 defend\n",
                 "non-finite", 1, "'setthreshold' 1e+308 overflows a double");
     /* in what is computed: a density too high for the volume */
-    expect_rule(UNITS_SI "defphysics density 1e300 defend defbox size 1e10 1e10 1e10 defend\n", "non-finite", 1,
-                "the object's mass is infinite");
+    expect_rule(UNITS_SI "defphysics density 1e300 defend defbox size 1e10 1e10 1e10 defend\n", "non-finite",
+                1, "the object's mass is infinite");
 }
 
 /* ======== nothing to weigh ======== */
@@ -427,7 +437,8 @@ static void test_density_is_the_objects(void **state) {
     char *text = tu_read_file("examples/jet.off", &len);
     ir = compile_clean("examples/jet.off", text, len);
     assert_true(ir->physics.closed);
-    assert_true(fabs(ir->physics.density - ir->physics.mass / ir->physics.volume) <= 1e-12 * ir->physics.density);
+    assert_true(fabs(ir->physics.density - ir->physics.mass / ir->physics.volume) <=
+                1e-12 * ir->physics.density);
     assert_true(ir->physics.density < 500); /* not the default 1000 */
     free(text);
     npsoff_ir_free(ir);
@@ -439,7 +450,8 @@ static void expect_inside(const npsoff_physics *p, const double q[3], const char
     const double tol = 1e-12 * (1 + p->sphere_radius);
     for (int k = 0; k < 3; k++)
         if (q[k] < p->box_min[k] - tol || q[k] > p->box_max[k] + tol)
-            fail_msg("%s: (%g, %g, %g) is outside the bounding box along %c", what, q[0], q[1], q[2], "XYZ"[k]);
+            fail_msg("%s: (%g, %g, %g) is outside the bounding box along %c", what, q[0], q[1], q[2],
+                     "XYZ"[k]);
     double d[3] = {q[0] - p->sphere_center[0], q[1] - p->sphere_center[1], q[2] - p->sphere_center[2]};
     if (sqrt(d[0] * d[0] + d[1] * d[1] + d[2] * d[2]) > p->sphere_radius + tol)
         fail_msg("%s: (%g, %g, %g) is outside the bounding sphere", what, q[0], q[1], q[2]);
@@ -462,30 +474,35 @@ static void test_bounds_enclose_the_weighed_solid(void **state) {
         /* an orthonormal frame about the axis */
         double a[3] = {pr->axis[0], pr->axis[1], pr->axis[2]}, u[3], v[3];
         double ref[3] = {fabs(a[0]) < 0.9 ? 1 : 0, fabs(a[0]) < 0.9 ? 0 : 1, 0};
-        u[0] = a[1] * ref[2] - a[2] * ref[1], u[1] = a[2] * ref[0] - a[0] * ref[2], u[2] = a[0] * ref[1] - a[1] * ref[0];
+        u[0] = a[1] * ref[2] - a[2] * ref[1], u[1] = a[2] * ref[0] - a[0] * ref[2],
+        u[2] = a[0] * ref[1] - a[1] * ref[0];
         double ul = sqrt(u[0] * u[0] + u[1] * u[1] + u[2] * u[2]);
-        for (int k = 0; k < 3; k++) u[k] /= ul;
+        for (int k = 0; k < 3; k++)
+            u[k] /= ul;
         v[0] = a[1] * u[2] - a[2] * u[1], v[1] = a[2] * u[0] - a[0] * u[2], v[2] = a[0] * u[1] - a[1] * u[0];
         for (int i = 0; i < 720; i++) {
             double th = 2 * pi * i / 720, q[3];
             if (pr->type == NPSOFF_SPHERE) {
                 double ph = pi * (i % 37) / 36;
                 for (int k = 0; k < 3; k++)
-                    q[k] = pr->center[k] + pr->radius * (sin(ph) * cos(th) * (k == 0) + sin(ph) * sin(th) * (k == 2) +
-                                                        cos(ph) * (k == 1));
+                    q[k] = pr->center[k] + pr->radius * (sin(ph) * cos(th) * (k == 0) +
+                                                         sin(ph) * sin(th) * (k == 2) + cos(ph) * (k == 1));
                 expect_inside(p, q, texts[t]);
                 continue;
             }
-            for (int k = 0; k < 3; k++) q[k] = pr->center[k] + pr->radius * (cos(th) * u[k] + sin(th) * v[k]);
+            for (int k = 0; k < 3; k++)
+                q[k] = pr->center[k] + pr->radius * (cos(th) * u[k] + sin(th) * v[k]);
             expect_inside(p, q, texts[t]);
             if (pr->type == NPSOFF_CYLINDER) {
-                for (int k = 0; k < 3; k++) q[k] += pr->height * a[k];
+                for (int k = 0; k < 3; k++)
+                    q[k] += pr->height * a[k];
                 expect_inside(p, q, texts[t]);
             }
         }
         /* and tightly: the box is the solid's own (the drawn prism reaches less far) */
         if (t == 0) {
-            assert_true(p->box_min[0] == -1 && p->box_max[0] == 1 && p->box_min[2] == -1 && p->box_max[2] == 1);
+            assert_true(p->box_min[0] == -1 && p->box_max[0] == 1 && p->box_min[2] == -1 &&
+                        p->box_max[2] == 1);
             assert_true(fabs(p->sphere_radius - sqrt(2.0)) <= 1e-15);
             assert_true(fabs(p->mass - 1000 * pi * 2) <= 1e-9); /* pi r^2 h, not the prism */
         }
@@ -507,17 +524,20 @@ static void test_inertia_product_sign(void **state) {
     npsoff_ir_free(ir);
     char text[512];
     /* The geometry's own tensor: nothing to say. */
-    snprintf(text, sizeof text, DIAGONAL "defphysics inertia %.17g %.17g %.17g %.17g 0 0 defend\n", ixx, iyy, izz, ixy);
+    snprintf(text, sizeof text, DIAGONAL "defphysics inertia %.17g %.17g %.17g %.17g 0 0 defend\n", ixx, iyy,
+             izz, ixy);
     expect_rule(text, "inertia-product-sign", 0, NULL);
     /* The aerospace sign: said, with the fix. */
-    snprintf(text, sizeof text, DIAGONAL "defphysics inertia %.17g %.17g %.17g %.17g 0 0 defend\n", ixx, iyy, izz, -ixy);
+    snprintf(text, sizeof text, DIAGONAL "defphysics inertia %.17g %.17g %.17g %.17g 0 0 defend\n", ixx, iyy,
+             izz, -ixy);
     expect_rule(text, "inertia-product-sign", 1, "the opposite sign");
     /* A small product (under 1% of its moments) may have either sign. */
-    snprintf(text, sizeof text, DIAGONAL "defphysics inertia %.17g %.17g %.17g %.17g 0 0 defend\n", ixx, iyy, izz,
-             -0.001 * ixx);
+    snprintf(text, sizeof text, DIAGONAL "defphysics inertia %.17g %.17g %.17g %.17g 0 0 defend\n", ixx, iyy,
+             izz, -0.001 * ixx);
     expect_rule(text, "inertia-product-sign", 0, NULL);
     /* Without geometry there is nothing to compare with. */
-    expect_rule(UNITS_SI "defphysics mass_amount 1 inertia 1 1 1 0.3 0 0 defend\n", "inertia-product-sign", 0, NULL);
+    expect_rule(UNITS_SI "defphysics mass_amount 1 inertia 1 1 1 0.3 0 0 defend\n", "inertia-product-sign", 0,
+                NULL);
 }
 
 /* ======== offc info ======== */
@@ -539,12 +559,17 @@ static void test_info_takes_several_files(void **state) {
     assert_null(strstr(out, "bad.off"));
     assert_non_null(strstr(err, "'mass_amount' is -1; it must be positive [bad-mass]"));
     /* what the user asks next: the density the jet has, its state, bounds, forces, controls */
-    assert_non_null(strstr(second, "\n  density          462.722 kg/m^3  (computed: mass_amount over the volume weighed)\n"));
+    assert_non_null(strstr(
+        second, "\n  density          462.722 kg/m^3  (computed: mass_amount over the volume weighed)\n"));
     assert_non_null(strstr(second, "\n  linear velocity  150 0 0 m/s (object frame)\n"));
-    assert_non_null(strstr(second, "\n                   linear velocity: x [0, 600], y [-200, 200], z [-50, 50] m/s\n"));
-    assert_non_null(strstr(second, "origin within -5.66 -0.15 -0.55 to -5.16 -0.15 -0.55 m, magnitude 0 to 80000 N\n"));
-    assert_non_null(strstr(second, "\n    throttle             translation 0 0 0 m, from 0 0 0 to 0.1 0 0 m\n"));
-    assert_non_null(strstr(second, "\n    pedals_rudder        pedals -> rudder: matrices rot_to_force_vector\n"));
+    assert_non_null(
+        strstr(second, "\n                   linear velocity: x [0, 600], y [-200, 200], z [-50, 50] m/s\n"));
+    assert_non_null(
+        strstr(second, "origin within -5.66 -0.15 -0.55 to -5.16 -0.15 -0.55 m, magnitude 0 to 80000 N\n"));
+    assert_non_null(
+        strstr(second, "\n    throttle             translation 0 0 0 m, from 0 0 0 to 0.1 0 0 m\n"));
+    assert_non_null(
+        strstr(second, "\n    pedals_rudder        pedals -> rudder: matrices rot_to_force_vector\n"));
     /* the crate says how its inertia came about */
     assert_non_null(strstr(out, "(computed: nothing to weigh, a solid sphere of radius 0.205751 m)\n"));
     free(out), free(err);
@@ -583,7 +608,8 @@ int main(int argc, char **argv) {
         cmocka_unit_test(test_density_is_the_objects),
         cmocka_unit_test(test_bounds_enclose_the_weighed_solid),
         cmocka_unit_test(test_inertia_product_sign),
-        cmocka_unit_test_setup_teardown(test_info_takes_several_files, tcli_scratch_setup, tcli_scratch_teardown),
+        cmocka_unit_test_setup_teardown(test_info_takes_several_files, tcli_scratch_setup,
+                                        tcli_scratch_teardown),
     };
     return cmocka_run_group_tests_name("stages", tests, setup, teardown);
 }

@@ -190,7 +190,8 @@ static void test_conversion_rounds_once(void **state) {
  * every double, and between other units whenever a double that does exists. */
 static void test_rewrite_values_compile_back(void **state) {
     (void)state;
-    static const char *const lengths[] = {"meters", "feet", "inches", "miles", "nautical_miles", "millimeters"};
+    static const char *const lengths[] = {"meters", "feet",           "inches",
+                                          "miles",  "nautical_miles", "millimeters"};
     static const char *const masses[] = {"kilograms", "slugs", "pounds", "grams"};
     uint64_t seed = 0x2545F4914F6CDD1Dull;
     size_t tried = 0, inexact = 0;
@@ -225,8 +226,8 @@ static void test_rewrite_values_compile_back(void **state) {
                     /* No double compiles back exactly: the nearest is one ulp off. */
                     double got = units_apply(x, t.dim[dim]);
                     if (got != nextafter(want, INFINITY) && got != nextafter(want, -INFINITY))
-                        fail_msg("%.17g %s/%s: %.17g compiles to %.17g, more than an ulp from %.17g", v, lengths[a],
-                                 masses[b], x, got, want);
+                        fail_msg("%.17g %s/%s: %.17g compiles to %.17g, more than an ulp from %.17g", v,
+                                 lengths[a], masses[b], x, got, want);
                     inexact++;
                     continue;
                 }
