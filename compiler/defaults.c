@@ -169,9 +169,10 @@ static void primitive_props(const npsoff_primitive *p, mp_props *out) {
 
 /* The eigenvalues of a symmetric tensor, largest first (the trigonometric method: no iteration,
  * good to rounding relative to the largest). */
-static void principal_moments(const double I[3][3], double out[3]) {
-    double a = I[0][0], b = I[1][1], c = I[2][2];
-    double p1 = I[0][1] * I[0][1] + I[0][2] * I[0][2] + I[1][2] * I[1][2];
+static void principal_moments(const double *m, double out[3]) {
+#define I(i, j) m[3 * (i) + (j)]
+    double a = I(0, 0), b = I(1, 1), c = I(2, 2);
+    double p1 = I(0, 1) * I(0, 1) + I(0, 2) * I(0, 2) + I(1, 2) * I(1, 2);
     if (p1 == 0) {
         out[0] = fmax(a, fmax(b, c));
         out[2] = fmin(a, fmin(b, c));
@@ -184,7 +185,7 @@ static void principal_moments(const double I[3][3], double out[3]) {
     double B[3][3];
     for (int i = 0; i < 3; i++)
         for (int j = 0; j < 3; j++)
-            B[i][j] = (I[i][j] - (i == j ? q : 0)) / p;
+            B[i][j] = (I(i, j) - (i == j ? q : 0)) / p;
     double r = (B[0][0] * (B[1][1] * B[2][2] - B[1][2] * B[2][1]) -
                 B[0][1] * (B[1][0] * B[2][2] - B[1][2] * B[2][0]) +
                 B[0][2] * (B[1][0] * B[2][1] - B[1][1] * B[2][0])) /
@@ -193,6 +194,7 @@ static void principal_moments(const double I[3][3], double out[3]) {
     out[0] = q + 2 * p * cos(phi);
     out[2] = q + 2 * p * cos(phi + 2 * PI / 3);
     out[1] = 3 * q - out[0] - out[2];
+#undef I
 }
 
 /* Why a tensor is impossible, or NULL when a real body can have it.  The runtime's own test
@@ -201,11 +203,10 @@ static void principal_moments(const double I[3][3], double out[3]) {
  * the runtime accepts.  Then the triangle inequality, which every real mass distribution
  * meets (no moment exceeds the sum of the other two), on the diagonal and on the principal
  * moments, within tol relative (a flat plate meets it with equality). */
-static const char *inertia_problem(const double I[3][3], double tol) {
-    for (int i = 0; i < 3; i++)
-        for (int j = 0; j < 3; j++)
-            if (!isfinite(I[i][j])) return "it is not finite";
-    double a = I[0][0], b = I[0][1], c = I[0][2], dd = I[1][1], e = I[1][2], f = I[2][2];
+static const char *inertia_problem(const double *I, double tol) {
+    for (int i = 0; i < 9; i++)
+        if (!isfinite(I[i])) return "it is not finite";
+    double a = I[0], b = I[1], c = I[2], dd = I[4], e = I[5], f = I[8];
     double m2 = a * dd - b * b;
     double det = a * (dd * f - e * e) - b * (b * f - c * e) + c * (b * e - c * dd);
     if (!(a > 0 && dd > 0 && f > 0)) return "a moment is not positive";
@@ -284,7 +285,7 @@ static void stand_in(defaults_ctx *d, bool mass_given) {
     d->standin = true;
     d->standin_radius = r;
     const char *why = ph->computed & NPSOFF_COMPUTED_INERTIA
-                          ? inertia_problem((const double(*)[3])ph->inertia, 1e-6)
+                          ? inertia_problem(&ph->inertia[0][0], 1e-6)
                           : NULL;
     if (why && isfinite(ph->mass))
         check_report(&d->cc->check, NPSOFF_RULE_IMPOSSIBLE_INERTIA, field_span(d, KW_MASS_AMOUNT),
@@ -385,7 +386,7 @@ static void mass_properties(defaults_ctx *d, bool *ok) {
     if (isnan(ph->inertia[0][0])) {
         memcpy(ph->inertia, d->geometry_inertia, sizeof ph->inertia);
         ph->computed |= NPSOFF_COMPUTED_INERTIA;
-        const char *why = inertia_problem((const double(*)[3])ph->inertia, 1e-6);
+        const char *why = inertia_problem(&ph->inertia[0][0], 1e-6);
         if (why) {
             check_report(&d->cc->check, NPSOFF_RULE_IMPOSSIBLE_INERTIA, line_span(0),
                          "the computed inertia (%g, %g, %g) is not physically possible (%s); the geometry is "
@@ -400,7 +401,7 @@ static void mass_properties(defaults_ctx *d, bool *ok) {
 static void check_given_inertia(defaults_ctx *d) {
     npsoff_physics *ph = &d->ir->physics;
     if (ph->computed & NPSOFF_COMPUTED_INERTIA) return;
-    const char *why = inertia_problem((const double(*)[3])ph->inertia, 1e-9);
+    const char *why = inertia_problem(&ph->inertia[0][0], 1e-9);
     if (!why) return;
     npsoff_span at = field_span(d, KW_INERTIA);
     npsoff_diags_add(d->cc->check.sink, NPSOFF_SEV_ERROR, NPSOFF_RULE_IMPOSSIBLE_INERTIA,
@@ -420,7 +421,7 @@ static void check_given_inertia(defaults_ctx *d) {
 static void check_product_signs(defaults_ctx *d) {
     const npsoff_physics *ph = &d->ir->physics;
     if ((ph->computed & NPSOFF_COMPUTED_INERTIA) || !d->weighed) return;
-    if (inertia_problem((const double(*)[3])ph->inertia, 1e-9)) return; /* reported as impossible */
+    if (inertia_problem(&ph->inertia[0][0], 1e-9)) return; /* reported as impossible */
     static const int pairs[3][2] = {{0, 1}, {0, 2}, {1, 2}};
     static const char *const names[3] = {"Ixy", "Ixz", "Iyz"};
     const double(*S)[3] = ph->inertia, (*G)[3] = (const double(*)[3])d->geometry_inertia;
