@@ -294,30 +294,26 @@ static units_factor dd_div(units_factor a, units_factor b) {
 static const double pow10_exact[] = {1e0,  1e1,  1e2,  1e3,  1e4,  1e5,  1e6,  1e7,  1e8,  1e9,  1e10, 1e11,
                                      1e12, 1e13, 1e14, 1e15, 1e16, 1e17, 1e18, 1e19, 1e20, 1e21, 1e22};
 
-/* The decimal of at most 15 digits whose double f is, as hi + lo: f = M 10^-k with M a whole
- * number, lo = (M - f 10^k) / 10^k, computed exactly but for the last division. */
-static units_factor from_decimal(double f) {
-    units_factor r = {f, 0};
-    char buf[40];
-    for (int p = 1; p <= 15; p++) {
-        snprintf(buf, sizeof buf, "%.*e", p - 1, f);
-        if (strtod(buf, NULL) != f) continue;
-        /* buf is "d.ddde[+-]x": the digits, then the exponent of the first. */
-        double m = 0;
-        const char *c = buf;
-        for (; *c && *c != 'e'; c++)
-            if (*c >= '0' && *c <= '9') m = m * 10 + (*c - '0');
-        int e = *c == 'e' ? atoi(c + 1) : 0;
-        int k = (p - 1) - e; /* f = m / 10^k */
-        if (k <= 0) {
-            if (-k > 22) return r;
-            units_factor x = two_prod(m, pow10_exact[-k]);
-            r.lo = (x.hi - f) + x.lo;
-        } else {
-            if (k > 22) return r;
-            units_factor x = two_prod(f, pow10_exact[k]);
-            r.lo = ((m - x.hi) - x.lo) / pow10_exact[k];
-        }
+/* The decimal a double stands for, as hi + lo: the decimal of at most 15 significant digits
+ * with the fewest digits after the point that reads back as v (M / 10^k for the smallest k; at
+ * most one such decimal exists, since 15 digits are fewer than a double holds), exactly but
+ * for rounding the last division, lo = (M - v 10^k) / 10^k.  Every number a person writes
+ * (3.3, 0.25, 1e-7) is recovered so, and so is every factor of a decimal-defined unit (0.3048).
+ * A double that needs 16 or 17 digits is machine output, the shortest decimal of that very
+ * double, and is taken as exact (lo = 0), as is one of 1e15 or more.  A few multiplications
+ * per digit: cheap enough for every vertex of a file. */
+units_factor units_decimal(double v) {
+    units_factor r = {v, 0};
+    double a = fabs(v);
+    if (!(a > 0) || !(a < 1e15)) return r; /* 0, NaN, infinite, or whole already */
+    for (int k = 0; k <= 22; k++) {
+        double t = a * pow10_exact[k];
+        if (!(t < 1e15)) break; /* more than 15 digits (and M exact below 2^53 > 1e15) */
+        double m = nearbyint(t);
+        if (m / pow10_exact[k] != a) continue;
+        units_factor x = two_prod(a, pow10_exact[k]);
+        r.lo = ((m - x.hi) - x.lo) / pow10_exact[k];
+        if (v < 0) r.lo = -r.lo;
         return r;
     }
     return r;
@@ -331,7 +327,7 @@ units_factor units_base_factor(double to_si) {
     else if (to_si == SLUG_TO_KG)
         r.lo = SLUG_TO_KG_LO;
     else
-        r = from_decimal(to_si);
+        r = units_decimal(to_si);
     return r;
 }
 
@@ -362,9 +358,11 @@ double units_apply(double v, units_factor f) {
     if (is_one(f)) return v;
     double p = v * f.hi;
     if (!isfinite(p) || p == 0) return p;
-    /* The product's rounding error, exactly, plus the factor's low part: one rounding at the
-     * end.  (A subnormal product loses the error term's exactness, not its sense.) */
-    double e = fma(v, f.hi, -p) + v * f.lo;
+    /* The number as the decimal it was written as (units_decimal), times the factor: the
+     * product's rounding error, exactly, plus the two low parts, then one rounding at the end.
+     * (A subnormal product loses the error term's exactness, not its sense.) */
+    units_factor d = units_decimal(v);
+    double e = fma(v, f.hi, -p) + (v * f.lo + d.lo * f.hi);
     return p + e;
 }
 
@@ -379,16 +377,20 @@ double units_rewrite_value(double v, units_factor from, units_factor to, bool *e
     if (is_one(to)) return want;
     double x = units_apply(v, units_ratio(from, to));
     if (!isfinite(x) || !isfinite(want) || units_apply(x, to) == want) return x;
-    /* The nearest double either side that converts back to the same value. */
-    double up = x, down = x;
+    /* The nearest double either side that converts back to the same value; failing that, the
+     * one that converts back nearest it. */
+    double up = x, down = x, best = x, miss = fabs(units_apply(x, to) - want);
     for (int k = 0; k < 8; k++) {
         up = nextafter(up, INFINITY);
         down = nextafter(down, -INFINITY);
-        if (units_apply(up, to) == want) return up;
-        if (units_apply(down, to) == want) return down;
+        double u = units_apply(up, to), dn = units_apply(down, to);
+        if (u == want) return up;
+        if (dn == want) return down;
+        if (fabs(u - want) < miss) best = up, miss = fabs(u - want);
+        if (fabs(dn - want) < miss) best = down, miss = fabs(dn - want);
     }
     *exact = false;
-    return x;
+    return best;
 }
 
 const char *units_suggest(const char *word, lang_base base) {

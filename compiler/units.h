@@ -38,19 +38,24 @@ const char *units_si_word(lang_base base);
  *
  * A factor is held as the unevaluated sum hi + lo of two doubles (hi the double nearest it), so
  * that it carries the unit's definition to about 32 digits: a foot is 0.3048 m exactly, not the
- * double nearest 0.3048.  A number converts as v * (hi + lo) rounded once, so the result is the
- * double nearest the exact product of v and the definition (3 ft is 0.9144, not
- * 0.9144000000000001; 2.5 slugs is 36.484757343015914).  The compiler's lowering and
+ * double nearest 0.3048.  A number converts as the decimal it was written as (units_decimal)
+ * times hi + lo, rounded once, so the result is the double nearest the exact product of the
+ * number written and the definition (3 ft is 0.9144, not 0.9144000000000001; 3.3 ft 1.00584,
+ * not 1.0058399999999998; 2.5 slugs is 36.484757343015914).  The compiler's lowering and
  * `offc normalise` both convert through units_apply, so that a file normalised to SI compiles to
  * the very doubles the original compiles to. */
 typedef struct units_factor {
     double hi, lo;
 } units_factor;
 
+/* The decimal a double stands for, as hi + lo (hi = v): the decimal with the fewest digits
+ * after the point that reads back as v, when it has at most 15 significant digits or so (as
+ * every number a person writes); else v itself (lo = 0). */
+units_factor units_decimal(double v);
+
 /* The factor of one base unit from its double (units_result.to_si): a unit defined by a decimal
- * of at most 15 digits (every factor units_resolve gives but two) is that decimal; the degree
- * is pi/180 and the slug lbf s^2/ft = 0.45359237 * 9.80665 / 0.3048 kg, each to 32 digits.  Any
- * other double is taken as exact. */
+ * (every factor units_resolve gives but two) is that decimal (units_decimal); the degree is
+ * pi/180 and the slug lbf s^2/ft = 0.45359237 * 9.80665 / 0.3048 kg, each to 32 digits. */
 units_factor units_base_factor(double to_si);
 
 /* The factor that converts a number of dimension `dim` written in units whose base factors

@@ -171,6 +171,13 @@ static void test_conversion_rounds_once(void **state) {
     assert_true(units_apply(3, t.dim[DIM_LENGTH]) == 0.9144);
     assert_true(units_apply(2.5, t.dim[DIM_MASS]) == 36.484757343015914);
     assert_true(units_apply(0.1, t.dim[DIM_LENGTH]) == 0.03048);
+    /* The number as the decimal written: 3.3 ft is 1.00584 m, though the double 3.3 times the
+     * foot is 1.0058399999999998; a 17-digit double is taken as itself. */
+    assert_true(units_apply(3.3, t.dim[DIM_LENGTH]) == 1.00584);
+    assert_true(units_apply(-123.456, t.dim[DIM_LENGTH]) == -37.6293888);
+    assert_true(units_decimal(3.3).lo > 0 && units_decimal(3.3).hi == 3.3);
+    assert_true(units_decimal(0.30000000000000004).lo == 0);
+    assert_true(units_decimal(2.5).lo == 0 && units_decimal(1e300).lo == 0 && units_decimal(0).lo == 0);
     /* pi/6 rounds to ...989, not to M_PI / 6 = ...988. */
     assert_true(units_apply(30, s.dim[DIM_ANGLE]) == 0.5235987755982989);
     assert_true(units_apply(90, s.dim[DIM_ANGLE]) == 1.5707963267948966);
