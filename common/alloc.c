@@ -82,6 +82,7 @@ const char *npsoff_status_string(npsoff_status status) {
     case NPSOFF_ERR_STALE: return "stale or null handle";
     case NPSOFF_ERR_NOT_FOUND: return "no such name";
     case NPSOFF_ERR_FROZEN: return "object frozen (its state became non-finite)";
+    case NPSOFF_ERR_CONFLICT: return "a name is already taken by something defined otherwise";
     }
     return "unknown status";
 }

@@ -617,8 +617,46 @@ static npsoff_global_def global_def_from_ir(const npsoff_global_force *g) {
     return d;
 }
 
+/* The global force that global k of ir would be a second, different definition of: the
+ * environment's of the same name (*earlier NULL), or the first of that name before k in ir
+ * (*earlier its index); false when there is none, or when it is the same force (a scene of
+ * ten vehicles that each declare the same gravity gets one gravity). */
+static bool global_conflict(const npsoff_env *env, const npsoff_ir *ir, size_t k, npsoff_global_id *with,
+                            size_t *earlier) {
+    const char *name = ir->global_forces[k].name;
+    if (!name) return false;
+    npsoff_global_def mine = global_def_from_ir(&ir->global_forces[k]), theirs;
+    for (size_t i = 0; i < k; i++) {
+        if (!ir->global_forces[i].name || strcmp(ir->global_forces[i].name, name) != 0) continue;
+        theirs = global_def_from_ir(&ir->global_forces[i]);
+        if (rt_global_same(&mine, &theirs)) return false;
+        *with = NPSOFF_NULL_GLOBAL, *earlier = i;
+        return true;
+    }
+    npsoff_global_id g = npsoff_env_find_global(env, name);
+    if (npsoff_global_is_null(g) || npsoff_global_get_def(env, g, &theirs) != NPSOFF_OK) return false;
+    if (rt_global_same(&mine, &theirs)) return false;
+    *with = g, *earlier = k;
+    return true;
+}
+
+bool npsoff_env_global_conflict(const npsoff_env *env, const npsoff_ir *ir, size_t *index,
+                                npsoff_global_id *with, size_t *earlier) {
+    if (!env || !ir || (ir->nglobal_forces && !ir->global_forces)) return false;
+    for (size_t k = 0; k < ir->nglobal_forces; k++) {
+        npsoff_global_id g;
+        size_t e;
+        if (!global_conflict(env, ir, k, &g, &e)) continue;
+        if (index) *index = k;
+        if (with) *with = g;
+        if (earlier) *earlier = e;
+        return true;
+    }
+    return false;
+}
+
 /* Whether global k of ir is to be added: named like none in the environment and none before
- * it in the same file. */
+ * it in the same file (once global_conflict has found no conflict, those are the same force). */
 static bool global_wanted(const npsoff_env *env, const npsoff_ir *ir, size_t k) {
     const char *name = ir->global_forces[k].name;
     if (!name) return true;
@@ -645,6 +683,9 @@ npsoff_status npsoff_env_add_ir(npsoff_env *env, npsoff_ir *ir, unsigned flags, 
         for (size_t i = 0; i < ir->nglobal_forces; i++) {
             npsoff_global_def gd = global_def_from_ir(&ir->global_forces[i]);
             if ((st = rt_check_global_def(&gd)) != NPSOFF_OK) return st;
+            npsoff_global_id with;
+            size_t earlier;
+            if (global_conflict(env, ir, i, &with, &earlier)) return NPSOFF_ERR_CONFLICT;
             if (global_wanted(env, ir, i)) nglobals++;
         }
     npsoff_object_def def;

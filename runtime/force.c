@@ -30,6 +30,10 @@ static bool ordered3(const double lo[3], const double hi[3]) {
 
 static bool ordered(double lo, double hi) { return !isnan(lo) && !isnan(hi) && lo <= hi; }
 
+static bool same3(const double a[3], const double b[3]) {
+    return a[0] == b[0] && a[1] == b[1] && a[2] == b[2];
+}
+
 /* A direction must be finite and not zero; any length will do. */
 static bool direction_ok(const double d[3]) {
     return rt_finite3(d) && (d[0] != 0 || d[1] != 0 || d[2] != 0);
@@ -405,6 +409,19 @@ npsoff_status rt_check_global_def(const npsoff_global_def *d) {
     if (!isfinite(d->linear_drag) || !(d->linear_drag >= 0)) return NPSOFF_ERR_ARGUMENT;
     if (!isfinite(d->quadratic_drag) || !(d->quadratic_drag >= 0)) return NPSOFF_ERR_ARGUMENT;
     return NPSOFF_OK;
+}
+
+/* Whether two definitions are one force: the same type, the same numbers in every field that
+ * type uses (formats/npsoff.md section 9), and both awake or both asleep.  Names are not
+ * compared; fields the type ignores are not either (a file cannot set them). */
+bool rt_global_same(const npsoff_global_def *a, const npsoff_global_def *b) {
+    if (a->type != b->type || a->asleep != b->asleep) return false;
+    switch (a->type) {
+    case NPSOFF_GRAVITY: return a->acceleration == b->acceleration && same3(a->direction, b->direction);
+    case NPSOFF_CONSTANT: return a->magnitude == b->magnitude && same3(a->direction, b->direction);
+    case NPSOFF_DRAG: return a->linear_drag == b->linear_drag && a->quadratic_drag == b->quadratic_drag;
+    }
+    return false;
 }
 
 npsoff_status rt_reserve_globals(npsoff_env *env, size_t more) {

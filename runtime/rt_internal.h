@@ -235,6 +235,7 @@ bool rt_finite3(const double v[3]);
 /* force.c */
 npsoff_status rt_check_force_def(const npsoff_force_def *def);
 npsoff_status rt_check_global_def(const npsoff_global_def *def);
+bool rt_global_same(const npsoff_global_def *a, const npsoff_global_def *b);
 /* Adds a checked force; capacity must have been reserved (cannot fail then). */
 npsoff_force_id rt_force_insert(npsoff_env *env, uint32_t object, const npsoff_force_def *def, bool copy_name,
                                 char *name_copy);

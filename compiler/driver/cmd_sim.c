@@ -20,10 +20,17 @@
 #include "npsoff/offb.h"
 #include "npsoff/runtime.h"
 #include "render.h"
+#include "sim_budget.h"
 #include "sim_control.h"
 #include "sim_explode.h"
+#include "sim_globals.h"
+#include "sim_labels.h"
 #include "suggest.h"
 
+/* The help is longer than the 4095 characters C guarantees a literal may be (-Woverlength-
+ * strings, part of -Wpedantic); every compiler offc builds with takes far longer ones. */
+#pragma GCC diagnostic push
+#pragma GCC diagnostic ignored "-Woverlength-strings"
 const char cmd_sim_usage[] =
     "usage: offc sim [options] FILE...\n"
     "\n"
@@ -31,25 +38,33 @@ const char cmd_sim_usage[] =
     "object's state on standard output, in SI units.  A FILE is NPSOFF text (compiled first:\n"
     "its diagnostics are printed as 'offc lint' prints them, and a file with errors stops the\n"
     "run before it starts) or a binary .offb (known by its content, whatever its name).  Each\n"
-    "object brings its local forces, and its global forces unless one of the same name is\n"
-    "there already.\n"
+    "object brings its local forces and its global forces.  A global force acts on every\n"
+    "object, so one name is one force: files that define a global force of one name alike\n"
+    "share it, and files that define it otherwise are refused, naming both files and what\n"
+    "differs.  Gravities of different names add (a warning says so).\n"
     "\n"
     "Options:\n"
-    "  --duration=S      seconds to simulate, > 0 (default 10): ceil(S/dt) steps of dt\n"
+    "  --duration=S      seconds to simulate, > 0 (default 10): ceil(S/dt) steps of dt; when S\n"
+    "                    is not a whole number of steps the run ends after it (a warning\n"
+    "                    says when)\n"
     "  --dt=S            the time step in seconds, > 0 and at most S (default 0.01)\n"
     "  --every=N         print a sample every N steps (default 10); time 0 and the last\n"
     "                    step are always printed\n"
     "  --integrator=NAME rk4 (default), semi-implicit, or paper (its modified Euler)\n"
     "  --gravity=G       replace the files' gravity by G m/s^2 along -Y (G >= 0; 0 removes\n"
-    "                    gravity).  Without it the files' own global forces act, and an\n"
-    "                    object whose files have none feels no gravity.\n"
+    "                    gravity).  Without it the files' own global forces act, on every\n"
+    "                    object; with no file bringing gravity, nothing falls.\n"
     "  --set=FORCE.FIELD=VALUE\n"
     "                    change a local force before the run.  FIELD is magnitude (N),\n"
-    "                    origin (x,y,z: m, object frame), direction (x,y,z: object frame,\n"
-    "                    not zero) or asleep (true or false).  FORCE may be OBJECT/FORCE,\n"
-    "                    and must be when several objects have a force of that name.  The\n"
-    "                    force still clamps what it applies to its constraints (a warning\n"
-    "                    says so).  Repeatable; applied in order.\n"
+    "                    origin (x,y,z: m, object frame), direction (x,y,z: object frame, a\n"
+    "                    unit vector within 1e-4, as in a file) or asleep (yes or no, as in a\n"
+    "                    file; true or false also).  FORCE may be OBJECT/FORCE, and must be\n"
+    "                    when several objects have a force of that name.  The force still\n"
+    "                    clamps what it applies to its constraints (a warning says so).  On\n"
+    "                    a force a mapping drives, the value set is the force's neutral: a\n"
+    "                    matrix mapping adds its change to it, but key poses replace it, so\n"
+    "                    magnitude, origin or direction set on a keyed force has no effect (a\n"
+    "                    warning says so).  Repeatable; applied in order.\n"
     "  --control=NAME.rot=ROLL,YAW,PITCH[@TIME]\n"
     "  --control=NAME.trans=X,Y,Z[@TIME]\n"
     "                    move a control (defcontrol) of an object: its rotation in degrees\n"
@@ -71,6 +86,11 @@ const char cmd_sim_usage[] =
     "  --format=FORMAT   csv (default: a header row, then one row per object per sample) or\n"
     "                    json (one document: the run's settings, objects, global forces,\n"
     "                    samples and frozen objects)\n"
+    "  --max-output=SIZE refuse a run whose samples could print more than SIZE bytes: a\n"
+    "                    number, optionally with K, M, G or T (2^10 .. 2^40), or none\n"
+    "                    (default 1G).  The bound is samples x objects x the longest row\n"
+    "                    each object's can be (every number at its longest, 24 characters);\n"
+    "                    the message gives it and the SIZE that allows it.\n"
     "  --color=WHEN      colour the diagnostics: auto (default), always, never\n"
     "  -h, --help        show this help\n"
     "\n"
@@ -82,15 +102,23 @@ const char cmd_sim_usage[] =
     "printed in the shortest form that reads back to the same double; the output is\n"
     "deterministic.\n"
     "\n"
+    "Times: the sample after step k is at k x dt, worked out in decimal from dt's shortest\n"
+    "form, so 1000 steps of 0.03 print 29.99, not 29.990000000000002 (each step is the double\n"
+    "nearest dt; the two differ beyond the digits a double holds).  When dt has more than 19\n"
+    "decimals, or k times its digits passes 2^64, the double k x dt is printed, shortest.\n"
+    "The times in messages and in the JSON document follow the same rule.\n"
+    "\n"
     "An object whose state becomes non-finite is frozen at its last finite state: stderr\n"
     "says when, and it is sampled as it stands.\n"
     "\n"
-    "Exit status: 0 the run completed, 1 a file has errors or an object froze, 2 a usage\n"
-    "error or a file that could not be read.\n";
+    "Exit status: 0 the run completed, 1 a file has errors, its global forces conflict with\n"
+    "another file's, or an object froze, 2 a usage error (an output past --max-output too) or\n"
+    "a file that could not be read.\n";
+#pragma GCC diagnostic pop
 
-static const char *const option_names[] = {"--duration", "--dt",     "--every",  "--integrator", "--gravity",
-                                           "--set",      "--format", "--color",  "--help",       "--control",
-                                           "--explode"};
+static const char *const option_names[] = {"--duration", "--dt",      "--every",   "--integrator",
+                                           "--gravity",  "--set",     "--format",  "--color",
+                                           "--help",     "--control", "--explode", "--max-output"};
 static const char *const format_names[] = {"csv", "json"};
 static const char *const color_names[] = {"auto", "always", "never"};
 static const char *const field_names[] = {"magnitude", "origin", "direction", "asleep"};
@@ -129,12 +157,14 @@ typedef struct sim_args {
     size_t nexplodes;
     sim_format format;
     int color;
+    uint64_t max_output; /* bytes of samples allowed (--max-output) */
+    sim_clock clock;     /* the time of each step, as printed */
 } sim_args;
 
 /* One loaded object: its handle, its name in the output and the file it came from. */
 typedef struct sim_object {
     npsoff_object_id id;
-    char *label;
+    const char *label; /* owned by the run's labels */
     const char *source;
     bool frozen;
 } sim_object;
@@ -144,6 +174,8 @@ typedef struct sim_run {
     npsoff_env *env;
     sim_object *objects;
     size_t nobjects;
+    sim_labels labels;   /* every object's label, unique */
+    sim_globals globals; /* which file brought each global force */
 } sim_run;
 
 /* ---- options ---- */
@@ -152,6 +184,26 @@ static int usage(const char *fmt, const char *arg) {
     fputs("offc: ", stderr);
     fprintf(stderr, fmt, arg);
     fputs("\nTry 'offc sim --help' for more information.\n", stderr);
+    return OFFC_EXIT_USAGE;
+}
+
+/* A direction off unit length by more than this is an error, as it is in a file: the
+ * compiler's bad-direction rule (compiler/lint.c, UNIT_TOL; formats/npsoff.md section 8). */
+#define SIM_UNIT_TOL 1e-4
+
+/* --set F.direction as a file's force_direction: a unit vector, never normalised silently,
+ * since direction times magnitude is the force.  The message says what the unit vector is. */
+static int check_unit(const set_spec *s) {
+    const double *v = s->value;
+    double m = fmax(fabs(v[0]), fmax(fabs(v[1]), fabs(v[2])));
+    double u[3] = {v[0] / m, v[1] / m, v[2] / m}; /* scaled, so no square overflows */
+    double n = sqrt(u[0] * u[0] + u[1] * u[1] + u[2] * u[2]), len = m * n;
+    if (fabs(len - 1.0) <= SIM_UNIT_TOL) return OFFC_EXIT_OK;
+    fprintf(stderr,
+            "offc: --set '%s': direction has length %.6g; it must be a unit vector, as in a file (use "
+            "%.6g,%.6g,%.6g)\n",
+            s->text, len, u[0] / n + 0.0, u[1] / n + 0.0, u[2] / n + 0.0);
+    fputs("Try 'offc sim --help' for more information.\n", stderr);
     return OFFC_EXIT_USAGE;
 }
 
@@ -200,14 +252,15 @@ static int parse_set(const char *text, set_spec *s) {
         if (!offc_parse_vec3(value, NULL, s->value) || (s->value[0] == 0 && s->value[1] == 0 && s->value[2] == 0))
             return usage("--set '%s': direction takes three finite numbers x,y,z, not all zero (object frame)",
                          text);
-        break;
+        return check_unit(s);
     case SET_ASLEEP:
-        if (strcmp(value, "true") == 0)
+        /* The file's words (formats/npsoff.md: asleep yes / asleep no), and true or false. */
+        if (strcmp(value, "yes") == 0 || strcmp(value, "true") == 0)
             s->asleep = true;
-        else if (strcmp(value, "false") == 0)
+        else if (strcmp(value, "no") == 0 || strcmp(value, "false") == 0)
             s->asleep = false;
         else
-            return usage("--set '%s': asleep takes true or false", text);
+            return usage("--set '%s': asleep takes yes or no (or true or false)", text);
         break;
     }
     return OFFC_EXIT_OK;
@@ -233,6 +286,7 @@ static int parse_args(int argc, char **argv, sim_args *a) {
     a->dt = 0.01;
     a->every = 10;
     a->integrator = NPSOFF_INTEGRATOR_RK4;
+    a->max_output = SIM_MAX_OUTPUT_DEFAULT;
     a->files = (const char **)argv; /* the files are gathered at the front of argv */
     a->sets = malloc((size_t)argc * sizeof *a->sets);
     a->controls = malloc((size_t)argc * sizeof *a->controls);
@@ -298,6 +352,13 @@ static int parse_args(int argc, char **argv, sim_args *a) {
             int f = offc_option_choose("sim", "format", value, format_names, COUNT(format_names));
             if (f < 0) return OFFC_EXIT_USAGE;
             a->format = (sim_format)f;
+        } else if ((value = offc_option_value(argc, argv, &i, "--max-output")) != NULL) {
+            if (!*value) return usage("%s needs a SIZE", "--max-output");
+            if (!sim_parse_size(value, &a->max_output))
+                return usage(
+                    "--max-output takes a number of bytes, optionally followed by K, M, G or T, or none; "
+                    "not '%s'",
+                    value);
         } else if ((value = offc_option_value(argc, argv, &i, "--color")) != NULL) {
             if ((a->color = offc_option_choose("sim", "colour mode", value, color_names, COUNT(color_names))) < 0)
                 return OFFC_EXIT_USAGE;
@@ -327,6 +388,18 @@ static int parse_args(int argc, char **argv, sim_args *a) {
         return OFFC_EXIT_USAGE;
     }
     a->steps = (uint64_t)steps;
+    sim_clock_init(&a->clock, a->dt);
+    if (!sim_steps_whole(a->duration, a->dt)) {
+        /* The steps stay equal (as a fixed-step integrator and --every need): the run ends
+         * after the duration, and says where. */
+        fputs("offc: warning: the duration, ", stderr);
+        offc_json_number(stderr, a->duration);
+        fputs(" s, is not a whole number of steps of ", stderr);
+        offc_json_number(stderr, a->dt);
+        fprintf(stderr, " s: the run takes %llu steps and ends at t=", (unsigned long long)a->steps);
+        sim_clock_print(&a->clock, stderr, a->steps);
+        fputs(" s\n", stderr);
+    }
     return OFFC_EXIT_OK;
 }
 
@@ -361,6 +434,26 @@ static bool is_binary(const char *path) {
     return n == sizeof head && memcmp(head, NPSOFF_OFFB_SIGNATURE, sizeof head) == 0;
 }
 
+/* Adds a compiled or loaded object, with its global forces unless one conflicts with a global
+ * force already there (the message names both files).  Takes ir either way. */
+static outcome add_object(sim_run *run, const char *path, npsoff_ir *ir, npsoff_object_id *id) {
+    if (!sim_globals_check(&run->globals, run->env, ir, path)) {
+        npsoff_ir_free(ir);
+        return FAILED_INPUT;
+    }
+    npsoff_status st = npsoff_env_add_ir(run->env, ir, NPSOFF_ADD_GLOBAL_FORCES, id);
+    if (st != NPSOFF_OK) {
+        npsoff_ir_free(ir); /* still ours: the environment takes it only on success */
+        fprintf(stderr, "offc: cannot simulate '%s': %s\n", path, npsoff_status_string(st));
+        return st == NPSOFF_ERR_NOMEM ? FAILED_IO : FAILED_INPUT;
+    }
+    if (!sim_globals_note(&run->globals, run->env, path)) {
+        fputs("offc: out of memory\n", stderr);
+        return FAILED_IO;
+    }
+    return DONE;
+}
+
 static outcome load_text(sim_run *run, const char *path, npsoff_object_id *id) {
     npsoff_diags *sink = npsoff_diags_new(0);
     if (!sink) {
@@ -381,20 +474,20 @@ static outcome load_text(sim_run *run, const char *path, npsoff_object_id *id) {
             fprintf(stderr, "offc: cannot read '%s': %s\n", path, npsoff_status_string(st));
         return FAILED_IO;
     }
-    st = npsoff_env_add_ir(run->env, ir, NPSOFF_ADD_GLOBAL_FORCES, id);
-    if (st == NPSOFF_OK) return DONE;
-    npsoff_ir_free(ir); /* still ours: the environment takes it only on success */
-    fprintf(stderr, "offc: cannot simulate '%s': %s\n", path, npsoff_status_string(st));
-    return st == NPSOFF_ERR_NOMEM ? FAILED_IO : FAILED_INPUT;
+    return add_object(run, path, ir, id);
 }
 
 static outcome load_binary(sim_run *run, const char *path, npsoff_object_id *id) {
     npsoff_load_error err;
     memset(&err, 0, sizeof err);
     errno = 0;
-    npsoff_status st = npsoff_env_load_file(run->env, path, NPSOFF_ADD_GLOBAL_FORCES, id, &err);
+    npsoff_ir *ir = NULL;
+    npsoff_load_status ls = npsoff_load_file(path, &ir, &err);
     int e = errno;
-    if (st == NPSOFF_OK) return DONE;
+    if (ls == NPSOFF_LOAD_OK) return add_object(run, path, ir, id);
+    npsoff_status st = ls == NPSOFF_LOAD_IO      ? NPSOFF_ERR_IO
+                       : ls == NPSOFF_LOAD_NOMEM ? NPSOFF_ERR_NOMEM
+                                                 : NPSOFF_ERR_INVALID;
     if (st == NPSOFF_ERR_IO || st == NPSOFF_ERR_NOMEM) {
         fprintf(stderr, "offc: cannot read '%s': %s\n", path,
                 st == NPSOFF_ERR_IO && e ? strerror(e) : npsoff_status_string(st));
@@ -435,32 +528,18 @@ static char *file_stem(const char *path) {
 }
 
 /* The object's name in the output: its defphysics name, else its file's stem; "#2" and on
- * for later objects of a name already taken, so every row says which object it is.  A
- * loaded .offb is named after the text it was compiled from, so both forms print alike. */
-static char *make_label(const sim_run *run, npsoff_object_id id, const char *path) {
+ * for later objects of a name already taken (sim_labels.c), so every row says which object it
+ * is.  A loaded .offb is named after the text it was compiled from, so both forms print
+ * alike. */
+static const char *make_label(sim_run *run, npsoff_object_id id, const char *path) {
     const char *name = npsoff_object_name(run->env, id);
+    if (name && name[0]) return sim_labels_take(&run->labels, name);
     const npsoff_ir *ir = npsoff_object_ir(run->env, id);
-    char *base = name && name[0] ? strdup(name) : file_stem(ir && ir->path && ir->path[0] ? ir->path : path);
-    if (!base) return NULL;
-    for (unsigned k = 1;; k++) {
-        size_t size = strlen(base) + 16;
-        char *label = malloc(size);
-        if (!label) break;
-        if (k == 1)
-            snprintf(label, size, "%s", base);
-        else
-            snprintf(label, size, "%s#%u", base, k);
-        bool taken = false;
-        for (size_t i = 0; i < run->nobjects && !taken; i++)
-            taken = strcmp(run->objects[i].label, label) == 0;
-        if (!taken) {
-            free(base);
-            return label;
-        }
-        free(label);
-    }
-    free(base);
-    return NULL;
+    char *stem = file_stem(ir && ir->path && ir->path[0] ? ir->path : path);
+    if (!stem) return NULL;
+    const char *label = sim_labels_take(&run->labels, stem);
+    free(stem);
+    return label;
 }
 
 static int load_all(sim_run *run) {
@@ -584,6 +663,54 @@ static void warn_clamped(const sim_run *run, const set_spec *s, npsoff_force_id 
     }
 }
 
+/* The least length a force's magnitude constraints allow, whatever their sign (as the runtime
+ * bounds |F| of a mapped force: runtime/control.c, length_range). */
+static double least_length(double low, double high) { return low >= 0 ? low : high <= 0 ? -high : 0; }
+
+/* A value set on a force that key poses drive: each keyed mapping replaces the force's own
+ * value by its pose (formats/npsoff.md 11.2), so with one the value set has no effect, and
+ * with N it enters 1 - N times.  Says so; a matrix mapping adds its change to the value set,
+ * which needs no word.  Whether it warned (the clamping warning would then mislead). */
+static bool warn_keyed(const sim_run *run, const set_spec *s, npsoff_object_id obj, npsoff_force_id f) {
+    if (s->field == SET_ASLEEP) return false;
+    const npsoff_ir *ir = npsoff_object_ir(run->env, obj);
+    const char *name = npsoff_force_name(run->env, f);
+    if (!ir || !name) return false;
+    size_t fi = ir->nforces, nkeyed = 0, first = 0;
+    for (size_t i = 0; i < ir->nforces && fi == ir->nforces; i++)
+        if (ir->forces[i].name && strcmp(ir->forces[i].name, name) == 0) fi = i;
+    for (size_t m = 0; m < ir->nmappings && fi < ir->nforces; m++)
+        if (ir->mappings[m].force == fi && ir->mappings[m].key_axis != NPSOFF_KEY_NONE && nkeyed++ == 0)
+            first = m;
+    if (!nkeyed) return false;
+    const char *field = field_names[s->field];
+    if (nkeyed > 1) {
+        fprintf(
+            stderr,
+            "offc: warning: --set '%s': %zu mappings give '%s' key poses, each in place of the force's own "
+            "value, which so enters %lld times: the %s set acts with that weight (formats/npsoff.md 11.2)\n",
+            s->text, nkeyed, name, 1 - (long long)nkeyed, field);
+        return true;
+    }
+    const npsoff_mapping *m = &ir->mappings[first];
+    const char *control =
+        m->control < ir->ncontrols && ir->controls[m->control].name ? ir->controls[m->control].name : "";
+    fprintf(stderr,
+            "offc: warning: --set '%s': mapping '%s' (control '%s') gives '%s' its origin and force vector "
+            "by key poses, in place of the force's own: the %s set has no effect",
+            s->text, m->name ? m->name : "", control, name, field);
+    double least = least_length(ir->forces[fi].magnitude_low, ir->forces[fi].magnitude_high);
+    if (s->field != SET_ORIGIN && least > 0) {
+        /* Where the keys give no force, the runtime applies the least magnitude along the force's
+         * own direction (runtime/control.c, rt_force_mapped). */
+        fputs(" but where the keys give no force, and the least magnitude of ", stderr);
+        offc_json_number(stderr, least);
+        fputs(" N acts along its direction", stderr);
+    }
+    fputs(" (formats/npsoff.md 11.2)\n", stderr);
+    return true;
+}
+
 static int apply_sets(sim_run *run, const sim_named_object *objects) {
     for (int i = 0; i < run->args.nsets; i++) {
         const set_spec *s = &run->args.sets[i];
@@ -605,7 +732,7 @@ static int apply_sets(sim_run *run, const sim_named_object *objects) {
                     npsoff_status_string(st));
             return OFFC_EXIT_USAGE;
         }
-        warn_clamped(run, s, f);
+        if (!warn_keyed(run, s, objects[owner].id, f)) warn_clamped(run, s, f);
     }
     return OFFC_EXIT_OK;
 }
@@ -614,7 +741,7 @@ static int apply_sets(sim_run *run, const sim_named_object *objects) {
 static int resolve_controls(sim_run *run, const sim_named_object *objects) {
     if (!run->args.ncontrols) return OFFC_EXIT_OK;
     return sim_control_resolve(run->env, objects, run->nobjects, run->args.controls, run->args.ncontrols,
-                               run->args.dt, run->args.steps);
+                               &run->args.clock, run->args.steps);
 }
 
 /* ---- output ---- */
@@ -662,8 +789,13 @@ static npsoff_status take_sample(const sim_run *run, const sim_object *obj, samp
 static const char csv_header[] = "t,object,x,y,z,roll_deg,yaw_deg,pitch_deg,vx_world,vy_world,vz_world,"
                                  "wx_object,wy_object,wz_object\n";
 
+/* What a JSON sample says besides its numbers (check_output_size counts them too). */
+static const char json_object_key[] = ",\"object\":";
+static const char *const json_keys[4] = {
+    ",\"position\":", ",\"orientation_deg\":", ",\"velocity_world\":", ",\"angular_velocity_object\":"};
+
 /* One row (CSV) or one element of "samples" (JSON) per object. */
-static int print_samples(const sim_run *run, double t, bool first) {
+static int print_samples(const sim_run *run, uint64_t step, bool first) {
     for (size_t i = 0; i < run->nobjects; i++) {
         const sim_object *obj = &run->objects[i];
         sample s;
@@ -673,7 +805,7 @@ static int print_samples(const sim_run *run, double t, bool first) {
             return OFFC_EXIT_USAGE;
         }
         if (run->args.format == SIM_CSV) {
-            number(t);
+            sim_clock_print(&run->args.clock, stdout, step);
             putchar(',');
             csv_field(obj->label);
             const double *vs[4] = {s.position, s.orientation, s.velocity, s.angular};
@@ -685,17 +817,14 @@ static int print_samples(const sim_run *run, double t, bool first) {
             putchar('\n');
         } else {
             fputs(first && i == 0 ? "\n{\"t\":" : ",\n{\"t\":", stdout);
-            number(t);
-            fputs(",\"object\":", stdout);
+            sim_clock_print(&run->args.clock, stdout, step);
+            fputs(json_object_key, stdout);
             offc_json_string(stdout, obj->label);
-            fputs(",\"position\":", stdout);
-            json_vec(s.position);
-            fputs(",\"orientation_deg\":", stdout);
-            json_vec(s.orientation);
-            fputs(",\"velocity_world\":", stdout);
-            json_vec(s.velocity);
-            fputs(",\"angular_velocity_object\":", stdout);
-            json_vec(s.angular);
+            const double *vs[4] = {s.position, s.orientation, s.velocity, s.angular};
+            for (int v = 0; v < 4; v++) {
+                fputs(json_keys[v], stdout);
+                json_vec(vs[v]);
+            }
             putchar('}');
         }
     }
@@ -773,15 +902,65 @@ static void json_head(const sim_run *run) {
         first = false;
     }
     putchar(']');
-    if (a->ncontrols) sim_control_json(a->controls, a->ncontrols, a->dt);
+    if (a->ncontrols) sim_control_json(a->controls, a->ncontrols, &a->clock);
     fputs(",\n\"samples\":[", stdout);
+}
+
+/* ---- the output's size ---- */
+
+/* The longest the time of any step can print. */
+static uint64_t time_bound(const sim_args *a) {
+    char buf[SIM_TIME_CHARS];
+    size_t n = sim_clock_format(&a->clock, a->steps, buf);
+    size_t whole = strcspn(buf, ".");
+    uint64_t exact = a->clock.decimals >= 0 ? whole + 1 + (uint64_t)a->clock.decimals : n;
+    return exact > SIM_NUMBER_CHARS ? exact : SIM_NUMBER_CHARS;
+}
+
+/* The longest one sample of an object can print: every number at its longest, the label
+ * quoted (CSV) or escaped (JSON) at its longest. */
+static uint64_t row_bound(const sim_args *a, const char *label, uint64_t t) {
+    uint64_t len = strlen(label), numbers = 12 * SIM_NUMBER_CHARS;
+    if (a->format == SIM_CSV) return t + 1 + (2 * len + 2) + 12 + numbers + 1;
+    uint64_t n = sizeof ",\n{\"t\":" - 1 + t + sizeof json_object_key - 1 + (6 * len + 2) + numbers + 1;
+    for (int v = 0; v < 4; v++)
+        n += strlen(json_keys[v]) + 4; /* [x,y,z] */
+    return n;
+}
+
+/* Refuses, before anything is printed, a run whose samples could print more than
+ * --max-output: objects x samples x rows has no other bound. */
+static int check_output_size(const sim_run *run) {
+    const sim_args *a = &run->args;
+    uint64_t samples = 1 + a->steps / a->every + (a->steps % a->every != 0);
+    uint64_t t = time_bound(a), rows = 0, longest = 0;
+    for (size_t i = 0; i < run->nobjects; i++) {
+        uint64_t r = row_bound(a, run->objects[i].label, t);
+        rows = sim_add(rows, r);
+        if (r > longest) longest = r;
+    }
+    uint64_t total = sim_mul(samples, rows);
+    if (total <= a->max_output) return OFFC_EXIT_OK;
+    char bound[32], limit[32], allow[32];
+    sim_format_size(total, bound, sizeof bound);
+    sim_format_size(a->max_output, limit, sizeof limit);
+    sim_size_option(total, allow, sizeof allow);
+    fprintf(
+        stderr,
+        "offc: the samples could print up to %s (%llu samples of %zu object%s, rows of up to %llu bytes), "
+        "more than --max-output allows (%s): sample less often with --every, or allow it with "
+        "--max-output=%s (none: no limit)\n"
+        "Try 'offc sim --help' for more information.\n",
+        bound, (unsigned long long)samples, run->nobjects, run->nobjects == 1 ? "" : "s",
+        (unsigned long long)longest, limit, allow);
+    return OFFC_EXIT_USAGE;
 }
 
 /* ---- the run ---- */
 
 static int simulate(sim_run *run) {
     const sim_args *a = &run->args;
-    double *frozen_at = calloc(run->nobjects ? run->nobjects : 1, sizeof *frozen_at);
+    uint64_t *frozen_at = calloc(run->nobjects ? run->nobjects : 1, sizeof *frozen_at);
     if (!frozen_at) {
         fputs("offc: out of memory\n", stderr);
         return OFFC_EXIT_USAGE;
@@ -790,20 +969,20 @@ static int simulate(sim_run *run) {
         fputs(csv_header, stdout);
     else
         json_head(run);
-    int rc = print_samples(run, 0.0, true);
+    int rc = print_samples(run, 0, true);
     bool any_frozen = false;
     size_t next_control = 0, next_explode = 0;
     for (uint64_t k = 1; k <= run->args.steps && rc == OFFC_EXIT_OK; k++) {
-        /* k dt rather than a running sum: the times print as 0.1, 0.2, not 0.30000000000000004. */
-        double t = (double)k * a->dt;
         /* The controls due by the time this step starts ((k - 1) dt). */
         rc = sim_control_apply(run->env, a->controls, a->ncontrols, k - 1, &next_control);
         if (rc != OFFC_EXIT_OK) break;
-        rc = sim_explode_apply(run->env, a->explodes, a->nexplodes, k - 1, a->dt, &next_explode);
+        rc = sim_explode_apply(run->env, a->explodes, a->nexplodes, k - 1, &a->clock, &next_explode);
         if (rc != OFFC_EXIT_OK) break;
         npsoff_status st = npsoff_env_step(run->env, a->dt);
         if (st != NPSOFF_OK) {
-            fprintf(stderr, "offc: the step to t=%.17g s failed: %s\n", t, npsoff_status_string(st));
+            fputs("offc: the step to t=", stderr);
+            sim_clock_print(&a->clock, stderr, k);
+            fprintf(stderr, " s failed: %s\n", npsoff_status_string(st));
             rc = OFFC_EXIT_USAGE;
             break;
         }
@@ -811,14 +990,14 @@ static int simulate(sim_run *run) {
             sim_object *obj = &run->objects[i];
             if (obj->frozen || !(npsoff_object_flags_get(run->env, obj->id) & NPSOFF_OBJECT_FROZEN)) continue;
             obj->frozen = any_frozen = true;
-            frozen_at[i] = t;
+            frozen_at[i] = k;
             fprintf(stderr, "offc: object '%s' froze at t=", obj->label);
-            offc_json_number(stderr, t);
+            sim_clock_print(&a->clock, stderr, k);
             fputs(" s: its state became non-finite; it stays as it was at t=", stderr);
-            offc_json_number(stderr, (double)(k - 1) * a->dt);
+            sim_clock_print(&a->clock, stderr, k - 1);
             fputs(" s\n", stderr);
         }
-        if (k % a->every == 0 || k == run->args.steps) rc = print_samples(run, t, false);
+        if (k % a->every == 0 || k == run->args.steps) rc = print_samples(run, k, false);
     }
     if (a->format == SIM_JSON) {
         fputs("],\n\"frozen\":[", stdout);
@@ -828,12 +1007,12 @@ static int simulate(sim_run *run) {
             fputs(first ? "{\"object\":" : ",{\"object\":", stdout);
             offc_json_string(stdout, run->objects[i].label);
             fputs(",\"t\":", stdout);
-            number(frozen_at[i]);
+            sim_clock_print(&a->clock, stdout, frozen_at[i]);
             putchar('}');
             first = false;
         }
         putchar(']');
-        if (a->nexplodes) sim_explode_json(a->explodes, a->nexplodes, a->dt);
+        if (a->nexplodes) sim_explode_json(a->explodes, a->nexplodes, &a->clock);
         fputs("}\n", stdout);
     }
     free(frozen_at);
@@ -854,6 +1033,7 @@ static int sim(sim_run *run) {
     int rc = load_all(run);
     /* Nothing is simulated unless every file loaded: a run with an object missing misleads. */
     if (rc == OFFC_EXIT_OK) rc = apply_gravity(run);
+    if (rc == OFFC_EXIT_OK) sim_globals_warn_gravity(&run->globals, run->env);
     /* The objects by label, for the options that name their forces and controls. */
     sim_named_object *named = NULL;
     if (rc == OFFC_EXIT_OK && !(named = calloc(run->nobjects ? run->nobjects : 1, sizeof *named))) {
@@ -864,7 +1044,9 @@ static int sim(sim_run *run) {
     if (rc == OFFC_EXIT_OK) rc = apply_sets(run, named);
     if (rc == OFFC_EXIT_OK) rc = resolve_controls(run, named);
     free(named);
-    if (rc == OFFC_EXIT_OK) sim_explode_schedule(run->args.explodes, run->args.nexplodes, a->dt, a->steps);
+    if (rc == OFFC_EXIT_OK)
+        sim_explode_schedule(run->args.explodes, run->args.nexplodes, &a->clock, a->steps);
+    if (rc == OFFC_EXIT_OK) rc = check_output_size(run);
     if (rc == OFFC_EXIT_OK) rc = simulate(run);
     return rc;
 }
@@ -872,10 +1054,12 @@ static int sim(sim_run *run) {
 int cmd_sim(int argc, char **argv) {
     sim_run run;
     memset(&run, 0, sizeof run);
+    sim_labels_init(&run.labels);
+    sim_globals_init(&run.globals);
     int rc = parse_args(argc, argv, &run.args);
     if (rc == OFFC_EXIT_OK) rc = sim(&run);
-    for (size_t i = 0; i < run.nobjects; i++)
-        free(run.objects[i].label);
+    sim_labels_release(&run.labels);
+    sim_globals_release(&run.globals);
     free(run.objects);
     free(run.args.sets);
     free(run.args.controls);

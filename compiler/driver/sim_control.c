@@ -151,18 +151,18 @@ static int by_step(const void *a, const void *b) {
     return x->order < y->order ? -1 : x->order > y->order;
 }
 
-int sim_control_resolve(npsoff_env *env, const sim_control_object *objects, size_t nobjects, sim_control_spec *specs,
-                        size_t n, double dt, uint64_t steps) {
+int sim_control_resolve(npsoff_env *env, const sim_control_object *objects, size_t nobjects,
+                        sim_control_spec *specs, size_t n, const sim_clock *clock, uint64_t steps) {
     for (size_t i = 0; i < n; i++) {
         sim_control_spec *s = &specs[i];
         int rc = find(env, objects, nobjects, s);
         if (rc != OFFC_EXIT_OK) return rc;
         warn_range(env, s);
-        s->step = first_step(s->time, dt);
+        s->step = first_step(s->time, clock->dt);
         s->never = s->step >= steps;
         if (s->never) {
             fprintf(stderr, "offc: warning: --control '%s': the run's last step starts at ", s->text);
-            offc_json_number(stderr, (double)(steps - 1) * dt);
+            sim_clock_print(clock, stderr, steps - 1);
             fputs(" s, before ", stderr);
             offc_json_number(stderr, s->time);
             fputs(" s; it is never applied\n", stderr);
@@ -190,7 +190,7 @@ int sim_control_apply(npsoff_env *env, const sim_control_spec *specs, size_t n, 
 
 static void json_number(double v) { offc_json_number(stdout, v + 0.0); }
 
-void sim_control_json(const sim_control_spec *specs, size_t n, double dt) {
+void sim_control_json(const sim_control_spec *specs, size_t n, const sim_clock *clock) {
     fputs(",\n\"controls\":[", stdout);
     for (size_t i = 0; i < n; i++) {
         const sim_control_spec *s = &specs[i];
@@ -210,7 +210,7 @@ void sim_control_json(const sim_control_spec *specs, size_t n, double dt) {
         if (s->never)
             fputs("null", stdout);
         else
-            json_number((double)s->step * dt);
+            sim_clock_print(clock, stdout, s->step);
         putchar('}');
     }
     putchar(']');

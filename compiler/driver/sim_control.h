@@ -9,6 +9,7 @@
 
 #include "npsoff/runtime.h"
 #include "sim_names.h"
+#include "sim_time.h"
 
 typedef enum sim_control_field { SIM_CONTROL_ROT = 0, SIM_CONTROL_TRANS = 1 } sim_control_field;
 
@@ -39,14 +40,14 @@ int sim_control_parse(const char *text, size_t order, sim_control_spec *out);
  * what is applied) or a time at or after the end of the run, and sorts the schedule by step
  * (then command-line order).  OFFC_EXIT_USAGE after a message (with a did-you-mean) for a
  * control that is not there. */
-int sim_control_resolve(npsoff_env *env, const sim_control_object *objects, size_t nobjects, sim_control_spec *specs,
-                        size_t n, double dt, uint64_t steps);
+int sim_control_resolve(npsoff_env *env, const sim_control_object *objects, size_t nobjects,
+                        sim_control_spec *specs, size_t n, const sim_clock *clock, uint64_t steps);
 
 /* Applies, from *next on, every spec due at or before `step`; advances *next.  OFFC_EXIT_USAGE
  * after a message if the runtime refuses one (it should not). */
 int sim_control_apply(npsoff_env *env, const sim_control_spec *specs, size_t n, uint64_t step, size_t *next);
 
 /* `,\n"controls":[...]` for the JSON document's head: the schedule as applied. */
-void sim_control_json(const sim_control_spec *specs, size_t n, double dt);
+void sim_control_json(const sim_control_spec *specs, size_t n, const sim_clock *clock);
 
 #endif

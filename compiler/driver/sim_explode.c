@@ -58,14 +58,14 @@ static int by_step(const void *a, const void *b) {
     return x->order < y->order ? -1 : x->order > y->order;
 }
 
-void sim_explode_schedule(sim_explode_spec *specs, size_t n, double dt, uint64_t steps) {
+void sim_explode_schedule(sim_explode_spec *specs, size_t n, const sim_clock *clock, uint64_t steps) {
     for (size_t i = 0; i < n; i++) {
         sim_explode_spec *s = &specs[i];
-        s->step = first_step(s->time, dt);
+        s->step = first_step(s->time, clock->dt);
         s->never = s->step >= steps;
         if (s->never) {
             fprintf(stderr, "offc: warning: --explode '%s': the run's last step starts at ", s->text);
-            offc_json_number(stderr, (double)(steps - 1) * dt);
+            sim_clock_print(clock, stderr, steps - 1);
             fputs(" s, before ", stderr);
             offc_json_number(stderr, s->time);
             fputs(" s; it never fires\n", stderr);
@@ -74,8 +74,8 @@ void sim_explode_schedule(sim_explode_spec *specs, size_t n, double dt, uint64_t
     if (n > 1) qsort(specs, n, sizeof *specs, by_step);
 }
 
-int sim_explode_apply(npsoff_env *env, sim_explode_spec *specs, size_t n, uint64_t step, double dt,
-                      size_t *next) {
+int sim_explode_apply(npsoff_env *env, sim_explode_spec *specs, size_t n, uint64_t step,
+                      const sim_clock *clock, size_t *next) {
     for (; *next < n && specs[*next].step <= step; ++*next) {
         sim_explode_spec *s = &specs[*next];
         if (s->never) continue;
@@ -90,7 +90,7 @@ int sim_explode_apply(npsoff_env *env, sim_explode_spec *specs, size_t n, uint64
         s->fired = true;
         const npsoff_explosion_report *r = &s->report;
         fprintf(stderr, "offc: explosion '%s' at t=", s->text);
-        offc_json_number(stderr, (double)s->step * dt);
+        sim_clock_print(clock, stderr, s->step);
         fprintf(stderr,
                 " s: polygons %zu broke, %zu bent, %zu pushed, %zu refused; shards %zu made, %zu pushed\n",
                 r->broke, r->bent, r->pushed, r->refused, r->shards_made, r->shards_pushed);
@@ -100,7 +100,7 @@ int sim_explode_apply(npsoff_env *env, sim_explode_spec *specs, size_t n, uint64
 
 static void json_number(double v) { offc_json_number(stdout, v + 0.0); }
 
-void sim_explode_json(const sim_explode_spec *specs, size_t n, double dt) {
+void sim_explode_json(const sim_explode_spec *specs, size_t n, const sim_clock *clock) {
     fputs(",\n\"explosions\":[", stdout);
     for (size_t i = 0; i < n; i++) {
         const sim_explode_spec *s = &specs[i];
@@ -116,7 +116,7 @@ void sim_explode_json(const sim_explode_spec *specs, size_t n, double dt) {
         json_number(s->time);
         fputs(",\"fired_at\":", stdout);
         if (s->fired)
-            json_number((double)s->step * dt);
+            sim_clock_print(clock, stdout, s->step);
         else
             fputs("null", stdout);
         printf(",\"broke\":%zu,\"bent\":%zu,\"pushed\":%zu,\"refused\":%zu,\"shards_made\":%zu,\"shards_"

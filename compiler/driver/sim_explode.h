@@ -8,6 +8,7 @@
 #include <stdint.h>
 
 #include "npsoff/runtime.h"
+#include "sim_time.h"
 
 typedef struct sim_explode_spec {
     const char *text; /* the option's value as given, for messages */
@@ -26,14 +27,14 @@ typedef struct sim_explode_spec {
 int sim_explode_parse(const char *text, size_t order, sim_explode_spec *out);
 
 /* The step of each (warning on stderr about one never fired), sorted by step, then by order. */
-void sim_explode_schedule(sim_explode_spec *specs, size_t n, double dt, uint64_t steps);
+void sim_explode_schedule(sim_explode_spec *specs, size_t n, const sim_clock *clock, uint64_t steps);
 
 /* Fires, from *next on, every spec due at or before `step`, and reports each on stderr.
  * OFFC_EXIT_USAGE after a message if the runtime refuses one (out of memory). */
-int sim_explode_apply(npsoff_env *env, sim_explode_spec *specs, size_t n, uint64_t step, double dt,
-                      size_t *next);
+int sim_explode_apply(npsoff_env *env, sim_explode_spec *specs, size_t n, uint64_t step,
+                      const sim_clock *clock, size_t *next);
 
 /* `,\n"explosions":[...]` for the end of the JSON document: what each did. */
-void sim_explode_json(const sim_explode_spec *specs, size_t n, double dt);
+void sim_explode_json(const sim_explode_spec *specs, size_t n, const sim_clock *clock);
 
 #endif

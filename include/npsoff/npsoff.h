@@ -23,7 +23,8 @@ typedef enum npsoff_status {
     NPSOFF_ERR_LIMIT = 5,    /* the input exceeds a documented limit */
     NPSOFF_ERR_STALE = 6,    /* a null handle, or one whose object or force was destroyed */
     NPSOFF_ERR_NOT_FOUND = 7,/* no object or force has that name */
-    NPSOFF_ERR_FROZEN = 8    /* the object was frozen: its state became non-finite */
+    NPSOFF_ERR_FROZEN = 8,   /* the object was frozen: its state became non-finite */
+    NPSOFF_ERR_CONFLICT = 9  /* a name is taken by something defined otherwise (a global force) */
 } npsoff_status;
 
 /* A short English phrase for a status, never NULL. */

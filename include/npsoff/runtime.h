@@ -151,9 +151,24 @@ npsoff_status npsoff_env_add_object(npsoff_env *env, const npsoff_object_def *de
 
 /* What to take from an object file besides its physics and local forces. */
 typedef enum npsoff_add_flags {
-    NPSOFF_ADD_GLOBAL_FORCES = 1u << 0   /* also add its global forces to the environment,
-                                            unless one of the same name is there already */
+    NPSOFF_ADD_GLOBAL_FORCES = 1u << 0 /* also add its global forces to the environment
+                                          (below) */
 } npsoff_add_flags;
+
+/* A global force acts on every object of the environment, so one name is one force.  With
+ * NPSOFF_ADD_GLOBAL_FORCES, a global force of the file named like one already in the
+ * environment is that force when its definition is the same (type, asleep, and every field
+ * its type uses, compared exactly: formats/npsoff.md section 9) and is not added
+ * again; defined otherwise, the whole add is refused with NPSOFF_ERR_CONFLICT and nothing
+ * changes, as it is when two of the file's own global forces share a name but not their
+ * definition.  Global forces without a name are always added.
+ *
+ * Whether adding ir would be refused so, and for which of its global forces: on true,
+ * *index is the first such global force of ir and *with the environment's of that name, or
+ * the null handle when the other is global force *earlier of ir itself.  Any out-pointer
+ * may be NULL.  Lets a program name both sides before it adds. */
+bool npsoff_env_global_conflict(const npsoff_env *env, const npsoff_ir *ir, size_t *index,
+                                npsoff_global_id *with, size_t *earlier);
 
 /* read_object() + add_object_to_environment(): an object made from an IR (compiled from text
  * by the compiler library, or loaded from .offb): its physics and its local forces.  On

@@ -1611,6 +1611,99 @@ static void test_add_ir(void **state) {
     npsoff_env_destroy(env);
 }
 
+/* A body of 1 kg with the global forces `globals` (NPSOFF text), compiled. */
+static npsoff_ir *compile_globals(const char *globals) {
+    char text[2048];
+    snprintf(text, sizeof text,
+             "defunits dimension meters force newtons mass kilograms angle degrees time seconds defend\n"
+             "defphysics mass_amount 1.0 inertia 1.0 1.0 1.0 0.0 0.0 0.0 defend\n%s",
+             globals);
+    npsoff_diags *sink = npsoff_diags_new(0);
+    npsoff_ir *ir = NULL;
+    assert_int_equal(npsoff_compile_buffer("globals.off", text, strlen(text), NULL, sink, &ir), NPSOFF_OK);
+    npsoff_diags_free(sink);
+    return ir;
+}
+
+/* A global force acts on every object, so one name is one force: a second file that defines
+ * it alike shares it, one that defines it otherwise is refused (NPSOFF_ERR_CONFLICT) and
+ * changes nothing, and npsoff_env_global_conflict says which. */
+static void test_global_force_names(void **state) {
+    (void)state;
+    static const char air_05[] = "defglobalforce air force_type drag quadratic_drag 0.5 defend\n";
+    static const char air_09[] = "defglobalforce air force_type drag quadratic_drag 0.9 defend\n";
+    npsoff_env *env = env_new(NPSOFF_INTEGRATOR_RK4, 1);
+    npsoff_ir *car = compile_globals(air_05), *same = compile_globals(air_05),
+              *heli = compile_globals(air_09);
+    npsoff_object_id id;
+    assert_int_equal(npsoff_env_add_ir(env, car, NPSOFF_ADD_GLOBAL_FORCES, &id), NPSOFF_OK);
+    npsoff_global_id air = npsoff_env_find_global(env, "air");
+    size_t index = 99, earlier = 99;
+    npsoff_global_id with = NPSOFF_NULL_GLOBAL;
+    assert_false(npsoff_env_global_conflict(env, same, &index, &with, &earlier));
+    assert_int_equal(index, 99);
+    assert_int_equal(npsoff_env_add_ir(env, same, NPSOFF_ADD_GLOBAL_FORCES, &id), NPSOFF_OK);
+    npsoff_env_stats st;
+    npsoff_env_stats_get(env, &st);
+    assert_int_equal(st.objects, 2);
+    assert_int_equal(st.global_forces, 1); /* shared */
+
+    /* Defined otherwise: refused, and nothing changes. */
+    assert_true(npsoff_env_global_conflict(env, heli, &index, &with, &earlier));
+    assert_int_equal(index, 0);
+    assert_int_equal(with.index1, air.index1);
+    assert_int_equal(with.generation, air.generation);
+    assert_int_equal(earlier, 0);
+    assert_int_equal(npsoff_env_add_ir(env, heli, NPSOFF_ADD_GLOBAL_FORCES, &id), NPSOFF_ERR_CONFLICT);
+    assert_true(npsoff_object_is_null(id));
+    npsoff_env_stats_get(env, &st);
+    assert_int_equal(st.objects, 2);
+    assert_int_equal(st.global_forces, 1);
+    npsoff_global_def def;
+    assert_int_equal(npsoff_global_get_def(env, air, &def), NPSOFF_OK);
+    assert_true(def.quadratic_drag == 0.5);
+    assert_string_equal(npsoff_status_string(NPSOFF_ERR_CONFLICT),
+                        "a name is already taken by something defined otherwise");
+    /* Without NPSOFF_ADD_GLOBAL_FORCES the object comes alone. */
+    assert_int_equal(npsoff_env_add_ir(env, heli, 0, &id), NPSOFF_OK);
+    npsoff_env_stats_get(env, &st);
+    assert_int_equal(st.objects, 3);
+    assert_int_equal(st.global_forces, 1);
+
+    /* Asleep in one and awake in the other is another force too; so is another type. */
+    npsoff_ir *sleepy =
+        compile_globals("defglobalforce air force_type drag quadratic_drag 0.5 asleep yes defend\n");
+    assert_int_equal(npsoff_env_add_ir(env, sleepy, NPSOFF_ADD_GLOBAL_FORCES, NULL), NPSOFF_ERR_CONFLICT);
+    npsoff_ir_free(sleepy);
+    npsoff_ir *wind = compile_globals("defglobalforce air force_type constant force_magnitude 0.5 defend\n");
+    assert_int_equal(npsoff_env_add_ir(env, wind, NPSOFF_ADD_GLOBAL_FORCES, NULL), NPSOFF_ERR_CONFLICT);
+    npsoff_ir_free(wind);
+    /* A gravity of another name is another force, added beside. */
+    npsoff_ir *g = compile_globals("defglobalforce g force_type gravity defend\n"
+                                   "defglobalforce g2 force_type gravity defend\n");
+    assert_int_equal(npsoff_env_add_ir(env, g, NPSOFF_ADD_GLOBAL_FORCES, NULL), NPSOFF_OK);
+    npsoff_env_stats_get(env, &st);
+    assert_int_equal(st.global_forces, 3);
+
+    /* Two of one IR's own (the compiler forbids it; a hand-made IR or .offb need not): alike,
+     * the first is taken; otherwise, refused, naming the earlier one. */
+    npsoff_ir *twice = compile_globals("defglobalforce w1 force_type constant force_magnitude 1 defend\n"
+                                       "defglobalforce w2 force_type constant force_magnitude 2 defend\n");
+    twice->global_forces[1].name = twice->global_forces[0].name;
+    assert_true(npsoff_env_global_conflict(env, twice, &index, &with, &earlier));
+    assert_int_equal(index, 1);
+    assert_true(npsoff_global_is_null(with));
+    assert_int_equal(earlier, 0);
+    assert_int_equal(npsoff_env_add_ir(env, twice, NPSOFF_ADD_GLOBAL_FORCES, NULL), NPSOFF_ERR_CONFLICT);
+    twice->global_forces[1].magnitude = 1;
+    assert_false(npsoff_env_global_conflict(env, twice, NULL, NULL, NULL));
+    assert_int_equal(npsoff_env_add_ir(env, twice, NPSOFF_ADD_GLOBAL_FORCES, NULL), NPSOFF_OK);
+    npsoff_env_stats_get(env, &st);
+    assert_int_equal(st.global_forces, 4);
+    assert_false(npsoff_env_global_conflict(NULL, twice, NULL, NULL, NULL));
+    npsoff_env_destroy(env);
+}
+
 static void test_load_offb(void **state) {
     (void)state;
     npsoff_ir *ir = compile_jet();
@@ -1688,8 +1781,15 @@ static int oom_scenario(npsoff_ir *ir) {
         st = npsoff_object_set(env, ids[i], NPSOFF_POSITION_LOWER, low);
         if (st != NPSOFF_OK) assert_int_equal(st, NPSOFF_ERR_NOMEM), failures++;
     }
+    /* The file's own gravity, so that the file's is shared with it (one defined otherwise
+     * would be refused: NPSOFF_ERR_CONFLICT). */
     npsoff_global_def g = npsoff_global_default_def();
     g.name = "gravity";
+    for (size_t i = 0; i < ir->nglobal_forces; i++)
+        if (ir->global_forces[i].name && strcmp(ir->global_forces[i].name, "gravity") == 0) {
+            g.acceleration = ir->global_forces[i].acceleration;
+            memcpy(g.direction, ir->global_forces[i].direction, sizeof g.direction);
+        }
     st = npsoff_env_add_global(env, &g, NULL);
     if (st != NPSOFF_OK) assert_int_equal(st, NPSOFF_ERR_NOMEM), failures++;
     st = npsoff_env_add_ir(env, ir, NPSOFF_ADD_GLOBAL_FORCES, NULL);
@@ -1761,6 +1861,7 @@ int main(void) {
         cmocka_unit_test(test_iteration_and_names),
         cmocka_unit_test(test_integrator_names_and_pause),
         cmocka_unit_test(test_add_ir),
+        cmocka_unit_test(test_global_force_names),
         cmocka_unit_test(test_load_offb),
         cmocka_unit_test(test_out_of_memory),
     };

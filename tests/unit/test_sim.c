@@ -147,22 +147,28 @@ static void test_csv_defaults_and_counts(void **state) {
     assert_non_null(strstr(csv, "\n0.1,box,")); /* sample 1 is at step 10 */
     free(csv);
 
-    /* 10 steps, every 3: steps 0, 3, 6, 9 and the last, 10; times are k dt */
+    /* 10 steps, every 3: steps 0, 3, 6, 9 and the last, 10; times are k dt in decimal */
     csv = SIM(box, "--duration", "1", "--dt", "0.1", "--every", "3");
     assert_string_equal(csv, "t,object,x,y,z,roll_deg,yaw_deg,pitch_deg,vx_world,vy_world,vz_world,"
                              "wx_object,wy_object,wz_object\n"
                              "0,box,0,0,0,0,0,0,0,0,0,0,0,0\n"
-                             "0.30000000000000004,box,0,0,0,0,0,0,0,0,0,0,0,0\n"
-                             "0.6000000000000001,box,0,0,0,0,0,0,0,0,0,0,0,0\n"
+                             "0.3,box,0,0,0,0,0,0,0,0,0,0,0,0\n"
+                             "0.6,box,0,0,0,0,0,0,0,0,0,0,0,0\n"
                              "0.9,box,0,0,0,0,0,0,0,0,0,0,0,0\n"
                              "1,box,0,0,0,0,0,0,0,0,0,0,0,0\n");
     free(csv);
 
-    /* a duration that is not a whole number of steps is rounded up: 1 / 0.3 is 4 steps */
-    csv = SIM(box, "--duration", "1", "--dt", "0.3", "--every", "1");
+    /* a duration that is not a whole number of steps is rounded up, 1 / 0.3 to 4 steps, and a
+     * warning says where the run ends */
+    char *err;
+    assert_int_equal(TCLI_RUN(NULL, &csv, &err, "sim", box, "--duration", "1", "--dt", "0.3", "--every", "1"),
+                     0);
+    assert_string_equal(err,
+                        "offc: warning: the duration, 1 s, is not a whole number of steps of 0.3 s: the run "
+                        "takes 4 steps and ends at t=1.2 s\n");
     assert_int_equal(count_lines(csv), 1 + 5);
-    assert_non_null(strstr(csv, "\n1.2,box,"));
-    free(csv);
+    assert_non_null(strstr(csv, "\n0.9,box,0,0,0,0,0,0,0,0,0,0,0,0\n1.2,box,"));
+    free(csv), free(err);
     /* --every larger than the run: the first and the last step only */
     csv = SIM(box, "--duration", "1", "--every", "100000");
     assert_int_equal(count_lines(csv), 1 + 2);
@@ -268,17 +274,31 @@ static void test_json_matches_csv(void **state) {
  * asleep: it accelerates at F/m along the thrust, and does not turn. */
 static void test_set_jet_thrust(void **state) {
     (void)state;
-    char *out, *err;
-    const char *const argv[] = {"sim", "examples/jet.off", "--gravity", "0", "--duration", "1", "--every", "100",
-                                "--set", "left_engine.magnitude=32000",
-                                "--set", "left_engine.direction=5.16,0.15,0.55",
-                                "--set", "left_aileron.asleep=true", "--set", "right_aileron.asleep=true",
-                                "--set=stabilizer.asleep=true", NULL};
+    char *out, *err, direction[128];
+    double len = sqrt(5.16 * 5.16 + 0.15 * 0.15 + 0.55 * 0.55), a = 32000.0 / 16000.0;
+    double u[3] = {5.16 / len, 0.15 / len, 0.55 / len};
+    snprintf(direction, sizeof direction, "left_engine.direction=%.17g,%.17g,%.17g", u[0], u[1], u[2]);
+    const char *const argv[] = {"sim",
+                                "examples/jet.off",
+                                "--gravity",
+                                "0",
+                                "--duration",
+                                "1",
+                                "--every",
+                                "100",
+                                "--set",
+                                "left_engine.magnitude=32000",
+                                "--set",
+                                direction,
+                                "--set",
+                                "left_aileron.asleep=yes",
+                                "--set",
+                                "right_aileron.asleep=true",
+                                "--set=stabilizer.asleep=yes",
+                                NULL};
     int rc = tcli_run(NULL, &out, &err, argv);
     if (rc != 0) fail_msg("exit %d: %s", rc, err);
     assert_string_equal(err, "");
-    double len = sqrt(5.16 * 5.16 + 0.15 * 0.15 + 0.55 * 0.55), a = 32000.0 / 16000.0;
-    double u[3] = {5.16 / len, 0.15 / len, 0.55 / len};
     const char *r = row(out, "1,jet");
     /* created at 150 m/s along +X: x = 150 t + a u t^2 / 2, v = 150 + a u t */
     expect_near(field(r, 2), 150 + a * u[0] / 2, 1e-9, "x");
@@ -344,13 +364,16 @@ static void test_set_names(void **state) {
     free(err);
 
     /* with the turning forces asleep on both, only jet#2 has thrust: 16 kN on 16 t is 1 m/s^2 */
-    char *csv = SIM("examples/jet.off", "examples/jet.off", "--duration", "1", "--every", "100", "--gravity", "0",
-                    "--set", "jet#2/left_engine.magnitude=16000", "--set", "jet#2/left_engine.direction=5.16,0.15,0.55",
-                    "--set", "jet/left_aileron.asleep=true", "--set", "jet/right_aileron.asleep=true",
-                    "--set", "jet/stabilizer.asleep=true", "--set", "jet#2/left_aileron.asleep=true",
-                    "--set", "jet#2/right_aileron.asleep=true", "--set", "jet#2/stabilizer.asleep=true");
-    const char *r1 = row(csv, "1,jet"), *r2 = row(csv, "1,jet#2");
     double len = sqrt(5.16 * 5.16 + 0.15 * 0.15 + 0.55 * 0.55);
+    char direction[128];
+    snprintf(direction, sizeof direction, "jet#2/left_engine.direction=%.17g,%.17g,%.17g", 5.16 / len,
+             0.15 / len, 0.55 / len);
+    char *csv = SIM("examples/jet.off", "examples/jet.off", "--duration", "1", "--every", "100", "--gravity",
+                    "0", "--set", "jet#2/left_engine.magnitude=16000", "--set", direction, "--set",
+                    "jet/left_aileron.asleep=true", "--set", "jet/right_aileron.asleep=true", "--set",
+                    "jet/stabilizer.asleep=true", "--set", "jet#2/left_aileron.asleep=true", "--set",
+                    "jet#2/right_aileron.asleep=true", "--set", "jet#2/stabilizer.asleep=true");
+    const char *r1 = row(csv, "1,jet"), *r2 = row(csv, "1,jet#2");
     expect_near(field(r2, 8) - field(r1, 8), 5.16 / len, 1e-9, "jet#2 gains 1 m/s along the thrust");
     free(csv);
 }
@@ -481,28 +504,72 @@ static void test_usage_errors(void **state) {
         {{"--duration", "0"}, "offc: --duration takes a finite number of seconds > 0, not '0'"},
         {{"--duration", "inf"}, "offc: --duration takes a finite number of seconds > 0, not 'inf'"},
         {{"--duration", "1", "--dt", "2"}, "offc: --dt 2 is longer than --duration 1"},
-        {{"--duration", "1e9", "--dt", "1"}, "offc: --duration / --dt is 1e+09 steps; at most 100000000 are allowed"},
+        {{"--duration", "1e9", "--dt", "1"},
+         "offc: --duration / --dt is 1e+09 steps; at most 100000000 are allowed"},
         {{"--every", "0"}, "offc: --every takes a whole number of steps >= 1, not '0'"},
         {{"--every", "1.5"}, "offc: --every takes a whole number of steps >= 1, not '1.5'"},
         {{"--every", "-3"}, "offc: --every takes a whole number of steps >= 1, not '-3'"},
         {{"--every="}, "offc: --every needs a value"},
-        {{"--gravity", "-9.8"}, "offc: --gravity takes a finite number of m/s^2 >= 0 (0 removes gravity), not '-9.8'"},
+        {{"--gravity", "-9.8"},
+         "offc: --gravity takes a finite number of m/s^2 >= 0 (0 removes gravity), not '-9.8'"},
         {{"--integrator", "rk5"}, "offc: unknown integrator 'rk5'; did you mean 'rk4'?"},
-        {{"--integrator", "semi_implicit"}, "offc: unknown integrator 'semi_implicit'; did you mean 'semi-implicit'?"},
+        {{"--integrator", "semi_implicit"},
+         "offc: unknown integrator 'semi_implicit'; did you mean 'semi-implicit'?"},
         {{"--integrator", "verlet"}, "offc: unknown integrator 'verlet'"},
         {{"--format", "jsn"}, "offc: unknown format 'jsn'; did you mean 'json'?"},
         {{"--format", "xml"}, "offc: unknown format 'xml'"},
         {{"--durashun", "5"}, "offc: unknown option '--durashun'; did you mean '--duration'?"},
-        {{"--set", "thrust"}, "offc: --set 'thrust' is not FORCE.FIELD=VALUE (FIELD: magnitude, origin, direction or asleep)"},
-        {{"--set", "thrust=1"}, "offc: --set 'thrust=1' is not FORCE.FIELD=VALUE (FIELD: magnitude, origin, direction or asleep)"},
-        {{"--set", ".magnitude=1"}, "offc: --set '.magnitude=1' is not FORCE.FIELD=VALUE (FIELD: magnitude, origin, direction or asleep)"},
-        {{"--set", "thrust.magnitud=1"}, "offc: --set 'thrust.magnitud=1': unknown field 'magnitud'; did you mean 'magnitude'?"},
-        {{"--set", "thrust.colour=1"}, "offc: --set 'thrust.colour=1': unknown field 'colour' (magnitude, origin, direction or asleep)"},
-        {{"--set", "thrust.magnitude=lots"}, "offc: --set 'thrust.magnitude=lots': magnitude takes a finite number of newtons"},
-        {{"--set", "thrust.origin=1,2"}, "offc: --set 'thrust.origin=1,2': origin takes three finite numbers x,y,z (metres, object frame)"},
-        {{"--set", "thrust.origin=1,2,3,4"}, "offc: --set 'thrust.origin=1,2,3,4': origin takes three finite numbers x,y,z (metres, object frame)"},
-        {{"--set", "thrust.direction=0,0,0"}, "offc: --set 'thrust.direction=0,0,0': direction takes three finite numbers x,y,z, not all zero (object frame)"},
-        {{"--set", "thrust.asleep=yes"}, "offc: --set 'thrust.asleep=yes': asleep takes true or false"},
+        {{"--set", "thrust"},
+         "offc: --set 'thrust' is not FORCE.FIELD=VALUE (FIELD: magnitude, origin, direction or asleep)"},
+        {{"--set", "thrust=1"},
+         "offc: --set 'thrust=1' is not FORCE.FIELD=VALUE (FIELD: magnitude, origin, direction or asleep)"},
+        {{"--set", ".magnitude=1"},
+         "offc: --set '.magnitude=1' is not FORCE.FIELD=VALUE (FIELD: magnitude, origin, direction or "
+         "asleep)"},
+        {{"--set", "thrust.magnitud=1"},
+         "offc: --set 'thrust.magnitud=1': unknown field 'magnitud'; did you mean 'magnitude'?"},
+        {{"--set", "thrust.colour=1"},
+         "offc: --set 'thrust.colour=1': unknown field 'colour' (magnitude, origin, direction or asleep)"},
+        {{"--set", "thrust.magnitude=lots"},
+         "offc: --set 'thrust.magnitude=lots': magnitude takes a finite number of newtons"},
+        {{"--set", "thrust.origin=1,2"},
+         "offc: --set 'thrust.origin=1,2': origin takes three finite numbers x,y,z (metres, object frame)"},
+        {{"--set", "thrust.origin=1,2,3,4"},
+         "offc: --set 'thrust.origin=1,2,3,4': origin takes three finite numbers x,y,z (metres, object "
+         "frame)"},
+        {{"--set", "thrust.direction=0,0,0"},
+         "offc: --set 'thrust.direction=0,0,0': direction takes three finite numbers x,y,z, not all zero "
+         "(object frame)"},
+        {{"--set", "thrust.asleep=maybe"},
+         "offc: --set 'thrust.asleep=maybe': asleep takes yes or no (or true or false)"},
+        {{"--set", "thrust.asleep=Yes"},
+         "offc: --set 'thrust.asleep=Yes': asleep takes yes or no (or true or false)"},
+        {{"--set", "thrust.direction=1,1,0"},
+         "offc: --set 'thrust.direction=1,1,0': direction has length 1.41421; it must be a unit vector, as "
+         "in a file (use 0.707107,0.707107,0)"},
+        {{"--set", "thrust.direction=0,-2,0"},
+         "offc: --set 'thrust.direction=0,-2,0': direction has length 2; it must be a unit vector, as in a "
+         "file (use 0,-1,0)"},
+        {{"--set", "thrust.direction=0,0.99989,0"},
+         "offc: --set 'thrust.direction=0,0.99989,0': direction has length 0.99989; it must be a unit "
+         "vector, as in a file (use 0,1,0)"},
+        {{"--max-output", "1x"},
+         "offc: --max-output takes a number of bytes, optionally followed by K, M, G or T, or none; not "
+         "'1x'"},
+        {{"--max-output", "-1"},
+         "offc: --max-output takes a number of bytes, optionally followed by K, M, G or T, or none; not "
+         "'-1'"},
+        {{"--max-output", "1KB"},
+         "offc: --max-output takes a number of bytes, optionally followed by K, M, G or T, or none; not "
+         "'1KB'"},
+        {{"--max-output", "99999999999999999999"},
+         "offc: --max-output takes a number of bytes, optionally followed by K, M, G or T, or none; not "
+         "'99999999999999999999'"},
+        {{"--max-output", "16777216T"},
+         "offc: --max-output takes a number of bytes, optionally followed by K, M, G or T, or none; not "
+         "'16777216T'"},
+        {{"--max-output="}, "offc: --max-output needs a SIZE"},
+        {{"--max-outpt=1G"}, "offc: unknown option '--max-outpt'; did you mean '--max-output'?"},
         {{"--set="}, "offc: --set needs FORCE.FIELD=VALUE"},
         {{"-"}, "offc: sim reads files, not standard input ('-')"},
     };
@@ -736,16 +803,377 @@ static void test_explode_option(void **state) {
     }
 }
 
+/* ---- global forces of several files (one name, one force) ---- */
+
+#define METRIC "defunits dimension meters force newtons mass kilograms angle degrees time seconds defend\n"
+
+/* A car: air drag and standard gravity. */
+static const char car_off[] =
+    METRIC "defphysics\n    mass_amount 1000.0\n    inertia 1000.0 1000.0 1000.0 0.0 0.0 0.0\n"
+           "defend\n"
+           "defglobalforce air\n    force_type drag\n    quadratic_drag 0.5\ndefend\n"
+           "defglobalforce gravity\n    force_type gravity\ndefend\n";
+
+/* A helicopter whose air is thicker and whose gravity has another name; its rotor is driven
+ * by the key poses of its collective (0 N down, 30 kN up). */
+static const char heli_rotor[] = "defforce main_rotor\n    force_origin 0 1 0\n    force_direction 0 1 0\n"
+                                 "    force_magnitude 19000\ndefend\n"
+                                 "defcontrol collective\n    translation_upper 0 1 0\ndefend\n"
+                                 "defmapping collective_lift\n    object collective\n    force main_rotor\n"
+                                 "    key_translation y 0  0 1 0  0 0 0\n"
+                                 "    key_translation y 1  0 1 0  0 30000 0\ndefend\n";
+
+static const char *heli_file(const char *name, const char *air) {
+    char text[2048];
+    snprintf(text, sizeof text,
+             METRIC
+             "defphysics\n    mass_amount 2000.0\n    inertia 1000.0 1000.0 1000.0 0.0 0.0 0.0\ndefend\n"
+             "defglobalforce air\n    force_type drag\n    quadratic_drag %s\ndefend\n"
+             "defglobalforce g\n    force_type gravity\n    acceleration 9.81\ndefend\n%s",
+             air, heli_rotor);
+    return tcli_spit(name, text);
+}
+
+/* Two files that define `air` otherwise: refused (exit 1, nothing run), the message naming
+ * both files and what differs; alike, they share one; gravities of two names warn. */
+static void test_global_forces_one_name(void **state) {
+    (void)state;
+    const char *car = tcli_spit("car.off", car_off), *heli = heli_file("heli.off", "0.9");
+    char *out, *err, want[1024];
+    assert_int_equal(TCLI_RUN(NULL, &out, &err, "sim", car, heli), 1);
+    assert_string_equal(out, "");
+    snprintf(
+        want, sizeof want,
+        "offc: cannot simulate '%s': its global force 'air' is not the one '%s' defines (quadratic_drag 0.9 "
+        "N "
+        "s^2/m^2, not 0.5 N s^2/m^2); a global force acts on every object, so one name is one force: rename "
+        "one, or define them alike\n",
+        heli, car);
+    assert_string_equal(err, want);
+    free(out), free(err);
+    /* the other way round, and from a binary */
+    const char *heli_b = at("heli.offb");
+    assert_int_equal(TCLI_RUN(NULL, &out, &err, "convert", heli, "-o", heli_b), 0);
+    free(out), free(err);
+    assert_int_equal(TCLI_RUN(NULL, &out, &err, "sim", heli_b, car), 1);
+    assert_string_equal(out, "");
+    snprintf(
+        want, sizeof want,
+        "offc: cannot simulate '%s': its global force 'air' is not the one '%s' defines (quadratic_drag 0.5 "
+        "N "
+        "s^2/m^2, not 0.9 N s^2/m^2); a global force acts on every object, so one name is one force: rename "
+        "one, or define them alike\n",
+        car, heli_b);
+    assert_string_equal(err, want);
+    free(out), free(err);
+    /* standard gravity in feet is not quite 9.80665 m/s^2: a difference, said in SI */
+    assert_int_equal(TCLI_RUN(NULL, &out, &err, "sim", car, "examples/auv.off"), 1);
+    snprintf(
+        want, sizeof want,
+        "offc: cannot simulate 'examples/auv.off': its global force 'gravity' is not the one '%s' defines "
+        "(acceleration 9.8066501352 m/s^2, not 9.80665 m/s^2); a global force acts on every object, so one "
+        "name is one force: rename one, or define them alike\n",
+        car);
+    assert_string_equal(err, want);
+    free(out), free(err);
+
+    /* Alike, one air acts on both: the JSON document lists it once.  Gravities of two names
+     * both act, and add: a warning says so (and --gravity replaces them, silently). */
+    const char *heli2 = heli_file("heli2.off", "0.5");
+    assert_int_equal(TCLI_RUN(NULL, &out, &err, "sim", car, heli2, "--duration", "0.01", "--format=json"), 0);
+    snprintf(
+        want, sizeof want,
+        "offc: warning: 2 gravity forces act on every object, and their accelerations add: 'gravity' (%s) "
+        "and "
+        "'g' (%s); give them one name and one definition to make them one, or replace them with --gravity\n",
+        car, heli2);
+    assert_string_equal(err, want);
+    assert_non_null(strstr(
+        out, "\n\"global_forces\":[{\"name\":\"air\",\"type\":\"drag\",\"linear_drag\":0,"
+             "\"quadratic_drag\":0.5,\"asleep\":false},{\"name\":\"gravity\",\"type\":\"gravity\","
+             "\"acceleration\":9.80665,\"direction\":[0,-1,0],\"asleep\":false},{\"name\":\"g\","
+             "\"type\":\"gravity\",\"acceleration\":9.81,\"direction\":[0,-1,0],\"asleep\":false}],\n"));
+    free(out), free(err);
+    char *csv = SIM(car, heli2, "--duration", "0.01", "--gravity", "9.8");
+    free(csv);
+    /* the same file twice: one of each */
+    char *json = SIM(car, car, "--duration", "0.01", "--format=json");
+    assert_non_null(
+        strstr(json, "\n\"global_forces\":[{\"name\":\"air\",\"type\":\"drag\",\"linear_drag\":0,"
+                     "\"quadratic_drag\":0.5,\"asleep\":false},{\"name\":\"gravity\",\"type\":\"gravity\","
+                     "\"acceleration\":9.80665,\"direction\":[0,-1,0],\"asleep\":false}],\n"));
+    free(json);
+}
+
+/* --set on a force its mapping drives: key poses replace the force's own value, so magnitude,
+ * origin and direction set have no effect and a warning says so (the output is the same as
+ * without); a matrix mapping adds its change to the value set, which then acts. */
+static void test_set_mapped_force(void **state) {
+    (void)state;
+    const char *heli = heli_file("heli.off", "0.5");
+    char *plain = SIM(heli, "--duration", "0.1", "--gravity", "0", "--control", "collective.trans=0,0.5,0");
+    char *out, *err, want[2048];
+    assert_int_equal(TCLI_RUN(NULL, &out, &err, "sim", heli, "--duration", "0.1", "--gravity", "0",
+                              "--control", "collective.trans=0,0.5,0", "--set", "main_rotor.magnitude=0",
+                              "--set", "main_rotor.origin=0,2,0", "--set", "main_rotor.direction=1,0,0",
+                              "--set", "main_rotor.asleep=false"),
+                     0);
+    static const char tail[] =
+        " gives 'main_rotor' its origin and force vector by key poses, in place of the "
+        "force's own: the %s set has no effect (formats/npsoff.md 11.2)\n";
+    char line[512];
+    want[0] = '\0';
+    static const char *const sets[][2] = {{"main_rotor.magnitude=0", "magnitude"},
+                                          {"main_rotor.origin=0,2,0", "origin"},
+                                          {"main_rotor.direction=1,0,0", "direction"}};
+    for (int i = 0; i < 3; i++) {
+        snprintf(line, sizeof line,
+                 "offc: warning: --set '%s': mapping 'collective_lift' (control 'collective')", sets[i][0]);
+        strcat(want, line);
+        snprintf(line, sizeof line, tail, sets[i][1]);
+        strcat(want, line);
+    }
+    assert_string_equal(err, want);
+    assert_string_equal(out, plain); /* no effect, as said */
+    /* 15 kN at half collective on 2 t: 7.5 m/s^2 up, less a little drag */
+    expect_near(field(row(out, "0.1,heli"), 9), 0.75, 1e-5, "vy");
+    free(out), free(err), free(plain);
+
+    /* The jet's throttle is a matrix mapping: 800 kN/m of travel on top of the engine's own
+     * magnitude, so --set adds to it (10 kN more over 16 t for one step of 0.01 s). */
+    char *base = SIM("examples/jet.off", "--gravity", "0", "--integrator", "semi-implicit", "--duration",
+                     "0.01", "--control", "throttle.trans=0.05,0,0");
+    char *more = SIM("examples/jet.off", "--gravity", "0", "--integrator", "semi-implicit", "--duration",
+                     "0.01", "--control", "throttle.trans=0.05,0,0", "--set", "left_engine.magnitude=10000");
+    expect_near(field(row(more, "0.01,jet"), 8) - field(row(base, "0.01,jet"), 8), 10000.0 / 16000.0 * 0.01,
+                1e-12, "the neutral set adds to the mapping's change");
+    free(base), free(more);
+}
+
+/* --set takes the file's words: asleep yes and no (and true and false); a direction must be a
+ * unit vector within 1e-4, as in a file, and is then used as the file's would be. */
+static void test_set_file_words(void **state) {
+    (void)state;
+    const char *sleepy = tcli_spit("kick.off", METRIC "defphysics\n    mass_amount 0.001\n"
+                                                      "    inertia 1.0 1.0 1.0 0.0 0.0 0.0\ndefend\n"
+                                                      "defforce kick\n    force_direction 1.0 0.0 0.0\n"
+                                                      "    force_magnitude 0.001\n    asleep yes\ndefend\n");
+    char *csv = SIM(sleepy, "--duration", "1");
+    assert_non_null(strstr(csv, "\n1,kick,0,0,0,0,0,0,0,0,0,0,0,0\n"));
+    free(csv);
+    static const char *const awake[] = {"kick.asleep=no", "kick.asleep=false"};
+    for (int i = 0; i < 2; i++) {
+        csv = SIM(sleepy, "--duration", "1", "--set", awake[i]);
+        expect_near(field(row(csv, "1,kick"), 2), 0.5, 1e-9, "awake: 1 m/s^2 for 1 s");
+        free(csv);
+    }
+    csv = SIM(sleepy, "--duration", "1", "--set", "kick.asleep=no", "--set", "kick.asleep=yes");
+    assert_non_null(strstr(csv, "\n1,kick,0,0,0,0,0,0,0,0,0,0,0,0\n"));
+    free(csv);
+    /* 0.99995 is within 1e-4 of unit length: accepted, and the runtime uses it as a unit */
+    csv = SIM(sleepy, "--duration", "1", "--set", "kick.asleep=no", "--set", "kick.direction=0,0.99995,0");
+    expect_near(field(row(csv, "1,kick"), 3), 0.5, 1e-9, "along +Y");
+    free(csv);
+}
+
+/* Sample times are k dt in decimal: 29.99, never 29.990000000000002; a duration that is not a
+ * whole number of steps warns where the run ends; a dt with more decimals than 64 bits hold
+ * prints the double. */
+static void test_sample_times(void **state) {
+    (void)state;
+    const char *box = tcli_spit("box.off", box_off);
+    char *csv = SIM(box, "--dt", "0.01", "--duration", "29.99", "--every", "2999");
+    assert_string_equal(csv, "t,object,x,y,z,roll_deg,yaw_deg,pitch_deg,vx_world,vy_world,vz_world,"
+                             "wx_object,wy_object,wz_object\n"
+                             "0,box,0,0,0,0,0,0,0,0,0,0,0,0\n"
+                             "29.99,box,0,0,0,0,0,0,0,0,0,0,0,0\n");
+    free(csv);
+    csv = SIM(box, "--dt", "0.03", "--duration", "30", "--every", "333");
+    assert_non_null(strstr(csv, "\n0,box,0,0,0,0,0,0,0,0,0,0,0,0\n9.99,box,0,0,0,0,0,0,0,0,0,0,0,0\n"
+                                "19.98,box,0,0,0,0,0,0,0,0,0,0,0,0\n29.97,box,0,0,0,0,0,0,0,0,0,0,0,0\n"
+                                "30,box,0,0,0,0,0,0,0,0,0,0,0,0\n"));
+    free(csv);
+    csv = SIM(box, "--dt", "0.1", "--duration", "0.7", "--every", "7", "--format=json");
+    assert_non_null(strstr(csv, "\n\"samples\":[\n{\"t\":0,\"object\":\"box\","));
+    assert_non_null(strstr(csv, "\n{\"t\":0.7,\"object\":\"box\","));
+    free(csv);
+    csv = SIM(box, "--dt", "1e-25", "--duration", "3e-25", "--every", "1");
+    assert_non_null(strstr(csv, "\n1e-25,box,0,0,0,0,0,0,0,0,0,0,0,0\n2e-25,box,0,0,0,0,0,0,0,0,0,0,0,0\n"
+                                "3.0000000000000002e-25,box,"));
+    free(csv);
+    /* the times of messages and of the JSON document's schedule follow the same rule */
+    char *out, *err;
+    assert_int_equal(TCLI_RUN(NULL, &out, &err, "sim", "examples/jet.off", "--dt", "0.1", "--duration", "0.3",
+                              "--format=json", "--control", "throttle.trans=0.1,0,0@0.2", "--control",
+                              "stick.rot=0,0,1@0.3"),
+                     0);
+    assert_string_equal(err,
+                        "offc: warning: --control 'stick.rot=0,0,1@0.3': the run's last step starts at 0.2 "
+                        "s, before 0.3 s; it is never applied\n");
+    assert_non_null(strstr(out, "\"t\":0.2,\"applied_at\":0.2}"));
+    assert_non_null(strstr(out, "\n{\"t\":0.3,\"object\":\"jet\","));
+    free(out), free(err);
+    /* 0.1 s of 0.03 s steps is 4 steps, to 0.12 s: said */
+    assert_int_equal(
+        TCLI_RUN(NULL, &out, &err, "sim", box, "--duration", "0.1", "--dt", "0.03", "--every", "1"), 0);
+    assert_string_equal(
+        err, "offc: warning: the duration, 0.1 s, is not a whole number of steps of 0.03 s: the run "
+             "takes 4 steps and ends at t=0.12 s\n");
+    assert_non_null(strstr(out, "\n0.09,box,0,0,0,0,0,0,0,0,0,0,0,0\n0.12,box,0,0,0,0,0,0,0,0,0,0,0,0\n"));
+    free(out), free(err);
+    /* the default duration is 10 s */
+    assert_int_equal(TCLI_RUN(NULL, &out, &err, "sim", box, "--dt", "0.03", "--every", "1000"), 0);
+    assert_string_equal(
+        err, "offc: warning: the duration, 10 s, is not a whole number of steps of 0.03 s: the run "
+             "takes 334 steps and ends at t=10.02 s\n");
+    free(out), free(err);
+}
+
+/* Runs offc with any number of arguments (tcli_run takes 62): stdout into *out; stderr must
+ * be empty and the exit status 0. */
+static char *run_many(const char *const *argv) {
+    char out_path[] = "/tmp/offc-sim-many-XXXXXX", err_path[] = "/tmp/offc-sim-many-err-XXXXXX";
+    int fo = mkstemp(out_path), fe = mkstemp(err_path);
+    assert_true(fo >= 0 && fe >= 0);
+    pid_t pid = fork();
+    assert_true(pid >= 0);
+    if (pid == 0) {
+        dup2(fo, 1);
+        dup2(fe, 2);
+        execv(tcli_offc, (char *const *)argv);
+        _exit(127);
+    }
+    int status;
+    assert_int_equal(waitpid(pid, &status, 0), pid);
+    close(fo), close(fe);
+    char *out = tu_read_file(out_path, NULL), *err = tu_read_file(err_path, NULL);
+    unlink(out_path), unlink(err_path);
+    if (!WIFEXITED(status) || WEXITSTATUS(status) != 0 || err[0])
+        fail_msg("offc: status %d, stderr:\n%s", status, err);
+    free(err);
+    return out;
+}
+
+/* 20,000 objects of one name get c, c#2, ... c#20001, skipping the c#3 a file already has
+ * (the labels were found in O(n^3): 10,000 objects took minutes). */
+static void test_many_objects_one_name(void **state) {
+    (void)state;
+    enum { N = 20000 };
+    const char *c = tcli_spit("c.off", box_off), *c3 = tcli_spit("c#3.off", box_off);
+    char cb[PATH_MAX + 512], c3b[PATH_MAX + 512];
+    snprintf(cb, sizeof cb, "%s", at("c.offb"));
+    snprintf(c3b, sizeof c3b, "%s", at("c#3.offb"));
+    char *out, *err;
+    assert_int_equal(TCLI_RUN(NULL, &out, &err, "convert", c, "-o", cb), 0);
+    free(out), free(err);
+    assert_int_equal(TCLI_RUN(NULL, &out, &err, "convert", c3, "-o", c3b), 0);
+    free(out), free(err);
+    const char **argv = calloc(N + 16, sizeof *argv);
+    assert_non_null(argv);
+    int n = 0;
+    argv[n++] = tcli_offc;
+    argv[n++] = "sim";
+    argv[n++] = "--duration=0.01";
+    argv[n++] = cb;
+    argv[n++] = c3b;
+    for (int i = 1; i < N; i++)
+        argv[n++] = cb;
+    argv[n] = NULL;
+    char *csv = run_many(argv);
+    free(argv);
+    /* the first sample: every object, in order */
+    size_t cap = (size_t)(N + 1) * 48, len = 0;
+    char *want = malloc(cap);
+    assert_non_null(want);
+    len += (size_t)snprintf(want + len, cap - len, "%s", csv_header);
+    static const char zeros[] = ",0,0,0,0,0,0,0,0,0,0,0,0\n";
+    len += (size_t)snprintf(want + len, cap - len, "0,c%s0,c#3%s", zeros, zeros);
+    for (int k = 2; k <= N + 1; k++)
+        if (k != 3) len += (size_t)snprintf(want + len, cap - len, "0,c#%d%s", k, zeros);
+    assert_true(strlen(csv) > len);
+    assert_memory_equal(csv, want, len);
+    assert_memory_equal(csv + len, "0.01,c,", 7);
+    free(want);
+    free(csv);
+}
+
+/* The output's size is bounded before the run: past --max-output (1 GiB by default) it is
+ * refused with the bound and the SIZE that allows it. */
+static void test_output_size_limit(void **state) {
+    (void)state;
+    const char *box = tcli_spit("box.off", box_off);
+    char *out, *err, want[1024];
+    /* 101 samples of 'box': 24 + 1 + 8 + 12 x 25 + 1 = 334 bytes a row at most, 33734 in all */
+    assert_int_equal(TCLI_RUN(NULL, &out, &err, "sim", box, "--max-output", "32K"), 2);
+    assert_string_equal(out, "");
+    snprintf(
+        want, sizeof want,
+        "offc: the samples could print up to 33 KiB (101 samples of 1 object, rows of up to 334 bytes), more "
+        "than --max-output allows (32 KiB): sample less often with --every, or allow it with "
+        "--max-output=33K "
+        "(none: no limit)\n%s",
+        more_info);
+    assert_string_equal(err, want);
+    free(out), free(err);
+    char *csv = SIM(box, "--max-output", "33K");
+    assert_int_equal(count_lines(csv), 1 + 101);
+    free(csv);
+    csv = SIM(box, "--max-output=33734");
+    free(csv);
+    assert_int_equal(TCLI_RUN(NULL, &out, &err, "sim", box, "--max-output=33733"), 2);
+    free(out), free(err);
+    csv = SIM(box, box, "--max-output=none", "--duration=0.1");
+    free(csv);
+    /* the default: the step cap at --every 1 is 100 million samples */
+    assert_int_equal(TCLI_RUN(NULL, &out, &err, "sim", box, box, "--duration", "1e6", "--every", "1"), 2);
+    assert_string_equal(out, "");
+    snprintf(want, sizeof want,
+             "offc: the samples could print up to 62.6 GiB (100000001 samples of 2 objects, rows of up to "
+             "338 bytes), "
+             "more than --max-output allows (1 GiB): sample less often with --every, or allow it with "
+             "--max-output=63G (none: no limit)\n%s",
+             more_info);
+    assert_string_equal(err, want);
+    free(out), free(err);
+    /* JSON rows are longer: 7 + 24 + 10 + (6 x 3 + 2) + 12 x 24 + 12 + 19 + 18 + 27 + 4 x 4 + 1 */
+    assert_int_equal(
+        TCLI_RUN(NULL, &out, &err, "sim", box, "--duration", "1e6", "--every", "1", "--format=json"), 2);
+    snprintf(want, sizeof want,
+             "offc: the samples could print up to 41.2 GiB (100000001 samples of 1 object, rows of up to 442 "
+             "bytes), "
+             "more than --max-output allows (1 GiB): sample less often with --every, or allow it with "
+             "--max-output=42G (none: no limit)\n%s",
+             more_info);
+    assert_string_equal(err, want);
+    free(out), free(err);
+}
+
 int main(int argc, char **argv) {
     (void)argc;
     tcli_init(argv[0], "offc-sim");
 #define T(test) cmocka_unit_test_setup_teardown(test, tcli_scratch_setup, tcli_scratch_teardown)
     const struct CMUnitTest tests[] = {
-        T(test_csv_free_fall),     T(test_csv_defaults_and_counts), T(test_integrators),
-        T(test_json_matches_csv),  T(test_set_jet_thrust),          T(test_set_names),
-        T(test_gravity_replaces),  T(test_binary_input_same_output), T(test_file_with_errors),
-        T(test_frozen_object),     T(test_usage_errors),            T(test_help),
-        T(test_frames),            T(test_control_option),          T(test_explode_option),
+        T(test_csv_free_fall),
+        T(test_csv_defaults_and_counts),
+        T(test_integrators),
+        T(test_json_matches_csv),
+        T(test_set_jet_thrust),
+        T(test_set_names),
+        T(test_gravity_replaces),
+        T(test_binary_input_same_output),
+        T(test_file_with_errors),
+        T(test_frozen_object),
+        T(test_usage_errors),
+        T(test_help),
+        T(test_frames),
+        T(test_control_option),
+        T(test_explode_option),
+        T(test_global_forces_one_name),
+        T(test_set_mapped_force),
+        T(test_set_file_words),
+        T(test_sample_times),
+        T(test_many_objects_one_name),
+        T(test_output_size_limit),
     };
 #undef T
     return cmocka_run_group_tests_name("sim", tests, NULL, NULL);
