@@ -52,8 +52,9 @@ const char cmd_sim_usage[] =
     "                    step are always printed\n"
     "  --integrator=NAME rk4 (default), semi-implicit, or paper (its modified Euler)\n"
     "  --gravity=G       replace the files' gravity by G m/s^2 along -Y (G >= 0; 0 removes\n"
-    "                    gravity).  Without it the files' own global forces act, on every\n"
-    "                    object; with no file bringing gravity, nothing falls.\n"
+    "                    gravity).  The files' gravities are then never added, so they\n"
+    "                    cannot conflict.  Without it the files' own global forces act, on\n"
+    "                    every object; with no file bringing gravity, nothing falls.\n"
     "  --set=FORCE.FIELD=VALUE\n"
     "                    change a local force before the run.  FIELD is magnitude (N),\n"
     "                    origin (x,y,z: m, object frame), direction (x,y,z: object frame, a\n"
@@ -434,9 +435,19 @@ static bool is_binary(const char *path) {
     return n == sizeof head && memcmp(head, NPSOFF_OFFB_SIGNATURE, sizeof head) == 0;
 }
 
+/* With --gravity every gravity of the files goes (apply_gravity), so they are never added:
+ * two files' gravities that differ cannot then refuse a run that replaces both. */
+static void drop_gravity(npsoff_ir *ir) {
+    size_t kept = 0;
+    for (size_t i = 0; i < ir->nglobal_forces; i++)
+        if (ir->global_forces[i].type != NPSOFF_GRAVITY) ir->global_forces[kept++] = ir->global_forces[i];
+    ir->nglobal_forces = kept;
+}
+
 /* Adds a compiled or loaded object, with its global forces unless one conflicts with a global
  * force already there (the message names both files).  Takes ir either way. */
 static outcome add_object(sim_run *run, const char *path, npsoff_ir *ir, npsoff_object_id *id) {
+    if (run->args.has_gravity) drop_gravity(ir);
     if (!sim_globals_check(&run->globals, run->env, ir, path)) {
         npsoff_ir_free(ir);
         return FAILED_INPUT;
@@ -687,9 +698,9 @@ static bool warn_keyed(const sim_run *run, const set_spec *s, npsoff_object_id o
     if (nkeyed > 1) {
         fprintf(
             stderr,
-            "offc: warning: --set '%s': %zu mappings give '%s' key poses, each in place of the force's own "
-            "value, which so enters %lld times: the %s set acts with that weight (formats/npsoff.md 11.2)\n",
-            s->text, nkeyed, name, 1 - (long long)nkeyed, field);
+            "offc: warning: --set '%s': %zu mappings give '%s' key poses; each puts its pose in place of the "
+            "force's own value, so the %s set counts 1 - %zu = %lld times (formats/npsoff.md 11.2)\n",
+            s->text, nkeyed, name, field, nkeyed, 1 - (long long)nkeyed);
         return true;
     }
     const npsoff_mapping *m = &ir->mappings[first];
@@ -703,9 +714,9 @@ static bool warn_keyed(const sim_run *run, const set_spec *s, npsoff_object_id o
     if (s->field != SET_ORIGIN && least > 0) {
         /* Where the keys give no force, the runtime applies the least magnitude along the force's
          * own direction (runtime/control.c, rt_force_mapped). */
-        fputs(" but where the keys give no force, and the least magnitude of ", stderr);
+        fputs(", except where the keys give no force: there the least magnitude, ", stderr);
         offc_json_number(stderr, least);
-        fputs(" N acts along its direction", stderr);
+        fputs(" N, acts along the force's own direction", stderr);
     }
     fputs(" (formats/npsoff.md 11.2)\n", stderr);
     return true;

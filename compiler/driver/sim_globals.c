@@ -106,7 +106,12 @@ bool sim_globals_check(const sim_globals *g, const npsoff_env *env, const npsoff
         fprintf(stderr, "offc: cannot simulate '%s': it defines the global force '%s' twice, differently (",
                 path, name);
     } else {
-        if (npsoff_global_get_def(env, with, &theirs) != NPSOFF_OK) return false;
+        if (npsoff_global_get_def(env, with, &theirs) != NPSOFF_OK) { /* it cannot be stale here */
+            fprintf(stderr,
+                    "offc: cannot simulate '%s': its global force '%s' conflicts with the environment's\n",
+                    path, name);
+            return false;
+        }
         const char *other = source_of(g, with);
         fprintf(stderr, "offc: cannot simulate '%s': its global force '%s' is not the one ", path, name);
         if (other)

@@ -877,6 +877,13 @@ static void test_global_forces_one_name(void **state) {
     assert_string_equal(err, want);
     free(out), free(err);
 
+    /* --gravity replaces every gravity, so the files' are not even compared */
+    char *json = SIM(car, "examples/auv.off", "--duration", "0.01", "--gravity", "9.8", "--format=json");
+    assert_non_null(strstr(json, "{\"name\":\"gravity\",\"type\":\"gravity\",\"acceleration\":9.8,"
+                                 "\"direction\":[0,-1,0],\"asleep\":false}],\n"));
+    assert_int_equal(count_text(json, "\"type\":\"gravity\""), 1);
+    free(json);
+
     /* Alike, one air acts on both: the JSON document lists it once.  Gravities of two names
      * both act, and add: a warning says so (and --gravity replaces them, silently). */
     const char *heli2 = heli_file("heli2.off", "0.5");
@@ -897,7 +904,7 @@ static void test_global_forces_one_name(void **state) {
     char *csv = SIM(car, heli2, "--duration", "0.01", "--gravity", "9.8");
     free(csv);
     /* the same file twice: one of each */
-    char *json = SIM(car, car, "--duration", "0.01", "--format=json");
+    json = SIM(car, car, "--duration", "0.01", "--format=json");
     assert_non_null(
         strstr(json, "\n\"global_forces\":[{\"name\":\"air\",\"type\":\"drag\",\"linear_drag\":0,"
                      "\"quadratic_drag\":0.5,\"asleep\":false},{\"name\":\"gravity\",\"type\":\"gravity\","
@@ -938,6 +945,41 @@ static void test_set_mapped_force(void **state) {
     /* 15 kN at half collective on 2 t: 7.5 m/s^2 up, less a little drag */
     expect_near(field(row(out, "0.1,heli"), 9), 0.75, 1e-5, "vy");
     free(out), free(err), free(plain);
+
+    /* Two keyed mappings: each puts its pose in place of the force's own value, which so counts
+     * 1 - 2 = -1 times; constraints whose least magnitude is not 0 act where the keys give none. */
+    char text[4096];
+    snprintf(text, sizeof text,
+             METRIC
+             "defphysics\n    mass_amount 2000.0\n    inertia 1000.0 1000.0 1000.0 0.0 0.0 0.0\ndefend\n"
+             "defforce tail_rotor\n    force_direction 0 0 1\n    force_magnitude_constraints 100 5000\n"
+             "    force_magnitude 100\ndefend\n"
+             "defforce main_rotor\n    force_direction 0 1 0\ndefend\n"
+             "defcontrol pedals\n    rotation_lower 0 -20 0\n    rotation_upper 0 20 0\ndefend\n"
+             "defcontrol collective\n    translation_upper 0 1 0\ndefend\n"
+             "defmapping yaw\n    object pedals\n    force tail_rotor\n"
+             "    key_rotation yaw -20  0 0 0  0 0 -2000\n    key_rotation yaw 20  0 0 0  0 0 2000\ndefend\n"
+             "defmapping lift\n    object collective\n    force main_rotor\n"
+             "    key_translation y 0  0 0 0  0 0 0\n    key_translation y 1  0 0 0  0 30000 0\ndefend\n"
+             "defmapping lift2\n    object collective\n    force main_rotor\n"
+             "    key_translation y 0  0 0 0  0 0 0\n    key_translation y 1  0 0 0  0 1000 0\ndefend\n");
+    const char *heli3 = tcli_spit("heli3.off", text);
+    assert_int_equal(TCLI_RUN(NULL, &out, &err, "sim", heli3, "--duration", "0.01", "--set",
+                              "main_rotor.magnitude=10", "--set", "tail_rotor.magnitude=200"),
+                     0);
+    assert_string_equal(
+        err, "offc: warning: --set 'main_rotor.magnitude=10': 2 mappings give 'main_rotor' key "
+             "poses; each puts its pose in place of the force's own value, so the magnitude set "
+             "counts 1 - 2 = -1 times (formats/npsoff.md 11.2)\n"
+             "offc: warning: --set 'tail_rotor.magnitude=200': mapping 'yaw' (control 'pedals') "
+             "gives 'tail_rotor' its origin and force vector by key poses, in place of the force's "
+             "own: the magnitude set has no effect, except where the keys give no force: there the "
+             "least magnitude, 100 N, acts along the force's own direction (formats/npsoff.md "
+             "11.2)\n");
+    /* -10 N of main rotor on 2 t for one step of 0.01 s: vy = -5e-5 m/s */
+    expect_near(field(row(out, "0.01,heli3"), 9), -10.0 / 2000.0 * 0.01, 1e-15,
+                "the neutral counted -1 times");
+    free(out), free(err);
 
     /* The jet's throttle is a matrix mapping: 800 kN/m of travel on top of the engine's own
      * magnitude, so --set adds to it (10 kN more over 16 t for one step of 0.01 s). */
