@@ -512,7 +512,13 @@ static void print_text(const npsoff_ir *ir, const char *path) {
                            ? "  (computed: mass_amount over the volume weighed)"
                            : "  (computed: the default)";
     if (stands_in(ir) && (p->computed & NPSOFF_COMPUTED_DENSITY)) from = "  (computed: the default)";
-    printf("  density          %.6g kg/m^3%s\n", p->density, from);
+    /* Stated with a stated mass, the density weighs nothing (the mass wins): say what the
+     * object's is, when its volume is all solid. */
+    char own[96] = "";
+    if (!(p->computed & (NPSOFF_COMPUTED_DENSITY | NPSOFF_COMPUTED_MASS)) && p->closed && p->volume > 0 &&
+        fabs(p->mass / p->volume - p->density) > 1e-9 * p->density)
+        snprintf(own, sizeof own, "  (stated; mass_amount over the volume is %.6g)", p->mass / p->volume);
+    printf("  density          %.6g kg/m^3%s%s\n", p->density, from, own);
     printf("  mass             %.6g kg%s\n", p->mass, mark(p, NPSOFF_COMPUTED_MASS));
     printf("  centre of mass   %.6g %.6g %.6g m%s\n", p->center_of_mass[0], p->center_of_mass[1], p->center_of_mass[2],
            mark(p, NPSOFF_COMPUTED_CENTER_OF_MASS));
