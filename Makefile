@@ -69,7 +69,8 @@ UNIT_BIN   := $(patsubst tests/unit/%.c,$(BUILD)/tests/%,$(UNIT_SRC))
 GOLDEN_BIN := $(BUILD)/tests/golden
 
 .PHONY: all demo check test unit golden golden-update asan fuzz fuzz-smoke bench deps \
-        install uninstall clean docs-check valgrind runtime-check runtime-demo
+        install uninstall clean docs-check docs-outputs docs-outputs-update valgrind runtime-check \
+        runtime-demo
 
 all: deps $(OFFC)
 
@@ -150,6 +151,15 @@ golden-update: $(OFFC) $(GOLDEN_BIN)
 
 docs-check:
 	bash tests/check_docs.sh .
+
+# Every command README.md and the man page show, run and compared with what they show
+# (tests/check_outputs.sh says how blocks are marked).  docs-outputs-update rewrites README's
+# shown outputs from the current offc: review every changed line with git diff before committing.
+docs-outputs: $(OFFC)
+	bash tests/check_outputs.sh $(OFFC)
+
+docs-outputs-update: $(OFFC)
+	bash tests/check_outputs.sh --update $(OFFC)
 
 # The unit and golden suites again, built with AddressSanitizer and UndefinedBehaviorSanitizer.
 asan: deps
@@ -258,7 +268,7 @@ $(DEMO_BIN): examples/runtime_demo.c $(LIB) $(RTLIB)
 runtime-demo: deps $(DEMO_BIN)
 	$(DEMO_BIN) examples/jet.off $(BUILD)/examples/jet.offb
 
-check: deps all unit golden docs-check runtime-check runtime-demo asan valgrind fuzz-smoke
+check: deps all unit golden docs-check docs-outputs runtime-check runtime-demo asan valgrind fuzz-smoke
 	@echo "check: all suites passed"
 
 # ---- benchmarks ----

@@ -1,5 +1,6 @@
 #!/usr/bin/env python3
-"""make_examples.py - writes examples/{su25,jet,cube,auv,primitives}.off and checker.rgb.
+"""make_examples.py - writes examples/{su25,jet,cube,breakable_cube,auv,primitives}.off and
+checker.rgb.
 
     python3 examples/gen/make_examples.py          (from anywhere)
     python3 examples/gen/offcheck.py -v examples/*.off
@@ -487,6 +488,59 @@ def cube():
     return write("cube.off", L), n
 
 
+# ------------------------------------------------------------------ breakable_cube.off
+
+def breakable_cube():
+    """The cube of README's --explode tour (and of tests/unit/test_sim.c): a 2 m shell of
+    6 kg whose +X face, written last, breaks at 100 N/m^2 and bends at 10 N/m^2."""
+    m = Mesh()
+    h = 1.0
+    c = [(x, y, z) for x in (-h, h) for y in (-h, h) for z in (-h, h)]
+    quads = [(0, 1, 3, 2), (0, 4, 5, 1), (2, 3, 7, 6), (0, 2, 6, 4), (1, 5, 7, 3), (4, 6, 7, 5)]
+    for i, q in enumerate(quads):
+        m.add([c[k] for k in q], "face" if i == 5 else "walls")
+    m.flip_if_inside_out()
+    # A thin shell of side s: I = 5 m s^2 / 18 about each axis through the centre.
+    inertia = fmt(5.0 * 6.0 * 2.0 ** 2 / 18.0)
+    L = [
+        "/* breakable_cube.off - a 2 m cube with a breakable face, for deforming forces.",
+        " * A shell of 6 kg (thin walls, so its mass and inertia are stated: I = 5 m s^2 / 18",
+        " * about each axis).  Its five walls keep the default thresholds, which are infinite:",
+        " * an explosion only pushes them.  Its +X face, last, follows 'setthreshold': a",
+        " * pressure of 100 N/m^2 breaks it into shards, 10 N/m^2 bends it.  Try",
+        " *   offc sim examples/breakable_cube.off --duration 1 --explode 2,0,0,1000@0.5",
+        " * 1000 N at 1 m from the face breaks it (6,0,0 bends it, 21,0,0 only pushes it). */",
+        "",
+        "defunits",
+        "    dimension meters",
+        "    force newtons",
+        "    mass kilograms",
+        "    angle degrees",
+        "    time seconds",
+        "defend",
+        "",
+        "defphysics",
+        "    mass_amount 6.0",
+        "    mass_center 0.0 0.0 0.0",
+        "    inertia %s %s %s 0.0 0.0 0.0" % (inertia, inertia, inertia),
+        "    elasticity 0.5",
+        "defend",
+        "",
+        "defmaterial crate_board",
+        "    ambient 0.15 0.12 0.08",
+        "    diffuse 0.60 0.48 0.30",
+        "    specular 0.05 0.05 0.05",
+        "    shininess 5.0",
+        "    alpha 1.0",
+        "defend",
+        "",
+    ]
+    n = write_polys(L, m, ["walls", "face"],
+                    lambda t: "setmaterial crate_board" if t == "walls"
+                    else "setthreshold break 100.0 bend 10.0")
+    return write("breakable_cube.off", L), n
+
+
 # --------------------------------------------------------------------------- auv.off
 
 G_FT = 9.80665 / 0.3048          # 32.174049 ft/s^2
@@ -798,6 +852,7 @@ if __name__ == "__main__":
     print(su25())
     print(jet()[:2])
     print(cube())
+    print(breakable_cube())
     print(auv())
     print(primitives())
     print(checker_rgb())
