@@ -200,8 +200,8 @@ void check_names(check_ctx *c) {
                      "no 'defunits' block: SI units (meters, newtons, kilograms, degrees, seconds) are assumed");
     } else {
         const ast_node *angle = ast_block_field(units, KW_ANGLE);
-        if (angle && angle->ok && strcmp(angle->args[0].v.text, "radians") == 0)
-            c->angle_to_degrees = 180.0 / acos(-1.0);
+        const char *unit = angle && angle->ok ? lang_angle_unit(angle->args[0].v.text) : NULL;
+        if (unit && strcmp(unit, "radians") == 0) c->angle_to_degrees = 180.0 / acos(-1.0);
     }
     if (t.nomem) c->nomem = true;
     offc_free(t.slots);

@@ -118,14 +118,15 @@ void rewrite_target_si(rewrite_target *t) {
 bool rewrite_unit_ok(lang_base base, const char *word, char *why, size_t n) {
     units_result r;
     const char *quantity = lang_base_name(base);
+    if (base == BASE_ANGLE && word && !lang_angle_unit(word)) {
+        /* The words a file may declare, whatever else UDUNITS-2 knows (formats/npsoff.md 5). */
+        const char *best = lang_angle_suggest(word);
+        snprintf(why, n, "an angle unit is degrees (degree, deg) or radians (radian, rad), not '%.60s'%s%s%s",
+                 word, best ? "; did you mean '" : "", best ? best : "", best ? "'?" : "");
+        return false;
+    }
     switch (units_resolve(word, base, &r)) {
-    case UNITS_OK:
-        if (base == BASE_ANGLE && strcmp(word, "degrees") != 0 && strcmp(word, "radians") != 0) {
-            snprintf(why, n, "an angle unit must be 'degrees' or 'radians' (all a file may declare), not '%.60s'",
-                     word);
-            return false;
-        }
-        return true;
+    case UNITS_OK: return true;
     case UNITS_UNKNOWN: {
         const char *best = units_suggest(word, base);
         if (best) snprintf(why, n, "unknown unit '%.60s'; did you mean '%s'?", word, best);

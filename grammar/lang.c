@@ -228,6 +228,37 @@ const char *lang_base_name(lang_base b) {
     static const char *names[BASE_COUNT] = {"length", "force", "mass", "time", "angle"};
     return (unsigned)b < BASE_COUNT ? names[b] : "";
 }
+const char *const lang_angle_units[6] = {"degrees", "degree", "deg", "radians", "radian", "rad"};
+
+const char *lang_angle_unit(const char *word) {
+    for (int i = 0; i < 6; i++)
+        if (strcmp(word, lang_angle_units[i]) == 0) return lang_angle_units[i < 3 ? 0 : 3];
+    return NULL;
+}
+
+const char *lang_angle_suggest(const char *word) {
+    size_t len = strlen(word);
+    for (int i = 0; i < 6; i++) {
+        const char *w = lang_angle_units[i];
+        if (strlen(w) != len) continue;
+        size_t k = 0;
+        while (k < len && (word[k] | 0x20) == w[k])
+            k++;
+        if (k == len) return w; /* "Degrees", "RAD" */
+    }
+    /* Only the long spellings: 'grad' is a unit of its own, one edit from 'rad'. */
+    if (len < 5) return NULL;
+    const char *best = NULL;
+    unsigned best_d = 3;
+    for (int i = 0; i < 6; i++) {
+        const char *w = lang_angle_units[i];
+        if (strlen(w) < 5) continue;
+        unsigned d = lang_edit_distance(word, len, w, strlen(w), 2);
+        if (d < best_d) best = w, best_d = d;
+    }
+    return best;
+}
+
 const char *lang_ref_name(lang_refkind r) {
     static const char *names[REF_COUNT] = {"", "name", "material", "texture", "light",
                                            "light model", "force", "control"};

@@ -109,6 +109,16 @@ int lang_dim_exponent(lang_dim dim, lang_base b);
 const char *lang_base_name(lang_base b);
 const char *lang_ref_name(lang_refkind ref);   /* "material", "force", ... */
 
+/* The angle units a file may declare: "degrees" for degrees, degree or deg, "radians" for
+ * radians, radian or rad; NULL for any other word (nothing else is an angle unit here:
+ * UDUNITS-2 takes the radian as dimensionless).  lang_angle_units lists the six, each plural
+ * first, for messages and suggestions. */
+const char *lang_angle_unit(const char *word);
+extern const char *const lang_angle_units[6];
+/* The accepted angle word closest to a misspelt one (a change of case, or at most two edits
+ * from a long spelling), or NULL. */
+const char *lang_angle_suggest(const char *word);
+
 /* Levenshtein distance, capped: returns cap + 1 as soon as the distance exceeds cap. */
 unsigned lang_edit_distance(const char *a, size_t alen, const char *b, size_t blen, unsigned cap);
 

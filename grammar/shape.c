@@ -220,9 +220,11 @@ static bool check_slot(shape_ctx *c, const ast_node *n, const lang_slot *s, cons
             return false;
         }
         if (unit_of_other_kind(c, a, s->base)) return false;
-        if (s->base == BASE_ANGLE && strcmp(a->v.text, "degrees") != 0 && strcmp(a->v.text, "radians") != 0) {
-            error_at(c, NPSOFF_RULE_BAD_UNIT, ast_arg_span(a), "angle unit '%.60s' is not 'degrees' or 'radians'",
-                     a->v.text);
+        if (s->base == BASE_ANGLE && !lang_angle_unit(a->v.text)) {
+            error_at(c, NPSOFF_RULE_BAD_UNIT, ast_arg_span(a),
+                     "angle unit '%.60s' is not degrees (degree, deg) or radians (radian, rad)", a->v.text);
+            const char *best = lang_angle_suggest(a->v.text);
+            if (best) npsoff_diags_hint(c->sink, "did you mean '%s'?", best);
             return false;
         }
         return true;

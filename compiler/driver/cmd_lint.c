@@ -34,7 +34,8 @@ const char cmd_lint_usage[] =
     "  --disable=RULE    switch RULE off (repeatable; also a comma-separated list)\n"
     "  --verbose         also report notes on what was computed or assumed\n"
     "  --color=WHEN      auto (default), always or never\n"
-    "  -q, --quiet       no summary line\n"
+    "  -q, --quiet       no summary line (a file past the limit of 1000 diagnostics still\n"
+    "                    says how many more it had)\n"
     "  -h, --help        show this help\n";
 
 typedef struct lint_run {

@@ -26,13 +26,14 @@ const char cmd_normalise_usage[] =
     "replaced where it stands; defunits is updated; comments, layout and everything else are\n"
     "kept.  A file with errors is refused: its diagnostics are printed and nothing is written.\n"
     "The result goes to standard output unless -o or --in-place is given; '-' reads standard\n"
-    "input.\n"
+    "input.  'offc normalize' is the same command.\n"
     "\n"
     "Options:\n"
     "  -o, --output=OUT  write to OUT instead (atomically: OUT is whole or untouched)\n"
     "  -i, --in-place    replace FILE itself (atomically, keeping its permissions)\n"
-    "  --to=si           the target units: meters, newtons, kilograms, seconds, radians\n"
-    "                    (the default; the options below override one quantity each)\n"
+    "  --units=si        the target units: meters, newtons, kilograms, seconds, radians\n"
+    "                    (the default; the options below override one quantity each);\n"
+    "                    --to=si is the old spelling, kept (convert's --to is a format)\n"
     "  --length=UNIT     the unit of length to write, such as feet or millimeters\n"
     "  --force=UNIT      the unit of force, such as lbf or kilonewtons\n"
     "  --mass=UNIT       the unit of mass, such as slugs or grams\n"
@@ -44,8 +45,9 @@ const char cmd_normalise_usage[] =
     "Exit status: 0 written, 1 the file has errors, 2 a usage error or a file that could not\n"
     "be read or written.\n";
 
-static const char *const option_names[] = {"--output", "--in-place", "--to",   "--length", "--force",
-                                           "--mass",   "--angle",    "--time", "--color",  "--help"};
+static const char *const option_names[] = {"--output", "--in-place", "--units", "--to",
+                                           "--length", "--force",    "--mass",  "--angle",
+                                           "--time",   "--color",    "--help"};
 static const char *const color_names[] = {"auto", "always", "never"};
 /* The option that sets each base quantity's unit, in lang_base order. */
 static const char *const base_options[BASE_COUNT] = {"--length", "--force", "--mass", "--time", "--angle"};
@@ -136,9 +138,18 @@ static int parse_args(int argc, char **argv, normalise_args *a) {
             a->output = value;
             continue;
         }
-        if ((value = offc_option_value(argc, argv, &i, "--to")) != NULL) {
-            if (strcmp(value, "si") != 0)
-                return usage("unknown target '%s': --to takes 'si' (use --length and the like for others)", value);
+        /* --units names units; --to, its first spelling, stays for the scripts that use it
+         * (in convert, --to names a format). */
+        const char *units_option = "--units";
+        if ((value = offc_option_value(argc, argv, &i, units_option)) != NULL ||
+            (value = offc_option_value(argc, argv, &i, units_option = "--to")) != NULL) {
+            if (strcmp(value, "si") != 0) {
+                fprintf(stderr,
+                        "offc: unknown units '%s': %s takes 'si' (--length, --force, --mass, --time and "
+                        "--angle choose others)\nTry 'offc normalise --help' for more information.\n",
+                        value, units_option);
+                return OFFC_EXIT_USAGE;
+            }
             rewrite_target_si(&a->target);
             continue;
         }

@@ -24,24 +24,41 @@ static const command commands[] = {
 };
 #define NCOMMANDS (sizeof commands / sizeof commands[0])
 
+/* Other names a command answers to: the US spelling of a British one.  An alias is the same
+ * command (its argv[0] is the command's own name), listed beside it in `offc --help`. */
+static const struct alias {
+    const char *name, *command;
+} aliases[] = {
+    {"normalize", "normalise"},
+};
+#define NALIASES (sizeof aliases / sizeof aliases[0])
+
 static void general_usage(FILE *f) {
     fputs("usage: offc [--version] [--help] COMMAND [ARGS]\n\nCommands:\n", f);
-    for (size_t i = 0; i < NCOMMANDS; i++)
-        fprintf(f, "   %-10s %s\n", commands[i].name, commands[i].summary);
+    for (size_t i = 0; i < NCOMMANDS; i++) {
+        fprintf(f, "   %-10s %s", commands[i].name, commands[i].summary);
+        for (size_t a = 0; a < NALIASES; a++)
+            if (strcmp(aliases[a].command, commands[i].name) == 0) fprintf(f, " (also: %s)", aliases[a].name);
+        fputc('\n', f);
+    }
     fputs("\nRun 'offc help COMMAND' for the options of one command.\n", f);
 }
 
 static const command *find_command(const char *name) {
+    for (size_t a = 0; a < NALIASES; a++)
+        if (strcmp(aliases[a].name, name) == 0) name = aliases[a].command;
     for (size_t i = 0; i < NCOMMANDS; i++)
         if (strcmp(commands[i].name, name) == 0) return &commands[i];
     return NULL;
 }
 
 static int unknown_command(const char *name) {
-    const char *names[NCOMMANDS];
+    const char *names[NCOMMANDS + NALIASES];
     for (size_t i = 0; i < NCOMMANDS; i++)
         names[i] = commands[i].name;
-    const char *guess = offc_suggest(name, names, NCOMMANDS);
+    for (size_t a = 0; a < NALIASES; a++)
+        names[NCOMMANDS + a] = aliases[a].name;
+    const char *guess = offc_suggest(name, names, NCOMMANDS + NALIASES);
     fprintf(stderr, "offc: '%s' is not an offc command", name);
     if (guess) fprintf(stderr, "; did you mean '%s'?", guess);
     fputs("\nRun 'offc --help' for the list of commands.\n", stderr);
@@ -104,7 +121,9 @@ int main(int argc, char **argv) {
         status = unknown_command(arg);
     else if (wants_help(argc - 1, argv + 1))
         fputs(cmd->usage, stdout);
-    else
+    else {
+        argv[1] = (char *)cmd->name; /* an alias runs as the command it names */
         status = cmd->fn(argc - 1, argv + 1);
+    }
     return finish(status);
 }

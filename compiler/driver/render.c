@@ -331,6 +331,16 @@ static void text_file(const offc_render *r, const char *path, const npsoff_diags
         text_source(r, &src, d);
     }
     source_release(&src);
+    /* Without the summary line (lint -q, convert, ...) the file itself says what the limit
+     * held back, with its totals, as the summary would. */
+    uint32_t dropped = npsoff_diags_dropped(sink);
+    if (r->options.quiet && dropped) {
+        uint64_t errors = npsoff_diags_errors(sink), warnings = npsoff_diags_warnings(sink);
+        if (r->options.werror) errors += warnings, warnings = 0;
+        fprintf(stderr,
+                "%s: %" PRIu64 " error%s, %" PRIu64 " warning%s (%" PRIu32 " more diagnostic%s not shown)\n",
+                path, errors, plural(errors), warnings, plural(warnings), dropped, plural(dropped));
+    }
 }
 
 static void text_summary(const offc_render *r) {

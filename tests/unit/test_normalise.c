@@ -435,8 +435,15 @@ static void test_refuses_bad_targets(void **state) {
     char why[256];
     assert_false(rewrite_unit_ok(BASE_FORCE, "pounds", why, sizeof why));
     assert_string_equal(why, "'pounds' is a unit of mass, not force; use 'lbf' (pound-force)");
-    assert_false(rewrite_unit_ok(BASE_ANGLE, "deg", why, sizeof why));
-    assert_non_null(strstr(why, "'degrees' or 'radians'"));
+    /* Every angle word a file may declare is a target too (formats/npsoff.md 5), no other. */
+    assert_true(rewrite_unit_ok(BASE_ANGLE, "deg", why, sizeof why));
+    assert_true(rewrite_unit_ok(BASE_ANGLE, "rad", why, sizeof why));
+    assert_false(rewrite_unit_ok(BASE_ANGLE, "degres", why, sizeof why));
+    assert_string_equal(why,
+                        "an angle unit is degrees (degree, deg) or radians (radian, rad), not 'degres'; did "
+                        "you mean 'degrees'?");
+    assert_false(rewrite_unit_ok(BASE_ANGLE, "grad", why, sizeof why));
+    assert_string_equal(why, "an angle unit is degrees (degree, deg) or radians (radian, rad), not 'grad'");
     assert_false(rewrite_unit_ok(BASE_LENGTH, "furlongz", why, sizeof why));
     assert_string_equal(why, "unknown unit 'furlongz'; did you mean 'furlongs'?");
     assert_false(rewrite_unit_ok(BASE_LENGTH, "m)", why, sizeof why));
@@ -757,11 +764,16 @@ static void test_cli_usage_errors(void **state) {
     expect_usage_error("'normalise' needs a FILE", NULL);
     expect_usage_error("--force: 'pounds' is a unit of mass, not force; use 'lbf' (pound-force)", "--force", "pounds",
                        "examples/cube.off", NULL);
-    expect_usage_error("--angle: an angle unit must be 'degrees' or 'radians'", "--angle=deg", "examples/cube.off", NULL);
+    expect_usage_error(
+        "--angle: an angle unit is degrees (degree, deg) or radians (radian, rad), not 'arcminutes'",
+        "--angle=arcminutes", "examples/cube.off", NULL);
     expect_usage_error("--length: unknown unit 'furlongz'; did you mean 'furlongs'?", "--length=furlongz",
                        "examples/cube.off", NULL);
     expect_usage_error("unknown option '--lenght'; did you mean '--length'?", "--lenght=feet", "examples/cube.off", NULL);
-    expect_usage_error("--to takes 'si'", "--to=imperial", "examples/cube.off", NULL);
+    expect_usage_error("unknown units 'imperial': --to takes 'si'", "--to=imperial", "examples/cube.off",
+                       NULL);
+    expect_usage_error("unknown units 'imperial': --units takes 'si'", "--units=imperial",
+                       "examples/cube.off", NULL);
     expect_usage_error("--in-place and --output cannot be used together", "--in-place", "-o", "x.off",
                        "examples/cube.off", NULL);
     expect_usage_error("takes one FILE", "examples/cube.off", "examples/jet.off", NULL);

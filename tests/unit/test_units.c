@@ -253,6 +253,41 @@ static void test_lint_messages(void **state) {
     expect_lint("defunits\n dimension feet\n force lbf\n mass slugs\n time minutes\n angle radians\ndefend\n", "");
 }
 
+/* formats/npsoff.md 5: the six angle words the shape checker accepts are the six the resolver
+ * knows, each with its factor; a file may write any of them, and a near miss gets the fix. */
+static void test_angle_words(void **state) {
+    (void)state;
+    for (size_t i = 0; i < 6; i++) {
+        const char *w = lang_angle_units[i];
+        units_result r;
+        assert_int_equal(units_resolve(w, BASE_ANGLE, &r), UNITS_OK);
+        assert_false(r.used_database);
+        expect_close(r.to_si, i < 3 ? PI / 180 : 1.0, 1e-16, w);
+        assert_string_equal(lang_angle_unit(w), i < 3 ? "degrees" : "radians");
+        char text[96];
+        snprintf(text, sizeof text, "defunits\n angle %s\ndefend\n", w);
+        expect_lint(text, "");
+    }
+    assert_null(lang_angle_unit("grad"));
+    assert_null(lang_angle_unit("Degrees"));
+    expect_lint(
+        "defunits\n angle degres\ndefend\n",
+        "2:8: error: angle unit 'degres' is not degrees (degree, deg) or radians (radian, rad); did you "
+        "mean 'degrees'? [bad-unit]\n");
+    expect_lint("defunits\n angle RAD\ndefend\n",
+                "2:8: error: angle unit 'RAD' is not degrees (degree, deg) or radians (radian, rad); did you "
+                "mean 'rad'? [bad-unit]\n");
+    /* 'grad' is a unit of its own (400 to a turn), not a misspelt 'rad'. */
+    expect_lint(
+        "defunits\n angle grad\ndefend\n",
+        "2:8: error: angle unit 'grad' is not degrees (degree, deg) or radians (radian, rad) [bad-unit]\n");
+    /* 'rad' is read as radians everywhere, in the spot cutoff's check too. */
+    expect_lint(
+        "defunits\n angle rad\ndefend\ndeflight l spot_cutoff 2.0 defend\nsetlight l\n",
+        "4:24: error: 'spot_cutoff' is 2 radians (114.6 degrees); it must be in [0, 90] degrees or 180 "
+        "[bad-value]\n");
+}
+
 /* ---- the database ---- */
 
 static const char *const si_texts[] = {
@@ -367,6 +402,7 @@ int main(void) {
         cmocka_unit_test(test_decimal_factors_are_nearest_doubles),
         cmocka_unit_test(test_builtins_need_no_database),
         cmocka_unit_test(test_kilos_is_kilograms),
+        cmocka_unit_test(test_angle_words),
         cmocka_unit_test(test_derived_factors),
         cmocka_unit_test(test_defaults_and_si_words),
         cmocka_unit_test(test_dimension_mismatches),
