@@ -32,6 +32,7 @@ typedef struct ast_arg {
     uint8_t kind;           /* ast_argkind */
     uint8_t is_integer;     /* a number written without '.', exponent or fraction */
     uint8_t bad;            /* the scanner reported this token already: say nothing more */
+    uint8_t comma;          /* ARG_BADNUM "1,5": maybe one number, maybe two (reported) */
 } ast_arg;
 
 typedef enum ast_nodekind { NODE_STMT, NODE_BLOCK } ast_nodekind;

@@ -42,6 +42,12 @@ static void lex_newline(parse_ctx *ctx) {
 }
 
 static void flush_bad(parse_ctx *ctx);
+static bool bad_continues(const parse_ctx *ctx, const GR_LTYPE *loc);
+static void bad_byte(parse_ctx *ctx, const GR_LTYPE *loc, unsigned char c);
+static void line_comment(parse_ctx *ctx, const char *text, GR_LTYPE *loc);
+static void unexpected_comma(parse_ctx *ctx, GR_LTYPE *loc);
+static bool decimal_comma(const char *text, size_t len);
+static void end_of_input(parse_ctx *ctx, GR_LTYPE *loc);
 static int keyword_or_name(parse_ctx *ctx, const char *text, size_t len, GR_STYPE *lval, GR_LTYPE *loc);
 static int number(parse_ctx *ctx, const char *text, size_t len, GR_STYPE *lval, GR_LTYPE *loc);
 static int finish_long(parse_ctx *ctx, GR_STYPE *lval, GR_LTYPE *loc);
@@ -53,8 +59,12 @@ static void set_arg(ast_arg *a, ast_argkind kind, GR_LTYPE *loc, size_t len);
 NAME    [A-Za-z_][A-Za-z0-9_.-]{0,254}
 NUMBER  [0-9.][0-9A-Za-z_.+-]{0,254}|[-+][0-9.][0-9A-Za-z_.+-]{0,253}
 MORE    [A-Za-z0-9_.+-]{1,255}
+/* Numbers joined by commas ("1,5", "1,2,3"), for one message with the fix instead of one
+ * per comma.  Bounded like every rule: at most 8 parts of 32 bytes. */
+PART    [-+]?[0-9.][0-9A-Za-z_.+-]{0,30}
+COMMAS  {PART}(,{PART}){1,7}
 
-%x COMMENT LONGTOK STRSKIP
+%x COMMENT LONGTOK STRSKIP LINESKIP
 
 %%
 
@@ -65,6 +75,45 @@ MORE    [A-Za-z0-9_.+-]{1,255}
 "*/"                    { flush_bad(yyextra);
                           gr_error_at(yyextra, NPSOFF_RULE_SYNTAX_ERROR, *yylloc,
                                       "'*/' outside any comment"); }
+"//"|"#"                { flush_bad(yyextra);
+                          line_comment(yyextra, yytext, yylloc);
+                          BEGIN(LINESKIP); }
+","                     { if (bad_continues(yyextra, yylloc)) {
+                              bad_byte(yyextra, yylloc, ',');   /* inside a run of garbage */
+                          } else {
+                              flush_bad(yyextra);
+                              unexpected_comma(yyextra, yylloc);
+                          } }
+{COMMAS}                { flush_bad(yyextra);
+                          bool in_run = yyextra->comma_run_line == yylloc->first_line &&
+                                        yylloc->first_column <= yyextra->comma_run_end;
+                          if (!in_run && decimal_comma(yytext, (size_t)yyleng)) {
+                              /* "1,5": one malformed number, with the decimal point.  It may
+                               * also be two numbers, so the shape checker says no more. */
+                              ast_arg *a = &yylval->TOK_ARG;
+                              set_arg(a, ARG_BADNUM, yylloc, (size_t)yyleng);
+                              a->comma = 1;
+                              const char *comma = memchr(yytext, ',', (size_t)yyleng);
+                              int left = (int)(comma - yytext);
+                              gr_error_at(yyextra, NPSOFF_RULE_BAD_NUMBER, *yylloc, "malformed number '%s'", yytext);
+                              npsoff_diags_hint(yyextra->sink,
+                                                "the decimal point is '.': write '%.*s.%s' (or '%.*s %s' for two numbers)",
+                                                left, yytext, comma + 1, left, yytext, comma + 1);
+                              yyextra->last_arg = *a;
+                              TOKEN(TOK_ARG);
+                          }
+                          /* Commas between numbers: the first number now, the rest after the
+                           * comma rule has said what is wrong, once. */
+                          if (!in_run) {
+                              yyextra->comma_run_line = yylloc->first_line;
+                              yyextra->comma_run_end = yylloc->last_column;
+                          }
+                          int n = (int)((const char *)memchr(yytext, ',', (size_t)yyleng) - yytext);
+                          yyless(n);
+                          yyextra->col = yylloc->first_column + (uint32_t)n;
+                          yylloc->last_column = yyextra->col - 1;
+                          int t = number(yyextra, yytext, (size_t)yyleng, yylval, yylloc);
+                          if (t) TOKEN(t); }
 {NAME}                  { flush_bad(yyextra);
                           if (yyleng == LEX_MAX_TOKEN) {
                               memcpy(yyextra->longtok, yytext, LEX_MAX_TOKEN);
@@ -113,23 +162,17 @@ MORE    [A-Za-z0-9_.+-]{1,255}
                           if (!a->v.text) { yyextra->nomem = true; a->v.text = ""; }
                           yyextra->last_arg = *a;
                           TOKEN(TOK_ARG); }
-.                       { parse_ctx *c = yyextra;
-                          if (c->bad_pending && c->bad_loc.last_line == yylloc->first_line &&
-                              c->bad_loc.last_column + 1 == yylloc->first_column && c->bad_count < 1000000) {
-                              c->bad_loc.last_column = yylloc->last_column;
-                              c->bad_count++;
-                          } else {
-                              flush_bad(c);
-                              c->bad_pending = true;
-                              c->bad_loc = *yylloc;
-                              c->bad_count = 1;
-                              c->bad_first = (unsigned char)yytext[0];
-                          } }
+.                       { bad_byte(yyextra, yylloc, (unsigned char)yytext[0]); }
 <<EOF>>                 { flush_bad(yyextra);
-                          yylloc->first_line = yylloc->last_line = yyextra->line;
-                          yylloc->first_column = yylloc->last_column = yyextra->col;
-                          yyextra->last_tok = -1;
-                          yyextra->last_loc = *yylloc;
+                          end_of_input(yyextra, yylloc);
+                          return 0; }
+}
+
+<LINESKIP>{
+[^\n]{1,255}            { }
+\n                      { lex_newline(yyextra); BEGIN(INITIAL); }
+<<EOF>>                 { BEGIN(INITIAL);
+                          end_of_input(yyextra, yylloc);
                           return 0; }
 }
 
@@ -180,6 +223,61 @@ static void set_arg(ast_arg *a, ast_argkind kind, GR_LTYPE *loc, size_t len) {
     a->line = loc->first_line;
     a->col = loc->first_column;
     a->len = len > UINT32_MAX ? UINT32_MAX : (uint32_t)len;
+}
+
+static void end_of_input(parse_ctx *ctx, GR_LTYPE *loc) {
+    loc->first_line = loc->last_line = ctx->line;
+    loc->first_column = loc->last_column = ctx->col;
+    ctx->last_tok = -1;
+    ctx->last_loc = *loc;
+}
+
+/* "//" or "#", as other languages start a comment: one message with the fix, and the rest of
+ * the line is skipped as the comment it was meant to be. */
+static void line_comment(parse_ctx *ctx, const char *text, GR_LTYPE *loc) {
+    gr_error_at(ctx, NPSOFF_RULE_BAD_CHARACTER, *loc, "'%s' does not start a comment in NPSOFF", text);
+    npsoff_diags_hint(ctx->sink, "write comments as /* ... */ (the rest of this line was skipped)");
+}
+
+/* A ',' where arguments are separated by white space: once a line. */
+static void unexpected_comma(parse_ctx *ctx, GR_LTYPE *loc) {
+    if (ctx->comma_line == loc->first_line) return;
+    ctx->comma_line = loc->first_line;
+    gr_error_at(ctx, NPSOFF_RULE_BAD_CHARACTER, *loc, "unexpected character ','");
+    npsoff_diags_hint(ctx->sink, "numbers are separated by white space, not commas");
+}
+
+/* "1,5" or "-12,25": digits, one comma, digits, as a decimal comma is written. */
+static bool decimal_comma(const char *text, size_t len) {
+    size_t i = text[0] == '-' || text[0] == '+', commas = 0;
+    if (i == len || text[i] == ',') return false;
+    for (; i < len; i++) {
+        if (text[i] == ',') {
+            if (++commas > 1 || i + 1 == len) return false;
+        } else if (text[i] < '0' || text[i] > '9') {
+            return false;
+        }
+    }
+    return commas == 1;
+}
+
+/* Whether a byte at loc extends the run of invalid bytes being collected. */
+static bool bad_continues(const parse_ctx *ctx, const GR_LTYPE *loc) {
+    return ctx->bad_pending && ctx->bad_loc.last_line == loc->first_line &&
+           ctx->bad_loc.last_column + 1 == loc->first_column && ctx->bad_count < 1000000;
+}
+
+static void bad_byte(parse_ctx *ctx, const GR_LTYPE *loc, unsigned char c) {
+    if (bad_continues(ctx, loc)) {
+        ctx->bad_loc.last_column = loc->last_column;
+        ctx->bad_count++;
+        return;
+    }
+    flush_bad(ctx);
+    ctx->bad_pending = true;
+    ctx->bad_loc = *loc;
+    ctx->bad_count = 1;
+    ctx->bad_first = c;
 }
 
 /* Reports a run of invalid bytes as one diagnostic, so binary garbage gives one line, not

@@ -236,7 +236,25 @@ static void node_init(ast_node *n, ast_nodekind kind, lang_kw kw, gr_loc kwloc, 
     n->nargs = (uint32_t)(nargs > UINT32_MAX ? UINT32_MAX : nargs);
 }
 
+static bool looks_like_block(const char *word);
+
+/* Whether the arguments of a statement end with an unknown word that starts a misspelt block
+ * ('setmaterial m1' then 'defcylindre pipe'): a word past what the statement takes, which
+ * shape.c reports as an unknown keyword. */
+static bool ends_in_unknown_block(lang_kw kw, const argvec *args) {
+    const lang_field *f = lang_field_find(KW_TOP, kw);
+    if (!f) return false;
+    size_t first_extra = f->nslots;
+    if (f->variadic) /* the lists are numbers: a name after them is extra */
+        for (first_extra = 0; first_extra < args->n; first_extra++)
+            if (args->v[first_extra].kind == ARG_NAME) break;
+    for (size_t i = first_extra; i < args->n; i++)
+        if (args->v[i].kind == ARG_NAME && !args->v[i].bad) return looks_like_block(args->v[i].v.text);
+    return false;
+}
+
 void gr_top_statement(parse_ctx *ctx, lang_kw kw, gr_loc kwloc, argvec *args) {
+    ctx->unknown_block = ends_in_unknown_block(kw, args);
     if (ctx->hook && ctx->hook->statement) {
         /* Let the hook look first, straight from the argument vector: a consumed statement
          * never costs AST memory. */
@@ -328,6 +346,7 @@ static void report_missing_defend(parse_ctx *ctx, lang_kw block, gr_loc opened, 
 
 void gr_block_opens(parse_ctx *ctx, lang_kw kw, gr_loc loc) {
     gr_flush_pending(ctx);
+    ctx->unknown_block = false;
     ctx->open_kw = kw;
     ctx->open_loc = loc;
 }
@@ -386,6 +405,7 @@ void gr_stray_field(parse_ctx *ctx, ast_node *field) {
         return;
     }
     gr_flush_pending(ctx);
+    if (ctx->unknown_block) return; /* a field of the misspelt block just reported */
     char where[256];
     blocks_taking(field->kw, where, sizeof where);
     npsoff_diags_add(ctx->sink, NPSOFF_SEV_ERROR, NPSOFF_RULE_MISPLACED_KEYWORD, ctx->path, field->kw_span,
@@ -413,6 +433,14 @@ static const char *closest_top_keyword(const char *word) {
     return best;
 }
 
+/* Whether an unknown word where a keyword must be is most likely a misspelt block keyword:
+ * the keyword closest to it opens a block, or it starts as every block keyword does. */
+static bool looks_like_block(const char *word) {
+    const char *best = closest_top_keyword(word);
+    if (best) return lang_kw_class(lang_keyword(best, strlen(best))) == KWC_BLOCK;
+    return strncmp(word, "def", 3) == 0;
+}
+
 static void describe_arg(const ast_arg *a, char *buf, size_t n) {
     switch ((ast_argkind)a->kind) {
     case ARG_NUMBER: snprintf(buf, n, "number %g", a->v.num); break;
@@ -430,6 +458,7 @@ static void unexpected_words(parse_ctx *ctx, const ast_arg *a, gr_loc loc, const
         gr_error_at(ctx, NPSOFF_RULE_UNKNOWN_KEYWORD, loc, "unknown keyword '%.60s'", a->v.text);
         const char *best = closest_top_keyword(a->v.text);
         if (best) npsoff_diags_hint(ctx->sink, "did you mean '%s'?", best);
+        if (looks_like_block(a->v.text)) ctx->unknown_block = true;
         return;
     }
     if (a->kind == ARG_BADNUM || a->bad) return;   /* the scanner said so already */
@@ -463,6 +492,8 @@ void gr_stray_defend(parse_ctx *ctx, gr_loc loc, argvec *args) {
         b->span.end_line = loc.last_line;
         b->span.end_col = loc.last_column;
         ctx->pending = NULL;
+    } else if (ctx->unknown_block) {
+        ctx->unknown_block = false; /* it closes the misspelt block */
     } else {
         gr_error_at(ctx, NPSOFF_RULE_UNMATCHED_DEFEND, loc, "'defend' with no open block");
     }

@@ -64,6 +64,14 @@ typedef struct parse_ctx {
     lang_kw pending_cause_kw;
     bool pending_reattached;
     bool leading_reported;
+    /* An unknown word that is most likely a misspelt block keyword ('defbx') was reported:
+     * the fields and the 'defend' that follow are that block's, and say nothing more. */
+    bool unknown_block;
+    /* The line of the last unexpected ',' reported: later ones on that line say nothing. */
+    uint32_t comma_line;
+    /* Numbers joined by commas being split ("1,2,3"): its line and last column, so that its
+     * later parts ("2,3") are not taken for a decimal comma. */
+    uint32_t comma_run_line, comma_run_end;
 
     /* a run of invalid bytes, reported as one diagnostic when it ends */
     bool bad_pending;

@@ -1,6 +1,7 @@
 /* shape.c - the second half of parsing: does every keyword stand where it may, and take the
  * arguments fields.def says?  The grammar accepts any arguments after any keyword; this pass
  * turns "wrong token" into messages that name the field and what it takes. */
+#include <math.h>
 #include <stdio.h>
 #include <string.h>
 
@@ -283,6 +284,47 @@ static bool count_arg(shape_ctx *c, const ast_node *n, uint32_t i, uint64_t min,
     return true;
 }
 
+static bool whole_at_least(const ast_arg *a, double min) {
+    return a->kind == ARG_NUMBER && a->is_integer && a->v.num >= min && a->v.num <= 4294967295.0;
+}
+
+/* A defpoly whose k numbers do not read as normal, count and vertices, but do read as a count
+ * and vertices: its normal was left out.  Says so with the normal of the vertices as wound
+ * (Newell's), the fix the user needs, and returns true. */
+static bool missing_normal(shape_ctx *c, const ast_node *n, uint32_t k) {
+    const ast_arg *a = n->args;
+    if (k >= 4 && whole_at_least(&a[3], 3) && k - 4 == 3 * a[3].v.num) return false; /* as it should be */
+    if (k < 10 || !whole_at_least(&a[0], 3) || k - 1 != 3 * a[0].v.num) return false;
+    uint32_t nv = k / 3;
+    double normal[3] = {0, 0, 0};
+    for (uint32_t i = 0; i < nv; i++) {
+        const ast_arg *p = &a[1 + 3 * i], *q = &a[1 + 3 * ((i + 1) % nv)];
+        normal[0] += (p[1].v.num - q[1].v.num) * (p[2].v.num + q[2].v.num);
+        normal[1] += (p[2].v.num - q[2].v.num) * (p[0].v.num + q[0].v.num);
+        normal[2] += (p[0].v.num - q[0].v.num) * (p[1].v.num + q[1].v.num);
+    }
+    double len = sqrt(normal[0] * normal[0] + normal[1] * normal[1] + normal[2] * normal[2]);
+    error_at(c, NPSOFF_RULE_WRONG_ARG_COUNT, ast_arg_span(&a[0]),
+             "'defpoly' has no normal: what follows it is a vertex count (%u) and %u vertices", (unsigned)nv,
+             (unsigned)nv);
+    if (len > 0 && isfinite(len)) {
+        char v[3][32];
+        for (int d = 0; d < 3; d++) {
+            double x = normal[d] / len;
+            snprintf(v[d], sizeof v[d], "%.6g", fabs(x) < 1e-12 ? 0.0 : x);
+        }
+        npsoff_diags_hint(
+            c->sink,
+            "write the outward normal before the count; for these vertices, in this order, that is "
+            "'defpoly %s %s %s %u ...'",
+            v[0], v[1], v[2], (unsigned)nv);
+    } else {
+        npsoff_diags_hint(c->sink, "write the outward normal before the count: 'defpoly nx ny nz %u ...'",
+                          (unsigned)nv);
+    }
+    return true;
+}
+
 /* The variable-length lists: polygons, lines, mesh vertices and faces.  Returns the index of
  * the first argument after the list, or UINT32_MAX after an error that was reported. */
 static uint32_t check_list(shape_ctx *c, const ast_node *n, const lang_slot *s) {
@@ -301,6 +343,7 @@ static uint32_t check_list(shape_ctx *c, const ast_node *n, const lang_slot *s) 
     }
     for (uint32_t i = 0; i < k; i++)
         if (n->args[i].kind == ARG_BADNUM) return UINT32_MAX;   /* reported by the scanner */
+    if (s->kind == SLOT_POLY && missing_normal(c, n, k)) return UINT32_MAX;
     uint64_t count;
     if (s->kind == SLOT_FACES) {
         if (!count_arg(c, n, 0, 1, "faces", &count)) return UINT32_MAX;
@@ -376,6 +419,12 @@ static void check_field(shape_ctx *c, lang_kw ctx, const lang_field *f, ast_node
             continue;
         }
         if (i >= n->nargs) {
+            /* "0,10000" for two numbers: the scanner's message already offers both readings. */
+            for (uint32_t j = 0; j < n->nargs; j++)
+                if (n->args[j].comma) {
+                    n->ok = false;
+                    return;
+                }
             describe_shape(f, takes, sizeof takes);
             error_at(c, NPSOFF_RULE_WRONG_ARG_COUNT, n->span, "'%s' takes %s; %u given",
                      lang_kw_spelling(n->kw), takes, (unsigned)n->nargs);

@@ -115,16 +115,18 @@ static void test_vertex_counts(void **state) {
 
 static void test_lexical_errors(void **state) {
     (void)state;
-    static const char text[] = UNITS "defphysics location 1.5-2 0 0 defend\n#$%\x01\x02 \xC3\xA9\n\"open\n";
+    static const char text[] = UNITS "defphysics location 1.5-2 0 0 defend\n@$%\x01\x02 \xC3\xA9\n\"open\n";
     npsoff_diags *s = npsoff_diags_new(0);
     assert_int_equal(npsoff_lint_buffer("t.off", text, sizeof text - 1, NULL, s, NULL), NPSOFF_OK);
     npsoff_diags_sort(s);
     char buf[4096];
     render_all(s, buf, sizeof buf);
-    assert_string_equal(buf,
+    assert_string_equal(
+        buf,
         "2:21: error: malformed number '1.5-2'; two numbers must be separated by white space [bad-number]\n"
-        "3:1: error: 5 unexpected characters, starting with '#' [bad-character]\n"
-        "3:7: error: 2 unexpected bytes, starting with 0xC3; NPSOFF text is ASCII outside comments [bad-character]\n"
+        "3:1: error: 5 unexpected characters, starting with '@' [bad-character]\n"
+        "3:7: error: 2 unexpected bytes, starting with 0xC3; NPSOFF text is ASCII outside comments "
+        "[bad-character]\n"
         "4:1: error: string not closed by '\"' before the end of the line [bad-string]\n");
     npsoff_diags_free(s);
 }
