@@ -16,7 +16,8 @@
 #include "rewrite.h"
 #include "units.h"
 
-static const char *const examples[] = {"examples/auv.off", "examples/cube.off", "examples/jet.off",
+static const char *const examples[] = {"examples/auv.off",        "examples/breakable_cube.off",
+                                       "examples/cube.off",       "examples/jet.off",
                                        "examples/primitives.off", "examples/su25.off"};
 #define NEXAMPLES (sizeof examples / sizeof *examples)
 
