@@ -463,6 +463,11 @@ static void check_block(shape_ctx *c, ast_node *b) {
         else
             error_at(c, NPSOFF_RULE_MISSING_NAME, b->kw_span, "'%s' needs a name", kw);
         b->ok = false;
+    } else if (named && b->nargs > 1 && closest_field(b->kw, b->args[0].v.text)) {
+        /* "defphysics" then "mass_centre 0 0 0": a misspelt first field, not a name with
+         * surplus arguments.  Its arguments are its own. */
+        extra_args(c, b->kw, b, 0, "");
+        b->nargs = 0;
     } else if (b->nargs > named) {
         extra_args(c, b->kw, b, named, info->name == NAME_NONE ? "no arguments" : "only a name");
         b->nargs = named;
