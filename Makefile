@@ -232,8 +232,8 @@ demo: all
 	$(OFFC) lint examples/
 	@echo "== offc info examples/su25.off  (what the compiler computed from the geometry)"
 	$(OFFC) info examples/su25.off
-	@echo "== offc normalise examples/auv.off --to si  (feet, lbf and slugs to SI; first lines)"
-	$(OFFC) normalise examples/auv.off --to si | sed -n '1,24p'
+	@echo "== offc normalise examples/auv.off --units=si  (feet, lbf and slugs to SI; first lines)"
+	$(OFFC) normalise examples/auv.off --units=si | sed -n '1,24p'
 	@echo "== offc lint tests/golden/paper_sample.off  (the paper's sample as printed: it fails)"
 	-$(OFFC) lint tests/golden/paper_sample.off
 	@echo "== offc sim examples/jet.off --gravity 9.80665 --duration 2 --every 50  (does it fly?)"
