@@ -244,7 +244,9 @@ static void unexpected_comma(parse_ctx *ctx, GR_LTYPE *loc) {
     if (ctx->comma_line == loc->first_line) return;
     ctx->comma_line = loc->first_line;
     gr_error_at(ctx, NPSOFF_RULE_BAD_CHARACTER, *loc, "unexpected character ','");
-    npsoff_diags_hint(ctx->sink, "numbers are separated by white space, not commas");
+    bool after_number = ctx->last_tok == TOK_ARG && ctx->last_loc.last_line == loc->first_line &&
+                        (ctx->last_arg.kind == ARG_NUMBER || ctx->last_arg.kind == ARG_BADNUM);
+    npsoff_diags_hint(ctx->sink, "%s are separated by white space, not commas", after_number ? "numbers" : "arguments");
 }
 
 /* "1,5" or "-12,25": digits, one comma, digits, as a decimal comma is written. */
