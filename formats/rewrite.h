@@ -16,7 +16,7 @@ typedef struct rewrite_target {
     const char *unit[BASE_COUNT];
 } rewrite_target;
 
-/* `--to si`: meters, newtons, kilograms, seconds and radians (the SI unit of angle; a file's
+/* `--units=si`: meters, newtons, kilograms, seconds and radians (the SI unit of angle; a file's
  * default angle unit is degrees, so this converts angles too). */
 void rewrite_target_si(rewrite_target *t);
 
