@@ -210,22 +210,30 @@ static npsoff_status finish(compile_ctx *cc, npsoff_status st, npsoff_lint_stats
     return st;
 }
 
+static npsoff_status compile_stream(const char *name, FILE *fp, const npsoff_lint_options *options,
+                                    npsoff_diags *sink, npsoff_lint_stats *stats, npsoff_ir **out) {
+    if (out) *out = NULL;
+    if (!fp || !sink) return NPSOFF_ERR_ARGUMENT;
+    ast_file ast;
+    ast_file_init(&ast, name ? name : "<stream>");
+    compile_ctx cc;
+    compile_init(&cc, &ast, sink, options);
+    grammar_hook hook = {on_statement, on_block, &cc};
+    npsoff_status st = grammar_parse_stream(fp, &ast, sink, &hook);
+    st = finish(&cc, st, stats, out);
+    compile_release(&cc);
+    ast_file_release(&ast);
+    return st;
+}
+
 static npsoff_status compile_path(const char *path, const npsoff_lint_options *options, npsoff_diags *sink,
                                   npsoff_lint_stats *stats, npsoff_ir **out) {
     if (out) *out = NULL;
     if (!path || !sink) return NPSOFF_ERR_ARGUMENT;
     FILE *fp = fopen(path, "rb");
     if (!fp) return NPSOFF_ERR_IO;
-    ast_file ast;
-    ast_file_init(&ast, path);
-    compile_ctx cc;
-    compile_init(&cc, &ast, sink, options);
-    grammar_hook hook = {on_statement, on_block, &cc};
-    npsoff_status st = grammar_parse_stream(fp, &ast, sink, &hook);
+    npsoff_status st = compile_stream(path, fp, options, sink, stats, out);
     fclose(fp);
-    st = finish(&cc, st, stats, out);
-    compile_release(&cc);
-    ast_file_release(&ast);
     return st;
 }
 
@@ -261,6 +269,16 @@ npsoff_status npsoff_lint_buffer(const char *name, const void *data, size_t size
 npsoff_status npsoff_compile_file(const char *path, const npsoff_lint_options *options, npsoff_diags *sink,
                                   npsoff_ir **out) {
     return compile_path(path, options, sink, NULL, out);
+}
+
+npsoff_status npsoff_lint_stream(const char *name, FILE *fp, const npsoff_lint_options *options,
+                                 npsoff_diags *sink, npsoff_lint_stats *stats) {
+    return lint_status(compile_stream(name, fp, options, sink, stats, NULL));
+}
+
+npsoff_status npsoff_compile_stream(const char *name, FILE *fp, const npsoff_lint_options *options,
+                                    npsoff_diags *sink, npsoff_ir **out) {
+    return compile_stream(name, fp, options, sink, NULL, out);
 }
 
 npsoff_status npsoff_compile_buffer(const char *name, const void *data, size_t size, const npsoff_lint_options *options,

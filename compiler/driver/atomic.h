@@ -1,32 +1,48 @@
-/* atomic.h - replace a file all at once: a reader sees the old bytes or the new, never a
- * mix, and a failure leaves the old file as it was.  For every command that writes files. */
+/* atomic.h - replace a regular file all at once: a reader sees the old bytes or the new, never
+ * a mix; a failure leaves the old file as it was; and an interrupted run leaves nothing beside
+ * it.  output.h decides which targets get this (regular files and new names only). */
 #ifndef OFFC_ATOMIC_H
 #define OFFC_ATOMIC_H
 
+#include <stdbool.h>
 #include <stddef.h>
 
 /* The steps of a write, to say which one failed. */
 typedef enum offc_atomic_step {
     OFFC_ATOMIC_NONE = 0,
-    OFFC_ATOMIC_CREATE, /* making the temporary file (mkstemp) */
+    OFFC_ATOMIC_CREATE, /* making the temporary file */
     OFFC_ATOMIC_WRITE,  /* writing the bytes */
     OFFC_ATOMIC_MODE,   /* giving it the target's permissions */
-    OFFC_ATOMIC_SYNC,   /* fsync and close */
-    OFFC_ATOMIC_RENAME  /* rename(2) over the target */
+    OFFC_ATOMIC_SYNC,   /* fsync */
+    OFFC_ATOMIC_RENAME  /* linking or renaming it into place */
 } offc_atomic_step;
 
-/* Writes data[0..len) to path: into a temporary "DIR/.NAME.XXXXXX" beside it, fsync'd, then
- * renamed over it.  An existing file keeps its permission bits (and its owner where that is
- * allowed); a new one gets 0666 less the umask.  A symbolic link is followed, so the file it
- * names is replaced and the link stays.  Returns 0, or an errno value after removing the
- * temporary, with path untouched; *failed (may be NULL) then names the step. */
+/* Writes data[0..len) to path, which must name a regular file or nothing (a symbolic link, a
+ * directory or a device is refused with EINVAL or EISDIR: the caller resolves links first).
+ *
+ * The bytes go to an unnamed file in path's folder (O_TMPFILE), are fsync'd, and the file is
+ * then linked in: straight to path when nothing is there, else to a fresh hidden name that is
+ * at once renamed over path, with SIGINT, SIGTERM, SIGHUP and SIGQUIT held off between the
+ * two.  So a run killed while writing leaves nothing, and only a SIGKILL between those two
+ * calls can leave a complete ".NAME.XXXXXX" beside path.  Where the file system has no unnamed
+ * files (or they cannot be linked), a named ".NAME.XXXXXX" is written instead, and removed if
+ * one of those four signals comes before the rename (a SIGKILL there leaves it).
+ *
+ * An existing file keeps its permission bits (and its owner where that is allowed); a new one
+ * gets 0666 less the umask.  Returns 0, or an errno value with path untouched and no temporary
+ * left; *failed (may be NULL) then names the step. */
 int offc_atomic_write(const char *path, const void *data, size_t len, offc_atomic_step *failed);
 
-/* A short name for a step ("write", "rename"), for messages. */
+/* A short name for a step ("write", "rename into place"), for messages. */
 const char *offc_atomic_step_name(offc_atomic_step step);
 
-/* Tests set this to make one step fail with EIO, as a full disk or a yanked drive would;
- * OFFC_ATOMIC_NONE (the default) fails nothing. */
+/* For tests.  offc_atomic_fail_at makes one step fail with EIO, as a full disk or a yanked
+ * drive would (OFFC_ATOMIC_NONE, the default, fails nothing); offc_atomic_named_only acts as
+ * if the file system had no unnamed files; offc_atomic_raise_at raises
+ * offc_atomic_raise_signal as that step starts, as a user's kill would. */
 extern offc_atomic_step offc_atomic_fail_at;
+extern bool offc_atomic_named_only;
+extern offc_atomic_step offc_atomic_raise_at;
+extern int offc_atomic_raise_signal;
 
 #endif

@@ -6,20 +6,20 @@
 #endif
 
 #include <errno.h>
+#include <limits.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
 #include <sys/stat.h>
 #include <unistd.h>
 
-#include "atomic.h"
 #include "commands.h"
 #include "exitcodes.h"
+#include "input.h"
 #include "options.h"
+#include "output.h"
 #include "npsoff/compiler.h"
 #include "npsoff/formats.h"
-#include "npsoff/load.h"
-#include "npsoff/offb.h"
 #include "render.h"
 #include "suggest.h"
 
@@ -31,17 +31,23 @@ const char cmd_convert_usage[] =
     "compiled first: its diagnostics are printed as 'offc lint' prints them, and a file with\n"
     "errors is not converted.  An .offb the loader rejects is reported as a [bad-binary]\n"
     "error.  Text is written in canonical form: SI units, one stable layout, the values offc\n"
-    "computes left out (so they are computed again, and stay marked computed).  Every output\n"
-    "is written atomically: it is whole or untouched.  One failed input does not stop the\n"
-    "others; the failures are named at the end.\n"
+    "computes left out (so they are computed again, and stay marked computed).  One failed\n"
+    "input does not stop the others; the failures are named at the end.\n"
+    "\n"
+    "IN may be '-' (standard input) or a pipe, read once.  A regular OUT is replaced\n"
+    "atomically (whole or untouched, nothing left behind); a symbolic link's target is\n"
+    "replaced, never the link; a FIFO or a device is written directly; '-' is standard\n"
+    "output; a directory is an error.  An OUT that is one of the inputs (by device and\n"
+    "inode, whatever its name) is refused unless --overwrite-input is given.\n"
     "\n"
     "The output form is --to if given; else, for -o, the extension of OUT (.off or .offb);\n"
     "else the other form of the input.\n"
     "\n"
     "Options:\n"
-    "  -o, --output=OUT  write the one input's conversion to OUT\n"
+    "  -o, --output=OUT  write the one input's conversion to OUT ('-': standard output)\n"
     "  --out-dir=DIR     write each input's conversion into DIR (made if missing), named\n"
     "                    after the input: NAME.off becomes NAME.offb, NAME.offb NAME.off\n"
+    "  --overwrite-input allow an output to replace an input\n"
     "  --to=FORM         binary or ascii, whatever the names say\n"
     "  --compact         binary output: quantise the geometry (float32 vertices, compressed\n"
     "                    normals); the largest error that introduced is printed on stderr\n"
@@ -51,7 +57,8 @@ const char cmd_convert_usage[] =
     "Exit status: 0 every input converted, 1 an input has errors or is not a valid .offb,\n"
     "2 a usage error or a file that could not be read or written.\n";
 
-static const char *const option_names[] = {"--output", "--out-dir", "--to", "--compact", "--color", "--help"};
+static const char *const option_names[] = {"--output", "--out-dir",        "--to", "--compact", "--color",
+                                           "--help",   "--overwrite-input"};
 static const char *const form_names[] = {"binary", "ascii"};
 static const char *const color_names[] = {"auto", "always", "never"};
 #define COUNT(a) (sizeof(a) / sizeof((a)[0]))
@@ -63,7 +70,7 @@ typedef struct convert_args {
     int ninputs;
     const char *output, *out_dir;
     form to;
-    bool compact;
+    bool compact, overwrite_input;
     int color;
 } convert_args;
 
@@ -76,6 +83,7 @@ typedef struct convert_run {
     bool progress_shown;
     char **written; /* outputs so far, so two inputs cannot write one file */
     size_t nwritten;
+    offc_file_id *ids; /* each input's identity, taken before anything is written */
 } convert_run;
 
 static int usage(const char *fmt, const char *arg) {
@@ -97,16 +105,16 @@ static int parse_args(int argc, char **argv, convert_args *a) {
     a->inputs = (const char **)argv; /* the inputs are gathered at the front of argv */
     for (int i = 1; i < argc; i++) {
         char *arg = argv[i], *value;
-        if (options_done || arg[0] != '-') {
+        if (options_done || arg[0] != '-' || arg[1] == '\0') {
             a->inputs[a->ninputs++] = arg;
             continue;
         }
         if (strcmp(arg, "--") == 0) {
             options_done = true;
-        } else if (strcmp(arg, "-") == 0) {
-            return usage("%s", "convert reads files, not standard input ('-')");
         } else if (strcmp(arg, "--compact") == 0) {
             a->compact = true;
+        } else if (strcmp(arg, "--overwrite-input") == 0) {
+            a->overwrite_input = true;
         } else if ((value = offc_option_value(argc, argv, &i, "--output")) != NULL ||
                    (value = offc_option_value(argc, argv, &i, "-o")) != NULL) {
             if (!*value) return usage("%s needs a file name", "--output");
@@ -136,6 +144,10 @@ static int parse_args(int argc, char **argv, convert_args *a) {
     if (a->output && a->ninputs > 1)
         return usage("-o writes one file, but %s inputs were given; use --out-dir for several",
                      a->ninputs == 2 ? "two" : "several");
+    if (offc_input_count_stdin(a->inputs, a->ninputs) > 1)
+        return usage("%s", "'-' is given twice, but standard input can be read only once");
+    if (a->out_dir && offc_input_count_stdin(a->inputs, a->ninputs))
+        return usage("%s", "standard input ('-') has no name for --out-dir to name its output after; use -o");
     if (a->compact && a->to == FORM_ASCII)
         return usage("%s", "--compact applies to binary output, not --to=ascii");
     if (a->output && a->to == FORM_UNSET) {
@@ -172,82 +184,40 @@ static void progress_show(convert_run *run, int i, const char *name) {
 
 /* ---- one input ---- */
 
-/* Whether the file starts as an .offb does.  Only the first four bytes of the signature are
- * asked for: a file mangled in transfer (CR LF turned into LF) is still binary, and the
- * loader then says what happened to it.  No NPSOFF text can start with the byte 0x89. */
-static bool is_binary(const char *path, int *err) {
-    FILE *f = fopen(path, "rb");
-    *err = 0;
-    if (!f) {
-        *err = errno;
-        return false;
-    }
-    unsigned char head[4];
-    size_t n = fread(head, 1, sizeof head, f);
-    if (ferror(f)) *err = errno ? errno : EIO;
-    fclose(f);
-    return n == sizeof head && memcmp(head, NPSOFF_OFFB_SIGNATURE, sizeof head) == 0;
-}
-
 /* Prints a file's diagnostics as lint does (without lint's summary line). */
-static void report(convert_run *run, const char *path, npsoff_diags *sink) {
+static void report(convert_run *run, const offc_input *in, npsoff_diags *sink) {
     if (!npsoff_diags_count(sink)) return;
     progress_clear(run);
     offc_render_options options = {OFFC_FORMAT_TEXT, false, want_color(run->args.color), true};
     offc_render r;
+    size_t size;
+    const void *source = offc_input_source(in, &size);
     offc_render_begin(&r, &options);
-    offc_render_file(&r, path, sink, NULL, 0);
+    offc_render_file(&r, in->name, sink, source, size);
     offc_render_end(&r);
 }
 
-static outcome read_text(convert_run *run, const char *path, npsoff_ir **ir) {
+/* Text compiled, an .offb loaded (one the loader rejects is a [bad-binary] error, printed as
+ * lint prints it). */
+static outcome read_object(convert_run *run, offc_input *in, npsoff_ir **ir) {
     npsoff_diags *sink = npsoff_diags_new(0);
     if (!sink) {
         progress_clear(run);
         fputs("offc: out of memory\n", stderr);
         return FAILED_IO;
     }
-    errno = 0;
-    npsoff_status st = npsoff_compile_file(path, NULL, sink, ir);
-    int err = errno;
-    report(run, path, sink);
+    char why[PATH_MAX + 256];
+    npsoff_status st = offc_input_compile(in, NULL, sink, ir, why, sizeof why);
+    report(run, in, sink);
     npsoff_diags_free(sink);
     if (st == NPSOFF_OK) return DONE;
     if (st == NPSOFF_ERR_INVALID) return FAILED_INPUT; /* its errors were just printed */
     progress_clear(run);
     if (st == NPSOFF_ERR_IO)
-        fprintf(stderr, "offc: cannot read '%s': %s\n", path, err ? strerror(err) : "I/O error");
+        fprintf(stderr, "offc: %s\n", why);
     else
-        fprintf(stderr, "offc: cannot convert '%s': %s\n", path, npsoff_status_string(st));
+        fprintf(stderr, "offc: cannot convert '%s': %s\n", in->name, npsoff_status_string(st));
     return FAILED_IO;
-}
-
-static outcome read_binary(convert_run *run, const char *path, npsoff_ir **ir) {
-    npsoff_load_error err;
-    memset(&err, 0, sizeof err);
-    errno = 0;
-    npsoff_load_status st = npsoff_load_file(path, ir, &err);
-    int e = errno;
-    if (st == NPSOFF_LOAD_OK) return DONE;
-    if (st == NPSOFF_LOAD_IO || st == NPSOFF_LOAD_NOMEM) {
-        progress_clear(run);
-        fprintf(stderr, "offc: cannot read '%s': %s\n", path,
-                st == NPSOFF_LOAD_IO && e ? strerror(e) : npsoff_load_status_string(st));
-        return FAILED_IO;
-    }
-    /* A rejected file is a diagnostic like any other, so it reads as lint's would. */
-    npsoff_diags *sink = npsoff_diags_new(0);
-    npsoff_span whole = {0, 0, 0, 0};
-    if (sink) {
-        npsoff_diags_add(sink, NPSOFF_SEV_ERROR, NPSOFF_RULE_BAD_BINARY, path, whole, "%s",
-                         err.message[0] ? err.message : npsoff_load_status_string(st));
-        report(run, path, sink);
-        npsoff_diags_free(sink);
-    } else {
-        progress_clear(run);
-        fprintf(stderr, "%s: error: %s [bad-binary]\n", path, npsoff_load_status_string(st));
-    }
-    return FAILED_INPUT;
 }
 
 /* DIR/NAME with NAME's extension replaced by the output form's. */
@@ -268,14 +238,29 @@ static char *output_path(const char *dir, const char *input, form to) {
     return path;
 }
 
-static outcome write_output(convert_run *run, const char *out, const void *data, size_t size) {
-    offc_atomic_step step = OFFC_ATOMIC_NONE;
-    int err = offc_atomic_write(out, data, size, &step);
-    if (!err) return DONE;
+static outcome write_output(convert_run *run, const char *out, const void *data, size_t size, form to) {
+    offc_output_error e;
+    if (offc_output_write(out, data, size, to == FORM_BINARY, &e) == 0) return DONE;
     progress_clear(run);
-    fprintf(stderr, "offc: cannot write '%s' (%s): %s; it is unchanged\n", out, offc_atomic_step_name(step),
-            strerror(err));
+    offc_output_report(out, &e);
     return FAILED_IO;
+}
+
+/* An output that is an input (the same file, by device and inode, whatever the names) would
+ * lose the input: refused unless --overwrite-input says it is meant. */
+static outcome check_not_input(convert_run *run, const char *dest) {
+    if (run->args.overwrite_input) return DONE;
+    offc_file_id out = offc_output_id(dest);
+    for (int i = 0; i < run->args.ninputs; i++)
+        if (offc_file_id_equal(&out, &run->ids[i])) {
+            progress_clear(run);
+            fprintf(
+                stderr,
+                "offc: refusing to write '%s': it is the input '%s'; give --overwrite-input to replace it\n",
+                dest, run->args.inputs[i]);
+            return FAILED_IO;
+        }
+    return DONE;
 }
 
 /* The bytes of ir in the output form. */
@@ -304,51 +289,44 @@ static outcome encode(convert_run *run, const npsoff_ir *ir, const char *in, con
     return st == NPSOFF_ERR_INVALID ? FAILED_INPUT : FAILED_IO;
 }
 
-static outcome convert_one(convert_run *run, const char *in) {
-    struct stat st;
-    if (stat(in, &st) != 0) {
+static outcome convert_one(convert_run *run, const char *path) {
+    offc_input in;
+    char why[PATH_MAX + 256];
+    if (!offc_input_open(&in, path, OFFC_INPUT_STREAM_MAX, why, sizeof why)) {
         progress_clear(run);
-        fprintf(stderr, "offc: cannot read '%s': %s\n", in, strerror(errno));
+        fprintf(stderr, "offc: %s\n", why);
         return FAILED_IO;
     }
-    if (!S_ISREG(st.st_mode)) {
-        progress_clear(run);
-        fprintf(stderr, "offc: cannot read '%s': not a regular file\n", in);
-        return FAILED_IO;
-    }
-    int err;
-    bool binary = is_binary(in, &err);
-    if (err) {
-        progress_clear(run);
-        fprintf(stderr, "offc: cannot read '%s': %s\n", in, strerror(err));
-        return FAILED_IO;
-    }
-    form to = run->args.to != FORM_UNSET ? run->args.to : binary ? FORM_ASCII : FORM_BINARY;
+    form to = run->args.to != FORM_UNSET ? run->args.to : in.binary ? FORM_ASCII : FORM_BINARY;
 
-    char *out = run->args.output ? NULL : output_path(run->args.out_dir, in, to);
+    char *out = run->args.output ? NULL : output_path(run->args.out_dir, path, to);
     const char *dest = run->args.output ? run->args.output : out;
     if (!dest) {
+        offc_input_close(&in);
         progress_clear(run);
         fputs("offc: out of memory\n", stderr);
         return FAILED_IO;
     }
     for (size_t i = 0; i < run->nwritten; i++)
         if (strcmp(run->written[i], dest) == 0) {
+            offc_input_close(&in);
             progress_clear(run);
             fprintf(stderr, "offc: '%s' would write '%s' again, over an earlier input's output; skipped\n",
-                    in, dest);
+                    path, dest);
             free(out);
             return FAILED_INPUT;
         }
 
     npsoff_ir *ir = NULL;
-    outcome o = binary ? read_binary(run, in, &ir) : read_text(run, in, &ir);
+    outcome o = check_not_input(run, dest);
+    if (o == DONE) o = read_object(run, &in, &ir);
     void *data = NULL;
     size_t size = 0;
-    if (o == DONE) o = encode(run, ir, in, dest, to, &data, &size);
-    /* A loaded object may point into its mapped file: encode before freeing it. */
+    if (o == DONE) o = encode(run, ir, in.name, dest, to, &data, &size);
+    /* A loaded object may point into its input: encode before freeing either. */
     npsoff_ir_free(ir);
-    if (o == DONE) o = write_output(run, dest, data, size);
+    offc_input_close(&in);
+    if (o == DONE) o = write_output(run, dest, data, size, to);
     npsoff_free(data);
     if (o == DONE) {
         char **grown = realloc(run->written, (run->nwritten + 1) * sizeof *grown);
@@ -398,10 +376,15 @@ int cmd_convert(int argc, char **argv) {
     }
     run.progress = a->ninputs > 1 && isatty(fileno(stderr));
     outcome *outcomes = calloc((size_t)a->ninputs, sizeof *outcomes);
-    if (!outcomes) {
+    run.ids = calloc((size_t)a->ninputs, sizeof *run.ids);
+    if (!outcomes || !run.ids) {
+        free(outcomes);
+        free(run.ids);
         fputs("offc: out of memory\n", stderr);
         return OFFC_EXIT_USAGE;
     }
+    for (int i = 0; i < a->ninputs; i++)
+        run.ids[i] = offc_input_id(a->inputs[i]);
     int worst = DONE;
     for (int i = 0; i < a->ninputs; i++) {
         progress_show(&run, i, a->inputs[i]);
@@ -413,6 +396,7 @@ int cmd_convert(int argc, char **argv) {
     for (size_t i = 0; i < run.nwritten; i++)
         free(run.written[i]);
     free(run.written);
+    free(run.ids);
     free(outcomes);
     return worst == DONE ? OFFC_EXIT_OK : worst == FAILED_INPUT ? OFFC_EXIT_ERRORS : OFFC_EXIT_USAGE;
 }

@@ -1,15 +1,15 @@
 /* cmd_info.c - `offc info`: what the compiler knows about an object, all in SI, and which
  * values it computed rather than read. */
+#include <limits.h>
 #include <math.h>
 #include <stdio.h>
 #include <string.h>
 
 #include "commands.h"
 #include "exitcodes.h"
+#include "input.h"
 #include "npsoff/compiler.h"
 #include "npsoff/ir.h"
-#include "npsoff/load.h"
-#include "npsoff/offb.h"
 #include "render.h"
 
 const char cmd_info_usage[] =
@@ -19,7 +19,8 @@ const char cmd_info_usage[] =
     "bounding volumes, viewpoint, forces, and which values were computed from the geometry.\n"
     "Problems in the file are reported on stderr as 'offc lint' reports them.  A binary .offb\n"
     "file (known by its content) is loaded instead, and shows what its text showed, the\n"
-    "computed markers and the name of that text included.\n"
+    "computed markers and the name of that text included.  FILE may be '-' (standard\n"
+    "input) or a pipe, read once; a directory or a device is refused.\n"
     "\n"
     "Options:\n"
     "  --format=FORMAT   text (default) or json\n"
@@ -195,32 +196,6 @@ static void print_text(const npsoff_ir *ir, const char *path) {
                ir->nmaterials, ir->nlights, ir->nlmodels, ir->ntextures, ir->ncontrols, ir->nmappings);
 }
 
-/* Whether the file starts as an .offb does (the first four bytes of its signature: a file
- * mangled in transfer is still binary, and the loader says what happened to it). */
-static bool is_binary(const char *path) {
-    unsigned char head[4];
-    FILE *f = fopen(path, "rb");
-    if (!f) return false; /* the compiler then reports why it cannot be read */
-    size_t n = fread(head, 1, sizeof head, f);
-    fclose(f);
-    return n == sizeof head && memcmp(head, NPSOFF_OFFB_SIGNATURE, sizeof head) == 0;
-}
-
-/* Loads an .offb; a file the loader rejects is one [bad-binary] error in the sink. */
-static npsoff_status load_binary(const char *path, npsoff_diags *sink, npsoff_ir **ir) {
-    npsoff_load_error err;
-    memset(&err, 0, sizeof err);
-    npsoff_load_status st = npsoff_load_file(path, ir, &err);
-    if (st == NPSOFF_LOAD_OK) return NPSOFF_OK;
-    *ir = NULL;
-    if (st == NPSOFF_LOAD_IO) return NPSOFF_ERR_IO;
-    if (st == NPSOFF_LOAD_NOMEM) return NPSOFF_ERR_NOMEM;
-    npsoff_span whole = {0, 0, 0, 0};
-    npsoff_diags_add(sink, NPSOFF_SEV_ERROR, NPSOFF_RULE_BAD_BINARY, path, whole, "%s",
-                     err.message[0] ? err.message : npsoff_load_status_string(st));
-    return NPSOFF_ERR_INVALID;
-}
-
 int cmd_info(int argc, char **argv) {
     bool json = false;
     const char *path = NULL;
@@ -245,31 +220,46 @@ int cmd_info(int argc, char **argv) {
         fputs(cmd_info_usage, stderr);
         return OFFC_EXIT_USAGE;
     }
+    offc_input in;
+    char why[PATH_MAX + 256];
+    if (!offc_input_open(&in, path, OFFC_INPUT_STREAM_MAX, why, sizeof why)) {
+        fprintf(stderr, "offc: %s\n", why);
+        return OFFC_EXIT_USAGE;
+    }
     npsoff_diags *sink = npsoff_diags_new(0);
     if (!sink) {
+        offc_input_close(&in);
         fprintf(stderr, "offc: out of memory\n");
         return OFFC_EXIT_USAGE;
     }
     npsoff_ir *ir = NULL;
-    npsoff_status st =
-        is_binary(path) ? load_binary(path, sink, &ir) : npsoff_compile_file(path, NULL, sink, &ir);
+    npsoff_status st = offc_input_compile(&in, NULL, sink, &ir, why, sizeof why);
     if (st == NPSOFF_ERR_IO || st == NPSOFF_ERR_NOMEM || st == NPSOFF_ERR_ARGUMENT) {
-        fprintf(stderr, "offc: cannot read '%s': %s\n", path, npsoff_status_string(st));
+        if (st == NPSOFF_ERR_IO)
+            fprintf(stderr, "offc: %s\n", why);
+        else
+            fprintf(stderr, "offc: cannot read '%s': %s\n", in.name, npsoff_status_string(st));
         npsoff_diags_free(sink);
+        offc_input_close(&in);
         return OFFC_EXIT_USAGE;
     }
     if (npsoff_diags_count(sink)) {
         /* Problems go to stderr exactly as lint shows them; warnings do not stop info. */
         offc_render r;
         offc_render_options ro = {OFFC_FORMAT_TEXT, false, false, true};
+        size_t size;
+        const void *source = offc_input_source(&in, &size);
         offc_render_begin(&r, &ro);
-        offc_render_file(&r, path, sink, NULL, 0);
+        offc_render_file(&r, in.name, sink, source, size);
         offc_render_end(&r);
     }
     npsoff_diags_free(sink);
-    if (!ir) return OFFC_EXIT_ERRORS;
+    if (!ir) {
+        offc_input_close(&in);
+        return OFFC_EXIT_ERRORS;
+    }
     /* A loaded .offb names the text it was compiled from, as that text's own info does. */
-    const char *shown = ir->path && ir->path[0] ? ir->path : path;
+    const char *shown = ir->path && ir->path[0] ? ir->path : in.name;
     if (json) {
         putchar('{');
         print_json(ir, shown);
@@ -278,5 +268,6 @@ int cmd_info(int argc, char **argv) {
         print_text(ir, shown);
     }
     npsoff_ir_free(ir);
+    offc_input_close(&in);
     return OFFC_EXIT_OK;
 }

@@ -5,6 +5,8 @@
 
 #include <dirent.h>
 #include <errno.h>
+#include <limits.h>
+#include <stdint.h>
 #include <stdarg.h>
 #include <stdio.h>
 #include <stdlib.h>
@@ -14,19 +16,19 @@
 
 #include "commands.h"
 #include "exitcodes.h"
+#include "input.h"
 #include "options.h"
 #include "npsoff/compiler.h"
-#include "npsoff/load.h"
-#include "npsoff/offb.h"
 #include "render.h"
 #include "suggest.h"
 
 const char cmd_lint_usage[] =
     "usage: offc lint [options] FILE|DIR...\n"
     "\n"
-    "Check NPSOFF files.  A directory is searched for *.off and *.offb files; '-' reads\n"
-    "standard input.  A binary .offb file (known by its content, whatever its name) is\n"
-    "loaded, and a file the loader rejects is a [bad-binary] error.\n"
+    "Check NPSOFF files.  A directory is searched for *.off and *.offb files (one with none\n"
+    "is an error, exit 2); '-' reads standard input, and a pipe or FIFO is read once.  A\n"
+    "binary .offb file (known by its content, whatever its name) is loaded, and a file the\n"
+    "loader rejects is a [bad-binary] error.  A device or a socket is refused.\n"
     "\n"
     "Options:\n"
     "  --format=FORMAT   text (default, on stderr), json or sarif (on stdout)\n"
@@ -101,89 +103,36 @@ static void fail(lint_run *run, const char *fmt, ...) {
     run->failed = true;
 }
 
-/* Whether bytes start as an .offb does.  Only the first four bytes of the signature are
- * asked for: a file mangled in transfer (CR LF turned into LF) is still binary, and the
- * loader then says what happened to it.  No NPSOFF text can start with the byte 0x89. */
-static bool looks_binary(const void *head, size_t n) {
-    return n >= 4 && memcmp(head, NPSOFF_OFFB_SIGNATURE, 4) == 0;
-}
-
-/* The first bytes of a file, to tell text from binary; false when it cannot be read (the
- * text path then reports why). */
-static bool file_looks_binary(const char *path) {
-    unsigned char head[4];
-    FILE *f = fopen(path, "rb");
-    if (!f) return false;
-    size_t n = fread(head, 1, sizeof head, f);
-    fclose(f);
-    return looks_binary(head, n);
-}
-
-/* An .offb: the runtime's loader checks it, and its verdict is the one diagnostic. */
-static npsoff_status lint_binary(const char *path, const void *data, size_t size, npsoff_diags *sink) {
-    npsoff_ir *ir = NULL;
-    npsoff_load_error err;
-    memset(&err, 0, sizeof err);
-    npsoff_load_status st =
-        data ? npsoff_load_memory(data, size, &ir, &err) : npsoff_load_file(path, &ir, &err);
-    npsoff_ir_free(ir);
-    if (st == NPSOFF_LOAD_OK) return NPSOFF_OK;
-    if (st == NPSOFF_LOAD_IO) return NPSOFF_ERR_IO;
-    if (st == NPSOFF_LOAD_NOMEM) return NPSOFF_ERR_NOMEM;
-    npsoff_span whole = {0, 0, 0, 0};
-    npsoff_diags_add(sink, NPSOFF_SEV_ERROR, NPSOFF_RULE_BAD_BINARY, path, whole, "%s",
-                     err.message[0] ? err.message : npsoff_load_status_string(st));
-    return NPSOFF_OK;
-}
-
-/* Lint one file (data == NULL) or bytes in memory, then render and forget its diagnostics:
- * one sink per file keeps memory bounded over thousands of files. */
-static void lint_one(lint_run *run, const char *path, const void *data, size_t size) {
+/* Lint one file, then render and forget its diagnostics: one sink per file keeps memory
+ * bounded over thousands of files. */
+static void lint_one(lint_run *run, const char *path) {
+    offc_input in;
+    char why[PATH_MAX + 256];
+    if (!offc_input_open(&in, path, OFFC_INPUT_STREAM_MAX, why, sizeof why)) {
+        fail(run, "%s", why);
+        return;
+    }
     npsoff_diags *sink = npsoff_diags_new(0);
     if (!sink) {
-        fail(run, "out of memory while linting '%s'", path);
+        fail(run, "out of memory while linting '%s'", in.name);
+        offc_input_close(&in);
         return;
     }
     for (int i = 0; i < NPSOFF_RULE_COUNT; i++)
         if (run->disabled[i]) npsoff_diags_disable(sink, (npsoff_rule)i);
-    bool binary = data ? looks_binary(data, size) : file_looks_binary(path);
-    errno = 0;
-    npsoff_status status = binary ? lint_binary(path, data, size, sink)
-                           : data ? npsoff_lint_buffer(path, data, size, &run->options, sink, NULL)
-                                  : npsoff_lint_file(path, &run->options, sink, NULL);
-    int err = errno;
-    if (binary) data = NULL, size = 0; /* no source lines to show from binary bytes */
+    npsoff_status status = offc_input_lint(&in, &run->options, sink, why, sizeof why);
     if (status == NPSOFF_ERR_IO) {
-        fail(run, "cannot read '%s': %s", path, err ? strerror(err) : npsoff_status_string(status));
+        fail(run, "%s", why);
     } else if (status != NPSOFF_OK) {
-        fail(run, "cannot lint '%s': %s", path, npsoff_status_string(status));
+        fail(run, "cannot lint '%s': %s", in.name, npsoff_status_string(status));
     } else {
-        if (!npsoff_diags_ok(sink)) fail(run, "out of memory: diagnostics for '%s' were lost", path);
-        offc_render_file(&run->render, path, sink, data, size);
+        if (!npsoff_diags_ok(sink)) fail(run, "out of memory: diagnostics for '%s' were lost", in.name);
+        size_t size;
+        const void *source = offc_input_source(&in, &size);
+        offc_render_file(&run->render, in.name, sink, source, size);
     }
     npsoff_diags_free(sink);
-}
-
-/* Read to the end, keeping the bytes: the text renderer shows source lines from them. */
-static void lint_stdin(lint_run *run) {
-    size_t size = 0, cap = 65536, got;
-    unsigned char *buf = malloc(cap);
-    while (buf && (got = fread(buf + size, 1, cap - size, stdin)) > 0) {
-        size += got;
-        if (size == cap) {
-            unsigned char *bigger = cap <= SIZE_MAX / 2 ? realloc(buf, cap * 2) : NULL;
-            if (!bigger) free(buf);
-            buf = bigger;
-            cap *= 2;
-        }
-    }
-    if (!buf)
-        fail(run, "out of memory reading '<stdin>'");
-    else if (ferror(stdin))
-        fail(run, "cannot read '<stdin>': %s", strerror(errno));
-    else
-        lint_one(run, "<stdin>", buf, size);
-    free(buf);
+    offc_input_close(&in);
 }
 
 static int compare_names(const void *a, const void *b) {
@@ -217,7 +166,7 @@ static void lint_entry(lint_run *run, const char *path, const char *name) {
         if (S_ISLNK(st.st_mode) && stat(path, &st) != 0)
             fail(run, "cannot read '%s': %s", path, strerror(errno));
         else if (S_ISREG(st.st_mode))
-            lint_one(run, path, NULL, 0);
+            lint_one(run, path);
     }
 }
 
@@ -266,16 +215,17 @@ static void lint_dir(lint_run *run, const char *dir) {
  * its name; only directories are filtered to *.off and *.offb. */
 static void lint_arg(lint_run *run, const char *path) {
     struct stat st;
-    if (strcmp(path, "-") == 0)
-        lint_stdin(run);
-    else if (stat(path, &st) != 0)
-        fail(run, "cannot read '%s': %s", path, strerror(errno));
-    else if (S_ISDIR(st.st_mode))
+    if (strcmp(path, "-") != 0 && stat(path, &st) == 0 && S_ISDIR(st.st_mode)) {
+        /* A folder with nothing to check is a mistake (a wrong path, a glob that matched
+         * nothing), not a clean run. */
+        uint64_t before = run->render.files;
+        bool failed_before = run->failed;
         lint_dir(run, path);
-    else if (S_ISREG(st.st_mode))
-        lint_one(run, path, NULL, 0);
-    else
-        fail(run, "cannot read '%s': not a regular file or directory", path);
+        if (run->render.files == before && run->failed == failed_before)
+            fail(run, "'%s' holds no .off or .offb file", path);
+    } else {
+        lint_one(run, path); /* the reader says why it cannot be read, if it cannot */
+    }
 }
 
 /* no-color.org: set and not empty means no colour. */
@@ -318,6 +268,12 @@ int cmd_lint(int argc, char **argv) {
             arg[strcspn(arg, "=")] = '\0'; /* "--frmat=json" is a mistyped "--format" */
             return usage_error("option", arg, option_names, COUNT(option_names));
         }
+    }
+    if (offc_input_count_stdin((const char *const *)argv, nfiles) > 1) {
+        fputs("offc: '-' is given twice, but standard input can be read only once\n"
+              "Try 'offc lint --help' for more information.\n",
+              stderr);
+        return OFFC_EXIT_USAGE;
     }
     if (nfiles == 0) {
         fputs("offc: 'lint' needs a FILE or DIR ('-' for standard input)\n"

@@ -5,16 +5,19 @@
 #endif
 
 #include <errno.h>
+#include <limits.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
 #include <sys/stat.h>
 #include <unistd.h>
 
-#include "atomic.h"
 #include "commands.h"
 #include "exitcodes.h"
+#include "input.h"
+#include "npsoff/formats.h"
 #include "options.h"
+#include "output.h"
 #include "render.h"
 #include "rewrite.h"
 #include "suggest.h"
@@ -26,10 +29,14 @@ const char cmd_normalise_usage[] =
     "replaced where it stands; defunits is updated; comments, layout and everything else are\n"
     "kept.  A file with errors is refused: its diagnostics are printed and nothing is written.\n"
     "The result goes to standard output unless -o or --in-place is given; '-' reads standard\n"
-    "input.\n"
+    "input, and a pipe or FIFO is read once.  A binary .offb is converted to canonical text\n"
+    "first (as 'offc convert' does: it has no comments or layout to keep), then rewritten.\n"
     "\n"
     "Options:\n"
-    "  -o, --output=OUT  write to OUT instead (atomically: OUT is whole or untouched)\n"
+    "  -o, --output=OUT  write to OUT instead ('-': standard output).  A regular OUT is\n"
+    "                    replaced atomically (whole or untouched); a symbolic link's target\n"
+    "                    is replaced, never the link; a FIFO or device is written directly;\n"
+    "                    a directory is an error.  OUT may not be FILE: use --in-place\n"
     "  -i, --in-place    replace FILE itself (atomically, keeping its permissions)\n"
     "  --to=si           the target units: meters, newtons, kilograms, seconds, radians\n"
     "                    (the default; the options below override one quantity each)\n"
@@ -56,37 +63,6 @@ static int usage(const char *fmt, const char *arg) {
     fprintf(stderr, fmt, arg);
     fputs("\nTry 'offc normalise --help' for more information.\n", stderr);
     return OFFC_EXIT_USAGE;
-}
-
-/* The whole of a file, or of standard input for "-". */
-static char *slurp(const char *path, size_t *len, int *err) {
-    FILE *f = strcmp(path, "-") == 0 ? stdin : fopen(path, "rb");
-    *err = 0;
-    if (!f) {
-        *err = errno;
-        return NULL;
-    }
-    size_t cap = 65536, n = 0, got;
-    char *buf = malloc(cap + 1);
-    while (buf && (got = fread(buf + n, 1, cap - n, f)) > 0) {
-        n += got;
-        if (n == cap) {
-            char *bigger = cap <= (SIZE_MAX - 1) / 2 ? realloc(buf, cap * 2 + 1) : NULL;
-            if (!bigger) free(buf);
-            buf = bigger;
-            cap *= 2;
-        }
-    }
-    if (!buf) *err = ENOMEM;
-    else if (ferror(f)) *err = errno ? errno : EIO;
-    if (f != stdin) fclose(f);
-    if (*err) {
-        free(buf);
-        return NULL;
-    }
-    buf[n] = '\0';
-    *len = n;
-    return buf;
 }
 
 static bool want_color(int when) {
@@ -175,29 +151,83 @@ static int parse_args(int argc, char **argv, normalise_args *a) {
     return OFFC_EXIT_OK;
 }
 
+/* An .offb's object as canonical text, which the rewriter then takes like any file. */
+static int binary_to_text(offc_input *in, char **text, size_t *len, int color) {
+    npsoff_diags *sink = npsoff_diags_new(0);
+    if (!sink) {
+        fputs("offc: out of memory\n", stderr);
+        return OFFC_EXIT_USAGE;
+    }
+    npsoff_ir *ir = NULL;
+    char why[PATH_MAX + 256];
+    npsoff_status st = offc_input_compile(in, NULL, sink, &ir, why, sizeof why);
+    if (st == NPSOFF_OK) st = npsoff_write_ascii(ir, text, len);
+    npsoff_ir_free(ir);
+    int rc = OFFC_EXIT_OK;
+    if (st == NPSOFF_ERR_INVALID && npsoff_diags_errors(sink) > 0) {
+        report(in->name, sink, NULL, 0, color); /* the loader's [bad-binary] verdict */
+        rc = OFFC_EXIT_ERRORS;
+    } else if (st != NPSOFF_OK) {
+        fprintf(stderr, "offc: cannot normalise '%s': %s\n", in->name,
+                st == NPSOFF_ERR_INVALID ? "the object has a value NPSOFF text cannot express"
+                                         : npsoff_status_string(st));
+        rc = st == NPSOFF_ERR_INVALID ? OFFC_EXIT_ERRORS : OFFC_EXIT_USAGE;
+    }
+    npsoff_diags_free(sink);
+    return rc;
+}
+
 static int normalise(int argc, char **argv) {
     normalise_args a;
     int rc = parse_args(argc, argv, &a);
     if (rc != OFFC_EXIT_OK) return rc;
-    const char *label = strcmp(a.file, "-") == 0 ? "<stdin>" : a.file;
 
-    struct stat st;
-    if (strcmp(a.file, "-") != 0 && stat(a.file, &st) == 0 && !S_ISREG(st.st_mode)) {
-        fprintf(stderr, "offc: cannot read '%s': not a regular file\n", a.file);
+    offc_input in;
+    char why[PATH_MAX + 256];
+    if (!offc_input_open(&in, a.file, OFFC_INPUT_STREAM_MAX, why, sizeof why)) {
+        fprintf(stderr, "offc: %s\n", why);
         return OFFC_EXIT_USAGE;
     }
+    const char *label = in.name;
+    if (a.in_place && !in.id.valid) {
+        fprintf(stderr, "offc: --in-place needs a regular FILE, and '%s' is a stream\n", label);
+        offc_input_close(&in);
+        return OFFC_EXIT_USAGE;
+    }
+    if (a.in_place && in.binary) {
+        fprintf(stderr, "offc: --in-place would turn the binary '%s' into text; write the text with -o\n",
+                label);
+        offc_input_close(&in);
+        return OFFC_EXIT_USAGE;
+    }
+    /* An output that is the input (by device and inode: "./x.off" or a link to it too) says
+     * --in-place, which keeps a file already in the target units untouched. */
+    if (a.output) {
+        offc_file_id out_id = offc_output_id(a.output);
+        if (offc_file_id_equal(&out_id, &in.id)) {
+            fprintf(stderr,
+                    "offc: refusing to write '%s': it is the input '%s'; use --in-place to rewrite it\n",
+                    a.output, label);
+            offc_input_close(&in);
+            return OFFC_EXIT_USAGE;
+        }
+    }
+    const char *text = NULL;
+    char *converted = NULL;
     size_t len = 0;
-    int err;
-    char *text = slurp(a.file, &len, &err);
-    if (!text) {
-        fprintf(stderr, "offc: cannot read '%s': %s\n", label, strerror(err));
-        return OFFC_EXIT_USAGE;
+    if (in.binary) {
+        rc = binary_to_text(&in, &converted, &len, a.color);
+        text = converted;
+    } else if (!offc_input_bytes(&in, &text, &len, why, sizeof why)) {
+        fprintf(stderr, "offc: %s\n", why);
+        rc = OFFC_EXIT_USAGE;
     }
-    npsoff_diags *sink = npsoff_diags_new(0);
+    npsoff_diags *sink = rc == OFFC_EXIT_OK ? npsoff_diags_new(0) : NULL;
     if (!sink) {
-        free(text);
-        fputs("offc: out of memory\n", stderr);
-        return OFFC_EXIT_USAGE;
+        if (rc == OFFC_EXIT_OK) fputs("offc: out of memory\n", stderr);
+        npsoff_free(converted);
+        offc_input_close(&in);
+        return rc == OFFC_EXIT_OK ? OFFC_EXIT_USAGE : rc;
     }
 
     char *out = NULL;
@@ -206,13 +236,11 @@ static int normalise(int argc, char **argv) {
     if (status == NPSOFF_OK) {
         if (a.in_place && out_len == len && memcmp(out, text, len) == 0) {
             rc = OFFC_EXIT_OK; /* already in these units: leave the file (and its mtime) alone */
-        } else if (a.in_place || (a.output && strcmp(a.output, "-") != 0)) {
+        } else if (a.in_place || a.output) {
             const char *dest = a.in_place ? a.file : a.output;
-            offc_atomic_step step;
-            int werr = offc_atomic_write(dest, out, out_len, &step);
-            if (werr) {
-                fprintf(stderr, "offc: cannot write '%s' (%s): %s; it is unchanged\n", dest,
-                        offc_atomic_step_name(step), strerror(werr));
+            offc_output_error e;
+            if (offc_output_write(dest, out, out_len, false, &e) != 0) {
+                offc_output_report(dest, &e);
                 rc = OFFC_EXIT_USAGE;
             }
         } else if (fwrite(out, 1, out_len, stdout) != out_len) {
@@ -230,7 +258,8 @@ static int normalise(int argc, char **argv) {
     }
     rewrite_free(out);
     npsoff_diags_free(sink);
-    free(text);
+    npsoff_free(converted);
+    offc_input_close(&in);
     return rc;
 }
 

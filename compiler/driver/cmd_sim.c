@@ -5,6 +5,7 @@
 #endif
 
 #include <errno.h>
+#include <limits.h>
 #include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
@@ -14,6 +15,7 @@
 
 #include "commands.h"
 #include "exitcodes.h"
+#include "input.h"
 #include "options.h"
 #include "sim_time.h"
 #include "npsoff/compiler.h"
@@ -32,7 +34,7 @@ const char cmd_sim_usage[] =
     "its diagnostics are printed as 'offc lint' prints them, and a file with errors stops the\n"
     "run before it starts) or a binary .offb (known by its content, whatever its name).  Each\n"
     "object brings its local forces, and its global forces unless one of the same name is\n"
-    "there already.\n"
+    "there already.  '-' is standard input.\n"
     "\n"
     "Options:\n"
     "  --duration=S      seconds to simulate, > 0 (default 10): ceil(S/dt) steps of dt\n"
@@ -144,6 +146,7 @@ typedef struct sim_run {
     npsoff_env *env;
     sim_object *objects;
     size_t nobjects;
+    offc_input *inputs; /* one per file, open while the environment may point into them */
 } sim_run;
 
 /* ---- options ---- */
@@ -244,9 +247,7 @@ static int parse_args(int argc, char **argv, sim_args *a) {
     for (int i = 1; i < argc; i++) {
         char *arg = argv[i], *value;
         int rc = OFFC_EXIT_OK;
-        if (!options_done && strcmp(arg, "-") == 0) {
-            rc = usage("%s", "sim reads files, not standard input ('-')");
-        } else if (options_done || arg[0] != '-') {
+        if (options_done || arg[0] != '-' || arg[1] == '\0') {
             a->files[a->nfiles++] = arg;
         } else if (strcmp(arg, "--") == 0) {
             options_done = true;
@@ -312,6 +313,8 @@ static int parse_args(int argc, char **argv, sim_args *a) {
         if (rc != OFFC_EXIT_OK) return rc;
     }
     if (a->nfiles == 0) return usage("%s", "'sim' needs a FILE");
+    if (offc_input_count_stdin(a->files, a->nfiles) > 1)
+        return usage("%s", "'-' is given twice, but standard input can be read only once");
     if (a->dt > a->duration) {
         fprintf(stderr, "offc: --dt ");
         offc_json_number(stderr, a->dt);
@@ -341,80 +344,43 @@ static bool want_color(int when) {
 }
 
 /* Prints a file's diagnostics as lint does (without lint's summary line). */
-static void report(const sim_run *run, const char *path, npsoff_diags *sink) {
+static void report(const sim_run *run, const offc_input *in, npsoff_diags *sink) {
     if (!npsoff_diags_count(sink)) return;
     offc_render_options options = {OFFC_FORMAT_TEXT, false, want_color(run->args.color), true};
     offc_render r;
+    size_t size;
+    const void *source = offc_input_source(in, &size);
     offc_render_begin(&r, &options);
-    offc_render_file(&r, path, sink, NULL, 0);
+    offc_render_file(&r, in->name, sink, source, size);
     offc_render_end(&r);
 }
 
-/* Whether the file starts as an .offb does (the first four bytes of the signature: a file
- * mangled in transfer is still binary, and the loader says what happened to it). */
-static bool is_binary(const char *path) {
-    unsigned char head[4];
-    FILE *f = fopen(path, "rb");
-    if (!f) return false; /* the compiler then says why it cannot be read */
-    size_t n = fread(head, 1, sizeof head, f);
-    fclose(f);
-    return n == sizeof head && memcmp(head, NPSOFF_OFFB_SIGNATURE, sizeof head) == 0;
-}
-
-static outcome load_text(sim_run *run, const char *path, npsoff_object_id *id) {
+/* Text compiled, an .offb loaded; the object goes into the environment.  A loaded .offb may
+ * point into its input, which stays open until the environment is gone. */
+static outcome load_input(sim_run *run, offc_input *in, npsoff_object_id *id) {
     npsoff_diags *sink = npsoff_diags_new(0);
     if (!sink) {
         fputs("offc: out of memory\n", stderr);
         return FAILED_IO;
     }
     npsoff_ir *ir = NULL;
-    errno = 0;
-    npsoff_status st = npsoff_compile_file(path, NULL, sink, &ir);
-    int err = errno;
-    report(run, path, sink);
+    char why[PATH_MAX + 256];
+    npsoff_status st = offc_input_compile(in, NULL, sink, &ir, why, sizeof why);
+    report(run, in, sink);
     npsoff_diags_free(sink);
     if (st == NPSOFF_ERR_INVALID) return FAILED_INPUT; /* its errors were just printed */
     if (st != NPSOFF_OK) {
         if (st == NPSOFF_ERR_IO)
-            fprintf(stderr, "offc: cannot read '%s': %s\n", path, err ? strerror(err) : "I/O error");
+            fprintf(stderr, "offc: %s\n", why);
         else
-            fprintf(stderr, "offc: cannot read '%s': %s\n", path, npsoff_status_string(st));
+            fprintf(stderr, "offc: cannot read '%s': %s\n", in->name, npsoff_status_string(st));
         return FAILED_IO;
     }
     st = npsoff_env_add_ir(run->env, ir, NPSOFF_ADD_GLOBAL_FORCES, id);
     if (st == NPSOFF_OK) return DONE;
     npsoff_ir_free(ir); /* still ours: the environment takes it only on success */
-    fprintf(stderr, "offc: cannot simulate '%s': %s\n", path, npsoff_status_string(st));
+    fprintf(stderr, "offc: cannot simulate '%s': %s\n", in->name, npsoff_status_string(st));
     return st == NPSOFF_ERR_NOMEM ? FAILED_IO : FAILED_INPUT;
-}
-
-static outcome load_binary(sim_run *run, const char *path, npsoff_object_id *id) {
-    npsoff_load_error err;
-    memset(&err, 0, sizeof err);
-    errno = 0;
-    npsoff_status st = npsoff_env_load_file(run->env, path, NPSOFF_ADD_GLOBAL_FORCES, id, &err);
-    int e = errno;
-    if (st == NPSOFF_OK) return DONE;
-    if (st == NPSOFF_ERR_IO || st == NPSOFF_ERR_NOMEM) {
-        fprintf(stderr, "offc: cannot read '%s': %s\n", path,
-                st == NPSOFF_ERR_IO && e ? strerror(e) : npsoff_status_string(st));
-        return FAILED_IO;
-    }
-    if (st != NPSOFF_ERR_INVALID || !err.message[0]) {
-        fprintf(stderr, "offc: cannot simulate '%s': %s\n", path, npsoff_status_string(st));
-        return FAILED_INPUT;
-    }
-    /* A rejected file is a diagnostic like any other, so it reads as lint's would. */
-    npsoff_diags *sink = npsoff_diags_new(0);
-    if (!sink) {
-        fprintf(stderr, "%s: error: %s [bad-binary]\n", path, err.message);
-        return FAILED_INPUT;
-    }
-    npsoff_span whole = {0, 0, 0, 0};
-    npsoff_diags_add(sink, NPSOFF_SEV_ERROR, NPSOFF_RULE_BAD_BINARY, path, whole, "%s", err.message);
-    report(run, path, sink);
-    npsoff_diags_free(sink);
-    return FAILED_INPUT;
 }
 
 /* The file's name without folder and .off/.offb: "examples/jet.off" is "jet". */
@@ -466,24 +432,23 @@ static char *make_label(const sim_run *run, npsoff_object_id id, const char *pat
 static int load_all(sim_run *run) {
     int worst = OFFC_EXIT_OK;
     run->objects = calloc((size_t)run->args.nfiles, sizeof *run->objects);
-    if (!run->objects) {
+    run->inputs = calloc((size_t)run->args.nfiles, sizeof *run->inputs);
+    if (!run->objects || !run->inputs) {
         fputs("offc: out of memory\n", stderr);
         return OFFC_EXIT_USAGE;
     }
     for (int i = 0; i < run->args.nfiles; i++) {
-        const char *path = run->args.files[i];
-        struct stat st;
+        offc_input *in = &run->inputs[i];
         outcome o;
         npsoff_object_id id = NPSOFF_NULL_OBJECT;
-        if (stat(path, &st) != 0) {
-            fprintf(stderr, "offc: cannot read '%s': %s\n", path, strerror(errno));
-            o = FAILED_IO;
-        } else if (!S_ISREG(st.st_mode)) {
-            fprintf(stderr, "offc: cannot read '%s': not a regular file\n", path);
+        char why[PATH_MAX + 256];
+        if (!offc_input_open(in, run->args.files[i], OFFC_INPUT_STREAM_MAX, why, sizeof why)) {
+            fprintf(stderr, "offc: %s\n", why);
             o = FAILED_IO;
         } else {
-            o = is_binary(path) ? load_binary(run, path, &id) : load_text(run, path, &id);
+            o = load_input(run, in, &id);
         }
+        const char *path = in->name;
         if (o == DONE) {
             sim_object *obj = &run->objects[run->nobjects];
             obj->id = id;
@@ -881,5 +846,8 @@ int cmd_sim(int argc, char **argv) {
     free(run.args.controls);
     free(run.args.explodes);
     npsoff_env_destroy(run.env);
+    for (int i = 0; run.inputs && i < run.args.nfiles; i++)
+        offc_input_close(&run.inputs[i]);
+    free(run.inputs);
     return rc;
 }

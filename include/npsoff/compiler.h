@@ -5,6 +5,7 @@
 #include <stdbool.h>
 #include <stddef.h>
 #include <stdint.h>
+#include <stdio.h>
 
 #include "diag.h"
 #include "ir.h"
@@ -47,6 +48,14 @@ npsoff_status npsoff_compile_file(const char *path, const npsoff_lint_options *o
 npsoff_status npsoff_compile_buffer(const char *name, const void *data, size_t size,
                                     const npsoff_lint_options *options, npsoff_diags *sink,
                                     npsoff_ir **out);
+
+/* The same from an open stream, read once from where it stands to its end (a pipe will do) and
+ * left open; `name` labels the diagnostics.  The offc command line reads every regular file
+ * this way, from the descriptor whose kind it checked, so the file is opened only once. */
+npsoff_status npsoff_lint_stream(const char *name, FILE *fp, const npsoff_lint_options *options,
+                                 npsoff_diags *sink, npsoff_lint_stats *stats);
+npsoff_status npsoff_compile_stream(const char *name, FILE *fp, const npsoff_lint_options *options,
+                                    npsoff_diags *sink, npsoff_ir **out);
 
 /* Releases what the library loads once per process (the UDUNITS-2 unit database), so leak
  * checkers see a clean exit.  Optional; the library may be used again afterwards. */

@@ -1,10 +1,7 @@
 /* test_normalise.c - `offc normalise`: the rewriter (formats/rewrite.c) byte for byte, its
- * number printing, idempotence and round trips on every example, the atomic writer, and the
+ * number printing, idempotence and round trips on every example, and the
  * command's exit codes and failure behaviour. */
 #define _GNU_SOURCE
-/* The atomic writer lives in the driver, not the library: test it directly. */
-#include "../../compiler/driver/atomic.c"
-
 #include "testutil.h"
 #include "testcli.h"
 
@@ -556,17 +553,11 @@ static void test_examples_stay_lint_clean(void **state) {
     }
 }
 
-/* ---- atomic writes ---- */
+/* ---- the command (its writes: test_io.c) ---- */
 
-static int scratch_setup(void **state) {
-    offc_atomic_fail_at = OFFC_ATOMIC_NONE;
-    return tcli_scratch_setup(state);
-}
+static int scratch_setup(void **state) { return tcli_scratch_setup(state); }
 
-static int scratch_teardown(void **state) {
-    offc_atomic_fail_at = OFFC_ATOMIC_NONE;
-    return tcli_scratch_teardown(state);
-}
+static int scratch_teardown(void **state) { return tcli_scratch_teardown(state); }
 
 static int compare_names(const void *a, const void *b) { return strcmp(a, b); }
 
@@ -589,84 +580,6 @@ static void listing(char *buf, size_t n) {
 }
 
 static void scratch_path(char *buf, size_t n, const char *name) { snprintf(buf, n, "%s/%s", tcli_scratch, name); }
-
-static void test_atomic_write_replaces_and_keeps_mode(void **state) {
-    (void)state;
-    char path[PATH_MAX + 64], link[PATH_MAX + 64], list[512];
-    scratch_path(path, sizeof path, "a.off");
-    tcli_write_text(path, "old");
-    assert_int_equal(chmod(path, 0640), 0);
-    offc_atomic_step step;
-    assert_int_equal(offc_atomic_write(path, "new bytes", 9, &step), 0);
-    assert_int_equal(step, OFFC_ATOMIC_NONE);
-    char *got = tu_read_file(path, NULL);
-    assert_string_equal(got, "new bytes");
-    free(got);
-    struct stat st;
-    assert_int_equal(stat(path, &st), 0);
-    assert_int_equal(st.st_mode & 07777, 0640);
-    /* through a symbolic link: the file changes, the link stays */
-    scratch_path(link, sizeof link, "link.off");
-    assert_int_equal(symlink(path, link), 0);
-    assert_int_equal(offc_atomic_write(link, "via link", 8, NULL), 0);
-    assert_int_equal(lstat(link, &st), 0);
-    assert_true(S_ISLNK(st.st_mode));
-    got = tu_read_file(path, NULL);
-    assert_string_equal(got, "via link");
-    free(got);
-    /* a new file gets 0666 less the umask */
-    mode_t mask = umask(022);
-    scratch_path(path, sizeof path, "new.off");
-    assert_int_equal(offc_atomic_write(path, "", 0, NULL), 0);
-    umask(mask);
-    assert_int_equal(stat(path, &st), 0);
-    assert_int_equal(st.st_mode & 07777, 0644);
-    listing(list, sizeof list);
-    assert_string_equal(list, "a.off link.off new.off");
-}
-
-/* Whatever step fails, the original is untouched and no temporary is left behind. */
-static void test_atomic_write_failures_leave_original(void **state) {
-    (void)state;
-    char path[PATH_MAX + 64], list[512];
-    scratch_path(path, sizeof path, "keep.off");
-    tcli_write_text(path, "original bytes\n");
-    static const offc_atomic_step steps[] = {OFFC_ATOMIC_CREATE, OFFC_ATOMIC_WRITE, OFFC_ATOMIC_MODE,
-                                             OFFC_ATOMIC_SYNC, OFFC_ATOMIC_RENAME};
-    for (size_t i = 0; i < sizeof steps / sizeof *steps; i++) {
-        offc_atomic_fail_at = steps[i];
-        offc_atomic_step failed;
-        assert_int_equal(offc_atomic_write(path, "replacement", 11, &failed), EIO);
-        assert_int_equal(failed, steps[i]);
-        char *got = tu_read_file(path, NULL);
-        assert_string_equal(got, "original bytes\n");
-        free(got);
-        listing(list, sizeof list);
-        assert_string_equal(list, "keep.off");
-    }
-    offc_atomic_fail_at = OFFC_ATOMIC_NONE;
-    /* a real failure: the target is a folder */
-    char sub[PATH_MAX + 64];
-    scratch_path(sub, sizeof sub, "folder");
-    assert_int_equal(mkdir(sub, 0700), 0);
-    assert_int_equal(offc_atomic_write(sub, "x", 1, NULL), EISDIR);
-    assert_int_equal(rmdir(sub), 0);
-    /* and a read-only folder, which stops everyone but root */
-    if (geteuid() != 0) {
-        assert_int_equal(chmod(tcli_scratch, 0500), 0);
-        offc_atomic_step failed;
-        assert_int_equal(offc_atomic_write(path, "replacement", 11, &failed), EACCES);
-        assert_int_equal(failed, OFFC_ATOMIC_CREATE);
-        assert_int_equal(chmod(tcli_scratch, 0700), 0);
-        char *got = tu_read_file(path, NULL);
-        assert_string_equal(got, "original bytes\n");
-        free(got);
-    }
-    listing(list, sizeof list);
-    assert_string_equal(list, "keep.off");
-}
-
-/* ---- the command ---- */
 
 static void test_cli_writes_and_exit_codes(void **state) {
     (void)state;
@@ -766,7 +679,7 @@ static void test_cli_usage_errors(void **state) {
                        "examples/cube.off", NULL);
     expect_usage_error("takes one FILE", "examples/cube.off", "examples/jet.off", NULL);
     expect_usage_error("cannot read 'no/such.off'", "no/such.off", NULL);
-    expect_usage_error("cannot read 'examples': not a regular file", "examples", NULL);
+    expect_usage_error("cannot read 'examples': it is a directory", "examples", NULL);
 }
 
 /* A write that fails for real (the file size limit, as a full disk would) leaves the original
@@ -835,8 +748,6 @@ int main(int argc, char **argv) {
     };
     const struct CMUnitTest plain[] = {
         cmocka_unit_test(test_shortest_numbers_property),
-        cmocka_unit_test_setup_teardown(test_atomic_write_replaces_and_keeps_mode, scratch_setup, scratch_teardown),
-        cmocka_unit_test_setup_teardown(test_atomic_write_failures_leave_original, scratch_setup, scratch_teardown),
         cmocka_unit_test_setup_teardown(test_cli_writes_and_exit_codes, scratch_setup, scratch_teardown),
         cmocka_unit_test_setup_teardown(test_cli_refuses_and_reports, scratch_setup, scratch_teardown),
         cmocka_unit_test(test_cli_usage_errors),

@@ -353,7 +353,7 @@ static void test_cli_usage_errors(void **state) {
         {"convert", "--to=text", "examples/cube.off", "-o", "x", NULL},
         {"convert", "--compact", "--to=ascii", "examples/cube.off", "-o", "x"},
         {"convert", "--out-dri=d", "examples/cube.off", NULL},
-        {"convert", "-", "-o", "x.offb", NULL},
+        {"convert", "-", "--out-dir", "d", NULL},
     };
     for (size_t i = 0; i < sizeof cases / sizeof *cases; i++) {
         char *err = expect_run(2, NULL, cases[i][0], cases[i][1], cases[i][2], cases[i][3], cases[i][4],

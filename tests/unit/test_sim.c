@@ -504,7 +504,7 @@ static void test_usage_errors(void **state) {
         {{"--set", "thrust.direction=0,0,0"}, "offc: --set 'thrust.direction=0,0,0': direction takes three finite numbers x,y,z, not all zero (object frame)"},
         {{"--set", "thrust.asleep=yes"}, "offc: --set 'thrust.asleep=yes': asleep takes true or false"},
         {{"--set="}, "offc: --set needs FORCE.FIELD=VALUE"},
-        {{"-"}, "offc: sim reads files, not standard input ('-')"},
+        {{"-", "-"}, "offc: '-' is given twice, but standard input can be read only once"},
     };
     for (size_t i = 0; i < sizeof cases / sizeof *cases; i++) {
         const char *argv[8] = {"sim", box};
