@@ -571,7 +571,7 @@ static void test_usage_errors(void **state) {
         {{"--max-output="}, "offc: --max-output needs a SIZE"},
         {{"--max-outpt=1G"}, "offc: unknown option '--max-outpt'; did you mean '--max-output'?"},
         {{"--set="}, "offc: --set needs FORCE.FIELD=VALUE"},
-        {{"-"}, "offc: sim reads files, not standard input ('-')"},
+        {{"-", "-"}, "offc: '-' is given twice, but standard input can be read only once"},
     };
     for (size_t i = 0; i < sizeof cases / sizeof *cases; i++) {
         const char *argv[8] = {"sim", box};
