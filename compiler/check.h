@@ -14,6 +14,7 @@ typedef struct check_ctx {
     double angle_to_degrees;    /* 1 for degrees, 180/pi when the file says radians */
     double base_to_si[BASE_COUNT];   /* the file's unit factors, set by check_units */
     uint64_t polygons;          /* counted by check_geometry */
+    uint32_t errors_at_start;   /* the sink's error count before this file */
     bool nomem;                 /* a pass ran out of memory: its findings are incomplete */
 } check_ctx;
 

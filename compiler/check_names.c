@@ -195,8 +195,9 @@ void check_names(check_ctx *c) {
     }
 
     /* A file of nothing but comments and white space is [empty-object] (lint.c): that its units
-     * are missing is no news. */
-    if (!units && c->file->nitems > 0) {
+     * are missing is no news.  (One with nothing but errors still hears of its units.) */
+    bool empty = c->file->nitems == 0 && npsoff_diags_errors(c->sink) == c->errors_at_start;
+    if (!units && !empty) {
         npsoff_span whole = {0, 0, 0, 0};
         check_report(c, NPSOFF_RULE_MISSING_UNITS, whole,
                      "no 'defunits' block: SI units (meters, newtons, kilograms, degrees, seconds) are assumed");

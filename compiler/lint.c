@@ -149,6 +149,7 @@ static void compile_init(compile_ctx *cc, ast_file *ast, npsoff_diags *sink, con
     units_defaults(cc->check.base_to_si);
     irb_init(&cc->geometry);
     cc->errors_at_start = npsoff_diags_errors(sink);
+    cc->check.errors_at_start = cc->errors_at_start;
 }
 
 static void compile_release(compile_ctx *cc) {
