@@ -284,9 +284,8 @@ static void stand_in(defaults_ctx *d, bool mass_given) {
     }
     d->standin = true;
     d->standin_radius = r;
-    const char *why = ph->computed & NPSOFF_COMPUTED_INERTIA
-                          ? inertia_problem(&ph->inertia[0][0], 1e-6)
-                          : NULL;
+    const char *why =
+        ph->computed & NPSOFF_COMPUTED_INERTIA ? inertia_problem(&ph->inertia[0][0], 1e-6) : NULL;
     if (why && isfinite(ph->mass))
         check_report(&d->cc->check, NPSOFF_RULE_IMPOSSIBLE_INERTIA, field_span(d, KW_MASS_AMOUNT),
                      "the inertia of a solid sphere of %g kg at %g kg/m^3 cannot be simulated (%s)", ph->mass,
