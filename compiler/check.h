@@ -14,6 +14,7 @@ typedef struct check_ctx {
     double angle_to_degrees;    /* 1 for degrees, 180/pi when the file says radians */
     double base_to_si[BASE_COUNT];   /* the file's unit factors, set by check_units */
     uint64_t polygons;          /* counted by check_geometry */
+    uint32_t errors_at_start;   /* the sink's error count before this file */
     bool nomem;                 /* a pass ran out of memory: its findings are incomplete */
 } check_ctx;
 
@@ -28,13 +29,6 @@ void check_geometry(check_ctx *c);
 void check_geometry_statement(check_ctx *c, const ast_node *stmt);
 /* Physics, forces, global forces, materials, lights, controls and mappings: values, ranges. */
 void check_physics(check_ctx *c);
-/* Every number still finite once converted to SI (after check_units). */
-void check_finite_numbers(check_ctx *c);
-/* The IR's vertices finite (after lower_ir; false when one is not), and its computed values
- * (after compute_defaults): the formats hold no NaN, and infinity only in unset bounds and
- * thresholds. */
-bool check_finite_vertices(check_ctx *c, const npsoff_ir *ir);
-void check_finite_ir(check_ctx *c, const npsoff_ir *ir);
 
 /* Shared helpers. */
 void check_report(check_ctx *c, npsoff_rule rule, npsoff_span span, const char *fmt, ...)

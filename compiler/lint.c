@@ -146,10 +146,10 @@ static void compile_init(compile_ctx *cc, ast_file *ast, npsoff_diags *sink, con
     cc->check.sink = sink;
     cc->check.options = options ? options : &defaults;
     cc->check.angle_to_degrees = 1.0;
-    for (int b = 0; b < BASE_COUNT; b++) cc->check.base_to_si[b] = 1.0;
-    cc->check.base_to_si[BASE_ANGLE] = acos(-1.0) / 180.0;
+    units_defaults(cc->check.base_to_si);
     irb_init(&cc->geometry);
     cc->errors_at_start = npsoff_diags_errors(sink);
+    cc->check.errors_at_start = cc->errors_at_start;
 }
 
 static void compile_release(compile_ctx *cc) {
@@ -172,11 +172,19 @@ static npsoff_status finish(compile_ctx *cc, npsoff_status st, npsoff_lint_stats
         check_units(&cc->check);
         check_geometry(&cc->check);
         check_physics(&cc->check);
-        check_finite_numbers(&cc->check);
         if (cc->check.nomem || cc->geometry.nomem) st = NPSOFF_ERR_NOMEM;
     }
     /* The IR pass runs only on a file without errors: its numbers would mean nothing. */
     bool clean = npsoff_diags_errors(sink) == errors_before && !ast->foreign;
+    /* Nothing but comments and white space (a comment left open is its own error). */
+    if (st == NPSOFF_OK && clean && ast->nitems == 0) {
+        npsoff_span whole = {0, 0, 0, 0};
+        npsoff_diags_add(sink, npsoff_rule_severity(NPSOFF_RULE_EMPTY_OBJECT), NPSOFF_RULE_EMPTY_OBJECT,
+                         ast->path, whole, "the file defines nothing: %s",
+                         ast->bytes ? "it has only comments and white space" : "it is empty");
+        npsoff_diags_hint(sink,
+                          "an object needs geometry, physics or definitions; is this the file you meant?");
+    }
     if (st == NPSOFF_OK && clean) {
         ir = offc_calloc(1, sizeof *ir);
         ir_internal *in = ir ? offc_calloc(1, sizeof *in) : NULL;
@@ -188,15 +196,11 @@ static npsoff_status finish(compile_ctx *cc, npsoff_status st, npsoff_lint_stats
             ir->internal = in;
             ir->release = release_compiled;
             arena_init(&in->mem);
-            /* Nothing can be computed from a vertex past a double: one error says so. */
-            if (!lower_ir(cc, ir)) {
+            /* A number that overflows in SI stops here: what is computed from it means nothing. */
+            if (!lower_ir(cc, ir))
                 st = NPSOFF_ERR_NOMEM;
-            } else if (check_finite_vertices(&cc->check, ir)) {
-                if (!compute_defaults(cc, ir))
-                    st = NPSOFF_ERR_NOMEM;
-                else
-                    check_finite_ir(&cc->check, ir);
-            }
+            else if (npsoff_diags_errors(sink) == errors_before && !compute_defaults(cc, ir))
+                st = NPSOFF_ERR_NOMEM;
             /* The IR owns the geometry from here on. */
             in->geometry = cc->geometry;
             irb_init(&cc->geometry);
@@ -219,22 +223,30 @@ static npsoff_status finish(compile_ctx *cc, npsoff_status st, npsoff_lint_stats
     return st;
 }
 
+static npsoff_status compile_stream(const char *name, FILE *fp, const npsoff_lint_options *options,
+                                    npsoff_diags *sink, npsoff_lint_stats *stats, npsoff_ir **out) {
+    if (out) *out = NULL;
+    if (!fp || !sink) return NPSOFF_ERR_ARGUMENT;
+    ast_file ast;
+    ast_file_init(&ast, name ? name : "<stream>");
+    compile_ctx cc;
+    compile_init(&cc, &ast, sink, options);
+    grammar_hook hook = {on_statement, on_block, &cc};
+    npsoff_status st = grammar_parse_stream(fp, &ast, sink, &hook);
+    st = finish(&cc, st, stats, out);
+    compile_release(&cc);
+    ast_file_release(&ast);
+    return st;
+}
+
 static npsoff_status compile_path(const char *path, const npsoff_lint_options *options, npsoff_diags *sink,
                                   npsoff_lint_stats *stats, npsoff_ir **out) {
     if (out) *out = NULL;
     if (!path || !sink) return NPSOFF_ERR_ARGUMENT;
     FILE *fp = fopen(path, "rb");
     if (!fp) return NPSOFF_ERR_IO;
-    ast_file ast;
-    ast_file_init(&ast, path);
-    compile_ctx cc;
-    compile_init(&cc, &ast, sink, options);
-    grammar_hook hook = {on_statement, on_block, &cc};
-    npsoff_status st = grammar_parse_stream(fp, &ast, sink, &hook);
+    npsoff_status st = compile_stream(path, fp, options, sink, stats, out);
     fclose(fp);
-    st = finish(&cc, st, stats, out);
-    compile_release(&cc);
-    ast_file_release(&ast);
     return st;
 }
 
@@ -270,6 +282,16 @@ npsoff_status npsoff_lint_buffer(const char *name, const void *data, size_t size
 npsoff_status npsoff_compile_file(const char *path, const npsoff_lint_options *options, npsoff_diags *sink,
                                   npsoff_ir **out) {
     return compile_path(path, options, sink, NULL, out);
+}
+
+npsoff_status npsoff_lint_stream(const char *name, FILE *fp, const npsoff_lint_options *options,
+                                 npsoff_diags *sink, npsoff_lint_stats *stats) {
+    return lint_status(compile_stream(name, fp, options, sink, stats, NULL));
+}
+
+npsoff_status npsoff_compile_stream(const char *name, FILE *fp, const npsoff_lint_options *options,
+                                    npsoff_diags *sink, npsoff_ir **out) {
+    return compile_stream(name, fp, options, sink, NULL, out);
 }
 
 npsoff_status npsoff_compile_buffer(const char *name, const void *data, size_t size, const npsoff_lint_options *options,
