@@ -1,6 +1,6 @@
 /* fuzz_normalise.c - libFuzzer target for `offc normalise` (formats/rewrite.c): arbitrary
- * text rewritten into SI (inputs of even length) or into US customary units (odd).  Only rewrite.c is instrumented for
- * coverage (see the Makefile).  Besides any crash, leak or sanitizer report, these are bugs:
+ * text rewritten into SI (inputs of even length) or into US customary units (odd).  Only rewrite.c is
+ * instrumented for coverage (see the Makefile).  Besides any crash, leak or sanitizer report, these are bugs:
  *   - a status other than NPSOFF_OK, NPSOFF_ERR_INVALID (the file has errors: then and only
  *     then the sink holds one) or NPSOFF_ERR_LIMIT (a number overflows in the new units);
  *   - output without its NUL, or a diagnostic outside the text (fuzz_util.h);
