@@ -63,13 +63,15 @@ LIB        := $(BUILD)/libnpsoff.a
 RT_OBJ     := $(patsubst %.c,$(BUILD)/obj/%.o,$(COMMON_SRC) $(RUNTIME_SRC))
 RTLIB      := $(BUILD)/libnpsoffrt.a
 OFFC       := $(BUILD)/offc
+MOVERLIB   := $(BUILD)/libmover.a
 
 UNIT_SRC   := $(wildcard tests/unit/test_*.c)
 UNIT_BIN   := $(patsubst tests/unit/%.c,$(BUILD)/tests/%,$(UNIT_SRC))
 GOLDEN_BIN := $(BUILD)/tests/golden
 
 .PHONY: all demo check test unit golden golden-update asan fuzz fuzz-smoke bench deps \
-        install uninstall clean docs-check valgrind runtime-check runtime-demo
+        install uninstall clean docs-check valgrind runtime-check runtime-demo browser-test mover-bench \
+        mover-fuzz-smoke mover-fuzz
 
 all: deps $(OFFC)
 
@@ -117,8 +119,83 @@ $(RTLIB): $(RT_OBJ)
 	@rm -f $@
 	ar rcs $@ $^
 
-$(OFFC): $(DRIVER_OBJ) $(LIB) $(RTLIB)
-	$(CC) $(LDFLAGS) -o $@ $(DRIVER_OBJ) $(LIB) $(RTLIB) $(UDUNITS_LIBS) $(LDLIBS)
+$(OFFC): $(DRIVER_OBJ) $(MOVERLIB) $(LIB) $(RTLIB)
+	$(CC) $(LDFLAGS) -o $@ $(DRIVER_OBJ) $(MOVERLIB) $(LIB) $(RTLIB) $(MOVER_LIBS) $(UDUNITS_LIBS) $(LDLIBS)
+
+# ---- the Mover Tool (mover/, docs/mover.md) ----
+# The server is a library of its own, libmover.a, that offc links.  It sees only the public
+# headers (include/npsoff/) and its own: the compiler and runtime through their APIs.  Its page
+# (mover/web/ and the locked npm packages) is embedded gzip-compressed by a small build tool.
+MOVER_SRC      := $(wildcard mover/*.c)
+MOVER_OBJ      := $(patsubst %.c,$(BUILD)/obj/%.o,$(MOVER_SRC)) $(BUILD)/obj/mover/assets.o
+LWS_CFLAGS      = $(shell pkg-config --cflags libwebsockets 2>/dev/null)
+LWS_LIBS        = $(shell pkg-config --libs libwebsockets 2>/dev/null || echo -lwebsockets)
+JANSSON_CFLAGS  = $(shell pkg-config --cflags jansson 2>/dev/null)
+JANSSON_LIBS    = $(shell pkg-config --libs jansson 2>/dev/null || echo -ljansson)
+MOVER_LIBS      = $(LWS_LIBS) $(JANSSON_LIBS)
+MOVER_INCLUDES  = -Iinclude -Imover $(LWS_CFLAGS) $(JANSSON_CFLAGS)
+MOVER_WEB      := $(sort $(wildcard mover/web/*.html mover/web/*.js mover/web/*.css))
+NPM_STAMP      := node_modules/.offc-npm-stamp
+# The npm files the page uses: URL path = file.
+MOVER_VENDOR   := /vendor/three.module.js=node_modules/three/build/three.module.js \
+                  /vendor/three.core.js=node_modules/three/build/three.core.js \
+                  /vendor/addons/controls/OrbitControls.js=node_modules/three/examples/jsm/controls/OrbitControls.js \
+                  /vendor/addons/controls/TransformControls.js=node_modules/three/examples/jsm/controls/TransformControls.js \
+                  /vendor/lil-gui.esm.js=node_modules/lil-gui/dist/lil-gui.esm.js
+
+# npm ci from the committed lockfile, when node_modules is missing or older than the lock.
+# Nothing downloads a browser: playwright-core has none, and the tests use Debian's chromium.
+$(NPM_STAMP): package-lock.json package.json
+	PLAYWRIGHT_SKIP_BROWSER_DOWNLOAD=1 npm ci --no-audit --no-fund --loglevel=error
+	@touch $@
+
+$(BUILD)/obj/mover/%.o: mover/%.c
+	@mkdir -p $(dir $@)
+	$(CC) $(CSTD) $(OPT) $(MOVER_INCLUDES) $(CFLAGS) $(WARN) -MMD -MP -c $< -o $@
+
+$(BUILD)/mover/embed: mover/tools/embed.c
+	@mkdir -p $(dir $@)
+	$(CC) $(CSTD) -O2 $(WARN) -o $@ $< $(ZLIB_LIBS)
+
+$(BUILD)/mover/assets.c: $(BUILD)/mover/embed $(MOVER_WEB) $(NPM_STAMP)
+	$(BUILD)/mover/embed $@ $(foreach f,$(MOVER_WEB),/$(notdir $(f))=$(f)) $(MOVER_VENDOR)
+
+$(BUILD)/obj/mover/assets.o: $(BUILD)/mover/assets.c mover/assets.h
+	@mkdir -p $(dir $@)
+	$(CC) $(CSTD) -O0 -Imover $(CFLAGS) -c $< -o $@
+
+$(MOVERLIB): $(MOVER_OBJ)
+	@rm -f $@
+	ar rcs $@ $^
+
+# The command is thin: it includes mover.h and nothing else of the tool.
+$(BUILD)/obj/compiler/driver/cmd_mover.o: compiler/driver/cmd_mover.c mover/mover.h
+	@mkdir -p $(dir $@)
+	$(CC) $(ALL_CFLAGS) -Imover $(WARN) -MMD -MP -c $< -o $@
+
+# The Mover Tool's tests link its library too (tests/unit/test_mover_*.c).
+MOVER_TEST_BIN := $(patsubst tests/unit/%.c,$(BUILD)/tests/%,$(wildcard tests/unit/test_mover*.c))
+$(MOVER_TEST_BIN): $(BUILD)/tests/%: tests/unit/%.c $(MOVERLIB) $(LIB) $(RTLIB) tests/unit/testutil.h tests/unit/mover_client.h
+	@mkdir -p $(dir $@)
+	$(CC) $(ALL_CFLAGS) $(MOVER_INCLUDES) $(WARN) -Itests/unit $(LDFLAGS) -o $@ $< $(MOVERLIB) $(LIB) $(RTLIB) \
+	  $(MOVER_LIBS) $(UDUNITS_LIBS) $(CMOCKA_LIBS) $(LDLIBS)
+$(BUILD)/tests/test_mover_server: $(OFFC)
+
+# The browser test: Debian's chromium driven by playwright-core (tests/browser/).  Its
+# screenshots are kept in $(BUILD)/browser/.
+BROWSER_OUT := $(BUILD)/browser
+browser-test: deps $(OFFC) $(NPM_STAMP)
+	@mkdir -p $(BROWSER_OUT)
+	OFFC=$(OFFC) OUT=$(BROWSER_OUT) node --test --test-concurrency=1 tests/browser/
+
+# The Mover Tool's benchmark: first frame in headless chromium, bytes per polygon, recompile.
+mover-bench: deps $(OFFC) $(NPM_STAMP) $(BUILD)/bench/genobj $(BUILD)/bench/moverbench
+	OFFC=$(OFFC) GENOBJ=$(BUILD)/bench/genobj MOVERBENCH=$(BUILD)/bench/moverbench OUT=$(BUILD)/bench \
+	  node bench/mover_bench.mjs
+
+$(BUILD)/bench/moverbench: bench/moverbench.c $(MOVERLIB) $(LIB) $(RTLIB)
+	@mkdir -p $(dir $@)
+	$(CC) $(ALL_CFLAGS) $(MOVER_INCLUDES) $(WARN) -o $@ $< $(MOVERLIB) $(LIB) $(RTLIB) $(MOVER_LIBS) $(UDUNITS_LIBS) $(LDLIBS)
 
 # ---- tests ----
 CMOCKA_LIBS := $(shell pkg-config --libs cmocka 2>/dev/null || echo -lcmocka)
@@ -258,7 +335,7 @@ $(DEMO_BIN): examples/runtime_demo.c $(LIB) $(RTLIB)
 runtime-demo: deps $(DEMO_BIN)
 	$(DEMO_BIN) examples/jet.off $(BUILD)/examples/jet.offb
 
-check: deps all unit golden docs-check runtime-check runtime-demo asan valgrind fuzz-smoke
+check: deps all unit golden docs-check runtime-check runtime-demo asan valgrind fuzz-smoke mover-fuzz-smoke browser-test
 	@echo "check: all suites passed"
 
 # ---- benchmarks ----
@@ -307,6 +384,7 @@ bench: deps $(OFFC) $(BENCH_BIN)
 	sh bench/binary_bench.sh $(OFFC) $(BUILD)/bench
 	sh bench/sim_bench.sh $(BUILD)/bench
 	$(BUILD)/bench/deformbench
+	$(MAKE) --no-print-directory mover-bench
 
 # ---- installation ----
 install: all

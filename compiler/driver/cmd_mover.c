@@ -1,0 +1,112 @@
+/* cmd_mover.c - `offc mover`: the Mover Tool (mover/, docs/mover.md).  This file only reads
+ * options, prints the page's URL and the tool's log lines, and opens a browser. */
+#ifndef _POSIX_C_SOURCE
+#define _POSIX_C_SOURCE 200809L
+#endif
+
+#include <fcntl.h>
+#include <stdbool.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <sys/types.h>
+#include <unistd.h>
+
+#include "commands.h"
+#include "exitcodes.h"
+#include "mover.h"
+#include "options.h"
+
+const char cmd_mover_usage[] =
+    "usage: offc mover [--port N] [--bind ADDR] [--no-open] FILE...\n"
+    "\n"
+    "Open the Mover Tool on the files: see each object from every side (its own viewpoint\n"
+    "too), tune what the compiler computed, place its forces, and save the edits back into\n"
+    "the file with every comment kept.  offc compiles the files, serves the page from inside\n"
+    "itself on 127.0.0.1 and ::1, and prints its address, with a fresh token, alone on the\n"
+    "first line of standard output; then it opens it with xdg-open when there is a display.\n"
+    "Ctrl-C or SIGTERM stops it.  A .offb file opens read-only (save as writes its text).\n"
+    "\n"
+    "Options:\n"
+    "  --port N      the port to listen on (default 0: a free one)\n"
+    "  --bind ADDR   listen on ADDR instead of the loopback addresses (a warning: anyone who\n"
+    "                can reach it and has the token can edit the files)\n"
+    "  --no-open     do not open a browser\n"
+    "  -h, --help    show this help\n"
+    "\n"
+    "Exit status: 0 after a clean stop, 2 for a usage error, a file that cannot be read or a\n"
+    "server that cannot start.  docs/mover.md tells what the page does.\n";
+
+typedef struct run {
+    bool open;
+} run;
+
+static void on_ready(void *user, const char *url) {
+    run *r = user;
+    printf("%s\n", url);
+    fflush(stdout);
+    if (!r->open || (!getenv("DISPLAY") && !getenv("WAYLAND_DISPLAY"))) return;
+    pid_t pid = fork();
+    if (pid == 0) {
+        int fd = open("/dev/null", O_RDWR);
+        if (fd >= 0) {
+            dup2(fd, 0);
+            dup2(fd, 1);
+            dup2(fd, 2);
+        }
+        execlp("xdg-open", "xdg-open", url, (char *)NULL);
+        _exit(127);
+    }
+}
+
+static void on_log(void *user, bool error, const char *message) {
+    (void)user;
+    fprintf(stderr, "offc: %s%s\n", error ? "error: " : "", message);
+}
+
+int cmd_mover(int argc, char **argv) {
+    const char **files = calloc((size_t)argc, sizeof *files);
+    if (!files) return OFFC_EXIT_USAGE;
+    size_t nfiles = 0;
+    mover_options o = {NULL, 0, 0, NULL};
+    run r = {true};
+    for (int i = 1; i < argc; i++) {
+        char *v;
+        if (strcmp(argv[i], "--no-open") == 0) {
+            r.open = false;
+        } else if ((v = offc_option_value(argc, argv, &i, "port"))) {
+            char *end;
+            long p = strtol(v, &end, 10);
+            if (!*v || *end || p < 0 || p > 65535) {
+                fprintf(stderr, "offc mover: --port '%s': a port is a whole number from 0 to 65535\n", v);
+                free(files);
+                return OFFC_EXIT_USAGE;
+            }
+            o.port = (int)p;
+        } else if ((v = offc_option_value(argc, argv, &i, "bind"))) {
+            if (!*v || strlen(v) > 64) {
+                fprintf(stderr, "offc mover: --bind needs an address (such as 127.0.0.1)\n");
+                free(files);
+                return OFFC_EXIT_USAGE;
+            }
+            o.bind = v;
+        } else if (argv[i][0] == '-' && argv[i][1]) {
+            fprintf(stderr, "offc mover: unknown option '%s'; try 'offc mover --help'\n", argv[i]);
+            free(files);
+            return OFFC_EXIT_USAGE;
+        } else {
+            files[nfiles++] = argv[i];
+        }
+    }
+    if (nfiles == 0) {
+        fprintf(stderr, "offc mover: no files; try 'offc mover --help'\n");
+        free(files);
+        return OFFC_EXIT_USAGE;
+    }
+    o.files = files;
+    o.nfiles = nfiles;
+    mover_hooks hooks = {on_ready, on_log, &r};
+    int rc = mover_run(&o, &hooks);
+    free(files);
+    return rc == 0 ? OFFC_EXIT_OK : OFFC_EXIT_USAGE;
+}

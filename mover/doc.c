@@ -1,0 +1,569 @@
+/* doc.c - one open file: reading, recompiling after every change, the history, the lines
+ * changed since it was read, and writing it back atomically and only when it lints clean. */
+#ifndef _POSIX_C_SOURCE
+#define _POSIX_C_SOURCE 200809L
+#endif
+
+#include "doc.h"
+
+#include <errno.h>
+#include <fcntl.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <sys/stat.h>
+#include <time.h>
+#include <unistd.h>
+
+#include "geometry.h"
+#include "npsoff/formats.h"
+#include "npsoff/load.h"
+#include "npsoff/offb.h"
+
+/* ---- files ---- */
+
+/* The whole file; NULL with why[] when it cannot be read or is too large. */
+static char *read_all(const char *path, size_t *len, struct stat *st, char *why, size_t nwhy) {
+    int fd = open(path, O_RDONLY);
+    if (fd < 0) {
+        snprintf(why, nwhy, "cannot open '%s': %s", path, strerror(errno));
+        return NULL;
+    }
+    if (fstat(fd, st) != 0 || !S_ISREG(st->st_mode)) {
+        snprintf(why, nwhy, "'%s' is not a regular file", path);
+        close(fd);
+        return NULL;
+    }
+    if ((unsigned long long)st->st_size > MOVER_MAX_FILE) {
+        snprintf(why, nwhy, "'%s' is larger than %zu bytes", path, MOVER_MAX_FILE);
+        close(fd);
+        return NULL;
+    }
+    size_t n = (size_t)st->st_size, got = 0;
+    char *buf = malloc(n + 1);
+    if (!buf) {
+        snprintf(why, nwhy, "out of memory reading '%s'", path);
+        close(fd);
+        return NULL;
+    }
+    while (got < n) {
+        ssize_t k = read(fd, buf + got, n - got);
+        if (k < 0 && errno == EINTR) continue;
+        if (k <= 0) break;
+        got += (size_t)k;
+    }
+    close(fd);
+    if (got != n) {
+        snprintf(why, nwhy, "cannot read '%s': it changed while it was read", path);
+        free(buf);
+        return NULL;
+    }
+    buf[n] = '\0';
+    *len = n;
+    return buf;
+}
+
+static char *dup_bytes(const char *s, size_t n) {
+    char *p = malloc(n + 1);
+    if (!p) return NULL;
+    if (n) memcpy(p, s, n);
+    p[n] = '\0';
+    return p;
+}
+
+static char *dir_of(const char *path) {
+    const char *slash = strrchr(path, '/');
+    if (!slash) return dup_bytes(".", 1);
+    if (slash == path) return dup_bytes("/", 1);
+    return dup_bytes(path, (size_t)(slash - path));
+}
+
+/* The canonical text of a .offb (the loader validates it), so it is edited as any text. */
+static char *binary_text(const char *path, size_t *len, char *why, size_t nwhy) {
+    npsoff_ir *ir = NULL;
+    npsoff_load_error err;
+    if (npsoff_load_file(path, &ir, &err) != NPSOFF_LOAD_OK) {
+        snprintf(why, nwhy, "%s: %s", path, err.message);
+        return NULL;
+    }
+    char *text = NULL;
+    size_t n = 0;
+    npsoff_status st = npsoff_write_ascii(ir, &text, &n);
+    npsoff_ir_free(ir);
+    if (st != NPSOFF_OK) {
+        snprintf(why, nwhy, "%s: cannot write its text: %s", path, npsoff_status_string(st));
+        return NULL;
+    }
+    char *copy = dup_bytes(text, n);
+    npsoff_free(text);
+    if (!copy) snprintf(why, nwhy, "out of memory");
+    *len = n;
+    return copy;
+}
+
+/* ---- compiling ---- */
+
+static double now_ms(void) {
+    struct timespec t;
+    clock_gettime(CLOCK_MONOTONIC, &t);
+    return (double)t.tv_sec * 1e3 + (double)t.tv_nsec / 1e6;
+}
+
+static void compile(mover_doc *d) {
+    double t0 = now_ms();
+    npsoff_diags_clear(d->diags);
+    npsoff_source_free(d->src);
+    d->src = NULL;
+    npsoff_diags *scratch = npsoff_diags_new(0);
+    if (scratch) {
+        npsoff_source_parse(d->path, d->text, d->len, scratch, &d->src);
+        npsoff_diags_free(scratch);
+    }
+    npsoff_ir *ir = NULL;
+    npsoff_status st = npsoff_compile_buffer(d->path, d->text, d->len, NULL, d->diags, &ir);
+    npsoff_diags_sort(d->diags);
+    d->stale = true;
+    if (st == NPSOFF_OK && ir) {
+        npsoff_env_def def = npsoff_env_default_def();
+        def.threads = 1;
+        npsoff_env *env = NULL;
+        npsoff_object_id obj;
+        if (npsoff_env_create(&def, &env) == NPSOFF_OK && npsoff_env_add_ir(env, ir, 0, &obj) == NPSOFF_OK) {
+            npsoff_env_destroy(d->env);
+            d->env = env;
+            d->obj = obj;
+            d->stale = false;
+            d->geometry_hash = mover_geometry_signature(npsoff_object_ir(env, obj));
+            ir = NULL;
+        } else {
+            npsoff_env_destroy(env);
+        }
+    }
+    npsoff_ir_free(ir);
+    d->compile_ms = now_ms() - t0;
+}
+
+const npsoff_ir *mover_doc_ir(const mover_doc *d) { return d->env ? npsoff_object_ir(d->env, d->obj) : NULL; }
+
+/* ---- changed lines ---- */
+
+/* Byte ranges [first, last) of the current text that differ from the disk's, kept through
+ * every change (the line numbers are made from them when the state is sent). */
+static void mark_change(mover_doc *d, size_t off, size_t old_len, size_t new_len) {
+    size_t end_old = off + old_len;
+    long long delta = (long long)new_len - (long long)old_len;
+    size_t first = off, last = off + new_len, k = 0;
+    for (size_t i = 0; i < d->nchanged; i++) {
+        size_t a = d->changed[i].first, b = d->changed[i].last;
+        if (b < off) {
+            d->changed[k++] = d->changed[i];
+        } else if (a > end_old) {
+            d->changed[k].first = (uint32_t)((long long)a + delta);
+            d->changed[k].last = (uint32_t)((long long)b + delta);
+            k++;
+        } else { /* overlaps the change: merged into it */
+            if (a < first) first = a;
+            size_t bb = b > end_old ? (size_t)((long long)b + delta) : off + new_len;
+            if (bb > last) last = bb;
+        }
+    }
+    d->nchanged = k;
+    mover_range *r = realloc(d->changed, (d->nchanged + 1) * sizeof *r);
+    if (!r) return;
+    d->changed = r;
+    /* Kept sorted by position. */
+    size_t at = 0;
+    while (at < d->nchanged && d->changed[at].first < first) at++;
+    memmove(&d->changed[at + 1], &d->changed[at], (d->nchanged - at) * sizeof *r);
+    d->changed[at] = (mover_range){(uint32_t)first, (uint32_t)last};
+    d->nchanged++;
+}
+
+static void clear_changes_if_clean(mover_doc *d) {
+    if (d->len == d->base_len && memcmp(d->text, d->base, d->len) == 0) d->nchanged = 0;
+}
+
+/* ---- history ---- */
+
+static void change_free(mover_change *c) {
+    free(c->old_bytes);
+    free(c->new_bytes);
+}
+
+static void history_clear(mover_history *h) {
+    for (size_t i = 0; i < h->n; i++) change_free(&h->items[i]);
+    h->n = 0;
+}
+
+static bool history_push(mover_history *h, mover_change c) {
+    if (h->n == MOVER_MAX_HISTORY) { /* the oldest step goes */
+        change_free(&h->items[0]);
+        memmove(&h->items[0], &h->items[1], (h->n - 1) * sizeof *h->items);
+        h->n--;
+    }
+    if (h->n == h->cap) {
+        size_t cap = h->cap ? 2 * h->cap : 16;
+        mover_change *p = realloc(h->items, cap * sizeof *p);
+        if (!p) return false;
+        h->items = p;
+        h->cap = cap;
+    }
+    h->items[h->n++] = c;
+    return true;
+}
+
+/* The smallest change that turns the current text into text[0..len). */
+static bool diff(const mover_doc *d, const char *text, size_t len, mover_change *c) {
+    size_t pre = 0, max = d->len < len ? d->len : len;
+    while (pre < max && d->text[pre] == text[pre]) pre++;
+    size_t suf = 0;
+    while (suf < max - pre && d->text[d->len - 1 - suf] == text[len - 1 - suf]) suf++;
+    c->off = pre;
+    c->old_len = d->len - pre - suf;
+    c->new_len = len - pre - suf;
+    c->old_bytes = dup_bytes(d->text + pre, c->old_len);
+    c->new_bytes = dup_bytes(text + pre, c->new_len);
+    if (!c->old_bytes || !c->new_bytes) {
+        change_free(c);
+        return false;
+    }
+    return true;
+}
+
+/* Applies c (or its reverse) to the text. */
+static bool apply_change(mover_doc *d, const mover_change *c, bool reverse) {
+    const char *put = reverse ? c->old_bytes : c->new_bytes;
+    size_t put_len = reverse ? c->old_len : c->new_len, cut_len = reverse ? c->new_len : c->old_len;
+    if (c->off > d->len || cut_len > d->len - c->off) return false;
+    size_t len = d->len - cut_len + put_len;
+    char *t = malloc(len + 1);
+    if (!t) return false;
+    memcpy(t, d->text, c->off);
+    memcpy(t + c->off, put, put_len);
+    memcpy(t + c->off + put_len, d->text + c->off + cut_len, d->len - c->off - cut_len);
+    t[len] = '\0';
+    free(d->text);
+    d->text = t;
+    d->len = len;
+    mark_change(d, c->off, cut_len, put_len);
+    clear_changes_if_clean(d);
+    d->revision++;
+    compile(d);
+    return true;
+}
+
+bool mover_doc_set_text(mover_doc *d, const char *text, size_t len, bool record) {
+    mover_change c;
+    if (!diff(d, text, len, &c)) return false;
+    if (c.old_len == 0 && c.new_len == 0) {
+        change_free(&c);
+        return true;
+    }
+    if (!apply_change(d, &c, false)) {
+        change_free(&c);
+        return false;
+    }
+    if (record) {
+        history_clear(&d->redo);
+        if (!history_push(&d->undo, c)) change_free(&c);
+    } else {
+        change_free(&c);
+    }
+    return true;
+}
+
+bool mover_doc_edit(mover_doc *d, const npsoff_edit *edits, size_t n, char *why, size_t nwhy) {
+    if (!d->src) {
+        snprintf(why, nwhy, "the text does not parse: fix the errors listed (undo, or reload) before editing");
+        return false;
+    }
+    char *out = NULL;
+    size_t len = 0;
+    npsoff_status st = npsoff_source_edit(d->src, edits, n, &out, &len, why, nwhy);
+    if (st != NPSOFF_OK) {
+        if (!why[0]) snprintf(why, nwhy, "%s", npsoff_status_string(st));
+        return false;
+    }
+    bool ok = mover_doc_set_text(d, out, len, true);
+    npsoff_edit_free(out);
+    if (!ok) snprintf(why, nwhy, "out of memory");
+    return ok;
+}
+
+static bool history_step(mover_doc *d, mover_history *from, mover_history *to, bool reverse) {
+    if (from->n == 0) return false;
+    mover_change c = from->items[from->n - 1];
+    if (!apply_change(d, &c, reverse)) return false;
+    from->n--;
+    if (!history_push(to, c)) change_free(&c);
+    return true;
+}
+
+bool mover_doc_undo(mover_doc *d) { return history_step(d, &d->undo, &d->redo, true); }
+bool mover_doc_redo(mover_doc *d) { return history_step(d, &d->redo, &d->undo, false); }
+
+/* ---- opening ---- */
+
+static void set_disk(mover_doc *d, const char *bytes, size_t len, const struct stat *st) {
+    char *copy = dup_bytes(bytes, len);
+    if (copy) {
+        free(d->disk);
+        d->disk = copy;
+        d->disk_len = len;
+    }
+    d->disk_mtime = st->st_mtim;
+    d->disk_size = (long long)st->st_size;
+    d->disk_changed = false;
+}
+
+static void set_base(mover_doc *d) {
+    char *copy = dup_bytes(d->text, d->len);
+    if (!copy) return;
+    free(d->base);
+    d->base = copy;
+    d->base_len = d->len;
+}
+
+static bool is_binary(const char *text, size_t len) {
+    return len >= NPSOFF_OFFB_SIGNATURE_SIZE && memcmp(text, NPSOFF_OFFB_SIGNATURE, NPSOFF_OFFB_SIGNATURE_SIZE) == 0;
+}
+
+mover_doc *mover_doc_open(const char *path, char *why, size_t nwhy) {
+    struct stat st;
+    size_t len = 0;
+    char *text = read_all(path, &len, &st, why, nwhy);
+    if (!text) return NULL;
+    mover_doc *d = calloc(1, sizeof *d);
+    if (!d) {
+        free(text);
+        snprintf(why, nwhy, "out of memory");
+        return NULL;
+    }
+    d->path = dup_bytes(path, strlen(path));
+    d->dir = dir_of(path);
+    d->diags = npsoff_diags_new(0);
+    if (!d->path || !d->dir || !d->diags) {
+        free(text);
+        mover_doc_free(d);
+        snprintf(why, nwhy, "out of memory");
+        return NULL;
+    }
+    if (is_binary(text, len)) {
+        d->binary = true;
+        set_disk(d, text, len, &st);
+        free(text);
+        text = binary_text(path, &len, why, nwhy);
+        if (!text) {
+            mover_doc_free(d);
+            return NULL;
+        }
+    } else {
+        set_disk(d, text, len, &st);
+    }
+    d->text = text;
+    d->len = len;
+    set_base(d);
+    compile(d);
+    return d;
+}
+
+void mover_doc_free(mover_doc *d) {
+    if (!d) return;
+    history_clear(&d->undo);
+    history_clear(&d->redo);
+    free(d->undo.items);
+    free(d->redo.items);
+    npsoff_env_destroy(d->env);
+    npsoff_source_free(d->src);
+    npsoff_diags_free(d->diags);
+    free(d->changed);
+    free(d->text);
+    free(d->disk);
+    free(d->base);
+    free(d->path);
+    free(d->dir);
+    free(d);
+}
+
+/* ---- the disk ---- */
+
+bool mover_doc_check_disk(mover_doc *d) {
+    struct stat st;
+    if (stat(d->path, &st) != 0) {
+        d->disk_changed = true; /* removed or renamed: saving would recreate it */
+        return true;
+    }
+    if (st.st_mtim.tv_sec == d->disk_mtime.tv_sec && st.st_mtim.tv_nsec == d->disk_mtime.tv_nsec &&
+        (long long)st.st_size == d->disk_size)
+        return d->disk_changed;
+    char why[256];
+    size_t len;
+    char *now = read_all(d->path, &len, &st, why, sizeof why);
+    if (!now) {
+        d->disk_changed = true;
+        return true;
+    }
+    bool same = len == d->disk_len && memcmp(now, d->disk, len) == 0;
+    free(now);
+    if (same) { /* touched, not changed */
+        d->disk_mtime = st.st_mtim;
+        d->disk_size = (long long)st.st_size;
+    } else {
+        d->disk_changed = true;
+    }
+    return d->disk_changed;
+}
+
+/* Writes text to a new temporary file in dir; its name in tmp[]. */
+static bool write_temp(const char *dir, const char *text, size_t len, mode_t mode, char *tmp, size_t ntmp, char *why,
+                       size_t nwhy) {
+    int k = snprintf(tmp, ntmp, "%s/.offc-mover-XXXXXX", dir);
+    if (k < 0 || (size_t)k >= ntmp) {
+        snprintf(why, nwhy, "the folder name is too long");
+        return false;
+    }
+    int fd = mkstemp(tmp);
+    if (fd < 0) {
+        snprintf(why, nwhy, "cannot create a file in '%s': %s", dir, strerror(errno));
+        return false;
+    }
+    size_t done = 0;
+    while (done < len) {
+        ssize_t w = write(fd, text + done, len - done);
+        if (w < 0 && errno == EINTR) continue;
+        if (w <= 0) break;
+        done += (size_t)w;
+    }
+    bool ok = done == len && fchmod(fd, mode) == 0 && fsync(fd) == 0;
+    int err = errno;
+    if (close(fd) != 0 && ok) {
+        ok = false;
+        err = errno;
+    }
+    if (!ok) {
+        snprintf(why, nwhy, "cannot write '%s': %s", tmp, strerror(err));
+        unlink(tmp);
+    }
+    return ok;
+}
+
+static mover_save_status lint_gate(const mover_doc *d, char *why, size_t nwhy) {
+    uint32_t errors = npsoff_diags_errors(d->diags);
+    if (d->stale || errors) {
+        snprintf(why, nwhy, "the file has %u error%s: fix %s first (nothing was written)", errors ? errors : 1,
+                 errors == 1 || !errors ? "" : "s", errors == 1 || !errors ? "it" : "them");
+        return MOVER_SAVE_ERRORS;
+    }
+    return MOVER_SAVE_OK;
+}
+
+static void saved(mover_doc *d) {
+    struct stat st;
+    if (stat(d->path, &st) == 0) set_disk(d, d->text, d->len, &st);
+    set_base(d);
+    d->nchanged = 0;
+}
+
+mover_save_status mover_doc_save(mover_doc *d, bool overwrite, char *why, size_t nwhy) {
+    why[0] = '\0';
+    if (d->binary) {
+        snprintf(why, nwhy, "'%s' is a binary file: it opens read-only; use save as to write its text", d->path);
+        return MOVER_SAVE_READ_ONLY;
+    }
+    mover_save_status gate = lint_gate(d, why, nwhy);
+    if (gate != MOVER_SAVE_OK) return gate;
+    if (mover_doc_check_disk(d) && !overwrite) {
+        snprintf(why, nwhy, "'%s' was changed by another program since it was read: reload it or overwrite it",
+                 d->path);
+        return MOVER_SAVE_CONFLICT;
+    }
+    struct stat st;
+    mode_t mode = stat(d->path, &st) == 0 ? (st.st_mode & 07777) : 0644;
+    char tmp[4096];
+    if (!write_temp(d->dir, d->text, d->len, mode, tmp, sizeof tmp, why, nwhy)) return MOVER_SAVE_IO;
+    if (rename(tmp, d->path) != 0) {
+        snprintf(why, nwhy, "cannot replace '%s': %s", d->path, strerror(errno));
+        unlink(tmp);
+        return MOVER_SAVE_IO;
+    }
+    saved(d);
+    return MOVER_SAVE_OK;
+}
+
+/* A plain file name: letters, digits, '_', '-', '+', '.', not starting with '.', ending .off. */
+static bool plain_off_name(const char *name) {
+    size_t n = name ? strlen(name) : 0;
+    if (n < 5 || n > 200 || name[0] == '.' || strcmp(name + n - 4, ".off") != 0) return false;
+    for (size_t i = 0; i < n; i++) {
+        char c = name[i];
+        if (!((c >= 'a' && c <= 'z') || (c >= 'A' && c <= 'Z') || (c >= '0' && c <= '9') || c == '_' || c == '-' ||
+              c == '+' || c == '.'))
+            return false;
+    }
+    return true;
+}
+
+mover_save_status mover_doc_save_as(mover_doc *d, const char *name, char *why, size_t nwhy) {
+    why[0] = '\0';
+    if (!plain_off_name(name)) {
+        snprintf(why, nwhy, "'%.80s' is not a plain file name ending in .off (letters, digits, '_', '-', '+', '.'): "
+                            "save as writes only beside the opened file",
+                 name ? name : "");
+        return MOVER_SAVE_BAD_NAME;
+    }
+    mover_save_status gate = lint_gate(d, why, nwhy);
+    if (gate != MOVER_SAVE_OK) return gate;
+    char target[4096];
+    int k = snprintf(target, sizeof target, "%s/%s", d->dir, name);
+    if (k < 0 || (size_t)k >= sizeof target) {
+        snprintf(why, nwhy, "the file name is too long");
+        return MOVER_SAVE_BAD_NAME;
+    }
+    char tmp[4096];
+    if (!write_temp(d->dir, d->text, d->len, 0644, tmp, sizeof tmp, why, nwhy)) return MOVER_SAVE_IO;
+    /* link() fails when the target exists: a new file, never an overwrite. */
+    if (link(tmp, target) != 0) {
+        int err = errno;
+        unlink(tmp);
+        if (err == EEXIST) {
+            snprintf(why, nwhy, "'%s' exists: save as writes only a new file", target);
+            return MOVER_SAVE_EXISTS;
+        }
+        snprintf(why, nwhy, "cannot create '%s': %s", target, strerror(err));
+        return MOVER_SAVE_IO;
+    }
+    unlink(tmp);
+    char *p = dup_bytes(target, strlen(target));
+    if (p) {
+        free(d->path);
+        d->path = p;
+    }
+    d->binary = false;
+    saved(d);
+    return MOVER_SAVE_OK;
+}
+
+bool mover_doc_reload(mover_doc *d, char *why, size_t nwhy) {
+    struct stat st;
+    size_t len = 0;
+    char *text = read_all(d->path, &len, &st, why, nwhy);
+    if (!text) return false;
+    if (is_binary(text, len)) {
+        set_disk(d, text, len, &st);
+        free(text);
+        text = binary_text(d->path, &len, why, nwhy);
+        if (!text) return false;
+    } else {
+        set_disk(d, text, len, &st);
+    }
+    history_clear(&d->undo);
+    history_clear(&d->redo);
+    free(d->text);
+    d->text = text;
+    d->len = len;
+    set_base(d);
+    d->nchanged = 0;
+    d->revision++;
+    compile(d);
+    return true;
+}

@@ -1,0 +1,105 @@
+/* doc.h - one open file of the Mover Tool: its text (as loaded and as edited), the compiled
+ * object, diagnostics, undo and redo, and writing it back.  The C side owns all of it; the
+ * page only ever sees what doc_json.c and geometry.c make of it. */
+#ifndef MOVER_DOC_H
+#define MOVER_DOC_H
+
+#include <stdbool.h>
+#include <stddef.h>
+#include <stdint.h>
+#include <time.h>
+
+#include "npsoff/compiler.h"
+#include "npsoff/edit.h"
+#include "npsoff/runtime.h"
+
+/* One step of the history: bytes [off, off + old_len) of the text before were replaced by the
+ * new bytes.  Undo puts the old ones back: an edit and its undo give the original bytes. */
+typedef struct mover_change {
+    size_t off;
+    char *old_bytes, *new_bytes;
+    size_t old_len, new_len;
+} mover_change;
+
+typedef struct mover_history {
+    mover_change *items;
+    size_t n, cap;
+} mover_history;
+
+/* Bytes of the current text that differ from the text on disk, as ranges [first, last). */
+typedef struct mover_range {
+    uint32_t first, last;
+} mover_range;
+
+typedef struct mover_doc {
+    char *path;                 /* as given on the command line */
+    char *dir;                  /* its folder: textures and "save as" are relative to it */
+    bool binary;                /* a .offb: read-only, its text is the canonical form */
+    char *text;                 /* the current text, NUL-terminated */
+    size_t len;
+    char *disk;                 /* the file's bytes as last read or written */
+    size_t disk_len;
+    char *base;                 /* the text they stand for (the canonical text of a .offb) */
+    size_t base_len;
+    struct timespec disk_mtime; /* the file as last read or written */
+    long long disk_size;
+    bool disk_changed;          /* another program changed the file since */
+    npsoff_source *src;         /* the current text parsed (NULL when it does not parse) */
+    npsoff_diags *diags;        /* the current text's diagnostics */
+    bool stale;                 /* the current text has errors: the object is the last good one */
+    npsoff_env *env;            /* the compiled object, in an environment of its own */
+    npsoff_object_id obj;
+    mover_history undo, redo;
+    mover_range *changed;       /* lines changed against the disk text */
+    size_t nchanged;
+    uint64_t revision;          /* counts every change of the text */
+    uint32_t geometry_hash;     /* of what geometry.c sends: resent only when it changes */
+    double compile_ms;          /* the last recompile, for the status line and the benchmark */
+} mover_doc;
+
+/* Largest file the tool opens (a million-polygon object is ~120 MB of text). */
+#define MOVER_MAX_FILE ((size_t)1 << 30)
+/* The history keeps this many steps. */
+#define MOVER_MAX_HISTORY 500
+
+/* Opens and compiles a file; NULL with why[] filled when it cannot be read (a file with lint
+ * errors opens, with its diagnostics). */
+mover_doc *mover_doc_open(const char *path, char *why, size_t nwhy);
+void mover_doc_free(mover_doc *d);
+
+/* Replaces the text (an edit, undo, redo or reload), recompiling.  record: push the change on
+ * the undo history and clear redo.  False when memory ran out (nothing changed). */
+bool mover_doc_set_text(mover_doc *d, const char *text, size_t len, bool record);
+
+/* Applies edits to the current text (edit.h); false with why[] when they are refused. */
+bool mover_doc_edit(mover_doc *d, const npsoff_edit *edits, size_t n, char *why, size_t nwhy);
+bool mover_doc_undo(mover_doc *d);
+bool mover_doc_redo(mover_doc *d);
+
+/* The file's state on disk against what was loaded: sets disk_changed; returns it. */
+bool mover_doc_check_disk(mover_doc *d);
+
+typedef enum mover_save_status {
+    MOVER_SAVE_OK = 0,
+    MOVER_SAVE_ERRORS,          /* the text has lint errors: nothing written */
+    MOVER_SAVE_CONFLICT,        /* the file changed on disk since it was read: nothing written */
+    MOVER_SAVE_READ_ONLY,       /* a .offb: use save as */
+    MOVER_SAVE_BAD_NAME,        /* save as: not a plain new .off name in the file's folder */
+    MOVER_SAVE_EXISTS,          /* save as: the file exists */
+    MOVER_SAVE_IO               /* the write failed (why says how); the file is as it was */
+} mover_save_status;
+
+/* Writes the text over the file, atomically (a temporary file renamed over it); overwrite:
+ * even though it changed on disk. */
+mover_save_status mover_doc_save(mover_doc *d, bool overwrite, char *why, size_t nwhy);
+/* Writes a new file `name` (a plain file name ending in .off) beside the document, which then
+ * is that file. */
+mover_save_status mover_doc_save_as(mover_doc *d, const char *name, char *why, size_t nwhy);
+/* Reads the file again, dropping the edits (they can be redone from the history: no; the
+ * history is cleared). */
+bool mover_doc_reload(mover_doc *d, char *why, size_t nwhy);
+
+/* The compiled object's IR (the last good one), or NULL when the file never compiled. */
+const npsoff_ir *mover_doc_ir(const mover_doc *d);
+
+#endif

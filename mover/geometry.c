@@ -1,0 +1,260 @@
+/* geometry.c - the geometry frame: the runtime's triangles of the compiled object as float32
+ * positions and int16 normals, so the page draws exactly the polygons the compiler measured,
+ * with runs of one appearance and the lights each run is lit by. */
+#include "geometry.h"
+
+#include <math.h>
+#include <stdlib.h>
+#include <string.h>
+#include <zlib.h>
+
+#include "textures.h"
+
+#if defined(__BYTE_ORDER__) && __BYTE_ORDER__ != __ORDER_LITTLE_ENDIAN__
+#error "the frames are little-endian, written as the host stores them"
+#endif
+
+static size_t pad4(size_t n) { return (n + 3) & ~(size_t)3; }
+
+uint32_t mover_geometry_signature(const npsoff_ir *ir) {
+    uLong c = crc32(0L, Z_NULL, 0);
+    uint64_t counts[4] = {ir->nvertices, ir->ncorners, ir->npolygons, ir->nlines};
+    c = crc32(c, (const Bytef *)counts, sizeof counts);
+    const unsigned char *p = (const unsigned char *)ir->vertices;
+    size_t n = ir->nvertices * sizeof *ir->vertices;
+    while (n) { /* crc32 takes a uInt length */
+        uInt k = n > (1u << 30) ? (1u << 30) : (uInt)n;
+        c = crc32(c, p, k);
+        p += k;
+        n -= k;
+    }
+    p = (const unsigned char *)ir->corners;
+    n = ir->ncorners * sizeof *ir->corners;
+    while (n) {
+        uInt k = n > (1u << 30) ? (1u << 30) : (uInt)n;
+        c = crc32(c, p, k);
+        p += k;
+        n -= k;
+    }
+    return (uint32_t)c;
+}
+
+/* The lights each polygon is lit by: every light switched on (setlight) before its line, as
+ * formats/npsoff.md section 13 says ("lights stay on for the rest of the file").  Set k holds
+ * the lights of the first k setlight statements; polygon p has set k = how many stand before
+ * its line.  While the text does not parse (the object drawn is the last good one) no set
+ * has lights, and the page lights everything with its own lamp. */
+typedef struct lightsets {
+    uint32_t *offsets; /* nsets + 1 */
+    uint32_t *lights;
+    uint32_t nsets, nrefs;
+    uint32_t *set_lines; /* the line of setlight k (k from 0) */
+} lightsets;
+
+static uint32_t light_index(const npsoff_ir *ir, const char *name) {
+    for (size_t i = 0; name && i < ir->nlights; i++)
+        if (ir->lights[i].name && strcmp(ir->lights[i].name, name) == 0) return (uint32_t)i;
+    return NPSOFF_NONE;
+}
+
+static bool lightsets_build(const mover_doc *d, const npsoff_ir *ir, lightsets *ls) {
+    memset(ls, 0, sizeof *ls);
+    size_t ns = 0;
+    const npsoff_source_state *st = d->src ? npsoff_source_states(d->src, &ns) : NULL;
+    uint32_t nset = 0;
+    for (size_t i = 0; i < ns; i++) nset += strcmp(st[i].keyword, "setlight") == 0;
+    ls->nsets = nset + 1;
+    ls->offsets = calloc((size_t)ls->nsets + 1, sizeof *ls->offsets);
+    ls->set_lines = calloc((size_t)nset + 1, sizeof *ls->set_lines);
+    /* At most nset * (nset + 1) / 2 references, but no set holds more than the lights. */
+    size_t cap = (size_t)ls->nsets * (ir->nlights < nset ? ir->nlights : nset) + 1;
+    ls->lights = calloc(cap, sizeof *ls->lights);
+    if (!ls->offsets || !ls->set_lines || !ls->lights) return false;
+    uint32_t k = 0, on_n = 0;
+    uint32_t *on = calloc(ir->nlights + 1, sizeof *on);
+    if (!on) return false;
+    for (size_t i = 0; i < ns; i++) {
+        if (strcmp(st[i].keyword, "setlight") != 0) continue;
+        uint32_t li = light_index(ir, st[i].name);
+        bool have = li == NPSOFF_NONE;
+        for (uint32_t j = 0; j < on_n && !have; j++) have = on[j] == li;
+        if (!have && on_n < ir->nlights) on[on_n++] = li;
+        ls->set_lines[k] = st[i].line;
+        k++;
+        /* Set k is lights[offsets[k] .. offsets[k + 1]); set 0 is empty. */
+        ls->offsets[k] = ls->nrefs;
+        for (uint32_t j = 0; j < on_n && ls->nrefs < cap; j++) ls->lights[ls->nrefs++] = on[j];
+        ls->offsets[k + 1] = ls->nrefs;
+    }
+    free(on);
+    return true;
+}
+
+static void lightsets_free(lightsets *ls) {
+    free(ls->offsets);
+    free(ls->lights);
+    free(ls->set_lines);
+}
+
+/* The set for a polygon on `line`: how many setlight statements stand before it. */
+static uint32_t lightset_of(const lightsets *ls, uint32_t line) {
+    uint32_t lo = 0, hi = ls->nsets - 1; /* sets 0 .. nsets-1; set_lines has nsets-1 entries */
+    while (lo < hi) {
+        uint32_t mid = (lo + hi + 1) / 2;
+        if (ls->set_lines[mid - 1] < line) lo = mid;
+        else hi = mid - 1;
+    }
+    return lo;
+}
+
+typedef struct wbuf {
+    unsigned char *p;
+    size_t n;
+} wbuf;
+
+static void put(wbuf *b, const void *src, size_t n) {
+    memcpy(b->p + b->n, src, n);
+    b->n += n;
+}
+static void put_u32(wbuf *b, uint32_t v) { put(b, &v, 4); }
+static void align(wbuf *b) {
+    while (b->n & 3) b->p[b->n++] = 0;
+}
+
+unsigned char *mover_geometry_frame(const mover_doc *d, size_t index, size_t *len) {
+    const npsoff_ir *ir = mover_doc_ir(d);
+    if (!ir) return NULL;
+    size_t ntri = 0;
+    if (npsoff_object_triangles(d->env, d->obj, NPSOFF_FRAME_OBJECT, NULL, NULL, 0, &ntri) != NPSOFF_OK) return NULL;
+    if (ntri > UINT32_MAX / 9 || ir->npolygons >= UINT32_MAX) return NULL;
+    double *xyz = malloc((ntri ? ntri : 1) * 9 * sizeof *xyz);
+    double *nrm = malloc((ntri ? ntri : 1) * 3 * sizeof *nrm);
+    uint32_t *first = malloc((ir->npolygons + 1) * sizeof *first);
+    lightsets ls = {0};
+    bool ok = xyz && nrm && first && lightsets_build(d, ir, &ls);
+    size_t got = 0;
+    if (ok) ok = npsoff_object_triangles(d->env, d->obj, NPSOFF_FRAME_OBJECT, xyz, nrm, ntri, &got) == NPSOFF_OK &&
+                 got == ntri;
+    /* Each polygon's first triangle: an intact polygon of n >= 3 corners is n - 2 of them. */
+    size_t t = 0;
+    for (size_t i = 0; ok && i < ir->npolygons; i++) {
+        first[i] = (uint32_t)t;
+        uint32_t c = ir->polygons[i].count;
+        t += c >= 3 ? c - 2 : 0;
+    }
+    if (ok && t != ntri) ok = false; /* the runtime's fans and ours must agree */
+    if (ok) first[ir->npolygons] = (uint32_t)t;
+    /* Runs of polygons sharing material, texture, light model and lights. */
+    uint32_t (*runs)[6] = NULL;
+    size_t nruns = 0;
+    if (ok) {
+        runs = malloc((ir->npolygons ? ir->npolygons : 1) * sizeof *runs);
+        ok = runs != NULL;
+    }
+    for (size_t i = 0; ok && i < ir->npolygons; i++) {
+        const npsoff_polygon *p = &ir->polygons[i];
+        uint32_t set = lightset_of(&ls, p->line);
+        uint32_t key[4] = {p->material, p->texture, p->lmodel, set};
+        if (nruns && runs[nruns - 1][2] == key[0] && runs[nruns - 1][3] == key[1] && runs[nruns - 1][4] == key[2] &&
+            runs[nruns - 1][5] == key[3]) {
+            runs[nruns - 1][1] = first[i + 1] - runs[nruns - 1][0];
+            continue;
+        }
+        uint32_t *r = runs[nruns++];
+        r[0] = first[i];
+        r[1] = first[i + 1] - first[i];
+        r[2] = key[0];
+        r[3] = key[1];
+        r[4] = key[2];
+        r[5] = key[3];
+    }
+    size_t nseg = 0;
+    for (size_t i = 0; ok && i < ir->nlines; i++) nseg += ir->lines[i].count >= 2 ? ir->lines[i].count - 1 : 0;
+    size_t size = 0;
+    if (ok) {
+        size = MOVER_GEOMETRY_HEADER + ntri * 36 + pad4(ntri * 18) + (ir->npolygons + 1) * 4 + ir->npolygons * 8 +
+               nruns * 24 + ((size_t)ls.nsets + 1) * 4 + (size_t)ls.nrefs * 4 + nseg * 28;
+    }
+    wbuf b = {ok ? malloc(size) : NULL, 0};
+    if (!b.p) ok = false;
+    if (ok) {
+        uint32_t hdr[16] = {MOVER_GEOMETRY_MAGIC, MOVER_FRAME_VERSION, (uint32_t)index, d->geometry_hash,
+                            (uint32_t)ntri, (uint32_t)ir->npolygons, (uint32_t)nruns, (uint32_t)nseg,
+                            ls.nsets, ls.nrefs, 0, 0, 0, 0, 0, 0};
+        put(&b, hdr, sizeof hdr);
+        for (size_t i = 0; i < ntri * 9; i++) {
+            float f = (float)xyz[i];
+            put(&b, &f, 4);
+        }
+        for (size_t i = 0; i < ntri; i++)
+            for (int v = 0; v < 3; v++)
+                for (int k = 0; k < 3; k++) {
+                    double x = nrm[3 * i + (size_t)k];
+                    int16_t s = (int16_t)lrint((x > 1 ? 1 : x < -1 ? -1 : x) * 32767.0);
+                    put(&b, &s, 2);
+                }
+        align(&b);
+        put(&b, first, (ir->npolygons + 1) * 4);
+        for (size_t i = 0; i < ir->npolygons; i++) {
+            float br = (float)ir->polygons[i].break_threshold, be = (float)ir->polygons[i].bend_threshold;
+            put(&b, &br, 4);
+            put(&b, &be, 4);
+        }
+        for (size_t i = 0; i < nruns; i++) put(&b, runs[i], 24);
+        for (uint32_t i = 0; i <= ls.nsets; i++) put_u32(&b, ls.offsets[i]);
+        put(&b, ls.lights, (size_t)ls.nrefs * 4);
+        for (size_t i = 0; i < ir->nlines; i++) {
+            const npsoff_line *l = &ir->lines[i];
+            for (uint32_t k = 0; k + 1 < l->count; k++)
+                for (int e = 0; e < 2; e++) {
+                    size_t ci = (size_t)l->first + k + (uint32_t)e;
+                    uint32_t vi = ci < ir->ncorners ? ir->corners[ci] : 0;
+                    for (int c = 0; c < 3; c++) {
+                        float f = vi < ir->nvertices ? (float)ir->vertices[vi][c] : 0.0f;
+                        put(&b, &f, 4);
+                    }
+                }
+        }
+        for (size_t i = 0; i < ir->nlines; i++)
+            for (uint32_t k = 0; k + 1 < ir->lines[i].count; k++) put_u32(&b, ir->lines[i].material);
+        if (b.n != size) ok = false;
+    }
+    free(xyz);
+    free(nrm);
+    free(first);
+    free(runs);
+    lightsets_free(&ls);
+    if (!ok) {
+        free(b.p);
+        return NULL;
+    }
+    *len = b.n;
+    return b.p;
+}
+
+unsigned char *mover_texture_frame(const mover_doc *d, size_t index, size_t texture, size_t *len) {
+    const npsoff_ir *ir = mover_doc_ir(d);
+    if (!ir || texture >= ir->ntextures) return NULL;
+    mover_image_format f;
+    size_t n = 0;
+    mover_texture_info info;
+    unsigned char *img = mover_texture_load(d->dir, ir->textures[texture].file, &f, &n, &info);
+    if (!img) return NULL;
+    if (n > UINT32_MAX - 32) {
+        free(img);
+        return NULL;
+    }
+    unsigned char *out = malloc(32 + pad4(n));
+    if (!out) {
+        free(img);
+        return NULL;
+    }
+    uint32_t hdr[8] = {MOVER_TEXTURE_MAGIC, MOVER_FRAME_VERSION, (uint32_t)index, (uint32_t)texture, (uint32_t)f,
+                       info.width, info.height, (uint32_t)n};
+    memcpy(out, hdr, 32);
+    memcpy(out + 32, img, n);
+    memset(out + 32 + n, 0, pad4(n) - n);
+    free(img);
+    *len = 32 + pad4(n);
+    return out;
+}

@@ -1,0 +1,507 @@
+/* handler.c - the message handler: each message is parsed with jansson, checked against its
+ * schema in docs/mover-protocol.md (types, ranges, no unknown keys) before it touches any
+ * state, then carried out; every outcome is a reply, never a disconnect. */
+#include <math.h>
+#include <stdarg.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include <jansson.h>
+
+#include "app.h"
+#include "doc_json.h"
+#include "geometry.h"
+
+/* ---- replies ---- */
+
+static void add_reply(mover_replies *r, mover_dest to, bool binary, unsigned char *data, size_t len) {
+    if (!data) {
+        r->nomem = true;
+        return;
+    }
+    if (r->n == r->cap) {
+        size_t cap = r->cap ? 2 * r->cap : 8;
+        mover_reply *p = realloc(r->items, cap * sizeof *p);
+        if (!p) {
+            free(data);
+            r->nomem = true;
+            return;
+        }
+        r->items = p;
+        r->cap = cap;
+    }
+    r->items[r->n++] = (mover_reply){to, binary, data, len};
+}
+
+void mover_replies_clear(mover_replies *r) {
+    for (size_t i = 0; i < r->n; i++) free(r->items[i].data);
+    r->n = 0;
+    r->nomem = false;
+}
+
+void mover_replies_free(mover_replies *r) {
+    mover_replies_clear(r);
+    free(r->items);
+    r->items = NULL;
+    r->cap = 0;
+}
+
+/* Sends j (and releases it). */
+static void send_json(mover_app *app, mover_replies *r, mover_dest to, json_t *j) {
+    if (!j) {
+        r->nomem = true;
+        return;
+    }
+    size_t n = json_dumpb(j, NULL, 0, JSON_COMPACT);
+    unsigned char *b = n ? malloc(n) : NULL;
+    if (b && json_dumpb(j, (char *)b, n, JSON_COMPACT) != n) {
+        free(b);
+        b = NULL;
+    }
+    json_decref(j);
+    if (b) app->bytes_out += n;
+    add_reply(r, to, false, b, n);
+}
+
+static void send_error(mover_app *app, mover_replies *r, json_t *id, const char *code, const char *fmt, ...)
+#if defined(__GNUC__)
+    __attribute__((format(printf, 5, 6)))
+#endif
+    ;
+static void send_error(mover_app *app, mover_replies *r, json_t *id, const char *code, const char *fmt, ...) {
+    char msg[512];
+    va_list ap;
+    va_start(ap, fmt);
+    vsnprintf(msg, sizeof msg, fmt, ap);
+    va_end(ap);
+    json_t *j = json_object();
+    json_object_set_new(j, "type", json_string("error"));
+    json_object_set_new(j, "id", id ? json_incref(id) : json_null());
+    json_object_set_new(j, "code", json_string(code));
+    json_object_set_new(j, "message", json_string(msg));
+    send_json(app, r, MOVER_TO_SENDER, j);
+}
+
+static void send_ok(mover_app *app, mover_replies *r, json_t *id, json_t *extra) {
+    json_t *j = extra ? extra : json_object();
+    json_object_set_new(j, "type", json_string("reply"));
+    json_object_set_new(j, "id", id ? json_incref(id) : json_null());
+    json_object_set_new(j, "ok", json_true());
+    send_json(app, r, MOVER_TO_SENDER, j);
+}
+
+/* The document's state, its source when asked, its geometry and textures when they changed
+ * (or always, with force). */
+static void send_doc(mover_app *app, mover_replies *r, mover_dest to, size_t i, bool source, bool force) {
+    mover_doc *d = app->docs[i];
+    send_json(app, r, to, mover_doc_json(d, i));
+    if (source) send_json(app, r, to, mover_doc_source_json(d, i));
+    const npsoff_ir *ir = mover_doc_ir(d);
+    if (!ir) return;
+    bool changed = !app->geometry_valid[i] || app->geometry_sent[i] != d->geometry_hash;
+    if (!force && !changed) return;
+    size_t len = 0;
+    unsigned char *g = mover_geometry_frame(d, i, &len);
+    if (!g) {
+        r->nomem = true;
+        return;
+    }
+    add_reply(r, force && !changed ? to : MOVER_TO_ALL, true, g, len);
+    app->geometry_sent[i] = d->geometry_hash;
+    app->geometry_valid[i] = true;
+    for (size_t t = 0; t < ir->ntextures; t++) {
+        unsigned char *tx = mover_texture_frame(d, i, t, &len);
+        if (tx) add_reply(r, force && !changed ? to : MOVER_TO_ALL, true, tx, len);
+    }
+}
+
+/* ---- the schema ---- */
+
+typedef struct msg_ctx {
+    mover_app *app;
+    mover_replies *out;
+    json_t *id;
+    char why[300];
+} msg_ctx;
+
+static bool bad(msg_ctx *m, const char *fmt, ...)
+#if defined(__GNUC__)
+    __attribute__((format(printf, 2, 3)))
+#endif
+    ;
+static bool bad(msg_ctx *m, const char *fmt, ...) {
+    va_list ap;
+    va_start(ap, fmt);
+    vsnprintf(m->why, sizeof m->why, fmt, ap);
+    va_end(ap);
+    return false;
+}
+
+/* Every key of o is one of the NULL-terminated list. */
+static bool only_keys(msg_ctx *m, json_t *o, const char *what, const char *const *keys) {
+    const char *k;
+    json_t *v;
+    json_object_foreach(o, k, v) {
+        bool known = false;
+        for (const char *const *p = keys; *p && !known; p++) known = strcmp(k, *p) == 0;
+        if (!known) return bad(m, "%s: unknown key '%.60s'", what, k);
+    }
+    return true;
+}
+
+static bool short_string(msg_ctx *m, json_t *v, const char *what, size_t max, const char **out) {
+    if (!json_is_string(v)) return bad(m, "'%s' must be a string", what);
+    if (json_string_length(v) == 0 || json_string_length(v) > max)
+        return bad(m, "'%s' must be 1 to %zu bytes long", what, max);
+    *out = json_string_value(v);
+    return true;
+}
+
+static bool doc_index(msg_ctx *m, json_t *o, size_t *out) {
+    json_t *v = json_object_get(o, "doc");
+    if (!json_is_integer(v)) return bad(m, "'doc' must be an integer (a document index)");
+    json_int_t i = json_integer_value(v);
+    if (i < 0 || (size_t)i >= m->app->ndocs) return bad(m, "no document %lld (there are %zu)", (long long)i, m->app->ndocs);
+    *out = (size_t)i;
+    return true;
+}
+
+static const char *const editable_blocks[] = {"defphysics", "defforce", "defglobalforce", "defcontrol", "defmapping",
+                                              NULL};
+
+/* Storage for one message's parsed edits. */
+typedef struct edit_store {
+    npsoff_edit edits[MOVER_MAX_EDITS];
+    npsoff_edit_arg args[MOVER_MAX_EDITS][MOVER_MAX_ARGS];
+    npsoff_edit_field fields[MOVER_MAX_EDITS][MOVER_MAX_FIELDS];
+    npsoff_edit_arg field_args[MOVER_MAX_EDITS][MOVER_MAX_FIELDS][MOVER_MAX_ARGS];
+    size_t n;
+} edit_store;
+
+static bool parse_args(msg_ctx *m, json_t *a, const char *what, npsoff_edit_arg *out, size_t *n) {
+    if (!json_is_array(a)) return bad(m, "%s: 'args' must be an array", what);
+    if (json_array_size(a) > MOVER_MAX_ARGS) return bad(m, "%s: at most %d arguments", what, MOVER_MAX_ARGS);
+    size_t i;
+    json_t *v;
+    json_array_foreach(a, i, v) {
+        if (json_is_number(v)) {
+            double x = json_number_value(v);
+            if (!isfinite(x)) return bad(m, "%s: argument %zu is not finite", what, i + 1);
+            out[i] = (npsoff_edit_arg){false, x, NULL};
+        } else if (json_is_string(v)) {
+            if (json_string_length(v) == 0 || json_string_length(v) > 255)
+                return bad(m, "%s: argument %zu must be 1 to 255 bytes", what, i + 1);
+            out[i] = (npsoff_edit_arg){true, 0, json_string_value(v)};
+        } else {
+            return bad(m, "%s: argument %zu must be a number (SI) or a word", what, i + 1);
+        }
+    }
+    *n = json_array_size(a);
+    return true;
+}
+
+static bool parse_edit(msg_ctx *m, json_t *e, size_t k, edit_store *s) {
+    char what[32];
+    snprintf(what, sizeof what, "edit %zu", k + 1);
+    if (!json_is_object(e)) return bad(m, "%s must be an object", what);
+    static const char *const keys[] = {"op", "block", "name", "field", "occurrence", "args", "fields", NULL};
+    if (!only_keys(m, e, what, keys)) return false;
+    npsoff_edit *ed = &s->edits[k];
+    memset(ed, 0, sizeof *ed);
+    const char *op;
+    if (!short_string(m, json_object_get(e, "op"), "op", 32, &op)) return false;
+    if (strcmp(op, "set") == 0) ed->kind = NPSOFF_EDIT_SET_FIELD;
+    else if (strcmp(op, "remove") == 0) ed->kind = NPSOFF_EDIT_REMOVE_FIELD;
+    else if (strcmp(op, "add_block") == 0) ed->kind = NPSOFF_EDIT_ADD_BLOCK;
+    else if (strcmp(op, "remove_block") == 0) ed->kind = NPSOFF_EDIT_REMOVE_BLOCK;
+    else return bad(m, "%s: unknown op '%.40s' (set, remove, add_block, remove_block)", what, op);
+    if (!short_string(m, json_object_get(e, "block"), "block", 32, &ed->block)) return false;
+    bool allowed = false;
+    for (const char *const *b = editable_blocks; *b && !allowed; b++) allowed = strcmp(*b, ed->block) == 0;
+    if (!allowed) return bad(m, "%s: '%.40s' is not a block the tool edits", what, ed->block);
+    json_t *name = json_object_get(e, "name");
+    if (name && !json_is_null(name) && !short_string(m, name, "name", 255, &ed->name)) return false;
+    json_t *field = json_object_get(e, "field");
+    bool needs_field = ed->kind == NPSOFF_EDIT_SET_FIELD || ed->kind == NPSOFF_EDIT_REMOVE_FIELD;
+    if (needs_field && !short_string(m, field, "field", 64, &ed->field)) return false;
+    if (!needs_field && field) return bad(m, "%s: '%s' takes no 'field'", what, op);
+    json_t *occ = json_object_get(e, "occurrence");
+    if (occ) {
+        if (!json_is_integer(occ) || json_integer_value(occ) < 0 || json_integer_value(occ) > 100000)
+            return bad(m, "%s: 'occurrence' must be an integer from 0 to 100000", what);
+        ed->occurrence = (uint32_t)json_integer_value(occ);
+    }
+    json_t *args = json_object_get(e, "args");
+    if (ed->kind == NPSOFF_EDIT_SET_FIELD) {
+        if (!args) return bad(m, "%s: 'set' needs 'args'", what);
+        if (!parse_args(m, args, what, s->args[k], &ed->nargs)) return false;
+        ed->args = s->args[k];
+    } else if (args) {
+        return bad(m, "%s: '%s' takes no 'args'", what, op);
+    }
+    json_t *fields = json_object_get(e, "fields");
+    if (ed->kind == NPSOFF_EDIT_ADD_BLOCK) {
+        if (fields) {
+            if (!json_is_array(fields) || json_array_size(fields) > MOVER_MAX_FIELDS)
+                return bad(m, "%s: 'fields' must be an array of at most %d fields", what, MOVER_MAX_FIELDS);
+            size_t i;
+            json_t *f;
+            json_array_foreach(fields, i, f) {
+                static const char *const fkeys[] = {"field", "args", NULL};
+                if (!json_is_object(f)) return bad(m, "%s: field %zu must be an object", what, i + 1);
+                if (!only_keys(m, f, what, fkeys)) return false;
+                if (!short_string(m, json_object_get(f, "field"), "field", 64, &s->fields[k][i].field)) return false;
+                if (!parse_args(m, json_object_get(f, "args"), what, s->field_args[k][i], &s->fields[k][i].nargs))
+                    return false;
+                s->fields[k][i].args = s->field_args[k][i];
+            }
+            ed->fields = s->fields[k];
+            ed->nfields = json_array_size(fields);
+        }
+    } else if (fields) {
+        return bad(m, "%s: '%s' takes no 'fields'", what, op);
+    }
+    return true;
+}
+
+/* ---- the messages ---- */
+
+static json_t *info_json(const mover_doc *d, size_t i) {
+    const npsoff_ir *ir = mover_doc_ir(d);
+    json_t *o = json_object();
+    json_object_set_new(o, "doc", json_integer((json_int_t)i));
+    json_object_set_new(o, "path", json_string(d->path));
+    json_object_set_new(o, "errors", json_integer(npsoff_diags_errors(d->diags)));
+    json_object_set_new(o, "warnings", json_integer(npsoff_diags_warnings(d->diags)));
+    json_object_set_new(o, "stale", json_boolean(d->stale));
+    if (!ir) return o;
+    const npsoff_physics *p = &ir->physics;
+    json_object_set_new(o, "mass", json_real(p->mass));
+    json_object_set_new(o, "density", json_real(p->density));
+    json_t *c = json_array(), *in = json_array(), *v = json_array();
+    for (int k = 0; k < 3; k++) {
+        json_array_append_new(c, json_real(p->center_of_mass[k]));
+        json_array_append_new(v, json_real(p->viewpoint[k]));
+        json_t *row = json_array();
+        for (int l = 0; l < 3; l++) json_array_append_new(row, json_real(p->inertia[k][l]));
+        json_array_append_new(in, row);
+    }
+    json_object_set_new(o, "center_of_mass", c);
+    json_object_set_new(o, "inertia", in);
+    json_object_set_new(o, "viewpoint", v);
+    json_object_set_new(o, "elasticity", json_real(p->elasticity));
+    json_object_set_new(o, "bounding_radius", json_real(p->sphere_radius));
+    json_object_set_new(o, "polygons", json_integer((json_int_t)ir->npolygons));
+    json_t *f = json_array();
+    for (size_t k = 0; k < ir->nforces; k++) {
+        const npsoff_force *g = &ir->forces[k];
+        json_t *x = json_object();
+        json_object_set_new(x, "name", json_string(g->name ? g->name : ""));
+        json_t *or = json_array(), *di = json_array();
+        for (int l = 0; l < 3; l++) {
+            json_array_append_new(or, json_real(g->origin[l]));
+            json_array_append_new(di, json_real(g->direction[l]));
+        }
+        json_object_set_new(x, "origin", or);
+        json_object_set_new(x, "direction", di);
+        json_object_set_new(x, "magnitude", json_real(g->magnitude));
+        json_object_set_new(x, "asleep", json_boolean(g->asleep));
+        json_array_append_new(f, x);
+    }
+    json_object_set_new(o, "forces", f);
+    return o;
+}
+
+static void do_save_reply(msg_ctx *m, size_t i, mover_save_status st, const char *why) {
+    static const char *codes[] = {"ok", "save-errors", "save-conflict", "read-only", "bad-name", "exists", "io"};
+    if (st != MOVER_SAVE_OK) {
+        send_error(m->app, m->out, m->id, codes[st], "%s", why);
+        if (st == MOVER_SAVE_CONFLICT) send_doc(m->app, m->out, MOVER_TO_ALL, i, false, false);
+        return;
+    }
+    json_t *x = json_object();
+    json_object_set_new(x, "path", json_string(m->app->docs[i]->path));
+    send_ok(m->app, m->out, m->id, x);
+    send_doc(m->app, m->out, MOVER_TO_ALL, i, false, false);
+}
+
+static void welcome(mover_app *app, mover_replies *out, json_t *id) {
+    json_t *j = json_object();
+    json_object_set_new(j, "type", json_string("welcome"));
+    json_object_set_new(j, "id", id ? json_incref(id) : json_null());
+    json_object_set_new(j, "protocol", json_integer(MOVER_PROTOCOL));
+    json_object_set_new(j, "offc", json_string(NPSOFF_VERSION_STRING));
+    json_object_set_new(j, "docs", json_integer((json_int_t)app->ndocs));
+    json_object_set_new(j, "max_message", json_integer((json_int_t)MOVER_MAX_MESSAGE));
+    send_json(app, out, MOVER_TO_SENDER, j);
+    for (size_t i = 0; i < app->ndocs; i++) send_doc(app, out, MOVER_TO_SENDER, i, true, true);
+}
+
+static bool dispatch(msg_ctx *m, json_t *o, const char *type) {
+    mover_app *app = m->app;
+    size_t i = 0;
+    char why[512] = "";
+    if (strcmp(type, "hello") == 0 || strcmp(type, "ping") == 0) {
+        static const char *const keys[] = {"type", "v", "id", NULL};
+        if (!only_keys(m, o, type, keys)) return false;
+        if (type[0] == 'h') welcome(app, m->out, m->id);
+        else send_ok(app, m->out, m->id, NULL);
+        return true;
+    }
+    static const char *const doc_keys[] = {"type", "v", "id", "doc", NULL};
+    static const char *const edit_keys[] = {"type", "v", "id", "doc", "edits", NULL};
+    static const char *const save_keys[] = {"type", "v", "id", "doc", "overwrite", NULL};
+    static const char *const save_as_keys[] = {"type", "v", "id", "doc", "name", NULL};
+    if (strcmp(type, "get") == 0 || strcmp(type, "info") == 0 || strcmp(type, "undo") == 0 ||
+        strcmp(type, "redo") == 0 || strcmp(type, "reload") == 0) {
+        if (!only_keys(m, o, type, doc_keys) || !doc_index(m, o, &i)) return false;
+        mover_doc *d = app->docs[i];
+        if (strcmp(type, "get") == 0) {
+            send_ok(app, m->out, m->id, NULL);
+            send_doc(app, m->out, MOVER_TO_SENDER, i, true, true);
+        } else if (strcmp(type, "info") == 0) {
+            json_t *x = json_object();
+            json_object_set_new(x, "info", info_json(d, i));
+            send_ok(app, m->out, m->id, x);
+        } else if (strcmp(type, "reload") == 0) {
+            if (!mover_doc_reload(d, why, sizeof why)) {
+                send_error(app, m->out, m->id, "io", "%s", why);
+                return true;
+            }
+            send_ok(app, m->out, m->id, NULL);
+            send_doc(app, m->out, MOVER_TO_ALL, i, true, false);
+        } else {
+            bool undo = type[0] == 'u';
+            if (!(undo ? mover_doc_undo(d) : mover_doc_redo(d))) {
+                send_error(app, m->out, m->id, undo ? "nothing-to-undo" : "nothing-to-redo", "nothing to %s",
+                           undo ? "undo" : "redo");
+                return true;
+            }
+            send_ok(app, m->out, m->id, NULL);
+            send_doc(app, m->out, MOVER_TO_ALL, i, true, false);
+        }
+        return true;
+    }
+    if (strcmp(type, "edit") == 0) {
+        if (!only_keys(m, o, type, edit_keys) || !doc_index(m, o, &i)) return false;
+        json_t *edits = json_object_get(o, "edits");
+        if (!json_is_array(edits) || json_array_size(edits) == 0 || json_array_size(edits) > MOVER_MAX_EDITS)
+            return bad(m, "'edits' must be an array of 1 to %d edits", MOVER_MAX_EDITS);
+        edit_store *s = calloc(1, sizeof *s);
+        if (!s) {
+            m->out->nomem = true;
+            return true;
+        }
+        size_t k;
+        json_t *e;
+        bool ok = true;
+        json_array_foreach(edits, k, e) {
+            if (ok) ok = parse_edit(m, e, k, s);
+        }
+        if (!ok) {
+            free(s);
+            return false;
+        }
+        mover_doc *d = app->docs[i];
+        if (!mover_doc_edit(d, s->edits, json_array_size(edits), why, sizeof why)) {
+            free(s);
+            send_error(app, m->out, m->id, "edit-refused", "%s", why);
+            return true;
+        }
+        free(s);
+        json_t *x = json_object();
+        json_object_set_new(x, "revision", json_integer((json_int_t)d->revision));
+        json_object_set_new(x, "compile_ms", json_real(d->compile_ms));
+        send_ok(app, m->out, m->id, x);
+        send_doc(app, m->out, MOVER_TO_ALL, i, true, false);
+        return true;
+    }
+    if (strcmp(type, "save") == 0) {
+        if (!only_keys(m, o, type, save_keys) || !doc_index(m, o, &i)) return false;
+        json_t *ov = json_object_get(o, "overwrite");
+        if (ov && !json_is_boolean(ov)) return bad(m, "'overwrite' must be true or false");
+        mover_save_status st = mover_doc_save(app->docs[i], ov && json_is_true(ov), why, sizeof why);
+        do_save_reply(m, i, st, why);
+        return true;
+    }
+    if (strcmp(type, "save_as") == 0) {
+        if (!only_keys(m, o, type, save_as_keys) || !doc_index(m, o, &i)) return false;
+        const char *name;
+        if (!short_string(m, json_object_get(o, "name"), "name", 255, &name)) return false;
+        mover_save_status st = mover_doc_save_as(app->docs[i], name, why, sizeof why);
+        do_save_reply(m, i, st, why);
+        return true;
+    }
+    send_error(app, m->out, m->id, "unknown-type", "unknown message type '%.60s'", type);
+    return true;
+}
+
+void mover_handle(mover_app *app, const unsigned char *msg, size_t len, bool binary, mover_replies *out) {
+    msg_ctx m = {app, out, NULL, ""};
+    if (binary) {
+        send_error(app, out, NULL, "binary-refused", "the server reads only JSON text messages");
+        return;
+    }
+    if (len > MOVER_MAX_MESSAGE) {
+        mover_handle_oversize(app, len, out);
+        return;
+    }
+    json_error_t err;
+    json_t *o = json_loadb((const char *)msg, len, JSON_REJECT_DUPLICATES, &err);
+    if (!o) {
+        send_error(app, out, NULL, "bad-json", "not JSON: %s (at byte %d)", err.text, err.position);
+        return;
+    }
+    if (!json_is_object(o)) {
+        json_decref(o);
+        send_error(app, out, NULL, "bad-message", "a message is a JSON object");
+        return;
+    }
+    json_t *id = json_object_get(o, "id");
+    if (id && !(json_is_integer(id) && json_integer_value(id) >= 0 && json_integer_value(id) <= 9007199254740991LL)) {
+        json_decref(o);
+        send_error(app, out, NULL, "bad-message", "'id' must be an integer from 0 to 2^53 - 1");
+        return;
+    }
+    m.id = id;
+    json_t *v = json_object_get(o, "v");
+    if (v && !(json_is_integer(v) && json_integer_value(v) == MOVER_PROTOCOL)) {
+        send_error(app, out, id, "version", "this server speaks protocol version %d", MOVER_PROTOCOL);
+        json_decref(o);
+        return;
+    }
+    const char *type;
+    if (!short_string(&m, json_object_get(o, "type"), "type", 32, &type) || !dispatch(&m, o, type))
+        send_error(app, out, id, "bad-message", "%s", m.why);
+    json_decref(o);
+}
+
+void mover_handle_oversize(mover_app *app, size_t len, mover_replies *out) {
+    send_error(app, out, NULL, "too-large", "a message of %zu bytes is longer than the %zu the server reads", len,
+               MOVER_MAX_MESSAGE);
+}
+
+void mover_tick(mover_app *app, mover_replies *out) {
+    for (size_t i = 0; i < app->ndocs; i++) {
+        mover_doc *d = app->docs[i];
+        bool was = d->disk_changed;
+        if (mover_doc_check_disk(d) && !was) send_doc(app, out, MOVER_TO_ALL, i, false, false);
+    }
+}
+
+void mover_app_init(mover_app *app, mover_doc **docs, size_t ndocs) {
+    memset(app, 0, sizeof *app);
+    app->docs = docs;
+    app->ndocs = ndocs;
+    app->geometry_sent = calloc(ndocs ? ndocs : 1, sizeof *app->geometry_sent);
+    app->geometry_valid = calloc(ndocs ? ndocs : 1, sizeof *app->geometry_valid);
+}
+
+void mover_app_release(mover_app *app) {
+    for (size_t i = 0; i < app->ndocs; i++) mover_doc_free(app->docs[i]);
+    free(app->docs);
+    free(app->geometry_sent);
+    free(app->geometry_valid);
+    memset(app, 0, sizeof *app);
+}

@@ -1,0 +1,526 @@
+/* server.c - the Mover Tool's server: one libwebsockets event loop on the loopback addresses
+ * that serves the embedded page and one WebSocket protocol, and refuses (403) every request
+ * without the launch's token, with a foreign Host (DNS rebinding) or a foreign Origin.  The
+ * messages themselves go to the pure handler (handler.c); this file only moves bytes. */
+#ifndef _POSIX_C_SOURCE
+#define _POSIX_C_SOURCE 200809L
+#endif
+#ifndef _DEFAULT_SOURCE
+#define _DEFAULT_SOURCE /* getrandom */
+#endif
+
+#include <errno.h>
+#include <signal.h>
+#include <stdarg.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <sys/random.h>
+
+#include <libwebsockets.h>
+
+#include "app.h"
+#include "assets.h"
+#include "mover.h"
+
+#define PROTOCOL_NAME "offc-mover-1"
+/* A client whose unsent messages pass this is too slow (or not reading): it is dropped. */
+#define MAX_QUEUED ((size_t)1 << 30)
+#define HTTP_CHUNK 65536
+
+/* A message queued for one or more clients: LWS_PRE bytes of headroom, then the bytes. */
+typedef struct shared_msg {
+    int refs;
+    bool binary;
+    size_t len;
+    unsigned char *buf; /* LWS_PRE + len */
+} shared_msg;
+
+typedef struct qnode {
+    struct qnode *next;
+    shared_msg *m;
+} qnode;
+
+typedef struct client {
+    struct lws *wsi;
+    bool websocket;
+    /* HTTP: the asset being sent. */
+    const mover_asset *asset;
+    size_t sent;
+    /* WebSocket: the message being received, and what waits to be sent. */
+    unsigned char *rx;
+    size_t rx_len, rx_cap;
+    bool rx_oversize;
+    size_t rx_seen;
+    qnode *head, *tail;
+    size_t queued;
+    struct client *next_ws;
+} client;
+
+typedef struct server {
+    mover_app app;
+    const mover_hooks *hooks;
+    struct lws_context *ctx;
+    char token[33];
+    char cookie_name[48];
+    int port;
+    char hosts[4][80];  /* Host values accepted: "127.0.0.1:P", "localhost:P", "[::1]:P", the bind */
+    size_t nhosts;
+    client *clients;    /* the WebSocket clients */
+    lws_sorted_usec_list_t tick;
+} server;
+
+static volatile sig_atomic_t stop_requested;
+static struct lws_context *volatile running_ctx;
+
+void mover_stop(void) {
+    stop_requested = 1;
+    if (running_ctx) lws_cancel_service(running_ctx);
+}
+
+static void on_signal(int sig) {
+    (void)sig;
+    mover_stop();
+}
+
+static void logf_(server *s, bool error, const char *fmt, ...)
+#if defined(__GNUC__)
+    __attribute__((format(printf, 3, 4)))
+#endif
+    ;
+static void logf_(server *s, bool error, const char *fmt, ...) {
+    char buf[512];
+    va_list ap;
+    va_start(ap, fmt);
+    vsnprintf(buf, sizeof buf, fmt, ap);
+    va_end(ap);
+    if (s->hooks && s->hooks->log) s->hooks->log(s->hooks->user, error, buf);
+}
+
+/* ---- the security checks ---- */
+
+/* Compares in time independent of where the strings differ. */
+static bool same_secret(const char *a, const char *b) {
+    size_t na = strlen(a), nb = strlen(b);
+    unsigned char d = (unsigned char)(na != nb);
+    for (size_t i = 0; i < na && i < nb; i++) d |= (unsigned char)(a[i] ^ b[i]);
+    return d == 0;
+}
+
+static bool header(struct lws *wsi, enum lws_token_indexes t, char *buf, int n) {
+    int len = lws_hdr_total_length(wsi, t);
+    if (len <= 0 || len >= n) return false;
+    return lws_hdr_copy(wsi, buf, n, t) == len;
+}
+
+static bool host_ok(const server *s, const char *host) {
+    for (size_t i = 0; i < s->nhosts; i++)
+        if (strcmp(host, s->hosts[i]) == 0) return true;
+    return false;
+}
+
+static bool request_host_ok(const server *s, struct lws *wsi) {
+    char host[128];
+    return header(wsi, WSI_TOKEN_HOST, host, sizeof host) && host_ok(s, host);
+}
+
+/* The Origin of a WebSocket upgrade must be our own page's: "http://" + an accepted Host. */
+static bool origin_ok(const server *s, struct lws *wsi) {
+    char origin[160];
+    if (!header(wsi, WSI_TOKEN_ORIGIN, origin, sizeof origin)) return false;
+    if (strncmp(origin, "http://", 7) != 0) return false;
+    return host_ok(s, origin + 7);
+}
+
+/* Our cookie, with the token, among the request's cookies. */
+static bool cookie_ok(const server *s, struct lws *wsi) {
+    char c[2048];
+    if (!header(wsi, WSI_TOKEN_HTTP_COOKIE, c, sizeof c)) return false;
+    size_t nlen = strlen(s->cookie_name);
+    for (char *p = c; *p;) {
+        while (*p == ' ' || *p == ';') p++;
+        char *end = strchr(p, ';');
+        if (end) *end = '\0';
+        if (strncmp(p, s->cookie_name, nlen) == 0 && p[nlen] == '=' && same_secret(p + nlen + 1, s->token)) return true;
+        if (!end) break;
+        p = end + 1;
+    }
+    return false;
+}
+
+static int forbid(struct lws *wsi, const char *why) {
+    (void)why;
+    if (lws_return_http_status(wsi, HTTP_STATUS_FORBIDDEN, "403 Forbidden")) return -1;
+    return lws_http_transaction_completed(wsi) ? -1 : 0;
+}
+
+/* ---- HTTP ---- */
+
+static int add_header(struct lws *wsi, const char *name, const char *value, unsigned char **p, unsigned char *end) {
+    return lws_add_http_header_by_name(wsi, (const unsigned char *)name, (const unsigned char *)value,
+                                       (int)strlen(value), p, end);
+}
+
+static int common_headers(const server *s, struct lws *wsi, unsigned char **p, unsigned char *end) {
+    char csp[400];
+    snprintf(csp, sizeof csp,
+             "default-src 'self'; script-src 'self'; connect-src 'self' ws://localhost:%d ws://127.0.0.1:%d "
+             "ws://[::1]:%d; img-src 'self' blob: data:; style-src 'self' 'unsafe-inline'; frame-ancestors 'none'; "
+             "base-uri 'none'; form-action 'none'",
+             s->port, s->port, s->port);
+    return add_header(wsi, "cache-control:", "no-store", p, end) ||
+           add_header(wsi, "x-content-type-options:", "nosniff", p, end) ||
+           add_header(wsi, "referrer-policy:", "no-referrer", p, end) ||
+           add_header(wsi, "x-frame-options:", "DENY", p, end) ||
+           add_header(wsi, "content-security-policy:", csp, p, end);
+}
+
+/* The first request carries the token in its URL: it is answered with the cookie and a
+ * redirect to the same page without it, so the token leaves the address bar. */
+static int redirect_with_cookie(server *s, struct lws *wsi) {
+    unsigned char buf[LWS_PRE + 2048], *start = buf + LWS_PRE, *p = start, *end = buf + sizeof buf - 1;
+    char cookie[200];
+    snprintf(cookie, sizeof cookie, "%s=%s; HttpOnly; SameSite=Strict; Path=/", s->cookie_name, s->token);
+    if (lws_add_http_header_status(wsi, HTTP_STATUS_SEE_OTHER, &p, end) || add_header(wsi, "location:", "/", &p, end) ||
+        add_header(wsi, "set-cookie:", cookie, &p, end) || common_headers(s, wsi, &p, end) ||
+        lws_add_http_header_content_length(wsi, 0, &p, end) || lws_finalize_write_http_header(wsi, start, &p, end))
+        return -1;
+    return lws_http_transaction_completed(wsi) ? -1 : 0;
+}
+
+static int serve_http(server *s, client *c, struct lws *wsi, const char *uri) {
+    if (!request_host_ok(s, wsi)) return forbid(wsi, "host");
+    char arg[96];
+    /* The value follows "token=" in arg; lws returns where. */
+    const char *tok = lws_get_urlarg_by_name(wsi, "token=", arg, sizeof arg);
+    bool authorised = cookie_ok(s, wsi);
+    if (tok && same_secret(tok, s->token)) return redirect_with_cookie(s, wsi);
+    if (!authorised) return forbid(wsi, "token");
+    const mover_asset *a = mover_asset_find(uri);
+    if (!a) {
+        if (lws_return_http_status(wsi, HTTP_STATUS_NOT_FOUND, "404 Not Found")) return -1;
+        return lws_http_transaction_completed(wsi) ? -1 : 0;
+    }
+    unsigned char buf[LWS_PRE + 2048], *start = buf + LWS_PRE, *p = start, *end = buf + sizeof buf - 1;
+    if (lws_add_http_common_headers(wsi, HTTP_STATUS_OK, a->type, (lws_filepos_t)a->len, &p, end) ||
+        add_header(wsi, "content-encoding:", "gzip", &p, end) || common_headers(s, wsi, &p, end) ||
+        lws_finalize_write_http_header(wsi, start, &p, end))
+        return -1;
+    c->asset = a;
+    c->sent = 0;
+    lws_callback_on_writable(wsi);
+    return 0;
+}
+
+static int http_writeable(client *c, struct lws *wsi) {
+    if (!c->asset) return 0;
+    static unsigned char buf[LWS_PRE + HTTP_CHUNK];
+    size_t left = c->asset->len - c->sent, n = left < HTTP_CHUNK ? left : HTTP_CHUNK;
+    memcpy(buf + LWS_PRE, c->asset->data + c->sent, n);
+    bool last = n == left;
+    if (lws_write(wsi, buf + LWS_PRE, n, last ? LWS_WRITE_HTTP_FINAL : LWS_WRITE_HTTP) != (int)n) return -1;
+    c->sent += n;
+    if (last) {
+        c->asset = NULL;
+        return lws_http_transaction_completed(wsi) ? -1 : 0;
+    }
+    lws_callback_on_writable(wsi);
+    return 0;
+}
+
+/* ---- WebSocket ---- */
+
+static void msg_unref(shared_msg *m) {
+    if (--m->refs == 0) {
+        free(m->buf);
+        free(m);
+    }
+}
+
+static void queue(client *c, shared_msg *m) {
+    qnode *q = malloc(sizeof *q);
+    if (!q) return;
+    q->next = NULL;
+    q->m = m;
+    m->refs++;
+    if (c->tail) c->tail->next = q;
+    else c->head = q;
+    c->tail = q;
+    c->queued += m->len;
+    lws_callback_on_writable(c->wsi);
+}
+
+static void drop_queue(client *c) {
+    while (c->head) {
+        qnode *q = c->head;
+        c->head = q->next;
+        msg_unref(q->m);
+        free(q);
+    }
+    c->tail = NULL;
+    c->queued = 0;
+}
+
+/* Hands the handler's replies to their clients. */
+static void deliver(server *s, client *sender, mover_replies *r) {
+    for (size_t i = 0; i < r->n; i++) {
+        mover_reply *rep = &r->items[i];
+        shared_msg *m = malloc(sizeof *m);
+        unsigned char *buf = m ? malloc(LWS_PRE + rep->len) : NULL;
+        if (!buf) {
+            free(m);
+            continue;
+        }
+        memcpy(buf + LWS_PRE, rep->data, rep->len);
+        *m = (shared_msg){1, rep->binary, rep->len, buf};
+        if (rep->to == MOVER_TO_SENDER) {
+            if (sender) queue(sender, m);
+        } else {
+            for (client *c = s->clients; c; c = c->next_ws) queue(c, m);
+        }
+        msg_unref(m);
+    }
+    if (r->nomem) logf_(s, true, "out of memory building a reply");
+    mover_replies_clear(r);
+}
+
+static void remove_client(server *s, client *c) {
+    for (client **pp = &s->clients; *pp; pp = &(*pp)->next_ws)
+        if (*pp == c) {
+            *pp = c->next_ws;
+            break;
+        }
+    drop_queue(c);
+    free(c->rx);
+    c->rx = NULL;
+}
+
+static int ws_receive(server *s, client *c, struct lws *wsi, const void *in, size_t len) {
+    if (!c->rx_oversize) {
+        if (c->rx_len + len > MOVER_MAX_MESSAGE) {
+            c->rx_oversize = true; /* the rest is read and dropped; the reply says why */
+        } else {
+            if (c->rx_len + len > c->rx_cap) {
+                size_t cap = c->rx_cap ? c->rx_cap : 4096;
+                while (cap < c->rx_len + len) cap *= 2;
+                unsigned char *p = realloc(c->rx, cap);
+                if (!p) return -1;
+                c->rx = p;
+                c->rx_cap = cap;
+            }
+            memcpy(c->rx + c->rx_len, in, len);
+            c->rx_len += len;
+        }
+    }
+    c->rx_seen += len;
+    if (!lws_is_final_fragment(wsi) || lws_remaining_packet_payload(wsi) > 0) return 0;
+    mover_replies r = {0};
+    if (c->rx_oversize) mover_handle_oversize(&s->app, c->rx_seen, &r);
+    else mover_handle(&s->app, c->rx, c->rx_len, lws_frame_is_binary(wsi), &r);
+    c->rx_len = 0;
+    c->rx_seen = 0;
+    c->rx_oversize = false;
+    deliver(s, c, &r);
+    mover_replies_free(&r);
+    return 0;
+}
+
+static int ws_writeable(client *c, struct lws *wsi) {
+    if (!c->head) return 0;
+    qnode *q = c->head;
+    shared_msg *m = q->m;
+    if (lws_write(wsi, m->buf + LWS_PRE, m->len, m->binary ? LWS_WRITE_BINARY : LWS_WRITE_TEXT) < (int)m->len)
+        return -1;
+    c->head = q->next;
+    if (!c->head) c->tail = NULL;
+    c->queued -= m->len;
+    msg_unref(m);
+    free(q);
+    if (c->head) lws_callback_on_writable(wsi);
+    return 0;
+}
+
+static int callback(struct lws *wsi, enum lws_callback_reasons reason, void *user, void *in, size_t len) {
+    struct lws_vhost *vh = lws_get_vhost(wsi);
+    server *s = vh ? lws_get_vhost_user(vh) : NULL;
+    if (!s) s = lws_context_user(lws_get_context(wsi));
+    client *c = user;
+    switch (reason) {
+    case LWS_CALLBACK_HTTP: return serve_http(s, c, wsi, in ? (const char *)in : "/");
+    case LWS_CALLBACK_HTTP_WRITEABLE: return http_writeable(c, wsi);
+    case LWS_CALLBACK_HTTP_CONFIRM_UPGRADE:
+        /* The upgrade to the WebSocket: our Host, our Origin, our cookie, or 403. */
+        if (!in || strcmp((const char *)in, "websocket") != 0 || !request_host_ok(s, wsi) || !origin_ok(s, wsi) ||
+            !cookie_ok(s, wsi)) {
+            lws_return_http_status(wsi, HTTP_STATUS_FORBIDDEN, "403 Forbidden");
+            return 1;
+        }
+        return 0;
+    case LWS_CALLBACK_FILTER_PROTOCOL_CONNECTION:
+        /* Checked again at the protocol: the upgrade cannot skip the checks above. */
+        if (!request_host_ok(s, wsi) || !origin_ok(s, wsi) || !cookie_ok(s, wsi)) return 1;
+        return 0;
+    case LWS_CALLBACK_ESTABLISHED:
+        memset(c, 0, sizeof *c);
+        c->wsi = wsi;
+        c->websocket = true;
+        c->next_ws = s->clients;
+        s->clients = c;
+        return 0;
+    case LWS_CALLBACK_RECEIVE: return ws_receive(s, c, wsi, in, len);
+    case LWS_CALLBACK_SERVER_WRITEABLE:
+        if (c->queued > MAX_QUEUED) return -1;
+        return ws_writeable(c, wsi);
+    case LWS_CALLBACK_CLOSED: remove_client(s, c); return 0;
+    default: break;
+    }
+    return lws_callback_http_dummy(wsi, reason, user, in, len);
+}
+
+static const struct lws_protocols protocols[] = {
+    {"http", callback, sizeof(client), 0, 0, NULL, 0},
+    {PROTOCOL_NAME, callback, sizeof(client), 65536, 0, NULL, 0},
+    {NULL, NULL, 0, 0, 0, NULL, 0},
+};
+
+/* ---- the loop ---- */
+
+static void on_tick(lws_sorted_usec_list_t *sul) {
+    server *s = lws_container_of(sul, server, tick);
+    mover_replies r = {0};
+    mover_tick(&s->app, &r);
+    deliver(s, NULL, &r);
+    mover_replies_free(&r);
+    lws_sul_schedule(s->ctx, 0, &s->tick, on_tick, 1 * LWS_US_PER_SEC);
+}
+
+static server *log_target;
+static void lws_log(int level, const char *line) {
+    if (!log_target) return;
+    char buf[300];
+    snprintf(buf, sizeof buf, "libwebsockets: %s", line);
+    size_t n = strlen(buf);
+    while (n && (buf[n - 1] == '\n' || buf[n - 1] == '\r')) buf[--n] = '\0';
+    logf_(log_target, level == LLL_ERR, "%s", buf);
+}
+
+static bool make_token(char out[33]) {
+    unsigned char r[16];
+    size_t got = 0;
+    while (got < sizeof r) {
+        ssize_t k = getrandom(r + got, sizeof r - got, 0);
+        if (k < 0 && errno == EINTR) continue;
+        if (k <= 0) return false;
+        got += (size_t)k;
+    }
+    static const char hex[] = "0123456789abcdef";
+    for (size_t i = 0; i < sizeof r; i++) {
+        out[2 * i] = hex[r[i] >> 4];
+        out[2 * i + 1] = hex[r[i] & 15];
+    }
+    out[32] = '\0';
+    return true;
+}
+
+static struct lws_vhost *vhost(server *s, const char *name, const char *iface, int port, bool v6) {
+    struct lws_context_creation_info info;
+    memset(&info, 0, sizeof info);
+    info.vhost_name = name;
+    info.iface = iface;
+    info.port = port;
+    info.protocols = protocols;
+    info.user = s;
+    info.options = v6 ? LWS_SERVER_OPTION_IPV6_V6ONLY_MODIFY | LWS_SERVER_OPTION_IPV6_V6ONLY_VALUE
+                      : LWS_SERVER_OPTION_DISABLE_IPV6;
+    return lws_create_vhost(s->ctx, &info);
+}
+
+static bool is_loopback(const char *a) { return strcmp(a, "127.0.0.1") == 0 || strcmp(a, "::1") == 0 || strcmp(a, "localhost") == 0; }
+
+int mover_run(const mover_options *o, const mover_hooks *hooks) {
+    server *s = calloc(1, sizeof *s);
+    if (!s) return 2;
+    s->hooks = hooks;
+    mover_doc **docs = calloc(o->nfiles ? o->nfiles : 1, sizeof *docs);
+    if (!docs) {
+        free(s);
+        return 2;
+    }
+    for (size_t i = 0; i < o->nfiles; i++) {
+        char why[512];
+        docs[i] = mover_doc_open(o->files[i], why, sizeof why);
+        if (!docs[i]) {
+            logf_(s, true, "%s", why);
+            for (size_t k = 0; k < i; k++) mover_doc_free(docs[k]);
+            free(docs);
+            free(s);
+            return 1;
+        }
+    }
+    mover_app_init(&s->app, docs, o->nfiles);
+    if (!make_token(s->token)) {
+        logf_(s, true, "cannot read random bytes for the token: %s", strerror(errno));
+        mover_app_release(&s->app);
+        free(s);
+        return 2;
+    }
+    log_target = s;
+    lws_set_log_level(LLL_ERR, lws_log);
+    struct lws_context_creation_info info;
+    memset(&info, 0, sizeof info);
+    info.options = LWS_SERVER_OPTION_EXPLICIT_VHOSTS;
+    info.user = s;
+    s->ctx = lws_create_context(&info);
+    int rc = 0;
+    const char *bind = o->bind && !is_loopback(o->bind) ? o->bind : NULL;
+    struct lws_vhost *v4 = NULL;
+    if (!s->ctx) {
+        logf_(s, true, "cannot start the server");
+        rc = 2;
+    } else if (bind) {
+        logf_(s, false, "warning: listening on %s, not only on this machine's loopback: anyone who can reach it "
+                        "and has the token can edit the files",
+              bind);
+        v4 = vhost(s, "bind", bind, o->port, strchr(bind, ':') != NULL);
+        if (!v4) logf_(s, true, "cannot listen on %s port %d", bind, o->port), rc = 2;
+    } else {
+        v4 = vhost(s, "loopback4", "127.0.0.1", o->port, false);
+        if (!v4) logf_(s, true, "cannot listen on 127.0.0.1 port %d", o->port), rc = 2;
+    }
+    if (rc == 0) {
+        s->port = lws_get_vhost_listen_port(v4);
+        snprintf(s->cookie_name, sizeof s->cookie_name, "offc_mover_%d", s->port);
+        snprintf(s->hosts[s->nhosts++], sizeof s->hosts[0], "127.0.0.1:%d", s->port);
+        snprintf(s->hosts[s->nhosts++], sizeof s->hosts[0], "localhost:%d", s->port);
+        snprintf(s->hosts[s->nhosts++], sizeof s->hosts[0], "[::1]:%d", s->port);
+        if (bind) {
+            bool v6 = strchr(bind, ':') != NULL;
+            snprintf(s->hosts[s->nhosts++], sizeof s->hosts[0], v6 ? "[%s]:%d" : "%s:%d", bind, s->port);
+        } else if (!vhost(s, "loopback6", "::1", s->port, true)) {
+            /* No IPv6 loopback here: 127.0.0.1 serves alone. */
+        }
+        char url[256];
+        const char *shown = bind ? bind : "127.0.0.1";
+        snprintf(url, sizeof url, strchr(shown, ':') ? "http://[%s]:%d/?token=%s" : "http://%s:%d/?token=%s", shown,
+                 s->port, s->token);
+        struct sigaction sa;
+        memset(&sa, 0, sizeof sa);
+        sa.sa_handler = on_signal;
+        sigaction(SIGINT, &sa, NULL);
+        sigaction(SIGTERM, &sa, NULL);
+        signal(SIGPIPE, SIG_IGN);
+        running_ctx = s->ctx;
+        lws_sul_schedule(s->ctx, 0, &s->tick, on_tick, 1 * LWS_US_PER_SEC);
+        if (hooks && hooks->ready) hooks->ready(hooks->user, url);
+        while (!stop_requested)
+            if (lws_service(s->ctx, 0) < 0) break;
+        running_ctx = NULL;
+        lws_sul_cancel(&s->tick);
+    }
+    if (s->ctx) lws_context_destroy(s->ctx);
+    log_target = NULL;
+    stop_requested = 0;
+    mover_app_release(&s->app);
+    free(s);
+    return rc;
+}
