@@ -291,6 +291,27 @@ fuzz: deps $(FUZZ_DIR)/fuzz_parse $(FUZZ_DIR)/fuzz_load $(SEEDS_LOAD).stamp
 	  -print_final_stats=1 $(FUZZ_DIR)/corpus-parse examples tests/golden tests/golden/rules
 	$(FUZZ_DIR)/fuzz_load -max_total_time=$(FUZZ_SECONDS) -max_len=65536 -timeout=10 -rss_limit_mb=2048 \
 	  -print_final_stats=1 $(FUZZ_DIR)/corpus-load $(SEEDS_LOAD)
+	$(MAKE) --no-print-directory mover-fuzz
+
+# The Mover Tool's message handler (mover/handler.c) as a libFuzzer target, against the jet.
+# A block of its own: a short run in mover-fuzz-smoke (make check), a long one in mover-fuzz.
+FUZZ_MOVER_SRC := tests/fuzz/fuzz_mover.c mover/doc.c mover/doc_json.c mover/geometry.c mover/handler.c \
+                  mover/textures.c $(COMMON_SRC) $(GRAMMAR_SRC) $(COMPILER_SRC) $(FORMATS_SRC) $(RUNTIME_SRC)
+$(FUZZ_DIR)/fuzz_mover: $(FUZZ_MOVER_SRC) $(FUZZ_DIR)/fuzz_parse $(wildcard mover/*.h)
+	$(FUZZ_CC) $(FUZZ_CFLAGS) -Imover $(JANSSON_CFLAGS) -o $@ $(FUZZ_MOVER_SRC) $(FUZZ_DIR)/gen/parser.c \
+	  $(FUZZ_DIR)/gen/lexer.c $(JANSSON_LIBS) $(UDUNITS_LIBS) $(ZLIB_LIBS) -lm -pthread
+
+mover-fuzz-smoke: deps $(FUZZ_DIR)/fuzz_mover
+	@mkdir -p $(FUZZ_DIR)/corpus-mover
+	@rc=0; $(FUZZ_DIR)/fuzz_mover -max_total_time=10 -max_len=8192 -timeout=10 -rss_limit_mb=2048 \
+	  -print_final_stats=1 $(FUZZ_DIR)/corpus-mover tests/fuzz/mover-seeds \
+	  > $(FUZZ_DIR)/smoke-mover.log 2>&1 || rc=$$?; tail -8 $(FUZZ_DIR)/smoke-mover.log; \
+	  [ $$rc -eq 0 ] || { echo "mover-fuzz-smoke: the fuzzer failed (exit $$rc); see $(FUZZ_DIR)/smoke-mover.log"; exit 1; }
+
+mover-fuzz: deps $(FUZZ_DIR)/fuzz_mover
+	@mkdir -p $(FUZZ_DIR)/corpus-mover
+	$(FUZZ_DIR)/fuzz_mover -max_total_time=$(FUZZ_SECONDS) -max_len=8192 -timeout=10 -rss_limit_mb=2048 \
+	  -print_final_stats=1 $(FUZZ_DIR)/corpus-mover tests/fuzz/mover-seeds
 
 # ---- the two commands of the README ----
 demo: all

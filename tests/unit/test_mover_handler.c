@@ -1,0 +1,408 @@
+/* test_mover_handler.c - the Mover Tool's message handler called directly (no sockets): each
+ * message gives the exact state change and replies; bad messages change nothing; save-back
+ * writes exactly the expected text, lint-clean, and undo gives the original bytes. */
+#include <jansson.h>
+#include <math.h>
+#include <setjmp.h>
+#include <stdarg.h>
+#include <stddef.h>
+#include <stdint.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <sys/stat.h>
+#include <unistd.h>
+
+#include <cmocka.h>
+
+#include "app.h"
+#include "doc.h"
+#include "geometry.h"
+#include "npsoff/compiler.h"
+#include "testutil.h"
+
+static char dir[256];
+static char path[300];
+static char *original;
+static size_t original_len;
+
+static void write_file(const char *p, const char *text, size_t n) {
+    FILE *f = fopen(p, "wb");
+    assert_non_null(f);
+    assert_int_equal(fwrite(text, 1, n, f), n);
+    fclose(f);
+}
+
+/* A fresh copy of the jet in a scratch folder, opened in an app. */
+static int setup(void **state) {
+    static mover_app app;
+    snprintf(dir, sizeof dir, "/tmp/offc-mover-handler-XXXXXX");
+    if (!mkdtemp(dir)) return -1;
+    snprintf(path, sizeof path, "%s/jet.off", dir);
+    original = tu_read_file("examples/jet.off", &original_len);
+    write_file(path, original, original_len);
+    char why[256];
+    mover_doc **docs = calloc(1, sizeof *docs);
+    docs[0] = mover_doc_open(path, why, sizeof why);
+    if (!docs[0]) return -1;
+    mover_app_init(&app, docs, 1);
+    *state = &app;
+    return 0;
+}
+
+static int teardown(void **state) {
+    mover_app_release(*state);
+    char cmd[400];
+    snprintf(cmd, sizeof cmd, "rm -rf '%s'", dir);
+    if (system(cmd) != 0) return -1;
+    free(original);
+    return 0;
+}
+
+/* Sends one message; returns the replies. */
+static mover_replies call(mover_app *app, const char *msg) {
+    mover_replies r = {0};
+    mover_handle(app, (const unsigned char *)msg, strlen(msg), false, &r);
+    assert_false(r.nomem);
+    return r;
+}
+
+/* Reply k as JSON (the caller decrefs). */
+static json_t *reply_json(const mover_replies *r, size_t k) {
+    assert_true(k < r->n);
+    assert_false(r->items[k].binary);
+    json_error_t e;
+    json_t *j = json_loadb((const char *)r->items[k].data, r->items[k].len, 0, &e);
+    assert_non_null(j);
+    return j;
+}
+
+static const char *type_of(json_t *j) { return json_string_value(json_object_get(j, "type")); }
+
+/* The value of a physics field in a doc message. */
+static json_t *physics_field(json_t *doc, const char *name) {
+    json_t *fields = json_object_get(json_object_get(doc, "physics"), "fields");
+    size_t i;
+    json_t *f;
+    json_array_foreach(fields, i, f) if (strcmp(json_string_value(json_object_get(f, "field")), name) == 0) return f;
+    fail_msg("no physics field %s", name);
+    return NULL;
+}
+
+/* One error reply to the sender with this code, and nothing else. */
+static void expect_error(mover_app *app, const char *msg, const char *code) {
+    mover_doc *d = app->docs[0];
+    uint64_t rev = d->revision;
+    size_t len = d->len;
+    mover_replies r = call(app, msg);
+    assert_int_equal(r.n, 1);
+    assert_int_equal(r.items[0].to, MOVER_TO_SENDER);
+    json_t *j = reply_json(&r, 0);
+    assert_string_equal(type_of(j), "error");
+    assert_string_equal(json_string_value(json_object_get(j, "code")), code);
+    assert_non_null(json_string_value(json_object_get(j, "message")));
+    json_decref(j);
+    mover_replies_free(&r);
+    assert_int_equal(d->revision, rev);
+    assert_int_equal(d->len, len);
+    assert_memory_equal(d->text, original, len < original_len ? len : original_len);
+}
+
+/* hello: the welcome, then the document, its source and its geometry frame. */
+static void test_hello(void **state) {
+    mover_app *app = *state;
+    mover_replies r = call(app, "{\"type\":\"hello\",\"v\":1,\"id\":1}");
+    assert_true(r.n >= 4);
+    json_t *w = reply_json(&r, 0);
+    assert_string_equal(type_of(w), "welcome");
+    assert_int_equal(json_integer_value(json_object_get(w, "protocol")), 1);
+    assert_int_equal(json_integer_value(json_object_get(w, "id")), 1);
+    json_decref(w);
+    json_t *doc = reply_json(&r, 1);
+    assert_string_equal(type_of(doc), "doc");
+    assert_true(json_real_value(json_array_get(json_object_get(physics_field(doc, "mass_amount"), "value"), 0)) == 16000);
+    assert_true(json_is_true(json_object_get(physics_field(doc, "mass_amount"), "given")));
+    assert_int_equal(json_integer_value(json_object_get(physics_field(doc, "mass_amount"), "line")), 52);
+    assert_int_equal(json_array_size(json_object_get(doc, "forces")), 6);
+    assert_int_equal(json_integer_value(json_object_get(doc, "errors")), 0);
+    json_decref(doc);
+    json_t *src = reply_json(&r, 2);
+    assert_string_equal(type_of(src), "source");
+    const char *text = json_string_value(json_array_get(json_array_get(json_object_get(src, "chunks"), 0), 1));
+    assert_string_equal(text, original);
+    json_decref(src);
+    /* The geometry: the jet's 155 polygons, fanned into triangles as the runtime fans them. */
+    assert_true(r.items[3].binary);
+    uint32_t hdr[16];
+    memcpy(hdr, r.items[3].data, sizeof hdr);
+    assert_int_equal(hdr[0], MOVER_GEOMETRY_MAGIC);
+    assert_int_equal(hdr[1], 1);
+    assert_int_equal(hdr[5], 155);
+    size_t tri = 0;
+    const npsoff_ir *ir = mover_doc_ir(app->docs[0]);
+    for (size_t i = 0; i < ir->npolygons; i++) tri += ir->polygons[i].count - 2;
+    assert_int_equal(hdr[4], tri);
+    mover_replies_free(&r);
+}
+
+/* Malformed, unknown and oversized messages: an error reply each, nothing changed. */
+static void test_bad_messages(void **state) {
+    mover_app *app = *state;
+    expect_error(app, "{\"type\":\"edit\"", "bad-json");
+    expect_error(app, "[1,2]", "bad-message");
+    expect_error(app, "{\"type\":\"fly\"}", "unknown-type");
+    expect_error(app, "{\"type\":\"hello\",\"v\":2}", "version");
+    expect_error(app, "{\"type\":\"undo\",\"doc\":7}", "bad-message");
+    expect_error(app, "{\"type\":\"undo\",\"doc\":0,\"extra\":1}", "bad-message");
+    expect_error(app, "{\"type\":\"undo\",\"doc\":0,\"doc\":0}", "bad-json");
+    expect_error(app, "{\"type\":\"edit\",\"doc\":0,\"edits\":[]}", "bad-message");
+    expect_error(app,
+                 "{\"type\":\"edit\",\"doc\":0,\"edits\":[{\"op\":\"set\",\"block\":\"defsphere\",\"field\":"
+                 "\"radius\",\"args\":[1]}]}",
+                 "bad-message");
+    expect_error(app,
+                 "{\"type\":\"edit\",\"doc\":0,\"edits\":[{\"op\":\"set\",\"block\":\"defphysics\",\"field\":"
+                 "\"mass_amount\",\"args\":[\"heavy\"]}]}",
+                 "edit-refused");
+    expect_error(app, "{\"type\":\"undo\",\"doc\":0}", "nothing-to-undo");
+    /* A binary frame and an oversized message. */
+    mover_replies r = {0};
+    mover_handle(app, (const unsigned char *)"\x01\x02", 2, true, &r);
+    json_t *j = reply_json(&r, 0);
+    assert_string_equal(json_string_value(json_object_get(j, "code")), "binary-refused");
+    json_decref(j);
+    mover_replies_free(&r);
+    mover_handle_oversize(app, MOVER_MAX_MESSAGE + 1, &r);
+    j = reply_json(&r, 0);
+    assert_string_equal(json_string_value(json_object_get(j, "code")), "too-large");
+    json_decref(j);
+    mover_replies_free(&r);
+    /* Not one byte of the text changed. */
+    assert_int_equal(app->docs[0]->len, original_len);
+    assert_memory_equal(app->docs[0]->text, original, original_len);
+}
+
+/* An edit: a reply to the sender, the new state to every client; the mass changes and
+ * nothing else does (the jet gives its inertia); undo gives back the original bytes. */
+static void test_edit_undo_redo(void **state) {
+    mover_app *app = *state;
+    mover_doc *d = app->docs[0];
+    mover_replies r = call(app, "{\"type\":\"edit\",\"id\":5,\"doc\":0,\"edits\":[{\"op\":\"set\",\"block\":"
+                                "\"defphysics\",\"field\":\"mass_amount\",\"args\":[17500]}]}");
+    assert_int_equal(r.n, 3); /* reply, doc, source: the geometry did not change */
+    json_t *ok = reply_json(&r, 0);
+    assert_string_equal(type_of(ok), "reply");
+    assert_int_equal(r.items[0].to, MOVER_TO_SENDER);
+    assert_int_equal(json_integer_value(json_object_get(ok, "id")), 5);
+    json_decref(ok);
+    json_t *doc = reply_json(&r, 1);
+    assert_int_equal(r.items[1].to, MOVER_TO_ALL);
+    assert_true(json_real_value(json_array_get(json_object_get(physics_field(doc, "mass_amount"), "value"), 0)) == 17500);
+    assert_true(json_real_value(json_array_get(json_object_get(physics_field(doc, "inertia"), "value"), 0)) == 35000);
+    json_t *changed = json_object_get(doc, "changed_lines");
+    assert_int_equal(json_array_size(changed), 1);
+    assert_int_equal(json_integer_value(json_array_get(json_array_get(changed, 0), 0)), 52);
+    assert_int_equal(json_integer_value(json_array_get(json_array_get(changed, 0), 1)), 52);
+    assert_true(json_is_true(json_object_get(doc, "dirty")));
+    json_decref(doc);
+    mover_replies_free(&r);
+    assert_non_null(strstr(d->text, "    mass_amount 17500\n    mass_center 0.0 0.0 0.0\n"));
+    assert_int_equal(d->len, original_len - 2); /* "16000.0" became "17500" */
+
+    r = call(app, "{\"type\":\"undo\",\"doc\":0}");
+    mover_replies_free(&r);
+    assert_int_equal(d->len, original_len);
+    assert_memory_equal(d->text, original, original_len);
+    assert_int_equal(d->nchanged, 0);
+    r = call(app, "{\"type\":\"redo\",\"doc\":0}");
+    mover_replies_free(&r);
+    assert_non_null(strstr(d->text, "mass_amount 17500\n"));
+    r = call(app, "{\"type\":\"undo\",\"doc\":0}");
+    mover_replies_free(&r);
+    assert_memory_equal(d->text, original, original_len);
+}
+
+/* "Back to computed": removing mass_center makes the compiler compute it again. */
+static void test_back_to_computed(void **state) {
+    mover_app *app = *state;
+    mover_replies r = call(app, "{\"type\":\"edit\",\"doc\":0,\"edits\":[{\"op\":\"remove\",\"block\":"
+                                "\"defphysics\",\"field\":\"mass_center\"}]}");
+    json_t *doc = reply_json(&r, 1);
+    json_t *f = physics_field(doc, "mass_center");
+    assert_true(json_is_false(json_object_get(f, "given")));
+    assert_true(json_is_true(json_object_get(f, "computed")));
+    /* The hull's uniform-density centroid, as the example's comment says: (-0.003, -0.004, 0). */
+    double x = json_real_value(json_array_get(json_object_get(f, "value"), 0));
+    assert_true(x < -0.002 && x > -0.004);
+    json_decref(doc);
+    mover_replies_free(&r);
+    assert_null(strstr(app->docs[0]->text, "mass_center"));
+    r = call(app, "{\"type\":\"undo\",\"doc\":0}");
+    mover_replies_free(&r);
+    assert_memory_equal(app->docs[0]->text, original, original_len);
+}
+
+/* Save: the exact expected text on disk, lint-clean; a save with errors writes nothing. */
+static void test_save(void **state) {
+    mover_app *app = *state;
+    mover_replies r =
+        call(app, "{\"type\":\"edit\",\"doc\":0,\"edits\":[{\"op\":\"add_block\",\"block\":\"defforce\",\"name\":"
+                  "\"brake\",\"fields\":[{\"field\":\"force_origin\",\"args\":[-2,1,0]},{\"field\":"
+                  "\"force_direction\",\"args\":[-1,0,0]},{\"field\":\"force_magnitude\",\"args\":[2500]}]}]}");
+    mover_replies_free(&r);
+    r = call(app, "{\"type\":\"save\",\"id\":9,\"doc\":0}");
+    json_t *j = reply_json(&r, 0);
+    assert_string_equal(type_of(j), "reply");
+    json_decref(j);
+    mover_replies_free(&r);
+    size_t n;
+    char *disk = tu_read_file(path, &n);
+    const char *block = "\n"
+                        "defforce brake\n"
+                        "    force_origin -2 1 0\n"
+                        "    force_direction -1 0 0\n"
+                        "    force_magnitude 2500\n"
+                        "defend\n";
+    assert_int_equal(n, original_len + strlen(block));
+    /* Everything before the rudder's defend and after it is the original, byte for byte. */
+    const char *anchor = strstr(original, "    force_magnitude_constraints -5000.0 5000.0\ndefend\n");
+    assert_non_null(anchor);
+    size_t cut = (size_t)(anchor - original) + strlen("    force_magnitude_constraints -5000.0 5000.0\ndefend\n");
+    assert_memory_equal(disk, original, cut);
+    assert_memory_equal(disk + cut, block, strlen(block));
+    assert_memory_equal(disk + cut + strlen(block), original + cut, original_len - cut);
+    npsoff_diags *sink = npsoff_diags_new(0);
+    assert_int_equal(npsoff_lint_file(path, NULL, sink, NULL), NPSOFF_OK);
+    assert_int_equal(npsoff_diags_errors(sink), 0);
+    assert_int_equal(npsoff_diags_warnings(sink), 0);
+    npsoff_diags_free(sink);
+    free(disk);
+
+    /* A negative mass is an error: the save is refused and the file stays as it was. */
+    r = call(app, "{\"type\":\"edit\",\"doc\":0,\"edits\":[{\"op\":\"set\",\"block\":\"defphysics\",\"field\":"
+                  "\"mass_amount\",\"args\":[-5]}]}");
+    json_t *doc = reply_json(&r, 1);
+    assert_true(json_integer_value(json_object_get(doc, "errors")) > 0);
+    assert_true(json_is_true(json_object_get(doc, "stale")));
+    json_decref(doc);
+    mover_replies_free(&r);
+    r = call(app, "{\"type\":\"save\",\"doc\":0}");
+    j = reply_json(&r, 0);
+    assert_string_equal(json_string_value(json_object_get(j, "code")), "save-errors");
+    json_decref(j);
+    mover_replies_free(&r);
+    disk = tu_read_file(path, &n);
+    assert_int_equal(n, original_len + strlen(block));
+    free(disk);
+    r = call(app, "{\"type\":\"undo\",\"doc\":0}");
+    mover_replies_free(&r);
+}
+
+/* Another program changes the file: the save is refused until the user overwrites. */
+static void test_conflict(void **state) {
+    mover_app *app = *state;
+    size_t n;
+    char *disk = tu_read_file(path, &n);
+    sleep(0); /* the modification time below differs anyway: the size does */
+    write_file(path, "/* changed */\n", 14);
+    mover_replies r = {0};
+    mover_tick(app, &r);
+    assert_int_equal(r.n, 1);
+    json_t *doc = reply_json(&r, 0);
+    assert_true(json_is_true(json_object_get(doc, "disk_changed")));
+    json_decref(doc);
+    mover_replies_free(&r);
+    r = call(app, "{\"type\":\"save\",\"doc\":0}");
+    json_t *j = reply_json(&r, 0);
+    assert_string_equal(json_string_value(json_object_get(j, "code")), "save-conflict");
+    json_decref(j);
+    mover_replies_free(&r);
+    char *now = tu_read_file(path, &n);
+    assert_string_equal(now, "/* changed */\n");
+    free(now);
+    r = call(app, "{\"type\":\"save\",\"doc\":0,\"overwrite\":true}");
+    j = reply_json(&r, 0);
+    assert_string_equal(type_of(j), "reply");
+    json_decref(j);
+    mover_replies_free(&r);
+    now = tu_read_file(path, &n);
+    assert_string_equal(now, disk);
+    free(now);
+    free(disk);
+    assert_false(app->docs[0]->disk_changed);
+}
+
+/* Save as: only a plain new .off name in the same folder. */
+static void test_save_as(void **state) {
+    mover_app *app = *state;
+    static const char *bad[] = {"../x.off", "/tmp/x.off", "x.txt", ".hidden.off", "a/b.off", "x y.off"};
+    for (size_t i = 0; i < sizeof bad / sizeof bad[0]; i++) {
+        char msg[200];
+        snprintf(msg, sizeof msg, "{\"type\":\"save_as\",\"doc\":0,\"name\":\"%s\"}", bad[i]);
+        mover_replies r = call(app, msg);
+        json_t *j = reply_json(&r, 0);
+        assert_string_equal(json_string_value(json_object_get(j, "code")), "bad-name");
+        json_decref(j);
+        mover_replies_free(&r);
+    }
+    mover_replies r = call(app, "{\"type\":\"save_as\",\"doc\":0,\"name\":\"jet.off\"}");
+    json_t *j = reply_json(&r, 0);
+    assert_string_equal(json_string_value(json_object_get(j, "code")), "exists");
+    json_decref(j);
+    mover_replies_free(&r);
+    r = call(app, "{\"type\":\"save_as\",\"doc\":0,\"name\":\"jet2.off\"}");
+    j = reply_json(&r, 0);
+    assert_string_equal(type_of(j), "reply");
+    json_decref(j);
+    mover_replies_free(&r);
+    char p2[400];
+    snprintf(p2, sizeof p2, "%s/jet2.off", dir);
+    size_t n;
+    char *t = tu_read_file(p2, &n);
+    assert_int_equal(n, app->docs[0]->len);
+    free(t);
+    assert_string_equal(app->docs[0]->path, p2);
+}
+
+/* A computed inertia follows the mass (the same shape, a new density): the cube. */
+static void test_mass_moves_inertia(void **state) {
+    (void)state;
+    char why[256];
+    char p[300];
+    snprintf(p, sizeof p, "%s/cube.off", dir);
+    size_t n;
+    char *t = tu_read_file("examples/cube.off", &n);
+    write_file(p, t, n);
+    free(t);
+    mover_doc **docs = calloc(1, sizeof *docs);
+    docs[0] = mover_doc_open(p, why, sizeof why);
+    assert_non_null(docs[0]);
+    mover_app app;
+    mover_app_init(&app, docs, 1);
+    double i0 = mover_doc_ir(docs[0])->physics.inertia[0][0];
+    double c0 = mover_doc_ir(docs[0])->physics.center_of_mass[1];
+    mover_replies r = call(&app, "{\"type\":\"edit\",\"doc\":0,\"edits\":[{\"op\":\"set\",\"block\":\"defphysics\","
+                                 "\"field\":\"mass_amount\",\"args\":[1400]}]}");
+    mover_replies_free(&r);
+    const npsoff_ir *ir = mover_doc_ir(docs[0]);
+    assert_true(ir->physics.mass == 1400);
+    assert_true(fabs(ir->physics.inertia[0][0] - 2 * i0) < 1e-9 * i0);
+    assert_true(ir->physics.center_of_mass[1] == c0);
+    assert_true(ir->physics.computed & NPSOFF_COMPUTED_INERTIA);
+    assert_false(ir->physics.computed & NPSOFF_COMPUTED_MASS);
+    mover_app_release(&app);
+}
+
+int main(void) {
+    const struct CMUnitTest tests[] = {
+        cmocka_unit_test(test_hello),
+        cmocka_unit_test(test_bad_messages),
+        cmocka_unit_test(test_edit_undo_redo),
+        cmocka_unit_test(test_back_to_computed),
+        cmocka_unit_test(test_save),
+        cmocka_unit_test(test_conflict),
+        cmocka_unit_test(test_save_as),
+        cmocka_unit_test(test_mass_moves_inertia),
+    };
+    return cmocka_run_group_tests(tests, setup, teardown);
+}

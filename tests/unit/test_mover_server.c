@@ -1,0 +1,289 @@
+/* test_mover_server.c - the security rules of `offc mover`, over a real socket to a running
+ * server: no token, a wrong token, a foreign Host, a foreign Origin, oversized and malformed
+ * messages, a client vanishing mid-message -> refused (403 or an error reply), the state
+ * unchanged, the connection kept; two clients see the same state; SIGTERM stops it cleanly. */
+#define _GNU_SOURCE
+#include <setjmp.h>
+#include <signal.h>
+#include <stdarg.h>
+#include <stddef.h>
+#include <stdint.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <cmocka.h>
+
+#include "mover_client.h"
+#include "testcli.h"
+
+static pid_t server_pid;
+static int port;
+static char token[64];
+static char cookie[128];
+static char host[64];
+static char origin[96];
+static char file[PATH_MAX];
+
+/* Starts offc mover on a copy of the jet; reads the URL from the first line of stdout. */
+static int start(void **state) {
+    tcli_scratch_setup(state);
+    snprintf(file, sizeof file, "%s", at("jet.off"));
+    size_t n;
+    char *t = tu_read_file("examples/jet.off", &n);
+    tcli_write(file, t, n);
+    free(t);
+    int out[2];
+    if (pipe(out) != 0) return -1;
+    server_pid = fork();
+    if (server_pid == 0) {
+        dup2(out[1], 1);
+        close(out[0]);
+        execl(tcli_offc, tcli_offc, "mover", "--no-open", file, (char *)NULL);
+        _exit(127);
+    }
+    close(out[1]);
+    char line[256];
+    size_t k = 0;
+    while (k + 1 < sizeof line && read(out[0], line + k, 1) == 1 && line[k] != '\n') k++;
+    line[k] = '\0';
+    close(out[0]);
+    if (sscanf(line, "http://127.0.0.1:%d/?token=%63s", &port, token) != 2) {
+        fprintf(stderr, "unexpected first line: '%s'\n", line);
+        return -1;
+    }
+    if (strlen(token) != 32) return -1; /* 128 bits, in hex */
+    snprintf(cookie, sizeof cookie, "offc_mover_%d=%s", port, token);
+    snprintf(host, sizeof host, "127.0.0.1:%d", port);
+    snprintf(origin, sizeof origin, "http://127.0.0.1:%d", port);
+    return 0;
+}
+
+static int stop(void **state) {
+    if (server_pid > 0) {
+        kill(server_pid, SIGTERM);
+        waitpid(server_pid, NULL, 0);
+    }
+    return tcli_scratch_teardown(state);
+}
+
+static int ws(void) {
+    int st;
+    int fd = mc_ws_open(port, host, origin, cookie, &st);
+    assert_int_equal(st, 101);
+    return fd;
+}
+
+/* The document's revision and mass, through the API. */
+static void state_of(int fd, long *revision, double *mass) {
+    char *m = mc_ws_call(fd, "{\"type\":\"info\",\"id\":77,\"doc\":0}", 77, NULL);
+    assert_non_null(m);
+    const char *p = strstr(m, "\"mass\":");
+    assert_non_null(p);
+    *mass = strtod(p + 7, NULL);
+    free(m);
+    m = mc_ws_call(fd, "{\"type\":\"get\",\"id\":78,\"doc\":0}", 78, NULL);
+    assert_non_null(m);
+    free(m);
+    bool bin;
+    /* get sends the doc right after its reply */
+    m = mc_ws_recv(fd, &bin, NULL, 5000);
+    assert_non_null(m);
+    p = strstr(m, "\"revision\":");
+    assert_non_null(p);
+    *revision = strtol(p + 11, NULL, 10);
+    free(m);
+    /* and the source and geometry: drained */
+    for (int i = 0; i < 2; i++) free(mc_ws_recv(fd, &bin, NULL, 5000));
+}
+
+static void test_http_needs_token(void **state) {
+    (void)state;
+    char head[4096], h[300], path[128];
+    assert_int_equal(mc_get(port, "/", host, NULL, head, sizeof head), 403);
+    assert_int_equal(mc_get(port, "/index.html", host, NULL, head, sizeof head), 403);
+    assert_int_equal(mc_get(port, "/?token=0123456789abcdef0123456789abcdef", host, NULL, head, sizeof head), 403);
+    snprintf(h, sizeof h, "Cookie: offc_mover_%d=0123456789abcdef0123456789abcdef\r\n", port);
+    assert_int_equal(mc_get(port, "/", host, h, head, sizeof head), 403);
+    /* The right token: the cookie, HttpOnly and SameSite=Strict, and a redirect without it. */
+    snprintf(path, sizeof path, "/?token=%s", token);
+    assert_int_equal(mc_get(port, path, host, NULL, head, sizeof head), 303);
+    char want[200];
+    snprintf(want, sizeof want, "set-cookie: %s; HttpOnly; SameSite=Strict; Path=/", cookie);
+    assert_non_null(strstr(head, want));
+    assert_non_null(strstr(head, "location: /\r\n"));
+    snprintf(h, sizeof h, "Cookie: other=1; %s\r\n", cookie);
+    assert_int_equal(mc_get(port, "/", host, h, head, sizeof head), 200);
+    assert_non_null(strstr(head, "content-security-policy: default-src 'self'"));
+    /* Only the embedded files: no paths from the request reach the disk. */
+    assert_int_equal(mc_get(port, "/../../etc/passwd", host, h, head, sizeof head), 404);
+    assert_int_equal(mc_get(port, "/jet.off", host, h, head, sizeof head), 404);
+    assert_int_equal(mc_get(port, "/vendor/", host, h, head, sizeof head), 404);
+}
+
+static void test_http_host(void **state) {
+    (void)state;
+    char head[4096], h[300], path[128];
+    snprintf(h, sizeof h, "Cookie: %s\r\n", cookie);
+    assert_int_equal(mc_get(port, "/", "evil.example:80", h, head, sizeof head), 403);
+    char other[64];
+    snprintf(other, sizeof other, "127.0.0.1:%d", port + 1);
+    assert_int_equal(mc_get(port, "/", other, h, head, sizeof head), 403);
+    snprintf(path, sizeof path, "/?token=%s", token);
+    assert_int_equal(mc_get(port, path, "attacker.test", NULL, head, sizeof head), 403);
+    snprintf(other, sizeof other, "localhost:%d", port);
+    assert_int_equal(mc_get(port, "/", other, h, head, sizeof head), 200);
+}
+
+static void test_websocket_refusals(void **state) {
+    (void)state;
+    int st;
+    assert_int_equal(mc_ws_open(port, host, origin, NULL, &st), -1);
+    assert_int_equal(st, 403);
+    char bad[128];
+    snprintf(bad, sizeof bad, "offc_mover_%d=ffffffffffffffffffffffffffffffff", port);
+    assert_int_equal(mc_ws_open(port, host, origin, bad, &st), -1);
+    assert_int_equal(st, 403);
+    assert_int_equal(mc_ws_open(port, host, "http://evil.example", cookie, &st), -1);
+    assert_int_equal(st, 403);
+    assert_int_equal(mc_ws_open(port, host, NULL, cookie, &st), -1);
+    assert_int_equal(st, 403);
+    assert_int_equal(mc_ws_open(port, "evil.example", origin, cookie, &st), -1);
+    assert_int_equal(st, 403);
+    int fd = ws();
+    close(fd);
+}
+
+/* Malformed and oversized messages: an error reply, nothing changed, the connection kept. */
+static void test_bad_messages_keep_connection(void **state) {
+    (void)state;
+    int fd = ws();
+    long rev0, rev;
+    double mass0, mass;
+    state_of(fd, &rev0, &mass0);
+    assert_true(mass0 == 16000);
+    bool bin;
+    assert_true(mc_ws_text(fd, "{not json"));
+    char *m = mc_ws_recv(fd, &bin, NULL, 5000);
+    assert_non_null(strstr(m, "\"code\":\"bad-json\""));
+    free(m);
+    /* 300 KB of valid JSON is still too large; sent in fragments. */
+    size_t big = 300 * 1024;
+    char *b = malloc(big);
+    memset(b, ' ', big);
+    b[0] = '[';
+    b[big - 1] = ']';
+    assert_true(mc_ws_frame(fd, 1, b, big / 2, false));
+    assert_true(mc_ws_frame(fd, 0, b + big / 2, big - big / 2, true));
+    free(b);
+    m = mc_ws_recv(fd, &bin, NULL, 5000);
+    assert_non_null(m);
+    assert_non_null(strstr(m, "\"code\":\"too-large\""));
+    free(m);
+    assert_true(mc_ws_frame(fd, 2, "\x00\x01", 2, true));
+    m = mc_ws_recv(fd, &bin, NULL, 5000);
+    assert_non_null(strstr(m, "\"code\":\"binary-refused\""));
+    free(m);
+    m = mc_ws_call(fd,
+                   "{\"type\":\"edit\",\"id\":3,\"doc\":0,\"edits\":[{\"op\":\"set\",\"block\":\"defphysics\","
+                   "\"field\":\"mass_amount\",\"args\":[1,2]}]}",
+                   3, NULL);
+    assert_non_null(strstr(m, "\"code\":\"edit-refused\""));
+    free(m);
+    m = mc_ws_call(fd, "{\"type\":\"ping\",\"id\":4}", 4, NULL);
+    assert_non_null(strstr(m, "\"type\":\"reply\""));
+    free(m);
+    state_of(fd, &rev, &mass);
+    assert_int_equal(rev, rev0);
+    assert_true(mass == mass0);
+    close(fd);
+}
+
+/* A client that sends half an edit and vanishes changes nothing. */
+static void test_vanish_mid_message(void **state) {
+    (void)state;
+    int fd = ws();
+    long rev0, rev;
+    double mass0, mass;
+    state_of(fd, &rev0, &mass0);
+    const char *edit = "{\"type\":\"edit\",\"id\":5,\"doc\":0,\"edits\":[{\"op\":\"set\",\"block\":\"defphysics\","
+                       "\"field\":\"mass_amount\",\"args\":[999]}]}";
+    assert_true(mc_ws_frame(fd, 1, edit, strlen(edit) / 2, false)); /* a first fragment only */
+    close(fd);
+    /* And one whose frame header promises more bytes than it sends. */
+    fd = ws();
+    unsigned char h[8] = {0x81, 0x80 | 126, 0x10, 0x00, 1, 2, 3, 4};
+    assert_true(mc_write(fd, h, sizeof h));
+    assert_true(mc_write(fd, "{\"type\"", 7));
+    close(fd);
+    usleep(200000);
+    fd = ws();
+    state_of(fd, &rev, &mass);
+    assert_int_equal(rev, rev0);
+    assert_true(mass == mass0);
+    close(fd);
+}
+
+/* Two tabs: an edit from one reaches the other; both then read the same state. */
+static void test_two_clients(void **state) {
+    (void)state;
+    int a = ws(), b = ws();
+    char *m = mc_ws_call(a,
+                         "{\"type\":\"edit\",\"id\":6,\"doc\":0,\"edits\":[{\"op\":\"set\",\"block\":\"defphysics\","
+                         "\"field\":\"mass_amount\",\"args\":[17000]}]}",
+                         6, NULL);
+    assert_non_null(strstr(m, "\"ok\":true"));
+    free(m);
+    bool bin;
+    m = mc_ws_recv(b, &bin, NULL, 5000); /* the broadcast */
+    assert_non_null(m);
+    assert_non_null(strstr(m, "\"type\":\"doc\""));
+    assert_non_null(strstr(m, "\"dirty\":true"));
+    free(m);
+    free(mc_ws_recv(b, &bin, NULL, 5000)); /* its source */
+    long ra, rb;
+    double ma, mb;
+    state_of(a, &ra, &ma);
+    state_of(b, &rb, &mb);
+    assert_int_equal(ra, rb);
+    assert_true(ma == 17000 && mb == 17000);
+    m = mc_ws_call(a, "{\"type\":\"undo\",\"id\":7,\"doc\":0}", 7, NULL);
+    free(m);
+    close(a);
+    close(b);
+}
+
+/* SIGTERM: a clean stop, exit status 0. */
+static void test_sigterm(void **state) {
+    (void)state;
+    assert_int_equal(kill(server_pid, SIGTERM), 0);
+    int status = 0;
+    assert_int_equal(waitpid(server_pid, &status, 0), server_pid);
+    server_pid = 0;
+    assert_true(WIFEXITED(status));
+    assert_int_equal(WEXITSTATUS(status), 0);
+    /* The file was not touched by any of the above. */
+    size_t n1, n2;
+    char *a = tu_read_file(file, &n1), *b = tu_read_file("examples/jet.off", &n2);
+    assert_int_equal(n1, n2);
+    assert_memory_equal(a, b, n1);
+    free(a);
+    free(b);
+}
+
+int main(int argc, char **argv) {
+    (void)argc;
+    tcli_init(argv[0], "offc-mover-server");
+    const struct CMUnitTest tests[] = {
+        cmocka_unit_test(test_http_needs_token),
+        cmocka_unit_test(test_http_host),
+        cmocka_unit_test(test_websocket_refusals),
+        cmocka_unit_test(test_bad_messages_keep_connection),
+        cmocka_unit_test(test_vanish_mid_message),
+        cmocka_unit_test(test_two_clients),
+        cmocka_unit_test(test_sigterm),
+    };
+    return cmocka_run_group_tests(tests, start, stop);
+}
