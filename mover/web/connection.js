@@ -1,0 +1,68 @@
+// connection.js - the WebSocket to the server: requests with ids answered by promises, and
+// every message the server sends put into the store.
+import { store, update } from './store.js';
+import { frameKind, decodeGeometry, decodeTexture } from './frames.js';
+import { S } from './strings.js';
+
+let socket = null;
+let nextId = 1;
+const pending = new Map();
+
+export function connect() {
+  return new Promise((resolve) => {
+    socket = new WebSocket(`ws://${location.host}/`, 'offc-mover-1');
+    socket.binaryType = 'arraybuffer';
+    socket.onopen = () => {
+      performance.mark('mover:ws-open'); update('connection', { connected: true, status: S.connected }); resolve(request({ type: 'hello' })); };
+    socket.onclose = () => {
+      update('connection', { connected: false, status: S.disconnected, statusError: true });
+      for (const [, p] of pending) p.reject(new Error(S.disconnected));
+      pending.clear();
+    };
+    socket.onmessage = (ev) => receive(ev.data);
+  });
+}
+
+// Sends a request; resolves with its reply (or its welcome), rejects with its error.
+export function request(msg) {
+  const id = nextId++;
+  return new Promise((resolve, reject) => {
+    pending.set(id, { resolve, reject });
+    socket.send(JSON.stringify({ v: 1, id, ...msg }));
+  });
+}
+
+function settle(m) {
+  const p = pending.get(m.id);
+  if (!p) return;
+  pending.delete(m.id);
+  if (m.type === 'error') { const e = new Error(m.message); e.code = m.code; p.reject(e); } else p.resolve(m);
+}
+
+function receive(data) {
+  if (data instanceof ArrayBuffer) {
+    const kind = frameKind(data);
+    if (kind === 'geometry') {
+      performance.mark('mover:geometry');
+      const g = decodeGeometry(data);
+      const geometry = store.geometry.slice();
+      geometry[g.doc] = g;
+      update('geometry', { geometry });
+    } else if (kind === 'texture') {
+      const t = decodeTexture(data);
+      const textures = store.textures.slice();
+      textures[t.doc] = (textures[t.doc] || []).slice();
+      textures[t.doc][t.index] = t;
+      update('texture', { textures });
+    }
+    return;
+  }
+  const m = JSON.parse(data);
+  switch (m.type) {
+    case 'welcome': performance.mark('mover:welcome'); update('welcome', { welcome: m }); settle(m); break;
+    case 'doc': { const docs = store.docs.slice(); docs[m.doc] = m; update('doc', { docs }); break; }
+    case 'source': { const sources = store.sources.slice(); sources[m.doc] = m; update('source', { sources }); break; }
+    case 'reply': case 'error': settle(m); break;
+    default: break;
+  }
+}

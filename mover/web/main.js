@@ -1,0 +1,94 @@
+// main.js - starts the page: the connection, the store's views (3-D view, overlays, forces,
+// panels, diagnostics, source) and a small scripting hook (window.mover) that speaks the same
+// protocol, for scripts and the browser tests.
+import * as THREE from '/vendor/three.module.js';
+import GUI from '/vendor/lil-gui.esm.js';
+import { S } from './strings.js';
+import { store, update, subscribe, currentDoc, currentGeometry } from './store.js';
+import { connect, request } from './connection.js';
+import * as actions from './actions.js';
+import { View3D } from './view3d.js';
+import { ObjectView } from './object_view.js';
+import { Overlays } from './overlays.js';
+import { ForcesView } from './forces_view.js';
+import { filePanel } from './panel_file.js';
+import { viewPanel, setView } from './panel_view.js';
+import { physicsPanel } from './panel_physics.js';
+import { forcesPanel } from './panel_forces.js';
+import { controlsPanel } from './panel_controls.js';
+import { diagnosticsView } from './diagnostics_view.js';
+import { SourceView } from './source_view.js';
+import { polygonOfTriangle } from './frames.js';
+
+performance.mark('mover:main');
+const view = new View3D(document.getElementById('view'));
+performance.mark('mover:view');
+const objectView = new ObjectView(view);
+new Overlays(view);
+const forces = new ForcesView(view);
+const gui = new GUI({ container: document.getElementById('side'), title: S.title });
+filePanel(gui);
+viewPanel(gui, view);
+physicsPanel(gui);
+forcesPanel(gui);
+controlsPanel(gui);
+performance.mark('mover:panels');
+const source = new SourceView(document.getElementById('source'));
+diagnosticsView(document.getElementById('diagnostics'), source);
+
+const statusEl = document.getElementById('status');
+const select = document.getElementById('doc-select');
+select.onchange = () => { update('current', { current: Number(select.value) }); framed = -1; frame(); };
+let framed = -1;
+
+// Frames the object the first time its document arrives.
+function frame() {
+  const d = currentDoc();
+  if (!d?.physics || framed === store.current) return;
+  framed = store.current;
+  view.setBounds(new THREE.Vector3(...d.physics.sphere_center), d.physics.sphere_radius);
+  view.preset(store.view.preset);
+}
+
+subscribe((what) => {
+  if (what === 'status' || what === 'connection') {
+    statusEl.textContent = store.status;
+    statusEl.classList.toggle('error', store.statusError);
+  }
+  if (what === 'doc' || what === 'welcome') {
+    const names = store.docs.map((d, i) => `<option value="${i}">${(d?.path || '').replace(/[<&>"]/g, '')}</option>`);
+    if (select.options.length !== names.length) select.innerHTML = names.join('');
+    select.value = String(store.current);
+    frame();
+  }
+});
+
+// The first frame with the object in it, for the benchmark and the tests.
+view.onRender.push(() => {
+  if (window.mover.firstFrame || !objectView.mesh) return;
+  window.mover.firstFrame = performance.timeOrigin + performance.now();
+});
+
+window.mover = {
+  store, request, actions, firstFrame: 0,
+  setView: (changes) => setView(view, changes),
+  select: (kind, name) => update('selection', { selection: { ...store.selection, [kind]: name } }),
+  gizmo: (mode) => update('gizmo', { gizmo: mode }),
+  // What is under a pixel of the window: the point, its polygon and the polygon's normal as
+  // the server sent it.
+  pick(x, y) {
+    const hit = forces.pick(x, y);
+    const g = currentGeometry();
+    if (!hit || !g) return null;
+    const tri = hit.faceIndex, poly = polygonOfTriangle(g, tri);
+    const n = [0, 1, 2].map((k) => g.normals[9 * tri + k] / 32767);
+    const run = g.runs.find((r) => tri >= r.first && tri < r.first + r.count);
+    return { point: hit.point.toArray(), triangle: tri, polygon: poly, normal: n, material: run ? run.material : null,
+      lights: run ? run.lights : [] };
+  },
+  camera: () => ({ position: view.camera.position.toArray(), direction: view.camera.getWorldDirection(new THREE.Vector3()).toArray() }),
+  rendered: () => store.frames,
+};
+
+update('status', { status: S.connecting });
+connect().catch((e) => update('status', { status: e.message, statusError: true }));

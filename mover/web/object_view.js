@@ -1,0 +1,123 @@
+// object_view.js - the object as NPSOFF means it: the server's triangles (the compiler's
+// tessellation), each run with its material, light model, lights and texture; lines unlit in
+// their material's diffuse colour; wireframe and the break/bend threshold colours on request.
+import * as THREE from '/vendor/three.module.js';
+import { C } from './colors.js';
+import { store, subscribe, currentDoc, currentGeometry } from './store.js';
+import { litMaterial, sharedUniforms, DEFAULT_MATERIAL } from './lighting.js';
+
+export class ObjectView {
+  constructor(view) {
+    this.view = view;
+    this.group = new THREE.Group();
+    view.root.add(this.group);
+    this.mesh = null;
+    this.builtFor = null;
+    this.textures = new Map();
+    subscribe((what) => {
+      if (what === 'geometry' || what === 'doc' || what === 'texture' || what === 'view' || what === 'current') this.sync();
+    });
+  }
+
+  // A texture for run texture index i of the current document, once its frame has come.
+  texture(i) {
+    const t = store.textures[store.current]?.[i];
+    if (!t) return null;
+    const key = `${store.current}:${i}:${t.bytes.byteLength}`;
+    if (this.textures.has(key)) return this.textures.get(key);
+    let tex;
+    if (t.format === 'rgba') {
+      tex = new THREE.DataTexture(new Uint8Array(t.bytes), t.width, t.height, THREE.RGBAFormat);
+      tex.needsUpdate = true;
+    } else {
+      tex = new THREE.Texture();
+      const blob = new Blob([t.bytes], { type: t.format === 'png' ? 'image/png' : 'image/jpeg' });
+      createImageBitmap(blob, { imageOrientation: 'flipY' }).then((img) => {
+        tex.image = img; tex.needsUpdate = true; this.view.requestRender();
+      }).catch(() => {});
+    }
+    tex.wrapS = tex.wrapT = THREE.RepeatWrapping;
+    tex.magFilter = THREE.NearestFilter;
+    tex.colorSpace = THREE.NoColorSpace;
+    this.textures.set(key, tex);
+    return tex;
+  }
+
+  sync() {
+    const doc = currentDoc(), g = currentGeometry();
+    if (!doc || !g || !doc.physics) return;
+    const key = `${g.hash}:${doc.revision}:${store.view.thresholds}:${store.view.wireframe}:${store.current}:` +
+      `${(store.textures[store.current] || []).length}`;
+    if (key === this.builtFor) return;
+    this.builtFor = key;
+    this.group.clear();
+    const p = doc.physics;
+    sharedUniforms.uBoxMin.value.set(...p.box_min);
+    sharedUniforms.uBoxSize.value.set(p.box_max[0] - p.box_min[0], p.box_max[1] - p.box_min[1], p.box_max[2] - p.box_min[2]);
+    const geom = new THREE.BufferGeometry();
+    geom.setAttribute('position', new THREE.BufferAttribute(g.positions, 3));
+    geom.setAttribute('normal', new THREE.BufferAttribute(g.normals, 3, true));
+    let materials;
+    if (store.view.thresholds) {
+      geom.setAttribute('color', new THREE.BufferAttribute(thresholdColors(g), 3, true));
+      materials = [new THREE.MeshBasicMaterial({ vertexColors: true, side: THREE.DoubleSide, wireframe: store.view.wireframe })];
+      geom.addGroup(0, g.ntri * 3, 0);
+    } else {
+      const cache = new Map();
+      materials = [];
+      for (const r of g.runs) {
+        const k = `${r.material}/${r.lmodel}/${r.texture}/${r.lights.join(',')}`;
+        if (!cache.has(k)) {
+          const tex = r.texture !== 0xffffffff && doc.textures[r.texture]?.ok ? this.texture(r.texture) : null;
+          const m = litMaterial(doc.materials[r.material], doc.lmodels[r.lmodel],
+            r.lights.map((i) => doc.lights[i]).filter(Boolean), tex);
+          m.wireframe = store.view.wireframe;
+          cache.set(k, materials.length);
+          materials.push(m);
+        }
+        geom.addGroup(r.first * 3, r.count * 3, cache.get(k));
+      }
+    }
+    geom.computeBoundingSphere();
+    this.mesh = new THREE.Mesh(geom, materials);
+    this.mesh.name = 'object';
+    this.group.add(this.mesh);
+    if (g.segments.length) {
+      const lg = new THREE.BufferGeometry();
+      lg.setAttribute('position', new THREE.BufferAttribute(g.segments, 3));
+      const col = new Float32Array(g.segments.length);
+      for (let i = 0; i < g.segMaterial.length; i++) {
+        const d = (doc.materials[g.segMaterial[i]] || DEFAULT_MATERIAL).diffuse;
+        col.set(d, 6 * i);
+        col.set(d, 6 * i + 3);
+      }
+      lg.setAttribute('color', new THREE.BufferAttribute(col, 3));
+      this.group.add(new THREE.LineSegments(lg, new THREE.LineBasicMaterial({ vertexColors: true })));
+    }
+    this.view.requestRender();
+  }
+}
+
+// Per vertex: red for a polygon that breaks (darker: a lower threshold, the more fragile),
+// orange for one that only bends, grey for one that does neither.
+function thresholdColors(g) {
+  const out = new Uint8Array(g.ntri * 9);
+  let lo = Infinity, hi = -Infinity;
+  for (let i = 0; i < g.npoly; i++) {
+    const b = g.thresholds[2 * i];
+    if (Number.isFinite(b) && b > 0) { lo = Math.min(lo, Math.log10(b)); hi = Math.max(hi, Math.log10(b)); }
+  }
+  for (let i = 0; i < g.npoly; i++) {
+    const br = g.thresholds[2 * i], be = g.thresholds[2 * i + 1];
+    let c = C.threshNone;
+    if (Number.isFinite(br)) {
+      const t = hi > lo && br > 0 ? (Math.log10(br) - lo) / (hi - lo) : 0;
+      c = C.threshBreak.map((v, k) => v + t * (C.threshBreakHigh[k] - v));
+    } else if (Number.isFinite(be)) {
+      c = C.threshBend;
+    }
+    for (let t = g.polyFirst[i]; t < g.polyFirst[i + 1]; t++)
+      for (let v = 0; v < 3; v++) for (let k = 0; k < 3; k++) out[9 * t + 3 * v + k] = Math.round(c[k] * 255);
+  }
+  return out;
+}

@@ -1,0 +1,36 @@
+// store.js - the one store: what the server last sent, and the view's own settings.  Views
+// subscribe and draw from it; nothing else holds state.
+const listeners = new Set();
+
+export const store = {
+  connected: false,
+  welcome: null,
+  docs: [],         // the server's "doc" messages, by index
+  sources: [],      // "source" messages
+  geometry: [],     // decoded geometry frames
+  textures: [],     // per doc: per texture index {format, width, height, bytes}
+  current: 0,
+  status: '',
+  statusError: false,
+  view: {
+    preset: 'three-quarter', wireframe: false, normals: false, sphere: false, box: false, com: false,
+    viewpointMarker: true, thresholds: false, forces: true, controls: true, grid: true, axes: true,
+  },
+  selection: { force: null, global: null, control: null, mapping: null },
+  gizmo: 'off',
+  frames: 0,
+};
+
+export function subscribe(fn) { listeners.add(fn); return () => listeners.delete(fn); }
+
+// Changes the store and tells every view what changed ("doc", "geometry", "view", ...).
+export function update(what, changes) {
+  Object.assign(store, changes || {});
+  for (const fn of listeners) fn(what);
+}
+
+export function currentDoc() { return store.docs[store.current] || null; }
+export function currentGeometry() { return store.geometry[store.current] || null; }
+
+// The named field of a block descriptor ({fields: [...]}).
+export function fieldOf(block, name) { return block ? block.fields.find((f) => f.field === name) : undefined; }

@@ -1,0 +1,113 @@
+// view3d.js - the 3-D view: a scene, a renderer, a camera with orbit controls, the camera
+// presets (front, side, top, three-quarter, the object's own viewpoint), rendering on demand.
+// The object's frame is the scene's: X forward (nose), Y up, Z lateral (right wing).
+import * as THREE from '/vendor/three.module.js';
+import { OrbitControls } from '/vendor/addons/controls/OrbitControls.js';
+import { C } from './colors.js';
+import { store, subscribe, currentDoc } from './store.js';
+import { sharedUniforms, updateLamp } from './lighting.js';
+
+// Colours are the file's and the lighting equation's numbers as they are: no conversion.
+THREE.ColorManagement.enabled = false;
+
+export class View3D {
+  constructor(container) {
+    this.container = container;
+    this.renderer = new THREE.WebGLRenderer({ antialias: false, preserveDrawingBuffer: true });
+    // The lighting equation's values go to the screen as they are: no colour management.
+    this.renderer.outputColorSpace = THREE.LinearSRGBColorSpace;
+    this.renderer.toneMapping = THREE.NoToneMapping;
+    this.renderer.setPixelRatio(1);
+    this.renderer.setClearColor(C.background, 1);
+    container.appendChild(this.renderer.domElement);
+    this.scene = new THREE.Scene();
+    this.camera = new THREE.PerspectiveCamera(45, 1, 0.05, 1e5);
+    this.controls = new OrbitControls(this.camera, this.renderer.domElement);
+    this.controls.addEventListener('change', () => this.requestRender());
+    this.root = new THREE.Group();      // the object, in its own frame (identity here)
+    this.scene.add(this.root);
+    this.radius = 10;
+    this.center = new THREE.Vector3();
+    this.needsRender = true;
+    this.onRender = [];
+    new ResizeObserver(() => this.resize()).observe(container);
+    this.resize();
+    const loop = () => { if (this.needsRender) this.render(); requestAnimationFrame(loop); };
+    requestAnimationFrame(loop);
+    subscribe((what) => { if (what === 'view' || what === 'doc' || what === 'geometry') this.requestRender(); });
+  }
+
+  requestRender() { this.needsRender = true; }
+
+  resize() {
+    const w = Math.max(1, this.container.clientWidth), h = Math.max(1, this.container.clientHeight);
+    this.renderer.setSize(w, h, true);
+    this.camera.aspect = w / h;
+    this.camera.updateProjectionMatrix();
+    this.requestRender();
+  }
+
+  // Frames the object: its bounding sphere fills the view.
+  setBounds(center, radius) {
+    this.center.copy(center);
+    this.radius = Math.max(radius, 1e-3);
+    this.camera.near = this.radius / 1000;
+    this.camera.far = this.radius * 1000;
+    this.camera.updateProjectionMatrix();
+  }
+
+  preset(name) {
+    const d = this.radius / Math.sin((this.camera.fov * Math.PI) / 360) * 1.1;
+    const c = this.center;
+    const cam = this.camera;
+    this.controls.enabled = true;
+    cam.up.set(0, 1, 0);
+    if (name === 'viewpoint') {
+      // The object's own viewpoint (setviewpoint), looking along its +X with its +Y up.
+      const doc = currentDoc();
+      const vp = doc?.physics?.fields.find((f) => f.field === 'setviewpoint')?.value || [0, 0, 0];
+      cam.near = Math.min(0.01, this.radius / 1000);
+      cam.updateProjectionMatrix();
+      cam.position.set(vp[0], vp[1], vp[2]);
+      this.controls.target.set(vp[0] + 1, vp[1], vp[2]);
+      cam.lookAt(this.controls.target);
+      this.controls.enabled = false;  // orbiting would leave the viewpoint
+    } else {
+      cam.near = this.radius / 1000;
+      cam.updateProjectionMatrix();
+      const dirs = { front: [1, 0, 0], side: [0, 0, 1], top: [0, 1, 0], 'three-quarter': [1, 0.6, 1] };
+      const v = new THREE.Vector3(...(dirs[name] || dirs['three-quarter'])).normalize();
+      if (name === 'top') cam.up.set(1, 0, 0); // nose up the screen, right wing to the right
+      cam.position.copy(c).addScaledVector(v, d);
+      this.controls.target.copy(c);
+      cam.lookAt(c);
+    }
+    this.controls.update();
+    this.requestRender();
+  }
+
+  render() {
+    this.needsRender = false;
+    // The viewer in the object's frame, for the lighting (the object is at the origin).
+    this.root.updateMatrixWorld();
+    const inv = this.root.matrixWorld.clone().invert();
+    sharedUniforms.uEye.value.copy(this.camera.position).applyMatrix4(inv);
+    const toward = new THREE.Vector3(0, 0, 1).transformDirection(this.camera.matrixWorld);
+    sharedUniforms.uViewDir.value.copy(toward).transformDirection(inv);
+    // From the object's own viewpoint the eye is usually inside the hull (a pilot under the
+    // canopy): the faces turned away from it are not drawn there, so it sees out (docs/mover.md).
+    const side = store.view.preset === 'viewpoint' ? THREE.FrontSide : THREE.DoubleSide;
+    this.root.traverse((o) => {
+      if (o.name !== 'object') return;
+      for (const m of Array.isArray(o.material) ? o.material : [o.material]) {
+        if (m.uniforms) updateLamp(m);
+        m.side = side;
+      }
+    });
+    if (!store.frames) performance.mark('mover:first-render');
+    this.renderer.render(this.scene, this.camera);
+    for (const fn of this.onRender) fn();
+    store.frames++;
+    this.container.dataset.frames = String(store.frames);
+  }
+}
