@@ -35,4 +35,11 @@ bool lower_ir(compile_ctx *cc, npsoff_ir *ir);
  * that need them.  False when memory runs out. */
 bool compute_defaults(compile_ctx *cc, npsoff_ir *ir);
 
+/* npsoff_compile_buffer, keeping the syntax tree for the caller (edit.c, which edits the text
+ * it came from): *ast, set up with ast_file_init, holds the blocks and state statements after
+ * the call (the geometry statements were consumed as they were parsed); the caller releases
+ * it.  One parse serves both the compile and the edits. */
+npsoff_status compile_buffer_ast(const char *name, const void *data, size_t size, const npsoff_lint_options *options,
+                                 npsoff_diags *sink, npsoff_ir **out, ast_file *ast);
+
 #endif

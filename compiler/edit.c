@@ -12,6 +12,7 @@
 
 #include "../common/alloc.h"
 #include "check.h"
+#include "compile.h"
 #include "grammar.h"
 #include "rewrite.h"
 
@@ -127,16 +128,14 @@ static long double extended_factor(double f) {
     return strtold(buf, NULL);
 }
 
-npsoff_status npsoff_source_parse(const char *path, const char *text, size_t len, npsoff_diags *sink,
-                                  npsoff_source **out) {
-    if (!out || !sink || (!text && len)) return NPSOFF_ERR_ARGUMENT;
-    *out = NULL;
+/* A source with its text copied, ready for a parse into s->ast. */
+static npsoff_source *source_new(const char *path, const char *text, size_t len) {
     npsoff_source *s = offc_calloc(1, sizeof *s);
-    if (!s) return NPSOFF_ERR_NOMEM;
+    if (!s) return NULL;
     s->text = offc_malloc(len + 1);
     if (!s->text) {
         offc_free(s);
-        return NPSOFF_ERR_NOMEM;
+        return NULL;
     }
     if (len) memcpy(s->text, text, len);
     s->text[len] = '\0';
@@ -145,23 +144,37 @@ npsoff_status npsoff_source_parse(const char *path, const char *text, size_t len
     const char *nl = memchr(s->text, '\n', len);
     s->eol = nl && nl > s->text && nl[-1] == '\r' ? "\r\n" : "\n";
     ast_file_init(&s->ast, path ? path : "<buffer>");
+    return s;
+}
+
+/* The unit factors of a parsed, shape-checked AST. */
+static bool source_units(npsoff_source *s, npsoff_diags *sink) {
+    static const npsoff_lint_options options;
+    check_ctx c;
+    memset(&c, 0, sizeof c);
+    c.file = &s->ast;
+    c.sink = sink;
+    c.options = &options;
+    c.angle_to_degrees = 1.0;
+    check_units(&c);
+    memcpy(s->to_si, c.base_to_si, sizeof s->to_si);
+    for (int b = 0; b < BASE_COUNT; b++) s->to_si_ext[b] = extended_factor(s->to_si[b]);
+    return !c.nomem;
+}
+
+npsoff_status npsoff_source_parse(const char *path, const char *text, size_t len, npsoff_diags *sink,
+                                  npsoff_source **out) {
+    if (!out || !sink || (!text && len)) return NPSOFF_ERR_ARGUMENT;
+    *out = NULL;
+    npsoff_source *s = source_new(path, text, len);
+    if (!s) return NPSOFF_ERR_NOMEM;
     uint32_t errors = npsoff_diags_errors(sink);
     grammar_hook hook = {on_statement, NULL, NULL};
     npsoff_status st = grammar_parse_buffer(s->text, len, &s->ast, sink, &hook);
     if (st == NPSOFF_OK && s->ast.foreign) st = NPSOFF_ERR_INVALID;
     if (st == NPSOFF_OK) {
         grammar_check_shapes(&s->ast, sink);
-        static const npsoff_lint_options options;
-        check_ctx c;
-        memset(&c, 0, sizeof c);
-        c.file = &s->ast;
-        c.sink = sink;
-        c.options = &options;
-        c.angle_to_degrees = 1.0;
-        check_units(&c);
-        if (c.nomem) st = NPSOFF_ERR_NOMEM;
-        memcpy(s->to_si, c.base_to_si, sizeof s->to_si);
-        for (int b = 0; b < BASE_COUNT; b++) s->to_si_ext[b] = extended_factor(s->to_si[b]);
+        if (!source_units(s, sink)) st = NPSOFF_ERR_NOMEM;
     }
     if (st == NPSOFF_OK && !npsoff_diags_ok(sink)) st = NPSOFF_ERR_NOMEM;
     if (st == NPSOFF_OK && npsoff_diags_errors(sink) != errors) st = NPSOFF_ERR_INVALID;
@@ -172,6 +185,49 @@ npsoff_status npsoff_source_parse(const char *path, const char *text, size_t len
     }
     *out = s;
     return NPSOFF_OK;
+}
+
+/* The rules of the text itself (tokens, grammar, shapes, units): a text with one of these is
+ * not edited.  Errors in values (a negative mass) are not among them. */
+static bool text_rule(npsoff_rule r) {
+    switch (r) {
+    case NPSOFF_RULE_BAD_CHARACTER: case NPSOFF_RULE_BAD_NUMBER: case NPSOFF_RULE_BAD_STRING:
+    case NPSOFF_RULE_TOKEN_TOO_LONG: case NPSOFF_RULE_UNTERMINATED_COMMENT: case NPSOFF_RULE_FOREIGN_FORMAT:
+    case NPSOFF_RULE_SYNTAX_ERROR: case NPSOFF_RULE_MISSING_DEFEND: case NPSOFF_RULE_UNMATCHED_DEFEND:
+    case NPSOFF_RULE_UNKNOWN_KEYWORD: case NPSOFF_RULE_MISPLACED_KEYWORD: case NPSOFF_RULE_WRONG_ARG_COUNT:
+    case NPSOFF_RULE_WRONG_ARG_TYPE: case NPSOFF_RULE_BAD_UNIT: case NPSOFF_RULE_UNKNOWN_UNIT:
+    case NPSOFF_RULE_UNIT_DIMENSION: case NPSOFF_RULE_NO_UNIT_DATABASE: return true;
+    default: return false;
+    }
+}
+
+npsoff_status npsoff_source_compile(const char *path, const char *text, size_t len, const npsoff_lint_options *options,
+                                    npsoff_diags *sink, npsoff_source **src, npsoff_ir **ir) {
+    if (src) *src = NULL;
+    if (ir) *ir = NULL;
+    if (!src || !sink || (!text && len)) return NPSOFF_ERR_ARGUMENT;
+    npsoff_source *s = source_new(path, text, len);
+    if (!s) return NPSOFF_ERR_NOMEM;
+    uint32_t first = npsoff_diags_count(sink), dropped = npsoff_diags_dropped(sink);
+    npsoff_status st = compile_buffer_ast(path, s->text, len, options, sink, ir, &s->ast);
+    bool editable = (st == NPSOFF_OK || st == NPSOFF_ERR_INVALID) && !s->ast.foreign &&
+                    npsoff_diags_dropped(sink) == dropped;
+    for (uint32_t i = first; editable && i < npsoff_diags_count(sink); i++) {
+        const npsoff_diag *d = npsoff_diags_get(sink, i);
+        if (d->severity == NPSOFF_SEV_ERROR && text_rule(d->rule)) editable = false;
+    }
+    if (editable) {
+        npsoff_diags *scratch = npsoff_diags_new(0);
+        editable = scratch && source_units(s, scratch) && build_lines(s) && build_outline(s);
+        npsoff_diags_free(scratch);
+        if (!editable && st == NPSOFF_OK) st = NPSOFF_ERR_NOMEM;
+    }
+    if (!editable) {
+        npsoff_source_free(s);
+        return st;
+    }
+    *src = s;
+    return st;
 }
 
 void npsoff_source_free(npsoff_source *s) {

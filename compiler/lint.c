@@ -245,6 +245,20 @@ static npsoff_status compile_memory(const char *name, const void *data, size_t s
     return st;
 }
 
+npsoff_status compile_buffer_ast(const char *name, const void *data, size_t size, const npsoff_lint_options *options,
+                                 npsoff_diags *sink, npsoff_ir **out, ast_file *ast) {
+    if (out) *out = NULL;
+    if (!sink || !ast || (!data && size)) return NPSOFF_ERR_ARGUMENT;
+    (void)name;
+    compile_ctx cc;
+    compile_init(&cc, ast, sink, options);
+    grammar_hook hook = {on_statement, on_block, &cc};
+    npsoff_status st = grammar_parse_buffer(data ? data : "", size, ast, sink, &hook);
+    st = finish(&cc, st, NULL, out);
+    compile_release(&cc);
+    return st;
+}
+
 /* Lint reports errors through the sink, not the status: a file with errors is a successful lint. */
 static npsoff_status lint_status(npsoff_status st) { return st == NPSOFF_ERR_INVALID ? NPSOFF_OK : st; }
 

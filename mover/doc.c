@@ -114,13 +114,9 @@ static void compile(mover_doc *d) {
     npsoff_diags_clear(d->diags);
     npsoff_source_free(d->src);
     d->src = NULL;
-    npsoff_diags *scratch = npsoff_diags_new(0);
-    if (scratch) {
-        npsoff_source_parse(d->path, d->text, d->len, scratch, &d->src);
-        npsoff_diags_free(scratch);
-    }
     npsoff_ir *ir = NULL;
-    npsoff_status st = npsoff_compile_buffer(d->path, d->text, d->len, NULL, d->diags, &ir);
+    /* One parse for both: the compiled object and the source the next edit is made against. */
+    npsoff_status st = npsoff_source_compile(d->path, d->text, d->len, NULL, d->diags, &d->src, &ir);
     npsoff_diags_sort(d->diags);
     d->stale = true;
     if (st == NPSOFF_OK && ir) {

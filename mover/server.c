@@ -164,10 +164,10 @@ static int add_header(struct lws *wsi, const char *name, const char *value, unsi
 static int common_headers(const server *s, struct lws *wsi, unsigned char **p, unsigned char *end) {
     char csp[400];
     snprintf(csp, sizeof csp,
-             "default-src 'self'; script-src 'self'; connect-src 'self' ws://localhost:%d ws://127.0.0.1:%d "
-             "ws://[::1]:%d; img-src 'self' blob: data:; style-src 'self' 'unsafe-inline'; frame-ancestors 'none'; "
+             "default-src 'self'; script-src 'self'; connect-src 'self' ws://localhost:%d ws://127.0.0.1:%d; "
+             "img-src 'self' blob: data:; font-src data:; style-src 'self' 'unsafe-inline'; frame-ancestors 'none'; "
              "base-uri 'none'; form-action 'none'",
-             s->port, s->port, s->port);
+             s->port, s->port);
     return add_header(wsi, "cache-control:", "no-store", p, end) ||
            add_header(wsi, "x-content-type-options:", "nosniff", p, end) ||
            add_header(wsi, "referrer-policy:", "no-referrer", p, end) ||

@@ -14,7 +14,9 @@
 #include <stddef.h>
 #include <stdint.h>
 
+#include "compiler.h"
 #include "diag.h"
+#include "ir.h"
 #include "npsoff.h"
 
 #ifdef __cplusplus
@@ -32,6 +34,13 @@ typedef struct npsoff_source npsoff_source;
 npsoff_status npsoff_source_parse(const char *path, const char *text, size_t len, npsoff_diags *sink,
                                   npsoff_source **out);
 void npsoff_source_free(npsoff_source *src);
+
+/* npsoff_compile_buffer and npsoff_source_parse in one parse, for a tool that recompiles after
+ * every edit: the compile's status and *ir as npsoff_compile_buffer gives them (options may be
+ * NULL), and *src when the text parses (no syntax, shape or unit error; a file whose errors
+ * are only in its values, such as a negative mass, is still edited, to fix it), else NULL. */
+npsoff_status npsoff_source_compile(const char *path, const char *text, size_t len, const npsoff_lint_options *options,
+                                    npsoff_diags *sink, npsoff_source **src, npsoff_ir **ir);
 
 /* The text as parsed (NUL-terminated) and its length. */
 const char *npsoff_source_text(const npsoff_source *src, size_t *len);

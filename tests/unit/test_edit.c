@@ -263,6 +263,42 @@ static void test_jet_compiles_after_edit(void **state) {
     free(text);
 }
 
+/* One parse for compile and edits: a value error (a negative mass) leaves the text editable,
+ * so it can be fixed; a syntax error does not. */
+static void test_source_compile(void **state) {
+    (void)state;
+    npsoff_diags *sink = npsoff_diags_new(0);
+    npsoff_source *src = NULL;
+    npsoff_ir *ir = NULL;
+    const char *neg = "defphysics\n    mass_amount -5\ndefend\n";
+    assert_int_equal(npsoff_source_compile("neg.off", neg, strlen(neg), NULL, sink, &src, &ir), NPSOFF_ERR_INVALID);
+    assert_null(ir);
+    assert_non_null(src);
+    npsoff_edit_arg m = num(5);
+    npsoff_edit e = {NPSOFF_EDIT_SET_FIELD, "defphysics", NULL, "mass_amount", 0, &m, 1, NULL, 0};
+    char *out;
+    size_t n;
+    assert_int_equal(npsoff_source_edit(src, &e, 1, &out, &n, NULL, 0), NPSOFF_OK);
+    assert_string_equal(out, "defphysics\n    mass_amount 5\ndefend\n");
+    npsoff_edit_free(out);
+    npsoff_source_free(src);
+    npsoff_diags_clear(sink);
+    const char *bad = "defphysics\n    mass_amount 5 5\ndefend\n";
+    assert_int_equal(npsoff_source_compile("bad.off", bad, strlen(bad), NULL, sink, &src, &ir), NPSOFF_ERR_INVALID);
+    assert_null(src);
+    npsoff_diags_clear(sink);
+    assert_int_equal(npsoff_source_compile("crate.off", crate, strlen(crate), NULL, sink, &src, &ir), NPSOFF_OK);
+    assert_non_null(src);
+    assert_non_null(ir);
+    assert_true(ir->physics.mass == 2.5);
+    size_t nb;
+    npsoff_source_blocks(src, &nb);
+    assert_int_equal(nb, 3);
+    npsoff_ir_free(ir);
+    npsoff_source_free(src);
+    npsoff_diags_free(sink);
+}
+
 int main(void) {
     const struct CMUnitTest tests[] = {
         cmocka_unit_test_setup(test_set_keeps_spelling_and_converts, testutil_cmocka_alloc),
@@ -275,6 +311,7 @@ int main(void) {
         cmocka_unit_test_setup(test_unparsable_refused, testutil_cmocka_alloc),
         cmocka_unit_test_setup(test_outline, testutil_cmocka_alloc),
         cmocka_unit_test_setup(test_jet_compiles_after_edit, testutil_cmocka_alloc),
+        cmocka_unit_test_setup(test_source_compile, testutil_cmocka_alloc),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }

@@ -1,0 +1,91 @@
+/* moverbench.c - the Mover Tool's server side, measured: the recompile after an edit (the
+ * whole path of an edit message: the token edit, the compile, the new state and source as
+ * JSON) and the geometry frame's size per polygon.
+ * usage: moverbench FILE [EDITS]   prints one line per figure */
+#ifndef _POSIX_C_SOURCE
+#define _POSIX_C_SOURCE 200809L
+#endif
+
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <time.h>
+
+#include "app.h"
+#include "doc.h"
+#include "geometry.h"
+
+static double now_ms(void) {
+    struct timespec t;
+    clock_gettime(CLOCK_MONOTONIC, &t);
+    return (double)t.tv_sec * 1e3 + (double)t.tv_nsec / 1e6;
+}
+
+static double cpu_ms(void) {
+    struct timespec t;
+    clock_gettime(CLOCK_PROCESS_CPUTIME_ID, &t);
+    return (double)t.tv_sec * 1e3 + (double)t.tv_nsec / 1e6;
+}
+
+static int cmp(const void *a, const void *b) {
+    double x = *(const double *)a, y = *(const double *)b;
+    return x < y ? -1 : x > y;
+}
+
+int main(int argc, char **argv) {
+    if (argc < 2) {
+        fprintf(stderr, "usage: moverbench FILE [EDITS]\n");
+        return 2;
+    }
+    int n = argc > 2 ? atoi(argv[2]) : 20;
+    if (n < 1 || n > 10000) n = 20;
+    char why[512];
+    double t0 = now_ms();
+    mover_doc *d = mover_doc_open(argv[1], why, sizeof why);
+    if (!d || !mover_doc_ir(d)) {
+        fprintf(stderr, "moverbench: %s\n", d ? "the file does not compile" : why);
+        return 1;
+    }
+    double t_open = now_ms() - t0;
+    size_t polys = mover_doc_ir(d)->npolygons;
+    size_t len = 0;
+    t0 = now_ms();
+    unsigned char *g = mover_geometry_frame(d, 0, &len);
+    double t_frame = now_ms() - t0;
+    free(g);
+    mover_doc **docs = malloc(sizeof *docs);
+    docs[0] = d;
+    mover_app app;
+    mover_app_init(&app, docs, 1);
+    double *t = malloc((size_t)n * sizeof *t), *c = malloc((size_t)n * sizeof *c);
+    for (int i = 0; i < n; i++) {
+        char msg[256];
+        /* A mass edit: what a person does in the physics panel. */
+        snprintf(msg, sizeof msg,
+                 "{\"type\":\"edit\",\"id\":%d,\"doc\":0,\"edits\":[{\"op\":\"set\",\"block\":\"defphysics\","
+                 "\"field\":\"mass_amount\",\"args\":[%d]}]}",
+                 i, 1000 + i);
+        mover_replies r = {0};
+        double a = now_ms(), ca = cpu_ms();
+        mover_handle(&app, (const unsigned char *)msg, strlen(msg), false, &r);
+        t[i] = now_ms() - a;
+        c[i] = cpu_ms() - ca;
+        if (r.n < 2 || strstr((const char *)r.items[0].data, "\"ok\":true") == NULL) {
+            fprintf(stderr, "moverbench: the edit was refused: %.*s\n", (int)r.items[0].len, r.items[0].data);
+            return 1;
+        }
+        mover_replies_free(&r);
+    }
+    qsort(t, (size_t)n, sizeof *t, cmp);
+    qsort(c, (size_t)n, sizeof *c, cmp);
+    printf("  %-28s %zu polygons: open and compile %.1f ms, geometry frame %.1f ms, %zu bytes (%.1f bytes/polygon)\n",
+           argv[1], polys, t_open, t_frame, len, (double)len / (double)(polys ? polys : 1));
+    printf("  %-28s recompile after an edit: median %.1f ms, p90 %.1f ms, max %.1f ms wall; median %.1f ms of CPU "
+           "(%d edits; aim < 100 ms)\n",
+           argv[1], t[n / 2], t[(n * 9) / 10 < n ? (n * 9) / 10 : n - 1], t[n - 1], c[n / 2], n);
+    free(t);
+    free(c);
+    mover_app_release(&app);
+    npsoff_shutdown();
+    return 0;
+}
