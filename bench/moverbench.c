@@ -78,9 +78,11 @@ int main(int argc, char **argv) {
     }
     qsort(t, (size_t)n, sizeof *t, cmp);
     qsort(c, (size_t)n, sizeof *c, cmp);
-    printf("  %-28s %zu polygons: open and compile %.1f ms, geometry frame %.1f ms, %zu bytes (%.1f bytes/polygon)\n",
+    printf("  %-28s %zu polygons: open and compile %.1f ms, geometry frame %.1f ms, %zu bytes (%.1f "
+           "bytes/polygon)\n",
            argv[1], polys, t_open, t_frame, len, (double)len / (double)(polys ? polys : 1));
-    printf("  %-28s recompile after an edit: median %.1f ms, p90 %.1f ms, max %.1f ms wall; median %.1f ms of CPU "
+    printf("  %-28s recompile after an edit: median %.1f ms, p90 %.1f ms, max %.1f ms wall; median %.1f ms "
+           "of CPU "
            "(%d edits; aim < 100 ms)\n",
            argv[1], t[n / 2], t[(n * 9) / 10 < n ? (n * 9) / 10 : n - 1], t[n - 1], c[n / 2], n);
     free(t);

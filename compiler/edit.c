@@ -46,7 +46,8 @@ static bool on_statement(void *user, ast_file *file, ast_node *stmt) {
 
 static bool build_lines(npsoff_source *s) {
     size_t n = 1;
-    for (size_t i = 0; i < s->len; i++) n += s->text[i] == '\n';
+    for (size_t i = 0; i < s->len; i++)
+        n += s->text[i] == '\n';
     s->line_start = offc_calloc(n + 2, sizeof *s->line_start);
     if (!s->line_start) return false;
     s->nlines = n;
@@ -74,7 +75,8 @@ static bool build_outline(npsoff_source *s) {
     for (const ast_node *n = s->ast.items; n; n = n->next) {
         if (n->kind == NODE_BLOCK) {
             nb++;
-            for (const ast_node *f = n->fields; f; f = f->next) nf++;
+            for (const ast_node *f = n->fields; f; f = f->next)
+                nf++;
         }
     }
     s->blocks = offc_calloc(nb ? nb : 1, sizeof *s->blocks);
@@ -87,10 +89,13 @@ static bool build_outline(npsoff_source *s) {
             bool state = n->kw == KW_SETMATERIAL || n->kw == KW_SETTEXTURE || n->kw == KW_SETLIGHT ||
                          n->kw == KW_SETLMODEL || n->kw == KW_SETTHRESHOLD;
             if (!state) continue;
-            if (offc_grow((void **)&s->states, &s->states_cap, s->nstates + 1, sizeof *s->states) != 0) return false;
+            if (offc_grow((void **)&s->states, &s->states_cap, s->nstates + 1, sizeof *s->states) != 0)
+                return false;
             npsoff_source_state *st = &s->states[s->nstates++];
             st->keyword = kw_name(n->kw);
-            st->name = n->kw != KW_SETTHRESHOLD && n->nargs >= 1 && n->args[0].kind == ARG_NAME ? n->args[0].v.text : NULL;
+            st->name = n->kw != KW_SETTHRESHOLD && n->nargs >= 1 && n->args[0].kind == ARG_NAME
+                           ? n->args[0].v.text
+                           : NULL;
             st->line = n->kw_span.line;
             continue;
         }
@@ -107,7 +112,8 @@ static bool build_outline(npsoff_source *s) {
             o->keyword = kw_name(f->kw);
             o->line = f->kw_span.line;
             o->end_line = f->span.end_line;
-            for (const npsoff_source_field *p = b->fields; p < o; p++) o->occurrence += strcmp(p->keyword, o->keyword) == 0;
+            for (const npsoff_source_field *p = b->fields; p < o; p++)
+                o->occurrence += strcmp(p->keyword, o->keyword) == 0;
             b->nfields++;
         }
     }
@@ -158,7 +164,8 @@ static bool source_units(npsoff_source *s, npsoff_diags *sink) {
     c.angle_to_degrees = 1.0;
     check_units(&c);
     memcpy(s->to_si, c.base_to_si, sizeof s->to_si);
-    for (int b = 0; b < BASE_COUNT; b++) s->to_si_ext[b] = extended_factor(s->to_si[b]);
+    for (int b = 0; b < BASE_COUNT; b++)
+        s->to_si_ext[b] = extended_factor(s->to_si[b]);
     return !c.nomem;
 }
 
@@ -191,18 +198,30 @@ npsoff_status npsoff_source_parse(const char *path, const char *text, size_t len
  * not edited.  Errors in values (a negative mass) are not among them. */
 static bool text_rule(npsoff_rule r) {
     switch (r) {
-    case NPSOFF_RULE_BAD_CHARACTER: case NPSOFF_RULE_BAD_NUMBER: case NPSOFF_RULE_BAD_STRING:
-    case NPSOFF_RULE_TOKEN_TOO_LONG: case NPSOFF_RULE_UNTERMINATED_COMMENT: case NPSOFF_RULE_FOREIGN_FORMAT:
-    case NPSOFF_RULE_SYNTAX_ERROR: case NPSOFF_RULE_MISSING_DEFEND: case NPSOFF_RULE_UNMATCHED_DEFEND:
-    case NPSOFF_RULE_UNKNOWN_KEYWORD: case NPSOFF_RULE_MISPLACED_KEYWORD: case NPSOFF_RULE_WRONG_ARG_COUNT:
-    case NPSOFF_RULE_WRONG_ARG_TYPE: case NPSOFF_RULE_BAD_UNIT: case NPSOFF_RULE_UNKNOWN_UNIT:
-    case NPSOFF_RULE_UNIT_DIMENSION: case NPSOFF_RULE_NO_UNIT_DATABASE: return true;
+    case NPSOFF_RULE_BAD_CHARACTER:
+    case NPSOFF_RULE_BAD_NUMBER:
+    case NPSOFF_RULE_BAD_STRING:
+    case NPSOFF_RULE_TOKEN_TOO_LONG:
+    case NPSOFF_RULE_UNTERMINATED_COMMENT:
+    case NPSOFF_RULE_FOREIGN_FORMAT:
+    case NPSOFF_RULE_SYNTAX_ERROR:
+    case NPSOFF_RULE_MISSING_DEFEND:
+    case NPSOFF_RULE_UNMATCHED_DEFEND:
+    case NPSOFF_RULE_UNKNOWN_KEYWORD:
+    case NPSOFF_RULE_MISPLACED_KEYWORD:
+    case NPSOFF_RULE_WRONG_ARG_COUNT:
+    case NPSOFF_RULE_WRONG_ARG_TYPE:
+    case NPSOFF_RULE_BAD_UNIT:
+    case NPSOFF_RULE_UNKNOWN_UNIT:
+    case NPSOFF_RULE_UNIT_DIMENSION:
+    case NPSOFF_RULE_NO_UNIT_DATABASE: return true;
     default: return false;
     }
 }
 
-npsoff_status npsoff_source_compile(const char *path, const char *text, size_t len, const npsoff_lint_options *options,
-                                    npsoff_diags *sink, npsoff_source **src, npsoff_ir **ir) {
+npsoff_status npsoff_source_compile(const char *path, const char *text, size_t len,
+                                    const npsoff_lint_options *options, npsoff_diags *sink,
+                                    npsoff_source **src, npsoff_ir **ir) {
     if (src) *src = NULL;
     if (ir) *ir = NULL;
     if (!src || !sink || (!text && len)) return NPSOFF_ERR_ARGUMENT;
@@ -268,7 +287,8 @@ static const ast_node *find_block_node(const npsoff_source *s, lang_kw kw, const
     return NULL;
 }
 
-const npsoff_source_block *npsoff_source_find_block(const npsoff_source *s, const char *keyword, const char *name) {
+const npsoff_source_block *npsoff_source_find_block(const npsoff_source *s, const char *keyword,
+                                                    const char *name) {
     if (!s || !keyword) return NULL;
     lang_kw kw = lang_keyword(keyword, strlen(keyword));
     size_t i;
@@ -283,7 +303,8 @@ const npsoff_source_field *npsoff_source_find_field(const npsoff_source_block *b
 }
 
 void npsoff_source_units(const npsoff_source *s, double to_si[5]) {
-    for (int b = 0; b < BASE_COUNT; b++) to_si[b] = s ? s->to_si[b] : 1.0;
+    for (int b = 0; b < BASE_COUNT; b++)
+        to_si[b] = s ? s->to_si[b] : 1.0;
 }
 
 size_t npsoff_format_number(double v, char buf[32]) { return rewrite_format_number(v, buf); }
@@ -365,7 +386,9 @@ static void add_cut(editor *e, size_t off, size_t len) {
 
 /* ---- places ---- */
 
-static size_t arg_off(const npsoff_source *s, const ast_arg *a) { return offset_of(s, a->line, a->col, a->len); }
+static size_t arg_off(const npsoff_source *s, const ast_arg *a) {
+    return offset_of(s, a->line, a->col, a->len);
+}
 
 static size_t node_kw_off(const npsoff_source *s, const ast_node *n) {
     return offset_of(s, n->kw_span.line, n->kw_span.col, 1);
@@ -391,7 +414,8 @@ static size_t defend_end(const npsoff_source *s, const ast_node *b) {
 }
 
 static size_t line_begin(const npsoff_source *s, size_t off) {
-    while (off > s->bom && s->text[off - 1] != '\n') off--;
+    while (off > s->bom && s->text[off - 1] != '\n')
+        off--;
     return off;
 }
 
@@ -407,13 +431,16 @@ static bool alone_before(const npsoff_source *s, size_t off) {
  * otherwise SIZE_MAX. */
 static size_t rest_of_line(const npsoff_source *s, size_t off) {
     size_t p = off;
-    while (p < s->len && (s->text[p] == ' ' || s->text[p] == '\t' || s->text[p] == '\r')) p++;
+    while (p < s->len && (s->text[p] == ' ' || s->text[p] == '\t' || s->text[p] == '\r'))
+        p++;
     if (p + 1 < s->len && s->text[p] == '/' && s->text[p + 1] == '*') {
         size_t q = p + 2;
-        while (q + 1 < s->len && s->text[q] != '\n' && !(s->text[q] == '*' && s->text[q + 1] == '/')) q++;
+        while (q + 1 < s->len && s->text[q] != '\n' && !(s->text[q] == '*' && s->text[q + 1] == '/'))
+            q++;
         if (q + 1 >= s->len || s->text[q] == '\n') return SIZE_MAX;
         p = q + 2;
-        while (p < s->len && (s->text[p] == ' ' || s->text[p] == '\t' || s->text[p] == '\r')) p++;
+        while (p < s->len && (s->text[p] == ' ' || s->text[p] == '\t' || s->text[p] == '\r'))
+            p++;
     }
     if (p == s->len) return p;
     return s->text[p] == '\n' ? p + 1 : SIZE_MAX;
@@ -435,8 +462,10 @@ static long double dim_factor(const npsoff_source *s, lang_dim dim) {
     long double num = 1.0L, den = 1.0L;
     for (int b = 0; b < BASE_COUNT; b++) {
         int e = lang_dim_exponent(dim, (lang_base)b);
-        for (int k = 0; k < e; k++) num *= s->to_si_ext[b];
-        for (int k = 0; k < -e; k++) den *= s->to_si_ext[b];
+        for (int k = 0; k < e; k++)
+            num *= s->to_si_ext[b];
+        for (int k = 0; k < -e; k++)
+            den *= s->to_si_ext[b];
     }
     return num / den;
 }
@@ -447,8 +476,8 @@ static bool is_name(const char *w) {
     if (!((w[0] >= 'A' && w[0] <= 'Z') || (w[0] >= 'a' && w[0] <= 'z') || w[0] == '_')) return false;
     for (size_t i = 1; i < n; i++) {
         char c = w[i];
-        if (!((c >= 'A' && c <= 'Z') || (c >= 'a' && c <= 'z') || (c >= '0' && c <= '9') || c == '_' || c == '.' ||
-              c == '-'))
+        if (!((c >= 'A' && c <= 'Z') || (c >= 'a' && c <= 'z') || (c >= '0' && c <= '9') || c == '_' ||
+              c == '.' || c == '-'))
             return false;
     }
     return lang_keyword(w, n) == KW_NONE;
@@ -496,12 +525,13 @@ static bool arg_text(editor *e, const lang_field *f, uint8_t si, const npsoff_ed
         if (ok && sl->kind == SLOT_BOOL) ok = strcmp(w, "yes") == 0 || strcmp(w, "no") == 0;
         if (ok && (sl->kind == SLOT_ENUM || sl->kind == SLOT_LITERAL)) {
             ok = false;
-            for (uint8_t k = 0; k < sl->nwords; k++) ok |= strcmp(w, sl->words[k]) == 0;
+            for (uint8_t k = 0; k < sl->nwords; k++)
+                ok |= strcmp(w, sl->words[k]) == 0;
         }
         if (ok && sl->kind == SLOT_REF) ok = is_name(w);
         if (!ok) {
             say(e, NPSOFF_ERR_ARGUMENT, "'%s': argument %u must be %s", kw, si + 1u,
-                sl->kind == SLOT_BOOL ? "yes or no"
+                sl->kind == SLOT_BOOL  ? "yes or no"
                 : sl->kind == SLOT_REF ? "a name"
                                        : "one of the field's words");
             return false;
@@ -510,7 +540,8 @@ static bool arg_text(editor *e, const lang_field *f, uint8_t si, const npsoff_ed
         return true;
     }
     default:
-        say(e, NPSOFF_ERR_ARGUMENT, "'%s' cannot be edited (its arguments are not fixed numbers and words)", kw);
+        say(e, NPSOFF_ERR_ARGUMENT, "'%s' cannot be edited (its arguments are not fixed numbers and words)",
+            kw);
         return false;
     }
 }
@@ -532,8 +563,8 @@ static const lang_field *edit_field(editor *e, lang_kw block, const char *field)
 /* "kw a b c" for a new field; false on a bad argument. */
 static bool field_text(editor *e, const lang_field *f, const npsoff_edit_arg *args, size_t nargs, sbuf *b) {
     if (nargs != f->nslots) {
-        say(e, NPSOFF_ERR_ARGUMENT, "'%s' takes %u arguments, not %zu", lang_kw_spelling(f->kw), (unsigned)f->nslots,
-            nargs);
+        say(e, NPSOFF_ERR_ARGUMENT, "'%s' takes %u arguments, not %zu", lang_kw_spelling(f->kw),
+            (unsigned)f->nslots, nargs);
         return false;
     }
     sb_str(b, lang_kw_spelling(f->kw));
@@ -629,19 +660,25 @@ static void add_field(editor *e, const ast_node *block, const lang_field *f, sbu
     const ast_node *after = NULL, *before = NULL;
     for (const ast_node *g = block->fields; g; g = g->next) {
         size_t r = field_rank(block->kw, g->kw);
-        if (r <= rank) after = g; /* the last field at or before its place (a repeat follows its kind) */
-        else if (!before) before = g;
+        if (r <= rank)
+            after = g; /* the last field at or before its place (a repeat follows its kind) */
+        else if (!before)
+            before = g;
     }
-    if (after) insert_after(e, block, after, line);
-    else if (before) insert_before(e, before, line);
-    else insert_after(e, block, block, line);
+    if (after)
+        insert_after(e, block, after, line);
+    else if (before)
+        insert_before(e, before, line);
+    else
+        insert_after(e, block, block, line);
 }
 
-static void replace_args(editor *e, const ast_node *n, const lang_field *f, const npsoff_edit_arg *args, size_t nargs) {
+static void replace_args(editor *e, const ast_node *n, const lang_field *f, const npsoff_edit_arg *args,
+                         size_t nargs) {
     const npsoff_source *s = e->s;
     if (nargs != f->nslots) {
-        say(e, NPSOFF_ERR_ARGUMENT, "'%s' takes %u arguments, not %zu", lang_kw_spelling(f->kw), (unsigned)f->nslots,
-            nargs);
+        say(e, NPSOFF_ERR_ARGUMENT, "'%s' takes %u arguments, not %zu", lang_kw_spelling(f->kw),
+            (unsigned)f->nslots, nargs);
         return;
     }
     if (!n->ok || n->nargs != f->nslots) {
@@ -682,35 +719,42 @@ static void remove_field(editor *e, const ast_node *n) {
         add_cut(e, line_begin(s, start), next - line_begin(s, start));
         return;
     }
-    while (start > 0 && (s->text[start - 1] == ' ' || s->text[start - 1] == '\t')) start--;
+    while (start > 0 && (s->text[start - 1] == ' ' || s->text[start - 1] == '\t'))
+        start--;
     add_cut(e, start, end - start);
 }
 
 /* The canonical order of the blocks an edit may add: a new block goes after the last block of
  * its kind, or of the nearest kind before it here. */
-static const lang_kw block_order[] = {KW_DEFUNITS, KW_DEFPHYSICS, KW_DEFFORCE, KW_DEFGLOBALFORCE, KW_DEFCONTROL,
-                                      KW_DEFMAPPING};
+static const lang_kw block_order[] = {KW_DEFUNITS,       KW_DEFPHYSICS, KW_DEFFORCE,
+                                      KW_DEFGLOBALFORCE, KW_DEFCONTROL, KW_DEFMAPPING};
 enum { NBLOCK_ORDER = sizeof block_order / sizeof block_order[0] };
 
-static bool is_blank_char(char c) { return c == ' ' || c == '\t' || c == '\r' || c == '\n' || c == '\f' || c == '\v'; }
+static bool is_blank_char(char c) {
+    return c == ' ' || c == '\t' || c == '\r' || c == '\n' || c == '\f' || c == '\v';
+}
 
 /* After the file's leading comment (and the rest of its line), else the start. */
 static size_t leading_position(const npsoff_source *s, bool *comment) {
     size_t p = s->bom;
     *comment = false;
-    while (p < s->len && is_blank_char(s->text[p])) p++;
+    while (p < s->len && is_blank_char(s->text[p]))
+        p++;
     if (p + 1 >= s->len || s->text[p] != '/' || s->text[p + 1] != '*') return s->bom;
     size_t q = p + 2;
-    while (q + 1 < s->len && !(s->text[q] == '*' && s->text[q + 1] == '/')) q++;
+    while (q + 1 < s->len && !(s->text[q] == '*' && s->text[q + 1] == '/'))
+        q++;
     if (q + 1 >= s->len) return s->bom;
     q += 2;
-    while (q < s->len && (s->text[q] == ' ' || s->text[q] == '\t' || s->text[q] == '\r')) q++;
+    while (q < s->len && (s->text[q] == ' ' || s->text[q] == '\t' || s->text[q] == '\r'))
+        q++;
     if (q < s->len && s->text[q] == '\n') q++;
     *comment = true;
     return q;
 }
 
-static void add_block(editor *e, lang_kw kw, const char *name, const npsoff_edit_field *fields, size_t nfields) {
+static void add_block(editor *e, lang_kw kw, const char *name, const npsoff_edit_field *fields,
+                      size_t nfields) {
     const npsoff_source *s = e->s;
     const lang_block *lb = lang_block_find(kw);
     size_t rank = NBLOCK_ORDER;
@@ -729,7 +773,8 @@ static void add_block(editor *e, lang_kw kw, const char *name, const npsoff_edit
         return;
     }
     if (name && !is_name(name)) {
-        say(e, NPSOFF_ERR_ARGUMENT, "'%.60s' is not a name (a letter or '_', then letters, digits, '_', '.', '-')", name);
+        say(e, NPSOFF_ERR_ARGUMENT,
+            "'%.60s' is not a name (a letter or '_', then letters, digits, '_', '.', '-')", name);
         return;
     }
     if (name && find_block_node(s, kw, name, NULL)) {
@@ -767,7 +812,8 @@ static void add_block(editor *e, lang_kw kw, const char *name, const npsoff_edit
     const ast_node *anchor = NULL;
     for (size_t r = rank + 1; r-- > 0 && !anchor;)
         for (size_t i = 0; i < s->nblocks; i++)
-            if (s->block_nodes[i]->kw == block_order[r] && s->block_nodes[i]->closed) anchor = s->block_nodes[i];
+            if (s->block_nodes[i]->kw == block_order[r] && s->block_nodes[i]->closed)
+                anchor = s->block_nodes[i];
     sbuf t = {0};
     if (anchor) {
         size_t end = defend_end(s, anchor);
@@ -800,7 +846,8 @@ static void add_block(editor *e, lang_kw kw, const char *name, const npsoff_edit
     offc_free(body.p);
 }
 
-/* Whether the line before the one starting at line_start holds only blanks; *prev_start is where it starts. */
+/* Whether the line before the one starting at line_start holds only blanks; *prev_start is where it starts.
+ */
 static bool blank_line_before(const npsoff_source *s, size_t line_start, size_t *prev_start) {
     if (line_start <= s->bom) return false;
     size_t p = line_start - 1; /* the '\n' ending the previous line */
@@ -820,7 +867,8 @@ static void remove_block(editor *e, const ast_node *b) {
     }
     size_t next = rest_of_line(s, end);
     if (!alone_before(s, start) || next == SIZE_MAX) {
-        while (start > 0 && (s->text[start - 1] == ' ' || s->text[start - 1] == '\t')) start--;
+        while (start > 0 && (s->text[start - 1] == ' ' || s->text[start - 1] == '\t'))
+            start--;
         add_cut(e, start, end - start);
         return;
     }
@@ -828,10 +876,12 @@ static void remove_block(editor *e, const ast_node *b) {
     /* Its comment: one that ends on the line just above, alone on its lines. */
     if (start > s->bom) {
         size_t p = start - 1; /* '\n' */
-        while (p > s->bom && (s->text[p - 1] == ' ' || s->text[p - 1] == '\t' || s->text[p - 1] == '\r')) p--;
+        while (p > s->bom && (s->text[p - 1] == ' ' || s->text[p - 1] == '\t' || s->text[p - 1] == '\r'))
+            p--;
         if (p >= s->bom + 2 && s->text[p - 1] == '/' && s->text[p - 2] == '*') {
             size_t q = p - 2;
-            while (q >= s->bom + 2 && !(s->text[q - 2] == '/' && s->text[q - 1] == '*')) q--;
+            while (q >= s->bom + 2 && !(s->text[q - 2] == '/' && s->text[q - 1] == '*'))
+                q--;
             if (q >= s->bom + 2 && alone_before(s, q - 2)) start = line_begin(s, q - 2);
         }
     }
@@ -854,8 +904,11 @@ static void do_edit(editor *e, const npsoff_edit *ed) {
     }
     const ast_node *b = find_block_node(s, bkw, ed->name, NULL);
     if (ed->kind == NPSOFF_EDIT_REMOVE_BLOCK) {
-        if (!b) say(e, NPSOFF_ERR_NOT_FOUND, "no '%s%s%s' in the file", ed->block, ed->name ? " " : "", ed->name ? ed->name : "");
-        else remove_block(e, b);
+        if (!b)
+            say(e, NPSOFF_ERR_NOT_FOUND, "no '%s%s%s' in the file", ed->block, ed->name ? " " : "",
+                ed->name ? ed->name : "");
+        else
+            remove_block(e, b);
         return;
     }
     if (ed->kind != NPSOFF_EDIT_SET_FIELD && ed->kind != NPSOFF_EDIT_REMOVE_FIELD) {
@@ -894,7 +947,8 @@ static void do_edit(editor *e, const npsoff_edit *ed) {
     }
     const ast_node *target = f->repeatable ? nth : last;
     if (f->repeatable && !nth && ed->occurrence != count) {
-        say(e, NPSOFF_ERR_ARGUMENT, "'%s' has %u occurrences; occurrence %u is past them", ed->field, count, ed->occurrence);
+        say(e, NPSOFF_ERR_ARGUMENT, "'%s' has %u occurrences; occurrence %u is past them", ed->field, count,
+            ed->occurrence);
         return;
     }
     if (target) {
@@ -922,7 +976,8 @@ npsoff_status npsoff_source_edit(const npsoff_source *s, const npsoff_edit *edit
     *out = NULL;
     *out_len = 0;
     editor e = {s, NULL, 0, 0, why, nwhy, NPSOFF_OK};
-    for (size_t i = 0; i < nedits && e.st == NPSOFF_OK; i++) do_edit(&e, &edits[i]);
+    for (size_t i = 0; i < nedits && e.st == NPSOFF_OK; i++)
+        do_edit(&e, &edits[i]);
     if (e.st == NPSOFF_OK && e.nr > 1) qsort(e.r, e.nr, sizeof *e.r, repl_order);
     size_t size = s->len, prev_end = 0;
     for (size_t i = 0; i < e.nr && e.st == NPSOFF_OK; i++) {
@@ -965,7 +1020,8 @@ npsoff_status npsoff_source_edit(const npsoff_source *s, const npsoff_edit *edit
         *out = buf;
         *out_len = o;
     }
-    for (size_t i = 0; i < e.nr; i++) offc_free(e.r[i].rep);
+    for (size_t i = 0; i < e.nr; i++)
+        offc_free(e.r[i].rep);
     offc_free(e.r);
     return e.st;
 }

@@ -21,8 +21,8 @@
 typedef struct mover_app {
     mover_doc **docs;
     size_t ndocs;
-    uint32_t *geometry_sent;  /* per document: the geometry signature last broadcast */
-    bool *geometry_valid;     /* ... and whether one was */
+    uint32_t *geometry_sent; /* per document: the geometry signature last broadcast */
+    bool *geometry_valid;    /* ... and whether one was */
     /* Every text frame the handler sends is counted here, for the benchmark. */
     uint64_t bytes_out;
 } mover_app;

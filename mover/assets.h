@@ -6,11 +6,11 @@
 #include <stddef.h>
 
 typedef struct mover_asset {
-    const char *path;         /* "/index.html", "/vendor/three.module.js", ... */
-    const char *type;         /* its Content-Type */
-    const unsigned char *data;/* gzip */
+    const char *path;          /* "/index.html", "/vendor/three.module.js", ... */
+    const char *type;          /* its Content-Type */
+    const unsigned char *data; /* gzip */
     size_t len;
-    size_t raw_len;           /* before compression */
+    size_t raw_len; /* before compression */
 } mover_asset;
 
 extern const mover_asset mover_assets[];

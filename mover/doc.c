@@ -8,6 +8,7 @@
 
 #include <errno.h>
 #include <fcntl.h>
+#include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
@@ -109,6 +110,57 @@ static double now_ms(void) {
     return (double)t.tv_sec * 1e3 + (double)t.tv_nsec / 1e6;
 }
 
+/* Each control at each end of its range, through the runtime's own mappings: what every force
+ * it moves then applies.  The control goes back to neutral after. */
+static void compute_reach(mover_doc *d) {
+    free(d->reach);
+    d->reach = NULL;
+    d->nreach = 0;
+    const npsoff_ir *ir = npsoff_object_ir(d->env, d->obj);
+    if (!ir || !ir->ncontrols || !ir->nforces) return;
+    size_t cap = ir->ncontrols * 2 * ir->nforces;
+    d->reach = calloc(cap, sizeof *d->reach);
+    if (!d->reach) return;
+    double (*neutral)[6] = calloc(ir->nforces, sizeof *neutral);
+    if (!neutral) return;
+    npsoff_force_id f = NPSOFF_NULL_FORCE;
+    for (size_t k = 0; k < ir->nforces; k++) {
+        f = npsoff_object_next_force(d->env, d->obj, f);
+        npsoff_force_applied(d->env, f, neutral[k], neutral[k] + 3);
+    }
+    npsoff_control_id c = NPSOFF_NULL_CONTROL;
+    for (uint32_t i = 0; i < ir->ncontrols; i++) {
+        c = npsoff_object_next_control(d->env, d->obj, c);
+        npsoff_control_def def;
+        if (npsoff_control_get_def(d->env, c, &def) != NPSOFF_OK) continue;
+        for (int upper = 0; upper < 2; upper++) {
+            double t[3], r[3];
+            for (int k = 0; k < 3; k++) {
+                double tb = upper ? def.translation_upper[k] : def.translation_lower[k];
+                double rb = upper ? def.rotation_upper[k] : def.rotation_lower[k];
+                t[k] = isfinite(tb) ? tb : def.translation[k];
+                r[k] = isfinite(rb) ? rb : def.rotation[k];
+            }
+            if (npsoff_control_set_pose(d->env, c, t, r, NULL) != NPSOFF_OK) continue;
+            f = NPSOFF_NULL_FORCE;
+            for (uint32_t k = 0; k < ir->nforces; k++) {
+                f = npsoff_object_next_force(d->env, d->obj, f);
+                mover_reach *m = &d->reach[d->nreach];
+                if (npsoff_force_applied(d->env, f, m->origin, m->vector) != NPSOFF_OK) continue;
+                if (memcmp(m->origin, neutral[k], sizeof m->origin) == 0 &&
+                    memcmp(m->vector, neutral[k] + 3, sizeof m->vector) == 0)
+                    continue; /* this control does not move this force */
+                m->control = i;
+                m->force = k;
+                m->upper = upper;
+                d->nreach++;
+            }
+            npsoff_control_set_pose(d->env, c, def.translation, def.rotation, NULL);
+        }
+    }
+    free(neutral);
+}
+
 static void compile(mover_doc *d) {
     double t0 = now_ms();
     npsoff_diags_clear(d->diags);
@@ -130,6 +182,7 @@ static void compile(mover_doc *d) {
             d->obj = obj;
             d->stale = false;
             d->geometry_hash = mover_geometry_signature(npsoff_object_ir(env, obj));
+            compute_reach(d);
             ir = NULL;
         } else {
             npsoff_env_destroy(env);
@@ -169,7 +222,8 @@ static void mark_change(mover_doc *d, size_t off, size_t old_len, size_t new_len
     d->changed = r;
     /* Kept sorted by position. */
     size_t at = 0;
-    while (at < d->nchanged && d->changed[at].first < first) at++;
+    while (at < d->nchanged && d->changed[at].first < first)
+        at++;
     memmove(&d->changed[at + 1], &d->changed[at], (d->nchanged - at) * sizeof *r);
     d->changed[at] = (mover_range){(uint32_t)first, (uint32_t)last};
     d->nchanged++;
@@ -187,7 +241,8 @@ static void change_free(mover_change *c) {
 }
 
 static void history_clear(mover_history *h) {
-    for (size_t i = 0; i < h->n; i++) change_free(&h->items[i]);
+    for (size_t i = 0; i < h->n; i++)
+        change_free(&h->items[i]);
     h->n = 0;
 }
 
@@ -211,9 +266,11 @@ static bool history_push(mover_history *h, mover_change c) {
 /* The smallest change that turns the current text into text[0..len). */
 static bool diff(const mover_doc *d, const char *text, size_t len, mover_change *c) {
     size_t pre = 0, max = d->len < len ? d->len : len;
-    while (pre < max && d->text[pre] == text[pre]) pre++;
+    while (pre < max && d->text[pre] == text[pre])
+        pre++;
     size_t suf = 0;
-    while (suf < max - pre && d->text[d->len - 1 - suf] == text[len - 1 - suf]) suf++;
+    while (suf < max - pre && d->text[d->len - 1 - suf] == text[len - 1 - suf])
+        suf++;
     c->off = pre;
     c->old_len = d->len - pre - suf;
     c->new_len = len - pre - suf;
@@ -270,7 +327,8 @@ bool mover_doc_set_text(mover_doc *d, const char *text, size_t len, bool record)
 
 bool mover_doc_edit(mover_doc *d, const npsoff_edit *edits, size_t n, char *why, size_t nwhy) {
     if (!d->src) {
-        snprintf(why, nwhy, "the text does not parse: fix the errors listed (undo, or reload) before editing");
+        snprintf(why, nwhy,
+                 "the text does not parse: fix the errors listed (undo, or reload) before editing");
         return false;
     }
     char *out = NULL;
@@ -321,7 +379,8 @@ static void set_base(mover_doc *d) {
 }
 
 static bool is_binary(const char *text, size_t len) {
-    return len >= NPSOFF_OFFB_SIGNATURE_SIZE && memcmp(text, NPSOFF_OFFB_SIGNATURE, NPSOFF_OFFB_SIGNATURE_SIZE) == 0;
+    return len >= NPSOFF_OFFB_SIGNATURE_SIZE &&
+           memcmp(text, NPSOFF_OFFB_SIGNATURE, NPSOFF_OFFB_SIGNATURE_SIZE) == 0;
 }
 
 mover_doc *mover_doc_open(const char *path, char *why, size_t nwhy) {
@@ -373,6 +432,7 @@ void mover_doc_free(mover_doc *d) {
     npsoff_source_free(d->src);
     npsoff_diags_free(d->diags);
     free(d->changed);
+    free(d->reach);
     free(d->text);
     free(d->disk);
     free(d->base);
@@ -411,8 +471,8 @@ bool mover_doc_check_disk(mover_doc *d) {
 }
 
 /* Writes text to a new temporary file in dir; its name in tmp[]. */
-static bool write_temp(const char *dir, const char *text, size_t len, mode_t mode, char *tmp, size_t ntmp, char *why,
-                       size_t nwhy) {
+static bool write_temp(const char *dir, const char *text, size_t len, mode_t mode, char *tmp, size_t ntmp,
+                       char *why, size_t nwhy) {
     int k = snprintf(tmp, ntmp, "%s/.offc-mover-XXXXXX", dir);
     if (k < 0 || (size_t)k >= ntmp) {
         snprintf(why, nwhy, "the folder name is too long");
@@ -446,8 +506,9 @@ static bool write_temp(const char *dir, const char *text, size_t len, mode_t mod
 static mover_save_status lint_gate(const mover_doc *d, char *why, size_t nwhy) {
     uint32_t errors = npsoff_diags_errors(d->diags);
     if (d->stale || errors) {
-        snprintf(why, nwhy, "the file has %u error%s: fix %s first (nothing was written)", errors ? errors : 1,
-                 errors == 1 || !errors ? "" : "s", errors == 1 || !errors ? "it" : "them");
+        snprintf(why, nwhy, "the file has %u error%s: fix %s first (nothing was written)",
+                 errors ? errors : 1, errors == 1 || !errors ? "" : "s",
+                 errors == 1 || !errors ? "it" : "them");
         return MOVER_SAVE_ERRORS;
     }
     return MOVER_SAVE_OK;
@@ -463,14 +524,15 @@ static void saved(mover_doc *d) {
 mover_save_status mover_doc_save(mover_doc *d, bool overwrite, char *why, size_t nwhy) {
     why[0] = '\0';
     if (d->binary) {
-        snprintf(why, nwhy, "'%s' is a binary file: it opens read-only; use save as to write its text", d->path);
+        snprintf(why, nwhy, "'%s' is a binary file: it opens read-only; use save as to write its text",
+                 d->path);
         return MOVER_SAVE_READ_ONLY;
     }
     mover_save_status gate = lint_gate(d, why, nwhy);
     if (gate != MOVER_SAVE_OK) return gate;
     if (mover_doc_check_disk(d) && !overwrite) {
-        snprintf(why, nwhy, "'%s' was changed by another program since it was read: reload it or overwrite it",
-                 d->path);
+        snprintf(why, nwhy,
+                 "'%s' was changed by another program since it was read: reload it or overwrite it", d->path);
         return MOVER_SAVE_CONFLICT;
     }
     struct stat st;
@@ -492,8 +554,8 @@ static bool plain_off_name(const char *name) {
     if (n < 5 || n > 200 || name[0] == '.' || strcmp(name + n - 4, ".off") != 0) return false;
     for (size_t i = 0; i < n; i++) {
         char c = name[i];
-        if (!((c >= 'a' && c <= 'z') || (c >= 'A' && c <= 'Z') || (c >= '0' && c <= '9') || c == '_' || c == '-' ||
-              c == '+' || c == '.'))
+        if (!((c >= 'a' && c <= 'z') || (c >= 'A' && c <= 'Z') || (c >= '0' && c <= '9') || c == '_' ||
+              c == '-' || c == '+' || c == '.'))
             return false;
     }
     return true;
@@ -502,8 +564,9 @@ static bool plain_off_name(const char *name) {
 mover_save_status mover_doc_save_as(mover_doc *d, const char *name, char *why, size_t nwhy) {
     why[0] = '\0';
     if (!plain_off_name(name)) {
-        snprintf(why, nwhy, "'%.80s' is not a plain file name ending in .off (letters, digits, '_', '-', '+', '.'): "
-                            "save as writes only beside the opened file",
+        snprintf(why, nwhy,
+                 "'%.80s' is not a plain file name ending in .off (letters, digits, '_', '-', '+', '.'): "
+                 "save as writes only beside the opened file",
                  name ? name : "");
         return MOVER_SAVE_BAD_NAME;
     }

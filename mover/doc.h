@@ -31,30 +31,41 @@ typedef struct mover_range {
     uint32_t first, last;
 } mover_range;
 
+/* What one force applies with one control held at one end of its range (every component at
+ * its lower or upper bound; an unbounded component stays neutral): the control's reach, drawn
+ * by the page's "controls" toggle. */
+typedef struct mover_reach {
+    uint32_t control, force; /* indices into the IR's controls and forces */
+    int upper;               /* 0: the lower bounds, 1: the upper ones */
+    double origin[3], vector[3];
+} mover_reach;
+
 typedef struct mover_doc {
-    char *path;                 /* as given on the command line */
-    char *dir;                  /* its folder: textures and "save as" are relative to it */
-    bool binary;                /* a .offb: read-only, its text is the canonical form */
-    char *text;                 /* the current text, NUL-terminated */
+    char *path;  /* as given on the command line */
+    char *dir;   /* its folder: textures and "save as" are relative to it */
+    bool binary; /* a .offb: read-only, its text is the canonical form */
+    char *text;  /* the current text, NUL-terminated */
     size_t len;
-    char *disk;                 /* the file's bytes as last read or written */
+    char *disk; /* the file's bytes as last read or written */
     size_t disk_len;
-    char *base;                 /* the text they stand for (the canonical text of a .offb) */
+    char *base; /* the text they stand for (the canonical text of a .offb) */
     size_t base_len;
     struct timespec disk_mtime; /* the file as last read or written */
     long long disk_size;
-    bool disk_changed;          /* another program changed the file since */
-    npsoff_source *src;         /* the current text parsed (NULL when it does not parse) */
-    npsoff_diags *diags;        /* the current text's diagnostics */
-    bool stale;                 /* the current text has errors: the object is the last good one */
-    npsoff_env *env;            /* the compiled object, in an environment of its own */
+    bool disk_changed;   /* another program changed the file since */
+    npsoff_source *src;  /* the current text parsed (NULL when it does not parse) */
+    npsoff_diags *diags; /* the current text's diagnostics */
+    bool stale;          /* the current text has errors: the object is the last good one */
+    npsoff_env *env;     /* the compiled object, in an environment of its own */
     npsoff_object_id obj;
     mover_history undo, redo;
-    mover_range *changed;       /* lines changed against the disk text */
+    mover_range *changed; /* lines changed against the disk text */
     size_t nchanged;
-    uint64_t revision;          /* counts every change of the text */
-    uint32_t geometry_hash;     /* of what geometry.c sends: resent only when it changes */
-    double compile_ms;          /* the last recompile, for the status line and the benchmark */
+    uint64_t revision;      /* counts every change of the text */
+    uint32_t geometry_hash; /* of what geometry.c sends: resent only when it changes */
+    double compile_ms;      /* the last recompile, for the status line and the benchmark */
+    mover_reach *reach;     /* the controls' reach, for the last good compile */
+    size_t nreach;
 } mover_doc;
 
 /* Largest file the tool opens (a million-polygon object is ~120 MB of text). */
@@ -81,12 +92,12 @@ bool mover_doc_check_disk(mover_doc *d);
 
 typedef enum mover_save_status {
     MOVER_SAVE_OK = 0,
-    MOVER_SAVE_ERRORS,          /* the text has lint errors: nothing written */
-    MOVER_SAVE_CONFLICT,        /* the file changed on disk since it was read: nothing written */
-    MOVER_SAVE_READ_ONLY,       /* a .offb: use save as */
-    MOVER_SAVE_BAD_NAME,        /* save as: not a plain new .off name in the file's folder */
-    MOVER_SAVE_EXISTS,          /* save as: the file exists */
-    MOVER_SAVE_IO               /* the write failed (why says how); the file is as it was */
+    MOVER_SAVE_ERRORS,    /* the text has lint errors: nothing written */
+    MOVER_SAVE_CONFLICT,  /* the file changed on disk since it was read: nothing written */
+    MOVER_SAVE_READ_ONLY, /* a .offb: use save as */
+    MOVER_SAVE_BAD_NAME,  /* save as: not a plain new .off name in the file's folder */
+    MOVER_SAVE_EXISTS,    /* save as: the file exists */
+    MOVER_SAVE_IO         /* the write failed (why says how); the file is as it was */
 } mover_save_status;
 
 /* Writes the text over the file, atomically (a temporary file renamed over it); overwrite:

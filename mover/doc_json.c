@@ -20,7 +20,8 @@ static json_t *num(double v) { return isfinite(v) ? json_real(v) : json_null(); 
 
 static json_t *vec(const double *v, size_t n) {
     json_t *a = json_array();
-    for (size_t i = 0; i < n; i++) json_array_append_new(a, num(v[i]));
+    for (size_t i = 0; i < n; i++)
+        json_array_append_new(a, num(v[i]));
     return a;
 }
 
@@ -80,7 +81,8 @@ static json_t *physics(const mover_doc *d, const npsoff_ir *ir) {
                     p->inertia[0][1], p->inertia[0][2], p->inertia[1][2]};
     field(f, d, B, NULL, "inertia", "kg m^2", vec(in, 6), c & NPSOFF_COMPUTED_INERTIA);
     field(f, d, B, NULL, "elasticity", "", vec(&p->elasticity, 1), c & NPSOFF_COMPUTED_ELASTICITY);
-    field(f, d, B, NULL, "bend_stiffness", "N/m", vec(&p->bend_stiffness, 1), c & NPSOFF_COMPUTED_BEND_STIFFNESS);
+    field(f, d, B, NULL, "bend_stiffness", "N/m", vec(&p->bend_stiffness, 1),
+          c & NPSOFF_COMPUTED_BEND_STIFFNESS);
     field(f, d, B, NULL, "bend_damping", "N s/m", vec(&p->bend_damping, 1), c & NPSOFF_COMPUTED_BEND_DAMPING);
     field(f, d, B, NULL, "bv_radius", "m", vec(&p->sphere_radius, 1), c & NPSOFF_COMPUTED_BOUNDING_SPHERE);
     field(f, d, B, NULL, "bv_latitude", "m", vec(&p->bv_latitude, 1), c & NPSOFF_COMPUTED_BOUNDING_BOX);
@@ -108,8 +110,8 @@ static json_t *forces(const mover_doc *d, const npsoff_ir *ir) {
         json_t *o = json_object(), *f = json_array();
         json_object_set_new(o, "name", json_string(g->name ? g->name : ""));
         block_lines(o, d, B, N);
-        field(f, d, B, N, "force_type", "", json_string(g->type == NPSOFF_DEFORMING ? "deforming" : "non-deforming"),
-              false);
+        field(f, d, B, N, "force_type", "",
+              json_string(g->type == NPSOFF_DEFORMING ? "deforming" : "non-deforming"), false);
         field(f, d, B, N, "force_origin", "m", vec(g->origin, 3), false);
         field(f, d, B, N, "force_origin_low", "m", vec(g->origin_low, 3), false);
         field(f, d, B, N, "force_origin_high", "m", vec(g->origin_high, 3), false);
@@ -143,7 +145,8 @@ static json_t *globals(const mover_doc *d, const npsoff_ir *ir) {
         json_t *o = json_object(), *f = json_array();
         json_object_set_new(o, "name", json_string(g->name ? g->name : ""));
         block_lines(o, d, B, N);
-        field(f, d, B, N, "force_type", "", json_string(g->type <= NPSOFF_DRAG ? types[g->type] : "?"), false);
+        field(f, d, B, N, "force_type", "", json_string(g->type <= NPSOFF_DRAG ? types[g->type] : "?"),
+              false);
         field(f, d, B, N, "force_direction", "", vec(g->direction, 3), false);
         field(f, d, B, N, "force_magnitude", "N", vec(&g->magnitude, 1), false);
         field(f, d, B, N, "acceleration", "m/s^2", vec(&g->acceleration, 1), false);
@@ -171,6 +174,19 @@ static json_t *controls(const mover_doc *d, const npsoff_ir *ir) {
         field(f, d, B, N, "rotation_lower", "rad", vec(g->rotation_lower, 3), false);
         field(f, d, B, N, "rotation_upper", "rad", vec(g->rotation_upper, 3), false);
         json_object_set_new(o, "fields", f);
+        /* Its reach: what each force it moves applies at either end of its range. */
+        json_t *reach = json_array();
+        for (size_t k = 0; k < d->nreach; k++) {
+            const mover_reach *m = &d->reach[k];
+            if (m->control != i || m->force >= ir->nforces) continue;
+            json_t *x = json_object();
+            json_object_set_new(x, "force", json_string(ir->forces[m->force].name ? ir->forces[m->force].name : ""));
+            json_object_set_new(x, "end", json_string(m->upper ? "upper" : "lower"));
+            json_object_set_new(x, "origin", vec(m->origin, 3));
+            json_object_set_new(x, "vector", vec(m->vector, 3));
+            json_array_append_new(reach, x);
+        }
+        json_object_set_new(o, "reach", reach);
         json_array_append_new(a, o);
     }
     return a;
@@ -201,7 +217,8 @@ static json_t *mappings(const mover_doc *d, const npsoff_ir *ir) {
             json_t *ko = json_object();
             json_object_set_new(ko, "field", json_string(rot ? "key_rotation" : "key_translation"));
             json_object_set_new(ko, "occurrence", json_integer(k));
-            json_object_set_new(ko, "axis", json_string(g->key_axis <= NPSOFF_KEY_TRANS_Z ? axes[g->key_axis] : "?"));
+            json_object_set_new(ko, "axis",
+                                json_string(g->key_axis <= NPSOFF_KEY_TRANS_Z ? axes[g->key_axis] : "?"));
             json_object_set_new(ko, "unit", json_string(rot ? "rad" : "m"));
             json_object_set_new(ko, "value", num(key->value));
             json_object_set_new(ko, "origin", vec(key->origin, 3));
@@ -284,7 +301,8 @@ static json_t *appearance(const mover_doc *d, const npsoff_ir *ir, json_t *o) {
 /* 1-based line of byte offset off. */
 static uint32_t line_of(const char *text, size_t len, size_t off, size_t *cursor, uint32_t *line) {
     if (off > len) off = len;
-    while (*cursor < off) *line += text[(*cursor)++] == '\n';
+    while (*cursor < off)
+        *line += text[(*cursor)++] == '\n';
     return *line;
 }
 
@@ -334,7 +352,8 @@ json_t *mover_doc_json(const mover_doc *d, size_t index) {
     json_object_set_new(o, "stale", json_boolean(d->stale));
     json_object_set_new(o, "compiled", json_boolean(d->env != NULL));
     json_object_set_new(o, "disk_changed", json_boolean(d->disk_changed));
-    json_object_set_new(o, "dirty", json_boolean(!(d->len == d->base_len && memcmp(d->text, d->base, d->len) == 0)));
+    json_object_set_new(o, "dirty",
+                        json_boolean(!(d->len == d->base_len && memcmp(d->text, d->base, d->len) == 0)));
     json_object_set_new(o, "can_undo", json_boolean(d->undo.n > 0));
     json_object_set_new(o, "can_redo", json_boolean(d->redo.n > 0));
     json_object_set_new(o, "compile_ms", json_real(d->compile_ms));
@@ -362,7 +381,8 @@ json_t *mover_doc_json(const mover_doc *d, size_t index) {
 }
 
 /* Lines [first, last] (1-based) of the text as one string. */
-static json_t *lines_chunk(const mover_doc *d, uint32_t first, uint32_t last, const size_t *starts, uint32_t nlines) {
+static json_t *lines_chunk(const mover_doc *d, uint32_t first, uint32_t last, const size_t *starts,
+                           uint32_t nlines) {
     if (first < 1) first = 1;
     if (last > nlines) last = nlines;
     size_t a = starts[first - 1], b = last < nlines ? starts[last] : d->len;
@@ -378,7 +398,8 @@ json_t *mover_doc_source_json(const mover_doc *d, size_t index) {
     json_object_set_new(o, "doc", json_integer((json_int_t)index));
     json_object_set_new(o, "revision", json_integer((json_int_t)d->revision));
     uint32_t nlines = 1;
-    for (size_t i = 0; i < d->len; i++) nlines += d->text[i] == '\n';
+    for (size_t i = 0; i < d->len; i++)
+        nlines += d->text[i] == '\n';
     if (d->len > 0 && d->text[d->len - 1] == '\n') nlines--;
     json_object_set_new(o, "lines", json_integer(nlines));
     json_t *chunks = json_array();
@@ -409,7 +430,8 @@ json_t *mover_doc_source_json(const mover_doc *d, size_t index) {
             json_decref(ch);
             for (uint32_t j = 0; j < npsoff_diags_count(d->diags) && j < 50; j++) {
                 uint32_t l = npsoff_diags_get(d->diags, j)->span.line;
-                if (l) json_array_append_new(chunks, lines_chunk(d, l > 3 ? l - 3 : 1, l + 3, starts, nlines));
+                if (l)
+                    json_array_append_new(chunks, lines_chunk(d, l > 3 ? l - 3 : 1, l + 3, starts, nlines));
             }
             free(starts);
         }

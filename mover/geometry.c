@@ -62,7 +62,8 @@ static bool lightsets_build(const mover_doc *d, const npsoff_ir *ir, lightsets *
     size_t ns = 0;
     const npsoff_source_state *st = d->src ? npsoff_source_states(d->src, &ns) : NULL;
     uint32_t nset = 0;
-    for (size_t i = 0; i < ns; i++) nset += strcmp(st[i].keyword, "setlight") == 0;
+    for (size_t i = 0; i < ns; i++)
+        nset += strcmp(st[i].keyword, "setlight") == 0;
     ls->nsets = nset + 1;
     ls->offsets = calloc((size_t)ls->nsets + 1, sizeof *ls->offsets);
     ls->set_lines = calloc((size_t)nset + 1, sizeof *ls->set_lines);
@@ -77,13 +78,15 @@ static bool lightsets_build(const mover_doc *d, const npsoff_ir *ir, lightsets *
         if (strcmp(st[i].keyword, "setlight") != 0) continue;
         uint32_t li = light_index(ir, st[i].name);
         bool have = li == NPSOFF_NONE;
-        for (uint32_t j = 0; j < on_n && !have; j++) have = on[j] == li;
+        for (uint32_t j = 0; j < on_n && !have; j++)
+            have = on[j] == li;
         if (!have && on_n < ir->nlights) on[on_n++] = li;
         ls->set_lines[k] = st[i].line;
         k++;
         /* Set k is lights[offsets[k] .. offsets[k + 1]); set 0 is empty. */
         ls->offsets[k] = ls->nrefs;
-        for (uint32_t j = 0; j < on_n && ls->nrefs < cap; j++) ls->lights[ls->nrefs++] = on[j];
+        for (uint32_t j = 0; j < on_n && ls->nrefs < cap; j++)
+            ls->lights[ls->nrefs++] = on[j];
         ls->offsets[k + 1] = ls->nrefs;
     }
     free(on);
@@ -101,8 +104,10 @@ static uint32_t lightset_of(const lightsets *ls, uint32_t line) {
     uint32_t lo = 0, hi = ls->nsets - 1; /* sets 0 .. nsets-1; set_lines has nsets-1 entries */
     while (lo < hi) {
         uint32_t mid = (lo + hi + 1) / 2;
-        if (ls->set_lines[mid - 1] < line) lo = mid;
-        else hi = mid - 1;
+        if (ls->set_lines[mid - 1] < line)
+            lo = mid;
+        else
+            hi = mid - 1;
     }
     return lo;
 }
@@ -118,14 +123,16 @@ static void put(wbuf *b, const void *src, size_t n) {
 }
 static void put_u32(wbuf *b, uint32_t v) { put(b, &v, 4); }
 static void align(wbuf *b) {
-    while (b->n & 3) b->p[b->n++] = 0;
+    while (b->n & 3)
+        b->p[b->n++] = 0;
 }
 
 unsigned char *mover_geometry_frame(const mover_doc *d, size_t index, size_t *len) {
     const npsoff_ir *ir = mover_doc_ir(d);
     if (!ir) return NULL;
     size_t ntri = 0;
-    if (npsoff_object_triangles(d->env, d->obj, NPSOFF_FRAME_OBJECT, NULL, NULL, 0, &ntri) != NPSOFF_OK) return NULL;
+    if (npsoff_object_triangles(d->env, d->obj, NPSOFF_FRAME_OBJECT, NULL, NULL, 0, &ntri) != NPSOFF_OK)
+        return NULL;
     if (ntri > UINT32_MAX / 9 || ir->npolygons >= UINT32_MAX) return NULL;
     double *xyz = malloc((ntri ? ntri : 1) * 9 * sizeof *xyz);
     double *nrm = malloc((ntri ? ntri : 1) * 3 * sizeof *nrm);
@@ -133,8 +140,10 @@ unsigned char *mover_geometry_frame(const mover_doc *d, size_t index, size_t *le
     lightsets ls = {0};
     bool ok = xyz && nrm && first && lightsets_build(d, ir, &ls);
     size_t got = 0;
-    if (ok) ok = npsoff_object_triangles(d->env, d->obj, NPSOFF_FRAME_OBJECT, xyz, nrm, ntri, &got) == NPSOFF_OK &&
-                 got == ntri;
+    if (ok)
+        ok =
+            npsoff_object_triangles(d->env, d->obj, NPSOFF_FRAME_OBJECT, xyz, nrm, ntri, &got) == NPSOFF_OK &&
+            got == ntri;
     /* Each polygon's first triangle: an intact polygon of n >= 3 corners is n - 2 of them. */
     size_t t = 0;
     for (size_t i = 0; ok && i < ir->npolygons; i++) {
@@ -145,7 +154,7 @@ unsigned char *mover_geometry_frame(const mover_doc *d, size_t index, size_t *le
     if (ok && t != ntri) ok = false; /* the runtime's fans and ours must agree */
     if (ok) first[ir->npolygons] = (uint32_t)t;
     /* Runs of polygons sharing material, texture, light model and lights. */
-    uint32_t (*runs)[6] = NULL;
+    uint32_t(*runs)[6] = NULL;
     size_t nruns = 0;
     if (ok) {
         runs = malloc((ir->npolygons ? ir->npolygons : 1) * sizeof *runs);
@@ -155,8 +164,8 @@ unsigned char *mover_geometry_frame(const mover_doc *d, size_t index, size_t *le
         const npsoff_polygon *p = &ir->polygons[i];
         uint32_t set = lightset_of(&ls, p->line);
         uint32_t key[4] = {p->material, p->texture, p->lmodel, set};
-        if (nruns && runs[nruns - 1][2] == key[0] && runs[nruns - 1][3] == key[1] && runs[nruns - 1][4] == key[2] &&
-            runs[nruns - 1][5] == key[3]) {
+        if (nruns && runs[nruns - 1][2] == key[0] && runs[nruns - 1][3] == key[1] &&
+            runs[nruns - 1][4] == key[2] && runs[nruns - 1][5] == key[3]) {
             runs[nruns - 1][1] = first[i + 1] - runs[nruns - 1][0];
             continue;
         }
@@ -169,18 +178,32 @@ unsigned char *mover_geometry_frame(const mover_doc *d, size_t index, size_t *le
         r[5] = key[3];
     }
     size_t nseg = 0;
-    for (size_t i = 0; ok && i < ir->nlines; i++) nseg += ir->lines[i].count >= 2 ? ir->lines[i].count - 1 : 0;
+    for (size_t i = 0; ok && i < ir->nlines; i++)
+        nseg += ir->lines[i].count >= 2 ? ir->lines[i].count - 1 : 0;
     size_t size = 0;
     if (ok) {
-        size = MOVER_GEOMETRY_HEADER + ntri * 36 + pad4(ntri * 18) + (ir->npolygons + 1) * 4 + ir->npolygons * 8 +
-               nruns * 24 + ((size_t)ls.nsets + 1) * 4 + (size_t)ls.nrefs * 4 + nseg * 28;
+        size = MOVER_GEOMETRY_HEADER + ntri * 36 + pad4(ntri * 18) + (ir->npolygons + 1) * 4 +
+               ir->npolygons * 8 + nruns * 24 + ((size_t)ls.nsets + 1) * 4 + (size_t)ls.nrefs * 4 + nseg * 28;
     }
     wbuf b = {ok ? malloc(size) : NULL, 0};
     if (!b.p) ok = false;
     if (ok) {
-        uint32_t hdr[16] = {MOVER_GEOMETRY_MAGIC, MOVER_FRAME_VERSION, (uint32_t)index, d->geometry_hash,
-                            (uint32_t)ntri, (uint32_t)ir->npolygons, (uint32_t)nruns, (uint32_t)nseg,
-                            ls.nsets, ls.nrefs, 0, 0, 0, 0, 0, 0};
+        uint32_t hdr[16] = {MOVER_GEOMETRY_MAGIC,
+                            MOVER_FRAME_VERSION,
+                            (uint32_t)index,
+                            d->geometry_hash,
+                            (uint32_t)ntri,
+                            (uint32_t)ir->npolygons,
+                            (uint32_t)nruns,
+                            (uint32_t)nseg,
+                            ls.nsets,
+                            ls.nrefs,
+                            0,
+                            0,
+                            0,
+                            0,
+                            0,
+                            0};
         put(&b, hdr, sizeof hdr);
         for (size_t i = 0; i < ntri * 9; i++) {
             float f = (float)xyz[i];
@@ -200,8 +223,10 @@ unsigned char *mover_geometry_frame(const mover_doc *d, size_t index, size_t *le
             put(&b, &br, 4);
             put(&b, &be, 4);
         }
-        for (size_t i = 0; i < nruns; i++) put(&b, runs[i], 24);
-        for (uint32_t i = 0; i <= ls.nsets; i++) put_u32(&b, ls.offsets[i]);
+        for (size_t i = 0; i < nruns; i++)
+            put(&b, runs[i], 24);
+        for (uint32_t i = 0; i <= ls.nsets; i++)
+            put_u32(&b, ls.offsets[i]);
         put(&b, ls.lights, (size_t)ls.nrefs * 4);
         for (size_t i = 0; i < ir->nlines; i++) {
             const npsoff_line *l = &ir->lines[i];
@@ -216,7 +241,8 @@ unsigned char *mover_geometry_frame(const mover_doc *d, size_t index, size_t *le
                 }
         }
         for (size_t i = 0; i < ir->nlines; i++)
-            for (uint32_t k = 0; k + 1 < ir->lines[i].count; k++) put_u32(&b, ir->lines[i].material);
+            for (uint32_t k = 0; k + 1 < ir->lines[i].count; k++)
+                put_u32(&b, ir->lines[i].material);
         if (b.n != size) ok = false;
     }
     free(xyz);
@@ -249,8 +275,8 @@ unsigned char *mover_texture_frame(const mover_doc *d, size_t index, size_t text
         free(img);
         return NULL;
     }
-    uint32_t hdr[8] = {MOVER_TEXTURE_MAGIC, MOVER_FRAME_VERSION, (uint32_t)index, (uint32_t)texture, (uint32_t)f,
-                       info.width, info.height, (uint32_t)n};
+    uint32_t hdr[8] = {MOVER_TEXTURE_MAGIC, MOVER_FRAME_VERSION, (uint32_t)index, (uint32_t)texture,
+                       (uint32_t)f,         info.width,          info.height,     (uint32_t)n};
     memcpy(out, hdr, 32);
     memcpy(out + 32, img, n);
     memset(out + 32 + n, 0, pad4(n) - n);

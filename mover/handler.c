@@ -35,7 +35,8 @@ static void add_reply(mover_replies *r, mover_dest to, bool binary, unsigned cha
 }
 
 void mover_replies_clear(mover_replies *r) {
-    for (size_t i = 0; i < r->n; i++) free(r->items[i].data);
+    for (size_t i = 0; i < r->n; i++)
+        free(r->items[i].data);
     r->n = 0;
     r->nomem = false;
 }
@@ -144,7 +145,8 @@ static bool only_keys(msg_ctx *m, json_t *o, const char *what, const char *const
     json_t *v;
     json_object_foreach(o, k, v) {
         bool known = false;
-        for (const char *const *p = keys; *p && !known; p++) known = strcmp(k, *p) == 0;
+        for (const char *const *p = keys; *p && !known; p++)
+            known = strcmp(k, *p) == 0;
         if (!known) return bad(m, "%s: unknown key '%.60s'", what, k);
     }
     return true;
@@ -162,13 +164,14 @@ static bool doc_index(msg_ctx *m, json_t *o, size_t *out) {
     json_t *v = json_object_get(o, "doc");
     if (!json_is_integer(v)) return bad(m, "'doc' must be an integer (a document index)");
     json_int_t i = json_integer_value(v);
-    if (i < 0 || (size_t)i >= m->app->ndocs) return bad(m, "no document %lld (there are %zu)", (long long)i, m->app->ndocs);
+    if (i < 0 || (size_t)i >= m->app->ndocs)
+        return bad(m, "no document %lld (there are %zu)", (long long)i, m->app->ndocs);
     *out = (size_t)i;
     return true;
 }
 
-static const char *const editable_blocks[] = {"defphysics", "defforce", "defglobalforce", "defcontrol", "defmapping",
-                                              NULL};
+static const char *const editable_blocks[] = {"defphysics", "defforce",   "defglobalforce",
+                                              "defcontrol", "defmapping", NULL};
 
 /* Storage for one message's parsed edits. */
 typedef struct edit_store {
@@ -211,14 +214,20 @@ static bool parse_edit(msg_ctx *m, json_t *e, size_t k, edit_store *s) {
     memset(ed, 0, sizeof *ed);
     const char *op;
     if (!short_string(m, json_object_get(e, "op"), "op", 32, &op)) return false;
-    if (strcmp(op, "set") == 0) ed->kind = NPSOFF_EDIT_SET_FIELD;
-    else if (strcmp(op, "remove") == 0) ed->kind = NPSOFF_EDIT_REMOVE_FIELD;
-    else if (strcmp(op, "add_block") == 0) ed->kind = NPSOFF_EDIT_ADD_BLOCK;
-    else if (strcmp(op, "remove_block") == 0) ed->kind = NPSOFF_EDIT_REMOVE_BLOCK;
-    else return bad(m, "%s: unknown op '%.40s' (set, remove, add_block, remove_block)", what, op);
+    if (strcmp(op, "set") == 0)
+        ed->kind = NPSOFF_EDIT_SET_FIELD;
+    else if (strcmp(op, "remove") == 0)
+        ed->kind = NPSOFF_EDIT_REMOVE_FIELD;
+    else if (strcmp(op, "add_block") == 0)
+        ed->kind = NPSOFF_EDIT_ADD_BLOCK;
+    else if (strcmp(op, "remove_block") == 0)
+        ed->kind = NPSOFF_EDIT_REMOVE_BLOCK;
+    else
+        return bad(m, "%s: unknown op '%.40s' (set, remove, add_block, remove_block)", what, op);
     if (!short_string(m, json_object_get(e, "block"), "block", 32, &ed->block)) return false;
     bool allowed = false;
-    for (const char *const *b = editable_blocks; *b && !allowed; b++) allowed = strcmp(*b, ed->block) == 0;
+    for (const char *const *b = editable_blocks; *b && !allowed; b++)
+        allowed = strcmp(*b, ed->block) == 0;
     if (!allowed) return bad(m, "%s: '%.40s' is not a block the tool edits", what, ed->block);
     json_t *name = json_object_get(e, "name");
     if (name && !json_is_null(name) && !short_string(m, name, "name", 255, &ed->name)) return false;
@@ -251,8 +260,10 @@ static bool parse_edit(msg_ctx *m, json_t *e, size_t k, edit_store *s) {
                 static const char *const fkeys[] = {"field", "args", NULL};
                 if (!json_is_object(f)) return bad(m, "%s: field %zu must be an object", what, i + 1);
                 if (!only_keys(m, f, what, fkeys)) return false;
-                if (!short_string(m, json_object_get(f, "field"), "field", 64, &s->fields[k][i].field)) return false;
-                if (!parse_args(m, json_object_get(f, "args"), what, s->field_args[k][i], &s->fields[k][i].nargs))
+                if (!short_string(m, json_object_get(f, "field"), "field", 64, &s->fields[k][i].field))
+                    return false;
+                if (!parse_args(m, json_object_get(f, "args"), what, s->field_args[k][i],
+                                &s->fields[k][i].nargs))
                     return false;
                 s->fields[k][i].args = s->field_args[k][i];
             }
@@ -284,7 +295,8 @@ static json_t *info_json(const mover_doc *d, size_t i) {
         json_array_append_new(c, json_real(p->center_of_mass[k]));
         json_array_append_new(v, json_real(p->viewpoint[k]));
         json_t *row = json_array();
-        for (int l = 0; l < 3; l++) json_array_append_new(row, json_real(p->inertia[k][l]));
+        for (int l = 0; l < 3; l++)
+            json_array_append_new(row, json_real(p->inertia[k][l]));
         json_array_append_new(in, row);
     }
     json_object_set_new(o, "center_of_mass", c);
@@ -298,7 +310,7 @@ static json_t *info_json(const mover_doc *d, size_t i) {
         const npsoff_force *g = &ir->forces[k];
         json_t *x = json_object();
         json_object_set_new(x, "name", json_string(g->name ? g->name : ""));
-        json_t *or = json_array(), *di = json_array();
+        json_t * or = json_array(), *di = json_array();
         for (int l = 0; l < 3; l++) {
             json_array_append_new(or, json_real(g->origin[l]));
             json_array_append_new(di, json_real(g->direction[l]));
@@ -314,7 +326,8 @@ static json_t *info_json(const mover_doc *d, size_t i) {
 }
 
 static void do_save_reply(msg_ctx *m, size_t i, mover_save_status st, const char *why) {
-    static const char *codes[] = {"ok", "save-errors", "save-conflict", "read-only", "bad-name", "exists", "io"};
+    static const char *codes[] = {"ok",     "save-errors", "save-conflict", "read-only", "bad-name",
+                                  "exists", "io"};
     if (st != MOVER_SAVE_OK) {
         send_error(m->app, m->out, m->id, codes[st], "%s", why);
         if (st == MOVER_SAVE_CONFLICT) send_doc(m->app, m->out, MOVER_TO_ALL, i, false, false);
@@ -335,7 +348,8 @@ static void welcome(mover_app *app, mover_replies *out, json_t *id) {
     json_object_set_new(j, "docs", json_integer((json_int_t)app->ndocs));
     json_object_set_new(j, "max_message", json_integer((json_int_t)MOVER_MAX_MESSAGE));
     send_json(app, out, MOVER_TO_SENDER, j);
-    for (size_t i = 0; i < app->ndocs; i++) send_doc(app, out, MOVER_TO_SENDER, i, true, true);
+    for (size_t i = 0; i < app->ndocs; i++)
+        send_doc(app, out, MOVER_TO_SENDER, i, true, true);
 }
 
 static bool dispatch(msg_ctx *m, json_t *o, const char *type) {
@@ -345,8 +359,10 @@ static bool dispatch(msg_ctx *m, json_t *o, const char *type) {
     if (strcmp(type, "hello") == 0 || strcmp(type, "ping") == 0) {
         static const char *const keys[] = {"type", "v", "id", NULL};
         if (!only_keys(m, o, type, keys)) return false;
-        if (type[0] == 'h') welcome(app, m->out, m->id);
-        else send_ok(app, m->out, m->id, NULL);
+        if (type[0] == 'h')
+            welcome(app, m->out, m->id);
+        else
+            send_ok(app, m->out, m->id, NULL);
         return true;
     }
     static const char *const doc_keys[] = {"type", "v", "id", "doc", NULL};
@@ -459,7 +475,8 @@ void mover_handle(mover_app *app, const unsigned char *msg, size_t len, bool bin
         return;
     }
     json_t *id = json_object_get(o, "id");
-    if (id && !(json_is_integer(id) && json_integer_value(id) >= 0 && json_integer_value(id) <= 9007199254740991LL)) {
+    if (id && !(json_is_integer(id) && json_integer_value(id) >= 0 &&
+                json_integer_value(id) <= 9007199254740991LL)) {
         json_decref(o);
         send_error(app, out, NULL, "bad-message", "'id' must be an integer from 0 to 2^53 - 1");
         return;
@@ -478,8 +495,8 @@ void mover_handle(mover_app *app, const unsigned char *msg, size_t len, bool bin
 }
 
 void mover_handle_oversize(mover_app *app, size_t len, mover_replies *out) {
-    send_error(app, out, NULL, "too-large", "a message of %zu bytes is longer than the %zu the server reads", len,
-               MOVER_MAX_MESSAGE);
+    send_error(app, out, NULL, "too-large", "a message of %zu bytes is longer than the %zu the server reads",
+               len, MOVER_MAX_MESSAGE);
 }
 
 void mover_tick(mover_app *app, mover_replies *out) {
@@ -499,7 +516,8 @@ void mover_app_init(mover_app *app, mover_doc **docs, size_t ndocs) {
 }
 
 void mover_app_release(mover_app *app) {
-    for (size_t i = 0; i < app->ndocs; i++) mover_doc_free(app->docs[i]);
+    for (size_t i = 0; i < app->ndocs; i++)
+        mover_doc_free(app->docs[i]);
     free(app->docs);
     free(app->geometry_sent);
     free(app->geometry_valid);

@@ -10,8 +10,8 @@
 typedef struct mover_options {
     const char *const *files;
     size_t nfiles;
-    int port;                 /* 0: a free port */
-    const char *bind;         /* NULL: 127.0.0.1 and ::1 */
+    int port;         /* 0: a free port */
+    const char *bind; /* NULL: 127.0.0.1 and ::1 */
 } mover_options;
 
 /* What the tool tells its program (which prints it). */

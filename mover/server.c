@@ -64,9 +64,9 @@ typedef struct server {
     char token[33];
     char cookie_name[48];
     int port;
-    char hosts[4][80];  /* Host values accepted: "127.0.0.1:P", "localhost:P", "[::1]:P", the bind */
+    char hosts[4][80]; /* Host values accepted: "127.0.0.1:P", "localhost:P", "[::1]:P", the bind */
     size_t nhosts;
-    client *clients;    /* the WebSocket clients */
+    client *clients; /* the WebSocket clients */
     lws_sorted_usec_list_t tick;
 } server;
 
@@ -103,7 +103,8 @@ static void logf_(server *s, bool error, const char *fmt, ...) {
 static bool same_secret(const char *a, const char *b) {
     size_t na = strlen(a), nb = strlen(b);
     unsigned char d = (unsigned char)(na != nb);
-    for (size_t i = 0; i < na && i < nb; i++) d |= (unsigned char)(a[i] ^ b[i]);
+    for (size_t i = 0; i < na && i < nb; i++)
+        d |= (unsigned char)(a[i] ^ b[i]);
     return d == 0;
 }
 
@@ -138,10 +139,12 @@ static bool cookie_ok(const server *s, struct lws *wsi) {
     if (!header(wsi, WSI_TOKEN_HTTP_COOKIE, c, sizeof c)) return false;
     size_t nlen = strlen(s->cookie_name);
     for (char *p = c; *p;) {
-        while (*p == ' ' || *p == ';') p++;
+        while (*p == ' ' || *p == ';')
+            p++;
         char *end = strchr(p, ';');
         if (end) *end = '\0';
-        if (strncmp(p, s->cookie_name, nlen) == 0 && p[nlen] == '=' && same_secret(p + nlen + 1, s->token)) return true;
+        if (strncmp(p, s->cookie_name, nlen) == 0 && p[nlen] == '=' && same_secret(p + nlen + 1, s->token))
+            return true;
         if (!end) break;
         p = end + 1;
     }
@@ -156,7 +159,8 @@ static int forbid(struct lws *wsi, const char *why) {
 
 /* ---- HTTP ---- */
 
-static int add_header(struct lws *wsi, const char *name, const char *value, unsigned char **p, unsigned char *end) {
+static int add_header(struct lws *wsi, const char *name, const char *value, unsigned char **p,
+                      unsigned char *end) {
     return lws_add_http_header_by_name(wsi, (const unsigned char *)name, (const unsigned char *)value,
                                        (int)strlen(value), p, end);
 }
@@ -165,7 +169,8 @@ static int common_headers(const server *s, struct lws *wsi, unsigned char **p, u
     char csp[400];
     snprintf(csp, sizeof csp,
              "default-src 'self'; script-src 'self'; connect-src 'self' ws://localhost:%d ws://127.0.0.1:%d; "
-             "img-src 'self' blob: data:; font-src data:; style-src 'self' 'unsafe-inline'; frame-ancestors 'none'; "
+             "img-src 'self' blob: data:; font-src data:; style-src 'self' 'unsafe-inline'; frame-ancestors "
+             "'none'; "
              "base-uri 'none'; form-action 'none'",
              s->port, s->port);
     return add_header(wsi, "cache-control:", "no-store", p, end) ||
@@ -181,9 +186,10 @@ static int redirect_with_cookie(server *s, struct lws *wsi) {
     unsigned char buf[LWS_PRE + 2048], *start = buf + LWS_PRE, *p = start, *end = buf + sizeof buf - 1;
     char cookie[200];
     snprintf(cookie, sizeof cookie, "%s=%s; HttpOnly; SameSite=Strict; Path=/", s->cookie_name, s->token);
-    if (lws_add_http_header_status(wsi, HTTP_STATUS_SEE_OTHER, &p, end) || add_header(wsi, "location:", "/", &p, end) ||
-        add_header(wsi, "set-cookie:", cookie, &p, end) || common_headers(s, wsi, &p, end) ||
-        lws_add_http_header_content_length(wsi, 0, &p, end) || lws_finalize_write_http_header(wsi, start, &p, end))
+    if (lws_add_http_header_status(wsi, HTTP_STATUS_SEE_OTHER, &p, end) ||
+        add_header(wsi, "location:", "/", &p, end) || add_header(wsi, "set-cookie:", cookie, &p, end) ||
+        common_headers(s, wsi, &p, end) || lws_add_http_header_content_length(wsi, 0, &p, end) ||
+        lws_finalize_write_http_header(wsi, start, &p, end))
         return -1;
     return lws_http_transaction_completed(wsi) ? -1 : 0;
 }
@@ -243,8 +249,10 @@ static void queue(client *c, shared_msg *m) {
     q->next = NULL;
     q->m = m;
     m->refs++;
-    if (c->tail) c->tail->next = q;
-    else c->head = q;
+    if (c->tail)
+        c->tail->next = q;
+    else
+        c->head = q;
     c->tail = q;
     c->queued += m->len;
     lws_callback_on_writable(c->wsi);
@@ -276,7 +284,8 @@ static void deliver(server *s, client *sender, mover_replies *r) {
         if (rep->to == MOVER_TO_SENDER) {
             if (sender) queue(sender, m);
         } else {
-            for (client *c = s->clients; c; c = c->next_ws) queue(c, m);
+            for (client *c = s->clients; c; c = c->next_ws)
+                queue(c, m);
         }
         msg_unref(m);
     }
@@ -302,7 +311,8 @@ static int ws_receive(server *s, client *c, struct lws *wsi, const void *in, siz
         } else {
             if (c->rx_len + len > c->rx_cap) {
                 size_t cap = c->rx_cap ? c->rx_cap : 4096;
-                while (cap < c->rx_len + len) cap *= 2;
+                while (cap < c->rx_len + len)
+                    cap *= 2;
                 unsigned char *p = realloc(c->rx, cap);
                 if (!p) return -1;
                 c->rx = p;
@@ -315,8 +325,10 @@ static int ws_receive(server *s, client *c, struct lws *wsi, const void *in, siz
     c->rx_seen += len;
     if (!lws_is_final_fragment(wsi) || lws_remaining_packet_payload(wsi) > 0) return 0;
     mover_replies r = {0};
-    if (c->rx_oversize) mover_handle_oversize(&s->app, c->rx_seen, &r);
-    else mover_handle(&s->app, c->rx, c->rx_len, lws_frame_is_binary(wsi), &r);
+    if (c->rx_oversize)
+        mover_handle_oversize(&s->app, c->rx_seen, &r);
+    else
+        mover_handle(&s->app, c->rx, c->rx_len, lws_frame_is_binary(wsi), &r);
     c->rx_len = 0;
     c->rx_seen = 0;
     c->rx_oversize = false;
@@ -350,8 +362,8 @@ static int callback(struct lws *wsi, enum lws_callback_reasons reason, void *use
     case LWS_CALLBACK_HTTP_WRITEABLE: return http_writeable(c, wsi);
     case LWS_CALLBACK_HTTP_CONFIRM_UPGRADE:
         /* The upgrade to the WebSocket: our Host, our Origin, our cookie, or 403. */
-        if (!in || strcmp((const char *)in, "websocket") != 0 || !request_host_ok(s, wsi) || !origin_ok(s, wsi) ||
-            !cookie_ok(s, wsi)) {
+        if (!in || strcmp((const char *)in, "websocket") != 0 || !request_host_ok(s, wsi) ||
+            !origin_ok(s, wsi) || !cookie_ok(s, wsi)) {
             lws_return_http_status(wsi, HTTP_STATUS_FORBIDDEN, "403 Forbidden");
             return 1;
         }
@@ -400,7 +412,8 @@ static void lws_log(int level, const char *line) {
     char buf[300];
     snprintf(buf, sizeof buf, "libwebsockets: %s", line);
     size_t n = strlen(buf);
-    while (n && (buf[n - 1] == '\n' || buf[n - 1] == '\r')) buf[--n] = '\0';
+    while (n && (buf[n - 1] == '\n' || buf[n - 1] == '\r'))
+        buf[--n] = '\0';
     logf_(log_target, level == LLL_ERR, "%s", buf);
 }
 
@@ -435,7 +448,9 @@ static struct lws_vhost *vhost(server *s, const char *name, const char *iface, i
     return lws_create_vhost(s->ctx, &info);
 }
 
-static bool is_loopback(const char *a) { return strcmp(a, "127.0.0.1") == 0 || strcmp(a, "::1") == 0 || strcmp(a, "localhost") == 0; }
+static bool is_loopback(const char *a) {
+    return strcmp(a, "127.0.0.1") == 0 || strcmp(a, "::1") == 0 || strcmp(a, "localhost") == 0;
+}
 
 int mover_run(const mover_options *o, const mover_hooks *hooks) {
     server *s = calloc(1, sizeof *s);
@@ -451,7 +466,8 @@ int mover_run(const mover_options *o, const mover_hooks *hooks) {
         docs[i] = mover_doc_open(o->files[i], why, sizeof why);
         if (!docs[i]) {
             logf_(s, true, "%s", why);
-            for (size_t k = 0; k < i; k++) mover_doc_free(docs[k]);
+            for (size_t k = 0; k < i; k++)
+                mover_doc_free(docs[k]);
             free(docs);
             free(s);
             return 1;
@@ -478,8 +494,9 @@ int mover_run(const mover_options *o, const mover_hooks *hooks) {
         logf_(s, true, "cannot start the server");
         rc = 2;
     } else if (bind) {
-        logf_(s, false, "warning: listening on %s, not only on this machine's loopback: anyone who can reach it "
-                        "and has the token can edit the files",
+        logf_(s, false,
+              "warning: listening on %s, not only on this machine's loopback: anyone who can reach it "
+              "and has the token can edit the files",
               bind);
         v4 = vhost(s, "bind", bind, o->port, strchr(bind, ':') != NULL);
         if (!v4) logf_(s, true, "cannot listen on %s port %d", bind, o->port), rc = 2;
@@ -501,8 +518,8 @@ int mover_run(const mover_options *o, const mover_hooks *hooks) {
         }
         char url[256];
         const char *shown = bind ? bind : "127.0.0.1";
-        snprintf(url, sizeof url, strchr(shown, ':') ? "http://[%s]:%d/?token=%s" : "http://%s:%d/?token=%s", shown,
-                 s->port, s->token);
+        snprintf(url, sizeof url, strchr(shown, ':') ? "http://[%s]:%d/?token=%s" : "http://%s:%d/?token=%s",
+                 shown, s->port, s->token);
         struct sigaction sa;
         memset(&sa, 0, sizeof sa);
         sa.sa_handler = on_signal;

@@ -42,8 +42,10 @@ static unsigned char *read_file(const char *path, size_t *len, char *why, size_t
         return NULL;
     }
     struct stat st;
-    if (fstat(fileno(fp), &st) != 0 || !S_ISREG(st.st_mode) || (unsigned long long)st.st_size > MOVER_MAX_IMAGE) {
-        snprintf(why, nwhy, "texture '%.400s' is not a regular file of at most %zu bytes", path, MOVER_MAX_IMAGE);
+    if (fstat(fileno(fp), &st) != 0 || !S_ISREG(st.st_mode) ||
+        (unsigned long long)st.st_size > MOVER_MAX_IMAGE) {
+        snprintf(why, nwhy, "texture '%.400s' is not a regular file of at most %zu bytes", path,
+                 MOVER_MAX_IMAGE);
         fclose(fp);
         return NULL;
     }
@@ -61,10 +63,12 @@ static unsigned char *read_file(const char *path, size_t *len, char *why, size_t
 }
 
 static uint32_t be16(const unsigned char *p) { return (uint32_t)p[0] << 8 | p[1]; }
-static uint32_t be32(const unsigned char *p) { return (uint32_t)p[0] << 24 | (uint32_t)p[1] << 16 | (uint32_t)p[2] << 8 | p[3]; }
+static uint32_t be32(const unsigned char *p) {
+    return (uint32_t)p[0] << 24 | (uint32_t)p[1] << 16 | (uint32_t)p[2] << 8 | p[3];
+}
 
-unsigned char *mover_sgi_decode(const unsigned char *d, size_t n, uint32_t *width, uint32_t *height, char *why,
-                                size_t nwhy) {
+unsigned char *mover_sgi_decode(const unsigned char *d, size_t n, uint32_t *width, uint32_t *height,
+                                char *why, size_t nwhy) {
     if (n < 512 || be16(d) != 474) {
         snprintf(why, nwhy, "not an SGI image (no 512-byte header with magic 474)");
         return NULL;
@@ -74,8 +78,9 @@ unsigned char *mover_sgi_decode(const unsigned char *d, size_t n, uint32_t *widt
     if (be16(d + 4) < 2) ys = 1;
     if (be16(d + 4) < 3) zs = 1;
     if (bpc != 1 || storage > 1 || xs == 0 || ys == 0 || zs == 0 || zs > 4 || xs > 16384 || ys > 16384) {
-        snprintf(why, nwhy, "unsupported SGI image (%u bytes per channel, storage %u, %ux%ux%u): 1 byte per "
-                            "channel, 1 to 4 channels, at most 16384 pixels a side",
+        snprintf(why, nwhy,
+                 "unsupported SGI image (%u bytes per channel, storage %u, %ux%ux%u): 1 byte per "
+                 "channel, 1 to 4 channels, at most 16384 pixels a side",
                  bpc, storage, xs, ys, zs);
         return NULL;
     }
@@ -85,7 +90,8 @@ unsigned char *mover_sgi_decode(const unsigned char *d, size_t n, uint32_t *widt
         snprintf(why, nwhy, "out of memory");
         return NULL;
     }
-    for (size_t i = 0; i < npix; i++) out[4 * i + 3] = 255;
+    for (size_t i = 0; i < npix; i++)
+        out[4 * i + 3] = 255;
     unsigned char *row = malloc(xs);
     if (!row) {
         free(out);
@@ -97,8 +103,10 @@ unsigned char *mover_sgi_decode(const unsigned char *d, size_t n, uint32_t *widt
         for (uint32_t y = 0; y < ys && ok; y++) {
             if (storage == 0) {
                 size_t off = 512 + ((size_t)z * ys + y) * xs;
-                if (off > n || xs > n - off) ok = false;
-                else memcpy(row, d + off, xs);
+                if (off > n || xs > n - off)
+                    ok = false;
+                else
+                    memcpy(row, d + off, xs);
             } else {
                 size_t tab = (size_t)z * ys + y, tabs = (size_t)ys * zs;
                 if (512 + 8 * tabs > n) {
@@ -115,16 +123,20 @@ unsigned char *mover_sgi_decode(const unsigned char *d, size_t n, uint32_t *widt
                 while (p < e && ok) {
                     unsigned c = *p++, count = c & 0x7F;
                     if (count == 0) break;
-                    if (x + count > xs) ok = false;
+                    if (x + count > xs)
+                        ok = false;
                     else if (c & 0x80) {
-                        if ((size_t)(e - p) < count) ok = false;
+                        if ((size_t)(e - p) < count)
+                            ok = false;
                         else {
                             memcpy(row + x, p, count);
                             p += count;
                         }
                     } else {
-                        if (p >= e) ok = false;
-                        else memset(row + x, *p++, count);
+                        if (p >= e)
+                            ok = false;
+                        else
+                            memset(row + x, *p++, count);
                     }
                     x += count;
                 }
@@ -132,9 +144,12 @@ unsigned char *mover_sgi_decode(const unsigned char *d, size_t n, uint32_t *widt
             }
             for (uint32_t x = 0; x < xs && ok; x++) {
                 unsigned char *px = out + 4 * ((size_t)y * xs + x);
-                if (zs <= 2 && z == 0) px[0] = px[1] = px[2] = row[x];
-                else if (zs == 2 && z == 1) px[3] = row[x];
-                else px[z] = row[x];
+                if (zs <= 2 && z == 0)
+                    px[0] = px[1] = px[2] = row[x];
+                else if (zs == 2 && z == 1)
+                    px[3] = row[x];
+                else
+                    px[z] = row[x];
             }
         }
     }
@@ -155,7 +170,8 @@ unsigned char *mover_texture_load(const char *dir, const char *file, mover_image
     info->format = "";
     char path[4096];
     if (!resolve(dir, file, path, sizeof path)) {
-        snprintf(info->message, sizeof info->message, "texture file name '%.200s' is empty or too long", file ? file : "");
+        snprintf(info->message, sizeof info->message, "texture file name '%.200s' is empty or too long",
+                 file ? file : "");
         return NULL;
     }
     size_t n = 0;

@@ -8,13 +8,18 @@
 #include <stddef.h>
 #include <stdint.h>
 
-typedef enum mover_image_format { MOVER_IMAGE_NONE = 0, MOVER_IMAGE_PNG = 1, MOVER_IMAGE_JPEG = 2, MOVER_IMAGE_RGBA = 3 } mover_image_format;
+typedef enum mover_image_format {
+    MOVER_IMAGE_NONE = 0,
+    MOVER_IMAGE_PNG = 1,
+    MOVER_IMAGE_JPEG = 2,
+    MOVER_IMAGE_RGBA = 3
+} mover_image_format;
 
 typedef struct mover_texture_info {
     bool ok;
-    const char *format;          /* "png", "jpeg", "sgi", or "" */
-    uint32_t width, height;      /* 0 when unknown (the page reads PNG and JPEG sizes itself) */
-    char message[700];           /* why it cannot be used */
+    const char *format;     /* "png", "jpeg", "sgi", or "" */
+    uint32_t width, height; /* 0 when unknown (the page reads PNG and JPEG sizes itself) */
+    char message[700];      /* why it cannot be used */
 } mover_texture_info;
 
 /* Largest image file read. */

@@ -7,7 +7,12 @@ set -eu
 # Build: flex, bison, a C compiler, UDUNITS-2 (unit words; its data package comes with it),
 # zlib (the CRC-32 of the binary format, in the writer and the runtime's loader).
 # Tests: cmocka, valgrind, clang with libFuzzer.  Benchmarks: ODE, the simulation peer (libode-dev).
-PACKAGES="make gcc flex bison libudunits2-dev zlib1g-dev libcmocka-dev pkg-config clang libclang-rt-14-dev valgrind libode-dev"
+# The Mover Tool: libwebsockets (its server), jansson (its JSON); chromium for its browser
+# test; node (and npm) to install the locked npm packages (three, lil-gui, playwright-core).
+PACKAGES="make gcc flex bison libudunits2-dev zlib1g-dev libcmocka-dev pkg-config clang libclang-rt-14-dev valgrind libode-dev
+libwebsockets-dev libjansson-dev chromium nodejs"
+# Debian's nodejs comes without npm (a package of its own); NodeSource's nodejs bundles it.
+command -v npm > /dev/null 2>&1 || PACKAGES="$PACKAGES npm"
 
 missing=""
 for p in $PACKAGES; do
@@ -15,7 +20,21 @@ for p in $PACKAGES; do
         missing="$missing $p"
     fi
 done
-[ -z "$missing" ] && exit 0
+# The npm packages, exactly as package-lock.json pins them, when node_modules is missing or
+# older than the lockfile (the Makefile's node_modules/.offc-npm-stamp rule does the same).
+npm_packages() {
+    root=$(cd "$(dirname "$0")/.." && pwd)
+    stamp=$root/node_modules/.offc-npm-stamp
+    if [ ! -f "$stamp" ] || [ "$root/package-lock.json" -nt "$stamp" ] || [ "$root/package.json" -nt "$stamp" ]; then
+        echo "deps: npm ci (three, lil-gui, playwright-core, as package-lock.json pins them)"
+        (cd "$root" && PLAYWRIGHT_SKIP_BROWSER_DOWNLOAD=1 npm ci --no-audit --no-fund --loglevel=error) && touch "$stamp"
+    fi
+}
+
+if [ -z "$missing" ]; then
+    npm_packages
+    exit 0
+fi
 
 if [ "$(id -u)" -eq 0 ]; then
     echo "deps: installing:$missing"
@@ -23,6 +42,7 @@ if [ "$(id -u)" -eq 0 ]; then
     apt-get update
     # shellcheck disable=SC2086
     apt-get install -y --no-install-recommends $missing
+    npm_packages
 else
     echo "deps: missing Debian packages:$missing" >&2
     echo "deps: run: sudo apt-get update && sudo apt-get install -y$missing" >&2

@@ -39,8 +39,9 @@ void npsoff_source_free(npsoff_source *src);
  * every edit: the compile's status and *ir as npsoff_compile_buffer gives them (options may be
  * NULL), and *src when the text parses (no syntax, shape or unit error; a file whose errors
  * are only in its values, such as a negative mass, is still edited, to fix it), else NULL. */
-npsoff_status npsoff_source_compile(const char *path, const char *text, size_t len, const npsoff_lint_options *options,
-                                    npsoff_diags *sink, npsoff_source **src, npsoff_ir **ir);
+npsoff_status npsoff_source_compile(const char *path, const char *text, size_t len,
+                                    const npsoff_lint_options *options, npsoff_diags *sink,
+                                    npsoff_source **src, npsoff_ir **ir);
 
 /* The text as parsed (NUL-terminated) and its length. */
 const char *npsoff_source_text(const npsoff_source *src, size_t *len);
@@ -48,15 +49,15 @@ const char *npsoff_source_text(const npsoff_source *src, size_t *len);
 /* ---- the outline: what the file writes, where ---- */
 
 typedef struct npsoff_source_field {
-    const char *keyword;         /* "mass_amount" */
-    uint32_t line, end_line;     /* lines of its keyword and of its last argument */
-    uint32_t occurrence;         /* 0 for the first field of this keyword in its block, ... */
+    const char *keyword;     /* "mass_amount" */
+    uint32_t line, end_line; /* lines of its keyword and of its last argument */
+    uint32_t occurrence;     /* 0 for the first field of this keyword in its block, ... */
 } npsoff_source_field;
 
 typedef struct npsoff_source_block {
-    const char *keyword;         /* "defforce" */
-    const char *name;            /* its name, or NULL */
-    uint32_t line, end_line;     /* the keyword's line and the 'defend' line */
+    const char *keyword;     /* "defforce" */
+    const char *name;        /* its name, or NULL */
+    uint32_t line, end_line; /* the keyword's line and the 'defend' line */
     const npsoff_source_field *fields;
     size_t nfields;
 } npsoff_source_block;
@@ -64,7 +65,7 @@ typedef struct npsoff_source_block {
 /* A top-level state statement (setmaterial, settexture, setlight, setlmodel, setthreshold). */
 typedef struct npsoff_source_state {
     const char *keyword;
-    const char *name;            /* the name it refers to (NULL for setthreshold) */
+    const char *name; /* the name it refers to (NULL for setthreshold) */
     uint32_t line;
 } npsoff_source_state;
 
@@ -72,7 +73,8 @@ typedef struct npsoff_source_state {
 const npsoff_source_block *npsoff_source_blocks(const npsoff_source *src, size_t *count);
 const npsoff_source_state *npsoff_source_states(const npsoff_source *src, size_t *count);
 /* The block with that keyword and name (NULL name: the first block of that keyword), or NULL. */
-const npsoff_source_block *npsoff_source_find_block(const npsoff_source *src, const char *keyword, const char *name);
+const npsoff_source_block *npsoff_source_find_block(const npsoff_source *src, const char *keyword,
+                                                    const char *name);
 /* The field's last occurrence in the block (what the compiler reads), or NULL. */
 const npsoff_source_field *npsoff_source_find_field(const npsoff_source_block *block, const char *keyword);
 
@@ -120,7 +122,7 @@ typedef struct npsoff_edit {
     uint32_t occurrence;         /* repeatable fields only */
     const npsoff_edit_arg *args; /* SET_FIELD */
     size_t nargs;
-    const npsoff_edit_field *fields;   /* ADD_BLOCK */
+    const npsoff_edit_field *fields; /* ADD_BLOCK */
     size_t nfields;
 } npsoff_edit;
 
@@ -132,8 +134,8 @@ typedef struct npsoff_edit {
  * number goes, the wrong number of arguments, a non-finite number, a name that is not a
  * name) is NPSOFF_ERR_ARGUMENT; why[] (may be NULL) then says what was wrong in a sentence.
  * Nothing else is checked: compile the result to lint it. */
-npsoff_status npsoff_source_edit(const npsoff_source *src, const npsoff_edit *edits, size_t nedits, char **out,
-                                 size_t *out_len, char *why, size_t nwhy);
+npsoff_status npsoff_source_edit(const npsoff_source *src, const npsoff_edit *edits, size_t nedits,
+                                 char **out, size_t *out_len, char *why, size_t nwhy);
 void npsoff_edit_free(char *text);
 
 /* The shortest decimal text that strtod reads back as exactly v (at most 17 significant

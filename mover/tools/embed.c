@@ -113,7 +113,8 @@ int main(int argc, char **argv) {
         size_t gl = z.total_out;
         deflateEnd(&z);
         fprintf(out, "static const unsigned char asset_%d[%zu] = {", i, gl);
-        for (size_t k = 0; k < gl; k++) fprintf(out, "%s%u,", k % 24 ? "" : "\n", gz[k]);
+        for (size_t k = 0; k < gl; k++)
+            fprintf(out, "%s%u,", k % 24 ? "" : "\n", gz[k]);
         fprintf(out, "\n};\n");
         free(gz);
         free(raw);
@@ -121,8 +122,8 @@ int main(int argc, char **argv) {
     }
     fprintf(out, "\nconst mover_asset mover_assets[] = {\n");
     for (int i = 0; i < n; i++)
-        fprintf(out, "    {\"%s\", \"%s\", asset_%d, sizeof asset_%d, ASSET_%d_RAW},\n", argv[i + 2], mime(argv[i + 2]),
-                i, i, i);
+        fprintf(out, "    {\"%s\", \"%s\", asset_%d, sizeof asset_%d, ASSET_%d_RAW},\n", argv[i + 2],
+                mime(argv[i + 2]), i, i, i);
     fprintf(out, "    {NULL, NULL, NULL, 0, 0},\n};\nconst size_t mover_nassets = %d;\n\n", n);
     fprintf(out, "const mover_asset *mover_asset_find(const char *path) {\n"
                  "    if (!path || strcmp(path, \"/\") == 0) path = \"/index.html\";\n"

@@ -14,6 +14,7 @@ export const C = {
   forceAsleep: 0x808080,
   ghost: 0xff8c1a,
   range: 0xffe066,
+  reachUpper: 0xc77dff, reachLower: 0x7d8dff,
   threshBreak: [0.55, 0.05, 0.05], threshBreakHigh: [1.0, 0.55, 0.55],
   threshBend: [1.0, 0.6, 0.1], threshNone: [0.45, 0.45, 0.45],
 };

@@ -53,14 +53,35 @@ export class ForcesView {
   sync() {
     const doc = currentDoc();
     if (!doc || !doc.physics) return;
-    const key = JSON.stringify([doc.revision, store.current, store.view.forces, store.selection.force, store.gizmo]);
+    const key = JSON.stringify([doc.revision, store.current, store.view.forces, store.view.controls, store.view.thresholds,
+      store.selection.force,
+      store.gizmo]);
     if (key === this.key) return;
     this.key = key;
     this.group.clear();
     const scale = forceScale(doc);
     const r = doc.physics.sphere_radius || 1;
-    this.legend.textContent = store.view.forces ? S.forces.scale((1 / scale).toPrecision(3)) + '\n' + S.view.axesLegend : S.view.axesLegend;
+    this.legend.textContent = [store.view.forces || store.view.controls ? S.forces.scale((1 / scale).toPrecision(3)) : '',
+      store.view.controls ? S.view.reachLegend : '', store.view.thresholds ? S.view.thresholdLegend : '', S.view.axesLegend]
+      .filter(Boolean).join('\n');
     if (store.view.forces) for (const f of doc.forces) this.group.add(forceObject(f, scale, r, f.name === store.selection.force));
+    // The controls' reach: each force a control moves, as it acts with the control at either
+    // end of its range (the server computes it through the runtime's mappings).
+    if (store.view.controls) {
+      for (const c of doc.controls || []) {
+        for (const m of c.reach || []) {
+          const v = new THREE.Vector3(...m.vector);
+          const len = Math.max(v.length() * scale, r * 0.02);
+          if (v.lengthSq() === 0) v.set(1, 0, 0);
+          const a = new THREE.ArrowHelper(v.normalize(), new THREE.Vector3(...m.origin), len,
+            m.end === 'upper' ? C.reachUpper : C.reachLower, Math.min(len * 0.3, r * 0.08), Math.min(len * 0.15, r * 0.04));
+          a.name = `reach:${c.name}:${m.force}:${m.end}`;
+          for (const mm of [a.line.material, a.cone.material]) { mm.depthTest = false; mm.transparent = true; mm.opacity = 0.6; }
+          a.renderOrder = 4;
+          this.group.add(a);
+        }
+      }
+    }
     const sel = this.selected();
     if (sel && (store.gizmo === 'move' || store.gizmo === 'rotate')) {
       const o = fieldOf(sel, 'force_origin').value, d = fieldOf(sel, 'force_direction').value;

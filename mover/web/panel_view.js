@@ -9,7 +9,7 @@ export function viewPanel(gui, view) {
     [S.view.threeQuarter]: 'three-quarter', [S.view.viewpoint]: 'viewpoint' };
   const v = store.view;
   folder.add(v, 'preset', presets).name(S.view.preset).onChange((p) => { view.preset(p); update('view'); });
-  for (const k of ['wireframe', 'normals', 'sphere', 'box', 'com', 'viewpointMarker', 'thresholds', 'forces', 'grid', 'axes'])
+  for (const k of ['wireframe', 'normals', 'sphere', 'box', 'com', 'viewpointMarker', 'thresholds', 'forces', 'controls', 'grid', 'axes'])
     folder.add(v, k).name(S.view[k]).onChange(() => update('view'));
   return folder;
 }

@@ -14,7 +14,7 @@ export const store = {
   statusError: false,
   view: {
     preset: 'three-quarter', wireframe: false, normals: false, sphere: false, box: false, com: false,
-    viewpointMarker: true, thresholds: false, forces: true, controls: true, grid: true, axes: true,
+    viewpointMarker: true, thresholds: false, forces: true, controls: false, grid: true, axes: true,
   },
   selection: { force: null, global: null, control: null, mapping: null },
   gizmo: 'off',

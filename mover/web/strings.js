@@ -31,9 +31,10 @@ export const S = {
   view: {
     preset: 'camera', front: 'front', side: 'side', top: 'top', threeQuarter: 'three-quarter', viewpoint: 'own viewpoint',
     wireframe: 'wireframe', normals: 'normals', sphere: 'bounding sphere', box: 'bounding box', com: 'centre of mass',
-    viewpointMarker: 'viewpoint marker', thresholds: 'break/bend thresholds', forces: 'force arrows', controls: 'controls',
+    viewpointMarker: 'viewpoint marker', thresholds: 'break/bend thresholds', forces: 'force arrows', controls: 'controls: their reach',
     grid: 'ground grid', axes: 'axes',
     axesLegend: 'X red: longitudinal (nose)   Y green: vertical   Z blue: lateral (right wing)',
+    reachLegend: 'controls: violet at the upper ends of their ranges, blue at the lower',
     thresholdLegend: 'thresholds: red breaks (darker: lower), orange bends only, grey neither',
   },
   forces: {

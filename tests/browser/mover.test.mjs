@@ -239,6 +239,12 @@ test('a new force placed by clicking the jet, then saved: lint-clean, exactly th
   const origin = f.fields.find((x) => x.field === 'force_origin').value;
   for (let k = 0; k < 3; k++) assert.ok(Math.abs(origin[k] - target.point[k]) < 1e-9);
   await shot('mover-jet-new-force.png');
+  // The README's picture: the jet with its forces, the new one selected.
+  await page.setViewportSize({ width: 1100, height: 680 });
+  await setView({ preset: 'three-quarter', box: true });
+  await shot('mover-readme.png');
+  await page.setViewportSize({ width: 1280, height: 800 });
+  await setView({ box: false });
   await page.getByText('save', { exact: true }).click();
   await page.waitForFunction(() => /^saved /.test(document.getElementById('status').textContent), null, { timeout: 30000 });
   const saved = readFileSync(jet, 'utf8');

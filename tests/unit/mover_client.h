@@ -73,7 +73,8 @@ static inline int mc_read_head(int fd, char *buf, size_t cap) {
 }
 
 /* One HTTP GET with the given extra header lines ("Name: value\r\n" each); the status. */
-static inline int mc_get(int port, const char *path, const char *host, const char *headers, char *head, size_t cap) {
+static inline int mc_get(int port, const char *path, const char *host, const char *headers, char *head,
+                         size_t cap) {
     int fd = mc_connect(port);
     if (fd < 0) return -1;
     char req[4096];
@@ -87,7 +88,8 @@ static inline int mc_get(int port, const char *path, const char *host, const cha
 
 /* A WebSocket upgrade; returns the connected socket with *status 101, or -1 (status: the
  * HTTP status the server answered, or -1 when it hung up). */
-static inline int mc_ws_open(int port, const char *host, const char *origin, const char *cookie, int *status) {
+static inline int mc_ws_open(int port, const char *host, const char *origin, const char *cookie,
+                             int *status) {
     int fd = mc_connect(port);
     *status = -1;
     if (fd < 0) return -1;
@@ -121,7 +123,8 @@ static inline bool mc_ws_frame(int fd, int opcode, const void *data, size_t len,
         h[n++] = (unsigned char)len;
     } else {
         h[n++] = 0x80 | 127;
-        for (int i = 7; i >= 0; i--) h[n++] = (unsigned char)((uint64_t)len >> (8 * i));
+        for (int i = 7; i >= 0; i--)
+            h[n++] = (unsigned char)((uint64_t)len >> (8 * i));
     }
     static const unsigned char mask[4] = {0x12, 0x34, 0x56, 0x78};
     memcpy(h + n, mask, 4);
@@ -129,7 +132,8 @@ static inline bool mc_ws_frame(int fd, int opcode, const void *data, size_t len,
     unsigned char *b = malloc(len ? len : 1);
     if (!b) return false;
     const unsigned char *d = data;
-    for (size_t i = 0; i < len; i++) b[i] = d[i] ^ mask[i & 3];
+    for (size_t i = 0; i < len; i++)
+        b[i] = d[i] ^ mask[i & 3];
     bool ok = mc_write(fd, h, n) && mc_write(fd, b, len);
     free(b);
     return ok;
@@ -155,7 +159,8 @@ static inline char *mc_ws_recv(int fd, bool *binary, size_t *len, int timeout_ms
             unsigned char e[8];
             if (!mc_read(fd, e, 8, timeout_ms)) break;
             plen = 0;
-            for (int i = 0; i < 8; i++) plen = plen << 8 | e[i];
+            for (int i = 0; i < 8; i++)
+                plen = plen << 8 | e[i];
         }
         int op = h[0] & 15;
         if (plen > ((uint64_t)1 << 31)) break;
@@ -188,7 +193,8 @@ static inline char *mc_ws_call(int fd, const char *json, int id, int *skipped) {
         char *m = mc_ws_recv(fd, &bin, NULL, 10000);
         if (!m) return NULL;
         if (!bin && strstr(m, want) &&
-            (strstr(m, "\"type\":\"reply\"") || strstr(m, "\"type\":\"error\"") || strstr(m, "\"type\":\"welcome\"")))
+            (strstr(m, "\"type\":\"reply\"") || strstr(m, "\"type\":\"error\"") ||
+             strstr(m, "\"type\":\"welcome\"")))
             return m;
         if (skipped) (*skipped)++;
         free(m);

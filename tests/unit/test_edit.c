@@ -15,26 +15,25 @@
 #include "npsoff/edit.h"
 #include "testutil.h"
 
-static const char *crate =
-    "/* crate.off - a crate, measured in feet. */\n"
-    "defunits\n"
-    "    dimension feet      /* lengths */\n"
-    "    mass kilograms\n"
-    "defend\n"
-    "\n"
-    "defphysics\n"
-    "    location 0 3 0        /* three feet up */\n"
-    "    mass_amount 2.5\n"
-    "    elasticity 0.30\n"
-    "defend\n"
-    "\n"
-    "/* The push. */\n"
-    "defforce push\n"
-    "    force_origin 1 0 0\n"
-    "    force_direction 1.0 0.0 0.0\n"
-    "defend\n"
-    "\n"
-    "defpoly 0 0 1 3  0 0 0  1 0 0  0 1 0\n";
+static const char *crate = "/* crate.off - a crate, measured in feet. */\n"
+                           "defunits\n"
+                           "    dimension feet      /* lengths */\n"
+                           "    mass kilograms\n"
+                           "defend\n"
+                           "\n"
+                           "defphysics\n"
+                           "    location 0 3 0        /* three feet up */\n"
+                           "    mass_amount 2.5\n"
+                           "    elasticity 0.30\n"
+                           "defend\n"
+                           "\n"
+                           "/* The push. */\n"
+                           "defforce push\n"
+                           "    force_origin 1 0 0\n"
+                           "    force_direction 1.0 0.0 0.0\n"
+                           "defend\n"
+                           "\n"
+                           "defpoly 0 0 1 3  0 0 0  1 0 0  0 1 0\n";
 
 static npsoff_source *parse(const char *text) {
     npsoff_diags *sink = npsoff_diags_new(0);
@@ -146,17 +145,21 @@ static void test_add_then_remove_block(void **state) {
 /* A file without defphysics gets one, after defunits, for its first physics field. */
 static void test_physics_block_added(void **state) {
     (void)state;
-    const char *t = "/* bare */\ndefunits\n    dimension meters\ndefend\n\ndefpoly 0 0 1 3  0 0 0  1 0 0  0 1 0\n";
+    const char *t =
+        "/* bare */\ndefunits\n    dimension meters\ndefend\n\ndefpoly 0 0 1 3  0 0 0  1 0 0  0 1 0\n";
     npsoff_edit_arg m = num(12.5);
     npsoff_edit e = {NPSOFF_EDIT_SET_FIELD, "defphysics", NULL, "mass_amount", 0, &m, 1, NULL, 0};
     char *out = edit1(t, &e, NPSOFF_OK, NULL);
-    assert_string_equal(out, "/* bare */\ndefunits\n    dimension meters\ndefend\n\ndefphysics\n    mass_amount "
-                             "12.5\ndefend\n\ndefpoly 0 0 1 3  0 0 0  1 0 0  0 1 0\n");
+    assert_string_equal(out,
+                        "/* bare */\ndefunits\n    dimension meters\ndefend\n\ndefphysics\n    mass_amount "
+                        "12.5\ndefend\n\ndefpoly 0 0 1 3  0 0 0  1 0 0  0 1 0\n");
     npsoff_edit_free(out);
     /* Without defunits: after the leading comment. */
     const char *u = "/* bare */\ndefpoly 0 0 1 3  0 0 0  1 0 0  0 1 0\n";
     out = edit1(u, &e, NPSOFF_OK, NULL);
-    assert_string_equal(out, "/* bare */\n\ndefphysics\n    mass_amount 12.5\ndefend\n\ndefpoly 0 0 1 3  0 0 0  1 0 0  0 1 0\n");
+    assert_string_equal(
+        out,
+        "/* bare */\n\ndefphysics\n    mass_amount 12.5\ndefend\n\ndefpoly 0 0 1 3  0 0 0  1 0 0  0 1 0\n");
     npsoff_edit_free(out);
 }
 
@@ -229,7 +232,8 @@ static void test_outline(void **state) {
     assert_int_equal(b[2].line, 14);
     assert_int_equal(b[2].end_line, 17);
     assert_int_equal(b[1].nfields, 3);
-    const npsoff_source_field *f = npsoff_source_find_field(npsoff_source_find_block(src, "defphysics", NULL), "mass_amount");
+    const npsoff_source_field *f =
+        npsoff_source_find_field(npsoff_source_find_block(src, "defphysics", NULL), "mass_amount");
     assert_non_null(f);
     assert_int_equal(f->line, 9);
     double u[5];
@@ -271,7 +275,8 @@ static void test_source_compile(void **state) {
     npsoff_source *src = NULL;
     npsoff_ir *ir = NULL;
     const char *neg = "defphysics\n    mass_amount -5\ndefend\n";
-    assert_int_equal(npsoff_source_compile("neg.off", neg, strlen(neg), NULL, sink, &src, &ir), NPSOFF_ERR_INVALID);
+    assert_int_equal(npsoff_source_compile("neg.off", neg, strlen(neg), NULL, sink, &src, &ir),
+                     NPSOFF_ERR_INVALID);
     assert_null(ir);
     assert_non_null(src);
     npsoff_edit_arg m = num(5);
@@ -284,10 +289,12 @@ static void test_source_compile(void **state) {
     npsoff_source_free(src);
     npsoff_diags_clear(sink);
     const char *bad = "defphysics\n    mass_amount 5 5\ndefend\n";
-    assert_int_equal(npsoff_source_compile("bad.off", bad, strlen(bad), NULL, sink, &src, &ir), NPSOFF_ERR_INVALID);
+    assert_int_equal(npsoff_source_compile("bad.off", bad, strlen(bad), NULL, sink, &src, &ir),
+                     NPSOFF_ERR_INVALID);
     assert_null(src);
     npsoff_diags_clear(sink);
-    assert_int_equal(npsoff_source_compile("crate.off", crate, strlen(crate), NULL, sink, &src, &ir), NPSOFF_OK);
+    assert_int_equal(npsoff_source_compile("crate.off", crate, strlen(crate), NULL, sink, &src, &ir),
+                     NPSOFF_OK);
     assert_non_null(src);
     assert_non_null(ir);
     assert_true(ir->physics.mass == 2.5);

@@ -84,7 +84,8 @@ static json_t *physics_field(json_t *doc, const char *name) {
     json_t *fields = json_object_get(json_object_get(doc, "physics"), "fields");
     size_t i;
     json_t *f;
-    json_array_foreach(fields, i, f) if (strcmp(json_string_value(json_object_get(f, "field")), name) == 0) return f;
+    json_array_foreach(fields, i,
+                       f) if (strcmp(json_string_value(json_object_get(f, "field")), name) == 0) return f;
     fail_msg("no physics field %s", name);
     return NULL;
 }
@@ -120,15 +121,36 @@ static void test_hello(void **state) {
     json_decref(w);
     json_t *doc = reply_json(&r, 1);
     assert_string_equal(type_of(doc), "doc");
-    assert_true(json_real_value(json_array_get(json_object_get(physics_field(doc, "mass_amount"), "value"), 0)) == 16000);
+    assert_true(json_real_value(
+                    json_array_get(json_object_get(physics_field(doc, "mass_amount"), "value"), 0)) == 16000);
     assert_true(json_is_true(json_object_get(physics_field(doc, "mass_amount"), "given")));
     assert_int_equal(json_integer_value(json_object_get(physics_field(doc, "mass_amount"), "line")), 52);
     assert_int_equal(json_array_size(json_object_get(doc, "forces")), 6);
     assert_int_equal(json_integer_value(json_object_get(doc, "errors")), 0);
+    /* The stick's reach, through the runtime's mappings: at its upper ends (+20 degrees of
+     * roll and pitch) the left aileron lifts 10 kN + 500 N/degree x 20 = 20 kN, the right
+     * one 0, the stabilizer pushes down 5 kN + 250 N/degree x 20 = 10 kN. */
+    json_t *stick = json_array_get(json_object_get(doc, "controls"), 0);
+    assert_string_equal(json_string_value(json_object_get(stick, "name")), "stick");
+    int seen = 0;
+    size_t k;
+    json_t *m;
+    json_array_foreach(json_object_get(stick, "reach"), k, m) {
+        const char *force = json_string_value(json_object_get(m, "force"));
+        const char *end = json_string_value(json_object_get(m, "end"));
+        double vy = json_real_value(json_array_get(json_object_get(m, "vector"), 1));
+        if (strcmp(end, "upper") != 0) continue;
+        if (strcmp(force, "left_aileron") == 0) assert_true(fabs(vy - 20000) < 1e-6), seen++;
+        if (strcmp(force, "right_aileron") == 0) assert_true(fabs(vy) < 1e-6), seen++;
+        if (strcmp(force, "stabilizer") == 0) assert_true(fabs(vy + 10000) < 1e-6), seen++;
+        assert_true(strcmp(force, "left_engine") != 0); /* the stick does not move the engines */
+    }
+    assert_int_equal(seen, 3);
     json_decref(doc);
     json_t *src = reply_json(&r, 2);
     assert_string_equal(type_of(src), "source");
-    const char *text = json_string_value(json_array_get(json_array_get(json_object_get(src, "chunks"), 0), 1));
+    const char *text =
+        json_string_value(json_array_get(json_array_get(json_object_get(src, "chunks"), 0), 1));
     assert_string_equal(text, original);
     json_decref(src);
     /* The geometry: the jet's 155 polygons, fanned into triangles as the runtime fans them. */
@@ -140,7 +162,8 @@ static void test_hello(void **state) {
     assert_int_equal(hdr[5], 155);
     size_t tri = 0;
     const npsoff_ir *ir = mover_doc_ir(app->docs[0]);
-    for (size_t i = 0; i < ir->npolygons; i++) tri += ir->polygons[i].count - 2;
+    for (size_t i = 0; i < ir->npolygons; i++)
+        tri += ir->polygons[i].count - 2;
     assert_int_equal(hdr[4], tri);
     mover_replies_free(&r);
 }
@@ -197,8 +220,10 @@ static void test_edit_undo_redo(void **state) {
     json_decref(ok);
     json_t *doc = reply_json(&r, 1);
     assert_int_equal(r.items[1].to, MOVER_TO_ALL);
-    assert_true(json_real_value(json_array_get(json_object_get(physics_field(doc, "mass_amount"), "value"), 0)) == 17500);
-    assert_true(json_real_value(json_array_get(json_object_get(physics_field(doc, "inertia"), "value"), 0)) == 35000);
+    assert_true(json_real_value(
+                    json_array_get(json_object_get(physics_field(doc, "mass_amount"), "value"), 0)) == 17500);
+    assert_true(json_real_value(json_array_get(json_object_get(physics_field(doc, "inertia"), "value"), 0)) ==
+                35000);
     json_t *changed = json_object_get(doc, "changed_lines");
     assert_int_equal(json_array_size(changed), 1);
     assert_int_equal(json_integer_value(json_array_get(json_array_get(changed, 0), 0)), 52);
@@ -245,10 +270,10 @@ static void test_back_to_computed(void **state) {
 /* Save: the exact expected text on disk, lint-clean; a save with errors writes nothing. */
 static void test_save(void **state) {
     mover_app *app = *state;
-    mover_replies r =
-        call(app, "{\"type\":\"edit\",\"doc\":0,\"edits\":[{\"op\":\"add_block\",\"block\":\"defforce\",\"name\":"
-                  "\"brake\",\"fields\":[{\"field\":\"force_origin\",\"args\":[-2,1,0]},{\"field\":"
-                  "\"force_direction\",\"args\":[-1,0,0]},{\"field\":\"force_magnitude\",\"args\":[2500]}]}]}");
+    mover_replies r = call(
+        app, "{\"type\":\"edit\",\"doc\":0,\"edits\":[{\"op\":\"add_block\",\"block\":\"defforce\",\"name\":"
+             "\"brake\",\"fields\":[{\"field\":\"force_origin\",\"args\":[-2,1,0]},{\"field\":"
+             "\"force_direction\",\"args\":[-1,0,0]},{\"field\":\"force_magnitude\",\"args\":[2500]}]}]}");
     mover_replies_free(&r);
     r = call(app, "{\"type\":\"save\",\"id\":9,\"doc\":0}");
     json_t *j = reply_json(&r, 0);
@@ -267,7 +292,8 @@ static void test_save(void **state) {
     /* Everything before the rudder's defend and after it is the original, byte for byte. */
     const char *anchor = strstr(original, "    force_magnitude_constraints -5000.0 5000.0\ndefend\n");
     assert_non_null(anchor);
-    size_t cut = (size_t)(anchor - original) + strlen("    force_magnitude_constraints -5000.0 5000.0\ndefend\n");
+    size_t cut =
+        (size_t)(anchor - original) + strlen("    force_magnitude_constraints -5000.0 5000.0\ndefend\n");
     assert_memory_equal(disk, original, cut);
     assert_memory_equal(disk + cut, block, strlen(block));
     assert_memory_equal(disk + cut + strlen(block), original + cut, original_len - cut);
@@ -279,8 +305,9 @@ static void test_save(void **state) {
     free(disk);
 
     /* A negative mass is an error: the save is refused and the file stays as it was. */
-    r = call(app, "{\"type\":\"edit\",\"doc\":0,\"edits\":[{\"op\":\"set\",\"block\":\"defphysics\",\"field\":"
-                  "\"mass_amount\",\"args\":[-5]}]}");
+    r = call(app,
+             "{\"type\":\"edit\",\"doc\":0,\"edits\":[{\"op\":\"set\",\"block\":\"defphysics\",\"field\":"
+             "\"mass_amount\",\"args\":[-5]}]}");
     json_t *doc = reply_json(&r, 1);
     assert_true(json_integer_value(json_object_get(doc, "errors")) > 0);
     assert_true(json_is_true(json_object_get(doc, "stale")));
@@ -381,8 +408,9 @@ static void test_mass_moves_inertia(void **state) {
     mover_app_init(&app, docs, 1);
     double i0 = mover_doc_ir(docs[0])->physics.inertia[0][0];
     double c0 = mover_doc_ir(docs[0])->physics.center_of_mass[1];
-    mover_replies r = call(&app, "{\"type\":\"edit\",\"doc\":0,\"edits\":[{\"op\":\"set\",\"block\":\"defphysics\","
-                                 "\"field\":\"mass_amount\",\"args\":[1400]}]}");
+    mover_replies r =
+        call(&app, "{\"type\":\"edit\",\"doc\":0,\"edits\":[{\"op\":\"set\",\"block\":\"defphysics\","
+                   "\"field\":\"mass_amount\",\"args\":[1400]}]}");
     mover_replies_free(&r);
     const npsoff_ir *ir = mover_doc_ir(docs[0]);
     assert_true(ir->physics.mass == 1400);
@@ -395,14 +423,10 @@ static void test_mass_moves_inertia(void **state) {
 
 int main(void) {
     const struct CMUnitTest tests[] = {
-        cmocka_unit_test(test_hello),
-        cmocka_unit_test(test_bad_messages),
-        cmocka_unit_test(test_edit_undo_redo),
-        cmocka_unit_test(test_back_to_computed),
-        cmocka_unit_test(test_save),
-        cmocka_unit_test(test_conflict),
-        cmocka_unit_test(test_save_as),
-        cmocka_unit_test(test_mass_moves_inertia),
+        cmocka_unit_test(test_hello),          cmocka_unit_test(test_bad_messages),
+        cmocka_unit_test(test_edit_undo_redo), cmocka_unit_test(test_back_to_computed),
+        cmocka_unit_test(test_save),           cmocka_unit_test(test_conflict),
+        cmocka_unit_test(test_save_as),        cmocka_unit_test(test_mass_moves_inertia),
     };
     return cmocka_run_group_tests(tests, setup, teardown);
 }

@@ -47,7 +47,8 @@ static int start(void **state) {
     close(out[1]);
     char line[256];
     size_t k = 0;
-    while (k + 1 < sizeof line && read(out[0], line + k, 1) == 1 && line[k] != '\n') k++;
+    while (k + 1 < sizeof line && read(out[0], line + k, 1) == 1 && line[k] != '\n')
+        k++;
     line[k] = '\0';
     close(out[0]);
     if (sscanf(line, "http://127.0.0.1:%d/?token=%63s", &port, token) != 2) {
@@ -96,7 +97,8 @@ static void state_of(int fd, long *revision, double *mass) {
     *revision = strtol(p + 11, NULL, 10);
     free(m);
     /* and the source and geometry: drained */
-    for (int i = 0; i < 2; i++) free(mc_ws_recv(fd, &bin, NULL, 5000));
+    for (int i = 0; i < 2; i++)
+        free(mc_ws_recv(fd, &bin, NULL, 5000));
 }
 
 static void test_http_needs_token(void **state) {
@@ -104,7 +106,8 @@ static void test_http_needs_token(void **state) {
     char head[4096], h[300], path[128];
     assert_int_equal(mc_get(port, "/", host, NULL, head, sizeof head), 403);
     assert_int_equal(mc_get(port, "/index.html", host, NULL, head, sizeof head), 403);
-    assert_int_equal(mc_get(port, "/?token=0123456789abcdef0123456789abcdef", host, NULL, head, sizeof head), 403);
+    assert_int_equal(mc_get(port, "/?token=0123456789abcdef0123456789abcdef", host, NULL, head, sizeof head),
+                     403);
     snprintf(h, sizeof h, "Cookie: offc_mover_%d=0123456789abcdef0123456789abcdef\r\n", port);
     assert_int_equal(mc_get(port, "/", host, h, head, sizeof head), 403);
     /* The right token: the cookie, HttpOnly and SameSite=Strict, and a redirect without it. */
@@ -186,10 +189,11 @@ static void test_bad_messages_keep_connection(void **state) {
     m = mc_ws_recv(fd, &bin, NULL, 5000);
     assert_non_null(strstr(m, "\"code\":\"binary-refused\""));
     free(m);
-    m = mc_ws_call(fd,
-                   "{\"type\":\"edit\",\"id\":3,\"doc\":0,\"edits\":[{\"op\":\"set\",\"block\":\"defphysics\","
-                   "\"field\":\"mass_amount\",\"args\":[1,2]}]}",
-                   3, NULL);
+    m = mc_ws_call(
+        fd,
+        "{\"type\":\"edit\",\"id\":3,\"doc\":0,\"edits\":[{\"op\":\"set\",\"block\":\"defphysics\","
+        "\"field\":\"mass_amount\",\"args\":[1,2]}]}",
+        3, NULL);
     assert_non_null(strstr(m, "\"code\":\"edit-refused\""));
     free(m);
     m = mc_ws_call(fd, "{\"type\":\"ping\",\"id\":4}", 4, NULL);
@@ -208,8 +212,9 @@ static void test_vanish_mid_message(void **state) {
     long rev0, rev;
     double mass0, mass;
     state_of(fd, &rev0, &mass0);
-    const char *edit = "{\"type\":\"edit\",\"id\":5,\"doc\":0,\"edits\":[{\"op\":\"set\",\"block\":\"defphysics\","
-                       "\"field\":\"mass_amount\",\"args\":[999]}]}";
+    const char *edit =
+        "{\"type\":\"edit\",\"id\":5,\"doc\":0,\"edits\":[{\"op\":\"set\",\"block\":\"defphysics\","
+        "\"field\":\"mass_amount\",\"args\":[999]}]}";
     assert_true(mc_ws_frame(fd, 1, edit, strlen(edit) / 2, false)); /* a first fragment only */
     close(fd);
     /* And one whose frame header promises more bytes than it sends. */
@@ -230,10 +235,11 @@ static void test_vanish_mid_message(void **state) {
 static void test_two_clients(void **state) {
     (void)state;
     int a = ws(), b = ws();
-    char *m = mc_ws_call(a,
-                         "{\"type\":\"edit\",\"id\":6,\"doc\":0,\"edits\":[{\"op\":\"set\",\"block\":\"defphysics\","
-                         "\"field\":\"mass_amount\",\"args\":[17000]}]}",
-                         6, NULL);
+    char *m = mc_ws_call(
+        a,
+        "{\"type\":\"edit\",\"id\":6,\"doc\":0,\"edits\":[{\"op\":\"set\",\"block\":\"defphysics\","
+        "\"field\":\"mass_amount\",\"args\":[17000]}]}",
+        6, NULL);
     assert_non_null(strstr(m, "\"ok\":true"));
     free(m);
     bool bin;
