@@ -74,7 +74,7 @@ int cmd_mover(int argc, char **argv) {
         char *v;
         if (strcmp(argv[i], "--no-open") == 0) {
             r.open = false;
-        } else if ((v = offc_option_value(argc, argv, &i, "port"))) {
+        } else if ((v = offc_option_value(argc, argv, &i, "--port"))) {
             char *end;
             long p = strtol(v, &end, 10);
             if (!*v || *end || p < 0 || p > 65535) {
@@ -83,7 +83,7 @@ int cmd_mover(int argc, char **argv) {
                 return OFFC_EXIT_USAGE;
             }
             o.port = (int)p;
-        } else if ((v = offc_option_value(argc, argv, &i, "bind"))) {
+        } else if ((v = offc_option_value(argc, argv, &i, "--bind"))) {
             if (!*v || strlen(v) > 64) {
                 fprintf(stderr, "offc mover: --bind needs an address (such as 127.0.0.1)\n");
                 free(files);

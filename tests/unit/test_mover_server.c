@@ -279,6 +279,30 @@ static void test_sigterm(void **state) {
     free(b);
 }
 
+/* Usage errors and unreadable files: exit status 2 with a message that says what is wrong. */
+static void test_usage(void **state) {
+    (void)state;
+    char *out, *err;
+    static const char *const none[] = {"mover", "--no-open", NULL};
+    assert_int_equal(tcli_run(NULL, &out, &err, none), 2);
+    assert_string_equal(err, "offc mover: no files; try 'offc mover --help'\n");
+    free(out), free(err);
+    static const char *const bad_port[] = {"mover", "--no-open", "--port", "70000", "examples/jet.off", NULL};
+    assert_int_equal(tcli_run(NULL, &out, &err, bad_port), 2);
+    assert_string_equal(err, "offc mover: --port '70000': a port is a whole number from 0 to 65535\n");
+    assert_string_equal(out, "");
+    free(out), free(err);
+    static const char *const missing[] = {"mover", "--no-open", "/nonexistent/x.off", NULL};
+    assert_int_equal(tcli_run(NULL, &out, &err, missing), 2);
+    assert_string_equal(err, "offc: error: cannot open '/nonexistent/x.off': No such file or directory\n");
+    assert_string_equal(out, "");
+    free(out), free(err);
+    static const char *const unknown[] = {"mover", "--open", "examples/jet.off", NULL};
+    assert_int_equal(tcli_run(NULL, &out, &err, unknown), 2);
+    assert_string_equal(err, "offc mover: unknown option '--open'; try 'offc mover --help'\n");
+    free(out), free(err);
+}
+
 int main(int argc, char **argv) {
     (void)argc;
     tcli_init(argv[0], "offc-mover-server");
@@ -290,6 +314,7 @@ int main(int argc, char **argv) {
         cmocka_unit_test(test_vanish_mid_message),
         cmocka_unit_test(test_two_clients),
         cmocka_unit_test(test_sigterm),
+        cmocka_unit_test(test_usage),
     };
     return cmocka_run_group_tests(tests, start, stop);
 }
