@@ -100,7 +100,9 @@ static void send_doc(mover_app *app, mover_replies *r, mover_dest to, size_t i, 
     if (source) send_json(app, r, to, mover_doc_source_json(d, i));
     const npsoff_ir *ir = mover_doc_ir(d);
     if (!ir) return;
-    bool changed = !app->geometry_valid[i] || app->geometry_sent[i] != d->geometry_hash;
+    /* Without the record (its allocation failed) every geometry counts as changed. */
+    bool known = app->geometry_valid && app->geometry_sent;
+    bool changed = !known || !app->geometry_valid[i] || app->geometry_sent[i] != d->geometry_hash;
     if (!force && !changed) return;
     size_t len = 0;
     unsigned char *g = mover_geometry_frame(d, i, &len);
@@ -109,8 +111,10 @@ static void send_doc(mover_app *app, mover_replies *r, mover_dest to, size_t i, 
         return;
     }
     add_reply(r, force && !changed ? to : MOVER_TO_ALL, true, g, len);
-    app->geometry_sent[i] = d->geometry_hash;
-    app->geometry_valid[i] = true;
+    if (known) {
+        app->geometry_sent[i] = d->geometry_hash;
+        app->geometry_valid[i] = true;
+    }
     for (size_t t = 0; t < ir->ntextures; t++) {
         unsigned char *tx = mover_texture_frame(d, i, t, &len);
         if (tx) add_reply(r, force && !changed ? to : MOVER_TO_ALL, true, tx, len);
