@@ -21,6 +21,9 @@ import { SourceView } from './source_view.js';
 import { polygonOfTriangle } from './frames.js';
 
 performance.mark('mover:main');
+// The connection first: its handshake runs while the views are built (its messages are
+// handled once this script has run, when every view is listening).
+const connecting = connect();
 const view = new View3D(document.getElementById('view'));
 performance.mark('mover:view');
 const objectView = new ObjectView(view);
@@ -90,5 +93,5 @@ window.mover = {
   rendered: () => store.frames,
 };
 
-update('status', { status: S.connecting });
-connect().catch((e) => update('status', { status: e.message, statusError: true }));
+update('status', { status: store.connected ? S.connected : S.connecting });
+connecting.catch((e) => update('status', { status: e.message, statusError: true }));

@@ -94,7 +94,8 @@ export class ObjectView {
       lg.setAttribute('color', new THREE.BufferAttribute(col, 3));
       this.group.add(new THREE.LineSegments(lg, new THREE.LineBasicMaterial({ vertexColors: true })));
     }
-    this.view.requestRender();
+    // Drawn at once, before the panels waiting behind this message are built.
+    this.view.render();
   }
 }
 

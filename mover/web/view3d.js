@@ -5,7 +5,7 @@ import * as THREE from '/vendor/three.module.js';
 import { OrbitControls } from '/vendor/addons/controls/OrbitControls.js';
 import { C } from './colors.js';
 import { store, subscribe, currentDoc } from './store.js';
-import { sharedUniforms, updateLamp } from './lighting.js';
+import { sharedUniforms, updateLamp, litMaterial } from './lighting.js';
 
 // Colours are the file's and the lighting equation's numbers as they are: no conversion.
 THREE.ColorManagement.enabled = false;
@@ -30,6 +30,14 @@ export class View3D {
     this.center = new THREE.Vector3();
     this.needsRender = true;
     this.onRender = [];
+    // The lit shader compiled now, while the object is on its way (SwiftShader takes a while).
+    const warm = new THREE.Mesh(new THREE.BufferGeometry().setAttribute('position', new THREE.BufferAttribute(new Float32Array(9), 3))
+      .setAttribute('normal', new THREE.BufferAttribute(new Int16Array(9), 3, true)), litMaterial(null, null, [], null));
+    // ... and the helpers' (grid, axes, arrows), which the first frame draws too.
+    const helpers = [warm, new THREE.GridHelper(1, 2), new THREE.AxesHelper(1), new THREE.ArrowHelper()];
+    for (const h of helpers) this.scene.add(h);
+    this.renderer.compile(this.scene, this.camera);
+    for (const h of helpers) this.scene.remove(h);
     new ResizeObserver(() => this.resize()).observe(container);
     this.resize();
     const loop = () => { if (this.needsRender) this.render(); requestAnimationFrame(loop); };
