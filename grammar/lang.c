@@ -26,6 +26,18 @@ static const struct {
 #undef DIM
 };
 
+/* The default text of a field whose default is a number of defaults.def: the numbers as
+ * written there, then the unit (fields.def says DEFAULT_TEXT(name)). */
+#define DEFAULT(name, value, unit, doc) static const char default_text_##name[] = #value unit;
+#define DEFAULT3(name, x, y, z, unit, doc) static const char default_text_##name[] = #x " " #y " " #z unit;
+#define DEFAULT4(name, x, y, z, w, unit, doc)                                                                \
+    static const char default_text_##name[] = #x " " #y " " #z " " #w unit;
+#include "npsoff/defaults.def"
+#undef DEFAULT
+#undef DEFAULT3
+#undef DEFAULT4
+#define DEFAULT_TEXT(name) default_text_##name
+
 #define NAME_NONE_ NAME_NONE
 static const lang_block blocks[] = {
 #define BLOCKDEF(kw, name, doc) {KW_##kw, name, doc},
@@ -228,6 +240,37 @@ const char *lang_base_name(lang_base b) {
     static const char *names[BASE_COUNT] = {"length", "force", "mass", "time", "angle"};
     return (unsigned)b < BASE_COUNT ? names[b] : "";
 }
+const char *const lang_angle_units[6] = {"degrees", "degree", "deg", "radians", "radian", "rad"};
+
+const char *lang_angle_unit(const char *word) {
+    for (int i = 0; i < 6; i++)
+        if (strcmp(word, lang_angle_units[i]) == 0) return lang_angle_units[i < 3 ? 0 : 3];
+    return NULL;
+}
+
+const char *lang_angle_suggest(const char *word) {
+    size_t len = strlen(word);
+    for (int i = 0; i < 6; i++) {
+        const char *w = lang_angle_units[i];
+        if (strlen(w) != len) continue;
+        size_t k = 0;
+        while (k < len && (word[k] | 0x20) == w[k])
+            k++;
+        if (k == len) return w; /* "Degrees", "RAD" */
+    }
+    /* Only the long spellings: 'grad' is a unit of its own, one edit from 'rad'. */
+    if (len < 5) return NULL;
+    const char *best = NULL;
+    unsigned best_d = 3;
+    for (int i = 0; i < 6; i++) {
+        const char *w = lang_angle_units[i];
+        if (strlen(w) < 5) continue;
+        unsigned d = lang_edit_distance(word, len, w, strlen(w), 2);
+        if (d < best_d) best = w, best_d = d;
+    }
+    return best;
+}
+
 const char *lang_ref_name(lang_refkind r) {
     static const char *names[REF_COUNT] = {"", "name", "material", "texture", "light",
                                            "light model", "force", "control"};
