@@ -213,7 +213,8 @@ test('editing the mass in the panel changes the server\'s object', async () => {
   assert.equal(info.info.mass, 17500);
   assert.equal(info.info.inertia[0][0], 35000, 'the jet gives its inertia: a new mass does not change it');
   const d = await doc(0);
-  assert.deepEqual(d.changed_lines, [[52, 52]]);
+  const line = original.slice(0, original.indexOf('    mass_amount 16000.0\n')).split('\n').length;
+  assert.deepEqual(d.changed_lines, [[line, line]]);
 });
 
 test('a new force placed by clicking the jet, then saved: lint-clean, exactly the expected lines', async () => {

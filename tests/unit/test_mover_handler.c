@@ -59,6 +59,16 @@ static int teardown(void **state) {
     return 0;
 }
 
+/* The line of the jet's mass_amount (the example may move it). */
+static int mass_line(void) {
+    const char *at = strstr(original, "    mass_amount 16000.0\n");
+    assert_non_null(at);
+    int line = 1;
+    for (const char *p = original; p < at; p++)
+        line += *p == '\n';
+    return line;
+}
+
 /* Sends one message; returns the replies. */
 static mover_replies call(mover_app *app, const char *msg) {
     mover_replies r = {0};
@@ -124,7 +134,8 @@ static void test_hello(void **state) {
     assert_true(json_real_value(
                     json_array_get(json_object_get(physics_field(doc, "mass_amount"), "value"), 0)) == 16000);
     assert_true(json_is_true(json_object_get(physics_field(doc, "mass_amount"), "given")));
-    assert_int_equal(json_integer_value(json_object_get(physics_field(doc, "mass_amount"), "line")), 52);
+    assert_int_equal(json_integer_value(json_object_get(physics_field(doc, "mass_amount"), "line")),
+                     mass_line());
     assert_int_equal(json_array_size(json_object_get(doc, "forces")), 6);
     assert_int_equal(json_integer_value(json_object_get(doc, "errors")), 0);
     /* The stick's reach, through the runtime's mappings: at its upper ends (+20 degrees of
@@ -226,8 +237,8 @@ static void test_edit_undo_redo(void **state) {
                 35000);
     json_t *changed = json_object_get(doc, "changed_lines");
     assert_int_equal(json_array_size(changed), 1);
-    assert_int_equal(json_integer_value(json_array_get(json_array_get(changed, 0), 0)), 52);
-    assert_int_equal(json_integer_value(json_array_get(json_array_get(changed, 0), 1)), 52);
+    assert_int_equal(json_integer_value(json_array_get(json_array_get(changed, 0), 0)), mass_line());
+    assert_int_equal(json_integer_value(json_array_get(json_array_get(changed, 0), 1)), mass_line());
     assert_true(json_is_true(json_object_get(doc, "dirty")));
     json_decref(doc);
     mover_replies_free(&r);
