@@ -47,7 +47,8 @@ ZLIB_LIBS := $(shell pkg-config --libs zlib 2>/dev/null || echo -lz)
 LDLIBS   += $(ZLIB_LIBS) -lm -pthread
 
 # ---- sources ----
-COMMON_SRC   := common/alloc.c common/arena.c common/diag.c common/ir.c common/crc32.c common/normal.c
+COMMON_SRC   := common/alloc.c common/arena.c common/diag.c common/ir.c common/crc32.c common/normal.c \
+                common/inertia.c
 GRAMMAR_SRC  := grammar/lang.c grammar/parse.c grammar/shape.c
 COMPILER_SRC := $(filter-out compiler/driver/%,$(wildcard compiler/*.c))
 FORMATS_SRC  := $(wildcard formats/*.c)
@@ -132,6 +133,7 @@ $(BUILD)/tests/test_normalise: $(OFFC)
 $(BUILD)/tests/test_roundtrip: $(OFFC)
 $(BUILD)/tests/test_sim: $(OFFC)
 $(BUILD)/tests/test_drive: $(OFFC)
+$(BUILD)/tests/test_refusals: $(OFFC)
 
 $(GOLDEN_BIN): tests/golden/golden.c tests/unit/testutil.h
 	@mkdir -p $(dir $@)

@@ -8,6 +8,7 @@
 #include <string.h>
 
 #include "../common/alloc.h"
+#include "../common/inertia.h"
 #include "compile.h"
 #include "massprops.h"
 
@@ -155,18 +156,12 @@ static void primitive_props(const npsoff_primitive *p, mp_props *out) {
 
 /* Inertia a body can have: positive principal moments that satisfy the triangle inequality
  * (no moment exceeds the sum of the other two), i.e. a positive definite tensor whose mass
- * distribution is real.  tol is relative. */
-static bool inertia_possible(const npsoff_physics *ph, double tol) {
-    const double(*I)[3] = ph->inertia;
-    double a = I[0][0], b = I[1][1], c = I[2][2];
-    if (!(a > 0 && b > 0 && c > 0)) return false;
-    double scale = a + b + c;
-    if (a > b + c + tol * scale || b > a + c + tol * scale || c > a + b + tol * scale) return false;
-    /* Leading principal minors of a symmetric matrix: all positive iff positive definite. */
-    double m2 = a * b - I[0][1] * I[1][0];
-    double det = a * (b * c - I[1][2] * I[2][1]) - I[0][1] * (I[1][0] * c - I[1][2] * I[2][0]) +
-                 I[0][2] * (I[1][0] * I[2][1] - b * I[2][0]);
-    return m2 > -tol * scale * scale && det > -tol * scale * scale * scale;
+ * distribution is real.  The rule is common/inertia.h's, which the runtime applies too: a
+ * stated tensor must pass it outright (what passes here the runtime accepts); a computed one
+ * may be degenerate (the geometry of a line-like body), which only the runtime refuses. */
+static bool inertia_possible(const npsoff_physics *ph, bool computed) {
+    offc_inertia_verdict v = offc_inertia_check(ph->inertia, OFFC_INERTIA_TOLERANCE, NULL);
+    return computed ? !offc_inertia_impossible(v) : v == OFFC_INERTIA_OK;
 }
 
 /* The inertia of props (about its own centre of mass) moved to point p: parallel axes. */
@@ -275,7 +270,7 @@ static void mass_properties(defaults_ctx *d, bool *ok) {
     if (isnan(ph->inertia[0][0])) {
         shift_inertia(&body, ph->center_of_mass, ph->inertia);
         ph->computed |= NPSOFF_COMPUTED_INERTIA;
-        if (!inertia_possible(ph, 1e-6)) {
+        if (!inertia_possible(ph, true)) {
             check_report(&d->cc->check, NPSOFF_RULE_IMPOSSIBLE_INERTIA, line_span(0),
                    "the computed inertia (%g, %g, %g) is not physically possible; the geometry is inconsistent",
                    ph->inertia[0][0], ph->inertia[1][1], ph->inertia[2][2]);
@@ -288,7 +283,7 @@ static void mass_properties(defaults_ctx *d, bool *ok) {
 static void check_given_inertia(defaults_ctx *d) {
     npsoff_physics *ph = &d->ir->physics;
     if (ph->computed & NPSOFF_COMPUTED_INERTIA) return;
-    if (inertia_possible(ph, 1e-9)) return;
+    if (inertia_possible(ph, false)) return;
     npsoff_span at = field_span(d, KW_INERTIA);
     npsoff_diags_add(d->cc->check.sink, NPSOFF_SEV_ERROR, NPSOFF_RULE_IMPOSSIBLE_INERTIA, d->cc->check.file->path, at,
                      "'inertia' is not physically possible: the moments (%g, %g, %g) must be positive, none larger "

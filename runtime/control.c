@@ -82,10 +82,22 @@ static bool range_ok(const double neutral[3], const double lo[3], const double h
     return true;
 }
 
+static npsoff_status bad_range(const char *what, const char *unit, const double n[3], const double lo[3],
+                               const double hi[3]) {
+    char a[RT_FMT3], b[RT_FMT3], c[RT_FMT3];
+    rt_fmt3(a, sizeof a, n);
+    rt_fmt3(b, sizeof b, lo);
+    rt_fmt3(c, sizeof c, hi);
+    return rt_fail(NPSOFF_ERR_ARGUMENT,
+                   "control %s %s %s with range %s to %s: the neutral must be finite and within its range",
+                   what, a, unit, b, c);
+}
+
 static npsoff_status check_control_def(const npsoff_control_def *d) {
-    if (!range_ok(d->translation, d->translation_lower, d->translation_upper) ||
-        !range_ok(d->rotation, d->rotation_lower, d->rotation_upper))
-        return NPSOFF_ERR_ARGUMENT;
+    if (!range_ok(d->translation, d->translation_lower, d->translation_upper))
+        return bad_range("translation", "m", d->translation, d->translation_lower, d->translation_upper);
+    if (!range_ok(d->rotation, d->rotation_lower, d->rotation_upper))
+        return bad_range("rotation", "rad", d->rotation, d->rotation_lower, d->rotation_upper);
     return NPSOFF_OK;
 }
 
@@ -93,17 +105,36 @@ static npsoff_status check_control_def(const npsoff_control_def *d) {
  * one known axis, at least two, finite, values strictly increasing, with every matrix zero. */
 static npsoff_status check_mapping(const double m[4][9], npsoff_key_axis axis, const npsoff_mapping_key *keys,
                                    size_t nkeys) {
+    static const char *const names[4] = {"rot_to_force_origin", "rot_to_force_vector",
+                                         "trans_to_force_origin", "trans_to_force_vector"};
     for (int i = 0; i < 4; i++)
-        if (!finite9(m[i])) return NPSOFF_ERR_ARGUMENT;
-    if (axis == NPSOFF_KEY_NONE) return nkeys == 0 ? NPSOFF_OK : NPSOFF_ERR_ARGUMENT;
-    if ((unsigned)axis > NPSOFF_KEY_TRANS_Z || nkeys < 2 || !keys) return NPSOFF_ERR_ARGUMENT;
-    if (nkeys > UINT32_MAX) return NPSOFF_ERR_LIMIT;
+        if (!finite9(m[i]))
+            return rt_fail(NPSOFF_ERR_ARGUMENT, "mapping matrix %s has an entry that is not finite",
+                           names[i]);
+    if (axis == NPSOFF_KEY_NONE) {
+        if (nkeys == 0) return NPSOFF_OK;
+        return rt_fail(NPSOFF_ERR_ARGUMENT, "mapping with %zu key poses but no key axis", nkeys);
+    }
+    if ((unsigned)axis > NPSOFF_KEY_TRANS_Z)
+        return rt_fail(NPSOFF_ERR_ARGUMENT, "mapping key axis %d: no such axis", (int)axis);
+    if (nkeys < 2 || !keys)
+        return rt_fail(NPSOFF_ERR_ARGUMENT, "mapping with %zu key poses%s: a keyed mapping needs at least 2",
+                       nkeys, keys ? "" : " (and no array of them)");
+    if (nkeys > UINT32_MAX)
+        return rt_fail(NPSOFF_ERR_LIMIT, "mapping with %zu key poses: at most %u", nkeys, UINT32_MAX);
     for (int i = 0; i < 4; i++)
-        if (!zero9(m[i])) return NPSOFF_ERR_ARGUMENT;
+        if (!zero9(m[i]))
+            return rt_fail(NPSOFF_ERR_ARGUMENT,
+                           "keyed mapping with a non-zero matrix %s: a mapping is keys or matrices",
+                           names[i]);
     for (size_t i = 0; i < nkeys; i++) {
         if (!isfinite(keys[i].value) || !rt_finite3(keys[i].origin) || !rt_finite3(keys[i].vector))
-            return NPSOFF_ERR_ARGUMENT;
-        if (i > 0 && !(keys[i].value > keys[i - 1].value)) return NPSOFF_ERR_ARGUMENT;
+            return rt_fail(NPSOFF_ERR_ARGUMENT, "mapping key pose %zu (at %g) has a value that is not finite",
+                           i + 1, keys[i].value);
+        if (i > 0 && !(keys[i].value > keys[i - 1].value))
+            return rt_fail(NPSOFF_ERR_ARGUMENT,
+                           "mapping key pose %zu at %g after one at %g: the values must strictly increase",
+                           i + 1, keys[i].value, keys[i - 1].value);
     }
     return NPSOFF_OK;
 }
@@ -160,17 +191,18 @@ static npsoff_status reserve(npsoff_env *env, size_t controls, size_t mappings, 
     if (!controls && !mappings) return NPSOFF_OK;
     if (!env->ctl) {
         rt_ctl *c = offc_calloc(1, sizeof *c);
-        if (!c) return NPSOFF_ERR_NOMEM;
+        if (!c) return rt_nomem("for the controls");
         c->free_control = c->free_mapping = RT_NONE;
         env->ctl = c;
     }
     rt_ctl *c = env->ctl;
     if (controls > (size_t)UINT32_MAX - 1 - c->ncontrol_slots || mappings > (size_t)UINT32_MAX - 1 - c->nmapping_slots)
-        return NPSOFF_ERR_LIMIT;
+        return rt_fail(NPSOFF_ERR_LIMIT, "%zu more controls and %zu more mappings: at most %u of each",
+                       controls, mappings, UINT32_MAX - 1);
     if (offc_grow((void **)&c->controls, &c->control_capacity, c->ncontrol_slots + controls, sizeof(rt_control)) ||
         offc_grow((void **)&c->mappings, &c->mapping_capacity, c->nmapping_slots + mappings, sizeof(rt_mapping)) ||
         offc_grow((void **)&c->scratch, &c->scratch_capacity, scratch, sizeof(uint32_t)))
-        return NPSOFF_ERR_NOMEM;
+        return rt_nomem("for the controls and mappings");
     return NPSOFF_OK;
 }
 
@@ -491,27 +523,34 @@ void rt_controls_free(npsoff_env *env) {
 
 npsoff_status rt_check_ir_controls(const npsoff_ir *ir) {
     if ((ir->ncontrols && !ir->controls) || (ir->nmappings && !ir->mappings) || (ir->nkeys && !ir->keys))
-        return NPSOFF_ERR_ARGUMENT;
+        return rt_fail(NPSOFF_ERR_ARGUMENT,
+                       "the IR counts %zu controls, %zu mappings and %zu keys but lacks an array",
+                       ir->ncontrols, ir->nmappings, ir->nkeys);
     npsoff_status st;
     for (size_t i = 0; i < ir->ncontrols; i++) {
         npsoff_control_def d = control_def_from_ir(&ir->controls[i]);
-        if ((st = check_control_def(&d)) != NPSOFF_OK) return st;
+        if ((st = check_control_def(&d)) != NPSOFF_OK) return rt_refine("control", d.name, i);
     }
     for (size_t i = 0; i < ir->nmappings; i++) {
         const npsoff_mapping *m = &ir->mappings[i];
-        if (m->control >= ir->ncontrols || m->force >= ir->nforces) return NPSOFF_ERR_ARGUMENT;
-        if (m->nkeys && (m->first_key > ir->nkeys || m->nkeys > ir->nkeys - m->first_key)) return NPSOFF_ERR_ARGUMENT;
+        if (m->control >= ir->ncontrols || m->force >= ir->nforces)
+            return rt_fail(NPSOFF_ERR_ARGUMENT, "mapping %zu: control %u or force %u out of range (%zu, %zu)",
+                           i + 1, m->control, m->force, ir->ncontrols, ir->nforces);
+        if (m->nkeys && (m->first_key > ir->nkeys || m->nkeys > ir->nkeys - m->first_key))
+            return rt_fail(NPSOFF_ERR_ARGUMENT, "mapping %zu: keys %u to %u out of the IR's %zu", i + 1,
+                           m->first_key, m->first_key + m->nkeys, ir->nkeys);
         double mats[4][9];
         matrices_from_ir(m, mats);
         if ((st = check_mapping((const double(*)[9])mats, m->key_axis, m->nkeys ? ir->keys + m->first_key : NULL,
                                 m->nkeys)) != NPSOFF_OK)
-            return st;
+            return rt_refine("mapping", NULL, i);
     }
     return NPSOFF_OK;
 }
 
 npsoff_status rt_reserve_controls(npsoff_env *env, const npsoff_ir *ir) {
-    if (ir->nforces > SIZE_MAX / 2 || ir->ncontrols > SIZE_MAX / 2) return NPSOFF_ERR_LIMIT;
+    if (ir->nforces > SIZE_MAX / 2 || ir->ncontrols > SIZE_MAX / 2)
+        return rt_fail(NPSOFF_ERR_LIMIT, "%zu forces and %zu controls: too many", ir->nforces, ir->ncontrols);
     return reserve(env, ir->ncontrols, ir->nmappings, ir->nmappings ? ir->nforces + ir->ncontrols : 0);
 }
 
@@ -553,8 +592,8 @@ npsoff_status npsoff_object_add_control(npsoff_env *env, npsoff_object_id obj, c
                                         npsoff_control_id *out) {
     if (out) *out = NPSOFF_NULL_CONTROL;
     rt_object *o = rt_object_get(env, obj);
-    if (!o) return NPSOFF_ERR_STALE;
-    if (!def) return NPSOFF_ERR_ARGUMENT;
+    if (!o) return rt_stale("object");
+    if (!def) return rt_null("the control's definition");
     npsoff_status st = check_control_def(def);
     if (st != NPSOFF_OK) return st;
     if ((st = reserve(env, 1, 0, 0)) != NPSOFF_OK) return st;
@@ -566,7 +605,7 @@ npsoff_status npsoff_object_add_control(npsoff_env *env, npsoff_object_id obj, c
 }
 
 npsoff_status npsoff_object_remove_control(npsoff_env *env, npsoff_control_id control) {
-    if (!control_get(env, control)) return NPSOFF_ERR_STALE;
+    if (!control_get(env, control)) return rt_stale("control");
     control_release(env, control.index1 - 1, true);
     return NPSOFF_OK;
 }
@@ -610,8 +649,8 @@ const char *npsoff_control_name(const npsoff_env *env, npsoff_control_id control
 
 npsoff_status npsoff_control_get_def(const npsoff_env *env, npsoff_control_id control, npsoff_control_def *out) {
     const rt_control *k = control_get(env, control);
-    if (!k) return NPSOFF_ERR_STALE;
-    if (!out) return NPSOFF_ERR_ARGUMENT;
+    if (!k) return rt_stale("control");
+    if (!out) return rt_null("the out-definition");
     *out = k->def;
     return NPSOFF_OK;
 }
@@ -630,8 +669,16 @@ npsoff_status npsoff_control_set_pose(npsoff_env *env, npsoff_control_id control
                                       const double rotation[3], bool *clamped) {
     if (clamped) *clamped = false;
     rt_control *k = control_get(env, control);
-    if (!k) return NPSOFF_ERR_STALE;
-    if ((translation && !rt_finite3(translation)) || (rotation && !rt_finite3(rotation))) return NPSOFF_ERR_ARGUMENT;
+    if (!k) return rt_stale("control");
+    char b[RT_FMT3];
+    if (translation && !rt_finite3(translation)) {
+        rt_fmt3(b, sizeof b, translation);
+        return rt_fail(NPSOFF_ERR_ARGUMENT, "control translation %s m: must be finite", b);
+    }
+    if (rotation && !rt_finite3(rotation)) {
+        rt_fmt3(b, sizeof b, rotation);
+        return rt_fail(NPSOFF_ERR_ARGUMENT, "control rotation %s rad: must be finite", b);
+    }
     double t[3], r[3];
     bool clip = false;
     copy3(t, k->translation);
@@ -654,7 +701,7 @@ npsoff_status npsoff_control_set_pose(npsoff_env *env, npsoff_control_id control
 npsoff_status npsoff_control_get_pose(const npsoff_env *env, npsoff_control_id control, double translation[3],
                                       double rotation[3]) {
     const rt_control *k = control_get(env, control);
-    if (!k) return NPSOFF_ERR_STALE;
+    if (!k) return rt_stale("control");
     if (translation) copy3(translation, k->translation);
     if (rotation) copy3(rotation, k->rotation);
     return NPSOFF_OK;
@@ -674,12 +721,14 @@ npsoff_mapping_def npsoff_mapping_default_def(void) {
 npsoff_status npsoff_object_add_mapping(npsoff_env *env, npsoff_object_id obj, const npsoff_mapping_def *def,
                                         npsoff_mapping_id *out) {
     if (out) *out = NPSOFF_NULL_MAPPING;
-    if (!rt_object_get(env, obj)) return NPSOFF_ERR_STALE;
-    if (!def) return NPSOFF_ERR_ARGUMENT;
+    if (!rt_object_get(env, obj)) return rt_stale("object");
+    if (!def) return rt_null("the mapping's definition");
     const rt_control *k = control_get(env, def->control);
     const rt_force *f = force_get(env, def->force);
-    if (!k || !f) return NPSOFF_ERR_STALE;
-    if (k->object != obj.index1 - 1 || f->object != obj.index1 - 1) return NPSOFF_ERR_ARGUMENT;
+    if (!k || !f) return rt_stale(!k ? "mapping's control" : "mapping's force");
+    if (k->object != obj.index1 - 1 || f->object != obj.index1 - 1)
+        return rt_fail(NPSOFF_ERR_ARGUMENT, "the mapping's %s belongs to another object",
+                       k->object != obj.index1 - 1 ? "control" : "force");
     double mats[4][9];
     memcpy(mats[M_ROT_ORIGIN], def->rot_to_force_origin, sizeof mats[0]);
     memcpy(mats[M_ROT_VECTOR], def->rot_to_force_vector, sizeof mats[0]);
@@ -690,7 +739,7 @@ npsoff_status npsoff_object_add_mapping(npsoff_env *env, npsoff_object_id obj, c
     if ((st = reserve(env, 0, 1, 0)) != NPSOFF_OK) return st;
     npsoff_mapping_key *keys = NULL;
     if (def->nkeys) {
-        if (!(keys = offc_calloc(def->nkeys, sizeof *keys))) return NPSOFF_ERR_NOMEM;
+        if (!(keys = offc_calloc(def->nkeys, sizeof *keys))) return rt_nomem("copying the key poses");
         memcpy(keys, def->keys, def->nkeys * sizeof *keys);
     }
     uint32_t fslot = def->force.index1 - 1;
@@ -702,7 +751,7 @@ npsoff_status npsoff_object_add_mapping(npsoff_env *env, npsoff_object_id obj, c
 }
 
 npsoff_status npsoff_object_remove_mapping(npsoff_env *env, npsoff_mapping_id mapping) {
-    if (!mapping_get(env, mapping)) return NPSOFF_ERR_STALE;
+    if (!mapping_get(env, mapping)) return rt_stale("mapping");
     mapping_release(env, mapping.index1 - 1, true);
     return NPSOFF_OK;
 }

@@ -6,6 +6,7 @@
  * An explosion is planned, reserved, then committed: every shard is cut and every array grown
  * before anything changes, so running out of memory leaves the environment as it was.  The
  * step (rt_deform_step) only moves what exists: it never allocates. */
+#include <float.h>
 #include <math.h>
 #include <string.h>
 
@@ -91,15 +92,15 @@ static npsoff_object_id object_id(const npsoff_env *env, uint32_t slot) {
 
 /* The environment's half, made on the first explosion. */
 static npsoff_status denv_get(npsoff_env *env, rt_deform_env **out) {
-    if (!env->deform && !(env->deform = offc_calloc(1, sizeof *env->deform))) return NPSOFF_ERR_NOMEM;
+    if (!env->deform) env->deform = offc_calloc(1, sizeof *env->deform);
     *out = env->deform;
-    return NPSOFF_OK;
+    return env->deform ? NPSOFF_OK : rt_nomem("for the shards");
 }
 
 /* Room for `more` shards: a new block with every array, the old contents copied; all or
  * nothing. */
 static npsoff_status reserve_shards(rt_deform_env *de, size_t more) {
-    if (more > SIZE_MAX / 2 - de->nshards) return NPSOFF_ERR_NOMEM;
+    if (more > SIZE_MAX / 2 - de->nshards) return rt_nomem("for the shards");
     size_t need = de->nshards + more;
     if (need <= de->shard_cap) return NPSOFF_OK;
     size_t cap = de->shard_cap ? de->shard_cap : 64;
@@ -107,9 +108,9 @@ static npsoff_status reserve_shards(rt_deform_env *de, size_t more) {
         cap *= 2;
     /* 8 scalars, rel, tri and normal: 29 doubles; then the source handle and the polygon. */
     const size_t per = 29 * sizeof(double) + sizeof(npsoff_object_id) + sizeof(uint32_t);
-    if (cap > SIZE_MAX / per) return NPSOFF_ERR_NOMEM;
+    if (cap > SIZE_MAX / per) return rt_nomem("for the shards");
     unsigned char *block = offc_malloc(cap * per);
-    if (!block) return NPSOFF_ERR_NOMEM;
+    if (!block) return rt_nomem("for the shards");
     double *d = (double *)block;
     double **scalars[8] = {&de->px, &de->py, &de->pz, &de->vx, &de->vy, &de->vz, &de->mass, &de->area};
     size_t n = de->nshards;
@@ -168,14 +169,16 @@ static double polygon_area(const npsoff_ir *ir, const npsoff_polygon *p) {
 
 static npsoff_status deform_new(const npsoff_ir *ir, double mass, rt_deform **out) {
     *out = NULL;
-    if (ir->npolygons > UINT32_MAX - 1) return NPSOFF_ERR_LIMIT;
+    if (ir->npolygons > UINT32_MAX - 1)
+        return rt_fail(NPSOFF_ERR_LIMIT, "%zu polygons: a deforming object has at most %u", ir->npolygons,
+                       UINT32_MAX - 1);
     size_t n = ir->npolygons;
     rt_deform *d = offc_calloc(1, sizeof *d);
-    if (!d) return NPSOFF_ERR_NOMEM;
+    if (!d) return rt_nomem("for an object's polygon states");
     unsigned char *block = offc_malloc(n * (sizeof(double) + sizeof(uint32_t) + 1));
     if (!block) {
         offc_free(d);
-        return NPSOFF_ERR_NOMEM;
+        return rt_nomem("for an object's polygon states");
     }
     d->area = (double *)block;
     d->bend_of = (uint32_t *)(d->area + n);
@@ -205,8 +208,9 @@ static npsoff_status reserve_bends(rt_deform *d, size_t more) {
     size_t need = d->nbends + more;
     if (need <= d->bend_cap) return NPSOFF_OK;
     size_t cap = d->bend_cap, cap2 = d->bend_cap;
-    if (offc_grow((void **)&d->bends, &cap, need, sizeof *d->bends) != 0) return NPSOFF_ERR_NOMEM;
-    if (offc_grow((void **)&d->springs, &cap2, need, sizeof *d->springs) != 0) return NPSOFF_ERR_NOMEM;
+    if (offc_grow((void **)&d->bends, &cap, need, sizeof *d->bends) != 0 ||
+        offc_grow((void **)&d->springs, &cap2, need, sizeof *d->springs) != 0)
+        return rt_nomem("for the bent polygons");
     /* Both grew from the same capacity by the same doubling. */
     d->bend_cap = cap < cap2 ? cap : cap2;
     return NPSOFF_OK;
@@ -300,7 +304,7 @@ static npsoff_status plan_object(npsoff_env *env, plan *pl, uint32_t slot, const
     const npsoff_ir *ir = o->ir;
     if (!ir || ir->npolygons == 0 || !ir->polygons) return NPSOFF_OK;
     if (offc_grow((void **)&pl->objs, &pl->objs_cap, pl->nobjs + 1, sizeof *pl->objs) != 0)
-        return NPSOFF_ERR_NOMEM;
+        return rt_nomem("planning an explosion");
     plan_obj *po = &pl->objs[pl->nobjs++];
     memset(po, 0, sizeof *po);
     po->slot = slot;
@@ -322,7 +326,7 @@ static npsoff_status plan_object(npsoff_env *env, plan *pl, uint32_t slot, const
         if (d->state[p] == NPSOFF_POLYGON_BROKEN || !(d->area[p] > 0)) continue;
         const npsoff_polygon *poly = &ir->polygons[p];
         if (offc_grow((void **)&pl->pts, &pl->pts_cap, poly->count, sizeof *pl->pts) != 0)
-            return NPSOFF_ERR_NOMEM;
+            return rt_nomem("planning an explosion");
         for (uint32_t i = 0; i < poly->count; i++)
             memcpy(pl->pts[i], ir->vertices[ir->corners[poly->first + i]], sizeof pl->pts[i]);
         const double(*pts)[3] = (const double(*)[3])pl->pts;
@@ -344,7 +348,7 @@ static npsoff_status plan_object(npsoff_env *env, plan *pl, uint32_t slot, const
             sdef.mass = share;
             npsoff_status st =
                 shatter_polygon(pts, poly->count, poly->normal, &sdef, &pp.shards, &pp.nshards);
-            if (st == NPSOFF_ERR_NOMEM) return st;
+            if (st == NPSOFF_ERR_NOMEM) return rt_nomem("cutting shards");
             if (st != NPSOFF_OK || pp.nshards == 0) {
                 offc_free(pp.shards);
                 pl->rep.refused++;
@@ -369,7 +373,7 @@ static npsoff_status plan_object(npsoff_env *env, plan *pl, uint32_t slot, const
         }
         if (offc_grow((void **)&pl->polys, &pl->polys_cap, pl->npolys + 1, sizeof *pl->polys) != 0) {
             offc_free(pp.shards);
-            return NPSOFF_ERR_NOMEM;
+            return rt_nomem("planning an explosion");
         }
         pl->polys[pl->npolys++] = pp;
         po->count++;
@@ -398,7 +402,7 @@ static npsoff_status plan_reserve(npsoff_env *env, rt_deform_env *de, plan *pl) 
     }
     if (st == NPSOFF_OK &&
         offc_grow((void **)&de->bending, &de->bending_cap, de->nbending + starting, sizeof *de->bending) != 0)
-        st = NPSOFF_ERR_NOMEM;
+        st = rt_nomem("for the bent polygons");
     return st;
 }
 
@@ -664,16 +668,29 @@ npsoff_explosion_def npsoff_explosion_default_def(void) {
 npsoff_status npsoff_env_explode(npsoff_env *env, const npsoff_explosion_def *def,
                                  npsoff_explosion_report *out) {
     if (out) memset(out, 0, sizeof *out);
-    if (!env || !def || !rt_finite3(def->origin) || !isfinite(def->magnitude) || !isfinite(def->duration) ||
-        !(def->duration > 0) || !(def->shard_max_edge >= 0))
-        return NPSOFF_ERR_ARGUMENT;
+    if (!env || !def) return rt_null(!env ? "the environment" : "the explosion's definition");
+    if (!rt_finite3(def->origin)) {
+        char b[RT_FMT3];
+        rt_fmt3(b, sizeof b, def->origin);
+        return rt_fail(NPSOFF_ERR_ARGUMENT, "explosion origin %s m: must be finite", b);
+    }
+    if (!isfinite(def->magnitude))
+        return rt_fail(NPSOFF_ERR_ARGUMENT, "explosion magnitude %g N: must be finite (%g N is the largest)",
+                       def->magnitude, DBL_MAX);
+    if (!isfinite(def->duration) || !(def->duration > 0))
+        return rt_fail(NPSOFF_ERR_ARGUMENT, "explosion duration %g s: must be positive and finite",
+                       def->duration);
+    if (!(def->shard_max_edge >= 0))
+        return rt_fail(NPSOFF_ERR_ARGUMENT,
+                       "explosion shard_max_edge %g m: must be >= 0 (0 = the environment's)",
+                       def->shard_max_edge);
     return explode(env, def->origin, NULL, RT_NONE, def->magnitude, def->duration, def->shard_max_edge, out);
 }
 
 npsoff_status npsoff_object_geometry(const npsoff_env *env, npsoff_object_id id, npsoff_geometry *out) {
     const rt_object *o = rt_object_get(env, id);
-    if (!o) return NPSOFF_ERR_STALE;
-    if (!out) return NPSOFF_ERR_ARGUMENT;
+    if (!o) return rt_stale("object");
+    if (!out) return rt_null("the out-geometry");
     memset(out, 0, sizeof *out);
     const npsoff_ir *ir = o->ir;
     if (!ir) return NPSOFF_OK;
@@ -732,9 +749,13 @@ static void triangle_put(const double *a, const double *b, const double *c, cons
 npsoff_status npsoff_object_triangles(const npsoff_env *env, npsoff_object_id id, npsoff_frame frame,
                                       double *xyz, double *normals, size_t capacity, size_t *count) {
     const rt_object *o = rt_object_get(env, id);
-    if (!o) return NPSOFF_ERR_STALE;
-    if (!count || (frame != NPSOFF_FRAME_OBJECT && frame != NPSOFF_FRAME_WORLD) || (!xyz && capacity))
-        return NPSOFF_ERR_ARGUMENT;
+    if (!o) return rt_stale("object");
+    if (!count) return rt_null("the count");
+    if (frame != NPSOFF_FRAME_OBJECT && frame != NPSOFF_FRAME_WORLD)
+        return rt_fail(NPSOFF_ERR_ARGUMENT, "frame %d: not NPSOFF_FRAME_OBJECT (0) or NPSOFF_FRAME_WORLD (1)",
+                       (int)frame);
+    if (!xyz && capacity)
+        return rt_fail(NPSOFF_ERR_ARGUMENT, "capacity %zu with no array (xyz is NULL)", capacity);
     *count = 0;
     const npsoff_ir *ir = o->ir;
     if (!ir || !ir->polygons) return NPSOFF_OK;
@@ -762,11 +783,14 @@ npsoff_status npsoff_object_triangles(const npsoff_env *env, npsoff_object_id id
                          normals ? normals + 3 * t : NULL);
         }
     }
-    return t < need ? NPSOFF_ERR_LIMIT : NPSOFF_OK;
+    if (t < need)
+        return rt_fail(NPSOFF_ERR_LIMIT, "capacity %zu triangles: the object has %zu (the first %zu written)",
+                       capacity, need, t);
+    return NPSOFF_OK;
 }
 
 npsoff_status npsoff_env_shards(const npsoff_env *env, npsoff_shard_view *out) {
-    if (!env || !out) return NPSOFF_ERR_ARGUMENT;
+    if (!env || !out) return rt_null(!env ? "the environment" : "the out-view");
     memset(out, 0, sizeof *out);
     const rt_deform_env *de = env->deform;
     if (!de || !de->nshards) return NPSOFF_OK;
@@ -783,7 +807,7 @@ npsoff_status npsoff_env_shards(const npsoff_env *env, npsoff_shard_view *out) {
 }
 
 npsoff_status npsoff_env_clear_shards(npsoff_env *env) {
-    if (!env) return NPSOFF_ERR_ARGUMENT;
+    if (!env) return rt_null("the environment");
     if (env->deform) env->deform->nshards = 0;
     return NPSOFF_OK;
 }
@@ -838,7 +862,7 @@ static npsoff_status fire_force(npsoff_env *env, uint32_t slot, uint32_t force) 
     npsoff_status st = denv_get(env, &de);
     if (st != NPSOFF_OK) return st;
     if (offc_grow((void **)&de->burn, &de->burn_cap, de->nburn + 1, sizeof *de->burn) != 0)
-        return NPSOFF_ERR_NOMEM;
+        return rt_nomem("firing a deforming force");
     const rt_force *f = &env->forces[force];
     const rt_object *o = &env->objects[slot];
     double origin[3], vector[3], q[4], arm[3], world[3];

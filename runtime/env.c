@@ -6,6 +6,7 @@
 #include <unistd.h>
 
 #include "../common/alloc.h"
+#include "../common/inertia.h"
 #include "rt_internal.h"
 
 /* ---- small helpers ---- */
@@ -49,30 +50,31 @@ typedef struct rt_shape {
     double axes[4], moment[3];
 } rt_shape;
 
-/* A symmetric 3x3 as (xx, xy, xz, yy, yz, zz).  Symmetry is checked to a relative 1e-9 (a
- * tensor computed in floating point is rarely symmetric to the bit) and the two halves are
- * averaged; positive definiteness by Sylvester's criterion, and again by the principal
- * moments, which must come out positive with finite inverses. */
-static bool inertia_prepare(const double in[3][3], rt_shape *out) {
-    double scale = 0;
-    for (int i = 0; i < 3; i++)
-        for (int j = 0; j < 3; j++) {
-            if (!isfinite(in[i][j])) return false;
-            if (fabs(in[i][j]) > scale) scale = fabs(in[i][j]);
-        }
-    for (int i = 0; i < 3; i++)
-        for (int j = i + 1; j < 3; j++)
-            if (fabs(in[i][j] - in[j][i]) > 1e-9 * scale) return false;
+/* A tensor checked by the rule the compiler uses too (common/inertia.h: symmetric to a relative
+ * 1e-9, positive principal moments that satisfy the triangle inequality), its two halves
+ * averaged (a tensor computed in floating point is rarely symmetric to the bit) and put in its
+ * principal frame. */
+static npsoff_status inertia_prepare(const double in[3][3], rt_shape *out) {
+    double moments[3];
+    offc_inertia_verdict verdict = offc_inertia_check(in, OFFC_INERTIA_TOLERANCE, moments);
+    if (verdict != OFFC_INERTIA_OK) {
+        char buf[RT_DETAIL_SIZE];
+        offc_inertia_describe(verdict, in, moments, buf, sizeof buf);
+        return rt_fail(NPSOFF_ERR_ARGUMENT, "%s", buf);
+    }
     double a = in[0][0], b = 0.5 * (in[0][1] + in[1][0]), c = 0.5 * (in[0][2] + in[2][0]);
     double d = in[1][1], e = 0.5 * (in[1][2] + in[2][1]), f = in[2][2];
-    double m2 = a * d - b * b;
-    double det = a * (d * f - e * e) - b * (b * f - c * e) + c * (b * e - c * d);
-    if (!(a > 0) || !(m2 > 0) || !(det > 0)) return false;
     out->s[0] = a, out->s[1] = b, out->s[2] = c, out->s[3] = d, out->s[4] = e, out->s[5] = f;
-    if (!rt_principal(out->s, out->axes, out->moment)) return false;
-    for (int k = 0; k < 3; k++)
-        if (!isfinite(1 / out->moment[k])) return false;
-    return true;
+    bool ok = rt_principal(out->s, out->axes, out->moment);
+    for (int k = 0; ok && k < 3; k++)
+        if (!isfinite(1 / out->moment[k])) ok = false;
+    if (!ok) {
+        /* The rule passed, so the moments are positive: only rounding at the edge gets here. */
+        char buf[RT_DETAIL_SIZE];
+        offc_inertia_describe(OFFC_INERTIA_NOT_POSITIVE, in, moments, buf, sizeof buf);
+        return rt_fail(NPSOFF_ERR_ARGUMENT, "%s", buf);
+    }
+    return NPSOFF_OK;
 }
 
 /* Gives the object a new (prepared) tensor.  The orientation and angular velocity are the
@@ -121,27 +123,29 @@ static void lane_clear(npsoff_env *env, size_t d) {
 }
 
 static npsoff_status grow_array(void **p, size_t *cap, size_t need, size_t size) {
-    return offc_grow(p, cap, need, size) == 0 ? NPSOFF_OK : NPSOFF_ERR_NOMEM;
+    return offc_grow(p, cap, need, size) == 0 ? NPSOFF_OK : rt_nomem("for the objects");
 }
 
 /* Room for `more` new objects: hot arrays, the dense map, slots, and the dirty and bounded
  * lists (sized to the live objects, so marking never allocates).  Either everything grows
  * or nothing changes. */
 static npsoff_status reserve_objects(npsoff_env *env, size_t more) {
-    if (more > SIZE_MAX / 2 - env->nobjects) return NPSOFF_ERR_NOMEM;
+    if (more > SIZE_MAX / 2 - env->nobjects) return rt_nomem("for the objects");
     size_t need = env->nobjects + more;
-    if (need > (size_t)UINT32_MAX - 1) return NPSOFF_ERR_LIMIT;
+    if (need > (size_t)UINT32_MAX - 1)
+        return rt_fail(NPSOFF_ERR_LIMIT, "%zu objects: an environment holds at most %u", need,
+                       UINT32_MAX - 1);
     if (need > env->capacity) {
         size_t cap = env->capacity ? env->capacity : 16;   /* a multiple of RT_LANES */
         while (cap < need) cap *= 2;
-        if (cap > SIZE_MAX / sizeof(double) / RT_NFIELDS - 64) return NPSOFF_ERR_NOMEM;
+        if (cap > SIZE_MAX / sizeof(double) / RT_NFIELDS - 64) return rt_nomem("for the objects");
         size_t bytes = cap * RT_NFIELDS * sizeof(double);
         void *block = offc_malloc(bytes + 64);
-        if (!block) return NPSOFF_ERR_NOMEM;
+        if (!block) return rt_nomem("for the objects");
         uint32_t *map = offc_realloc(env->dense_slot, cap * sizeof *map);
         if (!map) {
             offc_free(block);
-            return NPSOFF_ERR_NOMEM;
+            return rt_nomem("for the objects");
         }
         env->dense_slot = map;
         offc_advise_huge(block, bytes);
@@ -155,13 +159,15 @@ static npsoff_status reserve_objects(npsoff_env *env, size_t more) {
         env->capacity = cap;
         for (size_t d = env->nobjects; d < cap; d++) lane_clear(env, d);
     }
-    /* Slots: as if none were free (a free one is then merely spare). */
-    if (grow_array((void **)&env->objects, &env->slot_capacity, env->nslots + more, sizeof(rt_object)) != NPSOFF_OK)
-        return NPSOFF_ERR_NOMEM;
+    /* Slots: as if none were free (a free one is then merely spare).  grow_array says what
+     * failed. */
+    npsoff_status st =
+        grow_array((void **)&env->objects, &env->slot_capacity, env->nslots + more, sizeof(rt_object));
+    if (st != NPSOFF_OK) return st;
     if (need > env->list_capacity) {
         size_t cap = env->list_capacity, cap2 = env->list_capacity;
-        if (grow_array((void **)&env->dirty, &cap, need, sizeof(uint32_t)) != NPSOFF_OK) return NPSOFF_ERR_NOMEM;
-        if (grow_array((void **)&env->bounded, &cap2, need, sizeof(uint32_t)) != NPSOFF_OK) return NPSOFF_ERR_NOMEM;
+        if ((st = grow_array((void **)&env->dirty, &cap, need, sizeof(uint32_t))) != NPSOFF_OK) return st;
+        if ((st = grow_array((void **)&env->bounded, &cap2, need, sizeof(uint32_t))) != NPSOFF_OK) return st;
         /* Both were grown from the same capacity by the same doubling: they agree. */
         env->list_capacity = cap < cap2 ? cap : cap2;
     }
@@ -280,13 +286,20 @@ static unsigned cores(void) {
 }
 
 npsoff_status npsoff_env_create(const npsoff_env_def *def, npsoff_env **out) {
-    if (!out) return NPSOFF_ERR_ARGUMENT;
+    if (!out) return rt_null("the environment's out-pointer");
     *out = NULL;
     npsoff_env_def d = def ? *def : npsoff_env_default_def();
-    if ((unsigned)d.integrator >= NPSOFF_INTEGRATOR_COUNT || d.threads > RT_MAX_THREADS) return NPSOFF_ERR_ARGUMENT;
-    if (!(d.shard_max_edge >= 0)) return NPSOFF_ERR_ARGUMENT; /* NaN or negative */
+    if ((unsigned)d.integrator >= NPSOFF_INTEGRATOR_COUNT)
+        return rt_fail(NPSOFF_ERR_ARGUMENT, "integrator %u: not one of rk4 (0), semi-implicit (1), paper (2)",
+                       (unsigned)d.integrator);
+    if (d.threads > RT_MAX_THREADS)
+        return rt_fail(NPSOFF_ERR_ARGUMENT, "threads %u: at most %d (0 = one per core)", d.threads,
+                       RT_MAX_THREADS);
+    if (!(d.shard_max_edge >= 0)) /* NaN or negative */
+        return rt_fail(NPSOFF_ERR_ARGUMENT, "shard_max_edge %g m: must be >= 0 (0 = from each object's size)",
+                       d.shard_max_edge);
     npsoff_env *env = offc_calloc(1, sizeof *env);
-    if (!env) return NPSOFF_ERR_NOMEM;
+    if (!env) return rt_nomem("for the environment");
     env->integrator = d.integrator;
     env->shard_max_edge = d.shard_max_edge;
     env->parallel_min = d.parallel_min;
@@ -297,7 +310,8 @@ npsoff_status npsoff_env_create(const npsoff_env_def *def, npsoff_env **out) {
     if (d.object_capacity) st = reserve_objects(env, d.object_capacity);
     if (st == NPSOFF_OK && d.force_capacity) st = rt_reserve_forces(env, d.force_capacity);
     unsigned threads = d.threads == 0 ? cores() : d.threads;
-    if (st == NPSOFF_OK && threads > 1) st = rt_pool_create(threads - 1, &env->pool);
+    if (st == NPSOFF_OK && threads > 1 && (st = rt_pool_create(threads - 1, &env->pool)) != NPSOFF_OK)
+        rt_nomem("for the worker threads");
     if (st != NPSOFF_OK) {
         npsoff_env_destroy(env);
         return st;
@@ -342,7 +356,10 @@ void npsoff_env_destroy(npsoff_env *env) {
 }
 
 npsoff_status npsoff_env_set_integrator(npsoff_env *env, npsoff_integrator integrator) {
-    if (!env || (unsigned)integrator >= NPSOFF_INTEGRATOR_COUNT) return NPSOFF_ERR_ARGUMENT;
+    if (!env) return rt_null("the environment");
+    if ((unsigned)integrator >= NPSOFF_INTEGRATOR_COUNT)
+        return rt_fail(NPSOFF_ERR_ARGUMENT, "integrator %u: not one of rk4 (0), semi-implicit (1), paper (2)",
+                       (unsigned)integrator);
     env->integrator = integrator;
     return NPSOFF_OK;
 }
@@ -358,13 +375,13 @@ const char *npsoff_integrator_name(npsoff_integrator integrator) {
 }
 
 npsoff_status npsoff_integrator_parse(const char *name, npsoff_integrator *out) {
-    if (!name || !out) return NPSOFF_ERR_ARGUMENT;
+    if (!name || !out) return rt_null(!name ? "the integrator's name" : "the out-pointer");
     for (int i = 0; i < NPSOFF_INTEGRATOR_COUNT; i++)
         if (strcmp(name, integrator_names[i]) == 0) {
             *out = (npsoff_integrator)i;
             return NPSOFF_OK;
         }
-    return NPSOFF_ERR_NOT_FOUND;
+    return rt_fail(NPSOFF_ERR_NOT_FOUND, "integrator '%s': not one of rk4, semi-implicit, paper", name);
 }
 
 void npsoff_env_pause(npsoff_env *env) {
@@ -439,21 +456,64 @@ void npsoff_object_def_from_ir(const npsoff_ir *ir, npsoff_object_def *def) {
 
 static bool size_ok(double x) { return isfinite(x) && x >= 0; }
 
+/* A three-vector that must be finite, named for the refusal. */
+static npsoff_status need_finite3(const char *name, const char *unit, const double v[3]) {
+    if (rt_finite3(v)) return NPSOFF_OK;
+    char b[RT_FMT3];
+    rt_fmt3(b, sizeof b, v);
+    return rt_fail(NPSOFF_ERR_ARGUMENT, "%s %s %s: must be finite", name, b, unit);
+}
+
+/* A bound pair: no NaN, lower <= upper in each component. */
+static npsoff_status need_ordered3(const char *name, const char *unit, const double lo[3],
+                                   const double hi[3]) {
+    if (ordered3(lo, hi)) return NPSOFF_OK;
+    char a[RT_FMT3], b[RT_FMT3];
+    rt_fmt3(a, sizeof a, lo);
+    rt_fmt3(b, sizeof b, hi);
+    return rt_fail(NPSOFF_ERR_ARGUMENT,
+                   "%s_lower %s and %s_upper %s %s: a lower bound above its upper bound, or NaN", name, a,
+                   name, b, unit);
+}
+
+static npsoff_status need_mass(double mass) {
+    if (isfinite(mass) && mass > 0) return NPSOFF_OK;
+    return rt_fail(NPSOFF_ERR_ARGUMENT, "mass %g kg: must be positive and finite", mass);
+}
+
+static npsoff_status need_elasticity(double e) {
+    if (e >= 0 && e <= 1) return NPSOFF_OK;
+    return rt_fail(NPSOFF_ERR_ARGUMENT, "elasticity %g: must be between 0 and 1", e);
+}
+
+static npsoff_status need_size(const char *name, double x) {
+    if (size_ok(x)) return NPSOFF_OK;
+    return rt_fail(NPSOFF_ERR_ARGUMENT, "%s %g m: must be finite and >= 0", name, x);
+}
+
 static npsoff_status check_object_def(const npsoff_object_def *d, rt_shape *shape) {
-    if (!rt_finite3(d->position) || !rt_finite3(d->orientation) || !rt_finite3(d->linear_velocity) ||
-        !rt_finite3(d->angular_velocity) || !rt_finite3(d->center_of_mass) || !rt_finite3(d->viewpoint))
-        return NPSOFF_ERR_ARGUMENT;
-    if (!ordered3(d->position_lower, d->position_upper) || !ordered3(d->orientation_lower, d->orientation_upper) ||
-        !ordered3(d->linear_velocity_lower, d->linear_velocity_upper) ||
-        !ordered3(d->angular_velocity_lower, d->angular_velocity_upper))
-        return NPSOFF_ERR_ARGUMENT;
-    if (!isfinite(d->mass) || !(d->mass > 0)) return NPSOFF_ERR_ARGUMENT;
-    if (!(d->elasticity >= 0 && d->elasticity <= 1)) return NPSOFF_ERR_ARGUMENT;
-    if (!size_ok(d->bounding_radius) || !size_ok(d->bounding_extent[0]) || !size_ok(d->bounding_extent[1]) ||
-        !size_ok(d->bounding_extent[2]))
-        return NPSOFF_ERR_ARGUMENT;
-    if (!inertia_prepare(d->inertia, shape)) return NPSOFF_ERR_ARGUMENT;
-    return NPSOFF_OK;
+    npsoff_status st;
+    if ((st = need_finite3("position", "m", d->position)) != NPSOFF_OK ||
+        (st = need_finite3("orientation", "rad", d->orientation)) != NPSOFF_OK ||
+        (st = need_finite3("linear_velocity", "m/s", d->linear_velocity)) != NPSOFF_OK ||
+        (st = need_finite3("angular_velocity", "rad/s", d->angular_velocity)) != NPSOFF_OK ||
+        (st = need_finite3("center_of_mass", "m", d->center_of_mass)) != NPSOFF_OK ||
+        (st = need_finite3("viewpoint", "m", d->viewpoint)) != NPSOFF_OK)
+        return st;
+    if ((st = need_ordered3("position", "m", d->position_lower, d->position_upper)) != NPSOFF_OK ||
+        (st = need_ordered3("orientation", "rad", d->orientation_lower, d->orientation_upper)) != NPSOFF_OK ||
+        (st = need_ordered3("linear_velocity", "m/s", d->linear_velocity_lower, d->linear_velocity_upper)) !=
+            NPSOFF_OK ||
+        (st = need_ordered3("angular_velocity", "rad/s", d->angular_velocity_lower,
+                            d->angular_velocity_upper)) != NPSOFF_OK)
+        return st;
+    if ((st = need_mass(d->mass)) != NPSOFF_OK || (st = need_elasticity(d->elasticity)) != NPSOFF_OK ||
+        (st = need_size("bounding_radius", d->bounding_radius)) != NPSOFF_OK ||
+        (st = need_size("bounding_extent X", d->bounding_extent[0])) != NPSOFF_OK ||
+        (st = need_size("bounding_extent Y", d->bounding_extent[1])) != NPSOFF_OK ||
+        (st = need_size("bounding_extent Z", d->bounding_extent[2])) != NPSOFF_OK)
+        return st;
+    return inertia_prepare(d->inertia, shape);
 }
 
 static bool def_has_bounds(const npsoff_object_def *d) {
@@ -490,7 +550,7 @@ static npsoff_status object_prepare(npsoff_env *env, const npsoff_object_def *de
     npsoff_status st = check_object_def(def, &p->shape);
     if (st != NPSOFF_OK) return st;
     if ((st = reserve_objects(env, 1)) != NPSOFF_OK) return st;
-    if (def_has_bounds(def) && !(p->bounds = bounds_new())) return NPSOFF_ERR_NOMEM;
+    if (def_has_bounds(def) && !(p->bounds = bounds_new())) return rt_nomem("for the object's bounds");
     if (def->name && def->name[0]) {
         if (copy_name) {
             char *c = rt_strdup(def->name, &st);
@@ -579,7 +639,7 @@ static uint32_t object_insert(npsoff_env *env, const npsoff_object_def *def, obj
 
 npsoff_status npsoff_env_add_object(npsoff_env *env, const npsoff_object_def *def, npsoff_object_id *out) {
     if (out) *out = NPSOFF_NULL_OBJECT;
-    if (!env || !def) return NPSOFF_ERR_ARGUMENT;
+    if (!env || !def) return rt_null(!env ? "the environment" : "the object's definition");
     object_prep p;
     npsoff_status st = object_prepare(env, def, true, &p);
     if (st != NPSOFF_OK) return st;
@@ -632,19 +692,25 @@ static bool global_wanted(const npsoff_env *env, const npsoff_ir *ir, size_t k) 
  * commit cannot fail half-way and leave a partial object behind. */
 npsoff_status npsoff_env_add_ir(npsoff_env *env, npsoff_ir *ir, unsigned flags, npsoff_object_id *out) {
     if (out) *out = NPSOFF_NULL_OBJECT;
-    if (!env || !ir || (flags & ~(unsigned)NPSOFF_ADD_GLOBAL_FORCES)) return NPSOFF_ERR_ARGUMENT;
-    if ((ir->nforces && !ir->forces) || (ir->nglobal_forces && !ir->global_forces)) return NPSOFF_ERR_ARGUMENT;
+    if (!env || !ir) return rt_null(!env ? "the environment" : "the IR");
+    if (flags & ~(unsigned)NPSOFF_ADD_GLOBAL_FORCES)
+        return rt_fail(NPSOFF_ERR_ARGUMENT, "flags 0x%x: only NPSOFF_ADD_GLOBAL_FORCES (0x1) is defined",
+                       flags);
+    if ((ir->nforces && !ir->forces) || (ir->nglobal_forces && !ir->global_forces))
+        return rt_fail(NPSOFF_ERR_ARGUMENT,
+                       "the IR counts %zu local and %zu global forces but has no array of them", ir->nforces,
+                       ir->nglobal_forces);
     npsoff_status st;
     for (size_t i = 0; i < ir->nforces; i++) {
         npsoff_force_def fd = force_def_from_ir(&ir->forces[i]);
-        if ((st = rt_check_force_def(&fd)) != NPSOFF_OK) return st;
+        if ((st = rt_check_force_def(&fd)) != NPSOFF_OK) return rt_refine("force", fd.name, i);
     }
     if ((st = rt_check_ir_controls(ir)) != NPSOFF_OK) return st;
     size_t nglobals = 0;
     if (flags & NPSOFF_ADD_GLOBAL_FORCES)
         for (size_t i = 0; i < ir->nglobal_forces; i++) {
             npsoff_global_def gd = global_def_from_ir(&ir->global_forces[i]);
-            if ((st = rt_check_global_def(&gd)) != NPSOFF_OK) return st;
+            if ((st = rt_check_global_def(&gd)) != NPSOFF_OK) return rt_refine("global force", gd.name, i);
             if (global_wanted(env, ir, i)) nglobals++;
         }
     npsoff_object_def def;
@@ -655,7 +721,7 @@ npsoff_status npsoff_env_add_ir(npsoff_env *env, npsoff_ir *ir, unsigned flags, 
     char **names = NULL;
     if (nglobals) {
         names = offc_calloc(nglobals, sizeof *names);
-        if (!names) return NPSOFF_ERR_NOMEM;
+        if (!names) return rt_nomem("for the global forces' names");
         for (size_t i = 0, k = 0; i < ir->nglobal_forces; i++) {
             if (!global_wanted(env, ir, i)) continue;
             if (ir->global_forces[i].name && !(names[k] = rt_strdup(ir->global_forces[i].name, &st))) {
@@ -696,11 +762,14 @@ npsoff_status npsoff_env_load_file(npsoff_env *env, const char *path, unsigned f
     if (!err) err = &local;
     memset(err, 0, sizeof *err);
     if (out) *out = NPSOFF_NULL_OBJECT;
-    if (!env || !path) return NPSOFF_ERR_ARGUMENT;
+    if (!env || !path) return rt_null(!env ? "the environment" : "the path");
     npsoff_ir *ir = NULL;
     npsoff_load_status ls = npsoff_load_file(path, &ir, err);
     if (ls != NPSOFF_LOAD_OK)
-        return ls == NPSOFF_LOAD_IO ? NPSOFF_ERR_IO : ls == NPSOFF_LOAD_NOMEM ? NPSOFF_ERR_NOMEM : NPSOFF_ERR_INVALID;
+        return rt_fail(ls == NPSOFF_LOAD_IO      ? NPSOFF_ERR_IO
+                       : ls == NPSOFF_LOAD_NOMEM ? NPSOFF_ERR_NOMEM
+                                                 : NPSOFF_ERR_INVALID,
+                       "%s", err->message[0] ? err->message : "the file could not be loaded");
     npsoff_status st = npsoff_env_add_ir(env, ir, flags, out);
     if (st != NPSOFF_OK) npsoff_ir_free(ir);
     return st;
@@ -708,7 +777,7 @@ npsoff_status npsoff_env_load_file(npsoff_env *env, const char *path, unsigned f
 
 npsoff_status npsoff_env_remove_object(npsoff_env *env, npsoff_object_id id) {
     rt_object *o = rt_object_get(env, id);
-    if (!o) return NPSOFF_ERR_STALE;
+    if (!o) return rt_stale("object");
     uint32_t slot = slot_of(env, o);
     object_release(env, o);
     if (o->flags & RT_DIRTY) unlist(env->dirty, &env->ndirty, env->objects, o->dirty_pos, true);
@@ -803,10 +872,27 @@ static int bound_kind(npsoff_object_param param, bool *upper) {
     }
 }
 
+/* The parameters' names, for refusals. */
+static const char *param_name(npsoff_object_param param) {
+    static const char *const names[NPSOFF_OBJECT_PARAM_COUNT] = {
+        "position",         "position_lower",         "position_upper",
+        "orientation",      "orientation_lower",      "orientation_upper",
+        "linear_velocity",  "linear_velocity_lower",  "linear_velocity_upper",
+        "angular_velocity", "angular_velocity_lower", "angular_velocity_upper",
+        "center_of_mass",   "world_linear_velocity",  "world_center_of_mass",
+        "viewpoint",        "bounding_extent"};
+    return (unsigned)param < NPSOFF_OBJECT_PARAM_COUNT ? names[param] : NULL;
+}
+
+static npsoff_status unknown_param(npsoff_object_param param) {
+    return rt_fail(NPSOFF_ERR_ARGUMENT, "object parameter %d: no such parameter (0 to %d)", (int)param,
+                   NPSOFF_OBJECT_PARAM_COUNT - 1);
+}
+
 npsoff_status npsoff_object_get(const npsoff_env *env, npsoff_object_id id, npsoff_object_param param, double out[3]) {
     const rt_object *o = rt_object_get(env, id);
-    if (!o) return NPSOFF_ERR_STALE;
-    if (!out) return NPSOFF_ERR_ARGUMENT;
+    if (!o) return rt_stale("object");
+    if (!out) return rt_null("the out-vector");
     uint32_t d = o->dense;
     double q[4], v[3];
     bool upper;
@@ -835,22 +921,29 @@ npsoff_status npsoff_object_get(const npsoff_env *env, npsoff_object_id id, npso
     case NPSOFF_WORLD_CENTER_OF_MASS: hot_get3(env, RT_PX, d, out); return NPSOFF_OK;
     case NPSOFF_VIEWPOINT: copy3(out, o->viewpoint); return NPSOFF_OK;
     case NPSOFF_BOUNDING_EXTENT: copy3(out, o->extent); return NPSOFF_OK;
-    default: return NPSOFF_ERR_ARGUMENT;
+    default: return unknown_param(param);
     }
 }
 
 /* One side of a bound pair.  The new side must not cross the other; a first finite bound
  * allocates the object's bound record (the only allocation an object parameter needs). */
-static npsoff_status set_bound(npsoff_env *env, rt_object *o, int kind, bool upper, const double v[3]) {
-    if (!no_nan3(v)) return NPSOFF_ERR_ARGUMENT;
+static npsoff_status set_bound(npsoff_env *env, rt_object *o, npsoff_object_param param, int kind, bool upper,
+                               const double v[3]) {
+    char a[RT_FMT3], b[RT_FMT3];
+    rt_fmt3(a, sizeof a, v);
+    if (!no_nan3(v)) return rt_fail(NPSOFF_ERR_ARGUMENT, "%s %s: NaN is no bound", param_name(param), a);
     double other[3];
     for (int k = 0; k < 3; k++)
         other[k] = o->bounds ? (upper ? o->bounds->lower[kind][k] : o->bounds->upper[kind][k]) : (upper ? -INFINITY : INFINITY);
-    if (upper ? !ordered3(other, v) : !ordered3(v, other)) return NPSOFF_ERR_ARGUMENT;
+    if (upper ? !ordered3(other, v) : !ordered3(v, other)) {
+        rt_fmt3(b, sizeof b, other);
+        return rt_fail(NPSOFF_ERR_ARGUMENT, "%s %s: %s the %s bound %s", param_name(param), a,
+                       upper ? "below" : "above", upper ? "lower" : "upper", b);
+    }
     if (!o->bounds) {
         double unbounded = upper ? INFINITY : -INFINITY;
         if (v[0] == unbounded && v[1] == unbounded && v[2] == unbounded) return NPSOFF_OK;
-        if (!(o->bounds = bounds_new())) return NPSOFF_ERR_NOMEM;
+        if (!(o->bounds = bounds_new())) return rt_nomem("for the object's bounds");
     }
     copy3(upper ? o->bounds->upper[kind] : o->bounds->lower[kind], v);
     rt_update_bound_flags(env, slot_of(env, o));
@@ -859,16 +952,23 @@ static npsoff_status set_bound(npsoff_env *env, rt_object *o, int kind, bool upp
 
 npsoff_status npsoff_object_set(npsoff_env *env, npsoff_object_id id, npsoff_object_param param, const double value[3]) {
     rt_object *o = rt_object_get(env, id);
-    if (!o) return NPSOFF_ERR_STALE;
-    if (!value) return NPSOFF_ERR_ARGUMENT;
+    if (!o) return rt_stale("object");
+    if (!value) return rt_null("the value");
+    if (!param_name(param)) return unknown_param(param);
+    if (param == NPSOFF_WORLD_CENTER_OF_MASS)
+        return rt_fail(NPSOFF_ERR_ARGUMENT,
+                       "world_center_of_mass is read-only: set the position or the center_of_mass instead");
     uint32_t d = o->dense;
     bool upper;
     int kind = bound_kind(param, &upper);
-    if (kind >= 0) return set_bound(env, o, kind, upper, value);
+    if (kind >= 0) return set_bound(env, o, param, kind, upper, value);
+    char b[RT_FMT3];
+    rt_fmt3(b, sizeof b, value);
     if (param == NPSOFF_BOUNDING_EXTENT) {
-        if (!size_ok(value[0]) || !size_ok(value[1]) || !size_ok(value[2])) return NPSOFF_ERR_ARGUMENT;
+        if (!size_ok(value[0]) || !size_ok(value[1]) || !size_ok(value[2]))
+            return rt_fail(NPSOFF_ERR_ARGUMENT, "bounding_extent %s m: must be finite and >= 0", b);
     } else if (!rt_finite3(value)) {
-        return NPSOFF_ERR_ARGUMENT;
+        return rt_fail(NPSOFF_ERR_ARGUMENT, "%s %s: must be finite", param_name(param), b);
     }
     double q[4], origin[3], v[3];
     switch (param) {
@@ -899,31 +999,33 @@ npsoff_status npsoff_object_set(npsoff_env *env, npsoff_object_id id, npsoff_obj
     case NPSOFF_WORLD_LINEAR_VELOCITY: hot_put3(env, RT_VX, d, value); return NPSOFF_OK;
     case NPSOFF_VIEWPOINT: copy3(o->viewpoint, value); return NPSOFF_OK;
     case NPSOFF_BOUNDING_EXTENT: copy3(o->extent, value); return NPSOFF_OK;
-    case NPSOFF_WORLD_CENTER_OF_MASS: /* read-only: derived from the position */
-    default: return NPSOFF_ERR_ARGUMENT;
+    case NPSOFF_WORLD_CENTER_OF_MASS: /* read-only (refused above) */
+    default: return unknown_param(param);
     }
 }
 
 npsoff_status npsoff_object_get_quaternion(const npsoff_env *env, npsoff_object_id id, double q[4]) {
     const rt_object *o = rt_object_get(env, id);
-    if (!o) return NPSOFF_ERR_STALE;
-    if (!q) return NPSOFF_ERR_ARGUMENT;
+    if (!o) return rt_stale("object");
+    if (!q) return rt_null("the quaternion");
     rt_quat_get(env, o->dense, q);
     return NPSOFF_OK;
 }
 
 npsoff_status npsoff_object_set_quaternion(npsoff_env *env, npsoff_object_id id, const double q[4]) {
     rt_object *o = rt_object_get(env, id);
-    if (!o) return NPSOFF_ERR_STALE;
-    if (!q) return NPSOFF_ERR_ARGUMENT;
+    if (!o) return rt_stale("object");
+    if (!q) return rt_null("the quaternion");
     /* Scaled by the largest component first, so that a huge but finite quaternion still
      * normalises instead of overflowing. */
     double m = 0;
     for (int i = 0; i < 4; i++) {
-        if (!isfinite(q[i])) return NPSOFF_ERR_ARGUMENT;
+        if (!isfinite(q[i])) break;
         if (fabs(q[i]) > m) m = fabs(q[i]);
     }
-    if (!(m > 0)) return NPSOFF_ERR_ARGUMENT;
+    if (!isfinite(q[0] + q[1] + q[2] + q[3]) || !(m > 0))
+        return rt_fail(NPSOFF_ERR_ARGUMENT, "quaternion (%g, %g, %g, %g): must be finite and not zero", q[0],
+                       q[1], q[2], q[3]);
     double u[4] = {q[0] / m, q[1] / m, q[2] / m, q[3] / m}, origin[3];
     rt_quat_normalize(u);
     origin_get(env, o, origin);
@@ -934,16 +1036,25 @@ npsoff_status npsoff_object_set_quaternion(npsoff_env *env, npsoff_object_id id,
 
 npsoff_status npsoff_object_set_mass(npsoff_env *env, npsoff_object_id id, double mass, const double center_of_mass[3]) {
     rt_object *o = rt_object_get(env, id);
-    if (!o) return NPSOFF_ERR_STALE;
-    if (!center_of_mass || !isfinite(mass) || !(mass > 0) || !rt_finite3(center_of_mass)) return NPSOFF_ERR_ARGUMENT;
+    if (!o) return rt_stale("object");
+    if (!center_of_mass) return rt_null("the centre of mass");
+    npsoff_status st;
+    if ((st = need_mass(mass)) != NPSOFF_OK ||
+        (st = need_finite3("center_of_mass", "m", center_of_mass)) != NPSOFF_OK)
+        return st;
     uint32_t d = o->dense;
     double ratio = mass / o->mass, t[3][3];
     rt_inertia_unpack(o->inertia, t);
     for (int r = 0; r < 3; r++)
         for (int c = 0; c < 3; c++) t[r][c] *= ratio;
     rt_shape sh;
+    if (!isfinite(ratio))
+        return rt_fail(NPSOFF_ERR_ARGUMENT, "mass %g kg: %g times the mass now (%g kg) overflows", mass,
+                       ratio, o->mass);
     /* (ISO C before C2x needs the cast to add const to a pointer to arrays.) */
-    if (!isfinite(ratio) || !inertia_prepare((const double(*)[3])t, &sh)) return NPSOFF_ERR_ARGUMENT;
+    if (inertia_prepare((const double(*)[3])t, &sh) != NPSOFF_OK)
+        return rt_fail(NPSOFF_ERR_ARGUMENT, "mass %g kg: the inertia scaled by %g would be refused: %s", mass,
+                       ratio, npsoff_runtime_error());
     double origin[3], q[4];
     origin_get(env, o, origin);
     rt_quat_get(env, d, q);
@@ -959,7 +1070,10 @@ npsoff_status rt_object_reshape(npsoff_env *env, uint32_t slot, double mass, con
                                 const double inertia[3][3]) {
     rt_object *o = &env->objects[slot];
     rt_shape sh;
-    if (!isfinite(mass) || !(mass > 0) || !rt_finite3(com) || !inertia_prepare(inertia, &sh)) return NPSOFF_ERR_ARGUMENT;
+    npsoff_status st;
+    if ((st = need_mass(mass)) != NPSOFF_OK || (st = need_finite3("center_of_mass", "m", com)) != NPSOFF_OK ||
+        (st = inertia_prepare(inertia, &sh)) != NPSOFF_OK)
+        return st;
     uint32_t d = o->dense;
     double origin[3], q[4], shift[3], rs[3], w[3], ww[3], v[3];
     origin_get(env, o, origin);
@@ -984,41 +1098,44 @@ npsoff_status rt_object_reshape(npsoff_env *env, uint32_t slot, double mass, con
 
 npsoff_status npsoff_object_mass(const npsoff_env *env, npsoff_object_id id, double *mass) {
     const rt_object *o = rt_object_get(env, id);
-    if (!o) return NPSOFF_ERR_STALE;
-    if (!mass) return NPSOFF_ERR_ARGUMENT;
+    if (!o) return rt_stale("object");
+    if (!mass) return rt_null("the out-pointer");
     *mass = o->mass;
     return NPSOFF_OK;
 }
 
 npsoff_status npsoff_object_set_inertia(npsoff_env *env, npsoff_object_id id, const double inertia[3][3]) {
     rt_object *o = rt_object_get(env, id);
-    if (!o) return NPSOFF_ERR_STALE;
+    if (!o) return rt_stale("object");
+    if (!inertia) return rt_null("the inertia tensor");
     rt_shape sh;
-    if (!inertia || !inertia_prepare(inertia, &sh)) return NPSOFF_ERR_ARGUMENT;
+    npsoff_status st = inertia_prepare(inertia, &sh);
+    if (st != NPSOFF_OK) return st;
     inertia_apply(env, slot_of(env, o), &sh, true);
     return NPSOFF_OK;
 }
 
 npsoff_status npsoff_object_inertia(const npsoff_env *env, npsoff_object_id id, double inertia[3][3]) {
     const rt_object *o = rt_object_get(env, id);
-    if (!o) return NPSOFF_ERR_STALE;
-    if (!inertia) return NPSOFF_ERR_ARGUMENT;
+    if (!o) return rt_stale("object");
+    if (!inertia) return rt_null("the out-tensor");
     rt_inertia_unpack(o->inertia, inertia);
     return NPSOFF_OK;
 }
 
 npsoff_status npsoff_object_set_elasticity(npsoff_env *env, npsoff_object_id id, double elasticity) {
     rt_object *o = rt_object_get(env, id);
-    if (!o) return NPSOFF_ERR_STALE;
-    if (!(elasticity >= 0 && elasticity <= 1)) return NPSOFF_ERR_ARGUMENT;
+    if (!o) return rt_stale("object");
+    npsoff_status st = need_elasticity(elasticity);
+    if (st != NPSOFF_OK) return st;
     o->elasticity = elasticity;
     return NPSOFF_OK;
 }
 
 npsoff_status npsoff_object_elasticity(const npsoff_env *env, npsoff_object_id id, double *elasticity) {
     const rt_object *o = rt_object_get(env, id);
-    if (!o) return NPSOFF_ERR_STALE;
-    if (!elasticity) return NPSOFF_ERR_ARGUMENT;
+    if (!o) return rt_stale("object");
+    if (!elasticity) return rt_null("the out-pointer");
     *elasticity = o->elasticity;
     return NPSOFF_OK;
 }
@@ -1026,8 +1143,13 @@ npsoff_status npsoff_object_elasticity(const npsoff_env *env, npsoff_object_id i
 npsoff_status npsoff_object_set_bounds(npsoff_env *env, npsoff_object_id id, double radius, double latitude,
                                        double longitude, double vertical) {
     rt_object *o = rt_object_get(env, id);
-    if (!o) return NPSOFF_ERR_STALE;
-    if (!size_ok(radius) || !size_ok(latitude) || !size_ok(longitude) || !size_ok(vertical)) return NPSOFF_ERR_ARGUMENT;
+    if (!o) return rt_stale("object");
+    npsoff_status st;
+    if ((st = need_size("radius", radius)) != NPSOFF_OK ||
+        (st = need_size("latitude", latitude)) != NPSOFF_OK ||
+        (st = need_size("longitude", longitude)) != NPSOFF_OK ||
+        (st = need_size("vertical", vertical)) != NPSOFF_OK)
+        return st;
     o->radius = radius;
     o->extent[0] = longitude;
     o->extent[1] = vertical;
@@ -1038,7 +1160,7 @@ npsoff_status npsoff_object_set_bounds(npsoff_env *env, npsoff_object_id id, dou
 npsoff_status npsoff_object_bounds(const npsoff_env *env, npsoff_object_id id, double *radius, double *latitude,
                                    double *longitude, double *vertical) {
     const rt_object *o = rt_object_get(env, id);
-    if (!o) return NPSOFF_ERR_STALE;
+    if (!o) return rt_stale("object");
     if (radius) *radius = o->radius;
     if (latitude) *latitude = o->extent[2];
     if (longitude) *longitude = o->extent[0];
@@ -1050,7 +1172,7 @@ npsoff_status npsoff_object_bounds(const npsoff_env *env, npsoff_object_id id, d
  * a sleeping object like any other, with no forces and no global forces. */
 npsoff_status npsoff_object_suspend(npsoff_env *env, npsoff_object_id id) {
     rt_object *o = rt_object_get(env, id);
-    if (!o) return NPSOFF_ERR_STALE;
+    if (!o) return rt_stale("object");
     if (o->flags & RT_ASLEEP) return NPSOFF_OK;
     uint32_t slot = slot_of(env, o);
     o->flags |= RT_ASLEEP;
@@ -1061,7 +1183,7 @@ npsoff_status npsoff_object_suspend(npsoff_env *env, npsoff_object_id id) {
 
 npsoff_status npsoff_object_wake(npsoff_env *env, npsoff_object_id id) {
     rt_object *o = rt_object_get(env, id);
-    if (!o) return NPSOFF_ERR_STALE;
+    if (!o) return rt_stale("object");
     if (!(o->flags & RT_ASLEEP)) return NPSOFF_OK;
     uint32_t slot = slot_of(env, o);
     o->flags &= ~(uint32_t)RT_ASLEEP;
@@ -1078,7 +1200,7 @@ unsigned npsoff_object_flags_get(const npsoff_env *env, npsoff_object_id id) {
 
 npsoff_status npsoff_object_unfreeze(npsoff_env *env, npsoff_object_id id) {
     rt_object *o = rt_object_get(env, id);
-    if (!o) return NPSOFF_ERR_STALE;
+    if (!o) return rt_stale("object");
     if (!(o->flags & RT_FROZEN)) return NPSOFF_OK;
     uint32_t slot = slot_of(env, o);
     o->flags &= ~(uint32_t)RT_FROZEN;

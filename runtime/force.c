@@ -15,7 +15,7 @@ char *rt_strdup(const char *s, npsoff_status *status) {
     size_t n = strlen(s) + 1;
     char *c = offc_malloc(n);
     if (!c) {
-        *status = NPSOFF_ERR_NOMEM;
+        *status = rt_nomem("copying a name");
         return NULL;
     }
     memcpy(c, s, n);
@@ -61,12 +61,57 @@ npsoff_force_def npsoff_force_default_def(void) {
     return d;
 }
 
+/* The refusals every setter shares with the definition's check. */
+static npsoff_status bad_type(int type) {
+    return rt_fail(NPSOFF_ERR_ARGUMENT, "force type %d: not NPSOFF_NON_DEFORMING (0) or NPSOFF_DEFORMING (1)",
+                   type);
+}
+
+static npsoff_status need_origin(const double o[3]) {
+    if (rt_finite3(o)) return NPSOFF_OK;
+    char b[RT_FMT3];
+    rt_fmt3(b, sizeof b, o);
+    return rt_fail(NPSOFF_ERR_ARGUMENT, "force origin %s m: must be finite", b);
+}
+
+static npsoff_status need_origin_range(const double lo[3], const double hi[3]) {
+    if (ordered3(lo, hi)) return NPSOFF_OK;
+    char a[RT_FMT3], b[RT_FMT3];
+    rt_fmt3(a, sizeof a, lo);
+    rt_fmt3(b, sizeof b, hi);
+    return rt_fail(NPSOFF_ERR_ARGUMENT,
+                   "force origin range %s to %s m: a lower corner above the upper, or NaN", a, b);
+}
+
+static npsoff_status need_direction(const char *what, const double d[3]) {
+    if (direction_ok(d)) return NPSOFF_OK;
+    char b[RT_FMT3];
+    rt_fmt3(b, sizeof b, d);
+    return rt_fail(NPSOFF_ERR_ARGUMENT, "%s direction %s: must be finite and not zero", what, b);
+}
+
+static npsoff_status need_magnitude(double m) {
+    if (isfinite(m)) return NPSOFF_OK;
+    return rt_fail(NPSOFF_ERR_ARGUMENT, "force magnitude %g N: must be finite", m);
+}
+
+static npsoff_status need_magnitude_range(double lo, double hi) {
+    if (ordered(lo, hi)) return NPSOFF_OK;
+    return rt_fail(NPSOFF_ERR_ARGUMENT, "force magnitude range %g to %g N: lower above upper, or NaN", lo,
+                   hi);
+}
+
 npsoff_status rt_check_force_def(const npsoff_force_def *d) {
-    if (d->type != NPSOFF_NON_DEFORMING && d->type != NPSOFF_DEFORMING) return NPSOFF_ERR_ARGUMENT;
-    if (!rt_finite3(d->origin) || !ordered3(d->origin_low, d->origin_high)) return NPSOFF_ERR_ARGUMENT;
-    if (!direction_ok(d->direction)) return NPSOFF_ERR_ARGUMENT;
-    if (!isfinite(d->magnitude) || !ordered(d->magnitude_low, d->magnitude_high)) return NPSOFF_ERR_ARGUMENT;
-    if (!isfinite(d->duration) || !(d->duration > 0)) return NPSOFF_ERR_ARGUMENT;
+    npsoff_status st;
+    if (d->type != NPSOFF_NON_DEFORMING && d->type != NPSOFF_DEFORMING) return bad_type((int)d->type);
+    if ((st = need_origin(d->origin)) != NPSOFF_OK ||
+        (st = need_origin_range(d->origin_low, d->origin_high)) != NPSOFF_OK ||
+        (st = need_direction("force", d->direction)) != NPSOFF_OK ||
+        (st = need_magnitude(d->magnitude)) != NPSOFF_OK ||
+        (st = need_magnitude_range(d->magnitude_low, d->magnitude_high)) != NPSOFF_OK)
+        return st;
+    if (!isfinite(d->duration) || !(d->duration > 0))
+        return rt_fail(NPSOFF_ERR_ARGUMENT, "force duration %g s: must be positive and finite", d->duration);
     return NPSOFF_OK;
 }
 
@@ -83,19 +128,21 @@ static bool grow_array(void **p, size_t n, size_t size) {
 /* The four arrays grow together (doubling); force_capacity is raised once all four have.  One
  * that grew while a later one failed keeps its room, which the next attempt finds again. */
 npsoff_status rt_reserve_forces(npsoff_env *env, size_t more) {
-    if (more > (size_t)UINT32_MAX - 1 - env->nforce_slots) return NPSOFF_ERR_LIMIT;
+    if (more > (size_t)UINT32_MAX - 1 - env->nforce_slots)
+        return rt_fail(NPSOFF_ERR_LIMIT, "%zu more local forces: an environment holds at most %u", more,
+                       UINT32_MAX - 1);
     size_t need = env->nforce_slots + more;
     if (need <= env->force_capacity) return NPSOFF_OK;
     size_t cap = env->force_capacity ? env->force_capacity : 16;
     while (cap < need) {
-        if (cap > SIZE_MAX / 2) return NPSOFF_ERR_NOMEM;
+        if (cap > SIZE_MAX / 2) return rt_nomem("for the local forces");
         cap *= 2;
     }
     if (!grow_array((void **)&env->forces, cap, sizeof *env->forces) ||
         !grow_array((void **)&env->force_magnitude, cap, sizeof *env->force_magnitude) ||
         !grow_array((void **)&env->force_shape, cap, sizeof *env->force_shape) ||
         !grow_array((void **)&env->force_cold, cap, sizeof *env->force_cold))
-        return NPSOFF_ERR_NOMEM;
+        return rt_nomem("for the local forces");
     env->force_capacity = cap;
     return NPSOFF_OK;
 }
@@ -200,8 +247,8 @@ npsoff_status npsoff_object_add_force(npsoff_env *env, npsoff_object_id obj, con
                                       npsoff_force_id *out) {
     if (out) *out = NPSOFF_NULL_FORCE;
     rt_object *o = rt_object_get(env, obj);
-    if (!o) return NPSOFF_ERR_STALE;
-    if (!def) return NPSOFF_ERR_ARGUMENT;
+    if (!o) return rt_stale("object");
+    if (!def) return rt_null("the force's definition");
     npsoff_status st = rt_check_force_def(def);
     if (st != NPSOFF_OK) return st;
     if ((st = rt_reserve_forces(env, 1)) != NPSOFF_OK) return st;
@@ -214,7 +261,7 @@ npsoff_status npsoff_object_add_force(npsoff_env *env, npsoff_object_id obj, con
 
 npsoff_status npsoff_object_remove_force(npsoff_env *env, npsoff_force_id force) {
     uint32_t s = force_slot(env, force);
-    if (s == RT_NONE) return NPSOFF_ERR_STALE;
+    if (s == RT_NONE) return rt_stale("force");
     rt_force_release(env, s);
     return NPSOFF_OK;
 }
@@ -258,8 +305,8 @@ const char *npsoff_force_name(const npsoff_env *env, npsoff_force_id force) {
 
 npsoff_status npsoff_force_get_def(const npsoff_env *env, npsoff_force_id force, npsoff_force_def *out) {
     uint32_t s = force_slot(env, force);
-    if (s == RT_NONE) return NPSOFF_ERR_STALE;
-    if (!out) return NPSOFF_ERR_ARGUMENT;
+    if (s == RT_NONE) return rt_stale("force");
+    if (!out) return rt_null("the out-definition");
     const rt_force *f = &env->forces[s];
     const rt_force_cold *c = &env->force_cold[s];
     memset(out, 0, sizeof *out);
@@ -290,8 +337,10 @@ static npsoff_status force_changed(npsoff_env *env, uint32_t slot) {
 
 npsoff_status npsoff_force_set_origin(npsoff_env *env, npsoff_force_id force, const double origin[3]) {
     uint32_t s = force_slot(env, force);
-    if (s == RT_NONE) return NPSOFF_ERR_STALE;
-    if (!origin || !rt_finite3(origin)) return NPSOFF_ERR_ARGUMENT;
+    if (s == RT_NONE) return rt_stale("force");
+    if (!origin) return rt_null("the origin");
+    npsoff_status st = need_origin(origin);
+    if (st != NPSOFF_OK) return st;
     memcpy(env->force_cold[s].origin, origin, sizeof env->force_cold[s].origin);
     clamp_origin(env, s);
     return force_changed(env, s);
@@ -300,8 +349,10 @@ npsoff_status npsoff_force_set_origin(npsoff_env *env, npsoff_force_id force, co
 npsoff_status npsoff_force_set_origin_range(npsoff_env *env, npsoff_force_id force, const double low[3],
                                             const double high[3]) {
     uint32_t s = force_slot(env, force);
-    if (s == RT_NONE) return NPSOFF_ERR_STALE;
-    if (!low || !high || !ordered3(low, high)) return NPSOFF_ERR_ARGUMENT;
+    if (s == RT_NONE) return rt_stale("force");
+    if (!low || !high) return rt_null(!low ? "the low corner" : "the high corner");
+    npsoff_status st = need_origin_range(low, high);
+    if (st != NPSOFF_OK) return st;
     rt_force_cold *c = &env->force_cold[s];
     memcpy(c->origin_low, low, sizeof c->origin_low);
     memcpy(c->origin_high, high, sizeof c->origin_high);
@@ -311,8 +362,10 @@ npsoff_status npsoff_force_set_origin_range(npsoff_env *env, npsoff_force_id for
 
 npsoff_status npsoff_force_set_direction(npsoff_env *env, npsoff_force_id force, const double direction[3]) {
     uint32_t s = force_slot(env, force);
-    if (s == RT_NONE) return NPSOFF_ERR_STALE;
-    if (!direction || !direction_ok(direction)) return NPSOFF_ERR_ARGUMENT;
+    if (s == RT_NONE) return rt_stale("force");
+    if (!direction) return rt_null("the direction");
+    npsoff_status st = need_direction("force", direction);
+    if (st != NPSOFF_OK) return st;
     memcpy(env->force_cold[s].direction, direction, sizeof env->force_cold[s].direction);
     unit(direction, env->force_shape[s].unit);
     return force_changed(env, s);
@@ -320,16 +373,16 @@ npsoff_status npsoff_force_set_direction(npsoff_env *env, npsoff_force_id force,
 
 npsoff_status npsoff_force_set_magnitude(npsoff_env *env, npsoff_force_id force, double magnitude) {
     uint32_t s = force_slot(env, force);
-    if (s == RT_NONE) return NPSOFF_ERR_STALE;
-    if (!isfinite(magnitude)) return NPSOFF_ERR_ARGUMENT;
+    if (s == RT_NONE) return rt_stale("force");
+    if (!isfinite(magnitude)) return need_magnitude(magnitude);
     env->force_magnitude[s] = magnitude;
     return force_changed(env, s);
 }
 
 npsoff_status npsoff_force_set_magnitude_range(npsoff_env *env, npsoff_force_id force, double low, double high) {
     uint32_t s = force_slot(env, force);
-    if (s == RT_NONE) return NPSOFF_ERR_STALE;
-    if (!ordered(low, high)) return NPSOFF_ERR_ARGUMENT;
+    if (s == RT_NONE) return rt_stale("force");
+    if (!ordered(low, high)) return need_magnitude_range(low, high);
     rt_force_cold *c = &env->force_cold[s];
     c->magnitude_low = low;
     c->magnitude_high = high;
@@ -342,8 +395,8 @@ npsoff_status npsoff_force_set_magnitude_range(npsoff_env *env, npsoff_force_id 
 
 npsoff_status npsoff_force_set_type(npsoff_env *env, npsoff_force_id force, npsoff_force_type type) {
     uint32_t s = force_slot(env, force);
-    if (s == RT_NONE) return NPSOFF_ERR_STALE;
-    if (type != NPSOFF_NON_DEFORMING && type != NPSOFF_DEFORMING) return NPSOFF_ERR_ARGUMENT;
+    if (s == RT_NONE) return rt_stale("force");
+    if (type != NPSOFF_NON_DEFORMING && type != NPSOFF_DEFORMING) return bad_type((int)type);
     if (type == NPSOFF_DEFORMING)
         env->forces[s].flags |= RT_F_DEFORMING;
     else
@@ -353,15 +406,15 @@ npsoff_status npsoff_force_set_type(npsoff_env *env, npsoff_force_id force, npso
 
 npsoff_status npsoff_force_applied(const npsoff_env *env, npsoff_force_id force, double origin[3], double vector[3]) {
     uint32_t s = force_slot(env, force);
-    if (s == RT_NONE) return NPSOFF_ERR_STALE;
-    if (!origin || !vector) return NPSOFF_ERR_ARGUMENT;
+    if (s == RT_NONE) return rt_stale("force");
+    if (!origin || !vector) return rt_null(!origin ? "the out-origin" : "the out-vector");
     rt_force_applied(env, s, origin, vector);
     return NPSOFF_OK;
 }
 
 static npsoff_status force_sleep(npsoff_env *env, npsoff_force_id force, bool asleep) {
     uint32_t s = force_slot(env, force);
-    if (s == RT_NONE) return NPSOFF_ERR_STALE;
+    if (s == RT_NONE) return rt_stale("force");
     rt_force *f = &env->forces[s];
     if (((f->flags & RT_F_ASLEEP) != 0) == asleep) return NPSOFF_OK;
     if (asleep) {
@@ -399,19 +452,32 @@ npsoff_global_def npsoff_global_default_def(void) {
 /* As the language's checks (formats/npsoff.md section 9): a direction is needed whatever the
  * type, and negative gravity or drag (which would feed energy in) is refused. */
 npsoff_status rt_check_global_def(const npsoff_global_def *d) {
-    if (d->type != NPSOFF_GRAVITY && d->type != NPSOFF_CONSTANT && d->type != NPSOFF_DRAG) return NPSOFF_ERR_ARGUMENT;
-    if (!direction_ok(d->direction) || !isfinite(d->magnitude)) return NPSOFF_ERR_ARGUMENT;
-    if (!isfinite(d->acceleration) || !(d->acceleration >= 0)) return NPSOFF_ERR_ARGUMENT;
-    if (!isfinite(d->linear_drag) || !(d->linear_drag >= 0)) return NPSOFF_ERR_ARGUMENT;
-    if (!isfinite(d->quadratic_drag) || !(d->quadratic_drag >= 0)) return NPSOFF_ERR_ARGUMENT;
+    if (d->type != NPSOFF_GRAVITY && d->type != NPSOFF_CONSTANT && d->type != NPSOFF_DRAG)
+        return rt_fail(NPSOFF_ERR_ARGUMENT, "global force type %d: not gravity (0), constant (1) or drag (2)",
+                       (int)d->type);
+    npsoff_status st = need_direction("global force", d->direction);
+    if (st != NPSOFF_OK) return st;
+    if (!isfinite(d->magnitude))
+        return rt_fail(NPSOFF_ERR_ARGUMENT, "global force magnitude %g N: must be finite", d->magnitude);
+    if (!isfinite(d->acceleration) || !(d->acceleration >= 0))
+        return rt_fail(NPSOFF_ERR_ARGUMENT, "gravity acceleration %g m/s^2: must be finite and >= 0",
+                       d->acceleration);
+    if (!isfinite(d->linear_drag) || !(d->linear_drag >= 0))
+        return rt_fail(NPSOFF_ERR_ARGUMENT, "linear drag %g N s/m: must be finite and >= 0", d->linear_drag);
+    if (!isfinite(d->quadratic_drag) || !(d->quadratic_drag >= 0))
+        return rt_fail(NPSOFF_ERR_ARGUMENT, "quadratic drag %g N s^2/m^2: must be finite and >= 0",
+                       d->quadratic_drag);
     return NPSOFF_OK;
 }
 
 npsoff_status rt_reserve_globals(npsoff_env *env, size_t more) {
-    if (more > (size_t)UINT32_MAX - 1 - env->nglobal_slots) return NPSOFF_ERR_LIMIT;
-    return offc_grow((void **)&env->globals, &env->global_capacity, env->nglobal_slots + more, sizeof(rt_global)) == 0
+    if (more > (size_t)UINT32_MAX - 1 - env->nglobal_slots)
+        return rt_fail(NPSOFF_ERR_LIMIT, "%zu more global forces: an environment holds at most %u", more,
+                       UINT32_MAX - 1);
+    return offc_grow((void **)&env->globals, &env->global_capacity, env->nglobal_slots + more,
+                     sizeof(rt_global)) == 0
                ? NPSOFF_OK
-               : NPSOFF_ERR_NOMEM;
+               : rt_nomem("for the global forces");
 }
 
 static rt_global *global_get(const npsoff_env *env, npsoff_global_id id) {
@@ -453,7 +519,7 @@ npsoff_global_id rt_global_insert(npsoff_env *env, const npsoff_global_def *def,
 
 npsoff_status npsoff_env_add_global(npsoff_env *env, const npsoff_global_def *def, npsoff_global_id *out) {
     if (out) *out = NPSOFF_NULL_GLOBAL;
-    if (!env || !def) return NPSOFF_ERR_ARGUMENT;
+    if (!env || !def) return rt_null(!env ? "the environment" : "the global force's definition");
     npsoff_status st = rt_check_global_def(def);
     if (st != NPSOFF_OK) return st;
     if ((st = rt_reserve_globals(env, 1)) != NPSOFF_OK) return st;
@@ -466,7 +532,7 @@ npsoff_status npsoff_env_add_global(npsoff_env *env, const npsoff_global_def *de
 
 npsoff_status npsoff_env_remove_global(npsoff_env *env, npsoff_global_id id) {
     rt_global *g = global_get(env, id);
-    if (!g) return NPSOFF_ERR_STALE;
+    if (!g) return rt_stale("global force");
     uint32_t slot = id.index1 - 1;
     if (g->prev != RT_NONE)
         env->globals[g->prev].next = g->next;
@@ -519,16 +585,16 @@ const char *npsoff_global_name(const npsoff_env *env, npsoff_global_id id) {
 
 npsoff_status npsoff_global_get_def(const npsoff_env *env, npsoff_global_id id, npsoff_global_def *out) {
     const rt_global *g = global_get(env, id);
-    if (!g) return NPSOFF_ERR_STALE;
-    if (!out) return NPSOFF_ERR_ARGUMENT;
+    if (!g) return rt_stale("global force");
+    if (!out) return rt_null("the out-definition");
     *out = g->def;
     return NPSOFF_OK;
 }
 
 npsoff_status npsoff_global_set_def(npsoff_env *env, npsoff_global_id id, const npsoff_global_def *def) {
     rt_global *g = global_get(env, id);
-    if (!g) return NPSOFF_ERR_STALE;
-    if (!def) return NPSOFF_ERR_ARGUMENT;
+    if (!g) return rt_stale("global force");
+    if (!def) return rt_null("the global force's definition");
     npsoff_status st = rt_check_global_def(def);
     if (st != NPSOFF_OK) return st;
     const char *name = g->def.name;
@@ -546,7 +612,7 @@ npsoff_status npsoff_global_set_def(npsoff_env *env, npsoff_global_id id, const 
 
 static npsoff_status global_sleep(npsoff_env *env, npsoff_global_id id, bool asleep) {
     rt_global *g = global_get(env, id);
-    if (!g) return NPSOFF_ERR_STALE;
+    if (!g) return rt_stale("global force");
     if (g->def.asleep == asleep) return NPSOFF_OK;
     g->def.asleep = asleep;
     if (asleep)

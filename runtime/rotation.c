@@ -4,6 +4,7 @@
  * object; the quaternion is (w, x, y, z) with R v = q v q*. */
 #include <math.h>
 
+#include "../common/inertia.h"
 #include "rt_internal.h"
 
 /* q = q_Y(yaw) * q_Z(pitch) * q_X(roll), multiplied out. */
@@ -157,53 +158,14 @@ static void quat_from_matrix(const double r[3][3], double q[4]) {
     rt_quat_normalize(q);
 }
 
-/* Cyclic Jacobi: each rotation in the (p, q) plane zeroes a[p][q]; the product of the
- * rotations, v, has the eigenvectors for columns (object frame), so a = v diag v^T.  A 3x3
- * settles in a handful of sweeps; an off-diagonal under 1e-17 of the diagonal counts as zero. */
+/* The principal frame of an inertia tensor: common/inertia.c's Jacobi decomposition (the one
+ * the compiler's rule uses), its eigenvectors turned into a quaternion. */
 bool rt_principal(const double s[6], double axes[4], double moment[3]) {
-    double a[3][3] = {{s[0], s[1], s[2]}, {s[1], s[3], s[4]}, {s[2], s[4], s[5]}};
-    double v[3][3] = {{1, 0, 0}, {0, 1, 0}, {0, 0, 1}};
-    static const int plane[3][2] = {{0, 1}, {0, 2}, {1, 2}};
-    bool settled = false;
-    for (int sweep = 0; sweep < 32 && !settled; sweep++) {
-        double diag = fabs(a[0][0]) + fabs(a[1][1]) + fabs(a[2][2]);
-        settled = true;
-        for (int k = 0; k < 3; k++) {
-            int p = plane[k][0], q = plane[k][1];
-            double apq = a[p][q];
-            if (fabs(apq) <= 1e-17 * diag) {
-                a[p][q] = a[q][p] = 0;
-                continue;
-            }
-            settled = false;
-            /* tan of the turn: the smaller root of t^2 + 2 theta t - 1 = 0 */
-            double theta = (a[q][q] - a[p][p]) / (2 * apq);
-            double t = fabs(theta) > 1e150 ? 0.5 / fabs(theta) : 1 / (fabs(theta) + sqrt(theta * theta + 1));
-            if (theta < 0) t = -t;
-            double c = 1 / sqrt(t * t + 1), sn = t * c;
-            for (int i = 0; i < 3; i++) {
-                double x = a[i][p], y = a[i][q];
-                a[i][p] = c * x - sn * y;
-                a[i][q] = sn * x + c * y;
-            }
-            for (int i = 0; i < 3; i++) {
-                double x = a[p][i], y = a[q][i];
-                a[p][i] = c * x - sn * y;
-                a[q][i] = sn * x + c * y;
-            }
-            a[p][q] = a[q][p] = 0;
-            for (int i = 0; i < 3; i++) {
-                double x = v[i][p], y = v[i][q];
-                v[i][p] = c * x - sn * y;
-                v[i][q] = sn * x + c * y;
-            }
-        }
-    }
+    double v[3][3];
+    bool settled = offc_sym3_eigen(s, moment, v);
     if (!settled) return false;
-    for (int k = 0; k < 3; k++) {
-        moment[k] = a[k][k];
+    for (int k = 0; k < 3; k++)
         if (!(moment[k] > 0) || !isfinite(moment[k])) return false;
-    }
     if (v[0][1] == 0 && v[0][2] == 0 && v[1][0] == 0 && v[1][2] == 0 && v[2][0] == 0 && v[2][1] == 0) {
         axes[0] = 1, axes[1] = axes[2] = axes[3] = 0;   /* no turn: the object's own axes, exactly */
         return true;
@@ -218,8 +180,8 @@ bool rt_principal(const double s[6], double axes[4], double moment[3]) {
 /* World from object: [R | o] with o the origin's world position (not the centre of mass). */
 npsoff_status npsoff_object_matrix(const npsoff_env *env, npsoff_object_id id, double m[16]) {
     const rt_object *o = rt_object_get(env, id);
-    if (!o) return NPSOFF_ERR_STALE;
-    if (!m) return NPSOFF_ERR_ARGUMENT;
+    if (!o) return rt_stale("object");
+    if (!m) return rt_null("the matrix");
     double q[4], r[3][3], rc[3];
     rt_quat_get(env, o->dense, q);
     rt_quat_to_matrix(q, r);
@@ -239,8 +201,8 @@ npsoff_status npsoff_object_matrix(const npsoff_env *env, npsoff_object_id id, d
  * world directions of object +Z, +Y and -X. */
 npsoff_status npsoff_object_view_matrix(const npsoff_env *env, npsoff_object_id id, double m[16]) {
     const rt_object *o = rt_object_get(env, id);
-    if (!o) return NPSOFF_ERR_STALE;
-    if (!m) return NPSOFF_ERR_ARGUMENT;
+    if (!o) return rt_stale("object");
+    if (!m) return rt_null("the matrix");
     double q[4], r[3][3], rel[3], e[3];
     rt_quat_get(env, o->dense, q);
     rt_quat_to_matrix(q, r);

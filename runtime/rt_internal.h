@@ -223,6 +223,26 @@ static inline double *rt_hot(const npsoff_env *env, int f, size_t d) {
     return env->hot + (d / RT_LANES) * (RT_NFIELDS * RT_LANES) + (size_t)f * RT_LANES + d % RT_LANES;
 }
 
+/* error.c: every function of runtime/ that returns a failure status has written what it
+ * refused with one of these first (shatter.c, spring.c and pool.c excepted: pure helpers
+ * whose callers say what failed), so npsoff_runtime_error never shows an older refusal.
+ * Each returns its status, for `return rt_fail(...)`. */
+#if defined(__GNUC__)
+#define RT_PRINTF(f, a) __attribute__((format(printf, f, a)))
+#else
+#define RT_PRINTF(f, a)
+#endif
+npsoff_status rt_fail(npsoff_status status, const char *fmt, ...) RT_PRINTF(2, 3);
+npsoff_status rt_stale(const char *what);                /* "the WHAT handle is null or stale ..." */
+npsoff_status rt_null(const char *what);                 /* NPSOFF_ERR_ARGUMENT: "WHAT is NULL" */
+npsoff_status rt_nomem(const char *what);                /* "out of memory WHAT" */
+void rt_fmt3(char *buf, size_t size, const double v[3]); /* "(x, y, z)" */
+/* The last refusal again, said of one of several things ("force 'engine': ..." or, for an
+ * unnamed one, "force 3 (unnamed): ..."), with the status it had. */
+npsoff_status rt_refine(const char *kind, const char *name, size_t index);
+enum { RT_FMT3 = 80 };         /* room rt_fmt3 needs */
+enum { RT_DETAIL_SIZE = 320 }; /* the detail's buffer: a tensor and a sentence */
+
 /* env.c */
 rt_object *rt_object_get(const npsoff_env *env, npsoff_object_id id);   /* NULL if stale */
 void rt_mark_dirty(npsoff_env *env, uint32_t slot);

@@ -521,7 +521,9 @@ static size_t parallel_min(const npsoff_env *env) {
 }
 
 npsoff_status npsoff_env_step(npsoff_env *env, double dt) {
-    if (!env || !isfinite(dt) || !(dt > 0)) return NPSOFF_ERR_ARGUMENT;
+    if (!env) return rt_null("the environment");
+    if (!isfinite(dt) || !(dt > 0))
+        return rt_fail(NPSOFF_ERR_ARGUMENT, "dt %g s: must be positive and finite", dt);
     if (env->paused) return NPSOFF_OK;
     rt_prepare(env);
     if (env->deform_armed) {
@@ -572,11 +574,18 @@ npsoff_status npsoff_env_step(npsoff_env *env, double dt) {
     return NPSOFF_OK;
 }
 
+static npsoff_status frozen(const rt_object *o) {
+    return rt_fail(NPSOFF_ERR_FROZEN,
+                   "object '%s' is frozen: its state became non-finite (npsoff_object_unfreeze)",
+                   o->name ? o->name : "");
+}
+
 npsoff_status npsoff_object_step(npsoff_env *env, npsoff_object_id id, double dt) {
     rt_object *o = rt_object_get(env, id);
-    if (!o) return NPSOFF_ERR_STALE;
-    if (!isfinite(dt) || !(dt > 0)) return NPSOFF_ERR_ARGUMENT;
-    if (o->flags & RT_FROZEN) return NPSOFF_ERR_FROZEN;
+    if (!o) return rt_stale("object");
+    if (!isfinite(dt) || !(dt > 0))
+        return rt_fail(NPSOFF_ERR_ARGUMENT, "dt %g s: must be positive and finite", dt);
+    if (o->flags & RT_FROZEN) return frozen(o);
     if (env->paused) return NPSOFF_OK;
     rt_prepare(env);
     uint32_t slot = (uint32_t)(o - env->objects);
@@ -585,7 +594,7 @@ npsoff_status npsoff_object_step(npsoff_env *env, npsoff_object_id id, double dt
     size_t d = o->dense;
     if (advance_range(env, d, d + 1, (o->flags & RT_ASLEEP) ? &none : &env->sums, dt)) {
         rt_place(env, slot);
-        return NPSOFF_ERR_FROZEN;
+        return frozen(o);
     }
     if (o->flags & RT_BOUND_ANY) rt_constrain(env, slot);
     return NPSOFF_OK;

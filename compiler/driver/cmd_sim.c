@@ -384,7 +384,7 @@ static outcome load_text(sim_run *run, const char *path, npsoff_object_id *id) {
     st = npsoff_env_add_ir(run->env, ir, NPSOFF_ADD_GLOBAL_FORCES, id);
     if (st == NPSOFF_OK) return DONE;
     npsoff_ir_free(ir); /* still ours: the environment takes it only on success */
-    fprintf(stderr, "offc: cannot simulate '%s': %s\n", path, npsoff_status_string(st));
+    fprintf(stderr, "offc: cannot simulate '%s': %s\n", path, npsoff_runtime_error());
     return st == NPSOFF_ERR_NOMEM ? FAILED_IO : FAILED_INPUT;
 }
 
@@ -397,11 +397,11 @@ static outcome load_binary(sim_run *run, const char *path, npsoff_object_id *id)
     if (st == NPSOFF_OK) return DONE;
     if (st == NPSOFF_ERR_IO || st == NPSOFF_ERR_NOMEM) {
         fprintf(stderr, "offc: cannot read '%s': %s\n", path,
-                st == NPSOFF_ERR_IO && e ? strerror(e) : npsoff_status_string(st));
+                st == NPSOFF_ERR_IO && e ? strerror(e) : npsoff_runtime_error());
         return FAILED_IO;
     }
     if (st != NPSOFF_ERR_INVALID || !err.message[0]) {
-        fprintf(stderr, "offc: cannot simulate '%s': %s\n", path, npsoff_status_string(st));
+        fprintf(stderr, "offc: cannot simulate '%s': %s\n", path, npsoff_runtime_error());
         return FAILED_INPUT;
     }
     /* A rejected file is a diagnostic like any other, so it reads as lint's would. */
@@ -529,7 +529,7 @@ static int apply_gravity(sim_run *run) {
     def.acceleration = run->args.gravity;
     npsoff_status st = npsoff_env_add_global(run->env, &def, NULL);
     if (st != NPSOFF_OK) {
-        fprintf(stderr, "offc: cannot add gravity: %s\n", npsoff_status_string(st));
+        fprintf(stderr, "offc: cannot add gravity: %s\n", npsoff_runtime_error());
         return OFFC_EXIT_USAGE;
     }
     return OFFC_EXIT_OK;
@@ -602,7 +602,7 @@ static int apply_sets(sim_run *run, const sim_named_object *objects) {
         }
         if (st != NPSOFF_OK) {
             fprintf(stderr, "offc: --set '%s': %s\nTry 'offc sim --help' for more information.\n", s->text,
-                    npsoff_status_string(st));
+                    npsoff_runtime_error());
             return OFFC_EXIT_USAGE;
         }
         warn_clamped(run, s, f);
@@ -669,7 +669,7 @@ static int print_samples(const sim_run *run, double t, bool first) {
         sample s;
         npsoff_status st = take_sample(run, obj, &s);
         if (st != NPSOFF_OK) {
-            fprintf(stderr, "offc: cannot read the state of '%s': %s\n", obj->label, npsoff_status_string(st));
+            fprintf(stderr, "offc: cannot read the state of '%s': %s\n", obj->label, npsoff_runtime_error());
             return OFFC_EXIT_USAGE;
         }
         if (run->args.format == SIM_CSV) {
@@ -803,7 +803,7 @@ static int simulate(sim_run *run) {
         if (rc != OFFC_EXIT_OK) break;
         npsoff_status st = npsoff_env_step(run->env, a->dt);
         if (st != NPSOFF_OK) {
-            fprintf(stderr, "offc: the step to t=%.17g s failed: %s\n", t, npsoff_status_string(st));
+            fprintf(stderr, "offc: the step to t=%.17g s failed: %s\n", t, npsoff_runtime_error());
             rc = OFFC_EXIT_USAGE;
             break;
         }
@@ -848,7 +848,7 @@ static int sim(sim_run *run) {
     def.threads = 1; /* one object or a few: worker threads would cost more than they save */
     npsoff_status st = npsoff_env_create(&def, &run->env);
     if (st != NPSOFF_OK) {
-        fprintf(stderr, "offc: cannot create the environment: %s\n", npsoff_status_string(st));
+        fprintf(stderr, "offc: cannot create the environment: %s\n", npsoff_runtime_error());
         return OFFC_EXIT_USAGE;
     }
     int rc = load_all(run);

@@ -181,7 +181,7 @@ int sim_control_apply(npsoff_env *env, const sim_control_spec *specs, size_t n, 
         npsoff_status st = s->field == SIM_CONTROL_ROT ? npsoff_control_set_pose(env, s->id, NULL, v, NULL)
                                                        : npsoff_control_set_pose(env, s->id, v, NULL, NULL);
         if (st != NPSOFF_OK) {
-            fprintf(stderr, "offc: --control '%s': %s\n", s->text, npsoff_status_string(st));
+            fprintf(stderr, "offc: --control '%s': %s\n", s->text, npsoff_runtime_error());
             return OFFC_EXIT_USAGE;
         }
     }

@@ -84,7 +84,7 @@ int sim_explode_apply(npsoff_env *env, sim_explode_spec *specs, size_t n, uint64
         def.magnitude = s->magnitude;
         npsoff_status st = npsoff_env_explode(env, &def, &s->report);
         if (st != NPSOFF_OK) {
-            fprintf(stderr, "offc: --explode '%s': %s\n", s->text, npsoff_status_string(st));
+            fprintf(stderr, "offc: --explode '%s': %s\n", s->text, npsoff_runtime_error());
             return OFFC_EXIT_USAGE;
         }
         s->fired = true;

@@ -16,6 +16,8 @@
  * A handle to something destroyed is stale: every call taking it returns NPSOFF_ERR_STALE and
  * changes nothing.  Every call that takes a value rejects NaN, infinities where a finite value
  * is needed, non-positive masses and the like with NPSOFF_ERR_ARGUMENT, changing nothing.
+ * Every refusal says what was refused, naming the field and its value: see
+ * npsoff_runtime_error.
  *
  * Threads: an environment is not safe to call from two threads at once.  The step may use
  * worker threads of its own (npsoff_env_def.threads); results do not depend on their number. */
@@ -33,6 +35,18 @@
 #ifdef __cplusplus
 extern "C" {
 #endif
+
+/* ---- what was refused ---- */
+
+/* The detail of the most recent runtime call on this thread that returned a status other than
+ * NPSOFF_OK (every call of this header that returns a status): one line naming the field
+ * and the value it refused, e.g. "mass 0 kg: must be positive and finite" or "inertia (1, 1,
+ * 100; 0, 0, 0) kg m^2 breaks the triangle inequality: ...".  Every failing call writes it
+ * before it returns, so read it straight after the call that failed; calls that succeed leave
+ * it as it was.  A buffer per thread, like errno (a refused npsoff_env_create has no
+ * environment to hold it); never NULL, "" on a thread where nothing has failed.  The text is
+ * for people: its wording may change, the statuses may not. */
+const char *npsoff_runtime_error(void);
 
 /* ---- handles ---- */
 

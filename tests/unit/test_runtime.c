@@ -336,7 +336,7 @@ static void test_principal_frame_hidden(void **state) {
     quat_matrix(p, pm);
     for (int i = 0; i < 3; i++)
         for (int j = 0; j < 3; j++) pt[i][j] = pm[j][i];
-    const double dm[3] = {1.0, 2.0, 3.5};
+    const double dm[3] = {1.0, 2.0, 2.5};
     double ib[3][3]; /* P^T D P */
     for (int i = 0; i < 3; i++)
         for (int j = 0; j < 3; j++) {
