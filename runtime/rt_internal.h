@@ -70,9 +70,11 @@ enum {
     RT_TURNED = 1u << 10       /* its principal axes are not the object's (axes is not (1, 0, 0, 0)) */
 };
 
-/* The four bound pairs, allocated only for an object that has one. */
+/* The four bound pairs, allocated only for an object that has one, and its state when the
+ * step began (what the constraints re-solve a step from). */
 typedef struct rt_bounds {
     double lower[4][3], upper[4][3];  /* position (relative), orientation, linear, angular */
+    double start[RT_NSTATE];          /* the hot state, fields RT_PX .. RT_WZ */
 } rt_bounds;
 
 enum { RT_B_POSITION = 0, RT_B_ORIENTATION = 1, RT_B_LINEAR = 2, RT_B_ANGULAR = 3 };
@@ -322,8 +324,10 @@ void rt_deform_free(npsoff_env *env);
 void rt_resum(npsoff_env *env, uint32_t slot);   /* the cached resultant of one object */
 void rt_prepare(npsoff_env *env);                /* dirty resultants and global sums */
 
-/* constrain.c: the constraints of one object after its update (not frozen). */
-void rt_constrain(npsoff_env *env, uint32_t slot);
+/* constrain.c: begin keeps a bounded object's state before the step; rt_constrain applies its
+ * bounds after its update (not frozen) over that step of dt. */
+void rt_constrain_begin(npsoff_env *env, uint32_t slot);
+void rt_constrain(npsoff_env *env, uint32_t slot, double dt);
 
 /* rotation.c */
 void rt_quat_normalize(double q[4]);

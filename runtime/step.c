@@ -500,13 +500,35 @@ static void step_part(void *ctx, unsigned part, unsigned nparts) {
     job->frozen[part] = n;
 }
 
+/* The constraint pass over the bounded objects, before the kernels (keeping each one's state)
+ * and after them (applying its bounds to the step it took). */
+typedef struct constrain_job {
+    npsoff_env *env;
+    double dt;
+    bool after;
+} constrain_job;
+
 static void constrain_part(void *ctx, unsigned part, unsigned nparts) {
-    npsoff_env *env = ctx;
+    const constrain_job *job = ctx;
+    npsoff_env *env = job->env;
     size_t lo = cut(0, env->nbounded, part, nparts), hi = cut(0, env->nbounded, part + 1, nparts);
     for (size_t i = lo; i < hi; i++) {
         uint32_t s = env->bounded[i];
-        if (!(env->objects[s].flags & RT_FROZEN)) rt_constrain(env, s);
+        if (env->objects[s].flags & RT_FROZEN) continue;
+        if (job->after)
+            rt_constrain(env, s, job->dt);
+        else
+            rt_constrain_begin(env, s);
     }
+}
+
+static void constrain_all(npsoff_env *env, double dt, bool after) {
+    if (!env->nbounded) return;
+    constrain_job job = {env, dt, after};
+    if (env->pool && env->nbounded >= RT_PARALLEL_MIN)
+        rt_pool_run(env->pool, constrain_part, &job);
+    else
+        constrain_part(&job, 0, 1);
 }
 
 /* From how many moving objects the step is split between the threads. */
@@ -532,6 +554,7 @@ npsoff_status npsoff_env_step(npsoff_env *env, double dt) {
         if (st != NPSOFF_OK) return st;
         rt_prepare(env);
     }
+    constrain_all(env, dt, false);
     step_job job;
     memset(&job, 0, sizeof job);
     job.env = env;
@@ -562,12 +585,7 @@ npsoff_status npsoff_env_step(npsoff_env *env, double dt) {
             else
                 i++;
         }
-    if (env->nbounded) {
-        if (env->pool && env->nbounded >= RT_PARALLEL_MIN)
-            rt_pool_run(env->pool, constrain_part, env);
-        else
-            constrain_part(env, 0, 1);
-    }
+    constrain_all(env, dt, true);
     env->steps++;
     env->time += dt;
     if (env->deform) rt_deform_step(env, dt);
@@ -592,11 +610,12 @@ npsoff_status npsoff_object_step(npsoff_env *env, npsoff_object_id id, double dt
     rt_globals none;
     memset(&none, 0, sizeof none);
     size_t d = o->dense;
+    if (o->flags & RT_BOUND_ANY) rt_constrain_begin(env, slot);
     if (advance_range(env, d, d + 1, (o->flags & RT_ASLEEP) ? &none : &env->sums, dt)) {
         rt_place(env, slot);
         return frozen(o);
     }
-    if (o->flags & RT_BOUND_ANY) rt_constrain(env, slot);
+    if (o->flags & RT_BOUND_ANY) rt_constrain(env, slot, dt);
     return NPSOFF_OK;
 }
 

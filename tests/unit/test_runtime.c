@@ -534,9 +534,11 @@ static void test_velocity_saturates(void **state) {
     npsoff_env_destroy(env);
 }
 
-/* A falling object with a floor 1 m below its start: the step that crosses the floor puts it
- * on the floor and reverses its vertical speed times the elasticity.  An unbounded twin in the
- * same environment gives the speed the bounded one had at that moment. */
+/* A falling object with a floor 1 m below its start.  The step that crosses the floor is solved
+ * again at the time of impact: from the unbounded twin's state before that step (RK4 moves it
+ * exactly on the parabola), the impact comes at t where y0 + v0 t - g t^2 / 2 = floor, the
+ * velocity there, v0 - g t, becomes e times it upwards, and the rest of the step is the
+ * parabola from the floor.  e = 0 stops it at once (and gravity keeps it there). */
 static void bounce(double elasticity) {
     npsoff_env *env = env_new(NPSOFF_INTEGRATOR_RK4, 1);
     add_gravity(env);
@@ -547,24 +549,33 @@ static void bounce(double elasticity) {
     d.position_lower[1] = -1;
     d.elasticity = elasticity;
     npsoff_object_id id = add(env, &d);
-    double p[3], v[3], tv[3];
-    for (int i = 0; i < 100; i++) {
-        assert_int_equal(npsoff_env_step(env, 0.01), NPSOFF_OK);
-        get3(env, twin, NPSOFF_POSITION, p);
-        if (p[1] < 9) {
-            get3(env, twin, NPSOFF_WORLD_LINEAR_VELOCITY, tv);
+    const double dt = 0.01;
+    double p[3], v[3], tp[3], tv[3], before_p[3], before_v[3];
+    get3(env, twin, NPSOFF_POSITION, before_p);
+    get3(env, twin, NPSOFF_WORLD_LINEAR_VELOCITY, before_v);
+    for (int i = 0; i < 200; i++) {
+        assert_int_equal(npsoff_env_step(env, dt), NPSOFF_OK);
+        get3(env, twin, NPSOFF_POSITION, tp);
+        get3(env, twin, NPSOFF_WORLD_LINEAR_VELOCITY, tv);
+        if (tp[1] < 9) {
             get3(env, id, NPSOFF_POSITION, p);
             get3(env, id, NPSOFF_WORLD_LINEAR_VELOCITY, v);
-            assert_true(p[1] == 9);
-            assert_true(tv[1] < 0);
-            if (elasticity > 0)
-                assert_true(v[1] == -elasticity * tv[1]);
-            else
-                assert_true(v[1] == 0);
+            double y0 = before_p[1] - 9, v0 = before_v[1];
+            double t = (v0 + sqrt(v0 * v0 + 2 * G0 * y0)) / G0; /* y0 + v0 t - g t^2/2 = 0 */
+            assert_true(t > 0 && t < dt);
+            double up = -elasticity * (v0 - G0 * t), r = dt - t;
+            double want_y = up * r - 0.5 * G0 * r * r, want_v = up - G0 * r;
+            if (elasticity == 0) want_y = 0, want_v = 0;
+            near(p[1] - 9, want_y, 1e-12, "height after the rebound");
+            near(v[1], want_v, 1e-12, "vertical speed after the rebound");
+            assert_true(p[1] >= 9);
             assert_true(v[0] == tv[0]); /* the other components are untouched */
+            assert_true(p[0] == tp[0]);
             npsoff_env_destroy(env);
             return;
         }
+        memcpy(before_p, tp, sizeof tp);
+        memcpy(before_v, tv, sizeof tv);
     }
     fail_msg("the twin never fell 1 m");
 }
@@ -574,6 +585,191 @@ static void test_position_bound_elasticity(void **state) {
     bounce(0.8);
     bounce(0);
     bounce(1);
+}
+
+/* What each integrator's step moves the position with, beyond the velocity it reports: 0 for
+ * RK4 under a constant acceleration a, a dt / 2 for semi-implicit Euler, a dt for the paper's
+ * (docs/runtime.md, section 6).  Its energy under gravity, with that velocity, is constant in
+ * free flight for each of them. */
+static double lag_of(npsoff_integrator integ, double a, double dt) {
+    return integ == NPSOFF_INTEGRATOR_RK4             ? 0
+           : integ == NPSOFF_INTEGRATOR_SEMI_IMPLICIT ? 0.5 * a * dt
+                                                      : a * dt;
+}
+
+/* A ball on a floor 1 m below it, gravity only, with elasticity e. */
+static npsoff_object_id ball(npsoff_env *env, double height, double e) {
+    npsoff_object_def d = npsoff_object_default_def();
+    d.position[1] = height;
+    d.position_lower[1] = -height; /* the floor at y = 0 */
+    d.elasticity = e;
+    return add(env, &d);
+}
+
+/* e = 1 conserves energy through 10^4 bounces at dt = 0.01 s: within 1e-6 relative at every
+ * step (the issue's requirement; RK4 stays within 1e-12).  Before, each rebound was made at the
+ * end of the step that crossed the floor, and a ball gained 30 % in 120 s. */
+static void test_elastic_bounce_conserves_energy(void **state) {
+    (void)state;
+    const double dt = 0.01, h = 1;
+    for (int integ = 0; integ < NPSOFF_INTEGRATOR_COUNT; integ++) {
+        npsoff_env *env = env_new((npsoff_integrator)integ, 1);
+        add_gravity(env);
+        npsoff_object_id id = ball(env, h, 1);
+        const double lag = lag_of((npsoff_integrator)integ, -G0, dt);
+        const double start = 0.5 * lag * lag + G0 * h; /* at rest at 1 m, u = 0 + lag */
+        double p[3], v[3], worst = 0;
+        long bounces = 0;
+        double last_u = 0;
+        for (long i = 0; bounces < 10000; i++) {
+            assert_true(i < 2000000);
+            assert_int_equal(npsoff_env_step(env, dt), NPSOFF_OK);
+            get3(env, id, NPSOFF_POSITION, p);
+            get3(env, id, NPSOFF_WORLD_LINEAR_VELOCITY, v);
+            double u = v[1] + lag, energy = 0.5 * u * u + G0 * p[1];
+            double dev = fabs(energy - start) / start;
+            if (dev > worst) worst = dev;
+            if (last_u < 0 && u > 0) bounces++;
+            last_u = u;
+            assert_true(p[1] >= 0);
+        }
+        if (!(worst < 1e-6))
+            fail_msg("%s: energy drifted by %g over 10^4 bounces", npsoff_integrator_name(integ), worst);
+        if (integ == NPSOFF_INTEGRATOR_RK4 && !(worst < 1e-11)) fail_msg("rk4: energy drifted by %g", worst);
+        npsoff_env_destroy(env);
+    }
+}
+
+/* e < 1: the n-th apex is h e^(2n), within 1e-6 (each flight's apex read from any state in it:
+ * y + u^2 / 2g), until the hops are so small that the ball rests.  For the Euler methods h is
+ * the apex of their own arc from rest at 1 m, 1 + lag^2 / 2g. */
+static void test_apex_heights(void **state) {
+    (void)state;
+    const double dt = 0.01, h = 1, e = 0.9;
+    for (int integ = 0; integ < NPSOFF_INTEGRATOR_COUNT; integ++) {
+        npsoff_env *env = env_new((npsoff_integrator)integ, 1);
+        add_gravity(env);
+        npsoff_object_id id = ball(env, h, e);
+        const double lag = lag_of((npsoff_integrator)integ, -G0, dt);
+        double p[3], v[3], last_u = 0;
+        int n = 0, checked = 0;
+        for (int i = 0; i < 3000; i++) {
+            assert_int_equal(npsoff_env_step(env, dt), NPSOFF_OK);
+            get3(env, id, NPSOFF_POSITION, p);
+            get3(env, id, NPSOFF_WORLD_LINEAR_VELOCITY, v);
+            if (p[1] == 0 && v[1] == 0) break; /* at rest */
+            double u = v[1] + lag;
+            if (last_u < 0 && u > 0) n++;
+            last_u = u;
+            /* the integrator's own first apex: at rest at h its arc moves with u = lag */
+            double want = (h + lag * lag / (2 * G0)) * pow(e, 2 * n);
+            /* Once a hop is shorter than three steps, several can fall in one step (they are
+             * summed in closed form), and counting them from the samples no longer works. */
+            if (p[1] > 0 && want > 0.5 * G0 * (1.5 * dt) * (1.5 * dt) * 2) {
+                double apex = p[1] + u * u / (2 * G0);
+                if (!(fabs(apex - want) <= 1e-6))
+                    fail_msg("%s: apex %d is %.12g, not %.12g", npsoff_integrator_name(integ), n, apex, want);
+                checked++;
+            }
+        }
+        assert_true(n >= 20);
+        assert_true(checked > 100);
+        npsoff_env_destroy(env);
+    }
+}
+
+/* A body resting on a bound comes to rest, |v| < 1e-9 m/s, within a second of simulated time
+ * and stays there, whatever the integrator and the elasticity: placed at rest on the floor, or
+ * dropped from 1 cm.  Before, it hopped for ever (y between 0 and 0.16 mm, vy +0.065 and -0.033
+ * m/s at e = 2/3). */
+static void test_rest_on_bound(void **state) {
+    (void)state;
+    const double dt = 0.01, es[] = {0, 0.5, 2.0 / 3, 0.9, 1};
+    for (int integ = 0; integ < NPSOFF_INTEGRATOR_COUNT; integ++)
+        for (size_t k = 0; k < sizeof es / sizeof es[0]; k++)
+            for (int dropped = 0; dropped < 2; dropped++) {
+                if (dropped && es[k] == 1) continue; /* an elastic ball bounces for ever */
+                npsoff_env *env = env_new((npsoff_integrator)integ, 1);
+                add_gravity(env);
+                npsoff_object_def d = npsoff_object_default_def();
+                d.position[1] = dropped ? 0.01 : 0;
+                d.position_lower[1] = -d.position[1];
+                d.elasticity = es[k];
+                npsoff_object_id id = add(env, &d);
+                double p[3], v[3];
+                for (int i = 1; i <= 10000; i++) {
+                    assert_int_equal(npsoff_env_step(env, dt), NPSOFF_OK);
+                    if (i < 100) continue;
+                    get3(env, id, NPSOFF_POSITION, p);
+                    get3(env, id, NPSOFF_WORLD_LINEAR_VELOCITY, v);
+                    if (!(fabs(v[1]) < 1e-9) || p[1] != 0)
+                        fail_msg("%s, e %g, %s: at t = %g s y = %g m, vy = %g m/s",
+                                 npsoff_integrator_name(integ), es[k], dropped ? "dropped" : "placed", i * dt,
+                                 p[1], v[1]);
+                }
+                npsoff_env_destroy(env);
+            }
+}
+
+/* A velocity bound: the position moves with the clamped velocity.  Falling with vy >= -5 m/s
+ * (object axes, no turn), RK4 follows y0 - g t^2/2 until t_c = 5/g and y0 - g t_c^2/2 - 5 (t -
+ * t_c) after; every integrator moves exactly -5 dt a step once at the bound.  Before, the
+ * position ran ahead by g dt^2/2 a step (0.12 m after 3 s). */
+static void test_velocity_limit_moves_position(void **state) {
+    (void)state;
+    const double dt = 0.01, limit = 5, tc = limit / G0;
+    for (int integ = 0; integ < NPSOFF_INTEGRATOR_COUNT; integ++) {
+        npsoff_env *env = env_new((npsoff_integrator)integ, 1);
+        add_gravity(env);
+        npsoff_object_def d = npsoff_object_default_def();
+        d.position[1] = 100;
+        d.linear_velocity_lower[1] = -limit;
+        npsoff_object_id id = add(env, &d);
+        double p[3], v[3], last = 100;
+        for (int i = 1; i <= 300; i++) {
+            assert_int_equal(npsoff_env_step(env, dt), NPSOFF_OK);
+            get3(env, id, NPSOFF_POSITION, p);
+            get3(env, id, NPSOFF_WORLD_LINEAR_VELOCITY, v);
+            double t = i * dt;
+            assert_true(v[1] >= -limit);
+            if (t > tc + dt) {
+                assert_true(v[1] == -limit);
+                near(p[1] - last, -limit * dt, 1e-12, "a step at the velocity bound");
+            }
+            last = p[1];
+        }
+        if (integ == NPSOFF_INTEGRATOR_RK4)
+            near(p[1], 100 - 0.5 * G0 * tc * tc - limit * (3 - tc), 1e-9, "height after 3 s (rk4)");
+        npsoff_env_destroy(env);
+    }
+}
+
+/* The same for an angular velocity bound: a torque spins the body up to 0.5 rad/s about Z, and
+ * from then on it turns 0.5 dt a step; RK4 follows alpha t^2/2, then alpha t_c^2/2 + 0.5 (t - t_c). */
+static void test_angular_limit_turns_with_it(void **state) {
+    (void)state;
+    const double dt = 0.01, limit = 0.5, alpha = 2, tc = limit / alpha;
+    for (int integ = 0; integ < NPSOFF_INTEGRATOR_COUNT; integ++) {
+        npsoff_env *env = env_new((npsoff_integrator)integ, 1);
+        npsoff_object_def d = npsoff_object_default_def();
+        d.angular_velocity_upper[2] = limit;
+        npsoff_object_id id = add(env, &d);
+        const double arm[3] = {1, 0, 0}, up[3] = {0, 1, 0};
+        add_force(env, id, arm, up, 1);                          /* torque +z 1 N m ... */
+        add_force(env, id, (const double[3]){-1, 0, 0}, up, -1); /* ... twice, no net force */
+        double e[3], w[3], last = 0;
+        for (int i = 1; i <= 100; i++) {
+            assert_int_equal(npsoff_env_step(env, dt), NPSOFF_OK);
+            get3(env, id, NPSOFF_ORIENTATION, e);
+            get3(env, id, NPSOFF_ANGULAR_VELOCITY, w);
+            assert_true(w[2] <= limit);
+            if (i * dt > tc + dt) near(e[2] - last, limit * dt, 1e-12, "a step at the angular bound");
+            last = e[2];
+        }
+        if (integ == NPSOFF_INTEGRATOR_RK4)
+            near(e[2], 0.5 * alpha * tc * tc + limit * (1 - tc), 1e-9, "pitch (rk4)");
+        npsoff_env_destroy(env);
+    }
 }
 
 /* Orientation bound on yaw (+-0.5 rad): spinning up against it stops at the bound, with the
@@ -1742,6 +1938,11 @@ int main(void) {
         cmocka_unit_test(test_global_wind_and_drag),
         cmocka_unit_test(test_velocity_saturates),
         cmocka_unit_test(test_position_bound_elasticity),
+        cmocka_unit_test(test_elastic_bounce_conserves_energy),
+        cmocka_unit_test(test_apex_heights),
+        cmocka_unit_test(test_rest_on_bound),
+        cmocka_unit_test(test_velocity_limit_moves_position),
+        cmocka_unit_test(test_angular_limit_turns_with_it),
         cmocka_unit_test(test_orientation_bound),
         cmocka_unit_test(test_force_clamping),
         cmocka_unit_test(test_force_sleep),
