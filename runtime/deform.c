@@ -11,13 +11,16 @@
 #include <string.h>
 
 #include "../common/alloc.h"
+#include "../common/inertia.h"
 #include "rt_internal.h"
 #include "shatter.h"
 #include "spring.h"
 
-/* An object never drops below this fraction of the mass it had when a blast first reached it:
- * a frame stripped of every polygon must still be a body the integrators can move. */
-#define DEFORM_MIN_MASS_FRACTION 1e-3
+/* The skin (docs/deforming.md, section 5.3) is this much lighter than the heaviest the body's
+ * tensor admits, so that the core left when every polygon has broken is a body with a mass
+ * and a positive definite tensor of its own: a frame stripped of every polygon must still be a
+ * body the integrators can move. */
+#define DEFORM_CORE_FRACTION 1e-3
 /* A bend is over, and its polygon intact again, when its offset is below this fraction of the
  * polygon's size (the square root of its area) and its speed below that size times omega_n. */
 #define DEFORM_REST 1e-9
@@ -40,8 +43,8 @@ struct rt_deform {
     uint8_t *state;    /* npsoff_polygon_state per polygon */
     uint32_t *bend_of; /* per polygon: its index in bends, or NPSOFF_NONE */
     double *area;      /* per polygon, m^2; 0 for one that cannot be hit (degenerate) */
-    double area_left;  /* of the polygons not broken: the mass shares' denominator */
-    double mass0;      /* the object's mass when the first blast reached it */
+    double sigma;      /* kg/m^2: the skin's density, fixed when first needed (skin_density) */
+    bool sigma_known;  /* false until then, and again after the API reshaped the object */
     size_t nbroken;
     npsoff_bend *bends; /* public half of each bend */
     rt_spring *springs; /* private half, same index */
@@ -167,7 +170,7 @@ static double polygon_area(const npsoff_ir *ir, const npsoff_polygon *p) {
     return isfinite(a) ? a : 0;
 }
 
-static npsoff_status deform_new(const npsoff_ir *ir, double mass, rt_deform **out) {
+static npsoff_status deform_new(const npsoff_ir *ir, rt_deform **out) {
     *out = NULL;
     if (ir->npolygons > UINT32_MAX - 1)
         return rt_fail(NPSOFF_ERR_LIMIT, "%zu polygons: a deforming object has at most %u", ir->npolygons,
@@ -184,11 +187,9 @@ static npsoff_status deform_new(const npsoff_ir *ir, double mass, rt_deform **ou
     d->bend_of = (uint32_t *)(d->area + n);
     d->state = (uint8_t *)(d->bend_of + n);
     d->npolygons = (uint32_t)n;
-    d->mass0 = mass;
     d->bending_pos = RT_NONE;
     for (size_t p = 0; p < n; p++) {
         d->area[p] = polygon_area(ir, &ir->polygons[p]);
-        d->area_left += d->area[p];
         d->bend_of[p] = NPSOFF_NONE;
         d->state[p] = NPSOFF_POLYGON_INTACT;
     }
@@ -265,6 +266,10 @@ typedef struct plan_obj {
     rt_deform *fresh;    /* made for this explosion: attached on commit, else freed */
     size_t first, count; /* its entries in polys */
     size_t new_bends;
+    double sigma; /* the skin's density this explosion uses (kept on commit) */
+    /* The impulse on the polygons that bend or are only pushed, which the rigid body takes:
+     * its sum and its moment about the object frame's origin, object frame. */
+    double impulse[3], moment[3];
 } plan_obj;
 
 typedef struct plan {
@@ -296,6 +301,127 @@ static double max_edge_for(const npsoff_env *env, const rt_object *o, double ask
     return o->radius > 0 ? 0.5 * o->radius : INFINITY;
 }
 
+/* A magnitude that overflowed, brought back to the largest finite one (NaN stays NaN): an
+ * absurd blast gives an absurd but finite push, never an infinity that meets an infinite
+ * threshold or a velocity that is no number. */
+static double sat(double x) { return x > DBL_MAX ? DBL_MAX : x < -DBL_MAX ? -DBL_MAX : x; }
+
+/* Polygon p's area centroid and its second moment about c (object frame): its fan from the
+ * first corner, each triangle's area signed by the polygon's Newell normal, so that a concave
+ * polygon's fan adds up right.  A triangle of area A with corners v (less c), s = v0 + v1 + v2:
+ * first moment A s / 3, second moment (A / 12) (sum v v^T + s s^T). */
+static void polygon_moments(const npsoff_ir *ir, uint32_t p, const double c[3], double *area, double first[3],
+                            double second[3][3]) {
+    const npsoff_polygon *poly = &ir->polygons[p];
+    const uint32_t *cr = polygon_corners(ir, poly);
+    *area = 0;
+    memset(first, 0, 3 * sizeof(double));
+    memset(second, 0, 9 * sizeof(double));
+    if (!cr) return;
+    double v0[3], n[3] = {0, 0, 0};
+    const double *o = ir->vertices[cr[0]];
+    for (uint32_t i = 1; i + 1 < poly->count; i++) {
+        const double *a = ir->vertices[cr[i]], *b = ir->vertices[cr[i + 1]];
+        double u[3] = {a[0] - o[0], a[1] - o[1], a[2] - o[2]}, w[3] = {b[0] - o[0], b[1] - o[1], b[2] - o[2]},
+               t[3];
+        cross(u, w, t);
+        n[0] += t[0], n[1] += t[1], n[2] += t[2];
+    }
+    double len = sqrt(n[0] * n[0] + n[1] * n[1] + n[2] * n[2]);
+    if (!(len > 0) || !isfinite(len)) return;
+    for (int k = 0; k < 3; k++) {
+        n[k] /= len;
+        v0[k] = o[k] - c[k];
+    }
+    for (uint32_t i = 1; i + 1 < poly->count; i++) {
+        double v1[3], v2[3], e1[3], e2[3], t[3], sum[3];
+        for (int k = 0; k < 3; k++) {
+            v1[k] = ir->vertices[cr[i]][k] - c[k];
+            v2[k] = ir->vertices[cr[i + 1]][k] - c[k];
+            e1[k] = v1[k] - v0[k];
+            e2[k] = v2[k] - v0[k];
+        }
+        cross(e1, e2, t);
+        double at = 0.5 * (t[0] * n[0] + t[1] * n[1] + t[2] * n[2]);
+        *area += at;
+        for (int k = 0; k < 3; k++)
+            sum[k] = v0[k] + v1[k] + v2[k];
+        for (int r = 0; r < 3; r++) {
+            first[r] += at * sum[r] / 3;
+            for (int q = 0; q < 3; q++)
+                second[r][q] += at / 12 * (v0[r] * v0[q] + v1[r] * v1[q] + v2[r] * v2[q] + sum[r] * sum[q]);
+        }
+    }
+}
+
+/* The least eigenvalue of a symmetric second moment (xx, xy, xz, yy, yz, zz), or -INFINITY. */
+static double least_eigen(const double s[6]) {
+    double e[3], v[3][3];
+    if (!offc_sym3_eigen(s, e, v)) return -INFINITY;
+    return fmin(e[0], fmin(e[1], e[2]));
+}
+
+/* The skin's areal density (docs/deforming.md, section 5.3).  The body (mass M, centre c,
+ * second moment S = tr(I)/2 E - I about c) is a skin of uniform density over the polygons
+ * not broken and a core.  A skin of mass mu, area A, centroid c + d and second moment mu Q
+ * about c leaves a core of mass M - mu whose second moment about its own centre is
+ *     S_core(mu) = S - mu Q - mu^2 / (M - mu) d d^T,
+ * which a body can have while it is positive semi-definite; S_core only shrinks as mu grows,
+ * so the heaviest skin mu* is found by bisection on [0, M).  The skin is (1 - 1e-3) mu*: for a
+ * body whose tensor is its skin's (a shell) that is 0.999 M, every polygon its area share; for
+ * a solid it is what the solid can hold at its surface (0.5994 M for a cube).  0 when no skin
+ * fits (a flat tensor, a skin far outside a compact one): then nothing of it can break. */
+static double skin_density(const rt_object *o, const rt_deform *d, const npsoff_ir *ir) {
+    double area = 0, fan = 0, first[3] = {0, 0, 0}, second[3][3] = {{0}};
+    for (uint32_t p = 0; p < d->npolygons; p++) {
+        if (d->state[p] == NPSOFF_POLYGON_BROKEN || !(d->area[p] > 0)) continue;
+        double a, f[3], q[3][3];
+        polygon_moments(ir, p, o->com, &a, f, q);
+        area += d->area[p];
+        fan += a;
+        for (int r = 0; r < 3; r++) {
+            first[r] += f[r];
+            for (int c = 0; c < 3; c++)
+                second[r][c] += q[r][c];
+        }
+    }
+    if (!(area > 0) || !(fan > 0)) return 0;
+    double inertia[3][3], dbar[3], s[6], qbar[6];
+    rt_inertia_unpack(o->inertia, inertia);
+    double half = 0.5 * (inertia[0][0] + inertia[1][1] + inertia[2][2]);
+    static const int at[6][2] = {{0, 0}, {0, 1}, {0, 2}, {1, 1}, {1, 2}, {2, 2}};
+    for (int k = 0; k < 3; k++)
+        dbar[k] = first[k] / fan;
+    for (int k = 0; k < 6; k++) {
+        int r = at[k][0], c = at[k][1];
+        s[k] = (r == c ? half : 0) - inertia[r][c];
+        qbar[k] = second[r][c] / fan;
+    }
+    /* A core is possible while its least eigenvalue is no lower than the body's own (a tensor
+     * the rule accepted may be short of semi-definite by its tolerance) less rounding. */
+    const double mass = o->mass, floor = fmin(least_eigen(s), 0) - 1e-13 * half;
+    double lo = 0, hi = mass;
+    for (int i = 0; i < 64; i++) {
+        double mu = 0.5 * (lo + hi), core[6], g = mu * mu / (mass - mu);
+        for (int k = 0; k < 6; k++)
+            core[k] = s[k] - mu * qbar[k] - g * dbar[at[k][0]] * dbar[at[k][1]];
+        if (least_eigen(core) >= floor)
+            lo = mu;
+        else
+            hi = mu;
+    }
+    return (1 - DEFORM_CORE_FRACTION) * lo / area;
+}
+
+/* A polygon that bends, is only pushed, or should break and cannot: the rigid body takes its
+ * impulse j and its moment m about the object frame's origin. */
+static void body_takes(plan_obj *po, const double j[3], const double m[3]) {
+    for (int k = 0; k < 3; k++) {
+        po->impulse[k] = sat(po->impulse[k] + j[k]);
+        po->moment[k] = sat(po->moment[k] + m[k]);
+    }
+}
+
 /* What a blast at `origin` (object frame) does to every polygon of one object, cut and
  * counted but not yet applied. */
 static npsoff_status plan_object(npsoff_env *env, plan *pl, uint32_t slot, const double origin[3],
@@ -311,16 +437,16 @@ static npsoff_status plan_object(npsoff_env *env, plan *pl, uint32_t slot, const
     po->first = pl->npolys;
     rt_deform *d = o->deform;
     if (!d) {
-        npsoff_status st = deform_new(ir, o->mass, &po->fresh);
+        npsoff_status st = deform_new(ir, &po->fresh);
         if (st != NPSOFF_OK) return st;
         d = po->fresh;
     }
+    po->sigma = d->sigma_known && !(o->flags & RT_RESHAPED) ? d->sigma : skin_density(o, d, ir);
     shatter_def sdef = shatter_default_def();
     memcpy(sdef.blast.origin, origin, sizeof sdef.blast.origin);
     sdef.blast.magnitude = magnitude;
     sdef.duration = duration;
     sdef.max_edge = max_edge_for(env, o, max_edge);
-    const double mass = o->mass, area_left = d->area_left;
     bool reached = false;
     for (uint32_t p = 0; p < d->npolygons; p++) {
         if (d->state[p] == NPSOFF_POLYGON_BROKEN || !(d->area[p] > 0)) continue;
@@ -333,13 +459,34 @@ static npsoff_status plan_object(npsoff_env *env, plan *pl, uint32_t slot, const
         shatter_hit hit;
         if (shatter_pressure(pts, poly->count, poly->normal, &sdef.blast, &hit) != NPSOFF_OK) continue;
         shatter_effect effect = shatter_classify(hit.pressure, poly->break_threshold, poly->bend_threshold);
+        /* The polygon's mass: its area of the skin. */
+        double share = po->sigma * d->area[p];
+        /* Its whole impulse, at its centroid (a uniform pressure's centre): the rigid body's,
+         * unless the polygon breaks and its shards take it (body_takes below). */
+        double j[3] = {0, 0, 0}, m[3] = {0, 0, 0};
+        if (hit.pressure > 0) {
+            double a, f[3], q[3][3], zero[3] = {0, 0, 0}, g[3];
+            polygon_moments(ir, p, zero, &a, f, q);
+            double size = sat(sat(hit.pressure * d->area[p]) * duration);
+            for (int k = 0; k < 3; k++) {
+                g[k] = a > 0 ? f[k] / a : hit.nearest[k];
+                j[k] = size * hit.push[k];
+            }
+            cross(g, j, m);
+            for (int k = 0; k < 3; k++)
+                m[k] = sat(m[k]);
+        }
         if (effect == SHATTER_PUSH) {
             if (hit.pressure > 0) pl->rep.pushed++, reached = true;
+            body_takes(po, j, m);
             continue;
         }
         reached = true;
-        /* The polygon's share of the mass: the object as a shell, what is left of it by area. */
-        double share = mass * (d->area[p] / area_left);
+        if (!(share > 0)) { /* no skin fits: the body's tensor leaves it no mass to lose */
+            pl->rep.refused++;
+            body_takes(po, j, m);
+            continue;
+        }
         plan_poly pp;
         memset(&pp, 0, sizeof pp);
         pp.polygon = p;
@@ -352,12 +499,14 @@ static npsoff_status plan_object(npsoff_env *env, plan *pl, uint32_t slot, const
             if (st != NPSOFF_OK || pp.nshards == 0) {
                 offc_free(pp.shards);
                 pl->rep.refused++;
+                body_takes(po, j, m);
                 continue;
             }
         } else {
             pp.spring = spring_for(&ir->physics, share);
             spring_modes modes;
-            if (!(share > 0) || spring_modes_get(&pp.spring, &modes) != NPSOFF_OK) {
+            body_takes(po, j, m); /* bent or refused, the body takes the impulse */
+            if (spring_modes_get(&pp.spring, &modes) != NPSOFF_OK) {
                 pl->rep.refused++;
                 continue;
             }
@@ -409,63 +558,50 @@ static npsoff_status plan_reserve(npsoff_env *env, rt_deform_env *de, plan *pl) 
 /* ---- committing it: cannot fail ---- */
 
 /* The mass an object lost to its shards: the sum of the masses, of their first moments and of
- * their second moments S = sum m (x x^T) about the old centre of mass, object frame. */
+ * their second moments sum m d d^T about the old centre of mass (d = centroid - c), object
+ * frame.  Point masses: a shard flies without spin, so the body keeps its spin's share of the
+ * inertia (its own (m / 12) sum r r^T), and the angular momentum it carried with it. */
 typedef struct loss {
-    double mass, moment[3], second[3][3];
+    double mass, first[3], second[3][3];
 } loss;
 
-/* A shard's second moment about the centre c: a uniform triangle's about its centroid,
- * (m / 12) sum r_k r_k^T with r_k its corners less the centroid, plus m d d^T with d the
- * centroid less c. */
 static void loss_add(loss *l, const shatter_shard *s, const double c[3]) {
     double d[3] = {s->centroid[0] - c[0], s->centroid[1] - c[1], s->centroid[2] - c[2]};
     l->mass += s->mass;
     for (int i = 0; i < 3; i++) {
-        l->moment[i] += s->mass * s->centroid[i];
-        for (int j = 0; j < 3; j++) {
-            double own = 0;
-            for (int k = 0; k < 3; k++)
-                own += (s->p[k][i] - s->centroid[i]) * (s->p[k][j] - s->centroid[j]);
-            l->second[i][j] += s->mass * (own / 12 + d[i] * d[j]);
-        }
+        l->first[i] += s->mass * d[i];
+        for (int j = 0; j < 3; j++)
+            l->second[i][j] += s->mass * d[i] * d[j];
     }
 }
 
-/* New mass properties for an object that lost `l`: the shards' inertia (tr(S) E - S) comes
+/* New mass properties for an object that lost `l`: the point masses' inertia (tr(S) E - S) comes
  * off the tensor about the old centre, which is then moved to the new centre by the
- * parallel-axis theorem.  A result that is not positive definite (a stated inertia smaller
- * than its polygons' plates) keeps the old tensor's shape, scaled by the mass ratio; so does
- * an object at its mass floor, which also keeps its centre of mass. */
-static void apply_loss(npsoff_env *env, uint32_t slot, const rt_deform *d, const loss *l) {
+ * parallel-axis theorem.  What is left is the core, the skin not broken and the broken shards'
+ * spin, all of which a body can have (skin_density), so the tensor is possible and mass,
+ * centre of mass and momentum are kept.  (Were rounding ever to make it impossible, the tensor
+ * would keep its shape, scaled by the mass ratio: the one case conservation would be lost.) */
+static void apply_loss(npsoff_env *env, uint32_t slot, const loss *l) {
     rt_object *o = &env->objects[slot];
-    double inertia[3][3], com[3], mass = o->mass - l->mass, least = DEFORM_MIN_MASS_FRACTION * d->mass0;
+    double inertia[3][3], com[3], e[3], mass = o->mass - l->mass;
+    if (!(mass > 0)) mass = DEFORM_CORE_FRACTION * o->mass; /* cannot happen: the core is left */
     rt_inertia_unpack(o->inertia, inertia);
-    double scaled[3][3];
-    bool shaped = mass > least;
-    if (!shaped) mass = least < o->mass ? least : o->mass;
-    for (int r = 0; r < 3; r++)
-        for (int c = 0; c < 3; c++)
-            scaled[r][c] = inertia[r][c] * (mass / o->mass);
-    memcpy(com, o->com, sizeof com);
-    if (shaped) {
-        double e[3], tr = l->second[0][0] + l->second[1][1] + l->second[2][2];
-        for (int k = 0; k < 3; k++) {
-            com[k] = (o->mass * o->com[k] - l->moment[k]) / mass;
-            e[k] = com[k] - o->com[k];
-        }
-        double ee = e[0] * e[0] + e[1] * e[1] + e[2] * e[2];
-        for (int r = 0; r < 3; r++)
-            for (int c = 0; c < 3; c++) {
-                double eye = r == c ? 1 : 0;
-                inertia[r][c] -= tr * eye - l->second[r][c];
-                inertia[r][c] -= mass * (ee * eye - e[r] * e[c]);
-            }
-        if (rt_finite3(com) &&
-            rt_object_reshape(env, slot, mass, com, (const double(*)[3])inertia) == NPSOFF_OK)
-            return;
-        if (!rt_finite3(com)) memcpy(com, o->com, sizeof com);
+    double tr = l->second[0][0] + l->second[1][1] + l->second[2][2];
+    for (int k = 0; k < 3; k++) {
+        e[k] = -l->first[k] / mass;
+        com[k] = o->com[k] + e[k];
     }
-    (void)rt_object_reshape(env, slot, mass, com, (const double(*)[3])scaled);
+    double ee = e[0] * e[0] + e[1] * e[1] + e[2] * e[2], scaled[3][3];
+    for (int r = 0; r < 3; r++)
+        for (int c = 0; c < 3; c++) {
+            double eye = r == c ? 1 : 0;
+            scaled[r][c] = inertia[r][c] * (mass / o->mass);
+            inertia[r][c] -= tr * eye - l->second[r][c];
+            inertia[r][c] -= mass * (ee * eye - e[r] * e[c]);
+        }
+    if (rt_finite3(com) && rt_object_reshape(env, slot, mass, com, (const double(*)[3])inertia) == NPSOFF_OK)
+        return;
+    (void)rt_object_reshape(env, slot, mass, o->com, (const double(*)[3])scaled);
 }
 
 /* Where the object's frame is in the world, for turning shards into world bodies. */
@@ -566,13 +702,19 @@ static void commit_object(npsoff_env *env, rt_deform_env *de, plan *pl, plan_obj
                 b->velocity[k] += pp->dv[k];
         }
     }
-    if (l.mass > 0) {
-        /* Summed again rather than decremented: a small polygon left after large ones broke
-         * must not see its share's denominator lost to cancellation. */
-        d->area_left = 0;
-        for (uint32_t p = 0; p < d->npolygons; p++)
-            if (d->state[p] != NPSOFF_POLYGON_BROKEN) d->area_left += d->area[p];
-        apply_loss(env, po->slot, d, &l);
+    d->sigma = po->sigma;
+    d->sigma_known = true;
+    o->flags &= ~(uint32_t)RT_RESHAPED;
+    if (l.mass > 0) apply_loss(env, po->slot, &l);
+    /* The impulse of what bent or was pushed, on the body as it is now: its moment about the
+     * new centre is the moment about the frame's origin less com x impulse. */
+    if (po->impulse[0] != 0 || po->impulse[1] != 0 || po->impulse[2] != 0 || po->moment[0] != 0 ||
+        po->moment[1] != 0 || po->moment[2] != 0) {
+        double about[3], cj[3];
+        cross(o->com, po->impulse, cj);
+        for (int k = 0; k < 3; k++)
+            about[k] = sat(po->moment[k] - cj[k]);
+        rt_object_impulse(env, po->slot, po->impulse, about);
     }
     if (d->nbends && d->bending_pos == RT_NONE) {
         d->bending_pos = (uint32_t)de->nbending;
@@ -594,11 +736,10 @@ static void push_shards(rt_deform_env *de, size_t n, const double origin[3], dou
         const double(*tri)[3] = (const double(*)[3]) & de->tri[9 * i];
         if (shatter_pressure(tri, 3, &de->normal[3 * i], &blast, &hit) != NPSOFF_OK || !(hit.pressure > 0))
             continue;
-        double speed = hit.pressure * de->area[i] * duration / de->mass[i];
-        if (!isfinite(speed)) continue;
-        de->vx[i] += speed * hit.push[0];
-        de->vy[i] += speed * hit.push[1];
-        de->vz[i] += speed * hit.push[2];
+        double speed = sat(sat(sat(hit.pressure * de->area[i]) * duration) / de->mass[i]);
+        de->vx[i] = sat(de->vx[i] + speed * hit.push[0]);
+        de->vy[i] = sat(de->vy[i] + speed * hit.push[1]);
+        de->vz[i] = sat(de->vz[i] + speed * hit.push[2]);
         rep->shards_pushed++;
     }
 }

@@ -1,6 +1,7 @@
 /* env.c - the environment and its objects: creation and destruction, handles, the dense hot
  * arrays and their three runs (awake, asleep, frozen), iteration, and every object parameter.
  * Forces live in force.c, the step in step.c, the constraints in constrain.c. */
+#include <float.h>
 #include <math.h>
 #include <string.h>
 #include <unistd.h>
@@ -995,6 +996,7 @@ npsoff_status npsoff_object_set(npsoff_env *env, npsoff_object_id id, npsoff_obj
         copy3(o->com, value);
         com_put(env, d, origin, q, o->com);
         rt_mark_dirty(env, slot_of(env, o));
+        o->flags |= RT_RESHAPED;
         return NPSOFF_OK;
     case NPSOFF_WORLD_LINEAR_VELOCITY: hot_put3(env, RT_VX, d, value); return NPSOFF_OK;
     case NPSOFF_VIEWPOINT: copy3(o->viewpoint, value); return NPSOFF_OK;
@@ -1063,6 +1065,7 @@ npsoff_status npsoff_object_set_mass(npsoff_env *env, npsoff_object_id id, doubl
     inertia_apply(env, slot_of(env, o), &sh, true);
     copy3(o->com, center_of_mass);
     com_put(env, d, origin, q, o->com);
+    o->flags |= RT_RESHAPED;
     return NPSOFF_OK;
 }
 
@@ -1096,6 +1099,26 @@ npsoff_status rt_object_reshape(npsoff_env *env, uint32_t slot, double mass, con
     return NPSOFF_OK;
 }
 
+static double sat(double x) { return x > DBL_MAX ? DBL_MAX : x < -DBL_MAX ? -DBL_MAX : x; }
+
+void rt_object_impulse(npsoff_env *env, uint32_t slot, const double j[3], const double l[3]) {
+    rt_object *o = &env->objects[slot];
+    uint32_t d = o->dense;
+    double q[4], jw[3], lp[3];
+    rt_quat_get(env, d, q);
+    rt_rotate(q, j, jw);
+    for (int k = 0; k < 3; k++)
+        *rt_hot(env, RT_VX + k, d) = sat(*rt_hot(env, RT_VX + k, d) + sat(jw[k] / o->mass));
+    /* I^-1 l in the principal frame, where the state is kept: P^T l over the moments. */
+    if (o->flags & RT_TURNED)
+        rt_rotate_inv(o->axes, l, lp);
+    else
+        for (int k = 0; k < 3; k++)
+            lp[k] = l[k];
+    for (int k = 0; k < 3; k++)
+        *rt_hot(env, RT_WX + k, d) = sat(*rt_hot(env, RT_WX + k, d) + sat(lp[k] / o->moment[k]));
+}
+
 npsoff_status npsoff_object_mass(const npsoff_env *env, npsoff_object_id id, double *mass) {
     const rt_object *o = rt_object_get(env, id);
     if (!o) return rt_stale("object");
@@ -1112,6 +1135,7 @@ npsoff_status npsoff_object_set_inertia(npsoff_env *env, npsoff_object_id id, co
     npsoff_status st = inertia_prepare(inertia, &sh);
     if (st != NPSOFF_OK) return st;
     inertia_apply(env, slot_of(env, o), &sh, true);
+    o->flags |= RT_RESHAPED;
     return NPSOFF_OK;
 }
 

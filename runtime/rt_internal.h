@@ -56,7 +56,7 @@ typedef enum rt_field {
 
 enum {
     RT_LIVE = 1u << 0,
-    RT_ASLEEP = 1u << 1,     /* = NPSOFF_OBJECT_ASLEEP's meaning */
+    RT_ASLEEP = 1u << 1, /* = NPSOFF_OBJECT_ASLEEP's meaning */
     RT_FROZEN = 1u << 2,
     RT_DIRTY = 1u << 3,      /* its cached F and tau must be summed again */
     RT_NAME_OWNED = 1u << 4, /* name was copied (else it points into the object's IR) */
@@ -67,7 +67,9 @@ enum {
     RT_BOUND_ANGULAR = 1u << 8,
     RT_BOUND_ANY = RT_BOUND_POSITION | RT_BOUND_ORIENTATION | RT_BOUND_LINEAR | RT_BOUND_ANGULAR,
     RT_DEFORM_ARMED = 1u << 9, /* an awake deforming force of it waits to fire (deform.c) */
-    RT_TURNED = 1u << 10       /* its principal axes are not the object's (axes is not (1, 0, 0, 0)) */
+    RT_TURNED = 1u << 10,      /* its principal axes are not the object's (axes is not (1, 0, 0, 0)) */
+    RT_RESHAPED = 1u << 11     /* the API changed its mass, centre or tensor: deform.c finds its
+                                  skin's density again at the next blast */
 };
 
 /* The four bound pairs, allocated only for an object that has one, and its state when the
@@ -304,6 +306,10 @@ void rt_inertia_unpack(const double s[6], double out[3][3]);
  * symmetric positive definite. */
 npsoff_status rt_object_reshape(npsoff_env *env, uint32_t slot, double mass, const double com[3],
                                 const double inertia[3][3]);
+/* env.c: an impulse on the rigid body (deform.c): j (N s) through the centre of mass and an
+ * angular impulse l (N m s) about it, both object frame.  Each change of velocity saturates at
+ * the largest finite double. */
+void rt_object_impulse(npsoff_env *env, uint32_t slot, const double j[3], const double l[3]);
 
 /* deform.c: deforming forces, shards and bent polygons (docs/deforming.md). */
 typedef struct rt_deform rt_deform;          /* an object's polygon states and bends */

@@ -4,6 +4,7 @@
  * corners' mean so that far-away polygons lose no precision. */
 #include "shatter.h"
 
+#include <float.h>
 #include <math.h>
 #include <stdbool.h>
 #include <string.h>
@@ -108,6 +109,9 @@ static double len2(const double a[2], const double b[2]) { return hypot(b[0] - a
 
 /* ---- pressure ---- */
 
+/* A product that overflowed, back to the largest finite value of its sign. */
+static double sat(double x) { return x > DBL_MAX ? DBL_MAX : x < -DBL_MAX ? -DBL_MAX : x; }
+
 shatter_blast shatter_default_blast(void) {
     shatter_blast b = {{0, 0, 0}, 0, SHATTER_MIN_DISTANCE, SHATTER_TWO_SIDED};
     return b;
@@ -169,7 +173,9 @@ static void hit_polygon(const double (*pts)[3], size_t n, const frame *fr, const
             u[k] = -f.nz[k]; /* on the polygon: face on, from the front */
     }
     double nu = dot3(f.nz, u), d = dist > blast->min_distance ? dist : blast->min_distance;
-    out->incident = fabs(blast->magnitude) / (d * d);
+    /* Saturated: a finite magnitude whose pressure overflows (1.7e308 N at 0.1 m) presses with
+     * the largest finite pressure, which never reaches an unset (infinite) threshold. */
+    out->incident = sat(fabs(blast->magnitude) / (d * d));
     out->cosine = blast->facing == SHATTER_FRONT_ONLY ? (nu < 0 ? -nu : 0) : fabs(nu);
     if (out->cosine > 1) out->cosine = 1;
     out->pressure = out->incident * out->cosine;
@@ -727,9 +733,9 @@ npsoff_status shatter_polygon(const double (*pts)[3], size_t n, const double nor
         hit_polygon((const double(*)[3])s->p, 3, &sf, &def->blast, &hit);
         s->pressure = hit.pressure;
         for (int k = 0; k < 3; k++) {
-            s->force[k] = hit.pressure * s->area * hit.push[k];
-            s->impulse[k] = s->force[k] * def->duration;
-            s->velocity[k] = s->impulse[k] / s->mass;
+            s->force[k] = sat(hit.pressure * s->area) * hit.push[k];
+            s->impulse[k] = sat(s->force[k] * def->duration);
+            s->velocity[k] = sat(s->impulse[k] / s->mass);
         }
     }
     *shards = out;

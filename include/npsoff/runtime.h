@@ -414,12 +414,17 @@ npsoff_status npsoff_global_wake(npsoff_env *env, npsoff_global_id id);
 /* ---- deforming forces (docs/deforming.md) ----
  * An explosion presses on every polygon it reaches with |magnitude| / d^2 (N/m^2) times the
  * cosine of its incidence, d the distance from its origin to the polygon's nearest point (at
- * least 0.1 m), either side of the polygon.  A polygon whose pressure reaches its break
- * threshold is replaced by triangular shards that fly as small bodies; one that reaches only
- * its bend threshold bends: its point of impact moves and springs back; any other is only
- * pushed, which moves nothing but the shards already flying.  The blast gives its whole
- * impulse (pressure x area x duration) at the instant it fires; it never pushes the rigid
- * body itself, which only loses the mass, centre of mass and inertia of what broke off.
+ * least 0.1 m), either side of the polygon; the pressure saturates at DBL_MAX, which never
+ * reaches an unset (infinite) threshold.  A polygon whose pressure reaches its break threshold
+ * is replaced by triangular shards that fly as small bodies and take its impulse; one that
+ * reaches only its bend threshold bends: its point of impact moves and springs back; any other
+ * is only pushed.  The blast gives its whole impulse (pressure x area x duration) at the
+ * instant it fires: a bent or pushed polygon's goes to the rigid body at the polygon's
+ * centroid (linear and angular), and every shard already flying is pushed too.  The body loses
+ * the mass of what broke off: its skin (0.999 of the heaviest its tensor admits, spread over
+ * its polygons by area) gives each broken polygon its mass, and the shards leave as point
+ * masses, so mass, centre of mass and momentum are kept and the tensor left is always possible
+ * (docs/deforming.md, section 5.3).
  *
  * A local force of type NPSOFF_DEFORMING fires once, at its applied origin (object frame)
  * with its applied magnitude, when a step first finds it awake on an awake object: after it

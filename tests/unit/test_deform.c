@@ -18,6 +18,8 @@
 
 #define PI 3.14159265358979323846
 #define G0 9.80665
+/* A face of the shell cube below: its area share of a skin that is 0.999 of the 6 kg. */
+#define FACE (0.999 * 6 / 6)
 
 /* ---- helpers ---- */
 
@@ -40,8 +42,8 @@ static npsoff_ir *compile(const char *text) {
 }
 
 /* A cube of side 2 centred on the origin, 6 kg, with the inertia of its six faces as thin
- * plates (20/3 kg m^2 about each axis): the shell the mass shares assume, so the mass
- * properties after breaking can be checked exactly.  Only the +X face, last, has thresholds
+ * plates (20/3 kg m^2 about each axis): a body whose tensor is its skin's, so its skin is
+ * 0.999 of its mass (docs/deforming.md 5.3) and each face FACE kg.  Only the +X face, last, has thresholds
  * (break 100, bend 10 N/m^2); `extra` goes into defphysics, `blocks` after it. */
 static char *cube_text(const char *extra, const char *blocks) {
     static const char fmt[] =
@@ -151,18 +153,18 @@ static void test_three_distances(void **state) {
             assert_int_equal(g.nbroken, 1);
             assert_int_equal(g.nbends, 0);
             assert_int_equal(ds.shards, 2);
-            near(mass, 5, 1e-14, "mass after breaking");
+            near(mass, 6 - FACE, 1e-13, "mass after breaking");
         } else if (i == 1) {
             expect_report(&r, 1, 0, 1, 5, 0, 0);
             assert_int_equal(g.state[5], NPSOFF_POLYGON_BENT);
             assert_int_equal(g.nbends, 1);
             assert_int_equal(g.bend_of[5], 0);
             assert_int_equal(g.bends[0].polygon, 5);
-            /* Struck at the face's centre, pushed inwards at 40 N/m^2 x 4 m^2 x 0.1 s / 1 kg. */
+            /* Struck at the face's centre, pushed inwards at 40 N/m^2 x 4 m^2 x 0.1 s / FACE kg. */
             near(g.bends[0].impact[0], 1, 0, "impact x");
             near(g.bends[0].impact[1], 0, 1e-15, "impact y");
             near(g.bends[0].impact[2], 0, 1e-15, "impact z");
-            near(g.bends[0].velocity[0], -16, 1e-13, "bend speed");
+            near(g.bends[0].velocity[0], -16 / FACE, 1e-12, "bend speed");
             assert_int_equal(ds.bends, 1);
             assert_int_equal(ds.shards, 0);
             near(mass, 6, 0, "a bend keeps the mass");
@@ -171,10 +173,14 @@ static void test_three_distances(void **state) {
             assert_int_equal(g.state[5], NPSOFF_POLYGON_INTACT);
             near(mass, 6, 0, "a push keeps the mass");
         }
-        /* The blast never pushes the body itself. */
-        double v1[3];
+        /* What did not break passes its impulse to the body: 1000 / d^2 x 4 m^2 x 0.1 s along -X
+         * from the +X face (unless broken: its shards took it) and from the -X face, 2 m further;
+         * the four side faces, pressed at their near edges, cancel. */
+        double v1[3], d = distance[i], jx = -400 * ((i == 0 ? 0 : 1 / (d * d)) + 1 / ((d + 2) * (d + 2)));
         assert_int_equal(npsoff_object_get(env, id, NPSOFF_WORLD_LINEAR_VELOCITY, v1), NPSOFF_OK);
-        assert_memory_equal(v0, v1, sizeof v0);
+        near(v1[0], v0[0] + jx / mass, 1e-12, "the body's push");
+        near(v1[1], v0[1], 1e-13, "no push across");
+        near(v1[2], v0[2], 1e-13, "no push across");
         npsoff_env_destroy(env);
     }
 }
@@ -213,10 +219,10 @@ static void test_threshold_edges(void **state) {
 
 /* ---- shards ---- */
 
+/* Its inertia is computed, the thin shell of its polygons: a body that is all skin. */
 static const char polygons_off[] =
     UNITS "defphysics\n"
           "    mass_amount 4.0\n"
-          "    inertia 1 1 1 0 0 0\n"
           "defend\n"
           "setthreshold break 0 bend 0\n"
           /* a triangle, a square, a regular hexagon and a regular octagon, far apart */
@@ -273,13 +279,15 @@ static void test_shard_counts_and_mass(void **state) {
     for (int p = 0; p < 4; p++) {
         assert_int_equal(count[p], expect[p]);
         near(area[p], areas[p], 1e-12, "area kept");
-        near(mass[p], 4 * areas[p] / total_area, 1e-12, "mass share");
+        near(mass[p], 0.999 * 4 * areas[p] / total_area, 1e-12, "mass share");
     }
     double left;
     assert_int_equal(npsoff_object_mass(env, id, &left), NPSOFF_OK);
-    /* Everything broke: the object keeps its floor, 1e-3 of its mass; the shards carry it all. */
-    near(shard_mass, 4, 1e-12, "shards carry the mass");
-    near(left, 4e-3, 1e-15, "mass floor");
+    /* Everything broke: the shards carry the skin, 0.999 of the mass, and the object keeps its
+     * core, the rest: nothing is lost. */
+    near(shard_mass, 0.999 * 4, 1e-12, "shards carry the skin");
+    near(left, 4e-3, 1e-12, "the core");
+    near(left + shard_mass, 4, 1e-14, "mass kept");
     npsoff_geometry g;
     assert_int_equal(npsoff_object_geometry(env, id, &g), NPSOFF_OK);
     assert_int_equal(g.nbroken, 4);
@@ -331,8 +339,8 @@ static void test_shard_counts_and_mass(void **state) {
     npsoff_env_destroy(env);
 }
 
-/* The inertia of the cube's faces (plates of side 2, 1 kg) other than `skip`, about point c. */
-static void shell_inertia(int skip, const double c[3], double out[3][3]) {
+/* The inertia about c of the shell cube's faces other than `skip` (plates of side 2, mass m). */
+static void shell_inertia(int skip, double m, const double c[3], double out[3][3]) {
     static const double centre[6][3] = {{-1, 0, 0}, {0, -1, 0}, {0, 1, 0}, {0, 0, -1}, {0, 0, 1}, {1, 0, 0}};
     static const int axis[6] = {0, 1, 1, 2, 2, 0};
     memset(out, 0, 9 * sizeof(double));
@@ -342,17 +350,321 @@ static void shell_inertia(int skip, const double c[3], double out[3][3]) {
         double dd = d[0] * d[0] + d[1] * d[1] + d[2] * d[2];
         for (int i = 0; i < 3; i++) {
             /* A square plate of side a, mass m: m a^2 / 6 about its normal, m a^2 / 12 in plane. */
-            out[i][i] += i == axis[f] ? 4.0 / 6 : 4.0 / 12;
+            out[i][i] += m * (i == axis[f] ? 4.0 / 6 : 4.0 / 12);
             for (int j = 0; j < 3; j++)
-                out[i][j] += (i == j ? dd : 0) - d[i] * d[j];
+                out[i][j] += m * ((i == j ? dd : 0) - d[i] * d[j]);
         }
     }
 }
 
-/* Breaking the +X face of the shell cube leaves five faces: 5 kg, the centre of mass at
- * (-0.2, 0, 0), and exactly their inertia about it.  The body spinning about Z, its new centre
- * moves as that point of the body did; momentum before plus the blast's impulses is momentum
- * after (the body's plus the shards'). */
+/* ---- the pressure law, written again here (docs/deforming.md section 1) ---- */
+
+static void vsub(const double a[3], const double b[3], double out[3]) {
+    for (int k = 0; k < 3; k++)
+        out[k] = a[k] - b[k];
+}
+static double vdot(const double a[3], const double b[3]) { return a[0] * b[0] + a[1] * b[1] + a[2] * b[2]; }
+static void vcross(const double a[3], const double b[3], double out[3]) {
+    double x = a[1] * b[2] - a[2] * b[1], y = a[2] * b[0] - a[0] * b[2], z = a[0] * b[1] - a[1] * b[0];
+    out[0] = x, out[1] = y, out[2] = z;
+}
+
+/* The point of segment ab nearest o. */
+static void nearest_on_segment(const double a[3], const double b[3], const double o[3], double out[3]) {
+    double ab[3], ao[3];
+    vsub(b, a, ab);
+    vsub(o, a, ao);
+    double t = vdot(ab, ab) > 0 ? vdot(ao, ab) / vdot(ab, ab) : 0;
+    t = t < 0 ? 0 : t > 1 ? 1 : t;
+    for (int k = 0; k < 3; k++)
+        out[k] = a[k] + t * ab[k];
+}
+
+/* The impulse a blast (M newtons at o, lasting tau) gives a convex planar polygon of n corners
+ * c, counter-clockwise about its unit normal nrm: |M| / max(d, 0.1)^2 times |n . u| times its
+ * area times tau, along the normal away from o, d to its nearest point; and its centroid. */
+static void law(const double (*c)[3], int n, const double nrm[3], const double o[3], double m, double tau,
+                double j[3], double centroid[3]) {
+    double rel[3], foot[3], q[3], area = 0, first[3] = {0, 0, 0};
+    vsub(o, c[0], rel);
+    double h = vdot(rel, nrm);
+    for (int k = 0; k < 3; k++)
+        foot[k] = o[k] - h * nrm[k];
+    bool inside = true;
+    for (int i = 0; i < n; i++) {
+        double e[3], f[3], x[3];
+        vsub(c[(i + 1) % n], c[i], e);
+        vsub(foot, c[i], f);
+        vcross(e, f, x);
+        if (vdot(x, nrm) < 0) inside = false;
+    }
+    if (inside) {
+        memcpy(q, foot, sizeof q);
+    } else {
+        double best = INFINITY;
+        for (int i = 0; i < n; i++) {
+            double p[3], dp[3];
+            nearest_on_segment(c[i], c[(i + 1) % n], o, p);
+            vsub(p, o, dp);
+            if (sqrt(vdot(dp, dp)) < best) best = sqrt(vdot(dp, dp)), memcpy(q, p, sizeof q);
+        }
+    }
+    for (int i = 1; i + 1 < n; i++) {
+        double e1[3], e2[3], x[3];
+        vsub(c[i], c[0], e1);
+        vsub(c[i + 1], c[0], e2);
+        vcross(e1, e2, x);
+        double a = 0.5 * vdot(x, nrm);
+        area += a;
+        for (int k = 0; k < 3; k++)
+            first[k] += a * (c[0][k] + c[i][k] + c[i + 1][k]) / 3;
+    }
+    for (int k = 0; k < 3; k++)
+        centroid[k] = first[k] / area;
+    double u[3];
+    vsub(q, o, u);
+    double dist = sqrt(vdot(u, u)), dd = dist > 0.1 ? dist : 0.1;
+    for (int k = 0; k < 3; k++)
+        u[k] = dist > 0 ? u[k] / dist : -nrm[k];
+    double nu = vdot(nrm, u), size = fabs(m) / (dd * dd) * fabs(nu) * area * tau;
+    for (int k = 0; k < 3; k++)
+        j[k] = size * (nu <= 0 ? -nrm[k] : nrm[k]);
+}
+
+/* Momentum of the body and every shard: mass, first moment (mass x centre), linear momentum
+ * and angular momentum about the world origin, the body's spin R I w included. */
+typedef struct totals {
+    double mass, first[3], p[3], l[3];
+} totals;
+
+static totals totals_of(const npsoff_env *env, npsoff_object_id id) {
+    totals t;
+    memset(&t, 0, sizeof t);
+    double m, c[3], v[3], w[3], inertia[3][3], q[4], iw[3], spin[3], cv[3];
+    assert_int_equal(npsoff_object_mass(env, id, &m), NPSOFF_OK);
+    assert_int_equal(npsoff_object_get(env, id, NPSOFF_WORLD_CENTER_OF_MASS, c), NPSOFF_OK);
+    assert_int_equal(npsoff_object_get(env, id, NPSOFF_WORLD_LINEAR_VELOCITY, v), NPSOFF_OK);
+    assert_int_equal(npsoff_object_get(env, id, NPSOFF_ANGULAR_VELOCITY, w), NPSOFF_OK);
+    assert_int_equal(npsoff_object_inertia(env, id, inertia), NPSOFF_OK);
+    assert_int_equal(npsoff_object_get_quaternion(env, id, q), NPSOFF_OK);
+    for (int i = 0; i < 3; i++)
+        iw[i] = inertia[i][0] * w[0] + inertia[i][1] * w[1] + inertia[i][2] * w[2];
+    /* R iw, R = R(q) */
+    double qw = q[0], x = q[1], y = q[2], z = q[3];
+    double r[3][3] = {{1 - 2 * (y * y + z * z), 2 * (x * y - qw * z), 2 * (x * z + qw * y)},
+                      {2 * (x * y + qw * z), 1 - 2 * (x * x + z * z), 2 * (y * z - qw * x)},
+                      {2 * (x * z - qw * y), 2 * (y * z + qw * x), 1 - 2 * (x * x + y * y)}};
+    for (int i = 0; i < 3; i++)
+        spin[i] = r[i][0] * iw[0] + r[i][1] * iw[1] + r[i][2] * iw[2];
+    vcross(c, v, cv);
+    t.mass = m;
+    for (int k = 0; k < 3; k++) {
+        t.first[k] = m * c[k];
+        t.p[k] = m * v[k];
+        t.l[k] = spin[k] + m * cv[k];
+    }
+    npsoff_shard_view sv;
+    assert_int_equal(npsoff_env_shards(env, &sv), NPSOFF_OK);
+    for (size_t i = 0; i < sv.count; i++) {
+        double sp[3] = {sv.px[i], sv.py[i], sv.pz[i]}, svv[3] = {sv.vx[i], sv.vy[i], sv.vz[i]}, x2[3];
+        vcross(sp, svv, x2);
+        t.mass += sv.mass[i];
+        for (int k = 0; k < 3; k++) {
+            t.first[k] += sv.mass[i] * sp[k];
+            t.p[k] += sv.mass[i] * svv[k];
+            t.l[k] += sv.mass[i] * x2[k];
+        }
+    }
+    return t;
+}
+
+/* The tensor is one a body can have: what npsoff_object_set_inertia accepts. */
+static void expect_possible(const npsoff_env *env, npsoff_object_id id) {
+    double inertia[3][3];
+    assert_int_equal(npsoff_object_inertia(env, id, inertia), NPSOFF_OK);
+    npsoff_env *scratch = NULL;
+    assert_int_equal(npsoff_env_create(NULL, &scratch), NPSOFF_OK);
+    npsoff_object_def d = npsoff_object_default_def();
+    npsoff_object_id o;
+    assert_int_equal(npsoff_env_add_object(scratch, &d, &o), NPSOFF_OK);
+    if (npsoff_object_set_inertia(scratch, o, (const double(*)[3])inertia) != NPSOFF_OK)
+        fail_msg("the tensor left is impossible: %s", npsoff_runtime_error());
+    npsoff_env_destroy(scratch);
+}
+
+/* Fires an explosion and checks it against the law: mass and centre of mass of body and shards
+ * are kept (to 1e-12), and their linear and angular momentum change by the impulses the law
+ * gives each polygon that did not break (the body takes it, at the polygon's centroid), each
+ * shard it made and each shard already flying (at the shard's centroid).  All in the world. */
+static npsoff_explosion_report explode_checked(npsoff_env *env, npsoff_object_id id, const double o[3],
+                                               double m) {
+    const double tau = 0.1;
+    totals before = totals_of(env, id);
+    npsoff_geometry g;
+    assert_int_equal(npsoff_object_geometry(env, id, &g), NPSOFF_OK);
+    bool was_broken[64] = {false};
+    assert_true(g.npolygons <= 64);
+    for (size_t p = 0; p < g.npolygons; p++)
+        was_broken[p] = g.state && g.state[p] == NPSOFF_POLYGON_BROKEN;
+    double mx[16];
+    assert_int_equal(npsoff_object_matrix(env, id, mx), NPSOFF_OK);
+    double j[3] = {0, 0, 0}, l[3] = {0, 0, 0};
+    /* the shards flying before */
+    npsoff_shard_view sv;
+    assert_int_equal(npsoff_env_shards(env, &sv), NPSOFF_OK);
+    size_t old = sv.count;
+    for (size_t i = 0; i < old; i++) {
+        double tri[3][3], js[3], cs[3], x[3];
+        memcpy(tri, &sv.triangles[9 * i], sizeof tri);
+        law((const double(*)[3])tri, 3, &sv.normals[3 * i], o, m, tau, js, cs);
+        double c[3] = {sv.px[i], sv.py[i], sv.pz[i]};
+        vcross(c, js, x);
+        for (int k = 0; k < 3; k++)
+            j[k] += js[k], l[k] += x[k];
+    }
+    npsoff_explosion_def e = npsoff_explosion_default_def();
+    memcpy(e.origin, o, sizeof e.origin);
+    e.magnitude = m;
+    npsoff_explosion_report r;
+    assert_int_equal(npsoff_env_explode(env, &e, &r), NPSOFF_OK);
+    assert_int_equal(npsoff_object_geometry(env, id, &g), NPSOFF_OK);
+    /* the polygons the body kept */
+    for (size_t p = 0; p < g.npolygons; p++) {
+        if (was_broken[p] || (g.state && g.state[p] == NPSOFF_POLYGON_BROKEN)) continue;
+        const npsoff_polygon *poly = &g.polygons[p];
+        double c[8][3], nrm[3], jp[3], cp[3], x[3];
+        assert_true(poly->count <= 8);
+        for (uint32_t i = 0; i < poly->count; i++) {
+            const double *v = g.vertices[g.corners[poly->first + i]];
+            for (int k = 0; k < 3; k++)
+                c[i][k] = mx[k] * v[0] + mx[4 + k] * v[1] + mx[8 + k] * v[2] + mx[12 + k];
+        }
+        for (int k = 0; k < 3; k++)
+            nrm[k] = mx[k] * poly->normal[0] + mx[4 + k] * poly->normal[1] + mx[8 + k] * poly->normal[2];
+        law((const double(*)[3])c, (int)poly->count, nrm, o, m, tau, jp, cp);
+        vcross(cp, jp, x);
+        for (int k = 0; k < 3; k++)
+            j[k] += jp[k], l[k] += x[k];
+    }
+    /* the shards it made */
+    assert_int_equal(npsoff_env_shards(env, &sv), NPSOFF_OK);
+    assert_int_equal(sv.count, old + r.shards_made);
+    for (size_t i = old; i < sv.count; i++) {
+        double tri[3][3], js[3], cs[3], x[3];
+        memcpy(tri, &sv.triangles[9 * i], sizeof tri);
+        law((const double(*)[3])tri, 3, &sv.normals[3 * i], o, m, tau, js, cs);
+        double c[3] = {sv.px[i], sv.py[i], sv.pz[i]};
+        vcross(c, js, x);
+        for (int k = 0; k < 3; k++)
+            j[k] += js[k], l[k] += x[k];
+    }
+    totals after = totals_of(env, id);
+    near(after.mass, before.mass, 1e-12 * before.mass, "mass of body and shards");
+    double pscale = 1, lscale = 1, fscale = 1; /* (absolute below 1) */
+    for (int k = 0; k < 3; k++) {
+        fscale = fmax(fscale, fabs(before.first[k]));
+        pscale = fmax(pscale, fmax(fabs(before.p[k]), fabs(j[k])));
+        lscale = fmax(lscale, fmax(fabs(before.l[k]), fabs(l[k])));
+    }
+    /* An angular momentum's rounding is a momentum's times the lengths in play. */
+    lscale = fmax(lscale, pscale * (fscale / before.mass + 10));
+    for (int k = 0; k < 3; k++) {
+        near(after.first[k], before.first[k], 1e-12 * fscale, "centre of mass of body and shards");
+        near(after.p[k], before.p[k] + j[k], 1e-12 * pscale, "linear momentum");
+        near(after.l[k], before.l[k] + l[k], 1e-12 * lscale, "angular momentum");
+    }
+    expect_possible(env, id);
+    return r;
+}
+
+/* An 8000 kg solid cube (side 2 m, density 1000: the inertia of the solid, computed), every
+ * face breaking at 2000 N/m^2 and bending at 500, moving, turned and spinning, is blown apart
+ * a face or two at a time, and in the end wholly.  Before: a face took 1/6 of the mass (a shell
+ * share) off a solid's tensor, and after a few breaks the tensor was impossible and the
+ * angular momentum jumped by 0.6-10 %.  Now each break keeps mass, centre of mass and both
+ * momenta (less the law's impulses) to 1e-12, the tensor stays possible, and a face of the
+ * solid weighs its skin's share: 0.999 x 0.6 M / 6 = 799.2 kg. */
+static const char solid_cube[] = UNITS "defphysics\n    density 1000\n%s"
+                                       "defend\n"
+                                       "%s"
+                                       "defpoly -1 0 0 4  -1 -1 -1  -1 -1 1  -1 1 1  -1 1 -1\n"
+                                       "defpoly 0 -1 0 4  -1 -1 -1  1 -1 -1  1 -1 1  -1 -1 1\n"
+                                       "defpoly 0 1 0 4  -1 1 -1  -1 1 1  1 1 1  1 1 -1\n"
+                                       "defpoly 0 0 -1 4  -1 -1 -1  -1 1 -1  1 1 -1  1 -1 -1\n"
+                                       "defpoly 0 0 1 4  -1 -1 1  1 -1 1  1 1 1  -1 1 1\n"
+                                       "defpoly 1 0 0 4  1 -1 -1  1 1 -1  1 1 1  1 -1 1\n";
+
+#define THRESHOLDS "setthreshold break 2000 bend 500\n"
+
+static void world_point(const npsoff_env *env, npsoff_object_id id, double x, double y, double z,
+                        double out[3]) {
+    double m[16];
+    assert_int_equal(npsoff_object_matrix(env, id, m), NPSOFF_OK);
+    for (int k = 0; k < 3; k++)
+        out[k] = m[k] * x + m[4 + k] * y + m[8 + k] * z + m[12 + k];
+}
+
+static void test_conservation_through_breaks(void **state) {
+    (void)state;
+    char text[sizeof solid_cube + 64];
+    snprintf(text, sizeof text, solid_cube, "", THRESHOLDS);
+    npsoff_env_def ed = npsoff_env_default_def();
+    ed.threads = 1;
+    ed.shard_max_edge = 0.8;
+    npsoff_env *env = NULL;
+    assert_int_equal(npsoff_env_create(&ed, &env), NPSOFF_OK);
+    npsoff_object_id id = add_ir(env, compile(text));
+    double mass, inertia[3][3];
+    assert_int_equal(npsoff_object_mass(env, id, &mass), NPSOFF_OK);
+    assert_int_equal(npsoff_object_inertia(env, id, inertia), NPSOFF_OK);
+    near(mass, 8000, 1e-9, "a solid 2 m cube of density 1000");
+    near(inertia[0][0], 8000 * 8.0 / 12, 1e-8, "its solid inertia");
+    const double at[3] = {10, 5, -3}, turn[3] = {0.3, 0.5, -0.2}, v[3] = {1, 2, -0.5},
+                 w[3] = {0.3, -0.7, 1.1};
+    assert_int_equal(npsoff_object_set(env, id, NPSOFF_POSITION, at), NPSOFF_OK);
+    assert_int_equal(npsoff_object_set(env, id, NPSOFF_ORIENTATION, turn), NPSOFF_OK);
+    assert_int_equal(npsoff_object_set(env, id, NPSOFF_WORLD_LINEAR_VELOCITY, v), NPSOFF_OK);
+    assert_int_equal(npsoff_object_set(env, id, NPSOFF_ANGULAR_VELOCITY, w), NPSOFF_OK);
+    /* blasts at points of the object frame, a few steps apart */
+    static const double blasts[][4] = {
+        {2.2, 0.3, -0.2, 3000},  /* +X breaks (2083 N/m^2), four sides bend */
+        {-0.1, 2.5, 0.4, 5000},  /* +Y breaks */
+        {0.2, -0.3, -2.4, 4000}, /* -Z breaks */
+        {0.1, 0.2, 0.3, 2500},   /* from inside: some break, some bend */
+        {0, 0, 0, 1e7},          /* everything left breaks */
+    };
+    size_t broke = 0;
+    for (size_t b = 0; b < sizeof blasts / sizeof blasts[0]; b++) {
+        double o[3];
+        world_point(env, id, blasts[b][0], blasts[b][1], blasts[b][2], o);
+        npsoff_explosion_report r = explode_checked(env, id, o, blasts[b][3]);
+        if (b < 3) assert_int_equal(r.broke, 1);
+        if (b == 0) assert_int_equal(r.bent, 4);
+        broke += r.broke;
+        if (b == 0) {
+            /* a face of the solid: its share of the skin, 0.999 x 0.6 x 8000 / 6 */
+            npsoff_shard_view sv;
+            assert_int_equal(npsoff_env_shards(env, &sv), NPSOFF_OK);
+            double face = 0;
+            for (size_t i = 0; i < sv.count; i++)
+                face += sv.mass[i];
+            near(face, 799.2, 1e-8, "a face of the solid cube");
+        }
+        steps(env, 7, 0.01);
+    }
+    assert_int_equal(broke, 6);
+    /* All six faces gone: the core is left, 8000 - 4795.2 kg, a body with a possible tensor. */
+    assert_int_equal(npsoff_object_mass(env, id, &mass), NPSOFF_OK);
+    near(mass, 8000 - 0.999 * 0.6 * 8000, 1e-8, "the core");
+    expect_possible(env, id);
+    npsoff_env_destroy(env);
+}
+
+/* The shell cube spinning about Z loses its +X face (FACE kg, its area share of a skin of
+ * 0.999 x 6 kg): what is left is five faces, the core (a shell of 0.006 kg, the same shape) and
+ * the broken face's two triangles' own spin (the shards fly as points and leave it), its centre
+ * at -FACE / (6 - FACE) on X; the centre moves as that point of the body did, plus the push of
+ * the faces that did not break. */
 static void test_mass_properties_after_break(void **state) {
     (void)state;
     npsoff_env *env = env_new(NPSOFF_INTEGRATOR_RK4);
@@ -361,80 +673,175 @@ static void test_mass_properties_after_break(void **state) {
     assert_int_equal(npsoff_object_set(env, id, NPSOFF_ANGULAR_VELOCITY, w), NPSOFF_OK);
     double origin0[3];
     assert_int_equal(npsoff_object_get(env, id, NPSOFF_POSITION, origin0), NPSOFF_OK);
-    npsoff_explosion_report r = explode_at(env, 2, 0, 0, 1000);
+    npsoff_explosion_report r = explode_checked(env, id, (const double[3]){2, 0, 0}, 1000);
     assert_int_equal(r.broke, 1);
-    double mass, com[3], inertia[3][3], want[3][3], v[3], origin[3];
+    double mass, com[3], inertia[3][3], want[3][3], v[3], origin[3], wnow[3];
     assert_int_equal(npsoff_object_mass(env, id, &mass), NPSOFF_OK);
     assert_int_equal(npsoff_object_get(env, id, NPSOFF_CENTER_OF_MASS, com), NPSOFF_OK);
     assert_int_equal(npsoff_object_inertia(env, id, inertia), NPSOFF_OK);
     assert_int_equal(npsoff_object_get(env, id, NPSOFF_WORLD_LINEAR_VELOCITY, v), NPSOFF_OK);
     assert_int_equal(npsoff_object_get(env, id, NPSOFF_POSITION, origin), NPSOFF_OK);
-    near(mass, 5, 1e-14, "mass");
-    near(com[0], -0.2, 1e-15, "com x");
+    assert_int_equal(npsoff_object_get(env, id, NPSOFF_ANGULAR_VELOCITY, wnow), NPSOFF_OK);
+    near(mass, 6 - FACE, 1e-13, "mass");
+    near(com[0], -FACE / (6 - FACE), 1e-14, "com x");
     near(com[1], 0, 1e-15, "com y");
     near(com[2], 0, 1e-15, "com z");
-    shell_inertia(5, com, want);
-    for (int i = 0; i < 3; i++)
-        for (int j = 0; j < 3; j++)
-            near(inertia[i][j], want[i][j], 1e-13, "inertia");
-    /* The origin stays; the centre's velocity is omega x (-0.2, 0, 0) = (0, -0.2, 0). */
-    assert_memory_equal(origin, origin0, sizeof origin);
-    near(v[0], 0, 1e-16, "v x");
-    near(v[1], -0.2, 1e-15, "v y");
-    near(v[2], 0, 1e-16, "v z");
+    /* five faces, the core and the shards' spin, about the new centre */
+    shell_inertia(5, FACE, com, want);
+    const double core = 6 - 6 * FACE, cc = com[0] * com[0];
+    for (int i = 0; i < 3; i++) {
+        want[i][i] += core * (20.0 / 3 / 6) + core * (cc - (i == 0 ? cc : 0));
+    }
     npsoff_shard_view sv;
     assert_int_equal(npsoff_env_shards(env, &sv), NPSOFF_OK);
     assert_int_equal(sv.count, 2);
-    double p[3] = {mass * v[0], mass * v[1], mass * v[2]}, impulse = 0;
-    for (size_t i = 0; i < sv.count; i++) {
-        p[0] += sv.mass[i] * sv.vx[i], p[1] += sv.mass[i] * sv.vy[i], p[2] += sv.mass[i] * sv.vz[i];
-        /* Each half of the face is pressed at its own nearest point: 1000 / d^2 times its area
-         * (2 m^2) times 0.1 s, inwards; the centre of the face is on both halves' diagonal. */
-        impulse -= 1000.0 * 2 * 0.1;
+    for (size_t s = 0; s < sv.count; s++) {
+        const double *t = &sv.triangles[9 * s];
+        double c[3] = {sv.px[s], sv.py[s], sv.pz[s]}, own[3][3] = {{0}};
+        for (int k = 0; k < 3; k++)
+            for (int i = 0; i < 3; i++)
+                for (int j = 0; j < 3; j++)
+                    own[i][j] += (t[3 * k + i] - c[i]) * (t[3 * k + j] - c[j]) * sv.mass[s] / 12;
+        double tr = own[0][0] + own[1][1] + own[2][2];
+        for (int i = 0; i < 3; i++)
+            for (int j = 0; j < 3; j++)
+                want[i][j] += (i == j ? tr : 0) - own[i][j];
     }
-    near(p[0], impulse, 1e-10, "momentum x");
-    near(p[1], 0, 1e-12, "momentum y");
-    near(p[2], 0, 1e-12, "momentum z");
+    for (int i = 0; i < 3; i++)
+        for (int j = 0; j < 3; j++)
+            near(inertia[i][j], want[i][j], 1e-13, "inertia");
+    /* The origin stays; the centre's velocity is omega x (cx, 0, 0) = (0, cx, 0), plus the
+     * -X face's push: 1000 / 3^2 x 4 m^2 x 0.1 s along -X (the side faces cancel). */
+    assert_memory_equal(origin, origin0, sizeof origin);
+    near(v[0], -400.0 / 9 / mass, 1e-14, "v x");
+    near(v[1], com[0], 1e-15, "v y");
+    near(v[2], 0, 1e-16, "v z");
+    near(wnow[2], 1, 1e-15, "no turn: the pushes have no moment");
     npsoff_env_destroy(env);
 }
 
-/* Whatever the object's tensor, the broken polygon's share comes off as a plate where it was.
- * A solid cube (inertia computed from the closed surface, m a^2 / 6 = 4) keeps a positive
- * definite tensor: 4 less the plate about the old centre, moved to the new one.  A stated
- * tensor smaller than the plate (1 kg m^2) would not, so it keeps its shape, scaled by the mass
- * ratio 5/6. */
+/* A blast moves an unbreakable body: a cube of 8000 kg with no thresholds, at rest, takes the
+ * law's impulse from every face, through its centre of mass and about it (explode_checked).
+ * Before, 1e9 N left it at rest. */
+static void test_blast_moves_body(void **state) {
+    (void)state;
+    const double blasts[][4] = {{3, 0.5, 0.2, 1e9}, {-2, -4, 1.3, -1e9}, {0.3, 0.2, -0.1, 5e8}};
+    for (size_t b = 0; b < 3; b++) {
+        char text[sizeof solid_cube + 64];
+        /* the solid cube of the test above with no thresholds (nothing breaks or bends) and its
+         * centre of mass off the middle, so that the faces' pushes, each through its centroid
+         * along its normal, have arms about it */
+        snprintf(text, sizeof text, solid_cube, "    mass_center 0.3 -0.2 0.1\n", "");
+        npsoff_env *env = env_new(NPSOFF_INTEGRATOR_RK4);
+        npsoff_object_id id = add_ir(env, compile(text));
+        double o[3] = {blasts[b][0], blasts[b][1], blasts[b][2]};
+        npsoff_explosion_report r = explode_checked(env, id, o, blasts[b][3]);
+        assert_int_equal(r.broke + r.bent, 0);
+        assert_int_equal(r.pushed, 6);
+        double v[3], w[3];
+        assert_int_equal(npsoff_object_get(env, id, NPSOFF_WORLD_LINEAR_VELOCITY, v), NPSOFF_OK);
+        assert_int_equal(npsoff_object_get(env, id, NPSOFF_ANGULAR_VELOCITY, w), NPSOFF_OK);
+        assert_true(fabs(v[0]) + fabs(v[1]) + fabs(v[2]) > 1);               /* it moves, and */
+        if (b < 2) assert_true(fabs(w[0]) + fabs(w[1]) + fabs(w[2]) > 1e-3); /* turns */
+        npsoff_env_destroy(env);
+    }
+}
+
+/* The extremes of a blast's magnitude.  Infinite or NaN: refused, saying so.  Huge but finite
+ * (1.7e308, the largest double, its negative): the pressure saturates at the largest finite
+ * value, which never reaches an unset (infinite) threshold, so a body with no thresholds is
+ * only pushed (before, 1.7e308 broke polygons that have no threshold), and its new state is
+ * finite; with a finite threshold the polygon breaks and its shards fly at finite speeds.  A
+ * blast on a polygon (distance zero) presses it with |M| / 0.1^2. */
+static void test_blast_extremes(void **state) {
+    (void)state;
+    char text[sizeof solid_cube + 64];
+    snprintf(text, sizeof text, solid_cube, "", "");
+    const double huge[] = {1.7e308, DBL_MAX, -1.7e308, -DBL_MAX};
+    for (size_t i = 0; i < 4; i++) {
+        npsoff_env *env = env_new(NPSOFF_INTEGRATOR_RK4);
+        npsoff_object_id id = add_ir(env, compile(text));
+        npsoff_explosion_report r = explode_at(env, 1.05, 0.2, 0, huge[i]);
+        expect_report(&r, 1, 0, 0, 6, 0, 0);
+        double v[3], w[3];
+        assert_int_equal(npsoff_object_get(env, id, NPSOFF_WORLD_LINEAR_VELOCITY, v), NPSOFF_OK);
+        assert_int_equal(npsoff_object_get(env, id, NPSOFF_ANGULAR_VELOCITY, w), NPSOFF_OK);
+        for (int k = 0; k < 3; k++)
+            assert_true(isfinite(v[k]) && isfinite(w[k]));
+        assert_true(v[0] < -1e300); /* pushed hard, away from the blast */
+        npsoff_env_destroy(env);
+    }
+    /* With thresholds, the same blast breaks what it reaches, at finite speeds. */
+    snprintf(text, sizeof text, solid_cube, "", THRESHOLDS);
+    npsoff_env *env = env_new(NPSOFF_INTEGRATOR_RK4);
+    add_ir(env, compile(text));
+    npsoff_explosion_report r = explode_at(env, 1.05, 0.2, 0, 1.7e308);
+    assert_int_equal(r.broke, 6);
+    npsoff_shard_view sv;
+    assert_int_equal(npsoff_env_shards(env, &sv), NPSOFF_OK);
+    for (size_t i = 0; i < sv.count; i++)
+        assert_true(isfinite(sv.vx[i]) && isfinite(sv.vy[i]) && isfinite(sv.vz[i]));
+    /* ... and a second one pushes those shards, still finitely. */
+    r = explode_at(env, -3, 0, 0, -DBL_MAX);
+    assert_int_equal(r.shards_pushed, sv.count);
+    assert_int_equal(npsoff_env_shards(env, &sv), NPSOFF_OK);
+    for (size_t i = 0; i < sv.count; i++)
+        assert_true(isfinite(sv.vx[i]) && isfinite(sv.vy[i]) && isfinite(sv.vz[i]));
+    npsoff_explosion_def e = npsoff_explosion_default_def();
+    e.magnitude = INFINITY;
+    assert_int_equal(npsoff_env_explode(env, &e, &r), NPSOFF_ERR_ARGUMENT);
+    assert_non_null(strstr(npsoff_runtime_error(), "explosion magnitude inf N"));
+    e.magnitude = -INFINITY;
+    assert_int_equal(npsoff_env_explode(env, &e, &r), NPSOFF_ERR_ARGUMENT);
+    e.magnitude = NAN;
+    assert_int_equal(npsoff_env_explode(env, &e, &r), NPSOFF_ERR_ARGUMENT);
+    assert_non_null(strstr(npsoff_runtime_error(), "explosion magnitude nan N"));
+    npsoff_env_destroy(env);
+    /* Zero distance: the blast at the +X face's centre presses it with 1000 / 0.01 N/m^2,
+     * face on, inwards (explode_checked holds the body to the law). */
+    snprintf(text, sizeof text, solid_cube, "", "");
+    env = env_new(NPSOFF_INTEGRATOR_RK4);
+    npsoff_object_id id = add_ir(env, compile(text));
+    explode_checked(env, id, (const double[3]){1, 0, 0}, 1000);
+    double v[3], m;
+    assert_int_equal(npsoff_object_get(env, id, NPSOFF_WORLD_LINEAR_VELOCITY, v), NPSOFF_OK);
+    assert_int_equal(npsoff_object_mass(env, id, &m), NPSOFF_OK);
+    /* +X: 1e5 x 4 x 0.1 inwards; -X at 2 m: 250 x 4 x 0.1; the sides cancel */
+    near(v[0], -(1e5 + 250) * 0.4 / m, 1e-12, "pressed at zero distance");
+    npsoff_env_destroy(env);
+}
+
+/* A stated tensor more compact than a shell of the cube's faces (1 kg m^2 about each axis, for
+ * 6 kg) admits a lighter skin: S = 0.5 E less mu (5/9) E stays semi-definite up to mu = 0.9 kg,
+ * so a face weighs 0.999 x 0.9 / 6.  Whatever the tensor, a break leaves a possible one and
+ * keeps the momenta (explode_checked). */
 static void test_inertia_of_other_bodies(void **state) {
     (void)state;
     static const char solid[] = UNITS "defphysics\n    mass_amount 6.0\n%s"
                                       "defend\n"
+                                      "setthreshold break 0 bend 0\n"
                                       "defpoly -1 0 0 4  -1 -1 -1  -1 -1 1  -1 1 1  -1 1 -1\n"
                                       "defpoly 0 -1 0 4  -1 -1 -1  1 -1 -1  1 -1 1  -1 -1 1\n"
                                       "defpoly 0 1 0 4  -1 1 -1  -1 1 1  1 1 1  1 1 -1\n"
                                       "defpoly 0 0 -1 4  -1 -1 -1  -1 1 -1  1 1 -1  1 -1 -1\n"
                                       "defpoly 0 0 1 4  -1 -1 1  1 -1 1  1 1 1  -1 1 1\n"
-                                      "setthreshold break 0 bend 0\n"
                                       "defpoly 1 0 0 4  1 -1 -1  1 1 -1  1 1 1  1 -1 1\n";
     for (int stated = 0; stated < 2; stated++) {
         char text[sizeof solid + 64];
         snprintf(text, sizeof text, solid, stated ? "    inertia 1 1 1 0 0 0\n" : "");
         npsoff_env *env = env_new(NPSOFF_INTEGRATOR_RK4);
         npsoff_object_id id = add_ir(env, compile(text));
-        double before[3][3], after[3][3], mass;
+        const double w[3] = {0.4, -1, 0.7};
+        assert_int_equal(npsoff_object_set(env, id, NPSOFF_ANGULAR_VELOCITY, w), NPSOFF_OK);
+        double before[3][3], mass;
         assert_int_equal(npsoff_object_inertia(env, id, before), NPSOFF_OK);
         near(before[0][0], stated ? 1 : 6.0 * 4 / 6, 1e-12, "inertia before");
-        npsoff_explosion_report r = explode_at(env, 2, 0, 0, 1);
-        assert_int_equal(r.broke, 1);
+        /* the blast of magnitude 0 breaks every face (thresholds 0) without a push */
+        npsoff_explosion_report r = explode_checked(env, id, (const double[3]){2, 0, 0}, 0);
+        assert_int_equal(r.broke, 6);
         assert_int_equal(npsoff_object_mass(env, id, &mass), NPSOFF_OK);
-        assert_int_equal(npsoff_object_inertia(env, id, after), NPSOFF_OK);
-        near(mass, 5, 1e-14, "mass");
-        /* The plate (1 kg, side 2, at x = 1) about the origin: 2/3, 4/3, 4/3; the shift of
-         * the centre by -0.2 along X takes 5 x 0.04 off Iyy and Izz. */
-        const double want[3] = {4 - 2.0 / 3, 4 - 4.0 / 3 - 0.2, 4 - 4.0 / 3 - 0.2};
-        for (int i = 0; i < 3; i++)
-            for (int j = 0; j < 3; j++) {
-                double w = stated ? before[i][j] * 5 / 6 : (i == j ? want[i] : 0);
-                near(after[i][j], w, 1e-12, stated ? "scaled inertia" : "solid less the plate");
-            }
+        /* solid: mu* = 0.6 M = 3.6 kg; stated: 0.9 kg */
+        near(mass, 6 - 0.999 * (stated ? 0.9 : 3.6), 1e-11, "the core left");
         npsoff_env_destroy(env);
     }
 }
@@ -517,12 +924,12 @@ static void test_shards_drag_and_bare_body(void **state) {
 /* ---- bending ---- */
 
 /* The +X face bent at 40 N/m^2 from 5 m: its point starts at 16 m/s inwards.  With the file's
- * constants (5 Hz natural frequency, damping ratio 0.05, for its 1 kg) the offset follows
+ * constants (5 Hz natural frequency, damping ratio 0.05, for its FACE kg) the offset follows
  * x(t) = v0 e^(-a t) sin(w_d t) / w_d; its zero crossings are pi / w_d apart and successive
  * peaks shrink by e^(-a pi / w_d); the corners never move. */
 static void test_bend_underdamped(void **state) {
     (void)state;
-    const double wn = 2 * PI * 5, zeta = 0.05, m = 1;
+    const double wn = 2 * PI * 5, zeta = 0.05, m = FACE;
     const double ks = m * wn * wn, kd = 2 * zeta * sqrt(ks * m);
     char extra[160];
     snprintf(extra, sizeof extra, "    bend_stiffness %.17g\n    bend_damping %.17g\n", ks, kd);
@@ -530,7 +937,7 @@ static void test_bend_underdamped(void **state) {
     npsoff_object_id id = add_ir(env, cube(extra));
     npsoff_explosion_report r = explode_at(env, 6, 0, 0, 1000);
     assert_int_equal(r.bent, 1);
-    const double a = kd / (2 * m), wd = sqrt(wn * wn - a * a), v0 = 16, dt = 0.001;
+    const double a = kd / (2 * m), wd = sqrt(wn * wn - a * a), v0 = 16 / FACE, dt = 0.001;
     double prev = 0, last_cross = -1, period_sum = 0;
     int crossings = 0;
     npsoff_geometry g;
@@ -567,7 +974,7 @@ static void test_bend_default_critical(void **state) {
     npsoff_env *env = env_new(NPSOFF_INTEGRATOR_RK4);
     npsoff_object_id id = add_ir(env, cube(""));
     explode_at(env, 6, 0, 0, 1000);
-    const double w = 2 * PI * 10, v0 = 16;
+    const double w = 2 * PI * 10, v0 = 16 / FACE;
     npsoff_geometry g;
     for (int k = 1; k <= 25; k++) {
         steps(env, 1, 0.01);
@@ -598,7 +1005,7 @@ static void test_bend_then_break(void **state) {
     npsoff_geometry g;
     assert_int_equal(npsoff_object_geometry(env, id, &g), NPSOFF_OK);
     assert_int_equal(g.nbends, 1);
-    near(g.bends[0].velocity[0], -32, 1e-12, "two impulses");
+    near(g.bends[0].velocity[0], -32 / FACE, 1e-12, "two impulses");
     r = explode_at(env, 2, 0, 0, 1000);
     assert_int_equal(r.broke, 1);
     assert_int_equal(npsoff_object_geometry(env, id, &g), NPSOFF_OK);
@@ -644,10 +1051,10 @@ static void test_local_force_fires(void **state) {
     npsoff_geometry g;
     assert_int_equal(npsoff_object_geometry(env, id, &g), NPSOFF_OK);
     near(g.bends[0].impact[0], 1, 1e-12, "impact in the object frame");
-    /* The first step moved the point: 40 N/m^2 x 4 m^2 x 0.05 s / 1 kg = 8 m/s inwards
+    /* The first step moved the point: 40 N/m^2 x 4 m^2 x 0.05 s / FACE kg = 8 / FACE m/s inwards
      * (object frame), critically damped at 10 Hz. */
     double w = 2 * PI * 10;
-    near(g.bends[0].offset[0], -8 * 0.01 * exp(-w * 0.01), 1e-12, "fired before the step");
+    near(g.bends[0].offset[0], -8 / FACE * 0.01 * exp(-w * 0.01), 1e-12, "fired before the step");
     for (int k = 2; k <= 4; k++) {
         steps(env, 1, 0.01);
         assert_false(npsoff_force_asleep(env, f));
@@ -1126,7 +1533,7 @@ static void test_out_of_memory(void **state) {
         if (st == NPSOFF_OK) {
             assert_int_equal(r.broke, 1);
             assert_int_equal(v.count, r.shards_made);
-            near(mass, 5, 1e-14, "mass");
+            near(mass, 6 - FACE, 1e-13, "mass");
         } else {
             assert_int_equal(st, NPSOFF_ERR_NOMEM);
             failures++;
@@ -1181,6 +1588,9 @@ int main(void) {
         cmocka_unit_test(test_shard_counts_and_mass),
         cmocka_unit_test(test_mass_properties_after_break),
         cmocka_unit_test(test_inertia_of_other_bodies),
+        cmocka_unit_test(test_conservation_through_breaks),
+        cmocka_unit_test(test_blast_moves_body),
+        cmocka_unit_test(test_blast_extremes),
         cmocka_unit_test(test_shards_fall),
         cmocka_unit_test(test_shards_drag_and_bare_body),
         cmocka_unit_test(test_bend_underdamped),

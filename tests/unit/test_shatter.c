@@ -4,6 +4,7 @@
  * (each polygon edge once, each diagonal once each way), their areas add up to the polygon's
  * to 1e-12, each is wound with the normal, and no two that share an edge are congruent.
  * Library memory goes through cmocka's checked allocator, so a leak fails the suite. */
+#include <float.h>
 #include <math.h>
 #include <stdbool.h>
 #include <stdint.h>
@@ -359,6 +360,37 @@ static void test_pressure_bounds(void **state) {
         exact += h.cosine == 1;
     }
     assert_true(exact > 0);
+}
+
+/* A finite magnitude whose pressure overflows saturates at the largest finite double: it never
+ * reaches an unset (infinite) threshold, and the shards of a polygon it breaks fly at finite
+ * speeds.  Before, 1.7e308 N at 0.1 m gave an infinite pressure that met an infinite threshold
+ * and broke the polygon; the extremes of sign and size all give the same. */
+static void test_pressure_saturates(void **state) {
+    (void)state;
+    static const double magnitudes[] = {1.7e308, DBL_MAX, -1.7e308, -DBL_MAX, 1e306};
+    for (size_t i = 0; i < sizeof magnitudes / sizeof magnitudes[0]; i++) {
+        shatter_blast b = blast_at(0.5, 0.5, 0.05, magnitudes[i]); /* 0.05 m: clamped to 0.1 */
+        shatter_hit h;
+        assert_int_equal(shatter_pressure(SQUARE, 4, UP, &b, &h), NPSOFF_OK);
+        assert_true(isfinite(h.incident) && isfinite(h.pressure));
+        if (fabs(magnitudes[i]) > 1.8e306) assert_true(h.incident == DBL_MAX);
+        assert_int_equal(shatter_classify(h.pressure, INFINITY, INFINITY), SHATTER_PUSH);
+        assert_int_equal(shatter_classify(h.pressure, DBL_MAX, INFINITY),
+                         h.pressure == DBL_MAX ? SHATTER_BREAK : SHATTER_PUSH);
+        shatter_def def = shatter_default_def();
+        def.blast = b;
+        def.mass = 1e-300; /* as light as it gets: the speeds overflow too */
+        shatter_shard *s = NULL;
+        size_t n = 0;
+        assert_int_equal(shatter_polygon(SQUARE, 4, UP, &def, &s, &n), NPSOFF_OK);
+        assert_true(n > 0);
+        for (size_t k = 0; k < n; k++)
+            for (int j = 0; j < 3; j++)
+                assert_true(isfinite(s[k].force[j]) && isfinite(s[k].impulse[j]) &&
+                            isfinite(s[k].velocity[j]));
+        offc_free(s);
+    }
 }
 
 static void test_classify(void **state) {
@@ -1070,6 +1102,7 @@ int main(void) {
         cmocka_unit_test(test_pressure_facing),
         cmocka_unit_test(test_pressure_clamp_and_errors),
         cmocka_unit_test(test_pressure_bounds),
+        cmocka_unit_test(test_pressure_saturates),
         cmocka_unit_test(test_classify),
         cmocka_unit_test(test_spiral_random_convex),
         cmocka_unit_test(test_spiral_regular),

@@ -691,9 +691,14 @@ static void test_explode_option(void **state) {
                              "shards 32 made, 0 pushed\n"
                              "offc: explosion '6,0,0,1000@0.02' at t=0.02 s: polygons 0 broke, 0 bent, 5 pushed, "
                              "0 refused; shards 0 made, 32 pushed\n");
-    /* The blast presses on polygons and shards, never on the body: it stays at rest. */
-    static const char rest[] = "0.05,cube,0,0,0,0,0,0,0,0,0,0,0,0\n";
-    assert_memory_equal(row(out, "0.05,cube"), rest, strlen(rest));
+    /* The blast presses on the body too, through what does not break: at 0.01 s it moves at the
+     * -X face's impulse (1000 N / 3^2 x 4 m^2 x 0.1 s) over what is left of its 6 kg (the +X
+     * face, 0.999 kg, flew off as shards, which took their own push); the side faces cancel. */
+    const char *r1 = row(out, "0.01,cube");
+    double vx = field(r1, 8);
+    if (!(fabs(vx - -400.0 / 9 / (6 - 0.999)) <= 1e-12)) fail_msg("vx %.17g", vx);
+    assert_true(fabs(field(r1, 9)) <= 1e-15 && fabs(field(r1, 10)) <= 1e-15);
+    assert_true(field(row(out, "0.05,cube"), 2) < field(r1, 2)); /* and keeps going */
     free(out), free(err);
     assert_int_equal(TCLI_RUN(NULL, &out, &err, "sim", cube, "--duration", "0.05", "--format", "json",
                               "--explode", "2,0,0,1000@0.01", "--explode", "1,2,3,4@9"),
