@@ -248,7 +248,9 @@ runtime-check: $(RTLIB)
 	@need=$$(comm -23 $(BUILD)/rt-undefined.txt $(BUILD)/rt-defined.txt | \
 	  grep -E '^(npsoff_|offc_|arena_|irb_|units_|grammar_|lang_|check_|ast_|lower_|compute_|ut_|yy|offc)' || true); \
 	if [ -n "$$need" ]; then echo "runtime-check: libnpsoffrt.a needs symbols it does not define:"; echo "$$need"; exit 1; fi
-	@echo "runtime-check: the runtime stands alone"
+	@bare=$$(grep -HnE 'return[[:space:]]+NPSOFF_ERR_' $(filter-out runtime/shatter.c runtime/spring.c runtime/pool.c,$(RUNTIME_SRC)) || true); \
+	if [ -n "$$bare" ]; then echo "runtime-check: a refusal without its detail (use rt_fail, runtime/error.c):"; echo "$$bare"; exit 1; fi
+	@echo "runtime-check: the runtime stands alone, and every refusal says why"
 
 # The paper's integration sample as a program (examples/runtime_demo.c): only include/npsoff/
 # is on its include path, as for any simulator; it fails the build if a call or outcome does.

@@ -57,7 +57,7 @@ bool offc_sym3_eigen(const double s[6], double values[3], double v[3][3]) {
     return settled;
 }
 
-offc_inertia_verdict offc_inertia_check(const double in[3][3], double tol, double moments[3]) {
+offc_inertia_verdict offc_inertia_check(const double in[3][3], double tol, double *moments) {
     double m[3] = {NAN, NAN, NAN};
     offc_inertia_verdict verdict = OFFC_INERTIA_OK;
     double scale = 0;

@@ -32,10 +32,10 @@ typedef enum offc_inertia_verdict {
  * the sum of the other two): then S = tr(I)/2 E - I, the second moment of the mass, is
  * positive semi-definite.  Both tests allow tol times the sum of the moments' magnitudes, for
  * rounding; a moment within that of zero (or not positive) is OFFC_INERTIA_DEGENERATE.  The
- * first failing test is the verdict, in the order of the enum.  moments (may be NULL) receives
+ * first failing test is the verdict, in the order of the enum.  moments (3 doubles, or NULL) gets
  * the principal moments of the symmetrised tensor, ascending, when they could be found (else
  * NaN). */
-offc_inertia_verdict offc_inertia_check(const double in[3][3], double tol, double moments[3]);
+offc_inertia_verdict offc_inertia_check(const double in[3][3], double tol, double *moments);
 
 /* Whether a verdict means that no body has the tensor (as opposed to OK or DEGENERATE). */
 static inline bool offc_inertia_impossible(offc_inertia_verdict v) {

@@ -160,7 +160,9 @@ static void primitive_props(const npsoff_primitive *p, mp_props *out) {
  * stated tensor must pass it outright (what passes here the runtime accepts); a computed one
  * may be degenerate (the geometry of a line-like body), which only the runtime refuses. */
 static bool inertia_possible(const npsoff_physics *ph, bool computed) {
-    offc_inertia_verdict v = offc_inertia_check(ph->inertia, OFFC_INERTIA_TOLERANCE, NULL);
+    double t[3][3];
+    memcpy(t, ph->inertia, sizeof t); /* (a copy: GCC's -Wstringop-overflow misreads the member) */
+    offc_inertia_verdict v = offc_inertia_check((const double(*)[3])t, OFFC_INERTIA_TOLERANCE, NULL);
     return computed ? !offc_inertia_impossible(v) : v == OFFC_INERTIA_OK;
 }
 

@@ -399,13 +399,13 @@ static double skin_density(const rt_object *o, const rt_deform *d, const npsoff_
     }
     /* A core is possible while its least eigenvalue is no lower than the body's own (a tensor
      * the rule accepted may be short of semi-definite by its tolerance) less rounding. */
-    const double mass = o->mass, floor = fmin(least_eigen(s), 0) - 1e-13 * half;
+    const double mass = o->mass, allowed = fmin(least_eigen(s), 0) - 1e-13 * half;
     double lo = 0, hi = mass;
     for (int i = 0; i < 64; i++) {
         double mu = 0.5 * (lo + hi), core[6], g = mu * mu / (mass - mu);
         for (int k = 0; k < 6; k++)
             core[k] = s[k] - mu * qbar[k] - g * dbar[at[k][0]] * dbar[at[k][1]];
-        if (least_eigen(core) >= floor)
+        if (least_eigen(core) >= allowed)
             lo = mu;
         else
             hi = mu;
