@@ -70,7 +70,8 @@ UNIT_BIN   := $(patsubst tests/unit/%.c,$(BUILD)/tests/%,$(UNIT_SRC))
 GOLDEN_BIN := $(BUILD)/tests/golden
 
 .PHONY: all demo check test unit golden golden-update asan fuzz fuzz-smoke bench deps \
-        install uninstall clean docs-check valgrind runtime-check runtime-demo
+        install uninstall clean docs-check docs-outputs docs-outputs-update valgrind runtime-check \
+        runtime-demo
 
 all: deps $(OFFC)
 
@@ -134,6 +135,8 @@ $(BUILD)/tests/test_roundtrip: $(OFFC)
 $(BUILD)/tests/test_sim: $(OFFC)
 $(BUILD)/tests/test_drive: $(OFFC)
 $(BUILD)/tests/test_refusals: $(OFFC)
+$(BUILD)/tests/test_commands: $(OFFC)
+$(BUILD)/tests/test_io: $(OFFC)
 
 $(GOLDEN_BIN): tests/golden/golden.c tests/unit/testutil.h
 	@mkdir -p $(dir $@)
@@ -152,6 +155,15 @@ golden-update: $(OFFC) $(GOLDEN_BIN)
 
 docs-check:
 	bash tests/check_docs.sh .
+
+# Every command README.md and the man page show, run and compared with what they show
+# (tests/check_outputs.sh says how blocks are marked).  docs-outputs-update rewrites README's
+# shown outputs from the current offc: review every changed line with git diff before committing.
+docs-outputs: $(OFFC)
+	bash tests/check_outputs.sh $(OFFC)
+
+docs-outputs-update: $(OFFC)
+	bash tests/check_outputs.sh --update $(OFFC)
 
 # The unit and golden suites again, built with AddressSanitizer and UndefinedBehaviorSanitizer.
 asan: deps
@@ -223,8 +235,8 @@ demo: all
 	$(OFFC) lint examples/
 	@echo "== offc info examples/su25.off  (what the compiler computed from the geometry)"
 	$(OFFC) info examples/su25.off
-	@echo "== offc normalise examples/auv.off --to si  (feet, lbf and slugs to SI; first lines)"
-	$(OFFC) normalise examples/auv.off --to si | sed -n '1,24p'
+	@echo "== offc normalise examples/auv.off --units=si  (feet, lbf and slugs to SI; first lines)"
+	$(OFFC) normalise examples/auv.off --units=si | sed -n '1,24p'
 	@echo "== offc lint tests/golden/paper_sample.off  (the paper's sample as printed: it fails)"
 	-$(OFFC) lint tests/golden/paper_sample.off
 	@echo "== offc sim examples/jet.off --gravity 9.80665 --duration 2 --every 50  (does it fly?)"
@@ -262,7 +274,7 @@ $(DEMO_BIN): examples/runtime_demo.c $(LIB) $(RTLIB)
 runtime-demo: deps $(DEMO_BIN)
 	$(DEMO_BIN) examples/jet.off $(BUILD)/examples/jet.offb
 
-check: deps all unit golden docs-check runtime-check runtime-demo asan valgrind fuzz-smoke
+check: deps all unit golden docs-check docs-outputs runtime-check runtime-demo asan valgrind fuzz-smoke
 	@echo "check: all suites passed"
 
 # ---- benchmarks ----

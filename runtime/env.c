@@ -678,8 +678,46 @@ static npsoff_global_def global_def_from_ir(const npsoff_global_force *g) {
     return d;
 }
 
+/* The global force that global k of ir would be a second, different definition of: the
+ * environment's of the same name (*earlier NULL), or the first of that name before k in ir
+ * (*earlier its index); false when there is none, or when it is the same force (a scene of
+ * ten vehicles that each declare the same gravity gets one gravity). */
+static bool global_conflict(const npsoff_env *env, const npsoff_ir *ir, size_t k, npsoff_global_id *with,
+                            size_t *earlier) {
+    const char *name = ir->global_forces[k].name;
+    if (!name) return false;
+    npsoff_global_def mine = global_def_from_ir(&ir->global_forces[k]), theirs;
+    for (size_t i = 0; i < k; i++) {
+        if (!ir->global_forces[i].name || strcmp(ir->global_forces[i].name, name) != 0) continue;
+        theirs = global_def_from_ir(&ir->global_forces[i]);
+        if (rt_global_same(&mine, &theirs)) return false;
+        *with = NPSOFF_NULL_GLOBAL, *earlier = i;
+        return true;
+    }
+    npsoff_global_id g = npsoff_env_find_global(env, name);
+    if (npsoff_global_is_null(g) || npsoff_global_get_def(env, g, &theirs) != NPSOFF_OK) return false;
+    if (rt_global_same(&mine, &theirs)) return false;
+    *with = g, *earlier = k;
+    return true;
+}
+
+bool npsoff_env_global_conflict(const npsoff_env *env, const npsoff_ir *ir, size_t *index,
+                                npsoff_global_id *with, size_t *earlier) {
+    if (!env || !ir || (ir->nglobal_forces && !ir->global_forces)) return false;
+    for (size_t k = 0; k < ir->nglobal_forces; k++) {
+        npsoff_global_id g;
+        size_t e;
+        if (!global_conflict(env, ir, k, &g, &e)) continue;
+        if (index) *index = k;
+        if (with) *with = g;
+        if (earlier) *earlier = e;
+        return true;
+    }
+    return false;
+}
+
 /* Whether global k of ir is to be added: named like none in the environment and none before
- * it in the same file. */
+ * it in the same file (once global_conflict has found no conflict, those are the same force). */
 static bool global_wanted(const npsoff_env *env, const npsoff_ir *ir, size_t k) {
     const char *name = ir->global_forces[k].name;
     if (!name) return true;
@@ -687,6 +725,12 @@ static bool global_wanted(const npsoff_env *env, const npsoff_ir *ir, size_t k) 
     for (size_t i = 0; i < k; i++)
         if (ir->global_forces[i].name && strcmp(ir->global_forces[i].name, name) == 0) return false;
     return true;
+}
+
+/* "st", "nd", "rd" or "th" after n. */
+static const char *ordinal(size_t n) {
+    if (n % 100 >= 11 && n % 100 <= 13) return "th";
+    return n % 10 == 1 ? "st" : n % 10 == 2 ? "nd" : n % 10 == 3 ? "rd" : "th";
 }
 
 /* Validates everything, reserves every array and copies every name first, so that the
@@ -712,6 +756,19 @@ npsoff_status npsoff_env_add_ir(npsoff_env *env, npsoff_ir *ir, unsigned flags, 
         for (size_t i = 0; i < ir->nglobal_forces; i++) {
             npsoff_global_def gd = global_def_from_ir(&ir->global_forces[i]);
             if ((st = rt_check_global_def(&gd)) != NPSOFF_OK) return rt_refine("global force", gd.name, i);
+            npsoff_global_id with;
+            size_t earlier;
+            if (global_conflict(env, ir, i, &with, &earlier)) {
+                if (earlier != i)
+                    return rt_fail(NPSOFF_ERR_CONFLICT,
+                                   "global force '%s' (the %zu%s) is defined otherwise by an earlier one of that "
+                                   "name in the same file (the %zu%s)",
+                                   gd.name, i + 1, ordinal(i + 1), earlier + 1, ordinal(earlier + 1));
+                return rt_fail(NPSOFF_ERR_CONFLICT,
+                               "global force '%s' is already in the environment, defined otherwise (remove it, "
+                               "or rename one)",
+                               gd.name);
+            }
             if (global_wanted(env, ir, i)) nglobals++;
         }
     npsoff_object_def def;
