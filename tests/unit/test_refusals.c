@@ -168,6 +168,28 @@ static void test_ir_refusals_name_the_part(void **state) {
     npsoff_object_id id;
     assert_int_equal(npsoff_env_add_ir(env, ir, 0, &id), NPSOFF_OK); /* the environment owns it now */
     npsoff_env_destroy(env);
+
+    /* A global force of a name the environment has, defined otherwise: which one, and why. */
+    const char *grav = "defunits dimension meters force newtons mass kilograms defend\n"
+                       "defphysics mass_amount 10 inertia 1 1 1 0 0 0 defend\n"
+                       "defglobalforce g force_type gravity acceleration %s defend\n";
+    char text2[512];
+    assert_int_equal(npsoff_env_create(NULL, &env), NPSOFF_OK);
+    for (int k = 0; k < 2; k++) {
+        snprintf(text2, sizeof text2, grav, k ? "3.7" : "9.8");
+        sink = npsoff_diags_new(0);
+        ir = NULL;
+        assert_int_equal(npsoff_compile_buffer("g.off", text2, strlen(text2), NULL, sink, &ir), NPSOFF_OK);
+        npsoff_diags_free(sink);
+        npsoff_status st = npsoff_env_add_ir(env, ir, NPSOFF_ADD_GLOBAL_FORCES, NULL);
+        if (k == 0) {
+            assert_int_equal(st, NPSOFF_OK);
+        } else {
+            REFUSED(st, NPSOFF_ERR_CONFLICT, "global force 'g' is already in the environment, defined otherwise");
+            npsoff_ir_free(ir);
+        }
+    }
+    npsoff_env_destroy(env);
 }
 
 /* ---- one inertia rule ---- */
