@@ -114,9 +114,10 @@ static bool rebound(double y0, double y1, double w0, double w1, double dt, doubl
             double le = log(e), z = 1 - r * (1 - e) / hop;
             k = floor(log(z) / le);
             if (!(k >= 0)) k = 0;
-            while (k > 0 && hop * -expm1(k * le) / (1 - e) > r)
+            /* the logarithms' rounding, a step or two either way (bounded: past 2^53, k + 1 is k) */
+            for (int i = 0; i < 4 && k > 0 && hop * -expm1(k * le) / (1 - e) > r; i++)
                 k--;
-            while (hop * -expm1((k + 1) * le) / (1 - e) <= r)
+            for (int i = 0; i < 4 && hop * -expm1((k + 1) * le) / (1 - e) <= r; i++)
                 k++;
             r -= hop * -expm1(k * le) / (1 - e);
             up *= exp(k * le);

@@ -711,6 +711,44 @@ static void test_rest_on_bound(void **state) {
             }
 }
 
+/* Hostile rebounds end: elasticities a hair below 1 and 0, hops far too many to count one by
+ * one, steps of a microsecond and of a million seconds, speeds near overflow.  Every step
+ * returns, the body stays above its floor, and its state stays finite. */
+static void test_rebound_extremes(void **state) {
+    (void)state;
+    const double es[] = {nextafter(1, 0), 1 - 1e-9, 0.5, 1e-300, 0};
+    const double heights[] = {1e-12, 1, 1e6};
+    const double dts[] = {1e-6, 0.01, 1e6};
+    const double speeds[] = {0, -1e150, 1e-300};
+    for (size_t a = 0; a < sizeof es / sizeof es[0]; a++)
+        for (size_t b = 0; b < 3; b++)
+            for (size_t c = 0; c < 3; c++)
+                for (size_t s = 0; s < 3; s++)
+                    for (int integ = 0; integ < NPSOFF_INTEGRATOR_COUNT; integ++) {
+                        npsoff_env *env = env_new((npsoff_integrator)integ, 1);
+                        add_gravity(env);
+                        npsoff_object_def d = npsoff_object_default_def();
+                        d.position[1] = heights[b];
+                        d.position_lower[1] = -heights[b];
+                        d.linear_velocity[1] = speeds[s];
+                        d.elasticity = es[a];
+                        npsoff_object_id id = add(env, &d);
+                        for (int i = 0; i < 20; i++)
+                            assert_int_equal(npsoff_env_step(env, dts[c]), NPSOFF_OK);
+                        double p[3], v[3];
+                        get3(env, id, NPSOFF_POSITION, p);
+                        get3(env, id, NPSOFF_WORLD_LINEAR_VELOCITY, v);
+                        if (!(npsoff_object_flags_get(env, id) & NPSOFF_OBJECT_FROZEN)) {
+                            assert_true(isfinite(p[1]) && isfinite(v[1]));
+                            /* (the bound is measured from the start, 1e6 m up: to its ulp) */
+                            if (!(p[1] >= -2 * DBL_EPSILON * heights[b]))
+                                fail_msg("e %g h %g dt %g v %g %s: y %g", es[a], heights[b], dts[c],
+                                         speeds[s], npsoff_integrator_name(integ), p[1]);
+                        }
+                        npsoff_env_destroy(env);
+                    }
+}
+
 /* A velocity bound: the position moves with the clamped velocity.  Falling with vy >= -5 m/s
  * (object axes, no turn), RK4 follows y0 - g t^2/2 until t_c = 5/g and y0 - g t_c^2/2 - 5 (t -
  * t_c) after; every integrator moves exactly -5 dt a step once at the bound.  Before, the
@@ -2041,6 +2079,7 @@ int main(void) {
         cmocka_unit_test(test_elastic_bounce_conserves_energy),
         cmocka_unit_test(test_apex_heights),
         cmocka_unit_test(test_rest_on_bound),
+        cmocka_unit_test(test_rebound_extremes),
         cmocka_unit_test(test_velocity_limit_moves_position),
         cmocka_unit_test(test_angular_limit_turns_with_it),
         cmocka_unit_test(test_orientation_bound),
