@@ -194,11 +194,15 @@ void check_names(check_ctx *c) {
                          lang_ref_name(kind), name->v.text);
     }
 
-    if (!units) {
+    /* A file of nothing but comments and white space is [empty-object] (lint.c): that its units
+     * are missing is no news.  (One with nothing but errors still hears of its units.) */
+    bool empty = c->file->nitems == 0 && npsoff_diags_errors(c->sink) == c->errors_at_start;
+    if (!units && !empty) {
         npsoff_span whole = {0, 0, 0, 0};
         check_report(c, NPSOFF_RULE_MISSING_UNITS, whole,
                      "no 'defunits' block: SI units (meters, newtons, kilograms, degrees, seconds) are assumed");
-    } else {
+    }
+    if (units) {
         const ast_node *angle = ast_block_field(units, KW_ANGLE);
         const char *unit = angle && angle->ok ? lang_angle_unit(angle->args[0].v.text) : NULL;
         if (unit && strcmp(unit, "radians") == 0) c->angle_to_degrees = 180.0 / acos(-1.0);
