@@ -47,7 +47,8 @@ ZLIB_LIBS := $(shell pkg-config --libs zlib 2>/dev/null || echo -lz)
 LDLIBS   += $(ZLIB_LIBS) -lm -pthread
 
 # ---- sources ----
-COMMON_SRC   := common/alloc.c common/arena.c common/diag.c common/ir.c common/crc32.c common/normal.c common/defaults.c
+COMMON_SRC   := common/alloc.c common/arena.c common/diag.c common/ir.c common/crc32.c common/normal.c common/defaults.c \
+                common/inertia.c
 GRAMMAR_SRC  := grammar/lang.c grammar/parse.c grammar/shape.c
 COMPILER_SRC := $(filter-out compiler/driver/%,$(wildcard compiler/*.c))
 FORMATS_SRC  := $(wildcard formats/*.c)
@@ -209,6 +210,7 @@ $(BUILD)/tests/test_normalise: $(OFFC)
 $(BUILD)/tests/test_roundtrip: $(OFFC)
 $(BUILD)/tests/test_sim: $(OFFC)
 $(BUILD)/tests/test_drive: $(OFFC)
+$(BUILD)/tests/test_refusals: $(OFFC)
 $(BUILD)/tests/test_stages: $(OFFC)
 $(BUILD)/tests/test_commands: $(OFFC)
 $(BUILD)/tests/test_io: $(OFFC)
@@ -356,7 +358,9 @@ runtime-check: $(RTLIB)
 	@need=$$(comm -23 $(BUILD)/rt-undefined.txt $(BUILD)/rt-defined.txt | \
 	  grep -E '^(npsoff_|offc_|arena_|irb_|units_|grammar_|lang_|check_|ast_|lower_|compute_|ut_|yy|offc)' || true); \
 	if [ -n "$$need" ]; then echo "runtime-check: libnpsoffrt.a needs symbols it does not define:"; echo "$$need"; exit 1; fi
-	@echo "runtime-check: the runtime stands alone"
+	@bare=$$(grep -HnE 'return[[:space:]]+NPSOFF_ERR_' $(filter-out runtime/shatter.c runtime/spring.c runtime/pool.c,$(RUNTIME_SRC)) || true); \
+	if [ -n "$$bare" ]; then echo "runtime-check: a refusal without its detail (use rt_fail, runtime/error.c):"; echo "$$bare"; exit 1; fi
+	@echo "runtime-check: the runtime stands alone, and every refusal says why"
 
 # The paper's integration sample as a program (examples/runtime_demo.c): only include/npsoff/
 # is on its include path, as for any simulator; it fails the build if a call or outcome does.

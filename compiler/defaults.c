@@ -8,6 +8,7 @@
 #include <string.h>
 
 #include "../common/alloc.h"
+#include "../common/inertia.h"
 #include "compile.h"
 #include "massprops.h"
 #include "npsoff/defaults.h"
@@ -167,70 +168,36 @@ static void primitive_props(const npsoff_primitive *p, mp_props *out) {
 
 /* ---- inertia: what a body can have ---- */
 
-/* The eigenvalues of a symmetric tensor, largest first (the trigonometric method: no iteration,
- * good to rounding relative to the largest). */
-static void principal_moments(const double *m, double out[3]) {
-#define I(i, j) m[3 * (i) + (j)]
-    double a = I(0, 0), b = I(1, 1), c = I(2, 2);
-    double p1 = I(0, 1) * I(0, 1) + I(0, 2) * I(0, 2) + I(1, 2) * I(1, 2);
-    if (p1 == 0) {
-        out[0] = fmax(a, fmax(b, c));
-        out[2] = fmin(a, fmin(b, c));
-        out[1] = a + b + c - out[0] - out[2];
-        return;
-    }
-    double q = (a + b + c) / 3;
-    double p2 = (a - q) * (a - q) + (b - q) * (b - q) + (c - q) * (c - q) + 2 * p1;
-    double p = sqrt(p2 / 6);
-    double B[3][3];
-    for (int i = 0; i < 3; i++)
-        for (int j = 0; j < 3; j++)
-            B[i][j] = (I(i, j) - (i == j ? q : 0)) / p;
-    double r = (B[0][0] * (B[1][1] * B[2][2] - B[1][2] * B[2][1]) -
-                B[0][1] * (B[1][0] * B[2][2] - B[1][2] * B[2][0]) +
-                B[0][2] * (B[1][0] * B[2][1] - B[1][1] * B[2][0])) /
-               2;
-    double phi = r <= -1 ? PI / 3 : r >= 1 ? 0 : acos(r) / 3;
-    out[0] = q + 2 * p * cos(phi);
-    out[2] = q + 2 * p * cos(phi + 2 * PI / 3);
-    out[1] = 3 * q - out[0] - out[2];
-#undef I
-}
-
-/* Why a tensor is impossible, or NULL when a real body can have it.  The runtime's own test
- * comes first, computed as it computes it (runtime/env.c: finite, positive leading principal
- * minors, so positive definite, and moments whose reciprocals are finite): what this accepts
- * the runtime accepts.  Then the triangle inequality, which every real mass distribution
- * meets (no moment exceeds the sum of the other two), on the diagonal and on the principal
- * moments, within tol relative (a flat plate meets it with equality). */
-static const char *inertia_problem(const double *I, double tol) {
-    for (int i = 0; i < 9; i++)
-        if (!isfinite(I[i])) return "it is not finite";
-    double a = I[0], b = I[1], c = I[2], dd = I[4], e = I[5], f = I[8];
-    double m2 = a * dd - b * b;
-    double det = a * (dd * f - e * e) - b * (b * f - c * e) + c * (b * e - c * dd);
-    if (!(a > 0 && dd > 0 && f > 0)) return "a moment is not positive";
-    if (!(m2 > 0) || !(det > 0)) {
-        /* The same test on the tensor scaled to order 1 tells a tiny tensor from a singular one. */
-        double k = 1 / fmax(a, fmax(dd, f));
-        double sa = a * k, sb = b * k, sc = c * k, sd = dd * k, se = e * k, sf = f * k;
-        double sm2 = sa * sd - sb * sb;
-        double sdet = sa * (sd * sf - se * se) - sb * (sb * sf - sc * se) + sc * (sb * se - sc * sd);
-        if (isfinite(k) && sm2 > 0 && sdet > 0)
-            return "its moments are too small for a double: their determinant underflows";
-        return "the tensor is not positive definite";
-    }
-    double scale = a + dd + f;
-    if (a > dd + f + tol * scale || dd > a + f + tol * scale || f > a + dd + tol * scale)
-        return "a moment is larger than the sum of the other two";
-    double pm[3];
-    principal_moments(I, pm);
-    if (pm[0] > pm[1] + pm[2] + tol * scale)
+/* Why a tensor is impossible, or NULL when a real body can have it.  The rule is
+ * common/inertia.h's, the one the runtime applies to every tensor it is given (so what this
+ * accepts the runtime accepts): symmetric, principal moments positive (their reciprocals
+ * finite) and within the triangle inequality, no moment above the sum of the other two (a
+ * flat plate meets it with equality), to a relative 1e-9.  `degenerate_ok` lets through a
+ * tensor computed from geometry that is possible only in the limit (a principal moment zero
+ * within rounding, as of a body along a line): the geometry is not wrong, and the runtime
+ * says why it cannot turn such a body.  Stated tensors, and the stand-in sphere's, must pass
+ * outright. */
+static const char *inertia_problem(const double *I, bool degenerate_ok) {
+    double t[3][3], m[3];
+    memcpy(t, I, sizeof t); /* (a copy: GCC's -Wstringop-overflow misreads the member) */
+    offc_inertia_verdict v = offc_inertia_check((const double(*)[3])t, OFFC_INERTIA_TOLERANCE, m);
+    if (v == OFFC_INERTIA_OK || (degenerate_ok && v == OFFC_INERTIA_DEGENERATE)) return NULL;
+    const double a = t[0][0], b = t[1][1], c = t[2][2], scale = fabs(a) + fabs(b) + fabs(c);
+    const double slack = OFFC_INERTIA_TOLERANCE * scale;
+    switch (v) {
+    case OFFC_INERTIA_NOT_FINITE: return "it is not finite";
+    case OFFC_INERTIA_NOT_SYMMETRIC: return "it is not symmetric";
+    case OFFC_INERTIA_TRIANGLE:
+        if (a > b + c + slack || b > a + c + slack || c > a + b + slack)
+            return "a moment is larger than the sum of the other two";
         return "a principal moment is larger than the sum of the other two";
-    /* The smallest moment from the determinant (the trigonometric one loses it to rounding). */
-    double smallest = det / (pm[0] * pm[1]);
-    if (!(smallest > 0) || !isfinite(1 / smallest))
-        return "the smallest principal moment is too small for a double";
+    case OFFC_INERTIA_NOT_POSITIVE:
+    case OFFC_INERTIA_DEGENERATE:
+        if (!(a > 0 && b > 0 && c > 0)) return "a moment is not positive";
+        if (m[0] > 0 && !isfinite(1 / m[0])) return "the smallest principal moment is too small for a double";
+        return "the tensor is not positive definite";
+    case OFFC_INERTIA_OK: break;
+    }
     return NULL;
 }
 
@@ -285,7 +252,7 @@ static void stand_in(defaults_ctx *d, bool mass_given) {
     d->standin = true;
     d->standin_radius = r;
     const char *why =
-        ph->computed & NPSOFF_COMPUTED_INERTIA ? inertia_problem(&ph->inertia[0][0], 1e-6) : NULL;
+        ph->computed & NPSOFF_COMPUTED_INERTIA ? inertia_problem(&ph->inertia[0][0], false) : NULL;
     if (why && isfinite(ph->mass))
         check_report(&d->cc->check, NPSOFF_RULE_IMPOSSIBLE_INERTIA, field_span(d, KW_MASS_AMOUNT),
                      "the inertia of a solid sphere of %g kg at %g kg/m^3 cannot be simulated (%s)", ph->mass,
@@ -385,7 +352,7 @@ static void mass_properties(defaults_ctx *d, bool *ok) {
     if (isnan(ph->inertia[0][0])) {
         memcpy(ph->inertia, d->geometry_inertia, sizeof ph->inertia);
         ph->computed |= NPSOFF_COMPUTED_INERTIA;
-        const char *why = inertia_problem(&ph->inertia[0][0], 1e-6);
+        const char *why = inertia_problem(&ph->inertia[0][0], true);
         if (why) {
             check_report(&d->cc->check, NPSOFF_RULE_IMPOSSIBLE_INERTIA, line_span(0),
                          "the computed inertia (%g, %g, %g) is not physically possible (%s); the geometry is "
@@ -400,7 +367,7 @@ static void mass_properties(defaults_ctx *d, bool *ok) {
 static void check_given_inertia(defaults_ctx *d) {
     npsoff_physics *ph = &d->ir->physics;
     if (ph->computed & NPSOFF_COMPUTED_INERTIA) return;
-    const char *why = inertia_problem(&ph->inertia[0][0], 1e-9);
+    const char *why = inertia_problem(&ph->inertia[0][0], false);
     if (!why) return;
     npsoff_span at = field_span(d, KW_INERTIA);
     npsoff_diags_add(d->cc->check.sink, NPSOFF_SEV_ERROR, NPSOFF_RULE_IMPOSSIBLE_INERTIA,
@@ -420,7 +387,7 @@ static void check_given_inertia(defaults_ctx *d) {
 static void check_product_signs(defaults_ctx *d) {
     const npsoff_physics *ph = &d->ir->physics;
     if ((ph->computed & NPSOFF_COMPUTED_INERTIA) || !d->weighed) return;
-    if (inertia_problem(&ph->inertia[0][0], 1e-9)) return; /* reported as impossible */
+    if (inertia_problem(&ph->inertia[0][0], false)) return; /* reported as impossible */
     static const int pairs[3][2] = {{0, 1}, {0, 2}, {1, 2}};
     static const char *const names[3] = {"Ixy", "Ixz", "Iyz"};
     const double(*S)[3] = ph->inertia, (*G)[3] = (const double(*)[3])d->geometry_inertia;

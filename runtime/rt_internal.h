@@ -57,7 +57,7 @@ typedef enum rt_field {
 
 enum {
     RT_LIVE = 1u << 0,
-    RT_ASLEEP = 1u << 1,     /* = NPSOFF_OBJECT_ASLEEP's meaning */
+    RT_ASLEEP = 1u << 1, /* = NPSOFF_OBJECT_ASLEEP's meaning */
     RT_FROZEN = 1u << 2,
     RT_DIRTY = 1u << 3,      /* its cached F and tau must be summed again */
     RT_NAME_OWNED = 1u << 4, /* name was copied (else it points into the object's IR) */
@@ -68,12 +68,16 @@ enum {
     RT_BOUND_ANGULAR = 1u << 8,
     RT_BOUND_ANY = RT_BOUND_POSITION | RT_BOUND_ORIENTATION | RT_BOUND_LINEAR | RT_BOUND_ANGULAR,
     RT_DEFORM_ARMED = 1u << 9, /* an awake deforming force of it waits to fire (deform.c) */
-    RT_TURNED = 1u << 10       /* its principal axes are not the object's (axes is not (1, 0, 0, 0)) */
+    RT_TURNED = 1u << 10,      /* its principal axes are not the object's (axes is not (1, 0, 0, 0)) */
+    RT_RESHAPED = 1u << 11     /* the API changed its mass, centre or tensor: deform.c finds its
+                                  skin's density again at the next blast */
 };
 
-/* The four bound pairs, allocated only for an object that has one. */
+/* The four bound pairs, allocated only for an object that has one, and its state when the
+ * step began (what the constraints re-solve a step from). */
 typedef struct rt_bounds {
     double lower[4][3], upper[4][3];  /* position (relative), orientation, linear, angular */
+    double start[RT_NSTATE];          /* the hot state, fields RT_PX .. RT_WZ */
 } rt_bounds;
 
 enum { RT_B_POSITION = 0, RT_B_ORIENTATION = 1, RT_B_LINEAR = 2, RT_B_ANGULAR = 3 };
@@ -224,6 +228,26 @@ static inline double *rt_hot(const npsoff_env *env, int f, size_t d) {
     return env->hot + (d / RT_LANES) * (RT_NFIELDS * RT_LANES) + (size_t)f * RT_LANES + d % RT_LANES;
 }
 
+/* error.c: every function of runtime/ that returns a failure status has written what it
+ * refused with one of these first (shatter.c, spring.c and pool.c excepted: pure helpers
+ * whose callers say what failed), so npsoff_runtime_error never shows an older refusal.
+ * Each returns its status, for `return rt_fail(...)`. */
+#if defined(__GNUC__)
+#define RT_PRINTF(f, a) __attribute__((format(printf, f, a)))
+#else
+#define RT_PRINTF(f, a)
+#endif
+npsoff_status rt_fail(npsoff_status status, const char *fmt, ...) RT_PRINTF(2, 3);
+npsoff_status rt_stale(const char *what);                /* "the WHAT handle is null or stale ..." */
+npsoff_status rt_null(const char *what);                 /* NPSOFF_ERR_ARGUMENT: "WHAT is NULL" */
+npsoff_status rt_nomem(const char *what);                /* "out of memory WHAT" */
+void rt_fmt3(char *buf, size_t size, const double v[3]); /* "(x, y, z)" */
+/* The last refusal again, said of one of several things ("force 'engine': ..." or, for an
+ * unnamed one, "force 3 (unnamed): ..."), with the status it had. */
+npsoff_status rt_refine(const char *kind, const char *name, size_t index);
+enum { RT_FMT3 = 80 };         /* room rt_fmt3 needs */
+enum { RT_DETAIL_SIZE = 320 }; /* the detail's buffer: a tensor and a sentence */
+
 /* env.c */
 rt_object *rt_object_get(const npsoff_env *env, npsoff_object_id id);   /* NULL if stale */
 void rt_mark_dirty(npsoff_env *env, uint32_t slot);
@@ -284,6 +308,10 @@ void rt_inertia_unpack(const double s[6], double out[3][3]);
  * symmetric positive definite. */
 npsoff_status rt_object_reshape(npsoff_env *env, uint32_t slot, double mass, const double com[3],
                                 const double inertia[3][3]);
+/* env.c: an impulse on the rigid body (deform.c): j (N s) through the centre of mass and an
+ * angular impulse l (N m s) about it, both object frame.  Each change of velocity saturates at
+ * the largest finite double. */
+void rt_object_impulse(npsoff_env *env, uint32_t slot, const double j[3], const double l[3]);
 
 /* deform.c: deforming forces, shards and bent polygons (docs/deforming.md). */
 typedef struct rt_deform rt_deform;          /* an object's polygon states and bends */
@@ -304,8 +332,10 @@ void rt_deform_free(npsoff_env *env);
 void rt_resum(npsoff_env *env, uint32_t slot);   /* the cached resultant of one object */
 void rt_prepare(npsoff_env *env);                /* dirty resultants and global sums */
 
-/* constrain.c: the constraints of one object after its update (not frozen). */
-void rt_constrain(npsoff_env *env, uint32_t slot);
+/* constrain.c: begin keeps a bounded object's state before the step; rt_constrain applies its
+ * bounds after its update (not frozen) over that step of dt. */
+void rt_constrain_begin(npsoff_env *env, uint32_t slot);
+void rt_constrain(npsoff_env *env, uint32_t slot, double dt);
 
 /* rotation.c */
 void rt_quat_normalize(double q[4]);
