@@ -449,7 +449,7 @@ static outcome add_object(sim_run *run, const char *path, npsoff_ir *ir, npsoff_
     npsoff_status st = npsoff_env_add_ir(run->env, ir, NPSOFF_ADD_GLOBAL_FORCES, id);
     if (st != NPSOFF_OK) {
         npsoff_ir_free(ir); /* still ours: the environment takes it only on success */
-        fprintf(stderr, "offc: cannot simulate '%s': %s\n", path, npsoff_status_string(st));
+        fprintf(stderr, "offc: cannot simulate '%s': %s\n", path, npsoff_runtime_error());
         return st == NPSOFF_ERR_NOMEM ? FAILED_IO : FAILED_INPUT;
     }
     if (!sim_globals_note(&run->globals, run->env, path)) {
@@ -580,7 +580,7 @@ static int apply_gravity(sim_run *run) {
     def.acceleration = run->args.gravity;
     npsoff_status st = npsoff_env_add_global(run->env, &def, NULL);
     if (st != NPSOFF_OK) {
-        fprintf(stderr, "offc: cannot add gravity: %s\n", npsoff_status_string(st));
+        fprintf(stderr, "offc: cannot add gravity: %s\n", npsoff_runtime_error());
         return OFFC_EXIT_USAGE;
     }
     return OFFC_EXIT_OK;
@@ -701,7 +701,7 @@ static int apply_sets(sim_run *run, const sim_named_object *objects) {
         }
         if (st != NPSOFF_OK) {
             fprintf(stderr, "offc: --set '%s': %s\nTry 'offc sim --help' for more information.\n", s->text,
-                    npsoff_status_string(st));
+                    npsoff_runtime_error());
             return OFFC_EXIT_USAGE;
         }
         if (!warn_keyed(run, s, objects[owner].id, f)) warn_clamped(run, s, f);
@@ -773,7 +773,7 @@ static int print_samples(const sim_run *run, uint64_t step, bool first) {
         sample s;
         npsoff_status st = take_sample(run, obj, &s);
         if (st != NPSOFF_OK) {
-            fprintf(stderr, "offc: cannot read the state of '%s': %s\n", obj->label, npsoff_status_string(st));
+            fprintf(stderr, "offc: cannot read the state of '%s': %s\n", obj->label, npsoff_runtime_error());
             return OFFC_EXIT_USAGE;
         }
         if (run->args.format == SIM_CSV) {
@@ -954,7 +954,7 @@ static int simulate(sim_run *run) {
         if (st != NPSOFF_OK) {
             fputs("offc: the step to t=", stderr);
             sim_clock_print(&a->clock, stderr, k);
-            fprintf(stderr, " s failed: %s\n", npsoff_status_string(st));
+            fprintf(stderr, " s failed: %s\n", npsoff_runtime_error());
             rc = OFFC_EXIT_USAGE;
             break;
         }
@@ -999,7 +999,7 @@ static int sim(sim_run *run) {
     def.threads = 1; /* one object or a few: worker threads would cost more than they save */
     npsoff_status st = npsoff_env_create(&def, &run->env);
     if (st != NPSOFF_OK) {
-        fprintf(stderr, "offc: cannot create the environment: %s\n", npsoff_status_string(st));
+        fprintf(stderr, "offc: cannot create the environment: %s\n", npsoff_runtime_error());
         return OFFC_EXIT_USAGE;
     }
     int rc = load_all(run);

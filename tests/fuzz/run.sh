@@ -4,8 +4,9 @@
 #   tests/fuzz/run.sh [--fresh] FUZZ_DIR SECONDS TARGET...
 #
 # TARGET is a stage: parse, compile, normalise, write (text inputs: seeded with every example
-# and golden input, with the dictionary generated from the language tables) or load (.offb
-# inputs: seeded with the examples compiled).  Each runs SECONDS from FUZZ_DIR/corpus-TARGET,
+# and golden input, with the dictionary generated from the language tables), load (.offb
+# inputs: seeded with the examples compiled) or mover (the Mover Tool's messages, seeded from
+# tests/fuzz/mover-seeds).  Each runs SECONDS from FUZZ_DIR/corpus-TARGET,
 # which keeps what it finds for the next run (with --fresh, from an empty FUZZ_DIR/smoke-TARGET
 # instead, so that a short run's time goes to fuzzing, not to replaying a corpus grown by
 # earlier runs); its log is FUZZ_DIR/TARGET.log and anything it
@@ -52,8 +53,12 @@ failed=""
 rows=""
 for t in "$@"; do
     bin=$dir/fuzz_$t
+    # -max_len: 64 kB, past the scanner's 16 kB read buffer and 4 kB sniffing prefix.
+    max_len=65536
     case $t in
     load) seeds=$dir/seeds-load opts="" ;;
+    # The Mover Tool's message handler: requests of a few kB (docs of the Mover Tool).
+    mover) seeds=tests/fuzz/mover-seeds opts="" max_len=8192 ;;
     # The text targets: the generated dictionary, and a schedule that mutates an input less the
     # longer it takes (the 25 kB examples cost twenty times a small input reaching the same code).
     parse | compile | normalise | write)
@@ -75,10 +80,9 @@ for t in "$@"; do
     fi
     log=$dir/$t.log
     mkdir -p "$corpus"
-    # -max_len: 64 kB, past the scanner's 16 kB read buffer and 4 kB sniffing prefix.
     rc=0
     child_cpu >"$dir/cpu0.txt"
-    "$bin" -max_total_time="$seconds" -max_len=65536 -timeout=10 -rss_limit_mb=2048 -print_final_stats=1 \
+    "$bin" -max_total_time="$seconds" -max_len="$max_len" -timeout=10 -rss_limit_mb=2048 -print_final_stats=1 \
         -artifact_prefix="$dir/artifacts/$t-" $opts "$corpus" "$seeds" >"$log" 2>&1 || rc=$?
     child_cpu >"$dir/cpu1.txt"
     cpu=$(awk 'NR == FNR { a = $1; next } { printf "%.1f", $1 - a }' "$dir/cpu0.txt" "$dir/cpu1.txt")

@@ -190,6 +190,8 @@ static const struct {
     {"a force on a stated mass",
      UNITS_SI "defphysics mass_amount 2 defend\ndefforce f force_direction 0 1 0 defend\n"},
     {"a small stated mass", UNITS_SI "defphysics mass_amount 1e-6 density 1e-9 defend\n"},
+    {"a tiny stand-in sphere (moments 1.5e-301 kg m^2)",
+     UNITS_SI "defphysics mass_amount 1e-300 density 1e-300 defend\n"},
     {"open geometry", UNITS_SI "defphysics location 0 1 0 defend\ndefpoly 0 0 1 3 0 0 0 1 0 0 0 1 0\n"},
 };
 
@@ -219,9 +221,10 @@ static void test_lint_refuses_what_the_runtime_would(void **state) {
     /* a tensor that is only semi-definite (the runtime's test is strict) */
     expect_rule(UNITS_SI "defphysics mass_amount 1 inertia 1 1 2 1 0 0 defend\n", "impossible-inertia", 1,
                 "not positive definite");
-    /* a stand-in sphere whose moments no double determinant holds */
-    expect_rule(UNITS_SI "defphysics mass_amount 1e-300 density 1e-300 defend\n", "impossible-inertia", 1,
-                "too small for a double");
+    /* moments whose reciprocals overflow (the shared rule, common/inertia.h: a tiny tensor the
+     * runtime can still invert, a stand-in sphere of 1e-300 kg, is taken by both) */
+    expect_rule(UNITS_SI "defphysics mass_amount 1 inertia 1e-310 1e-310 1e-310 0 0 0 defend\n",
+                "impossible-inertia", 1, "too small for a double");
     /* a mass whose reciprocal overflows */
     expect_rule(UNITS_SI "defphysics mass_amount 1e-310 defend\ndefbox size 1 1 1 defend\n", "bad-mass", 1,
                 "its reciprocal overflows");
