@@ -10,7 +10,7 @@
 
 #include "doc.h"
 
-#define MOVER_PROTOCOL 1
+#define MOVER_PROTOCOL 2
 /* The largest message the server reads; a longer one is refused with an error reply. */
 #define MOVER_MAX_MESSAGE ((size_t)256 << 10)
 /* Edits in one message, arguments in one field, fields in one new block. */
@@ -18,20 +18,49 @@
 #define MOVER_MAX_ARGS 16
 #define MOVER_MAX_FIELDS 32
 
+struct mover_drive;
+
+/* A client that asked for the drive's state frames (subscribe). */
+typedef struct mover_subscription {
+    uint64_t client;
+    unsigned rate;      /* frames per second, 1 .. 60 */
+    unsigned precision; /* 32 or 64: the objects' poses as float32 or float64 */
+    bool all_detail;    /* every object's detail, not only `detail`'s */
+    size_t detail[16];  /* the objects whose forces, controls and state the frames detail */
+    size_t ndetail;
+    int64_t next_ns;       /* no frame before this */
+    uint64_t sent_changes; /* the drive's change count its last frame showed */
+    uint64_t sent_revision;
+    bool due; /* a frame at once (an input, a reset) */
+} mover_subscription;
+
 typedef struct mover_app {
     mover_doc **docs;
-    size_t ndocs;
+    size_t ndocs, docs_cap;
     uint32_t *geometry_sent; /* per document: the geometry signature last broadcast */
     bool *geometry_valid;    /* ... and whether one was */
     /* Every text frame the handler sends is counted here, for the benchmark. */
     uint64_t bytes_out;
+    uint64_t frame_bytes; /* ... and every state frame */
+    /* The test drive (drive.h): NULL until a document compiled. */
+    struct mover_drive *drive;
+    mover_subscription *subs;
+    size_t nsubs, subs_cap;
+    uint32_t frame_seq;
+    bool drive_dirty; /* the drive's state message is to be sent again */
 } mover_app;
 
-typedef enum mover_dest { MOVER_TO_SENDER = 0, MOVER_TO_ALL = 1 } mover_dest;
+typedef enum mover_dest {
+    MOVER_TO_SENDER = 0,
+    MOVER_TO_ALL = 1,
+    MOVER_TO_CLIENT = 2 /* the client `client` names */
+} mover_dest;
 
 typedef struct mover_reply {
     mover_dest to;
+    uint64_t client; /* MOVER_TO_CLIENT */
     bool binary;
+    bool droppable;      /* a state frame: a slow client may miss it (the next one supersedes it) */
     unsigned char *data; /* owned */
     size_t len;
 } mover_reply;
@@ -48,10 +77,20 @@ void mover_replies_free(mover_replies *r);
 /* The app over already opened documents (it owns them from here). */
 void mover_app_init(mover_app *app, mover_doc **docs, size_t ndocs);
 void mover_app_release(mover_app *app);
+/* Adds a document (a bundled example opened); false when memory runs out. */
+bool mover_app_add_doc(mover_app *app, mover_doc *d);
 
 /* One complete message from a client.  binary: a binary frame (refused: the page sends only
- * JSON text).  Malformed, unknown or oversized messages get an error reply and change nothing. */
+ * JSON text).  Malformed, unknown or oversized messages get an error reply and change nothing.
+ * mover_handle is client 0 at time 0; the server says which client and when (monotonic ns). */
 void mover_handle(mover_app *app, const unsigned char *msg, size_t len, bool binary, mover_replies *out);
+void mover_handle_client(mover_app *app, uint64_t client, int64_t now_ns, const unsigned char *msg,
+                         size_t len, bool binary, mover_replies *out);
+/* A client went away: its subscription goes. */
+void mover_client_gone(mover_app *app, uint64_t client);
+/* The drive's clock: a playing drive takes the steps real time asks for at now_ns, and the
+ * subscribers get the frames due.  Returns the time the server should call again. */
+int64_t mover_tick_drive(mover_app *app, int64_t now_ns, mover_replies *out);
 /* A message that was too long to be read whole (the server dropped its bytes). */
 void mover_handle_oversize(mover_app *app, size_t len, mover_replies *out);
 /* Every few seconds: files changed on disk by another program are announced to all. */

@@ -121,7 +121,7 @@ static void compute_reach(mover_doc *d) {
     size_t cap = ir->ncontrols * 2 * ir->nforces;
     d->reach = calloc(cap, sizeof *d->reach);
     if (!d->reach) return;
-    double (*neutral)[6] = calloc(ir->nforces, sizeof *neutral);
+    double(*neutral)[6] = calloc(ir->nforces, sizeof *neutral);
     if (!neutral) return;
     npsoff_force_id f = NPSOFF_NULL_FORCE;
     for (size_t k = 0; k < ir->nforces; k++) {
@@ -422,6 +422,30 @@ mover_doc *mover_doc_open(const char *path, char *why, size_t nwhy) {
     return d;
 }
 
+mover_doc *mover_doc_open_text(const char *name, const char *dir, const char *text, size_t len, char *why,
+                               size_t nwhy) {
+    mover_doc *d = calloc(1, sizeof *d);
+    if (!d) {
+        snprintf(why, nwhy, "out of memory");
+        return NULL;
+    }
+    d->builtin = true;
+    d->path = dup_bytes(name, strlen(name));
+    d->dir = dup_bytes(dir, strlen(dir));
+    d->diags = npsoff_diags_new(0);
+    d->text = dup_bytes(text, len);
+    d->disk = dup_bytes(text, len);
+    if (!d->path || !d->dir || !d->diags || !d->text || !d->disk) {
+        mover_doc_free(d);
+        snprintf(why, nwhy, "out of memory");
+        return NULL;
+    }
+    d->len = d->disk_len = len;
+    set_base(d);
+    compile(d);
+    return d;
+}
+
 void mover_doc_free(mover_doc *d) {
     if (!d) return;
     history_clear(&d->undo);
@@ -444,6 +468,7 @@ void mover_doc_free(mover_doc *d) {
 /* ---- the disk ---- */
 
 bool mover_doc_check_disk(mover_doc *d) {
+    if (d->builtin) return false; /* nothing on disk to change */
     struct stat st;
     if (stat(d->path, &st) != 0) {
         d->disk_changed = true; /* removed or renamed: saving would recreate it */
@@ -523,6 +548,11 @@ static void saved(mover_doc *d) {
 
 mover_save_status mover_doc_save(mover_doc *d, bool overwrite, char *why, size_t nwhy) {
     why[0] = '\0';
+    if (d->builtin) {
+        snprintf(why, nwhy, "'%s' is a bundled example: it opens read-only; use save as to write a copy",
+                 d->path);
+        return MOVER_SAVE_READ_ONLY;
+    }
     if (d->binary) {
         snprintf(why, nwhy, "'%s' is a binary file: it opens read-only; use save as to write its text",
                  d->path);
@@ -598,12 +628,17 @@ mover_save_status mover_doc_save_as(mover_doc *d, const char *name, char *why, s
         d->path = p;
     }
     d->binary = false;
+    d->builtin = false;
     saved(d);
     return MOVER_SAVE_OK;
 }
 
 bool mover_doc_reload(mover_doc *d, char *why, size_t nwhy) {
     struct stat st;
+    if (d->builtin) {
+        snprintf(why, nwhy, "'%s' is a bundled example: there is no file to read again", d->path);
+        return false;
+    }
     size_t len = 0;
     char *text = read_all(d->path, &len, &st, why, nwhy);
     if (!text) return false;

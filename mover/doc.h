@@ -41,10 +41,11 @@ typedef struct mover_reach {
 } mover_reach;
 
 typedef struct mover_doc {
-    char *path;  /* as given on the command line */
-    char *dir;   /* its folder: textures and "save as" are relative to it */
-    bool binary; /* a .offb: read-only, its text is the canonical form */
-    char *text;  /* the current text, NUL-terminated */
+    char *path;   /* as given on the command line */
+    char *dir;    /* its folder: textures and "save as" are relative to it */
+    bool binary;  /* a .offb: read-only, its text is the canonical form */
+    bool builtin; /* a bundled example (embedded in offc): read-only, never on disk */
+    char *text;   /* the current text, NUL-terminated */
     size_t len;
     char *disk; /* the file's bytes as last read or written */
     size_t disk_len;
@@ -77,6 +78,10 @@ typedef struct mover_doc {
  * errors opens, with its diagnostics). */
 mover_doc *mover_doc_open(const char *path, char *why, size_t nwhy);
 void mover_doc_free(mover_doc *d);
+/* A bundled example from its embedded text: named `name` ("examples/cube.off"), read-only,
+ * with `dir` the folder save as writes into (an opened file's). */
+mover_doc *mover_doc_open_text(const char *name, const char *dir, const char *text, size_t len, char *why,
+                               size_t nwhy);
 
 /* Replaces the text (an edit, undo, redo or reload), recompiling.  record: push the change on
  * the undo history and clear redo.  False when memory ran out (nothing changed). */

@@ -180,7 +180,8 @@ static json_t *controls(const mover_doc *d, const npsoff_ir *ir) {
             const mover_reach *m = &d->reach[k];
             if (m->control != i || m->force >= ir->nforces) continue;
             json_t *x = json_object();
-            json_object_set_new(x, "force", json_string(ir->forces[m->force].name ? ir->forces[m->force].name : ""));
+            json_object_set_new(x, "force",
+                                json_string(ir->forces[m->force].name ? ir->forces[m->force].name : ""));
             json_object_set_new(x, "end", json_string(m->upper ? "upper" : "lower"));
             json_object_set_new(x, "origin", vec(m->origin, 3));
             json_object_set_new(x, "vector", vec(m->vector, 3));
@@ -348,6 +349,7 @@ json_t *mover_doc_json(const mover_doc *d, size_t index) {
     json_object_set_new(o, "doc", json_integer((json_int_t)index));
     json_object_set_new(o, "path", json_string(d->path));
     json_object_set_new(o, "binary", json_boolean(d->binary));
+    json_object_set_new(o, "builtin", json_boolean(d->builtin));
     json_object_set_new(o, "revision", json_integer((json_int_t)d->revision));
     json_object_set_new(o, "stale", json_boolean(d->stale));
     json_object_set_new(o, "compiled", json_boolean(d->env != NULL));

@@ -11,11 +11,14 @@
 
 #include "app.h"
 #include "doc_json.h"
+#include "drive.h"
 #include "geometry.h"
+#include "msg.h"
 
 /* ---- replies ---- */
 
-static void add_reply(mover_replies *r, mover_dest to, bool binary, unsigned char *data, size_t len) {
+void mover_reply_add(mover_replies *r, mover_dest to, uint64_t client, bool binary, bool droppable,
+                     unsigned char *data, size_t len) {
     if (!data) {
         r->nomem = true;
         return;
@@ -31,7 +34,7 @@ static void add_reply(mover_replies *r, mover_dest to, bool binary, unsigned cha
         r->items = p;
         r->cap = cap;
     }
-    r->items[r->n++] = (mover_reply){to, binary, data, len};
+    r->items[r->n++] = (mover_reply){to, client, binary, droppable, data, len};
 }
 
 void mover_replies_clear(mover_replies *r) {
@@ -49,7 +52,7 @@ void mover_replies_free(mover_replies *r) {
 }
 
 /* Sends j (and releases it). */
-static void send_json(mover_app *app, mover_replies *r, mover_dest to, json_t *j) {
+void mover_send_json(mover_app *app, mover_replies *r, mover_dest to, json_t *j) {
     if (!j) {
         r->nomem = true;
         return;
@@ -62,15 +65,10 @@ static void send_json(mover_app *app, mover_replies *r, mover_dest to, json_t *j
     }
     json_decref(j);
     if (b) app->bytes_out += n;
-    add_reply(r, to, false, b, n);
+    mover_reply_add(r, to, 0, false, false, b, n);
 }
 
-static void send_error(mover_app *app, mover_replies *r, json_t *id, const char *code, const char *fmt, ...)
-#if defined(__GNUC__)
-    __attribute__((format(printf, 5, 6)))
-#endif
-    ;
-static void send_error(mover_app *app, mover_replies *r, json_t *id, const char *code, const char *fmt, ...) {
+void mover_send_error(mover_app *app, mover_replies *r, json_t *id, const char *code, const char *fmt, ...) {
     char msg[512];
     va_list ap;
     va_start(ap, fmt);
@@ -81,23 +79,23 @@ static void send_error(mover_app *app, mover_replies *r, json_t *id, const char 
     json_object_set_new(j, "id", id ? json_incref(id) : json_null());
     json_object_set_new(j, "code", json_string(code));
     json_object_set_new(j, "message", json_string(msg));
-    send_json(app, r, MOVER_TO_SENDER, j);
+    mover_send_json(app, r, MOVER_TO_SENDER, j);
 }
 
-static void send_ok(mover_app *app, mover_replies *r, json_t *id, json_t *extra) {
+void mover_send_ok(mover_app *app, mover_replies *r, json_t *id, json_t *extra) {
     json_t *j = extra ? extra : json_object();
     json_object_set_new(j, "type", json_string("reply"));
     json_object_set_new(j, "id", id ? json_incref(id) : json_null());
     json_object_set_new(j, "ok", json_true());
-    send_json(app, r, MOVER_TO_SENDER, j);
+    mover_send_json(app, r, MOVER_TO_SENDER, j);
 }
 
 /* The document's state, its source when asked, its geometry and textures when they changed
  * (or always, with force). */
-static void send_doc(mover_app *app, mover_replies *r, mover_dest to, size_t i, bool source, bool force) {
+void mover_send_doc(mover_app *app, mover_replies *r, mover_dest to, size_t i, bool source, bool force) {
     mover_doc *d = app->docs[i];
-    send_json(app, r, to, mover_doc_json(d, i));
-    if (source) send_json(app, r, to, mover_doc_source_json(d, i));
+    mover_send_json(app, r, to, mover_doc_json(d, i));
+    if (source) mover_send_json(app, r, to, mover_doc_source_json(d, i));
     const npsoff_ir *ir = mover_doc_ir(d);
     if (!ir) return;
     /* Without the record (its allocation failed) every geometry counts as changed. */
@@ -110,32 +108,20 @@ static void send_doc(mover_app *app, mover_replies *r, mover_dest to, size_t i, 
         r->nomem = true;
         return;
     }
-    add_reply(r, force && !changed ? to : MOVER_TO_ALL, true, g, len);
+    mover_reply_add(r, force && !changed ? to : MOVER_TO_ALL, 0, true, false, g, len);
     if (known) {
         app->geometry_sent[i] = d->geometry_hash;
         app->geometry_valid[i] = true;
     }
     for (size_t t = 0; t < ir->ntextures; t++) {
         unsigned char *tx = mover_texture_frame(d, i, t, &len);
-        if (tx) add_reply(r, force && !changed ? to : MOVER_TO_ALL, true, tx, len);
+        if (tx) mover_reply_add(r, force && !changed ? to : MOVER_TO_ALL, 0, true, false, tx, len);
     }
 }
 
 /* ---- the schema ---- */
 
-typedef struct msg_ctx {
-    mover_app *app;
-    mover_replies *out;
-    json_t *id;
-    char why[300];
-} msg_ctx;
-
-static bool bad(msg_ctx *m, const char *fmt, ...)
-#if defined(__GNUC__)
-    __attribute__((format(printf, 2, 3)))
-#endif
-    ;
-static bool bad(msg_ctx *m, const char *fmt, ...) {
+bool mover_bad(msg_ctx *m, const char *fmt, ...) {
     va_list ap;
     va_start(ap, fmt);
     vsnprintf(m->why, sizeof m->why, fmt, ap);
@@ -144,33 +130,48 @@ static bool bad(msg_ctx *m, const char *fmt, ...) {
 }
 
 /* Every key of o is one of the NULL-terminated list. */
-static bool only_keys(msg_ctx *m, json_t *o, const char *what, const char *const *keys) {
+bool mover_only_keys(msg_ctx *m, json_t *o, const char *what, const char *const *keys) {
     const char *k;
     json_t *v;
     json_object_foreach(o, k, v) {
         bool known = false;
         for (const char *const *p = keys; *p && !known; p++)
             known = strcmp(k, *p) == 0;
-        if (!known) return bad(m, "%s: unknown key '%.60s'", what, k);
+        if (!known) return mover_bad(m, "%s: unknown key '%.60s'", what, k);
     }
     return true;
 }
 
-static bool short_string(msg_ctx *m, json_t *v, const char *what, size_t max, const char **out) {
-    if (!json_is_string(v)) return bad(m, "'%s' must be a string", what);
+bool mover_short_string(msg_ctx *m, json_t *v, const char *what, size_t max, const char **out) {
+    if (!json_is_string(v)) return mover_bad(m, "'%s' must be a string", what);
     if (json_string_length(v) == 0 || json_string_length(v) > max)
-        return bad(m, "'%s' must be 1 to %zu bytes long", what, max);
+        return mover_bad(m, "'%s' must be 1 to %zu bytes long", what, max);
     *out = json_string_value(v);
     return true;
 }
 
-static bool doc_index(msg_ctx *m, json_t *o, size_t *out) {
+bool mover_doc_index(msg_ctx *m, json_t *o, size_t *out) {
     json_t *v = json_object_get(o, "doc");
-    if (!json_is_integer(v)) return bad(m, "'doc' must be an integer (a document index)");
+    if (!json_is_integer(v)) return mover_bad(m, "'doc' must be an integer (a document index)");
     json_int_t i = json_integer_value(v);
     if (i < 0 || (size_t)i >= m->app->ndocs)
-        return bad(m, "no document %lld (there are %zu)", (long long)i, m->app->ndocs);
+        return mover_bad(m, "no document %lld (there are %zu)", (long long)i, m->app->ndocs);
     *out = (size_t)i;
+    return true;
+}
+
+bool mover_numbers(msg_ctx *m, json_t *o, const char *key, double *out, size_t n, bool *present) {
+    json_t *a = json_object_get(o, key);
+    if (present) *present = a != NULL;
+    if (!a) return false;
+    if (!json_is_array(a) || json_array_size(a) != n)
+        return mover_bad(m, "'%s' must be an array of %zu numbers", key, n);
+    for (size_t i = 0; i < n; i++) {
+        json_t *v = json_array_get(a, i);
+        if (!json_is_number(v) || !isfinite(json_number_value(v)))
+            return mover_bad(m, "'%s' must be an array of %zu finite numbers", key, n);
+        out[i] = json_number_value(v);
+    }
     return true;
 }
 
@@ -187,21 +188,22 @@ typedef struct edit_store {
 } edit_store;
 
 static bool parse_args(msg_ctx *m, json_t *a, const char *what, npsoff_edit_arg *out, size_t *n) {
-    if (!json_is_array(a)) return bad(m, "%s: 'args' must be an array", what);
-    if (json_array_size(a) > MOVER_MAX_ARGS) return bad(m, "%s: at most %d arguments", what, MOVER_MAX_ARGS);
+    if (!json_is_array(a)) return mover_bad(m, "%s: 'args' must be an array", what);
+    if (json_array_size(a) > MOVER_MAX_ARGS)
+        return mover_bad(m, "%s: at most %d arguments", what, MOVER_MAX_ARGS);
     size_t i;
     json_t *v;
     json_array_foreach(a, i, v) {
         if (json_is_number(v)) {
             double x = json_number_value(v);
-            if (!isfinite(x)) return bad(m, "%s: argument %zu is not finite", what, i + 1);
+            if (!isfinite(x)) return mover_bad(m, "%s: argument %zu is not finite", what, i + 1);
             out[i] = (npsoff_edit_arg){false, x, NULL};
         } else if (json_is_string(v)) {
             if (json_string_length(v) == 0 || json_string_length(v) > 255)
-                return bad(m, "%s: argument %zu must be 1 to 255 bytes", what, i + 1);
+                return mover_bad(m, "%s: argument %zu must be 1 to 255 bytes", what, i + 1);
             out[i] = (npsoff_edit_arg){true, 0, json_string_value(v)};
         } else {
-            return bad(m, "%s: argument %zu must be a number (SI) or a word", what, i + 1);
+            return mover_bad(m, "%s: argument %zu must be a number (SI) or a word", what, i + 1);
         }
     }
     *n = json_array_size(a);
@@ -211,13 +213,13 @@ static bool parse_args(msg_ctx *m, json_t *a, const char *what, npsoff_edit_arg 
 static bool parse_edit(msg_ctx *m, json_t *e, size_t k, edit_store *s) {
     char what[32];
     snprintf(what, sizeof what, "edit %zu", k + 1);
-    if (!json_is_object(e)) return bad(m, "%s must be an object", what);
+    if (!json_is_object(e)) return mover_bad(m, "%s must be an object", what);
     static const char *const keys[] = {"op", "block", "name", "field", "occurrence", "args", "fields", NULL};
-    if (!only_keys(m, e, what, keys)) return false;
+    if (!mover_only_keys(m, e, what, keys)) return false;
     npsoff_edit *ed = &s->edits[k];
     memset(ed, 0, sizeof *ed);
     const char *op;
-    if (!short_string(m, json_object_get(e, "op"), "op", 32, &op)) return false;
+    if (!mover_short_string(m, json_object_get(e, "op"), "op", 32, &op)) return false;
     if (strcmp(op, "set") == 0)
         ed->kind = NPSOFF_EDIT_SET_FIELD;
     else if (strcmp(op, "remove") == 0)
@@ -227,44 +229,45 @@ static bool parse_edit(msg_ctx *m, json_t *e, size_t k, edit_store *s) {
     else if (strcmp(op, "remove_block") == 0)
         ed->kind = NPSOFF_EDIT_REMOVE_BLOCK;
     else
-        return bad(m, "%s: unknown op '%.40s' (set, remove, add_block, remove_block)", what, op);
-    if (!short_string(m, json_object_get(e, "block"), "block", 32, &ed->block)) return false;
+        return mover_bad(m, "%s: unknown op '%.40s' (set, remove, add_block, remove_block)", what, op);
+    if (!mover_short_string(m, json_object_get(e, "block"), "block", 32, &ed->block)) return false;
     bool allowed = false;
     for (const char *const *b = editable_blocks; *b && !allowed; b++)
         allowed = strcmp(*b, ed->block) == 0;
-    if (!allowed) return bad(m, "%s: '%.40s' is not a block the tool edits", what, ed->block);
+    if (!allowed) return mover_bad(m, "%s: '%.40s' is not a block the tool edits", what, ed->block);
     json_t *name = json_object_get(e, "name");
-    if (name && !json_is_null(name) && !short_string(m, name, "name", 255, &ed->name)) return false;
+    if (name && !json_is_null(name) && !mover_short_string(m, name, "name", 255, &ed->name)) return false;
     json_t *field = json_object_get(e, "field");
     bool needs_field = ed->kind == NPSOFF_EDIT_SET_FIELD || ed->kind == NPSOFF_EDIT_REMOVE_FIELD;
-    if (needs_field && !short_string(m, field, "field", 64, &ed->field)) return false;
-    if (!needs_field && field) return bad(m, "%s: '%s' takes no 'field'", what, op);
+    if (needs_field && !mover_short_string(m, field, "field", 64, &ed->field)) return false;
+    if (!needs_field && field) return mover_bad(m, "%s: '%s' takes no 'field'", what, op);
     json_t *occ = json_object_get(e, "occurrence");
     if (occ) {
         if (!json_is_integer(occ) || json_integer_value(occ) < 0 || json_integer_value(occ) > 100000)
-            return bad(m, "%s: 'occurrence' must be an integer from 0 to 100000", what);
+            return mover_bad(m, "%s: 'occurrence' must be an integer from 0 to 100000", what);
         ed->occurrence = (uint32_t)json_integer_value(occ);
     }
     json_t *args = json_object_get(e, "args");
     if (ed->kind == NPSOFF_EDIT_SET_FIELD) {
-        if (!args) return bad(m, "%s: 'set' needs 'args'", what);
+        if (!args) return mover_bad(m, "%s: 'set' needs 'args'", what);
         if (!parse_args(m, args, what, s->args[k], &ed->nargs)) return false;
         ed->args = s->args[k];
     } else if (args) {
-        return bad(m, "%s: '%s' takes no 'args'", what, op);
+        return mover_bad(m, "%s: '%s' takes no 'args'", what, op);
     }
     json_t *fields = json_object_get(e, "fields");
     if (ed->kind == NPSOFF_EDIT_ADD_BLOCK) {
         if (fields) {
             if (!json_is_array(fields) || json_array_size(fields) > MOVER_MAX_FIELDS)
-                return bad(m, "%s: 'fields' must be an array of at most %d fields", what, MOVER_MAX_FIELDS);
+                return mover_bad(m, "%s: 'fields' must be an array of at most %d fields", what,
+                                 MOVER_MAX_FIELDS);
             size_t i;
             json_t *f;
             json_array_foreach(fields, i, f) {
                 static const char *const fkeys[] = {"field", "args", NULL};
-                if (!json_is_object(f)) return bad(m, "%s: field %zu must be an object", what, i + 1);
-                if (!only_keys(m, f, what, fkeys)) return false;
-                if (!short_string(m, json_object_get(f, "field"), "field", 64, &s->fields[k][i].field))
+                if (!json_is_object(f)) return mover_bad(m, "%s: field %zu must be an object", what, i + 1);
+                if (!mover_only_keys(m, f, what, fkeys)) return false;
+                if (!mover_short_string(m, json_object_get(f, "field"), "field", 64, &s->fields[k][i].field))
                     return false;
                 if (!parse_args(m, json_object_get(f, "args"), what, s->field_args[k][i],
                                 &s->fields[k][i].nargs))
@@ -275,7 +278,7 @@ static bool parse_edit(msg_ctx *m, json_t *e, size_t k, edit_store *s) {
             ed->nfields = json_array_size(fields);
         }
     } else if (fields) {
-        return bad(m, "%s: '%s' takes no 'fields'", what, op);
+        return mover_bad(m, "%s: '%s' takes no 'fields'", what, op);
     }
     return true;
 }
@@ -333,14 +336,14 @@ static void do_save_reply(msg_ctx *m, size_t i, mover_save_status st, const char
     static const char *codes[] = {"ok",     "save-errors", "save-conflict", "read-only", "bad-name",
                                   "exists", "io"};
     if (st != MOVER_SAVE_OK) {
-        send_error(m->app, m->out, m->id, codes[st], "%s", why);
-        if (st == MOVER_SAVE_CONFLICT) send_doc(m->app, m->out, MOVER_TO_ALL, i, false, false);
+        mover_send_error(m->app, m->out, m->id, codes[st], "%s", why);
+        if (st == MOVER_SAVE_CONFLICT) mover_send_doc(m->app, m->out, MOVER_TO_ALL, i, false, false);
         return;
     }
     json_t *x = json_object();
     json_object_set_new(x, "path", json_string(m->app->docs[i]->path));
-    send_ok(m->app, m->out, m->id, x);
-    send_doc(m->app, m->out, MOVER_TO_ALL, i, false, false);
+    mover_send_ok(m->app, m->out, m->id, x);
+    mover_send_doc(m->app, m->out, MOVER_TO_ALL, i, false, false);
 }
 
 static void welcome(mover_app *app, mover_replies *out, json_t *id) {
@@ -351,9 +354,10 @@ static void welcome(mover_app *app, mover_replies *out, json_t *id) {
     json_object_set_new(j, "offc", json_string(NPSOFF_VERSION_STRING));
     json_object_set_new(j, "docs", json_integer((json_int_t)app->ndocs));
     json_object_set_new(j, "max_message", json_integer((json_int_t)MOVER_MAX_MESSAGE));
-    send_json(app, out, MOVER_TO_SENDER, j);
+    mover_send_json(app, out, MOVER_TO_SENDER, j);
     for (size_t i = 0; i < app->ndocs; i++)
-        send_doc(app, out, MOVER_TO_SENDER, i, true, true);
+        mover_send_doc(app, out, MOVER_TO_SENDER, i, true, true);
+    mover_send_drive(app, out);
 }
 
 static bool dispatch(msg_ctx *m, json_t *o, const char *type) {
@@ -362,11 +366,11 @@ static bool dispatch(msg_ctx *m, json_t *o, const char *type) {
     char why[512] = "";
     if (strcmp(type, "hello") == 0 || strcmp(type, "ping") == 0) {
         static const char *const keys[] = {"type", "v", "id", NULL};
-        if (!only_keys(m, o, type, keys)) return false;
+        if (!mover_only_keys(m, o, type, keys)) return false;
         if (type[0] == 'h')
             welcome(app, m->out, m->id);
         else
-            send_ok(app, m->out, m->id, NULL);
+            mover_send_ok(app, m->out, m->id, NULL);
         return true;
     }
     static const char *const doc_keys[] = {"type", "v", "id", "doc", NULL};
@@ -375,39 +379,41 @@ static bool dispatch(msg_ctx *m, json_t *o, const char *type) {
     static const char *const save_as_keys[] = {"type", "v", "id", "doc", "name", NULL};
     if (strcmp(type, "get") == 0 || strcmp(type, "info") == 0 || strcmp(type, "undo") == 0 ||
         strcmp(type, "redo") == 0 || strcmp(type, "reload") == 0) {
-        if (!only_keys(m, o, type, doc_keys) || !doc_index(m, o, &i)) return false;
+        if (!mover_only_keys(m, o, type, doc_keys) || !mover_doc_index(m, o, &i)) return false;
         mover_doc *d = app->docs[i];
         if (strcmp(type, "get") == 0) {
-            send_ok(app, m->out, m->id, NULL);
-            send_doc(app, m->out, MOVER_TO_SENDER, i, true, true);
+            mover_send_ok(app, m->out, m->id, NULL);
+            mover_send_doc(app, m->out, MOVER_TO_SENDER, i, true, true);
         } else if (strcmp(type, "info") == 0) {
             json_t *x = json_object();
             json_object_set_new(x, "info", info_json(d, i));
-            send_ok(app, m->out, m->id, x);
+            mover_send_ok(app, m->out, m->id, x);
         } else if (strcmp(type, "reload") == 0) {
             if (!mover_doc_reload(d, why, sizeof why)) {
-                send_error(app, m->out, m->id, "io", "%s", why);
+                mover_send_error(app, m->out, m->id, "io", "%s", why);
                 return true;
             }
-            send_ok(app, m->out, m->id, NULL);
-            send_doc(app, m->out, MOVER_TO_ALL, i, true, false);
+            mover_send_ok(app, m->out, m->id, NULL);
+            mover_send_doc(app, m->out, MOVER_TO_ALL, i, true, false);
+            mover_drive_heard(m, i);
         } else {
             bool undo = type[0] == 'u';
             if (!(undo ? mover_doc_undo(d) : mover_doc_redo(d))) {
-                send_error(app, m->out, m->id, undo ? "nothing-to-undo" : "nothing-to-redo", "nothing to %s",
-                           undo ? "undo" : "redo");
+                mover_send_error(app, m->out, m->id, undo ? "nothing-to-undo" : "nothing-to-redo",
+                                 "nothing to %s", undo ? "undo" : "redo");
                 return true;
             }
-            send_ok(app, m->out, m->id, NULL);
-            send_doc(app, m->out, MOVER_TO_ALL, i, true, false);
+            mover_send_ok(app, m->out, m->id, NULL);
+            mover_send_doc(app, m->out, MOVER_TO_ALL, i, true, false);
+            mover_drive_heard(m, i);
         }
         return true;
     }
     if (strcmp(type, "edit") == 0) {
-        if (!only_keys(m, o, type, edit_keys) || !doc_index(m, o, &i)) return false;
+        if (!mover_only_keys(m, o, type, edit_keys) || !mover_doc_index(m, o, &i)) return false;
         json_t *edits = json_object_get(o, "edits");
         if (!json_is_array(edits) || json_array_size(edits) == 0 || json_array_size(edits) > MOVER_MAX_EDITS)
-            return bad(m, "'edits' must be an array of 1 to %d edits", MOVER_MAX_EDITS);
+            return mover_bad(m, "'edits' must be an array of 1 to %d edits", MOVER_MAX_EDITS);
         edit_store *s = calloc(1, sizeof *s);
         if (!s) {
             m->out->nomem = true;
@@ -426,41 +432,49 @@ static bool dispatch(msg_ctx *m, json_t *o, const char *type) {
         mover_doc *d = app->docs[i];
         if (!mover_doc_edit(d, s->edits, json_array_size(edits), why, sizeof why)) {
             free(s);
-            send_error(app, m->out, m->id, "edit-refused", "%s", why);
+            mover_send_error(app, m->out, m->id, "edit-refused", "%s", why);
             return true;
         }
         free(s);
         json_t *x = json_object();
         json_object_set_new(x, "revision", json_integer((json_int_t)d->revision));
         json_object_set_new(x, "compile_ms", json_real(d->compile_ms));
-        send_ok(app, m->out, m->id, x);
-        send_doc(app, m->out, MOVER_TO_ALL, i, true, false);
+        mover_send_ok(app, m->out, m->id, x);
+        mover_send_doc(app, m->out, MOVER_TO_ALL, i, true, false);
+        mover_drive_heard(m, i);
         return true;
     }
     if (strcmp(type, "save") == 0) {
-        if (!only_keys(m, o, type, save_keys) || !doc_index(m, o, &i)) return false;
+        if (!mover_only_keys(m, o, type, save_keys) || !mover_doc_index(m, o, &i)) return false;
         json_t *ov = json_object_get(o, "overwrite");
-        if (ov && !json_is_boolean(ov)) return bad(m, "'overwrite' must be true or false");
+        if (ov && !json_is_boolean(ov)) return mover_bad(m, "'overwrite' must be true or false");
         mover_save_status st = mover_doc_save(app->docs[i], ov && json_is_true(ov), why, sizeof why);
         do_save_reply(m, i, st, why);
         return true;
     }
     if (strcmp(type, "save_as") == 0) {
-        if (!only_keys(m, o, type, save_as_keys) || !doc_index(m, o, &i)) return false;
+        if (!mover_only_keys(m, o, type, save_as_keys) || !mover_doc_index(m, o, &i)) return false;
         const char *name;
-        if (!short_string(m, json_object_get(o, "name"), "name", 255, &name)) return false;
+        if (!mover_short_string(m, json_object_get(o, "name"), "name", 255, &name)) return false;
         mover_save_status st = mover_doc_save_as(app->docs[i], name, why, sizeof why);
         do_save_reply(m, i, st, why);
         return true;
     }
-    send_error(app, m->out, m->id, "unknown-type", "unknown message type '%.60s'", type);
+    bool ok = true;
+    if (mover_drive_dispatch(m, o, type, &ok)) return ok;
+    mover_send_error(app, m->out, m->id, "unknown-type", "unknown message type '%.60s'", type);
     return true;
 }
 
 void mover_handle(mover_app *app, const unsigned char *msg, size_t len, bool binary, mover_replies *out) {
-    msg_ctx m = {app, out, NULL, ""};
+    mover_handle_client(app, 0, 0, msg, len, binary, out);
+}
+
+void mover_handle_client(mover_app *app, uint64_t client, int64_t now_ns, const unsigned char *msg,
+                         size_t len, bool binary, mover_replies *out) {
+    msg_ctx m = {app, out, NULL, client, now_ns, ""};
     if (binary) {
-        send_error(app, out, NULL, "binary-refused", "the server reads only JSON text messages");
+        mover_send_error(app, out, NULL, "binary-refused", "the server reads only JSON text messages");
         return;
     }
     if (len > MOVER_MAX_MESSAGE) {
@@ -470,56 +484,83 @@ void mover_handle(mover_app *app, const unsigned char *msg, size_t len, bool bin
     json_error_t err;
     json_t *o = json_loadb((const char *)msg, len, JSON_REJECT_DUPLICATES, &err);
     if (!o) {
-        send_error(app, out, NULL, "bad-json", "not JSON: %s (at byte %d)", err.text, err.position);
+        mover_send_error(app, out, NULL, "bad-json", "not JSON: %s (at byte %d)", err.text, err.position);
         return;
     }
     if (!json_is_object(o)) {
         json_decref(o);
-        send_error(app, out, NULL, "bad-message", "a message is a JSON object");
+        mover_send_error(app, out, NULL, "bad-message", "a message is a JSON object");
         return;
     }
     json_t *id = json_object_get(o, "id");
     if (id && !(json_is_integer(id) && json_integer_value(id) >= 0 &&
                 json_integer_value(id) <= 9007199254740991LL)) {
         json_decref(o);
-        send_error(app, out, NULL, "bad-message", "'id' must be an integer from 0 to 2^53 - 1");
+        mover_send_error(app, out, NULL, "bad-message", "'id' must be an integer from 0 to 2^53 - 1");
         return;
     }
     m.id = id;
     json_t *v = json_object_get(o, "v");
     if (v && !(json_is_integer(v) && json_integer_value(v) == MOVER_PROTOCOL)) {
-        send_error(app, out, id, "version", "this server speaks protocol version %d", MOVER_PROTOCOL);
+        mover_send_error(app, out, id, "version", "this server speaks protocol version %d", MOVER_PROTOCOL);
         json_decref(o);
         return;
     }
     const char *type;
-    if (!short_string(&m, json_object_get(o, "type"), "type", 32, &type) || !dispatch(&m, o, type))
-        send_error(app, out, id, "bad-message", "%s", m.why);
+    if (!mover_short_string(&m, json_object_get(o, "type"), "type", 32, &type) || !dispatch(&m, o, type))
+        mover_send_error(app, out, id, "bad-message", "%s", m.why);
     json_decref(o);
 }
 
 void mover_handle_oversize(mover_app *app, size_t len, mover_replies *out) {
-    send_error(app, out, NULL, "too-large", "a message of %zu bytes is longer than the %zu the server reads",
-               len, MOVER_MAX_MESSAGE);
+    mover_send_error(app, out, NULL, "too-large",
+                     "a message of %zu bytes is longer than the %zu the server reads", len,
+                     MOVER_MAX_MESSAGE);
 }
 
 void mover_tick(mover_app *app, mover_replies *out) {
     for (size_t i = 0; i < app->ndocs; i++) {
         mover_doc *d = app->docs[i];
         bool was = d->disk_changed;
-        if (mover_doc_check_disk(d) && !was) send_doc(app, out, MOVER_TO_ALL, i, false, false);
+        if (mover_doc_check_disk(d) && !was) mover_send_doc(app, out, MOVER_TO_ALL, i, false, false);
     }
 }
 
 void mover_app_init(mover_app *app, mover_doc **docs, size_t ndocs) {
     memset(app, 0, sizeof *app);
     app->docs = docs;
-    app->ndocs = ndocs;
+    app->ndocs = app->docs_cap = ndocs;
     app->geometry_sent = calloc(ndocs ? ndocs : 1, sizeof *app->geometry_sent);
     app->geometry_valid = calloc(ndocs ? ndocs : 1, sizeof *app->geometry_valid);
+    if (ndocs) {
+        mover_drive_setup s = mover_drive_default_setup();
+        app->drive = mover_drive_new(docs, ndocs, &s);
+    }
+}
+
+bool mover_app_add_doc(mover_app *app, mover_doc *d) {
+    if (app->ndocs == app->docs_cap) {
+        size_t cap = app->docs_cap ? 2 * app->docs_cap : 4;
+        mover_doc **docs = realloc(app->docs, cap * sizeof *docs);
+        if (!docs) return false;
+        app->docs = docs;
+        uint32_t *sent = realloc(app->geometry_sent, cap * sizeof *sent);
+        if (!sent) return false;
+        app->geometry_sent = sent;
+        bool *valid = realloc(app->geometry_valid, cap * sizeof *valid);
+        if (!valid) return false;
+        app->geometry_valid = valid;
+        app->docs_cap = cap;
+    }
+    app->geometry_valid[app->ndocs] = false;
+    app->geometry_sent[app->ndocs] = 0;
+    app->docs[app->ndocs++] = d;
+    return true;
 }
 
 void mover_app_release(mover_app *app) {
+    mover_drive_free(app->drive);
+    free(app->subs);
     for (size_t i = 0; i < app->ndocs; i++)
         mover_doc_free(app->docs[i]);
     free(app->docs);

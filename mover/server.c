@@ -16,6 +16,7 @@
 #include <stdlib.h>
 #include <string.h>
 #include <sys/random.h>
+#include <time.h>
 
 #include <libwebsockets.h>
 
@@ -27,6 +28,9 @@
 /* A client whose unsent messages pass this is too slow (or not reading): it is dropped. */
 #define MAX_QUEUED ((size_t)1 << 30)
 #define HTTP_CHUNK 65536
+/* A state frame is not queued for a client with this much still unsent: it would only show a
+ * past state late (the next frame supersedes it). */
+#define MAX_QUEUED_FRAMES ((size_t)4 << 20)
 
 /* A message queued for one or more clients: LWS_PRE bytes of headroom, then the bytes. */
 typedef struct shared_msg {
@@ -54,6 +58,7 @@ typedef struct client {
     size_t rx_seen;
     qnode *head, *tail;
     size_t queued;
+    uint64_t id; /* the handler's name for it (subscriptions) */
     struct client *next_ws;
 } client;
 
@@ -67,7 +72,9 @@ typedef struct server {
     char hosts[4][80]; /* Host values accepted: "127.0.0.1:P", "localhost:P", "[::1]:P", the bind */
     size_t nhosts;
     client *clients; /* the WebSocket clients */
+    uint64_t next_client;
     lws_sorted_usec_list_t tick;
+    lws_sorted_usec_list_t drive_tick;
 } server;
 
 static volatile sig_atomic_t stop_requested;
@@ -269,10 +276,22 @@ static void drop_queue(client *c) {
     c->queued = 0;
 }
 
+static int64_t now_ns(void) {
+    struct timespec t;
+    clock_gettime(CLOCK_MONOTONIC, &t);
+    return (int64_t)t.tv_sec * 1000000000LL + t.tv_nsec;
+}
+
 /* Hands the handler's replies to their clients. */
 static void deliver(server *s, client *sender, mover_replies *r) {
     for (size_t i = 0; i < r->n; i++) {
         mover_reply *rep = &r->items[i];
+        client *target = NULL;
+        if (rep->to == MOVER_TO_CLIENT) {
+            for (client *c = s->clients; c && !target; c = c->next_ws)
+                if (c->id == rep->client) target = c;
+            if (!target || (rep->droppable && target->queued > MAX_QUEUED_FRAMES)) continue;
+        }
         shared_msg *m = malloc(sizeof *m);
         unsigned char *buf = m ? malloc(LWS_PRE + rep->len) : NULL;
         if (!buf) {
@@ -283,6 +302,8 @@ static void deliver(server *s, client *sender, mover_replies *r) {
         *m = (shared_msg){1, rep->binary, rep->len, buf};
         if (rep->to == MOVER_TO_SENDER) {
             if (sender) queue(sender, m);
+        } else if (rep->to == MOVER_TO_CLIENT) {
+            queue(target, m);
         } else {
             for (client *c = s->clients; c; c = c->next_ws)
                 queue(c, m);
@@ -302,6 +323,25 @@ static void remove_client(server *s, client *c) {
     drop_queue(c);
     free(c->rx);
     c->rx = NULL;
+    mover_client_gone(&s->app, c->id);
+}
+
+static void on_drive_tick(lws_sorted_usec_list_t *sul);
+
+/* The drive's clock: now, and again when the handler says. */
+static void drive_tick(server *s) {
+    mover_replies r = {0};
+    int64_t now = now_ns();
+    int64_t next = mover_tick_drive(&s->app, now, &r);
+    deliver(s, NULL, &r);
+    mover_replies_free(&r);
+    lws_usec_t us = (lws_usec_t)((next - now) / 1000);
+    if (us < 1000) us = 1000;
+    lws_sul_schedule(s->ctx, 0, &s->drive_tick, on_drive_tick, us);
+}
+
+static void on_drive_tick(lws_sorted_usec_list_t *sul) {
+    drive_tick(lws_container_of(sul, server, drive_tick));
 }
 
 static int ws_receive(server *s, client *c, struct lws *wsi, const void *in, size_t len) {
@@ -328,12 +368,14 @@ static int ws_receive(server *s, client *c, struct lws *wsi, const void *in, siz
     if (c->rx_oversize)
         mover_handle_oversize(&s->app, c->rx_seen, &r);
     else
-        mover_handle(&s->app, c->rx, c->rx_len, lws_frame_is_binary(wsi), &r);
+        mover_handle_client(&s->app, c->id, now_ns(), c->rx, c->rx_len, lws_frame_is_binary(wsi), &r);
     c->rx_len = 0;
     c->rx_seen = 0;
     c->rx_oversize = false;
     deliver(s, c, &r);
     mover_replies_free(&r);
+    /* An input, a play or a subscription may want a frame or a step now, not at the next tick. */
+    drive_tick(s);
     return 0;
 }
 
@@ -376,6 +418,7 @@ static int callback(struct lws *wsi, enum lws_callback_reasons reason, void *use
         memset(c, 0, sizeof *c);
         c->wsi = wsi;
         c->websocket = true;
+        c->id = ++s->next_client;
         c->next_ws = s->clients;
         s->clients = c;
         return 0;
@@ -528,11 +571,13 @@ int mover_run(const mover_options *o, const mover_hooks *hooks) {
         signal(SIGPIPE, SIG_IGN);
         running_ctx = s->ctx;
         lws_sul_schedule(s->ctx, 0, &s->tick, on_tick, 1 * LWS_US_PER_SEC);
+        lws_sul_schedule(s->ctx, 0, &s->drive_tick, on_drive_tick, 1 * LWS_US_PER_SEC);
         if (hooks && hooks->ready) hooks->ready(hooks->user, url);
         while (!stop_requested)
             if (lws_service(s->ctx, 0) < 0) break;
         running_ctx = NULL;
         lws_sul_cancel(&s->tick);
+        lws_sul_cancel(&s->drive_tick);
     }
     if (s->ctx) lws_context_destroy(s->ctx);
     log_target = NULL;

@@ -24,8 +24,8 @@ static void eq3(const double got[3], double x, double y, double z, const char *w
     const double want[3] = {x, y, z};
     for (int k = 0; k < 3; k++)
         if (!(got[k] == want[k]))
-            fail_msg("%s[%d]: got %.17g, want %.17g (all: %.17g %.17g %.17g)", what, k, got[k], want[k], got[0], got[1],
-                     got[2]);
+            fail_msg("%s[%d]: got %.17g, want %.17g (all: %.17g %.17g %.17g)", what, k, got[k], want[k],
+                     got[0], got[1], got[2]);
 }
 
 static void near3(const double got[3], double x, double y, double z, double tol, const char *what) {
@@ -267,7 +267,7 @@ static void test_result_clamped(void **state) {
     npsoff_mapping_def d = npsoff_mapping_default_def();
     d.control = c;
     d.force = f;
-    mat(d.trans_to_force_origin, 4, 0, 0, 0, 4, 0, 0, 0, 0);   /* x and y of the origin */
+    mat(d.trans_to_force_origin, 4, 0, 0, 0, 4, 0, 0, 0, 0); /* x and y of the origin */
     mat(d.trans_to_force_vector, 1200, 0, 0, 0, 3000, 0, 0, 0, 0);
     map(env, obj, &d);
 
@@ -359,7 +359,8 @@ static npsoff_force_id elevator(npsoff_env *env, npsoff_object_id obj, double ma
     return f;
 }
 
-static void expect_pitch(npsoff_env *env, npsoff_control_id c, npsoff_force_id f, double pitch, double ox, double fy) {
+static void expect_pitch(npsoff_env *env, npsoff_control_id c, npsoff_force_id f, double pitch, double ox,
+                         double fy) {
     double r[3] = {0, 0, pitch}, o[3], v[3];
     char what[64];
     assert_int_equal(npsoff_control_set_pose(env, c, NULL, r, NULL), NPSOFF_OK);
@@ -420,8 +421,8 @@ static void test_translation_keys(void **state) {
     npsoff_force_id engine;
     assert_int_equal(npsoff_object_add_force(env, obj, &fd, &engine), NPSOFF_OK);
     npsoff_control_id throttle = stick(env, obj, "throttle");
-    static const npsoff_mapping_key keys[] = {{0, {0, 0, 0}, {0, 0, 0}}, {0.5, {0, 0, 0}, {6000, 0, 0}},
-                                               {1, {0, 0, 0}, {8000, 0, 0}}};
+    static const npsoff_mapping_key keys[] = {
+        {0, {0, 0, 0}, {0, 0, 0}}, {0.5, {0, 0, 0}, {6000, 0, 0}}, {1, {0, 0, 0}, {8000, 0, 0}}};
     npsoff_mapping_def d = npsoff_mapping_default_def();
     d.control = throttle;
     d.force = engine;
@@ -557,8 +558,8 @@ static void test_mapped_torque(void **state) {
     npsoff_mapping_def d = npsoff_mapping_default_def();
     d.control = c;
     d.force = f;
-    mat(d.rot_to_force_vector, 0, 0, 0, 0, 0, 200, 0, 0, 0);   /* pitch adds lift */
-    mat(d.rot_to_force_origin, 0, 0, 1, 0, 0, 0, 0, 0, 0);     /* and moves it aft/forward */
+    mat(d.rot_to_force_vector, 0, 0, 0, 0, 0, 200, 0, 0, 0); /* pitch adds lift */
+    mat(d.rot_to_force_origin, 0, 0, 1, 0, 0, 0, 0, 0, 0);   /* and moves it aft/forward */
     map(env, obj, &d);
     double r[3] = {0, 0, 0.5}, w[3];
     pose(env, c, NULL, r, false); /* F = (0, 200, 0) at (1.5, 0, 0): tau_z = 1.5 * 200 = 300 */
@@ -575,7 +576,8 @@ static void test_handles(void **state) {
     npsoff_env *env = env_new();
     npsoff_object_id obj = body(env), other = body(env);
     npsoff_force_id f = aileron(env, obj);
-    npsoff_control_id a = stick(env, obj, "stick"), b = stick(env, obj, "throttle"), x = stick(env, other, "stick");
+    npsoff_control_id a = stick(env, obj, "stick"), b = stick(env, obj, "throttle"),
+                      x = stick(env, other, "stick");
     /* iteration in creation order, per object; finding by name */
     npsoff_control_id it = npsoff_object_next_control(env, obj, NPSOFF_NULL_CONTROL);
     assert_string_equal(npsoff_control_name(env, it), "stick");
@@ -774,7 +776,8 @@ static void drive_mapped(npsoff_env *env, npsoff_object_id obj) {
     eq3(def.rotation_lower, -0.5, 0, -0.5, "stick lower");
     eq3(def.rotation_upper, 0.5, 0, 0.5, "stick upper");
     eq3(def.translation_upper, 0, 0, 0, "stick translation upper");
-    npsoff_force_id lift = npsoff_object_find_force(env, obj, "lift"), thrust = npsoff_object_find_force(env, obj, "thrust");
+    npsoff_force_id lift = npsoff_object_find_force(env, obj, "lift"),
+                    thrust = npsoff_object_find_force(env, obj, "thrust");
     double o[3], v[3];
     /* at neutral: pitch 0 is the key (0, 0, 0) N at (-6, 0, 0); the roll adds nothing */
     applied(env, lift, o, v);
@@ -904,8 +907,8 @@ static int oom_scenario(npsoff_ir *ir) {
     st = npsoff_object_add_force(env, obj, &fd, &f);
     if (st != NPSOFF_OK) assert_int_equal(st, NPSOFF_ERR_NOMEM), failures++;
     size_t ncontrols = 0;
-    for (npsoff_control_id c = npsoff_object_next_control(env, obj, NPSOFF_NULL_CONTROL); !npsoff_control_is_null(c);
-         c = npsoff_object_next_control(env, obj, c))
+    for (npsoff_control_id c = npsoff_object_next_control(env, obj, NPSOFF_NULL_CONTROL);
+         !npsoff_control_is_null(c); c = npsoff_object_next_control(env, obj, c))
         ncontrols++;
     for (int i = 0; i < 20; i++) {
         npsoff_control_def cd = npsoff_control_default_def();
@@ -938,8 +941,8 @@ static int oom_scenario(npsoff_ir *ir) {
         assert_int_equal(npsoff_control_set_pose(env, c, NULL, r, NULL), NPSOFF_OK); /* never allocates */
     }
     size_t counted = 0;
-    for (npsoff_control_id c = npsoff_object_next_control(env, obj, NPSOFF_NULL_CONTROL); !npsoff_control_is_null(c);
-         c = npsoff_object_next_control(env, obj, c))
+    for (npsoff_control_id c = npsoff_object_next_control(env, obj, NPSOFF_NULL_CONTROL);
+         !npsoff_control_is_null(c); c = npsoff_object_next_control(env, obj, c))
         counted++;
     assert_int_equal(counted, ncontrols);
     assert_int_equal(npsoff_env_step(env, 0.01), NPSOFF_OK);
@@ -966,16 +969,102 @@ static void test_out_of_memory(void **state) {
     print_message("out of memory: every one of %lu allocations refused in turn, no leak\n", target - 1);
 }
 
+/* A live edit of a mapping (npsoff_mapping_set_def): iteration over a control's mappings in
+ * creation order, the definition read back, new matrices and then key poses put in place, the
+ * force evaluated again at once, and the mapping keeping its place among the force's (the
+ * sums are made in creation order).  Changing its control or force, or a bad shape, is refused
+ * and changes nothing. */
+static void test_mapping_live_edit(void **state) {
+    (void)state;
+    npsoff_env *env = env_new();
+    npsoff_object_id obj = body(env);
+    npsoff_force_id f = aileron(env, obj), g = aileron(env, obj);
+    npsoff_control_id c = stick(env, obj, "stick"), other = stick(env, obj, "throttle");
+    npsoff_mapping_def d = npsoff_mapping_default_def();
+    d.control = c;
+    d.force = f;
+    mat(d.rot_to_force_vector, 0, 0, 0, 10, 0, 0, 0, 0, 0);
+    npsoff_mapping_id m1 = map(env, obj, &d);
+    mat(d.rot_to_force_vector, 0, 0, 0, 0, 0, 20, 0, 0, 0);
+    npsoff_mapping_id m2 = map(env, obj, &d);
+    /* in creation order; the null handle starts and ends */
+    npsoff_mapping_id it = npsoff_control_next_mapping(env, c, NPSOFF_NULL_MAPPING);
+    assert_int_equal(it.index1, m1.index1);
+    it = npsoff_control_next_mapping(env, c, it);
+    assert_int_equal(it.index1, m2.index1);
+    assert_true(npsoff_mapping_is_null(npsoff_control_next_mapping(env, c, it)));
+    assert_true(npsoff_mapping_is_null(npsoff_control_next_mapping(env, other, NPSOFF_NULL_MAPPING)));
+    assert_true(npsoff_mapping_is_null(npsoff_control_next_mapping(env, other, m1))); /* not its mapping */
+    npsoff_mapping_def got;
+    assert_int_equal(npsoff_mapping_get_def(env, m1, &got), NPSOFF_OK);
+    assert_int_equal(got.control.index1, c.index1);
+    assert_int_equal(got.force.index1, f.index1);
+    assert_true(got.rot_to_force_vector[3] == 10 && got.key_axis == NPSOFF_KEY_NONE && got.nkeys == 0);
+    /* roll 0.5 rad: 100 + 10 * 0.5 + 0 (pitch 0) = 105 N */
+    double r[3] = {0.5, 0, 0.25}, o[3], v[3];
+    pose(env, c, NULL, r, false);
+    applied(env, f, o, v);
+    eq3(v, 0, 100 + 5 + 20 * 0.25, 0, "two mappings");
+    /* the first mapping's matrix replaced: 30 N/rad of roll, evaluated at once */
+    got.rot_to_force_vector[3] = 30;
+    assert_int_equal(npsoff_mapping_set_def(env, m1, &got), NPSOFF_OK);
+    applied(env, f, o, v);
+    eq3(v, 0, 100 + 15 + 5, 0, "the new matrix at once");
+    it = npsoff_control_next_mapping(env, c, NPSOFF_NULL_MAPPING);
+    assert_int_equal(it.index1, m1.index1); /* still first */
+    /* refusals change nothing */
+    npsoff_mapping_def bad = got;
+    bad.force = g;
+    assert_int_equal(npsoff_mapping_set_def(env, m1, &bad), NPSOFF_ERR_ARGUMENT);
+    assert_non_null(strstr(npsoff_runtime_error(), "cannot change"));
+    bad = got;
+    bad.control = other;
+    assert_int_equal(npsoff_mapping_set_def(env, m1, &bad), NPSOFF_ERR_ARGUMENT);
+    bad = got;
+    bad.rot_to_force_vector[0] = NAN;
+    assert_int_equal(npsoff_mapping_set_def(env, m1, &bad), NPSOFF_ERR_ARGUMENT);
+    assert_int_equal(npsoff_mapping_set_def(env, m1, NULL), NPSOFF_ERR_ARGUMENT);
+    applied(env, f, o, v);
+    eq3(v, 0, 120, 0, "unchanged by the refusals");
+    /* key poses in place of the matrices: roll -1 -> 0 N, +1 -> 400 N; at 0.5, 300 N; the other
+     * mapping adds its 5 N (key poses are absolute: the force's own 100 N drop out) */
+    npsoff_mapping_key keys[2] = {{-1, {1, 0, 0}, {0, 0, 0}}, {1, {1, 0, 0}, {0, 400, 0}}};
+    npsoff_mapping_def k = npsoff_mapping_default_def();
+    k.key_axis = NPSOFF_KEY_ROT_ROLL;
+    k.keys = keys;
+    k.nkeys = 2;
+    assert_int_equal(npsoff_mapping_set_def(env, m1, &k), NPSOFF_OK);
+    keys[1].vector[1] = -1; /* copied: the caller's array may change */
+    applied(env, f, o, v);
+    eq3(v, 0, 300 + 5, 0, "keys");
+    assert_int_equal(npsoff_mapping_get_def(env, m1, &got), NPSOFF_OK);
+    assert_true(got.nkeys == 2 && got.keys[1].vector[1] == 400 && got.key_axis == NPSOFF_KEY_ROT_ROLL);
+    /* stale */
+    assert_int_equal(npsoff_object_remove_mapping(env, m1), NPSOFF_OK);
+    assert_int_equal(npsoff_mapping_get_def(env, m1, &got), NPSOFF_ERR_STALE);
+    assert_int_equal(npsoff_mapping_set_def(env, m1, &k), NPSOFF_ERR_STALE);
+    npsoff_env_destroy(env);
+}
+
 int main(void) {
     const struct CMUnitTest tests[] = {
-        cmocka_unit_test(test_matrices),         cmocka_unit_test(test_change_from_neutral),
-        cmocka_unit_test(test_control_clamped),  cmocka_unit_test(test_result_clamped),
-        cmocka_unit_test(test_signed_constraints), cmocka_unit_test(test_keys),
-        cmocka_unit_test(test_translation_keys), cmocka_unit_test(test_mappings_sum),
-        cmocka_unit_test(test_resultant_follows), cmocka_unit_test(test_mapped_torque),
-        cmocka_unit_test(test_handles),          cmocka_unit_test(test_bad_definitions),
-        cmocka_unit_test(test_from_text),        cmocka_unit_test(test_from_binary),
-        cmocka_unit_test(test_bad_ir),           cmocka_unit_test(test_out_of_memory),
+        cmocka_unit_test(test_matrices),
+        cmocka_unit_test(test_change_from_neutral),
+        cmocka_unit_test(test_control_clamped),
+        cmocka_unit_test(test_result_clamped),
+        cmocka_unit_test(test_signed_constraints),
+        cmocka_unit_test(test_keys),
+        cmocka_unit_test(test_translation_keys),
+        cmocka_unit_test(test_mappings_sum),
+        cmocka_unit_test(test_resultant_follows),
+        cmocka_unit_test(test_mapped_torque),
+        cmocka_unit_test(test_handles),
+        cmocka_unit_test(test_bad_definitions),
+        cmocka_unit_test(test_from_text),
+        cmocka_unit_test(test_from_binary),
+        cmocka_unit_test(test_bad_ir),
+        cmocka_unit_test(test_out_of_memory),
+        cmocka_unit_test(test_mapping_live_edit),
     };
     return cmocka_run_group_tests_name("control", tests, NULL, NULL);
 }

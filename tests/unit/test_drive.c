@@ -59,8 +59,12 @@ static const char *row(const char *csv, const char *t) {
 }
 
 static state drive(const char *c1, const char *c2, const char *c3) {
-    const char *argv[24] = {"sim",   "examples/jet.off", "--gravity", "0",  "--integrator", "semi-implicit",
-                            "--dt",  "0.01",             "--duration", "0.01", "--every",   "1"};
+    const char *argv[24] = {"sim",          "examples/jet.off",
+                            "--gravity",    "0",
+                            "--integrator", "semi-implicit",
+                            "--dt",         "0.01",
+                            "--duration",   "0.01",
+                            "--every",      "1"};
     int n = 12;
     const char *cs[3] = {c1, c2, c3};
     for (int i = 0; i < 3; i++)
@@ -89,18 +93,18 @@ static void delta(const state *a, const state *neutral, double dv[3], double dw[
 }
 
 /* Stick back 20 degrees: the stabilizer's down-force grows by 250 N/degree, 5 kN, at
- * (-4.16, 0.2, 0): tau_z = -4.16 * -5000 = 20800 N m, nose up.  At neutral the tail's 5 kN
- * does not balance the wings' 20 kN at x = -1.56 (tau_z = -10400: the nose drops); full stick
- * back more than makes up for it, so the pitch rate is positive, not merely larger. */
+ * (-4.16, 0.2, 0): tau_z = -4.16 * -5000 = 20800 N m, nose up.  At neutral the jet is trimmed:
+ * the tail's 7.5 kN balances the ailerons' 20 kN at x = -1.56 (jet.off says how its forces were
+ * sized), so the pitch rate is the stick's alone. */
 static void test_stick_back_raises_the_nose(void **st) {
     (void)st;
     state n = drive(NULL, NULL, NULL), s = drive("stick.rot=0,0,20", NULL, NULL);
     double dv[3], dw[3];
     delta(&s, &n, dv, dw);
-    near(n.w[2], -10400 / IZZ * DT, 1e-15, "neutral pitch rate (nose down)");
+    near(n.w[2], 0, 1e-15, "neutral stick: trimmed in pitch");
     near(dw[2], 20800 / IZZ * DT, 1e-15, "pitch rate change");
     assert_true(s.w[2] > 0);
-    near(s.w[2], 10400 / IZZ * DT, 1e-15, "pitch rate");
+    near(s.w[2], 20800 / IZZ * DT, 1e-15, "pitch rate");
     near(dv[1], -5000 / MASS * DT, 1e-15, "the tail's extra 5 kN pushes down");
     near(dw[0], 0, 1e-15, "no roll");
     near(dw[1], 0, 1e-15, "no yaw");
@@ -108,9 +112,9 @@ static void test_stick_back_raises_the_nose(void **st) {
     s = drive("stick.rot=0,0,-20", NULL, NULL);
     delta(&s, &n, dv, dw);
     near(dw[2], -20800 / IZZ * DT, 1e-15, "stick forward");
-    /* half way back: trimmed (the tail's 7.5 kN balances the wings) */
+    /* half way back: half the moment */
     s = drive("stick.rot=0,0,10", NULL, NULL);
-    near(s.w[2], 0, 1e-15, "trimmed at 10 degrees back");
+    near(s.w[2], 10400 / IZZ * DT, 1e-15, "10 degrees back");
 }
 
 /* Stick right 20 degrees: 500 N/degree, +10 kN of lift on the left aileron (z = -4) and -10 kN
@@ -152,37 +156,77 @@ static void test_pedals_yaw(void **st) {
     near(dv[2], -5000 / MASS * DT, 1e-15, "side force the other way");
 }
 
-/* Throttle: 800 kN/m along each engine's +X, the lever's 0.1 m giving 80 kN each: the jet
- * accelerates at 160000 / 16000 = 10 m/s^2; half throttle, 5 m/s^2.  The thrust acts 0.15 m
- * below the centre of mass and (moved aft by the throttle to -5.66 m) raises the nose by
- * tau_z = 0.15 * 160000 = 24000 N m. */
+/* Throttle: 800 kN/m along each engine's +X from the neutral pose, cruise (0.05 m), where
+ * the two engines' 80 kN balance the drag's: full throttle (0.1 m) adds 80 kN, 5 m/s^2; idle
+ * (0 m) takes the 80 kN away, -5 m/s^2.  The thrust acts 0.15 m below the centre of mass
+ * (moved aft by the throttle, which changes no moment), so 80 kN more raises the nose by
+ * tau_z = 0.15 * 80000 = 12000 N m, and idle lowers it as much. */
 static void test_throttle_accelerates(void **st) {
     (void)st;
     state n = drive(NULL, NULL, NULL), s = drive("throttle.trans=0.1,0,0", NULL, NULL);
     double dv[3], dw[3];
     delta(&s, &n, dv, dw);
-    near(n.v[0], 150, 0, "idle engines: no thrust");
-    near(dv[0], 160000 / MASS * DT, 1e-12, "full throttle: thrust / m");
-    near(dw[2], 24000 / IZZ * DT, 1e-15, "the thrust line below the centre of mass");
+    near(n.v[0], 150, 0, "cruise: the thrust balances the drag");
+    near(n.w[2], 0, 0, "cruise: ... in pitch too");
+    near(dv[0], 80000 / MASS * DT, 1e-12, "full throttle: the extra thrust / m");
+    near(dw[2], 12000 / IZZ * DT, 1e-15, "the thrust line below the centre of mass");
     near(dw[1], 0, 1e-15, "the engines balance in yaw");
-    s = drive("throttle.trans=0.05,0,0", NULL, NULL);
+    s = drive("throttle.trans=0,0,0", NULL, NULL);
     delta(&s, &n, dv, dw);
-    near(dv[0], 80000 / MASS * DT, 1e-12, "half throttle");
+    near(dv[0], -80000 / MASS * DT, 1e-12, "idle: the drag alone");
+    near(dw[2], -12000 / IZZ * DT, 1e-15, "idle: the drag's moment alone");
     /* everything at once: the changes add */
     s = drive("throttle.trans=0.1,0,0", "stick.rot=0,0,20", "pedals.rot=0,20,0");
     delta(&s, &n, dv, dw);
-    near(dv[0], 160000 / MASS * DT, 1e-12, "thrust");
-    near(dw[2], (24000 + 20800) / IZZ * DT, 1e-12, "thrust and stick");
+    near(dv[0], 80000 / MASS * DT, 1e-12, "thrust");
+    near(dw[2], (12000 + 20800) / IZZ * DT, 1e-12, "thrust and stick");
     near(dv[2], 5000 / MASS * DT, 1e-15, "rudder");
+}
+
+/* The trim jet.off documents: at cruise with the stick neutral, under the file's standard
+ * gravity, 60 s of flight keep the height within 1 m (the forces balance exactly, so it is
+ * unchanged) with the default integrator, and with --gravity 9.80665 in place of the file's. */
+static void test_level_flight(void **st) {
+    (void)st;
+    const char *variants[2][4] = {{NULL}, {"--gravity", "9.80665", NULL}};
+    for (int v = 0; v < 2; v++) {
+        const char *argv[16] = {"sim", "examples/jet.off", "--duration", "60", "--every", "100"};
+        int n = 6;
+        for (int k = 0; variants[v][k]; k++)
+            argv[n++] = variants[v][k];
+        argv[n] = NULL;
+        char *out, *err;
+        int rc = tcli_run(NULL, &out, &err, argv);
+        if (rc != 0 || err[0]) fail_msg("offc sim: exit %d, stderr:\n%s", rc, err);
+        int rows = 0;
+        for (const char *p = strchr(out, '\n') + 1; *p; p = strchr(p, '\n') + 1) {
+            state s;
+            parse_row(p, &s);
+            near(s.x[1], 0, 1.0, "height");
+            near(s.orientation[2], 0, 1e-9, "pitch");
+            near(s.v[0], 150, 1e-9, "speed");
+            rows++;
+        }
+        assert_int_equal(rows, 61);
+        state last;
+        parse_row(row(out, "60"), &last);
+        near(last.x[0], 9000, 1e-6, "60 s at 150 m/s");
+        free(out);
+        free(err);
+    }
 }
 
 /* A schedule: stick back at 0.03 s, released at 0.06 s.  Until 0.03 s the drive is the neutral
  * one row for row; the step from 0.03 s on turns the nose up; from 0.06 s the stick is neutral
- * again, so the pitch rate changes by the neutral amount per step. */
+ * again, trimmed, so the pitch rate stays what it was. */
 static void test_schedule(void **st) {
     (void)st;
-    const char *base[] = {"sim", "examples/jet.off", "--gravity", "0", "--integrator", "semi-implicit", "--dt", "0.01",
-                          "--duration", "0.1", "--every", "1"};
+    const char *base[] = {"sim",          "examples/jet.off",
+                          "--gravity",    "0",
+                          "--integrator", "semi-implicit",
+                          "--dt",         "0.01",
+                          "--duration",   "0.1",
+                          "--every",      "1"};
     const char *argv[24];
     memcpy(argv, base, sizeof base);
     argv[12] = NULL;
@@ -209,10 +253,10 @@ static void test_schedule(void **st) {
     parse_row(row(out, "0.07"), &s7);
     parse_row(row(neutral, "0.03"), &n3);
     parse_row(row(neutral, "0.04"), &n4);
-    /* the step from 0.03 s: the pitch rate grows by 10400 / Izz dt where neutral loses as much */
-    near(s4.w[2] - s3.w[2], 10400 / IZZ * DT, 1e-9, "stick back from 0.03 s");
-    near(n4.w[2] - n3.w[2], -10400 / IZZ * DT, 1e-9, "neutral meanwhile");
-    near(s7.w[2] - s6.w[2], -10400 / IZZ * DT, 1e-9, "released at 0.06 s");
+    /* the step from 0.03 s: the pitch rate grows by 20800 / Izz dt; neutral stays trimmed */
+    near(s4.w[2] - s3.w[2], 20800 / IZZ * DT, 1e-9, "stick back from 0.03 s");
+    near(n4.w[2] - n3.w[2], 0, 1e-9, "neutral meanwhile");
+    near(s7.w[2] - s6.w[2], 0, 1e-9, "released at 0.06 s: the rate it gained stays");
     free(neutral);
     free(out);
     free(err);
@@ -227,6 +271,7 @@ int main(int argc, char **argv) {
         cmocka_unit_test(test_pedals_yaw),
         cmocka_unit_test(test_throttle_accelerates),
         cmocka_unit_test(test_schedule),
+        cmocka_unit_test(test_level_flight),
     };
     return cmocka_run_group_tests_name("drive", tests, NULL, NULL);
 }

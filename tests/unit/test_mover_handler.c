@@ -136,11 +136,11 @@ static void test_hello(void **state) {
     assert_true(json_is_true(json_object_get(physics_field(doc, "mass_amount"), "given")));
     assert_int_equal(json_integer_value(json_object_get(physics_field(doc, "mass_amount"), "line")),
                      mass_line());
-    assert_int_equal(json_array_size(json_object_get(doc, "forces")), 6);
+    assert_int_equal(json_array_size(json_object_get(doc, "forces")), 8);
     assert_int_equal(json_integer_value(json_object_get(doc, "errors")), 0);
     /* The stick's reach, through the runtime's mappings: at its upper ends (+20 degrees of
      * roll and pitch) the left aileron lifts 10 kN + 500 N/degree x 20 = 20 kN, the right
-     * one 0, the stabilizer pushes down 5 kN + 250 N/degree x 20 = 10 kN. */
+     * one 0, the stabilizer pushes down 7.5 kN + 250 N/degree x 20 = 12.5 kN. */
     json_t *stick = json_array_get(json_object_get(doc, "controls"), 0);
     assert_string_equal(json_string_value(json_object_get(stick, "name")), "stick");
     int seen = 0;
@@ -153,7 +153,7 @@ static void test_hello(void **state) {
         if (strcmp(end, "upper") != 0) continue;
         if (strcmp(force, "left_aileron") == 0) assert_true(fabs(vy - 20000) < 1e-6), seen++;
         if (strcmp(force, "right_aileron") == 0) assert_true(fabs(vy) < 1e-6), seen++;
-        if (strcmp(force, "stabilizer") == 0) assert_true(fabs(vy + 10000) < 1e-6), seen++;
+        if (strcmp(force, "stabilizer") == 0) assert_true(fabs(vy + 12500) < 1e-6), seen++;
         assert_true(strcmp(force, "left_engine") != 0); /* the stick does not move the engines */
     }
     assert_int_equal(seen, 3);

@@ -570,7 +570,7 @@ static void test_info_takes_several_files(void **state) {
     assert_non_null(
         strstr(second, "origin within -5.66 -0.15 -0.55 to -5.16 -0.15 -0.55 m, magnitude 0 to 80000 N\n"));
     assert_non_null(
-        strstr(second, "\n    throttle             translation 0 0 0 m, from 0 0 0 to 0.1 0 0 m\n"));
+        strstr(second, "\n    throttle             translation 0.05 0 0 m, from 0 0 0 to 0.1 0 0 m\n"));
     assert_non_null(
         strstr(second, "\n    pedals_rudder        pedals -> rudder: matrices rot_to_force_vector\n"));
     /* the crate says how its inertia came about */
