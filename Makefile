@@ -158,8 +158,11 @@ $(BUILD)/mover/embed: mover/tools/embed.c
 	@mkdir -p $(dir $@)
 	$(CC) $(CSTD) -O2 $(WARN) -o $@ $< $(ZLIB_LIBS)
 
-$(BUILD)/mover/assets.c: $(BUILD)/mover/embed $(MOVER_WEB) $(NPM_STAMP)
-	$(BUILD)/mover/embed $@ $(foreach f,$(MOVER_WEB),/$(notdir $(f))=$(f)) $(MOVER_VENDOR)
+# The bundled examples, for the drive's testbed (docs/mover.md): /examples/NAME.off.
+MOVER_EXAMPLES := $(sort $(wildcard examples/*.off))
+$(BUILD)/mover/assets.c: $(BUILD)/mover/embed $(MOVER_WEB) $(NPM_STAMP) $(MOVER_EXAMPLES)
+	$(BUILD)/mover/embed $@ $(foreach f,$(MOVER_WEB),/$(notdir $(f))=$(f)) $(MOVER_VENDOR) \
+	  $(foreach f,$(MOVER_EXAMPLES),/examples/$(notdir $(f))=$(f))
 
 $(BUILD)/obj/mover/assets.o: $(BUILD)/mover/assets.c mover/assets.h
 	@mkdir -p $(dir $@)
@@ -384,7 +387,8 @@ fuzz: deps $(FUZZ_INPUTS) $(FUZZ_DIR)/fuzz_mover
 # The Mover Tool's message handler (mover/handler.c) as a libFuzzer target, against the jet.
 # A block of its own: a short run in mover-fuzz-smoke (make check), a long one in mover-fuzz.
 FUZZ_MOVER_SRC := tests/fuzz/fuzz_mover.c mover/doc.c mover/doc_json.c mover/geometry.c mover/handler.c \
-                  mover/textures.c $(COMMON_SRC) $(GRAMMAR_SRC) $(COMPILER_SRC) $(FORMATS_SRC) $(RUNTIME_SRC)
+                  mover/textures.c mover/drive.c mover/drive_frames.c mover/drive_msgs.c $(BUILD)/mover/assets.c \
+                  $(COMMON_SRC) $(GRAMMAR_SRC) $(COMPILER_SRC) $(FORMATS_SRC) $(RUNTIME_SRC)
 $(FUZZ_DIR)/fuzz_mover: $(FUZZ_MOVER_SRC) $(FUZZ_GEN_SRC) $(FUZZ_GEN_HDR) $(wildcard mover/*.h)
 	$(FUZZ_CC) $(FUZZ_CFLAGS) -Imover $(JANSSON_CFLAGS) -o $@ $(FUZZ_MOVER_SRC) $(FUZZ_DIR)/gen/parser.c \
 	  $(FUZZ_DIR)/gen/lexer.c $(JANSSON_LIBS) $(UDUNITS_LIBS) $(ZLIB_LIBS) -lm -pthread

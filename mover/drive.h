@@ -23,8 +23,9 @@
 #define MOVER_RECORD_OBJECTS 64
 /* The most objects a drive holds (testbed copies included). */
 #define MOVER_MAX_OBJECTS 200000
-/* How far a drive may fall behind real time before it stops catching up (it then says so). */
-#define MOVER_MAX_LAG_NS 250000000LL
+/* How far a drive may fall behind real time before it stops catching up (it then says so): a
+ * process stopped for a while plays on from where it was, not at once through the time missed. */
+#define MOVER_MAX_LAG_NS 1000000000LL
 
 typedef struct mover_drive_setup {
     size_t doc; /* the driven document */

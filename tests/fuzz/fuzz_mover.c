@@ -10,6 +10,7 @@
 
 #include "app.h"
 #include "doc.h"
+#include "drive.h"
 
 static mover_app app;
 static char dir[64] = "/tmp/offc-fuzz-mover-XXXXXX";
@@ -51,10 +52,14 @@ int LLVMFuzzerInitialize(int *argc, char ***argv) {
 int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size) {
     mover_replies r = {0};
     uint64_t rev = app.docs[0]->revision;
-    mover_handle(&app, data, size, size > 0 && data[0] == 0xFF, &r);
+    uint64_t drive_rev = app.drive ? app.drive->revision : 0, changes = app.drive ? app.drive->changes : 0;
+    /* the drive's messages with a clock: a second after the start of time, then a tick */
+    mover_handle_client(&app, 1, 1000000000LL, data, size, size > 0 && data[0] == 0xFF, &r);
     if (r.n == 0) abort(); /* every message is answered */
+    mover_tick_drive(&app, 1100000000LL, &r);
     mover_replies_free(&r);
-    if (app.docs[0]->revision != rev || strcmp(app.docs[0]->path, path) != 0) {
+    bool drove = app.drive && (app.drive->revision != drive_rev || app.drive->changes != changes);
+    if (drove || app.ndocs != 1 || app.docs[0]->revision != rev || strcmp(app.docs[0]->path, path) != 0) {
         mover_app_release(&app);
         write_jet();
         open_app();
