@@ -142,7 +142,9 @@ MOVER_VENDOR   := /vendor/three.module.js=node_modules/three/build/three.module.
                   /vendor/three.core.js=node_modules/three/build/three.core.js \
                   /vendor/addons/controls/OrbitControls.js=node_modules/three/examples/jsm/controls/OrbitControls.js \
                   /vendor/addons/controls/TransformControls.js=node_modules/three/examples/jsm/controls/TransformControls.js \
-                  /vendor/lil-gui.esm.js=node_modules/lil-gui/dist/lil-gui.esm.js
+                  /vendor/lil-gui.esm.js=node_modules/lil-gui/dist/lil-gui.esm.js \
+                  /vendor/uPlot.esm.js=node_modules/uplot/dist/uPlot.esm.js \
+                  /vendor/uPlot.min.css=node_modules/uplot/dist/uPlot.min.css
 
 # npm ci from the committed lockfile, when node_modules is missing or older than the lock.
 # Nothing downloads a browser: playwright-core has none, and the tests use Debian's chromium.

@@ -501,8 +501,9 @@ void mover_handle_client(mover_app *app, uint64_t client, int64_t now_ns, const 
     }
     m.id = id;
     json_t *v = json_object_get(o, "v");
-    if (v && !(json_is_integer(v) && json_integer_value(v) == MOVER_PROTOCOL)) {
-        mover_send_error(app, out, id, "version", "this server speaks protocol version %d", MOVER_PROTOCOL);
+    /* Version 2 adds the drive's messages to version 1's, which mean what they meant. */
+    if (v && !(json_is_integer(v) && json_integer_value(v) >= 1 && json_integer_value(v) <= MOVER_PROTOCOL)) {
+        mover_send_error(app, out, id, "version", "this server speaks protocol versions 1 and %d", MOVER_PROTOCOL);
         json_decref(o);
         return;
     }

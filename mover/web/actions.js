@@ -42,3 +42,32 @@ export function copyFields(block) {
     .filter((f) => f.given && !(Array.isArray(f.value) && f.value.some((v) => v === null)))
     .map((f) => ({ field: f.field, args: Array.isArray(f.value) ? f.value : [f.value] }));
 }
+
+// ---- the test drive (docs/mover-protocol.md, "The test drive") ----
+const quiet = (p) => p.catch((e) => { update('status', { status: S.errors.prefix + e.message, statusError: true }); throw e; });
+export const drive = {
+  setup: (changes) => quiet(request({ type: 'drive', ...changes })),
+  play: (speed) => quiet(request({ type: 'play', ...(speed ? { speed } : {}) })),
+  pause: () => quiet(request({ type: 'pause' })),
+  step: (n = 1) => quiet(request({ type: 'step', n })),
+  reset: () => quiet(request({ type: 'reset' })),
+  speed: (speed) => quiet(request({ type: 'speed', speed })),
+  seek: (step) => quiet(request({ type: 'seek', step })),
+  // A control's pose: translation and/or rotation (SI: metres, radians).
+  control: (object, control, pose) => request({ type: 'set_control', object, control, ...pose }),
+  state: (object, parts) => quiet(request({ type: 'set_state', object, ...parts })),
+  kinematic: (object, on) => quiet(request({ type: 'kinematic', object, on })),
+  grab: (object, point, target) => quiet(request({ type: 'grab', object, point, target })),
+  drag: (object, target) => request({ type: 'drag', object, target }),
+  release: (object) => quiet(request({ type: 'release', object })),
+  explode: (origin, magnitude) => quiet(request({ type: 'explode', origin, magnitude })),
+  addObject: (doc, extra) => quiet(request({ type: 'add_object', doc, ...extra })),
+  removeAll: () => quiet(request({ type: 'remove_object', all: true })),
+  place: (object, parts) => quiet(request({ type: 'place_object', object, ...parts })),
+  examples: () => request({ type: 'examples' }),
+  openExample: (name) => quiet(request({ type: 'open_example', name })),
+  setInitial: (object = 0) => report(request({ type: 'set_initial', object }), () => S.drive.initialSet),
+  subscribe: (opts) => request({ type: 'subscribe', rate: 60, precision: 64, ...opts }),
+  history: (from, every, objects = [0]) => request({ type: 'history', from, every, objects }),
+  exportAs: (format, every) => quiet(request({ type: 'export', format, every })),
+};

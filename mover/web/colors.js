@@ -15,6 +15,9 @@ export const C = {
   ghost: 0xff8c1a,
   range: 0xffe066,
   reachUpper: 0xc77dff, reachLower: 0x7d8dff,
+  forceLimit: 0xff3030,   // a force at one end of its magnitude constraints
+  shard: 0xd08040,
+  grab: 0x40ffff,         // the push's spring, from the grabbed point to where it pulls
   threshBreak: [0.55, 0.05, 0.05], threshBreakHigh: [1.0, 0.55, 0.55],
   threshBend: [1.0, 0.6, 0.1], threshNone: [0.45, 0.45, 0.45],
 };

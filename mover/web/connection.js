@@ -1,7 +1,7 @@
 // connection.js - the WebSocket to the server: requests with ids answered by promises, and
 // every message the server sends put into the store.
 import { store, update } from './store.js';
-import { frameKind, decodeGeometry, decodeTexture } from './frames.js';
+import { frameKind, decodeGeometry, decodeTexture, decodeState, decodeHistory } from './frames.js';
 import { S } from './strings.js';
 
 let socket = null;
@@ -26,10 +26,12 @@ export function connect() {
 // Sends a request; resolves with its reply (or its welcome), rejects with its error.
 export function request(msg) {
   const id = nextId++;
-  return new Promise((resolve, reject) => {
+  const p = new Promise((resolve, reject) => {
     pending.set(id, { resolve, reject });
-    socket.send(JSON.stringify({ v: 1, id, ...msg }));
+    socket.send(JSON.stringify({ v: 2, id, ...msg }));
   });
+  p.id = id;
+  return p;
 }
 
 function settle(m) {
@@ -48,6 +50,12 @@ function receive(data) {
       const geometry = store.geometry.slice();
       geometry[g.doc] = g;
       update('geometry', { geometry });
+    } else if (kind === 'state') {
+      const f = decodeState(data);
+      f.received = performance.now();
+      update('state', { state: f });
+    } else if (kind === 'history') {
+      update('history-frame', { historyFrame: decodeHistory(data) });
     } else if (kind === 'texture') {
       const t = decodeTexture(data);
       const textures = store.textures.slice();
@@ -62,6 +70,7 @@ function receive(data) {
     case 'welcome': performance.mark('mover:welcome'); update('welcome', { welcome: m }); settle(m); break;
     case 'doc': { const docs = store.docs.slice(); docs[m.doc] = m; update('doc', { docs }); break; }
     case 'source': { const sources = store.sources.slice(); sources[m.doc] = m; update('source', { sources }); break; }
+    case 'drive': update('drive', { drive: m }); break;
     case 'reply': case 'error': settle(m); break;
     default: break;
   }

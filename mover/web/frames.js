@@ -1,12 +1,13 @@
 // frames.js - the server's binary frames (docs/mover-protocol.md): geometry and textures,
 // read as typed-array views of the message without copying.
-const GEOMETRY = 0x474d464f, TEXTURE = 0x5854464f;
+const GEOMETRY = 0x474d464f, TEXTURE = 0x5854464f, STATE = 0x5453464f, HISTORY = 0x5348464f;
 const pad4 = (n) => (n + 3) & ~3;
 
 export function frameKind(buf) {
   if (buf.byteLength < 8) return null;
   const magic = new DataView(buf).getUint32(0, true);
-  return magic === GEOMETRY ? 'geometry' : magic === TEXTURE ? 'texture' : null;
+  return magic === GEOMETRY ? 'geometry' : magic === TEXTURE ? 'texture' : magic === STATE ? 'state'
+    : magic === HISTORY ? 'history' : null;
 }
 
 export function decodeGeometry(buf) {
@@ -51,4 +52,68 @@ export function polygonOfTriangle(g, tri) {
     if (g.polyFirst[mid] <= tri) lo = mid; else hi = mid - 1;
   }
   return lo;
+}
+
+// The drive's state frame (docs/mover-protocol.md, "The state frame"): every object's pose,
+// the detailed objects' state, forces, controls and grab, the shards, the broken and bent
+// polygons.  drive: the last "drive" message (for the objects' force and control counts).
+export function decodeState(buf) {
+  const dv = new DataView(buf);
+  const u = (i) => dv.getUint32(4 * i, true);
+  if (u(0) !== STATE || u(1) !== 1) throw new Error('not a version 1 state frame');
+  const f = {
+    revision: u(2), flags: u(3), playing: !!(u(3) & 1), replaying: !!(u(3) & 2), behind: !!(u(3) & 4),
+    recordingFull: !!(u(3) & 8), pending: !!(u(3) & 16),
+    step: u(4) + u(5) * 2 ** 32, end: u(6) + u(7) * 2 ** 32, nobjects: u(8), precision: u(9), seq: u(13),
+    inputId: u(14) + u(15) * 2 ** 32,
+  };
+  let off = 64;
+  f.time = dv.getFloat64(off, true); f.speed = dv.getFloat64(off + 8, true); off += 16;
+  const per = f.precision === 32 ? 4 : 8;
+  f.poses = f.precision === 32 ? new Float32Array(buf, off, 7 * f.nobjects) : new Float64Array(buf, off, 7 * f.nobjects);
+  off += 7 * f.nobjects * per;
+  off = (off + 7) & ~7;
+  f.detail = [];
+  for (let k = 0; k < u(10); k++) {
+    const d = { index: dv.getUint32(off, true), nforces: dv.getUint32(off + 4, true), ncontrols: dv.getUint32(off + 8, true) };
+    const fl = dv.getUint32(off + 12, true);
+    d.frozen = !!(fl & 1); d.asleep = !!(fl & 2); d.grabbed = !!(fl & 4);
+    off += 16;
+    const x = new Float64Array(buf, off, 20);
+    d.euler = [x[0], x[1], x[2]]; d.velocity = [x[3], x[4], x[5]]; d.angular = [x[6], x[7], x[8]];
+    d.specific = [x[9], x[10], x[11]]; d.mass = x[12];
+    d.grab = x[13] ? { point: [x[14], x[15], x[16]], target: [x[17], x[18], x[19]] } : null;
+    off += 160;
+    d.forces = [];
+    for (let i = 0; i < d.nforces; i++, off += 64) {
+      const y = new Float64Array(buf, off, 8);
+      d.forces.push({ origin: [y[0], y[1], y[2]], vector: [y[3], y[4], y[5]], magnitude: y[6], asleep: !!(y[7] & 1), atLimit: !!(y[7] & 2) });
+    }
+    d.controls = [];
+    for (let i = 0; i < d.ncontrols; i++, off += 56) {
+      const y = new Float64Array(buf, off, 7);
+      d.controls.push({ translation: [y[0], y[1], y[2]], rotation: [y[3], y[4], y[5]], clamped: !!y[6] });
+    }
+    f.detail.push(d);
+  }
+  f.shards = new Float32Array(buf, off, 9 * u(11));
+  off += 36 * u(11);
+  f.deform = [];
+  for (let k = 0; k < u(12); k++, off += 24)
+    f.deform.push({ object: dv.getUint32(off, true), polygon: dv.getUint32(off + 4, true), state: dv.getUint32(off + 8, true),
+      point: [dv.getFloat32(off + 12, true), dv.getFloat32(off + 16, true), dv.getFloat32(off + 20, true)] });
+  if (off !== buf.byteLength) throw new Error(`state frame: ${buf.byteLength} bytes, expected ${off}`);
+  return f;
+}
+
+// The drive's history frame: recorded steps of some objects, each step a block of float64s.
+export function decodeHistory(buf) {
+  const dv = new DataView(buf);
+  const u = (i) => dv.getUint32(4 * i, true);
+  if (u(0) !== HISTORY || u(1) !== 1) throw new Error('not a version 1 history frame');
+  const h = { revision: u(2), from: u(3) + u(4) * 2 ** 32, count: u(5), every: u(6) + u(9) * 2 ** 32, nobjects: u(7), stride: u(8) };
+  h.objects = Array.from(new Uint32Array(buf, 64, h.nobjects));
+  const off = (64 + 4 * h.nobjects + 7) & ~7;
+  h.values = new Float64Array(buf, off, h.count * h.stride);
+  return h;
 }

@@ -19,6 +19,11 @@ import { controlsPanel } from './panel_controls.js';
 import { diagnosticsView } from './diagnostics_view.js';
 import { SourceView } from './source_view.js';
 import { polygonOfTriangle } from './frames.js';
+import { DriveView, driving } from './drive_view.js';
+import { hud } from './hud.js';
+import { Plots, seriesOf } from './plots.js';
+import { drivePanel } from './panel_drive.js';
+import { controlsInput, input } from './controls_input.js';
 
 performance.mark('mover:main');
 // The connection first: its handshake runs while the views are built (its messages are
@@ -29,7 +34,11 @@ performance.mark('mover:view');
 const objectView = new ObjectView(view);
 new Overlays(view);
 const forces = new ForcesView(view);
+const driveView = new DriveView(view, objectView, forces);
+hud(document.getElementById('view'));
+const plots = new Plots(document.getElementById('plots'), document.getElementById('timeline'));
 const gui = new GUI({ container: document.getElementById('side'), title: S.title });
+drivePanel(gui, view, plots);
 filePanel(gui);
 viewPanel(gui, view);
 physicsPanel(gui);
@@ -53,7 +62,11 @@ function frame() {
   view.preset(store.view.preset);
 }
 
+controlsInput();
+
 subscribe((what) => {
+  // The drive's state frames, 60 a second (of the driven object, its forces and controls).
+  if (what === 'welcome') actions.drive.subscribe({ detail: [0] }).catch(() => {});
   if (what === 'status' || what === 'connection') {
     statusEl.textContent = store.status;
     statusEl.classList.toggle('error', store.statusError);
@@ -91,6 +104,16 @@ window.mover = {
   },
   camera: () => ({ position: view.camera.position.toArray(), direction: view.camera.getWorldDirection(new THREE.Vector3()).toArray() }),
   rendered: () => store.frames,
+  // The drive, for scripts and the tests: its state, the cameras and tools as the panel sets
+  // them, the plots, the inputs the page holds.
+  drive: actions.drive,
+  driveView: (changes) => { Object.assign(store.driveView, changes); view.controls.enabled = store.driveView.camera === 'orbit'; update('view'); },
+  driving,
+  addPlot: (name) => plots.add(name),
+  plotLengths: () => plots.plots.map((p) => ({ series: p.series.name, length: p.u.data[0].length })),
+  series: () => seriesOf(store.drive).map((x) => x.name),
+  input,
+  shardsDrawn: () => (driveView.shards.visible ? driveView.shards.geometry.getAttribute('position').count / 3 : 0),
 };
 
 update('status', { status: store.connected ? S.connected : S.connecting });

@@ -19,6 +19,13 @@ export const store = {
   selection: { force: null, global: null, control: null, mapping: null },
   gizmo: 'off',
   frames: 0,
+  // The test drive: the server's "drive" message and its latest state frame; the page's own
+  // choices (camera, tool, plotted series) and the inputs it holds.
+  drive: null,
+  state: null,
+  driveView: { camera: 'orbit', tool: 'none', explosion: 100000, hud: true, plots: [] },
+  history: null,      // { revision, every, steps: [], values: {series: []} } for the plots
+  latency: [],        // key press to the first frame that shows it, ms (the benchmark)
 };
 
 export function subscribe(fn) { listeners.add(fn); return () => listeners.delete(fn); }

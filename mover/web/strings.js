@@ -45,6 +45,29 @@ export const S = {
   },
   controls: { select: 'control', mapping: 'mapping', keys: 'key poses' },
   errors: { prefix: 'refused: ' },
+  drive: {
+    panel: 'Drive', play: '▶ play', pause: '⏸ pause', step: 'step', step10: 'step ×10', reset: '⟲ reset to initial state',
+    speed: 'speed (× real time)', camera: 'camera', cameras: { orbit: 'orbit', chase: 'chase', cockpit: 'cockpit', ground: 'ground observer' },
+    setup: 'Drive setup', dt: 'dt [s]', integrator: 'integrator', gravity: 'gravity [m/s²] (files: the files\' own)',
+    record: 'record every step', apply: 'apply (restarts the drive)',
+    tool: 'mouse in the view', tools: { none: 'orbit / pick', push: 'push (spring at the grabbed point)', explode: 'explode (click a point)' },
+    explosion: 'explosion [N at 1 m]', kinematic: 'kinematic (forces off)', linear: 'linear velocity [m/s, object]',
+    angular: 'angular velocity [°/s, object]', setVelocity: 'set the velocities', initial: 'set initial state from now',
+    initialSet: 'the initial state is now in the file (save it to keep it)',
+    exports: 'Export', every: 'every N steps', csv: 'export CSV (as offc sim)', json: 'export JSON (as offc sim)',
+    script: 'export drive script', replay: (c) => `replay: ${c}`,
+    testbed: 'Testbed', source: 'object from', copies: 'copies', add: 'add to the drive', removeAll: 'remove testbed objects',
+    examples: 'bundled: ', placeObject: 'testbed object', place: 'place it', location: 'location [m]',
+    inputs: 'Controls (keys, gamepad, sliders)', rebind: (k) => `rebind (${k || 'none'})`, pressKey: 'press a key…',
+    bindingsReset: 'default keys', gamepad: (id) => `gamepad: ${id}`, noGamepad: 'no gamepad (press a button on one)',
+    hud: 'HUD', plots: 'Plots', addPlot: 'plot', series: 'series', clearPlots: 'clear plots', timeline: 'timeline',
+    status: (d) => `t = ${d.time.toFixed(2)} s, step ${d.step}${d.end > d.step ? ` of ${d.end} (replaying)` : ''}${d.playing ? ', playing' : ''}${d.behind ? ', behind real time' : ''}`,
+    pending: (p) => `pending: ${p}`, exported: (f) => `exported ${f}`,
+  },
+  hud: {
+    speed: 'speed', altitude: 'altitude', heading: 'heading', attitude: 'roll / pitch', rates: 'rates p q r',
+    gload: 'g-load', clamped: 'clamped', atLimit: 'at its limit', frozen: 'FROZEN', kinematic: 'kinematic',
+  },
 };
 
 // The units the page shows a field in: SI, except angles in degrees.

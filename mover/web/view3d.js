@@ -30,6 +30,8 @@ export class View3D {
     this.center = new THREE.Vector3();
     this.needsRender = true;
     this.onRender = [];
+    this.beforeRender = [];  // the drive's cameras
+    this.cockpit = false;    // the drive's cockpit camera: inside the hull, as the viewpoint preset
     // The lit shader compiled now, while the object is on its way (SwiftShader takes a while).
     const warm = new THREE.Mesh(new THREE.BufferGeometry().setAttribute('position', new THREE.BufferAttribute(new Float32Array(9), 3))
       .setAttribute('normal', new THREE.BufferAttribute(new Int16Array(9), 3, true)), litMaterial(null, null, [], null));
@@ -66,7 +68,9 @@ export class View3D {
 
   preset(name) {
     const d = this.radius / Math.sin((this.camera.fov * Math.PI) / 360) * 1.1;
-    const c = this.center;
+    // Where the object is now (a drive moves it; before one it is at its file's location).
+    this.root.updateMatrixWorld(true);
+    const c = this.center.clone().applyMatrix4(this.root.matrixWorld);
     const cam = this.camera;
     this.controls.enabled = true;
     cam.up.set(0, 1, 0);
@@ -76,8 +80,9 @@ export class View3D {
       const vp = doc?.physics?.fields.find((f) => f.field === 'setviewpoint')?.value || [0, 0, 0];
       cam.near = Math.min(0.01, this.radius / 1000);
       cam.updateProjectionMatrix();
-      cam.position.set(vp[0], vp[1], vp[2]);
-      this.controls.target.set(vp[0] + 1, vp[1], vp[2]);
+      cam.position.set(vp[0], vp[1], vp[2]).applyMatrix4(this.root.matrixWorld);
+      this.controls.target.set(vp[0] + 1, vp[1], vp[2]).applyMatrix4(this.root.matrixWorld);
+      cam.up.set(0, 1, 0).applyQuaternion(this.root.quaternion);
       cam.lookAt(this.controls.target);
       this.controls.enabled = false;  // orbiting would leave the viewpoint
     } else {
@@ -96,6 +101,7 @@ export class View3D {
 
   render() {
     this.needsRender = false;
+    for (const fn of this.beforeRender) fn();
     // The viewer in the object's frame, for the lighting (the object is at the origin).
     this.root.updateMatrixWorld();
     const inv = this.root.matrixWorld.clone().invert();
@@ -104,7 +110,7 @@ export class View3D {
     sharedUniforms.uViewDir.value.copy(toward).transformDirection(inv);
     // From the object's own viewpoint the eye is usually inside the hull (a pilot under the
     // canopy): the faces turned away from it are not drawn there, so it sees out (docs/mover.md).
-    const side = store.view.preset === 'viewpoint' ? THREE.FrontSide : THREE.DoubleSide;
+    const side = store.view.preset === 'viewpoint' || this.cockpit ? THREE.FrontSide : THREE.DoubleSide;
     this.root.traverse((o) => {
       if (o.name !== 'object') return;
       for (const m of Array.isArray(o.material) ? o.material : [o.material]) {

@@ -126,7 +126,7 @@ static void test_hello(void **state) {
     assert_true(r.n >= 4);
     json_t *w = reply_json(&r, 0);
     assert_string_equal(type_of(w), "welcome");
-    assert_int_equal(json_integer_value(json_object_get(w, "protocol")), 1);
+    assert_int_equal(json_integer_value(json_object_get(w, "protocol")), 2);
     assert_int_equal(json_integer_value(json_object_get(w, "id")), 1);
     json_decref(w);
     json_t *doc = reply_json(&r, 1);
@@ -185,7 +185,7 @@ static void test_bad_messages(void **state) {
     expect_error(app, "{\"type\":\"edit\"", "bad-json");
     expect_error(app, "[1,2]", "bad-message");
     expect_error(app, "{\"type\":\"fly\"}", "unknown-type");
-    expect_error(app, "{\"type\":\"hello\",\"v\":2}", "version");
+    expect_error(app, "{\"type\":\"hello\",\"v\":3}", "version");
     expect_error(app, "{\"type\":\"undo\",\"doc\":7}", "bad-message");
     expect_error(app, "{\"type\":\"undo\",\"doc\":0,\"extra\":1}", "bad-message");
     expect_error(app, "{\"type\":\"undo\",\"doc\":0,\"doc\":0}", "bad-json");

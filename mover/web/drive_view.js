@@ -1,0 +1,328 @@
+// drive_view.js - the test drive in 3-D, drawn from the server's state frames: the driven
+// object at its pose, the testbed objects, the shards of broken polygons and the bent ones as
+// the runtime's geometry stands each frame, the forces as they act, the spring of a push; the
+// cameras (orbit, chase, cockpit, a ground observer); and the mouse's drive tools (push with a
+// spring at the grabbed point, explode at a clicked point).
+import * as THREE from '/vendor/three.module.js';
+import { C } from './colors.js';
+import { store, subscribe, currentDoc, currentGeometry } from './store.js';
+import { drive } from './actions.js';
+import { forceScale } from './forces_view.js';
+import { DEFAULT_MATERIAL } from './lighting.js';
+
+const q = new THREE.Quaternion(), p = new THREE.Vector3();
+
+// Whether the drive has moved anything: the view then follows it.
+export function driving() {
+  const f = store.state;
+  return !!f && (f.step > 0 || f.playing);
+}
+
+export class DriveView {
+  constructor(view, objectView, forcesView) {
+    this.view = view;
+    this.objectView = objectView;
+    this.forcesView = forcesView;
+    this.world = new THREE.Group();        // world-frame things: shards, testbed, the push's arrow
+    view.scene.add(this.world);
+    this.live = new THREE.Group();         // the forces as they act, in the object's frame
+    view.root.add(this.live);
+    this.bent = null;                      // the driven object's bent polygons, as fans
+    this.original = null;                  // its positions before any polygon broke or bent
+    this.deformKey = '';
+    this.instances = new Map();            // doc -> InstancedMesh of its testbed copies
+    this.instanceKey = '';
+    this.shards = new THREE.Mesh(new THREE.BufferGeometry(), new THREE.MeshLambertMaterial({ color: C.shard, side: THREE.DoubleSide }));
+    this.shards.name = 'shards';
+    this.shards.frustumCulled = false;
+    this.world.add(this.shards);
+    this.grabArrow = new THREE.ArrowHelper(new THREE.Vector3(1, 0, 0), new THREE.Vector3(), 1, C.grab);
+    this.grabArrow.visible = false;
+    this.grabArrow.name = 'grab';
+    for (const m of [this.grabArrow.line.material, this.grabArrow.cone.material]) { m.depthTest = false; m.transparent = true; }
+    this.grabArrow.renderOrder = 20;
+    this.world.add(this.grabArrow);
+    // The testbed's and the shards' lamp (the designed object has its own lighting).
+    this.world.add(new THREE.AmbientLight(0xffffff, 0.35));
+    const sun = new THREE.DirectionalLight(0xffffff, 0.8);
+    sun.position.set(1, 2, 1.5);
+    this.world.add(sun);
+    this.ground = new THREE.GridHelper(20000, 200, C.gridCenter, C.grid);
+    this.ground.name = 'world-grid';
+    this.ground.visible = false;
+    this.world.add(this.ground);
+    this.observer = null;
+    this.grabbing = false;
+    this.raycaster = new THREE.Raycaster();
+    subscribe((what) => {
+      if (what === 'state') this.frame();
+      if (what === 'drive') { this.observer = null; this.instanceKey = ''; this.frame(); }
+      if (what === 'geometry') { this.original = null; this.instanceKey = ''; }
+    });
+    const el = view.renderer.domElement;
+    el.addEventListener('pointerdown', (e) => this.pointerDown(e));
+    el.addEventListener('pointermove', (e) => this.pointerMove(e));
+    el.addEventListener('pointerup', (e) => this.pointerUp(e));
+    view.beforeRender.push(() => this.camera());
+  }
+
+  // The driven object's pose from the frame (its origin and orientation in the world).
+  pose(f, i) {
+    const k = 7 * i, a = f.poses;
+    return { position: new THREE.Vector3(a[k], a[k + 1], a[k + 2]), quaternion: new THREE.Quaternion(a[k + 4], a[k + 5], a[k + 6], a[k + 3]) };
+  }
+
+  frame() {
+    const f = store.state, d = store.drive;
+    if (!f || !d || f.revision !== (d.revision >>> 0)) return;
+    const doc = currentDoc();
+    const root = this.view.root;
+    const drivenHere = d.doc === store.current;
+    if (drivenHere && f.nobjects > 0) {
+      const { position, quaternion } = this.pose(f, 0);
+      root.position.copy(position);
+      root.quaternion.copy(quaternion);
+    } else {
+      root.position.set(0, 0, 0);
+      root.quaternion.identity();
+    }
+    root.updateMatrixWorld(true);
+    const on = driving() && drivenHere;
+    this.forcesView.group.visible = !on;
+    this.ground.visible = on && store.view.grid;
+    this.liveForces(on ? f.detail.find((x) => x.index === 0) : null, doc);
+    this.testbed(f, d);
+    this.shardMesh(f);
+    this.deform(f, drivenHere);
+    const det = f.detail.find((x) => x.index === 0);
+    if (det?.grab) {
+      const a = new THREE.Vector3(...det.grab.point), b = new THREE.Vector3(...det.grab.target);
+      const v = b.clone().sub(a), len = v.length();
+      this.grabArrow.visible = len > 1e-9;
+      if (len > 1e-9) {
+        this.grabArrow.position.copy(a);
+        this.grabArrow.setDirection(v.normalize());
+        const r = doc?.physics?.sphere_radius || 1;
+        this.grabArrow.setLength(len, Math.min(len * 0.3, r * 0.1), Math.min(len * 0.15, r * 0.05));
+      }
+    } else {
+      this.grabArrow.visible = false;
+    }
+    this.view.requestRender();
+  }
+
+  // The forces as they act now (after their mappings and constraints), at the legend's scale.
+  liveForces(det, doc) {
+    this.live.clear();
+    if (!det || !doc?.physics || !store.view.forces) return;
+    const scale = forceScale(doc), r = doc.physics.sphere_radius || 1;
+    for (const x of det.forces) {
+      const v = new THREE.Vector3(...x.vector);
+      const len = v.length() * scale;
+      if (!(len > r * 1e-3)) continue;
+      const a = new THREE.ArrowHelper(v.normalize(), new THREE.Vector3(...x.origin), len,
+        x.asleep ? C.forceAsleep : x.atLimit ? C.forceLimit : C.force, Math.min(len * 0.3, r * 0.1), Math.min(len * 0.15, r * 0.05));
+      for (const m of [a.line.material, a.cone.material]) { m.depthTest = false; m.transparent = true; }
+      a.renderOrder = 5;
+      this.live.add(a);
+    }
+  }
+
+  // The testbed objects: one instanced mesh per document, at the frame's poses, in the diffuse
+  // colour of their first material under a plain lamp.
+  testbed(f, d) {
+    const docs = d.object_docs || [];
+    const key = `${d.revision}:${docs.length}:${store.geometry.map((g) => g?.hash).join(',')}`;
+    if (key !== this.instanceKey) {
+      this.instanceKey = key;
+      for (const m of this.instances.values()) this.world.remove(m);
+      this.instances.clear();
+      const counts = new Map();
+      docs.forEach((doc, i) => { if (i > 0) counts.set(doc, (counts.get(doc) || 0) + 1); });
+      for (const [doc, n] of counts) {
+        const g = store.geometry[doc], dd = store.docs[doc];
+        if (!g || !dd) continue;
+        const geo = new THREE.BufferGeometry();
+        geo.setAttribute('position', new THREE.BufferAttribute(g.positions, 3));
+        geo.setAttribute('normal', new THREE.BufferAttribute(g.normals, 3, true));
+        const mat = dd.materials?.[g.runs[0]?.material] || DEFAULT_MATERIAL;
+        const mesh = new THREE.InstancedMesh(geo, new THREE.MeshLambertMaterial({ color: new THREE.Color(...mat.diffuse), side: THREE.DoubleSide }), n);
+        mesh.name = `testbed:${doc}`;
+        mesh.frustumCulled = false;
+        mesh.userData.objects = docs.map((x, i) => (i > 0 && x === doc ? i : -1)).filter((i) => i >= 0);
+        this.instances.set(doc, mesh);
+        this.world.add(mesh);
+      }
+    }
+    const m4 = new THREE.Matrix4(), one = new THREE.Vector3(1, 1, 1);
+    for (const mesh of this.instances.values()) {
+      mesh.userData.objects.forEach((obj, k) => {
+        if (obj >= f.nobjects) return;
+        const { position, quaternion } = this.pose(f, obj);
+        mesh.setMatrixAt(k, m4.compose(position, quaternion, one));
+      });
+      mesh.instanceMatrix.needsUpdate = true;
+    }
+  }
+
+  // The shards: world-frame triangles, as the runtime has them.
+  shardMesh(f) {
+    const n = f.shards.length / 9;
+    const geo = this.shards.geometry;
+    if (!n) { this.shards.visible = false; return; }
+    const pos = geo.getAttribute('position');
+    if (!pos || pos.array.length !== f.shards.length) {
+      geo.setAttribute('position', new THREE.BufferAttribute(new Float32Array(f.shards), 3));
+    } else {
+      pos.array.set(f.shards);
+      pos.needsUpdate = true;
+    }
+    geo.computeVertexNormals();
+    geo.computeBoundingSphere();
+    this.shards.visible = true;
+  }
+
+  // The driven object's broken polygons vanish, its bent ones are drawn as the fan round their
+  // moving point (the runtime's npsoff_geometry, as the frame carries it).
+  deform(f, drivenHere) {
+    const mesh = this.objectView.mesh, g = currentGeometry();
+    const entries = drivenHere ? f.deform.filter((x) => x.object === 0) : [];
+    const key = JSON.stringify(entries);
+    if (!mesh || !g || key === this.deformKey) return;
+    this.deformKey = key;
+    const pos = mesh.geometry.getAttribute('position');
+    if (!this.original || this.original.length !== pos.array.length) this.original = pos.array.slice();
+    pos.array.set(this.original);
+    if (this.bent) { this.view.root.remove(this.bent); this.bent.geometry.dispose(); this.bent = null; }
+    const fans = [];
+    for (const e of entries) {
+      const t0 = g.polyFirst[e.polygon], t1 = g.polyFirst[e.polygon + 1];
+      // The polygon's corners from its fan: c0, c1, then each triangle's third corner.
+      const corners = [];
+      for (let t = t0; t < t1; t++) {
+        if (t === t0) corners.push(this.original.slice(9 * t, 9 * t + 3), this.original.slice(9 * t + 3, 9 * t + 6));
+        corners.push(this.original.slice(9 * t + 6, 9 * t + 9));
+      }
+      for (let t = t0; t < t1; t++) pos.array.fill(0, 9 * t, 9 * t + 9); // hidden: no area
+      if (e.state === 1)
+        for (let i = 0; i < corners.length; i++) fans.push(...e.point, ...corners[i], ...corners[(i + 1) % corners.length]);
+    }
+    pos.needsUpdate = true;
+    if (fans.length) {
+      const geo = new THREE.BufferGeometry();
+      geo.setAttribute('position', new THREE.BufferAttribute(new Float32Array(fans), 3));
+      geo.computeVertexNormals();
+      const mat = currentDoc()?.materials?.[g.runs[0]?.material] || DEFAULT_MATERIAL;
+      this.bent = new THREE.Mesh(geo, new THREE.MeshLambertMaterial({ color: new THREE.Color(...mat.diffuse), side: THREE.DoubleSide }));
+      this.bent.name = 'bent';
+      this.view.root.add(this.bent);
+    }
+  }
+
+  // ---- the cameras ----
+
+  camera() {
+    const mode = store.driveView.camera, doc = currentDoc();
+    this.view.cockpit = mode === 'cockpit' && driving();
+    if (!doc?.physics || !driving() || mode === 'orbit') {
+      if (driving() && mode === 'orbit') this.follow();
+      return;
+    }
+    const cam = this.view.camera, root = this.view.root, r = doc.physics.sphere_radius || 1;
+    this.view.controls.enabled = false;
+    const center = new THREE.Vector3(...doc.physics.sphere_center).applyMatrix4(root.matrixWorld);
+    if (mode === 'cockpit') {
+      const vp = doc.physics.fields.find((x) => x.field === 'setviewpoint')?.value || [0, 0, 0];
+      cam.position.copy(new THREE.Vector3(...vp).applyMatrix4(root.matrixWorld));
+      cam.up.copy(new THREE.Vector3(0, 1, 0).applyQuaternion(root.quaternion));
+      cam.lookAt(cam.position.clone().add(new THREE.Vector3(1, 0, 0).applyQuaternion(root.quaternion)));
+      cam.near = Math.min(0.01, r / 1000);
+    } else if (mode === 'chase') {
+      // Behind and above, along the object's own axes, looking at it.
+      const off = new THREE.Vector3(-3 * r, 1.0 * r, 0).applyQuaternion(root.quaternion);
+      cam.position.copy(center).add(off);
+      cam.up.set(0, 1, 0);
+      cam.lookAt(center);
+      cam.near = r / 100;
+    } else if (mode === 'ground') {
+      // A fixed observer on the ground beside where the drive began, turning to follow.
+      if (!this.observer) {
+        const pmin = doc.physics.box_min[1];
+        this.observer = new THREE.Vector3(center.x + 4 * r, Math.min(center.y, pmin) + 0.1 * r, center.z + 8 * r);
+      }
+      cam.position.copy(this.observer);
+      cam.up.set(0, 1, 0);
+      cam.lookAt(center);
+      cam.near = r / 100;
+    }
+    cam.far = 1e6;
+    cam.updateProjectionMatrix();
+  }
+
+  // Orbit about the object as it moves: the target and the camera go with it.
+  follow() {
+    const doc = currentDoc(), root = this.view.root;
+    const center = new THREE.Vector3(...doc.physics.sphere_center).applyMatrix4(root.matrixWorld);
+    const ctl = this.view.controls;
+    const delta = center.clone().sub(ctl.target);
+    if (delta.lengthSq() === 0) return;
+    ctl.target.add(delta);
+    this.view.camera.position.add(delta);
+    this.view.camera.far = Math.max(this.view.camera.far, 1e5);
+    this.view.camera.updateProjectionMatrix();
+    ctl.update();
+  }
+
+  // ---- the mouse's tools ----
+
+  ray(e) {
+    const rect = this.view.renderer.domElement.getBoundingClientRect();
+    const v = new THREE.Vector2(((e.clientX - rect.left) / rect.width) * 2 - 1, -((e.clientY - rect.top) / rect.height) * 2 + 1);
+    this.raycaster.setFromCamera(v, this.view.camera);
+    return this.raycaster;
+  }
+
+  pointerDown(e) {
+    const tool = store.driveView.tool;
+    if (tool === 'none' || !store.drive || e.button !== 0) return;
+    const ray = this.ray(e);
+    const mesh = this.objectView.mesh;
+    if (tool === 'push') {
+      const hit = mesh ? ray.intersectObject(mesh, false)[0] : null;
+      if (!hit) return;
+      this.grabbing = true;
+      this.view.controls.enabled = false;
+      // The plane the target moves in: through the grabbed point, facing the camera.
+      this.plane = new THREE.Plane().setFromNormalAndCoplanarPoint(this.view.camera.getWorldDirection(new THREE.Vector3()).negate(), hit.point);
+      const local = this.view.root.worldToLocal(hit.point.clone());
+      drive.grab(0, local.toArray(), hit.point.toArray()).catch(() => {});
+      e.preventDefault();
+    } else if (tool === 'explode') {
+      const targets = [mesh, ...this.instances.values(), this.shards].filter(Boolean);
+      let hit = ray.intersectObjects(targets, false)[0]?.point;
+      if (!hit) { // the ground plane at the bottom of the object where it began
+        const y = currentDoc()?.physics?.box_min?.[1] ?? 0;
+        hit = ray.ray.intersectPlane(new THREE.Plane(new THREE.Vector3(0, 1, 0), -y), new THREE.Vector3());
+      }
+      if (hit) drive.explode(hit.toArray(), store.driveView.explosion).then((m) => {
+        store.lastExplosion = m.report;
+      }).catch(() => {});
+    }
+  }
+
+  pointerMove(e) {
+    if (!this.grabbing) return;
+    const at = this.ray(e).ray.intersectPlane(this.plane, new THREE.Vector3());
+    if (at && (!this.lastDrag || performance.now() - this.lastDrag > 15)) {
+      this.lastDrag = performance.now();
+      drive.drag(0, at.toArray()).catch(() => {});
+    }
+  }
+
+  pointerUp() {
+    if (!this.grabbing) return;
+    this.grabbing = false;
+    this.view.controls.enabled = store.view.preset !== 'viewpoint';
+    drive.release(0).catch(() => {});
+  }
+}
