@@ -5,6 +5,7 @@
 #   obj/        object files, mirroring the source tree
 #   libnpsoff.a the compiler library (common + grammar + compiler + formats)
 #   libnpsoffrt.a the runtime library (common + runtime): what a simulator links, with -lz -lm
+#   libnpsoffdis.a DIS networking (net/) over the runtime's public API, with -lproj
 #   offc        the driver
 #   tests/      cmocka test programs
 # `make check` also builds the whole tree again under ASan+UBSan in build-asan/.
@@ -53,6 +54,7 @@ COMPILER_SRC := $(filter-out compiler/driver/%,$(wildcard compiler/*.c))
 FORMATS_SRC  := $(wildcard formats/*.c)
 DRIVER_SRC   := $(wildcard compiler/driver/*.c)
 RUNTIME_SRC  := $(wildcard runtime/*.c)
+NET_SRC      := $(wildcard net/*.c)
 GEN_SRC      := $(BUILD)/gen/parser.c $(BUILD)/gen/lexer.c
 GEN_HDR      := $(BUILD)/gen/parser.h $(BUILD)/gen/lexer.h
 
@@ -62,7 +64,12 @@ DRIVER_OBJ := $(patsubst %.c,$(BUILD)/obj/%.o,$(DRIVER_SRC))
 LIB        := $(BUILD)/libnpsoff.a
 RT_OBJ     := $(patsubst %.c,$(BUILD)/obj/%.o,$(COMMON_SRC) $(RUNTIME_SRC))
 RTLIB      := $(BUILD)/libnpsoffrt.a
+NET_OBJ    := $(patsubst %.c,$(BUILD)/obj/%.o,$(NET_SRC))
+DISLIB     := $(BUILD)/libnpsoffdis.a
 OFFC       := $(BUILD)/offc
+# PROJ (Debian libproj-dev) does the DIS library's geodesy: geodetic <-> geocentric.
+PROJ_CFLAGS := $(shell pkg-config --cflags proj 2>/dev/null)
+PROJ_LIBS   := $(shell pkg-config --libs proj 2>/dev/null || echo -lproj)
 
 UNIT_SRC   := $(wildcard tests/unit/test_*.c)
 UNIT_BIN   := $(patsubst tests/unit/%.c,$(BUILD)/tests/%,$(UNIT_SRC))
@@ -70,7 +77,7 @@ GOLDEN_BIN := $(BUILD)/tests/golden
 
 .PHONY: all demo check test unit golden golden-update asan fuzz fuzz-smoke bench deps \
         install uninstall clean docs-check docs-outputs docs-outputs-update valgrind runtime-check \
-        runtime-demo
+        runtime-demo net-check
 
 all: deps $(OFFC)
 
@@ -118,8 +125,19 @@ $(RTLIB): $(RT_OBJ)
 	@rm -f $@
 	ar rcs $@ $^
 
-$(OFFC): $(DRIVER_OBJ) $(LIB) $(RTLIB)
-	$(CC) $(LDFLAGS) -o $@ $(DRIVER_OBJ) $(LIB) $(RTLIB) $(UDUNITS_LIBS) $(LDLIBS)
+# The DIS library sees only the public headers (net-check): it is a program of the runtime's
+# API, as any simulator is, and PROJ's header.
+NET_INCLUDES := -Iinclude $(PROJ_CFLAGS)
+$(BUILD)/obj/net/%.o: net/%.c
+	@mkdir -p $(dir $@)
+	$(CC) $(CSTD) $(OPT) $(NET_INCLUDES) $(CFLAGS) $(WARN) -MMD -MP -c $< -o $@
+
+$(DISLIB): $(NET_OBJ)
+	@rm -f $@
+	ar rcs $@ $^
+
+$(OFFC): $(DRIVER_OBJ) $(LIB) $(DISLIB) $(RTLIB)
+	$(CC) $(LDFLAGS) -o $@ $(DRIVER_OBJ) $(LIB) $(DISLIB) $(RTLIB) $(UDUNITS_LIBS) $(PROJ_LIBS) $(LDLIBS)
 
 # ---- tests ----
 CMOCKA_LIBS := $(shell pkg-config --libs cmocka 2>/dev/null || echo -lcmocka)
@@ -127,6 +145,13 @@ CMOCKA_LIBS := $(shell pkg-config --libs cmocka 2>/dev/null || echo -lcmocka)
 $(BUILD)/tests/%: tests/unit/%.c $(LIB) $(RTLIB) tests/unit/testutil.h tests/unit/testcli.h
 	@mkdir -p $(dir $@)
 	$(CC) $(ALL_CFLAGS) $(WARN) -Itests/unit $(LDFLAGS) -o $@ $< $(LIB) $(RTLIB) $(UDUNITS_LIBS) $(CMOCKA_LIBS) $(LDLIBS)
+
+# The DIS suites link the DIS library and PROJ as well.
+$(BUILD)/tests/test_dis%: tests/unit/test_dis%.c $(DISLIB) $(LIB) $(RTLIB) tests/unit/testutil.h tests/unit/testcli.h \
+                          $(wildcard tests/unit/dis*.h)
+	@mkdir -p $(dir $@)
+	$(CC) $(ALL_CFLAGS) $(WARN) -Itests/unit $(LDFLAGS) -o $@ $< $(DISLIB) $(LIB) $(RTLIB) $(UDUNITS_LIBS) \
+	  $(PROJ_LIBS) $(CMOCKA_LIBS) $(LDLIBS)
 
 # test_normalise runs the driver too (exit codes, atomic writes), so it needs offc built first.
 $(BUILD)/tests/test_normalise: $(OFFC)
@@ -271,7 +296,28 @@ $(DEMO_BIN): examples/runtime_demo.c $(LIB) $(RTLIB)
 runtime-demo: deps $(DEMO_BIN)
 	$(DEMO_BIN) examples/jet.off $(BUILD)/examples/jet.offb
 
-check: deps all unit golden docs-check docs-outputs runtime-check runtime-demo asan valgrind fuzz-smoke
+# The DIS library uses only the runtime's public API (DESIGN.md): its sources include no header
+# but the public runtime.h, load.h, ir.h, npsoff.h, defaults.h, its own dis.h, net/'s own
+# headers and the system's (PROJ's among them); and its archive needs no symbol that neither it
+# nor libnpsoffrt.a defines, but libc's, libm's and PROJ's.
+net-check: $(DISLIB) $(RTLIB)
+	@bad=$$( { grep -HnE '^[[:space:]]*#[[:space:]]*include[[:space:]]*"' net/*.[ch] 2>/dev/null | \
+	  grep -vE '#[[:space:]]*include[[:space:]]*"(npsoff/(runtime|load|ir|npsoff|defaults|dis)\.h|[a-z0-9_]+\.h)"'; \
+	  grep -HnE '^[[:space:]]*#[[:space:]]*include[[:space:]]*<(npsoff/|udunits|cmocka)' net/*.[ch] 2>/dev/null; \
+	  grep -HnE '^[[:space:]]*#[[:space:]]*include[[:space:]]*"[a-z0-9_]+\.h"' net/*.[ch] 2>/dev/null | \
+	  while IFS= read -r line; do h=$$(printf '%s' "$$line" | sed -E 's/.*"([a-z0-9_]+\.h)".*/\1/'); \
+	    [ -f "net/$$h" ] || printf '%s (not a header of net/)\n' "$$line"; done; } ); \
+	if [ -n "$$bad" ]; then echo "net-check: the DIS library includes more than the runtime's public headers:"; echo "$$bad"; exit 1; fi
+	@nm -g --defined-only $(DISLIB) $(RTLIB) | awk 'NF == 3 { print $$3 }' | sort -u > $(BUILD)/net-defined.txt
+	@nm -g --undefined-only $(DISLIB) | awk 'NF == 2 { print $$2 }' | sort -u > $(BUILD)/net-undefined.txt
+	@need=$$(comm -23 $(BUILD)/net-undefined.txt $(BUILD)/net-defined.txt | \
+	  grep -E '^(npsoff_|offc_|arena_|irb_|units_|grammar_|lang_|check_|ast_|lower_|compute_|ut_|yy|rt_|cli_)' || true); \
+	if [ -n "$$need" ]; then echo "net-check: libnpsoffdis.a needs symbols outside the runtime's library:"; echo "$$need"; exit 1; fi
+	@bad=$$(nm -g --defined-only $(DISLIB) | awk 'NF == 3 { print $$3 }' | grep -vE '^(npsoff_dis_|dis_)' || true); \
+	if [ -n "$$bad" ]; then echo "net-check: libnpsoffdis.a defines symbols without the npsoff_dis_ or dis_ prefix:"; echo "$$bad"; exit 1; fi
+	@echo "net-check: the DIS library uses only the runtime's public API"
+
+check: deps all unit golden docs-check docs-outputs runtime-check net-check runtime-demo asan valgrind fuzz-smoke
 	@echo "check: all suites passed"
 
 # ---- benchmarks ----
@@ -328,6 +374,7 @@ install: all
 	install -m 755 $(OFFC) $(DESTDIR)$(PREFIX)/bin/offc
 	install -m 644 $(LIB) $(DESTDIR)$(PREFIX)/lib/libnpsoff.a
 	install -m 644 $(RTLIB) $(DESTDIR)$(PREFIX)/lib/libnpsoffrt.a
+	install -m 644 $(DISLIB) $(DESTDIR)$(PREFIX)/lib/libnpsoffdis.a
 	install -m 644 include/npsoff/*.h include/npsoff/*.def $(DESTDIR)$(PREFIX)/include/npsoff/
 	install -m 644 docs/offc.1 $(DESTDIR)$(PREFIX)/share/man/man1/offc.1
 	for pc in npsoff npsoffrt; do \
@@ -336,7 +383,7 @@ install: all
 
 uninstall:
 	rm -f $(DESTDIR)$(PREFIX)/bin/offc $(DESTDIR)$(PREFIX)/lib/libnpsoff.a $(DESTDIR)$(PREFIX)/lib/libnpsoffrt.a \
-	  $(DESTDIR)$(PREFIX)/lib/pkgconfig/npsoff.pc $(DESTDIR)$(PREFIX)/lib/pkgconfig/npsoffrt.pc \
+	  $(DESTDIR)$(PREFIX)/lib/libnpsoffdis.a $(DESTDIR)$(PREFIX)/lib/pkgconfig/npsoff.pc $(DESTDIR)$(PREFIX)/lib/pkgconfig/npsoffrt.pc \
 	  $(DESTDIR)$(PREFIX)/share/man/man1/offc.1
 	rm -rf $(DESTDIR)$(PREFIX)/include/npsoff
 

@@ -6,8 +6,10 @@ set -eu
 
 # Build: flex, bison, a C compiler, UDUNITS-2 (unit words; its data package comes with it),
 # zlib (the CRC-32 of the binary format, in the writer and the runtime's loader).
-# Tests: cmocka, valgrind, clang with libFuzzer.  Benchmarks: ODE, the simulation peer (libode-dev).
-PACKAGES="make gcc flex bison libudunits2-dev zlib1g-dev libcmocka-dev pkg-config clang libclang-rt-14-dev valgrind libode-dev"
+# PROJ (geodesy of the DIS library, libproj-dev; its data package comes with it).
+# Tests: cmocka, valgrind, clang with libFuzzer, tshark (Wireshark's DIS dissector, an oracle of
+# the DIS tests).  Benchmarks: ODE, the simulation peer (libode-dev).
+PACKAGES="make gcc flex bison libudunits2-dev zlib1g-dev libcmocka-dev pkg-config clang libclang-rt-14-dev valgrind libode-dev libproj-dev tshark"
 
 missing=""
 for p in $PACKAGES; do
@@ -20,6 +22,8 @@ done
 if [ "$(id -u)" -eq 0 ]; then
     echo "deps: installing:$missing"
     export DEBIAN_FRONTEND=noninteractive
+    # wireshark-common (tshark's) asks whether non-root users may capture: no, and never ask.
+    echo "wireshark-common wireshark-common/install-setuid boolean false" | debconf-set-selections
     apt-get update
     # shellcheck disable=SC2086
     apt-get install -y --no-install-recommends $missing
