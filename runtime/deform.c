@@ -624,7 +624,7 @@ static npsoff_status explode(npsoff_env *env, const double world[3], const doubl
     } else {
         for (uint32_t s = env->head; s != RT_NONE && st == NPSOFF_OK; s = env->objects[s].next) {
             const rt_object *o = &env->objects[s];
-            if ((o->flags & (RT_ASLEEP | RT_FROZEN)) || !o->ir || !o->ir->npolygons) continue;
+            if ((o->flags & (RT_ASLEEP | RT_FROZEN | RT_KINEMATIC)) || !o->ir || !o->ir->npolygons) continue;
             /* The origin in the object frame: R^T (world - centre) + com. */
             double q[4], rel[3], at[3];
             rt_quat_get(env, o->dense, q);

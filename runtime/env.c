@@ -187,7 +187,7 @@ static void dense_swap(npsoff_env *env, size_t i, size_t j) {
 static int run_of(const npsoff_env *env, size_t d) { return d < env->nawake ? 0 : d < env->nmoving ? 1 : 2; }
 
 static int run_wanted(const rt_object *o) {
-    return (o->flags & RT_FROZEN) ? 2 : (o->flags & RT_ASLEEP) ? 1 : 0;
+    return (o->flags & (RT_FROZEN | RT_KINEMATIC)) ? 2 : (o->flags & RT_ASLEEP) ? 1 : 0;
 }
 
 /* Walks the object across run boundaries one swap at a time: to leave a run upwards it
@@ -383,7 +383,8 @@ void npsoff_env_stats_get(const npsoff_env *env, npsoff_env_stats *out) {
     if (!env) return;
     out->objects = env->nobjects;
     out->awake_objects = env->nawake;
-    out->frozen_objects = env->nobjects - env->nmoving;
+    out->frozen_objects = env->nobjects - env->nmoving - env->nkinematic;
+    out->kinematic_objects = env->nkinematic;
     out->forces = env->nforces;
     out->awake_forces = env->nawake_forces;
     out->global_forces = env->nglobals;
@@ -752,6 +753,7 @@ npsoff_status npsoff_env_remove_object(npsoff_env *env, npsoff_object_id id) {
     if (!o) return NPSOFF_ERR_STALE;
     uint32_t slot = slot_of(env, o);
     object_release(env, o);
+    if (o->flags & RT_KINEMATIC) env->nkinematic--;
     if (o->flags & RT_DIRTY) unlist(env->dirty, &env->ndirty, env->objects, o->dirty_pos, true);
     if (o->bounded_pos != RT_NONE) unlist(env->bounded, &env->nbounded, env->objects, o->bounded_pos, false);
     if (o->prev != RT_NONE)
@@ -1114,7 +1116,8 @@ npsoff_status npsoff_object_wake(npsoff_env *env, npsoff_object_id id) {
 unsigned npsoff_object_flags_get(const npsoff_env *env, npsoff_object_id id) {
     const rt_object *o = rt_object_get(env, id);
     if (!o) return 0;
-    return ((o->flags & RT_ASLEEP) ? NPSOFF_OBJECT_ASLEEP : 0u) | ((o->flags & RT_FROZEN) ? NPSOFF_OBJECT_FROZEN : 0u);
+    return ((o->flags & RT_ASLEEP) ? NPSOFF_OBJECT_ASLEEP : 0u) | ((o->flags & RT_FROZEN) ? NPSOFF_OBJECT_FROZEN : 0u) |
+           ((o->flags & RT_KINEMATIC) ? NPSOFF_OBJECT_KINEMATIC : 0u);
 }
 
 npsoff_status npsoff_object_unfreeze(npsoff_env *env, npsoff_object_id id) {

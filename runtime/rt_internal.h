@@ -68,7 +68,9 @@ enum {
     RT_BOUND_ANGULAR = 1u << 8,
     RT_BOUND_ANY = RT_BOUND_POSITION | RT_BOUND_ORIENTATION | RT_BOUND_LINEAR | RT_BOUND_ANGULAR,
     RT_DEFORM_ARMED = 1u << 9, /* an awake deforming force of it waits to fire (deform.c) */
-    RT_TURNED = 1u << 10       /* its principal axes are not the object's (axes is not (1, 0, 0, 0)) */
+    RT_TURNED = 1u << 10,      /* its principal axes are not the object's (axes is not (1, 0, 0, 0)) */
+    RT_KINEMATIC = 1u << 11    /* moved by the program, never by the step (kinematic.c): kept in the
+                                  frozen run, which the step does not touch */
 };
 
 /* The four bound pairs, allocated only for an object that has one. */
@@ -174,6 +176,7 @@ struct npsoff_env {
     uint32_t *dense_slot;    /* dense index -> object slot */
     size_t capacity;         /* of the hot record and dense_slot, a multiple of RT_LANES */
     size_t nobjects, nawake, nmoving;
+    size_t nkinematic;       /* objects with RT_KINEMATIC: in the last run with the frozen ones */
 
     /* object slots */
     rt_object *objects;

@@ -505,7 +505,7 @@ static void constrain_part(void *ctx, unsigned part, unsigned nparts) {
     size_t lo = cut(0, env->nbounded, part, nparts), hi = cut(0, env->nbounded, part + 1, nparts);
     for (size_t i = lo; i < hi; i++) {
         uint32_t s = env->bounded[i];
-        if (!(env->objects[s].flags & RT_FROZEN)) rt_constrain(env, s);
+        if (!(env->objects[s].flags & (RT_FROZEN | RT_KINEMATIC))) rt_constrain(env, s);
     }
 }
 
@@ -577,7 +577,7 @@ npsoff_status npsoff_object_step(npsoff_env *env, npsoff_object_id id, double dt
     if (!o) return NPSOFF_ERR_STALE;
     if (!isfinite(dt) || !(dt > 0)) return NPSOFF_ERR_ARGUMENT;
     if (o->flags & RT_FROZEN) return NPSOFF_ERR_FROZEN;
-    if (env->paused) return NPSOFF_OK;
+    if (env->paused || (o->flags & RT_KINEMATIC)) return NPSOFF_OK;
     rt_prepare(env);
     uint32_t slot = (uint32_t)(o - env->objects);
     rt_globals none;

@@ -109,6 +109,7 @@ typedef struct npsoff_env_stats {
     size_t objects, awake_objects, frozen_objects;
     size_t forces, awake_forces;         /* local forces, on all objects */
     size_t global_forces, awake_global_forces;
+    size_t kinematic_objects;            /* npsoff_object_set_kinematic's (not counted as frozen) */
     uint64_t steps;                      /* npsoff_env_step calls that advanced time */
     double time;                         /* seconds simulated */
 } npsoff_env_stats;
@@ -246,7 +247,8 @@ npsoff_status npsoff_object_wake(npsoff_env *env, npsoff_object_id id);
 
 typedef enum npsoff_object_flags {
     NPSOFF_OBJECT_ASLEEP = 1u << 0,
-    NPSOFF_OBJECT_FROZEN = 1u << 1       /* its state became non-finite: it no longer moves */
+    NPSOFF_OBJECT_FROZEN = 1u << 1,      /* its state became non-finite: it no longer moves */
+    NPSOFF_OBJECT_KINEMATIC = 1u << 2    /* moved by the program alone (npsoff_object_set_kinematic) */
 } npsoff_object_flags;
 
 /* NPSOFF_OBJECT_* bits; 0 for a stale handle (check npsoff_object_valid). */
@@ -544,6 +546,32 @@ typedef struct npsoff_deform_stats {
 } npsoff_deform_stats;
 
 void npsoff_env_deform_stats_get(const npsoff_env *env, npsoff_deform_stats *out);
+
+/* ---- kinematic objects and the whole state (runtime/kinematic.c; docs/runtime.md 14) ----
+ * A kinematic object is moved by the program, not by forces: a remote entity a network
+ * protocol dead-reckons (a DIS ghost, include/npsoff/dis.h), a replay, a puppet.  The step never
+ * advances it: its local forces, the global forces and its bounds do not act on it, it is not
+ * counted as frozen, explosions do not break or bend it, and it stays where
+ * npsoff_object_set_state (or any setter) last put it, with the velocities it was given, which
+ * a reader (or a contact model) may use. */
+
+/* Makes an object kinematic, or lets the forces move it again from where it stands. */
+npsoff_status npsoff_object_set_kinematic(npsoff_env *env, npsoff_object_id id, bool kinematic);
+
+/* The state of an object as the API shows it, in one record. */
+typedef struct npsoff_object_state {
+    double position[3];          /* world: the object's origin (NPSOFF_POSITION) */
+    double orientation[4];       /* unit quaternion (w, x, y, z), world from object */
+    double linear_velocity[3];   /* world: the centre of mass's (NPSOFF_WORLD_LINEAR_VELOCITY) */
+    double angular_velocity[3];  /* object frame (NPSOFF_ANGULAR_VELOCITY) */
+} npsoff_object_state;
+
+npsoff_status npsoff_object_get_state(const npsoff_env *env, npsoff_object_id id, npsoff_object_state *out);
+/* Sets all four at once: every value is checked first (NaN or infinity anywhere, a zero
+ * quaternion: NPSOFF_ERR_ARGUMENT, and nothing changes).  The quaternion is normalised; the
+ * origin of the position bounds moves with the position, as NPSOFF_POSITION's does.  On any
+ * object, kinematic or not. */
+npsoff_status npsoff_object_set_state(npsoff_env *env, npsoff_object_id id, const npsoff_object_state *state);
 
 /* ---- angles ---- */
 
