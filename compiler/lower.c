@@ -173,6 +173,10 @@ static void lower_physics(lower_ctx *l, const ast_node *b) {
     nums(l, b, KW_BV_VERTICAL, &p->bv_vertical, 1);
     nums(l, b, KW_BV_LATITUDE, &p->bv_latitude, 1);
     nums(l, b, KW_SETVIEWPOINT, p->viewpoint, 3);
+    double et[7];
+    if (nums(l, b, KW_DIS_ENTITY_TYPE, et, 7))
+        for (int k = 0; k < 7; k++) /* bad-entity-type keeps them in range; clamped all the same */
+            p->dis_entity_type[k] = (uint16_t)fmin(et[k], k == 2 ? 65535 : 255);
 }
 
 static void lower_force(lower_ctx *l, const ast_node *b, npsoff_force *f) {

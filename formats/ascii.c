@@ -367,6 +367,15 @@ static void write_physics(writer *w, const npsoff_ir *ir) {
     field1_unless(w, KW_BV_LONGITUDE, p->bv_longitude, p->box_max[0] - p->box_min[0]);
     field1_unless(w, KW_BV_VERTICAL, p->bv_vertical, p->box_max[1] - p->box_min[1]);
     if (!(computed & NPSOFF_COMPUTED_VIEWPOINT)) field(w, KW_SETVIEWPOINT, p->viewpoint, 3);
+    bool typed = false;
+    for (int k = 0; k < 7; k++)
+        typed = typed || p->dis_entity_type[k] != 0;
+    if (typed) {
+        keyword(w, 1, KW_DIS_ENTITY_TYPE);
+        for (int k = 0; k < 7; k++)
+            count(w, p->dis_entity_type[k]);
+        end_line(w);
+    }
 
     if (w->status == NPSOFF_OK && w->len == header_end && !(ir->physics_name && ir->physics_name[0])) {
         /* Nothing to say: no block at all (an empty one would ask for a mass). */

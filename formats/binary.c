@@ -790,6 +790,25 @@ static void write_line_runs(writer *w, unsigned char *p) {
     }
 }
 
+/* The DIS entity type (version 2.1), present only when the type is not all 0. */
+static bool has_dis(const npsoff_ir *ir) {
+    for (int k = 0; k < 7; k++)
+        if (ir->physics.dis_entity_type[k]) return true;
+    return false;
+}
+
+static void write_dis(writer *w, unsigned char *p) {
+    const uint16_t *t = w->ir->physics.dis_entity_type;
+    if (!has_dis(w->ir)) return;
+    for (int k = 0; k < 7; k++)
+        if (t[k] > (k == 2 ? 65535u : 255u)) w->invalid = true;
+    p[0] = (unsigned char)t[0];
+    p[1] = (unsigned char)t[1];
+    p = put_u16(p + 2, t[2]);
+    for (int k = 3; k < 7; k++)
+        *p++ = (unsigned char)t[k];
+}
+
 static void write_lines(writer *w, unsigned char *p) {
     const npsoff_ir *ir = w->ir;
     for (size_t i = 0; i < ir->nlines; i++) {
@@ -867,8 +886,9 @@ static bool arrays_present(const npsoff_ir *ir) {
 #undef HAS
 }
 
-/* The sections in file order (offb.h's list), with what each holds for this IR. */
-static void plan_sections(const writer *w, section_plan s[NSECTIONS]) {
+/* The sections in file order (offb.h's list), with what each holds for this IR; the number of
+ * them written (every one, but the version-2.1 dis section only when there is a DIS type). */
+static int plan_sections(const writer *w, section_plan s[NSECTIONS]) {
     const npsoff_ir *ir = w->ir;
     const uint32_t comp = w->compact ? NPSOFF_OFFB_SF_COMPACT : 0;
     const uint64_t P = ir->npolygons;
@@ -903,6 +923,7 @@ static void plan_sections(const writer *w, section_plan s[NSECTIONS]) {
         {ir->nmeshes, 0, write_meshes},
         {ir->nprimitives, 0, write_primitives},
         {w->nline_runs, 0, write_line_runs},
+        {has_dis(ir) ? 1 : 0, 0, write_dis},
     };
     static const struct {
         uint32_t type, size, csize, critical;
@@ -911,15 +932,19 @@ static void plan_sections(const writer *w, section_plan s[NSECTIONS]) {
         NPSOFF_OFFB_SECTIONS(X_LAYOUT)
 #undef X_LAYOUT
     };
+    int n = 0;
     for (int i = 0; i < NSECTIONS; i++) {
-        s[i].type = layout[i].type;
-        s[i].flags = (layout[i].critical ? NPSOFF_OFFB_SF_CRITICAL : 0u) | what[i].flags;
-        s[i].count = what[i].count;
+        if (layout[i].type == NPSOFF_OFFB_SEC_DIS && what[i].count == 0) continue;
+        s[n].type = layout[i].type;
+        s[n].flags = (layout[i].critical ? NPSOFF_OFFB_SF_CRITICAL : 0u) | what[i].flags;
+        s[n].count = what[i].count;
         uint64_t size = (what[i].flags & NPSOFF_OFFB_SF_COMPACT) ? layout[i].csize : layout[i].size;
-        s[i].length = s[i].type == NPSOFF_OFFB_SEC_STRINGS ? w->st.len : what[i].count * size; /* < 2^32 * 584 */
-        s[i].offset = 0;
-        s[i].write = what[i].write;
+        s[n].length = s[n].type == NPSOFF_OFFB_SEC_STRINGS ? w->st.len : what[i].count * size; /* < 2^32 * 584 */
+        s[n].offset = 0;
+        s[n].write = what[i].write;
+        n++;
     }
+    return n;
 }
 
 npsoff_status npsoff_write_binary(const npsoff_ir *ir, const npsoff_binary_options *options, void **data,
@@ -961,13 +986,15 @@ npsoff_status npsoff_write_binary(const npsoff_ir *ir, const npsoff_binary_optio
     }
 
     section_plan s[NSECTIONS];
-    uint64_t end = align_up(NPSOFF_OFFB_HEADER_SIZE + (uint64_t)NSECTIONS * NPSOFF_OFFB_ENTRY_SIZE);
+    int nsec = NSECTIONS;
+    uint64_t end = 0;
     if (st == NPSOFF_OK) {
-        plan_sections(&w, s);
-        for (int i = 0; i < NSECTIONS; i++) {
+        nsec = plan_sections(&w, s);
+        end = align_up(NPSOFF_OFFB_HEADER_SIZE + (uint64_t)nsec * NPSOFF_OFFB_ENTRY_SIZE);
+        for (int i = 0; i < nsec; i++) {
             s[i].offset = end;
             end = s[i].offset + s[i].length;
-            if (i + 1 < NSECTIONS) end = align_up(end);
+            if (i + 1 < nsec) end = align_up(end);
         }
         if ((uint64_t)(size_t)end != end) st = NPSOFF_ERR_LIMIT; /* a 32-bit host */
     }
@@ -977,7 +1004,7 @@ npsoff_status npsoff_write_binary(const npsoff_ir *ir, const npsoff_binary_optio
         if (!out) st = NPSOFF_ERR_NOMEM;
     }
     if (st == NPSOFF_OK) {
-        for (int i = 0; i < NSECTIONS; i++)
+        for (int i = 0; i < nsec; i++)
             s[i].write(&w, out + s[i].offset);
         if (w.invalid)
             st = NPSOFF_ERR_INVALID;
@@ -995,12 +1022,13 @@ npsoff_status npsoff_write_binary(const npsoff_ir *ir, const npsoff_binary_optio
     unsigned char *h = out;
     memcpy(h, NPSOFF_OFFB_SIGNATURE, NPSOFF_OFFB_SIGNATURE_SIZE);
     put_u16(h + NPSOFF_OFFB_H_MAJOR, NPSOFF_OFFB_MAJOR);
-    put_u16(h + NPSOFF_OFFB_H_MINOR, NPSOFF_OFFB_MINOR);
+    /* The lowest minor version that says all the file holds: 2.0 unless a 2.1 section is in. */
+    put_u16(h + NPSOFF_OFFB_H_MINOR, (uint16_t)(has_dis(ir) ? NPSOFF_OFFB_MINOR : 0u));
     put_u32(h + NPSOFF_OFFB_H_FLAGS, w.compact ? NPSOFF_OFFB_FILE_COMPACT : 0);
     put_u64(h + NPSOFF_OFFB_H_LENGTH, end);
     put_f64(&w, h + NPSOFF_OFFB_H_CHECK, NPSOFF_OFFB_CHECK_VALUE, false);
-    put_u32(h + NPSOFF_OFFB_H_NSECTIONS, NSECTIONS);
-    for (int i = 0; i < NSECTIONS; i++) {
+    put_u32(h + NPSOFF_OFFB_H_NSECTIONS, (uint32_t)nsec);
+    for (int i = 0; i < nsec; i++) {
         unsigned char *e = h + NPSOFF_OFFB_HEADER_SIZE + (size_t)i * NPSOFF_OFFB_ENTRY_SIZE;
         put_u32(e + NPSOFF_OFFB_E_TYPE, s[i].type);
         put_u32(e + NPSOFF_OFFB_E_FLAGS, s[i].flags);
@@ -1010,7 +1038,7 @@ npsoff_status npsoff_write_binary(const npsoff_ir *ir, const npsoff_binary_optio
         put_u32(e + NPSOFF_OFFB_E_COUNT, (uint32_t)s[i].count);
     }
     put_u32(h + NPSOFF_OFFB_H_CRC,
-            offc_crc32(0, h, NPSOFF_OFFB_HEADER_SIZE + (size_t)NSECTIONS * NPSOFF_OFFB_ENTRY_SIZE));
+            offc_crc32(0, h, NPSOFF_OFFB_HEADER_SIZE + (size_t)nsec * NPSOFF_OFFB_ENTRY_SIZE));
 
     *data = out;
     *size = (size_t)end;

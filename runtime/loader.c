@@ -336,7 +336,8 @@ static npsoff_load_status check_table(loader *L, uint64_t table_end) {
                             "the string table is empty; it must hold at least the NUL of reference 0");
             continue;
         }
-        if ((t == NPSOFF_OFFB_SEC_UNITS || t == NPSOFF_OFFB_SEC_PHYSICS || t == NPSOFF_OFFB_SEC_POLYGONS) &&
+        if ((t == NPSOFF_OFFB_SEC_UNITS || t == NPSOFF_OFFB_SEC_PHYSICS || t == NPSOFF_OFFB_SEC_POLYGONS ||
+             t == NPSOFF_OFFB_SEC_DIS) &&
             s->count != 1)
             return fail(L, NPSOFF_LOAD_BAD_LENGTH, section_name[t], at,
                         "count %" PRIu32 ": this section holds one record", s->count);
@@ -1164,6 +1165,23 @@ static void check_normal_runs(loader *L) {
                  k ? "packed normals" : "normals");
 }
 
+/* The DIS entity type (version 2.1): one record, its reserved bytes zero. */
+static void decode_dis(loader *L, npsoff_view *v) {
+    const section *s = &L->sec[NPSOFF_OFFB_SEC_DIS];
+    if (!s->present) return;
+    cursor c = record_at(L, NPSOFF_OFFB_SEC_DIS, 0, NPSOFF_OFFB_SIZE_DIS);
+    const unsigned char *p = c.p;
+    uint16_t *t = v->physics.dis_entity_type;
+    t[0] = p[0], t[1] = p[1], t[2] = le16(p + 2);
+    for (int k = 3; k < 7; k++)
+        t[k] = p[k + 1];
+    for (int k = 8; k < 16; k++)
+        if (p[k]) {
+            note(L, NPSOFF_LOAD_BAD_VALUE, c.off + (uint64_t)k, "the dis record's reserved byte %d is not zero", k);
+            break;
+        }
+}
+
 static void check_line_runs(loader *L) {
     const section *s = &L->sec[NPSOFF_OFFB_SEC_LINE_RUNS];
     if (!s->present) return;
@@ -1273,6 +1291,7 @@ npsoff_load_status view_load(const void *data, size_t size, void *map, void *buf
     decode_meshes(&L, dec.meshes);
     decode_primitives(&L, dec.primitives);
     check_line_runs(&L);
+    decode_dis(&L, v);
     for (int k = 0; k < NKINDS; k++)
         if (L.first[k].status != NPSOFF_LOAD_OK) {
             *err = L.first[k];

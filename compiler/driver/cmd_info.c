@@ -118,6 +118,13 @@ static void json_bool(const char *key, bool v) {
     fputs(v ? "true" : "false", stdout);
 }
 
+/* Shown only when the file gives one: all 0 is DIS's "other", the default. */
+static bool has_entity_type(const npsoff_physics *p) {
+    for (int k = 0; k < 7; k++)
+        if (p->dis_entity_type[k]) return true;
+    return false;
+}
+
 static void json_num(const char *key, double v) {
     json_key(key, false);
     offc_json_number(stdout, v);
@@ -257,6 +264,10 @@ static void print_json(const npsoff_ir *ir, const char *path) {
     json_num("bv_latitude", p->bv_latitude);
     json_vkey("viewpoint", p->viewpoint, 3, false);
     json_num("elasticity", p->elasticity);
+    if (has_entity_type(p)) {
+        const uint16_t *t = p->dis_entity_type;
+        printf(",\"dis_entity_type\":[%u,%u,%u,%u,%u,%u,%u]", t[0], t[1], t[2], t[3], t[4], t[5], t[6]);
+    }
     /* Left out of the file, the bend spring is computed at run time for each bendable polygon
      * (the "computed" list says so, and bend_spring how): no number to show here. */
     if (!(p->computed & NPSOFF_COMPUTED_BEND_STIFFNESS)) json_num("bend_stiffness", p->bend_stiffness);
@@ -545,6 +556,11 @@ static void print_text(const npsoff_ir *ir, const char *path) {
     printf("  viewpoint        %.6g %.6g %.6g m%s\n", p->viewpoint[0], p->viewpoint[1], p->viewpoint[2],
            mark(p, NPSOFF_COMPUTED_VIEWPOINT));
     printf("  elasticity       %.6g%s\n", p->elasticity, mark(p, NPSOFF_COMPUTED_ELASTICITY));
+    if (has_entity_type(p)) {
+        const uint16_t *t = p->dis_entity_type;
+        printf("  dis entity type  %u:%u:%u:%u:%u:%u:%u (kind:domain:country:category:subcategory:specific:extra)\n",
+               t[0], t[1], t[2], t[3], t[4], t[5], t[6]);
+    }
     if (p->computed & NPSOFF_COMPUTED_BEND_STIFFNESS)
         printf("  bend stiffness   per polygon, critically damped at %g Hz  (computed)\n",
                npsoff_default.bend_frequency);

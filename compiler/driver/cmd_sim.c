@@ -24,6 +24,7 @@
 #include "render.h"
 #include "sim_budget.h"
 #include "sim_control.h"
+#include "sim_dis.h"
 #include "sim_explode.h"
 #include "sim_globals.h"
 #include "sim_labels.h"
@@ -94,6 +95,30 @@ const char cmd_sim_usage[] =
     "                    (default 1G).  The bound is samples x objects x the longest row\n"
     "                    each object's can be (every number at its longest, 24 characters);\n"
     "                    the message gives it and the SIZE that allows it.\n"
+    "  --dis=ADDR:PORT   publish the objects over DIS (IEEE 1278.1, version 7; docs/dis.md)\n"
+    "                    to a unicast host, a broadcast address (255.255.255.255 or one\n"
+    "                    ending in .255) or a multicast group (224.0.0.0 to 239.255.255.255);\n"
+    "                    PORT defaults to 3000.  Each object is an entity of the file's\n"
+    "                    dis_entity_type, marked with its name; an Entity State PDU goes out\n"
+    "                    when the receivers' dead reckoning would pass 1 m or 3 degrees, or\n"
+    "                    at the 5 s heartbeat.  With broadcast or multicast the run also\n"
+    "                    hears the others: Detonation PDUs within 100 m of an object fire\n"
+    "                    explosions.  --explode sends a Detonation PDU too.\n"
+    "  --dis-site=N, --dis-app=N\n"
+    "                    the site and application numbers of the entities (1 to 65534;\n"
+    "                    default 1 and 1)\n"
+    "  --exercise=N      the DIS exercise (1 to 255, default 1)\n"
+    "  --origin=LAT,LON,ALT\n"
+    "                    where the world frame's origin is on the earth: degrees of WGS-84\n"
+    "                    latitude and longitude, metres above the ellipsoid (default 0,0,0);\n"
+    "                    X points north, Y up, Z east\n"
+    "  --realtime        run at the wall clock's pace, with absolute timestamps; otherwise\n"
+    "                    as fast as it runs, with timestamps from simulated time\n"
+    "  --dis-dr=NAME     the dead reckoning the PDUs ask for: static, fpw, rpw, rvw (default),\n"
+    "                    fvw, fpb, rpb, rvb, fvb\n"
+    "  --dis-ttl=N       the multicast time to live (default 1: the local network)\n"
+    "  --dis-interface=ADDR\n"
+    "                    the local IPv4 address multicast goes out of and is joined on\n"
     "  --color=WHEN      colour the diagnostics: auto (default), always, never\n"
     "  -h, --help        show this help\n"
     "\n"
@@ -119,9 +144,11 @@ const char cmd_sim_usage[] =
     "a file that could not be read.\n";
 #pragma GCC diagnostic pop
 
-static const char *const option_names[] = {"--duration", "--dt",      "--every",   "--integrator",
-                                           "--gravity",  "--set",     "--format",  "--color",
-                                           "--help",     "--control", "--explode", "--max-output"};
+static const char *const option_names[] = {"--duration",   "--dt",       "--every",   "--integrator", "--gravity",
+                                           "--set",        "--format",   "--color",   "--help",       "--control",
+                                           "--explode",    "--max-output", "--dis",   "--dis-site",   "--dis-app",
+                                           "--exercise",   "--origin",   "--realtime", "--dis-dr",    "--dis-ttl",
+                                           "--dis-interface"};
 static const char *const format_names[] = {"csv", "json"};
 static const char *const color_names[] = {"auto", "always", "never"};
 static const char *const field_names[] = {"magnitude", "origin", "direction", "asleep"};
@@ -162,6 +189,7 @@ typedef struct sim_args {
     int color;
     uint64_t max_output; /* bytes of samples allowed (--max-output) */
     sim_clock clock;     /* the time of each step, as printed */
+    sim_dis_args dis;    /* --dis and its options (sim_dis.c) */
 } sim_args;
 
 /* One loaded object: its handle, its name in the output and the file it came from. */
@@ -180,6 +208,7 @@ typedef struct sim_run {
     sim_labels labels;   /* every object's label, unique */
     sim_globals globals; /* which file brought each global force */
     offc_input *inputs;  /* one per file, open while the environment may point into them */
+    sim_dis *dis;        /* the DIS session with --dis, else NULL */
 } sim_run;
 
 /* ---- options ---- */
@@ -291,6 +320,7 @@ static int parse_args(int argc, char **argv, sim_args *a) {
     a->every = 10;
     a->integrator = NPSOFF_INTEGRATOR_RK4;
     a->max_output = SIM_MAX_OUTPUT_DEFAULT;
+    sim_dis_args_init(&a->dis);
     a->files = (const char **)argv; /* the files are gathered at the front of argv */
     a->sets = malloc((size_t)argc * sizeof *a->sets);
     a->controls = malloc((size_t)argc * sizeof *a->controls);
@@ -361,6 +391,8 @@ static int parse_args(int argc, char **argv, sim_args *a) {
                     "--max-output takes a number of bytes, optionally followed by K, M, G or T, or none; "
                     "not '%s'",
                     value);
+        } else if (sim_dis_option(argc, argv, &i, &a->dis, &rc)) {
+            /* read by sim_dis.c; rc says how */
         } else if ((value = offc_option_value(argc, argv, &i, "--color")) != NULL) {
             if ((a->color = offc_option_choose("sim", "colour mode", value, color_names, COUNT(color_names))) < 0)
                 return OFFC_EXIT_USAGE;
@@ -375,6 +407,7 @@ static int parse_args(int argc, char **argv, sim_args *a) {
         if (rc != OFFC_EXIT_OK) return rc;
     }
     if (a->nfiles == 0) return usage("%s", "'sim' needs a FILE");
+    if (sim_dis_check(&a->dis) != OFFC_EXIT_OK) return OFFC_EXIT_USAGE;
     if (offc_input_count_stdin(a->files, a->nfiles) > 1)
         return usage("%s", "'-' is given twice, but standard input can be read only once");
     if (a->dt > a->duration) {
@@ -942,14 +975,19 @@ static int simulate(sim_run *run) {
     else
         json_head(run);
     int rc = print_samples(run, 0, true);
+    if (rc == OFFC_EXIT_OK) rc = sim_dis_step(run->dis, run->env, 0);
     bool any_frozen = false;
     size_t next_control = 0, next_explode = 0;
     for (uint64_t k = 1; k <= run->args.steps && rc == OFFC_EXIT_OK; k++) {
         /* The controls due by the time this step starts ((k - 1) dt). */
         rc = sim_control_apply(run->env, a->controls, a->ncontrols, k - 1, &next_control);
         if (rc != OFFC_EXIT_OK) break;
+        size_t first_explode = next_explode;
         rc = sim_explode_apply(run->env, a->explodes, a->nexplodes, k - 1, &a->clock, &next_explode);
         if (rc != OFFC_EXIT_OK) break;
+        for (size_t e = first_explode; e < next_explode; e++)
+            if (a->explodes[e].fired)
+                sim_dis_detonation(run->dis, (double)(k - 1) * a->dt, a->explodes[e].origin, a->explodes[e].magnitude);
         npsoff_status st = npsoff_env_step(run->env, a->dt);
         if (st != NPSOFF_OK) {
             fputs("offc: the step to t=", stderr);
@@ -970,6 +1008,7 @@ static int simulate(sim_run *run) {
             fputs(" s\n", stderr);
         }
         if (k % a->every == 0 || k == run->args.steps) rc = print_samples(run, k, false);
+        if (rc == OFFC_EXIT_OK) rc = sim_dis_step(run->dis, run->env, (double)k * a->dt);
     }
     if (a->format == SIM_JSON) {
         fputs("],\n\"frozen\":[", stdout);
@@ -989,6 +1028,26 @@ static int simulate(sim_run *run) {
     }
     free(frozen_at);
     if (rc == OFFC_EXIT_OK && any_frozen) rc = OFFC_EXIT_ERRORS;
+    return rc;
+}
+
+/* --dis: every object published, under its label (sim_dis.c). */
+static int start_dis(sim_run *run) {
+    if (!run->args.dis.text) return OFFC_EXIT_OK;
+    npsoff_object_id *ids = calloc(run->nobjects ? run->nobjects : 1, sizeof *ids);
+    const char **labels = calloc(run->nobjects ? run->nobjects : 1, sizeof *labels);
+    int rc = OFFC_EXIT_USAGE;
+    if (ids && labels) {
+        for (size_t i = 0; i < run->nobjects; i++) {
+            ids[i] = run->objects[i].id;
+            labels[i] = run->objects[i].label;
+        }
+        rc = sim_dis_start(&run->dis, &run->args.dis, run->env, ids, labels, run->nobjects);
+    } else {
+        fputs("offc: out of memory\n", stderr);
+    }
+    free(ids);
+    free(labels);
     return rc;
 }
 
@@ -1019,6 +1078,7 @@ static int sim(sim_run *run) {
     if (rc == OFFC_EXIT_OK)
         sim_explode_schedule(run->args.explodes, run->args.nexplodes, &a->clock, a->steps);
     if (rc == OFFC_EXIT_OK) rc = check_output_size(run);
+    if (rc == OFFC_EXIT_OK) rc = start_dis(run);
     if (rc == OFFC_EXIT_OK) rc = simulate(run);
     return rc;
 }
@@ -1030,6 +1090,7 @@ int cmd_sim(int argc, char **argv) {
     sim_globals_init(&run.globals);
     int rc = parse_args(argc, argv, &run.args);
     if (rc == OFFC_EXIT_OK) rc = sim(&run);
+    sim_dis_finish(run.dis);
     sim_labels_release(&run.labels);
     sim_globals_release(&run.globals);
     free(run.objects);

@@ -9,7 +9,8 @@
     X(info, "show what offc knows about an object: mass properties, bounds, forces")                        \
     X(normalise, "rewrite a file into other units, keeping its comments and layout")                        \
     X(convert, "convert between NPSOFF text (.off) and the binary form (.offb)")                            \
-    X(sim, "step objects in the runtime and print their motion: does it fly?")
+    X(sim, "step objects in the runtime and print their motion: does it fly?")                               \
+    X(dis, "listen to a DIS exercise and print its entities, dead-reckoned")
 
 /* A command gets its own name as argv[0] and returns the exit status (exitcodes.h).  Its usage
  * text is what `offc help NAME` and `offc NAME --help` print. */

@@ -453,6 +453,10 @@ typedef struct npsoff_dis_ghost_model {
     double extent[3];            /* X, Y, Z lengths of the stand-in box when ir is NULL */
 } npsoff_dis_ghost_model;
 
+/* The model for an entity type: the one matching it with the most specific subcategory, or NULL. */
+const npsoff_dis_ghost_model *npsoff_dis_ghost_model_find(const npsoff_dis_ghost_model *models, size_t n,
+                                                          const npsoff_dis_entity_type *type);
+
 /* Syncs env's ghosts with the table at the receiver's time `now`: adds an object for each new
  * remote, moves each to its dead-reckoned state, removes those whose remote has gone.  models
  * (n of them, may be NULL) give shapes by entity type.  Allocates only when a ghost is added. */

@@ -75,6 +75,10 @@ typedef struct npsoff_physics {
     double bv_longitude, bv_vertical, bv_latitude;
     double viewpoint[3];
     uint32_t computed;           /* npsoff_computed bits */
+    /* The DIS entity type (dis_entity_type, formats/npsoff.md section 7.4; docs/dis.md): kind,
+     * domain, country, category, subcategory, specific, extra.  Each is 0 .. 255 but the
+     * country, 0 .. 65535; all 0 ("other") when the file leaves it out. */
+    uint16_t dis_entity_type[7];
 } npsoff_physics;
 
 typedef enum npsoff_force_type { NPSOFF_NON_DEFORMING = 0, NPSOFF_DEFORMING = 1 } npsoff_force_type;

@@ -19,7 +19,7 @@ extern "C" {
 /* Version 2 stores the geometry lean (runs, normal exceptions); version 1 files are no longer
  * read (formats/offb.md, section 12). */
 #define NPSOFF_OFFB_MAJOR 2u
-#define NPSOFF_OFFB_MINOR 0u
+#define NPSOFF_OFFB_MINOR 1u /* the highest this writer writes: 1 with a dis section, else 0 */
 
 /* A binary64 with bytes that any byte swap or non-IEEE layout changes (Lua's choice):
  * little-endian bytes 00 00 00 00 00 28 77 40. */
@@ -128,7 +128,10 @@ extern "C" {
  *               48 f64x3 size, 72 f64x3 center, 96 f64x3 axis, 120 f64x3 orientation,
  *               144 f64* break, 152 f64* bend                                       (160)
  *   line_runs   0 u32 first_polygon, 4 npolygons, 8 base, 12 step: polygon
- *               first_polygon + j came from source line base + j * step; not critical (16) */
+ *               first_polygon + j came from source line base + j * step; not critical (16)
+ *   dis         0 u8 kind, 1 u8 domain, 2 u16 country, 4 u8 category, 5 subcategory,
+ *               6 specific, 7 extra, 8 reserved x8: the DIS entity type; version 2.1, not
+ *               critical, written (count 1) only when the type is not all 0        (16) */
 #define NPSOFF_OFFB_SECTIONS(X)                                                                              \
     X(STRINGS, 1, "strings", 0, 0, 1)                                                                        \
     X(UNITS, 2, "units", 64, 0, 1)                                                                           \
@@ -155,14 +158,15 @@ extern "C" {
     X(LINES, 15, "lines", 16, 0, 1)                                                                          \
     X(MESHES, 16, "meshes", 16, 0, 1)                                                                        \
     X(PRIMITIVES, 17, "primitives", 160, 0, 1)                                                               \
-    X(LINE_RUNS, 29, "line_runs", 16, 0, 0)
+    X(LINE_RUNS, 29, "line_runs", 16, 0, 0)                                                                  \
+    X(DIS, 30, "dis", 16, 0, 0)
 
 enum npsoff_offb_section {
 #define NPSOFF_OFFB_X_ID(id, value, name, size, csize, critical) NPSOFF_OFFB_SEC_##id = value,
     NPSOFF_OFFB_SECTIONS(NPSOFF_OFFB_X_ID)
 #undef NPSOFF_OFFB_X_ID
-        NPSOFF_OFFB_SEC_LAST = 29, /* the highest type id version 2.0 defines */
-    NPSOFF_OFFB_SEC_COUNT = 26     /* how many it defines (ids 3, 11, 14 are retired) */
+        NPSOFF_OFFB_SEC_LAST = 30, /* the highest type id version 2.1 defines */
+    NPSOFF_OFFB_SEC_COUNT = 27     /* how many it defines (ids 3, 11, 14 are retired) */
 };
 
 /* Record sizes, for code that needs a constant expression. */

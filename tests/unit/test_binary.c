@@ -129,6 +129,8 @@ static void fix_crcs(blob *b) {
     wr32(b->p + NPSOFF_OFFB_H_CRC, (uint32_t)crc32(0L, b->p, (uInt)table));
 }
 
+static blob copy_of(const blob *b);
+
 static npsoff_load_status load_blob(const blob *b, npsoff_ir **out, npsoff_load_error *err) {
     return npsoff_load_memory(b->p, b->n, out, err);
 }
@@ -437,7 +439,8 @@ static void test_examples_round_trip(void **state) {
 }
 
 /* The sections in offb.h's order, each on its boundary, padding zero, every one critical but
- * the source lines. */
+ * the source lines and the DIS type; the DIS type (version 2.1) only in a file that has one,
+ * which is then minor version 1, and every other file 2.0 as before. */
 static void test_layout(void **state) {
     (void)state;
     static const struct {
@@ -448,24 +451,69 @@ static void test_layout(void **state) {
 #undef X_WANT
     };
     assert_int_equal(sizeof want / sizeof *want, NPSOFF_OFFB_SEC_COUNT);
-    npsoff_ir *ir = compile_example(examples.gl_pathv[0]);
-    blob b = write_ir(ir, false, NULL, NULL);
-    assert_memory_equal(b.p, NPSOFF_OFFB_SIGNATURE, NPSOFF_OFFB_SIGNATURE_SIZE);
-    assert_int_equal(rd32(b.p + NPSOFF_OFFB_H_MAJOR) & 0xFFFF, 2);
-    assert_int_equal(rd64(b.p + NPSOFF_OFFB_H_LENGTH), b.n);
-    assert_int_equal(nsections(&b), NPSOFF_OFFB_SEC_COUNT);
-    size_t end = NPSOFF_OFFB_HEADER_SIZE + nsections(&b) * NPSOFF_OFFB_ENTRY_SIZE;
-    for (uint32_t i = 0; i < nsections(&b); i++) {
-        const unsigned char *e = b.p + NPSOFF_OFFB_HEADER_SIZE + (size_t)i * NPSOFF_OFFB_ENTRY_SIZE;
-        assert_int_equal(rd32(e + NPSOFF_OFFB_E_TYPE), want[i].type);
-        assert_int_equal(rd32(e + NPSOFF_OFFB_E_FLAGS), want[i].critical ? NPSOFF_OFFB_SF_CRITICAL : 0);
-        size_t off = (size_t)rd64(e + NPSOFF_OFFB_E_OFFSET);
-        assert_int_equal(off % NPSOFF_OFFB_ALIGN, 0);
-        for (size_t k = end; k < off; k++)
-            assert_int_equal(b.p[k], 0);
-        end = off + (size_t)rd64(e + NPSOFF_OFFB_E_LENGTH);
+    bool some_typed = false, some_not = false;
+    for (size_t x = 0; x < examples.gl_pathc; x++) {
+        npsoff_ir *ir = compile_example(examples.gl_pathv[x]);
+        bool typed = false;
+        for (int k = 0; k < 7; k++)
+            typed = typed || ir->physics.dis_entity_type[k] != 0;
+        some_typed = some_typed || typed;
+        some_not = some_not || !typed;
+        blob b = write_ir(ir, false, NULL, NULL);
+        assert_memory_equal(b.p, NPSOFF_OFFB_SIGNATURE, NPSOFF_OFFB_SIGNATURE_SIZE);
+        assert_int_equal(rd32(b.p + NPSOFF_OFFB_H_MAJOR) & 0xFFFF, 2);
+        assert_int_equal(rd32(b.p + NPSOFF_OFFB_H_MAJOR) >> 16, typed ? 1 : 0);
+        assert_int_equal(rd64(b.p + NPSOFF_OFFB_H_LENGTH), b.n);
+        assert_int_equal(nsections(&b), typed ? NPSOFF_OFFB_SEC_COUNT : NPSOFF_OFFB_SEC_COUNT - 1);
+        size_t end = NPSOFF_OFFB_HEADER_SIZE + nsections(&b) * NPSOFF_OFFB_ENTRY_SIZE;
+        for (uint32_t i = 0; i < nsections(&b); i++) {
+            const unsigned char *e = b.p + NPSOFF_OFFB_HEADER_SIZE + (size_t)i * NPSOFF_OFFB_ENTRY_SIZE;
+            assert_int_equal(rd32(e + NPSOFF_OFFB_E_TYPE), want[i].type);
+            assert_int_equal(rd32(e + NPSOFF_OFFB_E_FLAGS), want[i].critical ? NPSOFF_OFFB_SF_CRITICAL : 0);
+            size_t off = (size_t)rd64(e + NPSOFF_OFFB_E_OFFSET);
+            assert_int_equal(off % NPSOFF_OFFB_ALIGN, 0);
+            for (size_t k = end; k < off; k++)
+                assert_int_equal(b.p[k], 0);
+            end = off + (size_t)rd64(e + NPSOFF_OFFB_E_LENGTH);
+        }
+        assert_int_equal(end, b.n);
+        /* And it loads back with its type. */
+        npsoff_ir *back = NULL;
+        npsoff_load_error lerr;
+        assert_int_equal(load_blob(&b, &back, &lerr), NPSOFF_LOAD_OK);
+        assert_memory_equal(back->physics.dis_entity_type, ir->physics.dis_entity_type,
+                            sizeof ir->physics.dis_entity_type);
+        npsoff_ir_free(back);
+        blob_free(&b);
+        npsoff_ir_free(ir);
     }
-    assert_int_equal(end, b.n);
+    assert_true(some_typed && some_not);
+}
+
+/* The DIS type's section is checked like any other: a reserved byte set is a bad value, a
+ * count other than 1 a bad length. */
+static void test_dis_section(void **state) {
+    (void)state;
+    npsoff_ir *ir = NULL;
+    for (size_t x = 0; x < examples.gl_pathc && !ir; x++)
+        if (strstr(examples.gl_pathv[x], "jet.off")) ir = compile_example(examples.gl_pathv[x]);
+    assert_non_null(ir);
+    assert_int_equal(ir->physics.dis_entity_type[2], 225);
+    blob b = write_ir(ir, false, NULL, NULL);
+    assert_int_equal(section_count(&b, NPSOFF_OFFB_SEC_DIS), 1);
+    assert_int_equal(section_length(&b, NPSOFF_OFFB_SEC_DIS), 16);
+    unsigned char *d = section_data(&b, NPSOFF_OFFB_SEC_DIS);
+    assert_true(d[0] == 1 && d[1] == 2 && d[2] == 225 && d[3] == 0 && d[4] == 1);
+    blob bad = copy_of(&b);
+    section_data(&bad, NPSOFF_OFFB_SEC_DIS)[12] = 1;
+    fix_crcs(&bad);
+    expect_status(&bad, NPSOFF_LOAD_BAD_VALUE, "dis");
+    blob_free(&bad);
+    bad = copy_of(&b);
+    wr32(entry(&bad, NPSOFF_OFFB_SEC_DIS) + NPSOFF_OFFB_E_COUNT, 2);
+    fix_crcs(&bad);
+    expect_status(&bad, NPSOFF_LOAD_BAD_LENGTH, "dis");
+    blob_free(&bad);
     blob_free(&b);
     npsoff_ir_free(ir);
 }
@@ -1414,6 +1462,7 @@ int main(void) {
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(test_examples_round_trip),
         cmocka_unit_test(test_layout),
+        cmocka_unit_test(test_dis_section),
         cmocka_unit_test(test_compact),
         cmocka_unit_test(test_uniform_mesh_stores_runs),
         cmocka_unit_test(test_varying_counts_store_offsets),

@@ -1,0 +1,280 @@
+/* sim_dis.c - `offc sim --dis ADDR:PORT`: reading the DIS options, publishing the simulated
+ * objects through a DIS session (libnpsoffdis, docs/dis.md), pacing the run to the wall clock
+ * with --realtime, and saying what went out and what came in. */
+#ifndef _POSIX_C_SOURCE /* the Makefile defines it; a bare compiler command may not */
+#define _POSIX_C_SOURCE 200809L
+#endif
+
+#include "sim_dis.h"
+
+#include <errno.h>
+#include <math.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <time.h>
+
+#include "exitcodes.h"
+#include "options.h"
+
+const char *const sim_dis_option_names[] = {"--dis",     "--dis-site", "--dis-app",       "--exercise", "--origin",
+                                            "--realtime", "--dis-dr",  "--dis-ttl", "--dis-interface", NULL};
+
+static const char more_info[] = "Try 'offc sim --help' for more information.\n";
+
+static int usage(const char *option, const char *value, const char *what) {
+    fprintf(stderr, "offc: %s '%s': %s\n%s", option, value, what, more_info);
+    return OFFC_EXIT_USAGE;
+}
+
+void sim_dis_args_init(sim_dis_args *a) {
+    memset(a, 0, sizeof *a);
+    a->site = 1;
+    a->application = 1;
+    a->exercise = 1;
+    a->algorithm = NPSOFF_DIS_DR_RVW;
+    a->ttl = 1;
+}
+
+/* A whole number in [lo, hi]. */
+static bool whole(const char *s, unsigned long lo, unsigned long hi, unsigned *out) {
+    if (!s || s[0] < '0' || s[0] > '9') return false;
+    char *end;
+    errno = 0;
+    unsigned long v = strtoul(s, &end, 10);
+    if (*end || errno || v < lo || v > hi) return false;
+    *out = (unsigned)v;
+    return true;
+}
+
+static void note(sim_dis_args *a, const char *option) {
+    if (!a->first_other) a->first_other = option;
+}
+
+bool sim_dis_option(int argc, char **argv, int *i, sim_dis_args *a, int *rc) {
+    char *v;
+    *rc = OFFC_EXIT_OK;
+    if (strcmp(argv[*i], "--realtime") == 0) {
+        a->realtime = true;
+        note(a, "--realtime");
+    } else if ((v = offc_option_value(argc, argv, i, "--dis")) != NULL) {
+        npsoff_dis_socket_def d = npsoff_dis_socket_default_def();
+        char msg[256];
+        if (npsoff_dis_parse_address(v, a->address, sizeof a->address, &d, msg, sizeof msg) != NPSOFF_OK) {
+            fprintf(stderr, "offc: --dis: %s\n%s", msg, more_info);
+            *rc = OFFC_EXIT_USAGE;
+        } else {
+            a->text = v;
+            a->port = d.port;
+        }
+    } else if ((v = offc_option_value(argc, argv, i, "--dis-site")) != NULL) {
+        note(a, "--dis-site");
+        if (!whole(v, 1, 65534, &a->site)) *rc = usage("--dis-site", v, "takes a site number from 1 to 65534");
+    } else if ((v = offc_option_value(argc, argv, i, "--dis-app")) != NULL) {
+        note(a, "--dis-app");
+        if (!whole(v, 1, 65534, &a->application))
+            *rc = usage("--dis-app", v, "takes an application number from 1 to 65534");
+    } else if ((v = offc_option_value(argc, argv, i, "--exercise")) != NULL) {
+        note(a, "--exercise");
+        if (!whole(v, 1, 255, &a->exercise)) *rc = usage("--exercise", v, "takes an exercise number from 1 to 255");
+    } else if ((v = offc_option_value(argc, argv, i, "--origin")) != NULL) {
+        note(a, "--origin");
+        double o[3];
+        if (!offc_parse_vec3(v, NULL, o) || fabs(o[0]) > 90 || o[1] < -180 || o[1] > 360)
+            *rc = usage("--origin", v,
+                        "takes LAT,LON,ALT: a latitude from -90 to 90 and a longitude from -180 to 360 (degrees, "
+                        "WGS-84), an altitude in metres above the ellipsoid");
+        else
+            a->origin = (npsoff_dis_geodetic){o[0], o[1], o[2]};
+    } else if ((v = offc_option_value(argc, argv, i, "--dis-dr")) != NULL) {
+        note(a, "--dis-dr");
+        if (npsoff_dis_dr_parse(v, &a->algorithm) != NPSOFF_OK || a->algorithm == NPSOFF_DIS_DR_OTHER) {
+            const char *names[NPSOFF_DIS_DR_COUNT - 1];
+            for (int k = 1; k < NPSOFF_DIS_DR_COUNT; k++)
+                names[k - 1] = npsoff_dis_dr_name((npsoff_dis_dr)k);
+            int k = offc_option_choose("sim", "dead-reckoning algorithm", v, names, NPSOFF_DIS_DR_COUNT - 1);
+            if (k < 0)
+                *rc = OFFC_EXIT_USAGE;
+            else
+                a->algorithm = (npsoff_dis_dr)(k + 1);
+        }
+    } else if ((v = offc_option_value(argc, argv, i, "--dis-ttl")) != NULL) {
+        note(a, "--dis-ttl");
+        unsigned ttl;
+        if (!whole(v, 0, 255, &ttl))
+            *rc = usage("--dis-ttl", v, "takes a multicast time to live from 0 to 255");
+        else
+            a->ttl = (int)ttl;
+    } else if ((v = offc_option_value(argc, argv, i, "--dis-interface")) != NULL) {
+        note(a, "--dis-interface");
+        a->interface = v;
+    } else {
+        return false;
+    }
+    return true;
+}
+
+int sim_dis_check(const sim_dis_args *a) {
+    if (a->first_other && !a->text) {
+        fprintf(stderr, "offc: %s needs --dis ADDR:PORT\n%s", a->first_other, more_info);
+        return OFFC_EXIT_USAGE;
+    }
+    return OFFC_EXIT_OK;
+}
+
+/* ---- the run ---- */
+
+struct sim_dis {
+    npsoff_dis_session *session;
+    bool realtime;
+    struct timespec start;       /* CLOCK_MONOTONIC at t = 0 */
+    npsoff_dis_gate gate;
+    uint64_t detonations_sent, send_failures;
+    size_t heard, gone, explosions;
+    char where[96];
+};
+
+static double mono_seconds(const struct timespec *t) { return (double)t->tv_sec + (double)t->tv_nsec * 1e-9; }
+
+static void entity_type_of(const npsoff_env *env, npsoff_object_id id, npsoff_dis_entity_type *t) {
+    memset(t, 0, sizeof *t);
+    const npsoff_ir *ir = npsoff_object_ir(env, id);
+    if (!ir) return;
+    const uint16_t *e = ir->physics.dis_entity_type;
+    *t = (npsoff_dis_entity_type){(uint8_t)e[0], (uint8_t)e[1], e[2], (uint8_t)e[3], (uint8_t)e[4], (uint8_t)e[5],
+                                  (uint8_t)e[6]};
+}
+
+int sim_dis_start(sim_dis **out, const sim_dis_args *a, npsoff_env *env, const npsoff_object_id *ids,
+                  const char *const *labels, size_t n) {
+    *out = NULL;
+    if (!a->text) return OFFC_EXIT_OK;
+    sim_dis *d = calloc(1, sizeof *d);
+    if (!d) {
+        fputs("offc: out of memory\n", stderr);
+        return OFFC_EXIT_USAGE;
+    }
+    npsoff_dis_def def = npsoff_dis_default_def();
+    def.socket.address = a->address;
+    def.socket.port = a->port;
+    def.socket.ttl = a->ttl;
+    def.socket.interface = a->interface;
+    struct in_addr_check {
+        unsigned b[4];
+    } ip;
+    sscanf(a->address, "%u.%u.%u.%u", &ip.b[0], &ip.b[1], &ip.b[2], &ip.b[3]);
+    bool multicast = ip.b[0] >= 224 && ip.b[0] <= 239;
+    bool broadcast = strcmp(a->address, "255.255.255.255") == 0 || ip.b[3] == 255;
+    /* Unicast goes to one listener, whose port a second socket here would share and steal
+     * from: the run only sends.  Broadcast and multicast are heard by all, so it listens too. */
+    def.socket.send_only = !multicast && !broadcast;
+    def.site = (uint16_t)a->site;
+    def.application = (uint16_t)a->application;
+    def.exercise = (uint8_t)a->exercise;
+    def.origin = a->origin;
+    def.absolute_time = a->realtime;
+    def.algorithm = a->algorithm;
+    char msg[512];
+    npsoff_status st = npsoff_dis_session_create(&def, &d->session, msg, sizeof msg);
+    if (st != NPSOFF_OK) {
+        fprintf(stderr, "offc: --dis '%s': %s\n", a->text, msg);
+        free(d);
+        return OFFC_EXIT_USAGE;
+    }
+    d->realtime = a->realtime;
+    npsoff_dis_gate_init(&d->gate, 10, 5);
+    snprintf(d->where, sizeof d->where, "%s:%u", a->address, a->port);
+    fprintf(stderr, "offc: dis: publishing %zu object%s to %s (%s%s) as site %u application %u, exercise %u, "
+                    "origin %.9g,%.9g,%.9g, dead reckoning %s%s\n",
+            n, n == 1 ? "" : "s", d->where, multicast ? "multicast" : broadcast ? "broadcast" : "unicast",
+            def.socket.send_only ? ", sending only" : "", a->site, a->application, a->exercise, a->origin.latitude,
+            a->origin.longitude, a->origin.altitude, npsoff_dis_dr_name(a->algorithm),
+            a->realtime ? ", in real time" : ", timestamps from simulated time");
+    for (size_t i = 0; i < n; i++) {
+        npsoff_dis_entity_type t;
+        entity_type_of(env, ids[i], &t);
+        npsoff_dis_entity_id id;
+        st = npsoff_dis_session_publish(d->session, env, ids[i], 0, &t, labels[i], &id);
+        if (st != NPSOFF_OK) {
+            fprintf(stderr, "offc: --dis: cannot publish '%s': %s\n", labels[i], npsoff_status_string(st));
+            sim_dis_finish(d);
+            return OFFC_EXIT_USAGE;
+        }
+        fprintf(stderr, "offc: dis: entity %u:%u:%u '%s', type %u:%u:%u:%u:%u:%u:%u\n", id.site, id.application,
+                id.entity, npsoff_dis_session_local(d->session, i)->marking, t.kind, t.domain, t.country, t.category,
+                t.subcategory, t.specific, t.extra);
+    }
+    clock_gettime(CLOCK_MONOTONIC, &d->start);
+    *out = d;
+    return OFFC_EXIT_OK;
+}
+
+static void on_reject(const npsoff_dis_datagram *dg, npsoff_dis_reason why, void *user) {
+    sim_dis *d = user;
+    uint64_t held = 0;
+    if (!npsoff_dis_gate_pass(&d->gate, dg->received, &held)) return;
+    uint32_t a = dg->from_address;
+    fprintf(stderr, "offc: dis: rejected a datagram of %zu bytes from %u.%u.%u.%u:%u: %s (%s)", dg->size, a >> 24,
+            (a >> 16) & 255, (a >> 8) & 255, a & 255, dg->from_port, npsoff_dis_reason_name(why),
+            npsoff_dis_reason_message(why));
+    if (held) fprintf(stderr, "; %llu more not shown", (unsigned long long)held);
+    fputc('\n', stderr);
+}
+
+int sim_dis_step(sim_dis *d, npsoff_env *env, double t) {
+    if (!d) return OFFC_EXIT_OK;
+    if (d->realtime) {
+        /* Sleep until the wall clock reaches t: an absolute deadline, so the lateness of one
+         * step is not added to the next. */
+        double due = mono_seconds(&d->start) + t;
+        struct timespec ts = {(time_t)floor(due), (long)((due - floor(due)) * 1e9)};
+        while (clock_nanosleep(CLOCK_MONOTONIC, TIMER_ABSTIME, &ts, NULL) == EINTR) {
+        }
+    }
+    npsoff_dis_poll_report r;
+    npsoff_status st = npsoff_dis_session_poll(d->session, env, t, on_reject, d, &r);
+    d->heard += r.appeared;
+    d->gone += r.gone;
+    d->explosions += r.explosions;
+    if (st == NPSOFF_ERR_IO) {
+        d->send_failures++;
+        if (d->send_failures == 1)
+            fprintf(stderr, "offc: dis: cannot send to %s: %s (the run goes on)\n", d->where, strerror(errno));
+    } else if (st != NPSOFF_OK) {
+        fprintf(stderr, "offc: dis: %s\n", npsoff_status_string(st));
+        return OFFC_EXIT_USAGE;
+    }
+    return OFFC_EXIT_OK;
+}
+
+void sim_dis_detonation(sim_dis *d, double t, const double origin[3], double magnitude) {
+    if (!d) return;
+    if (npsoff_dis_session_send_detonation(d->session, t, origin, magnitude) == NPSOFF_OK)
+        d->detonations_sent++;
+    else
+        d->send_failures++;
+}
+
+void sim_dis_finish(sim_dis *d) {
+    if (!d) return;
+    uint64_t pdus = 0, threshold = 0, heartbeat = 0;
+    for (size_t i = 0; npsoff_dis_session_local(d->session, i); i++) {
+        const npsoff_dis_local *l = npsoff_dis_session_local(d->session, i);
+        pdus += l->pdus;
+        threshold += l->by_reason[NPSOFF_DIS_SEND_POSITION] + l->by_reason[NPSOFF_DIS_SEND_ORIENTATION];
+        heartbeat += l->by_reason[NPSOFF_DIS_SEND_HEARTBEAT];
+    }
+    npsoff_dis_counts c;
+    npsoff_dis_table_counts(npsoff_dis_session_table(d->session), &c);
+    fprintf(stderr,
+            "offc: dis: sent %llu Entity State PDUs (%llu past a threshold, %llu heartbeats) and %llu Detonation "
+            "PDUs to %s; heard %zu entities, %llu Entity State PDUs, %llu detonations (%zu fired here), %llu "
+            "rejected",
+            (unsigned long long)pdus, (unsigned long long)threshold, (unsigned long long)heartbeat,
+            (unsigned long long)d->detonations_sent, d->where, d->heard, (unsigned long long)c.accepted,
+            (unsigned long long)c.detonations, d->explosions, (unsigned long long)c.rejected_total);
+    if (d->send_failures) fprintf(stderr, "; %llu sends failed", (unsigned long long)d->send_failures);
+    fputc('\n', stderr);
+    npsoff_dis_session_destroy(d->session);
+    free(d);
+}
