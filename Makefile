@@ -161,12 +161,19 @@ $(BUILD)/tests/test_drive: $(OFFC)
 $(BUILD)/tests/test_stages: $(OFFC)
 $(BUILD)/tests/test_commands: $(OFFC)
 $(BUILD)/tests/test_io: $(OFFC)
+$(BUILD)/tests/test_dis_cli: $(OFFC)
 
 $(GOLDEN_BIN): tests/golden/golden.c tests/unit/testutil.h
 	@mkdir -p $(dir $@)
 	$(CC) $(ALL_CFLAGS) $(WARN) -Itests/unit $(LDFLAGS) -o $@ $< $(CMOCKA_LIBS) $(LDLIBS)
 
-unit: deps $(UNIT_BIN)
+# The locked npm packages (package.json, package-lock.json): open-dis, an oracle of the DIS tests.
+NPM_STAMP := node_modules/.offc-npm-stamp
+$(NPM_STAMP): package-lock.json package.json
+	npm ci --no-audit --no-fund --loglevel=error
+	@touch $@
+
+unit: deps $(UNIT_BIN) $(NPM_STAMP)
 	@set -e; for t in $(UNIT_BIN); do echo "== $$t"; $$t; done
 
 golden: deps $(OFFC) $(GOLDEN_BIN)

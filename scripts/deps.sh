@@ -8,8 +8,11 @@ set -eu
 # zlib (the CRC-32 of the binary format, in the writer and the runtime's loader).
 # PROJ (geodesy of the DIS library, libproj-dev; its data package comes with it).
 # Tests: cmocka, valgrind, clang with libFuzzer, tshark (Wireshark's DIS dissector, an oracle of
-# the DIS tests).  Benchmarks: ODE, the simulation peer (libode-dev).
-PACKAGES="make gcc flex bison libudunits2-dev zlib1g-dev libcmocka-dev pkg-config clang libclang-rt-14-dev valgrind libode-dev libproj-dev tshark"
+# the DIS tests), node and npm (the locked npm package open-dis, the other oracle).  Benchmarks:
+# ODE, the simulation peer (libode-dev).
+PACKAGES="make gcc flex bison libudunits2-dev zlib1g-dev libcmocka-dev pkg-config clang libclang-rt-14-dev valgrind libode-dev libproj-dev tshark nodejs"
+# Debian's nodejs comes without npm (a package of its own); NodeSource's nodejs bundles it.
+command -v npm > /dev/null 2>&1 || PACKAGES="$PACKAGES npm"
 
 missing=""
 for p in $PACKAGES; do

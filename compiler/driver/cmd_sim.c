@@ -116,6 +116,10 @@ const char cmd_sim_usage[] =
     "                    as fast as it runs, with timestamps from simulated time\n"
     "  --dis-dr=NAME     the dead reckoning the PDUs ask for: static, fpw, rpw, rvw (default),\n"
     "                    fvw, fpb, rpb, rvb, fvb\n"
+    "  --dis-threshold=M, --dis-orientation-threshold=DEG, --dis-heartbeat=S\n"
+    "                    when an Entity State PDU goes out: the receivers' dead reckoning\n"
+    "                    off by M metres (default 1) or DEG degrees (default 3), or S seconds\n"
+    "                    since the last (default: the entity type's heartbeat, 5 s)\n"
     "  --dis-ttl=N       the multicast time to live (default 1: the local network)\n"
     "  --dis-interface=ADDR\n"
     "                    the local IPv4 address multicast goes out of and is joined on\n"
@@ -148,7 +152,8 @@ static const char *const option_names[] = {"--duration",   "--dt",       "--ever
                                            "--set",        "--format",   "--color",   "--help",       "--control",
                                            "--explode",    "--max-output", "--dis",   "--dis-site",   "--dis-app",
                                            "--exercise",   "--origin",   "--realtime", "--dis-dr",    "--dis-ttl",
-                                           "--dis-interface"};
+                                           "--dis-interface", "--dis-threshold", "--dis-orientation-threshold",
+                                           "--dis-heartbeat"};
 static const char *const format_names[] = {"csv", "json"};
 static const char *const color_names[] = {"auto", "always", "never"};
 static const char *const field_names[] = {"magnitude", "origin", "direction", "asleep"};

@@ -17,8 +17,6 @@
 #include "exitcodes.h"
 #include "options.h"
 
-const char *const sim_dis_option_names[] = {"--dis",     "--dis-site", "--dis-app",       "--exercise", "--origin",
-                                            "--realtime", "--dis-dr",  "--dis-ttl", "--dis-interface", NULL};
 
 static const char more_info[] = "Try 'offc sim --help' for more information.\n";
 
@@ -34,6 +32,7 @@ void sim_dis_args_init(sim_dis_args *a) {
     a->exercise = 1;
     a->algorithm = NPSOFF_DIS_DR_RVW;
     a->ttl = 1;
+    a->timing = npsoff_dis_default_timing();
 }
 
 /* A whole number in [lo, hi]. */
@@ -105,6 +104,21 @@ bool sim_dis_option(int argc, char **argv, int *i, sim_dis_args *a, int *rc) {
             *rc = usage("--dis-ttl", v, "takes a multicast time to live from 0 to 255");
         else
             a->ttl = (int)ttl;
+    } else if ((v = offc_option_value(argc, argv, i, "--dis-threshold")) != NULL) {
+        note(a, "--dis-threshold");
+        if (!offc_parse_number(v, NULL, &a->timing.position_threshold) || !(a->timing.position_threshold > 0))
+            *rc = usage("--dis-threshold", v, "takes a finite number of metres > 0");
+    } else if ((v = offc_option_value(argc, argv, i, "--dis-orientation-threshold")) != NULL) {
+        note(a, "--dis-orientation-threshold");
+        double deg;
+        if (!offc_parse_number(v, NULL, &deg) || !(deg > 0) || deg > 180)
+            *rc = usage("--dis-orientation-threshold", v, "takes a number of degrees > 0 and at most 180");
+        else
+            a->timing.orientation_threshold = deg * (3.14159265358979323846 / 180);
+    } else if ((v = offc_option_value(argc, argv, i, "--dis-heartbeat")) != NULL) {
+        note(a, "--dis-heartbeat");
+        if (!offc_parse_number(v, NULL, &a->timing.heartbeat) || !(a->timing.heartbeat > 0))
+            *rc = usage("--dis-heartbeat", v, "takes a finite number of seconds > 0");
     } else if ((v = offc_option_value(argc, argv, i, "--dis-interface")) != NULL) {
         note(a, "--dis-interface");
         a->interface = v;
@@ -159,12 +173,10 @@ int sim_dis_start(sim_dis **out, const sim_dis_args *a, npsoff_env *env, const n
     def.socket.port = a->port;
     def.socket.ttl = a->ttl;
     def.socket.interface = a->interface;
-    struct in_addr_check {
-        unsigned b[4];
-    } ip;
-    sscanf(a->address, "%u.%u.%u.%u", &ip.b[0], &ip.b[1], &ip.b[2], &ip.b[3]);
-    bool multicast = ip.b[0] >= 224 && ip.b[0] <= 239;
-    bool broadcast = strcmp(a->address, "255.255.255.255") == 0 || ip.b[3] == 255;
+    unsigned ip[4] = {0, 0, 0, 0};
+    sscanf(a->address, "%u.%u.%u.%u", &ip[0], &ip[1], &ip[2], &ip[3]); /* parsed by --dis already */
+    bool multicast = ip[0] >= 224 && ip[0] <= 239;
+    bool broadcast = ip[3] == 255; /* 255.255.255.255, or a subnet's x.y.z.255 */
     /* Unicast goes to one listener, whose port a second socket here would share and steal
      * from: the run only sends.  Broadcast and multicast are heard by all, so it listens too. */
     def.socket.send_only = !multicast && !broadcast;
@@ -174,6 +186,7 @@ int sim_dis_start(sim_dis **out, const sim_dis_args *a, npsoff_env *env, const n
     def.origin = a->origin;
     def.absolute_time = a->realtime;
     def.algorithm = a->algorithm;
+    def.timing = a->timing;
     char msg[512];
     npsoff_status st = npsoff_dis_session_create(&def, &d->session, msg, sizeof msg);
     if (st != NPSOFF_OK) {
@@ -233,6 +246,17 @@ int sim_dis_step(sim_dis *d, npsoff_env *env, double t) {
     }
     npsoff_dis_poll_report r;
     npsoff_status st = npsoff_dis_session_poll(d->session, env, t, on_reject, d, &r);
+    if (t == 0 && d->realtime) {
+        /* Where simulated time 0 is on the wall clock, so a listener's timestamps can be read
+         * as the run's times. */
+        double wall = npsoff_dis_session_clock(d->session, 0);
+        time_t whole = (time_t)floor(wall);
+        struct tm utc;
+        gmtime_r(&whole, &utc);
+        fprintf(stderr, "offc: dis: t=0 is %04d-%02d-%02dT%02d:%02d:%09.6fZ, timestamp %.6f s past the hour\n",
+                utc.tm_year + 1900, utc.tm_mon + 1, utc.tm_mday, utc.tm_hour, utc.tm_min,
+                utc.tm_sec + (wall - floor(wall)), fmod(wall, 3600.0));
+    }
     d->heard += r.appeared;
     d->gone += r.gone;
     d->explosions += r.explosions;

@@ -20,6 +20,7 @@ typedef struct sim_dis_args {
     npsoff_dis_dr algorithm;
     int ttl;
     const char *interface;
+    npsoff_dis_timing timing;  /* --dis-threshold, --dis-orientation-threshold, --dis-heartbeat */
     const char *first_other; /* the first --dis-* option given, for "needs --dis" */
 } sim_dis_args;
 
@@ -31,9 +32,6 @@ void sim_dis_args_init(sim_dis_args *a);
 bool sim_dis_option(int argc, char **argv, int *i, sim_dis_args *a, int *rc);
 /* After all options: the DIS options without --dis are a usage error. */
 int sim_dis_check(const sim_dis_args *a);
-
-/* The names the options take, for did-you-mean (NULL-terminated). */
-extern const char *const sim_dis_option_names[];
 
 typedef struct sim_dis sim_dis;
 
