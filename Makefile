@@ -77,7 +77,7 @@ GOLDEN_BIN := $(BUILD)/tests/golden
 
 .PHONY: all demo check test unit golden golden-update asan fuzz fuzz-smoke bench deps \
         install uninstall clean docs-check docs-outputs docs-outputs-update valgrind runtime-check \
-        runtime-demo net-check
+        runtime-demo net-check fuzz-dis
 
 all: deps $(OFFC)
 
@@ -239,9 +239,29 @@ $(SEEDS_LOAD).stamp: $(BUILD)/fuzz/seeds_load $(wildcard examples/*.off)
 	$(BUILD)/fuzz/seeds_load $(SEEDS_LOAD) $(wildcard examples/*.off)
 	@touch $@
 
-# Short runs seeded with the examples and golden inputs (parse) and the examples as .offb
-# (load): part of `make check`.  Either failing fails the build.
-fuzz-smoke: deps $(FUZZ_DIR)/fuzz_parse $(FUZZ_DIR)/fuzz_load $(SEEDS_LOAD).stamp
+# The DIS decoder's fuzzer links the DIS library's sources with the runtime's (common/,
+# runtime/) and PROJ, as a program of the DIS library would.  Its seeds are well-formed
+# datagrams a small program writes with the library.
+FUZZ_DIS_SRC := tests/fuzz/fuzz_dis.c $(NET_SRC) $(COMMON_SRC) $(RUNTIME_SRC)
+SEEDS_DIS    := $(FUZZ_DIR)/seeds-dis
+
+$(FUZZ_DIR)/fuzz_dis: $(FUZZ_DIS_SRC) $(wildcard net/*.h common/*.h runtime/*.h) include/npsoff/dis.h
+	@mkdir -p $(FUZZ_DIR)
+	$(FUZZ_CC) -std=c11 -D_POSIX_C_SOURCE=200809L -ffp-contract=off -g -O1 -fsanitize=fuzzer,address,undefined \
+	  -Iinclude -Icommon $(PROJ_CFLAGS) -o $@ $(FUZZ_DIS_SRC) $(PROJ_LIBS) $(ZLIB_LIBS) -lm -pthread
+
+$(BUILD)/fuzz/seeds_dis: tests/fuzz/seeds_dis.c $(DISLIB) $(RTLIB)
+	@mkdir -p $(dir $@)
+	$(CC) $(CSTD) $(OPT) -Iinclude $(CFLAGS) $(WARN) $(LDFLAGS) -o $@ $< $(DISLIB) $(RTLIB) $(PROJ_LIBS) $(LDLIBS)
+
+$(SEEDS_DIS).stamp: $(BUILD)/fuzz/seeds_dis
+	@rm -rf $(SEEDS_DIS) && mkdir -p $(SEEDS_DIS)
+	$(BUILD)/fuzz/seeds_dis $(SEEDS_DIS)
+	@touch $@
+
+# Short runs seeded with the examples and golden inputs (parse), the examples as .offb (load) and
+# well-formed DIS datagrams (dis): part of `make check`.  Any failing fails the build.
+fuzz-smoke: deps $(FUZZ_DIR)/fuzz_parse $(FUZZ_DIR)/fuzz_load $(SEEDS_LOAD).stamp $(FUZZ_DIR)/fuzz_dis $(SEEDS_DIS).stamp
 	@mkdir -p $(FUZZ_DIR)/corpus-parse $(FUZZ_DIR)/corpus-load
 	@rc=0; $(FUZZ_DIR)/fuzz_parse -max_total_time=20 -max_len=65536 -timeout=10 -rss_limit_mb=2048 \
 	  -print_final_stats=1 $(FUZZ_DIR)/corpus-parse examples tests/golden tests/golden/rules \
@@ -251,6 +271,11 @@ fuzz-smoke: deps $(FUZZ_DIR)/fuzz_parse $(FUZZ_DIR)/fuzz_load $(SEEDS_LOAD).stam
 	  -print_final_stats=1 $(FUZZ_DIR)/corpus-load $(SEEDS_LOAD) \
 	  > $(FUZZ_DIR)/smoke-load.log 2>&1 || rc=$$?; tail -8 $(FUZZ_DIR)/smoke-load.log; \
 	  [ $$rc -eq 0 ] || { echo "fuzz-smoke: the loader's fuzzer failed (exit $$rc); see $(FUZZ_DIR)/smoke-load.log"; exit 1; }
+	@mkdir -p $(FUZZ_DIR)/corpus-dis
+	@rc=0; $(FUZZ_DIR)/fuzz_dis -max_total_time=5 -max_len=8192 -timeout=10 -rss_limit_mb=2048 \
+	  -print_final_stats=1 $(FUZZ_DIR)/corpus-dis $(SEEDS_DIS) \
+	  > $(FUZZ_DIR)/smoke-dis.log 2>&1 || rc=$$?; tail -8 $(FUZZ_DIR)/smoke-dis.log; \
+	  [ $$rc -eq 0 ] || { echo "fuzz-smoke: the DIS decoder's fuzzer failed (exit $$rc); see $(FUZZ_DIR)/smoke-dis.log"; exit 1; }
 
 # The long runs: FUZZ_SECONDS (default 600) each.
 fuzz: deps $(FUZZ_DIR)/fuzz_parse $(FUZZ_DIR)/fuzz_load $(SEEDS_LOAD).stamp
@@ -259,6 +284,13 @@ fuzz: deps $(FUZZ_DIR)/fuzz_parse $(FUZZ_DIR)/fuzz_load $(SEEDS_LOAD).stamp
 	  -print_final_stats=1 $(FUZZ_DIR)/corpus-parse examples tests/golden tests/golden/rules
 	$(FUZZ_DIR)/fuzz_load -max_total_time=$(FUZZ_SECONDS) -max_len=65536 -timeout=10 -rss_limit_mb=2048 \
 	  -print_final_stats=1 $(FUZZ_DIR)/corpus-load $(SEEDS_LOAD)
+	$(MAKE) --no-print-directory fuzz-dis
+
+# The DIS decoder's long run, its own block: FUZZ_SECONDS (default 600).
+fuzz-dis: deps $(FUZZ_DIR)/fuzz_dis $(SEEDS_DIS).stamp
+	@mkdir -p $(FUZZ_DIR)/corpus-dis
+	$(FUZZ_DIR)/fuzz_dis -max_total_time=$(FUZZ_SECONDS) -max_len=8192 -timeout=10 -rss_limit_mb=2048 \
+	  -print_final_stats=1 $(FUZZ_DIR)/corpus-dis $(SEEDS_DIS)
 
 # ---- the two commands of the README ----
 demo: all
@@ -329,7 +361,7 @@ check: deps all unit golden docs-check docs-outputs runtime-check net-check runt
 
 # ---- benchmarks ----
 BENCH_BIN := $(BUILD)/bench/genobj $(BUILD)/bench/measure $(BUILD)/bench/passes $(BUILD)/bench/loadbench \
-             $(BUILD)/bench/simbench $(BUILD)/bench/odebench $(BUILD)/bench/deformbench
+             $(BUILD)/bench/simbench $(BUILD)/bench/odebench $(BUILD)/bench/deformbench $(BUILD)/bench/disbench
 
 # The loader's benchmark links only the runtime library, as a simulator would.
 $(BUILD)/bench/loadbench: bench/loadbench.c $(RTLIB)
@@ -356,6 +388,11 @@ $(BUILD)/bench/deformbench: bench/deformbench.c $(RTLIB)
 	@mkdir -p $(dir $@)
 	$(CC) $(CSTD) $(OPT) $(RT_INCLUDES) $(CFLAGS) $(WARN) -o $@ $< $(RTLIB) $(ZLIB_LIBS) -lm -pthread
 
+# The DIS benchmark links the DIS and runtime libraries only, as a DIS program would.
+$(BUILD)/bench/disbench: bench/disbench.c $(DISLIB) $(RTLIB)
+	@mkdir -p $(dir $@)
+	$(CC) $(CSTD) $(OPT) -Iinclude $(CFLAGS) $(WARN) -o $@ $< $(DISLIB) $(RTLIB) $(PROJ_LIBS) $(ZLIB_LIBS) -lm -pthread
+
 $(BUILD)/bench/odebench: bench/odebench.c bench/simscene.h
 	@mkdir -p $(dir $@)
 	$(CC) $(CSTD) $(OPT) $(ODE_CFLAGS) '-DODEBENCH_VERSION="$(ODE_VERSION)"' $(CFLAGS) $(WARN) -o $@ $< $(ODE_LIBS) -lm
@@ -373,6 +410,7 @@ bench: deps $(OFFC) $(BENCH_BIN)
 	sh bench/binary_bench.sh $(OFFC) $(BUILD)/bench
 	sh bench/sim_bench.sh $(BUILD)/bench
 	$(BUILD)/bench/deformbench
+	sh bench/dis_bench.sh $(OFFC) $(BUILD)/bench
 
 # ---- installation ----
 install: all

@@ -140,8 +140,9 @@ npsoff_dis_reason npsoff_dis_next_pdu(const void *buf, size_t n, size_t *offset,
 
 /* The checks every PDU type shares: version, family, then the size with its nvp records (the
  * count at byte nvp_at, read only once the fixed part is known to be there). */
-static npsoff_dis_reason check_common(const uint8_t *p, const npsoff_dis_header *h, uint8_t family, size_t fixed,
-                                      size_t nvp_at, uint8_t *nvp) {
+static npsoff_dis_reason check_common(const uint8_t *p, const npsoff_dis_header *h, uint8_t type, uint8_t family,
+                                      size_t fixed, size_t nvp_at, uint8_t *nvp) {
+    if (h->type != type) return NPSOFF_DIS_WRONG_TYPE;
     if (h->version != 6 && h->version != 7) return NPSOFF_DIS_BAD_VERSION;
     if (h->family != family) return NPSOFF_DIS_BAD_FAMILY;
     if (h->length < fixed) return NPSOFF_DIS_BAD_SIZE;
@@ -158,7 +159,7 @@ npsoff_dis_reason npsoff_dis_decode_entity_state(const void *buf, size_t n, npso
     memset(&es, 0, sizeof es);
     npsoff_dis_reason r = npsoff_dis_decode_header(p, n, &es.header);
     if (r != NPSOFF_DIS_OK) return r;
-    r = check_common(p, &es.header, NPSOFF_DIS_FAMILY_ENTITY_INFORMATION, NPSOFF_DIS_ENTITY_STATE_SIZE, 19,
+    r = check_common(p, &es.header, NPSOFF_DIS_PDU_ENTITY_STATE, NPSOFF_DIS_FAMILY_ENTITY_INFORMATION, NPSOFF_DIS_ENTITY_STATE_SIZE, 19,
                      &es.nvp);
     if (r != NPSOFF_DIS_OK) return r;
     get_id(p + 12, &es.id);
@@ -234,7 +235,7 @@ npsoff_dis_reason npsoff_dis_decode_detonation(const void *buf, size_t n, npsoff
     memset(&d, 0, sizeof d);
     npsoff_dis_reason r = npsoff_dis_decode_header(p, n, &d.header);
     if (r != NPSOFF_DIS_OK) return r;
-    r = check_common(p, &d.header, NPSOFF_DIS_FAMILY_WARFARE, NPSOFF_DIS_DETONATION_SIZE, 101, &d.nvp);
+    r = check_common(p, &d.header, NPSOFF_DIS_PDU_DETONATION, NPSOFF_DIS_FAMILY_WARFARE, NPSOFF_DIS_DETONATION_SIZE, 101, &d.nvp);
     if (r != NPSOFF_DIS_OK) return r;
     get_id(p + 12, &d.firing);
     get_id(p + 18, &d.target);

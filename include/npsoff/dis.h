@@ -136,7 +136,8 @@ typedef struct npsoff_dis_detonation {
     X(BAD_ENTITY_ID, "bad-entity-id", "an entity ID with a 0 or 65535 field (no entity, or all)")            \
     X(BAD_DR, "bad-dead-reckoning", "a dead-reckoning algorithm above 9")                                    \
     X(BAD_DETONATION, "bad-detonation-type", "a detonation type indicator of 3 (undefined)")                 \
-    X(TRAILING, "trailing-bytes", "bytes after the last PDU that are not padding")
+    X(TRAILING, "trailing-bytes", "bytes after the last PDU that are not padding")                           \
+    X(WRONG_TYPE, "wrong-type", "a PDU of another type than the decoder called reads")
 
 typedef enum npsoff_dis_reason {
 #define NPSOFF_DIS_REASON_ENUM(id, name, what) NPSOFF_DIS_##id,

@@ -205,6 +205,7 @@ static void m_inf(uint8_t *b, size_t *n) { (void)n, b[36] = 0x7F, b[37] = 0x80, 
 static void m_entity0(uint8_t *b, size_t *n) { (void)n, b[16] = 0, b[17] = 0; }
 static void m_site_all(uint8_t *b, size_t *n) { (void)n, b[12] = 0xFF, b[13] = 0xFF; }
 static void m_dr(uint8_t *b, size_t *n) { (void)n, b[88] = 10; }
+static void m_type(uint8_t *b, size_t *n) { (void)n, b[2] = 129; }
 static void m_dr_angular_nan(uint8_t *b, size_t *n) { (void)n, memset(b + 120, 0xFF, 4); }
 
 static void test_rejections(void **state) {
@@ -229,6 +230,7 @@ static void test_rejections(void **state) {
     assert_int_equal(decode_known_with(m_entity0), NPSOFF_DIS_BAD_ENTITY_ID);
     assert_int_equal(decode_known_with(m_site_all), NPSOFF_DIS_BAD_ENTITY_ID);
     assert_int_equal(decode_known_with(m_dr), NPSOFF_DIS_BAD_DR);
+    assert_int_equal(decode_known_with(m_type), NPSOFF_DIS_WRONG_TYPE);
     /* The reasons have their stable names and say what was wrong. */
     assert_string_equal(npsoff_dis_reason_name(NPSOFF_DIS_BAD_LENGTH), "bad-length");
     assert_string_equal(npsoff_dis_reason_name(NPSOFF_DIS_NON_FINITE), "non-finite");
