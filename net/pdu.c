@@ -1,5 +1,5 @@
 /* pdu.c - the DIS codec: Entity State and Detonation PDUs to and from their big-endian bytes
- * (IEEE 1278.1-2012 7.2.2 and 7.3.4), PDU bundles, markings and timestamps.  Pure functions:
+ * (IEEE 1278.1-2012 7.2.2 and 7.3.3), PDU bundles, markings and timestamps.  Pure functions:
  * no allocation, no I/O; every length is checked before a byte is read. */
 #include <math.h>
 #include <string.h>

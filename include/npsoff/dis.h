@@ -18,7 +18,9 @@
  *   program that publishes some objects of its environment and shows the others.
  *
  * Like every offc library it never prints or exits: failures are statuses, with a message in a
- * caller's buffer where there is more to say.  Allocation goes through npsoff_set_allocator. */
+ * caller's buffer where there is more to say.  It allocates (with the C library's malloc) only
+ * when a frame, table, socket or session is made, an object published or a ghost added: sending
+ * and receiving allocate nothing. */
 #ifndef NPSOFF_DIS_H
 #define NPSOFF_DIS_H
 
@@ -157,7 +159,7 @@ const char *npsoff_dis_reason_message(npsoff_dis_reason reason);   /* "the heade
  * > n) or OK. */
 npsoff_dis_reason npsoff_dis_decode_header(const void *buf, size_t n, npsoff_dis_header *out);
 
-/* A datagram may hold several PDUs back to back (1278.1-2012 5.1.7, bundling).  Starting at
+/* A datagram may hold several PDUs back to back (bundling).  Starting at
  * *offset, finds the next: OK with *pdu and *len set and *offset moved past it; BAD_LENGTH or
  * TRUNCATED for a malformed one (the rest of the datagram cannot be trusted: stop); TRAILING
  * for bytes left that are not all zero; NPSOFF_DIS_REASON_COUNT at the end. */
@@ -179,7 +181,7 @@ npsoff_status npsoff_dis_encode_detonation(const npsoff_dis_detonation *d, void 
 /* A marking from a name: its first 11 bytes, the rest NUL; charset 1 (ASCII). */
 void npsoff_dis_marking_set(npsoff_dis_entity_state *es, const char *name);
 
-/* ---- timestamps (1278.1-2012 6.2.88) ----
+/* ---- timestamps ----
  * Units of 3600 s / 2^31 past the hour; bit 0 says absolute (synchronised to UTC) or relative
  * (the sender's own clock). */
 uint32_t npsoff_dis_timestamp(double seconds, bool absolute);  /* seconds taken modulo 3600 */

@@ -8,7 +8,7 @@
 
 #include "npsoff/dis.h"
 
-/* The bytes of an Entity State PDU, field by field (IEEE 1278.1-2012 7.2.2, Table 137):
+/* The bytes of an Entity State PDU, field by field (IEEE 1278.1-2012 7.2.2):
  * version 7, exercise 1, type 1, family 1, timestamp 0x12345679 (absolute), length 144, status 0;
  * entity 1:2:3, force 1 (friendly), no variable parameters; type 1:2:225:1:1:0:0 (a US air
  * platform), alternative type all 0; velocity (150, 0, -8.5) m/s; location (6378137, 0.5, -1.25)
@@ -275,7 +275,7 @@ static void test_bundles(void **state) {
     assert_int_equal(npsoff_dis_next_pdu(d, 144 + 100, &off, &pdu, &len), NPSOFF_DIS_BAD_LENGTH);
 }
 
-/* A Detonation PDU (1278.1-2012 7.3.4) with an explosion descriptor, written out by hand:
+/* A Detonation PDU (1278.1-2012 7.3.3) with an explosion descriptor, written out by hand:
  * version 7, exercise 1, type 3, family 2, timestamp 0x10 (relative), length 104, status 0x20
  * (detonation type indicator 2: explosion); firing 1:2:3, target 0:0:0, munition 1:2:9, event
  * 1:2:77; velocity (0, 0, 0); location (1, 2, 3) m; descriptor type 2:9:225:2:0:0:0, material 1,
