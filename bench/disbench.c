@@ -110,7 +110,8 @@ static void sender(unsigned port, int fd, uint64_t count, unsigned entities, dou
         if (npsoff_dis_socket_send(s, b, n) == NPSOFF_OK) sent++;
     }
     double took = now() - t0;
-    if (write(fd, &sent, sizeof sent) != (ssize_t)sizeof sent || write(fd, &took, sizeof took) != (ssize_t)sizeof took)
+    if (write(fd, &sent, sizeof sent) != (ssize_t)sizeof sent ||
+        write(fd, &took, sizeof took) != (ssize_t)sizeof took)
         _exit(2);
     npsoff_dis_socket_close(s);
     _exit(0);
@@ -179,14 +180,16 @@ int main(int argc, char **argv) {
     printf("DIS (libnpsoffdis), measured on this machine as it is now (2 shared cores: under load)\n");
     codec();
     result a = run(port, 500000, 10000, 0);
-    printf("  loopback, as fast as one sender goes: sent %llu PDUs in %.2f s (%.0f PDUs/s); the receiver took "
-           "%llu (%.0f PDUs/s while they came), the kernel dropped %llu, our code dropped %llu\n",
-           (unsigned long long)a.sent, a.send_s, (double)a.sent / a.send_s, (unsigned long long)a.received,
-           a.receive_s > 0 ? (double)a.received / a.receive_s : 0, (unsigned long long)a.dropped,
-           (unsigned long long)(a.received - a.accepted));
+    printf(
+        "  loopback, as fast as one sender goes: sent %llu PDUs in %.2f s (%.0f PDUs/s); the receiver took "
+        "%llu (%.0f PDUs/s while they came), the kernel dropped %llu, our code dropped %llu\n",
+        (unsigned long long)a.sent, a.send_s, (double)a.sent / a.send_s, (unsigned long long)a.received,
+        a.receive_s > 0 ? (double)a.received / a.receive_s : 0, (unsigned long long)a.dropped,
+        (unsigned long long)(a.received - a.accepted));
     /* 10,000 entities at their 5 s heartbeat: 2,000 PDUs a second, for 10 s. */
     result b = run(port + 1, 20000, 10000, 2000);
-    printf("  10,000 entities at their 5 s heartbeat for 10 s: sent %llu, received %llu, the kernel dropped %llu, "
+    printf("  10,000 entities at their 5 s heartbeat for 10 s: sent %llu, received %llu, the kernel dropped "
+           "%llu, "
            "our code dropped %llu; %zu entities known; the heap grew %zu bytes while they came\n",
            (unsigned long long)b.sent, (unsigned long long)b.received, (unsigned long long)b.dropped,
            (unsigned long long)(b.received - b.accepted), b.entities, b.heap_growth);

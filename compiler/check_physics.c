@@ -177,7 +177,8 @@ static void check_defphysics(check_ctx *c, const ast_node *b) {
     field_in(c, NPSOFF_RULE_BAD_ELASTICITY, b, KW_ELASTICITY, 0, 1);
     /* SISO-REF-010's fields: the country is 16 bits on the wire, every other one 8. */
     const ast_node *et = good_field(b, KW_DIS_ENTITY_TYPE);
-    static const char *const et_parts[7] = {"kind", "domain", "country", "category", "subcategory", "specific", "extra"};
+    static const char *const et_parts[7] = {"kind",        "domain",   "country", "category",
+                                            "subcategory", "specific", "extra"};
     for (uint32_t k = 0; et && k < 7; k++)
         check_in(c, NPSOFF_RULE_BAD_ENTITY_TYPE, et, k, et_parts[k], 0, k == 2 ? 65535 : 255);
     field_sign(c, NPSOFF_RULE_BAD_VALUE, b, KW_BV_RADIUS, true);

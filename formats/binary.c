@@ -939,7 +939,8 @@ static int plan_sections(const writer *w, section_plan s[NSECTIONS]) {
         s[n].flags = (layout[i].critical ? NPSOFF_OFFB_SF_CRITICAL : 0u) | what[i].flags;
         s[n].count = what[i].count;
         uint64_t size = (what[i].flags & NPSOFF_OFFB_SF_COMPACT) ? layout[i].csize : layout[i].size;
-        s[n].length = s[n].type == NPSOFF_OFFB_SEC_STRINGS ? w->st.len : what[i].count * size; /* < 2^32 * 584 */
+        s[n].length =
+            s[n].type == NPSOFF_OFFB_SEC_STRINGS ? w->st.len : what[i].count * size; /* < 2^32 * 584 */
         s[n].offset = 0;
         s[n].write = what[i].write;
         n++;

@@ -83,9 +83,13 @@ static inline void dis_mat_tvec(const double m[9], const double v[3], double out
         r[i] = m[i] * v[0] + m[3 + i] * v[1] + m[6 + i] * v[2];
     memcpy(out, r, sizeof r);
 }
-static inline double dis_dot(const double a[3], const double b[3]) { return a[0] * b[0] + a[1] * b[1] + a[2] * b[2]; }
+static inline double dis_dot(const double a[3], const double b[3]) {
+    return a[0] * b[0] + a[1] * b[1] + a[2] * b[2];
+}
 static inline double dis_norm(const double a[3]) { return sqrt(dis_dot(a, a)); }
-static inline int dis_finite3(const double v[3]) { return isfinite(v[0]) && isfinite(v[1]) && isfinite(v[2]); }
+static inline int dis_finite3(const double v[3]) {
+    return isfinite(v[0]) && isfinite(v[1]) && isfinite(v[2]);
+}
 
 /* Entity IDs: 0 is NO_*, 65535 ALL_*; neither names one entity. */
 static inline int dis_id_valid(npsoff_dis_entity_id id) {

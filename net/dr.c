@@ -9,7 +9,9 @@
 static const char *const dr_names[NPSOFF_DIS_DR_COUNT] = {"other", "static", "fpw", "rpw", "rvw",
                                                           "fvw",   "fpb",    "rpb", "rvb", "fvb"};
 
-const char *npsoff_dis_dr_name(npsoff_dis_dr a) { return (unsigned)a < NPSOFF_DIS_DR_COUNT ? dr_names[a] : "other"; }
+const char *npsoff_dis_dr_name(npsoff_dis_dr a) {
+    return (unsigned)a < NPSOFF_DIS_DR_COUNT ? dr_names[a] : "other";
+}
 
 npsoff_status npsoff_dis_dr_parse(const char *name, npsoff_dis_dr *out) {
     if (!name || !out) return NPSOFF_ERR_ARGUMENT;
@@ -65,11 +67,14 @@ static void mats(const double omega[3], double T, dr_mats *m) {
     poly(om, om2, T * T / 2, (s - x * c) / w3, (x * x / 2 - x * s - c + 1) / w4, m->r2);
 }
 
-void npsoff_dis_dr_extrapolate(npsoff_dis_dr a, const npsoff_dis_motion *m, double dt, npsoff_dis_motion *out) {
+void npsoff_dis_dr_extrapolate(npsoff_dis_dr a, const npsoff_dis_motion *m, double dt,
+                               npsoff_dis_motion *out) {
     npsoff_dis_motion r = *m;
-    bool rotating = a == NPSOFF_DIS_DR_RPW || a == NPSOFF_DIS_DR_RVW || a == NPSOFF_DIS_DR_RPB || a == NPSOFF_DIS_DR_RVB;
+    bool rotating =
+        a == NPSOFF_DIS_DR_RPW || a == NPSOFF_DIS_DR_RVW || a == NPSOFF_DIS_DR_RPB || a == NPSOFF_DIS_DR_RVB;
     bool body = a >= NPSOFF_DIS_DR_FPB && a <= NPSOFF_DIS_DR_FVB;
-    bool second = a == NPSOFF_DIS_DR_RVW || a == NPSOFF_DIS_DR_FVW || a == NPSOFF_DIS_DR_RVB || a == NPSOFF_DIS_DR_FVB;
+    bool second =
+        a == NPSOFF_DIS_DR_RVW || a == NPSOFF_DIS_DR_FVW || a == NPSOFF_DIS_DR_RVB || a == NPSOFF_DIS_DR_FVB;
     if (a == NPSOFF_DIS_DR_STATIC) {
         memset(r.velocity, 0, sizeof r.velocity);
         memset(r.acceleration, 0, sizeof r.acceleration);
@@ -124,7 +129,8 @@ double npsoff_dis_rotation_angle(const double a[9], const double b[9]) {
     dis_mat_tmul(a, b, d);
     /* atan2 of the sine (from the skew part) and the cosine (from the trace): accurate at 0
      * and at pi alike, where acos of the trace alone loses half the digits. */
-    double s = 0.5 * sqrt((d[7] - d[5]) * (d[7] - d[5]) + (d[2] - d[6]) * (d[2] - d[6]) + (d[3] - d[1]) * (d[3] - d[1]));
+    double s = 0.5 * sqrt((d[7] - d[5]) * (d[7] - d[5]) + (d[2] - d[6]) * (d[2] - d[6]) +
+                          (d[3] - d[1]) * (d[3] - d[1]));
     double c = 0.5 * (d[0] + d[4] + d[8] - 1);
     return atan2(s, c);
 }
@@ -148,11 +154,11 @@ static const struct {
     int kind, domain; /* -1: any */
     double scale;     /* of npsoff_default.dis_heartbeat */
 } heartbeats[] = {
-    {1, 1, 1}, /* HBT_ESPDU_PLATFORM_LAND */
-    {1, 2, 1}, /* HBT_ESPDU_PLATFORM_AIR */
-    {1, 3, 1}, /* HBT_ESPDU_PLATFORM_SURFACE */
-    {1, 4, 1}, /* HBT_ESPDU_PLATFORM_SUBSURFACE */
-    {1, 5, 1}, /* HBT_ESPDU_PLATFORM_SPACE */
+    {1, 1, 1},  /* HBT_ESPDU_PLATFORM_LAND */
+    {1, 2, 1},  /* HBT_ESPDU_PLATFORM_AIR */
+    {1, 3, 1},  /* HBT_ESPDU_PLATFORM_SURFACE */
+    {1, 4, 1},  /* HBT_ESPDU_PLATFORM_SUBSURFACE */
+    {1, 5, 1},  /* HBT_ESPDU_PLATFORM_SPACE */
     {2, -1, 1}, /* HBT_ESPDU_KIND_MUNITION */
     {3, -1, 1}, /* HBT_ESPDU_KIND_LIFE_FORM */
     {4, -1, 1}, /* HBT_ESPDU_KIND_ENVIRONMENTAL */
@@ -167,7 +173,8 @@ double npsoff_dis_heartbeat(const npsoff_dis_entity_type *type) {
     double base = npsoff_default.dis_heartbeat;
     if (!type) return base;
     for (size_t i = 0; i < sizeof heartbeats / sizeof heartbeats[0]; i++)
-        if (heartbeats[i].kind == type->kind && (heartbeats[i].domain < 0 || heartbeats[i].domain == type->domain))
+        if (heartbeats[i].kind == type->kind &&
+            (heartbeats[i].domain < 0 || heartbeats[i].domain == type->domain))
             return base * heartbeats[i].scale;
     return base;
 }

@@ -15,9 +15,9 @@
 struct npsoff_dis_frame {
     npsoff_dis_geodetic origin;
     double origin_ecef[3];
-    double r[9];                 /* world to geocentric: columns north, up, east */
+    double r[9]; /* world to geocentric: columns north, up, east */
     PJ_CONTEXT *ctx;
-    PJ *cart;                    /* geodetic (radians) <-> geocentric on WGS-84 */
+    PJ *cart; /* geodetic (radians) <-> geocentric on WGS-84 */
 };
 
 static const double PI = 3.14159265358979323846;
@@ -30,10 +30,12 @@ npsoff_status npsoff_dis_frame_create(const npsoff_dis_geodetic *origin, npsoff_
                                       size_t cap) {
     if (!out) return NPSOFF_ERR_ARGUMENT;
     *out = NULL;
-    if (!origin || !isfinite(origin->latitude) || !isfinite(origin->longitude) || !isfinite(origin->altitude) ||
-        fabs(origin->latitude) > 90 || origin->longitude < -180 || origin->longitude > 360) {
-        copy_msg(msg, cap, "the origin needs a latitude in [-90, 90], a longitude in [-180, 360] degrees and a "
-                           "finite altitude");
+    if (!origin || !isfinite(origin->latitude) || !isfinite(origin->longitude) ||
+        !isfinite(origin->altitude) || fabs(origin->latitude) > 90 || origin->longitude < -180 ||
+        origin->longitude > 360) {
+        copy_msg(msg, cap,
+                 "the origin needs a latitude in [-90, 90], a longitude in [-180, 360] degrees and a "
+                 "finite altitude");
         return NPSOFF_ERR_ARGUMENT;
     }
     npsoff_dis_frame *f = calloc(1, sizeof *f);
@@ -46,8 +48,9 @@ npsoff_status npsoff_dis_frame_create(const npsoff_dis_geodetic *origin, npsoff_
         f->cart = proj_create(f->ctx, "+proj=cart +ellps=WGS84");
     }
     if (!f->cart) {
-        copy_msg(msg, cap, f->ctx ? proj_context_errno_string(f->ctx, proj_context_errno(f->ctx))
-                                  : "PROJ could not make a context");
+        copy_msg(msg, cap,
+                 f->ctx ? proj_context_errno_string(f->ctx, proj_context_errno(f->ctx))
+                        : "PROJ could not make a context");
         npsoff_dis_frame_destroy(f);
         return NPSOFF_ERR_IO;
     }

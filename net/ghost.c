@@ -16,12 +16,12 @@ static void standin_extent(const npsoff_dis_entity_type *t, double e[3]) {
         int kind, domain;
         double x, y, z;
     } sizes[] = {
-        {1, 1, 7, 3, 3.5},   /* land platform: a tank, a truck */
-        {1, 2, 15, 5, 10},   /* air platform: a fighter */
-        {1, 3, 50, 15, 10},  /* surface platform: a patrol boat */
-        {1, 4, 70, 10, 10},  /* subsurface platform: a submarine */
-        {1, 5, 10, 10, 10},  /* space platform */
-        {2, -1, 3, 0.3, 0.3}, /* munition */
+        {1, 1, 7, 3, 3.5},      /* land platform: a tank, a truck */
+        {1, 2, 15, 5, 10},      /* air platform: a fighter */
+        {1, 3, 50, 15, 10},     /* surface platform: a patrol boat */
+        {1, 4, 70, 10, 10},     /* subsurface platform: a submarine */
+        {1, 5, 10, 10, 10},     /* space platform */
+        {2, -1, 3, 0.3, 0.3},   /* munition */
         {3, -1, 0.5, 1.8, 0.5}, /* life form */
     };
     for (size_t i = 0; i < sizeof sizes / sizeof sizes[0]; i++)
@@ -34,14 +34,16 @@ static void standin_extent(const npsoff_dis_entity_type *t, double e[3]) {
 
 static bool type_matches(const npsoff_dis_entity_type *pattern, const npsoff_dis_entity_type *t) {
     return pattern->kind == t->kind && pattern->domain == t->domain && pattern->country == t->country &&
-           pattern->category == t->category && (pattern->subcategory == 0 || pattern->subcategory == t->subcategory);
+           pattern->category == t->category &&
+           (pattern->subcategory == 0 || pattern->subcategory == t->subcategory);
 }
 
 const npsoff_dis_ghost_model *npsoff_dis_ghost_model_find(const npsoff_dis_ghost_model *models, size_t n,
                                                           const npsoff_dis_entity_type *type) {
     const npsoff_dis_ghost_model *best = NULL;
     for (size_t i = 0; models && i < n; i++)
-        if (type_matches(&models[i].type, type) && (!best || models[i].type.subcategory > best->type.subcategory))
+        if (type_matches(&models[i].type, type) &&
+            (!best || models[i].type.subcategory > best->type.subcategory))
             best = &models[i];
     return best;
 }
@@ -77,10 +79,10 @@ static void ghost_def(const npsoff_dis_remote *r, const npsoff_dis_ghost_model *
         d->bounding_radius = 0.5 * sqrt(e[0] * e[0] + e[1] * e[1] + e[2] * e[2]);
     }
     for (int k = 0; k < 3; k++) {
-        d->position_lower[k] = d->orientation_lower[k] = d->linear_velocity_lower[k] = d->angular_velocity_lower[k] =
-            -INFINITY;
-        d->position_upper[k] = d->orientation_upper[k] = d->linear_velocity_upper[k] = d->angular_velocity_upper[k] =
-            INFINITY;
+        d->position_lower[k] = d->orientation_lower[k] = d->linear_velocity_lower[k] =
+            d->angular_velocity_lower[k] = -INFINITY;
+        d->position_upper[k] = d->orientation_upper[k] = d->linear_velocity_upper[k] =
+            d->angular_velocity_upper[k] = INFINITY;
     }
 }
 
@@ -168,8 +170,9 @@ static double tnt_of(const npsoff_dis_detonation *d, const npsoff_dis_blast_def 
     return def->munition_tnt * (d->quantity > 1 ? d->quantity : 1);
 }
 
-npsoff_status npsoff_dis_detonate(npsoff_env *env, const npsoff_dis_frame *frame, const npsoff_dis_detonation *d,
-                                  const npsoff_dis_blast_def *def, bool *fired, npsoff_explosion_report *report) {
+npsoff_status npsoff_dis_detonate(npsoff_env *env, const npsoff_dis_frame *frame,
+                                  const npsoff_dis_detonation *d, const npsoff_dis_blast_def *def,
+                                  bool *fired, npsoff_explosion_report *report) {
     if (fired) *fired = false;
     if (!env || !frame || !d) return NPSOFF_ERR_ARGUMENT;
     npsoff_dis_blast_def b = def ? *def : npsoff_dis_blast_default_def();
@@ -178,9 +181,10 @@ npsoff_status npsoff_dis_detonate(npsoff_env *env, const npsoff_dis_frame *frame
     npsoff_dis_geocentric_to_world(frame, d->location, w);
     if (!dis_finite3(w)) return NPSOFF_ERR_ARGUMENT;
     bool near = false;
-    for (npsoff_object_id id = npsoff_env_next_object(env, NPSOFF_NULL_OBJECT); !npsoff_object_is_null(id) && !near;
-         id = npsoff_env_next_object(env, id)) {
-        if (npsoff_object_flags_get(env, id) & (NPSOFF_OBJECT_KINEMATIC | NPSOFF_OBJECT_ASLEEP | NPSOFF_OBJECT_FROZEN))
+    for (npsoff_object_id id = npsoff_env_next_object(env, NPSOFF_NULL_OBJECT);
+         !npsoff_object_is_null(id) && !near; id = npsoff_env_next_object(env, id)) {
+        if (npsoff_object_flags_get(env, id) &
+            (NPSOFF_OBJECT_KINEMATIC | NPSOFF_OBJECT_ASLEEP | NPSOFF_OBJECT_FROZEN))
             continue;
         double c[3], radius = 0, lat, lon, vert;
         if (npsoff_object_get(env, id, NPSOFF_WORLD_CENTER_OF_MASS, c) != NPSOFF_OK) continue;

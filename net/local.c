@@ -79,8 +79,8 @@ npsoff_dis_send npsoff_dis_local_update(npsoff_dis_local *l, double t, uint32_t 
     if (body) {
         /* The body algorithms take the acceleration of the body velocity in body axes:
          * d/dt (R^T v) = R^T a - omega x (R^T v). */
-        double vb[3], ab[3], w[3] = {truth->angular_velocity[0], truth->angular_velocity[1],
-                                     truth->angular_velocity[2]};
+        double vb[3], ab[3],
+            w[3] = {truth->angular_velocity[0], truth->angular_velocity[1], truth->angular_velocity[2]};
         dis_mat_tvec(truth->orientation, truth->velocity, vb);
         dis_mat_tvec(truth->orientation, truth->acceleration, ab);
         acc[0] = ab[0] - (w[1] * vb[2] - w[2] * vb[1]);

@@ -117,7 +117,8 @@ static bool all_zero(const uint8_t *p, size_t n) {
     return true;
 }
 
-npsoff_dis_reason npsoff_dis_next_pdu(const void *buf, size_t n, size_t *offset, const uint8_t **pdu, size_t *len) {
+npsoff_dis_reason npsoff_dis_next_pdu(const void *buf, size_t n, size_t *offset, const uint8_t **pdu,
+                                      size_t *len) {
     const uint8_t *p = buf;
     size_t off = *offset;
     if (off >= n) return NPSOFF_DIS_REASON_COUNT;
@@ -140,8 +141,8 @@ npsoff_dis_reason npsoff_dis_next_pdu(const void *buf, size_t n, size_t *offset,
 
 /* The checks every PDU type shares: version, family, then the size with its nvp records (the
  * count at byte nvp_at, read only once the fixed part is known to be there). */
-static npsoff_dis_reason check_common(const uint8_t *p, const npsoff_dis_header *h, uint8_t type, uint8_t family,
-                                      size_t fixed, size_t nvp_at, uint8_t *nvp) {
+static npsoff_dis_reason check_common(const uint8_t *p, const npsoff_dis_header *h, uint8_t type,
+                                      uint8_t family, size_t fixed, size_t nvp_at, uint8_t *nvp) {
     if (h->type != type) return NPSOFF_DIS_WRONG_TYPE;
     if (h->version != 6 && h->version != 7) return NPSOFF_DIS_BAD_VERSION;
     if (h->family != family) return NPSOFF_DIS_BAD_FAMILY;
@@ -159,8 +160,8 @@ npsoff_dis_reason npsoff_dis_decode_entity_state(const void *buf, size_t n, npso
     memset(&es, 0, sizeof es);
     npsoff_dis_reason r = npsoff_dis_decode_header(p, n, &es.header);
     if (r != NPSOFF_DIS_OK) return r;
-    r = check_common(p, &es.header, NPSOFF_DIS_PDU_ENTITY_STATE, NPSOFF_DIS_FAMILY_ENTITY_INFORMATION, NPSOFF_DIS_ENTITY_STATE_SIZE, 19,
-                     &es.nvp);
+    r = check_common(p, &es.header, NPSOFF_DIS_PDU_ENTITY_STATE, NPSOFF_DIS_FAMILY_ENTITY_INFORMATION,
+                     NPSOFF_DIS_ENTITY_STATE_SIZE, 19, &es.nvp);
     if (r != NPSOFF_DIS_OK) return r;
     get_id(p + 12, &es.id);
     es.force = p[18];
@@ -235,7 +236,8 @@ npsoff_dis_reason npsoff_dis_decode_detonation(const void *buf, size_t n, npsoff
     memset(&d, 0, sizeof d);
     npsoff_dis_reason r = npsoff_dis_decode_header(p, n, &d.header);
     if (r != NPSOFF_DIS_OK) return r;
-    r = check_common(p, &d.header, NPSOFF_DIS_PDU_DETONATION, NPSOFF_DIS_FAMILY_WARFARE, NPSOFF_DIS_DETONATION_SIZE, 101, &d.nvp);
+    r = check_common(p, &d.header, NPSOFF_DIS_PDU_DETONATION, NPSOFF_DIS_FAMILY_WARFARE,
+                     NPSOFF_DIS_DETONATION_SIZE, 101, &d.nvp);
     if (r != NPSOFF_DIS_OK) return r;
     get_id(p + 12, &d.firing);
     get_id(p + 18, &d.target);
@@ -270,7 +272,8 @@ npsoff_dis_reason npsoff_dis_decode_detonation(const void *buf, size_t n, npsoff
     return NPSOFF_DIS_OK;
 }
 
-npsoff_status npsoff_dis_encode_detonation(const npsoff_dis_detonation *d, void *buf, size_t cap, size_t *written) {
+npsoff_status npsoff_dis_encode_detonation(const npsoff_dis_detonation *d, void *buf, size_t cap,
+                                           size_t *written) {
     if (!d || !buf || (d->nvp && !d->vp)) return NPSOFF_ERR_ARGUMENT;
     size_t length = NPSOFF_DIS_DETONATION_SIZE + (size_t)d->nvp * NPSOFF_DIS_VP_SIZE;
     if (length > cap) return NPSOFF_ERR_LIMIT;
@@ -317,7 +320,9 @@ uint32_t npsoff_dis_timestamp(double seconds, bool absolute) {
     return u << 1 | (absolute ? 1u : 0u);
 }
 
-double npsoff_dis_timestamp_seconds(uint32_t timestamp) { return (double)(timestamp >> 1) * (3600.0 / DIS_TICKS); }
+double npsoff_dis_timestamp_seconds(uint32_t timestamp) {
+    return (double)(timestamp >> 1) * (3600.0 / DIS_TICKS);
+}
 
 double npsoff_dis_timestamp_diff(uint32_t a, uint32_t b) {
     /* The difference of the 31-bit counts, taken modulo 2^31 into [-2^30, 2^30). */

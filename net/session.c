@@ -12,7 +12,7 @@
 typedef struct published {
     npsoff_object_id object;
     npsoff_dis_local local;
-    double last_t, last_v[3];    /* the origin's world velocity at the last poll */
+    double last_t, last_v[3]; /* the origin's world velocity at the last poll */
     bool has_last;
 } published;
 
@@ -26,7 +26,7 @@ struct npsoff_dis_session {
     uint16_t next_entity;
     uint16_t next_event;
     bool started;
-    double wall0;                /* real time: the wall clock at simulated time 0 */
+    double wall0; /* real time: the wall clock at simulated time 0 */
 };
 
 npsoff_dis_def npsoff_dis_default_def(void) {
@@ -51,12 +51,14 @@ static double wall_now(void) {
     return (double)ts.tv_sec + (double)ts.tv_nsec * 1e-9;
 }
 
-npsoff_status npsoff_dis_session_create(const npsoff_dis_def *def, npsoff_dis_session **out, char *msg, size_t cap) {
+npsoff_status npsoff_dis_session_create(const npsoff_dis_def *def, npsoff_dis_session **out, char *msg,
+                                        size_t cap) {
     if (!out || !def) return NPSOFF_ERR_ARGUMENT;
     *out = NULL;
     if (!def->site || def->site == 0xFFFF || !def->application || def->application == 0xFFFF ||
         (unsigned)def->algorithm >= NPSOFF_DIS_DR_COUNT) {
-        if (msg && cap) snprintf(msg, cap, "a site and an application are 1 to 65534, and the algorithm 0 to 9");
+        if (msg && cap)
+            snprintf(msg, cap, "a site and an application are 1 to 65534, and the algorithm 0 to 9");
         return NPSOFF_ERR_ARGUMENT;
     }
     npsoff_dis_session *s = calloc(1, sizeof *s);
@@ -95,8 +97,8 @@ void npsoff_dis_session_destroy(npsoff_dis_session *s) {
 }
 
 npsoff_status npsoff_dis_session_publish(npsoff_dis_session *s, npsoff_env *env, npsoff_object_id object,
-                                         uint16_t entity, const npsoff_dis_entity_type *type, const char *marking,
-                                         npsoff_dis_entity_id *out) {
+                                         uint16_t entity, const npsoff_dis_entity_type *type,
+                                         const char *marking, npsoff_dis_entity_id *out) {
     if (!s || !env || !npsoff_object_valid(env, object)) return NPSOFF_ERR_ARGUMENT;
     if (!entity) {
         /* The next number no published entity has. */
@@ -205,7 +207,8 @@ static npsoff_status truth_of(npsoff_dis_session *s, npsoff_env *env, published 
 }
 
 npsoff_status npsoff_dis_session_poll(npsoff_dis_session *s, npsoff_env *env, double t,
-                                      npsoff_dis_reject_fn on_reject, void *user, npsoff_dis_poll_report *report) {
+                                      npsoff_dis_reject_fn on_reject, void *user,
+                                      npsoff_dis_poll_report *report) {
     if (!s || !isfinite(t)) return NPSOFF_ERR_ARGUMENT;
     npsoff_dis_poll_report rep;
     memset(&rep, 0, sizeof rep);
@@ -227,7 +230,8 @@ npsoff_status npsoff_dis_session_poll(npsoff_dis_session *s, npsoff_env *env, do
             rep.received++;
             /* Real time: the kernel's arrival time; otherwise the simulated clock's now. */
             double at = s->def.absolute_time ? dg[i].received : now;
-            npsoff_dis_reason why = npsoff_dis_table_receive(s->table, dg[i].bytes, dg[i].size, at, on_detonation, &c);
+            npsoff_dis_reason why =
+                npsoff_dis_table_receive(s->table, dg[i].bytes, dg[i].size, at, on_detonation, &c);
             if (why != NPSOFF_DIS_OK) {
                 rep.rejected++;
                 if (on_reject) on_reject(&dg[i], why, user);
@@ -238,7 +242,8 @@ npsoff_status npsoff_dis_session_poll(npsoff_dis_session *s, npsoff_env *env, do
     rep.appeared = after > before ? after - before : 0;
     npsoff_dis_table_expire(s->table, now, on_gone, &c);
     if (env && s->def.ghosts) {
-        npsoff_status st = npsoff_dis_ghosts_sync(s->table, env, s->frame, now, s->def.models, s->def.nmodels);
+        npsoff_status st =
+            npsoff_dis_ghosts_sync(s->table, env, s->frame, now, s->def.models, s->def.nmodels);
         if (st != NPSOFF_OK && c.st == NPSOFF_OK) c.st = st;
     }
     uint32_t stamp = s->def.absolute_time ? npsoff_dis_timestamp(now, true) : npsoff_dis_timestamp(t, false);

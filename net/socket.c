@@ -20,10 +20,10 @@ enum { BATCH = 64, CONTROL = 128 };
 
 struct npsoff_dis_socket {
     int fd;
-    struct sockaddr_in to;       /* where send goes */
+    struct sockaddr_in to; /* where send goes */
     bool multicast;
-    uint32_t interface;          /* network order, for joins */
-    uint64_t drops;              /* the kernel's, last seen */
+    uint32_t interface; /* network order, for joins */
+    uint64_t drops;     /* the kernel's, last seen */
     /* the batch: BATCH buffers of NPSOFF_DIS_MAX_PDU bytes and their headers */
     uint8_t *buffers;
     struct mmsghdr msgs[BATCH];
@@ -44,13 +44,14 @@ npsoff_dis_socket_def npsoff_dis_socket_default_def(void) {
     return d;
 }
 
-npsoff_status npsoff_dis_parse_address(const char *text, char *buf, size_t cap, npsoff_dis_socket_def *def, char *msg,
-                                       size_t msg_cap) {
+npsoff_status npsoff_dis_parse_address(const char *text, char *buf, size_t cap, npsoff_dis_socket_def *def,
+                                       char *msg, size_t msg_cap) {
     if (!text || !buf || !def || cap < 16) return NPSOFF_ERR_ARGUMENT;
     const char *colon = strrchr(text, ':');
     size_t n = colon ? (size_t)(colon - text) : strlen(text);
     if (n == 0 || n >= cap) {
-        say(msg, msg_cap, "'%s' is not ADDR:PORT (an IPv4 address, then optionally ':' and a port)%s", text, "");
+        say(msg, msg_cap, "'%s' is not ADDR:PORT (an IPv4 address, then optionally ':' and a port)%s", text,
+            "");
         return NPSOFF_ERR_ARGUMENT;
     }
     memcpy(buf, text, n);
@@ -75,14 +76,16 @@ npsoff_status npsoff_dis_parse_address(const char *text, char *buf, size_t cap, 
     return NPSOFF_OK;
 }
 
-static npsoff_status fail(npsoff_dis_socket *s, char *msg, size_t cap, const char *what, const char *address) {
+static npsoff_status fail(npsoff_dis_socket *s, char *msg, size_t cap, const char *what,
+                          const char *address) {
     int e = errno;
     if (msg && cap) snprintf(msg, cap, "%s %s: %s", what, address, strerror(e));
     npsoff_dis_socket_close(s);
     return NPSOFF_ERR_IO;
 }
 
-npsoff_status npsoff_dis_socket_open(const npsoff_dis_socket_def *def, npsoff_dis_socket **out, char *msg, size_t cap) {
+npsoff_status npsoff_dis_socket_open(const npsoff_dis_socket_def *def, npsoff_dis_socket **out, char *msg,
+                                     size_t cap) {
     if (!out) return NPSOFF_ERR_ARGUMENT;
     *out = NULL;
     if (!def || !def->address || def->port == 0) {
@@ -220,7 +223,8 @@ static double wall_now(void) {
     return (double)ts.tv_sec + (double)ts.tv_nsec * 1e-9;
 }
 
-npsoff_status npsoff_dis_socket_receive(npsoff_dis_socket *s, npsoff_dis_datagram *out, size_t max, size_t *count) {
+npsoff_status npsoff_dis_socket_receive(npsoff_dis_socket *s, npsoff_dis_datagram *out, size_t max,
+                                        size_t *count) {
     if (!s || !out || !count) return NPSOFF_ERR_ARGUMENT;
     *count = 0;
     unsigned n = (unsigned)(max < BATCH ? max : BATCH);
@@ -287,8 +291,8 @@ uint32_t npsoff_dis_aoi_group(const npsoff_dis_aoi *a, const double world[3]) {
     return a->base + row * a->columns + col;
 }
 
-size_t npsoff_dis_aoi_groups_near(const npsoff_dis_aoi *a, const double world[3], unsigned r, uint32_t *groups,
-                                  size_t cap) {
+size_t npsoff_dis_aoi_groups_near(const npsoff_dis_aoi *a, const double world[3], unsigned r,
+                                  uint32_t *groups, size_t cap) {
     size_t n = 0;
     if (!a || !(a->cell > 0) || !a->columns) return 0;
     int rr = (int)r;

@@ -12,11 +12,11 @@
 
 struct npsoff_dis_table {
     npsoff_dis_table_def def;
-    npsoff_dis_remote *slots;    /* capacity of them; id.site == 0 marks a free one */
-    uint32_t *free_list;         /* free slot indices, a stack */
+    npsoff_dis_remote *slots; /* capacity of them; id.site == 0 marks a free one */
+    uint32_t *free_list;      /* free slot indices, a stack */
     size_t nfree;
-    uint32_t *index;             /* open addressing, linear probing: slot index or EMPTY */
-    size_t mask;                 /* index size - 1 (a power of two, at least twice capacity) */
+    uint32_t *index; /* open addressing, linear probing: slot index or EMPTY */
+    size_t mask;     /* index size - 1 (a power of two, at least twice capacity) */
     size_t count;
     npsoff_dis_counts counts;
 };

@@ -1116,7 +1116,8 @@ npsoff_status npsoff_object_wake(npsoff_env *env, npsoff_object_id id) {
 unsigned npsoff_object_flags_get(const npsoff_env *env, npsoff_object_id id) {
     const rt_object *o = rt_object_get(env, id);
     if (!o) return 0;
-    return ((o->flags & RT_ASLEEP) ? NPSOFF_OBJECT_ASLEEP : 0u) | ((o->flags & RT_FROZEN) ? NPSOFF_OBJECT_FROZEN : 0u) |
+    return ((o->flags & RT_ASLEEP) ? NPSOFF_OBJECT_ASLEEP : 0u) |
+           ((o->flags & RT_FROZEN) ? NPSOFF_OBJECT_FROZEN : 0u) |
            ((o->flags & RT_KINEMATIC) ? NPSOFF_OBJECT_KINEMATIC : 0u);
 }
 

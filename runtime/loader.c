@@ -1177,7 +1177,8 @@ static void decode_dis(loader *L, npsoff_view *v) {
         t[k] = p[k + 1];
     for (int k = 8; k < 16; k++)
         if (p[k]) {
-            note(L, NPSOFF_LOAD_BAD_VALUE, c.off + (uint64_t)k, "the dis record's reserved byte %d is not zero", k);
+            note(L, NPSOFF_LOAD_BAD_VALUE, c.off + (uint64_t)k,
+                 "the dis record's reserved byte %d is not zero", k);
             break;
         }
 }

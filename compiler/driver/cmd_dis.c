@@ -61,7 +61,7 @@ const char cmd_dis_usage[] =
     "Exit status: 0 when it listened (malformed PDUs are reported, not fatal), 2 for a usage\n"
     "error or a socket that could not be opened.\n";
 
-static const char *const option_names[] = {"--format", "--duration",     "--every", "--origin",
+static const char *const option_names[] = {"--format",   "--duration",     "--every",         "--origin",
                                            "--exercise", "--max-entities", "--dis-interface", "--help"};
 static const char *const format_names[] = {"csv", "json"};
 #define COUNT(a) (sizeof(a) / sizeof((a)[0]))
@@ -107,7 +107,8 @@ static int parse(int argc, char **argv, listen_args *a) {
             if (a->address_text) return usage("'dis listen' takes one ADDR[:PORT], not also '%s'", arg);
             npsoff_dis_socket_def d = npsoff_dis_socket_default_def();
             char msg[256];
-            if (npsoff_dis_parse_address(arg, a->address, sizeof a->address, &d, msg, sizeof msg) != NPSOFF_OK)
+            if (npsoff_dis_parse_address(arg, a->address, sizeof a->address, &d, msg, sizeof msg) !=
+                NPSOFF_OK)
                 return usage("%s", msg);
             a->address_text = arg;
             a->port = d.port;
@@ -124,9 +125,10 @@ static int parse(int argc, char **argv, listen_args *a) {
         } else if ((v = offc_option_value(argc, argv, &i, "--origin")) != NULL) {
             double o[3];
             if (!offc_parse_vec3(v, NULL, o) || fabs(o[0]) > 90 || o[1] < -180 || o[1] > 360)
-                return usage("--origin takes LAT,LON,ALT: a latitude from -90 to 90 and a longitude from -180 to 360 "
-                             "degrees, an altitude in metres; not '%s'",
-                             v);
+                return usage(
+                    "--origin takes LAT,LON,ALT: a latitude from -90 to 90 and a longitude from -180 to 360 "
+                    "degrees, an altitude in metres; not '%s'",
+                    v);
             a->origin = (npsoff_dis_geodetic){o[0], o[1], o[2]};
         } else if ((v = offc_option_value(argc, argv, &i, "--exercise")) != NULL) {
             char *end;
@@ -203,9 +205,10 @@ static void json_marking(const char *m) {
     offc_json_string(stdout, clean);
 }
 
-static const char csv_header[] = "t,site,application,entity,marking,force,kind,domain,country,category,subcategory,"
-                                 "specific,extra,algorithm,timestamp,age,latitude,longitude,altitude,x,y,z,"
-                                 "heading_deg,pitch_deg,roll_deg,vx,vy,vz\n";
+static const char csv_header[] =
+    "t,site,application,entity,marking,force,kind,domain,country,category,subcategory,"
+    "specific,extra,algorithm,timestamp,age,latitude,longitude,altitude,x,y,z,"
+    "heading_deg,pitch_deg,roll_deg,vx,vy,vz\n";
 
 static void print_remote(listener *l, const npsoff_dis_remote *r, double now, bool reckon) {
     double age = reckon ? npsoff_dis_remote_age(r, now) : 0;
@@ -220,14 +223,14 @@ static void print_remote(listener *l, const npsoff_dis_remote *r, double now, bo
     double ts = fmod(npsoff_dis_timestamp_seconds(r->timestamp) + age, 3600.0);
     if (ts < 0) ts += 3600;
     const npsoff_dis_entity_type *t = &r->type;
-    const double nums[] = {g.latitude, g.longitude, g.altitude, w[0],  w[1], w[2],
+    const double nums[] = {g.latitude,   g.longitude,  g.altitude,   w[0], w[1], w[2],
                            hpr[0] * DEG, hpr[1] * DEG, hpr[2] * DEG, v[0], v[1], v[2]};
     if (l->a.format == 0) {
         number(now - l->start);
         printf(",%u,%u,%u,", r->id.site, r->id.application, r->id.entity);
         csv_marking(r->marking);
-        printf(",%u,%u,%u,%u,%u,%u,%u,%u,%s,", r->force, t->kind, t->domain, t->country, t->category, t->subcategory,
-               t->specific, t->extra, npsoff_dis_dr_name(r->algorithm));
+        printf(",%u,%u,%u,%u,%u,%u,%u,%u,%s,", r->force, t->kind, t->domain, t->country, t->category,
+               t->subcategory, t->specific, t->extra, npsoff_dis_dr_name(r->algorithm));
         number(ts);
         putchar(',');
         number(age);
@@ -279,25 +282,28 @@ static void receive_all(listener *l) {
         if (npsoff_dis_socket_receive(l->socket, dg, 64, &n) != NPSOFF_OK || n == 0) return;
         for (size_t i = 0; i < n; i++) {
             size_t before = npsoff_dis_table_count(l->table);
-            npsoff_dis_reason why = npsoff_dis_table_receive(l->table, dg[i].bytes, dg[i].size, dg[i].received, NULL, NULL);
+            npsoff_dis_reason why =
+                npsoff_dis_table_receive(l->table, dg[i].bytes, dg[i].size, dg[i].received, NULL, NULL);
             uint32_t a = dg[i].from_address;
             uint64_t held = 0;
             if (why != NPSOFF_DIS_OK && npsoff_dis_gate_pass(&l->reject_gate, dg[i].received, &held)) {
-                fprintf(stderr, "offc: dis: rejected a datagram of %zu bytes from %u.%u.%u.%u:%u: %s (%s)", dg[i].size,
-                        a >> 24, (a >> 16) & 255, (a >> 8) & 255, a & 255, dg[i].from_port,
+                fprintf(stderr, "offc: dis: rejected a datagram of %zu bytes from %u.%u.%u.%u:%u: %s (%s)",
+                        dg[i].size, a >> 24, (a >> 16) & 255, (a >> 8) & 255, a & 255, dg[i].from_port,
                         npsoff_dis_reason_name(why), npsoff_dis_reason_message(why));
                 if (held) fprintf(stderr, "; %llu more not shown", (unsigned long long)held);
                 fputc('\n', stderr);
             }
-            if (npsoff_dis_table_count(l->table) > before && npsoff_dis_gate_pass(&l->event_gate, dg[i].received, &held)) {
+            if (npsoff_dis_table_count(l->table) > before &&
+                npsoff_dis_gate_pass(&l->event_gate, dg[i].received, &held)) {
                 /* The newest entity is the one this datagram brought: find it by its ID. */
                 npsoff_dis_entity_state es;
                 if (npsoff_dis_decode_entity_state(dg[i].bytes, dg[i].size, &es) == NPSOFF_DIS_OK) {
                     const npsoff_dis_entity_type *t = &es.type;
-                    fprintf(stderr, "offc: dis: heard %u:%u:%u '%s', type %u:%u:%u:%u:%u:%u:%u, from %u.%u.%u.%u:%u",
-                            es.id.site, es.id.application, es.id.entity, es.marking, t->kind, t->domain, t->country,
-                            t->category, t->subcategory, t->specific, t->extra, a >> 24, (a >> 16) & 255,
-                            (a >> 8) & 255, a & 255, dg[i].from_port);
+                    fprintf(stderr,
+                            "offc: dis: heard %u:%u:%u '%s', type %u:%u:%u:%u:%u:%u:%u, from %u.%u.%u.%u:%u",
+                            es.id.site, es.id.application, es.id.entity, es.marking, t->kind, t->domain,
+                            t->country, t->category, t->subcategory, t->specific, t->extra, a >> 24,
+                            (a >> 16) & 255, (a >> 8) & 255, a & 255, dg[i].from_port);
                     if (held) fprintf(stderr, " (%llu more events not shown)", (unsigned long long)held);
                     fputc('\n', stderr);
                 }
@@ -316,10 +322,11 @@ static void receive_all(listener *l) {
 static void summary(const listener *l) {
     npsoff_dis_counts c;
     npsoff_dis_table_counts(l->table, &c);
-    fprintf(stderr,
-            "offc: dis: %llu datagrams, %llu PDUs: %llu Entity State applied, %llu detonations; %llu rejected",
-            (unsigned long long)c.datagrams, (unsigned long long)c.pdus, (unsigned long long)c.accepted,
-            (unsigned long long)c.detonations, (unsigned long long)c.rejected_total);
+    fprintf(
+        stderr,
+        "offc: dis: %llu datagrams, %llu PDUs: %llu Entity State applied, %llu detonations; %llu rejected",
+        (unsigned long long)c.datagrams, (unsigned long long)c.pdus, (unsigned long long)c.accepted,
+        (unsigned long long)c.detonations, (unsigned long long)c.rejected_total);
     const char *sep = " (";
     for (int r = 1; r < NPSOFF_DIS_REASON_COUNT; r++)
         if (c.rejected[r]) {
@@ -329,22 +336,27 @@ static void summary(const listener *l) {
         }
     if (sep[0] == ',') fputc(')', stderr);
     fprintf(stderr,
-            "; %llu reordered, %llu duplicated, %llu of other exercises, %llu of other PDU types, %llu turned away "
+            "; %llu reordered, %llu duplicated, %llu of other exercises, %llu of other PDU types, %llu "
+            "turned away "
             "(table full), %llu timed out; the kernel dropped %llu\n",
-            (unsigned long long)c.stale, (unsigned long long)c.duplicates, (unsigned long long)c.other_exercise,
-            (unsigned long long)c.other_types, (unsigned long long)c.full, (unsigned long long)c.timed_out,
+            (unsigned long long)c.stale, (unsigned long long)c.duplicates,
+            (unsigned long long)c.other_exercise, (unsigned long long)c.other_types,
+            (unsigned long long)c.full, (unsigned long long)c.timed_out,
             (unsigned long long)npsoff_dis_socket_kernel_drops(l->socket));
     if (l->a.format == 1) {
-        printf("{\"summary\":{\"datagrams\":%llu,\"pdus\":%llu,\"accepted\":%llu,\"detonations\":%llu,\"rejected\":{",
+        printf("{\"summary\":{\"datagrams\":%llu,\"pdus\":%llu,\"accepted\":%llu,\"detonations\":%llu,"
+               "\"rejected\":{",
                (unsigned long long)c.datagrams, (unsigned long long)c.pdus, (unsigned long long)c.accepted,
                (unsigned long long)c.detonations);
         for (int r = 1; r < NPSOFF_DIS_REASON_COUNT; r++)
             printf("%s\"%s\":%llu", r > 1 ? "," : "", npsoff_dis_reason_name((npsoff_dis_reason)r),
                    (unsigned long long)c.rejected[r]);
-        printf("},\"reordered\":%llu,\"duplicated\":%llu,\"other_exercise\":%llu,\"other_types\":%llu,\"full\":%llu,"
+        printf("},\"reordered\":%llu,\"duplicated\":%llu,\"other_exercise\":%llu,\"other_types\":%llu,"
+               "\"full\":%llu,"
                "\"timed_out\":%llu,\"kernel_dropped\":%llu}}\n",
-               (unsigned long long)c.stale, (unsigned long long)c.duplicates, (unsigned long long)c.other_exercise,
-               (unsigned long long)c.other_types, (unsigned long long)c.full, (unsigned long long)c.timed_out,
+               (unsigned long long)c.stale, (unsigned long long)c.duplicates,
+               (unsigned long long)c.other_exercise, (unsigned long long)c.other_types,
+               (unsigned long long)c.full, (unsigned long long)c.timed_out,
                (unsigned long long)npsoff_dis_socket_kernel_drops(l->socket));
     }
 }

@@ -558,7 +558,8 @@ static void print_text(const npsoff_ir *ir, const char *path) {
     printf("  elasticity       %.6g%s\n", p->elasticity, mark(p, NPSOFF_COMPUTED_ELASTICITY));
     if (has_entity_type(p)) {
         const uint16_t *t = p->dis_entity_type;
-        printf("  dis entity type  %u:%u:%u:%u:%u:%u:%u (kind:domain:country:category:subcategory:specific:extra)\n",
+        printf("  dis entity type  %u:%u:%u:%u:%u:%u:%u "
+               "(kind:domain:country:category:subcategory:specific:extra)\n",
                t[0], t[1], t[2], t[3], t[4], t[5], t[6]);
     }
     if (p->computed & NPSOFF_COMPUTED_BEND_STIFFNESS)

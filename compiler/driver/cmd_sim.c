@@ -148,11 +148,29 @@ const char cmd_sim_usage[] =
     "a file that could not be read.\n";
 #pragma GCC diagnostic pop
 
-static const char *const option_names[] = {"--duration",   "--dt",       "--every",   "--integrator", "--gravity",
-                                           "--set",        "--format",   "--color",   "--help",       "--control",
-                                           "--explode",    "--max-output", "--dis",   "--dis-site",   "--dis-app",
-                                           "--exercise",   "--origin",   "--realtime", "--dis-dr",    "--dis-ttl",
-                                           "--dis-interface", "--dis-threshold", "--dis-orientation-threshold",
+static const char *const option_names[] = {"--duration",
+                                           "--dt",
+                                           "--every",
+                                           "--integrator",
+                                           "--gravity",
+                                           "--set",
+                                           "--format",
+                                           "--color",
+                                           "--help",
+                                           "--control",
+                                           "--explode",
+                                           "--max-output",
+                                           "--dis",
+                                           "--dis-site",
+                                           "--dis-app",
+                                           "--exercise",
+                                           "--origin",
+                                           "--realtime",
+                                           "--dis-dr",
+                                           "--dis-ttl",
+                                           "--dis-interface",
+                                           "--dis-threshold",
+                                           "--dis-orientation-threshold",
                                            "--dis-heartbeat"};
 static const char *const format_names[] = {"csv", "json"};
 static const char *const color_names[] = {"auto", "always", "never"};
@@ -992,7 +1010,8 @@ static int simulate(sim_run *run) {
         if (rc != OFFC_EXIT_OK) break;
         for (size_t e = first_explode; e < next_explode; e++)
             if (a->explodes[e].fired)
-                sim_dis_detonation(run->dis, (double)(k - 1) * a->dt, a->explodes[e].origin, a->explodes[e].magnitude);
+                sim_dis_detonation(run->dis, (double)(k - 1) * a->dt, a->explodes[e].origin,
+                                   a->explodes[e].magnitude);
         npsoff_status st = npsoff_env_step(run->env, a->dt);
         if (st != NPSOFF_OK) {
             fputs("offc: the step to t=", stderr);

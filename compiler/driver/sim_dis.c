@@ -17,7 +17,6 @@
 #include "exitcodes.h"
 #include "options.h"
 
-
 static const char more_info[] = "Try 'offc sim --help' for more information.\n";
 
 static int usage(const char *option, const char *value, const char *what) {
@@ -68,21 +67,24 @@ bool sim_dis_option(int argc, char **argv, int *i, sim_dis_args *a, int *rc) {
         }
     } else if ((v = offc_option_value(argc, argv, i, "--dis-site")) != NULL) {
         note(a, "--dis-site");
-        if (!whole(v, 1, 65534, &a->site)) *rc = usage("--dis-site", v, "takes a site number from 1 to 65534");
+        if (!whole(v, 1, 65534, &a->site))
+            *rc = usage("--dis-site", v, "takes a site number from 1 to 65534");
     } else if ((v = offc_option_value(argc, argv, i, "--dis-app")) != NULL) {
         note(a, "--dis-app");
         if (!whole(v, 1, 65534, &a->application))
             *rc = usage("--dis-app", v, "takes an application number from 1 to 65534");
     } else if ((v = offc_option_value(argc, argv, i, "--exercise")) != NULL) {
         note(a, "--exercise");
-        if (!whole(v, 1, 255, &a->exercise)) *rc = usage("--exercise", v, "takes an exercise number from 1 to 255");
+        if (!whole(v, 1, 255, &a->exercise))
+            *rc = usage("--exercise", v, "takes an exercise number from 1 to 255");
     } else if ((v = offc_option_value(argc, argv, i, "--origin")) != NULL) {
         note(a, "--origin");
         double o[3];
         if (!offc_parse_vec3(v, NULL, o) || fabs(o[0]) > 90 || o[1] < -180 || o[1] > 360)
-            *rc = usage("--origin", v,
-                        "takes LAT,LON,ALT: a latitude from -90 to 90 and a longitude from -180 to 360 (degrees, "
-                        "WGS-84), an altitude in metres above the ellipsoid");
+            *rc = usage(
+                "--origin", v,
+                "takes LAT,LON,ALT: a latitude from -90 to 90 and a longitude from -180 to 360 (degrees, "
+                "WGS-84), an altitude in metres above the ellipsoid");
         else
             a->origin = (npsoff_dis_geodetic){o[0], o[1], o[2]};
     } else if ((v = offc_option_value(argc, argv, i, "--dis-dr")) != NULL) {
@@ -141,7 +143,7 @@ int sim_dis_check(const sim_dis_args *a) {
 struct sim_dis {
     npsoff_dis_session *session;
     bool realtime;
-    struct timespec start;       /* CLOCK_MONOTONIC at t = 0 */
+    struct timespec start; /* CLOCK_MONOTONIC at t = 0 */
     npsoff_dis_gate gate;
     uint64_t detonations_sent, send_failures;
     size_t heard, gone, explosions;
@@ -155,8 +157,8 @@ static void entity_type_of(const npsoff_env *env, npsoff_object_id id, npsoff_di
     const npsoff_ir *ir = npsoff_object_ir(env, id);
     if (!ir) return;
     const uint16_t *e = ir->physics.dis_entity_type;
-    *t = (npsoff_dis_entity_type){(uint8_t)e[0], (uint8_t)e[1], e[2], (uint8_t)e[3], (uint8_t)e[4], (uint8_t)e[5],
-                                  (uint8_t)e[6]};
+    *t = (npsoff_dis_entity_type){(uint8_t)e[0], (uint8_t)e[1], e[2],         (uint8_t)e[3],
+                                  (uint8_t)e[4], (uint8_t)e[5], (uint8_t)e[6]};
 }
 
 int sim_dis_start(sim_dis **out, const sim_dis_args *a, npsoff_env *env, const npsoff_object_id *ids,
@@ -197,11 +199,15 @@ int sim_dis_start(sim_dis **out, const sim_dis_args *a, npsoff_env *env, const n
     d->realtime = a->realtime;
     npsoff_dis_gate_init(&d->gate, 10, 5);
     snprintf(d->where, sizeof d->where, "%s:%u", a->address, a->port);
-    fprintf(stderr, "offc: dis: publishing %zu object%s to %s (%s%s) as site %u application %u, exercise %u, "
-                    "origin %.9g,%.9g,%.9g, dead reckoning %s%s\n",
-            n, n == 1 ? "" : "s", d->where, multicast ? "multicast" : broadcast ? "broadcast" : "unicast",
-            def.socket.send_only ? ", sending only" : "", a->site, a->application, a->exercise, a->origin.latitude,
-            a->origin.longitude, a->origin.altitude, npsoff_dis_dr_name(a->algorithm),
+    fprintf(stderr,
+            "offc: dis: publishing %zu object%s to %s (%s%s) as site %u application %u, exercise %u, "
+            "origin %.9g,%.9g,%.9g, dead reckoning %s%s\n",
+            n, n == 1 ? "" : "s", d->where,
+            multicast   ? "multicast"
+            : broadcast ? "broadcast"
+                        : "unicast",
+            def.socket.send_only ? ", sending only" : "", a->site, a->application, a->exercise,
+            a->origin.latitude, a->origin.longitude, a->origin.altitude, npsoff_dis_dr_name(a->algorithm),
             a->realtime ? ", in real time" : ", timestamps from simulated time");
     for (size_t i = 0; i < n; i++) {
         npsoff_dis_entity_type t;
@@ -213,9 +219,9 @@ int sim_dis_start(sim_dis **out, const sim_dis_args *a, npsoff_env *env, const n
             sim_dis_finish(d);
             return OFFC_EXIT_USAGE;
         }
-        fprintf(stderr, "offc: dis: entity %u:%u:%u '%s', type %u:%u:%u:%u:%u:%u:%u\n", id.site, id.application,
-                id.entity, npsoff_dis_session_local(d->session, i)->marking, t.kind, t.domain, t.country, t.category,
-                t.subcategory, t.specific, t.extra);
+        fprintf(stderr, "offc: dis: entity %u:%u:%u '%s', type %u:%u:%u:%u:%u:%u:%u\n", id.site,
+                id.application, id.entity, npsoff_dis_session_local(d->session, i)->marking, t.kind, t.domain,
+                t.country, t.category, t.subcategory, t.specific, t.extra);
     }
     clock_gettime(CLOCK_MONOTONIC, &d->start);
     *out = d;
@@ -227,8 +233,8 @@ static void on_reject(const npsoff_dis_datagram *dg, npsoff_dis_reason why, void
     uint64_t held = 0;
     if (!npsoff_dis_gate_pass(&d->gate, dg->received, &held)) return;
     uint32_t a = dg->from_address;
-    fprintf(stderr, "offc: dis: rejected a datagram of %zu bytes from %u.%u.%u.%u:%u: %s (%s)", dg->size, a >> 24,
-            (a >> 16) & 255, (a >> 8) & 255, a & 255, dg->from_port, npsoff_dis_reason_name(why),
+    fprintf(stderr, "offc: dis: rejected a datagram of %zu bytes from %u.%u.%u.%u:%u: %s (%s)", dg->size,
+            a >> 24, (a >> 16) & 255, (a >> 8) & 255, a & 255, dg->from_port, npsoff_dis_reason_name(why),
             npsoff_dis_reason_message(why));
     if (held) fprintf(stderr, "; %llu more not shown", (unsigned long long)held);
     fputc('\n', stderr);
@@ -253,7 +259,8 @@ int sim_dis_step(sim_dis *d, npsoff_env *env, double t) {
         time_t whole = (time_t)floor(wall);
         struct tm utc;
         gmtime_r(&whole, &utc);
-        fprintf(stderr, "offc: dis: t=0 is %04d-%02d-%02dT%02d:%02d:%09.6fZ, timestamp %.6f s past the hour\n",
+        fprintf(stderr,
+                "offc: dis: t=0 is %04d-%02d-%02dT%02d:%02d:%09.6fZ, timestamp %.6f s past the hour\n",
                 utc.tm_year + 1900, utc.tm_mon + 1, utc.tm_mday, utc.tm_hour, utc.tm_min,
                 utc.tm_sec + (wall - floor(wall)), fmod(wall, 3600.0));
     }
@@ -263,7 +270,8 @@ int sim_dis_step(sim_dis *d, npsoff_env *env, double t) {
     if (st == NPSOFF_ERR_IO) {
         d->send_failures++;
         if (d->send_failures == 1)
-            fprintf(stderr, "offc: dis: cannot send to %s: %s (the run goes on)\n", d->where, strerror(errno));
+            fprintf(stderr, "offc: dis: cannot send to %s: %s (the run goes on)\n", d->where,
+                    strerror(errno));
     } else if (st != NPSOFF_OK) {
         fprintf(stderr, "offc: dis: %s\n", npsoff_status_string(st));
         return OFFC_EXIT_USAGE;
@@ -290,13 +298,14 @@ void sim_dis_finish(sim_dis *d) {
     }
     npsoff_dis_counts c;
     npsoff_dis_table_counts(npsoff_dis_session_table(d->session), &c);
-    fprintf(stderr,
-            "offc: dis: sent %llu Entity State PDUs (%llu past a threshold, %llu heartbeats) and %llu Detonation "
-            "PDUs to %s; heard %zu entities, %llu Entity State PDUs, %llu detonations (%zu fired here), %llu "
-            "rejected",
-            (unsigned long long)pdus, (unsigned long long)threshold, (unsigned long long)heartbeat,
-            (unsigned long long)d->detonations_sent, d->where, d->heard, (unsigned long long)c.accepted,
-            (unsigned long long)c.detonations, d->explosions, (unsigned long long)c.rejected_total);
+    fprintf(
+        stderr,
+        "offc: dis: sent %llu Entity State PDUs (%llu past a threshold, %llu heartbeats) and %llu Detonation "
+        "PDUs to %s; heard %zu entities, %llu Entity State PDUs, %llu detonations (%zu fired here), %llu "
+        "rejected",
+        (unsigned long long)pdus, (unsigned long long)threshold, (unsigned long long)heartbeat,
+        (unsigned long long)d->detonations_sent, d->where, d->heard, (unsigned long long)c.accepted,
+        (unsigned long long)c.detonations, d->explosions, (unsigned long long)c.rejected_total);
     if (d->send_failures) fprintf(stderr, "; %llu sends failed", (unsigned long long)d->send_failures);
     fputc('\n', stderr);
     npsoff_dis_session_destroy(d->session);

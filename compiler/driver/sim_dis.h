@@ -11,7 +11,7 @@
 #include "npsoff/runtime.h"
 
 typedef struct sim_dis_args {
-    const char *text;        /* --dis's value as given; NULL: no DIS */
+    const char *text; /* --dis's value as given; NULL: no DIS */
     char address[64];
     uint16_t port;
     unsigned site, application, exercise;
@@ -20,8 +20,8 @@ typedef struct sim_dis_args {
     npsoff_dis_dr algorithm;
     int ttl;
     const char *interface;
-    npsoff_dis_timing timing;  /* --dis-threshold, --dis-orientation-threshold, --dis-heartbeat */
-    const char *first_other; /* the first --dis-* option given, for "needs --dis" */
+    npsoff_dis_timing timing; /* --dis-threshold, --dis-orientation-threshold, --dis-heartbeat */
+    const char *first_other;  /* the first --dis-* option given, for "needs --dis" */
 } sim_dis_args;
 
 void sim_dis_args_init(sim_dis_args *a);

@@ -38,13 +38,13 @@ extern "C" {
 /* ---- the protocol's numbers ---- */
 
 enum {
-    NPSOFF_DIS_VERSION = 7,               /* IEEE 1278.1-2012 */
-    NPSOFF_DIS_PORT = 3000,               /* the customary UDP port */
+    NPSOFF_DIS_VERSION = 7, /* IEEE 1278.1-2012 */
+    NPSOFF_DIS_PORT = 3000, /* the customary UDP port */
     NPSOFF_DIS_HEADER_SIZE = 12,
-    NPSOFF_DIS_ENTITY_STATE_SIZE = 144,   /* without variable parameter records */
-    NPSOFF_DIS_DETONATION_SIZE = 104,     /* without variable parameter records */
-    NPSOFF_DIS_VP_SIZE = 16,              /* one variable parameter (articulation) record */
-    NPSOFF_DIS_MAX_PDU = 8192,            /* MAX_PDU_SIZE_OCTETS */
+    NPSOFF_DIS_ENTITY_STATE_SIZE = 144, /* without variable parameter records */
+    NPSOFF_DIS_DETONATION_SIZE = 104,   /* without variable parameter records */
+    NPSOFF_DIS_VP_SIZE = 16,            /* one variable parameter (articulation) record */
+    NPSOFF_DIS_MAX_PDU = 8192,          /* MAX_PDU_SIZE_OCTETS */
     NPSOFF_DIS_MARKING_CHARS = 11,
     NPSOFF_DIS_PDU_ENTITY_STATE = 1,
     NPSOFF_DIS_PDU_FIRE = 2,
@@ -76,9 +76,9 @@ typedef struct npsoff_dis_entity_type {
 
 typedef struct npsoff_dis_header {
     uint8_t version, exercise, type, family;
-    uint32_t timestamp;          /* bit 0: 1 absolute, 0 relative; the rest 3600 s / 2^31 units */
-    uint16_t length;             /* of the whole PDU, bytes */
-    uint8_t status;              /* DIS 7's PDU status record (DIS 6: padding) */
+    uint32_t timestamp; /* bit 0: 1 absolute, 0 relative; the rest 3600 s / 2^31 units */
+    uint16_t length;    /* of the whole PDU, bytes */
+    uint8_t status;     /* DIS 7's PDU status record (DIS 6: padding) */
     uint8_t padding;
 } npsoff_dis_header;
 
@@ -86,22 +86,22 @@ typedef struct npsoff_dis_header {
 typedef struct npsoff_dis_entity_state {
     npsoff_dis_header header;
     npsoff_dis_entity_id id;
-    uint8_t force;               /* 0 other, 1 friendly, 2 opposing, 3 neutral */
-    uint8_t nvp;                 /* variable parameter records after the fixed part */
+    uint8_t force; /* 0 other, 1 friendly, 2 opposing, 3 neutral */
+    uint8_t nvp;   /* variable parameter records after the fixed part */
     npsoff_dis_entity_type type, alternative_type;
-    float velocity[3];           /* m/s, geocentric */
-    double location[3];          /* m, geocentric WGS-84 */
-    float orientation[3];        /* psi, theta, phi: radians, relative to the geocentric axes */
+    float velocity[3];    /* m/s, geocentric */
+    double location[3];   /* m, geocentric WGS-84 */
+    float orientation[3]; /* psi, theta, phi: radians, relative to the geocentric axes */
     uint32_t appearance;
-    uint8_t dr_algorithm;        /* npsoff_dis_dr */
+    uint8_t dr_algorithm; /* npsoff_dis_dr */
     uint8_t dr_parameters[15];
-    float dr_acceleration[3];    /* m/s^2: geocentric for the W algorithms, body for the B ones */
-    float dr_angular_velocity[3];/* rad/s, body axes (x forward, y right, z down) */
-    uint8_t marking_charset;     /* 1 = ASCII */
-    char marking[NPSOFF_DIS_MARKING_CHARS + 1];   /* the 11 bytes as sent; [11] is always NUL */
+    float dr_acceleration[3];     /* m/s^2: geocentric for the W algorithms, body for the B ones */
+    float dr_angular_velocity[3]; /* rad/s, body axes (x forward, y right, z down) */
+    uint8_t marking_charset;      /* 1 = ASCII */
+    char marking[NPSOFF_DIS_MARKING_CHARS + 1]; /* the 11 bytes as sent; [11] is always NUL */
     uint32_t capabilities;
-    const uint8_t *vp;           /* nvp records of 16 bytes: decode points into its input;
-                                    encode copies them (NULL with nvp 0) */
+    const uint8_t *vp; /* nvp records of 16 bytes: decode points into its input;
+                          encode copies them (NULL with nvp 0) */
 } npsoff_dis_entity_state;
 
 typedef struct npsoff_dis_event_id {
@@ -109,16 +109,16 @@ typedef struct npsoff_dis_event_id {
 } npsoff_dis_event_id;
 
 typedef struct npsoff_dis_detonation {
-    npsoff_dis_header header;    /* header.status bits 4-5: npsoff_dis_detonation_kind */
+    npsoff_dis_header header; /* header.status bits 4-5: npsoff_dis_detonation_kind */
     npsoff_dis_entity_id firing, target, munition;
     npsoff_dis_event_id event;
-    float velocity[3];           /* m/s, geocentric */
-    double location[3];          /* m, geocentric */
+    float velocity[3];  /* m/s, geocentric */
+    double location[3]; /* m, geocentric */
     npsoff_dis_entity_type descriptor_type;
-    uint16_t warhead, fuse, quantity, rate;     /* a munition descriptor */
-    uint16_t explosive_material;                /* an explosion descriptor */
-    float explosive_force;                      /* kg of TNT equivalent (explosion descriptor) */
-    float entity_location[3];    /* m, in the target's body frame */
+    uint16_t warhead, fuse, quantity, rate; /* a munition descriptor */
+    uint16_t explosive_material;            /* an explosion descriptor */
+    float explosive_force;                  /* kg of TNT equivalent (explosion descriptor) */
+    float entity_location[3];               /* m, in the target's body frame */
     uint8_t result;
     uint8_t nvp;
     uint16_t padding;
@@ -148,8 +148,8 @@ typedef enum npsoff_dis_reason {
         NPSOFF_DIS_REASON_COUNT
 } npsoff_dis_reason;
 
-const char *npsoff_dis_reason_name(npsoff_dis_reason reason);      /* "bad-length"; never NULL */
-const char *npsoff_dis_reason_message(npsoff_dis_reason reason);   /* "the header's length..." */
+const char *npsoff_dis_reason_name(npsoff_dis_reason reason);    /* "bad-length"; never NULL */
+const char *npsoff_dis_reason_message(npsoff_dis_reason reason); /* "the header's length..." */
 
 /* ---- the codec ----
  * Big-endian, as the standard says.  Decoding reads with memcpy and checks every length first;
@@ -163,7 +163,8 @@ npsoff_dis_reason npsoff_dis_decode_header(const void *buf, size_t n, npsoff_dis
  * *offset, finds the next: OK with *pdu and *len set and *offset moved past it; BAD_LENGTH or
  * TRUNCATED for a malformed one (the rest of the datagram cannot be trusted: stop); TRAILING
  * for bytes left that are not all zero; NPSOFF_DIS_REASON_COUNT at the end. */
-npsoff_dis_reason npsoff_dis_next_pdu(const void *buf, size_t n, size_t *offset, const uint8_t **pdu, size_t *len);
+npsoff_dis_reason npsoff_dis_next_pdu(const void *buf, size_t n, size_t *offset, const uint8_t **pdu,
+                                      size_t *len);
 
 /* One Entity State PDU (n bytes, its header's length): every check of the reasons above.  On
  * OK, out->vp points into buf. */
@@ -176,7 +177,8 @@ npsoff_dis_reason npsoff_dis_decode_detonation(const void *buf, size_t n, npsoff
  * records. */
 npsoff_status npsoff_dis_encode_entity_state(const npsoff_dis_entity_state *es, void *buf, size_t cap,
                                              size_t *written);
-npsoff_status npsoff_dis_encode_detonation(const npsoff_dis_detonation *d, void *buf, size_t cap, size_t *written);
+npsoff_status npsoff_dis_encode_detonation(const npsoff_dis_detonation *d, void *buf, size_t cap,
+                                           size_t *written);
 
 /* A marking from a name: its first 11 bytes, the rest NUL; charset 1 (ASCII). */
 void npsoff_dis_marking_set(npsoff_dis_entity_state *es, const char *name);
@@ -184,8 +186,8 @@ void npsoff_dis_marking_set(npsoff_dis_entity_state *es, const char *name);
 /* ---- timestamps ----
  * Units of 3600 s / 2^31 past the hour; bit 0 says absolute (synchronised to UTC) or relative
  * (the sender's own clock). */
-uint32_t npsoff_dis_timestamp(double seconds, bool absolute);  /* seconds taken modulo 3600 */
-double npsoff_dis_timestamp_seconds(uint32_t timestamp);        /* in [0, 3600) */
+uint32_t npsoff_dis_timestamp(double seconds, bool absolute); /* seconds taken modulo 3600 */
+double npsoff_dis_timestamp_seconds(uint32_t timestamp);      /* in [0, 3600) */
 static inline bool npsoff_dis_timestamp_absolute(uint32_t t) { return (t & 1u) != 0; }
 /* b - a in seconds, the hour's wrap taken into account: in [-1800, 1800). */
 double npsoff_dis_timestamp_diff(uint32_t a, uint32_t b);
@@ -198,8 +200,8 @@ double npsoff_dis_timestamp_diff(uint32_t a, uint32_t b);
  * converts the origin and geodetic coordinates. */
 
 typedef struct npsoff_dis_geodetic {
-    double latitude, longitude;  /* degrees, WGS-84; north and east positive */
-    double altitude;             /* metres above the ellipsoid */
+    double latitude, longitude; /* degrees, WGS-84; north and east positive */
+    double altitude;            /* metres above the ellipsoid */
 } npsoff_dis_geodetic;
 
 typedef struct npsoff_dis_frame npsoff_dis_frame;
@@ -214,8 +216,10 @@ npsoff_dis_geodetic npsoff_dis_frame_origin(const npsoff_dis_frame *frame);
 /* Positions (m) and free vectors (velocities, accelerations) between the frames. */
 void npsoff_dis_world_to_geocentric(const npsoff_dis_frame *frame, const double world[3], double ecef[3]);
 void npsoff_dis_geocentric_to_world(const npsoff_dis_frame *frame, const double ecef[3], double world[3]);
-void npsoff_dis_world_vector_to_geocentric(const npsoff_dis_frame *frame, const double world[3], double ecef[3]);
-void npsoff_dis_geocentric_vector_to_world(const npsoff_dis_frame *frame, const double ecef[3], double world[3]);
+void npsoff_dis_world_vector_to_geocentric(const npsoff_dis_frame *frame, const double world[3],
+                                           double ecef[3]);
+void npsoff_dis_geocentric_vector_to_world(const npsoff_dis_frame *frame, const double ecef[3],
+                                           double world[3]);
 
 /* Orientations: the runtime's quaternion (w, x, y, z: world from object) <-> the rotation matrix
  * from DIS body axes to geocentric axes (row-major 3x3).  The object frame (X forward, Y up, Z
@@ -248,29 +252,29 @@ void npsoff_dis_heading_pitch_roll(const npsoff_dis_frame *frame, const double e
 /* ---- dead reckoning (IEEE 1278.1-2012 Annex E) ---- */
 
 typedef enum npsoff_dis_dr {
-    NPSOFF_DIS_DR_OTHER = 0,     /* not in the standard: extrapolated as FPW */
-    NPSOFF_DIS_DR_STATIC = 1,    /* does not move */
-    NPSOFF_DIS_DR_FPW = 2,       /* fixed orientation, constant velocity, world axes */
-    NPSOFF_DIS_DR_RPW = 3,       /* rotating, constant velocity, world axes */
-    NPSOFF_DIS_DR_RVW = 4,       /* rotating, constant acceleration, world axes */
-    NPSOFF_DIS_DR_FVW = 5,       /* fixed orientation, constant acceleration, world axes */
-    NPSOFF_DIS_DR_FPB = 6,       /* the same four in body axes */
+    NPSOFF_DIS_DR_OTHER = 0,  /* not in the standard: extrapolated as FPW */
+    NPSOFF_DIS_DR_STATIC = 1, /* does not move */
+    NPSOFF_DIS_DR_FPW = 2,    /* fixed orientation, constant velocity, world axes */
+    NPSOFF_DIS_DR_RPW = 3,    /* rotating, constant velocity, world axes */
+    NPSOFF_DIS_DR_RVW = 4,    /* rotating, constant acceleration, world axes */
+    NPSOFF_DIS_DR_FVW = 5,    /* fixed orientation, constant acceleration, world axes */
+    NPSOFF_DIS_DR_FPB = 6,    /* the same four in body axes */
     NPSOFF_DIS_DR_RPB = 7,
     NPSOFF_DIS_DR_RVB = 8,
     NPSOFF_DIS_DR_FVB = 9,
     NPSOFF_DIS_DR_COUNT
 } npsoff_dis_dr;
 
-const char *npsoff_dis_dr_name(npsoff_dis_dr algorithm);   /* "static", "fpw", ... "fvb"; "other" */
-npsoff_status npsoff_dis_dr_parse(const char *name, npsoff_dis_dr *out);   /* NOT_FOUND if unknown */
+const char *npsoff_dis_dr_name(npsoff_dis_dr algorithm); /* "static", "fpw", ... "fvb"; "other" */
+npsoff_status npsoff_dis_dr_parse(const char *name, npsoff_dis_dr *out); /* NOT_FOUND if unknown */
 
 /* What dead reckoning extrapolates from, in geocentric axes. */
 typedef struct npsoff_dis_motion {
-    double position[3];          /* m */
-    double velocity[3];          /* m/s, geocentric */
-    double acceleration[3];      /* m/s^2: geocentric (W algorithms) or body (B algorithms) */
-    double angular_velocity[3];  /* rad/s, body */
-    double orientation[9];       /* body to geocentric, row-major */
+    double position[3];         /* m */
+    double velocity[3];         /* m/s, geocentric */
+    double acceleration[3];     /* m/s^2: geocentric (W algorithms) or body (B algorithms) */
+    double angular_velocity[3]; /* rad/s, body */
+    double orientation[9];      /* body to geocentric, row-major */
 } npsoff_dis_motion;
 
 /* The state dt seconds after m by the algorithm (dt may be negative): position, orientation,
@@ -289,11 +293,11 @@ double npsoff_dis_rotation_angle(const double a[9], const double b[9]);
 /* ---- thresholds and heartbeats (1278.1-2012 Table 25 symbolic names; docs/dis.md) ---- */
 
 typedef struct npsoff_dis_timing {
-    double position_threshold;   /* m: DRA_POS_THRSH_DFLT, 1 */
-    double orientation_threshold;/* rad: DRA_ORIENT_THRSH_DFLT, 3 degrees */
-    double heartbeat;            /* s: 0 = by kind and domain (npsoff_dis_heartbeat) */
-    double timeout_multiplier;   /* HBT_TIMEOUT_MPLIER, 2.4: a remote entity not heard for its
-                                    heartbeat times this is gone */
+    double position_threshold;    /* m: DRA_POS_THRSH_DFLT, 1 */
+    double orientation_threshold; /* rad: DRA_ORIENT_THRSH_DFLT, 3 degrees */
+    double heartbeat;             /* s: 0 = by kind and domain (npsoff_dis_heartbeat) */
+    double timeout_multiplier;    /* HBT_TIMEOUT_MPLIER, 2.4: a remote entity not heard for its
+                                     heartbeat times this is gone */
 } npsoff_dis_timing;
 
 npsoff_dis_timing npsoff_dis_default_timing(void);
@@ -307,10 +311,10 @@ typedef struct npsoff_dis_local_def {
     uint8_t exercise;
     uint8_t force;
     npsoff_dis_entity_type type, alternative_type;
-    const char *marking;         /* its first 11 bytes are sent; NULL = none */
+    const char *marking; /* its first 11 bytes are sent; NULL = none */
     uint32_t appearance, capabilities;
-    uint8_t pdu_status;          /* DIS 7's PDU status record (LVC indicator and so on) */
-    npsoff_dis_dr algorithm;     /* default RVW */
+    uint8_t pdu_status;      /* DIS 7's PDU status record (LVC indicator and so on) */
+    npsoff_dis_dr algorithm; /* default RVW */
     npsoff_dis_timing timing;
 } npsoff_dis_local_def;
 
@@ -319,11 +323,11 @@ npsoff_dis_local_def npsoff_dis_local_default_def(void);
 /* The true state of a published object at a time, geocentric (npsoff_dis_state_from_object
  * reads one from an environment). */
 typedef struct npsoff_dis_truth {
-    double position[3];          /* m, geocentric */
-    double velocity[3];          /* m/s, geocentric */
-    double acceleration[3];      /* m/s^2, geocentric */
-    double angular_velocity[3];  /* rad/s, body */
-    double orientation[9];       /* body to geocentric */
+    double position[3];         /* m, geocentric */
+    double velocity[3];         /* m/s, geocentric */
+    double acceleration[3];     /* m/s^2, geocentric */
+    double angular_velocity[3]; /* rad/s, body */
+    double orientation[9];      /* body to geocentric */
 } npsoff_dis_truth;
 
 /* Why a PDU goes out. */
@@ -341,9 +345,9 @@ typedef struct npsoff_dis_local {
     npsoff_dis_local_def def;
     char marking[NPSOFF_DIS_MARKING_CHARS + 1];
     bool sent, force;
-    double sent_time;            /* the time (as given to update) of the last PDU */
-    npsoff_dis_motion model;     /* what the receivers extrapolate from */
-    uint64_t pdus;               /* sent so far, by reason (index npsoff_dis_send) */
+    double sent_time;        /* the time (as given to update) of the last PDU */
+    npsoff_dis_motion model; /* what the receivers extrapolate from */
+    uint64_t pdus;           /* sent so far, by reason (index npsoff_dis_send) */
     uint64_t by_reason[6];
 } npsoff_dis_local;
 
@@ -372,38 +376,38 @@ typedef struct npsoff_dis_remote {
     char marking[NPSOFF_DIS_MARKING_CHARS + 1];
     uint32_t appearance;
     npsoff_dis_dr algorithm;
-    uint32_t timestamp;          /* of the last PDU applied */
-    double received;             /* the receiver's time it arrived */
-    double heartbeat;            /* s: its type's, or the timing's */
-    npsoff_dis_motion motion;    /* the last PDU's */
-    uint64_t pdus;               /* applied from it */
-    npsoff_object_id ghost;      /* its object in the environment (npsoff_dis_ghosts), or null */
-    uint32_t generation;         /* slot reuse: a handle is (index + 1, generation) */
+    uint32_t timestamp;       /* of the last PDU applied */
+    double received;          /* the receiver's time it arrived */
+    double heartbeat;         /* s: its type's, or the timing's */
+    npsoff_dis_motion motion; /* the last PDU's */
+    uint64_t pdus;            /* applied from it */
+    npsoff_object_id ghost;   /* its object in the environment (npsoff_dis_ghosts), or null */
+    uint32_t generation;      /* slot reuse: a handle is (index + 1, generation) */
 } npsoff_dis_remote;
 
 /* What became of a datagram or PDU offered to the table. */
 typedef struct npsoff_dis_counts {
     uint64_t datagrams, pdus;
-    uint64_t accepted;           /* Entity State PDUs applied */
-    uint64_t detonations;        /* Detonation PDUs accepted */
-    uint64_t rejected[NPSOFF_DIS_REASON_COUNT];   /* malformed, by reason ([OK] unused) */
-    uint64_t other_types;        /* well-formed PDUs of types the table does not use */
-    uint64_t other_exercise;     /* well-formed, of another exercise */
-    uint64_t own;                /* our own entities, heard back (multicast loopback) */
-    uint64_t stale;              /* older than the last applied from its entity (reordered) */
-    uint64_t duplicates;         /* the same timestamp as the last applied (duplicated) */
-    uint64_t full;               /* new entities turned away: the table was full */
-    uint64_t timed_out;          /* entities removed after their timeout */
+    uint64_t accepted;                          /* Entity State PDUs applied */
+    uint64_t detonations;                       /* Detonation PDUs accepted */
+    uint64_t rejected[NPSOFF_DIS_REASON_COUNT]; /* malformed, by reason ([OK] unused) */
+    uint64_t other_types;                       /* well-formed PDUs of types the table does not use */
+    uint64_t other_exercise;                    /* well-formed, of another exercise */
+    uint64_t own;                               /* our own entities, heard back (multicast loopback) */
+    uint64_t stale;                             /* older than the last applied from its entity (reordered) */
+    uint64_t duplicates;                        /* the same timestamp as the last applied (duplicated) */
+    uint64_t full;                              /* new entities turned away: the table was full */
+    uint64_t timed_out;                         /* entities removed after their timeout */
     uint64_t rejected_total;
 } npsoff_dis_counts;
 
 typedef struct npsoff_dis_table_def {
-    size_t capacity;             /* most remote entities kept (default 16384): the table's
-                                    memory is allocated once, for this many */
-    uint8_t exercise;            /* only PDUs of this exercise are applied */
-    bool any_exercise;           /* ... unless this is set */
-    uint16_t own_site, own_application;   /* PDUs of these IDs are ours: ignored (0 = none) */
-    npsoff_dis_timing timing;    /* heartbeat 0: each entity's by its type */
+    size_t capacity;                    /* most remote entities kept (default 16384): the table's
+                                           memory is allocated once, for this many */
+    uint8_t exercise;                   /* only PDUs of this exercise are applied */
+    bool any_exercise;                  /* ... unless this is set */
+    uint16_t own_site, own_application; /* PDUs of these IDs are ours: ignored (0 = none) */
+    npsoff_dis_timing timing;           /* heartbeat 0: each entity's by its type */
 } npsoff_dis_table_def;
 
 npsoff_dis_table_def npsoff_dis_table_default_def(void);
@@ -473,15 +477,15 @@ void npsoff_dis_ghost_remove(npsoff_env *env, const npsoff_dis_remote *r);
  * scaled distance 1 m/kg^(1/3) times 1 m^2, so the runtime's inverse-square pressure equals the
  * overpressure of cube-root (Hopkinson-Cranz) scaling at R = W^(1/3) metres. */
 double npsoff_dis_blast_magnitude(double tnt_kg);
-double npsoff_dis_blast_tnt(double magnitude);   /* the inverse */
+double npsoff_dis_blast_tnt(double magnitude); /* the inverse */
 /* The Kinney-Graham peak incident overpressure (Pa) at scaled distance z (m/kg^(1/3)). */
 double npsoff_dis_kinney_graham(double z);
 
 typedef struct npsoff_dis_blast_def {
-    double range;                /* m: fire only within this distance of a local object's
-                                    bounding sphere (default 100) */
-    double munition_tnt;         /* kg of TNT per round of a munition or expendable descriptor,
-                                    which says no explosive force (default 1) */
+    double range;        /* m: fire only within this distance of a local object's
+                            bounding sphere (default 100) */
+    double munition_tnt; /* kg of TNT per round of a munition or expendable descriptor,
+                            which says no explosive force (default 1) */
 } npsoff_dis_blast_def;
 
 npsoff_dis_blast_def npsoff_dis_blast_default_def(void);
@@ -489,20 +493,21 @@ npsoff_dis_blast_def npsoff_dis_blast_default_def(void);
 /* Fires the runtime's explosion for a Detonation PDU when its location is within range of an
  * awake, non-kinematic object of env.  *fired says whether it did; report (may be NULL) gets
  * what it did. */
-npsoff_status npsoff_dis_detonate(npsoff_env *env, const npsoff_dis_frame *frame, const npsoff_dis_detonation *d,
-                                  const npsoff_dis_blast_def *def, bool *fired, npsoff_explosion_report *report);
+npsoff_status npsoff_dis_detonate(npsoff_env *env, const npsoff_dis_frame *frame,
+                                  const npsoff_dis_detonation *d, const npsoff_dis_blast_def *def,
+                                  bool *fired, npsoff_explosion_report *report);
 
 /* ---- sockets ---- */
 
 typedef struct npsoff_dis_socket_def {
-    const char *address;         /* IPv4: a unicast host, a broadcast address or a multicast
-                                    group (224.0.0.0/4); also where PDUs are sent */
-    uint16_t port;               /* default NPSOFF_DIS_PORT */
-    const char *interface;       /* the local address multicast uses; NULL = the system's */
-    int ttl;                     /* multicast time to live (default 1: the local network) */
-    bool no_loopback;            /* do not hear our own multicast on this host */
-    bool send_only;              /* no bind (a sender that listens to nothing) */
-    int receive_buffer;          /* SO_RCVBUF bytes; 0 = 4 MiB (as far as the system allows) */
+    const char *address;   /* IPv4: a unicast host, a broadcast address or a multicast
+                              group (224.0.0.0/4); also where PDUs are sent */
+    uint16_t port;         /* default NPSOFF_DIS_PORT */
+    const char *interface; /* the local address multicast uses; NULL = the system's */
+    int ttl;               /* multicast time to live (default 1: the local network) */
+    bool no_loopback;      /* do not hear our own multicast on this host */
+    bool send_only;        /* no bind (a sender that listens to nothing) */
+    int receive_buffer;    /* SO_RCVBUF bytes; 0 = 4 MiB (as far as the system allows) */
 } npsoff_dis_socket_def;
 
 npsoff_dis_socket_def npsoff_dis_socket_default_def(void);
@@ -520,7 +525,7 @@ npsoff_status npsoff_dis_parse_address(const char *text, char *buf, size_t cap, 
 npsoff_status npsoff_dis_socket_open(const npsoff_dis_socket_def *def, npsoff_dis_socket **out, char *msg,
                                      size_t cap);
 void npsoff_dis_socket_close(npsoff_dis_socket *s);
-int npsoff_dis_socket_fd(const npsoff_dis_socket *s);   /* for poll() */
+int npsoff_dis_socket_fd(const npsoff_dis_socket *s); /* for poll() */
 bool npsoff_dis_socket_multicast(const npsoff_dis_socket *s);
 
 /* Sends one datagram to the socket's address.  NPSOFF_OK, or NPSOFF_ERR_IO (errno kept). */
@@ -536,8 +541,8 @@ npsoff_status npsoff_dis_socket_leave(npsoff_dis_socket *s, uint32_t group_host_
 typedef struct npsoff_dis_datagram {
     const uint8_t *bytes;
     size_t size;
-    bool truncated;              /* longer than NPSOFF_DIS_MAX_PDU: cut */
-    uint32_t from_address;       /* host order */
+    bool truncated;        /* longer than NPSOFF_DIS_MAX_PDU: cut */
+    uint32_t from_address; /* host order */
     uint16_t from_port;
     double received;
 } npsoff_dis_datagram;
@@ -545,7 +550,8 @@ typedef struct npsoff_dis_datagram {
 /* Receives what is waiting, up to max datagrams (at most 64), without blocking: *count of them
  * in out.  Buffers are the socket's own, allocated when it opened: no allocation here.
  * NPSOFF_OK (perhaps with 0) or NPSOFF_ERR_IO. */
-npsoff_status npsoff_dis_socket_receive(npsoff_dis_socket *s, npsoff_dis_datagram *out, size_t max, size_t *count);
+npsoff_status npsoff_dis_socket_receive(npsoff_dis_socket *s, npsoff_dis_datagram *out, size_t max,
+                                        size_t *count);
 /* Datagrams the kernel dropped for want of room in the socket's buffer (SO_RXQ_OVFL), so far. */
 uint64_t npsoff_dis_socket_kernel_drops(const npsoff_dis_socket *s);
 
@@ -554,14 +560,14 @@ uint64_t npsoff_dis_socket_kernel_drops(const npsoff_dis_socket *s);
  * wrapping at `columns`), so an entity sends to its own cell's group and listens to the cells
  * around it. */
 typedef struct npsoff_dis_aoi {
-    uint32_t base;               /* first group, host order (e.g. 239.1.0.0) */
-    double cell;                 /* m */
-    uint32_t columns;            /* groups per row; rows wrap alike */
+    uint32_t base;    /* first group, host order (e.g. 239.1.0.0) */
+    double cell;      /* m */
+    uint32_t columns; /* groups per row; rows wrap alike */
 } npsoff_dis_aoi;
 uint32_t npsoff_dis_aoi_group(const npsoff_dis_aoi *aoi, const double world[3]);
 /* The groups of the (2 r + 1)^2 cells around a position, at most cap of them; returns how many. */
-size_t npsoff_dis_aoi_groups_near(const npsoff_dis_aoi *aoi, const double world[3], unsigned r, uint32_t *groups,
-                                  size_t cap);
+size_t npsoff_dis_aoi_groups_near(const npsoff_dis_aoi *aoi, const double world[3], unsigned r,
+                                  uint32_t *groups, size_t cap);
 
 /* ---- logging, rate-limited ----
  * A program prints bad packets through a gate so a flood does not flood its log: at most
@@ -571,7 +577,7 @@ typedef struct npsoff_dis_gate {
     unsigned burst;
     double window_start;
     unsigned used;
-    uint64_t suppressed;         /* since the last line let through */
+    uint64_t suppressed; /* since the last line let through */
 } npsoff_dis_gate;
 
 void npsoff_dis_gate_init(npsoff_dis_gate *gate, double period, unsigned burst);
@@ -582,16 +588,16 @@ bool npsoff_dis_gate_pass(npsoff_dis_gate *gate, double now, uint64_t *suppresse
 
 typedef struct npsoff_dis_def {
     npsoff_dis_socket_def socket;
-    npsoff_dis_geodetic origin;  /* the world frame's origin (default 0, 0, 0) */
-    uint16_t site, application;  /* ours (default 1, 1) */
-    uint8_t exercise;            /* default 1 */
-    bool absolute_time;          /* timestamps from the system clock (UTC), else relative,
-                                    from the time given to poll */
+    npsoff_dis_geodetic origin; /* the world frame's origin (default 0, 0, 0) */
+    uint16_t site, application; /* ours (default 1, 1) */
+    uint8_t exercise;           /* default 1 */
+    bool absolute_time;         /* timestamps from the system clock (UTC), else relative,
+                                   from the time given to poll */
     npsoff_dis_timing timing;
-    npsoff_dis_dr algorithm;     /* of the objects published (default RVW) */
-    size_t capacity;             /* most remote entities (npsoff_dis_table_def) */
-    bool ghosts;                 /* remote entities become kinematic objects (default true) */
-    bool detonations;            /* Detonation PDUs fire explosions (default true) */
+    npsoff_dis_dr algorithm; /* of the objects published (default RVW) */
+    size_t capacity;         /* most remote entities (npsoff_dis_table_def) */
+    bool ghosts;             /* remote entities become kinematic objects (default true) */
+    bool detonations;        /* Detonation PDUs fire explosions (default true) */
     npsoff_dis_blast_def blast;
     const npsoff_dis_ghost_model *models;
     size_t nmodels;
@@ -601,23 +607,25 @@ npsoff_dis_def npsoff_dis_default_def(void);
 
 typedef struct npsoff_dis_session npsoff_dis_session;
 
-npsoff_status npsoff_dis_session_create(const npsoff_dis_def *def, npsoff_dis_session **out, char *msg, size_t cap);
-void npsoff_dis_session_destroy(npsoff_dis_session *session);   /* its ghosts stay in env */
+npsoff_status npsoff_dis_session_create(const npsoff_dis_def *def, npsoff_dis_session **out, char *msg,
+                                        size_t cap);
+void npsoff_dis_session_destroy(npsoff_dis_session *session); /* its ghosts stay in env */
 
 /* Publishes an object of env: an entity of the session's site and application, number
  * `entity` (0 = the next free one), of the given type and marking (NULL: the object's name).
  * *out (may be NULL) gets its entity ID. */
-npsoff_status npsoff_dis_session_publish(npsoff_dis_session *session, npsoff_env *env, npsoff_object_id object,
-                                         uint16_t entity, const npsoff_dis_entity_type *type, const char *marking,
+npsoff_status npsoff_dis_session_publish(npsoff_dis_session *session, npsoff_env *env,
+                                         npsoff_object_id object, uint16_t entity,
+                                         const npsoff_dis_entity_type *type, const char *marking,
                                          npsoff_dis_entity_id *out);
 
 /* What one poll did. */
 typedef struct npsoff_dis_poll_report {
-    size_t sent;                 /* Entity State PDUs */
-    size_t received;             /* datagrams */
+    size_t sent;     /* Entity State PDUs */
+    size_t received; /* datagrams */
     size_t rejected;
     size_t detonations, explosions;
-    size_t appeared, gone;       /* remote entities */
+    size_t appeared, gone; /* remote entities */
 } npsoff_dis_poll_report;
 
 /* At simulated time t: receives what waits (applying it to the table), times remote entities
@@ -627,7 +635,8 @@ typedef struct npsoff_dis_poll_report {
  * datagram.  report may be NULL. */
 typedef void (*npsoff_dis_reject_fn)(const npsoff_dis_datagram *dg, npsoff_dis_reason why, void *user);
 npsoff_status npsoff_dis_session_poll(npsoff_dis_session *session, npsoff_env *env, double t,
-                                      npsoff_dis_reject_fn on_reject, void *user, npsoff_dis_poll_report *report);
+                                      npsoff_dis_reject_fn on_reject, void *user,
+                                      npsoff_dis_poll_report *report);
 
 /* Sends a Detonation PDU for an explosion of the runtime at a world point (magnitude in the
  * runtime's newtons: the explosion descriptor says npsoff_dis_blast_tnt of it). */

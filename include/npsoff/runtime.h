@@ -247,8 +247,8 @@ npsoff_status npsoff_object_wake(npsoff_env *env, npsoff_object_id id);
 
 typedef enum npsoff_object_flags {
     NPSOFF_OBJECT_ASLEEP = 1u << 0,
-    NPSOFF_OBJECT_FROZEN = 1u << 1,      /* its state became non-finite: it no longer moves */
-    NPSOFF_OBJECT_KINEMATIC = 1u << 2    /* moved by the program alone (npsoff_object_set_kinematic) */
+    NPSOFF_OBJECT_FROZEN = 1u << 1,   /* its state became non-finite: it no longer moves */
+    NPSOFF_OBJECT_KINEMATIC = 1u << 2 /* moved by the program alone (npsoff_object_set_kinematic) */
 } npsoff_object_flags;
 
 /* NPSOFF_OBJECT_* bits; 0 for a stale handle (check npsoff_object_valid). */
@@ -560,10 +560,10 @@ npsoff_status npsoff_object_set_kinematic(npsoff_env *env, npsoff_object_id id, 
 
 /* The state of an object as the API shows it, in one record. */
 typedef struct npsoff_object_state {
-    double position[3];          /* world: the object's origin (NPSOFF_POSITION) */
-    double orientation[4];       /* unit quaternion (w, x, y, z), world from object */
-    double linear_velocity[3];   /* world: the centre of mass's (NPSOFF_WORLD_LINEAR_VELOCITY) */
-    double angular_velocity[3];  /* object frame (NPSOFF_ANGULAR_VELOCITY) */
+    double position[3];         /* world: the object's origin (NPSOFF_POSITION) */
+    double orientation[4];      /* unit quaternion (w, x, y, z), world from object */
+    double linear_velocity[3];  /* world: the centre of mass's (NPSOFF_WORLD_LINEAR_VELOCITY) */
+    double angular_velocity[3]; /* object frame (NPSOFF_ANGULAR_VELOCITY) */
 } npsoff_object_state;
 
 npsoff_status npsoff_object_get_state(const npsoff_env *env, npsoff_object_id id, npsoff_object_state *out);

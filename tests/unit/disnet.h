@@ -31,7 +31,8 @@ static bool disnet_multicast;
  * is, and the tests that need multicast or broadcast say they are skipped. */
 static inline void disnet_init(void) {
     if (unshare(CLONE_NEWNET) != 0) {
-        fprintf(stderr, "disnet: no network namespace of our own (%s): using the host's loopback\n", strerror(errno));
+        fprintf(stderr, "disnet: no network namespace of our own (%s): using the host's loopback\n",
+                strerror(errno));
         return;
     }
     int fd = socket(AF_INET, SOCK_DGRAM, 0);

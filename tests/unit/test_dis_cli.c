@@ -33,7 +33,8 @@ static pid_t spawn(const char *out, const char *err, const char *const *argv) {
     pid_t pid = fork();
     assert_true(pid >= 0);
     if (pid == 0) {
-        int fo = open(out, O_WRONLY | O_CREAT | O_TRUNC, 0600), fe = open(err, O_WRONLY | O_CREAT | O_TRUNC, 0600);
+        int fo = open(out, O_WRONLY | O_CREAT | O_TRUNC, 0600),
+            fe = open(err, O_WRONLY | O_CREAT | O_TRUNC, 0600);
         if (fo < 0 || fe < 0 || dup2(fo, 1) < 0 || dup2(fe, 2) < 0) {
             fprintf(stderr, "spawn: cannot open '%s' or '%s': %s\n", out, err, strerror(errno));
             _exit(126);
@@ -49,7 +50,8 @@ static pid_t spawn(const char *out, const char *err, const char *const *argv) {
 static int wait_exit(pid_t pid) {
     int status;
     assert_int_equal(waitpid(pid, &status, 0), pid);
-    if (!WIFEXITED(status)) fail_msg("offc did not exit (signal %d)", WIFSIGNALED(status) ? WTERMSIG(status) : 0);
+    if (!WIFEXITED(status))
+        fail_msg("offc did not exit (signal %d)", WIFSIGNALED(status) ? WTERMSIG(status) : 0);
     return WEXITSTATUS(status);
 }
 
@@ -82,8 +84,8 @@ static void read_truth(const char *csv, truth *tr) {
     while (line && *++line && tr->n < 2000) {
         double v[13];
         char name[64];
-        if (sscanf(line, "%lf,%63[^,],%lf,%lf,%lf,%lf,%lf,%lf", &v[0], name, &v[1], &v[2], &v[3], &v[4], &v[5], &v[6]) ==
-            8) {
+        if (sscanf(line, "%lf,%63[^,],%lf,%lf,%lf,%lf,%lf,%lf", &v[0], name, &v[1], &v[2], &v[3], &v[4],
+                   &v[5], &v[6]) == 8) {
             tr->t[tr->n] = v[0];
             tr->p[tr->n][0] = v[1], tr->p[tr->n][1] = v[2], tr->p[tr->n][2] = v[3];
             tr->pitch[tr->n] = v[6];
@@ -115,9 +117,9 @@ static double start_stamp(const char *err) {
 }
 
 typedef struct compare {
-    int rows;            /* rows of the listener within the run */
-    double worst;        /* m, over the rows from `from` seconds on */
-    double worst_pitch;  /* degrees */
+    int rows;           /* rows of the listener within the run */
+    double worst;       /* m, over the rows from `from` seconds on */
+    double worst_pitch; /* degrees */
 } compare;
 
 /* Each CSV row of the listener against the truth at the same time of the run. */
@@ -168,11 +170,13 @@ static void test_loopback(void **state) {
     (void)state;
     char port[32];
     snprintf(port, sizeof port, "127.0.0.1:%u", disnet_port(10));
-    pid_t l = SPAWN(at("listen.csv"), at("listen.err"), "dis", "listen", port, "--every", "0.05", "--duration", "3.8");
+    pid_t l = SPAWN(at("listen.csv"), at("listen.err"), "dis", "listen", port, "--every", "0.05",
+                    "--duration", "3.8");
     wait_for(at("listen.err"), "listening");
     char *out, *err;
-    int rc = TCLI_RUN(NULL, &out, &err, "sim", "examples/jet.off", "--gravity", "9.80665", "--duration", "3", "--every",
-                      "1", "--dis", port, "--realtime", drive[0], drive[1], drive[2], drive[3], drive[4], drive[5]);
+    int rc = TCLI_RUN(NULL, &out, &err, "sim", "examples/jet.off", "--gravity", "9.80665", "--duration", "3",
+                      "--every", "1", "--dis", port, "--realtime", drive[0], drive[1], drive[2], drive[3],
+                      drive[4], drive[5]);
     if (rc != 0) fail_msg("offc sim --dis exited %d:\n%s", rc, err);
     assert_int_equal(wait_exit(l), 0);
     assert_non_null(strstr(err, "entity 1:1:1 'jet', type 1:2:225:1:0:0:0"));
@@ -181,8 +185,8 @@ static void test_loopback(void **state) {
     char *rows = tu_read_file(at("listen.csv"), NULL);
     char *lerr = tu_read_file(at("listen.err"), NULL);
     compare c = compare_rows(rows, &tr, start_stamp(err), 0);
-    fprintf(stderr, "loopback: %d rows, worst position error %.3f m, pitch %.3f deg (measured under load)\n", c.rows,
-            c.worst, c.worst_pitch);
+    fprintf(stderr, "loopback: %d rows, worst position error %.3f m, pitch %.3f deg (measured under load)\n",
+            c.rows, c.worst, c.worst_pitch);
     assert_true(c.rows >= 40); /* 3 s at 20 rows a second, less the start */
     assert_true(c.worst <= TOLERANCE);
     assert_true(c.worst_pitch <= 3 + 0.25);
@@ -304,18 +308,19 @@ static void test_faults(void **state) {
     d.port = (uint16_t)disnet_port(12);
     d.send_only = true;
     assert_int_equal(npsoff_dis_socket_open(&d, &out, msg, sizeof msg), NPSOFF_OK);
-    pid_t l = SPAWN(at("listen.json"), at("listen.err"), "dis", "listen", out_port, "--every", "0.05", "--duration",
-                    "4.8", "--format", "json");
+    pid_t l = SPAWN(at("listen.json"), at("listen.err"), "dis", "listen", out_port, "--every", "0.05",
+                    "--duration", "4.8", "--format", "json");
     wait_for(at("listen.err"), "listening");
     /* First-order dead reckoning and a 5 cm threshold: some ten PDUs a second while the jet
      * speeds up at 10 m/s^2, so that three seconds see every kind of fault. */
-    pid_t s = SPAWN(at("sim.csv"), at("sim.err"), "sim", "examples/jet.off", "--gravity", "9.80665", "--duration",
-                    "4", "--every", "1", "--dis", in_port, "--realtime", "--dis-heartbeat", "0.5", "--dis-threshold",
-                    "0.05", "--dis-dr", "fpw", drive[0], drive[1], drive[2], drive[3], drive[4], drive[5]);
+    pid_t s = SPAWN(at("sim.csv"), at("sim.err"), "sim", "examples/jet.off", "--gravity", "9.80665",
+                    "--duration", "4", "--every", "1", "--dis", in_port, "--realtime", "--dis-heartbeat",
+                    "0.5", "--dis-threshold", "0.05", "--dis-dr", "fpw", drive[0], drive[1], drive[2],
+                    drive[3], drive[4], drive[5]);
     shim_counts c = run_shim(in, out, s, 3.0);
     assert_int_equal(wait_exit(l), 0); /* it never crashed */
-    fprintf(stderr, "faults: %d passed, %d dropped, %d duplicated, %d reordered, %d truncated, %d noise\n", c.passed,
-            c.dropped, c.duplicated, c.reordered, c.truncated, c.garbage);
+    fprintf(stderr, "faults: %d passed, %d dropped, %d duplicated, %d reordered, %d truncated, %d noise\n",
+            c.passed, c.dropped, c.duplicated, c.reordered, c.truncated, c.garbage);
     assert_true(c.dropped >= 2 && c.duplicated && c.reordered && c.truncated);
     assert_true(c.during >= 20 && c.dropped * 5 >= c.during - 4); /* 20 % of what came in while impairing */
     char *json = tu_read_file(at("listen.json"), NULL);
@@ -340,13 +345,17 @@ static void test_faults(void **state) {
         if (!ts || !w) break;
         double t = strtod(ts + 12, NULL) - stamp0, x[3], q[3], pitch;
         if (t < -1800) t += 3600;
-        if (sscanf(w + 9, "%lf,%lf,%lf", &x[0], &x[1], &x[2]) != 3 || t < 3.55 || !truth_at(&tr, t, q, &pitch)) continue;
-        double e = sqrt((x[0] - q[0]) * (x[0] - q[0]) + (x[1] - q[1]) * (x[1] - q[1]) + (x[2] - q[2]) * (x[2] - q[2]));
+        if (sscanf(w + 9, "%lf,%lf,%lf", &x[0], &x[1], &x[2]) != 3 || t < 3.55 ||
+            !truth_at(&tr, t, q, &pitch))
+            continue;
+        double e = sqrt((x[0] - q[0]) * (x[0] - q[0]) + (x[1] - q[1]) * (x[1] - q[1]) +
+                        (x[2] - q[2]) * (x[2] - q[2]));
         if (e > worst) worst = e;
         late++;
     }
-    fprintf(stderr, "faults: %d rows after the faults and a heartbeat, worst error %.3f m (measured under load)\n", late,
-            worst);
+    fprintf(stderr,
+            "faults: %d rows after the faults and a heartbeat, worst error %.3f m (measured under load)\n",
+            late, worst);
     assert_true(late >= 6);
     assert_true(worst <= 0.05 + (TOLERANCE - 1));
     free(json);
@@ -445,7 +454,8 @@ static void test_load(void **state) {
         assert_int_equal(npsoff_dis_socket_receive(rx, dg, 64, &n), NPSOFF_OK);
         for (size_t i = 0; i < n; i++) {
             double now = dg[i].received;
-            assert_int_equal(npsoff_dis_table_receive(table, dg[i].bytes, dg[i].size, now, NULL, NULL), NPSOFF_DIS_OK);
+            assert_int_equal(npsoff_dis_table_receive(table, dg[i].bytes, dg[i].size, now, NULL, NULL),
+                             NPSOFF_DIS_OK);
             received++;
             if (received == 2000) heap_warm = mallinfo2().uordblks;
         }
@@ -459,11 +469,12 @@ static void test_load(void **state) {
     uint64_t dropped = npsoff_dis_socket_kernel_drops(rx);
     npsoff_dis_counts c;
     npsoff_dis_table_counts(table, &c);
-    fprintf(stderr,
-            "load: %d entities, %llu PDUs sent, %llu received, %llu dropped by the kernel, %zu entities known "
-            "(measured under load)\n",
-            NLOAD, (unsigned long long)sent, (unsigned long long)received, (unsigned long long)dropped,
-            npsoff_dis_table_count(table));
+    fprintf(
+        stderr,
+        "load: %d entities, %llu PDUs sent, %llu received, %llu dropped by the kernel, %zu entities known "
+        "(measured under load)\n",
+        NLOAD, (unsigned long long)sent, (unsigned long long)received, (unsigned long long)dropped,
+        npsoff_dis_table_count(table));
     assert_true(sent >= 2 * NLOAD);
     /* Nothing lost but what the kernel says it dropped, and our code dropped none. */
     assert_int_equal(received + dropped, sent);
@@ -499,22 +510,25 @@ static void test_options(void **state) {
     assert_int_equal(TCLI_RUN(NULL, &out, &err, "sim", "examples/jet.off", "--dis", "127.0.0.1:70000"), 2);
     assert_non_null(strstr(err, "no port from 1 to 65535"));
     free(out), free(err);
-    assert_int_equal(TCLI_RUN(NULL, &out, &err, "sim", "examples/jet.off", "--dis", "127.0.0.1", "--dis-dr", "rvx"), 2);
+    assert_int_equal(
+        TCLI_RUN(NULL, &out, &err, "sim", "examples/jet.off", "--dis", "127.0.0.1", "--dis-dr", "rvx"), 2);
     assert_non_null(strstr(err, "unknown dead-reckoning algorithm 'rvx'; did you mean 'rvw'?"));
     free(out), free(err);
-    assert_int_equal(TCLI_RUN(NULL, &out, &err, "sim", "examples/jet.off", "--dis", "127.0.0.1", "--origin", "91,0,0"),
-                     2);
+    assert_int_equal(
+        TCLI_RUN(NULL, &out, &err, "sim", "examples/jet.off", "--dis", "127.0.0.1", "--origin", "91,0,0"), 2);
     assert_non_null(strstr(err, "--origin '91,0,0'"));
     free(out), free(err);
     /* Without --realtime the run goes as fast as it can and says what it sent. */
     char port[32];
     snprintf(port, sizeof port, "127.0.0.1:%u", disnet_port(14));
-    assert_int_equal(TCLI_RUN(NULL, &out, &err, "sim", "examples/jet.off", "--duration", "1", "--dis", port), 0);
+    assert_int_equal(TCLI_RUN(NULL, &out, &err, "sim", "examples/jet.off", "--duration", "1", "--dis", port),
+                     0);
     assert_non_null(strstr(err, "timestamps from simulated time"));
     assert_non_null(strstr(err, "offc: dis: sent "));
     free(out), free(err);
     /* A listener that hears nothing says so, and exits 0. */
-    assert_int_equal(TCLI_RUN(NULL, &out, &err, "dis", "listen", port, "--duration", "0.2", "--format", "json"), 0);
+    assert_int_equal(
+        TCLI_RUN(NULL, &out, &err, "dis", "listen", port, "--duration", "0.2", "--format", "json"), 0);
     assert_non_null(strstr(out, "{\"summary\":{\"datagrams\":0,"));
     free(out), free(err);
 }

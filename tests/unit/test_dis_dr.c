@@ -10,10 +10,11 @@
 
 static const double PI = 3.14159265358979323846;
 
-#define assert_near(a, b, tol)                                                                                     \
-    do {                                                                                                           \
-        double a_ = (a), b_ = (b);                                                                                 \
-        if (!(fabs(a_ - b_) <= (tol))) fail_msg("%s = %.15g, expected %.15g within %g", #a, a_, b_, (double)(tol)); \
+#define assert_near(a, b, tol)                                                                               \
+    do {                                                                                                     \
+        double a_ = (a), b_ = (b);                                                                           \
+        if (!(fabs(a_ - b_) <= (tol)))                                                                       \
+            fail_msg("%s = %.15g, expected %.15g within %g", #a, a_, b_, (double)(tol));                     \
     } while (0)
 
 static void rot_z(double a, double m[9]) {
@@ -163,7 +164,8 @@ static void test_body_against_integration(void **state) {
         for (int k = 0; k < 3; k++)
             f[k] = vb[k] + ab[k] * u;
         double dot = ax[0] * f[0] + ax[1] * f[1] + ax[2] * f[2];
-        double cr[3] = {ax[1] * f[2] - ax[2] * f[1], ax[2] * f[0] - ax[0] * f[2], ax[0] * f[1] - ax[1] * f[0]};
+        double cr[3] = {ax[1] * f[2] - ax[2] * f[1], ax[2] * f[0] - ax[0] * f[2],
+                        ax[0] * f[1] - ax[1] * f[0]};
         for (int k = 0; k < 3; k++)
             g[k] = f[k] * cth + cr[k] * sth + ax[k] * dot * (1 - cth);
         double wt = (i == 0 || i == n) ? 1 : (i % 2 ? 4 : 2);
@@ -288,12 +290,14 @@ static void check_thresholds(npsoff_dis_dr alg) {
             npsoff_dis_remote_at(&before, t, &at);
             double d[3] = {tr.position[0] - at.position[0], tr.position[1] - at.position[1],
                            tr.position[2] - at.position[2]};
-            would_pass = sqrt(d[0] * d[0] + d[1] * d[1] + d[2] * d[2]) > def.timing.position_threshold ||
-                         npsoff_dis_rotation_angle(tr.orientation, at.orientation) > def.timing.orientation_threshold;
+            would_pass =
+                sqrt(d[0] * d[0] + d[1] * d[1] + d[2] * d[2]) > def.timing.position_threshold ||
+                npsoff_dis_rotation_angle(tr.orientation, at.orientation) > def.timing.orientation_threshold;
         }
         uint8_t buf[NPSOFF_DIS_ENTITY_STATE_SIZE];
         size_t n = 0;
-        npsoff_dis_send why = npsoff_dis_local_update(&local, t, npsoff_dis_timestamp(t, false), &tr, buf, &n);
+        npsoff_dis_send why =
+            npsoff_dis_local_update(&local, t, npsoff_dis_timestamp(t, false), &tr, buf, &n);
         bool threshold = why == NPSOFF_DIS_SEND_POSITION || why == NPSOFF_DIS_SEND_ORIENTATION;
         if (known && threshold != would_pass)
             fail_msg("%s at t=%.2f: the sender said %d, the receiver's extrapolation %s the threshold",
@@ -312,7 +316,8 @@ static void check_thresholds(npsoff_dis_dr alg) {
         double d[3] = {tr.position[0] - at.position[0], tr.position[1] - at.position[1],
                        tr.position[2] - at.position[2]};
         assert_true(sqrt(d[0] * d[0] + d[1] * d[1] + d[2] * d[2]) <= def.timing.position_threshold);
-        assert_true(npsoff_dis_rotation_angle(tr.orientation, at.orientation) <= def.timing.orientation_threshold);
+        assert_true(npsoff_dis_rotation_angle(tr.orientation, at.orientation) <=
+                    def.timing.orientation_threshold);
     }
     assert_int_equal(local.pdus, sent);
     assert_true(by_threshold > 0);
@@ -345,7 +350,8 @@ static void test_heartbeat(void **state) {
         memcpy(tr.position, o.position, sizeof tr.position);
         uint8_t buf[144];
         size_t len;
-        npsoff_dis_send why = npsoff_dis_local_update(&local, t, npsoff_dis_timestamp(t, false), &tr, buf, &len);
+        npsoff_dis_send why =
+            npsoff_dis_local_update(&local, t, npsoff_dis_timestamp(t, false), &tr, buf, &len);
         if (why != NPSOFF_DIS_SEND_NONE) {
             assert_true(n < 8);
             assert_true(why == (n == 0 ? NPSOFF_DIS_SEND_FIRST : NPSOFF_DIS_SEND_HEARTBEAT));
@@ -372,9 +378,12 @@ static void test_heartbeat(void **state) {
 
 int main(void) {
     const struct CMUnitTest tests[] = {
-        cmocka_unit_test(test_world_algorithms),        cmocka_unit_test(test_body_algorithms),
-        cmocka_unit_test(test_body_against_integration), cmocka_unit_test(test_series_meet_closed_forms),
-        cmocka_unit_test(test_names_and_angles),        cmocka_unit_test(test_thresholds_every_algorithm),
+        cmocka_unit_test(test_world_algorithms),
+        cmocka_unit_test(test_body_algorithms),
+        cmocka_unit_test(test_body_against_integration),
+        cmocka_unit_test(test_series_meet_closed_forms),
+        cmocka_unit_test(test_names_and_angles),
+        cmocka_unit_test(test_thresholds_every_algorithm),
         cmocka_unit_test(test_heartbeat),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);

@@ -22,10 +22,11 @@ static npsoff_dis_frame *frame_at(double lat, double lon, double alt) {
 
 static double dms(double d, double m, double s) { return d + m / 60 + s / 3600; }
 
-#define assert_near(a, b, tol)                                                                                     \
-    do {                                                                                                           \
-        double a_ = (a), b_ = (b);                                                                                 \
-        if (!(fabs(a_ - b_) <= (tol))) fail_msg("%s = %.12g, expected %.12g within %g", #a, a_, b_, (double)(tol)); \
+#define assert_near(a, b, tol)                                                                               \
+    do {                                                                                                     \
+        double a_ = (a), b_ = (b);                                                                           \
+        if (!(fabs(a_ - b_) <= (tol)))                                                                       \
+            fail_msg("%s = %.12g, expected %.12g within %g", #a, a_, b_, (double)(tol));                     \
     } while (0)
 
 /* IOGP Publication 373-7-2, Geomatics Guidance Note 7 part 2 (Coordinate Conversions and
@@ -118,7 +119,8 @@ static void test_against_proj_topocentric(void **state) {
         double lon = (double)(seed % 36000) / 100.0 - 180.0;
         double alt = (double)(seed % 3000) - 500.0;
         char def[256];
-        snprintf(def, sizeof def, "+proj=topocentric +ellps=WGS84 +lat_0=%.17g +lon_0=%.17g +h_0=%.17g", lat, lon, alt);
+        snprintf(def, sizeof def, "+proj=topocentric +ellps=WGS84 +lat_0=%.17g +lon_0=%.17g +h_0=%.17g", lat,
+                 lon, alt);
         PJ *topo = proj_create(ctx, def);
         assert_non_null(topo);
         npsoff_dis_frame *f = frame_at(lat, lon, alt);
@@ -198,7 +200,8 @@ static void test_orientation_round_trip(void **state) {
     unsigned seed = 99;
     for (int o = 0; o < 20; o++) {
         seed = seed * 1103515245u + 12345u;
-        npsoff_dis_frame *f = frame_at((double)(seed % 1790) / 10 - 89.5, (double)(seed % 3600) / 10 - 180, 10);
+        npsoff_dis_frame *f =
+            frame_at((double)(seed % 1790) / 10 - 89.5, (double)(seed % 3600) / 10 - 180, 10);
         for (int i = 0; i < 100; i++) {
             double ang[3];
             for (int k = 0; k < 3; k++) {
@@ -261,10 +264,10 @@ static void test_bad_origins(void **state) {
 
 int main(void) {
     const struct CMUnitTest tests[] = {
-        cmocka_unit_test(test_iogp_geocentric),        cmocka_unit_test(test_wgs84_definition),
-        cmocka_unit_test(test_iogp_topocentric),       cmocka_unit_test(test_against_proj_topocentric),
-        cmocka_unit_test(test_euler_worked_cases),     cmocka_unit_test(test_orientation_round_trip),
-        cmocka_unit_test(test_vectors_and_body),       cmocka_unit_test(test_bad_origins),
+        cmocka_unit_test(test_iogp_geocentric),    cmocka_unit_test(test_wgs84_definition),
+        cmocka_unit_test(test_iogp_topocentric),   cmocka_unit_test(test_against_proj_topocentric),
+        cmocka_unit_test(test_euler_worked_cases), cmocka_unit_test(test_orientation_round_trip),
+        cmocka_unit_test(test_vectors_and_body),   cmocka_unit_test(test_bad_origins),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }

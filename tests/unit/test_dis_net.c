@@ -56,7 +56,7 @@ static void test_table_filters(void **state) {
     size_t n = encode(&es, b);
     assert_int_equal(npsoff_dis_table_receive(t, b, n, 10, NULL, NULL), NPSOFF_DIS_OK);
     assert_int_equal(npsoff_dis_table_receive(t, b, n, 10.1, NULL, NULL), NPSOFF_DIS_OK); /* duplicate */
-    es = pdu(1, 1, 1, 9.5);                                                              /* reordered */
+    es = pdu(1, 1, 1, 9.5);                                                               /* reordered */
     n = encode(&es, b);
     assert_int_equal(npsoff_dis_table_receive(t, b, n, 10.2, NULL, NULL), NPSOFF_DIS_OK);
     es = pdu(1, 1, 1, 11);
@@ -139,7 +139,8 @@ static void test_table_timeout_and_churn(void **state) {
         es = pdu(2, 3, e, now);
         n = encode(&es, b);
         npsoff_dis_table_receive(t, b, n, now, NULL, NULL);
-        if (npsoff_dis_table_count(t) <= 1000 && npsoff_dis_table_find(t, es.id)) present[e - 1] = true, when[e - 1] = now;
+        if (npsoff_dis_table_count(t) <= 1000 && npsoff_dis_table_find(t, es.id))
+            present[e - 1] = true, when[e - 1] = now;
         if (round % 500 == 0) {
             npsoff_dis_table_expire(t, now, NULL, NULL);
             for (int k = 0; k < 3000; k++)
@@ -148,7 +149,8 @@ static void test_table_timeout_and_churn(void **state) {
     }
     size_t live = 0;
     for (int k = 0; k < 3000; k++) {
-        const npsoff_dis_remote *r = npsoff_dis_table_find(t, (npsoff_dis_entity_id){2, 3, (uint16_t)(k + 1)});
+        const npsoff_dis_remote *r =
+            npsoff_dis_table_find(t, (npsoff_dis_entity_id){2, 3, (uint16_t)(k + 1)});
         assert_true((r != NULL) == present[k]);
         live += present[k];
     }
@@ -203,7 +205,8 @@ static void test_ghosts(void **state) {
     assert_int_equal(npsoff_dis_ghosts_sync(t, env, f, 1.0, NULL, 0), NPSOFF_OK);
     npsoff_object_state s;
     assert_int_equal(npsoff_object_get_state(env, id, &s), NPSOFF_OK);
-    assert_true(fabs(s.position[0] - 100) < 1e-3 && fabs(s.position[1] - 50) < 1e-3 && fabs(s.position[2] - 20) < 1e-3);
+    assert_true(fabs(s.position[0] - 100) < 1e-3 && fabs(s.position[1] - 50) < 1e-3 &&
+                fabs(s.position[2] - 20) < 1e-3);
     assert_true(fabs(s.linear_velocity[2] - 20) < 1e-4);
     double got[3];
     npsoff_euler_from_quat(s.orientation, got);
@@ -332,17 +335,20 @@ static void test_unicast(void **state) {
     /* Addresses. */
     char buf[64], msg[128];
     npsoff_dis_socket_def d = npsoff_dis_socket_default_def();
-    assert_int_equal(npsoff_dis_parse_address("239.1.2.3:3001", buf, sizeof buf, &d, msg, sizeof msg), NPSOFF_OK);
+    assert_int_equal(npsoff_dis_parse_address("239.1.2.3:3001", buf, sizeof buf, &d, msg, sizeof msg),
+                     NPSOFF_OK);
     assert_string_equal(d.address, "239.1.2.3");
     assert_int_equal(d.port, 3001);
     assert_int_equal(npsoff_dis_parse_address("10.0.0.1", buf, sizeof buf, &d, msg, sizeof msg), NPSOFF_OK);
     assert_int_equal(d.port, 3000);
-    assert_int_equal(npsoff_dis_parse_address("10.0.0:3000", buf, sizeof buf, &d, msg, sizeof msg), NPSOFF_ERR_ARGUMENT);
+    assert_int_equal(npsoff_dis_parse_address("10.0.0:3000", buf, sizeof buf, &d, msg, sizeof msg),
+                     NPSOFF_ERR_ARGUMENT);
     assert_non_null(strstr(msg, "not an IPv4 address"));
     assert_int_equal(npsoff_dis_parse_address("10.0.0.1:70000", buf, sizeof buf, &d, msg, sizeof msg),
                      NPSOFF_ERR_ARGUMENT);
     assert_non_null(strstr(msg, "1 to 65535"));
-    assert_int_equal(npsoff_dis_parse_address("10.0.0.1:", buf, sizeof buf, &d, msg, sizeof msg), NPSOFF_ERR_ARGUMENT);
+    assert_int_equal(npsoff_dis_parse_address("10.0.0.1:", buf, sizeof buf, &d, msg, sizeof msg),
+                     NPSOFF_ERR_ARGUMENT);
 }
 
 static void test_multicast(void **state) {
@@ -491,7 +497,8 @@ static void test_sessions(void **state) {
     for (int k = 0; k < 3; k++)
         if (!(fabs(pa[k] - pb[k]) < 0.01)) fail_msg("axis %d: %.9g published, %.9g heard", k, pa[k], pb[k]);
     /* (The velocity travels as float32: 1e-5 m/s of rounding, 3e-5 m after 3 s.) */
-    if (!(fabs(pb[0] - 450) < 0.01 && fabs(pb[1] - 1000) < 1e-4)) fail_msg("heard at %.9g %.9g %.9g", pb[0], pb[1], pb[2]);
+    if (!(fabs(pb[0] - 450) < 0.01 && fabs(pb[1] - 1000) < 1e-4))
+        fail_msg("heard at %.9g %.9g %.9g", pb[0], pb[1], pb[2]);
     npsoff_dis_counts c;
     npsoff_dis_table_counts(npsoff_dis_session_table(b), &c);
     assert_int_equal(c.accepted, 1);
@@ -502,7 +509,8 @@ static void test_sessions(void **state) {
     local.position[1] = 1000;
     assert_int_equal(npsoff_env_add_object(eb, &local, NULL), NPSOFF_OK);
     double where[3] = {460, 1000, 0};
-    assert_int_equal(npsoff_dis_session_send_detonation(a, t, where, npsoff_dis_blast_magnitude(5)), NPSOFF_OK);
+    assert_int_equal(npsoff_dis_session_send_detonation(a, t, where, npsoff_dis_blast_magnitude(5)),
+                     NPSOFF_OK);
     struct pollfd p = {npsoff_dis_socket_fd(npsoff_dis_session_socket(b)), POLLIN, 0};
     poll(&p, 1, 1000);
     assert_int_equal(npsoff_dis_session_poll(b, eb, t, NULL, NULL, &rb), NPSOFF_OK);
@@ -522,11 +530,11 @@ static void test_sessions(void **state) {
 int main(void) {
     disnet_init();
     const struct CMUnitTest tests[] = {
-        cmocka_unit_test(test_table_filters),  cmocka_unit_test(test_table_timeout_and_churn),
-        cmocka_unit_test(test_ghosts),         cmocka_unit_test(test_detonation_rule),
-        cmocka_unit_test(test_unicast),        cmocka_unit_test(test_multicast),
-        cmocka_unit_test(test_broadcast),      cmocka_unit_test(test_socket_errors),
-        cmocka_unit_test(test_gate),           cmocka_unit_test(test_sessions),
+        cmocka_unit_test(test_table_filters), cmocka_unit_test(test_table_timeout_and_churn),
+        cmocka_unit_test(test_ghosts),        cmocka_unit_test(test_detonation_rule),
+        cmocka_unit_test(test_unicast),       cmocka_unit_test(test_multicast),
+        cmocka_unit_test(test_broadcast),     cmocka_unit_test(test_socket_errors),
+        cmocka_unit_test(test_gate),          cmocka_unit_test(test_sessions),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }

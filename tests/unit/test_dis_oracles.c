@@ -35,9 +35,9 @@ static npsoff_dis_entity_state make_pdu(int i) {
     es.id = (npsoff_dis_entity_id){(uint16_t)(1 + rnd() % 65000), (uint16_t)(1 + rnd() % 65000),
                                    (uint16_t)(1 + rnd() % 65000)};
     es.force = (uint8_t)(rnd() % 4);
-    es.type = (npsoff_dis_entity_type){(uint8_t)(1 + rnd() % 9), (uint8_t)(rnd() % 6), (uint16_t)(rnd() % 300),
-                                       (uint8_t)(rnd() % 50), (uint8_t)(rnd() % 20), (uint8_t)(rnd() % 10),
-                                       (uint8_t)(rnd() % 5)};
+    es.type = (npsoff_dis_entity_type){
+        (uint8_t)(1 + rnd() % 9), (uint8_t)(rnd() % 6),  (uint16_t)(rnd() % 300), (uint8_t)(rnd() % 50),
+        (uint8_t)(rnd() % 20),    (uint8_t)(rnd() % 10), (uint8_t)(rnd() % 5)};
     for (int k = 0; k < 3; k++) {
         es.velocity[k] = (float)(unit() * 600 - 300);
         es.location[k] = unit() * 1.3e7 - 6.5e6;
@@ -85,7 +85,8 @@ static size_t encode_es(const npsoff_dis_entity_state *es, uint8_t *b) {
 /* ---- a pcap of the PDUs: Ethernet, IPv4 and UDP to port 3000 ---- */
 
 static void le32(FILE *f, uint32_t v) {
-    unsigned char b[4] = {(unsigned char)v, (unsigned char)(v >> 8), (unsigned char)(v >> 16), (unsigned char)(v >> 24)};
+    unsigned char b[4] = {(unsigned char)v, (unsigned char)(v >> 8), (unsigned char)(v >> 16),
+                          (unsigned char)(v >> 24)};
     fwrite(b, 1, 4, f);
 }
 
@@ -180,23 +181,25 @@ static void test_tshark(void **state) {
     npsoff_dis_detonation det[4];
     for (int i = 0; i < 4; i++) {
         det[i] = make_detonation(i);
-        assert_int_equal(npsoff_dis_encode_detonation(&det[i], pdus[NPDU + i], NPSOFF_DIS_MAX_PDU, &sizes[NPDU + i]),
-                         NPSOFF_OK);
+        assert_int_equal(
+            npsoff_dis_encode_detonation(&det[i], pdus[NPDU + i], NPSOFF_DIS_MAX_PDU, &sizes[NPDU + i]),
+            NPSOFF_OK);
     }
     write_pcap(at("dis.pcap"), pdus, sizes, NPDU + 4);
     char cmd[8192 + 2048];
     /* HOME in the scratch folder: tshark keeps its profile there and finds nobody else's. */
-    snprintf(cmd, sizeof cmd,
-             "HOME=%s tshark -n -r %s -d udp.port==3000,dis -T fields -E separator=';' -E aggregator='|' "
-             "-e dis.proto_ver -e dis.exer_id -e dis.pdu_type -e dis.pdu_length -e dis.entity_id_site "
-             "-e dis.entity_id_application -e dis.entity_id_entity -e dis.force_id -e dis.entityKind "
-             "-e dis.entityDomain -e dis.country -e dis.subcategory -e dis.specific -e dis.extra "
-             "-e dis.entity_linear_velocity.x -e dis.entity_linear_velocity.y -e dis.entity_linear_velocity.z "
-             "-e dis.entity_location.x -e dis.entity_location.y -e dis.entity_location.z "
-             "-e dis.entity_orientation.psi -e dis.entity_orientation.theta -e dis.entity_orientation.phi "
-             "-e dis.entity_marking -e dis.detonation.location.x -e dis.detonation.location.y "
-             "-e dis.detonation.location.z -e dis.detonation.result -e dis.event_number 2> %s",
-             tcli_scratch, at("dis.pcap"), at("tshark.err"));
+    snprintf(
+        cmd, sizeof cmd,
+        "HOME=%s tshark -n -r %s -d udp.port==3000,dis -T fields -E separator=';' -E aggregator='|' "
+        "-e dis.proto_ver -e dis.exer_id -e dis.pdu_type -e dis.pdu_length -e dis.entity_id_site "
+        "-e dis.entity_id_application -e dis.entity_id_entity -e dis.force_id -e dis.entityKind "
+        "-e dis.entityDomain -e dis.country -e dis.subcategory -e dis.specific -e dis.extra "
+        "-e dis.entity_linear_velocity.x -e dis.entity_linear_velocity.y -e dis.entity_linear_velocity.z "
+        "-e dis.entity_location.x -e dis.entity_location.y -e dis.entity_location.z "
+        "-e dis.entity_orientation.psi -e dis.entity_orientation.theta -e dis.entity_orientation.phi "
+        "-e dis.entity_marking -e dis.detonation.location.x -e dis.detonation.location.y "
+        "-e dis.detonation.location.z -e dis.detonation.result -e dis.event_number 2> %s",
+        tcli_scratch, at("dis.pcap"), at("tshark.err"));
     char *out = run_capture(cmd);
     char *line = out, *next;
     int row = 0;
@@ -301,18 +304,42 @@ static void test_open_dis_decodes_ours(void **state) {
             const npsoff_dis_entity_state *e = &es[row];
             assert_int_equal(nt, 33);
             assert_string_equal(tok[0], "es");
-            const double want[] = {e->id.site,           e->id.application,      e->id.entity,          e->force,
-                                   e->type.kind,         e->type.domain,         e->type.country,       e->type.category,
-                                   e->type.subcategory,  e->type.specific,       e->type.extra,         e->velocity[0],
-                                   e->velocity[1],       e->velocity[2],         e->location[0],        e->location[1],
-                                   e->location[2],       e->orientation[0],      e->orientation[1],     e->orientation[2],
-                                   e->appearance,        e->dr_algorithm,        e->dr_acceleration[0], e->dr_acceleration[1],
-                                   e->dr_acceleration[2], e->dr_angular_velocity[0], e->dr_angular_velocity[1],
-                                   e->dr_angular_velocity[2], e->capabilities, e->header.exercise, e->header.timestamp};
+            const double want[] = {e->id.site,
+                                   e->id.application,
+                                   e->id.entity,
+                                   e->force,
+                                   e->type.kind,
+                                   e->type.domain,
+                                   e->type.country,
+                                   e->type.category,
+                                   e->type.subcategory,
+                                   e->type.specific,
+                                   e->type.extra,
+                                   e->velocity[0],
+                                   e->velocity[1],
+                                   e->velocity[2],
+                                   e->location[0],
+                                   e->location[1],
+                                   e->location[2],
+                                   e->orientation[0],
+                                   e->orientation[1],
+                                   e->orientation[2],
+                                   e->appearance,
+                                   e->dr_algorithm,
+                                   e->dr_acceleration[0],
+                                   e->dr_acceleration[1],
+                                   e->dr_acceleration[2],
+                                   e->dr_angular_velocity[0],
+                                   e->dr_angular_velocity[1],
+                                   e->dr_angular_velocity[2],
+                                   e->capabilities,
+                                   e->header.exercise,
+                                   e->header.timestamp};
             /* Bit for bit: JavaScript prints the shortest text of each double. */
             for (int k = 0; k < 31; k++)
                 if (strtod(tok[1 + k], NULL) != want[k])
-                    fail_msg("PDU %d field %d: open-dis says %s, we sent %.17g", row, k + 1, tok[1 + k], want[k]);
+                    fail_msg("PDU %d field %d: open-dis says %s, we sent %.17g", row, k + 1, tok[1 + k],
+                             want[k]);
             char hex[23];
             for (int k = 0; k < 11; k++)
                 snprintf(hex + 2 * k, 3, "%02x", (unsigned char)e->marking[k]);
@@ -321,16 +348,31 @@ static void test_open_dis_decodes_ours(void **state) {
             const npsoff_dis_detonation *d = &det[row - NPDU];
             assert_int_equal(nt, 25);
             assert_string_equal(tok[0], "det");
-            const double want[] = {d->firing.site,  d->firing.application, d->firing.entity, d->munition.site,
-                                   d->munition.application, d->munition.entity, d->event.site, d->event.application,
-                                   d->event.number, d->location[0], d->location[1], d->location[2],
-                                   d->descriptor_type.kind, d->descriptor_type.domain, d->descriptor_type.country,
-                                   d->descriptor_type.category, d->descriptor_type.subcategory,
-                                   d->descriptor_type.specific, d->descriptor_type.extra, d->result, d->header.status};
+            const double want[] = {d->firing.site,
+                                   d->firing.application,
+                                   d->firing.entity,
+                                   d->munition.site,
+                                   d->munition.application,
+                                   d->munition.entity,
+                                   d->event.site,
+                                   d->event.application,
+                                   d->event.number,
+                                   d->location[0],
+                                   d->location[1],
+                                   d->location[2],
+                                   d->descriptor_type.kind,
+                                   d->descriptor_type.domain,
+                                   d->descriptor_type.country,
+                                   d->descriptor_type.category,
+                                   d->descriptor_type.subcategory,
+                                   d->descriptor_type.specific,
+                                   d->descriptor_type.extra,
+                                   d->result,
+                                   d->header.status};
             for (int k = 0; k < 21; k++)
                 if (strtod(tok[1 + k], NULL) != want[k])
-                    fail_msg("detonation %d field %d: open-dis says %s, we sent %.17g", row - NPDU, k + 1, tok[1 + k],
-                             want[k]);
+                    fail_msg("detonation %d field %d: open-dis says %s, we sent %.17g", row - NPDU, k + 1,
+                             tok[1 + k], want[k]);
             /* open-dis reads every descriptor as a munition's: the quantity field of one. */
             if (!(d->header.status & 0x30)) assert_int_equal(atoi(tok[22]), d->quantity);
         }
@@ -349,9 +391,9 @@ static void test_we_decode_open_dis(void **state) {
     for (int i = 0; i < NPDU; i++) {
         es[i] = make_pdu(i);
         const npsoff_dis_entity_state *e = &es[i];
-        fprintf(f, "es %u %u %u %u %u %u %u %u %u %u %u", e->id.site, e->id.application, e->id.entity, e->force,
-                e->type.kind, e->type.domain, e->type.country, e->type.category, e->type.subcategory, e->type.specific,
-                e->type.extra);
+        fprintf(f, "es %u %u %u %u %u %u %u %u %u %u %u", e->id.site, e->id.application, e->id.entity,
+                e->force, e->type.kind, e->type.domain, e->type.country, e->type.category,
+                e->type.subcategory, e->type.specific, e->type.extra);
         for (int k = 0; k < 3; k++)
             fprintf(f, " %.9g", e->velocity[k]);
         for (int k = 0; k < 3; k++)
@@ -369,10 +411,10 @@ static void test_we_decode_open_dis(void **state) {
         fputc('\n', f);
     }
     npsoff_dis_detonation d = make_detonation(0);
-    fprintf(f, "det %u %u %u %u %u %u %u %u %u %.17g %.17g %.17g 2 9 225 2 1 0 0 %u 0 %u %u %u\n", d.firing.site,
-            d.firing.application, d.firing.entity, d.munition.site, d.munition.application, d.munition.entity,
-            d.event.site, d.event.application, d.event.number, d.location[0], d.location[1], d.location[2], d.result,
-            d.quantity, d.header.exercise, d.header.timestamp);
+    fprintf(f, "det %u %u %u %u %u %u %u %u %u %.17g %.17g %.17g 2 9 225 2 1 0 0 %u 0 %u %u %u\n",
+            d.firing.site, d.firing.application, d.firing.entity, d.munition.site, d.munition.application,
+            d.munition.entity, d.event.site, d.event.application, d.event.number, d.location[0],
+            d.location[1], d.location[2], d.result, d.quantity, d.header.exercise, d.header.timestamp);
     assert_int_equal(fclose(f), 0);
     char cmd[1024];
     snprintf(cmd, sizeof cmd, "node tests/dis_open_dis.js encode < %s", at("fields.txt"));
@@ -403,7 +445,8 @@ static void test_we_decode_open_dis(void **state) {
             assert_int_equal(got.appearance, e->appearance);
             assert_int_equal(got.dr_algorithm, e->dr_algorithm);
             assert_memory_equal(got.dr_acceleration, e->dr_acceleration, sizeof e->dr_acceleration);
-            assert_memory_equal(got.dr_angular_velocity, e->dr_angular_velocity, sizeof e->dr_angular_velocity);
+            assert_memory_equal(got.dr_angular_velocity, e->dr_angular_velocity,
+                                sizeof e->dr_angular_velocity);
             assert_int_equal(got.capabilities, e->capabilities);
             assert_int_equal(got.header.exercise, e->header.exercise);
             assert_int_equal(got.header.timestamp, e->header.timestamp);
@@ -432,7 +475,8 @@ int main(int argc, char **argv) {
     tcli_init(argv[0], "offc-dis-oracles");
     const struct CMUnitTest tests[] = {
         cmocka_unit_test_setup_teardown(test_tshark, tcli_scratch_setup, tcli_scratch_teardown),
-        cmocka_unit_test_setup_teardown(test_open_dis_decodes_ours, tcli_scratch_setup, tcli_scratch_teardown),
+        cmocka_unit_test_setup_teardown(test_open_dis_decodes_ours, tcli_scratch_setup,
+                                        tcli_scratch_teardown),
         cmocka_unit_test_setup_teardown(test_we_decode_open_dis, tcli_scratch_setup, tcli_scratch_teardown),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);

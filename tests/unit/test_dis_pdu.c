@@ -106,7 +106,9 @@ static uint64_t rnd(void) {
 static uint16_t rnd16(void) { return (uint16_t)(rnd() >> 40); }
 static uint8_t rnd8(void) { return (uint8_t)(rnd() >> 56); }
 static uint16_t rnd_id(void) { return (uint16_t)(1 + rnd() % 65534); }
-static float rndf(void) { return (float)((double)(int64_t)(rnd() >> 11) / 9007199254740992.0 * 2000.0 - 1000.0); }
+static float rndf(void) {
+    return (float)((double)(int64_t)(rnd() >> 11) / 9007199254740992.0 * 2000.0 - 1000.0);
+}
 static double rndd(void) { return (double)(int64_t)(rnd() >> 11) / 1024.0 - 4e12; }
 
 static void random_type(npsoff_dis_entity_type *t) {
@@ -121,7 +123,8 @@ static void test_round_trip_every_field(void **state) {
     for (int trial = 0; trial < 2000; trial++) {
         npsoff_dis_entity_state a;
         memset(&a, 0, sizeof a);
-        a.header = (npsoff_dis_header){(uint8_t)(trial & 1 ? 7 : 6), rnd8(), 1, 1, (uint32_t)rnd(), 0, rnd8(), rnd8()};
+        a.header = (npsoff_dis_header){
+            (uint8_t)(trial & 1 ? 7 : 6), rnd8(), 1, 1, (uint32_t)rnd(), 0, rnd8(), rnd8()};
         a.id = (npsoff_dis_entity_id){rnd_id(), rnd_id(), rnd_id()};
         a.force = rnd8();
         a.nvp = (uint8_t)(trial % 5 == 0 ? rnd8() : 0);
@@ -370,25 +373,28 @@ static void test_timestamps(void **state) {
     assert_int_equal(npsoff_dis_timestamp(0, false), 0u);
     assert_int_equal(npsoff_dis_timestamp(0, true), 1u);
     assert_int_equal(npsoff_dis_timestamp(1800, false), 0x80000000u);
-    assert_int_equal(npsoff_dis_timestamp(3600, false), 0u);    /* the hour wraps */
+    assert_int_equal(npsoff_dis_timestamp(3600, false), 0u); /* the hour wraps */
     assert_int_equal(npsoff_dis_timestamp(5400, true), 0x80000001u);
     assert_int_equal(npsoff_dis_timestamp(-1, false), npsoff_dis_timestamp(3599, false));
     /* One unit is 3600 / 2^31 s, about 1.68 us. */
     double unit = 3600.0 / 2147483648.0;
-    assert_true(fabs(npsoff_dis_timestamp_seconds(npsoff_dis_timestamp(1234.5678, false)) - 1234.5678) <= unit);
-    assert_true(fabs(npsoff_dis_timestamp_diff(npsoff_dis_timestamp(3599, true), npsoff_dis_timestamp(1, true)) - 2) <
-                2 * unit);
-    assert_true(fabs(npsoff_dis_timestamp_diff(npsoff_dis_timestamp(1, true), npsoff_dis_timestamp(3599, true)) + 2) <
-                2 * unit);
+    assert_true(fabs(npsoff_dis_timestamp_seconds(npsoff_dis_timestamp(1234.5678, false)) - 1234.5678) <=
+                unit);
+    assert_true(
+        fabs(npsoff_dis_timestamp_diff(npsoff_dis_timestamp(3599, true), npsoff_dis_timestamp(1, true)) - 2) <
+        2 * unit);
+    assert_true(
+        fabs(npsoff_dis_timestamp_diff(npsoff_dis_timestamp(1, true), npsoff_dis_timestamp(3599, true)) + 2) <
+        2 * unit);
     assert_true(npsoff_dis_timestamp_diff(5, 5) == 0);
 }
 
 int main(void) {
     const struct CMUnitTest tests[] = {
-        cmocka_unit_test(test_known_vector),   cmocka_unit_test(test_round_trip_every_field),
-        cmocka_unit_test(test_rejections),     cmocka_unit_test(test_bundles),
-        cmocka_unit_test(test_detonation),     cmocka_unit_test(test_encode_arguments),
-        cmocka_unit_test(test_marking),        cmocka_unit_test(test_timestamps),
+        cmocka_unit_test(test_known_vector), cmocka_unit_test(test_round_trip_every_field),
+        cmocka_unit_test(test_rejections),   cmocka_unit_test(test_bundles),
+        cmocka_unit_test(test_detonation),   cmocka_unit_test(test_encode_arguments),
+        cmocka_unit_test(test_marking),      cmocka_unit_test(test_timestamps),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }
