@@ -48,7 +48,8 @@ ZLIB_LIBS := $(shell pkg-config --libs zlib 2>/dev/null || echo -lz)
 LDLIBS   += $(ZLIB_LIBS) -lm -pthread
 
 # ---- sources ----
-COMMON_SRC   := common/alloc.c common/arena.c common/diag.c common/ir.c common/crc32.c common/normal.c common/defaults.c
+COMMON_SRC   := common/alloc.c common/arena.c common/diag.c common/ir.c common/crc32.c common/normal.c common/defaults.c \
+                common/inertia.c
 GRAMMAR_SRC  := grammar/lang.c grammar/parse.c grammar/shape.c
 COMPILER_SRC := $(filter-out compiler/driver/%,$(wildcard compiler/*.c))
 FORMATS_SRC  := $(wildcard formats/*.c)
@@ -67,6 +68,7 @@ RTLIB      := $(BUILD)/libnpsoffrt.a
 NET_OBJ    := $(patsubst %.c,$(BUILD)/obj/%.o,$(NET_SRC))
 DISLIB     := $(BUILD)/libnpsoffdis.a
 OFFC       := $(BUILD)/offc
+MOVERLIB   := $(BUILD)/libmover.a
 # PROJ (Debian libproj-dev) does the DIS library's geodesy: geodetic <-> geocentric.
 PROJ_CFLAGS := $(shell pkg-config --cflags proj 2>/dev/null)
 PROJ_LIBS   := $(shell pkg-config --libs proj 2>/dev/null || echo -lproj)
@@ -77,7 +79,7 @@ GOLDEN_BIN := $(BUILD)/tests/golden
 
 .PHONY: all demo check test unit golden golden-update asan fuzz fuzz-smoke bench deps \
         install uninstall clean docs-check docs-outputs docs-outputs-update valgrind runtime-check \
-        runtime-demo net-check fuzz-dis
+        runtime-demo browser-test mover-bench mover-fuzz-smoke mover-fuzz net-check fuzz-dis
 
 all: deps $(OFFC)
 
@@ -136,8 +138,84 @@ $(DISLIB): $(NET_OBJ)
 	@rm -f $@
 	ar rcs $@ $^
 
-$(OFFC): $(DRIVER_OBJ) $(LIB) $(DISLIB) $(RTLIB)
-	$(CC) $(LDFLAGS) -o $@ $(DRIVER_OBJ) $(LIB) $(DISLIB) $(RTLIB) $(UDUNITS_LIBS) $(PROJ_LIBS) $(LDLIBS)
+$(OFFC): $(DRIVER_OBJ) $(MOVERLIB) $(LIB) $(DISLIB) $(RTLIB)
+	$(CC) $(LDFLAGS) -o $@ $(DRIVER_OBJ) $(MOVERLIB) $(LIB) $(DISLIB) $(RTLIB) $(MOVER_LIBS) $(UDUNITS_LIBS) \
+	  $(PROJ_LIBS) $(LDLIBS)
+
+# ---- the Mover Tool (mover/, docs/mover.md) ----
+# The server is a library of its own, libmover.a, that offc links.  It sees only the public
+# headers (include/npsoff/) and its own: the compiler and runtime through their APIs.  Its page
+# (mover/web/ and the locked npm packages) is embedded gzip-compressed by a small build tool.
+MOVER_SRC      := $(wildcard mover/*.c)
+MOVER_OBJ      := $(patsubst %.c,$(BUILD)/obj/%.o,$(MOVER_SRC)) $(BUILD)/obj/mover/assets.o
+LWS_CFLAGS      = $(shell pkg-config --cflags libwebsockets 2>/dev/null)
+LWS_LIBS        = $(shell pkg-config --libs libwebsockets 2>/dev/null || echo -lwebsockets)
+JANSSON_CFLAGS  = $(shell pkg-config --cflags jansson 2>/dev/null)
+JANSSON_LIBS    = $(shell pkg-config --libs jansson 2>/dev/null || echo -ljansson)
+MOVER_LIBS      = $(LWS_LIBS) $(JANSSON_LIBS)
+MOVER_INCLUDES  = -Iinclude -Imover $(LWS_CFLAGS) $(JANSSON_CFLAGS)
+MOVER_WEB      := $(sort $(wildcard mover/web/*.html mover/web/*.js mover/web/*.css))
+NPM_STAMP      := node_modules/.offc-npm-stamp
+# The npm files the page uses: URL path = file.
+MOVER_VENDOR   := /vendor/three.module.js=node_modules/three/build/three.module.js \
+                  /vendor/three.core.js=node_modules/three/build/three.core.js \
+                  /vendor/addons/controls/OrbitControls.js=node_modules/three/examples/jsm/controls/OrbitControls.js \
+                  /vendor/addons/controls/TransformControls.js=node_modules/three/examples/jsm/controls/TransformControls.js \
+                  /vendor/lil-gui.esm.js=node_modules/lil-gui/dist/lil-gui.esm.js
+
+# npm ci from the committed lockfile, when node_modules is missing or older than the lock.
+# Nothing downloads a browser: playwright-core has none, and the tests use Debian's chromium.
+$(NPM_STAMP): package-lock.json package.json
+	PLAYWRIGHT_SKIP_BROWSER_DOWNLOAD=1 npm ci --no-audit --no-fund --loglevel=error
+	@touch $@
+
+$(BUILD)/obj/mover/%.o: mover/%.c
+	@mkdir -p $(dir $@)
+	$(CC) $(CSTD) $(OPT) $(MOVER_INCLUDES) $(CFLAGS) $(WARN) -MMD -MP -c $< -o $@
+
+$(BUILD)/mover/embed: mover/tools/embed.c
+	@mkdir -p $(dir $@)
+	$(CC) $(CSTD) -O2 $(WARN) -o $@ $< $(ZLIB_LIBS)
+
+$(BUILD)/mover/assets.c: $(BUILD)/mover/embed $(MOVER_WEB) $(NPM_STAMP)
+	$(BUILD)/mover/embed $@ $(foreach f,$(MOVER_WEB),/$(notdir $(f))=$(f)) $(MOVER_VENDOR)
+
+$(BUILD)/obj/mover/assets.o: $(BUILD)/mover/assets.c mover/assets.h
+	@mkdir -p $(dir $@)
+	$(CC) $(CSTD) -O0 -Imover $(CFLAGS) -c $< -o $@
+
+$(MOVERLIB): $(MOVER_OBJ)
+	@rm -f $@
+	ar rcs $@ $^
+
+# The command is thin: it includes mover.h and nothing else of the tool.
+$(BUILD)/obj/compiler/driver/cmd_mover.o: compiler/driver/cmd_mover.c mover/mover.h
+	@mkdir -p $(dir $@)
+	$(CC) $(ALL_CFLAGS) -Imover $(WARN) -MMD -MP -c $< -o $@
+
+# The Mover Tool's tests link its library too (tests/unit/test_mover_*.c).
+MOVER_TEST_BIN := $(patsubst tests/unit/%.c,$(BUILD)/tests/%,$(wildcard tests/unit/test_mover*.c))
+$(MOVER_TEST_BIN): $(BUILD)/tests/%: tests/unit/%.c $(MOVERLIB) $(LIB) $(RTLIB) tests/unit/testutil.h tests/unit/mover_client.h
+	@mkdir -p $(dir $@)
+	$(CC) $(ALL_CFLAGS) $(MOVER_INCLUDES) $(WARN) -Itests/unit $(LDFLAGS) -o $@ $< $(MOVERLIB) $(LIB) $(RTLIB) \
+	  $(MOVER_LIBS) $(UDUNITS_LIBS) $(CMOCKA_LIBS) $(LDLIBS)
+$(BUILD)/tests/test_mover_server: $(OFFC)
+
+# The browser test: Debian's chromium driven by playwright-core (tests/browser/).  Its
+# screenshots are kept in $(BUILD)/browser/.
+BROWSER_OUT := $(BUILD)/browser
+browser-test: deps $(OFFC) $(NPM_STAMP)
+	@mkdir -p $(BROWSER_OUT)
+	OFFC=$(OFFC) OUT=$(BROWSER_OUT) node --test --test-concurrency=1 tests/browser/
+
+# The Mover Tool's benchmark: first frame in headless chromium, bytes per polygon, recompile.
+mover-bench: deps $(OFFC) $(NPM_STAMP) $(BUILD)/bench/genobj $(BUILD)/bench/moverbench
+	OFFC=$(OFFC) GENOBJ=$(BUILD)/bench/genobj MOVERBENCH=$(BUILD)/bench/moverbench OUT=$(BUILD)/bench \
+	  node bench/mover_bench.mjs
+
+$(BUILD)/bench/moverbench: bench/moverbench.c $(MOVERLIB) $(LIB) $(RTLIB)
+	@mkdir -p $(dir $@)
+	$(CC) $(ALL_CFLAGS) $(MOVER_INCLUDES) $(WARN) -o $@ $< $(MOVERLIB) $(LIB) $(RTLIB) $(MOVER_LIBS) $(UDUNITS_LIBS) $(LDLIBS)
 
 # ---- tests ----
 CMOCKA_LIBS := $(shell pkg-config --libs cmocka 2>/dev/null || echo -lcmocka)
@@ -158,6 +236,7 @@ $(BUILD)/tests/test_normalise: $(OFFC)
 $(BUILD)/tests/test_roundtrip: $(OFFC)
 $(BUILD)/tests/test_sim: $(OFFC)
 $(BUILD)/tests/test_drive: $(OFFC)
+$(BUILD)/tests/test_refusals: $(OFFC)
 $(BUILD)/tests/test_stages: $(OFFC)
 $(BUILD)/tests/test_commands: $(OFFC)
 $(BUILD)/tests/test_io: $(OFFC)
@@ -166,12 +245,6 @@ $(BUILD)/tests/test_dis_cli: $(OFFC)
 $(GOLDEN_BIN): tests/golden/golden.c tests/unit/testutil.h
 	@mkdir -p $(dir $@)
 	$(CC) $(ALL_CFLAGS) $(WARN) -Itests/unit $(LDFLAGS) -o $@ $< $(CMOCKA_LIBS) $(LDLIBS)
-
-# The locked npm packages (package.json, package-lock.json): open-dis, an oracle of the DIS tests.
-NPM_STAMP := node_modules/.offc-npm-stamp
-$(NPM_STAMP): package-lock.json package.json
-	npm ci --no-audit --no-fund --loglevel=error
-	@touch $@
 
 unit: deps $(UNIT_BIN) $(NPM_STAMP)
 	@set -e; for t in $(UNIT_BIN); do echo "== $$t"; $$t; done
@@ -291,6 +364,27 @@ fuzz-dis: deps $(FUZZ_DIR)/fuzz_dis $(SEEDS_DIS).stamp
 	@mkdir -p $(FUZZ_DIR)/corpus-dis
 	$(FUZZ_DIR)/fuzz_dis -max_total_time=$(FUZZ_SECONDS) -max_len=8192 -timeout=10 -rss_limit_mb=2048 \
 	  -print_final_stats=1 $(FUZZ_DIR)/corpus-dis $(SEEDS_DIS)
+	$(MAKE) --no-print-directory mover-fuzz
+
+# The Mover Tool's message handler (mover/handler.c) as a libFuzzer target, against the jet.
+# A block of its own: a short run in mover-fuzz-smoke (make check), a long one in mover-fuzz.
+FUZZ_MOVER_SRC := tests/fuzz/fuzz_mover.c mover/doc.c mover/doc_json.c mover/geometry.c mover/handler.c \
+                  mover/textures.c $(COMMON_SRC) $(GRAMMAR_SRC) $(COMPILER_SRC) $(FORMATS_SRC) $(RUNTIME_SRC)
+$(FUZZ_DIR)/fuzz_mover: $(FUZZ_MOVER_SRC) $(FUZZ_DIR)/fuzz_parse $(wildcard mover/*.h)
+	$(FUZZ_CC) $(FUZZ_CFLAGS) -Imover $(JANSSON_CFLAGS) -o $@ $(FUZZ_MOVER_SRC) $(FUZZ_DIR)/gen/parser.c \
+	  $(FUZZ_DIR)/gen/lexer.c $(JANSSON_LIBS) $(UDUNITS_LIBS) $(ZLIB_LIBS) -lm -pthread
+
+mover-fuzz-smoke: deps $(FUZZ_DIR)/fuzz_mover
+	@mkdir -p $(FUZZ_DIR)/corpus-mover
+	@rc=0; $(FUZZ_DIR)/fuzz_mover -max_total_time=10 -max_len=8192 -timeout=10 -rss_limit_mb=2048 \
+	  -print_final_stats=1 $(FUZZ_DIR)/corpus-mover tests/fuzz/mover-seeds \
+	  > $(FUZZ_DIR)/smoke-mover.log 2>&1 || rc=$$?; tail -8 $(FUZZ_DIR)/smoke-mover.log; \
+	  [ $$rc -eq 0 ] || { echo "mover-fuzz-smoke: the fuzzer failed (exit $$rc); see $(FUZZ_DIR)/smoke-mover.log"; exit 1; }
+
+mover-fuzz: deps $(FUZZ_DIR)/fuzz_mover
+	@mkdir -p $(FUZZ_DIR)/corpus-mover
+	$(FUZZ_DIR)/fuzz_mover -max_total_time=$(FUZZ_SECONDS) -max_len=8192 -timeout=10 -rss_limit_mb=2048 \
+	  -print_final_stats=1 $(FUZZ_DIR)/corpus-mover tests/fuzz/mover-seeds
 
 # ---- the two commands of the README ----
 demo: all
@@ -323,7 +417,9 @@ runtime-check: $(RTLIB)
 	@need=$$(comm -23 $(BUILD)/rt-undefined.txt $(BUILD)/rt-defined.txt | \
 	  grep -E '^(npsoff_|offc_|arena_|irb_|units_|grammar_|lang_|check_|ast_|lower_|compute_|ut_|yy|offc)' || true); \
 	if [ -n "$$need" ]; then echo "runtime-check: libnpsoffrt.a needs symbols it does not define:"; echo "$$need"; exit 1; fi
-	@echo "runtime-check: the runtime stands alone"
+	@bare=$$(grep -HnE 'return[[:space:]]+NPSOFF_ERR_' $(filter-out runtime/shatter.c runtime/spring.c runtime/pool.c,$(RUNTIME_SRC)) || true); \
+	if [ -n "$$bare" ]; then echo "runtime-check: a refusal without its detail (use rt_fail, runtime/error.c):"; echo "$$bare"; exit 1; fi
+	@echo "runtime-check: the runtime stands alone, and every refusal says why"
 
 # The paper's integration sample as a program (examples/runtime_demo.c): only include/npsoff/
 # is on its include path, as for any simulator; it fails the build if a call or outcome does.
@@ -356,7 +452,8 @@ net-check: $(DISLIB) $(RTLIB)
 	if [ -n "$$bad" ]; then echo "net-check: libnpsoffdis.a defines symbols without the npsoff_dis_ or dis_ prefix:"; echo "$$bad"; exit 1; fi
 	@echo "net-check: the DIS library uses only the runtime's public API"
 
-check: deps all unit golden docs-check docs-outputs runtime-check net-check runtime-demo asan valgrind fuzz-smoke
+check: deps all unit golden docs-check docs-outputs runtime-check net-check runtime-demo asan valgrind fuzz-smoke \
+       mover-fuzz-smoke browser-test
 	@echo "check: all suites passed"
 
 # ---- benchmarks ----
@@ -411,6 +508,7 @@ bench: deps $(OFFC) $(BENCH_BIN)
 	sh bench/sim_bench.sh $(BUILD)/bench
 	$(BUILD)/bench/deformbench
 	sh bench/dis_bench.sh $(OFFC) $(BUILD)/bench
+	$(MAKE) --no-print-directory mover-bench
 
 # ---- installation ----
 install: all

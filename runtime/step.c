@@ -500,13 +500,35 @@ static void step_part(void *ctx, unsigned part, unsigned nparts) {
     job->frozen[part] = n;
 }
 
+/* The constraint pass over the bounded objects, before the kernels (keeping each one's state)
+ * and after them (applying its bounds to the step it took). */
+typedef struct constrain_job {
+    npsoff_env *env;
+    double dt;
+    bool after;
+} constrain_job;
+
 static void constrain_part(void *ctx, unsigned part, unsigned nparts) {
-    npsoff_env *env = ctx;
+    const constrain_job *job = ctx;
+    npsoff_env *env = job->env;
     size_t lo = cut(0, env->nbounded, part, nparts), hi = cut(0, env->nbounded, part + 1, nparts);
     for (size_t i = lo; i < hi; i++) {
         uint32_t s = env->bounded[i];
-        if (!(env->objects[s].flags & (RT_FROZEN | RT_KINEMATIC))) rt_constrain(env, s);
+        if (env->objects[s].flags & (RT_FROZEN | RT_KINEMATIC)) continue;
+        if (job->after)
+            rt_constrain(env, s, job->dt);
+        else
+            rt_constrain_begin(env, s);
     }
+}
+
+static void constrain_all(npsoff_env *env, double dt, bool after) {
+    if (!env->nbounded) return;
+    constrain_job job = {env, dt, after};
+    if (env->pool && env->nbounded >= RT_PARALLEL_MIN)
+        rt_pool_run(env->pool, constrain_part, &job);
+    else
+        constrain_part(&job, 0, 1);
 }
 
 /* From how many moving objects the step is split between the threads. */
@@ -521,7 +543,9 @@ static size_t parallel_min(const npsoff_env *env) {
 }
 
 npsoff_status npsoff_env_step(npsoff_env *env, double dt) {
-    if (!env || !isfinite(dt) || !(dt > 0)) return NPSOFF_ERR_ARGUMENT;
+    if (!env) return rt_null("the environment");
+    if (!isfinite(dt) || !(dt > 0))
+        return rt_fail(NPSOFF_ERR_ARGUMENT, "dt %g s: must be positive and finite", dt);
     if (env->paused) return NPSOFF_OK;
     rt_prepare(env);
     if (env->deform_armed) {
@@ -530,6 +554,7 @@ npsoff_status npsoff_env_step(npsoff_env *env, double dt) {
         if (st != NPSOFF_OK) return st;
         rt_prepare(env);
     }
+    constrain_all(env, dt, false);
     step_job job;
     memset(&job, 0, sizeof job);
     job.env = env;
@@ -560,34 +585,37 @@ npsoff_status npsoff_env_step(npsoff_env *env, double dt) {
             else
                 i++;
         }
-    if (env->nbounded) {
-        if (env->pool && env->nbounded >= RT_PARALLEL_MIN)
-            rt_pool_run(env->pool, constrain_part, env);
-        else
-            constrain_part(env, 0, 1);
-    }
+    constrain_all(env, dt, true);
     env->steps++;
     env->time += dt;
     if (env->deform) rt_deform_step(env, dt);
     return NPSOFF_OK;
 }
 
+static npsoff_status frozen(const rt_object *o) {
+    return rt_fail(NPSOFF_ERR_FROZEN,
+                   "object '%s' is frozen: its state became non-finite (npsoff_object_unfreeze)",
+                   o->name ? o->name : "");
+}
+
 npsoff_status npsoff_object_step(npsoff_env *env, npsoff_object_id id, double dt) {
     rt_object *o = rt_object_get(env, id);
-    if (!o) return NPSOFF_ERR_STALE;
-    if (!isfinite(dt) || !(dt > 0)) return NPSOFF_ERR_ARGUMENT;
-    if (o->flags & RT_FROZEN) return NPSOFF_ERR_FROZEN;
+    if (!o) return rt_stale("object");
+    if (!isfinite(dt) || !(dt > 0))
+        return rt_fail(NPSOFF_ERR_ARGUMENT, "dt %g s: must be positive and finite", dt);
+    if (o->flags & RT_FROZEN) return frozen(o);
     if (env->paused || (o->flags & RT_KINEMATIC)) return NPSOFF_OK;
     rt_prepare(env);
     uint32_t slot = (uint32_t)(o - env->objects);
     rt_globals none;
     memset(&none, 0, sizeof none);
     size_t d = o->dense;
+    if (o->flags & RT_BOUND_ANY) rt_constrain_begin(env, slot);
     if (advance_range(env, d, d + 1, (o->flags & RT_ASLEEP) ? &none : &env->sums, dt)) {
         rt_place(env, slot);
-        return NPSOFF_ERR_FROZEN;
+        return frozen(o);
     }
-    if (o->flags & RT_BOUND_ANY) rt_constrain(env, slot);
+    if (o->flags & RT_BOUND_ANY) rt_constrain(env, slot, dt);
     return NPSOFF_OK;
 }
 

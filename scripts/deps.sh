@@ -8,9 +8,12 @@ set -eu
 # zlib (the CRC-32 of the binary format, in the writer and the runtime's loader).
 # PROJ (geodesy of the DIS library, libproj-dev; its data package comes with it).
 # Tests: cmocka, valgrind, clang with libFuzzer, tshark (Wireshark's DIS dissector, an oracle of
-# the DIS tests), node and npm (the locked npm package open-dis, the other oracle).  Benchmarks:
-# ODE, the simulation peer (libode-dev).
-PACKAGES="make gcc flex bison libudunits2-dev zlib1g-dev libcmocka-dev pkg-config clang libclang-rt-14-dev valgrind libode-dev libproj-dev tshark nodejs"
+# the DIS tests).  Benchmarks: ODE, the simulation peer (libode-dev).
+# The Mover Tool: libwebsockets (its server), jansson (its JSON); chromium for its browser
+# test; node (and npm) to install the locked npm packages (three, lil-gui, playwright-core, and
+# open-dis, the DIS tests' other oracle).
+PACKAGES="make gcc flex bison libudunits2-dev zlib1g-dev libcmocka-dev pkg-config clang libclang-rt-14-dev valgrind libode-dev
+libwebsockets-dev libjansson-dev chromium nodejs libproj-dev tshark"
 # Debian's nodejs comes without npm (a package of its own); NodeSource's nodejs bundles it.
 command -v npm > /dev/null 2>&1 || PACKAGES="$PACKAGES npm"
 
@@ -20,7 +23,21 @@ for p in $PACKAGES; do
         missing="$missing $p"
     fi
 done
-[ -z "$missing" ] && exit 0
+# The npm packages, exactly as package-lock.json pins them, when node_modules is missing or
+# older than the lockfile (the Makefile's node_modules/.offc-npm-stamp rule does the same).
+npm_packages() {
+    root=$(cd "$(dirname "$0")/.." && pwd)
+    stamp=$root/node_modules/.offc-npm-stamp
+    if [ ! -f "$stamp" ] || [ "$root/package-lock.json" -nt "$stamp" ] || [ "$root/package.json" -nt "$stamp" ]; then
+        echo "deps: npm ci (three, lil-gui, playwright-core, as package-lock.json pins them)"
+        (cd "$root" && PLAYWRIGHT_SKIP_BROWSER_DOWNLOAD=1 npm ci --no-audit --no-fund --loglevel=error) && touch "$stamp"
+    fi
+}
+
+if [ -z "$missing" ]; then
+    npm_packages
+    exit 0
+fi
 
 if [ "$(id -u)" -eq 0 ]; then
     echo "deps: installing:$missing"
@@ -30,6 +47,7 @@ if [ "$(id -u)" -eq 0 ]; then
     apt-get update
     # shellcheck disable=SC2086
     apt-get install -y --no-install-recommends $missing
+    npm_packages
 else
     echo "deps: missing Debian packages:$missing" >&2
     echo "deps: run: sudo apt-get update && sudo apt-get install -y$missing" >&2
