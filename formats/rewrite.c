@@ -255,8 +255,15 @@ static void convert(rewriter *rw, const ast_arg *a, lang_dim dim) {
         fail(rw, NPSOFF_ERR_LIMIT);
         return;
     }
-    char buf[32];
-    size_t n = rewrite_format_number(v, buf);
+    /* A signed number may follow a word with no space ("center+1.5" is 'center' and '+1.5'):
+     * the new spelling, which may lose the sign or gain a '-', would join the word, so it
+     * keeps a space before it. */
+    char buf[33];
+    char c = off > 0 ? rw->text[off - 1] : ' ';
+    bool joins = (c >= 'A' && c <= 'Z') || (c >= 'a' && c <= 'z') || (c >= '0' && c <= '9') || c == '_' ||
+                 c == '.' || c == '-' || c == '+';
+    if (joins) buf[0] = ' ';
+    size_t n = rewrite_format_number(v, buf + joins) + joins;
     add_edit(rw, off, a->len, keep(rw, buf, n), n);
 }
 
@@ -400,8 +407,12 @@ static size_t block_position(const rewriter *rw, bool *comment) {
     *comment = false;
     while (p < rw->len && is_blank(rw->text[p])) p++;
     if (p + 1 >= rw->len || rw->text[p] != '/' || rw->text[p + 1] != '*') return rw->bom;
+    /* The comment ends where the scanner ends it: a slash and a star inside are a nested
+     * opener, one token to the scanner (which warns about it), so that star never starts the
+     * closing star and slash: "src/ * /x" written without its spaces closes nothing. */
     size_t q = p + 2;
-    while (q + 1 < rw->len && !(rw->text[q] == '*' && rw->text[q + 1] == '/')) q++;
+    while (q + 1 < rw->len && !(rw->text[q] == '*' && rw->text[q + 1] == '/'))
+        q += rw->text[q] == '/' && rw->text[q + 1] == '*' ? 2 : 1;
     if (q + 1 >= rw->len) return rw->bom; /* unterminated: the file was refused already */
     q += 2;
     while (q < rw->len && (rw->text[q] == ' ' || rw->text[q] == '\t' || rw->text[q] == '\r')) q++;
