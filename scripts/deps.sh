@@ -6,11 +6,14 @@ set -eu
 
 # Build: flex, bison, a C compiler, UDUNITS-2 (unit words; its data package comes with it),
 # zlib (the CRC-32 of the binary format, in the writer and the runtime's loader).
-# Tests: cmocka, valgrind, clang with libFuzzer.  Benchmarks: ODE, the simulation peer (libode-dev).
+# PROJ (geodesy of the DIS library, libproj-dev; its data package comes with it).
+# Tests: cmocka, valgrind, clang with libFuzzer, tshark (Wireshark's DIS dissector, an oracle of
+# the DIS tests).  Benchmarks: ODE, the simulation peer (libode-dev).
 # The Mover Tool: libwebsockets (its server), jansson (its JSON); chromium for its browser
-# test; node (and npm) to install the locked npm packages (three, lil-gui, playwright-core).
+# test; node (and npm) to install the locked npm packages (three, lil-gui, playwright-core, and
+# open-dis, the DIS tests' other oracle).
 PACKAGES="make gcc flex bison libudunits2-dev zlib1g-dev libcmocka-dev pkg-config clang libclang-rt-14-dev valgrind libode-dev
-libwebsockets-dev libjansson-dev chromium nodejs"
+libwebsockets-dev libjansson-dev chromium nodejs libproj-dev tshark"
 # Debian's nodejs comes without npm (a package of its own); NodeSource's nodejs bundles it.
 command -v npm > /dev/null 2>&1 || PACKAGES="$PACKAGES npm"
 
@@ -39,6 +42,8 @@ fi
 if [ "$(id -u)" -eq 0 ]; then
     echo "deps: installing:$missing"
     export DEBIAN_FRONTEND=noninteractive
+    # wireshark-common (tshark's) asks whether non-root users may capture: no, and never ask.
+    echo "wireshark-common wireshark-common/install-setuid boolean false" | debconf-set-selections
     apt-get update
     # shellcheck disable=SC2086
     apt-get install -y --no-install-recommends $missing
