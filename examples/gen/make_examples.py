@@ -349,6 +349,9 @@ def jet():
                                  min(p[1] for p in m.verts), max(p[1] for p in m.verts),
                                  min(p[2] for p in m.verts), max(p[2] for p in m.verts))),
     ] + bv_lines(m) + [
+        "    /* Its DIS entity type (SISO-REF-010): a platform (1) of the air (2), United States",
+        "       (225), fighter/air defence (1); subcategory, specific and extra unset. */",
+        "    dis_entity_type 1 2 225 1 0 0 0",
         "    /* The pilot's eye, under the canopy. */",
         "    setviewpoint %s" % v3(eye),
         "defend",

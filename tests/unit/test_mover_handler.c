@@ -223,7 +223,12 @@ static void test_edit_undo_redo(void **state) {
     mover_doc *d = app->docs[0];
     mover_replies r = call(app, "{\"type\":\"edit\",\"id\":5,\"doc\":0,\"edits\":[{\"op\":\"set\",\"block\":"
                                 "\"defphysics\",\"field\":\"mass_amount\",\"args\":[17500]}]}");
-    assert_int_equal(r.n, 3); /* reply, doc, source: the geometry did not change */
+    /* reply, doc, source (the geometry did not change), and the drive's state: the edit was an
+     * input to the drive (test_mover_drive.c) */
+    assert_int_equal(r.n, 4);
+    json_t *dm = reply_json(&r, 3);
+    assert_string_equal(type_of(dm), "drive");
+    json_decref(dm);
     json_t *ok = reply_json(&r, 0);
     assert_string_equal(type_of(ok), "reply");
     assert_int_equal(r.items[0].to, MOVER_TO_SENDER);
