@@ -205,6 +205,7 @@ $(MOVER_TEST_BIN): $(BUILD)/tests/%: tests/unit/%.c $(MOVERLIB) $(LIB) $(RTLIB) 
 	$(CC) $(ALL_CFLAGS) $(MOVER_INCLUDES) $(WARN) -Itests/unit $(LDFLAGS) -o $@ $< $(MOVERLIB) $(LIB) $(RTLIB) \
 	  $(MOVER_LIBS) $(UDUNITS_LIBS) $(CMOCKA_LIBS) $(LDLIBS)
 $(BUILD)/tests/test_mover_server: $(OFFC)
+$(BUILD)/tests/test_mover_drive: $(OFFC)
 
 # The browser test: Debian's chromium driven by playwright-core (tests/browser/).  Its
 # screenshots are kept in $(BUILD)/browser/.

@@ -28,6 +28,7 @@
 #include "sim_explode.h"
 #include "sim_globals.h"
 #include "sim_labels.h"
+#include "sim_script.h"
 #include "suggest.h"
 
 /* The help is longer than the 4095 characters C guarantees a literal may be (-Woverlength-
@@ -87,6 +88,14 @@ const char cmd_sim_usage[] =
     "                    shards, those at or above their bend threshold bend, the others are\n"
     "                    pushed; stderr (and the JSON document) says how many of each.\n"
     "                    Repeatable.\n"
+    "  --script=FILE     replay a drive script (docs/drive-script.md): the Mover Tool's record of\n"
+    "                    a test drive, or one written by hand.  Its dt, integrator, gravity and\n"
+    "                    length are the run's (--dt, --integrator, --gravity or --duration that\n"
+    "                    say otherwise are refused); the FILEs are its objects, in its order,\n"
+    "                    each the file the drive began from (its CRC-32); its events (control\n"
+    "                    moves, explosions, edits, velocities set, pushes) are applied at their\n"
+    "                    steps, before each step's sample.  The states are the drive's, bit for\n"
+    "                    bit.  Not with --control or --explode (put them in the script).\n"
     "  --format=FORMAT   csv (default: a header row, then one row per object per sample) or\n"
     "                    json (one document: the run's settings, objects, global forces,\n"
     "                    samples and frozen objects)\n"
@@ -171,7 +180,8 @@ static const char *const option_names[] = {"--duration",
                                            "--dis-interface",
                                            "--dis-threshold",
                                            "--dis-orientation-threshold",
-                                           "--dis-heartbeat"};
+                                           "--dis-heartbeat",
+                                           "--script"};
 static const char *const format_names[] = {"csv", "json"};
 static const char *const color_names[] = {"auto", "always", "never"};
 static const char *const field_names[] = {"magnitude", "origin", "direction", "asleep"};
@@ -213,6 +223,8 @@ typedef struct sim_args {
     uint64_t max_output; /* bytes of samples allowed (--max-output) */
     sim_clock clock;     /* the time of each step, as printed */
     sim_dis_args dis;    /* --dis and its options (sim_dis.c) */
+    const char *script;  /* --script */
+    bool dt_given, duration_given, integrator_given;
 } sim_args;
 
 /* One loaded object: its handle, its name in the output and the file it came from. */
@@ -232,6 +244,7 @@ typedef struct sim_run {
     sim_globals globals; /* which file brought each global force */
     offc_input *inputs;  /* one per file, open while the environment may point into them */
     sim_dis *dis;        /* the DIS session with --dis, else NULL */
+    sim_script script;   /* --script */
 } sim_run;
 
 /* ---- options ---- */
@@ -335,7 +348,68 @@ static int parse_seconds(const char *option, const char *value, double *out) {
     return OFFC_EXIT_OK;
 }
 
-static int parse_args(int argc, char **argv, sim_args *a) {
+/* --script: the script's settings are the run's; an option that says otherwise is refused,
+ * for a replay with other settings is another drive. */
+static int script_settings(sim_args *a, sim_script *sc) {
+    int rc = sim_script_load(sc, a->script);
+    if (rc != OFFC_EXIT_OK) return rc;
+    const npsoff_script *s = &sc->script;
+    if (a->ncontrols || a->nexplodes)
+        return usage("%s", "--control and --explode cannot go with --script: put the control moves and explosions "
+                           "in the script (docs/drive-script.md)");
+    if (a->dt_given && a->dt != s->dt) {
+        fputs("offc: --dt ", stderr);
+        offc_json_number(stderr, a->dt);
+        fputs(" differs from the script's dt ", stderr);
+        offc_json_number(stderr, s->dt);
+        fprintf(stderr, " (%s:%u): a replay takes the script's settings\n", a->script, s->dt_line);
+        fputs("Try 'offc sim --help' for more information.\n", stderr);
+        return OFFC_EXIT_USAGE;
+    }
+    if (a->integrator_given && a->integrator != s->integrator) {
+        fprintf(stderr,
+                "offc: --integrator %s differs from the script's integrator %s (%s:%u): a replay takes the "
+                "script's settings\nTry 'offc sim --help' for more information.\n",
+                npsoff_integrator_name(a->integrator), npsoff_integrator_name(s->integrator), a->script,
+                s->integrator_line ? s->integrator_line : s->dt_line);
+        return OFFC_EXIT_USAGE;
+    }
+    bool script_gravity = s->gravity_mode == NPSOFF_SCRIPT_GRAVITY_VALUE;
+    if (a->has_gravity && (!script_gravity || a->gravity != s->gravity)) {
+        fputs("offc: --gravity ", stderr);
+        offc_json_number(stderr, a->gravity);
+        fputs(" differs from the script's gravity ", stderr);
+        if (script_gravity)
+            offc_json_number(stderr, s->gravity);
+        else
+            fputs("files", stderr);
+        fprintf(stderr, " (%s:%u): a replay takes the script's settings\nTry 'offc sim --help' for more "
+                        "information.\n",
+                a->script, s->gravity_line ? s->gravity_line : s->dt_line);
+        return OFFC_EXIT_USAGE;
+    }
+    sim_clock clock;
+    sim_clock_init(&clock, s->dt);
+    char end[SIM_TIME_CHARS];
+    sim_clock_format(&clock, s->steps, end);
+    double duration = strtod(end, NULL);
+    if (a->duration_given && sim_steps_in(a->duration, s->dt) != (double)s->steps) {
+        fputs("offc: --duration ", stderr);
+        offc_json_number(stderr, a->duration);
+        fprintf(stderr, " s is not the script's %llu steps, %s s (%s:%u): a replay runs the whole drive\nTry "
+                        "'offc sim --help' for more information.\n",
+                (unsigned long long)s->steps, end, a->script, s->steps_line);
+        return OFFC_EXIT_USAGE;
+    }
+    a->dt = s->dt;
+    a->integrator = s->integrator;
+    a->has_gravity = script_gravity;
+    a->gravity = script_gravity ? s->gravity : 0;
+    a->duration = duration;
+    return OFFC_EXIT_OK;
+}
+
+static int parse_args(int argc, char **argv, sim_args *a, sim_script *sc) {
     bool options_done = false;
     memset(a, 0, sizeof *a);
     a->duration = 10.0;
@@ -361,8 +435,10 @@ static int parse_args(int argc, char **argv, sim_args *a) {
             options_done = true;
         } else if ((value = offc_option_value(argc, argv, &i, "--duration")) != NULL) {
             rc = parse_seconds("--duration", value, &a->duration);
+            a->duration_given = true;
         } else if ((value = offc_option_value(argc, argv, &i, "--dt")) != NULL) {
             rc = parse_seconds("--dt", value, &a->dt);
+            a->dt_given = true;
         } else if ((value = offc_option_value(argc, argv, &i, "--every")) != NULL) {
             if (!*value) return usage("%s needs a value", "--every");
             char *end;
@@ -391,6 +467,7 @@ static int parse_args(int argc, char **argv, sim_args *a) {
                 in = (npsoff_integrator)k;
             }
             a->integrator = in;
+            a->integrator_given = true;
         } else if ((value = offc_option_value(argc, argv, &i, "--set")) != NULL) {
             if (!*value) return usage("%s needs FORCE.FIELD=VALUE", "--set");
             rc = parse_set(value, &a->sets[a->nsets]);
@@ -403,6 +480,9 @@ static int parse_args(int argc, char **argv, sim_args *a) {
             if (!*value) return usage("%s needs X,Y,Z,MAGNITUDE", "--explode");
             rc = sim_explode_parse(value, a->nexplodes, &a->explodes[a->nexplodes]);
             if (rc == OFFC_EXIT_OK) a->nexplodes++;
+        } else if ((value = offc_option_value(argc, argv, &i, "--script")) != NULL) {
+            if (!*value) return usage("%s needs a FILE", "--script");
+            a->script = value;
         } else if ((value = offc_option_value(argc, argv, &i, "--format")) != NULL) {
             int f = offc_option_choose("sim", "format", value, format_names, COUNT(format_names));
             if (f < 0) return OFFC_EXIT_USAGE;
@@ -433,6 +513,10 @@ static int parse_args(int argc, char **argv, sim_args *a) {
     if (sim_dis_check(&a->dis) != OFFC_EXIT_OK) return OFFC_EXIT_USAGE;
     if (offc_input_count_stdin(a->files, a->nfiles) > 1)
         return usage("%s", "'-' is given twice, but standard input can be read only once");
+    if (a->script) {
+        int rc = script_settings(a, sc);
+        if (rc != OFFC_EXIT_OK) return rc;
+    }
     if (a->dt > a->duration) {
         fprintf(stderr, "offc: --dt ");
         offc_json_number(stderr, a->dt);
@@ -997,7 +1081,10 @@ static int simulate(sim_run *run) {
         fputs(csv_header, stdout);
     else
         json_head(run);
-    int rc = print_samples(run, 0, true);
+    bool scripted = a->script != NULL;
+    /* A script's events at a step come before that step's sample (docs/drive-script.md). */
+    int rc = scripted ? sim_script_apply(&run->script, 0, &a->clock) : OFFC_EXIT_OK;
+    if (rc == OFFC_EXIT_OK) rc = print_samples(run, 0, true);
     if (rc == OFFC_EXIT_OK) rc = sim_dis_step(run->dis, run->env, 0);
     bool any_frozen = false;
     size_t next_control = 0, next_explode = 0;
@@ -1012,13 +1099,19 @@ static int simulate(sim_run *run) {
             if (a->explodes[e].fired)
                 sim_dis_detonation(run->dis, (double)(k - 1) * a->dt, a->explodes[e].origin,
                                    a->explodes[e].magnitude);
-        npsoff_status st = npsoff_env_step(run->env, a->dt);
-        if (st != NPSOFF_OK) {
-            fputs("offc: the step to t=", stderr);
-            sim_clock_print(&a->clock, stderr, k);
-            fprintf(stderr, " s failed: %s\n", npsoff_runtime_error());
-            rc = OFFC_EXIT_USAGE;
-            break;
+        if (scripted) {
+            /* The player's step: its grabs' springs, then the environment's. */
+            rc = sim_script_step(&run->script, &a->clock, k);
+            if (rc != OFFC_EXIT_OK) break;
+        } else {
+            npsoff_status st = npsoff_env_step(run->env, a->dt);
+            if (st != NPSOFF_OK) {
+                fputs("offc: the step to t=", stderr);
+                sim_clock_print(&a->clock, stderr, k);
+                fprintf(stderr, " s failed: %s\n", npsoff_runtime_error());
+                rc = OFFC_EXIT_USAGE;
+                break;
+            }
         }
         for (size_t i = 0; i < run->nobjects; i++) {
             sim_object *obj = &run->objects[i];
@@ -1031,6 +1124,8 @@ static int simulate(sim_run *run) {
             sim_clock_print(&a->clock, stderr, k - 1);
             fputs(" s\n", stderr);
         }
+        if (scripted && k < run->args.steps && (rc = sim_script_apply(&run->script, k, &a->clock)) != OFFC_EXIT_OK)
+            break;
         if (k % a->every == 0 || k == run->args.steps) rc = print_samples(run, k, false);
         if (rc == OFFC_EXIT_OK) rc = sim_dis_step(run->dis, run->env, (double)k * a->dt);
     }
@@ -1048,6 +1143,7 @@ static int simulate(sim_run *run) {
         }
         putchar(']');
         if (a->nexplodes) sim_explode_json(a->explodes, a->nexplodes, &a->clock);
+        if (scripted) sim_script_json(&run->script, &a->clock);
         fputs("}\n", stdout);
     }
     free(frozen_at);
@@ -1098,6 +1194,7 @@ static int sim(sim_run *run) {
     for (size_t i = 0; named && i < run->nobjects; i++) named[i] = (sim_named_object){run->objects[i].id, run->objects[i].label};
     if (rc == OFFC_EXIT_OK) rc = apply_sets(run, named);
     if (rc == OFFC_EXIT_OK) rc = resolve_controls(run, named);
+    if (rc == OFFC_EXIT_OK && a->script) rc = sim_script_bind(&run->script, run->env, named, run->nobjects, run->inputs);
     free(named);
     if (rc == OFFC_EXIT_OK)
         sim_explode_schedule(run->args.explodes, run->args.nexplodes, &a->clock, a->steps);
@@ -1112,9 +1209,10 @@ int cmd_sim(int argc, char **argv) {
     memset(&run, 0, sizeof run);
     sim_labels_init(&run.labels);
     sim_globals_init(&run.globals);
-    int rc = parse_args(argc, argv, &run.args);
+    int rc = parse_args(argc, argv, &run.args, &run.script);
     if (rc == OFFC_EXIT_OK) rc = sim(&run);
     sim_dis_finish(run.dis);
+    sim_script_release(&run.script);
     sim_labels_release(&run.labels);
     sim_globals_release(&run.globals);
     free(run.objects);

@@ -654,6 +654,71 @@ static void test_testbed(void **state) {
     assert_int_equal(d->nobjects, 1);
 }
 
+/* Runs a command; its standard output (NULL when it failed). */
+static char *run_cmd(const char *cmd) {
+    FILE *p = popen(cmd, "r");
+    assert_non_null(p);
+    text t = {0};
+    char buf[65536];
+    size_t n;
+    while ((n = fread(buf, 1, sizeof buf, p)) > 0)
+        text_write(&t, buf, n);
+    int rc = pclose(p);
+    if (rc != 0) {
+        free(t.p);
+        fail_msg("'%s' exited with %d", cmd, rc);
+    }
+    return t.p ? t.p : calloc(1, 1);
+}
+
+/* A drive through the message handler, with every kind of input, and `offc sim --script`
+ * replaying its script: the CSV and the JSON document of every step are the ones the tool
+ * exports from what it streamed, byte for byte. */
+static void test_offc_sim_replays_it(void **state) {
+    mover_app *app = *state;
+    mover_drive *d = app->drive;
+    ok0(app, 0, "{\"type\":\"reset\"}");
+    ok0(app, 0, "{\"type\":\"add_object\",\"doc\":1,\"location\":[12,0,0]}");
+    ok0(app, 0, "{\"type\":\"set_control\",\"control\":\"throttle\",\"translation\":[0.09,0,0]}");
+    ok0(app, 0, "{\"type\":\"play\"}");
+    tick(app, S_NS / 4);
+    ok0(app, 0, "{\"type\":\"pause\"}");
+    ok0(app, 0, "{\"type\":\"set_control\",\"control\":\"stick\",\"rotation\":[0.05,0,0.3]}");
+    ok0(app, 0, "{\"type\":\"grab\",\"object\":\"breakable_cube\",\"point\":[1,1,0],\"target\":[14,2,0]}");
+    ok0(app, 0, "{\"type\":\"step\",\"n\":20}");
+    ok0(app, 0, "{\"type\":\"release\",\"object\":\"breakable_cube\"}");
+    ok0(app, 0, "{\"type\":\"explode\",\"origin\":[14,0,0],\"magnitude\":2000}");
+    ok0(app, 0,
+        "{\"type\":\"edit\",\"doc\":0,\"edits\":[{\"op\":\"set\",\"block\":\"defforce\",\"name\":\"wing_"
+        "lift\","
+        "\"field\":\"force_magnitude\",\"args\":[150000]}]}");
+    ok0(app, 0, "{\"type\":\"step\",\"n\":40}");
+    assert_int_equal(d->end_step, 85);
+    char *script = export_of(d, MOVER_EXPORT_SCRIPT, 1), *csv = export_of(d, MOVER_EXPORT_CSV, 1),
+         *json = export_of(d, MOVER_EXPORT_JSON, 5);
+    char sp[400], cmd[2000];
+    snprintf(sp, sizeof sp, "%s/drive.offdrive", dir);
+    write_file(sp, script, strlen(script));
+    snprintf(cmd, sizeof cmd,
+             "build/offc sim --script '%s' --every 1 '%s/jet.off' '%s/breakable_cube.off' 2>/dev/null", sp,
+             dir, dir);
+    char *out = run_cmd(cmd);
+    assert_string_equal(out, csv);
+    free(out);
+    snprintf(cmd, sizeof cmd,
+             "build/offc sim --script '%s' --every 5 --format=json '%s/jet.off' '%s/breakable_cube.off' "
+             "2>/dev/null",
+             sp, dir, dir);
+    out = run_cmd(cmd);
+    assert_string_equal(out, json);
+    free(out);
+    free(script);
+    free(csv);
+    free(json);
+    ok0(app, 0, "{\"type\":\"undo\",\"doc\":0}");
+    ok0(app, 0, "{\"type\":\"remove_object\",\"all\":true}");
+}
+
 /* ---- bad messages ---- */
 
 static void test_bad_drive_messages(void **state) {
@@ -698,11 +763,11 @@ static void test_bad_drive_messages(void **state) {
 
 int main(void) {
     const struct CMUnitTest tests[] = {
-        cmocka_unit_test(test_time_is_exact),      cmocka_unit_test(test_inputs_and_replay),
-        cmocka_unit_test(test_seek_and_take_over), cmocka_unit_test(test_live_edits),
-        cmocka_unit_test(test_set_initial),        cmocka_unit_test(test_frames),
-        cmocka_unit_test(test_explosion),          cmocka_unit_test(test_testbed),
-        cmocka_unit_test(test_bad_drive_messages),
+        cmocka_unit_test(test_time_is_exact),       cmocka_unit_test(test_inputs_and_replay),
+        cmocka_unit_test(test_seek_and_take_over),  cmocka_unit_test(test_live_edits),
+        cmocka_unit_test(test_set_initial),         cmocka_unit_test(test_frames),
+        cmocka_unit_test(test_explosion),           cmocka_unit_test(test_testbed),
+        cmocka_unit_test(test_offc_sim_replays_it), cmocka_unit_test(test_bad_drive_messages),
     };
     return cmocka_run_group_tests_name("mover drive", tests, setup, teardown);
 }

@@ -1260,6 +1260,86 @@ static void test_output_size_limit(void **state) {
     free(out), free(err);
 }
 
+/* --script: a drive script replayed (docs/drive-script.md).  Its errors are FILE:LINE:
+ * messages, exit 1; options that contradict its settings are refused; the files must be its
+ * objects, the very files; and the replay is the drive: events at their steps. */
+static void test_script_option(void **state) {
+    (void)state;
+    char *out, *err, want[1024];
+    const char *bad = tcli_spit("bad.offdrive", "offc-drive 1\ndt 0.01\nobject jet\nsteps 10\n"
+                                                "@0 contorl jet/stick rotation 0 0 0.1\n@0.05 mass jet 0 0 0 0\n");
+    assert_int_equal(TCLI_RUN(NULL, &out, &err, "sim", "--script", bad, "examples/jet.off"), 1);
+    snprintf(want, sizeof want,
+             "%s:5: error: unknown event 'contorl'; did you mean 'control'? (control, explode, force, mass, inertia, "
+             "elasticity, mapping, set, suspend, wake, grab, drag, release)\n%s:6: error: mass: must be > 0 kg\n",
+             bad, bad);
+    assert_string_equal(err, want);
+    assert_string_equal(out, "");
+    free(out), free(err);
+    /* names the files do not have, and files in another order */
+    const char *names = tcli_spit("names.offdrive", "offc-drive 1\ndt 0.01\nobject jet\nsteps 10\n"
+                                                    "@0 control jet/stik rotation 0 0 0.1\n");
+    assert_int_equal(TCLI_RUN(NULL, &out, &err, "sim", "--script", names, "examples/jet.off"), 1);
+    snprintf(want, sizeof want,
+             "%s:5: error: control 'jet/stik': object 'jet' has no control 'stik'; did you mean 'stick'?\n", names);
+    assert_string_equal(err, want);
+    free(out), free(err);
+    assert_int_equal(TCLI_RUN(NULL, &out, &err, "sim", "--script", names, "examples/cube.off"), 1);
+    assert_non_null(strstr(err, ":3: error: object 1 is 'jet' in the script, but 'cube' here"));
+    free(out), free(err);
+    /* not the file the drive began from */
+    const char *crc = tcli_spit("crc.offdrive", "offc-drive 1\ndt 0.01\nobject jet crc32 0badf00d\nsteps 10\n");
+    assert_int_equal(TCLI_RUN(NULL, &out, &err, "sim", "--script", crc, "examples/jet.off"), 1);
+    assert_non_null(strstr(err, ":3: error: 'examples/jet.off' is not the file the drive began from: its CRC-32 is "));
+    assert_non_null(strstr(err, ", the script's 0badf00d (the drive replays only on the same text"));
+    free(out), free(err);
+    /* options that say otherwise */
+    const char *ok = tcli_spit("ok.offdrive", "offc-drive 1\ndt 0.01\nintegrator paper\ngravity 0\nobject jet\n"
+                                              "steps 100\n@0.5 control jet/throttle translation 0.1 0 0\n");
+    static const char *const refused[][2] = {
+        {"--dt=0.02", "offc: --dt 0.02 differs from the script's dt 0.01 (%s:2): a replay takes the script's "
+                      "settings\n"},
+        {"--integrator=rk4", "offc: --integrator rk4 differs from the script's integrator paper (%s:3): a replay "
+                             "takes the script's settings\n"},
+        {"--gravity=9.8", "offc: --gravity 9.8 differs from the script's gravity 0 (%s:4): a replay takes the "
+                          "script's settings\n"},
+        {"--duration=2", "offc: --duration 2 s is not the script's 100 steps, 1 s (%s:6): a replay runs the whole "
+                         "drive\n"},
+    };
+    for (size_t i = 0; i < sizeof refused / sizeof refused[0]; i++) {
+        assert_int_equal(TCLI_RUN(NULL, &out, &err, "sim", "--script", ok, refused[i][0], "examples/jet.off"), 2);
+        char msg[512];
+        snprintf(msg, sizeof msg, refused[i][1], ok);
+        snprintf(want, sizeof want, "%s%s", msg, more_info);
+        assert_string_equal(err, want);
+        free(out), free(err);
+    }
+    assert_int_equal(TCLI_RUN(NULL, &out, &err, "sim", "--script", ok, "--control=stick.rot=0,0,1", "examples/jet.off"),
+                     2);
+    snprintf(want, sizeof want, "offc: --control and --explode cannot go with --script: put the control moves and "
+                                "explosions in the script (docs/drive-script.md)\n%s", more_info);
+    assert_string_equal(err, want);
+    free(out), free(err);
+    /* the same settings given again are fine; the replay is the --control run (a translation is
+     * exact in metres) */
+    char *a = SIM("--script", ok, "--dt", "0.01", "--duration", "1", "examples/jet.off", "--every", "10");
+    char *b = SIM("examples/jet.off", "--dt", "0.01", "--duration", "1", "--integrator", "paper", "--gravity", "0",
+                  "--every", "10", "--control", "throttle.trans=0.1,0,0@0.5");
+    assert_string_equal(a, b);
+    free(a), free(b);
+    /* JSON: the events as played, after the samples */
+    a = SIM("--script", ok, "examples/jet.off", "--every", "50", "--format=json");
+    assert_non_null(strstr(a, "{\"integrator\":\"paper\",\"dt\":0.01,\"duration\":1,\"steps\":100,\"every\":50,"
+                              "\"gravity\":0,\n"));
+    assert_non_null(strstr(a, "],\n\"frozen\":[],\n\"events\":[\n{\"t\":0.5,\"type\":\"control\",\"target\":"
+                              "\"jet/throttle\",\"translation\":[0.1,0,0],\"clamped\":false}]}\n"));
+    free(a);
+    /* a script that cannot be read */
+    assert_int_equal(TCLI_RUN(NULL, &out, &err, "sim", "--script", "/nonexistent.offdrive", "examples/jet.off"), 2);
+    assert_string_equal(err, "offc: cannot read the script '/nonexistent.offdrive': No such file or directory\n");
+    free(out), free(err);
+}
+
 int main(int argc, char **argv) {
     (void)argc;
     tcli_init(argv[0], "offc-sim");
@@ -1286,6 +1366,7 @@ int main(int argc, char **argv) {
         T(test_sample_times),
         T(test_many_objects_one_name),
         T(test_output_size_limit),
+        T(test_script_option),
     };
 #undef T
     return cmocka_run_group_tests_name("sim", tests, NULL, NULL);
