@@ -43,8 +43,8 @@ export class DriveView {
     this.grabArrow.renderOrder = 20;
     this.world.add(this.grabArrow);
     // The testbed's and the shards' lamp (the designed object has its own lighting).
-    this.world.add(new THREE.AmbientLight(0xffffff, 0.35));
-    const sun = new THREE.DirectionalLight(0xffffff, 0.8);
+    this.world.add(new THREE.AmbientLight(0xffffff, 0.6));
+    const sun = new THREE.DirectionalLight(0xffffff, 1.0);
     sun.position.set(1, 2, 1.5);
     this.world.add(sun);
     this.ground = new THREE.GridHelper(20000, 200, C.gridCenter, C.grid);
@@ -299,7 +299,15 @@ export class DriveView {
       e.preventDefault();
     } else if (tool === 'explode') {
       const targets = [mesh, ...this.instances.values(), this.shards].filter(Boolean);
-      let hit = ray.intersectObjects(targets, false)[0]?.point;
+      const first = ray.intersectObjects(targets, false)[0];
+      let hit = first?.point;
+      // Off a surface by a twentieth of the object's radius, on the side it was clicked from, so
+      // the blast blows it away from that side (docs/mover.md).
+      if (first?.face) {
+        const n = first.face.normal.clone().transformDirection(first.object.matrixWorld);
+        if (n.dot(ray.ray.direction) > 0) n.negate();
+        hit = hit.clone().addScaledVector(n, 0.05 * (currentDoc()?.physics?.sphere_radius || 1));
+      }
       if (!hit) { // the ground plane at the bottom of the object where it began
         const y = currentDoc()?.physics?.box_min?.[1] ?? 0;
         hit = ray.ray.intersectPlane(new THREE.Plane(new THREE.Vector3(0, 1, 0), -y), new THREE.Vector3());

@@ -107,6 +107,7 @@ window.mover = {
   // The drive, for scripts and the tests: its state, the cameras and tools as the panel sets
   // them, the plots, the inputs the page holds.
   drive: actions.drive,
+  subscribe,
   driveView: (changes) => { Object.assign(store.driveView, changes); view.controls.enabled = store.driveView.camera === 'orbit'; update('view'); },
   driving,
   addPlot: (name) => plots.add(name),

@@ -36,17 +36,13 @@ before(async () => {
   // Every frame the page is streamed, kept for the comparison with offc sim.
   await page.evaluate(() => {
     window.__frames = [];
-    const keep = () => {
+    window.mover.subscribe((what) => {
+      if (what !== 'state') return;
       const f = window.mover.store.state, d = f?.detail?.find((x) => x.index === 0);
       if (!f || !d || f.revision !== (window.mover.store.drive.revision >>> 0)) return;
       window.__frames.push({ step: f.step, position: Array.from(f.poses.slice(0, 3)), euler: d.euler, velocity: d.velocity,
-        angular: d.angular, controls: d.controls.map((c) => ({ ...c })) });
-    };
-    window.__keep = keep;
-    setInterval(() => {}, 1000);
-    const orig = window.mover.store;
-    let last = null;
-    (function poll() { if (orig.state !== last) { last = orig.state; keep(); } requestAnimationFrame(poll); })();
+        angular: d.angular });
+    });
   });
 });
 
@@ -233,13 +229,29 @@ test('the chase and cockpit cameras render the jet in flight', async () => {
   await page.evaluate(() => window.mover.drive.pause());
 });
 
+// Pixels in the shards' colour (colors.js C.shard, 0xd08040) as the lamp lights it: red 1.6
+// times green, green twice blue.
+const shardPixels = () => page.evaluate(() => {
+  const c = document.querySelector('#view canvas');
+  const gl = c.getContext('webgl2');
+  const px = new Uint8Array(c.width * c.height * 4);
+  gl.readPixels(0, 0, c.width, c.height, gl.RGBA, gl.UNSIGNED_BYTE, px);
+  let k = 0;
+  for (let i = 0; i < px.length; i += 4) {
+    const [r, g, b] = [px[i], px[i + 1], px[i + 2]];
+    if (r > 30 && b > 6 && Math.abs(r / g - 1.625) < 0.15 && Math.abs(g / b - 2) < 0.35) k++;
+  }
+  return k;
+});
+
 test('an explosion on the breakable cube breaks a polygon and draws its shards', async () => {
   await page.selectOption('#doc-select', '1');
   await page.waitForFunction(() => window.mover.store.current === 1 && window.mover.store.geometry[1]);
   await page.evaluate(() => window.mover.drive.setup({ doc: 1 }));
   await waitStep(() => window.mover.store.drive.doc === 1 && window.mover.store.state.step === 0);
   await page.evaluate(() => window.mover.setView({ preset: 'three-quarter' }));
-  await page.evaluate(() => window.mover.driveView({ tool: 'explode', explosion: 1000 }));
+  await page.evaluate(() => window.mover.driveView({ tool: 'explode', explosion: 10 }));
+  const before = await shardPixels();
   // Click just off the cube's +X face (the one that breaks): the point under the mouse.
   const target = await page.evaluate(() => {
     const r = document.querySelector('#view canvas').getBoundingClientRect();
@@ -255,24 +267,15 @@ test('an explosion on the breakable cube breaks a polygon and draws its shards',
   const report = await page.evaluate(() => window.mover.store.lastExplosion);
   assert.equal(report.broke, 1);
   assert.ok(report.shards_made > 0);
-  await page.evaluate(() => window.mover.drive.step(30));
-  await waitStep(() => window.mover.store.state.step === 30 && window.mover.store.state.shards.length > 0);
+  await page.evaluate(() => window.mover.drive.step(3));
+  await waitStep(() => window.mover.store.state.step === 3 && window.mover.store.state.shards.length > 0);
   await page.waitForFunction(() => window.mover.shardsDrawn() > 0);
   const shards = await page.evaluate(() => window.mover.shardsDrawn());
   assert.equal(shards, report.shards_made);
   await page.waitForTimeout(200);
   await shot('drive-explosion.png');
-  // The shards' colour on screen (lit, so within a band of it).
-  const n = await page.evaluate(() => {
-    const c = document.querySelector('#view canvas');
-    const gl = c.getContext('webgl2');
-    const px = new Uint8Array(c.width * c.height * 4);
-    gl.readPixels(0, 0, c.width, c.height, gl.RGBA, gl.UNSIGNED_BYTE, px);
-    let k = 0;
-    for (let i = 0; i < px.length; i += 4) if (px[i] > px[i + 1] + 30 && px[i + 1] > px[i + 2] + 20) k++;
-    return k;
-  });
-  assert.ok(n > 20, `${n} pixels of shards`);
+  const n = await shardPixels();
+  assert.ok(n > before + 100, `${n} pixels of the shards' colour after the explosion, ${before} before`);
   await page.evaluate(() => window.mover.driveView({ tool: 'none' }));
 });
 
