@@ -79,7 +79,7 @@ GOLDEN_BIN := $(BUILD)/tests/golden
 
 .PHONY: all demo check test unit golden golden-update asan fuzz fuzz-smoke bench deps \
         install uninstall clean docs-check docs-outputs docs-outputs-update valgrind runtime-check \
-        runtime-demo browser-test mover-bench mover-fuzz-smoke mover-fuzz net-check fuzz-dis
+        runtime-demo browser-test mover-bench mover-fuzz-smoke mover-fuzz mover-client net-check fuzz-dis
 
 all: deps $(OFFC)
 
@@ -213,6 +213,10 @@ BROWSER_OUT := $(BUILD)/browser
 browser-test: deps $(OFFC) $(NPM_STAMP)
 	@mkdir -p $(BROWSER_OUT)
 	OFFC=$(OFFC) OUT=$(BROWSER_OUT) node --test --test-concurrency=1 tests/browser/
+
+# The protocol's example client (examples/mover_client.py) against a real offc mover.
+mover-client: deps $(OFFC)
+	sh tests/mover_client.sh $(OFFC)
 
 # The Mover Tool's benchmark: first frame in headless chromium, bytes per polygon, recompile.
 mover-bench: deps $(OFFC) $(NPM_STAMP) $(BUILD)/bench/genobj $(BUILD)/bench/moverbench
@@ -527,7 +531,7 @@ net-check: $(DISLIB) $(RTLIB)
 	@echo "net-check: the DIS library uses only the runtime's public API"
 
 check: deps all unit golden docs-check docs-outputs runtime-check net-check runtime-demo asan valgrind fuzz-smoke \
-       mover-fuzz-smoke browser-test
+       mover-fuzz-smoke mover-client browser-test
 	@echo "check: all suites passed"
 
 # ---- benchmarks ----

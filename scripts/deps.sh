@@ -10,10 +10,10 @@ set -eu
 # Tests: cmocka, valgrind, clang with libFuzzer, tshark (Wireshark's DIS dissector, an oracle of
 # the DIS tests).  Benchmarks: ODE, the simulation peer (libode-dev).
 # The Mover Tool: libwebsockets (its server), jansson (its JSON); chromium for its browser
-# test; node (and npm) to install the locked npm packages (three, lil-gui, playwright-core, and
-# open-dis, the DIS tests' other oracle).
+# test; node (and npm) to install the locked npm packages (three, lil-gui, uPlot,
+# playwright-core, and open-dis, the DIS tests' other oracle); python3 for its example client.
 PACKAGES="make gcc flex bison libudunits2-dev zlib1g-dev libcmocka-dev pkg-config clang libclang-rt-14-dev valgrind libode-dev
-libwebsockets-dev libjansson-dev chromium nodejs libproj-dev tshark"
+libwebsockets-dev libjansson-dev chromium nodejs libproj-dev tshark python3"
 # Debian's nodejs comes without npm (a package of its own); NodeSource's nodejs bundles it.
 command -v npm > /dev/null 2>&1 || PACKAGES="$PACKAGES npm"
 
