@@ -222,6 +222,8 @@ mover-client: deps $(OFFC)
 mover-bench: deps $(OFFC) $(NPM_STAMP) $(BUILD)/bench/genobj $(BUILD)/bench/moverbench
 	OFFC=$(OFFC) GENOBJ=$(BUILD)/bench/genobj MOVERBENCH=$(BUILD)/bench/moverbench OUT=$(BUILD)/bench \
 	  node bench/mover_bench.mjs
+	OFFC=$(OFFC) node bench/mover_latency.mjs
+	python3 bench/mover_drive_bench.py $(OFFC)
 
 $(BUILD)/bench/moverbench: bench/moverbench.c $(MOVERLIB) $(LIB) $(RTLIB)
 	@mkdir -p $(dir $@)

@@ -61,13 +61,14 @@ class Mover:
         self.messages = []  # JSON messages received that were not replies
 
     def _read(self, n):
-        buf = b""
-        while len(buf) < n:
-            chunk = self.sock.recv(n - len(buf))
-            if not chunk:
+        buf = bytearray(n)
+        view, got = memoryview(buf), 0
+        while got < n:
+            k = self.sock.recv_into(view[got:], n - got)
+            if not k:
                 raise IOError("the server closed the connection")
-            buf += chunk
-        return buf
+            got += k
+        return bytes(buf)
 
     def send(self, msg):
         """A masked text frame, as a client must send."""

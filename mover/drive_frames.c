@@ -174,7 +174,12 @@ unsigned char *mover_state_frame(const mover_drive *d, const mover_subscription 
     size_t nshards = shards.count < MOVER_MAX_SHARDS_SENT ? shards.count : MOVER_MAX_SHARDS_SENT;
     /* Broken and bent polygons: counted first, for the header. */
     size_t ndeform = 0;
-    for (size_t i = 0; d->env && i < d->nobjects; i++) {
+    /* No explosion yet, no polygon broken or bent: the scan of every object is skipped. */
+    npsoff_deform_stats ds;
+    memset(&ds, 0, sizeof ds);
+    if (d->env) npsoff_env_deform_stats_get(d->env, &ds);
+    bool deformed = ds.explosions > 0 || ds.bends > 0;
+    for (size_t i = 0; deformed && i < d->nobjects; i++) {
         npsoff_geometry g;
         if (npsoff_object_geometry(d->env, d->objects[i].id, &g) != NPSOFF_OK || !g.state) continue;
         ndeform += g.nbends + g.nbroken;
@@ -209,7 +214,7 @@ unsigned char *mover_state_frame(const mover_drive *d, const mover_subscription 
         for (int c = 0; c < 9; c++)
             put_f32(&b, shards.triangles[9 * s + (size_t)c]);
     size_t written = 0;
-    for (size_t i = 0; d->env && i < d->nobjects && written < ndeform; i++) {
+    for (size_t i = 0; deformed && i < d->nobjects && written < ndeform; i++) {
         npsoff_geometry g;
         if (npsoff_object_geometry(d->env, d->objects[i].id, &g) != NPSOFF_OK || !g.state) continue;
         for (size_t p = 0; p < g.npolygons && written < ndeform; p++) {

@@ -10,6 +10,13 @@
 #include "npsoff/script.h"
 #include "rt_internal.h"
 
+static uint64_t label_hash(const char *s, size_t n) {
+    uint64_t h = 14695981039346656037ull;
+    for (size_t i = 0; i < n; i++)
+        h = (h ^ (unsigned char)s[i]) * 1099511628211ull;
+    return h;
+}
+
 npsoff_status npsoff_player_init(npsoff_player *p, npsoff_env *env, const npsoff_player_object *objects,
                                  size_t nobjects, npsoff_script *script) {
     memset(p, 0, sizeof *p);
@@ -18,20 +25,44 @@ npsoff_status npsoff_player_init(npsoff_player *p, npsoff_env *env, const npsoff
     p->nobjects = nobjects;
     p->script = script;
     p->grabs = offc_calloc(nobjects ? nobjects : 1, sizeof *p->grabs);
-    if (!p->grabs) return rt_nomem("for the player");
+    /* The objects by label, so that a drive of many objects finds each event's at once. */
+    size_t slots = 16;
+    while (slots < 2 * nobjects + 1)
+        slots *= 2;
+    p->slots = offc_calloc(slots, sizeof *p->slots);
+    if (!p->grabs || !p->slots) {
+        offc_free(p->grabs);
+        offc_free(p->slots);
+        memset(p, 0, sizeof *p);
+        return rt_nomem("for the player");
+    }
+    p->nslots = slots;
+    for (size_t i = 0; i < nobjects; i++) {
+        const char *l = objects[i].label ? objects[i].label : "";
+        size_t at = (size_t)label_hash(l, strlen(l)) & (slots - 1);
+        while (p->slots[at])
+            at = (at + 1) & (slots - 1);
+        p->slots[at] = (uint32_t)(i + 1);
+    }
     return NPSOFF_OK;
 }
 
 void npsoff_player_release(npsoff_player *p) {
     offc_free(p->grabs);
+    offc_free(p->slots);
     memset(p, 0, sizeof *p);
 }
 
 /* ---- finding the targets ---- */
 
+/* The first object of that label (labels are unique in a run). */
 static size_t object_index(const npsoff_player *p, const char *label, size_t n) {
-    for (size_t i = 0; i < p->nobjects; i++)
-        if (strlen(p->objects[i].label) == n && memcmp(p->objects[i].label, label, n) == 0) return i;
+    if (!p->nslots) return SIZE_MAX;
+    for (size_t at = (size_t)label_hash(label, n) & (p->nslots - 1); p->slots[at];
+         at = (at + 1) & (p->nslots - 1)) {
+        const char *l = p->objects[p->slots[at] - 1].label;
+        if (l && strlen(l) == n && memcmp(l, label, n) == 0) return p->slots[at] - 1;
+    }
     return SIZE_MAX;
 }
 

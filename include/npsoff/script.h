@@ -191,6 +191,8 @@ typedef struct npsoff_player {
     size_t next;               /* the next event to apply */
     uint64_t step;             /* steps taken */
     npsoff_player_grab *grabs; /* one per object, by index */
+    uint32_t *slots;           /* the objects by label: open addressing, index + 1, 0 empty */
+    size_t nslots;
 } npsoff_player;
 
 /* A player for script over env (whose objects are `objects`, in order, which stay valid as long

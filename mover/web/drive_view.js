@@ -111,21 +111,29 @@ export class DriveView {
     this.view.requestRender();
   }
 
-  // The forces as they act now (after their mappings and constraints), at the legend's scale.
+  // The forces as they act now (after their mappings and constraints), at the legend's scale;
+  // the arrows are kept and moved, not made again, at every frame.
   liveForces(det, doc) {
-    this.live.clear();
-    if (!det || !doc?.physics || !store.view.forces) return;
+    const arrows = this.live.children;
+    if (!det || !doc?.physics || !store.view.forces) { for (const a of arrows) a.visible = false; return; }
     const scale = forceScale(doc), r = doc.physics.sphere_radius || 1;
-    for (const x of det.forces) {
-      const v = new THREE.Vector3(...x.vector);
-      const len = v.length() * scale;
-      if (!(len > r * 1e-3)) continue;
-      const a = new THREE.ArrowHelper(v.normalize(), new THREE.Vector3(...x.origin), len,
-        x.asleep ? C.forceAsleep : x.atLimit ? C.forceLimit : C.force, Math.min(len * 0.3, r * 0.1), Math.min(len * 0.15, r * 0.05));
+    while (arrows.length < det.forces.length) {
+      const a = new THREE.ArrowHelper(new THREE.Vector3(1, 0, 0), new THREE.Vector3(), 1, C.force);
       for (const m of [a.line.material, a.cone.material]) { m.depthTest = false; m.transparent = true; }
       a.renderOrder = 5;
       this.live.add(a);
     }
+    arrows.forEach((a, i) => {
+      const x = det.forces[i];
+      const v = x ? new THREE.Vector3(...x.vector) : null;
+      const len = v ? v.length() * scale : 0;
+      a.visible = len > r * 1e-3;
+      if (!a.visible) return;
+      a.position.set(...x.origin);
+      a.setDirection(v.normalize());
+      a.setLength(len, Math.min(len * 0.3, r * 0.1), Math.min(len * 0.15, r * 0.05));
+      a.setColor(x.asleep ? C.forceAsleep : x.atLimit ? C.forceLimit : C.force);
+    });
   }
 
   // The testbed objects: one instanced mesh per document, at the frame's poses, in the diffuse

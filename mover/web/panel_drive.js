@@ -166,7 +166,7 @@ export function drivePanel(gui, view, plots) {
   exportF.add({ script: () => doExport('script', 'offdrive') }, 'script').name(S.drive.script);
   exportF.add(ex, 'replay').name('replay').disable();
 
-  let built = '';
+  let built = '', shown = 0;
   subscribe((what) => {
     if (what === 'drive' || what === 'doc' || what === 'bindings') {
       const d = store.drive;
@@ -186,7 +186,10 @@ export function drivePanel(gui, view, plots) {
         buildPlots();
       }
     }
-    if (what === 'state' || what === 'drive') {
+    // A tenth of a second apart at most: the panel's text is for a person, the frames come 60
+    // a second.
+    if ((what === 'state' || what === 'drive') && (what === 'drive' || performance.now() - shown > 100)) {
+      shown = performance.now();
       const f = store.state, d = store.drive;
       info.status = d?.error ? d.error : f ? S.drive.status(f) + (d?.pending ? ` — ${S.drive.pending(d.pending)}` : '') : '';
       statusC.updateDisplay();
