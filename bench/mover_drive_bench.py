@@ -103,7 +103,7 @@ def main(argv):
     print("Mover Tool drive benchmark (measured under load on a shared 2-core machine)")
     med, p99 = server_latency(offc)
     print("  the server's part of the input latency (a client over loopback): median %.2f ms, p99 %.2f ms" % (med, p99))
-    best = 0
+    best, best_bytes = 0, 0.0
     n = 1250
     while n <= 80000:
         r = run(offc, n, seconds)
@@ -111,11 +111,12 @@ def main(argv):
         print("  %6d objects: %4.1f frames/s of %7.0f bytes, %6.2f MB/s streamed; simulated/real time %.3f%s"
               % (r["n"], r["fps"], r["frame"], r["bytes"] / 1e6, r["ratio"], "" if real else "  (not real time)"))
         if real:
-            best = n
+            best, best_bytes = n, r["bytes"]
         else:
             break
         n *= 2
-    print("  objects stepped in real time while streaming all of them at 60 Hz: %d (aim >= 10000)" % best)
+    print("  objects stepped in real time while streaming all of them at 60 Hz: %d, %.2f MB/s streamed (aim >= 10000): %s"
+          % (best, best_bytes / 1e6, "PASS" if best >= 10000 else "MISS"))
     return 0
 
 

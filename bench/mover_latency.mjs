@@ -35,7 +35,7 @@ async function measure(width, height) {
     if (errors.length) throw new Error(errors.join('\n'));
     const q = (p) => lat[Math.min(lat.length - 1, Math.floor(p * lat.length))];
     console.log(`  ${width}x${height} view: key press to the first streamed state that shows it: median ${q(0.5).toFixed(1)} ms, ` +
-      `p99 ${q(0.99).toFixed(1)} ms over ${lat.length} inputs (aim p99 < 50 ms)`);
+      `p99 ${q(0.99).toFixed(1)} ms over ${lat.length} inputs (aim p99 < 50 ms): ${lat.length >= N / 2 && q(0.99) < 50 ? 'PASS' : 'MISS'}`);
   } finally {
     await browser.close();
     await stopMover(m);

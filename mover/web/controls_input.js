@@ -31,12 +31,14 @@ const input = {
   desired: [],       // per control: the pose asked for, 6 numbers
   sent: [],          // per control: the pose last sent
   held: new Map(),   // key code -> {c, axis, dir}
-  fromSlider: [],    // per control and axis: set by a slider (no spring back)
+  fromSlider: [],    // per control and axis: set by a slider or a held gamepad axis (no spring back)
   bindings: [],      // {c, axis, plus, minus}
   pad: [],           // {index, c, axis, sign}
   padId: null,
+  padLast: [],       // per gamepad axis: its value when last polled (0 at rest)
   capture: null,     // a binding waiting for its key: {binding, which}
   revision: -1,
+  generation: 0,     // counts the times the bindings were made anew (the panel's buttons hold them)
   last: 0,
   latencyWait: [],   // [{id, t0}] inputs sent from a key press, waiting for a frame showing them
 };
@@ -59,6 +61,7 @@ function fromDrive() {
   input.fromSlider = input.controls.map(() => [false, false, false, false, false, false]);
   input.bindings = loadBindings() || defaultBindings();
   input.pad = defaultPad();
+  input.generation++;
 }
 
 // The default keys: each movable axis of each control, in order, takes the next pair its pool
@@ -103,6 +106,7 @@ export function saveBindings() {
 
 export function resetBindings() {
   input.bindings = defaultBindings();
+  input.generation++;
   try { localStorage.removeItem(storageKey()); } catch { /* private mode */ }
   update('bindings');
 }
@@ -208,14 +212,19 @@ function pollPad() {
   const pad = Array.from(pads || []).find((p) => p && p.connected);
   const id = pad ? pad.id : null;
   if (id !== input.padId) { input.padId = id; update('bindings'); }
-  if (!pad) return;
+  if (!pad) { input.padLast = []; return; }
   for (const m of input.pad) {
     const a = pad.axes[m.index];
     if (a === undefined) continue;
     const v = Math.abs(a) < 0.05 ? 0 : a * m.sign;
+    // An axis sets its control when it moves: a gamepad left at rest does not hold the keys'
+    // and the sliders' poses back.
+    if (v === (input.padLast[m.index] ?? 0)) continue;
+    input.padLast[m.index] = v;
     const ci = controlIndex(m.c), k = AXES.indexOf(m.axis);
     if (ci < 0) continue;
     const c = input.controls[ci];
+    input.fromSlider[ci][k] = v !== 0; // held off its rest by the pad: no spring back
     // Rotations about neutral (each half of the stick to its end of the range); translations
     // over the whole range (a throttle lever from idle to full).
     input.desired[ci][k] = k >= 3

@@ -63,7 +63,7 @@ export class DriveView {
     el.addEventListener('pointerdown', (e) => this.pointerDown(e));
     el.addEventListener('pointermove', (e) => this.pointerMove(e));
     el.addEventListener('pointerup', (e) => this.pointerUp(e));
-    view.beforeRender.push(() => this.camera());
+    view.beforeRender.push(() => { this.interpolate(); this.camera(); });
   }
 
   // The driven object's pose from the frame (its origin and orientation in the world).
@@ -80,9 +80,9 @@ export class DriveView {
     const drivenHere = d.doc === store.current;
     if (drivenHere && f.nobjects > 0) {
       const { position, quaternion } = this.pose(f, 0);
-      root.position.copy(position);
-      root.quaternion.copy(quaternion);
+      this.moveTo(position, quaternion, f.playing);
     } else {
+      this.from = null;
       root.position.set(0, 0, 0);
       root.quaternion.identity();
     }
@@ -227,15 +227,59 @@ export class DriveView {
     }
   }
 
+  // The driven object's pose from a frame.  Playing, the view moves it from where it is drawn to
+  // the frame's pose over the time between the last two frames (at most 0.1 s), so that frames
+  // fewer than the display's own still move it smoothly; paused, stepped, sought, it is put
+  // there at once.  The HUD, the plots and the exports show the frames' own states.
+  moveTo(position, quaternion, playing) {
+    const root = this.view.root, now = performance.now();
+    if (playing && this.lastArrival !== undefined && now - this.lastArrival < 250) {
+      this.interval = Math.min(100, Math.max(1, now - this.lastArrival));
+      this.from = { position: root.position.clone(), quaternion: root.quaternion.clone() };
+      this.to = { position, quaternion };
+    } else {
+      this.from = null;
+      root.position.copy(position);
+      root.quaternion.copy(quaternion);
+    }
+    this.lastArrival = now;
+    this.view.requestRender();
+  }
+
+  interpolate() {
+    if (!this.from) return;
+    const root = this.view.root;
+    const a = Math.min(1, (performance.now() - this.lastArrival) / this.interval);
+    root.position.lerpVectors(this.from.position, this.to.position, a);
+    root.quaternion.slerpQuaternions(this.from.quaternion, this.to.quaternion, a);
+    root.updateMatrixWorld(true);
+    if (a < 1) this.view.requestRender();
+    else this.from = null;
+  }
+
   // ---- the cameras ----
 
   camera() {
     const mode = store.driveView.camera, doc = currentDoc();
     this.view.cockpit = mode === 'cockpit' && driving();
+    const ctl = this.view.controls;
     if (!doc?.physics || !driving() || mode === 'orbit') {
+      // Back in orbit from another camera: where the orbit camera was about the object, not
+      // where the other one left it.
+      if (this.orbitFrom && doc?.physics) {
+        const center = new THREE.Vector3(...doc.physics.sphere_center).applyMatrix4(this.view.root.matrixWorld);
+        ctl.target.copy(center);
+        this.view.camera.position.copy(center).add(this.orbitFrom.offset);
+        this.view.camera.up.set(0, 1, 0);
+        this.view.camera.near = this.orbitFrom.near;
+        this.view.camera.updateProjectionMatrix();
+        ctl.update();
+        this.orbitFrom = null;
+      }
       if (driving() && mode === 'orbit') this.follow();
       return;
     }
+    if (!this.orbitFrom) this.orbitFrom = { offset: this.view.camera.position.clone().sub(ctl.target), near: this.view.camera.near };
     const cam = this.view.camera, root = this.view.root, r = doc.physics.sphere_radius || 1;
     this.view.controls.enabled = false;
     const center = new THREE.Vector3(...doc.physics.sphere_center).applyMatrix4(root.matrixWorld);

@@ -15,7 +15,8 @@ function el(tag, cls, text) {
   return e;
 }
 
-const fmt = (v, d = 1) => (Number.isFinite(v) ? v.toFixed(d) : '—');
+// No "-0.0": a value that rounds to zero is shown as 0.
+const fmt = (v, d = 1) => (Number.isFinite(v) ? (Math.abs(v) < 0.5 * 10 ** -d ? 0 : v).toFixed(d) : '—');
 
 export function hud(container) {
   const box = el('div', 'hud');

@@ -108,12 +108,18 @@ window.mover = {
   // them, the plots, the inputs the page holds.
   drive: actions.drive,
   subscribe,
-  driveView: (changes) => { Object.assign(store.driveView, changes); view.controls.enabled = store.driveView.camera === 'orbit'; update('view'); },
+  driveView: (changes) => {
+    Object.assign(store.driveView, changes);
+    view.controls.enabled = store.driveView.camera === 'orbit' && store.driveView.tool === 'none';
+    update('view');
+  },
   driving,
   addPlot: (name) => plots.add(name),
   plotLengths: () => plots.plots.map((p) => ({ series: p.series.name, length: p.u.data[0].length })),
   series: () => seriesOf(store.drive).map((x) => x.name),
   input,
+  testbedDrawn: () => [...driveView.instances.values()].reduce((n, m) => n + m.count, 0),
+  grabDrawn: () => driveView.grabArrow.visible,
   shardsDrawn: () => (driveView.shards.visible ? driveView.shards.geometry.getAttribute('position').count / 3 : 0),
 };
 

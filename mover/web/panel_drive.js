@@ -42,12 +42,12 @@ export function drivePanel(gui, view, plots) {
   const speed = { speed: 1 };
   folder.add(speed, 'speed', 0.1, 10, 0.1).name(S.drive.speed).onFinishChange((v) => drive.speed(v).catch(() => {}));
   const dv = store.driveView;
-  folder.add(dv, 'camera', Object.fromEntries(Object.entries(S.drive.cameras).map(([k, v]) => [v, k])))
+  const cameraC = folder.add(dv, 'camera', Object.fromEntries(Object.entries(S.drive.cameras).map(([k, v]) => [v, k])))
     .name(S.drive.camera).onChange(() => { view.controls.enabled = dv.camera === 'orbit'; update('view'); });
-  folder.add(dv, 'tool', Object.fromEntries(Object.entries(S.drive.tools).map(([k, v]) => [v, k])))
+  const toolC = folder.add(dv, 'tool', Object.fromEntries(Object.entries(S.drive.tools).map(([k, v]) => [v, k])))
     .name(S.drive.tool).onChange(() => { view.controls.enabled = dv.tool === 'none' && dv.camera === 'orbit'; });
   folder.add(dv, 'explosion', 0, 1e8).name(S.drive.explosion);
-  folder.add(dv, 'hud').name(S.drive.hud).onChange(() => update('view'));
+  const hudC = folder.add(dv, 'hud').name(S.drive.hud).onChange(() => update('view'));
   // The lowest layer: the velocities set directly, forces off.
   const kin = { on: false, linear: '150 0 0', angular: '0 0 0' };
   folder.add(kin, 'on').name(S.drive.kinematic).onChange((v) => drive.kinematic(0, v).catch(() => {}));
@@ -88,9 +88,14 @@ export function drivePanel(gui, view, plots) {
       const rot = k >= 3, kk = rot ? DEG : 1;
       const key = `${c.name}.${axis}`;
       sliders[key] = { v: input.desired[ci][k] * kk };
-      // A quarter of the range past either end: a slider held there shows the clamping.
-      inputsF.add(sliders[key], 'v', (c.lower[k] - 0.25 * span) * kk, (c.upper[k] + 0.25 * span) * kk, span * kk / 200)
-        .name(`${c.name} ${AXIS_NAMES[axis]} [${rot ? '°' : 'm'}]`).onChange((v) => setAxis(c.name, axis, v / kk))
+      // A quarter of the range past either end: a slider held there shows the clamping.  The
+      // slider snaps to 1/200 of the range from its low end, which rounding keeps a hair off
+      // the neutral pose: a value within half a snap of neutral is neutral exactly (the
+      // trimmed jet flies level only there).
+      const snap = span * kk / 200;
+      inputsF.add(sliders[key], 'v', (c.lower[k] - 0.25 * span) * kk, (c.upper[k] + 0.25 * span) * kk, snap)
+        .name(`${c.name} ${AXIS_NAMES[axis]} [${rot ? '°' : 'm'}]`)
+        .onChange((v) => setAxis(c.name, axis, Math.abs(v - c.neutral[k] * kk) < snap / 2 ? c.neutral[k] : v / kk))
         .domElement.dataset.control = key;
     }));
     for (const b of input.bindings) {
@@ -178,7 +183,8 @@ export function drivePanel(gui, view, plots) {
         speed.speed = d.speed;
         setupF.controllers.forEach((c) => c.updateDisplay());
       }
-      const key = `${d?.revision}:${store.docs.length}:${examples.length}:${JSON.stringify(input.bindings)}:${input.capture ? 1 : 0}:${input.padId}`;
+      // The bindings' generation too: the buttons hold the binding objects they rebind.
+      const key = `${input.generation}:${d?.revision}:${store.docs.length}:${examples.length}:${JSON.stringify(input.bindings)}:${input.capture ? 1 : 0}:${input.padId}`;
       if (key !== built) {
         built = key;
         buildInputs();
@@ -201,6 +207,8 @@ export function drivePanel(gui, view, plots) {
       }));
       inputsF.controllers.forEach((c) => { if (!c.domElement.contains(document.activeElement)) c.updateDisplay(); });
     }
+    // The camera, the tool and the HUD as a script (window.mover.driveView) set them.
+    if (what === 'view') for (const c of [cameraC, toolC, hudC]) c.updateDisplay();
     if (what === 'welcome') drive.examples().then((m) => { examples = m.examples; update('bindings'); }).catch(() => {});
   });
   return folder;

@@ -66,7 +66,7 @@ export const S = {
   },
   hud: {
     speed: 'speed', altitude: 'altitude', heading: 'heading', attitude: 'roll / pitch', rates: 'rates p q r',
-    gload: 'g-load', clamped: 'clamped', atLimit: 'at its limit', frozen: 'FROZEN', kinematic: 'kinematic',
+    gload: 'g-load', clamped: 'clamped', atLimit: 'limit', frozen: 'FROZEN', kinematic: 'kinematic',
   },
 };
 

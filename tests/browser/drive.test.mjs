@@ -98,6 +98,13 @@ test('hold full throttle by the keyboard for two simulated seconds and pull the 
   const hud = await page.evaluate(() => document.getElementById('hud').innerText);
   assert.match(hud, /throttle x\s+0\.100 m \(clamped\)/);
   assert.match(hud, /speed \d+\.\d m\/s/);
+  assert.match(hud, /altitude -?\d+\.\d m\nheading \d+\.\d°\nroll \/ pitch -?\d+\.\d° \/ \d+\.\d°\nrates p q r (-?\d+\.\d ){3}°\/s\ng-load \d\.\d\d g/);
+  // full throttle: both engines at the top of their constraints, marked
+  assert.match(hud, /left_engine\s+80\.0 kN \(limit\)/);
+  assert.match(hud, /wing_lift\s+144\.4 kN(?! \()/);
+  // every value fits its column
+  assert.deepEqual(await page.evaluate(() => [...document.querySelectorAll('#hud .hud-value')]
+    .filter((e) => e.scrollWidth > e.clientWidth + 1).map((e) => e.textContent)), []);
   const box = await page.evaluate(() => { const r = document.getElementById('hud').getBoundingClientRect(); return [r.left, r.top, r.width, r.height]; });
   const canvas = await page.evaluate(() => { const r = document.querySelector('#view canvas').getBoundingClientRect(); return [r.left, r.top]; });
   assert.ok(box[2] > 200 && box[3] > 100, 'the HUD is drawn');
@@ -191,21 +198,28 @@ test('a plot shows a series of the right length', async () => {
   assert.ok(n > 50, `${n} pixels of the plotted line`);
 });
 
-// The share of the view's pixels that are not the background.
-async function drawn() {
-  const all = await page.evaluate(() => {
-    const c = document.querySelector('#view canvas');
-    const gl = c.getContext('webgl2');
-    const px = new Uint8Array(c.width * c.height * 4);
-    gl.readPixels(0, 0, c.width, c.height, gl.RGBA, gl.UNSIGNED_BYTE, px);
-    return Array.from(px);
-  });
+// The share of the view's pixels that are not the background (counted in the page: a
+// million pixels read back in the page, not sent over).
+const drawn = () => page.evaluate(() => {
+  const c = document.querySelector('#view canvas');
+  const gl = c.getContext('webgl2');
+  const px = new Uint8Array(c.width * c.height * 4);
+  gl.readPixels(0, 0, c.width, c.height, gl.RGBA, gl.UNSIGNED_BYTE, px);
   let n = 0;
-  for (let i = 0; i < all.length; i += 4) if (Math.abs(all[i] - 0x1b) + Math.abs(all[i + 1] - 0x1f) + Math.abs(all[i + 2] - 0x27) > 12) n++;
-  return n / (all.length / 4);
+  for (let i = 0; i < px.length; i += 4) if (Math.abs(px[i] - 0x1b) + Math.abs(px[i + 1] - 0x1f) + Math.abs(px[i + 2] - 0x27) > 12) n++;
+  return n / (px.length / 4);
+});
+
+// Whether any pixel near the middle of the view is not the background.
+async function nearMiddle() {
+  const mid = await page.evaluate(() => { const c = document.querySelector('#view canvas'); return [c.width / 2, c.height / 2]; });
+  const around = [];
+  for (let dy = -40; dy <= 40; dy += 8) for (let dx = -40; dx <= 40; dx += 8) around.push([mid[0] + dx, mid[1] + dy]);
+  const px = await pixels(page, around);
+  return px.some((p) => Math.abs(p[0] - BACKGROUND[0]) + Math.abs(p[1] - BACKGROUND[1]) + Math.abs(p[2] - BACKGROUND[2]) > 30);
 }
 
-test('the chase and cockpit cameras render the jet in flight', async () => {
+test('the chase, cockpit, ground observer and orbit cameras render the jet in flight', async () => {
   await page.evaluate(() => window.mover.drive.play());
   await waitStep(() => window.mover.store.state.step > 260);
   await page.evaluate(() => window.mover.driveView({ camera: 'chase', hud: false }));
@@ -214,19 +228,276 @@ test('the chase and cockpit cameras render the jet in flight', async () => {
   const chase = await drawn();
   assert.ok(chase > 0.02 && chase < 0.9, `chase camera: ${(chase * 100).toFixed(1)}% of the view drawn`);
   // behind and above: the jet is in the middle of the view
-  const mid = await page.evaluate(() => { const c = document.querySelector('#view canvas'); return [c.width / 2, c.height / 2]; });
-  const around = [];
-  for (let dy = -40; dy <= 40; dy += 8) for (let dx = -40; dx <= 40; dx += 8) around.push([mid[0] + dx, mid[1] + dy]);
-  const px = await pixels(page, around);
-  assert.ok(px.some((p) => Math.abs(p[0] - BACKGROUND[0]) + Math.abs(p[1] - BACKGROUND[1]) + Math.abs(p[2] - BACKGROUND[2]) > 30),
-    'the jet near the middle of the chase view');
+  assert.ok(await nearMiddle(), 'the jet near the middle of the chase view');
+  // The panel shows the camera a script chose.
+  assert.equal(await page.locator('#drive-panel select').first().inputValue(), 'chase');
   await page.evaluate(() => window.mover.driveView({ camera: 'cockpit' }));
   await page.waitForTimeout(300);
   await shot('drive-cockpit.png');
   const cockpit = await drawn();
   assert.ok(cockpit > 0.01, `cockpit camera: ${(cockpit * 100).toFixed(1)}% of the view drawn`);
+  // From the pilot's eye the camera is the jet's viewpoint, looking along its nose.
+  const eye = await page.evaluate(() => ({ cam: window.mover.camera(), pos: Array.from(window.mover.store.state.poses.slice(0, 3)) }));
+  assert.ok(eye.cam.direction[0] > 0.9, `cockpit looks forward: ${eye.cam.direction}`);
+  // The ground observer stays where it stands and turns to follow the jet.
+  await page.evaluate(() => window.mover.driveView({ camera: 'ground' }));
+  await page.waitForTimeout(300);
+  const g1 = await page.evaluate(() => window.mover.camera());
+  await page.waitForTimeout(400);
+  const g2 = await page.evaluate(() => window.mover.camera());
+  await shot('drive-ground.png');
+  assert.deepEqual(g2.position, g1.position, 'the observer stands still');
+  assert.notDeepEqual(g2.direction, g1.direction, 'and turns to follow the jet');
+  const ground = await drawn();
+  assert.ok(ground > 0.0005, `ground observer: ${(ground * 100).toFixed(2)}% of the view drawn`);
+  // Orbit follows the jet: it stays in the middle of the view as it flies.
   await page.evaluate(() => window.mover.driveView({ camera: 'orbit', hud: true }));
+  await page.waitForTimeout(300);
+  await shot('drive-orbit.png');
+  assert.ok(await nearMiddle(), 'the jet near the middle of the orbit view');
   await page.evaluate(() => window.mover.drive.pause());
+  await waitStep(() => !window.mover.store.state.playing);
+});
+
+// The driven object's control of that name as the last frame has it: {t, r, clamped}.
+const pose = (name) => page.evaluate((n) => {
+  const d = window.mover.store.drive, f = window.mover.store.state;
+  const i = d.objects[0].controls.findIndex((c) => c.name === n);
+  const c = f.detail.find((x) => x.index === 0).controls[i];
+  return { t: Array.from(c.translation), r: Array.from(c.rotation), clamped: c.clamped };
+}, name);
+// The control's range and neutral as the page holds them (SI).
+const range = (name) => page.evaluate((n) => window.mover.input.controls.find((c) => c.name === n), name);
+// Waits until the page has sent what it asks for, then one step: the frame shows it.
+async function sentThenStep(pred, arg) {
+  await page.waitForFunction(pred, arg, { timeout: 20000 });
+  const s0 = await page.evaluate(() => window.mover.store.state.step);
+  await page.evaluate(() => window.mover.drive.step(1));
+  await waitStep((k) => window.mover.store.state.step === k + 1, s0);
+}
+const near = (a, b, what) => assert.ok(Math.abs(a - b) < 1e-9, `${what}: ${a}, expected ${b}`);
+
+async function resetDrive() {
+  await page.evaluate(() => window.mover.drive.reset());
+  await waitStep(() => window.mover.store.state.step === 0 && !window.mover.store.state.playing);
+}
+
+test('a gamepad\'s axes move the controls through their ranges, and hold them there', async () => {
+  await resetDrive();
+  await page.evaluate(() => {
+    window.__pad = { id: 'offc test pad', index: 0, connected: true, mapping: 'standard', axes: [0, 0, 0, 0], buttons: [], timestamp: 0 };
+    Object.defineProperty(navigator, 'getGamepads', { configurable: true, value: () => [window.__pad] });
+  });
+  const padShown = (text) => page.waitForFunction((t) => [...document.querySelectorAll('#drive-panel input')].some((i) => i.value === t), text);
+  await padShown('gamepad: offc test pad');
+  const stick = await range('stick'), throttle = await range('throttle');
+  // The left stick full right and half back, the right stick full forward (the standard
+  // mapping: axes 0 and 1 the left stick, 3 the right stick's y, forward negative).
+  await page.evaluate(() => { window.__pad.axes = [1, 0.5, 0, -1]; });
+  await sentThenStep(() => { const s = window.mover.input.sent; return s[0][3] > 0.3 && s[1][0] > 0.09; });
+  let p = await pose('stick');
+  near(p.r[0], stick.upper[3], 'roll: the stick\'s right end');
+  near(p.r[2], stick.neutral[5] + 0.5 * (stick.upper[5] - stick.neutral[5]), 'pitch: half way back');
+  near((await pose('throttle')).t[0], throttle.upper[0], 'throttle: full');
+  assert.equal(p.clamped, false);
+  // Held, it stays (no spring back as from a released key).
+  await page.waitForTimeout(300);
+  const held = await page.evaluate(() => window.mover.input.desired[0][3]);
+  near(held, stick.upper[3], 'the stick held right');
+  // Back to rest: the stick to neutral, the throttle lever to the middle of its travel.
+  await page.evaluate(() => { window.__pad.axes = [0, 0, 0, 0]; });
+  await sentThenStep(() => window.mover.input.sent[0][3] === 0);
+  p = await pose('stick');
+  near(p.r[0], stick.neutral[3], 'roll neutral');
+  near((await pose('throttle')).t[0], (throttle.lower[0] + throttle.upper[0]) / 2, 'throttle mid-travel');
+  await page.evaluate(() => { window.__pad.connected = false; });
+  await padShown('no gamepad (press a button on one)');
+});
+
+test('a slider sets a control; past its range the server clamps it and the HUD says so', async () => {
+  await resetDrive();
+  const stick = await range('stick');
+  const box = page.locator('#drive-panel [data-control="stick.r2"] input');
+  await box.fill('25'); // degrees, past the stick's 20
+  await sentThenStep(() => window.mover.input.sent[0][5] > 0.43);
+  const p = await pose('stick');
+  near(p.r[2], stick.upper[5], 'pitch clamped to its end');
+  assert.equal(p.clamped, true);
+  assert.match(await page.evaluate(() => document.getElementById('hud').innerText), /stick pitch\s+20\.0° \(clamped\)/);
+  await shot('drive-slider-clamped.png');
+  // The HUD's clamped rows are red.
+  const color = await page.evaluate(() => {
+    const row = [...document.querySelectorAll('#hud .hud-row')].find((r) => r.textContent.startsWith('stick pitch'));
+    return getComputedStyle(row.querySelector('.hud-value')).color;
+  });
+  assert.notEqual(color, await page.evaluate(() => getComputedStyle(
+    [...document.querySelectorAll('#hud .hud-row')].find((r) => r.textContent.startsWith('stick yaw')).querySelector('.hud-value')).color));
+  // Within its range: as asked, not clamped; a slider stays where it is put.
+  await box.fill('-10');
+  await sentThenStep(() => window.mover.input.sent[0][5] < -0.17);
+  const q = await pose('stick');
+  near(q.r[2], -10 / DEG, 'pitch -10 degrees');
+  assert.equal(q.clamped, false);
+  // Back to 0 on the slider: neutral exactly (not the slider's snap, a hair off it), so the
+  // trimmed jet flies level again.
+  await box.fill('0');
+  await sentThenStep(() => window.mover.input.sent[0][5] > -0.17);
+  assert.equal((await pose('stick')).r[2], stick.neutral[5]);
+});
+
+test('a key rebound in the panel drives its control, and is kept in this browser', async () => {
+  await resetDrive();
+  const storageKeys = () => page.evaluate(() => Object.keys(localStorage).filter((k) => k.startsWith('offc-mover-bindings')));
+  assert.deepEqual(await storageKeys(), []);
+  await page.locator('#drive-panel button', { hasText: 'throttle x +: KeyW' }).click();
+  await page.locator('#drive-panel button', { hasText: 'throttle x +: press a key' }).waitFor();
+  await page.keyboard.press('KeyZ');
+  await page.locator('#drive-panel button', { hasText: 'throttle x +: KeyZ' }).waitFor();
+  const keys = await storageKeys();
+  assert.equal(keys.length, 1);
+  assert.match(await page.evaluate((k) => localStorage.getItem(k), keys[0]), /"plus":"KeyZ"/);
+  // Another page of this browser finds it; the file knows nothing of it.
+  const other = await browser.context.newPage();
+  await other.goto(mover.url);
+  await other.waitForFunction(() => window.mover?.input?.bindings?.length, null, { timeout: 60000 });
+  assert.equal(await other.evaluate(() => window.mover.input.bindings.find((b) => b.c === 'throttle').plus), 'KeyZ');
+  await other.close();
+  // Z now opens the throttle, W does nothing.
+  const throttle = await range('throttle');
+  await page.keyboard.down('KeyW');
+  await page.waitForTimeout(150);
+  await page.keyboard.up('KeyW');
+  assert.equal(await page.evaluate(() => window.mover.input.desired[1][0]), throttle.neutral[0]);
+  await page.keyboard.down('KeyZ');
+  await page.waitForTimeout(150);
+  await page.keyboard.up('KeyZ');
+  await sentThenStep(() => window.mover.input.sent[1][0] > 0.05);
+  assert.ok((await pose('throttle')).t[0] > throttle.neutral[0]);
+  // The default keys again: W, and nothing kept.
+  await page.locator('#drive-panel button', { hasText: 'default keys' }).click();
+  await page.locator('#drive-panel button', { hasText: 'throttle x +: KeyW' }).waitFor();
+  assert.deepEqual(await storageKeys(), []);
+  await resetDrive();
+});
+
+test('the push tool pulls the jet by a spring at the grabbed point, drawn as an arrow', async () => {
+  await resetDrive();
+  await page.evaluate(() => window.mover.setView({ preset: 'side' }));
+  await page.waitForTimeout(200);
+  const at = await page.evaluate(() => {
+    const r = document.querySelector('#view canvas').getBoundingClientRect();
+    const cx = r.left + r.width / 2, cy = r.top + r.height / 2;
+    for (let d = 0; d < 200; d += 4) for (const [x, y] of [[cx + d, cy], [cx - d, cy], [cx, cy + d], [cx, cy - d]])
+      if (window.mover.pick(x, y)) return { x, y };
+    return null;
+  });
+  assert.ok(at, 'the jet under the mouse');
+  await page.evaluate(() => window.mover.driveView({ tool: 'push' }));
+  const cyan = () => page.evaluate(() => {
+    const c = document.querySelector('#view canvas');
+    const gl = c.getContext('webgl2');
+    const px = new Uint8Array(c.width * c.height * 4);
+    gl.readPixels(0, 0, c.width, c.height, gl.RGBA, gl.UNSIGNED_BYTE, px);
+    let k = 0;
+    for (let i = 0; i < px.length; i += 4) if (px[i] < 100 && px[i + 1] > 200 && px[i + 2] > 200) k++;
+    return k;
+  });
+  const before = await cyan();
+  await page.mouse.move(at.x, at.y);
+  await page.mouse.down();
+  await page.mouse.move(at.x, at.y - 120, { steps: 6 });
+  await page.waitForTimeout(100);
+  await page.evaluate(() => window.mover.drive.step(20));
+  await waitStep(() => window.mover.store.state.step === 20);
+  const det = await page.evaluate(() => window.mover.store.state.detail.find((x) => x.index === 0));
+  assert.ok(det.grab, 'the frame carries the push');
+  assert.ok(det.grab.target[1] > det.grab.point[1] + 1, `pulled up: ${det.grab.point} to ${det.grab.target}`);
+  assert.ok(det.velocity[1] > 0.01, `the spring lifts the jet: vy ${det.velocity[1]}`);
+  await page.waitForFunction(() => window.mover.grabDrawn());
+  await page.waitForTimeout(100);
+  await shot('drive-push.png');
+  const during = await cyan();
+  assert.ok(during > before + 30, `${during} pixels of the spring's arrow, ${before} before`);
+  await page.mouse.up();
+  await page.evaluate(() => window.mover.drive.step(1));
+  await waitStep(() => window.mover.store.state.step === 21);
+  assert.equal(await page.evaluate(() => !!window.mover.store.state.detail.find((x) => x.index === 0).grab), false);
+  await page.waitForFunction(() => !window.mover.grabDrawn());
+  const script = (await page.evaluate(() => window.mover.drive.exportAs('script', 1))).text;
+  assert.match(script, /^@0 grab jet point .* stiffness /m);
+  assert.match(script, /^@0\.2 release jet$/m);
+  await page.evaluate(() => window.mover.driveView({ tool: 'none' }));
+});
+
+test('the kinematic mode from the panel: the velocities set directly, the forces off', async () => {
+  await resetDrive();
+  const row = (name) => page.locator('#drive-panel .lil-controller', { hasText: name });
+  await row('kinematic (forces off)').locator('input').check();
+  await row('linear velocity').locator('input').fill('100 0 0');
+  await row('angular velocity').locator('input').fill('0 0 0');
+  await page.locator('#drive-panel button', { hasText: 'set the velocities' }).click();
+  await page.waitForTimeout(200);
+  await page.evaluate(() => window.mover.drive.step(10));
+  await waitStep(() => window.mover.store.state.step === 10);
+  const s = await state();
+  near(s.position[0], 10, 'x after 0.1 s at 100 m/s');
+  assert.deepEqual(s.position.slice(1), [0, 0]);
+  assert.deepEqual(s.velocity, [100, 0, 0]);
+  assert.match(await page.evaluate(() => document.getElementById('hud').innerText), /kinematic/);
+  await row('kinematic (forces off)').locator('input').uncheck();
+  await page.waitForTimeout(200);
+  await resetDrive();
+});
+
+test('the timeline scrubs the recorded run and replays it', async () => {
+  await resetDrive();
+  await page.keyboard.down('ArrowDown'); // the stick back: a run that is not a straight line
+  await page.evaluate(() => window.mover.drive.step(100));
+  await waitStep(() => window.mover.store.state.step === 100);
+  await page.keyboard.up('ArrowDown');
+  await page.waitForTimeout(600); // the stick springs back
+  const script = path.join(dir, 'timeline.offdrive');
+  writeFileSync(script, (await page.evaluate(() => window.mover.drive.exportAs('script', 1))).text);
+  const recorded = rows(offc(['sim', '--script', script, '--every', '1', jet]), 0.01);
+  assert.equal(recorded.length, 101);
+  await page.evaluate(() => { const r = document.querySelector('#timeline input'); r.value = '40'; r.dispatchEvent(new Event('input')); });
+  await waitStep(() => window.mover.store.state.step === 40);
+  const mid = await page.evaluate(() => ({ end: window.mover.store.state.end, text: document.getElementById('timeline').innerText }));
+  assert.equal(mid.end, 100);
+  assert.match(mid.text, /step 40 of 100 \(replaying\)/);
+  const same = (st, r) => { for (let k = 0; k < 3; k++) assert.equal(st.position[k], r.values[k], `step ${st.step}, position ${k}`); };
+  same(await state(), recorded[40]);
+  // Played on, the recording is replayed (its inputs, not the page's): the states recorded.
+  await page.evaluate(() => window.mover.drive.play(0.5));
+  await waitStep(() => window.mover.store.state.step >= 70);
+  await page.evaluate(() => window.mover.drive.pause());
+  await waitStep(() => !window.mover.store.state.playing);
+  const s = await state();
+  assert.ok(s.step >= 70 && s.step <= 100, `step ${s.step}`);
+  same(s, recorded[s.step]);
+  await page.evaluate(() => window.mover.drive.speed(1));
+  await resetDrive();
+});
+
+test('testbed objects from the bundled examples fly in the same environment, drawn', async () => {
+  await resetDrive();
+  const { examples } = await page.evaluate(() => window.mover.drive.examples());
+  assert.ok(examples.includes('cube.off'), examples.join(' '));
+  await page.evaluate(async () => {
+    const { doc } = await window.mover.drive.openExample('cube.off');
+    await window.mover.drive.addObject(doc, { copies: 3, location: [30, 0, 0], spacing: [0, 0, 4] });
+  });
+  await page.waitForFunction(() => window.mover.store.drive.objects.length === 4);
+  await page.evaluate(() => window.mover.drive.step(50));
+  await waitStep(() => window.mover.store.state.step === 50 && window.mover.store.state.nobjects === 4);
+  const poses = await page.evaluate(() => Array.from(window.mover.store.state.poses));
+  // under the jet's gravity, half a second: each cube fell g t^2 / 2 (to the integrator's few digits)
+  for (let i = 1; i < 4; i++) assert.ok(Math.abs(poses[7 * i + 1] + 9.80665 * 0.125) < 0.05, `cube ${i} at y ${poses[7 * i + 1]}`);
+  assert.ok(Math.abs(poses[1]) < 1e-6, 'the jet flies level meanwhile');
+  await page.waitForFunction(() => window.mover.testbedDrawn() === 3);
+  await page.evaluate(() => window.mover.drive.removeAll());
+  await page.waitForFunction(() => window.mover.store.drive.objects.length === 1 && window.mover.testbedDrawn() === 0);
+  await resetDrive();
 });
 
 // Pixels in the shards' colour (colors.js C.shard, 0xd08040) as the lamp lights it: red 1.6

@@ -719,6 +719,54 @@ static void test_offc_sim_replays_it(void **state) {
     ok0(app, 0, "{\"type\":\"remove_object\",\"all\":true}");
 }
 
+/* The setup as in offc sim: another integrator and dt, kept exact at 10x; the state frames at
+ * the subscription's rate (at most 60 a second) however often the server ticks; the CSV the
+ * tool exports is `offc sim --integrator semi-implicit --dt 0.02`'s, from the options alone. */
+static void test_setup_and_rate(void **state) {
+    mover_app *app = *state;
+    mover_drive *d = app->drive;
+    ok0(app, 0, "{\"type\":\"drive\",\"integrator\":\"semi-implicit\",\"dt\":0.02}");
+    ok0(app, 0, "{\"type\":\"subscribe\",\"rate\":60}");
+    ok0(app, 0, "{\"type\":\"speed\",\"speed\":10}");
+    ok0(app, 0, "{\"type\":\"play\"}");
+    /* 0.2 s of real time at 10x, ticked 1000 times a second: 2 s simulated, 100 steps of 0.02 s,
+     * and 12 frames (60 a second), each with a step further on */
+    size_t frames = 0;
+    uint64_t last = 0;
+    for (int k = 1; k <= 200; k++) {
+        mover_replies r = {0};
+        mover_tick_drive(app, k * (S_NS / 1000), &r);
+        for (size_t i = 0; i < r.n; i++)
+            if (r.items[i].binary) {
+                uint32_t h[6];
+                memcpy(h, r.items[i].data, sizeof h);
+                uint64_t step = h[4] | (uint64_t)h[5] << 32;
+                assert_true(frames == 0 || step > last);
+                last = step;
+                frames++;
+            }
+        mover_replies_free(&r);
+    }
+    assert_int_equal(d->step, 100);
+    if (frames < 11 || frames > 13) fail_msg("%zu frames in 0.2 s at 60 a second", frames);
+    ok0(app, 0, "{\"type\":\"pause\"}");
+    char *csv = export_of(d, MOVER_EXPORT_CSV, 5), *script = export_of(d, MOVER_EXPORT_SCRIPT, 1);
+    assert_non_null(strstr(script, "\ndt 0.02\nintegrator semi-implicit\n"));
+    char cmd[1000];
+    snprintf(
+        cmd, sizeof cmd,
+        "build/offc sim --integrator semi-implicit --dt 0.02 --duration 2 --every 5 '%s/jet.off' 2>/dev/null",
+        dir);
+    char *out = run_cmd(cmd);
+    assert_string_equal(out, csv);
+    free(out);
+    free(csv);
+    free(script);
+    ok0(app, 0, "{\"type\":\"speed\",\"speed\":1}");
+    ok0(app, 0, "{\"type\":\"drive\",\"integrator\":\"rk4\",\"dt\":0.01}");
+    ok0(app, 0, "{\"type\":\"unsubscribe\"}");
+}
+
 /* ---- bad messages ---- */
 
 static void test_bad_drive_messages(void **state) {
@@ -767,7 +815,8 @@ int main(void) {
         cmocka_unit_test(test_seek_and_take_over),  cmocka_unit_test(test_live_edits),
         cmocka_unit_test(test_set_initial),         cmocka_unit_test(test_frames),
         cmocka_unit_test(test_explosion),           cmocka_unit_test(test_testbed),
-        cmocka_unit_test(test_offc_sim_replays_it), cmocka_unit_test(test_bad_drive_messages),
+        cmocka_unit_test(test_offc_sim_replays_it), cmocka_unit_test(test_setup_and_rate),
+        cmocka_unit_test(test_bad_drive_messages),
     };
     return cmocka_run_group_tests_name("mover drive", tests, setup, teardown);
 }
