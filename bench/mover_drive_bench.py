@@ -19,6 +19,7 @@ import subprocess
 import sys
 import time
 
+sys.dont_write_bytecode = True  # no __pycache__ beside the example
 sys.path.insert(0, os.path.join(os.path.dirname(__file__), "..", "examples"))
 from mover_client import Mover  # noqa: E402
 

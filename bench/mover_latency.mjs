@@ -21,7 +21,13 @@ async function measure(width, height) {
     const page = await openPage(browser.context, m.url, errors);
     await page.waitForFunction(() => window.mover.store.state && window.mover.store.drive?.objects?.length);
     await page.evaluate(() => window.mover.drive.play());
-    await page.evaluate(() => { window.mover.store.latency.length = 0; });
+    await page.evaluate(() => {
+      window.mover.store.latency.length = 0;
+      // The main thread's long tasks (over 50 ms: mostly SwiftShader drawing a frame), which a
+      // key press or a frame waits behind.
+      window.__long = [];
+      new PerformanceObserver((l) => { for (const e of l.getEntries()) window.__long.push(e.duration); }).observe({ type: 'longtask' });
+    });
     for (let i = 0; i < N; i++) {
       // Alternately throttle up and down: every press changes the pose asked for.
       const key = i % 2 ? 'KeyS' : 'KeyW';
@@ -32,10 +38,12 @@ async function measure(width, height) {
     }
     await page.waitForTimeout(500);
     const lat = (await page.evaluate(() => window.mover.store.latency.slice())).sort((a, b) => a - b);
+    const long = (await page.evaluate(() => window.__long.slice())).sort((a, b) => a - b);
     if (errors.length) throw new Error(errors.join('\n'));
     const q = (p) => lat[Math.min(lat.length - 1, Math.floor(p * lat.length))];
     console.log(`  ${width}x${height} view: key press to the first streamed state that shows it: median ${q(0.5).toFixed(1)} ms, ` +
       `p99 ${q(0.99).toFixed(1)} ms over ${lat.length} inputs (aim p99 < 50 ms): ${lat.length >= N / 2 && q(0.99) < 50 ? 'PASS' : 'MISS'}`);
+    console.log(`    the page's main thread meanwhile: ${long.length} tasks over 50 ms, the longest ${(long[long.length - 1] || 0).toFixed(0)} ms`);
   } finally {
     await browser.close();
     await stopMover(m);
