@@ -119,6 +119,7 @@ window.mover = {
   series: () => seriesOf(store.drive).map((x) => x.name),
   input,
   testbedDrawn: () => [...driveView.instances.values()].reduce((n, m) => n + m.count, 0),
+  drawnPosition: () => view.root.position.toArray(),
   grabDrawn: () => driveView.grabArrow.visible,
   shardsDrawn: () => (driveView.shards.visible ? driveView.shards.geometry.getAttribute('position').count / 3 : 0),
 };

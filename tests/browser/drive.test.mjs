@@ -259,6 +259,35 @@ test('the chase, cockpit, ground observer and orbit cameras render the jet in fl
   await waitStep(() => !window.mover.store.state.playing);
 });
 
+test('between frames the page moves the jet smoothly (10 frames a second, drawn at every display frame)', async () => {
+  await resetDrive();
+  await page.evaluate(() => window.mover.drive.subscribe({ rate: 10, detail: [0] }));
+  await page.evaluate(() => window.mover.drive.play());
+  await waitStep(() => window.mover.store.state.step > 20);
+  const seen = await page.evaluate(() => new Promise((resolve) => {
+    const drawn = [], frames = new Set();
+    const t0 = performance.now();
+    const tick = () => {
+      drawn.push(window.mover.drawnPosition()[0]);
+      frames.add(window.mover.store.state.poses[0]);
+      if (performance.now() - t0 < 1500) requestAnimationFrame(tick);
+      else resolve({ drawn, frames: [...frames] });
+    };
+    requestAnimationFrame(tick);
+  }));
+  await page.evaluate(() => window.mover.drive.pause());
+  await page.evaluate(() => window.mover.drive.subscribe({ detail: [0] }));
+  await waitStep(() => !window.mover.store.state.playing);
+  // drawn positions that are no frame's: between two frames, moving forward
+  const between = new Set(seen.drawn.filter((x) => !seen.frames.includes(x)));
+  assert.ok(seen.frames.length >= 5 && seen.frames.length <= 25, `${seen.frames.length} frames in 1.5 s at 10 a second`);
+  assert.ok(between.size >= seen.frames.length, `${between.size} positions drawn between ${seen.frames.length} frames`);
+  for (let i = 1; i < seen.drawn.length; i++) assert.ok(seen.drawn[i] >= seen.drawn[i - 1], 'never backwards');
+  // paused, it is drawn at the frame's pose
+  await page.waitForTimeout(200);
+  assert.equal(await page.evaluate(() => window.mover.drawnPosition()[0]), await page.evaluate(() => window.mover.store.state.poses[0]));
+});
+
 // The driven object's control of that name as the last frame has it: {t, r, clamped}.
 const pose = (name) => page.evaluate((n) => {
   const d = window.mover.store.drive, f = window.mover.store.state;
