@@ -311,11 +311,12 @@ static void test_faults(void **state) {
     pid_t l = SPAWN(at("listen.json"), at("listen.err"), "dis", "listen", out_port, "--every", "0.05",
                     "--duration", "4.8", "--format", "json");
     wait_for(at("listen.err"), "listening");
-    /* First-order dead reckoning and a 5 cm threshold: some ten PDUs a second while the jet
-     * speeds up at 10 m/s^2, so that three seconds see every kind of fault. */
+    /* First-order dead reckoning and a 2 cm threshold: some ten PDUs a second while the
+     * trimmed jet speeds up at 5 m/s^2 (its full throttle), so that three seconds see every kind
+     * of fault. */
     pid_t s = SPAWN(at("sim.csv"), at("sim.err"), "sim", "examples/jet.off", "--gravity", "9.80665",
                     "--duration", "4", "--every", "1", "--dis", in_port, "--realtime", "--dis-heartbeat",
-                    "0.5", "--dis-threshold", "0.05", "--dis-dr", "fpw", drive[0], drive[1], drive[2],
+                    "0.5", "--dis-threshold", "0.02", "--dis-dr", "fpw", drive[0], drive[1], drive[2],
                     drive[3], drive[4], drive[5]);
     shim_counts c = run_shim(in, out, s, 3.0);
     assert_int_equal(wait_exit(l), 0); /* it never crashed */
@@ -357,7 +358,7 @@ static void test_faults(void **state) {
             "faults: %d rows after the faults and a heartbeat, worst error %.3f m (measured under load)\n",
             late, worst);
     assert_true(late >= 6);
-    assert_true(worst <= 0.05 + (TOLERANCE - 1));
+    assert_true(worst <= 0.02 + (TOLERANCE - 1));
     free(json);
     free(serr);
     free(scsv);
