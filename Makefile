@@ -74,17 +74,21 @@ GOLDEN_BIN := $(BUILD)/tests/golden
         install uninstall clean docs-check docs-outputs docs-outputs-update valgrind runtime-check \
         runtime-demo browser-test mover-bench mover-fuzz-smoke mover-fuzz
 
-all: deps $(OFFC)
+all: $(OFFC)
 
+# Every rule that runs a tool deps.sh installs (bison, flex, the compiler, npm) has deps as an
+# order-only prerequisite (after '|'), directly or through what it is built from: so under make -j
+# nothing is built before the packages are installed, and deps never makes anything out of date.
 deps:
 	@sh scripts/deps.sh
 
 # ---- generated front end ----
-$(BUILD)/gen/parser.c $(BUILD)/gen/parser.h: grammar/parser.y
+# Grouped targets (&:): one bison run makes both files, even under make -j.
+$(BUILD)/gen/parser.c $(BUILD)/gen/parser.h &: grammar/parser.y | deps
 	@mkdir -p $(BUILD)/gen
 	$(BISON) -Wall -Werror -d -o $(BUILD)/gen/parser.c $<
 
-$(BUILD)/gen/lexer.c $(BUILD)/gen/lexer.h: grammar/lexer.l $(BUILD)/gen/parser.h
+$(BUILD)/gen/lexer.c $(BUILD)/gen/lexer.h &: grammar/lexer.l $(BUILD)/gen/parser.h
 	@mkdir -p $(BUILD)/gen
 	$(FLEX) -o $(BUILD)/gen/lexer.c --header-file=$(BUILD)/gen/lexer.h $<
 
@@ -104,7 +108,7 @@ $(LIB): $(LIB_OBJ)
 # The runtime sees only the public headers and common/: no compiler, grammar or generated
 # header is on its include path, so it cannot come to depend on one (see runtime-check).
 RT_INCLUDES := -Iinclude -Icommon
-$(BUILD)/obj/runtime/%.o: runtime/%.c
+$(BUILD)/obj/runtime/%.o: runtime/%.c | deps
 	@mkdir -p $(dir $@)
 	$(CC) $(CSTD) $(OPT) $(RT_INCLUDES) $(CFLAGS) $(RT_FILE_CFLAGS) $(WARN) -MMD -MP -c $< -o $@
 
@@ -146,15 +150,15 @@ MOVER_VENDOR   := /vendor/three.module.js=node_modules/three/build/three.module.
 
 # npm ci from the committed lockfile, when node_modules is missing or older than the lock.
 # Nothing downloads a browser: playwright-core has none, and the tests use Debian's chromium.
-$(NPM_STAMP): package-lock.json package.json
+$(NPM_STAMP): package-lock.json package.json | deps
 	PLAYWRIGHT_SKIP_BROWSER_DOWNLOAD=1 npm ci --no-audit --no-fund --loglevel=error
 	@touch $@
 
-$(BUILD)/obj/mover/%.o: mover/%.c
+$(BUILD)/obj/mover/%.o: mover/%.c | deps
 	@mkdir -p $(dir $@)
 	$(CC) $(CSTD) $(OPT) $(MOVER_INCLUDES) $(CFLAGS) $(WARN) -MMD -MP -c $< -o $@
 
-$(BUILD)/mover/embed: mover/tools/embed.c
+$(BUILD)/mover/embed: mover/tools/embed.c | deps
 	@mkdir -p $(dir $@)
 	$(CC) $(CSTD) -O2 $(WARN) -o $@ $< $(ZLIB_LIBS)
 
@@ -170,7 +174,7 @@ $(MOVERLIB): $(MOVER_OBJ)
 	ar rcs $@ $^
 
 # The command is thin: it includes mover.h and nothing else of the tool.
-$(BUILD)/obj/compiler/driver/cmd_mover.o: compiler/driver/cmd_mover.c mover/mover.h
+$(BUILD)/obj/compiler/driver/cmd_mover.o: compiler/driver/cmd_mover.c mover/mover.h | deps
 	@mkdir -p $(dir $@)
 	$(CC) $(ALL_CFLAGS) -Imover $(WARN) -MMD -MP -c $< -o $@
 
@@ -215,7 +219,7 @@ $(BUILD)/tests/test_stages: $(OFFC)
 $(BUILD)/tests/test_commands: $(OFFC)
 $(BUILD)/tests/test_io: $(OFFC)
 
-$(GOLDEN_BIN): tests/golden/golden.c tests/unit/testutil.h
+$(GOLDEN_BIN): tests/golden/golden.c tests/unit/testutil.h | deps
 	@mkdir -p $(dir $@)
 	$(CC) $(ALL_CFLAGS) $(WARN) -Itests/unit $(LDFLAGS) -o $@ $< $(CMOCKA_LIBS) $(LDLIBS)
 
@@ -282,7 +286,7 @@ FUZZ_COV_normalise := formats/rewrite.c
 FUZZ_COV_write     := formats/ascii.c formats/binary.c common/normal.c
 
 # Grouped targets (&:): one bison run makes both files, even under make -j.
-$(FUZZ_DIR)/gen/parser.c $(FUZZ_DIR)/gen/parser.h &: grammar/parser.y
+$(FUZZ_DIR)/gen/parser.c $(FUZZ_DIR)/gen/parser.h &: grammar/parser.y | deps
 	@mkdir -p $(FUZZ_DIR)/gen
 	$(BISON) -Wall -Werror -d -o $(FUZZ_DIR)/gen/parser.c $<
 
@@ -331,7 +335,7 @@ $(foreach t,$(FUZZ_TEXT),$(eval $(call FUZZ_TEXT_TARGET,$(t))))
 FUZZ_LOAD_SRC := tests/fuzz/fuzz_load.c $(COMMON_SRC) $(RUNTIME_SRC)
 SEEDS_LOAD    := $(FUZZ_DIR)/seeds-load
 
-$(FUZZ_DIR)/fuzz_load: $(FUZZ_LOAD_SRC) $(wildcard common/*.h runtime/*.h) include/npsoff/load.h include/npsoff/offb.h include/npsoff/ir.h
+$(FUZZ_DIR)/fuzz_load: $(FUZZ_LOAD_SRC) $(wildcard common/*.h runtime/*.h) include/npsoff/load.h include/npsoff/offb.h include/npsoff/ir.h | deps
 	@mkdir -p $(FUZZ_DIR)
 	$(FUZZ_CC) $(FUZZ_CFLAGS) -o $@ $(FUZZ_LOAD_SRC) $(ZLIB_LIBS) -lm
 
@@ -479,7 +483,7 @@ $(BUILD)/bench/deformbench: bench/deformbench.c $(RTLIB)
 	@mkdir -p $(dir $@)
 	$(CC) $(CSTD) $(OPT) $(RT_INCLUDES) $(CFLAGS) $(WARN) -o $@ $< $(RTLIB) $(ZLIB_LIBS) -lm -pthread
 
-$(BUILD)/bench/odebench: bench/odebench.c bench/simscene.h
+$(BUILD)/bench/odebench: bench/odebench.c bench/simscene.h | deps
 	@mkdir -p $(dir $@)
 	$(CC) $(CSTD) $(OPT) $(ODE_CFLAGS) '-DODEBENCH_VERSION="$(ODE_VERSION)"' $(CFLAGS) $(WARN) -o $@ $< $(ODE_LIBS) -lm
 
@@ -487,7 +491,7 @@ $(BUILD)/bench/passes: bench/passes.c $(LIB)
 	@mkdir -p $(dir $@)
 	$(CC) $(ALL_CFLAGS) $(WARN) -o $@ $< $(LIB) $(UDUNITS_LIBS) $(LDLIBS)
 
-$(BUILD)/bench/%: bench/%.c
+$(BUILD)/bench/%: bench/%.c | deps
 	@mkdir -p $(dir $@)
 	$(CC) $(ALL_CFLAGS) $(WARN) -o $@ $< $(LDLIBS)
 
