@@ -5,7 +5,7 @@
 #   obj/        object files, mirroring the source tree
 #   libnpsoff.a the compiler library (common + grammar + compiler + formats)
 #   libnpsoffrt.a the runtime library (common + runtime): what a simulator links, with -lz -lm
-#   offc        the driver
+#   offc        the command-line program (cli/)
 #   tests/      cmocka test programs
 # `make check` also builds the whole tree again under ASan+UBSan in build-asan/.
 
@@ -50,16 +50,16 @@ LDLIBS   += $(ZLIB_LIBS) -lm -pthread
 COMMON_SRC   := common/alloc.c common/arena.c common/diag.c common/ir.c common/crc32.c common/normal.c common/defaults.c \
                 common/inertia.c
 GRAMMAR_SRC  := grammar/lang.c grammar/parse.c grammar/shape.c
-COMPILER_SRC := $(filter-out compiler/driver/%,$(wildcard compiler/*.c))
+COMPILER_SRC := $(wildcard compiler/*.c)
 FORMATS_SRC  := $(wildcard formats/*.c)
-DRIVER_SRC   := $(wildcard compiler/driver/*.c)
+CLI_SRC      := $(wildcard cli/*.c)
 RUNTIME_SRC  := $(wildcard runtime/*.c)
 GEN_SRC      := $(BUILD)/gen/parser.c $(BUILD)/gen/lexer.c
 GEN_HDR      := $(BUILD)/gen/parser.h $(BUILD)/gen/lexer.h
 
 LIB_OBJ    := $(patsubst %.c,$(BUILD)/obj/%.o,$(COMMON_SRC) $(GRAMMAR_SRC) $(COMPILER_SRC) $(FORMATS_SRC)) \
               $(BUILD)/obj/gen/parser.o $(BUILD)/obj/gen/lexer.o
-DRIVER_OBJ := $(patsubst %.c,$(BUILD)/obj/%.o,$(DRIVER_SRC))
+CLI_OBJ := $(patsubst %.c,$(BUILD)/obj/%.o,$(CLI_SRC))
 LIB        := $(BUILD)/libnpsoff.a
 RT_OBJ     := $(patsubst %.c,$(BUILD)/obj/%.o,$(COMMON_SRC) $(RUNTIME_SRC))
 RTLIB      := $(BUILD)/libnpsoffrt.a
@@ -124,8 +124,8 @@ $(RTLIB): $(RT_OBJ)
 	@rm -f $@
 	ar rcs $@ $^
 
-$(OFFC): $(DRIVER_OBJ) $(MOVERLIB) $(LIB) $(RTLIB)
-	$(CC) $(LDFLAGS) -o $@ $(DRIVER_OBJ) $(MOVERLIB) $(LIB) $(RTLIB) $(MOVER_LIBS) $(UDUNITS_LIBS) $(LDLIBS)
+$(OFFC): $(CLI_OBJ) $(MOVERLIB) $(LIB) $(RTLIB)
+	$(CC) $(LDFLAGS) -o $@ $(CLI_OBJ) $(MOVERLIB) $(LIB) $(RTLIB) $(MOVER_LIBS) $(UDUNITS_LIBS) $(LDLIBS)
 
 # ---- the Mover Tool (mover/, docs/mover.md) ----
 # The server is a library of its own, libmover.a, that offc links.  It sees only the public
@@ -174,7 +174,7 @@ $(MOVERLIB): $(MOVER_OBJ)
 	ar rcs $@ $^
 
 # The command is thin: it includes mover.h and nothing else of the tool.
-$(BUILD)/obj/compiler/driver/cmd_mover.o: compiler/driver/cmd_mover.c mover/mover.h | deps
+$(BUILD)/obj/cli/cmd_mover.o: cli/cmd_mover.c mover/mover.h | deps
 	@mkdir -p $(dir $@)
 	$(CC) $(ALL_CFLAGS) -Imover $(WARN) -MMD -MP -c $< -o $@
 

@@ -1,4 +1,4 @@
-/* test_io.c - how offc reads its inputs and writes its outputs (compiler/driver/input.c,
+/* test_io.c - how offc reads its inputs and writes its outputs (cli/input.c,
  * output.c, atomic.c; docs/offc.1, INPUT AND OUTPUT): every kind of target (a regular file, a
  * new name, a symbolic link, a FIFO read by another process, a character device, a socket, a
  * directory, a read-only folder, a full file system, '-' and /dev/stdout) and every kind of
@@ -8,9 +8,9 @@
  * and the atomic writer and the stream reader called directly. */
 #define _GNU_SOURCE
 /* The driver's modules live outside the library: test them directly. */
-#include "../../compiler/driver/atomic.c"
-#include "../../compiler/driver/input.c"
-#include "../../compiler/driver/output.c"
+#include "../../cli/atomic.c"
+#include "../../cli/input.c"
+#include "../../cli/output.c"
 
 #include "testutil.h"
 #include "testcli.h"
