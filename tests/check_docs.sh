@@ -3,7 +3,7 @@
 #
 #   tests/check_docs.sh [REPO_ROOT]
 #
-# Checks, against include/npsoff/rules.def and grammar/keywords.def:
+# Checks, against include/npsoff/rules.def and lang/keywords.def:
 #   - formats/lint-rules.md has a '## rule-name' section for every rule, in rules.def order,
 #     each stating the rule's default severity, and no section for a rule that does not exist;
 #   - tests/golden/rules/ has RULE.off for every rule, each naming its rule on line 1, and no
@@ -16,7 +16,7 @@ set -euo pipefail
 root=${1:-"$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"}
 
 rules_def=$root/include/npsoff/rules.def
-keywords_def=$root/grammar/keywords.def
+keywords_def=$root/lang/keywords.def
 lint_md=$root/formats/lint-rules.md
 lang_md=$root/formats/npsoff.md
 golden=$root/tests/golden/rules

@@ -2,8 +2,8 @@
 """offcheck.py - an independent checker for the example NPSOFF files.
 
 It is not offc's linter: it is what the examples were verified with while offc's own lint was
-being written.  Vocabulary and argument shapes are read from grammar/keywords.def and
-grammar/fields.def, so it checks against the same tables offc uses.  It reports errors and
+being written.  Vocabulary and argument shapes are read from lang/keywords.def and
+lang/fields.def, so it checks against the same tables offc uses.  It reports errors and
 warnings in the spirit of include/npsoff/rules.def, plus geometry facts (closure, winding,
 volume, centroid, bounding box) for each solid.
 
@@ -16,7 +16,7 @@ import re
 import sys
 
 HERE = os.path.dirname(os.path.abspath(__file__))
-GRAMMAR = os.path.normpath(os.path.join(HERE, "..", "..", "grammar"))
+TABLES = os.path.normpath(os.path.join(HERE, "..", "..", "lang"))
 
 # Unit words this checker accepts: the brief's lists (fields.def names only the base).
 UNITS = {
@@ -39,13 +39,13 @@ UNIT_TOL = 1e-4
 
 def load_tables():
     kw = {}
-    for line in open(os.path.join(GRAMMAR, "keywords.def")):
+    for line in open(os.path.join(TABLES, "keywords.def")):
         m = re.match(r'\s*KEYWORD\(\s*(\w+)\s*,\s*"([^"]+)"\s*,\s*(\w+)\s*\)', line)
         if m:
             kw[m.group(2)] = (m.group(1), m.group(3))
     id2sp = {v[0]: k for k, v in kw.items()}
     blocks, fields = {}, {}
-    text = open(os.path.join(GRAMMAR, "fields.def")).read()
+    text = open(os.path.join(TABLES, "fields.def")).read()
     for m in re.finditer(r'^BLOCKDEF\(\s*(\w+)\s*,\s*(\w+)', text, re.M):
         blocks[id2sp[m.group(1)]] = m.group(2)
     for m in re.finditer(r'^FIELD\(\s*(\w+)\s*,\s*(\w+)\s*,\s*(\w+)\s*,\s*"((?:[^"\\]|\\.)*)"',

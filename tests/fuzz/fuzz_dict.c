@@ -3,15 +3,15 @@
  * language has.  Built and run by `make` before every text fuzzer (see docs/fuzzing.md).
  *   usage: fuzz_dict OUT.dict
  * What goes in:
- *   - every keyword of grammar/keywords.def;
- *   - every word a field's shape in grammar/fields.def names ({a|b|c} and =word), and yes/no;
+ *   - every keyword of lang/keywords.def;
+ *   - every word a field's shape in lang/fields.def names ({a|b|c} and =word), and yes/no;
  *   - one whole statement per field (its keyword and an argument of the right kind for each
  *     slot: a number, a count, a name, a unit of the right quantity...), one line per block
  *     opener, and 'defend': entries a mutation can drop in to make a new well-formed file;
  *   - the unit words of compiler/units.c (the SI word and the common words of each quantity);
  *   - the punctuation and number forms the scanner treats specially (grammar/lexer.l), and
  *     the words that make the front end sniff another format.
- * grammar/dims.def and include/npsoff/rules.def hold no word an input can contain (dimension
+ * lang/dims.def and include/npsoff/rules.def hold no word an input can contain (dimension
  * letters are the notation of shapes; rule names are only read from the command line): they
  * are read to check that every letter of every shape is a dimension, since lang.c would read
  * an unknown letter as a dimensionless number without a word.
@@ -254,7 +254,7 @@ int main(int argc, char **argv) {
     }
     fprintf(fp,
             "# The libFuzzer dictionary of the NPSOFF text fuzz targets, written by tests/fuzz/fuzz_dict.c\n"
-            "# from grammar/keywords.def, grammar/fields.def and compiler/units.c: do not edit.\n"
+            "# from lang/keywords.def, lang/fields.def and compiler/units.c: do not edit.\n"
             "# %zu entries.\n",
             nentries);
     for (size_t i = 0; i < nentries; i++) {
