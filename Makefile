@@ -49,7 +49,7 @@ LDLIBS   += $(ZLIB_LIBS) -lm -pthread
 # ---- sources ----
 COMMON_SRC   := common/alloc.c common/arena.c common/diag.c common/ir.c common/crc32.c common/normal.c common/defaults.c \
                 common/inertia.c
-LANG_SRC     := lang/lang.c
+LANG_SRC     := lang/lang.c lang/convert.c
 GRAMMAR_SRC  := grammar/parse.c grammar/shape.c
 COMPILER_SRC := $(wildcard compiler/*.c)
 FORMATS_SRC  := $(wildcard formats/*.c)
@@ -282,7 +282,7 @@ FZ_PLAIN     := $(FUZZ_DIR)/obj/plain
 
 # What each text target instruments: its own stage.
 FUZZ_COV_parse     := $(LANG_SRC) $(GRAMMAR_SRC) $(FUZZ_GEN_SRC)
-FUZZ_COV_compile   := $(COMPILER_SRC)
+FUZZ_COV_compile   := $(COMPILER_SRC) lang/convert.c
 FUZZ_COV_normalise := formats/rewrite.c
 FUZZ_COV_write     := formats/ascii.c formats/binary.c common/normal.c
 

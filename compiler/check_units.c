@@ -4,6 +4,7 @@
 #include <string.h>
 
 #include "check.h"
+#include "convert.h"
 #include "units.h"
 
 /* What to write instead, for the classic mixups: a pound is a mass, a pound-force a force. */
@@ -75,7 +76,7 @@ static bool check_unit_field(check_ctx *c, const ast_node *f, lang_base base, bo
 }
 
 void check_units(check_ctx *c) {
-    units_defaults(c->base_to_si);
+    conv_defaults(c->base_to_si);
     /* No defunits: the defaults stand (check_names warns).  A second block is check_names's
      * duplicate: its words are checked too, so fixing the duplicate reveals nothing new, but
      * only the first block's units count, as they do for the angle. */

@@ -184,12 +184,12 @@ void irb_end_line(irb *b, uint32_t line) {
     l->line = line;
 }
 
-size_t irb_scale(irb *b, units_factor factor) {
+size_t irb_scale(irb *b, conv_factor factor) {
     if (factor.hi == 1.0 && factor.lo == 0.0) return SIZE_MAX;
     size_t bad = SIZE_MAX;
     for (size_t i = 0; i < b->nverts; i++)
         for (int k = 0; k < 3; k++) {
-            double v = b->verts[i][k], r = units_apply(v, factor);
+            double v = b->verts[i][k], r = conv_apply(v, factor);
             if (bad == SIZE_MAX && (!isfinite(r) || (r == 0 && v != 0))) bad = i;
             b->verts[i][k] = r;
         }

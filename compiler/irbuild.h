@@ -7,8 +7,8 @@
 #include <stddef.h>
 #include <stdint.h>
 
+#include "convert.h"
 #include "npsoff/ir.h"
-#include "units.h"
 
 /* The state tokens in force: names until resolution, since definitions may come later. */
 typedef struct irb_state {
@@ -56,9 +56,9 @@ void irb_end_line(irb *b, uint32_t line);
 /* The state a polygon or line was made under (valid until irb_release). */
 const irb_state *irb_state_of(const irb *b, uint32_t state_index);
 
-/* Converts every vertex by `factor` (the file's length unit, units_apply).  Merged vertices stay
+/* Converts every vertex by `factor` (the file's length unit, conv_apply).  Merged vertices stay
  * merged.  Returns the index of the first vertex a coordinate of which overflowed to infinity
  * or underflowed from non-zero to 0, or SIZE_MAX when none did. */
-size_t irb_scale(irb *b, units_factor factor);
+size_t irb_scale(irb *b, conv_factor factor);
 
 #endif

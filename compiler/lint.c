@@ -12,6 +12,7 @@
 #include "grammar.h"
 #include "npsoff/compiler.h"
 #include "npsoff/ir.h"
+#include "convert.h"
 #include "units.h"
 
 void check_report(check_ctx *c, npsoff_rule rule, npsoff_span span, const char *fmt, ...) {
@@ -146,7 +147,7 @@ static void compile_init(compile_ctx *cc, ast_file *ast, npsoff_diags *sink, con
     cc->check.sink = sink;
     cc->check.options = options ? options : &defaults;
     cc->check.angle_to_degrees = 1.0;
-    units_defaults(cc->check.base_to_si);
+    conv_defaults(cc->check.base_to_si);
     irb_init(&cc->geometry);
     cc->errors_at_start = npsoff_diags_errors(sink);
     cc->check.errors_at_start = cc->errors_at_start;

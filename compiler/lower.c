@@ -6,26 +6,26 @@
 
 #include "../common/alloc.h"
 #include "compile.h"
-#include "npsoff/defaults.h"
+#include "convert.h"
 #include "massprops.h"
-#include "units.h"
+#include "npsoff/defaults.h"
 
 typedef struct lower_ctx {
     compile_ctx *cc;
     npsoff_ir *ir;
     arena *mem;
-    units_table units; /* the file's units to SI, by dimension */
+    conv_table units; /* the file's units to SI, by dimension */
     bool nomem;
 } lower_ctx;
 
-static units_factor factor(const lower_ctx *l, lang_dim dim) { return l->units.dim[dim]; }
+static conv_factor factor(const lower_ctx *l, lang_dim dim) { return l->units.dim[dim]; }
 
-/* One number of the file in SI, converted by its dimension (units_apply, the conversion
+/* One number of the file in SI, converted by its dimension (conv_apply, the conversion
  * `offc normalise` uses too).  A number that overflows to infinity on the way, or underflows
  * from non-zero to 0, is an error: the runtime refuses the first, and the second is not the
  * number written.  `what` names the field. */
 static double to_si(lower_ctx *l, const char *what, const ast_arg *a, lang_dim dim) {
-    double v = a->v.num, r = units_apply(v, factor(l, dim));
+    double v = a->v.num, r = conv_apply(v, factor(l, dim));
     if (!isfinite(r)) {
         check_report(&l->cc->check, NPSOFF_RULE_NON_FINITE, ast_arg_span(a),
                      "'%s' %g overflows a double when converted to SI units (%s)", what, v,
@@ -238,8 +238,8 @@ static void lower_light(lower_ctx *l, const ast_node *b, npsoff_light *g) {
     g->spot_exponent = 0;
     /* The table gives this one in degrees (180: no spot), whatever the file's angle unit. */
     double degrees[BASE_COUNT];
-    units_defaults(degrees);
-    g->spot_cutoff = units_apply(npsoff_default.light_spot_cutoff, units_dim_factor(DIM_ANGLE, degrees));
+    conv_defaults(degrees);
+    g->spot_cutoff = conv_apply(npsoff_default.light_spot_cutoff, conv_dim_factor(DIM_ANGLE, degrees));
     nums(l, b, KW_COLOR, g->color, 3);
     nums(l, b, KW_AMBIENT, g->ambient, 3);
     nums(l, b, KW_POSITION, g->position, 4);
@@ -458,8 +458,8 @@ static void lower_primitive(lower_ctx *l, const ast_node *b, const irb_state *st
     double alen = sqrt(p->axis[0] * p->axis[0] + p->axis[1] * p->axis[1] + p->axis[2] * p->axis[2]);
     if (alen > 0)
         for (int k = 0; k < 3; k++) p->axis[k] /= alen;
-    p->break_threshold = st ? units_apply(st->break_threshold, factor(l, DIM_PRESSURE)) : INFINITY;
-    p->bend_threshold = st ? units_apply(st->bend_threshold, factor(l, DIM_PRESSURE)) : INFINITY;
+    p->break_threshold = st ? conv_apply(st->break_threshold, factor(l, DIM_PRESSURE)) : INFINITY;
+    p->bend_threshold = st ? conv_apply(st->bend_threshold, factor(l, DIM_PRESSURE)) : INFINITY;
     p->material = p->texture = NPSOFF_NONE;   /* resolved with the polygons' states */
     irb *g = &l->cc->geometry;
     p->first_polygon = (uint32_t)g->npolys;
@@ -480,7 +480,7 @@ static void lower_primitive(lower_ctx *l, const ast_node *b, const irb_state *st
 static void resolve_states(lower_ctx *l) {
     npsoff_ir *ir = l->ir;
     irb *g = &l->cc->geometry;
-    units_factor pressure = factor(l, DIM_PRESSURE);
+    conv_factor pressure = factor(l, DIM_PRESSURE);
     /* Polygons come in long runs under one state: resolve each state once per run. */
     uint32_t last = UINT32_MAX;
     npsoff_polygon resolved = {0};
@@ -494,8 +494,8 @@ static void resolve_states(lower_ctx *l) {
             resolved.texture = find_named(ir->textures, ir->ntextures, sizeof *ir->textures, s->texture);
             resolved.light = find_named(ir->lights, ir->nlights, sizeof *ir->lights, s->light);
             resolved.lmodel = find_named(ir->lmodels, ir->nlmodels, sizeof *ir->lmodels, s->lmodel);
-            resolved.break_threshold = units_apply(s->break_threshold, pressure);
-            resolved.bend_threshold = units_apply(s->bend_threshold, pressure);
+            resolved.break_threshold = conv_apply(s->break_threshold, pressure);
+            resolved.bend_threshold = conv_apply(s->bend_threshold, pressure);
         }
         p->material = resolved.material;
         p->texture = resolved.texture;
@@ -550,7 +550,7 @@ static void report_vertex(lower_ctx *l, const irb *g, size_t bad) {
 bool lower_ir(compile_ctx *cc, npsoff_ir *ir) {
     ir_internal *in = ir->internal;
     lower_ctx l = {cc, ir, &in->mem, {{{0, 0}}}, false};
-    units_table_init(&l.units, cc->check.base_to_si);
+    conv_table_init(&l.units, cc->check.base_to_si);
     const ast_file *file = cc->check.file;
     ir->path = copy_str(&l, file->path);
     if (!allocate_tables(&l)) return false;

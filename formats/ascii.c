@@ -31,6 +31,7 @@
 #include "npsoff/defaults.h"
 #include "npsoff/formats.h"
 #include "rewrite.h"
+#include "convert.h"
 #include "units.h"
 
 /* ---- the output buffer ---- */
@@ -440,8 +441,8 @@ static void write_light(writer *w, const npsoff_light *l) {
     const npsoff_defaults *dflt = &npsoff_default;
     /* The table gives the cutoff in degrees; the compiler converts it as every angle. */
     double degrees[BASE_COUNT];
-    units_defaults(degrees);
-    double no_spot = units_apply(dflt->light_spot_cutoff, units_dim_factor(DIM_ANGLE, degrees));
+    conv_defaults(degrees);
+    double no_spot = conv_apply(dflt->light_spot_cutoff, conv_dim_factor(DIM_ANGLE, degrees));
     block_start(w, KW_DEFLIGHT);
     name(w, l->name);
     end_line(w);

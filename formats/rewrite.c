@@ -11,6 +11,7 @@
 #include "../common/alloc.h"
 #include "check.h"
 #include "grammar.h"
+#include "convert.h"
 #include "units.h"
 
 /* ---- numbers ---- */
@@ -171,7 +172,7 @@ typedef struct rewriter {
     size_t nedits, cap;
     const char *word[BASE_COUNT];   /* the unit word to write, or NULL to keep the file's */
     double from[BASE_COUNT], to[BASE_COUNT], defaults[BASE_COUNT];
-    units_table from_units, to_units; /* by dimension, for units_rewrite_value */
+    conv_table from_units, to_units; /* by dimension, for conv_rewrite_value */
     size_t bom;                     /* 3 when the text starts with a UTF-8 byte order mark */
     const char *eol; /* the file's line ending, for inserted lines */
     npsoff_status st;
@@ -244,10 +245,10 @@ static void convert(rewriter *rw, const ast_arg *a, lang_dim dim) {
         return;
     }
     /* The compiler's own conversion (units.h): the number written is one that compiles to the
-     * double the original compiles to, bit for bit (into SI always; see units_rewrite_value). */
+     * double the original compiles to, bit for bit (into SI always; see conv_rewrite_value). */
     double old = a->v.num;
     bool exact;
-    double v = units_rewrite_value(old, rw->from_units.dim[dim], rw->to_units.dim[dim], &exact);
+    double v = conv_rewrite_value(old, rw->from_units.dim[dim], rw->to_units.dim[dim], &exact);
     if (v == old && signbit(v) == signbit(old)) return; /* zero, mostly: keep "0.00" */
     if (!isfinite(v)) {
         npsoff_diags_add(rw->sink, NPSOFF_SEV_ERROR, NPSOFF_RULE_NON_FINITE, rw->path, ast_arg_span(a),
@@ -565,15 +566,15 @@ npsoff_status rewrite_units(const char *text, size_t len, const char *path, cons
         fail(&rw, NPSOFF_ERR_INVALID);
 
     if (rw.st == NPSOFF_OK) {
-        units_defaults(rw.defaults);
+        conv_defaults(rw.defaults);
         for (int b = 0; b < BASE_COUNT; b++) {
             units_result r;
             rw.word[b] = to->unit[b];
             rw.to[b] = rw.from[b];
             if (to->unit[b] && units_resolve(to->unit[b], (lang_base)b, &r) == UNITS_OK) rw.to[b] = r.to_si;
         }
-        units_table_init(&rw.from_units, rw.from);
-        units_table_init(&rw.to_units, rw.to);
+        conv_table_init(&rw.from_units, rw.from);
+        conv_table_init(&rw.to_units, rw.to);
         if (!build_lines(&rw)) fail(&rw, NPSOFF_ERR_NOMEM);
     }
     for (const ast_node *n = rw.st == NPSOFF_OK ? rw.ast.items : NULL; n && rw.st == NPSOFF_OK; n = n->next) {

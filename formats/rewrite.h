@@ -30,7 +30,7 @@ bool rewrite_unit_ok(lang_base base, const char *word, char *why, size_t n);
  * the errors are in sink, labelled with path).  Otherwise *out is the rewritten text
  * (NUL-terminated, *out_len bytes without the NUL; free it with rewrite_free):
  *   - every number is converted by its dimension's factor from the file's units to the
- *     target's with the compiler's own conversion (units_rewrite_value), and replaced in place,
+ *     target's with the compiler's own conversion (conv_rewrite_value), and replaced in place,
  *     in the shortest form that reads back to the same double: compiling the result gives the
  *     doubles compiling the original gives, bit for bit (into SI always; into other units
  *     whenever such a number exists, else the nearest); a number whose value does not change

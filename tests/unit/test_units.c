@@ -8,6 +8,7 @@
 #include <stdlib.h>
 #include <threads.h>
 
+#include "convert.h"
 #include "units.h"
 
 #define PI 3.14159265358979323846
@@ -116,7 +117,7 @@ static void test_kilos_is_kilograms(void **state) {
 
 /* A dimension's factor as one double (hi + lo rounded: hi). */
 static double factor_of(lang_dim dim, const double base[BASE_COUNT]) {
-    units_factor f = units_dim_factor(dim, base);
+    conv_factor f = conv_dim_factor(dim, base);
     assert_true(f.hi + f.lo == f.hi);
     return f.hi;
 }
@@ -154,43 +155,43 @@ static void test_derived_factors(void **state) {
 static void test_conversion_rounds_once(void **state) {
     (void)state;
     double feet[BASE_COUNT], si[BASE_COUNT];
-    units_defaults(si);
-    units_defaults(feet);
+    conv_defaults(si);
+    conv_defaults(feet);
     feet[BASE_LENGTH] = resolve_ok("feet", BASE_LENGTH);
     feet[BASE_MASS] = resolve_ok("slugs", BASE_MASS);
     feet[BASE_FORCE] = resolve_ok("lbf", BASE_FORCE);
-    units_table t, s, inch;
-    units_table_init(&t, feet);
-    units_table_init(&s, si);
+    conv_table t, s, inch;
+    conv_table_init(&t, feet);
+    conv_table_init(&s, si);
     double inches[BASE_COUNT];
     memcpy(inches, si, sizeof inches);
     inches[BASE_LENGTH] = resolve_ok("inches", BASE_LENGTH);
-    units_table_init(&inch, inches);
+    conv_table_init(&inch, inches);
     /* 3 * 0.3048 in doubles is 0.9144000000000001; 2.5 * 14.593902937206364 is
      * 36.48475734301591, one ulp below the nearest. */
-    assert_true(units_apply(3, t.dim[DIM_LENGTH]) == 0.9144);
-    assert_true(units_apply(2.5, t.dim[DIM_MASS]) == 36.484757343015914);
-    assert_true(units_apply(0.1, t.dim[DIM_LENGTH]) == 0.03048);
+    assert_true(conv_apply(3, t.dim[DIM_LENGTH]) == 0.9144);
+    assert_true(conv_apply(2.5, t.dim[DIM_MASS]) == 36.484757343015914);
+    assert_true(conv_apply(0.1, t.dim[DIM_LENGTH]) == 0.03048);
     /* The number as the decimal written: 3.3 ft is 1.00584 m, though the double 3.3 times the
      * foot is 1.0058399999999998; a 17-digit double is taken as itself. */
-    assert_true(units_apply(3.3, t.dim[DIM_LENGTH]) == 1.00584);
-    assert_true(units_apply(-123.456, t.dim[DIM_LENGTH]) == -37.6293888);
-    assert_true(units_decimal(3.3).lo > 0 && units_decimal(3.3).hi == 3.3);
-    assert_true(units_decimal(0.30000000000000004).lo == 0);
-    assert_true(units_decimal(2.5).lo == 0 && units_decimal(1e300).lo == 0 && units_decimal(0).lo == 0);
+    assert_true(conv_apply(3.3, t.dim[DIM_LENGTH]) == 1.00584);
+    assert_true(conv_apply(-123.456, t.dim[DIM_LENGTH]) == -37.6293888);
+    assert_true(conv_decimal(3.3).lo > 0 && conv_decimal(3.3).hi == 3.3);
+    assert_true(conv_decimal(0.30000000000000004).lo == 0);
+    assert_true(conv_decimal(2.5).lo == 0 && conv_decimal(1e300).lo == 0 && conv_decimal(0).lo == 0);
     /* pi/6 rounds to ...989, not to M_PI / 6 = ...988. */
-    assert_true(units_apply(30, s.dim[DIM_ANGLE]) == 0.5235987755982989);
-    assert_true(units_apply(90, s.dim[DIM_ANGLE]) == 1.5707963267948966);
-    assert_true(units_apply(180, s.dim[DIM_ANGLE]) == 3.141592653589793);
+    assert_true(conv_apply(30, s.dim[DIM_ANGLE]) == 0.5235987755982989);
+    assert_true(conv_apply(90, s.dim[DIM_ANGLE]) == 1.5707963267948966);
+    assert_true(conv_apply(180, s.dim[DIM_ANGLE]) == 3.141592653589793);
     /* A factor of 1 is the identity, -0 included; the ends of the range saturate. */
-    assert_true(units_apply(-0.0, s.dim[DIM_LENGTH]) == 0 && signbit(units_apply(-0.0, s.dim[DIM_LENGTH])));
-    assert_true(isinf(units_apply(1e308, t.dim[DIM_MASS])));
-    assert_true(units_apply(5e-324, t.dim[DIM_LENGTH]) == 0);
+    assert_true(conv_apply(-0.0, s.dim[DIM_LENGTH]) == 0 && signbit(conv_apply(-0.0, s.dim[DIM_LENGTH])));
+    assert_true(isinf(conv_apply(1e308, t.dim[DIM_MASS])));
+    assert_true(conv_apply(5e-324, t.dim[DIM_LENGTH]) == 0);
     /* From feet to inches: 10 ft is 120 in, and 120 in compiles to what 10 ft does. */
     bool exact;
-    double x = units_rewrite_value(10, t.dim[DIM_LENGTH], inch.dim[DIM_LENGTH], &exact);
+    double x = conv_rewrite_value(10, t.dim[DIM_LENGTH], inch.dim[DIM_LENGTH], &exact);
     assert_true(exact && x == 120);
-    assert_true(units_apply(x, inch.dim[DIM_LENGTH]) == units_apply(10, t.dim[DIM_LENGTH]));
+    assert_true(conv_apply(x, inch.dim[DIM_LENGTH]) == conv_apply(10, t.dim[DIM_LENGTH]));
 }
 
 /* What `offc normalise` writes compiles back to what the original compiles to: into SI for
@@ -205,42 +206,42 @@ static void test_rewrite_values_compile_back(void **state) {
     for (size_t a = 0; a < sizeof lengths / sizeof *lengths; a++)
         for (size_t b = 0; b < sizeof masses / sizeof *masses; b++) {
             double from[BASE_COUNT], to[BASE_COUNT], si[BASE_COUNT];
-            units_defaults(from);
-            units_defaults(si);
+            conv_defaults(from);
+            conv_defaults(si);
             si[BASE_ANGLE] = 1;
             from[BASE_LENGTH] = resolve_ok(lengths[a], BASE_LENGTH);
             from[BASE_MASS] = resolve_ok(masses[b], BASE_MASS);
             memcpy(to, from, sizeof to);
             to[BASE_LENGTH] = resolve_ok(lengths[(a + 1) % (sizeof lengths / sizeof *lengths)], BASE_LENGTH);
             to[BASE_MASS] = resolve_ok(masses[(b + 3) % (sizeof masses / sizeof *masses)], BASE_MASS);
-            units_table f, t, s;
-            units_table_init(&f, from);
-            units_table_init(&t, to);
-            units_table_init(&s, si);
+            conv_table f, t, s;
+            conv_table_init(&f, from);
+            conv_table_init(&t, to);
+            conv_table_init(&s, si);
             for (int i = 0; i < 2000; i++) {
                 seed ^= seed << 13, seed ^= seed >> 7, seed ^= seed << 17;
                 /* decimals as people write them, and raw doubles over a wide range */
                 double v = i % 2 ? (double)(seed % 2000001) / 1000.0 - 1000.0
                                  : ldexp((double)(seed >> 11) / 9007199254740992.0, (int)(seed % 200) - 100);
                 lang_dim dim = (lang_dim)(seed % DIM_COUNT);
-                double want = units_apply(v, f.dim[dim]);
+                double want = conv_apply(v, f.dim[dim]);
                 bool exact;
-                double x = units_rewrite_value(v, f.dim[dim], s.dim[dim], &exact);
+                double x = conv_rewrite_value(v, f.dim[dim], s.dim[dim], &exact);
                 if (!exact || x != want) fail_msg("%.17g to SI: %.17g, want %.17g", v, x, want);
-                x = units_rewrite_value(v, f.dim[dim], t.dim[dim], &exact);
+                x = conv_rewrite_value(v, f.dim[dim], t.dim[dim], &exact);
                 tried++;
                 if (!exact) {
                     /* No double compiles back exactly: the nearest is one ulp off. */
-                    double got = units_apply(x, t.dim[dim]);
+                    double got = conv_apply(x, t.dim[dim]);
                     if (got != nextafter(want, INFINITY) && got != nextafter(want, -INFINITY))
                         fail_msg("%.17g %s/%s: %.17g compiles to %.17g, more than an ulp from %.17g", v,
                                  lengths[a], masses[b], x, got, want);
                     inexact++;
                     continue;
                 }
-                if (units_apply(x, t.dim[dim]) != want)
+                if (conv_apply(x, t.dim[dim]) != want)
                     fail_msg("%.17g %s/%s: %.17g compiles to %.17g, want %.17g", v, lengths[a], masses[b], x,
-                             units_apply(x, t.dim[dim]), want);
+                             conv_apply(x, t.dim[dim]), want);
             }
         }
     /* Between units other than SI a value sometimes has no exact rewrite (5% of these). */
@@ -250,7 +251,7 @@ static void test_rewrite_values_compile_back(void **state) {
 static void test_defaults_and_si_words(void **state) {
     (void)state;
     double d[BASE_COUNT];
-    units_defaults(d);
+    conv_defaults(d);
     assert_true(d[BASE_LENGTH] == 1.0 && d[BASE_FORCE] == 1.0 && d[BASE_MASS] == 1.0 && d[BASE_TIME] == 1.0);
     assert_true(d[BASE_ANGLE] == resolve_ok("degrees", BASE_ANGLE));
     assert_string_equal(units_si_word(BASE_LENGTH), "meters");
