@@ -67,7 +67,7 @@ static bool check_unit_field(check_ctx *c, const ast_node *f, lang_base base, bo
                      "cannot check unit '%.60s': cannot read the UDUNITS-2 database %s", word, r.detail);
         npsoff_diags_hint(c->sink, "install libudunits2-data, set UDUNITS2_XML_PATH to udunits2.xml, or write the unit in "
                                    "SI ('%s')",
-                          units_si_word(base));
+                          lang_si_word(base));
         *db_reported = true;
         return false;
     case UNITS_NOMEM: c->nomem = true; return false;

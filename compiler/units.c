@@ -214,19 +214,10 @@ static units_status resolve_with_database(const char *word, lang_base base, unit
 
 /* ---- the public functions ---- */
 
-/* Our lexical rule for a unit word.  UDUNITS-2 alone would take 'm)' as meters. */
-static bool unit_word_ok(const char *w) {
-    if (!((w[0] >= 'A' && w[0] <= 'Z') || (w[0] >= 'a' && w[0] <= 'z'))) return false;
-    for (const char *p = w; *p; p++)
-        if (!((*p >= 'A' && *p <= 'Z') || (*p >= 'a' && *p <= 'z') || (*p >= '0' && *p <= '9') || *p == '_'))
-            return false;
-    return true;
-}
-
 units_status units_resolve(const char *word, lang_base base, units_result *out) {
     if (!out) return UNITS_MALFORMED;
     memset(out, 0, sizeof *out);
-    if (!word || (unsigned)base >= BASE_COUNT || !unit_word_ok(word)) return UNITS_MALFORMED;
+    if (!word || (unsigned)base >= BASE_COUNT || !lang_unit_word_ok(word)) return UNITS_MALFORMED;
     snprintf(out->canonical, sizeof out->canonical, "%s", word);
     for (size_t i = 0; i < sizeof builtins / sizeof *builtins; i++) {
         if (strcmp(word, builtins[i].word) != 0) continue;
@@ -239,11 +230,6 @@ units_status units_resolve(const char *word, lang_base base, units_result *out) 
     }
     out->used_database = true;
     return resolve_with_database(word, base, out);
-}
-
-const char *units_si_word(lang_base base) {
-    static const char *const words[BASE_COUNT] = {"meters", "newtons", "kilograms", "seconds", "radians"};
-    return (unsigned)base < BASE_COUNT ? words[base] : "";
 }
 
 const char *units_suggest(const char *word, lang_base base) {

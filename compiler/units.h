@@ -31,10 +31,6 @@ typedef struct units_result {
  * else loads UDUNITS-2 once per process (thread-safe) and asks it. */
 units_status units_resolve(const char *word, lang_base base, units_result *out);
 
-/* The SI unit word offc writes for a base quantity: "meters", "newtons", "kilograms",
- * "seconds", "radians". */
-const char *units_si_word(lang_base base);
-
 /* A common unit word of base quantity `base` within a typo's reach of `word` ("furlongz" ->
  * "furlongs"), or NULL.  For "did you mean" hints. */
 const char *units_suggest(const char *word, lang_base base);

@@ -27,12 +27,11 @@
 #include <string.h>
 
 #include "../common/alloc.h"
+#include "convert.h"
 #include "lang.h"
 #include "npsoff/defaults.h"
 #include "npsoff/formats.h"
 #include "rewrite.h"
-#include "convert.h"
-#include "units.h"
 
 /* ---- the output buffer ---- */
 
@@ -329,7 +328,7 @@ static void write_units(writer *w) {
     for (size_t i = 0; i < sizeof fields / sizeof fields[0]; i++) {
         keyword(w, 1, fields[i].kw);
         put(w, " ", 1);
-        puts_(w, units_si_word(fields[i].base));
+        puts_(w, lang_si_word(fields[i].base));
         end_line(w);
     }
     block_end(w);

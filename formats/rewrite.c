@@ -113,7 +113,7 @@ size_t rewrite_format_number(double v, char buf[32]) {
 /* ---- targets ---- */
 
 void rewrite_target_si(rewrite_target *t) {
-    for (int b = 0; b < BASE_COUNT; b++) t->unit[b] = units_si_word((lang_base)b);
+    for (int b = 0; b < BASE_COUNT; b++) t->unit[b] = lang_si_word((lang_base)b);
 }
 
 bool rewrite_unit_ok(lang_base base, const char *word, char *why, size_t n) {

@@ -160,15 +160,6 @@ static void extra_args(shape_ctx *c, lang_kw ctx, const ast_node *n, uint32_t i,
              (unsigned)extra, extra == 1 ? "" : "s", extra == 1 ? "s" : "");
 }
 
-/* A unit word: letters, digits and underscores, starting with a letter. */
-static bool unit_word_ok(const char *w) {
-    if (!((w[0] >= 'A' && w[0] <= 'Z') || (w[0] >= 'a' && w[0] <= 'z'))) return false;
-    for (const char *p = w; *p; p++)
-        if (!((*p >= 'A' && *p <= 'Z') || (*p >= 'a' && *p <= 'z') || (*p >= '0' && *p <= '9') || *p == '_'))
-            return false;
-    return true;
-}
-
 /* The classic mistakes: a pound is a mass, a newton is a force.  UDUNITS would take
  * 'force pounds' as a mass and silently convert through g; we reject it with the fix. */
 static bool unit_of_other_kind(shape_ctx *c, const ast_arg *a, lang_base base) {
@@ -215,7 +206,7 @@ static bool check_slot(shape_ctx *c, const ast_node *n, const lang_slot *s, cons
                      lang_base_name(s->base), arg_kind_name(a));
             return false;
         }
-        if (!unit_word_ok(a->v.text)) {
+        if (!lang_unit_word_ok(a->v.text)) {
             error_at(c, NPSOFF_RULE_BAD_UNIT, ast_arg_span(a), "malformed unit '%.60s'", a->v.text);
             npsoff_diags_hint(c->sink, "a unit is one word of letters, digits and '_', such as 'meters' or 'lbf'");
             return false;

@@ -271,6 +271,19 @@ const char *lang_angle_suggest(const char *word) {
     return best;
 }
 
+const char *lang_si_word(lang_base base) {
+    static const char *const words[BASE_COUNT] = {"meters", "newtons", "kilograms", "seconds", "radians"};
+    return (unsigned)base < BASE_COUNT ? words[base] : "";
+}
+
+bool lang_unit_word_ok(const char *w) {
+    if (!((w[0] >= 'A' && w[0] <= 'Z') || (w[0] >= 'a' && w[0] <= 'z'))) return false;
+    for (const char *p = w; *p; p++)
+        if (!((*p >= 'A' && *p <= 'Z') || (*p >= 'a' && *p <= 'z') || (*p >= '0' && *p <= '9') || *p == '_'))
+            return false;
+    return true;
+}
+
 const char *lang_ref_name(lang_refkind r) {
     static const char *names[REF_COUNT] = {"", "name", "material", "texture", "light",
                                            "light model", "force", "control"};

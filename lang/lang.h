@@ -109,6 +109,13 @@ int lang_dim_exponent(lang_dim dim, lang_base b);
 const char *lang_base_name(lang_base b);
 const char *lang_ref_name(lang_refkind ref);   /* "material", "force", ... */
 
+/* The SI unit word offc writes for a base quantity: "meters", "newtons", "kilograms",
+ * "seconds", "radians". */
+const char *lang_si_word(lang_base b);
+/* The lexical rule for a unit word: letters, digits and underscores, starting with a letter.
+ * (UDUNITS-2 alone would take 'm)' as meters.) */
+bool lang_unit_word_ok(const char *w);
+
 /* The angle units a file may declare: "degrees" for degrees, degree or deg, "radians" for
  * radians, radian or rad; NULL for any other word (nothing else is an angle unit here:
  * UDUNITS-2 takes the radian as dimensionless).  lang_angle_units lists the six, each plural

@@ -120,7 +120,7 @@ static const char *sample(const lang_slot *s) {
     case SLOT_NUMBER: return s->dim == DIM_NONE ? "0.5" : "1";
     case SLOT_COUNT: return "1";
     case SLOT_REF: return "a";
-    case SLOT_UNIT: return units_si_word(s->base);
+    case SLOT_UNIT: return lang_si_word(s->base);
     case SLOT_BOOL: return "yes";
     case SLOT_STRING: return "\"a\"";
     case SLOT_ENUM:
@@ -219,7 +219,7 @@ int main(int argc, char **argv) {
 
     /* Unit words. */
     for (int b = 0; b < BASE_COUNT; b++) {
-        add_name(units_si_word((lang_base)b), "units_si_word");
+        add_name(lang_si_word((lang_base)b), "lang_si_word");
         size_t n = 0;
         const char *const *words = units_common_words((lang_base)b, &n);
         if (n == 0) fail("no common unit words for %s%s", lang_base_name((lang_base)b), "");
@@ -254,7 +254,7 @@ int main(int argc, char **argv) {
     }
     fprintf(fp,
             "# The libFuzzer dictionary of the NPSOFF text fuzz targets, written by tests/fuzz/fuzz_dict.c\n"
-            "# from lang/keywords.def, lang/fields.def and compiler/units.c: do not edit.\n"
+            "# from lang/keywords.def, lang/fields.def, lang/lang.c and compiler/units.c: do not edit.\n"
             "# %zu entries.\n",
             nentries);
     for (size_t i = 0; i < nentries; i++) {

@@ -254,11 +254,11 @@ static void test_defaults_and_si_words(void **state) {
     conv_defaults(d);
     assert_true(d[BASE_LENGTH] == 1.0 && d[BASE_FORCE] == 1.0 && d[BASE_MASS] == 1.0 && d[BASE_TIME] == 1.0);
     assert_true(d[BASE_ANGLE] == resolve_ok("degrees", BASE_ANGLE));
-    assert_string_equal(units_si_word(BASE_LENGTH), "meters");
-    assert_string_equal(units_si_word(BASE_FORCE), "newtons");
-    assert_string_equal(units_si_word(BASE_MASS), "kilograms");
-    assert_string_equal(units_si_word(BASE_TIME), "seconds");
-    assert_string_equal(units_si_word(BASE_ANGLE), "radians");
+    assert_string_equal(lang_si_word(BASE_LENGTH), "meters");
+    assert_string_equal(lang_si_word(BASE_FORCE), "newtons");
+    assert_string_equal(lang_si_word(BASE_MASS), "kilograms");
+    assert_string_equal(lang_si_word(BASE_TIME), "seconds");
+    assert_string_equal(lang_si_word(BASE_ANGLE), "radians");
 }
 
 /* ---- what is refused ---- */
