@@ -48,6 +48,7 @@ LDLIBS   += $(ZLIB_LIBS) -lm -pthread
 
 # ---- sources ----
 COMMON_SRC   := common/alloc.c common/arena.c common/diag.c common/ir.c common/crc32.c common/normal.c common/defaults.c \
+                common/numfmt.c \
                 common/inertia.c
 LANG_SRC     := lang/lang.c lang/convert.c
 GRAMMAR_SRC  := grammar/parse.c grammar/shape.c
@@ -283,7 +284,7 @@ FZ_PLAIN     := $(FUZZ_DIR)/obj/plain
 # What each text target instruments: its own stage.
 FUZZ_COV_parse     := $(LANG_SRC) $(GRAMMAR_SRC) $(FUZZ_GEN_SRC)
 FUZZ_COV_compile   := $(COMPILER_SRC) lang/convert.c
-FUZZ_COV_normalise := formats/rewrite.c
+FUZZ_COV_normalise := formats/rewrite.c common/numfmt.c
 FUZZ_COV_write     := formats/ascii.c formats/binary.c common/normal.c
 
 # Grouped targets (&:): one bison run makes both files, even under make -j.

@@ -84,11 +84,8 @@ void offc_json_number(FILE *f, double v) {
         return;
     }
     /* The shortest of %.15g, %.16g, %.17g that reads back to the same double. */
-    char buf[40];
-    for (int digits = 15; digits <= 17; digits++) {
-        snprintf(buf, sizeof buf, "%.*g", digits, v);
-        if (strtod(buf, NULL) == v) break;
-    }
+    char buf[32];
+    npsoff_format_number_g(v, buf);
     fputs(buf, f);
 }
 

@@ -4,21 +4,13 @@
 #include <stdlib.h>
 #include <string.h>
 
-/* The shortest of %.15g, %.16g, %.17g that reads back to v: offc_json_number's rule. */
-static size_t shortest(double v, char *buf, size_t size) {
-    int n = 0;
-    for (int digits = 15; digits <= 17; digits++) {
-        n = snprintf(buf, size, "%.*g", digits, v);
-        if (strtod(buf, NULL) == v) break;
-    }
-    return n > 0 ? (size_t)n : 0;
-}
+#include "npsoff/npsoff.h"
 
 void sim_clock_init(sim_clock *c, double dt) {
     c->dt = dt;
     c->digits = 0;
     c->decimals = -1;
-    /* The same digits as shortest(), in the form d.ddde±X, so they can be counted. */
+    /* The same digits as npsoff_format_number_g, in the form d.ddde±X, so they can be counted. */
     char buf[40];
     for (int digits = 15; digits <= 17; digits++) {
         snprintf(buf, sizeof buf, "%.*e", digits - 1, dt);
@@ -48,7 +40,7 @@ void sim_clock_init(sim_clock *c, double dt) {
 
 size_t sim_clock_format(const sim_clock *c, uint64_t k, char *buf) {
     if (c->decimals < 0 || (c->digits && k > UINT64_MAX / c->digits))
-        return shortest((double)k * c->dt, buf, SIM_TIME_CHARS);
+        return npsoff_format_number_g((double)k * c->dt, buf);
     uint64_t t = k * c->digits, p10 = 1;
     for (int i = 0; i < c->decimals; i++)
         p10 *= 10;

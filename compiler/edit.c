@@ -14,7 +14,6 @@
 #include "check.h"
 #include "compile.h"
 #include "grammar.h"
-#include "rewrite.h"
 
 struct npsoff_source {
     char *text;
@@ -130,7 +129,7 @@ static long double extended_factor(double f) {
     if (f == (double)degree) return degree;
     if (f == (double)slug) return slug;
     char buf[32];
-    rewrite_format_number(f, buf);
+    npsoff_format_number(f, buf);
     return strtold(buf, NULL);
 }
 
@@ -306,8 +305,6 @@ void npsoff_source_units(const npsoff_source *s, double to_si[5]) {
     for (int b = 0; b < BASE_COUNT; b++)
         to_si[b] = s ? s->to_si[b] : 1.0;
 }
-
-size_t npsoff_format_number(double v, char buf[32]) { return rewrite_format_number(v, buf); }
 
 /* ---- the edit list ---- */
 
@@ -513,7 +510,7 @@ static bool arg_text(editor *e, const lang_field *f, uint8_t si, const npsoff_ed
             return false;
         }
         *value = v + 0.0; /* no "-0" for a negative zero */
-        rewrite_format_number(*value, buf);
+        npsoff_format_number(*value, buf);
         return true;
     }
     case SLOT_BOOL:

@@ -3,8 +3,8 @@
  * IR gives the same bytes.
  *
  * What "the same IR" takes, and where each part is handled:
- *   - numbers: every one in the shortest form strtod reads back exactly (rewrite.c's
- *     formatter), in SI with angles in radians, so the compiler multiplies by 1.0 only;
+ *   - numbers: every one in the shortest form strtod reads back exactly (npsoff_format_number,
+ *     common/numfmt.c), in SI with angles in radians, so the compiler multiplies by 1.0 only;
  *   - computed values (ir->physics.computed) are left out, so they are computed again and
  *     stay marked computed; other values are written when they differ from the default;
  *   - order: definitions in IR order per kind; defpoly and defline statements in the order of
@@ -31,7 +31,6 @@
 #include "lang.h"
 #include "npsoff/defaults.h"
 #include "npsoff/formats.h"
-#include "rewrite.h"
 
 /* ---- the output buffer ---- */
 
@@ -97,7 +96,7 @@ static void num_at(writer *w, double v, bool first) {
     }
     char buf[33];
     buf[0] = ' ';
-    size_t n = rewrite_format_number(v, buf + 1);
+    size_t n = npsoff_format_number(v, buf + 1);
     put(w, first ? buf + 1 : buf, first ? n : n + 1);
 }
 

@@ -14,102 +14,6 @@
 #include "convert.h"
 #include "units.h"
 
-/* ---- numbers ---- */
-
-/* From a "%.*e" rendering "-d.ddde-07", the plain decimal with the same digits. */
-static size_t plain_from_exp(const char *e, char *out, size_t n) {
-    char digits[24];
-    size_t nd = 0, o = 0;
-    const char *p = e;
-    bool neg = *p == '-';
-    if (neg) p++;
-    for (; *p && *p != 'e'; p++)
-        if (*p != '.' && nd < sizeof digits) digits[nd++] = *p;
-    long x = *p == 'e' ? strtol(p + 1, NULL, 10) : 0;
-    while (nd > 1 && digits[nd - 1] == '0') nd--; /* trailing zeros of the mantissa carry nothing */
-    /* A plain form past 31 bytes is refused (the caller then takes the exponent form). */
-    if (x > 24 || x < -24) return 0;
-    char tmp[64];
-    if (neg) tmp[o++] = '-';
-    if (x < 0) {
-        tmp[o++] = '0';
-        tmp[o++] = '.';
-        for (long k = 0; k < -x - 1; k++) tmp[o++] = '0';
-        for (size_t k = 0; k < nd; k++) tmp[o++] = digits[k];
-    } else {
-        size_t whole = (size_t)x + 1;
-        for (size_t k = 0; k < whole; k++) tmp[o++] = k < nd ? digits[k] : '0';
-        if (nd > whole) {
-            tmp[o++] = '.';
-            for (size_t k = whole; k < nd; k++) tmp[o++] = digits[k];
-        }
-    }
-    if (o + 1 > n) return 0;
-    memcpy(out, tmp, o);
-    out[o] = '\0';
-    return o;
-}
-
-/* From "%.*e" output, the compact exponent form: "1.5e+21" -> "1.5e21", "1e-07" -> "1e-7". */
-static size_t compact_exp(const char *e, char *out, size_t n) {
-    size_t o = 0;
-    const char *p = e;
-    const char *ep = strchr(e, 'e');
-    const char *mend = ep ? ep : e + strlen(e);
-    /* drop trailing zeros (and a bare '.') from the mantissa */
-    const char *dot = memchr(e, '.', (size_t)(mend - e));
-    const char *last = mend;
-    if (dot) {
-        while (last > dot + 1 && last[-1] == '0') last--;
-        if (last == dot + 1) last = dot;
-    }
-    char tmp[48];
-    for (; p < last && o < 40; p++) tmp[o++] = *p;
-    if (ep) {
-        long x = strtol(ep + 1, NULL, 10);
-        int k = snprintf(tmp + o, sizeof tmp - o, "e%ld", x);
-        if (k < 0) return 0;
-        o += (size_t)k;
-        if (x == 0) o -= 2; /* "e0" says nothing */
-    }
-    if (o + 1 > n) return 0;
-    memcpy(out, tmp, o);
-    out[o] = '\0';
-    return o;
-}
-
-size_t rewrite_format_number(double v, char buf[32]) {
-    if (v == 0.0) return (size_t)snprintf(buf, 32, "%s", signbit(v) ? "-0" : "0");
-    if (!isfinite(v)) return (size_t)snprintf(buf, 32, "%s", "0"); /* callers never pass these */
-    /* The fewest significant digits that read back exactly.  Reading back is monotone in the
-     * digit count (a correctly rounded longer decimal is never farther from v), so a binary
-     * search over 1..17 needs five conversions where a scan needs up to seventeen. */
-    char e[48];
-    int lo = 1, hi = 17;
-    while (lo < hi) {
-        int mid = (lo + hi) / 2;
-        snprintf(e, sizeof e, "%.*e", mid - 1, v);
-        if (strtod(e, NULL) == v) hi = mid;
-        else lo = mid + 1;
-    }
-    snprintf(e, sizeof e, "%.*e", lo - 1, v);
-    char plain[32], expo[32];
-    size_t np = plain_from_exp(e, plain, sizeof plain);
-    size_t ne = compact_exp(e, expo, sizeof expo);
-    /* Both spell the same digits.  Plain decimal reads best and wins, except for tiny numbers
-     * (more than three zeros after the point: 1e-5, as %g does) and big whole ones where the
-     * exponent is shorter (1e9, 1.5e21).  A plain form of a non-integer always has a '.', so
-     * only whole numbers look like integers. */
-    long x = strtol(strchr(e, 'e') + 1, NULL, 10);
-    bool use_plain = np && (x >= -4 && (x < 9 || np <= ne));
-    if (use_plain || !ne) {
-        memcpy(buf, plain, np + 1);
-        return np;
-    }
-    memcpy(buf, expo, ne + 1);
-    return ne;
-}
-
 /* ---- targets ---- */
 
 void rewrite_target_si(rewrite_target *t) {
@@ -264,7 +168,7 @@ static void convert(rewriter *rw, const ast_arg *a, lang_dim dim) {
     bool joins = (c >= 'A' && c <= 'Z') || (c >= 'a' && c <= 'z') || (c >= '0' && c <= '9') || c == '_' ||
                  c == '.' || c == '-' || c == '+';
     if (joins) buf[0] = ' ';
-    size_t n = rewrite_format_number(v, buf + joins) + joins;
+    size_t n = npsoff_format_number(v, buf + joins) + joins;
     add_edit(rw, off, a->len, keep(rw, buf, n), n);
 }
 

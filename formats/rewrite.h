@@ -46,9 +46,4 @@ npsoff_status rewrite_units(const char *text, size_t len, const char *path, cons
                             npsoff_diags *sink, char **out, size_t *out_len);
 void rewrite_free(char *out);
 
-/* The shortest text that strtod reads back as exactly v (at most 17 significant digits):
- * plain decimal unless an exponent is shorter ("0.1", "3048", "1e-7", "1.5e21"), with no
- * '.' only when v is a whole number.  buf must hold 32 bytes; returns the length. */
-size_t rewrite_format_number(double v, char buf[32]);
-
 #endif

@@ -138,10 +138,7 @@ npsoff_status npsoff_source_edit(const npsoff_source *src, const npsoff_edit *ed
                                  char **out, size_t *out_len, char *why, size_t nwhy);
 void npsoff_edit_free(char *text);
 
-/* The shortest decimal text that strtod reads back as exactly v (at most 17 significant
- * digits; "0.1", "3048", "1e-7"), as normalise and the edits write numbers.  buf holds 32
- * bytes; returns the length. */
-size_t npsoff_format_number(double v, char buf[32]);
+/* Numbers are written as npsoff_format_number (npsoff.h) writes them. */
 
 #ifdef __cplusplus
 }

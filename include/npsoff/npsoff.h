@@ -30,6 +30,16 @@ typedef enum npsoff_status {
 /* A short English phrase for a status, never NULL. */
 const char *npsoff_status_string(npsoff_status status);
 
+/* Numbers as offc writes them.  buf holds 32 bytes; the length is returned.
+ * npsoff_format_number: the shortest decimal text that strtod reads back as exactly v (at most
+ * 17 significant digits), plain unless an exponent is shorter ("0.1", "3048", "1e-7",
+ * "1.5e21"), with no '.' only when v is a whole number: how NPSOFF text, normalise and the
+ * edits write numbers.  v must be finite.
+ * npsoff_format_number_g: printf's %g with the fewest significant digits from 15 to 17 that
+ * read back as v ("0.1", "1e+21", "0.30000000000000004"): how offc's JSON and CSV print them. */
+size_t npsoff_format_number(double v, char buf[32]);
+size_t npsoff_format_number_g(double v, char buf[32]);
+
 /* Every allocation the libraries make goes through these three functions, so a test or an
  * embedding program can count, cap or fail them (SQLite's habit).  realloc(NULL, n) must act as
  * malloc(n); free(NULL) must be harmless.  A NULL hook restores the C library's functions. */

@@ -118,9 +118,31 @@ static void test_shortest_numbers(void **state) {
     };
     for (size_t i = 0; i < sizeof table / sizeof *table; i++) {
         char buf[32];
-        size_t n = rewrite_format_number(table[i].v, buf);
+        size_t n = npsoff_format_number(table[i].v, buf);
         assert_int_equal(n, strlen(buf));
         if (strcmp(buf, table[i].text) != 0) fail_msg("%.17g printed as '%s', not '%s'", table[i].v, buf, table[i].text);
+    }
+}
+
+/* The %g form offc's JSON and CSV print: as printf's %.15g unless that does not read back,
+ * then %.16g, then %.17g. */
+static void test_numbers_g_form(void **state) {
+    (void)state;
+    static const struct {
+        double v;
+        const char *text;
+    } table[] = {
+        {0.1, "0.1"},         {0.30000000000000004, "0.30000000000000004"}, {1e21, "1e+21"},
+        {1e-5, "1e-05"},      {-0.0, "-0"},                                 {150, "150"},
+        {1.0 / 3, "0.3333333333333333"}, {5e-324, "4.94065645841247e-324"},
+        {1.7976931348623157e308, "1.7976931348623157e+308"},
+    };
+    for (size_t i = 0; i < sizeof table / sizeof *table; i++) {
+        char buf[32];
+        size_t n = npsoff_format_number_g(table[i].v, buf);
+        assert_int_equal(n, strlen(buf));
+        if (strcmp(buf, table[i].text) != 0) fail_msg("%.17g printed as '%s', not '%s'", table[i].v, buf, table[i].text);
+        assert_true(strtod(buf, NULL) == table[i].v);
     }
 }
 
@@ -135,7 +157,7 @@ static void test_shortest_numbers_property(void **state) {
         double v = ldexp(m, e) * (rand() % 2 ? 1 : -1);
         if (i % 7 == 0) v = (double)(rand() % 100000) * (i % 3 ? 0.3048 : 1.0);
         char buf[32];
-        rewrite_format_number(v, buf);
+        npsoff_format_number(v, buf);
         assert_true(strtod(buf, NULL) == v);
         size_t digits = 0;
         bool lead = true;
@@ -757,6 +779,7 @@ int main(int argc, char **argv) {
 
     const struct CMUnitTest rewriter[] = {
         cmocka_unit_test(test_shortest_numbers),
+        cmocka_unit_test(test_numbers_g_form),
         cmocka_unit_test(test_comments_and_layout_kept),
         cmocka_unit_test(test_unchanged_numbers_keep_spelling),
         cmocka_unit_test(test_identity),
