@@ -283,8 +283,8 @@ FZ_PLAIN     := $(FUZZ_DIR)/obj/plain
 
 # What each text target instruments: its own stage.
 FUZZ_COV_parse     := $(LANG_SRC) $(GRAMMAR_SRC) $(FUZZ_GEN_SRC)
-FUZZ_COV_compile   := $(COMPILER_SRC) lang/convert.c
-FUZZ_COV_normalise := formats/rewrite.c common/numfmt.c
+FUZZ_COV_compile   := $(filter-out compiler/normalise.c,$(COMPILER_SRC)) lang/convert.c
+FUZZ_COV_normalise := compiler/normalise.c common/numfmt.c
 FUZZ_COV_write     := formats/ascii.c formats/binary.c common/normal.c
 
 # Grouped targets (&:): one bison run makes both files, even under make -j.

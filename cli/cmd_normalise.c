@@ -1,5 +1,5 @@
-/* cmd_normalise.c - `offc normalise`: rewrite a file into other units (formats/rewrite.c does
- * the work); this file only reads, reports and writes. */
+/* cmd_normalise.c - `offc normalise`: rewrite a file into other units (npsoff_normalise_buffer,
+ * compiler/normalise.c, does the work); this file only reads, reports and writes. */
 #ifndef _POSIX_C_SOURCE /* the Makefile defines it; a bare compiler command may not */
 #define _POSIX_C_SOURCE 200809L
 #endif
@@ -15,11 +15,11 @@
 #include "commands.h"
 #include "exitcodes.h"
 #include "input.h"
+#include "npsoff/compiler.h"
 #include "npsoff/formats.h"
 #include "options.h"
 #include "output.h"
 #include "render.h"
-#include "rewrite.h"
 #include "suggest.h"
 
 const char cmd_normalise_usage[] =
@@ -57,8 +57,8 @@ static const char *const option_names[] = {"--output", "--in-place", "--units", 
                                            "--length", "--force",    "--mass",  "--angle",
                                            "--time",   "--color",    "--help"};
 static const char *const color_names[] = {"auto", "always", "never"};
-/* The option that sets each base quantity's unit, in lang_base order. */
-static const char *const base_options[BASE_COUNT] = {"--length", "--force", "--mass", "--time", "--angle"};
+/* The option that sets each base quantity's unit, in npsoff_quantity order. */
+static const char *const base_options[NPSOFF_QUANTITY_COUNT] = {"--length", "--force", "--mass", "--time", "--angle"};
 #define COUNT(a) (sizeof(a) / sizeof((a)[0]))
 
 static int usage(const char *fmt, const char *arg) {
@@ -86,13 +86,13 @@ typedef struct normalise_args {
     const char *file, *output;
     bool in_place;
     int color;
-    rewrite_target target;
+    npsoff_normalise_target target;
 } normalise_args;
 
 static int parse_args(int argc, char **argv, normalise_args *a) {
     bool options_done = false;
     memset(a, 0, sizeof *a);
-    rewrite_target_si(&a->target);
+    npsoff_normalise_target_si(&a->target);
     for (int i = 1; i < argc; i++) {
         char *arg = argv[i], *value;
         bool matched = false;
@@ -127,7 +127,7 @@ static int parse_args(int argc, char **argv, normalise_args *a) {
                         value, units_option);
                 return OFFC_EXIT_USAGE;
             }
-            rewrite_target_si(&a->target);
+            npsoff_normalise_target_si(&a->target);
             continue;
         }
         if ((value = offc_option_value(argc, argv, &i, "--color")) != NULL) {
@@ -137,10 +137,10 @@ static int parse_args(int argc, char **argv, normalise_args *a) {
             if (a->color < 0) return usage("unknown colour mode '%s': auto, always or never", value);
             continue;
         }
-        for (int b = 0; b < BASE_COUNT && !matched; b++) {
+        for (int b = 0; b < NPSOFF_QUANTITY_COUNT && !matched; b++) {
             if ((value = offc_option_value(argc, argv, &i, base_options[b])) == NULL) continue;
             char why[320];
-            if (!rewrite_unit_ok((lang_base)b, value, why, sizeof why)) {
+            if (!npsoff_normalise_unit_ok((npsoff_quantity)b, value, why, sizeof why)) {
                 fprintf(stderr, "offc: %s: %s\nTry 'offc normalise --help' for more information.\n",
                         base_options[b], why);
                 return OFFC_EXIT_USAGE;
@@ -244,7 +244,7 @@ static int normalise(int argc, char **argv) {
 
     char *out = NULL;
     size_t out_len = 0;
-    npsoff_status status = rewrite_units(text, len, label, &a.target, sink, &out, &out_len);
+    npsoff_status status = npsoff_normalise_buffer(label, text, len, &a.target, sink, &out, &out_len);
     if (status == NPSOFF_OK) {
         if (a.in_place && out_len == len && memcmp(out, text, len) == 0) {
             rc = OFFC_EXIT_OK; /* already in these units: leave the file (and its mtime) alone */
@@ -268,7 +268,7 @@ static int normalise(int argc, char **argv) {
         fprintf(stderr, "offc: cannot normalise '%s': %s\n", label, npsoff_status_string(status));
         rc = OFFC_EXIT_USAGE;
     }
-    rewrite_free(out);
+    npsoff_normalise_free(out);
     npsoff_diags_free(sink);
     npsoff_free(converted);
     offc_input_close(&in);

@@ -122,7 +122,7 @@ static bool build_outline(npsoff_source *s) {
 
 /* A factor in extended precision: most units are decimals (a foot is 0.3048 m), so the
  * shortest decimal of the double, read as a long double, is the definition; the degree and
- * the slug are computed from theirs (as normalise does, formats/rewrite.c). */
+ * the slug are computed from theirs (as normalise does, compiler/normalise.c). */
 static long double extended_factor(double f) {
     static const long double degree = 3.141592653589793238462643383279502884L / 180.0L;
     static const long double slug = 0.45359237L * 9.80665L / 0.3048L;

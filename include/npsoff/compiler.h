@@ -1,4 +1,5 @@
-/* compiler.h - the offc compiler library: read NPSOFF text and check it. */
+/* compiler.h - the offc compiler library: read NPSOFF text, check it, compile it to the IR,
+ * and rewrite it into other units. */
 #ifndef NPSOFF_COMPILER_H
 #define NPSOFF_COMPILER_H
 
@@ -56,6 +57,56 @@ npsoff_status npsoff_lint_stream(const char *name, FILE *fp, const npsoff_lint_o
                                  npsoff_diags *sink, npsoff_lint_stats *stats);
 npsoff_status npsoff_compile_stream(const char *name, FILE *fp, const npsoff_lint_options *options,
                                     npsoff_diags *sink, npsoff_ir **out);
+
+/* ---- normalise: the same file in other units (`offc normalise`) ---- */
+
+/* The five base quantities a file declares units for (defunits), in this order wherever the
+ * API takes one unit per quantity (npsoff_source_units too). */
+typedef enum npsoff_quantity {
+    NPSOFF_QUANTITY_LENGTH = 0,
+    NPSOFF_QUANTITY_FORCE = 1,
+    NPSOFF_QUANTITY_MASS = 2,
+    NPSOFF_QUANTITY_TIME = 3,
+    NPSOFF_QUANTITY_ANGLE = 4,
+    NPSOFF_QUANTITY_COUNT = 5
+} npsoff_quantity;
+
+/* The units to rewrite into: one word per base quantity, as defunits would write it.  NULL
+ * keeps the file's own unit for that quantity.  A zero-initialised target changes nothing. */
+typedef struct npsoff_normalise_target {
+    const char *unit[NPSOFF_QUANTITY_COUNT];
+} npsoff_normalise_target;
+
+/* `--units=si`: meters, newtons, kilograms, seconds and radians (the SI unit of angle; a file's
+ * default angle unit is degrees, so this converts angles too). */
+void npsoff_normalise_target_si(npsoff_normalise_target *t);
+
+/* Whether `word` can be written as the unit of `quantity`: it resolves for that quantity, and
+ * an angle is 'degrees' or 'radians' (all a file may declare).  When not, why[] says so
+ * ("'pounds' is a unit of mass, not force; use 'lbf' (pound-force)"). */
+bool npsoff_normalise_unit_ok(npsoff_quantity quantity, const char *word, char *why, size_t n);
+
+/* Rewrites the NPSOFF text[0..len) into the target units.  The text is parsed and
+ * shape-checked and its defunits resolved; a file with errors is refused (NPSOFF_ERR_INVALID,
+ * the errors are in sink, labelled with path).  Otherwise *out is the rewritten text
+ * (NUL-terminated, *out_len bytes without the NUL; free it with npsoff_normalise_free):
+ *   - every number is converted by its dimension's factor from the file's units to the
+ *     target's with the compiler's own conversion, and replaced in place, in the shortest
+ *     form that reads back to the same double: compiling the result gives the doubles
+ *     compiling the original gives, bit for bit (into SI always; into other units whenever
+ *     such a number exists, else the nearest); a number whose value does not change keeps its
+ *     original spelling byte for byte;
+ *   - the unit words of defunits become the target's, missing fields that now differ from the
+ *     defaults are added, and a file without defunits gets a whole block after its leading
+ *     comment when the target is not the defaults;
+ *   - comments, blank lines, spacing and token order are kept.
+ * Rewriting the output again into the same target changes nothing.  Returns NPSOFF_ERR_ARGUMENT
+ * for a target word npsoff_normalise_unit_ok refuses, NPSOFF_ERR_NOMEM, or NPSOFF_ERR_LIMIT when
+ * a converted number overflows or a position cannot be mapped back to the bytes. */
+npsoff_status npsoff_normalise_buffer(const char *path, const char *text, size_t len,
+                                      const npsoff_normalise_target *to, npsoff_diags *sink, char **out,
+                                      size_t *out_len);
+void npsoff_normalise_free(char *out);
 
 /* Releases what the library loads once per process (the UDUNITS-2 unit database), so leak
  * checkers see a clean exit.  Optional; the library may be used again afterwards. */

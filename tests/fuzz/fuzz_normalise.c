@@ -1,36 +1,36 @@
-/* fuzz_normalise.c - libFuzzer target for `offc normalise` (formats/rewrite.c): arbitrary
- * text rewritten into SI (inputs of even length) or into US customary units (odd).  Only rewrite.c is
+/* fuzz_normalise.c - libFuzzer target for `offc normalise` (compiler/normalise.c): arbitrary
+ * text rewritten into SI (inputs of even length) or into US customary units (odd).  Only normalise.c is
  * instrumented for coverage (see the Makefile).  Besides any crash, leak or sanitizer report, these are bugs:
  *   - a status other than NPSOFF_OK, NPSOFF_ERR_INVALID (the file has errors: then and only
  *     then the sink holds one) or NPSOFF_ERR_LIMIT (a number overflows in the new units);
  *   - output without its NUL, or a diagnostic outside the text (fuzz_util.h);
- *   - a rewrite whose output, rewritten again into the same units, changes at all: rewrite.h
+ *   - a rewrite whose output, rewritten again into the same units, changes at all: compiler.h
  *     promises that normalising is idempotent, and this also proves the output parses and its
  *     units resolve. */
 #include <stdbool.h>
 #include <string.h>
 
 #include "fuzz_util.h"
-#include "rewrite.h"
+#include "npsoff/compiler.h"
 
-static rewrite_target si, customary;
+static npsoff_normalise_target si, customary;
 
 int LLVMFuzzerInitialize(int *argc, char ***argv) {
     (void)argc;
     (void)argv;
-    rewrite_target_si(&si);
+    npsoff_normalise_target_si(&si);
     /* What an American user asks for: every base quantity changes, so every number converts. */
-    static const char *const words[BASE_COUNT] = {"feet", "lbf", "slugs", "seconds", "degrees"};
+    static const char *const words[NPSOFF_QUANTITY_COUNT] = {"feet", "lbf", "slugs", "seconds", "degrees"};
     char why[256];
-    for (int b = 0; b < BASE_COUNT; b++) {
+    for (int b = 0; b < NPSOFF_QUANTITY_COUNT; b++) {
         /* This also reads the UDUNITS-2 database once, before the first input. */
-        EXPECT(rewrite_unit_ok((lang_base)b, words[b], why, sizeof why));
+        EXPECT(npsoff_normalise_unit_ok((npsoff_quantity)b, words[b], why, sizeof why));
         customary.unit[b] = words[b];
     }
     return 0;
 }
 
-static void rewrite_into(const rewrite_target *to, const char *text, size_t size, uint64_t lines) {
+static void rewrite_into(const npsoff_normalise_target *to, const char *text, size_t size, uint64_t lines) {
     static const char path[] = "fuzz.off";
     /* A sink of its own: libFuzzer takes an input that mallocs more than it frees for a leak,
      * and runs it again under LeakSanitizer, slowly. */
@@ -38,7 +38,7 @@ static void rewrite_into(const rewrite_target *to, const char *text, size_t size
     EXPECT(sink != NULL);
     char *out = NULL;
     size_t out_len = 0;
-    npsoff_status st = rewrite_units(text, size, path, to, sink, &out, &out_len);
+    npsoff_status st = npsoff_normalise_buffer(path, text, size, to, sink, &out, &out_len);
     EXPECT(st == NPSOFF_OK || st == NPSOFF_ERR_INVALID || st == NPSOFF_ERR_LIMIT);
     EXPECT((st == NPSOFF_ERR_INVALID) == (npsoff_diags_errors(sink) > 0));
     EXPECT((st == NPSOFF_OK) == (out != NULL));
@@ -52,11 +52,11 @@ static void rewrite_into(const rewrite_target *to, const char *text, size_t size
 
     char *again = NULL;
     size_t again_len = 0;
-    EXPECT(rewrite_units(out, out_len, "normalised.off", to, sink, &again, &again_len) == NPSOFF_OK);
+    EXPECT(npsoff_normalise_buffer("normalised.off", out, out_len, to, sink, &again, &again_len) == NPSOFF_OK);
     EXPECT(npsoff_diags_errors(sink) == 0);
     EXPECT(again_len == out_len && memcmp(again, out, out_len) == 0);
-    rewrite_free(again);
-    rewrite_free(out);
+    npsoff_normalise_free(again);
+    npsoff_normalise_free(out);
     npsoff_diags_free(sink);
 }
 

@@ -1,4 +1,4 @@
-/* test_normalise.c - `offc normalise`: the rewriter (formats/rewrite.c) byte for byte, its
+/* test_normalise.c - `offc normalise`: the rewriter (compiler/normalise.c) byte for byte, its
  * number printing, idempotence and round trips on every example, and the
  * command's exit codes and failure behaviour. */
 #define _GNU_SOURCE
@@ -10,7 +10,6 @@
 #include <stdlib.h>
 
 #include "grammar.h"
-#include "rewrite.h"
 #include "units.h"
 
 static const char *const examples[] = {"examples/auv.off",        "examples/breakable_cube.off",
@@ -20,28 +19,28 @@ static const char *const examples[] = {"examples/auv.off",        "examples/brea
 
 /* ---- helpers ---- */
 
-static rewrite_target si(void) {
-    rewrite_target t;
-    rewrite_target_si(&t);
+static npsoff_normalise_target si(void) {
+    npsoff_normalise_target t;
+    npsoff_normalise_target_si(&t);
     return t;
 }
 
-static rewrite_target imperial(bool degrees) {
-    rewrite_target t = si();
-    t.unit[BASE_LENGTH] = "feet";
-    t.unit[BASE_FORCE] = "lbf";
-    t.unit[BASE_MASS] = "slugs";
-    if (degrees) t.unit[BASE_ANGLE] = "degrees";
+static npsoff_normalise_target imperial(bool degrees) {
+    npsoff_normalise_target t = si();
+    t.unit[NPSOFF_QUANTITY_LENGTH] = "feet";
+    t.unit[NPSOFF_QUANTITY_FORCE] = "lbf";
+    t.unit[NPSOFF_QUANTITY_MASS] = "slugs";
+    if (degrees) t.unit[NPSOFF_QUANTITY_ANGLE] = "degrees";
     return t;
 }
 
 /* Rewrites text; returns a malloc'd copy of the result (so the caller frees with free()), or
  * NULL with *status set when refused.  diags may be NULL. */
-static char *rewrite(const char *text, const rewrite_target *to, npsoff_status *status, npsoff_diags **diags) {
+static char *rewrite(const char *text, const npsoff_normalise_target *to, npsoff_status *status, npsoff_diags **diags) {
     npsoff_diags *s = npsoff_diags_new(0);
     char *out = NULL, *copy = NULL;
     size_t n = 0;
-    npsoff_status st = rewrite_units(text, strlen(text), "t.off", to, s, &out, &n);
+    npsoff_status st = npsoff_normalise_buffer("t.off", text, strlen(text), to, s, &out, &n);
     if (status) *status = st;
     else if (st != NPSOFF_OK) {
         npsoff_diags_sort(s);
@@ -53,13 +52,13 @@ static char *rewrite(const char *text, const rewrite_target *to, npsoff_status *
         assert_int_equal(strlen(out), n);
         copy = strdup(out);
     }
-    rewrite_free(out);
+    npsoff_normalise_free(out);
     if (diags) *diags = s;
     else npsoff_diags_free(s);
     return copy;
 }
 
-static void expect_rewrite(const char *text, const rewrite_target *to, const char *expected) {
+static void expect_rewrite(const char *text, const npsoff_normalise_target *to, const char *expected) {
     char *got = rewrite(text, to, NULL, NULL);
     if (strcmp(got, expected) != 0) print_error("--- expected\n%s--- got\n%s---\n", expected, got);
     assert_string_equal(got, expected);
@@ -200,7 +199,7 @@ static const char crate[] = "/* crate.off - a crate, measured in feet. */\n"
 
 static void test_comments_and_layout_kept(void **state) {
     (void)state;
-    rewrite_target t = si();
+    npsoff_normalise_target t = si();
     expect_rewrite(crate, &t,
                    "/* crate.off - a crate, measured in feet. */\n"
                    "\n"
@@ -219,7 +218,7 @@ static void test_comments_and_layout_kept(void **state) {
                    "defend\n"
                    "defglobalforce g force_type gravity acceleration 9.8066352 defend\n");
     /* Keeping degrees: only lengths change, and no angle field is needed. */
-    t.unit[BASE_ANGLE] = "degrees";
+    t.unit[NPSOFF_QUANTITY_ANGLE] = "degrees";
     char *out = rewrite(crate, &t, NULL, NULL);
     assert_non_null(strstr(out, "    orientation 0 90 0  /* degrees"));
     assert_null(strstr(out, "angle"));
@@ -229,7 +228,7 @@ static void test_comments_and_layout_kept(void **state) {
 /* Numbers whose value does not change keep their spelling, whatever it is. */
 static void test_unchanged_numbers_keep_spelling(void **state) {
     (void)state;
-    rewrite_target t = imperial(true);
+    npsoff_normalise_target t = imperial(true);
     const char *text = UNITS "defphysics\n location 0.00 -0.0 +0\n elasticity 0.50\n orientation 1E1 +45 007\n"
                              " mass_amount 1e-0\n defend\n"
                              "defpmesh m vertices 3 0 0 0 1.0 0 0 0 1.0 0 faces 1 3 0 1 2 defend\n";
@@ -243,7 +242,7 @@ static void test_unchanged_numbers_keep_spelling(void **state) {
 /* Already in the target units: the output is the input, byte for byte. */
 static void test_identity(void **state) {
     (void)state;
-    rewrite_target t = si();
+    npsoff_normalise_target t = si();
     const char *text = "/* x */\r\ndefunits\r\n\tdimension m\r\n\tforce N\r\n\tmass kg\r\n\tangle radians\r\n"
                        "defend\r\ndefbox b size 1.50 2e0 .5 orientation 0 1.5707963 0 defend\r\n";
     char *out = rewrite(text, &t, NULL, NULL);
@@ -255,7 +254,7 @@ static void test_identity(void **state) {
     free(out);
     free(again);
     /* With no defunits and the defaults as the target, nothing changes at all. */
-    t.unit[BASE_ANGLE] = "degrees";
+    t.unit[NPSOFF_QUANTITY_ANGLE] = "degrees";
     const char *bare = "defbox b size 1 2 3 orientation 0 90 0 defend\n";
     out = rewrite(bare, &t, NULL, NULL);
     assert_string_equal(out, bare);
@@ -264,8 +263,8 @@ static void test_identity(void **state) {
 
 static void test_defunits_inserted(void **state) {
     (void)state;
-    rewrite_target t = si();
-    t.unit[BASE_LENGTH] = "feet";
+    npsoff_normalise_target t = si();
+    t.unit[NPSOFF_QUANTITY_LENGTH] = "feet";
     const char *block = "defunits\n    dimension feet\n    force newtons\n    mass kilograms\n    angle radians\n"
                         "    time seconds\ndefend\n";
     char want[1024];
@@ -302,8 +301,8 @@ static void test_defunits_inserted(void **state) {
 
 static void test_missing_fields_inserted(void **state) {
     (void)state;
-    rewrite_target t = imperial(false);
-    t.unit[BASE_TIME] = "minutes";
+    npsoff_normalise_target t = imperial(false);
+    t.unit[NPSOFF_QUANTITY_TIME] = "minutes";
     /* on their own lines, indented like the fields before them, in fields.def order */
     expect_rewrite("defunits\n\tdimension meters\n\tmass kilos\ndefend\n", &t,
                    "defunits\n\tdimension feet\n\tmass slugs\n\tforce lbf\n\tangle radians\n\ttime minutes\ndefend\n");
@@ -347,7 +346,7 @@ static void expect_numbers(const char *out, const double *want, size_t nwant) {
 /* Every kind of number: derived dimensions, lists, and what must not move. */
 static void test_dimensions_of_every_field(void **state) {
     (void)state;
-    rewrite_target t = si();
+    npsoff_normalise_target t = si();
     const char *text = "defunits dimension feet force lbf mass slugs angle degrees time minutes defend\n"
                        "defphysics linear 1 0 0 angular 60 0 0 density 1 inertia 1 1 1 0 0 0 defend\n"
                        "defglobalforce d force_type drag linear_drag 1 quadratic_drag 1 defend\n"
@@ -385,7 +384,7 @@ static void test_dimensions_of_every_field(void **state) {
  * and the bend spring constants (force/length, force*time/length). */
 static void test_dimensions_of_keys_and_bend(void **state) {
     (void)state;
-    rewrite_target t = si();
+    npsoff_normalise_target t = si();
     const char *text = "defunits dimension feet force lbf mass slugs angle degrees time minutes defend\n"
                        "defphysics mass_amount 1 bend_stiffness 1 bend_damping 1 defend\n"
                        "defforce f force_direction 1 0 0 defend\n"
@@ -418,14 +417,14 @@ static void test_dimensions_of_keys_and_bend(void **state) {
 /* Extended precision: decimal-defined units convert to the decimal a person would write. */
 static void test_clean_decimals(void **state) {
     (void)state;
-    rewrite_target t = si();
-    t.unit[BASE_ANGLE] = "degrees";
+    npsoff_normalise_target t = si();
+    t.unit[NPSOFF_QUANTITY_ANGLE] = "degrees";
     expect_rewrite("defunits dimension feet defend\ndefbox b size 3 10 0.1 defend\n", &t,
                    "defunits dimension meters defend\ndefbox b size 0.9144 3.048 0.03048 defend\n");
-    t.unit[BASE_LENGTH] = "inches";
+    t.unit[NPSOFF_QUANTITY_LENGTH] = "inches";
     expect_rewrite("defunits dimension feet defend\ndefbox b size 10 5 2.5 defend\n", &t,
                    "defunits dimension inches defend\ndefbox b size 120 60 30 defend\n");
-    t.unit[BASE_LENGTH] = "feet";
+    t.unit[NPSOFF_QUANTITY_LENGTH] = "feet";
     expect_rewrite("defunits dimension meters defend\ndefbox b size 0.9144 3.048 1 defend\n", &t,
                    "defunits dimension feet defend\ndefbox b size 3 10 3.2808398950131235 defend\n");
 }
@@ -433,7 +432,7 @@ static void test_clean_decimals(void **state) {
 /* ---- refusals ---- */
 
 static void expect_refused(const char *text, npsoff_status want, const char *rule) {
-    rewrite_target t = si();
+    npsoff_normalise_target t = si();
     npsoff_status st;
     npsoff_diags *s;
     char *out = rewrite(text, &t, &st, &s);
@@ -465,27 +464,27 @@ static void test_refuses_files_with_errors(void **state) {
 static void test_refuses_bad_targets(void **state) {
     (void)state;
     char why[256];
-    assert_false(rewrite_unit_ok(BASE_FORCE, "pounds", why, sizeof why));
+    assert_false(npsoff_normalise_unit_ok(NPSOFF_QUANTITY_FORCE, "pounds", why, sizeof why));
     assert_string_equal(why, "'pounds' is a unit of mass, not force; use 'lbf' (pound-force)");
     /* Every angle word a file may declare is a target too (formats/npsoff.md 5), no other. */
-    assert_true(rewrite_unit_ok(BASE_ANGLE, "deg", why, sizeof why));
-    assert_true(rewrite_unit_ok(BASE_ANGLE, "rad", why, sizeof why));
-    assert_false(rewrite_unit_ok(BASE_ANGLE, "degres", why, sizeof why));
+    assert_true(npsoff_normalise_unit_ok(NPSOFF_QUANTITY_ANGLE, "deg", why, sizeof why));
+    assert_true(npsoff_normalise_unit_ok(NPSOFF_QUANTITY_ANGLE, "rad", why, sizeof why));
+    assert_false(npsoff_normalise_unit_ok(NPSOFF_QUANTITY_ANGLE, "degres", why, sizeof why));
     assert_string_equal(why,
                         "an angle unit is degrees (degree, deg) or radians (radian, rad), not 'degres'; did "
                         "you mean 'degrees'?");
-    assert_false(rewrite_unit_ok(BASE_ANGLE, "grad", why, sizeof why));
+    assert_false(npsoff_normalise_unit_ok(NPSOFF_QUANTITY_ANGLE, "grad", why, sizeof why));
     assert_string_equal(why, "an angle unit is degrees (degree, deg) or radians (radian, rad), not 'grad'");
-    assert_false(rewrite_unit_ok(BASE_LENGTH, "furlongz", why, sizeof why));
+    assert_false(npsoff_normalise_unit_ok(NPSOFF_QUANTITY_LENGTH, "furlongz", why, sizeof why));
     assert_string_equal(why, "unknown unit 'furlongz'; did you mean 'furlongs'?");
-    assert_false(rewrite_unit_ok(BASE_LENGTH, "m)", why, sizeof why));
-    assert_true(rewrite_unit_ok(BASE_LENGTH, "nautical_miles", why, sizeof why));
-    rewrite_target t = si();
-    t.unit[BASE_MASS] = "newtons";
+    assert_false(npsoff_normalise_unit_ok(NPSOFF_QUANTITY_LENGTH, "m)", why, sizeof why));
+    assert_true(npsoff_normalise_unit_ok(NPSOFF_QUANTITY_LENGTH, "nautical_miles", why, sizeof why));
+    npsoff_normalise_target t = si();
+    t.unit[NPSOFF_QUANTITY_MASS] = "newtons";
     char *out = NULL;
     size_t n;
     npsoff_diags *s = npsoff_diags_new(0);
-    assert_int_equal(rewrite_units("", 0, "t.off", &t, s, &out, &n), NPSOFF_ERR_ARGUMENT);
+    assert_int_equal(npsoff_normalise_buffer("t.off", "", 0, &t, s, &out, &n), NPSOFF_ERR_ARGUMENT);
     assert_null(out);
     npsoff_diags_free(s);
 }
@@ -526,7 +525,7 @@ static void release_args(arglist *l) {
 
 static void test_examples_idempotent(void **state) {
     (void)state;
-    rewrite_target targets[3] = {si(), imperial(false), imperial(true)};
+    npsoff_normalise_target targets[3] = {si(), imperial(false), imperial(true)};
     for (size_t i = 0; i < NEXAMPLES; i++) {
         char *text = tu_read_file(examples[i], NULL);
         for (size_t k = 0; k < 3; k++) {
@@ -543,7 +542,7 @@ static void test_examples_idempotent(void **state) {
 /* SI -> feet/lbf/slug -> SI gives back every value to 1e-12, and the same tokens otherwise. */
 static void test_examples_round_trip(void **state) {
     (void)state;
-    rewrite_target to_si = si(), to_ft = imperial(false), to_ftdeg = imperial(true);
+    npsoff_normalise_target to_si = si(), to_ft = imperial(false), to_ftdeg = imperial(true);
     for (size_t i = 0; i < NEXAMPLES; i++) {
         char *text = tu_read_file(examples[i], NULL);
         char *direct = rewrite(text, &to_si, NULL, NULL);
@@ -580,7 +579,7 @@ static void test_examples_round_trip(void **state) {
 
 static void test_examples_stay_lint_clean(void **state) {
     (void)state;
-    rewrite_target targets[3] = {si(), imperial(false), imperial(true)};
+    npsoff_normalise_target targets[3] = {si(), imperial(false), imperial(true)};
     for (size_t i = 0; i < NEXAMPLES; i++) {
         char *text = tu_read_file(examples[i], NULL);
         expect_lint_clean(examples[i], text);
@@ -632,7 +631,7 @@ static void test_cli_writes_and_exit_codes(void **state) {
     assert_int_equal(chmod(in, 0604), 0);
     /* standard output */
     assert_int_equal(TCLI_RUN(NULL, &out, &err, "normalise", in), 0);
-    char *want = rewrite(crate, &(rewrite_target){{"meters", "newtons", "kilograms", "seconds", "radians"}}, NULL, NULL);
+    char *want = rewrite(crate, &(npsoff_normalise_target){{"meters", "newtons", "kilograms", "seconds", "radians"}}, NULL, NULL);
     assert_string_equal(out, want);
     assert_string_equal(err, "");
     free(out);

@@ -15,7 +15,6 @@
 #include "lang.h"
 #include "npsoff/defaults.h"
 #include "npsoff/runtime.h"
-#include "rewrite.h"
 
 /* ---- helpers ---- */
 
@@ -310,12 +309,12 @@ static void test_lint_clean_means_runtime_accepts_files(void **state) {
 static void normalise_then_compile(const char *name, const char *text, size_t len) {
     npsoff_ir *original = NULL, *normalised = NULL;
     if (compile_with(name, text, len, NULL, &original) != NPSOFF_OK) fail_msg("%s does not compile", name);
-    rewrite_target si;
-    rewrite_target_si(&si);
+    npsoff_normalise_target si;
+    npsoff_normalise_target_si(&si);
     npsoff_diags *s = npsoff_diags_new(0);
     char *out = NULL;
     size_t out_len = 0;
-    npsoff_status st = rewrite_units(text, len, name, &si, s, &out, &out_len);
+    npsoff_status st = npsoff_normalise_buffer(name, text, len, &si, s, &out, &out_len);
     npsoff_diags_free(s);
     if (st != NPSOFF_OK) fail_msg("%s: normalise failed (%s)", name, npsoff_status_string(st));
     if (compile_with(name, out, out_len, NULL, &normalised) != NPSOFF_OK)
@@ -323,7 +322,7 @@ static void normalise_then_compile(const char *name, const char *text, size_t le
     char what[300];
     snprintf(what, sizeof what, "%s normalised to SI, then compiled, against compiled", name);
     expect_ir_equal(what, original, normalised, CMP_SKIP_SOURCE);
-    rewrite_free(out);
+    npsoff_normalise_free(out);
     npsoff_ir_free(original);
     npsoff_ir_free(normalised);
 }

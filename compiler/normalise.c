@@ -1,8 +1,7 @@
-/* rewrite.c - rewrite an NPSOFF file into other units by editing its token stream: only the
+/* normalise.c - rewrite an NPSOFF file into other units by editing its token stream: only the
  * bytes of the numbers and unit words that change are replaced, so comments, layout and
- * token order survive, and a second pass into the same units is the identity. */
-#include "rewrite.h"
-
+ * token order survive, and a second pass into the same units is the identity (compiler.h,
+ * npsoff_normalise_buffer). */
 #include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
@@ -10,17 +9,25 @@
 
 #include "../common/alloc.h"
 #include "check.h"
-#include "grammar.h"
 #include "convert.h"
+#include "grammar.h"
+#include "npsoff/compiler.h"
 #include "units.h"
+
+/* The public quantities are the language's base quantities, in the same order. */
+_Static_assert((int)NPSOFF_QUANTITY_LENGTH == BASE_LENGTH && (int)NPSOFF_QUANTITY_FORCE == BASE_FORCE &&
+                   (int)NPSOFF_QUANTITY_MASS == BASE_MASS && (int)NPSOFF_QUANTITY_TIME == BASE_TIME &&
+                   (int)NPSOFF_QUANTITY_ANGLE == BASE_ANGLE && (int)NPSOFF_QUANTITY_COUNT == BASE_COUNT,
+               "npsoff_quantity is lang_base");
 
 /* ---- targets ---- */
 
-void rewrite_target_si(rewrite_target *t) {
+void npsoff_normalise_target_si(npsoff_normalise_target *t) {
     for (int b = 0; b < BASE_COUNT; b++) t->unit[b] = lang_si_word((lang_base)b);
 }
 
-bool rewrite_unit_ok(lang_base base, const char *word, char *why, size_t n) {
+bool npsoff_normalise_unit_ok(npsoff_quantity which, const char *word, char *why, size_t n) {
+    lang_base base = (lang_base)which;
     units_result r;
     const char *quantity = lang_base_name(base);
     if (base == BASE_ANGLE && word && !lang_angle_unit(word)) {
@@ -428,14 +435,16 @@ static bool units_resolve_all(const ast_node *units) {
     return true;
 }
 
-npsoff_status rewrite_units(const char *text, size_t len, const char *path, const rewrite_target *to,
-                            npsoff_diags *sink, char **out, size_t *out_len) {
+npsoff_status npsoff_normalise_buffer(const char *path, const char *text, size_t len,
+                                      const npsoff_normalise_target *to, npsoff_diags *sink, char **out,
+                                      size_t *out_len) {
     if (!out || !out_len || !sink || !to || (!text && len)) return NPSOFF_ERR_ARGUMENT;
     *out = NULL;
     *out_len = 0;
     char why[256];
     for (int b = 0; b < BASE_COUNT; b++)
-        if (to->unit[b] && !rewrite_unit_ok((lang_base)b, to->unit[b], why, sizeof why)) return NPSOFF_ERR_ARGUMENT;
+        if (to->unit[b] && !npsoff_normalise_unit_ok((npsoff_quantity)b, to->unit[b], why, sizeof why))
+            return NPSOFF_ERR_ARGUMENT;
 
     rewriter rw;
     memset(&rw, 0, sizeof rw);
@@ -499,4 +508,4 @@ npsoff_status rewrite_units(const char *text, size_t len, const char *path, cons
     return st;
 }
 
-void rewrite_free(char *out) { offc_free(out); }
+void npsoff_normalise_free(char *out) { offc_free(out); }
