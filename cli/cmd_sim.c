@@ -192,7 +192,7 @@ static int usage(const char *fmt, const char *arg) {
 }
 
 /* A direction off unit length by more than this is an error, as it is in a file: the
- * compiler's bad-direction rule (compiler/lint.c, UNIT_TOL; formats/npsoff.md section 8). */
+ * compiler's bad-direction rule (compiler/check.c, UNIT_TOL; formats/npsoff.md section 8). */
 #define SIM_UNIT_TOL 1e-4
 
 /* --set F.direction as a file's force_direction: a unit vector, never normalised silently,

@@ -194,7 +194,7 @@ void check_names(check_ctx *c) {
                          lang_ref_name(kind), name->v.text);
     }
 
-    /* A file of nothing but comments and white space is [empty-object] (lint.c): that its units
+    /* A file of nothing but comments and white space is [empty-object] (compile.c): that its units
      * are missing is no news.  (One with nothing but errors still hears of its units.) */
     bool empty = c->file->nitems == 0 && npsoff_diags_errors(c->sink) == c->errors_at_start;
     if (!units && !empty) {
