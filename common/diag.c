@@ -7,6 +7,7 @@
 #include <string.h>
 
 #include "alloc.h"
+#include "report.h"
 
 struct npsoff_diags {
     npsoff_diag *items;
@@ -234,4 +235,11 @@ void npsoff_diags_sort(npsoff_diags *s) {
     memcpy(s->items, out, s->count * sizeof *out);
     offc_free(out);
     offc_free(g);
+}
+
+void common_vreport(npsoff_diags *sink, npsoff_severity severity, npsoff_rule rule, const char *file,
+                    npsoff_span span, const char *fmt, va_list ap) {
+    char buf[512];
+    vsnprintf(buf, sizeof buf, fmt, ap);
+    npsoff_diags_add(sink, severity, rule, file, span, "%s", buf);
 }

@@ -4,15 +4,14 @@
 #include <stdarg.h>
 #include <stdio.h>
 
+#include "../common/report.h"
 #include "check.h"
 
 void check_report(check_ctx *c, npsoff_rule rule, npsoff_span span, const char *fmt, ...) {
-    char buf[512];
     va_list ap;
     va_start(ap, fmt);
-    vsnprintf(buf, sizeof buf, fmt, ap);
+    common_vreport(c->sink, npsoff_rule_severity(rule), rule, c->file->path, span, fmt, ap);
     va_end(ap);
-    npsoff_diags_add(c->sink, npsoff_rule_severity(rule), rule, c->file->path, span, "%s", buf);
 }
 
 void check_vec3(const ast_node *n, uint32_t i, double out[3]) {

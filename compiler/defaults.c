@@ -9,6 +9,7 @@
 
 #include "../common/alloc.h"
 #include "../common/inertia.h"
+#include "../common/report.h"
 #include "compile.h"
 #include "massprops.h"
 #include "npsoff/defaults.h"
@@ -58,14 +59,12 @@ static void note_computed(defaults_ctx *d, const char *fmt, ...)
 /* With --verbose, lint says what it computed: a note about the whole file. */
 static void note_computed(defaults_ctx *d, const char *fmt, ...) {
     if (!d->cc->check.options->verbose) return;
-    char buf[512];
+    npsoff_span whole = {0, 0, 0, 0};
     va_list ap;
     va_start(ap, fmt);
-    vsnprintf(buf, sizeof buf, fmt, ap);
+    common_vreport(d->cc->check.sink, NPSOFF_SEV_NOTE, NPSOFF_RULE_COMPUTED_VALUE, d->cc->check.file->path, whole, fmt,
+                   ap);
     va_end(ap);
-    npsoff_span whole = {0, 0, 0, 0};
-    npsoff_diags_add(d->cc->check.sink, NPSOFF_SEV_NOTE, NPSOFF_RULE_COMPUTED_VALUE, d->cc->check.file->path, whole,
-                     "%s", buf);
 }
 
 /* Mass properties of one polygon set (polygons [first, first + n)), as a solid when closed and

@@ -8,6 +8,7 @@
 #include <string.h>
 
 #include "../common/alloc.h"
+#include "../common/report.h"
 #include "grammar.h"
 #include "parse_internal.h"
 #include "parser.h"
@@ -57,24 +58,17 @@ npsoff_span gr_span(gr_loc loc) {
     return s;
 }
 
-static void report(parse_ctx *ctx, npsoff_severity sev, npsoff_rule rule, gr_loc loc,
-                   const char *fmt, va_list ap) {
-    char buf[512];
-    vsnprintf(buf, sizeof buf, fmt, ap);
-    npsoff_diags_add(ctx->sink, sev, rule, ctx->path, gr_span(loc), "%s", buf);
-}
-
 void gr_error_at(parse_ctx *ctx, npsoff_rule rule, gr_loc loc, const char *fmt, ...) {
     va_list ap;
     va_start(ap, fmt);
-    report(ctx, NPSOFF_SEV_ERROR, rule, loc, fmt, ap);
+    common_vreport(ctx->sink, NPSOFF_SEV_ERROR, rule, ctx->path, gr_span(loc), fmt, ap);
     va_end(ap);
 }
 
 void gr_warning_at(parse_ctx *ctx, npsoff_rule rule, gr_loc loc, const char *fmt, ...) {
     va_list ap;
     va_start(ap, fmt);
-    report(ctx, NPSOFF_SEV_WARNING, rule, loc, fmt, ap);
+    common_vreport(ctx->sink, NPSOFF_SEV_WARNING, rule, ctx->path, gr_span(loc), fmt, ap);
     va_end(ap);
 }
 

@@ -2,9 +2,11 @@
  * arguments fields.def says?  The grammar accepts any arguments after any keyword; this pass
  * turns "wrong token" into messages that name the field and what it takes. */
 #include <math.h>
+#include <stdarg.h>
 #include <stdio.h>
 #include <string.h>
 
+#include "../common/report.h"
 #include "grammar.h"
 
 typedef struct shape_ctx {
@@ -18,14 +20,11 @@ static void error_at(shape_ctx *c, npsoff_rule rule, npsoff_span span, const cha
 #endif
     ;
 
-#include <stdarg.h>
 static void error_at(shape_ctx *c, npsoff_rule rule, npsoff_span span, const char *fmt, ...) {
-    char buf[512];
     va_list ap;
     va_start(ap, fmt);
-    vsnprintf(buf, sizeof buf, fmt, ap);
+    common_vreport(c->sink, npsoff_rule_severity(rule), rule, c->file->path, span, fmt, ap);
     va_end(ap);
-    npsoff_diags_add(c->sink, npsoff_rule_severity(rule), rule, c->file->path, span, "%s", buf);
 }
 
 static bool is_num(const ast_arg *a) { return a->kind == ARG_NUMBER || a->kind == ARG_BADNUM; }
