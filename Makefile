@@ -48,7 +48,7 @@ LDLIBS   += $(ZLIB_LIBS) -lm -pthread
 
 # ---- sources ----
 COMMON_SRC   := common/alloc.c common/arena.c common/diag.c common/ir.c common/crc32.c common/normal.c common/defaults.c \
-                common/numfmt.c \
+                common/numfmt.c common/status.c \
                 common/inertia.c
 LANG_SRC     := lang/lang.c lang/convert.c
 GRAMMAR_SRC  := grammar/parse.c grammar/shape.c

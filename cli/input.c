@@ -232,9 +232,10 @@ npsoff_status offc_input_compile(offc_input *in, const npsoff_lint_options *opti
         npsoff_load_error err;
         memset(&err, 0, sizeof err);
         npsoff_load_status st = npsoff_load_memory(in->data, in->size, ir, &err);
-        if (st == NPSOFF_LOAD_OK) return NPSOFF_OK;
+        npsoff_status status = npsoff_load_status_to_status(st);
+        if (status == NPSOFF_OK) return NPSOFF_OK;
         *ir = NULL;
-        if (st == NPSOFF_LOAD_NOMEM) return NPSOFF_ERR_NOMEM;
+        if (status != NPSOFF_ERR_INVALID) return status; /* memory (the bytes are in memory already) */
         npsoff_span whole = {0, 0, 0, 0};
         npsoff_diags_add(sink, NPSOFF_SEV_ERROR, NPSOFF_RULE_BAD_BINARY, in->name, whole, "%s",
                          err.message[0] ? err.message : npsoff_load_status_string(st));

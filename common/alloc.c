@@ -1,4 +1,4 @@
-/* alloc.c - the allocator hook, and the status strings that every library shares. */
+/* alloc.c - the allocator hook that every library allocates through. */
 #define _DEFAULT_SOURCE /* madvise's MADV_HUGEPAGE, which the strict POSIX mode we build in hides */
 #include "alloc.h"
 
@@ -69,20 +69,4 @@ int offc_grow(void **buf, size_t *cap, size_t need, size_t size) {
     *buf = p;
     *cap = ncap;
     return 0;
-}
-
-const char *npsoff_status_string(npsoff_status status) {
-    switch (status) {
-    case NPSOFF_OK: return "success";
-    case NPSOFF_ERR_NOMEM: return "out of memory";
-    case NPSOFF_ERR_IO: return "input/output error";
-    case NPSOFF_ERR_INVALID: return "the input has errors";
-    case NPSOFF_ERR_ARGUMENT: return "invalid argument";
-    case NPSOFF_ERR_LIMIT: return "input exceeds a limit";
-    case NPSOFF_ERR_STALE: return "stale or null handle";
-    case NPSOFF_ERR_NOT_FOUND: return "no such name";
-    case NPSOFF_ERR_FROZEN: return "object frozen (its state became non-finite)";
-    case NPSOFF_ERR_CONFLICT: return "a name is already taken by something defined otherwise";
-    }
-    return "unknown status";
 }

@@ -824,10 +824,8 @@ npsoff_status npsoff_env_load_file(npsoff_env *env, const char *path, unsigned f
     npsoff_ir *ir = NULL;
     npsoff_load_status ls = npsoff_load_file(path, &ir, err);
     if (ls != NPSOFF_LOAD_OK)
-        return rt_fail(ls == NPSOFF_LOAD_IO      ? NPSOFF_ERR_IO
-                       : ls == NPSOFF_LOAD_NOMEM ? NPSOFF_ERR_NOMEM
-                                                 : NPSOFF_ERR_INVALID,
-                       "%s", err->message[0] ? err->message : "the file could not be loaded");
+        return rt_fail(npsoff_load_status_to_status(ls), "%s",
+                       err->message[0] ? err->message : "the file could not be loaded");
     npsoff_status st = npsoff_env_add_ir(env, ir, flags, out);
     if (st != NPSOFF_OK) npsoff_ir_free(ir);
     return st;

@@ -52,6 +52,12 @@ typedef struct npsoff_load_error {
 /* A short English phrase for a status, never NULL. */
 const char *npsoff_load_status_string(npsoff_load_status status);
 
+/* The one mapping from a load status to the API's npsoff_status, for a function that loads and
+ * returns npsoff_status (npsoff_env_load_file, offc's commands): NPSOFF_LOAD_OK is NPSOFF_OK,
+ * NPSOFF_LOAD_IO NPSOFF_ERR_IO, NPSOFF_LOAD_NOMEM NPSOFF_ERR_NOMEM, and every other status (the
+ * bytes are not a valid .offb: npsoff_load_error says how) NPSOFF_ERR_INVALID. */
+npsoff_status npsoff_load_status_to_status(npsoff_load_status status);
+
 /* Loads from memory the caller keeps alive and unchanged while the object is used (arrays may
  * point into it: zero-copy).  err may be NULL.  On failure *out is NULL and err says why; a
  * NULL out, or NULL data with a nonzero size, is NPSOFF_LOAD_IO.

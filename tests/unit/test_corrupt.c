@@ -235,6 +235,17 @@ static int teardown(void **state) {
 /* ---- the tests ---- */
 
 /* The unmutated files load, from any alignment (a misaligned buffer is copied, not refused). */
+/* Every load status has its one npsoff_status: the file system's and memory's stay what they
+ * are, and every verdict on the bytes is NPSOFF_ERR_INVALID. */
+static void test_status_mapping(void **state) {
+    (void)state;
+    assert_int_equal(npsoff_load_status_to_status(NPSOFF_LOAD_OK), NPSOFF_OK);
+    assert_int_equal(npsoff_load_status_to_status(NPSOFF_LOAD_IO), NPSOFF_ERR_IO);
+    assert_int_equal(npsoff_load_status_to_status(NPSOFF_LOAD_NOMEM), NPSOFF_ERR_NOMEM);
+    for (int s = NPSOFF_LOAD_TRUNCATED; s < NPSOFF_LOAD_STATUS_COUNT; s++)
+        assert_int_equal(npsoff_load_status_to_status((npsoff_load_status)s), NPSOFF_ERR_INVALID);
+}
+
 static void test_pristine(void **state) {
     (void)state;
     const subject *subjects[] = {&lossless, &compact};
@@ -472,6 +483,7 @@ int main(int argc, char **argv) {
     /* A test name as argument runs only that test. */
     if (argc > 1) cmocka_set_test_filter(argv[1]);
     const struct CMUnitTest tests[] = {
+        cmocka_unit_test(test_status_mapping),
         cmocka_unit_test(test_pristine),
         cmocka_unit_test(test_truncate),
         cmocka_unit_test(test_mutate),
