@@ -17,7 +17,6 @@
 #include <unistd.h>
 
 #include "npsoff/load.h"
-#include "npsoff/offb.h"
 
 static bool failed(char *why, size_t n, const char *name, const char *what) {
     snprintf(why, n, "cannot read '%s': %s", name, what);
@@ -44,13 +43,6 @@ static bool refuse_kind(char *why, size_t n, const char *name, mode_t mode) {
             name, kind_of(mode));
     }
     return false;
-}
-
-/* Whether bytes start as an .offb does.  Only the first four bytes of the signature are
- * asked for: a file mangled in transfer (CR LF turned into LF) is still binary, and the
- * loader then says what happened to it.  No NPSOFF text can start with the byte 0x89. */
-static bool looks_binary(const unsigned char *head, size_t n) {
-    return n >= 4 && memcmp(head, NPSOFF_OFFB_SIGNATURE, 4) == 0;
 }
 
 /* Waits until a descriptor someone left non-blocking has bytes (or its end) to read. */
@@ -109,7 +101,7 @@ static bool read_stream(offc_input *in, int fd, size_t max, char *why, size_t n)
     in->data = buf;
     in->size = size;
     in->stream = true;
-    in->binary = looks_binary(buf, size);
+    in->binary = npsoff_is_offb(buf, size);
     return true;
 }
 
@@ -168,7 +160,7 @@ static bool take_regular(offc_input *in, int fd, const struct stat *st, char *wh
         if (r == 0) break;
         got += (size_t)r;
     }
-    in->binary = looks_binary(head, got);
+    in->binary = npsoff_is_offb(head, got);
     if (in->binary) return take_binary(in, fd, st, why, n);
     /* pread left the offset at 0: the compiler reads from the start. */
     in->fp = fdopen(fd, "rb");

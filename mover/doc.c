@@ -19,7 +19,6 @@
 #include "geometry.h"
 #include "npsoff/formats.h"
 #include "npsoff/load.h"
-#include "npsoff/offb.h"
 
 /* ---- files ---- */
 
@@ -378,11 +377,6 @@ static void set_base(mover_doc *d) {
     d->base_len = d->len;
 }
 
-static bool is_binary(const char *text, size_t len) {
-    return len >= NPSOFF_OFFB_SIGNATURE_SIZE &&
-           memcmp(text, NPSOFF_OFFB_SIGNATURE, NPSOFF_OFFB_SIGNATURE_SIZE) == 0;
-}
-
 mover_doc *mover_doc_open(const char *path, char *why, size_t nwhy) {
     struct stat st;
     size_t len = 0;
@@ -403,7 +397,7 @@ mover_doc *mover_doc_open(const char *path, char *why, size_t nwhy) {
         snprintf(why, nwhy, "out of memory");
         return NULL;
     }
-    if (is_binary(text, len)) {
+    if (npsoff_is_offb(text, len)) {
         d->binary = true;
         set_disk(d, text, len, &st);
         free(text);
@@ -607,7 +601,7 @@ bool mover_doc_reload(mover_doc *d, char *why, size_t nwhy) {
     size_t len = 0;
     char *text = read_all(d->path, &len, &st, why, nwhy);
     if (!text) return false;
-    if (is_binary(text, len)) {
+    if (npsoff_is_offb(text, len)) {
         set_disk(d, text, len, &st);
         free(text);
         text = binary_text(d->path, &len, why, nwhy);

@@ -26,6 +26,10 @@
 #include "npsoff/offb.h"
 #include "view_internal.h"
 
+bool npsoff_is_offb(const void *data, size_t size) {
+    return data && size >= 4 && memcmp(data, NPSOFF_OFFB_SIGNATURE, 4) == 0;
+}
+
 const char *npsoff_load_status_string(npsoff_load_status status) {
     switch (status) {
     case NPSOFF_LOAD_OK: return "success";

@@ -11,6 +11,7 @@
 #ifndef NPSOFF_LOAD_H
 #define NPSOFF_LOAD_H
 
+#include <stdbool.h>
 #include <stddef.h>
 #include <stdint.h>
 
@@ -57,6 +58,12 @@ const char *npsoff_load_status_string(npsoff_load_status status);
  * NPSOFF_LOAD_IO NPSOFF_ERR_IO, NPSOFF_LOAD_NOMEM NPSOFF_ERR_NOMEM, and every other status (the
  * bytes are not a valid .offb: npsoff_load_error says how) NPSOFF_ERR_INVALID. */
 npsoff_status npsoff_load_status_to_status(npsoff_load_status status);
+
+/* Whether bytes are an .offb, to choose between the loader and the text compiler: they start
+ * with the first four bytes of the signature (NPSOFF_OFFB_SIGNATURE, "\x89OFB").  Only four are
+ * asked for, so a file mangled in transfer (CR LF turned into LF) or cut short is still taken
+ * as binary, and the loader then says what happened to it; no NPSOFF text starts with 0x89. */
+bool npsoff_is_offb(const void *data, size_t size);
 
 /* Loads from memory the caller keeps alive and unchanged while the object is used (arrays may
  * point into it: zero-copy).  err may be NULL.  On failure *out is NULL and err says why; a

@@ -246,6 +246,18 @@ static void test_status_mapping(void **state) {
         assert_int_equal(npsoff_load_status_to_status((npsoff_load_status)s), NPSOFF_ERR_INVALID);
 }
 
+/* The one test of whether bytes are an .offb: the signature's first four bytes, so a mangled
+ * or cut-short file still goes to the loader, which says what is wrong with it. */
+static void test_is_offb(void **state) {
+    (void)state;
+    assert_true(npsoff_is_offb(NPSOFF_OFFB_SIGNATURE, NPSOFF_OFFB_SIGNATURE_SIZE));
+    assert_true(npsoff_is_offb("\x89OFB\n\x1a\n", 7)); /* CR LF turned into LF */
+    assert_true(npsoff_is_offb("\x89OFB", 4));
+    assert_false(npsoff_is_offb("\x89OF", 3));
+    assert_false(npsoff_is_offb("defunits\n", 9));
+    assert_false(npsoff_is_offb(NULL, 8));
+}
+
 static void test_pristine(void **state) {
     (void)state;
     const subject *subjects[] = {&lossless, &compact};
@@ -484,6 +496,7 @@ int main(int argc, char **argv) {
     if (argc > 1) cmocka_set_test_filter(argv[1]);
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(test_status_mapping),
+        cmocka_unit_test(test_is_offb),
         cmocka_unit_test(test_pristine),
         cmocka_unit_test(test_truncate),
         cmocka_unit_test(test_mutate),
