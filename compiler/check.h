@@ -11,8 +11,7 @@ typedef struct check_ctx {
     const ast_file *file;
     npsoff_diags *sink;
     const npsoff_lint_options *options;
-    double angle_to_degrees;    /* 1 for degrees, 180/pi when the file says radians */
-    double base_to_si[BASE_COUNT];   /* the file's unit factors, set by check_units */
+    const struct file_units *units;  /* what the file's units mean (resolve.h), for angles */
     uint64_t polygons;          /* counted by check_geometry */
     uint32_t errors_at_start;   /* the sink's error count before this file */
     bool nomem;                 /* a pass ran out of memory: its findings are incomplete */
@@ -20,8 +19,6 @@ typedef struct check_ctx {
 
 /* Definitions, references, duplicates, unused definitions, missing defunits. */
 void check_names(check_ctx *c);
-/* The units of defunits, resolved (UDUNITS-2 past the SI spellings) into base_to_si. */
-void check_units(check_ctx *c);
 /* Polygons, lines, meshes and primitives. */
 void check_geometry(check_ctx *c);
 /* One top-level geometry statement (defpoly, defline), shape-checked: lint streams these

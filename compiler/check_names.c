@@ -1,6 +1,5 @@
 /* check_names.c - definitions and references: every name defined once per kind, every
  * reference resolved, every definition used; one defunits and one defphysics at most. */
-#include <math.h>
 #include <string.h>
 
 #include "../common/alloc.h"
@@ -201,11 +200,6 @@ void check_names(check_ctx *c) {
         npsoff_span whole = {0, 0, 0, 0};
         check_report(c, NPSOFF_RULE_MISSING_UNITS, whole,
                      "no 'defunits' block: SI units (meters, newtons, kilograms, degrees, seconds) are assumed");
-    }
-    if (units) {
-        const ast_node *angle = ast_block_field(units, KW_ANGLE);
-        const char *unit = angle && angle->ok ? lang_angle_unit(angle->args[0].v.text) : NULL;
-        if (unit && strcmp(unit, "radians") == 0) c->angle_to_degrees = 180.0 / acos(-1.0);
     }
     if (t.nomem) c->nomem = true;
     offc_free(t.slots);

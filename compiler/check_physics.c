@@ -6,6 +6,7 @@
 #include <string.h>
 
 #include "check.h"
+#include "resolve.h"
 
 /* A direction is a unit vector when its length is within this of 1 (six-decimal input). */
 /* Angles in radians are decimal approximations of fractions of pi: 3.14159 is 179.99985 degrees.
@@ -22,7 +23,7 @@ static const ast_node *good_field(const ast_node *block, lang_kw kw) {
 }
 
 /* How far from an exact angle a value may be, in degrees. */
-static double angle_tol(const check_ctx *c) { return c->angle_to_degrees == 1.0 ? 0.0 : RADIAN_TOL_DEGREES; }
+static double angle_tol(const check_ctx *c) { return c->units->angle_to_degrees == 1.0 ? 0.0 : RADIAN_TOL_DEGREES; }
 
 /* ---- single numbers ---- */
 
@@ -153,7 +154,7 @@ static void check_defphysics(check_ctx *c, const ast_node *b) {
     bounds_inverted(c, lo, hi, inv);
     for (uint32_t k = 0; k < 3; k++) {
         skip[k] = inv[k];
-        if (lo && hi && (hi->args[k].v.num - lo->args[k].v.num) * c->angle_to_degrees >= 360.0 - angle_tol(c))
+        if (lo && hi && (hi->args[k].v.num - lo->args[k].v.num) * c->units->angle_to_degrees >= 360.0 - angle_tol(c))
             skip[k] = true;
     }
     check_within(c, NPSOFF_RULE_VALUE_OUT_OF_BOUNDS, b, KW_ORIENTATION, lo, hi, skip);
@@ -282,9 +283,9 @@ static void check_deflight(check_ctx *c, const ast_node *b) {
     const ast_node *cut = good_field(b, KW_SPOT_CUTOFF);
     if (cut) {
         /* OpenGL's rule: a spot half-angle up to a right angle, or exactly 180 for no spot. */
-        double v = cut->args[0].v.num, deg = v * c->angle_to_degrees, tol = angle_tol(c);
+        double v = cut->args[0].v.num, deg = v * c->units->angle_to_degrees, tol = angle_tol(c);
         bool ok = (deg >= -tol && deg <= 90.0 + tol) || fabs(deg - 180.0) <= tol;
-        if (!ok && c->angle_to_degrees == 1.0)
+        if (!ok && c->units->angle_to_degrees == 1.0)
             check_report(c, NPSOFF_RULE_BAD_VALUE, ast_arg_span(&cut->args[0]),
                          "'spot_cutoff' is %g; it must be in [0, 90] or 180", v);
         else if (!ok)

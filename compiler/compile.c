@@ -99,8 +99,9 @@ static void compile_init(compile_ctx *cc, ast_file *ast, npsoff_diags *sink, con
     cc->check.file = ast;
     cc->check.sink = sink;
     cc->check.options = options ? options : &defaults;
-    cc->check.angle_to_degrees = 1.0;
-    conv_defaults(cc->check.base_to_si);
+    cc->units.angle_to_degrees = 1.0;
+    conv_defaults(cc->units.base_to_si);
+    cc->check.units = &cc->units;
     irb_init(&cc->geometry);
     cc->errors_at_start = npsoff_diags_errors(sink);
     cc->check.errors_at_start = cc->errors_at_start;
@@ -123,7 +124,7 @@ static npsoff_status finish(compile_ctx *cc, npsoff_status st, npsoff_lint_stats
     if (st == NPSOFF_OK && !ast->foreign) {
         grammar_check_shapes(ast, sink);
         check_names(&cc->check);
-        check_units(&cc->check);
+        resolve_units(&cc->check, &cc->units);
         check_geometry(&cc->check);
         check_physics(&cc->check);
         if (cc->check.nomem || cc->geometry.nomem) st = NPSOFF_ERR_NOMEM;

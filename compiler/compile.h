@@ -6,6 +6,7 @@
 #include "check.h"
 #include "irbuild.h"
 #include "npsoff/ir.h"
+#include "resolve.h"
 
 /* The drawing state in force where a mesh or primitive block stood in the file. */
 typedef struct block_state {
@@ -15,6 +16,7 @@ typedef struct block_state {
 
 typedef struct compile_ctx {
     check_ctx check;
+    file_units units;           /* resolve_units's, before the passes that read them */
     irb geometry;
     block_state *block_states;
     size_t nblock_states, block_states_cap;

@@ -160,9 +160,9 @@ static bool source_units(npsoff_source *s, npsoff_diags *sink) {
     c.file = &s->ast;
     c.sink = sink;
     c.options = &options;
-    c.angle_to_degrees = 1.0;
-    check_units(&c);
-    memcpy(s->to_si, c.base_to_si, sizeof s->to_si);
+    file_units u;
+    resolve_units(&c, &u);
+    memcpy(s->to_si, u.base_to_si, sizeof s->to_si);
     for (int b = 0; b < BASE_COUNT; b++)
         s->to_si_ext[b] = extended_factor(s->to_si[b]);
     return !c.nomem;

@@ -86,7 +86,7 @@ static void *next_slot(void *array, size_t *count, size_t size) { return (char *
 
 static void lower_units(lower_ctx *l, const ast_node *units) {
     npsoff_units *u = &l->ir->units;
-    const double *f = l->cc->check.base_to_si;
+    const double *f = l->cc->units.base_to_si;
     snprintf(u->length, sizeof u->length, "%s", "meters");
     snprintf(u->force, sizeof u->force, "%s", "newtons");
     snprintf(u->mass, sizeof u->mass, "%s", "kilograms");
@@ -550,7 +550,7 @@ static void report_vertex(lower_ctx *l, const irb *g, size_t bad) {
 bool lower_ir(compile_ctx *cc, npsoff_ir *ir) {
     ir_internal *in = ir->internal;
     lower_ctx l = {cc, ir, &in->mem, {{{0, 0}}}, false};
-    conv_table_init(&l.units, cc->check.base_to_si);
+    conv_table_init(&l.units, cc->units.base_to_si);
     const ast_file *file = cc->check.file;
     ir->path = copy_str(&l, file->path);
     if (!allocate_tables(&l)) return false;

@@ -12,6 +12,7 @@
 #include "convert.h"
 #include "grammar.h"
 #include "npsoff/compiler.h"
+#include "resolve.h"
 #include "units.h"
 
 /* The public quantities are the language's base quantities, in the same order. */
@@ -468,10 +469,10 @@ npsoff_status npsoff_normalise_buffer(const char *path, const char *text, size_t
         c.file = &rw.ast;
         c.sink = sink;
         c.options = &options;
-        c.angle_to_degrees = 1.0;
-        check_units(&c);
+        file_units u;
+        resolve_units(&c, &u);
         if (c.nomem) fail(&rw, NPSOFF_ERR_NOMEM);
-        memcpy(rw.from, c.base_to_si, sizeof rw.from);
+        memcpy(rw.from, u.base_to_si, sizeof rw.from);
         units = the_defunits(&rw);
     }
     if (rw.st == NPSOFF_OK && !npsoff_diags_ok(sink)) fail(&rw, NPSOFF_ERR_NOMEM);

@@ -1,10 +1,12 @@
-/* check_units.c - the units of defunits: each word resolved (UDUNITS-2 past the built-in SI
- * spellings) to the SI factor of its base quantity, or reported as unknown, of the wrong
- * dimension, or uncheckable for want of the database. */
+/* resolve.c - what a file's units mean: each word of defunits resolved (UDUNITS-2 past the
+ * built-in SI spellings) to the SI factor of its base quantity, or reported as unknown, of the
+ * wrong dimension, or uncheckable for want of the database; and the angle unit the lint
+ * passes judge angles in.  The passes and lowering read the result; none computes it. */
+#include <math.h>
 #include <string.h>
 
-#include "check.h"
 #include "convert.h"
+#include "resolve.h"
 #include "units.h"
 
 /* What to write instead, for the classic mixups: a pound is a mass, a pound-force a force. */
@@ -36,12 +38,12 @@ static void wrong_kind_hint(check_ctx *c, const char *word, lang_base want) {
 
 /* One unit field; returns true when the word resolved.  *db_reported keeps a missing database
  * to one error per file, however many words needed it. */
-static bool check_unit_field(check_ctx *c, const ast_node *f, lang_base base, bool *db_reported) {
+static bool resolve_unit_field(check_ctx *c, file_units *u, const ast_node *f, lang_base base, bool *db_reported) {
     const ast_arg *a = &f->args[0];
     const char *word = a->v.text, *field = lang_kw_spelling(f->kw);
     units_result r;
     switch (units_resolve(word, base, &r)) {
-    case UNITS_OK: c->base_to_si[base] = r.to_si; return true;
+    case UNITS_OK: u->base_to_si[base] = r.to_si; return true;
     case UNITS_UNKNOWN: {
         check_report(c, NPSOFF_RULE_UNKNOWN_UNIT, ast_arg_span(a), "unknown unit '%.60s'", word);
         const char *best = units_suggest(word, base);
@@ -75,8 +77,9 @@ static bool check_unit_field(check_ctx *c, const ast_node *f, lang_base base, bo
     return false;
 }
 
-void check_units(check_ctx *c) {
-    conv_defaults(c->base_to_si);
+void resolve_units(check_ctx *c, file_units *u) {
+    conv_defaults(u->base_to_si);
+    u->angle_to_degrees = 1.0;
     /* No defunits: the defaults stand (check_names warns).  A second block is check_names's
      * duplicate: its words are checked too, so fixing the duplicate reveals nothing new, but
      * only the first block's units count, as they do for the angle. */
@@ -89,10 +92,19 @@ void check_units(check_ctx *c) {
             if (!f->ok || f->nargs < 1 || f->args[0].kind != ARG_NAME) continue; /* the shape checker said why */
             const lang_field *field = lang_field_find(KW_DEFUNITS, f->kw);
             if (!field || field->nslots < 1 || field->slots[0].kind != SLOT_UNIT) continue;
-            check_unit_field(c, f, field->slots[0].base, &db_reported);
+            resolve_unit_field(c, u, f, field->slots[0].base, &db_reported);
         }
-        if (first) memcpy(first_block, c->base_to_si, sizeof first_block);
+        if (first) memcpy(first_block, u->base_to_si, sizeof first_block);
         first = false;
     }
-    if (!first) memcpy(c->base_to_si, first_block, sizeof first_block);
+    if (!first) memcpy(u->base_to_si, first_block, sizeof first_block);
+    /* Angles are judged in degrees; a first defunits that says radians scales them. */
+    const ast_node *units = NULL;
+    for (const ast_node *n = c->file->items; n && !units; n = n->next)
+        if (n->kw == KW_DEFUNITS) units = n;
+    if (units) {
+        const ast_node *angle = ast_block_field(units, KW_ANGLE);
+        const char *unit = angle && angle->ok ? lang_angle_unit(angle->args[0].v.text) : NULL;
+        if (unit && strcmp(unit, "radians") == 0) u->angle_to_degrees = 180.0 / acos(-1.0);
+    }
 }
