@@ -5,7 +5,8 @@
  * normals finite); then the small sections decoded field by field and every run checked.
  * Problems are remembered per kind, the earliest in the file winning, and reported in the
  * order strings, indices, values.  What passes becomes an npsoff_view whose geometry points
- * into the file's bytes (view.c builds the full IR from it). */
+ * into the file's bytes (view.c builds the full IR from it).  The public entry points that
+ * make a view (npsoff_load_view, npsoff_load_view_file, npsoff_view_free) are at the end. */
 #include <errno.h>
 #include <fcntl.h>
 #include <inttypes.h>
@@ -24,7 +25,15 @@
 #include "npsoff/ir.h"
 #include "npsoff/load.h"
 #include "npsoff/offb.h"
-#include "view_internal.h"
+#include "loader.h"
+
+/* One allocation: this header, then the view's decoded arrays. */
+typedef struct view_block {
+    npsoff_view view;
+    void *map;       /* the file's mapping (npsoff_load_view_file), or NULL */
+    size_t map_size;
+    void *buffer;    /* the file read into memory, or an aligned copy of the input, or NULL */
+} view_block;
 
 bool npsoff_is_offb(const void *data, size_t size) {
     return data && size >= 4 && memcmp(data, NPSOFF_OFFB_SIGNATURE, 4) == 0;
@@ -1199,8 +1208,8 @@ static bool reserve(size_t *total, size_t *at, uint64_t n, size_t size) {
     return true;
 }
 
-npsoff_load_status view_error(npsoff_load_error *err, npsoff_load_status status, const char *label,
-                              const char *message) {
+npsoff_load_status loader_error(npsoff_load_error *err, npsoff_load_status status, const char *label,
+                                const char *message) {
     err->status = status;
     snprintf(err->section, sizeof err->section, "%s", label);
     err->offset = 0;
@@ -1213,8 +1222,10 @@ static const void *at_section(const loader *L, int type) {
     return s->present && s->count ? (const void *)(L->d + s->offset) : NULL;
 }
 
-npsoff_load_status view_load(const void *data, size_t size, void *map, void *buffer, npsoff_view **out,
-                             npsoff_load_error *err) {
+/* Validates data[0..size) and makes its view; the view takes map and buffer on success only.
+ * err is never NULL here. */
+static npsoff_load_status load_view(const void *data, size_t size, void *map, void *buffer, npsoff_view **out,
+                                    npsoff_load_error *err) {
     loader L;
     memset(&L, 0, sizeof L);
     L.d = data;
@@ -1348,7 +1359,7 @@ npsoff_load_status view_load(const void *data, size_t size, void *map, void *buf
 
 /* The open file, mapped read-only; when mapping is refused (some file systems, some
  * sandboxes) it is read into a buffer instead, which malloc aligns for any element type. */
-npsoff_load_status view_load_file(const char *path, npsoff_view **out, npsoff_load_error *err) {
+static npsoff_load_status load_view_file(const char *path, npsoff_view **out, npsoff_load_error *err) {
     int fd = open(path, O_RDONLY | O_CLOEXEC);
     struct stat sb;
     if (fd < 0 || fstat(fd, &sb) != 0 || !S_ISREG(sb.st_mode) || sb.st_size < 0 ||
@@ -1358,7 +1369,7 @@ npsoff_load_status view_load_file(const char *path, npsoff_view **out, npsoff_lo
         char msg[sizeof err->message];
         snprintf(msg, sizeof msg, "'%s' cannot be opened as a regular file%s%s", path, e ? ": " : "",
                  e ? strerror(e) : "");
-        return view_error(err, NPSOFF_LOAD_IO, "file", msg);
+        return loader_error(err, NPSOFF_LOAD_IO, "file", msg);
     }
     size_t size = (size_t)sb.st_size;
     void *map = NULL, *buffer = NULL;
@@ -1374,7 +1385,7 @@ npsoff_load_status view_load_file(const char *path, npsoff_view **out, npsoff_lo
                 close(fd);
                 char msg[sizeof err->message];
                 snprintf(msg, sizeof msg, "no memory to read the %zu-byte file", size);
-                return view_error(err, NPSOFF_LOAD_NOMEM, "file", msg);
+                return loader_error(err, NPSOFF_LOAD_NOMEM, "file", msg);
             }
             size_t got = 0;
             while (got < size) {
@@ -1388,16 +1399,61 @@ npsoff_load_status view_load_file(const char *path, npsoff_view **out, npsoff_lo
                 offc_free(buffer);
                 char msg[sizeof err->message];
                 snprintf(msg, sizeof msg, "'%s' could not be read (%zu of %zu bytes)", path, got, size);
-                return view_error(err, NPSOFF_LOAD_IO, "file", msg);
+                return loader_error(err, NPSOFF_LOAD_IO, "file", msg);
             }
             data = buffer;
         }
     }
     close(fd);
-    npsoff_load_status st = view_load(data, size, map, buffer, out, err);
+    npsoff_load_status st = load_view(data, size, map, buffer, out, err);
     if (st != NPSOFF_LOAD_OK) {
         if (map) munmap(map, size);
         offc_free(buffer);
     }
     return st;
+}
+
+/* ---- the entry points ---- */
+
+void loader_clear_error(npsoff_load_error *err) {
+    memset(err, 0, sizeof *err);
+    err->status = NPSOFF_LOAD_OK;
+}
+
+npsoff_load_status npsoff_load_view(const void *data, size_t size, npsoff_view **out, npsoff_load_error *err) {
+    npsoff_load_error local;
+    if (!err) err = &local;
+    loader_clear_error(err);
+    if (out) *out = NULL;
+    if (!out || (!data && size))
+        return loader_error(err, NPSOFF_LOAD_IO, "arguments", "invalid arguments: no data or no place for the result");
+    if (size == 0 || (uintptr_t)data % 8 == 0) return load_view(size ? data : "", size, NULL, NULL, out, err);
+    /* Doubles must be 8-byte aligned to be used where they lie: a misaligned input is copied
+     * once, into a block the view owns. */
+    unsigned char *copy = offc_malloc(size <= SIZE_MAX - 8 ? size + 8 : SIZE_MAX);
+    if (!copy)
+        return loader_error(err, NPSOFF_LOAD_NOMEM, "object", "no memory to align the input");
+    unsigned char *aligned = copy + (8 - (uintptr_t)copy % 8) % 8;
+    memcpy(aligned, data, size);
+    npsoff_load_status st = load_view(aligned, size, NULL, copy, out, err);
+    if (st != NPSOFF_LOAD_OK) offc_free(copy);
+    return st;
+}
+
+npsoff_load_status npsoff_load_view_file(const char *path, npsoff_view **out, npsoff_load_error *err) {
+    npsoff_load_error local;
+    if (!err) err = &local;
+    loader_clear_error(err);
+    if (out) *out = NULL;
+    if (!path || !out)
+        return loader_error(err, NPSOFF_LOAD_IO, "arguments", "invalid arguments: no path or no place for the result");
+    return load_view_file(path, out, err);
+}
+
+void npsoff_view_free(npsoff_view *view) {
+    if (!view) return;
+    view_block *vb = view->internal;
+    if (vb->map) munmap(vb->map, vb->map_size);
+    offc_free(vb->buffer);
+    offc_free(vb);
 }

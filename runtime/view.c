@@ -12,7 +12,7 @@
 #include "npsoff/ir.h"
 #include "npsoff/load.h"
 #include "npsoff/offb.h"
-#include "view_internal.h"
+#include "loader.h"
 
 /* The run tables are used in place as arrays of these structs: their layout must be the
  * file's (formats/offb.md 8.3), which every ABI with 4-byte u32 and 8-byte-aligned doubles
@@ -27,51 +27,6 @@ _Static_assert(sizeof(npsoff_attribute_run) == NPSOFF_OFFB_SIZE_ATTRIBUTE_RUNS &
 _Static_assert(sizeof(double[3]) == NPSOFF_OFFB_SIZE_VERTICES && sizeof(float[3]) == 12 &&
                    sizeof(int16_t[2]) == NPSOFF_OFFB_SIZE_NORMALS_COMPACT,
                "array layouts");
-
-/* ---- loading ---- */
-
-static void clear_error(npsoff_load_error *err) {
-    memset(err, 0, sizeof *err);
-    err->status = NPSOFF_LOAD_OK;
-}
-
-npsoff_load_status npsoff_load_view(const void *data, size_t size, npsoff_view **out, npsoff_load_error *err) {
-    npsoff_load_error local;
-    if (!err) err = &local;
-    clear_error(err);
-    if (out) *out = NULL;
-    if (!out || (!data && size))
-        return view_error(err, NPSOFF_LOAD_IO, "arguments", "invalid arguments: no data or no place for the result");
-    if (size == 0 || (uintptr_t)data % 8 == 0) return view_load(size ? data : "", size, NULL, NULL, out, err);
-    /* Doubles must be 8-byte aligned to be used where they lie: a misaligned input is copied
-     * once, into a block the view owns. */
-    unsigned char *copy = offc_malloc(size <= SIZE_MAX - 8 ? size + 8 : SIZE_MAX);
-    if (!copy)
-        return view_error(err, NPSOFF_LOAD_NOMEM, "object", "no memory to align the input");
-    unsigned char *aligned = copy + (8 - (uintptr_t)copy % 8) % 8;
-    memcpy(aligned, data, size);
-    npsoff_load_status st = view_load(aligned, size, NULL, copy, out, err);
-    if (st != NPSOFF_LOAD_OK) offc_free(copy);
-    return st;
-}
-
-npsoff_load_status npsoff_load_view_file(const char *path, npsoff_view **out, npsoff_load_error *err) {
-    npsoff_load_error local;
-    if (!err) err = &local;
-    clear_error(err);
-    if (out) *out = NULL;
-    if (!path || !out)
-        return view_error(err, NPSOFF_LOAD_IO, "arguments", "invalid arguments: no path or no place for the result");
-    return view_load_file(path, out, err);
-}
-
-void npsoff_view_free(npsoff_view *view) {
-    if (!view) return;
-    view_block *vb = view->internal;
-    if (vb->map) munmap(vb->map, vb->map_size);
-    offc_free(vb->buffer);
-    offc_free(vb);
-}
 
 /* ---- per polygon ---- */
 
@@ -240,10 +195,10 @@ static void prefault(void *p, size_t size) {
 npsoff_load_status npsoff_view_to_ir(const npsoff_view *view, npsoff_ir **out, npsoff_load_error *err) {
     npsoff_load_error local;
     if (!err) err = &local;
-    clear_error(err);
+    loader_clear_error(err);
     if (out) *out = NULL;
     if (!view || !out)
-        return view_error(err, NPSOFF_LOAD_IO, "arguments", "invalid arguments: no view or no place for the result");
+        return loader_error(err, NPSOFF_LOAD_IO, "arguments", "invalid arguments: no view or no place for the result");
     /* One block: the IR, its polygons, and (compact) the vertices widened to doubles.  The
      * counts were bounded by the file's size when the view was made. */
     const size_t P = view->npolygons, nv = view->vertices_f32 ? view->nvertices : 0;
@@ -251,14 +206,14 @@ npsoff_load_status npsoff_view_to_ir(const npsoff_view *view, npsoff_ir **out, n
     size_t verts_at = polys_at + P * sizeof(npsoff_polygon);
     size_t total = verts_at + nv * sizeof(double[3]);
     if (P > (SIZE_MAX - polys_at) / sizeof(npsoff_polygon) || nv > (SIZE_MAX - verts_at) / sizeof(double[3]))
-        return view_error(err, NPSOFF_LOAD_NOMEM, "object", "the object is too large for this host");
+        return loader_error(err, NPSOFF_LOAD_NOMEM, "object", "the object is too large for this host");
     /* Not zeroed: fill_polygons sets every field of every polygon, and clearing 80 bytes a
      * polygon first would cost as much again (and a page fault per 4 kB before the hint). */
     unsigned char *block = offc_malloc(total);
     if (!block) {
         char msg[sizeof err->message];
         snprintf(msg, sizeof msg, "no memory for the %zu-byte object", total);
-        return view_error(err, NPSOFF_LOAD_NOMEM, "object", msg);
+        return loader_error(err, NPSOFF_LOAD_NOMEM, "object", msg);
     }
     prefault(block, total);
     ir_block *b = (ir_block *)(void *)block;
@@ -321,8 +276,8 @@ npsoff_load_status npsoff_load_memory(const void *data, size_t size, npsoff_ir *
     if (!err) err = &local;
     if (out) *out = NULL;
     if (!out) {
-        clear_error(err);
-        return view_error(err, NPSOFF_LOAD_IO, "arguments", "invalid arguments: no data or no place for the result");
+        loader_clear_error(err);
+        return loader_error(err, NPSOFF_LOAD_IO, "arguments", "invalid arguments: no data or no place for the result");
     }
     npsoff_view *view = NULL;
     npsoff_load_status st = npsoff_load_view(data, size, &view, err);
