@@ -436,7 +436,7 @@ runtime-check: $(RTLIB)
 	@nm -g --defined-only $(RTLIB) | awk 'NF == 3 { print $$3 }' | sort -u > $(BUILD)/rt-defined.txt
 	@nm -g --undefined-only $(RTLIB) | awk 'NF == 2 { print $$2 }' | sort -u > $(BUILD)/rt-undefined.txt
 	@need=$$(comm -23 $(BUILD)/rt-undefined.txt $(BUILD)/rt-defined.txt | \
-	  grep -E '^(npsoff_|offc_|arena_|irb_|units_|grammar_|lang_|check_|ast_|lower_|compute_|ut_|yy|offc)' || true); \
+	  grep -E '^(npsoff_|cli_|arena_|irb_|units_|conv_|grammar_|gr_|lang_|check_|resolve_|ast_|lower_|compute_|compile_|mp_|ut_|yy|offc)' || true); \
 	if [ -n "$$need" ]; then echo "runtime-check: libnpsoffrt.a needs symbols it does not define:"; echo "$$need"; exit 1; fi
 	@bare=$$(grep -HnE 'return[[:space:]]+NPSOFF_ERR_' $(filter-out runtime/shatter.c runtime/spring.c runtime/pool.c,$(RUNTIME_SRC)) || true); \
 	if [ -n "$$bare" ]; then echo "runtime-check: a refusal without its detail (use rt_fail, runtime/error.c):"; echo "$$bare"; exit 1; fi

@@ -18,27 +18,27 @@
 #include <time.h>
 #include <unistd.h>
 
-offc_atomic_step offc_atomic_fail_at = OFFC_ATOMIC_NONE;
-bool offc_atomic_named_only = false;
-offc_atomic_step offc_atomic_raise_at = OFFC_ATOMIC_NONE;
-int offc_atomic_raise_signal = 0;
+cli_atomic_step cli_atomic_fail_at = CLI_ATOMIC_NONE;
+bool cli_atomic_named_only = false;
+cli_atomic_step cli_atomic_raise_at = CLI_ATOMIC_NONE;
+int cli_atomic_raise_signal = 0;
 
-const char *offc_atomic_step_name(offc_atomic_step step) {
+const char *cli_atomic_step_name(cli_atomic_step step) {
     switch (step) {
-    case OFFC_ATOMIC_NONE: return "none";
-    case OFFC_ATOMIC_CREATE: return "create a temporary file";
-    case OFFC_ATOMIC_WRITE: return "write";
-    case OFFC_ATOMIC_MODE: return "set permissions";
-    case OFFC_ATOMIC_SYNC: return "sync";
-    case OFFC_ATOMIC_RENAME: return "rename into place";
+    case CLI_ATOMIC_NONE: return "none";
+    case CLI_ATOMIC_CREATE: return "create a temporary file";
+    case CLI_ATOMIC_WRITE: return "write";
+    case CLI_ATOMIC_MODE: return "set permissions";
+    case CLI_ATOMIC_SYNC: return "sync";
+    case CLI_ATOMIC_RENAME: return "rename into place";
     }
     return "?";
 }
 
 /* The test hooks of a step: a signal as if from a user, a failure as if from the disk. */
-static bool injected(offc_atomic_step step) {
-    if (offc_atomic_raise_at == step && offc_atomic_raise_signal) raise(offc_atomic_raise_signal);
-    if (offc_atomic_fail_at != step) return false;
+static bool injected(cli_atomic_step step) {
+    if (cli_atomic_raise_at == step && cli_atomic_raise_signal) raise(cli_atomic_raise_signal);
+    if (cli_atomic_fail_at != step) return false;
     errno = EIO;
     return true;
 }
@@ -112,7 +112,7 @@ static void disarm(void) {
 
 static int write_all(int fd, const char *p, size_t len) {
     while (len > 0) {
-        if (injected(OFFC_ATOMIC_WRITE)) return -1;
+        if (injected(CLI_ATOMIC_WRITE)) return -1;
         size_t chunk = len > (size_t)1 << 30 ? (size_t)1 << 30 : len;
         ssize_t n = write(fd, p, chunk);
         if (n < 0 && errno == EINTR) continue;
@@ -136,20 +136,20 @@ typedef struct job {
     bool exists;
     struct stat st; /* the target's, when it exists */
     mode_t mode;
-    offc_atomic_step step;
+    cli_atomic_step step;
 } job;
 
 /* The bytes, the permissions and fsync, into an open temporary. */
 static int fill(job *j, int fd) {
-    j->step = OFFC_ATOMIC_WRITE;
+    j->step = CLI_ATOMIC_WRITE;
     if (write_all(fd, j->data, j->len) != 0) return errno;
-    j->step = OFFC_ATOMIC_MODE;
-    if (injected(OFFC_ATOMIC_MODE) || fchmod(fd, j->mode) != 0) return errno;
+    j->step = CLI_ATOMIC_MODE;
+    if (injected(CLI_ATOMIC_MODE) || fchmod(fd, j->mode) != 0) return errno;
     /* Keep the owner when replacing someone else's file (only root may; failure is fine). */
     if (j->exists && (j->st.st_uid != geteuid() || j->st.st_gid != getegid()))
         (void)!fchown(fd, j->st.st_uid, j->st.st_gid);
-    j->step = OFFC_ATOMIC_SYNC;
-    if (injected(OFFC_ATOMIC_SYNC) || fsync(fd) != 0) return errno;
+    j->step = CLI_ATOMIC_SYNC;
+    if (injected(CLI_ATOMIC_SYNC) || fsync(fd) != 0) return errno;
     return 0;
 }
 
@@ -192,8 +192,8 @@ static bool cannot_link(int e) {
 #define UNSUPPORTED (-1) /* no unnamed file here: write a named one */
 
 static int write_unnamed(job *j) {
-    j->step = OFFC_ATOMIC_CREATE;
-    if (injected(OFFC_ATOMIC_CREATE)) return errno;
+    j->step = CLI_ATOMIC_CREATE;
+    if (injected(CLI_ATOMIC_CREATE)) return errno;
     int fd = openat(j->dfd, ".", O_TMPFILE | O_WRONLY | O_CLOEXEC, 0600);
     if (fd < 0) {
         /* Kernels and file systems without O_TMPFILE say so in one of these ways. */
@@ -205,8 +205,8 @@ static int write_unnamed(job *j) {
         close(fd); /* an unnamed file vanishes with its last descriptor */
         return err;
     }
-    j->step = OFFC_ATOMIC_RENAME;
-    if (injected(OFFC_ATOMIC_RENAME)) {
+    j->step = CLI_ATOMIC_RENAME;
+    if (injected(CLI_ATOMIC_RENAME)) {
         err = errno;
         close(fd);
         return err;
@@ -243,8 +243,8 @@ static int write_unnamed(job *j) {
 }
 
 static int write_named(job *j) {
-    j->step = OFFC_ATOMIC_CREATE;
-    if (injected(OFFC_ATOMIC_CREATE)) return errno;
+    j->step = CLI_ATOMIC_CREATE;
+    if (injected(CLI_ATOMIC_CREATE)) return errno;
     char base[NAME_MAX + 1];
     temp_name(base, sizeof base, j->name);
     size_t n = strlen(base);
@@ -262,8 +262,8 @@ static int write_named(job *j) {
     err = fill(j, fd);
     if (close(fd) != 0 && !err) err = errno;
     if (!err) {
-        j->step = OFFC_ATOMIC_RENAME;
-        if (injected(OFFC_ATOMIC_RENAME) || rename(pending, j->path) != 0) err = errno;
+        j->step = CLI_ATOMIC_RENAME;
+        if (injected(CLI_ATOMIC_RENAME) || rename(pending, j->path) != 0) err = errno;
     }
     hold(&old);
     if (err) unlink(pending);
@@ -272,15 +272,15 @@ static int write_named(job *j) {
     return err;
 }
 
-int offc_atomic_write(const char *path, const void *data, size_t len, offc_atomic_step *failed) {
-    if (failed) *failed = OFFC_ATOMIC_NONE;
+int cli_atomic_write(const char *path, const void *data, size_t len, cli_atomic_step *failed) {
+    if (failed) *failed = CLI_ATOMIC_NONE;
     if (!path || !*path || (!data && len)) return EINVAL;
     job j;
     memset(&j, 0, sizeof j);
     j.path = path;
     j.data = data ? data : "";
     j.len = len;
-    j.step = OFFC_ATOMIC_CREATE;
+    j.step = CLI_ATOMIC_CREATE;
     int err = 0;
     char *dir = NULL;
     if (lstat(path, &j.st) == 0) {
@@ -320,7 +320,7 @@ int offc_atomic_write(const char *path, const void *data, size_t len, offc_atomi
             umask(mask);
             j.mode = 0666 & ~mask;
         }
-        err = offc_atomic_named_only ? UNSUPPORTED : write_unnamed(&j);
+        err = cli_atomic_named_only ? UNSUPPORTED : write_unnamed(&j);
         if (err == UNSUPPORTED) err = write_named(&j);
         /* The new name's directory entry too; some file systems need it to survive a crash.
          * Best effort: the data is already safe in the file. */

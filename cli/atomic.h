@@ -8,14 +8,14 @@
 #include <stddef.h>
 
 /* The steps of a write, to say which one failed. */
-typedef enum offc_atomic_step {
-    OFFC_ATOMIC_NONE = 0,
-    OFFC_ATOMIC_CREATE, /* making the temporary file */
-    OFFC_ATOMIC_WRITE,  /* writing the bytes */
-    OFFC_ATOMIC_MODE,   /* giving it the target's permissions */
-    OFFC_ATOMIC_SYNC,   /* fsync */
-    OFFC_ATOMIC_RENAME  /* linking or renaming it into place */
-} offc_atomic_step;
+typedef enum cli_atomic_step {
+    CLI_ATOMIC_NONE = 0,
+    CLI_ATOMIC_CREATE, /* making the temporary file */
+    CLI_ATOMIC_WRITE,  /* writing the bytes */
+    CLI_ATOMIC_MODE,   /* giving it the target's permissions */
+    CLI_ATOMIC_SYNC,   /* fsync */
+    CLI_ATOMIC_RENAME  /* linking or renaming it into place */
+} cli_atomic_step;
 
 /* Writes data[0..len) to path, which must name a regular file or nothing (a symbolic link, a
  * directory or a device is refused with EINVAL or EISDIR: the caller resolves links first).
@@ -31,18 +31,18 @@ typedef enum offc_atomic_step {
  * An existing file keeps its permission bits (and its owner where that is allowed); a new one
  * gets 0666 less the umask.  Returns 0, or an errno value with path untouched and no temporary
  * left; *failed (may be NULL) then names the step. */
-int offc_atomic_write(const char *path, const void *data, size_t len, offc_atomic_step *failed);
+int cli_atomic_write(const char *path, const void *data, size_t len, cli_atomic_step *failed);
 
 /* A short name for a step ("write", "rename into place"), for messages. */
-const char *offc_atomic_step_name(offc_atomic_step step);
+const char *cli_atomic_step_name(cli_atomic_step step);
 
-/* For tests.  offc_atomic_fail_at makes one step fail with EIO, as a full disk or a yanked
- * drive would (OFFC_ATOMIC_NONE, the default, fails nothing); offc_atomic_named_only acts as
- * if the file system had no unnamed files; offc_atomic_raise_at raises
- * offc_atomic_raise_signal as that step starts, as a user's kill would. */
-extern offc_atomic_step offc_atomic_fail_at;
-extern bool offc_atomic_named_only;
-extern offc_atomic_step offc_atomic_raise_at;
-extern int offc_atomic_raise_signal;
+/* For tests.  cli_atomic_fail_at makes one step fail with EIO, as a full disk or a yanked
+ * drive would (CLI_ATOMIC_NONE, the default, fails nothing); cli_atomic_named_only acts as
+ * if the file system had no unnamed files; cli_atomic_raise_at raises
+ * cli_atomic_raise_signal as that step starts, as a user's kill would. */
+extern cli_atomic_step cli_atomic_fail_at;
+extern bool cli_atomic_named_only;
+extern cli_atomic_step cli_atomic_raise_at;
+extern int cli_atomic_raise_signal;
 
 #endif

@@ -83,14 +83,14 @@ typedef struct convert_run {
     bool progress_shown;
     char **written; /* outputs so far, so two inputs cannot write one file */
     size_t nwritten;
-    offc_file_id *ids; /* each input's identity, taken before anything is written */
+    cli_file_id *ids; /* each input's identity, taken before anything is written */
 } convert_run;
 
 static int usage(const char *fmt, const char *arg) {
     fputs("offc: ", stderr);
     fprintf(stderr, fmt, arg);
     fputs("\nTry 'offc convert --help' for more information.\n", stderr);
-    return OFFC_EXIT_USAGE;
+    return CLI_EXIT_USAGE;
 }
 
 static bool ends_with(const char *s, const char *suffix) {
@@ -115,27 +115,27 @@ static int parse_args(int argc, char **argv, convert_args *a) {
             a->compact = true;
         } else if (strcmp(arg, "--overwrite-input") == 0) {
             a->overwrite_input = true;
-        } else if ((value = offc_option_value(argc, argv, &i, "--output")) != NULL ||
-                   (value = offc_option_value(argc, argv, &i, "-o")) != NULL) {
+        } else if ((value = cli_option_value(argc, argv, &i, "--output")) != NULL ||
+                   (value = cli_option_value(argc, argv, &i, "-o")) != NULL) {
             if (!*value) return usage("%s needs a file name", "--output");
             a->output = value;
-        } else if ((value = offc_option_value(argc, argv, &i, "--out-dir")) != NULL) {
+        } else if ((value = cli_option_value(argc, argv, &i, "--out-dir")) != NULL) {
             if (!*value) return usage("%s needs a directory", "--out-dir");
             a->out_dir = value;
-        } else if ((value = offc_option_value(argc, argv, &i, "--to")) != NULL) {
-            int f = offc_option_choose("convert", "form", value, form_names, COUNT(form_names));
-            if (f < 0) return OFFC_EXIT_USAGE;
+        } else if ((value = cli_option_value(argc, argv, &i, "--to")) != NULL) {
+            int f = cli_option_choose("convert", "form", value, form_names, COUNT(form_names));
+            if (f < 0) return CLI_EXIT_USAGE;
             a->to = (form)f;
-        } else if ((value = offc_option_value(argc, argv, &i, "--color")) != NULL) {
-            if ((a->color = offc_option_choose("convert", "colour mode", value, color_names, COUNT(color_names))) < 0)
-                return OFFC_EXIT_USAGE;
+        } else if ((value = cli_option_value(argc, argv, &i, "--color")) != NULL) {
+            if ((a->color = cli_option_choose("convert", "colour mode", value, color_names, COUNT(color_names))) < 0)
+                return CLI_EXIT_USAGE;
         } else {
             arg[strcspn(arg, "=")] = '\0'; /* "--too=ascii" is a mistyped "--to" */
-            const char *guess = offc_suggest(arg, option_names, COUNT(option_names));
+            const char *guess = cli_suggest(arg, option_names, COUNT(option_names));
             fprintf(stderr, "offc: unknown option '%s'", arg);
             if (guess) fprintf(stderr, "; did you mean '%s'?", guess);
             fputs("\nTry 'offc convert --help' for more information.\n", stderr);
-            return OFFC_EXIT_USAGE;
+            return CLI_EXIT_USAGE;
         }
     }
     if (a->ninputs == 0) return usage("%s", "'convert' needs an input file");
@@ -144,9 +144,9 @@ static int parse_args(int argc, char **argv, convert_args *a) {
     if (a->output && a->ninputs > 1)
         return usage("-o writes one file, but %s inputs were given; use --out-dir for several",
                      a->ninputs == 2 ? "two" : "several");
-    if (offc_input_count_stdin(a->inputs, a->ninputs) > 1)
+    if (cli_input_count_stdin(a->inputs, a->ninputs) > 1)
         return usage("%s", "'-' is given twice, but standard input can be read only once");
-    if (a->out_dir && offc_input_count_stdin(a->inputs, a->ninputs))
+    if (a->out_dir && cli_input_count_stdin(a->inputs, a->ninputs))
         return usage("%s", "standard input ('-') has no name for --out-dir to name its output after; use -o");
     if (a->compact && a->to == FORM_ASCII)
         return usage("%s", "--compact applies to binary output, not --to=ascii");
@@ -157,7 +157,7 @@ static int parse_args(int argc, char **argv, convert_args *a) {
         else if (ends_with(a->output, ".off"))
             a->to = FORM_ASCII;
     }
-    return OFFC_EXIT_OK;
+    return CLI_EXIT_OK;
 }
 
 static bool want_color(int when) {
@@ -185,21 +185,21 @@ static void progress_show(convert_run *run, int i, const char *name) {
 /* ---- one input ---- */
 
 /* Prints a file's diagnostics as lint does (without lint's summary line). */
-static void report(convert_run *run, const offc_input *in, npsoff_diags *sink) {
+static void report(convert_run *run, const cli_input *in, npsoff_diags *sink) {
     if (!npsoff_diags_count(sink)) return;
     progress_clear(run);
-    offc_render_options options = {OFFC_FORMAT_TEXT, false, want_color(run->args.color), true};
-    offc_render r;
+    cli_render_options options = {CLI_FORMAT_TEXT, false, want_color(run->args.color), true};
+    cli_render r;
     size_t size;
-    const void *source = offc_input_source(in, &size);
-    offc_render_begin(&r, &options);
-    offc_render_file(&r, in->name, sink, source, size);
-    offc_render_end(&r);
+    const void *source = cli_input_source(in, &size);
+    cli_render_begin(&r, &options);
+    cli_render_file(&r, in->name, sink, source, size);
+    cli_render_end(&r);
 }
 
 /* Text compiled, an .offb loaded (one the loader rejects is a [bad-binary] error, printed as
  * lint prints it). */
-static outcome read_object(convert_run *run, offc_input *in, npsoff_ir **ir) {
+static outcome read_object(convert_run *run, cli_input *in, npsoff_ir **ir) {
     npsoff_diags *sink = npsoff_diags_new(0);
     if (!sink) {
         progress_clear(run);
@@ -207,7 +207,7 @@ static outcome read_object(convert_run *run, offc_input *in, npsoff_ir **ir) {
         return FAILED_IO;
     }
     char why[PATH_MAX + 256];
-    npsoff_status st = offc_input_compile(in, NULL, sink, ir, why, sizeof why);
+    npsoff_status st = cli_input_compile(in, NULL, sink, ir, why, sizeof why);
     report(run, in, sink);
     npsoff_diags_free(sink);
     if (st == NPSOFF_OK) return DONE;
@@ -239,10 +239,10 @@ static char *output_path(const char *dir, const char *input, form to) {
 }
 
 static outcome write_output(convert_run *run, const char *out, const void *data, size_t size, form to) {
-    offc_output_error e;
-    if (offc_output_write(out, data, size, to == FORM_BINARY, &e) == 0) return DONE;
+    cli_output_error e;
+    if (cli_output_write(out, data, size, to == FORM_BINARY, &e) == 0) return DONE;
     progress_clear(run);
-    offc_output_report(out, &e);
+    cli_output_report(out, &e);
     return FAILED_IO;
 }
 
@@ -250,9 +250,9 @@ static outcome write_output(convert_run *run, const char *out, const void *data,
  * lose the input: refused unless --overwrite-input says it is meant. */
 static outcome check_not_input(convert_run *run, const char *dest) {
     if (run->args.overwrite_input) return DONE;
-    offc_file_id out = offc_output_id(dest);
+    cli_file_id out = cli_output_id(dest);
     for (int i = 0; i < run->args.ninputs; i++)
-        if (offc_file_id_equal(&out, &run->ids[i])) {
+        if (cli_file_id_equal(&out, &run->ids[i])) {
             progress_clear(run);
             fprintf(
                 stderr,
@@ -290,9 +290,9 @@ static outcome encode(convert_run *run, const npsoff_ir *ir, const char *in, con
 }
 
 static outcome convert_one(convert_run *run, const char *path) {
-    offc_input in;
+    cli_input in;
     char why[PATH_MAX + 256];
-    if (!offc_input_open(&in, path, OFFC_INPUT_STREAM_MAX, why, sizeof why)) {
+    if (!cli_input_open(&in, path, CLI_INPUT_STREAM_MAX, why, sizeof why)) {
         progress_clear(run);
         fprintf(stderr, "offc: %s\n", why);
         return FAILED_IO;
@@ -302,14 +302,14 @@ static outcome convert_one(convert_run *run, const char *path) {
     char *out = run->args.output ? NULL : output_path(run->args.out_dir, path, to);
     const char *dest = run->args.output ? run->args.output : out;
     if (!dest) {
-        offc_input_close(&in);
+        cli_input_close(&in);
         progress_clear(run);
         fputs("offc: out of memory\n", stderr);
         return FAILED_IO;
     }
     for (size_t i = 0; i < run->nwritten; i++)
         if (strcmp(run->written[i], dest) == 0) {
-            offc_input_close(&in);
+            cli_input_close(&in);
             progress_clear(run);
             fprintf(stderr, "offc: '%s' would write '%s' again, over an earlier input's output; skipped\n",
                     path, dest);
@@ -325,7 +325,7 @@ static outcome convert_one(convert_run *run, const char *path) {
     if (o == DONE) o = encode(run, ir, in.name, dest, to, &data, &size);
     /* A loaded object may point into its input: encode before freeing either. */
     npsoff_ir_free(ir);
-    offc_input_close(&in);
+    cli_input_close(&in);
     if (o == DONE) o = write_output(run, dest, data, size, to);
     npsoff_free(data);
     if (o == DONE) {
@@ -360,7 +360,7 @@ int cmd_convert(int argc, char **argv) {
     convert_run run;
     memset(&run, 0, sizeof run);
     int rc = parse_args(argc, argv, &run.args);
-    if (rc != OFFC_EXIT_OK) return rc;
+    if (rc != CLI_EXIT_OK) return rc;
     const convert_args *a = &run.args;
     if (a->out_dir) {
         struct stat st;
@@ -368,7 +368,7 @@ int cmd_convert(int argc, char **argv) {
             if (errno != ENOENT || mkdir(a->out_dir, 0777) != 0) {
                 fprintf(stderr, "offc: cannot make the output directory '%s': %s\n", a->out_dir,
                         strerror(errno));
-                return OFFC_EXIT_USAGE;
+                return CLI_EXIT_USAGE;
             }
         } else if (!S_ISDIR(st.st_mode)) {
             return usage("--out-dir '%s' is not a directory", a->out_dir);
@@ -381,10 +381,10 @@ int cmd_convert(int argc, char **argv) {
         free(outcomes);
         free(run.ids);
         fputs("offc: out of memory\n", stderr);
-        return OFFC_EXIT_USAGE;
+        return CLI_EXIT_USAGE;
     }
     for (int i = 0; i < a->ninputs; i++)
-        run.ids[i] = offc_input_id(a->inputs[i]);
+        run.ids[i] = cli_input_id(a->inputs[i]);
     int worst = DONE;
     for (int i = 0; i < a->ninputs; i++) {
         progress_show(&run, i, a->inputs[i]);
@@ -398,5 +398,5 @@ int cmd_convert(int argc, char **argv) {
     free(run.written);
     free(run.ids);
     free(outcomes);
-    return worst == DONE ? OFFC_EXIT_OK : worst == FAILED_INPUT ? OFFC_EXIT_ERRORS : OFFC_EXIT_USAGE;
+    return worst == DONE ? CLI_EXIT_OK : worst == FAILED_INPUT ? CLI_EXIT_ERRORS : CLI_EXIT_USAGE;
 }

@@ -102,14 +102,14 @@ static void json_vec(const double *v, int n) {
     putchar('[');
     for (int i = 0; i < n; i++) {
         if (i) putchar(',');
-        offc_json_number(stdout, v[i]);
+        cli_json_number(stdout, v[i]);
     }
     putchar(']');
 }
 
 static void json_key(const char *key, bool first) {
     if (!first) putchar(',');
-    offc_json_string(stdout, key);
+    cli_json_string(stdout, key);
     putchar(':');
 }
 
@@ -120,7 +120,7 @@ static void json_bool(const char *key, bool v) {
 
 static void json_num(const char *key, double v) {
     json_key(key, false);
-    offc_json_number(stdout, v);
+    cli_json_number(stdout, v);
 }
 
 static void json_vkey(const char *key, const double *v, int n, bool first) {
@@ -139,9 +139,9 @@ static void json_bounds(const char *key, const double lo[3], const double hi[3])
 
 static void json_force(const npsoff_force *f) {
     putchar('{');
-    json_key("name", true), offc_json_string(stdout, f->name);
+    json_key("name", true), cli_json_string(stdout, f->name);
     json_key("type", false),
-        offc_json_string(stdout, f->type == NPSOFF_DEFORMING ? "deforming" : "non-deforming");
+        cli_json_string(stdout, f->type == NPSOFF_DEFORMING ? "deforming" : "non-deforming");
     json_vkey("origin", f->origin, 3, false);
     json_vkey("origin_low", f->origin_low, 3, false);
     json_vkey("origin_high", f->origin_high, 3, false);
@@ -156,8 +156,8 @@ static void json_force(const npsoff_force *f) {
 
 static void json_global(const npsoff_global_force *g) {
     putchar('{');
-    json_key("name", true), offc_json_string(stdout, g->name);
-    json_key("type", false), offc_json_string(stdout, global_types[g->type]);
+    json_key("name", true), cli_json_string(stdout, g->name);
+    json_key("type", false), cli_json_string(stdout, global_types[g->type]);
     /* Only the parameters its type uses (the others are errors in a file). */
     if (g->type != NPSOFF_DRAG) json_vkey("direction", g->direction, 3, false);
     if (g->type == NPSOFF_GRAVITY) json_num("acceleration", g->acceleration);
@@ -170,7 +170,7 @@ static void json_global(const npsoff_global_force *g) {
 
 static void json_control(const npsoff_control *c) {
     putchar('{');
-    json_key("name", true), offc_json_string(stdout, c->name);
+    json_key("name", true), cli_json_string(stdout, c->name);
     json_vkey("translation", c->translation, 3, false);
     json_vkey("translation_lower", c->translation_lower, 3, false);
     json_vkey("translation_upper", c->translation_upper, 3, false);
@@ -182,9 +182,9 @@ static void json_control(const npsoff_control *c) {
 
 static void json_mapping(const npsoff_ir *ir, const npsoff_mapping *m) {
     putchar('{');
-    json_key("name", true), offc_json_string(stdout, m->name);
-    json_key("control", false), offc_json_string(stdout, control_name(ir, m->control));
-    json_key("force", false), offc_json_string(stdout, force_name(ir, m->force));
+    json_key("name", true), cli_json_string(stdout, m->name);
+    json_key("control", false), cli_json_string(stdout, control_name(ir, m->control));
+    json_key("force", false), cli_json_string(stdout, force_name(ir, m->force));
     if (m->key_axis == NPSOFF_KEY_NONE || m->nkeys == 0 || m->first_key + (size_t)m->nkeys > ir->nkeys) {
         json_vkey("rot_to_force_origin", m->rot_to_force_origin, 9, false);
         json_vkey("rot_to_force_vector", m->rot_to_force_vector, 9, false);
@@ -192,13 +192,13 @@ static void json_mapping(const npsoff_ir *ir, const npsoff_mapping *m) {
         json_vkey("trans_to_force_vector", m->trans_to_force_vector, 9, false);
     } else {
         json_key("key_axis", false),
-            offc_json_string(stdout, key_axes[m->key_axis <= NPSOFF_KEY_TRANS_Z ? m->key_axis : 0]);
+            cli_json_string(stdout, key_axes[m->key_axis <= NPSOFF_KEY_TRANS_Z ? m->key_axis : 0]);
         json_key("keys", false);
         putchar('[');
         for (uint32_t k = 0; k < m->nkeys; k++) {
             const npsoff_mapping_key *key = &ir->keys[m->first_key + k];
             printf("%s{", k ? "," : "");
-            json_key("value", true), offc_json_number(stdout, key->value);
+            json_key("value", true), cli_json_number(stdout, key->value);
             json_vkey("origin", key->origin, 3, false);
             json_vkey("vector", key->vector, 3, false);
             putchar('}');
@@ -211,18 +211,18 @@ static void json_mapping(const npsoff_ir *ir, const npsoff_mapping *m) {
 static void print_json(const npsoff_ir *ir, const char *path) {
     const npsoff_physics *p = &ir->physics;
     const npsoff_units *u = &ir->units;
-    json_key("path", true), offc_json_string(stdout, path);
+    json_key("path", true), cli_json_string(stdout, path);
     json_key("name", false);
     if (ir->physics_name && ir->physics_name[0])
-        offc_json_string(stdout, ir->physics_name);
+        cli_json_string(stdout, ir->physics_name);
     else
         fputs("null", stdout);
     printf(",\"units\":{");
-    json_key("length", true), offc_json_string(stdout, u->length);
-    json_key("force", false), offc_json_string(stdout, u->force);
-    json_key("mass", false), offc_json_string(stdout, u->mass);
-    json_key("angle", false), offc_json_string(stdout, u->angle);
-    json_key("time", false), offc_json_string(stdout, u->time);
+    json_key("length", true), cli_json_string(stdout, u->length);
+    json_key("force", false), cli_json_string(stdout, u->force);
+    json_key("mass", false), cli_json_string(stdout, u->mass);
+    json_key("angle", false), cli_json_string(stdout, u->angle);
+    json_key("time", false), cli_json_string(stdout, u->time);
     json_bool("declared", u->declared);
     putchar('}');
     json_num("volume", p->volume);
@@ -241,7 +241,7 @@ static void print_json(const npsoff_ir *ir, const char *path) {
     if (stands_in(ir)) {
         /* Nothing to weigh: the solid that stands in (its inertia, when computed, is its). */
         printf(",\"stand_in\":{");
-        json_key("shape", true), offc_json_string(stdout, "sphere");
+        json_key("shape", true), cli_json_string(stdout, "sphere");
         json_num("radius", standin_radius(p));
         putchar('}');
     }
@@ -263,7 +263,7 @@ static void print_json(const npsoff_ir *ir, const char *path) {
     if (!(p->computed & NPSOFF_COMPUTED_BEND_DAMPING)) json_num("bend_damping", p->bend_damping);
     if (p->computed & (NPSOFF_COMPUTED_BEND_STIFFNESS | NPSOFF_COMPUTED_BEND_DAMPING)) {
         printf(",\"bend_spring\":{");
-        json_key("frequency", true), offc_json_number(stdout, npsoff_default.bend_frequency);
+        json_key("frequency", true), cli_json_number(stdout, npsoff_default.bend_frequency);
         json_num("damping_ratio", npsoff_default.bend_damping_ratio);
         putchar('}');
     }
@@ -321,7 +321,7 @@ static void print_json(const npsoff_ir *ir, const char *path) {
     for (size_t i = 0; i < sizeof computed_keys / sizeof computed_keys[0]; i++)
         if (p->computed & computed_keys[i].bit) {
             if (!first) putchar(',');
-            offc_json_string(stdout, computed_keys[i].key);
+            cli_json_string(stdout, computed_keys[i].key);
             first = false;
         }
     putchar(']');
@@ -567,43 +567,43 @@ static void print_text(const npsoff_ir *ir, const char *path) {
  * reports its problems on stderr as lint does, and prints what it holds.  Returns the exit
  * status for this file. */
 static int info_file(const char *path, bool json) {
-    offc_input in;
+    cli_input in;
     char why[PATH_MAX + 256];
-    if (!offc_input_open(&in, path, OFFC_INPUT_STREAM_MAX, why, sizeof why)) {
+    if (!cli_input_open(&in, path, CLI_INPUT_STREAM_MAX, why, sizeof why)) {
         fprintf(stderr, "offc: %s\n", why);
-        return OFFC_EXIT_USAGE;
+        return CLI_EXIT_USAGE;
     }
     npsoff_diags *sink = npsoff_diags_new(0);
     if (!sink) {
-        offc_input_close(&in);
+        cli_input_close(&in);
         fprintf(stderr, "offc: out of memory\n");
-        return OFFC_EXIT_USAGE;
+        return CLI_EXIT_USAGE;
     }
     npsoff_ir *ir = NULL;
-    npsoff_status st = offc_input_compile(&in, NULL, sink, &ir, why, sizeof why);
+    npsoff_status st = cli_input_compile(&in, NULL, sink, &ir, why, sizeof why);
     if (st == NPSOFF_ERR_IO || st == NPSOFF_ERR_NOMEM || st == NPSOFF_ERR_ARGUMENT) {
         if (st == NPSOFF_ERR_IO)
             fprintf(stderr, "offc: %s\n", why);
         else
             fprintf(stderr, "offc: cannot read '%s': %s\n", in.name, npsoff_status_string(st));
         npsoff_diags_free(sink);
-        offc_input_close(&in);
-        return OFFC_EXIT_USAGE;
+        cli_input_close(&in);
+        return CLI_EXIT_USAGE;
     }
     if (npsoff_diags_count(sink)) {
         /* Problems go to stderr exactly as lint shows them; warnings do not stop info. */
-        offc_render r;
-        offc_render_options ro = {OFFC_FORMAT_TEXT, false, false, true};
+        cli_render r;
+        cli_render_options ro = {CLI_FORMAT_TEXT, false, false, true};
         size_t size;
-        const void *source = offc_input_source(&in, &size);
-        offc_render_begin(&r, &ro);
-        offc_render_file(&r, in.name, sink, source, size);
-        offc_render_end(&r);
+        const void *source = cli_input_source(&in, &size);
+        cli_render_begin(&r, &ro);
+        cli_render_file(&r, in.name, sink, source, size);
+        cli_render_end(&r);
     }
     npsoff_diags_free(sink);
     if (!ir) {
-        offc_input_close(&in);
-        return OFFC_EXIT_ERRORS;
+        cli_input_close(&in);
+        return CLI_EXIT_ERRORS;
     }
     /* A loaded .offb names the text it was compiled from, as that text's own info does. */
     const char *shown = ir->path && ir->path[0] ? ir->path : in.name;
@@ -615,8 +615,8 @@ static int info_file(const char *path, bool json) {
         print_text(ir, shown);
     }
     npsoff_ir_free(ir);
-    offc_input_close(&in);
-    return OFFC_EXIT_OK;
+    cli_input_close(&in);
+    return CLI_EXIT_OK;
 }
 
 int cmd_info(int argc, char **argv) {
@@ -633,17 +633,17 @@ int cmd_info(int argc, char **argv) {
         } else if (argv[i][0] == '-' && argv[i][1] != '\0') {
             fprintf(stderr, "offc: unknown option '%s'\nTry 'offc info --help' for more information.\n",
                     argv[i]);
-            return OFFC_EXIT_USAGE;
+            return CLI_EXIT_USAGE;
         } else {
             nfiles++;
         }
     }
     if (!nfiles) {
         fputs(cmd_info_usage, stderr);
-        return OFFC_EXIT_USAGE;
+        return CLI_EXIT_USAGE;
     }
     /* Each file in turn, as lint takes them; the worst status wins. */
-    int status = OFFC_EXIT_OK, shown = 0;
+    int status = CLI_EXIT_OK, shown = 0;
     for (int i = 1; i < argc; i++) {
         if (strcmp(argv[i], "--format") == 0) {
             i++;

@@ -43,11 +43,11 @@ const char cmd_lint_usage[] =
 typedef struct lint_run {
     npsoff_lint_options options;
     bool disabled[NPSOFF_RULE_COUNT];
-    offc_render render;
+    cli_render render;
     bool failed; /* a file could not be read: exit 2, whatever the diagnostics say */
 } lint_run;
 
-static const char *const format_names[] = {"text", "json", "sarif"}; /* offc_format order */
+static const char *const format_names[] = {"text", "json", "sarif"}; /* cli_format order */
 enum color_when { COLOR_AUTO, COLOR_ALWAYS, COLOR_NEVER };
 static const char *const color_names[] = {"auto", "always", "never"};
 static const char *const option_names[] = {"--format", "--werror", "--disable", "--verbose",
@@ -55,11 +55,11 @@ static const char *const option_names[] = {"--format", "--werror", "--disable", 
 #define COUNT(a) (sizeof(a) / sizeof((a)[0]))
 
 static int usage_error(const char *what, const char *word, const char *const *choices, size_t n) {
-    const char *guess = offc_suggest(word, choices, n);
+    const char *guess = cli_suggest(word, choices, n);
     fprintf(stderr, "offc: unknown %s '%s'", what, word);
     if (guess) fprintf(stderr, "; did you mean '%s'?", guess);
     fputs("\nTry 'offc lint --help' for more information.\n", stderr);
-    return OFFC_EXIT_USAGE;
+    return CLI_EXIT_USAGE;
 }
 
 static int choose(const char *what, const char *value, const char *const *choices, size_t n) {
@@ -107,21 +107,21 @@ static void fail(lint_run *run, const char *fmt, ...) {
 /* Lint one file, then render and forget its diagnostics: one sink per file keeps memory
  * bounded over thousands of files. */
 static void lint_one(lint_run *run, const char *path) {
-    offc_input in;
+    cli_input in;
     char why[PATH_MAX + 256];
-    if (!offc_input_open(&in, path, OFFC_INPUT_STREAM_MAX, why, sizeof why)) {
+    if (!cli_input_open(&in, path, CLI_INPUT_STREAM_MAX, why, sizeof why)) {
         fail(run, "%s", why);
         return;
     }
     npsoff_diags *sink = npsoff_diags_new(0);
     if (!sink) {
         fail(run, "out of memory while linting '%s'", in.name);
-        offc_input_close(&in);
+        cli_input_close(&in);
         return;
     }
     for (int i = 0; i < NPSOFF_RULE_COUNT; i++)
         if (run->disabled[i]) npsoff_diags_disable(sink, (npsoff_rule)i);
-    npsoff_status status = offc_input_lint(&in, &run->options, sink, why, sizeof why);
+    npsoff_status status = cli_input_lint(&in, &run->options, sink, why, sizeof why);
     if (status == NPSOFF_ERR_IO) {
         fail(run, "%s", why);
     } else if (status != NPSOFF_OK) {
@@ -129,11 +129,11 @@ static void lint_one(lint_run *run, const char *path) {
     } else {
         if (!npsoff_diags_ok(sink)) fail(run, "out of memory: diagnostics for '%s' were lost", in.name);
         size_t size;
-        const void *source = offc_input_source(&in, &size);
-        offc_render_file(&run->render, in.name, sink, source, size);
+        const void *source = cli_input_source(&in, &size);
+        cli_render_file(&run->render, in.name, sink, source, size);
     }
     npsoff_diags_free(sink);
-    offc_input_close(&in);
+    cli_input_close(&in);
 }
 
 static int compare_names(const void *a, const void *b) {
@@ -238,7 +238,7 @@ static bool want_color(enum color_when when) {
 
 int cmd_lint(int argc, char **argv) {
     lint_run run;
-    offc_render_options render = {OFFC_FORMAT_TEXT, false, false, false};
+    cli_render_options render = {CLI_FORMAT_TEXT, false, false, false};
     int color = COLOR_AUTO, nfiles = 0;
     bool options_done = false;
     memset(&run, 0, sizeof run);
@@ -256,38 +256,38 @@ int cmd_lint(int argc, char **argv) {
             run.options.verbose = true;
         else if (strcmp(arg, "-q") == 0 || strcmp(arg, "--quiet") == 0)
             render.quiet = true;
-        else if ((value = offc_option_value(argc, argv, &i, "--format")) != NULL) {
+        else if ((value = cli_option_value(argc, argv, &i, "--format")) != NULL) {
             int f = choose("format", value, format_names, COUNT(format_names));
-            if (f < 0) return OFFC_EXIT_USAGE;
-            render.format = (offc_format)f;
-        } else if ((value = offc_option_value(argc, argv, &i, "--color")) != NULL) {
+            if (f < 0) return CLI_EXIT_USAGE;
+            render.format = (cli_format)f;
+        } else if ((value = cli_option_value(argc, argv, &i, "--color")) != NULL) {
             if ((color = choose("colour mode", value, color_names, COUNT(color_names))) < 0)
-                return OFFC_EXIT_USAGE;
-        } else if ((value = offc_option_value(argc, argv, &i, "--disable")) != NULL) {
-            if (!disable_rules(&run, value)) return OFFC_EXIT_USAGE;
+                return CLI_EXIT_USAGE;
+        } else if ((value = cli_option_value(argc, argv, &i, "--disable")) != NULL) {
+            if (!disable_rules(&run, value)) return CLI_EXIT_USAGE;
         } else {
             arg[strcspn(arg, "=")] = '\0'; /* "--frmat=json" is a mistyped "--format" */
             return usage_error("option", arg, option_names, COUNT(option_names));
         }
     }
-    if (offc_input_count_stdin((const char *const *)argv, nfiles) > 1) {
+    if (cli_input_count_stdin((const char *const *)argv, nfiles) > 1) {
         fputs("offc: '-' is given twice, but standard input can be read only once\n"
               "Try 'offc lint --help' for more information.\n",
               stderr);
-        return OFFC_EXIT_USAGE;
+        return CLI_EXIT_USAGE;
     }
     if (nfiles == 0) {
         fputs("offc: 'lint' needs a FILE or DIR ('-' for standard input)\n"
               "Try 'offc lint --help' for more information.\n",
               stderr);
-        return OFFC_EXIT_USAGE;
+        return CLI_EXIT_USAGE;
     }
     render.color = want_color((enum color_when)color);
 
-    offc_render_begin(&run.render, &render);
+    cli_render_begin(&run.render, &render);
     for (int i = 0; i < nfiles; i++)
         lint_arg(&run, argv[i]);
-    offc_render_end(&run.render);
-    if (run.failed) return OFFC_EXIT_USAGE;
-    return run.render.errors ? OFFC_EXIT_ERRORS : OFFC_EXIT_OK;
+    cli_render_end(&run.render);
+    if (run.failed) return CLI_EXIT_USAGE;
+    return run.render.errors ? CLI_EXIT_ERRORS : CLI_EXIT_OK;
 }

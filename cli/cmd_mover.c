@@ -66,7 +66,7 @@ static void on_log(void *user, bool error, const char *message) {
 
 int cmd_mover(int argc, char **argv) {
     const char **files = calloc((size_t)argc, sizeof *files);
-    if (!files) return OFFC_EXIT_USAGE;
+    if (!files) return CLI_EXIT_USAGE;
     size_t nfiles = 0;
     mover_options o = {NULL, 0, 0, NULL};
     run r = {true};
@@ -74,26 +74,26 @@ int cmd_mover(int argc, char **argv) {
         char *v;
         if (strcmp(argv[i], "--no-open") == 0) {
             r.open = false;
-        } else if ((v = offc_option_value(argc, argv, &i, "--port"))) {
+        } else if ((v = cli_option_value(argc, argv, &i, "--port"))) {
             char *end;
             long p = strtol(v, &end, 10);
             if (!*v || *end || p < 0 || p > 65535) {
                 fprintf(stderr, "offc mover: --port '%s': a port is a whole number from 0 to 65535\n", v);
                 free(files);
-                return OFFC_EXIT_USAGE;
+                return CLI_EXIT_USAGE;
             }
             o.port = (int)p;
-        } else if ((v = offc_option_value(argc, argv, &i, "--bind"))) {
+        } else if ((v = cli_option_value(argc, argv, &i, "--bind"))) {
             if (!*v || strlen(v) > 64) {
                 fprintf(stderr, "offc mover: --bind needs an address (such as 127.0.0.1)\n");
                 free(files);
-                return OFFC_EXIT_USAGE;
+                return CLI_EXIT_USAGE;
             }
             o.bind = v;
         } else if (argv[i][0] == '-' && argv[i][1]) {
             fprintf(stderr, "offc mover: unknown option '%s'; try 'offc mover --help'\n", argv[i]);
             free(files);
-            return OFFC_EXIT_USAGE;
+            return CLI_EXIT_USAGE;
         } else {
             files[nfiles++] = argv[i];
         }
@@ -101,12 +101,12 @@ int cmd_mover(int argc, char **argv) {
     if (nfiles == 0) {
         fprintf(stderr, "offc mover: no files; try 'offc mover --help'\n");
         free(files);
-        return OFFC_EXIT_USAGE;
+        return CLI_EXIT_USAGE;
     }
     o.files = files;
     o.nfiles = nfiles;
     mover_hooks hooks = {on_ready, on_log, &r};
     int rc = mover_run(&o, &hooks);
     free(files);
-    return rc == 0 ? OFFC_EXIT_OK : OFFC_EXIT_USAGE;
+    return rc == 0 ? CLI_EXIT_OK : CLI_EXIT_USAGE;
 }

@@ -65,7 +65,7 @@ static int usage(const char *fmt, const char *arg) {
     fputs("offc: ", stderr);
     fprintf(stderr, fmt, arg);
     fputs("\nTry 'offc normalise --help' for more information.\n", stderr);
-    return OFFC_EXIT_USAGE;
+    return CLI_EXIT_USAGE;
 }
 
 static bool want_color(int when) {
@@ -75,11 +75,11 @@ static bool want_color(int when) {
 
 /* Prints a refused file's diagnostics as `offc lint` would. */
 static void report(const char *path, npsoff_diags *sink, const char *data, size_t size, int color) {
-    offc_render_options options = {OFFC_FORMAT_TEXT, false, want_color(color), false};
-    offc_render r;
-    offc_render_begin(&r, &options);
-    offc_render_file(&r, path, sink, data, size);
-    offc_render_end(&r);
+    cli_render_options options = {CLI_FORMAT_TEXT, false, want_color(color), false};
+    cli_render r;
+    cli_render_begin(&r, &options);
+    cli_render_file(&r, path, sink, data, size);
+    cli_render_end(&r);
 }
 
 typedef struct normalise_args {
@@ -109,8 +109,8 @@ static int parse_args(int argc, char **argv, normalise_args *a) {
             a->in_place = true;
             continue;
         }
-        if ((value = offc_option_value(argc, argv, &i, "--output")) != NULL ||
-            (value = offc_option_value(argc, argv, &i, "-o")) != NULL) {
+        if ((value = cli_option_value(argc, argv, &i, "--output")) != NULL ||
+            (value = cli_option_value(argc, argv, &i, "-o")) != NULL) {
             if (!*value) return usage("%s needs a file name", "--output");
             a->output = value;
             continue;
@@ -118,19 +118,19 @@ static int parse_args(int argc, char **argv, normalise_args *a) {
         /* --units names units; --to, its first spelling, stays for the scripts that use it
          * (in convert, --to names a format). */
         const char *units_option = "--units";
-        if ((value = offc_option_value(argc, argv, &i, units_option)) != NULL ||
-            (value = offc_option_value(argc, argv, &i, units_option = "--to")) != NULL) {
+        if ((value = cli_option_value(argc, argv, &i, units_option)) != NULL ||
+            (value = cli_option_value(argc, argv, &i, units_option = "--to")) != NULL) {
             if (strcmp(value, "si") != 0) {
                 fprintf(stderr,
                         "offc: unknown units '%s': %s takes 'si' (--length, --force, --mass, --time and "
                         "--angle choose others)\nTry 'offc normalise --help' for more information.\n",
                         value, units_option);
-                return OFFC_EXIT_USAGE;
+                return CLI_EXIT_USAGE;
             }
             npsoff_normalise_target_si(&a->target);
             continue;
         }
-        if ((value = offc_option_value(argc, argv, &i, "--color")) != NULL) {
+        if ((value = cli_option_value(argc, argv, &i, "--color")) != NULL) {
             a->color = -1;
             for (int c = 0; c < (int)COUNT(color_names); c++)
                 if (strcmp(value, color_names[c]) == 0) a->color = c;
@@ -138,52 +138,52 @@ static int parse_args(int argc, char **argv, normalise_args *a) {
             continue;
         }
         for (int b = 0; b < NPSOFF_QUANTITY_COUNT && !matched; b++) {
-            if ((value = offc_option_value(argc, argv, &i, base_options[b])) == NULL) continue;
+            if ((value = cli_option_value(argc, argv, &i, base_options[b])) == NULL) continue;
             char why[320];
             if (!npsoff_normalise_unit_ok((npsoff_quantity)b, value, why, sizeof why)) {
                 fprintf(stderr, "offc: %s: %s\nTry 'offc normalise --help' for more information.\n",
                         base_options[b], why);
-                return OFFC_EXIT_USAGE;
+                return CLI_EXIT_USAGE;
             }
             a->target.unit[b] = value;
             matched = true;
         }
         if (matched) continue;
         arg[strcspn(arg, "=")] = '\0'; /* "--lenght=ft" is a mistyped "--length" */
-        const char *guess = offc_suggest(arg, option_names, COUNT(option_names));
+        const char *guess = cli_suggest(arg, option_names, COUNT(option_names));
         fprintf(stderr, "offc: unknown option '%s'", arg);
         if (guess) fprintf(stderr, "; did you mean '%s'?", guess);
         fputs("\nTry 'offc normalise --help' for more information.\n", stderr);
-        return OFFC_EXIT_USAGE;
+        return CLI_EXIT_USAGE;
     }
     if (!a->file) return usage("%s", "'normalise' needs a FILE ('-' for standard input)");
     if (a->in_place && a->output) return usage("%s", "--in-place and --output cannot be used together");
     if (a->in_place && strcmp(a->file, "-") == 0)
         return usage("%s", "--in-place needs a FILE: standard input cannot be replaced");
-    return OFFC_EXIT_OK;
+    return CLI_EXIT_OK;
 }
 
 /* An .offb's object as canonical text, which the rewriter then takes like any file. */
-static int binary_to_text(offc_input *in, char **text, size_t *len, int color) {
+static int binary_to_text(cli_input *in, char **text, size_t *len, int color) {
     npsoff_diags *sink = npsoff_diags_new(0);
     if (!sink) {
         fputs("offc: out of memory\n", stderr);
-        return OFFC_EXIT_USAGE;
+        return CLI_EXIT_USAGE;
     }
     npsoff_ir *ir = NULL;
     char why[PATH_MAX + 256];
-    npsoff_status st = offc_input_compile(in, NULL, sink, &ir, why, sizeof why);
+    npsoff_status st = cli_input_compile(in, NULL, sink, &ir, why, sizeof why);
     if (st == NPSOFF_OK) st = npsoff_write_ascii(ir, text, len);
     npsoff_ir_free(ir);
-    int rc = OFFC_EXIT_OK;
+    int rc = CLI_EXIT_OK;
     if (st == NPSOFF_ERR_INVALID && npsoff_diags_errors(sink) > 0) {
         report(in->name, sink, NULL, 0, color); /* the loader's [bad-binary] verdict */
-        rc = OFFC_EXIT_ERRORS;
+        rc = CLI_EXIT_ERRORS;
     } else if (st != NPSOFF_OK) {
         fprintf(stderr, "offc: cannot normalise '%s': %s\n", in->name,
                 st == NPSOFF_ERR_INVALID ? "the object has a value NPSOFF text cannot express"
                                          : npsoff_status_string(st));
-        rc = st == NPSOFF_ERR_INVALID ? OFFC_EXIT_ERRORS : OFFC_EXIT_USAGE;
+        rc = st == NPSOFF_ERR_INVALID ? CLI_EXIT_ERRORS : CLI_EXIT_USAGE;
     }
     npsoff_diags_free(sink);
     return rc;
@@ -192,36 +192,36 @@ static int binary_to_text(offc_input *in, char **text, size_t *len, int color) {
 static int normalise(int argc, char **argv) {
     normalise_args a;
     int rc = parse_args(argc, argv, &a);
-    if (rc != OFFC_EXIT_OK) return rc;
+    if (rc != CLI_EXIT_OK) return rc;
 
-    offc_input in;
+    cli_input in;
     char why[PATH_MAX + 256];
-    if (!offc_input_open(&in, a.file, OFFC_INPUT_STREAM_MAX, why, sizeof why)) {
+    if (!cli_input_open(&in, a.file, CLI_INPUT_STREAM_MAX, why, sizeof why)) {
         fprintf(stderr, "offc: %s\n", why);
-        return OFFC_EXIT_USAGE;
+        return CLI_EXIT_USAGE;
     }
     const char *label = in.name;
     if (a.in_place && !in.id.valid) {
         fprintf(stderr, "offc: --in-place needs a regular FILE, and '%s' is a stream\n", label);
-        offc_input_close(&in);
-        return OFFC_EXIT_USAGE;
+        cli_input_close(&in);
+        return CLI_EXIT_USAGE;
     }
     if (a.in_place && in.binary) {
         fprintf(stderr, "offc: --in-place would turn the binary '%s' into text; write the text with -o\n",
                 label);
-        offc_input_close(&in);
-        return OFFC_EXIT_USAGE;
+        cli_input_close(&in);
+        return CLI_EXIT_USAGE;
     }
     /* An output that is the input (by device and inode: "./x.off" or a link to it too) says
      * --in-place, which keeps a file already in the target units untouched. */
     if (a.output) {
-        offc_file_id out_id = offc_output_id(a.output);
-        if (offc_file_id_equal(&out_id, &in.id)) {
+        cli_file_id out_id = cli_output_id(a.output);
+        if (cli_file_id_equal(&out_id, &in.id)) {
             fprintf(stderr,
                     "offc: refusing to write '%s': it is the input '%s'; use --in-place to rewrite it\n",
                     a.output, label);
-            offc_input_close(&in);
-            return OFFC_EXIT_USAGE;
+            cli_input_close(&in);
+            return CLI_EXIT_USAGE;
         }
     }
     const char *text = NULL;
@@ -230,16 +230,16 @@ static int normalise(int argc, char **argv) {
     if (in.binary) {
         rc = binary_to_text(&in, &converted, &len, a.color);
         text = converted;
-    } else if (!offc_input_bytes(&in, &text, &len, why, sizeof why)) {
+    } else if (!cli_input_bytes(&in, &text, &len, why, sizeof why)) {
         fprintf(stderr, "offc: %s\n", why);
-        rc = OFFC_EXIT_USAGE;
+        rc = CLI_EXIT_USAGE;
     }
-    npsoff_diags *sink = rc == OFFC_EXIT_OK ? npsoff_diags_new(0) : NULL;
+    npsoff_diags *sink = rc == CLI_EXIT_OK ? npsoff_diags_new(0) : NULL;
     if (!sink) {
-        if (rc == OFFC_EXIT_OK) fputs("offc: out of memory\n", stderr);
+        if (rc == CLI_EXIT_OK) fputs("offc: out of memory\n", stderr);
         npsoff_free(converted);
-        offc_input_close(&in);
-        return rc == OFFC_EXIT_OK ? OFFC_EXIT_USAGE : rc;
+        cli_input_close(&in);
+        return rc == CLI_EXIT_OK ? CLI_EXIT_USAGE : rc;
     }
 
     char *out = NULL;
@@ -247,31 +247,31 @@ static int normalise(int argc, char **argv) {
     npsoff_status status = npsoff_normalise_buffer(label, text, len, &a.target, sink, &out, &out_len);
     if (status == NPSOFF_OK) {
         if (a.in_place && out_len == len && memcmp(out, text, len) == 0) {
-            rc = OFFC_EXIT_OK; /* already in these units: leave the file (and its mtime) alone */
+            rc = CLI_EXIT_OK; /* already in these units: leave the file (and its mtime) alone */
         } else if (a.in_place || a.output) {
             const char *dest = a.in_place ? a.file : a.output;
-            offc_output_error e;
-            if (offc_output_write(dest, out, out_len, false, &e) != 0) {
-                offc_output_report(dest, &e);
-                rc = OFFC_EXIT_USAGE;
+            cli_output_error e;
+            if (cli_output_write(dest, out, out_len, false, &e) != 0) {
+                cli_output_report(dest, &e);
+                rc = CLI_EXIT_USAGE;
             }
         } else if (fwrite(out, 1, out_len, stdout) != out_len) {
-            rc = OFFC_EXIT_USAGE; /* main reports the failed standard output */
+            rc = CLI_EXIT_USAGE; /* main reports the failed standard output */
         }
     } else if (npsoff_diags_errors(sink) > 0) {
         report(label, sink, text, len, a.color);
-        rc = OFFC_EXIT_ERRORS;
+        rc = CLI_EXIT_ERRORS;
     } else if (status == NPSOFF_ERR_INVALID) {
         fprintf(stderr, "offc: cannot normalise '%s': it has errors\n", label);
-        rc = OFFC_EXIT_ERRORS;
+        rc = CLI_EXIT_ERRORS;
     } else {
         fprintf(stderr, "offc: cannot normalise '%s': %s\n", label, npsoff_status_string(status));
-        rc = OFFC_EXIT_USAGE;
+        rc = CLI_EXIT_USAGE;
     }
     npsoff_normalise_free(out);
     npsoff_diags_free(sink);
     npsoff_free(converted);
-    offc_input_close(&in);
+    cli_input_close(&in);
     return rc;
 }
 

@@ -179,7 +179,7 @@ typedef struct sim_run {
     size_t nobjects;
     sim_labels labels;   /* every object's label, unique */
     sim_globals globals; /* which file brought each global force */
-    offc_input *inputs;  /* one per file, open while the environment may point into them */
+    cli_input *inputs;  /* one per file, open while the environment may point into them */
 } sim_run;
 
 /* ---- options ---- */
@@ -188,7 +188,7 @@ static int usage(const char *fmt, const char *arg) {
     fputs("offc: ", stderr);
     fprintf(stderr, fmt, arg);
     fputs("\nTry 'offc sim --help' for more information.\n", stderr);
-    return OFFC_EXIT_USAGE;
+    return CLI_EXIT_USAGE;
 }
 
 /* A direction off unit length by more than this is an error, as it is in a file: the
@@ -202,13 +202,13 @@ static int check_unit(const set_spec *s) {
     double m = fmax(fabs(v[0]), fmax(fabs(v[1]), fabs(v[2])));
     double u[3] = {v[0] / m, v[1] / m, v[2] / m}; /* scaled, so no square overflows */
     double n = sqrt(u[0] * u[0] + u[1] * u[1] + u[2] * u[2]), len = m * n;
-    if (fabs(len - 1.0) <= SIM_UNIT_TOL) return OFFC_EXIT_OK;
+    if (fabs(len - 1.0) <= SIM_UNIT_TOL) return CLI_EXIT_OK;
     fprintf(stderr,
             "offc: --set '%s': direction has length %.6g; it must be a unit vector, as in a file (use "
             "%.6g,%.6g,%.6g)\n",
             s->text, len, u[0] / n + 0.0, u[1] / n + 0.0, u[2] / n + 0.0);
     fputs("Try 'offc sim --help' for more information.\n", stderr);
-    return OFFC_EXIT_USAGE;
+    return CLI_EXIT_USAGE;
 }
 
 /* "FORCE.FIELD=VALUE", checked for form; the force's name is looked up once objects exist. */
@@ -232,28 +232,28 @@ static int parse_set(const char *text, set_spec *s) {
     for (size_t i = 0; i < COUNT(field_names); i++)
         if (nfield == strlen(field_names[i]) && strncmp(dot + 1, field_names[i], nfield) == 0) f = (int)i;
     if (f < 0) {
-        const char *guess = offc_suggest(field, field_names, COUNT(field_names));
+        const char *guess = cli_suggest(field, field_names, COUNT(field_names));
         fprintf(stderr, "offc: --set '%s': unknown field '%s'", text, field);
         if (guess)
             fprintf(stderr, "; did you mean '%s'?", guess);
         else
             fputs(" (magnitude, origin, direction or asleep)", stderr);
         fputs("\nTry 'offc sim --help' for more information.\n", stderr);
-        return OFFC_EXIT_USAGE;
+        return CLI_EXIT_USAGE;
     }
     s->field = (set_field)f;
     const char *value = eq + 1;
     switch (s->field) {
     case SET_MAGNITUDE:
-        if (!offc_parse_number(value, NULL, &s->value[0]))
+        if (!cli_parse_number(value, NULL, &s->value[0]))
             return usage("--set '%s': magnitude takes a finite number of newtons", text);
         break;
     case SET_ORIGIN:
-        if (!offc_parse_vec3(value, NULL, s->value))
+        if (!cli_parse_vec3(value, NULL, s->value))
             return usage("--set '%s': origin takes three finite numbers x,y,z (metres, object frame)", text);
         break;
     case SET_DIRECTION:
-        if (!offc_parse_vec3(value, NULL, s->value) || (s->value[0] == 0 && s->value[1] == 0 && s->value[2] == 0))
+        if (!cli_parse_vec3(value, NULL, s->value) || (s->value[0] == 0 && s->value[1] == 0 && s->value[2] == 0))
             return usage("--set '%s': direction takes three finite numbers x,y,z, not all zero (object frame)",
                          text);
         return check_unit(s);
@@ -267,20 +267,20 @@ static int parse_set(const char *text, set_spec *s) {
             return usage("--set '%s': asleep takes yes or no (or true or false)", text);
         break;
     }
-    return OFFC_EXIT_OK;
+    return CLI_EXIT_OK;
 }
 
 /* A positive finite number of seconds. */
 static int parse_seconds(const char *option, const char *value, double *out) {
     if (!*value) return usage("%s needs a value", option);
     double v;
-    if (!offc_parse_number(value, NULL, &v) || !(v > 0)) {
+    if (!cli_parse_number(value, NULL, &v) || !(v > 0)) {
         fprintf(stderr, "offc: %s takes a finite number of seconds > 0, not '%s'\n", option, value);
         fputs("Try 'offc sim --help' for more information.\n", stderr);
-        return OFFC_EXIT_USAGE;
+        return CLI_EXIT_USAGE;
     }
     *out = v;
-    return OFFC_EXIT_OK;
+    return CLI_EXIT_OK;
 }
 
 static int parse_args(int argc, char **argv, sim_args *a) {
@@ -297,20 +297,20 @@ static int parse_args(int argc, char **argv, sim_args *a) {
     a->explodes = malloc((size_t)argc * sizeof *a->explodes);
     if (!a->sets || !a->controls || !a->explodes) {
         fputs("offc: out of memory\n", stderr);
-        return OFFC_EXIT_USAGE;
+        return CLI_EXIT_USAGE;
     }
     for (int i = 1; i < argc; i++) {
         char *arg = argv[i], *value;
-        int rc = OFFC_EXIT_OK;
+        int rc = CLI_EXIT_OK;
         if (options_done || arg[0] != '-' || arg[1] == '\0') {
             a->files[a->nfiles++] = arg;
         } else if (strcmp(arg, "--") == 0) {
             options_done = true;
-        } else if ((value = offc_option_value(argc, argv, &i, "--duration")) != NULL) {
+        } else if ((value = cli_option_value(argc, argv, &i, "--duration")) != NULL) {
             rc = parse_seconds("--duration", value, &a->duration);
-        } else if ((value = offc_option_value(argc, argv, &i, "--dt")) != NULL) {
+        } else if ((value = cli_option_value(argc, argv, &i, "--dt")) != NULL) {
             rc = parse_seconds("--dt", value, &a->dt);
-        } else if ((value = offc_option_value(argc, argv, &i, "--every")) != NULL) {
+        } else if ((value = cli_option_value(argc, argv, &i, "--every")) != NULL) {
             if (!*value) return usage("%s needs a value", "--every");
             char *end;
             errno = 0;
@@ -319,13 +319,13 @@ static int parse_args(int argc, char **argv, sim_args *a) {
                 (double)n > SIM_MAX_STEPS)
                 return usage("--every takes a whole number of steps >= 1, not '%s'", value);
             a->every = n;
-        } else if ((value = offc_option_value(argc, argv, &i, "--gravity")) != NULL) {
+        } else if ((value = cli_option_value(argc, argv, &i, "--gravity")) != NULL) {
             if (!*value) return usage("%s needs a value", "--gravity");
-            if (!offc_parse_number(value, NULL, &a->gravity) || !(a->gravity >= 0))
+            if (!cli_parse_number(value, NULL, &a->gravity) || !(a->gravity >= 0))
                 return usage("--gravity takes a finite number of m/s^2 >= 0 (0 removes gravity), not '%s'", value);
             a->gravity += 0.0; /* -0 is 0 */
             a->has_gravity = true;
-        } else if ((value = offc_option_value(argc, argv, &i, "--integrator")) != NULL) {
+        } else if ((value = cli_option_value(argc, argv, &i, "--integrator")) != NULL) {
             if (!*value) return usage("%s needs a value", "--integrator");
             npsoff_integrator in = NPSOFF_INTEGRATOR_RK4;
             if (npsoff_integrator_parse(value, &in) != NPSOFF_OK) {
@@ -333,63 +333,63 @@ static int parse_args(int argc, char **argv, sim_args *a) {
                 const char *names[NPSOFF_INTEGRATOR_COUNT];
                 for (int k = 0; k < NPSOFF_INTEGRATOR_COUNT; k++)
                     names[k] = npsoff_integrator_name((npsoff_integrator)k);
-                int k = offc_option_choose("sim", "integrator", value, names, COUNT(names));
-                if (k < 0) return OFFC_EXIT_USAGE;
+                int k = cli_option_choose("sim", "integrator", value, names, COUNT(names));
+                if (k < 0) return CLI_EXIT_USAGE;
                 in = (npsoff_integrator)k;
             }
             a->integrator = in;
-        } else if ((value = offc_option_value(argc, argv, &i, "--set")) != NULL) {
+        } else if ((value = cli_option_value(argc, argv, &i, "--set")) != NULL) {
             if (!*value) return usage("%s needs FORCE.FIELD=VALUE", "--set");
             rc = parse_set(value, &a->sets[a->nsets]);
-            if (rc == OFFC_EXIT_OK) a->nsets++;
-        } else if ((value = offc_option_value(argc, argv, &i, "--control")) != NULL) {
+            if (rc == CLI_EXIT_OK) a->nsets++;
+        } else if ((value = cli_option_value(argc, argv, &i, "--control")) != NULL) {
             if (!*value) return usage("%s needs NAME.rot=ROLL,YAW,PITCH or NAME.trans=X,Y,Z", "--control");
             rc = sim_control_parse(value, a->ncontrols, &a->controls[a->ncontrols]);
-            if (rc == OFFC_EXIT_OK) a->ncontrols++;
-        } else if ((value = offc_option_value(argc, argv, &i, "--explode")) != NULL) {
+            if (rc == CLI_EXIT_OK) a->ncontrols++;
+        } else if ((value = cli_option_value(argc, argv, &i, "--explode")) != NULL) {
             if (!*value) return usage("%s needs X,Y,Z,MAGNITUDE", "--explode");
             rc = sim_explode_parse(value, a->nexplodes, &a->explodes[a->nexplodes]);
-            if (rc == OFFC_EXIT_OK) a->nexplodes++;
-        } else if ((value = offc_option_value(argc, argv, &i, "--format")) != NULL) {
-            int f = offc_option_choose("sim", "format", value, format_names, COUNT(format_names));
-            if (f < 0) return OFFC_EXIT_USAGE;
+            if (rc == CLI_EXIT_OK) a->nexplodes++;
+        } else if ((value = cli_option_value(argc, argv, &i, "--format")) != NULL) {
+            int f = cli_option_choose("sim", "format", value, format_names, COUNT(format_names));
+            if (f < 0) return CLI_EXIT_USAGE;
             a->format = (sim_format)f;
-        } else if ((value = offc_option_value(argc, argv, &i, "--max-output")) != NULL) {
+        } else if ((value = cli_option_value(argc, argv, &i, "--max-output")) != NULL) {
             if (!*value) return usage("%s needs a SIZE", "--max-output");
             if (!sim_parse_size(value, &a->max_output))
                 return usage(
                     "--max-output takes a number of bytes, optionally followed by K, M, G or T, or none; "
                     "not '%s'",
                     value);
-        } else if ((value = offc_option_value(argc, argv, &i, "--color")) != NULL) {
-            if ((a->color = offc_option_choose("sim", "colour mode", value, color_names, COUNT(color_names))) < 0)
-                return OFFC_EXIT_USAGE;
+        } else if ((value = cli_option_value(argc, argv, &i, "--color")) != NULL) {
+            if ((a->color = cli_option_choose("sim", "colour mode", value, color_names, COUNT(color_names))) < 0)
+                return CLI_EXIT_USAGE;
         } else {
             arg[strcspn(arg, "=")] = '\0'; /* "--durration=5" is a mistyped "--duration" */
-            const char *guess = offc_suggest(arg, option_names, COUNT(option_names));
+            const char *guess = cli_suggest(arg, option_names, COUNT(option_names));
             fprintf(stderr, "offc: unknown option '%s'", arg);
             if (guess) fprintf(stderr, "; did you mean '%s'?", guess);
             fputs("\nTry 'offc sim --help' for more information.\n", stderr);
-            return OFFC_EXIT_USAGE;
+            return CLI_EXIT_USAGE;
         }
-        if (rc != OFFC_EXIT_OK) return rc;
+        if (rc != CLI_EXIT_OK) return rc;
     }
     if (a->nfiles == 0) return usage("%s", "'sim' needs a FILE");
-    if (offc_input_count_stdin(a->files, a->nfiles) > 1)
+    if (cli_input_count_stdin(a->files, a->nfiles) > 1)
         return usage("%s", "'-' is given twice, but standard input can be read only once");
     if (a->dt > a->duration) {
         fprintf(stderr, "offc: --dt ");
-        offc_json_number(stderr, a->dt);
+        cli_json_number(stderr, a->dt);
         fprintf(stderr, " is longer than --duration ");
-        offc_json_number(stderr, a->duration);
+        cli_json_number(stderr, a->duration);
         fputs("\nTry 'offc sim --help' for more information.\n", stderr);
-        return OFFC_EXIT_USAGE;
+        return CLI_EXIT_USAGE;
     }
     double steps = sim_steps_in(a->duration, a->dt);
     if (!(steps <= SIM_MAX_STEPS)) {
         fprintf(stderr, "offc: --duration / --dt is %.6g steps; at most %.0f are allowed\n", steps, SIM_MAX_STEPS);
         fputs("Try 'offc sim --help' for more information.\n", stderr);
-        return OFFC_EXIT_USAGE;
+        return CLI_EXIT_USAGE;
     }
     a->steps = (uint64_t)steps;
     sim_clock_init(&a->clock, a->dt);
@@ -397,14 +397,14 @@ static int parse_args(int argc, char **argv, sim_args *a) {
         /* The steps stay equal (as a fixed-step integrator and --every need): the run ends
          * after the duration, and says where. */
         fputs("offc: warning: the duration, ", stderr);
-        offc_json_number(stderr, a->duration);
+        cli_json_number(stderr, a->duration);
         fputs(" s, is not a whole number of steps of ", stderr);
-        offc_json_number(stderr, a->dt);
+        cli_json_number(stderr, a->dt);
         fprintf(stderr, " s: the run takes %llu steps and ends at t=", (unsigned long long)a->steps);
         sim_clock_print(&a->clock, stderr, a->steps);
         fputs(" s\n", stderr);
     }
-    return OFFC_EXIT_OK;
+    return CLI_EXIT_OK;
 }
 
 /* ---- loading ---- */
@@ -418,15 +418,15 @@ static bool want_color(int when) {
 }
 
 /* Prints a file's diagnostics as lint does (without lint's summary line). */
-static void report(const sim_run *run, const offc_input *in, npsoff_diags *sink) {
+static void report(const sim_run *run, const cli_input *in, npsoff_diags *sink) {
     if (!npsoff_diags_count(sink)) return;
-    offc_render_options options = {OFFC_FORMAT_TEXT, false, want_color(run->args.color), true};
-    offc_render r;
+    cli_render_options options = {CLI_FORMAT_TEXT, false, want_color(run->args.color), true};
+    cli_render r;
     size_t size;
-    const void *source = offc_input_source(in, &size);
-    offc_render_begin(&r, &options);
-    offc_render_file(&r, in->name, sink, source, size);
-    offc_render_end(&r);
+    const void *source = cli_input_source(in, &size);
+    cli_render_begin(&r, &options);
+    cli_render_file(&r, in->name, sink, source, size);
+    cli_render_end(&r);
 }
 
 /* With --gravity every gravity of the files goes (apply_gravity), so they are never added:
@@ -461,7 +461,7 @@ static outcome add_object(sim_run *run, const char *path, npsoff_ir *ir, npsoff_
 
 /* Text compiled, an .offb loaded; the object goes into the environment.  A loaded .offb may
  * point into its input, which stays open until the environment is gone. */
-static outcome load_input(sim_run *run, offc_input *in, npsoff_object_id *id) {
+static outcome load_input(sim_run *run, cli_input *in, npsoff_object_id *id) {
     npsoff_diags *sink = npsoff_diags_new(0);
     if (!sink) {
         fputs("offc: out of memory\n", stderr);
@@ -469,7 +469,7 @@ static outcome load_input(sim_run *run, offc_input *in, npsoff_object_id *id) {
     }
     npsoff_ir *ir = NULL;
     char why[PATH_MAX + 256];
-    npsoff_status st = offc_input_compile(in, NULL, sink, &ir, why, sizeof why);
+    npsoff_status st = cli_input_compile(in, NULL, sink, &ir, why, sizeof why);
     report(run, in, sink);
     npsoff_diags_free(sink);
     if (st == NPSOFF_ERR_INVALID) return FAILED_INPUT; /* its errors were just printed */
@@ -516,19 +516,19 @@ static const char *make_label(sim_run *run, npsoff_object_id id, const char *pat
 }
 
 static int load_all(sim_run *run) {
-    int worst = OFFC_EXIT_OK;
+    int worst = CLI_EXIT_OK;
     run->objects = calloc((size_t)run->args.nfiles, sizeof *run->objects);
     run->inputs = calloc((size_t)run->args.nfiles, sizeof *run->inputs);
     if (!run->objects || !run->inputs) {
         fputs("offc: out of memory\n", stderr);
-        return OFFC_EXIT_USAGE;
+        return CLI_EXIT_USAGE;
     }
     for (int i = 0; i < run->args.nfiles; i++) {
-        offc_input *in = &run->inputs[i];
+        cli_input *in = &run->inputs[i];
         outcome o;
         npsoff_object_id id = NPSOFF_NULL_OBJECT;
         char why[PATH_MAX + 256];
-        if (!offc_input_open(in, run->args.files[i], OFFC_INPUT_STREAM_MAX, why, sizeof why)) {
+        if (!cli_input_open(in, run->args.files[i], CLI_INPUT_STREAM_MAX, why, sizeof why)) {
             fprintf(stderr, "offc: %s\n", why);
             o = FAILED_IO;
         } else {
@@ -544,14 +544,14 @@ static int load_all(sim_run *run) {
             obj->label = make_label(run, id, path);
             if (!obj->label) {
                 fputs("offc: out of memory\n", stderr);
-                return OFFC_EXIT_USAGE;
+                return CLI_EXIT_USAGE;
             }
             run->nobjects++;
         }
         if (o == FAILED_IO)
-            worst = OFFC_EXIT_USAGE;
-        else if (o == FAILED_INPUT && worst == OFFC_EXIT_OK)
-            worst = OFFC_EXIT_ERRORS;
+            worst = CLI_EXIT_USAGE;
+        else if (o == FAILED_INPUT && worst == CLI_EXIT_OK)
+            worst = CLI_EXIT_ERRORS;
     }
     return worst;
 }
@@ -560,7 +560,7 @@ static int load_all(sim_run *run) {
 
 /* --gravity: every gravity the files brought goes, and one of G m/s^2 along -Y comes. */
 static int apply_gravity(sim_run *run) {
-    if (!run->args.has_gravity) return OFFC_EXIT_OK;
+    if (!run->args.has_gravity) return CLI_EXIT_OK;
     npsoff_global_id g = npsoff_env_next_global(run->env, NPSOFF_NULL_GLOBAL);
     while (!npsoff_global_is_null(g)) {
         npsoff_global_id next = npsoff_env_next_global(run->env, g);
@@ -568,11 +568,11 @@ static int apply_gravity(sim_run *run) {
         if (npsoff_global_get_def(run->env, g, &def) == NPSOFF_OK && def.type == NPSOFF_GRAVITY &&
             npsoff_env_remove_global(run->env, g) != NPSOFF_OK) {
             fputs("offc: cannot remove the files' gravity\n", stderr);
-            return OFFC_EXIT_USAGE;
+            return CLI_EXIT_USAGE;
         }
         g = next;
     }
-    if (run->args.gravity == 0) return OFFC_EXIT_OK;
+    if (run->args.gravity == 0) return CLI_EXIT_OK;
     npsoff_global_def def = npsoff_global_default_def();
     def.name = "gravity";
     def.type = NPSOFF_GRAVITY;
@@ -581,9 +581,9 @@ static int apply_gravity(sim_run *run) {
     npsoff_status st = npsoff_env_add_global(run->env, &def, NULL);
     if (st != NPSOFF_OK) {
         fprintf(stderr, "offc: cannot add gravity: %s\n", npsoff_runtime_error());
-        return OFFC_EXIT_USAGE;
+        return CLI_EXIT_USAGE;
     }
-    return OFFC_EXIT_OK;
+    return CLI_EXIT_OK;
 }
 
 /* The candidates for a did-you-mean: every object's label, or every force's name (on one
@@ -609,7 +609,7 @@ static const sim_lookup forces = {"--set", "force", "FORCE", find_force, force_n
 
 static void warn_number(const char *label, double v) {
     fputs(label, stderr);
-    offc_json_number(stderr, v);
+    cli_json_number(stderr, v);
 }
 
 /* A value the force clamps is applied clamped: say so, since the designer asked otherwise. */
@@ -676,7 +676,7 @@ static bool warn_keyed(const sim_run *run, const set_spec *s, npsoff_object_id o
         /* Where the keys give no force, the runtime applies the least magnitude along the force's
          * own direction (runtime/control.c, rt_force_mapped). */
         fputs(", except where the keys give no force: there the least magnitude, ", stderr);
-        offc_json_number(stderr, least);
+        cli_json_number(stderr, least);
         fputs(" N, acts along the force's own direction", stderr);
     }
     fputs(" (formats/npsoff.md 11.2)\n", stderr);
@@ -689,7 +689,7 @@ static int apply_sets(sim_run *run, const sim_named_object *objects) {
         npsoff_force_id f = NPSOFF_NULL_FORCE;
         size_t owner;
         int rc = sim_find_named(run->env, objects, run->nobjects, &forces, s->text, s->force, &f, &owner);
-        if (rc != OFFC_EXIT_OK) return rc;
+        if (rc != CLI_EXIT_OK) return rc;
         npsoff_status st = NPSOFF_OK;
         switch (s->field) {
         case SET_MAGNITUDE: st = npsoff_force_set_magnitude(run->env, f, s->value[0]); break;
@@ -702,16 +702,16 @@ static int apply_sets(sim_run *run, const sim_named_object *objects) {
         if (st != NPSOFF_OK) {
             fprintf(stderr, "offc: --set '%s': %s\nTry 'offc sim --help' for more information.\n", s->text,
                     npsoff_runtime_error());
-            return OFFC_EXIT_USAGE;
+            return CLI_EXIT_USAGE;
         }
         if (!warn_keyed(run, s, objects[owner].id, f)) warn_clamped(run, s, f);
     }
-    return OFFC_EXIT_OK;
+    return CLI_EXIT_OK;
 }
 
 /* --control: finds each control once the objects are loaded (sim_control.c). */
 static int resolve_controls(sim_run *run, const sim_named_object *objects) {
-    if (!run->args.ncontrols) return OFFC_EXIT_OK;
+    if (!run->args.ncontrols) return CLI_EXIT_OK;
     return sim_control_resolve(run->env, objects, run->nobjects, run->args.controls, run->args.ncontrols,
                                &run->args.clock, run->args.steps);
 }
@@ -719,7 +719,7 @@ static int resolve_controls(sim_run *run, const sim_named_object *objects) {
 /* ---- output ---- */
 
 /* -0 prints as 0: the sign of a zero says nothing about the motion. */
-static void number(double v) { offc_json_number(stdout, v + 0.0); }
+static void number(double v) { cli_json_number(stdout, v + 0.0); }
 
 static void json_vec(const double v[3]) {
     putchar('[');
@@ -774,7 +774,7 @@ static int print_samples(const sim_run *run, uint64_t step, bool first) {
         npsoff_status st = take_sample(run, obj, &s);
         if (st != NPSOFF_OK) {
             fprintf(stderr, "offc: cannot read the state of '%s': %s\n", obj->label, npsoff_runtime_error());
-            return OFFC_EXIT_USAGE;
+            return CLI_EXIT_USAGE;
         }
         if (run->args.format == SIM_CSV) {
             sim_clock_print(&run->args.clock, stdout, step);
@@ -791,7 +791,7 @@ static int print_samples(const sim_run *run, uint64_t step, bool first) {
             fputs(first && i == 0 ? "\n{\"t\":" : ",\n{\"t\":", stdout);
             sim_clock_print(&run->args.clock, stdout, step);
             fputs(json_object_key, stdout);
-            offc_json_string(stdout, obj->label);
+            cli_json_string(stdout, obj->label);
             const double *vs[4] = {s.position, s.orientation, s.velocity, s.angular};
             for (int v = 0; v < 4; v++) {
                 fputs(json_keys[v], stdout);
@@ -800,14 +800,14 @@ static int print_samples(const sim_run *run, uint64_t step, bool first) {
             putchar('}');
         }
     }
-    return OFFC_EXIT_OK;
+    return CLI_EXIT_OK;
 }
 
 /* The JSON document's head: how the run was set up, before the samples. */
 static void json_head(const sim_run *run) {
     const sim_args *a = &run->args;
     fputs("{\"integrator\":", stdout);
-    offc_json_string(stdout, npsoff_integrator_name(a->integrator));
+    cli_json_string(stdout, npsoff_integrator_name(a->integrator));
     fputs(",\"dt\":", stdout);
     number(a->dt);
     fputs(",\"duration\":", stdout);
@@ -827,9 +827,9 @@ static void json_head(const sim_run *run) {
         double mass = 0;
         npsoff_object_mass(run->env, obj->id, &mass);
         fputs(i ? ",{\"name\":" : "{\"name\":", stdout);
-        offc_json_string(stdout, obj->label);
+        cli_json_string(stdout, obj->label);
         fputs(",\"source\":", stdout);
-        offc_json_string(stdout, obj->source);
+        cli_json_string(stdout, obj->source);
         fputs(",\"mass\":", stdout);
         number(mass);
         fputs(",\"forces\":[", stdout);
@@ -838,7 +838,7 @@ static void json_head(const sim_run *run) {
              !npsoff_force_is_null(f); f = npsoff_object_next_force(run->env, obj->id, f)) {
             const char *name = npsoff_force_name(run->env, f);
             if (!first) putchar(',');
-            offc_json_string(stdout, name ? name : "");
+            cli_json_string(stdout, name ? name : "");
             first = false;
         }
         fputs("]}", stdout);
@@ -851,9 +851,9 @@ static void json_head(const sim_run *run) {
         npsoff_global_def def;
         if (npsoff_global_get_def(run->env, g, &def) != NPSOFF_OK) continue;
         fputs(first ? "{\"name\":" : ",{\"name\":", stdout);
-        offc_json_string(stdout, def.name ? def.name : "");
+        cli_json_string(stdout, def.name ? def.name : "");
         fputs(",\"type\":", stdout);
-        offc_json_string(stdout, (unsigned)def.type < COUNT(gtypes) ? gtypes[def.type] : "unknown");
+        cli_json_string(stdout, (unsigned)def.type < COUNT(gtypes) ? gtypes[def.type] : "unknown");
         if (def.type == NPSOFF_GRAVITY) {
             fputs(",\"acceleration\":", stdout);
             number(def.acceleration);
@@ -912,7 +912,7 @@ static int check_output_size(const sim_run *run) {
         if (r > longest) longest = r;
     }
     uint64_t total = sim_mul(samples, rows);
-    if (total <= a->max_output) return OFFC_EXIT_OK;
+    if (total <= a->max_output) return CLI_EXIT_OK;
     char bound[32], limit[32], allow[32];
     sim_format_size(total, bound, sizeof bound);
     sim_format_size(a->max_output, limit, sizeof limit);
@@ -925,7 +925,7 @@ static int check_output_size(const sim_run *run) {
         "Try 'offc sim --help' for more information.\n",
         bound, (unsigned long long)samples, run->nobjects, run->nobjects == 1 ? "" : "s",
         (unsigned long long)longest, limit, allow);
-    return OFFC_EXIT_USAGE;
+    return CLI_EXIT_USAGE;
 }
 
 /* ---- the run ---- */
@@ -935,7 +935,7 @@ static int simulate(sim_run *run) {
     uint64_t *frozen_at = calloc(run->nobjects ? run->nobjects : 1, sizeof *frozen_at);
     if (!frozen_at) {
         fputs("offc: out of memory\n", stderr);
-        return OFFC_EXIT_USAGE;
+        return CLI_EXIT_USAGE;
     }
     if (a->format == SIM_CSV)
         fputs(csv_header, stdout);
@@ -944,18 +944,18 @@ static int simulate(sim_run *run) {
     int rc = print_samples(run, 0, true);
     bool any_frozen = false;
     size_t next_control = 0, next_explode = 0;
-    for (uint64_t k = 1; k <= run->args.steps && rc == OFFC_EXIT_OK; k++) {
+    for (uint64_t k = 1; k <= run->args.steps && rc == CLI_EXIT_OK; k++) {
         /* The controls due by the time this step starts ((k - 1) dt). */
         rc = sim_control_apply(run->env, a->controls, a->ncontrols, k - 1, &next_control);
-        if (rc != OFFC_EXIT_OK) break;
+        if (rc != CLI_EXIT_OK) break;
         rc = sim_explode_apply(run->env, a->explodes, a->nexplodes, k - 1, &a->clock, &next_explode);
-        if (rc != OFFC_EXIT_OK) break;
+        if (rc != CLI_EXIT_OK) break;
         npsoff_status st = npsoff_env_step(run->env, a->dt);
         if (st != NPSOFF_OK) {
             fputs("offc: the step to t=", stderr);
             sim_clock_print(&a->clock, stderr, k);
             fprintf(stderr, " s failed: %s\n", npsoff_runtime_error());
-            rc = OFFC_EXIT_USAGE;
+            rc = CLI_EXIT_USAGE;
             break;
         }
         for (size_t i = 0; i < run->nobjects; i++) {
@@ -977,7 +977,7 @@ static int simulate(sim_run *run) {
         for (size_t i = 0; i < run->nobjects; i++) {
             if (!run->objects[i].frozen) continue;
             fputs(first ? "{\"object\":" : ",{\"object\":", stdout);
-            offc_json_string(stdout, run->objects[i].label);
+            cli_json_string(stdout, run->objects[i].label);
             fputs(",\"t\":", stdout);
             sim_clock_print(&a->clock, stdout, frozen_at[i]);
             putchar('}');
@@ -988,7 +988,7 @@ static int simulate(sim_run *run) {
         fputs("}\n", stdout);
     }
     free(frozen_at);
-    if (rc == OFFC_EXIT_OK && any_frozen) rc = OFFC_EXIT_ERRORS;
+    if (rc == CLI_EXIT_OK && any_frozen) rc = CLI_EXIT_ERRORS;
     return rc;
 }
 
@@ -1000,26 +1000,26 @@ static int sim(sim_run *run) {
     npsoff_status st = npsoff_env_create(&def, &run->env);
     if (st != NPSOFF_OK) {
         fprintf(stderr, "offc: cannot create the environment: %s\n", npsoff_runtime_error());
-        return OFFC_EXIT_USAGE;
+        return CLI_EXIT_USAGE;
     }
     int rc = load_all(run);
     /* Nothing is simulated unless every file loaded: a run with an object missing misleads. */
-    if (rc == OFFC_EXIT_OK) rc = apply_gravity(run);
-    if (rc == OFFC_EXIT_OK) sim_globals_warn_gravity(&run->globals, run->env);
+    if (rc == CLI_EXIT_OK) rc = apply_gravity(run);
+    if (rc == CLI_EXIT_OK) sim_globals_warn_gravity(&run->globals, run->env);
     /* The objects by label, for the options that name their forces and controls. */
     sim_named_object *named = NULL;
-    if (rc == OFFC_EXIT_OK && !(named = calloc(run->nobjects ? run->nobjects : 1, sizeof *named))) {
+    if (rc == CLI_EXIT_OK && !(named = calloc(run->nobjects ? run->nobjects : 1, sizeof *named))) {
         fputs("offc: out of memory\n", stderr);
-        rc = OFFC_EXIT_USAGE;
+        rc = CLI_EXIT_USAGE;
     }
     for (size_t i = 0; named && i < run->nobjects; i++) named[i] = (sim_named_object){run->objects[i].id, run->objects[i].label};
-    if (rc == OFFC_EXIT_OK) rc = apply_sets(run, named);
-    if (rc == OFFC_EXIT_OK) rc = resolve_controls(run, named);
+    if (rc == CLI_EXIT_OK) rc = apply_sets(run, named);
+    if (rc == CLI_EXIT_OK) rc = resolve_controls(run, named);
     free(named);
-    if (rc == OFFC_EXIT_OK)
+    if (rc == CLI_EXIT_OK)
         sim_explode_schedule(run->args.explodes, run->args.nexplodes, &a->clock, a->steps);
-    if (rc == OFFC_EXIT_OK) rc = check_output_size(run);
-    if (rc == OFFC_EXIT_OK) rc = simulate(run);
+    if (rc == CLI_EXIT_OK) rc = check_output_size(run);
+    if (rc == CLI_EXIT_OK) rc = simulate(run);
     return rc;
 }
 
@@ -1029,7 +1029,7 @@ int cmd_sim(int argc, char **argv) {
     sim_labels_init(&run.labels);
     sim_globals_init(&run.globals);
     int rc = parse_args(argc, argv, &run.args);
-    if (rc == OFFC_EXIT_OK) rc = sim(&run);
+    if (rc == CLI_EXIT_OK) rc = sim(&run);
     sim_labels_release(&run.labels);
     sim_globals_release(&run.globals);
     free(run.objects);
@@ -1038,7 +1038,7 @@ int cmd_sim(int argc, char **argv) {
     free(run.args.explodes);
     npsoff_env_destroy(run.env);
     for (int i = 0; run.inputs && i < run.args.nfiles; i++)
-        offc_input_close(&run.inputs[i]);
+        cli_input_close(&run.inputs[i]);
     free(run.inputs);
     return rc;
 }

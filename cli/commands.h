@@ -4,7 +4,7 @@
 
 /* One line per command, in the order `offc --help` lists them.  main.c builds its command
  * table from this list, so adding a command is one line here plus its cmd_NAME.c. */
-#define OFFC_COMMANDS(X)                                                                                     \
+#define CLI_COMMANDS(X)                                                                                     \
     X(lint, "check NPSOFF files and report their problems")                                                  \
     X(info, "show what offc knows about an object: mass properties, bounds, forces")                        \
     X(normalise, "rewrite a file into other units, keeping its comments and layout")                        \
@@ -14,10 +14,10 @@
 
 /* A command gets its own name as argv[0] and returns the exit status (exitcodes.h).  Its usage
  * text is what `offc help NAME` and `offc NAME --help` print. */
-#define OFFC_DECLARE_COMMAND(name, summary)                                                                  \
+#define CLI_DECLARE_COMMAND(name, summary)                                                                  \
     int cmd_##name(int argc, char **argv);                                                                   \
     extern const char cmd_##name##_usage[];
-OFFC_COMMANDS(OFFC_DECLARE_COMMAND)
-#undef OFFC_DECLARE_COMMAND
+CLI_COMMANDS(CLI_DECLARE_COMMAND)
+#undef CLI_DECLARE_COMMAND
 
 #endif

@@ -3,10 +3,10 @@
 #define OFFC_EXITCODES_H
 
 /* Scripts and CI branch on these, so their meanings never change. */
-enum offc_exit {
-    OFFC_EXIT_OK = 0,     /* no errors (warnings allowed) */
-    OFFC_EXIT_ERRORS = 1, /* an input has errors */
-    OFFC_EXIT_USAGE = 2   /* a usage error, or a file that could not be read or written */
+enum cli_exit {
+    CLI_EXIT_OK = 0,     /* no errors (warnings allowed) */
+    CLI_EXIT_ERRORS = 1, /* an input has errors */
+    CLI_EXIT_USAGE = 2   /* a usage error, or a file that could not be read or written */
 };
 
 #endif

@@ -53,7 +53,7 @@ static void wait_readable(int fd) {
 }
 
 /* Everything fd gives until its end, at most max bytes, into a NUL-terminated buffer. */
-static bool read_stream(offc_input *in, int fd, size_t max, char *why, size_t n) {
+static bool read_stream(cli_input *in, int fd, size_t max, char *why, size_t n) {
     size_t limit = max < SIZE_MAX - 1 ? max + 1 : max; /* one byte past max says "too much" */
     size_t cap = limit < 65536 ? limit : 65536, size = 0;
     unsigned char *buf = malloc(cap + 1);
@@ -107,7 +107,7 @@ static bool read_stream(offc_input *in, int fd, size_t max, char *why, size_t n)
 
 /* A regular .offb, mapped read-only (read into memory where mapping is refused); the
  * descriptor is closed either way. */
-static bool take_binary(offc_input *in, int fd, const struct stat *st, char *why, size_t n) {
+static bool take_binary(cli_input *in, int fd, const struct stat *st, char *why, size_t n) {
     if ((uint64_t)st->st_size > (uint64_t)SIZE_MAX) {
         close(fd);
         return failed(why, n, in->name, "too large for this machine's memory");
@@ -145,8 +145,8 @@ static bool take_binary(offc_input *in, int fd, const struct stat *st, char *why
 
 /* A regular file: its identity, its first bytes, and either a stream for the compiler or
  * the whole .offb for the loader. */
-static bool take_regular(offc_input *in, int fd, const struct stat *st, char *why, size_t n) {
-    in->id = (offc_file_id){st->st_dev, st->st_ino, true};
+static bool take_regular(cli_input *in, int fd, const struct stat *st, char *why, size_t n) {
+    in->id = (cli_file_id){st->st_dev, st->st_ino, true};
     unsigned char head[4];
     size_t got = 0;
     while (got < sizeof head) {
@@ -171,7 +171,7 @@ static bool take_regular(offc_input *in, int fd, const struct stat *st, char *wh
     return true;
 }
 
-bool offc_input_open(offc_input *in, const char *path, size_t stream_max, char *why, size_t why_size) {
+bool cli_input_open(cli_input *in, const char *path, size_t stream_max, char *why, size_t why_size) {
     memset(in, 0, sizeof *in);
     in->path = path;
     bool is_stdin = strcmp(path, "-") == 0;
@@ -184,7 +184,7 @@ bool offc_input_open(offc_input *in, const char *path, size_t stream_max, char *
         bool terminal = S_ISCHR(st.st_mode) && isatty(STDIN_FILENO);
         if (!S_ISREG(st.st_mode) && !S_ISFIFO(st.st_mode) && !S_ISSOCK(st.st_mode) && !terminal)
             return refuse_kind(why, why_size, in->name, st.st_mode);
-        if (S_ISREG(st.st_mode)) in->id = (offc_file_id){st.st_dev, st.st_ino, true};
+        if (S_ISREG(st.st_mode)) in->id = (cli_file_id){st.st_dev, st.st_ino, true};
         return read_stream(in, STDIN_FILENO, stream_max, why, why_size);
     }
     /* The kind first, so that a device is never opened (opening one can have effects) and a
@@ -217,7 +217,7 @@ bool offc_input_open(offc_input *in, const char *path, size_t stream_max, char *
     return take_regular(in, fd, &now, why, why_size);
 }
 
-npsoff_status offc_input_compile(offc_input *in, const npsoff_lint_options *options, npsoff_diags *sink,
+npsoff_status cli_input_compile(cli_input *in, const npsoff_lint_options *options, npsoff_diags *sink,
                                  npsoff_ir **ir, char *why, size_t why_size) {
     *ir = NULL;
     if (in->binary) {
@@ -244,11 +244,11 @@ npsoff_status offc_input_compile(offc_input *in, const npsoff_lint_options *opti
     return st;
 }
 
-npsoff_status offc_input_lint(offc_input *in, const npsoff_lint_options *options, npsoff_diags *sink,
+npsoff_status cli_input_lint(cli_input *in, const npsoff_lint_options *options, npsoff_diags *sink,
                               char *why, size_t why_size) {
     if (in->binary) {
         npsoff_ir *ir = NULL;
-        npsoff_status st = offc_input_compile(in, options, sink, &ir, why, why_size);
+        npsoff_status st = cli_input_compile(in, options, sink, &ir, why, why_size);
         npsoff_ir_free(ir);
         return st == NPSOFF_ERR_INVALID ? NPSOFF_OK : st; /* its error is in the sink */
     }
@@ -263,7 +263,7 @@ npsoff_status offc_input_lint(offc_input *in, const npsoff_lint_options *options
     return st;
 }
 
-bool offc_input_bytes(offc_input *in, const char **data, size_t *size, char *why, size_t why_size) {
+bool cli_input_bytes(cli_input *in, const char **data, size_t *size, char *why, size_t why_size) {
     if (!in->data && in->fp) {
         size_t cap = 65536, n = 0, got;
         unsigned char *buf = malloc(cap + 1);
@@ -294,7 +294,7 @@ bool offc_input_bytes(offc_input *in, const char **data, size_t *size, char *why
     return true;
 }
 
-const void *offc_input_source(const offc_input *in, size_t *size) {
+const void *cli_input_source(const cli_input *in, size_t *size) {
     if (!in->stream || in->binary) {
         *size = 0;
         return NULL;
@@ -303,7 +303,7 @@ const void *offc_input_source(const offc_input *in, size_t *size) {
     return in->data;
 }
 
-void offc_input_close(offc_input *in) {
+void cli_input_close(cli_input *in) {
     if (in->fp) fclose(in->fp);
     if (in->map)
         munmap(in->map, in->map_size);
@@ -312,15 +312,15 @@ void offc_input_close(offc_input *in) {
     memset(in, 0, sizeof *in);
 }
 
-offc_file_id offc_input_id(const char *path) {
+cli_file_id cli_input_id(const char *path) {
     struct stat st;
-    offc_file_id id = {0, 0, false};
+    cli_file_id id = {0, 0, false};
     int rc = strcmp(path, "-") == 0 ? fstat(STDIN_FILENO, &st) : stat(path, &st);
-    if (rc == 0 && S_ISREG(st.st_mode)) id = (offc_file_id){st.st_dev, st.st_ino, true};
+    if (rc == 0 && S_ISREG(st.st_mode)) id = (cli_file_id){st.st_dev, st.st_ino, true};
     return id;
 }
 
-int offc_input_count_stdin(const char *const *paths, int n) {
+int cli_input_count_stdin(const char *const *paths, int n) {
     int count = 0;
     for (int i = 0; i < n; i++)
         count += strcmp(paths[i], "-") == 0;

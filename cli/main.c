@@ -19,7 +19,7 @@ typedef struct command {
 
 static const command commands[] = {
 #define COMMAND_ROW(name, summary) {#name, cmd_##name, summary, cmd_##name##_usage},
-    OFFC_COMMANDS(COMMAND_ROW)
+    CLI_COMMANDS(COMMAND_ROW)
 #undef COMMAND_ROW
 };
 #define NCOMMANDS (sizeof commands / sizeof commands[0])
@@ -58,11 +58,11 @@ static int unknown_command(const char *name) {
         names[i] = commands[i].name;
     for (size_t a = 0; a < NALIASES; a++)
         names[NCOMMANDS + a] = aliases[a].name;
-    const char *guess = offc_suggest(name, names, NCOMMANDS + NALIASES);
+    const char *guess = cli_suggest(name, names, NCOMMANDS + NALIASES);
     fprintf(stderr, "offc: '%s' is not an offc command", name);
     if (guess) fprintf(stderr, "; did you mean '%s'?", guess);
     fputs("\nRun 'offc --help' for the list of commands.\n", stderr);
-    return OFFC_EXIT_USAGE;
+    return CLI_EXIT_USAGE;
 }
 
 static bool is_help(const char *arg) { return strcmp(arg, "--help") == 0 || strcmp(arg, "-h") == 0; }
@@ -84,7 +84,7 @@ static int help(const char *name) {
         fputs(cmd->usage, stdout);
     else
         return unknown_command(name);
-    return OFFC_EXIT_OK;
+    return CLI_EXIT_OK;
 }
 
 /* Output that never reached its file is a failure: `offc lint --format=json x.off >/dev/full`
@@ -95,7 +95,7 @@ static int finish(int status) {
     if (fflush(stdout) != 0) failed = true;
     if (!failed) return status;
     fprintf(stderr, "offc: cannot write to standard output: %s\n", strerror(errno));
-    return OFFC_EXIT_USAGE;
+    return CLI_EXIT_USAGE;
 }
 
 int main(int argc, char **argv) {
@@ -103,11 +103,11 @@ int main(int argc, char **argv) {
     setvbuf(stderr, NULL, _IOLBF, BUFSIZ);
     if (argc < 2) {
         general_usage(stderr);
-        return OFFC_EXIT_USAGE;
+        return CLI_EXIT_USAGE;
     }
     const char *arg = argv[1];
     const command *cmd = find_command(arg);
-    int status = OFFC_EXIT_OK;
+    int status = CLI_EXIT_OK;
     if (is_help(arg))
         general_usage(stdout);
     else if (strcmp(arg, "--version") == 0)
@@ -116,7 +116,7 @@ int main(int argc, char **argv) {
         status = help(argc > 2 ? argv[2] : NULL);
     else if (arg[0] == '-') {
         fprintf(stderr, "offc: unknown option '%s'\nRun 'offc --help' for usage.\n", arg);
-        status = OFFC_EXIT_USAGE;
+        status = CLI_EXIT_USAGE;
     } else if (!cmd)
         status = unknown_command(arg);
     else if (wants_help(argc - 1, argv + 1))

@@ -8,7 +8,7 @@
 
 #include "suggest.h"
 
-char *offc_option_value(int argc, char **argv, int *i, const char *name) {
+char *cli_option_value(int argc, char **argv, int *i, const char *name) {
     size_t n = strlen(name);
     if (strncmp(argv[*i], name, n) != 0) return NULL;
     if (argv[*i][n] == '=') return argv[*i] + n + 1;
@@ -16,18 +16,18 @@ char *offc_option_value(int argc, char **argv, int *i, const char *name) {
     return *i + 1 < argc ? argv[++*i] : argv[*i] + n;
 }
 
-int offc_option_choose(const char *command, const char *what, const char *value, const char *const *choices,
+int cli_option_choose(const char *command, const char *what, const char *value, const char *const *choices,
                        size_t n) {
     for (size_t i = 0; i < n; i++)
         if (strcmp(value, choices[i]) == 0) return (int)i;
-    const char *guess = offc_suggest(value, choices, n);
+    const char *guess = cli_suggest(value, choices, n);
     fprintf(stderr, "offc: unknown %s '%s'", what, value);
     if (guess) fprintf(stderr, "; did you mean '%s'?", guess);
     fprintf(stderr, "\nTry 'offc %s --help' for more information.\n", command);
     return -1;
 }
 
-bool offc_parse_number(const char *s, const char *end, double *out) {
+bool cli_parse_number(const char *s, const char *end, double *out) {
     char buf[64];
     size_t n = end ? (size_t)(end - s) : strlen(s);
     if (n == 0 || n >= sizeof buf) return false;   /* no number is that long; strtod needs a terminator */
@@ -40,13 +40,13 @@ bool offc_parse_number(const char *s, const char *end, double *out) {
     return true;
 }
 
-bool offc_parse_vec3(const char *s, const char *end, double out[3]) {
+bool cli_parse_vec3(const char *s, const char *end, double out[3]) {
     if (!end) end = s + strlen(s);
     for (int k = 0; k < 3; k++) {
         const char *comma = memchr(s, ',', (size_t)(end - s));
         if ((comma != NULL) != (k < 2)) return false;
         const char *stop = comma ? comma : end;
-        if (!offc_parse_number(s, stop, &out[k])) return false;
+        if (!cli_parse_number(s, stop, &out[k])) return false;
         s = stop + 1;
     }
     return true;

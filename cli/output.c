@@ -128,14 +128,14 @@ static int put_all(int fd, const char *p, size_t len) {
 static const char binary_on_terminal[] =
     "it is a terminal, where binary .offb bytes would be garbage; redirect it, or write text with --to=ascii";
 
-static int refuse(offc_output_error *e, int err, const char *reason) {
+static int refuse(cli_output_error *e, int err, const char *reason) {
     e->err = err;
     e->reason = reason;
     return -1;
 }
 
 /* An open descriptor: written from where it stands, and left open. */
-static int write_fd(int fd, const void *data, size_t len, bool binary, offc_output_error *e) {
+static int write_fd(int fd, const void *data, size_t len, bool binary, cli_output_error *e) {
     int flags = fcntl(fd, F_GETFL);
     if (flags < 0) return refuse(e, EBADF, "no such open file descriptor");
     if ((flags & O_ACCMODE) == O_RDONLY) return refuse(e, EBADF, "that descriptor is open for reading only");
@@ -150,7 +150,7 @@ static int write_fd(int fd, const void *data, size_t len, bool binary, offc_outp
 /* A FIFO or a device: opened and written in place (a FIFO waits for its reader, as the
  * shell's '>' does).  Returns 1 when it turns out to be a regular file after all (replaced
  * meanwhile): the caller then replaces it atomically. */
-static int write_direct(const char *name, const void *data, size_t len, bool binary, offc_output_error *e) {
+static int write_direct(const char *name, const void *data, size_t len, bool binary, cli_output_error *e) {
     int fd = open(name, O_WRONLY | O_NOCTTY | O_CLOEXEC);
     if (fd < 0) return refuse(e, errno, NULL);
     struct stat st;
@@ -173,7 +173,7 @@ static int write_direct(const char *name, const void *data, size_t len, bool bin
 }
 
 /* A Unix socket: connected to as a stream and written. */
-static int write_socket(const char *name, const void *data, size_t len, offc_output_error *e) {
+static int write_socket(const char *name, const void *data, size_t len, cli_output_error *e) {
     struct sockaddr_un addr;
     memset(&addr, 0, sizeof addr);
     addr.sun_family = AF_UNIX;
@@ -193,17 +193,17 @@ static int write_socket(const char *name, const void *data, size_t len, offc_out
     return err ? refuse(e, err, NULL) : 0;
 }
 
-static int write_atomic(const char *name, const void *data, size_t len, offc_output_error *e) {
-    int err = offc_atomic_write(name, data, len, &e->step);
+static int write_atomic(const char *name, const void *data, size_t len, cli_output_error *e) {
+    int err = cli_atomic_write(name, data, len, &e->step);
     if (err == EISDIR) { /* made a folder meanwhile */
-        e->step = OFFC_ATOMIC_NONE;
+        e->step = CLI_ATOMIC_NONE;
         return refuse(e, err, "it is a directory");
     }
     e->unchanged = err != 0;
     return err ? refuse(e, err, NULL) : 0;
 }
 
-int offc_output_write(const char *path, const void *data, size_t len, bool binary, offc_output_error *e) {
+int cli_output_write(const char *path, const void *data, size_t len, bool binary, cli_output_error *e) {
     memset(e, 0, sizeof *e);
     if (strcmp(path, "-") == 0) return write_fd(STDOUT_FILENO, data, len, binary, e);
     char *name;
@@ -231,19 +231,19 @@ int offc_output_write(const char *path, const void *data, size_t len, bool binar
     return rc;
 }
 
-void offc_output_report(const char *path, const offc_output_error *e) {
+void cli_output_report(const char *path, const cli_output_error *e) {
     fprintf(stderr, "offc: cannot write '%s'", path);
-    if (e->step != OFFC_ATOMIC_NONE && !e->reason) fprintf(stderr, " (%s)", offc_atomic_step_name(e->step));
+    if (e->step != CLI_ATOMIC_NONE && !e->reason) fprintf(stderr, " (%s)", cli_atomic_step_name(e->step));
     fprintf(stderr, ": %s", e->reason ? e->reason : strerror(e->err));
-    if (e->step == OFFC_ATOMIC_CREATE && (e->err == EACCES || e->err == EPERM || e->err == EROFS))
+    if (e->step == CLI_ATOMIC_CREATE && (e->err == EACCES || e->err == EPERM || e->err == EROFS))
         fputs(" (a file is replaced by writing the new one beside it, so its folder must be writable)",
               stderr);
     if (e->unchanged) fputs(e->existed ? "; it is unchanged" : "; nothing is left behind", stderr);
     fputc('\n', stderr);
 }
 
-offc_file_id offc_output_id(const char *path) {
-    offc_file_id id = {0, 0, false};
+cli_file_id cli_output_id(const char *path) {
+    cli_file_id id = {0, 0, false};
     struct stat st;
     char *name;
     int fd;
@@ -255,6 +255,6 @@ offc_file_id offc_output_id(const char *path) {
     }
     int rc = fd >= 0 ? fstat(fd, &st) : stat(name, &st);
     free(name);
-    if (rc == 0 && S_ISREG(st.st_mode)) id = (offc_file_id){st.st_dev, st.st_ino, true};
+    if (rc == 0 && S_ISREG(st.st_mode)) id = (cli_file_id){st.st_dev, st.st_ino, true};
     return id;
 }

@@ -20,24 +20,24 @@
 #include "atomic.h"
 #include "input.h"
 
-typedef struct offc_output_error {
+typedef struct cli_output_error {
     int err;               /* an errno value */
-    offc_atomic_step step; /* the step of an atomic replacement that failed, else NONE */
+    cli_atomic_step step; /* the step of an atomic replacement that failed, else NONE */
     const char *reason;    /* the reason in words, instead of strerror(err), or NULL */
     bool existed;          /* the target was there before */
     bool unchanged;        /* an atomic write failed: the target is as it was (or still absent)
                               and no temporary is left */
-} offc_output_error;
+} cli_output_error;
 
 /* Writes data[0..len) to path by its kind, as above.  binary: the bytes are an .offb, refused
  * on a terminal.  Returns 0, or -1 with *e saying why. */
-int offc_output_write(const char *path, const void *data, size_t len, bool binary, offc_output_error *e);
+int cli_output_write(const char *path, const void *data, size_t len, bool binary, cli_output_error *e);
 
 /* "offc: cannot write 'out.offb' (write): No space left on device; it is unchanged" */
-void offc_output_report(const char *path, const offc_output_error *e);
+void cli_output_report(const char *path, const cli_output_error *e);
 
 /* The identity of the regular file path would write: the file a link chain ends at, the file
  * an fd name has open; invalid when there is none (a new name, a FIFO, a device). */
-offc_file_id offc_output_id(const char *path);
+cli_file_id cli_output_id(const char *path);
 
 #endif

@@ -9,7 +9,7 @@
 
 #include "npsoff/npsoff.h"
 
-static npsoff_severity shown_severity(const offc_render *r, const npsoff_diag *d) {
+static npsoff_severity shown_severity(const cli_render *r, const npsoff_diag *d) {
     return r->options.werror && d->severity == NPSOFF_SEV_WARNING ? NPSOFF_SEV_ERROR : d->severity;
 }
 
@@ -72,13 +72,13 @@ static void json_escape(FILE *f, const char *s) {
     }
 }
 
-void offc_json_string(FILE *f, const char *s) {
+void cli_json_string(FILE *f, const char *s) {
     putc('"', f);
     json_escape(f, s);
     putc('"', f);
 }
 
-void offc_json_number(FILE *f, double v) {
+void cli_json_number(FILE *f, double v) {
     if (v != v || v - v != 0) {   /* JSON has no NaN or infinity */
         fputs("null", f);
         return;
@@ -237,7 +237,7 @@ static const char *const severity_sgr[] = {
 #define TEXT_WIDTH 160
 #define TEXT_WINDOW (TEXT_WIDTH - 6)
 
-static void paint(const offc_render *r, const char *sgr) {
+static void paint(const cli_render *r, const char *sgr) {
     if (r->options.color) fputs(sgr, stderr);
 }
 
@@ -248,7 +248,7 @@ static void put_clean(const char *s) {
 }
 
 /* "path:line:col: error: message; hint [rule]", the form editors and CI parse. */
-static void text_header(const offc_render *r, const npsoff_diag *d) {
+static void text_header(const cli_render *r, const npsoff_diag *d) {
     npsoff_severity sev = shown_severity(r, d);
     paint(r, SGR_BOLD);
     if (d->span.line)
@@ -275,7 +275,7 @@ static void text_header(const offc_render *r, const npsoff_diag *d) {
 static int printable(unsigned char c) { return c == '\t' || (c >= 0x20 && c < 0x7f); }
 
 /* GCC's layout: " %5u | source" then "       | ^~~~" under the span. */
-static void text_source(const offc_render *r, source *s, const npsoff_diag *d) {
+static void text_source(const cli_render *r, source *s, const npsoff_diag *d) {
     const src_line *ln = source_find(s, d->span.line);
     if (!ln) return;
     uint64_t len = ln->len;
@@ -317,7 +317,7 @@ static void text_source(const offc_render *r, source *s, const npsoff_diag *d) {
     putc('\n', stderr);
 }
 
-static void text_file(const offc_render *r, const char *path, const npsoff_diags *sink, const void *data,
+static void text_file(const cli_render *r, const char *path, const npsoff_diags *sink, const void *data,
                       size_t size) {
     source src = {path, data, size, NULL, NULL, 0, false};
     for (uint32_t i = 0; i < npsoff_diags_count(sink); i++) {
@@ -340,7 +340,7 @@ static void text_file(const offc_render *r, const char *path, const npsoff_diags
     }
 }
 
-static void text_summary(const offc_render *r) {
+static void text_summary(const cli_render *r) {
     fprintf(stderr, "%" PRIu64 " error%s, %" PRIu64 " warning%s in %" PRIu64 " file%s", r->errors,
             plural(r->errors), r->warnings, plural(r->warnings), r->files, plural(r->files));
     if (r->dropped)
@@ -350,17 +350,17 @@ static void text_summary(const offc_render *r) {
 
 /* ---- JSON ---- */
 
-static void json_file(offc_render *r, const char *path, const npsoff_diags *sink) {
+static void json_file(cli_render *r, const char *path, const npsoff_diags *sink) {
     if (r->need_comma) putc(',', stdout);
     r->need_comma = true;
     fputs("{\"path\":", stdout);
-    offc_json_string(stdout, path);
+    cli_json_string(stdout, path);
     fputs(",\"diagnostics\":[", stdout);
     for (uint32_t i = 0; i < npsoff_diags_count(sink); i++) {
         const npsoff_diag *d = npsoff_diags_get(sink, i);
         fprintf(stdout, "%s{\"severity\":\"%s\",\"rule\":", i ? "," : "",
                 npsoff_severity_name(shown_severity(r, d)));
-        offc_json_string(stdout, npsoff_rule_name(d->rule));
+        cli_json_string(stdout, npsoff_rule_name(d->rule));
         fprintf(stdout,
                 ",\"line\":%" PRIu32 ",\"column\":%" PRIu32 ",\"end_line\":%" PRIu32
                 ",\"end_column\":%" PRIu32 ",\"message\":",
@@ -381,9 +381,9 @@ static void sarif_begin(void) {
     for (int i = 0; i < NPSOFF_RULE_COUNT; i++) {
         npsoff_rule rule = (npsoff_rule)i;
         fputs(i ? ",{\"id\":" : "{\"id\":", stdout);
-        offc_json_string(stdout, npsoff_rule_name(rule));
+        cli_json_string(stdout, npsoff_rule_name(rule));
         fputs(",\"shortDescription\":{\"text\":", stdout);
-        offc_json_string(stdout, npsoff_rule_summary(rule));
+        cli_json_string(stdout, npsoff_rule_summary(rule));
         fprintf(stdout, "},\"defaultConfiguration\":{\"level\":\"%s\"}}",
                 npsoff_severity_name(npsoff_rule_severity(rule)));
     }
@@ -420,14 +420,14 @@ static void sarif_location(const npsoff_diag *d) {
 }
 
 /* One result per diagnostic; the notes that follow it become its relatedLocations. */
-static void sarif_file(offc_render *r, const npsoff_diags *sink) {
+static void sarif_file(cli_render *r, const npsoff_diags *sink) {
     uint32_t n = npsoff_diags_count(sink);
     for (uint32_t i = 0; i < n;) {
         const npsoff_diag *d = npsoff_diags_get(sink, i++);
         if (r->need_comma) putc(',', stdout);
         r->need_comma = true;
         fputs("{\"ruleId\":", stdout);
-        offc_json_string(stdout, npsoff_rule_name(d->rule));
+        cli_json_string(stdout, npsoff_rule_name(d->rule));
         fprintf(stdout, ",\"ruleIndex\":%d,\"level\":\"%s\",\"message\":{\"text\":", (int)d->rule,
                 npsoff_severity_name(shown_severity(r, d)));
         json_message(stdout, d);
@@ -450,16 +450,16 @@ static void sarif_file(offc_render *r, const npsoff_diags *sink) {
 
 /* ---- the run ---- */
 
-void offc_render_begin(offc_render *r, const offc_render_options *options) {
+void cli_render_begin(cli_render *r, const cli_render_options *options) {
     memset(r, 0, sizeof *r);
     r->options = *options;
-    if (options->format == OFFC_FORMAT_JSON)
+    if (options->format == CLI_FORMAT_JSON)
         fputs("{\"files\":[", stdout);
-    else if (options->format == OFFC_FORMAT_SARIF)
+    else if (options->format == CLI_FORMAT_SARIF)
         sarif_begin();
 }
 
-void offc_render_file(offc_render *r, const char *path, npsoff_diags *sink, const void *data, size_t size) {
+void cli_render_file(cli_render *r, const char *path, npsoff_diags *sink, const void *data, size_t size) {
     npsoff_diags_sort(sink);
     uint32_t errors = npsoff_diags_errors(sink), warnings = npsoff_diags_warnings(sink);
     r->files++;
@@ -467,20 +467,20 @@ void offc_render_file(offc_render *r, const char *path, npsoff_diags *sink, cons
     r->warnings += r->options.werror ? 0 : warnings;
     r->dropped += npsoff_diags_dropped(sink);
     switch (r->options.format) {
-    case OFFC_FORMAT_TEXT: text_file(r, path, sink, data, size); break;
-    case OFFC_FORMAT_JSON: json_file(r, path, sink); break;
-    case OFFC_FORMAT_SARIF: sarif_file(r, sink); break;
+    case CLI_FORMAT_TEXT: text_file(r, path, sink, data, size); break;
+    case CLI_FORMAT_JSON: json_file(r, path, sink); break;
+    case CLI_FORMAT_SARIF: sarif_file(r, sink); break;
     }
 }
 
-void offc_render_end(offc_render *r) {
+void cli_render_end(cli_render *r) {
     switch (r->options.format) {
-    case OFFC_FORMAT_TEXT:
+    case CLI_FORMAT_TEXT:
         if (!r->options.quiet) text_summary(r);
         break;
-    case OFFC_FORMAT_JSON:
+    case CLI_FORMAT_JSON:
         fprintf(stdout, "],\"errors\":%" PRIu64 ",\"warnings\":%" PRIu64 "}\n", r->errors, r->warnings);
         break;
-    case OFFC_FORMAT_SARIF: fputs("]}]}\n", stdout); break;
+    case CLI_FORMAT_SARIF: fputs("]}]}\n", stdout); break;
     }
 }

@@ -11,7 +11,7 @@
 /* The default limit: 1 GiB. */
 #define SIM_MAX_OUTPUT_DEFAULT (UINT64_C(1) << 30)
 
-/* The longest a number offc_json_number prints can be: "-2.2250738585072014e-308". */
+/* The longest a number cli_json_number prints can be: "-2.2250738585072014e-308". */
 #define SIM_NUMBER_CHARS 24
 
 /* SIZE for --max-output: a whole number of bytes, optionally followed by K, M, G or T

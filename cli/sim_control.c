@@ -30,7 +30,7 @@ static const char more_info[] = "Try 'offc sim --help' for more information.\n";
 
 static int usage(const char *text, const char *what) {
     fprintf(stderr, "offc: --control '%s': %s\n%s", text, what, more_info);
-    return OFFC_EXIT_USAGE;
+    return CLI_EXIT_USAGE;
 }
 
 int sim_control_parse(const char *text, size_t order, sim_control_spec *s) {
@@ -54,24 +54,24 @@ int sim_control_parse(const char *text, size_t order, sim_control_spec *s) {
     if (f < 0) {
         char field[32];
         snprintf(field, sizeof field, "%.*s", (int)(nfield < sizeof field ? nfield : sizeof field - 1), dot + 1);
-        const char *guess = offc_suggest(field, field_names, COUNT(field_names));
+        const char *guess = cli_suggest(field, field_names, COUNT(field_names));
         fprintf(stderr, "offc: --control '%s': unknown field '%s'", text, field);
         if (guess)
             fprintf(stderr, "; did you mean '%s'?", guess);
         else
             fputs(" (rot or trans)", stderr);
         fprintf(stderr, "\n%s", more_info);
-        return OFFC_EXIT_USAGE;
+        return CLI_EXIT_USAGE;
     }
     s->field = (sim_control_field)f;
     const char *value = eq + 1, *at = strchr(value, '@'), *end = at ? at : value + strlen(value);
-    if (!offc_parse_vec3(value, end, s->value))
+    if (!cli_parse_vec3(value, end, s->value))
         return usage(text, s->field == SIM_CONTROL_ROT ? "rot takes three finite numbers ROLL,YAW,PITCH (degrees)"
                                                        : "trans takes three finite numbers X,Y,Z (metres)");
-    if (at && (!offc_parse_number(at + 1, NULL, &s->time) || !(s->time >= 0)))
+    if (at && (!cli_parse_number(at + 1, NULL, &s->time) || !(s->time >= 0)))
         return usage(text, "@TIME takes a finite number of seconds >= 0");
     s->time += 0.0; /* -0 is 0 */
-    return OFFC_EXIT_OK;
+    return CLI_EXIT_OK;
 }
 
 /* ---- finding the controls ---- */
@@ -98,7 +98,7 @@ static const sim_lookup controls = {"--control", "control", "CONTROL", find_cont
 static int find(const npsoff_env *env, const sim_control_object *objects, size_t nobjects, sim_control_spec *s) {
     size_t owner;
     int rc = sim_find_named(env, objects, nobjects, &controls, s->text, s->control, &s->id, &owner);
-    if (rc == OFFC_EXIT_OK) s->object = objects[owner].label;
+    if (rc == CLI_EXIT_OK) s->object = objects[owner].label;
     return rc;
 }
 
@@ -156,7 +156,7 @@ int sim_control_resolve(npsoff_env *env, const sim_control_object *objects, size
     for (size_t i = 0; i < n; i++) {
         sim_control_spec *s = &specs[i];
         int rc = find(env, objects, nobjects, s);
-        if (rc != OFFC_EXIT_OK) return rc;
+        if (rc != CLI_EXIT_OK) return rc;
         warn_range(env, s);
         s->step = first_step(s->time, clock->dt);
         s->never = s->step >= steps;
@@ -164,12 +164,12 @@ int sim_control_resolve(npsoff_env *env, const sim_control_object *objects, size
             fprintf(stderr, "offc: warning: --control '%s': the run's last step starts at ", s->text);
             sim_clock_print(clock, stderr, steps - 1);
             fputs(" s, before ", stderr);
-            offc_json_number(stderr, s->time);
+            cli_json_number(stderr, s->time);
             fputs(" s; it is never applied\n", stderr);
         }
     }
     if (n > 1) qsort(specs, n, sizeof *specs, by_step);
-    return OFFC_EXIT_OK;
+    return CLI_EXIT_OK;
 }
 
 int sim_control_apply(npsoff_env *env, const sim_control_spec *specs, size_t n, uint64_t step, size_t *next) {
@@ -182,13 +182,13 @@ int sim_control_apply(npsoff_env *env, const sim_control_spec *specs, size_t n, 
                                                        : npsoff_control_set_pose(env, s->id, v, NULL, NULL);
         if (st != NPSOFF_OK) {
             fprintf(stderr, "offc: --control '%s': %s\n", s->text, npsoff_runtime_error());
-            return OFFC_EXIT_USAGE;
+            return CLI_EXIT_USAGE;
         }
     }
-    return OFFC_EXIT_OK;
+    return CLI_EXIT_OK;
 }
 
-static void json_number(double v) { offc_json_number(stdout, v + 0.0); }
+static void json_number(double v) { cli_json_number(stdout, v + 0.0); }
 
 void sim_control_json(const sim_control_spec *specs, size_t n, const sim_clock *clock) {
     fputs(",\n\"controls\":[", stdout);
@@ -196,9 +196,9 @@ void sim_control_json(const sim_control_spec *specs, size_t n, const sim_clock *
         const sim_control_spec *s = &specs[i];
         const char *slash = strchr(s->control, '/');
         fputs(i ? ",{\"object\":" : "{\"object\":", stdout);
-        offc_json_string(stdout, s->object ? s->object : "");
+        cli_json_string(stdout, s->object ? s->object : "");
         fputs(",\"control\":", stdout);
-        offc_json_string(stdout, slash ? slash + 1 : s->control);
+        cli_json_string(stdout, slash ? slash + 1 : s->control);
         fputs(s->field == SIM_CONTROL_ROT ? ",\"rotation_deg\":[" : ",\"translation\":[", stdout);
         for (int k = 0; k < 3; k++) {
             if (k) putchar(',');

@@ -32,18 +32,18 @@ typedef struct sim_control_spec {
 typedef sim_named_object sim_control_object;
 
 /* Reads the form of "NAME.rot=R,Y,P" or "NAME.trans=X,Y,Z", each optionally "@TIME".
- * Returns OFFC_EXIT_OK, or OFFC_EXIT_USAGE after saying what is expected. */
+ * Returns CLI_EXIT_OK, or CLI_EXIT_USAGE after saying what is expected. */
 int sim_control_parse(const char *text, size_t order, sim_control_spec *out);
 
 /* Finds every spec's control among the objects (OBJECT/NAME picks one object; a bare NAME must
  * be on one object only), warns on stderr about a value outside the control's range (saying
  * what is applied) or a time at or after the end of the run, and sorts the schedule by step
- * (then command-line order).  OFFC_EXIT_USAGE after a message (with a did-you-mean) for a
+ * (then command-line order).  CLI_EXIT_USAGE after a message (with a did-you-mean) for a
  * control that is not there. */
 int sim_control_resolve(npsoff_env *env, const sim_control_object *objects, size_t nobjects,
                         sim_control_spec *specs, size_t n, const sim_clock *clock, uint64_t steps);
 
-/* Applies, from *next on, every spec due at or before `step`; advances *next.  OFFC_EXIT_USAGE
+/* Applies, from *next on, every spec due at or before `step`; advances *next.  CLI_EXIT_USAGE
  * after a message if the runtime refuses one (it should not). */
 int sim_control_apply(npsoff_env *env, const sim_control_spec *specs, size_t n, uint64_t step, size_t *next);
 

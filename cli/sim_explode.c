@@ -21,7 +21,7 @@ static const char more_info[] = "Try 'offc sim --help' for more information.\n";
 
 static int usage(const char *text, const char *what) {
     fprintf(stderr, "offc: --explode '%s': %s\n%s", text, what, more_info);
-    return OFFC_EXIT_USAGE;
+    return CLI_EXIT_USAGE;
 }
 
 int sim_explode_parse(const char *text, size_t order, sim_explode_spec *s) {
@@ -33,17 +33,17 @@ int sim_explode_parse(const char *text, size_t order, sim_explode_spec *s) {
     for (int k = 0; k < 4; k++) {
         const char *comma = memchr(p, ',', (size_t)(end - p));
         const char *stop = comma ? comma : end;
-        if ((comma != NULL) != (k < 3) || !offc_parse_number(p, stop, &v[k]))
+        if ((comma != NULL) != (k < 3) || !cli_parse_number(p, stop, &v[k]))
             return usage(text, "expected X,Y,Z,MAGNITUDE (world frame: metres, newtons), optionally followed "
                                "by @TIME (seconds)");
         p = stop + 1;
     }
     memcpy(s->origin, v, sizeof s->origin);
     s->magnitude = v[3];
-    if (at && (!offc_parse_number(at + 1, NULL, &s->time) || !(s->time >= 0)))
+    if (at && (!cli_parse_number(at + 1, NULL, &s->time) || !(s->time >= 0)))
         return usage(text, "@TIME takes a finite number of seconds >= 0");
     s->time += 0.0; /* -0 is 0 */
-    return OFFC_EXIT_OK;
+    return CLI_EXIT_OK;
 }
 
 /* The first step that starts at or after the time. */
@@ -67,7 +67,7 @@ void sim_explode_schedule(sim_explode_spec *specs, size_t n, const sim_clock *cl
             fprintf(stderr, "offc: warning: --explode '%s': the run's last step starts at ", s->text);
             sim_clock_print(clock, stderr, steps - 1);
             fputs(" s, before ", stderr);
-            offc_json_number(stderr, s->time);
+            cli_json_number(stderr, s->time);
             fputs(" s; it never fires\n", stderr);
         }
     }
@@ -85,7 +85,7 @@ int sim_explode_apply(npsoff_env *env, sim_explode_spec *specs, size_t n, uint64
         npsoff_status st = npsoff_env_explode(env, &def, &s->report);
         if (st != NPSOFF_OK) {
             fprintf(stderr, "offc: --explode '%s': %s\n", s->text, npsoff_runtime_error());
-            return OFFC_EXIT_USAGE;
+            return CLI_EXIT_USAGE;
         }
         s->fired = true;
         const npsoff_explosion_report *r = &s->report;
@@ -95,10 +95,10 @@ int sim_explode_apply(npsoff_env *env, sim_explode_spec *specs, size_t n, uint64
                 " s: polygons %zu broke, %zu bent, %zu pushed, %zu refused; shards %zu made, %zu pushed\n",
                 r->broke, r->bent, r->pushed, r->refused, r->shards_made, r->shards_pushed);
     }
-    return OFFC_EXIT_OK;
+    return CLI_EXIT_OK;
 }
 
-static void json_number(double v) { offc_json_number(stdout, v + 0.0); }
+static void json_number(double v) { cli_json_number(stdout, v + 0.0); }
 
 void sim_explode_json(const sim_explode_spec *specs, size_t n, const sim_clock *clock) {
     fputs(",\n\"explosions\":[", stdout);

@@ -22,7 +22,7 @@ typedef struct sim_explode_spec {
     npsoff_explosion_report report;
 } sim_explode_spec;
 
-/* Reads "X,Y,Z,MAGNITUDE" or "X,Y,Z,MAGNITUDE@TIME".  OFFC_EXIT_OK, or OFFC_EXIT_USAGE after
+/* Reads "X,Y,Z,MAGNITUDE" or "X,Y,Z,MAGNITUDE@TIME".  CLI_EXIT_OK, or CLI_EXIT_USAGE after
  * saying what is expected. */
 int sim_explode_parse(const char *text, size_t order, sim_explode_spec *out);
 
@@ -30,7 +30,7 @@ int sim_explode_parse(const char *text, size_t order, sim_explode_spec *out);
 void sim_explode_schedule(sim_explode_spec *specs, size_t n, const sim_clock *clock, uint64_t steps);
 
 /* Fires, from *next on, every spec due at or before `step`, and reports each on stderr.
- * OFFC_EXIT_USAGE after a message if the runtime refuses one (out of memory). */
+ * CLI_EXIT_USAGE after a message if the runtime refuses one (out of memory). */
 int sim_explode_apply(npsoff_env *env, sim_explode_spec *specs, size_t n, uint64_t step,
                       const sim_clock *clock, size_t *next);
 

@@ -46,10 +46,10 @@ static void differs(bool *first, const char *field, double mine, double theirs, 
     if (mine == theirs) return;
     fputs(*first ? "" : "; ", stderr);
     fprintf(stderr, "%s ", field);
-    offc_json_number(stderr, mine);
+    cli_json_number(stderr, mine);
     fputs(unit, stderr);
     fputs(", not ", stderr);
-    offc_json_number(stderr, theirs);
+    cli_json_number(stderr, theirs);
     fputs(unit, stderr);
     *first = false;
 }
@@ -59,12 +59,12 @@ static void differs3(bool *first, const double mine[3], const double theirs[3]) 
     fputs(*first ? "force_direction " : "; force_direction ", stderr);
     for (int k = 0; k < 3; k++) {
         if (k) fputc(' ', stderr);
-        offc_json_number(stderr, mine[k] + 0.0);
+        cli_json_number(stderr, mine[k] + 0.0);
     }
     fputs(", not ", stderr);
     for (int k = 0; k < 3; k++) {
         if (k) fputc(' ', stderr);
-        offc_json_number(stderr, theirs[k] + 0.0);
+        cli_json_number(stderr, theirs[k] + 0.0);
     }
     *first = false;
 }

@@ -13,7 +13,7 @@ static int not_found(const sim_lookup *lk, const char *text, const char *what, c
     fprintf(stderr, "offc: %s '%s': no %s '%s'", lk->option, text, what, name);
     if (guess) fprintf(stderr, "; did you mean '%s'?", guess);
     fputs("\nTry 'offc sim --help' for more information.\n", stderr);
-    return OFFC_EXIT_USAGE;
+    return CLI_EXIT_USAGE;
 }
 
 int sim_find_named(const npsoff_env *env, const sim_named_object *objects, size_t nobjects, const sim_lookup *lk,
@@ -30,7 +30,7 @@ int sim_find_named(const npsoff_env *env, const sim_named_object *objects, size_
             if (strcmp(objects[i].label, object) == 0) only = i;
             if (n < NAMES) names[n++] = objects[i].label;
         }
-        if (only == nobjects) return not_found(lk, text, "object", object, offc_suggest(object, names, n));
+        if (only == nobjects) return not_found(lk, text, "object", object, cli_suggest(object, names, n));
     }
     size_t found = nobjects;
     for (size_t i = 0; i < nobjects; i++) {
@@ -41,13 +41,13 @@ int sim_find_named(const npsoff_env *env, const sim_named_object *objects, size_
                     "offc: %s '%s': '%s' and '%s' both have a %s '%s'; name one as OBJECT/%s\n"
                     "Try 'offc sim --help' for more information.\n",
                     lk->option, text, objects[found].label, objects[i].label, lk->kind, name, lk->placeholder);
-            return OFFC_EXIT_USAGE;
+            return CLI_EXIT_USAGE;
         }
         found = i;
     }
     if (found != nobjects) {
         *owner = found;
-        return OFFC_EXIT_OK;
+        return CLI_EXIT_OK;
     }
     size_t n = 0;
     for (size_t i = 0; i < nobjects && n < NAMES; i++)
@@ -57,5 +57,5 @@ int sim_find_named(const npsoff_env *env, const sim_named_object *objects, size_
         snprintf(what, sizeof what, "%s on '%s' named", lk->kind, objects[only].label);
     else
         snprintf(what, sizeof what, "%s", lk->kind);
-    return not_found(lk, text, what, name, offc_suggest(name, names, n));
+    return not_found(lk, text, what, name, cli_suggest(name, names, n));
 }

@@ -27,8 +27,8 @@ typedef struct sim_lookup {
     size_t (*names)(const npsoff_env *env, npsoff_object_id obj, const char **names, size_t cap);
 } sim_lookup;
 
-/* Finds `spec` among the objects for the option value `text`: OFFC_EXIT_OK with the handle in
- * *out and the owner's index in *owner, or OFFC_EXIT_USAGE after saying what is wrong. */
+/* Finds `spec` among the objects for the option value `text`: CLI_EXIT_OK with the handle in
+ * *out and the owner's index in *owner, or CLI_EXIT_USAGE after saying what is wrong. */
 int sim_find_named(const npsoff_env *env, const sim_named_object *objects, size_t nobjects, const sim_lookup *lookup,
                    const char *text, const char *spec, void *out, size_t *owner);
 

@@ -24,7 +24,7 @@ static inline double sim_steps_in(double t, double dt) {
 }
 
 /* The time of step k is k dt, worked out in decimal from dt's shortest form (the digits
- * offc_json_number prints for it, "0.03"): 1000 steps of 0.03 s print as 29.99, which is what
+ * cli_json_number prints for it, "0.03"): 1000 steps of 0.03 s print as 29.99, which is what
  * the run means, not as the double 29.990000000000002 that multiplying in binary gives.  The
  * runtime steps the double nearest dt, so the two differ only beyond the digits a double
  * holds.  When k times dt's digits does not fit 64 bits, or dt has more than 19 decimals,

@@ -36,7 +36,7 @@ static size_t distance(const char *a, const char *b) {
     return prev[lb];
 }
 
-const char *offc_suggest(const char *word, const char *const *candidates, size_t n) {
+const char *cli_suggest(const char *word, const char *const *candidates, size_t n) {
     /* One slip per four letters: "lnt" finds "lint", but "x" does not become "info". */
     size_t allowed = 1 + strlen(word) / 4, best_distance = SIZE_MAX;
     const char *best = NULL;

@@ -6,6 +6,6 @@
 
 /* The candidate closest to `word` by edit distance (a swap of two neighbours counts as one
  * edit), or NULL when none is close enough to be a likely typo.  Ties go to the earlier one. */
-const char *offc_suggest(const char *word, const char *const *candidates, size_t n);
+const char *cli_suggest(const char *word, const char *const *candidates, size_t n);
 
 #endif

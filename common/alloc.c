@@ -23,26 +23,26 @@ void npsoff_set_allocator(const npsoff_allocator *allocator) {
     current = allocator ? *allocator : libc_allocator;
 }
 
-void *offc_malloc(size_t size) { return current.malloc_fn(size ? size : 1, current.user); }
+void *common_malloc(size_t size) { return current.malloc_fn(size ? size : 1, current.user); }
 
-void *offc_realloc(void *ptr, size_t size) {
+void *common_realloc(void *ptr, size_t size) {
     return current.realloc_fn(ptr, size ? size : 1, current.user);
 }
 
-void offc_free(void *ptr) {
+void common_free(void *ptr) {
     if (ptr) current.free_fn(ptr, current.user);
 }
 
-void *offc_calloc(size_t n, size_t size) {
+void *common_calloc(size_t n, size_t size) {
     if (size != 0 && n > SIZE_MAX / size) return NULL;
-    void *p = offc_malloc(n * size);
+    void *p = common_malloc(n * size);
     if (p) memset(p, 0, n * size);
     return p;
 }
 
 /* Page faults were a third of lint's time on a 130 MB file on a virtual machine: the kernel
  * clears and maps every fresh 4 kB page.  Huge pages cut that 512-fold where granted. */
-void offc_advise_huge(void *p, size_t size) {
+void common_advise_huge(void *p, size_t size) {
 #if defined(__linux__) && defined(MADV_HUGEPAGE)
     const uintptr_t huge = (uintptr_t)2 << 20;
     if (size < 2 * huge) return;
@@ -55,7 +55,7 @@ void offc_advise_huge(void *p, size_t size) {
 #endif
 }
 
-int offc_grow(void **buf, size_t *cap, size_t need, size_t size) {
+int common_grow(void **buf, size_t *cap, size_t need, size_t size) {
     if (need <= *cap) return 0;
     size_t ncap = *cap ? *cap : 16;
     while (ncap < need) {
@@ -63,9 +63,9 @@ int offc_grow(void **buf, size_t *cap, size_t need, size_t size) {
         ncap *= 2;
     }
     if (size != 0 && ncap > SIZE_MAX / size) return -1;
-    void *p = offc_realloc(*buf, ncap * size);
+    void *p = common_realloc(*buf, ncap * size);
     if (!p) return -1;
-    offc_advise_huge(p, ncap * size);
+    common_advise_huge(p, ncap * size);
     *buf = p;
     *cap = ncap;
     return 0;

@@ -4,15 +4,15 @@
 
 #include <stddef.h>
 
-void *offc_malloc(size_t size);
-void *offc_realloc(void *ptr, size_t size);
-void offc_free(void *ptr);
-/* offc_malloc(n * size) with the product checked; zero-filled. */
-void *offc_calloc(size_t n, size_t size);
+void *common_malloc(size_t size);
+void *common_realloc(void *ptr, size_t size);
+void common_free(void *ptr);
+/* common_malloc(n * size) with the product checked; zero-filled. */
+void *common_calloc(size_t n, size_t size);
 /* Large buffers that are filled front to back (an AST, a vertex pool) page-fault once per
  * 4 kB; on Linux this asks for transparent huge pages, one fault per 2 MB.  A hint only. */
-void offc_advise_huge(void *p, size_t size);
+void common_advise_huge(void *p, size_t size);
 /* Grow *buf (holding *cap elements of `size` bytes) so it can hold `need`; doubles. */
-int offc_grow(void **buf, size_t *cap, size_t need, size_t size);
+int common_grow(void **buf, size_t *cap, size_t need, size_t size);
 
 #endif

@@ -22,7 +22,7 @@ void arena_release(arena *a) {
     arena_chunk *c = a->head;
     while (c) {
         arena_chunk *next = c->next;
-        offc_free(c);
+        common_free(c);
         c = next;
     }
     arena_init(a);
@@ -39,9 +39,9 @@ void *arena_alloc(arena *a, size_t size) {
         size_t cap = a->total / 4 < ARENA_MIN_CHUNK ? ARENA_MIN_CHUNK : a->total / 4;
         if (cap > (size_t)1 << 26) cap = (size_t)1 << 26;
         if (cap < size) cap = size;
-        arena_chunk *c = offc_malloc(sizeof *c + cap);
+        arena_chunk *c = common_malloc(sizeof *c + cap);
         if (!c) return NULL;
-        offc_advise_huge(c, sizeof *c + cap);
+        common_advise_huge(c, sizeof *c + cap);
         c->next = a->head;
         c->cap = cap;
         a->head = c;

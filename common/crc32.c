@@ -39,7 +39,7 @@ static uint32_t crc_zlib(uint32_t crc, const unsigned char *p, size_t n) {
 }
 
 #if defined(__x86_64__) && (defined(__GNUC__) || defined(__clang__))
-#define OFFC_CRC_CLMUL 1
+#define COMMON_CRC_CLMUL 1
 #include <immintrin.h>
 
 /* x^(D+63) mod P and x^(D-1) mod P, P = 0x104C11DB7, in the halves' bit order (see above). */
@@ -148,9 +148,9 @@ static int have_clmul(void) { return __builtin_cpu_supports("pclmul") && __built
 static int have_vclmul(void) { return __builtin_cpu_supports("vpclmulqdq") && __builtin_cpu_supports("avx2"); }
 #endif
 
-uint32_t offc_crc32(uint32_t crc, const void *data, size_t n) {
+uint32_t common_crc32(uint32_t crc, const void *data, size_t n) {
     const unsigned char *p = data;
-#ifdef OFFC_CRC_CLMUL
+#ifdef COMMON_CRC_CLMUL
     /* Below a few hundred bytes the set-up is not worth it. */
     if (n >= 256 && have_vclmul() && have_clmul()) return crc_vclmul(crc, p, n);
     if (n >= 256 && have_clmul()) return crc_clmul(crc, p, n);

@@ -8,6 +8,6 @@
 
 /* Exactly zlib's crc32(crc, data, n): start with crc = 0, or continue a previous result.  Any
  * length (zlib's own length argument may be narrower than size_t). */
-uint32_t offc_crc32(uint32_t crc, const void *data, size_t n);
+uint32_t common_crc32(uint32_t crc, const void *data, size_t n);
 
 #endif

@@ -56,7 +56,7 @@ const char *npsoff_severity_name(npsoff_severity severity) {
 }
 
 npsoff_diags *npsoff_diags_new(uint32_t limit) {
-    npsoff_diags *s = offc_calloc(1, sizeof *s);
+    npsoff_diags *s = common_calloc(1, sizeof *s);
     if (!s) return NULL;
     s->limit = limit ? limit : 1000;
     s->ok = true;
@@ -65,12 +65,12 @@ npsoff_diags *npsoff_diags_new(uint32_t limit) {
 
 static void free_items(npsoff_diags *s) {
     for (size_t i = 0; i < s->count; i++) {
-        offc_free(s->items[i].message);
-        offc_free(s->items[i].hint);
+        common_free(s->items[i].message);
+        common_free(s->items[i].hint);
     }
-    for (size_t i = 0; i < s->nfiles; i++) offc_free(s->files[i]);
-    offc_free(s->files);
-    offc_free(s->items);
+    for (size_t i = 0; i < s->nfiles; i++) common_free(s->files[i]);
+    common_free(s->files);
+    common_free(s->items);
     s->items = NULL;
     s->files = NULL;
     s->count = s->cap = s->nfiles = s->files_cap = 0;
@@ -79,7 +79,7 @@ static void free_items(npsoff_diags *s) {
 void npsoff_diags_free(npsoff_diags *s) {
     if (!s) return;
     free_items(s);
-    offc_free(s);
+    common_free(s);
 }
 
 void npsoff_diags_clear(npsoff_diags *s) {
@@ -110,7 +110,7 @@ static char *vformat(const char *fmt, va_list ap) {
     int n = vsnprintf(NULL, 0, fmt, ap2);
     va_end(ap2);
     if (n < 0) return NULL;
-    char *p = offc_malloc((size_t)n + 1);
+    char *p = common_malloc((size_t)n + 1);
     if (p) vsnprintf(p, (size_t)n + 1, fmt, ap);
     return p;
 }
@@ -121,10 +121,10 @@ static const char *file_copy(npsoff_diags *s, const char *file) {
     if (!file) file = "";
     for (size_t i = s->nfiles; i-- > 0;)
         if (strcmp(s->files[i], file) == 0) return s->files[i];
-    if (offc_grow((void **)&s->files, &s->files_cap, s->nfiles + 1, sizeof *s->files) != 0)
+    if (common_grow((void **)&s->files, &s->files_cap, s->nfiles + 1, sizeof *s->files) != 0)
         return NULL;
     size_t n = strlen(file);
-    char *p = offc_malloc(n + 1);
+    char *p = common_malloc(n + 1);
     if (!p) return NULL;
     memcpy(p, file, n + 1);
     s->files[s->nfiles++] = p;
@@ -133,7 +133,7 @@ static const char *file_copy(npsoff_diags *s, const char *file) {
 
 static bool push(npsoff_diags *s, npsoff_severity sev, npsoff_rule rule, const char *file,
                  npsoff_span span, const char *fmt, va_list ap) {
-    if (offc_grow((void **)&s->items, &s->cap, s->count + 1, sizeof *s->items) != 0) {
+    if (common_grow((void **)&s->items, &s->cap, s->count + 1, sizeof *s->items) != 0) {
         s->ok = false;
         return false;
     }
@@ -145,7 +145,7 @@ static bool push(npsoff_diags *s, npsoff_severity sev, npsoff_rule rule, const c
     d->file = file_copy(s, file);
     d->message = vformat(fmt, ap);
     if (!d->file || !d->message) {
-        offc_free(d->message);
+        common_free(d->message);
         s->ok = false;
         return false;
     }
@@ -181,7 +181,7 @@ void npsoff_diags_hint(npsoff_diags *s, const char *fmt, ...) {
         s->ok = false;
         return;
     }
-    offc_free(d->hint);
+    common_free(d->hint);
     d->hint = h;
 }
 
@@ -208,11 +208,11 @@ static int group_cmp(const void *a, const void *b) {
 
 void npsoff_diags_sort(npsoff_diags *s) {
     if (s->count < 2) return;
-    group *g = offc_malloc(s->count * sizeof *g);
-    npsoff_diag *out = offc_malloc(s->count * sizeof *out);
+    group *g = common_malloc(s->count * sizeof *g);
+    npsoff_diag *out = common_malloc(s->count * sizeof *out);
     if (!g || !out) {
-        offc_free(g);
-        offc_free(out);
+        common_free(g);
+        common_free(out);
         return;   /* unsorted output is still correct output */
     }
     size_t ng = 0;
@@ -233,8 +233,8 @@ void npsoff_diags_sort(npsoff_diags *s) {
     for (size_t i = 0; i < ng; i++)
         for (size_t j = 0; j < g[i].len; j++) out[k++] = s->items[g[i].start + j];
     memcpy(s->items, out, s->count * sizeof *out);
-    offc_free(out);
-    offc_free(g);
+    common_free(out);
+    common_free(g);
 }
 
 void common_vreport(npsoff_diags *sink, npsoff_severity severity, npsoff_rule rule, const char *file,

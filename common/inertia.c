@@ -9,7 +9,7 @@
  * handful of sweeps; an off-diagonal under 1e-17 of the diagonal counts as zero.  (The
  * runtime's principal frame is built from this: its arithmetic decides the bits of every
  * trajectory of a body with products of inertia.) */
-bool offc_sym3_eigen(const double s[6], double values[3], double v[3][3]) {
+bool common_sym3_eigen(const double s[6], double values[3], double v[3][3]) {
     for (int k = 0; k < 6; k++)
         if (!isfinite(s[k])) return false;
     double a[3][3] = {{s[0], s[1], s[2]}, {s[1], s[3], s[4]}, {s[2], s[4], s[5]}};
@@ -57,27 +57,27 @@ bool offc_sym3_eigen(const double s[6], double values[3], double v[3][3]) {
     return settled;
 }
 
-offc_inertia_verdict offc_inertia_check(const double in[3][3], double tol, double *moments) {
+common_inertia_verdict common_inertia_check(const double in[3][3], double tol, double *moments) {
     double m[3] = {NAN, NAN, NAN};
-    offc_inertia_verdict verdict = OFFC_INERTIA_OK;
+    common_inertia_verdict verdict = COMMON_INERTIA_OK;
     double scale = 0;
-    for (int i = 0; i < 3 && verdict == OFFC_INERTIA_OK; i++)
+    for (int i = 0; i < 3 && verdict == COMMON_INERTIA_OK; i++)
         for (int j = 0; j < 3; j++) {
             if (!isfinite(in[i][j])) {
-                verdict = OFFC_INERTIA_NOT_FINITE;
+                verdict = COMMON_INERTIA_NOT_FINITE;
                 break;
             }
             if (fabs(in[i][j]) > scale) scale = fabs(in[i][j]);
         }
-    for (int i = 0; i < 3 && verdict == OFFC_INERTIA_OK; i++)
+    for (int i = 0; i < 3 && verdict == COMMON_INERTIA_OK; i++)
         for (int j = i + 1; j < 3; j++)
-            if (fabs(in[i][j] - in[j][i]) > tol * scale) verdict = OFFC_INERTIA_NOT_SYMMETRIC;
-    if (verdict == OFFC_INERTIA_OK) {
+            if (fabs(in[i][j] - in[j][i]) > tol * scale) verdict = COMMON_INERTIA_NOT_SYMMETRIC;
+    if (verdict == COMMON_INERTIA_OK) {
         const double s[6] = {in[0][0], 0.5 * (in[0][1] + in[1][0]), 0.5 * (in[0][2] + in[2][0]),
                              in[1][1], 0.5 * (in[1][2] + in[2][1]), in[2][2]};
         double v[3][3], e[3];
-        if (!offc_sym3_eigen(s, e, v)) {
-            verdict = OFFC_INERTIA_DEGENERATE; /* finite, yet the sweeps did not settle */
+        if (!common_sym3_eigen(s, e, v)) {
+            verdict = COMMON_INERTIA_DEGENERATE; /* finite, yet the sweeps did not settle */
         } else {
             /* ascending */
             for (int i = 0; i < 3; i++)
@@ -91,11 +91,11 @@ offc_inertia_verdict offc_inertia_check(const double in[3][3], double tol, doubl
                 m[k] = e[k];
             double slack = tol * (fabs(e[0]) + fabs(e[1]) + fabs(e[2]));
             if (e[0] < -slack)
-                verdict = OFFC_INERTIA_NOT_POSITIVE;
+                verdict = COMMON_INERTIA_NOT_POSITIVE;
             else if (e[2] > e[0] + e[1] + slack)
-                verdict = OFFC_INERTIA_TRIANGLE;
+                verdict = COMMON_INERTIA_TRIANGLE;
             else if (!(e[0] > slack) || !isfinite(1 / e[0]))
-                verdict = OFFC_INERTIA_DEGENERATE;
+                verdict = COMMON_INERTIA_DEGENERATE;
         }
     }
     if (moments)
@@ -104,27 +104,27 @@ offc_inertia_verdict offc_inertia_check(const double in[3][3], double tol, doubl
     return verdict;
 }
 
-void offc_inertia_describe(offc_inertia_verdict verdict, const double in[3][3], const double moments[3],
+void common_inertia_describe(common_inertia_verdict verdict, const double in[3][3], const double moments[3],
                            char *buf, size_t size) {
     if (!buf || size == 0) return;
     char t[192];
     snprintf(t, sizeof t, "inertia (%g, %g, %g; %g, %g, %g) kg m^2", in[0][0], in[1][1], in[2][2], in[0][1],
              in[0][2], in[1][2]);
     switch (verdict) {
-    case OFFC_INERTIA_OK: snprintf(buf, size, "%s is possible", t); break;
-    case OFFC_INERTIA_NOT_FINITE: snprintf(buf, size, "%s has an entry that is not finite", t); break;
-    case OFFC_INERTIA_NOT_SYMMETRIC:
+    case COMMON_INERTIA_OK: snprintf(buf, size, "%s is possible", t); break;
+    case COMMON_INERTIA_NOT_FINITE: snprintf(buf, size, "%s has an entry that is not finite", t); break;
+    case COMMON_INERTIA_NOT_SYMMETRIC:
         snprintf(buf, size, "%s is not symmetric: (%g, %g, %g) below the diagonal", t, in[1][0], in[2][0],
                  in[2][1]);
         break;
-    case OFFC_INERTIA_NOT_POSITIVE:
+    case COMMON_INERTIA_NOT_POSITIVE:
         if (isnan(moments[0]))
             snprintf(buf, size, "%s is not positive definite", t);
         else
             snprintf(buf, size, "%s is not positive definite: principal moments (%g, %g, %g)", t, moments[0],
                      moments[1], moments[2]);
         break;
-    case OFFC_INERTIA_DEGENERATE:
+    case COMMON_INERTIA_DEGENERATE:
         if (isnan(moments[0]))
             snprintf(buf, size,
                      "%s is not positive definite: it has no principal axes (the rotations did not settle)",
@@ -139,7 +139,7 @@ void offc_inertia_describe(offc_inertia_verdict verdict, const double in[3][3], 
                      "rounding, as of a body along a line, which no torque can turn about that axis",
                      t, moments[0], moments[1], moments[2]);
         break;
-    case OFFC_INERTIA_TRIANGLE:
+    case COMMON_INERTIA_TRIANGLE:
         snprintf(
             buf, size,
             "%s breaks the triangle inequality: principal moment %g exceeds the sum of the other two, %g "

@@ -30,7 +30,7 @@ static void normalise(double sx, double sy, double sz, double out[3]) {
     }
 }
 
-void offc_newell_normal(const double (*verts)[3], const uint32_t *corners, uint32_t count, double out[3]) {
+void common_newell_normal(const double (*verts)[3], const uint32_t *corners, uint32_t count, double out[3]) {
     double sx = 0.0, sy = 0.0, sz = 0.0;
     for (uint32_t i = 0; i < count; i++) {
         const double *p = verts[corners[i]];
@@ -42,7 +42,7 @@ void offc_newell_normal(const double (*verts)[3], const uint32_t *corners, uint3
     normalise(sx, sy, sz, out);
 }
 
-void offc_newell_normal_f32(const float (*verts)[3], const uint32_t *corners, uint32_t count, double out[3]) {
+void common_newell_normal_f32(const float (*verts)[3], const uint32_t *corners, uint32_t count, double out[3]) {
     double sx = 0.0, sy = 0.0, sz = 0.0;
     for (uint32_t i = 0; i < count; i++) {
         const float *pf = verts[corners[i]];
@@ -75,7 +75,7 @@ static double third(double a, double b) {
     return t > 0 ? sqrt(t) : 0.0;
 }
 
-void offc_normal_unpack(const double ab[2], uint8_t code, double out[3]) {
+void common_normal_unpack(const double ab[2], uint8_t code, double out[3]) {
     unsigned k = code & 3u;
     if (k > 2) k = 2; /* never in a validated file: the loader rejects k = 3 */
     int d = (int)(code >> 3);
@@ -89,7 +89,7 @@ void offc_normal_unpack(const double ab[2], uint8_t code, double out[3]) {
     out[(k + 2) % 3] = ab[1];
 }
 
-bool offc_normal_pack(const double n[3], double ab[2], uint8_t *code) {
+bool common_normal_pack(const double n[3], double ab[2], uint8_t *code) {
     if (!isfinite(n[0]) || !isfinite(n[1]) || !isfinite(n[2])) return false;
     unsigned k = 0;
     for (unsigned j = 1; j < 3; j++)
@@ -102,13 +102,13 @@ bool offc_normal_pack(const double n[3], double ab[2], uint8_t *code) {
     *code = (uint8_t)(k | (signbit(n[k]) ? 4u : 0u) | ((unsigned)(d & 31) << 3));
     /* The construction is exact; checking costs one square root and keeps it honest. */
     double back[3];
-    offc_normal_unpack(ab, *code, back);
+    common_normal_unpack(ab, *code, back);
     return memcmp(back, n, sizeof back) == 0;
 }
 
 /* ---- octahedral ---- */
 
-void offc_oct_decode(int qu, int qv, double out[3]) {
+void common_oct_decode(int qu, int qv, double out[3]) {
     if (qu == -32768 && qv == -32768) {
         out[0] = out[1] = out[2] = 0.0;
         return;

@@ -265,7 +265,7 @@ static int index_pos_cmp(const void *a, const void *b) {
  * of a run of equal indices is a repeat, and the earliest of those is the answer.  Returns k,
  * and sets c->nomem, when the copy cannot be allocated. */
 static uint32_t face_repeat_big(check_ctx *c, const ast_arg *idx, uint32_t k) {
-    index_pos *v = offc_calloc(k, sizeof *v);
+    index_pos *v = common_calloc(k, sizeof *v);
     if (!v) {
         c->nomem = true;
         return k;
@@ -276,7 +276,7 @@ static uint32_t face_repeat_big(check_ctx *c, const ast_arg *idx, uint32_t k) {
     uint32_t best = k;
     for (uint32_t i = 1; i < k; i++)
         if (v[i].value == v[i - 1].value && v[i].pos < best) best = v[i].pos;
-    offc_free(v);
+    common_free(v);
     return best;
 }
 

@@ -37,7 +37,7 @@ static def_entry *table_find(def_table *t, lang_refkind kind, const char *name) 
 
 static bool table_grow(def_table *t) {
     size_t ncap = t->cap ? t->cap * 2 : 64;
-    def_entry *ns = offc_calloc(ncap, sizeof *ns);
+    def_entry *ns = common_calloc(ncap, sizeof *ns);
     if (!ns) return false;
     for (size_t j = 0; j < t->cap; j++) {
         if (!t->slots[j].name) continue;
@@ -45,7 +45,7 @@ static bool table_grow(def_table *t) {
         while (ns[i].name) i = (i + 1) & (ncap - 1);
         ns[i] = t->slots[j];
     }
-    offc_free(t->slots);
+    common_free(t->slots);
     t->slots = ns;
     t->cap = ncap;
     return true;
@@ -202,5 +202,5 @@ void check_names(check_ctx *c) {
                      "no 'defunits' block: SI units (meters, newtons, kilograms, degrees, seconds) are assumed");
     }
     if (t.nomem) c->nomem = true;
-    offc_free(t.slots);
+    common_free(t.slots);
 }

@@ -81,7 +81,7 @@ static void on_block(void *user, ast_file *file, ast_node *block) {
     if (block->kw != KW_DEFPMESH && block->kw != KW_DEFCYLINDER && block->kw != KW_DEFCONE &&
         block->kw != KW_DEFSPHERE && block->kw != KW_DEFBOX)
         return;
-    if (offc_grow((void **)&cc->block_states, &cc->block_states_cap, cc->nblock_states + 1,
+    if (common_grow((void **)&cc->block_states, &cc->block_states_cap, cc->nblock_states + 1,
                   sizeof *cc->block_states) != 0) {
         cc->nomem = true;
         return;
@@ -109,7 +109,7 @@ static void compile_init(compile_ctx *cc, ast_file *ast, npsoff_diags *sink, con
 
 static void compile_release(compile_ctx *cc) {
     irb_release(&cc->geometry);
-    offc_free(cc->block_states);
+    common_free(cc->block_states);
 }
 
 static void release_compiled(npsoff_ir *ir);
@@ -141,10 +141,10 @@ static npsoff_status finish(compile_ctx *cc, npsoff_status st, npsoff_lint_stats
                           "an object needs geometry, physics or definitions; is this the file you meant?");
     }
     if (st == NPSOFF_OK && clean) {
-        ir = offc_calloc(1, sizeof *ir);
-        ir_internal *in = ir ? offc_calloc(1, sizeof *in) : NULL;
+        ir = common_calloc(1, sizeof *ir);
+        ir_internal *in = ir ? common_calloc(1, sizeof *in) : NULL;
         if (!in) {
-            offc_free(ir);
+            common_free(ir);
             ir = NULL;
             st = NPSOFF_ERR_NOMEM;
         } else {
@@ -275,7 +275,7 @@ static void release_compiled(npsoff_ir *ir) {
     if (in) {
         arena_release(&in->mem);
         irb_release(&in->geometry);
-        offc_free(in);
+        common_free(in);
     }
-    offc_free(ir);
+    common_free(ir);
 }

@@ -74,10 +74,10 @@ static bool polygon_set(defaults_ctx *d, size_t first, size_t n, const char *sol
     char what[160];
     snprintf(what, sizeof what, "%s %s", solid_name, plural ? "do not" : "does not");
     npsoff_ir *ir = d->ir;
-    uint32_t *starts = offc_malloc(n * sizeof *starts), *counts = offc_malloc(n * sizeof *counts);
+    uint32_t *starts = common_malloc(n * sizeof *starts), *counts = common_malloc(n * sizeof *counts);
     if (!starts || !counts) {
-        offc_free(starts);
-        offc_free(counts);
+        common_free(starts);
+        common_free(counts);
         return false;
     }
     for (size_t i = 0; i < n; i++) {
@@ -87,8 +87,8 @@ static bool polygon_set(defaults_ctx *d, size_t first, size_t n, const char *sol
     mp_mesh mesh = {(const double (*)[3])ir->vertices, ir->nvertices, ir->corners, starts, counts, n};
     mp_solid s;
     bool ok = mp_analyse(&mesh, &s);
-    offc_free(starts);
-    offc_free(counts);
+    common_free(starts);
+    common_free(counts);
     if (!ok) return false;
     *area = s.area;
     if (s.closure == MP_CLOSED && s.volume != 0) {
@@ -179,23 +179,23 @@ static void primitive_props(const npsoff_primitive *p, mp_props *out) {
 static const char *inertia_problem(const double *I, bool degenerate_ok) {
     double t[3][3], m[3];
     memcpy(t, I, sizeof t); /* (a copy: GCC's -Wstringop-overflow misreads the member) */
-    offc_inertia_verdict v = offc_inertia_check((const double(*)[3])t, OFFC_INERTIA_TOLERANCE, m);
-    if (v == OFFC_INERTIA_OK || (degenerate_ok && v == OFFC_INERTIA_DEGENERATE)) return NULL;
+    common_inertia_verdict v = common_inertia_check((const double(*)[3])t, COMMON_INERTIA_TOLERANCE, m);
+    if (v == COMMON_INERTIA_OK || (degenerate_ok && v == COMMON_INERTIA_DEGENERATE)) return NULL;
     const double a = t[0][0], b = t[1][1], c = t[2][2], scale = fabs(a) + fabs(b) + fabs(c);
-    const double slack = OFFC_INERTIA_TOLERANCE * scale;
+    const double slack = COMMON_INERTIA_TOLERANCE * scale;
     switch (v) {
-    case OFFC_INERTIA_NOT_FINITE: return "it is not finite";
-    case OFFC_INERTIA_NOT_SYMMETRIC: return "it is not symmetric";
-    case OFFC_INERTIA_TRIANGLE:
+    case COMMON_INERTIA_NOT_FINITE: return "it is not finite";
+    case COMMON_INERTIA_NOT_SYMMETRIC: return "it is not symmetric";
+    case COMMON_INERTIA_TRIANGLE:
         if (a > b + c + slack || b > a + c + slack || c > a + b + slack)
             return "a moment is larger than the sum of the other two";
         return "a principal moment is larger than the sum of the other two";
-    case OFFC_INERTIA_NOT_POSITIVE:
-    case OFFC_INERTIA_DEGENERATE:
+    case COMMON_INERTIA_NOT_POSITIVE:
+    case COMMON_INERTIA_DEGENERATE:
         if (!(a > 0 && b > 0 && c > 0)) return "a moment is not positive";
         if (m[0] > 0 && !isfinite(1 / m[0])) return "the smallest principal moment is too small for a double";
         return "the tensor is not positive definite";
-    case OFFC_INERTIA_OK: break;
+    case COMMON_INERTIA_OK: break;
     }
     return NULL;
 }

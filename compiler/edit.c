@@ -47,7 +47,7 @@ static bool build_lines(npsoff_source *s) {
     size_t n = 1;
     for (size_t i = 0; i < s->len; i++)
         n += s->text[i] == '\n';
-    s->line_start = offc_calloc(n + 2, sizeof *s->line_start);
+    s->line_start = common_calloc(n + 2, sizeof *s->line_start);
     if (!s->line_start) return false;
     s->nlines = n;
     size_t k = 1;
@@ -78,9 +78,9 @@ static bool build_outline(npsoff_source *s) {
                 nf++;
         }
     }
-    s->blocks = offc_calloc(nb ? nb : 1, sizeof *s->blocks);
-    s->block_nodes = offc_calloc(nb ? nb : 1, sizeof *s->block_nodes);
-    s->fields = offc_calloc(nf ? nf : 1, sizeof *s->fields);
+    s->blocks = common_calloc(nb ? nb : 1, sizeof *s->blocks);
+    s->block_nodes = common_calloc(nb ? nb : 1, sizeof *s->block_nodes);
+    s->fields = common_calloc(nf ? nf : 1, sizeof *s->fields);
     if (!s->blocks || !s->fields || !s->block_nodes) return false;
     size_t fi = 0;
     for (const ast_node *n = s->ast.items; n; n = n->next) {
@@ -88,7 +88,7 @@ static bool build_outline(npsoff_source *s) {
             bool state = n->kw == KW_SETMATERIAL || n->kw == KW_SETTEXTURE || n->kw == KW_SETLIGHT ||
                          n->kw == KW_SETLMODEL || n->kw == KW_SETTHRESHOLD;
             if (!state) continue;
-            if (offc_grow((void **)&s->states, &s->states_cap, s->nstates + 1, sizeof *s->states) != 0)
+            if (common_grow((void **)&s->states, &s->states_cap, s->nstates + 1, sizeof *s->states) != 0)
                 return false;
             npsoff_source_state *st = &s->states[s->nstates++];
             st->keyword = kw_name(n->kw);
@@ -135,11 +135,11 @@ static long double extended_factor(double f) {
 
 /* A source with its text copied, ready for a parse into s->ast. */
 static npsoff_source *source_new(const char *path, const char *text, size_t len) {
-    npsoff_source *s = offc_calloc(1, sizeof *s);
+    npsoff_source *s = common_calloc(1, sizeof *s);
     if (!s) return NULL;
-    s->text = offc_malloc(len + 1);
+    s->text = common_malloc(len + 1);
     if (!s->text) {
-        offc_free(s);
+        common_free(s);
         return NULL;
     }
     if (len) memcpy(s->text, text, len);
@@ -251,13 +251,13 @@ npsoff_status npsoff_source_compile(const char *path, const char *text, size_t l
 void npsoff_source_free(npsoff_source *s) {
     if (!s) return;
     ast_file_release(&s->ast);
-    offc_free(s->text);
-    offc_free(s->line_start);
-    offc_free(s->blocks);
-    offc_free(s->block_nodes);
-    offc_free(s->fields);
-    offc_free(s->states);
-    offc_free(s);
+    common_free(s->text);
+    common_free(s->line_start);
+    common_free(s->blocks);
+    common_free(s->block_nodes);
+    common_free(s->fields);
+    common_free(s->states);
+    common_free(s);
 }
 
 const char *npsoff_source_text(const npsoff_source *s, size_t *len) {
@@ -349,7 +349,7 @@ typedef struct sbuf {
 
 static void sb_put(sbuf *b, const char *s, size_t n) {
     if (b->nomem) return;
-    if (offc_grow((void **)&b->p, &b->cap, b->n + n + 1, 1) != 0) {
+    if (common_grow((void **)&b->p, &b->cap, b->n + n + 1, 1) != 0) {
         b->nomem = true;
         return;
     }
@@ -362,12 +362,12 @@ static void sb_str(sbuf *b, const char *s) { sb_put(b, s, strlen(s)); }
 /* Takes ownership of rep (an sbuf's bytes). */
 static void add_repl(editor *e, size_t off, size_t len, sbuf *rep) {
     if (rep->nomem) {
-        offc_free(rep->p);
+        common_free(rep->p);
         say(e, NPSOFF_ERR_NOMEM, "out of memory");
         return;
     }
-    if (offc_grow((void **)&e->r, &e->cap, e->nr + 1, sizeof *e->r) != 0) {
-        offc_free(rep->p);
+    if (common_grow((void **)&e->r, &e->cap, e->nr + 1, sizeof *e->r) != 0) {
+        common_free(rep->p);
         say(e, NPSOFF_ERR_NOMEM, "out of memory");
         return;
     }
@@ -595,7 +595,7 @@ static void insert_after(editor *e, const ast_node *block, const ast_node *after
     const npsoff_source *s = e->s;
     size_t end = node_end(s, after);
     if (end == SIZE_MAX) {
-        offc_free(line->p);
+        common_free(line->p);
         say(e, NPSOFF_ERR_LIMIT, "a position in the file does not map back to its bytes");
         return;
     }
@@ -613,7 +613,7 @@ static void insert_after(editor *e, const ast_node *block, const ast_node *after
             sbuf u = {0};
             sb_str(&u, s->eol);
             sb_put(&u, t.p, t.n);
-            offc_free(t.p);
+            common_free(t.p);
             t = u;
         }
         sb_put(&t, line->p, line->n);
@@ -624,7 +624,7 @@ static void insert_after(editor *e, const ast_node *block, const ast_node *after
         sb_put(&t, line->p, line->n);
         add_repl(e, end, 0, &t);
     }
-    offc_free(line->p);
+    common_free(line->p);
     *line = (sbuf){0};
 }
 
@@ -633,7 +633,7 @@ static void insert_before(editor *e, const ast_node *before, sbuf *line) {
     const npsoff_source *s = e->s;
     size_t off = node_kw_off(s, before);
     if (off == SIZE_MAX) {
-        offc_free(line->p);
+        common_free(line->p);
         say(e, NPSOFF_ERR_LIMIT, "a position in the file does not map back to its bytes");
         return;
     }
@@ -648,7 +648,7 @@ static void insert_before(editor *e, const ast_node *before, sbuf *line) {
         sb_str(&t, " ");
         add_repl(e, off, 0, &t);
     }
-    offc_free(line->p);
+    common_free(line->p);
     *line = (sbuf){0};
 }
 
@@ -802,7 +802,7 @@ static void add_block(editor *e, lang_kw kw, const char *name, const npsoff_edit
     sb_str(&body, "defend");
     sb_str(&body, s->eol);
     if (e->st != NPSOFF_OK) {
-        offc_free(body.p);
+        common_free(body.p);
         return;
     }
     /* The anchor: the last block of this kind or the nearest kind before it. */
@@ -816,7 +816,7 @@ static void add_block(editor *e, lang_kw kw, const char *name, const npsoff_edit
         size_t end = defend_end(s, anchor);
         size_t next = end == SIZE_MAX ? SIZE_MAX : rest_of_line(s, end);
         if (end == SIZE_MAX) {
-            offc_free(body.p);
+            common_free(body.p);
             say(e, NPSOFF_ERR_LIMIT, "a position in the file does not map back to its bytes");
             return;
         }
@@ -840,7 +840,7 @@ static void add_block(editor *e, lang_kw kw, const char *name, const npsoff_edit
         if (at < s->len && s->text[at] != '\n' && s->text[at] != '\r') sb_str(&t, s->eol);
         add_repl(e, at, 0, &t);
     }
-    offc_free(body.p);
+    common_free(body.p);
 }
 
 /* Whether the line before the one starting at line_start holds only blanks; *prev_start is where it starts.
@@ -954,7 +954,7 @@ static void do_edit(editor *e, const npsoff_edit *ed) {
     }
     sbuf line = {0};
     if (!field_text(e, f, ed->args, ed->nargs, &line)) {
-        offc_free(line.p);
+        common_free(line.p);
         return;
     }
     add_field(e, b, f, &line);
@@ -998,7 +998,7 @@ npsoff_status npsoff_source_edit(const npsoff_source *s, const npsoff_edit *edit
     }
     char *buf = NULL;
     if (e.st == NPSOFF_OK) {
-        buf = offc_malloc(size + 1);
+        buf = common_malloc(size + 1);
         if (!buf) say(&e, NPSOFF_ERR_NOMEM, "out of memory");
     }
     if (e.st == NPSOFF_OK) {
@@ -1018,9 +1018,9 @@ npsoff_status npsoff_source_edit(const npsoff_source *s, const npsoff_edit *edit
         *out_len = o;
     }
     for (size_t i = 0; i < e.nr; i++)
-        offc_free(e.r[i].rep);
-    offc_free(e.r);
+        common_free(e.r[i].rep);
+    common_free(e.r);
     return e.st;
 }
 
-void npsoff_edit_free(char *text) { offc_free(text); }
+void npsoff_edit_free(char *text) { common_free(text); }

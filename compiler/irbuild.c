@@ -15,12 +15,12 @@ void irb_init(irb *b) {
 }
 
 void irb_release(irb *b) {
-    offc_free(b->verts);
-    offc_free(b->slots);
-    offc_free(b->corners);
-    offc_free(b->polys);
-    offc_free(b->lines);
-    offc_free(b->states);
+    common_free(b->verts);
+    common_free(b->slots);
+    common_free(b->corners);
+    common_free(b->polys);
+    common_free(b->lines);
+    common_free(b->states);
     memset(b, 0, sizeof *b);
 }
 
@@ -41,14 +41,14 @@ static bool same_point(const double a[3], const double b[3]) {
 }
 
 static bool rehash(irb *b, size_t cap) {
-    uint32_t *slots = offc_calloc(cap, sizeof *slots);
+    uint32_t *slots = common_calloc(cap, sizeof *slots);
     if (!slots) return false;
     for (size_t i = 0; i < b->nverts; i++) {
         size_t s = (size_t)vertex_hash(b->verts[i]) & (cap - 1);
         while (slots[s]) s = (s + 1) & (cap - 1);
         slots[s] = (uint32_t)(i + 1);
     }
-    offc_free(b->slots);
+    common_free(b->slots);
     b->slots = slots;
     b->slots_cap = cap;
     return true;
@@ -81,7 +81,7 @@ static uint32_t hashed_index(irb *b, const double v[3]) {
         s = (s + 1) & (b->slots_cap - 1);
     }
     if (b->nverts >= UINT32_MAX - 2) return UINT32_MAX;
-    if (offc_grow((void **)&b->verts, &b->verts_cap, b->nverts + 1, sizeof *b->verts) != 0) return UINT32_MAX;
+    if (common_grow((void **)&b->verts, &b->verts_cap, b->nverts + 1, sizeof *b->verts) != 0) return UINT32_MAX;
     memcpy(b->verts[b->nverts], v, sizeof b->verts[0]);
     b->slots[s] = (uint32_t)(b->nverts + 1);
     return (uint32_t)b->nverts++;
@@ -104,7 +104,7 @@ void irb_set_thresholds(irb *b, double brk, double bend) {
 /* The index of the current state, recording it once per change. */
 static uint32_t state_index(irb *b) {
     if (b->state_changed) {
-        if (offc_grow((void **)&b->states, &b->states_cap, b->nstates + 1, sizeof *b->states) != 0) {
+        if (common_grow((void **)&b->states, &b->states_cap, b->nstates + 1, sizeof *b->states) != 0) {
             b->nomem = true;
             return 0;
         }
@@ -121,7 +121,7 @@ void irb_begin(irb *b) { b->poly_start = b->ncorners; }
 void irb_corner(irb *b, const double v[3]) {
     uint32_t i = vertex_index(b, v);
     if (i == UINT32_MAX ||
-        offc_grow((void **)&b->corners, &b->corners_cap, b->ncorners + 1, sizeof *b->corners) != 0) {
+        common_grow((void **)&b->corners, &b->corners_cap, b->ncorners + 1, sizeof *b->corners) != 0) {
         b->nomem = true;
         return;
     }
@@ -134,7 +134,7 @@ void irb_end_polygon(irb *b, const double normal[3], npsoff_poly_source source, 
         b->nomem = true;
         return;
     }
-    if (offc_grow((void **)&b->polys, &b->polys_cap, b->npolys + 1, sizeof *b->polys) != 0) {
+    if (common_grow((void **)&b->polys, &b->polys_cap, b->npolys + 1, sizeof *b->polys) != 0) {
         b->nomem = true;
         return;
     }
@@ -163,7 +163,7 @@ void irb_end_polygon(irb *b, const double normal[3], npsoff_poly_source source, 
     } else {
         /* The normal the binary format defines (common/normal.c), so a .offb file never stores
          * it: computed normals are left out and computed again by the loader, bit for bit. */
-        offc_newell_normal((const double(*)[3])b->verts, b->corners + p->first, p->count, p->normal);
+        common_newell_normal((const double(*)[3])b->verts, b->corners + p->first, p->count, p->normal);
     }
     p->source = source;
     p->group = group;
@@ -173,7 +173,7 @@ void irb_end_polygon(irb *b, const double normal[3], npsoff_poly_source source, 
 
 void irb_end_line(irb *b, uint32_t line) {
     if (b->nomem) return;
-    if (offc_grow((void **)&b->lines, &b->lines_cap, b->nlines + 1, sizeof *b->lines) != 0) {
+    if (common_grow((void **)&b->lines, &b->lines_cap, b->nlines + 1, sizeof *b->lines) != 0) {
         b->nomem = true;
         return;
     }

@@ -236,19 +236,19 @@ static uint64_t mix64(uint64_t x) {
 }
 
 static bool edge_map_alloc(edge_map *m, size_t cap) {
-    m->keys = offc_calloc(cap, sizeof *m->keys);
-    m->uses = offc_calloc(cap, sizeof *m->uses);
+    m->keys = common_calloc(cap, sizeof *m->keys);
+    m->uses = common_calloc(cap, sizeof *m->uses);
     m->cap = cap;
     m->used = 0;
     if (m->keys && m->uses) return true;
-    offc_free(m->keys);
-    offc_free(m->uses);
+    common_free(m->keys);
+    common_free(m->uses);
     return false;
 }
 
 static void edge_map_release(edge_map *m) {
-    offc_free(m->keys);
-    offc_free(m->uses);
+    common_free(m->keys);
+    common_free(m->uses);
 }
 
 /* The slot of key, or the empty slot where it belongs.  The table is never more than 3/4
@@ -457,7 +457,7 @@ static void add_polygon(const mp_mesh *mesh, size_t i, const double ref[3], mome
 bool mp_analyse(const mp_mesh *mesh, mp_solid *out) {
     memset(out, 0, sizeof *out);
     out->closure = MP_CLOSED;
-    bool *valid = offc_calloc(mesh->npolys, sizeof *valid);
+    bool *valid = common_calloc(mesh->npolys, sizeof *valid);
     if (!valid) return false;
 
     /* The reference point is the mean of the corners: inside the object's extent, so an
@@ -478,7 +478,7 @@ bool mp_analyse(const mp_mesh *mesh, mp_solid *out) {
             ref[k] = sum[k] / (double)nedges;
 
     if (!closure(mesh, valid, nedges, out)) {
-        offc_free(valid);
+        common_free(valid);
         return false;
     }
 
@@ -488,7 +488,7 @@ bool mp_analyse(const mp_mesh *mesh, mp_solid *out) {
     double solid_err = 0;
     for (size_t i = 0; i < mesh->npolys; i++)
         if (valid[i]) add_polygon(mesh, i, ref, &solid, &solid_err, &shell);
-    offc_free(valid);
+    common_free(valid);
 
     out->area = shell.m;
     moments_finish(&shell, ref, &out->shell);
@@ -694,12 +694,12 @@ static uint64_t rng_next(uint64_t *state) {
  * there are too many points for 32-bit links (beyond 4e9 points, 96 GB of input). */
 static bool bounding_mtf(const double (*pts)[3], size_t n, ball *b) {
     if ((uint64_t)n >= NIL || n > SIZE_MAX / sizeof(double[3])) return false;
-    double(*p)[3] = offc_malloc(n * sizeof(double[3]));
-    uint32_t *next = offc_malloc(n * sizeof *next), *prev = offc_malloc(n * sizeof *prev);
+    double(*p)[3] = common_malloc(n * sizeof(double[3]));
+    uint32_t *next = common_malloc(n * sizeof *next), *prev = common_malloc(n * sizeof *prev);
     if (!p || !next || !prev) {
-        offc_free(p);
-        offc_free(next);
-        offc_free(prev);
+        common_free(p);
+        common_free(next);
+        common_free(prev);
         return false;
     }
     /* Fisher-Yates into a contiguous copy: the expected linear time needs a random order, and
@@ -720,9 +720,9 @@ static bool bounding_mtf(const double (*pts)[3], size_t n, ball *b) {
     mtf_ctx x = {(const double(*)[3])p, next, prev, 0, {NULL, NULL, NULL, NULL}, {{0, 0, 0}, -1}};
     mtf_ball(&x, NIL, 0);
     *b = x.b;
-    offc_free(p);
-    offc_free(next);
-    offc_free(prev);
+    common_free(p);
+    common_free(next);
+    common_free(prev);
     return true;
 }
 
@@ -772,7 +772,7 @@ static void ring(const frame *f, const double c[3], double r, uint32_t n, bool r
 
 static double (*points_new(uint32_t n, uint32_t rows))[3] {
     if ((size_t)n > SIZE_MAX / rows) return NULL;
-    return offc_calloc((size_t)n * rows, sizeof(double[3]));
+    return common_calloc((size_t)n * rows, sizeof(double[3]));
 }
 
 /* Every vertex is computed once and copied into each polygon that uses it, so neighbours share
@@ -800,7 +800,7 @@ bool mp_tessellate_cylinder(double radius, double height, const double center[3]
         ok = emit(user, (const double(*)[3])quad, 4);
     }
     ok = ok && emit(user, (const double(*)[3])top, n) && emit(user, (const double(*)[3])bottom, n);
-    offc_free(pts);
+    common_free(pts);
     return ok;
 }
 
@@ -824,7 +824,7 @@ bool mp_tessellate_cone(double radius, double height, const double center[3], co
         ok = emit(user, (const double(*)[3])tri, 3);
     }
     ok = ok && emit(user, (const double(*)[3])base, n);
-    offc_free(base);
+    common_free(base);
     return ok;
 }
 
@@ -875,7 +875,7 @@ bool mp_tessellate_sphere(double radius, const double center[3], uint32_t qualit
         memcpy(tri[2], upper[j], sizeof tri[2]);
         ok = emit(user, (const double(*)[3])tri, 3);
     }
-    offc_free(rows);
+    common_free(rows);
     return ok;
 }
 

@@ -103,7 +103,7 @@ static const char *keep(rewriter *rw, const char *s, size_t n) {
 
 static void add_edit(rewriter *rw, size_t off, size_t len, const char *rep, size_t rep_len) {
     if (!rep) return;
-    if (offc_grow((void **)&rw->edits, &rw->cap, rw->nedits + 1, sizeof *rw->edits) != 0) {
+    if (common_grow((void **)&rw->edits, &rw->cap, rw->nedits + 1, sizeof *rw->edits) != 0) {
         fail(rw, NPSOFF_ERR_NOMEM);
         return;
     }
@@ -114,7 +114,7 @@ static void add_edit(rewriter *rw, size_t off, size_t len, const char *rep, size
 static bool build_lines(rewriter *rw) {
     size_t n = 1;
     for (size_t i = 0; i < rw->len; i++) n += rw->text[i] == '\n';
-    rw->line_start = offc_calloc(n + 2, sizeof *rw->line_start);
+    rw->line_start = common_calloc(n + 2, sizeof *rw->line_start);
     if (!rw->line_start) return false;
     rw->nlines = n;
     /* The scanner skips a byte order mark: line 1, column 1 is the byte after it. */
@@ -387,7 +387,7 @@ static npsoff_status apply_edits(rewriter *rw, char **out, size_t *out_len) {
         if (e->rep_len > SIZE_MAX - 1 - size) return NPSOFF_ERR_LIMIT;
         size += e->rep_len;
     }
-    char *buf = offc_malloc(size + 1);
+    char *buf = common_malloc(size + 1);
     if (!buf) return NPSOFF_ERR_NOMEM;
     size_t o = 0, from = 0;
     for (size_t i = 0; i < rw->nedits; i++) {
@@ -503,10 +503,10 @@ npsoff_status npsoff_normalise_buffer(const char *path, const char *text, size_t
     if (rw.st == NPSOFF_OK) rw.st = apply_edits(&rw, out, out_len);
 
     npsoff_status st = rw.st;
-    offc_free(rw.edits);
-    offc_free(rw.line_start);
+    common_free(rw.edits);
+    common_free(rw.line_start);
     ast_file_release(&rw.ast);
     return st;
 }
 
-void npsoff_normalise_free(char *out) { offc_free(out); }
+void npsoff_normalise_free(char *out) { common_free(out); }

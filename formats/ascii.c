@@ -57,7 +57,7 @@ static void put(writer *w, const char *s, size_t n) {
             }
             cap *= 2;
         }
-        char *p = offc_realloc(w->buf, cap);
+        char *p = common_realloc(w->buf, cap);
         if (!p) {
             fail(w, NPSOFF_ERR_NOMEM);
             return;
@@ -904,20 +904,20 @@ static void write_geometry(writer *w, const npsoff_ir *ir) {
     g.ir = ir;
     for (int c = 0; c < ST_COUNT; c++)
         g.cur.need[c] = NEED_NONE;
-    item *stmts = offc_calloc(nstmts + 1, sizeof *stmts), *blocks = offc_calloc(nblocks + 1, sizeof *blocks);
+    item *stmts = common_calloc(nstmts + 1, sizeof *stmts), *blocks = common_calloc(nblocks + 1, sizeof *blocks);
     size_t ndefs[4] = {ir->nmaterials, ir->ntextures, ir->nlights, ir->nlmodels};
     bool ok = stmts && blocks;
     for (int c = 0; c < 4 && ok; c++)
-        ok = (g.used[c] = offc_calloc(ndefs[c] + 1, sizeof(bool))) != NULL;
+        ok = (g.used[c] = common_calloc(ndefs[c] + 1, sizeof(bool))) != NULL;
     if (ok && ir->nmeshes) {
-        ok = (g.local = offc_calloc(ir->nvertices + 1, sizeof *g.local)) != NULL &&
-             (g.pool = offc_calloc(ir->nvertices + 1, sizeof *g.pool)) != NULL;
+        ok = (g.local = common_calloc(ir->nvertices + 1, sizeof *g.local)) != NULL &&
+             (g.pool = common_calloc(ir->nvertices + 1, sizeof *g.pool)) != NULL;
         for (size_t v = 0; ok && v < ir->nvertices; v++)
             g.local[v] = NPSOFF_NONE;
     }
     if (ok && nstmts) {
-        ok = (g.vtext_at = offc_calloc(ir->nvertices + 1, sizeof *g.vtext_at)) != NULL &&
-             (g.vtext_len = offc_calloc(ir->nvertices + 1, sizeof *g.vtext_len)) != NULL;
+        ok = (g.vtext_at = common_calloc(ir->nvertices + 1, sizeof *g.vtext_at)) != NULL &&
+             (g.vtext_len = common_calloc(ir->nvertices + 1, sizeof *g.vtext_len)) != NULL;
         for (size_t v = 0; ok && v < ir->nvertices; v++)
             g.vtext_at[v] = UINT64_MAX;
     }
@@ -999,15 +999,15 @@ static void write_geometry(writer *w, const npsoff_ir *ir) {
             for (uint32_t i = 0; i < ndefs[c]; i++)
                 if (!g.used[c][i]) set_statement(&g, c, i);
     }
-    offc_free(stmts);
-    offc_free(blocks);
+    common_free(stmts);
+    common_free(blocks);
     for (int c = 0; c < 4; c++)
-        offc_free(g.used[c]);
-    offc_free(g.local);
-    offc_free(g.pool);
-    offc_free(g.vtext_at);
-    offc_free(g.vtext_len);
-    offc_free(g.vtext.buf);
+        common_free(g.used[c]);
+    common_free(g.local);
+    common_free(g.pool);
+    common_free(g.vtext_at);
+    common_free(g.vtext_len);
+    common_free(g.vtext.buf);
 }
 
 /* ---- the whole file ---- */
@@ -1040,7 +1040,7 @@ npsoff_status npsoff_write_ascii(const npsoff_ir *ir, char **text, size_t *size)
     if (w.next_key != ir->nkeys) fail(&w, NPSOFF_ERR_INVALID); /* keys no mapping owns */
     write_geometry(&w, ir);
     if (w.status != NPSOFF_OK) {
-        offc_free(w.buf);
+        common_free(w.buf);
         return w.status;
     }
     *text = w.buf;

@@ -43,11 +43,11 @@ static bool strtab_init(strtab *t, size_t nstrings) {
         if (nslots > SIZE_MAX / 4) return false;
         nslots *= 2;
     }
-    t->slots = offc_calloc(nslots, sizeof *t->slots);
-    t->buf = offc_malloc(256);
+    t->slots = common_calloc(nslots, sizeof *t->slots);
+    t->buf = common_malloc(256);
     if (!t->slots || !t->buf) {
-        offc_free(t->slots);
-        offc_free(t->buf);
+        common_free(t->slots);
+        common_free(t->buf);
         t->slots = NULL;
         t->buf = NULL;
         return false;
@@ -60,8 +60,8 @@ static bool strtab_init(strtab *t, size_t nstrings) {
 }
 
 static void strtab_release(strtab *t) {
-    offc_free(t->slots);
-    offc_free(t->buf);
+    common_free(t->slots);
+    common_free(t->buf);
 }
 
 /* The reference of s, adding it when `add` and it is new; 0 for NULL (and on failure, with
@@ -85,7 +85,7 @@ static uint32_t strtab_ref(strtab *t, const char *s, bool add) {
         size_t cap = t->cap;
         while (cap < need)
             cap = cap > SIZE_MAX / 2 ? need : cap * 2;
-        char *p = offc_realloc(t->buf, cap);
+        char *p = common_realloc(t->buf, cap);
         if (!p) {
             t->nomem = true;
             return 0;
@@ -495,7 +495,7 @@ static void oct_encode(writer *w, const double n[3], int16_t q[2]) {
     q[1] = (int16_t)fv;
     for (int k = 0; k < 4; k++) {
         double d[3];
-        offc_oct_decode(cand[k][0], cand[k][1], d);
+        common_oct_decode(cand[k][0], cand[k][1], d);
         double a = angle_between(n, d);
         if (a < best) {
             best = a;
@@ -585,7 +585,7 @@ static bool polygons_valid(writer *w) {
 /* Compact: every coordinate rounded to the nearest binary32, the largest change noted. */
 static bool quantise(writer *w) {
     const npsoff_ir *ir = w->ir;
-    w->quantised = offc_malloc(ir->nvertices ? ir->nvertices * sizeof *w->quantised : 1);
+    w->quantised = common_malloc(ir->nvertices ? ir->nvertices * sizeof *w->quantised : 1);
     if (!w->quantised) return false;
     for (size_t i = 0; i < ir->nvertices; i++)
         for (int k = 0; k < 3; k++) {
@@ -621,7 +621,7 @@ static void plan_geometry(writer *w) {
         w->invalid = true;
         return;
     }
-    w->normal_kind = offc_malloc(P ? P : 1);
+    w->normal_kind = common_malloc(P ? P : 1);
     if (!w->normal_kind) {
         w->nomem = true;
         return;
@@ -635,7 +635,7 @@ static void plan_geometry(writer *w) {
         double n[3], ab[2];
         uint8_t code;
         if (w->compact) {
-            offc_newell_normal_f32((const float(*)[3])w->quantised, c, g->count, n);
+            common_newell_normal_f32((const float(*)[3])w->quantised, c, g->count, n);
             double err = normal_error(g->normal, n);
             if (err <= NPSOFF_OFFB_OCT_MAX_ERROR) {
                 w->normal_kind[i] = NORMAL_COMPUTED;
@@ -645,10 +645,10 @@ static void plan_geometry(writer *w) {
             }
             continue;
         }
-        offc_newell_normal((const double(*)[3])ir->vertices, c, g->count, n);
+        common_newell_normal((const double(*)[3])ir->vertices, c, g->count, n);
         if (memcmp(n, g->normal, sizeof n) == 0)
             w->normal_kind[i] = NORMAL_COMPUTED;
-        else if (offc_normal_pack(g->normal, ab, &code))
+        else if (common_normal_pack(g->normal, ab, &code))
             w->normal_kind[i] = NORMAL_PACKED;
         else
             w->normal_kind[i] = NORMAL_EXACT;
@@ -762,7 +762,7 @@ static void write_packed_normals(writer *w, unsigned char *p) {
         if (w->normal_kind[i] != NORMAL_PACKED) continue;
         double ab[2];
         uint8_t code;
-        (void)offc_normal_pack(ir->polygons[i].normal, ab, &code); /* succeeded when planned */
+        (void)common_normal_pack(ir->polygons[i].normal, ab, &code); /* succeeded when planned */
         p = put_f64s(w, p, ab, 2, false);
     }
 }
@@ -773,7 +773,7 @@ static void write_normal_codes(writer *w, unsigned char *p) {
         if (w->normal_kind[i] != NORMAL_PACKED) continue;
         double ab[2];
         uint8_t code = 0;
-        (void)offc_normal_pack(ir->polygons[i].normal, ab, &code);
+        (void)common_normal_pack(ir->polygons[i].normal, ab, &code);
         *p++ = code;
     }
 }
@@ -973,7 +973,7 @@ npsoff_status npsoff_write_binary(const npsoff_ir *ir, const npsoff_binary_optio
     }
     unsigned char *out = NULL;
     if (st == NPSOFF_OK) {
-        out = offc_calloc(1, (size_t)end); /* zeroed: padding and reserved fields */
+        out = common_calloc(1, (size_t)end); /* zeroed: padding and reserved fields */
         if (!out) st = NPSOFF_ERR_NOMEM;
     }
     if (st == NPSOFF_OK) {
@@ -985,10 +985,10 @@ npsoff_status npsoff_write_binary(const npsoff_ir *ir, const npsoff_binary_optio
             st = NPSOFF_ERR_LIMIT;
     }
     strtab_release(&w.st);
-    offc_free(w.normal_kind);
-    offc_free(w.quantised);
+    common_free(w.normal_kind);
+    common_free(w.quantised);
     if (st != NPSOFF_OK) {
-        offc_free(out);
+        common_free(out);
         return st;
     }
 
@@ -1006,11 +1006,11 @@ npsoff_status npsoff_write_binary(const npsoff_ir *ir, const npsoff_binary_optio
         put_u32(e + NPSOFF_OFFB_E_FLAGS, s[i].flags);
         put_u64(e + NPSOFF_OFFB_E_OFFSET, s[i].offset);
         put_u64(e + NPSOFF_OFFB_E_LENGTH, s[i].length);
-        put_u32(e + NPSOFF_OFFB_E_CRC, offc_crc32(0, out + s[i].offset, (size_t)s[i].length));
+        put_u32(e + NPSOFF_OFFB_E_CRC, common_crc32(0, out + s[i].offset, (size_t)s[i].length));
         put_u32(e + NPSOFF_OFFB_E_COUNT, (uint32_t)s[i].count);
     }
     put_u32(h + NPSOFF_OFFB_H_CRC,
-            offc_crc32(0, h, NPSOFF_OFFB_HEADER_SIZE + (size_t)NSECTIONS * NPSOFF_OFFB_ENTRY_SIZE));
+            common_crc32(0, h, NPSOFF_OFFB_HEADER_SIZE + (size_t)NSECTIONS * NPSOFF_OFFB_ENTRY_SIZE));
 
     *data = out;
     *size = (size_t)end;
@@ -1019,4 +1019,4 @@ npsoff_status npsoff_write_binary(const npsoff_ir *ir, const npsoff_binary_optio
     return NPSOFF_OK;
 }
 
-void npsoff_free(void *buffer) { offc_free(buffer); }
+void npsoff_free(void *buffer) { common_free(buffer); }

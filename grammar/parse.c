@@ -199,7 +199,7 @@ void gr_argvec_take(parse_ctx *ctx, argvec *out) {
 }
 
 void gr_argvec_push(parse_ctx *ctx, argvec *v, const ast_arg *a) {
-    if (offc_grow((void **)&v->v, &v->cap, v->n + 1, sizeof *v->v) != 0) {
+    if (common_grow((void **)&v->v, &v->cap, v->n + 1, sizeof *v->v) != 0) {
         ctx->nomem = true;
         return;
     }
@@ -211,11 +211,11 @@ void gr_argvec_give_back(parse_ctx *ctx, argvec *v) {
         ctx->spare = *v;
         ctx->spare.n = 0;
     } else if (ctx->spare.cap < v->cap) {
-        offc_free(ctx->spare.v);
+        common_free(ctx->spare.v);
         ctx->spare = *v;
         ctx->spare.n = 0;
     } else {
-        offc_free(v->v);
+        common_free(v->v);
     }
     memset(v, 0, sizeof *v);
 }
@@ -599,7 +599,7 @@ static npsoff_status run(parse_ctx *ctx) {
     int rc = gr_parse(scanner, ctx);
     gr_flush_pending(ctx);
     gr_lex_destroy(scanner);
-    offc_free(ctx->spare.v);
+    common_free(ctx->spare.v);
     memset(&ctx->spare, 0, sizeof ctx->spare);
     ctx->ast->bytes = ctx->bytes;
     if (ctx->io_error) return NPSOFF_ERR_IO;
@@ -608,7 +608,7 @@ static npsoff_status run(parse_ctx *ctx) {
 }
 
 npsoff_status grammar_parse_stream(FILE *fp, ast_file *out, npsoff_diags *sink, const grammar_hook *hook) {
-    parse_ctx *ctx = offc_calloc(1, sizeof *ctx);
+    parse_ctx *ctx = common_calloc(1, sizeof *ctx);
     if (!ctx) return NPSOFF_ERR_NOMEM;
     ctx->ast = out;
     ctx->sink = sink;
@@ -616,13 +616,13 @@ npsoff_status grammar_parse_stream(FILE *fp, ast_file *out, npsoff_diags *sink, 
     ctx->fp = fp;
     ctx->hook = hook;
     npsoff_status st = run(ctx);
-    offc_free(ctx);
+    common_free(ctx);
     return st;
 }
 
 npsoff_status grammar_parse_buffer(const void *data, size_t size, ast_file *out, npsoff_diags *sink,
                                    const grammar_hook *hook) {
-    parse_ctx *ctx = offc_calloc(1, sizeof *ctx);
+    parse_ctx *ctx = common_calloc(1, sizeof *ctx);
     if (!ctx) return NPSOFF_ERR_NOMEM;
     ctx->ast = out;
     ctx->sink = sink;
@@ -631,6 +631,6 @@ npsoff_status grammar_parse_buffer(const void *data, size_t size, ast_file *out,
     ctx->mem_len = size;
     ctx->hook = hook;
     npsoff_status st = run(ctx);
-    offc_free(ctx);
+    common_free(ctx);
     return st;
 }

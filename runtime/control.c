@@ -190,7 +190,7 @@ static rt_force *force_get(const npsoff_env *env, npsoff_force_id id) {
 static npsoff_status reserve(npsoff_env *env, size_t controls, size_t mappings, size_t scratch) {
     if (!controls && !mappings) return NPSOFF_OK;
     if (!env->ctl) {
-        rt_ctl *c = offc_calloc(1, sizeof *c);
+        rt_ctl *c = common_calloc(1, sizeof *c);
         if (!c) return rt_nomem("for the controls");
         c->free_control = c->free_mapping = RT_NONE;
         env->ctl = c;
@@ -199,9 +199,9 @@ static npsoff_status reserve(npsoff_env *env, size_t controls, size_t mappings, 
     if (controls > (size_t)UINT32_MAX - 1 - c->ncontrol_slots || mappings > (size_t)UINT32_MAX - 1 - c->nmapping_slots)
         return rt_fail(NPSOFF_ERR_LIMIT, "%zu more controls and %zu more mappings: at most %u of each",
                        controls, mappings, UINT32_MAX - 1);
-    if (offc_grow((void **)&c->controls, &c->control_capacity, c->ncontrol_slots + controls, sizeof(rt_control)) ||
-        offc_grow((void **)&c->mappings, &c->mapping_capacity, c->nmapping_slots + mappings, sizeof(rt_mapping)) ||
-        offc_grow((void **)&c->scratch, &c->scratch_capacity, scratch, sizeof(uint32_t)))
+    if (common_grow((void **)&c->controls, &c->control_capacity, c->ncontrol_slots + controls, sizeof(rt_control)) ||
+        common_grow((void **)&c->mappings, &c->mapping_capacity, c->nmapping_slots + mappings, sizeof(rt_mapping)) ||
+        common_grow((void **)&c->scratch, &c->scratch_capacity, scratch, sizeof(uint32_t)))
         return rt_nomem("for the controls and mappings");
     return NPSOFF_OK;
 }
@@ -453,7 +453,7 @@ static void mapping_release(npsoff_env *env, uint32_t slot, bool remap) {
         f->map_tail = p->fprev;
     uint32_t force = p->force;
     if (f->map_head == RT_NONE) env->forces[force].flags &= ~(uint32_t)RT_F_MAPPED;
-    if (p->keys_owned) offc_free((void *)p->keys);
+    if (p->keys_owned) common_free((void *)p->keys);
     p->keys = NULL;
     p->live = 0;
     c->nmappings--;
@@ -488,7 +488,7 @@ static void control_release(npsoff_env *env, uint32_t slot, bool remap) {
         c->controls[k->next].prev = k->prev;
     else
         o->control_tail = k->prev;
-    if (k->name_owned) offc_free((void *)k->def.name);
+    if (k->name_owned) common_free((void *)k->def.name);
     k->def.name = NULL;
     k->live = 0;
     c->ncontrols--;
@@ -512,10 +512,10 @@ void rt_force_unmap(npsoff_env *env, uint32_t force) {
 
 void rt_controls_free(npsoff_env *env) {
     if (!env->ctl) return;
-    offc_free(env->ctl->controls);
-    offc_free(env->ctl->mappings);
-    offc_free(env->ctl->scratch);
-    offc_free(env->ctl);
+    common_free(env->ctl->controls);
+    common_free(env->ctl->mappings);
+    common_free(env->ctl->scratch);
+    common_free(env->ctl);
     env->ctl = NULL;
 }
 
@@ -739,7 +739,7 @@ npsoff_status npsoff_object_add_mapping(npsoff_env *env, npsoff_object_id obj, c
     if ((st = reserve(env, 0, 1, 0)) != NPSOFF_OK) return st;
     npsoff_mapping_key *keys = NULL;
     if (def->nkeys) {
-        if (!(keys = offc_calloc(def->nkeys, sizeof *keys))) return rt_nomem("copying the key poses");
+        if (!(keys = common_calloc(def->nkeys, sizeof *keys))) return rt_nomem("copying the key poses");
         memcpy(keys, def->keys, def->nkeys * sizeof *keys);
     }
     uint32_t fslot = def->force.index1 - 1;

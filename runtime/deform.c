@@ -95,7 +95,7 @@ static npsoff_object_id object_id(const npsoff_env *env, uint32_t slot) {
 
 /* The environment's half, made on the first explosion. */
 static npsoff_status denv_get(npsoff_env *env, rt_deform_env **out) {
-    if (!env->deform) env->deform = offc_calloc(1, sizeof *env->deform);
+    if (!env->deform) env->deform = common_calloc(1, sizeof *env->deform);
     *out = env->deform;
     return env->deform ? NPSOFF_OK : rt_nomem("for the shards");
 }
@@ -112,7 +112,7 @@ static npsoff_status reserve_shards(rt_deform_env *de, size_t more) {
     /* 8 scalars, rel, tri and normal: 29 doubles; then the source handle and the polygon. */
     const size_t per = 29 * sizeof(double) + sizeof(npsoff_object_id) + sizeof(uint32_t);
     if (cap > SIZE_MAX / per) return rt_nomem("for the shards");
-    unsigned char *block = offc_malloc(cap * per);
+    unsigned char *block = common_malloc(cap * per);
     if (!block) return rt_nomem("for the shards");
     double *d = (double *)block;
     double **scalars[8] = {&de->px, &de->py, &de->pz, &de->vx, &de->vy, &de->vz, &de->mass, &de->area};
@@ -134,7 +134,7 @@ static npsoff_status reserve_shards(rt_deform_env *de, size_t more) {
     if (n) memcpy(poly, de->polygon, n * sizeof *poly);
     de->source = src;
     de->polygon = poly;
-    offc_free(de->shard_block);
+    common_free(de->shard_block);
     de->shard_block = block;
     de->shard_cap = cap;
     return NPSOFF_OK;
@@ -176,11 +176,11 @@ static npsoff_status deform_new(const npsoff_ir *ir, rt_deform **out) {
         return rt_fail(NPSOFF_ERR_LIMIT, "%zu polygons: a deforming object has at most %u", ir->npolygons,
                        UINT32_MAX - 1);
     size_t n = ir->npolygons;
-    rt_deform *d = offc_calloc(1, sizeof *d);
+    rt_deform *d = common_calloc(1, sizeof *d);
     if (!d) return rt_nomem("for an object's polygon states");
-    unsigned char *block = offc_malloc(n * (sizeof(double) + sizeof(uint32_t) + 1));
+    unsigned char *block = common_malloc(n * (sizeof(double) + sizeof(uint32_t) + 1));
     if (!block) {
-        offc_free(d);
+        common_free(d);
         return rt_nomem("for an object's polygon states");
     }
     d->area = (double *)block;
@@ -199,18 +199,18 @@ static npsoff_status deform_new(const npsoff_ir *ir, rt_deform **out) {
 
 static void deform_free(rt_deform *d) {
     if (!d) return;
-    offc_free(d->area); /* the block */
-    offc_free(d->bends);
-    offc_free(d->springs);
-    offc_free(d);
+    common_free(d->area); /* the block */
+    common_free(d->bends);
+    common_free(d->springs);
+    common_free(d);
 }
 
 static npsoff_status reserve_bends(rt_deform *d, size_t more) {
     size_t need = d->nbends + more;
     if (need <= d->bend_cap) return NPSOFF_OK;
     size_t cap = d->bend_cap, cap2 = d->bend_cap;
-    if (offc_grow((void **)&d->bends, &cap, need, sizeof *d->bends) != 0 ||
-        offc_grow((void **)&d->springs, &cap2, need, sizeof *d->springs) != 0)
+    if (common_grow((void **)&d->bends, &cap, need, sizeof *d->bends) != 0 ||
+        common_grow((void **)&d->springs, &cap2, need, sizeof *d->springs) != 0)
         return rt_nomem("for the bent polygons");
     /* Both grew from the same capacity by the same doubling. */
     d->bend_cap = cap < cap2 ? cap : cap2;
@@ -285,12 +285,12 @@ typedef struct plan {
 
 static void plan_release(plan *pl) {
     for (size_t i = 0; i < pl->npolys; i++)
-        offc_free(pl->polys[i].shards);
+        common_free(pl->polys[i].shards);
     for (size_t i = 0; i < pl->nobjs; i++)
         deform_free(pl->objs[i].fresh);
-    offc_free(pl->polys);
-    offc_free(pl->objs);
-    offc_free(pl->pts);
+    common_free(pl->polys);
+    common_free(pl->objs);
+    common_free(pl->pts);
     memset(pl, 0, sizeof *pl);
 }
 
@@ -357,7 +357,7 @@ static void polygon_moments(const npsoff_ir *ir, uint32_t p, const double c[3], 
 /* The least eigenvalue of a symmetric second moment (xx, xy, xz, yy, yz, zz), or -INFINITY. */
 static double least_eigen(const double s[6]) {
     double e[3], v[3][3];
-    if (!offc_sym3_eigen(s, e, v)) return -INFINITY;
+    if (!common_sym3_eigen(s, e, v)) return -INFINITY;
     return fmin(e[0], fmin(e[1], e[2]));
 }
 
@@ -429,7 +429,7 @@ static npsoff_status plan_object(npsoff_env *env, plan *pl, uint32_t slot, const
     rt_object *o = &env->objects[slot];
     const npsoff_ir *ir = o->ir;
     if (!ir || ir->npolygons == 0 || !ir->polygons) return NPSOFF_OK;
-    if (offc_grow((void **)&pl->objs, &pl->objs_cap, pl->nobjs + 1, sizeof *pl->objs) != 0)
+    if (common_grow((void **)&pl->objs, &pl->objs_cap, pl->nobjs + 1, sizeof *pl->objs) != 0)
         return rt_nomem("planning an explosion");
     plan_obj *po = &pl->objs[pl->nobjs++];
     memset(po, 0, sizeof *po);
@@ -451,7 +451,7 @@ static npsoff_status plan_object(npsoff_env *env, plan *pl, uint32_t slot, const
     for (uint32_t p = 0; p < d->npolygons; p++) {
         if (d->state[p] == NPSOFF_POLYGON_BROKEN || !(d->area[p] > 0)) continue;
         const npsoff_polygon *poly = &ir->polygons[p];
-        if (offc_grow((void **)&pl->pts, &pl->pts_cap, poly->count, sizeof *pl->pts) != 0)
+        if (common_grow((void **)&pl->pts, &pl->pts_cap, poly->count, sizeof *pl->pts) != 0)
             return rt_nomem("planning an explosion");
         for (uint32_t i = 0; i < poly->count; i++)
             memcpy(pl->pts[i], ir->vertices[ir->corners[poly->first + i]], sizeof pl->pts[i]);
@@ -497,7 +497,7 @@ static npsoff_status plan_object(npsoff_env *env, plan *pl, uint32_t slot, const
                 shatter_polygon(pts, poly->count, poly->normal, &sdef, &pp.shards, &pp.nshards);
             if (st == NPSOFF_ERR_NOMEM) return rt_nomem("cutting shards");
             if (st != NPSOFF_OK || pp.nshards == 0) {
-                offc_free(pp.shards);
+                common_free(pp.shards);
                 pl->rep.refused++;
                 body_takes(po, j, m);
                 continue;
@@ -520,8 +520,8 @@ static npsoff_status plan_object(npsoff_env *env, plan *pl, uint32_t slot, const
             for (int k = 0; k < 3; k++)
                 pp.dv[k] = speed * hit.push[k];
         }
-        if (offc_grow((void **)&pl->polys, &pl->polys_cap, pl->npolys + 1, sizeof *pl->polys) != 0) {
-            offc_free(pp.shards);
+        if (common_grow((void **)&pl->polys, &pl->polys_cap, pl->npolys + 1, sizeof *pl->polys) != 0) {
+            common_free(pp.shards);
             return rt_nomem("planning an explosion");
         }
         pl->polys[pl->npolys++] = pp;
@@ -550,7 +550,7 @@ static npsoff_status plan_reserve(npsoff_env *env, rt_deform_env *de, plan *pl) 
         if (po->new_bends && d->bending_pos == RT_NONE) starting++;
     }
     if (st == NPSOFF_OK &&
-        offc_grow((void **)&de->bending, &de->bending_cap, de->nbending + starting, sizeof *de->bending) != 0)
+        common_grow((void **)&de->bending, &de->bending_cap, de->nbending + starting, sizeof *de->bending) != 0)
         st = rt_nomem("for the bent polygons");
     return st;
 }
@@ -677,7 +677,7 @@ static void commit_object(npsoff_env *env, rt_deform_env *de, plan *pl, plan_obj
                 shard_append(de, &where, &pp->shards[k], id, p);
                 loss_add(&l, &pp->shards[k], o->com);
             }
-            offc_free(pp->shards);
+            common_free(pp->shards);
             pp->shards = NULL;
         } else if (d->bend_of[p] == NPSOFF_NONE) {
             uint32_t j = (uint32_t)d->nbends++;
@@ -1002,7 +1002,7 @@ static npsoff_status fire_force(npsoff_env *env, uint32_t slot, uint32_t force) 
     rt_deform_env *de;
     npsoff_status st = denv_get(env, &de);
     if (st != NPSOFF_OK) return st;
-    if (offc_grow((void **)&de->burn, &de->burn_cap, de->nburn + 1, sizeof *de->burn) != 0)
+    if (common_grow((void **)&de->burn, &de->burn_cap, de->nburn + 1, sizeof *de->burn) != 0)
         return rt_nomem("firing a deforming force");
     const rt_force *f = &env->forces[force];
     const rt_object *o = &env->objects[slot];
@@ -1231,9 +1231,9 @@ void rt_deform_object_release(npsoff_env *env, uint32_t object) {
 void rt_deform_free(npsoff_env *env) {
     rt_deform_env *de = env->deform;
     if (!de) return;
-    offc_free(de->shard_block);
-    offc_free(de->burn);
-    offc_free(de->bending);
-    offc_free(de);
+    common_free(de->shard_block);
+    common_free(de->burn);
+    common_free(de->bending);
+    common_free(de);
     env->deform = NULL;
 }

@@ -57,10 +57,10 @@ typedef struct rt_shape {
  * principal frame. */
 static npsoff_status inertia_prepare(const double in[3][3], rt_shape *out) {
     double moments[3];
-    offc_inertia_verdict verdict = offc_inertia_check(in, OFFC_INERTIA_TOLERANCE, moments);
-    if (verdict != OFFC_INERTIA_OK) {
+    common_inertia_verdict verdict = common_inertia_check(in, COMMON_INERTIA_TOLERANCE, moments);
+    if (verdict != COMMON_INERTIA_OK) {
         char buf[RT_DETAIL_SIZE];
-        offc_inertia_describe(verdict, in, moments, buf, sizeof buf);
+        common_inertia_describe(verdict, in, moments, buf, sizeof buf);
         return rt_fail(NPSOFF_ERR_ARGUMENT, "%s", buf);
     }
     double a = in[0][0], b = 0.5 * (in[0][1] + in[1][0]), c = 0.5 * (in[0][2] + in[2][0]);
@@ -72,7 +72,7 @@ static npsoff_status inertia_prepare(const double in[3][3], rt_shape *out) {
     if (!ok) {
         /* The rule passed, so the moments are positive: only rounding at the edge gets here. */
         char buf[RT_DETAIL_SIZE];
-        offc_inertia_describe(OFFC_INERTIA_NOT_POSITIVE, in, moments, buf, sizeof buf);
+        common_inertia_describe(COMMON_INERTIA_NOT_POSITIVE, in, moments, buf, sizeof buf);
         return rt_fail(NPSOFF_ERR_ARGUMENT, "%s", buf);
     }
     return NPSOFF_OK;
@@ -124,7 +124,7 @@ static void lane_clear(npsoff_env *env, size_t d) {
 }
 
 static npsoff_status grow_array(void **p, size_t *cap, size_t need, size_t size) {
-    return offc_grow(p, cap, need, size) == 0 ? NPSOFF_OK : rt_nomem("for the objects");
+    return common_grow(p, cap, need, size) == 0 ? NPSOFF_OK : rt_nomem("for the objects");
 }
 
 /* Room for `more` new objects: hot arrays, the dense map, slots, and the dirty and bounded
@@ -141,20 +141,20 @@ static npsoff_status reserve_objects(npsoff_env *env, size_t more) {
         while (cap < need) cap *= 2;
         if (cap > SIZE_MAX / sizeof(double) / RT_NFIELDS - 64) return rt_nomem("for the objects");
         size_t bytes = cap * RT_NFIELDS * sizeof(double);
-        void *block = offc_malloc(bytes + 64);
+        void *block = common_malloc(bytes + 64);
         if (!block) return rt_nomem("for the objects");
-        uint32_t *map = offc_realloc(env->dense_slot, cap * sizeof *map);
+        uint32_t *map = common_realloc(env->dense_slot, cap * sizeof *map);
         if (!map) {
-            offc_free(block);
+            common_free(block);
             return rt_nomem("for the objects");
         }
         env->dense_slot = map;
-        offc_advise_huge(block, bytes);
+        common_advise_huge(block, bytes);
         double *hot = (double *)(((uintptr_t)block + 63) & ~(uintptr_t)63);
         /* The blocks keep their layout: the used ones are copied whole. */
         size_t used = (env->nobjects + RT_LANES - 1) / RT_LANES * RT_LANES;
         if (used) memcpy(hot, env->hot, used * RT_NFIELDS * sizeof(double));
-        offc_free(env->hot_block);
+        common_free(env->hot_block);
         env->hot_block = block;
         env->hot = hot;
         env->capacity = cap;
@@ -299,7 +299,7 @@ npsoff_status npsoff_env_create(const npsoff_env_def *def, npsoff_env **out) {
     if (!(d.shard_max_edge >= 0)) /* NaN or negative */
         return rt_fail(NPSOFF_ERR_ARGUMENT, "shard_max_edge %g m: must be >= 0 (0 = from each object's size)",
                        d.shard_max_edge);
-    npsoff_env *env = offc_calloc(1, sizeof *env);
+    npsoff_env *env = common_calloc(1, sizeof *env);
     if (!env) return rt_nomem("for the environment");
     env->integrator = d.integrator;
     env->shard_max_edge = d.shard_max_edge;
@@ -326,11 +326,11 @@ static void object_release(npsoff_env *env, rt_object *o) {
     rt_controls_release(env, slot_of(env, o));
     rt_deform_object_release(env, slot_of(env, o));
     while (o->force_head != RT_NONE) rt_force_release(env, o->force_head);
-    if (o->flags & RT_NAME_OWNED) offc_free((void *)o->name);
+    if (o->flags & RT_NAME_OWNED) common_free((void *)o->name);
     o->name = NULL;
     npsoff_ir_free(o->ir);
     o->ir = NULL;
-    offc_free(o->bounds);
+    common_free(o->bounds);
     o->bounds = NULL;
 }
 
@@ -340,20 +340,20 @@ void npsoff_env_destroy(npsoff_env *env) {
     for (size_t i = 0; i < env->nslots; i++)
         if (env->objects[i].flags & RT_LIVE) object_release(env, &env->objects[i]);
     for (size_t i = 0; i < env->nglobal_slots; i++)
-        if (env->globals[i].live) offc_free((void *)env->globals[i].def.name);
+        if (env->globals[i].live) common_free((void *)env->globals[i].def.name);
     rt_controls_free(env);
     rt_deform_free(env);
-    offc_free(env->globals);
-    offc_free(env->forces);
-    offc_free(env->force_magnitude);
-    offc_free(env->force_shape);
-    offc_free(env->force_cold);
-    offc_free(env->objects);
-    offc_free(env->dirty);
-    offc_free(env->bounded);
-    offc_free(env->dense_slot);
-    offc_free(env->hot_block);
-    offc_free(env);
+    common_free(env->globals);
+    common_free(env->forces);
+    common_free(env->force_magnitude);
+    common_free(env->force_shape);
+    common_free(env->force_cold);
+    common_free(env->objects);
+    common_free(env->dirty);
+    common_free(env->bounded);
+    common_free(env->dense_slot);
+    common_free(env->hot_block);
+    common_free(env);
 }
 
 npsoff_status npsoff_env_set_integrator(npsoff_env *env, npsoff_integrator integrator) {
@@ -528,7 +528,7 @@ static bool def_has_bounds(const npsoff_object_def *d) {
 }
 
 static rt_bounds *bounds_new(void) {
-    rt_bounds *b = offc_malloc(sizeof *b);
+    rt_bounds *b = common_malloc(sizeof *b);
     if (!b) return NULL;
     for (int i = 0; i < 4; i++)
         for (int k = 0; k < 3; k++) {
@@ -556,7 +556,7 @@ static npsoff_status object_prepare(npsoff_env *env, const npsoff_object_def *de
         if (copy_name) {
             char *c = rt_strdup(def->name, &st);
             if (!c) {
-                offc_free(p->bounds);
+                common_free(p->bounds);
                 p->bounds = NULL;
                 return st;
             }
@@ -778,13 +778,13 @@ npsoff_status npsoff_env_add_ir(npsoff_env *env, npsoff_ir *ir, unsigned flags, 
     if ((st = rt_reserve_controls(env, ir)) != NPSOFF_OK) return st;
     char **names = NULL;
     if (nglobals) {
-        names = offc_calloc(nglobals, sizeof *names);
+        names = common_calloc(nglobals, sizeof *names);
         if (!names) return rt_nomem("for the global forces' names");
         for (size_t i = 0, k = 0; i < ir->nglobal_forces; i++) {
             if (!global_wanted(env, ir, i)) continue;
             if (ir->global_forces[i].name && !(names[k] = rt_strdup(ir->global_forces[i].name, &st))) {
-                for (size_t j = 0; j < k; j++) offc_free(names[j]);
-                offc_free(names);
+                for (size_t j = 0; j < k; j++) common_free(names[j]);
+                common_free(names);
                 return st;
             }
             k++;
@@ -794,8 +794,8 @@ npsoff_status npsoff_env_add_ir(npsoff_env *env, npsoff_ir *ir, unsigned flags, 
      * IR, which the object owns. */
     object_prep p;
     if ((st = object_prepare(env, &def, false, &p)) != NPSOFF_OK) {
-        for (size_t j = 0; j < nglobals; j++) offc_free(names[j]);
-        offc_free(names);
+        for (size_t j = 0; j < nglobals; j++) common_free(names[j]);
+        common_free(names);
         return st;
     }
     uint32_t slot = object_insert(env, &def, &p, ir);
@@ -809,7 +809,7 @@ npsoff_status npsoff_env_add_ir(npsoff_env *env, npsoff_ir *ir, unsigned flags, 
         npsoff_global_def gd = global_def_from_ir(&ir->global_forces[i]);
         rt_global_insert(env, &gd, names[k++]);
     }
-    offc_free(names);
+    common_free(names);
     if (out) *out = object_id(env, slot);
     return NPSOFF_OK;
 }

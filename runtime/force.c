@@ -13,7 +13,7 @@ char *rt_strdup(const char *s, npsoff_status *status) {
     *status = NPSOFF_OK;
     if (!s) return NULL;
     size_t n = strlen(s) + 1;
-    char *c = offc_malloc(n);
+    char *c = common_malloc(n);
     if (!c) {
         *status = rt_nomem("copying a name");
         return NULL;
@@ -122,9 +122,9 @@ npsoff_status rt_check_force_def(const npsoff_force_def *d) {
 /* One array of the forces to n slots; false (it is as it was) when that fails. */
 static bool grow_array(void **p, size_t n, size_t size) {
     if (n > SIZE_MAX / size) return false;
-    void *q = offc_realloc(*p, n * size);
+    void *q = common_realloc(*p, n * size);
     if (!q) return false;
-    offc_advise_huge(q, n * size);
+    common_advise_huge(q, n * size);
     *p = q;
     return true;
 }
@@ -237,7 +237,7 @@ void rt_force_release(npsoff_env *env, uint32_t slot) {
     o->nforces--;
     env->nforces--;
     if (!(f->flags & RT_F_ASLEEP)) env->nawake_forces--;
-    if (f->flags & RT_F_NAME_OWNED) offc_free((void *)c->name);
+    if (f->flags & RT_F_NAME_OWNED) common_free((void *)c->name);
     rt_mark_dirty(env, f->object);
     f->flags = 0;
     c->name = NULL;
@@ -492,7 +492,7 @@ npsoff_status rt_reserve_globals(npsoff_env *env, size_t more) {
     if (more > (size_t)UINT32_MAX - 1 - env->nglobal_slots)
         return rt_fail(NPSOFF_ERR_LIMIT, "%zu more global forces: an environment holds at most %u", more,
                        UINT32_MAX - 1);
-    return offc_grow((void **)&env->globals, &env->global_capacity, env->nglobal_slots + more,
+    return common_grow((void **)&env->globals, &env->global_capacity, env->nglobal_slots + more,
                      sizeof(rt_global)) == 0
                ? NPSOFF_OK
                : rt_nomem("for the global forces");
@@ -562,7 +562,7 @@ npsoff_status npsoff_env_remove_global(npsoff_env *env, npsoff_global_id id) {
         env->global_tail = g->prev;
     env->nglobals--;
     if (!g->def.asleep) env->nawake_globals--;
-    offc_free((void *)g->def.name);
+    common_free((void *)g->def.name);
     g->def.name = NULL;
     g->live = 0;
     env->globals_dirty = true;

@@ -243,9 +243,9 @@ static npsoff_load_status check_header(loader *L, uint64_t *table_end) {
                     "%" PRIu32 " sections need a %" PRIu64 "-byte table; the file has %" PRIu64 " bytes",
                     nsec, end, length);
     static const unsigned char zero[4] = {0, 0, 0, 0};
-    uint32_t crc = offc_crc32(0, d, NPSOFF_OFFB_H_CRC);
-    crc = offc_crc32(crc, zero, sizeof zero);
-    crc = offc_crc32(crc, d + NPSOFF_OFFB_HEADER_SIZE, (size_t)(end - NPSOFF_OFFB_HEADER_SIZE));
+    uint32_t crc = common_crc32(0, d, NPSOFF_OFFB_H_CRC);
+    crc = common_crc32(crc, zero, sizeof zero);
+    crc = common_crc32(crc, d + NPSOFF_OFFB_HEADER_SIZE, (size_t)(end - NPSOFF_OFFB_HEADER_SIZE));
     uint32_t want = le32(d + NPSOFF_OFFB_H_CRC);
     if (crc != want)
         return fail(L, NPSOFF_LOAD_BAD_CRC, "header", NPSOFF_OFFB_H_CRC,
@@ -622,7 +622,7 @@ static npsoff_load_status check_crcs(loader *L) {
         bool scanned = kind == SCAN_NONE;
         for (uint64_t at = 0; at < s->length; at += BLOCK) {
             size_t len = (size_t)(s->length - at < BLOCK ? s->length - at : BLOCK);
-            crc = offc_crc32(crc, p + at, len);
+            crc = common_crc32(crc, p + at, len);
             if (!scanned) scanned = scan_block(L, (int)type, kind, p + at, at, len, &prev);
         }
         if (crc != s->crc)
@@ -1251,7 +1251,7 @@ static npsoff_load_status load_view(const void *data, size_t size, void *map, vo
               reserve(&total, &at[10], count_of(&L, NPSOFF_OFFB_SEC_LINES), sizeof(npsoff_line)) &&
               reserve(&total, &at[11], count_of(&L, NPSOFF_OFFB_SEC_MESHES), sizeof(npsoff_mesh)) &&
               reserve(&total, &at[12], count_of(&L, NPSOFF_OFFB_SEC_PRIMITIVES), sizeof(npsoff_primitive));
-    unsigned char *block = ok ? offc_calloc(1, total) : NULL;
+    unsigned char *block = ok ? common_calloc(1, total) : NULL;
     if (!block)
         return fail(&L, NPSOFF_LOAD_NOMEM, "object", 0, "no memory for the %zu-byte view", ok ? total : SIZE_MAX);
     /* The casts are safe: every offset is 16-aligned within a malloc'd block. */
@@ -1291,7 +1291,7 @@ static npsoff_load_status load_view(const void *data, size_t size, void *map, vo
     for (int k = 0; k < NKINDS; k++)
         if (L.first[k].status != NPSOFF_LOAD_OK) {
             *err = L.first[k];
-            offc_free(block);
+            common_free(block);
             return err->status;
         }
 
@@ -1380,7 +1380,7 @@ static npsoff_load_status load_view_file(const char *path, npsoff_view **out, np
             map = m;
             data = m;
         } else {
-            buffer = offc_malloc(size);
+            buffer = common_malloc(size);
             if (!buffer) {
                 close(fd);
                 char msg[sizeof err->message];
@@ -1396,7 +1396,7 @@ static npsoff_load_status load_view_file(const char *path, npsoff_view **out, np
             }
             if (got < size) {
                 close(fd);
-                offc_free(buffer);
+                common_free(buffer);
                 char msg[sizeof err->message];
                 snprintf(msg, sizeof msg, "'%s' could not be read (%zu of %zu bytes)", path, got, size);
                 return loader_error(err, NPSOFF_LOAD_IO, "file", msg);
@@ -1408,7 +1408,7 @@ static npsoff_load_status load_view_file(const char *path, npsoff_view **out, np
     npsoff_load_status st = load_view(data, size, map, buffer, out, err);
     if (st != NPSOFF_LOAD_OK) {
         if (map) munmap(map, size);
-        offc_free(buffer);
+        common_free(buffer);
     }
     return st;
 }
@@ -1430,13 +1430,13 @@ npsoff_load_status npsoff_load_view(const void *data, size_t size, npsoff_view *
     if (size == 0 || (uintptr_t)data % 8 == 0) return load_view(size ? data : "", size, NULL, NULL, out, err);
     /* Doubles must be 8-byte aligned to be used where they lie: a misaligned input is copied
      * once, into a block the view owns. */
-    unsigned char *copy = offc_malloc(size <= SIZE_MAX - 8 ? size + 8 : SIZE_MAX);
+    unsigned char *copy = common_malloc(size <= SIZE_MAX - 8 ? size + 8 : SIZE_MAX);
     if (!copy)
         return loader_error(err, NPSOFF_LOAD_NOMEM, "object", "no memory to align the input");
     unsigned char *aligned = copy + (8 - (uintptr_t)copy % 8) % 8;
     memcpy(aligned, data, size);
     npsoff_load_status st = load_view(aligned, size, NULL, copy, out, err);
-    if (st != NPSOFF_LOAD_OK) offc_free(copy);
+    if (st != NPSOFF_LOAD_OK) common_free(copy);
     return st;
 }
 
@@ -1454,6 +1454,6 @@ void npsoff_view_free(npsoff_view *view) {
     if (!view) return;
     view_block *vb = view->internal;
     if (vb->map) munmap(vb->map, vb->map_size);
-    offc_free(vb->buffer);
-    offc_free(vb);
+    common_free(vb->buffer);
+    common_free(vb);
 }

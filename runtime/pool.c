@@ -51,21 +51,21 @@ npsoff_status rt_pool_create(unsigned workers, rt_pool **out) {
     *out = NULL;
     if (workers == 0) return NPSOFF_OK;
     if (workers >= RT_MAX_THREADS) workers = RT_MAX_THREADS - 1;
-    rt_pool *p = offc_calloc(1, sizeof *p);
+    rt_pool *p = common_calloc(1, sizeof *p);
     if (!p) return NPSOFF_ERR_NOMEM;
     if (pthread_mutex_init(&p->lock, NULL) != 0) {
-        offc_free(p);
+        common_free(p);
         return NPSOFF_ERR_NOMEM;
     }
     if (pthread_cond_init(&p->start, NULL) != 0) {
         pthread_mutex_destroy(&p->lock);
-        offc_free(p);
+        common_free(p);
         return NPSOFF_ERR_NOMEM;
     }
     if (pthread_cond_init(&p->done, NULL) != 0) {
         pthread_cond_destroy(&p->start);
         pthread_mutex_destroy(&p->lock);
-        offc_free(p);
+        common_free(p);
         return NPSOFF_ERR_NOMEM;
     }
     /* A thread the system refuses only means fewer parts: the results do not change with
@@ -94,7 +94,7 @@ void rt_pool_destroy(rt_pool *p) {
     pthread_cond_destroy(&p->done);
     pthread_cond_destroy(&p->start);
     pthread_mutex_destroy(&p->lock);
-    offc_free(p);
+    common_free(p);
 }
 
 unsigned rt_pool_parts(const rt_pool *p) { return p ? p->workers + 1 : 1; }

@@ -162,7 +162,7 @@ static void quat_from_matrix(const double r[3][3], double q[4]) {
  * the compiler's rule uses), its eigenvectors turned into a quaternion. */
 bool rt_principal(const double s[6], double axes[4], double moment[3]) {
     double v[3][3];
-    bool settled = offc_sym3_eigen(s, moment, v);
+    bool settled = common_sym3_eigen(s, moment, v);
     if (!settled) return false;
     for (int k = 0; k < 3; k++)
         if (!(moment[k] > 0) || !isfinite(moment[k])) return false;

@@ -214,7 +214,7 @@ typedef struct ring {
 } ring;
 
 static void ring_release(ring *r) {
-    offc_free(r->q);
+    common_free(r->q);
     r->q = NULL;
 }
 
@@ -233,7 +233,7 @@ static npsoff_status ring_make(const double (*pts)[3], size_t n, const double no
     npsoff_status st = frame_make(pts, n, normal, &r->f);
     if (st != NPSOFF_OK) return st;
     /* One block: q, then nx and pv. */
-    r->q = offc_malloc(n * (sizeof *r->q + 2 * sizeof(uint32_t)));
+    r->q = common_malloc(n * (sizeof *r->q + 2 * sizeof(uint32_t)));
     if (!r->q) return NPSOFF_ERR_NOMEM;
     r->nx = (uint32_t *)(r->q + n);
     r->pv = r->nx + n;
@@ -376,7 +376,7 @@ npsoff_status shatter_convex_split(const double (*pts)[3], size_t n, const doubl
      * convex. */
     size_t nnodes_max = 3 * (m - 2), ndiag_max = m - 2;
     size_t bytes = nnodes_max * sizeof(enode) + 2 * ndiag_max * sizeof(uint32_t) + n * sizeof(uint32_t) + n;
-    unsigned char *mem = offc_malloc(bytes);
+    unsigned char *mem = common_malloc(bytes);
     if (!mem) {
         ring_release(&r);
         return NPSOFF_ERR_NOMEM;
@@ -398,7 +398,7 @@ npsoff_status shatter_convex_split(const double (*pts)[3], size_t n, const doubl
         uint32_t b = cur, tries = 0;
         while (r.m > 3 && !is_ear(&r, convex, b)) {
             if (++tries >= r.m) { /* rounding in a polygon that nearly touches itself */
-                offc_free(mem);
+                common_free(mem);
                 ring_release(&r);
                 return NPSOFF_ERR_ARGUMENT;
             }
@@ -448,7 +448,7 @@ npsoff_status shatter_convex_split(const double (*pts)[3], size_t n, const doubl
         sizes[(*nparts)++] = count;
         used += count;
     }
-    offc_free(mem);
+    common_free(mem);
     ring_release(&r);
     return NPSOFF_OK;
 }
@@ -577,7 +577,7 @@ npsoff_status shatter_spiral_search(const double (*pts)[3], size_t n, const doub
         ring_release(&r);
         return NPSOFF_ERR_ARGUMENT;
     }
-    uint32_t *mem = offc_malloc((n + 3 * (size_t)r.m) * sizeof(uint32_t));
+    uint32_t *mem = common_malloc((n + 3 * (size_t)r.m) * sizeof(uint32_t));
     if (!mem) {
         ring_release(&r);
         return NPSOFF_ERR_NOMEM;
@@ -587,7 +587,7 @@ npsoff_status shatter_spiral_search(const double (*pts)[3], size_t n, const doub
     uint32_t start = r.m == 3 ? r.head : r.nx[r.head];
     if (!spiral_run(&s, start, true, budget)) (void)spiral_run(&s, start, false, SIZE_MAX);
     *ntris = r.m - 2;
-    offc_free(mem);
+    common_free(mem);
     ring_release(&r);
     return NPSOFF_OK;
 }
@@ -595,7 +595,7 @@ npsoff_status shatter_spiral_search(const double (*pts)[3], size_t n, const doub
 /* ---- refinement ---- */
 
 void shatter_tris_release(shatter_tris *list) {
-    offc_free(list->t);
+    common_free(list->t);
     list->t = NULL;
     list->count = list->cap = 0;
 }
@@ -611,7 +611,7 @@ npsoff_status shatter_refine(const double tri[3][3], double max_edge, shatter_tr
     for (int k = 0; k < 3; k++)
         if (!finite3(tri[k])) return NPSOFF_ERR_ARGUMENT;
     const size_t start = list->count;
-    if (offc_grow((void **)&list->t, &list->cap, start + 1, sizeof *list->t) != 0) return NPSOFF_ERR_NOMEM;
+    if (common_grow((void **)&list->t, &list->cap, start + 1, sizeof *list->t) != 0) return NPSOFF_ERR_NOMEM;
     memcpy(list->t[start], tri, sizeof *list->t);
     list->count = start + 1;
     const double lim = max_edge * max_edge;
@@ -630,7 +630,7 @@ npsoff_status shatter_refine(const double tri[3][3], double max_edge, shatter_tr
             list->count = start;
             return NPSOFF_ERR_LIMIT;
         }
-        if (offc_grow((void **)&list->t, &list->cap, list->count + 1, sizeof *list->t) != 0) {
+        if (common_grow((void **)&list->t, &list->cap, list->count + 1, sizeof *list->t) != 0) {
             list->count = start;
             return NPSOFF_ERR_NOMEM;
         }
@@ -675,7 +675,7 @@ npsoff_status shatter_polygon(const double (*pts)[3], size_t n, const double nor
     /* Scratch: the parts' corners and sizes, one part's points, and the spiral's triangles. */
     size_t maxp = SHATTER_MAX_PARTS(n), maxc = SHATTER_MAX_PART_CORNERS(n);
     size_t bytes = (maxc + maxp + 3 * maxp) * sizeof(uint32_t) + n * sizeof(double[3]);
-    double(*part)[3] = offc_malloc(bytes);
+    double(*part)[3] = common_malloc(bytes);
     if (!part) return NPSOFF_ERR_NOMEM;
     uint32_t *corners = (uint32_t *)(part + n), *sizes = corners + maxc;
     uint32_t(*tris)[3] = (uint32_t(*)[3])(sizes + maxp);
@@ -695,13 +695,13 @@ npsoff_status shatter_polygon(const double (*pts)[3], size_t n, const double nor
             if (st == NPSOFF_OK && list.count > SHATTER_MAX_SHARDS) st = NPSOFF_ERR_LIMIT;
         }
     }
-    offc_free(part);
+    common_free(part);
     if (st != NPSOFF_OK || list.count == 0) {
         shatter_tris_release(&list);
         return st;
     }
 
-    shatter_shard *out = offc_calloc(list.count, sizeof *out);
+    shatter_shard *out = common_calloc(list.count, sizeof *out);
     if (!out) {
         shatter_tris_release(&list);
         return NPSOFF_ERR_NOMEM;

@@ -159,7 +159,7 @@ typedef struct shatter_shard {
 } shatter_shard;
 
 /* Breaks a polygon: convex parts, the spiral of each, each triangle refined to max_edge, and
- * every shard's mass and push.  *shards is allocated with offc_malloc (free it with offc_free;
+ * every shard's mass and push.  *shards is allocated with common_malloc (free it with common_free;
  * NULL when *count is 0, which a degenerate polygon gives).  NPSOFF_ERR_ARGUMENT (bad def, or
  * as the functions above), NPSOFF_ERR_LIMIT (more than SHATTER_MAX_SHARDS shards),
  * NPSOFF_ERR_NOMEM; on failure *shards is NULL and *count 0. */

@@ -74,9 +74,9 @@ uint32_t npsoff_view_polygon_line(const npsoff_view *view, size_t i) {
 /* Stored normal number j of a run's kind. */
 static void stored_normal(const npsoff_view *view, uint32_t kind, size_t j, double out[3]) {
     if (kind == NPSOFF_NORMAL_PACKED)
-        offc_normal_unpack(view->packed_normals[j], view->normal_codes[j], out);
+        common_normal_unpack(view->packed_normals[j], view->normal_codes[j], out);
     else if (view->normals_oct)
-        offc_oct_decode(view->normals_oct[j][0], view->normals_oct[j][1], out);
+        common_oct_decode(view->normals_oct[j][0], view->normals_oct[j][1], out);
     else
         memcpy(out, view->normals[j], 3 * sizeof *out);
 }
@@ -85,9 +85,9 @@ static void computed_normal(const npsoff_view *view, size_t i, double out[3]) {
     uint32_t first, count;
     npsoff_view_polygon_corners(view, i, &first, &count);
     if (view->vertices_f32)
-        offc_newell_normal_f32(view->vertices_f32, view->corners + first, count, out);
+        common_newell_normal_f32(view->vertices_f32, view->corners + first, count, out);
     else
-        offc_newell_normal(view->vertices, view->corners + first, count, out);
+        common_newell_normal(view->vertices, view->corners + first, count, out);
 }
 
 void npsoff_view_polygon_normal(const npsoff_view *view, size_t i, double out[3]) {
@@ -122,7 +122,7 @@ static void release_ir(npsoff_ir *ir) {
     ir_block *b = ir->internal;
     if (!b) return;
     npsoff_view_free(b->owned);
-    offc_free(b);
+    common_free(b);
 }
 
 /* One pass over the polygons with a cursor into each run table: every table tiles them in
@@ -167,7 +167,7 @@ static void fill_polygons(const npsoff_view *v, npsoff_polygon *polys, const dou
             stored_normal(v, run->kind, run->first + (i - run->first_polygon), g.normal);
             if (i + 1 - run->first_polygon == run->npolygons) nr++;
         } else {
-            offc_newell_normal(verts, v->corners + g.first, g.count, g.normal);
+            common_newell_normal(verts, v->corners + g.first, g.count, g.normal);
         }
         polys[i] = g;
     }
@@ -209,7 +209,7 @@ npsoff_load_status npsoff_view_to_ir(const npsoff_view *view, npsoff_ir **out, n
         return loader_error(err, NPSOFF_LOAD_NOMEM, "object", "the object is too large for this host");
     /* Not zeroed: fill_polygons sets every field of every polygon, and clearing 80 bytes a
      * polygon first would cost as much again (and a page fault per 4 kB before the hint). */
-    unsigned char *block = offc_malloc(total);
+    unsigned char *block = common_malloc(total);
     if (!block) {
         char msg[sizeof err->message];
         snprintf(msg, sizeof msg, "no memory for the %zu-byte object", total);

@@ -631,7 +631,7 @@ static void test_normal_exceptions(void **state) {
     npsoff_ir *ir = compile_text(text);
     assert_int_equal(ir->npolygons, 4);
     double newell[3];
-    offc_newell_normal((const double(*)[3])ir->vertices, ir->corners, ir->polygons[0].count, newell);
+    common_newell_normal((const double(*)[3])ir->vertices, ir->corners, ir->polygons[0].count, newell);
     assert_true(same_normal(newell, ir->polygons[0].normal));
     assert_false(same_normal(ir->polygons[0].normal, ir->polygons[1].normal));
     blob b = write_ir(ir, false, NULL, NULL);
@@ -1325,7 +1325,7 @@ static void test_writer_refuses_bad_ir(void **state) {
 
 /* ---- the pieces the format rests on ---- */
 
-/* offc_crc32 is zlib's CRC-32 at every length and alignment, continued or not. */
+/* common_crc32 is zlib's CRC-32 at every length and alignment, continued or not. */
 static void test_crc32_is_zlib(void **state) {
     (void)state;
     const size_t big = (1u << 20) + 77;
@@ -1340,13 +1340,13 @@ static void test_crc32_is_zlib(void **state) {
         for (size_t al = 0; al < 4; al++) {
             uint32_t start = (uint32_t)(len * 2654435761u);
             uint32_t want = (uint32_t)crc32(start, buf + al, (uInt)len);
-            if (offc_crc32(start, buf + al, len) != want) fail_msg("length %zu at alignment %zu", len, al);
+            if (common_crc32(start, buf + al, len) != want) fail_msg("length %zu at alignment %zu", len, al);
         }
-    assert_int_equal(offc_crc32(0, buf + 3, big), (uint32_t)crc32(0, buf + 3, (uInt)big));
+    assert_int_equal(common_crc32(0, buf + 3, big), (uint32_t)crc32(0, buf + 3, (uInt)big));
     /* In two pieces, as the loader takes a large section: the same as in one. */
-    assert_int_equal(offc_crc32(offc_crc32(0, buf, 65536), buf + 65536, big - 65536), offc_crc32(0, buf, big));
+    assert_int_equal(common_crc32(common_crc32(0, buf, 65536), buf + 65536, big - 65536), common_crc32(0, buf, big));
     /* The check value of CRC-32 (ISO 3309): "123456789" gives 0xCBF43926. */
-    assert_int_equal(offc_crc32(0, "123456789", 9), 0xCBF43926u);
+    assert_int_equal(common_crc32(0, "123456789", 9), 0xCBF43926u);
     free(buf);
 }
 
@@ -1357,19 +1357,19 @@ static void test_normal_functions(void **state) {
     const double v[5][3] = {{0, 0, 0}, {2, 0, 0}, {2, 3, 0}, {0, 3, 0}, {1e300, -1e300, 1e300}};
     const uint32_t square[4] = {0, 1, 2, 3}, line[2] = {0, 1}, huge[3] = {0, 4, 2};
     double n[3];
-    offc_newell_normal(v, square, 4, n);
+    common_newell_normal(v, square, 4, n);
     assert_true(n[0] == 0 && n[1] == 0 && n[2] == 1 && !signbit(n[0]) && !signbit(n[1]));
-    offc_newell_normal(v, square + 1, 3, n); /* (2,0,0) (2,3,0) (0,3,0): counter-clockwise */
+    common_newell_normal(v, square + 1, 3, n); /* (2,0,0) (2,3,0) (0,3,0): counter-clockwise */
     assert_true(n[2] == 1);
-    offc_newell_normal(v, line, 2, n);
+    common_newell_normal(v, line, 2, n);
     assert_true(n[0] == 0 && n[1] == 0 && n[2] == 0);
-    offc_newell_normal(v, square, 0, n);
+    common_newell_normal(v, square, 0, n);
     assert_true(n[0] == 0 && n[1] == 0 && n[2] == 0);
     /* Squares that overflow: no direction, and no NaN. */
-    offc_newell_normal(v, huge, 3, n);
+    common_newell_normal(v, huge, 3, n);
     assert_true(n[0] == 0 && n[1] == 0 && n[2] == 0);
     const float vf[4][3] = {{0, 0, 0}, {2, 0, 0}, {2, 3, 0}, {0, 3, 0}};
-    offc_newell_normal_f32(vf, square, 4, n);
+    common_newell_normal_f32(vf, square, 4, n);
     assert_true(n[0] == 0 && n[1] == 0 && n[2] == 1);
 
     /* Random unit vectors pack and unpack exactly; the zero vector and a long one do not pack. */
@@ -1387,25 +1387,25 @@ static void test_normal_functions(void **state) {
             u[k] /= len;
         double ab[2], back[3];
         uint8_t code;
-        if (!offc_normal_pack(u, ab, &code)) continue;
+        if (!common_normal_pack(u, ab, &code)) continue;
         packed++;
         assert_true((code & 3) < 3);
-        offc_normal_unpack(ab, code, back);
+        common_normal_unpack(ab, code, back);
         assert_memory_equal(back, u, sizeof u);
     }
     assert_true(packed > 99990); /* a normalised vector essentially always packs */
     double ab[2];
     uint8_t code;
     const double zero[3] = {0, 0, 0}, longer[3] = {0, 0, 2}, nan3[3] = {NAN, 0, 1};
-    assert_false(offc_normal_pack(zero, ab, &code));
-    assert_false(offc_normal_pack(longer, ab, &code));
-    assert_false(offc_normal_pack(nan3, ab, &code));
+    assert_false(common_normal_pack(zero, ab, &code));
+    assert_false(common_normal_pack(longer, ab, &code));
+    assert_false(common_normal_pack(nan3, ab, &code));
     /* Any finite pair and any code a file may hold decode to finite numbers. */
     const double pairs[][2] = {{0, 0}, {1, 1}, {-1e300, 1e300}, {0.5, -0.5}, {DBL_MIN, -0.0}};
     for (size_t p = 0; p < sizeof pairs / sizeof *pairs; p++)
         for (unsigned c = 0; c < 256; c++) {
             if ((c & 3) == 3) continue;
-            offc_normal_unpack(pairs[p], (uint8_t)c, n);
+            common_normal_unpack(pairs[p], (uint8_t)c, n);
             assert_true(isfinite(n[0]) && isfinite(n[1]) && isfinite(n[2]));
         }
 }

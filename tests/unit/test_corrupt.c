@@ -208,7 +208,7 @@ static int setup(void **state) {
      * 0.008 rad, beyond what compact mode leaves to the loader) so that the lossless file holds
      * a packed normal and the compact one an octahedral one.  The tilted normal is the
      * octahedral code (32511, 256)'s own, so that one changed byte can make -32768 of it. */
-    offc_oct_decode(32511, 256, cube_ir->polygons[1].normal);
+    common_oct_decode(32511, 256, cube_ir->polygons[1].normal);
     npsoff_binary_options lo = {0}, co = {.compact = true};
     void *d = NULL;
     /* Copies in blocks of exactly their size from the C library, so ASan sees a read past the end. */

@@ -240,10 +240,10 @@ static void expect_run(const io_opts *o, int status, const char *want_err, const
 static char mounted[PATH_MAX + 64]; /* a tmpfs a test mounted, for the teardown to unmount */
 
 static int setup(void **state) {
-    offc_atomic_fail_at = OFFC_ATOMIC_NONE;
-    offc_atomic_named_only = false;
-    offc_atomic_raise_at = OFFC_ATOMIC_NONE;
-    offc_atomic_raise_signal = 0;
+    cli_atomic_fail_at = CLI_ATOMIC_NONE;
+    cli_atomic_named_only = false;
+    cli_atomic_raise_at = CLI_ATOMIC_NONE;
+    cli_atomic_raise_signal = 0;
     return tcli_scratch_setup(state);
 }
 
@@ -252,9 +252,9 @@ static int teardown(void **state) {
         umount2(mounted, MNT_DETACH);
         mounted[0] = '\0';
     }
-    offc_atomic_fail_at = OFFC_ATOMIC_NONE;
-    offc_atomic_named_only = false;
-    offc_atomic_raise_at = OFFC_ATOMIC_NONE;
+    cli_atomic_fail_at = CLI_ATOMIC_NONE;
+    cli_atomic_named_only = false;
+    cli_atomic_raise_at = CLI_ATOMIC_NONE;
     return tcli_scratch_teardown(state);
 }
 
@@ -945,15 +945,15 @@ static void test_stream_limit(void **state) {
         close(p[1]);
         char name[64], why[512];
         snprintf(name, sizeof name, "/dev/fd/%d", p[0]);
-        offc_input in;
-        bool ok = offc_input_open(&in, name, 100, why, sizeof why);
+        cli_input in;
+        bool ok = cli_input_open(&in, name, 100, why, sizeof why);
         close(p[0]);
         if (n == 100) {
             assert_true(ok);
             assert_true(in.stream);
             assert_false(in.binary);
             assert_int_equal(in.size, 100);
-            offc_input_close(&in);
+            cli_input_close(&in);
         } else {
             assert_false(ok);
             char want[256];
@@ -974,30 +974,30 @@ static void test_reader_regular_files(void **state) {
     tcli_write(at("c.offb"), binary.data, binary.size);
     assert_int_equal(symlink("c.offb", at("l.offb")), 0);
     char why[512];
-    offc_input in;
-    assert_true(offc_input_open(&in, at("c.offb"), OFFC_INPUT_STREAM_MAX, why, sizeof why));
+    cli_input in;
+    assert_true(cli_input_open(&in, at("c.offb"), CLI_INPUT_STREAM_MAX, why, sizeof why));
     assert_true(in.binary);
     assert_false(in.stream);
     assert_true(in.id.valid);
     assert_int_equal(in.size, binary.size);
     assert_memory_equal(in.data, binary.data, binary.size);
-    offc_file_id other = offc_input_id(at("l.offb")), out = offc_output_id(at("l.offb"));
-    assert_true(offc_file_id_equal(&in.id, &other));
-    assert_true(offc_file_id_equal(&in.id, &out));
+    cli_file_id other = cli_input_id(at("l.offb")), out = cli_output_id(at("l.offb"));
+    assert_true(cli_file_id_equal(&in.id, &other));
+    assert_true(cli_file_id_equal(&in.id, &out));
     npsoff_diags *sink = npsoff_diags_new(0);
     npsoff_ir *ir = NULL;
-    assert_int_equal(offc_input_compile(&in, NULL, sink, &ir, why, sizeof why), NPSOFF_OK);
+    assert_int_equal(cli_input_compile(&in, NULL, sink, &ir, why, sizeof why), NPSOFF_OK);
     assert_int_equal(ir->npolygons, 6);
     npsoff_ir_free(ir);
     npsoff_diags_free(sink);
-    offc_input_close(&in);
-    assert_true(offc_input_open(&in, example("cube.off"), OFFC_INPUT_STREAM_MAX, why, sizeof why));
+    cli_input_close(&in);
+    assert_true(cli_input_open(&in, example("cube.off"), CLI_INPUT_STREAM_MAX, why, sizeof why));
     assert_false(in.binary);
     assert_non_null(in.fp);
     size_t size;
-    assert_null(offc_input_source(&in, &size)); /* read back from its path by the renderer */
-    offc_input_close(&in);
-    offc_file_id none = offc_output_id(at("new.off"));
+    assert_null(cli_input_source(&in, &size)); /* read back from its path by the renderer */
+    cli_input_close(&in);
+    cli_file_id none = cli_output_id(at("new.off"));
     assert_false(none.valid);
     free(binary.data);
 }
@@ -1009,13 +1009,13 @@ static const char *const modes[] = {"unnamed (O_TMPFILE)", "named"};
 static void test_atomic_replaces_and_keeps_mode(void **state) {
     (void)state;
     for (int named = 0; named < 2; named++) {
-        offc_atomic_named_only = named;
+        cli_atomic_named_only = named;
         KEEP(path, "a.off");
         tcli_write_text(path, "old");
         assert_int_equal(chmod(path, 0640), 0);
-        offc_atomic_step step;
-        assert_int_equal(offc_atomic_write(path, "new bytes", 9, &step), 0);
-        assert_int_equal(step, OFFC_ATOMIC_NONE);
+        cli_atomic_step step;
+        assert_int_equal(cli_atomic_write(path, "new bytes", 9, &step), 0);
+        assert_int_equal(step, CLI_ATOMIC_NONE);
         blob want = {"new bytes", 9};
         expect_file_bytes(path, &want);
         struct stat st;
@@ -1023,17 +1023,17 @@ static void test_atomic_replaces_and_keeps_mode(void **state) {
         assert_int_equal(st.st_mode & 07777, 0640);
         /* a new file gets 0666 less the umask */
         mode_t mask = umask(022);
-        assert_int_equal(offc_atomic_write(at("new.off"), "", 0, NULL), 0);
+        assert_int_equal(cli_atomic_write(at("new.off"), "", 0, NULL), 0);
         umask(mask);
         assert_int_equal(stat(at("new.off"), &st), 0);
         assert_int_equal(st.st_mode & 07777, 0644);
         assert_int_equal(st.st_size, 0);
         /* not for anything but a regular file or a new name: the caller resolves links */
         assert_int_equal(symlink("a.off", at("link.off")), 0);
-        assert_int_equal(offc_atomic_write(at("link.off"), "x", 1, NULL), EINVAL);
+        assert_int_equal(cli_atomic_write(at("link.off"), "x", 1, NULL), EINVAL);
         expect_kind(at("link.off"), S_IFLNK);
         assert_int_equal(mkdir(at("folder"), 0700), 0);
-        assert_int_equal(offc_atomic_write(at("folder"), "x", 1, NULL), EISDIR);
+        assert_int_equal(cli_atomic_write(at("folder"), "x", 1, NULL), EISDIR);
         expect_listing(tcli_scratch, "a.off folder link.off new.off");
         unlink(at("link.off")), unlink(at("new.off")), rmdir(at("folder"));
         (void)modes;
@@ -1043,26 +1043,26 @@ static void test_atomic_replaces_and_keeps_mode(void **state) {
 /* Whatever step fails, the original is untouched and no temporary is left, either way. */
 static void test_atomic_failures_leave_original(void **state) {
     (void)state;
-    static const offc_atomic_step steps[] = {OFFC_ATOMIC_CREATE, OFFC_ATOMIC_WRITE, OFFC_ATOMIC_MODE,
-                                             OFFC_ATOMIC_SYNC, OFFC_ATOMIC_RENAME};
+    static const cli_atomic_step steps[] = {CLI_ATOMIC_CREATE, CLI_ATOMIC_WRITE, CLI_ATOMIC_MODE,
+                                             CLI_ATOMIC_SYNC, CLI_ATOMIC_RENAME};
     KEEP(path, "keep.off");
     blob original = {"original bytes\n", 15};
     tcli_write(path, original.data, original.size);
     for (int named = 0; named < 2; named++) {
-        offc_atomic_named_only = named;
+        cli_atomic_named_only = named;
         for (size_t i = 0; i < sizeof steps / sizeof *steps; i++) {
-            offc_atomic_fail_at = steps[i];
-            offc_atomic_step failed;
-            if (offc_atomic_write(path, "replacement", 11, &failed) != EIO || failed != steps[i])
+            cli_atomic_fail_at = steps[i];
+            cli_atomic_step failed;
+            if (cli_atomic_write(path, "replacement", 11, &failed) != EIO || failed != steps[i])
                 fail_msg("%s: a failure at '%s' was not reported as such", modes[named],
-                         offc_atomic_step_name(steps[i]));
+                         cli_atomic_step_name(steps[i]));
             expect_file_bytes(path, &original);
             expect_listing(tcli_scratch, "keep.off");
             /* and for a new name, nothing is made */
-            assert_int_equal(offc_atomic_write(at("new.off"), "replacement", 11, &failed), EIO);
+            assert_int_equal(cli_atomic_write(at("new.off"), "replacement", 11, &failed), EIO);
             expect_listing(tcli_scratch, "keep.off");
         }
-        offc_atomic_fail_at = OFFC_ATOMIC_NONE;
+        cli_atomic_fail_at = CLI_ATOMIC_NONE;
     }
 }
 
@@ -1073,7 +1073,7 @@ static void test_atomic_failures_leave_original(void **state) {
 static void test_atomic_signal_leaves_nothing(void **state) {
     (void)state;
     static const int sigs[] = {SIGTERM, SIGINT, SIGHUP};
-    static const offc_atomic_step at_steps[] = {OFFC_ATOMIC_WRITE, OFFC_ATOMIC_SYNC, OFFC_ATOMIC_RENAME};
+    static const cli_atomic_step at_steps[] = {CLI_ATOMIC_WRITE, CLI_ATOMIC_SYNC, CLI_ATOMIC_RENAME};
     KEEP(path, "keep.off");
     blob original = {"original bytes\n", 15};
     tcli_write(path, original.data, original.size);
@@ -1084,17 +1084,17 @@ static void test_atomic_signal_leaves_nothing(void **state) {
                 assert_true(pid >= 0);
                 if (pid == 0) {
                     signal(sigs[s], SIG_DFL);
-                    offc_atomic_named_only = named;
-                    offc_atomic_raise_at = at_steps[k];
-                    offc_atomic_raise_signal = sigs[s];
-                    offc_atomic_write(path, "replacement", 11, NULL);
+                    cli_atomic_named_only = named;
+                    cli_atomic_raise_at = at_steps[k];
+                    cli_atomic_raise_signal = sigs[s];
+                    cli_atomic_write(path, "replacement", 11, NULL);
                     _exit(0); /* not reached: the signal ends it */
                 }
                 int status;
                 assert_int_equal(waitpid(pid, &status, 0), pid);
                 if (!WIFSIGNALED(status) || WTERMSIG(status) != sigs[s])
                     fail_msg("%s, signal %d at '%s': the writer was not ended by it (status %d)",
-                             modes[named], sigs[s], offc_atomic_step_name(at_steps[k]), status);
+                             modes[named], sigs[s], cli_atomic_step_name(at_steps[k]), status);
                 expect_file_bytes(path, &original);
                 expect_listing(tcli_scratch, "keep.off");
             }
@@ -1103,10 +1103,10 @@ static void test_atomic_signal_leaves_nothing(void **state) {
     assert_true(pid >= 0);
     if (pid == 0) {
         signal(SIGTERM, SIG_IGN);
-        offc_atomic_named_only = true;
-        offc_atomic_raise_at = OFFC_ATOMIC_WRITE;
-        offc_atomic_raise_signal = SIGTERM;
-        _exit(offc_atomic_write(path, "replacement", 11, NULL) == 0 ? 0 : 1);
+        cli_atomic_named_only = true;
+        cli_atomic_raise_at = CLI_ATOMIC_WRITE;
+        cli_atomic_raise_signal = SIGTERM;
+        _exit(cli_atomic_write(path, "replacement", 11, NULL) == 0 ? 0 : 1);
     }
     int status;
     assert_int_equal(waitpid(pid, &status, 0), pid);

@@ -389,7 +389,7 @@ static void test_pressure_saturates(void **state) {
             for (int j = 0; j < 3; j++)
                 assert_true(isfinite(s[k].force[j]) && isfinite(s[k].impulse[j]) &&
                             isfinite(s[k].velocity[j]));
-        offc_free(s);
+        common_free(s);
     }
 }
 
@@ -772,7 +772,7 @@ static void test_split_random_simple(void **state) {
             assert_rel(speed, s[i].pressure * def.duration * area / def.mass, 1e-12);
             assert_true(s[i].pressure > 0);
         }
-        offc_free(s);
+        common_free(s);
     }
 }
 
@@ -929,7 +929,7 @@ static void test_shards_square(void **state) {
         for (int k = 0; k < 3; k++)
             assert_close(s[i].centroid[k], (s[i].p[0][k] + s[i].p[1][k] + s[i].p[2][k]) / 3, 1e-15);
     }
-    offc_free(s);
+    common_free(s);
 
     /* Pieces no longer than 1 m: each half is halved three times, 16 shards of 0.25 m^2. */
     def.max_edge = 1;
@@ -949,7 +949,7 @@ static void test_shards_square(void **state) {
     assert_close(best, 1000, 1e-9); /* the shards under the blast */
     assert_close(mass, 2, 1e-15);
     assert_close(area, 4, 1e-15);
-    offc_free(s);
+    common_free(s);
 }
 
 static void test_shards_concave(void **state) {
@@ -982,7 +982,7 @@ static void test_shards_concave(void **state) {
     }
     assert_rel(area, 15, 1e-12);
     assert_rel(mass, 30, 1e-14);
-    offc_free(s);
+    common_free(s);
     def.max_edge = 0.5;
     assert_int_equal(shatter_polygon((const double(*)[3])pts, 16, NULL, &def, &s, &n), NPSOFF_OK);
     area = 0;
@@ -993,7 +993,7 @@ static void test_shards_concave(void **state) {
     }
     assert_true(n > 10 * 4);
     assert_rel(area, 15, 1e-12);
-    offc_free(s);
+    common_free(s);
 }
 
 static void test_shards_errors(void **state) {
@@ -1026,7 +1026,7 @@ static void test_shards_errors(void **state) {
     static const double HALF[3][3] = {{0, 0, 0}, {1, 0, 0}, {0, 1, 0}};
     assert_int_equal(shatter_polygon(HALF, 3, UP, &def, &s, &n), NPSOFF_OK);
     assert_int_equal(n, SHATTER_MAX_SHARDS);
-    offc_free(s);
+    common_free(s);
     static const double BOW6[6][3] = {{0, 0, 0}, {2, 0, 0}, {2, 2, 0}, {1, -1, 0}, {0.5, 3, 0}, {0, 2, 0}};
     def = shatter_default_def();
     assert_int_equal(shatter_polygon(BOW6, 6, UP, &def, &s, &n), NPSOFF_ERR_ARGUMENT);
@@ -1063,7 +1063,7 @@ static void test_out_of_memory(void **state) {
         npsoff_status st = shatter_polygon(COMB, 16, UP, &def, &s, &n);
         if (st == NPSOFF_OK) {
             assert_true(n > 100);
-            offc_free(s);
+            common_free(s);
             break;
         }
         assert_int_equal(st, NPSOFF_ERR_NOMEM);
