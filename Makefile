@@ -30,7 +30,40 @@ CSTD     := -std=c11 -D_POSIX_C_SOURCE=200809L -D_FILE_OFFSET_BITS=64 -ffp-contr
 # UDUNITS-2 resolves unit words; Debian's header needs no -I, other systems may.
 UDUNITS_CFLAGS := $(shell pkg-config --cflags udunits 2>/dev/null)
 UDUNITS_LIBS   := $(shell pkg-config --libs udunits 2>/dev/null || echo -ludunits2)
-INCLUDES := -Iinclude -Icommon -Ilang -Igrammar -Icompiler -Iformats -I$(BUILD)/gen $(UDUNITS_CFLAGS)
+
+# ---- the rooms, and what each may include (docs/architecture.md) ----
+# One table, enforced twice.  Each room's sources compile with only the folders it may see on
+# their include path ("gen" is the generated parser's, in the build folder), so an include
+# across the line does not compile; and layers-check (part of make check) reads every #include
+# of every file, '../' paths too, and fails on one that lands in a folder its room may not see.
+# A room always sees itself.  An entry that is a file allows that one header of another room.
+# Data flows one way: include <- common, lang <- grammar <- compiler; formats and runtime see
+# no front end; the programs (cli, mover) see the public API.  tests/ and bench/ may see
+# internals, and say which.
+SEES_include      := include
+SEES_common       := include
+SEES_lang         := include
+SEES_grammar      := include common lang gen
+SEES_compiler     := include common lang grammar
+SEES_formats      := include common lang
+SEES_runtime      := include common
+SEES_cli          := include mover/mover.h
+SEES_mover        := include
+SEES_mover_tools  := include
+SEES_examples     := include
+SEES_bench        := include common lang grammar mover
+SEES_tests        := include
+SEES_tests_unit   := include common lang grammar compiler formats runtime cli mover tests gen
+SEES_tests_fuzz   := include common lang grammar compiler formats runtime mover tests gen
+SEES_tests_golden := include tests/unit
+# Folder -> the name of its line above.
+ROOMS := include/npsoff:include common lang grammar compiler formats runtime cli mover mover/tools:mover_tools \
+         examples bench tests tests/unit:tests_unit tests/fuzz:tests_fuzz tests/golden:tests_golden
+# The -I flags of a list of folders (files in the list are for layers-check only).
+incflags = $(foreach r,$(filter-out %.h,$(1)),$(if $(filter gen,$(r)),-I$(BUILD)/gen,-I$(r)))
+# The include path of the tests (which reach runtime/, cli/ and mover/ headers by path) and of
+# the programs the build makes for itself.
+INCLUDES := $(call incflags,include common lang grammar compiler formats gen) $(UDUNITS_CFLAGS)
 ifeq ($(WERROR),1)
   WARN    += -Werror
   GENWARN += -Werror
@@ -74,7 +107,7 @@ GOLDEN_BIN := $(BUILD)/tests/golden
 
 .PHONY: all demo check test unit golden golden-update asan fuzz fuzz-smoke bench deps \
         install uninstall clean docs-check docs-outputs docs-outputs-update valgrind runtime-check \
-        runtime-demo browser-test mover-bench mover-fuzz-smoke mover-fuzz
+        runtime-demo browser-test mover-bench mover-fuzz-smoke mover-fuzz layers-check
 
 all: $(OFFC)
 
@@ -94,14 +127,25 @@ $(BUILD)/gen/lexer.c $(BUILD)/gen/lexer.h &: grammar/lexer.l $(BUILD)/gen/parser
 	@mkdir -p $(BUILD)/gen
 	$(FLEX) -o $(BUILD)/gen/lexer.c --header-file=$(BUILD)/gen/lexer.h $<
 
+# The generated parser and scanner are the grammar's: they see what it sees, and it.
 $(BUILD)/obj/gen/%.o: $(BUILD)/gen/%.c $(GEN_HDR)
 	@mkdir -p $(dir $@)
-	$(CC) $(ALL_CFLAGS) $(GENWARN) -MMD -MP -Igrammar -c $< -o $@
+	$(CC) $(CSTD) $(OPT) $(call incflags,$(SEES_grammar)) -Igrammar $(CFLAGS) $(GENWARN) -MMD -MP -c $< -o $@
 
 # ---- our code ----
+# Each room's objects compile with its own include path (SEES_*, above).
+$(BUILD)/obj/common/%.o:   SEES = $(SEES_common)
+$(BUILD)/obj/lang/%.o:     SEES = $(SEES_lang)
+$(BUILD)/obj/grammar/%.o:  SEES = $(SEES_grammar)
+# The generated parser.h includes the grammar's parse_internal.h: the folder is on the path.
+$(BUILD)/obj/grammar/%.o:  ROOM_CFLAGS = -Igrammar
+$(BUILD)/obj/compiler/%.o: SEES = $(SEES_compiler)
+$(BUILD)/obj/compiler/%.o: ROOM_CFLAGS = $(UDUNITS_CFLAGS)
+$(BUILD)/obj/formats/%.o:  SEES = $(SEES_formats)
+$(BUILD)/obj/cli/%.o:      SEES = $(SEES_cli)
 $(BUILD)/obj/%.o: %.c $(GEN_HDR)
 	@mkdir -p $(dir $@)
-	$(CC) $(ALL_CFLAGS) $(WARN) -MMD -MP -c $< -o $@
+	$(CC) $(CSTD) $(OPT) $(call incflags,$(SEES)) $(ROOM_CFLAGS) $(CFLAGS) $(WARN) -MMD -MP -c $< -o $@
 
 $(LIB): $(LIB_OBJ)
 	@rm -f $@
@@ -109,7 +153,7 @@ $(LIB): $(LIB_OBJ)
 
 # The runtime sees only the public headers and common/: no compiler, grammar or generated
 # header is on its include path, so it cannot come to depend on one (see runtime-check).
-RT_INCLUDES := -Iinclude -Icommon
+RT_INCLUDES := $(call incflags,$(SEES_runtime))
 $(BUILD)/obj/runtime/%.o: runtime/%.c | deps
 	@mkdir -p $(dir $@)
 	$(CC) $(CSTD) $(OPT) $(RT_INCLUDES) $(CFLAGS) $(RT_FILE_CFLAGS) $(WARN) -MMD -MP -c $< -o $@
@@ -140,7 +184,7 @@ LWS_LIBS        = $(shell pkg-config --libs libwebsockets 2>/dev/null || echo -l
 JANSSON_CFLAGS  = $(shell pkg-config --cflags jansson 2>/dev/null)
 JANSSON_LIBS    = $(shell pkg-config --libs jansson 2>/dev/null || echo -ljansson)
 MOVER_LIBS      = $(LWS_LIBS) $(JANSSON_LIBS)
-MOVER_INCLUDES  = -Iinclude -Imover $(LWS_CFLAGS) $(JANSSON_CFLAGS)
+MOVER_INCLUDES  = $(call incflags,$(SEES_mover)) -Imover $(LWS_CFLAGS) $(JANSSON_CFLAGS)
 MOVER_WEB      := $(sort $(wildcard mover/web/*.html mover/web/*.js mover/web/*.css))
 NPM_STAMP      := node_modules/.offc-npm-stamp
 # The npm files the page uses: URL path = file.
@@ -175,10 +219,10 @@ $(MOVERLIB): $(MOVER_OBJ)
 	@rm -f $@
 	ar rcs $@ $^
 
-# The command is thin: it includes mover.h and nothing else of the tool.
+# The command is thin: it includes mover.h and nothing else of the tool (SEES_cli).
 $(BUILD)/obj/cli/cmd_mover.o: cli/cmd_mover.c mover/mover.h | deps
 	@mkdir -p $(dir $@)
-	$(CC) $(ALL_CFLAGS) -Imover $(WARN) -MMD -MP -c $< -o $@
+	$(CC) $(CSTD) $(OPT) $(call incflags,$(SEES_cli)) -Imover $(CFLAGS) $(WARN) -MMD -MP -c $< -o $@
 
 # The Mover Tool's tests link its library too (tests/unit/test_mover_*.c).
 MOVER_TEST_BIN := $(patsubst tests/unit/%.c,$(BUILD)/tests/%,$(wildcard tests/unit/test_mover*.c))
@@ -442,6 +486,10 @@ runtime-check: $(RTLIB)
 	if [ -n "$$bare" ]; then echo "runtime-check: a refusal without its detail (use rt_fail, runtime/error.c):"; echo "$$bare"; exit 1; fi
 	@echo "runtime-check: the runtime stands alone, and every refusal says why"
 
+# Every #include of every room against the SEES_* table (tests/check_layers.sh).
+layers-check:
+	@sh tests/check_layers.sh $(foreach r,$(ROOMS),'$(firstword $(subst :, ,$(r)))=$(SEES_$(lastword $(subst /,_,$(subst :, ,$(r)))))')
+
 # The paper's integration sample as a program (examples/runtime_demo.c): only include/npsoff/
 # is on its include path, as for any simulator; it fails the build if a call or outcome does.
 DEMO_BIN := $(BUILD)/examples/runtime_demo
@@ -452,7 +500,7 @@ $(DEMO_BIN): examples/runtime_demo.c $(LIB) $(RTLIB)
 runtime-demo: deps $(DEMO_BIN)
 	$(DEMO_BIN) examples/jet.off $(BUILD)/examples/jet.offb
 
-check: deps all unit golden docs-check docs-outputs runtime-check runtime-demo asan valgrind fuzz-smoke \
+check: deps all layers-check unit golden docs-check docs-outputs runtime-check runtime-demo asan valgrind fuzz-smoke \
        mover-fuzz-smoke browser-test
 	@echo "check: all suites passed"
 
@@ -489,13 +537,14 @@ $(BUILD)/bench/odebench: bench/odebench.c bench/simscene.h | deps
 	@mkdir -p $(dir $@)
 	$(CC) $(CSTD) $(OPT) $(ODE_CFLAGS) '-DODEBENCH_VERSION="$(ODE_VERSION)"' $(CFLAGS) $(WARN) -o $@ $< $(ODE_LIBS) -lm
 
+# The pass timings call the grammar's entry points (SEES_bench); the other programs, the API.
 $(BUILD)/bench/passes: bench/passes.c $(LIB)
 	@mkdir -p $(dir $@)
-	$(CC) $(ALL_CFLAGS) $(WARN) -o $@ $< $(LIB) $(UDUNITS_LIBS) $(LDLIBS)
+	$(CC) $(CSTD) $(OPT) $(call incflags,$(SEES_bench)) $(CFLAGS) $(WARN) -o $@ $< $(LIB) $(UDUNITS_LIBS) $(LDLIBS)
 
 $(BUILD)/bench/%: bench/%.c | deps
 	@mkdir -p $(dir $@)
-	$(CC) $(ALL_CFLAGS) $(WARN) -o $@ $< $(LDLIBS)
+	$(CC) $(CSTD) $(OPT) -Iinclude $(CFLAGS) $(WARN) -o $@ $< $(LDLIBS)
 
 bench: deps $(OFFC) $(BENCH_BIN)
 	sh bench/lint_bench.sh $(OFFC) $(BUILD)/bench
