@@ -512,14 +512,30 @@ static size_t bytes_per_object[NINT][SCENE_NN][SCENE_NF];
 
 static double ns_body(const timing *t, size_t n) { return t->step_s * 1e9 / (double)n; }
 
-int main(int argc, char **argv) {
-    const char *ode_path = NULL;
-    size_t max_n = (size_t)-1;
+/* What the run measured and worked out beside results[] and bytes_per_object[]: what the
+ * tables and the aims are printed from. */
+typedef struct run {
+    size_t max_n, nn;            /* the --max-n cap; how many of scene_ns[] were measured */
+    double t_start, t_build;     /* when the run began; the time spent building and freeing scenes */
+    char load_start[64];         /* the load average at the start */
+    int have_big, have_fit;      /* N = 1,000,000 measured; N = FIT_N measured */
+    int fit_ni, floor_ni, f5;    /* the indices of FIT_N, FLOOR_N and F = 5 */
+    int fl_ni, flop_ni;          /* the N the memory floor is measured for, and FLOP_N's */
+    size_t fl_n;
+    int det[NINT];               /* the determinism check passed */
+    double floor_s[NINT][2];     /* the memory floor with 1 and 2 threads */
+    double fit_a[NINT][NTHR], fit_b[NINT][NTHR], fit_r2[NINT][NTHR], ode_a, ode_b, ode_r2;
+    int ode_fit;                 /* ODE's figures for the fit are all there */
+    double ours_big[NINT], floor_best[NINT], flop_ns[NINT];
+} run;
+
+/* The command line; nonzero (the exit status) when it is wrong. */
+static int parse_args(int argc, char **argv, const char **ode_path, size_t *max_n) {
     for (int i = 1; i < argc; i++) {
         if (strcmp(argv[i], "--ode") == 0 && i + 1 < argc) {
-            ode_path = argv[++i];
+            *ode_path = argv[++i];
         } else if (strcmp(argv[i], "--max-n") == 0 && i + 1 < argc) {
-            max_n = (size_t)strtoull(argv[++i], NULL, 10);
+            *max_n = (size_t)strtoull(argv[++i], NULL, 10);
         } else if (strcmp(argv[i], "--flops") == 0 && i + 1 < argc) {
             /* INTEGRATOR=MUL,ADD,DIV,SQRT */
             const char *arg = argv[++i];
@@ -537,17 +553,18 @@ int main(int argc, char **argv) {
             return 2;
         }
     }
-    if (ode_path) read_ode(ode_path);
-    double t_start = scene_now();
-    char load_start[64];
-    load_average(load_start, sizeof load_start);
+    return 0;
+}
 
-    size_t nn = 0;
-    while (nn < SCENE_NN && scene_ns[nn] <= max_n)
-        nn++;
-    double t_build = 0;
+/* Every scene: the sizes up to --max-n, with one thread and auto, every integrator, static
+ * forces and (at N = FIT_N) every force modified every step, into results[]. */
+static void measure_all(run *st) {
+    st->nn = 0;
+    while (st->nn < SCENE_NN && scene_ns[st->nn] <= st->max_n)
+        st->nn++;
+    st->t_build = 0;
     unsigned max_f = scene_fs[SCENE_NF - 1];
-    for (size_t ni = 0; ni < nn; ni++) {
+    for (size_t ni = 0; ni < st->nn; ni++) {
         size_t n = scene_ns[ni];
         for (int th = 0; th < NTHR; th++) {
             if (th == THR_AUTO && n < BIG_N) continue;
@@ -560,7 +577,7 @@ int main(int argc, char **argv) {
                 double t0 = scene_now();
                 for (size_t fi = 0; fi < SCENE_NF; fi++)
                     scene_build(&group[fi], n, scene_fs[fi], scene_fs[fi], thread_counts[th], 1);
-                t_build += scene_now() - t0;
+                st->t_build += scene_now() - t0;
                 for (int ig = 0; ig < NINT; ig++) {
                     for (size_t fi = 0; fi < SCENE_NF; fi++) {
                         check(npsoff_env_set_integrator(group[fi].env, integrators[ig]),
@@ -576,7 +593,7 @@ int main(int argc, char **argv) {
                 t0 = scene_now();
                 for (size_t fi = 0; fi < SCENE_NF; fi++)
                     scene_free(&group[fi]);
-                t_build += scene_now() - t0;
+                st->t_build += scene_now() - t0;
                 continue;
             }
             /* The other sizes grow one scene from F = 1 to 20 (the static step never reads the
@@ -592,7 +609,7 @@ int main(int argc, char **argv) {
                     scene_build(&s, n, scene_fs[fi], max_f, thread_counts[th], 0);
                 else
                     scene_grow(&s, scene_fs[fi]);
-                t_build += scene_now() - t0;
+                st->t_build += scene_now() - t0;
                 for (int ig = 0; ig < NINT; ig++) {
                     check(npsoff_env_set_integrator(s.env, integrators[ig]), "set the integrator");
                     results[ig][th][REG_STATIC][ni][fi] = measure(&s, REG_STATIC);
@@ -601,28 +618,36 @@ int main(int argc, char **argv) {
             }
             double t0 = scene_now();
             scene_free(&s);
-            t_build += scene_now() - t0;
+            st->t_build += scene_now() - t0;
         }
     }
-    int have_big = nn == SCENE_NN; /* N = 1,000,000 measured */
-    int fit_ni = scene_index_n(FIT_N), floor_ni = scene_index_n(FLOOR_N), f5 = scene_index_f(5);
-    int have_fit = fit_ni >= 0 && (size_t)fit_ni < nn;
-    int det[NINT] = {1, 1};
-    if (max_n >= DET_N)
+}
+
+/* The checks and the floors the tables and aims need, measured after the scenes. */
+static void measure_checks(run *st) {
+    st->have_big = st->nn == SCENE_NN; /* N = 1,000,000 measured */
+    st->fit_ni = scene_index_n(FIT_N), st->floor_ni = scene_index_n(FLOOR_N), st->f5 = scene_index_f(5);
+    st->have_fit = st->fit_ni >= 0 && (size_t)st->fit_ni < st->nn;
+    for (int ig = 0; ig < NINT; ig++)
+        st->det[ig] = 1;
+    if (st->max_n >= DET_N)
         for (int ig = 0; ig < NINT; ig++)
-            det[ig] = determinism_check(integrators[ig]);
+            st->det[ig] = determinism_check(integrators[ig]);
 
     /* The floor for the bytes the 1,000,000 x 5 step moves (or the largest N measured). */
-    int fl_ni = have_big ? floor_ni : (int)nn - 1;
-    size_t fl_n = scene_ns[fl_ni];
-    double floor_s[NINT][2];
+    st->fl_ni = st->have_big ? st->floor_ni : (int)st->nn - 1;
+    st->fl_n = scene_ns[st->fl_ni];
     for (int ig = 0; ig < NINT; ig++)
         for (unsigned t = 1; t <= 2; t++)
-            floor_s[ig][t - 1] = ig > 0 && bytes_per_object[ig][fl_ni][f5] == bytes_per_object[0][fl_ni][f5]
-                                     ? floor_s[0][t - 1]
-                                     : floor_measure(bytes_per_object[ig][fl_ni][f5] * fl_n, t);
+            st->floor_s[ig][t - 1] = ig > 0 && bytes_per_object[ig][st->fl_ni][st->f5] == bytes_per_object[0][st->fl_ni][st->f5]
+                                        ? st->floor_s[0][t - 1]
+                                        : floor_measure(bytes_per_object[ig][st->fl_ni][st->f5] * st->fl_n, t);
+}
 
-    /* ---- the tables ---- */
+/* ---- the tables ---- */
+
+/* Static forces, one thread, against ODE. */
+static void print_static(const run *st) {
     printf("simulation benchmark: N objects x F forces each, dt = %g s, gravity a global force; each figure "
            "the best\n"
            "of %d runs of >= %.1f s after a warm-up; objects put back to their initial state every %d steps "
@@ -639,7 +664,7 @@ int main(int argc, char **argv) {
            "QuickStep ---   ODE/ours per body\n");
     printf("        N   F      steps/s  ns/body  ns/force          steps/s  ns/body  ns/force        steps/s "
            "  ns/body      rk4    semi\n");
-    for (size_t ni = 0; ni < nn; ni++) {
+    for (size_t ni = 0; ni < st->nn; ni++) {
         for (size_t fi = 0; fi < SCENE_NF; fi++) {
             size_t n = scene_ns[ni];
             const timing *r = &results[INT_RK4][THR_ONE][REG_STATIC][ni][fi];
@@ -656,7 +681,7 @@ int main(int argc, char **argv) {
         }
     }
     int ode_short = 0, ode_missing = 0;
-    for (size_t ni = 0; ni < nn; ni++)
+    for (size_t ni = 0; ni < st->nn; ni++)
         for (size_t fi = 0; fi < SCENE_NF; fi++) {
             ode_missing += !ode[ni][fi].valid;
             ode_short += ode[ni][fi].valid && ode[ni][fi].reps < SCENE_REPS;
@@ -665,15 +690,18 @@ int main(int argc, char **argv) {
     if (ode_short)
         printf("  (%d ODE figures are the best of fewer than %d runs: its time budget per scene)\n",
                ode_short, SCENE_REPS);
+}
 
-    if (nn > (size_t)scene_index_n(BIG_N)) {
+/* One thread against auto, from N = BIG_N. */
+static void print_threads(const run *st) {
+    if (st->nn > (size_t)scene_index_n(BIG_N)) {
         printf("\nthreads (static forces): ms per step with threads=1 and threads=0 (auto: as many as pay, "
                "at most the\n"
                "machine's cores); at N = 1,000,000 auto for F = 1 and 5 only (the static step does not "
                "depend on F)\n");
         printf("        N   F    rk4: 1 thread    auto  speedup    semi: 1 thread    auto  speedup     ODE "
                "ms/step\n");
-        for (size_t ni = (size_t)scene_index_n(BIG_N); ni < nn; ni++) {
+        for (size_t ni = (size_t)scene_index_n(BIG_N); ni < st->nn; ni++) {
             for (size_t fi = 0; fi < SCENE_NF; fi++) {
                 const timing *r1 = &results[INT_RK4][THR_ONE][REG_STATIC][ni][fi];
                 const timing *ra = &results[INT_RK4][THR_AUTO][REG_STATIC][ni][fi];
@@ -693,11 +721,12 @@ int main(int argc, char **argv) {
             }
         }
     }
+}
 
+/* The modified regime and the linear fits over F. */
+static void print_fits(run *st) {
     /* The modified regime and the linear fits: t/N = a + b F. */
-    double fit_a[NINT][NTHR], fit_b[NINT][NTHR], fit_r2[NINT][NTHR], ode_a = 0, ode_b = 0, ode_r2 = 0;
-    int ode_fit = 0;
-    if (have_fit) {
+    if (st->have_fit) {
         printf("\nevery force modified every step (npsoff_force_set_magnitude on every force, then the step; "
                "like a\n"
                "throttle), N = %d: ns per force = the whole frame / (N F); \"set\" the share of the frame "
@@ -706,7 +735,7 @@ int main(int argc, char **argv) {
         printf("    F     forces   rk4 1 thread: ns/force (set)   auto   semi 1 thread: ns/force (set)   "
                "auto   ODE ns/force\n");
         double x[SCENE_NF], y[NINT][NTHR][SCENE_NF], yo[SCENE_NF];
-        ode_fit = 1;
+        st->ode_fit = 1;
         for (size_t fi = 0; fi < SCENE_NF; fi++) {
             unsigned f = scene_fs[fi];
             double nf = (double)FIT_N * f;
@@ -714,7 +743,7 @@ int main(int argc, char **argv) {
             printf("  %3u %10.0f", f, nf);
             for (int ig = 0; ig < NINT; ig++) {
                 for (int th = 0; th < NTHR; th++) {
-                    const timing *t = &results[ig][th][REG_MODIFIED][fit_ni][fi];
+                    const timing *t = &results[ig][th][REG_MODIFIED][st->fit_ni][fi];
                     y[ig][th][fi] = t->step_s * 1e9 / FIT_N;
                     if (th == THR_ONE)
                         printf("   %22.2f (%2.0f%%)", t->step_s * 1e9 / nf, 100 * t->set_s / t->step_s);
@@ -722,29 +751,32 @@ int main(int argc, char **argv) {
                         printf(" %6.2f", t->step_s * 1e9 / nf);
                 }
             }
-            const ode_figure *o = &ode[fit_ni][fi];
+            const ode_figure *o = &ode[st->fit_ni][fi];
             if (o->valid)
                 printf("   %12.2f\n", o->ns_force);
             else
                 printf("   %12s\n", "-");
             yo[fi] = o->ns_body;
-            ode_fit &= o->valid;
+            st->ode_fit &= o->valid;
         }
         printf("  linear fit, ns per step / N = a + b F  (a: ns per body-step, b: ns per force):\n");
         for (int ig = 0; ig < NINT; ig++)
             for (int th = 0; th < NTHR; th++) {
-                fit_line(x, y[ig][th], (int)SCENE_NF, &fit_a[ig][th], &fit_b[ig][th], &fit_r2[ig][th]);
+                fit_line(x, y[ig][th], (int)SCENE_NF, &st->fit_a[ig][th], &st->fit_b[ig][th], &st->fit_r2[ig][th]);
                 printf("    %-13s threads=%-4s  a = %7.2f ns   b = %6.2f ns per force   R^2 = %.4f\n",
-                       npsoff_integrator_name(integrators[ig]), thread_names[th], fit_a[ig][th],
-                       fit_b[ig][th], fit_r2[ig][th]);
+                       npsoff_integrator_name(integrators[ig]), thread_names[th], st->fit_a[ig][th],
+                       st->fit_b[ig][th], st->fit_r2[ig][th]);
             }
-        if (ode_fit) {
-            fit_line(x, yo, (int)SCENE_NF, &ode_a, &ode_b, &ode_r2);
+        if (st->ode_fit) {
+            fit_line(x, yo, (int)SCENE_NF, &st->ode_a, &st->ode_b, &st->ode_r2);
             printf("    %-13s threads=%-4s  a = %7.2f ns   b = %6.2f ns per force   R^2 = %.4f\n", "ODE", "1",
-                   ode_a, ode_b, ode_r2);
+                   st->ode_a, st->ode_b, st->ode_r2);
         }
     }
+}
 
+/* The paper's Tables 4 and 5 beside our steps per second. */
+static void print_paper(const run *st) {
     /* The paper's frame rates beside ours. */
     printf("\nthe paper's frame rates (SGI 4D/240VGX, one CPU; THEIRS INCLUDE RENDERING) beside our steps "
            "per second\n"
@@ -765,7 +797,7 @@ int main(int argc, char **argv) {
             printf(" %12s\n", "-");
     }
     int n5 = scene_index_n(5), n10 = scene_index_n(10);
-    if ((size_t)n10 < nn) {
+    if ((size_t)n10 < st->nn) {
         printf("  Table 5, 165 polygons:  F   5 objects    ours (N=5)   ODE (N=5)   10 objects   ours (N=10) "
                " ODE (N=10)\n");
         for (size_t fi = 1; fi < SCENE_NF; fi++) {
@@ -783,57 +815,64 @@ int main(int argc, char **argv) {
                 printf(" %11s\n", "-");
         }
     }
+}
 
+/* The memory-bandwidth floor against our largest step. */
+static void print_floor(run *st) {
     /* The floor. */
-    double ours_big[NINT], floor_best[NINT];
     printf("\nmemory-bandwidth floor, measured in this run: a[i] = a[i] * k + b[i] over two arrays moving as "
            "many\n"
            "bytes as the step of N = %zu x F = 5 (static forces) reads and writes "
            "(npsoff_env_step_bytes_per_object)\n",
-           fl_n);
+           st->fl_n);
     for (int ig = 0; ig < NINT; ig++) {
-        size_t bpo = bytes_per_object[ig][fl_ni][f5];
-        double mb = (double)(bpo * fl_n) / 1e6;
-        const timing *t1 = &results[ig][THR_ONE][REG_STATIC][fl_ni][f5];
-        const timing *ta = &results[ig][THR_AUTO][REG_STATIC][fl_ni][f5];
-        ours_big[ig] = ta->step_s < t1->step_s ? ta->step_s : t1->step_s;
-        if (fl_n < BIG_N) ours_big[ig] = t1->step_s;
-        floor_best[ig] = floor_s[ig][0] < floor_s[ig][1] ? floor_s[ig][0] : floor_s[ig][1];
+        size_t bpo = bytes_per_object[ig][st->fl_ni][st->f5];
+        double mb = (double)(bpo * st->fl_n) / 1e6;
+        const timing *t1 = &results[ig][THR_ONE][REG_STATIC][st->fl_ni][st->f5];
+        const timing *ta = &results[ig][THR_AUTO][REG_STATIC][st->fl_ni][st->f5];
+        st->ours_big[ig] = ta->step_s < t1->step_s ? ta->step_s : t1->step_s;
+        if (st->fl_n < BIG_N) st->ours_big[ig] = t1->step_s;
+        st->floor_best[ig] = st->floor_s[ig][0] < st->floor_s[ig][1] ? st->floor_s[ig][0] : st->floor_s[ig][1];
         printf("  %-13s %4zu bytes per object = %.1f MB per step; floor %.3f ms with 1 thread (%.1f GB/s), "
                "%.3f ms with 2"
                " (%.1f GB/s)\n",
-               npsoff_integrator_name(integrators[ig]), bpo, mb, floor_s[ig][0] * 1e3,
-               mb / 1e3 / floor_s[ig][0], floor_s[ig][1] * 1e3, mb / 1e3 / floor_s[ig][1]);
+               npsoff_integrator_name(integrators[ig]), bpo, mb, st->floor_s[ig][0] * 1e3,
+               mb / 1e3 / st->floor_s[ig][0], st->floor_s[ig][1] * 1e3, mb / 1e3 / st->floor_s[ig][1]);
         printf("  %-13s ours %.3f ms per step (best of threads=1 and auto) = %.2fx the floor (%.3f ms)\n", "",
-               ours_big[ig] * 1e3, ours_big[ig] / floor_best[ig], floor_best[ig] * 1e3);
+               st->ours_big[ig] * 1e3, st->ours_big[ig] / st->floor_best[ig], st->floor_best[ig] * 1e3);
     }
+}
 
+/* The arithmetic floor against our in-cache step. */
+static void print_flop_floor(run *st) {
     /* The arithmetic floor. */
-    double flop_ns[NINT] = {0, 0};
-    int flop_ni = scene_index_n(FLOP_N);
-    if (flop_ni >= 0 && (size_t)flop_ni < nn) {
+    st->flop_ni = scene_index_n(FLOP_N);
+    if (st->flop_ni >= 0 && (size_t)st->flop_ni < st->nn) {
         printf("\narithmetic floor, measured in this run: each kernel's vector multiplies, adds, divisions and roots\n"
                "per object (counted from its AVX-512 loop), in independent chains with no memory traffic\n");
         for (int ig = 0; ig < NINT; ig++) {
             const flop_count *c = &kernel_flops[ig];
-            flop_ns[ig] = flop_floor_ns(c);
-            const timing *t = &results[ig][THR_ONE][REG_STATIC][flop_ni][0];
+            st->flop_ns[ig] = flop_floor_ns(c);
+            const timing *t = &results[ig][THR_ONE][REG_STATIC][st->flop_ni][0];
             double ours = ns_body(t, FLOP_N);
             printf("  %-13s %3d mul %3d add %d div %d sqrt: floor %.2f ns per object; ours at N = %d, 1 thread: "
                    "%.2f ns = %.2fx\n",
-                   c->name, c->mul, c->add, c->div, c->sqrt, flop_ns[ig], FLOP_N, ours, ours / flop_ns[ig]);
+                   c->name, c->mul, c->add, c->div, c->sqrt, st->flop_ns[ig], FLOP_N, ours, ours / st->flop_ns[ig]);
         }
     }
+}
 
-    /* ---- the aims ---- */
-    printf("\naims\n");
+/* ---- the aims ---- */
+
+/* Per body-step against ODE, one thread (and, for information, every force modified). */
+static void print_ode_aims(const run *st) {
     for (int reg = 0; reg < NREG; reg++) {
         for (int ig = 0; ig < NINT; ig++) {
             double worst = 1e30;
             size_t wn = 0;
             unsigned wf = 0;
             int any = 0, ok = 1;
-            for (size_t ni = (size_t)scene_index_n(1000); ni < nn; ni++) {
+            for (size_t ni = (size_t)scene_index_n(1000); ni < st->nn; ni++) {
                 for (size_t fi = 0; fi < SCENE_NF; fi++) {
                     const timing *t = &results[ig][THR_ONE][reg][ni][fi];
                     if (!ode[ni][fi].valid || (reg == REG_MODIFIED && scene_ns[ni] != FIT_N)) continue;
@@ -868,42 +907,46 @@ int main(int argc, char **argv) {
                    worst, wn, wf);
         }
     }
-    if (have_big) {
+}
+
+/* Where the per-body aim cannot hold at N = 1,000,000, and threads=auto for information. */
+static void print_limits(const run *st) {
+    if (st->have_big) {
         /* Why the per-body aim cannot hold at N = 1,000,000 on one thread: the state alone,
          * 13 doubles read and written, needs more time at this run's single-thread bandwidth
          * than ODE's time / 100, whatever the arithmetic. */
-        double bw = (double)(bytes_per_object[INT_SEMI][fl_ni][f5] * fl_n) / floor_s[INT_SEMI][0];
+        double bw = (double)(bytes_per_object[INT_SEMI][st->fl_ni][st->f5] * st->fl_n) / st->floor_s[INT_SEMI][0];
         double state_ns = STATE_BYTES / bw * 1e9, ode_min = 1e30;
         for (size_t fi = 0; fi < SCENE_NF; fi++)
-            if (ode[floor_ni][fi].valid && ode[floor_ni][fi].ns_body < ode_min) ode_min = ode[floor_ni][fi].ns_body;
+            if (ode[st->floor_ni][fi].valid && ode[st->floor_ni][fi].ns_body < ode_min) ode_min = ode[st->floor_ni][fi].ns_body;
         if (ode_min < 1e30)
             printf("  [limit] N = %zu, 1 thread: the state alone (%d bytes read and written) takes %.2f ns per "
                    "object\n"
                    "          at this run's %.1f GB/s; ODE's best / %.0f is %.2f ns, so no double-precision step "
                    "reaches %.0fx here\n",
-                   fl_n, STATE_BYTES, state_ns, bw / 1e9, AIM_ODE_RATIO, ode_min / AIM_ODE_RATIO, AIM_ODE_RATIO);
+                   st->fl_n, STATE_BYTES, state_ns, bw / 1e9, AIM_ODE_RATIO, ode_min / AIM_ODE_RATIO, AIM_ODE_RATIO);
         /* And where the arithmetic alone is too much: the floor against ODE's best / 100 in cache. */
-        if (flop_ni >= 0 && (size_t)flop_ni < nn)
+        if (st->flop_ni >= 0 && (size_t)st->flop_ni < st->nn)
             for (int ig = 0; ig < NINT; ig++) {
                 double best = 1e30;
                 for (size_t fi = 0; fi < SCENE_NF; fi++)
-                    if (ode[flop_ni][fi].valid && ode[flop_ni][fi].ns_body < best) best = ode[flop_ni][fi].ns_body;
-                if (best < 1e30 && flop_ns[ig] > 0)
+                    if (ode[st->flop_ni][fi].valid && ode[st->flop_ni][fi].ns_body < best) best = ode[st->flop_ni][fi].ns_body;
+                if (best < 1e30 && st->flop_ns[ig] > 0)
                     printf("  [limit] N = %d, 1 thread, %s: its arithmetic alone takes %.2f ns per object, ODE's "
                            "best / %.0f is %.2f ns:\n"
                            "          %s\n",
-                           FLOP_N, kernel_flops[ig].name, flop_ns[ig], AIM_ODE_RATIO, best / AIM_ODE_RATIO,
-                           flop_ns[ig] > best / AIM_ODE_RATIO ? "no implementation of these operations reaches the aim here"
+                           FLOP_N, kernel_flops[ig].name, st->flop_ns[ig], AIM_ODE_RATIO, best / AIM_ODE_RATIO,
+                           st->flop_ns[ig] > best / AIM_ODE_RATIO ? "no implementation of these operations reaches the aim here"
                                                               : "within reach of these operations, not reached by the kernel");
             }
         /* For information: our two threads against ODE's one, where two threads pay. */
         for (int ig = 0; ig < NINT; ig++) {
             double worst = 1e30;
             size_t wn = 0;
-            for (size_t ni = (size_t)scene_index_n(BIG_N); ni < nn; ni++) {
-                const timing *t = &results[ig][THR_AUTO][REG_STATIC][ni][f5];
-                if (!ode[ni][f5].valid || !t->valid) continue;
-                double ratio = ode[ni][f5].ns_body / ns_body(t, scene_ns[ni]);
+            for (size_t ni = (size_t)scene_index_n(BIG_N); ni < st->nn; ni++) {
+                const timing *t = &results[ig][THR_AUTO][REG_STATIC][ni][st->f5];
+                if (!ode[ni][st->f5].valid || !t->valid) continue;
+                double ratio = ode[ni][st->f5].ns_body / ns_body(t, scene_ns[ni]);
                 if (ratio < worst) worst = ratio, wn = scene_ns[ni];
             }
             if (worst < 1e30)
@@ -912,23 +955,29 @@ int main(int argc, char **argv) {
                        npsoff_integrator_name(integrators[ig]), BIG_N, worst, wn);
         }
     }
-    if (have_fit) {
+}
+
+static void print_aims(const run *st) {
+    printf("\naims\n");
+    print_ode_aims(st);
+    print_limits(st);
+    if (st->have_fit) {
         /* Judged on one thread, where nothing but the work varies with F; threads=auto for
          * information (two threads share the machine with whatever else runs). */
-        int ok = fit_r2[INT_RK4][THR_ONE] >= AIM_LINEAR_R2 && fit_r2[INT_SEMI][THR_ONE] >= AIM_LINEAR_R2;
+        int ok = st->fit_r2[INT_RK4][THR_ONE] >= AIM_LINEAR_R2 && st->fit_r2[INT_SEMI][THR_ONE] >= AIM_LINEAR_R2;
         printf("  [%s] cost linear in total forces (every force modified every step, N = %d, F = 1..20, 1 "
                "thread):\n"
                "         R^2 %.4f rk4, %.4f semi-implicit (aim >= %.2f); %.1f and %.1f ns per force"
                " (threads=auto: R^2 %.4f, %.4f)\n",
-               pass(ok), FIT_N, fit_r2[INT_RK4][THR_ONE], fit_r2[INT_SEMI][THR_ONE], AIM_LINEAR_R2,
-               fit_b[INT_RK4][THR_ONE], fit_b[INT_SEMI][THR_ONE], fit_r2[INT_RK4][THR_AUTO],
-               fit_r2[INT_SEMI][THR_AUTO]);
+               pass(ok), FIT_N, st->fit_r2[INT_RK4][THR_ONE], st->fit_r2[INT_SEMI][THR_ONE], AIM_LINEAR_R2,
+               st->fit_b[INT_RK4][THR_ONE], st->fit_b[INT_SEMI][THR_ONE], st->fit_r2[INT_RK4][THR_AUTO],
+               st->fit_r2[INT_SEMI][THR_AUTO]);
     } else {
         printf("  [MISS] cost linear in total forces: N = %d not measured\n", FIT_N);
     }
     for (int ig = 0; ig < NINT; ig++) {
-        const timing *ta = &results[ig][THR_AUTO][REG_STATIC][floor_ni][f5];
-        if (have_big)
+        const timing *ta = &results[ig][THR_AUTO][REG_STATIC][st->floor_ni][st->f5];
+        if (st->have_big)
             printf("  [%s] 1,000,000 objects x 5 forces in under %.0f ms (%s, threads=auto): %.3f ms\n",
                    pass(ta->valid && ta->step_s * 1e3 < AIM_BIG_MS), AIM_BIG_MS,
                    npsoff_integrator_name(integrators[ig]), ta->step_s * 1e3);
@@ -940,9 +989,9 @@ int main(int argc, char **argv) {
         printf("  [%s] within %.0fx of the memory-bandwidth floor (%s, N = %zu x 5, %zu bytes per object): "
                "%.3f ms ="
                " %.2fx the floor's %.3f ms\n",
-               pass(have_big && ours_big[ig] <= AIM_FLOOR_RATIO * floor_best[ig]), AIM_FLOOR_RATIO,
-               npsoff_integrator_name(integrators[ig]), fl_n, bytes_per_object[ig][fl_ni][f5],
-               ours_big[ig] * 1e3, ours_big[ig] / floor_best[ig], floor_best[ig] * 1e3);
+               pass(st->have_big && st->ours_big[ig] <= AIM_FLOOR_RATIO * st->floor_best[ig]), AIM_FLOOR_RATIO,
+               npsoff_integrator_name(integrators[ig]), st->fl_n, bytes_per_object[ig][st->fl_ni][st->f5],
+               st->ours_big[ig] * 1e3, st->ours_big[ig] / st->floor_best[ig], st->floor_best[ig] * 1e3);
     double diff, moved, qdiff;
     if (same_scene_check(&diff, &moved, &qdiff))
         /* The angular motion differs a little (QuickStep treats the gyroscopic term its own
@@ -957,17 +1006,39 @@ int main(int argc, char **argv) {
                SCENE_CHECK_F, diff * 1e3, moved, SAME_SCENE_MM, qdiff, SAME_SCENE_Q);
     else
         printf("  [MISS] both engines step the same scene: no states from odebench to compare with\n");
-    if (max_n >= DET_N)
+    if (st->max_n >= DET_N)
         printf("  [%s] deterministic: threads=1 and threads=auto give bit-identical states after %d steps (N "
                "= %d x %d;"
                " rk4 %s, semi-implicit %s)\n",
-               pass(det[INT_RK4] && det[INT_SEMI]), DET_STEPS, DET_N, DET_F,
-               det[INT_RK4] ? "same" : "DIFFERENT", det[INT_SEMI] ? "same" : "DIFFERENT");
+               pass(st->det[INT_RK4] && st->det[INT_SEMI]), DET_STEPS, DET_N, DET_F,
+               st->det[INT_RK4] ? "same" : "DIFFERENT", st->det[INT_SEMI] ? "same" : "DIFFERENT");
+}
+
+int main(int argc, char **argv) {
+    const char *ode_path = NULL;
+    run st;
+    memset(&st, 0, sizeof st);
+    st.max_n = (size_t)-1;
+    int rc = parse_args(argc, argv, &ode_path, &st.max_n);
+    if (rc) return rc;
+    if (ode_path) read_ode(ode_path);
+    st.t_start = scene_now();
+    load_average(st.load_start, sizeof st.load_start);
+
+    measure_all(&st);
+    measure_checks(&st);
+    print_static(&st);
+    print_threads(&st);
+    print_fits(&st);
+    print_paper(&st);
+    print_floor(&st);
+    print_flop_floor(&st);
+    print_aims(&st);
     char load_end[64];
     load_average(load_end, sizeof load_end);
     printf(
         "(simbench ran %.0f s, %.0f s of it creating and destroying scenes; load average %s at its start,\n"
         " %s at its end, on %ld cores)\n",
-        scene_now() - t_start, t_build, load_start, load_end, sysconf(_SC_NPROCESSORS_ONLN));
+        scene_now() - st.t_start, st.t_build, st.load_start, load_end, sysconf(_SC_NPROCESSORS_ONLN));
     return 0;
 }

@@ -263,12 +263,12 @@ static void stand_in(defaults_ctx *d, bool mass_given) {
         r, rho, ph->mass, 0.4 * ph->mass * r * r);
 }
 
-static void mass_properties(defaults_ctx *d, bool *ok) {
+/* Weighs the geometry at unit density: the defpoly polygons and each mesh as polygon sets
+ * (solids when closed, shells otherwise), each primitive as its exact solid, summed into *acc
+ * (*have: anything weighed).  False when memory runs out. */
+static bool weigh_geometry(defaults_ctx *d, mp_props *acc, bool *have, double *volume, double *area, bool *closed) {
     npsoff_ir *ir = d->ir;
-    npsoff_physics *ph = &ir->physics;
-    double volume = 0, area = 0;
-    bool closed = true, have = false;
-    mp_props acc = {0}, part;
+    mp_props part;
 
     /* The defpoly polygons come first in the IR and form one polygon set; each mesh is one. */
     size_t ndefpoly = 0;
@@ -283,23 +283,81 @@ static void mass_properties(defaults_ctx *d, bool *ok) {
         else snprintf(name, sizeof name, "mesh %zu", m);
         bool solid;
         double v, a;
-        if (!polygon_set(d, first, n, name, m == 0, &part, &solid, &v, &a)) {
-            *ok = false;
-            return;
-        }
-        closed &= solid;
-        volume += v;
-        area += a;
-        accumulate(&acc, &have, &part);
+        if (!polygon_set(d, first, n, name, m == 0, &part, &solid, &v, &a)) return false;
+        *closed &= solid;
+        *volume += v;
+        *area += a;
+        accumulate(acc, have, &part);
     }
     for (size_t i = 0; i < ir->nprimitives; i++) {
         const npsoff_primitive *p = &ir->primitives[i];
         /* The exact solid is weighed (a cylinder drawn as a prism still weighs pi r^2 h), and the
          * bounding volumes enclose it; its surface area is the drawn polygons'. */
         primitive_props(p, &part);
-        volume += part.mass;
-        for (uint32_t k = 0; k < p->npolygons; k++) area += polygon_area(ir, &ir->polygons[p->first_polygon + k]);
-        accumulate(&acc, &have, &part);
+        *volume += part.mass;
+        for (uint32_t k = 0; k < p->npolygons; k++) *area += polygon_area(ir, &ir->polygons[p->first_polygon + k]);
+        accumulate(acc, have, &part);
+    }
+    return true;
+}
+
+/* The centre of mass: the geometry's when the file gives none; else the file's, with a
+ * warning when it is far from the geometry's. */
+static void center_of_mass(defaults_ctx *d, const mp_props *body) {
+    npsoff_physics *ph = &d->ir->physics;
+    double radius = d->radius;
+    if (isnan(ph->center_of_mass[0])) {
+        memcpy(ph->center_of_mass, body->com, sizeof body->com);
+        ph->computed |= NPSOFF_COMPUTED_CENTER_OF_MASS;
+        note_computed(d, "centre of mass computed from the geometry: (%g, %g, %g) m", body->com[0], body->com[1],
+                      body->com[2]);
+    } else {
+        double dx = ph->center_of_mass[0] - body->com[0], dy = ph->center_of_mass[1] - body->com[1],
+               dz = ph->center_of_mass[2] - body->com[2];
+        double dist = sqrt(dx * dx + dy * dy + dz * dz);
+        if (dist > 0.1 * radius) {
+            npsoff_span at = field_span(d, KW_MASS_CENTER);
+            npsoff_diags_add(d->cc->check.sink, NPSOFF_SEV_WARNING, NPSOFF_RULE_MASS_CENTER_MISMATCH,
+                             d->cc->check.file->path, at,
+                             "'mass_center' is %g m from the geometry's centre of mass (%g, %g, %g)", dist, body->com[0],
+                             body->com[1], body->com[2]);
+            npsoff_diags_hint(d->cc->check.sink, "a uniform object of this shape balances there; check the value or its units");
+        }
+    }
+}
+
+/* The inertia about the centre of mass: the geometry's, kept for the product-sign check, and
+ * the object's when the file gives none (an impossible one means the geometry is
+ * inconsistent). */
+static void geometry_inertia(defaults_ctx *d, const mp_props *body) {
+    npsoff_physics *ph = &d->ir->physics;
+    shift_inertia(body, ph->center_of_mass, d->geometry_inertia);
+    d->weighed = true;
+    if (isnan(ph->inertia[0][0])) {
+        memcpy(ph->inertia, d->geometry_inertia, sizeof ph->inertia);
+        ph->computed |= NPSOFF_COMPUTED_INERTIA;
+        const char *why = inertia_problem(&ph->inertia[0][0], true);
+        if (why) {
+            check_report(&d->cc->check, NPSOFF_RULE_IMPOSSIBLE_INERTIA, line_span(0),
+                         "the computed inertia (%g, %g, %g) is not physically possible (%s); the geometry is "
+                         "inconsistent",
+                         ph->inertia[0][0], ph->inertia[1][1], ph->inertia[2][2], why);
+        }
+        note_computed(d, "inertia computed from the geometry: Ixx %g, Iyy %g, Izz %g kg m^2", ph->inertia[0][0],
+                      ph->inertia[1][1], ph->inertia[2][2]);
+    }
+}
+
+/* Mass, density, volume, surface area, centre of mass and inertia: what the file leaves out,
+ * from the geometry weighed at the file's density or scaled to its mass. */
+static void mass_properties(defaults_ctx *d, bool *ok) {
+    npsoff_physics *ph = &d->ir->physics;
+    double volume = 0, area = 0;
+    bool closed = true, have = false;
+    mp_props acc = {0};
+    if (!weigh_geometry(d, &acc, &have, &volume, &area, &closed)) {
+        *ok = false;
+        return;
     }
     ph->volume = volume;
     ph->surface_area = area;
@@ -327,40 +385,8 @@ static void mass_properties(defaults_ctx *d, bool *ok) {
         ph->density = ph->mass / acc.mass;
         note_computed(d, "density computed from 'mass_amount': %g kg/m^3", ph->density);
     }
-    double radius = d->radius;
-    if (isnan(ph->center_of_mass[0])) {
-        memcpy(ph->center_of_mass, body.com, sizeof body.com);
-        ph->computed |= NPSOFF_COMPUTED_CENTER_OF_MASS;
-        note_computed(d, "centre of mass computed from the geometry: (%g, %g, %g) m", body.com[0], body.com[1],
-                      body.com[2]);
-    } else {
-        double dx = ph->center_of_mass[0] - body.com[0], dy = ph->center_of_mass[1] - body.com[1],
-               dz = ph->center_of_mass[2] - body.com[2];
-        double dist = sqrt(dx * dx + dy * dy + dz * dz);
-        if (dist > 0.1 * radius) {
-            npsoff_span at = field_span(d, KW_MASS_CENTER);
-            npsoff_diags_add(d->cc->check.sink, NPSOFF_SEV_WARNING, NPSOFF_RULE_MASS_CENTER_MISMATCH,
-                             d->cc->check.file->path, at,
-                             "'mass_center' is %g m from the geometry's centre of mass (%g, %g, %g)", dist, body.com[0],
-                             body.com[1], body.com[2]);
-            npsoff_diags_hint(d->cc->check.sink, "a uniform object of this shape balances there; check the value or its units");
-        }
-    }
-    shift_inertia(&body, ph->center_of_mass, d->geometry_inertia);
-    d->weighed = true;
-    if (isnan(ph->inertia[0][0])) {
-        memcpy(ph->inertia, d->geometry_inertia, sizeof ph->inertia);
-        ph->computed |= NPSOFF_COMPUTED_INERTIA;
-        const char *why = inertia_problem(&ph->inertia[0][0], true);
-        if (why) {
-            check_report(&d->cc->check, NPSOFF_RULE_IMPOSSIBLE_INERTIA, line_span(0),
-                         "the computed inertia (%g, %g, %g) is not physically possible (%s); the geometry is "
-                         "inconsistent",
-                         ph->inertia[0][0], ph->inertia[1][1], ph->inertia[2][2], why);
-        }
-        note_computed(d, "inertia computed from the geometry: Ixx %g, Iyy %g, Izz %g kg m^2", ph->inertia[0][0],
-                      ph->inertia[1][1], ph->inertia[2][2]);
-    }
+    center_of_mass(d, &body);
+    geometry_inertia(d, &body);
 }
 
 static void check_given_inertia(defaults_ctx *d) {

@@ -892,53 +892,67 @@ static int compare_items(const void *a, const void *b) {
     return x->index < y->index ? -1 : x->index > y->index;
 }
 
-/* Collects the geometry, checks it has the shape the compiler gives it, and writes it. */
-static void write_geometry(writer *w, const npsoff_ir *ir) {
-    size_t ndefpoly = 0;
-    while (ndefpoly < ir->npolygons && ir->polygons[ndefpoly].source == NPSOFF_FROM_DEFPOLY)
-        ndefpoly++;
-    size_t nstmts = ndefpoly + ir->nlines, nblocks = ir->nmeshes + ir->nprimitives;
-    geometry_ctx g;
-    memset(&g, 0, sizeof g);
-    g.w = w;
-    g.ir = ir;
+/* The working memory of the geometry: the statements and blocks, which definitions are used,
+ * and (for meshes) the vertex maps and (for statements) the vertex texts.  False when memory
+ * runs out. */
+static bool geometry_init(geometry_ctx *g, writer *w, const npsoff_ir *ir, const size_t ndefs[4], size_t nstmts,
+                          size_t nblocks, item **stmts, item **blocks) {
+    memset(g, 0, sizeof *g);
+    g->w = w;
+    g->ir = ir;
     for (int c = 0; c < ST_COUNT; c++)
-        g.cur.need[c] = NEED_NONE;
-    item *stmts = common_calloc(nstmts + 1, sizeof *stmts), *blocks = common_calloc(nblocks + 1, sizeof *blocks);
-    size_t ndefs[4] = {ir->nmaterials, ir->ntextures, ir->nlights, ir->nlmodels};
-    bool ok = stmts && blocks;
+        g->cur.need[c] = NEED_NONE;
+    *stmts = common_calloc(nstmts + 1, sizeof **stmts), *blocks = common_calloc(nblocks + 1, sizeof **blocks);
+    bool ok = *stmts && *blocks;
     for (int c = 0; c < 4 && ok; c++)
-        ok = (g.used[c] = common_calloc(ndefs[c] + 1, sizeof(bool))) != NULL;
+        ok = (g->used[c] = common_calloc(ndefs[c] + 1, sizeof(bool))) != NULL;
     if (ok && ir->nmeshes) {
-        ok = (g.local = common_calloc(ir->nvertices + 1, sizeof *g.local)) != NULL &&
-             (g.pool = common_calloc(ir->nvertices + 1, sizeof *g.pool)) != NULL;
+        ok = (g->local = common_calloc(ir->nvertices + 1, sizeof *g->local)) != NULL &&
+             (g->pool = common_calloc(ir->nvertices + 1, sizeof *g->pool)) != NULL;
         for (size_t v = 0; ok && v < ir->nvertices; v++)
-            g.local[v] = NPSOFF_NONE;
+            g->local[v] = NPSOFF_NONE;
     }
     if (ok && nstmts) {
-        ok = (g.vtext_at = common_calloc(ir->nvertices + 1, sizeof *g.vtext_at)) != NULL &&
-             (g.vtext_len = common_calloc(ir->nvertices + 1, sizeof *g.vtext_len)) != NULL;
+        ok = (g->vtext_at = common_calloc(ir->nvertices + 1, sizeof *g->vtext_at)) != NULL &&
+             (g->vtext_len = common_calloc(ir->nvertices + 1, sizeof *g->vtext_len)) != NULL;
         for (size_t v = 0; ok && v < ir->nvertices; v++)
-            g.vtext_at[v] = UINT64_MAX;
+            g->vtext_at[v] = UINT64_MAX;
     }
-    if (!ok) fail(w, NPSOFF_ERR_NOMEM);
+    return ok;
+}
 
-    /* Statements: defpoly polygons and lines, in the order of their corners. */
-    for (size_t i = 0; ok && i < ndefpoly; i++) {
+static void geometry_release(geometry_ctx *g, item *stmts, item *blocks) {
+    common_free(stmts);
+    common_free(blocks);
+    for (int c = 0; c < 4; c++)
+        common_free(g->used[c]);
+    common_free(g->local);
+    common_free(g->pool);
+    common_free(g->vtext_at);
+    common_free(g->vtext_len);
+    common_free(g->vtext.buf);
+}
+
+/* Statements: defpoly polygons and lines, in the order of their corners. */
+static void collect_statements(writer *w, const npsoff_ir *ir, size_t ndefpoly, item *stmts) {
+    for (size_t i = 0; i < ndefpoly; i++) {
         const npsoff_polygon *p = &ir->polygons[i];
         if (!corners_ok(ir, p->first, p->count)) fail(w, NPSOFF_ERR_INVALID);
         stmts[i] = (item){ITEM_POLY, (uint32_t)i, p->first, polygon_state(ir, p, w)};
     }
-    for (size_t i = 0; ok && i < ir->nlines; i++) {
+    for (size_t i = 0; i < ir->nlines; i++) {
         const npsoff_line *l = &ir->lines[i];
         if (!corners_ok(ir, l->first, l->count)) fail(w, NPSOFF_ERR_INVALID);
         item *it = &stmts[ndefpoly + i];
         *it = (item){ITEM_LINE, (uint32_t)i, l->first, {{0}, {0}, 0, 0}};
         need_index(&it->st, ST_MATERIAL, l->material, ir->nmaterials, w);
     }
-    /* Blocks: meshes and primitives, in the order of their polygons, which must follow the
-     * defpoly polygons without gap or overlap. */
-    for (size_t i = 0; ok && i < ir->nmeshes; i++) {
+}
+
+/* Blocks: meshes and primitives, in the order of their polygons, which must follow the
+ * defpoly polygons without gap or overlap (check_block_order). */
+static void collect_blocks(writer *w, const npsoff_ir *ir, item *blocks) {
+    for (size_t i = 0; i < ir->nmeshes; i++) {
         const npsoff_mesh *m = &ir->meshes[i];
         blocks[i] = (item){ITEM_MESH, (uint32_t)i, m->first_polygon, {{0}, {0}, 0, 0}};
         if (m->first_polygon > ir->npolygons || m->npolygons > ir->npolygons - m->first_polygon) {
@@ -952,7 +966,7 @@ static void write_geometry(writer *w, const npsoff_ir *ir) {
         }
         if (m->npolygons) blocks[i].st = polygon_state(ir, &ir->polygons[m->first_polygon], w);
     }
-    for (size_t i = 0; ok && i < ir->nprimitives; i++) {
+    for (size_t i = 0; i < ir->nprimitives; i++) {
         const npsoff_primitive *p = &ir->primitives[i];
         item *it = &blocks[ir->nmeshes + i];
         *it = (item){ITEM_PRIMITIVE, (uint32_t)i, p->first_polygon, {{0}, {0}, 0, 0}};
@@ -972,23 +986,43 @@ static void write_geometry(writer *w, const npsoff_ir *ir) {
             need_thresholds(&it->st, p->break_threshold, p->bend_threshold, w);
         }
     }
+}
+
+/* The blocks, sorted, cover the polygons after the defpoly ones exactly, one after another. */
+static void check_block_order(writer *w, const npsoff_ir *ir, size_t ndefpoly, const item *blocks, size_t nblocks) {
+    size_t next = ndefpoly;
+    for (size_t i = 0; i < nblocks; i++) {
+        uint32_t first, n;
+        if (blocks[i].kind == ITEM_MESH) {
+            first = ir->meshes[blocks[i].index].first_polygon;
+            n = ir->meshes[blocks[i].index].npolygons;
+        } else {
+            first = ir->primitives[blocks[i].index].first_polygon;
+            n = ir->primitives[blocks[i].index].npolygons;
+        }
+        if (first != next) fail(w, NPSOFF_ERR_INVALID);
+        next += n;
+    }
+    if (next != ir->npolygons) fail(w, NPSOFF_ERR_INVALID);
+}
+
+/* Collects the geometry, checks it has the shape the compiler gives it, and writes it. */
+static void write_geometry(writer *w, const npsoff_ir *ir) {
+    size_t ndefpoly = 0;
+    while (ndefpoly < ir->npolygons && ir->polygons[ndefpoly].source == NPSOFF_FROM_DEFPOLY)
+        ndefpoly++;
+    size_t nstmts = ndefpoly + ir->nlines, nblocks = ir->nmeshes + ir->nprimitives;
+    const size_t ndefs[4] = {ir->nmaterials, ir->ntextures, ir->nlights, ir->nlmodels};
+    geometry_ctx g;
+    item *stmts, *blocks;
+    bool ok = geometry_init(&g, w, ir, ndefs, nstmts, nblocks, &stmts, &blocks);
+    if (!ok) fail(w, NPSOFF_ERR_NOMEM);
     if (ok) {
+        collect_statements(w, ir, ndefpoly, stmts);
+        collect_blocks(w, ir, blocks);
         qsort(stmts, nstmts, sizeof *stmts, compare_items);
         qsort(blocks, nblocks, sizeof *blocks, compare_items);
-        size_t next = ndefpoly;
-        for (size_t i = 0; i < nblocks; i++) {
-            uint32_t first, n;
-            if (blocks[i].kind == ITEM_MESH) {
-                first = ir->meshes[blocks[i].index].first_polygon;
-                n = ir->meshes[blocks[i].index].npolygons;
-            } else {
-                first = ir->primitives[blocks[i].index].first_polygon;
-                n = ir->primitives[blocks[i].index].npolygons;
-            }
-            if (first != next) fail(w, NPSOFF_ERR_INVALID);
-            next += n;
-        }
-        if (next != ir->npolygons) fail(w, NPSOFF_ERR_INVALID);
+        check_block_order(w, ir, ndefpoly, blocks, nblocks);
     }
     if (w->status == NPSOFF_OK) {
         w->gap = true;
@@ -999,15 +1033,7 @@ static void write_geometry(writer *w, const npsoff_ir *ir) {
             for (uint32_t i = 0; i < ndefs[c]; i++)
                 if (!g.used[c][i]) set_statement(&g, c, i);
     }
-    common_free(stmts);
-    common_free(blocks);
-    for (int c = 0; c < 4; c++)
-        common_free(g.used[c]);
-    common_free(g.local);
-    common_free(g.pool);
-    common_free(g.vtext_at);
-    common_free(g.vtext_len);
-    common_free(g.vtext.buf);
+    geometry_release(&g, stmts, blocks);
 }
 
 /* ---- the whole file ---- */
