@@ -107,7 +107,7 @@ GOLDEN_BIN := $(BUILD)/tests/golden
 
 .PHONY: all demo check test unit golden golden-update asan fuzz fuzz-smoke bench deps \
         install uninstall clean docs-check docs-outputs docs-outputs-update valgrind runtime-check \
-        runtime-demo browser-test mover-bench mover-fuzz-smoke mover-fuzz layers-check
+        runtime-demo browser-test mover-bench mover-fuzz-smoke mover-fuzz layers-check format-check format
 
 all: $(OFFC)
 
@@ -486,6 +486,17 @@ runtime-check: $(RTLIB)
 	if [ -n "$$bare" ]; then echo "runtime-check: a refusal without its detail (use rt_fail, runtime/error.c):"; echo "$$bare"; exit 1; fi
 	@echo "runtime-check: the runtime stands alone, and every refusal says why"
 
+# Every C file of every room (the generated parser and scanner live in the build folder, in none)
+# is as clang-format 14 and .clang-format make it: format-check (part of make check) fails on
+# any difference and prints it; make format rewrites the files.
+FORMAT_SRC = $(sort $(wildcard $(foreach r,$(ROOMS),$(firstword $(subst :, ,$(r)))/*.[ch])))
+CLANG_FORMAT ?= clang-format-14
+format-check: | deps
+	@$(CLANG_FORMAT) --dry-run --Werror $(FORMAT_SRC) && echo "format-check: $(words $(FORMAT_SRC)) files as clang-format makes them"
+
+format: | deps
+	$(CLANG_FORMAT) -i $(FORMAT_SRC)
+
 # Every #include of every room against the SEES_* table (tests/check_layers.sh).
 layers-check:
 	@sh tests/check_layers.sh $(foreach r,$(ROOMS),'$(firstword $(subst :, ,$(r)))=$(SEES_$(lastword $(subst /,_,$(subst :, ,$(r)))))')
@@ -500,7 +511,7 @@ $(DEMO_BIN): examples/runtime_demo.c $(LIB) $(RTLIB)
 runtime-demo: deps $(DEMO_BIN)
 	$(DEMO_BIN) examples/jet.off $(BUILD)/examples/jet.offb
 
-check: deps all layers-check unit golden docs-check docs-outputs runtime-check runtime-demo asan valgrind fuzz-smoke \
+check: deps all layers-check format-check unit golden docs-check docs-outputs runtime-check runtime-demo asan valgrind fuzz-smoke \
        mover-fuzz-smoke browser-test
 	@echo "check: all suites passed"
 

@@ -26,7 +26,8 @@ enum { FF_CHAINS = 16, FF_LANES = 8, FF_OBJECTS = 1 << 16 };
 static inline __attribute__((always_inline)) void root(v8 *x) {
     double a[FF_LANES];
     memcpy(a, x, sizeof a);
-    for (int l = 0; l < FF_LANES; l++) a[l] = sqrt(a[l]);
+    for (int l = 0; l < FF_LANES; l++)
+        a[l] = sqrt(a[l]);
     memcpy(x, a, sizeof a);
 }
 
@@ -50,24 +51,31 @@ FF_CLONES static double ff_run(const flop_count *c) {
          * of a group of eight groups: FF_CHAINS vectors of FF_LANES objects. */
         for (int r = 0; r < pairs; r++)
 #pragma GCC unroll 16
-            for (int k = 0; k < FF_CHAINS; k++) x[k] = x[k] * half + one;
+            for (int k = 0; k < FF_CHAINS; k++)
+                x[k] = x[k] * half + one;
         for (int r = 0; r < extra_add; r++)
 #pragma GCC unroll 16
-            for (int k = 0; k < FF_CHAINS; k++) x[k] = x[k] + half;
+            for (int k = 0; k < FF_CHAINS; k++)
+                x[k] = x[k] + half;
         for (int r = 0; r < extra_mul; r++)
 #pragma GCC unroll 16
-            for (int k = 0; k < FF_CHAINS; k++) x[k] = x[k] * half;
+            for (int k = 0; k < FF_CHAINS; k++)
+                x[k] = x[k] * half;
         for (int r = 0; r < c->div; r++)
 #pragma GCC unroll 16
-            for (int k = 0; k < FF_CHAINS; k++) x[k] = two / x[k];
+            for (int k = 0; k < FF_CHAINS; k++)
+                x[k] = two / x[k];
         for (int r = 0; r < c->sqrt; r++)
 #pragma GCC unroll 16
-            for (int k = 0; k < FF_CHAINS; k++) root(&x[k]);
+            for (int k = 0; k < FF_CHAINS; k++)
+                root(&x[k]);
 #pragma GCC unroll 16
-        for (int k = 0; k < FF_CHAINS; k++) total += x[k];
+        for (int k = 0; k < FF_CHAINS; k++)
+            total += x[k];
     }
     double s = 0;
-    for (int l = 0; l < FF_LANES; l++) s += total[l];
+    for (int l = 0; l < FF_LANES; l++)
+        s += total[l];
     return s;
 }
 

@@ -15,7 +15,8 @@ static void vertex(double r, int i, int j, int nlat, int nlon, double v[3]) {
 
 /* Rounds to the 6 decimals the file will hold, so the normal is computed from what is read. */
 static void round6(double v[3]) {
-    for (int k = 0; k < 3; k++) v[k] = round(v[k] * 1e6) / 1e6;
+    for (int k = 0; k < 3; k++)
+        v[k] = round(v[k] * 1e6) / 1e6;
 }
 
 static void triangle(const double a[3], const double b[3], const double c[3]) {

@@ -35,7 +35,7 @@
 #define DET_F 5
 #define DET_STEPS 20
 #define STATE_BYTES (2 * 13 * 8) /* p, v, q, w: 13 doubles, read and written */
-#define FLOP_N 1000                /* the in-cache N whose step is set against the arithmetic floor */
+#define FLOP_N 1000              /* the in-cache N whose step is set against the arithmetic floor */
 
 /* The kernels the scenes run (gravity only: the "free" mode of runtime/step.c), their vector
  * operations per object counted from the loops of the AVX-512 clones (see flopfloor.h).
@@ -515,17 +515,17 @@ static double ns_body(const timing *t, size_t n) { return t->step_s * 1e9 / (dou
 /* What the run measured and worked out beside results[] and bytes_per_object[]: what the
  * tables and the aims are printed from. */
 typedef struct run {
-    size_t max_n, nn;            /* the --max-n cap; how many of scene_ns[] were measured */
-    double t_start, t_build;     /* when the run began; the time spent building and freeing scenes */
-    char load_start[64];         /* the load average at the start */
-    int have_big, have_fit;      /* N = 1,000,000 measured; N = FIT_N measured */
-    int fit_ni, floor_ni, f5;    /* the indices of FIT_N, FLOOR_N and F = 5 */
-    int fl_ni, flop_ni;          /* the N the memory floor is measured for, and FLOP_N's */
+    size_t max_n, nn;         /* the --max-n cap; how many of scene_ns[] were measured */
+    double t_start, t_build;  /* when the run began; the time spent building and freeing scenes */
+    char load_start[64];      /* the load average at the start */
+    int have_big, have_fit;   /* N = 1,000,000 measured; N = FIT_N measured */
+    int fit_ni, floor_ni, f5; /* the indices of FIT_N, FLOOR_N and F = 5 */
+    int fl_ni, flop_ni;       /* the N the memory floor is measured for, and FLOP_N's */
     size_t fl_n;
-    int det[NINT];               /* the determinism check passed */
-    double floor_s[NINT][2];     /* the memory floor with 1 and 2 threads */
+    int det[NINT];           /* the determinism check passed */
+    double floor_s[NINT][2]; /* the memory floor with 1 and 2 threads */
     double fit_a[NINT][NTHR], fit_b[NINT][NTHR], fit_r2[NINT][NTHR], ode_a, ode_b, ode_r2;
-    int ode_fit;                 /* ODE's figures for the fit are all there */
+    int ode_fit; /* ODE's figures for the fit are all there */
     double ours_big[NINT], floor_best[NINT], flop_ns[NINT];
 } run;
 
@@ -539,17 +539,21 @@ static int parse_args(int argc, char **argv, const char **ode_path, size_t *max_
         } else if (strcmp(argv[i], "--flops") == 0 && i + 1 < argc) {
             /* INTEGRATOR=MUL,ADD,DIV,SQRT */
             const char *arg = argv[++i];
-            int k = strncmp(arg, "rk4=", 4) == 0 ? INT_RK4 : strncmp(arg, "semi-implicit=", 14) == 0 ? INT_SEMI : -1;
+            int k = strncmp(arg, "rk4=", 4) == 0              ? INT_RK4
+                    : strncmp(arg, "semi-implicit=", 14) == 0 ? INT_SEMI
+                                                              : -1;
             flop_count c;
             if (k < 0 || sscanf(strchr(arg, '=') + 1, "%d,%d,%d,%d", &c.mul, &c.add, &c.div, &c.sqrt) != 4 ||
                 c.mul < 0 || c.add < 0 || c.div < 0 || c.sqrt < 0 || c.mul + c.add > 100000) {
-                fprintf(stderr, "simbench: bad --flops %s (want rk4=M,A,D,S or semi-implicit=M,A,D,S)\n", arg);
+                fprintf(stderr, "simbench: bad --flops %s (want rk4=M,A,D,S or semi-implicit=M,A,D,S)\n",
+                        arg);
                 return 2;
             }
             c.name = kernel_flops[k].name;
             kernel_flops[k] = c;
         } else {
-            fprintf(stderr, "usage: simbench [--ode FILE] [--max-n N] [--flops INTEGRATOR=MUL,ADD,DIV,SQRT]...\n");
+            fprintf(stderr,
+                    "usage: simbench [--ode FILE] [--max-n N] [--flops INTEGRATOR=MUL,ADD,DIV,SQRT]...\n");
             return 2;
         }
     }
@@ -639,9 +643,10 @@ static void measure_checks(run *st) {
     st->fl_n = scene_ns[st->fl_ni];
     for (int ig = 0; ig < NINT; ig++)
         for (unsigned t = 1; t <= 2; t++)
-            st->floor_s[ig][t - 1] = ig > 0 && bytes_per_object[ig][st->fl_ni][st->f5] == bytes_per_object[0][st->fl_ni][st->f5]
-                                        ? st->floor_s[0][t - 1]
-                                        : floor_measure(bytes_per_object[ig][st->fl_ni][st->f5] * st->fl_n, t);
+            st->floor_s[ig][t - 1] =
+                ig > 0 && bytes_per_object[ig][st->fl_ni][st->f5] == bytes_per_object[0][st->fl_ni][st->f5]
+                    ? st->floor_s[0][t - 1]
+                    : floor_measure(bytes_per_object[ig][st->fl_ni][st->f5] * st->fl_n, t);
 }
 
 /* ---- the tables ---- */
@@ -762,7 +767,8 @@ static void print_fits(run *st) {
         printf("  linear fit, ns per step / N = a + b F  (a: ns per body-step, b: ns per force):\n");
         for (int ig = 0; ig < NINT; ig++)
             for (int th = 0; th < NTHR; th++) {
-                fit_line(x, y[ig][th], (int)SCENE_NF, &st->fit_a[ig][th], &st->fit_b[ig][th], &st->fit_r2[ig][th]);
+                fit_line(x, y[ig][th], (int)SCENE_NF, &st->fit_a[ig][th], &st->fit_b[ig][th],
+                         &st->fit_r2[ig][th]);
                 printf("    %-13s threads=%-4s  a = %7.2f ns   b = %6.2f ns per force   R^2 = %.4f\n",
                        npsoff_integrator_name(integrators[ig]), thread_names[th], st->fit_a[ig][th],
                        st->fit_b[ig][th], st->fit_r2[ig][th]);
@@ -832,7 +838,8 @@ static void print_floor(run *st) {
         const timing *ta = &results[ig][THR_AUTO][REG_STATIC][st->fl_ni][st->f5];
         st->ours_big[ig] = ta->step_s < t1->step_s ? ta->step_s : t1->step_s;
         if (st->fl_n < BIG_N) st->ours_big[ig] = t1->step_s;
-        st->floor_best[ig] = st->floor_s[ig][0] < st->floor_s[ig][1] ? st->floor_s[ig][0] : st->floor_s[ig][1];
+        st->floor_best[ig] =
+            st->floor_s[ig][0] < st->floor_s[ig][1] ? st->floor_s[ig][0] : st->floor_s[ig][1];
         printf("  %-13s %4zu bytes per object = %.1f MB per step; floor %.3f ms with 1 thread (%.1f GB/s), "
                "%.3f ms with 2"
                " (%.1f GB/s)\n",
@@ -848,16 +855,19 @@ static void print_flop_floor(run *st) {
     /* The arithmetic floor. */
     st->flop_ni = scene_index_n(FLOP_N);
     if (st->flop_ni >= 0 && (size_t)st->flop_ni < st->nn) {
-        printf("\narithmetic floor, measured in this run: each kernel's vector multiplies, adds, divisions and roots\n"
+        printf("\narithmetic floor, measured in this run: each kernel's vector multiplies, adds, divisions "
+               "and roots\n"
                "per object (counted from its AVX-512 loop), in independent chains with no memory traffic\n");
         for (int ig = 0; ig < NINT; ig++) {
             const flop_count *c = &kernel_flops[ig];
             st->flop_ns[ig] = flop_floor_ns(c);
             const timing *t = &results[ig][THR_ONE][REG_STATIC][st->flop_ni][0];
             double ours = ns_body(t, FLOP_N);
-            printf("  %-13s %3d mul %3d add %d div %d sqrt: floor %.2f ns per object; ours at N = %d, 1 thread: "
-                   "%.2f ns = %.2fx\n",
-                   c->name, c->mul, c->add, c->div, c->sqrt, st->flop_ns[ig], FLOP_N, ours, ours / st->flop_ns[ig]);
+            printf(
+                "  %-13s %3d mul %3d add %d div %d sqrt: floor %.2f ns per object; ours at N = %d, 1 thread: "
+                "%.2f ns = %.2fx\n",
+                c->name, c->mul, c->add, c->div, c->sqrt, st->flop_ns[ig], FLOP_N, ours,
+                ours / st->flop_ns[ig]);
         }
     }
 }
@@ -915,29 +925,38 @@ static void print_limits(const run *st) {
         /* Why the per-body aim cannot hold at N = 1,000,000 on one thread: the state alone,
          * 13 doubles read and written, needs more time at this run's single-thread bandwidth
          * than ODE's time / 100, whatever the arithmetic. */
-        double bw = (double)(bytes_per_object[INT_SEMI][st->fl_ni][st->f5] * st->fl_n) / st->floor_s[INT_SEMI][0];
+        double bw =
+            (double)(bytes_per_object[INT_SEMI][st->fl_ni][st->f5] * st->fl_n) / st->floor_s[INT_SEMI][0];
         double state_ns = STATE_BYTES / bw * 1e9, ode_min = 1e30;
         for (size_t fi = 0; fi < SCENE_NF; fi++)
-            if (ode[st->floor_ni][fi].valid && ode[st->floor_ni][fi].ns_body < ode_min) ode_min = ode[st->floor_ni][fi].ns_body;
+            if (ode[st->floor_ni][fi].valid && ode[st->floor_ni][fi].ns_body < ode_min)
+                ode_min = ode[st->floor_ni][fi].ns_body;
         if (ode_min < 1e30)
-            printf("  [limit] N = %zu, 1 thread: the state alone (%d bytes read and written) takes %.2f ns per "
-                   "object\n"
-                   "          at this run's %.1f GB/s; ODE's best / %.0f is %.2f ns, so no double-precision step "
-                   "reaches %.0fx here\n",
-                   st->fl_n, STATE_BYTES, state_ns, bw / 1e9, AIM_ODE_RATIO, ode_min / AIM_ODE_RATIO, AIM_ODE_RATIO);
+            printf(
+                "  [limit] N = %zu, 1 thread: the state alone (%d bytes read and written) takes %.2f ns per "
+                "object\n"
+                "          at this run's %.1f GB/s; ODE's best / %.0f is %.2f ns, so no double-precision "
+                "step "
+                "reaches %.0fx here\n",
+                st->fl_n, STATE_BYTES, state_ns, bw / 1e9, AIM_ODE_RATIO, ode_min / AIM_ODE_RATIO,
+                AIM_ODE_RATIO);
         /* And where the arithmetic alone is too much: the floor against ODE's best / 100 in cache. */
         if (st->flop_ni >= 0 && (size_t)st->flop_ni < st->nn)
             for (int ig = 0; ig < NINT; ig++) {
                 double best = 1e30;
                 for (size_t fi = 0; fi < SCENE_NF; fi++)
-                    if (ode[st->flop_ni][fi].valid && ode[st->flop_ni][fi].ns_body < best) best = ode[st->flop_ni][fi].ns_body;
+                    if (ode[st->flop_ni][fi].valid && ode[st->flop_ni][fi].ns_body < best)
+                        best = ode[st->flop_ni][fi].ns_body;
                 if (best < 1e30 && st->flop_ns[ig] > 0)
-                    printf("  [limit] N = %d, 1 thread, %s: its arithmetic alone takes %.2f ns per object, ODE's "
+                    printf("  [limit] N = %d, 1 thread, %s: its arithmetic alone takes %.2f ns per object, "
+                           "ODE's "
                            "best / %.0f is %.2f ns:\n"
                            "          %s\n",
-                           FLOP_N, kernel_flops[ig].name, st->flop_ns[ig], AIM_ODE_RATIO, best / AIM_ODE_RATIO,
-                           st->flop_ns[ig] > best / AIM_ODE_RATIO ? "no implementation of these operations reaches the aim here"
-                                                              : "within reach of these operations, not reached by the kernel");
+                           FLOP_N, kernel_flops[ig].name, st->flop_ns[ig], AIM_ODE_RATIO,
+                           best / AIM_ODE_RATIO,
+                           st->flop_ns[ig] > best / AIM_ODE_RATIO
+                               ? "no implementation of these operations reaches the aim here"
+                               : "within reach of these operations, not reached by the kernel");
             }
         /* For information: our two threads against ODE's one, where two threads pay. */
         for (int ig = 0; ig < NINT; ig++) {
@@ -950,9 +969,10 @@ static void print_limits(const run *st) {
                 if (ratio < worst) worst = ratio, wn = scene_ns[ni];
             }
             if (worst < 1e30)
-                printf("  [info] %s, threads=auto against ODE's one thread, F = 5, N >= %d: worst %.0fx ODE per "
-                       "body-step (N=%zu)\n",
-                       npsoff_integrator_name(integrators[ig]), BIG_N, worst, wn);
+                printf(
+                    "  [info] %s, threads=auto against ODE's one thread, F = 5, N >= %d: worst %.0fx ODE per "
+                    "body-step (N=%zu)\n",
+                    npsoff_integrator_name(integrators[ig]), BIG_N, worst, wn);
         }
     }
 }
@@ -964,7 +984,8 @@ static void print_aims(const run *st) {
     if (st->have_fit) {
         /* Judged on one thread, where nothing but the work varies with F; threads=auto for
          * information (two threads share the machine with whatever else runs). */
-        int ok = st->fit_r2[INT_RK4][THR_ONE] >= AIM_LINEAR_R2 && st->fit_r2[INT_SEMI][THR_ONE] >= AIM_LINEAR_R2;
+        int ok =
+            st->fit_r2[INT_RK4][THR_ONE] >= AIM_LINEAR_R2 && st->fit_r2[INT_SEMI][THR_ONE] >= AIM_LINEAR_R2;
         printf("  [%s] cost linear in total forces (every force modified every step, N = %d, F = 1..20, 1 "
                "thread):\n"
                "         R^2 %.4f rk4, %.4f semi-implicit (aim >= %.2f); %.1f and %.1f ns per force"
@@ -989,9 +1010,10 @@ static void print_aims(const run *st) {
         printf("  [%s] within %.0fx of the memory-bandwidth floor (%s, N = %zu x 5, %zu bytes per object): "
                "%.3f ms ="
                " %.2fx the floor's %.3f ms\n",
-               pass(st->have_big && st->ours_big[ig] <= AIM_FLOOR_RATIO * st->floor_best[ig]), AIM_FLOOR_RATIO,
-               npsoff_integrator_name(integrators[ig]), st->fl_n, bytes_per_object[ig][st->fl_ni][st->f5],
-               st->ours_big[ig] * 1e3, st->ours_big[ig] / st->floor_best[ig], st->floor_best[ig] * 1e3);
+               pass(st->have_big && st->ours_big[ig] <= AIM_FLOOR_RATIO * st->floor_best[ig]),
+               AIM_FLOOR_RATIO, npsoff_integrator_name(integrators[ig]), st->fl_n,
+               bytes_per_object[ig][st->fl_ni][st->f5], st->ours_big[ig] * 1e3,
+               st->ours_big[ig] / st->floor_best[ig], st->floor_best[ig] * 1e3);
     double diff, moved, qdiff;
     if (same_scene_check(&diff, &moved, &qdiff))
         /* The angular motion differs a little (QuickStep treats the gyroscopic term its own

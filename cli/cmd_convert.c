@@ -127,7 +127,8 @@ static int parse_args(int argc, char **argv, convert_args *a) {
             if (f < 0) return CLI_EXIT_USAGE;
             a->to = (form)f;
         } else if ((value = cli_option_value(argc, argv, &i, "--color")) != NULL) {
-            if ((a->color = cli_option_choose("convert", "colour mode", value, color_names, COUNT(color_names))) < 0)
+            if ((a->color =
+                     cli_option_choose("convert", "colour mode", value, color_names, COUNT(color_names))) < 0)
                 return CLI_EXIT_USAGE;
         } else {
             arg[strcspn(arg, "=")] = '\0'; /* "--too=ascii" is a mistyped "--to" */

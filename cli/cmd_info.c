@@ -329,7 +329,9 @@ static void print_json(const npsoff_ir *ir, const char *path) {
 
 /* ---- text ---- */
 
-static const char *mark(const npsoff_physics *p, uint32_t bit) { return p->computed & bit ? "  (computed)" : ""; }
+static const char *mark(const npsoff_physics *p, uint32_t bit) {
+    return p->computed & bit ? "  (computed)" : "";
+}
 
 /* "-inf" and "inf" for the open ends of a range. */
 static void print_g(double v) {
@@ -522,8 +524,8 @@ static void print_text(const npsoff_ir *ir, const char *path) {
         snprintf(own, sizeof own, "  (stated; mass_amount over the volume is %.6g)", p->mass / p->volume);
     printf("  density          %.6g kg/m^3%s%s\n", p->density, from, own);
     printf("  mass             %.6g kg%s\n", p->mass, mark(p, NPSOFF_COMPUTED_MASS));
-    printf("  centre of mass   %.6g %.6g %.6g m%s\n", p->center_of_mass[0], p->center_of_mass[1], p->center_of_mass[2],
-           mark(p, NPSOFF_COMPUTED_CENTER_OF_MASS));
+    printf("  centre of mass   %.6g %.6g %.6g m%s\n", p->center_of_mass[0], p->center_of_mass[1],
+           p->center_of_mass[2], mark(p, NPSOFF_COMPUTED_CENTER_OF_MASS));
     char how[96] = "";
     if (p->computed & NPSOFF_COMPUTED_INERTIA) {
         if (stands_in(ir))
@@ -535,13 +537,15 @@ static void print_text(const npsoff_ir *ir, const char *path) {
     printf("  inertia          %12.6g %12.6g %12.6g kg m^2%s\n", p->inertia[0][0], p->inertia[0][1],
            p->inertia[0][2], how);
     for (int i = 1; i < 3; i++)
-        printf("                   %12.6g %12.6g %12.6g\n", p->inertia[i][0], p->inertia[i][1], p->inertia[i][2]);
-    printf("  bounding sphere  centre %.6g %.6g %.6g m, radius %.6g m%s\n", p->sphere_center[0], p->sphere_center[1],
-           p->sphere_center[2], p->sphere_radius, mark(p, NPSOFF_COMPUTED_BOUNDING_SPHERE));
-    printf("  bounding box     %.6g %.6g %.6g to %.6g %.6g %.6g m\n", p->box_min[0], p->box_min[1], p->box_min[2],
-           p->box_max[0], p->box_max[1], p->box_max[2]);
-    printf("  extents          longitude %.6g, vertical %.6g, latitude %.6g m\n", p->bv_longitude, p->bv_vertical,
-           p->bv_latitude);
+        printf("                   %12.6g %12.6g %12.6g\n", p->inertia[i][0], p->inertia[i][1],
+               p->inertia[i][2]);
+    printf("  bounding sphere  centre %.6g %.6g %.6g m, radius %.6g m%s\n", p->sphere_center[0],
+           p->sphere_center[1], p->sphere_center[2], p->sphere_radius,
+           mark(p, NPSOFF_COMPUTED_BOUNDING_SPHERE));
+    printf("  bounding box     %.6g %.6g %.6g to %.6g %.6g %.6g m\n", p->box_min[0], p->box_min[1],
+           p->box_min[2], p->box_max[0], p->box_max[1], p->box_max[2]);
+    printf("  extents          longitude %.6g, vertical %.6g, latitude %.6g m\n", p->bv_longitude,
+           p->bv_vertical, p->bv_latitude);
     printf("  viewpoint        %.6g %.6g %.6g m%s\n", p->viewpoint[0], p->viewpoint[1], p->viewpoint[2],
            mark(p, NPSOFF_COMPUTED_VIEWPOINT));
     printf("  elasticity       %.6g%s\n", p->elasticity, mark(p, NPSOFF_COMPUTED_ELASTICITY));
@@ -559,7 +563,8 @@ static void print_text(const npsoff_ir *ir, const char *path) {
     print_globals(ir);
     print_controls(ir);
     if (ir->nmaterials || ir->nlights || ir->ntextures || ir->ncontrols || ir->nmappings)
-        printf("  definitions      %zu materials, %zu lights, %zu light models, %zu textures, %zu controls, %zu mappings\n",
+        printf("  definitions      %zu materials, %zu lights, %zu light models, %zu textures, %zu controls, "
+               "%zu mappings\n",
                ir->nmaterials, ir->nlights, ir->nlmodels, ir->ntextures, ir->ncontrols, ir->nmappings);
 }
 

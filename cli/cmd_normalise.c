@@ -58,7 +58,8 @@ static const char *const option_names[] = {"--output", "--in-place", "--units", 
                                            "--time",   "--color",    "--help"};
 static const char *const color_names[] = {"auto", "always", "never"};
 /* The option that sets each base quantity's unit, in npsoff_quantity order. */
-static const char *const base_options[NPSOFF_QUANTITY_COUNT] = {"--length", "--force", "--mass", "--time", "--angle"};
+static const char *const base_options[NPSOFF_QUANTITY_COUNT] = {"--length", "--force", "--mass", "--time",
+                                                                "--angle"};
 #define COUNT(a) (sizeof(a) / sizeof((a)[0]))
 
 static int usage(const char *fmt, const char *arg) {

@@ -137,10 +137,10 @@ typedef enum set_field { SET_MAGNITUDE = 0, SET_ORIGIN, SET_DIRECTION, SET_ASLEE
 
 /* One --set, checked for form when the options are read; its force is found after loading. */
 typedef struct set_spec {
-    const char *text;    /* the option's value as given, for messages */
-    char force[128];     /* "FORCE" or "OBJECT/FORCE" */
+    const char *text; /* the option's value as given, for messages */
+    char force[128];  /* "FORCE" or "OBJECT/FORCE" */
     set_field field;
-    double value[3];     /* magnitude in value[0]; origin and direction in all three */
+    double value[3]; /* magnitude in value[0]; origin and direction in all three */
     bool asleep;
 } set_spec;
 
@@ -150,13 +150,13 @@ typedef struct sim_args {
     double duration, dt, gravity;
     bool has_gravity;
     unsigned long every;
-    uint64_t steps;      /* ceil(duration / dt), within rounding */
+    uint64_t steps; /* ceil(duration / dt), within rounding */
     npsoff_integrator integrator;
     set_spec *sets;
     int nsets;
-    sim_control_spec *controls;   /* --control, in command-line order until resolved */
+    sim_control_spec *controls; /* --control, in command-line order until resolved */
     size_t ncontrols;
-    sim_explode_spec *explodes;   /* --explode, in command-line order until scheduled */
+    sim_explode_spec *explodes; /* --explode, in command-line order until scheduled */
     size_t nexplodes;
     sim_format format;
     int color;
@@ -179,7 +179,7 @@ typedef struct sim_run {
     size_t nobjects;
     sim_labels labels;   /* every object's label, unique */
     sim_globals globals; /* which file brought each global force */
-    cli_input *inputs;  /* one per file, open while the environment may point into them */
+    cli_input *inputs;   /* one per file, open while the environment may point into them */
 } sim_run;
 
 /* ---- options ---- */
@@ -253,9 +253,10 @@ static int parse_set(const char *text, set_spec *s) {
             return usage("--set '%s': origin takes three finite numbers x,y,z (metres, object frame)", text);
         break;
     case SET_DIRECTION:
-        if (!cli_parse_vec3(value, NULL, s->value) || (s->value[0] == 0 && s->value[1] == 0 && s->value[2] == 0))
-            return usage("--set '%s': direction takes three finite numbers x,y,z, not all zero (object frame)",
-                         text);
+        if (!cli_parse_vec3(value, NULL, s->value) ||
+            (s->value[0] == 0 && s->value[1] == 0 && s->value[2] == 0))
+            return usage(
+                "--set '%s': direction takes three finite numbers x,y,z, not all zero (object frame)", text);
         return check_unit(s);
     case SET_ASLEEP:
         /* The file's words (formats/npsoff.md: asleep yes / asleep no), and true or false. */
@@ -322,7 +323,8 @@ static int parse_args(int argc, char **argv, sim_args *a) {
         } else if ((value = cli_option_value(argc, argv, &i, "--gravity")) != NULL) {
             if (!*value) return usage("%s needs a value", "--gravity");
             if (!cli_parse_number(value, NULL, &a->gravity) || !(a->gravity >= 0))
-                return usage("--gravity takes a finite number of m/s^2 >= 0 (0 removes gravity), not '%s'", value);
+                return usage("--gravity takes a finite number of m/s^2 >= 0 (0 removes gravity), not '%s'",
+                             value);
             a->gravity += 0.0; /* -0 is 0 */
             a->has_gravity = true;
         } else if ((value = cli_option_value(argc, argv, &i, "--integrator")) != NULL) {
@@ -362,7 +364,8 @@ static int parse_args(int argc, char **argv, sim_args *a) {
                     "not '%s'",
                     value);
         } else if ((value = cli_option_value(argc, argv, &i, "--color")) != NULL) {
-            if ((a->color = cli_option_choose("sim", "colour mode", value, color_names, COUNT(color_names))) < 0)
+            if ((a->color = cli_option_choose("sim", "colour mode", value, color_names, COUNT(color_names))) <
+                0)
                 return CLI_EXIT_USAGE;
         } else {
             arg[strcspn(arg, "=")] = '\0'; /* "--durration=5" is a mistyped "--duration" */
@@ -387,7 +390,8 @@ static int parse_args(int argc, char **argv, sim_args *a) {
     }
     double steps = sim_steps_in(a->duration, a->dt);
     if (!(steps <= SIM_MAX_STEPS)) {
-        fprintf(stderr, "offc: --duration / --dt is %.6g steps; at most %.0f are allowed\n", steps, SIM_MAX_STEPS);
+        fprintf(stderr, "offc: --duration / --dt is %.6g steps; at most %.0f are allowed\n", steps,
+                SIM_MAX_STEPS);
         fputs("Try 'offc sim --help' for more information.\n", stderr);
         return CLI_EXIT_USAGE;
     }
@@ -623,7 +627,8 @@ static void warn_clamped(const sim_run *run, const set_spec *s, npsoff_force_id 
         fprintf(stderr, "offc: warning: --set '%s': outside the force's magnitude constraints", s->text);
         warn_number(" ", def.magnitude_low);
         warn_number(" to ", def.magnitude_high);
-        warn_number(" N; it applies ", s->value[0] < def.magnitude_low ? def.magnitude_low : def.magnitude_high);
+        warn_number(" N; it applies ",
+                    s->value[0] < def.magnitude_low ? def.magnitude_low : def.magnitude_high);
         fputs(" N\n", stderr);
     }
     if (s->field == SET_ORIGIN &&
@@ -818,9 +823,10 @@ static void json_head(const sim_run *run) {
         number(a->gravity);
     else
         fputs("null", stdout);
-    fputs(",\n\"units\":{\"t\":\"s\",\"position\":\"m\",\"orientation_deg\":\"deg\",\"velocity_world\":\"m/s\","
-          "\"angular_velocity_object\":\"rad/s\"}",
-          stdout);
+    fputs(
+        ",\n\"units\":{\"t\":\"s\",\"position\":\"m\",\"orientation_deg\":\"deg\",\"velocity_world\":\"m/s\","
+        "\"angular_velocity_object\":\"rad/s\"}",
+        stdout);
     fputs(",\n\"objects\":[", stdout);
     for (size_t i = 0; i < run->nobjects; i++) {
         const sim_object *obj = &run->objects[i];
@@ -1012,12 +1018,12 @@ static int sim(sim_run *run) {
         fputs("offc: out of memory\n", stderr);
         rc = CLI_EXIT_USAGE;
     }
-    for (size_t i = 0; named && i < run->nobjects; i++) named[i] = (sim_named_object){run->objects[i].id, run->objects[i].label};
+    for (size_t i = 0; named && i < run->nobjects; i++)
+        named[i] = (sim_named_object){run->objects[i].id, run->objects[i].label};
     if (rc == CLI_EXIT_OK) rc = apply_sets(run, named);
     if (rc == CLI_EXIT_OK) rc = resolve_controls(run, named);
     free(named);
-    if (rc == CLI_EXIT_OK)
-        sim_explode_schedule(run->args.explodes, run->args.nexplodes, &a->clock, a->steps);
+    if (rc == CLI_EXIT_OK) sim_explode_schedule(run->args.explodes, run->args.nexplodes, &a->clock, a->steps);
     if (rc == CLI_EXIT_OK) rc = check_output_size(run);
     if (rc == CLI_EXIT_OK) rc = simulate(run);
     return rc;

@@ -4,17 +4,17 @@
 
 /* One line per command, in the order `offc --help` lists them.  main.c builds its command
  * table from this list, so adding a command is one line here plus its cmd_NAME.c. */
-#define CLI_COMMANDS(X)                                                                                     \
+#define CLI_COMMANDS(X)                                                                                      \
     X(lint, "check NPSOFF files and report their problems")                                                  \
-    X(info, "show what offc knows about an object: mass properties, bounds, forces")                        \
-    X(normalise, "rewrite a file into other units, keeping its comments and layout")                        \
-    X(convert, "convert between NPSOFF text (.off) and the binary form (.offb)")                            \
-    X(sim, "step objects in the runtime and print their motion: does it fly?")                              \
+    X(info, "show what offc knows about an object: mass properties, bounds, forces")                         \
+    X(normalise, "rewrite a file into other units, keeping its comments and layout")                         \
+    X(convert, "convert between NPSOFF text (.off) and the binary form (.offb)")                             \
+    X(sim, "step objects in the runtime and print their motion: does it fly?")                               \
     X(mover, "the Mover Tool: see, tune and place forces on objects in the browser, save them back")
 
 /* A command gets its own name as argv[0] and returns the exit status (exitcodes.h).  Its usage
  * text is what `offc help NAME` and `offc NAME --help` print. */
-#define CLI_DECLARE_COMMAND(name, summary)                                                                  \
+#define CLI_DECLARE_COMMAND(name, summary)                                                                   \
     int cmd_##name(int argc, char **argv);                                                                   \
     extern const char cmd_##name##_usage[];
 CLI_COMMANDS(CLI_DECLARE_COMMAND)

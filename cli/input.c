@@ -218,7 +218,7 @@ bool cli_input_open(cli_input *in, const char *path, size_t stream_max, char *wh
 }
 
 npsoff_status cli_input_compile(cli_input *in, const npsoff_lint_options *options, npsoff_diags *sink,
-                                 npsoff_ir **ir, char *why, size_t why_size) {
+                                npsoff_ir **ir, char *why, size_t why_size) {
     *ir = NULL;
     if (in->binary) {
         npsoff_load_error err;
@@ -244,8 +244,8 @@ npsoff_status cli_input_compile(cli_input *in, const npsoff_lint_options *option
     return st;
 }
 
-npsoff_status cli_input_lint(cli_input *in, const npsoff_lint_options *options, npsoff_diags *sink,
-                              char *why, size_t why_size) {
+npsoff_status cli_input_lint(cli_input *in, const npsoff_lint_options *options, npsoff_diags *sink, char *why,
+                             size_t why_size) {
     if (in->binary) {
         npsoff_ir *ir = NULL;
         npsoff_status st = cli_input_compile(in, options, sink, &ir, why, why_size);

@@ -39,7 +39,7 @@ typedef struct cli_input {
     const char *name;    /* in messages and diagnostics: the path, or "<stdin>" */
     bool stream;         /* read whole into data: '-', a pipe or a FIFO */
     bool binary;         /* starts with the .offb signature */
-    cli_file_id id;     /* a regular file's (also standard input's, when it is one) */
+    cli_file_id id;      /* a regular file's (also standard input's, when it is one) */
     FILE *fp;            /* a regular text file, at its start (owns the descriptor) */
     unsigned char *data; /* a stream's bytes, or a regular .offb's (mapped or read) */
     size_t size;
@@ -57,11 +57,11 @@ bool cli_input_open(cli_input *in, const char *path, size_t stream_max, char *wh
  * the sink holds the errors; NPSOFF_ERR_IO (why says what) or NPSOFF_ERR_NOMEM.  A loaded
  * .offb may point into the input: free the IR before closing it. */
 npsoff_status cli_input_compile(cli_input *in, const npsoff_lint_options *options, npsoff_diags *sink,
-                                 npsoff_ir **ir, char *why, size_t why_size);
+                                npsoff_ir **ir, char *why, size_t why_size);
 
 /* Lint: as cli_input_compile, but a file with errors is NPSOFF_OK (the errors are in sink). */
-npsoff_status cli_input_lint(cli_input *in, const npsoff_lint_options *options, npsoff_diags *sink,
-                              char *why, size_t why_size);
+npsoff_status cli_input_lint(cli_input *in, const npsoff_lint_options *options, npsoff_diags *sink, char *why,
+                             size_t why_size);
 
 /* The whole input in memory (normalise rewrites text, which needs all of it): data stays the
  * input's, NUL-terminated.  false with why filled when it cannot be read. */

@@ -17,7 +17,7 @@ char *cli_option_value(int argc, char **argv, int *i, const char *name) {
 }
 
 int cli_option_choose(const char *command, const char *what, const char *value, const char *const *choices,
-                       size_t n) {
+                      size_t n) {
     for (size_t i = 0; i < n; i++)
         if (strcmp(value, choices[i]) == 0) return (int)i;
     const char *guess = cli_suggest(value, choices, n);
@@ -30,7 +30,7 @@ int cli_option_choose(const char *command, const char *what, const char *value, 
 bool cli_parse_number(const char *s, const char *end, double *out) {
     char buf[64];
     size_t n = end ? (size_t)(end - s) : strlen(s);
-    if (n == 0 || n >= sizeof buf) return false;   /* no number is that long; strtod needs a terminator */
+    if (n == 0 || n >= sizeof buf) return false; /* no number is that long; strtod needs a terminator */
     memcpy(buf, s, n);
     buf[n] = '\0';
     char *stop;

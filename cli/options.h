@@ -13,7 +13,7 @@ char *cli_option_value(int argc, char **argv, int *i, const char *name);
 /* The index of `value` among the n `choices`, or -1 after telling stderr it is an unknown
  * `what` (with a did-you-mean) and to try 'offc COMMAND --help'. */
 int cli_option_choose(const char *command, const char *what, const char *value, const char *const *choices,
-                       size_t n);
+                      size_t n);
 
 /* [s, end) is exactly one finite number (end NULL: s to its terminator). */
 bool cli_parse_number(const char *s, const char *end, double *out);

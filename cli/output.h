@@ -21,12 +21,12 @@
 #include "input.h"
 
 typedef struct cli_output_error {
-    int err;               /* an errno value */
+    int err;              /* an errno value */
     cli_atomic_step step; /* the step of an atomic replacement that failed, else NONE */
-    const char *reason;    /* the reason in words, instead of strerror(err), or NULL */
-    bool existed;          /* the target was there before */
-    bool unchanged;        /* an atomic write failed: the target is as it was (or still absent)
-                              and no temporary is left */
+    const char *reason;   /* the reason in words, instead of strerror(err), or NULL */
+    bool existed;         /* the target was there before */
+    bool unchanged;       /* an atomic write failed: the target is as it was (or still absent)
+                             and no temporary is left */
 } cli_output_error;
 
 /* Writes data[0..len) to path by its kind, as above.  binary: the bytes are an .offb, refused

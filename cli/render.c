@@ -79,7 +79,7 @@ void cli_json_string(FILE *f, const char *s) {
 }
 
 void cli_json_number(FILE *f, double v) {
-    if (v != v || v - v != 0) {   /* JSON has no NaN or infinity */
+    if (v != v || v - v != 0) { /* JSON has no NaN or infinity */
         fputs("null", f);
         return;
     }

@@ -53,7 +53,8 @@ int sim_control_parse(const char *text, size_t order, sim_control_spec *s) {
         if (nfield == strlen(field_names[i]) && strncmp(dot + 1, field_names[i], nfield) == 0) f = (int)i;
     if (f < 0) {
         char field[32];
-        snprintf(field, sizeof field, "%.*s", (int)(nfield < sizeof field ? nfield : sizeof field - 1), dot + 1);
+        snprintf(field, sizeof field, "%.*s", (int)(nfield < sizeof field ? nfield : sizeof field - 1),
+                 dot + 1);
         const char *guess = cli_suggest(field, field_names, COUNT(field_names));
         fprintf(stderr, "offc: --control '%s': unknown field '%s'", text, field);
         if (guess)
@@ -66,8 +67,9 @@ int sim_control_parse(const char *text, size_t order, sim_control_spec *s) {
     s->field = (sim_control_field)f;
     const char *value = eq + 1, *at = strchr(value, '@'), *end = at ? at : value + strlen(value);
     if (!cli_parse_vec3(value, end, s->value))
-        return usage(text, s->field == SIM_CONTROL_ROT ? "rot takes three finite numbers ROLL,YAW,PITCH (degrees)"
-                                                       : "trans takes three finite numbers X,Y,Z (metres)");
+        return usage(text, s->field == SIM_CONTROL_ROT
+                               ? "rot takes three finite numbers ROLL,YAW,PITCH (degrees)"
+                               : "trans takes three finite numbers X,Y,Z (metres)");
     if (at && (!cli_parse_number(at + 1, NULL, &s->time) || !(s->time >= 0)))
         return usage(text, "@TIME takes a finite number of seconds >= 0");
     s->time += 0.0; /* -0 is 0 */
@@ -95,7 +97,8 @@ static size_t control_names(const npsoff_env *env, npsoff_object_id obj, const c
 
 static const sim_lookup controls = {"--control", "control", "CONTROL", find_control, control_names};
 
-static int find(const npsoff_env *env, const sim_control_object *objects, size_t nobjects, sim_control_spec *s) {
+static int find(const npsoff_env *env, const sim_control_object *objects, size_t nobjects,
+                sim_control_spec *s) {
     size_t owner;
     int rc = sim_find_named(env, objects, nobjects, &controls, s->text, s->control, &s->id, &owner);
     if (rc == CLI_EXIT_OK) s->object = objects[owner].label;
@@ -104,13 +107,15 @@ static int find(const npsoff_env *env, const sim_control_object *objects, size_t
 
 /* The value in SI (radians for a rotation). */
 static void si_value(const sim_control_spec *s, double out[3]) {
-    for (int k = 0; k < 3; k++) out[k] = s->field == SIM_CONTROL_ROT ? s->value[k] * RAD_PER_DEG : s->value[k];
+    for (int k = 0; k < 3; k++)
+        out[k] = s->field == SIM_CONTROL_ROT ? s->value[k] * RAD_PER_DEG : s->value[k];
 }
 
 /* Three numbers for a person: degrees back from radians are rarely round (20 degrees is
  * 19.999999999999996), so 12 significant digits. */
 static void triple(const double v[3], double scale) {
-    for (int k = 0; k < 3; k++) fprintf(stderr, k ? ",%.12g" : "%.12g", v[k] * scale + 0.0);
+    for (int k = 0; k < 3; k++)
+        fprintf(stderr, k ? ",%.12g" : "%.12g", v[k] * scale + 0.0);
 }
 
 /* A value the control clamps is applied clamped: say what, since the user asked otherwise. */

@@ -16,16 +16,16 @@ typedef enum sim_control_field { SIM_CONTROL_ROT = 0, SIM_CONTROL_TRANS = 1 } si
 /* One --control NAME.FIELD=X,Y,Z[@TIME]: read for form first, its control found once the
  * objects are loaded. */
 typedef struct sim_control_spec {
-    const char *text;          /* the option's value as given, for messages */
-    char control[128];         /* "NAME" or "OBJECT/NAME" */
+    const char *text;  /* the option's value as given, for messages */
+    char control[128]; /* "NAME" or "OBJECT/NAME" */
     sim_control_field field;
-    double value[3];           /* as given: degrees (roll yaw pitch) or metres */
-    double time;               /* seconds, 0 without @TIME */
-    size_t order;              /* its place on the command line */
-    uint64_t step;             /* applied before the step that starts at step * dt */
-    bool never;                /* at or after the run's last step: never applied */
-    npsoff_control_id id;      /* found by sim_control_resolve */
-    const char *object;        /* the label of its control's object */
+    double value[3];      /* as given: degrees (roll yaw pitch) or metres */
+    double time;          /* seconds, 0 without @TIME */
+    size_t order;         /* its place on the command line */
+    uint64_t step;        /* applied before the step that starts at step * dt */
+    bool never;           /* at or after the run's last step: never applied */
+    npsoff_control_id id; /* found by sim_control_resolve */
+    const char *object;   /* the label of its control's object */
 } sim_control_spec;
 
 /* An object as offc sim names it. */

@@ -7,21 +7,22 @@
 #include "exitcodes.h"
 #include "suggest.h"
 
-enum { NAMES = 256 };   /* candidates for a did-you-mean: more would not help a person */
+enum { NAMES = 256 }; /* candidates for a did-you-mean: more would not help a person */
 
-static int not_found(const sim_lookup *lk, const char *text, const char *what, const char *name, const char *guess) {
+static int not_found(const sim_lookup *lk, const char *text, const char *what, const char *name,
+                     const char *guess) {
     fprintf(stderr, "offc: %s '%s': no %s '%s'", lk->option, text, what, name);
     if (guess) fprintf(stderr, "; did you mean '%s'?", guess);
     fputs("\nTry 'offc sim --help' for more information.\n", stderr);
     return CLI_EXIT_USAGE;
 }
 
-int sim_find_named(const npsoff_env *env, const sim_named_object *objects, size_t nobjects, const sim_lookup *lk,
-                   const char *text, const char *spec, void *out, size_t *owner) {
+int sim_find_named(const npsoff_env *env, const sim_named_object *objects, size_t nobjects,
+                   const sim_lookup *lk, const char *text, const char *spec, void *out, size_t *owner) {
     const char *names[NAMES];
     const char *slash = strchr(spec, '/');
     const char *name = slash ? slash + 1 : spec;
-    size_t only = nobjects;   /* nobjects: any */
+    size_t only = nobjects; /* nobjects: any */
     if (slash) {
         char object[128];
         snprintf(object, sizeof object, "%.*s", (int)(slash - spec), spec);
@@ -40,7 +41,8 @@ int sim_find_named(const npsoff_env *env, const sim_named_object *objects, size_
             fprintf(stderr,
                     "offc: %s '%s': '%s' and '%s' both have a %s '%s'; name one as OBJECT/%s\n"
                     "Try 'offc sim --help' for more information.\n",
-                    lk->option, text, objects[found].label, objects[i].label, lk->kind, name, lk->placeholder);
+                    lk->option, text, objects[found].label, objects[i].label, lk->kind, name,
+                    lk->placeholder);
             return CLI_EXIT_USAGE;
         }
         found = i;

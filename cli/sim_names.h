@@ -18,9 +18,9 @@ typedef struct sim_named_object {
 
 /* What a name is looked up as. */
 typedef struct sim_lookup {
-    const char *option;       /* "--set" */
-    const char *kind;         /* "force" */
-    const char *placeholder;  /* "FORCE", as in OBJECT/FORCE */
+    const char *option;      /* "--set" */
+    const char *kind;        /* "force" */
+    const char *placeholder; /* "FORCE", as in OBJECT/FORCE */
     /* The one named `name` on obj: stores its handle in *out and returns true, or false. */
     bool (*find)(const npsoff_env *env, npsoff_object_id obj, const char *name, void *out);
     /* The names on obj, at most cap of them, for a did-you-mean. */
@@ -29,7 +29,7 @@ typedef struct sim_lookup {
 
 /* Finds `spec` among the objects for the option value `text`: CLI_EXIT_OK with the handle in
  * *out and the owner's index in *owner, or CLI_EXIT_USAGE after saying what is wrong. */
-int sim_find_named(const npsoff_env *env, const sim_named_object *objects, size_t nobjects, const sim_lookup *lookup,
-                   const char *text, const char *spec, void *out, size_t *owner);
+int sim_find_named(const npsoff_env *env, const sim_named_object *objects, size_t nobjects,
+                   const sim_lookup *lookup, const char *text, const char *spec, void *out, size_t *owner);
 
 #endif

@@ -12,9 +12,18 @@
 #include <sys/mman.h>
 #endif
 
-static void *libc_malloc(size_t size, void *user) { (void)user; return malloc(size); }
-static void *libc_realloc(void *p, size_t size, void *user) { (void)user; return realloc(p, size); }
-static void libc_free(void *p, void *user) { (void)user; free(p); }
+static void *libc_malloc(size_t size, void *user) {
+    (void)user;
+    return malloc(size);
+}
+static void *libc_realloc(void *p, size_t size, void *user) {
+    (void)user;
+    return realloc(p, size);
+}
+static void libc_free(void *p, void *user) {
+    (void)user;
+    free(p);
+}
 
 static const npsoff_allocator libc_allocator = {libc_malloc, libc_realloc, libc_free, NULL};
 static npsoff_allocator current = {libc_malloc, libc_realloc, libc_free, NULL};

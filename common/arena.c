@@ -7,7 +7,6 @@
 
 #include "alloc.h"
 
-
 struct arena_chunk {
     arena_chunk *next;
     size_t cap;

@@ -7,10 +7,10 @@
 typedef struct arena_chunk arena_chunk;
 
 typedef struct arena {
-    arena_chunk *head;   /* newest chunk; older ones follow */
-    size_t used;         /* bytes handed out from head */
-    size_t cap;          /* bytes head can hold */
-    size_t total;        /* bytes held in all chunks, for memory reports */
+    arena_chunk *head; /* newest chunk; older ones follow */
+    size_t used;       /* bytes handed out from head */
+    size_t cap;        /* bytes head can hold */
+    size_t total;      /* bytes held in all chunks, for memory reports */
 } arena;
 
 void arena_init(arena *a);

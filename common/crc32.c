@@ -98,15 +98,14 @@ __attribute__((target("pclmul,sse2"))) static uint32_t crc_clmul(uint32_t crc, c
 #define K1024_HI 0x7406fa9500000000ull
 
 __attribute__((target("avx2,vpclmulqdq,pclmul,sse2"))) static inline __m256i fold256(__m256i x, __m256i k,
-                                                                                      __m256i data) {
+                                                                                     __m256i data) {
     __m256i lo = _mm256_clmulepi64_epi128(x, k, 0x00), hi = _mm256_clmulepi64_epi128(x, k, 0x11);
     return _mm256_xor_si256(_mm256_xor_si256(lo, hi), data);
 }
 
 /* n >= 128. */
-__attribute__((target("avx2,vpclmulqdq,pclmul,sse2"))) static uint32_t crc_vclmul(uint32_t crc,
-                                                                                  const unsigned char *p,
-                                                                                  size_t n) {
+__attribute__((target("avx2,vpclmulqdq,pclmul,sse2"))) static uint32_t
+crc_vclmul(uint32_t crc, const unsigned char *p, size_t n) {
     const __m256i k1024 =
         _mm256_set_epi64x((long long)K1024_HI, (long long)K1024_LO, (long long)K1024_HI, (long long)K1024_LO);
     const __m128i k128 = _mm_set_epi64x((long long)K128_HI, (long long)K128_LO);
@@ -145,7 +144,9 @@ __attribute__((target("avx2,vpclmulqdq,pclmul,sse2"))) static uint32_t crc_vclmu
 
 /* Asked at every call: the answers are loads of words the C library filled at start-up. */
 static int have_clmul(void) { return __builtin_cpu_supports("pclmul") && __builtin_cpu_supports("sse2"); }
-static int have_vclmul(void) { return __builtin_cpu_supports("vpclmulqdq") && __builtin_cpu_supports("avx2"); }
+static int have_vclmul(void) {
+    return __builtin_cpu_supports("vpclmulqdq") && __builtin_cpu_supports("avx2");
+}
 #endif
 
 uint32_t common_crc32(uint32_t crc, const void *data, size_t n) {

@@ -14,7 +14,7 @@ struct npsoff_diags {
     size_t count, cap;
     uint32_t limit;
     uint32_t errors, warnings, dropped;
-    bool last_kept;   /* whether the last non-note was kept, so its notes follow it */
+    bool last_kept; /* whether the last non-note was kept, so its notes follow it */
     bool ok;
     unsigned char disabled[NPSOFF_RULE_COUNT];
     /* File names are shared by many records: one owned copy per distinct name. */
@@ -68,7 +68,8 @@ static void free_items(npsoff_diags *s) {
         common_free(s->items[i].message);
         common_free(s->items[i].hint);
     }
-    for (size_t i = 0; i < s->nfiles; i++) common_free(s->files[i]);
+    for (size_t i = 0; i < s->nfiles; i++)
+        common_free(s->files[i]);
     common_free(s->files);
     common_free(s->items);
     s->items = NULL;
@@ -121,8 +122,7 @@ static const char *file_copy(npsoff_diags *s, const char *file) {
     if (!file) file = "";
     for (size_t i = s->nfiles; i-- > 0;)
         if (strcmp(s->files[i], file) == 0) return s->files[i];
-    if (common_grow((void **)&s->files, &s->files_cap, s->nfiles + 1, sizeof *s->files) != 0)
-        return NULL;
+    if (common_grow((void **)&s->files, &s->files_cap, s->nfiles + 1, sizeof *s->files) != 0) return NULL;
     size_t n = strlen(file);
     char *p = common_malloc(n + 1);
     if (!p) return NULL;
@@ -131,8 +131,8 @@ static const char *file_copy(npsoff_diags *s, const char *file) {
     return p;
 }
 
-static bool push(npsoff_diags *s, npsoff_severity sev, npsoff_rule rule, const char *file,
-                 npsoff_span span, const char *fmt, va_list ap) {
+static bool push(npsoff_diags *s, npsoff_severity sev, npsoff_rule rule, const char *file, npsoff_span span,
+                 const char *fmt, va_list ap) {
     if (common_grow((void **)&s->items, &s->cap, s->count + 1, sizeof *s->items) != 0) {
         s->ok = false;
         return false;
@@ -157,8 +157,10 @@ bool npsoff_diags_add(npsoff_diags *s, npsoff_severity sev, npsoff_rule rule, co
                       npsoff_span span, const char *fmt, ...) {
     s->last_kept = false;
     if (npsoff_diags_disabled(s, rule)) return false;
-    if (sev == NPSOFF_SEV_ERROR) s->errors++;
-    else if (sev == NPSOFF_SEV_WARNING) s->warnings++;
+    if (sev == NPSOFF_SEV_ERROR)
+        s->errors++;
+    else if (sev == NPSOFF_SEV_WARNING)
+        s->warnings++;
     if (s->count >= s->limit) {
         s->dropped++;
         return false;
@@ -197,7 +199,11 @@ void npsoff_diags_note(npsoff_diags *s, const char *file, npsoff_span span, cons
 
 /* Groups (a diagnostic and its attached notes) are sorted by the diagnostic's position; a stable merge
  * sort keeps equal positions in arrival order, so output is deterministic. */
-typedef struct { size_t start, len; uint64_t key_line, key_col; size_t seq; } group;
+typedef struct {
+    size_t start, len;
+    uint64_t key_line, key_col;
+    size_t seq;
+} group;
 
 static int group_cmp(const void *a, const void *b) {
     const group *x = a, *y = b;
@@ -213,7 +219,7 @@ void npsoff_diags_sort(npsoff_diags *s) {
     if (!g || !out) {
         common_free(g);
         common_free(out);
-        return;   /* unsorted output is still correct output */
+        return; /* unsorted output is still correct output */
     }
     size_t ng = 0;
     for (size_t i = 0; i < s->count; i++) {
@@ -231,7 +237,8 @@ void npsoff_diags_sort(npsoff_diags *s) {
     qsort(g, ng, sizeof *g, group_cmp);
     size_t k = 0;
     for (size_t i = 0; i < ng; i++)
-        for (size_t j = 0; j < g[i].len; j++) out[k++] = s->items[g[i].start + j];
+        for (size_t j = 0; j < g[i].len; j++)
+            out[k++] = s->items[g[i].start + j];
     memcpy(s->items, out, s->count * sizeof *out);
     common_free(out);
     common_free(g);

@@ -105,7 +105,7 @@ common_inertia_verdict common_inertia_check(const double in[3][3], double tol, d
 }
 
 void common_inertia_describe(common_inertia_verdict verdict, const double in[3][3], const double moments[3],
-                           char *buf, size_t size) {
+                             char *buf, size_t size) {
     if (!buf || size == 0) return;
     char t[192];
     snprintf(t, sizeof t, "inertia (%g, %g, %g; %g, %g, %g) kg m^2", in[0][0], in[1][1], in[2][2], in[0][1],

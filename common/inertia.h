@@ -46,7 +46,7 @@ static inline bool common_inertia_impossible(common_inertia_verdict v) {
  * naming the tensor as a file writes it, "inertia (Ixx, Iyy, Izz; Ixy, Ixz, Iyz)", with its
  * values in kg m^2.  Writes at most size bytes, always terminated. */
 void common_inertia_describe(common_inertia_verdict verdict, const double in[3][3], const double moments[3],
-                           char *buf, size_t size);
+                             char *buf, size_t size);
 
 /* The eigen-decomposition of a symmetric 3x3 s = (xx, xy, xz, yy, yz, zz) by cyclic Jacobi
  * rotations: s = v diag(values) v^T, v's columns the eigenvectors (a proper rotation), values

@@ -42,7 +42,8 @@ void common_newell_normal(const double (*verts)[3], const uint32_t *corners, uin
     normalise(sx, sy, sz, out);
 }
 
-void common_newell_normal_f32(const float (*verts)[3], const uint32_t *corners, uint32_t count, double out[3]) {
+void common_newell_normal_f32(const float (*verts)[3], const uint32_t *corners, uint32_t count,
+                              double out[3]) {
     double sx = 0.0, sy = 0.0, sz = 0.0;
     for (uint32_t i = 0; i < count; i++) {
         const float *pf = verts[corners[i]];

@@ -17,7 +17,8 @@
  * gets the zero normal, never a NaN. */
 void common_newell_normal(const double (*verts)[3], const uint32_t *corners, uint32_t count, double out[3]);
 /* The same on binary32 vertices (a compact file's), each coordinate widened exactly first. */
-void common_newell_normal_f32(const float (*verts)[3], const uint32_t *corners, uint32_t count, double out[3]);
+void common_newell_normal_f32(const float (*verts)[3], const uint32_t *corners, uint32_t count,
+                              double out[3]);
 
 /* The packed form of a normal: the two components other than the one of largest magnitude
  * (k, the first on ties), in the order k+1, k+2 (mod 3), and a code byte: k in bits 0-1, the

@@ -18,7 +18,8 @@ static size_t plain_from_exp(const char *e, char *out, size_t n) {
     for (; *p && *p != 'e'; p++)
         if (*p != '.' && nd < sizeof digits) digits[nd++] = *p;
     long x = *p == 'e' ? strtol(p + 1, NULL, 10) : 0;
-    while (nd > 1 && digits[nd - 1] == '0') nd--; /* trailing zeros of the mantissa carry nothing */
+    while (nd > 1 && digits[nd - 1] == '0')
+        nd--; /* trailing zeros of the mantissa carry nothing */
     /* A plain form past 31 bytes is refused (the caller then takes the exponent form). */
     if (x > 24 || x < -24) return 0;
     char tmp[64];
@@ -26,14 +27,18 @@ static size_t plain_from_exp(const char *e, char *out, size_t n) {
     if (x < 0) {
         tmp[o++] = '0';
         tmp[o++] = '.';
-        for (long k = 0; k < -x - 1; k++) tmp[o++] = '0';
-        for (size_t k = 0; k < nd; k++) tmp[o++] = digits[k];
+        for (long k = 0; k < -x - 1; k++)
+            tmp[o++] = '0';
+        for (size_t k = 0; k < nd; k++)
+            tmp[o++] = digits[k];
     } else {
         size_t whole = (size_t)x + 1;
-        for (size_t k = 0; k < whole; k++) tmp[o++] = k < nd ? digits[k] : '0';
+        for (size_t k = 0; k < whole; k++)
+            tmp[o++] = k < nd ? digits[k] : '0';
         if (nd > whole) {
             tmp[o++] = '.';
-            for (size_t k = whole; k < nd; k++) tmp[o++] = digits[k];
+            for (size_t k = whole; k < nd; k++)
+                tmp[o++] = digits[k];
         }
     }
     if (o + 1 > n) return 0;
@@ -52,11 +57,13 @@ static size_t compact_exp(const char *e, char *out, size_t n) {
     const char *dot = memchr(e, '.', (size_t)(mend - e));
     const char *last = mend;
     if (dot) {
-        while (last > dot + 1 && last[-1] == '0') last--;
+        while (last > dot + 1 && last[-1] == '0')
+            last--;
         if (last == dot + 1) last = dot;
     }
     char tmp[48];
-    for (; p < last && o < 40; p++) tmp[o++] = *p;
+    for (; p < last && o < 40; p++)
+        tmp[o++] = *p;
     if (ep) {
         long x = strtol(ep + 1, NULL, 10);
         int k = snprintf(tmp + o, sizeof tmp - o, "e%ld", x);
@@ -81,8 +88,10 @@ size_t npsoff_format_number(double v, char buf[32]) {
     while (lo < hi) {
         int mid = (lo + hi) / 2;
         snprintf(e, sizeof e, "%.*e", mid - 1, v);
-        if (strtod(e, NULL) == v) hi = mid;
-        else lo = mid + 1;
+        if (strtod(e, NULL) == v)
+            hi = mid;
+        else
+            lo = mid + 1;
     }
     snprintf(e, sizeof e, "%.*e", lo - 1, v);
     char plain[32], expo[32];

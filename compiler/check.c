@@ -15,7 +15,8 @@ void check_report(check_ctx *c, npsoff_rule rule, npsoff_span span, const char *
 }
 
 void check_vec3(const ast_node *n, uint32_t i, double out[3]) {
-    for (int k = 0; k < 3; k++) out[k] = n->args[i + (uint32_t)k].v.num;
+    for (int k = 0; k < 3; k++)
+        out[k] = n->args[i + (uint32_t)k].v.num;
 }
 
 npsoff_span check_args_span(const ast_node *n, uint32_t i, uint32_t j) {

@@ -11,10 +11,10 @@ typedef struct check_ctx {
     const ast_file *file;
     npsoff_diags *sink;
     const npsoff_lint_options *options;
-    const struct file_units *units;  /* what the file's units mean (resolve.h), for angles */
-    uint64_t polygons;          /* counted by check_geometry */
-    uint32_t errors_at_start;   /* the sink's error count before this file */
-    bool nomem;                 /* a pass ran out of memory: its findings are incomplete */
+    const struct file_units *units; /* what the file's units mean (resolve.h), for angles */
+    uint64_t polygons;              /* counted by check_geometry */
+    uint32_t errors_at_start;       /* the sink's error count before this file */
+    bool nomem;                     /* a pass ran out of memory: its findings are incomplete */
 } check_ctx;
 
 /* Definitions, references, duplicates, unused definitions, missing defunits. */

@@ -6,8 +6,8 @@
 #include "check.h"
 
 typedef struct def_entry {
-    const char *name;        /* NULL: empty slot */
-    const ast_arg *where;    /* the name in the definition */
+    const char *name;     /* NULL: empty slot */
+    const ast_arg *where; /* the name in the definition */
     lang_refkind kind;
     bool used;
 } def_entry;
@@ -21,7 +21,8 @@ typedef struct def_table {
 
 static uint64_t hash_name(lang_refkind kind, const char *s) {
     uint64_t h = 1469598103934665603ull ^ (uint64_t)kind;
-    for (; *s; s++) h = (h ^ (unsigned char)*s) * 1099511628211ull;
+    for (; *s; s++)
+        h = (h ^ (unsigned char)*s) * 1099511628211ull;
     return h;
 }
 
@@ -42,7 +43,8 @@ static bool table_grow(def_table *t) {
     for (size_t j = 0; j < t->cap; j++) {
         if (!t->slots[j].name) continue;
         size_t i = (size_t)hash_name(t->slots[j].kind, t->slots[j].name) & (ncap - 1);
-        while (ns[i].name) i = (i + 1) & (ncap - 1);
+        while (ns[i].name)
+            i = (i + 1) & (ncap - 1);
         ns[i] = t->slots[j];
     }
     common_free(t->slots);
@@ -61,7 +63,8 @@ static def_entry *table_add(def_table *t, lang_refkind kind, const ast_arg *name
         return NULL;
     }
     size_t i = (size_t)hash_name(kind, name->v.text) & (t->cap - 1);
-    while (t->slots[i].name) i = (i + 1) & (t->cap - 1);
+    while (t->slots[i].name)
+        i = (i + 1) & (t->cap - 1);
     t->slots[i] = (def_entry){name->v.text, name, kind, false};
     t->count++;
     return &t->slots[i];
@@ -108,7 +111,10 @@ static const char *closest_def(const def_table *t, lang_refkind kind, const char
         if (!e->name || e->kind != kind) continue;
         unsigned d = lang_edit_distance(word, len, e->name, strlen(e->name), best_d);
         if (d < best_d || (d == best_d && !best)) {
-            if (d <= best_d) { best = e->name; best_d = d; }
+            if (d <= best_d) {
+                best = e->name;
+                best_d = d;
+            }
         }
     }
     return best;
@@ -160,9 +166,12 @@ void check_names(check_ctx *c) {
             const ast_arg *name = ast_block_name(n);
             if (!name) continue;
             lang_refkind kind = kind_defined_by(n->kw);
-            if (kind != REF_NONE) define(c, &t, kind, name);
-            else if (n->kw == KW_DEFGLOBALFORCE) define(c, &t, KIND_GLOBALFORCE, name);
-            else if (n->kw == KW_DEFMAPPING) define(c, &t, KIND_MAPPING, name);
+            if (kind != REF_NONE)
+                define(c, &t, kind, name);
+            else if (n->kw == KW_DEFGLOBALFORCE)
+                define(c, &t, KIND_GLOBALFORCE, name);
+            else if (n->kw == KW_DEFMAPPING)
+                define(c, &t, KIND_MAPPING, name);
         } else if (n->kw == KW_DEFTEXTURE && n->ok) {
             define(c, &t, REF_TEXTURE, &n->args[0]);
         }
@@ -183,8 +192,10 @@ void check_names(check_ctx *c) {
     /* Pass 3: definitions nothing uses, in file order.  Forces act without being named. */
     for (const ast_node *n = c->file->items; n; n = n->next) {
         const ast_arg *name = NULL;
-        if (n->kind == NODE_BLOCK) name = ast_block_name(n);
-        else if (n->kw == KW_DEFTEXTURE && n->ok) name = &n->args[0];
+        if (n->kind == NODE_BLOCK)
+            name = ast_block_name(n);
+        else if (n->kw == KW_DEFTEXTURE && n->ok)
+            name = &n->args[0];
         lang_refkind kind = kind_defined_by(n->kw);
         if (!name || kind == REF_NONE || kind == REF_FORCE) continue;
         def_entry *e = table_find(&t, kind, name->v.text);
@@ -198,8 +209,9 @@ void check_names(check_ctx *c) {
     bool empty = c->file->nitems == 0 && npsoff_diags_errors(c->sink) == c->errors_at_start;
     if (!units && !empty) {
         npsoff_span whole = {0, 0, 0, 0};
-        check_report(c, NPSOFF_RULE_MISSING_UNITS, whole,
-                     "no 'defunits' block: SI units (meters, newtons, kilograms, degrees, seconds) are assumed");
+        check_report(
+            c, NPSOFF_RULE_MISSING_UNITS, whole,
+            "no 'defunits' block: SI units (meters, newtons, kilograms, degrees, seconds) are assumed");
     }
     if (t.nomem) c->nomem = true;
     common_free(t.slots);

@@ -23,7 +23,9 @@ static const ast_node *good_field(const ast_node *block, lang_kw kw) {
 }
 
 /* How far from an exact angle a value may be, in degrees. */
-static double angle_tol(const check_ctx *c) { return c->units->angle_to_degrees == 1.0 ? 0.0 : RADIAN_TOL_DEGREES; }
+static double angle_tol(const check_ctx *c) {
+    return c->units->angle_to_degrees == 1.0 ? 0.0 : RADIAN_TOL_DEGREES;
+}
 
 /* ---- single numbers ---- */
 
@@ -154,7 +156,8 @@ static void check_defphysics(check_ctx *c, const ast_node *b) {
     bounds_inverted(c, lo, hi, inv);
     for (uint32_t k = 0; k < 3; k++) {
         skip[k] = inv[k];
-        if (lo && hi && (hi->args[k].v.num - lo->args[k].v.num) * c->units->angle_to_degrees >= 360.0 - angle_tol(c))
+        if (lo && hi &&
+            (hi->args[k].v.num - lo->args[k].v.num) * c->units->angle_to_degrees >= 360.0 - angle_tol(c))
             skip[k] = true;
     }
     check_within(c, NPSOFF_RULE_VALUE_OUT_OF_BOUNDS, b, KW_ORIENTATION, lo, hi, skip);

@@ -82,7 +82,7 @@ static void on_block(void *user, ast_file *file, ast_node *block) {
         block->kw != KW_DEFSPHERE && block->kw != KW_DEFBOX)
         return;
     if (common_grow((void **)&cc->block_states, &cc->block_states_cap, cc->nblock_states + 1,
-                  sizeof *cc->block_states) != 0) {
+                    sizeof *cc->block_states) != 0) {
         cc->nomem = true;
         return;
     }
@@ -93,7 +93,8 @@ static void on_block(void *user, ast_file *file, ast_node *block) {
 
 /* ---- the pipeline ---- */
 
-static void compile_init(compile_ctx *cc, ast_file *ast, npsoff_diags *sink, const npsoff_lint_options *options) {
+static void compile_init(compile_ctx *cc, ast_file *ast, npsoff_diags *sink,
+                         const npsoff_lint_options *options) {
     static const npsoff_lint_options defaults;
     memset(cc, 0, sizeof *cc);
     cc->check.file = ast;
@@ -205,8 +206,9 @@ static npsoff_status compile_path(const char *path, const npsoff_lint_options *o
     return st;
 }
 
-static npsoff_status compile_memory(const char *name, const void *data, size_t size, const npsoff_lint_options *options,
-                                    npsoff_diags *sink, npsoff_lint_stats *stats, npsoff_ir **out) {
+static npsoff_status compile_memory(const char *name, const void *data, size_t size,
+                                    const npsoff_lint_options *options, npsoff_diags *sink,
+                                    npsoff_lint_stats *stats, npsoff_ir **out) {
     if (out) *out = NULL;
     if (!sink || (!data && size)) return NPSOFF_ERR_ARGUMENT;
     ast_file ast;
@@ -221,8 +223,9 @@ static npsoff_status compile_memory(const char *name, const void *data, size_t s
     return st;
 }
 
-npsoff_status compile_buffer_ast(const char *name, const void *data, size_t size, const npsoff_lint_options *options,
-                                 npsoff_diags *sink, npsoff_ir **out, ast_file *ast) {
+npsoff_status compile_buffer_ast(const char *name, const void *data, size_t size,
+                                 const npsoff_lint_options *options, npsoff_diags *sink, npsoff_ir **out,
+                                 ast_file *ast) {
     if (out) *out = NULL;
     if (!sink || !ast || (!data && size)) return NPSOFF_ERR_ARGUMENT;
     (void)name;
@@ -243,8 +246,9 @@ npsoff_status npsoff_lint_file(const char *path, const npsoff_lint_options *opti
     return lint_status(compile_path(path, options, sink, stats, NULL));
 }
 
-npsoff_status npsoff_lint_buffer(const char *name, const void *data, size_t size, const npsoff_lint_options *options,
-                                 npsoff_diags *sink, npsoff_lint_stats *stats) {
+npsoff_status npsoff_lint_buffer(const char *name, const void *data, size_t size,
+                                 const npsoff_lint_options *options, npsoff_diags *sink,
+                                 npsoff_lint_stats *stats) {
     return lint_status(compile_memory(name, data, size, options, sink, stats, NULL));
 }
 
@@ -263,8 +267,8 @@ npsoff_status npsoff_compile_stream(const char *name, FILE *fp, const npsoff_lin
     return compile_stream(name, fp, options, sink, NULL, out);
 }
 
-npsoff_status npsoff_compile_buffer(const char *name, const void *data, size_t size, const npsoff_lint_options *options,
-                                    npsoff_diags *sink, npsoff_ir **out) {
+npsoff_status npsoff_compile_buffer(const char *name, const void *data, size_t size,
+                                    const npsoff_lint_options *options, npsoff_diags *sink, npsoff_ir **out) {
     return compile_memory(name, data, size, options, sink, NULL, out);
 }
 

@@ -16,18 +16,18 @@ typedef struct block_state {
 
 typedef struct compile_ctx {
     check_ctx check;
-    file_units units;           /* resolve_units's, before the passes that read them */
+    file_units units; /* resolve_units's, before the passes that read them */
     irb geometry;
     block_state *block_states;
     size_t nblock_states, block_states_cap;
-    uint32_t errors_at_start;   /* the sink's error count before this file */
+    uint32_t errors_at_start; /* the sink's error count before this file */
     bool nomem;
 } compile_ctx;
 
 /* The IR's private memory. */
 typedef struct ir_internal {
-    arena mem;       /* names, files and the small arrays */
-    irb geometry;    /* owns vertices, corners, polygons, lines */
+    arena mem;    /* names, files and the small arrays */
+    irb geometry; /* owns vertices, corners, polygons, lines */
 } ir_internal;
 
 /* AST (checked, without errors) to IR: every definition converted to SI, names resolved,
@@ -41,7 +41,8 @@ bool compute_defaults(compile_ctx *cc, npsoff_ir *ir);
  * it came from): *ast, set up with ast_file_init, holds the blocks and state statements after
  * the call (the geometry statements were consumed as they were parsed); the caller releases
  * it.  One parse serves both the compile and the edits. */
-npsoff_status compile_buffer_ast(const char *name, const void *data, size_t size, const npsoff_lint_options *options,
-                                 npsoff_diags *sink, npsoff_ir **out, ast_file *ast);
+npsoff_status compile_buffer_ast(const char *name, const void *data, size_t size,
+                                 const npsoff_lint_options *options, npsoff_diags *sink, npsoff_ir **out,
+                                 ast_file *ast);
 
 #endif

@@ -62,8 +62,8 @@ static void note_computed(defaults_ctx *d, const char *fmt, ...) {
     npsoff_span whole = {0, 0, 0, 0};
     va_list ap;
     va_start(ap, fmt);
-    common_vreport(d->cc->check.sink, NPSOFF_SEV_NOTE, NPSOFF_RULE_COMPUTED_VALUE, d->cc->check.file->path, whole, fmt,
-                   ap);
+    common_vreport(d->cc->check.sink, NPSOFF_SEV_NOTE, NPSOFF_RULE_COMPUTED_VALUE, d->cc->check.file->path,
+                   whole, fmt, ap);
     va_end(ap);
 }
 
@@ -84,7 +84,7 @@ static bool polygon_set(defaults_ctx *d, size_t first, size_t n, const char *sol
         starts[i] = ir->polygons[first + i].first;
         counts[i] = ir->polygons[first + i].count;
     }
-    mp_mesh mesh = {(const double (*)[3])ir->vertices, ir->nvertices, ir->corners, starts, counts, n};
+    mp_mesh mesh = {(const double(*)[3])ir->vertices, ir->nvertices, ir->corners, starts, counts, n};
     mp_solid s;
     bool ok = mp_analyse(&mesh, &s);
     common_free(starts);
@@ -99,18 +99,21 @@ static bool polygon_set(defaults_ctx *d, size_t first, size_t n, const char *sol
             /* Wound inside out: the integrals all carry the wrong sign. */
             mp_scale(out, -1);
             check_report(&d->cc->check, NPSOFF_RULE_INSIDE_OUT, line_span(ir->polygons[first].line),
-                   "%s: the surface encloses a negative volume (%g m^3), so its polygons face inward", solid_name,
-                   s.volume);
-            npsoff_diags_hint(d->cc->check.sink, "list each polygon's vertices counter-clockwise as seen from outside");
+                         "%s: the surface encloses a negative volume (%g m^3), so its polygons face inward",
+                         solid_name, s.volume);
+            npsoff_diags_hint(d->cc->check.sink,
+                              "list each polygon's vertices counter-clockwise as seen from outside");
         }
         return true;
     }
     if (s.closure == MP_CLOSED) {
         /* Closed but enclosing nothing: a sheet modelled front and back. */
-        check_report(&d->cc->check, NPSOFF_RULE_OPEN_GEOMETRY, line_span(ir->polygons[first].line), "%s: the surface is closed but encloses no volume",
-               solid_name);
-        npsoff_diags_hint(d->cc->check.sink, "a flat, two-sided surface has no inside; mass properties use a %g m "
-                                             "thin shell over it", SHELL_THICKNESS);
+        check_report(&d->cc->check, NPSOFF_RULE_OPEN_GEOMETRY, line_span(ir->polygons[first].line),
+                     "%s: the surface is closed but encloses no volume", solid_name);
+        npsoff_diags_hint(d->cc->check.sink,
+                          "a flat, two-sided surface has no inside; mass properties use a %g m "
+                          "thin shell over it",
+                          SHELL_THICKNESS);
         *out = s.shell;
         mp_scale(out, SHELL_THICKNESS);
         *volume = 0;
@@ -120,12 +123,15 @@ static bool polygon_set(defaults_ctx *d, size_t first, size_t n, const char *sol
     const npsoff_polygon *bad = &ir->polygons[first + s.bad_poly];
     const double *a = ir->vertices[s.bad_edge[0]], *b = ir->vertices[s.bad_edge[1]];
     static const char *why[] = {"", "is used by only one polygon (the surface has a hole)",
-                                "is shared by more than two polygons", "is traversed twice in the same direction (a polygon is flipped)"};
+                                "is shared by more than two polygons",
+                                "is traversed twice in the same direction (a polygon is flipped)"};
     check_report(&d->cc->check, NPSOFF_RULE_OPEN_GEOMETRY, line_span(bad->line),
-           "%s form a closed surface: the edge from (%g, %g, %g) to (%g, %g, %g) %s", what, a[0], a[1], a[2], b[0], b[1],
-           b[2], why[s.closure]);
-    npsoff_diags_hint(d->cc->check.sink, "mass properties use a %g m thin shell over its surface instead; give "
-                                         "'mass_amount' and 'inertia' for exact values", SHELL_THICKNESS);
+                 "%s form a closed surface: the edge from (%g, %g, %g) to (%g, %g, %g) %s", what, a[0], a[1],
+                 a[2], b[0], b[1], b[2], why[s.closure]);
+    npsoff_diags_hint(d->cc->check.sink,
+                      "mass properties use a %g m thin shell over its surface instead; give "
+                      "'mass_amount' and 'inertia' for exact values",
+                      SHELL_THICKNESS);
     *out = s.shell;
     mp_scale(out, SHELL_THICKNESS);
     *volume = 0;
@@ -266,21 +272,26 @@ static void stand_in(defaults_ctx *d, bool mass_given) {
 /* Weighs the geometry at unit density: the defpoly polygons and each mesh as polygon sets
  * (solids when closed, shells otherwise), each primitive as its exact solid, summed into *acc
  * (*have: anything weighed).  False when memory runs out. */
-static bool weigh_geometry(defaults_ctx *d, mp_props *acc, bool *have, double *volume, double *area, bool *closed) {
+static bool weigh_geometry(defaults_ctx *d, mp_props *acc, bool *have, double *volume, double *area,
+                           bool *closed) {
     npsoff_ir *ir = d->ir;
     mp_props part;
 
     /* The defpoly polygons come first in the IR and form one polygon set; each mesh is one. */
     size_t ndefpoly = 0;
-    while (ndefpoly < ir->npolygons && ir->polygons[ndefpoly].source == NPSOFF_FROM_DEFPOLY) ndefpoly++;
+    while (ndefpoly < ir->npolygons && ir->polygons[ndefpoly].source == NPSOFF_FROM_DEFPOLY)
+        ndefpoly++;
     for (size_t m = 0; m <= ir->nmeshes; m++) {
         size_t first = m == 0 ? 0 : ir->meshes[m - 1].first_polygon;
         size_t n = m == 0 ? ndefpoly : ir->meshes[m - 1].npolygons;
         if (n == 0) continue;
         char name[128];
-        if (m == 0) snprintf(name, sizeof name, "the object's polygons");
-        else if (ir->meshes[m - 1].name) snprintf(name, sizeof name, "mesh '%s'", ir->meshes[m - 1].name);
-        else snprintf(name, sizeof name, "mesh %zu", m);
+        if (m == 0)
+            snprintf(name, sizeof name, "the object's polygons");
+        else if (ir->meshes[m - 1].name)
+            snprintf(name, sizeof name, "mesh '%s'", ir->meshes[m - 1].name);
+        else
+            snprintf(name, sizeof name, "mesh %zu", m);
         bool solid;
         double v, a;
         if (!polygon_set(d, first, n, name, m == 0, &part, &solid, &v, &a)) return false;
@@ -295,7 +306,8 @@ static bool weigh_geometry(defaults_ctx *d, mp_props *acc, bool *have, double *v
          * bounding volumes enclose it; its surface area is the drawn polygons'. */
         primitive_props(p, &part);
         *volume += part.mass;
-        for (uint32_t k = 0; k < p->npolygons; k++) *area += polygon_area(ir, &ir->polygons[p->first_polygon + k]);
+        for (uint32_t k = 0; k < p->npolygons; k++)
+            *area += polygon_area(ir, &ir->polygons[p->first_polygon + k]);
         accumulate(acc, have, &part);
     }
     return true;
@@ -309,8 +321,8 @@ static void center_of_mass(defaults_ctx *d, const mp_props *body) {
     if (isnan(ph->center_of_mass[0])) {
         memcpy(ph->center_of_mass, body->com, sizeof body->com);
         ph->computed |= NPSOFF_COMPUTED_CENTER_OF_MASS;
-        note_computed(d, "centre of mass computed from the geometry: (%g, %g, %g) m", body->com[0], body->com[1],
-                      body->com[2]);
+        note_computed(d, "centre of mass computed from the geometry: (%g, %g, %g) m", body->com[0],
+                      body->com[1], body->com[2]);
     } else {
         double dx = ph->center_of_mass[0] - body->com[0], dy = ph->center_of_mass[1] - body->com[1],
                dz = ph->center_of_mass[2] - body->com[2];
@@ -319,9 +331,10 @@ static void center_of_mass(defaults_ctx *d, const mp_props *body) {
             npsoff_span at = field_span(d, KW_MASS_CENTER);
             npsoff_diags_add(d->cc->check.sink, NPSOFF_SEV_WARNING, NPSOFF_RULE_MASS_CENTER_MISMATCH,
                              d->cc->check.file->path, at,
-                             "'mass_center' is %g m from the geometry's centre of mass (%g, %g, %g)", dist, body->com[0],
-                             body->com[1], body->com[2]);
-            npsoff_diags_hint(d->cc->check.sink, "a uniform object of this shape balances there; check the value or its units");
+                             "'mass_center' is %g m from the geometry's centre of mass (%g, %g, %g)", dist,
+                             body->com[0], body->com[1], body->com[2]);
+            npsoff_diags_hint(d->cc->check.sink,
+                              "a uniform object of this shape balances there; check the value or its units");
         }
     }
 }
@@ -343,8 +356,8 @@ static void geometry_inertia(defaults_ctx *d, const mp_props *body) {
                          "inconsistent",
                          ph->inertia[0][0], ph->inertia[1][1], ph->inertia[2][2], why);
         }
-        note_computed(d, "inertia computed from the geometry: Ixx %g, Iyy %g, Izz %g kg m^2", ph->inertia[0][0],
-                      ph->inertia[1][1], ph->inertia[2][2]);
+        note_computed(d, "inertia computed from the geometry: Ixx %g, Iyy %g, Izz %g kg m^2",
+                      ph->inertia[0][0], ph->inertia[1][1], ph->inertia[2][2]);
     }
 }
 
@@ -379,7 +392,8 @@ static void mass_properties(defaults_ctx *d, bool *ok) {
     if (!mass_given) {
         ph->mass = body.mass;
         ph->computed |= NPSOFF_COMPUTED_MASS;
-        note_computed(d, "mass computed from the geometry: %g kg (%g m^3 at %g kg/m^3)", ph->mass, volume, ph->density);
+        note_computed(d, "mass computed from the geometry: %g kg (%g m^3 at %g kg/m^3)", ph->mass, volume,
+                      ph->density);
     } else if (!density_given) {
         /* The density the object has: its mass over what is weighed (solids and shells). */
         ph->density = ph->mass / acc.mass;
@@ -562,10 +576,17 @@ static void bounds(defaults_ctx *d) {
                          "'bv_radius' %g is smaller than the geometry's bounding sphere (%g m)",
                          ph->sphere_radius, d->radius);
     }
-    static const struct { lang_kw kw; int axis; const char *name; } extents[] = {
-        {KW_BV_LONGITUDE, 0, "bv_longitude"}, {KW_BV_VERTICAL, 1, "bv_vertical"}, {KW_BV_LATITUDE, 2, "bv_latitude"}};
+    static const struct {
+        lang_kw kw;
+        int axis;
+        const char *name;
+    } extents[] = {{KW_BV_LONGITUDE, 0, "bv_longitude"},
+                   {KW_BV_VERTICAL, 1, "bv_vertical"},
+                   {KW_BV_LATITUDE, 2, "bv_latitude"}};
     for (size_t e = 0; e < 3; e++) {
-        double *slot = extents[e].axis == 0 ? &ph->bv_longitude : extents[e].axis == 1 ? &ph->bv_vertical : &ph->bv_latitude;
+        double *slot = extents[e].axis == 0   ? &ph->bv_longitude
+                       : extents[e].axis == 1 ? &ph->bv_vertical
+                                              : &ph->bv_latitude;
         int k = extents[e].axis;
         double size = hi[k] - lo[k], geometry = d->box_hi[k] - d->box_lo[k];
         if (isnan(*slot)) {

@@ -27,7 +27,7 @@ void irb_release(irb *b) {
 static uint64_t vertex_hash(const double v[3]) {
     uint64_t h = 0x9E3779B97F4A7C15ull;
     for (int k = 0; k < 3; k++) {
-        double x = v[k] == 0 ? 0.0 : v[k];   /* -0 and +0 are the same point */
+        double x = v[k] == 0 ? 0.0 : v[k]; /* -0 and +0 are the same point */
         uint64_t bits;
         memcpy(&bits, &x, sizeof bits);
         h = (h ^ bits) * 0xFF51AFD7ED558CCDull;
@@ -45,7 +45,8 @@ static bool rehash(irb *b, size_t cap) {
     if (!slots) return false;
     for (size_t i = 0; i < b->nverts; i++) {
         size_t s = (size_t)vertex_hash(b->verts[i]) & (cap - 1);
-        while (slots[s]) s = (s + 1) & (cap - 1);
+        while (slots[s])
+            s = (s + 1) & (cap - 1);
         slots[s] = (uint32_t)(i + 1);
     }
     common_free(b->slots);
@@ -73,7 +74,8 @@ static uint32_t vertex_index(irb *b, const double v[3]) {
 }
 
 static uint32_t hashed_index(irb *b, const double v[3]) {
-    if ((b->nverts + 1) * 2 > b->slots_cap && !rehash(b, b->slots_cap ? b->slots_cap * 2 : 1024)) return UINT32_MAX;
+    if ((b->nverts + 1) * 2 > b->slots_cap && !rehash(b, b->slots_cap ? b->slots_cap * 2 : 1024))
+        return UINT32_MAX;
     size_t s = (size_t)vertex_hash(v) & (b->slots_cap - 1);
     while (b->slots[s]) {
         uint32_t i = b->slots[s] - 1;
@@ -81,7 +83,8 @@ static uint32_t hashed_index(irb *b, const double v[3]) {
         s = (s + 1) & (b->slots_cap - 1);
     }
     if (b->nverts >= UINT32_MAX - 2) return UINT32_MAX;
-    if (common_grow((void **)&b->verts, &b->verts_cap, b->nverts + 1, sizeof *b->verts) != 0) return UINT32_MAX;
+    if (common_grow((void **)&b->verts, &b->verts_cap, b->nverts + 1, sizeof *b->verts) != 0)
+        return UINT32_MAX;
     memcpy(b->verts[b->nverts], v, sizeof b->verts[0]);
     b->slots[s] = (uint32_t)(b->nverts + 1);
     return (uint32_t)b->nverts++;
@@ -128,7 +131,8 @@ void irb_corner(irb *b, const double v[3]) {
     b->corners[b->ncorners++] = i;
 }
 
-void irb_end_polygon(irb *b, const double normal[3], npsoff_poly_source source, uint32_t group, uint32_t line) {
+void irb_end_polygon(irb *b, const double normal[3], npsoff_poly_source source, uint32_t group,
+                     uint32_t line) {
     if (b->nomem) return;
     if (b->ncorners - b->poly_start > UINT32_MAX || b->ncorners > UINT32_MAX) {
         b->nomem = true;

@@ -71,7 +71,8 @@ static const char *word(const ast_node *block, lang_kw kw) {
 }
 
 static void fill(double *v, uint32_t n, double x) {
-    for (uint32_t i = 0; i < n; i++) v[i] = x;
+    for (uint32_t i = 0; i < n; i++)
+        v[i] = x;
 }
 
 static void set3(double v[3], double x, double y, double z) {
@@ -109,7 +110,8 @@ static void lower_units(lower_ctx *l, const ast_node *units) {
 
 /* Bounds: an unset lower bound is -infinity, an unset upper bound +infinity.  An orientation
  * range of a full turn or more is no bound at all. */
-static void lower_bounds(lower_ctx *l, const ast_node *b, lang_kw lo_kw, lang_kw hi_kw, double lo[3], double hi[3]) {
+static void lower_bounds(lower_ctx *l, const ast_node *b, lang_kw lo_kw, lang_kw hi_kw, double lo[3],
+                         double hi[3]) {
     fill(lo, 3, -INFINITY);
     fill(hi, 3, INFINITY);
     nums(l, b, lo_kw, lo, 3);
@@ -144,7 +146,8 @@ static void lower_physics(lower_ctx *l, const ast_node *b) {
     nums(l, b, KW_LINEAR, p->linear, 3);
     nums(l, b, KW_ANGULAR, p->angular, 3);
     lower_bounds(l, b, KW_LOCATION_LOWER, KW_LOCATION_UPPER, p->location_lower, p->location_upper);
-    lower_bounds(l, b, KW_ORIENTATION_LOWER, KW_ORIENTATION_UPPER, p->orientation_lower, p->orientation_upper);
+    lower_bounds(l, b, KW_ORIENTATION_LOWER, KW_ORIENTATION_UPPER, p->orientation_lower,
+                 p->orientation_upper);
     const double turn = 2 * acos(-1.0);
     for (int k = 0; k < 3; k++)
         if (p->orientation_upper[k] - p->orientation_lower[k] >= turn * (1 - 1e-9)) {
@@ -201,7 +204,9 @@ static void lower_force(lower_ctx *l, const ast_node *b, npsoff_force *f) {
 static void lower_global(lower_ctx *l, const ast_node *b, npsoff_global_force *g) {
     g->name = copy_str(l, ast_block_name(b)->v.text);
     const char *t = word(b, KW_FORCE_TYPE);
-    g->type = !t || strcmp(t, "gravity") == 0 ? NPSOFF_GRAVITY : strcmp(t, "constant") == 0 ? NPSOFF_CONSTANT : NPSOFF_DRAG;
+    g->type = !t || strcmp(t, "gravity") == 0 ? NPSOFF_GRAVITY
+              : strcmp(t, "constant") == 0    ? NPSOFF_CONSTANT
+                                              : NPSOFF_DRAG;
     memcpy(g->direction, npsoff_default.global_direction, sizeof g->direction);
     nums(l, b, KW_FORCE_DIRECTION, g->direction, 3);
     g->magnitude = 0;
@@ -350,11 +355,11 @@ static bool allocate_tables(lower_ctx *l) {
             if (f->kw == KW_KEY_ROTATION || f->kw == KW_KEY_TRANSLATION) n[f->kw]++;
     }
     npsoff_ir *ir = l->ir;
-#define ALLOC(field, kw)                                                               \
-    do {                                                                               \
-        ir->field = arena_alloc_array(l->mem, n[kw] ? n[kw] : 1, sizeof *ir->field);   \
-        if (!ir->field) return false;                                                  \
-        memset(ir->field, 0, (n[kw] ? n[kw] : 1) * sizeof *ir->field);                 \
+#define ALLOC(field, kw)                                                                                     \
+    do {                                                                                                     \
+        ir->field = arena_alloc_array(l->mem, n[kw] ? n[kw] : 1, sizeof *ir->field);                         \
+        if (!ir->field) return false;                                                                        \
+        memset(ir->field, 0, (n[kw] ? n[kw] : 1) * sizeof *ir->field);                                       \
     } while (0)
     ALLOC(forces, KW_DEFFORCE);
     ALLOC(global_forces, KW_DEFGLOBALFORCE);
@@ -367,8 +372,9 @@ static bool allocate_tables(lower_ctx *l) {
     ir->keys = arena_alloc_array(l->mem, n[KW_KEY_ROTATION] + n[KW_KEY_TRANSLATION] + 1, sizeof *ir->keys);
     if (!ir->keys) return false;
     ALLOC(meshes, KW_DEFPMESH);
-    ir->primitives = arena_alloc_array(l->mem, n[KW_DEFCYLINDER] + n[KW_DEFCONE] + n[KW_DEFSPHERE] + n[KW_DEFBOX] + 1,
-                                       sizeof *ir->primitives);
+    ir->primitives =
+        arena_alloc_array(l->mem, n[KW_DEFCYLINDER] + n[KW_DEFCONE] + n[KW_DEFSPHERE] + n[KW_DEFBOX] + 1,
+                          sizeof *ir->primitives);
     if (!ir->primitives) return false;
 #undef ALLOC
     return true;
@@ -408,7 +414,7 @@ static void lower_mesh(lower_ctx *l, const ast_node *b, uint32_t group) {
         irb_begin(g);
         for (uint32_t j = 0; j < k; j++) {
             uint32_t idx = (uint32_t)f->args[p + 1 + j].v.num;
-            if (idx >= nv) continue;   /* reported as bad-index; the IR is not produced then */
+            if (idx >= nv) continue; /* reported as bad-index; the IR is not produced then */
             double pt[3] = {to_si(l, what, &v->args[1 + 3 * idx], DIM_LENGTH),
                             to_si(l, what, &v->args[2 + 3 * idx], DIM_LENGTH),
                             to_si(l, what, &v->args[3 + 3 * idx], DIM_LENGTH)};
@@ -429,7 +435,8 @@ typedef struct emit_ctx {
 static bool emit_polygon(void *user, const double (*corners)[3], uint32_t n) {
     emit_ctx *e = user;
     irb_begin(e->g);
-    for (uint32_t i = 0; i < n; i++) irb_corner(e->g, corners[i]);
+    for (uint32_t i = 0; i < n; i++)
+        irb_corner(e->g, corners[i]);
     irb_end_polygon(e->g, NULL, NPSOFF_FROM_PRIMITIVE, e->group, e->line);
     return !e->g->nomem;
 }
@@ -440,8 +447,10 @@ static void lower_primitive(lower_ctx *l, const ast_node *b, const irb_state *st
     npsoff_primitive *p = next_slot(ir->primitives, &ir->nprimitives, sizeof *p);
     memset(p, 0, sizeof *p);
     p->name = copy_str(l, ast_block_name(b) ? ast_block_name(b)->v.text : NULL);
-    p->type = b->kw == KW_DEFCYLINDER ? NPSOFF_CYLINDER : b->kw == KW_DEFCONE ? NPSOFF_CONE
-              : b->kw == KW_DEFSPHERE ? NPSOFF_SPHERE : NPSOFF_BOX;
+    p->type = b->kw == KW_DEFCYLINDER ? NPSOFF_CYLINDER
+              : b->kw == KW_DEFCONE   ? NPSOFF_CONE
+              : b->kw == KW_DEFSPHERE ? NPSOFF_SPHERE
+                                      : NPSOFF_BOX;
     memcpy(p->axis, npsoff_default.primitive_axis, sizeof p->axis);
     nums(l, b, KW_RADIUS, &p->radius, 1);
     nums(l, b, KW_HEIGHT, &p->height, 1);
@@ -454,22 +463,29 @@ static void lower_primitive(lower_ctx *l, const ast_node *b, const irb_state *st
                : p->type == NPSOFF_SPHERE ? npsoff_default.sphere_quality
                                           : npsoff_default.box_quality;
     nums(l, b, KW_QUALITY, &q, 1);
-    p->quality = q > 1e6 ? 1000000u : (uint32_t)q;   /* lint rejects more; see check_geometry */
+    p->quality = q > 1e6 ? 1000000u : (uint32_t)q; /* lint rejects more; see check_geometry */
     double alen = sqrt(p->axis[0] * p->axis[0] + p->axis[1] * p->axis[1] + p->axis[2] * p->axis[2]);
     if (alen > 0)
-        for (int k = 0; k < 3; k++) p->axis[k] /= alen;
+        for (int k = 0; k < 3; k++)
+            p->axis[k] /= alen;
     p->break_threshold = st ? conv_apply(st->break_threshold, factor(l, DIM_PRESSURE)) : INFINITY;
     p->bend_threshold = st ? conv_apply(st->bend_threshold, factor(l, DIM_PRESSURE)) : INFINITY;
-    p->material = p->texture = NPSOFF_NONE;   /* resolved with the polygons' states */
+    p->material = p->texture = NPSOFF_NONE; /* resolved with the polygons' states */
     irb *g = &l->cc->geometry;
     p->first_polygon = (uint32_t)g->npolys;
     emit_ctx e = {g, index, b->kw_span.line};
     bool ok = false;
     switch (p->type) {
-    case NPSOFF_CYLINDER: ok = mp_tessellate_cylinder(p->radius, p->height, p->center, p->axis, p->quality, emit_polygon, &e); break;
-    case NPSOFF_CONE: ok = mp_tessellate_cone(p->radius, p->height, p->center, p->axis, p->quality, emit_polygon, &e); break;
+    case NPSOFF_CYLINDER:
+        ok = mp_tessellate_cylinder(p->radius, p->height, p->center, p->axis, p->quality, emit_polygon, &e);
+        break;
+    case NPSOFF_CONE:
+        ok = mp_tessellate_cone(p->radius, p->height, p->center, p->axis, p->quality, emit_polygon, &e);
+        break;
     case NPSOFF_SPHERE: ok = mp_tessellate_sphere(p->radius, p->center, p->quality, emit_polygon, &e); break;
-    case NPSOFF_BOX: ok = mp_tessellate_box(p->size, p->center, p->orientation, p->quality, emit_polygon, &e); break;
+    case NPSOFF_BOX:
+        ok = mp_tessellate_box(p->size, p->center, p->orientation, p->quality, emit_polygon, &e);
+        break;
     }
     if (!ok) l->nomem = true;
     p->npolygons = (uint32_t)(g->npolys - p->first_polygon);
@@ -506,8 +522,8 @@ static void resolve_states(lower_ctx *l) {
     }
     for (size_t i = 0; i < g->nlines; i++) {
         const irb_state *s = irb_state_of(g, g->lines[i].material);
-        g->lines[i].material = s ? find_named(ir->materials, ir->nmaterials, sizeof *ir->materials, s->material)
-                                 : NPSOFF_NONE;
+        g->lines[i].material =
+            s ? find_named(ir->materials, ir->nmaterials, sizeof *ir->materials, s->material) : NPSOFF_NONE;
     }
     for (size_t i = 0; i < ir->nprimitives; i++) {
         npsoff_primitive *p = &ir->primitives[i];
@@ -568,13 +584,16 @@ bool lower_ir(compile_ctx *cc, npsoff_ir *ir) {
         switch (it->kw) {
         case KW_DEFFORCE: lower_force(&l, it, next_slot(ir->forces, &ir->nforces, sizeof *ir->forces)); break;
         case KW_DEFGLOBALFORCE:
-            lower_global(&l, it, next_slot(ir->global_forces, &ir->nglobal_forces, sizeof *ir->global_forces));
+            lower_global(&l, it,
+                         next_slot(ir->global_forces, &ir->nglobal_forces, sizeof *ir->global_forces));
             break;
         case KW_DEFMATERIAL:
             lower_material(&l, it, next_slot(ir->materials, &ir->nmaterials, sizeof *ir->materials));
             break;
         case KW_DEFLIGHT: lower_light(&l, it, next_slot(ir->lights, &ir->nlights, sizeof *ir->lights)); break;
-        case KW_DEFLMODEL: lower_lmodel(&l, it, next_slot(ir->lmodels, &ir->nlmodels, sizeof *ir->lmodels)); break;
+        case KW_DEFLMODEL:
+            lower_lmodel(&l, it, next_slot(ir->lmodels, &ir->nlmodels, sizeof *ir->lmodels));
+            break;
         case KW_DEFCONTROL:
             lower_control(&l, it, next_slot(ir->controls, &ir->ncontrols, sizeof *ir->controls));
             break;
@@ -602,7 +621,8 @@ bool lower_ir(compile_ctx *cc, npsoff_ir *ir) {
         if (it->kw == KW_DEFPMESH) {
             apply_state(g, state_at(cc, it));
             lower_mesh(&l, it, (uint32_t)ir->nmeshes++);
-        } else if (it->kw == KW_DEFCYLINDER || it->kw == KW_DEFCONE || it->kw == KW_DEFSPHERE || it->kw == KW_DEFBOX) {
+        } else if (it->kw == KW_DEFCYLINDER || it->kw == KW_DEFCONE || it->kw == KW_DEFSPHERE ||
+                   it->kw == KW_DEFBOX) {
             const irb_state *st = state_at(cc, it);
             apply_state(g, st);
             lower_primitive(&l, it, st);

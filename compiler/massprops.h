@@ -17,8 +17,8 @@
  *      [-Pxz, -Pyz,  Izz]]  */
 typedef struct mp_props {
     double mass;
-    double com[3];          /* centre of mass */
-    double inertia[3][3];   /* about the centre of mass, axes of the object frame */
+    double com[3];        /* centre of mass */
+    double inertia[3][3]; /* about the centre of mass, axes of the object frame */
 } mp_props;
 
 /* A set of polygons sharing one vertex pool: polygon i has count[i] corners, listed in
@@ -33,20 +33,20 @@ typedef struct mp_mesh {
 } mp_mesh;
 
 typedef enum mp_closure {
-    MP_CLOSED = 0,          /* every edge in exactly two polygons, in opposite directions */
-    MP_OPEN,                /* an edge used by one polygon only (a hole) */
-    MP_NON_MANIFOLD,        /* an edge used by more than two polygons */
-    MP_INCONSISTENT         /* an edge traversed twice in the same direction (a flipped face) */
+    MP_CLOSED = 0,   /* every edge in exactly two polygons, in opposite directions */
+    MP_OPEN,         /* an edge used by one polygon only (a hole) */
+    MP_NON_MANIFOLD, /* an edge used by more than two polygons */
+    MP_INCONSISTENT  /* an edge traversed twice in the same direction (a flipped face) */
 } mp_closure;
 
 typedef struct mp_solid {
     mp_closure closure;
-    uint32_t bad_edge[2];   /* the first offending edge (vertex indices), when not closed */
-    size_t bad_poly;        /* a polygon using it */
-    double volume;          /* signed volume: negative when the surface faces inward */
-    double area;            /* total surface area */
-    mp_props solid;         /* valid when closed: the exact solid integral */
-    mp_props shell;         /* always: a thin shell of unit areal density over the surface */
+    uint32_t bad_edge[2]; /* the first offending edge (vertex indices), when not closed */
+    size_t bad_poly;      /* a polygon using it */
+    double volume;        /* signed volume: negative when the surface faces inward */
+    double area;          /* total surface area */
+    mp_props solid;       /* valid when closed: the exact solid integral */
+    mp_props shell;       /* always: a thin shell of unit areal density over the surface */
 } mp_solid;
 
 /* Analyses a polygon set: closure, signed volume, area, the solid integrals (divergence
@@ -106,7 +106,8 @@ bool mp_tessellate_cylinder(double radius, double height, const double center[3]
                             uint32_t quality, mp_emit_fn emit, void *user);
 bool mp_tessellate_cone(double radius, double height, const double center[3], const double axis[3],
                         uint32_t quality, mp_emit_fn emit, void *user);
-bool mp_tessellate_sphere(double radius, const double center[3], uint32_t quality, mp_emit_fn emit, void *user);
+bool mp_tessellate_sphere(double radius, const double center[3], uint32_t quality, mp_emit_fn emit,
+                          void *user);
 bool mp_tessellate_box(const double size[3], const double center[3], const double orientation[3],
                        uint32_t quality, mp_emit_fn emit, void *user);
 

@@ -24,7 +24,8 @@ _Static_assert((int)NPSOFF_QUANTITY_LENGTH == BASE_LENGTH && (int)NPSOFF_QUANTIT
 /* ---- targets ---- */
 
 void npsoff_normalise_target_si(npsoff_normalise_target *t) {
-    for (int b = 0; b < BASE_COUNT; b++) t->unit[b] = lang_si_word((lang_base)b);
+    for (int b = 0; b < BASE_COUNT; b++)
+        t->unit[b] = lang_si_word((lang_base)b);
 }
 
 bool npsoff_normalise_unit_ok(npsoff_quantity which, const char *word, char *why, size_t n) {
@@ -42,8 +43,10 @@ bool npsoff_normalise_unit_ok(npsoff_quantity which, const char *word, char *why
     case UNITS_OK: return true;
     case UNITS_UNKNOWN: {
         const char *best = units_suggest(word, base);
-        if (best) snprintf(why, n, "unknown unit '%.60s'; did you mean '%s'?", word, best);
-        else snprintf(why, n, "unknown unit '%.60s'", word);
+        if (best)
+            snprintf(why, n, "unknown unit '%.60s'; did you mean '%s'?", word, best);
+        else
+            snprintf(why, n, "unknown unit '%.60s'", word);
         return false;
     }
     case UNITS_WRONG_KIND: {
@@ -54,9 +57,12 @@ bool npsoff_normalise_unit_ok(npsoff_quantity which, const char *word, char *why
         return false;
     }
     case UNITS_MALFORMED:
-        snprintf(why, n, "malformed unit '%.60s': a unit is one word of letters, digits and '_'", word ? word : "");
+        snprintf(why, n, "malformed unit '%.60s': a unit is one word of letters, digits and '_'",
+                 word ? word : "");
         return false;
-    case UNITS_NO_DATABASE: snprintf(why, n, "cannot check unit '%.60s': cannot read %s", word, r.detail); return false;
+    case UNITS_NO_DATABASE:
+        snprintf(why, n, "cannot check unit '%.60s': cannot read %s", word, r.detail);
+        return false;
     case UNITS_NOMEM: snprintf(why, n, "out of memory"); return false;
     }
     return false;
@@ -82,11 +88,11 @@ typedef struct rewriter {
     size_t nlines;
     edit *edits;
     size_t nedits, cap;
-    const char *word[BASE_COUNT];   /* the unit word to write, or NULL to keep the file's */
+    const char *word[BASE_COUNT]; /* the unit word to write, or NULL to keep the file's */
     double from[BASE_COUNT], to[BASE_COUNT], defaults[BASE_COUNT];
     conv_table from_units, to_units; /* by dimension, for conv_rewrite_value */
-    size_t bom;                     /* 3 when the text starts with a UTF-8 byte order mark */
-    const char *eol; /* the file's line ending, for inserted lines */
+    size_t bom;                      /* 3 when the text starts with a UTF-8 byte order mark */
+    const char *eol;                 /* the file's line ending, for inserted lines */
     npsoff_status st;
 } rewriter;
 
@@ -113,7 +119,8 @@ static void add_edit(rewriter *rw, size_t off, size_t len, const char *rep, size
 
 static bool build_lines(rewriter *rw) {
     size_t n = 1;
-    for (size_t i = 0; i < rw->len; i++) n += rw->text[i] == '\n';
+    for (size_t i = 0; i < rw->len; i++)
+        n += rw->text[i] == '\n';
     rw->line_start = common_calloc(n + 2, sizeof *rw->line_start);
     if (!rw->line_start) return false;
     rw->nlines = n;
@@ -200,7 +207,8 @@ static void rewrite_statement(rewriter *rw, lang_kw ctx, const ast_node *n) {
             i += s->kind == SLOT_POLY ? 3u : 0u;
             if (i >= n->nargs) return;
             uint64_t count = (uint64_t)n->args[i++].v.num;
-            for (uint64_t k = 0; k < count * 3 && i < n->nargs; k++) convert(rw, &n->args[i++], s->dim);
+            for (uint64_t k = 0; k < count * 3 && i < n->nargs; k++)
+                convert(rw, &n->args[i++], s->dim);
             break;
         }
         case SLOT_FACES: i = n->nargs; break; /* sizes and indices: whole numbers, untouched */
@@ -301,8 +309,9 @@ static void rewrite_defunits(rewriter *rw, const ast_node *b) {
         if (present[base] || !want || rw->to[base] == rw->defaults[base]) continue;
         const char *kw = lang_kw_spelling(unit_field(base));
         char line[160];
-        int k = own_line ? snprintf(line, sizeof line, "%.*s%s %s%s", (int)indent_len, indent, kw, want, rw->eol)
-                         : snprintf(line, sizeof line, "%s %s ", kw, want);
+        int k = own_line
+                    ? snprintf(line, sizeof line, "%.*s%s %s%s", (int)indent_len, indent, kw, want, rw->eol)
+                    : snprintf(line, sizeof line, "%s %s ", kw, want);
         if (k < 0 || (size_t)k >= sizeof line) {
             fail(rw, NPSOFF_ERR_LIMIT);
             return;
@@ -311,14 +320,17 @@ static void rewrite_defunits(rewriter *rw, const ast_node *b) {
     }
 }
 
-static bool is_blank(char ch) { return ch == ' ' || ch == '\t' || ch == '\r' || ch == '\n' || ch == '\f' || ch == '\v'; }
+static bool is_blank(char ch) {
+    return ch == ' ' || ch == '\t' || ch == '\r' || ch == '\n' || ch == '\f' || ch == '\v';
+}
 
 /* Where a new defunits block goes: after the file's leading comment (and the rest of its line)
  * when it opens with one, else at the very start.  *comment says which. */
 static size_t block_position(const rewriter *rw, bool *comment) {
     size_t p = rw->bom;
     *comment = false;
-    while (p < rw->len && is_blank(rw->text[p])) p++;
+    while (p < rw->len && is_blank(rw->text[p]))
+        p++;
     if (p + 1 >= rw->len || rw->text[p] != '/' || rw->text[p + 1] != '*') return rw->bom;
     /* The comment ends where the scanner ends it: a slash and a star inside are a nested
      * opener, one token to the scanner (which warns about it), so that star never starts the
@@ -328,7 +340,8 @@ static size_t block_position(const rewriter *rw, bool *comment) {
         q += rw->text[q] == '/' && rw->text[q + 1] == '*' ? 2 : 1;
     if (q + 1 >= rw->len) return rw->bom; /* unterminated: the file was refused already */
     q += 2;
-    while (q < rw->len && (rw->text[q] == ' ' || rw->text[q] == '\t' || rw->text[q] == '\r')) q++;
+    while (q < rw->len && (rw->text[q] == ' ' || rw->text[q] == '\t' || rw->text[q] == '\r'))
+        q++;
     if (q < rw->len && rw->text[q] == '\n') q++;
     *comment = true;
     return q;
@@ -338,21 +351,22 @@ static size_t block_position(const rewriter *rw, bool *comment) {
  * defaults it was read in. */
 static void insert_defunits(rewriter *rw) {
     bool differs = false;
-    for (int b = 0; b < BASE_COUNT; b++) differs |= rw->to[b] != rw->defaults[b];
+    for (int b = 0; b < BASE_COUNT; b++)
+        differs |= rw->to[b] != rw->defaults[b];
     if (!differs) return;
     bool comment;
     size_t at = block_position(rw, &comment);
     char block[512];
     size_t n = 0;
     int k;
-#define PUT(...)                                                                                                  \
-    do {                                                                                                          \
-        k = snprintf(block + n, sizeof block - n, __VA_ARGS__);                                                   \
-        if (k < 0 || (size_t)k >= sizeof block - n) {                                                             \
-            fail(rw, NPSOFF_ERR_LIMIT);                                                                           \
-            return;                                                                                               \
-        }                                                                                                         \
-        n += (size_t)k;                                                                                           \
+#define PUT(...)                                                                                             \
+    do {                                                                                                     \
+        k = snprintf(block + n, sizeof block - n, __VA_ARGS__);                                              \
+        if (k < 0 || (size_t)k >= sizeof block - n) {                                                        \
+            fail(rw, NPSOFF_ERR_LIMIT);                                                                      \
+            return;                                                                                          \
+        }                                                                                                    \
+        n += (size_t)k;                                                                                      \
     } while (0)
     if (comment && at > 0 && rw->text[at - 1] != '\n') PUT("%s", rw->eol); /* the comment's line goes on */
     if (comment) PUT("%s", rw->eol);
@@ -360,8 +374,8 @@ static void insert_defunits(rewriter *rw) {
     lang_base order[BASE_COUNT];
     size_t norder = unit_order(order);
     for (size_t i = 0; i < norder; i++)
-        PUT("    %s %s%s", lang_kw_spelling(unit_field(order[i])), rw->word[order[i]] ? rw->word[order[i]] : default_word(order[i]),
-            rw->eol);
+        PUT("    %s %s%s", lang_kw_spelling(unit_field(order[i])),
+            rw->word[order[i]] ? rw->word[order[i]] : default_word(order[i]), rw->eol);
     PUT("defend%s", rw->eol);
     if (at < rw->len && rw->text[at] != '\n' && rw->text[at] != '\r') PUT("%s", rw->eol);
 #undef PUT
@@ -476,7 +490,8 @@ npsoff_status npsoff_normalise_buffer(const char *path, const char *text, size_t
         units = the_defunits(&rw);
     }
     if (rw.st == NPSOFF_OK && !npsoff_diags_ok(sink)) fail(&rw, NPSOFF_ERR_NOMEM);
-    if (rw.st == NPSOFF_OK && (rw.ast.foreign || npsoff_diags_errors(sink) != errors || !units_resolve_all(units)))
+    if (rw.st == NPSOFF_OK &&
+        (rw.ast.foreign || npsoff_diags_errors(sink) != errors || !units_resolve_all(units)))
         fail(&rw, NPSOFF_ERR_INVALID);
 
     if (rw.st == NPSOFF_OK) {
@@ -496,7 +511,8 @@ npsoff_status npsoff_normalise_buffer(const char *path, const char *text, size_t
             rewrite_statement(&rw, KW_TOP, n);
             continue;
         }
-        for (const ast_node *f = n->fields; f && rw.st == NPSOFF_OK; f = f->next) rewrite_statement(&rw, n->kw, f);
+        for (const ast_node *f = n->fields; f && rw.st == NPSOFF_OK; f = f->next)
+            rewrite_statement(&rw, n->kw, f);
         if (n == units) rewrite_defunits(&rw, n);
     }
     if (rw.st == NPSOFF_OK && !units) insert_defunits(&rw);

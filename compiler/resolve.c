@@ -16,11 +16,16 @@ static void wrong_kind_hint(check_ctx *c, const char *word, lang_base want) {
         lang_base want;
         const char *hint;
     } fixes[] = {
-        {"pound", BASE_FORCE, "use 'lbf' (pound-force)"},   {"pounds", BASE_FORCE, "use 'lbf' (pound-force)"},
-        {"lb", BASE_FORCE, "use 'lbf' (pound-force)"},      {"lbs", BASE_FORCE, "use 'lbf' (pound-force)"},
-        {"lbf", BASE_MASS, "use 'lb' (the pound of mass)"}, {"pound_force", BASE_MASS, "use 'lb' (the pound of mass)"},
-        {"newton", BASE_MASS, "use 'kilograms'"},           {"newtons", BASE_MASS, "use 'kilograms'"},
-        {"N", BASE_MASS, "use 'kilograms'"},                {"kgf", BASE_MASS, "use 'kilograms'"},
+        {"pound", BASE_FORCE, "use 'lbf' (pound-force)"},
+        {"pounds", BASE_FORCE, "use 'lbf' (pound-force)"},
+        {"lb", BASE_FORCE, "use 'lbf' (pound-force)"},
+        {"lbs", BASE_FORCE, "use 'lbf' (pound-force)"},
+        {"lbf", BASE_MASS, "use 'lb' (the pound of mass)"},
+        {"pound_force", BASE_MASS, "use 'lb' (the pound of mass)"},
+        {"newton", BASE_MASS, "use 'kilograms'"},
+        {"newtons", BASE_MASS, "use 'kilograms'"},
+        {"N", BASE_MASS, "use 'kilograms'"},
+        {"kgf", BASE_MASS, "use 'kilograms'"},
         {"kilos", BASE_FORCE, "use 'kgf' (kilogram-force) or 'newtons'"},
     };
     for (size_t i = 0; i < sizeof fixes / sizeof *fixes; i++)
@@ -31,14 +36,16 @@ static void wrong_kind_hint(check_ctx *c, const char *word, lang_base want) {
     size_t n;
     const char *const *words = units_common_words(want, &n);
     if (n >= 2)
-        npsoff_diags_hint(c->sink, "use a unit of %s, such as '%s' or '%s'", lang_base_name(want), words[0], words[1]);
+        npsoff_diags_hint(c->sink, "use a unit of %s, such as '%s' or '%s'", lang_base_name(want), words[0],
+                          words[1]);
     else if (n == 1)
         npsoff_diags_hint(c->sink, "use a unit of %s, such as '%s'", lang_base_name(want), words[0]);
 }
 
 /* One unit field; returns true when the word resolved.  *db_reported keeps a missing database
  * to one error per file, however many words needed it. */
-static bool resolve_unit_field(check_ctx *c, file_units *u, const ast_node *f, lang_base base, bool *db_reported) {
+static bool resolve_unit_field(check_ctx *c, file_units *u, const ast_node *f, lang_base base,
+                               bool *db_reported) {
     const ast_arg *a = &f->args[0];
     const char *word = a->v.text, *field = lang_kw_spelling(f->kw);
     units_result r;
@@ -52,12 +59,14 @@ static bool resolve_unit_field(check_ctx *c, file_units *u, const ast_node *f, l
     }
     case UNITS_WRONG_KIND:
         if (strcmp(r.actual, "something else") == 0)
-            check_report(c, NPSOFF_RULE_UNIT_DIMENSION, ast_arg_span(a),
-                         "'%.60s' is not a unit of length, force, mass, time or angle, and '%s' needs a unit of %s", word,
-                         field, lang_base_name(base));
+            check_report(
+                c, NPSOFF_RULE_UNIT_DIMENSION, ast_arg_span(a),
+                "'%.60s' is not a unit of length, force, mass, time or angle, and '%s' needs a unit of %s",
+                word, field, lang_base_name(base));
         else
-            check_report(c, NPSOFF_RULE_UNIT_DIMENSION, ast_arg_span(a), "'%.60s' is a unit of %s, but '%s' needs a unit of %s",
-                         word, r.actual, field, lang_base_name(base));
+            check_report(c, NPSOFF_RULE_UNIT_DIMENSION, ast_arg_span(a),
+                         "'%.60s' is a unit of %s, but '%s' needs a unit of %s", word, r.actual, field,
+                         lang_base_name(base));
         wrong_kind_hint(c, word, base);
         return false;
     case UNITS_MALFORMED: /* the shape checker rejects these first; kept for other callers */
@@ -67,9 +76,11 @@ static bool resolve_unit_field(check_ctx *c, file_units *u, const ast_node *f, l
         if (*db_reported) return false;
         check_report(c, NPSOFF_RULE_NO_UNIT_DATABASE, ast_arg_span(a),
                      "cannot check unit '%.60s': cannot read the UDUNITS-2 database %s", word, r.detail);
-        npsoff_diags_hint(c->sink, "install libudunits2-data, set UDUNITS2_XML_PATH to udunits2.xml, or write the unit in "
-                                   "SI ('%s')",
-                          lang_si_word(base));
+        npsoff_diags_hint(
+            c->sink,
+            "install libudunits2-data, set UDUNITS2_XML_PATH to udunits2.xml, or write the unit in "
+            "SI ('%s')",
+            lang_si_word(base));
         *db_reported = true;
         return false;
     case UNITS_NOMEM: c->nomem = true; return false;
@@ -89,7 +100,8 @@ void resolve_units(check_ctx *c, file_units *u) {
         if (n->kind != NODE_BLOCK || n->kw != KW_DEFUNITS) continue;
         /* Every occurrence is checked; the last one that resolves wins, as repeated fields do. */
         for (const ast_node *f = n->fields; f; f = f->next) {
-            if (!f->ok || f->nargs < 1 || f->args[0].kind != ARG_NAME) continue; /* the shape checker said why */
+            if (!f->ok || f->nargs < 1 || f->args[0].kind != ARG_NAME)
+                continue; /* the shape checker said why */
             const lang_field *field = lang_field_find(KW_DEFUNITS, f->kw);
             if (!field || field->nslots < 1 || field->slots[0].kind != SLOT_UNIT) continue;
             resolve_unit_field(c, u, f, field->slots[0].base, &db_reported);

@@ -20,14 +20,28 @@ static const struct builtin {
     lang_base base;
     double to_si;
 } builtins[] = {
-    {"meters", BASE_LENGTH, 1.0},     {"meter", BASE_LENGTH, 1.0},    {"metres", BASE_LENGTH, 1.0},
-    {"metre", BASE_LENGTH, 1.0},      {"m", BASE_LENGTH, 1.0},        {"newtons", BASE_FORCE, 1.0},
-    {"newton", BASE_FORCE, 1.0},      {"N", BASE_FORCE, 1.0},         {"kilograms", BASE_MASS, 1.0},
-    {"kilogram", BASE_MASS, 1.0},     {"kilos", BASE_MASS, 1.0},      {"kilo", BASE_MASS, 1.0},
-    {"kg", BASE_MASS, 1.0},           {"seconds", BASE_TIME, 1.0},    {"second", BASE_TIME, 1.0},
-    {"s", BASE_TIME, 1.0},            {"degrees", BASE_ANGLE, CONV_DEGREE_TO_RADIAN},
-    {"degree", BASE_ANGLE, CONV_DEGREE_TO_RADIAN},                         {"deg", BASE_ANGLE, CONV_DEGREE_TO_RADIAN},
-    {"radians", BASE_ANGLE, 1.0},     {"radian", BASE_ANGLE, 1.0},    {"rad", BASE_ANGLE, 1.0},
+    {"meters", BASE_LENGTH, 1.0},
+    {"meter", BASE_LENGTH, 1.0},
+    {"metres", BASE_LENGTH, 1.0},
+    {"metre", BASE_LENGTH, 1.0},
+    {"m", BASE_LENGTH, 1.0},
+    {"newtons", BASE_FORCE, 1.0},
+    {"newton", BASE_FORCE, 1.0},
+    {"N", BASE_FORCE, 1.0},
+    {"kilograms", BASE_MASS, 1.0},
+    {"kilogram", BASE_MASS, 1.0},
+    {"kilos", BASE_MASS, 1.0},
+    {"kilo", BASE_MASS, 1.0},
+    {"kg", BASE_MASS, 1.0},
+    {"seconds", BASE_TIME, 1.0},
+    {"second", BASE_TIME, 1.0},
+    {"s", BASE_TIME, 1.0},
+    {"degrees", BASE_ANGLE, CONV_DEGREE_TO_RADIAN},
+    {"degree", BASE_ANGLE, CONV_DEGREE_TO_RADIAN},
+    {"deg", BASE_ANGLE, CONV_DEGREE_TO_RADIAN},
+    {"radians", BASE_ANGLE, 1.0},
+    {"radian", BASE_ANGLE, 1.0},
+    {"rad", BASE_ANGLE, 1.0},
 };
 
 /* Definitions the database rounds: UDUNITS-2 2.2 gives the slug as 14.5939 kg, 2e-7 off
@@ -42,8 +56,9 @@ static const struct exact {
 
 /* The words "did you mean" chooses from, per base quantity: common, and all known to
  * UDUNITS-2 or built in (test_units.c checks that each resolves). */
-static const char *const common_length[] = {"meters", "feet", "inches", "yards", "miles", "kilometers",
-                                            "centimeters", "millimeters", "nautical_miles", "furlongs"};
+static const char *const common_length[] = {"meters",         "feet",       "inches",      "yards",
+                                            "miles",          "kilometers", "centimeters", "millimeters",
+                                            "nautical_miles", "furlongs"};
 static const char *const common_force[] = {"newtons", "lbf", "kilonewtons", "kips", "dynes", "kgf"};
 static const char *const common_mass[] = {"kilograms", "slugs", "pounds", "grams", "tonnes", "kilos"};
 static const char *const common_time[] = {"seconds", "minutes", "hours", "milliseconds"};
@@ -66,9 +81,9 @@ static const char *const reference_symbol[BASE_COUNT] = {"m", "N", "kg", "s", "r
 
 /* UDUNITS-2 is not thread-safe: its parser, its status and its message handler are process
  * globals.  So every call into it holds this lock (a program that also calls UDUNITS-2 itself,
- * from other threads, must not do so while offc resolves units); call_once makes the lock.  The database is read once, on
- * the first word that needs it, and stays until units_shutdown (which lets a later word read
- * it again: the tests switch the database path between the two). */
+ * from other threads, must not do so while offc resolves units); call_once makes the lock.  The database is
+ * read once, on the first word that needs it, and stays until units_shutdown (which lets a later word read it
+ * again: the tests switch the database path between the two). */
 static once_flag lock_once = ONCE_FLAG_INIT;
 static mtx_t units_lock;
 static bool lock_ok;
@@ -77,7 +92,7 @@ enum db_state { DB_UNTRIED, DB_LOADED, DB_FAILED };
 static enum db_state db_state;
 static ut_system *db_system;
 static ut_unit *db_reference[BASE_COUNT];
-static char db_failure[sizeof ((units_result *)0)->detail];
+static char db_failure[sizeof((units_result *)0)->detail];
 static unsigned long db_loads;
 
 static void make_lock(void) { lock_ok = mtx_init(&units_lock, mtx_plain) == thrd_success; }
@@ -117,7 +132,8 @@ static void load_database(void) {
             db_reference[b] = ut_parse(db_system, reference_symbol[b], UT_ASCII);
             if (!db_reference[b]) {
                 free_database();
-                snprintf(db_failure, sizeof db_failure, "the database does not define '%s'", reference_symbol[b]);
+                snprintf(db_failure, sizeof db_failure, "the database does not define '%s'",
+                         reference_symbol[b]);
                 db_state = DB_FAILED;
                 return;
             }
@@ -135,7 +151,8 @@ static void load_database(void) {
     case UT_OS: reason = err ? strerror(err) : "an operating-system error"; break;
     default: reason = "UDUNITS-2 could not read it"; break;
     }
-    snprintf(db_failure, sizeof db_failure, "'%.150s'%s: %s", path ? path : "(no path)", path_origin(how), reason);
+    snprintf(db_failure, sizeof db_failure, "'%.150s'%s: %s", path ? path : "(no path)", path_origin(how),
+             reason);
     db_state = DB_FAILED;
 }
 
@@ -168,7 +185,8 @@ static units_status ask_database(const char *word, lang_base base, units_result 
     units_status st = UNITS_OK;
     if (!ut_are_convertible(u, db_reference[base])) {
         lang_base is = measures(u);
-        snprintf(out->actual, sizeof out->actual, "%s", is == BASE_COUNT ? "something else" : lang_base_name(is));
+        snprintf(out->actual, sizeof out->actual, "%s",
+                 is == BASE_COUNT ? "something else" : lang_base_name(is));
         st = UNITS_WRONG_KIND;
     } else {
         cv_converter *cv = ut_get_converter(u, db_reference[base]);

@@ -11,19 +11,19 @@
 
 typedef enum units_status {
     UNITS_OK = 0,
-    UNITS_UNKNOWN,        /* no such unit */
-    UNITS_WRONG_KIND,     /* a unit, but of another dimension (see units_result.actual) */
-    UNITS_MALFORMED,      /* not a unit word by our lexical rule */
-    UNITS_NO_DATABASE,    /* the UDUNITS-2 database could not be loaded (see .detail) */
+    UNITS_UNKNOWN,     /* no such unit */
+    UNITS_WRONG_KIND,  /* a unit, but of another dimension (see units_result.actual) */
+    UNITS_MALFORMED,   /* not a unit word by our lexical rule */
+    UNITS_NO_DATABASE, /* the UDUNITS-2 database could not be loaded (see .detail) */
     UNITS_NOMEM
 } units_status;
 
 typedef struct units_result {
-    double to_si;          /* multiply a value in this unit by to_si to get SI */
-    char actual[64];       /* UNITS_WRONG_KIND: what the unit measures ("mass", "time"...) */
-    char canonical[64];    /* how offc writes the unit back (e.g. "feet" stays "feet") */
-    char detail[256];      /* UNITS_NO_DATABASE: the path tried and the reason */
-    bool used_database;    /* false when the word was one of the built-in SI spellings */
+    double to_si;       /* multiply a value in this unit by to_si to get SI */
+    char actual[64];    /* UNITS_WRONG_KIND: what the unit measures ("mass", "time"...) */
+    char canonical[64]; /* how offc writes the unit back (e.g. "feet" stays "feet") */
+    char detail[256];   /* UNITS_NO_DATABASE: the path tried and the reason */
+    bool used_database; /* false when the word was one of the built-in SI spellings */
 } units_result;
 
 /* Resolves one unit word for base quantity `base`.  The paper's spellings (meters, newtons,

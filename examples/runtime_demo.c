@@ -25,7 +25,7 @@ static int failures;
     do {                                                                                                     \
         npsoff_status st_ = (call);                                                                          \
         if (st_ != NPSOFF_OK) {                                                                              \
-            fprintf(stderr, "runtime_demo:%d: %s: %s\n", __LINE__, #call, npsoff_status_string(st_));         \
+            fprintf(stderr, "runtime_demo:%d: %s: %s\n", __LINE__, #call, npsoff_status_string(st_));        \
             exit(1);                                                                                         \
         }                                                                                                    \
     } while (0)
@@ -102,7 +102,8 @@ int main(int argc, char **argv) {
     gravity.name = "gravity";
     npsoff_global_id gravity_id;
     CHECK(npsoff_env_add_global(env, &gravity, &gravity_id));
-    gravity.direction[0] = 0, gravity.direction[1] = -1, gravity.direction[2] = 0; /* modify_force_direction() */
+    gravity.direction[0] = 0, gravity.direction[1] = -1,
+    gravity.direction[2] = 0; /* modify_force_direction() */
     CHECK(npsoff_global_set_def(env, gravity_id, &gravity));
     EXPECT(!npsoff_global_is_null(npsoff_env_find_global(env, "gravity")), "gravity to be found by name");
 
@@ -135,7 +136,8 @@ int main(int argc, char **argv) {
     CHECK(st);
     const npsoff_ir *geometry = npsoff_object_ir(env, obj);
     EXPECT(geometry != NULL, "the object's IR to stay readable");
-    printf("  %zu polygons, %zu local forces\n", geometry ? geometry->npolygons : 0, geometry ? geometry->nforces : 0);
+    printf("  %zu polygons, %zu local forces\n", geometry ? geometry->npolygons : 0,
+           geometry ? geometry->nforces : 0);
 
     /* The same object read from its binary form, as a simulator that links only the runtime
      * would read it. */
@@ -159,11 +161,15 @@ int main(int argc, char **argv) {
     set_and_check(env, obj, NPSOFF_ORIENTATION_LOWER, "modify_object_rotation_lower()", -PI, -PI, -PI / 2);
     set_and_check(env, obj, NPSOFF_ORIENTATION_UPPER, "modify_object_rotation_upper()", PI, PI, PI / 2);
     set_and_check(env, obj, NPSOFF_LINEAR_VELOCITY, "modify_object_linear_velocity()", 120, 0, 0);
-    set_and_check(env, obj, NPSOFF_LINEAR_VELOCITY_LOWER, "modify_object_linear_velocity_lower()", 0, -200, -50);
-    set_and_check(env, obj, NPSOFF_LINEAR_VELOCITY_UPPER, "modify_object_linear_velocity_upper()", 600, 200, 50);
+    set_and_check(env, obj, NPSOFF_LINEAR_VELOCITY_LOWER, "modify_object_linear_velocity_lower()", 0, -200,
+                  -50);
+    set_and_check(env, obj, NPSOFF_LINEAR_VELOCITY_UPPER, "modify_object_linear_velocity_upper()", 600, 200,
+                  50);
     set_and_check(env, obj, NPSOFF_ANGULAR_VELOCITY, "modify_object_angular_velocity()", 0, 0, 0);
-    set_and_check(env, obj, NPSOFF_ANGULAR_VELOCITY_LOWER, "modify_object_angular_velocity_lower()", -3, -0.5, -1);
-    set_and_check(env, obj, NPSOFF_ANGULAR_VELOCITY_UPPER, "modify_object_angular_velocity_upper()", 3, 0.5, 1);
+    set_and_check(env, obj, NPSOFF_ANGULAR_VELOCITY_LOWER, "modify_object_angular_velocity_lower()", -3, -0.5,
+                  -1);
+    set_and_check(env, obj, NPSOFF_ANGULAR_VELOCITY_UPPER, "modify_object_angular_velocity_upper()", 3, 0.5,
+                  1);
 
     /* modify_object_mass(objectptr, mass, mx, my, mz); */
     const double com[3] = {0.1, 0, 0};
@@ -171,15 +177,16 @@ int main(int argc, char **argv) {
     double mass = 0, com_back[3];
     CHECK(npsoff_object_mass(env, obj, &mass));
     CHECK(npsoff_object_get(env, obj, NPSOFF_CENTER_OF_MASS, com_back));
-    printf("  %-40s %g kg at %g %g %g\n", "modify_object_mass()", mass, com_back[0], com_back[1], com_back[2]);
+    printf("  %-40s %g kg at %g %g %g\n", "modify_object_mass()", mass, com_back[0], com_back[1],
+           com_back[2]);
     EXPECT(mass == 18000 && near3(com_back, 0.1, 0, 0, 1e-12), "the new mass and centre (%g)", mass);
 
     /* modify_object_bounds(objectptr, radius, latitude, longitude, vertical); */
     CHECK(npsoff_object_set_bounds(env, obj, 11, 10.5, 20, 7.5));
     double radius, latitude, longitude, vertical;
     CHECK(npsoff_object_bounds(env, obj, &radius, &latitude, &longitude, &vertical));
-    printf("  %-40s radius %g, latitude %g, longitude %g, vertical %g\n", "modify_object_bounds()", radius, latitude,
-           longitude, vertical);
+    printf("  %-40s radius %g, latitude %g, longitude %g, vertical %g\n", "modify_object_bounds()", radius,
+           latitude, longitude, vertical);
     EXPECT(radius == 11 && latitude == 10.5 && longitude == 20 && vertical == 7.5, "the bounds as set");
 
     /* suspend_object(objectptr); wakeup_object(objectptr); */
@@ -202,12 +209,12 @@ int main(int argc, char **argv) {
     npsoff_force_id force;
     CHECK(npsoff_object_add_force(env, obj, &fdef, &force));
     const double origin[3] = {2, 0, 0}, lo[3] = {-1, -1, -1}, hi[3] = {1, 1, 1}, dir[3] = {0, 0, 2};
-    CHECK(npsoff_force_set_origin(env, force, origin));                 /* modify_force_origin() */
-    CHECK(npsoff_force_set_origin_range(env, force, lo, hi));          /* _origin_lower(), _origin_upper() */
-    CHECK(npsoff_force_set_direction(env, force, dir));                /* modify_force_direction() */
-    CHECK(npsoff_force_set_magnitude(env, force, 90000));              /* modify_force_magnitude() */
-    CHECK(npsoff_force_set_magnitude_range(env, force, 0, 80000));     /* modify_force_magnitude_constraints() */
-    CHECK(npsoff_force_set_type(env, force, NPSOFF_NON_DEFORMING));    /* modify_force_type() */
+    CHECK(npsoff_force_set_origin(env, force, origin));             /* modify_force_origin() */
+    CHECK(npsoff_force_set_origin_range(env, force, lo, hi));       /* _origin_lower(), _origin_upper() */
+    CHECK(npsoff_force_set_direction(env, force, dir));             /* modify_force_direction() */
+    CHECK(npsoff_force_set_magnitude(env, force, 90000));           /* modify_force_magnitude() */
+    CHECK(npsoff_force_set_magnitude_range(env, force, 0, 80000));  /* modify_force_magnitude_constraints() */
+    CHECK(npsoff_force_set_type(env, force, NPSOFF_NON_DEFORMING)); /* modify_force_type() */
     double applied_origin[3], applied[3];
     CHECK(npsoff_force_applied(env, force, applied_origin, applied));
     printf("  applies %g %g %g N at %g %g %g (object frame)\n", applied[0], applied[1], applied[2],
@@ -267,8 +274,8 @@ int main(int argc, char **argv) {
     CHECK(npsoff_object_matrix(env, obj, m));
     CHECK(npsoff_object_view_matrix(env, obj, view));
     CHECK(npsoff_object_get(env, obj, NPSOFF_POSITION, pos));
-    printf("  object X axis in the world: %g %g %g; origin %.3f %.3f %.3f\n", tidy(m[0]), tidy(m[1]), tidy(m[2]),
-           m[12], m[13], m[14]);
+    printf("  object X axis in the world: %g %g %g; origin %.3f %.3f %.3f\n", tidy(m[0]), tidy(m[1]),
+           tidy(m[2]), m[12], m[13], m[14]);
     /* Yawed 90 degrees (nose left), the nose points along world -Z. */
     EXPECT(near3(m, 0, 0, -1, 1e-12), "the nose along -Z (%g %g %g)", m[0], m[1], m[2]);
     EXPECT(near3(m + 12, pos[0], pos[1], pos[2], 1e-9), "the translation to be the position");
@@ -280,12 +287,14 @@ int main(int argc, char **argv) {
     ahead[0] = vp[0] + 1, ahead[1] = vp[1], ahead[2] = vp[2];
     transform(m, ahead, world);
     transform(view, world, eye);
-    EXPECT(near3(eye, 0, 0, -1, 1e-9), "the object's +X ahead, along eye -Z (%g %g %g)", eye[0], eye[1], eye[2]);
+    EXPECT(near3(eye, 0, 0, -1, 1e-9), "the object's +X ahead, along eye -Z (%g %g %g)", eye[0], eye[1],
+           eye[2]);
 
     /* delete_local_force(); delete_global_force(); delete_object_from_environment(); */
     puts("delete_local_force(), delete_global_force(), delete_object_from_environment()");
     CHECK(npsoff_object_remove_force(env, force));
-    EXPECT(npsoff_force_set_magnitude(env, force, 1) == NPSOFF_ERR_STALE, "a deleted force's handle to be stale");
+    EXPECT(npsoff_force_set_magnitude(env, force, 1) == NPSOFF_ERR_STALE,
+           "a deleted force's handle to be stale");
     CHECK(npsoff_env_remove_global(env, wind_id));
     EXPECT(!npsoff_global_valid(env, wind_id), "a deleted global force's handle to be stale");
     CHECK(npsoff_env_remove_object(env, obj));

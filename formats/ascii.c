@@ -895,8 +895,8 @@ static int compare_items(const void *a, const void *b) {
 /* The working memory of the geometry: the statements and blocks, which definitions are used,
  * and (for meshes) the vertex maps and (for statements) the vertex texts.  False when memory
  * runs out. */
-static bool geometry_init(geometry_ctx *g, writer *w, const npsoff_ir *ir, const size_t ndefs[4], size_t nstmts,
-                          size_t nblocks, item **stmts, item **blocks) {
+static bool geometry_init(geometry_ctx *g, writer *w, const npsoff_ir *ir, const size_t ndefs[4],
+                          size_t nstmts, size_t nblocks, item **stmts, item **blocks) {
     memset(g, 0, sizeof *g);
     g->w = w;
     g->ir = ir;
@@ -989,7 +989,8 @@ static void collect_blocks(writer *w, const npsoff_ir *ir, item *blocks) {
 }
 
 /* The blocks, sorted, cover the polygons after the defpoly ones exactly, one after another. */
-static void check_block_order(writer *w, const npsoff_ir *ir, size_t ndefpoly, const item *blocks, size_t nblocks) {
+static void check_block_order(writer *w, const npsoff_ir *ir, size_t ndefpoly, const item *blocks,
+                              size_t nblocks) {
     size_t next = ndefpoly;
     for (size_t i = 0; i < nblocks; i++) {
         uint32_t first, n;

@@ -114,10 +114,10 @@ typedef struct writer {
     bool nomem;
     double max_error, max_normal_error;
     /* The geometry plan: run counts, and each polygon's normal storage. */
-    uint8_t *normal_kind;    /* NORMAL_*, one per polygon */
-    float (*quantised)[3];   /* compact: the vertices as the file will hold them */
+    uint8_t *normal_kind;  /* NORMAL_*, one per polygon */
+    float (*quantised)[3]; /* compact: the vertices as the file will hold them */
     size_t ncorner_runs, nattribute_runs, nline_runs, nnormal_runs, nexact, npacked;
-    bool corner_offsets;     /* corner_offsets rather than corner_runs */
+    bool corner_offsets; /* corner_offsets rather than corner_runs */
 } writer;
 
 static unsigned char *put_u16(unsigned char *p, uint16_t v) {
@@ -387,8 +387,9 @@ static void write_controls(writer *w, unsigned char *p) {
  * has none (formats/offb.md 7.11; the loader checks the same). */
 static void check_keys(writer *w, const npsoff_mapping *m) {
     const npsoff_ir *ir = w->ir;
-    if ((unsigned)m->key_axis > NPSOFF_OFFB_KEY_AXIS_LAST || (m->key_axis == NPSOFF_KEY_NONE) != (m->nkeys == 0) ||
-        m->nkeys == 1 || (uint64_t)m->first_key + m->nkeys > ir->nkeys) {
+    if ((unsigned)m->key_axis > NPSOFF_OFFB_KEY_AXIS_LAST ||
+        (m->key_axis == NPSOFF_KEY_NONE) != (m->nkeys == 0) || m->nkeys == 1 ||
+        (uint64_t)m->first_key + m->nkeys > ir->nkeys) {
         w->invalid = true;
         return;
     }
@@ -513,7 +514,8 @@ static bool same_bits(double a, double b) { return memcmp(&a, &b, sizeof a) == 0
 static bool same_attributes(const npsoff_polygon *a, const npsoff_polygon *b) {
     return a->material == b->material && a->texture == b->texture && a->light == b->light &&
            a->lmodel == b->lmodel && a->source == b->source && a->group == b->group &&
-           same_bits(a->break_threshold, b->break_threshold) && same_bits(a->bend_threshold, b->bend_threshold);
+           same_bits(a->break_threshold, b->break_threshold) &&
+           same_bits(a->bend_threshold, b->bend_threshold);
 }
 
 /* The canonical runs are greedy and maximal: each is as long as it can be from where the one
@@ -563,13 +565,13 @@ static bool polygons_valid(writer *w) {
         if (ir->corners[i] >= ir->nvertices) return false;
     for (size_t i = 0; i < ir->npolygons; i++) {
         const npsoff_polygon *g = &ir->polygons[i];
-        size_t ngroups = g->source == NPSOFF_FROM_DEFPOLY  ? 1
-                         : g->source == NPSOFF_FROM_MESH   ? ir->nmeshes
+        size_t ngroups = g->source == NPSOFF_FROM_DEFPOLY     ? 1
+                         : g->source == NPSOFF_FROM_MESH      ? ir->nmeshes
                          : g->source == NPSOFF_FROM_PRIMITIVE ? ir->nprimitives
-                                                               : 0;
+                                                              : 0;
         /* At least one corner, and after the polygon before's (formats/offb.md 8.3). */
         bool ordered = g->count > 0 && (i == 0 || g->first >= (uint64_t)ir->polygons[i - 1].first +
-                                                                 ir->polygons[i - 1].count);
+                                                                  ir->polygons[i - 1].count);
         bool ok = ordered && (uint64_t)g->first + g->count <= ir->ncorners && g->group < ngroups &&
                   (g->material < ir->nmaterials || g->material == NPSOFF_NONE) &&
                   (g->texture < ir->ntextures || g->texture == NPSOFF_NONE) &&
@@ -861,9 +863,9 @@ static bool arrays_present(const npsoff_ir *ir) {
 #define HAS(a, n) (ir->n == 0 || ir->a != NULL)
     return HAS(forces, nforces) && HAS(global_forces, nglobal_forces) && HAS(materials, nmaterials) &&
            HAS(lights, nlights) && HAS(lmodels, nlmodels) && HAS(textures, ntextures) &&
-           HAS(controls, ncontrols) && HAS(mappings, nmappings) && HAS(keys, nkeys) && HAS(vertices, nvertices) &&
-           HAS(corners, ncorners) && HAS(polygons, npolygons) && HAS(lines, nlines) && HAS(meshes, nmeshes) &&
-           HAS(primitives, nprimitives);
+           HAS(controls, ncontrols) && HAS(mappings, nmappings) && HAS(keys, nkeys) &&
+           HAS(vertices, nvertices) && HAS(corners, ncorners) && HAS(polygons, npolygons) &&
+           HAS(lines, nlines) && HAS(meshes, nmeshes) && HAS(primitives, nprimitives);
 #undef HAS
 }
 
@@ -916,7 +918,8 @@ static void plan_sections(const writer *w, section_plan s[NSECTIONS]) {
         s[i].flags = (layout[i].critical ? NPSOFF_OFFB_SF_CRITICAL : 0u) | what[i].flags;
         s[i].count = what[i].count;
         uint64_t size = (what[i].flags & NPSOFF_OFFB_SF_COMPACT) ? layout[i].csize : layout[i].size;
-        s[i].length = s[i].type == NPSOFF_OFFB_SEC_STRINGS ? w->st.len : what[i].count * size; /* < 2^32 * 584 */
+        s[i].length =
+            s[i].type == NPSOFF_OFFB_SEC_STRINGS ? w->st.len : what[i].count * size; /* < 2^32 * 584 */
         s[i].offset = 0;
         s[i].write = what[i].write;
     }
@@ -930,8 +933,8 @@ npsoff_status npsoff_write_binary(const npsoff_ir *ir, const npsoff_binary_optio
     if (max_normal_error) *max_normal_error = 0;
     if (!ir || !data || !size) return NPSOFF_ERR_ARGUMENT;
     if (!arrays_present(ir)) return NPSOFF_ERR_INVALID;
-    const size_t counts[] = {ir->nforces,   ir->nglobal_forces, ir->nmaterials, ir->nlights,   ir->nlmodels,
-                             ir->ntextures, ir->ncontrols,      ir->nmappings,  ir->nkeys,     ir->nvertices,
+    const size_t counts[] = {ir->nforces,   ir->nglobal_forces, ir->nmaterials, ir->nlights,    ir->nlmodels,
+                             ir->ntextures, ir->ncontrols,      ir->nmappings,  ir->nkeys,      ir->nvertices,
                              ir->ncorners,  ir->nlines,         ir->nmeshes,    ir->nprimitives};
     uint64_t nstrings = 7;
     for (size_t i = 0; i < sizeof counts / sizeof counts[0]; i++) {
@@ -957,7 +960,10 @@ npsoff_status npsoff_write_binary(const npsoff_ir *ir, const npsoff_binary_optio
         st = NPSOFF_ERR_LIMIT;
     if (st == NPSOFF_OK) {
         plan_geometry(&w);
-        st = w.nomem ? NPSOFF_ERR_NOMEM : w.invalid ? NPSOFF_ERR_INVALID : w.limit ? NPSOFF_ERR_LIMIT : NPSOFF_OK;
+        st = w.nomem     ? NPSOFF_ERR_NOMEM
+             : w.invalid ? NPSOFF_ERR_INVALID
+             : w.limit   ? NPSOFF_ERR_LIMIT
+                         : NPSOFF_OK;
     }
 
     section_plan s[NSECTIONS];

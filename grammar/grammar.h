@@ -24,7 +24,8 @@ typedef struct grammar_hook {
  * set up with ast_file_init.  Syntax errors are diagnostics, not failures: the result is
  * NPSOFF_OK whenever the input could be read, NPSOFF_ERR_IO on a read error and
  * NPSOFF_ERR_NOMEM when memory ran out (the AST is then incomplete). */
-npsoff_status grammar_parse_stream(FILE *fp, ast_file *out, npsoff_diags *sink, const struct grammar_hook *hook);
+npsoff_status grammar_parse_stream(FILE *fp, ast_file *out, npsoff_diags *sink,
+                                   const struct grammar_hook *hook);
 npsoff_status grammar_parse_buffer(const void *data, size_t size, ast_file *out, npsoff_diags *sink,
                                    const struct grammar_hook *hook);
 

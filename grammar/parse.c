@@ -120,9 +120,8 @@ static void fill_prefix(parse_ctx *ctx) {
  * faster than strtod.  Everything else goes to strtod. */
 bool gr_number(const char *s, size_t len, double *out, bool *is_integer) {
     if (len == 0 || len > LEX_MAX_TOKEN) return false;
-    static const double pow10[] = {1e0,  1e1,  1e2,  1e3,  1e4,  1e5,  1e6,  1e7,
-                                   1e8,  1e9,  1e10, 1e11, 1e12, 1e13, 1e14, 1e15,
-                                   1e16, 1e17, 1e18, 1e19, 1e20, 1e21, 1e22};
+    static const double pow10[] = {1e0,  1e1,  1e2,  1e3,  1e4,  1e5,  1e6,  1e7,  1e8,  1e9,  1e10, 1e11,
+                                   1e12, 1e13, 1e14, 1e15, 1e16, 1e17, 1e18, 1e19, 1e20, 1e21, 1e22};
     size_t i = 0;
     bool neg = false;
     if (i < len && (s[i] == '+' || s[i] == '-')) neg = s[i++] == '-';
@@ -301,7 +300,8 @@ void gr_finish_block(parse_ctx *ctx, ast_node *block, ast_node *fields, bool clo
         return;
     }
     ast_node *last = NULL;
-    for (ast_node *f = fields; f; f = f->next) last = f;
+    for (ast_node *f = fields; f; f = f->next)
+        last = f;
     if (last) {
         block->span.end_line = last->span.end_line;
         block->span.end_col = last->span.end_col;
@@ -317,9 +317,12 @@ void gr_finish_block(parse_ctx *ctx, ast_node *block, ast_node *fields, bool clo
 
 void gr_append_item(parse_ctx *ctx, ast_node *node) {
     if (!node) return;
-    if (node->kind == NODE_BLOCK && ctx->hook && ctx->hook->block) ctx->hook->block(ctx->hook->user, ctx->ast, node);
-    if (ctx->tail) ctx->tail->next = node;
-    else ctx->ast->items = node;
+    if (node->kind == NODE_BLOCK && ctx->hook && ctx->hook->block)
+        ctx->hook->block(ctx->hook->user, ctx->ast, node);
+    if (ctx->tail)
+        ctx->tail->next = node;
+    else
+        ctx->ast->items = node;
     ctx->tail = node;
     ctx->ast->nitems++;
 }
@@ -332,8 +335,8 @@ void gr_syntax_error(parse_ctx *ctx, gr_loc loc, const char *bison_message) {
     gr_error_at(ctx, NPSOFF_RULE_SYNTAX_ERROR, loc, "%s", bison_message);
 }
 
-static void report_missing_defend(parse_ctx *ctx, lang_kw block, gr_loc opened, gr_loc at,
-                                  int before_tok, lang_kw before_kw) {
+static void report_missing_defend(parse_ctx *ctx, lang_kw block, gr_loc opened, gr_loc at, int before_tok,
+                                  lang_kw before_kw) {
     char before[96];
     if (before_tok == TOK_BLOCK_KW || before_tok == TOK_TOP_KW)
         snprintf(before, sizeof before, "'%s'", lang_kw_spelling(before_kw));
@@ -353,7 +356,7 @@ void gr_block_opens(parse_ctx *ctx, lang_kw kw, gr_loc loc) {
 
 void gr_missing_defend(parse_ctx *ctx) {
     if (ctx->last_tok == TOK_TOP_KW) {
-        ctx->defer_missing = true;   /* gr_finish_block makes the block pending */
+        ctx->defer_missing = true; /* gr_finish_block makes the block pending */
         return;
     }
     report_missing_defend(ctx, ctx->open_kw, ctx->open_loc, ctx->last_loc, ctx->last_tok, ctx->last_kw);
@@ -397,8 +400,10 @@ void gr_stray_field(parse_ctx *ctx, ast_node *field) {
     if (b && lang_field_find(b->kw, field->kw)) {
         /* The block was not over: the statement before this field was inside it. */
         if (!ctx->pending_reattached) misplaced_statement(ctx);
-        if (ctx->pending_tail) ctx->pending_tail->next = field;
-        else b->fields = field;
+        if (ctx->pending_tail)
+            ctx->pending_tail->next = field;
+        else
+            b->fields = field;
         ctx->pending_tail = field;
         b->span.end_line = field->span.end_line;
         b->span.end_col = field->span.end_col;
@@ -461,7 +466,7 @@ static void unexpected_words(parse_ctx *ctx, const ast_arg *a, gr_loc loc, const
         if (looks_like_block(a->v.text)) ctx->unknown_block = true;
         return;
     }
-    if (a->kind == ARG_BADNUM || a->bad) return;   /* the scanner said so already */
+    if (a->kind == ARG_BADNUM || a->bad) return; /* the scanner said so already */
     char what[128];
     describe_arg(a, what, sizeof what);
     gr_error_at(ctx, NPSOFF_RULE_SYNTAX_ERROR, loc, "unexpected %s %s", what, where);
@@ -506,15 +511,18 @@ void gr_stray_defend(parse_ctx *ctx, gr_loc loc, argvec *args) {
 static size_t next_word(const unsigned char *d, size_t n, size_t *pos, const unsigned char **w) {
     size_t i = *pos;
     for (;;) {
-        while (i < n && (d[i] == ' ' || d[i] == '\t' || d[i] == '\r' || d[i] == '\n')) i++;
+        while (i < n && (d[i] == ' ' || d[i] == '\t' || d[i] == '\r' || d[i] == '\n'))
+            i++;
         if (i < n && d[i] == '#') {
-            while (i < n && d[i] != '\n') i++;
+            while (i < n && d[i] != '\n')
+                i++;
             continue;
         }
         break;
     }
     size_t start = i;
-    while (i < n && d[i] > ' ' && d[i] < 0x7f) i++;
+    while (i < n && d[i] > ' ' && d[i] < 0x7f)
+        i++;
     *w = d + start;
     *pos = i;
     return i - start;
@@ -555,12 +563,15 @@ const char *grammar_sniff(const unsigned char *d, size_t n) {
         bool has_type = false;
         while (p < n) {
             size_t line_end = p;
-            while (line_end < n && d[line_end] != '\n') line_end++;
+            while (line_end < n && d[line_end] != '\n')
+                line_end++;
             size_t q = p;
-            while (q < line_end && (d[q] == ' ' || d[q] == '\t')) q++;
+            while (q < line_end && (d[q] == ' ' || d[q] == '\t'))
+                q++;
             for (size_t j = 0; j < sizeof aoff / sizeof aoff[0]; j++) {
                 size_t l = strlen(aoff[j]);
-                if (line_end - q > l && memcmp(d + q, aoff[j], l) == 0 && (d[q + l] == ' ' || d[q + l] == '\t')) {
+                if (line_end - q > l && memcmp(d + q, aoff[j], l) == 0 &&
+                    (d[q + l] == ' ' || d[q + l] == '\t')) {
                     header_lines++;
                     if (j >= 4) has_type = true;
                 }

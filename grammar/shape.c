@@ -39,14 +39,19 @@ static void describe_shape(const lang_field *f, char *buf, size_t n) {
         uint8_t run = 1;
         switch (s->kind) {
         case SLOT_NUMBER:
-            while (i + run < f->nslots && f->slots[i + run].kind == SLOT_NUMBER) run++;
-            if (run == 1) snprintf(part, sizeof part, "a number");
-            else snprintf(part, sizeof part, "%u numbers", (unsigned)run);
+            while (i + run < f->nslots && f->slots[i + run].kind == SLOT_NUMBER)
+                run++;
+            if (run == 1)
+                snprintf(part, sizeof part, "a number");
+            else
+                snprintf(part, sizeof part, "%u numbers", (unsigned)run);
             break;
         case SLOT_COUNT: snprintf(part, sizeof part, "a whole number"); break;
         case SLOT_REF:
-            if (s->ref == REF_NAME) snprintf(part, sizeof part, "a name");
-            else snprintf(part, sizeof part, "a %s name", lang_ref_name(s->ref));
+            if (s->ref == REF_NAME)
+                snprintf(part, sizeof part, "a name");
+            else
+                snprintf(part, sizeof part, "a %s name", lang_ref_name(s->ref));
             break;
         case SLOT_UNIT: snprintf(part, sizeof part, "a unit of %s", lang_base_name(s->base)); break;
         case SLOT_BOOL: snprintf(part, sizeof part, "yes or no"); break;
@@ -55,7 +60,10 @@ static void describe_shape(const lang_field *f, char *buf, size_t n) {
             size_t u = 0;
             part[0] = '\0';
             for (uint8_t w = 0; w < s->nwords; w++) {
-                int k = snprintf(part + u, sizeof part - u, "%s'%s'", w == 0 ? "" : w + 1 == s->nwords ? " or " : ", ",
+                int k = snprintf(part + u, sizeof part - u, "%s'%s'",
+                                 w == 0               ? ""
+                                 : w + 1 == s->nwords ? " or "
+                                                      : ", ",
                                  s->words[w]);
                 if (k < 0 || (size_t)k >= sizeof part - u) break;
                 u += (size_t)k;
@@ -69,7 +77,11 @@ static void describe_shape(const lang_field *f, char *buf, size_t n) {
         case SLOT_FACES: snprintf(part, sizeof part, "a face count and the faces"); break;
         }
         i = (uint8_t)(i + run);
-        int k = snprintf(buf + used, n - used, "%s%s", used == 0 ? "" : i >= f->nslots ? " and " : ", ", part);
+        int k = snprintf(buf + used, n - used, "%s%s",
+                         used == 0        ? ""
+                         : i >= f->nslots ? " and "
+                                          : ", ",
+                         part);
         if (k < 0 || (size_t)k >= n - used) return;
         used += (size_t)k;
     }
@@ -99,7 +111,10 @@ static const char *closest_field(lang_kw ctx, const char *word) {
         if (fields[i].ctx != ctx) continue;
         unsigned d = lang_edit_distance(word, len, sp, strlen(sp), best_d);
         if (d < best_d || (d == best_d && !best)) {
-            if (d <= best_d) { best = sp; best_d = d; }
+            if (d <= best_d) {
+                best = sp;
+                best_d = d;
+            }
         }
     }
     if (ctx == KW_TOP) {
@@ -108,7 +123,10 @@ static const char *closest_field(lang_kw ctx, const char *word) {
             const char *sp = lang_kw_spelling((lang_kw)k);
             unsigned d = lang_edit_distance(word, len, sp, strlen(sp), best_d);
             if (d < best_d || (d == best_d && !best)) {
-                if (d <= best_d) { best = sp; best_d = d; }
+                if (d <= best_d) {
+                    best = sp;
+                    best_d = d;
+                }
             }
         }
     }
@@ -122,7 +140,10 @@ static const char *closest_word(const lang_slot *s, const char *word) {
     for (uint8_t w = 0; w < s->nwords; w++) {
         unsigned d = lang_edit_distance(word, len, s->words[w], strlen(s->words[w]), best_d);
         if (d < best_d || (d == best_d && !best)) {
-            if (d <= best_d) { best = s->words[w]; best_d = d; }
+            if (d <= best_d) {
+                best = s->words[w];
+                best_d = d;
+            }
         }
     }
     return best;
@@ -155,17 +176,27 @@ static void extra_args(shape_ctx *c, lang_kw ctx, const ast_node *n, uint32_t i,
     }
     uint32_t extra = n->nargs - i;
     error_at(c, NPSOFF_RULE_WRONG_ARG_COUNT, span_of_args(a, &n->args[n->nargs - 1]),
-             "'%s' takes %s; %u extra argument%s follow%s", lang_kw_spelling(n->kw), takes,
-             (unsigned)extra, extra == 1 ? "" : "s", extra == 1 ? "s" : "");
+             "'%s' takes %s; %u extra argument%s follow%s", lang_kw_spelling(n->kw), takes, (unsigned)extra,
+             extra == 1 ? "" : "s", extra == 1 ? "s" : "");
 }
 
 /* The classic mistakes: a pound is a mass, a newton is a force.  UDUNITS would take
  * 'force pounds' as a mass and silently convert through g; we reject it with the fix. */
 static bool unit_of_other_kind(shape_ctx *c, const ast_arg *a, lang_base base) {
-    static const struct { const char *word; lang_base is; const char *use; } mixups[] = {
-        {"pound", BASE_MASS, "lbf"},   {"pounds", BASE_MASS, "lbf"}, {"lb", BASE_MASS, "lbf"},
-        {"lbs", BASE_MASS, "lbf"},     {"newton", BASE_FORCE, "kilograms"}, {"newtons", BASE_FORCE, "kilograms"},
-        {"N", BASE_FORCE, "kilograms"}, {"lbf", BASE_FORCE, "lb"},   {"kip", BASE_FORCE, "slug"},
+    static const struct {
+        const char *word;
+        lang_base is;
+        const char *use;
+    } mixups[] = {
+        {"pound", BASE_MASS, "lbf"},
+        {"pounds", BASE_MASS, "lbf"},
+        {"lb", BASE_MASS, "lbf"},
+        {"lbs", BASE_MASS, "lbf"},
+        {"newton", BASE_FORCE, "kilograms"},
+        {"newtons", BASE_FORCE, "kilograms"},
+        {"N", BASE_FORCE, "kilograms"},
+        {"lbf", BASE_FORCE, "lb"},
+        {"kip", BASE_FORCE, "slug"},
     };
     for (size_t i = 0; i < sizeof mixups / sizeof mixups[0]; i++) {
         if (strcmp(a->v.text, mixups[i].word) != 0 || mixups[i].is == base) continue;
@@ -185,14 +216,14 @@ static bool check_slot(shape_ctx *c, const ast_node *n, const lang_slot *s, cons
     switch (s->kind) {
     case SLOT_NUMBER:
         if (is_num(a)) return a->kind == ARG_NUMBER;
-        error_at(c, NPSOFF_RULE_WRONG_ARG_TYPE, ast_arg_span(a), "'%s' takes a number here; found %s",
-                 kw, arg_kind_name(a));
+        error_at(c, NPSOFF_RULE_WRONG_ARG_TYPE, ast_arg_span(a), "'%s' takes a number here; found %s", kw,
+                 arg_kind_name(a));
         return false;
     case SLOT_COUNT:
         if (a->kind == ARG_NUMBER && a->is_integer && a->v.num >= 0) return true;
         if (a->kind == ARG_BADNUM) return false;
-        error_at(c, NPSOFF_RULE_WRONG_ARG_TYPE, ast_arg_span(a), "'%s' takes a whole number; found %s",
-                 kw, a->kind == ARG_NUMBER ? "a fraction or negative number" : arg_kind_name(a));
+        error_at(c, NPSOFF_RULE_WRONG_ARG_TYPE, ast_arg_span(a), "'%s' takes a whole number; found %s", kw,
+                 a->kind == ARG_NUMBER ? "a fraction or negative number" : arg_kind_name(a));
         return false;
     case SLOT_REF:
         if (a->kind == ARG_NAME) return true;
@@ -207,7 +238,8 @@ static bool check_slot(shape_ctx *c, const ast_node *n, const lang_slot *s, cons
         }
         if (!lang_unit_word_ok(a->v.text)) {
             error_at(c, NPSOFF_RULE_BAD_UNIT, ast_arg_span(a), "malformed unit '%.60s'", a->v.text);
-            npsoff_diags_hint(c->sink, "a unit is one word of letters, digits and '_', such as 'meters' or 'lbf'");
+            npsoff_diags_hint(c->sink,
+                              "a unit is one word of letters, digits and '_', such as 'meters' or 'lbf'");
             return false;
         }
         if (unit_of_other_kind(c, a, s->base)) return false;
@@ -247,15 +279,15 @@ static bool check_slot(shape_ctx *c, const ast_node *n, const lang_slot *s, cons
         error_at(c, NPSOFF_RULE_WRONG_ARG_TYPE, ast_arg_span(a), "'%s' expects '%s' here; found %s", kw,
                  s->words[0], arg_kind_name(a));
         return false;
-    default:
-        return false;
+    default: return false;
     }
 }
 
 /* Index of the first argument from `from` on that is not a number. */
 static uint32_t numbers_until(const ast_node *n, uint32_t from) {
     uint32_t i = from;
-    while (i < n->nargs && is_num(&n->args[i])) i++;
+    while (i < n->nargs && is_num(&n->args[i]))
+        i++;
     return i;
 }
 
@@ -266,8 +298,8 @@ static bool count_arg(shape_ctx *c, const ast_node *n, uint32_t i, uint64_t min,
     if (a->kind == ARG_BADNUM) return false;
     if (!a->is_integer || a->v.num < (double)min || a->v.num > 4294967295.0) {
         error_at(c, NPSOFF_RULE_VERTEX_COUNT_MISMATCH, ast_arg_span(a),
-                 "'%s' needs a whole number of at least %llu %s here; found %g",
-                 lang_kw_spelling(n->kw), (unsigned long long)min, what, a->v.num);
+                 "'%s' needs a whole number of at least %llu %s here; found %g", lang_kw_spelling(n->kw),
+                 (unsigned long long)min, what, a->v.num);
         return false;
     }
     *out = (uint64_t)a->v.num;
@@ -319,7 +351,7 @@ static bool missing_normal(shape_ctx *c, const ast_node *n, uint32_t k) {
  * the first argument after the list, or UINT32_MAX after an error that was reported. */
 static uint32_t check_list(shape_ctx *c, const ast_node *n, const lang_slot *s) {
     const char *kw = lang_kw_spelling(n->kw);
-    uint32_t head = s->kind == SLOT_POLY ? 3 : 0;   /* numbers before the count */
+    uint32_t head = s->kind == SLOT_POLY ? 3 : 0; /* numbers before the count */
     uint32_t k = numbers_until(n, 0);
     if (k <= head) {
         if (k < n->nargs && n->args[k].kind == ARG_NAME) {
@@ -327,12 +359,13 @@ static uint32_t check_list(shape_ctx *c, const ast_node *n, const lang_slot *s) 
             return UINT32_MAX;
         }
         error_at(c, NPSOFF_RULE_WRONG_ARG_COUNT, n->kw_span, "'%s' needs %s", kw,
-                 s->kind == SLOT_POLY ? "a normal (3 numbers), a vertex count and the vertices"
-                 : s->kind == SLOT_FACES ? "a face count and the faces" : "a vertex count and the vertices");
+                 s->kind == SLOT_POLY    ? "a normal (3 numbers), a vertex count and the vertices"
+                 : s->kind == SLOT_FACES ? "a face count and the faces"
+                                         : "a vertex count and the vertices");
         return UINT32_MAX;
     }
     for (uint32_t i = 0; i < k; i++)
-        if (n->args[i].kind == ARG_BADNUM) return UINT32_MAX;   /* reported by the scanner */
+        if (n->args[i].kind == ARG_BADNUM) return UINT32_MAX; /* reported by the scanner */
     if (s->kind == SLOT_POLY && missing_normal(c, n, k)) return UINT32_MAX;
     uint64_t count;
     if (s->kind == SLOT_FACES) {
@@ -349,8 +382,8 @@ static uint32_t check_list(shape_ctx *c, const ast_node *n, const lang_slot *s) 
             if (!count_arg(c, n, p, 3, "vertices in a face", &size)) return UINT32_MAX;
             if (size > (uint64_t)(k - p - 1)) {
                 error_at(c, NPSOFF_RULE_VERTEX_COUNT_MISMATCH, ast_arg_span(&n->args[p]),
-                         "face %llu declares %llu vertices but only %u indices follow",
-                         (unsigned long long)f, (unsigned long long)size, (unsigned)(k - p - 1));
+                         "face %llu declares %llu vertices but only %u indices follow", (unsigned long long)f,
+                         (unsigned long long)size, (unsigned)(k - p - 1));
                 return UINT32_MAX;
             }
             for (uint64_t j = 0; j < size; j++) {
@@ -436,8 +469,10 @@ static void check_field(shape_ctx *c, lang_kw ctx, const lang_field *f, ast_node
 
 static const char *block_label(const ast_node *b, char *buf, size_t n) {
     const ast_arg *name = ast_block_name(b);
-    if (name) snprintf(buf, n, "'%s %.60s'", lang_kw_spelling(b->kw), name->v.text);
-    else snprintf(buf, n, "'%s'", lang_kw_spelling(b->kw));
+    if (name)
+        snprintf(buf, n, "'%s %.60s'", lang_kw_spelling(b->kw), name->v.text);
+    else
+        snprintf(buf, n, "'%s'", lang_kw_spelling(b->kw));
     return buf;
 }
 

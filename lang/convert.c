@@ -141,8 +141,8 @@ double conv_rewrite_value(double v, conv_factor from, conv_factor to, bool *exac
     return best;
 }
 
-
 void conv_defaults(double base_to_si[BASE_COUNT]) {
-    for (int b = 0; b < BASE_COUNT; b++) base_to_si[b] = 1.0;
+    for (int b = 0; b < BASE_COUNT; b++)
+        base_to_si[b] = 1.0;
     base_to_si[BASE_ANGLE] = CONV_DEGREE_TO_RADIAN;
 }

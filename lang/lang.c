@@ -53,7 +53,8 @@ static const lang_block blocks[] = {
 #define NEED_MULTI false, true
 static lang_field fields[] = {
 #define BLOCKDEF(kw, name, doc)
-#define FIELD(ctx, kw, need, shape, def, doc) {KW_##ctx, KW_##kw, NEED_##need, shape, def, doc, 0, {{0}}, false},
+#define FIELD(ctx, kw, need, shape, def, doc)                                                                \
+    {KW_##ctx, KW_##kw, NEED_##need, shape, def, doc, 0, {{0}}, false},
 #include "fields.def"
 #undef FIELD
 #undef BLOCKDEF
@@ -74,7 +75,8 @@ static once_flag init_once = ONCE_FLAG_INIT;
 
 static unsigned hash_word(const char *s, size_t len) {
     unsigned h = 2166136261u;
-    for (size_t i = 0; i < len; i++) h = (h ^ (unsigned char)s[i]) * 16777619u;
+    for (size_t i = 0; i < len; i++)
+        h = (h ^ (unsigned char)s[i]) * 16777619u;
     return h & (KW_HASH - 1);
 }
 
@@ -85,8 +87,8 @@ static int dim_of_letter(char c) {
 }
 
 static lang_refkind ref_of(const char *s, size_t n) {
-    static const char *names[REF_COUNT] = {"", "name", "material", "texture", "light", "lmodel",
-                                           "force", "control"};
+    static const char *names[REF_COUNT] = {"",      "name",   "material", "texture",
+                                           "light", "lmodel", "force",    "control"};
     for (int r = 1; r < REF_COUNT; r++)
         if (strlen(names[r]) == n && memcmp(names[r], s, n) == 0) return (lang_refkind)r;
     return REF_NONE;
@@ -120,9 +122,11 @@ static void add_slot(lang_field *f, lang_slot slot) {
 static void parse_shape(lang_field *f) {
     const char *p = f->shape;
     while (*p) {
-        while (*p == ' ') p++;
+        while (*p == ' ')
+            p++;
         const char *start = p;
-        while (*p && *p != ' ') p++;
+        while (*p && *p != ' ')
+            p++;
         size_t n = (size_t)(p - start);
         if (n == 0) break;
         lang_slot slot;
@@ -151,13 +155,17 @@ static void parse_shape(lang_field *f) {
             const char *w = start + 1, *end = start + n - 1;
             while (w < end && slot.nwords < LANG_MAX_WORDS) {
                 const char *bar = w;
-                while (bar < end && *bar != '|') bar++;
+                while (bar < end && *bar != '|')
+                    bar++;
                 slot.words[slot.nwords++] = pool_word(w, (size_t)(bar - w));
                 w = bar + 1;
             }
             add_slot(f, slot);
         } else if (start[0] == '*') {
-            static const struct { const char *name; lang_slotkind kind; } lists[] = {
+            static const struct {
+                const char *name;
+                lang_slotkind kind;
+            } lists[] = {
                 {"poly", SLOT_POLY}, {"line", SLOT_LINE}, {"verts", SLOT_VERTS}, {"faces", SLOT_FACES}};
             for (size_t i = 0; i < sizeof lists / sizeof lists[0]; i++)
                 if (strlen(lists[i].name) == n - 1 && memcmp(lists[i].name, start + 1, n - 1) == 0)
@@ -182,7 +190,8 @@ static void init_tables(void) {
     for (int k = 1; k < KW_COUNT; k++) {
         const char *sp = keywords[k].spelling;
         unsigned h = hash_word(sp, strlen(sp));
-        while (kw_hash[h] != KW_NONE) h = (h + 1) & (KW_HASH - 1);
+        while (kw_hash[h] != KW_NONE)
+            h = (h + 1) & (KW_HASH - 1);
         kw_hash[h] = (lang_kw)k;
     }
     for (size_t i = 0; i < NFIELDS; i++) {
@@ -202,12 +211,8 @@ lang_kw lang_keyword(const char *s, size_t len) {
     return KW_NONE;
 }
 
-const char *lang_kw_spelling(lang_kw kw) {
-    return (unsigned)kw < KW_COUNT ? keywords[kw].spelling : "";
-}
-lang_kwclass lang_kw_class(lang_kw kw) {
-    return (unsigned)kw < KW_COUNT ? keywords[kw].cls : KWC_FIELD;
-}
+const char *lang_kw_spelling(lang_kw kw) { return (unsigned)kw < KW_COUNT ? keywords[kw].spelling : ""; }
+lang_kwclass lang_kw_class(lang_kw kw) { return (unsigned)kw < KW_COUNT ? keywords[kw].cls : KWC_FIELD; }
 
 const lang_field *lang_field_find(lang_kw ctx, lang_kw kw) {
     ensure_init();
@@ -285,8 +290,8 @@ bool lang_unit_word_ok(const char *w) {
 }
 
 const char *lang_ref_name(lang_refkind r) {
-    static const char *names[REF_COUNT] = {"", "name", "material", "texture", "light",
-                                           "light model", "force", "control"};
+    static const char *names[REF_COUNT] = {"",      "name",        "material", "texture",
+                                           "light", "light model", "force",    "control"};
     return (unsigned)r < REF_COUNT ? names[r] : "";
 }
 
@@ -294,7 +299,8 @@ unsigned lang_edit_distance(const char *a, size_t alen, const char *b, size_t bl
     if (alen > 64 || blen > 64) return cap + 1;
     if ((alen > blen ? alen - blen : blen - alen) > cap) return cap + 1;
     unsigned row[65];
-    for (size_t j = 0; j <= blen; j++) row[j] = (unsigned)j;
+    for (size_t j = 0; j <= blen; j++)
+        row[j] = (unsigned)j;
     for (size_t i = 1; i <= alen; i++) {
         unsigned diag = row[0], best;
         row[0] = (unsigned)i;

@@ -35,7 +35,7 @@ typedef enum lang_name_rule { NAME_NONE, NAME_OPTIONAL, NAME_REQUIRED } lang_nam
 /* What kind of definition a name refers to (the @kind of a shape). */
 typedef enum lang_refkind {
     REF_NONE,
-    REF_NAME,      /* a new name being defined (deftexture's first argument) */
+    REF_NAME, /* a new name being defined (deftexture's first argument) */
     REF_MATERIAL,
     REF_TEXTURE,
     REF_LIGHT,
@@ -46,18 +46,18 @@ typedef enum lang_refkind {
 } lang_refkind;
 
 typedef enum lang_slotkind {
-    SLOT_NUMBER,   /* dim says which dimension */
-    SLOT_COUNT,    /* a whole number */
-    SLOT_REF,      /* a name: ref says of what */
-    SLOT_UNIT,     /* a unit word: base says for which base quantity */
-    SLOT_BOOL,     /* yes or no */
-    SLOT_STRING,   /* a quoted string */
-    SLOT_ENUM,     /* one of words[] */
-    SLOT_LITERAL,  /* exactly words[0] */
-    SLOT_POLY,     /* normal (3), count n, n vertices */
-    SLOT_LINE,     /* count n, n vertices */
-    SLOT_VERTS,    /* count n, n vertices */
-    SLOT_FACES     /* count m, then m times: size k, k indices */
+    SLOT_NUMBER,  /* dim says which dimension */
+    SLOT_COUNT,   /* a whole number */
+    SLOT_REF,     /* a name: ref says of what */
+    SLOT_UNIT,    /* a unit word: base says for which base quantity */
+    SLOT_BOOL,    /* yes or no */
+    SLOT_STRING,  /* a quoted string */
+    SLOT_ENUM,    /* one of words[] */
+    SLOT_LITERAL, /* exactly words[0] */
+    SLOT_POLY,    /* normal (3), count n, n vertices */
+    SLOT_LINE,    /* count n, n vertices */
+    SLOT_VERTS,   /* count n, n vertices */
+    SLOT_FACES    /* count m, then m times: size k, k indices */
 } lang_slotkind;
 
 enum { LANG_MAX_SLOTS = 12, LANG_MAX_WORDS = 4 };
@@ -72,16 +72,16 @@ typedef struct lang_slot {
 } lang_slot;
 
 typedef struct lang_field {
-    lang_kw ctx;         /* block keyword, or KW_TOP */
+    lang_kw ctx; /* block keyword, or KW_TOP */
     lang_kw kw;
     bool required;
-    bool repeatable;     /* MULTI: every occurrence counts, in order (no repeated-field) */
-    const char *shape;   /* as written in fields.def */
+    bool repeatable;   /* MULTI: every occurrence counts, in order (no repeated-field) */
+    const char *shape; /* as written in fields.def */
     const char *default_text;
     const char *doc;
     uint8_t nslots;
     lang_slot slots[LANG_MAX_SLOTS];
-    bool variadic;       /* the last slot is one of the variable-length lists */
+    bool variadic; /* the last slot is one of the variable-length lists */
 } lang_field;
 
 typedef struct lang_block {
@@ -107,7 +107,7 @@ char lang_dim_letter(lang_dim dim);
 /* The exponent of base quantity `b` in dimension `dim`. */
 int lang_dim_exponent(lang_dim dim, lang_base b);
 const char *lang_base_name(lang_base b);
-const char *lang_ref_name(lang_refkind ref);   /* "material", "force", ... */
+const char *lang_ref_name(lang_refkind ref); /* "material", "force", ... */
 
 /* The SI unit word offc writes for a base quantity: "meters", "newtons", "kilograms",
  * "seconds", "radians". */

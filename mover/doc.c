@@ -120,7 +120,7 @@ static void compute_reach(mover_doc *d) {
     size_t cap = ir->ncontrols * 2 * ir->nforces;
     d->reach = calloc(cap, sizeof *d->reach);
     if (!d->reach) return;
-    double (*neutral)[6] = calloc(ir->nforces, sizeof *neutral);
+    double(*neutral)[6] = calloc(ir->nforces, sizeof *neutral);
     if (!neutral) return;
     npsoff_force_id f = NPSOFF_NULL_FORCE;
     for (size_t k = 0; k < ir->nforces; k++) {

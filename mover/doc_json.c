@@ -180,7 +180,8 @@ static json_t *controls(const mover_doc *d, const npsoff_ir *ir) {
             const mover_reach *m = &d->reach[k];
             if (m->control != i || m->force >= ir->nforces) continue;
             json_t *x = json_object();
-            json_object_set_new(x, "force", json_string(ir->forces[m->force].name ? ir->forces[m->force].name : ""));
+            json_object_set_new(x, "force",
+                                json_string(ir->forces[m->force].name ? ir->forces[m->force].name : ""));
             json_object_set_new(x, "end", json_string(m->upper ? "upper" : "lower"));
             json_object_set_new(x, "origin", vec(m->origin, 3));
             json_object_set_new(x, "vector", vec(m->vector, 3));

@@ -20,13 +20,13 @@ enum { M_ROT_ORIGIN = 0, M_ROT_VECTOR = 1, M_TRANS_ORIGIN = 2, M_TRANS_VECTOR = 
 
 typedef struct rt_control {
     uint32_t generation;
-    uint32_t live;           /* 0 while free; then `next` holds the next free slot */
-    uint32_t object;         /* owning object slot */
-    uint32_t prev, next;     /* in the object's list */
-    uint32_t map_head, map_tail;  /* the mappings that read it, in creation order */
+    uint32_t live;               /* 0 while free; then `next` holds the next free slot */
+    uint32_t object;             /* owning object slot */
+    uint32_t prev, next;         /* in the object's list */
+    uint32_t map_head, map_tail; /* the mappings that read it, in creation order */
     bool name_owned;
-    npsoff_control_def def;  /* neutral and range (def.name is the stored name) */
-    double translation[3], rotation[3];   /* the current pose, within the range */
+    npsoff_control_def def;             /* neutral and range (def.name is the stored name) */
+    double translation[3], rotation[3]; /* the current pose, within the range */
 } rt_control;
 
 typedef struct rt_mapping {
@@ -37,9 +37,9 @@ typedef struct rt_mapping {
     uint32_t fprev, fnext;   /* in the force's list */
     npsoff_key_axis key_axis;
     uint32_t nkeys;
-    const npsoff_mapping_key *keys;   /* into the object's IR, or owned */
+    const npsoff_mapping_key *keys; /* into the object's IR, or owned */
     bool keys_owned;
-    double m[4][9];          /* M_* order, row-major */
+    double m[4][9]; /* M_* order, row-major */
 } rt_mapping;
 
 struct rt_ctl {
@@ -196,11 +196,14 @@ static npsoff_status reserve(npsoff_env *env, size_t controls, size_t mappings, 
         env->ctl = c;
     }
     rt_ctl *c = env->ctl;
-    if (controls > (size_t)UINT32_MAX - 1 - c->ncontrol_slots || mappings > (size_t)UINT32_MAX - 1 - c->nmapping_slots)
+    if (controls > (size_t)UINT32_MAX - 1 - c->ncontrol_slots ||
+        mappings > (size_t)UINT32_MAX - 1 - c->nmapping_slots)
         return rt_fail(NPSOFF_ERR_LIMIT, "%zu more controls and %zu more mappings: at most %u of each",
                        controls, mappings, UINT32_MAX - 1);
-    if (common_grow((void **)&c->controls, &c->control_capacity, c->ncontrol_slots + controls, sizeof(rt_control)) ||
-        common_grow((void **)&c->mappings, &c->mapping_capacity, c->nmapping_slots + mappings, sizeof(rt_mapping)) ||
+    if (common_grow((void **)&c->controls, &c->control_capacity, c->ncontrol_slots + controls,
+                    sizeof(rt_control)) ||
+        common_grow((void **)&c->mappings, &c->mapping_capacity, c->nmapping_slots + mappings,
+                    sizeof(rt_mapping)) ||
         common_grow((void **)&c->scratch, &c->scratch_capacity, scratch, sizeof(uint32_t)))
         return rt_nomem("for the controls and mappings");
     return NPSOFF_OK;
@@ -232,8 +235,8 @@ static uint32_t mapping_take(rt_ctl *c) {
 }
 
 /* Links a reserved, checked control to its object; name is the stored name. */
-static uint32_t control_insert(npsoff_env *env, uint32_t object, const npsoff_control_def *def, const char *name,
-                               bool name_owned) {
+static uint32_t control_insert(npsoff_env *env, uint32_t object, const npsoff_control_def *def,
+                               const char *name, bool name_owned) {
     rt_ctl *c = env->ctl;
     uint32_t slot = control_take(c);
     rt_control *k = &c->controls[slot];
@@ -260,7 +263,8 @@ static uint32_t control_insert(npsoff_env *env, uint32_t object, const npsoff_co
 /* Links a reserved, checked mapping to its control and its force (the force is not
  * evaluated here: the callers do once all are in). */
 static uint32_t mapping_insert(npsoff_env *env, uint32_t control, uint32_t force, const double m[4][9],
-                               npsoff_key_axis axis, const npsoff_mapping_key *keys, uint32_t nkeys, bool keys_owned) {
+                               npsoff_key_axis axis, const npsoff_mapping_key *keys, uint32_t nkeys,
+                               bool keys_owned) {
     rt_ctl *c = env->ctl;
     uint32_t slot = mapping_take(c);
     rt_mapping *p = &c->mappings[slot];
@@ -341,7 +345,8 @@ static void key_pose(const rt_mapping *p, double c, double origin[3], double vec
 
 /* out += M v, M row-major. */
 static void add_product(const double m[9], const double v[3], double out[3]) {
-    for (int i = 0; i < 3; i++) out[i] += m[3 * i] * v[0] + m[3 * i + 1] * v[1] + m[3 * i + 2] * v[2];
+    for (int i = 0; i < 3; i++)
+        out[i] += m[3 * i] * v[0] + m[3 * i + 1] * v[1] + m[3 * i + 2] * v[2];
 }
 
 /* Evaluates every mapping of one force into its sums, in creation order, and marks its
@@ -357,7 +362,8 @@ static void force_remap(npsoff_env *env, uint32_t fslot) {
         if (p->key_axis != NPSOFF_KEY_NONE) {
             double o[3], v[3];
             key_pose(p, key_value(k, p->key_axis), o, v);
-            for (int j = 0; j < 3; j++) so[j] += o[j], sv[j] += v[j];
+            for (int j = 0; j < 3; j++)
+                so[j] += o[j], sv[j] += v[j];
             nkeyed++;
             continue;
         }
@@ -371,7 +377,8 @@ static void force_remap(npsoff_env *env, uint32_t fslot) {
         add_product(p->m[M_TRANS_ORIGIN], dt, o);
         add_product(p->m[M_ROT_VECTOR], dr, v);
         add_product(p->m[M_TRANS_VECTOR], dt, v);
-        for (int j = 0; j < 3; j++) so[j] += o[j], sv[j] += v[j];
+        for (int j = 0; j < 3; j++)
+            so[j] += o[j], sv[j] += v[j];
     }
     copy3(f->map_origin, so);
     copy3(f->map_vector, sv);
@@ -413,7 +420,8 @@ void rt_force_mapped(const npsoff_env *env, uint32_t slot, double origin[3], dou
     double big = fmax(fabs(F[0]), fmax(fabs(F[1]), fabs(F[2])));
     if (!(big > 0)) {
         double sign = magnitude < 0 ? -1.0 : 1.0;
-        for (int k = 0; k < 3; k++) vector[k] = lo * sign * sh->unit[k];
+        for (int k = 0; k < 3; k++)
+            vector[k] = lo * sign * sh->unit[k];
         return;
     }
     /* Scaled by the largest component so that no square overflows or underflows. */
@@ -424,7 +432,8 @@ void rt_force_mapped(const npsoff_env *env, uint32_t slot, double origin[3], dou
         return;
     }
     double m = len < lo ? lo : hi;
-    for (int k = 0; k < 3; k++) vector[k] = s[k] / n * m;
+    for (int k = 0; k < 3; k++)
+        vector[k] = s[k] / n * m;
 }
 
 /* ---- releasing ---- */
@@ -478,7 +487,8 @@ static void mapping_release(npsoff_env *env, uint32_t slot, bool remap) {
 static void control_release(npsoff_env *env, uint32_t slot, bool remap) {
     rt_ctl *c = env->ctl;
     rt_control *k = &c->controls[slot];
-    while (k->map_head != RT_NONE) mapping_release(env, k->map_head, remap);
+    while (k->map_head != RT_NONE)
+        mapping_release(env, k->map_head, remap);
     rt_object *o = &env->objects[k->object];
     if (k->prev != RT_NONE)
         c->controls[k->prev].next = k->next;
@@ -501,12 +511,14 @@ static void control_release(npsoff_env *env, uint32_t slot, bool remap) {
 /* The object is going: its forces go next, so none is evaluated again. */
 void rt_controls_release(npsoff_env *env, uint32_t object) {
     rt_object *o = &env->objects[object];
-    while (o->control_head != RT_NONE) control_release(env, o->control_head, false);
+    while (o->control_head != RT_NONE)
+        control_release(env, o->control_head, false);
 }
 
 void rt_force_unmap(npsoff_env *env, uint32_t force) {
     rt_force_cold *f = &env->force_cold[force];
-    while (f->map_head != RT_NONE) mapping_release(env, f->map_head, false);
+    while (f->map_head != RT_NONE)
+        mapping_release(env, f->map_head, false);
     f->nkeyed = 0;
 }
 
@@ -541,8 +553,8 @@ npsoff_status rt_check_ir_controls(const npsoff_ir *ir) {
                            m->first_key, m->first_key + m->nkeys, ir->nkeys);
         double mats[4][9];
         matrices_from_ir(m, mats);
-        if ((st = check_mapping((const double(*)[9])mats, m->key_axis, m->nkeys ? ir->keys + m->first_key : NULL,
-                                m->nkeys)) != NPSOFF_OK)
+        if ((st = check_mapping((const double(*)[9])mats, m->key_axis,
+                                m->nkeys ? ir->keys + m->first_key : NULL, m->nkeys)) != NPSOFF_OK)
             return rt_refine("mapping", NULL, i);
     }
     return NPSOFF_OK;
@@ -568,13 +580,14 @@ void rt_controls_from_ir(npsoff_env *env, uint32_t object, const npsoff_ir *ir) 
     }
     if (!ir->nmappings) return;
     size_t n = 0;
-    for (uint32_t s = o->force_head; s != RT_NONE && n < ir->nforces; s = env->forces[s].next) force_slot[n++] = s;
+    for (uint32_t s = o->force_head; s != RT_NONE && n < ir->nforces; s = env->forces[s].next)
+        force_slot[n++] = s;
     for (size_t i = 0; i < ir->nmappings; i++) {
         const npsoff_mapping *m = &ir->mappings[i];
         double mats[4][9];
         matrices_from_ir(m, mats);
-        mapping_insert(env, control_slot[m->control], force_slot[m->force], (const double(*)[9])mats, m->key_axis,
-                       m->nkeys ? ir->keys + m->first_key : NULL, m->nkeys, false);
+        mapping_insert(env, control_slot[m->control], force_slot[m->force], (const double(*)[9])mats,
+                       m->key_axis, m->nkeys ? ir->keys + m->first_key : NULL, m->nkeys, false);
     }
     for (uint32_t s = o->force_head; s != RT_NONE; s = env->forces[s].next)
         if (env->forces[s].flags & RT_F_MAPPED) force_remap(env, s);
@@ -610,9 +623,12 @@ npsoff_status npsoff_object_remove_control(npsoff_env *env, npsoff_control_id co
     return NPSOFF_OK;
 }
 
-bool npsoff_control_valid(const npsoff_env *env, npsoff_control_id control) { return control_get(env, control) != NULL; }
+bool npsoff_control_valid(const npsoff_env *env, npsoff_control_id control) {
+    return control_get(env, control) != NULL;
+}
 
-npsoff_control_id npsoff_object_next_control(const npsoff_env *env, npsoff_object_id obj, npsoff_control_id prev) {
+npsoff_control_id npsoff_object_next_control(const npsoff_env *env, npsoff_object_id obj,
+                                             npsoff_control_id prev) {
     const rt_object *o = rt_object_get(env, obj);
     if (!o) return NPSOFF_NULL_CONTROL;
     uint32_t slot;
@@ -647,7 +663,8 @@ const char *npsoff_control_name(const npsoff_env *env, npsoff_control_id control
     return k->def.name ? k->def.name : "";
 }
 
-npsoff_status npsoff_control_get_def(const npsoff_env *env, npsoff_control_id control, npsoff_control_def *out) {
+npsoff_status npsoff_control_get_def(const npsoff_env *env, npsoff_control_id control,
+                                     npsoff_control_def *out) {
     const rt_control *k = control_get(env, control);
     if (!k) return rt_stale("control");
     if (!out) return rt_null("the out-definition");
@@ -686,7 +703,8 @@ npsoff_status npsoff_control_set_pose(npsoff_env *env, npsoff_control_id control
     if (translation) clip |= clamp3(translation, k->def.translation_lower, k->def.translation_upper, t);
     if (rotation) clip |= clamp3(rotation, k->def.rotation_lower, k->def.rotation_upper, r);
     bool changed = false;
-    for (int j = 0; j < 3; j++) changed |= t[j] != k->translation[j] || r[j] != k->rotation[j];
+    for (int j = 0; j < 3; j++)
+        changed |= t[j] != k->translation[j] || r[j] != k->rotation[j];
     if (clamped) *clamped = clip;
     if (!changed) return NPSOFF_OK;
     copy3(k->translation, t);
@@ -743,8 +761,8 @@ npsoff_status npsoff_object_add_mapping(npsoff_env *env, npsoff_object_id obj, c
         memcpy(keys, def->keys, def->nkeys * sizeof *keys);
     }
     uint32_t fslot = def->force.index1 - 1;
-    uint32_t slot = mapping_insert(env, def->control.index1 - 1, fslot, (const double(*)[9])mats, def->key_axis, keys,
-                                   (uint32_t)def->nkeys, keys != NULL);
+    uint32_t slot = mapping_insert(env, def->control.index1 - 1, fslot, (const double(*)[9])mats,
+                                   def->key_axis, keys, (uint32_t)def->nkeys, keys != NULL);
     force_remap(env, fslot);
     if (out) *out = (npsoff_mapping_id){slot + 1, env->ctl->mappings[slot].generation};
     return NPSOFF_OK;
@@ -756,4 +774,6 @@ npsoff_status npsoff_object_remove_mapping(npsoff_env *env, npsoff_mapping_id ma
     return NPSOFF_OK;
 }
 
-bool npsoff_mapping_valid(const npsoff_env *env, npsoff_mapping_id mapping) { return mapping_get(env, mapping) != NULL; }
+bool npsoff_mapping_valid(const npsoff_env *env, npsoff_mapping_id mapping) {
+    return mapping_get(env, mapping) != NULL;
+}

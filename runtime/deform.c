@@ -549,8 +549,8 @@ static npsoff_status plan_reserve(npsoff_env *env, rt_deform_env *de, plan *pl) 
         st = reserve_bends(d, po->new_bends);
         if (po->new_bends && d->bending_pos == RT_NONE) starting++;
     }
-    if (st == NPSOFF_OK &&
-        common_grow((void **)&de->bending, &de->bending_cap, de->nbending + starting, sizeof *de->bending) != 0)
+    if (st == NPSOFF_OK && common_grow((void **)&de->bending, &de->bending_cap, de->nbending + starting,
+                                       sizeof *de->bending) != 0)
         st = rt_nomem("for the bent polygons");
     return st;
 }

@@ -23,11 +23,13 @@ static bool ordered3(const double lo[3], const double hi[3]) {
 static void copy3(double dst[3], const double src[3]) { memcpy(dst, src, 3 * sizeof(double)); }
 
 static void hot_get3(const npsoff_env *env, int f, uint32_t d, double out[3]) {
-    for (int k = 0; k < 3; k++) out[k] = *rt_hot(env, f + k, d);
+    for (int k = 0; k < 3; k++)
+        out[k] = *rt_hot(env, f + k, d);
 }
 
 static void hot_put3(npsoff_env *env, int f, uint32_t d, const double v[3]) {
-    for (int k = 0; k < 3; k++) *rt_hot(env, f + k, d) = v[k];
+    for (int k = 0; k < 3; k++)
+        *rt_hot(env, f + k, d) = v[k];
 }
 
 static npsoff_object_id object_id(const npsoff_env *env, uint32_t slot) {
@@ -47,7 +49,7 @@ static uint32_t slot_of(const npsoff_env *env, const rt_object *o) { return (uin
 
 /* A tensor checked and in its principal frame, made before anything changes. */
 typedef struct rt_shape {
-    double s[6];             /* xx, xy, xz, yy, yz, zz */
+    double s[6]; /* xx, xy, xz, yy, yz, zz */
     double axes[4], moment[3];
 } rt_shape;
 
@@ -111,7 +113,8 @@ static void inertia_apply(npsoff_env *env, uint32_t slot, const rt_shape *sh, bo
 void rt_inertia_unpack(const double s[6], double out[3][3]) {
     static const int at[3][3] = {{0, 1, 2}, {1, 3, 4}, {2, 4, 5}};
     for (int r = 0; r < 3; r++)
-        for (int c = 0; c < 3; c++) out[r][c] = s[at[r][c]];
+        for (int c = 0; c < 3; c++)
+            out[r][c] = s[at[r][c]];
 }
 
 /* ---- capacity ---- */
@@ -119,7 +122,8 @@ void rt_inertia_unpack(const double s[6], double out[3][3]) {
 /* A lane no object uses: at rest, unit quaternion, no mass.  The kernels compute such lanes
  * (a block is one vector) but never keep what they compute there. */
 static void lane_clear(npsoff_env *env, size_t d) {
-    for (int f = 0; f < RT_NFIELDS; f++) *rt_hot(env, f, d) = 0;
+    for (int f = 0; f < RT_NFIELDS; f++)
+        *rt_hot(env, f, d) = 0;
     *rt_hot(env, RT_QW, d) = 1;
 }
 
@@ -137,8 +141,9 @@ static npsoff_status reserve_objects(npsoff_env *env, size_t more) {
         return rt_fail(NPSOFF_ERR_LIMIT, "%zu objects: an environment holds at most %u", need,
                        UINT32_MAX - 1);
     if (need > env->capacity) {
-        size_t cap = env->capacity ? env->capacity : 16;   /* a multiple of RT_LANES */
-        while (cap < need) cap *= 2;
+        size_t cap = env->capacity ? env->capacity : 16; /* a multiple of RT_LANES */
+        while (cap < need)
+            cap *= 2;
         if (cap > SIZE_MAX / sizeof(double) / RT_NFIELDS - 64) return rt_nomem("for the objects");
         size_t bytes = cap * RT_NFIELDS * sizeof(double);
         void *block = common_malloc(bytes + 64);
@@ -158,7 +163,8 @@ static npsoff_status reserve_objects(npsoff_env *env, size_t more) {
         env->hot_block = block;
         env->hot = hot;
         env->capacity = cap;
-        for (size_t d = env->nobjects; d < cap; d++) lane_clear(env, d);
+        for (size_t d = env->nobjects; d < cap; d++)
+            lane_clear(env, d);
     }
     /* Slots: as if none were free (a free one is then merely spare).  grow_array says what
      * failed. */
@@ -325,7 +331,8 @@ npsoff_status npsoff_env_create(const npsoff_env_def *def, npsoff_env **out) {
 static void object_release(npsoff_env *env, rt_object *o) {
     rt_controls_release(env, slot_of(env, o));
     rt_deform_object_release(env, slot_of(env, o));
-    while (o->force_head != RT_NONE) rt_force_release(env, o->force_head);
+    while (o->force_head != RT_NONE)
+        rt_force_release(env, o->force_head);
     if (o->flags & RT_NAME_OWNED) common_free((void *)o->name);
     o->name = NULL;
     npsoff_ir_free(o->ir);
@@ -416,8 +423,10 @@ npsoff_object_def npsoff_object_default_def(void) {
     npsoff_object_def d;
     memset(&d, 0, sizeof d);
     for (int k = 0; k < 3; k++) {
-        d.position_lower[k] = d.orientation_lower[k] = d.linear_velocity_lower[k] = d.angular_velocity_lower[k] = -INFINITY;
-        d.position_upper[k] = d.orientation_upper[k] = d.linear_velocity_upper[k] = d.angular_velocity_upper[k] = INFINITY;
+        d.position_lower[k] = d.orientation_lower[k] = d.linear_velocity_lower[k] =
+            d.angular_velocity_lower[k] = -INFINITY;
+        d.position_upper[k] = d.orientation_upper[k] = d.linear_velocity_upper[k] =
+            d.angular_velocity_upper[k] = INFINITY;
         d.inertia[k][k] = 1;
         d.bounding_extent[k] = 2;
     }
@@ -546,7 +555,8 @@ typedef struct object_prep {
     rt_bounds *bounds;
 } object_prep;
 
-static npsoff_status object_prepare(npsoff_env *env, const npsoff_object_def *def, bool copy_name, object_prep *p) {
+static npsoff_status object_prepare(npsoff_env *env, const npsoff_object_def *def, bool copy_name,
+                                    object_prep *p) {
     memset(p, 0, sizeof *p);
     npsoff_status st = check_object_def(def, &p->shape);
     if (st != NPSOFF_OK) return st;
@@ -626,7 +636,8 @@ static uint32_t object_insert(npsoff_env *env, const npsoff_object_def *def, obj
     hot_put3(env, RT_PX, d, p0);
     rt_rotate(q, def->linear_velocity, v);
     hot_put3(env, RT_VX, d, v);
-    for (int f = RT_AX; f <= RT_BZ; f++) *rt_hot(env, f, d) = 0;
+    for (int f = RT_AX; f <= RT_BZ; f++)
+        *rt_hot(env, f, d) = 0;
     *rt_hot(env, RT_IM, d) = 1 / def->mass;
     inertia_apply(env, slot, &p->shape, false);
     rt_quat_put(env, d, q);
@@ -760,14 +771,16 @@ npsoff_status npsoff_env_add_ir(npsoff_env *env, npsoff_ir *ir, unsigned flags, 
             size_t earlier;
             if (global_conflict(env, ir, i, &with, &earlier)) {
                 if (earlier != i)
-                    return rt_fail(NPSOFF_ERR_CONFLICT,
-                                   "global force '%s' (the %zu%s) is defined otherwise by an earlier one of that "
-                                   "name in the same file (the %zu%s)",
-                                   gd.name, i + 1, ordinal(i + 1), earlier + 1, ordinal(earlier + 1));
-                return rt_fail(NPSOFF_ERR_CONFLICT,
-                               "global force '%s' is already in the environment, defined otherwise (remove it, "
-                               "or rename one)",
-                               gd.name);
+                    return rt_fail(
+                        NPSOFF_ERR_CONFLICT,
+                        "global force '%s' (the %zu%s) is defined otherwise by an earlier one of that "
+                        "name in the same file (the %zu%s)",
+                        gd.name, i + 1, ordinal(i + 1), earlier + 1, ordinal(earlier + 1));
+                return rt_fail(
+                    NPSOFF_ERR_CONFLICT,
+                    "global force '%s' is already in the environment, defined otherwise (remove it, "
+                    "or rename one)",
+                    gd.name);
             }
             if (global_wanted(env, ir, i)) nglobals++;
         }
@@ -783,7 +796,8 @@ npsoff_status npsoff_env_add_ir(npsoff_env *env, npsoff_ir *ir, unsigned flags, 
         for (size_t i = 0, k = 0; i < ir->nglobal_forces; i++) {
             if (!global_wanted(env, ir, i)) continue;
             if (ir->global_forces[i].name && !(names[k] = rt_strdup(ir->global_forces[i].name, &st))) {
-                for (size_t j = 0; j < k; j++) common_free(names[j]);
+                for (size_t j = 0; j < k; j++)
+                    common_free(names[j]);
                 common_free(names);
                 return st;
             }
@@ -794,7 +808,8 @@ npsoff_status npsoff_env_add_ir(npsoff_env *env, npsoff_ir *ir, unsigned flags, 
      * IR, which the object owns. */
     object_prep p;
     if ((st = object_prepare(env, &def, false, &p)) != NPSOFF_OK) {
-        for (size_t j = 0; j < nglobals; j++) common_free(names[j]);
+        for (size_t j = 0; j < nglobals; j++)
+            common_free(names[j]);
         common_free(names);
         return st;
     }
@@ -861,7 +876,9 @@ npsoff_status npsoff_env_remove_object(npsoff_env *env, npsoff_object_id id) {
     return NPSOFF_OK;
 }
 
-bool npsoff_object_valid(const npsoff_env *env, npsoff_object_id id) { return rt_object_get(env, id) != NULL; }
+bool npsoff_object_valid(const npsoff_env *env, npsoff_object_id id) {
+    return rt_object_get(env, id) != NULL;
+}
 
 npsoff_object_id npsoff_env_next_object(const npsoff_env *env, npsoff_object_id prev) {
     if (!env) return NPSOFF_NULL_OBJECT;
@@ -902,14 +919,17 @@ static void origin_get(const npsoff_env *env, const rt_object *o, double out[3])
     rt_quat_get(env, o->dense, q);
     hot_get3(env, RT_PX, o->dense, p);
     rt_rotate(q, o->com, rc);
-    for (int k = 0; k < 3; k++) out[k] = p[k] - rc[k];
+    for (int k = 0; k < 3; k++)
+        out[k] = p[k] - rc[k];
 }
 
 /* Puts the centre of mass where an origin at `origin` with orientation q and centre c puts it. */
-static void com_put(npsoff_env *env, uint32_t d, const double origin[3], const double q[4], const double c[3]) {
+static void com_put(npsoff_env *env, uint32_t d, const double origin[3], const double q[4],
+                    const double c[3]) {
     double rc[3], p[3];
     rt_rotate(q, c, rc);
-    for (int k = 0; k < 3; k++) p[k] = origin[k] + rc[k];
+    for (int k = 0; k < 3; k++)
+        p[k] = origin[k] + rc[k];
     hot_put3(env, RT_PX, d, p);
 }
 
@@ -945,7 +965,8 @@ static npsoff_status unknown_param(npsoff_object_param param) {
                    NPSOFF_OBJECT_PARAM_COUNT - 1);
 }
 
-npsoff_status npsoff_object_get(const npsoff_env *env, npsoff_object_id id, npsoff_object_param param, double out[3]) {
+npsoff_status npsoff_object_get(const npsoff_env *env, npsoff_object_id id, npsoff_object_param param,
+                                double out[3]) {
     const rt_object *o = rt_object_get(env, id);
     if (!o) return rt_stale("object");
     if (!out) return rt_null("the out-vector");
@@ -990,7 +1011,8 @@ static npsoff_status set_bound(npsoff_env *env, rt_object *o, npsoff_object_para
     if (!no_nan3(v)) return rt_fail(NPSOFF_ERR_ARGUMENT, "%s %s: NaN is no bound", param_name(param), a);
     double other[3];
     for (int k = 0; k < 3; k++)
-        other[k] = o->bounds ? (upper ? o->bounds->lower[kind][k] : o->bounds->upper[kind][k]) : (upper ? -INFINITY : INFINITY);
+        other[k] = o->bounds ? (upper ? o->bounds->lower[kind][k] : o->bounds->upper[kind][k])
+                             : (upper ? -INFINITY : INFINITY);
     if (upper ? !ordered3(other, v) : !ordered3(v, other)) {
         rt_fmt3(b, sizeof b, other);
         return rt_fail(NPSOFF_ERR_ARGUMENT, "%s %s: %s the %s bound %s", param_name(param), a,
@@ -1006,7 +1028,8 @@ static npsoff_status set_bound(npsoff_env *env, rt_object *o, npsoff_object_para
     return NPSOFF_OK;
 }
 
-npsoff_status npsoff_object_set(npsoff_env *env, npsoff_object_id id, npsoff_object_param param, const double value[3]) {
+npsoff_status npsoff_object_set(npsoff_env *env, npsoff_object_id id, npsoff_object_param param,
+                                const double value[3]) {
     rt_object *o = rt_object_get(env, id);
     if (!o) return rt_stale("object");
     if (!value) return rt_null("the value");
@@ -1091,7 +1114,8 @@ npsoff_status npsoff_object_set_quaternion(npsoff_env *env, npsoff_object_id id,
     return NPSOFF_OK;
 }
 
-npsoff_status npsoff_object_set_mass(npsoff_env *env, npsoff_object_id id, double mass, const double center_of_mass[3]) {
+npsoff_status npsoff_object_set_mass(npsoff_env *env, npsoff_object_id id, double mass,
+                                     const double center_of_mass[3]) {
     rt_object *o = rt_object_get(env, id);
     if (!o) return rt_stale("object");
     if (!center_of_mass) return rt_null("the centre of mass");
@@ -1103,7 +1127,8 @@ npsoff_status npsoff_object_set_mass(npsoff_env *env, npsoff_object_id id, doubl
     double ratio = mass / o->mass, t[3][3];
     rt_inertia_unpack(o->inertia, t);
     for (int r = 0; r < 3; r++)
-        for (int c = 0; c < 3; c++) t[r][c] *= ratio;
+        for (int c = 0; c < 3; c++)
+            t[r][c] *= ratio;
     rt_shape sh;
     if (!isfinite(ratio))
         return rt_fail(NPSOFF_ERR_ARGUMENT, "mass %g kg: %g times the mass now (%g kg) overflows", mass,
@@ -1137,7 +1162,8 @@ npsoff_status rt_object_reshape(npsoff_env *env, uint32_t slot, double mass, con
     origin_get(env, o, origin);
     rt_quat_get(env, d, q);
     /* The new centre is a point of the rigid body: v + omega x R (com - old com), world. */
-    for (int k = 0; k < 3; k++) shift[k] = com[k] - o->com[k];
+    for (int k = 0; k < 3; k++)
+        shift[k] = com[k] - o->com[k];
     rt_rotate(q, shift, rs);
     rt_omega_get(env, d, w);
     rt_rotate(q, w, ww);
@@ -1236,8 +1262,8 @@ npsoff_status npsoff_object_set_bounds(npsoff_env *env, npsoff_object_id id, dou
     return NPSOFF_OK;
 }
 
-npsoff_status npsoff_object_bounds(const npsoff_env *env, npsoff_object_id id, double *radius, double *latitude,
-                                   double *longitude, double *vertical) {
+npsoff_status npsoff_object_bounds(const npsoff_env *env, npsoff_object_id id, double *radius,
+                                   double *latitude, double *longitude, double *vertical) {
     const rt_object *o = rt_object_get(env, id);
     if (!o) return rt_stale("object");
     if (radius) *radius = o->radius;
@@ -1274,7 +1300,8 @@ npsoff_status npsoff_object_wake(npsoff_env *env, npsoff_object_id id) {
 unsigned npsoff_object_flags_get(const npsoff_env *env, npsoff_object_id id) {
     const rt_object *o = rt_object_get(env, id);
     if (!o) return 0;
-    return ((o->flags & RT_ASLEEP) ? NPSOFF_OBJECT_ASLEEP : 0u) | ((o->flags & RT_FROZEN) ? NPSOFF_OBJECT_FROZEN : 0u);
+    return ((o->flags & RT_ASLEEP) ? NPSOFF_OBJECT_ASLEEP : 0u) |
+           ((o->flags & RT_FROZEN) ? NPSOFF_OBJECT_FROZEN : 0u);
 }
 
 npsoff_status npsoff_object_unfreeze(npsoff_env *env, npsoff_object_id id) {

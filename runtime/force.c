@@ -35,9 +35,7 @@ static bool same3(const double a[3], const double b[3]) {
 }
 
 /* A direction must be finite and not zero; any length will do. */
-static bool direction_ok(const double d[3]) {
-    return rt_finite3(d) && (d[0] != 0 || d[1] != 0 || d[2] != 0);
-}
+static bool direction_ok(const double d[3]) { return rt_finite3(d) && (d[0] != 0 || d[1] != 0 || d[2] != 0); }
 
 /* d / |d|, scaled by the largest component first so that no length overflows or underflows;
  * a unit axis comes back bit for bit. */
@@ -45,7 +43,8 @@ static void unit(const double d[3], double u[3]) {
     double m = fmax(fabs(d[0]), fmax(fabs(d[1]), fabs(d[2])));
     double s[3] = {d[0] / m, d[1] / m, d[2] / m};
     double n = sqrt(s[0] * s[0] + s[1] * s[1] + s[2] * s[2]);
-    for (int k = 0; k < 3; k++) u[k] = s[k] / n;
+    for (int k = 0; k < 3; k++)
+        u[k] = s[k] / n;
 }
 
 /* ---- local forces ---- */
@@ -165,13 +164,16 @@ static npsoff_force_id force_id(const npsoff_env *env, uint32_t slot) {
 
 /* Whether the magnitude range can change a (finite) magnitude: the re-sum of the others need
  * not read it. */
-static bool clamped(const rt_force_cold *c) { return c->magnitude_low != -INFINITY || c->magnitude_high != INFINITY; }
+static bool clamped(const rt_force_cold *c) {
+    return c->magnitude_low != -INFINITY || c->magnitude_high != INFINITY;
+}
 
 /* The origin a force applies when no mapping moves it, kept with the values it comes from. */
 static void clamp_origin(npsoff_env *env, uint32_t slot) {
     const rt_force_cold *c = &env->force_cold[slot];
     double *at = env->force_shape[slot].origin;
-    for (int k = 0; k < 3; k++) at[k] = rt_clamp(c->origin[k], c->origin_low[k], c->origin_high[k]);
+    for (int k = 0; k < 3; k++)
+        at[k] = rt_clamp(c->origin[k], c->origin_low[k], c->origin_high[k]);
 }
 
 npsoff_force_id rt_force_insert(npsoff_env *env, uint32_t object, const npsoff_force_def *def, bool copy_name,
@@ -187,8 +189,8 @@ npsoff_force_id rt_force_insert(npsoff_env *env, uint32_t object, const npsoff_f
     rt_force *f = &env->forces[slot];
     rt_force_cold *c = &env->force_cold[slot];
     rt_force_shape *sh = &env->force_shape[slot];
-    f->flags = RT_F_LIVE | (def->asleep ? RT_F_ASLEEP : 0u) | (def->type == NPSOFF_DEFORMING ? RT_F_DEFORMING : 0u) |
-               (copy_name ? RT_F_NAME_OWNED : 0u);
+    f->flags = RT_F_LIVE | (def->asleep ? RT_F_ASLEEP : 0u) |
+               (def->type == NPSOFF_DEFORMING ? RT_F_DEFORMING : 0u) | (copy_name ? RT_F_NAME_OWNED : 0u);
     f->object = object;
     env->force_magnitude[slot] = def->magnitude;
     unit(def->direction, sh->unit);
@@ -270,7 +272,9 @@ npsoff_status npsoff_object_remove_force(npsoff_env *env, npsoff_force_id force)
     return NPSOFF_OK;
 }
 
-bool npsoff_force_valid(const npsoff_env *env, npsoff_force_id force) { return force_slot(env, force) != RT_NONE; }
+bool npsoff_force_valid(const npsoff_env *env, npsoff_force_id force) {
+    return force_slot(env, force) != RT_NONE;
+}
 
 npsoff_force_id npsoff_object_next_force(const npsoff_env *env, npsoff_object_id obj, npsoff_force_id prev) {
     const rt_object *o = rt_object_get(env, obj);
@@ -383,7 +387,8 @@ npsoff_status npsoff_force_set_magnitude(npsoff_env *env, npsoff_force_id force,
     return force_changed(env, s);
 }
 
-npsoff_status npsoff_force_set_magnitude_range(npsoff_env *env, npsoff_force_id force, double low, double high) {
+npsoff_status npsoff_force_set_magnitude_range(npsoff_env *env, npsoff_force_id force, double low,
+                                               double high) {
     uint32_t s = force_slot(env, force);
     if (s == RT_NONE) return rt_stale("force");
     if (!ordered(low, high)) return need_magnitude_range(low, high);
@@ -408,7 +413,8 @@ npsoff_status npsoff_force_set_type(npsoff_env *env, npsoff_force_id force, npso
     return force_changed(env, s);
 }
 
-npsoff_status npsoff_force_applied(const npsoff_env *env, npsoff_force_id force, double origin[3], double vector[3]) {
+npsoff_status npsoff_force_applied(const npsoff_env *env, npsoff_force_id force, double origin[3],
+                                   double vector[3]) {
     uint32_t s = force_slot(env, force);
     if (s == RT_NONE) return rt_stale("force");
     if (!origin || !vector) return rt_null(!origin ? "the out-origin" : "the out-vector");
@@ -433,9 +439,13 @@ static npsoff_status force_sleep(npsoff_env *env, npsoff_force_id force, bool as
     return NPSOFF_OK;
 }
 
-npsoff_status npsoff_force_suspend(npsoff_env *env, npsoff_force_id force) { return force_sleep(env, force, true); }
+npsoff_status npsoff_force_suspend(npsoff_env *env, npsoff_force_id force) {
+    return force_sleep(env, force, true);
+}
 
-npsoff_status npsoff_force_wake(npsoff_env *env, npsoff_force_id force) { return force_sleep(env, force, false); }
+npsoff_status npsoff_force_wake(npsoff_env *env, npsoff_force_id force) {
+    return force_sleep(env, force, false);
+}
 
 bool npsoff_force_asleep(const npsoff_env *env, npsoff_force_id force) {
     uint32_t s = force_slot(env, force);
@@ -493,7 +503,7 @@ npsoff_status rt_reserve_globals(npsoff_env *env, size_t more) {
         return rt_fail(NPSOFF_ERR_LIMIT, "%zu more global forces: an environment holds at most %u", more,
                        UINT32_MAX - 1);
     return common_grow((void **)&env->globals, &env->global_capacity, env->nglobal_slots + more,
-                     sizeof(rt_global)) == 0
+                       sizeof(rt_global)) == 0
                ? NPSOFF_OK
                : rt_nomem("for the global forces");
 }
@@ -641,9 +651,13 @@ static npsoff_status global_sleep(npsoff_env *env, npsoff_global_id id, bool asl
     return NPSOFF_OK;
 }
 
-npsoff_status npsoff_global_suspend(npsoff_env *env, npsoff_global_id id) { return global_sleep(env, id, true); }
+npsoff_status npsoff_global_suspend(npsoff_env *env, npsoff_global_id id) {
+    return global_sleep(env, id, true);
+}
 
-npsoff_status npsoff_global_wake(npsoff_env *env, npsoff_global_id id) { return global_sleep(env, id, false); }
+npsoff_status npsoff_global_wake(npsoff_env *env, npsoff_global_id id) {
+    return global_sleep(env, id, false);
+}
 
 /* The sums the kernels use, in creation order so that they are the same on every run. */
 void rt_globals_sum(const npsoff_env *env, rt_globals *out) {

@@ -30,9 +30,9 @@
 /* One allocation: this header, then the view's decoded arrays. */
 typedef struct view_block {
     npsoff_view view;
-    void *map;       /* the file's mapping (npsoff_load_view_file), or NULL */
+    void *map; /* the file's mapping (npsoff_load_view_file), or NULL */
     size_t map_size;
-    void *buffer;    /* the file read into memory, or an aligned copy of the input, or NULL */
+    void *buffer; /* the file read into memory, or an aligned copy of the input, or NULL */
 } view_block;
 
 bool npsoff_is_offb(const void *data, size_t size) {
@@ -265,7 +265,9 @@ static const char *type_label(uint32_t type) {
     return known_type(type) ? section_name[type] : "section table";
 }
 
-static uint64_t entry_at(uint32_t i) { return NPSOFF_OFFB_HEADER_SIZE + (uint64_t)i * NPSOFF_OFFB_ENTRY_SIZE; }
+static uint64_t entry_at(uint32_t i) {
+    return NPSOFF_OFFB_HEADER_SIZE + (uint64_t)i * NPSOFF_OFFB_ENTRY_SIZE;
+}
 
 static npsoff_load_status check_table(loader *L, uint64_t table_end) {
     const unsigned char *d = L->d;
@@ -373,7 +375,15 @@ static npsoff_load_status check_table(loader *L, uint64_t table_end) {
  * every element size, so no element straddles two blocks. */
 enum { BLOCK = 64 * 1024 };
 
-typedef enum scan_kind { SCAN_NONE, SCAN_F64, SCAN_F32, SCAN_VERTEX_INDEX, SCAN_CODES, SCAN_OCT, SCAN_OFFSETS } scan_kind;
+typedef enum scan_kind {
+    SCAN_NONE,
+    SCAN_F64,
+    SCAN_F32,
+    SCAN_VERTEX_INDEX,
+    SCAN_CODES,
+    SCAN_OCT,
+    SCAN_OFFSETS
+} scan_kind;
 
 #define EXP64 0x7FF0000000000000ull
 #define EXP32 0x7F800000u
@@ -714,10 +724,11 @@ static void get_f64s(loader *L, cursor *c, double *out, int n, bool inf_ok, cons
 }
 
 /* A range [first, first + count) within n, overflow-safe. */
-static void check_range(loader *L, uint64_t at, uint64_t first, uint64_t count, uint64_t n, const char *what) {
+static void check_range(loader *L, uint64_t at, uint64_t first, uint64_t count, uint64_t n,
+                        const char *what) {
     if (first + count > n)
-        note(L, NPSOFF_LOAD_BAD_INDEX, at, "%s %" PRIu64 " + %" PRIu64 " run past the %" PRIu64 " there are", what,
-             first, count, n);
+        note(L, NPSOFF_LOAD_BAD_INDEX, at, "%s %" PRIu64 " + %" PRIu64 " run past the %" PRIu64 " there are",
+             what, first, count, n);
 }
 
 /* A string reference: NULL for 0, a pointer into the table otherwise (which step 13 proved
@@ -984,7 +995,8 @@ static void decode_mappings(loader *L, npsoff_mapping *out, const npsoff_mapping
         if ((uint64_t)m->first_key + m->nkeys > nkeys) continue;
         for (uint32_t k = 1; k < m->nkeys; k++)
             if (!(keys[m->first_key + k].value > keys[m->first_key + k - 1].value)) {
-                note(L, NPSOFF_LOAD_BAD_VALUE, at, "key %" PRIu32 "'s value does not increase", m->first_key + k);
+                note(L, NPSOFF_LOAD_BAD_VALUE, at, "key %" PRIu32 "'s value does not increase",
+                     m->first_key + k);
                 break;
             }
     }
@@ -1054,8 +1066,9 @@ static void decode_polygon_count(loader *L) {
  * the last must end at the polygon count.  `first` is where it says it starts. */
 static void check_tiling(loader *L, uint64_t at, uint64_t *next, uint32_t first, uint32_t n) {
     if (first != *next)
-        note(L, NPSOFF_LOAD_BAD_VALUE, at, "the run starts at polygon %" PRIu32 ", not at %" PRIu64 " where the one before ended",
-             first, *next);
+        note(L, NPSOFF_LOAD_BAD_VALUE, at,
+             "the run starts at polygon %" PRIu32 ", not at %" PRIu64 " where the one before ended", first,
+             *next);
     if (n == 0) note(L, NPSOFF_LOAD_BAD_VALUE, at + 4, "the run holds no polygons");
     *next = (uint64_t)first + n;
 }
@@ -1070,7 +1083,8 @@ static void check_tiling_end(loader *L, int type, uint64_t next) {
 }
 
 static void check_corner_encoding(loader *L) {
-    const section *runs = &L->sec[NPSOFF_OFFB_SEC_CORNER_RUNS], *offs = &L->sec[NPSOFF_OFFB_SEC_CORNER_OFFSETS];
+    const section *runs = &L->sec[NPSOFF_OFFB_SEC_CORNER_RUNS],
+                  *offs = &L->sec[NPSOFF_OFFB_SEC_CORNER_OFFSETS];
     const uint64_t P = L->npolygons, ncorners = count_of(L, NPSOFF_OFFB_SEC_CORNERS);
     L->sec_id = NPSOFF_OFFB_SEC_CORNER_OFFSETS;
     L->rec = 0;
@@ -1147,19 +1161,22 @@ static void check_attribute_runs(loader *L) {
 static void check_normal_runs(loader *L) {
     const section *s = &L->sec[NPSOFF_OFFB_SEC_NORMAL_RUNS];
     uint64_t next = 0, used[2] = {0, 0};
-    const uint64_t have[2] = {count_of(L, NPSOFF_OFFB_SEC_NORMALS), count_of(L, NPSOFF_OFFB_SEC_PACKED_NORMALS)};
+    const uint64_t have[2] = {count_of(L, NPSOFF_OFFB_SEC_NORMALS),
+                              count_of(L, NPSOFF_OFFB_SEC_PACKED_NORMALS)};
     for (size_t i = 0; i < s->count; i++) {
         cursor c = record_at(L, NPSOFF_OFFB_SEC_NORMAL_RUNS, i, NPSOFF_OFFB_SIZE_NORMAL_RUNS);
         uint64_t at = c.off;
         uint32_t first = get_u32(&c), n = get_u32(&c), index = get_u32(&c), kind = get_u32(&c);
         if (first < next)
             note(L, NPSOFF_LOAD_BAD_VALUE, at,
-                 "the run starts at polygon %" PRIu32 ", before the one before ended (%" PRIu64 ")", first, next);
+                 "the run starts at polygon %" PRIu32 ", before the one before ended (%" PRIu64 ")", first,
+                 next);
         if (n == 0) note(L, NPSOFF_LOAD_BAD_VALUE, at + 4, "the run holds no polygons");
         check_range(L, at, first, n, L->npolygons, "polygons");
         next = (uint64_t)first + n;
         if (kind > NPSOFF_OFFB_NORMAL_PACKED) {
-            note(L, NPSOFF_LOAD_BAD_VALUE, at + 12, "'kind' is %" PRIu32 ", not a known value (0 or 1)", kind);
+            note(L, NPSOFF_LOAD_BAD_VALUE, at + 12, "'kind' is %" PRIu32 ", not a known value (0 or 1)",
+                 kind);
             continue;
         }
         if (index != used[kind])
@@ -1188,7 +1205,8 @@ static void check_line_runs(loader *L) {
         check_tiling(L, at, &next, first, n);
         if (n > 0 && base + (uint64_t)(n - 1) * step > UINT32_MAX)
             note(L, NPSOFF_LOAD_BAD_VALUE, at + 8,
-                 "line %" PRIu32 " + %" PRIu32 " x %" PRIu32 " passes the largest line number", base, n - 1, step);
+                 "line %" PRIu32 " + %" PRIu32 " x %" PRIu32 " passes the largest line number", base, n - 1,
+                 step);
     }
     check_tiling_end(L, NPSOFF_OFFB_SEC_LINE_RUNS, next);
 }
@@ -1238,30 +1256,32 @@ static npsoff_load_status load_view(const void *data, size_t size, void *map, vo
     if (st != NPSOFF_LOAD_OK) return st;
 
     size_t total = 0, at[13] = {0};
-    bool ok = reserve(&total, &at[0], 1, sizeof(view_block)) &&
-              reserve(&total, &at[1], count_of(&L, NPSOFF_OFFB_SEC_FORCES), sizeof(npsoff_force)) &&
-              reserve(&total, &at[2], count_of(&L, NPSOFF_OFFB_SEC_GLOBAL_FORCES), sizeof(npsoff_global_force)) &&
-              reserve(&total, &at[3], count_of(&L, NPSOFF_OFFB_SEC_MATERIALS), sizeof(npsoff_material)) &&
-              reserve(&total, &at[4], count_of(&L, NPSOFF_OFFB_SEC_LIGHTS), sizeof(npsoff_light)) &&
-              reserve(&total, &at[5], count_of(&L, NPSOFF_OFFB_SEC_LMODELS), sizeof(npsoff_lmodel)) &&
-              reserve(&total, &at[6], count_of(&L, NPSOFF_OFFB_SEC_TEXTURES), sizeof(npsoff_texture)) &&
-              reserve(&total, &at[7], count_of(&L, NPSOFF_OFFB_SEC_CONTROLS), sizeof(npsoff_control)) &&
-              reserve(&total, &at[8], count_of(&L, NPSOFF_OFFB_SEC_MAPPINGS), sizeof(npsoff_mapping)) &&
-              reserve(&total, &at[9], count_of(&L, NPSOFF_OFFB_SEC_MAPPING_KEYS), sizeof(npsoff_mapping_key)) &&
-              reserve(&total, &at[10], count_of(&L, NPSOFF_OFFB_SEC_LINES), sizeof(npsoff_line)) &&
-              reserve(&total, &at[11], count_of(&L, NPSOFF_OFFB_SEC_MESHES), sizeof(npsoff_mesh)) &&
-              reserve(&total, &at[12], count_of(&L, NPSOFF_OFFB_SEC_PRIMITIVES), sizeof(npsoff_primitive));
+    bool ok =
+        reserve(&total, &at[0], 1, sizeof(view_block)) &&
+        reserve(&total, &at[1], count_of(&L, NPSOFF_OFFB_SEC_FORCES), sizeof(npsoff_force)) &&
+        reserve(&total, &at[2], count_of(&L, NPSOFF_OFFB_SEC_GLOBAL_FORCES), sizeof(npsoff_global_force)) &&
+        reserve(&total, &at[3], count_of(&L, NPSOFF_OFFB_SEC_MATERIALS), sizeof(npsoff_material)) &&
+        reserve(&total, &at[4], count_of(&L, NPSOFF_OFFB_SEC_LIGHTS), sizeof(npsoff_light)) &&
+        reserve(&total, &at[5], count_of(&L, NPSOFF_OFFB_SEC_LMODELS), sizeof(npsoff_lmodel)) &&
+        reserve(&total, &at[6], count_of(&L, NPSOFF_OFFB_SEC_TEXTURES), sizeof(npsoff_texture)) &&
+        reserve(&total, &at[7], count_of(&L, NPSOFF_OFFB_SEC_CONTROLS), sizeof(npsoff_control)) &&
+        reserve(&total, &at[8], count_of(&L, NPSOFF_OFFB_SEC_MAPPINGS), sizeof(npsoff_mapping)) &&
+        reserve(&total, &at[9], count_of(&L, NPSOFF_OFFB_SEC_MAPPING_KEYS), sizeof(npsoff_mapping_key)) &&
+        reserve(&total, &at[10], count_of(&L, NPSOFF_OFFB_SEC_LINES), sizeof(npsoff_line)) &&
+        reserve(&total, &at[11], count_of(&L, NPSOFF_OFFB_SEC_MESHES), sizeof(npsoff_mesh)) &&
+        reserve(&total, &at[12], count_of(&L, NPSOFF_OFFB_SEC_PRIMITIVES), sizeof(npsoff_primitive));
     unsigned char *block = ok ? common_calloc(1, total) : NULL;
     if (!block)
-        return fail(&L, NPSOFF_LOAD_NOMEM, "object", 0, "no memory for the %zu-byte view", ok ? total : SIZE_MAX);
+        return fail(&L, NPSOFF_LOAD_NOMEM, "object", 0, "no memory for the %zu-byte view",
+                    ok ? total : SIZE_MAX);
     /* The casts are safe: every offset is 16-aligned within a malloc'd block. */
     decoded dec = {
-        (npsoff_force *)(void *)(block + at[1]),        (npsoff_global_force *)(void *)(block + at[2]),
-        (npsoff_material *)(void *)(block + at[3]),     (npsoff_light *)(void *)(block + at[4]),
-        (npsoff_lmodel *)(void *)(block + at[5]),       (npsoff_texture *)(void *)(block + at[6]),
-        (npsoff_control *)(void *)(block + at[7]),      (npsoff_mapping *)(void *)(block + at[8]),
-        (npsoff_mapping_key *)(void *)(block + at[9]),  (npsoff_line *)(void *)(block + at[10]),
-        (npsoff_mesh *)(void *)(block + at[11]),        (npsoff_primitive *)(void *)(block + at[12]),
+        (npsoff_force *)(void *)(block + at[1]),       (npsoff_global_force *)(void *)(block + at[2]),
+        (npsoff_material *)(void *)(block + at[3]),    (npsoff_light *)(void *)(block + at[4]),
+        (npsoff_lmodel *)(void *)(block + at[5]),      (npsoff_texture *)(void *)(block + at[6]),
+        (npsoff_control *)(void *)(block + at[7]),     (npsoff_mapping *)(void *)(block + at[8]),
+        (npsoff_mapping_key *)(void *)(block + at[9]), (npsoff_line *)(void *)(block + at[10]),
+        (npsoff_mesh *)(void *)(block + at[11]),       (npsoff_primitive *)(void *)(block + at[12]),
     };
     view_block *vb = (view_block *)(void *)block;
     npsoff_view *v = &vb->view;
@@ -1325,7 +1345,8 @@ static npsoff_load_status load_view(const void *data, size_t size, void *map, vo
      * that), every section starts on a 64-byte boundary, and step 4 proved the host reads the
      * file's integers and floats as they lie. */
     bool compact_normals = (L.sec[NPSOFF_OFFB_SEC_NORMALS].flags & NPSOFF_OFFB_SF_COMPACT) != 0;
-    const void *verts = at_section(&L, NPSOFF_OFFB_SEC_VERTICES), *norms = at_section(&L, NPSOFF_OFFB_SEC_NORMALS);
+    const void *verts = at_section(&L, NPSOFF_OFFB_SEC_VERTICES),
+               *norms = at_section(&L, NPSOFF_OFFB_SEC_NORMALS);
     v->vertices = v->compact ? NULL : (const double(*)[3])verts;
     v->vertices_f32 = v->compact ? (const float(*)[3])verts : NULL;
     v->nvertices = count_of(&L, NPSOFF_OFFB_SEC_VERTICES);
@@ -1420,19 +1441,20 @@ void loader_clear_error(npsoff_load_error *err) {
     err->status = NPSOFF_LOAD_OK;
 }
 
-npsoff_load_status npsoff_load_view(const void *data, size_t size, npsoff_view **out, npsoff_load_error *err) {
+npsoff_load_status npsoff_load_view(const void *data, size_t size, npsoff_view **out,
+                                    npsoff_load_error *err) {
     npsoff_load_error local;
     if (!err) err = &local;
     loader_clear_error(err);
     if (out) *out = NULL;
     if (!out || (!data && size))
-        return loader_error(err, NPSOFF_LOAD_IO, "arguments", "invalid arguments: no data or no place for the result");
+        return loader_error(err, NPSOFF_LOAD_IO, "arguments",
+                            "invalid arguments: no data or no place for the result");
     if (size == 0 || (uintptr_t)data % 8 == 0) return load_view(size ? data : "", size, NULL, NULL, out, err);
     /* Doubles must be 8-byte aligned to be used where they lie: a misaligned input is copied
      * once, into a block the view owns. */
     unsigned char *copy = common_malloc(size <= SIZE_MAX - 8 ? size + 8 : SIZE_MAX);
-    if (!copy)
-        return loader_error(err, NPSOFF_LOAD_NOMEM, "object", "no memory to align the input");
+    if (!copy) return loader_error(err, NPSOFF_LOAD_NOMEM, "object", "no memory to align the input");
     unsigned char *aligned = copy + (8 - (uintptr_t)copy % 8) % 8;
     memcpy(aligned, data, size);
     npsoff_load_status st = load_view(aligned, size, NULL, copy, out, err);
@@ -1446,7 +1468,8 @@ npsoff_load_status npsoff_load_view_file(const char *path, npsoff_view **out, np
     loader_clear_error(err);
     if (out) *out = NULL;
     if (!path || !out)
-        return loader_error(err, NPSOFF_LOAD_IO, "arguments", "invalid arguments: no path or no place for the result");
+        return loader_error(err, NPSOFF_LOAD_IO, "arguments",
+                            "invalid arguments: no path or no place for the result");
     return load_view_file(path, out, err);
 }
 

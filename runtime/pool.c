@@ -11,11 +11,11 @@
 
 struct rt_pool {
     pthread_mutex_t lock;
-    pthread_cond_t start;    /* workers wait here for a new generation */
-    pthread_cond_t done;     /* the caller waits here for pending == 0 */
-    unsigned workers;        /* threads actually started */
-    unsigned pending;        /* workers still running the current job */
-    uint64_t generation;     /* bumped once per job */
+    pthread_cond_t start; /* workers wait here for a new generation */
+    pthread_cond_t done;  /* the caller waits here for pending == 0 */
+    unsigned workers;     /* threads actually started */
+    unsigned pending;     /* workers still running the current job */
+    uint64_t generation;  /* bumped once per job */
     bool quit;
     void (*fn)(void *ctx, unsigned part, unsigned nparts);
     void *ctx;
@@ -32,7 +32,8 @@ static void *worker_main(void *arg) {
     uint64_t seen = 0;
     pthread_mutex_lock(&p->lock);
     for (;;) {
-        while (!p->quit && p->generation == seen) pthread_cond_wait(&p->start, &p->lock);
+        while (!p->quit && p->generation == seen)
+            pthread_cond_wait(&p->start, &p->lock);
         if (p->quit) break;
         seen = p->generation;
         void (*fn)(void *, unsigned, unsigned) = p->fn;
@@ -90,7 +91,8 @@ void rt_pool_destroy(rt_pool *p) {
     p->quit = true;
     pthread_cond_broadcast(&p->start);
     pthread_mutex_unlock(&p->lock);
-    for (unsigned i = 0; i < p->workers; i++) pthread_join(p->worker[i].thread, NULL);
+    for (unsigned i = 0; i < p->workers; i++)
+        pthread_join(p->worker[i].thread, NULL);
     pthread_cond_destroy(&p->done);
     pthread_cond_destroy(&p->start);
     pthread_mutex_destroy(&p->lock);
@@ -114,6 +116,7 @@ void rt_pool_run(rt_pool *p, void (*fn)(void *ctx, unsigned part, unsigned npart
     pthread_mutex_unlock(&p->lock);
     fn(ctx, 0, nparts);
     pthread_mutex_lock(&p->lock);
-    while (p->pending != 0) pthread_cond_wait(&p->done, &p->lock);
+    while (p->pending != 0)
+        pthread_cond_wait(&p->done, &p->lock);
     pthread_mutex_unlock(&p->lock);
 }

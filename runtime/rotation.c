@@ -38,7 +38,8 @@ void npsoff_euler_from_quat(const double q[4], double rollyawpitch[3]) {
     double n = sqrt(q[0] * q[0] + q[1] * q[1] + q[2] * q[2] + q[3] * q[3]);
     double u[4] = {1, 0, 0, 0};
     if (n > 0 && isfinite(n))
-        for (int i = 0; i < 4; i++) u[i] = q[i] / n;
+        for (int i = 0; i < 4; i++)
+            u[i] = q[i] / n;
     double r[3][3];
     rt_quat_to_matrix(u, r);
     double cp = sqrt(r[0][0] * r[0][0] + r[2][0] * r[2][0]);
@@ -62,7 +63,8 @@ void npsoff_euler_from_quat(const double q[4], double rollyawpitch[3]) {
 
 void rt_quat_normalize(double q[4]) {
     double n = sqrt(q[0] * q[0] + q[1] * q[1] + q[2] * q[2] + q[3] * q[3]);
-    for (int i = 0; i < 4; i++) q[i] /= n;
+    for (int i = 0; i < 4; i++)
+        q[i] /= n;
 }
 
 /* R v = v + 2 w (u x v) + 2 u x (u x v), u the vector part: 15 multiplies, no matrix. */
@@ -89,18 +91,22 @@ void rt_quat_mul(const double a[4], const double b[4], double out[4]) {
     out[0] = w, out[1] = x, out[2] = y, out[3] = z;
 }
 
-static const rt_object *object_at(const npsoff_env *env, uint32_t d) { return &env->objects[env->dense_slot[d]]; }
+static const rt_object *object_at(const npsoff_env *env, uint32_t d) {
+    return &env->objects[env->dense_slot[d]];
+}
 
 /* world from object = (world from principal) (principal from object) = q_hot axes*. */
 void rt_quat_get(const npsoff_env *env, uint32_t d, double q[4]) {
     double h[4];
-    for (int k = 0; k < 4; k++) h[k] = *rt_hot(env, RT_QW + k, d);
+    for (int k = 0; k < 4; k++)
+        h[k] = *rt_hot(env, RT_QW + k, d);
     const rt_object *o = object_at(env, d);
     if (o->flags & RT_TURNED) {
         const double c[4] = {o->axes[0], -o->axes[1], -o->axes[2], -o->axes[3]};
         rt_quat_mul(h, c, q);
     } else {
-        for (int k = 0; k < 4; k++) q[k] = h[k];
+        for (int k = 0; k < 4; k++)
+            q[k] = h[k];
     }
 }
 
@@ -110,18 +116,22 @@ void rt_quat_put(npsoff_env *env, uint32_t d, const double q[4]) {
     if (o->flags & RT_TURNED)
         rt_quat_mul(q, o->axes, h);
     else
-        for (int k = 0; k < 4; k++) h[k] = q[k];
-    for (int k = 0; k < 4; k++) *rt_hot(env, RT_QW + k, d) = h[k];
+        for (int k = 0; k < 4; k++)
+            h[k] = q[k];
+    for (int k = 0; k < 4; k++)
+        *rt_hot(env, RT_QW + k, d) = h[k];
 }
 
 void rt_omega_get(const npsoff_env *env, uint32_t d, double w[3]) {
     double h[3];
-    for (int k = 0; k < 3; k++) h[k] = *rt_hot(env, RT_WX + k, d);
+    for (int k = 0; k < 3; k++)
+        h[k] = *rt_hot(env, RT_WX + k, d);
     const rt_object *o = object_at(env, d);
     if (o->flags & RT_TURNED)
         rt_rotate(o->axes, h, w);
     else
-        for (int k = 0; k < 3; k++) w[k] = h[k];
+        for (int k = 0; k < 3; k++)
+            w[k] = h[k];
 }
 
 void rt_omega_put(npsoff_env *env, uint32_t d, const double w[3]) {
@@ -130,8 +140,10 @@ void rt_omega_put(npsoff_env *env, uint32_t d, const double w[3]) {
     if (o->flags & RT_TURNED)
         rt_rotate_inv(o->axes, w, h);
     else
-        for (int k = 0; k < 3; k++) h[k] = w[k];
-    for (int k = 0; k < 3; k++) *rt_hot(env, RT_WX + k, d) = h[k];
+        for (int k = 0; k < 3; k++)
+            h[k] = w[k];
+    for (int k = 0; k < 3; k++)
+        *rt_hot(env, RT_WX + k, d) = h[k];
 }
 
 /* ---- principal axes ---- */
@@ -142,19 +154,24 @@ static void quat_from_matrix(const double r[3][3], double q[4]) {
     double tr = r[0][0] + r[1][1] + r[2][2];
     if (tr >= r[0][0] && tr >= r[1][1] && tr >= r[2][2]) {
         double w = 0.5 * sqrt(1 + tr), k = 0.25 / w;
-        q[0] = w, q[1] = (r[2][1] - r[1][2]) * k, q[2] = (r[0][2] - r[2][0]) * k, q[3] = (r[1][0] - r[0][1]) * k;
+        q[0] = w, q[1] = (r[2][1] - r[1][2]) * k, q[2] = (r[0][2] - r[2][0]) * k,
+        q[3] = (r[1][0] - r[0][1]) * k;
     } else if (r[0][0] >= r[1][1] && r[0][0] >= r[2][2]) {
         double x = 0.5 * sqrt(1 + r[0][0] - r[1][1] - r[2][2]), k = 0.25 / x;
-        q[0] = (r[2][1] - r[1][2]) * k, q[1] = x, q[2] = (r[0][1] + r[1][0]) * k, q[3] = (r[0][2] + r[2][0]) * k;
+        q[0] = (r[2][1] - r[1][2]) * k, q[1] = x, q[2] = (r[0][1] + r[1][0]) * k,
+        q[3] = (r[0][2] + r[2][0]) * k;
     } else if (r[1][1] >= r[2][2]) {
         double y = 0.5 * sqrt(1 - r[0][0] + r[1][1] - r[2][2]), k = 0.25 / y;
-        q[0] = (r[0][2] - r[2][0]) * k, q[1] = (r[0][1] + r[1][0]) * k, q[2] = y, q[3] = (r[1][2] + r[2][1]) * k;
+        q[0] = (r[0][2] - r[2][0]) * k, q[1] = (r[0][1] + r[1][0]) * k, q[2] = y,
+        q[3] = (r[1][2] + r[2][1]) * k;
     } else {
         double z = 0.5 * sqrt(1 - r[0][0] - r[1][1] + r[2][2]), k = 0.25 / z;
-        q[0] = (r[1][0] - r[0][1]) * k, q[1] = (r[0][2] + r[2][0]) * k, q[2] = (r[1][2] + r[2][1]) * k, q[3] = z;
+        q[0] = (r[1][0] - r[0][1]) * k, q[1] = (r[0][2] + r[2][0]) * k, q[2] = (r[1][2] + r[2][1]) * k,
+        q[3] = z;
     }
     if (q[0] < 0)
-        for (int i = 0; i < 4; i++) q[i] = -q[i];
+        for (int i = 0; i < 4; i++)
+            q[i] = -q[i];
     rt_quat_normalize(q);
 }
 
@@ -167,7 +184,7 @@ bool rt_principal(const double s[6], double axes[4], double moment[3]) {
     for (int k = 0; k < 3; k++)
         if (!(moment[k] > 0) || !isfinite(moment[k])) return false;
     if (v[0][1] == 0 && v[0][2] == 0 && v[1][0] == 0 && v[1][2] == 0 && v[2][0] == 0 && v[2][1] == 0) {
-        axes[0] = 1, axes[1] = axes[2] = axes[3] = 0;   /* no turn: the object's own axes, exactly */
+        axes[0] = 1, axes[1] = axes[2] = axes[3] = 0; /* no turn: the object's own axes, exactly */
         return true;
     }
     /* Jacobi rotations are proper: det v = +1 up to rounding. */
@@ -187,7 +204,8 @@ npsoff_status npsoff_object_matrix(const npsoff_env *env, npsoff_object_id id, d
     rt_quat_to_matrix(q, r);
     rt_rotate(q, o->com, rc);
     for (int col = 0; col < 3; col++) {
-        for (int row = 0; row < 3; row++) m[col * 4 + row] = r[row][col];
+        for (int row = 0; row < 3; row++)
+            m[col * 4 + row] = r[row][col];
         m[col * 4 + 3] = 0;
         m[12 + col] = *rt_hot(env, RT_PX + col, o->dense) - rc[col];
     }
@@ -206,9 +224,11 @@ npsoff_status npsoff_object_view_matrix(const npsoff_env *env, npsoff_object_id 
     double q[4], r[3][3], rel[3], e[3];
     rt_quat_get(env, o->dense, q);
     rt_quat_to_matrix(q, r);
-    for (int k = 0; k < 3; k++) rel[k] = o->viewpoint[k] - o->com[k];
+    for (int k = 0; k < 3; k++)
+        rel[k] = o->viewpoint[k] - o->com[k];
     rt_rotate(q, rel, e);
-    for (int k = 0; k < 3; k++) e[k] += *rt_hot(env, RT_PX + k, o->dense);
+    for (int k = 0; k < 3; k++)
+        e[k] += *rt_hot(env, RT_PX + k, o->dense);
     double rows[3][3];
     for (int k = 0; k < 3; k++) {
         rows[0][k] = r[k][2];
@@ -216,7 +236,8 @@ npsoff_status npsoff_object_view_matrix(const npsoff_env *env, npsoff_object_id 
         rows[2][k] = -r[k][0];
     }
     for (int row = 0; row < 3; row++) {
-        for (int col = 0; col < 3; col++) m[col * 4 + row] = rows[row][col];
+        for (int col = 0; col < 3; col++)
+            m[col * 4 + row] = rows[row][col];
         m[12 + row] = -(rows[row][0] * e[0] + rows[row][1] * e[1] + rows[row][2] * e[2]);
         m[row * 4 + 3] = 0;
     }

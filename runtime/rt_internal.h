@@ -16,9 +16,9 @@
 #define RT_TWO_PI 6.28318530717958647692
 
 enum {
-    RT_MAX_THREADS = 64,     /* npsoff_env_def.threads above this is NPSOFF_ERR_ARGUMENT */
-    RT_BLOCK = 256,          /* objects per kernel call: its finiteness record stays in L1 */
-    RT_PARALLEL_MIN = 4096,  /* below this many bounded objects a wake-up costs more than it saves */
+    RT_MAX_THREADS = 64,    /* npsoff_env_def.threads above this is NPSOFF_ERR_ARGUMENT */
+    RT_BLOCK = 256,         /* objects per kernel call: its finiteness record stays in L1 */
+    RT_PARALLEL_MIN = 4096, /* below this many bounded objects a wake-up costs more than it saves */
     /* The same for the step, by integrator (npsoff_env_def.parallel_min = 0): a wake-up of the
      * pool costs 20-30 us on the 2-core machine we measure on, and an object 6-8 ns with RK4,
      * 2-3 with semi-implicit, some 30 with the paper's scalar Euler. */
@@ -41,15 +41,30 @@ enum {
  * it to and from the object frame (rt_quat_get/put, rt_omega_get/put). */
 enum { RT_LANES = 8 };
 typedef enum rt_field {
-    RT_PX, RT_PY, RT_PZ,             /* world position of the centre of mass */
-    RT_VX, RT_VY, RT_VZ,             /* world velocity of the centre of mass */
-    RT_QW, RT_QX, RT_QY, RT_QZ,      /* unit quaternion, world from the principal frame */
-    RT_WX, RT_WY, RT_WZ,             /* angular velocity, principal frame */
+    RT_PX,
+    RT_PY,
+    RT_PZ, /* world position of the centre of mass */
+    RT_VX,
+    RT_VY,
+    RT_VZ, /* world velocity of the centre of mass */
+    RT_QW,
+    RT_QX,
+    RT_QY,
+    RT_QZ, /* unit quaternion, world from the principal frame */
+    RT_WX,
+    RT_WY,
+    RT_WZ, /* angular velocity, principal frame */
     RT_NSTATE,
-    RT_AX = RT_NSTATE, RT_AY, RT_AZ, /* resultant of the awake local forces / mass, principal frame */
-    RT_BX, RT_BY, RT_BZ,             /* their torque about the centre of mass / moment, principal frame */
-    RT_GX, RT_GY, RT_GZ,             /* (I2 - I3) / I1, (I3 - I1) / I2, (I1 - I2) / I3: the gyroscopic term */
-    RT_IM,                           /* 1 / mass, for the global forces */
+    RT_AX = RT_NSTATE,
+    RT_AY,
+    RT_AZ, /* resultant of the awake local forces / mass, principal frame */
+    RT_BX,
+    RT_BY,
+    RT_BZ, /* their torque about the centre of mass / moment, principal frame */
+    RT_GX,
+    RT_GY,
+    RT_GZ, /* (I2 - I3) / I1, (I3 - I1) / I2, (I1 - I2) / I3: the gyroscopic term */
+    RT_IM, /* 1 / mass, for the global forces */
     RT_NFIELDS
 } rt_field;
 
@@ -76,32 +91,32 @@ enum {
 /* The four bound pairs, allocated only for an object that has one, and its state when the
  * step began (what the constraints re-solve a step from). */
 typedef struct rt_bounds {
-    double lower[4][3], upper[4][3];  /* position (relative), orientation, linear, angular */
-    double start[RT_NSTATE];          /* the hot state, fields RT_PX .. RT_WZ */
+    double lower[4][3], upper[4][3]; /* position (relative), orientation, linear, angular */
+    double start[RT_NSTATE];         /* the hot state, fields RT_PX .. RT_WZ */
 } rt_bounds;
 
 enum { RT_B_POSITION = 0, RT_B_ORIENTATION = 1, RT_B_LINEAR = 2, RT_B_ANGULAR = 3 };
 
 typedef struct rt_object {
-    uint32_t generation;     /* the live object's, or the next one's while free */
-    uint32_t flags;          /* RT_* bits */
-    uint32_t dense;          /* index into the hot arrays; next free slot while free */
-    uint32_t prev, next;     /* creation order */
-    uint32_t force_head, force_tail, nforces;   /* its local forces, in creation order */
-    uint32_t control_head, control_tail;        /* its controls (control.c), in creation order */
-    uint32_t dirty_pos;      /* position in env->dirty, or RT_NONE */
-    uint32_t bounded_pos;    /* position in env->bounded, or RT_NONE */
-    const char *name;        /* NULL when unnamed */
-    npsoff_ir *ir;           /* owned, or NULL */
-    rt_bounds *bounds;       /* NULL when no bound was ever set */
-    struct rt_deform *deform; /* its polygons' states, bends (deform.c); NULL until a blast */
-    double origin0[3];       /* where the position bounds are measured from */
-    double com[3];           /* centre of mass, object frame */
+    uint32_t generation;                      /* the live object's, or the next one's while free */
+    uint32_t flags;                           /* RT_* bits */
+    uint32_t dense;                           /* index into the hot arrays; next free slot while free */
+    uint32_t prev, next;                      /* creation order */
+    uint32_t force_head, force_tail, nforces; /* its local forces, in creation order */
+    uint32_t control_head, control_tail;      /* its controls (control.c), in creation order */
+    uint32_t dirty_pos;                       /* position in env->dirty, or RT_NONE */
+    uint32_t bounded_pos;                     /* position in env->bounded, or RT_NONE */
+    const char *name;                         /* NULL when unnamed */
+    npsoff_ir *ir;                            /* owned, or NULL */
+    rt_bounds *bounds;                        /* NULL when no bound was ever set */
+    struct rt_deform *deform;                 /* its polygons' states, bends (deform.c); NULL until a blast */
+    double origin0[3];                        /* where the position bounds are measured from */
+    double com[3];                            /* centre of mass, object frame */
     double mass, elasticity, radius;
-    double inertia[6];       /* as set: xx, xy, xz, yy, yz, zz about the centre of mass, object frame */
-    double axes[4];          /* unit quaternion, object from principal frame (rt_principal) */
-    double moment[3];        /* the principal moments */
-    double extent[3];        /* X longitude, Y vertical, Z latitude */
+    double inertia[6]; /* as set: xx, xy, xz, yy, yz, zz about the centre of mass, object frame */
+    double axes[4];    /* unit quaternion, object from principal frame (rt_principal) */
+    double moment[3];  /* the principal moments */
+    double extent[3];  /* X longitude, Y vertical, Z latitude */
     double viewpoint[3];
 } rt_object;
 
@@ -113,36 +128,36 @@ typedef struct rt_object {
  * and the cold record only for a mapped force or one whose magnitude range is finite.  Every
  * value lives in one place: npsoff_force_get_def puts the definition back together. */
 enum {
-    RT_F_LIVE = 1u << 0,      /* 0 while free */
+    RT_F_LIVE = 1u << 0, /* 0 while free */
     RT_F_ASLEEP = 1u << 1,
-    RT_F_DEFORMING = 1u << 2, /* type NPSOFF_DEFORMING, else NPSOFF_NON_DEFORMING */
-    RT_F_MAPPED = 1u << 3,    /* it has mappings: its cold map_head is not RT_NONE */
+    RT_F_DEFORMING = 1u << 2,  /* type NPSOFF_DEFORMING, else NPSOFF_NON_DEFORMING */
+    RT_F_MAPPED = 1u << 3,     /* it has mappings: its cold map_head is not RT_NONE */
     RT_F_NAME_OWNED = 1u << 4, /* name was copied (else it points into the object's IR) */
     RT_F_CLAMPED = 1u << 5     /* its magnitude range is narrower than (-inf, inf) */
 };
 
 typedef struct rt_force {
     uint32_t generation;
-    uint32_t flags;          /* RT_F_* */
-    uint32_t object;         /* owning object slot; while free, the next free slot */
-    uint32_t next;           /* in the object's list (creation order) */
+    uint32_t flags;  /* RT_F_* */
+    uint32_t object; /* owning object slot; while free, the next free slot */
+    uint32_t next;   /* in the object's list (creation order) */
 } rt_force;
 
 /* What the re-sum needs besides the magnitude (and, for an RT_F_CLAMPED one, its range). */
 typedef struct rt_force_shape {
-    double unit[3];          /* direction / |direction|, kept with it */
-    double origin[3];        /* the origin clamped into its range, kept with them */
+    double unit[3];   /* direction / |direction|, kept with it */
+    double origin[3]; /* the origin clamped into its range, kept with them */
 } rt_force_shape;
 
 typedef struct rt_force_cold {
-    const char *name;        /* the stored name, NULL when unnamed */
-    uint32_t prev;           /* in the object's list */
+    const char *name; /* the stored name, NULL when unnamed */
+    uint32_t prev;    /* in the object's list */
     /* The mappings that change it (control.c), in creation order, RT_NONE when none; their
      * sums, kept up to date whenever a control moves: matrix mappings add their change from
      * neutral, keyed ones their absolute pose (nkeyed of them), see rt_force_mapped. */
     uint32_t map_head, map_tail, nkeyed;
-    double origin[3], origin_low[3], origin_high[3];   /* as given */
-    double direction[3];     /* as given */
+    double origin[3], origin_low[3], origin_high[3]; /* as given */
+    double direction[3];                             /* as given */
     double magnitude_low, magnitude_high;
     double duration;
     double map_origin[3], map_vector[3];
@@ -150,21 +165,21 @@ typedef struct rt_force_cold {
 
 typedef struct rt_global {
     uint32_t generation;
-    uint32_t live;           /* 0 while free; then `next` holds the next free slot */
-    uint32_t prev, next;     /* creation order */
-    npsoff_global_def def;   /* as given; def.name is owned */
+    uint32_t live;         /* 0 while free; then `next` holds the next free slot */
+    uint32_t prev, next;   /* creation order */
+    npsoff_global_def def; /* as given; def.name is owned */
 } rt_global;
 
 /* The global forces summed, as the kernels use them: an acceleration, a force, and the two
  * drag coefficients (sums of each term are exact rewrites of the sum of the forces). */
 typedef struct rt_globals {
-    double gx, gy, gz;       /* m/s^2, world */
-    double cx, cy, cz;       /* N, world */
-    double k1, k2;           /* N s/m, N s^2/m^2 */
+    double gx, gy, gz; /* m/s^2, world */
+    double cx, cy, cz; /* N, world */
+    double k1, k2;     /* N s/m, N s^2/m^2 */
 } rt_globals;
 
 typedef struct rt_pool rt_pool;
-typedef struct rt_ctl rt_ctl;    /* controls and mappings: control.c */
+typedef struct rt_ctl rt_ctl; /* controls and mappings: control.c */
 
 struct npsoff_env {
     npsoff_integrator integrator;
@@ -173,23 +188,23 @@ struct npsoff_env {
     double time;
 
     /* the hot record */
-    double *hot;             /* capacity / RT_LANES blocks of RT_NFIELDS x RT_LANES, 64-byte aligned */
-    void *hot_block;         /* the allocation behind hot */
-    uint32_t *dense_slot;    /* dense index -> object slot */
-    size_t capacity;         /* of the hot record and dense_slot, a multiple of RT_LANES */
+    double *hot;          /* capacity / RT_LANES blocks of RT_NFIELDS x RT_LANES, 64-byte aligned */
+    void *hot_block;      /* the allocation behind hot */
+    uint32_t *dense_slot; /* dense index -> object slot */
+    size_t capacity;      /* of the hot record and dense_slot, a multiple of RT_LANES */
     size_t nobjects, nawake, nmoving;
 
     /* object slots */
     rt_object *objects;
     size_t nslots, slot_capacity;
-    uint32_t free_object;    /* head of the free list, RT_NONE if empty */
-    uint32_t head, tail;     /* creation order */
+    uint32_t free_object; /* head of the free list, RT_NONE if empty */
+    uint32_t head, tail;  /* creation order */
 
-    uint32_t *dirty;         /* slots whose cached resultant is stale */
+    uint32_t *dirty; /* slots whose cached resultant is stale */
     size_t ndirty;
-    uint32_t *bounded;       /* slots with an active constraint */
+    uint32_t *bounded; /* slots with an active constraint */
     size_t nbounded;
-    size_t list_capacity;    /* of dirty and bounded: always >= live objects */
+    size_t list_capacity; /* of dirty and bounded: always >= live objects */
 
     /* local forces: four arrays of force_capacity slots (see rt_force) */
     rt_force *forces;
@@ -209,16 +224,16 @@ struct npsoff_env {
     bool globals_dirty;
     rt_globals sums;
 
-    unsigned threads;        /* parts the step is split into (1 = no pool) */
-    size_t parallel_min;     /* npsoff_env_def's; 0 = by integrator */
+    unsigned threads;    /* parts the step is split into (1 = no pool) */
+    size_t parallel_min; /* npsoff_env_def's; 0 = by integrator */
     rt_pool *pool;
 
-    rt_ctl *ctl;             /* controls and mappings; NULL until the first is added */
+    rt_ctl *ctl; /* controls and mappings; NULL until the first is added */
 
-    struct rt_deform_env *deform;   /* shards, burning deforming forces (deform.c); NULL until
-                                       the first explosion */
-    size_t deform_armed;     /* objects with RT_DEFORM_ARMED set */
-    double shard_max_edge;   /* npsoff_env_def's */
+    struct rt_deform_env *deform; /* shards, burning deforming forces (deform.c); NULL until
+                                     the first explosion */
+    size_t deform_armed;          /* objects with RT_DEFORM_ARMED set */
+    double shard_max_edge;        /* npsoff_env_def's */
 };
 
 /* ---- shared between the runtime's files ---- */
@@ -249,7 +264,7 @@ enum { RT_FMT3 = 80 };         /* room rt_fmt3 needs */
 enum { RT_DETAIL_SIZE = 320 }; /* the detail's buffer: a tensor and a sentence */
 
 /* env.c */
-rt_object *rt_object_get(const npsoff_env *env, npsoff_object_id id);   /* NULL if stale */
+rt_object *rt_object_get(const npsoff_env *env, npsoff_object_id id); /* NULL if stale */
 void rt_mark_dirty(npsoff_env *env, uint32_t slot);
 /* Moves the object in `slot` into the dense run its flags call for. */
 void rt_place(npsoff_env *env, uint32_t slot);
@@ -267,12 +282,14 @@ npsoff_force_id rt_force_insert(npsoff_env *env, uint32_t object, const npsoff_f
 npsoff_status rt_reserve_forces(npsoff_env *env, size_t more);
 npsoff_status rt_reserve_globals(npsoff_env *env, size_t more);
 npsoff_global_id rt_global_insert(npsoff_env *env, const npsoff_global_def *def, char *name_copy);
-void rt_force_release(npsoff_env *env, uint32_t force);   /* unlinks and frees one force */
+void rt_force_release(npsoff_env *env, uint32_t force); /* unlinks and frees one force */
 /* The applied origin and force vector of the force in `slot` (clamped), object frame.
  * Inline: the step's re-sum calls it for every force of every dirty object. */
 static inline double rt_clamp(double x, double lo, double hi) { return x < lo ? lo : x > hi ? hi : x; }
-void rt_force_mapped(const npsoff_env *env, uint32_t slot, double origin[3], double vector[3]);   /* control.c */
-static inline void rt_force_applied(const npsoff_env *env, uint32_t slot, double origin[3], double vector[3]) {
+void rt_force_mapped(const npsoff_env *env, uint32_t slot, double origin[3],
+                     double vector[3]); /* control.c */
+static inline void rt_force_applied(const npsoff_env *env, uint32_t slot, double origin[3],
+                                    double vector[3]) {
     if (env->forces[slot].flags & RT_F_MAPPED) {
         rt_force_mapped(env, slot, origin, vector);
         return;
@@ -287,17 +304,17 @@ static inline void rt_force_applied(const npsoff_env *env, uint32_t slot, double
         vector[k] = m * sh->unit[k];
     }
 }
-char *rt_strdup(const char *s, npsoff_status *status);  /* NULL name -> NULL, status OK */
+char *rt_strdup(const char *s, npsoff_status *status); /* NULL name -> NULL, status OK */
 void rt_globals_sum(const npsoff_env *env, rt_globals *out);
 
 /* control.c: controls and mappings of objects made from an IR, and their teardown. */
-npsoff_status rt_check_ir_controls(const npsoff_ir *ir);          /* before anything changes */
+npsoff_status rt_check_ir_controls(const npsoff_ir *ir); /* before anything changes */
 npsoff_status rt_reserve_controls(npsoff_env *env, const npsoff_ir *ir);
 /* After the object's forces were inserted in IR order: cannot fail once reserved. */
 void rt_controls_from_ir(npsoff_env *env, uint32_t object, const npsoff_ir *ir);
-void rt_controls_release(npsoff_env *env, uint32_t object);       /* before its forces go */
-void rt_force_unmap(npsoff_env *env, uint32_t force);             /* its mappings go */
-void rt_controls_free(npsoff_env *env);                           /* at destroy */
+void rt_controls_release(npsoff_env *env, uint32_t object); /* before its forces go */
+void rt_force_unmap(npsoff_env *env, uint32_t force);       /* its mappings go */
+void rt_controls_free(npsoff_env *env);                     /* at destroy */
 
 /* env.c: an object's tensor as stored (xx, xy, xz, yy, yz, zz) as a 3x3. */
 void rt_inertia_unpack(const double s[6], double out[3][3]);
@@ -314,8 +331,8 @@ npsoff_status rt_object_reshape(npsoff_env *env, uint32_t slot, double mass, con
 void rt_object_impulse(npsoff_env *env, uint32_t slot, const double j[3], const double l[3]);
 
 /* deform.c: deforming forces, shards and bent polygons (docs/deforming.md). */
-typedef struct rt_deform rt_deform;          /* an object's polygon states and bends */
-typedef struct rt_deform_env rt_deform_env;  /* the shards and the burning forces */
+typedef struct rt_deform rt_deform;         /* an object's polygon states and bends */
+typedef struct rt_deform_env rt_deform_env; /* the shards and the burning forces */
 /* From rt_resum, for each deforming force of a dirty object: arms it if it is awake and not burning. */
 void rt_deform_note(npsoff_env *env, uint32_t object, uint32_t force);
 /* From npsoff_force_suspend: a force put to sleep while it burns forgets that it fired, so
@@ -329,8 +346,8 @@ void rt_deform_object_release(npsoff_env *env, uint32_t object);
 void rt_deform_free(npsoff_env *env);
 
 /* step.c */
-void rt_resum(npsoff_env *env, uint32_t slot);   /* the cached resultant of one object */
-void rt_prepare(npsoff_env *env);                /* dirty resultants and global sums */
+void rt_resum(npsoff_env *env, uint32_t slot); /* the cached resultant of one object */
+void rt_prepare(npsoff_env *env);              /* dirty resultants and global sums */
 
 /* constrain.c: begin keeps a bounded object's state before the step; rt_constrain applies its
  * bounds after its update (not frozen) over that step of dt. */
@@ -339,7 +356,7 @@ void rt_constrain(npsoff_env *env, uint32_t slot, double dt);
 
 /* rotation.c */
 void rt_quat_normalize(double q[4]);
-void rt_quat_to_matrix(const double q[4], double r[3][3]);   /* world from object, row-major */
+void rt_quat_to_matrix(const double q[4], double r[3][3]);               /* world from object, row-major */
 void rt_rotate(const double q[4], const double v[3], double out[3]);     /* R v */
 void rt_rotate_inv(const double q[4], const double v[3], double out[3]); /* R^T v */
 /* The orientation (world from object) and angular velocity (object frame) of the object at a
@@ -348,7 +365,7 @@ void rt_quat_get(const npsoff_env *env, uint32_t dense, double q[4]);
 void rt_quat_put(npsoff_env *env, uint32_t dense, const double q[4]);
 void rt_omega_get(const npsoff_env *env, uint32_t dense, double w[3]);
 void rt_omega_put(npsoff_env *env, uint32_t dense, const double w[3]);
-void rt_quat_mul(const double a[4], const double b[4], double out[4]);   /* a b */
+void rt_quat_mul(const double a[4], const double b[4], double out[4]); /* a b */
 /* The principal frame of a symmetric tensor (xx, xy, xz, yy, yz, zz): axes, the unit
  * quaternion object from principal (exactly (1, 0, 0, 0) for a diagonal tensor), and the
  * moments.  Jacobi's method; false if a moment is not positive or the sweep does not settle. */
@@ -358,7 +375,7 @@ bool rt_principal(const double s[6], double axes[4], double moment[3]);
  * part in 0 .. nparts - 1, part 0 on the caller's thread, and returns when all are done. */
 npsoff_status rt_pool_create(unsigned workers, rt_pool **out);
 void rt_pool_destroy(rt_pool *pool);
-unsigned rt_pool_parts(const rt_pool *pool);    /* workers + 1 */
+unsigned rt_pool_parts(const rt_pool *pool); /* workers + 1 */
 void rt_pool_run(rt_pool *pool, void (*fn)(void *ctx, unsigned part, unsigned nparts), void *ctx);
 
 #endif

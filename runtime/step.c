@@ -23,7 +23,7 @@
  * picks the widest the processor has.  The clones compute bit for bit the same results: every
  * operation is an IEEE-754 add, multiply, divide or square root, correctly rounded in every
  * width, and contraction is off.  Sanitizer builds keep the one portable version. */
-#if defined(__GNUC__) && !defined(__clang__) && defined(__x86_64__) && defined(__linux__) && \
+#if defined(__GNUC__) && !defined(__clang__) && defined(__x86_64__) && defined(__linux__) &&                 \
     !defined(__SANITIZE_ADDRESS__) && !defined(__SANITIZE_THREAD__) && !defined(OFFC_NO_CLONES)
 #define RT_KERNEL __attribute__((target_clones("default", "avx2", "avx512f"))) static
 #else
@@ -127,19 +127,27 @@ static mode mode_of(const rt_globals *g) {
     return MODE_FREE;
 }
 
-#define AT(blk, f, l) (blk)[(f) * RT_LANES + (l)]
+#define AT(blk, f, l) (blk)[(f)*RT_LANES + (l)]
 
 /* What one object brings to its update that the update does not change. */
-typedef struct body { double ax, ay, az, bx, by, bz, gx, gy, gz, im; } body;
+typedef struct body {
+    double ax, ay, az, bx, by, bz, gx, gy, gz, im;
+} body;
 
 /* The state the rates depend on (position does not), and the rates. */
-typedef struct dyn { double vx, vy, vz, qw, qx, qy, qz, wx, wy, wz; } dyn;
-typedef struct rate { double ax, ay, az, dqw, dqx, dqy, dqz, bx, by, bz; } rate;   /* dq: twice q' */
+typedef struct dyn {
+    double vx, vy, vz, qw, qx, qy, qz, wx, wy, wz;
+} dyn;
+typedef struct rate {
+    double ax, ay, az, dqw, dqx, dqy, dqz, bx, by, bz;
+} rate; /* dq: twice q' */
 
 RT_INLINE body body_at(const double *blk, unsigned l, mode m) {
-    body b = {AT(blk, RT_AX, l), AT(blk, RT_AY, l), AT(blk, RT_AZ, l), AT(blk, RT_BX, l), AT(blk, RT_BY, l),
-              AT(blk, RT_BZ, l), AT(blk, RT_GX, l), AT(blk, RT_GY, l), AT(blk, RT_GZ, l),
-              m == MODE_FREE ? 0.0 : AT(blk, RT_IM, l)};
+    body b = {AT(blk, RT_AX, l), AT(blk, RT_AY, l),
+              AT(blk, RT_AZ, l), AT(blk, RT_BX, l),
+              AT(blk, RT_BY, l), AT(blk, RT_BZ, l),
+              AT(blk, RT_GX, l), AT(blk, RT_GY, l),
+              AT(blk, RT_GZ, l), m == MODE_FREE ? 0.0 : AT(blk, RT_IM, l)};
     return b;
 }
 
@@ -158,7 +166,8 @@ RT_INLINE dyn dyn_at(const double *blk, unsigned l) {
  * the same zero as k2 |v|). */
 RT_INLINE void accel(const body *b, const rt_globals *g, const dyn *s, bool unit, mode m, double a[3]) {
     double k = unit ? 2 : 2 / (s->qw * s->qw + s->qx * s->qx + s->qy * s->qy + s->qz * s->qz);
-    double ux = s->qy * b->az - s->qz * b->ay, uy = s->qz * b->ax - s->qx * b->az, uz = s->qx * b->ay - s->qy * b->ax;
+    double ux = s->qy * b->az - s->qz * b->ay, uy = s->qz * b->ax - s->qx * b->az,
+           uz = s->qx * b->ay - s->qy * b->ax;
     double rx = b->ax + k * (s->qw * ux + (s->qy * uz - s->qz * uy));
     double ry = b->ay + k * (s->qw * uy + (s->qz * ux - s->qx * uz));
     double rz = b->az + k * (s->qw * uz + (s->qx * uy - s->qy * ux));
@@ -185,7 +194,8 @@ RT_INLINE void angular(const body *b, double wx, double wy, double wz, double ou
 
 /* Twice dq/dt: q (0, w), w in the body's frame.  RK4 takes the 1/2 into its step sizes, which
  * gives the same bits (halving is exact) for 16 multiplies fewer an object. */
-RT_INLINE void qdot2(double qw, double qx, double qy, double qz, double wx, double wy, double wz, double out[4]) {
+RT_INLINE void qdot2(double qw, double qx, double qy, double qz, double wx, double wy, double wz,
+                     double out[4]) {
     out[0] = -(qx * wx + qy * wy + qz * wz);
     out[1] = qw * wx + (qy * wz - qz * wy);
     out[2] = qw * wy + (qz * wx - qx * wz);
@@ -203,13 +213,16 @@ RT_INLINE rate rates(const body *b, const rt_globals *g, const dyn *s, mode m) {
 
 /* s + h k, with hq = h / 2 for the quaternion (k holds twice its rate). */
 RT_INLINE dyn advance(const dyn *s, const rate *k, double h, double hq) {
-    dyn n = {s->vx + h * k->ax,   s->vy + h * k->ay,   s->vz + h * k->az,   s->qw + hq * k->dqw, s->qx + hq * k->dqx,
-             s->qy + hq * k->dqy, s->qz + hq * k->dqz, s->wx + h * k->bx,   s->wy + h * k->by,   s->wz + h * k->bz};
+    dyn n = {s->vx + h * k->ax,   s->vy + h * k->ay,   s->vz + h * k->az,   s->qw + hq * k->dqw,
+             s->qx + hq * k->dqx, s->qy + hq * k->dqy, s->qz + hq * k->dqz, s->wx + h * k->bx,
+             s->wy + h * k->by,   s->wz + h * k->bz};
     return n;
 }
 
 /* The new state of one object, before it is kept or refused. */
-typedef struct next { double px, py, pz, vx, vy, vz, qw, qx, qy, qz, wx, wy, wz; } next;
+typedef struct next {
+    double px, py, pz, vx, vy, vz, qw, qx, qy, qz, wx, wy, wz;
+} next;
 
 /* Keeps the new state if it is finite (and the lane in the span: off is 0), else the old
  * one, without a branch: z = sum - sum is +0 exactly when every value is finite and NaN
@@ -224,10 +237,10 @@ RT_INLINE uint64_t commit(double *blk, unsigned l, double off, const next *n, do
     uint64_t zb;
     memcpy(&zb, &z, sizeof zb);
     const bool keep = z == 0;
-#define RT_PICK(field, name)                            \
-    do {                                                \
-        double o = AT(blk, field, l);                   \
-        AT(blk, field, l) = keep ? n->name : o;         \
+#define RT_PICK(field, name)                                                                                 \
+    do {                                                                                                     \
+        double o = AT(blk, field, l);                                                                        \
+        AT(blk, field, l) = keep ? n->name : o;                                                              \
     } while (0)
     RT_PICK(RT_PX, px);
     RT_PICK(RT_PY, py);
@@ -262,9 +275,11 @@ RT_INLINE void prefetch_ahead(const double *blk) {
     const double *ahead = blk + RT_AHEAD * (RT_NFIELDS * RT_LANES);
     /* unrolled: a loop of prefetches costs a counter and a branch a line */
 #pragma GCC unroll 32
-    for (int f = 0; f < RT_NSTATE; f++) __builtin_prefetch(ahead + f * RT_LANES, 1, 3);
+    for (int f = 0; f < RT_NSTATE; f++)
+        __builtin_prefetch(ahead + f * RT_LANES, 1, 3);
 #pragma GCC unroll 32
-    for (int f = RT_NSTATE; f < RT_NFIELDS; f++) __builtin_prefetch(ahead + f * RT_LANES, 0, 3);
+    for (int f = RT_NSTATE; f < RT_NFIELDS; f++)
+        __builtin_prefetch(ahead + f * RT_LANES, 0, 3);
 #else
     (void)blk;
 #endif
@@ -272,31 +287,36 @@ RT_INLINE void prefetch_ahead(const double *blk) {
 
 /* Each kernel's loop over one lane is written once, as an inlined function taking the mode
  * as a constant, and compiled three times. */
-#define RT_KERNEL_SET(name, lane)                                                                        \
-    RT_INLINE uint64_t name##_loop(double *restrict hot, span sp, const rt_globals *g, double dt,        \
-                                   double *restrict chk, mode m) {                                       \
-        uint64_t bad = 0;                                                                                \
-        for (size_t b = sp.b0; b < sp.b1; b++) {                                                         \
-            double *restrict blk = hot + b * (RT_NFIELDS * RT_LANES);                                    \
-            double *restrict z = chk + (b - sp.b0) * RT_LANES;                                           \
-            prefetch_ahead(blk);                                                                         \
-            for (unsigned l = 0; l < RT_LANES; l++) bad |= lane(blk, l, sp.off[l], g, dt, &z[l], m); \
-        }                                                                                                \
-        return bad;                                                                                      \
-    }                                                                                                    \
-    RT_KERNEL uint64_t name##_free(double *restrict hot, span sp, rt_globals g, double dt, double *restrict chk) { \
-        return name##_loop(hot, sp, &g, dt, chk, MODE_FREE);                                             \
-    }                                                                                                    \
-    RT_KERNEL uint64_t name##_lin(double *restrict hot, span sp, rt_globals g, double dt, double *restrict chk) {  \
-        return name##_loop(hot, sp, &g, dt, chk, MODE_LINEAR);                                           \
-    }                                                                                                    \
-    RT_KERNEL uint64_t name##_quad(double *restrict hot, span sp, rt_globals g, double dt, double *restrict chk) { \
-        return name##_loop(hot, sp, &g, dt, chk, MODE_QUADRATIC);                                        \
+#define RT_KERNEL_SET(name, lane)                                                                            \
+    RT_INLINE uint64_t name##_loop(double *restrict hot, span sp, const rt_globals *g, double dt,            \
+                                   double *restrict chk, mode m) {                                           \
+        uint64_t bad = 0;                                                                                    \
+        for (size_t b = sp.b0; b < sp.b1; b++) {                                                             \
+            double *restrict blk = hot + b * (RT_NFIELDS * RT_LANES);                                        \
+            double *restrict z = chk + (b - sp.b0) * RT_LANES;                                               \
+            prefetch_ahead(blk);                                                                             \
+            for (unsigned l = 0; l < RT_LANES; l++)                                                          \
+                bad |= lane(blk, l, sp.off[l], g, dt, &z[l], m);                                             \
+        }                                                                                                    \
+        return bad;                                                                                          \
+    }                                                                                                        \
+    RT_KERNEL uint64_t name##_free(double *restrict hot, span sp, rt_globals g, double dt,                   \
+                                   double *restrict chk) {                                                   \
+        return name##_loop(hot, sp, &g, dt, chk, MODE_FREE);                                                 \
+    }                                                                                                        \
+    RT_KERNEL uint64_t name##_lin(double *restrict hot, span sp, rt_globals g, double dt,                    \
+                                  double *restrict chk) {                                                    \
+        return name##_loop(hot, sp, &g, dt, chk, MODE_LINEAR);                                               \
+    }                                                                                                        \
+    RT_KERNEL uint64_t name##_quad(double *restrict hot, span sp, rt_globals g, double dt,                   \
+                                   double *restrict chk) {                                                   \
+        return name##_loop(hot, sp, &g, dt, chk, MODE_QUADRATIC);                                            \
     }
 
 /* Classical RK4 over (p, v, q, w).  For constant acceleration it is exact: the stage
  * velocities average to v0 + a dt / 2. */
-RT_INLINE uint64_t rk4_lane(double *blk, unsigned l, double off, const rt_globals *g, double dt, double *z, mode m) {
+RT_INLINE uint64_t rk4_lane(double *blk, unsigned l, double off, const rt_globals *g, double dt, double *z,
+                            mode m) {
     const double half = 0.5 * dt, quarter = 0.5 * half, sixth = dt / 6, twelfth = 0.5 * sixth;
     const body b = body_at(blk, l, m);
     const dyn s0 = dyn_at(blk, l);
@@ -339,7 +359,8 @@ RT_INLINE void euler_start(const double *blk, unsigned l, const rt_globals *g, m
 /* Semi-implicit Euler: the velocities from the old state, then the positions from the new
  * velocities; the orientation moves by the new angular velocity, q + dt q (0, w1) / 2,
  * normalised. */
-RT_INLINE uint64_t semi_lane(double *blk, unsigned l, double off, const rt_globals *g, double dt, double *z, mode m) {
+RT_INLINE uint64_t semi_lane(double *blk, unsigned l, double off, const rt_globals *g, double dt, double *z,
+                             mode m) {
     const double hdt = 0.5 * dt;
     dyn s0;
     double a[3], al[3];
@@ -369,7 +390,8 @@ RT_KERNEL_SET(kernel_semi, semi_lane)
  * same for rotation in the body frame: w1 = w0 + alpha dt, theta = w1 dt + alpha dt^2 / 2,
  * q1 = q0 exp(theta) (an exact turn by |theta| about theta).  sin and cos are library calls,
  * so this loop stays scalar; it exists to compare with the paper, not to be fast. */
-static uint64_t paper_lane(double *blk, unsigned l, double off, const rt_globals *g, double dt, double *z, mode m) {
+static uint64_t paper_lane(double *blk, unsigned l, double off, const rt_globals *g, double dt, double *z,
+                           mode m) {
     const double half_dt2 = 0.5 * dt * dt;
     dyn s0;
     double a[3], al[3];
@@ -451,7 +473,8 @@ static size_t advance_range(npsoff_env *env, size_t lo, size_t hi, const rt_glob
             sp.b1 = sp.b0 + blocks;
             end = sp.b1 * RT_LANES;
         }
-        for (size_t l = 0; l < RT_LANES; l++) sp.off[l] = start + l >= lo && start + l < end ? 0.0 : NAN;
+        for (size_t l = 0; l < RT_LANES; l++)
+            sp.off[l] = start + l >= lo && start + l < end ? 0.0 : NAN;
         if (kernel_run(env->integrator, env->hot, sp, g, dt, chk) != 0)
             for (size_t i = lo; i < end; i++) {
                 uint64_t bits;
@@ -493,8 +516,8 @@ typedef struct step_job {
 static void step_part(void *ctx, unsigned part, unsigned nparts) {
     step_job *job = ctx;
     npsoff_env *env = job->env;
-    size_t n = advance_range(env, cut(0, job->awake_hi, part, nparts), cut(0, job->awake_hi, part + 1, nparts),
-                             &job->awake, job->dt);
+    size_t n = advance_range(env, cut(0, job->awake_hi, part, nparts),
+                             cut(0, job->awake_hi, part + 1, nparts), &job->awake, job->dt);
     n += advance_range(env, cut(job->coast_lo, job->coast_hi, part, nparts),
                        cut(job->coast_lo, job->coast_hi, part + 1, nparts), &job->coast, job->dt);
     job->frozen[part] = n;
@@ -574,7 +597,8 @@ npsoff_status npsoff_env_step(npsoff_env *env, double dt) {
         job.coast_hi = env->nmoving;
         step_part(&job, 0, 1);
     }
-    for (unsigned p = 0; p < RT_MAX_THREADS; p++) frozen += job.frozen[p];
+    for (unsigned p = 0; p < RT_MAX_THREADS; p++)
+        frozen += job.frozen[p];
     /* Rare: move the newly frozen to the frozen run.  Every element a move brings to index i
      * comes from above i, so i is looked at again rather than passed. */
     if (frozen)

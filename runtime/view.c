@@ -198,7 +198,8 @@ npsoff_load_status npsoff_view_to_ir(const npsoff_view *view, npsoff_ir **out, n
     loader_clear_error(err);
     if (out) *out = NULL;
     if (!view || !out)
-        return loader_error(err, NPSOFF_LOAD_IO, "arguments", "invalid arguments: no view or no place for the result");
+        return loader_error(err, NPSOFF_LOAD_IO, "arguments",
+                            "invalid arguments: no view or no place for the result");
     /* One block: the IR, its polygons, and (compact) the vertices widened to doubles.  The
      * counts were bounded by the file's size when the view was made. */
     const size_t P = view->npolygons, nv = view->vertices_f32 ? view->nvertices : 0;
@@ -271,13 +272,15 @@ static npsoff_load_status own_view(npsoff_view *view, npsoff_ir **out, npsoff_lo
     return NPSOFF_LOAD_OK;
 }
 
-npsoff_load_status npsoff_load_memory(const void *data, size_t size, npsoff_ir **out, npsoff_load_error *err) {
+npsoff_load_status npsoff_load_memory(const void *data, size_t size, npsoff_ir **out,
+                                      npsoff_load_error *err) {
     npsoff_load_error local;
     if (!err) err = &local;
     if (out) *out = NULL;
     if (!out) {
         loader_clear_error(err);
-        return loader_error(err, NPSOFF_LOAD_IO, "arguments", "invalid arguments: no data or no place for the result");
+        return loader_error(err, NPSOFF_LOAD_IO, "arguments",
+                            "invalid arguments: no data or no place for the result");
     }
     npsoff_view *view = NULL;
     npsoff_load_status st = npsoff_load_view(data, size, &view, err);

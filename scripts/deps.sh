@@ -6,10 +6,11 @@ set -eu
 
 # Build: flex, bison, a C compiler, UDUNITS-2 (unit words; its data package comes with it),
 # zlib (the CRC-32 of the binary format, in the writer and the runtime's loader).
-# Tests: cmocka, valgrind, clang with libFuzzer.  Benchmarks: ODE, the simulation peer (libode-dev).
+# Tests: cmocka, valgrind, clang with libFuzzer, clang-format 14 (make format-check).
+# Benchmarks: ODE, the simulation peer (libode-dev).
 # The Mover Tool: libwebsockets (its server), jansson (its JSON); chromium for its browser
 # test; node (and npm) to install the locked npm packages (three, lil-gui, playwright-core).
-PACKAGES="make gcc flex bison libudunits2-dev zlib1g-dev libcmocka-dev pkg-config clang libclang-rt-14-dev valgrind libode-dev
+PACKAGES="make gcc flex bison libudunits2-dev zlib1g-dev libcmocka-dev pkg-config clang libclang-rt-14-dev clang-format-14 valgrind libode-dev
 libwebsockets-dev libjansson-dev chromium nodejs"
 # Debian's nodejs comes without npm (a package of its own); NodeSource's nodejs bundles it.
 command -v npm > /dev/null 2>&1 || PACKAGES="$PACKAGES npm"

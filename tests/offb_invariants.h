@@ -97,7 +97,8 @@ static void check_object(const npsoff_ir *ir) {
     }
     EXPECT(ir->nkeys == 0 || ir->keys);
     for (size_t i = 0; i < ir->nkeys; i++)
-        EXPECT(isfinite(ir->keys[i].value) && all_finite(ir->keys[i].origin, 3) && all_finite(ir->keys[i].vector, 3));
+        EXPECT(isfinite(ir->keys[i].value) && all_finite(ir->keys[i].origin, 3) &&
+               all_finite(ir->keys[i].vector, 3));
 
     EXPECT(ir->nvertices == 0 || ir->vertices);
     for (size_t i = 0; i < ir->nvertices; i++)
@@ -231,8 +232,9 @@ static void expect_same_object(const npsoff_ir *a, const npsoff_ir *b) {
     {
         const npsoff_physics *x = &a->physics, *y = &b->physics;
         EXPECT(SAME_D(location) && SAME_D(location_lower) && SAME_D(location_upper) && SAME_D(orientation) &&
-               SAME_D(orientation_lower) && SAME_D(orientation_upper) && SAME_D(linear) && SAME_D(linear_lower) &&
-               SAME_D(linear_upper) && SAME_D(angular) && SAME_D(angular_lower) && SAME_D(angular_upper));
+               SAME_D(orientation_lower) && SAME_D(orientation_upper) && SAME_D(linear) &&
+               SAME_D(linear_lower) && SAME_D(linear_upper) && SAME_D(angular) && SAME_D(angular_lower) &&
+               SAME_D(angular_upper));
         EXPECT(SAME_D(mass) && SAME_D(density) && SAME_D(center_of_mass) && SAME_D(inertia) &&
                SAME_D(elasticity) && SAME_D(bend_stiffness) && SAME_D(bend_damping) && SAME_D(volume) &&
                SAME_D(surface_area) && SAME_D(sphere_center) && SAME_D(sphere_radius) && SAME_D(box_min) &&
@@ -240,11 +242,12 @@ static void expect_same_object(const npsoff_ir *a, const npsoff_ir *b) {
                SAME_D(viewpoint));
         EXPECT(x->closed == y->closed && x->computed == y->computed);
     }
-    EXPECT(a->nforces == b->nforces && a->nglobal_forces == b->nglobal_forces && a->nmaterials == b->nmaterials &&
-           a->nlights == b->nlights && a->nlmodels == b->nlmodels && a->ntextures == b->ntextures &&
-           a->ncontrols == b->ncontrols && a->nmappings == b->nmappings && a->nkeys == b->nkeys &&
-           a->nvertices == b->nvertices && a->ncorners == b->ncorners && a->npolygons == b->npolygons &&
-           a->nlines == b->nlines && a->nmeshes == b->nmeshes && a->nprimitives == b->nprimitives);
+    EXPECT(a->nforces == b->nforces && a->nglobal_forces == b->nglobal_forces &&
+           a->nmaterials == b->nmaterials && a->nlights == b->nlights && a->nlmodels == b->nlmodels &&
+           a->ntextures == b->ntextures && a->ncontrols == b->ncontrols && a->nmappings == b->nmappings &&
+           a->nkeys == b->nkeys && a->nvertices == b->nvertices && a->ncorners == b->ncorners &&
+           a->npolygons == b->npolygons && a->nlines == b->nlines && a->nmeshes == b->nmeshes &&
+           a->nprimitives == b->nprimitives);
     for (size_t i = 0; i < a->nforces && i < b->nforces; i++) {
         const npsoff_force *x = &a->forces[i], *y = &b->forces[i];
         EXPECT(same_name(x->name, y->name) && x->type == y->type && x->asleep == y->asleep);
@@ -273,11 +276,13 @@ static void expect_same_object(const npsoff_ir *a, const npsoff_ir *b) {
                x->local_viewer == y->local_viewer && x->two_side == y->two_side);
     }
     for (size_t i = 0; i < a->ntextures && i < b->ntextures; i++)
-        EXPECT(same_name(a->textures[i].name, b->textures[i].name) && same_name(a->textures[i].file, b->textures[i].file));
+        EXPECT(same_name(a->textures[i].name, b->textures[i].name) &&
+               same_name(a->textures[i].file, b->textures[i].file));
     for (size_t i = 0; i < a->ncontrols && i < b->ncontrols; i++) {
         const npsoff_control *x = &a->controls[i], *y = &b->controls[i];
         EXPECT(same_name(x->name, y->name) && SAME_D(translation) && SAME_D(translation_lower) &&
-               SAME_D(translation_upper) && SAME_D(rotation) && SAME_D(rotation_lower) && SAME_D(rotation_upper));
+               SAME_D(translation_upper) && SAME_D(rotation) && SAME_D(rotation_lower) &&
+               SAME_D(rotation_upper));
     }
     for (size_t i = 0; i < a->nmappings && i < b->nmappings; i++) {
         const npsoff_mapping *x = &a->mappings[i], *y = &b->mappings[i];
@@ -290,8 +295,10 @@ static void expect_same_object(const npsoff_ir *a, const npsoff_ir *b) {
         const npsoff_mapping_key *x = &a->keys[i], *y = &b->keys[i];
         EXPECT(SAME_D(value) && SAME_D(origin) && SAME_D(vector));
     }
-    if (a->nvertices == b->nvertices) EXPECT(same_bits(a->vertices, b->vertices, a->nvertices * sizeof *a->vertices));
-    if (a->ncorners == b->ncorners) EXPECT(same_bits(a->corners, b->corners, a->ncorners * sizeof *a->corners));
+    if (a->nvertices == b->nvertices)
+        EXPECT(same_bits(a->vertices, b->vertices, a->nvertices * sizeof *a->vertices));
+    if (a->ncorners == b->ncorners)
+        EXPECT(same_bits(a->corners, b->corners, a->ncorners * sizeof *a->corners));
     for (size_t i = 0; i < a->npolygons && i < b->npolygons; i++) {
         const npsoff_polygon *x = &a->polygons[i], *y = &b->polygons[i];
         EXPECT(x->first == y->first && x->count == y->count && x->material == y->material &&
@@ -301,17 +308,19 @@ static void expect_same_object(const npsoff_ir *a, const npsoff_ir *b) {
     }
     for (size_t i = 0; i < a->nlines && i < b->nlines; i++) {
         const npsoff_line *x = &a->lines[i], *y = &b->lines[i];
-        EXPECT(x->first == y->first && x->count == y->count && x->material == y->material && x->line == y->line);
+        EXPECT(x->first == y->first && x->count == y->count && x->material == y->material &&
+               x->line == y->line);
     }
     for (size_t i = 0; i < a->nmeshes && i < b->nmeshes; i++) {
         const npsoff_mesh *x = &a->meshes[i], *y = &b->meshes[i];
-        EXPECT(same_name(x->name, y->name) && x->first_polygon == y->first_polygon && x->npolygons == y->npolygons);
+        EXPECT(same_name(x->name, y->name) && x->first_polygon == y->first_polygon &&
+               x->npolygons == y->npolygons);
     }
     for (size_t i = 0; i < a->nprimitives && i < b->nprimitives; i++) {
         const npsoff_primitive *x = &a->primitives[i], *y = &b->primitives[i];
         EXPECT(same_name(x->name, y->name) && x->type == y->type && x->quality == y->quality &&
-               x->material == y->material && x->texture == y->texture && x->first_polygon == y->first_polygon &&
-               x->npolygons == y->npolygons);
+               x->material == y->material && x->texture == y->texture &&
+               x->first_polygon == y->first_polygon && x->npolygons == y->npolygons);
         EXPECT(SAME_D(radius) && SAME_D(height) && SAME_D(size) && SAME_D(center) && SAME_D(axis) &&
                SAME_D(orientation) && SAME_D(break_threshold) && SAME_D(bend_threshold));
     }
@@ -326,6 +335,5 @@ static void wr32(uint8_t *p, uint32_t v) {
     for (int i = 0; i < 4; i++)
         p[i] = (uint8_t)(v >> (8 * i));
 }
-
 
 #endif

@@ -35,10 +35,10 @@ typedef struct npsoff_span {
 typedef struct npsoff_diag {
     npsoff_severity severity;
     npsoff_rule rule;
-    const char *file;   /* owned by the sink */
+    const char *file; /* owned by the sink */
     npsoff_span span;
-    char *message;      /* owned by the sink; no trailing newline, no rule name */
-    char *hint;         /* "did you mean 'x'?" and the like, or NULL */
+    char *message; /* owned by the sink; no trailing newline, no rule name */
+    char *hint;    /* "did you mean 'x'?" and the like, or NULL */
     /* An attached note (from npsoff_diags_note) belongs to the diagnostic just before it and
      * points at a related place: the first definition of a duplicate, the opener of an
      * unclosed block.  A note added with npsoff_diags_add stands alone (information such as
@@ -73,8 +73,8 @@ bool npsoff_diags_ok(const npsoff_diags *sink);
 
 /* Adding.  The formatted message is copied.  Returns false when the diagnostic was dropped
  * (rule disabled, limit reached, or no memory); a following note is then dropped too. */
-bool npsoff_diags_add(npsoff_diags *sink, npsoff_severity severity, npsoff_rule rule,
-                      const char *file, npsoff_span span, const char *fmt, ...)
+bool npsoff_diags_add(npsoff_diags *sink, npsoff_severity severity, npsoff_rule rule, const char *file,
+                      npsoff_span span, const char *fmt, ...)
 #if defined(__GNUC__)
     __attribute__((format(printf, 6, 7)))
 #endif
@@ -86,8 +86,7 @@ void npsoff_diags_hint(npsoff_diags *sink, const char *fmt, ...)
 #endif
     ;
 /* A note pointing at a related place, attached to the diagnostic just added. */
-void npsoff_diags_note(npsoff_diags *sink, const char *file, npsoff_span span, const char *fmt,
-                       ...)
+void npsoff_diags_note(npsoff_diags *sink, const char *file, npsoff_span span, const char *fmt, ...)
 #if defined(__GNUC__)
     __attribute__((format(printf, 4, 5)))
 #endif

@@ -15,7 +15,7 @@ extern "C" {
 
 /* Zero-initialised options mean the defaults: lossless. */
 typedef struct npsoff_binary_options {
-    bool compact;            /* quantise geometry: float32 vertices, compressed normals */
+    bool compact; /* quantise geometry: float32 vertices, compressed normals */
 } npsoff_binary_options;
 
 /* Writes ir as .offb bytes into a buffer the caller frees with npsoff_free.  With compact,

@@ -15,7 +15,7 @@
 extern "C" {
 #endif
 
-#define NPSOFF_NONE UINT32_MAX   /* "no material", "no texture": an absent index */
+#define NPSOFF_NONE UINT32_MAX /* "no material", "no texture": an absent index */
 
 /* Which physics values were computed (bit set in npsoff_physics.computed). */
 typedef enum npsoff_computed {
@@ -26,7 +26,7 @@ typedef enum npsoff_computed {
     NPSOFF_COMPUTED_BOUNDING_BOX = 1u << 4,
     NPSOFF_COMPUTED_VIEWPOINT = 1u << 5,
     NPSOFF_COMPUTED_ELASTICITY = 1u << 6,
-    NPSOFF_COMPUTED_DENSITY = 1u << 7,     /* not stated: the default, or mass_amount over the volume weighed */
+    NPSOFF_COMPUTED_DENSITY = 1u << 7, /* not stated: the default, or mass_amount over the volume weighed */
     /* Left out, so computed at run time for each bendable polygon (see npsoff_physics). */
     NPSOFF_COMPUTED_BEND_STIFFNESS = 1u << 8,
     NPSOFF_COMPUTED_BEND_DAMPING = 1u << 9
@@ -36,19 +36,19 @@ typedef enum npsoff_computed {
 typedef struct npsoff_units {
     char length[64], force[64], mass[64], angle[64], time[64];
     double length_to_si, force_to_si, mass_to_si, angle_to_si, time_to_si;
-    bool declared;               /* the file had a defunits block */
+    bool declared; /* the file had a defunits block */
 } npsoff_units;
 
 typedef struct npsoff_physics {
     /* Initial state and bounds.  Location bounds are relative to the initial location;
      * the others are absolute.  An unbounded component is -INFINITY / +INFINITY. */
     double location[3], location_lower[3], location_upper[3];
-    double orientation[3], orientation_lower[3], orientation_upper[3];   /* roll, yaw, pitch */
-    double linear[3], linear_lower[3], linear_upper[3];                  /* object frame */
+    double orientation[3], orientation_lower[3], orientation_upper[3]; /* roll, yaw, pitch */
+    double linear[3], linear_lower[3], linear_upper[3];                /* object frame */
     double angular[3], angular_lower[3], angular_upper[3];
     /* Mass properties. */
     double mass;
-    double density;              /* the object's: stated, or mass over what is weighed, or the default */
+    double density; /* the object's: stated, or mass over what is weighed, or the default */
     double center_of_mass[3];
     /* About the centre of mass, object axes: I = integral of (|r|^2 1 - r r^T) dm, so the
      * off-diagonal entries are the negated products of inertia, inertia[0][1] = -integral x y dm
@@ -63,9 +63,9 @@ typedef struct npsoff_physics {
      * and .bend_damping_ratio, defaults.h). */
     double bend_stiffness, bend_damping;
     /* Geometry measures (always computed). */
-    double volume;               /* of the closed solids and the primitives' exact solids */
-    double surface_area;         /* of the polygons drawn */
-    bool closed;                 /* every polygon set forms a closed, consistently wound surface */
+    double volume;       /* of the closed solids and the primitives' exact solids */
+    double surface_area; /* of the polygons drawn */
+    bool closed;         /* every polygon set forms a closed, consistently wound surface */
     /* Bounding volumes: an enclosing sphere and the axis-aligned box, of what is drawn and what
      * is weighed (primitives' exact solids, the stand-in sphere of an object with nothing to
      * weigh).  The bv_* extents are the box's full lengths along X (longitude), Y (vertical),
@@ -74,7 +74,7 @@ typedef struct npsoff_physics {
     double box_min[3], box_max[3];
     double bv_longitude, bv_vertical, bv_latitude;
     double viewpoint[3];
-    uint32_t computed;           /* npsoff_computed bits */
+    uint32_t computed; /* npsoff_computed bits */
 } npsoff_physics;
 
 typedef enum npsoff_force_type { NPSOFF_NON_DEFORMING = 0, NPSOFF_DEFORMING = 1 } npsoff_force_type;
@@ -82,23 +82,27 @@ typedef enum npsoff_force_type { NPSOFF_NON_DEFORMING = 0, NPSOFF_DEFORMING = 1 
 typedef struct npsoff_force {
     const char *name;
     npsoff_force_type type;
-    double origin[3], origin_low[3], origin_high[3];   /* object frame */
-    double direction[3];                                 /* unit */
-    double magnitude, magnitude_low, magnitude_high;     /* +-INFINITY when unconstrained */
-    double duration;                                     /* deforming forces */
+    double origin[3], origin_low[3], origin_high[3]; /* object frame */
+    double direction[3];                             /* unit */
+    double magnitude, magnitude_low, magnitude_high; /* +-INFINITY when unconstrained */
+    double duration;                                 /* deforming forces */
     bool asleep;
 } npsoff_force;
 
-typedef enum npsoff_global_type { NPSOFF_GRAVITY = 0, NPSOFF_CONSTANT = 1, NPSOFF_DRAG = 2 } npsoff_global_type;
+typedef enum npsoff_global_type {
+    NPSOFF_GRAVITY = 0,
+    NPSOFF_CONSTANT = 1,
+    NPSOFF_DRAG = 2
+} npsoff_global_type;
 
 typedef struct npsoff_global_force {
     const char *name;
     npsoff_global_type type;
-    double direction[3];         /* world frame, unit */
-    double magnitude;            /* constant: newtons */
-    double acceleration;         /* gravity: m/s^2 */
-    double linear_drag;          /* drag: N s/m */
-    double quadratic_drag;       /* drag: N s^2/m^2 */
+    double direction[3];   /* world frame, unit */
+    double magnitude;      /* constant: newtons */
+    double acceleration;   /* gravity: m/s^2 */
+    double linear_drag;    /* drag: N s/m */
+    double quadratic_drag; /* drag: N s^2/m^2 */
     bool asleep;
 } npsoff_global_force;
 
@@ -111,16 +115,16 @@ typedef struct npsoff_material {
 typedef struct npsoff_light {
     const char *name;
     double color[3], ambient[3];
-    double position[4];          /* x y z w (metres when w != 0) */
+    double position[4]; /* x y z w (metres when w != 0) */
     double spot_direction[3];
-    double spot_exponent, spot_cutoff;   /* cutoff in radians; pi means no spot */
+    double spot_exponent, spot_cutoff; /* cutoff in radians; pi means no spot */
 } npsoff_light;
 
 typedef struct npsoff_lmodel {
     const char *name;
     double ambient[3];
     bool local_viewer, two_side;
-    double attenuation[3];       /* constant, linear (1/m), quadratic (1/m^2) */
+    double attenuation[3]; /* constant, linear (1/m), quadratic (1/m^2) */
 } npsoff_lmodel;
 
 typedef struct npsoff_texture {
@@ -136,10 +140,10 @@ typedef struct npsoff_control {
 
 /* The component of its control a mapping's key poses follow.  Stable values: stored in files. */
 typedef enum npsoff_key_axis {
-    NPSOFF_KEY_NONE = 0,         /* no keys: the matrices apply */
-    NPSOFF_KEY_ROT_ROLL = 1,     /* rotation about X */
-    NPSOFF_KEY_ROT_YAW = 2,      /* rotation about Y */
-    NPSOFF_KEY_ROT_PITCH = 3,    /* rotation about Z */
+    NPSOFF_KEY_NONE = 0,      /* no keys: the matrices apply */
+    NPSOFF_KEY_ROT_ROLL = 1,  /* rotation about X */
+    NPSOFF_KEY_ROT_YAW = 2,   /* rotation about Y */
+    NPSOFF_KEY_ROT_PITCH = 3, /* rotation about Z */
     NPSOFF_KEY_TRANS_X = 4,
     NPSOFF_KEY_TRANS_Y = 5,
     NPSOFF_KEY_TRANS_Z = 6
@@ -149,16 +153,16 @@ typedef enum npsoff_key_axis {
  * vector `vector` (absolute, object frame).  Between keys both are interpolated linearly;
  * outside the first and last key they stay at that key's. */
 typedef struct npsoff_mapping_key {
-    double value;                /* radians (a rotation key) or metres (a translation key) */
-    double origin[3];            /* metres */
-    double vector[3];            /* newtons */
+    double value;     /* radians (a rotation key) or metres (a translation key) */
+    double origin[3]; /* metres */
+    double vector[3]; /* newtons */
 } npsoff_mapping_key;
 
 typedef struct npsoff_mapping {
     const char *name;
-    uint32_t control;            /* index into controls */
-    uint32_t force;              /* index into forces */
-    double rot_to_force_origin[9], rot_to_force_vector[9];       /* row-major 3x3 */
+    uint32_t control;                                      /* index into controls */
+    uint32_t force;                                        /* index into forces */
+    double rot_to_force_origin[9], rot_to_force_vector[9]; /* row-major 3x3 */
     double trans_to_force_origin[9], trans_to_force_vector[9];
     /* A keyed mapping (its matrices all zero): ir->keys[first_key .. first_key + nkeys - 1],
      * at least two, values strictly increasing; each keyed mapping's keys follow the previous
@@ -169,23 +173,23 @@ typedef struct npsoff_mapping {
 
 /* Where a polygon came from. */
 typedef enum npsoff_poly_source {
-    NPSOFF_FROM_DEFPOLY = 0,     /* a defpoly statement */
-    NPSOFF_FROM_MESH = 1,        /* a face of defpmesh number `group` */
-    NPSOFF_FROM_PRIMITIVE = 2    /* the tessellation of primitive number `group` */
+    NPSOFF_FROM_DEFPOLY = 0,  /* a defpoly statement */
+    NPSOFF_FROM_MESH = 1,     /* a face of defpmesh number `group` */
+    NPSOFF_FROM_PRIMITIVE = 2 /* the tessellation of primitive number `group` */
 } npsoff_poly_source;
 
 typedef struct npsoff_polygon {
-    uint32_t first, count;       /* corners[first .. first + count - 1] index vertices */
-    uint32_t material, texture, light, lmodel;   /* state in force, or NPSOFF_NONE */
-    double normal[3];            /* unit, outward (as stated for defpoly, else computed) */
-    double break_threshold, bend_threshold;      /* N/m^2; INFINITY when not set */
+    uint32_t first, count;                     /* corners[first .. first + count - 1] index vertices */
+    uint32_t material, texture, light, lmodel; /* state in force, or NPSOFF_NONE */
+    double normal[3];                          /* unit, outward (as stated for defpoly, else computed) */
+    double break_threshold, bend_threshold;    /* N/m^2; INFINITY when not set */
     npsoff_poly_source source;
-    uint32_t group;              /* mesh or primitive index */
-    uint32_t line;               /* source line of its statement or face, for diagnostics */
+    uint32_t group; /* mesh or primitive index */
+    uint32_t line;  /* source line of its statement or face, for diagnostics */
 } npsoff_polygon;
 
 typedef struct npsoff_line {
-    uint32_t first, count;       /* corners, as for polygons */
+    uint32_t first, count; /* corners, as for polygons */
     uint32_t material;
     uint32_t line;
 } npsoff_line;
@@ -198,7 +202,7 @@ typedef enum npsoff_primitive_type {
 } npsoff_primitive_type;
 
 typedef struct npsoff_primitive {
-    const char *name;            /* or NULL */
+    const char *name; /* or NULL */
     npsoff_primitive_type type;
     double radius, height;
     double size[3];
@@ -206,11 +210,11 @@ typedef struct npsoff_primitive {
     uint32_t quality;
     uint32_t material, texture;
     double break_threshold, bend_threshold;
-    uint32_t first_polygon, npolygons;   /* its tessellation */
+    uint32_t first_polygon, npolygons; /* its tessellation */
 } npsoff_primitive;
 
 typedef struct npsoff_mesh {
-    const char *name;            /* or NULL */
+    const char *name; /* or NULL */
     uint32_t first_polygon, npolygons;
 } npsoff_mesh;
 
@@ -218,25 +222,40 @@ typedef struct npsoff_ir {
     const char *path;
     npsoff_units units;
     npsoff_physics physics;
-    const char *physics_name;    /* the defphysics block's name, or NULL */
+    const char *physics_name; /* the defphysics block's name, or NULL */
 
-    npsoff_force *forces;                size_t nforces;
-    npsoff_global_force *global_forces;  size_t nglobal_forces;
-    npsoff_material *materials;          size_t nmaterials;
-    npsoff_light *lights;                size_t nlights;
-    npsoff_lmodel *lmodels;              size_t nlmodels;
-    npsoff_texture *textures;            size_t ntextures;
-    npsoff_control *controls;            size_t ncontrols;
-    npsoff_mapping *mappings;            size_t nmappings;
-    npsoff_mapping_key *keys;            size_t nkeys;   /* every mapping's keys, mapping by mapping */
+    npsoff_force *forces;
+    size_t nforces;
+    npsoff_global_force *global_forces;
+    size_t nglobal_forces;
+    npsoff_material *materials;
+    size_t nmaterials;
+    npsoff_light *lights;
+    size_t nlights;
+    npsoff_lmodel *lmodels;
+    size_t nlmodels;
+    npsoff_texture *textures;
+    size_t ntextures;
+    npsoff_control *controls;
+    size_t ncontrols;
+    npsoff_mapping *mappings;
+    size_t nmappings;
+    npsoff_mapping_key *keys;
+    size_t nkeys; /* every mapping's keys, mapping by mapping */
 
     /* Geometry on one vertex pool: vertices shared between polygons are stored once. */
-    double (*vertices)[3];               size_t nvertices;
-    uint32_t *corners;                   size_t ncorners;
-    npsoff_polygon *polygons;            size_t npolygons;
-    npsoff_line *lines;                  size_t nlines;
-    npsoff_mesh *meshes;                 size_t nmeshes;
-    npsoff_primitive *primitives;        size_t nprimitives;
+    double (*vertices)[3];
+    size_t nvertices;
+    uint32_t *corners;
+    size_t ncorners;
+    npsoff_polygon *polygons;
+    size_t npolygons;
+    npsoff_line *lines;
+    size_t nlines;
+    npsoff_mesh *meshes;
+    size_t nmeshes;
+    npsoff_primitive *primitives;
+    size_t nprimitives;
 
     /* The memory behind all of this, and how to give it back: the compiler and the binary
      * loader (which may point into a mapped file) each set their own. */

@@ -25,29 +25,29 @@ extern "C" {
 /* Why a load failed.  The values are stable API: never reuse one. */
 typedef enum npsoff_load_status {
     NPSOFF_LOAD_OK = 0,
-    NPSOFF_LOAD_IO = 1,              /* the file could not be opened, mapped or read */
+    NPSOFF_LOAD_IO = 1, /* the file could not be opened, mapped or read */
     NPSOFF_LOAD_NOMEM = 2,
-    NPSOFF_LOAD_TRUNCATED = 3,       /* shorter than its header or its declared length */
-    NPSOFF_LOAD_BAD_SIGNATURE = 4,   /* not .offb, or mangled in transfer (text mode, 7-bit) */
-    NPSOFF_LOAD_BAD_VERSION = 5,     /* a major version this reader does not know */
-    NPSOFF_LOAD_BAD_FLOAT = 6,       /* the float check value does not match: not IEEE 754 LE */
-    NPSOFF_LOAD_BAD_HEADER = 7,      /* inconsistent header fields (length, counts, flags) */
-    NPSOFF_LOAD_BAD_SECTION = 8,     /* a section table entry out of bounds, misaligned or overlapping */
-    NPSOFF_LOAD_UNKNOWN_CRITICAL = 9,/* a critical section this reader does not know */
-    NPSOFF_LOAD_BAD_CRC = 10,        /* a section's CRC-32 does not match its bytes */
-    NPSOFF_LOAD_MISSING_SECTION = 11,/* a required section is absent, or present twice */
-    NPSOFF_LOAD_BAD_LENGTH = 12,     /* a section's length disagrees with its element count */
-    NPSOFF_LOAD_BAD_STRING = 13,     /* a string reference outside the string table or unterminated */
-    NPSOFF_LOAD_BAD_INDEX = 14,      /* an index out of range (vertex, material, force, control...) */
-    NPSOFF_LOAD_BAD_VALUE = 15,      /* a value the format forbids (NaN, an unknown enum, a bad count) */
+    NPSOFF_LOAD_TRUNCATED = 3,        /* shorter than its header or its declared length */
+    NPSOFF_LOAD_BAD_SIGNATURE = 4,    /* not .offb, or mangled in transfer (text mode, 7-bit) */
+    NPSOFF_LOAD_BAD_VERSION = 5,      /* a major version this reader does not know */
+    NPSOFF_LOAD_BAD_FLOAT = 6,        /* the float check value does not match: not IEEE 754 LE */
+    NPSOFF_LOAD_BAD_HEADER = 7,       /* inconsistent header fields (length, counts, flags) */
+    NPSOFF_LOAD_BAD_SECTION = 8,      /* a section table entry out of bounds, misaligned or overlapping */
+    NPSOFF_LOAD_UNKNOWN_CRITICAL = 9, /* a critical section this reader does not know */
+    NPSOFF_LOAD_BAD_CRC = 10,         /* a section's CRC-32 does not match its bytes */
+    NPSOFF_LOAD_MISSING_SECTION = 11, /* a required section is absent, or present twice */
+    NPSOFF_LOAD_BAD_LENGTH = 12,      /* a section's length disagrees with its element count */
+    NPSOFF_LOAD_BAD_STRING = 13,      /* a string reference outside the string table or unterminated */
+    NPSOFF_LOAD_BAD_INDEX = 14,       /* an index out of range (vertex, material, force, control...) */
+    NPSOFF_LOAD_BAD_VALUE = 15,       /* a value the format forbids (NaN, an unknown enum, a bad count) */
     NPSOFF_LOAD_STATUS_COUNT
 } npsoff_load_status;
 
 typedef struct npsoff_load_error {
     npsoff_load_status status;
-    char section[32];        /* the section the problem is in ("header", "polygons", ...) */
-    uint64_t offset;         /* byte offset in the file where the problem was found */
-    char message[192];       /* one sentence, naming section and offset */
+    char section[32];  /* the section the problem is in ("header", "polygons", ...) */
+    uint64_t offset;   /* byte offset in the file where the problem was found */
+    char message[192]; /* one sentence, naming section and offset */
 } npsoff_load_error;
 
 /* A short English phrase for a status, never NULL. */
@@ -93,10 +93,10 @@ typedef struct npsoff_corner_run {
 /* Polygons that share every attribute of npsoff_polygon but their corners, normal and line. */
 typedef struct npsoff_attribute_run {
     uint32_t first_polygon, npolygons;
-    uint32_t material, texture, light, lmodel;   /* indices, or NPSOFF_NONE */
-    uint32_t source;                             /* npsoff_poly_source */
-    uint32_t group;                              /* mesh or primitive index (0 for defpoly) */
-    double break_threshold, bend_threshold;      /* N/m^2; INFINITY when not set */
+    uint32_t material, texture, light, lmodel; /* indices, or NPSOFF_NONE */
+    uint32_t source;                           /* npsoff_poly_source */
+    uint32_t group;                            /* mesh or primitive index (0 for defpoly) */
+    double break_threshold, bend_threshold;    /* N/m^2; INFINITY when not set */
 } npsoff_attribute_run;
 
 /* Polygon first_polygon + j came from source line base + j * step. */
@@ -123,47 +123,64 @@ typedef struct npsoff_normal_run {
  * whose normal is stored).  The accessors below answer per polygon; a renderer or simulator
  * will usually walk the runs instead.  Free with npsoff_view_free. */
 typedef struct npsoff_view {
-    const char *path;            /* the text the object was compiled from, or NULL */
-    const char *physics_name;    /* or NULL */
+    const char *path;         /* the text the object was compiled from, or NULL */
+    const char *physics_name; /* or NULL */
     npsoff_units units;
     npsoff_physics physics;
-    bool compact;                /* the vertices are binary32 (vertices_f32); the stored
-                                    normals of a compact file are octahedral (normals_oct) */
+    bool compact; /* the vertices are binary32 (vertices_f32); the stored
+                     normals of a compact file are octahedral (normals_oct) */
 
     /* Decoded (small): arrays owned by the view, names pointing into the file. */
-    const npsoff_force *forces;                size_t nforces;
-    const npsoff_global_force *global_forces;  size_t nglobal_forces;
-    const npsoff_material *materials;          size_t nmaterials;
-    const npsoff_light *lights;                size_t nlights;
-    const npsoff_lmodel *lmodels;              size_t nlmodels;
-    const npsoff_texture *textures;            size_t ntextures;
-    const npsoff_control *controls;            size_t ncontrols;
-    const npsoff_mapping *mappings;            size_t nmappings;
-    const npsoff_mapping_key *keys;            size_t nkeys;
-    const npsoff_line *lines;                  size_t nlines;
-    const npsoff_mesh *meshes;                 size_t nmeshes;
-    const npsoff_primitive *primitives;        size_t nprimitives;
+    const npsoff_force *forces;
+    size_t nforces;
+    const npsoff_global_force *global_forces;
+    size_t nglobal_forces;
+    const npsoff_material *materials;
+    size_t nmaterials;
+    const npsoff_light *lights;
+    size_t nlights;
+    const npsoff_lmodel *lmodels;
+    size_t nlmodels;
+    const npsoff_texture *textures;
+    size_t ntextures;
+    const npsoff_control *controls;
+    size_t ncontrols;
+    const npsoff_mapping *mappings;
+    size_t nmappings;
+    const npsoff_mapping_key *keys;
+    size_t nkeys;
+    const npsoff_line *lines;
+    size_t nlines;
+    const npsoff_mesh *meshes;
+    size_t nmeshes;
+    const npsoff_primitive *primitives;
+    size_t nprimitives;
 
     /* In place (the file's bytes); an empty array is NULL. */
-    const double (*vertices)[3];               /* NULL in a compact file */
-    const float (*vertices_f32)[3];            /* a compact file's; else NULL */
+    const double (*vertices)[3];    /* NULL in a compact file */
+    const float (*vertices_f32)[3]; /* a compact file's; else NULL */
     size_t nvertices;
-    const uint32_t *corners;                   size_t ncorners;
+    const uint32_t *corners;
+    size_t ncorners;
     size_t npolygons;
-    const npsoff_corner_run *corner_runs;      size_t ncorner_runs;
-    const uint32_t *corner_offsets;            /* npolygons + 1 of them when the corner
-                                                  counts vary (then no corner runs), else NULL */
-    const npsoff_attribute_run *attribute_runs; size_t nattribute_runs;
-    const npsoff_line_run *line_runs;          size_t nline_runs;   /* none: every line 0 */
-    const npsoff_normal_run *normal_runs;      size_t nnormal_runs;
-    const double (*normals)[3];                /* exact stored normals; NULL when compact */
-    const int16_t (*normals_oct)[2];           /* a compact file's; else NULL */
+    const npsoff_corner_run *corner_runs;
+    size_t ncorner_runs;
+    const uint32_t *corner_offsets; /* npolygons + 1 of them when the corner
+                                       counts vary (then no corner runs), else NULL */
+    const npsoff_attribute_run *attribute_runs;
+    size_t nattribute_runs;
+    const npsoff_line_run *line_runs;
+    size_t nline_runs; /* none: every line 0 */
+    const npsoff_normal_run *normal_runs;
+    size_t nnormal_runs;
+    const double (*normals)[3];      /* exact stored normals; NULL when compact */
+    const int16_t (*normals_oct)[2]; /* a compact file's; else NULL */
     size_t nnormals;
-    const double (*packed_normals)[2];         /* and their code bytes: formats/offb.md 8.5 */
+    const double (*packed_normals)[2]; /* and their code bytes: formats/offb.md 8.5 */
     const uint8_t *normal_codes;
     size_t npacked_normals;
 
-    void *internal;                            /* the memory behind it */
+    void *internal; /* the memory behind it */
 } npsoff_view;
 
 /* Validates data completely (every CRC, length, offset, alignment, index, run and value, as

@@ -16,15 +16,15 @@ extern "C" {
 /* One status enum for the whole API.  The numeric values are stable: never reuse one. */
 typedef enum npsoff_status {
     NPSOFF_OK = 0,
-    NPSOFF_ERR_NOMEM = 1,    /* an allocation failed (or the allocator hook refused) */
-    NPSOFF_ERR_IO = 2,       /* a file could not be opened, read or written */
-    NPSOFF_ERR_INVALID = 3,  /* the input has errors: see the diagnostics */
-    NPSOFF_ERR_ARGUMENT = 4, /* the caller passed a bad argument */
-    NPSOFF_ERR_LIMIT = 5,    /* the input exceeds a documented limit */
-    NPSOFF_ERR_STALE = 6,    /* a null handle, or one whose object or force was destroyed */
-    NPSOFF_ERR_NOT_FOUND = 7,/* no object or force has that name */
-    NPSOFF_ERR_FROZEN = 8,   /* the object was frozen: its state became non-finite */
-    NPSOFF_ERR_CONFLICT = 9  /* a name is taken by something defined otherwise (a global force) */
+    NPSOFF_ERR_NOMEM = 1,     /* an allocation failed (or the allocator hook refused) */
+    NPSOFF_ERR_IO = 2,        /* a file could not be opened, read or written */
+    NPSOFF_ERR_INVALID = 3,   /* the input has errors: see the diagnostics */
+    NPSOFF_ERR_ARGUMENT = 4,  /* the caller passed a bad argument */
+    NPSOFF_ERR_LIMIT = 5,     /* the input exceeds a documented limit */
+    NPSOFF_ERR_STALE = 6,     /* a null handle, or one whose object or force was destroyed */
+    NPSOFF_ERR_NOT_FOUND = 7, /* no object or force has that name */
+    NPSOFF_ERR_FROZEN = 8,    /* the object was frozen: its state became non-finite */
+    NPSOFF_ERR_CONFLICT = 9   /* a name is taken by something defined otherwise (a global force) */
 } npsoff_status;
 
 /* A short English phrase for a status, never NULL. */

@@ -50,9 +50,15 @@ const char *npsoff_runtime_error(void);
 
 /* ---- handles ---- */
 
-typedef struct npsoff_object_id { uint32_t index1, generation; } npsoff_object_id;  /* index + 1 */
-typedef struct npsoff_force_id { uint32_t index1, generation; } npsoff_force_id;    /* a local force */
-typedef struct npsoff_global_id { uint32_t index1, generation; } npsoff_global_id;  /* a global force */
+typedef struct npsoff_object_id {
+    uint32_t index1, generation;
+} npsoff_object_id; /* index + 1 */
+typedef struct npsoff_force_id {
+    uint32_t index1, generation;
+} npsoff_force_id; /* a local force */
+typedef struct npsoff_global_id {
+    uint32_t index1, generation;
+} npsoff_global_id; /* a global force */
 
 #define NPSOFF_NULL_OBJECT ((npsoff_object_id){0, 0})
 #define NPSOFF_NULL_FORCE ((npsoff_force_id){0, 0})
@@ -81,16 +87,16 @@ typedef enum npsoff_integrator {
 
 typedef struct npsoff_env_def {
     npsoff_integrator integrator;
-    unsigned threads;            /* worker threads for the step: 0 = as many as pay (at most
-                                    the cores), 1 = the caller's thread only */
-    size_t parallel_min;         /* split a step between the threads from this many moving
-                                    objects; 0 = the runtime's break-even for the integrator
-                                    (docs/runtime.md, "Threads") */
-    size_t object_capacity;      /* hints: storage reserved up front (0 = grow as needed) */
+    unsigned threads;       /* worker threads for the step: 0 = as many as pay (at most
+                               the cores), 1 = the caller's thread only */
+    size_t parallel_min;    /* split a step between the threads from this many moving
+                               objects; 0 = the runtime's break-even for the integrator
+                               (docs/runtime.md, "Threads") */
+    size_t object_capacity; /* hints: storage reserved up front (0 = grow as needed) */
     size_t force_capacity;
-    double shard_max_edge;       /* m: the longest edge a shard of a broken polygon may have
-                                    (docs/deforming.md); 0 = half each object's bounding
-                                    radius, INFINITY = no limit (n - 2 shards per n-gon) */
+    double shard_max_edge; /* m: the longest edge a shard of a broken polygon may have
+                              (docs/deforming.md); 0 = half each object's bounding
+                              radius, INFINITY = no limit (n - 2 shards per n-gon) */
 } npsoff_env_def;
 
 npsoff_env_def npsoff_env_default_def(void);
@@ -104,7 +110,7 @@ void npsoff_env_destroy(npsoff_env *env);
 
 npsoff_status npsoff_env_set_integrator(npsoff_env *env, npsoff_integrator integrator);
 npsoff_integrator npsoff_env_integrator(const npsoff_env *env);
-const char *npsoff_integrator_name(npsoff_integrator integrator);  /* "rk4", "semi-implicit", "paper" */
+const char *npsoff_integrator_name(npsoff_integrator integrator); /* "rk4", "semi-implicit", "paper" */
 /* Parses a name as printed by npsoff_integrator_name; NPSOFF_ERR_NOT_FOUND if unknown. */
 npsoff_status npsoff_integrator_parse(const char *name, npsoff_integrator *out);
 
@@ -121,10 +127,10 @@ bool npsoff_env_paused(const npsoff_env *env);
 
 typedef struct npsoff_env_stats {
     size_t objects, awake_objects, frozen_objects;
-    size_t forces, awake_forces;         /* local forces, on all objects */
+    size_t forces, awake_forces; /* local forces, on all objects */
     size_t global_forces, awake_global_forces;
-    uint64_t steps;                      /* npsoff_env_step calls that advanced time */
-    double time;                         /* seconds simulated */
+    uint64_t steps; /* npsoff_env_step calls that advanced time */
+    double time;    /* seconds simulated */
 } npsoff_env_stats;
 
 void npsoff_env_stats_get(const npsoff_env *env, npsoff_env_stats *out);
@@ -137,20 +143,20 @@ size_t npsoff_env_step_bytes_per_object(const npsoff_env *env);
 /* ---- objects ---- */
 
 typedef struct npsoff_object_def {
-    const char *name;            /* copied; NULL or "" for an unnamed object */
-    double position[3], position_lower[3], position_upper[3];   /* world; bounds relative */
-    double orientation[3], orientation_lower[3], orientation_upper[3];  /* roll yaw pitch */
+    const char *name;                                         /* copied; NULL or "" for an unnamed object */
+    double position[3], position_lower[3], position_upper[3]; /* world; bounds relative */
+    double orientation[3], orientation_lower[3], orientation_upper[3]; /* roll yaw pitch */
     double linear_velocity[3], linear_velocity_lower[3], linear_velocity_upper[3];
     double angular_velocity[3], angular_velocity_lower[3], angular_velocity_upper[3];
-    double mass;                 /* kg, > 0 */
-    double center_of_mass[3];    /* object frame */
-    double inertia[3][3];        /* about the centre of mass, object axes, symmetric positive
-                                    definite (products of inertia negated, as in the IR) */
-    double elasticity;           /* 0 .. 1: the rebound at a position bound */
-    double bounding_radius;      /* the bounds of modify_object_bounds(): not used by the */
-    double bounding_extent[3];   /* dynamics; X longitude, Y vertical, Z latitude lengths */
-    double viewpoint[3];         /* object frame */
-    bool asleep;                 /* created suspended */
+    double mass;               /* kg, > 0 */
+    double center_of_mass[3];  /* object frame */
+    double inertia[3][3];      /* about the centre of mass, object axes, symmetric positive
+                                  definite (products of inertia negated, as in the IR) */
+    double elasticity;         /* 0 .. 1: the rebound at a position bound */
+    double bounding_radius;    /* the bounds of modify_object_bounds(): not used by the */
+    double bounding_extent[3]; /* dynamics; X longitude, Y vertical, Z latitude lengths */
+    double viewpoint[3];       /* object frame */
+    bool asleep;               /* created suspended */
 } npsoff_object_def;
 
 /* A unit-mass unit-sphere-ish body at the origin: mass 1, inertia the identity, every bound
@@ -192,8 +198,8 @@ npsoff_status npsoff_env_add_ir(npsoff_env *env, npsoff_ir *ir, unsigned flags, 
 
 /* Loads a .offb file (zero-copy: mapped, see load.h) and adds it as npsoff_env_add_ir does.
  * A load failure returns NPSOFF_ERR_INVALID (NPSOFF_ERR_IO if unreadable) and fills err. */
-npsoff_status npsoff_env_load_file(npsoff_env *env, const char *path, unsigned flags,
-                                   npsoff_object_id *out, npsoff_load_error *err);
+npsoff_status npsoff_env_load_file(npsoff_env *env, const char *path, unsigned flags, npsoff_object_id *out,
+                                   npsoff_load_error *err);
 
 /* delete_object_from_environment(): its forces go with it; its handle becomes stale. */
 npsoff_status npsoff_env_remove_object(npsoff_env *env, npsoff_object_id id);
@@ -203,31 +209,37 @@ bool npsoff_object_valid(const npsoff_env *env, npsoff_object_id id);
 npsoff_object_id npsoff_env_next_object(const npsoff_env *env, npsoff_object_id prev);
 /* The first object of that name, or the null handle. */
 npsoff_object_id npsoff_env_find_object(const npsoff_env *env, const char *name);
-const char *npsoff_object_name(const npsoff_env *env, npsoff_object_id id);  /* "" if unnamed, NULL if stale */
+const char *npsoff_object_name(const npsoff_env *env, npsoff_object_id id); /* "" if unnamed, NULL if stale */
 /* The object's IR when it was made from one (read-only), else NULL. */
 const npsoff_ir *npsoff_object_ir(const npsoff_env *env, npsoff_object_id id);
 
 /* The three-vector parameters, read and modified through one pair of calls. */
 typedef enum npsoff_object_param {
-    NPSOFF_POSITION = 0,                 /* world position of the object's origin; setting it
-                                            also moves the origin of the position bounds */
-    NPSOFF_POSITION_LOWER, NPSOFF_POSITION_UPPER,           /* relative to that origin */
-    NPSOFF_ORIENTATION,                  /* roll yaw pitch */
-    NPSOFF_ORIENTATION_LOWER, NPSOFF_ORIENTATION_UPPER,     /* a range >= 2 pi is unbounded */
-    NPSOFF_LINEAR_VELOCITY,              /* object frame */
-    NPSOFF_LINEAR_VELOCITY_LOWER, NPSOFF_LINEAR_VELOCITY_UPPER,
-    NPSOFF_ANGULAR_VELOCITY,             /* object frame */
-    NPSOFF_ANGULAR_VELOCITY_LOWER, NPSOFF_ANGULAR_VELOCITY_UPPER,
-    NPSOFF_CENTER_OF_MASS,               /* object frame; the position of the origin is kept */
-    NPSOFF_WORLD_LINEAR_VELOCITY,        /* the linear velocity in the world frame */
-    NPSOFF_WORLD_CENTER_OF_MASS,         /* read-only: NPSOFF_ERR_ARGUMENT when set */
-    NPSOFF_VIEWPOINT,                    /* object frame */
-    NPSOFF_BOUNDING_EXTENT,              /* X longitude, Y vertical, Z latitude */
+    NPSOFF_POSITION = 0, /* world position of the object's origin; setting it
+                            also moves the origin of the position bounds */
+    NPSOFF_POSITION_LOWER,
+    NPSOFF_POSITION_UPPER, /* relative to that origin */
+    NPSOFF_ORIENTATION,    /* roll yaw pitch */
+    NPSOFF_ORIENTATION_LOWER,
+    NPSOFF_ORIENTATION_UPPER, /* a range >= 2 pi is unbounded */
+    NPSOFF_LINEAR_VELOCITY,   /* object frame */
+    NPSOFF_LINEAR_VELOCITY_LOWER,
+    NPSOFF_LINEAR_VELOCITY_UPPER,
+    NPSOFF_ANGULAR_VELOCITY, /* object frame */
+    NPSOFF_ANGULAR_VELOCITY_LOWER,
+    NPSOFF_ANGULAR_VELOCITY_UPPER,
+    NPSOFF_CENTER_OF_MASS,        /* object frame; the position of the origin is kept */
+    NPSOFF_WORLD_LINEAR_VELOCITY, /* the linear velocity in the world frame */
+    NPSOFF_WORLD_CENTER_OF_MASS,  /* read-only: NPSOFF_ERR_ARGUMENT when set */
+    NPSOFF_VIEWPOINT,             /* object frame */
+    NPSOFF_BOUNDING_EXTENT,       /* X longitude, Y vertical, Z latitude */
     NPSOFF_OBJECT_PARAM_COUNT
 } npsoff_object_param;
 
-npsoff_status npsoff_object_get(const npsoff_env *env, npsoff_object_id id, npsoff_object_param param, double out[3]);
-npsoff_status npsoff_object_set(npsoff_env *env, npsoff_object_id id, npsoff_object_param param, const double value[3]);
+npsoff_status npsoff_object_get(const npsoff_env *env, npsoff_object_id id, npsoff_object_param param,
+                                double out[3]);
+npsoff_status npsoff_object_set(npsoff_env *env, npsoff_object_id id, npsoff_object_param param,
+                                const double value[3]);
 
 /* The orientation as a unit quaternion (w, x, y, z), world from object; set normalises it
  * (a zero or non-finite quaternion is NPSOFF_ERR_ARGUMENT). */
@@ -236,7 +248,8 @@ npsoff_status npsoff_object_set_quaternion(npsoff_env *env, npsoff_object_id id,
 
 /* modify_object_mass(): mass (> 0) and centre of mass.  The inertia tensor is scaled by the
  * ratio of the masses (same shape, new density); set it afterwards to change it otherwise. */
-npsoff_status npsoff_object_set_mass(npsoff_env *env, npsoff_object_id id, double mass, const double center_of_mass[3]);
+npsoff_status npsoff_object_set_mass(npsoff_env *env, npsoff_object_id id, double mass,
+                                     const double center_of_mass[3]);
 npsoff_status npsoff_object_mass(const npsoff_env *env, npsoff_object_id id, double *mass);
 /* Symmetric positive definite, about the centre of mass, object axes; read back as set (the
  * halves averaged).  The step works in the tensor's principal axes: for a tensor that is not
@@ -248,8 +261,8 @@ npsoff_status npsoff_object_inertia(const npsoff_env *env, npsoff_object_id id, 
 npsoff_status npsoff_object_set_elasticity(npsoff_env *env, npsoff_object_id id, double elasticity);
 npsoff_status npsoff_object_elasticity(const npsoff_env *env, npsoff_object_id id, double *elasticity);
 /* modify_object_bounds(radius, latitude, longitude, vertical). */
-npsoff_status npsoff_object_set_bounds(npsoff_env *env, npsoff_object_id id, double radius,
-                                       double latitude, double longitude, double vertical);
+npsoff_status npsoff_object_set_bounds(npsoff_env *env, npsoff_object_id id, double radius, double latitude,
+                                       double longitude, double vertical);
 npsoff_status npsoff_object_bounds(const npsoff_env *env, npsoff_object_id id, double *radius,
                                    double *latitude, double *longitude, double *vertical);
 
@@ -260,7 +273,7 @@ npsoff_status npsoff_object_wake(npsoff_env *env, npsoff_object_id id);
 
 typedef enum npsoff_object_flags {
     NPSOFF_OBJECT_ASLEEP = 1u << 0,
-    NPSOFF_OBJECT_FROZEN = 1u << 1       /* its state became non-finite: it no longer moves */
+    NPSOFF_OBJECT_FROZEN = 1u << 1 /* its state became non-finite: it no longer moves */
 } npsoff_object_flags;
 
 /* NPSOFF_OBJECT_* bits; 0 for a stale handle (check npsoff_object_valid). */
@@ -283,12 +296,12 @@ npsoff_status npsoff_object_view_matrix(const npsoff_env *env, npsoff_object_id 
 /* ---- local forces ---- */
 
 typedef struct npsoff_force_def {
-    const char *name;            /* copied; may be NULL */
-    npsoff_force_type type;      /* NPSOFF_NON_DEFORMING, NPSOFF_DEFORMING */
-    double origin[3], origin_low[3], origin_high[3];     /* object frame */
-    double direction[3];         /* any non-zero length: normalised */
-    double magnitude, magnitude_low, magnitude_high;     /* newtons */
-    double duration;             /* deforming forces: seconds */
+    const char *name;                                /* copied; may be NULL */
+    npsoff_force_type type;                          /* NPSOFF_NON_DEFORMING, NPSOFF_DEFORMING */
+    double origin[3], origin_low[3], origin_high[3]; /* object frame */
+    double direction[3];                             /* any non-zero length: normalised */
+    double magnitude, magnitude_low, magnitude_high; /* newtons */
+    double duration;                                 /* deforming forces: seconds */
     bool asleep;
 } npsoff_force_def;
 
@@ -317,11 +330,13 @@ npsoff_status npsoff_force_set_origin_range(npsoff_env *env, npsoff_force_id for
 npsoff_status npsoff_force_set_direction(npsoff_env *env, npsoff_force_id force, const double direction[3]);
 /* modify_force_magnitude(), modify_force_magnitude_constraints(), modify_force_type(). */
 npsoff_status npsoff_force_set_magnitude(npsoff_env *env, npsoff_force_id force, double magnitude);
-npsoff_status npsoff_force_set_magnitude_range(npsoff_env *env, npsoff_force_id force, double low, double high);
+npsoff_status npsoff_force_set_magnitude_range(npsoff_env *env, npsoff_force_id force, double low,
+                                               double high);
 npsoff_status npsoff_force_set_type(npsoff_env *env, npsoff_force_id force, npsoff_force_type type);
 /* What the force applies now, after its mappings (controls, below) and clamping: origin and
  * force vector (newtons), object frame. */
-npsoff_status npsoff_force_applied(const npsoff_env *env, npsoff_force_id force, double origin[3], double vector[3]);
+npsoff_status npsoff_force_applied(const npsoff_env *env, npsoff_force_id force, double origin[3],
+                                   double vector[3]);
 /* suspend_force() / wakeup_force(): an asleep force has no effect and keeps its settings. */
 npsoff_status npsoff_force_suspend(npsoff_env *env, npsoff_force_id force);
 npsoff_status npsoff_force_wake(npsoff_env *env, npsoff_force_id force);
@@ -334,8 +349,12 @@ bool npsoff_force_asleep(const npsoff_env *env, npsoff_force_id force);
  * own values (npsoff_force_get_def) stay its neutral state; npsoff_force_applied and the step
  * use the mapped, clamped values. */
 
-typedef struct npsoff_control_id { uint32_t index1, generation; } npsoff_control_id;
-typedef struct npsoff_mapping_id { uint32_t index1, generation; } npsoff_mapping_id;
+typedef struct npsoff_control_id {
+    uint32_t index1, generation;
+} npsoff_control_id;
+typedef struct npsoff_mapping_id {
+    uint32_t index1, generation;
+} npsoff_mapping_id;
 
 #define NPSOFF_NULL_CONTROL ((npsoff_control_id){0, 0})
 #define NPSOFF_NULL_MAPPING ((npsoff_mapping_id){0, 0})
@@ -344,11 +363,11 @@ static inline bool npsoff_control_is_null(npsoff_control_id id) { return id.inde
 static inline bool npsoff_mapping_is_null(npsoff_mapping_id id) { return id.index1 == 0; }
 
 typedef struct npsoff_control_def {
-    const char *name;            /* copied; may be NULL */
-    double translation[3], translation_lower[3], translation_upper[3];   /* metres, object frame */
-    double rotation[3], rotation_lower[3], rotation_upper[3];            /* radians: roll yaw pitch */
-} npsoff_control_def;            /* neutral, lowest, highest; lower <= neutral <= upper; bounds
-                                    may be infinite, the neutral must be finite */
+    const char *name;                                                  /* copied; may be NULL */
+    double translation[3], translation_lower[3], translation_upper[3]; /* metres, object frame */
+    double rotation[3], rotation_lower[3], rotation_upper[3];          /* radians: roll yaw pitch */
+} npsoff_control_def; /* neutral, lowest, highest; lower <= neutral <= upper; bounds
+                         may be infinite, the neutral must be finite */
 
 /* Neutral at zero with a range of zero (it cannot move: give it a range). */
 npsoff_control_def npsoff_control_default_def(void);
@@ -358,11 +377,14 @@ npsoff_status npsoff_object_add_control(npsoff_env *env, npsoff_object_id obj, c
 /* Its mappings go with it (their forces return to what the remaining mappings give). */
 npsoff_status npsoff_object_remove_control(npsoff_env *env, npsoff_control_id control);
 bool npsoff_control_valid(const npsoff_env *env, npsoff_control_id control);
-npsoff_control_id npsoff_object_next_control(const npsoff_env *env, npsoff_object_id obj, npsoff_control_id prev);
+npsoff_control_id npsoff_object_next_control(const npsoff_env *env, npsoff_object_id obj,
+                                             npsoff_control_id prev);
 npsoff_control_id npsoff_object_find_control(const npsoff_env *env, npsoff_object_id obj, const char *name);
 npsoff_object_id npsoff_control_object(const npsoff_env *env, npsoff_control_id control);
-const char *npsoff_control_name(const npsoff_env *env, npsoff_control_id control);  /* "" unnamed, NULL stale */
-npsoff_status npsoff_control_get_def(const npsoff_env *env, npsoff_control_id control, npsoff_control_def *out);
+const char *npsoff_control_name(const npsoff_env *env,
+                                npsoff_control_id control); /* "" unnamed, NULL stale */
+npsoff_status npsoff_control_get_def(const npsoff_env *env, npsoff_control_id control,
+                                     npsoff_control_def *out);
 
 /* Moves the control (translation in metres, rotation in radians; either NULL = unchanged).
  * Each component is clamped into the control's range; *clamped (may be NULL) says whether any
@@ -380,7 +402,7 @@ npsoff_status npsoff_control_get_pose(const npsoff_env *env, npsoff_control_id c
  * both.  The keys are copied. */
 typedef struct npsoff_mapping_def {
     npsoff_control_id control;
-    npsoff_force_id force;       /* a local force of the control's object */
+    npsoff_force_id force; /* a local force of the control's object */
     double rot_to_force_origin[9], rot_to_force_vector[9];
     double trans_to_force_origin[9], trans_to_force_vector[9];
     npsoff_key_axis key_axis;
@@ -401,12 +423,12 @@ bool npsoff_mapping_valid(const npsoff_env *env, npsoff_mapping_id mapping);
 /* ---- global forces ---- */
 
 typedef struct npsoff_global_def {
-    const char *name;            /* copied; may be NULL */
-    npsoff_global_type type;     /* gravity, constant (wind), drag (the paper's pseudo forces) */
-    double direction[3];         /* world frame, any non-zero length (gravity, constant) */
-    double magnitude;            /* constant: newtons on every object */
-    double acceleration;         /* gravity: m/s^2 on every object */
-    double linear_drag;          /* drag: F = -linear_drag v - quadratic_drag |v| v */
+    const char *name;        /* copied; may be NULL */
+    npsoff_global_type type; /* gravity, constant (wind), drag (the paper's pseudo forces) */
+    double direction[3];     /* world frame, any non-zero length (gravity, constant) */
+    double magnitude;        /* constant: newtons on every object */
+    double acceleration;     /* gravity: m/s^2 on every object */
+    double linear_drag;      /* drag: F = -linear_drag v - quadratic_drag |v| v */
     double quadratic_drag;
     bool asleep;
 } npsoff_global_def;
@@ -448,10 +470,10 @@ npsoff_status npsoff_global_wake(npsoff_env *env, npsoff_global_id id);
  * on every shard. */
 
 typedef struct npsoff_explosion_def {
-    double origin[3];            /* world frame, m */
-    double magnitude;            /* N: the pressure at 1 m, face on, is |magnitude| N/m^2 */
-    double duration;             /* s, > 0: how long it presses (its impulse's length) */
-    double shard_max_edge;       /* m, as npsoff_env_def's; 0 = the environment's */
+    double origin[3];      /* world frame, m */
+    double magnitude;      /* N: the pressure at 1 m, face on, is |magnitude| N/m^2 */
+    double duration;       /* s, > 0: how long it presses (its impulse's length) */
+    double shard_max_edge; /* m, as npsoff_env_def's; 0 = the environment's */
 } npsoff_explosion_def;
 
 /* Origin 0, magnitude 0, duration 0.1 s (force_duration's default), the environment's shards. */
@@ -461,32 +483,33 @@ npsoff_explosion_def npsoff_explosion_default_def(void);
  * refused (it should have broken or bent but could not: a polygon that crosses itself, more
  * than 65,536 shards, or spring constants out of range; it stays as it was). */
 typedef struct npsoff_explosion_report {
-    size_t objects;              /* objects with polygons it reached */
+    size_t objects; /* objects with polygons it reached */
     size_t broke, bent, pushed, refused;
-    size_t shards_made;          /* by the polygons that broke */
-    size_t shards_pushed;        /* shards already flying that it pressed on */
+    size_t shards_made;   /* by the polygons that broke */
+    size_t shards_pushed; /* shards already flying that it pressed on */
 } npsoff_explosion_report;
 
 /* Fires an explosion now, at any point of the world, against every awake object that is not
  * frozen and every shard.  out may be NULL.  NPSOFF_ERR_ARGUMENT for a non-finite value, a
  * duration <= 0 or a negative or NaN shard_max_edge; NPSOFF_ERR_NOMEM when memory runs out,
  * and then nothing has changed. */
-npsoff_status npsoff_env_explode(npsoff_env *env, const npsoff_explosion_def *def, npsoff_explosion_report *out);
+npsoff_status npsoff_env_explode(npsoff_env *env, const npsoff_explosion_def *def,
+                                 npsoff_explosion_report *out);
 
 typedef enum npsoff_polygon_state {
     NPSOFF_POLYGON_INTACT = 0,
-    NPSOFF_POLYGON_BENT = 1,     /* drawn as a fan of triangles round its moving point */
-    NPSOFF_POLYGON_BROKEN = 2    /* gone: its shards fly in the environment */
+    NPSOFF_POLYGON_BENT = 1,  /* drawn as a fan of triangles round its moving point */
+    NPSOFF_POLYGON_BROKEN = 2 /* gone: its shards fly in the environment */
 } npsoff_polygon_state;
 
 /* A bent polygon: the paper's moving point of impact Pc = Pi + offset, pulled back to Pi by
  * F = -(k_s offset + k_d velocity).  Object frame. */
 typedef struct npsoff_bend {
-    uint32_t polygon;            /* index into the IR's polygons */
-    double impact[3];            /* Pi, on the polygon: where the blast struck it */
-    double point[3];             /* Pc = impact + offset: the moving vertex to draw */
-    double offset[3];            /* m */
-    double velocity[3];          /* m/s */
+    uint32_t polygon;   /* index into the IR's polygons */
+    double impact[3];   /* Pi, on the polygon: where the blast struck it */
+    double point[3];    /* Pc = impact + offset: the moving vertex to draw */
+    double offset[3];   /* m */
+    double velocity[3]; /* m/s */
 } npsoff_bend;
 
 /* An object's geometry as it stands, for a renderer: the IR's polygons on the IR's vertex pool
@@ -499,11 +522,11 @@ typedef struct npsoff_geometry {
     size_t nvertices;
     const uint32_t *corners;
     size_t ncorners;
-    const npsoff_polygon *polygons;     /* first/count into corners, normal, material, ... */
+    const npsoff_polygon *polygons; /* first/count into corners, normal, material, ... */
     size_t npolygons;
-    const uint8_t *state;               /* per polygon, npsoff_polygon_state; NULL: all intact */
-    const uint32_t *bend_of;            /* per polygon, its index in bends or NPSOFF_NONE; NULL
-                                           with state */
+    const uint8_t *state;    /* per polygon, npsoff_polygon_state; NULL: all intact */
+    const uint32_t *bend_of; /* per polygon, its index in bends or NPSOFF_NONE; NULL
+                                with state */
     const npsoff_bend *bends;
     size_t nbends, nbroken;
 } npsoff_geometry;
@@ -511,8 +534,8 @@ typedef struct npsoff_geometry {
 npsoff_status npsoff_object_geometry(const npsoff_env *env, npsoff_object_id id, npsoff_geometry *out);
 
 typedef enum npsoff_frame {
-    NPSOFF_FRAME_OBJECT = 0,     /* as the IR: draw under npsoff_object_matrix */
-    NPSOFF_FRAME_WORLD = 1       /* npsoff_object_matrix applied: draw as is */
+    NPSOFF_FRAME_OBJECT = 0, /* as the IR: draw under npsoff_object_matrix */
+    NPSOFF_FRAME_WORLD = 1   /* npsoff_object_matrix applied: draw as is */
 } npsoff_frame;
 
 /* The object's polygons as it stands, as triangles ready to draw: 9 doubles each (x0 y0 z0
@@ -540,15 +563,15 @@ npsoff_status npsoff_object_triangles(const npsoff_env *env, npsoff_object_id id
  * its mass.  Valid until the next step or change. */
 typedef struct npsoff_shard_view {
     size_t count;
-    const double *triangles;     /* 9 per shard: corners x0 y0 z0 x1 ... z2, counter-clockwise
-                                    about the normal */
-    const double *normals;       /* 3 per shard, unit */
-    const double *px, *py, *pz;  /* centroid, m */
-    const double *vx, *vy, *vz;  /* its velocity, m/s */
-    const double *mass;          /* kg */
-    const double *area;          /* m^2 */
-    const npsoff_object_id *object;     /* what it broke from (the handle may be stale now) */
-    const uint32_t *polygon;            /* its polygon in that object's IR */
+    const double *triangles;        /* 9 per shard: corners x0 y0 z0 x1 ... z2, counter-clockwise
+                                       about the normal */
+    const double *normals;          /* 3 per shard, unit */
+    const double *px, *py, *pz;     /* centroid, m */
+    const double *vx, *vy, *vz;     /* its velocity, m/s */
+    const double *mass;             /* kg */
+    const double *area;             /* m^2 */
+    const npsoff_object_id *object; /* what it broke from (the handle may be stale now) */
+    const uint32_t *polygon;        /* its polygon in that object's IR */
 } npsoff_shard_view;
 
 npsoff_status npsoff_env_shards(const npsoff_env *env, npsoff_shard_view *out);
@@ -556,10 +579,10 @@ npsoff_status npsoff_env_shards(const npsoff_env *env, npsoff_shard_view *out);
 npsoff_status npsoff_env_clear_shards(npsoff_env *env);
 
 typedef struct npsoff_deform_stats {
-    uint64_t explosions;               /* fired: npsoff_env_explode calls and deforming forces */
-    npsoff_explosion_report total;     /* their reports, summed */
-    size_t shards;                     /* flying now */
-    size_t bends;                      /* polygons bent now */
+    uint64_t explosions;           /* fired: npsoff_env_explode calls and deforming forces */
+    npsoff_explosion_report total; /* their reports, summed */
+    size_t shards;                 /* flying now */
+    size_t bends;                  /* polygons bent now */
 } npsoff_deform_stats;
 
 void npsoff_env_deform_stats_get(const npsoff_env *env, npsoff_deform_stats *out);

@@ -52,7 +52,8 @@ static void rewrite_into(const npsoff_normalise_target *to, const char *text, si
 
     char *again = NULL;
     size_t again_len = 0;
-    EXPECT(npsoff_normalise_buffer("normalised.off", out, out_len, to, sink, &again, &again_len) == NPSOFF_OK);
+    EXPECT(npsoff_normalise_buffer("normalised.off", out, out_len, to, sink, &again, &again_len) ==
+           NPSOFF_OK);
     EXPECT(npsoff_diags_errors(sink) == 0);
     EXPECT(again_len == out_len && memcmp(again, out, out_len) == 0);
     npsoff_normalise_free(again);

@@ -41,12 +41,15 @@ int main(int argc, char **argv) {
             bool compact = form == 1;
             npsoff_binary_options opt = {.compact = compact};
             if (form == 2 && ir->npolygons == 0) continue;
-            if (form == 2) ir->polygons[0].normal[0] = ir->polygons[0].normal[1] = ir->polygons[0].normal[2] = 0;
+            if (form == 2)
+                ir->polygons[0].normal[0] = ir->polygons[0].normal[1] = ir->polygons[0].normal[2] = 0;
             void *data = NULL;
             size_t size = 0;
             char path[4096];
             snprintf(path, sizeof path, "%s/%.*s%s.offb", argv[1], (int)stem, base,
-                     form == 1 ? "-compact" : form == 2 ? "-exact-normal" : "");
+                     form == 1   ? "-compact"
+                     : form == 2 ? "-exact-normal"
+                                 : "");
             if (npsoff_write_binary(ir, &opt, &data, &size, NULL, NULL) != NPSOFF_OK ||
                 write_file(path, data, size) != 0) {
                 fprintf(stderr, "seeds_load: cannot write '%s'\n", path);

@@ -28,7 +28,7 @@ static const char *offc;
 static int updating;
 
 typedef struct golden_case {
-    char path[1024];   /* the .off input */
+    char path[1024]; /* the .off input */
     char name[1100];
 } golden_case;
 
@@ -113,7 +113,8 @@ static void test_golden(void **state) {
     int nextra = 0;
     snprintf(args_path, sizeof args_path, "%s.args", base);
     char *args_text = slurp(args_path, NULL);
-    for (char *line = args_text ? strtok(args_text, "\n") : NULL; line && nextra < 8; line = strtok(NULL, "\n"))
+    for (char *line = args_text ? strtok(args_text, "\n") : NULL; line && nextra < 8;
+         line = strtok(NULL, "\n"))
         extra[nextra++] = line;
 
     char *out, *err;
@@ -136,13 +137,14 @@ static void test_golden(void **state) {
     }
     char *text_args[16] = {(char *)offc, "lint", "--color=never"};
     char *json_args[16] = {(char *)offc, "lint", "--format=json"};
-    for (int i = 0; i < nextra; i++) text_args[3 + i] = json_args[3 + i] = extra[i];
+    for (int i = 0; i < nextra; i++)
+        text_args[3 + i] = json_args[3 + i] = extra[i];
     text_args[3 + nextra] = json_args[3 + nextra] = gc->path;
     int rc = run_offc(text_args, &out, &err);
     size_t n = strlen(err);
     char *report = malloc(n + 32);
     snprintf(report, n + 32, "%sexit: %d\n", err, rc);
-    assert_string_equal(out, "");   /* text reports go to stderr only */
+    assert_string_equal(out, ""); /* text reports go to stderr only */
     expect_file(txt, report);
     free(report);
     free(out);
@@ -150,7 +152,7 @@ static void test_golden(void **state) {
 
     int rc2 = run_offc(json_args, &out, &err);
     assert_string_equal(err, "");
-    assert_int_equal(rc2, rc);   /* the format never changes the verdict */
+    assert_int_equal(rc2, rc); /* the format never changes the verdict */
     expect_file(json, out);
     free(out);
     free(err);
@@ -178,8 +180,8 @@ static void collect(const char *dir, golden_case **cases, size_t *n, size_t *cap
             size_t len = strlen(path);
             if (len > 4 && strcmp(path + len - 4, ".off") == 0) {
                 if (*n == *cap) *cases = realloc(*cases, (*cap = *cap ? *cap * 2 : 64) * sizeof **cases);
-                snprintf((*cases)[*n].path, sizeof (*cases)[*n].path, "%s", path);
-                snprintf((*cases)[*n].name, sizeof (*cases)[*n].name, "golden %s", path);
+                snprintf((*cases)[*n].path, sizeof(*cases)[*n].path, "%s", path);
+                snprintf((*cases)[*n].name, sizeof(*cases)[*n].name, "golden %s", path);
                 (*n)++;
             }
         }

@@ -111,7 +111,9 @@ static unsigned char *entry(const blob *b, uint32_t type) {
 static unsigned char *section_data(const blob *b, uint32_t type) {
     return b->p + rd64(entry(b, type) + NPSOFF_OFFB_E_OFFSET);
 }
-static uint32_t section_count(const blob *b, uint32_t type) { return rd32(entry(b, type) + NPSOFF_OFFB_E_COUNT); }
+static uint32_t section_count(const blob *b, uint32_t type) {
+    return rd32(entry(b, type) + NPSOFF_OFFB_E_COUNT);
+}
 static uint64_t section_length(const blob *b, uint32_t type) {
     return rd64(entry(b, type) + NPSOFF_OFFB_E_LENGTH);
 }
@@ -328,8 +330,8 @@ static void expect_view_matches(const npsoff_view *v, const npsoff_ir *ir, const
         double n[3];
         npsoff_view_polygon_normal(v, i, n);
         if (!same_normal(n, g->normal))
-            fail_msg("%s: polygon %zu normal %.17g %.17g %.17g, not %.17g %.17g %.17g", what, i, n[0], n[1], n[2],
-                     g->normal[0], g->normal[1], g->normal[2]);
+            fail_msg("%s: polygon %zu normal %.17g %.17g %.17g, not %.17g %.17g %.17g", what, i, n[0], n[1],
+                     n[2], g->normal[0], g->normal[1], g->normal[2]);
     }
 }
 
@@ -493,7 +495,8 @@ static void test_compact(void **state) {
             }
         if (!(err >= 0 && err <= bound)) fail_msg("%s: max error %g, bound %g", path, err, bound);
         if (err > 0) some_error = true;
-        if (!(nerr >= 0 && nerr <= NPSOFF_OFFB_OCT_MAX_ERROR)) fail_msg("%s: normal error %g rad", path, nerr);
+        if (!(nerr >= 0 && nerr <= NPSOFF_OFFB_OCT_MAX_ERROR))
+            fail_msg("%s: normal error %g rad", path, nerr);
 
         npsoff_ir *back = NULL;
         npsoff_load_error lerr;
@@ -547,9 +550,10 @@ static char *grid_text(int n) {
     size_t side = (size_t)n, cap = 256 + (side + 1) * (side + 1) * 40 + side * side * 40;
     char *t = malloc(cap);
     assert_non_null(t);
-    size_t len = (size_t)snprintf(t, cap, UNITS "defphysics mass_amount 1 defend\n"
-                                                "defmaterial m diffuse 1 1 1 defend\nsetmaterial m\n"
-                                                "defpmesh grid\nvertices %d\n",
+    size_t len = (size_t)snprintf(t, cap,
+                                  UNITS "defphysics mass_amount 1 defend\n"
+                                        "defmaterial m diffuse 1 1 1 defend\nsetmaterial m\n"
+                                        "defpmesh grid\nvertices %d\n",
                                   (n + 1) * (n + 1));
     for (int y = 0; y <= n; y++)
         for (int x = 0; x <= n; x++)
@@ -685,16 +689,17 @@ static void test_normal_exceptions(void **state) {
  * view holds them decoded. */
 static void test_keys_and_bend_spring(void **state) {
     (void)state;
-    static const char text[] = UNITS "defphysics mass_amount 1 bend_damping 3 defend\n"
-                                     "defcontrol c rotation_upper 10 0 0 defend\n"
-                                     "defcontrol t translation_upper 0.5 0 0 defend\n"
-                                     "defforce f force_direction 1 0 0 defend\n"
-                                     "defmapping m object c force f key_rotation roll 0 0 0 0 0 0 0\n"
-                                     "  key_rotation roll 5 1 0 0 2 0 0  key_rotation roll 10 0 0 0 1 0 0 defend\n"
-                                     "defmapping n object t force f\n"
-                                     "  key_translation x 0  0 0 0  0 0 0  key_translation x 0.5  0 0 0  100 0 0\n"
-                                     "defend\n"
-                                     "defmapping o object c force f rot_to_force_vector 1 0 0 0 1 0 0 0 1 defend\n";
+    static const char text[] =
+        UNITS "defphysics mass_amount 1 bend_damping 3 defend\n"
+              "defcontrol c rotation_upper 10 0 0 defend\n"
+              "defcontrol t translation_upper 0.5 0 0 defend\n"
+              "defforce f force_direction 1 0 0 defend\n"
+              "defmapping m object c force f key_rotation roll 0 0 0 0 0 0 0\n"
+              "  key_rotation roll 5 1 0 0 2 0 0  key_rotation roll 10 0 0 0 1 0 0 defend\n"
+              "defmapping n object t force f\n"
+              "  key_translation x 0  0 0 0  0 0 0  key_translation x 0.5  0 0 0  100 0 0\n"
+              "defend\n"
+              "defmapping o object c force f rot_to_force_vector 1 0 0 0 1 0 0 0 1 defend\n";
     npsoff_ir *ir = compile_text(text);
     assert_int_equal(ir->nkeys, 5);
     assert_int_equal(ir->nmappings, 3);
@@ -746,7 +751,8 @@ static blob with_extra_section(const blob *b, uint32_t flags) {
     const uint32_t n = nsections(b);
     const size_t align = NPSOFF_OFFB_ALIGN;
     size_t old_first = (size_t)rd64(b->p + NPSOFF_OFFB_HEADER_SIZE + NPSOFF_OFFB_E_OFFSET);
-    size_t new_first = (NPSOFF_OFFB_HEADER_SIZE + (n + 1) * NPSOFF_OFFB_ENTRY_SIZE + align - 1) & ~(align - 1);
+    size_t new_first =
+        (NPSOFF_OFFB_HEADER_SIZE + (n + 1) * NPSOFF_OFFB_ENTRY_SIZE + align - 1) & ~(align - 1);
     size_t delta = new_first - old_first;
     size_t at = (b->n + delta + align - 1) & ~(align - 1);
     static const char payload[] = "a later minor version's data";
@@ -1344,7 +1350,8 @@ static void test_crc32_is_zlib(void **state) {
         }
     assert_int_equal(common_crc32(0, buf + 3, big), (uint32_t)crc32(0, buf + 3, (uInt)big));
     /* In two pieces, as the loader takes a large section: the same as in one. */
-    assert_int_equal(common_crc32(common_crc32(0, buf, 65536), buf + 65536, big - 65536), common_crc32(0, buf, big));
+    assert_int_equal(common_crc32(common_crc32(0, buf, 65536), buf + 65536, big - 65536),
+                     common_crc32(0, buf, big));
     /* The check value of CRC-32 (ISO 3309): "123456789" gives 0xCBF43926. */
     assert_int_equal(common_crc32(0, "123456789", 9), 0xCBF43926u);
     free(buf);

@@ -563,12 +563,12 @@ static void test_malformed_fields_ignored(void **state) {
                                  "defpoly 0 0 1 3  0 0 0  0 0 0\n"
                                  "defcylinder radius -1 x height 1 defend\n");
     expect_count(s, 6);
-    assert_int_equal(count_rule(s, "wrong-arg-count"), 2);     /* elasticity's extra, location_lower's missing */
-    assert_int_equal(count_rule(s, "bad-elasticity"), 1);      /* 2 is still checked */
+    assert_int_equal(count_rule(s, "wrong-arg-count"), 2); /* elasticity's extra, location_lower's missing */
+    assert_int_equal(count_rule(s, "bad-elasticity"), 1);  /* 2 is still checked */
     assert_int_equal(count_rule(s, "vertex-count-mismatch"), 1);
-    assert_int_equal(count_rule(s, "degenerate-polygon"), 0);  /* the short polygon is not checked */
-    assert_int_equal(count_rule(s, "bad-primitive"), 1);       /* radius -1 is still checked */
-    assert_int_equal(count_rule(s, "unknown-keyword"), 1);     /* 'x' */
+    assert_int_equal(count_rule(s, "degenerate-polygon"), 0); /* the short polygon is not checked */
+    assert_int_equal(count_rule(s, "bad-primitive"), 1);      /* radius -1 is still checked */
+    assert_int_equal(count_rule(s, "unknown-keyword"), 1);    /* 'x' */
     assert_int_equal(last_stats.polygons, 0);
 }
 
@@ -801,53 +801,59 @@ static void test_control(void **state) {
  * never beside matrices.  A repeated key is not a repeated field. */
 static void test_mapping_keys(void **state) {
     (void)state;
-    npsoff_diags *s = lint(UNITS "defcontrol stick rotation_lower -20 0 -15 rotation_upper 20 0 15 defend\n"
-                                 "defforce f force_direction 0 1 0 defend\n"
-                                 "defmapping good object stick force f\n"
-                                 "  key_rotation pitch -15  0 0 0  0 -500 0\n"
-                                 "  key_rotation pitch 0  0 0 0  0 0 0\n"
-                                 "  key_rotation pitch 15  0 0 0  0 500 0\n"
-                                 "defend\n"
-                                 "defmapping axes object stick force f\n"
-                                 "  key_rotation pitch -15  0 0 0  0 -500 0\n"
-                                 "  key_rotation roll 0  0 0 0  0 0 0\n"
-                                 "  key_translation x 0.1  0 0 0  0 0 0\n"
-                                 "  key_rotation pitch 15  0 0 0  0 500 0\n"
-                                 "defend\n"
-                                 "defmapping order object stick force f\n"
-                                 "  key_rotation yaw 10  0 0 0  0 0 0\n"
-                                 "  key_rotation yaw 5  0 0 0  0 0 0\n"
-                                 "  key_rotation yaw 5  0 0 0  0 0 0\n"
-                                 "defend\n"
-                                 "defmapping lonely object stick force f key_translation y 1 0 0 0 0 0 0 defend\n"
-                                 "defmapping mixed object stick force f\n"
-                                 "  key_rotation roll -20 0 0 0 0 0 0\n"
-                                 "  rot_to_force_vector 0 0 0 0 0 0 0 0 0\n"
-                                 "  key_rotation roll 20 0 0 0 0 0 0\n"
-                                 "defend\n");
-    uint32_t i = expect_at(s, "bad-keys", 11,
-                           "'key_rotation roll' in mapping 'axes', whose first key is 'key_rotation pitch': all "
-                           "keys of one mapping follow one axis");
+    npsoff_diags *s =
+        lint(UNITS "defcontrol stick rotation_lower -20 0 -15 rotation_upper 20 0 15 defend\n"
+                   "defforce f force_direction 0 1 0 defend\n"
+                   "defmapping good object stick force f\n"
+                   "  key_rotation pitch -15  0 0 0  0 -500 0\n"
+                   "  key_rotation pitch 0  0 0 0  0 0 0\n"
+                   "  key_rotation pitch 15  0 0 0  0 500 0\n"
+                   "defend\n"
+                   "defmapping axes object stick force f\n"
+                   "  key_rotation pitch -15  0 0 0  0 -500 0\n"
+                   "  key_rotation roll 0  0 0 0  0 0 0\n"
+                   "  key_translation x 0.1  0 0 0  0 0 0\n"
+                   "  key_rotation pitch 15  0 0 0  0 500 0\n"
+                   "defend\n"
+                   "defmapping order object stick force f\n"
+                   "  key_rotation yaw 10  0 0 0  0 0 0\n"
+                   "  key_rotation yaw 5  0 0 0  0 0 0\n"
+                   "  key_rotation yaw 5  0 0 0  0 0 0\n"
+                   "defend\n"
+                   "defmapping lonely object stick force f key_translation y 1 0 0 0 0 0 0 defend\n"
+                   "defmapping mixed object stick force f\n"
+                   "  key_rotation roll -20 0 0 0 0 0 0\n"
+                   "  rot_to_force_vector 0 0 0 0 0 0 0 0 0\n"
+                   "  key_rotation roll 20 0 0 0 0 0 0\n"
+                   "defend\n");
+    uint32_t i =
+        expect_at(s, "bad-keys", 11,
+                  "'key_rotation roll' in mapping 'axes', whose first key is 'key_rotation pitch': all "
+                  "keys of one mapping follow one axis");
     expect_span(s, i, 3, 19);
     expect_note(s, i, 10, "the first key is here");
-    i = expect_at(s, "bad-keys", 12,
-                  "'key_translation x' in mapping 'axes', whose first key is 'key_rotation pitch': all keys of "
-                  "one mapping follow one axis");
+    i = expect_at(
+        s, "bad-keys", 12,
+        "'key_translation x' in mapping 'axes', whose first key is 'key_rotation pitch': all keys of "
+        "one mapping follow one axis");
     expect_note(s, i, 10, "the first key is here");
     i = expect_at(s, "bad-keys", 17,
                   "key value 5 is not above the key before it, 10: the values of a mapping's keys must "
                   "increase strictly, in the order written");
     expect_span(s, i, 20, 20);
     expect_note(s, i, 16, "the key before");
-    i = expect_at(s, "bad-keys", 18,
-                  "key value 5 is not above the key before it, 5: the values of a mapping's keys must increase "
-                  "strictly, in the order written");
+    i = expect_at(
+        s, "bad-keys", 18,
+        "key value 5 is not above the key before it, 5: the values of a mapping's keys must increase "
+        "strictly, in the order written");
     expect_note(s, i, 17, "the key before");
-    i = expect_at(s, "bad-keys", 20, "mapping 'lonely' has only one key pose; interpolating needs at least two");
+    i = expect_at(s, "bad-keys", 20,
+                  "mapping 'lonely' has only one key pose; interpolating needs at least two");
     expect_hint(s, i, "add a key at another value, or use the matrices");
     expect_span(s, i, 40, 56);
-    i = expect_at(s, "mixed-mapping", 23,
-                  "mapping 'mixed' has both key poses and 'rot_to_force_vector': a mapping gives one or the other");
+    i = expect_at(
+        s, "mixed-mapping", 23,
+        "mapping 'mixed' has both key poses and 'rot_to_force_vector': a mapping gives one or the other");
     expect_hint(s, i, "split it into two mappings of the same force: their changes add up");
     expect_note(s, i, 22, "its first key pose is here");
     assert_int_equal(count_rule(s, "repeated-field"), 0);
@@ -866,7 +872,8 @@ static void test_malformed_keys(void **state) {
                                  "  key_translation 1 0 0 0 0 0 0 0\n"
                                  "defend\n");
     expect_at(s, "bad-value", 5, "unknown key_rotation 'sideways'");
-    expect_at(s, "wrong-arg-count", 6, "'key_rotation' takes 'roll', 'yaw' or 'pitch' and 7 numbers; 4 given");
+    expect_at(s, "wrong-arg-count", 6,
+              "'key_rotation' takes 'roll', 'yaw' or 'pitch' and 7 numbers; 4 given");
     expect_at(s, "wrong-arg-type", 7, "'key_translation' takes a word; found a number");
     expect_count(s, 3);
 }

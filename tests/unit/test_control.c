@@ -24,8 +24,8 @@ static void eq3(const double got[3], double x, double y, double z, const char *w
     const double want[3] = {x, y, z};
     for (int k = 0; k < 3; k++)
         if (!(got[k] == want[k]))
-            fail_msg("%s[%d]: got %.17g, want %.17g (all: %.17g %.17g %.17g)", what, k, got[k], want[k], got[0], got[1],
-                     got[2]);
+            fail_msg("%s[%d]: got %.17g, want %.17g (all: %.17g %.17g %.17g)", what, k, got[k], want[k],
+                     got[0], got[1], got[2]);
 }
 
 static void near3(const double got[3], double x, double y, double z, double tol, const char *what) {
@@ -267,7 +267,7 @@ static void test_result_clamped(void **state) {
     npsoff_mapping_def d = npsoff_mapping_default_def();
     d.control = c;
     d.force = f;
-    mat(d.trans_to_force_origin, 4, 0, 0, 0, 4, 0, 0, 0, 0);   /* x and y of the origin */
+    mat(d.trans_to_force_origin, 4, 0, 0, 0, 4, 0, 0, 0, 0); /* x and y of the origin */
     mat(d.trans_to_force_vector, 1200, 0, 0, 0, 3000, 0, 0, 0, 0);
     map(env, obj, &d);
 
@@ -359,7 +359,8 @@ static npsoff_force_id elevator(npsoff_env *env, npsoff_object_id obj, double ma
     return f;
 }
 
-static void expect_pitch(npsoff_env *env, npsoff_control_id c, npsoff_force_id f, double pitch, double ox, double fy) {
+static void expect_pitch(npsoff_env *env, npsoff_control_id c, npsoff_force_id f, double pitch, double ox,
+                         double fy) {
     double r[3] = {0, 0, pitch}, o[3], v[3];
     char what[64];
     assert_int_equal(npsoff_control_set_pose(env, c, NULL, r, NULL), NPSOFF_OK);
@@ -420,8 +421,8 @@ static void test_translation_keys(void **state) {
     npsoff_force_id engine;
     assert_int_equal(npsoff_object_add_force(env, obj, &fd, &engine), NPSOFF_OK);
     npsoff_control_id throttle = stick(env, obj, "throttle");
-    static const npsoff_mapping_key keys[] = {{0, {0, 0, 0}, {0, 0, 0}}, {0.5, {0, 0, 0}, {6000, 0, 0}},
-                                               {1, {0, 0, 0}, {8000, 0, 0}}};
+    static const npsoff_mapping_key keys[] = {
+        {0, {0, 0, 0}, {0, 0, 0}}, {0.5, {0, 0, 0}, {6000, 0, 0}}, {1, {0, 0, 0}, {8000, 0, 0}}};
     npsoff_mapping_def d = npsoff_mapping_default_def();
     d.control = throttle;
     d.force = engine;
@@ -557,8 +558,8 @@ static void test_mapped_torque(void **state) {
     npsoff_mapping_def d = npsoff_mapping_default_def();
     d.control = c;
     d.force = f;
-    mat(d.rot_to_force_vector, 0, 0, 0, 0, 0, 200, 0, 0, 0);   /* pitch adds lift */
-    mat(d.rot_to_force_origin, 0, 0, 1, 0, 0, 0, 0, 0, 0);     /* and moves it aft/forward */
+    mat(d.rot_to_force_vector, 0, 0, 0, 0, 0, 200, 0, 0, 0); /* pitch adds lift */
+    mat(d.rot_to_force_origin, 0, 0, 1, 0, 0, 0, 0, 0, 0);   /* and moves it aft/forward */
     map(env, obj, &d);
     double r[3] = {0, 0, 0.5}, w[3];
     pose(env, c, NULL, r, false); /* F = (0, 200, 0) at (1.5, 0, 0): tau_z = 1.5 * 200 = 300 */
@@ -575,7 +576,8 @@ static void test_handles(void **state) {
     npsoff_env *env = env_new();
     npsoff_object_id obj = body(env), other = body(env);
     npsoff_force_id f = aileron(env, obj);
-    npsoff_control_id a = stick(env, obj, "stick"), b = stick(env, obj, "throttle"), x = stick(env, other, "stick");
+    npsoff_control_id a = stick(env, obj, "stick"), b = stick(env, obj, "throttle"),
+                      x = stick(env, other, "stick");
     /* iteration in creation order, per object; finding by name */
     npsoff_control_id it = npsoff_object_next_control(env, obj, NPSOFF_NULL_CONTROL);
     assert_string_equal(npsoff_control_name(env, it), "stick");
@@ -774,7 +776,8 @@ static void drive_mapped(npsoff_env *env, npsoff_object_id obj) {
     eq3(def.rotation_lower, -0.5, 0, -0.5, "stick lower");
     eq3(def.rotation_upper, 0.5, 0, 0.5, "stick upper");
     eq3(def.translation_upper, 0, 0, 0, "stick translation upper");
-    npsoff_force_id lift = npsoff_object_find_force(env, obj, "lift"), thrust = npsoff_object_find_force(env, obj, "thrust");
+    npsoff_force_id lift = npsoff_object_find_force(env, obj, "lift"),
+                    thrust = npsoff_object_find_force(env, obj, "thrust");
     double o[3], v[3];
     /* at neutral: pitch 0 is the key (0, 0, 0) N at (-6, 0, 0); the roll adds nothing */
     applied(env, lift, o, v);
@@ -904,8 +907,8 @@ static int oom_scenario(npsoff_ir *ir) {
     st = npsoff_object_add_force(env, obj, &fd, &f);
     if (st != NPSOFF_OK) assert_int_equal(st, NPSOFF_ERR_NOMEM), failures++;
     size_t ncontrols = 0;
-    for (npsoff_control_id c = npsoff_object_next_control(env, obj, NPSOFF_NULL_CONTROL); !npsoff_control_is_null(c);
-         c = npsoff_object_next_control(env, obj, c))
+    for (npsoff_control_id c = npsoff_object_next_control(env, obj, NPSOFF_NULL_CONTROL);
+         !npsoff_control_is_null(c); c = npsoff_object_next_control(env, obj, c))
         ncontrols++;
     for (int i = 0; i < 20; i++) {
         npsoff_control_def cd = npsoff_control_default_def();
@@ -938,8 +941,8 @@ static int oom_scenario(npsoff_ir *ir) {
         assert_int_equal(npsoff_control_set_pose(env, c, NULL, r, NULL), NPSOFF_OK); /* never allocates */
     }
     size_t counted = 0;
-    for (npsoff_control_id c = npsoff_object_next_control(env, obj, NPSOFF_NULL_CONTROL); !npsoff_control_is_null(c);
-         c = npsoff_object_next_control(env, obj, c))
+    for (npsoff_control_id c = npsoff_object_next_control(env, obj, NPSOFF_NULL_CONTROL);
+         !npsoff_control_is_null(c); c = npsoff_object_next_control(env, obj, c))
         counted++;
     assert_int_equal(counted, ncontrols);
     assert_int_equal(npsoff_env_step(env, 0.01), NPSOFF_OK);
@@ -968,14 +971,22 @@ static void test_out_of_memory(void **state) {
 
 int main(void) {
     const struct CMUnitTest tests[] = {
-        cmocka_unit_test(test_matrices),         cmocka_unit_test(test_change_from_neutral),
-        cmocka_unit_test(test_control_clamped),  cmocka_unit_test(test_result_clamped),
-        cmocka_unit_test(test_signed_constraints), cmocka_unit_test(test_keys),
-        cmocka_unit_test(test_translation_keys), cmocka_unit_test(test_mappings_sum),
-        cmocka_unit_test(test_resultant_follows), cmocka_unit_test(test_mapped_torque),
-        cmocka_unit_test(test_handles),          cmocka_unit_test(test_bad_definitions),
-        cmocka_unit_test(test_from_text),        cmocka_unit_test(test_from_binary),
-        cmocka_unit_test(test_bad_ir),           cmocka_unit_test(test_out_of_memory),
+        cmocka_unit_test(test_matrices),
+        cmocka_unit_test(test_change_from_neutral),
+        cmocka_unit_test(test_control_clamped),
+        cmocka_unit_test(test_result_clamped),
+        cmocka_unit_test(test_signed_constraints),
+        cmocka_unit_test(test_keys),
+        cmocka_unit_test(test_translation_keys),
+        cmocka_unit_test(test_mappings_sum),
+        cmocka_unit_test(test_resultant_follows),
+        cmocka_unit_test(test_mapped_torque),
+        cmocka_unit_test(test_handles),
+        cmocka_unit_test(test_bad_definitions),
+        cmocka_unit_test(test_from_text),
+        cmocka_unit_test(test_from_binary),
+        cmocka_unit_test(test_bad_ir),
+        cmocka_unit_test(test_out_of_memory),
     };
     return cmocka_run_group_tests_name("control", tests, NULL, NULL);
 }

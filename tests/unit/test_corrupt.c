@@ -472,9 +472,10 @@ static void mutate_all(const subject *j, bool fix, scope sc) {
     }
     report(what, &t);
     if (rewritten)
-        print_message("  (%lu of those loaded were written back: %lu byte for byte the mutant, the others the\n"
-                      "   same object and a fixpoint)\n",
-                      rewritten, rewritten_exact);
+        print_message(
+            "  (%lu of those loaded were written back: %lu byte for byte the mutant, the others the\n"
+            "   same object and a fixpoint)\n",
+            rewritten, rewritten_exact);
     rewritten = rewritten_exact = 0;
 }
 
@@ -495,12 +496,9 @@ int main(int argc, char **argv) {
     /* A test name as argument runs only that test. */
     if (argc > 1) cmocka_set_test_filter(argv[1]);
     const struct CMUnitTest tests[] = {
-        cmocka_unit_test(test_status_mapping),
-        cmocka_unit_test(test_is_offb),
-        cmocka_unit_test(test_pristine),
-        cmocka_unit_test(test_truncate),
-        cmocka_unit_test(test_mutate),
-        cmocka_unit_test(test_mutate_fixed_crc),
+        cmocka_unit_test(test_status_mapping), cmocka_unit_test(test_is_offb),
+        cmocka_unit_test(test_pristine),       cmocka_unit_test(test_truncate),
+        cmocka_unit_test(test_mutate),         cmocka_unit_test(test_mutate_fixed_crc),
     };
     return cmocka_run_group_tests_name("corrupt", tests, setup, teardown);
 }

@@ -1320,7 +1320,6 @@ static void test_rewake_while_burning(void **state) {
 
 /* ---- the step allocates nothing ---- */
 
-
 /* After an explosion that broke, bent and pushed, stepping (shards flying, a bend springing, a
  * force burning out), reading the geometry and the shards make no allocation at all. */
 static void test_step_allocates_nothing(void **state) {
@@ -1334,7 +1333,7 @@ static void test_step_allocates_nothing(void **state) {
     npsoff_object_id other = add_ir(env, cube(""));
     const double away[3] = {0, 0, 50};
     assert_int_equal(npsoff_object_set(env, other, NPSOFF_POSITION, away), NPSOFF_OK);
-    tu_oom_begin(false); /* counts the allocations, refuses none */
+    tu_oom_begin(false);             /* counts the allocations, refuses none */
     steps(env, 1, 0.01);             /* the file's force fires: this step may allocate */
     explode_at(env, 2, 0, 50, 1000); /* breaks the other cube's +X face */
     unsigned long before = tu_oom()->calls;

@@ -59,8 +59,12 @@ static const char *row(const char *csv, const char *t) {
 }
 
 static state drive(const char *c1, const char *c2, const char *c3) {
-    const char *argv[24] = {"sim",   "examples/jet.off", "--gravity", "0",  "--integrator", "semi-implicit",
-                            "--dt",  "0.01",             "--duration", "0.01", "--every",   "1"};
+    const char *argv[24] = {"sim",          "examples/jet.off",
+                            "--gravity",    "0",
+                            "--integrator", "semi-implicit",
+                            "--dt",         "0.01",
+                            "--duration",   "0.01",
+                            "--every",      "1"};
     int n = 12;
     const char *cs[3] = {c1, c2, c3};
     for (int i = 0; i < 3; i++)
@@ -181,8 +185,12 @@ static void test_throttle_accelerates(void **st) {
  * again, so the pitch rate changes by the neutral amount per step. */
 static void test_schedule(void **st) {
     (void)st;
-    const char *base[] = {"sim", "examples/jet.off", "--gravity", "0", "--integrator", "semi-implicit", "--dt", "0.01",
-                          "--duration", "0.1", "--every", "1"};
+    const char *base[] = {"sim",          "examples/jet.off",
+                          "--gravity",    "0",
+                          "--integrator", "semi-implicit",
+                          "--dt",         "0.01",
+                          "--duration",   "0.1",
+                          "--every",      "1"};
     const char *argv[24];
     memcpy(argv, base, sizeof base);
     argv[12] = NULL;

@@ -77,7 +77,8 @@ static void test_creation_order_after_reuse(void **state) {
     assert_int_not_equal(last.generation, gone.generation);
     assert_true(vx_after_step(env, obj) == 0);
     /* Removed and added again, 1 is now last: (1e16 - 1e16) + 1. */
-    npsoff_force_id one = npsoff_object_next_force(env, obj, npsoff_object_next_force(env, obj, NPSOFF_NULL_FORCE));
+    npsoff_force_id one =
+        npsoff_object_next_force(env, obj, npsoff_object_next_force(env, obj, NPSOFF_NULL_FORCE));
     npsoff_force_def d;
     assert_int_equal(npsoff_force_get_def(env, one, &d), NPSOFF_OK);
     assert_true(d.magnitude == 1);
@@ -195,7 +196,8 @@ static void test_growth_refused(void **state) {
         npsoff_env *env = env_new();
         npsoff_object_id obj = add_object(env);
         npsoff_force_id ids[17];
-        for (int i = 0; i < 16; i++) ids[i] = push_x(env, obj, i + 1);
+        for (int i = 0; i < 16; i++)
+            ids[i] = push_x(env, obj, i + 1);
         npsoff_force_def f = npsoff_force_default_def();
         f.magnitude = 17;
         tu_oom()->persistent = false;

@@ -26,7 +26,8 @@ static void test_clean_file(void **state) {
 
 static void test_crlf_and_bom_positions(void **state) {
     (void)state;
-    expect_diags("\xEF\xBB\xBF" "defunits\r\n  dimension meters\r\ndefend\r\n  foo\r\n",
+    expect_diags("\xEF\xBB\xBF"
+                 "defunits\r\n  dimension meters\r\ndefend\r\n  foo\r\n",
                  "4:3: error: unknown keyword 'foo' [unknown-keyword]\n");
 }
 
@@ -47,11 +48,14 @@ static void test_missing_defend_at_next_block_and_eof(void **state) {
     (void)state;
     expect_diags(UNITS "defmaterial a diffuse 1 1 1\ndefmaterial b\n diffuse 1 1 1\n"
                        "setmaterial a setmaterial b\ndefforce f force_direction 1 0 0\n",
-                 "3:1: error: expected 'defend' to close 'defmaterial' (line 2) before 'defmaterial' [missing-defend]\n"
+                 "3:1: error: expected 'defend' to close 'defmaterial' (line 2) before 'defmaterial' "
+                 "[missing-defend]\n"
                  "2:1: note: 'defmaterial' opened here [missing-defend]\n"
-                 "5:1: error: expected 'defend' to close 'defmaterial' (line 3) before 'setmaterial' [missing-defend]\n"
+                 "5:1: error: expected 'defend' to close 'defmaterial' (line 3) before 'setmaterial' "
+                 "[missing-defend]\n"
                  "3:1: note: 'defmaterial' opened here [missing-defend]\n"
-                 "7:1: error: expected 'defend' to close 'defforce' (line 6) before the end of the file [missing-defend]\n"
+                 "7:1: error: expected 'defend' to close 'defforce' (line 6) before the end of the file "
+                 "[missing-defend]\n"
                  "6:1: note: 'defforce' opened here [missing-defend]\n");
 }
 
@@ -65,12 +69,13 @@ static void test_statement_inside_block_is_one_error(void **state) {
 
 static void test_stray_keywords(void **state) {
     (void)state;
-    expect_diags("3 4 5\n" UNITS "location 1 2 3\ndefend\ndefend setmatrial\n",
-                 "1:1: error: unexpected number 3 before the first keyword [syntax-error]\n"
-                 "3:1: error: 'location' outside a block; 'location' belongs in 'defphysics' [misplaced-keyword]\n"
-                 "4:1: error: 'defend' with no open block [unmatched-defend]\n"
-                 "5:1: error: 'defend' with no open block [unmatched-defend]\n"
-                 "5:8: error: unknown keyword 'setmatrial'; did you mean 'setmaterial'? [unknown-keyword]\n");
+    expect_diags(
+        "3 4 5\n" UNITS "location 1 2 3\ndefend\ndefend setmatrial\n",
+        "1:1: error: unexpected number 3 before the first keyword [syntax-error]\n"
+        "3:1: error: 'location' outside a block; 'location' belongs in 'defphysics' [misplaced-keyword]\n"
+        "4:1: error: 'defend' with no open block [unmatched-defend]\n"
+        "5:1: error: 'defend' with no open block [unmatched-defend]\n"
+        "5:8: error: unknown keyword 'setmatrial'; did you mean 'setmaterial'? [unknown-keyword]\n");
 }
 
 static void test_unknown_keyword_inside_block(void **state) {
@@ -108,8 +113,10 @@ static void test_vertex_counts(void **state) {
                        "defpoly 0 0 1 2.5 0 0 0\n"
                        "defpmesh vertices 3 0 0 0 1 0 0 0 1 0 faces 2 3 0 1 2 defend\n",
                  "2:15: error: 'defpoly' declares 4 vertices but gives 3 [vertex-count-mismatch]\n"
-                 "3:15: error: 'defpoly' declares 3 vertices but gives 8 coordinates, not a whole number of vertices [vertex-count-mismatch]\n"
-                 "4:15: error: 'defpoly' needs a whole number of at least 3 vertices here; found 2.5 [vertex-count-mismatch]\n"
+                 "3:15: error: 'defpoly' declares 3 vertices but gives 8 coordinates, not a whole number of "
+                 "vertices [vertex-count-mismatch]\n"
+                 "4:15: error: 'defpoly' needs a whole number of at least 3 vertices here; found 2.5 "
+                 "[vertex-count-mismatch]\n"
                  "5:45: error: 'faces' declares 2 faces but gives 1 [vertex-count-mismatch]\n");
 }
 
@@ -148,22 +155,25 @@ static void test_long_tokens(void **state) {
     char name[301];
     memset(name, 'a', 300);
     name[300] = '\0';
-    snprintf(text, sizeof text, UNITS "defmaterial %.255s defend setmaterial %.255s\ndefmaterial %s defend\n", name, name, name);
+    snprintf(text, sizeof text, UNITS "defmaterial %.255s defend setmaterial %.255s\ndefmaterial %s defend\n",
+             name, name, name);
     npsoff_diags *s = lint_text(text);
     char buf[4096];
     render_all(s, buf, sizeof buf);
     /* The over-long name is cut to its first 255 bytes, so it repeats the first material's. */
     assert_string_equal(buf, "3:13: error: name of 300 bytes; the limit is 255 [token-too-long]\n"
                              "3:13: error: material '"
-                             "aaaaaaaaaaaaaaaaaaaaaaaaaaaaaaaaaaaaaaaaaaaaaaaaaaaaaaaaaaaa' is defined twice [duplicate-definition]\n"
+                             "aaaaaaaaaaaaaaaaaaaaaaaaaaaaaaaaaaaaaaaaaaaaaaaaaaaaaaaaaaaa' is defined twice "
+                             "[duplicate-definition]\n"
                              "2:13: note: first defined here [duplicate-definition]\n");
     npsoff_diags_free(s);
 }
 
 static void test_foreign_formats(void **state) {
     (void)state;
-    expect_diags("OFF\n4 4 6\n0 0 0\n", "1:1: error: this is a Geomview OFF file, not an NPSOFF file; "
-                                        "offc reads the NPS Object File Format; convert the file first [foreign-format]\n");
+    expect_diags("OFF\n4 4 6\n0 0 0\n",
+                 "1:1: error: this is a Geomview OFF file, not an NPSOFF file; "
+                 "offc reads the NPS Object File Format; convert the file first [foreign-format]\n");
     expect_diags("name cube\ntype polyobj\ngeometry indexed_poly cube.geom\n",
                  "1:1: error: this is a DEC OFF file, not an NPSOFF file; "
                  "offc reads the NPS Object File Format; convert the file first [foreign-format]\n");
@@ -178,11 +188,16 @@ static void test_foreign_formats(void **state) {
 
 static void test_number_syntax(void **state) {
     (void)state;
-    static const struct { const char *s; int ok; double v; int integer; } cases[] = {
-        {"1.5", 1, 1.5, 0},     {"-0.00", 1, -0.0, 0}, {"1e3", 1, 1000, 0}, {".5", 1, 0.5, 0},
-        {"5.", 1, 5, 0},         {"+3", 1, 3, 1},       {"10000", 1, 10000, 1}, {"2.5E-3", 1, 0.0025, 0},
-        {"1e", 0, 0, 0},         {"1.2.3", 0, 0, 0},    {".", 0, 0, 0},     {"1e+", 0, 0, 0},
-        {"0x10", 0, 0, 0},       {"1f", 0, 0, 0},       {"--1", 0, 0, 0},   {"1-2", 0, 0, 0},
+    static const struct {
+        const char *s;
+        int ok;
+        double v;
+        int integer;
+    } cases[] = {
+        {"1.5", 1, 1.5, 0}, {"-0.00", 1, -0.0, 0}, {"1e3", 1, 1000, 0},    {".5", 1, 0.5, 0},
+        {"5.", 1, 5, 0},    {"+3", 1, 3, 1},       {"10000", 1, 10000, 1}, {"2.5E-3", 1, 0.0025, 0},
+        {"1e", 0, 0, 0},    {"1.2.3", 0, 0, 0},    {".", 0, 0, 0},         {"1e+", 0, 0, 0},
+        {"0x10", 0, 0, 0},  {"1f", 0, 0, 0},       {"--1", 0, 0, 0},       {"1-2", 0, 0, 0},
     };
     for (size_t i = 0; i < sizeof cases / sizeof cases[0]; i++) {
         double v = 99;
@@ -190,7 +205,7 @@ static void test_number_syntax(void **state) {
         bool ok = gr_number(cases[i].s, strlen(cases[i].s), &v, &integer);
         assert_int_equal(ok, cases[i].ok);
         if (ok) {
-            assert_memory_equal(&v, &cases[i].v, sizeof v);   /* bit-exact, so -0 stays -0 */
+            assert_memory_equal(&v, &cases[i].v, sizeof v); /* bit-exact, so -0 stays -0 */
             assert_int_equal(integer, cases[i].integer);
         }
     }
@@ -202,7 +217,9 @@ static void test_number_matches_strtod(void **state) {
     uint64_t x = 0x9E3779B97F4A7C15ull;
     char buf[64];
     for (int i = 0; i < 200000; i++) {
-        x ^= x << 13; x ^= x >> 7; x ^= x << 17;
+        x ^= x << 13;
+        x ^= x >> 7;
+        x ^= x << 17;
         int digits = 1 + (int)(x % 17), point = (int)((x >> 8) % (unsigned)(digits + 1));
         int e = (int)((x >> 16) % 61) - 30;
         size_t n = 0;
@@ -232,14 +249,16 @@ static void test_random_bytes_never_crash(void **state) {
     uint64_t x = 12345;
     for (int round = 0; round < 8; round++) {
         for (size_t i = 0; i < N; i++) {
-            x ^= x << 13; x ^= x >> 7; x ^= x << 17;
+            x ^= x << 13;
+            x ^= x >> 7;
+            x ^= x << 17;
             /* Mix keywords' letters, digits and white space with raw bytes. */
             static const char alpha[] = "defpolyunitsmaterial 0123456789.-e\n\t/*\"";
             buf[i] = round & 1 ? (unsigned char)x : (unsigned char)alpha[x % (sizeof alpha - 1)];
         }
         npsoff_diags *s = npsoff_diags_new(100);
         assert_int_equal(npsoff_lint_buffer("r.off", buf, N, NULL, s, NULL), NPSOFF_OK);
-        assert_true(npsoff_diags_count(s) <= 100 + 100);   /* the limit, plus at most a note each */
+        assert_true(npsoff_diags_count(s) <= 100 + 100); /* the limit, plus at most a note each */
         assert_true(npsoff_diags_errors(s) > 0);
         npsoff_diags_free(s);
     }
@@ -305,8 +324,10 @@ static npsoff_diags *lint_stream(gen_stream *g, ast_file *ast) {
 static void test_huge_line_bounded_memory(void **state) {
     (void)state;
     long before = max_rss_kb();
-    gen_stream blanks = {"defunits dimension meters", "  \t  \t  \t  \t  \t  \t  \t  \t  \t  \t  \t  \t  \t  \t  \t  \t  \t  \t  \t  \t  \t  \t  \t  \t",
-                         " defend\n", stress_bytes(), 0};
+    gen_stream blanks = {
+        "defunits dimension meters",
+        "  \t  \t  \t  \t  \t  \t  \t  \t  \t  \t  \t  \t  \t  \t  \t  \t  \t  \t  \t  \t  \t  \t  \t  \t",
+        " defend\n", stress_bytes(), 0};
     ast_file ast;
     npsoff_diags *s = lint_stream(&blanks, &ast);
     assert_int_equal(npsoff_diags_count(s), 0);
@@ -314,7 +335,8 @@ static void test_huge_line_bounded_memory(void **state) {
     ast_file_release(&ast);
     npsoff_diags_free(s);
 
-    gen_stream name = {"defunits\ndefend\ndefmaterial ", "abcdefghijklmnopqrstuvwxyzabcdefghijklmnopqrstuvwxyzabcdefghijklmnopqrstuvwxyz",
+    gen_stream name = {"defunits\ndefend\ndefmaterial ",
+                       "abcdefghijklmnopqrstuvwxyzabcdefghijklmnopqrstuvwxyzabcdefghijklmnopqrstuvwxyz",
                        " defend\n", stress_bytes(), 0};
     s = lint_stream(&name, &ast);
     char buf[1024];
@@ -326,14 +348,15 @@ static void test_huge_line_bounded_memory(void **state) {
     ast_file_release(&ast);
     npsoff_diags_free(s);
     long grown = max_rss_kb() - before;
-    if (grown > 64 * 1024) fail_msg("memory grew by %ld kB on a %llu-byte line", grown, (unsigned long long)stress_bytes());
+    if (grown > 64 * 1024)
+        fail_msg("memory grew by %ld kB on a %llu-byte line", grown, (unsigned long long)stress_bytes());
 }
 
 /* Ten million tokens: the AST costs a bounded number of bytes per token, nothing else grows. */
 static void test_ten_million_tokens(void **state) {
     (void)state;
     const uint64_t tokens = getenv("OFFC_STRESS_BYTES") ? 1000000 : 10000000;
-    static const char tri[] = "defpoly 0 0 1 3 0 0 0 1 0 0 0 1 0\n";   /* 14 tokens */
+    static const char tri[] = "defpoly 0 0 1 3 0 0 0 1 0 0 0 1 0\n"; /* 14 tokens */
     gen_stream g = {UNITS, tri, "", tokens / 14 * (sizeof tri - 1), 0};
     ast_file ast;
     npsoff_diags *s = lint_stream(&g, &ast);

@@ -1044,7 +1044,7 @@ static void test_atomic_replaces_and_keeps_mode(void **state) {
 static void test_atomic_failures_leave_original(void **state) {
     (void)state;
     static const cli_atomic_step steps[] = {CLI_ATOMIC_CREATE, CLI_ATOMIC_WRITE, CLI_ATOMIC_MODE,
-                                             CLI_ATOMIC_SYNC, CLI_ATOMIC_RENAME};
+                                            CLI_ATOMIC_SYNC, CLI_ATOMIC_RENAME};
     KEEP(path, "keep.off");
     blob original = {"original bytes\n", 15};
     tcli_write(path, original.data, original.size);

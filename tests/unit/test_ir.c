@@ -41,9 +41,9 @@ static void near(double got, double want, double rel) {
     if (!(fabs(got - want) <= tol)) fail_msg("%.17g is not %.17g (tolerance %g)", got, want, tol);
 }
 
-#define CUBE(s)                                                                                    \
-    "defpmesh cube vertices 8  -" s " -" s " -" s "  " s " -" s " -" s "  " s " " s " -" s "  -" s " " s " -" s \
-    "  -" s " -" s " " s "  " s " -" s " " s "  " s " " s " " s "  -" s " " s " " s "\n"                     \
+#define CUBE(s)                                                                                              \
+    "defpmesh cube vertices 8  -" s " -" s " -" s "  " s " -" s " -" s "  " s " " s " -" s "  -" s " " s     \
+    " -" s "  -" s " -" s " " s "  " s " -" s " " s "  " s " " s " " s "  -" s " " s " " s "\n"              \
     " faces 6  4 0 3 2 1  4 4 5 6 7  4 0 1 5 4  4 2 3 7 6  4 1 2 6 5  4 0 4 7 3 defend\n"
 
 static void test_cube_defaults(void **state) {
@@ -54,7 +54,8 @@ static void test_cube_defaults(void **state) {
     near(p->surface_area, 6, 1e-12);
     assert_true(p->closed);
     near(p->mass, 700, 1e-12);
-    for (int k = 0; k < 3; k++) near(p->center_of_mass[k], 0, 1e-12);
+    for (int k = 0; k < 3; k++)
+        near(p->center_of_mass[k], 0, 1e-12);
     near(p->inertia[0][0], 700.0 / 6, 1e-12);
     near(p->inertia[1][1], 700.0 / 6, 1e-12);
     near(p->inertia[0][1], 0, 1e-12);
@@ -62,7 +63,8 @@ static void test_cube_defaults(void **state) {
     near(p->bv_longitude, 1, 1e-12);
     near(p->viewpoint[1], 0.5, 1e-12);
     near(p->elasticity, 0.5, 0);
-    assert_int_equal(p->computed & (NPSOFF_COMPUTED_MASS | NPSOFF_COMPUTED_INERTIA | NPSOFF_COMPUTED_VIEWPOINT),
+    assert_int_equal(p->computed &
+                         (NPSOFF_COMPUTED_MASS | NPSOFF_COMPUTED_INERTIA | NPSOFF_COMPUTED_VIEWPOINT),
                      NPSOFF_COMPUTED_MASS | NPSOFF_COMPUTED_INERTIA | NPSOFF_COMPUTED_VIEWPOINT);
     assert_false(p->computed & NPSOFF_COMPUTED_DENSITY);
     assert_int_equal(ir->nvertices, 8);
@@ -72,10 +74,11 @@ static void test_cube_defaults(void **state) {
 /* Far from the origin the integrals lose nothing: same inertia to 1e-9. */
 static void test_far_away_box_keeps_precision(void **state) {
     (void)state;
-    compile(UNITS "defphysics density 1 defend\n"
-                  "defpmesh vertices 8  9999.5 -0.5 -0.5  10000.5 -0.5 -0.5  10000.5 0.5 -0.5  9999.5 0.5 -0.5"
-                  "  9999.5 -0.5 0.5  10000.5 -0.5 0.5  10000.5 0.5 0.5  9999.5 0.5 0.5\n"
-                  " faces 6  4 0 3 2 1  4 4 5 6 7  4 0 1 5 4  4 2 3 7 6  4 1 2 6 5  4 0 4 7 3 defend\n");
+    compile(UNITS
+            "defphysics density 1 defend\n"
+            "defpmesh vertices 8  9999.5 -0.5 -0.5  10000.5 -0.5 -0.5  10000.5 0.5 -0.5  9999.5 0.5 -0.5"
+            "  9999.5 -0.5 0.5  10000.5 -0.5 0.5  10000.5 0.5 0.5  9999.5 0.5 0.5\n"
+            " faces 6  4 0 3 2 1  4 4 5 6 7  4 0 1 5 4  4 2 3 7 6  4 1 2 6 5  4 0 4 7 3 defend\n");
     near(ir->physics.mass, 1, 1e-12);
     near(ir->physics.center_of_mass[0], 10000, 1e-12);
     near(ir->physics.inertia[0][0], 1.0 / 6, 1e-9);
@@ -85,9 +88,10 @@ static void test_far_away_box_keeps_precision(void **state) {
 /* Units: a 1 ft cube of 1 slug, in SI. */
 static void test_units_to_si(void **state) {
     (void)state;
-    compile("defunits dimension feet force lbf mass slug defend\n"
-            "defphysics mass_amount 1 linear 10 0 0 defend\n"
-            "defforce thrust force_origin 1 0 0 force_direction 1 0 0 force_magnitude 2 defend\n" CUBE("0.5"));
+    compile(
+        "defunits dimension feet force lbf mass slug defend\n"
+        "defphysics mass_amount 1 linear 10 0 0 defend\n"
+        "defforce thrust force_origin 1 0 0 force_direction 1 0 0 force_magnitude 2 defend\n" CUBE("0.5"));
     near(ir->units.length_to_si, 0.3048, 1e-12);
     near(ir->physics.mass, 14.593902937206364, 1e-9);
     near(ir->physics.linear[0], 3.048, 1e-12);
@@ -160,8 +164,9 @@ static void test_flipped_face_names_edge(void **state) {
     assert_int_equal(npsoff_compile_buffer("t.off", flipped, sizeof flipped - 1, NULL, sink, &ir), NPSOFF_OK);
     const npsoff_diag *d = find_rule(sink, "open-geometry", 0);
     assert_non_null(d);
-    assert_string_equal(d->message, "mesh 'tet' does not form a closed surface: the edge from (0, 0, 0) to (0, 1, 0) "
-                                    "is traversed twice in the same direction (a polygon is flipped)");
+    assert_string_equal(d->message,
+                        "mesh 'tet' does not form a closed surface: the edge from (0, 0, 0) to (0, 1, 0) "
+                        "is traversed twice in the same direction (a polygon is flipped)");
     assert_false(ir->physics.closed);
     /* shell: the four faces' area, 1 cm thick, 1000 kg/m^3 */
     double area = 1.5 + sqrt(3) / 2;
@@ -177,10 +182,10 @@ static void test_state_resolution_and_thresholds(void **state) {
             "setmaterial red\n"
             "defpoly 0 0 -1 3  0 0 0  0 1 0  1 0 0\n");
     assert_int_equal(ir->npolygons, 2);
-    assert_int_equal(ir->nvertices, 3);   /* shared corners are stored once */
+    assert_int_equal(ir->nvertices, 3); /* shared corners are stored once */
     assert_string_equal(ir->materials[ir->polygons[0].material].name, "blue");
     assert_string_equal(ir->materials[ir->polygons[1].material].name, "red");
-    near(ir->polygons[0].break_threshold, 2 * 4448.2216152605, 1e-12);   /* kip per m^2 */
+    near(ir->polygons[0].break_threshold, 2 * 4448.2216152605, 1e-12); /* kip per m^2 */
     near(ir->polygons[1].normal[2], -1, 1e-15);
 }
 
@@ -207,7 +212,8 @@ static void test_errors_give_no_ir(void **state) {
     (void)state;
     sink = npsoff_diags_new(0);
     static const char text[] = UNITS "defphysics elasticity 2 defend\n";
-    assert_int_equal(npsoff_compile_buffer("t.off", text, sizeof text - 1, NULL, sink, &ir), NPSOFF_ERR_INVALID);
+    assert_int_equal(npsoff_compile_buffer("t.off", text, sizeof text - 1, NULL, sink, &ir),
+                     NPSOFF_ERR_INVALID);
     assert_null(ir);
     assert_int_equal(count_rule(sink, "bad-elasticity"), 1);
 }
@@ -215,14 +221,17 @@ static void test_errors_give_no_ir(void **state) {
 static void test_impossible_inertia_and_small_bounds(void **state) {
     (void)state;
     sink = npsoff_diags_new(0);
-    static const char bad[] = UNITS "defphysics mass_amount 1 inertia 1 1 3 0 0 0 defend\ndefbox size 1 1 1 defend\n";
-    assert_int_equal(npsoff_compile_buffer("t.off", bad, sizeof bad - 1, NULL, sink, &ir), NPSOFF_ERR_INVALID);
+    static const char bad[] =
+        UNITS "defphysics mass_amount 1 inertia 1 1 3 0 0 0 defend\ndefbox size 1 1 1 defend\n";
+    assert_int_equal(npsoff_compile_buffer("t.off", bad, sizeof bad - 1, NULL, sink, &ir),
+                     NPSOFF_ERR_INVALID);
     assert_int_equal(count_rule(sink, "impossible-inertia"), 1);
     /* A moment equal to the sum of the others is the limit (a flat plate): allowed. */
-    compile(UNITS "defphysics mass_amount 1 inertia 1 1 2 0 0 0 bv_radius 0.8 defend\ndefbox size 1 1 1 defend\n");
+    compile(UNITS
+            "defphysics mass_amount 1 inertia 1 1 2 0 0 0 bv_radius 0.8 defend\ndefbox size 1 1 1 defend\n");
     assert_int_equal(count_rule(sink, "impossible-inertia"), 0);
     assert_int_equal(count_rule(sink, "bounds-too-small"), 1);
-    near(ir->physics.sphere_radius, 0.8, 0);   /* the given value is kept */
+    near(ir->physics.sphere_radius, 0.8, 0); /* the given value is kept */
 }
 
 static void test_verbose_notes_stand_alone(void **state) {
@@ -232,7 +241,7 @@ static void test_verbose_notes_stand_alone(void **state) {
     static const char text[] = UNITS "defbox size 1 2 3 defend\n";
     assert_int_equal(npsoff_lint_buffer("t.off", text, sizeof text - 1, &o, sink, NULL), NPSOFF_OK);
     const npsoff_diag *d = find_rule(sink, "computed-value", 0);
-    assert_null(d);   /* notes are not counted by find_rule: look directly */
+    assert_null(d); /* notes are not counted by find_rule: look directly */
     uint32_t notes = 0;
     for (uint32_t i = 0; i < npsoff_diags_count(sink); i++) {
         const npsoff_diag *n = npsoff_diags_get(sink, i);
@@ -241,7 +250,8 @@ static void test_verbose_notes_stand_alone(void **state) {
         notes++;
     }
     assert_int_equal(notes, 3);
-    assert_string_equal(npsoff_diags_get(sink, 0)->message, "mass computed from the geometry: 6000 kg (6 m^3 at 1000 kg/m^3)");
+    assert_string_equal(npsoff_diags_get(sink, 0)->message,
+                        "mass computed from the geometry: 6000 kg (6 m^3 at 1000 kg/m^3)");
     assert_int_equal(npsoff_diags_errors(sink) + npsoff_diags_warnings(sink), 0);
 }
 
@@ -306,7 +316,8 @@ static void test_mapping_keys_in_si(void **state) {
     near(k[4].value, 0.5 * ft, 1e-15);
     near(k[4].vector[0], 100 * lbf, 1e-15);
     /* Keys are not matrices: a keyed mapping's matrices stay zero. */
-    for (int e = 0; e < 9; e++) near(m1->rot_to_force_vector[e], 0, 0);
+    for (int e = 0; e < 9; e++)
+        near(m1->rot_to_force_vector[e], 0, 0);
     assert_int_equal(count_rule(sink, "repeated-field"), 0);
 }
 
@@ -350,10 +361,11 @@ static void failing_free(void *p, void *u) {
 
 static void test_keys_out_of_memory(void **state) {
     (void)state;
-    static const char text[] = UNITS "defphysics mass_amount 1 bend_damping 3 defend\n"
-                                     "defcontrol c rotation_upper 10 0 0 defend defforce f force_direction 1 0 0 defend\n"
-                                     "defmapping m object c force f key_rotation roll 0 0 0 0 0 0 0\n"
-                                     "  key_rotation roll 5 1 0 0 2 0 0  key_rotation roll 10 0 0 0 1 0 0 defend\n";
+    static const char text[] =
+        UNITS "defphysics mass_amount 1 bend_damping 3 defend\n"
+              "defcontrol c rotation_upper 10 0 0 defend defforce f force_direction 1 0 0 defend\n"
+              "defmapping m object c force f key_rotation roll 0 0 0 0 0 0 0\n"
+              "  key_rotation roll 5 1 0 0 2 0 0  key_rotation roll 10 0 0 0 1 0 0 defend\n";
     static const npsoff_allocator failing = {failing_malloc, failing_realloc, failing_free, NULL};
     bool finished = false;
     for (int k = 0; k < 2000 && !finished; k++) {

@@ -63,7 +63,8 @@ static void test_sgi_example(void **state) {
     char *raw = tu_read_file("examples/checker.rgb", &raw_len);
     assert_int_equal(raw_len, 512 + 3 * 64);
     for (int i = 0; i < 64; i++) {
-        for (int c = 0; c < 3; c++) assert_int_equal(rgba[4 * i + c], (unsigned char)raw[512 + 64 * c + i]);
+        for (int c = 0; c < 3; c++)
+            assert_int_equal(rgba[4 * i + c], (unsigned char)raw[512 + 64 * c + i]);
         assert_int_equal(rgba[4 * i + 3], 255);
     }
     assert_int_equal(rgba[0], 230);

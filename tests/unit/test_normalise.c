@@ -36,12 +36,14 @@ static npsoff_normalise_target imperial(bool degrees) {
 
 /* Rewrites text; returns a malloc'd copy of the result (so the caller frees with free()), or
  * NULL with *status set when refused.  diags may be NULL. */
-static char *rewrite(const char *text, const npsoff_normalise_target *to, npsoff_status *status, npsoff_diags **diags) {
+static char *rewrite(const char *text, const npsoff_normalise_target *to, npsoff_status *status,
+                     npsoff_diags **diags) {
     npsoff_diags *s = npsoff_diags_new(0);
     char *out = NULL, *copy = NULL;
     size_t n = 0;
     npsoff_status st = npsoff_normalise_buffer("t.off", text, strlen(text), to, s, &out, &n);
-    if (status) *status = st;
+    if (status)
+        *status = st;
     else if (st != NPSOFF_OK) {
         npsoff_diags_sort(s);
         char buf[2048];
@@ -53,8 +55,10 @@ static char *rewrite(const char *text, const npsoff_normalise_target *to, npsoff
         copy = strdup(out);
     }
     npsoff_normalise_free(out);
-    if (diags) *diags = s;
-    else npsoff_diags_free(s);
+    if (diags)
+        *diags = s;
+    else
+        npsoff_diags_free(s);
     return copy;
 }
 
@@ -119,7 +123,8 @@ static void test_shortest_numbers(void **state) {
         char buf[32];
         size_t n = npsoff_format_number(table[i].v, buf);
         assert_int_equal(n, strlen(buf));
-        if (strcmp(buf, table[i].text) != 0) fail_msg("%.17g printed as '%s', not '%s'", table[i].v, buf, table[i].text);
+        if (strcmp(buf, table[i].text) != 0)
+            fail_msg("%.17g printed as '%s', not '%s'", table[i].v, buf, table[i].text);
     }
 }
 
@@ -131,16 +136,22 @@ static void test_numbers_g_form(void **state) {
         double v;
         const char *text;
     } table[] = {
-        {0.1, "0.1"},         {0.30000000000000004, "0.30000000000000004"}, {1e21, "1e+21"},
-        {1e-5, "1e-05"},      {-0.0, "-0"},                                 {150, "150"},
-        {1.0 / 3, "0.3333333333333333"}, {5e-324, "4.94065645841247e-324"},
+        {0.1, "0.1"},
+        {0.30000000000000004, "0.30000000000000004"},
+        {1e21, "1e+21"},
+        {1e-5, "1e-05"},
+        {-0.0, "-0"},
+        {150, "150"},
+        {1.0 / 3, "0.3333333333333333"},
+        {5e-324, "4.94065645841247e-324"},
         {1.7976931348623157e308, "1.7976931348623157e+308"},
     };
     for (size_t i = 0; i < sizeof table / sizeof *table; i++) {
         char buf[32];
         size_t n = npsoff_format_number_g(table[i].v, buf);
         assert_int_equal(n, strlen(buf));
-        if (strcmp(buf, table[i].text) != 0) fail_msg("%.17g printed as '%s', not '%s'", table[i].v, buf, table[i].text);
+        if (strcmp(buf, table[i].text) != 0)
+            fail_msg("%.17g printed as '%s', not '%s'", table[i].v, buf, table[i].text);
         assert_true(strtod(buf, NULL) == table[i].v);
     }
 }
@@ -169,11 +180,13 @@ static void test_shortest_numbers_property(void **state) {
         /* trailing zeros of a whole number are not significant digits */
         const char *end = strchr(buf, 'e') ? strchr(buf, 'e') : buf + strlen(buf);
         if (!memchr(buf, '.', (size_t)(end - buf)))
-            for (const char *p = end; p > buf && p[-1] == '0' && digits > 1; p--) digits--;
+            for (const char *p = end; p > buf && p[-1] == '0' && digits > 1; p--)
+                digits--;
         if (digits > 1) {
             char shorter[48];
             snprintf(shorter, sizeof shorter, "%.*e", (int)digits - 2, v);
-            if (strtod(shorter, NULL) == v) fail_msg("%.17g printed as '%s' but '%s' is shorter", v, buf, shorter);
+            if (strtod(shorter, NULL) == v)
+                fail_msg("%.17g printed as '%s' but '%s' is shorter", v, buf, shorter);
         }
         if (!strchr(buf, '.') && !strchr(buf, 'e')) assert_true(v == floor(v));
     }
@@ -200,23 +213,24 @@ static const char crate[] = "/* crate.off - a crate, measured in feet. */\n"
 static void test_comments_and_layout_kept(void **state) {
     (void)state;
     npsoff_normalise_target t = si();
-    expect_rewrite(crate, &t,
-                   "/* crate.off - a crate, measured in feet. */\n"
-                   "\n"
-                   "defunits\n"
-                   "    dimension meters      /* lengths */\n"
-                   "    force newtons\n"
-                   "    angle radians\n"
-                   "defend\n"
-                   "\n"
-                   "/* The crate itself: ten by five by two and a half. */\n"
-                   "defbox crate\n"
-                   "    size 3.048 1.524 0.762       /* feet */\n"
-                   "    center 0 0.00 -0.0\n"
-                   "    orientation 0 1.5707963267948966 0  /* degrees: the file does not say, so the default */\n"
-                   "    quality 006\n"
-                   "defend\n"
-                   "defglobalforce g force_type gravity acceleration 9.8066352 defend\n");
+    expect_rewrite(
+        crate, &t,
+        "/* crate.off - a crate, measured in feet. */\n"
+        "\n"
+        "defunits\n"
+        "    dimension meters      /* lengths */\n"
+        "    force newtons\n"
+        "    angle radians\n"
+        "defend\n"
+        "\n"
+        "/* The crate itself: ten by five by two and a half. */\n"
+        "defbox crate\n"
+        "    size 3.048 1.524 0.762       /* feet */\n"
+        "    center 0 0.00 -0.0\n"
+        "    orientation 0 1.5707963267948966 0  /* degrees: the file does not say, so the default */\n"
+        "    quality 006\n"
+        "defend\n"
+        "defglobalforce g force_type gravity acceleration 9.8066352 defend\n");
     /* Keeping degrees: only lengths change, and no angle field is needed. */
     t.unit[NPSOFF_QUANTITY_ANGLE] = "degrees";
     char *out = rewrite(crate, &t, NULL, NULL);
@@ -229,12 +243,14 @@ static void test_comments_and_layout_kept(void **state) {
 static void test_unchanged_numbers_keep_spelling(void **state) {
     (void)state;
     npsoff_normalise_target t = imperial(true);
-    const char *text = UNITS "defphysics\n location 0.00 -0.0 +0\n elasticity 0.50\n orientation 1E1 +45 007\n"
-                             " mass_amount 1e-0\n defend\n"
-                             "defpmesh m vertices 3 0 0 0 1.0 0 0 0 1.0 0 faces 1 3 0 1 2 defend\n";
+    const char *text =
+        UNITS "defphysics\n location 0.00 -0.0 +0\n elasticity 0.50\n orientation 1E1 +45 007\n"
+              " mass_amount 1e-0\n defend\n"
+              "defpmesh m vertices 3 0 0 0 1.0 0 0 0 1.0 0 faces 1 3 0 1 2 defend\n";
     char *out = rewrite(text, &t, NULL, NULL);
     assert_non_null(strstr(out, " location 0.00 -0.0 +0\n elasticity 0.50\n orientation 1E1 +45 007\n"));
-    assert_non_null(strstr(out, "vertices 3 0 0 0 3.2808398950131235 0 0 0 3.2808398950131235 0 faces 1 3 0 1 2"));
+    assert_non_null(
+        strstr(out, "vertices 3 0 0 0 3.2808398950131235 0 0 0 3.2808398950131235 0 faces 1 3 0 1 2"));
     assert_non_null(strstr(out, " mass_amount 0.06852176585679176\n")); /* 1 kg in slugs */
     free(out);
 }
@@ -247,8 +263,9 @@ static void test_identity(void **state) {
                        "defend\r\ndefbox b size 1.50 2e0 .5 orientation 0 1.5707963 0 defend\r\n";
     char *out = rewrite(text, &t, NULL, NULL);
     /* the unit words become the target's; nothing else moves */
-    assert_string_equal(out, "/* x */\r\ndefunits\r\n\tdimension meters\r\n\tforce newtons\r\n\tmass kilograms\r\n"
-                             "\tangle radians\r\ndefend\r\ndefbox b size 1.50 2e0 .5 orientation 0 1.5707963 0 defend\r\n");
+    assert_string_equal(
+        out, "/* x */\r\ndefunits\r\n\tdimension meters\r\n\tforce newtons\r\n\tmass kilograms\r\n"
+             "\tangle radians\r\ndefend\r\ndefbox b size 1.50 2e0 .5 orientation 0 1.5707963 0 defend\r\n");
     char *again = rewrite(out, &t, NULL, NULL);
     assert_string_equal(again, out);
     free(out);
@@ -265,8 +282,9 @@ static void test_defunits_inserted(void **state) {
     (void)state;
     npsoff_normalise_target t = si();
     t.unit[NPSOFF_QUANTITY_LENGTH] = "feet";
-    const char *block = "defunits\n    dimension feet\n    force newtons\n    mass kilograms\n    angle radians\n"
-                        "    time seconds\ndefend\n";
+    const char *block =
+        "defunits\n    dimension feet\n    force newtons\n    mass kilograms\n    angle radians\n"
+        "    time seconds\ndefend\n";
     char want[1024];
     /* after the leading comment, with a blank line each side */
     snprintf(want, sizeof want, "/* header */\n\n%s\ndefbox b size 3.2808398950131235 1 1 defend\n", block);
@@ -291,12 +309,15 @@ static void test_defunits_inserted(void **state) {
     /* empty file, and a byte order mark stays first */
     expect_rewrite("", &t, block);
     snprintf(want, sizeof want, "\xEF\xBB\xBF%s\ndefbox b size 1 1 1 defend\n", block);
-    expect_rewrite("\xEF\xBB\xBF" "defbox b size 0.3048 0.3048 0.3048 defend\n", &t, want);
+    expect_rewrite("\xEF\xBB\xBF"
+                   "defbox b size 0.3048 0.3048 0.3048 defend\n",
+                   &t, want);
     /* CRLF files get CRLF lines */
-    expect_rewrite("/* h */\r\ndefbox b size 0.3048 1 1 defend\r\n", &t,
-                   "/* h */\r\n\r\ndefunits\r\n    dimension feet\r\n    force newtons\r\n    mass kilograms\r\n"
-                   "    angle radians\r\n    time seconds\r\ndefend\r\n\r\ndefbox b size 1 3.2808398950131235 "
-                   "3.2808398950131235 defend\r\n");
+    expect_rewrite(
+        "/* h */\r\ndefbox b size 0.3048 1 1 defend\r\n", &t,
+        "/* h */\r\n\r\ndefunits\r\n    dimension feet\r\n    force newtons\r\n    mass kilograms\r\n"
+        "    angle radians\r\n    time seconds\r\ndefend\r\n\r\ndefbox b size 1 3.2808398950131235 "
+        "3.2808398950131235 defend\r\n");
 }
 
 static void test_missing_fields_inserted(void **state) {
@@ -304,15 +325,17 @@ static void test_missing_fields_inserted(void **state) {
     npsoff_normalise_target t = imperial(false);
     t.unit[NPSOFF_QUANTITY_TIME] = "minutes";
     /* on their own lines, indented like the fields before them, in fields.def order */
-    expect_rewrite("defunits\n\tdimension meters\n\tmass kilos\ndefend\n", &t,
-                   "defunits\n\tdimension feet\n\tmass slugs\n\tforce lbf\n\tangle radians\n\ttime minutes\ndefend\n");
+    expect_rewrite(
+        "defunits\n\tdimension meters\n\tmass kilos\ndefend\n", &t,
+        "defunits\n\tdimension feet\n\tmass slugs\n\tforce lbf\n\tangle radians\n\ttime minutes\ndefend\n");
     /* inline when defend shares its line */
     expect_rewrite("defunits dimension meters defend\n", &t,
                    "defunits dimension feet force lbf mass slugs angle radians time minutes defend\n");
     /* no field to copy the indentation from: four spaces */
-    expect_rewrite("defunits\ndefend\n", &t,
-                   "defunits\n    dimension feet\n    force lbf\n    mass slugs\n    angle radians\n    time minutes\n"
-                   "defend\n");
+    expect_rewrite(
+        "defunits\ndefend\n", &t,
+        "defunits\n    dimension feet\n    force lbf\n    mass slugs\n    angle radians\n    time minutes\n"
+        "defend\n");
 }
 
 /* The numbers of a text, in order. */
@@ -325,7 +348,8 @@ static size_t numbers_of(const char *text, double *out, size_t max) {
     npsoff_diags_free(s);
     size_t n = 0;
     for (const ast_node *item = ast.items; item; item = item->next)
-        for (const ast_node *f = item->kind == NODE_BLOCK ? item->fields : item; f; f = item->kind == NODE_BLOCK ? f->next : NULL)
+        for (const ast_node *f = item->kind == NODE_BLOCK ? item->fields : item; f;
+             f = item->kind == NODE_BLOCK ? f->next : NULL)
             for (uint32_t i = 0; i < f->nargs; i++)
                 if (f->args[i].kind == ARG_NUMBER && n < max) out[n++] = f->args[i].v.num;
     ast_file_release(&ast);
@@ -358,23 +382,70 @@ static void test_dimensions_of_every_field(void **state) {
                        "defpmesh vertices 3 0 0 0 1 0 0 0 1 0 faces 1 3 0 1 2 defend\n";
     char *out = rewrite(text, &t, NULL, NULL);
     /* The layout around the numbers is the same. */
-    assert_non_null(strstr(out, "defunits dimension meters force newtons mass kilograms angle radians time seconds defend\n"
-                                "defphysics linear "));
+    assert_non_null(strstr(
+        out, "defunits dimension meters force newtons mass kilograms angle radians time seconds defend\n"
+             "defphysics linear "));
     assert_non_null(strstr(out, "\ndeflmodel l attenuation 1 "));
     assert_non_null(strstr(out, "\ndefpoly 0 0 1 3 0 0 0 "));
     assert_non_null(strstr(out, " faces 1 3 0 1 2 defend\n"));
-    const double ft = 0.3048, lbf = 4.4482216152605, slug = lbf / ft, min = 60, deg = 3.14159265358979323846 / 180;
+    const double ft = 0.3048, lbf = 4.4482216152605, slug = lbf / ft, min = 60,
+                 deg = 3.14159265358979323846 / 180;
     const double want[] = {
-        ft / min, 0, 0,                                 /* linear: ft/min */
-        60 * deg / min, 0, 0,                           /* angular: deg/min */
-        slug / (ft * ft * ft),                          /* density */
-        slug * ft * ft, slug * ft * ft, slug * ft * ft, 0, 0, 0, /* inertia */
-        lbf * min / ft, lbf * min * min / (ft * ft),   /* drag */
-        1, 1 / ft, 1 / (ft * ft),                       /* attenuation: constant, 1/length, 1/length^2 */
-        lbf / (ft * ft), 2 * lbf / (ft * ft),           /* thresholds: pressure */
-        2, ft, ft, ft, 2 * ft, 2 * ft, 2 * ft,          /* the line: a count, then lengths */
-        0, 0, 1, 3, 0, 0, 0, ft, 0, 0, 0, ft, 0,        /* the polygon: its normal and count stay */
-        3, 0, 0, 0, ft, 0, 0, 0, ft, 0, 1, 3, 0, 1, 2,  /* the mesh: counts and indices stay */
+        ft / min,
+        0,
+        0, /* linear: ft/min */
+        60 * deg / min,
+        0,
+        0,                     /* angular: deg/min */
+        slug / (ft * ft * ft), /* density */
+        slug * ft * ft,
+        slug * ft * ft,
+        slug * ft * ft,
+        0,
+        0,
+        0, /* inertia */
+        lbf * min / ft,
+        lbf * min * min / (ft * ft), /* drag */
+        1,
+        1 / ft,
+        1 / (ft * ft), /* attenuation: constant, 1/length, 1/length^2 */
+        lbf / (ft * ft),
+        2 * lbf / (ft * ft), /* thresholds: pressure */
+        2,
+        ft,
+        ft,
+        ft,
+        2 * ft,
+        2 * ft,
+        2 * ft, /* the line: a count, then lengths */
+        0,
+        0,
+        1,
+        3,
+        0,
+        0,
+        0,
+        ft,
+        0,
+        0,
+        0,
+        ft,
+        0, /* the polygon: its normal and count stay */
+        3,
+        0,
+        0,
+        0,
+        ft,
+        0,
+        0,
+        0,
+        ft,
+        0,
+        1,
+        3,
+        0,
+        1,
+        2, /* the mesh: counts and indices stay */
     };
     expect_numbers(out, want, sizeof want / sizeof *want);
     free(out);
@@ -400,15 +471,28 @@ static void test_dimensions_of_keys_and_bend(void **state) {
     char *out = rewrite(text, &t, NULL, NULL);
     assert_non_null(strstr(out, "\n  key_rotation pitch 0  "));
     assert_non_null(strstr(out, "\n  key_translation x 0  "));
-    const double ft = 0.3048, lbf = 4.4482216152605, slug = lbf / ft, min = 60, deg = 3.14159265358979323846 / 180;
+    const double ft = 0.3048, lbf = 4.4482216152605, slug = lbf / ft, min = 60,
+                 deg = 3.14159265358979323846 / 180;
     const double want[] = {
-        slug,                                   /* mass */
-        lbf / ft, lbf * min / ft,               /* bend stiffness and damping */
-        1, 0, 0,                                /* a direction stays */
-        0, ft, 2 * ft, 3 * ft, 4 * lbf, 5 * lbf, 6 * lbf, /* a key: angle, origin, vector */
-        10 * deg, ft, 2 * ft, 3 * ft, 4 * lbf, 5 * lbf, 6 * lbf,
-        0, 0, 0, 0, 0, 0, 0,                    /* a translation key: length, origin, vector */
-        2 * ft, 0, 0, 0, 0, 0, 0,
+        slug,                     /* mass */
+        lbf / ft, lbf * min / ft, /* bend stiffness and damping */
+        1,        0,
+        0, /* a direction stays */
+        0,        ft,
+        2 * ft,   3 * ft,
+        4 * lbf,  5 * lbf,
+        6 * lbf, /* a key: angle, origin, vector */
+        10 * deg, ft,
+        2 * ft,   3 * ft,
+        4 * lbf,  5 * lbf,
+        6 * lbf,  0,
+        0,        0,
+        0,        0,
+        0,        0, /* a translation key: length, origin, vector */
+        2 * ft,   0,
+        0,        0,
+        0,        0,
+        0,
     };
     expect_numbers(out, want, sizeof want / sizeof *want);
     free(out);
@@ -458,7 +542,8 @@ static void test_refuses_files_with_errors(void **state) {
     expect_refused(UNITS "defpoly 0 0 1 3 0 0 0 1 0 0\n", NPSOFF_ERR_INVALID, "vertex-count-mismatch");
     expect_refused("OFF\n3 1 0\n0 0 0\n1 0 0\n0 1 0\n3 0 1 2\n", NPSOFF_ERR_INVALID, "foreign-format");
     /* a value the target cannot hold */
-    expect_refused("defunits dimension km defend\ndefbox b size 1e308 1 1 defend\n", NPSOFF_ERR_LIMIT, "non-finite");
+    expect_refused("defunits dimension km defend\ndefbox b size 1e308 1 1 defend\n", NPSOFF_ERR_LIMIT,
+                   "non-finite");
 }
 
 static void test_refuses_bad_targets(void **state) {
@@ -500,7 +585,8 @@ typedef struct arglist {
 
 static void collect_args(arglist *l, const ast_node *n) {
     for (uint32_t i = 0; i < n->nargs; i++) {
-        if (l->n == l->cap) l->args = realloc(l->args, (l->cap = l->cap ? l->cap * 2 : 1024) * sizeof *l->args);
+        if (l->n == l->cap)
+            l->args = realloc(l->args, (l->cap = l->cap ? l->cap * 2 : 1024) * sizeof *l->args);
         l->args[l->n++] = n->args[i];
     }
 }
@@ -514,7 +600,8 @@ static void parse_args(const char *text, arglist *l) {
     npsoff_diags_free(s);
     for (const ast_node *n = l->ast.items; n; n = n->next) {
         collect_args(l, n);
-        for (const ast_node *f = n->fields; f; f = f->next) collect_args(l, f);
+        for (const ast_node *f = n->fields; f; f = f->next)
+            collect_args(l, f);
     }
 }
 
@@ -531,7 +618,8 @@ static void test_examples_idempotent(void **state) {
         for (size_t k = 0; k < 3; k++) {
             char *once = rewrite(text, &targets[k], NULL, NULL);
             char *twice = rewrite(once, &targets[k], NULL, NULL);
-            if (strcmp(once, twice) != 0) fail_msg("%s: a second normalise (target %zu) changed the file", examples[i], k);
+            if (strcmp(once, twice) != 0)
+                fail_msg("%s: a second normalise (target %zu) changed the file", examples[i], k);
             free(once);
             free(twice);
         }
@@ -620,7 +708,9 @@ static void listing(char *buf, size_t n) {
     }
 }
 
-static void scratch_path(char *buf, size_t n, const char *name) { snprintf(buf, n, "%s/%s", tcli_scratch, name); }
+static void scratch_path(char *buf, size_t n, const char *name) {
+    snprintf(buf, n, "%s/%s", tcli_scratch, name);
+}
 
 static void test_cli_writes_and_exit_codes(void **state) {
     (void)state;
@@ -631,7 +721,9 @@ static void test_cli_writes_and_exit_codes(void **state) {
     assert_int_equal(chmod(in, 0604), 0);
     /* standard output */
     assert_int_equal(TCLI_RUN(NULL, &out, &err, "normalise", in), 0);
-    char *want = rewrite(crate, &(npsoff_normalise_target){{"meters", "newtons", "kilograms", "seconds", "radians"}}, NULL, NULL);
+    char *want =
+        rewrite(crate, &(npsoff_normalise_target){{"meters", "newtons", "kilograms", "seconds", "radians"}},
+                NULL, NULL);
     assert_string_equal(out, want);
     assert_string_equal(err, "");
     free(out);
@@ -676,7 +768,8 @@ static void test_cli_refuses_and_reports(void **state) {
     scratch_path(out_file, sizeof out_file, "never.off");
     assert_int_equal(TCLI_RUN(NULL, &out, &err, "normalise", "--color=never", in, "-o", out_file), 1);
     assert_string_equal(out, "");
-    assert_non_null(strstr(err, "bad.off:2:15: error: unknown unit 'furlongz'; did you mean 'furlongs'? [unknown-unit]"));
+    assert_non_null(
+        strstr(err, "bad.off:2:15: error: unknown unit 'furlongz'; did you mean 'furlongs'? [unknown-unit]"));
     assert_non_null(strstr(err, "1 error, 0 warnings in 1 file"));
     free(out);
     free(err);
@@ -695,12 +788,14 @@ static void expect_usage_error(const char *needle, ...) {
     int n = 1;
     va_list ap;
     va_start(ap, needle);
-    for (const char *a; n < 11 && (a = va_arg(ap, const char *)) != NULL;) args[n++] = a;
+    for (const char *a; n < 11 && (a = va_arg(ap, const char *)) != NULL;)
+        args[n++] = a;
     va_end(ap);
     args[n] = NULL;
     char *out, *err;
     int rc = tcli_run(NULL, &out, &err, args);
-    if (rc != 2 || !strstr(err, needle)) fail_msg("exit %d, stderr:\n%s\nwanted exit 2 and '%s'", rc, err, needle);
+    if (rc != 2 || !strstr(err, needle))
+        fail_msg("exit %d, stderr:\n%s\nwanted exit 2 and '%s'", rc, err, needle);
     assert_string_equal(out, "");
     free(out);
     free(err);
@@ -709,14 +804,15 @@ static void expect_usage_error(const char *needle, ...) {
 static void test_cli_usage_errors(void **state) {
     (void)state;
     expect_usage_error("'normalise' needs a FILE", NULL);
-    expect_usage_error("--force: 'pounds' is a unit of mass, not force; use 'lbf' (pound-force)", "--force", "pounds",
-                       "examples/cube.off", NULL);
+    expect_usage_error("--force: 'pounds' is a unit of mass, not force; use 'lbf' (pound-force)", "--force",
+                       "pounds", "examples/cube.off", NULL);
     expect_usage_error(
         "--angle: an angle unit is degrees (degree, deg) or radians (radian, rad), not 'arcminutes'",
         "--angle=arcminutes", "examples/cube.off", NULL);
     expect_usage_error("--length: unknown unit 'furlongz'; did you mean 'furlongs'?", "--length=furlongz",
                        "examples/cube.off", NULL);
-    expect_usage_error("unknown option '--lenght'; did you mean '--length'?", "--lenght=feet", "examples/cube.off", NULL);
+    expect_usage_error("unknown option '--lenght'; did you mean '--length'?", "--lenght=feet",
+                       "examples/cube.off", NULL);
     expect_usage_error("unknown units 'imperial': --to takes 'si'", "--to=imperial", "examples/cube.off",
                        NULL);
     expect_usage_error("unknown units 'imperial': --units takes 'si'", "--units=imperial",
@@ -798,10 +894,12 @@ int main(int argc, char **argv) {
         cmocka_unit_test_setup_teardown(test_cli_writes_and_exit_codes, scratch_setup, scratch_teardown),
         cmocka_unit_test_setup_teardown(test_cli_refuses_and_reports, scratch_setup, scratch_teardown),
         cmocka_unit_test(test_cli_usage_errors),
-        cmocka_unit_test_setup_teardown(test_cli_failed_write_leaves_original, scratch_setup, scratch_teardown),
+        cmocka_unit_test_setup_teardown(test_cli_failed_write_leaves_original, scratch_setup,
+                                        scratch_teardown),
         cmocka_unit_test(test_cli_lint_si_without_database),
     };
-    int failed = cmocka_run_group_tests_name("normalise", rewriter, testutil_cmocka_alloc, testutil_libc_alloc);
+    int failed =
+        cmocka_run_group_tests_name("normalise", rewriter, testutil_cmocka_alloc, testutil_libc_alloc);
     failed += cmocka_run_group_tests_name("normalise-io", plain, NULL, NULL);
     units_shutdown();
     return failed;

@@ -66,7 +66,8 @@ static unsigned long oom_loop(const char *what, stage_fn stage, void *ctx, bool 
 /* The strict rule: success only when no allocation was refused, NOMEM only when one was. */
 static bool verdict(const char *what, npsoff_status st) {
     if (st == NPSOFF_OK) {
-        if (tu_oom()->failures) fail_msg("%s: OK although allocation %lu was refused", what, tu_oom()->target);
+        if (tu_oom()->failures)
+            fail_msg("%s: OK although allocation %lu was refused", what, tu_oom()->target);
         return true;
     }
     if (st != NPSOFF_ERR_NOMEM)
@@ -245,7 +246,8 @@ typedef struct load_ctx {
 static bool load_verdict(const load_ctx *l, const char *what, npsoff_load_status st,
                          const npsoff_load_error *err, npsoff_ir *ir) {
     if (st == NPSOFF_LOAD_OK) {
-        if (tu_oom()->failures) fail_msg("%s: OK although allocation %lu was refused", what, tu_oom()->target);
+        if (tu_oom()->failures)
+            fail_msg("%s: OK although allocation %lu was refused", what, tu_oom()->target);
         check_ir(ir);
         assert_int_equal(ir->npolygons, l->j->ir->npolygons);
         assert_int_equal(ir->nvertices, l->j->ir->nvertices);
@@ -395,7 +397,8 @@ static void test_load_memory(void **state) {
             unsigned char *shifted = malloc(size + 1);
             assert_non_null(shifted);
             memcpy(shifted + 1, compact ? j->compact : j->bin, size);
-            snprintf(what, sizeof what, "load memory %s%s, misaligned", base(j->path), compact ? " --compact" : "");
+            snprintf(what, sizeof what, "load memory %s%s, misaligned", base(j->path),
+                     compact ? " --compact" : "");
             load_ctx m = {j, shifted + 1, size, NULL};
             unsigned long runs = oom_loop(what, stage_load, &m, true);
             assert_int_equal(runs, 4); /* the copy, the view, the IR: three allocations */

@@ -185,7 +185,8 @@ static void test_ir_refusals_name_the_part(void **state) {
         if (k == 0) {
             assert_int_equal(st, NPSOFF_OK);
         } else {
-            REFUSED(st, NPSOFF_ERR_CONFLICT, "global force 'g' is already in the environment, defined otherwise");
+            REFUSED(st, NPSOFF_ERR_CONFLICT,
+                    "global force 'g' is already in the environment, defined otherwise");
             npsoff_ir_free(ir);
         }
     }

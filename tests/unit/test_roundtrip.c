@@ -443,14 +443,16 @@ static void test_cli_lint_and_info_on_binary(void **state) {
     assert_int_equal(TCLI_RUN(NULL, &bin_out, &e2, "info", at("auv.offb")), 0);
     assert_string_equal(bin_out, text_out);
     /* The bend spring constants the file left out are computed per polygon at run time. */
-    assert_non_null(strstr(text_out, "\n  bend stiffness   per polygon, critically damped at 10 Hz  (computed)\n"
-                                     "  bend damping     per polygon, critical  (computed)\n"));
+    assert_non_null(strstr(text_out,
+                           "\n  bend stiffness   per polygon, critically damped at 10 Hz  (computed)\n"
+                           "  bend damping     per polygon, critical  (computed)\n"));
     free(text_out), free(bin_out), free(e1), free(e2);
     {
         FILE *f = fopen(at("bend.off"), "w");
         assert_non_null(f);
         fputs("defphysics\n  mass_amount 2\n  inertia 1 1 1 0 0 0\n  bend_stiffness 2500\n"
-              "  bend_damping 40\ndefend\n", f);
+              "  bend_damping 40\ndefend\n",
+              f);
         assert_int_equal(fclose(f), 0);
         assert_int_equal(TCLI_RUN(NULL, &text_out, &e1, "info", at("bend.off")), 0);
         assert_non_null(strstr(text_out, "\n  bend stiffness   2500 N/m\n  bend damping     40 N s/m\n"));

@@ -23,7 +23,8 @@
 
 static void near(double got, double want, double rel, const char *what) {
     double tol = rel * (fabs(want) > 1 ? fabs(want) : 1);
-    if (!(fabs(got - want) <= tol)) fail_msg("%s: got %.17g, want %.17g (tolerance %.3g)", what, got, want, tol);
+    if (!(fabs(got - want) <= tol))
+        fail_msg("%s: got %.17g, want %.17g (tolerance %.3g)", what, got, want, tol);
 }
 
 static void near3(const double got[3], const double want[3], double rel, const char *what) {
@@ -55,8 +56,8 @@ static npsoff_object_id add(npsoff_env *env, const npsoff_object_def *def) {
     return id;
 }
 
-static npsoff_force_id add_force(npsoff_env *env, npsoff_object_id obj, const double origin[3], const double dir[3],
-                                 double magnitude) {
+static npsoff_force_id add_force(npsoff_env *env, npsoff_object_id obj, const double origin[3],
+                                 const double dir[3], double magnitude) {
     npsoff_force_def f = npsoff_force_default_def();
     memcpy(f.origin, origin, sizeof f.origin);
     memcpy(f.direction, dir, sizeof f.direction);
@@ -84,7 +85,9 @@ static void set3(npsoff_env *env, npsoff_object_id id, npsoff_object_param p, do
 }
 
 /* The whole dynamic state, for bit-for-bit comparisons. */
-typedef struct snap { double p[3], v[3], q[4], w[3]; } snap;
+typedef struct snap {
+    double p[3], v[3], q[4], w[3];
+} snap;
 
 static snap state_of(const npsoff_env *env, npsoff_object_id id) {
     snap s;
@@ -96,7 +99,8 @@ static snap state_of(const npsoff_env *env, npsoff_object_id id) {
 }
 
 static void steps(npsoff_env *env, int n, double dt) {
-    for (int i = 0; i < n; i++) assert_int_equal(npsoff_env_step(env, dt), NPSOFF_OK);
+    for (int i = 0; i < n; i++)
+        assert_int_equal(npsoff_env_step(env, dt), NPSOFF_OK);
 }
 
 /* R = R_Y(yaw) R_Z(pitch) R_X(roll), built from the three elementary matrices. */
@@ -108,12 +112,14 @@ static void matrix_from_euler(double roll, double yaw, double pitch, double r[3]
     for (int i = 0; i < 3; i++)
         for (int j = 0; j < 3; j++) {
             t[i][j] = 0;
-            for (int k = 0; k < 3; k++) t[i][j] += rz[i][k] * rx[k][j];
+            for (int k = 0; k < 3; k++)
+                t[i][j] += rz[i][k] * rx[k][j];
         }
     for (int i = 0; i < 3; i++)
         for (int j = 0; j < 3; j++) {
             r[i][j] = 0;
-            for (int k = 0; k < 3; k++) r[i][j] += ry[i][k] * t[k][j];
+            for (int k = 0; k < 3; k++)
+                r[i][j] += ry[i][k] * t[k][j];
         }
 }
 
@@ -128,7 +134,8 @@ static void quat_matrix(const double q[4], double r[3][3]) {
 /* m row-major, as &a[0][0] of a double[3][3] (ISO C before C2x will not add const to a
  * pointer to arrays implicitly). */
 static void mat_vec(const double *m, const double v[3], double out[3]) {
-    for (int i = 0; i < 3; i++) out[i] = m[3 * i] * v[0] + m[3 * i + 1] * v[1] + m[3 * i + 2] * v[2];
+    for (int i = 0; i < 3; i++)
+        out[i] = m[3 * i] * v[0] + m[3 * i + 1] * v[1] + m[3 * i + 2] * v[2];
 }
 
 /* x = A^-1 b by Gaussian elimination with partial pivoting: independent of the runtime's
@@ -136,7 +143,8 @@ static void mat_vec(const double *m, const double v[3], double out[3]) {
 static void solve3(const double a_in[3][3], const double b_in[3], double x[3]) {
     double a[3][4];
     for (int i = 0; i < 3; i++) {
-        for (int j = 0; j < 3; j++) a[i][j] = a_in[i][j];
+        for (int j = 0; j < 3; j++)
+            a[i][j] = a_in[i][j];
         a[i][3] = b_in[i];
     }
     for (int c = 0; c < 3; c++) {
@@ -150,12 +158,14 @@ static void solve3(const double a_in[3][3], const double b_in[3], double x[3]) {
         }
         for (int r = c + 1; r < 3; r++) {
             double f = a[r][c] / a[c][c];
-            for (int j = c; j < 4; j++) a[r][j] -= f * a[c][j];
+            for (int j = c; j < 4; j++)
+                a[r][j] -= f * a[c][j];
         }
     }
     for (int i = 2; i >= 0; i--) {
         double s = a[i][3];
-        for (int j = i + 1; j < 3; j++) s -= a[i][j] * x[j];
+        for (int j = i + 1; j < 3; j++)
+            s -= a[i][j] * x[j];
         x[i] = s / a[i][i];
     }
 }
@@ -256,7 +266,8 @@ static void off_centre(npsoff_integrator integrator, double dt, double rel) {
     add_force(env, id, origin, dir, 10);
     assert_int_equal(npsoff_object_step(env, id, dt), NPSOFF_OK);
     double f[3] = {0, 6, 8}, r[3], tau[3], alpha[3], w[3], v[3];
-    for (int k = 0; k < 3; k++) r[k] = origin[k] - d.center_of_mass[k];
+    for (int k = 0; k < 3; k++)
+        r[k] = origin[k] - d.center_of_mass[k];
     cross(r, f, tau);
     solve3(inertia, tau, alpha);
     get3(env, id, NPSOFF_ANGULAR_VELOCITY, w);
@@ -275,7 +286,8 @@ static void test_off_centre_thrust(void **state) {
 }
 
 /* World angular momentum R I w and energy w.Iw/2 of a body. */
-static void momentum(const npsoff_env *env, npsoff_object_id id, const double inertia[3][3], double l[3], double *e) {
+static void momentum(const npsoff_env *env, npsoff_object_id id, const double inertia[3][3], double l[3],
+                     double *e) {
     snap s = state_of(env, id);
     double r[3][3], iw[3];
     quat_matrix(s.q, r);
@@ -303,12 +315,14 @@ static void test_torque_free_conservation(void **state) {
         if (i % 100 == 99) {
             momentum(env, id, inertia, l, &e);
             double dl = sqrt((l[0] - l0[0]) * (l[0] - l0[0]) + (l[1] - l0[1]) * (l[1] - l0[1]) +
-                             (l[2] - l0[2]) * (l[2] - l0[2])) / n0;
+                             (l[2] - l0[2]) * (l[2] - l0[2])) /
+                        n0;
             if (dl > worst_l) worst_l = dl;
             if (fabs(e - e0) / e0 > worst_e) worst_e = fabs(e - e0) / e0;
         }
     }
-    if (worst_l > 1e-6 || worst_e > 1e-6) fail_msg("momentum drift %.3g, energy drift %.3g", worst_l, worst_e);
+    if (worst_l > 1e-6 || worst_e > 1e-6)
+        fail_msg("momentum drift %.3g, energy drift %.3g", worst_l, worst_e);
     print_message("torque-free RK4, 10,000 steps: |dL|/|L| <= %.2g, |dE|/E <= %.2g\n", worst_l, worst_e);
     /* The body did tumble: its angular velocity is not what it started with. */
     double w[3];
@@ -335,16 +349,19 @@ static void test_principal_frame_hidden(void **state) {
     double pm[3][3], pt[3][3];
     quat_matrix(p, pm);
     for (int i = 0; i < 3; i++)
-        for (int j = 0; j < 3; j++) pt[i][j] = pm[j][i];
+        for (int j = 0; j < 3; j++)
+            pt[i][j] = pm[j][i];
     const double dm[3] = {1.0, 2.0, 2.5};
     double ib[3][3]; /* P^T D P */
     for (int i = 0; i < 3; i++)
         for (int j = 0; j < 3; j++) {
             ib[i][j] = 0;
-            for (int k = 0; k < 3; k++) ib[i][j] += pt[i][k] * dm[k] * pm[k][j];
+            for (int k = 0; k < 3; k++)
+                ib[i][j] += pt[i][k] * dm[k] * pm[k][j];
         }
     for (int i = 0; i < 3; i++)
-        for (int j = 0; j < i; j++) ib[i][j] = ib[j][i] = 0.5 * (ib[i][j] + ib[j][i]);
+        for (int j = 0; j < i; j++)
+            ib[i][j] = ib[j][i] = 0.5 * (ib[i][j] + ib[j][i]);
     for (int integ = 0; integ < 2; integ++) {
         npsoff_env *env = env_new(integ ? NPSOFF_INTEGRATOR_SEMI_IMPLICIT : NPSOFF_INTEGRATOR_RK4, 1);
         npsoff_object_def a = npsoff_object_default_def();
@@ -376,8 +393,10 @@ static void test_principal_frame_hidden(void **state) {
         double want_q[4], want_w[3];
         quat_mul(sa.q, p, want_q);
         if (want_q[0] * sb.q[0] + want_q[1] * sb.q[1] + want_q[2] * sb.q[2] + want_q[3] * sb.q[3] < 0)
-            for (int k = 0; k < 4; k++) want_q[k] = -want_q[k];
-        for (int k = 0; k < 4; k++) near(sb.q[k], want_q[k], 1e-11, "orientation");
+            for (int k = 0; k < 4; k++)
+                want_q[k] = -want_q[k];
+        for (int k = 0; k < 4; k++)
+            near(sb.q[k], want_q[k], 1e-11, "orientation");
         mat_vec(&pt[0][0], sa.w, want_w);
         near3(sb.w, want_w, 1e-11, "angular velocity");
         near3(sb.p, sa.p, 1e-11, "position");
@@ -849,7 +868,8 @@ static void test_force_clamping(void **state) {
     npsoff_object_id id = add(env, &d);
     npsoff_force_def f = npsoff_force_default_def();
     f.origin[0] = 5, f.origin[1] = -3, f.origin[2] = 0.5;
-    for (int k = 0; k < 3; k++) f.origin_low[k] = -1, f.origin_high[k] = 1;
+    for (int k = 0; k < 3; k++)
+        f.origin_low[k] = -1, f.origin_high[k] = 1;
     f.direction[0] = 0, f.direction[1] = 0, f.direction[2] = 2;
     f.magnitude = 500;
     f.magnitude_low = 0, f.magnitude_high = 100;
@@ -1017,10 +1037,11 @@ static void test_invalid_input(void **state) {
     const double nan3[3] = {NAN, 0, 0}, inf3[3] = {0, INFINITY, 0}, zero3[3] = {0, 0, 0};
     for (int p = 0; p < NPSOFF_OBJECT_PARAM_COUNT; p++) {
         if (p == NPSOFF_POSITION_LOWER || p == NPSOFF_POSITION_UPPER || p == NPSOFF_ORIENTATION_LOWER ||
-            p == NPSOFF_ORIENTATION_UPPER || p == NPSOFF_LINEAR_VELOCITY_LOWER || p == NPSOFF_LINEAR_VELOCITY_UPPER ||
-            p == NPSOFF_ANGULAR_VELOCITY_LOWER || p == NPSOFF_ANGULAR_VELOCITY_UPPER) {
+            p == NPSOFF_ORIENTATION_UPPER || p == NPSOFF_LINEAR_VELOCITY_LOWER ||
+            p == NPSOFF_LINEAR_VELOCITY_UPPER || p == NPSOFF_ANGULAR_VELOCITY_LOWER ||
+            p == NPSOFF_ANGULAR_VELOCITY_UPPER) {
             assert_int_equal(npsoff_object_set(env, id, (npsoff_object_param)p, nan3), NPSOFF_ERR_ARGUMENT);
-            continue;  /* bounds may be infinite */
+            continue; /* bounds may be infinite */
         }
         assert_int_equal(npsoff_object_set(env, id, (npsoff_object_param)p, nan3), NPSOFF_ERR_ARGUMENT);
         assert_int_equal(npsoff_object_set(env, id, (npsoff_object_param)p, inf3), NPSOFF_ERR_ARGUMENT);
@@ -1275,7 +1296,8 @@ static npsoff_object_def crowd_member(size_t i) {
     d.mass = 2 + u;
     d.inertia[0][0] = 1 + u, d.inertia[1][1] = 2 + w, d.inertia[2][2] = 3;
     d.inertia[1][2] = d.inertia[2][1] = 0.2 * u; /* a turned principal frame for most */
-    d.position[0] = (double)i, d.linear_velocity[1] = 3 * w, d.angular_velocity[0] = u, d.angular_velocity[2] = 1;
+    d.position[0] = (double)i, d.linear_velocity[1] = 3 * w, d.angular_velocity[0] = u,
+    d.angular_velocity[2] = 1;
     d.asleep = i % 3 == 1;
     return d;
 }
@@ -1309,7 +1331,8 @@ static void test_lanes_independent(void **state) {
                 crowd_force(alone, id, i);
                 steps(alone, 5, 0.01);
                 snap a = state_of(env, ids[i]), b = state_of(alone, id);
-                if (memcmp(&a, &b, sizeof a) != 0) fail_msg("object %zu of %zu differs from itself stepped alone", i, n);
+                if (memcmp(&a, &b, sizeof a) != 0)
+                    fail_msg("object %zu of %zu differs from itself stepped alone", i, n);
                 npsoff_env_destroy(alone);
             }
             /* And they moved as they should: awake ones fell, asleep ones coasted. */
@@ -1331,8 +1354,8 @@ static void test_lanes_independent(void **state) {
  * its own state, flags and place in the creation order. */
 typedef struct model {
     npsoff_object_id id;
-    npsoff_force_id bomb;    /* a force that freezes the object on its next step */
-    double p, v;             /* x position and velocity */
+    npsoff_force_id bomb; /* a force that freezes the object on its next step */
+    double p, v;          /* x position and velocity */
     bool asleep, frozen;
 } model;
 
@@ -1349,7 +1372,8 @@ static void check_model(const npsoff_env *env, const model *m, size_t n) {
         double p[3], v[3];
         get3(env, id, NPSOFF_POSITION, p);
         get3(env, id, NPSOFF_WORLD_LINEAR_VELOCITY, v);
-        if (p[0] != m[i].p || v[0] != m[i].v) fail_msg("object %zu: x %.17g v %.17g, want %.17g %.17g", i, p[0], v[0], m[i].p, m[i].v);
+        if (p[0] != m[i].p || v[0] != m[i].v)
+            fail_msg("object %zu: x %.17g v %.17g, want %.17g %.17g", i, p[0], v[0], m[i].p, m[i].v);
         unsigned want = (m[i].asleep ? NPSOFF_OBJECT_ASLEEP : 0u) | (m[i].frozen ? NPSOFF_OBJECT_FROZEN : 0u);
         assert_int_equal(npsoff_object_flags_get(env, id), want);
         awake += !m[i].asleep && !m[i].frozen;
@@ -1437,8 +1461,8 @@ static void test_object_step_matches(void **state) {
 
 static void test_euler_quaternion(void **state) {
     (void)state;
-    const double cases[][3] = {{0, 0, 0},        {0.3, 0, 0},      {0, 0.7, 0},       {0, 0, -0.4},
-                               {0.3, -1.2, 0.5}, {-2.9, 3.0, 1.2}, {PI, 0.5, -0.25},  {1.0, -PI / 2, 0.1},
+    const double cases[][3] = {{0, 0, 0},        {0.3, 0, 0},      {0, 0.7, 0},      {0, 0, -0.4},
+                               {0.3, -1.2, 0.5}, {-2.9, 3.0, 1.2}, {PI, 0.5, -0.25}, {1.0, -PI / 2, 0.1},
                                {0.2, 2.5, -1.5}, {-1, 1, 1.4}};
     for (size_t i = 0; i < sizeof cases / sizeof cases[0]; i++) {
         double q[4], back[3], r[3][3], rq[3][3];
@@ -1449,7 +1473,8 @@ static void test_euler_quaternion(void **state) {
         matrix_from_euler(cases[i][0], cases[i][1], cases[i][2], r);
         quat_matrix(q, rq);
         for (int a = 0; a < 3; a++)
-            for (int b = 0; b < 3; b++) near(rq[a][b], r[a][b], 1e-15, "R = R_Y R_Z R_X");
+            for (int b = 0; b < 3; b++)
+                near(rq[a][b], r[a][b], 1e-15, "R = R_Y R_Z R_X");
     }
     /* Out-of-range input comes back in range, as the same rotation. */
     const double wrapped[3] = {0.5 + 2 * PI, -0.25 - 2 * PI, 0.1};
@@ -1469,7 +1494,8 @@ static void test_euler_quaternion(void **state) {
     quat_matrix(q, r1);
     quat_matrix(q2, r2);
     for (int a = 0; a < 3; a++)
-        for (int b = 0; b < 3; b++) near(r2[a][b], r1[a][b], 1e-7, "same rotation at lock");
+        for (int b = 0; b < 3; b++)
+            near(r2[a][b], r1[a][b], 1e-7, "same rotation at lock");
     /* Roll of -pi is reported as +pi. */
     const double minus_pi[3] = {-PI, 0, 0};
     npsoff_quat_from_euler(minus_pi, q);
@@ -1490,7 +1516,8 @@ static void test_object_matrix(void **state) {
     assert_int_equal(npsoff_object_matrix(env, id, m), NPSOFF_OK);
     matrix_from_euler(0.3, -1.2, 0.5, r);
     for (int row = 0; row < 3; row++) {
-        for (int col = 0; col < 3; col++) near(m[col * 4 + row], r[row][col], 1e-15, "rotation, column-major");
+        for (int col = 0; col < 3; col++)
+            near(m[col * 4 + row], r[row][col], 1e-15, "rotation, column-major");
         near(m[12 + row], d.position[row], 1e-14, "translation");
         assert_true(m[row * 4 + 3] == 0);
     }
@@ -1502,7 +1529,8 @@ static void test_object_matrix(void **state) {
     assert_int_equal(npsoff_object_view_matrix(env, id, v), NPSOFF_OK);
     double eye[3], world_vp[3];
     mat_vec(&r[0][0], d.viewpoint, world_vp);
-    for (int k = 0; k < 3; k++) world_vp[k] += d.position[k];
+    for (int k = 0; k < 3; k++)
+        world_vp[k] += d.position[k];
     for (int row = 0; row < 3; row++)
         eye[row] = v[row] * world_vp[0] + v[4 + row] * world_vp[1] + v[8 + row] * world_vp[2] + v[12 + row];
     const double origin[3] = {0, 0, 0};
@@ -1510,7 +1538,8 @@ static void test_object_matrix(void **state) {
     const double axes[3][3] = {{0, 0, -1}, {0, 1, 0}, {1, 0, 0}};
     for (int a = 0; a < 3; a++) {
         double dir[3] = {r[0][a], r[1][a], r[2][a]}, e[3]; /* object axis a, in the world */
-        for (int row = 0; row < 3; row++) e[row] = v[row] * dir[0] + v[4 + row] * dir[1] + v[8 + row] * dir[2];
+        for (int row = 0; row < 3; row++)
+            e[row] = v[row] * dir[0] + v[4 + row] * dir[1] + v[8 + row] * dir[2];
         near3(e, axes[a], 1e-15, "object axis in eye coordinates");
     }
     assert_true(v[3] == 0 && v[7] == 0 && v[11] == 0 && v[15] == 1);
@@ -1647,8 +1676,8 @@ static void test_iteration_and_names(void **state) {
     npsoff_object_id c = npsoff_env_find_object(env, "c");
     assert_string_equal(npsoff_object_name(env, c), "c");
     /* Removing while iterating: take the next handle first. */
-    for (npsoff_object_id id = npsoff_env_next_object(env, NPSOFF_NULL_OBJECT), next; !npsoff_object_is_null(id);
-         id = next) {
+    for (npsoff_object_id id = npsoff_env_next_object(env, NPSOFF_NULL_OBJECT), next;
+         !npsoff_object_is_null(id); id = next) {
         next = npsoff_env_next_object(env, id);
         const char *n = npsoff_object_name(env, id);
         if (strcmp(n, "b") == 0 || strcmp(n, "d") == 0 || n[0] == '\0')
@@ -1734,7 +1763,8 @@ static void test_integrator_names_and_pause(void **state) {
     (void)state;
     for (int i = 0; i < NPSOFF_INTEGRATOR_COUNT; i++) {
         npsoff_integrator back;
-        assert_int_equal(npsoff_integrator_parse(npsoff_integrator_name((npsoff_integrator)i), &back), NPSOFF_OK);
+        assert_int_equal(npsoff_integrator_parse(npsoff_integrator_name((npsoff_integrator)i), &back),
+                         NPSOFF_OK);
         assert_int_equal(back, i);
     }
     assert_string_equal(npsoff_integrator_name(NPSOFF_INTEGRATOR_RK4), "rk4");
@@ -1788,7 +1818,8 @@ static void check_jet(npsoff_env *env, npsoff_object_id id) {
     assert_true(m == 16000);
     assert_int_equal(npsoff_object_inertia(env, id, inertia), NPSOFF_OK);
     assert_true(inertia[0][0] == 35000 && inertia[0][1] == 1500 && inertia[1][1] == 210000);
-    const char *want[] = {"left_engine", "right_engine", "left_aileron", "right_aileron", "stabilizer", "rudder"};
+    const char *want[] = {"left_engine",   "right_engine", "left_aileron",
+                          "right_aileron", "stabilizer",   "rudder"};
     int k = 0;
     for (npsoff_force_id f = npsoff_object_next_force(env, id, NPSOFF_NULL_FORCE); !npsoff_force_is_null(f);
          f = npsoff_object_next_force(env, id, f), k++) {

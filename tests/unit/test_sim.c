@@ -55,7 +55,8 @@ static const char more_info[] = "Try 'offc sim --help' for more information.\n";
 static char *sim_ok(int want, const char *const *argv) {
     char *out, *err;
     int rc = tcli_run(NULL, &out, &err, argv);
-    if (rc != want || (want == 0 && err[0])) fail_msg("offc sim: exit %d (expected %d); stderr:\n%s", rc, want, err);
+    if (rc != want || (want == 0 && err[0]))
+        fail_msg("offc sim: exit %d (expected %d); stderr:\n%s", rc, want, err);
     free(err);
     return out;
 }
@@ -198,15 +199,16 @@ static void test_integrators(void **state) {
  * is given about its own X. */
 static void test_frames(void **state) {
     (void)state;
-    const char *turned = tcli_spit("turned.off",
-                              "defunits dimension meters force newtons mass kilograms angle degrees time seconds defend\n"
-                              "defphysics\n"
-                              "    orientation 0.0 90.0 0.0\n"
-                              "    linear 1.0 0.0 0.0\n"
-                              "    angular 10.0 0.0 0.0\n"
-                              "    mass_amount 1.0\n"
-                              "    inertia 1.0 1.0 1.0 0.0 0.0 0.0\n"
-                              "defend\n");
+    const char *turned =
+        tcli_spit("turned.off",
+                  "defunits dimension meters force newtons mass kilograms angle degrees time seconds defend\n"
+                  "defphysics\n"
+                  "    orientation 0.0 90.0 0.0\n"
+                  "    linear 1.0 0.0 0.0\n"
+                  "    angular 10.0 0.0 0.0\n"
+                  "    mass_amount 1.0\n"
+                  "    inertia 1.0 1.0 1.0 0.0 0.0 0.0\n"
+                  "defend\n");
     char *csv = SIM(turned, "--duration", "1", "--every", "100");
     const char *r = row(csv, "0,turned");
     expect_near(field(r, 5), 0, 1e-12, "roll at 0");
@@ -263,7 +265,8 @@ static void test_json_matches_csv(void **state) {
     /* and the number at t=1 reads back as the free-fall value */
     const char *s = strstr(json, "{\"t\":1,\"object\":\"box\",\"position\":[0,");
     assert_non_null(s);
-    expect_near(strtod(s + strlen("{\"t\":1,\"object\":\"box\",\"position\":[0,"), NULL), -4.9, 1e-9, "JSON y");
+    expect_near(strtod(s + strlen("{\"t\":1,\"object\":\"box\",\"position\":[0,"), NULL), -4.9, 1e-9,
+                "JSON y");
     free(csv);
     free(json);
 }
@@ -315,11 +318,12 @@ static void test_set_jet_thrust(void **state) {
     free(err);
 
     /* beyond its constraints, the force applies its limit and a warning says so */
-    const char *const over[] = {"sim", "examples/jet.off", "--duration", "0.1", "--set",
-                                "left_engine.magnitude=100000", NULL};
+    const char *const over[] = {
+        "sim", "examples/jet.off", "--duration", "0.1", "--set", "left_engine.magnitude=100000", NULL};
     assert_int_equal(tcli_run(NULL, &out, &err, over), 0);
-    assert_string_equal(err, "offc: warning: --set 'left_engine.magnitude=100000': outside the force's magnitude "
-                             "constraints 0 to 80000 N; it applies 80000 N\n");
+    assert_string_equal(err,
+                        "offc: warning: --set 'left_engine.magnitude=100000': outside the force's magnitude "
+                        "constraints 0 to 80000 N; it applies 80000 N\n");
     free(out);
     free(err);
 }
@@ -332,33 +336,42 @@ static void test_set_names(void **state) {
                      2);
     assert_string_equal(out, "");
     char want[512];
-    snprintf(want, sizeof want, "offc: --set 'left_engin.magnitude=1': no force 'left_engin'; did you mean "
-                                "'left_engine'?\n%s", more_info);
+    snprintf(want, sizeof want,
+             "offc: --set 'left_engin.magnitude=1': no force 'left_engin'; did you mean "
+             "'left_engine'?\n%s",
+             more_info);
     assert_string_equal(err, want);
     free(out);
     free(err);
 
     assert_int_equal(
         TCLI_RUN(NULL, &out, &err, "sim", "examples/jet.off", "--set", "jte/left_engine.magnitude=1"), 2);
-    snprintf(want, sizeof want, "offc: --set 'jte/left_engine.magnitude=1': no object 'jte'; did you mean "
-                                "'jet'?\n%s", more_info);
+    snprintf(want, sizeof want,
+             "offc: --set 'jte/left_engine.magnitude=1': no object 'jte'; did you mean "
+             "'jet'?\n%s",
+             more_info);
     assert_string_equal(err, want);
     free(out);
     free(err);
 
     assert_int_equal(
         TCLI_RUN(NULL, &out, &err, "sim", "examples/jet.off", "--set", "jet/rudderr.asleep=true"), 2);
-    snprintf(want, sizeof want, "offc: --set 'jet/rudderr.asleep=true': no force on 'jet' named 'rudderr'; did "
-                                "you mean 'rudder'?\n%s", more_info);
+    snprintf(want, sizeof want,
+             "offc: --set 'jet/rudderr.asleep=true': no force on 'jet' named 'rudderr'; did "
+             "you mean 'rudder'?\n%s",
+             more_info);
     assert_string_equal(err, want);
     free(out);
     free(err);
 
     /* two jets: the second is jet#2, and a bare force name is ambiguous */
     assert_int_equal(TCLI_RUN(NULL, &out, &err, "sim", "examples/jet.off", "examples/jet.off", "--set",
-                         "left_engine.magnitude=1"), 2);
-    snprintf(want, sizeof want, "offc: --set 'left_engine.magnitude=1': 'jet' and 'jet#2' both have a force "
-                                "'left_engine'; name one as OBJECT/FORCE\n%s", more_info);
+                              "left_engine.magnitude=1"),
+                     2);
+    snprintf(want, sizeof want,
+             "offc: --set 'left_engine.magnitude=1': 'jet' and 'jet#2' both have a force "
+             "'left_engine'; name one as OBJECT/FORCE\n%s",
+             more_info);
     assert_string_equal(err, want);
     free(out);
     free(err);
@@ -397,8 +410,9 @@ static void test_gravity_replaces(void **state) {
     free(json);
     json = SIM(fall, "--duration", "0.01", "--format=json");
     assert_non_null(strstr(json, "\"gravity\":null,"));
-    assert_non_null(strstr(json, "\n\"global_forces\":[{\"name\":\"gravity\",\"type\":\"gravity\",\"acceleration\":1,"
-                                 "\"direction\":[0,-1,0],\"asleep\":false}],\n"));
+    assert_non_null(
+        strstr(json, "\n\"global_forces\":[{\"name\":\"gravity\",\"type\":\"gravity\",\"acceleration\":1,"
+                     "\"direction\":[0,-1,0],\"asleep\":false}],\n"));
     free(json);
 }
 
@@ -416,10 +430,10 @@ static void test_binary_input_same_output(void **state) {
     free(out), free(err);
     static const char *const formats[] = {"--format=csv", "--format=json"};
     for (int i = 0; i < 2; i++) {
-        char *a = SIM(box, "examples/jet.off", "--gravity", "9.8", "--duration", "3", formats[i],
-                      "--set", "right_engine.magnitude=50000");
-        char *b = SIM(boxb, jetb, "--gravity", "9.8", "--duration", "3", formats[i],
-                      "--set", "right_engine.magnitude=50000");
+        char *a = SIM(box, "examples/jet.off", "--gravity", "9.8", "--duration", "3", formats[i], "--set",
+                      "right_engine.magnitude=50000");
+        char *b = SIM(boxb, jetb, "--gravity", "9.8", "--duration", "3", formats[i], "--set",
+                      "right_engine.magnitude=50000");
         assert_true(strlen(a) > 1000);
         assert_string_equal(a, b);
         free(a);
@@ -467,15 +481,18 @@ static void test_frozen_object(void **state) {
     const char *kick = tcli_spit("kick.off", kick_off);
     char *out, *err;
     assert_int_equal(TCLI_RUN(NULL, &out, &err, "sim", kick, "--duration", "0.05", "--every", "1", "--set",
-                         "kick.magnitude=1e308"), 1);
+                              "kick.magnitude=1e308"),
+                     1);
     /* 1e308 N on 1 g is an infinite acceleration: the first step freezes it at rest */
-    assert_string_equal(err, "offc: object 'kick' froze at t=0.01 s: its state became non-finite; it stays as it "
-                             "was at t=0 s\n");
+    assert_string_equal(err,
+                        "offc: object 'kick' froze at t=0.01 s: its state became non-finite; it stays as it "
+                        "was at t=0 s\n");
     assert_int_equal(count_lines(out), 1 + 6);
     assert_non_null(strstr(out, "\n0.05,kick,0,0,0,0,0,0,0,0,0,0,0,0\n"));
     free(out), free(err);
     assert_int_equal(TCLI_RUN(NULL, &out, &err, "sim", kick, "--duration", "0.05", "--format=json", "--set",
-                         "kick.magnitude=1e308"), 1);
+                              "kick.magnitude=1e308"),
+                     1);
     assert_non_null(strstr(out, "],\n\"frozen\":[{\"object\":\"kick\",\"t\":0.01}]}\n"));
     free(out), free(err);
     /* asleep, the same force does nothing */
@@ -608,23 +625,36 @@ static void test_control_option(void **state) {
         const char *args[4];
         const char *message; /* the first line; "Try..." follows */
     } cases[] = {
-        {{"--control", "stick"}, "offc: --control 'stick': expected NAME.rot=ROLL,YAW,PITCH (degrees) or "
-                                 "NAME.trans=X,Y,Z (metres), optionally followed by @TIME (seconds)"},
-        {{"--control", ".rot=1,2,3"}, "offc: --control '.rot=1,2,3': expected NAME.rot=ROLL,YAW,PITCH (degrees) or "
-                                      "NAME.trans=X,Y,Z (metres), optionally followed by @TIME (seconds)"},
-        {{"--control", "stick.rott=0,0,1"}, "offc: --control 'stick.rott=0,0,1': unknown field 'rott'; did you mean 'rot'?"},
-        {{"--control", "stick.tran=0,0,1"}, "offc: --control 'stick.tran=0,0,1': unknown field 'tran'; did you mean 'trans'?"},
-        {{"--control", "stick.angle=0,0,1"}, "offc: --control 'stick.angle=0,0,1': unknown field 'angle' (rot or trans)"},
-        {{"--control", "stick.rot=0,0"}, "offc: --control 'stick.rot=0,0': rot takes three finite numbers ROLL,YAW,PITCH (degrees)"},
-        {{"--control", "stick.rot=0,0,nan"}, "offc: --control 'stick.rot=0,0,nan': rot takes three finite numbers ROLL,YAW,PITCH (degrees)"},
-        {{"--control", "throttle.trans=a,0,0"}, "offc: --control 'throttle.trans=a,0,0': trans takes three finite numbers X,Y,Z (metres)"},
-        {{"--control", "stick.rot=0,0,1@-1"}, "offc: --control 'stick.rot=0,0,1@-1': @TIME takes a finite number of seconds >= 0"},
-        {{"--control", "stick.rot=0,0,1@"}, "offc: --control 'stick.rot=0,0,1@': @TIME takes a finite number of seconds >= 0"},
+        {{"--control", "stick"},
+         "offc: --control 'stick': expected NAME.rot=ROLL,YAW,PITCH (degrees) or "
+         "NAME.trans=X,Y,Z (metres), optionally followed by @TIME (seconds)"},
+        {{"--control", ".rot=1,2,3"},
+         "offc: --control '.rot=1,2,3': expected NAME.rot=ROLL,YAW,PITCH (degrees) or "
+         "NAME.trans=X,Y,Z (metres), optionally followed by @TIME (seconds)"},
+        {{"--control", "stick.rott=0,0,1"},
+         "offc: --control 'stick.rott=0,0,1': unknown field 'rott'; did you mean 'rot'?"},
+        {{"--control", "stick.tran=0,0,1"},
+         "offc: --control 'stick.tran=0,0,1': unknown field 'tran'; did you mean 'trans'?"},
+        {{"--control", "stick.angle=0,0,1"},
+         "offc: --control 'stick.angle=0,0,1': unknown field 'angle' (rot or trans)"},
+        {{"--control", "stick.rot=0,0"},
+         "offc: --control 'stick.rot=0,0': rot takes three finite numbers ROLL,YAW,PITCH (degrees)"},
+        {{"--control", "stick.rot=0,0,nan"},
+         "offc: --control 'stick.rot=0,0,nan': rot takes three finite numbers ROLL,YAW,PITCH (degrees)"},
+        {{"--control", "throttle.trans=a,0,0"},
+         "offc: --control 'throttle.trans=a,0,0': trans takes three finite numbers X,Y,Z (metres)"},
+        {{"--control", "stick.rot=0,0,1@-1"},
+         "offc: --control 'stick.rot=0,0,1@-1': @TIME takes a finite number of seconds >= 0"},
+        {{"--control", "stick.rot=0,0,1@"},
+         "offc: --control 'stick.rot=0,0,1@': @TIME takes a finite number of seconds >= 0"},
         {{"--control="}, "offc: --control needs NAME.rot=ROLL,YAW,PITCH or NAME.trans=X,Y,Z"},
         {{"--contrl", "stick.rot=0,0,1"}, "offc: unknown option '--contrl'; did you mean '--control'?"},
-        {{"--control", "stik.rot=0,0,1"}, "offc: --control 'stik.rot=0,0,1': no control 'stik'; did you mean 'stick'?"},
-        {{"--control", "jte/stick.rot=0,0,1"}, "offc: --control 'jte/stick.rot=0,0,1': no object 'jte'; did you mean 'jet'?"},
-        {{"--control", "jet/pedal.rot=0,1,0"}, "offc: --control 'jet/pedal.rot=0,1,0': no control on 'jet' named 'pedal'; did you mean 'pedals'?"},
+        {{"--control", "stik.rot=0,0,1"},
+         "offc: --control 'stik.rot=0,0,1': no control 'stik'; did you mean 'stick'?"},
+        {{"--control", "jte/stick.rot=0,0,1"},
+         "offc: --control 'jte/stick.rot=0,0,1': no object 'jte'; did you mean 'jet'?"},
+        {{"--control", "jet/pedal.rot=0,1,0"},
+         "offc: --control 'jet/pedal.rot=0,1,0': no control on 'jet' named 'pedal'; did you mean 'pedals'?"},
         {{"--control", "airbrake.rot=0,1,0"}, "offc: --control 'airbrake.rot=0,1,0': no control 'airbrake'"},
     };
     for (size_t i = 0; i < sizeof cases / sizeof *cases; i++) {
@@ -645,31 +675,40 @@ static void test_control_option(void **state) {
 
     /* two jets: a bare name is ambiguous, OBJECT/NAME picks one */
     char *out, *err, want[512];
-    assert_int_equal(TCLI_RUN(NULL, &out, &err, "sim", "examples/jet.off", "examples/jet.off", "--control", "stick.rot=0,0,1"), 2);
-    snprintf(want, sizeof want, "offc: --control 'stick.rot=0,0,1': 'jet' and 'jet#2' both have a control 'stick'; "
-                                "name one as OBJECT/CONTROL\n%s", more_info);
+    assert_int_equal(TCLI_RUN(NULL, &out, &err, "sim", "examples/jet.off", "examples/jet.off", "--control",
+                              "stick.rot=0,0,1"),
+                     2);
+    snprintf(want, sizeof want,
+             "offc: --control 'stick.rot=0,0,1': 'jet' and 'jet#2' both have a control 'stick'; "
+             "name one as OBJECT/CONTROL\n%s",
+             more_info);
     assert_string_equal(err, want);
     free(out), free(err);
-    char *csv = SIM("examples/jet.off", "examples/jet.off", "--duration", "0.01", "--gravity", "0", "--integrator",
-                    "semi-implicit", "--control", "jet#2/throttle.trans=0.1,0,0");
+    char *csv = SIM("examples/jet.off", "examples/jet.off", "--duration", "0.01", "--gravity", "0",
+                    "--integrator", "semi-implicit", "--control", "jet#2/throttle.trans=0.1,0,0");
     expect_near(field(row(csv, "0.01,jet#2"), 8) - field(row(csv, "0.01,jet"), 8), 0.1, 1e-12,
                 "jet#2 at full throttle: 160 kN / 16 t for one step of 0.01 s");
     free(csv);
 
     /* outside the range: applied clamped, and a warning says what is applied; a time after the
      * run is never applied */
-    assert_int_equal(TCLI_RUN(NULL, &out, &err, "sim", "examples/jet.off", "--duration", "0.1", "--control", "stick.rot=25,0,-30",
-                         "--control", "throttle.trans=0.5,0,0@0.1", "--control", "pedals.rot=0,-20,0@0.09"), 0);
-    assert_string_equal(err, "offc: warning: --control 'stick.rot=25,0,-30': outside the control's rotation range "
-                             "-20,0,-20 to 20,0,20 degrees; it applies 20,0,-20\n"
-                             "offc: warning: --control 'throttle.trans=0.5,0,0@0.1': outside the control's "
-                             "translation range 0,0,0 to 0.1,0,0 m; it applies 0.1,0,0\n"
-                             "offc: warning: --control 'throttle.trans=0.5,0,0@0.1': the run's last step starts at "
-                             "0.09 s, before 0.1 s; it is never applied\n");
+    assert_int_equal(TCLI_RUN(NULL, &out, &err, "sim", "examples/jet.off", "--duration", "0.1", "--control",
+                              "stick.rot=25,0,-30", "--control", "throttle.trans=0.5,0,0@0.1", "--control",
+                              "pedals.rot=0,-20,0@0.09"),
+                     0);
+    assert_string_equal(
+        err, "offc: warning: --control 'stick.rot=25,0,-30': outside the control's rotation range "
+             "-20,0,-20 to 20,0,20 degrees; it applies 20,0,-20\n"
+             "offc: warning: --control 'throttle.trans=0.5,0,0@0.1': outside the control's "
+             "translation range 0,0,0 to 0.1,0,0 m; it applies 0.1,0,0\n"
+             "offc: warning: --control 'throttle.trans=0.5,0,0@0.1': the run's last step starts at "
+             "0.09 s, before 0.1 s; it is never applied\n");
     free(out), free(err);
     /* the clamped value is what a value at the limit gives */
     char *a;
-    assert_int_equal(TCLI_RUN(NULL, &a, &err, "sim", "examples/jet.off", "--duration", "0.1", "--control", "stick.rot=25,0,-30"), 0);
+    assert_int_equal(TCLI_RUN(NULL, &a, &err, "sim", "examples/jet.off", "--duration", "0.1", "--control",
+                              "stick.rot=25,0,-30"),
+                     0);
     free(err);
     char *b = SIM("examples/jet.off", "--duration", "0.1", "--control", "stick.rot=20,0,-20");
     assert_string_equal(a, b);
@@ -677,17 +716,21 @@ static void test_control_option(void **state) {
 
     /* JSON: the schedule in time order, as applied */
     char *json;
-    assert_int_equal(TCLI_RUN(NULL, &json, &err, "sim", "examples/jet.off", "--duration", "0.1", "--format=json", "--control",
-                         "stick.rot=0,0,5@0.05", "--control", "throttle.trans=0.05,0,0", "--control",
-                         "stick.rot=0,0,0@0.2"), 0);
-    assert_string_equal(err, "offc: warning: --control 'stick.rot=0,0,0@0.2': the run's last step starts at 0.09 s, "
-                             "before 0.2 s; it is never applied\n");
+    assert_int_equal(TCLI_RUN(NULL, &json, &err, "sim", "examples/jet.off", "--duration", "0.1",
+                              "--format=json", "--control", "stick.rot=0,0,5@0.05", "--control",
+                              "throttle.trans=0.05,0,0", "--control", "stick.rot=0,0,0@0.2"),
+                     0);
+    assert_string_equal(
+        err, "offc: warning: --control 'stick.rot=0,0,0@0.2': the run's last step starts at 0.09 s, "
+             "before 0.2 s; it is never applied\n");
     free(err);
-    assert_non_null(strstr(json, "\n\"global_forces\":[],\n\"controls\":["
-                                 "{\"object\":\"jet\",\"control\":\"throttle\",\"translation\":[0.05,0,0],\"t\":0,\"applied_at\":0},"
-                                 "{\"object\":\"jet\",\"control\":\"stick\",\"rotation_deg\":[0,0,5],\"t\":0.05,\"applied_at\":0.05},"
-                                 "{\"object\":\"jet\",\"control\":\"stick\",\"rotation_deg\":[0,0,0],\"t\":0.2,\"applied_at\":null}],"
-                                 "\n\"samples\":["));
+    assert_non_null(strstr(
+        json,
+        "\n\"global_forces\":[],\n\"controls\":["
+        "{\"object\":\"jet\",\"control\":\"throttle\",\"translation\":[0.05,0,0],\"t\":0,\"applied_at\":0},"
+        "{\"object\":\"jet\",\"control\":\"stick\",\"rotation_deg\":[0,0,5],\"t\":0.05,\"applied_at\":0.05},"
+        "{\"object\":\"jet\",\"control\":\"stick\",\"rotation_deg\":[0,0,0],\"t\":0.2,\"applied_at\":null}],"
+        "\n\"samples\":["));
     free(json);
     /* without --control the document has no "controls" */
     json = SIM("examples/jet.off", "--duration", "0.01", "--format=json");
@@ -743,8 +786,10 @@ static void test_explode_option(void **state) {
     };
     char *out, *err, want[512];
     for (size_t i = 0; i < 3; i++) {
-        assert_int_equal(TCLI_RUN(NULL, &out, &err, "sim", cube, "--duration", "0.01", "--explode", distances[i].at), 0);
-        snprintf(want, sizeof want, "offc: explosion '%s' at t=0 s: %s\n", distances[i].at, distances[i].report);
+        assert_int_equal(
+            TCLI_RUN(NULL, &out, &err, "sim", cube, "--duration", "0.01", "--explode", distances[i].at), 0);
+        snprintf(want, sizeof want, "offc: explosion '%s' at t=0 s: %s\n", distances[i].at,
+                 distances[i].report);
         assert_string_equal(err, want);
         free(out), free(err);
     }
@@ -752,12 +797,13 @@ static void test_explode_option(void **state) {
                               "--explode", "6,0,0,1000@0.02", "--explode", "2,0,0,1000", "--explode",
                               "1,2,3,4@9"),
                      0);
-    assert_string_equal(err, "offc: warning: --explode '1,2,3,4@9': the run's last step starts at 0.04 s, before 9 s; "
-                             "it never fires\n"
-                             "offc: explosion '2,0,0,1000' at t=0 s: polygons 1 broke, 0 bent, 5 pushed, 0 refused; "
-                             "shards 32 made, 0 pushed\n"
-                             "offc: explosion '6,0,0,1000@0.02' at t=0.02 s: polygons 0 broke, 0 bent, 5 pushed, "
-                             "0 refused; shards 0 made, 32 pushed\n");
+    assert_string_equal(
+        err, "offc: warning: --explode '1,2,3,4@9': the run's last step starts at 0.04 s, before 9 s; "
+             "it never fires\n"
+             "offc: explosion '2,0,0,1000' at t=0 s: polygons 1 broke, 0 bent, 5 pushed, 0 refused; "
+             "shards 32 made, 0 pushed\n"
+             "offc: explosion '6,0,0,1000@0.02' at t=0.02 s: polygons 0 broke, 0 bent, 5 pushed, "
+             "0 refused; shards 0 made, 32 pushed\n");
     /* The blast presses on the body too, through what does not break: at 0.01 s it moves at the
      * -X face's impulse (1000 N / 3^2 x 4 m^2 x 0.1 s) over what is left of its 6 kg (the +X
      * face, 0.999 kg, flew off as shards, which took their own push); the side faces cancel. */
@@ -770,39 +816,48 @@ static void test_explode_option(void **state) {
     assert_int_equal(TCLI_RUN(NULL, &out, &err, "sim", cube, "--duration", "0.05", "--format", "json",
                               "--explode", "2,0,0,1000@0.01", "--explode", "1,2,3,4@9"),
                      0);
-    assert_non_null(strstr(out, "\"frozen\":[],\n\"explosions\":[{\"origin\":[2,0,0],\"magnitude\":1000,\"t\":0.01,"
-                                "\"fired_at\":0.01,\"broke\":1,\"bent\":0,\"pushed\":5,\"refused\":0,"
-                                "\"shards_made\":32,\"shards_pushed\":0},{\"origin\":[1,2,3],\"magnitude\":4,\"t\":9,"
-                                "\"fired_at\":null,\"broke\":0,\"bent\":0,\"pushed\":0,\"refused\":0,"
-                                "\"shards_made\":0,\"shards_pushed\":0}]}\n"));
+    assert_non_null(
+        strstr(out, "\"frozen\":[],\n\"explosions\":[{\"origin\":[2,0,0],\"magnitude\":1000,\"t\":0.01,"
+                    "\"fired_at\":0.01,\"broke\":1,\"bent\":0,\"pushed\":5,\"refused\":0,"
+                    "\"shards_made\":32,\"shards_pushed\":0},{\"origin\":[1,2,3],\"magnitude\":4,\"t\":9,"
+                    "\"fired_at\":null,\"broke\":0,\"bent\":0,\"pushed\":0,\"refused\":0,"
+                    "\"shards_made\":0,\"shards_pushed\":0}]}\n"));
     free(out), free(err);
 
     static const struct {
         const char *args[2];
         const char *message; /* the first line; "Try..." follows */
     } cases[] = {
-        {{"--explode", "1,2,3"}, "offc: --explode '1,2,3': expected X,Y,Z,MAGNITUDE (world frame: metres, newtons), "
-                                 "optionally followed by @TIME (seconds)"},
-        {{"--explode", "1,2,3,4,5"}, "offc: --explode '1,2,3,4,5': expected X,Y,Z,MAGNITUDE (world frame: metres, "
-                                     "newtons), optionally followed by @TIME (seconds)"},
-        {{"--explode", "1,2,3,lots"}, "offc: --explode '1,2,3,lots': expected X,Y,Z,MAGNITUDE (world frame: metres, "
-                                      "newtons), optionally followed by @TIME (seconds)"},
-        {{"--explode", "1,2,inf,4"}, "offc: --explode '1,2,inf,4': expected X,Y,Z,MAGNITUDE (world frame: metres, "
-                                     "newtons), optionally followed by @TIME (seconds)"},
-        {{"--explode", "1,2,3,4@-1"}, "offc: --explode '1,2,3,4@-1': @TIME takes a finite number of seconds >= 0"},
-        {{"--explode", "1,2,3,4@"}, "offc: --explode '1,2,3,4@': @TIME takes a finite number of seconds >= 0"},
+        {{"--explode", "1,2,3"},
+         "offc: --explode '1,2,3': expected X,Y,Z,MAGNITUDE (world frame: metres, newtons), "
+         "optionally followed by @TIME (seconds)"},
+        {{"--explode", "1,2,3,4,5"},
+         "offc: --explode '1,2,3,4,5': expected X,Y,Z,MAGNITUDE (world frame: metres, "
+         "newtons), optionally followed by @TIME (seconds)"},
+        {{"--explode", "1,2,3,lots"},
+         "offc: --explode '1,2,3,lots': expected X,Y,Z,MAGNITUDE (world frame: metres, "
+         "newtons), optionally followed by @TIME (seconds)"},
+        {{"--explode", "1,2,inf,4"},
+         "offc: --explode '1,2,inf,4': expected X,Y,Z,MAGNITUDE (world frame: metres, "
+         "newtons), optionally followed by @TIME (seconds)"},
+        {{"--explode", "1,2,3,4@-1"},
+         "offc: --explode '1,2,3,4@-1': @TIME takes a finite number of seconds >= 0"},
+        {{"--explode", "1,2,3,4@"},
+         "offc: --explode '1,2,3,4@': @TIME takes a finite number of seconds >= 0"},
         {{"--explode="}, "offc: --explode needs X,Y,Z,MAGNITUDE"},
         {{"--exploed", "1,2,3,4"}, "offc: unknown option '--exploed'; did you mean '--explode'?"},
     };
     for (size_t i = 0; i < sizeof cases / sizeof *cases; i++) {
         const char *argv[8] = {"sim", cube, "--duration", "0.01"};
         int n = 4;
-        for (int k = 0; k < 2 && cases[i].args[k]; k++) argv[n++] = cases[i].args[k];
+        for (int k = 0; k < 2 && cases[i].args[k]; k++)
+            argv[n++] = cases[i].args[k];
         argv[n] = NULL;
         int rc = tcli_run(NULL, &out, &err, argv);
         snprintf(want, sizeof want, "%s\n%s", cases[i].message, more_info);
         if (rc != 2 || strcmp(err, want) != 0)
-            fail_msg("case %zu (%s): exit %d\n--- expected\n%s--- got\n%s", i, cases[i].args[0], rc, want, err);
+            fail_msg("case %zu (%s): exit %d\n--- expected\n%s--- got\n%s", i, cases[i].args[0], rc, want,
+                     err);
         assert_string_equal(out, "");
         free(out), free(err);
     }

@@ -15,7 +15,8 @@
 
 static void expect_close(double got, double want, double rel, const char *what) {
     double err = fabs(got - want) / fabs(want);
-    if (err > rel) fail_msg("%s: got %.17g, want %.17g (relative error %.3g > %.3g)", what, got, want, err, rel);
+    if (err > rel)
+        fail_msg("%s: got %.17g, want %.17g (relative error %.3g > %.3g)", what, got, want, err, rel);
 }
 
 static double resolve_ok(const char *word, lang_base base) {
@@ -36,23 +37,40 @@ static void test_factors_match_nist(void **state) {
         lang_base base;
         double si, rel;
     } table[] = {
-        {"feet", BASE_LENGTH, 0.3048, 1e-15},           {"foot", BASE_LENGTH, 0.3048, 1e-15},
-        {"ft", BASE_LENGTH, 0.3048, 1e-15},             {"inch", BASE_LENGTH, 0.0254, 1e-15},
-        {"inches", BASE_LENGTH, 0.0254, 1e-15},         {"nautical_mile", BASE_LENGTH, 1852.0, 1e-15},
-        {"nautical_miles", BASE_LENGTH, 1852.0, 1e-15}, {"mile", BASE_LENGTH, 1609.344, 1e-15},
-        {"miles", BASE_LENGTH, 1609.344, 1e-15},        {"yard", BASE_LENGTH, 0.9144, 1e-15},
-        {"km", BASE_LENGTH, 1000.0, 1e-15},             {"millimeters", BASE_LENGTH, 1e-3, 1e-15},
-        {"lbf", BASE_FORCE, 4.4482216152605, 1e-15},    {"kip", BASE_FORCE, 4448.2216152605, 1e-15},
-        {"dyne", BASE_FORCE, 1e-5, 1e-15},              {"kN", BASE_FORCE, 1000.0, 1e-15},
-        {"pound", BASE_MASS, 0.45359237, 1e-15},        {"pounds", BASE_MASS, 0.45359237, 1e-15},
-        {"lb", BASE_MASS, 0.45359237, 1e-15},           {"slug", BASE_MASS, 14.593902937206, 1e-9},
-        {"slugs", BASE_MASS, 14.593902937206, 1e-9},    {"gram", BASE_MASS, 1e-3, 1e-15},
-        {"grams", BASE_MASS, 1e-3, 1e-15},              {"tonne", BASE_MASS, 1000.0, 1e-15},
-        {"minute", BASE_TIME, 60.0, 1e-15},             {"hour", BASE_TIME, 3600.0, 1e-15},
-        {"ms", BASE_TIME, 1e-3, 1e-15},                 {"degree", BASE_ANGLE, PI / 180.0, 1e-15},
-        {"degrees", BASE_ANGLE, PI / 180.0, 1e-15},     {"radians", BASE_ANGLE, 1.0, 0.0},
-        {"meters", BASE_LENGTH, 1.0, 0.0},              {"newtons", BASE_FORCE, 1.0, 0.0},
-        {"kilograms", BASE_MASS, 1.0, 0.0},             {"seconds", BASE_TIME, 1.0, 0.0},
+        {"feet", BASE_LENGTH, 0.3048, 1e-15},
+        {"foot", BASE_LENGTH, 0.3048, 1e-15},
+        {"ft", BASE_LENGTH, 0.3048, 1e-15},
+        {"inch", BASE_LENGTH, 0.0254, 1e-15},
+        {"inches", BASE_LENGTH, 0.0254, 1e-15},
+        {"nautical_mile", BASE_LENGTH, 1852.0, 1e-15},
+        {"nautical_miles", BASE_LENGTH, 1852.0, 1e-15},
+        {"mile", BASE_LENGTH, 1609.344, 1e-15},
+        {"miles", BASE_LENGTH, 1609.344, 1e-15},
+        {"yard", BASE_LENGTH, 0.9144, 1e-15},
+        {"km", BASE_LENGTH, 1000.0, 1e-15},
+        {"millimeters", BASE_LENGTH, 1e-3, 1e-15},
+        {"lbf", BASE_FORCE, 4.4482216152605, 1e-15},
+        {"kip", BASE_FORCE, 4448.2216152605, 1e-15},
+        {"dyne", BASE_FORCE, 1e-5, 1e-15},
+        {"kN", BASE_FORCE, 1000.0, 1e-15},
+        {"pound", BASE_MASS, 0.45359237, 1e-15},
+        {"pounds", BASE_MASS, 0.45359237, 1e-15},
+        {"lb", BASE_MASS, 0.45359237, 1e-15},
+        {"slug", BASE_MASS, 14.593902937206, 1e-9},
+        {"slugs", BASE_MASS, 14.593902937206, 1e-9},
+        {"gram", BASE_MASS, 1e-3, 1e-15},
+        {"grams", BASE_MASS, 1e-3, 1e-15},
+        {"tonne", BASE_MASS, 1000.0, 1e-15},
+        {"minute", BASE_TIME, 60.0, 1e-15},
+        {"hour", BASE_TIME, 3600.0, 1e-15},
+        {"ms", BASE_TIME, 1e-3, 1e-15},
+        {"degree", BASE_ANGLE, PI / 180.0, 1e-15},
+        {"degrees", BASE_ANGLE, PI / 180.0, 1e-15},
+        {"radians", BASE_ANGLE, 1.0, 0.0},
+        {"meters", BASE_LENGTH, 1.0, 0.0},
+        {"newtons", BASE_FORCE, 1.0, 0.0},
+        {"kilograms", BASE_MASS, 1.0, 0.0},
+        {"seconds", BASE_TIME, 1.0, 0.0},
     };
     for (size_t i = 0; i < sizeof table / sizeof *table; i++)
         expect_close(resolve_ok(table[i].word, table[i].base), table[i].si, table[i].rel, table[i].word);
@@ -88,13 +106,27 @@ static void test_builtins_need_no_database(void **state) {
         lang_base base;
         double si;
     } table[] = {
-        {"meters", BASE_LENGTH, 1},    {"meter", BASE_LENGTH, 1},     {"metres", BASE_LENGTH, 1},
-        {"metre", BASE_LENGTH, 1},     {"m", BASE_LENGTH, 1},         {"newtons", BASE_FORCE, 1},
-        {"newton", BASE_FORCE, 1},     {"N", BASE_FORCE, 1},          {"kilograms", BASE_MASS, 1},
-        {"kilogram", BASE_MASS, 1},    {"kilos", BASE_MASS, 1},       {"kilo", BASE_MASS, 1},
-        {"kg", BASE_MASS, 1},          {"seconds", BASE_TIME, 1},     {"second", BASE_TIME, 1},
-        {"s", BASE_TIME, 1},           {"degrees", BASE_ANGLE, PI / 180}, {"degree", BASE_ANGLE, PI / 180},
-        {"deg", BASE_ANGLE, PI / 180}, {"radians", BASE_ANGLE, 1},    {"radian", BASE_ANGLE, 1},
+        {"meters", BASE_LENGTH, 1},
+        {"meter", BASE_LENGTH, 1},
+        {"metres", BASE_LENGTH, 1},
+        {"metre", BASE_LENGTH, 1},
+        {"m", BASE_LENGTH, 1},
+        {"newtons", BASE_FORCE, 1},
+        {"newton", BASE_FORCE, 1},
+        {"N", BASE_FORCE, 1},
+        {"kilograms", BASE_MASS, 1},
+        {"kilogram", BASE_MASS, 1},
+        {"kilos", BASE_MASS, 1},
+        {"kilo", BASE_MASS, 1},
+        {"kg", BASE_MASS, 1},
+        {"seconds", BASE_TIME, 1},
+        {"second", BASE_TIME, 1},
+        {"s", BASE_TIME, 1},
+        {"degrees", BASE_ANGLE, PI / 180},
+        {"degree", BASE_ANGLE, PI / 180},
+        {"deg", BASE_ANGLE, PI / 180},
+        {"radians", BASE_ANGLE, 1},
+        {"radian", BASE_ANGLE, 1},
         {"rad", BASE_ANGLE, 1},
     };
     for (size_t i = 0; i < sizeof table / sizeof *table; i++) {
@@ -266,7 +298,8 @@ static void test_defaults_and_si_words(void **state) {
 static void expect_wrong_kind(const char *word, lang_base base, const char *actual) {
     units_result r;
     units_status st = units_resolve(word, base, &r);
-    if (st != UNITS_WRONG_KIND) fail_msg("'%s' as %s: status %d, not UNITS_WRONG_KIND", word, lang_base_name(base), st);
+    if (st != UNITS_WRONG_KIND)
+        fail_msg("'%s' as %s: status %d, not UNITS_WRONG_KIND", word, lang_base_name(base), st);
     assert_string_equal(r.actual, actual);
 }
 
@@ -293,7 +326,8 @@ static void test_malformed_words(void **state) {
     const char *bad[] = {"m)", "ft.", "meter-s", "", "_m", "1m", "kg m", "m^2", "m/s"};
     units_result r;
     for (size_t i = 0; i < sizeof bad / sizeof *bad; i++)
-        if (units_resolve(bad[i], BASE_LENGTH, &r) != UNITS_MALFORMED) fail_msg("'%s' was not malformed", bad[i]);
+        if (units_resolve(bad[i], BASE_LENGTH, &r) != UNITS_MALFORMED)
+            fail_msg("'%s' was not malformed", bad[i]);
     assert_int_equal(units_resolve(NULL, BASE_LENGTH, &r), UNITS_MALFORMED);
     assert_int_equal(units_resolve("m", BASE_COUNT, &r), UNITS_MALFORMED);
 }
@@ -319,7 +353,8 @@ static void test_common_words_resolve(void **state) {
         size_t n;
         const char *const *words = units_common_words((lang_base)b, &n);
         assert_true(n >= 2);
-        for (size_t i = 0; i < n; i++) resolve_ok(words[i], (lang_base)b);
+        for (size_t i = 0; i < n; i++)
+            resolve_ok(words[i], (lang_base)b);
     }
 }
 
@@ -337,19 +372,21 @@ static void test_lint_messages(void **state) {
     (void)state;
     expect_lint("defunits\n dimension furlongz\ndefend\n",
                 "2:12: error: unknown unit 'furlongz'; did you mean 'furlongs'? [unknown-unit]\n");
-    expect_lint("defunits\n dimension seconds\n mass newtons\n time meters\ndefend\n",
-                "2:12: error: 'seconds' is a unit of time, but 'dimension' needs a unit of length; use a unit of "
-                "length, such as 'meters' or 'feet' [unit-dimension]\n"
-                "3:7: error: 'newtons' is a unit of force, not mass; use 'kilograms' [bad-unit]\n"
-                "4:7: error: 'meters' is a unit of length, but 'time' needs a unit of time; use a unit of time, "
-                "such as 'seconds' or 'minutes' [unit-dimension]\n");
-    expect_lint("defunits\n dimension pounds\n force kilos\n time celsius\ndefend\n",
-                "2:12: error: 'pounds' is a unit of mass, but 'dimension' needs a unit of length; use a unit of "
-                "length, such as 'meters' or 'feet' [unit-dimension]\n"
-                "3:8: error: 'kilos' is a unit of mass, but 'force' needs a unit of force; use 'kgf' "
-                "(kilogram-force) or 'newtons' [unit-dimension]\n"
-                "4:7: error: 'celsius' is not a unit of length, force, mass, time or angle, and 'time' needs a unit "
-                "of time; use a unit of time, such as 'seconds' or 'minutes' [unit-dimension]\n");
+    expect_lint(
+        "defunits\n dimension seconds\n mass newtons\n time meters\ndefend\n",
+        "2:12: error: 'seconds' is a unit of time, but 'dimension' needs a unit of length; use a unit of "
+        "length, such as 'meters' or 'feet' [unit-dimension]\n"
+        "3:7: error: 'newtons' is a unit of force, not mass; use 'kilograms' [bad-unit]\n"
+        "4:7: error: 'meters' is a unit of length, but 'time' needs a unit of time; use a unit of time, "
+        "such as 'seconds' or 'minutes' [unit-dimension]\n");
+    expect_lint(
+        "defunits\n dimension pounds\n force kilos\n time celsius\ndefend\n",
+        "2:12: error: 'pounds' is a unit of mass, but 'dimension' needs a unit of length; use a unit of "
+        "length, such as 'meters' or 'feet' [unit-dimension]\n"
+        "3:8: error: 'kilos' is a unit of mass, but 'force' needs a unit of force; use 'kgf' "
+        "(kilogram-force) or 'newtons' [unit-dimension]\n"
+        "4:7: error: 'celsius' is not a unit of length, force, mass, time or angle, and 'time' needs a unit "
+        "of time; use a unit of time, such as 'seconds' or 'minutes' [unit-dimension]\n");
     /* The shape checker rejects the classic mixups with their fix; this pass adds nothing. */
     expect_lint("defunits\n force pounds\n mass lbf\n dimension ft.\ndefend\n",
                 "2:8: error: 'pounds' is a unit of mass, not force; use 'lbf' (pound-force) [bad-unit]\n"
@@ -361,7 +398,8 @@ static void test_lint_messages(void **state) {
                 "2:1: error: a second 'defunits' block [duplicate-definition]\n"
                 "1:1: note: the first 'defunits' is here [duplicate-definition]\n"
                 "2:20: error: unknown unit 'fet'; did you mean 'feet'? [unknown-unit]\n");
-    expect_lint("defunits\n dimension feet\n force lbf\n mass slugs\n time minutes\n angle radians\ndefend\n", "");
+    expect_lint("defunits\n dimension feet\n force lbf\n mass slugs\n time minutes\n angle radians\ndefend\n",
+                "");
 }
 
 /* formats/npsoff.md 5: the six angle words the shape checker accepts are the six the resolver
@@ -464,8 +502,10 @@ static void test_missing_database(void **state) {
     assert_int_equal(units_resolve("yards", BASE_LENGTH, &r), UNITS_NO_DATABASE);
     assert_int_equal(units_database_loads(), loads);
     /* ...until shutdown, after which the right path works again. */
-    if (saved) setenv("UDUNITS2_XML_PATH", saved, 1);
-    else unsetenv("UDUNITS2_XML_PATH");
+    if (saved)
+        setenv("UDUNITS2_XML_PATH", saved, 1);
+    else
+        unsetenv("UDUNITS2_XML_PATH");
     free(saved);
     units_shutdown();
     assert_int_equal(units_resolve("feet", BASE_LENGTH, &r), UNITS_OK);
@@ -474,10 +514,12 @@ static void test_missing_database(void **state) {
 /* Many threads resolving at once from a cold start: one load, every answer right. */
 static int resolve_many(void *arg) {
     (void)arg;
-    static const char *const words[] = {"feet", "lbf", "slugs", "minutes", "inches", "kips", "grams", "hours"};
+    static const char *const words[] = {"feet",   "lbf",  "slugs", "minutes",
+                                        "inches", "kips", "grams", "hours"};
     static const lang_base bases[] = {BASE_LENGTH, BASE_FORCE, BASE_MASS, BASE_TIME,
                                       BASE_LENGTH, BASE_FORCE, BASE_MASS, BASE_TIME};
-    static const double si[] = {0.3048, 4.4482216152605, 14.593902937206, 60, 0.0254, 4448.2216152605, 1e-3, 3600};
+    static const double si[] = {0.3048, 4.4482216152605, 14.593902937206, 60, 0.0254, 4448.2216152605, 1e-3,
+                                3600};
     for (int round = 0; round < 200; round++)
         for (size_t i = 0; i < sizeof words / sizeof *words; i++) {
             units_result r;
@@ -492,7 +534,8 @@ static void test_threads(void **state) {
     units_shutdown();
     unsigned long before = units_database_loads();
     thrd_t t[4];
-    for (int i = 0; i < 4; i++) assert_int_equal(thrd_create(&t[i], resolve_many, NULL), thrd_success);
+    for (int i = 0; i < 4; i++)
+        assert_int_equal(thrd_create(&t[i], resolve_many, NULL), thrd_success);
     for (int i = 0; i < 4; i++) {
         int rc = -1;
         assert_int_equal(thrd_join(t[i], &rc), thrd_success);

@@ -70,7 +70,8 @@ static inline char *tu_read_file(const char *path, size_t *len) {
     char *buf = malloc(cap + 1);
     if (!buf) fail_msg("out of memory reading %s", path);
     while ((got = fread(buf + n, 1, cap - n, f)) > 0)
-        if ((n += got) == cap && !(buf = realloc(buf, (cap *= 2) + 1))) fail_msg("out of memory reading %s", path);
+        if ((n += got) == cap && !(buf = realloc(buf, (cap *= 2) + 1)))
+            fail_msg("out of memory reading %s", path);
     fclose(f);
     buf[n] = '\0';
     if (len) *len = n;
@@ -82,9 +83,18 @@ static inline char *tu_read_file(const char *path, size_t *len) {
 
 /* Routes every library allocation through cmocka's checked allocator, so a test that leaks
  * library memory fails.  Call from a group setup; undo with testutil_libc_alloc. */
-static void *tu_malloc(size_t n, void *u) { (void)u; return test_malloc(n); }
-static void *tu_realloc(void *p, size_t n, void *u) { (void)u; return test_realloc(p, n); }
-static void tu_free(void *p, void *u) { (void)u; test_free(p); }
+static void *tu_malloc(size_t n, void *u) {
+    (void)u;
+    return test_malloc(n);
+}
+static void *tu_realloc(void *p, size_t n, void *u) {
+    (void)u;
+    return test_realloc(p, n);
+}
+static void tu_free(void *p, void *u) {
+    (void)u;
+    test_free(p);
+}
 static inline int testutil_cmocka_alloc(void **state) {
     (void)state;
     static const npsoff_allocator a = {tu_malloc, tu_realloc, tu_free, NULL};
