@@ -5,7 +5,8 @@
 #
 # TARGET is a stage: parse, compile, normalise, write (text inputs: seeded with every example
 # and golden input, with the dictionary generated from the language tables), load (.offb
-# inputs: seeded with the examples compiled) or mover (the Mover Tool's messages, seeded from
+# inputs: seeded with the examples compiled), dis (DIS datagrams: seeded with well-formed PDUs a
+# small program writes with the DIS library) or mover (the Mover Tool's messages, seeded from
 # tests/fuzz/mover-seeds).  Each runs SECONDS from FUZZ_DIR/corpus-TARGET,
 # which keeps what it finds for the next run (with --fresh, from an empty FUZZ_DIR/smoke-TARGET
 # instead, so that a short run's time goes to fuzzing, not to replaying a corpus grown by
@@ -57,6 +58,8 @@ for t in "$@"; do
     max_len=65536
     case $t in
     load) seeds=$dir/seeds-load opts="" ;;
+    # The DIS decoder: datagrams, at most MAX_PDU_SIZE_OCTETS (8 kB).
+    dis) seeds=$dir/seeds-dis opts="" max_len=8192 ;;
     # The Mover Tool's message handler: requests of a few kB (docs of the Mover Tool).
     mover) seeds=tests/fuzz/mover-seeds opts="" max_len=8192 ;;
     # The text targets: the generated dictionary, and a schedule that mutates an input less the
