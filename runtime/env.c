@@ -23,11 +23,13 @@ static bool ordered3(const double lo[3], const double hi[3]) {
 static void copy3(double dst[3], const double src[3]) { memcpy(dst, src, 3 * sizeof(double)); }
 
 static void hot_get3(const npsoff_env *env, int f, uint32_t d, double out[3]) {
-    for (int k = 0; k < 3; k++) out[k] = *rt_hot(env, f + k, d);
+    for (int k = 0; k < 3; k++)
+        out[k] = *rt_hot(env, f + k, d);
 }
 
 static void hot_put3(npsoff_env *env, int f, uint32_t d, const double v[3]) {
-    for (int k = 0; k < 3; k++) *rt_hot(env, f + k, d) = v[k];
+    for (int k = 0; k < 3; k++)
+        *rt_hot(env, f + k, d) = v[k];
 }
 
 static npsoff_object_id object_id(const npsoff_env *env, uint32_t slot) {
@@ -47,7 +49,7 @@ static uint32_t slot_of(const npsoff_env *env, const rt_object *o) { return (uin
 
 /* A tensor checked and in its principal frame, made before anything changes. */
 typedef struct rt_shape {
-    double s[6];             /* xx, xy, xz, yy, yz, zz */
+    double s[6]; /* xx, xy, xz, yy, yz, zz */
     double axes[4], moment[3];
 } rt_shape;
 
@@ -57,10 +59,10 @@ typedef struct rt_shape {
  * principal frame. */
 static npsoff_status inertia_prepare(const double in[3][3], rt_shape *out) {
     double moments[3];
-    offc_inertia_verdict verdict = offc_inertia_check(in, OFFC_INERTIA_TOLERANCE, moments);
-    if (verdict != OFFC_INERTIA_OK) {
+    common_inertia_verdict verdict = common_inertia_check(in, COMMON_INERTIA_TOLERANCE, moments);
+    if (verdict != COMMON_INERTIA_OK) {
         char buf[RT_DETAIL_SIZE];
-        offc_inertia_describe(verdict, in, moments, buf, sizeof buf);
+        common_inertia_describe(verdict, in, moments, buf, sizeof buf);
         return rt_fail(NPSOFF_ERR_ARGUMENT, "%s", buf);
     }
     double a = in[0][0], b = 0.5 * (in[0][1] + in[1][0]), c = 0.5 * (in[0][2] + in[2][0]);
@@ -72,7 +74,7 @@ static npsoff_status inertia_prepare(const double in[3][3], rt_shape *out) {
     if (!ok) {
         /* The rule passed, so the moments are positive: only rounding at the edge gets here. */
         char buf[RT_DETAIL_SIZE];
-        offc_inertia_describe(OFFC_INERTIA_NOT_POSITIVE, in, moments, buf, sizeof buf);
+        common_inertia_describe(COMMON_INERTIA_NOT_POSITIVE, in, moments, buf, sizeof buf);
         return rt_fail(NPSOFF_ERR_ARGUMENT, "%s", buf);
     }
     return NPSOFF_OK;
@@ -111,7 +113,8 @@ static void inertia_apply(npsoff_env *env, uint32_t slot, const rt_shape *sh, bo
 void rt_inertia_unpack(const double s[6], double out[3][3]) {
     static const int at[3][3] = {{0, 1, 2}, {1, 3, 4}, {2, 4, 5}};
     for (int r = 0; r < 3; r++)
-        for (int c = 0; c < 3; c++) out[r][c] = s[at[r][c]];
+        for (int c = 0; c < 3; c++)
+            out[r][c] = s[at[r][c]];
 }
 
 /* ---- capacity ---- */
@@ -119,12 +122,13 @@ void rt_inertia_unpack(const double s[6], double out[3][3]) {
 /* A lane no object uses: at rest, unit quaternion, no mass.  The kernels compute such lanes
  * (a block is one vector) but never keep what they compute there. */
 static void lane_clear(npsoff_env *env, size_t d) {
-    for (int f = 0; f < RT_NFIELDS; f++) *rt_hot(env, f, d) = 0;
+    for (int f = 0; f < RT_NFIELDS; f++)
+        *rt_hot(env, f, d) = 0;
     *rt_hot(env, RT_QW, d) = 1;
 }
 
 static npsoff_status grow_array(void **p, size_t *cap, size_t need, size_t size) {
-    return offc_grow(p, cap, need, size) == 0 ? NPSOFF_OK : rt_nomem("for the objects");
+    return common_grow(p, cap, need, size) == 0 ? NPSOFF_OK : rt_nomem("for the objects");
 }
 
 /* Room for `more` new objects: hot arrays, the dense map, slots, and the dirty and bounded
@@ -137,28 +141,30 @@ static npsoff_status reserve_objects(npsoff_env *env, size_t more) {
         return rt_fail(NPSOFF_ERR_LIMIT, "%zu objects: an environment holds at most %u", need,
                        UINT32_MAX - 1);
     if (need > env->capacity) {
-        size_t cap = env->capacity ? env->capacity : 16;   /* a multiple of RT_LANES */
-        while (cap < need) cap *= 2;
+        size_t cap = env->capacity ? env->capacity : 16; /* a multiple of RT_LANES */
+        while (cap < need)
+            cap *= 2;
         if (cap > SIZE_MAX / sizeof(double) / RT_NFIELDS - 64) return rt_nomem("for the objects");
         size_t bytes = cap * RT_NFIELDS * sizeof(double);
-        void *block = offc_malloc(bytes + 64);
+        void *block = common_malloc(bytes + 64);
         if (!block) return rt_nomem("for the objects");
-        uint32_t *map = offc_realloc(env->dense_slot, cap * sizeof *map);
+        uint32_t *map = common_realloc(env->dense_slot, cap * sizeof *map);
         if (!map) {
-            offc_free(block);
+            common_free(block);
             return rt_nomem("for the objects");
         }
         env->dense_slot = map;
-        offc_advise_huge(block, bytes);
+        common_advise_huge(block, bytes);
         double *hot = (double *)(((uintptr_t)block + 63) & ~(uintptr_t)63);
         /* The blocks keep their layout: the used ones are copied whole. */
         size_t used = (env->nobjects + RT_LANES - 1) / RT_LANES * RT_LANES;
         if (used) memcpy(hot, env->hot, used * RT_NFIELDS * sizeof(double));
-        offc_free(env->hot_block);
+        common_free(env->hot_block);
         env->hot_block = block;
         env->hot = hot;
         env->capacity = cap;
-        for (size_t d = env->nobjects; d < cap; d++) lane_clear(env, d);
+        for (size_t d = env->nobjects; d < cap; d++)
+            lane_clear(env, d);
     }
     /* Slots: as if none were free (a free one is then merely spare).  grow_array says what
      * failed. */
@@ -299,7 +305,7 @@ npsoff_status npsoff_env_create(const npsoff_env_def *def, npsoff_env **out) {
     if (!(d.shard_max_edge >= 0)) /* NaN or negative */
         return rt_fail(NPSOFF_ERR_ARGUMENT, "shard_max_edge %g m: must be >= 0 (0 = from each object's size)",
                        d.shard_max_edge);
-    npsoff_env *env = offc_calloc(1, sizeof *env);
+    npsoff_env *env = common_calloc(1, sizeof *env);
     if (!env) return rt_nomem("for the environment");
     env->integrator = d.integrator;
     env->shard_max_edge = d.shard_max_edge;
@@ -325,12 +331,13 @@ npsoff_status npsoff_env_create(const npsoff_env_def *def, npsoff_env **out) {
 static void object_release(npsoff_env *env, rt_object *o) {
     rt_controls_release(env, slot_of(env, o));
     rt_deform_object_release(env, slot_of(env, o));
-    while (o->force_head != RT_NONE) rt_force_release(env, o->force_head);
-    if (o->flags & RT_NAME_OWNED) offc_free((void *)o->name);
+    while (o->force_head != RT_NONE)
+        rt_force_release(env, o->force_head);
+    if (o->flags & RT_NAME_OWNED) common_free((void *)o->name);
     o->name = NULL;
     npsoff_ir_free(o->ir);
     o->ir = NULL;
-    offc_free(o->bounds);
+    common_free(o->bounds);
     o->bounds = NULL;
 }
 
@@ -340,20 +347,20 @@ void npsoff_env_destroy(npsoff_env *env) {
     for (size_t i = 0; i < env->nslots; i++)
         if (env->objects[i].flags & RT_LIVE) object_release(env, &env->objects[i]);
     for (size_t i = 0; i < env->nglobal_slots; i++)
-        if (env->globals[i].live) offc_free((void *)env->globals[i].def.name);
+        if (env->globals[i].live) common_free((void *)env->globals[i].def.name);
     rt_controls_free(env);
     rt_deform_free(env);
-    offc_free(env->globals);
-    offc_free(env->forces);
-    offc_free(env->force_magnitude);
-    offc_free(env->force_shape);
-    offc_free(env->force_cold);
-    offc_free(env->objects);
-    offc_free(env->dirty);
-    offc_free(env->bounded);
-    offc_free(env->dense_slot);
-    offc_free(env->hot_block);
-    offc_free(env);
+    common_free(env->globals);
+    common_free(env->forces);
+    common_free(env->force_magnitude);
+    common_free(env->force_shape);
+    common_free(env->force_cold);
+    common_free(env->objects);
+    common_free(env->dirty);
+    common_free(env->bounded);
+    common_free(env->dense_slot);
+    common_free(env->hot_block);
+    common_free(env);
 }
 
 npsoff_status npsoff_env_set_integrator(npsoff_env *env, npsoff_integrator integrator) {
@@ -417,8 +424,10 @@ npsoff_object_def npsoff_object_default_def(void) {
     npsoff_object_def d;
     memset(&d, 0, sizeof d);
     for (int k = 0; k < 3; k++) {
-        d.position_lower[k] = d.orientation_lower[k] = d.linear_velocity_lower[k] = d.angular_velocity_lower[k] = -INFINITY;
-        d.position_upper[k] = d.orientation_upper[k] = d.linear_velocity_upper[k] = d.angular_velocity_upper[k] = INFINITY;
+        d.position_lower[k] = d.orientation_lower[k] = d.linear_velocity_lower[k] =
+            d.angular_velocity_lower[k] = -INFINITY;
+        d.position_upper[k] = d.orientation_upper[k] = d.linear_velocity_upper[k] =
+            d.angular_velocity_upper[k] = INFINITY;
         d.inertia[k][k] = 1;
         d.bounding_extent[k] = 2;
     }
@@ -529,7 +538,7 @@ static bool def_has_bounds(const npsoff_object_def *d) {
 }
 
 static rt_bounds *bounds_new(void) {
-    rt_bounds *b = offc_malloc(sizeof *b);
+    rt_bounds *b = common_malloc(sizeof *b);
     if (!b) return NULL;
     for (int i = 0; i < 4; i++)
         for (int k = 0; k < 3; k++) {
@@ -547,7 +556,8 @@ typedef struct object_prep {
     rt_bounds *bounds;
 } object_prep;
 
-static npsoff_status object_prepare(npsoff_env *env, const npsoff_object_def *def, bool copy_name, object_prep *p) {
+static npsoff_status object_prepare(npsoff_env *env, const npsoff_object_def *def, bool copy_name,
+                                    object_prep *p) {
     memset(p, 0, sizeof *p);
     npsoff_status st = check_object_def(def, &p->shape);
     if (st != NPSOFF_OK) return st;
@@ -557,7 +567,7 @@ static npsoff_status object_prepare(npsoff_env *env, const npsoff_object_def *de
         if (copy_name) {
             char *c = rt_strdup(def->name, &st);
             if (!c) {
-                offc_free(p->bounds);
+                common_free(p->bounds);
                 p->bounds = NULL;
                 return st;
             }
@@ -627,7 +637,8 @@ static uint32_t object_insert(npsoff_env *env, const npsoff_object_def *def, obj
     hot_put3(env, RT_PX, d, p0);
     rt_rotate(q, def->linear_velocity, v);
     hot_put3(env, RT_VX, d, v);
-    for (int f = RT_AX; f <= RT_BZ; f++) *rt_hot(env, f, d) = 0;
+    for (int f = RT_AX; f <= RT_BZ; f++)
+        *rt_hot(env, f, d) = 0;
     *rt_hot(env, RT_IM, d) = 1 / def->mass;
     inertia_apply(env, slot, &p->shape, false);
     rt_quat_put(env, d, q);
@@ -761,14 +772,16 @@ npsoff_status npsoff_env_add_ir(npsoff_env *env, npsoff_ir *ir, unsigned flags, 
             size_t earlier;
             if (global_conflict(env, ir, i, &with, &earlier)) {
                 if (earlier != i)
-                    return rt_fail(NPSOFF_ERR_CONFLICT,
-                                   "global force '%s' (the %zu%s) is defined otherwise by an earlier one of that "
-                                   "name in the same file (the %zu%s)",
-                                   gd.name, i + 1, ordinal(i + 1), earlier + 1, ordinal(earlier + 1));
-                return rt_fail(NPSOFF_ERR_CONFLICT,
-                               "global force '%s' is already in the environment, defined otherwise (remove it, "
-                               "or rename one)",
-                               gd.name);
+                    return rt_fail(
+                        NPSOFF_ERR_CONFLICT,
+                        "global force '%s' (the %zu%s) is defined otherwise by an earlier one of that "
+                        "name in the same file (the %zu%s)",
+                        gd.name, i + 1, ordinal(i + 1), earlier + 1, ordinal(earlier + 1));
+                return rt_fail(
+                    NPSOFF_ERR_CONFLICT,
+                    "global force '%s' is already in the environment, defined otherwise (remove it, "
+                    "or rename one)",
+                    gd.name);
             }
             if (global_wanted(env, ir, i)) nglobals++;
         }
@@ -779,13 +792,14 @@ npsoff_status npsoff_env_add_ir(npsoff_env *env, npsoff_ir *ir, unsigned flags, 
     if ((st = rt_reserve_controls(env, ir)) != NPSOFF_OK) return st;
     char **names = NULL;
     if (nglobals) {
-        names = offc_calloc(nglobals, sizeof *names);
+        names = common_calloc(nglobals, sizeof *names);
         if (!names) return rt_nomem("for the global forces' names");
         for (size_t i = 0, k = 0; i < ir->nglobal_forces; i++) {
             if (!global_wanted(env, ir, i)) continue;
             if (ir->global_forces[i].name && !(names[k] = rt_strdup(ir->global_forces[i].name, &st))) {
-                for (size_t j = 0; j < k; j++) offc_free(names[j]);
-                offc_free(names);
+                for (size_t j = 0; j < k; j++)
+                    common_free(names[j]);
+                common_free(names);
                 return st;
             }
             k++;
@@ -795,8 +809,9 @@ npsoff_status npsoff_env_add_ir(npsoff_env *env, npsoff_ir *ir, unsigned flags, 
      * IR, which the object owns. */
     object_prep p;
     if ((st = object_prepare(env, &def, false, &p)) != NPSOFF_OK) {
-        for (size_t j = 0; j < nglobals; j++) offc_free(names[j]);
-        offc_free(names);
+        for (size_t j = 0; j < nglobals; j++)
+            common_free(names[j]);
+        common_free(names);
         return st;
     }
     uint32_t slot = object_insert(env, &def, &p, ir);
@@ -810,7 +825,7 @@ npsoff_status npsoff_env_add_ir(npsoff_env *env, npsoff_ir *ir, unsigned flags, 
         npsoff_global_def gd = global_def_from_ir(&ir->global_forces[i]);
         rt_global_insert(env, &gd, names[k++]);
     }
-    offc_free(names);
+    common_free(names);
     if (out) *out = object_id(env, slot);
     return NPSOFF_OK;
 }
@@ -825,10 +840,8 @@ npsoff_status npsoff_env_load_file(npsoff_env *env, const char *path, unsigned f
     npsoff_ir *ir = NULL;
     npsoff_load_status ls = npsoff_load_file(path, &ir, err);
     if (ls != NPSOFF_LOAD_OK)
-        return rt_fail(ls == NPSOFF_LOAD_IO      ? NPSOFF_ERR_IO
-                       : ls == NPSOFF_LOAD_NOMEM ? NPSOFF_ERR_NOMEM
-                                                 : NPSOFF_ERR_INVALID,
-                       "%s", err->message[0] ? err->message : "the file could not be loaded");
+        return rt_fail(npsoff_load_status_to_status(ls), "%s",
+                       err->message[0] ? err->message : "the file could not be loaded");
     npsoff_status st = npsoff_env_add_ir(env, ir, flags, out);
     if (st != NPSOFF_OK) npsoff_ir_free(ir);
     return st;
@@ -865,7 +878,9 @@ npsoff_status npsoff_env_remove_object(npsoff_env *env, npsoff_object_id id) {
     return NPSOFF_OK;
 }
 
-bool npsoff_object_valid(const npsoff_env *env, npsoff_object_id id) { return rt_object_get(env, id) != NULL; }
+bool npsoff_object_valid(const npsoff_env *env, npsoff_object_id id) {
+    return rt_object_get(env, id) != NULL;
+}
 
 npsoff_object_id npsoff_env_next_object(const npsoff_env *env, npsoff_object_id prev) {
     if (!env) return NPSOFF_NULL_OBJECT;
@@ -906,14 +921,17 @@ static void origin_get(const npsoff_env *env, const rt_object *o, double out[3])
     rt_quat_get(env, o->dense, q);
     hot_get3(env, RT_PX, o->dense, p);
     rt_rotate(q, o->com, rc);
-    for (int k = 0; k < 3; k++) out[k] = p[k] - rc[k];
+    for (int k = 0; k < 3; k++)
+        out[k] = p[k] - rc[k];
 }
 
 /* Puts the centre of mass where an origin at `origin` with orientation q and centre c puts it. */
-static void com_put(npsoff_env *env, uint32_t d, const double origin[3], const double q[4], const double c[3]) {
+static void com_put(npsoff_env *env, uint32_t d, const double origin[3], const double q[4],
+                    const double c[3]) {
     double rc[3], p[3];
     rt_rotate(q, c, rc);
-    for (int k = 0; k < 3; k++) p[k] = origin[k] + rc[k];
+    for (int k = 0; k < 3; k++)
+        p[k] = origin[k] + rc[k];
     hot_put3(env, RT_PX, d, p);
 }
 
@@ -949,7 +967,8 @@ static npsoff_status unknown_param(npsoff_object_param param) {
                    NPSOFF_OBJECT_PARAM_COUNT - 1);
 }
 
-npsoff_status npsoff_object_get(const npsoff_env *env, npsoff_object_id id, npsoff_object_param param, double out[3]) {
+npsoff_status npsoff_object_get(const npsoff_env *env, npsoff_object_id id, npsoff_object_param param,
+                                double out[3]) {
     const rt_object *o = rt_object_get(env, id);
     if (!o) return rt_stale("object");
     if (!out) return rt_null("the out-vector");
@@ -994,7 +1013,8 @@ static npsoff_status set_bound(npsoff_env *env, rt_object *o, npsoff_object_para
     if (!no_nan3(v)) return rt_fail(NPSOFF_ERR_ARGUMENT, "%s %s: NaN is no bound", param_name(param), a);
     double other[3];
     for (int k = 0; k < 3; k++)
-        other[k] = o->bounds ? (upper ? o->bounds->lower[kind][k] : o->bounds->upper[kind][k]) : (upper ? -INFINITY : INFINITY);
+        other[k] = o->bounds ? (upper ? o->bounds->lower[kind][k] : o->bounds->upper[kind][k])
+                             : (upper ? -INFINITY : INFINITY);
     if (upper ? !ordered3(other, v) : !ordered3(v, other)) {
         rt_fmt3(b, sizeof b, other);
         return rt_fail(NPSOFF_ERR_ARGUMENT, "%s %s: %s the %s bound %s", param_name(param), a,
@@ -1010,7 +1030,8 @@ static npsoff_status set_bound(npsoff_env *env, rt_object *o, npsoff_object_para
     return NPSOFF_OK;
 }
 
-npsoff_status npsoff_object_set(npsoff_env *env, npsoff_object_id id, npsoff_object_param param, const double value[3]) {
+npsoff_status npsoff_object_set(npsoff_env *env, npsoff_object_id id, npsoff_object_param param,
+                                const double value[3]) {
     rt_object *o = rt_object_get(env, id);
     if (!o) return rt_stale("object");
     if (!value) return rt_null("the value");
@@ -1095,7 +1116,8 @@ npsoff_status npsoff_object_set_quaternion(npsoff_env *env, npsoff_object_id id,
     return NPSOFF_OK;
 }
 
-npsoff_status npsoff_object_set_mass(npsoff_env *env, npsoff_object_id id, double mass, const double center_of_mass[3]) {
+npsoff_status npsoff_object_set_mass(npsoff_env *env, npsoff_object_id id, double mass,
+                                     const double center_of_mass[3]) {
     rt_object *o = rt_object_get(env, id);
     if (!o) return rt_stale("object");
     if (!center_of_mass) return rt_null("the centre of mass");
@@ -1107,7 +1129,8 @@ npsoff_status npsoff_object_set_mass(npsoff_env *env, npsoff_object_id id, doubl
     double ratio = mass / o->mass, t[3][3];
     rt_inertia_unpack(o->inertia, t);
     for (int r = 0; r < 3; r++)
-        for (int c = 0; c < 3; c++) t[r][c] *= ratio;
+        for (int c = 0; c < 3; c++)
+            t[r][c] *= ratio;
     rt_shape sh;
     if (!isfinite(ratio))
         return rt_fail(NPSOFF_ERR_ARGUMENT, "mass %g kg: %g times the mass now (%g kg) overflows", mass,
@@ -1141,7 +1164,8 @@ npsoff_status rt_object_reshape(npsoff_env *env, uint32_t slot, double mass, con
     origin_get(env, o, origin);
     rt_quat_get(env, d, q);
     /* The new centre is a point of the rigid body: v + omega x R (com - old com), world. */
-    for (int k = 0; k < 3; k++) shift[k] = com[k] - o->com[k];
+    for (int k = 0; k < 3; k++)
+        shift[k] = com[k] - o->com[k];
     rt_rotate(q, shift, rs);
     rt_omega_get(env, d, w);
     rt_rotate(q, w, ww);
@@ -1240,8 +1264,8 @@ npsoff_status npsoff_object_set_bounds(npsoff_env *env, npsoff_object_id id, dou
     return NPSOFF_OK;
 }
 
-npsoff_status npsoff_object_bounds(const npsoff_env *env, npsoff_object_id id, double *radius, double *latitude,
-                                   double *longitude, double *vertical) {
+npsoff_status npsoff_object_bounds(const npsoff_env *env, npsoff_object_id id, double *radius,
+                                   double *latitude, double *longitude, double *vertical) {
     const rt_object *o = rt_object_get(env, id);
     if (!o) return rt_stale("object");
     if (radius) *radius = o->radius;

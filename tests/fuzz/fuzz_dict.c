@@ -3,15 +3,15 @@
  * language has.  Built and run by `make` before every text fuzzer (see docs/fuzzing.md).
  *   usage: fuzz_dict OUT.dict
  * What goes in:
- *   - every keyword of grammar/keywords.def;
- *   - every word a field's shape in grammar/fields.def names ({a|b|c} and =word), and yes/no;
+ *   - every keyword of lang/keywords.def;
+ *   - every word a field's shape in lang/fields.def names ({a|b|c} and =word), and yes/no;
  *   - one whole statement per field (its keyword and an argument of the right kind for each
  *     slot: a number, a count, a name, a unit of the right quantity...), one line per block
  *     opener, and 'defend': entries a mutation can drop in to make a new well-formed file;
  *   - the unit words of compiler/units.c (the SI word and the common words of each quantity);
  *   - the punctuation and number forms the scanner treats specially (grammar/lexer.l), and
  *     the words that make the front end sniff another format.
- * grammar/dims.def and include/npsoff/rules.def hold no word an input can contain (dimension
+ * lang/dims.def and include/npsoff/rules.def hold no word an input can contain (dimension
  * letters are the notation of shapes; rule names are only read from the command line): they
  * are read to check that every letter of every shape is a dimension, since lang.c would read
  * an unknown letter as a dimensionless number without a word.
@@ -120,7 +120,7 @@ static const char *sample(const lang_slot *s) {
     case SLOT_NUMBER: return s->dim == DIM_NONE ? "0.5" : "1";
     case SLOT_COUNT: return "1";
     case SLOT_REF: return "a";
-    case SLOT_UNIT: return units_si_word(s->base);
+    case SLOT_UNIT: return lang_si_word(s->base);
     case SLOT_BOOL: return "yes";
     case SLOT_STRING: return "\"a\"";
     case SLOT_ENUM:
@@ -219,7 +219,7 @@ int main(int argc, char **argv) {
 
     /* Unit words. */
     for (int b = 0; b < BASE_COUNT; b++) {
-        add_name(units_si_word((lang_base)b), "units_si_word");
+        add_name(lang_si_word((lang_base)b), "lang_si_word");
         size_t n = 0;
         const char *const *words = units_common_words((lang_base)b, &n);
         if (n == 0) fail("no common unit words for %s%s", lang_base_name((lang_base)b), "");
@@ -254,7 +254,7 @@ int main(int argc, char **argv) {
     }
     fprintf(fp,
             "# The libFuzzer dictionary of the NPSOFF text fuzz targets, written by tests/fuzz/fuzz_dict.c\n"
-            "# from grammar/keywords.def, grammar/fields.def and compiler/units.c: do not edit.\n"
+            "# from lang/keywords.def, lang/fields.def, lang/lang.c and compiler/units.c: do not edit.\n"
             "# %zu entries.\n",
             nentries);
     for (size_t i = 0; i < nentries; i++) {

@@ -208,7 +208,7 @@ static int setup(void **state) {
      * 0.008 rad, beyond what compact mode leaves to the loader) so that the lossless file holds
      * a packed normal and the compact one an octahedral one.  The tilted normal is the
      * octahedral code (32511, 256)'s own, so that one changed byte can make -32768 of it. */
-    offc_oct_decode(32511, 256, cube_ir->polygons[1].normal);
+    common_oct_decode(32511, 256, cube_ir->polygons[1].normal);
     npsoff_binary_options lo = {0}, co = {.compact = true};
     void *d = NULL;
     /* Copies in blocks of exactly their size from the C library, so ASan sees a read past the end. */
@@ -235,6 +235,29 @@ static int teardown(void **state) {
 /* ---- the tests ---- */
 
 /* The unmutated files load, from any alignment (a misaligned buffer is copied, not refused). */
+/* Every load status has its one npsoff_status: the file system's and memory's stay what they
+ * are, and every verdict on the bytes is NPSOFF_ERR_INVALID. */
+static void test_status_mapping(void **state) {
+    (void)state;
+    assert_int_equal(npsoff_load_status_to_status(NPSOFF_LOAD_OK), NPSOFF_OK);
+    assert_int_equal(npsoff_load_status_to_status(NPSOFF_LOAD_IO), NPSOFF_ERR_IO);
+    assert_int_equal(npsoff_load_status_to_status(NPSOFF_LOAD_NOMEM), NPSOFF_ERR_NOMEM);
+    for (int s = NPSOFF_LOAD_TRUNCATED; s < NPSOFF_LOAD_STATUS_COUNT; s++)
+        assert_int_equal(npsoff_load_status_to_status((npsoff_load_status)s), NPSOFF_ERR_INVALID);
+}
+
+/* The one test of whether bytes are an .offb: the signature's first four bytes, so a mangled
+ * or cut-short file still goes to the loader, which says what is wrong with it. */
+static void test_is_offb(void **state) {
+    (void)state;
+    assert_true(npsoff_is_offb(NPSOFF_OFFB_SIGNATURE, NPSOFF_OFFB_SIGNATURE_SIZE));
+    assert_true(npsoff_is_offb("\x89OFB\n\x1a\n", 7)); /* CR LF turned into LF */
+    assert_true(npsoff_is_offb("\x89OFB", 4));
+    assert_false(npsoff_is_offb("\x89OF", 3));
+    assert_false(npsoff_is_offb("defunits\n", 9));
+    assert_false(npsoff_is_offb(NULL, 8));
+}
+
 static void test_pristine(void **state) {
     (void)state;
     const subject *subjects[] = {&lossless, &compact};
@@ -449,9 +472,10 @@ static void mutate_all(const subject *j, bool fix, scope sc) {
     }
     report(what, &t);
     if (rewritten)
-        print_message("  (%lu of those loaded were written back: %lu byte for byte the mutant, the others the\n"
-                      "   same object and a fixpoint)\n",
-                      rewritten, rewritten_exact);
+        print_message(
+            "  (%lu of those loaded were written back: %lu byte for byte the mutant, the others the\n"
+            "   same object and a fixpoint)\n",
+            rewritten, rewritten_exact);
     rewritten = rewritten_exact = 0;
 }
 
@@ -472,10 +496,9 @@ int main(int argc, char **argv) {
     /* A test name as argument runs only that test. */
     if (argc > 1) cmocka_set_test_filter(argv[1]);
     const struct CMUnitTest tests[] = {
-        cmocka_unit_test(test_pristine),
-        cmocka_unit_test(test_truncate),
-        cmocka_unit_test(test_mutate),
-        cmocka_unit_test(test_mutate_fixed_crc),
+        cmocka_unit_test(test_status_mapping), cmocka_unit_test(test_is_offb),
+        cmocka_unit_test(test_pristine),       cmocka_unit_test(test_truncate),
+        cmocka_unit_test(test_mutate),         cmocka_unit_test(test_mutate_fixed_crc),
     };
     return cmocka_run_group_tests_name("corrupt", tests, setup, teardown);
 }
