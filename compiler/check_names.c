@@ -1,14 +1,13 @@
 /* check_names.c - definitions and references: every name defined once per kind, every
  * reference resolved, every definition used; one defunits and one defphysics at most. */
-#include <math.h>
 #include <string.h>
 
 #include "../common/alloc.h"
 #include "check.h"
 
 typedef struct def_entry {
-    const char *name;        /* NULL: empty slot */
-    const ast_arg *where;    /* the name in the definition */
+    const char *name;     /* NULL: empty slot */
+    const ast_arg *where; /* the name in the definition */
     lang_refkind kind;
     bool used;
 } def_entry;
@@ -22,7 +21,8 @@ typedef struct def_table {
 
 static uint64_t hash_name(lang_refkind kind, const char *s) {
     uint64_t h = 1469598103934665603ull ^ (uint64_t)kind;
-    for (; *s; s++) h = (h ^ (unsigned char)*s) * 1099511628211ull;
+    for (; *s; s++)
+        h = (h ^ (unsigned char)*s) * 1099511628211ull;
     return h;
 }
 
@@ -38,15 +38,16 @@ static def_entry *table_find(def_table *t, lang_refkind kind, const char *name) 
 
 static bool table_grow(def_table *t) {
     size_t ncap = t->cap ? t->cap * 2 : 64;
-    def_entry *ns = offc_calloc(ncap, sizeof *ns);
+    def_entry *ns = common_calloc(ncap, sizeof *ns);
     if (!ns) return false;
     for (size_t j = 0; j < t->cap; j++) {
         if (!t->slots[j].name) continue;
         size_t i = (size_t)hash_name(t->slots[j].kind, t->slots[j].name) & (ncap - 1);
-        while (ns[i].name) i = (i + 1) & (ncap - 1);
+        while (ns[i].name)
+            i = (i + 1) & (ncap - 1);
         ns[i] = t->slots[j];
     }
-    offc_free(t->slots);
+    common_free(t->slots);
     t->slots = ns;
     t->cap = ncap;
     return true;
@@ -62,7 +63,8 @@ static def_entry *table_add(def_table *t, lang_refkind kind, const ast_arg *name
         return NULL;
     }
     size_t i = (size_t)hash_name(kind, name->v.text) & (t->cap - 1);
-    while (t->slots[i].name) i = (i + 1) & (t->cap - 1);
+    while (t->slots[i].name)
+        i = (i + 1) & (t->cap - 1);
     t->slots[i] = (def_entry){name->v.text, name, kind, false};
     t->count++;
     return &t->slots[i];
@@ -109,7 +111,10 @@ static const char *closest_def(const def_table *t, lang_refkind kind, const char
         if (!e->name || e->kind != kind) continue;
         unsigned d = lang_edit_distance(word, len, e->name, strlen(e->name), best_d);
         if (d < best_d || (d == best_d && !best)) {
-            if (d <= best_d) { best = e->name; best_d = d; }
+            if (d <= best_d) {
+                best = e->name;
+                best_d = d;
+            }
         }
     }
     return best;
@@ -161,9 +166,12 @@ void check_names(check_ctx *c) {
             const ast_arg *name = ast_block_name(n);
             if (!name) continue;
             lang_refkind kind = kind_defined_by(n->kw);
-            if (kind != REF_NONE) define(c, &t, kind, name);
-            else if (n->kw == KW_DEFGLOBALFORCE) define(c, &t, KIND_GLOBALFORCE, name);
-            else if (n->kw == KW_DEFMAPPING) define(c, &t, KIND_MAPPING, name);
+            if (kind != REF_NONE)
+                define(c, &t, kind, name);
+            else if (n->kw == KW_DEFGLOBALFORCE)
+                define(c, &t, KIND_GLOBALFORCE, name);
+            else if (n->kw == KW_DEFMAPPING)
+                define(c, &t, KIND_MAPPING, name);
         } else if (n->kw == KW_DEFTEXTURE && n->ok) {
             define(c, &t, REF_TEXTURE, &n->args[0]);
         }
@@ -184,8 +192,10 @@ void check_names(check_ctx *c) {
     /* Pass 3: definitions nothing uses, in file order.  Forces act without being named. */
     for (const ast_node *n = c->file->items; n; n = n->next) {
         const ast_arg *name = NULL;
-        if (n->kind == NODE_BLOCK) name = ast_block_name(n);
-        else if (n->kw == KW_DEFTEXTURE && n->ok) name = &n->args[0];
+        if (n->kind == NODE_BLOCK)
+            name = ast_block_name(n);
+        else if (n->kw == KW_DEFTEXTURE && n->ok)
+            name = &n->args[0];
         lang_refkind kind = kind_defined_by(n->kw);
         if (!name || kind == REF_NONE || kind == REF_FORCE) continue;
         def_entry *e = table_find(&t, kind, name->v.text);
@@ -194,19 +204,15 @@ void check_names(check_ctx *c) {
                          lang_ref_name(kind), name->v.text);
     }
 
-    /* A file of nothing but comments and white space is [empty-object] (lint.c): that its units
+    /* A file of nothing but comments and white space is [empty-object] (compile.c): that its units
      * are missing is no news.  (One with nothing but errors still hears of its units.) */
     bool empty = c->file->nitems == 0 && npsoff_diags_errors(c->sink) == c->errors_at_start;
     if (!units && !empty) {
         npsoff_span whole = {0, 0, 0, 0};
-        check_report(c, NPSOFF_RULE_MISSING_UNITS, whole,
-                     "no 'defunits' block: SI units (meters, newtons, kilograms, degrees, seconds) are assumed");
-    }
-    if (units) {
-        const ast_node *angle = ast_block_field(units, KW_ANGLE);
-        const char *unit = angle && angle->ok ? lang_angle_unit(angle->args[0].v.text) : NULL;
-        if (unit && strcmp(unit, "radians") == 0) c->angle_to_degrees = 180.0 / acos(-1.0);
+        check_report(
+            c, NPSOFF_RULE_MISSING_UNITS, whole,
+            "no 'defunits' block: SI units (meters, newtons, kilograms, degrees, seconds) are assumed");
     }
     if (t.nomem) c->nomem = true;
-    offc_free(t.slots);
+    common_free(t.slots);
 }

@@ -6,26 +6,26 @@
 
 #include "../common/alloc.h"
 #include "compile.h"
-#include "npsoff/defaults.h"
+#include "convert.h"
 #include "massprops.h"
-#include "units.h"
+#include "npsoff/defaults.h"
 
 typedef struct lower_ctx {
     compile_ctx *cc;
     npsoff_ir *ir;
     arena *mem;
-    units_table units; /* the file's units to SI, by dimension */
+    conv_table units; /* the file's units to SI, by dimension */
     bool nomem;
 } lower_ctx;
 
-static units_factor factor(const lower_ctx *l, lang_dim dim) { return l->units.dim[dim]; }
+static conv_factor factor(const lower_ctx *l, lang_dim dim) { return l->units.dim[dim]; }
 
-/* One number of the file in SI, converted by its dimension (units_apply, the conversion
+/* One number of the file in SI, converted by its dimension (conv_apply, the conversion
  * `offc normalise` uses too).  A number that overflows to infinity on the way, or underflows
  * from non-zero to 0, is an error: the runtime refuses the first, and the second is not the
  * number written.  `what` names the field. */
 static double to_si(lower_ctx *l, const char *what, const ast_arg *a, lang_dim dim) {
-    double v = a->v.num, r = units_apply(v, factor(l, dim));
+    double v = a->v.num, r = conv_apply(v, factor(l, dim));
     if (!isfinite(r)) {
         check_report(&l->cc->check, NPSOFF_RULE_NON_FINITE, ast_arg_span(a),
                      "'%s' %g overflows a double when converted to SI units (%s)", what, v,
@@ -71,7 +71,8 @@ static const char *word(const ast_node *block, lang_kw kw) {
 }
 
 static void fill(double *v, uint32_t n, double x) {
-    for (uint32_t i = 0; i < n; i++) v[i] = x;
+    for (uint32_t i = 0; i < n; i++)
+        v[i] = x;
 }
 
 static void set3(double v[3], double x, double y, double z) {
@@ -86,7 +87,7 @@ static void *next_slot(void *array, size_t *count, size_t size) { return (char *
 
 static void lower_units(lower_ctx *l, const ast_node *units) {
     npsoff_units *u = &l->ir->units;
-    const double *f = l->cc->check.base_to_si;
+    const double *f = l->cc->units.base_to_si;
     snprintf(u->length, sizeof u->length, "%s", "meters");
     snprintf(u->force, sizeof u->force, "%s", "newtons");
     snprintf(u->mass, sizeof u->mass, "%s", "kilograms");
@@ -109,7 +110,8 @@ static void lower_units(lower_ctx *l, const ast_node *units) {
 
 /* Bounds: an unset lower bound is -infinity, an unset upper bound +infinity.  An orientation
  * range of a full turn or more is no bound at all. */
-static void lower_bounds(lower_ctx *l, const ast_node *b, lang_kw lo_kw, lang_kw hi_kw, double lo[3], double hi[3]) {
+static void lower_bounds(lower_ctx *l, const ast_node *b, lang_kw lo_kw, lang_kw hi_kw, double lo[3],
+                         double hi[3]) {
     fill(lo, 3, -INFINITY);
     fill(hi, 3, INFINITY);
     nums(l, b, lo_kw, lo, 3);
@@ -144,7 +146,8 @@ static void lower_physics(lower_ctx *l, const ast_node *b) {
     nums(l, b, KW_LINEAR, p->linear, 3);
     nums(l, b, KW_ANGULAR, p->angular, 3);
     lower_bounds(l, b, KW_LOCATION_LOWER, KW_LOCATION_UPPER, p->location_lower, p->location_upper);
-    lower_bounds(l, b, KW_ORIENTATION_LOWER, KW_ORIENTATION_UPPER, p->orientation_lower, p->orientation_upper);
+    lower_bounds(l, b, KW_ORIENTATION_LOWER, KW_ORIENTATION_UPPER, p->orientation_lower,
+                 p->orientation_upper);
     const double turn = 2 * acos(-1.0);
     for (int k = 0; k < 3; k++)
         if (p->orientation_upper[k] - p->orientation_lower[k] >= turn * (1 - 1e-9)) {
@@ -205,7 +208,9 @@ static void lower_force(lower_ctx *l, const ast_node *b, npsoff_force *f) {
 static void lower_global(lower_ctx *l, const ast_node *b, npsoff_global_force *g) {
     g->name = copy_str(l, ast_block_name(b)->v.text);
     const char *t = word(b, KW_FORCE_TYPE);
-    g->type = !t || strcmp(t, "gravity") == 0 ? NPSOFF_GRAVITY : strcmp(t, "constant") == 0 ? NPSOFF_CONSTANT : NPSOFF_DRAG;
+    g->type = !t || strcmp(t, "gravity") == 0 ? NPSOFF_GRAVITY
+              : strcmp(t, "constant") == 0    ? NPSOFF_CONSTANT
+                                              : NPSOFF_DRAG;
     memcpy(g->direction, npsoff_default.global_direction, sizeof g->direction);
     nums(l, b, KW_FORCE_DIRECTION, g->direction, 3);
     g->magnitude = 0;
@@ -242,8 +247,8 @@ static void lower_light(lower_ctx *l, const ast_node *b, npsoff_light *g) {
     g->spot_exponent = 0;
     /* The table gives this one in degrees (180: no spot), whatever the file's angle unit. */
     double degrees[BASE_COUNT];
-    units_defaults(degrees);
-    g->spot_cutoff = units_apply(npsoff_default.light_spot_cutoff, units_dim_factor(DIM_ANGLE, degrees));
+    conv_defaults(degrees);
+    g->spot_cutoff = conv_apply(npsoff_default.light_spot_cutoff, conv_dim_factor(DIM_ANGLE, degrees));
     nums(l, b, KW_COLOR, g->color, 3);
     nums(l, b, KW_AMBIENT, g->ambient, 3);
     nums(l, b, KW_POSITION, g->position, 4);
@@ -354,11 +359,11 @@ static bool allocate_tables(lower_ctx *l) {
             if (f->kw == KW_KEY_ROTATION || f->kw == KW_KEY_TRANSLATION) n[f->kw]++;
     }
     npsoff_ir *ir = l->ir;
-#define ALLOC(field, kw)                                                               \
-    do {                                                                               \
-        ir->field = arena_alloc_array(l->mem, n[kw] ? n[kw] : 1, sizeof *ir->field);   \
-        if (!ir->field) return false;                                                  \
-        memset(ir->field, 0, (n[kw] ? n[kw] : 1) * sizeof *ir->field);                 \
+#define ALLOC(field, kw)                                                                                     \
+    do {                                                                                                     \
+        ir->field = arena_alloc_array(l->mem, n[kw] ? n[kw] : 1, sizeof *ir->field);                         \
+        if (!ir->field) return false;                                                                        \
+        memset(ir->field, 0, (n[kw] ? n[kw] : 1) * sizeof *ir->field);                                       \
     } while (0)
     ALLOC(forces, KW_DEFFORCE);
     ALLOC(global_forces, KW_DEFGLOBALFORCE);
@@ -371,8 +376,9 @@ static bool allocate_tables(lower_ctx *l) {
     ir->keys = arena_alloc_array(l->mem, n[KW_KEY_ROTATION] + n[KW_KEY_TRANSLATION] + 1, sizeof *ir->keys);
     if (!ir->keys) return false;
     ALLOC(meshes, KW_DEFPMESH);
-    ir->primitives = arena_alloc_array(l->mem, n[KW_DEFCYLINDER] + n[KW_DEFCONE] + n[KW_DEFSPHERE] + n[KW_DEFBOX] + 1,
-                                       sizeof *ir->primitives);
+    ir->primitives =
+        arena_alloc_array(l->mem, n[KW_DEFCYLINDER] + n[KW_DEFCONE] + n[KW_DEFSPHERE] + n[KW_DEFBOX] + 1,
+                          sizeof *ir->primitives);
     if (!ir->primitives) return false;
 #undef ALLOC
     return true;
@@ -412,7 +418,7 @@ static void lower_mesh(lower_ctx *l, const ast_node *b, uint32_t group) {
         irb_begin(g);
         for (uint32_t j = 0; j < k; j++) {
             uint32_t idx = (uint32_t)f->args[p + 1 + j].v.num;
-            if (idx >= nv) continue;   /* reported as bad-index; the IR is not produced then */
+            if (idx >= nv) continue; /* reported as bad-index; the IR is not produced then */
             double pt[3] = {to_si(l, what, &v->args[1 + 3 * idx], DIM_LENGTH),
                             to_si(l, what, &v->args[2 + 3 * idx], DIM_LENGTH),
                             to_si(l, what, &v->args[3 + 3 * idx], DIM_LENGTH)};
@@ -433,7 +439,8 @@ typedef struct emit_ctx {
 static bool emit_polygon(void *user, const double (*corners)[3], uint32_t n) {
     emit_ctx *e = user;
     irb_begin(e->g);
-    for (uint32_t i = 0; i < n; i++) irb_corner(e->g, corners[i]);
+    for (uint32_t i = 0; i < n; i++)
+        irb_corner(e->g, corners[i]);
     irb_end_polygon(e->g, NULL, NPSOFF_FROM_PRIMITIVE, e->group, e->line);
     return !e->g->nomem;
 }
@@ -444,8 +451,10 @@ static void lower_primitive(lower_ctx *l, const ast_node *b, const irb_state *st
     npsoff_primitive *p = next_slot(ir->primitives, &ir->nprimitives, sizeof *p);
     memset(p, 0, sizeof *p);
     p->name = copy_str(l, ast_block_name(b) ? ast_block_name(b)->v.text : NULL);
-    p->type = b->kw == KW_DEFCYLINDER ? NPSOFF_CYLINDER : b->kw == KW_DEFCONE ? NPSOFF_CONE
-              : b->kw == KW_DEFSPHERE ? NPSOFF_SPHERE : NPSOFF_BOX;
+    p->type = b->kw == KW_DEFCYLINDER ? NPSOFF_CYLINDER
+              : b->kw == KW_DEFCONE   ? NPSOFF_CONE
+              : b->kw == KW_DEFSPHERE ? NPSOFF_SPHERE
+                                      : NPSOFF_BOX;
     memcpy(p->axis, npsoff_default.primitive_axis, sizeof p->axis);
     nums(l, b, KW_RADIUS, &p->radius, 1);
     nums(l, b, KW_HEIGHT, &p->height, 1);
@@ -458,22 +467,29 @@ static void lower_primitive(lower_ctx *l, const ast_node *b, const irb_state *st
                : p->type == NPSOFF_SPHERE ? npsoff_default.sphere_quality
                                           : npsoff_default.box_quality;
     nums(l, b, KW_QUALITY, &q, 1);
-    p->quality = q > 1e6 ? 1000000u : (uint32_t)q;   /* lint rejects more; see check_geometry */
+    p->quality = q > 1e6 ? 1000000u : (uint32_t)q; /* lint rejects more; see check_geometry */
     double alen = sqrt(p->axis[0] * p->axis[0] + p->axis[1] * p->axis[1] + p->axis[2] * p->axis[2]);
     if (alen > 0)
-        for (int k = 0; k < 3; k++) p->axis[k] /= alen;
-    p->break_threshold = st ? units_apply(st->break_threshold, factor(l, DIM_PRESSURE)) : INFINITY;
-    p->bend_threshold = st ? units_apply(st->bend_threshold, factor(l, DIM_PRESSURE)) : INFINITY;
-    p->material = p->texture = NPSOFF_NONE;   /* resolved with the polygons' states */
+        for (int k = 0; k < 3; k++)
+            p->axis[k] /= alen;
+    p->break_threshold = st ? conv_apply(st->break_threshold, factor(l, DIM_PRESSURE)) : INFINITY;
+    p->bend_threshold = st ? conv_apply(st->bend_threshold, factor(l, DIM_PRESSURE)) : INFINITY;
+    p->material = p->texture = NPSOFF_NONE; /* resolved with the polygons' states */
     irb *g = &l->cc->geometry;
     p->first_polygon = (uint32_t)g->npolys;
     emit_ctx e = {g, index, b->kw_span.line};
     bool ok = false;
     switch (p->type) {
-    case NPSOFF_CYLINDER: ok = mp_tessellate_cylinder(p->radius, p->height, p->center, p->axis, p->quality, emit_polygon, &e); break;
-    case NPSOFF_CONE: ok = mp_tessellate_cone(p->radius, p->height, p->center, p->axis, p->quality, emit_polygon, &e); break;
+    case NPSOFF_CYLINDER:
+        ok = mp_tessellate_cylinder(p->radius, p->height, p->center, p->axis, p->quality, emit_polygon, &e);
+        break;
+    case NPSOFF_CONE:
+        ok = mp_tessellate_cone(p->radius, p->height, p->center, p->axis, p->quality, emit_polygon, &e);
+        break;
     case NPSOFF_SPHERE: ok = mp_tessellate_sphere(p->radius, p->center, p->quality, emit_polygon, &e); break;
-    case NPSOFF_BOX: ok = mp_tessellate_box(p->size, p->center, p->orientation, p->quality, emit_polygon, &e); break;
+    case NPSOFF_BOX:
+        ok = mp_tessellate_box(p->size, p->center, p->orientation, p->quality, emit_polygon, &e);
+        break;
     }
     if (!ok) l->nomem = true;
     p->npolygons = (uint32_t)(g->npolys - p->first_polygon);
@@ -484,7 +500,7 @@ static void lower_primitive(lower_ctx *l, const ast_node *b, const irb_state *st
 static void resolve_states(lower_ctx *l) {
     npsoff_ir *ir = l->ir;
     irb *g = &l->cc->geometry;
-    units_factor pressure = factor(l, DIM_PRESSURE);
+    conv_factor pressure = factor(l, DIM_PRESSURE);
     /* Polygons come in long runs under one state: resolve each state once per run. */
     uint32_t last = UINT32_MAX;
     npsoff_polygon resolved = {0};
@@ -498,8 +514,8 @@ static void resolve_states(lower_ctx *l) {
             resolved.texture = find_named(ir->textures, ir->ntextures, sizeof *ir->textures, s->texture);
             resolved.light = find_named(ir->lights, ir->nlights, sizeof *ir->lights, s->light);
             resolved.lmodel = find_named(ir->lmodels, ir->nlmodels, sizeof *ir->lmodels, s->lmodel);
-            resolved.break_threshold = units_apply(s->break_threshold, pressure);
-            resolved.bend_threshold = units_apply(s->bend_threshold, pressure);
+            resolved.break_threshold = conv_apply(s->break_threshold, pressure);
+            resolved.bend_threshold = conv_apply(s->bend_threshold, pressure);
         }
         p->material = resolved.material;
         p->texture = resolved.texture;
@@ -510,8 +526,8 @@ static void resolve_states(lower_ctx *l) {
     }
     for (size_t i = 0; i < g->nlines; i++) {
         const irb_state *s = irb_state_of(g, g->lines[i].material);
-        g->lines[i].material = s ? find_named(ir->materials, ir->nmaterials, sizeof *ir->materials, s->material)
-                                 : NPSOFF_NONE;
+        g->lines[i].material =
+            s ? find_named(ir->materials, ir->nmaterials, sizeof *ir->materials, s->material) : NPSOFF_NONE;
     }
     for (size_t i = 0; i < ir->nprimitives; i++) {
         npsoff_primitive *p = &ir->primitives[i];
@@ -554,7 +570,7 @@ static void report_vertex(lower_ctx *l, const irb *g, size_t bad) {
 bool lower_ir(compile_ctx *cc, npsoff_ir *ir) {
     ir_internal *in = ir->internal;
     lower_ctx l = {cc, ir, &in->mem, {{{0, 0}}}, false};
-    units_table_init(&l.units, cc->check.base_to_si);
+    conv_table_init(&l.units, cc->units.base_to_si);
     const ast_file *file = cc->check.file;
     ir->path = copy_str(&l, file->path);
     if (!allocate_tables(&l)) return false;
@@ -572,13 +588,16 @@ bool lower_ir(compile_ctx *cc, npsoff_ir *ir) {
         switch (it->kw) {
         case KW_DEFFORCE: lower_force(&l, it, next_slot(ir->forces, &ir->nforces, sizeof *ir->forces)); break;
         case KW_DEFGLOBALFORCE:
-            lower_global(&l, it, next_slot(ir->global_forces, &ir->nglobal_forces, sizeof *ir->global_forces));
+            lower_global(&l, it,
+                         next_slot(ir->global_forces, &ir->nglobal_forces, sizeof *ir->global_forces));
             break;
         case KW_DEFMATERIAL:
             lower_material(&l, it, next_slot(ir->materials, &ir->nmaterials, sizeof *ir->materials));
             break;
         case KW_DEFLIGHT: lower_light(&l, it, next_slot(ir->lights, &ir->nlights, sizeof *ir->lights)); break;
-        case KW_DEFLMODEL: lower_lmodel(&l, it, next_slot(ir->lmodels, &ir->nlmodels, sizeof *ir->lmodels)); break;
+        case KW_DEFLMODEL:
+            lower_lmodel(&l, it, next_slot(ir->lmodels, &ir->nlmodels, sizeof *ir->lmodels));
+            break;
         case KW_DEFCONTROL:
             lower_control(&l, it, next_slot(ir->controls, &ir->ncontrols, sizeof *ir->controls));
             break;
@@ -606,7 +625,8 @@ bool lower_ir(compile_ctx *cc, npsoff_ir *ir) {
         if (it->kw == KW_DEFPMESH) {
             apply_state(g, state_at(cc, it));
             lower_mesh(&l, it, (uint32_t)ir->nmeshes++);
-        } else if (it->kw == KW_DEFCYLINDER || it->kw == KW_DEFCONE || it->kw == KW_DEFSPHERE || it->kw == KW_DEFBOX) {
+        } else if (it->kw == KW_DEFCYLINDER || it->kw == KW_DEFCONE || it->kw == KW_DEFSPHERE ||
+                   it->kw == KW_DEFBOX) {
             const irb_state *st = state_at(cc, it);
             apply_state(g, st);
             lower_primitive(&l, it, st);

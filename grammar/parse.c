@@ -8,6 +8,7 @@
 #include <string.h>
 
 #include "../common/alloc.h"
+#include "../common/report.h"
 #include "grammar.h"
 #include "parse_internal.h"
 #include "parser.h"
@@ -57,24 +58,17 @@ npsoff_span gr_span(gr_loc loc) {
     return s;
 }
 
-static void report(parse_ctx *ctx, npsoff_severity sev, npsoff_rule rule, gr_loc loc,
-                   const char *fmt, va_list ap) {
-    char buf[512];
-    vsnprintf(buf, sizeof buf, fmt, ap);
-    npsoff_diags_add(ctx->sink, sev, rule, ctx->path, gr_span(loc), "%s", buf);
-}
-
 void gr_error_at(parse_ctx *ctx, npsoff_rule rule, gr_loc loc, const char *fmt, ...) {
     va_list ap;
     va_start(ap, fmt);
-    report(ctx, NPSOFF_SEV_ERROR, rule, loc, fmt, ap);
+    common_vreport(ctx->sink, NPSOFF_SEV_ERROR, rule, ctx->path, gr_span(loc), fmt, ap);
     va_end(ap);
 }
 
 void gr_warning_at(parse_ctx *ctx, npsoff_rule rule, gr_loc loc, const char *fmt, ...) {
     va_list ap;
     va_start(ap, fmt);
-    report(ctx, NPSOFF_SEV_WARNING, rule, loc, fmt, ap);
+    common_vreport(ctx->sink, NPSOFF_SEV_WARNING, rule, ctx->path, gr_span(loc), fmt, ap);
     va_end(ap);
 }
 
@@ -126,9 +120,8 @@ static void fill_prefix(parse_ctx *ctx) {
  * faster than strtod.  Everything else goes to strtod. */
 bool gr_number(const char *s, size_t len, double *out, bool *is_integer) {
     if (len == 0 || len > LEX_MAX_TOKEN) return false;
-    static const double pow10[] = {1e0,  1e1,  1e2,  1e3,  1e4,  1e5,  1e6,  1e7,
-                                   1e8,  1e9,  1e10, 1e11, 1e12, 1e13, 1e14, 1e15,
-                                   1e16, 1e17, 1e18, 1e19, 1e20, 1e21, 1e22};
+    static const double pow10[] = {1e0,  1e1,  1e2,  1e3,  1e4,  1e5,  1e6,  1e7,  1e8,  1e9,  1e10, 1e11,
+                                   1e12, 1e13, 1e14, 1e15, 1e16, 1e17, 1e18, 1e19, 1e20, 1e21, 1e22};
     size_t i = 0;
     bool neg = false;
     if (i < len && (s[i] == '+' || s[i] == '-')) neg = s[i++] == '-';
@@ -205,7 +198,7 @@ void gr_argvec_take(parse_ctx *ctx, argvec *out) {
 }
 
 void gr_argvec_push(parse_ctx *ctx, argvec *v, const ast_arg *a) {
-    if (offc_grow((void **)&v->v, &v->cap, v->n + 1, sizeof *v->v) != 0) {
+    if (common_grow((void **)&v->v, &v->cap, v->n + 1, sizeof *v->v) != 0) {
         ctx->nomem = true;
         return;
     }
@@ -217,11 +210,11 @@ void gr_argvec_give_back(parse_ctx *ctx, argvec *v) {
         ctx->spare = *v;
         ctx->spare.n = 0;
     } else if (ctx->spare.cap < v->cap) {
-        offc_free(ctx->spare.v);
+        common_free(ctx->spare.v);
         ctx->spare = *v;
         ctx->spare.n = 0;
     } else {
-        offc_free(v->v);
+        common_free(v->v);
     }
     memset(v, 0, sizeof *v);
 }
@@ -307,7 +300,8 @@ void gr_finish_block(parse_ctx *ctx, ast_node *block, ast_node *fields, bool clo
         return;
     }
     ast_node *last = NULL;
-    for (ast_node *f = fields; f; f = f->next) last = f;
+    for (ast_node *f = fields; f; f = f->next)
+        last = f;
     if (last) {
         block->span.end_line = last->span.end_line;
         block->span.end_col = last->span.end_col;
@@ -323,9 +317,12 @@ void gr_finish_block(parse_ctx *ctx, ast_node *block, ast_node *fields, bool clo
 
 void gr_append_item(parse_ctx *ctx, ast_node *node) {
     if (!node) return;
-    if (node->kind == NODE_BLOCK && ctx->hook && ctx->hook->block) ctx->hook->block(ctx->hook->user, ctx->ast, node);
-    if (ctx->tail) ctx->tail->next = node;
-    else ctx->ast->items = node;
+    if (node->kind == NODE_BLOCK && ctx->hook && ctx->hook->block)
+        ctx->hook->block(ctx->hook->user, ctx->ast, node);
+    if (ctx->tail)
+        ctx->tail->next = node;
+    else
+        ctx->ast->items = node;
     ctx->tail = node;
     ctx->ast->nitems++;
 }
@@ -338,8 +335,8 @@ void gr_syntax_error(parse_ctx *ctx, gr_loc loc, const char *bison_message) {
     gr_error_at(ctx, NPSOFF_RULE_SYNTAX_ERROR, loc, "%s", bison_message);
 }
 
-static void report_missing_defend(parse_ctx *ctx, lang_kw block, gr_loc opened, gr_loc at,
-                                  int before_tok, lang_kw before_kw) {
+static void report_missing_defend(parse_ctx *ctx, lang_kw block, gr_loc opened, gr_loc at, int before_tok,
+                                  lang_kw before_kw) {
     char before[96];
     if (before_tok == TOK_BLOCK_KW || before_tok == TOK_TOP_KW)
         snprintf(before, sizeof before, "'%s'", lang_kw_spelling(before_kw));
@@ -359,7 +356,7 @@ void gr_block_opens(parse_ctx *ctx, lang_kw kw, gr_loc loc) {
 
 void gr_missing_defend(parse_ctx *ctx) {
     if (ctx->last_tok == TOK_TOP_KW) {
-        ctx->defer_missing = true;   /* gr_finish_block makes the block pending */
+        ctx->defer_missing = true; /* gr_finish_block makes the block pending */
         return;
     }
     report_missing_defend(ctx, ctx->open_kw, ctx->open_loc, ctx->last_loc, ctx->last_tok, ctx->last_kw);
@@ -403,8 +400,10 @@ void gr_stray_field(parse_ctx *ctx, ast_node *field) {
     if (b && lang_field_find(b->kw, field->kw)) {
         /* The block was not over: the statement before this field was inside it. */
         if (!ctx->pending_reattached) misplaced_statement(ctx);
-        if (ctx->pending_tail) ctx->pending_tail->next = field;
-        else b->fields = field;
+        if (ctx->pending_tail)
+            ctx->pending_tail->next = field;
+        else
+            b->fields = field;
         ctx->pending_tail = field;
         b->span.end_line = field->span.end_line;
         b->span.end_col = field->span.end_col;
@@ -467,7 +466,7 @@ static void unexpected_words(parse_ctx *ctx, const ast_arg *a, gr_loc loc, const
         if (looks_like_block(a->v.text)) ctx->unknown_block = true;
         return;
     }
-    if (a->kind == ARG_BADNUM || a->bad) return;   /* the scanner said so already */
+    if (a->kind == ARG_BADNUM || a->bad) return; /* the scanner said so already */
     char what[128];
     describe_arg(a, what, sizeof what);
     gr_error_at(ctx, NPSOFF_RULE_SYNTAX_ERROR, loc, "unexpected %s %s", what, where);
@@ -512,15 +511,18 @@ void gr_stray_defend(parse_ctx *ctx, gr_loc loc, argvec *args) {
 static size_t next_word(const unsigned char *d, size_t n, size_t *pos, const unsigned char **w) {
     size_t i = *pos;
     for (;;) {
-        while (i < n && (d[i] == ' ' || d[i] == '\t' || d[i] == '\r' || d[i] == '\n')) i++;
+        while (i < n && (d[i] == ' ' || d[i] == '\t' || d[i] == '\r' || d[i] == '\n'))
+            i++;
         if (i < n && d[i] == '#') {
-            while (i < n && d[i] != '\n') i++;
+            while (i < n && d[i] != '\n')
+                i++;
             continue;
         }
         break;
     }
     size_t start = i;
-    while (i < n && d[i] > ' ' && d[i] < 0x7f) i++;
+    while (i < n && d[i] > ' ' && d[i] < 0x7f)
+        i++;
     *w = d + start;
     *pos = i;
     return i - start;
@@ -561,12 +563,15 @@ const char *grammar_sniff(const unsigned char *d, size_t n) {
         bool has_type = false;
         while (p < n) {
             size_t line_end = p;
-            while (line_end < n && d[line_end] != '\n') line_end++;
+            while (line_end < n && d[line_end] != '\n')
+                line_end++;
             size_t q = p;
-            while (q < line_end && (d[q] == ' ' || d[q] == '\t')) q++;
+            while (q < line_end && (d[q] == ' ' || d[q] == '\t'))
+                q++;
             for (size_t j = 0; j < sizeof aoff / sizeof aoff[0]; j++) {
                 size_t l = strlen(aoff[j]);
-                if (line_end - q > l && memcmp(d + q, aoff[j], l) == 0 && (d[q + l] == ' ' || d[q + l] == '\t')) {
+                if (line_end - q > l && memcmp(d + q, aoff[j], l) == 0 &&
+                    (d[q + l] == ' ' || d[q + l] == '\t')) {
                     header_lines++;
                     if (j >= 4) has_type = true;
                 }
@@ -605,7 +610,7 @@ static npsoff_status run(parse_ctx *ctx) {
     int rc = gr_parse(scanner, ctx);
     gr_flush_pending(ctx);
     gr_lex_destroy(scanner);
-    offc_free(ctx->spare.v);
+    common_free(ctx->spare.v);
     memset(&ctx->spare, 0, sizeof ctx->spare);
     ctx->ast->bytes = ctx->bytes;
     if (ctx->io_error) return NPSOFF_ERR_IO;
@@ -614,7 +619,7 @@ static npsoff_status run(parse_ctx *ctx) {
 }
 
 npsoff_status grammar_parse_stream(FILE *fp, ast_file *out, npsoff_diags *sink, const grammar_hook *hook) {
-    parse_ctx *ctx = offc_calloc(1, sizeof *ctx);
+    parse_ctx *ctx = common_calloc(1, sizeof *ctx);
     if (!ctx) return NPSOFF_ERR_NOMEM;
     ctx->ast = out;
     ctx->sink = sink;
@@ -622,13 +627,13 @@ npsoff_status grammar_parse_stream(FILE *fp, ast_file *out, npsoff_diags *sink, 
     ctx->fp = fp;
     ctx->hook = hook;
     npsoff_status st = run(ctx);
-    offc_free(ctx);
+    common_free(ctx);
     return st;
 }
 
 npsoff_status grammar_parse_buffer(const void *data, size_t size, ast_file *out, npsoff_diags *sink,
                                    const grammar_hook *hook) {
-    parse_ctx *ctx = offc_calloc(1, sizeof *ctx);
+    parse_ctx *ctx = common_calloc(1, sizeof *ctx);
     if (!ctx) return NPSOFF_ERR_NOMEM;
     ctx->ast = out;
     ctx->sink = sink;
@@ -637,6 +642,6 @@ npsoff_status grammar_parse_buffer(const void *data, size_t size, ast_file *out,
     ctx->mem_len = size;
     ctx->hook = hook;
     npsoff_status st = run(ctx);
-    offc_free(ctx);
+    common_free(ctx);
     return st;
 }

@@ -74,13 +74,13 @@ void npsoff_script_init(npsoff_script *s) {
 
 void npsoff_script_release(npsoff_script *s) {
     for (size_t i = 0; i < s->nevents; i++)
-        offc_free(s->events[i].keys);
+        common_free(s->events[i].keys);
     for (size_t i = 0; i < s->nnames; i++)
-        offc_free(s->names[i]);
-    offc_free(s->events);
-    offc_free(s->objects);
-    offc_free(s->names);
-    offc_free(s->name_slots);
+        common_free(s->names[i]);
+    common_free(s->events);
+    common_free(s->objects);
+    common_free(s->names);
+    common_free(s->name_slots);
     npsoff_script_init(s);
 }
 
@@ -95,7 +95,7 @@ static uint64_t name_hash(const char *p, size_t n) {
 static const char *intern(npsoff_script *s, const char *p, size_t n) {
     if ((s->nnames + 1) * 2 > s->nslots) {
         size_t slots = s->nslots ? 2 * s->nslots : 64;
-        uint32_t *t = offc_calloc(slots, sizeof *t);
+        uint32_t *t = common_calloc(slots, sizeof *t);
         if (!t) return NULL;
         for (size_t i = 0; i < s->nnames; i++) {
             size_t at = (size_t)name_hash(s->names[i], strlen(s->names[i])) & (slots - 1);
@@ -103,7 +103,7 @@ static const char *intern(npsoff_script *s, const char *p, size_t n) {
                 at = (at + 1) & (slots - 1);
             t[at] = (uint32_t)(i + 1);
         }
-        offc_free(s->name_slots);
+        common_free(s->name_slots);
         s->name_slots = t;
         s->nslots = slots;
     }
@@ -112,8 +112,8 @@ static const char *intern(npsoff_script *s, const char *p, size_t n) {
         const char *q = s->names[s->name_slots[at] - 1];
         if (strlen(q) == n && memcmp(q, p, n) == 0) return q;
     }
-    if (offc_grow((void **)&s->names, &s->names_cap, s->nnames + 1, sizeof *s->names)) return NULL;
-    char *copy = offc_malloc(n + 1);
+    if (common_grow((void **)&s->names, &s->names_cap, s->nnames + 1, sizeof *s->names)) return NULL;
+    char *copy = common_malloc(n + 1);
     if (!copy) return NULL;
     memcpy(copy, p, n);
     copy[n] = '\0';
@@ -123,7 +123,7 @@ static const char *intern(npsoff_script *s, const char *p, size_t n) {
 }
 
 bool npsoff_script_add_object(npsoff_script *s, const char *label, bool has_crc, uint32_t crc) {
-    if (offc_grow((void **)&s->objects, &s->objects_cap, s->nobjects + 1, sizeof *s->objects)) return false;
+    if (common_grow((void **)&s->objects, &s->objects_cap, s->nobjects + 1, sizeof *s->objects)) return false;
     const char *name = intern(s, label, strlen(label));
     if (!name) return false;
     s->objects[s->nobjects++] = (npsoff_script_object){name, has_crc, crc, 0};
@@ -131,13 +131,13 @@ bool npsoff_script_add_object(npsoff_script *s, const char *label, bool has_crc,
 }
 
 bool npsoff_script_add_event(npsoff_script *s, const npsoff_script_event *e) {
-    if (offc_grow((void **)&s->events, &s->events_cap, s->nevents + 1, sizeof *s->events)) return false;
+    if (common_grow((void **)&s->events, &s->events_cap, s->nevents + 1, sizeof *s->events)) return false;
     npsoff_script_event copy = *e;
     copy.target = NULL;
     copy.keys = NULL;
     if (e->target && !(copy.target = intern(s, e->target, strlen(e->target)))) return false;
     if (e->nkeys) {
-        if (!(copy.keys = offc_calloc(e->nkeys, sizeof *copy.keys))) return false;
+        if (!(copy.keys = common_calloc(e->nkeys, sizeof *copy.keys))) return false;
         memcpy(copy.keys, e->keys, e->nkeys * sizeof *copy.keys);
     }
     s->events[s->nevents++] = copy;
@@ -147,7 +147,7 @@ bool npsoff_script_add_event(npsoff_script *s, const npsoff_script_event *e) {
 void npsoff_script_truncate(npsoff_script *s, uint64_t step) {
     while (s->nevents && s->events[s->nevents - 1].step >= step) {
         s->nevents--;
-        offc_free(s->events[s->nevents].keys);
+        common_free(s->events[s->nevents].keys);
     }
 }
 
@@ -482,7 +482,7 @@ static bool event_mapping(reader *r, const tokens *t, npsoff_script_event *e) {
             n, 7 * n, t->count > 6 ? t->count - 6 : 0);
         return false;
     }
-    e->keys = offc_calloc(n, sizeof *e->keys);
+    e->keys = common_calloc(n, sizeof *e->keys);
     if (!e->keys) {
         r->nomem = true;
         return false;
@@ -651,11 +651,11 @@ static void parse_event(reader *r, const tokens *t) {
     default: ok = event_object(r, t, &e); break;
     }
     if (!ok || r->errs->total) {
-        offc_free(e.keys);
+        common_free(e.keys);
         return;
     }
-    if (offc_grow((void **)&s->events, &s->events_cap, s->nevents + 1, sizeof *s->events)) {
-        offc_free(e.keys);
+    if (common_grow((void **)&s->events, &s->events_cap, s->nevents + 1, sizeof *s->events)) {
+        common_free(e.keys);
         r->nomem = true;
         return;
     }
@@ -786,7 +786,8 @@ static void parse_setting(reader *r, const tokens *t) {
             has_crc = true;
         }
         const char *label = intern(s, t->p[1], t->n[1]);
-        if (!label || offc_grow((void **)&s->objects, &s->objects_cap, s->nobjects + 1, sizeof *s->objects)) {
+        if (!label ||
+            common_grow((void **)&s->objects, &s->objects_cap, s->nobjects + 1, sizeof *s->objects)) {
             r->nomem = true;
             return;
         }
@@ -853,7 +854,7 @@ npsoff_status npsoff_script_parse(const char *text, size_t len, npsoff_script *s
         error_at(&r, 0, "the file has %zu bytes; a script has at most %zu", len, NPSOFF_SCRIPT_MAX_BYTES);
         return rt_fail(NPSOFF_ERR_INVALID, "the script is too large");
     }
-    tokens *t = offc_malloc(sizeof *t);
+    tokens *t = common_malloc(sizeof *t);
     if (!t) return rt_nomem("reading a script");
     size_t at = 0;
     while (at < len && !r.nomem) {
@@ -898,7 +899,7 @@ npsoff_status npsoff_script_parse(const char *text, size_t len, npsoff_script *s
         else
             parse_setting(&r, t);
     }
-    offc_free(t);
+    common_free(t);
     if (r.nomem) {
         npsoff_script_release(s);
         return rt_nomem("reading a script");

@@ -24,15 +24,15 @@ npsoff_status npsoff_player_init(npsoff_player *p, npsoff_env *env, const npsoff
     p->objects = objects;
     p->nobjects = nobjects;
     p->script = script;
-    p->grabs = offc_calloc(nobjects ? nobjects : 1, sizeof *p->grabs);
+    p->grabs = common_calloc(nobjects ? nobjects : 1, sizeof *p->grabs);
     /* The objects by label, so that a drive of many objects finds each event's at once. */
     size_t slots = 16;
     while (slots < 2 * nobjects + 1)
         slots *= 2;
-    p->slots = offc_calloc(slots, sizeof *p->slots);
+    p->slots = common_calloc(slots, sizeof *p->slots);
     if (!p->grabs || !p->slots) {
-        offc_free(p->grabs);
-        offc_free(p->slots);
+        common_free(p->grabs);
+        common_free(p->slots);
         memset(p, 0, sizeof *p);
         return rt_nomem("for the player");
     }
@@ -48,8 +48,8 @@ npsoff_status npsoff_player_init(npsoff_player *p, npsoff_env *env, const npsoff
 }
 
 void npsoff_player_release(npsoff_player *p) {
-    offc_free(p->grabs);
-    offc_free(p->slots);
+    common_free(p->grabs);
+    common_free(p->slots);
     memset(p, 0, sizeof *p);
 }
 

@@ -103,14 +103,14 @@ struct npsoff_labels {
     size_t cap, count;
 };
 
-npsoff_labels *npsoff_labels_new(void) { return offc_calloc(1, sizeof(npsoff_labels)); }
+npsoff_labels *npsoff_labels_new(void) { return common_calloc(1, sizeof(npsoff_labels)); }
 
 void npsoff_labels_free(npsoff_labels *t) {
     if (!t) return;
     for (size_t i = 0; i < t->cap; i++)
-        offc_free(t->slots[i].label);
-    offc_free(t->slots);
-    offc_free(t);
+        common_free(t->slots[i].label);
+    common_free(t->slots);
+    common_free(t);
 }
 
 /* FNV-1a, 64 bits: a collision costs one more probe, never a wrong label. */
@@ -134,14 +134,14 @@ static bool labels_reserve(npsoff_labels *t) {
     if ((t->count + 1) * 2 <= t->cap) return true;
     size_t cap = t->cap ? t->cap * 2 : 64;
     if (cap < t->cap) return false;
-    label_entry *slots = offc_calloc(cap, sizeof *slots);
+    label_entry *slots = common_calloc(cap, sizeof *slots);
     if (!slots) return false;
     npsoff_labels old = *t;
     t->slots = slots;
     t->cap = cap;
     for (size_t i = 0; i < old.cap; i++)
         if (old.slots[i].label) *slot_of(t, old.slots[i].label, old.slots[i].hash) = old.slots[i];
-    offc_free(old.slots);
+    common_free(old.slots);
     return true;
 }
 
@@ -160,7 +160,7 @@ const char *npsoff_labels_take(npsoff_labels *t, const char *name) {
     label_entry *e = slot_of(t, name, h);
     if (!e->label) {
         size_t n = strlen(name) + 1;
-        char *copy = offc_malloc(n);
+        char *copy = common_malloc(n);
         if (!copy) return NULL;
         memcpy(copy, name, n);
         return labels_insert(t, copy, h)->label;
@@ -168,7 +168,7 @@ const char *npsoff_labels_take(npsoff_labels *t, const char *name) {
     /* Taken: "name#N" from the number this name tried last.  A number is skipped only when an
      * object is literally named "name#N", so the search is short. */
     size_t size = strlen(name) + 16;
-    char *label = offc_malloc(size);
+    char *label = common_malloc(size);
     if (!label) return NULL;
     for (unsigned k = e->next; k != 0; k++) {
         snprintf(label, size, "%s#%u", name, k);
@@ -177,7 +177,7 @@ const char *npsoff_labels_take(npsoff_labels *t, const char *name) {
         e->next = k + 1; /* e is still valid: labels_reserve made room, and nothing moved since */
         return labels_insert(t, label, hk)->label;
     }
-    offc_free(label);
+    common_free(label);
     return NULL;
 }
 
@@ -194,12 +194,12 @@ const char *npsoff_labels_take_object(npsoff_labels *t, const npsoff_env *env, n
         n -= 5;
     else if (n > 4 && strcmp(base + n - 4, ".off") == 0)
         n -= 4;
-    char *stem = offc_malloc(n + 1);
+    char *stem = common_malloc(n + 1);
     if (!stem) return NULL;
     memcpy(stem, base, n);
     stem[n] = '\0';
     const char *label = npsoff_labels_take(t, stem);
-    offc_free(stem);
+    common_free(stem);
     return label;
 }
 

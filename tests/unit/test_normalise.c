@@ -1,4 +1,4 @@
-/* test_normalise.c - `offc normalise`: the rewriter (formats/rewrite.c) byte for byte, its
+/* test_normalise.c - `offc normalise`: the rewriter (compiler/normalise.c) byte for byte, its
  * number printing, idempotence and round trips on every example, and the
  * command's exit codes and failure behaviour. */
 #define _GNU_SOURCE
@@ -10,7 +10,6 @@
 #include <stdlib.h>
 
 #include "grammar.h"
-#include "rewrite.h"
 #include "units.h"
 
 static const char *const examples[] = {"examples/auv.off",        "examples/breakable_cube.off",
@@ -20,29 +19,31 @@ static const char *const examples[] = {"examples/auv.off",        "examples/brea
 
 /* ---- helpers ---- */
 
-static rewrite_target si(void) {
-    rewrite_target t;
-    rewrite_target_si(&t);
+static npsoff_normalise_target si(void) {
+    npsoff_normalise_target t;
+    npsoff_normalise_target_si(&t);
     return t;
 }
 
-static rewrite_target imperial(bool degrees) {
-    rewrite_target t = si();
-    t.unit[BASE_LENGTH] = "feet";
-    t.unit[BASE_FORCE] = "lbf";
-    t.unit[BASE_MASS] = "slugs";
-    if (degrees) t.unit[BASE_ANGLE] = "degrees";
+static npsoff_normalise_target imperial(bool degrees) {
+    npsoff_normalise_target t = si();
+    t.unit[NPSOFF_QUANTITY_LENGTH] = "feet";
+    t.unit[NPSOFF_QUANTITY_FORCE] = "lbf";
+    t.unit[NPSOFF_QUANTITY_MASS] = "slugs";
+    if (degrees) t.unit[NPSOFF_QUANTITY_ANGLE] = "degrees";
     return t;
 }
 
 /* Rewrites text; returns a malloc'd copy of the result (so the caller frees with free()), or
  * NULL with *status set when refused.  diags may be NULL. */
-static char *rewrite(const char *text, const rewrite_target *to, npsoff_status *status, npsoff_diags **diags) {
+static char *rewrite(const char *text, const npsoff_normalise_target *to, npsoff_status *status,
+                     npsoff_diags **diags) {
     npsoff_diags *s = npsoff_diags_new(0);
     char *out = NULL, *copy = NULL;
     size_t n = 0;
-    npsoff_status st = rewrite_units(text, strlen(text), "t.off", to, s, &out, &n);
-    if (status) *status = st;
+    npsoff_status st = npsoff_normalise_buffer("t.off", text, strlen(text), to, s, &out, &n);
+    if (status)
+        *status = st;
     else if (st != NPSOFF_OK) {
         npsoff_diags_sort(s);
         char buf[2048];
@@ -53,13 +54,15 @@ static char *rewrite(const char *text, const rewrite_target *to, npsoff_status *
         assert_int_equal(strlen(out), n);
         copy = strdup(out);
     }
-    rewrite_free(out);
-    if (diags) *diags = s;
-    else npsoff_diags_free(s);
+    npsoff_normalise_free(out);
+    if (diags)
+        *diags = s;
+    else
+        npsoff_diags_free(s);
     return copy;
 }
 
-static void expect_rewrite(const char *text, const rewrite_target *to, const char *expected) {
+static void expect_rewrite(const char *text, const npsoff_normalise_target *to, const char *expected) {
     char *got = rewrite(text, to, NULL, NULL);
     if (strcmp(got, expected) != 0) print_error("--- expected\n%s--- got\n%s---\n", expected, got);
     assert_string_equal(got, expected);
@@ -118,9 +121,38 @@ static void test_shortest_numbers(void **state) {
     };
     for (size_t i = 0; i < sizeof table / sizeof *table; i++) {
         char buf[32];
-        size_t n = rewrite_format_number(table[i].v, buf);
+        size_t n = npsoff_format_number(table[i].v, buf);
         assert_int_equal(n, strlen(buf));
-        if (strcmp(buf, table[i].text) != 0) fail_msg("%.17g printed as '%s', not '%s'", table[i].v, buf, table[i].text);
+        if (strcmp(buf, table[i].text) != 0)
+            fail_msg("%.17g printed as '%s', not '%s'", table[i].v, buf, table[i].text);
+    }
+}
+
+/* The %g form offc's JSON and CSV print: as printf's %.15g unless that does not read back,
+ * then %.16g, then %.17g. */
+static void test_numbers_g_form(void **state) {
+    (void)state;
+    static const struct {
+        double v;
+        const char *text;
+    } table[] = {
+        {0.1, "0.1"},
+        {0.30000000000000004, "0.30000000000000004"},
+        {1e21, "1e+21"},
+        {1e-5, "1e-05"},
+        {-0.0, "-0"},
+        {150, "150"},
+        {1.0 / 3, "0.3333333333333333"},
+        {5e-324, "4.94065645841247e-324"},
+        {1.7976931348623157e308, "1.7976931348623157e+308"},
+    };
+    for (size_t i = 0; i < sizeof table / sizeof *table; i++) {
+        char buf[32];
+        size_t n = npsoff_format_number_g(table[i].v, buf);
+        assert_int_equal(n, strlen(buf));
+        if (strcmp(buf, table[i].text) != 0)
+            fail_msg("%.17g printed as '%s', not '%s'", table[i].v, buf, table[i].text);
+        assert_true(strtod(buf, NULL) == table[i].v);
     }
 }
 
@@ -135,7 +167,7 @@ static void test_shortest_numbers_property(void **state) {
         double v = ldexp(m, e) * (rand() % 2 ? 1 : -1);
         if (i % 7 == 0) v = (double)(rand() % 100000) * (i % 3 ? 0.3048 : 1.0);
         char buf[32];
-        rewrite_format_number(v, buf);
+        npsoff_format_number(v, buf);
         assert_true(strtod(buf, NULL) == v);
         size_t digits = 0;
         bool lead = true;
@@ -148,11 +180,13 @@ static void test_shortest_numbers_property(void **state) {
         /* trailing zeros of a whole number are not significant digits */
         const char *end = strchr(buf, 'e') ? strchr(buf, 'e') : buf + strlen(buf);
         if (!memchr(buf, '.', (size_t)(end - buf)))
-            for (const char *p = end; p > buf && p[-1] == '0' && digits > 1; p--) digits--;
+            for (const char *p = end; p > buf && p[-1] == '0' && digits > 1; p--)
+                digits--;
         if (digits > 1) {
             char shorter[48];
             snprintf(shorter, sizeof shorter, "%.*e", (int)digits - 2, v);
-            if (strtod(shorter, NULL) == v) fail_msg("%.17g printed as '%s' but '%s' is shorter", v, buf, shorter);
+            if (strtod(shorter, NULL) == v)
+                fail_msg("%.17g printed as '%s' but '%s' is shorter", v, buf, shorter);
         }
         if (!strchr(buf, '.') && !strchr(buf, 'e')) assert_true(v == floor(v));
     }
@@ -178,26 +212,27 @@ static const char crate[] = "/* crate.off - a crate, measured in feet. */\n"
 
 static void test_comments_and_layout_kept(void **state) {
     (void)state;
-    rewrite_target t = si();
-    expect_rewrite(crate, &t,
-                   "/* crate.off - a crate, measured in feet. */\n"
-                   "\n"
-                   "defunits\n"
-                   "    dimension meters      /* lengths */\n"
-                   "    force newtons\n"
-                   "    angle radians\n"
-                   "defend\n"
-                   "\n"
-                   "/* The crate itself: ten by five by two and a half. */\n"
-                   "defbox crate\n"
-                   "    size 3.048 1.524 0.762       /* feet */\n"
-                   "    center 0 0.00 -0.0\n"
-                   "    orientation 0 1.5707963267948966 0  /* degrees: the file does not say, so the default */\n"
-                   "    quality 006\n"
-                   "defend\n"
-                   "defglobalforce g force_type gravity acceleration 9.8066352 defend\n");
+    npsoff_normalise_target t = si();
+    expect_rewrite(
+        crate, &t,
+        "/* crate.off - a crate, measured in feet. */\n"
+        "\n"
+        "defunits\n"
+        "    dimension meters      /* lengths */\n"
+        "    force newtons\n"
+        "    angle radians\n"
+        "defend\n"
+        "\n"
+        "/* The crate itself: ten by five by two and a half. */\n"
+        "defbox crate\n"
+        "    size 3.048 1.524 0.762       /* feet */\n"
+        "    center 0 0.00 -0.0\n"
+        "    orientation 0 1.5707963267948966 0  /* degrees: the file does not say, so the default */\n"
+        "    quality 006\n"
+        "defend\n"
+        "defglobalforce g force_type gravity acceleration 9.8066352 defend\n");
     /* Keeping degrees: only lengths change, and no angle field is needed. */
-    t.unit[BASE_ANGLE] = "degrees";
+    t.unit[NPSOFF_QUANTITY_ANGLE] = "degrees";
     char *out = rewrite(crate, &t, NULL, NULL);
     assert_non_null(strstr(out, "    orientation 0 90 0  /* degrees"));
     assert_null(strstr(out, "angle"));
@@ -207,13 +242,15 @@ static void test_comments_and_layout_kept(void **state) {
 /* Numbers whose value does not change keep their spelling, whatever it is. */
 static void test_unchanged_numbers_keep_spelling(void **state) {
     (void)state;
-    rewrite_target t = imperial(true);
-    const char *text = UNITS "defphysics\n location 0.00 -0.0 +0\n elasticity 0.50\n orientation 1E1 +45 007\n"
-                             " mass_amount 1e-0\n defend\n"
-                             "defpmesh m vertices 3 0 0 0 1.0 0 0 0 1.0 0 faces 1 3 0 1 2 defend\n";
+    npsoff_normalise_target t = imperial(true);
+    const char *text =
+        UNITS "defphysics\n location 0.00 -0.0 +0\n elasticity 0.50\n orientation 1E1 +45 007\n"
+              " mass_amount 1e-0\n defend\n"
+              "defpmesh m vertices 3 0 0 0 1.0 0 0 0 1.0 0 faces 1 3 0 1 2 defend\n";
     char *out = rewrite(text, &t, NULL, NULL);
     assert_non_null(strstr(out, " location 0.00 -0.0 +0\n elasticity 0.50\n orientation 1E1 +45 007\n"));
-    assert_non_null(strstr(out, "vertices 3 0 0 0 3.2808398950131235 0 0 0 3.2808398950131235 0 faces 1 3 0 1 2"));
+    assert_non_null(
+        strstr(out, "vertices 3 0 0 0 3.2808398950131235 0 0 0 3.2808398950131235 0 faces 1 3 0 1 2"));
     assert_non_null(strstr(out, " mass_amount 0.06852176585679176\n")); /* 1 kg in slugs */
     free(out);
 }
@@ -221,19 +258,20 @@ static void test_unchanged_numbers_keep_spelling(void **state) {
 /* Already in the target units: the output is the input, byte for byte. */
 static void test_identity(void **state) {
     (void)state;
-    rewrite_target t = si();
+    npsoff_normalise_target t = si();
     const char *text = "/* x */\r\ndefunits\r\n\tdimension m\r\n\tforce N\r\n\tmass kg\r\n\tangle radians\r\n"
                        "defend\r\ndefbox b size 1.50 2e0 .5 orientation 0 1.5707963 0 defend\r\n";
     char *out = rewrite(text, &t, NULL, NULL);
     /* the unit words become the target's; nothing else moves */
-    assert_string_equal(out, "/* x */\r\ndefunits\r\n\tdimension meters\r\n\tforce newtons\r\n\tmass kilograms\r\n"
-                             "\tangle radians\r\ndefend\r\ndefbox b size 1.50 2e0 .5 orientation 0 1.5707963 0 defend\r\n");
+    assert_string_equal(
+        out, "/* x */\r\ndefunits\r\n\tdimension meters\r\n\tforce newtons\r\n\tmass kilograms\r\n"
+             "\tangle radians\r\ndefend\r\ndefbox b size 1.50 2e0 .5 orientation 0 1.5707963 0 defend\r\n");
     char *again = rewrite(out, &t, NULL, NULL);
     assert_string_equal(again, out);
     free(out);
     free(again);
     /* With no defunits and the defaults as the target, nothing changes at all. */
-    t.unit[BASE_ANGLE] = "degrees";
+    t.unit[NPSOFF_QUANTITY_ANGLE] = "degrees";
     const char *bare = "defbox b size 1 2 3 orientation 0 90 0 defend\n";
     out = rewrite(bare, &t, NULL, NULL);
     assert_string_equal(out, bare);
@@ -242,10 +280,11 @@ static void test_identity(void **state) {
 
 static void test_defunits_inserted(void **state) {
     (void)state;
-    rewrite_target t = si();
-    t.unit[BASE_LENGTH] = "feet";
-    const char *block = "defunits\n    dimension feet\n    force newtons\n    mass kilograms\n    angle radians\n"
-                        "    time seconds\ndefend\n";
+    npsoff_normalise_target t = si();
+    t.unit[NPSOFF_QUANTITY_LENGTH] = "feet";
+    const char *block =
+        "defunits\n    dimension feet\n    force newtons\n    mass kilograms\n    angle radians\n"
+        "    time seconds\ndefend\n";
     char want[1024];
     /* after the leading comment, with a blank line each side */
     snprintf(want, sizeof want, "/* header */\n\n%s\ndefbox b size 3.2808398950131235 1 1 defend\n", block);
@@ -270,28 +309,33 @@ static void test_defunits_inserted(void **state) {
     /* empty file, and a byte order mark stays first */
     expect_rewrite("", &t, block);
     snprintf(want, sizeof want, "\xEF\xBB\xBF%s\ndefbox b size 1 1 1 defend\n", block);
-    expect_rewrite("\xEF\xBB\xBF" "defbox b size 0.3048 0.3048 0.3048 defend\n", &t, want);
+    expect_rewrite("\xEF\xBB\xBF"
+                   "defbox b size 0.3048 0.3048 0.3048 defend\n",
+                   &t, want);
     /* CRLF files get CRLF lines */
-    expect_rewrite("/* h */\r\ndefbox b size 0.3048 1 1 defend\r\n", &t,
-                   "/* h */\r\n\r\ndefunits\r\n    dimension feet\r\n    force newtons\r\n    mass kilograms\r\n"
-                   "    angle radians\r\n    time seconds\r\ndefend\r\n\r\ndefbox b size 1 3.2808398950131235 "
-                   "3.2808398950131235 defend\r\n");
+    expect_rewrite(
+        "/* h */\r\ndefbox b size 0.3048 1 1 defend\r\n", &t,
+        "/* h */\r\n\r\ndefunits\r\n    dimension feet\r\n    force newtons\r\n    mass kilograms\r\n"
+        "    angle radians\r\n    time seconds\r\ndefend\r\n\r\ndefbox b size 1 3.2808398950131235 "
+        "3.2808398950131235 defend\r\n");
 }
 
 static void test_missing_fields_inserted(void **state) {
     (void)state;
-    rewrite_target t = imperial(false);
-    t.unit[BASE_TIME] = "minutes";
+    npsoff_normalise_target t = imperial(false);
+    t.unit[NPSOFF_QUANTITY_TIME] = "minutes";
     /* on their own lines, indented like the fields before them, in fields.def order */
-    expect_rewrite("defunits\n\tdimension meters\n\tmass kilos\ndefend\n", &t,
-                   "defunits\n\tdimension feet\n\tmass slugs\n\tforce lbf\n\tangle radians\n\ttime minutes\ndefend\n");
+    expect_rewrite(
+        "defunits\n\tdimension meters\n\tmass kilos\ndefend\n", &t,
+        "defunits\n\tdimension feet\n\tmass slugs\n\tforce lbf\n\tangle radians\n\ttime minutes\ndefend\n");
     /* inline when defend shares its line */
     expect_rewrite("defunits dimension meters defend\n", &t,
                    "defunits dimension feet force lbf mass slugs angle radians time minutes defend\n");
     /* no field to copy the indentation from: four spaces */
-    expect_rewrite("defunits\ndefend\n", &t,
-                   "defunits\n    dimension feet\n    force lbf\n    mass slugs\n    angle radians\n    time minutes\n"
-                   "defend\n");
+    expect_rewrite(
+        "defunits\ndefend\n", &t,
+        "defunits\n    dimension feet\n    force lbf\n    mass slugs\n    angle radians\n    time minutes\n"
+        "defend\n");
 }
 
 /* The numbers of a text, in order. */
@@ -304,7 +348,8 @@ static size_t numbers_of(const char *text, double *out, size_t max) {
     npsoff_diags_free(s);
     size_t n = 0;
     for (const ast_node *item = ast.items; item; item = item->next)
-        for (const ast_node *f = item->kind == NODE_BLOCK ? item->fields : item; f; f = item->kind == NODE_BLOCK ? f->next : NULL)
+        for (const ast_node *f = item->kind == NODE_BLOCK ? item->fields : item; f;
+             f = item->kind == NODE_BLOCK ? f->next : NULL)
             for (uint32_t i = 0; i < f->nargs; i++)
                 if (f->args[i].kind == ARG_NUMBER && n < max) out[n++] = f->args[i].v.num;
     ast_file_release(&ast);
@@ -325,7 +370,7 @@ static void expect_numbers(const char *out, const double *want, size_t nwant) {
 /* Every kind of number: derived dimensions, lists, and what must not move. */
 static void test_dimensions_of_every_field(void **state) {
     (void)state;
-    rewrite_target t = si();
+    npsoff_normalise_target t = si();
     const char *text = "defunits dimension feet force lbf mass slugs angle degrees time minutes defend\n"
                        "defphysics linear 1 0 0 angular 60 0 0 density 1 inertia 1 1 1 0 0 0 defend\n"
                        "defglobalforce d force_type drag linear_drag 1 quadratic_drag 1 defend\n"
@@ -337,23 +382,70 @@ static void test_dimensions_of_every_field(void **state) {
                        "defpmesh vertices 3 0 0 0 1 0 0 0 1 0 faces 1 3 0 1 2 defend\n";
     char *out = rewrite(text, &t, NULL, NULL);
     /* The layout around the numbers is the same. */
-    assert_non_null(strstr(out, "defunits dimension meters force newtons mass kilograms angle radians time seconds defend\n"
-                                "defphysics linear "));
+    assert_non_null(strstr(
+        out, "defunits dimension meters force newtons mass kilograms angle radians time seconds defend\n"
+             "defphysics linear "));
     assert_non_null(strstr(out, "\ndeflmodel l attenuation 1 "));
     assert_non_null(strstr(out, "\ndefpoly 0 0 1 3 0 0 0 "));
     assert_non_null(strstr(out, " faces 1 3 0 1 2 defend\n"));
-    const double ft = 0.3048, lbf = 4.4482216152605, slug = lbf / ft, min = 60, deg = 3.14159265358979323846 / 180;
+    const double ft = 0.3048, lbf = 4.4482216152605, slug = lbf / ft, min = 60,
+                 deg = 3.14159265358979323846 / 180;
     const double want[] = {
-        ft / min, 0, 0,                                 /* linear: ft/min */
-        60 * deg / min, 0, 0,                           /* angular: deg/min */
-        slug / (ft * ft * ft),                          /* density */
-        slug * ft * ft, slug * ft * ft, slug * ft * ft, 0, 0, 0, /* inertia */
-        lbf * min / ft, lbf * min * min / (ft * ft),   /* drag */
-        1, 1 / ft, 1 / (ft * ft),                       /* attenuation: constant, 1/length, 1/length^2 */
-        lbf / (ft * ft), 2 * lbf / (ft * ft),           /* thresholds: pressure */
-        2, ft, ft, ft, 2 * ft, 2 * ft, 2 * ft,          /* the line: a count, then lengths */
-        0, 0, 1, 3, 0, 0, 0, ft, 0, 0, 0, ft, 0,        /* the polygon: its normal and count stay */
-        3, 0, 0, 0, ft, 0, 0, 0, ft, 0, 1, 3, 0, 1, 2,  /* the mesh: counts and indices stay */
+        ft / min,
+        0,
+        0, /* linear: ft/min */
+        60 * deg / min,
+        0,
+        0,                     /* angular: deg/min */
+        slug / (ft * ft * ft), /* density */
+        slug * ft * ft,
+        slug * ft * ft,
+        slug * ft * ft,
+        0,
+        0,
+        0, /* inertia */
+        lbf * min / ft,
+        lbf * min * min / (ft * ft), /* drag */
+        1,
+        1 / ft,
+        1 / (ft * ft), /* attenuation: constant, 1/length, 1/length^2 */
+        lbf / (ft * ft),
+        2 * lbf / (ft * ft), /* thresholds: pressure */
+        2,
+        ft,
+        ft,
+        ft,
+        2 * ft,
+        2 * ft,
+        2 * ft, /* the line: a count, then lengths */
+        0,
+        0,
+        1,
+        3,
+        0,
+        0,
+        0,
+        ft,
+        0,
+        0,
+        0,
+        ft,
+        0, /* the polygon: its normal and count stay */
+        3,
+        0,
+        0,
+        0,
+        ft,
+        0,
+        0,
+        0,
+        ft,
+        0,
+        1,
+        3,
+        0,
+        1,
+        2, /* the mesh: counts and indices stay */
     };
     expect_numbers(out, want, sizeof want / sizeof *want);
     free(out);
@@ -363,7 +455,7 @@ static void test_dimensions_of_every_field(void **state) {
  * and the bend spring constants (force/length, force*time/length). */
 static void test_dimensions_of_keys_and_bend(void **state) {
     (void)state;
-    rewrite_target t = si();
+    npsoff_normalise_target t = si();
     const char *text = "defunits dimension feet force lbf mass slugs angle degrees time minutes defend\n"
                        "defphysics mass_amount 1 bend_stiffness 1 bend_damping 1 defend\n"
                        "defforce f force_direction 1 0 0 defend\n"
@@ -379,15 +471,28 @@ static void test_dimensions_of_keys_and_bend(void **state) {
     char *out = rewrite(text, &t, NULL, NULL);
     assert_non_null(strstr(out, "\n  key_rotation pitch 0  "));
     assert_non_null(strstr(out, "\n  key_translation x 0  "));
-    const double ft = 0.3048, lbf = 4.4482216152605, slug = lbf / ft, min = 60, deg = 3.14159265358979323846 / 180;
+    const double ft = 0.3048, lbf = 4.4482216152605, slug = lbf / ft, min = 60,
+                 deg = 3.14159265358979323846 / 180;
     const double want[] = {
-        slug,                                   /* mass */
-        lbf / ft, lbf * min / ft,               /* bend stiffness and damping */
-        1, 0, 0,                                /* a direction stays */
-        0, ft, 2 * ft, 3 * ft, 4 * lbf, 5 * lbf, 6 * lbf, /* a key: angle, origin, vector */
-        10 * deg, ft, 2 * ft, 3 * ft, 4 * lbf, 5 * lbf, 6 * lbf,
-        0, 0, 0, 0, 0, 0, 0,                    /* a translation key: length, origin, vector */
-        2 * ft, 0, 0, 0, 0, 0, 0,
+        slug,                     /* mass */
+        lbf / ft, lbf * min / ft, /* bend stiffness and damping */
+        1,        0,
+        0, /* a direction stays */
+        0,        ft,
+        2 * ft,   3 * ft,
+        4 * lbf,  5 * lbf,
+        6 * lbf, /* a key: angle, origin, vector */
+        10 * deg, ft,
+        2 * ft,   3 * ft,
+        4 * lbf,  5 * lbf,
+        6 * lbf,  0,
+        0,        0,
+        0,        0,
+        0,        0, /* a translation key: length, origin, vector */
+        2 * ft,   0,
+        0,        0,
+        0,        0,
+        0,
     };
     expect_numbers(out, want, sizeof want / sizeof *want);
     free(out);
@@ -396,14 +501,14 @@ static void test_dimensions_of_keys_and_bend(void **state) {
 /* Extended precision: decimal-defined units convert to the decimal a person would write. */
 static void test_clean_decimals(void **state) {
     (void)state;
-    rewrite_target t = si();
-    t.unit[BASE_ANGLE] = "degrees";
+    npsoff_normalise_target t = si();
+    t.unit[NPSOFF_QUANTITY_ANGLE] = "degrees";
     expect_rewrite("defunits dimension feet defend\ndefbox b size 3 10 0.1 defend\n", &t,
                    "defunits dimension meters defend\ndefbox b size 0.9144 3.048 0.03048 defend\n");
-    t.unit[BASE_LENGTH] = "inches";
+    t.unit[NPSOFF_QUANTITY_LENGTH] = "inches";
     expect_rewrite("defunits dimension feet defend\ndefbox b size 10 5 2.5 defend\n", &t,
                    "defunits dimension inches defend\ndefbox b size 120 60 30 defend\n");
-    t.unit[BASE_LENGTH] = "feet";
+    t.unit[NPSOFF_QUANTITY_LENGTH] = "feet";
     expect_rewrite("defunits dimension meters defend\ndefbox b size 0.9144 3.048 1 defend\n", &t,
                    "defunits dimension feet defend\ndefbox b size 3 10 3.2808398950131235 defend\n");
 }
@@ -411,7 +516,7 @@ static void test_clean_decimals(void **state) {
 /* ---- refusals ---- */
 
 static void expect_refused(const char *text, npsoff_status want, const char *rule) {
-    rewrite_target t = si();
+    npsoff_normalise_target t = si();
     npsoff_status st;
     npsoff_diags *s;
     char *out = rewrite(text, &t, &st, &s);
@@ -437,33 +542,34 @@ static void test_refuses_files_with_errors(void **state) {
     expect_refused(UNITS "defpoly 0 0 1 3 0 0 0 1 0 0\n", NPSOFF_ERR_INVALID, "vertex-count-mismatch");
     expect_refused("OFF\n3 1 0\n0 0 0\n1 0 0\n0 1 0\n3 0 1 2\n", NPSOFF_ERR_INVALID, "foreign-format");
     /* a value the target cannot hold */
-    expect_refused("defunits dimension km defend\ndefbox b size 1e308 1 1 defend\n", NPSOFF_ERR_LIMIT, "non-finite");
+    expect_refused("defunits dimension km defend\ndefbox b size 1e308 1 1 defend\n", NPSOFF_ERR_LIMIT,
+                   "non-finite");
 }
 
 static void test_refuses_bad_targets(void **state) {
     (void)state;
     char why[256];
-    assert_false(rewrite_unit_ok(BASE_FORCE, "pounds", why, sizeof why));
+    assert_false(npsoff_normalise_unit_ok(NPSOFF_QUANTITY_FORCE, "pounds", why, sizeof why));
     assert_string_equal(why, "'pounds' is a unit of mass, not force; use 'lbf' (pound-force)");
     /* Every angle word a file may declare is a target too (formats/npsoff.md 5), no other. */
-    assert_true(rewrite_unit_ok(BASE_ANGLE, "deg", why, sizeof why));
-    assert_true(rewrite_unit_ok(BASE_ANGLE, "rad", why, sizeof why));
-    assert_false(rewrite_unit_ok(BASE_ANGLE, "degres", why, sizeof why));
+    assert_true(npsoff_normalise_unit_ok(NPSOFF_QUANTITY_ANGLE, "deg", why, sizeof why));
+    assert_true(npsoff_normalise_unit_ok(NPSOFF_QUANTITY_ANGLE, "rad", why, sizeof why));
+    assert_false(npsoff_normalise_unit_ok(NPSOFF_QUANTITY_ANGLE, "degres", why, sizeof why));
     assert_string_equal(why,
                         "an angle unit is degrees (degree, deg) or radians (radian, rad), not 'degres'; did "
                         "you mean 'degrees'?");
-    assert_false(rewrite_unit_ok(BASE_ANGLE, "grad", why, sizeof why));
+    assert_false(npsoff_normalise_unit_ok(NPSOFF_QUANTITY_ANGLE, "grad", why, sizeof why));
     assert_string_equal(why, "an angle unit is degrees (degree, deg) or radians (radian, rad), not 'grad'");
-    assert_false(rewrite_unit_ok(BASE_LENGTH, "furlongz", why, sizeof why));
+    assert_false(npsoff_normalise_unit_ok(NPSOFF_QUANTITY_LENGTH, "furlongz", why, sizeof why));
     assert_string_equal(why, "unknown unit 'furlongz'; did you mean 'furlongs'?");
-    assert_false(rewrite_unit_ok(BASE_LENGTH, "m)", why, sizeof why));
-    assert_true(rewrite_unit_ok(BASE_LENGTH, "nautical_miles", why, sizeof why));
-    rewrite_target t = si();
-    t.unit[BASE_MASS] = "newtons";
+    assert_false(npsoff_normalise_unit_ok(NPSOFF_QUANTITY_LENGTH, "m)", why, sizeof why));
+    assert_true(npsoff_normalise_unit_ok(NPSOFF_QUANTITY_LENGTH, "nautical_miles", why, sizeof why));
+    npsoff_normalise_target t = si();
+    t.unit[NPSOFF_QUANTITY_MASS] = "newtons";
     char *out = NULL;
     size_t n;
     npsoff_diags *s = npsoff_diags_new(0);
-    assert_int_equal(rewrite_units("", 0, "t.off", &t, s, &out, &n), NPSOFF_ERR_ARGUMENT);
+    assert_int_equal(npsoff_normalise_buffer("t.off", "", 0, &t, s, &out, &n), NPSOFF_ERR_ARGUMENT);
     assert_null(out);
     npsoff_diags_free(s);
 }
@@ -479,7 +585,8 @@ typedef struct arglist {
 
 static void collect_args(arglist *l, const ast_node *n) {
     for (uint32_t i = 0; i < n->nargs; i++) {
-        if (l->n == l->cap) l->args = realloc(l->args, (l->cap = l->cap ? l->cap * 2 : 1024) * sizeof *l->args);
+        if (l->n == l->cap)
+            l->args = realloc(l->args, (l->cap = l->cap ? l->cap * 2 : 1024) * sizeof *l->args);
         l->args[l->n++] = n->args[i];
     }
 }
@@ -493,7 +600,8 @@ static void parse_args(const char *text, arglist *l) {
     npsoff_diags_free(s);
     for (const ast_node *n = l->ast.items; n; n = n->next) {
         collect_args(l, n);
-        for (const ast_node *f = n->fields; f; f = f->next) collect_args(l, f);
+        for (const ast_node *f = n->fields; f; f = f->next)
+            collect_args(l, f);
     }
 }
 
@@ -504,13 +612,14 @@ static void release_args(arglist *l) {
 
 static void test_examples_idempotent(void **state) {
     (void)state;
-    rewrite_target targets[3] = {si(), imperial(false), imperial(true)};
+    npsoff_normalise_target targets[3] = {si(), imperial(false), imperial(true)};
     for (size_t i = 0; i < NEXAMPLES; i++) {
         char *text = tu_read_file(examples[i], NULL);
         for (size_t k = 0; k < 3; k++) {
             char *once = rewrite(text, &targets[k], NULL, NULL);
             char *twice = rewrite(once, &targets[k], NULL, NULL);
-            if (strcmp(once, twice) != 0) fail_msg("%s: a second normalise (target %zu) changed the file", examples[i], k);
+            if (strcmp(once, twice) != 0)
+                fail_msg("%s: a second normalise (target %zu) changed the file", examples[i], k);
             free(once);
             free(twice);
         }
@@ -521,7 +630,7 @@ static void test_examples_idempotent(void **state) {
 /* SI -> feet/lbf/slug -> SI gives back every value to 1e-12, and the same tokens otherwise. */
 static void test_examples_round_trip(void **state) {
     (void)state;
-    rewrite_target to_si = si(), to_ft = imperial(false), to_ftdeg = imperial(true);
+    npsoff_normalise_target to_si = si(), to_ft = imperial(false), to_ftdeg = imperial(true);
     for (size_t i = 0; i < NEXAMPLES; i++) {
         char *text = tu_read_file(examples[i], NULL);
         char *direct = rewrite(text, &to_si, NULL, NULL);
@@ -558,7 +667,7 @@ static void test_examples_round_trip(void **state) {
 
 static void test_examples_stay_lint_clean(void **state) {
     (void)state;
-    rewrite_target targets[3] = {si(), imperial(false), imperial(true)};
+    npsoff_normalise_target targets[3] = {si(), imperial(false), imperial(true)};
     for (size_t i = 0; i < NEXAMPLES; i++) {
         char *text = tu_read_file(examples[i], NULL);
         expect_lint_clean(examples[i], text);
@@ -599,7 +708,9 @@ static void listing(char *buf, size_t n) {
     }
 }
 
-static void scratch_path(char *buf, size_t n, const char *name) { snprintf(buf, n, "%s/%s", tcli_scratch, name); }
+static void scratch_path(char *buf, size_t n, const char *name) {
+    snprintf(buf, n, "%s/%s", tcli_scratch, name);
+}
 
 static void test_cli_writes_and_exit_codes(void **state) {
     (void)state;
@@ -610,7 +721,9 @@ static void test_cli_writes_and_exit_codes(void **state) {
     assert_int_equal(chmod(in, 0604), 0);
     /* standard output */
     assert_int_equal(TCLI_RUN(NULL, &out, &err, "normalise", in), 0);
-    char *want = rewrite(crate, &(rewrite_target){{"meters", "newtons", "kilograms", "seconds", "radians"}}, NULL, NULL);
+    char *want =
+        rewrite(crate, &(npsoff_normalise_target){{"meters", "newtons", "kilograms", "seconds", "radians"}},
+                NULL, NULL);
     assert_string_equal(out, want);
     assert_string_equal(err, "");
     free(out);
@@ -655,7 +768,8 @@ static void test_cli_refuses_and_reports(void **state) {
     scratch_path(out_file, sizeof out_file, "never.off");
     assert_int_equal(TCLI_RUN(NULL, &out, &err, "normalise", "--color=never", in, "-o", out_file), 1);
     assert_string_equal(out, "");
-    assert_non_null(strstr(err, "bad.off:2:15: error: unknown unit 'furlongz'; did you mean 'furlongs'? [unknown-unit]"));
+    assert_non_null(
+        strstr(err, "bad.off:2:15: error: unknown unit 'furlongz'; did you mean 'furlongs'? [unknown-unit]"));
     assert_non_null(strstr(err, "1 error, 0 warnings in 1 file"));
     free(out);
     free(err);
@@ -674,12 +788,14 @@ static void expect_usage_error(const char *needle, ...) {
     int n = 1;
     va_list ap;
     va_start(ap, needle);
-    for (const char *a; n < 11 && (a = va_arg(ap, const char *)) != NULL;) args[n++] = a;
+    for (const char *a; n < 11 && (a = va_arg(ap, const char *)) != NULL;)
+        args[n++] = a;
     va_end(ap);
     args[n] = NULL;
     char *out, *err;
     int rc = tcli_run(NULL, &out, &err, args);
-    if (rc != 2 || !strstr(err, needle)) fail_msg("exit %d, stderr:\n%s\nwanted exit 2 and '%s'", rc, err, needle);
+    if (rc != 2 || !strstr(err, needle))
+        fail_msg("exit %d, stderr:\n%s\nwanted exit 2 and '%s'", rc, err, needle);
     assert_string_equal(out, "");
     free(out);
     free(err);
@@ -688,14 +804,15 @@ static void expect_usage_error(const char *needle, ...) {
 static void test_cli_usage_errors(void **state) {
     (void)state;
     expect_usage_error("'normalise' needs a FILE", NULL);
-    expect_usage_error("--force: 'pounds' is a unit of mass, not force; use 'lbf' (pound-force)", "--force", "pounds",
-                       "examples/cube.off", NULL);
+    expect_usage_error("--force: 'pounds' is a unit of mass, not force; use 'lbf' (pound-force)", "--force",
+                       "pounds", "examples/cube.off", NULL);
     expect_usage_error(
         "--angle: an angle unit is degrees (degree, deg) or radians (radian, rad), not 'arcminutes'",
         "--angle=arcminutes", "examples/cube.off", NULL);
     expect_usage_error("--length: unknown unit 'furlongz'; did you mean 'furlongs'?", "--length=furlongz",
                        "examples/cube.off", NULL);
-    expect_usage_error("unknown option '--lenght'; did you mean '--length'?", "--lenght=feet", "examples/cube.off", NULL);
+    expect_usage_error("unknown option '--lenght'; did you mean '--length'?", "--lenght=feet",
+                       "examples/cube.off", NULL);
     expect_usage_error("unknown units 'imperial': --to takes 'si'", "--to=imperial", "examples/cube.off",
                        NULL);
     expect_usage_error("unknown units 'imperial': --units takes 'si'", "--units=imperial",
@@ -757,6 +874,7 @@ int main(int argc, char **argv) {
 
     const struct CMUnitTest rewriter[] = {
         cmocka_unit_test(test_shortest_numbers),
+        cmocka_unit_test(test_numbers_g_form),
         cmocka_unit_test(test_comments_and_layout_kept),
         cmocka_unit_test(test_unchanged_numbers_keep_spelling),
         cmocka_unit_test(test_identity),
@@ -776,10 +894,12 @@ int main(int argc, char **argv) {
         cmocka_unit_test_setup_teardown(test_cli_writes_and_exit_codes, scratch_setup, scratch_teardown),
         cmocka_unit_test_setup_teardown(test_cli_refuses_and_reports, scratch_setup, scratch_teardown),
         cmocka_unit_test(test_cli_usage_errors),
-        cmocka_unit_test_setup_teardown(test_cli_failed_write_leaves_original, scratch_setup, scratch_teardown),
+        cmocka_unit_test_setup_teardown(test_cli_failed_write_leaves_original, scratch_setup,
+                                        scratch_teardown),
         cmocka_unit_test(test_cli_lint_si_without_database),
     };
-    int failed = cmocka_run_group_tests_name("normalise", rewriter, testutil_cmocka_alloc, testutil_libc_alloc);
+    int failed =
+        cmocka_run_group_tests_name("normalise", rewriter, testutil_cmocka_alloc, testutil_libc_alloc);
     failed += cmocka_run_group_tests_name("normalise-io", plain, NULL, NULL);
     units_shutdown();
     return failed;
