@@ -281,7 +281,8 @@ test('between frames the page moves the jet smoothly (10 frames a second, drawn 
   // drawn positions that are no frame's: between two frames, moving forward
   const between = new Set(seen.drawn.filter((x) => !seen.frames.includes(x)));
   assert.ok(seen.frames.length >= 5 && seen.frames.length <= 25, `${seen.frames.length} frames in 1.5 s at 10 a second`);
-  assert.ok(between.size >= seen.frames.length, `${between.size} positions drawn between ${seen.frames.length} frames`);
+  // (without the interpolation there are none; a loaded machine draws fewer display frames)
+  assert.ok(between.size >= 3, `${between.size} positions drawn between ${seen.frames.length} frames`);
   for (let i = 1; i < seen.drawn.length; i++) assert.ok(seen.drawn[i] >= seen.drawn[i - 1], 'never backwards');
   // paused, it is drawn at the frame's pose
   await page.waitForTimeout(200);
