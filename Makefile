@@ -5,6 +5,7 @@
 #   obj/        object files, mirroring the source tree
 #   libnpsoff.a the compiler library (common + lang + grammar + compiler + formats)
 #   libnpsoffrt.a the runtime library (common + runtime): what a simulator links, with -lz -lm
+#   libnpsoffio.a import and export (interop/): with libnpsoff.a, -lassimp and -ljansson
 #   offc        the command-line program (cli/)
 #   tests/      cmocka test programs
 # `make check` also builds the whole tree again under ASan+UBSan in build-asan/.
@@ -47,20 +48,21 @@ SEES_grammar      := include common lang gen
 SEES_compiler     := include common lang grammar
 SEES_formats      := include common lang
 SEES_runtime      := include common
+SEES_interop      := include common grammar/geomview.h lang/keywords.def
 SEES_cli          := include mover/mover.h
 SEES_mover        := include
 SEES_mover_tools  := include
 SEES_examples     := include
 SEES_bench        := include common lang grammar mover
 SEES_tests        := include
-SEES_tests_unit   := include common lang grammar compiler formats runtime cli mover tests gen
-SEES_tests_fuzz   := include common lang grammar compiler formats runtime mover tests gen
+SEES_tests_unit   := include common lang grammar compiler formats runtime cli mover interop tests gen
+SEES_tests_fuzz   := include common lang grammar compiler formats runtime mover interop tests gen
 SEES_tests_golden := include tests/unit
 # Folder -> the name of its line above.
-ROOMS := include/npsoff:include common lang grammar compiler formats runtime cli mover mover/tools:mover_tools \
+ROOMS := include/npsoff:include common lang grammar compiler formats runtime interop cli mover mover/tools:mover_tools \
          examples bench tests tests/unit:tests_unit tests/fuzz:tests_fuzz tests/golden:tests_golden
 # The -I flags of a list of folders (files in the list are for layers-check only).
-incflags = $(foreach r,$(filter-out %.h,$(1)),$(if $(filter gen,$(r)),-I$(BUILD)/gen,-I$(r)))
+incflags = $(foreach r,$(filter-out %.h %.def,$(1)),$(if $(filter gen,$(r)),-I$(BUILD)/gen,-I$(r)))
 # The include path of the tests (which reach runtime/, cli/ and mover/ headers by path) and of
 # the programs the build makes for itself.
 INCLUDES := $(call incflags,include common lang grammar compiler formats gen) $(UDUNITS_CFLAGS)
@@ -84,10 +86,11 @@ COMMON_SRC   := common/alloc.c common/arena.c common/diag.c common/ir.c common/c
                 common/numfmt.c common/status.c \
                 common/inertia.c
 LANG_SRC     := lang/lang.c lang/convert.c
-GRAMMAR_SRC  := grammar/parse.c grammar/shape.c
+GRAMMAR_SRC  := grammar/parse.c grammar/shape.c grammar/geomview.c
 COMPILER_SRC := $(wildcard compiler/*.c)
 FORMATS_SRC  := $(wildcard formats/*.c)
 CLI_SRC      := $(wildcard cli/*.c)
+INTEROP_SRC  := $(wildcard interop/*.c)
 RUNTIME_SRC  := $(wildcard runtime/*.c)
 GEN_SRC      := $(BUILD)/gen/parser.c $(BUILD)/gen/lexer.c
 GEN_HDR      := $(BUILD)/gen/parser.h $(BUILD)/gen/lexer.h
@@ -100,6 +103,8 @@ RT_OBJ     := $(patsubst %.c,$(BUILD)/obj/%.o,$(COMMON_SRC) $(RUNTIME_SRC))
 RTLIB      := $(BUILD)/libnpsoffrt.a
 OFFC       := $(BUILD)/offc
 MOVERLIB   := $(BUILD)/libmover.a
+IOLIB      := $(BUILD)/libnpsoffio.a
+IO_OBJ     := $(patsubst %.c,$(BUILD)/obj/%.o,$(INTEROP_SRC))
 
 UNIT_SRC   := $(wildcard tests/unit/test_*.c)
 UNIT_BIN   := $(patsubst tests/unit/%.c,$(BUILD)/tests/%,$(UNIT_SRC))
@@ -107,7 +112,7 @@ GOLDEN_BIN := $(BUILD)/tests/golden
 
 .PHONY: all demo check test unit golden golden-update asan fuzz fuzz-smoke bench deps \
         install uninstall clean docs-check docs-outputs docs-outputs-update valgrind runtime-check \
-        runtime-demo browser-test mover-bench mover-fuzz-smoke mover-fuzz layers-check
+        runtime-demo browser-test mover-bench mover-fuzz-smoke mover-fuzz layers-check gltf-check import-bench
 
 all: $(OFFC)
 
@@ -143,6 +148,9 @@ $(BUILD)/obj/compiler/%.o: SEES = $(SEES_compiler)
 $(BUILD)/obj/compiler/%.o: ROOM_CFLAGS = $(UDUNITS_CFLAGS)
 $(BUILD)/obj/formats/%.o:  SEES = $(SEES_formats)
 $(BUILD)/obj/cli/%.o:      SEES = $(SEES_cli)
+# Import and export: Assimp's and jansson's headers too (pkg-config, expanded after deps.sh).
+$(BUILD)/obj/interop/%.o:  SEES = $(SEES_interop)
+$(BUILD)/obj/interop/%.o:  ROOM_CFLAGS = $(ASSIMP_CFLAGS) $(JANSSON_CFLAGS)
 $(BUILD)/obj/%.o: %.c $(GEN_HDR)
 	@mkdir -p $(dir $@)
 	$(CC) $(CSTD) $(OPT) $(call incflags,$(SEES)) $(ROOM_CFLAGS) $(CFLAGS) $(WARN) -MMD -MP -c $< -o $@
@@ -170,8 +178,40 @@ $(RTLIB): $(RT_OBJ)
 	@rm -f $@
 	ar rcs $@ $^
 
-$(OFFC): $(CLI_OBJ) $(MOVERLIB) $(LIB) $(RTLIB)
-	$(CC) $(LDFLAGS) -o $@ $(CLI_OBJ) $(MOVERLIB) $(LIB) $(RTLIB) $(MOVER_LIBS) $(UDUNITS_LIBS) $(LDLIBS)
+$(OFFC): $(CLI_OBJ) $(MOVERLIB) $(IOLIB) $(LIB) $(RTLIB)
+	$(CC) $(LDFLAGS) -o $@ $(CLI_OBJ) $(MOVERLIB) $(IOLIB) $(LIB) $(RTLIB) $(MOVER_LIBS) $(IO_LIBS) $(UDUNITS_LIBS) \
+	  $(LDLIBS)
+
+# ---- import and export (interop/, docs/interop.md) ----
+# A library of its own, libnpsoffio.a, so that only what imports or exports links Assimp (a
+# C++ library, Debian's libassimp-dev) and jansson.  It sees the public headers, common/, the
+# front end's Geomview OFF reader (grammar/geomview.h) and the keyword list.
+ASSIMP_CFLAGS = $(shell pkg-config --cflags assimp 2>/dev/null)
+ASSIMP_LIBS   = $(shell pkg-config --libs assimp 2>/dev/null || echo -lassimp)
+IO_LIBS       = $(ASSIMP_LIBS) $(JANSSON_LIBS)
+$(IO_OBJ): | deps
+
+$(IOLIB): $(IO_OBJ)
+	@rm -f $@
+	ar rcs $@ $^
+
+# The interop tests link it too (tests/unit/test_interop*.c), and run offc and Assimp's tool.
+INTEROP_TEST_BIN := $(patsubst tests/unit/%.c,$(BUILD)/tests/%,$(wildcard tests/unit/test_interop*.c))
+$(INTEROP_TEST_BIN): $(BUILD)/tests/%: tests/unit/%.c $(IOLIB) $(LIB) $(RTLIB) tests/unit/testutil.h tests/unit/testcli.h \
+                     $(OFFC)
+	@mkdir -p $(dir $@)
+	$(CC) $(ALL_CFLAGS) $(JANSSON_CFLAGS) $(WARN) -Itests/unit $(LDFLAGS) -o $@ $< $(IOLIB) $(LIB) $(RTLIB) \
+	  $(IO_LIBS) $(UDUNITS_LIBS) $(CMOCKA_LIBS) $(LDLIBS)
+
+# Every glTF and GLB the interop tests export, checked by the Khronos glTF-Validator (npm
+# gltf-validator, locked): zero errors (tests/interop/validate.mjs).  Part of make check.
+GLTF_OUT := $(BUILD)/gltf-check
+gltf-check: deps $(OFFC) $(NPM_STAMP)
+	@rm -rf $(GLTF_OUT) && mkdir -p $(GLTF_OUT)
+	@set -e; for f in examples/*.off; do b=$$(basename $$f .off); \
+	  $(OFFC) export -q $$f -o $(GLTF_OUT)/$$b.glb; $(OFFC) export -q $$f -o $(GLTF_OUT)/$$b.gltf; \
+	  $(OFFC) export -q $$f --no-physics -o $(GLTF_OUT)/$$b-nophysics.glb; done
+	node tests/interop/validate.mjs $(GLTF_OUT)/*.glb $(GLTF_OUT)/*.gltf
 
 # ---- the Mover Tool (mover/, docs/mover.md) ----
 # The server is a library of its own, libmover.a, that offc links.  It sees only the public
@@ -500,7 +540,7 @@ $(DEMO_BIN): examples/runtime_demo.c $(LIB) $(RTLIB)
 runtime-demo: deps $(DEMO_BIN)
 	$(DEMO_BIN) examples/jet.off $(BUILD)/examples/jet.offb
 
-check: deps all layers-check unit golden docs-check docs-outputs runtime-check runtime-demo asan valgrind fuzz-smoke \
+check: deps all layers-check unit golden docs-check docs-outputs runtime-check runtime-demo gltf-check asan valgrind fuzz-smoke \
        mover-fuzz-smoke browser-test
 	@echo "check: all suites passed"
 

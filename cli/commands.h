@@ -9,6 +9,8 @@
     X(info, "show what offc knows about an object: mass properties, bounds, forces")                        \
     X(normalise, "rewrite a file into other units, keeping its comments and layout")                        \
     X(convert, "convert between NPSOFF text (.off) and the binary form (.offb)")                            \
+    X(import, "import a model from OBJ, STL, PLY, glTF, Geomview OFF and more as an NPSOFF object")      \
+    X(export, "export an object to glTF/GLB (physics included), OBJ+MTL, STL or PLY")                      \
     X(sim, "step objects in the runtime and print their motion: does it fly?")                              \
     X(mover, "the Mover Tool: see, tune and place forces on objects in the browser, save them back")
 
