@@ -590,7 +590,13 @@ static npsoff_status run(parse_ctx *ctx) {
         npsoff_span whole = {1, 1, 1, 1};
         npsoff_diags_add(ctx->sink, NPSOFF_SEV_ERROR, NPSOFF_RULE_FOREIGN_FORMAT, ctx->path, whole,
                          "this is %s %s file, not an NPSOFF file", foreign[0] == 'N' ? "an" : "a", foreign);
-        npsoff_diags_hint(ctx->sink, "offc reads the NPS Object File Format; convert the file first");
+        /* Geomview OFF (the front end's own reader, geomview.c) and NFF (Assimp's) are what
+         * `offc import` reads; DEC OFF nothing offc has does. */
+        if (foreign[0] == 'D')
+            npsoff_diags_hint(ctx->sink, "offc reads the NPS Object File Format; convert the file first");
+        else
+            npsoff_diags_hint(ctx->sink, "offc reads the NPS Object File Format; 'offc import FILE -o OUT.off' "
+                                         "converts this one");
         ctx->ast->foreign = true;
         return ctx->io_error ? NPSOFF_ERR_IO : NPSOFF_OK;
     }

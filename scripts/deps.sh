@@ -9,8 +9,11 @@ set -eu
 # Tests: cmocka, valgrind, clang with libFuzzer.  Benchmarks: ODE, the simulation peer (libode-dev).
 # The Mover Tool: libwebsockets (its server), jansson (its JSON); chromium for its browser
 # test; node (and npm) to install the locked npm packages (three, lil-gui, playwright-core).
+# Import and export (interop/): Assimp (libassimp-dev), and its command-line tool (assimp-utils)
+# for the interop tests and the import benchmark; jansson (above) for glTF's JSON; the npm
+# gltf-validator checks every glTF offc exports.
 PACKAGES="make gcc flex bison libudunits2-dev zlib1g-dev libcmocka-dev pkg-config clang libclang-rt-14-dev valgrind libode-dev
-libwebsockets-dev libjansson-dev chromium nodejs"
+libwebsockets-dev libjansson-dev chromium nodejs libassimp-dev assimp-utils"
 # Debian's nodejs comes without npm (a package of its own); NodeSource's nodejs bundles it.
 command -v npm > /dev/null 2>&1 || PACKAGES="$PACKAGES npm"
 
@@ -26,7 +29,7 @@ npm_packages() {
     root=$(cd "$(dirname "$0")/.." && pwd)
     stamp=$root/node_modules/.offc-npm-stamp
     if [ ! -f "$stamp" ] || [ "$root/package-lock.json" -nt "$stamp" ] || [ "$root/package.json" -nt "$stamp" ]; then
-        echo "deps: npm ci (three, lil-gui, playwright-core, as package-lock.json pins them)"
+        echo "deps: npm ci (three, lil-gui, playwright-core, gltf-validator, as package-lock.json pins them)"
         (cd "$root" && PLAYWRIGHT_SKIP_BROWSER_DOWNLOAD=1 npm ci --no-audit --no-fund --loglevel=error) && touch "$stamp"
     fi
 }

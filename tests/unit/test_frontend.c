@@ -163,13 +163,15 @@ static void test_long_tokens(void **state) {
 static void test_foreign_formats(void **state) {
     (void)state;
     expect_diags("OFF\n4 4 6\n0 0 0\n", "1:1: error: this is a Geomview OFF file, not an NPSOFF file; "
-                                        "offc reads the NPS Object File Format; convert the file first [foreign-format]\n");
+                                        "offc reads the NPS Object File Format; 'offc import FILE -o OUT.off' "
+                                        "converts this one [foreign-format]\n");
     expect_diags("name cube\ntype polyobj\ngeometry indexed_poly cube.geom\n",
                  "1:1: error: this is a DEC OFF file, not an NPSOFF file; "
                  "offc reads the NPS Object File Format; convert the file first [foreign-format]\n");
     expect_diags("v\nfrom 0 0 5\nat 0 0 0\nup 0 1 0\n",
                  "1:1: error: this is an NFF file, not an NPSOFF file; "
-                 "offc reads the NPS Object File Format; convert the file first [foreign-format]\n");
+                 "offc reads the NPS Object File Format; 'offc import FILE -o OUT.off' converts this one "
+                 "[foreign-format]\n");
     /* A material called OFF is not a Geomview file. */
     expect_diags(UNITS "defmaterial OFF defend setmaterial OFF\n", "");
 }
