@@ -52,8 +52,9 @@ const char cmd_export_usage[] =
     "Exit status: 0 exported, 1 the input has errors, 2 a usage error or a file that could\n"
     "not be read or written.\n";
 
-static const char *const option_names[] = {"--output", "--format", "--no-physics", "--ascii", "--units", "--up",
-                                           "--forward", "--scale", "--name", "--quiet", "--help"};
+static const char *const option_names[] = {"--output", "--format", "--no-physics", "--ascii",
+                                           "--units",  "--up",     "--forward",    "--scale",
+                                           "--name",   "--quiet",  "--help"};
 static const char *const format_names[] = {"glb", "gltf", "obj", "stl", "ply"};
 #define COUNT(a) (sizeof(a) / sizeof((a)[0]))
 
@@ -120,7 +121,8 @@ int cmd_export(int argc, char **argv) {
             if (!*value) return usage("%s needs a file name", "--output");
             out = value;
         } else if ((value = cli_option_value(argc, argv, &i, "--format")) != NULL) {
-            if ((format = cli_option_choose("export", "format", value, format_names, COUNT(format_names))) < 0)
+            if ((format = cli_option_choose("export", "format", value, format_names, COUNT(format_names))) <
+                0)
                 return CLI_EXIT_USAGE;
         } else {
             arg[strcspn(arg, "=")] = '\0';
@@ -135,14 +137,18 @@ int cmd_export(int argc, char **argv) {
     if (!out) return usage("%s", "'export' needs -o OUT (.glb, .gltf, .obj, .stl or .ply)");
     if (format < 0) format = format_of(out);
     if (format < 0)
-        return usage("cannot tell the format from '%s'; name it .glb, .gltf, .obj, .stl or .ply, or give --format", out);
+        return usage(
+            "cannot tell the format from '%s'; name it .glb, .gltf, .obj, .stl or .ply, or give --format",
+            out);
     o.format = (npsoff_export_format)format;
-    if (o.no_physics && format > NPSOFF_EXPORT_GLTF) return usage("%s", "--no-physics applies to glTF and GLB only");
+    if (o.no_physics && format > NPSOFF_EXPORT_GLTF)
+        return usage("%s", "--no-physics applies to glTF and GLB only");
     if (o.ascii && format != NPSOFF_EXPORT_STL && format != NPSOFF_EXPORT_PLY)
         return usage("%s", "--ascii applies to STL and PLY only");
     char mtl_path[PATH_MAX + 8] = "", mtl_name[PATH_MAX] = "";
     if (format == NPSOFF_EXPORT_OBJ) {
-        if (strcmp(out, "-") == 0) return usage("%s", "OBJ output needs a file name: its MTL is written beside it");
+        if (strcmp(out, "-") == 0)
+            return usage("%s", "OBJ output needs a file name: its MTL is written beside it");
         size_t n = strlen(out);
         if (n > 4 && strcasecmp(out + n - 4, ".obj") == 0) n -= 4;
         snprintf(mtl_path, sizeof mtl_path, "%.*s.mtl", (int)(n < PATH_MAX ? n : PATH_MAX), out);
@@ -197,7 +203,8 @@ int cmd_export(int argc, char **argv) {
         return st == NPSOFF_ERR_INVALID ? CLI_EXIT_ERRORS : CLI_EXIT_USAGE;
     }
     if (!quiet) cli_interop_notes(in, &r);
-    bool binary = format == NPSOFF_EXPORT_GLB || (!o.ascii && (format == NPSOFF_EXPORT_STL || format == NPSOFF_EXPORT_PLY));
+    bool binary = format == NPSOFF_EXPORT_GLB ||
+                  (!o.ascii && (format == NPSOFF_EXPORT_STL || format == NPSOFF_EXPORT_PLY));
     /* The MTL first: an OBJ is never left naming a material library that is not there. */
     if (r.extra) rc = write_file(mtl_path, r.extra, r.extra_size, false);
     if (rc == CLI_EXIT_OK) rc = write_file(out, r.data, r.size, binary);

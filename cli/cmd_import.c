@@ -51,7 +51,7 @@ const char cmd_import_usage[] =
     "Exit status: 0 imported, 1 the input could not be imported, 2 a usage error or a file\n"
     "that could not be read or written.\n";
 
-static const char *const option_names[] = {"--output", "--units", "--up",   "--forward", "--scale",
+static const char *const option_names[] = {"--output", "--units", "--up",    "--forward", "--scale",
                                            "--name",   "--list",  "--quiet", "--help"};
 #define COUNT(a) (sizeof(a) / sizeof((a)[0]))
 
@@ -132,8 +132,8 @@ int cmd_import(int argc, char **argv) {
         cli_output_report(out, &e);
         rc = CLI_EXIT_USAGE;
     } else if (!quiet) {
-        fprintf(stderr, "imported '%s' (%s): %zu polygon%s, %zu line%s, %zu material%s\n", in, r.format, r.npolygons,
-                r.npolygons == 1 ? "" : "s", r.nlines, r.nlines == 1 ? "" : "s", r.nmaterials,
+        fprintf(stderr, "imported '%s' (%s): %zu polygon%s, %zu line%s, %zu material%s\n", in, r.format,
+                r.npolygons, r.npolygons == 1 ? "" : "s", r.nlines, r.nlines == 1 ? "" : "s", r.nmaterials,
                 r.nmaterials == 1 ? "" : "s");
     }
     npsoff_interop_result_free(&r);

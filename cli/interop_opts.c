@@ -36,7 +36,8 @@ int cli_interop_option(const char *command, int argc, char **argv, int *i, npsof
     }
     if ((v = cli_option_value(argc, argv, i, "--scale")) != NULL) {
         double s;
-        if (!cli_parse_number(v, NULL, &s) || !(s > 0)) return bad(command, "--scale needs a positive number, not '%s'", v);
+        if (!cli_parse_number(v, NULL, &s) || !(s > 0))
+            return bad(command, "--scale needs a positive number, not '%s'", v);
         o->scale = s;
         return 1;
     }

@@ -26,7 +26,7 @@ typedef struct token {
 typedef struct cursor {
     const char *d;
     size_t n, pos;
-    uint32_t line;     /* of the line last read */
+    uint32_t line; /* of the line last read */
     uint32_t next_line;
     char *why;
     size_t why_size;
@@ -122,7 +122,11 @@ static bool parse_keyword(const token *t, header *h) {
     memset(h, 0, sizeof *h);
     for (size_t i = 0; i + 3 < t->len; i++) {
         char ch = t->s[i];
-        bool *flag = ch == 'C' ? &h->c : ch == 'N' ? &h->n : ch == '4' ? &h->four : ch == 'n' ? &h->dim : NULL;
+        bool *flag = ch == 'C'   ? &h->c
+                     : ch == 'N' ? &h->n
+                     : ch == '4' ? &h->four
+                     : ch == 'n' ? &h->dim
+                                 : NULL;
         if (ch == 'S' && i + 4 < t->len && t->s[i + 1] == 'T' && !h->st) {
             h->st = true;
             i++;
@@ -195,7 +199,8 @@ static npsoff_status read_vertices(cursor *c, const header *h, geomview_mesh *m)
             if (!number(&t[i], &ignored)) return fail(c, "'%s' is not a number", shown(&t[i], shown_buf));
         }
         if (h->c && !colour(&t[base + normals], ncolour, &m->vertex_rgba[4 * (size_t)v]))
-            return fail(c, "vertex %u: a colour is 3 or 4 numbers in [0, 1], or whole numbers in [0, 255]", v);
+            return fail(c, "vertex %u: a colour is 3 or 4 numbers in [0, 1], or whole numbers in [0, 255]",
+                        v);
         for (size_t i = base + normals + ncolour; i < k; i++) {
             double ignored;
             if (!number(&t[i], &ignored)) return fail(c, "'%s' is not a number", shown(&t[i], shown_buf));
@@ -225,8 +230,8 @@ static npsoff_status read_faces(cursor *c, geomview_mesh *m) {
             return fail(c, "face %u has %zu indices; it says it has %u", f, total - 1, k);
         size_t ncolour = total - 1 - k;
         if (ncolour > 4 || ncolour == 2)
-            return fail(c, "face %u: %zu numbers after its indices; a colour is 1 (a colormap index), 3 or 4", f,
-                        ncolour);
+            return fail(c, "face %u: %zu numbers after its indices; a colour is 1 (a colormap index), 3 or 4",
+                        f, ncolour);
         if (used + k > cap) {
             size_t bigger = cap * 2 > used + k ? cap * 2 : used + k;
             if (bigger > UINT32_MAX) return fail(c, "more than 2^32 - 1 face corners");
@@ -251,8 +256,8 @@ static npsoff_status read_faces(cursor *c, geomview_mesh *m) {
                 if (!count_of(&tok, &ix))
                     return fail(c, "face %u: '%s' is not a vertex index", f, shown(&tok, shown_buf));
                 if (ix >= m->nvertices)
-                    return fail(c, "face %u: index %u is not a vertex (the file has %u, numbered from 0)", f, ix,
-                                m->nvertices);
+                    return fail(c, "face %u: index %u is not a vertex (the file has %u, numbered from 0)", f,
+                                ix, m->nvertices);
                 m->idx[used++] = ix;
             } else if (i - k - 1 < MAX_TOKENS) {
                 t[i - k - 1] = tok;
@@ -260,7 +265,8 @@ static npsoff_status read_faces(cursor *c, geomview_mesh *m) {
         }
         if (ncolour == 1) {
             double ignored;
-            if (!number(&t[0], &ignored)) return fail(c, "face %u: '%s' is not a number", f, shown(&t[0], shown_buf));
+            if (!number(&t[0], &ignored))
+                return fail(c, "face %u: '%s' is not a number", f, shown(&t[0], shown_buf));
             m->colormap_faces++;
         } else if (ncolour >= 3) {
             if (!m->face_rgba) {
@@ -269,7 +275,8 @@ static npsoff_status read_faces(cursor *c, geomview_mesh *m) {
                 if (!m->face_rgba || !m->face_has_rgba) return NPSOFF_ERR_NOMEM;
             }
             if (!colour(t, ncolour, &m->face_rgba[4 * (size_t)f]))
-                return fail(c, "face %u: a colour is 3 or 4 numbers in [0, 1], or whole numbers in [0, 255]", f);
+                return fail(c, "face %u: a colour is 3 or 4 numbers in [0, 1], or whole numbers in [0, 255]",
+                            f);
             m->face_has_rgba[f] = true;
         }
     }
@@ -296,7 +303,8 @@ static npsoff_status read_all(cursor *c, geomview_mesh *m) {
     for (size_t i = 1; i < k && have < 8; i++)
         nums[have++] = t[i];
     if (have > 0 && t[1].len == 6 && memcmp(t[1].s, "BINARY", 6) == 0)
-        return fail(c, "binary Geomview OFF is not read; write it as text (Geomview's 'OFF' without 'BINARY')");
+        return fail(c,
+                    "binary Geomview OFF is not read; write it as text (Geomview's 'OFF' without 'BINARY')");
     uint32_t dim = 3;
     if (h.dim) {
         if (have == 0) {
@@ -326,8 +334,8 @@ static npsoff_status read_all(cursor *c, geomview_mesh *m) {
      * than the file can hold are refused before anything is allocated for them. */
     size_t left = c->n - c->pos;
     if ((uint64_t)m->nvertices * 6 + (uint64_t)m->nfaces * 4 > (uint64_t)left + 1)
-        return fail(c, "the counts say %u vertices and %u faces, more than the %zu bytes after them can hold", m->nvertices,
-                    m->nfaces, left);
+        return fail(c, "the counts say %u vertices and %u faces, more than the %zu bytes after them can hold",
+                    m->nvertices, m->nfaces, left);
     if (m->nfaces == 0) return fail(c, "the file has no faces: nothing to import");
     m->xyz = common_calloc(m->nvertices ? m->nvertices : 1, 3 * sizeof(double));
     m->start = common_calloc((size_t)m->nfaces + 1, sizeof(uint32_t));

@@ -12,16 +12,16 @@
 
 /* A face of k corners: idx[start[f] .. start[f+1]).  Colours are RGBA in [0, 1]. */
 typedef struct geomview_mesh {
-    char keyword[16];       /* the header word as written: "OFF", "CNOFF", "4OFF" */
+    char keyword[16]; /* the header word as written: "OFF", "CNOFF", "4OFF" */
     uint32_t nvertices, nfaces;
-    double *xyz;            /* 3 per vertex (4OFF: divided by w) */
-    float *vertex_rgba;     /* 4 per vertex (C prefix), or NULL */
-    uint32_t *start;        /* nfaces + 1 offsets into idx */
+    double *xyz;        /* 3 per vertex (4OFF: divided by w) */
+    float *vertex_rgba; /* 4 per vertex (C prefix), or NULL */
+    uint32_t *start;    /* nfaces + 1 offsets into idx */
     uint32_t *idx;
-    float *face_rgba;       /* 4 per face, or NULL when no face gives a colour */
-    bool *face_has_rgba;    /* which faces gave one (NULL with face_rgba) */
-    uint32_t colormap_faces;/* faces coloured by a colormap index, which is not carried */
-    bool normals, texcoords;/* the file had vertex normals / texture coordinates (not carried) */
+    float *face_rgba;        /* 4 per face, or NULL when no face gives a colour */
+    bool *face_has_rgba;     /* which faces gave one (NULL with face_rgba) */
+    uint32_t colormap_faces; /* faces coloured by a colormap index, which is not carried */
+    bool normals, texcoords; /* the file had vertex normals / texture coordinates (not carried) */
 } geomview_mesh;
 
 /* Reads data[0..size) as Geomview OFF.  On NPSOFF_ERR_INVALID why[] says what is wrong and

@@ -32,7 +32,8 @@ void export_note(npsoff_interop_result *r, const char *fmt, ...) {
 
 /* ---- an aiScene of plain C memory ---- */
 
-static void mat_prop(struct aiMaterial *m, const char *key, const void *data, unsigned len, enum aiPropertyTypeInfo type) {
+static void mat_prop(struct aiMaterial *m, const char *key, const void *data, unsigned len,
+                     enum aiPropertyTypeInfo type) {
     struct aiMaterialProperty *p = calloc(1, sizeof *p);
     struct aiMaterialProperty **grown = realloc(m->mProperties, (m->mNumProperties + 1) * sizeof *grown);
     char *d = malloc(len);
@@ -128,7 +129,8 @@ static struct aiMesh *mesh_of(const npsoff_ir *ir, const frame *f, uint32_t mi, 
     if (flat) {
         nvert = 0;
         for (size_t p = 0; p < ir->npolygons; p++)
-            if ((all || ir->polygons[p].material == mi) && ir->polygons[p].count >= 3) nvert += ir->polygons[p].count;
+            if ((all || ir->polygons[p].material == mi) && ir->polygons[p].count >= 3)
+                nvert += ir->polygons[p].count;
         nvert += ir->ncorners; /* room for the lines' */
     }
     if (nvert > UINT32_MAX) return NULL;
@@ -139,11 +141,11 @@ static struct aiMesh *mesh_of(const npsoff_ir *ir, const frame *f, uint32_t mi, 
     for (size_t v = 0; v < ir->nvertices; v++)
         local[v] = UINT32_MAX;
     unsigned nv = 0;
-#define LOCAL(vi)                                                                                                \
-    (local[vi] == UINT32_MAX ? (local[vi] = nv, frame_point_out(f, ir->vertices[vi], pt),                       \
-                                m->mVertices[nv] = (struct aiVector3D){(ai_real)pt[0], (ai_real)pt[1], (ai_real)pt[2]}, \
-                                nv++)                                                                            \
-                             : local[vi])
+#define LOCAL(vi)                                                                                            \
+    (local[vi] == UINT32_MAX                                                                                 \
+         ? (local[vi] = nv, frame_point_out(f, ir->vertices[vi], pt),                                        \
+            m->mVertices[nv] = (struct aiVector3D){(ai_real)pt[0], (ai_real)pt[1], (ai_real)pt[2]}, nv++)    \
+         : local[vi])
     double pt[3];
     for (size_t p = 0; p < ir->npolygons; p++) {
         const npsoff_polygon *poly = &ir->polygons[p];
@@ -254,8 +256,8 @@ static npsoff_status export_assimp(const npsoff_ir *ir, const npsoff_export_opti
     }
     if (s->mNumMeshes == 0) {
         st = NPSOFF_ERR_INVALID;
-        snprintf(r->error, sizeof r->error, "the object has no %s to write as %s", stl ? "polygons" : "polygons or lines",
-                 r->format);
+        snprintf(r->error, sizeof r->error, "the object has no %s to write as %s",
+                 stl ? "polygons" : "polygons or lines", r->format);
         goto done;
     }
     s->mRootNode->mMeshes = calloc(s->mNumMeshes, sizeof *s->mRootNode->mMeshes);
@@ -311,7 +313,9 @@ static npsoff_status export_assimp(const npsoff_ir *ir, const npsoff_export_opti
         }
     }
     aiReleaseExportBlob(blob);
-    if (!obj && ir->nlines) export_note(r, "%zu line%s left out: %s holds no lines", ir->nlines, ir->nlines == 1 ? "" : "s", r->format);
+    if (!obj && ir->nlines)
+        export_note(r, "%zu line%s left out: %s holds no lines", ir->nlines, ir->nlines == 1 ? "" : "s",
+                    r->format);
     if (!obj && ir->nmaterials) export_note(r, "materials left out: %s holds none", r->format);
 done:
     if (st == NPSOFF_ERR_NOMEM) snprintf(r->error, sizeof r->error, "out of memory");
@@ -333,12 +337,14 @@ npsoff_status npsoff_export(const npsoff_ir *ir, const npsoff_export_options *o,
         return NPSOFF_ERR_ARGUMENT;
     char name[256];
     im_sanitize_name(o->frame.name ? o->frame.name : "object", "object", name, sizeof name);
-    if (ir->ntextures) export_note(r, "textures not exported: NPSOFF stores no texture coordinates to lay them with");
+    if (ir->ntextures)
+        export_note(r, "textures not exported: NPSOFF stores no texture coordinates to lay them with");
     if (ir->nlights) export_note(r, "lights not exported");
     if (ir->nforces || ir->ncontrols || ir->nglobal_forces)
         export_note(r, "forces, controls and mappings not exported: no viewer format holds them");
     if (o->format == NPSOFF_EXPORT_GLB || o->format == NPSOFF_EXPORT_GLTF) {
-        snprintf(r->format, sizeof r->format, "%s", o->format == NPSOFF_EXPORT_GLB ? "glTF 2.0 binary (GLB)" : "glTF 2.0");
+        snprintf(r->format, sizeof r->format, "%s",
+                 o->format == NPSOFF_EXPORT_GLB ? "glTF 2.0 binary (GLB)" : "glTF 2.0");
         npsoff_status st = export_gltf(ir, o, &f, name, o->format == NPSOFF_EXPORT_GLB, r);
         return st;
     }

@@ -6,8 +6,8 @@
 #include "npsoff/interop.h"
 
 /* glTF 2.0 (glb: the binary container) of ir, into r->data. */
-npsoff_status export_gltf(const npsoff_ir *ir, const npsoff_export_options *o, const frame *f, const char *name,
-                          bool glb, npsoff_interop_result *r);
+npsoff_status export_gltf(const npsoff_ir *ir, const npsoff_export_options *o, const frame *f,
+                          const char *name, bool glb, npsoff_interop_result *r);
 
 /* Appends a note to r. */
 void export_note(npsoff_interop_result *r, const char *fmt, ...)

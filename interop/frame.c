@@ -60,10 +60,11 @@ bool frame_make(frame *f, const npsoff_interop_options *o, npsoff_axis def_up, n
     const char *unit = o->units ? o->units : def_unit;
     double metres = npsoff_length_unit(unit);
     if (metres == 0) {
-        snprintf(why, why_size,
-                 "'%s' is not a length unit offc knows (meters, centimeters, millimeters, kilometers, inches, "
-                 "feet, yards, miles, or m, cm, mm, km, in, ft, yd, mi)",
-                 unit);
+        snprintf(
+            why, why_size,
+            "'%s' is not a length unit offc knows (meters, centimeters, millimeters, kilometers, inches, "
+            "feet, yards, miles, or m, cm, mm, km, in, ft, yd, mi)",
+            unit);
         return false;
     }
     double scale = o->scale != 0 ? o->scale : 1;
@@ -247,7 +248,8 @@ void frame_eigen(const double a_in[3][3], double d[3], double v[3][3]) {
     }
     for (int i = 0; i < 3; i++)
         d[i] = a[i][i];
-    double det = v[0][0] * (v[1][1] * v[2][2] - v[1][2] * v[2][1]) - v[0][1] * (v[1][0] * v[2][2] - v[1][2] * v[2][0]) +
+    double det = v[0][0] * (v[1][1] * v[2][2] - v[1][2] * v[2][1]) -
+                 v[0][1] * (v[1][0] * v[2][2] - v[1][2] * v[2][0]) +
                  v[0][2] * (v[1][0] * v[2][1] - v[1][1] * v[2][0]);
     if (det < 0)
         for (int k = 0; k < 3; k++)

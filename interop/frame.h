@@ -17,12 +17,12 @@ typedef struct frame {
 
 /* Fills f from options and the format's defaults (up, forward, unit word).  False with why[]
  * for an unknown unit or up and forward on one axis. */
-bool frame_make(frame *f, const npsoff_interop_options *options, npsoff_axis default_up, npsoff_axis default_forward,
-                const char *default_unit, char *why, size_t why_size);
+bool frame_make(frame *f, const npsoff_interop_options *options, npsoff_axis default_up,
+                npsoff_axis default_forward, const char *default_unit, char *why, size_t why_size);
 
-void frame_point_in(const frame *f, const double p[3], double out[3]);   /* other -> NPSOFF, scaled */
-void frame_point_out(const frame *f, const double p[3], double out[3]);  /* NPSOFF -> other, scaled */
-void frame_dir_in(const frame *f, const double p[3], double out[3]);     /* rotation only */
+void frame_point_in(const frame *f, const double p[3], double out[3]);  /* other -> NPSOFF, scaled */
+void frame_point_out(const frame *f, const double p[3], double out[3]); /* NPSOFF -> other, scaled */
+void frame_dir_in(const frame *f, const double p[3], double out[3]);    /* rotation only */
 void frame_dir_out(const frame *f, const double p[3], double out[3]);
 
 /* R = R_Y(yaw) R_Z(pitch) R_X(roll) from (roll, yaw, pitch), and back. */
@@ -40,8 +40,6 @@ void frame_conjugate_t(const double m[3][3], const double b[3][3], double a[3][3
 /* The eigenvalues d and eigenvectors (the columns of v, a proper rotation) of symmetric a
  * (Jacobi's method: deterministic). */
 void frame_eigen(const double a[3][3], double d[3], double v[3][3]);
-
-
 
 /* A format's own up and forward axes and length unit (docs/interop.md, "Axes and units"), by
  * its file extension (any case); formats not listed: +Y up, +Z forward, metres. */

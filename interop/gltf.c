@@ -96,7 +96,8 @@ static json_t *triangles(writer *w, uint32_t m, bool *nomem) {
     const npsoff_ir *ir = w->ir;
     size_t count = 0;
     for (size_t p = 0; p < ir->npolygons; p++)
-        if (ir->polygons[p].material == m && ir->polygons[p].count >= 3) count += 3 * (ir->polygons[p].count - 2);
+        if (ir->polygons[p].material == m && ir->polygons[p].count >= 3)
+            count += 3 * (ir->polygons[p].count - 2);
     if (count == 0) return NULL;
     float *pos = malloc(count * 3 * sizeof(float)), *nor = malloc(count * 3 * sizeof(float));
     if (!pos || !nor) {
@@ -112,7 +113,8 @@ static json_t *triangles(writer *w, uint32_t m, bool *nomem) {
         float n[3];
         to_float(w->f, poly->normal, false, n);
         for (uint32_t i = 1; i + 1 < poly->count; i++) {
-            uint32_t c[3] = {ir->corners[poly->first], ir->corners[poly->first + i], ir->corners[poly->first + i + 1]};
+            uint32_t c[3] = {ir->corners[poly->first], ir->corners[poly->first + i],
+                             ir->corners[poly->first + i + 1]};
             for (int j = 0; j < 3; j++) {
                 to_float(w->f, ir->vertices[c[j]], true, &pos[3 * k]);
                 memcpy(&nor[3 * k], n, sizeof n);
@@ -123,8 +125,8 @@ static json_t *triangles(writer *w, uint32_t m, bool *nomem) {
     size_t a = add_vec3(w, pos, count, true), b = add_vec3(w, nor, count, false);
     free(pos);
     free(nor);
-    json_t *prim = json_pack("{s:{s:I,s:I},s:i}", "attributes", "POSITION", (json_int_t)a, "NORMAL", (json_int_t)b,
-                             "mode", 4);
+    json_t *prim = json_pack("{s:{s:I,s:I},s:i}", "attributes", "POSITION", (json_int_t)a, "NORMAL",
+                             (json_int_t)b, "mode", 4);
     return prim;
 }
 
@@ -167,8 +169,8 @@ static json_t *material(const npsoff_material *m) {
         json_object_set_new(mat, "emissiveFactor", jvec(m->emission, 3));
     if (m->alpha < 1) json_object_set_new(mat, "alphaMode", json_string("BLEND"));
     json_t *npsoff = json_pack("{s:o,s:o,s:o,s:o,s:f,s:f}", "emission", jvec(m->emission, 3), "ambient",
-                               jvec(m->ambient, 3), "diffuse", jvec(m->diffuse, 3), "specular", jvec(m->specular, 3),
-                               "shininess", m->shininess, "alpha", m->alpha);
+                               jvec(m->ambient, 3), "diffuse", jvec(m->diffuse, 3), "specular",
+                               jvec(m->specular, 3), "shininess", m->shininess, "alpha", m->alpha);
     json_object_set_new(mat, "extras", json_pack("{s:o}", "npsoff", npsoff));
     return mat;
 }
@@ -177,7 +179,8 @@ static void base64(const unsigned char *d, size_t n, char *out) {
     static const char t[] = "ABCDEFGHIJKLMNOPQRSTUVWXYZabcdefghijklmnopqrstuvwxyz0123456789+/";
     size_t o = 0;
     for (size_t i = 0; i < n; i += 3) {
-        uint32_t v = (uint32_t)d[i] << 16 | (i + 1 < n ? (uint32_t)d[i + 1] << 8 : 0) | (i + 2 < n ? d[i + 2] : 0);
+        uint32_t v =
+            (uint32_t)d[i] << 16 | (i + 1 < n ? (uint32_t)d[i + 1] << 8 : 0) | (i + 2 < n ? d[i + 2] : 0);
         out[o++] = t[v >> 18 & 63];
         out[o++] = t[v >> 12 & 63];
         out[o++] = i + 1 < n ? t[v >> 6 & 63] : '=';
@@ -188,7 +191,8 @@ static void base64(const unsigned char *d, size_t n, char *out) {
 
 /* The body: mass, centre of mass, principal inertia and its orientation, velocities (node
  * space: NPSOFF's object frame), and the bounding box (or sphere) as the collider. */
-static void physics(json_t *root, json_t *node, json_t *nodes, const npsoff_ir *ir, const frame *f, const char *name) {
+static void physics(json_t *root, json_t *node, json_t *nodes, const npsoff_ir *ir, const frame *f,
+                    const char *name) {
     const npsoff_physics *p = &ir->physics;
     double com[3], lin[3], ang[3], s = f->factor * f->factor;
     frame_point_out(f, p->center_of_mass, com);
@@ -202,9 +206,10 @@ static void physics(json_t *root, json_t *node, json_t *nodes, const npsoff_ir *
     frame_eigen(FRAME_C3(ig), d, v);
     frame_matrix_to_quat(FRAME_C3(v), q);
     json_t *motion = json_pack("{s:f,s:o,s:o,s:o,s:o,s:o}", "mass", p->mass, "centerOfMass", jvec(com, 3),
-                               "inertiaDiagonal", jvec(d, 3), "inertiaOrientation", jvec(q, 4), "linearVelocity",
-                               jvec(lin, 3), "angularVelocity", jvec(ang, 3));
-    json_object_set_new(node, "extensions", json_pack("{s:{s:o}}", "KHR_physics_rigid_bodies", "motion", motion));
+                               "inertiaDiagonal", jvec(d, 3), "inertiaOrientation", jvec(q, 4),
+                               "linearVelocity", jvec(lin, 3), "angularVelocity", jvec(ang, 3));
+    json_object_set_new(node, "extensions",
+                        json_pack("{s:{s:o}}", "KHR_physics_rigid_bodies", "motion", motion));
     /* The collider: the axis-aligned bounding box about its centre, on a child node. */
     double size_n[3], centre_n[3], centre[3], size[3];
     for (int i = 0; i < 3; i++) {
@@ -221,28 +226,31 @@ static void physics(json_t *root, json_t *node, json_t *nodes, const npsoff_ir *
     }
     if (flat) {
         frame_point_out(f, p->sphere_center, centre);
-        shape = json_pack("{s:s,s:{s:f}}", "type", "sphere", "sphere", "radius", p->sphere_radius / f->factor);
+        shape =
+            json_pack("{s:s,s:{s:f}}", "type", "sphere", "sphere", "radius", p->sphere_radius / f->factor);
     } else {
         shape = json_pack("{s:s,s:{s:o}}", "type", "box", "box", "size", jvec(size, 3));
     }
     char cname[300];
     snprintf(cname, sizeof cname, "%s collider", name);
-    json_t *collider = json_pack("{s:s,s:o,s:{s:{s:{s:{s:i},s:i}}}}", "name", cname, "translation", jvec(centre, 3),
-                                 "extensions", "KHR_physics_rigid_bodies", "collider", "geometry", "shape", 0,
-                                 "physicsMaterial", 0);
+    json_t *collider = json_pack("{s:s,s:o,s:{s:{s:{s:{s:i},s:i}}}}", "name", cname, "translation",
+                                 jvec(centre, 3), "extensions", "KHR_physics_rigid_bodies", "collider",
+                                 "geometry", "shape", 0, "physicsMaterial", 0);
     json_array_append_new(nodes, collider);
     json_object_set_new(node, "children", json_pack("[i]", 1));
     json_t *ext = json_pack("{s:{s:[o]},s:{s:[{s:f}]}}", "KHR_implicit_shapes", "shapes", shape,
                             "KHR_physics_rigid_bodies", "physicsMaterials", "restitution", p->elasticity);
     json_object_set_new(root, "extensions", ext);
-    json_object_set_new(root, "extensionsUsed", json_pack("[s,s]", "KHR_implicit_shapes", "KHR_physics_rigid_bodies"));
+    json_object_set_new(root, "extensionsUsed",
+                        json_pack("[s,s]", "KHR_implicit_shapes", "KHR_physics_rigid_bodies"));
 }
 
-npsoff_status export_gltf(const npsoff_ir *ir, const npsoff_export_options *o, const frame *f, const char *name,
-                          bool glb, npsoff_interop_result *r) {
+npsoff_status export_gltf(const npsoff_ir *ir, const npsoff_export_options *o, const frame *f,
+                          const char *name, bool glb, npsoff_interop_result *r) {
     writer w = {ir, f, {0}, json_array(), json_array()};
     json_t *root = json_object();
-    json_object_set_new(root, "asset", json_pack("{s:s,s:s}", "generator", "offc " NPSOFF_VERSION_STRING, "version", "2.0"));
+    json_object_set_new(root, "asset",
+                        json_pack("{s:s,s:s}", "generator", "offc " NPSOFF_VERSION_STRING, "version", "2.0"));
     json_t *prims = json_array(), *mats = json_array();
     bool nomem = false;
     /* Materials in the IR's order; polygons drawn before any setmaterial get NPSOFF's default. */
@@ -331,7 +339,8 @@ npsoff_status export_gltf(const npsoff_ir *ir, const npsoff_export_options *o, c
     if (!out) {
         free(text);
         free(w.b.d);
-        snprintf(r->error, sizeof r->error, total > UINT32_MAX ? "the object is too large for a GLB (4 GiB)" : "out of memory");
+        snprintf(r->error, sizeof r->error,
+                 total > UINT32_MAX ? "the object is too large for a GLB (4 GiB)" : "out of memory");
         return total > UINT32_MAX ? NPSOFF_ERR_LIMIT : NPSOFF_ERR_NOMEM;
     }
     uint32_t hdr[5] = {0x46546C67u, 2, (uint32_t)total, (uint32_t)jpad, 0x4E4F534Au};

@@ -19,7 +19,8 @@ json_t *gltf_read_json(const unsigned char *d, size_t n, bool glb, char *why, si
     size_t len = n;
     if (glb) {
         if (n < 20) {
-            snprintf(why, why_size, "a GLB is at least 20 bytes (a header and a chunk's); this one has %zu", n);
+            snprintf(why, why_size, "a GLB is at least 20 bytes (a header and a chunk's); this one has %zu",
+                     n);
             return NULL;
         }
         uint32_t version = le32(d + 4), total = le32(d + 8);
@@ -28,19 +29,22 @@ json_t *gltf_read_json(const unsigned char *d, size_t n, bool glb, char *why, si
             return NULL;
         }
         if (total != n) {
-            snprintf(why, why_size, "the GLB header says %u bytes, but the file has %zu (is it truncated?)", total, n);
+            snprintf(why, why_size, "the GLB header says %u bytes, but the file has %zu (is it truncated?)",
+                     total, n);
             return NULL;
         }
         size_t off = 12;
         for (int chunk = 0; off < n; chunk++) {
             if (n - off < 8) {
-                snprintf(why, why_size, "GLB chunk %d at byte %zu is cut short: its header needs 8 bytes", chunk, off);
+                snprintf(why, why_size, "GLB chunk %d at byte %zu is cut short: its header needs 8 bytes",
+                         chunk, off);
                 return NULL;
             }
             uint32_t clen = le32(d + off), type = le32(d + off + 4);
             if (clen > n - off - 8) {
                 snprintf(why, why_size,
-                         "GLB chunk %d says it is %u bytes long, but only %zu follow its header (is the chunk length "
+                         "GLB chunk %d says it is %u bytes long, but only %zu follow its header (is the "
+                         "chunk length "
                          "wrong?)",
                          chunk, clen, n - off - 8);
                 return NULL;
@@ -62,7 +66,8 @@ json_t *gltf_read_json(const unsigned char *d, size_t n, bool glb, char *why, si
     }
     json_t *root = json_loadb(text, len, JSON_REJECT_DUPLICATES | JSON_ALLOW_NUL, &err);
     if (!root) {
-        snprintf(why, why_size, "its JSON is invalid at line %d, column %d: %s", err.line, err.column, err.text);
+        snprintf(why, why_size, "its JSON is invalid at line %d, column %d: %s", err.line, err.column,
+                 err.text);
         return NULL;
     }
     if (!json_is_object(root)) {

@@ -97,7 +97,8 @@ static bool read_all(const char *path, unsigned char **data, size_t *size, char 
 
 /* The text compiled again: errors mean offc wrote what it does not accept (a bug, never the
  * input's fault); warnings (open geometry, say) are the input's and become notes. */
-static npsoff_status finish(im_model *m, const char *object_name, const char *path, npsoff_interop_result *r) {
+static npsoff_status finish(im_model *m, const char *object_name, const char *path,
+                            npsoff_interop_result *r) {
     const char *slash = strrchr(path, '/'), *source = slash ? slash + 1 : path;
     if (m->nomem) return fail(r, NPSOFF_ERR_NOMEM, "out of memory");
     if (m->dropped_degenerate)
@@ -106,7 +107,9 @@ static npsoff_status finish(im_model *m, const char *object_name, const char *pa
     if (m->split_nonplanar)
         im_note(m, "%zu non-planar polygon%s split into triangles", m->split_nonplanar,
                 m->split_nonplanar == 1 ? "" : "s");
-    if (m->dropped_points) im_note(m, "%zu point%s left out: NPSOFF draws no points", m->dropped_points, m->dropped_points == 1 ? "" : "s");
+    if (m->dropped_points)
+        im_note(m, "%zu point%s left out: NPSOFF draws no points", m->dropped_points,
+                m->dropped_points == 1 ? "" : "s");
     char why[256];
     char *text = NULL;
     size_t size = 0;
@@ -119,7 +122,8 @@ static npsoff_status finish(im_model *m, const char *object_name, const char *pa
     if (st == NPSOFF_ERR_INVALID) {
         const npsoff_diag *d = NULL;
         for (uint32_t i = 0; i < npsoff_diags_count(sink); i++)
-            if (npsoff_diags_get(sink, i)->severity == NPSOFF_SEV_ERROR) d = d ? d : npsoff_diags_get(sink, i);
+            if (npsoff_diags_get(sink, i)->severity == NPSOFF_SEV_ERROR)
+                d = d ? d : npsoff_diags_get(sink, i);
         fail(r, st, "offc wrote text its own compiler refuses (a bug in offc import): line %u: %s [%s]",
              d ? d->span.line : 0, d ? d->message : "?", d ? npsoff_rule_name(d->rule) : "?");
     } else if (st == NPSOFF_OK) {
@@ -235,12 +239,18 @@ npsoff_status npsoff_import_geomview(const char *name, const void *data, size_t 
             idx[i] = pool[g.idx[g.start[fc] + i]];
         im_face_add(&m, idx, k, mat);
     }
-    if (g.vertex_rgba && !g.face_rgba) im_note(&m, "vertex colours became one material per face (their average)");
-    if (too_many) im_note(&m, "more than %d colours: the faces past them keep the default material", MAX_COLOUR_MATERIALS);
+    if (g.vertex_rgba && !g.face_rgba)
+        im_note(&m, "vertex colours became one material per face (their average)");
+    if (too_many)
+        im_note(&m, "more than %d colours: the faces past them keep the default material",
+                MAX_COLOUR_MATERIALS);
     if (g.colormap_faces)
-        im_note(&m, "%u face%s coloured by a colormap index drawn in the default material (the colormap is not carried)",
+        im_note(&m,
+                "%u face%s coloured by a colormap index drawn in the default material (the colormap is not "
+                "carried)",
                 g.colormap_faces, g.colormap_faces == 1 ? "" : "s");
-    if (g.normals) im_note(&m, "vertex normals not carried: NPSOFF computes each face's normal from its winding");
+    if (g.normals)
+        im_note(&m, "vertex normals not carried: NPSOFF computes each face's normal from its winding");
     if (g.texcoords) im_note(&m, "texture coordinates not carried: NPSOFF stores none");
     free(pool);
     free(idx);
@@ -319,7 +329,8 @@ static void texture_of(walk *w, const struct aiMaterial *am, uint32_t k) {
     struct aiString path;
     enum aiTextureType types[] = {aiTextureType_BASE_COLOR, aiTextureType_DIFFUSE};
     for (size_t t = 0; t < 2; t++) {
-        if (aiGetMaterialTexture(am, types[t], 0, &path, NULL, NULL, NULL, NULL, NULL, NULL) != AI_SUCCESS) continue;
+        if (aiGetMaterialTexture(am, types[t], 0, &path, NULL, NULL, NULL, NULL, NULL, NULL) != AI_SUCCESS)
+            continue;
         const char *p = path.data;
         if (p[0] == '*' || strncmp(p, "data:", 5) == 0) {
             im_note(w->m, "embedded texture images not carried: NPSOFF textures are image files");
@@ -367,7 +378,8 @@ static uint32_t material_of(walk *w, unsigned int i) {
         if (json_vec(extras, "diffuse", v, 3)) memcpy(mat->diffuse, v, sizeof v);
         if (json_vec(extras, "specular", v, 3)) memcpy(mat->specular, v, sizeof v);
         json_t *js = json_object_get(extras, "shininess"), *ja = json_object_get(extras, "alpha");
-        if (json_is_number(js) && isfinite(s = json_number_value(js))) mat->shininess = s < 0 ? 0 : s > 128 ? 128 : s;
+        if (json_is_number(js) && isfinite(s = json_number_value(js)))
+            mat->shininess = s < 0 ? 0 : s > 128 ? 128 : s;
         if (json_is_number(ja) && isfinite(s = json_number_value(ja))) mat->alpha = s;
         for (int j = 0; j < 3; j++) {
             mat->emission[j] = clamp01(mat->emission[j], &clamped);
@@ -406,7 +418,8 @@ static uint32_t material_of(walk *w, unsigned int i) {
         double strength = 1;
         if (aiGetMaterialFloat(am, AI_MATKEY_SHININESS_STRENGTH, &f) == AI_SUCCESS) strength = f;
         if (aiGetMaterialColor(am, AI_MATKEY_COLOR_SPECULAR, &c) == AI_SUCCESS) {
-            mat->specular[0] = clamp01(c.r * strength, &clamped), mat->specular[1] = clamp01(c.g * strength, &clamped),
+            mat->specular[0] = clamp01(c.r * strength, &clamped),
+            mat->specular[1] = clamp01(c.g * strength, &clamped),
             mat->specular[2] = clamp01(c.b * strength, &clamped);
         }
         if (aiGetMaterialFloat(am, AI_MATKEY_SHININESS, &f) == AI_SUCCESS) {
@@ -429,7 +442,9 @@ static uint32_t material_of(walk *w, unsigned int i) {
     }
     mat->alpha = round(mat->alpha * 1e6) / 1e6;
     mat->shininess = round(mat->shininess * 1e4) / 1e4;
-    if (clamped) im_note(w->m, "material values outside NPSOFF's ranges clamped (colours to [0, 1], shininess to 128)");
+    if (clamped)
+        im_note(w->m,
+                "material values outside NPSOFF's ranges clamped (colours to [0, 1], shininess to 128)");
     texture_of(w, am, k);
     return k;
 }
@@ -439,7 +454,9 @@ typedef struct mat4 {
 } mat4;
 
 static mat4 mat4_of(const struct aiMatrix4x4 *a) {
-    mat4 r = {{{a->a1, a->a2, a->a3, a->a4}, {a->b1, a->b2, a->b3, a->b4}, {a->c1, a->c2, a->c3, a->c4},
+    mat4 r = {{{a->a1, a->a2, a->a3, a->a4},
+               {a->b1, a->b2, a->b3, a->b4},
+               {a->c1, a->c2, a->c3, a->c4},
                {a->d1, a->d2, a->d3, a->d4}}};
     return r;
 }
@@ -448,7 +465,8 @@ static mat4 mat4_mul(const mat4 *a, const mat4 *b) {
     mat4 r;
     for (int i = 0; i < 4; i++)
         for (int j = 0; j < 4; j++)
-            r.m[i][j] = a->m[i][0] * b->m[0][j] + a->m[i][1] * b->m[1][j] + a->m[i][2] * b->m[2][j] + a->m[i][3] * b->m[3][j];
+            r.m[i][j] = a->m[i][0] * b->m[0][j] + a->m[i][1] * b->m[1][j] + a->m[i][2] * b->m[2][j] +
+                        a->m[i][3] * b->m[3][j];
     return r;
 }
 
@@ -459,7 +477,8 @@ static void apply(const mat4 *t, const double p[3], double w, double out[3]) {
 
 static double det3(const mat4 *t) {
     const double(*a)[4] = t->m;
-    return a[0][0] * (a[1][1] * a[2][2] - a[1][2] * a[2][1]) - a[0][1] * (a[1][0] * a[2][2] - a[1][2] * a[2][0]) +
+    return a[0][0] * (a[1][1] * a[2][2] - a[1][2] * a[2][1]) -
+           a[0][1] * (a[1][0] * a[2][2] - a[1][2] * a[2][0]) +
            a[0][2] * (a[1][0] * a[2][1] - a[1][1] * a[2][0]);
 }
 
@@ -494,7 +513,8 @@ static void add_mesh(walk *w, const struct aiMesh *mesh, const mat4 *t) {
             if (face->mIndices[i] >= mesh->mNumVertices) break;
             const struct aiVector3D *vn = &mesh->mNormals[face->mIndices[i]];
             double vl = sqrt((double)vn->x * vn->x + (double)vn->y * vn->y + (double)vn->z * vn->z);
-            if (vl > 0 && (n[0] * vn->x + n[1] * vn->y + n[2] * vn->z) / (len * vl) < 0.9998) w->normals = true;
+            if (vl > 0 && (n[0] * vn->x + n[1] * vn->y + n[2] * vn->z) / (len * vl) < 0.9998)
+                w->normals = true;
         }
     }
     if (mesh->mNumBones) w->bones = true;
@@ -592,10 +612,13 @@ static void add_lights(walk *w) {
         bool c = false;
         for (int j = 0; j < 3; j++) {
             l->color[j] = clamp01(top > 1 ? col[j] / top : col[j], &c);
-            l->ambient[j] = clamp01(j == 0 ? al->mColorAmbient.r : j == 1 ? al->mColorAmbient.g : al->mColorAmbient.b, &c);
+            l->ambient[j] = clamp01(j == 0   ? al->mColorAmbient.r
+                                    : j == 1 ? al->mColorAmbient.g
+                                             : al->mColorAmbient.b,
+                                    &c);
         }
-        double p[3] = {al->mPosition.x, al->mPosition.y, al->mPosition.z}, d[3] = {al->mDirection.x, al->mDirection.y,
-                                                                                    al->mDirection.z};
+        double p[3] = {al->mPosition.x, al->mPosition.y, al->mPosition.z},
+               d[3] = {al->mDirection.x, al->mDirection.y, al->mDirection.z};
         double q[3], n[3];
         if (al->mType == aiLightSource_DIRECTIONAL) {
             apply(&t, d, 0, q);
@@ -622,7 +645,8 @@ static void add_lights(walk *w) {
             if (!isfinite(l->position[j])) l->position[j] = 0;
     }
     if (scaled) im_note(w->m, "light intensities above 1 scaled into NPSOFF's [0, 1] colours");
-    if (other) im_note(w->m, "area and ambient lights not carried: NPSOFF has directional, point and spot lights");
+    if (other)
+        im_note(w->m, "area and ambient lights not carried: NPSOFF has directional, point and spot lights");
 }
 
 /* KHR_physics_rigid_bodies: the one root node with a motion gives the object's physics and
@@ -633,8 +657,8 @@ static void read_physics(walk *w, char *root_name, size_t root_size) {
     size_t i, found = SIZE_MAX, count = 0;
     json_t *node;
     json_array_foreach(nodes, i, node) {
-        json_t *motion = json_object_get(json_object_get(json_object_get(node, "extensions"), "KHR_physics_rigid_bodies"),
-                                         "motion");
+        json_t *motion = json_object_get(
+            json_object_get(json_object_get(node, "extensions"), "KHR_physics_rigid_bodies"), "motion");
         if (json_is_object(motion)) {
             count++;
             if (found == SIZE_MAX) found = i;
@@ -646,7 +670,8 @@ static void read_physics(walk *w, char *root_name, size_t root_size) {
     json_t *scene = json_array_get(scenes, json_is_integer(sidx) ? (size_t)json_integer_value(sidx) : 0);
     json_t *roots = json_object_get(scene, "nodes");
     json_t *r0 = json_array_get(roots, 0);
-    if (count > 1 || json_array_size(roots) != 1 || !json_is_integer(r0) || (size_t)json_integer_value(r0) != found) {
+    if (count > 1 || json_array_size(roots) != 1 || !json_is_integer(r0) ||
+        (size_t)json_integer_value(r0) != found) {
         im_note(w->m, "rigid-body physics not carried: offc imports one body, the scene's only root node");
         return;
     }
@@ -687,8 +712,9 @@ static void read_physics(walk *w, char *root_name, size_t root_size) {
         frame_conjugate(f->m, FRAME_C3(rg), rn);
         frame_matrix_to_euler(FRAME_C3(rn), p->orientation);
     }
-    json_t *mats = json_object_get(json_object_get(json_object_get(w->gltf, "extensions"), "KHR_physics_rigid_bodies"),
-                                   "physicsMaterials");
+    json_t *mats =
+        json_object_get(json_object_get(json_object_get(w->gltf, "extensions"), "KHR_physics_rigid_bodies"),
+                        "physicsMaterials");
     /* The collider is on the body's node or a child's. */
     json_t *collider = json_object_get(body, "collider");
     json_t *children = json_object_get(node, "children");
@@ -696,20 +722,23 @@ static void read_physics(walk *w, char *root_name, size_t root_size) {
         json_t *ci = json_array_get(children, c);
         if (!json_is_integer(ci)) continue;
         json_t *child = json_array_get(nodes, (size_t)json_integer_value(ci));
-        collider = json_object_get(json_object_get(json_object_get(child, "extensions"), "KHR_physics_rigid_bodies"),
-                                   "collider");
+        collider = json_object_get(
+            json_object_get(json_object_get(child, "extensions"), "KHR_physics_rigid_bodies"), "collider");
     }
     json_t *pm = json_object_get(collider, "physicsMaterial");
-    json_t *restitution = json_is_integer(pm) ? json_object_get(json_array_get(mats, (size_t)json_integer_value(pm)),
-                                                                "restitution")
-                                              : NULL;
+    json_t *restitution =
+        json_is_integer(pm)
+            ? json_object_get(json_array_get(mats, (size_t)json_integer_value(pm)), "restitution")
+            : NULL;
     if (json_is_number(restitution)) {
         bool c = false;
         p->elasticity = clamp01(json_number_value(restitution), &c);
         p->has_elasticity = true;
     }
     if (json_object_get(node, "scale") || json_object_get(node, "matrix"))
-        im_note(w->m, "the rigid body's node scale or matrix not carried: its pose is its translation and rotation");
+        im_note(
+            w->m,
+            "the rigid body's node scale or matrix not carried: its pose is its translation and rotation");
     json_t *name = json_object_get(node, "name");
     if (json_is_string(name)) snprintf(root_name, root_size, "%s", json_string_value(name));
     w->skip_root_transform = true;
@@ -773,7 +802,8 @@ npsoff_status npsoff_import_file(const char *path, const char *output, const nps
         w.gltf = gltf_read_json(data, size, glb, why, sizeof why);
         if (!w.gltf) {
             free(data);
-            return fail(r, NPSOFF_ERR_INVALID, "cannot import '%s' (%s): %s", path, glb ? "GLB" : "glTF", why);
+            return fail(r, NPSOFF_ERR_INVALID, "cannot import '%s' (%s): %s", path, glb ? "GLB" : "glTF",
+                        why);
         }
         if (glb) snprintf(r->format, sizeof r->format, "glTF 2.0 binary (GLB)");
     }
@@ -788,7 +818,9 @@ npsoff_status npsoff_import_file(const char *path, const char *output, const nps
         json_decref(w.gltf);
         if (sc) aiReleaseImport(sc);
         return fail(r, NPSOFF_ERR_INVALID, "cannot import '%s' (%s): Assimp says: %s", path, r->format,
-                    msg && msg[0] ? msg : sc ? "the scene is incomplete" : "it cannot read the file");
+                    msg && msg[0] ? msg
+                    : sc          ? "the scene is incomplete"
+                                  : "it cannot read the file");
     }
     im_model m;
     im_init(&m);
@@ -813,17 +845,21 @@ npsoff_status npsoff_import_file(const char *path, const char *output, const nps
     if (!m.nomem) walk_node(&w, sc->mRootNode, &id, true);
     add_lights(&w);
     if (w.too_many_colours)
-        im_note(&m, "more than %d colours: the faces past them keep their mesh's material", MAX_COLOUR_MATERIALS);
+        im_note(&m, "more than %d colours: the faces past them keep their mesh's material",
+                MAX_COLOUR_MATERIALS);
     if (w.tex_coords) im_note(&m, "texture coordinates not carried: NPSOFF stores none");
-    if (w.normals) im_note(&m, "smooth vertex normals not carried: NPSOFF computes each face's normal from its winding");
-    if (w.bones) im_note(&m, "skins (bones and weights) not carried: the meshes are taken in their bind pose");
+    if (w.normals)
+        im_note(&m, "smooth vertex normals not carried: NPSOFF computes each face's normal from its winding");
+    if (w.bones)
+        im_note(&m, "skins (bones and weights) not carried: the meshes are taken in their bind pose");
     if (w.morphs) im_note(&m, "morph targets not carried");
     if (sc->mNumCameras)
         im_note(&m, "%u camera%s not carried: NPSOFF's viewpoint is computed", sc->mNumCameras,
                 sc->mNumCameras == 1 ? "" : "s");
     if (sc->mNumAnimations)
         im_note(&m, "%u animation%s not carried", sc->mNumAnimations, sc->mNumAnimations == 1 ? "" : "s");
-    if (sc->mNumTextures && m.ntextures == 0) im_note(&m, "embedded texture images not carried: NPSOFF textures are image files");
+    if (sc->mNumTextures && m.ntextures == 0)
+        im_note(&m, "embedded texture images not carried: NPSOFF textures are image files");
     char object[256], buf[256];
     base_name(path, buf, sizeof buf);
     const char *want = options && options->name ? options->name : root_name[0] ? root_name : buf;
@@ -860,7 +896,8 @@ npsoff_status npsoff_import_formats(char **text, size_t *size) {
                 if (nn > tt && strcmp(name + nn - tt, tails[t]) == 0) name[nn - tt] = '\0';
             }
             bool off = strcmp(e, "off") == 0;
-            snprintf(line, sizeof line, "%-8s %s\n", e, off ? "Geomview OFF (offc's own reader, not Assimp's)" : name);
+            snprintf(line, sizeof line, "%-8s %s\n", e,
+                     off ? "Geomview OFF (offc's own reader, not Assimp's)" : name);
             char **grown = realloc(lines, (count + 2) * sizeof *lines);
             if (!grown) {
                 nomem = true;

@@ -110,7 +110,8 @@ static double size_of(const im_model *m, const uint32_t *idx, uint32_t k) {
     const double *a = m->v[idx[0]];
     for (uint32_t i = 1; i < k; i++) {
         const double *b = m->v[idx[i]];
-        double d = sqrt((b[0] - a[0]) * (b[0] - a[0]) + (b[1] - a[1]) * (b[1] - a[1]) + (b[2] - a[2]) * (b[2] - a[2]));
+        double d = sqrt((b[0] - a[0]) * (b[0] - a[0]) + (b[1] - a[1]) * (b[1] - a[1]) +
+                        (b[2] - a[2]) * (b[2] - a[2]));
         if (d > s) s = d;
     }
     return s;
@@ -134,7 +135,8 @@ static bool degenerate(const im_model *m, const uint32_t *idx, uint32_t k) {
     if (!(s > 0)) return true;
     for (uint32_t i = 0; i < k; i++) {
         const double *a = m->v[idx[i]], *b = m->v[idx[(i + 1) % k]];
-        double d = sqrt((b[0] - a[0]) * (b[0] - a[0]) + (b[1] - a[1]) * (b[1] - a[1]) + (b[2] - a[2]) * (b[2] - a[2]));
+        double d = sqrt((b[0] - a[0]) * (b[0] - a[0]) + (b[1] - a[1]) * (b[1] - a[1]) +
+                        (b[2] - a[2]) * (b[2] - a[2]));
         if (d < 1e-11 * s) return true;
     }
     double n[3];
@@ -160,7 +162,8 @@ static bool planar(const im_model *m, const uint32_t *idx, uint32_t k) {
 }
 
 static void push_face(im_model *m, const uint32_t *idx, uint32_t k, uint32_t material) {
-    if (m->ncorners + k > UINT32_MAX || !grow((void **)&m->corners, &m->capc, m->ncorners + k, sizeof *m->corners) ||
+    if (m->ncorners + k > UINT32_MAX ||
+        !grow((void **)&m->corners, &m->capc, m->ncorners + k, sizeof *m->corners) ||
         !grow((void **)&m->faces, &m->capf, m->nfaces + 1, sizeof *m->faces)) {
         m->nomem = true;
         return;
@@ -460,7 +463,9 @@ static void write_physics(sbuf *b, const im_physics *p) {
 static void comment_safe(char *dst, size_t size, const char *src) {
     size_t n = 0;
     for (const char *p = src; *p && n + 1 < size; p++) {
-        char ch = (p[0] == '*' && p[1] == '/') || (p[0] == '/' && p[1] == '*') || (unsigned char)*p < 0x20 ? '_' : *p;
+        char ch = (p[0] == '*' && p[1] == '/') || (p[0] == '/' && p[1] == '*') || (unsigned char)*p < 0x20
+                      ? '_'
+                      : *p;
         dst[n++] = ch;
     }
     dst[n] = '\0';
@@ -478,8 +483,8 @@ static void set_state(sbuf *b, const im_model *m, uint32_t material, uint32_t *c
     *cur_mat = material;
 }
 
-npsoff_status im_write(const im_model *m, const char *object_name, const char *source_name, const char *format,
-                       char **text, size_t *size, char *why, size_t why_size) {
+npsoff_status im_write(const im_model *m, const char *object_name, const char *source_name,
+                       const char *format, char **text, size_t *size, char *why, size_t why_size) {
     *text = NULL;
     *size = 0;
     if (m->nfaces == 0 && m->nlines == 0) {
@@ -490,7 +495,8 @@ npsoff_status im_write(const im_model *m, const char *object_name, const char *s
     char src[512], fmt[128];
     comment_safe(src, sizeof src, source_name);
     comment_safe(fmt, sizeof fmt, format);
-    printf_(&b, "/* %s - imported by offc %s from '%s' (%s).\n", object_name, NPSOFF_VERSION_STRING, src, fmt);
+    printf_(&b, "/* %s - imported by offc %s from '%s' (%s).\n", object_name, NPSOFF_VERSION_STRING, src,
+            fmt);
     printf_(&b, " * %zu vertices, %zu polygons, %zu line segments", m->nv, m->nfaces, m->nlines);
     for (size_t i = 0; i < m->nnotes; i++)
         printf_(&b, "%s\n * note: %s", i == 0 ? "." : "", m->notes[i]);

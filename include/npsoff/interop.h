@@ -21,9 +21,12 @@ extern "C" {
 /* A signed axis of the other format's frame.  DEFAULT: the format's own (docs/interop.md). */
 typedef enum npsoff_axis {
     NPSOFF_AXIS_DEFAULT = 0,
-    NPSOFF_AXIS_POS_X, NPSOFF_AXIS_NEG_X,
-    NPSOFF_AXIS_POS_Y, NPSOFF_AXIS_NEG_Y,
-    NPSOFF_AXIS_POS_Z, NPSOFF_AXIS_NEG_Z
+    NPSOFF_AXIS_POS_X,
+    NPSOFF_AXIS_NEG_X,
+    NPSOFF_AXIS_POS_Y,
+    NPSOFF_AXIS_NEG_Y,
+    NPSOFF_AXIS_POS_Z,
+    NPSOFF_AXIS_NEG_Z
 } npsoff_axis;
 
 /* "+y", "-z", "y" (= "+y"); NPSOFF_AXIS_DEFAULT when the word is none of them. */
@@ -35,21 +38,21 @@ double npsoff_length_unit(const char *word);
 
 /* What the import and export take.  Zero-initialised means every default. */
 typedef struct npsoff_interop_options {
-    const char *units;        /* the other side's length unit; NULL: the format's default */
-    npsoff_axis up, forward;  /* the other side's up and forward axes; DEFAULT: the format's */
-    double scale;             /* a further factor on every length; 0 means 1 */
-    const char *name;         /* the object's name; NULL: the input file's base name */
+    const char *units;       /* the other side's length unit; NULL: the format's default */
+    npsoff_axis up, forward; /* the other side's up and forward axes; DEFAULT: the format's */
+    double scale;            /* a further factor on every length; 0 means 1 */
+    const char *name;        /* the object's name; NULL: the input file's base name */
 } npsoff_interop_options;
 
 /* What an import or an export made, and said. */
 typedef struct npsoff_interop_result {
-    char format[64];          /* the other side's format, in words: "Wavefront OBJ" */
-    char error[1024];         /* why it failed (one sentence naming the format) */
-    char **notes;             /* what could not be carried, one sentence each */
+    char format[64];  /* the other side's format, in words: "Wavefront OBJ" */
+    char error[1024]; /* why it failed (one sentence naming the format) */
+    char **notes;     /* what could not be carried, one sentence each */
     size_t nnotes;
-    void *data;               /* the output: NPSOFF text (import), the file (export) */
+    void *data; /* the output: NPSOFF text (import), the file (export) */
     size_t size;
-    void *extra;              /* export to OBJ: the MTL material library, else NULL */
+    void *extra; /* export to OBJ: the MTL material library, else NULL */
     size_t extra_size;
     size_t npolygons, nlines, nmaterials; /* what was written */
 } npsoff_interop_result;
@@ -74,9 +77,9 @@ npsoff_status npsoff_import_geomview(const char *name, const void *data, size_t 
 npsoff_status npsoff_import_formats(char **text, size_t *size);
 
 typedef enum npsoff_export_format {
-    NPSOFF_EXPORT_GLB = 0,    /* binary glTF 2.0 */
-    NPSOFF_EXPORT_GLTF = 1,   /* glTF 2.0 JSON, its buffer embedded as a data URI */
-    NPSOFF_EXPORT_OBJ = 2,    /* Wavefront OBJ, with an MTL in result->extra */
+    NPSOFF_EXPORT_GLB = 0,  /* binary glTF 2.0 */
+    NPSOFF_EXPORT_GLTF = 1, /* glTF 2.0 JSON, its buffer embedded as a data URI */
+    NPSOFF_EXPORT_OBJ = 2,  /* Wavefront OBJ, with an MTL in result->extra */
     NPSOFF_EXPORT_STL = 3,
     NPSOFF_EXPORT_PLY = 4
 } npsoff_export_format;
@@ -84,9 +87,9 @@ typedef enum npsoff_export_format {
 typedef struct npsoff_export_options {
     npsoff_interop_options frame;
     npsoff_export_format format;
-    bool no_physics;          /* glTF: leave the physics extensions out */
-    bool ascii;               /* STL, PLY: text rather than binary */
-    const char *mtl_name;     /* OBJ: the name its mtllib line gives; NULL: NAME.mtl */
+    bool no_physics;      /* glTF: leave the physics extensions out */
+    bool ascii;           /* STL, PLY: text rather than binary */
+    const char *mtl_name; /* OBJ: the name its mtllib line gives; NULL: NAME.mtl */
 } npsoff_export_options;
 
 /* Writes ir in the format.  The same IR and options always give the same bytes. */
