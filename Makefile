@@ -358,7 +358,7 @@ FUZZ_CFLAGS  := $(FUZZ_BASE) -fsanitize=fuzzer
 FUZZ_LIBS    := $(UDUNITS_LIBS) $(ZLIB_LIBS) -lm -pthread
 FUZZ_SECONDS ?= 600
 FUZZ_SMOKE_SECONDS ?= 5
-FUZZ_TEXT    := parse compile normalise write
+FUZZ_TEXT    := parse compile normalise write geomview
 FUZZ_ALL     := $(FUZZ_TEXT) load
 FUZZ_GEN_SRC := $(FUZZ_DIR)/gen/parser.c $(FUZZ_DIR)/gen/lexer.c
 FUZZ_GEN_HDR := $(FUZZ_DIR)/gen/parser.h $(FUZZ_DIR)/gen/lexer.h
@@ -370,6 +370,8 @@ FUZZ_COV_parse     := $(LANG_SRC) $(GRAMMAR_SRC) $(FUZZ_GEN_SRC)
 FUZZ_COV_compile   := $(filter-out compiler/normalise.c,$(COMPILER_SRC)) lang/convert.c
 FUZZ_COV_normalise := compiler/normalise.c common/numfmt.c
 FUZZ_COV_write     := formats/ascii.c formats/binary.c common/normal.c
+# The Geomview OFF reader of `offc import` (grammar/geomview.c), seeded with tests/interop/.
+FUZZ_COV_geomview  := grammar/geomview.c
 
 # Grouped targets (&:): one bison run makes both files, even under make -j.
 $(FUZZ_DIR)/gen/parser.c $(FUZZ_DIR)/gen/parser.h &: grammar/parser.y | deps

@@ -299,12 +299,12 @@ static npsoff_status read_all(cursor *c, geomview_mesh *m) {
     m->texcoords = h.st;
     /* The numbers after the keyword: on its line, or on the lines after. */
     token nums[8];
-    size_t have = 0;
-    for (size_t i = 1; i < k && have < 8; i++)
-        nums[have++] = t[i];
+    /* have: the numbers on the line, of which the first (at most 8) are in nums. */
+    size_t kept = k < 8 ? k : 8, have = k - 1;
+    for (size_t i = 1; i < kept; i++)
+        nums[i - 1] = t[i];
     if (have > 0 && t[1].len == 6 && memcmp(t[1].s, "BINARY", 6) == 0)
-        return fail(c,
-                    "binary Geomview OFF is not read; write it as text (Geomview's 'OFF' without 'BINARY')");
+        return fail(c, "binary Geomview OFF is not read; write it as text (Geomview's 'OFF' without 'BINARY')");
     uint32_t dim = 3;
     if (h.dim) {
         if (have == 0) {
@@ -315,7 +315,8 @@ static npsoff_status read_all(cursor *c, geomview_mesh *m) {
         if (dim != 3)
             return fail(c, "a %u-dimensional %s cannot be imported: an NPSOFF object is 3-dimensional", dim,
                         m->keyword);
-        memmove(nums, nums + 1, (have - 1) * sizeof *nums);
+        size_t in_nums = have < 8 ? have : 8;
+        memmove(nums, nums + 1, (in_nums - 1) * sizeof *nums);
         have--;
     }
     if (have == 0) {

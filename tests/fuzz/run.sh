@@ -5,7 +5,8 @@
 #
 # TARGET is a stage: parse, compile, normalise, write (text inputs: seeded with every example
 # and golden input, with the dictionary generated from the language tables), load (.offb
-# inputs: seeded with the examples compiled) or mover (the Mover Tool's messages, seeded from
+# inputs: seeded with the examples compiled), geomview (the Geomview OFF reader, seeded from
+# tests/interop) or mover (the Mover Tool's messages, seeded from
 # tests/fuzz/mover-seeds).  Each runs SECONDS from FUZZ_DIR/corpus-TARGET,
 # which keeps what it finds for the next run (with --fresh, from an empty FUZZ_DIR/smoke-TARGET
 # instead, so that a short run's time goes to fuzzing, not to replaying a corpus grown by
@@ -61,6 +62,8 @@ for t in "$@"; do
     mover) seeds=tests/fuzz/mover-seeds opts="" max_len=8192 ;;
     # The text targets: the generated dictionary, and a schedule that mutates an input less the
     # longer it takes (the 25 kB examples cost twenty times a small input reaching the same code).
+    # The Geomview OFF reader: seeded with the hand-written edge cases of the interop tests.
+    geomview) seeds=tests/interop opts="" ;;
     parse | compile | normalise | write)
         seeds=$dir/seeds-text opts="-dict=$dir/npsoff.dict -entropic_scale_per_exec_time=1"
         ;;

@@ -160,6 +160,10 @@ static void test_geomview_bad_input(void **state) {
         {"nOFF\n4\n3 1 0\n", "a 4-dimensional nOFF cannot be imported"},
         {"OFF\n4000000000 1 0\n0 0 0\n", "more than the"},
         {"OFF\n3 1 0\n0 0 0\n1 0 0\n0 1 0\n3 0 1 2 0.5 0.5\n", "2 numbers after its indices"},
+        /* More than eight numbers on the header line (the fuzzer's first find: they overran the
+         * reader's token array). */
+        {"OFF 1 2 3 4 5 6 7 8 9 10\n", "the counts line has 10 numbers"},
+        {"nOFF 3 1 2 3 4 5 6 7 8 9 10\n", "the counts line has 10 numbers"},
     };
     for (size_t i = 0; i < sizeof cases / sizeof cases[0]; i++) {
         npsoff_interop_result r;
