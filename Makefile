@@ -203,6 +203,10 @@ $(INTEROP_TEST_BIN): $(BUILD)/tests/%: tests/unit/%.c $(IOLIB) $(LIB) $(RTLIB) t
 	$(CC) $(ALL_CFLAGS) $(JANSSON_CFLAGS) $(WARN) -Itests/unit $(LDFLAGS) -o $@ $< $(IOLIB) $(LIB) $(RTLIB) \
 	  $(IO_LIBS) $(UDUNITS_LIBS) $(CMOCKA_LIBS) $(LDLIBS)
 
+# The import benchmark alone (bench/import_bench.sh; part of make bench).
+import-bench: deps $(OFFC) $(BUILD)/bench/genobj $(BUILD)/bench/measure
+	sh bench/import_bench.sh $(OFFC) $(BUILD)/bench
+
 # Every glTF and GLB the interop tests export, checked by the Khronos glTF-Validator (npm
 # gltf-validator, locked): zero errors (tests/interop/validate.mjs).  Part of make check.
 GLTF_OUT := $(BUILD)/gltf-check
@@ -591,6 +595,7 @@ $(BUILD)/bench/%: bench/%.c | deps
 bench: deps $(OFFC) $(BENCH_BIN)
 	sh bench/lint_bench.sh $(OFFC) $(BUILD)/bench
 	sh bench/binary_bench.sh $(OFFC) $(BUILD)/bench
+	sh bench/import_bench.sh $(OFFC) $(BUILD)/bench
 	sh bench/sim_bench.sh $(BUILD)/bench
 	$(BUILD)/bench/deformbench
 	$(MAKE) --no-print-directory mover-bench

@@ -110,6 +110,26 @@ static npsoff_status finish(im_model *m, const char *object_name, const char *pa
     if (m->dropped_points)
         im_note(m, "%zu point%s left out: NPSOFF draws no points", m->dropped_points,
                 m->dropped_points == 1 ? "" : "s");
+    /* Nothing can unset a material: when some geometry has one and some none, the rest is
+     * drawn in a material of NPSOFF's defaults, named so. */
+    bool some = false, none = false;
+    for (size_t f = 0; f < m->nfaces; f++) {
+        none = none || m->faces[f].material == IM_NONE;
+        some = some || m->faces[f].material != IM_NONE;
+    }
+    for (size_t l = 0; l < m->nlines; l++) {
+        none = none || m->lines[l].material == IM_NONE;
+        some = some || m->lines[l].material != IM_NONE;
+    }
+    if (some && none) {
+        uint32_t def = im_material_add(m, "default");
+        if (def == IM_NONE) return fail(r, NPSOFF_ERR_NOMEM, "out of memory");
+        m->materials[def].used = true;
+        for (size_t f = 0; f < m->nfaces; f++)
+            if (m->faces[f].material == IM_NONE) m->faces[f].material = def;
+        for (size_t l = 0; l < m->nlines; l++)
+            if (m->lines[l].material == IM_NONE) m->lines[l].material = def;
+    }
     char why[256];
     char *text = NULL;
     size_t size = 0;
