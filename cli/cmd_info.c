@@ -118,6 +118,13 @@ static void json_bool(const char *key, bool v) {
     fputs(v ? "true" : "false", stdout);
 }
 
+/* Shown only when the file gives one: all 0 is DIS's "other", the default. */
+static bool has_entity_type(const npsoff_physics *p) {
+    for (int k = 0; k < 7; k++)
+        if (p->dis_entity_type[k]) return true;
+    return false;
+}
+
 static void json_num(const char *key, double v) {
     json_key(key, false);
     cli_json_number(stdout, v);
@@ -257,6 +264,10 @@ static void print_json(const npsoff_ir *ir, const char *path) {
     json_num("bv_latitude", p->bv_latitude);
     json_vkey("viewpoint", p->viewpoint, 3, false);
     json_num("elasticity", p->elasticity);
+    if (has_entity_type(p)) {
+        const uint16_t *t = p->dis_entity_type;
+        printf(",\"dis_entity_type\":[%u,%u,%u,%u,%u,%u,%u]", t[0], t[1], t[2], t[3], t[4], t[5], t[6]);
+    }
     /* Left out of the file, the bend spring is computed at run time for each bendable polygon
      * (the "computed" list says so, and bend_spring how): no number to show here. */
     if (!(p->computed & NPSOFF_COMPUTED_BEND_STIFFNESS)) json_num("bend_stiffness", p->bend_stiffness);
@@ -329,7 +340,9 @@ static void print_json(const npsoff_ir *ir, const char *path) {
 
 /* ---- text ---- */
 
-static const char *mark(const npsoff_physics *p, uint32_t bit) { return p->computed & bit ? "  (computed)" : ""; }
+static const char *mark(const npsoff_physics *p, uint32_t bit) {
+    return p->computed & bit ? "  (computed)" : "";
+}
 
 /* "-inf" and "inf" for the open ends of a range. */
 static void print_g(double v) {
@@ -522,8 +535,8 @@ static void print_text(const npsoff_ir *ir, const char *path) {
         snprintf(own, sizeof own, "  (stated; mass_amount over the volume is %.6g)", p->mass / p->volume);
     printf("  density          %.6g kg/m^3%s%s\n", p->density, from, own);
     printf("  mass             %.6g kg%s\n", p->mass, mark(p, NPSOFF_COMPUTED_MASS));
-    printf("  centre of mass   %.6g %.6g %.6g m%s\n", p->center_of_mass[0], p->center_of_mass[1], p->center_of_mass[2],
-           mark(p, NPSOFF_COMPUTED_CENTER_OF_MASS));
+    printf("  centre of mass   %.6g %.6g %.6g m%s\n", p->center_of_mass[0], p->center_of_mass[1],
+           p->center_of_mass[2], mark(p, NPSOFF_COMPUTED_CENTER_OF_MASS));
     char how[96] = "";
     if (p->computed & NPSOFF_COMPUTED_INERTIA) {
         if (stands_in(ir))
@@ -535,16 +548,24 @@ static void print_text(const npsoff_ir *ir, const char *path) {
     printf("  inertia          %12.6g %12.6g %12.6g kg m^2%s\n", p->inertia[0][0], p->inertia[0][1],
            p->inertia[0][2], how);
     for (int i = 1; i < 3; i++)
-        printf("                   %12.6g %12.6g %12.6g\n", p->inertia[i][0], p->inertia[i][1], p->inertia[i][2]);
-    printf("  bounding sphere  centre %.6g %.6g %.6g m, radius %.6g m%s\n", p->sphere_center[0], p->sphere_center[1],
-           p->sphere_center[2], p->sphere_radius, mark(p, NPSOFF_COMPUTED_BOUNDING_SPHERE));
-    printf("  bounding box     %.6g %.6g %.6g to %.6g %.6g %.6g m\n", p->box_min[0], p->box_min[1], p->box_min[2],
-           p->box_max[0], p->box_max[1], p->box_max[2]);
-    printf("  extents          longitude %.6g, vertical %.6g, latitude %.6g m\n", p->bv_longitude, p->bv_vertical,
-           p->bv_latitude);
+        printf("                   %12.6g %12.6g %12.6g\n", p->inertia[i][0], p->inertia[i][1],
+               p->inertia[i][2]);
+    printf("  bounding sphere  centre %.6g %.6g %.6g m, radius %.6g m%s\n", p->sphere_center[0],
+           p->sphere_center[1], p->sphere_center[2], p->sphere_radius,
+           mark(p, NPSOFF_COMPUTED_BOUNDING_SPHERE));
+    printf("  bounding box     %.6g %.6g %.6g to %.6g %.6g %.6g m\n", p->box_min[0], p->box_min[1],
+           p->box_min[2], p->box_max[0], p->box_max[1], p->box_max[2]);
+    printf("  extents          longitude %.6g, vertical %.6g, latitude %.6g m\n", p->bv_longitude,
+           p->bv_vertical, p->bv_latitude);
     printf("  viewpoint        %.6g %.6g %.6g m%s\n", p->viewpoint[0], p->viewpoint[1], p->viewpoint[2],
            mark(p, NPSOFF_COMPUTED_VIEWPOINT));
     printf("  elasticity       %.6g%s\n", p->elasticity, mark(p, NPSOFF_COMPUTED_ELASTICITY));
+    if (has_entity_type(p)) {
+        const uint16_t *t = p->dis_entity_type;
+        printf("  dis entity type  %u:%u:%u:%u:%u:%u:%u "
+               "(kind:domain:country:category:subcategory:specific:extra)\n",
+               t[0], t[1], t[2], t[3], t[4], t[5], t[6]);
+    }
     if (p->computed & NPSOFF_COMPUTED_BEND_STIFFNESS)
         printf("  bend stiffness   per polygon, critically damped at %g Hz  (computed)\n",
                npsoff_default.bend_frequency);
@@ -559,7 +580,8 @@ static void print_text(const npsoff_ir *ir, const char *path) {
     print_globals(ir);
     print_controls(ir);
     if (ir->nmaterials || ir->nlights || ir->ntextures || ir->ncontrols || ir->nmappings)
-        printf("  definitions      %zu materials, %zu lights, %zu light models, %zu textures, %zu controls, %zu mappings\n",
+        printf("  definitions      %zu materials, %zu lights, %zu light models, %zu textures, %zu controls, "
+               "%zu mappings\n",
                ir->nmaterials, ir->nlights, ir->nlmodels, ir->ntextures, ir->ncontrols, ir->nmappings);
 }
 

@@ -114,10 +114,10 @@ typedef struct writer {
     bool nomem;
     double max_error, max_normal_error;
     /* The geometry plan: run counts, and each polygon's normal storage. */
-    uint8_t *normal_kind;    /* NORMAL_*, one per polygon */
-    float (*quantised)[3];   /* compact: the vertices as the file will hold them */
+    uint8_t *normal_kind;  /* NORMAL_*, one per polygon */
+    float (*quantised)[3]; /* compact: the vertices as the file will hold them */
     size_t ncorner_runs, nattribute_runs, nline_runs, nnormal_runs, nexact, npacked;
-    bool corner_offsets;     /* corner_offsets rather than corner_runs */
+    bool corner_offsets; /* corner_offsets rather than corner_runs */
 } writer;
 
 static unsigned char *put_u16(unsigned char *p, uint16_t v) {
@@ -387,8 +387,9 @@ static void write_controls(writer *w, unsigned char *p) {
  * has none (formats/offb.md 7.11; the loader checks the same). */
 static void check_keys(writer *w, const npsoff_mapping *m) {
     const npsoff_ir *ir = w->ir;
-    if ((unsigned)m->key_axis > NPSOFF_OFFB_KEY_AXIS_LAST || (m->key_axis == NPSOFF_KEY_NONE) != (m->nkeys == 0) ||
-        m->nkeys == 1 || (uint64_t)m->first_key + m->nkeys > ir->nkeys) {
+    if ((unsigned)m->key_axis > NPSOFF_OFFB_KEY_AXIS_LAST ||
+        (m->key_axis == NPSOFF_KEY_NONE) != (m->nkeys == 0) || m->nkeys == 1 ||
+        (uint64_t)m->first_key + m->nkeys > ir->nkeys) {
         w->invalid = true;
         return;
     }
@@ -513,7 +514,8 @@ static bool same_bits(double a, double b) { return memcmp(&a, &b, sizeof a) == 0
 static bool same_attributes(const npsoff_polygon *a, const npsoff_polygon *b) {
     return a->material == b->material && a->texture == b->texture && a->light == b->light &&
            a->lmodel == b->lmodel && a->source == b->source && a->group == b->group &&
-           same_bits(a->break_threshold, b->break_threshold) && same_bits(a->bend_threshold, b->bend_threshold);
+           same_bits(a->break_threshold, b->break_threshold) &&
+           same_bits(a->bend_threshold, b->bend_threshold);
 }
 
 /* The canonical runs are greedy and maximal: each is as long as it can be from where the one
@@ -563,13 +565,13 @@ static bool polygons_valid(writer *w) {
         if (ir->corners[i] >= ir->nvertices) return false;
     for (size_t i = 0; i < ir->npolygons; i++) {
         const npsoff_polygon *g = &ir->polygons[i];
-        size_t ngroups = g->source == NPSOFF_FROM_DEFPOLY  ? 1
-                         : g->source == NPSOFF_FROM_MESH   ? ir->nmeshes
+        size_t ngroups = g->source == NPSOFF_FROM_DEFPOLY     ? 1
+                         : g->source == NPSOFF_FROM_MESH      ? ir->nmeshes
                          : g->source == NPSOFF_FROM_PRIMITIVE ? ir->nprimitives
-                                                               : 0;
+                                                              : 0;
         /* At least one corner, and after the polygon before's (formats/offb.md 8.3). */
         bool ordered = g->count > 0 && (i == 0 || g->first >= (uint64_t)ir->polygons[i - 1].first +
-                                                                 ir->polygons[i - 1].count);
+                                                                  ir->polygons[i - 1].count);
         bool ok = ordered && (uint64_t)g->first + g->count <= ir->ncorners && g->group < ngroups &&
                   (g->material < ir->nmaterials || g->material == NPSOFF_NONE) &&
                   (g->texture < ir->ntextures || g->texture == NPSOFF_NONE) &&
@@ -790,6 +792,25 @@ static void write_line_runs(writer *w, unsigned char *p) {
     }
 }
 
+/* The DIS entity type (version 2.1), present only when the type is not all 0. */
+static bool has_dis(const npsoff_ir *ir) {
+    for (int k = 0; k < 7; k++)
+        if (ir->physics.dis_entity_type[k]) return true;
+    return false;
+}
+
+static void write_dis(writer *w, unsigned char *p) {
+    const uint16_t *t = w->ir->physics.dis_entity_type;
+    if (!has_dis(w->ir)) return;
+    for (int k = 0; k < 7; k++)
+        if (t[k] > (k == 2 ? 65535u : 255u)) w->invalid = true;
+    p[0] = (unsigned char)t[0];
+    p[1] = (unsigned char)t[1];
+    p = put_u16(p + 2, t[2]);
+    for (int k = 3; k < 7; k++)
+        *p++ = (unsigned char)t[k];
+}
+
 static void write_lines(writer *w, unsigned char *p) {
     const npsoff_ir *ir = w->ir;
     for (size_t i = 0; i < ir->nlines; i++) {
@@ -861,14 +882,15 @@ static bool arrays_present(const npsoff_ir *ir) {
 #define HAS(a, n) (ir->n == 0 || ir->a != NULL)
     return HAS(forces, nforces) && HAS(global_forces, nglobal_forces) && HAS(materials, nmaterials) &&
            HAS(lights, nlights) && HAS(lmodels, nlmodels) && HAS(textures, ntextures) &&
-           HAS(controls, ncontrols) && HAS(mappings, nmappings) && HAS(keys, nkeys) && HAS(vertices, nvertices) &&
-           HAS(corners, ncorners) && HAS(polygons, npolygons) && HAS(lines, nlines) && HAS(meshes, nmeshes) &&
-           HAS(primitives, nprimitives);
+           HAS(controls, ncontrols) && HAS(mappings, nmappings) && HAS(keys, nkeys) &&
+           HAS(vertices, nvertices) && HAS(corners, ncorners) && HAS(polygons, npolygons) &&
+           HAS(lines, nlines) && HAS(meshes, nmeshes) && HAS(primitives, nprimitives);
 #undef HAS
 }
 
-/* The sections in file order (offb.h's list), with what each holds for this IR. */
-static void plan_sections(const writer *w, section_plan s[NSECTIONS]) {
+/* The sections in file order (offb.h's list), with what each holds for this IR; the number of
+ * them written (every one, but the version-2.1 dis section only when there is a DIS type). */
+static int plan_sections(const writer *w, section_plan s[NSECTIONS]) {
     const npsoff_ir *ir = w->ir;
     const uint32_t comp = w->compact ? NPSOFF_OFFB_SF_COMPACT : 0;
     const uint64_t P = ir->npolygons;
@@ -903,6 +925,7 @@ static void plan_sections(const writer *w, section_plan s[NSECTIONS]) {
         {ir->nmeshes, 0, write_meshes},
         {ir->nprimitives, 0, write_primitives},
         {w->nline_runs, 0, write_line_runs},
+        {has_dis(ir) ? 1 : 0, 0, write_dis},
     };
     static const struct {
         uint32_t type, size, csize, critical;
@@ -911,15 +934,20 @@ static void plan_sections(const writer *w, section_plan s[NSECTIONS]) {
         NPSOFF_OFFB_SECTIONS(X_LAYOUT)
 #undef X_LAYOUT
     };
+    int n = 0;
     for (int i = 0; i < NSECTIONS; i++) {
-        s[i].type = layout[i].type;
-        s[i].flags = (layout[i].critical ? NPSOFF_OFFB_SF_CRITICAL : 0u) | what[i].flags;
-        s[i].count = what[i].count;
+        if (layout[i].type == NPSOFF_OFFB_SEC_DIS && what[i].count == 0) continue;
+        s[n].type = layout[i].type;
+        s[n].flags = (layout[i].critical ? NPSOFF_OFFB_SF_CRITICAL : 0u) | what[i].flags;
+        s[n].count = what[i].count;
         uint64_t size = (what[i].flags & NPSOFF_OFFB_SF_COMPACT) ? layout[i].csize : layout[i].size;
-        s[i].length = s[i].type == NPSOFF_OFFB_SEC_STRINGS ? w->st.len : what[i].count * size; /* < 2^32 * 584 */
-        s[i].offset = 0;
-        s[i].write = what[i].write;
+        s[n].length =
+            s[n].type == NPSOFF_OFFB_SEC_STRINGS ? w->st.len : what[i].count * size; /* < 2^32 * 584 */
+        s[n].offset = 0;
+        s[n].write = what[i].write;
+        n++;
     }
+    return n;
 }
 
 npsoff_status npsoff_write_binary(const npsoff_ir *ir, const npsoff_binary_options *options, void **data,
@@ -930,8 +958,8 @@ npsoff_status npsoff_write_binary(const npsoff_ir *ir, const npsoff_binary_optio
     if (max_normal_error) *max_normal_error = 0;
     if (!ir || !data || !size) return NPSOFF_ERR_ARGUMENT;
     if (!arrays_present(ir)) return NPSOFF_ERR_INVALID;
-    const size_t counts[] = {ir->nforces,   ir->nglobal_forces, ir->nmaterials, ir->nlights,   ir->nlmodels,
-                             ir->ntextures, ir->ncontrols,      ir->nmappings,  ir->nkeys,     ir->nvertices,
+    const size_t counts[] = {ir->nforces,   ir->nglobal_forces, ir->nmaterials, ir->nlights,    ir->nlmodels,
+                             ir->ntextures, ir->ncontrols,      ir->nmappings,  ir->nkeys,      ir->nvertices,
                              ir->ncorners,  ir->nlines,         ir->nmeshes,    ir->nprimitives};
     uint64_t nstrings = 7;
     for (size_t i = 0; i < sizeof counts / sizeof counts[0]; i++) {
@@ -957,17 +985,22 @@ npsoff_status npsoff_write_binary(const npsoff_ir *ir, const npsoff_binary_optio
         st = NPSOFF_ERR_LIMIT;
     if (st == NPSOFF_OK) {
         plan_geometry(&w);
-        st = w.nomem ? NPSOFF_ERR_NOMEM : w.invalid ? NPSOFF_ERR_INVALID : w.limit ? NPSOFF_ERR_LIMIT : NPSOFF_OK;
+        st = w.nomem     ? NPSOFF_ERR_NOMEM
+             : w.invalid ? NPSOFF_ERR_INVALID
+             : w.limit   ? NPSOFF_ERR_LIMIT
+                         : NPSOFF_OK;
     }
 
     section_plan s[NSECTIONS];
-    uint64_t end = align_up(NPSOFF_OFFB_HEADER_SIZE + (uint64_t)NSECTIONS * NPSOFF_OFFB_ENTRY_SIZE);
+    int nsec = NSECTIONS;
+    uint64_t end = 0;
     if (st == NPSOFF_OK) {
-        plan_sections(&w, s);
-        for (int i = 0; i < NSECTIONS; i++) {
+        nsec = plan_sections(&w, s);
+        end = align_up(NPSOFF_OFFB_HEADER_SIZE + (uint64_t)nsec * NPSOFF_OFFB_ENTRY_SIZE);
+        for (int i = 0; i < nsec; i++) {
             s[i].offset = end;
             end = s[i].offset + s[i].length;
-            if (i + 1 < NSECTIONS) end = align_up(end);
+            if (i + 1 < nsec) end = align_up(end);
         }
         if ((uint64_t)(size_t)end != end) st = NPSOFF_ERR_LIMIT; /* a 32-bit host */
     }
@@ -977,7 +1010,7 @@ npsoff_status npsoff_write_binary(const npsoff_ir *ir, const npsoff_binary_optio
         if (!out) st = NPSOFF_ERR_NOMEM;
     }
     if (st == NPSOFF_OK) {
-        for (int i = 0; i < NSECTIONS; i++)
+        for (int i = 0; i < nsec; i++)
             s[i].write(&w, out + s[i].offset);
         if (w.invalid)
             st = NPSOFF_ERR_INVALID;
@@ -995,12 +1028,13 @@ npsoff_status npsoff_write_binary(const npsoff_ir *ir, const npsoff_binary_optio
     unsigned char *h = out;
     memcpy(h, NPSOFF_OFFB_SIGNATURE, NPSOFF_OFFB_SIGNATURE_SIZE);
     put_u16(h + NPSOFF_OFFB_H_MAJOR, NPSOFF_OFFB_MAJOR);
-    put_u16(h + NPSOFF_OFFB_H_MINOR, NPSOFF_OFFB_MINOR);
+    /* The lowest minor version that says all the file holds: 2.0 unless a 2.1 section is in. */
+    put_u16(h + NPSOFF_OFFB_H_MINOR, (uint16_t)(has_dis(ir) ? NPSOFF_OFFB_MINOR : 0u));
     put_u32(h + NPSOFF_OFFB_H_FLAGS, w.compact ? NPSOFF_OFFB_FILE_COMPACT : 0);
     put_u64(h + NPSOFF_OFFB_H_LENGTH, end);
     put_f64(&w, h + NPSOFF_OFFB_H_CHECK, NPSOFF_OFFB_CHECK_VALUE, false);
-    put_u32(h + NPSOFF_OFFB_H_NSECTIONS, NSECTIONS);
-    for (int i = 0; i < NSECTIONS; i++) {
+    put_u32(h + NPSOFF_OFFB_H_NSECTIONS, (uint32_t)nsec);
+    for (int i = 0; i < nsec; i++) {
         unsigned char *e = h + NPSOFF_OFFB_HEADER_SIZE + (size_t)i * NPSOFF_OFFB_ENTRY_SIZE;
         put_u32(e + NPSOFF_OFFB_E_TYPE, s[i].type);
         put_u32(e + NPSOFF_OFFB_E_FLAGS, s[i].flags);
@@ -1010,7 +1044,7 @@ npsoff_status npsoff_write_binary(const npsoff_ir *ir, const npsoff_binary_optio
         put_u32(e + NPSOFF_OFFB_E_COUNT, (uint32_t)s[i].count);
     }
     put_u32(h + NPSOFF_OFFB_H_CRC,
-            common_crc32(0, h, NPSOFF_OFFB_HEADER_SIZE + (size_t)NSECTIONS * NPSOFF_OFFB_ENTRY_SIZE));
+            common_crc32(0, h, NPSOFF_OFFB_HEADER_SIZE + (size_t)nsec * NPSOFF_OFFB_ENTRY_SIZE));
 
     *data = out;
     *size = (size_t)end;

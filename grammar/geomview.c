@@ -304,7 +304,8 @@ static npsoff_status read_all(cursor *c, geomview_mesh *m) {
     for (size_t i = 1; i < kept; i++)
         nums[i - 1] = t[i];
     if (have > 0 && t[1].len == 6 && memcmp(t[1].s, "BINARY", 6) == 0)
-        return fail(c, "binary Geomview OFF is not read; write it as text (Geomview's 'OFF' without 'BINARY')");
+        return fail(c,
+                    "binary Geomview OFF is not read; write it as text (Geomview's 'OFF' without 'BINARY')");
     uint32_t dim = 3;
     if (h.dim) {
         if (have == 0) {

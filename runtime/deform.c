@@ -549,8 +549,8 @@ static npsoff_status plan_reserve(npsoff_env *env, rt_deform_env *de, plan *pl) 
         st = reserve_bends(d, po->new_bends);
         if (po->new_bends && d->bending_pos == RT_NONE) starting++;
     }
-    if (st == NPSOFF_OK &&
-        common_grow((void **)&de->bending, &de->bending_cap, de->nbending + starting, sizeof *de->bending) != 0)
+    if (st == NPSOFF_OK && common_grow((void **)&de->bending, &de->bending_cap, de->nbending + starting,
+                                       sizeof *de->bending) != 0)
         st = rt_nomem("for the bent polygons");
     return st;
 }
@@ -769,7 +769,7 @@ static npsoff_status explode(npsoff_env *env, const double world[3], const doubl
     } else {
         for (uint32_t s = env->head; s != RT_NONE && st == NPSOFF_OK; s = env->objects[s].next) {
             const rt_object *o = &env->objects[s];
-            if ((o->flags & (RT_ASLEEP | RT_FROZEN)) || !o->ir || !o->ir->npolygons) continue;
+            if ((o->flags & (RT_ASLEEP | RT_FROZEN | RT_KINEMATIC)) || !o->ir || !o->ir->npolygons) continue;
             /* The origin in the object frame: R^T (world - centre) + com. */
             double q[4], rel[3], at[3];
             rt_quat_get(env, o->dense, q);

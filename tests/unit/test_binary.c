@@ -111,7 +111,9 @@ static unsigned char *entry(const blob *b, uint32_t type) {
 static unsigned char *section_data(const blob *b, uint32_t type) {
     return b->p + rd64(entry(b, type) + NPSOFF_OFFB_E_OFFSET);
 }
-static uint32_t section_count(const blob *b, uint32_t type) { return rd32(entry(b, type) + NPSOFF_OFFB_E_COUNT); }
+static uint32_t section_count(const blob *b, uint32_t type) {
+    return rd32(entry(b, type) + NPSOFF_OFFB_E_COUNT);
+}
 static uint64_t section_length(const blob *b, uint32_t type) {
     return rd64(entry(b, type) + NPSOFF_OFFB_E_LENGTH);
 }
@@ -128,6 +130,8 @@ static void fix_crcs(blob *b) {
     size_t table = NPSOFF_OFFB_HEADER_SIZE + (size_t)nsections(b) * NPSOFF_OFFB_ENTRY_SIZE;
     wr32(b->p + NPSOFF_OFFB_H_CRC, (uint32_t)crc32(0L, b->p, (uInt)table));
 }
+
+static blob copy_of(const blob *b);
 
 static npsoff_load_status load_blob(const blob *b, npsoff_ir **out, npsoff_load_error *err) {
     return npsoff_load_memory(b->p, b->n, out, err);
@@ -328,8 +332,8 @@ static void expect_view_matches(const npsoff_view *v, const npsoff_ir *ir, const
         double n[3];
         npsoff_view_polygon_normal(v, i, n);
         if (!same_normal(n, g->normal))
-            fail_msg("%s: polygon %zu normal %.17g %.17g %.17g, not %.17g %.17g %.17g", what, i, n[0], n[1], n[2],
-                     g->normal[0], g->normal[1], g->normal[2]);
+            fail_msg("%s: polygon %zu normal %.17g %.17g %.17g, not %.17g %.17g %.17g", what, i, n[0], n[1],
+                     n[2], g->normal[0], g->normal[1], g->normal[2]);
     }
 }
 
@@ -437,7 +441,8 @@ static void test_examples_round_trip(void **state) {
 }
 
 /* The sections in offb.h's order, each on its boundary, padding zero, every one critical but
- * the source lines. */
+ * the source lines and the DIS type; the DIS type (version 2.1) only in a file that has one,
+ * which is then minor version 1, and every other file 2.0 as before. */
 static void test_layout(void **state) {
     (void)state;
     static const struct {
@@ -448,24 +453,69 @@ static void test_layout(void **state) {
 #undef X_WANT
     };
     assert_int_equal(sizeof want / sizeof *want, NPSOFF_OFFB_SEC_COUNT);
-    npsoff_ir *ir = compile_example(examples.gl_pathv[0]);
-    blob b = write_ir(ir, false, NULL, NULL);
-    assert_memory_equal(b.p, NPSOFF_OFFB_SIGNATURE, NPSOFF_OFFB_SIGNATURE_SIZE);
-    assert_int_equal(rd32(b.p + NPSOFF_OFFB_H_MAJOR) & 0xFFFF, 2);
-    assert_int_equal(rd64(b.p + NPSOFF_OFFB_H_LENGTH), b.n);
-    assert_int_equal(nsections(&b), NPSOFF_OFFB_SEC_COUNT);
-    size_t end = NPSOFF_OFFB_HEADER_SIZE + nsections(&b) * NPSOFF_OFFB_ENTRY_SIZE;
-    for (uint32_t i = 0; i < nsections(&b); i++) {
-        const unsigned char *e = b.p + NPSOFF_OFFB_HEADER_SIZE + (size_t)i * NPSOFF_OFFB_ENTRY_SIZE;
-        assert_int_equal(rd32(e + NPSOFF_OFFB_E_TYPE), want[i].type);
-        assert_int_equal(rd32(e + NPSOFF_OFFB_E_FLAGS), want[i].critical ? NPSOFF_OFFB_SF_CRITICAL : 0);
-        size_t off = (size_t)rd64(e + NPSOFF_OFFB_E_OFFSET);
-        assert_int_equal(off % NPSOFF_OFFB_ALIGN, 0);
-        for (size_t k = end; k < off; k++)
-            assert_int_equal(b.p[k], 0);
-        end = off + (size_t)rd64(e + NPSOFF_OFFB_E_LENGTH);
+    bool some_typed = false, some_not = false;
+    for (size_t x = 0; x < examples.gl_pathc; x++) {
+        npsoff_ir *ir = compile_example(examples.gl_pathv[x]);
+        bool typed = false;
+        for (int k = 0; k < 7; k++)
+            typed = typed || ir->physics.dis_entity_type[k] != 0;
+        some_typed = some_typed || typed;
+        some_not = some_not || !typed;
+        blob b = write_ir(ir, false, NULL, NULL);
+        assert_memory_equal(b.p, NPSOFF_OFFB_SIGNATURE, NPSOFF_OFFB_SIGNATURE_SIZE);
+        assert_int_equal(rd32(b.p + NPSOFF_OFFB_H_MAJOR) & 0xFFFF, 2);
+        assert_int_equal(rd32(b.p + NPSOFF_OFFB_H_MAJOR) >> 16, typed ? 1 : 0);
+        assert_int_equal(rd64(b.p + NPSOFF_OFFB_H_LENGTH), b.n);
+        assert_int_equal(nsections(&b), typed ? NPSOFF_OFFB_SEC_COUNT : NPSOFF_OFFB_SEC_COUNT - 1);
+        size_t end = NPSOFF_OFFB_HEADER_SIZE + nsections(&b) * NPSOFF_OFFB_ENTRY_SIZE;
+        for (uint32_t i = 0; i < nsections(&b); i++) {
+            const unsigned char *e = b.p + NPSOFF_OFFB_HEADER_SIZE + (size_t)i * NPSOFF_OFFB_ENTRY_SIZE;
+            assert_int_equal(rd32(e + NPSOFF_OFFB_E_TYPE), want[i].type);
+            assert_int_equal(rd32(e + NPSOFF_OFFB_E_FLAGS), want[i].critical ? NPSOFF_OFFB_SF_CRITICAL : 0);
+            size_t off = (size_t)rd64(e + NPSOFF_OFFB_E_OFFSET);
+            assert_int_equal(off % NPSOFF_OFFB_ALIGN, 0);
+            for (size_t k = end; k < off; k++)
+                assert_int_equal(b.p[k], 0);
+            end = off + (size_t)rd64(e + NPSOFF_OFFB_E_LENGTH);
+        }
+        assert_int_equal(end, b.n);
+        /* And it loads back with its type. */
+        npsoff_ir *back = NULL;
+        npsoff_load_error lerr;
+        assert_int_equal(load_blob(&b, &back, &lerr), NPSOFF_LOAD_OK);
+        assert_memory_equal(back->physics.dis_entity_type, ir->physics.dis_entity_type,
+                            sizeof ir->physics.dis_entity_type);
+        npsoff_ir_free(back);
+        blob_free(&b);
+        npsoff_ir_free(ir);
     }
-    assert_int_equal(end, b.n);
+    assert_true(some_typed && some_not);
+}
+
+/* The DIS type's section is checked like any other: a reserved byte set is a bad value, a
+ * count other than 1 a bad length. */
+static void test_dis_section(void **state) {
+    (void)state;
+    npsoff_ir *ir = NULL;
+    for (size_t x = 0; x < examples.gl_pathc && !ir; x++)
+        if (strstr(examples.gl_pathv[x], "jet.off")) ir = compile_example(examples.gl_pathv[x]);
+    assert_non_null(ir);
+    assert_int_equal(ir->physics.dis_entity_type[2], 225);
+    blob b = write_ir(ir, false, NULL, NULL);
+    assert_int_equal(section_count(&b, NPSOFF_OFFB_SEC_DIS), 1);
+    assert_int_equal(section_length(&b, NPSOFF_OFFB_SEC_DIS), 16);
+    unsigned char *d = section_data(&b, NPSOFF_OFFB_SEC_DIS);
+    assert_true(d[0] == 1 && d[1] == 2 && d[2] == 225 && d[3] == 0 && d[4] == 1);
+    blob bad = copy_of(&b);
+    section_data(&bad, NPSOFF_OFFB_SEC_DIS)[12] = 1;
+    fix_crcs(&bad);
+    expect_status(&bad, NPSOFF_LOAD_BAD_VALUE, "dis");
+    blob_free(&bad);
+    bad = copy_of(&b);
+    wr32(entry(&bad, NPSOFF_OFFB_SEC_DIS) + NPSOFF_OFFB_E_COUNT, 2);
+    fix_crcs(&bad);
+    expect_status(&bad, NPSOFF_LOAD_BAD_LENGTH, "dis");
+    blob_free(&bad);
     blob_free(&b);
     npsoff_ir_free(ir);
 }
@@ -493,7 +543,8 @@ static void test_compact(void **state) {
             }
         if (!(err >= 0 && err <= bound)) fail_msg("%s: max error %g, bound %g", path, err, bound);
         if (err > 0) some_error = true;
-        if (!(nerr >= 0 && nerr <= NPSOFF_OFFB_OCT_MAX_ERROR)) fail_msg("%s: normal error %g rad", path, nerr);
+        if (!(nerr >= 0 && nerr <= NPSOFF_OFFB_OCT_MAX_ERROR))
+            fail_msg("%s: normal error %g rad", path, nerr);
 
         npsoff_ir *back = NULL;
         npsoff_load_error lerr;
@@ -547,9 +598,10 @@ static char *grid_text(int n) {
     size_t side = (size_t)n, cap = 256 + (side + 1) * (side + 1) * 40 + side * side * 40;
     char *t = malloc(cap);
     assert_non_null(t);
-    size_t len = (size_t)snprintf(t, cap, UNITS "defphysics mass_amount 1 defend\n"
-                                                "defmaterial m diffuse 1 1 1 defend\nsetmaterial m\n"
-                                                "defpmesh grid\nvertices %d\n",
+    size_t len = (size_t)snprintf(t, cap,
+                                  UNITS "defphysics mass_amount 1 defend\n"
+                                        "defmaterial m diffuse 1 1 1 defend\nsetmaterial m\n"
+                                        "defpmesh grid\nvertices %d\n",
                                   (n + 1) * (n + 1));
     for (int y = 0; y <= n; y++)
         for (int x = 0; x <= n; x++)
@@ -685,16 +737,17 @@ static void test_normal_exceptions(void **state) {
  * view holds them decoded. */
 static void test_keys_and_bend_spring(void **state) {
     (void)state;
-    static const char text[] = UNITS "defphysics mass_amount 1 bend_damping 3 defend\n"
-                                     "defcontrol c rotation_upper 10 0 0 defend\n"
-                                     "defcontrol t translation_upper 0.5 0 0 defend\n"
-                                     "defforce f force_direction 1 0 0 defend\n"
-                                     "defmapping m object c force f key_rotation roll 0 0 0 0 0 0 0\n"
-                                     "  key_rotation roll 5 1 0 0 2 0 0  key_rotation roll 10 0 0 0 1 0 0 defend\n"
-                                     "defmapping n object t force f\n"
-                                     "  key_translation x 0  0 0 0  0 0 0  key_translation x 0.5  0 0 0  100 0 0\n"
-                                     "defend\n"
-                                     "defmapping o object c force f rot_to_force_vector 1 0 0 0 1 0 0 0 1 defend\n";
+    static const char text[] =
+        UNITS "defphysics mass_amount 1 bend_damping 3 defend\n"
+              "defcontrol c rotation_upper 10 0 0 defend\n"
+              "defcontrol t translation_upper 0.5 0 0 defend\n"
+              "defforce f force_direction 1 0 0 defend\n"
+              "defmapping m object c force f key_rotation roll 0 0 0 0 0 0 0\n"
+              "  key_rotation roll 5 1 0 0 2 0 0  key_rotation roll 10 0 0 0 1 0 0 defend\n"
+              "defmapping n object t force f\n"
+              "  key_translation x 0  0 0 0  0 0 0  key_translation x 0.5  0 0 0  100 0 0\n"
+              "defend\n"
+              "defmapping o object c force f rot_to_force_vector 1 0 0 0 1 0 0 0 1 defend\n";
     npsoff_ir *ir = compile_text(text);
     assert_int_equal(ir->nkeys, 5);
     assert_int_equal(ir->nmappings, 3);
@@ -746,7 +799,8 @@ static blob with_extra_section(const blob *b, uint32_t flags) {
     const uint32_t n = nsections(b);
     const size_t align = NPSOFF_OFFB_ALIGN;
     size_t old_first = (size_t)rd64(b->p + NPSOFF_OFFB_HEADER_SIZE + NPSOFF_OFFB_E_OFFSET);
-    size_t new_first = (NPSOFF_OFFB_HEADER_SIZE + (n + 1) * NPSOFF_OFFB_ENTRY_SIZE + align - 1) & ~(align - 1);
+    size_t new_first =
+        (NPSOFF_OFFB_HEADER_SIZE + (n + 1) * NPSOFF_OFFB_ENTRY_SIZE + align - 1) & ~(align - 1);
     size_t delta = new_first - old_first;
     size_t at = (b->n + delta + align - 1) & ~(align - 1);
     static const char payload[] = "a later minor version's data";
@@ -1344,7 +1398,8 @@ static void test_crc32_is_zlib(void **state) {
         }
     assert_int_equal(common_crc32(0, buf + 3, big), (uint32_t)crc32(0, buf + 3, (uInt)big));
     /* In two pieces, as the loader takes a large section: the same as in one. */
-    assert_int_equal(common_crc32(common_crc32(0, buf, 65536), buf + 65536, big - 65536), common_crc32(0, buf, big));
+    assert_int_equal(common_crc32(common_crc32(0, buf, 65536), buf + 65536, big - 65536),
+                     common_crc32(0, buf, big));
     /* The check value of CRC-32 (ISO 3309): "123456789" gives 0xCBF43926. */
     assert_int_equal(common_crc32(0, "123456789", 9), 0xCBF43926u);
     free(buf);
@@ -1414,6 +1469,7 @@ int main(void) {
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(test_examples_round_trip),
         cmocka_unit_test(test_layout),
+        cmocka_unit_test(test_dis_section),
         cmocka_unit_test(test_compact),
         cmocka_unit_test(test_uniform_mesh_stores_runs),
         cmocka_unit_test(test_varying_counts_store_offsets),
