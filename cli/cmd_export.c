@@ -145,7 +145,7 @@ int cmd_export(int argc, char **argv) {
         return usage("%s", "--no-physics applies to glTF and GLB only");
     if (o.ascii && format != NPSOFF_EXPORT_STL && format != NPSOFF_EXPORT_PLY)
         return usage("%s", "--ascii applies to STL and PLY only");
-    char mtl_path[PATH_MAX + 8] = "", mtl_name[PATH_MAX] = "";
+    char mtl_path[PATH_MAX + 8] = "", mtl_name[PATH_MAX + 8] = "";
     if (format == NPSOFF_EXPORT_OBJ) {
         if (strcmp(out, "-") == 0)
             return usage("%s", "OBJ output needs a file name: its MTL is written beside it");
