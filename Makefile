@@ -228,8 +228,20 @@ $(BUILD)/mover/embed: mover/tools/embed.c | deps
 	@mkdir -p $(dir $@)
 	$(CC) $(CSTD) -O2 $(WARN) -o $@ $< $(ZLIB_LIBS)
 
-$(BUILD)/mover/assets.c: $(BUILD)/mover/embed $(MOVER_WEB) $(NPM_STAMP)
-	$(BUILD)/mover/embed $@ $(foreach f,$(MOVER_WEB),/$(notdir $(f))=$(f)) $(MOVER_VENDOR)
+# The page's script is one bundle (mover/tools/bundle.mjs, esbuild from npm): main.js, every
+# module it imports and the npm modules, minified; boot.js (a classic script that opens the
+# WebSocket while the bundle loads), the HTML and the CSS are embedded as they are, and of
+# MOVER_VENDOR only what is not a script (style sheets).
+MOVER_BOOT     := mover/web/boot.js
+MOVER_BUNDLE   := $(BUILD)/mover/app.js
+MOVER_PLAIN    := $(filter-out %.js,$(MOVER_WEB)) $(MOVER_BOOT)
+$(MOVER_BUNDLE): mover/tools/bundle.mjs $(filter-out $(MOVER_BOOT),$(MOVER_WEB)) $(NPM_STAMP)
+	@mkdir -p $(dir $@)
+	node mover/tools/bundle.mjs $@ mover/web/main.js $(MOVER_VENDOR)
+
+$(BUILD)/mover/assets.c: $(BUILD)/mover/embed $(MOVER_WEB) $(MOVER_BUNDLE) $(NPM_STAMP)
+	$(BUILD)/mover/embed $@ $(foreach f,$(MOVER_PLAIN),/$(notdir $(f))=$(f)) /app.js=$(MOVER_BUNDLE) \
+	  $(filter-out %.js,$(MOVER_VENDOR))
 
 $(BUILD)/obj/mover/assets.o: $(BUILD)/mover/assets.c mover/assets.h
 	@mkdir -p $(dir $@)

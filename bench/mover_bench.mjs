@@ -18,6 +18,8 @@ function generate(n, file) {
   return file;
 }
 
+const median = (xs, key) => xs.slice().sort((a, b) => key(a) - key(b))[Math.floor(xs.length / 2)];
+
 async function firstFrame(browser, file, runs) {
   const times = [];
   for (let i = 0; i < runs; i++) {
@@ -36,8 +38,42 @@ async function firstFrame(browser, file, runs) {
     await stopMover(m);
     if (errors.length) throw new Error(errors.join('\n'));
   }
-  times.sort((a, b) => a.total - b.total);
-  return times[Math.floor(times.length / 2)];
+  return median(times, (x) => x.total);
+}
+
+// The floor: headless chromium's own time to a first frame of a page as small as WebGL gets,
+// from asking for the page: a canvas the size of the tool's view, a WebGL2 context, one short
+// program compiled, linked and checked, one triangle drawn (what the tool's first frame cannot
+// do without).  Measured in the same browser, between the tool's runs, so under the same load.
+const FLOOR_PAGE = 'data:text/html,' + encodeURIComponent(`<!doctype html><body style="margin:0">
+<canvas id="c" width="940" height="549"></canvas><script>
+const gl = document.getElementById('c').getContext('webgl2', { antialias: false, preserveDrawingBuffer: true });
+const sh = (type, src) => { const s = gl.createShader(type); gl.shaderSource(s, src); gl.compileShader(s); return s; };
+const p = gl.createProgram();
+gl.attachShader(p, sh(gl.VERTEX_SHADER, '#version 300 es\nin vec2 a; void main() { gl_Position = vec4(a, 0.0, 1.0); }'));
+gl.attachShader(p, sh(gl.FRAGMENT_SHADER, '#version 300 es\nprecision highp float; out vec4 o; void main() { o = vec4(0.6, 0.3, 0.1, 1.0); }'));
+gl.linkProgram(p);
+if (!gl.getProgramParameter(p, gl.LINK_STATUS)) throw new Error(gl.getProgramInfoLog(p));
+gl.useProgram(p);
+gl.bindBuffer(gl.ARRAY_BUFFER, gl.createBuffer());
+gl.bufferData(gl.ARRAY_BUFFER, new Float32Array([-0.5, -0.5, 0.5, -0.5, 0, 0.5]), gl.STATIC_DRAW);
+gl.enableVertexAttribArray(0);
+gl.vertexAttribPointer(0, 2, gl.FLOAT, false, 0, 0);
+gl.clearColor(0.1, 0.12, 0.15, 1); gl.clear(gl.COLOR_BUFFER_BIT); gl.drawArrays(gl.TRIANGLES, 0, 3);
+window.firstFrame = performance.timeOrigin + performance.now();
+</script>`);
+
+async function floor(browser, runs) {
+  const times = [];
+  for (let i = 0; i < runs; i++) {
+    const page = await browser.context.newPage();
+    const t0 = Date.now();
+    await page.goto(FLOOR_PAGE);
+    await page.waitForFunction(() => window.firstFrame > 0, null, { timeout: 60000 });
+    times.push((await page.evaluate(() => window.firstFrame)) - t0);
+    await page.close();
+  }
+  return median(times, (x) => x);
 }
 
 const jet = 'examples/jet.off';
@@ -46,12 +82,18 @@ const mid = generate(100000, path.join(OUT, 'mover-100k.off'));
 const browser = await launch(1280, 800);
 try {
   console.log('Mover Tool benchmark (measured under load on a shared 2-core machine)');
+  const sec = (ms) => `${(ms / 1000).toFixed(2)} s`;
+  const mark = (x, k) => (x.marks[`mover:${k}`] === undefined ? '-' : sec(x.url + x.marks[`mover:${k}`]));
+  const detail = (x) => `[URL printed ${sec(x.printed)}, page asked for ${sec(x.url)}, WebSocket open ${mark(x, 'ws-open')}, ` +
+    `bundle run ${mark(x, 'main')}, shaders ready ${mark(x, 'warm')}, geometry in ${mark(x, 'geometry')}; all from offc's start]`;
+  const f1 = await floor(browser, 3);
   const j = await firstFrame(browser, jet, 5);
-  const detail = (x) => `[URL printed ${(x.printed / 1000).toFixed(2)} s, page requested ${(x.url / 1000).toFixed(2)} s; ` +
-    `then scripts run ${((x.marks['mover:main'] || 0) / 1000).toFixed(2)} s, geometry in ${((x.marks['mover:geometry'] || 0) / 1000).toFixed(2)} s]`;
-  console.log(`  first frame, jet:              ${(j.total / 1000).toFixed(2)} s after offc mover starts (median of 5; aim < 0.5 s)  ${detail(j)}`);
+  const f2 = await floor(browser, 3);
+  const fl = Math.min(f1, f2);
+  console.log(`  floor: chromium's own first WebGL frame (one program, one triangle): ${sec(fl)} from asking for the page (median of 3, before and after the jet: ${sec(f1)}, ${sec(f2)})`);
+  console.log(`  first frame, jet:              ${sec(j.total)} after offc mover starts (median of 5; aim < 0.5 s; ${sec(j.total - j.url - fl)} above the floor)  ${detail(j)}`);
   const b = await firstFrame(browser, big, 1);
-  console.log(`  first frame, 1M polygons:      ${(b.total / 1000).toFixed(2)} s after offc mover starts (aim < 3 s)  ${detail(b)}`);
+  console.log(`  first frame, 1M polygons:      ${sec(b.total)} after offc mover starts (aim < 3 s; of which offc's compile before the URL ${sec(b.printed)})  ${detail(b)}`);
 } finally {
   await browser.close();
 }

@@ -9,18 +9,26 @@ let nextId = 1;
 const pending = new Map();
 
 export function connect() {
-  return new Promise((resolve) => {
-    socket = new WebSocket(`ws://${location.host}/`, 'offc-mover-1');
-    socket.binaryType = 'arraybuffer';
-    socket.onopen = () => {
-      performance.mark('mover:ws-open'); update('connection', { connected: true, status: S.connected }); resolve(request({ type: 'hello' })); };
-    socket.onclose = () => {
-      update('connection', { connected: false, status: S.disconnected, statusError: true });
-      for (const [, p] of pending) p.reject(new Error(S.disconnected));
-      pending.clear();
-    };
+  // boot.js has opened the socket and sent the hello (id 0) while the bundle loaded; its
+  // queued messages are handled after this module's caller has run, when every view listens.
+  const boot = window.moverBoot;
+  if (!boot || boot.closed) return Promise.reject(new Error(S.disconnected));
+  socket = boot.socket;
+  const welcome = new Promise((resolve, reject) => pending.set(0, { resolve, reject }));
+  const opened = () => update('connection', { connected: true, status: S.connected });
+  socket.addEventListener('open', opened);
+  socket.onclose = () => {
+    update('connection', { connected: false, status: S.disconnected, statusError: true });
+    for (const [, p] of pending) p.reject(new Error(S.disconnected));
+    pending.clear();
+  };
+  queueMicrotask(() => {
+    if (boot.opened) opened(); // already open: boot.js saw it
+    for (const data of boot.queued) receive(data);
+    boot.queued = [];
     socket.onmessage = (ev) => receive(ev.data);
   });
+  return welcome;
 }
 
 // Sends a request; resolves with its reply (or its welcome), rejects with its error.
@@ -60,7 +68,7 @@ function receive(data) {
   const m = JSON.parse(data);
   switch (m.type) {
     case 'welcome': performance.mark('mover:welcome'); update('welcome', { welcome: m }); settle(m); break;
-    case 'doc': { const docs = store.docs.slice(); docs[m.doc] = m; update('doc', { docs }); break; }
+    case 'doc': { if (!store.docs.length) performance.mark('mover:doc'); const docs = store.docs.slice(); docs[m.doc] = m; update('doc', { docs }); break; }
     case 'source': { const sources = store.sources.slice(); sources[m.doc] = m; update('source', { sources }); break; }
     case 'reply': case 'error': settle(m); break;
     default: break;

@@ -9,6 +9,7 @@ import { C } from './colors.js';
 import { S } from './strings.js';
 import { store, subscribe, currentDoc, fieldOf } from './store.js';
 import { setField } from './actions.js';
+import { unlit } from './unlit.js';
 
 export function forceScale(doc) {
   let max = 0;
@@ -31,6 +32,15 @@ export class ForcesView {
     view.container.appendChild(this.legend);
     this.handle = new THREE.Object3D();
     view.root.add(this.handle);
+    this.gizmo = null; // made when first shown (it is many meshes and programs: not for the first frame)
+    this.key = null;
+    subscribe((what) => { if (['doc', 'view', 'selection', 'current', 'gizmo'].includes(what)) this.sync(); });
+    view.renderer.domElement.addEventListener('pointerdown', (e) => this.pointerDown(e));
+    view.renderer.domElement.addEventListener('pointerup', (e) => this.pointerUp(e));
+  }
+
+  makeGizmo() {
+    const view = this.view;
     this.gizmo = new TransformControls(view.camera, view.renderer.domElement);
     this.gizmo.setSize(0.8);
     this.gizmo.addEventListener('change', () => view.requestRender());
@@ -39,10 +49,6 @@ export class ForcesView {
       if (!e.value) this.commit();
     });
     view.scene.add(this.gizmo.getHelper());
-    this.key = null;
-    subscribe((what) => { if (['doc', 'view', 'selection', 'current', 'gizmo'].includes(what)) this.sync(); });
-    view.renderer.domElement.addEventListener('pointerdown', (e) => this.pointerDown(e));
-    view.renderer.domElement.addEventListener('pointerup', (e) => this.pointerUp(e));
   }
 
   selected() {
@@ -78,7 +84,7 @@ export class ForcesView {
           a.name = `reach:${c.name}:${m.force}:${m.end}`;
           for (const mm of [a.line.material, a.cone.material]) { mm.depthTest = false; mm.transparent = true; mm.opacity = 0.6; }
           a.renderOrder = 4;
-          this.group.add(a);
+          this.group.add(unlit(a));
         }
       }
     }
@@ -87,9 +93,10 @@ export class ForcesView {
       const o = fieldOf(sel, 'force_origin').value, d = fieldOf(sel, 'force_direction').value;
       this.handle.position.set(...o);
       this.handle.quaternion.setFromUnitVectors(new THREE.Vector3(1, 0, 0), new THREE.Vector3(...d).normalize());
+      if (!this.gizmo) this.makeGizmo();
       this.gizmo.setMode(store.gizmo === 'move' ? 'translate' : 'rotate');
       this.gizmo.attach(this.handle);
-    } else {
+    } else if (this.gizmo) {
       this.gizmo.detach();
     }
     this.view.requestRender();
@@ -147,7 +154,7 @@ function forceObject(f, scale, r, selected) {
     a.cone.material.depthTest = false;
     if (opacity < 1) for (const mm of [a.line.material, a.cone.material]) { mm.transparent = true; mm.opacity = opacity; }
     a.renderOrder = 5;
-    return a;
+    return unlit(a);
   };
   g.add(arrow(m, color, 1));
   const mc = fieldOf(f, 'force_magnitude_constraints').value;
@@ -159,7 +166,7 @@ function forceObject(f, scale, r, selected) {
     const h = new THREE.Box3Helper(b, C.range);
     h.material.depthTest = false;
     h.renderOrder = 6;
-    g.add(h);
+    g.add(unlit(h));
   }
   return g;
 }

@@ -21,23 +21,32 @@ import { SourceView } from './source_view.js';
 import { polygonOfTriangle } from './frames.js';
 
 performance.mark('mover:main');
-// The connection first: its handshake runs while the views are built (its messages are
-// handled once this script has run, when every view is listening).
+// The connection first: boot.js opened it and said hello while this bundle loaded; the
+// messages are handled once this script has run, when every view is listening.
 const connecting = connect();
 const view = new View3D(document.getElementById('view'));
 performance.mark('mover:view');
 const objectView = new ObjectView(view);
 new Overlays(view);
 const forces = new ForcesView(view);
-const gui = new GUI({ container: document.getElementById('side'), title: S.title });
-filePanel(gui);
-viewPanel(gui, view);
-physicsPanel(gui);
-forcesPanel(gui);
-controlsPanel(gui);
-performance.mark('mover:panels');
-const source = new SourceView(document.getElementById('source'));
-diagnosticsView(document.getElementById('diagnostics'), source);
+// The panels, the source and the diagnostics are built after the first frame (or at once when
+// the document did not compile and no geometry is coming): the object is on the screen first.
+let panelsBuilt = false;
+function buildPanels() {
+  if (panelsBuilt) return;
+  panelsBuilt = true;
+  const gui = new GUI({ container: document.getElementById('side'), title: S.title });
+  filePanel(gui);
+  viewPanel(gui, view);
+  physicsPanel(gui);
+  forcesPanel(gui);
+  controlsPanel(gui);
+  const source = new SourceView(document.getElementById('source'));
+  diagnosticsView(document.getElementById('diagnostics'), source);
+  // Each panel draws the current document as it stands.
+  update('current', { current: store.current });
+  performance.mark('mover:panels');
+}
 
 const statusEl = document.getElementById('status');
 const select = document.getElementById('doc-select');
@@ -63,6 +72,7 @@ subscribe((what) => {
     if (select.options.length !== names.length) select.innerHTML = names.join('');
     select.value = String(store.current);
     frame();
+    if (what === 'doc' && currentDoc() && !currentDoc().compiled) buildPanels();
   }
 });
 
@@ -70,6 +80,8 @@ subscribe((what) => {
 view.onRender.push(() => {
   if (window.mover.firstFrame || !objectView.mesh) return;
   window.mover.firstFrame = performance.timeOrigin + performance.now();
+  performance.mark('mover:first-frame');
+  setTimeout(buildPanels, 0);
 });
 
 window.mover = {
@@ -91,6 +103,14 @@ window.mover = {
   },
   camera: () => ({ position: view.camera.position.toArray(), direction: view.camera.getWorldDirection(new THREE.Vector3()).toArray() }),
   rendered: () => store.frames,
+  // For the tests: where a point of the object's frame is in the window, and which axis of
+  // the force gizmo is under the pointer (null: none, or no gizmo).
+  toScreen(p) {
+    const v = new THREE.Vector3(...p).applyMatrix4(view.root.matrixWorld).project(view.camera);
+    const r = view.renderer.domElement.getBoundingClientRect();
+    return [r.left + ((v.x + 1) / 2) * r.width, r.top + ((1 - v.y) / 2) * r.height];
+  },
+  gizmoAxis: () => forces.gizmo?.axis ?? null,
 };
 
 update('status', { status: store.connected ? S.connected : S.connecting });

@@ -3,7 +3,8 @@
 // their material's diffuse colour; wireframe and the break/bend threshold colours on request.
 import * as THREE from '/vendor/three.module.js';
 import { C } from './colors.js';
-import { store, subscribe, currentDoc, currentGeometry } from './store.js';
+import { store, update, subscribe, currentDoc, currentGeometry } from './store.js';
+import { S } from './strings.js';
 import { litMaterial, sharedUniforms, DEFAULT_MATERIAL } from './lighting.js';
 
 export class ObjectView {
@@ -14,6 +15,7 @@ export class ObjectView {
     this.mesh = null;
     this.builtFor = null;
     this.textures = new Map();
+    this.failed = new Set(); // textures the browser could not decode
     subscribe((what) => {
       if (what === 'geometry' || what === 'doc' || what === 'texture' || what === 'view' || what === 'current') this.sync();
     });
@@ -24,6 +26,7 @@ export class ObjectView {
     const t = store.textures[store.current]?.[i];
     if (!t) return null;
     const key = `${store.current}:${i}:${t.bytes.byteLength}`;
+    if (this.failed.has(key)) return null;
     if (this.textures.has(key)) return this.textures.get(key);
     let tex;
     if (t.format === 'rgba') {
@@ -34,7 +37,15 @@ export class ObjectView {
       const blob = new Blob([t.bytes], { type: t.format === 'png' ? 'image/png' : 'image/jpeg' });
       createImageBitmap(blob, { imageOrientation: 'flipY' }).then((img) => {
         tex.image = img; tex.needsUpdate = true; this.view.requestRender();
-      }).catch(() => {});
+      }).catch((e) => {
+        // The server recognised the file's first bytes but the browser cannot decode it: said
+        // in the diagnostics, and its polygons drawn untextured (docs/mover.md).
+        const name = currentDoc()?.textures?.[i]?.file || String(i);
+        this.failed.add(key);
+        update('texture-error', { textureErrors: { ...(store.textureErrors || {}), [key]: S.textureUndecodable(name, e.message) } });
+        this.builtFor = null;
+        this.sync();
+      });
     }
     tex.wrapS = tex.wrapT = THREE.RepeatWrapping;
     tex.magFilter = THREE.NearestFilter;
@@ -94,6 +105,7 @@ export class ObjectView {
       lg.setAttribute('color', new THREE.BufferAttribute(col, 3));
       this.group.add(new THREE.LineSegments(lg, new THREE.LineBasicMaterial({ vertexColors: true })));
     }
+    performance.mark('mover:object-built');
     // Drawn at once, before the panels waiting behind this message are built.
     this.view.render();
   }

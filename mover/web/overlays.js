@@ -4,6 +4,7 @@ import * as THREE from '/vendor/three.module.js';
 import { C } from './colors.js';
 import { store, subscribe, currentDoc, currentGeometry, fieldOf } from './store.js';
 import { polygonOfTriangle } from './frames.js';
+import { unlit } from './unlit.js';
 
 const MAX_NORMALS = 20000;
 
@@ -32,26 +33,26 @@ export class Overlays {
       const grid = new THREE.GridHelper(size, 20, C.gridCenter, C.grid);
       grid.position.y = p.box_min[1];
       grid.name = 'grid';
-      this.group.add(grid);
+      this.group.add(unlit(grid));
     }
     if (v.axes) {
       const axes = new THREE.AxesHelper(r * 0.6);
       axes.setColors(new THREE.Color(C.axisX), new THREE.Color(C.axisY), new THREE.Color(C.axisZ));
       axes.name = 'axes';
-      this.group.add(axes);
+      this.group.add(unlit(axes));
     }
     if (v.sphere) {
       const s = new THREE.LineSegments(new THREE.WireframeGeometry(new THREE.SphereGeometry(r, 32, 16)),
         new THREE.LineBasicMaterial({ color: C.sphere }));
       s.position.copy(center);
       s.name = 'bounding-sphere';
-      this.group.add(s);
+      this.group.add(unlit(s));
     }
     if (v.box) {
       const b = new THREE.Box3(new THREE.Vector3(...p.box_min), new THREE.Vector3(...p.box_max));
       const h = new THREE.Box3Helper(b, C.box);
       h.name = 'bounding-box';
-      this.group.add(h);
+      this.group.add(unlit(h));
     }
     if (v.com) {
       const c = fieldOf(p, 'mass_center').value;
@@ -60,14 +61,14 @@ export class Overlays {
       m.position.set(...c);
       m.renderOrder = 10;
       m.name = 'center-of-mass';
-      this.group.add(m);
+      this.group.add(unlit(m));
     }
     if (v.viewpointMarker && v.preset !== 'viewpoint') {
       const vp = fieldOf(p, 'setviewpoint').value;
       const a = new THREE.ArrowHelper(new THREE.Vector3(1, 0, 0), new THREE.Vector3(...vp), r * 0.15, C.viewpoint,
         r * 0.05, r * 0.03);
       a.name = 'viewpoint';
-      this.group.add(a);
+      this.group.add(unlit(a));
     }
     if (v.normals && g) this.group.add(normalLines(g, r * 0.04));
     this.view.requestRender();
@@ -92,7 +93,7 @@ function normalLines(g, len) {
   geo.setAttribute('position', new THREE.BufferAttribute(pos, 3));
   const l = new THREE.LineSegments(geo, new THREE.LineBasicMaterial({ color: C.normals }));
   l.name = 'normals';
-  return l;
+  return unlit(l);
 }
 
 export { polygonOfTriangle };

@@ -7,6 +7,8 @@ export const S = {
   diagnostics: 'Diagnostics',
   source: 'Source',
   noDiagnostics: 'no problems',
+  textureProblem: 'texture not drawn',
+  textureUndecodable: (file, why) => `the browser cannot decode texture '${file}' (${why})`,
   computed: 'computed',
   given: 'given',
   defaulted: 'default',

@@ -6,6 +6,7 @@ import { OrbitControls } from '/vendor/addons/controls/OrbitControls.js';
 import { C } from './colors.js';
 import { store, subscribe, currentDoc } from './store.js';
 import { sharedUniforms, updateLamp, litMaterial } from './lighting.js';
+import { unlit } from './unlit.js';
 
 // Colours are the file's and the lighting equation's numbers as they are: no conversion.
 THREE.ColorManagement.enabled = false;
@@ -30,22 +31,35 @@ export class View3D {
     this.center = new THREE.Vector3();
     this.needsRender = true;
     this.onRender = [];
-    // The lit shader compiled now, while the object is on its way (SwiftShader takes a while).
-    const warm = new THREE.Mesh(new THREE.BufferGeometry().setAttribute('position', new THREE.BufferAttribute(new Float32Array(9), 3))
-      .setAttribute('normal', new THREE.BufferAttribute(new Int16Array(9), 3, true)), litMaterial(null, null, [], null));
-    // ... and the helpers' (grid, axes, arrows), which the first frame draws too.
-    const helpers = [warm, new THREE.GridHelper(1, 2), new THREE.AxesHelper(1), new THREE.ArrowHelper()];
-    for (const h of helpers) this.scene.add(h);
-    this.renderer.compile(this.scene, this.camera);
-    for (const h of helpers) this.scene.remove(h);
     new ResizeObserver(() => this.resize()).observe(container);
-    this.resize();
+    this.resize();   // the canvas at its size before the warm-up, which then draws into it
+    this.warmUp();
     const loop = () => { if (this.needsRender) this.render(); requestAnimationFrame(loop); };
     requestAnimationFrame(loop);
     subscribe((what) => { if (what === 'view' || what === 'doc' || what === 'geometry') this.requestRender(); });
   }
 
   requestRender() { this.needsRender = true; }
+
+  // The two programs every frame draws with, the lit shader (lighting.js) and the helpers'
+  // (unlit.js), compiled and drawn once now, on one pixel, while the object is on its way:
+  // SwiftShader compiles a program when it is linked and its draw routines when it is first
+  // drawn with, and the first frame would wait for both.
+  warmUp() {
+    const tri = new THREE.BufferGeometry()
+      .setAttribute('position', new THREE.BufferAttribute(new Float32Array([-1, -1, -2, 1, -1, -2, 0, 1, -2]), 3))
+      .setAttribute('normal', new THREE.BufferAttribute(new Int16Array([0, 0, 32767, 0, 0, 32767, 0, 0, 32767]), 3, true));
+    const scene = new THREE.Scene();
+    scene.add(new THREE.Mesh(tri, litMaterial(null, null, [], null)), unlit(new THREE.AxesHelper(1)),
+      unlit(new THREE.ArrowHelper(new THREE.Vector3(0, 0, -1), new THREE.Vector3(0, 0, -1))));
+    const camera = new THREE.PerspectiveCamera(45, 1, 0.1, 10);
+    const r = this.renderer;
+    r.setScissorTest(true);
+    r.setScissor(0, 0, 1, 1);
+    r.render(scene, camera);
+    r.setScissorTest(false);
+    performance.mark('mover:warm');
+  }
 
   resize() {
     const w = Math.max(1, this.container.clientWidth), h = Math.max(1, this.container.clientHeight);

@@ -2,13 +2,17 @@
 // playwright-core, SwiftShader WebGL): what a person sees.  It opens examples/jet.off and a
 // lit sphere, checks pixels against the lighting equation computed here by hand, toggles the
 // bounding sphere, edits the mass in the panel, places a force by clicking the jet, saves,
-// and checks the saved file with `offc lint` and against the exact expected text.
+// and checks the saved file with `offc lint` and against the exact expected text; then drags
+// and turns a force with the 3-D gizmo, watches two tabs share one state, draws PNG and JPEG
+// textures (and says why a missing or undecodable one is not drawn), and lights a sphere
+// with a point and a spot light, every pixel against the equation.
 // Screenshots go to $OUT (build/browser/).
 import { test, before, after } from 'node:test';
 import assert from 'node:assert/strict';
 import { execFileSync, spawnSync } from 'node:child_process';
 import { mkdtempSync, readFileSync, writeFileSync, copyFileSync, rmSync, mkdirSync } from 'node:fs';
 import { tmpdir } from 'node:os';
+import { deflateSync } from 'node:zlib';
 import path from 'node:path';
 import { startMover, stopMover, launch, openPage, pixels, nextFrame } from './lib.mjs';
 
@@ -48,6 +52,89 @@ defsphere ball
 defend
 `;
 
+const quad = (material, textures) => `/* a textured quad facing +X, 2 m by 2 m, lit only by its emission */
+defunits
+    dimension meters
+defend
+
+defmaterial glow
+    ambient 0 0 0
+    diffuse 0 0 0
+    specular 0 0 0
+    emission ${material}
+defend
+
+${textures.map((t, i) => `deftexture skin${i} "${t}"`).join('\n')}
+setmaterial glow
+${textures.map((t, i) => `settexture skin${i}\ndefpoly 1 0 0 4 0 -1 ${-1 + 3 * i} 0 1 ${-1 + 3 * i} 0 1 ${1 + 3 * i} 0 -1 ${1 + 3 * i}`).join('\n')}
+`;
+
+// A point light and a spot light, attenuated, on one sphere (docs/mover.md's equation in full).
+const LIGHTS = `/* lights.off - the browser test's sphere under a point light and a spot light. */
+defunits
+    dimension meters
+defend
+
+defmaterial paint
+    ambient 0.3 0.2 0.1
+    diffuse 0.5 0.4 0.3
+    specular 0.4 0.4 0.4
+    shininess 20
+defend
+
+deflight bulb
+    color 1 0.9 0.8
+    ambient 0.1 0.1 0.1
+    position 2 1.5 1 1
+defend
+
+deflight torch
+    color 0.3 0.5 1
+    ambient 0 0 0
+    position 3 0 -0.5 1
+    spot_direction -1 0 0.2
+    spot_exponent 6
+    spot_cutoff 20
+defend
+
+deflmodel room
+    ambient 0.1 0.1 0.1
+    attenuation 0.8 0.1
+    attenuation2 0.05
+defend
+
+setlmodel room
+setlight bulb
+setlight torch
+setmaterial paint
+defsphere ball
+    radius 1
+    quality 2000
+defend
+`;
+
+// A PNG written here (2 x 2, RGB, left column one colour, right column another).
+function png(w, h, pixel) {
+  const crc = (buf) => { let c = ~0; for (const b of buf) { c ^= b; for (let k = 0; k < 8; k++) c = (c >>> 1) ^ (0xedb88320 & -(c & 1)); } return ~c >>> 0; };
+  const chunk = (type, data) => {
+    const out = Buffer.alloc(12 + data.length);
+    out.writeUInt32BE(data.length, 0);
+    out.write(type, 4, 'latin1');
+    data.copy(out, 8);
+    out.writeUInt32BE(crc(out.subarray(4, 8 + data.length)), 8 + data.length);
+    return out;
+  };
+  const ihdr = Buffer.alloc(13);
+  ihdr.writeUInt32BE(w, 0); ihdr.writeUInt32BE(h, 4); ihdr[8] = 8; ihdr[9] = 2;
+  const raw = Buffer.alloc(h * (1 + 3 * w));
+  for (let y = 0; y < h; y++) for (let x = 0; x < w; x++) Buffer.from(pixel(x, y)).copy(raw, y * (1 + 3 * w) + 1 + 3 * x);
+  return Buffer.concat([Buffer.from([0x89, 0x50, 0x4e, 0x47, 0x0d, 0x0a, 0x1a, 0x0a]), chunk('IHDR', ihdr),
+    chunk('IDAT', deflateSync(raw)), chunk('IEND', Buffer.alloc(0))]);
+}
+const PNG_LEFT = [200, 40, 40], PNG_RIGHT = [40, 40, 200];
+const JPEG_LEFT = [40, 200, 40], JPEG_RIGHT = [200, 200, 40];
+const UNTEXTURED = [0.4, 0.6, 0.8];
+
 let dir, jet, sphere, original, mover, browser, page;
 const errors = [];
 
@@ -59,8 +146,26 @@ before(async () => {
   copyFileSync('examples/jet.off', jet);
   writeFileSync(sphere, SPHERE);
   original = readFileSync(jet, 'utf8');
-  mover = await startMover(OFFC, [jet, sphere]);
   browser = await launch(1280, 800);
+  // The JPEG is the browser's own encoding (16 x 16, quality 1): nothing else here writes one.
+  const enc = await browser.context.newPage();
+  const jpeg = await enc.evaluate(([l, r]) => {
+    const c = document.createElement('canvas');
+    c.width = c.height = 16;
+    const g = c.getContext('2d');
+    g.fillStyle = `rgb(${l})`; g.fillRect(0, 0, 8, 16);
+    g.fillStyle = `rgb(${r})`; g.fillRect(8, 0, 8, 16);
+    return c.toDataURL('image/jpeg', 1).split(',')[1];
+  }, [JPEG_LEFT, JPEG_RIGHT]);
+  await enc.close();
+  writeFileSync(path.join(dir, 'skin.png'), png(2, 2, (x) => (x === 0 ? PNG_LEFT : PNG_RIGHT)));
+  writeFileSync(path.join(dir, 'skin.jpg'), Buffer.from(jpeg, 'base64'));
+  // A PNG's signature and then nothing a decoder can read.
+  writeFileSync(path.join(dir, 'broken.png'), Buffer.concat([Buffer.from([0x89, 0x50, 0x4e, 0x47, 0x0d, 0x0a, 0x1a, 0x0a]), Buffer.alloc(64, 7)]));
+  const files = { lights: LIGHTS, 'tex-png': quad('1 1 1', ['skin.png']), 'tex-jpeg': quad('1 1 1', ['skin.jpg']),
+    'tex-bad': quad(UNTEXTURED.join(' '), ['missing.png', 'broken.png']) };
+  for (const [name, text] of Object.entries(files)) writeFileSync(path.join(dir, `${name}.off`), text);
+  mover = await startMover(OFFC, [jet, sphere, ...Object.keys(files).map((n) => path.join(dir, `${n}.off`))]);
   page = await openPage(browser.context, mover.url, errors);
 });
 
@@ -86,19 +191,33 @@ const canvasBox = () => page.evaluate(() => {
   return { x: r.left, y: r.top, w: r.width, h: r.height };
 });
 
-// Hand-computed fixed-function colour (docs/mover.md): one infinite viewer along v.
-function expected(mat, lmodelAmbient, lights, n, v) {
+// Hand-computed fixed-function colour (docs/mover.md), with an infinite viewer along v.
+// A light is {dir} (directional) or {pos, att: [c, l, q], spot: {dir, exponent, cutoff}}
+// (a point or spot light, at the surface point p).
+function expected(mat, lmodelAmbient, lights, n, v, p) {
   const dot = (a, b) => a[0] * b[0] + a[1] * b[1] + a[2] * b[2];
   const norm = (a) => { const l = Math.hypot(...a); return a.map((x) => x / l); };
   const N = norm(n), V = norm(v);
   const c = [0, 1, 2].map((k) => mat.emission[k] + lmodelAmbient[k] * mat.ambient[k]);
   for (const L0 of lights) {
-    const L = norm(L0.dir);
+    let L, f = 1;
+    if (L0.pos) {
+      const d = [0, 1, 2].map((k) => L0.pos[k] - p[k]);
+      const dist = Math.hypot(...d);
+      L = d.map((x) => x / dist);
+      f = 1 / (L0.att[0] + L0.att[1] * dist + L0.att[2] * dist * dist);
+      if (L0.spot) {
+        const sd = -dot(L, norm(L0.spot.dir));
+        f *= sd < Math.cos(L0.spot.cutoff) ? 0 : Math.pow(Math.max(sd, 0), L0.spot.exponent);
+      }
+    } else {
+      L = norm(L0.dir);
+    }
     const nl = dot(N, L);
     const H = norm([L[0] + V[0], L[1] + V[1], L[2] + V[2]]);
     const spec = nl > 0 ? Math.pow(Math.max(dot(N, H), 0), mat.shininess || 0) : 0;
     for (let k = 0; k < 3; k++)
-      c[k] += L0.ambient[k] * mat.ambient[k] + Math.max(nl, 0) * L0.color[k] * mat.diffuse[k] + spec * L0.color[k] * mat.specular[k];
+      c[k] += f * (L0.ambient[k] * mat.ambient[k] + Math.max(nl, 0) * L0.color[k] * mat.diffuse[k] + spec * L0.color[k] * mat.specular[k]);
   }
   return c.map((x) => Math.round(Math.min(Math.max(x, 0), 1) * 255));
 }
@@ -129,7 +248,9 @@ function assertLit(samples, doc, lightsFor, what) {
   for (const s of samples.points) {
     if (!s.hit) continue;
     const mat = doc.materials[s.hit.material] || { emission: [0, 0, 0], ambient: [0.2, 0.2, 0.2], diffuse: [0.8, 0.8, 0.8], specular: [0, 0, 0], shininess: 0 };
-    const want = expected(mat, doc.lmodels[0]?.ambient || [0.2, 0.2, 0.2], lightsFor(s.hit, v), s.hit.normal, v);
+    const lights = lightsFor(s.hit, v);
+    if (!lights) continue; // a pixel the caller leaves out (on the edge of a spot's cone)
+    const want = expected(mat, doc.lmodels[0]?.ambient || [0.2, 0.2, 0.2], lights, s.hit.normal, v, s.hit.point);
     for (let k = 0; k < 3; k++)
       assert.ok(Math.abs(s.rgba[k] - want[k]) <= 3,
         `${what}: pixel (${s.x}, ${s.y}) is ${s.rgba.slice(0, 3)}, the equation gives ${want} (normal ${s.hit.normal})`);
@@ -262,6 +383,205 @@ test('a new force placed by clicking the jet, then saved: lint-clean, exactly th
   const lint = spawnSync(OFFC, ['lint', jet], { encoding: 'utf8' });
   assert.equal(lint.status, 0, lint.stderr);
   assert.match(lint.stdout + lint.stderr, /0 errors, 0 warnings/);
+});
+
+// The force's field as the server last sent it.
+const forceField = async (name, field) => (await doc(0)).forces.find((x) => x.name === name).fields.find((x) => x.field === field).value;
+
+// Moves the pointer along `points` until the gizmo says an axis of `axes` is under it.
+async function hoverGizmo(points, axes) {
+  for (const [x, y] of points) {
+    await page.mouse.move(x, y);
+    const a = await page.evaluate(() => window.mover.gizmoAxis());
+    if (axes.includes(a)) return { x, y, axis: a };
+  }
+  return null;
+}
+
+async function drag(from, to) {
+  await page.mouse.move(from.x, from.y);
+  await page.mouse.down();
+  await page.mouse.move((from.x + to.x) / 2, (from.y + to.y) / 2, { steps: 4 });
+  await page.mouse.move(to.x, to.y, { steps: 4 });
+  await page.mouse.up();
+}
+
+test('the gizmo drags a force\'s origin along X: the server has the new origin', async () => {
+  await page.evaluate(() => window.mover.select('force', 'new_force'));
+  await page.locator('.lil-gui select').filter({ has: page.locator('option', { hasText: 'move origin' }) })
+    .selectOption({ label: 'move origin' });
+  await page.waitForFunction(() => window.mover.store.gizmo === 'move');
+  await setView({ preset: 'three-quarter', forces: false });
+  const o = await forceField('new_force', 'force_origin');
+  // The X arrow of the gizmo: along the screen's image of +X from the origin.
+  const [x0, y0] = await page.evaluate((p) => window.mover.toScreen(p), o);
+  const [x1, y1] = await page.evaluate((p) => window.mover.toScreen([p[0] + 1, p[1], p[2]]), o);
+  const len = Math.hypot(x1 - x0, y1 - y0), ux = (x1 - x0) / len, uy = (y1 - y0) / len;
+  const along = Array.from({ length: 40 }, (_, i) => [x0 + ux * (8 + 4 * i), y0 + uy * (8 + 4 * i)]);
+  const at = await hoverGizmo(along, ['X']);
+  assert.ok(at, 'the gizmo\'s X arrow under the pointer somewhere along +X from the origin');
+  const rev = (await doc(0)).revision;
+  await drag(at, { x: at.x + ux * 80, y: at.y + uy * 80 });
+  await nextRevision(rev);
+  const moved = await forceField('new_force', 'force_origin');
+  assert.ok(moved[0] - o[0] > 0.01, `the origin moved along +X: ${o} -> ${moved}`);
+  assert.ok(Math.abs(moved[1] - o[1]) < 1e-9 && Math.abs(moved[2] - o[2]) < 1e-9, `only along X: ${o} -> ${moved}`);
+  // The text says so too: the force's origin line is the new one.
+  const line = `force_origin ${moved.map(String).join(' ')}`;
+  await page.evaluate(() => window.mover.request({ type: 'get', doc: 0 }));
+  await page.waitForFunction((l) => JSON.stringify(window.mover.store.sources[0]).includes(l), line, { timeout: 20000 });
+  await shot('mover-jet-gizmo-move.png');
+});
+
+test('the gizmo turns a force\'s direction about Y: the server has the new direction', async () => {
+  const drawn = nextFrame(page);
+  await page.locator('.lil-gui select').filter({ has: page.locator('option', { hasText: 'rotate direction' }) })
+    .selectOption({ label: 'rotate direction' });
+  await page.waitForFunction(() => window.mover.store.gizmo === 'rotate');
+  await drawn;
+  const o = await forceField('new_force', 'force_origin');
+  const d0 = await forceField('new_force', 'force_direction');
+  assert.deepEqual(d0, [1, 0, 0]);
+  const [x0, y0] = await page.evaluate((p) => window.mover.toScreen(p), o);
+  // The Y ring lies in the XZ plane round the origin: look for it along rays from the origin.
+  const rays = [];
+  for (let r = 20; r < 240; r += 5) for (let a = 0; a < 16; a++) rays.push([x0 + r * Math.cos((a * Math.PI) / 8), y0 + r * Math.sin((a * Math.PI) / 8)]);
+  const at = await hoverGizmo(rays, ['Y']);
+  assert.ok(at, 'the gizmo\'s Y ring under the pointer');
+  // Dragged across the ring: a turn about Y.
+  const rx = at.x - x0, ry = at.y - y0, rl = Math.hypot(rx, ry);
+  const rev = (await doc(0)).revision;
+  await drag(at, { x: at.x - (ry / rl) * 60, y: at.y + (rx / rl) * 60 });
+  await nextRevision(rev);
+  const d = await forceField('new_force', 'force_direction');
+  assert.ok(Math.abs(Math.hypot(...d) - 1) < 1e-5, `a unit direction: ${d}`);
+  assert.ok(Math.abs(d[1]) < 1e-6, `turned about Y only: ${d}`);
+  assert.ok(d[0] < Math.cos((5 * Math.PI) / 180), `turned by more than 5 degrees: ${d}`);
+  await shot('mover-jet-gizmo-rotate.png');
+  await page.evaluate(() => window.mover.gizmo('off'));
+  await setView({ forces: true });
+});
+
+test('two tabs see the same state: an edit in either is in both', async () => {
+  const tab = await browser.context.newPage();
+  tab.on('pageerror', (e) => errors.push(`tab 2: ${e.message}`));
+  tab.on('console', (m) => { if (m.type() === 'error') errors.push(`tab 2 console: ${m.text()}`); });
+  // The cookie the first visit set lets the second in without the token.
+  await tab.goto(new URL(mover.url).origin + '/');
+  await tab.waitForFunction(() => window.mover && window.mover.firstFrame > 0, null, { timeout: 60000 });
+  const same = async () => {
+    const [a, b] = await Promise.all([page, tab].map((p) => p.evaluate(() => JSON.stringify(window.mover.store.docs[0]))));
+    assert.equal(a, b, 'the two tabs hold the same state of the jet');
+  };
+  await same();
+  const mass = async (p) => p.evaluate(() => window.mover.store.docs[0].physics.fields.find((f) => f.field === 'mass_amount').value[0]);
+  let rev = (await doc(0)).revision;
+  const seen = tab.waitForFunction((r) => window.mover.store.docs[0].revision > r, rev, { timeout: 30000 });
+  await page.evaluate(() => window.mover.actions.setField('defphysics', null, 'mass_amount', [18250]));
+  await seen;
+  assert.equal(await mass(tab), 18250);
+  await same();
+  rev = (await doc(0)).revision;
+  await tab.evaluate(() => window.mover.actions.undo());
+  await nextRevision(rev);
+  assert.equal(await mass(page), 17500, 'the undo in the second tab is in the first');
+  await same();
+  await tab.close();
+});
+
+// The view of a document, straight on from the front, with nothing over it.
+async function showDoc(i) {
+  await page.selectOption('#doc-select', String(i));
+  await page.waitForFunction((k) => window.mover.store.current === k && window.mover.store.geometry[k], i);
+  await overlays(false);
+  await setView({ preset: 'front' });
+}
+
+// Texel colours over a quad facing +X: the box projection lays the image's width along Z
+// (docs/mover.md), u = (z - zmin) / (zmax - zmin), repeating; an image of two columns.
+async function texturedPixels(i, left, right, tolerance, what) {
+  await showDoc(i);
+  const d = await doc(i);
+  assert.equal(d.textures[0].ok, true, `${what}: the server reads the image`);
+  const samples = await facePixels(16);
+  const zmin = d.physics.box_min[2], zs = d.physics.box_max[2] - zmin;
+  let n = [0, 0];
+  for (const s of samples) {
+    if (!s.hit) continue;
+    const u = (s.hit.point[2] - zmin) / zs;
+    if (Math.abs(u - 0.5) < 0.1 || u < 0.05 || u > 0.95) continue; // not on an edge between texels
+    const want = u < 0.5 ? left : right;
+    for (let k = 0; k < 3; k++)
+      assert.ok(Math.abs(s.rgba[k] - want[k]) <= tolerance, `${what}: pixel (${s.x}, ${s.y}) at u ${u.toFixed(3)} is ${s.rgba.slice(0, 3)}, the texel ${want}`);
+    n[u < 0.5 ? 0 : 1]++;
+  }
+  assert.ok(n[0] > 50 && n[1] > 50, `${what}: ${n[0]} and ${n[1]} pixels checked on either column`);
+}
+
+test('a PNG texture drawn: each pixel is its texel (the emission of 1 times the image)', async () => {
+  await texturedPixels(3, PNG_LEFT, PNG_RIGHT, 3, 'PNG');
+  await shot('mover-texture-png.png');
+});
+
+test('a JPEG texture drawn: each pixel is its texel, within the encoding\'s error', async () => {
+  await texturedPixels(4, JPEG_LEFT, JPEG_RIGHT, 8, 'JPEG');
+  await shot('mover-texture-jpeg.png');
+});
+
+test('a missing and an undecodable texture: each says why, its polygon drawn untextured', async () => {
+  await showDoc(5);
+  const d = await doc(5);
+  assert.equal(d.textures[0].ok, false);
+  assert.match(d.textures[0].message, /missing\.png.*No such file or directory/);
+  const items = page.locator('#diagnostics li.texture');
+  await page.waitForFunction(() => document.querySelectorAll('#diagnostics li.texture').length === 2, null, { timeout: 20000 })
+    .catch(() => {});
+  const texts = await items.allTextContents();
+  assert.equal(texts.length, 2, `two textures said not drawn: ${JSON.stringify(texts)} ${JSON.stringify(await page.evaluate(() => [window.mover.store.textureErrors, window.mover.store.textures[5]?.length]))}`);
+  assert.match(texts[0], /^texture not drawn: .*missing\.png.*No such file or directory/);
+  assert.match(texts[1], /^texture not drawn: the browser cannot decode texture 'broken\.png'/);
+  // Drawn again without the image that failed (the view rebuilt when it did).
+  await page.waitForFunction(() => window.mover.rendered() > 0);
+  const want = UNTEXTURED.map((x) => Math.round(x * 255));
+  let n = 0;
+  for (const s of await facePixels(16)) {
+    if (!s.hit) continue;
+    assert.deepEqual(s.rgba.slice(0, 3), want, `pixel (${s.x}, ${s.y}) is the untextured emission`);
+    n++;
+  }
+  assert.ok(n > 100, `${n} pixels of the two quads`);
+  await shot('mover-texture-missing.png');
+});
+
+test('a sphere under a point and a spot light: every pixel within 3 levels of the equation', async () => {
+  await showDoc(2);
+  const d = await doc(2);
+  const [bulb, torch] = d.lights;
+  const lm = d.lmodels[0];
+  assert.deepEqual(lm.attenuation, [0.8, 0.1, 0.05]);
+  assert.equal(torch.position[3], 1);
+  const cutoff = torch.spot_cutoff;
+  assert.ok(Math.abs(cutoff - (20 * Math.PI) / 180) < 1e-12);
+  const lights = [
+    { pos: bulb.position.slice(0, 3), att: lm.attenuation, color: bulb.color, ambient: bulb.ambient },
+    { pos: torch.position.slice(0, 3), att: lm.attenuation, color: torch.color, ambient: torch.ambient,
+      spot: { dir: torch.spot_direction, exponent: torch.spot_exponent, cutoff } },
+  ];
+  const samples = { points: await facePixels(8), camera: await page.evaluate(() => window.mover.camera()) };
+  let inCone = 0;
+  const n = assertLit(samples, d, (hit) => {
+    // Pixels within a hair of the cone's edge are left out: there the light is on or off.
+    const L = torch.position.slice(0, 3).map((x, k) => x - hit.point[k]);
+    const l = Math.hypot(...L), s = Math.hypot(...torch.spot_direction);
+    const sd = -(L[0] * torch.spot_direction[0] + L[1] * torch.spot_direction[1] + L[2] * torch.spot_direction[2]) / (l * s);
+    if (Math.abs(sd - Math.cos(cutoff)) < 0.01) return null;
+    if (sd > Math.cos(cutoff)) inCone++;
+    return lights;
+  }, 'point and spot');
+  assert.ok(n >= 300, `only ${n} pixels of the sphere checked`);
+  assert.ok(inCone >= 20, `only ${inCone} pixels inside the spot's cone`);
+  await shot('mover-sphere-point-spot.png');
+  await overlays(true);
 });
 
 test('a sphere lit by one light: every pixel within 3 levels of the equation', async () => {
