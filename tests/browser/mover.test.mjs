@@ -270,7 +270,8 @@ test('the jet from the front: its materials where it is, the background elsewher
   // No lights in the file: the viewer's lamp, a white directional light from the camera.
   const n = assertLit(samples, d, (hit, v) => [{ dir: v, color: [1, 1, 1], ambient: [0, 0, 0] }], 'jet, front');
   assert.ok(n >= 20, `only ${n} pixels on the jet's faces`);
-  const empty = samples.points.filter((s) => !s.hit);
+  // Every eighth of the empty points (each costs 25 picks): well over a hundred.
+  const empty = samples.points.filter((s) => !s.hit).filter((s, i) => i % 8 === 0);
   const far = await page.evaluate((pts) => pts.filter(([x, y]) => {
     const r = document.querySelector('#view canvas').getBoundingClientRect();
     for (let dy = -8; dy <= 8; dy += 4) for (let dx = -8; dx <= 8; dx += 4) if (window.mover.pick(r.left + x + dx, r.top + y + dy)) return false;
@@ -567,7 +568,7 @@ test('a sphere under a point and a spot light: every pixel within 3 levels of th
     { pos: torch.position.slice(0, 3), att: lm.attenuation, color: torch.color, ambient: torch.ambient,
       spot: { dir: torch.spot_direction, exponent: torch.spot_exponent, cutoff } },
   ];
-  const samples = { points: await facePixels(8), camera: await page.evaluate(() => window.mover.camera()) };
+  const samples = { points: await facePixels(4), camera: await page.evaluate(() => window.mover.camera()) };
   let inCone = 0;
   const n = assertLit(samples, d, (hit) => {
     // Pixels within a hair of the cone's edge are left out: there the light is on or off.
