@@ -568,7 +568,7 @@ test('a sphere under a point and a spot light: every pixel within 3 levels of th
     { pos: torch.position.slice(0, 3), att: lm.attenuation, color: torch.color, ambient: torch.ambient,
       spot: { dir: torch.spot_direction, exponent: torch.spot_exponent, cutoff } },
   ];
-  const samples = { points: await facePixels(4), camera: await page.evaluate(() => window.mover.camera()) };
+  const samples = { points: await facePixels(16), camera: await page.evaluate(() => window.mover.camera()) };
   let inCone = 0;
   const n = assertLit(samples, d, (hit) => {
     // Pixels within a hair of the cone's edge are left out: there the light is on or off.
