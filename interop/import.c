@@ -130,15 +130,29 @@ static npsoff_status finish(im_model *m, const char *object_name, const char *pa
         for (size_t l = 0; l < m->nlines; l++)
             if (m->lines[l].material == IM_NONE) m->lines[l].material = def;
     }
+    /* The text goes to an unnamed temporary file as it is written, the geometry is freed,
+     * and the compiler reads the file back as a stream: the text, the model and the
+     * compiler's state are never in memory together (docs/interop.md, "Memory"). */
     char why[256];
-    char *text = NULL;
-    size_t size = 0;
-    npsoff_status st = im_write(m, object_name, source, r->format, &text, &size, why, sizeof why);
-    if (st == NPSOFF_ERR_INVALID) return fail(r, st, "cannot import '%s' (%s): %s", path, r->format, why);
-    if (st != NPSOFF_OK) return fail(r, st, "out of memory");
+    FILE *tmp = tmpfile();
+    if (!tmp)
+        return fail(r, NPSOFF_ERR_IO, "cannot import '%s': no temporary file for the text: %s", path,
+                    strerror(errno));
+    npsoff_status st = im_write(m, object_name, source, r->format, tmp, why, sizeof why);
+    im_release_geometry(m);
+    if (st == NPSOFF_OK && (fflush(tmp) != 0 || fseeko(tmp, 0, SEEK_SET) != 0)) {
+        snprintf(why, sizeof why, "cannot write the text: %s", strerror(errno));
+        st = NPSOFF_ERR_IO;
+    }
+    if (st != NPSOFF_OK) {
+        fclose(tmp);
+        if (st == NPSOFF_ERR_INVALID) return fail(r, st, "cannot import '%s' (%s): %s", path, r->format, why);
+        if (st == NPSOFF_ERR_IO) return fail(r, st, "cannot import '%s': %s", path, why);
+        return fail(r, st, "out of memory");
+    }
     npsoff_diags *sink = npsoff_diags_new(0);
     npsoff_ir *ir = NULL;
-    st = sink ? npsoff_compile_buffer(object_name, text, size, NULL, sink, &ir) : NPSOFF_ERR_NOMEM;
+    st = sink ? npsoff_compile_stream(object_name, tmp, NULL, sink, &ir) : NPSOFF_ERR_NOMEM;
     if (st == NPSOFF_ERR_INVALID) {
         const npsoff_diag *d = NULL;
         for (uint32_t i = 0; i < npsoff_diags_count(sink); i++)
@@ -155,15 +169,33 @@ static npsoff_status finish(im_model *m, const char *object_name, const char *pa
         r->npolygons = ir->npolygons;
         r->nlines = ir->nlines;
         r->nmaterials = ir->nmaterials;
+    } else if (st == NPSOFF_ERR_IO) {
+        fail(r, st, "cannot import '%s': cannot read the text back: %s", path, strerror(errno));
     }
     npsoff_ir_free(ir);
     npsoff_diags_free(sink);
+    /* Only now is the text read back whole, into the result the caller writes out. */
+    char *text = NULL;
+    off_t end = -1;
+    if (st == NPSOFF_OK) {
+        if (fseeko(tmp, 0, SEEK_END) != 0 || (end = ftello(tmp)) < 0 || fseeko(tmp, 0, SEEK_SET) != 0) {
+            st = fail(r, NPSOFF_ERR_IO, "cannot import '%s': cannot read the text back: %s", path,
+                      strerror(errno));
+        } else if ((uint64_t)end >= SIZE_MAX || !(text = malloc((size_t)end + 1))) {
+            st = fail(r, NPSOFF_ERR_NOMEM, "out of memory");
+        } else if (fread(text, 1, (size_t)end, tmp) != (size_t)end) {
+            st = fail(r, NPSOFF_ERR_IO, "cannot import '%s': cannot read the text back", path);
+        } else {
+            text[end] = '\0';
+        }
+    }
+    fclose(tmp);
     if (st != NPSOFF_OK) {
         free(text);
         return st == NPSOFF_ERR_NOMEM ? fail(r, st, "out of memory") : st;
     }
     r->data = text;
-    r->size = size;
+    r->size = (size_t)end;
     r->notes = m->notes;
     r->nnotes = m->nnotes;
     m->notes = NULL;
@@ -884,11 +916,13 @@ npsoff_status npsoff_import_file(const char *path, const char *output, const nps
     base_name(path, buf, sizeof buf);
     const char *want = options && options->name ? options->name : root_name[0] ? root_name : buf;
     im_sanitize_name(want, "object", object, sizeof object);
-    npsoff_status st = finish(&m, object, path, r);
-    im_release(&m);
+    /* Assimp's scene and the JSON are done with: free them before the text is written and
+     * compiled, so they never add to its peak. */
     free(w.materials);
     json_decref(w.gltf);
     aiReleaseImport(sc);
+    npsoff_status st = finish(&m, object, path, r);
+    im_release(&m);
     return st;
 }
 

@@ -2,6 +2,7 @@
  * them, and the writer of the NPSOFF text. */
 #include "model.h"
 
+#include <errno.h>
 #include <math.h>
 #include <stdarg.h>
 #include <stdio.h>
@@ -33,6 +34,20 @@ void im_release(im_model *m) {
         free(m->notes[i]);
     free(m->notes);
     memset(m, 0, sizeof *m);
+}
+
+void im_release_geometry(im_model *m) {
+    free(m->v);
+    free(m->hash);
+    free(m->corners);
+    free(m->faces);
+    free(m->lines);
+    m->v = NULL;
+    m->hash = NULL;
+    m->corners = NULL;
+    m->faces = NULL;
+    m->lines = NULL;
+    m->nv = m->capv = m->hcap = m->ncorners = m->capc = m->nfaces = m->capf = m->nlines = m->capl = 0;
 }
 
 /* Grows *p (of *cap elements of size each) to hold at least need. */
@@ -368,21 +383,30 @@ void im_note(im_model *m, const char *fmt, ...) {
 
 /* ---- the writer ---- */
 
+/* The text goes out through a buffer of its own: numbers and indices are the whole of a large
+ * file, and stdio's printf for each costs more than the rest of the import. */
 typedef struct sbuf {
-    char *s;
-    size_t n, cap;
-    bool nomem;
+    FILE *out;
+    char buf[1 << 16];
+    size_t n;
+    bool failed;
 } sbuf;
 
+static void flush(sbuf *b) {
+    if (b->n && !b->failed && fwrite(b->buf, 1, b->n, b->out) != b->n) b->failed = true;
+    b->n = 0;
+}
+
 static void put(sbuf *b, const char *s, size_t len) {
-    if (b->nomem) return;
-    if (!grow((void **)&b->s, &b->cap, b->n + len + 1, 1)) {
-        b->nomem = true;
-        return;
+    if (len > sizeof b->buf - b->n) {
+        flush(b);
+        if (len > sizeof b->buf) {
+            if (!b->failed && fwrite(s, 1, len, b->out) != len) b->failed = true;
+            return;
+        }
     }
-    memcpy(b->s + b->n, s, len);
+    memcpy(b->buf + b->n, s, len);
     b->n += len;
-    b->s[b->n] = '\0';
 }
 
 static void puts_(sbuf *b, const char *s) { put(b, s, strlen(s)); }
@@ -401,11 +425,23 @@ static void printf_(sbuf *b, const char *fmt, ...) {
     if (n > 0) put(b, buf, (size_t)n < sizeof buf ? (size_t)n : sizeof buf - 1);
 }
 
+/* An unsigned number after a space. */
+static void uint_(sbuf *b, uint32_t v) {
+    char buf[12];
+    size_t i = sizeof buf;
+    do {
+        buf[--i] = (char)('0' + v % 10);
+        v /= 10;
+    } while (v);
+    buf[--i] = ' ';
+    put(b, buf + i, sizeof buf - i);
+}
+
 static void num(sbuf *b, double v) {
-    char buf[32];
-    size_t n = npsoff_format_number(v == 0 ? 0.0 : v, buf);
-    put(b, " ", 1);
-    put(b, buf, n);
+    char buf[33];
+    buf[0] = ' ';
+    size_t n = npsoff_format_number(v == 0 ? 0.0 : v, buf + 1);
+    put(b, buf, n + 1);
 }
 
 static void vec(sbuf *b, const char *field, const double *v, int k) {
@@ -484,40 +520,41 @@ static void set_state(sbuf *b, const im_model *m, uint32_t material, uint32_t *c
 }
 
 npsoff_status im_write(const im_model *m, const char *object_name, const char *source_name,
-                       const char *format, char **text, size_t *size, char *why, size_t why_size) {
-    *text = NULL;
-    *size = 0;
+                       const char *format, FILE *out, char *why, size_t why_size) {
     if (m->nfaces == 0 && m->nlines == 0) {
         snprintf(why, why_size, "the scene has no polygons or lines to import");
         return NPSOFF_ERR_INVALID;
     }
-    sbuf b = {0};
+    sbuf *b = malloc(sizeof *b);
+    if (!b) return NPSOFF_ERR_NOMEM;
+    b->out = out;
+    b->n = 0;
+    b->failed = false;
     char src[512], fmt[128];
     comment_safe(src, sizeof src, source_name);
     comment_safe(fmt, sizeof fmt, format);
-    printf_(&b, "/* %s - imported by offc %s from '%s' (%s).\n", object_name, NPSOFF_VERSION_STRING, src,
-            fmt);
-    printf_(&b, " * %zu vertices, %zu polygons, %zu line segments", m->nv, m->nfaces, m->nlines);
+    printf_(b, "/* %s - imported by offc %s from '%s' (%s).\n", object_name, NPSOFF_VERSION_STRING, src, fmt);
+    printf_(b, " * %zu vertices, %zu polygons, %zu line segments", m->nv, m->nfaces, m->nlines);
     for (size_t i = 0; i < m->nnotes; i++)
-        printf_(&b, "%s\n * note: %s", i == 0 ? "." : "", m->notes[i]);
-    puts_(&b, m->nnotes ? " */\n\n" : ". */\n\n");
-    puts_(&b, "defunits\n    dimension meters\n    force newtons\n    mass kilograms\n    angle radians\n"
-              "    time seconds\ndefend\n\n");
-    if (m->physics.present) write_physics(&b, &m->physics);
+        printf_(b, "%s\n * note: %s", i == 0 ? "." : "", m->notes[i]);
+    puts_(b, m->nnotes ? " */\n\n" : ". */\n\n");
+    puts_(b, "defunits\n    dimension meters\n    force newtons\n    mass kilograms\n    angle radians\n"
+             "    time seconds\ndefend\n\n");
+    if (m->physics.present) write_physics(b, &m->physics);
     for (size_t i = 0; i < m->nmaterials; i++)
-        if (m->materials[i].used) write_material(&b, &m->materials[i]);
+        if (m->materials[i].used) write_material(b, &m->materials[i]);
     for (size_t i = 0; i < m->nlights; i++)
-        write_light(&b, &m->lights[i]);
+        write_light(b, &m->lights[i]);
     bool tex_used = false;
     for (size_t t = 0; t < m->ntextures; t++) {
         for (size_t i = 0; i < m->nmaterials; i++)
             if (m->materials[i].used && m->materials[i].texture == t) {
-                printf_(&b, "deftexture %s \"%s\"\n", m->textures[t].name, m->textures[t].file);
+                printf_(b, "deftexture %s \"%s\"\n", m->textures[t].name, m->textures[t].file);
                 tex_used = true;
                 break;
             }
     }
-    if (tex_used) puts_(&b, "\n");
+    if (tex_used) puts_(b, "\n");
 
     /* One polygon set either way: one defpmesh when every face has one material, else
      * defpoly statements (which together form one set), so that a closed surface of several
@@ -527,14 +564,14 @@ npsoff_status im_write(const im_model *m, const char *object_name, const char *s
     for (size_t f = 1; f < m->nfaces; f++)
         if (m->faces[f].material != m->faces[0].material) one_material = false;
     if (m->nfaces > 0 && one_material) {
-        set_state(&b, m, m->faces[0].material, &cur_mat, &cur_tex);
+        set_state(b, m, m->faces[0].material, &cur_mat, &cur_tex);
         /* The vertices the faces use, in first-use order. */
         uint32_t *local = malloc((m->nv ? m->nv : 1) * sizeof *local);
         uint32_t *order = malloc((m->nv ? m->nv : 1) * sizeof *order);
         if (!local || !order) {
             free(local);
             free(order);
-            free(b.s);
+            free(b);
             return NPSOFF_ERR_NOMEM;
         }
         for (size_t i = 0; i < m->nv; i++)
@@ -545,63 +582,65 @@ npsoff_status im_write(const im_model *m, const char *object_name, const char *s
                 order[used] = m->corners[c];
                 local[m->corners[c]] = used++;
             }
-        printf_(&b, "defpmesh %s\n    vertices %u\n", object_name, used);
+        printf_(b, "defpmesh %s\n    vertices %u\n", object_name, used);
         for (uint32_t i = 0; i < used; i++) {
-            puts_(&b, "       ");
+            puts_(b, "       ");
             for (int j = 0; j < 3; j++)
-                num(&b, m->v[order[i]][j]);
-            puts_(&b, "\n");
+                num(b, m->v[order[i]][j]);
+            puts_(b, "\n");
         }
-        printf_(&b, "    faces %zu\n", m->nfaces);
+        printf_(b, "    faces %zu\n", m->nfaces);
         for (size_t f = 0; f < m->nfaces; f++) {
-            printf_(&b, "        %u ", m->faces[f].count);
+            put(b, "       ", 7);
+            uint_(b, m->faces[f].count);
             for (uint32_t k = 0; k < m->faces[f].count; k++)
-                printf_(&b, "%s%u", k ? " " : "", local[m->corners[m->faces[f].first + k]]);
-            puts_(&b, "\n");
+                uint_(b, local[m->corners[m->faces[f].first + k]]);
+            put(b, "\n", 1);
         }
-        puts_(&b, "defend\n");
+        puts_(b, "defend\n");
         free(local);
         free(order);
     } else {
         for (size_t f = 0; f < m->nfaces; f++) {
             const im_face *face = &m->faces[f];
-            set_state(&b, m, face->material, &cur_mat, &cur_tex);
+            set_state(b, m, face->material, &cur_mat, &cur_tex);
             double n[3];
             newell(m, m->corners + face->first, face->count, n);
             double len = sqrt(n[0] * n[0] + n[1] * n[1] + n[2] * n[2]);
-            puts_(&b, "defpoly");
+            puts_(b, "defpoly");
             for (int j = 0; j < 3; j++)
-                num(&b, n[j] / len);
-            printf_(&b, "  %u ", face->count);
+                num(b, n[j] / len);
+            printf_(b, "  %u ", face->count);
             for (uint32_t k = 0; k < face->count; k++) {
                 const double *p = m->v[m->corners[face->first + k]];
-                puts_(&b, " ");
+                puts_(b, " ");
                 for (int j = 0; j < 3; j++)
-                    num(&b, p[j]);
+                    num(b, p[j]);
             }
-            puts_(&b, "\n");
+            puts_(b, "\n");
         }
     }
     for (size_t l = 0; l < m->nlines; l++) {
-        set_state(&b, m, m->lines[l].material, &cur_mat, &cur_tex);
+        set_state(b, m, m->lines[l].material, &cur_mat, &cur_tex);
         const double *p = m->v[m->lines[l].a], *q = m->v[m->lines[l].b];
-        puts_(&b, "defline 2 ");
+        puts_(b, "defline 2 ");
         for (int j = 0; j < 3; j++)
-            num(&b, p[j]);
-        puts_(&b, " ");
+            num(b, p[j]);
+        puts_(b, " ");
         for (int j = 0; j < 3; j++)
-            num(&b, q[j]);
-        puts_(&b, "\n");
+            num(b, q[j]);
+        puts_(b, "\n");
     }
     /* Lights are switched on after the geometry: each light keeps its definition used, and no
      * polygon is lit by one light rather than another (NPSOFF keeps one light per polygon). */
     for (size_t i = 0; i < m->nlights; i++)
-        printf_(&b, "setlight %s\n", m->lights[i].name);
-    if (b.nomem) {
-        free(b.s);
-        return NPSOFF_ERR_NOMEM;
+        printf_(b, "setlight %s\n", m->lights[i].name);
+    flush(b);
+    bool failed = b->failed;
+    free(b);
+    if (failed) {
+        snprintf(why, why_size, "cannot write the text: %s", strerror(errno));
+        return NPSOFF_ERR_IO;
     }
-    *text = b.s;
-    *size = b.n;
     return NPSOFF_OK;
 }

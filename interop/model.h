@@ -9,6 +9,7 @@
 #include <stdbool.h>
 #include <stddef.h>
 #include <stdint.h>
+#include <stdio.h>
 
 #include "npsoff/npsoff.h"
 
@@ -73,6 +74,9 @@ typedef struct im_model {
 
 void im_init(im_model *m);
 void im_release(im_model *m);
+/* Frees the geometry (vertices, their hash, faces, lines) once the text is written; the
+ * materials, lights, textures and notes stay. */
+void im_release_geometry(im_model *m);
 
 /* A vertex's index in the pool (an equal one's, if there is one); IM_NONE when memory ran out
  * or the pool is full. */
@@ -93,11 +97,12 @@ void im_note(im_model *m, const char *fmt, ...)
 #endif
     ;
 
-/* The model as NPSOFF text, in metres and radians, with the header comment naming the source.
- * Returns NPSOFF_OK with *text (free with free()), or NPSOFF_ERR_NOMEM, or NPSOFF_ERR_INVALID
- * with why[] when there is nothing to write. */
+/* The model as NPSOFF text, in metres and radians, with the header comment naming the source,
+ * written to `out` as it is made (never held whole in memory).  Returns NPSOFF_OK, or
+ * NPSOFF_ERR_NOMEM, NPSOFF_ERR_IO (a failed write, why[] says so), or NPSOFF_ERR_INVALID with
+ * why[] when there is nothing to write. */
 npsoff_status im_write(const im_model *m, const char *object_name, const char *source_name,
-                       const char *format, char **text, size_t *size, char *why, size_t why_size);
+                       const char *format, FILE *out, char *why, size_t why_size);
 
 /* `name` made an NPSOFF name (letters, digits, '_', '.', '-', not starting with a digit, not a
  * keyword), at most 64 bytes, into buf; `fallback` when nothing of it is left. */
