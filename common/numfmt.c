@@ -83,17 +83,29 @@ size_t npsoff_format_number(double v, char buf[32]) {
     /* The fewest significant digits that read back exactly.  Reading back is monotone in the
      * digit count (a correctly rounded longer decimal is never farther from v), so a binary
      * search over 1..17 needs five conversions where a scan needs up to seventeen. */
-    char e[48];
+    char e[48], t[48];
     int lo = 1, hi = 17;
-    while (lo < hi) {
-        int mid = (lo + hi) / 2;
-        snprintf(e, sizeof e, "%.*e", mid - 1, v);
-        if (strtod(e, NULL) == v)
-            hi = mid;
-        else
-            lo = mid + 1;
+    /* Most numbers a program computes or converts from single precision need 16 or 17
+     * digits: try 15 first, and search below it only when 15 reads back (the same answer as
+     * a search over 1..17, in two or three conversions instead of six for those). */
+    snprintf(e, sizeof e, "%.*e", 14, v);
+    if (strtod(e, NULL) == v) {
+        hi = 15;
+    } else {
+        snprintf(e, sizeof e, "%.*e", 15, v);
+        if (strtod(e, NULL) != v) snprintf(e, sizeof e, "%.*e", 16, v);
+        lo = hi; /* e holds the answer */
     }
-    snprintf(e, sizeof e, "%.*e", lo - 1, v);
+    while (lo < hi) { /* e holds the rendering at hi, which reads back */
+        int mid = (lo + hi) / 2;
+        snprintf(t, sizeof t, "%.*e", mid - 1, v);
+        if (strtod(t, NULL) == v) {
+            hi = mid;
+            memcpy(e, t, sizeof e);
+        } else {
+            lo = mid + 1;
+        }
+    }
     char plain[32], expo[32];
     size_t np = plain_from_exp(e, plain, sizeof plain);
     size_t ne = compact_exp(e, expo, sizeof expo);
