@@ -234,7 +234,7 @@ gltf-check: deps $(OFFC) $(NPM_STAMP)
 	@set -e; for f in examples/*.off; do b=$$(basename $$f .off); \
 	  $(OFFC) export -q $$f -o $(GLTF_OUT)/$$b.glb; $(OFFC) export -q $$f -o $(GLTF_OUT)/$$b.gltf; \
 	  $(OFFC) export -q $$f --no-physics -o $(GLTF_OUT)/$$b-nophysics.glb; done
-	node tests/interop/validate.mjs $(GLTF_OUT)/*.glb $(GLTF_OUT)/*.gltf
+	node tests/interop/validate.mjs $(GLTF_OUT)/*.glb $(GLTF_OUT)/*.gltf tests/interop/*.gltf
 
 # ---- the Mover Tool (mover/, docs/mover.md) ----
 # The server is a library of its own, libmover.a, that offc links.  It sees only the public

@@ -219,6 +219,46 @@ static void test_obj_negative_indices_no_mtl(void **state) {
     npsoff_interop_result_free(&r);
 }
 
+/* ---- what is not carried ---- */
+
+/* The hand-written glTF files of tests/interop/ (a tetrahedron, its buffer an embedded data
+ * URI) with a camera, an animation and a skin: each is one note with exactly this text, also
+ * in the output's header comment, and the output lints without a single diagnostic. */
+static void test_not_carried_notes(void **state) {
+    (void)state;
+    static const struct {
+        const char *file, *note;
+    } cases[] = {
+        {"tests/interop/camera.gltf", "1 camera not carried: NPSOFF's viewpoint is computed"},
+        {"tests/interop/animation.gltf", "1 animation not carried"},
+        {"tests/interop/skin.gltf",
+         "skins (bones and weights) not carried: the meshes are taken in their bind pose"},
+    };
+    for (size_t c = 0; c < sizeof cases / sizeof cases[0]; c++) {
+        npsoff_interop_result r;
+        uint32_t warnings = 99;
+        npsoff_ir *ir = import_ok(cases[c].file, NULL, &r, &warnings);
+        if (r.nnotes != 1 || strcmp(r.notes[0], cases[c].note) != 0)
+            fail_msg("%s: %zu notes, the first '%s'; expected only '%s'", cases[c].file, r.nnotes,
+                     r.nnotes ? r.notes[0] : "", cases[c].note);
+        char header[600];
+        snprintf(header, sizeof header, " * note: %s */", cases[c].note);
+        if (!strstr((const char *)r.data, header))
+            fail_msg("%s: the header lacks '%s'", cases[c].file, header);
+        assert_int_equal(ir->npolygons, 4);
+        assert_true(ir->physics.closed);
+        assert_true(fabs(ir->physics.volume - 1.0 / 6) < 1e-6);
+        npsoff_ir_free(ir);
+        /* Lint-clean: no errors, no warnings, nothing at all. */
+        npsoff_diags *sink = npsoff_diags_new(0);
+        assert_int_equal(npsoff_lint_buffer(cases[c].file, r.data, r.size, NULL, sink, NULL), NPSOFF_OK);
+        assert_int_equal(npsoff_diags_count(sink), 0);
+        assert_int_equal(warnings, 0);
+        npsoff_diags_free(sink);
+        npsoff_interop_result_free(&r);
+    }
+}
+
 /* ---- options ---- */
 
 static void test_axes_units_scale_name(void **state) {
@@ -585,6 +625,7 @@ int main(int argc, char **argv) {
         cmocka_unit_test(test_geomview_bad_input),
         cmocka_unit_test_setup_teardown(test_bad_files, tcli_scratch_setup, tcli_scratch_teardown),
         cmocka_unit_test(test_obj_negative_indices_no_mtl),
+        cmocka_unit_test(test_not_carried_notes),
         cmocka_unit_test_setup_teardown(test_axes_units_scale_name, tcli_scratch_setup,
                                         tcli_scratch_teardown),
         cmocka_unit_test_setup_teardown(test_round_trips, tcli_scratch_setup, tcli_scratch_teardown),
