@@ -67,7 +67,9 @@ static void base_name(const char *path, char *buf, size_t size) {
     snprintf(buf, size, "%.*s", (int)(n < 200 ? n : 200), b);
 }
 
-static bool read_all(const char *path, unsigned char **data, size_t *size, char *why, size_t why_size) {
+/* The file's first `limit` bytes (all of it when it is shorter), NUL-terminated. */
+static bool read_all(const char *path, size_t limit, unsigned char **data, size_t *size, char *why,
+                     size_t why_size) {
     FILE *f = fopen(path, "rb");
     if (!f) {
         snprintf(why, why_size, "cannot read '%s': %s", path, strerror(errno));
@@ -79,8 +81,8 @@ static bool read_all(const char *path, unsigned char **data, size_t *size, char 
         snprintf(why, why_size, "cannot read '%s': it is not a regular file", path);
         return false;
     }
-    size_t n = (size_t)st.st_size;
-    unsigned char *buf = malloc(n + 1);
+    size_t n = (uint64_t)st.st_size < limit ? (size_t)st.st_size : limit;
+    unsigned char *buf = n < SIZE_MAX ? malloc(n + 1) : NULL;
     if (!buf || fread(buf, 1, n, f) != n) {
         int e = errno;
         free(buf);
@@ -833,13 +835,22 @@ npsoff_status npsoff_import_file(const char *path, const char *output, const nps
     memset(r, 0, sizeof *r);
     unsigned char *data = NULL;
     size_t size = 0;
-    if (!read_all(path, &data, &size, r->error, sizeof r->error)) return NPSOFF_ERR_IO;
+    /* The head tells the format; only Geomview OFF and glTF are read whole here (Assimp reads
+     * the rest itself, and a second copy of a large OBJ would only add to the peak). */
+    enum { HEAD = 1 << 16 };
+    if (!read_all(path, HEAD, &data, &size, r->error, sizeof r->error)) return NPSOFF_ERR_IO;
+    const char *ext = frame_extension(path);
+    if (size == HEAD && (geomview_is(data, size) || gltf_is_glb(data, size) || strcasecmp(ext, "gltf") == 0 ||
+                         strcasecmp(ext, "off") == 0)) {
+        free(data);
+        data = NULL;
+        if (!read_all(path, SIZE_MAX, &data, &size, r->error, sizeof r->error)) return NPSOFF_ERR_IO;
+    }
     if (geomview_is(data, size)) {
         npsoff_status st = npsoff_import_geomview(path, data, size, options, r);
         free(data);
         return st;
     }
-    const char *ext = frame_extension(path);
     format_name(ext, r->format, sizeof r->format);
     const frame_convention *conv = frame_convention_of(ext);
     walk w;
