@@ -259,6 +259,51 @@ static void test_not_carried_notes(void **state) {
     }
 }
 
+/* A glTF not made by offc (no NPSOFF extras): its metallic-roughness material by the mapping
+ * of docs/interop.md (base b = (0.75, 0.5, 0.25), metallic 0.5, roughness 0.5), its base
+ * colour texture relative to the output's folder, and its KHR_lights_punctual point light
+ * in NPSOFF's axes, switched on after the geometry. */
+static void test_pbr_texture_light(void **state) {
+    (void)state;
+    npsoff_interop_result r;
+    assert_int_equal(
+        npsoff_import_file("tests/interop/pbr_light.gltf", "tests/interop/pbr_light.off", NULL, &r),
+        NPSOFF_OK);
+    uint32_t warnings = 99;
+    npsoff_ir *ir = compile_text("pbr_light", r.data, r.size, &warnings);
+    assert_int_equal(warnings, 0);
+    const char *text = r.data;
+    assert_non_null(strstr(text, "defmaterial copper\n    ambient 0.09375 0.0625 0.03125\n"
+                                 "    diffuse 0.375 0.25 0.125\n    specular 0.395 0.27 0.145\n"
+                                 "    shininess 32\ndefend\n"));
+    assert_non_null(strstr(text, "deftexture brick \"textures/brick.png\"\n"));
+    assert_non_null(strstr(text, "settexture brick\nsetmaterial copper\ndefpmesh pbr_light\n"));
+    assert_non_null(strstr(text, "deflight lamp\n    color 1 0.5 0.25\n"));
+    assert_non_null(strstr(text, "    position 0 2 0 1\ndefend\n"));
+    assert_non_null(strstr(text, "defend\nsetlight lamp\n"));
+    assert_int_equal(ir->npolygons, 4);
+    npsoff_ir_free(ir);
+    npsoff_interop_result_free(&r);
+}
+
+/* An open surface: imported, and the lint warning it will get is a note. */
+static void test_open_mesh_note(void **state) {
+    (void)state;
+    tcli_write_text(at("open.obj"), "v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\n");
+    npsoff_interop_result r;
+    uint32_t warnings = 0;
+    npsoff_ir *ir = import_ok(at("open.obj"), NULL, &r, &warnings);
+    assert_int_equal(warnings, 1);
+    assert_false(ir->physics.closed);
+    bool found = false;
+    for (size_t i = 0; i < r.nnotes; i++)
+        found = found ||
+                (strncmp(r.notes[i], "lint will warn: ", 16) == 0 && strstr(r.notes[i], "[open-geometry]"));
+    assert_true(found);
+    npsoff_ir_free(ir);
+    npsoff_interop_result_free(&r);
+}
+
 /* ---- options ---- */
 
 static void test_axes_units_scale_name(void **state) {
@@ -626,6 +671,8 @@ int main(int argc, char **argv) {
         cmocka_unit_test_setup_teardown(test_bad_files, tcli_scratch_setup, tcli_scratch_teardown),
         cmocka_unit_test(test_obj_negative_indices_no_mtl),
         cmocka_unit_test(test_not_carried_notes),
+        cmocka_unit_test(test_pbr_texture_light),
+        cmocka_unit_test_setup_teardown(test_open_mesh_note, tcli_scratch_setup, tcli_scratch_teardown),
         cmocka_unit_test_setup_teardown(test_axes_units_scale_name, tcli_scratch_setup,
                                         tcli_scratch_teardown),
         cmocka_unit_test_setup_teardown(test_round_trips, tcli_scratch_setup, tcli_scratch_teardown),
