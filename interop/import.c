@@ -67,7 +67,9 @@ static void base_name(const char *path, char *buf, size_t size) {
     snprintf(buf, size, "%.*s", (int)(n < 200 ? n : 200), b);
 }
 
-static bool read_all(const char *path, unsigned char **data, size_t *size, char *why, size_t why_size) {
+/* The file's first `limit` bytes (all of it when it is shorter), NUL-terminated. */
+static bool read_all(const char *path, size_t limit, unsigned char **data, size_t *size, char *why,
+                     size_t why_size) {
     FILE *f = fopen(path, "rb");
     if (!f) {
         snprintf(why, why_size, "cannot read '%s': %s", path, strerror(errno));
@@ -79,8 +81,8 @@ static bool read_all(const char *path, unsigned char **data, size_t *size, char 
         snprintf(why, why_size, "cannot read '%s': it is not a regular file", path);
         return false;
     }
-    size_t n = (size_t)st.st_size;
-    unsigned char *buf = malloc(n + 1);
+    size_t n = (uint64_t)st.st_size < limit ? (size_t)st.st_size : limit;
+    unsigned char *buf = n < SIZE_MAX ? malloc(n + 1) : NULL;
     if (!buf || fread(buf, 1, n, f) != n) {
         int e = errno;
         free(buf);
@@ -130,15 +132,29 @@ static npsoff_status finish(im_model *m, const char *object_name, const char *pa
         for (size_t l = 0; l < m->nlines; l++)
             if (m->lines[l].material == IM_NONE) m->lines[l].material = def;
     }
+    /* The text goes to an unnamed temporary file as it is written, the geometry is freed,
+     * and the compiler reads the file back as a stream: the text, the model and the
+     * compiler's state are never in memory together (docs/interop.md, "Memory"). */
     char why[256];
-    char *text = NULL;
-    size_t size = 0;
-    npsoff_status st = im_write(m, object_name, source, r->format, &text, &size, why, sizeof why);
-    if (st == NPSOFF_ERR_INVALID) return fail(r, st, "cannot import '%s' (%s): %s", path, r->format, why);
-    if (st != NPSOFF_OK) return fail(r, st, "out of memory");
+    FILE *tmp = tmpfile();
+    if (!tmp)
+        return fail(r, NPSOFF_ERR_IO, "cannot import '%s': no temporary file for the text: %s", path,
+                    strerror(errno));
+    npsoff_status st = im_write(m, object_name, source, r->format, tmp, why, sizeof why);
+    im_release_geometry(m);
+    if (st == NPSOFF_OK && (fflush(tmp) != 0 || fseeko(tmp, 0, SEEK_SET) != 0)) {
+        snprintf(why, sizeof why, "cannot write the text: %s", strerror(errno));
+        st = NPSOFF_ERR_IO;
+    }
+    if (st != NPSOFF_OK) {
+        fclose(tmp);
+        if (st == NPSOFF_ERR_INVALID) return fail(r, st, "cannot import '%s' (%s): %s", path, r->format, why);
+        if (st == NPSOFF_ERR_IO) return fail(r, st, "cannot import '%s': %s", path, why);
+        return fail(r, st, "out of memory");
+    }
     npsoff_diags *sink = npsoff_diags_new(0);
     npsoff_ir *ir = NULL;
-    st = sink ? npsoff_compile_buffer(object_name, text, size, NULL, sink, &ir) : NPSOFF_ERR_NOMEM;
+    st = sink ? npsoff_compile_stream(object_name, tmp, NULL, sink, &ir) : NPSOFF_ERR_NOMEM;
     if (st == NPSOFF_ERR_INVALID) {
         const npsoff_diag *d = NULL;
         for (uint32_t i = 0; i < npsoff_diags_count(sink); i++)
@@ -155,15 +171,33 @@ static npsoff_status finish(im_model *m, const char *object_name, const char *pa
         r->npolygons = ir->npolygons;
         r->nlines = ir->nlines;
         r->nmaterials = ir->nmaterials;
+    } else if (st == NPSOFF_ERR_IO) {
+        fail(r, st, "cannot import '%s': cannot read the text back: %s", path, strerror(errno));
     }
     npsoff_ir_free(ir);
     npsoff_diags_free(sink);
+    /* Only now is the text read back whole, into the result the caller writes out. */
+    char *text = NULL;
+    off_t end = -1;
+    if (st == NPSOFF_OK) {
+        if (fseeko(tmp, 0, SEEK_END) != 0 || (end = ftello(tmp)) < 0 || fseeko(tmp, 0, SEEK_SET) != 0) {
+            st = fail(r, NPSOFF_ERR_IO, "cannot import '%s': cannot read the text back: %s", path,
+                      strerror(errno));
+        } else if ((uint64_t)end >= SIZE_MAX || !(text = malloc((size_t)end + 1))) {
+            st = fail(r, NPSOFF_ERR_NOMEM, "out of memory");
+        } else if (fread(text, 1, (size_t)end, tmp) != (size_t)end) {
+            st = fail(r, NPSOFF_ERR_IO, "cannot import '%s': cannot read the text back", path);
+        } else {
+            text[end] = '\0';
+        }
+    }
+    fclose(tmp);
     if (st != NPSOFF_OK) {
         free(text);
         return st == NPSOFF_ERR_NOMEM ? fail(r, st, "out of memory") : st;
     }
     r->data = text;
-    r->size = size;
+    r->size = (size_t)end;
     r->notes = m->notes;
     r->nnotes = m->nnotes;
     m->notes = NULL;
@@ -801,13 +835,22 @@ npsoff_status npsoff_import_file(const char *path, const char *output, const nps
     memset(r, 0, sizeof *r);
     unsigned char *data = NULL;
     size_t size = 0;
-    if (!read_all(path, &data, &size, r->error, sizeof r->error)) return NPSOFF_ERR_IO;
+    /* The head tells the format; only Geomview OFF and glTF are read whole here (Assimp reads
+     * the rest itself, and a second copy of a large OBJ would only add to the peak). */
+    enum { HEAD = 1 << 16 };
+    if (!read_all(path, HEAD, &data, &size, r->error, sizeof r->error)) return NPSOFF_ERR_IO;
+    const char *ext = frame_extension(path);
+    if (size == HEAD && (geomview_is(data, size) || gltf_is_glb(data, size) || strcasecmp(ext, "gltf") == 0 ||
+                         strcasecmp(ext, "off") == 0)) {
+        free(data);
+        data = NULL;
+        if (!read_all(path, SIZE_MAX, &data, &size, r->error, sizeof r->error)) return NPSOFF_ERR_IO;
+    }
     if (geomview_is(data, size)) {
         npsoff_status st = npsoff_import_geomview(path, data, size, options, r);
         free(data);
         return st;
     }
-    const char *ext = frame_extension(path);
     format_name(ext, r->format, sizeof r->format);
     const frame_convention *conv = frame_convention_of(ext);
     walk w;
@@ -884,11 +927,13 @@ npsoff_status npsoff_import_file(const char *path, const char *output, const nps
     base_name(path, buf, sizeof buf);
     const char *want = options && options->name ? options->name : root_name[0] ? root_name : buf;
     im_sanitize_name(want, "object", object, sizeof object);
-    npsoff_status st = finish(&m, object, path, r);
-    im_release(&m);
+    /* Assimp's scene and the JSON are done with: free them before the text is written and
+     * compiled, so they never add to its peak. */
     free(w.materials);
     json_decref(w.gltf);
     aiReleaseImport(sc);
+    npsoff_status st = finish(&m, object, path, r);
+    im_release(&m);
     return st;
 }
 

@@ -26,8 +26,8 @@ import { drivePanel } from './panel_drive.js';
 import { controlsInput, input } from './controls_input.js';
 
 performance.mark('mover:main');
-// The connection first: its handshake runs while the views are built (its messages are
-// handled once this script has run, when every view is listening).
+// The connection first: boot.js opened it and said hello while this bundle loaded; the
+// messages are handled once this script has run, when every view is listening.
 const connecting = connect();
 const view = new View3D(document.getElementById('view'));
 performance.mark('mover:view');
@@ -37,16 +37,25 @@ const forces = new ForcesView(view);
 const driveView = new DriveView(view, objectView, forces);
 hud(document.getElementById('view'));
 const plots = new Plots(document.getElementById('plots'), document.getElementById('timeline'));
-const gui = new GUI({ container: document.getElementById('side'), title: S.title });
-drivePanel(gui, view, plots);
-filePanel(gui);
-viewPanel(gui, view);
-physicsPanel(gui);
-forcesPanel(gui);
-controlsPanel(gui);
-performance.mark('mover:panels');
-const source = new SourceView(document.getElementById('source'));
-diagnosticsView(document.getElementById('diagnostics'), source);
+// The panels, the source and the diagnostics are built after the first frame (or at once when
+// the document did not compile and no geometry is coming): the object is on the screen first.
+let panelsBuilt = false;
+function buildPanels() {
+  if (panelsBuilt) return;
+  panelsBuilt = true;
+  const gui = new GUI({ container: document.getElementById('side'), title: S.title });
+  drivePanel(gui, view, plots);
+  filePanel(gui);
+  viewPanel(gui, view);
+  physicsPanel(gui);
+  forcesPanel(gui);
+  controlsPanel(gui);
+  const source = new SourceView(document.getElementById('source'));
+  diagnosticsView(document.getElementById('diagnostics'), source);
+  // Each panel draws the current document as it stands.
+  update('current', { current: store.current });
+  performance.mark('mover:panels');
+}
 
 const statusEl = document.getElementById('status');
 const select = document.getElementById('doc-select');
@@ -76,6 +85,7 @@ subscribe((what) => {
     if (select.options.length !== names.length) select.innerHTML = names.join('');
     select.value = String(store.current);
     frame();
+    if (what === 'doc' && currentDoc() && !currentDoc().compiled) buildPanels();
   }
 });
 
@@ -83,6 +93,8 @@ subscribe((what) => {
 view.onRender.push(() => {
   if (window.mover.firstFrame || !objectView.mesh) return;
   window.mover.firstFrame = performance.timeOrigin + performance.now();
+  performance.mark('mover:first-frame');
+  setTimeout(buildPanels, 0);
 });
 
 window.mover = {
@@ -122,6 +134,14 @@ window.mover = {
   drawnPosition: () => view.root.position.toArray(),
   grabDrawn: () => driveView.grabArrow.visible,
   shardsDrawn: () => (driveView.shards.visible ? driveView.shards.geometry.getAttribute('position').count / 3 : 0),
+  // For the tests: where a point of the object's frame is in the window, and which axis of
+  // the force gizmo is under the pointer (null: none, or no gizmo).
+  toScreen(p) {
+    const v = new THREE.Vector3(...p).applyMatrix4(view.root.matrixWorld).project(view.camera);
+    const r = view.renderer.domElement.getBoundingClientRect();
+    return [r.left + ((v.x + 1) / 2) * r.width, r.top + ((1 - v.y) / 2) * r.height];
+  },
+  gizmoAxis: () => forces.gizmo?.axis ?? null,
 };
 
 update('status', { status: store.connected ? S.connected : S.connecting });

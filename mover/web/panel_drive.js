@@ -172,7 +172,7 @@ export function drivePanel(gui, view, plots) {
   exportF.add(ex, 'replay').name('replay').disable();
 
   let built = '', shown = 0;
-  subscribe((what) => {
+  const onUpdate = (what) => {
     if (what === 'drive' || what === 'doc' || what === 'bindings') {
       const d = store.drive;
       if (d) {
@@ -210,6 +210,11 @@ export function drivePanel(gui, view, plots) {
     // The camera, the tool and the HUD as a script (window.mover.driveView) set them.
     if (what === 'view') for (const c of [cameraC, toolC, hudC]) c.updateDisplay();
     if (what === 'welcome') drive.examples().then((m) => { examples = m.examples; update('bindings'); }).catch(() => {});
-  });
+  };
+  subscribe(onUpdate);
+  // Built after the first frame (main.js): what came before is shown now.
+  if (store.welcome) onUpdate('welcome');
+  onUpdate('drive');
+  onUpdate('state');
   return folder;
 }
