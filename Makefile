@@ -120,7 +120,7 @@ GOLDEN_BIN := $(BUILD)/tests/golden
 
 .PHONY: all demo check test unit golden golden-update asan fuzz fuzz-smoke bench deps \
         install uninstall clean docs-check docs-outputs docs-outputs-update valgrind runtime-check \
-        runtime-demo browser-test mover-bench mover-fuzz-smoke mover-fuzz layers-check format-check format net-check fuzz-dis gltf-check import-bench
+        runtime-demo browser-test mover-bench mover-fuzz-smoke mover-fuzz mover-client layers-check format-check format net-check fuzz-dis gltf-check import-bench
 
 all: $(OFFC)
 
@@ -255,7 +255,9 @@ MOVER_VENDOR   := /vendor/three.module.js=node_modules/three/build/three.module.
                   /vendor/three.core.js=node_modules/three/build/three.core.js \
                   /vendor/addons/controls/OrbitControls.js=node_modules/three/examples/jsm/controls/OrbitControls.js \
                   /vendor/addons/controls/TransformControls.js=node_modules/three/examples/jsm/controls/TransformControls.js \
-                  /vendor/lil-gui.esm.js=node_modules/lil-gui/dist/lil-gui.esm.js
+                  /vendor/lil-gui.esm.js=node_modules/lil-gui/dist/lil-gui.esm.js \
+                  /vendor/uPlot.esm.js=node_modules/uplot/dist/uPlot.esm.js \
+                  /vendor/uPlot.min.css=node_modules/uplot/dist/uPlot.min.css
 
 # npm ci from the committed lockfile, when node_modules is missing or older than the lock.
 # Nothing downloads a browser: playwright-core has none, and the tests use Debian's chromium.
@@ -282,9 +284,11 @@ $(MOVER_BUNDLE): mover/tools/bundle.mjs $(filter-out $(MOVER_BOOT),$(MOVER_WEB))
 	@mkdir -p $(dir $@)
 	node mover/tools/bundle.mjs $@ mover/web/main.js $(MOVER_VENDOR)
 
-$(BUILD)/mover/assets.c: $(BUILD)/mover/embed $(MOVER_WEB) $(MOVER_BUNDLE) $(NPM_STAMP)
+# The bundled examples, for the drive's testbed (docs/mover.md): /examples/NAME.off.
+MOVER_EXAMPLES := $(sort $(wildcard examples/*.off))
+$(BUILD)/mover/assets.c: $(BUILD)/mover/embed $(MOVER_WEB) $(MOVER_BUNDLE) $(NPM_STAMP) $(MOVER_EXAMPLES)
 	$(BUILD)/mover/embed $@ $(foreach f,$(MOVER_PLAIN),/$(notdir $(f))=$(f)) /app.js=$(MOVER_BUNDLE) \
-	  $(filter-out %.js,$(MOVER_VENDOR))
+	  $(filter-out %.js,$(MOVER_VENDOR)) $(foreach f,$(MOVER_EXAMPLES),/examples/$(notdir $(f))=$(f))
 
 $(BUILD)/obj/mover/assets.o: $(BUILD)/mover/assets.c mover/assets.h
 	@mkdir -p $(dir $@)
@@ -306,6 +310,7 @@ $(MOVER_TEST_BIN): $(BUILD)/tests/%: tests/unit/%.c $(MOVERLIB) $(LIB) $(RTLIB) 
 	$(CC) $(ALL_CFLAGS) $(MOVER_INCLUDES) $(WARN) -Itests/unit $(LDFLAGS) -o $@ $< $(MOVERLIB) $(LIB) $(RTLIB) \
 	  $(MOVER_LIBS) $(UDUNITS_LIBS) $(CMOCKA_LIBS) $(LDLIBS)
 $(BUILD)/tests/test_mover_server: $(OFFC)
+$(BUILD)/tests/test_mover_drive: $(OFFC)
 
 # The browser test: Debian's chromium driven by playwright-core (tests/browser/).  Its
 # screenshots are kept in $(BUILD)/browser/.
@@ -314,10 +319,16 @@ browser-test: deps $(OFFC) $(NPM_STAMP)
 	@mkdir -p $(BROWSER_OUT)
 	OFFC=$(OFFC) OUT=$(BROWSER_OUT) node --test --test-concurrency=1 tests/browser/
 
+# The protocol's example client (examples/mover_client.py) against a real offc mover.
+mover-client: deps $(OFFC)
+	sh tests/mover_client.sh $(OFFC)
+
 # The Mover Tool's benchmark: first frame in headless chromium, bytes per polygon, recompile.
 mover-bench: deps $(OFFC) $(NPM_STAMP) $(BUILD)/bench/genobj $(BUILD)/bench/moverbench
 	OFFC=$(OFFC) GENOBJ=$(BUILD)/bench/genobj MOVERBENCH=$(BUILD)/bench/moverbench OUT=$(BUILD)/bench \
 	  node bench/mover_bench.mjs
+	OFFC=$(OFFC) node bench/mover_latency.mjs
+	python3 bench/mover_drive_bench.py $(OFFC)
 
 $(BUILD)/bench/moverbench: bench/moverbench.c $(MOVERLIB) $(LIB) $(RTLIB)
 	@mkdir -p $(dir $@)
@@ -544,7 +555,8 @@ fuzz-dis: deps $(FUZZ_DIR)/fuzz_dis $(SEEDS_DIS).stamp
 # The Mover Tool's message handler (mover/handler.c) as a libFuzzer target, against the jet.
 # A block of its own: a short run in mover-fuzz-smoke (make check), a long one in mover-fuzz.
 FUZZ_MOVER_SRC := tests/fuzz/fuzz_mover.c mover/doc.c mover/doc_json.c mover/geometry.c mover/handler.c \
-                  mover/textures.c $(COMMON_SRC) $(LANG_SRC) $(GRAMMAR_SRC) $(COMPILER_SRC) $(FORMATS_SRC) $(RUNTIME_SRC)
+                  mover/textures.c mover/drive.c mover/drive_frames.c mover/drive_msgs.c $(BUILD)/mover/assets.c \
+                  $(COMMON_SRC) $(LANG_SRC) $(GRAMMAR_SRC) $(COMPILER_SRC) $(FORMATS_SRC) $(RUNTIME_SRC)
 $(FUZZ_DIR)/fuzz_mover: $(FUZZ_MOVER_SRC) $(FUZZ_GEN_SRC) $(FUZZ_GEN_HDR) $(wildcard mover/*.h)
 	$(FUZZ_CC) $(FUZZ_CFLAGS) -Imover $(JANSSON_CFLAGS) -o $@ $(FUZZ_MOVER_SRC) $(FUZZ_DIR)/gen/parser.c \
 	  $(FUZZ_DIR)/gen/lexer.c $(JANSSON_LIBS) $(UDUNITS_LIBS) $(ZLIB_LIBS) -lm -pthread
@@ -643,7 +655,7 @@ net-check: $(DISLIB) $(RTLIB)
 	@echo "net-check: the DIS library uses only the runtime's public API"
 
 check: deps all layers-check format-check unit golden docs-check docs-outputs runtime-check net-check runtime-demo gltf-check asan valgrind fuzz-smoke \
-       mover-fuzz-smoke browser-test
+       mover-fuzz-smoke mover-client browser-test
 	@echo "check: all suites passed"
 
 # ---- benchmarks ----

@@ -349,6 +349,7 @@ json_t *mover_doc_json(const mover_doc *d, size_t index) {
     json_object_set_new(o, "doc", json_integer((json_int_t)index));
     json_object_set_new(o, "path", json_string(d->path));
     json_object_set_new(o, "binary", json_boolean(d->binary));
+    json_object_set_new(o, "builtin", json_boolean(d->builtin));
     json_object_set_new(o, "revision", json_integer((json_int_t)d->revision));
     json_object_set_new(o, "stale", json_boolean(d->stale));
     json_object_set_new(o, "compiled", json_boolean(d->env != NULL));

@@ -777,3 +777,72 @@ npsoff_status npsoff_object_remove_mapping(npsoff_env *env, npsoff_mapping_id ma
 bool npsoff_mapping_valid(const npsoff_env *env, npsoff_mapping_id mapping) {
     return mapping_get(env, mapping) != NULL;
 }
+
+npsoff_mapping_id npsoff_control_next_mapping(const npsoff_env *env, npsoff_control_id control,
+                                              npsoff_mapping_id prev) {
+    const rt_control *k = control_get(env, control);
+    if (!k) return NPSOFF_NULL_MAPPING;
+    uint32_t slot;
+    if (npsoff_mapping_is_null(prev)) {
+        slot = k->map_head;
+    } else {
+        const rt_mapping *p = mapping_get(env, prev);
+        if (!p || p->control != control.index1 - 1) return NPSOFF_NULL_MAPPING;
+        slot = p->cnext;
+    }
+    return slot == RT_NONE ? NPSOFF_NULL_MAPPING
+                           : (npsoff_mapping_id){slot + 1, env->ctl->mappings[slot].generation};
+}
+
+npsoff_status npsoff_mapping_get_def(const npsoff_env *env, npsoff_mapping_id mapping,
+                                     npsoff_mapping_def *out) {
+    const rt_mapping *p = mapping_get(env, mapping);
+    if (!p) return rt_stale("mapping");
+    if (!out) return rt_null("the out-definition");
+    *out = npsoff_mapping_default_def();
+    out->control = control_id(env, p->control);
+    out->force = (npsoff_force_id){p->force + 1, env->forces[p->force].generation};
+    memcpy(out->rot_to_force_origin, p->m[M_ROT_ORIGIN], sizeof out->rot_to_force_origin);
+    memcpy(out->rot_to_force_vector, p->m[M_ROT_VECTOR], sizeof out->rot_to_force_vector);
+    memcpy(out->trans_to_force_origin, p->m[M_TRANS_ORIGIN], sizeof out->trans_to_force_origin);
+    memcpy(out->trans_to_force_vector, p->m[M_TRANS_VECTOR], sizeof out->trans_to_force_vector);
+    out->key_axis = p->key_axis;
+    out->keys = p->keys;
+    out->nkeys = p->nkeys;
+    return NPSOFF_OK;
+}
+
+/* In place, so the mapping keeps its place among its force's mappings: the sums are made in
+ * creation order, and a remove-and-add would change which addition comes first. */
+npsoff_status npsoff_mapping_set_def(npsoff_env *env, npsoff_mapping_id mapping,
+                                     const npsoff_mapping_def *def) {
+    rt_mapping *p = mapping_get(env, mapping);
+    if (!p) return rt_stale("mapping");
+    if (!def) return rt_null("the mapping's definition");
+    if ((!npsoff_control_is_null(def->control) &&
+         (def->control.index1 != p->control + 1 || !control_get(env, def->control))) ||
+        (!npsoff_force_is_null(def->force) &&
+         (def->force.index1 != p->force + 1 || !force_get(env, def->force))))
+        return rt_fail(NPSOFF_ERR_ARGUMENT,
+                       "a mapping's control and force cannot change: remove it and add another");
+    double mats[4][9];
+    memcpy(mats[M_ROT_ORIGIN], def->rot_to_force_origin, sizeof mats[0]);
+    memcpy(mats[M_ROT_VECTOR], def->rot_to_force_vector, sizeof mats[0]);
+    memcpy(mats[M_TRANS_ORIGIN], def->trans_to_force_origin, sizeof mats[0]);
+    memcpy(mats[M_TRANS_VECTOR], def->trans_to_force_vector, sizeof mats[0]);
+    npsoff_status st = check_mapping((const double(*)[9])mats, def->key_axis, def->keys, def->nkeys);
+    if (st != NPSOFF_OK) return st;
+    npsoff_mapping_key *keys = NULL;
+    if (def->nkeys) {
+        if (!(keys = common_calloc(def->nkeys, sizeof *keys))) return rt_nomem("copying the key poses");
+        memcpy(keys, def->keys, def->nkeys * sizeof *keys);
+    }
+    if (p->keys_owned) common_free((void *)p->keys);
+    p->keys = keys;
+    p->keys_owned = keys != NULL;
+    p->nkeys = (uint32_t)def->nkeys;
+    p->key_axis = def->key_axis;
+    memcpy(p->m, mats, sizeof p->m);
+    force_remap(env, p->force);
+    return NPSOFF_OK;
+}

@@ -421,6 +421,20 @@ npsoff_status npsoff_object_add_mapping(npsoff_env *env, npsoff_object_id obj, c
 /* A mapping also goes when its control or its force is removed (its handle becomes stale). */
 npsoff_status npsoff_object_remove_mapping(npsoff_env *env, npsoff_mapping_id mapping);
 bool npsoff_mapping_valid(const npsoff_env *env, npsoff_mapping_id mapping);
+/* The mappings that read a control, in the order they were made (for an object made from an
+ * IR: that control's mappings in the file's order).  The null handle starts and ends. */
+npsoff_mapping_id npsoff_control_next_mapping(const npsoff_env *env, npsoff_control_id control,
+                                              npsoff_mapping_id prev);
+/* A mapping as it stands: its control and force, its matrices or its key poses (out->keys
+ * points at the runtime's, valid until the mapping is changed or removed). */
+npsoff_status npsoff_mapping_get_def(const npsoff_env *env, npsoff_mapping_id mapping,
+                                     npsoff_mapping_def *out);
+/* Replaces a mapping's matrices or key poses, validated as npsoff_object_add_mapping does
+ * (the keys are copied); def->control and def->force must be null or the mapping's own.  Its
+ * force is evaluated again at once, and the mapping keeps its place among the force's
+ * mappings, so a live edit sums in the same order as the file's mappings did. */
+npsoff_status npsoff_mapping_set_def(npsoff_env *env, npsoff_mapping_id mapping,
+                                     const npsoff_mapping_def *def);
 
 /* ---- global forces ---- */
 

@@ -19,6 +19,11 @@ import { controlsPanel } from './panel_controls.js';
 import { diagnosticsView } from './diagnostics_view.js';
 import { SourceView } from './source_view.js';
 import { polygonOfTriangle } from './frames.js';
+import { DriveView, driving } from './drive_view.js';
+import { hud } from './hud.js';
+import { Plots, seriesOf } from './plots.js';
+import { drivePanel } from './panel_drive.js';
+import { controlsInput, input } from './controls_input.js';
 
 performance.mark('mover:main');
 // The connection first: boot.js opened it and said hello while this bundle loaded; the
@@ -29,6 +34,9 @@ performance.mark('mover:view');
 const objectView = new ObjectView(view);
 new Overlays(view);
 const forces = new ForcesView(view);
+const driveView = new DriveView(view, objectView, forces);
+hud(document.getElementById('view'));
+const plots = new Plots(document.getElementById('plots'), document.getElementById('timeline'));
 // The panels, the source and the diagnostics are built after the first frame (or at once when
 // the document did not compile and no geometry is coming): the object is on the screen first.
 let panelsBuilt = false;
@@ -36,6 +44,7 @@ function buildPanels() {
   if (panelsBuilt) return;
   panelsBuilt = true;
   const gui = new GUI({ container: document.getElementById('side'), title: S.title });
+  drivePanel(gui, view, plots);
   filePanel(gui);
   viewPanel(gui, view);
   physicsPanel(gui);
@@ -62,7 +71,11 @@ function frame() {
   view.preset(store.view.preset);
 }
 
+controlsInput();
+
 subscribe((what) => {
+  // The drive's state frames, 60 a second (of the driven object, its forces and controls).
+  if (what === 'welcome') actions.drive.subscribe({ detail: [0] }).catch(() => {});
   if (what === 'status' || what === 'connection') {
     statusEl.textContent = store.status;
     statusEl.classList.toggle('error', store.statusError);
@@ -103,6 +116,24 @@ window.mover = {
   },
   camera: () => ({ position: view.camera.position.toArray(), direction: view.camera.getWorldDirection(new THREE.Vector3()).toArray() }),
   rendered: () => store.frames,
+  // The drive, for scripts and the tests: its state, the cameras and tools as the panel sets
+  // them, the plots, the inputs the page holds.
+  drive: actions.drive,
+  subscribe,
+  driveView: (changes) => {
+    Object.assign(store.driveView, changes);
+    view.controls.enabled = store.driveView.camera === 'orbit' && store.driveView.tool === 'none';
+    update('view');
+  },
+  driving,
+  addPlot: (name) => plots.add(name),
+  plotLengths: () => plots.plots.map((p) => ({ series: p.series.name, length: p.u.data[0].length })),
+  series: () => seriesOf(store.drive).map((x) => x.name),
+  input,
+  testbedDrawn: () => [...driveView.instances.values()].reduce((n, m) => n + m.count, 0),
+  drawnPosition: () => view.root.position.toArray(),
+  grabDrawn: () => driveView.grabArrow.visible,
+  shardsDrawn: () => (driveView.shards.visible ? driveView.shards.geometry.getAttribute('position').count / 3 : 0),
   // For the tests: where a point of the object's frame is in the window, and which axis of
   // the force gizmo is under the pointer (null: none, or no gizmo).
   toScreen(p) {

@@ -969,6 +969,83 @@ static void test_out_of_memory(void **state) {
     print_message("out of memory: every one of %lu allocations refused in turn, no leak\n", target - 1);
 }
 
+/* A live edit of a mapping (npsoff_mapping_set_def): iteration over a control's mappings in
+ * creation order, the definition read back, new matrices and then key poses put in place, the
+ * force evaluated again at once, and the mapping keeping its place among the force's (the
+ * sums are made in creation order).  Changing its control or force, or a bad shape, is refused
+ * and changes nothing. */
+static void test_mapping_live_edit(void **state) {
+    (void)state;
+    npsoff_env *env = env_new();
+    npsoff_object_id obj = body(env);
+    npsoff_force_id f = aileron(env, obj), g = aileron(env, obj);
+    npsoff_control_id c = stick(env, obj, "stick"), other = stick(env, obj, "throttle");
+    npsoff_mapping_def d = npsoff_mapping_default_def();
+    d.control = c;
+    d.force = f;
+    mat(d.rot_to_force_vector, 0, 0, 0, 10, 0, 0, 0, 0, 0);
+    npsoff_mapping_id m1 = map(env, obj, &d);
+    mat(d.rot_to_force_vector, 0, 0, 0, 0, 0, 20, 0, 0, 0);
+    npsoff_mapping_id m2 = map(env, obj, &d);
+    /* in creation order; the null handle starts and ends */
+    npsoff_mapping_id it = npsoff_control_next_mapping(env, c, NPSOFF_NULL_MAPPING);
+    assert_int_equal(it.index1, m1.index1);
+    it = npsoff_control_next_mapping(env, c, it);
+    assert_int_equal(it.index1, m2.index1);
+    assert_true(npsoff_mapping_is_null(npsoff_control_next_mapping(env, c, it)));
+    assert_true(npsoff_mapping_is_null(npsoff_control_next_mapping(env, other, NPSOFF_NULL_MAPPING)));
+    assert_true(npsoff_mapping_is_null(npsoff_control_next_mapping(env, other, m1))); /* not its mapping */
+    npsoff_mapping_def got;
+    assert_int_equal(npsoff_mapping_get_def(env, m1, &got), NPSOFF_OK);
+    assert_int_equal(got.control.index1, c.index1);
+    assert_int_equal(got.force.index1, f.index1);
+    assert_true(got.rot_to_force_vector[3] == 10 && got.key_axis == NPSOFF_KEY_NONE && got.nkeys == 0);
+    /* roll 0.5 rad: 100 + 10 * 0.5 + 0 (pitch 0) = 105 N */
+    double r[3] = {0.5, 0, 0.25}, o[3], v[3];
+    pose(env, c, NULL, r, false);
+    applied(env, f, o, v);
+    eq3(v, 0, 100 + 5 + 20 * 0.25, 0, "two mappings");
+    /* the first mapping's matrix replaced: 30 N/rad of roll, evaluated at once */
+    got.rot_to_force_vector[3] = 30;
+    assert_int_equal(npsoff_mapping_set_def(env, m1, &got), NPSOFF_OK);
+    applied(env, f, o, v);
+    eq3(v, 0, 100 + 15 + 5, 0, "the new matrix at once");
+    it = npsoff_control_next_mapping(env, c, NPSOFF_NULL_MAPPING);
+    assert_int_equal(it.index1, m1.index1); /* still first */
+    /* refusals change nothing */
+    npsoff_mapping_def bad = got;
+    bad.force = g;
+    assert_int_equal(npsoff_mapping_set_def(env, m1, &bad), NPSOFF_ERR_ARGUMENT);
+    assert_non_null(strstr(npsoff_runtime_error(), "cannot change"));
+    bad = got;
+    bad.control = other;
+    assert_int_equal(npsoff_mapping_set_def(env, m1, &bad), NPSOFF_ERR_ARGUMENT);
+    bad = got;
+    bad.rot_to_force_vector[0] = NAN;
+    assert_int_equal(npsoff_mapping_set_def(env, m1, &bad), NPSOFF_ERR_ARGUMENT);
+    assert_int_equal(npsoff_mapping_set_def(env, m1, NULL), NPSOFF_ERR_ARGUMENT);
+    applied(env, f, o, v);
+    eq3(v, 0, 120, 0, "unchanged by the refusals");
+    /* key poses in place of the matrices: roll -1 -> 0 N, +1 -> 400 N; at 0.5, 300 N; the other
+     * mapping adds its 5 N (key poses are absolute: the force's own 100 N drop out) */
+    npsoff_mapping_key keys[2] = {{-1, {1, 0, 0}, {0, 0, 0}}, {1, {1, 0, 0}, {0, 400, 0}}};
+    npsoff_mapping_def k = npsoff_mapping_default_def();
+    k.key_axis = NPSOFF_KEY_ROT_ROLL;
+    k.keys = keys;
+    k.nkeys = 2;
+    assert_int_equal(npsoff_mapping_set_def(env, m1, &k), NPSOFF_OK);
+    keys[1].vector[1] = -1; /* copied: the caller's array may change */
+    applied(env, f, o, v);
+    eq3(v, 0, 300 + 5, 0, "keys");
+    assert_int_equal(npsoff_mapping_get_def(env, m1, &got), NPSOFF_OK);
+    assert_true(got.nkeys == 2 && got.keys[1].vector[1] == 400 && got.key_axis == NPSOFF_KEY_ROT_ROLL);
+    /* stale */
+    assert_int_equal(npsoff_object_remove_mapping(env, m1), NPSOFF_OK);
+    assert_int_equal(npsoff_mapping_get_def(env, m1, &got), NPSOFF_ERR_STALE);
+    assert_int_equal(npsoff_mapping_set_def(env, m1, &k), NPSOFF_ERR_STALE);
+    npsoff_env_destroy(env);
+}
+
 int main(void) {
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(test_matrices),
@@ -987,6 +1064,7 @@ int main(void) {
         cmocka_unit_test(test_from_binary),
         cmocka_unit_test(test_bad_ir),
         cmocka_unit_test(test_out_of_memory),
+        cmocka_unit_test(test_mapping_live_edit),
     };
     return cmocka_run_group_tests_name("control", tests, NULL, NULL);
 }

@@ -126,7 +126,7 @@ static void test_hello(void **state) {
     assert_true(r.n >= 4);
     json_t *w = reply_json(&r, 0);
     assert_string_equal(type_of(w), "welcome");
-    assert_int_equal(json_integer_value(json_object_get(w, "protocol")), 1);
+    assert_int_equal(json_integer_value(json_object_get(w, "protocol")), 2);
     assert_int_equal(json_integer_value(json_object_get(w, "id")), 1);
     json_decref(w);
     json_t *doc = reply_json(&r, 1);
@@ -136,11 +136,11 @@ static void test_hello(void **state) {
     assert_true(json_is_true(json_object_get(physics_field(doc, "mass_amount"), "given")));
     assert_int_equal(json_integer_value(json_object_get(physics_field(doc, "mass_amount"), "line")),
                      mass_line());
-    assert_int_equal(json_array_size(json_object_get(doc, "forces")), 6);
+    assert_int_equal(json_array_size(json_object_get(doc, "forces")), 8);
     assert_int_equal(json_integer_value(json_object_get(doc, "errors")), 0);
     /* The stick's reach, through the runtime's mappings: at its upper ends (+20 degrees of
      * roll and pitch) the left aileron lifts 10 kN + 500 N/degree x 20 = 20 kN, the right
-     * one 0, the stabilizer pushes down 5 kN + 250 N/degree x 20 = 10 kN. */
+     * one 0, the stabilizer pushes down 7.5 kN + 250 N/degree x 20 = 12.5 kN. */
     json_t *stick = json_array_get(json_object_get(doc, "controls"), 0);
     assert_string_equal(json_string_value(json_object_get(stick, "name")), "stick");
     int seen = 0;
@@ -153,7 +153,7 @@ static void test_hello(void **state) {
         if (strcmp(end, "upper") != 0) continue;
         if (strcmp(force, "left_aileron") == 0) assert_true(fabs(vy - 20000) < 1e-6), seen++;
         if (strcmp(force, "right_aileron") == 0) assert_true(fabs(vy) < 1e-6), seen++;
-        if (strcmp(force, "stabilizer") == 0) assert_true(fabs(vy + 10000) < 1e-6), seen++;
+        if (strcmp(force, "stabilizer") == 0) assert_true(fabs(vy + 12500) < 1e-6), seen++;
         assert_true(strcmp(force, "left_engine") != 0); /* the stick does not move the engines */
     }
     assert_int_equal(seen, 3);
@@ -185,7 +185,7 @@ static void test_bad_messages(void **state) {
     expect_error(app, "{\"type\":\"edit\"", "bad-json");
     expect_error(app, "[1,2]", "bad-message");
     expect_error(app, "{\"type\":\"fly\"}", "unknown-type");
-    expect_error(app, "{\"type\":\"hello\",\"v\":2}", "version");
+    expect_error(app, "{\"type\":\"hello\",\"v\":3}", "version");
     expect_error(app, "{\"type\":\"undo\",\"doc\":7}", "bad-message");
     expect_error(app, "{\"type\":\"undo\",\"doc\":0,\"extra\":1}", "bad-message");
     expect_error(app, "{\"type\":\"undo\",\"doc\":0,\"doc\":0}", "bad-json");
@@ -223,7 +223,12 @@ static void test_edit_undo_redo(void **state) {
     mover_doc *d = app->docs[0];
     mover_replies r = call(app, "{\"type\":\"edit\",\"id\":5,\"doc\":0,\"edits\":[{\"op\":\"set\",\"block\":"
                                 "\"defphysics\",\"field\":\"mass_amount\",\"args\":[17500]}]}");
-    assert_int_equal(r.n, 3); /* reply, doc, source: the geometry did not change */
+    /* reply, doc, source (the geometry did not change), and the drive's state: the edit was an
+     * input to the drive (test_mover_drive.c) */
+    assert_int_equal(r.n, 4);
+    json_t *dm = reply_json(&r, 3);
+    assert_string_equal(type_of(dm), "drive");
+    json_decref(dm);
     json_t *ok = reply_json(&r, 0);
     assert_string_equal(type_of(ok), "reply");
     assert_int_equal(r.items[0].to, MOVER_TO_SENDER);

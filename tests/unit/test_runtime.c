@@ -1818,22 +1818,25 @@ static void check_jet(npsoff_env *env, npsoff_object_id id) {
     assert_true(m == 16000);
     assert_int_equal(npsoff_object_inertia(env, id, inertia), NPSOFF_OK);
     assert_true(inertia[0][0] == 35000 && inertia[0][1] == 1500 && inertia[1][1] == 210000);
-    const char *want[] = {"left_engine",   "right_engine", "left_aileron",
-                          "right_aileron", "stabilizer",   "rudder"};
+    const char *want[] = {"left_engine",   "right_engine", "wing_lift", "left_aileron",
+                          "right_aileron", "stabilizer",   "drag",      "rudder"};
     int k = 0;
     for (npsoff_force_id f = npsoff_object_next_force(env, id, NPSOFF_NULL_FORCE); !npsoff_force_is_null(f);
          f = npsoff_object_next_force(env, id, f), k++) {
-        assert_true(k < 6);
+        assert_true(k < 8);
         assert_string_equal(npsoff_force_name(env, f), want[k]);
     }
-    assert_int_equal(k, 6);
+    assert_int_equal(k, 8);
     assert_non_null(npsoff_object_ir(env, id));
-    /* Ailerons 2 x 10 kN up, stabilizer 5 kN down: 15 kN up on 16 t. */
+    /* The wing's 144406.4 N and the ailerons' 2 x 10 kN up, the stabilizer's 7.5 kN down: the
+     * weight of 16 t in standard gravity, which this object (added without its global forces)
+     * does not have; the thrust at cruise and the drag cancel. */
     assert_int_equal(npsoff_env_set_integrator(env, NPSOFF_INTEGRATOR_SEMI_IMPLICIT), NPSOFF_OK);
     assert_int_equal(npsoff_object_step(env, id, 0.01), NPSOFF_OK);
     double v[3];
     get3(env, id, NPSOFF_WORLD_LINEAR_VELOCITY, v);
-    near(v[1], 15000.0 / 16000 * 0.01, 1e-12, "jet lift");
+    near(v[1], 9.80665 * 0.01, 1e-12, "jet lift");
+    near(v[0], 150, 1e-12, "thrust and drag");
     npsoff_force_id rudder = npsoff_object_find_force(env, id, "rudder");
     npsoff_force_def fd;
     assert_int_equal(npsoff_force_get_def(env, rudder, &fd), NPSOFF_OK);
@@ -1857,7 +1860,7 @@ static void test_add_ir(void **state) {
     npsoff_env_stats st;
     npsoff_env_stats_get(env, &st);
     assert_int_equal(st.objects, 1);
-    assert_int_equal(st.forces, 6);
+    assert_int_equal(st.forces, 8);
     npsoff_env_destroy(env);
 
     /* The underwater vehicle brings three global forces; a second copy adds none. */

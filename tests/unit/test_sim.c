@@ -278,8 +278,8 @@ static void test_json_matches_csv(void **state) {
 static void test_set_jet_thrust(void **state) {
     (void)state;
     char *out, *err, direction[128];
-    double len = sqrt(5.16 * 5.16 + 0.15 * 0.15 + 0.55 * 0.55), a = 32000.0 / 16000.0;
-    double u[3] = {5.16 / len, 0.15 / len, 0.55 / len};
+    double len = sqrt(5.41 * 5.41 + 0.15 * 0.15 + 0.55 * 0.55), a = 32000.0 / 16000.0;
+    double u[3] = {5.41 / len, 0.15 / len, 0.55 / len};
     snprintf(direction, sizeof direction, "left_engine.direction=%.17g,%.17g,%.17g", u[0], u[1], u[2]);
     const char *const argv[] = {"sim",
                                 "examples/jet.off",
@@ -298,6 +298,9 @@ static void test_set_jet_thrust(void **state) {
                                 "--set",
                                 "right_aileron.asleep=true",
                                 "--set=stabilizer.asleep=yes",
+                                "--set=right_engine.asleep=yes",
+                                "--set=wing_lift.asleep=yes",
+                                "--set=drag.asleep=yes",
                                 NULL};
     int rc = tcli_run(NULL, &out, &err, argv);
     if (rc != 0) fail_msg("exit %d: %s", rc, err);
@@ -376,18 +379,22 @@ static void test_set_names(void **state) {
     free(out);
     free(err);
 
-    /* with the turning forces asleep on both, only jet#2 has thrust: 16 kN on 16 t is 1 m/s^2 */
-    double len = sqrt(5.16 * 5.16 + 0.15 * 0.15 + 0.55 * 0.55);
+    /* with every other force asleep on both, only jet#2 has thrust: 16 kN on 16 t is 1 m/s^2 */
+    double len = sqrt(5.41 * 5.41 + 0.15 * 0.15 + 0.55 * 0.55);
     char direction[128];
-    snprintf(direction, sizeof direction, "jet#2/left_engine.direction=%.17g,%.17g,%.17g", 5.16 / len,
+    snprintf(direction, sizeof direction, "jet#2/left_engine.direction=%.17g,%.17g,%.17g", 5.41 / len,
              0.15 / len, 0.55 / len);
     char *csv = SIM("examples/jet.off", "examples/jet.off", "--duration", "1", "--every", "100", "--gravity",
                     "0", "--set", "jet#2/left_engine.magnitude=16000", "--set", direction, "--set",
                     "jet/left_aileron.asleep=true", "--set", "jet/right_aileron.asleep=true", "--set",
                     "jet/stabilizer.asleep=true", "--set", "jet#2/left_aileron.asleep=true", "--set",
-                    "jet#2/right_aileron.asleep=true", "--set", "jet#2/stabilizer.asleep=true");
+                    "jet#2/right_aileron.asleep=true", "--set", "jet#2/stabilizer.asleep=true", "--set",
+                    "jet/left_engine.asleep=true", "--set", "jet/right_engine.asleep=true", "--set",
+                    "jet#2/right_engine.asleep=true", "--set", "jet/wing_lift.asleep=true", "--set",
+                    "jet#2/wing_lift.asleep=true", "--set", "jet/drag.asleep=true", "--set",
+                    "jet#2/drag.asleep=true");
     const char *r1 = row(csv, "1,jet"), *r2 = row(csv, "1,jet#2");
-    expect_near(field(r2, 8) - field(r1, 8), 5.16 / len, 1e-9, "jet#2 gains 1 m/s along the thrust");
+    expect_near(field(r2, 8) - field(r1, 8), 5.41 / len, 1e-9, "jet#2 gains 1 m/s along the thrust");
     free(csv);
 }
 
@@ -686,8 +693,8 @@ static void test_control_option(void **state) {
     free(out), free(err);
     char *csv = SIM("examples/jet.off", "examples/jet.off", "--duration", "0.01", "--gravity", "0",
                     "--integrator", "semi-implicit", "--control", "jet#2/throttle.trans=0.1,0,0");
-    expect_near(field(row(csv, "0.01,jet#2"), 8) - field(row(csv, "0.01,jet"), 8), 0.1, 1e-12,
-                "jet#2 at full throttle: 160 kN / 16 t for one step of 0.01 s");
+    expect_near(field(row(csv, "0.01,jet#2"), 8) - field(row(csv, "0.01,jet"), 8), 0.05, 1e-12,
+                "jet#2 at full throttle: 80 kN more than cruise, / 16 t, for one step of 0.01 s");
     free(csv);
 
     /* outside the range: applied clamped, and a warning says what is applied; a time after the
@@ -726,7 +733,8 @@ static void test_control_option(void **state) {
     free(err);
     assert_non_null(strstr(
         json,
-        "\n\"global_forces\":[],\n\"controls\":["
+        "\n\"global_forces\":[{\"name\":\"gravity\",\"type\":\"gravity\",\"acceleration\":"
+        "9.80665,\"direction\":[0,-1,0],\"asleep\":false}],\n\"controls\":["
         "{\"object\":\"jet\",\"control\":\"throttle\",\"translation\":[0.05,0,0],\"t\":0,\"applied_at\":0},"
         "{\"object\":\"jet\",\"control\":\"stick\",\"rotation_deg\":[0,0,5],\"t\":0.05,\"applied_at\":0.05},"
         "{\"object\":\"jet\",\"control\":\"stick\",\"rotation_deg\":[0,0,0],\"t\":0.2,\"applied_at\":null}],"
@@ -1041,14 +1049,16 @@ static void test_set_mapped_force(void **state) {
                 "the neutral counted -1 times");
     free(out), free(err);
 
-    /* The jet's throttle is a matrix mapping: 800 kN/m of travel on top of the engine's own
-     * magnitude, so --set adds to it (10 kN more over 16 t for one step of 0.01 s). */
+    /* The jet's throttle is a matrix mapping: 800 kN/m of travel from its neutral (cruise) on
+     * top of the engine's own magnitude, so --set replaces the neutral and the mapping's change
+     * adds to it: full throttle adds 40 kN to the 10 kN set, where it added 40 kN to the file's
+     * 40 kN (30 kN less over 16 t for one step of 0.01 s). */
     char *base = SIM("examples/jet.off", "--gravity", "0", "--integrator", "semi-implicit", "--duration",
-                     "0.01", "--control", "throttle.trans=0.05,0,0");
+                     "0.01", "--control", "throttle.trans=0.1,0,0");
     char *more = SIM("examples/jet.off", "--gravity", "0", "--integrator", "semi-implicit", "--duration",
-                     "0.01", "--control", "throttle.trans=0.05,0,0", "--set", "left_engine.magnitude=10000");
-    expect_near(field(row(more, "0.01,jet"), 8) - field(row(base, "0.01,jet"), 8), 10000.0 / 16000.0 * 0.01,
-                1e-12, "the neutral set adds to the mapping's change");
+                     "0.01", "--control", "throttle.trans=0.1,0,0", "--set", "left_engine.magnitude=10000");
+    expect_near(field(row(more, "0.01,jet"), 8) - field(row(base, "0.01,jet"), 8), -30000.0 / 16000.0 * 0.01,
+                1e-12, "the neutral set, and the mapping's change added to it");
     free(base), free(more);
 }
 
@@ -1250,6 +1260,103 @@ static void test_output_size_limit(void **state) {
     free(out), free(err);
 }
 
+/* --script: a drive script replayed (docs/drive-script.md).  Its errors are FILE:LINE:
+ * messages, exit 1; options that contradict its settings are refused; the files must be its
+ * objects, the very files; and the replay is the drive: events at their steps. */
+static void test_script_option(void **state) {
+    (void)state;
+    char *out, *err, want[1024];
+    const char *bad =
+        tcli_spit("bad.offdrive", "offc-drive 1\ndt 0.01\nobject jet\nsteps 10\n"
+                                  "@0 contorl jet/stick rotation 0 0 0.1\n@0.05 mass jet 0 0 0 0\n");
+    assert_int_equal(TCLI_RUN(NULL, &out, &err, "sim", "--script", bad, "examples/jet.off"), 1);
+    snprintf(
+        want, sizeof want,
+        "%s:5: error: unknown event 'contorl'; did you mean 'control'? (control, explode, force, mass, "
+        "inertia, "
+        "elasticity, mapping, set, suspend, wake, grab, drag, release)\n%s:6: error: mass: must be > 0 kg\n",
+        bad, bad);
+    assert_string_equal(err, want);
+    assert_string_equal(out, "");
+    free(out), free(err);
+    /* names the files do not have, and files in another order */
+    const char *names = tcli_spit("names.offdrive", "offc-drive 1\ndt 0.01\nobject jet\nsteps 10\n"
+                                                    "@0 control jet/stik rotation 0 0 0.1\n");
+    assert_int_equal(TCLI_RUN(NULL, &out, &err, "sim", "--script", names, "examples/jet.off"), 1);
+    snprintf(want, sizeof want,
+             "%s:5: error: control 'jet/stik': object 'jet' has no control 'stik'; did you mean 'stick'?\n",
+             names);
+    assert_string_equal(err, want);
+    free(out), free(err);
+    assert_int_equal(TCLI_RUN(NULL, &out, &err, "sim", "--script", names, "examples/cube.off"), 1);
+    assert_non_null(strstr(err, ":3: error: object 1 is 'jet' in the script, but 'cube' here"));
+    free(out), free(err);
+    /* not the file the drive began from */
+    const char *crc =
+        tcli_spit("crc.offdrive", "offc-drive 1\ndt 0.01\nobject jet crc32 0badf00d\nsteps 10\n");
+    assert_int_equal(TCLI_RUN(NULL, &out, &err, "sim", "--script", crc, "examples/jet.off"), 1);
+    assert_non_null(
+        strstr(err, ":3: error: 'examples/jet.off' is not the file the drive began from: its CRC-32 is "));
+    assert_non_null(strstr(err, ", the script's 0badf00d (the drive replays only on the same text"));
+    free(out), free(err);
+    /* options that say otherwise */
+    const char *ok =
+        tcli_spit("ok.offdrive", "offc-drive 1\ndt 0.01\nintegrator paper\ngravity 0\nobject jet\n"
+                                 "steps 100\n@0.5 control jet/throttle translation 0.1 0 0\n");
+    static const char *const refused[][2] = {
+        {"--dt=0.02", "offc: --dt 0.02 differs from the script's dt 0.01 (%s:2): a replay takes the script's "
+                      "settings\n"},
+        {"--integrator=rk4",
+         "offc: --integrator rk4 differs from the script's integrator paper (%s:3): a replay "
+         "takes the script's settings\n"},
+        {"--gravity=9.8",
+         "offc: --gravity 9.8 differs from the script's gravity 0 (%s:4): a replay takes the "
+         "script's settings\n"},
+        {"--duration=2",
+         "offc: --duration 2 s is not the script's 100 steps, 1 s (%s:6): a replay runs the whole "
+         "drive\n"},
+    };
+    for (size_t i = 0; i < sizeof refused / sizeof refused[0]; i++) {
+        assert_int_equal(TCLI_RUN(NULL, &out, &err, "sim", "--script", ok, refused[i][0], "examples/jet.off"),
+                         2);
+        char msg[512];
+        snprintf(msg, sizeof msg, refused[i][1], ok);
+        snprintf(want, sizeof want, "%s%s", msg, more_info);
+        assert_string_equal(err, want);
+        free(out), free(err);
+    }
+    assert_int_equal(
+        TCLI_RUN(NULL, &out, &err, "sim", "--script", ok, "--control=stick.rot=0,0,1", "examples/jet.off"),
+        2);
+    snprintf(want, sizeof want,
+             "offc: --control and --explode cannot go with --script: put the control moves and "
+             "explosions in the script (docs/drive-script.md)\n%s",
+             more_info);
+    assert_string_equal(err, want);
+    free(out), free(err);
+    /* the same settings given again are fine; the replay is the --control run (a translation is
+     * exact in metres) */
+    char *a = SIM("--script", ok, "--dt", "0.01", "--duration", "1", "examples/jet.off", "--every", "10");
+    char *b = SIM("examples/jet.off", "--dt", "0.01", "--duration", "1", "--integrator", "paper", "--gravity",
+                  "0", "--every", "10", "--control", "throttle.trans=0.1,0,0@0.5");
+    assert_string_equal(a, b);
+    free(a), free(b);
+    /* JSON: the events as played, after the samples */
+    a = SIM("--script", ok, "examples/jet.off", "--every", "50", "--format=json");
+    assert_non_null(strstr(a,
+                           "{\"integrator\":\"paper\",\"dt\":0.01,\"duration\":1,\"steps\":100,\"every\":50,"
+                           "\"gravity\":0,\n"));
+    assert_non_null(strstr(a, "],\n\"frozen\":[],\n\"events\":[\n{\"t\":0.5,\"type\":\"control\",\"target\":"
+                              "\"jet/throttle\",\"translation\":[0.1,0,0],\"clamped\":false}]}\n"));
+    free(a);
+    /* a script that cannot be read */
+    assert_int_equal(
+        TCLI_RUN(NULL, &out, &err, "sim", "--script", "/nonexistent.offdrive", "examples/jet.off"), 2);
+    assert_string_equal(err,
+                        "offc: cannot read the script '/nonexistent.offdrive': No such file or directory\n");
+    free(out), free(err);
+}
+
 int main(int argc, char **argv) {
     (void)argc;
     tcli_init(argv[0], "offc-sim");
@@ -1276,6 +1383,7 @@ int main(int argc, char **argv) {
         T(test_sample_times),
         T(test_many_objects_one_name),
         T(test_output_size_limit),
+        T(test_script_option),
     };
 #undef T
     return cmocka_run_group_tests_name("sim", tests, NULL, NULL);
