@@ -361,22 +361,32 @@ static bool json_vec(json_t *o, const char *key, double *out, size_t k) {
     return true;
 }
 
-/* Relative path from folder `from` to file `to` (both absolute, normalised). */
+/* Relative path from folder `from` to file `to` (both absolute, normalised): one "../" for each
+ * folder of `from` below the folders they share, then the rest of `to`.  When `from` is itself
+ * one of `to`'s folders nothing of it is left (its end is where the rest of `to` begins, so
+ * nothing is read past either string). */
 static void relative_path(const char *from, const char *to, char *buf, size_t size) {
-    size_t common = 0, i = 0;
-    while (from[i] && to[i] && from[i] == to[i]) {
-        if (from[i] == '/') common = i + 1;
+    size_t i = 0, shared = 0; /* shared: the length of the folders both begin with */
+    while (from[i] && from[i] == to[i]) {
+        if (from[i] == '/') shared = i + 1;
         i++;
     }
-    if (from[i] == '\0' && to[i] == '/') common = i + 1;
+    const char *up = from + shared, *down = to + shared;
+    if (from[i] == '\0' && to[i] == '/') {
+        up = from + i;
+        down = to + i + 1;
+    }
     size_t n = 0;
     buf[0] = '\0';
-    for (const char *p = from + common; *p; p++)
-        if (*p == '/' || p == from + common) {
-            if (p == from + common && *p == '/') continue;
-            n += (size_t)snprintf(buf + n, n < size ? size - n : 0, "../");
+    for (const char *p = up; *p;) {
+        const char *slash = strchr(p, '/');
+        if (slash != p && n + 3 < size) {
+            memcpy(buf + n, "../", 4);
+            n += 3;
         }
-    snprintf(buf + (n < size ? n : size - 1), n < size ? size - n : 1, "%s", to + common);
+        p = slash ? slash + 1 : p + strlen(p);
+    }
+    snprintf(buf + n, size - n, "%s", down);
 }
 
 static void texture_of(walk *w, const struct aiMaterial *am, uint32_t k) {
