@@ -19,12 +19,7 @@ size_t npsoff_trace_number(double v, char buf[NPSOFF_NUMBER_CHARS]) {
         memcpy(buf, "null", 5);
         return 4;
     }
-    int n = 0;
-    for (int digits = 15; digits <= 17; digits++) {
-        n = snprintf(buf, NPSOFF_NUMBER_CHARS, "%.*g", digits, v);
-        if (strtod(buf, NULL) == v) break;
-    }
-    return n > 0 ? (size_t)n : 0;
+    return npsoff_format_number_g(v, buf);
 }
 
 /* ---- time ---- */
