@@ -2,6 +2,8 @@
  * (frame.h). */
 #include "frame.h"
 
+#include "../common/inertia.h"
+
 #include <math.h>
 #include <stdio.h>
 #include <string.h>
@@ -213,41 +215,19 @@ void frame_conjugate_t(const double m[3][3], const double b[3][3], double a[3][3
     mul(FRAME_C3(mt), FRAME_C3(t), a);
 }
 
-void frame_eigen(const double a_in[3][3], double d[3], double v[3][3]) {
-    double a[3][3];
-    memcpy(a, a_in, sizeof a);
-    for (int i = 0; i < 3; i++)
-        for (int j = 0; j < 3; j++)
-            v[i][j] = i == j;
-    for (int sweep = 0; sweep < 64; sweep++) {
-        double off = fabs(a[0][1]) + fabs(a[0][2]) + fabs(a[1][2]);
-        double scale = fabs(a[0][0]) + fabs(a[1][1]) + fabs(a[2][2]);
-        if (off <= 1e-300 || off <= scale * 1e-17) break;
-        for (int p = 0; p < 2; p++)
-            for (int q = p + 1; q < 3; q++) {
-                if (a[p][q] == 0) continue;
-                double theta = (a[q][q] - a[p][p]) / (2 * a[p][q]);
-                double t = (theta >= 0 ? 1 : -1) / (fabs(theta) + sqrt(theta * theta + 1));
-                double c = 1 / sqrt(t * t + 1), s = t * c;
-                for (int k = 0; k < 3; k++) {
-                    double akp = a[k][p], akq = a[k][q];
-                    a[k][p] = c * akp - s * akq;
-                    a[k][q] = s * akp + c * akq;
-                }
-                for (int k = 0; k < 3; k++) {
-                    double apk = a[p][k], aqk = a[q][k];
-                    a[p][k] = c * apk - s * aqk;
-                    a[q][k] = s * apk + c * aqk;
-                }
-                for (int k = 0; k < 3; k++) {
-                    double vkp = v[k][p], vkq = v[k][q];
-                    v[k][p] = c * vkp - s * vkq;
-                    v[k][q] = s * vkp + c * vkq;
-                }
-            }
+void frame_eigen(const double a[3][3], double d[3], double v[3][3]) {
+    /* The principal axes the compiler and runtime use (common_sym3_eigen), made a proper
+     * rotation for the glTF node that carries them. */
+    const double s6[6] = {a[0][0], a[0][1], a[0][2], a[1][1], a[1][2], a[2][2]};
+    if (!common_sym3_eigen(s6, d, v)) {
+        /* Not finite, or unsettled after its sweeps: the tensor's own axes. */
+        for (int i = 0; i < 3; i++) {
+            d[i] = a[i][i];
+            for (int j = 0; j < 3; j++)
+                v[i][j] = i == j;
+        }
+        return;
     }
-    for (int i = 0; i < 3; i++)
-        d[i] = a[i][i];
     double det = v[0][0] * (v[1][1] * v[2][2] - v[1][2] * v[2][1]) -
                  v[0][1] * (v[1][0] * v[2][2] - v[1][2] * v[2][0]) +
                  v[0][2] * (v[1][0] * v[2][1] - v[1][1] * v[2][0]);
