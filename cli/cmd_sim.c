@@ -21,13 +21,13 @@
 #include "npsoff/compiler.h"
 #include "npsoff/offb.h"
 #include "npsoff/runtime.h"
+#include "npsoff/trace.h"
 #include "render.h"
 #include "sim_budget.h"
 #include "sim_control.h"
 #include "sim_dis.h"
 #include "sim_explode.h"
 #include "sim_globals.h"
-#include "sim_labels.h"
 #include "sim_script.h"
 #include "suggest.h"
 
@@ -221,7 +221,7 @@ typedef struct sim_args {
     sim_format format;
     int color;
     uint64_t max_output; /* bytes of samples allowed (--max-output) */
-    sim_clock clock;     /* the time of each step, as printed */
+    npsoff_clock clock;  /* the time of each step, as printed */
     sim_dis_args dis;    /* --dis and its options (sim_dis.c) */
     const char *script;  /* --script */
     bool dt_given, duration_given, integrator_given;
@@ -240,11 +240,11 @@ typedef struct sim_run {
     npsoff_env *env;
     sim_object *objects;
     size_t nobjects;
-    sim_labels labels;   /* every object's label, unique */
-    sim_globals globals; /* which file brought each global force */
-    cli_input *inputs;   /* one per file, open while the environment may point into them */
-    sim_dis *dis;        /* the DIS session with --dis, else NULL */
-    sim_script script;   /* --script */
+    npsoff_labels *labels; /* every object's label, unique */
+    sim_globals globals;   /* which file brought each global force */
+    cli_input *inputs;     /* one per file, open while the environment may point into them */
+    sim_dis *dis;          /* the DIS session with --dis, else NULL */
+    sim_script script;     /* --script */
 } sim_run;
 
 /* ---- options ---- */
@@ -391,10 +391,10 @@ static int script_settings(sim_args *a, sim_script *sc) {
                 a->script, s->gravity_line ? s->gravity_line : s->dt_line);
         return CLI_EXIT_USAGE;
     }
-    sim_clock clock;
-    sim_clock_init(&clock, s->dt);
-    char end[SIM_TIME_CHARS];
-    sim_clock_format(&clock, s->steps, end);
+    npsoff_clock clock;
+    npsoff_clock_init(&clock, s->dt);
+    char end[NPSOFF_TIME_CHARS];
+    npsoff_clock_format(&clock, s->steps, end);
     double duration = strtod(end, NULL);
     if (a->duration_given && sim_steps_in(a->duration, s->dt) != (double)s->steps) {
         fputs("offc: --duration ", stderr);
@@ -539,8 +539,8 @@ static int parse_args(int argc, char **argv, sim_args *a, sim_script *sc) {
         return CLI_EXIT_USAGE;
     }
     a->steps = (uint64_t)steps;
-    sim_clock_init(&a->clock, a->dt);
-    if (!sim_steps_whole(a->duration, a->dt)) {
+    npsoff_clock_init(&a->clock, a->dt);
+    if (!npsoff_clock_whole(a->duration, a->dt)) {
         /* The steps stay equal (as a fixed-step integrator and --every need): the run ends
          * after the duration, and says where. */
         fputs("offc: warning: the duration, ", stderr);
@@ -630,36 +630,11 @@ static outcome load_input(sim_run *run, cli_input *in, npsoff_object_id *id) {
     return add_object(run, in->name, ir, id);
 }
 
-/* The file's name without folder and .off/.offb: "examples/jet.off" is "jet". */
-static char *file_stem(const char *path) {
-    const char *base = strrchr(path, '/');
-    base = base ? base + 1 : path;
-    size_t n = strlen(base);
-    if (n > 5 && strcmp(base + n - 5, ".offb") == 0)
-        n -= 5;
-    else if (n > 4 && strcmp(base + n - 4, ".off") == 0)
-        n -= 4;
-    char *s = malloc(n + 1);
-    if (s) {
-        memcpy(s, base, n);
-        s[n] = '\0';
-    }
-    return s;
-}
-
-/* The object's name in the output: its defphysics name, else its file's stem; "#2" and on
- * for later objects of a name already taken (sim_labels.c), so every row says which object it
- * is.  A loaded .offb is named after the text it was compiled from, so both forms print
- * alike. */
+/* The object's name in the output (npsoff_labels_take_object: its defphysics name, else its
+ * file's stem; "#2" and on for later objects of a name already taken), the same labels the
+ * Mover Tool's exports use. */
 static const char *make_label(sim_run *run, npsoff_object_id id, const char *path) {
-    const char *name = npsoff_object_name(run->env, id);
-    if (name && name[0]) return sim_labels_take(&run->labels, name);
-    const npsoff_ir *ir = npsoff_object_ir(run->env, id);
-    char *stem = file_stem(ir && ir->path && ir->path[0] ? ir->path : path);
-    if (!stem) return NULL;
-    const char *label = sim_labels_take(&run->labels, stem);
-    free(stem);
-    return label;
+    return npsoff_labels_take_object(run->labels, run->env, id, path);
 }
 
 static int load_all(sim_run *run) {
@@ -1031,8 +1006,8 @@ static void json_head(const sim_run *run) {
 
 /* The longest the time of any step can print. */
 static uint64_t time_bound(const sim_args *a) {
-    char buf[SIM_TIME_CHARS];
-    size_t n = sim_clock_format(&a->clock, a->steps, buf);
+    char buf[NPSOFF_TIME_CHARS];
+    size_t n = npsoff_clock_format(&a->clock, a->steps, buf);
     size_t whole = strcspn(buf, ".");
     uint64_t exact = a->clock.decimals >= 0 ? whole + 1 + (uint64_t)a->clock.decimals : n;
     return exact > SIM_NUMBER_CHARS ? exact : SIM_NUMBER_CHARS;
@@ -1218,13 +1193,17 @@ static int sim(sim_run *run) {
 int cmd_sim(int argc, char **argv) {
     sim_run run;
     memset(&run, 0, sizeof run);
-    sim_labels_init(&run.labels);
+    run.labels = npsoff_labels_new();
     sim_globals_init(&run.globals);
+    if (!run.labels) {
+        fputs("offc: out of memory\n", stderr);
+        return CLI_EXIT_USAGE;
+    }
     int rc = parse_args(argc, argv, &run.args, &run.script);
     if (rc == CLI_EXIT_OK) rc = sim(&run);
     sim_dis_finish(run.dis);
     sim_script_release(&run.script);
-    sim_labels_release(&run.labels);
+    npsoff_labels_free(run.labels);
     sim_globals_release(&run.globals);
     free(run.objects);
     free(run.args.sets);

@@ -157,7 +157,7 @@ static int by_step(const void *a, const void *b) {
 }
 
 int sim_control_resolve(npsoff_env *env, const sim_control_object *objects, size_t nobjects,
-                        sim_control_spec *specs, size_t n, const sim_clock *clock, uint64_t steps) {
+                        sim_control_spec *specs, size_t n, const npsoff_clock *clock, uint64_t steps) {
     for (size_t i = 0; i < n; i++) {
         sim_control_spec *s = &specs[i];
         int rc = find(env, objects, nobjects, s);
@@ -195,7 +195,7 @@ int sim_control_apply(npsoff_env *env, const sim_control_spec *specs, size_t n, 
 
 static void json_number(double v) { cli_json_number(stdout, v + 0.0); }
 
-void sim_control_json(const sim_control_spec *specs, size_t n, const sim_clock *clock) {
+void sim_control_json(const sim_control_spec *specs, size_t n, const npsoff_clock *clock) {
     fputs(",\n\"controls\":[", stdout);
     for (size_t i = 0; i < n; i++) {
         const sim_control_spec *s = &specs[i];

@@ -41,13 +41,13 @@ int sim_control_parse(const char *text, size_t order, sim_control_spec *out);
  * (then command-line order).  CLI_EXIT_USAGE after a message (with a did-you-mean) for a
  * control that is not there. */
 int sim_control_resolve(npsoff_env *env, const sim_control_object *objects, size_t nobjects,
-                        sim_control_spec *specs, size_t n, const sim_clock *clock, uint64_t steps);
+                        sim_control_spec *specs, size_t n, const npsoff_clock *clock, uint64_t steps);
 
 /* Applies, from *next on, every spec due at or before `step`; advances *next.  CLI_EXIT_USAGE
  * after a message if the runtime refuses one (it should not). */
 int sim_control_apply(npsoff_env *env, const sim_control_spec *specs, size_t n, uint64_t step, size_t *next);
 
 /* `,\n"controls":[...]` for the JSON document's head: the schedule as applied. */
-void sim_control_json(const sim_control_spec *specs, size_t n, const sim_clock *clock);
+void sim_control_json(const sim_control_spec *specs, size_t n, const npsoff_clock *clock);
 
 #endif

@@ -58,7 +58,7 @@ static int by_step(const void *a, const void *b) {
     return x->order < y->order ? -1 : x->order > y->order;
 }
 
-void sim_explode_schedule(sim_explode_spec *specs, size_t n, const sim_clock *clock, uint64_t steps) {
+void sim_explode_schedule(sim_explode_spec *specs, size_t n, const npsoff_clock *clock, uint64_t steps) {
     for (size_t i = 0; i < n; i++) {
         sim_explode_spec *s = &specs[i];
         s->step = first_step(s->time, clock->dt);
@@ -75,7 +75,7 @@ void sim_explode_schedule(sim_explode_spec *specs, size_t n, const sim_clock *cl
 }
 
 int sim_explode_apply(npsoff_env *env, sim_explode_spec *specs, size_t n, uint64_t step,
-                      const sim_clock *clock, size_t *next) {
+                      const npsoff_clock *clock, size_t *next) {
     for (; *next < n && specs[*next].step <= step; ++*next) {
         sim_explode_spec *s = &specs[*next];
         if (s->never) continue;
@@ -100,7 +100,7 @@ int sim_explode_apply(npsoff_env *env, sim_explode_spec *specs, size_t n, uint64
 
 static void json_number(double v) { cli_json_number(stdout, v + 0.0); }
 
-void sim_explode_json(const sim_explode_spec *specs, size_t n, const sim_clock *clock) {
+void sim_explode_json(const sim_explode_spec *specs, size_t n, const npsoff_clock *clock) {
     fputs(",\n\"explosions\":[", stdout);
     for (size_t i = 0; i < n; i++) {
         const sim_explode_spec *s = &specs[i];

@@ -27,14 +27,14 @@ typedef struct sim_explode_spec {
 int sim_explode_parse(const char *text, size_t order, sim_explode_spec *out);
 
 /* The step of each (warning on stderr about one never fired), sorted by step, then by order. */
-void sim_explode_schedule(sim_explode_spec *specs, size_t n, const sim_clock *clock, uint64_t steps);
+void sim_explode_schedule(sim_explode_spec *specs, size_t n, const npsoff_clock *clock, uint64_t steps);
 
 /* Fires, from *next on, every spec due at or before `step`, and reports each on stderr.
  * CLI_EXIT_USAGE after a message if the runtime refuses one (out of memory). */
 int sim_explode_apply(npsoff_env *env, sim_explode_spec *specs, size_t n, uint64_t step,
-                      const sim_clock *clock, size_t *next);
+                      const npsoff_clock *clock, size_t *next);
 
 /* `,\n"explosions":[...]` for the end of the JSON document: what each did. */
-void sim_explode_json(const sim_explode_spec *specs, size_t n, const sim_clock *clock);
+void sim_explode_json(const sim_explode_spec *specs, size_t n, const npsoff_clock *clock);
 
 #endif

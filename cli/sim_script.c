@@ -151,7 +151,7 @@ int sim_script_bind(sim_script *s, npsoff_env *env, const sim_named_object *obje
     return ok ? CLI_EXIT_OK : CLI_EXIT_ERRORS;
 }
 
-int sim_script_apply(sim_script *s, uint64_t step, const sim_clock *clock) {
+int sim_script_apply(sim_script *s, uint64_t step, const npsoff_clock *clock) {
     npsoff_status st = npsoff_player_apply_due(&s->player, step);
     for (; s->reported < s->player.next; s->reported++) {
         const npsoff_script_event *e = &s->script.events[s->reported];
@@ -171,7 +171,7 @@ int sim_script_apply(sim_script *s, uint64_t step, const sim_clock *clock) {
     return CLI_EXIT_OK;
 }
 
-int sim_script_step(sim_script *s, const sim_clock *clock, uint64_t k) {
+int sim_script_step(sim_script *s, const npsoff_clock *clock, uint64_t k) {
     npsoff_status st = npsoff_player_step(&s->player);
     if (st == NPSOFF_OK) return CLI_EXIT_OK;
     fputs("offc: the step to t=", stderr);
@@ -185,7 +185,7 @@ static void to_stdout(void *user, const char *bytes, size_t n) {
     fwrite(bytes, 1, n, stdout);
 }
 
-void sim_script_json(const sim_script *s, const sim_clock *clock) {
+void sim_script_json(const sim_script *s, const npsoff_clock *clock) {
     npsoff_clock c;
     npsoff_clock_init(&c, clock->dt);
     npsoff_script_events_json(&s->script, &c, (npsoff_sink){to_stdout, NULL});

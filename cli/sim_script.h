@@ -35,14 +35,14 @@ int sim_script_bind(sim_script *s, npsoff_env *env, const sim_named_object *obje
                     const cli_input *inputs);
 
 /* The events due at `step` (explosions reported on stderr, as --explode does). */
-int sim_script_apply(sim_script *s, uint64_t step, const sim_clock *clock);
+int sim_script_apply(sim_script *s, uint64_t step, const npsoff_clock *clock);
 
 /* One step of the drive: the player's (the events due, the grabs' springs, the environment's
  * step).  CLI_EXIT_OK or CLI_EXIT_USAGE after a message. */
-int sim_script_step(sim_script *s, const sim_clock *clock, uint64_t k);
+int sim_script_step(sim_script *s, const npsoff_clock *clock, uint64_t k);
 
 /* `,\n"events":[...]` for the JSON document: the events as played. */
-void sim_script_json(const sim_script *s, const sim_clock *clock);
+void sim_script_json(const sim_script *s, const npsoff_clock *clock);
 
 void sim_script_release(sim_script *s);
 
