@@ -381,4 +381,8 @@ void rt_pool_destroy(rt_pool *pool);
 unsigned rt_pool_parts(const rt_pool *pool); /* workers + 1 */
 void rt_pool_run(rt_pool *pool, void (*fn)(void *ctx, unsigned part, unsigned nparts), void *ctx);
 
+/* The edit distance of a (na bytes) and word b, for the drive scripts' did-you-mean (script.c);
+ * 99 when either is 63 bytes or longer. */
+size_t rt_edit_distance(const char *a, size_t na, const char *b);
+
 #endif

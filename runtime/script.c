@@ -273,8 +273,8 @@ static bool no_more(reader *r, const tokens *t, size_t i, const char *what) {
     return false;
 }
 
-/* The edit distance of two short words, for did-you-mean. */
-static size_t distance(const char *a, size_t na, const char *b) {
+/* The edit distance of a (na bytes) and word b, for did-you-mean (rt_internal.h). */
+size_t rt_edit_distance(const char *a, size_t na, const char *b) {
     size_t nb = strlen(b), row[64];
     if (na >= 63 || nb >= 63) return 99;
     for (size_t j = 0; j <= nb; j++)
@@ -299,7 +299,7 @@ static const char *guess(const char *p, size_t n, const char *const *words, size
     size_t best = 3;
     const char *w = NULL;
     for (size_t i = 0; i < nwords; i++) {
-        size_t d = distance(p, n, words[i]);
+        size_t d = rt_edit_distance(p, n, words[i]);
         if (d < best) best = d, w = words[i];
     }
     if (!w) return "";

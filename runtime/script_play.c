@@ -66,26 +66,6 @@ static size_t object_index(const npsoff_player *p, const char *label, size_t n) 
     return SIZE_MAX;
 }
 
-/* The nearest of the candidates within 2 edits, for a did-you-mean; NULL when none. */
-static size_t edits(const char *a, const char *b) {
-    size_t na = strlen(a), nb = strlen(b), row[64];
-    if (na >= 63 || nb >= 63) return 99;
-    for (size_t j = 0; j <= nb; j++)
-        row[j] = j;
-    for (size_t i = 1; i <= na; i++) {
-        size_t prev = row[0];
-        row[0] = i;
-        for (size_t j = 1; j <= nb; j++) {
-            size_t cur = row[j], best = prev + (a[i - 1] != b[j - 1]);
-            if (row[j] + 1 < best) best = row[j] + 1;
-            if (row[j - 1] + 1 < best) best = row[j - 1] + 1;
-            row[j] = best;
-            prev = cur;
-        }
-    }
-    return row[nb];
-}
-
 typedef enum what { W_CONTROL, W_FORCE, W_MAPPING } what;
 static const char *const what_names[] = {"control", "force", "mapping"};
 
@@ -122,21 +102,21 @@ static const char *nearest_on(const npsoff_player *p, size_t o, what w, const ch
         for (npsoff_control_id c = npsoff_object_next_control(p->env, id, NPSOFF_NULL_CONTROL);
              !npsoff_control_is_null(c); c = npsoff_object_next_control(p->env, id, c)) {
             const char *n = npsoff_control_name(p->env, c);
-            size_t d = n ? edits(name, n) : 99;
+            size_t d = n ? rt_edit_distance(name, strlen(name), n) : 99;
             if (d < bd) bd = d, best = n;
         }
     } else if (w == W_FORCE) {
         for (npsoff_force_id f = npsoff_object_next_force(p->env, id, NPSOFF_NULL_FORCE);
              !npsoff_force_is_null(f); f = npsoff_object_next_force(p->env, id, f)) {
             const char *n = npsoff_force_name(p->env, f);
-            size_t d = n && n[0] ? edits(name, n) : 99;
+            size_t d = n && n[0] ? rt_edit_distance(name, strlen(name), n) : 99;
             if (d < bd) bd = d, best = n;
         }
     } else {
         const npsoff_ir *ir = npsoff_object_ir(p->env, id);
         for (size_t i = 0; ir && i < ir->nmappings; i++) {
             const char *n = ir->mappings[i].name;
-            size_t d = n ? edits(name, n) : 99;
+            size_t d = n ? rt_edit_distance(name, strlen(name), n) : 99;
             if (d < bd) bd = d, best = n;
         }
     }
@@ -147,7 +127,7 @@ static const char *nearest_label(const npsoff_player *p, const char *label) {
     const char *best = NULL;
     size_t bd = 3;
     for (size_t i = 0; i < p->nobjects; i++) {
-        size_t d = edits(label, p->objects[i].label);
+        size_t d = rt_edit_distance(label, strlen(label), p->objects[i].label);
         if (d < bd) bd = d, best = p->objects[i].label;
     }
     return best;
