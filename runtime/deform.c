@@ -281,6 +281,7 @@ typedef struct plan {
     size_t pts_cap;
     size_t nshards;
     npsoff_explosion_report rep;
+    bool no_body; /* an impact's damage: the contact gave the body its impulse already */
 } plan;
 
 static void plan_release(plan *pl) {
@@ -708,8 +709,8 @@ static void commit_object(npsoff_env *env, rt_deform_env *de, plan *pl, plan_obj
     if (l.mass > 0) apply_loss(env, po->slot, &l);
     /* The impulse of what bent or was pushed, on the body as it is now: its moment about the
      * new centre is the moment about the frame's origin less com x impulse. */
-    if (po->impulse[0] != 0 || po->impulse[1] != 0 || po->impulse[2] != 0 || po->moment[0] != 0 ||
-        po->moment[1] != 0 || po->moment[2] != 0) {
+    if (!pl->no_body && (po->impulse[0] != 0 || po->impulse[1] != 0 || po->impulse[2] != 0 ||
+                         po->moment[0] != 0 || po->moment[1] != 0 || po->moment[2] != 0)) {
         double about[3], cj[3];
         cross(o->com, po->impulse, cj);
         for (int k = 0; k < 3; k++)
@@ -758,12 +759,13 @@ static void report_add(npsoff_explosion_report *t, const npsoff_explosion_report
  * RT_NONE), or at `local` (object frame) against object `only`; then against the shards. */
 static npsoff_status explode(npsoff_env *env, const double world[3], const double local[3], uint32_t only,
                              double magnitude, double duration, double max_edge,
-                             npsoff_explosion_report *rep) {
+                             npsoff_explosion_report *rep, bool body) {
     rt_deform_env *de;
     npsoff_status st = denv_get(env, &de);
     if (st != NPSOFF_OK) return st;
     plan pl;
     memset(&pl, 0, sizeof pl);
+    pl.no_body = !body;
     if (only != RT_NONE) {
         st = plan_object(env, &pl, only, local, magnitude, duration, max_edge);
     } else {
@@ -825,7 +827,7 @@ npsoff_status npsoff_env_explode(npsoff_env *env, const npsoff_explosion_def *de
         return rt_fail(NPSOFF_ERR_ARGUMENT,
                        "explosion shard_max_edge %g m: must be >= 0 (0 = the environment's)",
                        def->shard_max_edge);
-    return explode(env, def->origin, NULL, RT_NONE, def->magnitude, def->duration, def->shard_max_edge, out);
+    return explode(env, def->origin, NULL, RT_NONE, def->magnitude, def->duration, def->shard_max_edge, out, true);
 }
 
 npsoff_status npsoff_object_geometry(const npsoff_env *env, npsoff_object_id id, npsoff_geometry *out) {
@@ -1016,7 +1018,7 @@ static npsoff_status fire_force(npsoff_env *env, uint32_t slot, uint32_t force) 
     for (int k = 0; k < 3; k++)
         world[k] += *rt_hot(env, RT_PX + k, o->dense);
     double duration = env->force_cold[force].duration;
-    st = explode(env, world, origin, slot, magnitude, duration, 0, NULL);
+    st = explode(env, world, origin, slot, magnitude, duration, 0, NULL, true);
     if (st != NPSOFF_OK) return st;
     de->burn[de->nburn++] = (rt_burn){force, f->generation, env->time, duration};
     return NPSOFF_OK;
@@ -1236,4 +1238,24 @@ void rt_deform_free(npsoff_env *env) {
     offc_free(de->bending);
     offc_free(de);
     env->deform = NULL;
+}
+
+/* ---- impact damage (contact.c) ---- */
+
+npsoff_status rt_deform_impact(npsoff_env *env, uint32_t slot, const double local[3], double magnitude,
+                               double duration) {
+    const rt_object *o = &env->objects[slot];
+    double q[4], arm[3], world[3];
+    rt_quat_get(env, o->dense, q);
+    for (int k = 0; k < 3; k++)
+        arm[k] = local[k] - o->com[k];
+    rt_rotate(q, arm, world);
+    for (int k = 0; k < 3; k++)
+        world[k] += *rt_hot(env, RT_PX + k, o->dense);
+    return explode(env, world, local, slot, magnitude, duration, 0, NULL, false);
+}
+
+const uint8_t *rt_deform_states(const npsoff_env *env, uint32_t slot) {
+    const rt_deform *d = env->objects[slot].deform;
+    return d && d->nbroken ? d->state : NULL;
 }

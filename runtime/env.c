@@ -191,17 +191,19 @@ static void dense_swap(npsoff_env *env, size_t i, size_t j) {
     env->objects[si].dense = (uint32_t)j;
 }
 
-static int run_of(const npsoff_env *env, size_t d) { return d < env->nawake ? 0 : d < env->nmoving ? 1 : 2; }
+static int run_of(const npsoff_env *env, size_t d) {
+    return d < env->nawake ? 0 : d < env->nmoving ? 1 : d < env->nstill ? 2 : 3;
+}
 
 static int run_wanted(const rt_object *o) {
-    return (o->flags & RT_FROZEN) ? 2 : (o->flags & RT_ASLEEP) ? 1 : 0;
+    return (o->flags & (RT_FROZEN | RT_STATIC)) ? 3 : (o->flags & RT_RESTING) ? 2 : (o->flags & RT_ASLEEP) ? 1 : 0;
 }
 
 /* Walks the object across run boundaries one swap at a time: to leave a run upwards it
  * trades places with that run's last element and the boundary moves down past it; downwards,
- * with the first.  At most two swaps. */
+ * with the first.  At most three swaps. */
 void rt_place(npsoff_env *env, uint32_t slot) {
-    size_t *bound[2] = {&env->nawake, &env->nmoving};
+    size_t *bound[3] = {&env->nawake, &env->nmoving, &env->nstill};
     size_t d = env->objects[slot].dense;
     int cur = run_of(env, d), want = run_wanted(&env->objects[slot]);
     while (cur < want) {
@@ -224,6 +226,7 @@ void rt_place(npsoff_env *env, uint32_t slot) {
 
 void rt_mark_dirty(npsoff_env *env, uint32_t slot) {
     rt_object *o = &env->objects[slot];
+    if (o->flags & RT_RESTING) rt_contact_wake(env, slot); /* a force changed: it may move */
     if (o->flags & RT_DIRTY) return;
     o->flags |= RT_DIRTY;
     o->dirty_pos = (uint32_t)env->ndirty;
@@ -343,6 +346,7 @@ void npsoff_env_destroy(npsoff_env *env) {
         if (env->globals[i].live) offc_free((void *)env->globals[i].def.name);
     rt_controls_free(env);
     rt_deform_free(env);
+    rt_contact_free(env);
     offc_free(env->globals);
     offc_free(env->forces);
     offc_free(env->force_magnitude);
@@ -401,7 +405,7 @@ void npsoff_env_stats_get(const npsoff_env *env, npsoff_env_stats *out) {
     if (!env) return;
     out->objects = env->nobjects;
     out->awake_objects = env->nawake;
-    out->frozen_objects = env->nobjects - env->nmoving;
+    out->frozen_objects = env->nobjects - env->nstill - env->nstatic;
     out->forces = env->nforces;
     out->awake_forces = env->nawake_forces;
     out->global_forces = env->nglobals;
@@ -590,6 +594,7 @@ static uint32_t object_insert(npsoff_env *env, const npsoff_object_def *def, obj
     o->force_head = o->force_tail = RT_NONE;
     o->control_head = o->control_tail = RT_NONE;
     o->dirty_pos = o->bounded_pos = RT_NONE;
+    o->collider = RT_NONE;
     o->prev = env->tail;
     o->next = RT_NONE;
     if (env->tail != RT_NONE)
@@ -791,14 +796,18 @@ npsoff_status npsoff_env_add_ir(npsoff_env *env, npsoff_ir *ir, unsigned flags, 
         }
     }
     /* The object's own name, its forces' and controls' names and its mappings' keys stay in the
-     * IR, which the object owns. */
+     * IR, which the object owns.  Its collision shape is built first (a hull, a mesh). */
     object_prep p;
-    if ((st = object_prepare(env, &def, false, &p)) != NPSOFF_OK) {
+    rt_cprep *cp = NULL;
+    if ((st = rt_contact_prepare_ir(env, ir, &cp)) != NPSOFF_OK ||
+        (st = object_prepare(env, &def, false, &p)) != NPSOFF_OK) {
+        rt_contact_prep_drop(cp);
         for (size_t j = 0; j < nglobals; j++) offc_free(names[j]);
         offc_free(names);
         return st;
     }
     uint32_t slot = object_insert(env, &def, &p, ir);
+    rt_contact_attach(env, slot, cp);
     for (size_t i = 0; i < ir->nforces; i++) {
         npsoff_force_def fd = force_def_from_ir(&ir->forces[i]);
         rt_force_insert(env, slot, &fd, false, NULL);
@@ -837,6 +846,7 @@ npsoff_status npsoff_env_remove_object(npsoff_env *env, npsoff_object_id id) {
     rt_object *o = rt_object_get(env, id);
     if (!o) return rt_stale("object");
     uint32_t slot = slot_of(env, o);
+    rt_contact_object_release(env, slot);
     object_release(env, o);
     if (o->flags & RT_DIRTY) unlist(env->dirty, &env->ndirty, env->objects, o->dirty_pos, true);
     if (o->bounded_pos != RT_NONE) unlist(env->bounded, &env->nbounded, env->objects, o->bounded_pos, false);
@@ -1028,6 +1038,8 @@ npsoff_status npsoff_object_set(npsoff_env *env, npsoff_object_id id, npsoff_obj
     } else if (!rt_finite3(value)) {
         return rt_fail(NPSOFF_ERR_ARGUMENT, "%s %s: must be finite", param_name(param), b);
     }
+    /* Placed or set moving: a resting body wakes, and so do those resting on it. */
+    if (param != NPSOFF_VIEWPOINT && param != NPSOFF_BOUNDING_EXTENT) rt_contact_moved(env, slot_of(env, o));
     double q[4], origin[3], v[3];
     switch (param) {
     case NPSOFF_POSITION:
@@ -1087,6 +1099,7 @@ npsoff_status npsoff_object_set_quaternion(npsoff_env *env, npsoff_object_id id,
                        q[1], q[2], q[3]);
     double u[4] = {q[0] / m, q[1] / m, q[2] / m, q[3] / m}, origin[3];
     rt_quat_normalize(u);
+    rt_contact_moved(env, slot_of(env, o));
     origin_get(env, o, origin);
     rt_quat_put(env, o->dense, u);
     com_put(env, o->dense, origin, u, o->com);
@@ -1160,6 +1173,8 @@ static double sat(double x) { return x > DBL_MAX ? DBL_MAX : x < -DBL_MAX ? -DBL
 
 void rt_object_impulse(npsoff_env *env, uint32_t slot, const double j[3], const double l[3]) {
     rt_object *o = &env->objects[slot];
+    if (o->flags & RT_STATIC) return; /* immovable: a blast breaks and bends it, never pushes it */
+    rt_contact_wake(env, slot);
     uint32_t d = o->dense;
     double q[4], jw[3], lp[3];
     rt_quat_get(env, d, q);
@@ -1276,7 +1291,8 @@ npsoff_status npsoff_object_wake(npsoff_env *env, npsoff_object_id id) {
 unsigned npsoff_object_flags_get(const npsoff_env *env, npsoff_object_id id) {
     const rt_object *o = rt_object_get(env, id);
     if (!o) return 0;
-    return ((o->flags & RT_ASLEEP) ? NPSOFF_OBJECT_ASLEEP : 0u) | ((o->flags & RT_FROZEN) ? NPSOFF_OBJECT_FROZEN : 0u);
+    return ((o->flags & RT_ASLEEP) ? NPSOFF_OBJECT_ASLEEP : 0u) | ((o->flags & RT_FROZEN) ? NPSOFF_OBJECT_FROZEN : 0u) |
+           ((o->flags & RT_RESTING) ? NPSOFF_OBJECT_RESTING : 0u) | ((o->flags & RT_STATIC) ? NPSOFF_OBJECT_STATIC : 0u);
 }
 
 npsoff_status npsoff_object_unfreeze(npsoff_env *env, npsoff_object_id id) {

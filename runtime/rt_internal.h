@@ -32,9 +32,10 @@ enum {
  * (an array of structures of arrays): element (field, dense) lives at rt_hot(env, field,
  * dense).  A kernel reaches every field of a block from one pointer at fixed offsets, and the
  * whole record is one sequential stream.  The first RT_NSTATE fields are the state the step
- * reads and writes; the rest it only reads.  Objects occupy dense indices in three runs:
- * [0, nawake) awake, [nawake, nmoving) asleep (coasting), [nmoving, nobjects) frozen, so the
- * step's loops need no per-object flag.
+ * reads and writes; the rest it only reads.  Objects occupy dense indices in four runs:
+ * [0, nawake) awake, [nawake, nmoving) asleep (coasting), [nmoving, nstill) resting on what
+ * they touch (contact sleep), [nstill, nobjects) frozen or static, so the step's loops need no
+ * per-object flag.
  *
  * The rotational state is held in the body's principal frame (the eigenvectors of its inertia
  * tensor, rt_object.axes), where Euler's equations need only the three moments: the API turns
@@ -69,8 +70,11 @@ enum {
     RT_BOUND_ANY = RT_BOUND_POSITION | RT_BOUND_ORIENTATION | RT_BOUND_LINEAR | RT_BOUND_ANGULAR,
     RT_DEFORM_ARMED = 1u << 9, /* an awake deforming force of it waits to fire (deform.c) */
     RT_TURNED = 1u << 10,      /* its principal axes are not the object's (axes is not (1, 0, 0, 0)) */
-    RT_RESHAPED = 1u << 11     /* the API changed its mass, centre or tensor: deform.c finds its
+    RT_RESHAPED = 1u << 11,    /* the API changed its mass, centre or tensor: deform.c finds its
                                   skin's density again at the next blast */
+    /* Contact (contact.c): bits of their own, apart from the ones above. */
+    RT_RESTING = 1u << 16,     /* asleep on what it touches: in the resting run, not stepped */
+    RT_STATIC = 1u << 17       /* immovable: in the last run with the frozen, never stepped */
 };
 
 /* The four bound pairs, allocated only for an object that has one, and its state when the
@@ -91,6 +95,7 @@ typedef struct rt_object {
     uint32_t control_head, control_tail;        /* its controls (control.c), in creation order */
     uint32_t dirty_pos;      /* position in env->dirty, or RT_NONE */
     uint32_t bounded_pos;    /* position in env->bounded, or RT_NONE */
+    uint32_t collider;       /* its collider (contact.c), or RT_NONE */
     const char *name;        /* NULL when unnamed */
     npsoff_ir *ir;           /* owned, or NULL */
     rt_bounds *bounds;       /* NULL when no bound was ever set */
@@ -177,7 +182,8 @@ struct npsoff_env {
     void *hot_block;         /* the allocation behind hot */
     uint32_t *dense_slot;    /* dense index -> object slot */
     size_t capacity;         /* of the hot record and dense_slot, a multiple of RT_LANES */
-    size_t nobjects, nawake, nmoving;
+    size_t nobjects, nawake, nmoving, nstill;   /* the runs: see rt_hot */
+    size_t nstatic;          /* objects with RT_STATIC (in the last run, beside the frozen) */
 
     /* object slots */
     rt_object *objects;
@@ -217,6 +223,8 @@ struct npsoff_env {
 
     struct rt_deform_env *deform;   /* shards, burning deforming forces (deform.c); NULL until
                                        the first explosion */
+    struct rt_contact_world *contact; /* colliders and contacts (contact.c); NULL until the
+                                         first shape or contact setting */
     size_t deform_armed;     /* objects with RT_DEFORM_ARMED set */
     double shard_max_edge;   /* npsoff_env_def's */
 };
@@ -326,7 +334,30 @@ npsoff_status rt_deform_fire(npsoff_env *env);
 /* After the bodies moved: the shards fly, the bends spring, spent forces fall asleep. */
 void rt_deform_step(npsoff_env *env, double dt);
 void rt_deform_object_release(npsoff_env *env, uint32_t object);
+/* An impact's damage (contact.c): a blast at a point of the object's frame against that object
+ * alone, with no impulse on the body (the contact gave it its impulse already). */
+npsoff_status rt_deform_impact(npsoff_env *env, uint32_t slot, const double local[3], double magnitude,
+                               double duration);
+/* The polygon states of an object (npsoff_polygon_state), NULL when none has broken. */
+const uint8_t *rt_deform_states(const npsoff_env *env, uint32_t slot);
 void rt_deform_free(npsoff_env *env);
+
+/* contact.c: contact and collisions, for the environment and the step. */
+npsoff_status rt_contact_before(npsoff_env *env, double dt);    /* before the kernels: may fail, then nothing moved */
+void rt_contact_after(npsoff_env *env, double dt);              /* after them, before the bounds: never fails */
+npsoff_status rt_contact_fire(npsoff_env *env);                 /* the impact damage the last step queued */
+void rt_contact_object_release(npsoff_env *env, uint32_t slot); /* the object goes: its collider, and its
+                                                                   contacts end */
+void rt_contact_wake(npsoff_env *env, uint32_t slot);           /* it was changed: it and its island wake */
+void rt_contact_wake_all(npsoff_env *env);                      /* a global force changed */
+void rt_contact_moved(npsoff_env *env, uint32_t slot);          /* placed by the API */
+void rt_contact_free(npsoff_env *env);
+/* An IR's collision, made before the object is (so that its failure changes nothing), then
+ * given to the new object (cannot fail), or dropped. */
+typedef struct rt_cprep rt_cprep;
+npsoff_status rt_contact_prepare_ir(npsoff_env *env, const npsoff_ir *ir, rt_cprep **out);
+void rt_contact_attach(npsoff_env *env, uint32_t slot, rt_cprep *prep);
+void rt_contact_prep_drop(rt_cprep *prep);
 
 /* step.c */
 void rt_resum(npsoff_env *env, uint32_t slot);   /* the cached resultant of one object */

@@ -100,6 +100,7 @@ void rt_prepare(npsoff_env *env) {
     if (env->globals_dirty) {
         rt_globals_sum(env, &env->sums);
         env->globals_dirty = false;
+        rt_contact_wake_all(env); /* gravity changed: what rested may not rest now */
     }
 }
 
@@ -514,7 +515,7 @@ static void constrain_part(void *ctx, unsigned part, unsigned nparts) {
     size_t lo = cut(0, env->nbounded, part, nparts), hi = cut(0, env->nbounded, part + 1, nparts);
     for (size_t i = lo; i < hi; i++) {
         uint32_t s = env->bounded[i];
-        if (env->objects[s].flags & RT_FROZEN) continue;
+        if (env->objects[s].flags & (RT_FROZEN | RT_RESTING | RT_STATIC)) continue;
         if (job->after)
             rt_constrain(env, s, job->dt);
         else
@@ -554,6 +555,14 @@ npsoff_status npsoff_env_step(npsoff_env *env, double dt) {
         if (st != NPSOFF_OK) return st;
         rt_prepare(env);
     }
+    if (env->contact) {
+        /* The last step's impact damage, then the contact's reservations: either may run out
+         * of memory, and then nothing has moved. */
+        npsoff_status st = rt_contact_fire(env);
+        if (st != NPSOFF_OK) return st;
+        rt_prepare(env);
+        if ((st = rt_contact_before(env, dt)) != NPSOFF_OK) return st;
+    }
     constrain_all(env, dt, false);
     step_job job;
     memset(&job, 0, sizeof job);
@@ -585,6 +594,7 @@ npsoff_status npsoff_env_step(npsoff_env *env, double dt) {
             else
                 i++;
         }
+    if (env->contact) rt_contact_after(env, dt);
     constrain_all(env, dt, true);
     env->steps++;
     env->time += dt;
@@ -604,7 +614,7 @@ npsoff_status npsoff_object_step(npsoff_env *env, npsoff_object_id id, double dt
     if (!isfinite(dt) || !(dt > 0))
         return rt_fail(NPSOFF_ERR_ARGUMENT, "dt %g s: must be positive and finite", dt);
     if (o->flags & RT_FROZEN) return frozen(o);
-    if (env->paused) return NPSOFF_OK;
+    if (env->paused || (o->flags & (RT_RESTING | RT_STATIC))) return NPSOFF_OK; /* they do not move */
     rt_prepare(env);
     uint32_t slot = (uint32_t)(o - env->objects);
     rt_globals none;

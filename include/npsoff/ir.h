@@ -39,6 +39,18 @@ typedef struct npsoff_units {
     bool declared;               /* the file had a defunits block */
 } npsoff_units;
 
+/* An object's collision shape (docs/contact.md).  Stable values: stored in files. */
+typedef enum npsoff_shape_type {
+    NPSOFF_SHAPE_NONE = 0,       /* it collides with nothing */
+    NPSOFF_SHAPE_SPHERE = 1,     /* its bounding sphere */
+    NPSOFF_SHAPE_BOX = 2,        /* its bounding box (bv_longitude, bv_vertical, bv_latitude) */
+    NPSOFF_SHAPE_ELLIPSOID = 3,  /* the ellipsoid inscribed in its bounding box */
+    NPSOFF_SHAPE_HULL = 4,       /* the convex hull of its vertices */
+    NPSOFF_SHAPE_POLYGONS = 5,   /* its polygons themselves (static objects: terrain, buildings) */
+    NPSOFF_SHAPE_PLANE = 6,      /* the plane y = 0 of its frame, solid below (static: a ground) */
+    NPSOFF_SHAPE_COUNT
+} npsoff_shape_type;
+
 typedef struct npsoff_physics {
     /* Initial state and bounds.  Location bounds are relative to the initial location;
      * the others are absolute.  An unbounded component is -INFINITY / +INFINITY. */
@@ -74,6 +86,11 @@ typedef struct npsoff_physics {
     double box_min[3], box_max[3];
     double bv_longitude, bv_vertical, bv_latitude;
     double viewpoint[3];
+    /* Contact (docs/contact.md): the collision shape (NONE in an IR made before contact
+     * existed), Coulomb's friction coefficient, and whether the object is immovable. */
+    npsoff_shape_type collision_shape;
+    double friction;
+    bool is_static;
     uint32_t computed;           /* npsoff_computed bits */
 } npsoff_physics;
 

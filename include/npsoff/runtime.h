@@ -260,7 +260,10 @@ npsoff_status npsoff_object_wake(npsoff_env *env, npsoff_object_id id);
 
 typedef enum npsoff_object_flags {
     NPSOFF_OBJECT_ASLEEP = 1u << 0,
-    NPSOFF_OBJECT_FROZEN = 1u << 1       /* its state became non-finite: it no longer moves */
+    NPSOFF_OBJECT_FROZEN = 1u << 1,      /* its state became non-finite: it no longer moves */
+    NPSOFF_OBJECT_RESTING = 1u << 2,     /* asleep on what it touches (contact.h): it does not
+                                            move until something wakes it */
+    NPSOFF_OBJECT_STATIC = 1u << 3       /* immovable (contact.h, npsoff_collision_def.is_static) */
 } npsoff_object_flags;
 
 /* NPSOFF_OBJECT_* bits; 0 for a stale handle (check npsoff_object_valid). */

@@ -1,0 +1,1326 @@
+/* contact.c - contact in the environment: colliders (an object's shape, friction, static flag),
+ * the settings, and the two halves of a step around the kernels (docs/contact.md section 1):
+ *
+ *   before the kernels  each moving body's state is kept and its box swept over the step it is
+ *                       about to take; the broadphase finds the pairs; every array the rest of
+ *                       the step needs is grown.  Only this half allocates, so running out of
+ *                       memory returns NPSOFF_ERR_NOMEM before anything has moved.
+ *   after the kernels   fast bodies are moved back to their time of impact for the narrowphase
+ *                       (continuous collision), the narrowphase finds the manifolds, the solver
+ *                       (contact_solve.c) gives impacts and resting contact their impulses, the
+ *                       islands that have come to rest sleep, and the contacts are compared with
+ *                       the last step's for the begin / persist / end events.
+ *
+ * Impact damage is queued and fired at the start of the next step, where a deforming force
+ * fires, so that a blast that runs out of memory also changes nothing. */
+#include <float.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "../common/alloc.h"
+#include "contact_internal.h"
+
+/* ---- the world ---- */
+
+npsoff_contact_def npsoff_contact_default_def(void) {
+    npsoff_contact_def d;
+    memset(&d, 0, sizeof d);
+    d.enabled = true;
+    d.bounce_speed = npsoff_default.contact_bounce_speed;
+    d.sleep_speed = npsoff_default.contact_sleep_speed;
+    d.sleep_time = npsoff_default.contact_sleep_time;
+    d.slop = npsoff_default.contact_slop;
+    d.push_speed = npsoff_default.contact_push_speed;
+    d.velocity_iterations = (unsigned)npsoff_default.contact_velocity_iterations;
+    d.position_iterations = (unsigned)npsoff_default.contact_position_iterations;
+    d.continuous = true;
+    d.damage = true;
+    d.impact_duration = npsoff_default.contact_impact_duration;
+    return d;
+}
+
+static npsoff_status world_get(npsoff_env *env, rt_contact_world **out) {
+    if (!env->contact) {
+        rt_contact_world *cw = offc_calloc(1, sizeof *cw);
+        if (!cw) return rt_nomem("for contact");
+        if (rt_broad_new(&cw->broad) != NPSOFF_OK) {
+            offc_free(cw);
+            return rt_nomem("for contact");
+        }
+        cw->def = npsoff_contact_default_def();
+        cw->free_col = RT_NONE;
+        env->contact = cw;
+    }
+    *out = env->contact;
+    return NPSOFF_OK;
+}
+
+void rt_contact_free(npsoff_env *env) {
+    rt_contact_world *cw = env->contact;
+    if (!cw) return;
+    for (size_t i = 0; i < cw->ncol; i++)
+        if (cw->col[i].flags & RT_C_LIVE) rt_geom_free(&cw->col[i].shape);
+    offc_free(cw->col);
+    rt_bvh_free(&cw->sbvh);
+    offc_free(cw->sitem);
+    offc_free(cw->planes);
+    offc_free(cw->moving);
+    offc_free(cw->s0);
+    offc_free(cw->x0);
+    offc_free(cw->x1);
+    offc_free(cw->xd);
+    offc_free(cw->tccd);
+    offc_free(cw->sb);
+    offc_free(cw->proxy);
+    offc_free(cw->box);
+    offc_free(cw->pmoving);
+    rt_broad_free(cw->broad);
+    offc_free(cw->pairs);
+    offc_free(cw->pkey);
+    offc_free(cw->pkey2);
+    for (int k = 0; k < 2; k++) {
+        offc_free(cw->man[k]);
+        offc_free(cw->pts[k]);
+    }
+    rt_solver_free(cw->solver);
+    offc_free(cw->ev);
+    offc_free(cw->evp);
+    offc_free(cw->dmg);
+    offc_free(cw);
+    env->contact = NULL;
+}
+
+static npsoff_object_id id_of(const npsoff_env *env, uint32_t slot) {
+    return (npsoff_object_id){slot + 1, env->objects[slot].generation};
+}
+
+static bool same_id(npsoff_object_id a, npsoff_object_id b) {
+    return a.index1 == b.index1 && a.generation == b.generation;
+}
+
+/* Grows every per-collider array to hold `need` colliders; all or nothing. */
+static npsoff_status reserve_colliders(rt_contact_world *cw, size_t need) {
+    if (need <= cw->col_cap) return NPSOFF_OK;
+    size_t cap = cw->col_cap ? cw->col_cap : 16;
+    while (cap < need)
+        cap *= 2;
+#define GROW(p, n)                                                                                           \
+    do {                                                                                                     \
+        void *q_ = offc_realloc((p), (n) * sizeof *(p));                                                     \
+        if (!q_) return rt_nomem("for the colliders");                                                       \
+        memcpy(&(p), &q_, sizeof q_);                                                                        \
+    } while (0)
+    GROW(cw->col, cap);
+    GROW(cw->moving, cap);
+    GROW(cw->s0, cap);
+    GROW(cw->x0, cap);
+    GROW(cw->x1, cap);
+    GROW(cw->xd, cap);
+    GROW(cw->tccd, cap);
+    GROW(cw->sb, cap);
+    GROW(cw->proxy, cap);
+    GROW(cw->box, cap);
+    GROW(cw->pmoving, cap);
+#undef GROW
+    cw->col_cap = cap;
+    return NPSOFF_OK;
+}
+
+/* ---- poses ---- */
+
+/* The object frame's pose from a state (fields RT_PX .. RT_WZ). */
+static void pose_of(const rt_object *o, const double *s, rt_xf *x) {
+    double qp[4] = {s[RT_QW], s[RT_QX], s[RT_QY], s[RT_QZ]}, q[4];
+    if (o->flags & RT_TURNED) {
+        const double c[4] = {o->axes[0], -o->axes[1], -o->axes[2], -o->axes[3]};
+        rt_quat_mul(qp, c, q);
+    } else {
+        memcpy(q, qp, sizeof q);
+    }
+    rt_xf_from_quat(x, q, v3(0, 0, 0));
+    rt_v3 rc = m3_mul(&x->r, v3_from(o->com));
+    x->p = v3_sub(v3(s[RT_PX], s[RT_PY], s[RT_PZ]), rc);
+}
+
+static void hot_state(const npsoff_env *env, uint32_t dense, double s[RT_NSTATE]) {
+    for (int f = 0; f < RT_NSTATE; f++)
+        s[f] = *rt_hot(env, f, dense);
+}
+
+/* ---- colliders ---- */
+
+static rt_collider *collider_of(const npsoff_env *env, uint32_t slot) {
+    uint32_t c = env->objects[slot].collider;
+    return c == RT_NONE || !env->contact ? NULL : &env->contact->col[c];
+}
+
+static bool is_plane(const rt_collider *c) { return c->shape.type == NPSOFF_SHAPE_PLANE; }
+
+static void planes_remove(rt_contact_world *cw, uint32_t c) {
+    for (size_t i = 0; i < cw->nplanes; i++)
+        if (cw->planes[i] == c) {
+            memmove(cw->planes + i, cw->planes + i + 1, (cw->nplanes - i - 1) * sizeof *cw->planes);
+            cw->nplanes--;
+            return;
+        }
+}
+
+/* Sleeping islands are rings of colliders; waking one member wakes them all. */
+static void ring_wake(npsoff_env *env, uint32_t c) {
+    rt_contact_world *cw = env->contact;
+    uint32_t at = c;
+    do {
+        rt_collider *k = &cw->col[at];
+        uint32_t next = k->ring;
+        k->ring = RT_NONE;
+        k->still_time = 0;
+        rt_object *o = &env->objects[k->slot];
+        if (o->flags & RT_RESTING) {
+            o->flags &= ~(uint32_t)RT_RESTING;
+            rt_place(env, k->slot);
+        }
+        at = next;
+    } while (at != RT_NONE && at != c);
+}
+
+void rt_contact_wake(npsoff_env *env, uint32_t slot) {
+    rt_object *o = &env->objects[slot];
+    if (!(o->flags & RT_RESTING) || o->collider == RT_NONE || !env->contact) return;
+    ring_wake(env, o->collider);
+}
+
+void rt_contact_wake_all(npsoff_env *env) {
+    rt_contact_world *cw = env->contact;
+    if (!cw) return;
+    for (size_t i = 0; i < cw->ncol; i++)
+        if ((cw->col[i].flags & RT_C_LIVE) && (env->objects[cw->col[i].slot].flags & RT_RESTING))
+            ring_wake(env, (uint32_t)i);
+}
+
+/* Wakes every sleeping body that the last step found touching collider c. */
+static void wake_partners(npsoff_env *env, uint32_t c) {
+    rt_contact_world *cw = env->contact;
+    int k = cw->cur;
+    for (size_t m = 0; m < cw->nman[k]; m++) {
+        const rt_manifold *mf = &cw->man[k][m];
+        if (mf->a != c && mf->b != c) continue;
+        uint32_t other = mf->a == c ? mf->b : mf->a;
+        if ((cw->col[other].flags & RT_C_LIVE) && (env->objects[cw->col[other].slot].flags & RT_RESTING))
+            ring_wake(env, other);
+    }
+}
+
+void rt_contact_moved(npsoff_env *env, uint32_t slot) {
+    rt_object *o = &env->objects[slot];
+    if (o->collider == RT_NONE || !env->contact) return;
+    rt_contact_world *cw = env->contact;
+    if (o->flags & RT_STATIC) cw->static_dirty = true;
+    rt_contact_wake(env, slot);
+    wake_partners(env, o->collider);
+    cw->stepped = false;
+}
+
+/* Takes the object off its ring (it is being removed or changed). */
+static void ring_leave(rt_contact_world *cw, uint32_t c) {
+    if (cw->col[c].ring == RT_NONE) return;
+    uint32_t prev = c;
+    while (cw->col[prev].ring != c)
+        prev = cw->col[prev].ring;
+    cw->col[prev].ring = cw->col[c].ring; /* a ring of one is its own successor */
+    cw->col[c].ring = RT_NONE;
+}
+
+static void collider_drop(npsoff_env *env, uint32_t slot) {
+    rt_contact_world *cw = env->contact;
+    rt_object *o = &env->objects[slot];
+    uint32_t c = o->collider;
+    if (c == RT_NONE || !cw) return;
+    wake_partners(env, c);
+    if (o->flags & RT_RESTING) {
+        ring_wake(env, c);
+    }
+    ring_leave(cw, c);
+    rt_collider *k = &cw->col[c];
+    if (k->flags & RT_C_STATIC) {
+        cw->nstatic--;
+        cw->static_dirty = true;
+    }
+    if (is_plane(k)) planes_remove(cw, c);
+    rt_geom_free(&k->shape);
+    k->flags = 0;
+    k->slot = cw->free_col;
+    cw->free_col = c;
+    cw->nlive--;
+    o->collider = RT_NONE;
+    cw->stepped = false;
+}
+
+void rt_contact_object_release(npsoff_env *env, uint32_t slot) {
+    rt_object *o = &env->objects[slot];
+    if (o->flags & RT_STATIC) env->nstatic--;
+    collider_drop(env, slot);
+}
+
+/* Makes the object static (immovable) or dynamic; a static one stops. */
+static void set_static(npsoff_env *env, uint32_t slot, bool on) {
+    rt_object *o = &env->objects[slot];
+    bool was = (o->flags & RT_STATIC) != 0;
+    if (was == on) return;
+    uint32_t d = o->dense;
+    for (int k = 0; k < 3; k++) {
+        *rt_hot(env, RT_VX + k, d) = 0;
+        *rt_hot(env, RT_WX + k, d) = 0;
+    }
+    if (on) {
+        o->flags |= RT_STATIC;
+        o->flags &= ~(uint32_t)(RT_RESTING | RT_FROZEN);
+        env->nstatic++;
+    } else {
+        o->flags &= ~(uint32_t)RT_STATIC;
+        env->nstatic--;
+    }
+    rt_place(env, slot);
+}
+
+static bool finite_pos(double x) { return isfinite(x) && x > 0; }
+
+/* Every value of a definition, before anything changes. */
+static npsoff_status check_collision(const npsoff_collision_def *d) {
+    char b[RT_FMT3];
+    if ((unsigned)d->shape >= NPSOFF_SHAPE_COUNT)
+        return rt_fail(NPSOFF_ERR_ARGUMENT, "collision shape %u: not a shape (0 to %d)", (unsigned)d->shape,
+                       NPSOFF_SHAPE_COUNT - 1);
+    if (!(d->friction >= 0) || !isfinite(d->friction))
+        return rt_fail(NPSOFF_ERR_ARGUMENT, "friction %g: must be finite and >= 0", d->friction);
+    if (d->shape == NPSOFF_SHAPE_NONE) return NPSOFF_OK;
+    if (!rt_finite3(d->center)) {
+        rt_fmt3(b, sizeof b, d->center);
+        return rt_fail(NPSOFF_ERR_ARGUMENT, "collision center %s m: must be finite", b);
+    }
+    switch (d->shape) {
+    case NPSOFF_SHAPE_SPHERE:
+        if (!finite_pos(d->radius))
+            return rt_fail(NPSOFF_ERR_ARGUMENT, "collision sphere radius %g m: must be positive and finite",
+                           d->radius);
+        break;
+    case NPSOFF_SHAPE_BOX:
+    case NPSOFF_SHAPE_ELLIPSOID:
+        if (!finite_pos(d->half_extent[0]) || !finite_pos(d->half_extent[1]) ||
+            !finite_pos(d->half_extent[2])) {
+            rt_fmt3(b, sizeof b, d->half_extent);
+            return rt_fail(NPSOFF_ERR_ARGUMENT,
+                           "collision %s half_extent %s m: each must be positive and finite",
+                           d->shape == NPSOFF_SHAPE_BOX ? "box" : "ellipsoid", b);
+        }
+        break;
+    case NPSOFF_SHAPE_HULL:
+        if (d->npoints < 4 || !d->points)
+            return rt_fail(NPSOFF_ERR_ARGUMENT,
+                           "collision hull of %zu points: needs at least 4, not in one plane", d->npoints);
+        for (size_t i = 0; i < d->npoints; i++)
+            if (!rt_finite3(d->points[i]))
+                return rt_fail(NPSOFF_ERR_ARGUMENT, "collision hull point %zu: must be finite", i);
+        break;
+    case NPSOFF_SHAPE_POLYGONS:
+        if (!d->is_static)
+            return rt_fail(
+                NPSOFF_ERR_ARGUMENT,
+                "collision shape polygons: only a static object may collide by its polygons (give a "
+                "moving one its hull)");
+        if ((d->nvertices && !d->vertices) || (d->ntriangles && !d->triangles))
+            return rt_fail(NPSOFF_ERR_ARGUMENT,
+                           "collision polygons: %zu vertices and %zu triangles but no array", d->nvertices,
+                           d->ntriangles);
+        for (size_t i = 0; i < d->nvertices; i++)
+            if (!rt_finite3(d->vertices[i]))
+                return rt_fail(NPSOFF_ERR_ARGUMENT, "collision polygons vertex %zu: must be finite", i);
+        for (size_t t = 0; t < d->ntriangles; t++)
+            for (int k = 0; k < 3; k++)
+                if (d->triangles[t][k] >= d->nvertices)
+                    return rt_fail(NPSOFF_ERR_ARGUMENT, "collision triangle %zu: vertex %u of %zu", t,
+                                   d->triangles[t][k], d->nvertices);
+        break;
+    case NPSOFF_SHAPE_PLANE:
+        if (!d->is_static)
+            return rt_fail(NPSOFF_ERR_ARGUMENT, "collision shape plane: only a static object may be a plane");
+        break;
+    case NPSOFF_SHAPE_NONE:
+    case NPSOFF_SHAPE_COUNT:
+    default: break;
+    }
+    return NPSOFF_OK;
+}
+
+npsoff_collision_def npsoff_collision_default_def(void) {
+    npsoff_collision_def d;
+    memset(&d, 0, sizeof d);
+    d.friction = npsoff_default.friction;
+    d.category = 1;
+    d.mask = UINT32_MAX;
+    return d;
+}
+
+/* A prepared collider: its shape built, its slot reserved. */
+struct rt_cprep {
+    rt_geom shape;
+    npsoff_collision_def def;
+};
+
+static npsoff_status prepare(npsoff_env *env, const npsoff_collision_def *def, rt_cprep *p) {
+    npsoff_status st = check_collision(def);
+    if (st != NPSOFF_OK) return st;
+    memset(p, 0, sizeof *p);
+    p->def = *def;
+    p->def.points = NULL, p->def.vertices = NULL, p->def.triangles = NULL, p->def.triangle_polygon = NULL;
+    if (def->shape == NPSOFF_SHAPE_NONE) return NPSOFF_OK;
+    rt_contact_world *cw;
+    if ((st = world_get(env, &cw)) != NPSOFF_OK) return st;
+    if ((st = reserve_colliders(cw, cw->ncol + 1)) != NPSOFF_OK) return st;
+    if (def->shape == NPSOFF_SHAPE_PLANE &&
+        offc_grow((void **)&cw->planes, &cw->planes_cap, cw->nplanes + 1, sizeof *cw->planes) != 0)
+        return rt_nomem("for the planes");
+    st = rt_geom_make(def, &p->shape);
+    if (st == NPSOFF_ERR_NOMEM) return rt_nomem("for the collision shape");
+    if (st == NPSOFF_ERR_ARGUMENT)
+        return rt_fail(NPSOFF_ERR_ARGUMENT,
+                       "collision hull of %zu points: they span no volume (all in one plane)", def->npoints);
+    if (st != NPSOFF_OK) return rt_fail(st, "collision shape: too large");
+    return NPSOFF_OK;
+}
+
+/* Gives the object the prepared collider (cannot fail: prepare reserved everything). */
+static void attach(npsoff_env *env, uint32_t slot, rt_cprep *p) {
+    rt_object *o = &env->objects[slot];
+    const npsoff_collision_def *def = &p->def;
+    if (o->collider != RT_NONE) collider_drop(env, slot);
+    set_static(env, slot, def->shape != NPSOFF_SHAPE_NONE && def->is_static);
+    if (def->shape == NPSOFF_SHAPE_NONE) {
+        rt_geom_free(&p->shape);
+        return;
+    }
+    rt_contact_world *cw = env->contact;
+    uint32_t c;
+    if (cw->free_col != RT_NONE) {
+        c = cw->free_col;
+        cw->free_col = cw->col[c].slot;
+    } else {
+        c = (uint32_t)cw->ncol++;
+    }
+    rt_collider *k = &cw->col[c];
+    memset(k, 0, sizeof *k);
+    k->slot = slot;
+    k->flags = RT_C_LIVE | (def->is_static ? RT_C_STATIC : 0u);
+    k->shape = p->shape;
+    memset(&p->shape, 0, sizeof p->shape);
+    k->friction = def->friction;
+    k->category = def->category;
+    k->mask = def->mask;
+    k->ring = RT_NONE;
+    o->collider = c;
+    cw->nlive++;
+    if (def->is_static) {
+        cw->nstatic++;
+        cw->static_dirty = true;
+    }
+    if (is_plane(k)) cw->planes[cw->nplanes++] = c;
+    cw->stepped = false;
+}
+
+npsoff_status npsoff_object_set_collision(npsoff_env *env, npsoff_object_id id,
+                                          const npsoff_collision_def *def) {
+    rt_object *o = rt_object_get(env, id);
+    if (!o) return rt_stale("object");
+    if (!def) return rt_null("the collision definition");
+    rt_cprep p;
+    npsoff_status st = prepare(env, def, &p);
+    if (st != NPSOFF_OK) return st;
+    attach(env, (uint32_t)(o - env->objects), &p);
+    return NPSOFF_OK;
+}
+
+npsoff_status npsoff_object_get_collision(const npsoff_env *env, npsoff_object_id id,
+                                          npsoff_collision_def *out) {
+    const rt_object *o = rt_object_get(env, id);
+    if (!o) return rt_stale("object");
+    if (!out) return rt_null("the out-pointer");
+    *out = npsoff_collision_default_def();
+    const rt_collider *k = collider_of(env, (uint32_t)(o - env->objects));
+    if (!k) return NPSOFF_OK;
+    out->shape = k->shape.type;
+    v3_put(k->shape.center, out->center);
+    v3_put(k->shape.half, out->half_extent);
+    out->radius = k->shape.radius;
+    out->friction = k->friction;
+    out->is_static = (k->flags & RT_C_STATIC) != 0;
+    out->category = k->category;
+    out->mask = k->mask;
+    if (k->shape.hull && k->shape.type == NPSOFF_SHAPE_HULL) out->npoints = k->shape.hull->nverts;
+    if (k->shape.mesh) {
+        out->nvertices = k->shape.mesh->nverts;
+        out->ntriangles = k->shape.mesh->ntris;
+    }
+    return NPSOFF_OK;
+}
+
+npsoff_status npsoff_collision_def_from_ir(const npsoff_ir *ir, npsoff_collision_def *out) {
+    if (!out) return rt_null("the out-pointer");
+    *out = npsoff_collision_default_def();
+    if (!ir) return rt_null("the IR");
+    const npsoff_physics *ph = &ir->physics;
+    out->shape = ph->collision_shape;
+    out->friction = ph->friction;
+    out->is_static = ph->is_static;
+    switch (ph->collision_shape) {
+    case NPSOFF_SHAPE_SPHERE:
+        memcpy(out->center, ph->sphere_center, sizeof out->center);
+        out->radius = ph->sphere_radius;
+        break;
+    case NPSOFF_SHAPE_BOX:
+    case NPSOFF_SHAPE_ELLIPSOID:
+        for (int k = 0; k < 3; k++) {
+            out->center[k] = 0.5 * (ph->box_min[k] + ph->box_max[k]);
+            out->half_extent[k] = 0.5 * (ph->box_max[k] - ph->box_min[k]);
+        }
+        break;
+    case NPSOFF_SHAPE_HULL:
+        out->points = (const double(*)[3])ir->vertices;
+        out->npoints = ir->nvertices;
+        break;
+    case NPSOFF_SHAPE_POLYGONS: {
+        /* Each polygon as a fan of triangles: the polygons of a file are convex (npsoff.md
+         * 12.1 warns when one is not). */
+        size_t nt = 0;
+        for (size_t p = 0; p < ir->npolygons; p++)
+            if (ir->polygons[p].count >= 3) nt += ir->polygons[p].count - 2;
+        uint32_t(*tri)[3] = offc_calloc(nt ? nt : 1, sizeof *tri);
+        uint32_t *poly = offc_calloc(nt ? nt : 1, sizeof *poly);
+        if (!tri || !poly) {
+            offc_free(tri);
+            offc_free(poly);
+            return rt_nomem("for the collision triangles");
+        }
+        size_t k = 0;
+        for (size_t p = 0; p < ir->npolygons; p++) {
+            const npsoff_polygon *pg = &ir->polygons[p];
+            if (pg->count < 3) continue;
+            for (uint32_t i = 1; i + 1 < pg->count; i++) {
+                tri[k][0] = ir->corners[pg->first];
+                tri[k][1] = ir->corners[pg->first + i];
+                tri[k][2] = ir->corners[pg->first + i + 1];
+                poly[k] = (uint32_t)p;
+                k++;
+            }
+        }
+        out->vertices = (const double(*)[3])ir->vertices;
+        out->nvertices = ir->nvertices;
+        out->triangles = (const uint32_t(*)[3])tri;
+        out->triangle_polygon = poly;
+        out->ntriangles = nt;
+        break;
+    }
+    case NPSOFF_SHAPE_PLANE:
+    case NPSOFF_SHAPE_NONE:
+    case NPSOFF_SHAPE_COUNT:
+    default: break;
+    }
+    return NPSOFF_OK;
+}
+
+void npsoff_collision_def_release(npsoff_collision_def *def) {
+    if (!def || def->shape != NPSOFF_SHAPE_POLYGONS) return;
+    offc_free((void *)def->triangles);
+    offc_free((void *)def->triangle_polygon);
+    def->triangles = NULL;
+    def->triangle_polygon = NULL;
+}
+
+npsoff_status rt_contact_prepare_ir(npsoff_env *env, const npsoff_ir *ir, rt_cprep **out) {
+    *out = NULL;
+    if (ir->physics.collision_shape == NPSOFF_SHAPE_NONE) return NPSOFF_OK;
+    npsoff_collision_def def;
+    npsoff_status st = npsoff_collision_def_from_ir(ir, &def);
+    if (st != NPSOFF_OK) return st;
+    rt_cprep *p = offc_calloc(1, sizeof *p);
+    if (!p) {
+        npsoff_collision_def_release(&def);
+        return rt_nomem("for the collision shape");
+    }
+    st = prepare(env, &def, p);
+    npsoff_collision_def_release(&def);
+    if (st != NPSOFF_OK) {
+        offc_free(p);
+        return st;
+    }
+    *out = p;
+    return NPSOFF_OK;
+}
+
+void rt_contact_attach(npsoff_env *env, uint32_t slot, rt_cprep *prep) {
+    if (!prep) return;
+    attach(env, slot, prep);
+    offc_free(prep);
+}
+
+void rt_contact_prep_drop(rt_cprep *prep) {
+    if (!prep) return;
+    rt_geom_free(&prep->shape);
+    offc_free(prep);
+}
+
+npsoff_status npsoff_env_add_ground(npsoff_env *env, double y, npsoff_object_id *out) {
+    if (out) *out = NPSOFF_NULL_OBJECT;
+    if (!env) return rt_null("the environment");
+    if (!isfinite(y)) return rt_fail(NPSOFF_ERR_ARGUMENT, "ground height %g m: must be finite", y);
+    npsoff_object_def d = npsoff_object_default_def();
+    d.name = "ground";
+    d.position[1] = y;
+    d.elasticity = 1;
+    npsoff_collision_def c = npsoff_collision_default_def();
+    c.shape = NPSOFF_SHAPE_PLANE;
+    c.is_static = true;
+    c.friction = 1;
+    rt_cprep p;
+    npsoff_status st = prepare(env, &c, &p);
+    if (st != NPSOFF_OK) return st;
+    npsoff_object_id id;
+    if ((st = npsoff_env_add_object(env, &d, &id)) != NPSOFF_OK) {
+        rt_geom_free(&p.shape);
+        return st;
+    }
+    attach(env, id.index1 - 1, &p);
+    if (out) *out = id;
+    return NPSOFF_OK;
+}
+
+/* ---- settings ---- */
+
+npsoff_status npsoff_env_set_contact(npsoff_env *env, const npsoff_contact_def *def) {
+    if (!env || !def) return rt_null(!env ? "the environment" : "the contact definition");
+    struct {
+        const char *name;
+        double v;
+        bool zero_ok;
+    } pos[] = {{"bounce_speed", def->bounce_speed, true}, {"sleep_speed", def->sleep_speed, true},
+               {"sleep_time", def->sleep_time, true},     {"slop", def->slop, true},
+               {"push_speed", def->push_speed, false},    {"impact_duration", def->impact_duration, false}};
+    for (size_t i = 0; i < sizeof pos / sizeof pos[0]; i++)
+        if (!isfinite(pos[i].v) || pos[i].v < 0 || (!pos[i].zero_ok && pos[i].v == 0))
+            return rt_fail(NPSOFF_ERR_ARGUMENT, "contact %s %g: must be finite and %s", pos[i].name, pos[i].v,
+                           pos[i].zero_ok ? ">= 0" : "> 0");
+    if (def->velocity_iterations < 1 || def->velocity_iterations > 1000 || def->position_iterations < 1 ||
+        def->position_iterations > 1000)
+        return rt_fail(NPSOFF_ERR_ARGUMENT, "contact iterations %u and %u: each must be 1 to 1000",
+                       def->velocity_iterations, def->position_iterations);
+    rt_contact_world *cw;
+    npsoff_status st = world_get(env, &cw);
+    if (st != NPSOFF_OK) return st;
+    bool was = cw->def.enabled;
+    cw->def = *def;
+    if (was && !def->enabled) {
+        /* Off: the contacts are forgotten and what slept wakes. */
+        rt_contact_wake_all(env);
+        cw->nman[0] = cw->nman[1] = cw->npts[0] = cw->npts[1] = 0;
+        cw->nev = cw->nevp = 0;
+        cw->ndmg = 0;
+    }
+    return NPSOFF_OK;
+}
+
+npsoff_status npsoff_env_get_contact(const npsoff_env *env, npsoff_contact_def *out) {
+    if (!env || !out) return rt_null(!env ? "the environment" : "the out-pointer");
+    *out = env->contact ? env->contact->def : npsoff_contact_default_def();
+    return NPSOFF_OK;
+}
+
+/* ---- before the kernels ---- */
+
+static bool active(const npsoff_env *env) {
+    const rt_contact_world *cw = env->contact;
+    return cw && cw->def.enabled && cw->nlive > 0;
+}
+
+/* Rounds outwards to floats. */
+static float down(double x) {
+    float f = (float)x;
+    if ((double)f > x) f = nextafterf(f, -INFINITY);
+    return f;
+}
+static float up(double x) {
+    float f = (float)x;
+    if ((double)f < x) f = nextafterf(f, INFINITY);
+    return f;
+}
+
+/* The box that holds the shape over the step it is about to take: its box now, swept by its
+ * velocity, grown by what acceleration and turning can add (bounds, not estimates: a pair the
+ * broadphase misses is a contact missed). */
+static void swept_box(const npsoff_env *env, const rt_contact_world *cw, uint32_t c, double dt,
+                      float out[6]) {
+    const rt_collider *k = &cw->col[c];
+    const rt_object *o = &env->objects[k->slot];
+    const double *s = cw->s0[c];
+    uint32_t d = o->dense;
+    rt_v3 lo, hi;
+    rt_geom_aabb(&k->shape, &cw->x0[c], &lo, &hi);
+    rt_v3 v = v3(s[RT_VX], s[RT_VY], s[RT_VZ]);
+    double im = *rt_hot(env, RT_IM, d);
+    bool awake = d < env->nawake;
+    const rt_globals *g = &env->sums;
+    double acc = v3_len(v3(*rt_hot(env, RT_AX, d), *rt_hot(env, RT_AY, d), *rt_hot(env, RT_AZ, d)));
+    if (awake) {
+        double vv = v3_len(v);
+        acc += v3_len(v3(g->gx, g->gy, g->gz)) +
+               im * (v3_len(v3(g->cx, g->cy, g->cz)) + g->k1 * vv + g->k2 * vv * vv);
+    }
+    double w = v3_len(v3(s[RT_WX], s[RT_WY], s[RT_WZ]));
+    double alpha = v3_len(v3(*rt_hot(env, RT_BX, d), *rt_hot(env, RT_BY, d), *rt_hot(env, RT_BZ, d))) + w * w;
+    double turn = 1.5 * (w * dt + alpha * dt * dt) + 1e-12;
+    rt_v3 arm = v3_sub(k->shape.bcenter, v3_from(o->com));
+    double reach = k->shape.type == NPSOFF_SHAPE_SPHERE ? v3_len(arm) : v3_len(arm) + k->shape.bradius;
+    double pad =
+        1.6 * acc * dt * dt + reach * fmin(turn, 2.0) + 2 * cw->def.slop + 1e-9 * (reach + v3_len(v));
+    rt_v3 mv = v3_scale(v, dt);
+    rt_v3 l = v3_min(lo, v3_add(lo, mv)), h = v3_max(hi, v3_add(hi, mv));
+    out[0] = down(l.x - pad), out[1] = down(l.y - pad), out[2] = down(l.z - pad);
+    out[3] = up(h.x + pad), out[4] = up(h.y + pad), out[5] = up(h.z + pad);
+}
+
+static void still_box(const rt_contact_world *cw, uint32_t c, const rt_xf *x, float out[6]) {
+    rt_v3 lo, hi;
+    rt_geom_aabb(&cw->col[c].shape, x, &lo, &hi);
+    double pad = 2 * cw->def.slop + 1e-9 * cw->col[c].shape.bradius;
+    out[0] = down(lo.x - pad), out[1] = down(lo.y - pad), out[2] = down(lo.z - pad);
+    out[3] = up(hi.x + pad), out[4] = up(hi.y + pad), out[5] = up(hi.z + pad);
+}
+
+static npsoff_status rebuild_statics(npsoff_env *env, rt_contact_world *cw) {
+    size_t n = 0;
+    for (size_t i = 0; i < cw->ncol; i++)
+        if ((cw->col[i].flags & (RT_C_LIVE | RT_C_STATIC)) == (RT_C_LIVE | RT_C_STATIC) &&
+            !is_plane(&cw->col[i]))
+            n++;
+    if (offc_grow((void **)&cw->sitem, &cw->sitem_cap, n + 1, sizeof *cw->sitem) != 0)
+        return rt_nomem("for the static shapes");
+    rt_v3 *lo = offc_calloc(n + 1, sizeof *lo), *hi = offc_calloc(n + 1, sizeof *hi);
+    if (!lo || !hi) {
+        offc_free(lo);
+        offc_free(hi);
+        return rt_nomem("for the static shapes");
+    }
+    size_t k = 0;
+    for (size_t i = 0; i < cw->ncol; i++) {
+        const rt_collider *c = &cw->col[i];
+        if ((c->flags & (RT_C_LIVE | RT_C_STATIC)) != (RT_C_LIVE | RT_C_STATIC) || is_plane(c)) continue;
+        const rt_object *o = &env->objects[c->slot];
+        double s[RT_NSTATE];
+        hot_state(env, o->dense, s);
+        rt_xf x;
+        pose_of(o, s, &x);
+        rt_geom_aabb(&c->shape, &x, &lo[k], &hi[k]);
+        cw->sitem[k++] = (uint32_t)i;
+    }
+    rt_bvh t;
+    npsoff_status st = rt_bvh_build(&t, lo, hi, n);
+    offc_free(lo);
+    offc_free(hi);
+    if (st != NPSOFF_OK) return rt_nomem("for the static shapes");
+    rt_bvh_free(&cw->sbvh);
+    cw->sbvh = t;
+    cw->nsitem = n;
+    cw->static_dirty = false;
+    return NPSOFF_OK;
+}
+
+static bool filter_ok(const rt_collider *a, const rt_collider *b) {
+    return (a->category & b->mask) != 0 && (b->category & a->mask) != 0;
+}
+
+static npsoff_status pair_push(rt_contact_world *cw, uint32_t a, uint32_t b) {
+    if (!filter_ok(&cw->col[a], &cw->col[b])) return NPSOFF_OK;
+    if (cw->npairs == cw->pkey_cap) {
+        size_t cap = cw->pkey_cap ? 2 * cw->pkey_cap : 256;
+        uint64_t *k = offc_realloc(cw->pkey, cap * sizeof *k);
+        if (k) cw->pkey = k;
+        uint64_t *k2 = offc_realloc(cw->pkey2, cap * sizeof *k2);
+        if (k2) cw->pkey2 = k2;
+        if (!k || !k2) return rt_nomem("for the contact pairs");
+        cw->pkey_cap = cap;
+    }
+    cw->pkey[cw->npairs++] = a < b ? ((uint64_t)a << 32 | b) : ((uint64_t)b << 32 | a);
+    return NPSOFF_OK;
+}
+
+/* Radix sort of the pair keys, 16 bits at a time. */
+static void sort_keys(rt_contact_world *cw) {
+    uint64_t *k = cw->pkey, *t = cw->pkey2;
+    size_t n = cw->npairs;
+    uint64_t all = 0;
+    for (size_t i = 0; i < n; i++)
+        all |= cw->pkey[i];
+    for (unsigned shift = 0; shift < 64; shift += 16) {
+        if (!((all >> shift) & 0xffff)) continue;
+        size_t count[65536];
+        memset(count, 0, sizeof count);
+        for (size_t i = 0; i < n; i++)
+            count[(k[i] >> shift) & 0xffff]++;
+        size_t sum = 0;
+        for (size_t d = 0; d < 65536; d++) {
+            size_t c = count[d];
+            count[d] = sum;
+            sum += c;
+        }
+        for (size_t i = 0; i < n; i++)
+            t[count[(k[i] >> shift) & 0xffff]++] = k[i];
+        uint64_t *x = k;
+        k = t, t = x;
+    }
+    if (k != cw->pkey) {
+        cw->pkey2 = cw->pkey;
+        cw->pkey = k;
+    }
+}
+
+static npsoff_status grow(void **p, size_t *cap, size_t need, size_t size, const char *what) {
+    return offc_grow(p, cap, need, size) == 0 ? NPSOFF_OK : rt_nomem(what);
+}
+
+npsoff_status rt_contact_before(npsoff_env *env, double dt) {
+    if (!active(env)) return NPSOFF_OK;
+    rt_contact_world *cw = env->contact;
+    npsoff_status st;
+    if (cw->static_dirty && (st = rebuild_statics(env, cw)) != NPSOFF_OK) return st;
+    cw->nproxy = 0;
+    for (size_t i = 0; i < cw->ncol; i++) {
+        rt_collider *k = &cw->col[i];
+        cw->moving[i] = 0;
+        if (!(k->flags & RT_C_LIVE)) continue;
+        const rt_object *o = &env->objects[k->slot];
+        hot_state(env, o->dense, cw->s0[i]);
+        pose_of(o, cw->s0[i], &cw->x0[i]);
+        cw->tccd[i] = dt;
+        cw->sb[i] = RT_NONE;
+        if (k->flags & RT_C_STATIC) continue;
+        bool moves = o->dense < env->nmoving;
+        cw->moving[i] = moves;
+        uint32_t px = (uint32_t)cw->nproxy++;
+        cw->proxy[px] = (uint32_t)i;
+        cw->pmoving[px] = moves;
+        if (moves)
+            swept_box(env, cw, (uint32_t)i, dt, cw->box[px]);
+        else
+            still_box(cw, (uint32_t)i, &cw->x0[i], cw->box[px]);
+    }
+    const rt_pair *bp;
+    size_t nbp;
+    if ((st = rt_broad_pairs(cw->broad, (const float(*)[6])cw->box, cw->pmoving, cw->nproxy, env->pool, &bp,
+                             &nbp)) != NPSOFF_OK)
+        return rt_nomem("for the broadphase");
+    cw->npairs = 0;
+    for (size_t i = 0; i < nbp; i++)
+        if ((st = pair_push(cw, cw->proxy[bp[i].a], cw->proxy[bp[i].b])) != NPSOFF_OK) return st;
+    /* Moving shapes against static ones: the hierarchy, and every plane. */
+    for (size_t px = 0; px < cw->nproxy; px++) {
+        if (!cw->pmoving[px]) continue;
+        uint32_t c = cw->proxy[px];
+        const float *b = cw->box[px];
+        if (cw->sbvh.nnodes) {
+            uint32_t stack[128];
+            int top = 0;
+            stack[top++] = 0;
+            while (top) {
+                const rt_bvh_node *nd = &cw->sbvh.nodes[stack[--top]];
+                if (!(b[0] <= nd->hi[0] && b[3] >= nd->lo[0] && b[1] <= nd->hi[1] && b[4] >= nd->lo[1] &&
+                      b[2] <= nd->hi[2] && b[5] >= nd->lo[2]))
+                    continue;
+                if (nd->count == 0) {
+                    if (top < 126) stack[top++] = nd->first, stack[top++] = nd->first + 1;
+                    continue;
+                }
+                for (uint32_t i = 0; i < nd->count; i++) {
+                    uint32_t s = cw->sitem[cw->sbvh.order[nd->first + i]];
+                    if ((st = pair_push(cw, c, s)) != NPSOFF_OK) return st;
+                }
+            }
+        }
+        for (size_t p = 0; p < cw->nplanes; p++) {
+            uint32_t s = cw->planes[p];
+            const rt_object *po = &env->objects[cw->col[s].slot];
+            double ps[RT_NSTATE];
+            hot_state(env, po->dense, ps);
+            rt_xf x;
+            pose_of(po, ps, &x);
+            rt_v3 n = m3_col(&x.r, 1);
+            double low = (n.x >= 0 ? b[0] : b[3]) * n.x + (n.y >= 0 ? b[1] : b[4]) * n.y +
+                         (n.z >= 0 ? b[2] : b[5]) * n.z;
+            if (low - v3_dot(n, x.p) <= 2 * cw->def.slop && (st = pair_push(cw, c, s)) != NPSOFF_OK)
+                return st;
+        }
+    }
+    sort_keys(cw);
+    /* Room for this step's manifolds: its pairs and the sleeping ones carried over. */
+    int nxt = 1 - cw->cur;
+    size_t nman = cw->npairs + cw->nman[cw->cur];
+    if ((st = grow((void **)&cw->man[nxt], &cw->man_cap[nxt], nman + 1, sizeof(rt_manifold),
+                   "for the contacts")) != NPSOFF_OK ||
+        (st = grow((void **)&cw->pts[nxt], &cw->pts_cap[nxt], 4 * nman + 1, sizeof(rt_mpoint),
+                   "for the contacts")) != NPSOFF_OK ||
+        (st = grow((void **)&cw->ev, &cw->ev_cap, nman + cw->nman[cw->cur] + 1, sizeof(npsoff_contact),
+                   "for the contact events")) != NPSOFF_OK ||
+        (st = grow((void **)&cw->evp, &cw->evp_cap, 4 * nman + 1, sizeof(npsoff_contact_point),
+                   "for the contact events")) != NPSOFF_OK ||
+        (st = grow((void **)&cw->pairs, &cw->pair_cap, cw->npairs + 1, sizeof(rt_pair),
+                   "for the contact pairs")) != NPSOFF_OK)
+        return st;
+    if ((st = rt_solver_reserve(&cw->solver, cw->ncol, 4 * nman, nman)) != NPSOFF_OK)
+        return rt_nomem("for the contact solver");
+    if (cw->def.damage && (st = grow((void **)&cw->dmg, &cw->dmg_cap, cw->ndmg + 8 * nman + 1,
+                                     sizeof(rt_damage), "for impact damage")) != NPSOFF_OK)
+        return st;
+    for (size_t i = 0; i < cw->npairs; i++) {
+        cw->pairs[i].a = (uint32_t)(cw->pkey[i] >> 32);
+        cw->pairs[i].b = (uint32_t)(cw->pkey[i] & 0xffffffffu);
+    }
+    return NPSOFF_OK;
+}
+
+/* ---- after the kernels ---- */
+
+/* The pose of collider c at time t of the step, on its arc: the centre of mass on the parabola
+ * through its start and end under the step's mean acceleration, the orientation between the
+ * two (normalised linear interpolation of the quaternions). */
+static void pose_at(const npsoff_env *env, const rt_contact_world *cw, uint32_t c, double t, double dt,
+                    rt_xf *x) {
+    const rt_object *o = &env->objects[cw->col[c].slot];
+    const double *s0 = cw->s0[c];
+    double s1[RT_NSTATE], s[RT_NSTATE];
+    hot_state(env, o->dense, s1);
+    double f = t / dt;
+    for (int k = 0; k < 3; k++) {
+        double a = (s1[RT_VX + k] - s0[RT_VX + k]) / dt;
+        double u0 = (s1[RT_PX + k] - s0[RT_PX + k]) / dt - 0.5 * a * dt;
+        s[RT_PX + k] = s0[RT_PX + k] + u0 * t + 0.5 * a * t * t;
+    }
+    double dot = 0;
+    for (int k = 0; k < 4; k++)
+        dot += s0[RT_QW + k] * s1[RT_QW + k];
+    double sg = dot < 0 ? -1 : 1, n = 0;
+    for (int k = 0; k < 4; k++) {
+        s[RT_QW + k] = (1 - f) * s0[RT_QW + k] + f * sg * s1[RT_QW + k];
+        n += s[RT_QW + k] * s[RT_QW + k];
+    }
+    n = sqrt(n);
+    for (int k = 0; k < 4; k++)
+        s[RT_QW + k] /= n;
+    pose_of(o, s, x);
+}
+
+/* The distance from collider a at x to the non-moving collider b, for continuous collision. */
+static double distance_to(const rt_contact_world *cw, uint32_t a, const rt_xf *xa, uint32_t b,
+                          const rt_xf *xb, const uint8_t *broken) {
+    const rt_geom *sa = &cw->col[a].shape, *sb = &cw->col[b].shape;
+    if (sb->type == NPSOFF_SHAPE_PLANE) {
+        rt_v3 n = m3_col(&xb->r, 1), p = rt_geom_support(sa, xa, v3_neg(n));
+        return fmax(0, v3_dot(n, v3_sub(p, xb->p)));
+    }
+    if (sb->type == NPSOFF_SHAPE_POLYGONS) {
+        rt_cpoint pts[RT_MAX_POINTS];
+        /* The narrowphase with a margin as wide as the shape: the least separation found. */
+        size_t n = rt_collide(sa, xa, sb, xb, sa->bradius * 4, broken, pts);
+        double best = INFINITY;
+        for (size_t i = 0; i < n; i++)
+            best = fmin(best, pts[i].d);
+        return best < 0 ? 0 : best;
+    }
+    return rt_gjk_distance(sa, xa, sb, xb, NULL, NULL);
+}
+
+/* Conservative advancement of moving collider a against the still collider b: the first time
+ * the distance falls to `target`, or dt when it does not within the step. */
+static double toi(const npsoff_env *env, const rt_contact_world *cw, uint32_t a, uint32_t b, double dt,
+                  double target) {
+    const rt_object *o = &env->objects[cw->col[a].slot];
+    const double *s0 = cw->s0[a];
+    double s1[RT_NSTATE];
+    hot_state(env, o->dense, s1);
+    rt_v3 v0 = v3(s0[RT_VX], s0[RT_VY], s0[RT_VZ]), v1 = v3(s1[RT_VX], s1[RT_VY], s1[RT_VZ]);
+    rt_v3 disp = v3(s1[RT_PX] - s0[RT_PX], s1[RT_PY] - s0[RT_PY], s1[RT_PZ] - s0[RT_PZ]);
+    /* The fastest any point of a moves: the arc's speed at either end, plus turning. */
+    rt_v3 accel = v3_scale(v3_sub(v1, v0), 1 / dt), u0 = v3_mad(v3_scale(disp, 1 / dt), accel, -0.5 * dt);
+    double speed = fmax(v3_len(u0), v3_len(v3_mad(u0, accel, dt)));
+    double dot = 0;
+    for (int k = 0; k < 4; k++)
+        dot += s0[RT_QW + k] * s1[RT_QW + k];
+    double angle = 2 * acos(fmin(1, fabs(dot)));
+    rt_v3 arm = v3_sub(cw->col[a].shape.bcenter, v3_from(o->com));
+    speed += 1.5 * angle / dt * (v3_len(arm) + cw->col[a].shape.bradius);
+    if (!(speed > 0)) return dt;
+    const rt_object *ob = &env->objects[cw->col[b].slot];
+    const uint8_t *broken = rt_deform_states(env, cw->col[b].slot);
+    double sb[RT_NSTATE];
+    hot_state(env, ob->dense, sb);
+    rt_xf xb, xa;
+    pose_of(ob, sb, &xb);
+    double t = 0;
+    for (int iter = 0; iter < 64; iter++) {
+        pose_at(env, cw, a, t, dt, &xa);
+        double dist = distance_to(cw, a, &xa, b, &xb, broken);
+        if (dist <= target) return t;
+        t += (dist - 0.5 * target) / speed;
+        if (t >= dt) return dt;
+    }
+    return t;
+}
+
+/* Moves a point of a body from where the narrowphase saw it (pose xd) to the end of the step
+ * (pose x1): the same point of the body. */
+static rt_v3 carry(const rt_xf *xd, const rt_xf *x1, rt_v3 p) { return xf_apply(x1, xf_inv(xd, p)); }
+
+/* The step's continuous collision: each fast moving body against what does not move. */
+static void continuous(npsoff_env *env, rt_contact_world *cw, double dt) {
+    cw->stats.continuous = 0;
+    if (!cw->def.continuous) return;
+    for (size_t i = 0; i < cw->npairs; i++) {
+        uint32_t a = cw->pairs[i].a, b = cw->pairs[i].b;
+        /* One moves and is fast, the other stands still. */
+        uint32_t m = cw->moving[a] && !cw->moving[b] ? a : cw->moving[b] && !cw->moving[a] ? b : RT_NONE;
+        if (m == RT_NONE || !(cw->col[m].flags & RT_C_FAST)) continue;
+        uint32_t s = m == a ? b : a;
+        double target = 0.05 * cw->col[m].shape.inner + cw->def.slop;
+        double t = toi(env, cw, m, s, dt, target);
+        if (t < cw->tccd[m]) cw->tccd[m] = t;
+    }
+    for (size_t c = 0; c < cw->ncol; c++) {
+        if (!cw->moving[c]) continue;
+        if (cw->tccd[c] < dt) {
+            pose_at(env, cw, (uint32_t)c, cw->tccd[c], dt, &cw->xd[c]);
+            cw->stats.continuous++;
+        } else {
+            cw->xd[c] = cw->x1[c];
+        }
+    }
+}
+
+/* Whether two points of a manifold are the same contact: anchors within 2 % of the size. */
+static bool same_point(rt_v3 a, rt_v3 b, double size) { return v3_len2(v3_sub(a, b)) <= 4e-4 * size * size; }
+
+/* The narrowphase of pair i into manifold m, warm-started from the old manifold `old` (or
+ * NULL). */
+static void narrow(npsoff_env *env, rt_contact_world *cw, uint32_t a, uint32_t b, rt_manifold *m,
+                   rt_mpoint *pts, const rt_manifold *old, const rt_mpoint *old_pts) {
+    const rt_collider *ca = &cw->col[a], *cb = &cw->col[b];
+    const rt_xf *xa = cw->moving[a] ? &cw->xd[a] : &cw->x0[a], *xb = cw->moving[b] ? &cw->xd[b] : &cw->x0[b];
+    const rt_xf *ea = cw->moving[a] ? &cw->x1[a] : &cw->x0[a], *eb = cw->moving[b] ? &cw->x1[b] : &cw->x0[b];
+    const uint8_t *broken = NULL;
+    if (cb->shape.type == NPSOFF_SHAPE_POLYGONS) broken = rt_deform_states(env, cb->slot);
+    if (ca->shape.type == NPSOFF_SHAPE_POLYGONS) broken = rt_deform_states(env, ca->slot);
+    /* A body moved back to its time of impact is looked at with a margin: it is near, not on. */
+    double margin = cw->def.slop;
+    if ((cw->moving[a] && cw->tccd[a] < cw->dt_step) || (cw->moving[b] && cw->tccd[b] < cw->dt_step))
+        margin += 0.1 * fmin(ca->shape.inner, cb->shape.inner);
+    rt_cpoint cp[RT_MAX_POINTS];
+    size_t n = rt_collide(&ca->shape, xa, &cb->shape, xb, margin, broken, cp);
+    double size = fmin(ca->shape.bradius, cb->shape.bradius);
+    if (!isfinite(size)) size = fmax(ca->shape.bradius, cb->shape.bradius);
+    if (!isfinite(size)) size = 1;
+    m->count = 0;
+    m->touching = false;
+    for (size_t i = 0; i < n && m->count < 4; i++) {
+        /* Carried to the end of the step: each side's point as its body moved from where the
+         * narrowphase looked (they differ only for a body moved back by continuous collision). */
+        rt_v3 pa = v3_mad(cp[i].p, cp[i].n, 0.5 * cp[i].d), pb = v3_mad(cp[i].p, cp[i].n, -0.5 * cp[i].d);
+        rt_v3 qa = carry(xa, ea, pa), qb = carry(xb, eb, pb);
+        double d = v3_dot(cp[i].n, v3_sub(qa, qb));
+        rt_mpoint *q = &pts[m->count++];
+        memset(q, 0, sizeof *q);
+        q->p = v3_scale(v3_add(qa, qb), 0.5);
+        q->n = cp[i].n;
+        q->d = d;
+        q->anchor = xf_inv(ea, qa);
+        q->tri = cp[i].tri;
+        q->lt = v3(0, 0, 0);
+        if (old)
+            for (uint32_t j = 0; j < old->count; j++)
+                if (same_point(q->anchor, old_pts[j].anchor, size)) {
+                    q->ln = old_pts[j].ln;
+                    q->lt = old_pts[j].lt;
+                    break;
+                }
+        if (d <= 0) m->touching = true;
+    }
+}
+
+static double mix_min(double a, double b) { return a < b ? a : b; }
+
+/* The events: this step's manifolds (by key) against the last's. */
+static void events(npsoff_env *env, rt_contact_world *cw, double dt) {
+    int k = cw->cur, o = 1 - k;
+    const rt_manifold *nm = cw->man[k], *om = cw->man[o];
+    size_t nn = cw->nman[k], no = cw->nman[o], i = 0, j = 0;
+    cw->nev = cw->nevp = 0;
+    cw->stats.touching = cw->stats.points = cw->stats.impacts = 0;
+    while (i < nn || j < no) {
+        uint64_t ki = i < nn ? ((uint64_t)nm[i].a << 32 | nm[i].b) : UINT64_MAX;
+        uint64_t kj = j < no ? ((uint64_t)om[j].a << 32 | om[j].b) : UINT64_MAX;
+        const rt_manifold *now = NULL, *then = NULL;
+        if (ki == kj) {
+            now = &nm[i++], then = &om[j++];
+            if (!same_id(now->ida, then->ida) || !same_id(now->idb, then->idb)) then = NULL;
+        } else if (ki < kj) {
+            now = &nm[i++];
+        } else {
+            then = &om[j++];
+        }
+        bool was = then && then->touching, is = now && now->touching;
+        if (!was && !is) continue;
+        npsoff_contact *e = &cw->ev[cw->nev++];
+        memset(e, 0, sizeof *e);
+        e->polygon_a = e->polygon_b = NPSOFF_NONE;
+        const rt_manifold *m = is ? now : then;
+        /* a before b in creation of their colliders; the normal from a towards b. */
+        e->a = m->ida;
+        e->b = m->idb;
+        e->state = is ? (was ? NPSOFF_CONTACT_PERSIST : NPSOFF_CONTACT_BEGIN) : NPSOFF_CONTACT_END;
+        e->time = env->time;
+        e->asleep = m->asleep;
+        if (!is) {
+            const rt_mpoint *p = &cw->pts[o][then->first];
+            if (then->count) {
+                v3_put(p->p, e->point);
+                v3_put(v3_neg(p->n), e->normal);
+            }
+            continue;
+        }
+        cw->stats.touching++;
+        e->first_point = (uint32_t)cw->nevp;
+        rt_v3 wp = v3(0, 0, 0), fr = v3(0, 0, 0);
+        double wsum = 0, deepest = INFINITY, tau = dt;
+        const rt_mpoint *pts = &cw->pts[k][now->first];
+        for (uint32_t q = 0; q < now->count; q++) {
+            const rt_mpoint *p = &pts[q];
+            if (p->d > 0 && p->ln + p->li == 0) continue;
+            npsoff_contact_point *cp = &cw->evp[cw->nevp++];
+            v3_put(p->p, cp->point);
+            v3_put(v3_neg(p->n), cp->normal);
+            cp->separation = p->d;
+            cp->impulse = p->ln + p->li;
+            e->npoints++;
+            cw->stats.points++;
+            double w = cp->impulse > 0 ? cp->impulse : 0;
+            wp = v3_mad(wp, p->p, w);
+            wsum += w;
+            fr = v3_add(fr, p->fi);
+            e->impulse += cp->impulse;
+            if (p->d < deepest) {
+                deepest = p->d;
+                v3_put(v3_neg(p->n), e->normal);
+                e->separation = p->d;
+            }
+            if (p->impact) {
+                cw->stats.impacts++;
+                if (p->speed > e->speed) e->speed = p->speed;
+                if (p->tau < tau) tau = p->tau;
+            }
+            uint32_t poly = p->tri == RT_NONE ? NPSOFF_NONE : RT_NONE;
+            if (p->tri != RT_NONE) {
+                const rt_collider *ma = &cw->col[now->a], *mb = &cw->col[now->b];
+                const rt_mesh *mesh = ma->shape.mesh ? ma->shape.mesh : mb->shape.mesh;
+                if (mesh && p->tri < mesh->ntris) poly = mesh->tris[p->tri].polygon;
+                if (ma->shape.mesh)
+                    e->polygon_a = poly;
+                else
+                    e->polygon_b = poly;
+            }
+        }
+        if (wsum > 0)
+            v3_put(v3_scale(wp, 1 / wsum), e->point);
+        else if (now->count)
+            v3_put(pts[0].p, e->point);
+        v3_put(fr, e->friction);
+        if (e->state == NPSOFF_CONTACT_BEGIN && e->speed > 0) e->time = env->time - dt + tau;
+    }
+}
+
+/* Impact damage: each point that hit hard enough for a polygon of the object it hit is queued
+ * (the pressure of docs/contact.md 8: the impact's mean force over the patch of a blast's
+ * least distance, for the impact's duration). */
+static void damage(npsoff_env *env, rt_contact_world *cw) {
+    if (!cw->def.damage) return;
+    int k = cw->cur;
+    const double area = RT_PI * 0.01; /* a patch of radius 0.1 m, the blast's least distance */
+    for (size_t i = 0; i < cw->nman[k]; i++) {
+        const rt_manifold *m = &cw->man[k][i];
+        if (!m->touching || m->asleep) continue;
+        for (uint32_t q = 0; q < m->count; q++) {
+            const rt_mpoint *p = &cw->pts[k][m->first + q];
+            if (!p->impact || !(p->li > 0)) continue;
+            double pressure = p->li / (area * cw->def.impact_duration);
+            for (int side = 0; side < 2; side++) {
+                uint32_t c = side ? m->b : m->a;
+                const rt_object *o = &env->objects[cw->col[c].slot];
+                if (!o->ir || !o->ir->npolygons) continue;
+                double least = INFINITY;
+                for (size_t g = 0; g < o->ir->npolygons; g++)
+                    least = fmin(least,
+                                 fmin(o->ir->polygons[g].break_threshold, o->ir->polygons[g].bend_threshold));
+                if (!(pressure >= least) || cw->ndmg >= cw->dmg_cap) continue;
+                rt_damage *dm = &cw->dmg[cw->ndmg++];
+                dm->id = id_of(env, cw->col[c].slot);
+                double s[RT_NSTATE];
+                hot_state(env, o->dense, s);
+                rt_xf x;
+                pose_of(o, s, &x);
+                v3_put(xf_inv(&x, p->p), dm->local);
+                /* The blast's pressure at its least distance, face on, is |M| / 0.01. */
+                dm->magnitude = pressure * 0.01;
+            }
+        }
+    }
+}
+
+npsoff_status rt_contact_fire(npsoff_env *env) {
+    rt_contact_world *cw = env->contact;
+    if (!cw || !cw->ndmg) return NPSOFF_OK;
+    while (cw->ndmg) {
+        rt_damage *d = &cw->dmg[cw->ndmg - 1];
+        rt_object *o = rt_object_get(env, d->id);
+        if (o) {
+            npsoff_status st = rt_deform_impact(env, (uint32_t)(o - env->objects), d->local, d->magnitude,
+                                                cw->def.impact_duration);
+            if (st != NPSOFF_OK) return st;
+            cw->stats.damage_fired++;
+        }
+        cw->ndmg--;
+    }
+    return NPSOFF_OK;
+}
+
+void rt_contact_after(npsoff_env *env, double dt) {
+    if (!active(env)) return;
+    rt_contact_world *cw = env->contact;
+    cw->dt_step = dt;
+    /* End poses, and which bodies move fast enough for continuous collision. */
+    for (size_t i = 0; i < cw->ncol; i++) {
+        if (!cw->moving[i]) continue;
+        rt_collider *k = &cw->col[i];
+        const rt_object *o = &env->objects[k->slot];
+        if (o->flags & RT_FROZEN) { /* its state stopped being finite in this step: it stands */
+            cw->moving[i] = 0;
+            continue;
+        }
+        double s1[RT_NSTATE];
+        hot_state(env, o->dense, s1);
+        pose_of(o, s1, &cw->x1[i]);
+        const double *s0 = cw->s0[i];
+        double move = v3_len(v3(s1[RT_PX] - s0[RT_PX], s1[RT_PY] - s0[RT_PY], s1[RT_PZ] - s0[RT_PZ]));
+        double dot = 0;
+        for (int q = 0; q < 4; q++)
+            dot += s0[RT_QW + q] * s1[RT_QW + q];
+        move += 2 * acos(fmin(1, fabs(dot))) * k->shape.bradius;
+        if (move > 0.25 * k->shape.inner)
+            k->flags |= RT_C_FAST;
+        else
+            k->flags &= ~(uint32_t)RT_C_FAST;
+    }
+    continuous(env, cw, dt);
+    /* This step's manifolds, by key: the pairs found, and the sleeping ones carried over. */
+    int o = cw->cur, k = 1 - o;
+    cw->cur = k;
+    const rt_manifold *om = cw->man[o];
+    size_t no = cw->nman[o];
+    /* First pass: merge the pairs with the old manifolds, keeping the sleeping old ones. */
+    size_t i = 0, j = 0, n = 0;
+    rt_manifold *nm = cw->man[k];
+    /* A pair's old manifold index goes in its new manifold's `first` for now. */
+    while (i < cw->npairs || j < no) {
+        uint64_t ki = i < cw->npairs ? cw->pkey[i] : UINT64_MAX;
+        uint64_t kj = j < no ? ((uint64_t)om[j].a << 32 | om[j].b) : UINT64_MAX;
+        if (ki <= kj) {
+            rt_manifold *m = &nm[n++];
+            memset(m, 0, sizeof *m);
+            m->a = cw->pairs[i].a;
+            m->b = cw->pairs[i].b;
+            m->ida = id_of(env, cw->col[m->a].slot);
+            m->idb = id_of(env, cw->col[m->b].slot);
+            m->first = RT_NONE;
+            if (ki == kj) {
+                if (same_id(om[j].ida, m->ida) && same_id(om[j].idb, m->idb)) m->first = (uint32_t)j;
+                j++;
+            }
+            m->count = (uint32_t)i; /* the pair, for now */
+            m->asleep = false;
+            i++;
+        } else {
+            /* An old pair the broadphase did not find: kept when neither side moves and both
+             * are still there; else it has ended. */
+            const rt_manifold *om_j = &om[j++];
+            bool live = (cw->col[om_j->a].flags & RT_C_LIVE) && (cw->col[om_j->b].flags & RT_C_LIVE) &&
+                        same_id(id_of(env, cw->col[om_j->a].slot), om_j->ida) &&
+                        same_id(id_of(env, cw->col[om_j->b].slot), om_j->idb);
+            if (live && !cw->moving[om_j->a] && !cw->moving[om_j->b] && om_j->touching) {
+                rt_manifold *m = &nm[n++];
+                *m = *om_j;
+                m->asleep = true;
+                m->count = om_j->count | 0x80000000u; /* carried: its points are copied below */
+                m->first = (uint32_t)(om_j - om);
+            }
+        }
+    }
+    cw->nman[k] = n;
+    /* Second pass: the narrowphase of each pair into its slot, old points copied. */
+    size_t np = 0;
+    for (size_t m = 0; m < n; m++) {
+        rt_manifold *mf = &nm[m];
+        rt_mpoint *dst = &cw->pts[k][np];
+        if (mf->count & 0x80000000u) {
+            uint32_t cnt = mf->count & 0x7fffffffu;
+            const rt_manifold *src = &om[mf->first];
+            memcpy(dst, &cw->pts[o][src->first], cnt * sizeof *dst);
+            mf->count = cnt;
+        } else {
+            const rt_manifold *old = mf->first == RT_NONE ? NULL : &om[mf->first];
+            uint32_t a = mf->a, b = mf->b;
+            narrow(env, cw, a, b, mf, dst, old, old ? &cw->pts[o][old->first] : NULL);
+        }
+        mf->first = (uint32_t)np;
+        const rt_collider *ca = &cw->col[mf->a], *cb = &cw->col[mf->b];
+        mf->e = mix_min(env->objects[ca->slot].elasticity, env->objects[cb->slot].elasticity);
+        mf->mu = mix_min(ca->friction, cb->friction);
+        np += mf->count;
+    }
+    cw->npts[k] = np;
+    cw->stats.pairs = cw->npairs;
+    rt_contact_solve(env, cw, dt);
+    rt_contact_sleep(env, cw, dt);
+    events(env, cw, dt);
+    damage(env, cw);
+    cw->dt_prev = dt;
+    cw->stepped = true;
+}
+
+/* ---- the view ---- */
+
+npsoff_status npsoff_env_contacts(const npsoff_env *env, npsoff_contact_view *out) {
+    if (!env || !out) return rt_null(!env ? "the environment" : "the out-pointer");
+    memset(out, 0, sizeof *out);
+    const rt_contact_world *cw = env->contact;
+    if (!cw || !cw->def.enabled) return NPSOFF_OK;
+    out->contacts = cw->ev;
+    out->count = cw->nev;
+    out->points = cw->evp;
+    out->npoints = cw->nevp;
+    return NPSOFF_OK;
+}
+
+void npsoff_env_contact_stats_get(const npsoff_env *env, npsoff_contact_stats *out) {
+    if (!out) return;
+    memset(out, 0, sizeof *out);
+    if (!env || !env->contact) return;
+    const rt_contact_world *cw = env->contact;
+    *out = cw->stats;
+    out->colliders = cw->nlive;
+    out->static_colliders = cw->nstatic;
+    size_t sleeping = 0;
+    for (size_t i = 0; i < cw->ncol; i++)
+        if ((cw->col[i].flags & RT_C_LIVE) && (env->objects[cw->col[i].slot].flags & RT_RESTING)) sleeping++;
+    out->sleeping_bodies = sleeping;
+}

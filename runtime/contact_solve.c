@@ -1,0 +1,577 @@
+/* contact_solve.c - the contact solver (docs/contact.md sections 4 to 6): each touching
+ * point's time of impact inside the step, then three passes over this step's manifolds.
+ *
+ *   impacts    pair by pair, every point approaching at its time of impact gets the impulse
+ *              that reverses its approach by the pair's elasticity, with Coulomb friction; the
+ *              impulse acts from that time, so it moves the body by (dt - tau) times its change
+ *              of velocity.  Pairs are visited in order and again while any approaches (a
+ *              Newton's cradle passes its impulse down the line), then once without bounce.
+ *   resting    sequential impulses with warm starting: the resting points' impulses make their
+ *              normal velocity at the end of the step 0 and hold friction within the Coulomb
+ *              circle; a constant force over the rest of the step moves the body by what the
+ *              integrator's arc gives it (dt / 2 for RK4).
+ *   position   what penetration is left beyond the slop is pushed out, the bodies moved and not
+ *              given velocity (split impulses), at most push_speed dt a step.
+ *
+ * Bodies use their full inertia tensors in the world (from the principal frame the step keeps
+ * them in). */
+#include <float.h>
+#include <string.h>
+
+#include "../common/alloc.h"
+#include "contact_internal.h"
+
+typedef struct sbody {
+    uint32_t col;
+    double im, iw[6];     /* inverse mass, inverse inertia (world, symmetric) */
+    rt_v3 v, w;           /* velocity and angular velocity at the end of the step, world */
+    rt_v3 v0, w0, c0, c1; /* at the start; centres of mass at the start and the end */
+    rt_m3 r0, r1;         /* world from principal at the start and the end */
+    rt_v3 dx, dth;        /* position and orientation (rotation vector, world) corrections */
+    double timp;          /* the latest time of impact that changed it this step */
+    double reach;         /* the farthest point of its shape from its centre of mass */
+} sbody;
+
+typedef struct spoint {
+    uint32_t ia, ib; /* solver bodies, RT_NONE for one that does not move */
+    uint32_t pt;     /* its point in pts[cur] */
+    rt_v3 ra, rb, n, t1, t2;
+    double mn, mt1, mt2; /* effective masses */
+    double d1;           /* separation at the end of the free step */
+    double tau, speed, still;
+    double offn, offt1, offt2; /* end velocity less the velocity at tau, of the free motion */
+    double e, mu, wrest;       /* the pair's elasticity (0 when its hops end within the step) */
+    double taue;               /* the impulse's time: its tau, or a later impact of either body */
+    double ln, lt1, lt2;       /* resting impulses */
+    double li, lit1, lit2;     /* impact impulses (this round's) */
+    double ai, ait1, ait2;     /* and their sums over the rounds */
+    double lp;                 /* penetration's pseudo-impulse */
+    bool act, impact;
+    bool rests; /* at or below zero separation after the impacts: it holds */
+} spoint;
+
+struct rt_solver {
+    sbody *b;
+    size_t nb, bcap;
+    spoint *p;
+    size_t np, pcap;
+    uint32_t *mfirst, *mcount;
+    size_t mcap;
+    uint32_t *parent; /* islands: union-find over bodies */
+    double *island_still;
+};
+
+npsoff_status rt_solver_reserve(rt_solver **sp, size_t bodies, size_t points, size_t manifolds) {
+    if (!*sp && !(*sp = offc_calloc(1, sizeof **sp))) return NPSOFF_ERR_NOMEM;
+    rt_solver *s = *sp;
+    size_t bc = s->bcap, pc = s->pcap, mc = s->mcap, bc2 = s->bcap, bc3 = s->bcap, mc2 = s->mcap;
+    if (offc_grow((void **)&s->b, &bc, bodies + 1, sizeof *s->b) != 0 ||
+        offc_grow((void **)&s->parent, &bc2, bodies + 1, sizeof *s->parent) != 0 ||
+        offc_grow((void **)&s->island_still, &bc3, bodies + 1, sizeof *s->island_still) != 0 ||
+        offc_grow((void **)&s->p, &pc, points + 1, sizeof *s->p) != 0 ||
+        offc_grow((void **)&s->mfirst, &mc, manifolds + 1, sizeof *s->mfirst) != 0 ||
+        offc_grow((void **)&s->mcount, &mc2, manifolds + 1, sizeof *s->mcount) != 0)
+        return NPSOFF_ERR_NOMEM;
+    s->bcap = bc < bc2 ? (bc < bc3 ? bc : bc3) : (bc2 < bc3 ? bc2 : bc3);
+    s->pcap = pc;
+    s->mcap = mc < mc2 ? mc : mc2;
+    return NPSOFF_OK;
+}
+
+void rt_solver_free(rt_solver *s) {
+    if (!s) return;
+    offc_free(s->b);
+    offc_free(s->p);
+    offc_free(s->mfirst);
+    offc_free(s->mcount);
+    offc_free(s->parent);
+    offc_free(s->island_still);
+    offc_free(s);
+}
+
+/* ---- bodies ---- */
+
+static void m3_from_quat(const double *q, rt_m3 *r) {
+    double m[3][3];
+    rt_quat_to_matrix(q, m);
+    memcpy(r->m, m, sizeof m);
+}
+
+static uint32_t body_add(npsoff_env *env, rt_contact_world *cw, rt_solver *s, uint32_t c) {
+    uint32_t i = (uint32_t)s->nb++;
+    sbody *b = &s->b[i];
+    memset(b, 0, sizeof *b);
+    const rt_collider *k = &cw->col[c];
+    const rt_object *o = &env->objects[k->slot];
+    uint32_t d = o->dense;
+    b->col = c;
+    b->im = 1 / o->mass;
+    double q1[4] = {*rt_hot(env, RT_QW, d), *rt_hot(env, RT_QX, d), *rt_hot(env, RT_QY, d),
+                    *rt_hot(env, RT_QZ, d)};
+    const double *s0 = cw->s0[c];
+    double q0[4] = {s0[RT_QW], s0[RT_QX], s0[RT_QY], s0[RT_QZ]};
+    m3_from_quat(q1, &b->r1);
+    m3_from_quat(q0, &b->r0);
+    /* R diag(1 / I) R^T */
+    double inv[3] = {1 / o->moment[0], 1 / o->moment[1], 1 / o->moment[2]};
+    const double(*r)[3] = (const double(*)[3])b->r1.m;
+    int at = 0;
+    for (int row = 0; row < 3; row++)
+        for (int col = row; col < 3; col++)
+            b->iw[at++] = r[row][0] * inv[0] * r[col][0] + r[row][1] * inv[1] * r[col][1] +
+                          r[row][2] * inv[2] * r[col][2];
+    b->v = v3(*rt_hot(env, RT_VX, d), *rt_hot(env, RT_VY, d), *rt_hot(env, RT_VZ, d));
+    b->w = m3_mul(&b->r1, v3(*rt_hot(env, RT_WX, d), *rt_hot(env, RT_WY, d), *rt_hot(env, RT_WZ, d)));
+    b->c1 = v3(*rt_hot(env, RT_PX, d), *rt_hot(env, RT_PY, d), *rt_hot(env, RT_PZ, d));
+    b->v0 = v3(s0[RT_VX], s0[RT_VY], s0[RT_VZ]);
+    b->w0 = m3_mul(&b->r0, v3(s0[RT_WX], s0[RT_WY], s0[RT_WZ]));
+    b->c0 = v3(s0[RT_PX], s0[RT_PY], s0[RT_PZ]);
+    rt_v3 arm = v3_sub(k->shape.bcenter, v3_from(o->com));
+    b->reach = v3_len(arm) + k->shape.bradius;
+    cw->sb[c] = i;
+    return i;
+}
+
+static rt_v3 point_vel(const sbody *b, rt_v3 r) { return v3_add(b->v, v3_cross(b->w, r)); }
+
+/* The normal and tangential velocities of a point, a's less b's. */
+static rt_v3 rel_vel(const rt_solver *s, const spoint *p) {
+    rt_v3 v = v3(0, 0, 0);
+    if (p->ia != RT_NONE) v = point_vel(&s->b[p->ia], p->ra);
+    if (p->ib != RT_NONE) v = v3_sub(v, point_vel(&s->b[p->ib], p->rb));
+    return v;
+}
+
+static double eff_mass_inv(const rt_solver *s, const spoint *p, rt_v3 dir) {
+    double k = 0;
+    if (p->ia != RT_NONE) {
+        const sbody *b = &s->b[p->ia];
+        rt_v3 rn = v3_cross(p->ra, dir);
+        k += b->im + v3_dot(rn, s6_mul(b->iw, rn));
+    }
+    if (p->ib != RT_NONE) {
+        const sbody *b = &s->b[p->ib];
+        rt_v3 rn = v3_cross(p->rb, dir);
+        k += b->im + v3_dot(rn, s6_mul(b->iw, rn));
+    }
+    return k;
+}
+
+/* Impulse j on a at the point (and -j on b): velocities change, and positions by wgt times. */
+static void apply(rt_solver *s, const spoint *p, rt_v3 j, double wgt) {
+    if (p->ia != RT_NONE) {
+        sbody *b = &s->b[p->ia];
+        rt_v3 dw = s6_mul(b->iw, v3_cross(p->ra, j));
+        b->v = v3_mad(b->v, j, b->im);
+        b->w = v3_add(b->w, dw);
+        b->dx = v3_mad(b->dx, j, b->im * wgt);
+        b->dth = v3_mad(b->dth, dw, wgt);
+    }
+    if (p->ib != RT_NONE) {
+        sbody *b = &s->b[p->ib];
+        rt_v3 dw = s6_mul(b->iw, v3_cross(p->rb, j));
+        b->v = v3_mad(b->v, j, -b->im);
+        b->w = v3_sub(b->w, dw);
+        b->dx = v3_mad(b->dx, j, -b->im * wgt);
+        b->dth = v3_mad(b->dth, dw, -wgt);
+    }
+}
+
+/* A pseudo-impulse: positions only. */
+static void shift(rt_solver *s, const spoint *p, rt_v3 j) {
+    if (p->ia != RT_NONE) {
+        sbody *b = &s->b[p->ia];
+        b->dx = v3_mad(b->dx, j, b->im);
+        b->dth = v3_add(b->dth, s6_mul(b->iw, v3_cross(p->ra, j)));
+    }
+    if (p->ib != RT_NONE) {
+        sbody *b = &s->b[p->ib];
+        b->dx = v3_mad(b->dx, j, -b->im);
+        b->dth = v3_sub(b->dth, s6_mul(b->iw, v3_cross(p->rb, j)));
+    }
+}
+
+/* ---- a point's time of impact ---- */
+
+/* The first t >= 0 at which y + u t + a t^2 / 2 (y >= 0) reaches 0, or INFINITY; each root in
+ * the form that does not cancel (as constrain.c's). */
+static double impact_time(double y, double u, double a) {
+    double disc = u * u - 2 * a * y;
+    if (disc < 0) disc = 0;
+    if (a < 0) return u >= 0 ? (u + sqrt(disc)) / -a : 2 * y / (-u + sqrt(disc));
+    if (u >= 0) return INFINITY;
+    return 2 * y / (-u + sqrt(disc));
+}
+
+/* The motion of a point over the step, from the bodies' start and end: its separation d0 at
+ * the start (d1 at the end less the approach), the parabola through both under the step's mean
+ * relative acceleration, the time it touched, and how fast it came in then. */
+static void kinematics(const rt_solver *s, spoint *p, double dt, double bounce) {
+    rt_v3 ve = v3(0, 0, 0), vs = v3(0, 0, 0), disp = v3(0, 0, 0);
+    if (p->ia != RT_NONE) {
+        const sbody *b = &s->b[p->ia];
+        rt_v3 r0 = m3_mul(&b->r0, m3_tmul(&b->r1, p->ra));
+        ve = v3_add(ve, v3_add(b->v, v3_cross(b->w, p->ra)));
+        vs = v3_add(vs, v3_add(b->v0, v3_cross(b->w0, r0)));
+        disp = v3_add(disp, v3_add(v3_sub(b->c1, b->c0), v3_sub(p->ra, r0)));
+    }
+    if (p->ib != RT_NONE) {
+        const sbody *b = &s->b[p->ib];
+        rt_v3 r0 = m3_mul(&b->r0, m3_tmul(&b->r1, p->rb));
+        ve = v3_sub(ve, v3_add(b->v, v3_cross(b->w, p->rb)));
+        vs = v3_sub(vs, v3_add(b->v0, v3_cross(b->w0, r0)));
+        disp = v3_sub(disp, v3_add(v3_sub(b->c1, b->c0), v3_sub(p->rb, r0)));
+    }
+    double vn1 = v3_dot(p->n, ve), vn0 = v3_dot(p->n, vs), big = v3_dot(p->n, disp);
+    double d0 = p->d1 - big;
+    double a = (vn1 - vn0) / dt, u0 = big / dt - 0.5 * a * dt, lag = u0 - vn0;
+    double tau = 0;
+    if (d0 > 0) {
+        tau = impact_time(d0, u0, a);
+        if (!(tau <= dt)) tau = dt; /* it ends inside, so it crossed: rounding put it past */
+    }
+    double speed = -(u0 + a * tau);
+    p->tau = tau;
+    p->speed = speed > 0 ? speed : 0;
+    /* An approach no faster than the integrator's own lag is a rest (docs/runtime.md 6: a body
+     * at rest on a surface comes out of semi-implicit Euler moving in at a dt / 2). */
+    p->still = fabs(lag) + 8 * DBL_EPSILON * (fabs(u0) + fabs(vn0) + fabs(a) * dt) + bounce;
+    p->offn = vn1 - (u0 + a * tau);
+    double f = (dt - tau) / dt;
+    p->offt1 = (v3_dot(p->t1, ve) - v3_dot(p->t1, vs)) * f;
+    p->offt2 = (v3_dot(p->t2, ve) - v3_dot(p->t2, vs)) * f;
+    /* Hops that all end inside the step rest at once (the bound's rule, runtime.md 6). */
+    if (a < 0 && p->e < 1 && p->speed > 0 && 2 * p->e * p->speed / (-a * (1 - p->e)) <= dt - tau) p->e = 0;
+}
+
+/* ---- the passes ---- */
+
+static double vn_now(const rt_solver *s, const spoint *p) { return v3_dot(p->n, rel_vel(s, p)); }
+
+/* Coulomb's circle: a friction impulse (t1, t2) no longer than mu times the normal one. */
+static void friction_clamp(double *a, double *b, double limit) {
+    double l = sqrt(*a * *a + *b * *b);
+    if (l > limit) {
+        double f = limit > 0 ? limit / l : 0;
+        *a *= f, *b *= f;
+    }
+}
+
+static void impacts(rt_solver *s, rt_contact_world *cw, double dt) {
+    const int rounds = 16;
+    int k = cw->cur;
+    for (int round = 0; round <= rounds; round++) {
+        bool inelastic = round == rounds, any = false;
+        for (size_t m = 0; m < cw->nman[k]; m++) {
+            uint32_t f = s->mfirst[m], c = s->mcount[m];
+            bool found = false;
+            for (uint32_t q = f; q < f + c; q++) {
+                spoint *p = &s->p[q];
+                p->act = vn_now(s, p) - p->offn < -p->still;
+                found |= p->act;
+            }
+            if (!found) continue;
+            any = true;
+            double tgt[4] = {0, 0, 0, 0}, wgt[4] = {0, 0, 0, 0};
+            for (uint32_t q = f; q < f + c && q - f < 4; q++) {
+                spoint *p = &s->p[q];
+                if (!p->act) continue;
+                double approach = -(vn_now(s, p) - p->offn);
+                tgt[q - f] = (inelastic ? 0 : p->e) * approach;
+                double ta = p->ia != RT_NONE ? s->b[p->ia].timp : 0,
+                       tb = p->ib != RT_NONE ? s->b[p->ib].timp : 0;
+                p->taue = fmax(p->tau, fmax(ta, tb));
+                wgt[q - f] = dt - p->taue;
+                p->li = p->lit1 = p->lit2 = 0;
+                if (!p->impact) p->speed = fmax(p->speed, approach);
+                p->impact = true;
+            }
+            for (int it = 0; it < 24; it++) {
+                double change = 0;
+                for (uint32_t q = f; q < f + c && q - f < 4; q++) {
+                    spoint *p = &s->p[q];
+                    if (!p->act) continue;
+                    double vt = vn_now(s, p) - p->offn;
+                    double nl = fmax(0, p->li + p->mn * (tgt[q - f] - vt)), dl = nl - p->li;
+                    p->li = nl;
+                    apply(s, p, v3_scale(p->n, dl), wgt[q - f]);
+                    rt_v3 rv = rel_vel(s, p);
+                    double v1 = v3_dot(p->t1, rv) - p->offt1, v2 = v3_dot(p->t2, rv) - p->offt2;
+                    double a1 = p->lit1 - p->mt1 * v1, a2 = p->lit2 - p->mt2 * v2;
+                    friction_clamp(&a1, &a2, p->mu * p->li);
+                    apply(s, p, v3_add(v3_scale(p->t1, a1 - p->lit1), v3_scale(p->t2, a2 - p->lit2)),
+                          wgt[q - f]);
+                    p->lit1 = a1, p->lit2 = a2;
+                    change = fmax(change, fabs(dl) / (p->mn > 0 ? p->mn : 1));
+                }
+                if (c == 1 || change <= 1e-14 * (1 + fabs(tgt[0]))) break;
+            }
+            for (uint32_t q = f; q < f + c && q - f < 4; q++) {
+                spoint *p = &s->p[q];
+                if (!p->act) continue;
+                p->ai += p->li, p->ait1 += p->lit1, p->ait2 += p->lit2;
+                if (p->ia != RT_NONE) s->b[p->ia].timp = fmax(s->b[p->ia].timp, p->taue);
+                if (p->ib != RT_NONE) s->b[p->ib].timp = fmax(s->b[p->ib].timp, p->taue);
+            }
+        }
+        if (!any) break;
+    }
+}
+
+static double integrator_arc(npsoff_integrator i) {
+    /* What a constant extra acceleration over the step moves a body by, in dv dt:
+     * RK4 dt / 2 (exact), semi-implicit Euler dt, the paper's Euler 3 dt / 2. */
+    return i == NPSOFF_INTEGRATOR_SEMI_IMPLICIT ? 1.0 : i == NPSOFF_INTEGRATOR_PAPER ? 1.5 : 0.5;
+}
+
+static double sep_now(const rt_solver *s, const spoint *p);
+
+/* A point holds when, after the impacts, it ends the step at or below zero separation; one
+ * that bounced off and is still in the air at the end of the step does not (it lands, if it
+ * does, in a later step). */
+static void resting(rt_solver *s, const rt_contact_world *cw, double dt, double arc) {
+    double ratio = cw->dt_prev > 0 ? dt / cw->dt_prev : 1;
+    for (size_t q = 0; q < s->np; q++) {
+        spoint *p = &s->p[q];
+        /* The position a resting impulse buys: enough that the point ends the step at zero
+         * separation as its velocity there ends at zero (d / vn: dt / 2 for a body at rest under
+         * gravity with RK4, the integrator's own arc, see integrator_arc); a point that is not
+         * approaching takes the arc's weight from its time of impact. */
+        double d = sep_now(s, p), vn = vn_now(s, p);
+        p->wrest = arc * (dt - p->taue);
+        if (d <= 0 && vn < 0) p->wrest = fmin(d / vn, 2 * arc * dt);
+        p->rests = d <= 0;
+        if (!p->rests) {
+            p->ln = p->lt1 = p->lt2 = 0;
+            continue;
+        }
+        if (p->ln > 0 || p->lt1 != 0 || p->lt2 != 0) {
+            p->ln *= ratio, p->lt1 *= ratio, p->lt2 *= ratio;
+            friction_clamp(&p->lt1, &p->lt2, p->mu * p->ln);
+            apply(s, p,
+                  v3_add(v3_scale(p->n, p->ln), v3_add(v3_scale(p->t1, p->lt1), v3_scale(p->t2, p->lt2))),
+                  p->wrest);
+        }
+    }
+    for (unsigned it = 0; it < cw->def.velocity_iterations; it++)
+        for (size_t q = 0; q < s->np; q++) {
+            spoint *p = &s->p[q];
+            if (!p->rests) continue;
+            rt_v3 rv = rel_vel(s, p);
+            double a1 = p->lt1 - p->mt1 * v3_dot(p->t1, rv), a2 = p->lt2 - p->mt2 * v3_dot(p->t2, rv);
+            friction_clamp(&a1, &a2, p->mu * p->ln);
+            apply(s, p, v3_add(v3_scale(p->t1, a1 - p->lt1), v3_scale(p->t2, a2 - p->lt2)), p->wrest);
+            p->lt1 = a1, p->lt2 = a2;
+            double nl = fmax(0, p->ln - p->mn * vn_now(s, p));
+            apply(s, p, v3_scale(p->n, nl - p->ln), p->wrest);
+            p->ln = nl;
+        }
+}
+
+static double sep_now(const rt_solver *s, const spoint *p) {
+    rt_v3 d = v3(0, 0, 0);
+    if (p->ia != RT_NONE) d = v3_add(s->b[p->ia].dx, v3_cross(s->b[p->ia].dth, p->ra));
+    if (p->ib != RT_NONE) d = v3_sub(d, v3_add(s->b[p->ib].dx, v3_cross(s->b[p->ib].dth, p->rb)));
+    return p->d1 + v3_dot(p->n, d);
+}
+
+static void penetration(rt_solver *s, const rt_contact_world *cw, double dt) {
+    const double slop = cw->def.slop, most = cw->def.push_speed * dt;
+    for (unsigned it = 0; it < cw->def.position_iterations; it++)
+        for (size_t q = 0; q < s->np; q++) {
+            spoint *p = &s->p[q];
+            double c = sep_now(s, p) + slop;
+            if (c >= 0 && p->lp == 0) continue;
+            double nl = fmin(fmax(0, p->lp - p->mn * c), p->mn * most), dl = nl - p->lp;
+            p->lp = nl;
+            shift(s, p, v3_scale(p->n, dl));
+        }
+}
+
+/* The bodies' new state into the hot record. */
+static void write_back(npsoff_env *env, const rt_contact_world *cw, const rt_solver *s) {
+    for (size_t i = 0; i < s->nb; i++) {
+        const sbody *b = &s->b[i];
+        const rt_object *o = &env->objects[cw->col[b->col].slot];
+        uint32_t d = o->dense;
+        double q[4] = {*rt_hot(env, RT_QW, d), *rt_hot(env, RT_QX, d), *rt_hot(env, RT_QY, d),
+                       *rt_hot(env, RT_QZ, d)};
+        double angle = v3_len(b->dth);
+        if (angle > 0) {
+            double h = sin(0.5 * angle) / angle,
+                   turn[4] = {cos(0.5 * angle), h * b->dth.x, h * b->dth.y, h * b->dth.z}, nq[4];
+            rt_quat_mul(turn, q, nq);
+            rt_quat_normalize(nq);
+            memcpy(q, nq, sizeof q);
+            for (int k = 0; k < 4; k++)
+                *rt_hot(env, RT_QW + k, d) = q[k];
+        }
+        rt_m3 r;
+        m3_from_quat(q, &r);
+        rt_v3 wp = m3_tmul(&r, b->w);
+        *rt_hot(env, RT_VX, d) = b->v.x, *rt_hot(env, RT_VY, d) = b->v.y, *rt_hot(env, RT_VZ, d) = b->v.z;
+        *rt_hot(env, RT_WX, d) = wp.x, *rt_hot(env, RT_WY, d) = wp.y, *rt_hot(env, RT_WZ, d) = wp.z;
+        *rt_hot(env, RT_PX, d) += b->dx.x, *rt_hot(env, RT_PY, d) += b->dx.y,
+            *rt_hot(env, RT_PZ, d) += b->dx.z;
+    }
+}
+
+void rt_contact_solve(npsoff_env *env, rt_contact_world *cw, double dt) {
+    rt_solver *s = cw->solver;
+    int k = cw->cur;
+    s->nb = s->np = 0;
+    for (size_t c = 0; c < cw->ncol; c++)
+        cw->sb[c] = RT_NONE;
+    for (size_t m = 0; m < cw->nman[k]; m++) {
+        const rt_manifold *mf = &cw->man[k][m];
+        if (!mf->touching || mf->asleep) continue;
+        if (cw->moving[mf->a] && cw->sb[mf->a] == RT_NONE) body_add(env, cw, s, mf->a);
+        if (cw->moving[mf->b] && cw->sb[mf->b] == RT_NONE) body_add(env, cw, s, mf->b);
+    }
+    for (size_t m = 0; m < cw->nman[k]; m++) {
+        const rt_manifold *mf = &cw->man[k][m];
+        s->mfirst[m] = (uint32_t)s->np;
+        s->mcount[m] = 0;
+        if (!mf->touching || mf->asleep) continue;
+        uint32_t ia = cw->moving[mf->a] ? cw->sb[mf->a] : RT_NONE,
+                 ib = cw->moving[mf->b] ? cw->sb[mf->b] : RT_NONE;
+        if (ia == RT_NONE && ib == RT_NONE) continue;
+        for (uint32_t q = 0; q < mf->count; q++) {
+            rt_mpoint *mp = &cw->pts[k][mf->first + q];
+            mp->li = 0, mp->fi = v3(0, 0, 0), mp->impact = false, mp->speed = 0, mp->tau = 0;
+            if (mp->d > 0) {
+                mp->ln = 0, mp->lt = v3(0, 0, 0);
+                continue;
+            }
+            spoint *p = &s->p[s->np++];
+            memset(p, 0, sizeof *p);
+            p->ia = ia, p->ib = ib;
+            p->pt = mf->first + q;
+            p->n = mp->n;
+            p->d1 = mp->d;
+            if (ia != RT_NONE) p->ra = v3_sub(mp->p, s->b[ia].c1);
+            if (ib != RT_NONE) p->rb = v3_sub(mp->p, s->b[ib].c1);
+            /* Friction's first direction along the sliding, so that sliding friction opposes it
+             * exactly. */
+            rt_v3 rv = rel_vel(s, p), vt = v3_mad(rv, p->n, -v3_dot(rv, p->n));
+            double reach = (ia != RT_NONE ? s->b[ia].reach : 0) + (ib != RT_NONE ? s->b[ib].reach : 0);
+            if (v3_len(vt) > 1e-9 * (1 + reach)) {
+                p->t1 = v3_norm(vt);
+                p->t2 = v3_cross(p->n, p->t1);
+            } else {
+                v3_basis(p->n, &p->t1, &p->t2);
+            }
+            double kn = eff_mass_inv(s, p, p->n), k1 = eff_mass_inv(s, p, p->t1),
+                   k2 = eff_mass_inv(s, p, p->t2);
+            p->mn = kn > 0 ? 1 / kn : 0;
+            p->mt1 = k1 > 0 ? 1 / k1 : 0;
+            p->mt2 = k2 > 0 ? 1 / k2 : 0;
+            p->e = mf->e;
+            p->mu = mf->mu;
+            kinematics(s, p, dt, cw->def.bounce_speed);
+            p->taue = p->tau;
+            /* Warm start: last step's resting impulses, the friction turned into this step's
+             * directions. */
+            p->ln = mp->ln;
+            p->lt1 = v3_dot(mp->lt, p->t1);
+            p->lt2 = v3_dot(mp->lt, p->t2);
+            s->mcount[m]++;
+        }
+    }
+    impacts(s, cw, dt);
+    resting(s, cw, dt, integrator_arc(env->integrator));
+    penetration(s, cw, dt);
+    write_back(env, cw, s);
+    /* What each point did, for the events, warm starting and damage. */
+    for (size_t q = 0; q < s->np; q++) {
+        const spoint *p = &s->p[q];
+        rt_mpoint *mp = &cw->pts[k][p->pt];
+        mp->d = sep_now(s, p);
+        mp->ln = p->ln;
+        mp->lt = v3_add(v3_scale(p->t1, p->lt1), v3_scale(p->t2, p->lt2));
+        mp->li = p->ai;
+        mp->fi = v3_add(mp->lt, v3_add(v3_scale(p->t1, p->ait1), v3_scale(p->t2, p->ait2)));
+        mp->impact = p->impact;
+        mp->speed = p->impact ? p->speed : 0;
+        mp->tau = p->tau;
+    }
+    cw->stats.colors = 1;
+}
+
+/* ---- sleep ---- */
+
+static uint32_t find(uint32_t *parent, uint32_t i) {
+    while (parent[i] != i) {
+        parent[i] = parent[parent[i]];
+        i = parent[i];
+    }
+    return i;
+}
+
+void rt_contact_sleep(npsoff_env *env, rt_contact_world *cw, double dt) {
+    rt_solver *s = cw->solver;
+    int k = cw->cur;
+    /* Bodies that touch nothing do not sleep. */
+    for (size_t c = 0; c < cw->ncol; c++)
+        if (cw->moving[c] && cw->sb[c] == RT_NONE) cw->col[c].still_time = 0;
+    for (size_t i = 0; i < s->nb; i++) {
+        const sbody *b = &s->b[i];
+        rt_collider *c = &cw->col[b->col];
+        double speed = v3_len(b->v) + v3_len(b->w) * b->reach;
+        c->still_time = speed < cw->def.sleep_speed ? c->still_time + dt : 0;
+        s->parent[i] = (uint32_t)i;
+    }
+    /* Islands: bodies joined by touching contacts (what does not move joins none). */
+    for (size_t m = 0; m < cw->nman[k]; m++) {
+        const rt_manifold *mf = &cw->man[k][m];
+        if (!mf->touching || mf->asleep) continue;
+        uint32_t a = cw->sb[mf->a], b = cw->sb[mf->b];
+        if (a == RT_NONE || b == RT_NONE) continue;
+        uint32_t ra = find(s->parent, a), rb = find(s->parent, b);
+        if (ra != rb) s->parent[ra > rb ? ra : rb] = ra < rb ? ra : rb;
+    }
+    size_t islands = 0;
+    for (size_t i = 0; i < s->nb; i++)
+        s->island_still[i] = INFINITY;
+    for (size_t i = 0; i < s->nb; i++) {
+        uint32_t r = find(s->parent, (uint32_t)i);
+        if (r == i) islands++;
+        s->island_still[r] = fmin(s->island_still[r], cw->col[s->b[i].col].still_time);
+    }
+    cw->stats.islands = islands;
+    if (cw->def.sleep_time <= 0 && cw->def.sleep_speed <= 0) return;
+    /* An island that has been still long enough sleeps, as a ring. */
+    for (size_t i = 0; i < s->nb; i++) {
+        uint32_t r = find(s->parent, (uint32_t)i);
+        if (!(s->island_still[r] >= cw->def.sleep_time)) continue;
+        uint32_t c = s->b[i].col, root = s->b[r].col;
+        rt_object *o = &env->objects[cw->col[c].slot];
+        uint32_t d = o->dense;
+        for (int q = 0; q < 3; q++)
+            *rt_hot(env, RT_VX + q, d) = 0, *rt_hot(env, RT_WX + q, d) = 0;
+        /* Into the ring after its root. */
+        if (c == root) {
+            if (cw->col[c].ring == RT_NONE) cw->col[c].ring = c;
+        } else {
+            if (cw->col[root].ring == RT_NONE) cw->col[root].ring = root;
+            cw->col[c].ring = cw->col[root].ring;
+            cw->col[root].ring = c;
+        }
+        o->flags |= RT_RESTING;
+    }
+    for (size_t i = 0; i < s->nb; i++) {
+        const rt_object *o = &env->objects[cw->col[s->b[i].col].slot];
+        if (o->flags & RT_RESTING) rt_place(env, cw->col[s->b[i].col].slot);
+    }
+    /* A sleeping body that a moving one touches wakes, with its ring. */
+    for (size_t m = 0; m < cw->nman[k]; m++) {
+        const rt_manifold *mf = &cw->man[k][m];
+        if (!mf->touching || mf->asleep) continue;
+        for (int side = 0; side < 2; side++) {
+            uint32_t c = side ? mf->b : mf->a, other = side ? mf->a : mf->b;
+            if (!(env->objects[cw->col[c].slot].flags & RT_RESTING) || cw->moving[c]) continue;
+            if (!cw->moving[other] || (env->objects[cw->col[other].slot].flags & RT_RESTING)) continue;
+            rt_contact_wake(env, cw->col[c].slot);
+        }
+    }
+}
