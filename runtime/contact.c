@@ -1131,6 +1131,7 @@ static void events(npsoff_env *env, rt_contact_world *cw, double dt) {
                     e->polygon_b = poly;
             }
         }
+        fr = v3_add(fr, now->plt);
         if (wsum > 0)
             v3_put(v3_scale(wp, 1 / wsum), e->point);
         else if (now->count)
@@ -1243,7 +1244,11 @@ void rt_contact_after(npsoff_env *env, double dt) {
             m->idb = id_of(env, cw->col[m->b].slot);
             m->first = RT_NONE;
             if (ki == kj) {
-                if (same_id(om[j].ida, m->ida) && same_id(om[j].idb, m->idb)) m->first = (uint32_t)j;
+                if (same_id(om[j].ida, m->ida) && same_id(om[j].idb, m->idb)) {
+                    m->first = (uint32_t)j;
+                    m->plt = om[j].plt;
+                    m->ptw = om[j].ptw;
+                }
                 j++;
             }
             m->count = (uint32_t)i; /* the pair, for now */

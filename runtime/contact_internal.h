@@ -242,6 +242,10 @@ typedef struct rt_manifold {
     bool touching;             /* a point at or below zero separation */
     bool asleep;               /* carried over: neither side moved */
     double e, mu;              /* elasticity and friction of the pair */
+    /* Resting friction of a manifold of two points or more, at its centre (patch friction):
+     * the impulse on a (world) and the twist about the normal (N m s); warm starts. */
+    rt_v3 plt;
+    double ptw;
 } rt_manifold;
 
 /* An impact's damage, fired at the start of the next step. */

@@ -40,22 +40,45 @@ typedef struct spoint {
     double d1;           /* separation at the end of the free step */
     double tau, speed, still;
     double offn, offt1, offt2; /* end velocity less the velocity at tau, of the free motion */
-    double e, mu, wrest;       /* the pair's elasticity (0 when its hops end within the step) */
-    double taue;               /* the impulse's time: its tau, or a later impact of either body */
-    double ln, lt1, lt2;       /* resting impulses */
-    double li, lit1, lit2;     /* impact impulses (this round's) */
-    double ai, ait1, ait2;     /* and their sums over the rounds */
-    double lp;                 /* penetration's pseudo-impulse */
+    /* The lever arms and effective masses of the impact, at its time (the two bodies' points
+     * meet there, so the impulse keeps angular momentum) and of resting contact, at the end. */
+    rt_v3 ira, irb, rra, rrb;
+    double imn, imt1, imt2, rmn, rmt1, rmt2;
+    double e, mu, wrest;   /* the pair's elasticity (0 when its hops end within the step) */
+    double taue;           /* the impulse's time: its tau, or a later impact of either body */
+    double ln, lt1, lt2;   /* resting impulses */
+    double li, lit1, lit2; /* impact impulses (this round's) */
+    double ai, ait1, ait2; /* and their sums over the rounds */
+    double lp;             /* penetration's pseudo-impulse */
     bool act, impact;
-    bool rests; /* at or below zero separation after the impacts: it holds */
+    bool rests;   /* at or below zero separation after the impacts: it holds */
+    bool patched; /* its friction is its manifold's patch's */
 } spoint;
 
+/* Resting friction of a manifold of two or more points, at their centre: two directions and a
+ * twist about the normal, bounded by mu times the points' normal impulses (the twist by that
+ * times their mean distance from the centre).  Point by point, Gauss-Seidel's order would pull
+ * a sliding box round and sideways; a patch pulls it straight back. */
+typedef struct spatch {
+    uint32_t first, count; /* its points */
+    uint32_t ia, ib, man;
+    rt_v3 ra, rb, n, t1, t2;
+    double mt1, mt2, mtw;
+    double lt1, lt2, ltw;
+    double reach, mu, wrest;
+} spatch;
+
 struct rt_solver {
+    spatch *patch;
+    size_t npatch, patch_cap;
     sbody *b;
     size_t nb, bcap;
     spoint *p;
     size_t np, pcap;
     uint32_t *mfirst, *mcount;
+    uint32_t *mpatch;         /* per manifold: its patch, or RT_NONE */
+    uint32_t *order, *order2; /* the manifolds in the order the passes visit them */
+    double *height;
     size_t mcap;
     uint32_t *parent; /* islands: union-find over bodies */
     double *island_still;
@@ -65,6 +88,15 @@ npsoff_status rt_solver_reserve(rt_solver **sp, size_t bodies, size_t points, si
     if (!*sp && !(*sp = offc_calloc(1, sizeof **sp))) return NPSOFF_ERR_NOMEM;
     rt_solver *s = *sp;
     size_t bc = s->bcap, pc = s->pcap, mc = s->mcap, bc2 = s->bcap, bc3 = s->bcap, mc2 = s->mcap;
+    size_t oc = s->mcap, oc2 = s->mcap, oc3 = s->mcap, oc4 = s->mcap;
+    if (offc_grow((void **)&s->mpatch, &oc, manifolds + 1, sizeof *s->mpatch) != 0 ||
+        offc_grow((void **)&s->order, &oc2, manifolds + 1, sizeof *s->order) != 0 ||
+        offc_grow((void **)&s->order2, &oc3, manifolds + 1, sizeof *s->order2) != 0 ||
+        offc_grow((void **)&s->height, &oc4, manifolds + 1, sizeof *s->height) != 0)
+        return NPSOFF_ERR_NOMEM;
+    size_t tc = s->patch_cap;
+    if (offc_grow((void **)&s->patch, &tc, manifolds + 1, sizeof *s->patch) != 0) return NPSOFF_ERR_NOMEM;
+    s->patch_cap = tc;
     if (offc_grow((void **)&s->b, &bc, bodies + 1, sizeof *s->b) != 0 ||
         offc_grow((void **)&s->parent, &bc2, bodies + 1, sizeof *s->parent) != 0 ||
         offc_grow((void **)&s->island_still, &bc3, bodies + 1, sizeof *s->island_still) != 0 ||
@@ -74,16 +106,25 @@ npsoff_status rt_solver_reserve(rt_solver **sp, size_t bodies, size_t points, si
         return NPSOFF_ERR_NOMEM;
     s->bcap = bc < bc2 ? (bc < bc3 ? bc : bc3) : (bc2 < bc3 ? bc2 : bc3);
     s->pcap = pc;
-    s->mcap = mc < mc2 ? mc : mc2;
+    size_t least = mc < mc2 ? mc : mc2;
+    least = least < oc ? least : oc;
+    least = least < oc2 ? least : oc2;
+    least = least < oc3 ? least : oc3;
+    s->mcap = least < oc4 ? least : oc4;
     return NPSOFF_OK;
 }
 
 void rt_solver_free(rt_solver *s) {
     if (!s) return;
     offc_free(s->b);
+    offc_free(s->patch);
     offc_free(s->p);
     offc_free(s->mfirst);
     offc_free(s->mcount);
+    offc_free(s->mpatch);
+    offc_free(s->order);
+    offc_free(s->order2);
+    offc_free(s->height);
     offc_free(s->parent);
     offc_free(s->island_still);
     offc_free(s);
@@ -234,12 +275,42 @@ static void kinematics(const rt_solver *s, spoint *p, double dt, double bounce) 
     p->tau = tau;
     p->speed = speed > 0 ? speed : 0;
     /* An approach no faster than the integrator's own lag is a rest (docs/runtime.md 6: a body
-     * at rest on a surface comes out of semi-implicit Euler moving in at a dt / 2). */
-    p->still = fabs(lag) + 8 * DBL_EPSILON * (fabs(u0) + fabs(vn0) + fabs(a) * dt) + bounce;
+     * at rest on a surface comes out of semi-implicit Euler moving in at a dt / 2), and so is
+     * one no faster than the velocity the bodies' own forces gave them in this step: a box in a
+     * stack, or a ball whose hops would be shorter than a step, sinks that fast between two
+     * steps of resting contact, and such an "impact" is the resting solver's to hold, not a
+     * bounce. */
+    double gained = 0;
+    if (p->ia != RT_NONE) gained += v3_len(v3_sub(s->b[p->ia].v, s->b[p->ia].v0));
+    if (p->ib != RT_NONE) gained += v3_len(v3_sub(s->b[p->ib].v, s->b[p->ib].v0));
+    p->still = fabs(lag) + 8 * DBL_EPSILON * (fabs(u0) + fabs(vn0) + fabs(a) * dt) + bounce + gained;
     p->offn = vn1 - (u0 + a * tau);
     double f = (dt - tau) / dt;
     p->offt1 = (v3_dot(p->t1, ve) - v3_dot(p->t1, vs)) * f;
     p->offt2 = (v3_dot(p->t2, ve) - v3_dot(p->t2, vs)) * f;
+    /* The impact's point: each body's own surface point carried back to tau along its arc (and
+     * its turn); the two met there, and the impulse acts at their midpoint with the lever arms
+     * from where the centres were then, so that it keeps angular momentum. */
+    p->ira = p->ra, p->irb = p->rb;
+    if (tau < dt) {
+        const uint32_t who[2] = {p->ia, p->ib};
+        rt_v3 pm = p->ia != RT_NONE ? v3_add(s->b[p->ia].c1, p->ra) : v3_add(s->b[p->ib].c1, p->rb);
+        const rt_v3 own[2] = {v3_mad(pm, p->n, 0.5 * p->d1), v3_mad(pm, p->n, -0.5 * p->d1)};
+        rt_v3 then[2], centre[2] = {v3(0, 0, 0), v3(0, 0, 0)};
+        for (int k = 0; k < 2; k++) {
+            then[k] = own[k];
+            if (who[k] == RT_NONE) continue;
+            const sbody *b = &s->b[who[k]];
+            rt_v3 acc = v3_scale(v3_sub(b->v, b->v0), 1 / dt);
+            rt_v3 u = v3_mad(v3_scale(v3_sub(b->c1, b->c0), 1 / dt), acc, -0.5 * dt);
+            centre[k] = v3_add(b->c0, v3_add(v3_scale(u, tau), v3_scale(acc, 0.5 * tau * tau)));
+            rt_v3 r1 = v3_sub(own[k], b->c1), r0 = m3_mul(&b->r0, m3_tmul(&b->r1, r1));
+            then[k] = v3_add(centre[k], v3_add(r0, v3_scale(v3_sub(r1, r0), tau / dt)));
+        }
+        rt_v3 mid = v3_scale(v3_add(then[0], then[1]), 0.5);
+        if (p->ia != RT_NONE) p->ira = v3_sub(mid, centre[0]);
+        if (p->ib != RT_NONE) p->irb = v3_sub(mid, centre[1]);
+    }
     /* Hops that all end inside the step rest at once (the bound's rule, runtime.md 6). */
     if (a < 0 && p->e < 1 && p->speed > 0 && 2 * p->e * p->speed / (-a * (1 - p->e)) <= dt - tau) p->e = 0;
 }
@@ -326,45 +397,331 @@ static double integrator_arc(npsoff_integrator i) {
 
 static double sep_now(const rt_solver *s, const spoint *p);
 
+static rt_v3 patch_vel(const rt_solver *s, const spatch *t) {
+    rt_v3 v = v3(0, 0, 0);
+    if (t->ia != RT_NONE) v = point_vel(&s->b[t->ia], t->ra);
+    if (t->ib != RT_NONE) v = v3_sub(v, point_vel(&s->b[t->ib], t->rb));
+    return v;
+}
+
+static double patch_twist(const rt_solver *s, const spatch *t) {
+    double w = 0;
+    if (t->ia != RT_NONE) w += v3_dot(t->n, s->b[t->ia].w);
+    if (t->ib != RT_NONE) w -= v3_dot(t->n, s->b[t->ib].w);
+    return w;
+}
+
+/* A friction impulse j at the patch's centre and a twist tw about its normal, on a (and the
+ * opposite on b). */
+static void patch_apply(rt_solver *s, const spatch *t, rt_v3 j, double tw, double wgt) {
+    for (int side = 0; side < 2; side++) {
+        uint32_t i = side ? t->ib : t->ia;
+        if (i == RT_NONE) continue;
+        sbody *b = &s->b[i];
+        double sg = side ? -1 : 1;
+        rt_v3 dw = s6_mul(b->iw, v3_add(v3_cross(side ? t->rb : t->ra, j), v3_scale(t->n, tw)));
+        b->v = v3_mad(b->v, j, sg * b->im);
+        b->w = v3_mad(b->w, dw, sg);
+        b->dx = v3_mad(b->dx, j, sg * b->im * wgt);
+        b->dth = v3_mad(b->dth, dw, sg * wgt);
+    }
+}
+
+static double patch_mass_inv(const rt_solver *s, const spatch *t, rt_v3 dir) {
+    double k = 0;
+    for (int side = 0; side < 2; side++) {
+        uint32_t i = side ? t->ib : t->ia;
+        if (i == RT_NONE) continue;
+        const sbody *b = &s->b[i];
+        rt_v3 rn = v3_cross(side ? t->rb : t->ra, dir);
+        k += b->im + v3_dot(rn, s6_mul(b->iw, rn));
+    }
+    return k;
+}
+
+static double patch_twist_inv(const rt_solver *s, const spatch *t) {
+    double k = 0;
+    if (t->ia != RT_NONE) k += v3_dot(t->n, s6_mul(s->b[t->ia].iw, t->n));
+    if (t->ib != RT_NONE) k += v3_dot(t->n, s6_mul(s->b[t->ib].iw, t->n));
+    return k;
+}
+
+static rt_v3 point_at(const rt_solver *s, const spoint *p) {
+    return p->ia != RT_NONE ? v3_add(s->b[p->ia].c1, p->ra) : v3_add(s->b[p->ib].c1, p->rb);
+}
+
+/* The patches of this step: every manifold with two resting points or more. */
+static void patches(rt_solver *s, const rt_contact_world *cw) {
+    s->npatch = 0;
+    int k = cw->cur;
+    for (size_t m = 0; m < cw->nman[k]; m++)
+        s->mpatch[m] = RT_NONE;
+    for (size_t m = 0; m < cw->nman[k]; m++) {
+        uint32_t f = s->mfirst[m], c = s->mcount[m], n = 0;
+        rt_v3 centre = v3(0, 0, 0), normal = v3(0, 0, 0);
+        for (uint32_t q = f; q < f + c; q++)
+            if (s->p[q].rests) {
+                centre = v3_add(centre, point_at(s, &s->p[q]));
+                normal = v3_add(normal, s->p[q].n);
+                n++;
+            }
+        if (n < 2) continue;
+        s->mpatch[m] = (uint32_t)s->npatch;
+        spatch *t = &s->patch[s->npatch++];
+        const spoint *p0 = &s->p[f];
+        t->first = f, t->count = c, t->man = (uint32_t)m;
+        t->ia = p0->ia, t->ib = p0->ib;
+        centre = v3_scale(centre, 1.0 / n);
+        t->n = v3_norm(normal);
+        t->ra = t->ia != RT_NONE ? v3_sub(centre, s->b[t->ia].c1) : v3(0, 0, 0);
+        t->rb = t->ib != RT_NONE ? v3_sub(centre, s->b[t->ib].c1) : v3(0, 0, 0);
+        t->reach = 0, t->wrest = 0;
+        for (uint32_t q = f; q < f + c; q++) {
+            spoint *p = &s->p[q];
+            if (!p->rests) continue;
+            t->reach += v3_len(v3_sub(point_at(s, p), centre)) / n;
+            t->wrest += p->wrest / n;
+            p->lt1 = p->lt2 = 0; /* the patch holds the friction */
+            p->patched = true;
+        }
+        t->mu = p0->mu;
+        rt_v3 rv = patch_vel(s, t), vt = v3_mad(rv, t->n, -v3_dot(rv, t->n));
+        if (v3_len(vt) > 1e-9 * (1 + t->reach)) {
+            t->t1 = v3_norm(vt);
+            t->t2 = v3_cross(t->n, t->t1);
+        } else {
+            v3_basis(t->n, &t->t1, &t->t2);
+        }
+        double k1 = patch_mass_inv(s, t, t->t1), k2 = patch_mass_inv(s, t, t->t2), kw = patch_twist_inv(s, t);
+        t->mt1 = k1 > 0 ? 1 / k1 : 0;
+        t->mt2 = k2 > 0 ? 1 / k2 : 0;
+        t->mtw = kw > 0 ? 1 / kw : 0;
+        const rt_manifold *mf = &cw->man[k][m];
+        t->lt1 = v3_dot(mf->plt, t->t1);
+        t->lt2 = v3_dot(mf->plt, t->t2);
+        t->ltw = mf->ptw;
+    }
+}
+
+static double patch_normal(const rt_solver *s, const spatch *t) {
+    double sum = 0;
+    for (uint32_t q = t->first; q < t->first + t->count; q++)
+        if (s->p[q].rests) sum += s->p[q].ln;
+    return sum;
+}
+
+static void patch_solve(rt_solver *s, spatch *t) {
+    double limit = t->mu * patch_normal(s, t);
+    rt_v3 rv = patch_vel(s, t);
+    double a1 = t->lt1 - t->mt1 * v3_dot(t->t1, rv), a2 = t->lt2 - t->mt2 * v3_dot(t->t2, rv);
+    friction_clamp(&a1, &a2, limit);
+    patch_apply(s, t, v3_add(v3_scale(t->t1, a1 - t->lt1), v3_scale(t->t2, a2 - t->lt2)), 0, t->wrest);
+    t->lt1 = a1, t->lt2 = a2;
+    double tl = limit * t->reach, aw = fmax(-tl, fmin(tl, t->ltw - t->mtw * patch_twist(s, t)));
+    patch_apply(s, t, v3(0, 0, 0), aw - t->ltw, t->wrest);
+    t->ltw = aw;
+}
 /* A point holds when, after the impacts, it ends the step at or below zero separation; one
  * that bounced off and is still in the air at the end of the step does not (it lands, if it
  * does, in a later step). */
-static void resting(rt_solver *s, const rt_contact_world *cw, double dt, double arc) {
-    double ratio = cw->dt_prev > 0 ? dt / cw->dt_prev : 1;
-    for (size_t q = 0; q < s->np; q++) {
-        spoint *p = &s->p[q];
-        /* The position a resting impulse buys: enough that the point ends the step at zero
-         * separation as its velocity there ends at zero (d / vn: dt / 2 for a body at rest under
-         * gravity with RK4, the integrator's own arc, see integrator_arc); a point that is not
-         * approaching takes the arc's weight from its time of impact. */
-        double d = sep_now(s, p), vn = vn_now(s, p);
-        p->wrest = arc * (dt - p->taue);
-        if (d <= 0 && vn < 0) p->wrest = fmin(d / vn, 2 * arc * dt);
-        p->rests = d <= 0;
-        if (!p->rests) {
-            p->ln = p->lt1 = p->lt2 = 0;
+/* The normal impulses of a manifold's resting points (2 to 4), solved together: the LCP
+ * w = b + K x >= 0, x >= 0, x . w = 0 for the points' total impulses x, by active sets (all
+ * points first; the most negative impulse leaves; a point pulled through comes back).  A flat
+ * face's K has rank 3 (four corners, three degrees of freedom), so it is solved with a
+ * regularisation of 1e-9 of its diagonal: the minimum-norm impulses, to rounding.  Point by
+ * point, Gauss-Seidel leaves torques in the corners that turn a box in a stack a little every
+ * step; solved together, the manifold's own impulses are exact and only what passes between
+ * manifolds is left to the iterations (Box2D's two-point block solver, grown to four). */
+enum { BLOCK = 4 };
+
+static bool cholesky_solve(double a[BLOCK][BLOCK], const double *b, double *x, int n) {
+    double l[BLOCK][BLOCK] = {{0}};
+    for (int i = 0; i < n; i++)
+        for (int j = 0; j <= i; j++) {
+            double sum = a[i][j];
+            for (int k = 0; k < j; k++)
+                sum -= l[i][k] * l[j][k];
+            if (i == j) {
+                if (!(sum > 0)) return false;
+                l[i][i] = sqrt(sum);
+            } else {
+                l[i][j] = sum / l[j][j];
+            }
+        }
+    double y[BLOCK];
+    for (int i = 0; i < n; i++) {
+        double sum = b[i];
+        for (int k = 0; k < i; k++)
+            sum -= l[i][k] * y[k];
+        y[i] = sum / l[i][i];
+    }
+    for (int i = n - 1; i >= 0; i--) {
+        double sum = y[i];
+        for (int k = i + 1; k < n; k++)
+            sum -= l[k][i] * x[k];
+        x[i] = sum / l[i][i];
+    }
+    return true;
+}
+
+/* K's entry for points p and q: the normal velocity at p a unit impulse at q makes. */
+static double coupling(const rt_solver *s, const spoint *p, const spoint *q) {
+    double k = 0;
+    if (p->ia != RT_NONE) {
+        const sbody *b = &s->b[p->ia];
+        k += b->im * v3_dot(p->n, q->n) + v3_dot(v3_cross(p->ra, p->n), s6_mul(b->iw, v3_cross(q->ra, q->n)));
+    }
+    if (p->ib != RT_NONE) {
+        const sbody *b = &s->b[p->ib];
+        k += b->im * v3_dot(p->n, q->n) + v3_dot(v3_cross(p->rb, p->n), s6_mul(b->iw, v3_cross(q->rb, q->n)));
+    }
+    return k;
+}
+
+static void block_normal(rt_solver *s, uint32_t first, uint32_t count) {
+    spoint *pt[BLOCK];
+    int n = 0;
+    for (uint32_t q = first; q < first + count && n < BLOCK; q++)
+        if (s->p[q].rests) pt[n++] = &s->p[q];
+    double kk[BLOCK][BLOCK], b0[BLOCK], x[BLOCK], old[BLOCK];
+    double trace = 0;
+    for (int i = 0; i < n; i++) {
+        for (int j = 0; j < n; j++)
+            kk[i][j] = coupling(s, pt[i], pt[j]);
+        trace += kk[i][i];
+        old[i] = pt[i]->ln;
+    }
+    for (int i = 0; i < n; i++) {
+        double kx = 0;
+        for (int j = 0; j < n; j++)
+            kx += kk[i][j] * old[j];
+        b0[i] = vn_now(s, pt[i]) - kx; /* the normal velocity with no impulse at these points */
+    }
+    bool on[BLOCK];
+    for (int i = 0; i < n; i++)
+        on[i] = true;
+    bool solved = false;
+    for (int round = 0; round < 2 * BLOCK && !solved; round++) {
+        int idx[BLOCK], m = 0;
+        for (int i = 0; i < n; i++)
+            if (on[i]) idx[m++] = i;
+        double a[BLOCK][BLOCK], rhs[BLOCK], sol[BLOCK];
+        for (int i = 0; i < m; i++) {
+            for (int j = 0; j < m; j++)
+                a[i][j] = kk[idx[i]][idx[j]];
+            a[i][i] += 1e-9 * trace / n;
+            rhs[i] = -b0[idx[i]];
+        }
+        for (int i = 0; i < n; i++)
+            x[i] = 0;
+        if (m && !cholesky_solve(a, rhs, sol, m)) break;
+        for (int i = 0; i < m; i++)
+            x[idx[i]] = sol[i];
+        /* The most negative impulse leaves the set; then a point left out that is pulled in
+         * comes back. */
+        int worst = -1;
+        for (int i = 0; i < n; i++)
+            if (on[i] && x[i] < 0 && (worst < 0 || x[i] < x[worst])) worst = i;
+        if (worst >= 0) {
+            on[worst] = false;
             continue;
         }
-        if (p->ln > 0 || p->lt1 != 0 || p->lt2 != 0) {
-            p->ln *= ratio, p->lt1 *= ratio, p->lt2 *= ratio;
-            friction_clamp(&p->lt1, &p->lt2, p->mu * p->ln);
-            apply(s, p,
-                  v3_add(v3_scale(p->n, p->ln), v3_add(v3_scale(p->t1, p->lt1), v3_scale(p->t2, p->lt2))),
-                  p->wrest);
+        int back = -1;
+        for (int i = 0; i < n; i++) {
+            if (on[i]) continue;
+            double w = b0[i];
+            for (int j = 0; j < n; j++)
+                w += kk[i][j] * x[j];
+            if (w < -1e-12 * (fabs(b0[i]) + 1e-12) && (back < 0 || w < 0)) back = i;
         }
+        if (back >= 0 && round < 2 * BLOCK - 1) {
+            on[back] = true;
+            continue;
+        }
+        solved = true;
+    }
+    if (!solved) { /* cannot happen for a PSD K, but a point's own Gauss-Seidel is the fallback */
+        for (int i = 0; i < n; i++) {
+            double nl = fmax(0, pt[i]->ln - pt[i]->mn * vn_now(s, pt[i]));
+            apply(s, pt[i], v3_scale(pt[i]->n, nl - pt[i]->ln), pt[i]->wrest);
+            pt[i]->ln = nl;
+        }
+        return;
+    }
+    for (int i = 0; i < n; i++) {
+        apply(s, pt[i], v3_scale(pt[i]->n, x[i] - pt[i]->ln), pt[i]->wrest);
+        pt[i]->ln = x[i];
+    }
+}
+
+static void resting(rt_solver *s, const rt_contact_world *cw, double dt, double arc) {
+    double ratio = cw->dt_prev > 0 ? dt / cw->dt_prev : 1;
+    /* The position a resting impulse buys, one weight for each manifold: enough that its
+     * points end the step at zero separation as their velocity there ends at zero (d / vn: dt / 2
+     * for a body at rest under gravity with RK4, the integrator's own arc, see integrator_arc;
+     * less for a point that bounced and came down again inside the step), averaged over the
+     * manifold's points, so that the weights do not turn a body whose corners differ by a
+     * rounding.  A point that is not approaching takes the arc from its time of impact. */
+    int k = cw->cur;
+    for (size_t m = 0; m < cw->nman[k]; m++) {
+        uint32_t f = s->mfirst[m], c = s->mcount[m], n = 0;
+        double sum = 0;
+        for (uint32_t q = f; q < f + c; q++) {
+            spoint *p = &s->p[q];
+            double d = sep_now(s, p), vn = vn_now(s, p);
+            p->rests = d <= 0;
+            p->patched = false;
+            if (!p->rests) {
+                p->ln = p->lt1 = p->lt2 = 0;
+                continue;
+            }
+            /* d / vn only for a point that bounced off and came down again inside the step:
+             * every other resting force acts from its time of impact to the end, and they must
+             * all have the same weight, or forces that cancel in velocity would turn the body in
+             * position (what penetration is left is the position pass's). */
+            double w = arc * (dt - p->taue);
+            if (p->impact && d < 0 && vn < -p->still && d / vn <= 2 * arc * dt) w = d / vn;
+            sum += w;
+            n++;
+        }
+        for (uint32_t q = f; q < f + c; q++)
+            s->p[q].wrest = n ? sum / n : 0;
+    }
+    patches(s, cw);
+    /* Warm start: last step's impulses, scaled to this step's length. */
+    for (size_t q = 0; q < s->np; q++) {
+        spoint *p = &s->p[q];
+        if (!p->rests) continue;
+        p->ln *= ratio, p->lt1 *= ratio, p->lt2 *= ratio;
+        friction_clamp(&p->lt1, &p->lt2, p->mu * p->ln);
+        apply(s, p, v3_add(v3_scale(p->n, p->ln), v3_add(v3_scale(p->t1, p->lt1), v3_scale(p->t2, p->lt2))),
+              p->wrest);
+    }
+    for (size_t i = 0; i < s->npatch; i++) {
+        spatch *t = &s->patch[i];
+        t->lt1 *= ratio, t->lt2 *= ratio, t->ltw *= ratio;
+        patch_apply(s, t, v3_add(v3_scale(t->t1, t->lt1), v3_scale(t->t2, t->lt2)), t->ltw, t->wrest);
     }
     for (unsigned it = 0; it < cw->def.velocity_iterations; it++)
-        for (size_t q = 0; q < s->np; q++) {
-            spoint *p = &s->p[q];
-            if (!p->rests) continue;
-            rt_v3 rv = rel_vel(s, p);
-            double a1 = p->lt1 - p->mt1 * v3_dot(p->t1, rv), a2 = p->lt2 - p->mt2 * v3_dot(p->t2, rv);
-            friction_clamp(&a1, &a2, p->mu * p->ln);
-            apply(s, p, v3_add(v3_scale(p->t1, a1 - p->lt1), v3_scale(p->t2, a2 - p->lt2)), p->wrest);
-            p->lt1 = a1, p->lt2 = a2;
-            double nl = fmax(0, p->ln - p->mn * vn_now(s, p));
-            apply(s, p, v3_scale(p->n, nl - p->ln), p->wrest);
-            p->ln = nl;
+        for (size_t oi = 0; oi < cw->nman[k]; oi++) {
+            uint32_t m = s->order[oi];
+            if (s->mpatch[m] != RT_NONE) patch_solve(s, &s->patch[s->mpatch[m]]);
+            if (s->mpatch[m] != RT_NONE) {
+                block_normal(s, s->mfirst[m], s->mcount[m]);
+                continue;
+            }
+            for (uint32_t q = s->mfirst[m]; q < s->mfirst[m] + s->mcount[m]; q++) {
+                spoint *p = &s->p[q];
+                if (!p->rests) continue;
+                rt_v3 rv = rel_vel(s, p);
+                double a1 = p->lt1 - p->mt1 * v3_dot(p->t1, rv), a2 = p->lt2 - p->mt2 * v3_dot(p->t2, rv);
+                friction_clamp(&a1, &a2, p->mu * p->ln);
+                apply(s, p, v3_add(v3_scale(p->t1, a1 - p->lt1), v3_scale(p->t2, a2 - p->lt2)), p->wrest);
+                p->lt1 = a1, p->lt2 = a2;
+                double nl = fmax(0, p->ln - p->mn * vn_now(s, p));
+                apply(s, p, v3_scale(p->n, nl - p->ln), p->wrest);
+                p->ln = nl;
+            }
         }
 }
 
@@ -375,17 +732,60 @@ static double sep_now(const rt_solver *s, const spoint *p) {
     return p->d1 + v3_dot(p->n, d);
 }
 
+/* The order the resting and position passes visit the manifolds: from the highest against
+ * gravity down, so that a stack's weight passes down it in one sweep (Gauss-Seidel's error
+ * along a chain solved the other way round dies one link per sweep); ties, and everything
+ * without gravity, in key order.  A merge sort: stable and deterministic. */
+static void order_manifolds(rt_solver *s, const npsoff_env *env, const rt_contact_world *cw) {
+    int k = cw->cur;
+    size_t n = cw->nman[k];
+    rt_v3 g = v3(env->sums.gx, env->sums.gy, env->sums.gz);
+    double gl = v3_len(g);
+    for (size_t m = 0; m < n; m++) {
+        s->order[m] = (uint32_t)m;
+        double h = 0;
+        uint32_t c = s->mcount[m];
+        if (gl > 0 && c) {
+            rt_v3 at = v3(0, 0, 0);
+            for (uint32_t q = s->mfirst[m]; q < s->mfirst[m] + c; q++)
+                at = v3_add(at, point_at(s, &s->p[q]));
+            h = -v3_dot(at, g) / (gl * c);
+        }
+        s->height[m] = h;
+    }
+    if (!(gl > 0)) return;
+    for (size_t width = 1; width < n; width *= 2) {
+        for (size_t lo = 0; lo < n; lo += 2 * width) {
+            size_t mid = lo + width < n ? lo + width : n, hi = lo + 2 * width < n ? lo + 2 * width : n;
+            size_t i = lo, j = mid, o = lo;
+            while (i < mid && j < hi)
+                s->order2[o++] =
+                    s->height[s->order[j]] > s->height[s->order[i]] ? s->order[j++] : s->order[i++];
+            while (i < mid)
+                s->order2[o++] = s->order[i++];
+            while (j < hi)
+                s->order2[o++] = s->order[j++];
+        }
+        uint32_t *t = s->order;
+        s->order = s->order2;
+        s->order2 = t;
+    }
+}
+
 static void penetration(rt_solver *s, const rt_contact_world *cw, double dt) {
     const double slop = cw->def.slop, most = cw->def.push_speed * dt;
+    int k = cw->cur;
     for (unsigned it = 0; it < cw->def.position_iterations; it++)
-        for (size_t q = 0; q < s->np; q++) {
-            spoint *p = &s->p[q];
-            double c = sep_now(s, p) + slop;
-            if (c >= 0 && p->lp == 0) continue;
-            double nl = fmin(fmax(0, p->lp - p->mn * c), p->mn * most), dl = nl - p->lp;
-            p->lp = nl;
-            shift(s, p, v3_scale(p->n, dl));
-        }
+        for (size_t oi = 0; oi < cw->nman[k]; oi++)
+            for (uint32_t q = s->mfirst[s->order[oi]]; q < s->mfirst[s->order[oi]] + s->mcount[s->order[oi]];
+                 q++) {
+                spoint *p = &s->p[q];
+                double c = sep_now(s, p) + slop;
+                if (c >= 0 && p->lp == 0) continue;
+                double nl = fmin(fmax(0, p->lp - p->mn * c), p->mn * most), dl = nl - p->lp;
+                p->lp = nl;
+                shift(s, p, v3_scale(p->n, dl));
+            }
 }
 
 /* The bodies' new state into the hot record. */
@@ -469,6 +869,15 @@ void rt_contact_solve(npsoff_env *env, rt_contact_world *cw, double dt) {
             p->e = mf->e;
             p->mu = mf->mu;
             kinematics(s, p, dt, cw->def.bounce_speed);
+            /* The resting lever arms and masses kept; the impact's put in their place. */
+            p->rra = p->ra, p->rrb = p->rb, p->rmn = p->mn, p->rmt1 = p->mt1, p->rmt2 = p->mt2;
+            double vrest = vn_now(s, p);
+            p->ra = p->ira, p->rb = p->irb;
+            kn = eff_mass_inv(s, p, p->n), k1 = eff_mass_inv(s, p, p->t1), k2 = eff_mass_inv(s, p, p->t2);
+            p->imn = p->mn = kn > 0 ? 1 / kn : 0;
+            p->imt1 = p->mt1 = k1 > 0 ? 1 / k1 : 0;
+            p->imt2 = p->mt2 = k2 > 0 ? 1 / k2 : 0;
+            p->offn += vn_now(s, p) - vrest;
             p->taue = p->tau;
             /* Warm start: last step's resting impulses, the friction turned into this step's
              * directions. */
@@ -479,6 +888,11 @@ void rt_contact_solve(npsoff_env *env, rt_contact_world *cw, double dt) {
         }
     }
     impacts(s, cw, dt);
+    for (size_t q = 0; q < s->np; q++) {
+        spoint *p = &s->p[q];
+        p->ra = p->rra, p->rb = p->rrb, p->mn = p->rmn, p->mt1 = p->rmt1, p->mt2 = p->rmt2;
+    }
+    order_manifolds(s, env, cw);
     resting(s, cw, dt, integrator_arc(env->integrator));
     penetration(s, cw, dt);
     write_back(env, cw, s);
@@ -494,6 +908,18 @@ void rt_contact_solve(npsoff_env *env, rt_contact_world *cw, double dt) {
         mp->impact = p->impact;
         mp->speed = p->impact ? p->speed : 0;
         mp->tau = p->tau;
+    }
+    for (size_t m = 0; m < cw->nman[k]; m++) {
+        rt_manifold *mf = &cw->man[k][m];
+        if (mf->asleep) continue;
+        mf->plt = v3(0, 0, 0);
+        mf->ptw = 0;
+    }
+    for (size_t i = 0; i < s->npatch; i++) {
+        const spatch *t = &s->patch[i];
+        rt_manifold *mf = &cw->man[k][t->man];
+        mf->plt = v3_add(v3_scale(t->t1, t->lt1), v3_scale(t->t2, t->lt2));
+        mf->ptw = t->ltw;
     }
     cw->stats.colors = 1;
 }
