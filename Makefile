@@ -5,6 +5,7 @@
 #   obj/        object files, mirroring the source tree
 #   libnpsoff.a the compiler library (common + grammar + compiler + formats)
 #   libnpsoffrt.a the runtime library (common + runtime): what a simulator links, with -lz -lm
+#   libnpsoffdis.a DIS networking (net/) over the runtime's public API, with -lproj
 #   offc        the driver
 #   tests/      cmocka test programs
 # `make check` also builds the whole tree again under ASan+UBSan in build-asan/.
@@ -54,6 +55,7 @@ COMPILER_SRC := $(filter-out compiler/driver/%,$(wildcard compiler/*.c))
 FORMATS_SRC  := $(wildcard formats/*.c)
 DRIVER_SRC   := $(wildcard compiler/driver/*.c)
 RUNTIME_SRC  := $(wildcard runtime/*.c)
+NET_SRC      := $(wildcard net/*.c)
 GEN_SRC      := $(BUILD)/gen/parser.c $(BUILD)/gen/lexer.c
 GEN_HDR      := $(BUILD)/gen/parser.h $(BUILD)/gen/lexer.h
 
@@ -63,8 +65,13 @@ DRIVER_OBJ := $(patsubst %.c,$(BUILD)/obj/%.o,$(DRIVER_SRC))
 LIB        := $(BUILD)/libnpsoff.a
 RT_OBJ     := $(patsubst %.c,$(BUILD)/obj/%.o,$(COMMON_SRC) $(RUNTIME_SRC))
 RTLIB      := $(BUILD)/libnpsoffrt.a
+NET_OBJ    := $(patsubst %.c,$(BUILD)/obj/%.o,$(NET_SRC))
+DISLIB     := $(BUILD)/libnpsoffdis.a
 OFFC       := $(BUILD)/offc
 MOVERLIB   := $(BUILD)/libmover.a
+# PROJ (Debian libproj-dev) does the DIS library's geodesy: geodetic <-> geocentric.
+PROJ_CFLAGS := $(shell pkg-config --cflags proj 2>/dev/null)
+PROJ_LIBS   := $(shell pkg-config --libs proj 2>/dev/null || echo -lproj)
 
 UNIT_SRC   := $(wildcard tests/unit/test_*.c)
 UNIT_BIN   := $(patsubst tests/unit/%.c,$(BUILD)/tests/%,$(UNIT_SRC))
@@ -72,7 +79,7 @@ GOLDEN_BIN := $(BUILD)/tests/golden
 
 .PHONY: all demo check test unit golden golden-update asan fuzz fuzz-smoke bench deps \
         install uninstall clean docs-check docs-outputs docs-outputs-update valgrind runtime-check \
-        runtime-demo browser-test mover-bench mover-fuzz-smoke mover-fuzz
+        runtime-demo browser-test mover-bench mover-fuzz-smoke mover-fuzz net-check fuzz-dis
 
 all: deps $(OFFC)
 
@@ -120,8 +127,20 @@ $(RTLIB): $(RT_OBJ)
 	@rm -f $@
 	ar rcs $@ $^
 
-$(OFFC): $(DRIVER_OBJ) $(MOVERLIB) $(LIB) $(RTLIB)
-	$(CC) $(LDFLAGS) -o $@ $(DRIVER_OBJ) $(MOVERLIB) $(LIB) $(RTLIB) $(MOVER_LIBS) $(UDUNITS_LIBS) $(LDLIBS)
+# The DIS library sees only the public headers (net-check): it is a program of the runtime's
+# API, as any simulator is, and PROJ's header.
+NET_INCLUDES := -Iinclude $(PROJ_CFLAGS)
+$(BUILD)/obj/net/%.o: net/%.c
+	@mkdir -p $(dir $@)
+	$(CC) $(CSTD) $(OPT) $(NET_INCLUDES) $(CFLAGS) $(WARN) -MMD -MP -c $< -o $@
+
+$(DISLIB): $(NET_OBJ)
+	@rm -f $@
+	ar rcs $@ $^
+
+$(OFFC): $(DRIVER_OBJ) $(MOVERLIB) $(LIB) $(DISLIB) $(RTLIB)
+	$(CC) $(LDFLAGS) -o $@ $(DRIVER_OBJ) $(MOVERLIB) $(LIB) $(DISLIB) $(RTLIB) $(MOVER_LIBS) $(UDUNITS_LIBS) \
+	  $(PROJ_LIBS) $(LDLIBS)
 
 # ---- the Mover Tool (mover/, docs/mover.md) ----
 # The server is a library of its own, libmover.a, that offc links.  It sees only the public
@@ -205,6 +224,13 @@ $(BUILD)/tests/%: tests/unit/%.c $(LIB) $(RTLIB) tests/unit/testutil.h tests/uni
 	@mkdir -p $(dir $@)
 	$(CC) $(ALL_CFLAGS) $(WARN) -Itests/unit $(LDFLAGS) -o $@ $< $(LIB) $(RTLIB) $(UDUNITS_LIBS) $(CMOCKA_LIBS) $(LDLIBS)
 
+# The DIS suites link the DIS library and PROJ as well.
+$(BUILD)/tests/test_dis%: tests/unit/test_dis%.c $(DISLIB) $(LIB) $(RTLIB) tests/unit/testutil.h tests/unit/testcli.h \
+                          $(wildcard tests/unit/dis*.h)
+	@mkdir -p $(dir $@)
+	$(CC) $(ALL_CFLAGS) $(WARN) -Itests/unit $(LDFLAGS) -o $@ $< $(DISLIB) $(LIB) $(RTLIB) $(UDUNITS_LIBS) \
+	  $(PROJ_LIBS) $(CMOCKA_LIBS) $(LDLIBS)
+
 # test_normalise runs the driver too (exit codes, atomic writes), so it needs offc built first.
 $(BUILD)/tests/test_normalise: $(OFFC)
 $(BUILD)/tests/test_roundtrip: $(OFFC)
@@ -214,12 +240,13 @@ $(BUILD)/tests/test_refusals: $(OFFC)
 $(BUILD)/tests/test_stages: $(OFFC)
 $(BUILD)/tests/test_commands: $(OFFC)
 $(BUILD)/tests/test_io: $(OFFC)
+$(BUILD)/tests/test_dis_cli: $(OFFC)
 
 $(GOLDEN_BIN): tests/golden/golden.c tests/unit/testutil.h
 	@mkdir -p $(dir $@)
 	$(CC) $(ALL_CFLAGS) $(WARN) -Itests/unit $(LDFLAGS) -o $@ $< $(CMOCKA_LIBS) $(LDLIBS)
 
-unit: deps $(UNIT_BIN)
+unit: deps $(UNIT_BIN) $(NPM_STAMP)
 	@set -e; for t in $(UNIT_BIN); do echo "== $$t"; $$t; done
 
 golden: deps $(OFFC) $(GOLDEN_BIN)
@@ -269,7 +296,7 @@ FUZZ_LIBS    := $(UDUNITS_LIBS) $(ZLIB_LIBS) -lm -pthread
 FUZZ_SECONDS ?= 600
 FUZZ_SMOKE_SECONDS ?= 5
 FUZZ_TEXT    := parse compile normalise write
-FUZZ_ALL     := $(FUZZ_TEXT) load
+FUZZ_ALL     := $(FUZZ_TEXT) load dis
 FUZZ_GEN_SRC := $(FUZZ_DIR)/gen/parser.c $(FUZZ_DIR)/gen/lexer.c
 FUZZ_GEN_HDR := $(FUZZ_DIR)/gen/parser.h $(FUZZ_DIR)/gen/lexer.h
 FZ_COV       := $(FUZZ_DIR)/obj/cov
@@ -344,6 +371,26 @@ $(SEEDS_LOAD).stamp: $(BUILD)/fuzz/seeds_load $(wildcard examples/*.off)
 	$(BUILD)/fuzz/seeds_load $(SEEDS_LOAD) $(wildcard examples/*.off)
 	@touch $@
 
+# The DIS decoder's fuzzer links the DIS library's sources with the runtime's (common/,
+# runtime/) and PROJ, as a program of the DIS library would.  Its seeds are well-formed
+# datagrams a small program writes with the library.
+FUZZ_DIS_SRC := tests/fuzz/fuzz_dis.c $(NET_SRC) $(COMMON_SRC) $(RUNTIME_SRC)
+SEEDS_DIS    := $(FUZZ_DIR)/seeds-dis
+
+$(FUZZ_DIR)/fuzz_dis: $(FUZZ_DIS_SRC) $(wildcard net/*.h common/*.h runtime/*.h) include/npsoff/dis.h
+	@mkdir -p $(FUZZ_DIR)
+	$(FUZZ_CC) -std=c11 -D_POSIX_C_SOURCE=200809L -ffp-contract=off -g -O1 -fsanitize=fuzzer,address,undefined \
+	  -Iinclude -Icommon $(PROJ_CFLAGS) -o $@ $(FUZZ_DIS_SRC) $(PROJ_LIBS) $(ZLIB_LIBS) -lm -pthread
+
+$(BUILD)/fuzz/seeds_dis: tests/fuzz/seeds_dis.c $(DISLIB) $(RTLIB)
+	@mkdir -p $(dir $@)
+	$(CC) $(CSTD) $(OPT) -Iinclude $(CFLAGS) $(WARN) $(LDFLAGS) -o $@ $< $(DISLIB) $(RTLIB) $(PROJ_LIBS) $(LDLIBS)
+
+$(SEEDS_DIS).stamp: $(BUILD)/fuzz/seeds_dis
+	@rm -rf $(SEEDS_DIS) && mkdir -p $(SEEDS_DIS)
+	$(BUILD)/fuzz/seeds_dis $(SEEDS_DIS)
+	@touch $@
+
 # The text targets' seeds: every example and every golden input, one folder of .off files
 # (the folders hold expected outputs and sources too, which are no seeds).
 SEEDS_TEXT     := $(FUZZ_DIR)/seeds-text
@@ -365,7 +412,8 @@ $(FUZZ_DICT): $(BUILD)/fuzz/fuzz_dict
 	@mkdir -p $(dir $@)
 	$(BUILD)/fuzz/fuzz_dict $@.tmp && mv $@.tmp $@
 
-FUZZ_INPUTS := $(addprefix $(FUZZ_DIR)/fuzz_,$(FUZZ_ALL)) $(SEEDS_LOAD).stamp $(SEEDS_TEXT).stamp $(FUZZ_DICT)
+FUZZ_INPUTS := $(addprefix $(FUZZ_DIR)/fuzz_,$(FUZZ_ALL)) $(SEEDS_LOAD).stamp $(SEEDS_TEXT).stamp $(FUZZ_DICT) \
+               $(SEEDS_DIS).stamp
 
 # Short runs of every target from its seeds (FUZZ_SMOKE_SECONDS, default 5, each): part of
 # `make check`.  Any crash, leak, hang or sanitizer report fails the build; each target's
@@ -378,6 +426,10 @@ fuzz-smoke: deps $(FUZZ_INPUTS)
 # handler (below) too.
 fuzz: deps $(FUZZ_INPUTS) $(FUZZ_DIR)/fuzz_mover
 	@sh tests/fuzz/run.sh $(FUZZ_DIR) $(FUZZ_SECONDS) $(FUZZ_ALL) mover
+
+# The DIS decoder's long run on its own: FUZZ_SECONDS (default 600); `make fuzz` runs it too.
+fuzz-dis: deps $(FUZZ_DIR)/fuzz_dis $(SEEDS_DIS).stamp
+	@sh tests/fuzz/run.sh $(FUZZ_DIR) $(FUZZ_SECONDS) dis
 
 -include $(shell find $(FUZZ_DIR)/obj -name '*.d' 2>/dev/null)
 
@@ -446,13 +498,34 @@ $(DEMO_BIN): examples/runtime_demo.c $(LIB) $(RTLIB)
 runtime-demo: deps $(DEMO_BIN)
 	$(DEMO_BIN) examples/jet.off $(BUILD)/examples/jet.offb
 
-check: deps all unit golden docs-check docs-outputs runtime-check runtime-demo asan valgrind fuzz-smoke \
+# The DIS library uses only the runtime's public API (DESIGN.md): its sources include no header
+# but the public runtime.h, load.h, ir.h, npsoff.h, defaults.h, its own dis.h, net/'s own
+# headers and the system's (PROJ's among them); and its archive needs no symbol that neither it
+# nor libnpsoffrt.a defines, but libc's, libm's and PROJ's.
+net-check: $(DISLIB) $(RTLIB)
+	@bad=$$( { grep -HnE '^[[:space:]]*#[[:space:]]*include[[:space:]]*"' net/*.[ch] 2>/dev/null | \
+	  grep -vE '#[[:space:]]*include[[:space:]]*"(npsoff/(runtime|load|ir|npsoff|defaults|dis)\.h|[a-z0-9_]+\.h)"'; \
+	  grep -HnE '^[[:space:]]*#[[:space:]]*include[[:space:]]*<(npsoff/|udunits|cmocka)' net/*.[ch] 2>/dev/null; \
+	  grep -HnE '^[[:space:]]*#[[:space:]]*include[[:space:]]*"[a-z0-9_]+\.h"' net/*.[ch] 2>/dev/null | \
+	  while IFS= read -r line; do h=$$(printf '%s' "$$line" | sed -E 's/.*"([a-z0-9_]+\.h)".*/\1/'); \
+	    [ -f "net/$$h" ] || printf '%s (not a header of net/)\n' "$$line"; done; } ); \
+	if [ -n "$$bad" ]; then echo "net-check: the DIS library includes more than the runtime's public headers:"; echo "$$bad"; exit 1; fi
+	@nm -g --defined-only $(DISLIB) $(RTLIB) | awk 'NF == 3 { print $$3 }' | sort -u > $(BUILD)/net-defined.txt
+	@nm -g --undefined-only $(DISLIB) | awk 'NF == 2 { print $$2 }' | sort -u > $(BUILD)/net-undefined.txt
+	@need=$$(comm -23 $(BUILD)/net-undefined.txt $(BUILD)/net-defined.txt | \
+	  grep -E '^(npsoff_|offc_|arena_|irb_|units_|grammar_|lang_|check_|ast_|lower_|compute_|ut_|yy|rt_|cli_)' || true); \
+	if [ -n "$$need" ]; then echo "net-check: libnpsoffdis.a needs symbols outside the runtime's library:"; echo "$$need"; exit 1; fi
+	@bad=$$(nm -g --defined-only $(DISLIB) | awk 'NF == 3 { print $$3 }' | grep -vE '^(npsoff_dis_|dis_)' || true); \
+	if [ -n "$$bad" ]; then echo "net-check: libnpsoffdis.a defines symbols without the npsoff_dis_ or dis_ prefix:"; echo "$$bad"; exit 1; fi
+	@echo "net-check: the DIS library uses only the runtime's public API"
+
+check: deps all unit golden docs-check docs-outputs runtime-check net-check runtime-demo asan valgrind fuzz-smoke \
        mover-fuzz-smoke browser-test
 	@echo "check: all suites passed"
 
 # ---- benchmarks ----
 BENCH_BIN := $(BUILD)/bench/genobj $(BUILD)/bench/measure $(BUILD)/bench/passes $(BUILD)/bench/loadbench \
-             $(BUILD)/bench/simbench $(BUILD)/bench/odebench $(BUILD)/bench/deformbench
+             $(BUILD)/bench/simbench $(BUILD)/bench/odebench $(BUILD)/bench/deformbench $(BUILD)/bench/disbench
 
 # The loader's benchmark links only the runtime library, as a simulator would.
 $(BUILD)/bench/loadbench: bench/loadbench.c $(RTLIB)
@@ -479,6 +552,11 @@ $(BUILD)/bench/deformbench: bench/deformbench.c $(RTLIB)
 	@mkdir -p $(dir $@)
 	$(CC) $(CSTD) $(OPT) $(RT_INCLUDES) $(CFLAGS) $(WARN) -o $@ $< $(RTLIB) $(ZLIB_LIBS) -lm -pthread
 
+# The DIS benchmark links the DIS and runtime libraries only, as a DIS program would.
+$(BUILD)/bench/disbench: bench/disbench.c $(DISLIB) $(RTLIB)
+	@mkdir -p $(dir $@)
+	$(CC) $(CSTD) $(OPT) -Iinclude $(CFLAGS) $(WARN) -o $@ $< $(DISLIB) $(RTLIB) $(PROJ_LIBS) $(ZLIB_LIBS) -lm -pthread
+
 $(BUILD)/bench/odebench: bench/odebench.c bench/simscene.h
 	@mkdir -p $(dir $@)
 	$(CC) $(CSTD) $(OPT) $(ODE_CFLAGS) '-DODEBENCH_VERSION="$(ODE_VERSION)"' $(CFLAGS) $(WARN) -o $@ $< $(ODE_LIBS) -lm
@@ -496,6 +574,7 @@ bench: deps $(OFFC) $(BENCH_BIN)
 	sh bench/binary_bench.sh $(OFFC) $(BUILD)/bench
 	sh bench/sim_bench.sh $(BUILD)/bench
 	$(BUILD)/bench/deformbench
+	sh bench/dis_bench.sh $(OFFC) $(BUILD)/bench
 	$(MAKE) --no-print-directory mover-bench
 
 # ---- installation ----
@@ -505,6 +584,7 @@ install: all
 	install -m 755 $(OFFC) $(DESTDIR)$(PREFIX)/bin/offc
 	install -m 644 $(LIB) $(DESTDIR)$(PREFIX)/lib/libnpsoff.a
 	install -m 644 $(RTLIB) $(DESTDIR)$(PREFIX)/lib/libnpsoffrt.a
+	install -m 644 $(DISLIB) $(DESTDIR)$(PREFIX)/lib/libnpsoffdis.a
 	install -m 644 include/npsoff/*.h include/npsoff/*.def $(DESTDIR)$(PREFIX)/include/npsoff/
 	install -m 644 docs/offc.1 $(DESTDIR)$(PREFIX)/share/man/man1/offc.1
 	for pc in npsoff npsoffrt; do \
@@ -513,7 +593,7 @@ install: all
 
 uninstall:
 	rm -f $(DESTDIR)$(PREFIX)/bin/offc $(DESTDIR)$(PREFIX)/lib/libnpsoff.a $(DESTDIR)$(PREFIX)/lib/libnpsoffrt.a \
-	  $(DESTDIR)$(PREFIX)/lib/pkgconfig/npsoff.pc $(DESTDIR)$(PREFIX)/lib/pkgconfig/npsoffrt.pc \
+	  $(DESTDIR)$(PREFIX)/lib/libnpsoffdis.a $(DESTDIR)$(PREFIX)/lib/pkgconfig/npsoff.pc $(DESTDIR)$(PREFIX)/lib/pkgconfig/npsoffrt.pc \
 	  $(DESTDIR)$(PREFIX)/share/man/man1/offc.1
 	rm -rf $(DESTDIR)$(PREFIX)/include/npsoff
 

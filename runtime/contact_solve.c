@@ -30,6 +30,7 @@ typedef struct sbody {
     rt_v3 dx, dth;        /* position and orientation (rotation vector, world) corrections */
     double timp;          /* the latest time of impact that changed it this step */
     double reach;         /* the farthest point of its shape from its centre of mass */
+    bool kinematic;       /* moved by the program: infinite mass, never written */
 } sbody;
 
 typedef struct spoint {
@@ -138,6 +139,12 @@ static void m3_from_quat(const double *q, rt_m3 *r) {
     memcpy(r->m, m, sizeof m);
 }
 
+/* A kinematic object (moved by the program) is a body of infinite mass whose velocity the
+ * others meet: its state is read, never written. */
+static bool kinematic(const npsoff_env *env, const rt_contact_world *cw, uint32_t c) {
+    return (env->objects[cw->col[c].slot].flags & RT_KINEMATIC) != 0;
+}
+
 static uint32_t body_add(npsoff_env *env, rt_contact_world *cw, rt_solver *s, uint32_t c) {
     uint32_t i = (uint32_t)s->nb++;
     sbody *b = &s->b[i];
@@ -169,6 +176,14 @@ static uint32_t body_add(npsoff_env *env, rt_contact_world *cw, rt_solver *s, ui
     b->c0 = v3(s0[RT_PX], s0[RT_PY], s0[RT_PZ]);
     rt_v3 arm = v3_sub(k->shape.bcenter, v3_from(o->com));
     b->reach = v3_len(arm) + k->shape.bradius;
+    if (o->flags & RT_KINEMATIC) {
+        /* It does not move in the step (the program moves it between steps), so its start is its
+         * end; it only carries its velocity. */
+        b->kinematic = true;
+        b->im = 0;
+        memset(b->iw, 0, sizeof b->iw);
+        b->v0 = b->v, b->w0 = b->w, b->c0 = b->c1, b->r0 = b->r1;
+    }
     cw->sb[c] = i;
     return i;
 }
@@ -792,6 +807,7 @@ static void penetration(rt_solver *s, const rt_contact_world *cw, double dt) {
 static void write_back(npsoff_env *env, const rt_contact_world *cw, const rt_solver *s) {
     for (size_t i = 0; i < s->nb; i++) {
         const sbody *b = &s->b[i];
+        if (b->kinematic) continue;
         const rt_object *o = &env->objects[cw->col[b->col].slot];
         uint32_t d = o->dense;
         double q[4] = {*rt_hot(env, RT_QW, d), *rt_hot(env, RT_QX, d), *rt_hot(env, RT_QY, d),
@@ -824,18 +840,19 @@ void rt_contact_solve(npsoff_env *env, rt_contact_world *cw, double dt) {
         cw->sb[c] = RT_NONE;
     for (size_t m = 0; m < cw->nman[k]; m++) {
         const rt_manifold *mf = &cw->man[k][m];
-        if (!mf->touching || mf->asleep) continue;
-        if (cw->moving[mf->a] && cw->sb[mf->a] == RT_NONE) body_add(env, cw, s, mf->a);
-        if (cw->moving[mf->b] && cw->sb[mf->b] == RT_NONE) body_add(env, cw, s, mf->b);
+        if (!mf->touching || mf->asleep || (!cw->moving[mf->a] && !cw->moving[mf->b])) continue;
+        if ((cw->moving[mf->a] || kinematic(env, cw, mf->a)) && cw->sb[mf->a] == RT_NONE)
+            body_add(env, cw, s, mf->a);
+        if ((cw->moving[mf->b] || kinematic(env, cw, mf->b)) && cw->sb[mf->b] == RT_NONE)
+            body_add(env, cw, s, mf->b);
     }
     for (size_t m = 0; m < cw->nman[k]; m++) {
         const rt_manifold *mf = &cw->man[k][m];
         s->mfirst[m] = (uint32_t)s->np;
         s->mcount[m] = 0;
         if (!mf->touching || mf->asleep) continue;
-        uint32_t ia = cw->moving[mf->a] ? cw->sb[mf->a] : RT_NONE,
-                 ib = cw->moving[mf->b] ? cw->sb[mf->b] : RT_NONE;
-        if (ia == RT_NONE && ib == RT_NONE) continue;
+        uint32_t ia = cw->sb[mf->a], ib = cw->sb[mf->b];
+        if (!cw->moving[mf->a] && !cw->moving[mf->b]) continue;
         for (uint32_t q = 0; q < mf->count; q++) {
             rt_mpoint *mp = &cw->pts[k][mf->first + q];
             mp->li = 0, mp->fi = v3(0, 0, 0), mp->impact = false, mp->speed = 0, mp->tau = 0;
@@ -943,6 +960,8 @@ void rt_contact_sleep(npsoff_env *env, rt_contact_world *cw, double dt) {
     for (size_t i = 0; i < s->nb; i++) {
         const sbody *b = &s->b[i];
         rt_collider *c = &cw->col[b->col];
+        s->parent[i] = (uint32_t)i;
+        if (b->kinematic) continue;
         double speed = v3_len(b->v) + v3_len(b->w) * b->reach;
         c->still_time = speed < cw->def.sleep_speed ? c->still_time + dt : 0;
         s->parent[i] = (uint32_t)i;
@@ -952,7 +971,7 @@ void rt_contact_sleep(npsoff_env *env, rt_contact_world *cw, double dt) {
         const rt_manifold *mf = &cw->man[k][m];
         if (!mf->touching || mf->asleep) continue;
         uint32_t a = cw->sb[mf->a], b = cw->sb[mf->b];
-        if (a == RT_NONE || b == RT_NONE) continue;
+        if (a == RT_NONE || b == RT_NONE || s->b[a].kinematic || s->b[b].kinematic) continue;
         uint32_t ra = find(s->parent, a), rb = find(s->parent, b);
         if (ra != rb) s->parent[ra > rb ? ra : rb] = ra < rb ? ra : rb;
     }
@@ -960,6 +979,7 @@ void rt_contact_sleep(npsoff_env *env, rt_contact_world *cw, double dt) {
     for (size_t i = 0; i < s->nb; i++)
         s->island_still[i] = INFINITY;
     for (size_t i = 0; i < s->nb; i++) {
+        if (s->b[i].kinematic) continue;
         uint32_t r = find(s->parent, (uint32_t)i);
         if (r == i) islands++;
         s->island_still[r] = fmin(s->island_still[r], cw->col[s->b[i].col].still_time);
@@ -969,7 +989,7 @@ void rt_contact_sleep(npsoff_env *env, rt_contact_world *cw, double dt) {
     /* An island that has been still long enough sleeps, as a ring. */
     for (size_t i = 0; i < s->nb; i++) {
         uint32_t r = find(s->parent, (uint32_t)i);
-        if (!(s->island_still[r] >= cw->def.sleep_time)) continue;
+        if (s->b[i].kinematic || !(s->island_still[r] >= cw->def.sleep_time)) continue;
         uint32_t c = s->b[i].col, root = s->b[r].col;
         rt_object *o = &env->objects[cw->col[c].slot];
         uint32_t d = o->dense;

@@ -72,6 +72,8 @@ enum {
     RT_TURNED = 1u << 10,      /* its principal axes are not the object's (axes is not (1, 0, 0, 0)) */
     RT_RESHAPED = 1u << 11,    /* the API changed its mass, centre or tensor: deform.c finds its
                                   skin's density again at the next blast */
+    RT_KINEMATIC = 1u << 12,   /* moved by the program, never by the step (kinematic.c): kept in the
+                                  frozen run, which the step does not touch */
     /* Contact (contact.c): bits of their own, apart from the ones above. */
     RT_RESTING = 1u << 16,     /* asleep on what it touches: in the resting run, not stepped */
     RT_STATIC = 1u << 17       /* immovable: in the last run with the frozen, never stepped */
@@ -183,6 +185,7 @@ struct npsoff_env {
     uint32_t *dense_slot;    /* dense index -> object slot */
     size_t capacity;         /* of the hot record and dense_slot, a multiple of RT_LANES */
     size_t nobjects, nawake, nmoving, nstill;   /* the runs: see rt_hot */
+    size_t nkinematic;       /* objects with RT_KINEMATIC: in the last run with the frozen ones */
     size_t nstatic;          /* objects with RT_STATIC (in the last run, beside the frozen) */
 
     /* object slots */

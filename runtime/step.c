@@ -515,7 +515,7 @@ static void constrain_part(void *ctx, unsigned part, unsigned nparts) {
     size_t lo = cut(0, env->nbounded, part, nparts), hi = cut(0, env->nbounded, part + 1, nparts);
     for (size_t i = lo; i < hi; i++) {
         uint32_t s = env->bounded[i];
-        if (env->objects[s].flags & (RT_FROZEN | RT_RESTING | RT_STATIC)) continue;
+        if (env->objects[s].flags & (RT_FROZEN | RT_RESTING | RT_STATIC | RT_KINEMATIC)) continue;
         if (job->after)
             rt_constrain(env, s, job->dt);
         else
@@ -614,7 +614,7 @@ npsoff_status npsoff_object_step(npsoff_env *env, npsoff_object_id id, double dt
     if (!isfinite(dt) || !(dt > 0))
         return rt_fail(NPSOFF_ERR_ARGUMENT, "dt %g s: must be positive and finite", dt);
     if (o->flags & RT_FROZEN) return frozen(o);
-    if (env->paused || (o->flags & (RT_RESTING | RT_STATIC))) return NPSOFF_OK; /* they do not move */
+    if (env->paused || (o->flags & (RT_RESTING | RT_STATIC | RT_KINEMATIC))) return NPSOFF_OK; /* they do not move */
     rt_prepare(env);
     uint32_t slot = (uint32_t)(o - env->objects);
     rt_globals none;

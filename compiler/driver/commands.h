@@ -10,7 +10,8 @@
     X(normalise, "rewrite a file into other units, keeping its comments and layout")                        \
     X(convert, "convert between NPSOFF text (.off) and the binary form (.offb)")                            \
     X(sim, "step objects in the runtime and print their motion: does it fly?")                              \
-    X(mover, "the Mover Tool: see, tune and place forces on objects in the browser, save them back")
+    X(mover, "the Mover Tool: see, tune and place forces on objects in the browser, save them back")       \
+    X(dis, "listen to a DIS exercise and print its entities, dead-reckoned")
 
 /* A command gets its own name as argv[0] and returns the exit status (exitcodes.h).  Its usage
  * text is what `offc help NAME` and `offc NAME --help` print. */
