@@ -240,8 +240,9 @@ static inline double *rt_hot(const npsoff_env *env, int f, size_t d) {
 }
 
 /* error.c: every function of runtime/ that returns a failure status has written what it
- * refused with one of these first (shatter.c, spring.c and pool.c excepted: pure helpers
- * whose callers say what failed), so npsoff_runtime_error never shows an older refusal.
+ * refused with one of these first (shatter.c, spring.c, pool.c, contact_shape.c,
+ * contact_broad.c and contact_solve.c excepted: pure helpers whose callers say what failed),
+ * so npsoff_runtime_error never shows an older refusal.
  * Each returns its status, for `return rt_fail(...)`. */
 #if defined(__GNUC__)
 #define RT_PRINTF(f, a) __attribute__((format(printf, f, a)))
