@@ -593,30 +593,28 @@ static double coupling(const rt_solver *s, const spoint *p, const spoint *q) {
     return k;
 }
 
-static void block_normal(rt_solver *s, uint32_t first, uint32_t count) {
-    spoint *pt[BLOCK];
-    int n = 0;
-    for (uint32_t q = first; q < first + count && n < BLOCK; q++)
-        if (s->p[q].rests) pt[n++] = &s->p[q];
-    double kk[BLOCK][BLOCK], b0[BLOCK], x[BLOCK], old[BLOCK];
+/* The LCP of n points (K x + b0 >= 0, x >= 0, complementary) for their total impulses x, where
+ * now[i] is what point i measures with the impulses old in place; false when K is not positive
+ * definite (it is, but a point's own Gauss-Seidel is the fallback). */
+static bool block_lcp(const rt_solver *s, spoint *const *pt, int n, const double *now, const double *old,
+                      double *x) {
+    double kk[BLOCK][BLOCK], b0[BLOCK];
     double trace = 0;
     for (int i = 0; i < n; i++) {
         for (int j = 0; j < n; j++)
             kk[i][j] = coupling(s, pt[i], pt[j]);
         trace += kk[i][i];
-        old[i] = pt[i]->ln;
     }
     for (int i = 0; i < n; i++) {
         double kx = 0;
         for (int j = 0; j < n; j++)
             kx += kk[i][j] * old[j];
-        b0[i] = vn_now(s, pt[i]) - kx; /* the normal velocity with no impulse at these points */
+        b0[i] = now[i] - kx; /* what it would measure with no impulse at these points */
     }
     bool on[BLOCK];
     for (int i = 0; i < n; i++)
         on[i] = true;
-    bool solved = false;
-    for (int round = 0; round < 2 * BLOCK && !solved; round++) {
+    for (int round = 0; round < 2 * BLOCK; round++) {
         int idx[BLOCK], m = 0;
         for (int i = 0; i < n; i++)
             if (on[i]) idx[m++] = i;
@@ -629,7 +627,7 @@ static void block_normal(rt_solver *s, uint32_t first, uint32_t count) {
         }
         for (int i = 0; i < n; i++)
             x[i] = 0;
-        if (m && !cholesky_solve(a, rhs, sol, m)) break;
+        if (m && !cholesky_solve(a, rhs, sol, m)) return false;
         for (int i = 0; i < m; i++)
             x[idx[i]] = sol[i];
         /* The most negative impulse leaves the set; then a point left out that is pulled in
@@ -653,9 +651,25 @@ static void block_normal(rt_solver *s, uint32_t first, uint32_t count) {
             on[back] = true;
             continue;
         }
-        solved = true;
+        return true;
     }
-    if (!solved) { /* cannot happen for a PSD K, but a point's own Gauss-Seidel is the fallback */
+    return false;
+}
+
+static int block_points(rt_solver *s, uint32_t first, uint32_t count, spoint **pt) {
+    int n = 0;
+    for (uint32_t q = first; q < first + count && n < BLOCK; q++)
+        if (s->p[q].rests) pt[n++] = &s->p[q];
+    return n;
+}
+
+static void block_normal(rt_solver *s, uint32_t first, uint32_t count) {
+    spoint *pt[BLOCK];
+    int n = block_points(s, first, count, pt);
+    double now[BLOCK], old[BLOCK], x[BLOCK];
+    for (int i = 0; i < n; i++)
+        now[i] = vn_now(s, pt[i]), old[i] = pt[i]->ln;
+    if (!block_lcp(s, pt, n, now, old, x)) {
         for (int i = 0; i < n; i++) {
             double nl = fmax(0, pt[i]->ln - pt[i]->mn * vn_now(s, pt[i]));
             apply(s, pt[i], v3_scale(pt[i]->n, nl - pt[i]->ln), pt[i]->wrest);
@@ -790,17 +804,49 @@ static void order_manifolds(rt_solver *s, const npsoff_env *env, const rt_contac
 static void penetration(rt_solver *s, const rt_contact_world *cw, double dt) {
     const double slop = cw->def.slop, most = cw->def.push_speed * dt;
     int k = cw->cur;
-    for (unsigned it = 0; it < cw->def.position_iterations; it++)
-        for (size_t oi = 0; oi < cw->nman[k]; oi++)
-            for (uint32_t q = s->mfirst[s->order[oi]]; q < s->mfirst[s->order[oi]] + s->mcount[s->order[oi]];
-                 q++) {
+    for (unsigned it = 0; it < cw->def.position_iterations; it++) {
+        double moved = 0; /* the largest correction of this sweep, m */
+        for (size_t oi = 0; oi < cw->nman[k]; oi++) {
+            uint32_t m = s->order[oi];
+            if (s->mpatch[m] != RT_NONE) {
+                /* A face on a face: its points' pushes solved together, as its normal impulses
+                 * are (block_normal), so that pushing out does not turn it. */
+                spoint *pt[BLOCK];
+                int n = block_points(s, s->mfirst[m], s->mcount[m], pt);
+                double now[BLOCK], old[BLOCK], x[BLOCK];
+                bool deep = false;
+                for (int i = 0; i < n; i++) {
+                    now[i] = sep_now(s, pt[i]) + slop, old[i] = pt[i]->lp;
+                    deep |= now[i] < 0 || old[i] > 0;
+                }
+                if (deep && block_lcp(s, pt, n, now, old, x)) {
+                    for (int i = 0; i < n; i++) {
+                        double nl = fmin(x[i], pt[i]->mn * most), dl = nl - pt[i]->lp;
+                        pt[i]->lp = nl;
+                        shift(s, pt[i], v3_scale(pt[i]->n, dl));
+                        if (pt[i]->mn > 0) moved = fmax(moved, fabs(dl) / pt[i]->mn);
+                    }
+                    continue;
+                }
+                if (deep)
+                    (void)0; /* not positive definite: point by point below */
+                else
+                    continue;
+            }
+            for (uint32_t q = s->mfirst[m]; q < s->mfirst[m] + s->mcount[m]; q++) {
                 spoint *p = &s->p[q];
                 double c = sep_now(s, p) + slop;
                 if (c >= 0 && p->lp == 0) continue;
                 double nl = fmin(fmax(0, p->lp - p->mn * c), p->mn * most), dl = nl - p->lp;
                 p->lp = nl;
                 shift(s, p, v3_scale(p->n, dl));
+                if (p->mn > 0) moved = fmax(moved, fabs(dl) / p->mn);
             }
+        }
+        /* Converged: no point moved by more than a tenth of the slop (a pile that has settled
+         * stops after one sweep that finds nothing to do). */
+        if (moved <= 0.1 * slop) break;
+    }
 }
 
 /* The bodies' new state into the hot record. */
