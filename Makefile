@@ -525,7 +525,8 @@ check: deps all unit golden docs-check docs-outputs runtime-check net-check runt
 
 # ---- benchmarks ----
 BENCH_BIN := $(BUILD)/bench/genobj $(BUILD)/bench/measure $(BUILD)/bench/passes $(BUILD)/bench/loadbench \
-             $(BUILD)/bench/simbench $(BUILD)/bench/odebench $(BUILD)/bench/deformbench $(BUILD)/bench/disbench
+             $(BUILD)/bench/simbench $(BUILD)/bench/odebench $(BUILD)/bench/deformbench $(BUILD)/bench/disbench \
+             $(BUILD)/bench/contactbench $(BUILD)/bench/bulletpile $(BUILD)/bench/odepile
 
 # The loader's benchmark links only the runtime library, as a simulator would.
 $(BUILD)/bench/loadbench: bench/loadbench.c $(RTLIB)
@@ -561,6 +562,25 @@ $(BUILD)/bench/odebench: bench/odebench.c bench/simscene.h
 	@mkdir -p $(dir $@)
 	$(CC) $(CSTD) $(OPT) $(ODE_CFLAGS) '-DODEBENCH_VERSION="$(ODE_VERSION)"' $(CFLAGS) $(WARN) -o $@ $< $(ODE_LIBS) -lm
 
+# The contact benchmark (bench/contact_bench.sh): our runtime (which times its broadphase alone
+# through the runtime's internal header) and its two peers, Bullet (Debian libbullet-dev, C++)
+# and ODE with its collision (libode-dev), each a program of its own on the scene of
+# bench/pilescene.h, so the runtime is never linked with either.
+BULLET_CFLAGS = $(shell pkg-config --cflags bullet 2>/dev/null || echo -I/usr/include/bullet)
+BULLET_LIBS   = -lBulletDynamics -lBulletCollision -lLinearMath
+CXX          ?= g++
+$(BUILD)/bench/contactbench: bench/contactbench.c bench/pilescene.h $(RTLIB)
+	@mkdir -p $(dir $@)
+	$(CC) $(CSTD) $(OPT) -pthread $(RT_INCLUDES) $(CFLAGS) $(WARN) -o $@ $< $(RTLIB) $(ZLIB_LIBS) -lm
+
+$(BUILD)/bench/bulletpile: bench/bulletpile.cpp bench/pilescene.h
+	@mkdir -p $(dir $@)
+	$(CXX) -std=c++17 $(OPT) $(BULLET_CFLAGS) -Wall -Wextra -o $@ $< $(BULLET_LIBS) -lm
+
+$(BUILD)/bench/odepile: bench/odepile.c bench/pilescene.h
+	@mkdir -p $(dir $@)
+	$(CC) $(CSTD) $(OPT) $(ODE_CFLAGS) $(CFLAGS) $(WARN) -o $@ $< $(ODE_LIBS) -lm
+
 $(BUILD)/bench/passes: bench/passes.c $(LIB)
 	@mkdir -p $(dir $@)
 	$(CC) $(ALL_CFLAGS) $(WARN) -o $@ $< $(LIB) $(UDUNITS_LIBS) $(LDLIBS)
@@ -573,6 +593,7 @@ bench: deps $(OFFC) $(BENCH_BIN)
 	sh bench/lint_bench.sh $(OFFC) $(BUILD)/bench
 	sh bench/binary_bench.sh $(OFFC) $(BUILD)/bench
 	sh bench/sim_bench.sh $(BUILD)/bench
+	sh bench/contact_bench.sh $(BUILD)/bench
 	$(BUILD)/bench/deformbench
 	sh bench/dis_bench.sh $(OFFC) $(BUILD)/bench
 	$(MAKE) --no-print-directory mover-bench

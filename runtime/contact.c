@@ -1080,7 +1080,7 @@ static void events(npsoff_env *env, rt_contact_world *cw, double dt) {
         e->a = m->ida;
         e->b = m->idb;
         e->state = is ? (was ? NPSOFF_CONTACT_PERSIST : NPSOFF_CONTACT_BEGIN) : NPSOFF_CONTACT_END;
-        e->time = env->time;
+        e->time = env->time + dt; /* the step's end: env->time moves on after the contacts */
         e->asleep = m->asleep;
         if (!is) {
             const rt_mpoint *p = &cw->pts[o][then->first];
@@ -1137,7 +1137,7 @@ static void events(npsoff_env *env, rt_contact_world *cw, double dt) {
         else if (now->count)
             v3_put(pts[0].p, e->point);
         v3_put(fr, e->friction);
-        if (e->state == NPSOFF_CONTACT_BEGIN && e->speed > 0) e->time = env->time - dt + tau;
+        if (e->state == NPSOFF_CONTACT_BEGIN && e->speed > 0) e->time = env->time + tau;
     }
 }
 
@@ -1328,4 +1328,119 @@ void npsoff_env_contact_stats_get(const npsoff_env *env, npsoff_contact_stats *o
     for (size_t i = 0; i < cw->ncol; i++)
         if ((cw->col[i].flags & RT_C_LIVE) && (env->objects[cw->col[i].slot].flags & RT_RESTING)) sleeping++;
     out->sleeping_bodies = sleeping;
+}
+
+/* ---- queries (contact.h): every live collider in turn; docs/contact.md 9 says why no
+ * hierarchy yet ---- */
+
+static bool query_sees(const npsoff_env *env, const rt_collider *c, const npsoff_query_filter *f) {
+    if (!(c->flags & RT_C_LIVE)) return false;
+    const rt_object *o = &env->objects[c->slot];
+    if (o->flags & RT_FROZEN) return false;
+    uint32_t mask = f && f->mask ? f->mask : UINT32_MAX;
+    if (!(c->category & mask)) return false;
+    if (f && !npsoff_object_is_null(f->ignore) && same_id(f->ignore, id_of(env, c->slot))) return false;
+    return true;
+}
+
+static void pose_now(const npsoff_env *env, const rt_collider *c, rt_xf *x) {
+    const rt_object *o = &env->objects[c->slot];
+    double s[RT_NSTATE];
+    hot_state(env, o->dense, s);
+    pose_of(o, s, x);
+}
+
+static bool finite3(const double v[3]) { return isfinite(v[0]) && isfinite(v[1]) && isfinite(v[2]); }
+
+npsoff_status npsoff_env_ray_cast(const npsoff_env *env, const double origin[3], const double direction[3],
+                                  double max_distance, const npsoff_query_filter *filter,
+                                  npsoff_ray_hit *hit) {
+    if (!env || !origin || !direction || !hit)
+        return rt_fail(NPSOFF_ERR_ARGUMENT, "ray cast: a NULL argument");
+    if (!finite3(origin) || !finite3(direction))
+        return rt_fail(NPSOFF_ERR_ARGUMENT, "ray cast: origin and direction must be finite");
+    rt_v3 u = v3_from(direction);
+    double len = v3_len(u);
+    if (!(len > 0) || !isfinite(len))
+        return rt_fail(NPSOFF_ERR_ARGUMENT, "ray cast: the direction must not be zero");
+    if (!(max_distance > 0))
+        return rt_fail(NPSOFF_ERR_ARGUMENT, "ray cast: max_distance %g: must be > 0", max_distance);
+    u = v3_scale(u, 1 / len);
+    memset(hit, 0, sizeof *hit);
+    hit->polygon = NPSOFF_NONE;
+    const rt_contact_world *cw = env->contact;
+    if (!cw) return NPSOFF_OK;
+    double best = max_distance;
+    rt_v3 o = v3_from(origin);
+    for (size_t i = 0; i < cw->ncol; i++) {
+        const rt_collider *c = &cw->col[i];
+        if (!query_sees(env, c, filter)) continue;
+        rt_xf x;
+        pose_now(env, c, &x);
+        const uint8_t *broken =
+            c->shape.type == NPSOFF_SHAPE_POLYGONS ? rt_deform_states(env, c->slot) : NULL;
+        double t;
+        rt_v3 n;
+        uint32_t tri;
+        if (!rt_geom_raycast(&c->shape, &x, o, u, best, broken, &t, &n, &tri) || !(t <= best)) continue;
+        /* The nearest wins; of two at the same distance, the earlier collider. */
+        if (!npsoff_object_is_null(hit->object) && !(t < best)) continue;
+        best = t;
+        hit->object = id_of(env, c->slot);
+        hit->distance = t;
+        v3_put(v3_mad(o, u, t), hit->point);
+        v3_put(n, hit->normal);
+        hit->polygon =
+            tri != NPSOFF_NONE && tri < c->shape.mesh->ntris ? c->shape.mesh->tris[tri].polygon : NPSOFF_NONE;
+    }
+    return NPSOFF_OK;
+}
+
+npsoff_status npsoff_env_overlap(const npsoff_env *env, const npsoff_collision_def *def,
+                                 const double position[3], const double q[4],
+                                 const npsoff_query_filter *filter, npsoff_object_id *out, size_t capacity,
+                                 size_t *count) {
+    if (!env || !def || !position || !count || (capacity && !out))
+        return rt_fail(NPSOFF_ERR_ARGUMENT, "overlap: a NULL argument");
+    *count = 0;
+    if (def->shape != NPSOFF_SHAPE_SPHERE && def->shape != NPSOFF_SHAPE_BOX &&
+        def->shape != NPSOFF_SHAPE_ELLIPSOID && def->shape != NPSOFF_SHAPE_HULL)
+        return rt_fail(NPSOFF_ERR_ARGUMENT, "overlap: the shape must be a sphere, box, ellipsoid or hull");
+    npsoff_status st = check_collision(def);
+    if (st != NPSOFF_OK) return st;
+    if (!finite3(position)) return rt_fail(NPSOFF_ERR_ARGUMENT, "overlap: the position must be finite");
+    double qq[4] = {1, 0, 0, 0};
+    if (q) {
+        double l = sqrt(q[0] * q[0] + q[1] * q[1] + q[2] * q[2] + q[3] * q[3]);
+        if (!(l > 0) || !isfinite(l))
+            return rt_fail(NPSOFF_ERR_ARGUMENT, "overlap: the quaternion must be finite and not zero");
+        for (int k = 0; k < 4; k++)
+            qq[k] = q[k] / l;
+    }
+    const rt_contact_world *cw = env->contact;
+    if (!cw) return NPSOFF_OK;
+    rt_geom g;
+    if (rt_geom_make(def, &g) != NPSOFF_OK) return rt_nomem("for an overlap test");
+    rt_xf xq;
+    rt_xf_from_quat(&xq, qq, v3_from(position));
+    for (size_t i = 0; i < cw->ncol; i++) {
+        const rt_collider *c = &cw->col[i];
+        if (!query_sees(env, c, filter)) continue;
+        rt_xf x;
+        pose_now(env, c, &x);
+        const uint8_t *broken =
+            c->shape.type == NPSOFF_SHAPE_POLYGONS ? rt_deform_states(env, c->slot) : NULL;
+        rt_cpoint pts[RT_MAX_POINTS];
+        size_t n = rt_collide(&g, &xq, &c->shape, &x, 0, broken, pts);
+        bool touch = false;
+        for (size_t k = 0; k < n; k++)
+            touch |= pts[k].d <= 0;
+        if (!touch) continue;
+        if (*count < capacity) out[*count] = id_of(env, c->slot);
+        (*count)++;
+    }
+    rt_geom_free(&g);
+    return *count > capacity
+               ? rt_fail(NPSOFF_ERR_LIMIT, "overlap: %zu objects overlap, room for %zu", *count, capacity)
+               : NPSOFF_OK;
 }

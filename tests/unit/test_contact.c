@@ -489,6 +489,200 @@ static void test_bullet_wall(void **state) {
     bullet(0);
 }
 
+/* ---- determinism and out-of-memory ---- */
+
+/* A small pile: spheres and boxes in turn dropped from a jittered lattice (a fixed-seed
+ * generator) onto the ground inside four static walls. */
+static npsoff_env *small_pile(unsigned threads, npsoff_object_id *ids, int n) {
+    npsoff_env_def d = npsoff_env_default_def();
+    d.threads = threads;
+    d.parallel_min = 1; /* split every step between the threads, however few bodies move */
+    npsoff_env *env;
+    assert_int_equal(npsoff_env_create(&d, &env), NPSOFF_OK);
+    npsoff_global_def g = npsoff_global_default_def();
+    assert_int_equal(npsoff_env_add_global(env, &g, NULL), NPSOFF_OK);
+    assert_int_equal(npsoff_env_add_ground(env, 0, NULL), NPSOFF_OK);
+    for (int w = 0; w < 4; w++) {
+        npsoff_object_def od = npsoff_object_default_def();
+        od.position[w & 1 ? 2 : 0] = w & 2 ? 1.5 : -1.5;
+        npsoff_object_id id;
+        assert_int_equal(npsoff_env_add_object(env, &od, &id), NPSOFF_OK);
+        npsoff_collision_def c = npsoff_collision_default_def();
+        c.shape = NPSOFF_SHAPE_BOX;
+        c.half_extent[0] = w & 1 ? 2 : 0.5, c.half_extent[1] = 2, c.half_extent[2] = w & 1 ? 0.5 : 2;
+        c.is_static = true;
+        assert_int_equal(npsoff_object_set_collision(env, id, &c), NPSOFF_OK);
+    }
+    uint64_t seed = 12345;
+    for (int i = 0; i < n; i++) {
+        double j[3];
+        for (int k = 0; k < 3; k++) {
+            seed = seed * 6364136223846793005ULL + 1442695040888963407ULL;
+            j[k] = ((double)(seed >> 11) * 0x1.0p-53 - 0.5) * 0.04;
+        }
+        const double p[3] = {-0.75 + 0.3 * (i % 6) + j[0], 0.3 + 0.3 * (i / 36) + j[1],
+                             -0.75 + 0.3 * ((i / 6) % 6) + j[2]};
+        const double v[3] = {j[2], 0, j[0]}, h[3] = {0.1, 0.1, 0.1}, rpy[3] = {j[0] * 10, j[1] * 10, 0};
+        ids[i] = i & 1 ? box(env, p, rpy, h, 1, 0.2, 0.5) : ball(env, p, v, 1, 0.12, 0.2, 0.5);
+    }
+    return env;
+}
+
+typedef struct body_state {
+    double x[3], v[3], w[3], q[4];
+} body_state;
+
+static void states(const npsoff_env *env, const npsoff_object_id *ids, int n, body_state *out) {
+    memset(out, 0, sizeof *out * (size_t)n);
+    for (int i = 0; i < n; i++) {
+        get(env, ids[i], NPSOFF_POSITION, out[i].x);
+        get(env, ids[i], NPSOFF_WORLD_LINEAR_VELOCITY, out[i].v);
+        get(env, ids[i], NPSOFF_ANGULAR_VELOCITY, out[i].w);
+        assert_int_equal(npsoff_object_get_quaternion(env, ids[i], out[i].q), NPSOFF_OK);
+    }
+}
+
+enum { PILE_SMALL = 144 };
+
+/* One thread and two give the same bits, and so does the same run twice. */
+static void test_threads_identical(void **state) {
+    (void)state;
+    static body_state got[3][PILE_SMALL];
+    const unsigned threads[3] = {1, 2, 1};
+    for (int r = 0; r < 3; r++) {
+        npsoff_object_id ids[PILE_SMALL];
+        npsoff_env *env = small_pile(threads[r], ids, PILE_SMALL);
+        steps(env, 150, 0.01);
+        npsoff_contact_stats cs;
+        npsoff_env_contact_stats_get(env, &cs);
+        assert_true(cs.touching > PILE_SMALL); /* it is a pile: the bodies touch */
+        states(env, ids, PILE_SMALL, got[r]);
+        npsoff_env_destroy(env);
+    }
+    if (memcmp(got[0], got[1], sizeof got[0]) != 0) fail_msg("one thread and two differ");
+    if (memcmp(got[0], got[2], sizeof got[0]) != 0) fail_msg("the same run twice differs");
+}
+
+/* Out of memory during the first step with contact: every allocation it makes refused in turn,
+ * the step returns NPSOFF_ERR_NOMEM and nothing has moved (no time, no state, no contacts);
+ * with memory back it runs as if nothing had happened; nothing leaks. */
+static void test_oom_first_step(void **state) {
+    (void)state;
+    enum { N = 20 };
+    body_state want[N], before[N], now[N];
+    {
+        npsoff_object_id ids[N];
+        npsoff_env *env = small_pile(1, ids, N);
+        steps(env, 30, 0.01);
+        states(env, ids, N, want);
+        npsoff_env_destroy(env);
+    }
+    int refused = 0;
+    for (unsigned long target = 1;; target++) {
+        tu_oom_begin(false);
+        npsoff_object_id ids[N];
+        npsoff_env *env = small_pile(1, ids, N);
+        states(env, ids, N, before);
+        tu_oom_refuse_from(target);
+        npsoff_status st = npsoff_env_step(env, 0.01);
+        tu_oom()->target = 0;
+        if (st == NPSOFF_OK) {
+            npsoff_env_destroy(env);
+            tu_oom_end("contact step", target);
+            break;
+        }
+        assert_int_equal(st, NPSOFF_ERR_NOMEM);
+        refused++;
+        npsoff_env_stats es;
+        npsoff_env_stats_get(env, &es);
+        assert_true(es.time == 0 && es.steps == 0);
+        states(env, ids, N, now);
+        if (memcmp(before, now, sizeof now) != 0)
+            fail_msg("allocation %lu refused: the bodies moved", target);
+        npsoff_contact_view cv;
+        assert_int_equal(npsoff_env_contacts(env, &cv), NPSOFF_OK);
+        assert_int_equal(cv.count, 0);
+        steps(env, 30, 0.01);
+        states(env, ids, N, now);
+        if (memcmp(want, now, sizeof now) != 0) fail_msg("allocation %lu refused: the run changed", target);
+        npsoff_env_destroy(env);
+        tu_oom_end("contact step", target);
+    }
+    assert_true(refused > 0);
+}
+
+/* ---- events and queries ---- */
+
+/* A ball dropped on the ground: its contact begins at the time of impact (from the closed form
+ * of the drop), persists while it rests, and ends when it is lifted away; a ray cast straight
+ * down finds its top, and an overlap test around it finds it and the ground. */
+static void test_events_queries(void **state) {
+    (void)state;
+    const double r = 0.5, h = 0.3, dt = 0.01;
+    npsoff_env *env = env_new(1, true);
+    npsoff_object_id ground;
+    assert_int_equal(npsoff_env_add_ground(env, 0, &ground), NPSOFF_OK);
+    const double p[3] = {2, h + r, -1}, v[3] = {0, 0, 0};
+    npsoff_object_id id = ball(env, p, v, 1, r, 0, 0.5);
+    double t_begin = -1;
+    int persisted = 0;
+    for (int i = 0; i < 100; i++) {
+        assert_int_equal(npsoff_env_step(env, dt), NPSOFF_OK);
+        npsoff_contact_view cv;
+        assert_int_equal(npsoff_env_contacts(env, &cv), NPSOFF_OK);
+        if (!cv.count) continue;
+        assert_int_equal(cv.count, 1);
+        const npsoff_contact *c = &cv.contacts[0];
+        assert_true(c->a.index1 == ground.index1 || c->b.index1 == ground.index1);
+        if (c->state == NPSOFF_CONTACT_BEGIN) {
+            assert_true(t_begin < 0);
+            t_begin = c->time;
+            assert_true(c->impulse > 0 && c->speed > 0);
+            if (fabs(c->point[0] - 2) > 1e-9 || fabs(c->point[1]) > 1e-2 || fabs(c->point[2] + 1) > 1e-9)
+                fail_msg("the contact is at %g %g %g", c->point[0], c->point[1], c->point[2]);
+            assert_true(fabs(c->separation) <= npsoff_contact_default_def().slop);
+            assert_true(fabs(fabs(c->normal[1]) - 1) < 1e-12);
+        } else {
+            assert_int_equal(c->state, NPSOFF_CONTACT_PERSIST);
+            assert_true(fabs(c->time - 0.01 * (i + 1)) < 1e-12); /* the step's end */
+            persisted++;
+        }
+    }
+    double want = sqrt(2 * h / G0);
+    if (fabs(t_begin - want) > 1e-6) fail_msg("it began at %.9f s, want %.9f", t_begin, want);
+    assert_true(persisted > 10);
+    /* A ray from above: the ball's top, at 5 - 2r; from beside the ball, the ground. */
+    const double o[3] = {2, 5, -1}, down[3] = {0, -2, 0}, o2[3] = {0, 5, 3};
+    npsoff_ray_hit hit;
+    assert_int_equal(npsoff_env_ray_cast(env, o, down, INFINITY, NULL, &hit), NPSOFF_OK);
+    assert_int_equal(hit.object.index1, id.index1);
+    assert_true(fabs(hit.distance - (5 - 2 * r)) < 1e-3 && fabs(hit.normal[1] - 1) < 1e-9);
+    assert_int_equal(npsoff_env_ray_cast(env, o2, down, INFINITY, NULL, &hit), NPSOFF_OK);
+    assert_int_equal(hit.object.index1, ground.index1);
+    assert_true(fabs(hit.distance - 5) < 1e-12);
+    assert_int_equal(npsoff_env_ray_cast(env, o2, down, 4, NULL, &hit), NPSOFF_OK);
+    assert_true(npsoff_object_is_null(hit.object));
+    npsoff_collision_def q = npsoff_collision_default_def();
+    q.shape = NPSOFF_SHAPE_SPHERE;
+    q.radius = 0.2;
+    const double at[3] = {2, 0.1, -1}, away[3] = {2, 3, -1};
+    npsoff_object_id found[4];
+    size_t count;
+    assert_int_equal(npsoff_env_overlap(env, &q, at, NULL, NULL, found, 4, &count), NPSOFF_OK);
+    assert_int_equal(count, 2);
+    assert_int_equal(npsoff_env_overlap(env, &q, away, NULL, NULL, found, 4, &count), NPSOFF_OK);
+    assert_int_equal(count, 0);
+    /* Lifted away, the contact ends. */
+    const double up[3] = {2, 3, -1};
+    assert_int_equal(npsoff_object_set(env, id, NPSOFF_POSITION, up), NPSOFF_OK);
+    assert_int_equal(npsoff_env_step(env, dt), NPSOFF_OK);
+    npsoff_contact_view cv;
+    assert_int_equal(npsoff_env_contacts(env, &cv), NPSOFF_OK);
+    assert_int_equal(cv.count, 1);
+    assert_int_equal(cv.contacts[0].state, NPSOFF_CONTACT_END);
+    npsoff_env_destroy(env);
+}
+
 int main(void) {
     /* clang-format off */
     const struct CMUnitTest tests[] = {
@@ -504,6 +698,9 @@ int main(void) {
         cmocka_unit_test(test_off_centre),
         cmocka_unit_test(test_edge_tip),
         cmocka_unit_test(test_bullet_wall),
+        cmocka_unit_test(test_threads_identical),
+        cmocka_unit_test(test_oom_first_step),
+        cmocka_unit_test(test_events_queries),
     };
     /* clang-format on */
     return cmocka_run_group_tests(tests, NULL, NULL);

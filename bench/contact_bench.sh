@@ -1,0 +1,51 @@
+#!/bin/sh
+# contact_bench.sh - the contact benchmark of issue 15, peers in the same run: the pile of
+# bench/pilescene.h (N spheres and boxes poured into an open box and settled for 4 s) stepped
+# by Bullet (bulletpile), ODE with its collision (odepile) and our runtime on one thread and on
+# two (contactbench), N = 1,000, 10,000, 100,000 (CONTACT_BENCH_MAX_N caps it; the 100,000
+# pile takes several minutes an engine); then our broadphase alone on 1,000,000 moving boxes.
+# Prints the table (ms a step, ns a body-step, the deepest and mean penetration, the drift in
+# the last 0.5 s, sleepers, bodies that escaped) and the aims, PASS or MISS.  Figures taken
+# on a shared machine are noisy: say "measured under load" when quoting them.
+# usage: contact_bench.sh BUILD_BENCH_DIR
+set -eu
+dir=$1
+max=${CONTACT_BENCH_MAX_N:-100000}
+out=$dir/contact.txt
+start=$(date +%s)
+: > "$out"
+for n in 1000 10000 100000; do
+    [ "$n" -le "$max" ] || continue
+    "$dir/bulletpile" "$n" >> "$out" || { echo "bench: bulletpile $n failed"; exit 1; }
+    "$dir/odepile" "$n" >> "$out" || { echo "bench: odepile $n failed"; exit 1; }
+    "$dir/contactbench" pile "$n" 1 >> "$out" || { echo "bench: contactbench $n failed"; exit 1; }
+    "$dir/contactbench" pile "$n" 2 >> "$out" || { echo "bench: contactbench $n failed"; exit 1; }
+done
+"$dir/contactbench" broad 1000000 2 >> "$out" || { echo "bench: contactbench broad failed"; exit 1; }
+"$dir/contactbench" simd >> "$out"
+awk '
+$1 == "pile" { key = $2 " " $3; ms[key] = $5; depth[key] = $6; mean[key] = $7; drift[key] = $8
+               asleep[key] = $9; esc[key] = $10
+               printf "%-8s %7d %10.2f %10.1f %10.2f %10.3f %10.2f %7d %5d\n", $2, $3, $5, 1e6 * $5 / $3, \
+                      1e3 * $6, 1e3 * $7, 1e3 * $8, $9, $10 }
+$1 == "broad" { bn = $2; bs = $3; bp = $4 }
+$1 == "simd" { simd = $2 }
+BEGIN { printf "contact: the pile (measured under load; wall clock)\n"
+        printf "%-8s %7s %10s %10s %10s %10s %10s %7s %5s\n", "engine", "N", "ms/step", "ns/body", \
+               "depth mm", "mean mm", "drift mm", "asleep", "out" }
+END {
+    printf "broadphase alone: %d moving boxes, 2 threads: %.2f ms a call, %d pairs\n", bn, 1e3 * bs, bp
+    printf "simd: the step kernels ran their %s clone; the contact code is scalar\n", simd
+    k = "offc-2 10000"; b = "bullet 10000"
+    if ((k in ms) && (b in ms)) {
+        ok = ms[b] >= 3 * ms[k]
+        printf "aim: 3x faster than Bullet a step at 10,000 bodies: %.2f ms against %.2f (%.2fx): %s\n", \
+               ms[k], ms[b], ms[b] / ms[k], ok ? "PASS" : "MISS"
+        st = depth[k] <= depth[b] && drift[k] <= drift[b] && esc[k] == 0
+        printf "aim: a pile as stable as Bullet'\''s (depth %.2f mm against %.2f, drift %.2f mm against %.2f): %s\n", \
+               1e3 * depth[k], 1e3 * depth[b], 1e3 * drift[k], 1e3 * drift[b], st ? "PASS" : "MISS"
+    } else printf "aim: 3x faster than Bullet at 10,000 bodies: not run (CONTACT_BENCH_MAX_N)\n"
+    printf "aim: broadphase alone at 1,000,000 moving objects under 10 ms a step on 2 cores: %.2f ms: %s\n", \
+           1e3 * bs, bs < 0.010 ? "PASS" : "MISS"
+}' "$out"
+echo "contact benchmark: $(( $(date +%s) - start )) s in all (the peers included)"

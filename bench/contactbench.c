@@ -1,0 +1,176 @@
+/* contactbench.c - the runtime's contact on the pile of pilescene.h: N spheres and boxes poured
+ * into an open box and settled, ms per step and ns per body-step, one thread and two, with
+ * the pile's penetration, drift and sleepers; and the broadphase alone on up to 1,000,000
+ * moving boxes.  Links only libnpsoffrt.a, as a simulator would (the broadphase alone is timed
+ * through the runtime's internal header, runtime/contact_internal.h, as no public call runs it
+ * by itself).  Prints one PILE_LINE per scene (the peers print the same lines) and
+ *   broad N SECONDS_PER_CALL PAIRS
+ *   simd VARIANT
+ * (the widest of the step kernels' clones this processor runs: runtime/step.c; the contact
+ * code itself is scalar C).
+ * usage: contactbench pile N THREADS | contactbench broad N THREADS | contactbench simd */
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "npsoff/contact.h"
+#include "npsoff/runtime.h"
+
+#include "../runtime/contact_internal.h"
+#include "pilescene.h"
+
+static void die(const char *what, npsoff_status st) {
+    fprintf(stderr, "contactbench: %s: %s\n", what, npsoff_status_string(st));
+    exit(1);
+}
+
+static int pile(size_t n, unsigned threads) {
+    pile_scene s;
+    pile_make(&s, n);
+    if (!s.body) return 1;
+    npsoff_env_def ed = npsoff_env_default_def();
+    ed.threads = threads;
+    ed.integrator = NPSOFF_INTEGRATOR_SEMI_IMPLICIT; /* as Bullet and ODE integrate */
+    npsoff_env *env;
+    npsoff_status st = npsoff_env_create(&ed, &env);
+    if (st != NPSOFF_OK) die("env", st);
+    npsoff_global_def g = npsoff_global_default_def();
+    if ((st = npsoff_env_add_global(env, &g, NULL)) != NPSOFF_OK) die("gravity", st);
+    double wc[5][3], wh[5][3];
+    pile_walls(&s, wc, wh);
+    for (int i = 0; i < 5; i++) {
+        npsoff_object_def d = npsoff_object_default_def();
+        memcpy(d.position, wc[i], sizeof d.position);
+        d.elasticity = 1;
+        npsoff_object_id id;
+        if ((st = npsoff_env_add_object(env, &d, &id)) != NPSOFF_OK) die("wall", st);
+        npsoff_collision_def c = npsoff_collision_default_def();
+        c.shape = NPSOFF_SHAPE_BOX;
+        memcpy(c.half_extent, wh[i], sizeof c.half_extent);
+        c.is_static = true;
+        c.friction = 1;
+        if ((st = npsoff_object_set_collision(env, id, &c)) != NPSOFF_OK) die("wall shape", st);
+    }
+    npsoff_object_id *ids = malloc(n * sizeof *ids);
+    pile_body *before = malloc(n * sizeof *before);
+    if (!ids || !before) return 1;
+    for (size_t i = 0; i < n; i++) {
+        const pile_body *b = &s.body[i];
+        npsoff_object_def d = npsoff_object_default_def();
+        memcpy(d.position, b->position, sizeof d.position);
+        memcpy(d.linear_velocity, b->velocity, sizeof d.linear_velocity);
+        d.mass = b->mass;
+        d.elasticity = PILE_ELASTICITY;
+        for (int k = 0; k < 3; k++)
+            d.inertia[k][k] = b->inertia;
+        if ((st = npsoff_env_add_object(env, &d, &ids[i])) != NPSOFF_OK) die("body", st);
+        if ((st = npsoff_object_set_quaternion(env, ids[i], b->quat)) != NPSOFF_OK) die("quaternion", st);
+        npsoff_collision_def c = npsoff_collision_default_def();
+        if (b->box) {
+            c.shape = NPSOFF_SHAPE_BOX;
+            c.half_extent[0] = c.half_extent[1] = c.half_extent[2] = PILE_HALF;
+        } else {
+            c.shape = NPSOFF_SHAPE_SPHERE;
+            c.radius = PILE_RADIUS;
+        }
+        c.friction = PILE_FRICTION;
+        if ((st = npsoff_object_set_collision(env, ids[i], &c)) != NPSOFF_OK) die("body shape", st);
+    }
+    int nsteps = (int)lround(PILE_SETTLE_S / PILE_DT),
+        drift_at = nsteps - (int)lround(PILE_DRIFT_S / PILE_DT);
+    double t0 = pile_now();
+    for (int k = 0; k < nsteps; k++) {
+        if (k == drift_at)
+            for (size_t i = 0; i < n; i++)
+                if ((st = npsoff_object_get(env, ids[i], NPSOFF_POSITION, before[i].position)) != NPSOFF_OK)
+                    die("get", st);
+        if ((st = npsoff_env_step(env, PILE_DT)) != NPSOFF_OK) die("step", st);
+    }
+    double ms = 1e3 * (pile_now() - t0) / nsteps;
+    for (size_t i = 0; i < n; i++) {
+        npsoff_object_get(env, ids[i], NPSOFF_POSITION, s.body[i].position);
+        npsoff_object_get_quaternion(env, ids[i], s.body[i].quat);
+    }
+    npsoff_contact_stats cs;
+    npsoff_env_contact_stats_get(env, &cs);
+    pile_measure m;
+    if (pile_measure_of(&s, before, &m) != 0) return 1;
+    printf(PILE_LINE, threads == 1 ? "offc-1" : "offc-2", n, nsteps, ms, m.depth, m.mean_depth, m.drift,
+           cs.sleeping_bodies, m.escaped);
+    npsoff_env_destroy(env);
+    free(ids);
+    free(before);
+    free(s.body);
+    return 0;
+}
+
+/* The broadphase alone: n boxes of a sphere's size spread at the pile's density over a slab,
+ * all moving, each call after moving every box a little (so its sorts start from last call's
+ * order, as in a step). */
+static int broad(size_t n, unsigned threads) {
+    rt_broad *bp;
+    rt_pool *pool = NULL;
+    if (rt_broad_new(&bp) != NPSOFF_OK) return 1;
+    if (threads > 1 && rt_pool_create(threads - 1, &pool) != NPSOFF_OK) return 1;
+    float(*box)[6] = malloc(n * sizeof *box);
+    uint8_t *moving = malloc(n);
+    double(*c)[3] = malloc(n * sizeof *c);
+    if (!box || !moving || !c) return 1;
+    pile_rng r = {PILE_SEED};
+    double side = sqrt((double)n / PILE_LAYERS) * 2 * PILE_RADIUS;
+    for (size_t i = 0; i < n; i++) {
+        c[i][0] = pile_uniform(&r, -side / 2, side / 2);
+        c[i][1] = pile_uniform(&r, 0, PILE_LAYERS * 2 * PILE_RADIUS);
+        c[i][2] = pile_uniform(&r, -side / 2, side / 2);
+        moving[i] = 1;
+    }
+    const int calls = 20;
+    double best = INFINITY;
+    size_t npairs = 0;
+    for (int k = 0; k < calls; k++) {
+        for (size_t i = 0; i < n; i++) {
+            for (int j = 0; j < 3; j++) {
+                c[i][j] += pile_uniform(&r, -0.005, 0.005);
+                box[i][j] = (float)(c[i][j] - PILE_RADIUS);
+                box[i][3 + j] = (float)(c[i][j] + PILE_RADIUS);
+            }
+        }
+        const rt_pair *pairs;
+        double t0 = pile_now();
+        if (rt_broad_pairs(bp, (const float(*)[6])box, moving, n, pool, &pairs, &npairs) != NPSOFF_OK)
+            return 1;
+        double t = pile_now() - t0;
+        if (k >= 2 && t < best) best = t;
+    }
+    printf("broad %zu %.6g %zu\n", n, best, npairs);
+    rt_broad_free(bp);
+    if (pool) rt_pool_destroy(pool);
+    free(box);
+    free(moving);
+    free(c);
+    return 0;
+}
+
+int main(int argc, char **argv) {
+    if (argc == 2 && !strcmp(argv[1], "simd")) {
+        __builtin_cpu_init();
+        printf("simd %s\n", __builtin_cpu_supports("avx512f") ? "avx512f"
+                            : __builtin_cpu_supports("avx2")  ? "avx2"
+                                                              : "default");
+        return 0;
+    }
+    if (argc != 4) {
+        fprintf(stderr, "usage: contactbench pile|broad N THREADS\n");
+        return 2;
+    }
+    size_t n = (size_t)strtoull(argv[2], NULL, 10);
+    unsigned threads = (unsigned)strtoul(argv[3], NULL, 10);
+    if (n == 0 || n > 1000000 || threads == 0) {
+        fprintf(stderr, "contactbench: N in 1 .. 1000000, THREADS >= 1\n");
+        return 2;
+    }
+    if (!strcmp(argv[1], "pile")) return pile(n, threads);
+    if (!strcmp(argv[1], "broad")) return broad(n, threads);
+    fprintf(stderr, "contactbench: unknown mode '%s'\n", argv[1]);
+    return 2;
+}
