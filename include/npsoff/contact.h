@@ -180,7 +180,8 @@ typedef struct npsoff_ray_hit {
 } npsoff_ray_hit;
 
 /* The first shape a ray from origin along direction (any non-zero length) meets within
- * max_distance (> 0, may be INFINITY).  A ray that starts inside a shape hits it at distance 0
+ * max_distance (> 0, may be INFINITY); of two at the same distance, the earlier shape.  Both
+ * queries test every shape in turn (docs/contact.md 9).  A ray that starts inside a shape hits it at distance 0
  * with the normal -direction.  Sleeping and static objects count; frozen ones do not.  filter
  * may be NULL.  NPSOFF_OK with hit->object null when nothing is hit. */
 npsoff_status npsoff_env_ray_cast(const npsoff_env *env, const double origin[3], const double direction[3],
@@ -188,7 +189,8 @@ npsoff_status npsoff_env_ray_cast(const npsoff_env *env, const double origin[3],
                                   npsoff_ray_hit *hit);
 
 /* The objects whose shapes overlap the shape of def (its sphere, box, ellipsoid or hull) placed
- * at position with orientation q (w, x, y, z; NULL: none), in creation order.  Two calls as
+ * at position with orientation q (w, x, y, z; NULL: none), in the order of their collision
+ * shapes' creation (as npsoff_env_contacts orders pairs).  Two calls as
  * npsoff_object_triangles: *count is always the number overlapping, at most capacity are
  * written, NPSOFF_ERR_LIMIT when they did not all fit. */
 npsoff_status npsoff_env_overlap(const npsoff_env *env, const npsoff_collision_def *def,
