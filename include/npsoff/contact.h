@@ -181,9 +181,9 @@ typedef struct npsoff_ray_hit {
 
 /* The first shape a ray from origin along direction (any non-zero length) meets within
  * max_distance (> 0, may be INFINITY); of two at the same distance, the earlier shape.  Both
- * queries test every shape in turn (docs/contact.md 9).  A ray that starts inside a shape hits it at distance 0
- * with the normal -direction.  Sleeping and static objects count; frozen ones do not.  filter
- * may be NULL.  NPSOFF_OK with hit->object null when nothing is hit. */
+ * queries test every shape in turn (docs/contact.md 9).  A ray that starts inside a shape hits it at distance
+ * 0 with the normal -direction.  Sleeping and static objects count; frozen ones do not.  filter may be NULL.
+ * NPSOFF_OK with hit->object null when nothing is hit. */
 npsoff_status npsoff_env_ray_cast(const npsoff_env *env, const double origin[3], const double direction[3],
                                   double max_distance, const npsoff_query_filter *filter,
                                   npsoff_ray_hit *hit);
