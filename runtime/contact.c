@@ -1000,8 +1000,20 @@ static void continuous(npsoff_env *env, rt_contact_world *cw, double dt) {
     }
 }
 
-/* Whether two points of a manifold are the same contact: anchors within 2 % of the size. */
-static bool same_point(rt_v3 a, rt_v3 b, double size) { return v3_len2(v3_sub(a, b)) <= 4e-4 * size * size; }
+/* The old point a new one continues, for its warm start: of a manifold of one point, the old
+ * one point (two spheres, a sphere on anything: the same contact however the bodies turned);
+ * else the nearest whose anchor is within 2 % of the size. */
+static const rt_mpoint *same_point(const rt_mpoint *q, uint32_t count, const rt_manifold *old,
+                                   const rt_mpoint *old_pts, double size) {
+    if (count == 1 && old->count == 1) return &old_pts[0];
+    const rt_mpoint *best = NULL;
+    double best_d2 = 4e-4 * size * size;
+    for (uint32_t j = 0; j < old->count; j++) {
+        double d2 = v3_len2(v3_sub(q->anchor, old_pts[j].anchor));
+        if (d2 <= best_d2) best = &old_pts[j], best_d2 = d2;
+    }
+    return best;
+}
 
 /* The narrowphase of pair i into manifold m, warm-started from the old manifold `old` (or
  * NULL). */
@@ -1035,18 +1047,16 @@ static void narrow(npsoff_env *env, rt_contact_world *cw, uint32_t a, uint32_t b
         q->p = v3_scale(v3_add(qa, qb), 0.5);
         q->n = cp[i].n;
         q->d = d;
-        q->anchor = xf_inv(ea, qa);
+        q->anchor = v3_sub(qa, ea->p);
         q->tri = cp[i].tri;
         q->lt = v3(0, 0, 0);
-        if (old)
-            for (uint32_t j = 0; j < old->count; j++)
-                if (same_point(q->anchor, old_pts[j].anchor, size)) {
-                    q->ln = old_pts[j].ln;
-                    q->lt = old_pts[j].lt;
-                    break;
-                }
         if (d <= 0) m->touching = true;
     }
+    if (old)
+        for (uint32_t i = 0; i < m->count; i++) {
+            const rt_mpoint *was = same_point(&pts[i], m->count, old, old_pts, size);
+            if (was) pts[i].ln = was->ln, pts[i].lt = was->lt;
+        }
 }
 
 static double mix_min(double a, double b) { return a < b ? a : b; }

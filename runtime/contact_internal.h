@@ -222,7 +222,7 @@ typedef struct rt_collider {
 
 /* A contact point kept from one step to the next (warm starting, events). */
 typedef struct rt_mpoint {
-    rt_v3 anchor;      /* on a, a's object frame: to match it next step */
+    rt_v3 anchor;      /* on a, world, from a's origin: to match it next step */
     rt_v3 p, n;        /* world at the end of the step; n from b towards a */
     double d;          /* separation at the end of the step, after the solve */
     double ln;         /* resting normal impulse, N s (warm start) */

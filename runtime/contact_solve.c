@@ -9,9 +9,10 @@
  *   resting    sequential impulses with warm starting: the resting points' impulses make their
  *              normal velocity at the end of the step 0 and hold friction within the Coulomb
  *              circle; a constant force over the rest of the step moves the body by what the
- *              integrator's arc gives it (dt / 2 for RK4).
+ *              integrator's arc gives it (dt / 2 for RK4), one weight for each body.
  *   position   what penetration is left beyond the slop is pushed out, the bodies moved and not
- *              given velocity (split impulses), at most push_speed dt a step.
+ *              given velocity (split impulses), each point towards a goal at most push_speed dt
+ *              out from where it was.
  *
  * Bodies use their full inertia tensors in the world (from the principal frame the step keeps
  * them in). */
@@ -30,6 +31,7 @@ typedef struct sbody {
     rt_v3 dx, dth;        /* position and orientation (rotation vector, world) corrections */
     double timp;          /* the latest time of impact that changed it this step */
     double reach;         /* the farthest point of its shape from its centre of mass */
+    double wrest;         /* the position its resting impulses buy, per unit velocity (s) */
     bool kinematic;       /* moved by the program: infinite mass, never written */
 } sbody;
 
@@ -51,6 +53,7 @@ typedef struct spoint {
     double li, lit1, lit2; /* impact impulses (this round's) */
     double ai, ait1, ait2; /* and their sums over the rounds */
     double lp;             /* penetration's pseudo-impulse */
+    double goal;           /* the separation the position pass pushes it to (<= -slop) */
     bool act, impact;
     bool rests;   /* at or below zero separation after the impacts: it holds */
     bool patched; /* its friction is its manifold's patch's */
@@ -66,7 +69,7 @@ typedef struct spatch {
     rt_v3 ra, rb, n, t1, t2;
     double mt1, mt2, mtw;
     double lt1, lt2, ltw;
-    double reach, mu, wrest;
+    double reach, mu;
 } spatch;
 
 struct rt_solver {
@@ -213,24 +216,33 @@ static double eff_mass_inv(const rt_solver *s, const spoint *p, rt_v3 dir) {
     return k;
 }
 
-/* Impulse j on a at the point (and -j on b): velocities change, and positions by wgt times. */
-static void apply(rt_solver *s, const spoint *p, rt_v3 j, double wgt) {
+/* Impulse j on a at the point (and -j on b): velocities change, and positions by wa (a) and
+ * wb (b) times. */
+static void apply2(rt_solver *s, const spoint *p, rt_v3 j, double wa, double wb) {
     if (p->ia != RT_NONE) {
         sbody *b = &s->b[p->ia];
         rt_v3 dw = s6_mul(b->iw, v3_cross(p->ra, j));
         b->v = v3_mad(b->v, j, b->im);
         b->w = v3_add(b->w, dw);
-        b->dx = v3_mad(b->dx, j, b->im * wgt);
-        b->dth = v3_mad(b->dth, dw, wgt);
+        b->dx = v3_mad(b->dx, j, b->im * wa);
+        b->dth = v3_mad(b->dth, dw, wa);
     }
     if (p->ib != RT_NONE) {
         sbody *b = &s->b[p->ib];
         rt_v3 dw = s6_mul(b->iw, v3_cross(p->rb, j));
         b->v = v3_mad(b->v, j, -b->im);
         b->w = v3_sub(b->w, dw);
-        b->dx = v3_mad(b->dx, j, -b->im * wgt);
-        b->dth = v3_mad(b->dth, dw, -wgt);
+        b->dx = v3_mad(b->dx, j, -b->im * wb);
+        b->dth = v3_mad(b->dth, dw, -wb);
     }
+}
+
+/* An impulse at one time (an impact): both bodies' positions by wgt times. */
+static void apply(rt_solver *s, const spoint *p, rt_v3 j, double wgt) { apply2(s, p, j, wgt, wgt); }
+
+/* A resting impulse: each body's position by its own weight (see resting). */
+static void apply_rest(rt_solver *s, const spoint *p, rt_v3 j) {
+    apply2(s, p, j, p->ia != RT_NONE ? s->b[p->ia].wrest : 0, p->ib != RT_NONE ? s->b[p->ib].wrest : 0);
 }
 
 /* A pseudo-impulse: positions only. */
@@ -428,7 +440,7 @@ static double patch_twist(const rt_solver *s, const spatch *t) {
 
 /* A friction impulse j at the patch's centre and a twist tw about its normal, on a (and the
  * opposite on b). */
-static void patch_apply(rt_solver *s, const spatch *t, rt_v3 j, double tw, double wgt) {
+static void patch_apply(rt_solver *s, const spatch *t, rt_v3 j, double tw) {
     for (int side = 0; side < 2; side++) {
         uint32_t i = side ? t->ib : t->ia;
         if (i == RT_NONE) continue;
@@ -437,8 +449,8 @@ static void patch_apply(rt_solver *s, const spatch *t, rt_v3 j, double tw, doubl
         rt_v3 dw = s6_mul(b->iw, v3_add(v3_cross(side ? t->rb : t->ra, j), v3_scale(t->n, tw)));
         b->v = v3_mad(b->v, j, sg * b->im);
         b->w = v3_mad(b->w, dw, sg);
-        b->dx = v3_mad(b->dx, j, sg * b->im * wgt);
-        b->dth = v3_mad(b->dth, dw, sg * wgt);
+        b->dx = v3_mad(b->dx, j, sg * b->im * b->wrest);
+        b->dth = v3_mad(b->dth, dw, sg * b->wrest);
     }
 }
 
@@ -490,12 +502,11 @@ static void patches(rt_solver *s, const rt_contact_world *cw) {
         t->n = v3_norm(normal);
         t->ra = t->ia != RT_NONE ? v3_sub(centre, s->b[t->ia].c1) : v3(0, 0, 0);
         t->rb = t->ib != RT_NONE ? v3_sub(centre, s->b[t->ib].c1) : v3(0, 0, 0);
-        t->reach = 0, t->wrest = 0;
+        t->reach = 0;
         for (uint32_t q = f; q < f + c; q++) {
             spoint *p = &s->p[q];
             if (!p->rests) continue;
             t->reach += v3_len(v3_sub(point_at(s, p), centre)) / n;
-            t->wrest += p->wrest / n;
             p->lt1 = p->lt2 = 0; /* the patch holds the friction */
             p->patched = true;
         }
@@ -530,10 +541,10 @@ static void patch_solve(rt_solver *s, spatch *t) {
     rt_v3 rv = patch_vel(s, t);
     double a1 = t->lt1 - t->mt1 * v3_dot(t->t1, rv), a2 = t->lt2 - t->mt2 * v3_dot(t->t2, rv);
     friction_clamp(&a1, &a2, limit);
-    patch_apply(s, t, v3_add(v3_scale(t->t1, a1 - t->lt1), v3_scale(t->t2, a2 - t->lt2)), 0, t->wrest);
+    patch_apply(s, t, v3_add(v3_scale(t->t1, a1 - t->lt1), v3_scale(t->t2, a2 - t->lt2)), 0);
     t->lt1 = a1, t->lt2 = a2;
     double tl = limit * t->reach, aw = fmax(-tl, fmin(tl, t->ltw - t->mtw * patch_twist(s, t)));
-    patch_apply(s, t, v3(0, 0, 0), aw - t->ltw, t->wrest);
+    patch_apply(s, t, v3(0, 0, 0), aw - t->ltw);
     t->ltw = aw;
 }
 /* A point holds when, after the impacts, it ends the step at or below zero separation; one
@@ -672,13 +683,13 @@ static void block_normal(rt_solver *s, uint32_t first, uint32_t count) {
     if (!block_lcp(s, pt, n, now, old, x)) {
         for (int i = 0; i < n; i++) {
             double nl = fmax(0, pt[i]->ln - pt[i]->mn * vn_now(s, pt[i]));
-            apply(s, pt[i], v3_scale(pt[i]->n, nl - pt[i]->ln), pt[i]->wrest);
+            apply_rest(s, pt[i], v3_scale(pt[i]->n, nl - pt[i]->ln));
             pt[i]->ln = nl;
         }
         return;
     }
     for (int i = 0; i < n; i++) {
-        apply(s, pt[i], v3_scale(pt[i]->n, x[i] - pt[i]->ln), pt[i]->wrest);
+        apply_rest(s, pt[i], v3_scale(pt[i]->n, x[i] - pt[i]->ln));
         pt[i]->ln = x[i];
     }
 }
@@ -715,6 +726,15 @@ static void resting(rt_solver *s, const rt_contact_world *cw, double dt, double 
         }
         for (uint32_t q = f; q < f + c; q++)
             s->p[q].wrest = n ? sum / n : 0;
+        /* Each body takes the largest weight of its manifolds: one weight for all of a body's
+         * resting impulses, so that its position moves as its velocity does.  With a weight
+         * for each manifold, the impulses that hold a body in a pile (its weight and the
+         * pile's above it) cancel in velocity but not in position, and it is pushed into its
+         * neighbours by centimetres a step. */
+        if (!n) continue;
+        const spoint *p0 = &s->p[f];
+        if (p0->ia != RT_NONE) s->b[p0->ia].wrest = fmax(s->b[p0->ia].wrest, sum / n);
+        if (p0->ib != RT_NONE) s->b[p0->ib].wrest = fmax(s->b[p0->ib].wrest, sum / n);
     }
     patches(s, cw);
     /* Warm start: last step's impulses, scaled to this step's length. */
@@ -723,13 +743,13 @@ static void resting(rt_solver *s, const rt_contact_world *cw, double dt, double 
         if (!p->rests) continue;
         p->ln *= ratio, p->lt1 *= ratio, p->lt2 *= ratio;
         friction_clamp(&p->lt1, &p->lt2, p->mu * p->ln);
-        apply(s, p, v3_add(v3_scale(p->n, p->ln), v3_add(v3_scale(p->t1, p->lt1), v3_scale(p->t2, p->lt2))),
-              p->wrest);
+        apply_rest(s, p,
+                   v3_add(v3_scale(p->n, p->ln), v3_add(v3_scale(p->t1, p->lt1), v3_scale(p->t2, p->lt2))));
     }
     for (size_t i = 0; i < s->npatch; i++) {
         spatch *t = &s->patch[i];
         t->lt1 *= ratio, t->lt2 *= ratio, t->ltw *= ratio;
-        patch_apply(s, t, v3_add(v3_scale(t->t1, t->lt1), v3_scale(t->t2, t->lt2)), t->ltw, t->wrest);
+        patch_apply(s, t, v3_add(v3_scale(t->t1, t->lt1), v3_scale(t->t2, t->lt2)), t->ltw);
     }
     for (unsigned it = 0; it < cw->def.velocity_iterations; it++)
         for (size_t oi = 0; oi < cw->nman[k]; oi++) {
@@ -745,10 +765,10 @@ static void resting(rt_solver *s, const rt_contact_world *cw, double dt, double 
                 rt_v3 rv = rel_vel(s, p);
                 double a1 = p->lt1 - p->mt1 * v3_dot(p->t1, rv), a2 = p->lt2 - p->mt2 * v3_dot(p->t2, rv);
                 friction_clamp(&a1, &a2, p->mu * p->ln);
-                apply(s, p, v3_add(v3_scale(p->t1, a1 - p->lt1), v3_scale(p->t2, a2 - p->lt2)), p->wrest);
+                apply_rest(s, p, v3_add(v3_scale(p->t1, a1 - p->lt1), v3_scale(p->t2, a2 - p->lt2)));
                 p->lt1 = a1, p->lt2 = a2;
                 double nl = fmax(0, p->ln - p->mn * vn_now(s, p));
-                apply(s, p, v3_scale(p->n, nl - p->ln), p->wrest);
+                apply_rest(s, p, v3_scale(p->n, nl - p->ln));
                 p->ln = nl;
             }
         }
@@ -804,6 +824,13 @@ static void order_manifolds(rt_solver *s, const npsoff_env *env, const rt_contac
 static void penetration(rt_solver *s, const rt_contact_world *cw, double dt) {
     const double slop = cw->def.slop, most = cw->def.push_speed * dt;
     int k = cw->cur;
+    /* Each point's goal: the slop, or push_speed dt out from where it is now when that is
+     * deeper.  The goal bounds how fast a point comes out, not the impulse it may use: a bound
+     * on the impulse (as this pass had) lets the pushes of a pile's other contacts win over a
+     * deep one's, and two spheres pressed together in a pile stayed 15 cm inside each other
+     * (docs/contact.md 5). */
+    for (size_t q = 0; q < s->np; q++)
+        s->p[q].goal = fmin(-slop, sep_now(s, &s->p[q]) + most);
     for (unsigned it = 0; it < cw->def.position_iterations; it++) {
         double moved = 0; /* the largest correction of this sweep, m */
         for (size_t oi = 0; oi < cw->nman[k]; oi++) {
@@ -816,13 +843,13 @@ static void penetration(rt_solver *s, const rt_contact_world *cw, double dt) {
                 double now[BLOCK], old[BLOCK], x[BLOCK];
                 bool deep = false;
                 for (int i = 0; i < n; i++) {
-                    now[i] = sep_now(s, pt[i]) + slop, old[i] = pt[i]->lp;
+                    now[i] = sep_now(s, pt[i]) - pt[i]->goal, old[i] = pt[i]->lp;
                     deep |= now[i] < 0 || old[i] > 0;
                 }
                 if (deep && block_lcp(s, pt, n, now, old, x)) {
                     for (int i = 0; i < n; i++) {
-                        double nl = fmin(x[i], pt[i]->mn * most), dl = nl - pt[i]->lp;
-                        pt[i]->lp = nl;
+                        double dl = x[i] - pt[i]->lp;
+                        pt[i]->lp = x[i];
                         shift(s, pt[i], v3_scale(pt[i]->n, dl));
                         if (pt[i]->mn > 0) moved = fmax(moved, fabs(dl) / pt[i]->mn);
                     }
@@ -835,9 +862,9 @@ static void penetration(rt_solver *s, const rt_contact_world *cw, double dt) {
             }
             for (uint32_t q = s->mfirst[m]; q < s->mfirst[m] + s->mcount[m]; q++) {
                 spoint *p = &s->p[q];
-                double c = sep_now(s, p) + slop;
+                double c = sep_now(s, p) - p->goal;
                 if (c >= 0 && p->lp == 0) continue;
-                double nl = fmin(fmax(0, p->lp - p->mn * c), p->mn * most), dl = nl - p->lp;
+                double nl = fmax(0, p->lp - p->mn * c), dl = nl - p->lp;
                 p->lp = nl;
                 shift(s, p, v3_scale(p->n, dl));
                 if (p->mn > 0) moved = fmax(moved, fabs(dl) / p->mn);
@@ -1055,7 +1082,11 @@ void rt_contact_sleep(npsoff_env *env, rt_contact_world *cw, double dt) {
         const rt_object *o = &env->objects[cw->col[s->b[i].col].slot];
         if (o->flags & RT_RESTING) rt_place(env, cw->col[s->b[i].col].slot);
     }
-    /* A sleeping body that a moving one touches wakes, with its ring. */
+    /* A sleeping body that a moving one touches wakes, with its ring, unless the moving one is
+     * itself still (slower than sleep_speed, and it did not hit): that one rests on the
+     * sleeper as on something that does not move, and sleeps in turn.  Woken by any touch, a
+     * pile's islands woke one another as their surfaces' touching flickered at zero separation,
+     * and it slept only when every island happened to fall asleep in the same step. */
     for (size_t m = 0; m < cw->nman[k]; m++) {
         const rt_manifold *mf = &cw->man[k][m];
         if (!mf->touching || mf->asleep) continue;
@@ -1063,6 +1094,14 @@ void rt_contact_sleep(npsoff_env *env, rt_contact_world *cw, double dt) {
             uint32_t c = side ? mf->b : mf->a, other = side ? mf->a : mf->b;
             if (!(env->objects[cw->col[c].slot].flags & RT_RESTING) || cw->moving[c]) continue;
             if (!cw->moving[other] || (env->objects[cw->col[other].slot].flags & RT_RESTING)) continue;
+            bool hit = false;
+            for (uint32_t q = mf->first; q < mf->first + mf->count; q++)
+                hit |= cw->pts[k][q].impact;
+            uint32_t i = cw->sb[other];
+            if (!hit && i != RT_NONE && !s->b[i].kinematic) {
+                const sbody *b = &s->b[i];
+                if (v3_len(b->v) + v3_len(b->w) * b->reach < cw->def.sleep_speed) continue;
+            }
             rt_contact_wake(env, cw->col[c].slot);
         }
     }

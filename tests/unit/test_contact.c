@@ -489,6 +489,92 @@ static void test_bullet_wall(void **state) {
     bullet(0);
 }
 
+/* ---- a pile ---- */
+
+/* Under AddressSanitizer (make asan) the pile is smaller, so that the suite stays quick; the
+ * same bounds hold. */
+#if defined(__SANITIZE_ADDRESS__)
+#define PILE_ASAN 1
+#elif defined(__has_feature)
+#if __has_feature(address_sanitizer)
+#define PILE_ASAN 1
+#endif
+#endif
+#ifdef PILE_ASAN
+enum { PILE_N = 300 };
+#else
+enum { PILE_N = 1000 };
+#endif
+
+/* The issue's pile of spheres poured into a static box: N spheres of radius 0.1 m (elasticity
+ * 0.1, friction 0.5) dropped from a jittered lattice into an open box sized for a pile ten
+ * deep, with the default solver settings (10 velocity and 4 position iterations).  Within 6 s
+ * every sphere sleeps, none has left the box, and no two overlap, nor a sphere and the box,
+ * by more than 1 % of a radius (the slop is 1e-4 m, a tenth of that).  Before the position
+ * pass's fix (docs/contact.md 5) the deepest overlap was 0.17 m and none slept. */
+static void test_sphere_pile(void **state) {
+    (void)state;
+    const double r = 0.1, half = sqrt(PILE_N / 10.0) * r, spacing = 0.25;
+    npsoff_env *env = env_new(1, true);
+    const double wc[5][3] = {
+        {0, -0.5, 0}, {-half - 0.5, 2, 0}, {half + 0.5, 2, 0}, {0, 2, -half - 0.5}, {0, 2, half + 0.5}};
+    const double wh[5][3] = {{half + 1, 0.5, half + 1},
+                             {0.5, 2, half + 1},
+                             {0.5, 2, half + 1},
+                             {half + 1, 2, 0.5},
+                             {half + 1, 2, 0.5}};
+    for (int w = 0; w < 5; w++) {
+        npsoff_object_def od = npsoff_object_default_def();
+        memcpy(od.position, wc[w], sizeof od.position);
+        npsoff_object_id id;
+        assert_int_equal(npsoff_env_add_object(env, &od, &id), NPSOFF_OK);
+        npsoff_collision_def c = npsoff_collision_default_def();
+        c.shape = NPSOFF_SHAPE_BOX;
+        memcpy(c.half_extent, wh[w], sizeof c.half_extent);
+        c.is_static = true;
+        c.friction = 1;
+        assert_int_equal(npsoff_object_set_collision(env, id, &c), NPSOFF_OK);
+    }
+    const int across = (int)floor(2 * half / spacing);
+    static npsoff_object_id ids[PILE_N];
+    uint64_t seed = 0x9113f0e8041060dULL;
+    const double m = 1000 * 4.0 / 3.0 * 3.14159265358979323846 * r * r * r;
+    for (int i = 0; i < PILE_N; i++) {
+        double j[6];
+        for (int k = 0; k < 6; k++) {
+            seed = seed * 6364136223846793005ULL + 1442695040888963407ULL;
+            j[k] = (double)(seed >> 11) * 0x1.0p-53 - 0.5;
+        }
+        int layer = i / (across * across), at = i % (across * across);
+        const double p[3] = {-0.5 * spacing * (across - 1) + spacing * (at % across) + 0.04 * j[0],
+                             0.2 + spacing * layer + 0.04 * j[1],
+                             -0.5 * spacing * (across - 1) + spacing * (at / across) + 0.04 * j[2]};
+        const double v[3] = {0.2 * j[3], 0.2 * j[4], 0.2 * j[5]};
+        ids[i] = ball(env, p, v, m, r, 0.1, 0.5);
+    }
+    steps(env, 600, 0.01);
+    static double x[PILE_N][3];
+    double deepest = 0;
+    int asleep = 0;
+    for (int i = 0; i < PILE_N; i++) {
+        get(env, ids[i], NPSOFF_POSITION, x[i]);
+        if (npsoff_object_flags_get(env, ids[i]) & NPSOFF_OBJECT_RESTING) asleep++;
+        if (!(x[i][1] > 0 && fabs(x[i][0]) < half && fabs(x[i][2]) < half))
+            fail_msg("sphere %d left the box: at %g %g %g", i, x[i][0], x[i][1], x[i][2]);
+        deepest = fmax(deepest, fmax(r - x[i][1], fmax(fabs(x[i][0]) + r - half, fabs(x[i][2]) + r - half)));
+    }
+    for (int i = 0; i < PILE_N; i++)
+        for (int k = i + 1; k < PILE_N; k++) {
+            double d2 = 0;
+            for (int c = 0; c < 3; c++)
+                d2 += (x[i][c] - x[k][c]) * (x[i][c] - x[k][c]);
+            if (d2 < 4 * r * r) deepest = fmax(deepest, 2 * r - sqrt(d2));
+        }
+    if (deepest > 0.01 * r) fail_msg("the deepest overlap is %g m (%g radii)", deepest, deepest / r);
+    if (asleep != PILE_N) fail_msg("%d of %d spheres sleep after 6 s", asleep, PILE_N);
+    npsoff_env_destroy(env);
+}
+
 /* ---- determinism and out-of-memory ---- */
 
 /* A small pile: spheres and boxes in turn dropped from a jittered lattice (a fixed-seed
@@ -698,6 +784,7 @@ int main(void) {
         cmocka_unit_test(test_off_centre),
         cmocka_unit_test(test_edge_tip),
         cmocka_unit_test(test_bullet_wall),
+        cmocka_unit_test(test_sphere_pile),
         cmocka_unit_test(test_threads_identical),
         cmocka_unit_test(test_oom_first_step),
         cmocka_unit_test(test_events_queries),
