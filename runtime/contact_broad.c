@@ -45,6 +45,10 @@ struct rt_broad {
     uint64_t *key, *key2; /* sort keys and scratch */
     uint32_t *idx, *idx2;
     int16_t *exp; /* per box */
+    /* The boxes and their moving flags in sorted order, so that the walk reads memory in
+     * order (through idx it missed the cache on nearly every box of a million). */
+    float (*sbox)[6];
+    uint8_t *smov;
     level lv[MAX_LEVELS];
     unsigned nlevels;
     part_out out[PARTS];
@@ -65,6 +69,8 @@ void rt_broad_free(rt_broad *bp) {
     offc_free(bp->idx);
     offc_free(bp->idx2);
     offc_free(bp->exp);
+    offc_free(bp->sbox);
+    offc_free(bp->smov);
     for (unsigned p = 0; p < PARTS; p++)
         offc_free(bp->out[p].p);
     offc_free(bp->pairs);
@@ -167,9 +173,9 @@ static void radix(rt_broad *bp, size_t first, size_t n, unsigned bits) {
 
 typedef struct job {
     rt_broad *bp;
-    const float (*box)[6];
-    const uint8_t *moving;
-    unsigned nparts; /* fixed parts: PARTS, or 1 for a small n */
+    const float (*box)[6]; /* in sorted order (bp->sbox) */
+    const uint8_t *moving; /* in sorted order (bp->smov) */
+    unsigned nparts;       /* fixed parts: PARTS, or 1 for a small n */
 } job;
 
 /* The position of the first key >= k in [lo, hi). */
@@ -208,12 +214,9 @@ static void sweep(const job *j, const level *L, size_t s, size_t e, part_out *o)
         while (ne < end && keys[ne] == k + 1)
             ne++;
         for (size_t a = i; a < ce; a++) {
-            uint32_t ia = idx[a];
-            const float *ba = j->box[ia];
-            for (size_t b = a + 1; b < ne; b++) {
-                uint32_t ib = idx[b];
-                if ((j->moving[ia] | j->moving[ib]) && overlap(ba, j->box[ib])) emit(o, ia, ib);
-            }
+            const float *ba = j->box[a];
+            for (size_t b = a + 1; b < ne; b++)
+                if ((j->moving[a] | j->moving[b]) && overlap(ba, j->box[b])) emit(o, idx[a], idx[b]);
         }
         /* The three cells x - 1 .. x + 1 of each following row. */
         for (int r = 0; r < 4; r++) {
@@ -221,12 +224,9 @@ static void sweep(const job *j, const level *L, size_t s, size_t e, part_out *o)
             while (cur[r] < end && keys[cur[r]] < from)
                 cur[r]++;
             for (size_t b = cur[r]; b < end && keys[b] <= to; b++) {
-                uint32_t ib = idx[b];
-                const float *bb = j->box[ib];
-                for (size_t a = i; a < ce; a++) {
-                    uint32_t ia = idx[a];
-                    if ((j->moving[ia] | j->moving[ib]) && overlap(j->box[ia], bb)) emit(o, ia, ib);
-                }
+                const float *bb = j->box[b];
+                for (size_t a = i; a < ce; a++)
+                    if ((j->moving[a] | j->moving[b]) && overlap(j->box[a], bb)) emit(o, idx[a], idx[b]);
             }
         }
         i = ce;
@@ -238,8 +238,7 @@ static void cross(const job *j, const level *C, size_t s, size_t e, part_out *o)
     const rt_broad *bp = j->bp;
     const size_t cend = C->first + C->count;
     for (size_t a = s; a < e; a++) {
-        uint32_t ia = bp->idx[a];
-        const float *ba = j->box[ia];
+        const float *ba = j->box[a];
         int64_t c[3];
         for (int k = 0; k < 3; k++) {
             c[k] = cell_of(0.5 * ((double)ba[k] + (double)ba[k + 3]), C->inv);
@@ -257,10 +256,9 @@ static void cross(const job *j, const level *C, size_t s, size_t e, part_out *o)
                 int64_t x1 =
                     c[0] + 1 >= C->min[0] + (int64_t)C->n[0] ? C->min[0] + (int64_t)C->n[0] - 1 : c[0] + 1;
                 uint64_t from = key_of(C, x0, y, z), to = key_of(C, x1, y, z);
-                for (size_t b = lower(bp->key, C->first, cend, from); b < cend && bp->key[b] <= to; b++) {
-                    uint32_t ib = bp->idx[b];
-                    if ((j->moving[ia] | j->moving[ib]) && overlap(ba, j->box[ib])) emit(o, ia, ib);
-                }
+                for (size_t b = lower(bp->key, C->first, cend, from); b < cend && bp->key[b] <= to; b++)
+                    if ((j->moving[a] | j->moving[b]) && overlap(ba, j->box[b]))
+                        emit(o, bp->idx[a], bp->idx[b]);
             }
     }
 }
@@ -313,7 +311,11 @@ npsoff_status rt_broad_pairs(rt_broad *bp, const float (*box)[6], const uint8_t 
         if (i2) bp->idx2 = i2;
         int16_t *ex = offc_realloc(bp->exp, cap * sizeof *ex);
         if (ex) bp->exp = ex;
-        if (!k || !k2 || !i1 || !i2 || !ex) return NPSOFF_ERR_NOMEM;
+        float(*sb)[6] = offc_realloc(bp->sbox, cap * sizeof *sb);
+        if (sb) bp->sbox = sb;
+        uint8_t *sm = offc_realloc(bp->smov, cap * sizeof *sm);
+        if (sm) bp->smov = sm;
+        if (!k || !k2 || !i1 || !i2 || !ex || !sb || !sm) return NPSOFF_ERR_NOMEM;
         bp->cap = cap;
     }
     /* Levels: the exponent of each box's largest side. */
@@ -375,10 +377,14 @@ npsoff_status rt_broad_pairs(rt_broad *bp, const float (*box)[6], const uint8_t 
             bits++;
         radix(bp, L->first, L->count, bits);
     }
+    for (size_t i = 0; i < n; i++) {
+        memcpy(bp->sbox[i], box[bp->idx[i]], sizeof bp->sbox[i]);
+        bp->smov[i] = moving[bp->idx[i]];
+    }
     double t2 = now();
     /* The walk, in parts. */
     unsigned nparts = n >= 4096 ? PARTS : 1;
-    job j = {bp, box, moving, nparts};
+    job j = {bp, (const float(*)[6])bp->sbox, bp->smov, nparts};
     if (pool && nparts > 1)
         rt_pool_run(pool, part_fn, &j);
     else
