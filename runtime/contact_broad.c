@@ -54,21 +54,21 @@ struct rt_broad {
 };
 
 npsoff_status rt_broad_new(rt_broad **out) {
-    *out = offc_calloc(1, sizeof **out);
+    *out = common_calloc(1, sizeof **out);
     return *out ? NPSOFF_OK : NPSOFF_ERR_NOMEM;
 }
 
 void rt_broad_free(rt_broad *bp) {
     if (!bp) return;
-    offc_free(bp->key);
-    offc_free(bp->key2);
-    offc_free(bp->idx);
-    offc_free(bp->idx2);
-    offc_free(bp->exp);
+    common_free(bp->key);
+    common_free(bp->key2);
+    common_free(bp->idx);
+    common_free(bp->idx2);
+    common_free(bp->exp);
     for (unsigned p = 0; p < PARTS; p++)
-        offc_free(bp->out[p].p);
-    offc_free(bp->pairs);
-    offc_free(bp);
+        common_free(bp->out[p].p);
+    common_free(bp->pairs);
+    common_free(bp);
 }
 
 void rt_broad_times(const rt_broad *bp, double t[3]) { memcpy(t, bp->times, sizeof bp->times); }
@@ -303,15 +303,15 @@ npsoff_status rt_broad_pairs(rt_broad *bp, const float (*box)[6], const uint8_t 
         size_t cap = bp->cap ? bp->cap : 64;
         while (cap < n)
             cap *= 2;
-        uint64_t *k = offc_realloc(bp->key, cap * sizeof *k);
+        uint64_t *k = common_realloc(bp->key, cap * sizeof *k);
         if (k) bp->key = k;
-        uint64_t *k2 = offc_realloc(bp->key2, cap * sizeof *k2);
+        uint64_t *k2 = common_realloc(bp->key2, cap * sizeof *k2);
         if (k2) bp->key2 = k2;
-        uint32_t *i1 = offc_realloc(bp->idx, cap * sizeof *i1);
+        uint32_t *i1 = common_realloc(bp->idx, cap * sizeof *i1);
         if (i1) bp->idx = i1;
-        uint32_t *i2 = offc_realloc(bp->idx2, cap * sizeof *i2);
+        uint32_t *i2 = common_realloc(bp->idx2, cap * sizeof *i2);
         if (i2) bp->idx2 = i2;
-        int16_t *ex = offc_realloc(bp->exp, cap * sizeof *ex);
+        int16_t *ex = common_realloc(bp->exp, cap * sizeof *ex);
         if (ex) bp->exp = ex;
         if (!k || !k2 || !i1 || !i2 || !ex) return NPSOFF_ERR_NOMEM;
         bp->cap = cap;
@@ -391,7 +391,7 @@ npsoff_status rt_broad_pairs(rt_broad *bp, const float (*box)[6], const uint8_t 
             size_t cap = o->cap ? o->cap : 256;
             while (cap < o->want)
                 cap *= 2;
-            rt_pair *q = offc_realloc(o->p, cap * sizeof *q);
+            rt_pair *q = common_realloc(o->p, cap * sizeof *q);
             if (!q) return NPSOFF_ERR_NOMEM;
             o->p = q;
             o->cap = cap;
@@ -403,7 +403,7 @@ npsoff_status rt_broad_pairs(rt_broad *bp, const float (*box)[6], const uint8_t 
         size_t cap = bp->pair_cap ? bp->pair_cap : 256;
         while (cap < total)
             cap *= 2;
-        rt_pair *q = offc_realloc(bp->pairs, cap * sizeof *q);
+        rt_pair *q = common_realloc(bp->pairs, cap * sizeof *q);
         if (!q) return NPSOFF_ERR_NOMEM;
         bp->pairs = q;
         bp->pair_cap = cap;

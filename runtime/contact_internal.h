@@ -12,6 +12,13 @@
 #include "npsoff/contact.h"
 #include "rt_internal.h"
 
+/* The allocator's old prefix (offc_, common_ since issue 12's layout), for contact_solve.c
+ * alone, which the contact-solver branch is rewriting: it keeps its spelling until that branch
+ * lands, then these three lines go. */
+#define offc_calloc common_calloc
+#define offc_free common_free
+#define offc_grow common_grow
+
 /* ---- vectors, 3x3 matrices, rigid transforms ---- */
 
 typedef struct rt_v3 {

@@ -19,15 +19,15 @@ void rt_xf_from_quat(rt_xf *x, const double q[4], rt_v3 p) {
 
 void rt_hull_free(rt_hull *h) {
     if (!h) return;
-    offc_free(h->verts);
-    offc_free(h->fnormal);
-    offc_free(h->foffset);
-    offc_free(h->ffirst);
-    offc_free(h->fcount);
-    offc_free(h->fverts);
-    offc_free(h->edges);
-    offc_free(h->dirs);
-    offc_free(h);
+    common_free(h->verts);
+    common_free(h->fnormal);
+    common_free(h->foffset);
+    common_free(h->ffirst);
+    common_free(h->fcount);
+    common_free(h->fverts);
+    common_free(h->edges);
+    common_free(h->dirs);
+    common_free(h);
 }
 
 /* Fills a hull's edges (each once) and their distinct directions from its faces, and its
@@ -36,8 +36,8 @@ static npsoff_status hull_finish(rt_hull *h) {
     size_t nloop = 0;
     for (uint32_t f = 0; f < h->nfaces; f++)
         nloop += h->fcount[f];
-    h->edges = offc_calloc(nloop / 2 + 1, sizeof *h->edges);
-    h->dirs = offc_calloc(nloop / 2 + 1, sizeof *h->dirs);
+    h->edges = common_calloc(nloop / 2 + 1, sizeof *h->edges);
+    h->dirs = common_calloc(nloop / 2 + 1, sizeof *h->dirs);
     if (!h->edges || !h->dirs) return NPSOFF_ERR_NOMEM;
     h->nedges = h->ndirs = 0;
     for (uint32_t f = 0; f < h->nfaces; f++)
@@ -67,16 +67,16 @@ static npsoff_status hull_finish(rt_hull *h) {
 }
 
 static rt_hull *hull_alloc(uint32_t nverts, uint32_t nfaces, size_t nloop) {
-    rt_hull *h = offc_calloc(1, sizeof *h);
+    rt_hull *h = common_calloc(1, sizeof *h);
     if (!h) return NULL;
     h->nverts = nverts;
     h->nfaces = nfaces;
-    h->verts = offc_calloc(nverts, sizeof *h->verts);
-    h->fnormal = offc_calloc(nfaces, sizeof *h->fnormal);
-    h->foffset = offc_calloc(nfaces, sizeof *h->foffset);
-    h->ffirst = offc_calloc(nfaces, sizeof *h->ffirst);
-    h->fcount = offc_calloc(nfaces, sizeof *h->fcount);
-    h->fverts = offc_calloc(nloop, sizeof *h->fverts);
+    h->verts = common_calloc(nverts, sizeof *h->verts);
+    h->fnormal = common_calloc(nfaces, sizeof *h->fnormal);
+    h->foffset = common_calloc(nfaces, sizeof *h->foffset);
+    h->ffirst = common_calloc(nfaces, sizeof *h->ffirst);
+    h->fcount = common_calloc(nfaces, sizeof *h->fcount);
+    h->fverts = common_calloc(nloop, sizeof *h->fverts);
     if (!h->verts || !h->fnormal || !h->foffset || !h->ffirst || !h->fcount || !h->fverts) {
         rt_hull_free(h);
         return NULL;
@@ -133,7 +133,7 @@ typedef struct hbuild {
 } hbuild;
 
 static bool tri_push(hbuild *b, uint32_t a, uint32_t c, uint32_t d) {
-    if (offc_grow((void **)&b->t, &b->cap, b->nt + 1, sizeof *b->t) != 0) return false;
+    if (common_grow((void **)&b->t, &b->cap, b->nt + 1, sizeof *b->t) != 0) return false;
     htri *t = &b->t[b->nt++];
     t->v[0] = a, t->v[1] = c, t->v[2] = d;
     t->n = v3_norm(v3_cross(v3_sub(b->p[c], b->p[a]), v3_sub(b->p[d], b->p[a])));
@@ -198,7 +198,7 @@ npsoff_status rt_hull_build(const rt_v3 *pts, size_t n, rt_hull **out) {
             if (f->dead || !(v3_dot(f->n, p) - f->d > tol)) continue;
             seen = true;
             f->dead = true;
-            if (offc_grow((void **)&b.edge, &b.edge_cap, b.nedge + 3, sizeof *b.edge) != 0) {
+            if (common_grow((void **)&b.edge, &b.edge_cap, b.nedge + 3, sizeof *b.edge) != 0) {
                 st = NPSOFF_ERR_NOMEM;
                 break;
             }
@@ -224,9 +224,9 @@ npsoff_status rt_hull_build(const rt_v3 *pts, size_t n, rt_hull **out) {
             b.nt = live;
         }
     }
-    offc_free(b.edge);
+    common_free(b.edge);
     if (st != NPSOFF_OK) {
-        offc_free(b.t);
+        common_free(b.t);
         return st;
     }
     size_t nt = 0;
@@ -235,12 +235,12 @@ npsoff_status rt_hull_build(const rt_v3 *pts, size_t n, rt_hull **out) {
     /* Coplanar neighbours merge into one polygon face: a cube's hull has six faces, not twelve
      * triangles (the manifold clips against whole faces).  A group is grown from a seed over
      * shared edges to triangles of the same plane. */
-    uint32_t *group = offc_calloc(nt, sizeof *group), *stack = offc_calloc(nt, sizeof *stack);
-    uint32_t *remap = offc_calloc(n, sizeof *remap);
-    uint32_t(*loop)[2] = offc_calloc(3 * nt + 1, sizeof *loop);
-    uint32_t *fv = offc_calloc(3 * nt + 1, sizeof *fv);
-    rt_v3 *fn = offc_calloc(nt, sizeof *fn);
-    uint32_t *ff = offc_calloc(nt, sizeof *ff), *fc = offc_calloc(nt, sizeof *fc);
+    uint32_t *group = common_calloc(nt, sizeof *group), *stack = common_calloc(nt, sizeof *stack);
+    uint32_t *remap = common_calloc(n, sizeof *remap);
+    uint32_t(*loop)[2] = common_calloc(3 * nt + 1, sizeof *loop);
+    uint32_t *fv = common_calloc(3 * nt + 1, sizeof *fv);
+    rt_v3 *fn = common_calloc(nt, sizeof *fn);
+    uint32_t *ff = common_calloc(nt, sizeof *ff), *fc = common_calloc(nt, sizeof *fc);
     if (!group || !stack || !remap || !loop || !fv || !fn || !ff || !fc) st = NPSOFF_ERR_NOMEM;
     uint32_t ngroups = 0;
     size_t nfv = 0;
@@ -332,15 +332,15 @@ npsoff_status rt_hull_build(const rt_v3 *pts, size_t n, rt_hull **out) {
             h = NULL;
         }
     }
-    offc_free(group);
-    offc_free(stack);
-    offc_free(remap);
-    offc_free(loop);
-    offc_free(fv);
-    offc_free(fn);
-    offc_free(ff);
-    offc_free(fc);
-    offc_free(b.t);
+    common_free(group);
+    common_free(stack);
+    common_free(remap);
+    common_free(loop);
+    common_free(fv);
+    common_free(fn);
+    common_free(ff);
+    common_free(fc);
+    common_free(b.t);
     if (st != NPSOFF_OK) return st;
     *out = h;
     return NPSOFF_OK;
@@ -349,8 +349,8 @@ npsoff_status rt_hull_build(const rt_v3 *pts, size_t n, rt_hull **out) {
 /* ---- bounding volume hierarchies ---- */
 
 void rt_bvh_free(rt_bvh *t) {
-    offc_free(t->nodes);
-    offc_free(t->order);
+    common_free(t->nodes);
+    common_free(t->order);
     memset(t, 0, sizeof *t);
 }
 
@@ -406,14 +406,14 @@ npsoff_status rt_bvh_build(rt_bvh *t, const rt_v3 *lo, const rt_v3 *hi, size_t n
     memset(t, 0, sizeof *t);
     if (n == 0) return NPSOFF_OK;
     if (n > UINT32_MAX / 2) return NPSOFF_ERR_LIMIT;
-    t->nodes = offc_calloc(2 * n, sizeof *t->nodes);
-    t->order = offc_calloc(n, sizeof *t->order);
-    uint32_t *tmp = offc_calloc(n, sizeof *tmp);
+    t->nodes = common_calloc(2 * n, sizeof *t->nodes);
+    t->order = common_calloc(n, sizeof *t->order);
+    uint32_t *tmp = common_calloc(n, sizeof *tmp);
     /* An explicit stack of (node, first, count): the depth is at most log2 n + 1. */
-    size_t(*stack)[3] = offc_calloc(130, sizeof *stack);
+    size_t(*stack)[3] = common_calloc(130, sizeof *stack);
     if (!t->nodes || !t->order || !tmp || !stack) {
-        offc_free(tmp);
-        offc_free(stack);
+        common_free(tmp);
+        common_free(stack);
         rt_bvh_free(t);
         return NPSOFF_ERR_NOMEM;
     }
@@ -445,8 +445,8 @@ npsoff_status rt_bvh_build(rt_bvh *t, const rt_v3 *lo, const rt_v3 *hi, size_t n
         stack[top][0] = left, stack[top][1] = first, stack[top][2] = half, top++;
         stack[top][0] = left + 1, stack[top][1] = first + half, stack[top][2] = count - half, top++;
     }
-    offc_free(tmp);
-    offc_free(stack);
+    common_free(tmp);
+    common_free(stack);
     return NPSOFF_OK;
 }
 
@@ -454,19 +454,19 @@ npsoff_status rt_bvh_build(rt_bvh *t, const rt_v3 *lo, const rt_v3 *hi, size_t n
 
 static void mesh_free(rt_mesh *m) {
     if (!m) return;
-    offc_free(m->verts);
-    offc_free(m->tris);
+    common_free(m->verts);
+    common_free(m->tris);
     rt_bvh_free(&m->bvh);
-    offc_free(m);
+    common_free(m);
 }
 
 static npsoff_status mesh_make(const npsoff_collision_def *def, rt_mesh **out) {
-    rt_mesh *m = offc_calloc(1, sizeof *m);
+    rt_mesh *m = common_calloc(1, sizeof *m);
     if (!m) return NPSOFF_ERR_NOMEM;
-    m->verts = offc_calloc(def->nvertices, sizeof *m->verts);
-    m->tris = offc_calloc(def->ntriangles ? def->ntriangles : 1, sizeof *m->tris);
-    rt_v3 *lo = offc_calloc(def->ntriangles ? def->ntriangles : 1, sizeof *lo);
-    rt_v3 *hi = offc_calloc(def->ntriangles ? def->ntriangles : 1, sizeof *hi);
+    m->verts = common_calloc(def->nvertices, sizeof *m->verts);
+    m->tris = common_calloc(def->ntriangles ? def->ntriangles : 1, sizeof *m->tris);
+    rt_v3 *lo = common_calloc(def->ntriangles ? def->ntriangles : 1, sizeof *lo);
+    rt_v3 *hi = common_calloc(def->ntriangles ? def->ntriangles : 1, sizeof *hi);
     npsoff_status st = m->verts && m->tris && lo && hi ? NPSOFF_OK : NPSOFF_ERR_NOMEM;
     if (st == NPSOFF_OK) {
         m->nverts = def->nvertices;
@@ -491,8 +491,8 @@ static npsoff_status mesh_make(const npsoff_collision_def *def, rt_mesh **out) {
         }
         st = rt_bvh_build(&m->bvh, lo, hi, m->ntris);
     }
-    offc_free(lo);
-    offc_free(hi);
+    common_free(lo);
+    common_free(hi);
     if (st != NPSOFF_OK) {
         mesh_free(m);
         return st;
@@ -533,12 +533,12 @@ npsoff_status rt_geom_make(const npsoff_collision_def *def, rt_geom *out) {
             out->bradius = fmax(out->half.x, fmax(out->half.y, out->half.z));
         break;
     case NPSOFF_SHAPE_HULL: {
-        rt_v3 *p = offc_calloc(def->npoints, sizeof *p);
+        rt_v3 *p = common_calloc(def->npoints, sizeof *p);
         if (!p) return NPSOFF_ERR_NOMEM;
         for (size_t i = 0; i < def->npoints; i++)
             p[i] = v3_from(def->points[i]);
         st = rt_hull_build(p, def->npoints, &out->hull);
-        offc_free(p);
+        common_free(p);
         if (st != NPSOFF_OK) return st;
         const rt_hull *h = out->hull;
         rt_v3 lo = h->verts[0], hi = h->verts[0];

@@ -8,13 +8,15 @@
 #include <stdlib.h>
 #include <threads.h>
 
+#include "convert.h"
 #include "units.h"
 
 #define PI 3.14159265358979323846
 
 static void expect_close(double got, double want, double rel, const char *what) {
     double err = fabs(got - want) / fabs(want);
-    if (err > rel) fail_msg("%s: got %.17g, want %.17g (relative error %.3g > %.3g)", what, got, want, err, rel);
+    if (err > rel)
+        fail_msg("%s: got %.17g, want %.17g (relative error %.3g > %.3g)", what, got, want, err, rel);
 }
 
 static double resolve_ok(const char *word, lang_base base) {
@@ -35,23 +37,40 @@ static void test_factors_match_nist(void **state) {
         lang_base base;
         double si, rel;
     } table[] = {
-        {"feet", BASE_LENGTH, 0.3048, 1e-15},           {"foot", BASE_LENGTH, 0.3048, 1e-15},
-        {"ft", BASE_LENGTH, 0.3048, 1e-15},             {"inch", BASE_LENGTH, 0.0254, 1e-15},
-        {"inches", BASE_LENGTH, 0.0254, 1e-15},         {"nautical_mile", BASE_LENGTH, 1852.0, 1e-15},
-        {"nautical_miles", BASE_LENGTH, 1852.0, 1e-15}, {"mile", BASE_LENGTH, 1609.344, 1e-15},
-        {"miles", BASE_LENGTH, 1609.344, 1e-15},        {"yard", BASE_LENGTH, 0.9144, 1e-15},
-        {"km", BASE_LENGTH, 1000.0, 1e-15},             {"millimeters", BASE_LENGTH, 1e-3, 1e-15},
-        {"lbf", BASE_FORCE, 4.4482216152605, 1e-15},    {"kip", BASE_FORCE, 4448.2216152605, 1e-15},
-        {"dyne", BASE_FORCE, 1e-5, 1e-15},              {"kN", BASE_FORCE, 1000.0, 1e-15},
-        {"pound", BASE_MASS, 0.45359237, 1e-15},        {"pounds", BASE_MASS, 0.45359237, 1e-15},
-        {"lb", BASE_MASS, 0.45359237, 1e-15},           {"slug", BASE_MASS, 14.593902937206, 1e-9},
-        {"slugs", BASE_MASS, 14.593902937206, 1e-9},    {"gram", BASE_MASS, 1e-3, 1e-15},
-        {"grams", BASE_MASS, 1e-3, 1e-15},              {"tonne", BASE_MASS, 1000.0, 1e-15},
-        {"minute", BASE_TIME, 60.0, 1e-15},             {"hour", BASE_TIME, 3600.0, 1e-15},
-        {"ms", BASE_TIME, 1e-3, 1e-15},                 {"degree", BASE_ANGLE, PI / 180.0, 1e-15},
-        {"degrees", BASE_ANGLE, PI / 180.0, 1e-15},     {"radians", BASE_ANGLE, 1.0, 0.0},
-        {"meters", BASE_LENGTH, 1.0, 0.0},              {"newtons", BASE_FORCE, 1.0, 0.0},
-        {"kilograms", BASE_MASS, 1.0, 0.0},             {"seconds", BASE_TIME, 1.0, 0.0},
+        {"feet", BASE_LENGTH, 0.3048, 1e-15},
+        {"foot", BASE_LENGTH, 0.3048, 1e-15},
+        {"ft", BASE_LENGTH, 0.3048, 1e-15},
+        {"inch", BASE_LENGTH, 0.0254, 1e-15},
+        {"inches", BASE_LENGTH, 0.0254, 1e-15},
+        {"nautical_mile", BASE_LENGTH, 1852.0, 1e-15},
+        {"nautical_miles", BASE_LENGTH, 1852.0, 1e-15},
+        {"mile", BASE_LENGTH, 1609.344, 1e-15},
+        {"miles", BASE_LENGTH, 1609.344, 1e-15},
+        {"yard", BASE_LENGTH, 0.9144, 1e-15},
+        {"km", BASE_LENGTH, 1000.0, 1e-15},
+        {"millimeters", BASE_LENGTH, 1e-3, 1e-15},
+        {"lbf", BASE_FORCE, 4.4482216152605, 1e-15},
+        {"kip", BASE_FORCE, 4448.2216152605, 1e-15},
+        {"dyne", BASE_FORCE, 1e-5, 1e-15},
+        {"kN", BASE_FORCE, 1000.0, 1e-15},
+        {"pound", BASE_MASS, 0.45359237, 1e-15},
+        {"pounds", BASE_MASS, 0.45359237, 1e-15},
+        {"lb", BASE_MASS, 0.45359237, 1e-15},
+        {"slug", BASE_MASS, 14.593902937206, 1e-9},
+        {"slugs", BASE_MASS, 14.593902937206, 1e-9},
+        {"gram", BASE_MASS, 1e-3, 1e-15},
+        {"grams", BASE_MASS, 1e-3, 1e-15},
+        {"tonne", BASE_MASS, 1000.0, 1e-15},
+        {"minute", BASE_TIME, 60.0, 1e-15},
+        {"hour", BASE_TIME, 3600.0, 1e-15},
+        {"ms", BASE_TIME, 1e-3, 1e-15},
+        {"degree", BASE_ANGLE, PI / 180.0, 1e-15},
+        {"degrees", BASE_ANGLE, PI / 180.0, 1e-15},
+        {"radians", BASE_ANGLE, 1.0, 0.0},
+        {"meters", BASE_LENGTH, 1.0, 0.0},
+        {"newtons", BASE_FORCE, 1.0, 0.0},
+        {"kilograms", BASE_MASS, 1.0, 0.0},
+        {"seconds", BASE_TIME, 1.0, 0.0},
     };
     for (size_t i = 0; i < sizeof table / sizeof *table; i++)
         expect_close(resolve_ok(table[i].word, table[i].base), table[i].si, table[i].rel, table[i].word);
@@ -87,13 +106,27 @@ static void test_builtins_need_no_database(void **state) {
         lang_base base;
         double si;
     } table[] = {
-        {"meters", BASE_LENGTH, 1},    {"meter", BASE_LENGTH, 1},     {"metres", BASE_LENGTH, 1},
-        {"metre", BASE_LENGTH, 1},     {"m", BASE_LENGTH, 1},         {"newtons", BASE_FORCE, 1},
-        {"newton", BASE_FORCE, 1},     {"N", BASE_FORCE, 1},          {"kilograms", BASE_MASS, 1},
-        {"kilogram", BASE_MASS, 1},    {"kilos", BASE_MASS, 1},       {"kilo", BASE_MASS, 1},
-        {"kg", BASE_MASS, 1},          {"seconds", BASE_TIME, 1},     {"second", BASE_TIME, 1},
-        {"s", BASE_TIME, 1},           {"degrees", BASE_ANGLE, PI / 180}, {"degree", BASE_ANGLE, PI / 180},
-        {"deg", BASE_ANGLE, PI / 180}, {"radians", BASE_ANGLE, 1},    {"radian", BASE_ANGLE, 1},
+        {"meters", BASE_LENGTH, 1},
+        {"meter", BASE_LENGTH, 1},
+        {"metres", BASE_LENGTH, 1},
+        {"metre", BASE_LENGTH, 1},
+        {"m", BASE_LENGTH, 1},
+        {"newtons", BASE_FORCE, 1},
+        {"newton", BASE_FORCE, 1},
+        {"N", BASE_FORCE, 1},
+        {"kilograms", BASE_MASS, 1},
+        {"kilogram", BASE_MASS, 1},
+        {"kilos", BASE_MASS, 1},
+        {"kilo", BASE_MASS, 1},
+        {"kg", BASE_MASS, 1},
+        {"seconds", BASE_TIME, 1},
+        {"second", BASE_TIME, 1},
+        {"s", BASE_TIME, 1},
+        {"degrees", BASE_ANGLE, PI / 180},
+        {"degree", BASE_ANGLE, PI / 180},
+        {"deg", BASE_ANGLE, PI / 180},
+        {"radians", BASE_ANGLE, 1},
+        {"radian", BASE_ANGLE, 1},
         {"rad", BASE_ANGLE, 1},
     };
     for (size_t i = 0; i < sizeof table / sizeof *table; i++) {
@@ -116,7 +149,7 @@ static void test_kilos_is_kilograms(void **state) {
 
 /* A dimension's factor as one double (hi + lo rounded: hi). */
 static double factor_of(lang_dim dim, const double base[BASE_COUNT]) {
-    units_factor f = units_dim_factor(dim, base);
+    conv_factor f = conv_dim_factor(dim, base);
     assert_true(f.hi + f.lo == f.hi);
     return f.hi;
 }
@@ -154,43 +187,43 @@ static void test_derived_factors(void **state) {
 static void test_conversion_rounds_once(void **state) {
     (void)state;
     double feet[BASE_COUNT], si[BASE_COUNT];
-    units_defaults(si);
-    units_defaults(feet);
+    conv_defaults(si);
+    conv_defaults(feet);
     feet[BASE_LENGTH] = resolve_ok("feet", BASE_LENGTH);
     feet[BASE_MASS] = resolve_ok("slugs", BASE_MASS);
     feet[BASE_FORCE] = resolve_ok("lbf", BASE_FORCE);
-    units_table t, s, inch;
-    units_table_init(&t, feet);
-    units_table_init(&s, si);
+    conv_table t, s, inch;
+    conv_table_init(&t, feet);
+    conv_table_init(&s, si);
     double inches[BASE_COUNT];
     memcpy(inches, si, sizeof inches);
     inches[BASE_LENGTH] = resolve_ok("inches", BASE_LENGTH);
-    units_table_init(&inch, inches);
+    conv_table_init(&inch, inches);
     /* 3 * 0.3048 in doubles is 0.9144000000000001; 2.5 * 14.593902937206364 is
      * 36.48475734301591, one ulp below the nearest. */
-    assert_true(units_apply(3, t.dim[DIM_LENGTH]) == 0.9144);
-    assert_true(units_apply(2.5, t.dim[DIM_MASS]) == 36.484757343015914);
-    assert_true(units_apply(0.1, t.dim[DIM_LENGTH]) == 0.03048);
+    assert_true(conv_apply(3, t.dim[DIM_LENGTH]) == 0.9144);
+    assert_true(conv_apply(2.5, t.dim[DIM_MASS]) == 36.484757343015914);
+    assert_true(conv_apply(0.1, t.dim[DIM_LENGTH]) == 0.03048);
     /* The number as the decimal written: 3.3 ft is 1.00584 m, though the double 3.3 times the
      * foot is 1.0058399999999998; a 17-digit double is taken as itself. */
-    assert_true(units_apply(3.3, t.dim[DIM_LENGTH]) == 1.00584);
-    assert_true(units_apply(-123.456, t.dim[DIM_LENGTH]) == -37.6293888);
-    assert_true(units_decimal(3.3).lo > 0 && units_decimal(3.3).hi == 3.3);
-    assert_true(units_decimal(0.30000000000000004).lo == 0);
-    assert_true(units_decimal(2.5).lo == 0 && units_decimal(1e300).lo == 0 && units_decimal(0).lo == 0);
+    assert_true(conv_apply(3.3, t.dim[DIM_LENGTH]) == 1.00584);
+    assert_true(conv_apply(-123.456, t.dim[DIM_LENGTH]) == -37.6293888);
+    assert_true(conv_decimal(3.3).lo > 0 && conv_decimal(3.3).hi == 3.3);
+    assert_true(conv_decimal(0.30000000000000004).lo == 0);
+    assert_true(conv_decimal(2.5).lo == 0 && conv_decimal(1e300).lo == 0 && conv_decimal(0).lo == 0);
     /* pi/6 rounds to ...989, not to M_PI / 6 = ...988. */
-    assert_true(units_apply(30, s.dim[DIM_ANGLE]) == 0.5235987755982989);
-    assert_true(units_apply(90, s.dim[DIM_ANGLE]) == 1.5707963267948966);
-    assert_true(units_apply(180, s.dim[DIM_ANGLE]) == 3.141592653589793);
+    assert_true(conv_apply(30, s.dim[DIM_ANGLE]) == 0.5235987755982989);
+    assert_true(conv_apply(90, s.dim[DIM_ANGLE]) == 1.5707963267948966);
+    assert_true(conv_apply(180, s.dim[DIM_ANGLE]) == 3.141592653589793);
     /* A factor of 1 is the identity, -0 included; the ends of the range saturate. */
-    assert_true(units_apply(-0.0, s.dim[DIM_LENGTH]) == 0 && signbit(units_apply(-0.0, s.dim[DIM_LENGTH])));
-    assert_true(isinf(units_apply(1e308, t.dim[DIM_MASS])));
-    assert_true(units_apply(5e-324, t.dim[DIM_LENGTH]) == 0);
+    assert_true(conv_apply(-0.0, s.dim[DIM_LENGTH]) == 0 && signbit(conv_apply(-0.0, s.dim[DIM_LENGTH])));
+    assert_true(isinf(conv_apply(1e308, t.dim[DIM_MASS])));
+    assert_true(conv_apply(5e-324, t.dim[DIM_LENGTH]) == 0);
     /* From feet to inches: 10 ft is 120 in, and 120 in compiles to what 10 ft does. */
     bool exact;
-    double x = units_rewrite_value(10, t.dim[DIM_LENGTH], inch.dim[DIM_LENGTH], &exact);
+    double x = conv_rewrite_value(10, t.dim[DIM_LENGTH], inch.dim[DIM_LENGTH], &exact);
     assert_true(exact && x == 120);
-    assert_true(units_apply(x, inch.dim[DIM_LENGTH]) == units_apply(10, t.dim[DIM_LENGTH]));
+    assert_true(conv_apply(x, inch.dim[DIM_LENGTH]) == conv_apply(10, t.dim[DIM_LENGTH]));
 }
 
 /* What `offc normalise` writes compiles back to what the original compiles to: into SI for
@@ -205,42 +238,42 @@ static void test_rewrite_values_compile_back(void **state) {
     for (size_t a = 0; a < sizeof lengths / sizeof *lengths; a++)
         for (size_t b = 0; b < sizeof masses / sizeof *masses; b++) {
             double from[BASE_COUNT], to[BASE_COUNT], si[BASE_COUNT];
-            units_defaults(from);
-            units_defaults(si);
+            conv_defaults(from);
+            conv_defaults(si);
             si[BASE_ANGLE] = 1;
             from[BASE_LENGTH] = resolve_ok(lengths[a], BASE_LENGTH);
             from[BASE_MASS] = resolve_ok(masses[b], BASE_MASS);
             memcpy(to, from, sizeof to);
             to[BASE_LENGTH] = resolve_ok(lengths[(a + 1) % (sizeof lengths / sizeof *lengths)], BASE_LENGTH);
             to[BASE_MASS] = resolve_ok(masses[(b + 3) % (sizeof masses / sizeof *masses)], BASE_MASS);
-            units_table f, t, s;
-            units_table_init(&f, from);
-            units_table_init(&t, to);
-            units_table_init(&s, si);
+            conv_table f, t, s;
+            conv_table_init(&f, from);
+            conv_table_init(&t, to);
+            conv_table_init(&s, si);
             for (int i = 0; i < 2000; i++) {
                 seed ^= seed << 13, seed ^= seed >> 7, seed ^= seed << 17;
                 /* decimals as people write them, and raw doubles over a wide range */
                 double v = i % 2 ? (double)(seed % 2000001) / 1000.0 - 1000.0
                                  : ldexp((double)(seed >> 11) / 9007199254740992.0, (int)(seed % 200) - 100);
                 lang_dim dim = (lang_dim)(seed % DIM_COUNT);
-                double want = units_apply(v, f.dim[dim]);
+                double want = conv_apply(v, f.dim[dim]);
                 bool exact;
-                double x = units_rewrite_value(v, f.dim[dim], s.dim[dim], &exact);
+                double x = conv_rewrite_value(v, f.dim[dim], s.dim[dim], &exact);
                 if (!exact || x != want) fail_msg("%.17g to SI: %.17g, want %.17g", v, x, want);
-                x = units_rewrite_value(v, f.dim[dim], t.dim[dim], &exact);
+                x = conv_rewrite_value(v, f.dim[dim], t.dim[dim], &exact);
                 tried++;
                 if (!exact) {
                     /* No double compiles back exactly: the nearest is one ulp off. */
-                    double got = units_apply(x, t.dim[dim]);
+                    double got = conv_apply(x, t.dim[dim]);
                     if (got != nextafter(want, INFINITY) && got != nextafter(want, -INFINITY))
                         fail_msg("%.17g %s/%s: %.17g compiles to %.17g, more than an ulp from %.17g", v,
                                  lengths[a], masses[b], x, got, want);
                     inexact++;
                     continue;
                 }
-                if (units_apply(x, t.dim[dim]) != want)
+                if (conv_apply(x, t.dim[dim]) != want)
                     fail_msg("%.17g %s/%s: %.17g compiles to %.17g, want %.17g", v, lengths[a], masses[b], x,
-                             units_apply(x, t.dim[dim]), want);
+                             conv_apply(x, t.dim[dim]), want);
             }
         }
     /* Between units other than SI a value sometimes has no exact rewrite (5% of these). */
@@ -250,14 +283,14 @@ static void test_rewrite_values_compile_back(void **state) {
 static void test_defaults_and_si_words(void **state) {
     (void)state;
     double d[BASE_COUNT];
-    units_defaults(d);
+    conv_defaults(d);
     assert_true(d[BASE_LENGTH] == 1.0 && d[BASE_FORCE] == 1.0 && d[BASE_MASS] == 1.0 && d[BASE_TIME] == 1.0);
     assert_true(d[BASE_ANGLE] == resolve_ok("degrees", BASE_ANGLE));
-    assert_string_equal(units_si_word(BASE_LENGTH), "meters");
-    assert_string_equal(units_si_word(BASE_FORCE), "newtons");
-    assert_string_equal(units_si_word(BASE_MASS), "kilograms");
-    assert_string_equal(units_si_word(BASE_TIME), "seconds");
-    assert_string_equal(units_si_word(BASE_ANGLE), "radians");
+    assert_string_equal(lang_si_word(BASE_LENGTH), "meters");
+    assert_string_equal(lang_si_word(BASE_FORCE), "newtons");
+    assert_string_equal(lang_si_word(BASE_MASS), "kilograms");
+    assert_string_equal(lang_si_word(BASE_TIME), "seconds");
+    assert_string_equal(lang_si_word(BASE_ANGLE), "radians");
 }
 
 /* ---- what is refused ---- */
@@ -265,7 +298,8 @@ static void test_defaults_and_si_words(void **state) {
 static void expect_wrong_kind(const char *word, lang_base base, const char *actual) {
     units_result r;
     units_status st = units_resolve(word, base, &r);
-    if (st != UNITS_WRONG_KIND) fail_msg("'%s' as %s: status %d, not UNITS_WRONG_KIND", word, lang_base_name(base), st);
+    if (st != UNITS_WRONG_KIND)
+        fail_msg("'%s' as %s: status %d, not UNITS_WRONG_KIND", word, lang_base_name(base), st);
     assert_string_equal(r.actual, actual);
 }
 
@@ -292,7 +326,8 @@ static void test_malformed_words(void **state) {
     const char *bad[] = {"m)", "ft.", "meter-s", "", "_m", "1m", "kg m", "m^2", "m/s"};
     units_result r;
     for (size_t i = 0; i < sizeof bad / sizeof *bad; i++)
-        if (units_resolve(bad[i], BASE_LENGTH, &r) != UNITS_MALFORMED) fail_msg("'%s' was not malformed", bad[i]);
+        if (units_resolve(bad[i], BASE_LENGTH, &r) != UNITS_MALFORMED)
+            fail_msg("'%s' was not malformed", bad[i]);
     assert_int_equal(units_resolve(NULL, BASE_LENGTH, &r), UNITS_MALFORMED);
     assert_int_equal(units_resolve("m", BASE_COUNT, &r), UNITS_MALFORMED);
 }
@@ -318,7 +353,8 @@ static void test_common_words_resolve(void **state) {
         size_t n;
         const char *const *words = units_common_words((lang_base)b, &n);
         assert_true(n >= 2);
-        for (size_t i = 0; i < n; i++) resolve_ok(words[i], (lang_base)b);
+        for (size_t i = 0; i < n; i++)
+            resolve_ok(words[i], (lang_base)b);
     }
 }
 
@@ -336,19 +372,21 @@ static void test_lint_messages(void **state) {
     (void)state;
     expect_lint("defunits\n dimension furlongz\ndefend\n",
                 "2:12: error: unknown unit 'furlongz'; did you mean 'furlongs'? [unknown-unit]\n");
-    expect_lint("defunits\n dimension seconds\n mass newtons\n time meters\ndefend\n",
-                "2:12: error: 'seconds' is a unit of time, but 'dimension' needs a unit of length; use a unit of "
-                "length, such as 'meters' or 'feet' [unit-dimension]\n"
-                "3:7: error: 'newtons' is a unit of force, not mass; use 'kilograms' [bad-unit]\n"
-                "4:7: error: 'meters' is a unit of length, but 'time' needs a unit of time; use a unit of time, "
-                "such as 'seconds' or 'minutes' [unit-dimension]\n");
-    expect_lint("defunits\n dimension pounds\n force kilos\n time celsius\ndefend\n",
-                "2:12: error: 'pounds' is a unit of mass, but 'dimension' needs a unit of length; use a unit of "
-                "length, such as 'meters' or 'feet' [unit-dimension]\n"
-                "3:8: error: 'kilos' is a unit of mass, but 'force' needs a unit of force; use 'kgf' "
-                "(kilogram-force) or 'newtons' [unit-dimension]\n"
-                "4:7: error: 'celsius' is not a unit of length, force, mass, time or angle, and 'time' needs a unit "
-                "of time; use a unit of time, such as 'seconds' or 'minutes' [unit-dimension]\n");
+    expect_lint(
+        "defunits\n dimension seconds\n mass newtons\n time meters\ndefend\n",
+        "2:12: error: 'seconds' is a unit of time, but 'dimension' needs a unit of length; use a unit of "
+        "length, such as 'meters' or 'feet' [unit-dimension]\n"
+        "3:7: error: 'newtons' is a unit of force, not mass; use 'kilograms' [bad-unit]\n"
+        "4:7: error: 'meters' is a unit of length, but 'time' needs a unit of time; use a unit of time, "
+        "such as 'seconds' or 'minutes' [unit-dimension]\n");
+    expect_lint(
+        "defunits\n dimension pounds\n force kilos\n time celsius\ndefend\n",
+        "2:12: error: 'pounds' is a unit of mass, but 'dimension' needs a unit of length; use a unit of "
+        "length, such as 'meters' or 'feet' [unit-dimension]\n"
+        "3:8: error: 'kilos' is a unit of mass, but 'force' needs a unit of force; use 'kgf' "
+        "(kilogram-force) or 'newtons' [unit-dimension]\n"
+        "4:7: error: 'celsius' is not a unit of length, force, mass, time or angle, and 'time' needs a unit "
+        "of time; use a unit of time, such as 'seconds' or 'minutes' [unit-dimension]\n");
     /* The shape checker rejects the classic mixups with their fix; this pass adds nothing. */
     expect_lint("defunits\n force pounds\n mass lbf\n dimension ft.\ndefend\n",
                 "2:8: error: 'pounds' is a unit of mass, not force; use 'lbf' (pound-force) [bad-unit]\n"
@@ -360,7 +398,8 @@ static void test_lint_messages(void **state) {
                 "2:1: error: a second 'defunits' block [duplicate-definition]\n"
                 "1:1: note: the first 'defunits' is here [duplicate-definition]\n"
                 "2:20: error: unknown unit 'fet'; did you mean 'feet'? [unknown-unit]\n");
-    expect_lint("defunits\n dimension feet\n force lbf\n mass slugs\n time minutes\n angle radians\ndefend\n", "");
+    expect_lint("defunits\n dimension feet\n force lbf\n mass slugs\n time minutes\n angle radians\ndefend\n",
+                "");
 }
 
 /* formats/npsoff.md 5: the six angle words the shape checker accepts are the six the resolver
@@ -463,8 +502,10 @@ static void test_missing_database(void **state) {
     assert_int_equal(units_resolve("yards", BASE_LENGTH, &r), UNITS_NO_DATABASE);
     assert_int_equal(units_database_loads(), loads);
     /* ...until shutdown, after which the right path works again. */
-    if (saved) setenv("UDUNITS2_XML_PATH", saved, 1);
-    else unsetenv("UDUNITS2_XML_PATH");
+    if (saved)
+        setenv("UDUNITS2_XML_PATH", saved, 1);
+    else
+        unsetenv("UDUNITS2_XML_PATH");
     free(saved);
     units_shutdown();
     assert_int_equal(units_resolve("feet", BASE_LENGTH, &r), UNITS_OK);
@@ -473,10 +514,12 @@ static void test_missing_database(void **state) {
 /* Many threads resolving at once from a cold start: one load, every answer right. */
 static int resolve_many(void *arg) {
     (void)arg;
-    static const char *const words[] = {"feet", "lbf", "slugs", "minutes", "inches", "kips", "grams", "hours"};
+    static const char *const words[] = {"feet",   "lbf",  "slugs", "minutes",
+                                        "inches", "kips", "grams", "hours"};
     static const lang_base bases[] = {BASE_LENGTH, BASE_FORCE, BASE_MASS, BASE_TIME,
                                       BASE_LENGTH, BASE_FORCE, BASE_MASS, BASE_TIME};
-    static const double si[] = {0.3048, 4.4482216152605, 14.593902937206, 60, 0.0254, 4448.2216152605, 1e-3, 3600};
+    static const double si[] = {0.3048, 4.4482216152605, 14.593902937206, 60, 0.0254, 4448.2216152605, 1e-3,
+                                3600};
     for (int round = 0; round < 200; round++)
         for (size_t i = 0; i < sizeof words / sizeof *words; i++) {
             units_result r;
@@ -491,7 +534,8 @@ static void test_threads(void **state) {
     units_shutdown();
     unsigned long before = units_database_loads();
     thrd_t t[4];
-    for (int i = 0; i < 4; i++) assert_int_equal(thrd_create(&t[i], resolve_many, NULL), thrd_success);
+    for (int i = 0; i < 4; i++)
+        assert_int_equal(thrd_create(&t[i], resolve_many, NULL), thrd_success);
     for (int i = 0; i < 4; i++) {
         int rc = -1;
         assert_int_equal(thrd_join(t[i], &rc), thrd_success);
