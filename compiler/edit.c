@@ -14,7 +14,6 @@
 #include "check.h"
 #include "compile.h"
 #include "grammar.h"
-#include "rewrite.h"
 
 struct npsoff_source {
     char *text;
@@ -48,7 +47,7 @@ static bool build_lines(npsoff_source *s) {
     size_t n = 1;
     for (size_t i = 0; i < s->len; i++)
         n += s->text[i] == '\n';
-    s->line_start = offc_calloc(n + 2, sizeof *s->line_start);
+    s->line_start = common_calloc(n + 2, sizeof *s->line_start);
     if (!s->line_start) return false;
     s->nlines = n;
     size_t k = 1;
@@ -79,9 +78,9 @@ static bool build_outline(npsoff_source *s) {
                 nf++;
         }
     }
-    s->blocks = offc_calloc(nb ? nb : 1, sizeof *s->blocks);
-    s->block_nodes = offc_calloc(nb ? nb : 1, sizeof *s->block_nodes);
-    s->fields = offc_calloc(nf ? nf : 1, sizeof *s->fields);
+    s->blocks = common_calloc(nb ? nb : 1, sizeof *s->blocks);
+    s->block_nodes = common_calloc(nb ? nb : 1, sizeof *s->block_nodes);
+    s->fields = common_calloc(nf ? nf : 1, sizeof *s->fields);
     if (!s->blocks || !s->fields || !s->block_nodes) return false;
     size_t fi = 0;
     for (const ast_node *n = s->ast.items; n; n = n->next) {
@@ -89,7 +88,7 @@ static bool build_outline(npsoff_source *s) {
             bool state = n->kw == KW_SETMATERIAL || n->kw == KW_SETTEXTURE || n->kw == KW_SETLIGHT ||
                          n->kw == KW_SETLMODEL || n->kw == KW_SETTHRESHOLD;
             if (!state) continue;
-            if (offc_grow((void **)&s->states, &s->states_cap, s->nstates + 1, sizeof *s->states) != 0)
+            if (common_grow((void **)&s->states, &s->states_cap, s->nstates + 1, sizeof *s->states) != 0)
                 return false;
             npsoff_source_state *st = &s->states[s->nstates++];
             st->keyword = kw_name(n->kw);
@@ -123,24 +122,24 @@ static bool build_outline(npsoff_source *s) {
 
 /* A factor in extended precision: most units are decimals (a foot is 0.3048 m), so the
  * shortest decimal of the double, read as a long double, is the definition; the degree and
- * the slug are computed from theirs (as normalise does, formats/rewrite.c). */
+ * the slug are computed from theirs (as normalise does, compiler/normalise.c). */
 static long double extended_factor(double f) {
     static const long double degree = 3.141592653589793238462643383279502884L / 180.0L;
     static const long double slug = 0.45359237L * 9.80665L / 0.3048L;
     if (f == (double)degree) return degree;
     if (f == (double)slug) return slug;
     char buf[32];
-    rewrite_format_number(f, buf);
+    npsoff_format_number(f, buf);
     return strtold(buf, NULL);
 }
 
 /* A source with its text copied, ready for a parse into s->ast. */
 static npsoff_source *source_new(const char *path, const char *text, size_t len) {
-    npsoff_source *s = offc_calloc(1, sizeof *s);
+    npsoff_source *s = common_calloc(1, sizeof *s);
     if (!s) return NULL;
-    s->text = offc_malloc(len + 1);
+    s->text = common_malloc(len + 1);
     if (!s->text) {
-        offc_free(s);
+        common_free(s);
         return NULL;
     }
     if (len) memcpy(s->text, text, len);
@@ -161,9 +160,9 @@ static bool source_units(npsoff_source *s, npsoff_diags *sink) {
     c.file = &s->ast;
     c.sink = sink;
     c.options = &options;
-    c.angle_to_degrees = 1.0;
-    check_units(&c);
-    memcpy(s->to_si, c.base_to_si, sizeof s->to_si);
+    file_units u;
+    resolve_units(&c, &u);
+    memcpy(s->to_si, u.base_to_si, sizeof s->to_si);
     for (int b = 0; b < BASE_COUNT; b++)
         s->to_si_ext[b] = extended_factor(s->to_si[b]);
     return !c.nomem;
@@ -252,13 +251,13 @@ npsoff_status npsoff_source_compile(const char *path, const char *text, size_t l
 void npsoff_source_free(npsoff_source *s) {
     if (!s) return;
     ast_file_release(&s->ast);
-    offc_free(s->text);
-    offc_free(s->line_start);
-    offc_free(s->blocks);
-    offc_free(s->block_nodes);
-    offc_free(s->fields);
-    offc_free(s->states);
-    offc_free(s);
+    common_free(s->text);
+    common_free(s->line_start);
+    common_free(s->blocks);
+    common_free(s->block_nodes);
+    common_free(s->fields);
+    common_free(s->states);
+    common_free(s);
 }
 
 const char *npsoff_source_text(const npsoff_source *s, size_t *len) {
@@ -307,8 +306,6 @@ void npsoff_source_units(const npsoff_source *s, double to_si[5]) {
         to_si[b] = s ? s->to_si[b] : 1.0;
 }
 
-size_t npsoff_format_number(double v, char buf[32]) { return rewrite_format_number(v, buf); }
-
 /* ---- the edit list ---- */
 
 typedef struct repl {
@@ -352,7 +349,7 @@ typedef struct sbuf {
 
 static void sb_put(sbuf *b, const char *s, size_t n) {
     if (b->nomem) return;
-    if (offc_grow((void **)&b->p, &b->cap, b->n + n + 1, 1) != 0) {
+    if (common_grow((void **)&b->p, &b->cap, b->n + n + 1, 1) != 0) {
         b->nomem = true;
         return;
     }
@@ -365,12 +362,12 @@ static void sb_str(sbuf *b, const char *s) { sb_put(b, s, strlen(s)); }
 /* Takes ownership of rep (an sbuf's bytes). */
 static void add_repl(editor *e, size_t off, size_t len, sbuf *rep) {
     if (rep->nomem) {
-        offc_free(rep->p);
+        common_free(rep->p);
         say(e, NPSOFF_ERR_NOMEM, "out of memory");
         return;
     }
-    if (offc_grow((void **)&e->r, &e->cap, e->nr + 1, sizeof *e->r) != 0) {
-        offc_free(rep->p);
+    if (common_grow((void **)&e->r, &e->cap, e->nr + 1, sizeof *e->r) != 0) {
+        common_free(rep->p);
         say(e, NPSOFF_ERR_NOMEM, "out of memory");
         return;
     }
@@ -513,7 +510,7 @@ static bool arg_text(editor *e, const lang_field *f, uint8_t si, const npsoff_ed
             return false;
         }
         *value = v + 0.0; /* no "-0" for a negative zero */
-        rewrite_format_number(*value, buf);
+        npsoff_format_number(*value, buf);
         return true;
     }
     case SLOT_BOOL:
@@ -598,7 +595,7 @@ static void insert_after(editor *e, const ast_node *block, const ast_node *after
     const npsoff_source *s = e->s;
     size_t end = node_end(s, after);
     if (end == SIZE_MAX) {
-        offc_free(line->p);
+        common_free(line->p);
         say(e, NPSOFF_ERR_LIMIT, "a position in the file does not map back to its bytes");
         return;
     }
@@ -616,7 +613,7 @@ static void insert_after(editor *e, const ast_node *block, const ast_node *after
             sbuf u = {0};
             sb_str(&u, s->eol);
             sb_put(&u, t.p, t.n);
-            offc_free(t.p);
+            common_free(t.p);
             t = u;
         }
         sb_put(&t, line->p, line->n);
@@ -627,7 +624,7 @@ static void insert_after(editor *e, const ast_node *block, const ast_node *after
         sb_put(&t, line->p, line->n);
         add_repl(e, end, 0, &t);
     }
-    offc_free(line->p);
+    common_free(line->p);
     *line = (sbuf){0};
 }
 
@@ -636,7 +633,7 @@ static void insert_before(editor *e, const ast_node *before, sbuf *line) {
     const npsoff_source *s = e->s;
     size_t off = node_kw_off(s, before);
     if (off == SIZE_MAX) {
-        offc_free(line->p);
+        common_free(line->p);
         say(e, NPSOFF_ERR_LIMIT, "a position in the file does not map back to its bytes");
         return;
     }
@@ -651,7 +648,7 @@ static void insert_before(editor *e, const ast_node *before, sbuf *line) {
         sb_str(&t, " ");
         add_repl(e, off, 0, &t);
     }
-    offc_free(line->p);
+    common_free(line->p);
     *line = (sbuf){0};
 }
 
@@ -805,7 +802,7 @@ static void add_block(editor *e, lang_kw kw, const char *name, const npsoff_edit
     sb_str(&body, "defend");
     sb_str(&body, s->eol);
     if (e->st != NPSOFF_OK) {
-        offc_free(body.p);
+        common_free(body.p);
         return;
     }
     /* The anchor: the last block of this kind or the nearest kind before it. */
@@ -819,7 +816,7 @@ static void add_block(editor *e, lang_kw kw, const char *name, const npsoff_edit
         size_t end = defend_end(s, anchor);
         size_t next = end == SIZE_MAX ? SIZE_MAX : rest_of_line(s, end);
         if (end == SIZE_MAX) {
-            offc_free(body.p);
+            common_free(body.p);
             say(e, NPSOFF_ERR_LIMIT, "a position in the file does not map back to its bytes");
             return;
         }
@@ -843,7 +840,7 @@ static void add_block(editor *e, lang_kw kw, const char *name, const npsoff_edit
         if (at < s->len && s->text[at] != '\n' && s->text[at] != '\r') sb_str(&t, s->eol);
         add_repl(e, at, 0, &t);
     }
-    offc_free(body.p);
+    common_free(body.p);
 }
 
 /* Whether the line before the one starting at line_start holds only blanks; *prev_start is where it starts.
@@ -957,7 +954,7 @@ static void do_edit(editor *e, const npsoff_edit *ed) {
     }
     sbuf line = {0};
     if (!field_text(e, f, ed->args, ed->nargs, &line)) {
-        offc_free(line.p);
+        common_free(line.p);
         return;
     }
     add_field(e, b, f, &line);
@@ -1001,7 +998,7 @@ npsoff_status npsoff_source_edit(const npsoff_source *s, const npsoff_edit *edit
     }
     char *buf = NULL;
     if (e.st == NPSOFF_OK) {
-        buf = offc_malloc(size + 1);
+        buf = common_malloc(size + 1);
         if (!buf) say(&e, NPSOFF_ERR_NOMEM, "out of memory");
     }
     if (e.st == NPSOFF_OK) {
@@ -1021,9 +1018,9 @@ npsoff_status npsoff_source_edit(const npsoff_source *s, const npsoff_edit *edit
         *out_len = o;
     }
     for (size_t i = 0; i < e.nr; i++)
-        offc_free(e.r[i].rep);
-    offc_free(e.r);
+        common_free(e.r[i].rep);
+    common_free(e.r);
     return e.st;
 }
 
-void npsoff_edit_free(char *text) { offc_free(text); }
+void npsoff_edit_free(char *text) { common_free(text); }

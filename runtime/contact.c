@@ -41,10 +41,10 @@ npsoff_contact_def npsoff_contact_default_def(void) {
 
 static npsoff_status world_get(npsoff_env *env, rt_contact_world **out) {
     if (!env->contact) {
-        rt_contact_world *cw = offc_calloc(1, sizeof *cw);
+        rt_contact_world *cw = common_calloc(1, sizeof *cw);
         if (!cw) return rt_nomem("for contact");
         if (rt_broad_new(&cw->broad) != NPSOFF_OK) {
-            offc_free(cw);
+            common_free(cw);
             return rt_nomem("for contact");
         }
         cw->def = npsoff_contact_default_def();
@@ -60,33 +60,33 @@ void rt_contact_free(npsoff_env *env) {
     if (!cw) return;
     for (size_t i = 0; i < cw->ncol; i++)
         if (cw->col[i].flags & RT_C_LIVE) rt_geom_free(&cw->col[i].shape);
-    offc_free(cw->col);
+    common_free(cw->col);
     rt_bvh_free(&cw->sbvh);
-    offc_free(cw->sitem);
-    offc_free(cw->planes);
-    offc_free(cw->moving);
-    offc_free(cw->s0);
-    offc_free(cw->x0);
-    offc_free(cw->x1);
-    offc_free(cw->xd);
-    offc_free(cw->tccd);
-    offc_free(cw->sb);
-    offc_free(cw->proxy);
-    offc_free(cw->box);
-    offc_free(cw->pmoving);
+    common_free(cw->sitem);
+    common_free(cw->planes);
+    common_free(cw->moving);
+    common_free(cw->s0);
+    common_free(cw->x0);
+    common_free(cw->x1);
+    common_free(cw->xd);
+    common_free(cw->tccd);
+    common_free(cw->sb);
+    common_free(cw->proxy);
+    common_free(cw->box);
+    common_free(cw->pmoving);
     rt_broad_free(cw->broad);
-    offc_free(cw->pairs);
-    offc_free(cw->pkey);
-    offc_free(cw->pkey2);
+    common_free(cw->pairs);
+    common_free(cw->pkey);
+    common_free(cw->pkey2);
     for (int k = 0; k < 2; k++) {
-        offc_free(cw->man[k]);
-        offc_free(cw->pts[k]);
+        common_free(cw->man[k]);
+        common_free(cw->pts[k]);
     }
     rt_solver_free(cw->solver);
-    offc_free(cw->ev);
-    offc_free(cw->evp);
-    offc_free(cw->dmg);
-    offc_free(cw);
+    common_free(cw->ev);
+    common_free(cw->evp);
+    common_free(cw->dmg);
+    common_free(cw);
     env->contact = NULL;
 }
 
@@ -106,7 +106,7 @@ static npsoff_status reserve_colliders(rt_contact_world *cw, size_t need) {
         cap *= 2;
 #define GROW(p, n)                                                                                           \
     do {                                                                                                     \
-        void *q_ = offc_realloc((p), (n) * sizeof *(p));                                                     \
+        void *q_ = common_realloc((p), (n) * sizeof *(p));                                                   \
         if (!q_) return rt_nomem("for the colliders");                                                       \
         memcpy(&(p), &q_, sizeof q_);                                                                        \
     } while (0)
@@ -377,7 +377,7 @@ static npsoff_status prepare(npsoff_env *env, const npsoff_collision_def *def, r
     if ((st = world_get(env, &cw)) != NPSOFF_OK) return st;
     if ((st = reserve_colliders(cw, cw->ncol + 1)) != NPSOFF_OK) return st;
     if (def->shape == NPSOFF_SHAPE_PLANE &&
-        offc_grow((void **)&cw->planes, &cw->planes_cap, cw->nplanes + 1, sizeof *cw->planes) != 0)
+        common_grow((void **)&cw->planes, &cw->planes_cap, cw->nplanes + 1, sizeof *cw->planes) != 0)
         return rt_nomem("for the planes");
     st = rt_geom_make(def, &p->shape);
     if (st == NPSOFF_ERR_NOMEM) return rt_nomem("for the collision shape");
@@ -492,11 +492,11 @@ npsoff_status npsoff_collision_def_from_ir(const npsoff_ir *ir, npsoff_collision
         size_t nt = 0;
         for (size_t p = 0; p < ir->npolygons; p++)
             if (ir->polygons[p].count >= 3) nt += ir->polygons[p].count - 2;
-        uint32_t(*tri)[3] = offc_calloc(nt ? nt : 1, sizeof *tri);
-        uint32_t *poly = offc_calloc(nt ? nt : 1, sizeof *poly);
+        uint32_t(*tri)[3] = common_calloc(nt ? nt : 1, sizeof *tri);
+        uint32_t *poly = common_calloc(nt ? nt : 1, sizeof *poly);
         if (!tri || !poly) {
-            offc_free(tri);
-            offc_free(poly);
+            common_free(tri);
+            common_free(poly);
             return rt_nomem("for the collision triangles");
         }
         size_t k = 0;
@@ -528,8 +528,8 @@ npsoff_status npsoff_collision_def_from_ir(const npsoff_ir *ir, npsoff_collision
 
 void npsoff_collision_def_release(npsoff_collision_def *def) {
     if (!def || def->shape != NPSOFF_SHAPE_POLYGONS) return;
-    offc_free((void *)def->triangles);
-    offc_free((void *)def->triangle_polygon);
+    common_free((void *)def->triangles);
+    common_free((void *)def->triangle_polygon);
     def->triangles = NULL;
     def->triangle_polygon = NULL;
 }
@@ -540,7 +540,7 @@ npsoff_status rt_contact_prepare_ir(npsoff_env *env, const npsoff_ir *ir, rt_cpr
     npsoff_collision_def def;
     npsoff_status st = npsoff_collision_def_from_ir(ir, &def);
     if (st != NPSOFF_OK) return st;
-    rt_cprep *p = offc_calloc(1, sizeof *p);
+    rt_cprep *p = common_calloc(1, sizeof *p);
     if (!p) {
         npsoff_collision_def_release(&def);
         return rt_nomem("for the collision shape");
@@ -548,7 +548,7 @@ npsoff_status rt_contact_prepare_ir(npsoff_env *env, const npsoff_ir *ir, rt_cpr
     st = prepare(env, &def, p);
     npsoff_collision_def_release(&def);
     if (st != NPSOFF_OK) {
-        offc_free(p);
+        common_free(p);
         return st;
     }
     *out = p;
@@ -558,13 +558,13 @@ npsoff_status rt_contact_prepare_ir(npsoff_env *env, const npsoff_ir *ir, rt_cpr
 void rt_contact_attach(npsoff_env *env, uint32_t slot, rt_cprep *prep) {
     if (!prep) return;
     attach(env, slot, prep);
-    offc_free(prep);
+    common_free(prep);
 }
 
 void rt_contact_prep_drop(rt_cprep *prep) {
     if (!prep) return;
     rt_geom_free(&prep->shape);
-    offc_free(prep);
+    common_free(prep);
 }
 
 npsoff_status npsoff_env_add_ground(npsoff_env *env, double y, npsoff_object_id *out) {
@@ -699,12 +699,12 @@ static npsoff_status rebuild_statics(npsoff_env *env, rt_contact_world *cw) {
         if ((cw->col[i].flags & (RT_C_LIVE | RT_C_STATIC)) == (RT_C_LIVE | RT_C_STATIC) &&
             !is_plane(&cw->col[i]))
             n++;
-    if (offc_grow((void **)&cw->sitem, &cw->sitem_cap, n + 1, sizeof *cw->sitem) != 0)
+    if (common_grow((void **)&cw->sitem, &cw->sitem_cap, n + 1, sizeof *cw->sitem) != 0)
         return rt_nomem("for the static shapes");
-    rt_v3 *lo = offc_calloc(n + 1, sizeof *lo), *hi = offc_calloc(n + 1, sizeof *hi);
+    rt_v3 *lo = common_calloc(n + 1, sizeof *lo), *hi = common_calloc(n + 1, sizeof *hi);
     if (!lo || !hi) {
-        offc_free(lo);
-        offc_free(hi);
+        common_free(lo);
+        common_free(hi);
         return rt_nomem("for the static shapes");
     }
     size_t k = 0;
@@ -721,8 +721,8 @@ static npsoff_status rebuild_statics(npsoff_env *env, rt_contact_world *cw) {
     }
     rt_bvh t;
     npsoff_status st = rt_bvh_build(&t, lo, hi, n);
-    offc_free(lo);
-    offc_free(hi);
+    common_free(lo);
+    common_free(hi);
     if (st != NPSOFF_OK) return rt_nomem("for the static shapes");
     rt_bvh_free(&cw->sbvh);
     cw->sbvh = t;
@@ -739,9 +739,9 @@ static npsoff_status pair_push(rt_contact_world *cw, uint32_t a, uint32_t b) {
     if (!filter_ok(&cw->col[a], &cw->col[b])) return NPSOFF_OK;
     if (cw->npairs == cw->pkey_cap) {
         size_t cap = cw->pkey_cap ? 2 * cw->pkey_cap : 256;
-        uint64_t *k = offc_realloc(cw->pkey, cap * sizeof *k);
+        uint64_t *k = common_realloc(cw->pkey, cap * sizeof *k);
         if (k) cw->pkey = k;
-        uint64_t *k2 = offc_realloc(cw->pkey2, cap * sizeof *k2);
+        uint64_t *k2 = common_realloc(cw->pkey2, cap * sizeof *k2);
         if (k2) cw->pkey2 = k2;
         if (!k || !k2) return rt_nomem("for the contact pairs");
         cw->pkey_cap = cap;
@@ -781,7 +781,7 @@ static void sort_keys(rt_contact_world *cw) {
 }
 
 static npsoff_status grow(void **p, size_t *cap, size_t need, size_t size, const char *what) {
-    return offc_grow(p, cap, need, size) == 0 ? NPSOFF_OK : rt_nomem(what);
+    return common_grow(p, cap, need, size) == 0 ? NPSOFF_OK : rt_nomem(what);
 }
 
 npsoff_status rt_contact_before(npsoff_env *env, double dt) {

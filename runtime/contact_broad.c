@@ -58,23 +58,23 @@ struct rt_broad {
 };
 
 npsoff_status rt_broad_new(rt_broad **out) {
-    *out = offc_calloc(1, sizeof **out);
+    *out = common_calloc(1, sizeof **out);
     return *out ? NPSOFF_OK : NPSOFF_ERR_NOMEM;
 }
 
 void rt_broad_free(rt_broad *bp) {
     if (!bp) return;
-    offc_free(bp->key);
-    offc_free(bp->key2);
-    offc_free(bp->idx);
-    offc_free(bp->idx2);
-    offc_free(bp->exp);
-    offc_free(bp->sbox);
-    offc_free(bp->smov);
+    common_free(bp->key);
+    common_free(bp->key2);
+    common_free(bp->idx);
+    common_free(bp->idx2);
+    common_free(bp->exp);
+    common_free(bp->sbox);
+    common_free(bp->smov);
     for (unsigned p = 0; p < PARTS; p++)
-        offc_free(bp->out[p].p);
-    offc_free(bp->pairs);
-    offc_free(bp);
+        common_free(bp->out[p].p);
+    common_free(bp->pairs);
+    common_free(bp);
 }
 
 void rt_broad_times(const rt_broad *bp, double t[3]) { memcpy(t, bp->times, sizeof bp->times); }
@@ -301,19 +301,19 @@ npsoff_status rt_broad_pairs(rt_broad *bp, const float (*box)[6], const uint8_t 
         size_t cap = bp->cap ? bp->cap : 64;
         while (cap < n)
             cap *= 2;
-        uint64_t *k = offc_realloc(bp->key, cap * sizeof *k);
+        uint64_t *k = common_realloc(bp->key, cap * sizeof *k);
         if (k) bp->key = k;
-        uint64_t *k2 = offc_realloc(bp->key2, cap * sizeof *k2);
+        uint64_t *k2 = common_realloc(bp->key2, cap * sizeof *k2);
         if (k2) bp->key2 = k2;
-        uint32_t *i1 = offc_realloc(bp->idx, cap * sizeof *i1);
+        uint32_t *i1 = common_realloc(bp->idx, cap * sizeof *i1);
         if (i1) bp->idx = i1;
-        uint32_t *i2 = offc_realloc(bp->idx2, cap * sizeof *i2);
+        uint32_t *i2 = common_realloc(bp->idx2, cap * sizeof *i2);
         if (i2) bp->idx2 = i2;
-        int16_t *ex = offc_realloc(bp->exp, cap * sizeof *ex);
+        int16_t *ex = common_realloc(bp->exp, cap * sizeof *ex);
         if (ex) bp->exp = ex;
-        float(*sb)[6] = offc_realloc(bp->sbox, cap * sizeof *sb);
+        float(*sb)[6] = common_realloc(bp->sbox, cap * sizeof *sb);
         if (sb) bp->sbox = sb;
-        uint8_t *sm = offc_realloc(bp->smov, cap * sizeof *sm);
+        uint8_t *sm = common_realloc(bp->smov, cap * sizeof *sm);
         if (sm) bp->smov = sm;
         if (!k || !k2 || !i1 || !i2 || !ex || !sb || !sm) return NPSOFF_ERR_NOMEM;
         bp->cap = cap;
@@ -397,7 +397,7 @@ npsoff_status rt_broad_pairs(rt_broad *bp, const float (*box)[6], const uint8_t 
             size_t cap = o->cap ? o->cap : 256;
             while (cap < o->want)
                 cap *= 2;
-            rt_pair *q = offc_realloc(o->p, cap * sizeof *q);
+            rt_pair *q = common_realloc(o->p, cap * sizeof *q);
             if (!q) return NPSOFF_ERR_NOMEM;
             o->p = q;
             o->cap = cap;
@@ -409,7 +409,7 @@ npsoff_status rt_broad_pairs(rt_broad *bp, const float (*box)[6], const uint8_t 
         size_t cap = bp->pair_cap ? bp->pair_cap : 256;
         while (cap < total)
             cap *= 2;
-        rt_pair *q = offc_realloc(bp->pairs, cap * sizeof *q);
+        rt_pair *q = common_realloc(bp->pairs, cap * sizeof *q);
         if (!q) return NPSOFF_ERR_NOMEM;
         bp->pairs = q;
         bp->pair_cap = cap;

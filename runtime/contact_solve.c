@@ -89,24 +89,24 @@ struct rt_solver {
 };
 
 npsoff_status rt_solver_reserve(rt_solver **sp, size_t bodies, size_t points, size_t manifolds) {
-    if (!*sp && !(*sp = offc_calloc(1, sizeof **sp))) return NPSOFF_ERR_NOMEM;
+    if (!*sp && !(*sp = common_calloc(1, sizeof **sp))) return NPSOFF_ERR_NOMEM;
     rt_solver *s = *sp;
     size_t bc = s->bcap, pc = s->pcap, mc = s->mcap, bc2 = s->bcap, bc3 = s->bcap, mc2 = s->mcap;
     size_t oc = s->mcap, oc2 = s->mcap, oc3 = s->mcap, oc4 = s->mcap;
-    if (offc_grow((void **)&s->mpatch, &oc, manifolds + 1, sizeof *s->mpatch) != 0 ||
-        offc_grow((void **)&s->order, &oc2, manifolds + 1, sizeof *s->order) != 0 ||
-        offc_grow((void **)&s->order2, &oc3, manifolds + 1, sizeof *s->order2) != 0 ||
-        offc_grow((void **)&s->height, &oc4, manifolds + 1, sizeof *s->height) != 0)
+    if (common_grow((void **)&s->mpatch, &oc, manifolds + 1, sizeof *s->mpatch) != 0 ||
+        common_grow((void **)&s->order, &oc2, manifolds + 1, sizeof *s->order) != 0 ||
+        common_grow((void **)&s->order2, &oc3, manifolds + 1, sizeof *s->order2) != 0 ||
+        common_grow((void **)&s->height, &oc4, manifolds + 1, sizeof *s->height) != 0)
         return NPSOFF_ERR_NOMEM;
     size_t tc = s->patch_cap;
-    if (offc_grow((void **)&s->patch, &tc, manifolds + 1, sizeof *s->patch) != 0) return NPSOFF_ERR_NOMEM;
+    if (common_grow((void **)&s->patch, &tc, manifolds + 1, sizeof *s->patch) != 0) return NPSOFF_ERR_NOMEM;
     s->patch_cap = tc;
-    if (offc_grow((void **)&s->b, &bc, bodies + 1, sizeof *s->b) != 0 ||
-        offc_grow((void **)&s->parent, &bc2, bodies + 1, sizeof *s->parent) != 0 ||
-        offc_grow((void **)&s->island_still, &bc3, bodies + 1, sizeof *s->island_still) != 0 ||
-        offc_grow((void **)&s->p, &pc, points + 1, sizeof *s->p) != 0 ||
-        offc_grow((void **)&s->mfirst, &mc, manifolds + 1, sizeof *s->mfirst) != 0 ||
-        offc_grow((void **)&s->mcount, &mc2, manifolds + 1, sizeof *s->mcount) != 0)
+    if (common_grow((void **)&s->b, &bc, bodies + 1, sizeof *s->b) != 0 ||
+        common_grow((void **)&s->parent, &bc2, bodies + 1, sizeof *s->parent) != 0 ||
+        common_grow((void **)&s->island_still, &bc3, bodies + 1, sizeof *s->island_still) != 0 ||
+        common_grow((void **)&s->p, &pc, points + 1, sizeof *s->p) != 0 ||
+        common_grow((void **)&s->mfirst, &mc, manifolds + 1, sizeof *s->mfirst) != 0 ||
+        common_grow((void **)&s->mcount, &mc2, manifolds + 1, sizeof *s->mcount) != 0)
         return NPSOFF_ERR_NOMEM;
     s->bcap = bc < bc2 ? (bc < bc3 ? bc : bc3) : (bc2 < bc3 ? bc2 : bc3);
     s->pcap = pc;
@@ -120,18 +120,18 @@ npsoff_status rt_solver_reserve(rt_solver **sp, size_t bodies, size_t points, si
 
 void rt_solver_free(rt_solver *s) {
     if (!s) return;
-    offc_free(s->b);
-    offc_free(s->patch);
-    offc_free(s->p);
-    offc_free(s->mfirst);
-    offc_free(s->mcount);
-    offc_free(s->mpatch);
-    offc_free(s->order);
-    offc_free(s->order2);
-    offc_free(s->height);
-    offc_free(s->parent);
-    offc_free(s->island_still);
-    offc_free(s);
+    common_free(s->b);
+    common_free(s->patch);
+    common_free(s->p);
+    common_free(s->mfirst);
+    common_free(s->mcount);
+    common_free(s->mpatch);
+    common_free(s->order);
+    common_free(s->order2);
+    common_free(s->height);
+    common_free(s->parent);
+    common_free(s->island_still);
+    common_free(s);
 }
 
 /* ---- bodies ---- */

@@ -5,7 +5,8 @@
  * normals finite); then the small sections decoded field by field and every run checked.
  * Problems are remembered per kind, the earliest in the file winning, and reported in the
  * order strings, indices, values.  What passes becomes an npsoff_view whose geometry points
- * into the file's bytes (view.c builds the full IR from it). */
+ * into the file's bytes (view.c builds the full IR from it).  The public entry points that
+ * make a view (npsoff_load_view, npsoff_load_view_file, npsoff_view_free) are at the end. */
 #include <errno.h>
 #include <fcntl.h>
 #include <inttypes.h>
@@ -24,7 +25,19 @@
 #include "npsoff/ir.h"
 #include "npsoff/load.h"
 #include "npsoff/offb.h"
-#include "view_internal.h"
+#include "loader.h"
+
+/* One allocation: this header, then the view's decoded arrays. */
+typedef struct view_block {
+    npsoff_view view;
+    void *map; /* the file's mapping (npsoff_load_view_file), or NULL */
+    size_t map_size;
+    void *buffer; /* the file read into memory, or an aligned copy of the input, or NULL */
+} view_block;
+
+bool npsoff_is_offb(const void *data, size_t size) {
+    return data && size >= 4 && memcmp(data, NPSOFF_OFFB_SIGNATURE, 4) == 0;
+}
 
 const char *npsoff_load_status_string(npsoff_load_status status) {
     switch (status) {
@@ -230,9 +243,9 @@ static npsoff_load_status check_header(loader *L, uint64_t *table_end) {
                     "%" PRIu32 " sections need a %" PRIu64 "-byte table; the file has %" PRIu64 " bytes",
                     nsec, end, length);
     static const unsigned char zero[4] = {0, 0, 0, 0};
-    uint32_t crc = offc_crc32(0, d, NPSOFF_OFFB_H_CRC);
-    crc = offc_crc32(crc, zero, sizeof zero);
-    crc = offc_crc32(crc, d + NPSOFF_OFFB_HEADER_SIZE, (size_t)(end - NPSOFF_OFFB_HEADER_SIZE));
+    uint32_t crc = common_crc32(0, d, NPSOFF_OFFB_H_CRC);
+    crc = common_crc32(crc, zero, sizeof zero);
+    crc = common_crc32(crc, d + NPSOFF_OFFB_HEADER_SIZE, (size_t)(end - NPSOFF_OFFB_HEADER_SIZE));
     uint32_t want = le32(d + NPSOFF_OFFB_H_CRC);
     if (crc != want)
         return fail(L, NPSOFF_LOAD_BAD_CRC, "header", NPSOFF_OFFB_H_CRC,
@@ -252,7 +265,9 @@ static const char *type_label(uint32_t type) {
     return known_type(type) ? section_name[type] : "section table";
 }
 
-static uint64_t entry_at(uint32_t i) { return NPSOFF_OFFB_HEADER_SIZE + (uint64_t)i * NPSOFF_OFFB_ENTRY_SIZE; }
+static uint64_t entry_at(uint32_t i) {
+    return NPSOFF_OFFB_HEADER_SIZE + (uint64_t)i * NPSOFF_OFFB_ENTRY_SIZE;
+}
 
 static npsoff_load_status check_table(loader *L, uint64_t table_end) {
     const unsigned char *d = L->d;
@@ -361,7 +376,15 @@ static npsoff_load_status check_table(loader *L, uint64_t table_end) {
  * every element size, so no element straddles two blocks. */
 enum { BLOCK = 64 * 1024 };
 
-typedef enum scan_kind { SCAN_NONE, SCAN_F64, SCAN_F32, SCAN_VERTEX_INDEX, SCAN_CODES, SCAN_OCT, SCAN_OFFSETS } scan_kind;
+typedef enum scan_kind {
+    SCAN_NONE,
+    SCAN_F64,
+    SCAN_F32,
+    SCAN_VERTEX_INDEX,
+    SCAN_CODES,
+    SCAN_OCT,
+    SCAN_OFFSETS
+} scan_kind;
 
 #define EXP64 0x7FF0000000000000ull
 #define EXP32 0x7F800000u
@@ -610,7 +633,7 @@ static npsoff_load_status check_crcs(loader *L) {
         bool scanned = kind == SCAN_NONE;
         for (uint64_t at = 0; at < s->length; at += BLOCK) {
             size_t len = (size_t)(s->length - at < BLOCK ? s->length - at : BLOCK);
-            crc = offc_crc32(crc, p + at, len);
+            crc = common_crc32(crc, p + at, len);
             if (!scanned) scanned = scan_block(L, (int)type, kind, p + at, at, len, &prev);
         }
         if (crc != s->crc)
@@ -702,10 +725,11 @@ static void get_f64s(loader *L, cursor *c, double *out, int n, bool inf_ok, cons
 }
 
 /* A range [first, first + count) within n, overflow-safe. */
-static void check_range(loader *L, uint64_t at, uint64_t first, uint64_t count, uint64_t n, const char *what) {
+static void check_range(loader *L, uint64_t at, uint64_t first, uint64_t count, uint64_t n,
+                        const char *what) {
     if (first + count > n)
-        note(L, NPSOFF_LOAD_BAD_INDEX, at, "%s %" PRIu64 " + %" PRIu64 " run past the %" PRIu64 " there are", what,
-             first, count, n);
+        note(L, NPSOFF_LOAD_BAD_INDEX, at, "%s %" PRIu64 " + %" PRIu64 " run past the %" PRIu64 " there are",
+             what, first, count, n);
 }
 
 /* A string reference: NULL for 0, a pointer into the table otherwise (which step 13 proved
@@ -972,7 +996,8 @@ static void decode_mappings(loader *L, npsoff_mapping *out, const npsoff_mapping
         if ((uint64_t)m->first_key + m->nkeys > nkeys) continue;
         for (uint32_t k = 1; k < m->nkeys; k++)
             if (!(keys[m->first_key + k].value > keys[m->first_key + k - 1].value)) {
-                note(L, NPSOFF_LOAD_BAD_VALUE, at, "key %" PRIu32 "'s value does not increase", m->first_key + k);
+                note(L, NPSOFF_LOAD_BAD_VALUE, at, "key %" PRIu32 "'s value does not increase",
+                     m->first_key + k);
                 break;
             }
     }
@@ -1042,8 +1067,9 @@ static void decode_polygon_count(loader *L) {
  * the last must end at the polygon count.  `first` is where it says it starts. */
 static void check_tiling(loader *L, uint64_t at, uint64_t *next, uint32_t first, uint32_t n) {
     if (first != *next)
-        note(L, NPSOFF_LOAD_BAD_VALUE, at, "the run starts at polygon %" PRIu32 ", not at %" PRIu64 " where the one before ended",
-             first, *next);
+        note(L, NPSOFF_LOAD_BAD_VALUE, at,
+             "the run starts at polygon %" PRIu32 ", not at %" PRIu64 " where the one before ended", first,
+             *next);
     if (n == 0) note(L, NPSOFF_LOAD_BAD_VALUE, at + 4, "the run holds no polygons");
     *next = (uint64_t)first + n;
 }
@@ -1058,7 +1084,8 @@ static void check_tiling_end(loader *L, int type, uint64_t next) {
 }
 
 static void check_corner_encoding(loader *L) {
-    const section *runs = &L->sec[NPSOFF_OFFB_SEC_CORNER_RUNS], *offs = &L->sec[NPSOFF_OFFB_SEC_CORNER_OFFSETS];
+    const section *runs = &L->sec[NPSOFF_OFFB_SEC_CORNER_RUNS],
+                  *offs = &L->sec[NPSOFF_OFFB_SEC_CORNER_OFFSETS];
     const uint64_t P = L->npolygons, ncorners = count_of(L, NPSOFF_OFFB_SEC_CORNERS);
     L->sec_id = NPSOFF_OFFB_SEC_CORNER_OFFSETS;
     L->rec = 0;
@@ -1135,19 +1162,22 @@ static void check_attribute_runs(loader *L) {
 static void check_normal_runs(loader *L) {
     const section *s = &L->sec[NPSOFF_OFFB_SEC_NORMAL_RUNS];
     uint64_t next = 0, used[2] = {0, 0};
-    const uint64_t have[2] = {count_of(L, NPSOFF_OFFB_SEC_NORMALS), count_of(L, NPSOFF_OFFB_SEC_PACKED_NORMALS)};
+    const uint64_t have[2] = {count_of(L, NPSOFF_OFFB_SEC_NORMALS),
+                              count_of(L, NPSOFF_OFFB_SEC_PACKED_NORMALS)};
     for (size_t i = 0; i < s->count; i++) {
         cursor c = record_at(L, NPSOFF_OFFB_SEC_NORMAL_RUNS, i, NPSOFF_OFFB_SIZE_NORMAL_RUNS);
         uint64_t at = c.off;
         uint32_t first = get_u32(&c), n = get_u32(&c), index = get_u32(&c), kind = get_u32(&c);
         if (first < next)
             note(L, NPSOFF_LOAD_BAD_VALUE, at,
-                 "the run starts at polygon %" PRIu32 ", before the one before ended (%" PRIu64 ")", first, next);
+                 "the run starts at polygon %" PRIu32 ", before the one before ended (%" PRIu64 ")", first,
+                 next);
         if (n == 0) note(L, NPSOFF_LOAD_BAD_VALUE, at + 4, "the run holds no polygons");
         check_range(L, at, first, n, L->npolygons, "polygons");
         next = (uint64_t)first + n;
         if (kind > NPSOFF_OFFB_NORMAL_PACKED) {
-            note(L, NPSOFF_LOAD_BAD_VALUE, at + 12, "'kind' is %" PRIu32 ", not a known value (0 or 1)", kind);
+            note(L, NPSOFF_LOAD_BAD_VALUE, at + 12, "'kind' is %" PRIu32 ", not a known value (0 or 1)",
+                 kind);
             continue;
         }
         if (index != used[kind])
@@ -1194,7 +1224,8 @@ static void check_line_runs(loader *L) {
         check_tiling(L, at, &next, first, n);
         if (n > 0 && base + (uint64_t)(n - 1) * step > UINT32_MAX)
             note(L, NPSOFF_LOAD_BAD_VALUE, at + 8,
-                 "line %" PRIu32 " + %" PRIu32 " x %" PRIu32 " passes the largest line number", base, n - 1, step);
+                 "line %" PRIu32 " + %" PRIu32 " x %" PRIu32 " passes the largest line number", base, n - 1,
+                 step);
     }
     check_tiling_end(L, NPSOFF_OFFB_SEC_LINE_RUNS, next);
 }
@@ -1214,8 +1245,8 @@ static bool reserve(size_t *total, size_t *at, uint64_t n, size_t size) {
     return true;
 }
 
-npsoff_load_status view_error(npsoff_load_error *err, npsoff_load_status status, const char *label,
-                              const char *message) {
+npsoff_load_status loader_error(npsoff_load_error *err, npsoff_load_status status, const char *label,
+                                const char *message) {
     err->status = status;
     snprintf(err->section, sizeof err->section, "%s", label);
     err->offset = 0;
@@ -1228,8 +1259,10 @@ static const void *at_section(const loader *L, int type) {
     return s->present && s->count ? (const void *)(L->d + s->offset) : NULL;
 }
 
-npsoff_load_status view_load(const void *data, size_t size, void *map, void *buffer, npsoff_view **out,
-                             npsoff_load_error *err) {
+/* Validates data[0..size) and makes its view; the view takes map and buffer on success only.
+ * err is never NULL here. */
+static npsoff_load_status load_view(const void *data, size_t size, void *map, void *buffer, npsoff_view **out,
+                                    npsoff_load_error *err) {
     loader L;
     memset(&L, 0, sizeof L);
     L.d = data;
@@ -1242,30 +1275,32 @@ npsoff_load_status view_load(const void *data, size_t size, void *map, void *buf
     if (st != NPSOFF_LOAD_OK) return st;
 
     size_t total = 0, at[13] = {0};
-    bool ok = reserve(&total, &at[0], 1, sizeof(view_block)) &&
-              reserve(&total, &at[1], count_of(&L, NPSOFF_OFFB_SEC_FORCES), sizeof(npsoff_force)) &&
-              reserve(&total, &at[2], count_of(&L, NPSOFF_OFFB_SEC_GLOBAL_FORCES), sizeof(npsoff_global_force)) &&
-              reserve(&total, &at[3], count_of(&L, NPSOFF_OFFB_SEC_MATERIALS), sizeof(npsoff_material)) &&
-              reserve(&total, &at[4], count_of(&L, NPSOFF_OFFB_SEC_LIGHTS), sizeof(npsoff_light)) &&
-              reserve(&total, &at[5], count_of(&L, NPSOFF_OFFB_SEC_LMODELS), sizeof(npsoff_lmodel)) &&
-              reserve(&total, &at[6], count_of(&L, NPSOFF_OFFB_SEC_TEXTURES), sizeof(npsoff_texture)) &&
-              reserve(&total, &at[7], count_of(&L, NPSOFF_OFFB_SEC_CONTROLS), sizeof(npsoff_control)) &&
-              reserve(&total, &at[8], count_of(&L, NPSOFF_OFFB_SEC_MAPPINGS), sizeof(npsoff_mapping)) &&
-              reserve(&total, &at[9], count_of(&L, NPSOFF_OFFB_SEC_MAPPING_KEYS), sizeof(npsoff_mapping_key)) &&
-              reserve(&total, &at[10], count_of(&L, NPSOFF_OFFB_SEC_LINES), sizeof(npsoff_line)) &&
-              reserve(&total, &at[11], count_of(&L, NPSOFF_OFFB_SEC_MESHES), sizeof(npsoff_mesh)) &&
-              reserve(&total, &at[12], count_of(&L, NPSOFF_OFFB_SEC_PRIMITIVES), sizeof(npsoff_primitive));
-    unsigned char *block = ok ? offc_calloc(1, total) : NULL;
+    bool ok =
+        reserve(&total, &at[0], 1, sizeof(view_block)) &&
+        reserve(&total, &at[1], count_of(&L, NPSOFF_OFFB_SEC_FORCES), sizeof(npsoff_force)) &&
+        reserve(&total, &at[2], count_of(&L, NPSOFF_OFFB_SEC_GLOBAL_FORCES), sizeof(npsoff_global_force)) &&
+        reserve(&total, &at[3], count_of(&L, NPSOFF_OFFB_SEC_MATERIALS), sizeof(npsoff_material)) &&
+        reserve(&total, &at[4], count_of(&L, NPSOFF_OFFB_SEC_LIGHTS), sizeof(npsoff_light)) &&
+        reserve(&total, &at[5], count_of(&L, NPSOFF_OFFB_SEC_LMODELS), sizeof(npsoff_lmodel)) &&
+        reserve(&total, &at[6], count_of(&L, NPSOFF_OFFB_SEC_TEXTURES), sizeof(npsoff_texture)) &&
+        reserve(&total, &at[7], count_of(&L, NPSOFF_OFFB_SEC_CONTROLS), sizeof(npsoff_control)) &&
+        reserve(&total, &at[8], count_of(&L, NPSOFF_OFFB_SEC_MAPPINGS), sizeof(npsoff_mapping)) &&
+        reserve(&total, &at[9], count_of(&L, NPSOFF_OFFB_SEC_MAPPING_KEYS), sizeof(npsoff_mapping_key)) &&
+        reserve(&total, &at[10], count_of(&L, NPSOFF_OFFB_SEC_LINES), sizeof(npsoff_line)) &&
+        reserve(&total, &at[11], count_of(&L, NPSOFF_OFFB_SEC_MESHES), sizeof(npsoff_mesh)) &&
+        reserve(&total, &at[12], count_of(&L, NPSOFF_OFFB_SEC_PRIMITIVES), sizeof(npsoff_primitive));
+    unsigned char *block = ok ? common_calloc(1, total) : NULL;
     if (!block)
-        return fail(&L, NPSOFF_LOAD_NOMEM, "object", 0, "no memory for the %zu-byte view", ok ? total : SIZE_MAX);
+        return fail(&L, NPSOFF_LOAD_NOMEM, "object", 0, "no memory for the %zu-byte view",
+                    ok ? total : SIZE_MAX);
     /* The casts are safe: every offset is 16-aligned within a malloc'd block. */
     decoded dec = {
-        (npsoff_force *)(void *)(block + at[1]),        (npsoff_global_force *)(void *)(block + at[2]),
-        (npsoff_material *)(void *)(block + at[3]),     (npsoff_light *)(void *)(block + at[4]),
-        (npsoff_lmodel *)(void *)(block + at[5]),       (npsoff_texture *)(void *)(block + at[6]),
-        (npsoff_control *)(void *)(block + at[7]),      (npsoff_mapping *)(void *)(block + at[8]),
-        (npsoff_mapping_key *)(void *)(block + at[9]),  (npsoff_line *)(void *)(block + at[10]),
-        (npsoff_mesh *)(void *)(block + at[11]),        (npsoff_primitive *)(void *)(block + at[12]),
+        (npsoff_force *)(void *)(block + at[1]),       (npsoff_global_force *)(void *)(block + at[2]),
+        (npsoff_material *)(void *)(block + at[3]),    (npsoff_light *)(void *)(block + at[4]),
+        (npsoff_lmodel *)(void *)(block + at[5]),      (npsoff_texture *)(void *)(block + at[6]),
+        (npsoff_control *)(void *)(block + at[7]),     (npsoff_mapping *)(void *)(block + at[8]),
+        (npsoff_mapping_key *)(void *)(block + at[9]), (npsoff_line *)(void *)(block + at[10]),
+        (npsoff_mesh *)(void *)(block + at[11]),       (npsoff_primitive *)(void *)(block + at[12]),
     };
     view_block *vb = (view_block *)(void *)block;
     npsoff_view *v = &vb->view;
@@ -1296,7 +1331,7 @@ npsoff_load_status view_load(const void *data, size_t size, void *map, void *buf
     for (int k = 0; k < NKINDS; k++)
         if (L.first[k].status != NPSOFF_LOAD_OK) {
             *err = L.first[k];
-            offc_free(block);
+            common_free(block);
             return err->status;
         }
 
@@ -1330,7 +1365,8 @@ npsoff_load_status view_load(const void *data, size_t size, void *map, void *buf
      * that), every section starts on a 64-byte boundary, and step 4 proved the host reads the
      * file's integers and floats as they lie. */
     bool compact_normals = (L.sec[NPSOFF_OFFB_SEC_NORMALS].flags & NPSOFF_OFFB_SF_COMPACT) != 0;
-    const void *verts = at_section(&L, NPSOFF_OFFB_SEC_VERTICES), *norms = at_section(&L, NPSOFF_OFFB_SEC_NORMALS);
+    const void *verts = at_section(&L, NPSOFF_OFFB_SEC_VERTICES),
+               *norms = at_section(&L, NPSOFF_OFFB_SEC_NORMALS);
     v->vertices = v->compact ? NULL : (const double(*)[3])verts;
     v->vertices_f32 = v->compact ? (const float(*)[3])verts : NULL;
     v->nvertices = count_of(&L, NPSOFF_OFFB_SEC_VERTICES);
@@ -1364,7 +1400,7 @@ npsoff_load_status view_load(const void *data, size_t size, void *map, void *buf
 
 /* The open file, mapped read-only; when mapping is refused (some file systems, some
  * sandboxes) it is read into a buffer instead, which malloc aligns for any element type. */
-npsoff_load_status view_load_file(const char *path, npsoff_view **out, npsoff_load_error *err) {
+static npsoff_load_status load_view_file(const char *path, npsoff_view **out, npsoff_load_error *err) {
     int fd = open(path, O_RDONLY | O_CLOEXEC);
     struct stat sb;
     if (fd < 0 || fstat(fd, &sb) != 0 || !S_ISREG(sb.st_mode) || sb.st_size < 0 ||
@@ -1374,7 +1410,7 @@ npsoff_load_status view_load_file(const char *path, npsoff_view **out, npsoff_lo
         char msg[sizeof err->message];
         snprintf(msg, sizeof msg, "'%s' cannot be opened as a regular file%s%s", path, e ? ": " : "",
                  e ? strerror(e) : "");
-        return view_error(err, NPSOFF_LOAD_IO, "file", msg);
+        return loader_error(err, NPSOFF_LOAD_IO, "file", msg);
     }
     size_t size = (size_t)sb.st_size;
     void *map = NULL, *buffer = NULL;
@@ -1385,12 +1421,12 @@ npsoff_load_status view_load_file(const char *path, npsoff_view **out, npsoff_lo
             map = m;
             data = m;
         } else {
-            buffer = offc_malloc(size);
+            buffer = common_malloc(size);
             if (!buffer) {
                 close(fd);
                 char msg[sizeof err->message];
                 snprintf(msg, sizeof msg, "no memory to read the %zu-byte file", size);
-                return view_error(err, NPSOFF_LOAD_NOMEM, "file", msg);
+                return loader_error(err, NPSOFF_LOAD_NOMEM, "file", msg);
             }
             size_t got = 0;
             while (got < size) {
@@ -1401,19 +1437,66 @@ npsoff_load_status view_load_file(const char *path, npsoff_view **out, npsoff_lo
             }
             if (got < size) {
                 close(fd);
-                offc_free(buffer);
+                common_free(buffer);
                 char msg[sizeof err->message];
                 snprintf(msg, sizeof msg, "'%s' could not be read (%zu of %zu bytes)", path, got, size);
-                return view_error(err, NPSOFF_LOAD_IO, "file", msg);
+                return loader_error(err, NPSOFF_LOAD_IO, "file", msg);
             }
             data = buffer;
         }
     }
     close(fd);
-    npsoff_load_status st = view_load(data, size, map, buffer, out, err);
+    npsoff_load_status st = load_view(data, size, map, buffer, out, err);
     if (st != NPSOFF_LOAD_OK) {
         if (map) munmap(map, size);
-        offc_free(buffer);
+        common_free(buffer);
     }
     return st;
+}
+
+/* ---- the entry points ---- */
+
+void loader_clear_error(npsoff_load_error *err) {
+    memset(err, 0, sizeof *err);
+    err->status = NPSOFF_LOAD_OK;
+}
+
+npsoff_load_status npsoff_load_view(const void *data, size_t size, npsoff_view **out,
+                                    npsoff_load_error *err) {
+    npsoff_load_error local;
+    if (!err) err = &local;
+    loader_clear_error(err);
+    if (out) *out = NULL;
+    if (!out || (!data && size))
+        return loader_error(err, NPSOFF_LOAD_IO, "arguments",
+                            "invalid arguments: no data or no place for the result");
+    if (size == 0 || (uintptr_t)data % 8 == 0) return load_view(size ? data : "", size, NULL, NULL, out, err);
+    /* Doubles must be 8-byte aligned to be used where they lie: a misaligned input is copied
+     * once, into a block the view owns. */
+    unsigned char *copy = common_malloc(size <= SIZE_MAX - 8 ? size + 8 : SIZE_MAX);
+    if (!copy) return loader_error(err, NPSOFF_LOAD_NOMEM, "object", "no memory to align the input");
+    unsigned char *aligned = copy + (8 - (uintptr_t)copy % 8) % 8;
+    memcpy(aligned, data, size);
+    npsoff_load_status st = load_view(aligned, size, NULL, copy, out, err);
+    if (st != NPSOFF_LOAD_OK) common_free(copy);
+    return st;
+}
+
+npsoff_load_status npsoff_load_view_file(const char *path, npsoff_view **out, npsoff_load_error *err) {
+    npsoff_load_error local;
+    if (!err) err = &local;
+    loader_clear_error(err);
+    if (out) *out = NULL;
+    if (!path || !out)
+        return loader_error(err, NPSOFF_LOAD_IO, "arguments",
+                            "invalid arguments: no path or no place for the result");
+    return load_view_file(path, out, err);
+}
+
+void npsoff_view_free(npsoff_view *view) {
+    if (!view) return;
+    view_block *vb = view->internal;
+    if (vb->map) munmap(vb->map, vb->map_size);
+    common_free(vb->buffer);
+    common_free(vb);
 }
