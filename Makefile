@@ -55,7 +55,7 @@ SEES_net          := include
 SEES_mover        := include
 SEES_mover_tools  := include
 SEES_examples     := include
-SEES_bench        := include common lang grammar mover
+SEES_bench        := include common lang grammar mover runtime/contact_internal.h
 SEES_tests        := include
 SEES_tests_unit   := include common lang grammar compiler formats runtime cli mover interop tests gen
 SEES_tests_fuzz   := include common lang grammar compiler formats runtime mover interop tests gen
@@ -604,7 +604,7 @@ runtime-check: $(RTLIB)
 	@need=$$(comm -23 $(BUILD)/rt-undefined.txt $(BUILD)/rt-defined.txt | \
 	  grep -E '^(npsoff_|cli_|arena_|irb_|units_|conv_|grammar_|gr_|lang_|check_|resolve_|ast_|lower_|compute_|compile_|mp_|ut_|yy|offc)' || true); \
 	if [ -n "$$need" ]; then echo "runtime-check: libnpsoffrt.a needs symbols it does not define:"; echo "$$need"; exit 1; fi
-	@bare=$$(grep -HnE 'return[[:space:]]+NPSOFF_ERR_' $(filter-out runtime/shatter.c runtime/spring.c runtime/pool.c,$(RUNTIME_SRC)) || true); \
+	@bare=$$(grep -HnE 'return[[:space:]]+NPSOFF_ERR_' $(filter-out runtime/shatter.c runtime/spring.c runtime/pool.c runtime/contact_shape.c runtime/contact_broad.c runtime/contact_solve.c,$(RUNTIME_SRC)) || true); \
 	if [ -n "$$bare" ]; then echo "runtime-check: a refusal without its detail (use rt_fail, runtime/error.c):"; echo "$$bare"; exit 1; fi
 	@echo "runtime-check: the runtime stands alone, and every refusal says why"
 
@@ -660,7 +660,8 @@ check: deps all layers-check format-check unit golden docs-check docs-outputs ru
 
 # ---- benchmarks ----
 BENCH_BIN := $(BUILD)/bench/genobj $(BUILD)/bench/measure $(BUILD)/bench/passes $(BUILD)/bench/loadbench \
-             $(BUILD)/bench/simbench $(BUILD)/bench/odebench $(BUILD)/bench/deformbench $(BUILD)/bench/disbench
+             $(BUILD)/bench/simbench $(BUILD)/bench/odebench $(BUILD)/bench/deformbench $(BUILD)/bench/disbench \
+             $(BUILD)/bench/contactbench $(BUILD)/bench/bulletpile $(BUILD)/bench/odepile
 
 # The loader's benchmark links only the runtime library, as a simulator would.
 $(BUILD)/bench/loadbench: bench/loadbench.c $(RTLIB)
@@ -696,6 +697,25 @@ $(BUILD)/bench/odebench: bench/odebench.c bench/simscene.h | deps
 	@mkdir -p $(dir $@)
 	$(CC) $(CSTD) $(OPT) $(ODE_CFLAGS) '-DODEBENCH_VERSION="$(ODE_VERSION)"' $(CFLAGS) $(WARN) -o $@ $< $(ODE_LIBS) -lm
 
+# The contact benchmark (bench/contact_bench.sh): our runtime (which times its broadphase alone
+# through the runtime's internal header) and its two peers, Bullet (Debian libbullet-dev, C++)
+# and ODE with its collision (libode-dev), each a program of its own on the scene of
+# bench/pilescene.h, so the runtime is never linked with either.
+BULLET_CFLAGS = $(shell pkg-config --cflags bullet 2>/dev/null || echo -I/usr/include/bullet)
+BULLET_LIBS   = -lBulletDynamics -lBulletCollision -lLinearMath
+CXX          ?= g++
+$(BUILD)/bench/contactbench: bench/contactbench.c bench/pilescene.h $(RTLIB)
+	@mkdir -p $(dir $@)
+	$(CC) $(CSTD) $(OPT) -pthread $(RT_INCLUDES) $(CFLAGS) $(WARN) -o $@ $< $(RTLIB) $(ZLIB_LIBS) -lm
+
+$(BUILD)/bench/bulletpile: bench/bulletpile.cpp bench/pilescene.h
+	@mkdir -p $(dir $@)
+	$(CXX) -std=c++17 $(OPT) $(BULLET_CFLAGS) -Wall -Wextra -o $@ $< $(BULLET_LIBS) -lm
+
+$(BUILD)/bench/odepile: bench/odepile.c bench/pilescene.h
+	@mkdir -p $(dir $@)
+	$(CC) $(CSTD) $(OPT) $(ODE_CFLAGS) $(CFLAGS) $(WARN) -o $@ $< $(ODE_LIBS) -lm
+
 # The pass timings call the grammar's entry points (SEES_bench); the other programs, the API.
 $(BUILD)/bench/passes: bench/passes.c $(LIB)
 	@mkdir -p $(dir $@)
@@ -710,6 +730,7 @@ bench: deps $(OFFC) $(BENCH_BIN)
 	sh bench/binary_bench.sh $(OFFC) $(BUILD)/bench
 	sh bench/import_bench.sh $(OFFC) $(BUILD)/bench
 	sh bench/sim_bench.sh $(BUILD)/bench
+	sh bench/contact_bench.sh $(BUILD)/bench
 	$(BUILD)/bench/deformbench
 	sh bench/dis_bench.sh $(OFFC) $(BUILD)/bench
 	$(MAKE) --no-print-directory mover-bench

@@ -1,0 +1,1108 @@
+/* contact_solve.c - the contact solver (docs/contact.md sections 4 to 6): each touching
+ * point's time of impact inside the step, then three passes over this step's manifolds.
+ *
+ *   impacts    pair by pair, every point approaching at its time of impact gets the impulse
+ *              that reverses its approach by the pair's elasticity, with Coulomb friction; the
+ *              impulse acts from that time, so it moves the body by (dt - tau) times its change
+ *              of velocity.  Pairs are visited in order and again while any approaches (a
+ *              Newton's cradle passes its impulse down the line), then once without bounce.
+ *   resting    sequential impulses with warm starting: the resting points' impulses make their
+ *              normal velocity at the end of the step 0 and hold friction within the Coulomb
+ *              circle; a constant force over the rest of the step moves the body by what the
+ *              integrator's arc gives it (dt / 2 for RK4), one weight for each body.
+ *   position   what penetration is left beyond the slop is pushed out, the bodies moved and not
+ *              given velocity (split impulses), each point towards a goal at most push_speed dt
+ *              out from where it was.
+ *
+ * Bodies use their full inertia tensors in the world (from the principal frame the step keeps
+ * them in). */
+#include <float.h>
+#include <string.h>
+
+#include "../common/alloc.h"
+#include "contact_internal.h"
+
+typedef struct sbody {
+    uint32_t col;
+    double im, iw[6];     /* inverse mass, inverse inertia (world, symmetric) */
+    rt_v3 v, w;           /* velocity and angular velocity at the end of the step, world */
+    rt_v3 v0, w0, c0, c1; /* at the start; centres of mass at the start and the end */
+    rt_m3 r0, r1;         /* world from principal at the start and the end */
+    rt_v3 dx, dth;        /* position and orientation (rotation vector, world) corrections */
+    double timp;          /* the latest time of impact that changed it this step */
+    double reach;         /* the farthest point of its shape from its centre of mass */
+    double wrest;         /* the position its resting impulses buy, per unit velocity (s) */
+    bool kinematic;       /* moved by the program: infinite mass, never written */
+} sbody;
+
+typedef struct spoint {
+    uint32_t ia, ib; /* solver bodies, RT_NONE for one that does not move */
+    uint32_t pt;     /* its point in pts[cur] */
+    rt_v3 ra, rb, n, t1, t2;
+    double mn, mt1, mt2; /* effective masses */
+    double d1;           /* separation at the end of the free step */
+    double tau, speed, still;
+    double offn, offt1, offt2; /* end velocity less the velocity at tau, of the free motion */
+    /* The lever arms and effective masses of the impact, at its time (the two bodies' points
+     * meet there, so the impulse keeps angular momentum) and of resting contact, at the end. */
+    rt_v3 ira, irb, rra, rrb;
+    double imn, imt1, imt2, rmn, rmt1, rmt2;
+    double e, mu, wrest;   /* the pair's elasticity (0 when its hops end within the step) */
+    double taue;           /* the impulse's time: its tau, or a later impact of either body */
+    double ln, lt1, lt2;   /* resting impulses */
+    double li, lit1, lit2; /* impact impulses (this round's) */
+    double ai, ait1, ait2; /* and their sums over the rounds */
+    double lp;             /* penetration's pseudo-impulse */
+    double goal;           /* the separation the position pass pushes it to (<= -slop) */
+    bool act, impact;
+    bool rests;   /* at or below zero separation after the impacts: it holds */
+    bool patched; /* its friction is its manifold's patch's */
+} spoint;
+
+/* Resting friction of a manifold of two or more points, at their centre: two directions and a
+ * twist about the normal, bounded by mu times the points' normal impulses (the twist by that
+ * times their mean distance from the centre).  Point by point, Gauss-Seidel's order would pull
+ * a sliding box round and sideways; a patch pulls it straight back. */
+typedef struct spatch {
+    uint32_t first, count; /* its points */
+    uint32_t ia, ib, man;
+    rt_v3 ra, rb, n, t1, t2;
+    double mt1, mt2, mtw;
+    double lt1, lt2, ltw;
+    double reach, mu;
+} spatch;
+
+struct rt_solver {
+    spatch *patch;
+    size_t npatch, patch_cap;
+    sbody *b;
+    size_t nb, bcap;
+    spoint *p;
+    size_t np, pcap;
+    uint32_t *mfirst, *mcount;
+    uint32_t *mpatch;         /* per manifold: its patch, or RT_NONE */
+    uint32_t *order, *order2; /* the manifolds in the order the passes visit them */
+    double *height;
+    size_t mcap;
+    uint32_t *parent; /* islands: union-find over bodies */
+    double *island_still;
+};
+
+npsoff_status rt_solver_reserve(rt_solver **sp, size_t bodies, size_t points, size_t manifolds) {
+    if (!*sp && !(*sp = common_calloc(1, sizeof **sp))) return NPSOFF_ERR_NOMEM;
+    rt_solver *s = *sp;
+    size_t bc = s->bcap, pc = s->pcap, mc = s->mcap, bc2 = s->bcap, bc3 = s->bcap, mc2 = s->mcap;
+    size_t oc = s->mcap, oc2 = s->mcap, oc3 = s->mcap, oc4 = s->mcap;
+    if (common_grow((void **)&s->mpatch, &oc, manifolds + 1, sizeof *s->mpatch) != 0 ||
+        common_grow((void **)&s->order, &oc2, manifolds + 1, sizeof *s->order) != 0 ||
+        common_grow((void **)&s->order2, &oc3, manifolds + 1, sizeof *s->order2) != 0 ||
+        common_grow((void **)&s->height, &oc4, manifolds + 1, sizeof *s->height) != 0)
+        return NPSOFF_ERR_NOMEM;
+    size_t tc = s->patch_cap;
+    if (common_grow((void **)&s->patch, &tc, manifolds + 1, sizeof *s->patch) != 0) return NPSOFF_ERR_NOMEM;
+    s->patch_cap = tc;
+    if (common_grow((void **)&s->b, &bc, bodies + 1, sizeof *s->b) != 0 ||
+        common_grow((void **)&s->parent, &bc2, bodies + 1, sizeof *s->parent) != 0 ||
+        common_grow((void **)&s->island_still, &bc3, bodies + 1, sizeof *s->island_still) != 0 ||
+        common_grow((void **)&s->p, &pc, points + 1, sizeof *s->p) != 0 ||
+        common_grow((void **)&s->mfirst, &mc, manifolds + 1, sizeof *s->mfirst) != 0 ||
+        common_grow((void **)&s->mcount, &mc2, manifolds + 1, sizeof *s->mcount) != 0)
+        return NPSOFF_ERR_NOMEM;
+    s->bcap = bc < bc2 ? (bc < bc3 ? bc : bc3) : (bc2 < bc3 ? bc2 : bc3);
+    s->pcap = pc;
+    size_t least = mc < mc2 ? mc : mc2;
+    least = least < oc ? least : oc;
+    least = least < oc2 ? least : oc2;
+    least = least < oc3 ? least : oc3;
+    s->mcap = least < oc4 ? least : oc4;
+    return NPSOFF_OK;
+}
+
+void rt_solver_free(rt_solver *s) {
+    if (!s) return;
+    common_free(s->b);
+    common_free(s->patch);
+    common_free(s->p);
+    common_free(s->mfirst);
+    common_free(s->mcount);
+    common_free(s->mpatch);
+    common_free(s->order);
+    common_free(s->order2);
+    common_free(s->height);
+    common_free(s->parent);
+    common_free(s->island_still);
+    common_free(s);
+}
+
+/* ---- bodies ---- */
+
+static void m3_from_quat(const double *q, rt_m3 *r) {
+    double m[3][3];
+    rt_quat_to_matrix(q, m);
+    memcpy(r->m, m, sizeof m);
+}
+
+/* A kinematic object (moved by the program) is a body of infinite mass whose velocity the
+ * others meet: its state is read, never written. */
+static bool kinematic(const npsoff_env *env, const rt_contact_world *cw, uint32_t c) {
+    return (env->objects[cw->col[c].slot].flags & RT_KINEMATIC) != 0;
+}
+
+static uint32_t body_add(npsoff_env *env, rt_contact_world *cw, rt_solver *s, uint32_t c) {
+    uint32_t i = (uint32_t)s->nb++;
+    sbody *b = &s->b[i];
+    memset(b, 0, sizeof *b);
+    const rt_collider *k = &cw->col[c];
+    const rt_object *o = &env->objects[k->slot];
+    uint32_t d = o->dense;
+    b->col = c;
+    b->im = 1 / o->mass;
+    double q1[4] = {*rt_hot(env, RT_QW, d), *rt_hot(env, RT_QX, d), *rt_hot(env, RT_QY, d),
+                    *rt_hot(env, RT_QZ, d)};
+    const double *s0 = cw->s0[c];
+    double q0[4] = {s0[RT_QW], s0[RT_QX], s0[RT_QY], s0[RT_QZ]};
+    m3_from_quat(q1, &b->r1);
+    m3_from_quat(q0, &b->r0);
+    /* R diag(1 / I) R^T */
+    double inv[3] = {1 / o->moment[0], 1 / o->moment[1], 1 / o->moment[2]};
+    const double(*r)[3] = (const double(*)[3])b->r1.m;
+    int at = 0;
+    for (int row = 0; row < 3; row++)
+        for (int col = row; col < 3; col++)
+            b->iw[at++] = r[row][0] * inv[0] * r[col][0] + r[row][1] * inv[1] * r[col][1] +
+                          r[row][2] * inv[2] * r[col][2];
+    b->v = v3(*rt_hot(env, RT_VX, d), *rt_hot(env, RT_VY, d), *rt_hot(env, RT_VZ, d));
+    b->w = m3_mul(&b->r1, v3(*rt_hot(env, RT_WX, d), *rt_hot(env, RT_WY, d), *rt_hot(env, RT_WZ, d)));
+    b->c1 = v3(*rt_hot(env, RT_PX, d), *rt_hot(env, RT_PY, d), *rt_hot(env, RT_PZ, d));
+    b->v0 = v3(s0[RT_VX], s0[RT_VY], s0[RT_VZ]);
+    b->w0 = m3_mul(&b->r0, v3(s0[RT_WX], s0[RT_WY], s0[RT_WZ]));
+    b->c0 = v3(s0[RT_PX], s0[RT_PY], s0[RT_PZ]);
+    rt_v3 arm = v3_sub(k->shape.bcenter, v3_from(o->com));
+    b->reach = v3_len(arm) + k->shape.bradius;
+    if (o->flags & RT_KINEMATIC) {
+        /* It does not move in the step (the program moves it between steps), so its start is its
+         * end; it only carries its velocity. */
+        b->kinematic = true;
+        b->im = 0;
+        memset(b->iw, 0, sizeof b->iw);
+        b->v0 = b->v, b->w0 = b->w, b->c0 = b->c1, b->r0 = b->r1;
+    }
+    cw->sb[c] = i;
+    return i;
+}
+
+static rt_v3 point_vel(const sbody *b, rt_v3 r) { return v3_add(b->v, v3_cross(b->w, r)); }
+
+/* The normal and tangential velocities of a point, a's less b's. */
+static rt_v3 rel_vel(const rt_solver *s, const spoint *p) {
+    rt_v3 v = v3(0, 0, 0);
+    if (p->ia != RT_NONE) v = point_vel(&s->b[p->ia], p->ra);
+    if (p->ib != RT_NONE) v = v3_sub(v, point_vel(&s->b[p->ib], p->rb));
+    return v;
+}
+
+static double eff_mass_inv(const rt_solver *s, const spoint *p, rt_v3 dir) {
+    double k = 0;
+    if (p->ia != RT_NONE) {
+        const sbody *b = &s->b[p->ia];
+        rt_v3 rn = v3_cross(p->ra, dir);
+        k += b->im + v3_dot(rn, s6_mul(b->iw, rn));
+    }
+    if (p->ib != RT_NONE) {
+        const sbody *b = &s->b[p->ib];
+        rt_v3 rn = v3_cross(p->rb, dir);
+        k += b->im + v3_dot(rn, s6_mul(b->iw, rn));
+    }
+    return k;
+}
+
+/* Impulse j on a at the point (and -j on b): velocities change, and positions by wa (a) and
+ * wb (b) times. */
+static void apply2(rt_solver *s, const spoint *p, rt_v3 j, double wa, double wb) {
+    if (p->ia != RT_NONE) {
+        sbody *b = &s->b[p->ia];
+        rt_v3 dw = s6_mul(b->iw, v3_cross(p->ra, j));
+        b->v = v3_mad(b->v, j, b->im);
+        b->w = v3_add(b->w, dw);
+        b->dx = v3_mad(b->dx, j, b->im * wa);
+        b->dth = v3_mad(b->dth, dw, wa);
+    }
+    if (p->ib != RT_NONE) {
+        sbody *b = &s->b[p->ib];
+        rt_v3 dw = s6_mul(b->iw, v3_cross(p->rb, j));
+        b->v = v3_mad(b->v, j, -b->im);
+        b->w = v3_sub(b->w, dw);
+        b->dx = v3_mad(b->dx, j, -b->im * wb);
+        b->dth = v3_mad(b->dth, dw, -wb);
+    }
+}
+
+/* An impulse at one time (an impact): both bodies' positions by wgt times. */
+static void apply(rt_solver *s, const spoint *p, rt_v3 j, double wgt) { apply2(s, p, j, wgt, wgt); }
+
+/* A resting impulse: each body's position by its own weight (see resting). */
+static void apply_rest(rt_solver *s, const spoint *p, rt_v3 j) {
+    apply2(s, p, j, p->ia != RT_NONE ? s->b[p->ia].wrest : 0, p->ib != RT_NONE ? s->b[p->ib].wrest : 0);
+}
+
+/* A pseudo-impulse: positions only. */
+static void shift(rt_solver *s, const spoint *p, rt_v3 j) {
+    if (p->ia != RT_NONE) {
+        sbody *b = &s->b[p->ia];
+        b->dx = v3_mad(b->dx, j, b->im);
+        b->dth = v3_add(b->dth, s6_mul(b->iw, v3_cross(p->ra, j)));
+    }
+    if (p->ib != RT_NONE) {
+        sbody *b = &s->b[p->ib];
+        b->dx = v3_mad(b->dx, j, -b->im);
+        b->dth = v3_sub(b->dth, s6_mul(b->iw, v3_cross(p->rb, j)));
+    }
+}
+
+/* ---- a point's time of impact ---- */
+
+/* The first t >= 0 at which y + u t + a t^2 / 2 (y >= 0) reaches 0, or INFINITY; each root in
+ * the form that does not cancel (as constrain.c's). */
+static double impact_time(double y, double u, double a) {
+    double disc = u * u - 2 * a * y;
+    if (disc < 0) disc = 0;
+    if (a < 0) return u >= 0 ? (u + sqrt(disc)) / -a : 2 * y / (-u + sqrt(disc));
+    if (u >= 0) return INFINITY;
+    return 2 * y / (-u + sqrt(disc));
+}
+
+/* The motion of a point over the step, from the bodies' start and end: its separation d0 at
+ * the start (d1 at the end less the approach), the parabola through both under the step's mean
+ * relative acceleration, the time it touched, and how fast it came in then. */
+static void kinematics(const rt_solver *s, spoint *p, double dt, double bounce) {
+    rt_v3 ve = v3(0, 0, 0), vs = v3(0, 0, 0), disp = v3(0, 0, 0);
+    if (p->ia != RT_NONE) {
+        const sbody *b = &s->b[p->ia];
+        rt_v3 r0 = m3_mul(&b->r0, m3_tmul(&b->r1, p->ra));
+        ve = v3_add(ve, v3_add(b->v, v3_cross(b->w, p->ra)));
+        vs = v3_add(vs, v3_add(b->v0, v3_cross(b->w0, r0)));
+        disp = v3_add(disp, v3_add(v3_sub(b->c1, b->c0), v3_sub(p->ra, r0)));
+    }
+    if (p->ib != RT_NONE) {
+        const sbody *b = &s->b[p->ib];
+        rt_v3 r0 = m3_mul(&b->r0, m3_tmul(&b->r1, p->rb));
+        ve = v3_sub(ve, v3_add(b->v, v3_cross(b->w, p->rb)));
+        vs = v3_sub(vs, v3_add(b->v0, v3_cross(b->w0, r0)));
+        disp = v3_sub(disp, v3_add(v3_sub(b->c1, b->c0), v3_sub(p->rb, r0)));
+    }
+    double vn1 = v3_dot(p->n, ve), vn0 = v3_dot(p->n, vs), big = v3_dot(p->n, disp);
+    double d0 = p->d1 - big;
+    double a = (vn1 - vn0) / dt, u0 = big / dt - 0.5 * a * dt, lag = u0 - vn0;
+    double tau = 0;
+    if (d0 > 0) {
+        tau = impact_time(d0, u0, a);
+        if (!(tau <= dt)) tau = dt; /* it ends inside, so it crossed: rounding put it past */
+    }
+    double speed = -(u0 + a * tau);
+    p->tau = tau;
+    p->speed = speed > 0 ? speed : 0;
+    /* An approach no faster than the integrator's own lag is a rest (docs/runtime.md 6: a body
+     * at rest on a surface comes out of semi-implicit Euler moving in at a dt / 2), and so is
+     * one no faster than the velocity the bodies' own forces gave them in this step: a box in a
+     * stack, or a ball whose hops would be shorter than a step, sinks that fast between two
+     * steps of resting contact, and such an "impact" is the resting solver's to hold, not a
+     * bounce. */
+    double gained = 0;
+    if (p->ia != RT_NONE) gained += v3_len(v3_sub(s->b[p->ia].v, s->b[p->ia].v0));
+    if (p->ib != RT_NONE) gained += v3_len(v3_sub(s->b[p->ib].v, s->b[p->ib].v0));
+    p->still = fabs(lag) + 8 * DBL_EPSILON * (fabs(u0) + fabs(vn0) + fabs(a) * dt) + bounce + gained;
+    p->offn = vn1 - (u0 + a * tau);
+    double f = (dt - tau) / dt;
+    p->offt1 = (v3_dot(p->t1, ve) - v3_dot(p->t1, vs)) * f;
+    p->offt2 = (v3_dot(p->t2, ve) - v3_dot(p->t2, vs)) * f;
+    /* The impact's point: each body's own surface point carried back to tau along its arc (and
+     * its turn); the two met there, and the impulse acts at their midpoint with the lever arms
+     * from where the centres were then, so that it keeps angular momentum. */
+    p->ira = p->ra, p->irb = p->rb;
+    if (tau < dt) {
+        const uint32_t who[2] = {p->ia, p->ib};
+        rt_v3 pm = p->ia != RT_NONE ? v3_add(s->b[p->ia].c1, p->ra) : v3_add(s->b[p->ib].c1, p->rb);
+        const rt_v3 own[2] = {v3_mad(pm, p->n, 0.5 * p->d1), v3_mad(pm, p->n, -0.5 * p->d1)};
+        rt_v3 then[2], centre[2] = {v3(0, 0, 0), v3(0, 0, 0)};
+        for (int k = 0; k < 2; k++) {
+            then[k] = own[k];
+            if (who[k] == RT_NONE) continue;
+            const sbody *b = &s->b[who[k]];
+            rt_v3 acc = v3_scale(v3_sub(b->v, b->v0), 1 / dt);
+            rt_v3 u = v3_mad(v3_scale(v3_sub(b->c1, b->c0), 1 / dt), acc, -0.5 * dt);
+            centre[k] = v3_add(b->c0, v3_add(v3_scale(u, tau), v3_scale(acc, 0.5 * tau * tau)));
+            rt_v3 r1 = v3_sub(own[k], b->c1), r0 = m3_mul(&b->r0, m3_tmul(&b->r1, r1));
+            then[k] = v3_add(centre[k], v3_add(r0, v3_scale(v3_sub(r1, r0), tau / dt)));
+        }
+        rt_v3 mid = v3_scale(v3_add(then[0], then[1]), 0.5);
+        if (p->ia != RT_NONE) p->ira = v3_sub(mid, centre[0]);
+        if (p->ib != RT_NONE) p->irb = v3_sub(mid, centre[1]);
+    }
+    /* Hops that all end inside the step rest at once (the bound's rule, runtime.md 6). */
+    if (a < 0 && p->e < 1 && p->speed > 0 && 2 * p->e * p->speed / (-a * (1 - p->e)) <= dt - tau) p->e = 0;
+}
+
+/* ---- the passes ---- */
+
+static double vn_now(const rt_solver *s, const spoint *p) { return v3_dot(p->n, rel_vel(s, p)); }
+
+/* Coulomb's circle: a friction impulse (t1, t2) no longer than mu times the normal one. */
+static void friction_clamp(double *a, double *b, double limit) {
+    double l = sqrt(*a * *a + *b * *b);
+    if (l > limit) {
+        double f = limit > 0 ? limit / l : 0;
+        *a *= f, *b *= f;
+    }
+}
+
+static void impacts(rt_solver *s, rt_contact_world *cw, double dt) {
+    const int rounds = 16;
+    int k = cw->cur;
+    for (int round = 0; round <= rounds; round++) {
+        bool inelastic = round == rounds, any = false;
+        for (size_t m = 0; m < cw->nman[k]; m++) {
+            uint32_t f = s->mfirst[m], c = s->mcount[m];
+            bool found = false;
+            for (uint32_t q = f; q < f + c; q++) {
+                spoint *p = &s->p[q];
+                p->act = vn_now(s, p) - p->offn < -p->still;
+                found |= p->act;
+            }
+            if (!found) continue;
+            any = true;
+            double tgt[4] = {0, 0, 0, 0}, wgt[4] = {0, 0, 0, 0};
+            for (uint32_t q = f; q < f + c && q - f < 4; q++) {
+                spoint *p = &s->p[q];
+                if (!p->act) continue;
+                double approach = -(vn_now(s, p) - p->offn);
+                tgt[q - f] = (inelastic ? 0 : p->e) * approach;
+                double ta = p->ia != RT_NONE ? s->b[p->ia].timp : 0,
+                       tb = p->ib != RT_NONE ? s->b[p->ib].timp : 0;
+                p->taue = fmax(p->tau, fmax(ta, tb));
+                wgt[q - f] = dt - p->taue;
+                p->li = p->lit1 = p->lit2 = 0;
+                if (!p->impact) p->speed = fmax(p->speed, approach);
+                p->impact = true;
+            }
+            for (int it = 0; it < 24; it++) {
+                double change = 0;
+                for (uint32_t q = f; q < f + c && q - f < 4; q++) {
+                    spoint *p = &s->p[q];
+                    if (!p->act) continue;
+                    double vt = vn_now(s, p) - p->offn;
+                    double nl = fmax(0, p->li + p->mn * (tgt[q - f] - vt)), dl = nl - p->li;
+                    p->li = nl;
+                    apply(s, p, v3_scale(p->n, dl), wgt[q - f]);
+                    rt_v3 rv = rel_vel(s, p);
+                    double v1 = v3_dot(p->t1, rv) - p->offt1, v2 = v3_dot(p->t2, rv) - p->offt2;
+                    double a1 = p->lit1 - p->mt1 * v1, a2 = p->lit2 - p->mt2 * v2;
+                    friction_clamp(&a1, &a2, p->mu * p->li);
+                    apply(s, p, v3_add(v3_scale(p->t1, a1 - p->lit1), v3_scale(p->t2, a2 - p->lit2)),
+                          wgt[q - f]);
+                    p->lit1 = a1, p->lit2 = a2;
+                    change = fmax(change, fabs(dl) / (p->mn > 0 ? p->mn : 1));
+                }
+                if (c == 1 || change <= 1e-14 * (1 + fabs(tgt[0]))) break;
+            }
+            for (uint32_t q = f; q < f + c && q - f < 4; q++) {
+                spoint *p = &s->p[q];
+                if (!p->act) continue;
+                p->ai += p->li, p->ait1 += p->lit1, p->ait2 += p->lit2;
+                if (p->ia != RT_NONE) s->b[p->ia].timp = fmax(s->b[p->ia].timp, p->taue);
+                if (p->ib != RT_NONE) s->b[p->ib].timp = fmax(s->b[p->ib].timp, p->taue);
+            }
+        }
+        if (!any) break;
+    }
+}
+
+static double integrator_arc(npsoff_integrator i) {
+    /* What a constant extra acceleration over the step moves a body by, in dv dt:
+     * RK4 dt / 2 (exact), semi-implicit Euler dt, the paper's Euler 3 dt / 2. */
+    return i == NPSOFF_INTEGRATOR_SEMI_IMPLICIT ? 1.0 : i == NPSOFF_INTEGRATOR_PAPER ? 1.5 : 0.5;
+}
+
+static double sep_now(const rt_solver *s, const spoint *p);
+
+static rt_v3 patch_vel(const rt_solver *s, const spatch *t) {
+    rt_v3 v = v3(0, 0, 0);
+    if (t->ia != RT_NONE) v = point_vel(&s->b[t->ia], t->ra);
+    if (t->ib != RT_NONE) v = v3_sub(v, point_vel(&s->b[t->ib], t->rb));
+    return v;
+}
+
+static double patch_twist(const rt_solver *s, const spatch *t) {
+    double w = 0;
+    if (t->ia != RT_NONE) w += v3_dot(t->n, s->b[t->ia].w);
+    if (t->ib != RT_NONE) w -= v3_dot(t->n, s->b[t->ib].w);
+    return w;
+}
+
+/* A friction impulse j at the patch's centre and a twist tw about its normal, on a (and the
+ * opposite on b). */
+static void patch_apply(rt_solver *s, const spatch *t, rt_v3 j, double tw) {
+    for (int side = 0; side < 2; side++) {
+        uint32_t i = side ? t->ib : t->ia;
+        if (i == RT_NONE) continue;
+        sbody *b = &s->b[i];
+        double sg = side ? -1 : 1;
+        rt_v3 dw = s6_mul(b->iw, v3_add(v3_cross(side ? t->rb : t->ra, j), v3_scale(t->n, tw)));
+        b->v = v3_mad(b->v, j, sg * b->im);
+        b->w = v3_mad(b->w, dw, sg);
+        b->dx = v3_mad(b->dx, j, sg * b->im * b->wrest);
+        b->dth = v3_mad(b->dth, dw, sg * b->wrest);
+    }
+}
+
+static double patch_mass_inv(const rt_solver *s, const spatch *t, rt_v3 dir) {
+    double k = 0;
+    for (int side = 0; side < 2; side++) {
+        uint32_t i = side ? t->ib : t->ia;
+        if (i == RT_NONE) continue;
+        const sbody *b = &s->b[i];
+        rt_v3 rn = v3_cross(side ? t->rb : t->ra, dir);
+        k += b->im + v3_dot(rn, s6_mul(b->iw, rn));
+    }
+    return k;
+}
+
+static double patch_twist_inv(const rt_solver *s, const spatch *t) {
+    double k = 0;
+    if (t->ia != RT_NONE) k += v3_dot(t->n, s6_mul(s->b[t->ia].iw, t->n));
+    if (t->ib != RT_NONE) k += v3_dot(t->n, s6_mul(s->b[t->ib].iw, t->n));
+    return k;
+}
+
+static rt_v3 point_at(const rt_solver *s, const spoint *p) {
+    return p->ia != RT_NONE ? v3_add(s->b[p->ia].c1, p->ra) : v3_add(s->b[p->ib].c1, p->rb);
+}
+
+/* The patches of this step: every manifold with two resting points or more. */
+static void patches(rt_solver *s, const rt_contact_world *cw) {
+    s->npatch = 0;
+    int k = cw->cur;
+    for (size_t m = 0; m < cw->nman[k]; m++)
+        s->mpatch[m] = RT_NONE;
+    for (size_t m = 0; m < cw->nman[k]; m++) {
+        uint32_t f = s->mfirst[m], c = s->mcount[m], n = 0;
+        rt_v3 centre = v3(0, 0, 0), normal = v3(0, 0, 0);
+        for (uint32_t q = f; q < f + c; q++)
+            if (s->p[q].rests) {
+                centre = v3_add(centre, point_at(s, &s->p[q]));
+                normal = v3_add(normal, s->p[q].n);
+                n++;
+            }
+        if (n < 2) continue;
+        s->mpatch[m] = (uint32_t)s->npatch;
+        spatch *t = &s->patch[s->npatch++];
+        const spoint *p0 = &s->p[f];
+        t->first = f, t->count = c, t->man = (uint32_t)m;
+        t->ia = p0->ia, t->ib = p0->ib;
+        centre = v3_scale(centre, 1.0 / n);
+        t->n = v3_norm(normal);
+        t->ra = t->ia != RT_NONE ? v3_sub(centre, s->b[t->ia].c1) : v3(0, 0, 0);
+        t->rb = t->ib != RT_NONE ? v3_sub(centre, s->b[t->ib].c1) : v3(0, 0, 0);
+        t->reach = 0;
+        for (uint32_t q = f; q < f + c; q++) {
+            spoint *p = &s->p[q];
+            if (!p->rests) continue;
+            t->reach += v3_len(v3_sub(point_at(s, p), centre)) / n;
+            p->lt1 = p->lt2 = 0; /* the patch holds the friction */
+            p->patched = true;
+        }
+        t->mu = p0->mu;
+        rt_v3 rv = patch_vel(s, t), vt = v3_mad(rv, t->n, -v3_dot(rv, t->n));
+        if (v3_len(vt) > 1e-9 * (1 + t->reach)) {
+            t->t1 = v3_norm(vt);
+            t->t2 = v3_cross(t->n, t->t1);
+        } else {
+            v3_basis(t->n, &t->t1, &t->t2);
+        }
+        double k1 = patch_mass_inv(s, t, t->t1), k2 = patch_mass_inv(s, t, t->t2), kw = patch_twist_inv(s, t);
+        t->mt1 = k1 > 0 ? 1 / k1 : 0;
+        t->mt2 = k2 > 0 ? 1 / k2 : 0;
+        t->mtw = kw > 0 ? 1 / kw : 0;
+        const rt_manifold *mf = &cw->man[k][m];
+        t->lt1 = v3_dot(mf->plt, t->t1);
+        t->lt2 = v3_dot(mf->plt, t->t2);
+        t->ltw = mf->ptw;
+    }
+}
+
+static double patch_normal(const rt_solver *s, const spatch *t) {
+    double sum = 0;
+    for (uint32_t q = t->first; q < t->first + t->count; q++)
+        if (s->p[q].rests) sum += s->p[q].ln;
+    return sum;
+}
+
+static void patch_solve(rt_solver *s, spatch *t) {
+    double limit = t->mu * patch_normal(s, t);
+    rt_v3 rv = patch_vel(s, t);
+    double a1 = t->lt1 - t->mt1 * v3_dot(t->t1, rv), a2 = t->lt2 - t->mt2 * v3_dot(t->t2, rv);
+    friction_clamp(&a1, &a2, limit);
+    patch_apply(s, t, v3_add(v3_scale(t->t1, a1 - t->lt1), v3_scale(t->t2, a2 - t->lt2)), 0);
+    t->lt1 = a1, t->lt2 = a2;
+    double tl = limit * t->reach, aw = fmax(-tl, fmin(tl, t->ltw - t->mtw * patch_twist(s, t)));
+    patch_apply(s, t, v3(0, 0, 0), aw - t->ltw);
+    t->ltw = aw;
+}
+/* A point holds when, after the impacts, it ends the step at or below zero separation; one
+ * that bounced off and is still in the air at the end of the step does not (it lands, if it
+ * does, in a later step). */
+/* The normal impulses of a manifold's resting points (2 to 4), solved together: the LCP
+ * w = b + K x >= 0, x >= 0, x . w = 0 for the points' total impulses x, by active sets (all
+ * points first; the most negative impulse leaves; a point pulled through comes back).  A flat
+ * face's K has rank 3 (four corners, three degrees of freedom), so it is solved with a
+ * regularisation of 1e-9 of its diagonal: the minimum-norm impulses, to rounding.  Point by
+ * point, Gauss-Seidel leaves torques in the corners that turn a box in a stack a little every
+ * step; solved together, the manifold's own impulses are exact and only what passes between
+ * manifolds is left to the iterations (Box2D's two-point block solver, grown to four). */
+enum { BLOCK = 4 };
+
+static bool cholesky_solve(double a[BLOCK][BLOCK], const double *b, double *x, int n) {
+    double l[BLOCK][BLOCK] = {{0}};
+    for (int i = 0; i < n; i++)
+        for (int j = 0; j <= i; j++) {
+            double sum = a[i][j];
+            for (int k = 0; k < j; k++)
+                sum -= l[i][k] * l[j][k];
+            if (i == j) {
+                if (!(sum > 0)) return false;
+                l[i][i] = sqrt(sum);
+            } else {
+                l[i][j] = sum / l[j][j];
+            }
+        }
+    double y[BLOCK];
+    for (int i = 0; i < n; i++) {
+        double sum = b[i];
+        for (int k = 0; k < i; k++)
+            sum -= l[i][k] * y[k];
+        y[i] = sum / l[i][i];
+    }
+    for (int i = n - 1; i >= 0; i--) {
+        double sum = y[i];
+        for (int k = i + 1; k < n; k++)
+            sum -= l[k][i] * x[k];
+        x[i] = sum / l[i][i];
+    }
+    return true;
+}
+
+/* K's entry for points p and q: the normal velocity at p a unit impulse at q makes. */
+static double coupling(const rt_solver *s, const spoint *p, const spoint *q) {
+    double k = 0;
+    if (p->ia != RT_NONE) {
+        const sbody *b = &s->b[p->ia];
+        k += b->im * v3_dot(p->n, q->n) + v3_dot(v3_cross(p->ra, p->n), s6_mul(b->iw, v3_cross(q->ra, q->n)));
+    }
+    if (p->ib != RT_NONE) {
+        const sbody *b = &s->b[p->ib];
+        k += b->im * v3_dot(p->n, q->n) + v3_dot(v3_cross(p->rb, p->n), s6_mul(b->iw, v3_cross(q->rb, q->n)));
+    }
+    return k;
+}
+
+/* The LCP of n points (K x + b0 >= 0, x >= 0, complementary) for their total impulses x, where
+ * now[i] is what point i measures with the impulses old in place; false when K is not positive
+ * definite (it is, but a point's own Gauss-Seidel is the fallback). */
+static bool block_lcp(const rt_solver *s, spoint *const *pt, int n, const double *now, const double *old,
+                      double *x) {
+    double kk[BLOCK][BLOCK], b0[BLOCK];
+    double trace = 0;
+    for (int i = 0; i < n; i++) {
+        for (int j = 0; j < n; j++)
+            kk[i][j] = coupling(s, pt[i], pt[j]);
+        trace += kk[i][i];
+    }
+    for (int i = 0; i < n; i++) {
+        double kx = 0;
+        for (int j = 0; j < n; j++)
+            kx += kk[i][j] * old[j];
+        b0[i] = now[i] - kx; /* what it would measure with no impulse at these points */
+    }
+    bool on[BLOCK];
+    for (int i = 0; i < n; i++)
+        on[i] = true;
+    for (int round = 0; round < 2 * BLOCK; round++) {
+        int idx[BLOCK], m = 0;
+        for (int i = 0; i < n; i++)
+            if (on[i]) idx[m++] = i;
+        double a[BLOCK][BLOCK], rhs[BLOCK], sol[BLOCK];
+        for (int i = 0; i < m; i++) {
+            for (int j = 0; j < m; j++)
+                a[i][j] = kk[idx[i]][idx[j]];
+            a[i][i] += 1e-9 * trace / n;
+            rhs[i] = -b0[idx[i]];
+        }
+        for (int i = 0; i < n; i++)
+            x[i] = 0;
+        if (m && !cholesky_solve(a, rhs, sol, m)) return false;
+        for (int i = 0; i < m; i++)
+            x[idx[i]] = sol[i];
+        /* The most negative impulse leaves the set; then a point left out that is pulled in
+         * comes back. */
+        int worst = -1;
+        for (int i = 0; i < n; i++)
+            if (on[i] && x[i] < 0 && (worst < 0 || x[i] < x[worst])) worst = i;
+        if (worst >= 0) {
+            on[worst] = false;
+            continue;
+        }
+        int back = -1;
+        for (int i = 0; i < n; i++) {
+            if (on[i]) continue;
+            double w = b0[i];
+            for (int j = 0; j < n; j++)
+                w += kk[i][j] * x[j];
+            if (w < -1e-12 * (fabs(b0[i]) + 1e-12) && (back < 0 || w < 0)) back = i;
+        }
+        if (back >= 0 && round < 2 * BLOCK - 1) {
+            on[back] = true;
+            continue;
+        }
+        return true;
+    }
+    return false;
+}
+
+static int block_points(rt_solver *s, uint32_t first, uint32_t count, spoint **pt) {
+    int n = 0;
+    for (uint32_t q = first; q < first + count && n < BLOCK; q++)
+        if (s->p[q].rests) pt[n++] = &s->p[q];
+    return n;
+}
+
+static void block_normal(rt_solver *s, uint32_t first, uint32_t count) {
+    spoint *pt[BLOCK];
+    int n = block_points(s, first, count, pt);
+    double now[BLOCK], old[BLOCK], x[BLOCK];
+    for (int i = 0; i < n; i++)
+        now[i] = vn_now(s, pt[i]), old[i] = pt[i]->ln;
+    if (!block_lcp(s, pt, n, now, old, x)) {
+        for (int i = 0; i < n; i++) {
+            double nl = fmax(0, pt[i]->ln - pt[i]->mn * vn_now(s, pt[i]));
+            apply_rest(s, pt[i], v3_scale(pt[i]->n, nl - pt[i]->ln));
+            pt[i]->ln = nl;
+        }
+        return;
+    }
+    for (int i = 0; i < n; i++) {
+        apply_rest(s, pt[i], v3_scale(pt[i]->n, x[i] - pt[i]->ln));
+        pt[i]->ln = x[i];
+    }
+}
+
+static void resting(rt_solver *s, const rt_contact_world *cw, double dt, double arc) {
+    double ratio = cw->dt_prev > 0 ? dt / cw->dt_prev : 1;
+    /* The position a resting impulse buys, one weight for each manifold: enough that its
+     * points end the step at zero separation as their velocity there ends at zero (d / vn: dt / 2
+     * for a body at rest under gravity with RK4, the integrator's own arc, see integrator_arc;
+     * less for a point that bounced and came down again inside the step), averaged over the
+     * manifold's points, so that the weights do not turn a body whose corners differ by a
+     * rounding.  A point that is not approaching takes the arc from its time of impact. */
+    int k = cw->cur;
+    for (size_t m = 0; m < cw->nman[k]; m++) {
+        uint32_t f = s->mfirst[m], c = s->mcount[m], n = 0;
+        double sum = 0;
+        for (uint32_t q = f; q < f + c; q++) {
+            spoint *p = &s->p[q];
+            double d = sep_now(s, p), vn = vn_now(s, p);
+            p->rests = d <= 0;
+            p->patched = false;
+            if (!p->rests) {
+                p->ln = p->lt1 = p->lt2 = 0;
+                continue;
+            }
+            /* d / vn only for a point that bounced off and came down again inside the step:
+             * every other resting force acts from its time of impact to the end, and they must
+             * all have the same weight, or forces that cancel in velocity would turn the body in
+             * position (what penetration is left is the position pass's). */
+            double w = arc * (dt - p->taue);
+            if (p->impact && d < 0 && vn < -p->still && d / vn <= 2 * arc * dt) w = d / vn;
+            sum += w;
+            n++;
+        }
+        for (uint32_t q = f; q < f + c; q++)
+            s->p[q].wrest = n ? sum / n : 0;
+        /* Each body takes the largest weight of its manifolds: one weight for all of a body's
+         * resting impulses, so that its position moves as its velocity does.  With a weight
+         * for each manifold, the impulses that hold a body in a pile (its weight and the
+         * pile's above it) cancel in velocity but not in position, and it is pushed into its
+         * neighbours by centimetres a step. */
+        if (!n) continue;
+        const spoint *p0 = &s->p[f];
+        if (p0->ia != RT_NONE) s->b[p0->ia].wrest = fmax(s->b[p0->ia].wrest, sum / n);
+        if (p0->ib != RT_NONE) s->b[p0->ib].wrest = fmax(s->b[p0->ib].wrest, sum / n);
+    }
+    patches(s, cw);
+    /* Warm start: last step's impulses, scaled to this step's length. */
+    for (size_t q = 0; q < s->np; q++) {
+        spoint *p = &s->p[q];
+        if (!p->rests) continue;
+        p->ln *= ratio, p->lt1 *= ratio, p->lt2 *= ratio;
+        friction_clamp(&p->lt1, &p->lt2, p->mu * p->ln);
+        apply_rest(s, p,
+                   v3_add(v3_scale(p->n, p->ln), v3_add(v3_scale(p->t1, p->lt1), v3_scale(p->t2, p->lt2))));
+    }
+    for (size_t i = 0; i < s->npatch; i++) {
+        spatch *t = &s->patch[i];
+        t->lt1 *= ratio, t->lt2 *= ratio, t->ltw *= ratio;
+        patch_apply(s, t, v3_add(v3_scale(t->t1, t->lt1), v3_scale(t->t2, t->lt2)), t->ltw);
+    }
+    for (unsigned it = 0; it < cw->def.velocity_iterations; it++)
+        for (size_t oi = 0; oi < cw->nman[k]; oi++) {
+            uint32_t m = s->order[oi];
+            if (s->mpatch[m] != RT_NONE) patch_solve(s, &s->patch[s->mpatch[m]]);
+            if (s->mpatch[m] != RT_NONE) {
+                block_normal(s, s->mfirst[m], s->mcount[m]);
+                continue;
+            }
+            for (uint32_t q = s->mfirst[m]; q < s->mfirst[m] + s->mcount[m]; q++) {
+                spoint *p = &s->p[q];
+                if (!p->rests) continue;
+                rt_v3 rv = rel_vel(s, p);
+                double a1 = p->lt1 - p->mt1 * v3_dot(p->t1, rv), a2 = p->lt2 - p->mt2 * v3_dot(p->t2, rv);
+                friction_clamp(&a1, &a2, p->mu * p->ln);
+                apply_rest(s, p, v3_add(v3_scale(p->t1, a1 - p->lt1), v3_scale(p->t2, a2 - p->lt2)));
+                p->lt1 = a1, p->lt2 = a2;
+                double nl = fmax(0, p->ln - p->mn * vn_now(s, p));
+                apply_rest(s, p, v3_scale(p->n, nl - p->ln));
+                p->ln = nl;
+            }
+        }
+}
+
+static double sep_now(const rt_solver *s, const spoint *p) {
+    rt_v3 d = v3(0, 0, 0);
+    if (p->ia != RT_NONE) d = v3_add(s->b[p->ia].dx, v3_cross(s->b[p->ia].dth, p->ra));
+    if (p->ib != RT_NONE) d = v3_sub(d, v3_add(s->b[p->ib].dx, v3_cross(s->b[p->ib].dth, p->rb)));
+    return p->d1 + v3_dot(p->n, d);
+}
+
+/* The order the resting and position passes visit the manifolds: from the highest against
+ * gravity down, so that a stack's weight passes down it in one sweep (Gauss-Seidel's error
+ * along a chain solved the other way round dies one link per sweep); ties, and everything
+ * without gravity, in key order.  A merge sort: stable and deterministic. */
+static void order_manifolds(rt_solver *s, const npsoff_env *env, const rt_contact_world *cw) {
+    int k = cw->cur;
+    size_t n = cw->nman[k];
+    rt_v3 g = v3(env->sums.gx, env->sums.gy, env->sums.gz);
+    double gl = v3_len(g);
+    for (size_t m = 0; m < n; m++) {
+        s->order[m] = (uint32_t)m;
+        double h = 0;
+        uint32_t c = s->mcount[m];
+        if (gl > 0 && c) {
+            rt_v3 at = v3(0, 0, 0);
+            for (uint32_t q = s->mfirst[m]; q < s->mfirst[m] + c; q++)
+                at = v3_add(at, point_at(s, &s->p[q]));
+            h = -v3_dot(at, g) / (gl * c);
+        }
+        s->height[m] = h;
+    }
+    if (!(gl > 0)) return;
+    for (size_t width = 1; width < n; width *= 2) {
+        for (size_t lo = 0; lo < n; lo += 2 * width) {
+            size_t mid = lo + width < n ? lo + width : n, hi = lo + 2 * width < n ? lo + 2 * width : n;
+            size_t i = lo, j = mid, o = lo;
+            while (i < mid && j < hi)
+                s->order2[o++] =
+                    s->height[s->order[j]] > s->height[s->order[i]] ? s->order[j++] : s->order[i++];
+            while (i < mid)
+                s->order2[o++] = s->order[i++];
+            while (j < hi)
+                s->order2[o++] = s->order[j++];
+        }
+        uint32_t *t = s->order;
+        s->order = s->order2;
+        s->order2 = t;
+    }
+}
+
+static void penetration(rt_solver *s, const rt_contact_world *cw, double dt) {
+    const double slop = cw->def.slop, most = cw->def.push_speed * dt;
+    int k = cw->cur;
+    /* Each point's goal: the slop, or push_speed dt out from where it is now when that is
+     * deeper.  The goal bounds how fast a point comes out, not the impulse it may use: a bound
+     * on the impulse (as this pass had) lets the pushes of a pile's other contacts win over a
+     * deep one's, and two spheres pressed together in a pile stayed 15 cm inside each other
+     * (docs/contact.md 5). */
+    for (size_t q = 0; q < s->np; q++)
+        s->p[q].goal = fmin(-slop, sep_now(s, &s->p[q]) + most);
+    for (unsigned it = 0; it < cw->def.position_iterations; it++) {
+        double moved = 0; /* the largest correction of this sweep, m */
+        for (size_t oi = 0; oi < cw->nman[k]; oi++) {
+            uint32_t m = s->order[oi];
+            if (s->mpatch[m] != RT_NONE) {
+                /* A face on a face: its points' pushes solved together, as its normal impulses
+                 * are (block_normal), so that pushing out does not turn it. */
+                spoint *pt[BLOCK];
+                int n = block_points(s, s->mfirst[m], s->mcount[m], pt);
+                double now[BLOCK], old[BLOCK], x[BLOCK];
+                bool deep = false;
+                for (int i = 0; i < n; i++) {
+                    now[i] = sep_now(s, pt[i]) - pt[i]->goal, old[i] = pt[i]->lp;
+                    deep |= now[i] < 0 || old[i] > 0;
+                }
+                if (deep && block_lcp(s, pt, n, now, old, x)) {
+                    for (int i = 0; i < n; i++) {
+                        double dl = x[i] - pt[i]->lp;
+                        pt[i]->lp = x[i];
+                        shift(s, pt[i], v3_scale(pt[i]->n, dl));
+                        if (pt[i]->mn > 0) moved = fmax(moved, fabs(dl) / pt[i]->mn);
+                    }
+                    continue;
+                }
+                if (deep)
+                    (void)0; /* not positive definite: point by point below */
+                else
+                    continue;
+            }
+            for (uint32_t q = s->mfirst[m]; q < s->mfirst[m] + s->mcount[m]; q++) {
+                spoint *p = &s->p[q];
+                double c = sep_now(s, p) - p->goal;
+                if (c >= 0 && p->lp == 0) continue;
+                double nl = fmax(0, p->lp - p->mn * c), dl = nl - p->lp;
+                p->lp = nl;
+                shift(s, p, v3_scale(p->n, dl));
+                if (p->mn > 0) moved = fmax(moved, fabs(dl) / p->mn);
+            }
+        }
+        /* Converged: no point moved by more than a tenth of the slop (a pile that has settled
+         * stops after one sweep that finds nothing to do). */
+        if (moved <= 0.1 * slop) break;
+    }
+}
+
+/* The bodies' new state into the hot record. */
+static void write_back(npsoff_env *env, const rt_contact_world *cw, const rt_solver *s) {
+    for (size_t i = 0; i < s->nb; i++) {
+        const sbody *b = &s->b[i];
+        if (b->kinematic) continue;
+        const rt_object *o = &env->objects[cw->col[b->col].slot];
+        uint32_t d = o->dense;
+        double q[4] = {*rt_hot(env, RT_QW, d), *rt_hot(env, RT_QX, d), *rt_hot(env, RT_QY, d),
+                       *rt_hot(env, RT_QZ, d)};
+        double angle = v3_len(b->dth);
+        if (angle > 0) {
+            double h = sin(0.5 * angle) / angle,
+                   turn[4] = {cos(0.5 * angle), h * b->dth.x, h * b->dth.y, h * b->dth.z}, nq[4];
+            rt_quat_mul(turn, q, nq);
+            rt_quat_normalize(nq);
+            memcpy(q, nq, sizeof q);
+            for (int k = 0; k < 4; k++)
+                *rt_hot(env, RT_QW + k, d) = q[k];
+        }
+        rt_m3 r;
+        m3_from_quat(q, &r);
+        rt_v3 wp = m3_tmul(&r, b->w);
+        *rt_hot(env, RT_VX, d) = b->v.x, *rt_hot(env, RT_VY, d) = b->v.y, *rt_hot(env, RT_VZ, d) = b->v.z;
+        *rt_hot(env, RT_WX, d) = wp.x, *rt_hot(env, RT_WY, d) = wp.y, *rt_hot(env, RT_WZ, d) = wp.z;
+        *rt_hot(env, RT_PX, d) += b->dx.x, *rt_hot(env, RT_PY, d) += b->dx.y,
+            *rt_hot(env, RT_PZ, d) += b->dx.z;
+    }
+}
+
+void rt_contact_solve(npsoff_env *env, rt_contact_world *cw, double dt) {
+    rt_solver *s = cw->solver;
+    int k = cw->cur;
+    s->nb = s->np = 0;
+    for (size_t c = 0; c < cw->ncol; c++)
+        cw->sb[c] = RT_NONE;
+    for (size_t m = 0; m < cw->nman[k]; m++) {
+        const rt_manifold *mf = &cw->man[k][m];
+        if (!mf->touching || mf->asleep || (!cw->moving[mf->a] && !cw->moving[mf->b])) continue;
+        if ((cw->moving[mf->a] || kinematic(env, cw, mf->a)) && cw->sb[mf->a] == RT_NONE)
+            body_add(env, cw, s, mf->a);
+        if ((cw->moving[mf->b] || kinematic(env, cw, mf->b)) && cw->sb[mf->b] == RT_NONE)
+            body_add(env, cw, s, mf->b);
+    }
+    for (size_t m = 0; m < cw->nman[k]; m++) {
+        const rt_manifold *mf = &cw->man[k][m];
+        s->mfirst[m] = (uint32_t)s->np;
+        s->mcount[m] = 0;
+        if (!mf->touching || mf->asleep) continue;
+        uint32_t ia = cw->sb[mf->a], ib = cw->sb[mf->b];
+        if (!cw->moving[mf->a] && !cw->moving[mf->b]) continue;
+        for (uint32_t q = 0; q < mf->count; q++) {
+            rt_mpoint *mp = &cw->pts[k][mf->first + q];
+            mp->li = 0, mp->fi = v3(0, 0, 0), mp->impact = false, mp->speed = 0, mp->tau = 0;
+            if (mp->d > 0) {
+                mp->ln = 0, mp->lt = v3(0, 0, 0);
+                continue;
+            }
+            spoint *p = &s->p[s->np++];
+            memset(p, 0, sizeof *p);
+            p->ia = ia, p->ib = ib;
+            p->pt = mf->first + q;
+            p->n = mp->n;
+            p->d1 = mp->d;
+            if (ia != RT_NONE) p->ra = v3_sub(mp->p, s->b[ia].c1);
+            if (ib != RT_NONE) p->rb = v3_sub(mp->p, s->b[ib].c1);
+            /* Friction's first direction along the sliding, so that sliding friction opposes it
+             * exactly. */
+            rt_v3 rv = rel_vel(s, p), vt = v3_mad(rv, p->n, -v3_dot(rv, p->n));
+            double reach = (ia != RT_NONE ? s->b[ia].reach : 0) + (ib != RT_NONE ? s->b[ib].reach : 0);
+            if (v3_len(vt) > 1e-9 * (1 + reach)) {
+                p->t1 = v3_norm(vt);
+                p->t2 = v3_cross(p->n, p->t1);
+            } else {
+                v3_basis(p->n, &p->t1, &p->t2);
+            }
+            double kn = eff_mass_inv(s, p, p->n), k1 = eff_mass_inv(s, p, p->t1),
+                   k2 = eff_mass_inv(s, p, p->t2);
+            p->mn = kn > 0 ? 1 / kn : 0;
+            p->mt1 = k1 > 0 ? 1 / k1 : 0;
+            p->mt2 = k2 > 0 ? 1 / k2 : 0;
+            p->e = mf->e;
+            p->mu = mf->mu;
+            kinematics(s, p, dt, cw->def.bounce_speed);
+            /* The resting lever arms and masses kept; the impact's put in their place. */
+            p->rra = p->ra, p->rrb = p->rb, p->rmn = p->mn, p->rmt1 = p->mt1, p->rmt2 = p->mt2;
+            double vrest = vn_now(s, p);
+            p->ra = p->ira, p->rb = p->irb;
+            kn = eff_mass_inv(s, p, p->n), k1 = eff_mass_inv(s, p, p->t1), k2 = eff_mass_inv(s, p, p->t2);
+            p->imn = p->mn = kn > 0 ? 1 / kn : 0;
+            p->imt1 = p->mt1 = k1 > 0 ? 1 / k1 : 0;
+            p->imt2 = p->mt2 = k2 > 0 ? 1 / k2 : 0;
+            p->offn += vn_now(s, p) - vrest;
+            p->taue = p->tau;
+            /* Warm start: last step's resting impulses, the friction turned into this step's
+             * directions. */
+            p->ln = mp->ln;
+            p->lt1 = v3_dot(mp->lt, p->t1);
+            p->lt2 = v3_dot(mp->lt, p->t2);
+            s->mcount[m]++;
+        }
+    }
+    impacts(s, cw, dt);
+    for (size_t q = 0; q < s->np; q++) {
+        spoint *p = &s->p[q];
+        p->ra = p->rra, p->rb = p->rrb, p->mn = p->rmn, p->mt1 = p->rmt1, p->mt2 = p->rmt2;
+    }
+    order_manifolds(s, env, cw);
+    resting(s, cw, dt, integrator_arc(env->integrator));
+    penetration(s, cw, dt);
+    write_back(env, cw, s);
+    /* What each point did, for the events, warm starting and damage. */
+    for (size_t q = 0; q < s->np; q++) {
+        const spoint *p = &s->p[q];
+        rt_mpoint *mp = &cw->pts[k][p->pt];
+        mp->d = sep_now(s, p);
+        mp->ln = p->ln;
+        mp->lt = v3_add(v3_scale(p->t1, p->lt1), v3_scale(p->t2, p->lt2));
+        mp->li = p->ai;
+        mp->fi = v3_add(mp->lt, v3_add(v3_scale(p->t1, p->ait1), v3_scale(p->t2, p->ait2)));
+        mp->impact = p->impact;
+        mp->speed = p->impact ? p->speed : 0;
+        mp->tau = p->tau;
+    }
+    for (size_t m = 0; m < cw->nman[k]; m++) {
+        rt_manifold *mf = &cw->man[k][m];
+        if (mf->asleep) continue;
+        mf->plt = v3(0, 0, 0);
+        mf->ptw = 0;
+    }
+    for (size_t i = 0; i < s->npatch; i++) {
+        const spatch *t = &s->patch[i];
+        rt_manifold *mf = &cw->man[k][t->man];
+        mf->plt = v3_add(v3_scale(t->t1, t->lt1), v3_scale(t->t2, t->lt2));
+        mf->ptw = t->ltw;
+    }
+    cw->stats.colors = 1;
+}
+
+/* ---- sleep ---- */
+
+static uint32_t find(uint32_t *parent, uint32_t i) {
+    while (parent[i] != i) {
+        parent[i] = parent[parent[i]];
+        i = parent[i];
+    }
+    return i;
+}
+
+void rt_contact_sleep(npsoff_env *env, rt_contact_world *cw, double dt) {
+    rt_solver *s = cw->solver;
+    int k = cw->cur;
+    /* Bodies that touch nothing do not sleep. */
+    for (size_t c = 0; c < cw->ncol; c++)
+        if (cw->moving[c] && cw->sb[c] == RT_NONE) cw->col[c].still_time = 0;
+    for (size_t i = 0; i < s->nb; i++) {
+        const sbody *b = &s->b[i];
+        rt_collider *c = &cw->col[b->col];
+        s->parent[i] = (uint32_t)i;
+        if (b->kinematic) continue;
+        double speed = v3_len(b->v) + v3_len(b->w) * b->reach;
+        c->still_time = speed < cw->def.sleep_speed ? c->still_time + dt : 0;
+        s->parent[i] = (uint32_t)i;
+    }
+    /* Islands: bodies joined by touching contacts (what does not move joins none). */
+    for (size_t m = 0; m < cw->nman[k]; m++) {
+        const rt_manifold *mf = &cw->man[k][m];
+        if (!mf->touching || mf->asleep) continue;
+        uint32_t a = cw->sb[mf->a], b = cw->sb[mf->b];
+        if (a == RT_NONE || b == RT_NONE || s->b[a].kinematic || s->b[b].kinematic) continue;
+        uint32_t ra = find(s->parent, a), rb = find(s->parent, b);
+        if (ra != rb) s->parent[ra > rb ? ra : rb] = ra < rb ? ra : rb;
+    }
+    size_t islands = 0;
+    for (size_t i = 0; i < s->nb; i++)
+        s->island_still[i] = INFINITY;
+    for (size_t i = 0; i < s->nb; i++) {
+        if (s->b[i].kinematic) continue;
+        uint32_t r = find(s->parent, (uint32_t)i);
+        if (r == i) islands++;
+        s->island_still[r] = fmin(s->island_still[r], cw->col[s->b[i].col].still_time);
+    }
+    cw->stats.islands = islands;
+    if (cw->def.sleep_time <= 0 && cw->def.sleep_speed <= 0) return;
+    /* An island that has been still long enough sleeps, as a ring. */
+    for (size_t i = 0; i < s->nb; i++) {
+        uint32_t r = find(s->parent, (uint32_t)i);
+        if (s->b[i].kinematic || !(s->island_still[r] >= cw->def.sleep_time)) continue;
+        uint32_t c = s->b[i].col, root = s->b[r].col;
+        rt_object *o = &env->objects[cw->col[c].slot];
+        uint32_t d = o->dense;
+        for (int q = 0; q < 3; q++)
+            *rt_hot(env, RT_VX + q, d) = 0, *rt_hot(env, RT_WX + q, d) = 0;
+        /* Into the ring after its root. */
+        if (c == root) {
+            if (cw->col[c].ring == RT_NONE) cw->col[c].ring = c;
+        } else {
+            if (cw->col[root].ring == RT_NONE) cw->col[root].ring = root;
+            cw->col[c].ring = cw->col[root].ring;
+            cw->col[root].ring = c;
+        }
+        o->flags |= RT_RESTING;
+    }
+    for (size_t i = 0; i < s->nb; i++) {
+        const rt_object *o = &env->objects[cw->col[s->b[i].col].slot];
+        if (o->flags & RT_RESTING) rt_place(env, cw->col[s->b[i].col].slot);
+    }
+    /* A sleeping body that a moving one touches wakes, with its ring, unless the moving one is
+     * itself still (slower than sleep_speed, and it did not hit): that one rests on the
+     * sleeper as on something that does not move, and sleeps in turn.  Woken by any touch, a
+     * pile's islands woke one another as their surfaces' touching flickered at zero separation,
+     * and it slept only when every island happened to fall asleep in the same step. */
+    for (size_t m = 0; m < cw->nman[k]; m++) {
+        const rt_manifold *mf = &cw->man[k][m];
+        if (!mf->touching || mf->asleep) continue;
+        for (int side = 0; side < 2; side++) {
+            uint32_t c = side ? mf->b : mf->a, other = side ? mf->a : mf->b;
+            if (!(env->objects[cw->col[c].slot].flags & RT_RESTING) || cw->moving[c]) continue;
+            if (!cw->moving[other] || (env->objects[cw->col[other].slot].flags & RT_RESTING)) continue;
+            bool hit = false;
+            for (uint32_t q = mf->first; q < mf->first + mf->count; q++)
+                hit |= cw->pts[k][q].impact;
+            uint32_t i = cw->sb[other];
+            if (!hit && i != RT_NONE && !s->b[i].kinematic) {
+                const sbody *b = &s->b[i];
+                if (v3_len(b->v) + v3_len(b->w) * b->reach < cw->def.sleep_speed) continue;
+            }
+            rt_contact_wake(env, cw->col[c].slot);
+        }
+    }
+}

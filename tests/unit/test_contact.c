@@ -1,0 +1,794 @@
+/* test_contact.c - contact and collisions against closed forms (docs/contact.md section 10):
+ * head-on spheres, Newton's cradle, a bouncing ball's apexes and energy, resting, stacking,
+ * sliding and slopes, momentum in an off-centre impact, a box tipping on its edge, continuous
+ * collision, a pile of spheres, determinism across threads and runs, and out-of-memory. */
+#include <float.h>
+#include <math.h>
+
+#include "testutil.h"
+
+#include "npsoff/contact.h"
+#include "npsoff/runtime.h"
+
+#define G0 9.80665
+#define RT_HALF_PI 1.57079632679489661923
+
+/* ---- helpers ---- */
+
+static npsoff_env *env_new(unsigned threads, bool gravity) {
+    npsoff_env_def d = npsoff_env_default_def();
+    d.threads = threads;
+    npsoff_env *env;
+    assert_int_equal(npsoff_env_create(&d, &env), NPSOFF_OK);
+    if (gravity) {
+        npsoff_global_def g = npsoff_global_default_def();
+        assert_int_equal(npsoff_env_add_global(env, &g, NULL), NPSOFF_OK);
+    }
+    return env;
+}
+
+/* A solid sphere of mass m and radius r at p moving at v, elasticity e, friction mu. */
+static npsoff_object_id ball(npsoff_env *env, const double p[3], const double v[3], double m, double r,
+                             double e, double mu) {
+    npsoff_object_def d = npsoff_object_default_def();
+    memcpy(d.position, p, sizeof d.position);
+    memcpy(d.linear_velocity, v, sizeof d.linear_velocity);
+    d.mass = m;
+    d.elasticity = e;
+    for (int k = 0; k < 3; k++)
+        d.inertia[k][k] = 0.4 * m * r * r;
+    npsoff_object_id id;
+    assert_int_equal(npsoff_env_add_object(env, &d, &id), NPSOFF_OK);
+    npsoff_collision_def c = npsoff_collision_default_def();
+    c.shape = NPSOFF_SHAPE_SPHERE;
+    c.radius = r;
+    c.friction = mu;
+    assert_int_equal(npsoff_object_set_collision(env, id, &c), NPSOFF_OK);
+    return id;
+}
+
+/* A solid box of half sizes h, mass m, at p with orientation (roll, yaw, pitch) rpy. */
+static npsoff_object_id box(npsoff_env *env, const double p[3], const double rpy[3], const double h[3],
+                            double m, double e, double mu) {
+    npsoff_object_def d = npsoff_object_default_def();
+    memcpy(d.position, p, sizeof d.position);
+    if (rpy) memcpy(d.orientation, rpy, sizeof d.orientation);
+    d.mass = m;
+    d.elasticity = e;
+    d.inertia[0][0] = m * (h[1] * h[1] + h[2] * h[2]) / 3;
+    d.inertia[1][1] = m * (h[0] * h[0] + h[2] * h[2]) / 3;
+    d.inertia[2][2] = m * (h[0] * h[0] + h[1] * h[1]) / 3;
+    npsoff_object_id id;
+    assert_int_equal(npsoff_env_add_object(env, &d, &id), NPSOFF_OK);
+    npsoff_collision_def c = npsoff_collision_default_def();
+    c.shape = NPSOFF_SHAPE_BOX;
+    memcpy(c.half_extent, h, sizeof c.half_extent);
+    c.friction = mu;
+    assert_int_equal(npsoff_object_set_collision(env, id, &c), NPSOFF_OK);
+    return id;
+}
+
+static void get(const npsoff_env *env, npsoff_object_id id, npsoff_object_param p, double out[3]) {
+    assert_int_equal(npsoff_object_get(env, id, p, out), NPSOFF_OK);
+}
+
+static void steps(npsoff_env *env, int n, double dt) {
+    for (int i = 0; i < n; i++)
+        assert_int_equal(npsoff_env_step(env, dt), NPSOFF_OK);
+}
+
+/* ---- head on ---- */
+
+/* Two equal spheres meet head on between steps: with e = 1 they exchange velocities, with e = 0
+ * they move on together at the mean. */
+static void head_on(double e, double va, double vb, double want_a, double want_b) {
+    npsoff_env *env = env_new(1, false);
+    const double pa[3] = {-1.0037, 0, 0}, pb[3] = {1, 0, 0}, ua[3] = {va, 0, 0}, ub[3] = {vb, 0, 0};
+    npsoff_object_id a = ball(env, pa, ua, 2, 0.5, e, 0), b = ball(env, pb, ub, 2, 0.5, e, 0);
+    steps(env, 150, 0.01);
+    double wa[3], wb[3];
+    get(env, a, NPSOFF_WORLD_LINEAR_VELOCITY, wa);
+    get(env, b, NPSOFF_WORLD_LINEAR_VELOCITY, wb);
+    assert_true(fabs(wa[0] - want_a) <= 1e-12);
+    assert_true(fabs(wb[0] - want_b) <= 1e-12);
+    assert_true(fabs(wa[1]) + fabs(wa[2]) + fabs(wb[1]) + fabs(wb[2]) <= 1e-12);
+    npsoff_env_destroy(env);
+}
+
+static void test_head_on_elastic(void **state) {
+    (void)state;
+    head_on(1, 1, -1, -1, 1);
+    head_on(1, 2, 0, 0, 2);
+}
+
+static void test_head_on_plastic(void **state) {
+    (void)state;
+    head_on(0, 2, 0, 1, 1);
+    head_on(0, 1, -1, 0, 0);
+}
+
+/* Newton's cradle: four balls in a row, touching, and a fifth striking the first at 1 m/s; the
+ * last leaves at 1 m/s and the others stand (e = 1, no friction, no gravity). */
+static void test_cradle(void **state) {
+    (void)state;
+    npsoff_env *env = env_new(1, false);
+    npsoff_object_id b[5];
+    const double still[3] = {0, 0, 0}, go[3] = {1, 0, 0};
+    const double p0[3] = {-1.0037, 0, 0};
+    b[0] = ball(env, p0, go, 1, 0.5, 1, 0);
+    for (int i = 1; i < 5; i++) {
+        const double p[3] = {(double)(i - 1), 0, 0};
+        b[i] = ball(env, p, still, 1, 0.5, 1, 0);
+    }
+    steps(env, 100, 0.01);
+    for (int i = 0; i < 5; i++) {
+        double v[3];
+        get(env, b[i], NPSOFF_WORLD_LINEAR_VELOCITY, v);
+        double want = i == 4 ? 1 : 0;
+        if (fabs(v[0] - want) > 1e-12 || fabs(v[1]) + fabs(v[2]) > 1e-12)
+            fail_msg("ball %d: %.17g %.3g %.3g m/s, want %g", i, v[0], v[1], v[2], want);
+    }
+    /* The last ball left the row a second ago: 1 m less the gap the striker had to close. */
+    double x[3];
+    get(env, b[4], NPSOFF_POSITION, x);
+    assert_true(fabs(x[0] - (3 + 1 - 0.0037)) <= 1e-9);
+    npsoff_env_destroy(env);
+}
+
+/* ---- a ball on the ground ---- */
+
+/* Dropped from h (its bottom h above the ground), elasticity e: the n-th apex is at h e^(2n),
+ * for every hop longer than three steps. */
+static void test_ball_apex(void **state) {
+    (void)state;
+    const double e = 0.9, h = 1, r = 0.5, dt = 0.01;
+    npsoff_env *env = env_new(1, true);
+    assert_int_equal(npsoff_env_add_ground(env, 0, NULL), NPSOFF_OK);
+    const double p[3] = {0, h + r, 0}, v[3] = {0, 0, 0};
+    npsoff_object_id id = ball(env, p, v, 1, r, e, 0);
+    double vprev = 0;
+    int n = 0, checked = 0;
+    for (int i = 0; i < 3000; i++) {
+        assert_int_equal(npsoff_env_step(env, dt), NPSOFF_OK);
+        double x[3], u[3];
+        get(env, id, NPSOFF_POSITION, x);
+        get(env, id, NPSOFF_WORLD_LINEAR_VELOCITY, u);
+        if (vprev > 0 && u[1] <= 0) {
+            /* The apex between two steps, from the state (the flight is a parabola). */
+            double apex = x[1] - r + u[1] * u[1] / (2 * G0), want = h * pow(e, 2.0 * (n + 1));
+            double hop = 2 * sqrt(2 * G0 * want) / G0;
+            if (hop > 3 * dt) {
+                if (fabs(apex - want) > 1e-6) fail_msg("apex %d: %.12f, want %.12f", n + 1, apex, want);
+                checked++;
+            }
+            n++;
+        }
+        vprev = u[1];
+    }
+    assert_true(checked >= 30);
+    /* And at last it rests on the ground, asleep, within the slop of it (its last hops, shorter
+     * than a step, are resting contact's). */
+    double x[3];
+    get(env, id, NPSOFF_POSITION, x);
+    assert_true(fabs(x[1] - r) <= npsoff_contact_default_def().slop);
+    assert_true(npsoff_object_flags_get(env, id) & NPSOFF_OBJECT_RESTING);
+    npsoff_env_destroy(env);
+}
+
+/* e = 1: the energy of every step's state stays within 1e-6 of the start's over 1,000 bounces. */
+static void test_ball_energy(void **state) {
+    (void)state;
+    const double r = 0.5, dt = 0.01;
+    npsoff_env *env = env_new(1, true);
+    assert_int_equal(npsoff_env_add_ground(env, 0, NULL), NPSOFF_OK);
+    const double p[3] = {0, 0.2 + r, 0}, v[3] = {0, 0, 0};
+    npsoff_object_id id = ball(env, p, v, 1, r, 1, 0);
+    const double e0 = G0 * 0.2;
+    int bounces = 0;
+    double worst = 0, vprev = 0;
+    while (bounces < 1000) {
+        assert_int_equal(npsoff_env_step(env, dt), NPSOFF_OK);
+        double x[3], u[3];
+        get(env, id, NPSOFF_POSITION, x);
+        get(env, id, NPSOFF_WORLD_LINEAR_VELOCITY, u);
+        double en = 0.5 * (u[0] * u[0] + u[1] * u[1] + u[2] * u[2]) + G0 * (x[1] - r);
+        worst = fmax(worst, fabs(en - e0) / e0);
+        if (vprev < 0 && u[1] > 0) bounces++;
+        vprev = u[1];
+    }
+    if (worst > 1e-6) fail_msg("energy drifted by %g (relative) in 1000 bounces", worst);
+    npsoff_env_destroy(env);
+}
+
+/* ---- resting ---- */
+
+/* A box placed on the ground stays within 1e-6 m for 60 s, without jitter, and sleeps.  (Its
+ * first step, before the solver has last step's impulses to start from, leaves a residue of a
+ * few um/s in its four corners' Gauss-Seidel; from then on it is rounding.) */
+static void test_box_rest(void **state) {
+    (void)state;
+    npsoff_env *env = env_new(1, true);
+    assert_int_equal(npsoff_env_add_ground(env, 0, NULL), NPSOFF_OK);
+    const double h[3] = {0.5, 0.25, 0.4}, p[3] = {1, 0.25, -2};
+    npsoff_object_id id = box(env, p, NULL, h, 10, 0.5, 0.5);
+    double worst = 0, vmax = 0, slept_at = -1;
+    for (int i = 0; i < 6000; i++) {
+        assert_int_equal(npsoff_env_step(env, 0.01), NPSOFF_OK);
+        double x[3], v[3], q[4];
+        get(env, id, NPSOFF_POSITION, x);
+        get(env, id, NPSOFF_WORLD_LINEAR_VELOCITY, v);
+        assert_int_equal(npsoff_object_get_quaternion(env, id, q), NPSOFF_OK);
+        worst = fmax(worst, fabs(x[0] - p[0]) + fabs(x[1] - p[1]) + fabs(x[2] - p[2]));
+        worst = fmax(worst, fabs(q[1]) + fabs(q[2]) + fabs(q[3]));
+        double speed = fabs(v[0]) + fabs(v[1]) + fabs(v[2]);
+        vmax = fmax(vmax, i < 10 ? speed * 1e-4 : speed);
+        if (slept_at < 0 && (npsoff_object_flags_get(env, id) & NPSOFF_OBJECT_RESTING))
+            slept_at = 0.01 * (i + 1);
+    }
+    if (worst > 1e-6) fail_msg("the box drifted %g m", worst);
+    if (vmax > 1e-9) fail_msg("the box moved at %g m/s (in its first 0.1 s, at 1e4 times that)", vmax);
+    assert_true(slept_at > 0 && slept_at < 1);
+    npsoff_env_destroy(env);
+}
+
+/* Ten boxes stacked on the ground stay stacked for 10 s: none moves sideways more than 1 mm
+ * or sinks more than the slop of each contact below it and 1 mm, the stack sleeps, and from 1 s
+ * on nothing moves. */
+static void test_box_stack(void **state) {
+    (void)state;
+    npsoff_env *env = env_new(1, true);
+    assert_int_equal(npsoff_env_add_ground(env, 0, NULL), NPSOFF_OK);
+    const double h[3] = {0.5, 0.25, 0.5};
+    npsoff_object_id b[10];
+    for (int i = 0; i < 10; i++) {
+        const double p[3] = {0, 0.25 + 0.5 * i, 0};
+        b[i] = box(env, p, NULL, h, 5, 0.3, 0.6);
+    }
+    steps(env, 100, 0.01);
+    double at1[10][3];
+    for (int i = 0; i < 10; i++)
+        get(env, b[i], NPSOFF_POSITION, at1[i]);
+    steps(env, 900, 0.01);
+    const double slop = npsoff_contact_default_def().slop;
+    for (int i = 0; i < 10; i++) {
+        double x[3];
+        get(env, b[i], NPSOFF_POSITION, x);
+        double side = fabs(x[0]) + fabs(x[2]), sink = 0.25 + 0.5 * i - x[1];
+        if (side > 1e-3) fail_msg("box %d moved %g m sideways", i, side);
+        if (sink > (i + 1) * slop + 1e-3 || sink < -1e-6) fail_msg("box %d sank %g m", i, sink);
+        for (int k = 0; k < 3; k++)
+            if (fabs(x[k] - at1[i][k]) > 1e-9)
+                fail_msg("box %d moved %g m after 1 s", i, fabs(x[k] - at1[i][k]));
+        assert_true(npsoff_object_flags_get(env, b[i]) & NPSOFF_OBJECT_RESTING);
+    }
+    npsoff_env_destroy(env);
+}
+
+/* ---- friction ---- */
+
+/* A box sliding at v with friction mu stops after v^2 / (2 mu g), and does not tip. */
+static void test_box_slide(void **state) {
+    (void)state;
+    const double v0 = 3, mu = 0.4, want = v0 * v0 / (2 * mu * G0);
+    npsoff_env *env = env_new(1, true);
+    assert_int_equal(npsoff_env_add_ground(env, 0, NULL), NPSOFF_OK);
+    const double h[3] = {0.5, 0.25, 0.4}, p[3] = {0, 0.25, 0};
+    npsoff_object_id id = box(env, p, NULL, h, 10, 0.5, mu);
+    const double v[3] = {v0, 0, 0};
+    assert_int_equal(npsoff_object_set(env, id, NPSOFF_WORLD_LINEAR_VELOCITY, v), NPSOFF_OK);
+    double tilt = 0;
+    for (int i = 0; i < 300; i++) {
+        assert_int_equal(npsoff_env_step(env, 0.01), NPSOFF_OK);
+        double q[4];
+        assert_int_equal(npsoff_object_get_quaternion(env, id, q), NPSOFF_OK);
+        tilt = fmax(tilt, 2 * asin(fmin(1, sqrt(q[1] * q[1] + q[2] * q[2] + q[3] * q[3]))));
+    }
+    double x[3], u[3];
+    get(env, id, NPSOFF_POSITION, x);
+    get(env, id, NPSOFF_WORLD_LINEAR_VELOCITY, u);
+    if (fabs(x[0] - want) > 1e-3 * want) fail_msg("slid %.6f m, want %.6f", x[0], want);
+    if (fabs(x[2]) > 1e-5 || fabs(x[1] - 0.25) > 1e-6)
+        fail_msg("it ended at y %g, z %g: off its line", x[1] - 0.25, x[2]);
+    assert_true(fabs(u[0]) + fabs(u[1]) + fabs(u[2]) < 1e-9);
+    if (tilt > 1e-3) fail_msg("it tipped %g rad", tilt);
+    npsoff_env_destroy(env);
+}
+
+/* A box on a slope of angle theta with friction mu: steeper than atan mu it slides down with
+ * g (sin theta - mu cos theta); below, it stays. */
+static double slope_run(double theta, double mu, double seconds) {
+    npsoff_env *env = env_new(1, true);
+    npsoff_object_def d = npsoff_object_default_def();
+    d.orientation[2] = theta; /* pitch: about Z, so the plane's +Y leans back over -X */
+    d.elasticity = 1;
+    npsoff_object_id plane;
+    assert_int_equal(npsoff_env_add_object(env, &d, &plane), NPSOFF_OK);
+    npsoff_collision_def c = npsoff_collision_default_def();
+    c.shape = NPSOFF_SHAPE_PLANE;
+    c.is_static = true;
+    c.friction = 1;
+    assert_int_equal(npsoff_object_set_collision(env, plane, &c), NPSOFF_OK);
+    const double h[3] = {0.3, 0.2, 0.3}, rpy[3] = {0, 0, theta};
+    const double n[2] = {-sin(theta), cos(theta)}, p[3] = {n[0] * 0.2, n[1] * 0.2, 0};
+    npsoff_object_id id = box(env, p, rpy, h, 4, 0, mu);
+    steps(env, (int)lround(seconds / 0.01), 0.01);
+    double x[3];
+    get(env, id, NPSOFF_POSITION, x);
+    npsoff_env_destroy(env);
+    /* How far down the slope (along -(cos theta, sin theta)). */
+    return -((x[0] - p[0]) * cos(theta) + (x[1] - p[1]) * sin(theta));
+}
+
+static void test_slope(void **state) {
+    (void)state;
+    const double mu = 0.5, crit = atan(mu), t = 1;
+    double below = slope_run(crit - 0.05, mu, t);
+    if (fabs(below) > 1e-6) fail_msg("below atan mu it moved %g m", below);
+    double theta = crit + 0.1, a = G0 * (sin(theta) - mu * cos(theta)), want = 0.5 * a * t * t;
+    double above = slope_run(theta, mu, t);
+    if (fabs(above - want) > 1e-3 * want) fail_msg("above atan mu it slid %.6f m, want %.6f", above, want);
+}
+
+/* ---- momentum ---- */
+
+static void momentum(const npsoff_env *env, const npsoff_object_id *ids, int n, double p[3], double l[3],
+                     double *energy) {
+    p[0] = p[1] = p[2] = l[0] = l[1] = l[2] = *energy = 0;
+    for (int i = 0; i < n; i++) {
+        double m, x[3], v[3], w[3], q[4], in[3][3], r[3][3];
+        assert_int_equal(npsoff_object_mass(env, ids[i], &m), NPSOFF_OK);
+        get(env, ids[i], NPSOFF_WORLD_CENTER_OF_MASS, x);
+        get(env, ids[i], NPSOFF_WORLD_LINEAR_VELOCITY, v);
+        get(env, ids[i], NPSOFF_ANGULAR_VELOCITY, w);
+        assert_int_equal(npsoff_object_get_quaternion(env, ids[i], q), NPSOFF_OK);
+        assert_int_equal(npsoff_object_inertia(env, ids[i], in), NPSOFF_OK);
+        double qw = q[0], qx = q[1], qy = q[2], qz = q[3];
+        r[0][0] = 1 - 2 * (qy * qy + qz * qz), r[0][1] = 2 * (qx * qy - qw * qz),
+        r[0][2] = 2 * (qx * qz + qw * qy);
+        r[1][0] = 2 * (qx * qy + qw * qz), r[1][1] = 1 - 2 * (qx * qx + qz * qz),
+        r[1][2] = 2 * (qy * qz - qw * qx);
+        r[2][0] = 2 * (qx * qz - qw * qy), r[2][1] = 2 * (qy * qz + qw * qx),
+        r[2][2] = 1 - 2 * (qx * qx + qy * qy);
+        double iw[3], spin[3];
+        for (int k = 0; k < 3; k++)
+            iw[k] = in[k][0] * w[0] + in[k][1] * w[1] + in[k][2] * w[2];
+        for (int k = 0; k < 3; k++)
+            spin[k] = r[k][0] * iw[0] + r[k][1] * iw[1] + r[k][2] * iw[2];
+        for (int k = 0; k < 3; k++)
+            p[k] += m * v[k];
+        l[0] += m * (x[1] * v[2] - x[2] * v[1]) + spin[0];
+        l[1] += m * (x[2] * v[0] - x[0] * v[2]) + spin[1];
+        l[2] += m * (x[0] * v[1] - x[1] * v[0]) + spin[2];
+        *energy += 0.5 * m * (v[0] * v[0] + v[1] * v[1] + v[2] * v[2]) +
+                   0.5 * (w[0] * iw[0] + w[1] * iw[1] + w[2] * iw[2]);
+    }
+}
+
+/* A sphere hits a box off its centre: linear and angular momentum are kept to 1e-12, and with
+ * e = 1 and no friction the energy too; the box turns. */
+static void off_centre(double e, double mu) {
+    npsoff_env *env = env_new(1, false);
+    const double ps[3] = {-2.0041, 0.31, 0}, vs[3] = {3, 0, 0}, pb[3] = {0, 0, 0}, h[3] = {0.5, 0.6, 0.4};
+    npsoff_object_id ids[2] = {ball(env, ps, vs, 1.5, 0.25, e, mu), box(env, pb, NULL, h, 4, e, mu)};
+    double p0[3], l0[3], e0, p1[3], l1[3], e1;
+    momentum(env, ids, 2, p0, l0, &e0);
+    steps(env, 100, 0.01);
+    momentum(env, ids, 2, p1, l1, &e1);
+    double scale = 3 * 1.5 * (1 + 2.5);
+    for (int k = 0; k < 3; k++) {
+        if (fabs(p1[k] - p0[k]) > 1e-12 * scale) fail_msg("momentum %d: %.17g then %.17g", k, p0[k], p1[k]);
+        if (fabs(l1[k] - l0[k]) > 1e-12 * scale)
+            fail_msg("angular momentum %d: %.17g then %.17g", k, l0[k], l1[k]);
+    }
+    if (e == 1 && mu == 0 && fabs(e1 - e0) > 1e-12 * e0) fail_msg("energy %.17g then %.17g", e0, e1);
+    double w[3];
+    get(env, ids[1], NPSOFF_ANGULAR_VELOCITY, w);
+    assert_true(fabs(w[2]) > 0.1); /* it was hit off centre: it turns */
+    npsoff_env_destroy(env);
+}
+
+static void test_off_centre(void **state) {
+    (void)state;
+    off_centre(1, 0);
+    off_centre(0.5, 0.5);
+}
+
+/* ---- tipping ---- */
+
+/* A cube turned by angle about Z lands on its lowest edge with no bounce and no slip: the
+ * angular momentum about that edge is kept, so it turns at m v d / (I + m r^2) (d the centre's
+ * horizontal offset from the edge, r its distance), falling back onto the face it came from
+ * when turned under 45 degrees, over onto the next when turned more. */
+static void tip(double angle, double want_final) {
+    npsoff_env *env = env_new(1, true);
+    assert_int_equal(npsoff_env_add_ground(env, 0, NULL), NPSOFF_OK);
+    const double a = 0.5, m = 3, v0 = 2, rpy[3] = {0, 0, angle}, h[3] = {a, a, a};
+    /* The lowest corner of the turned square: its centre sits a (|cos| + |sin|) above it. */
+    double lift = a * (fabs(cos(angle)) + fabs(sin(angle)));
+    const double p[3] = {0, lift + 0.0123, 0};
+    npsoff_object_id id = box(env, p, rpy, h, m, 0, 1);
+    const double v[3] = {0, -v0, 0};
+    assert_int_equal(npsoff_object_set(env, id, NPSOFF_WORLD_LINEAR_VELOCITY, v), NPSOFF_OK);
+    /* The edge is the corner lowest in the XY plane. */
+    double best = INFINITY, ex = 0;
+    for (int i = 0; i < 4; i++) {
+        double cx = (i & 1 ? a : -a), cy = (i & 2 ? a : -a);
+        double wx = cx * cos(angle) - cy * sin(angle), wy = cx * sin(angle) + cy * cos(angle);
+        if (wy < best) best = wy, ex = wx;
+    }
+    double d = -ex, r2 = ex * ex + best * best, inertia = m * (2 * a * a) / 3;
+    /* Fall to the ground: speed at impact from the drop. */
+    double vi = sqrt(v0 * v0 + 2 * G0 * 0.0123), want = -m * vi * d / (inertia + m * r2);
+    bool seen = false;
+    for (int i = 0; i < 20 && !seen; i++) {
+        assert_int_equal(npsoff_env_step(env, 0.001), NPSOFF_OK);
+        npsoff_contact_view cv;
+        assert_int_equal(npsoff_env_contacts(env, &cv), NPSOFF_OK);
+        if (cv.count && cv.contacts[0].state == NPSOFF_CONTACT_BEGIN) {
+            double w[3];
+            get(env, id, NPSOFF_ANGULAR_VELOCITY, w);
+            /* Within a step of 1 ms the gravity since the impact adds at most g dt d / (r^2 + I/m). */
+            if (fabs(w[2] - want) > 0.02 * fabs(want))
+                fail_msg("after the impact it turns at %.6f rad/s, want %.6f", w[2], want);
+            seen = true;
+        }
+    }
+    assert_true(seen);
+    steps(env, 4000, 0.001);
+    double rot[3];
+    get(env, id, NPSOFF_ORIENTATION, rot);
+    if (fabs(rot[2] - want_final) > 1e-3)
+        fail_msg("it came to rest at %.6f rad, want %.6f", rot[2], want_final);
+    npsoff_env_destroy(env);
+}
+
+static void test_edge_tip(void **state) {
+    (void)state;
+    tip(0.5, 0);          /* under 45 degrees: back onto its face */
+    tip(1.0, RT_HALF_PI); /* over: onto the next face */
+    tip(-0.5, 0);
+}
+
+/* ---- continuous collision ---- */
+
+/* A sphere at 1 km/s against a 1 cm static wall with dt = 0.01 s (it moves 10 m a step): it is
+ * reflected (e = 0.5) or stopped (e = 0), never through. */
+static void bullet(double e) {
+    npsoff_env *env = env_new(1, false);
+    npsoff_object_def d = npsoff_object_default_def();
+    d.position[0] = 5.3;
+    d.elasticity = 1;
+    npsoff_object_id wall;
+    assert_int_equal(npsoff_env_add_object(env, &d, &wall), NPSOFF_OK);
+    npsoff_collision_def c = npsoff_collision_default_def();
+    c.shape = NPSOFF_SHAPE_BOX;
+    c.half_extent[0] = 0.005, c.half_extent[1] = 2, c.half_extent[2] = 2;
+    c.is_static = true;
+    assert_int_equal(npsoff_object_set_collision(env, wall, &c), NPSOFF_OK);
+    const double p[3] = {0, 0.1, 0}, v[3] = {1000, 0, 0};
+    npsoff_object_id id = ball(env, p, v, 0.01, 0.02, e, 0.2);
+    for (int i = 0; i < 10; i++) {
+        assert_int_equal(npsoff_env_step(env, 0.01), NPSOFF_OK);
+        double x[3];
+        get(env, id, NPSOFF_POSITION, x);
+        if (x[0] > 5.3 - 0.005 - 0.02 + 1e-3)
+            fail_msg("step %d: the sphere is at x = %g, through the wall", i, x[0]);
+    }
+    double u[3];
+    get(env, id, NPSOFF_WORLD_LINEAR_VELOCITY, u);
+    if (e > 0)
+        assert_true(fabs(u[0] + e * 1000) < 1e-6 * 1000);
+    else
+        assert_true(fabs(u[0]) < 1e-6);
+    npsoff_env_destroy(env);
+}
+
+static void test_bullet_wall(void **state) {
+    (void)state;
+    bullet(0.5);
+    bullet(0);
+}
+
+/* ---- a pile ---- */
+
+/* Under AddressSanitizer (make asan) the pile is smaller, so that the suite stays quick; the
+ * same bounds hold. */
+#if defined(__SANITIZE_ADDRESS__)
+#define PILE_ASAN 1
+#elif defined(__has_feature)
+#if __has_feature(address_sanitizer)
+#define PILE_ASAN 1
+#endif
+#endif
+#ifdef PILE_ASAN
+enum { PILE_N = 300 };
+#else
+enum { PILE_N = 1000 };
+#endif
+
+/* The issue's pile of spheres poured into a static box: N spheres of radius 0.1 m (elasticity
+ * 0.1, friction 0.5) dropped from a jittered lattice into an open box sized for a pile ten
+ * deep, with the default solver settings (10 velocity and 4 position iterations).  Within 6 s
+ * every sphere sleeps, none has left the box, and no two overlap, nor a sphere and the box,
+ * by more than 1 % of a radius (the slop is 1e-4 m, a tenth of that).  Before the position
+ * pass's fix (docs/contact.md 5) the deepest overlap was 0.17 m and none slept. */
+static void test_sphere_pile(void **state) {
+    (void)state;
+    const double r = 0.1, half = sqrt(PILE_N / 10.0) * r, spacing = 0.25;
+    npsoff_env *env = env_new(1, true);
+    const double wc[5][3] = {
+        {0, -0.5, 0}, {-half - 0.5, 2, 0}, {half + 0.5, 2, 0}, {0, 2, -half - 0.5}, {0, 2, half + 0.5}};
+    const double wh[5][3] = {{half + 1, 0.5, half + 1},
+                             {0.5, 2, half + 1},
+                             {0.5, 2, half + 1},
+                             {half + 1, 2, 0.5},
+                             {half + 1, 2, 0.5}};
+    for (int w = 0; w < 5; w++) {
+        npsoff_object_def od = npsoff_object_default_def();
+        memcpy(od.position, wc[w], sizeof od.position);
+        npsoff_object_id id;
+        assert_int_equal(npsoff_env_add_object(env, &od, &id), NPSOFF_OK);
+        npsoff_collision_def c = npsoff_collision_default_def();
+        c.shape = NPSOFF_SHAPE_BOX;
+        memcpy(c.half_extent, wh[w], sizeof c.half_extent);
+        c.is_static = true;
+        c.friction = 1;
+        assert_int_equal(npsoff_object_set_collision(env, id, &c), NPSOFF_OK);
+    }
+    const int across = (int)floor(2 * half / spacing);
+    static npsoff_object_id ids[PILE_N];
+    uint64_t seed = 0x9113f0e8041060dULL;
+    const double m = 1000 * 4.0 / 3.0 * 3.14159265358979323846 * r * r * r;
+    for (int i = 0; i < PILE_N; i++) {
+        double j[6];
+        for (int k = 0; k < 6; k++) {
+            seed = seed * 6364136223846793005ULL + 1442695040888963407ULL;
+            j[k] = (double)(seed >> 11) * 0x1.0p-53 - 0.5;
+        }
+        int layer = i / (across * across), at = i % (across * across);
+        const double p[3] = {-0.5 * spacing * (across - 1) + spacing * (at % across) + 0.04 * j[0],
+                             0.2 + spacing * layer + 0.04 * j[1],
+                             -0.5 * spacing * (across - 1) + spacing * (at / across) + 0.04 * j[2]};
+        const double v[3] = {0.2 * j[3], 0.2 * j[4], 0.2 * j[5]};
+        ids[i] = ball(env, p, v, m, r, 0.1, 0.5);
+    }
+    steps(env, 600, 0.01);
+    static double x[PILE_N][3];
+    double deepest = 0;
+    int asleep = 0;
+    for (int i = 0; i < PILE_N; i++) {
+        get(env, ids[i], NPSOFF_POSITION, x[i]);
+        if (npsoff_object_flags_get(env, ids[i]) & NPSOFF_OBJECT_RESTING) asleep++;
+        if (!(x[i][1] > 0 && fabs(x[i][0]) < half && fabs(x[i][2]) < half))
+            fail_msg("sphere %d left the box: at %g %g %g", i, x[i][0], x[i][1], x[i][2]);
+        deepest = fmax(deepest, fmax(r - x[i][1], fmax(fabs(x[i][0]) + r - half, fabs(x[i][2]) + r - half)));
+    }
+    for (int i = 0; i < PILE_N; i++)
+        for (int k = i + 1; k < PILE_N; k++) {
+            double d2 = 0;
+            for (int c = 0; c < 3; c++)
+                d2 += (x[i][c] - x[k][c]) * (x[i][c] - x[k][c]);
+            if (d2 < 4 * r * r) deepest = fmax(deepest, 2 * r - sqrt(d2));
+        }
+    if (deepest > 0.01 * r) fail_msg("the deepest overlap is %g m (%g radii)", deepest, deepest / r);
+    if (asleep != PILE_N) fail_msg("%d of %d spheres sleep after 6 s", asleep, PILE_N);
+    npsoff_env_destroy(env);
+}
+
+/* ---- determinism and out-of-memory ---- */
+
+/* A small pile: spheres and boxes in turn dropped from a jittered lattice (a fixed-seed
+ * generator) onto the ground inside four static walls. */
+static npsoff_env *small_pile(unsigned threads, npsoff_object_id *ids, int n) {
+    npsoff_env_def d = npsoff_env_default_def();
+    d.threads = threads;
+    d.parallel_min = 1; /* split every step between the threads, however few bodies move */
+    npsoff_env *env;
+    assert_int_equal(npsoff_env_create(&d, &env), NPSOFF_OK);
+    npsoff_global_def g = npsoff_global_default_def();
+    assert_int_equal(npsoff_env_add_global(env, &g, NULL), NPSOFF_OK);
+    assert_int_equal(npsoff_env_add_ground(env, 0, NULL), NPSOFF_OK);
+    for (int w = 0; w < 4; w++) {
+        npsoff_object_def od = npsoff_object_default_def();
+        od.position[w & 1 ? 2 : 0] = w & 2 ? 1.5 : -1.5;
+        npsoff_object_id id;
+        assert_int_equal(npsoff_env_add_object(env, &od, &id), NPSOFF_OK);
+        npsoff_collision_def c = npsoff_collision_default_def();
+        c.shape = NPSOFF_SHAPE_BOX;
+        c.half_extent[0] = w & 1 ? 2 : 0.5, c.half_extent[1] = 2, c.half_extent[2] = w & 1 ? 0.5 : 2;
+        c.is_static = true;
+        assert_int_equal(npsoff_object_set_collision(env, id, &c), NPSOFF_OK);
+    }
+    uint64_t seed = 12345;
+    for (int i = 0; i < n; i++) {
+        double j[3];
+        for (int k = 0; k < 3; k++) {
+            seed = seed * 6364136223846793005ULL + 1442695040888963407ULL;
+            j[k] = ((double)(seed >> 11) * 0x1.0p-53 - 0.5) * 0.04;
+        }
+        const double p[3] = {-0.75 + 0.3 * (i % 6) + j[0], 0.3 + 0.3 * (i / 36) + j[1],
+                             -0.75 + 0.3 * ((i / 6) % 6) + j[2]};
+        const double v[3] = {j[2], 0, j[0]}, h[3] = {0.1, 0.1, 0.1}, rpy[3] = {j[0] * 10, j[1] * 10, 0};
+        ids[i] = i & 1 ? box(env, p, rpy, h, 1, 0.2, 0.5) : ball(env, p, v, 1, 0.12, 0.2, 0.5);
+    }
+    return env;
+}
+
+typedef struct body_state {
+    double x[3], v[3], w[3], q[4];
+} body_state;
+
+static void states(const npsoff_env *env, const npsoff_object_id *ids, int n, body_state *out) {
+    memset(out, 0, sizeof *out * (size_t)n);
+    for (int i = 0; i < n; i++) {
+        get(env, ids[i], NPSOFF_POSITION, out[i].x);
+        get(env, ids[i], NPSOFF_WORLD_LINEAR_VELOCITY, out[i].v);
+        get(env, ids[i], NPSOFF_ANGULAR_VELOCITY, out[i].w);
+        assert_int_equal(npsoff_object_get_quaternion(env, ids[i], out[i].q), NPSOFF_OK);
+    }
+}
+
+enum { PILE_SMALL = 144 };
+
+/* One thread and two give the same bits, and so does the same run twice. */
+static void test_threads_identical(void **state) {
+    (void)state;
+    static body_state got[3][PILE_SMALL];
+    const unsigned threads[3] = {1, 2, 1};
+    for (int r = 0; r < 3; r++) {
+        npsoff_object_id ids[PILE_SMALL];
+        npsoff_env *env = small_pile(threads[r], ids, PILE_SMALL);
+        steps(env, 150, 0.01);
+        npsoff_contact_stats cs;
+        npsoff_env_contact_stats_get(env, &cs);
+        assert_true(cs.touching > PILE_SMALL); /* it is a pile: the bodies touch */
+        states(env, ids, PILE_SMALL, got[r]);
+        npsoff_env_destroy(env);
+    }
+    if (memcmp(got[0], got[1], sizeof got[0]) != 0) fail_msg("one thread and two differ");
+    if (memcmp(got[0], got[2], sizeof got[0]) != 0) fail_msg("the same run twice differs");
+}
+
+/* Out of memory during the first step with contact: every allocation it makes refused in turn,
+ * the step returns NPSOFF_ERR_NOMEM and nothing has moved (no time, no state, no contacts);
+ * with memory back it runs as if nothing had happened; nothing leaks. */
+static void test_oom_first_step(void **state) {
+    (void)state;
+    enum { N = 20 };
+    body_state want[N], before[N], now[N];
+    {
+        npsoff_object_id ids[N];
+        npsoff_env *env = small_pile(1, ids, N);
+        steps(env, 30, 0.01);
+        states(env, ids, N, want);
+        npsoff_env_destroy(env);
+    }
+    int refused = 0;
+    for (unsigned long target = 1;; target++) {
+        tu_oom_begin(false);
+        npsoff_object_id ids[N];
+        npsoff_env *env = small_pile(1, ids, N);
+        states(env, ids, N, before);
+        tu_oom_refuse_from(target);
+        npsoff_status st = npsoff_env_step(env, 0.01);
+        tu_oom()->target = 0;
+        if (st == NPSOFF_OK) {
+            npsoff_env_destroy(env);
+            tu_oom_end("contact step", target);
+            break;
+        }
+        assert_int_equal(st, NPSOFF_ERR_NOMEM);
+        refused++;
+        npsoff_env_stats es;
+        npsoff_env_stats_get(env, &es);
+        assert_true(es.time == 0 && es.steps == 0);
+        states(env, ids, N, now);
+        if (memcmp(before, now, sizeof now) != 0)
+            fail_msg("allocation %lu refused: the bodies moved", target);
+        npsoff_contact_view cv;
+        assert_int_equal(npsoff_env_contacts(env, &cv), NPSOFF_OK);
+        assert_int_equal(cv.count, 0);
+        steps(env, 30, 0.01);
+        states(env, ids, N, now);
+        if (memcmp(want, now, sizeof now) != 0) fail_msg("allocation %lu refused: the run changed", target);
+        npsoff_env_destroy(env);
+        tu_oom_end("contact step", target);
+    }
+    assert_true(refused > 0);
+}
+
+/* ---- events and queries ---- */
+
+/* A ball dropped on the ground: its contact begins at the time of impact (from the closed form
+ * of the drop), persists while it rests, and ends when it is lifted away; a ray cast straight
+ * down finds its top, and an overlap test around it finds it and the ground. */
+static void test_events_queries(void **state) {
+    (void)state;
+    const double r = 0.5, h = 0.3, dt = 0.01;
+    npsoff_env *env = env_new(1, true);
+    npsoff_object_id ground;
+    assert_int_equal(npsoff_env_add_ground(env, 0, &ground), NPSOFF_OK);
+    const double p[3] = {2, h + r, -1}, v[3] = {0, 0, 0};
+    npsoff_object_id id = ball(env, p, v, 1, r, 0, 0.5);
+    double t_begin = -1;
+    int persisted = 0;
+    for (int i = 0; i < 100; i++) {
+        assert_int_equal(npsoff_env_step(env, dt), NPSOFF_OK);
+        npsoff_contact_view cv;
+        assert_int_equal(npsoff_env_contacts(env, &cv), NPSOFF_OK);
+        if (!cv.count) continue;
+        assert_int_equal(cv.count, 1);
+        const npsoff_contact *c = &cv.contacts[0];
+        assert_true(c->a.index1 == ground.index1 || c->b.index1 == ground.index1);
+        if (c->state == NPSOFF_CONTACT_BEGIN) {
+            assert_true(t_begin < 0);
+            t_begin = c->time;
+            assert_true(c->impulse > 0 && c->speed > 0);
+            if (fabs(c->point[0] - 2) > 1e-9 || fabs(c->point[1]) > 1e-2 || fabs(c->point[2] + 1) > 1e-9)
+                fail_msg("the contact is at %g %g %g", c->point[0], c->point[1], c->point[2]);
+            assert_true(fabs(c->separation) <= npsoff_contact_default_def().slop);
+            assert_true(fabs(fabs(c->normal[1]) - 1) < 1e-12);
+        } else {
+            assert_int_equal(c->state, NPSOFF_CONTACT_PERSIST);
+            assert_true(fabs(c->time - 0.01 * (i + 1)) < 1e-12); /* the step's end */
+            persisted++;
+        }
+    }
+    double want = sqrt(2 * h / G0);
+    if (fabs(t_begin - want) > 1e-6) fail_msg("it began at %.9f s, want %.9f", t_begin, want);
+    assert_true(persisted > 10);
+    /* A ray from above: the ball's top, at 5 - 2r; from beside the ball, the ground. */
+    const double o[3] = {2, 5, -1}, down[3] = {0, -2, 0}, o2[3] = {0, 5, 3};
+    npsoff_ray_hit hit;
+    assert_int_equal(npsoff_env_ray_cast(env, o, down, INFINITY, NULL, &hit), NPSOFF_OK);
+    assert_int_equal(hit.object.index1, id.index1);
+    assert_true(fabs(hit.distance - (5 - 2 * r)) < 1e-3 && fabs(hit.normal[1] - 1) < 1e-9);
+    assert_int_equal(npsoff_env_ray_cast(env, o2, down, INFINITY, NULL, &hit), NPSOFF_OK);
+    assert_int_equal(hit.object.index1, ground.index1);
+    assert_true(fabs(hit.distance - 5) < 1e-12);
+    assert_int_equal(npsoff_env_ray_cast(env, o2, down, 4, NULL, &hit), NPSOFF_OK);
+    assert_true(npsoff_object_is_null(hit.object));
+    npsoff_collision_def q = npsoff_collision_default_def();
+    q.shape = NPSOFF_SHAPE_SPHERE;
+    q.radius = 0.2;
+    const double at[3] = {2, 0.1, -1}, away[3] = {2, 3, -1};
+    npsoff_object_id found[4];
+    size_t count;
+    assert_int_equal(npsoff_env_overlap(env, &q, at, NULL, NULL, found, 4, &count), NPSOFF_OK);
+    assert_int_equal(count, 2);
+    assert_int_equal(npsoff_env_overlap(env, &q, away, NULL, NULL, found, 4, &count), NPSOFF_OK);
+    assert_int_equal(count, 0);
+    /* Lifted away, the contact ends. */
+    const double up[3] = {2, 3, -1};
+    assert_int_equal(npsoff_object_set(env, id, NPSOFF_POSITION, up), NPSOFF_OK);
+    assert_int_equal(npsoff_env_step(env, dt), NPSOFF_OK);
+    npsoff_contact_view cv;
+    assert_int_equal(npsoff_env_contacts(env, &cv), NPSOFF_OK);
+    assert_int_equal(cv.count, 1);
+    assert_int_equal(cv.contacts[0].state, NPSOFF_CONTACT_END);
+    npsoff_env_destroy(env);
+}
+
+int main(void) {
+    /* clang-format off */
+    const struct CMUnitTest tests[] = {
+        cmocka_unit_test(test_head_on_elastic),
+        cmocka_unit_test(test_head_on_plastic),
+        cmocka_unit_test(test_cradle),
+        cmocka_unit_test(test_ball_apex),
+        cmocka_unit_test(test_ball_energy),
+        cmocka_unit_test(test_box_rest),
+        cmocka_unit_test(test_box_stack),
+        cmocka_unit_test(test_box_slide),
+        cmocka_unit_test(test_slope),
+        cmocka_unit_test(test_off_centre),
+        cmocka_unit_test(test_edge_tip),
+        cmocka_unit_test(test_bullet_wall),
+        cmocka_unit_test(test_sphere_pile),
+        cmocka_unit_test(test_threads_identical),
+        cmocka_unit_test(test_oom_first_step),
+        cmocka_unit_test(test_events_queries),
+    };
+    /* clang-format on */
+    return cmocka_run_group_tests(tests, NULL, NULL);
+}
