@@ -60,6 +60,7 @@ static const struct {
     {NPSOFF_COMPUTED_DENSITY, "density"},
     {NPSOFF_COMPUTED_BEND_STIFFNESS, "bend_stiffness"},
     {NPSOFF_COMPUTED_BEND_DAMPING, "bend_damping"},
+    {NPSOFF_COMPUTED_FRICTION, "friction"},
 };
 
 static const char *const global_types[] = {"gravity", "constant", "drag"};
@@ -268,6 +269,10 @@ static void print_json(const npsoff_ir *ir, const char *path) {
         const uint16_t *t = p->dis_entity_type;
         printf(",\"dis_entity_type\":[%u,%u,%u,%u,%u,%u,%u]", t[0], t[1], t[2], t[3], t[4], t[5], t[6]);
     }
+    const char *shape = npsoff_shape_name(p->collision_shape);
+    printf(",\"collision_shape\":\"%s\"", shape ? shape : "none");
+    json_num("friction", p->friction);
+    printf(",\"static\":%s", p->is_static ? "true" : "false");
     /* Left out of the file, the bend spring is computed at run time for each bendable polygon
      * (the "computed" list says so, and bend_spring how): no number to show here. */
     if (!(p->computed & NPSOFF_COMPUTED_BEND_STIFFNESS)) json_num("bend_stiffness", p->bend_stiffness);
@@ -566,6 +571,10 @@ static void print_text(const npsoff_ir *ir, const char *path) {
                "(kind:domain:country:category:subcategory:specific:extra)\n",
                t[0], t[1], t[2], t[3], t[4], t[5], t[6]);
     }
+    const char *shape = npsoff_shape_name(p->collision_shape);
+    printf("  collision shape  %s\n", shape ? shape : "none");
+    printf("  friction         %.6g%s\n", p->friction, mark(p, NPSOFF_COMPUTED_FRICTION));
+    printf("  static           %s\n", p->is_static ? "yes: it never moves" : "no");
     if (p->computed & NPSOFF_COMPUTED_BEND_STIFFNESS)
         printf("  bend stiffness   per polygon, critically damped at %g Hz  (computed)\n",
                npsoff_default.bend_frequency);

@@ -130,6 +130,43 @@ static void check_within(check_ctx *c, npsoff_rule rule, const ast_node *b, lang
 
 /* ---- blocks ---- */
 
+/* The contact fields (docs/contact.md): a friction that is not negative; polygons and planes
+ * only on static objects (the runtime refuses them on a moving one: a moving mesh has no
+ * inside, a moving plane no mass); a static object's velocities and motion bounds are never
+ * used, so giving them is most likely a mistake. */
+static void check_contact(check_ctx *c, const ast_node *b) {
+    field_sign(c, NPSOFF_RULE_BAD_FRICTION, b, KW_FRICTION, false);
+    const ast_node *shape = good_field(b, KW_COLLISION_SHAPE), *st = good_field(b, KW_STATIC);
+    bool is_static = st && st->args[0].kind == ARG_YES;
+    if (shape && !is_static) {
+        const char *w = shape->args[0].v.text;
+        if (strcmp(w, "polygons") == 0 || strcmp(w, "plane") == 0) {
+            check_report(c, NPSOFF_RULE_SHAPE_NEEDS_STATIC, ast_arg_span(&shape->args[0]),
+                         "'collision_shape %s' needs a static object: %s", w,
+                         w[1] == 'o' ? "a moving mesh of polygons has no inside to push out of"
+                                     : "a moving plane would have no mass");
+            npsoff_diags_hint(c->sink,
+                              st ? "write 'static yes', or give a moving object 'collision_shape hull'"
+                                 : "add 'static yes', or give a moving object 'collision_shape hull'");
+        }
+    }
+    if (!is_static) return;
+    static const lang_kw motion[] = {
+        KW_LINEAR,       KW_ANGULAR,       KW_LOCATION_LOWER, KW_LOCATION_UPPER,    KW_LINEAR_LOWER,
+        KW_LINEAR_UPPER, KW_ANGULAR_LOWER, KW_ANGULAR_UPPER,  KW_ORIENTATION_LOWER, KW_ORIENTATION_UPPER};
+    for (size_t k = 0; k < sizeof motion / sizeof *motion; k++) {
+        const ast_node *f = good_field(b, motion[k]);
+        if (!f) continue;
+        bool zero = motion[k] == KW_LINEAR || motion[k] == KW_ANGULAR;
+        for (uint32_t i = 0; zero && i < f->nargs; i++)
+            zero = f->args[i].v.num == 0;
+        if (zero) continue;
+        check_report(c, NPSOFF_RULE_STATIC_MOTION, f->span,
+                     "'%s' on a static object: it never moves, so the value is not used",
+                     lang_kw_spelling(f->kw));
+    }
+}
+
 static void check_defphysics(check_ctx *c, const ast_node *b) {
     bool inv[3], skip[3];
 
@@ -185,6 +222,7 @@ static void check_defphysics(check_ctx *c, const ast_node *b) {
                                             "subcategory", "specific", "extra"};
     for (uint32_t k = 0; et && k < 7; k++)
         check_in(c, NPSOFF_RULE_BAD_ENTITY_TYPE, et, k, et_parts[k], 0, k == 2 ? 65535 : 255);
+    check_contact(c, b);
     field_sign(c, NPSOFF_RULE_BAD_VALUE, b, KW_BV_RADIUS, true);
     field_sign(c, NPSOFF_RULE_BAD_VALUE, b, KW_BV_LATITUDE, true);
     field_sign(c, NPSOFF_RULE_BAD_VALUE, b, KW_BV_LONGITUDE, true);

@@ -645,6 +645,112 @@ static void check_finite(defaults_ctx *d) {
                      "the mass %g kg is too small: its reciprocal overflows a double", ph->mass);
 }
 
+/* Whether the hull of the vertices has a volume: the runtime's test (runtime/contact_shape.c,
+ * rt_hull_build), a tetrahedron of them thicker than 1e-10 of their box's diagonal. */
+static bool hull_has_volume(const npsoff_ir *ir) {
+    size_t n = ir->nvertices;
+    const double(*p)[3] = (const double(*)[3])ir->vertices;
+    if (n < 4) return false;
+    double lo[3], hi[3];
+    memcpy(lo, p[0], sizeof lo);
+    memcpy(hi, p[0], sizeof hi);
+    for (size_t i = 1; i < n; i++)
+        for (int k = 0; k < 3; k++)
+            lo[k] = fmin(lo[k], p[i][k]), hi[k] = fmax(hi[k], p[i][k]);
+    double size = sqrt((hi[0] - lo[0]) * (hi[0] - lo[0]) + (hi[1] - lo[1]) * (hi[1] - lo[1]) +
+                       (hi[2] - lo[2]) * (hi[2] - lo[2])),
+           tol = 1e-10 * size;
+    if (!(size > 0) || !isfinite(size)) return false;
+    size_t i0 = 0, i1 = 0;
+    for (size_t i = 1; i < n; i++)
+        if (p[i][0] < p[i0][0]) i0 = i;
+    double best = -1, a[3], r[3], q[3];
+    for (size_t i = 0; i < n; i++) {
+        double d = 0;
+        for (int k = 0; k < 3; k++)
+            d += (p[i][k] - p[i0][k]) * (p[i][k] - p[i0][k]);
+        if (d > best) best = d, i1 = i;
+    }
+    for (int k = 0; k < 3; k++)
+        a[k] = (p[i1][k] - p[i0][k]) / sqrt(best);
+    /* The farthest from their line gives the plane's normal a x r; then the farthest from it. */
+    best = -1;
+    double nrm[3] = {0, 0, 0};
+    for (size_t i = 0; i < n; i++) {
+        for (int k = 0; k < 3; k++)
+            r[k] = p[i][k] - p[i0][k];
+        double t = r[0] * a[0] + r[1] * a[1] + r[2] * a[2], d = 0;
+        for (int k = 0; k < 3; k++)
+            q[k] = r[k] - t * a[k], d += q[k] * q[k];
+        if (d > best) {
+            best = d;
+            nrm[0] = a[1] * r[2] - a[2] * r[1];
+            nrm[1] = a[2] * r[0] - a[0] * r[2];
+            nrm[2] = a[0] * r[1] - a[1] * r[0];
+        }
+    }
+    if (!(sqrt(best) > tol)) return false;
+    double len = sqrt(nrm[0] * nrm[0] + nrm[1] * nrm[1] + nrm[2] * nrm[2]);
+    best = 0;
+    for (size_t i = 0; i < n; i++) {
+        double d = 0;
+        for (int k = 0; k < 3; k++)
+            d += nrm[k] / len * (p[i][k] - p[i0][k]);
+        best = fmax(best, fabs(d));
+    }
+    return best > tol;
+}
+
+/* bad-collision-shape: a shape the file asks for that the object cannot make, which the
+ * runtime would refuse when the object is added (contact.h, npsoff_object_set_collision). */
+static void check_collision(defaults_ctx *d) {
+    const npsoff_physics *ph = &d->ir->physics;
+    npsoff_span at = field_span(d, KW_COLLISION_SHAPE);
+    const char *name = npsoff_shape_name(ph->collision_shape);
+    bool flat_box = false;
+    for (int k = 0; k < 3; k++)
+        flat_box = flat_box || !(ph->box_max[k] - ph->box_min[k] > 0);
+    switch (ph->collision_shape) {
+    case NPSOFF_SHAPE_SPHERE:
+        if (!(ph->sphere_radius > 0))
+            check_report(&d->cc->check, NPSOFF_RULE_BAD_COLLISION_SHAPE, at,
+                         "'collision_shape sphere' but the bounding sphere's radius is %g",
+                         ph->sphere_radius);
+        break;
+    case NPSOFF_SHAPE_BOX:
+    case NPSOFF_SHAPE_ELLIPSOID:
+        if (flat_box)
+            check_report(&d->cc->check, NPSOFF_RULE_BAD_COLLISION_SHAPE, at,
+                         "'collision_shape %s' but the bounding box is flat (%g x %g x %g)", name,
+                         ph->box_max[0] - ph->box_min[0], ph->box_max[1] - ph->box_min[1],
+                         ph->box_max[2] - ph->box_min[2]);
+        break;
+    case NPSOFF_SHAPE_HULL:
+        if (!hull_has_volume(d->ir)) {
+            check_report(
+                &d->cc->check, NPSOFF_RULE_BAD_COLLISION_SHAPE, at,
+                "'collision_shape hull' but the object's %zu vertices are %s: their hull has no volume",
+                d->ir->nvertices, d->ir->nvertices < 4 ? "fewer than four" : "all in one plane");
+            npsoff_diags_hint(d->cc->check.sink,
+                              "a flat object collides as 'polygons' (when static) or not at all");
+        }
+        break;
+    case NPSOFF_SHAPE_POLYGONS: {
+        bool any = false;
+        for (size_t i = 0; i < d->ir->npolygons && !any; i++)
+            any = d->ir->polygons[i].count >= 3;
+        if (!any)
+            check_report(&d->cc->check, NPSOFF_RULE_BAD_COLLISION_SHAPE, at,
+                         "'collision_shape polygons' but the object has no polygons");
+        break;
+    }
+    case NPSOFF_SHAPE_PLANE:
+    case NPSOFF_SHAPE_NONE:
+    case NPSOFF_SHAPE_COUNT:
+    default: break;
+    }
+}
+
 bool compute_defaults(compile_ctx *cc, npsoff_ir *ir) {
     defaults_ctx d;
     memset(&d, 0, sizeof d);
@@ -675,6 +781,17 @@ bool compute_defaults(compile_ctx *cc, npsoff_ir *ir) {
         ph->elasticity = npsoff_default.elasticity;
         ph->computed |= NPSOFF_COMPUTED_ELASTICITY;
     }
+    if (ph->collision_shape == NPSOFF_SHAPE_COUNT) { /* 'collision_shape bounds' */
+        ph->collision_shape = npsoff_default_shape(ph);
+        if (ph->collision_shape == NPSOFF_SHAPE_NONE)
+            check_report(&d.cc->check, NPSOFF_RULE_BAD_COLLISION_SHAPE, field_span(&d, KW_COLLISION_SHAPE),
+                         "'collision_shape bounds' but the object has no bounding volume (no geometry)");
+    }
+    if (isnan(ph->friction)) {
+        ph->friction = npsoff_default.friction;
+        ph->computed |= NPSOFF_COMPUTED_FRICTION;
+    }
+    check_collision(&d);
     /* Left out, the bend spring is tuned to each bendable polygon's own share of the mass (no
      * one constant suits a small panel and a large one alike), so the runtime computes it
      * polygon by polygon: here it is only marked. */

@@ -133,6 +133,9 @@ static void lower_physics(lower_ctx *l, const ast_node *b) {
     p->sphere_radius = NAN;
     p->bv_longitude = p->bv_vertical = p->bv_latitude = NAN;
     fill(p->viewpoint, 3, NAN);
+    /* Left out, the friction is the default (defaults.c); no shape is no collision. */
+    p->collision_shape = NPSOFF_SHAPE_NONE;
+    p->friction = NAN;
     if (!b) {
         fill(p->location_lower, 3, -INFINITY), fill(p->location_upper, 3, INFINITY);
         fill(p->orientation_lower, 3, -INFINITY), fill(p->orientation_upper, 3, INFINITY);
@@ -180,6 +183,12 @@ static void lower_physics(lower_ctx *l, const ast_node *b) {
     if (nums(l, b, KW_DIS_ENTITY_TYPE, et, 7))
         for (int k = 0; k < 7; k++) /* bad-entity-type keeps them in range; clamped all the same */
             p->dis_entity_type[k] = (uint16_t)fmin(et[k], k == 2 ? 65535 : 255);
+    const char *shape = word(b, KW_COLLISION_SHAPE);
+    /* The shape checker knows the words; "bounds" (NPSOFF_SHAPE_COUNT here) becomes the tighter
+     * bounding volume once the bounds are computed (defaults.c). */
+    if (shape) p->collision_shape = npsoff_shape_from_name(shape);
+    nums(l, b, KW_FRICTION, &p->friction, 1);
+    p->is_static = yes(b, KW_STATIC, false);
 }
 
 static void lower_force(lower_ctx *l, const ast_node *b, npsoff_force *f) {

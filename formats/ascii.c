@@ -385,6 +385,12 @@ static void write_physics(writer *w, const npsoff_ir *ir) {
             count(w, p->dis_entity_type[k]);
         end_line(w);
     }
+    /* Contact: the words of collision_shape are in the enum's order (lang/fields.def); none,
+     * the default, is left out. */
+    if (p->collision_shape != NPSOFF_SHAPE_NONE)
+        field_word(w, KW_DEFPHYSICS, KW_COLLISION_SHAPE, (unsigned)p->collision_shape);
+    if (!(computed & NPSOFF_COMPUTED_FRICTION)) field(w, KW_FRICTION, &p->friction, 1);
+    field_yes(w, KW_STATIC, p->is_static);
 
     if (w->status == NPSOFF_OK && w->len == header_end && !(ir->physics_name && ir->physics_name[0])) {
         /* Nothing to say: no block at all (an empty one would ask for a mass). */

@@ -13,6 +13,7 @@
 #include "../common/alloc.h"
 #include "../common/crc32.h"
 #include "../common/normal.h"
+#include "npsoff/defaults.h"
 #include "npsoff/formats.h"
 #include "npsoff/ir.h"
 #include "npsoff/offb.h"
@@ -243,10 +244,11 @@ static void write_units(writer *w, unsigned char *p) {
 static void write_physics(writer *w, unsigned char *p) {
     const npsoff_ir *ir = w->ir;
     const npsoff_physics *ph = &ir->physics;
-    if (ph->computed & ~NPSOFF_OFFB_COMPUTED_KNOWN) w->invalid = true;
+    /* The contact bits travel in the contact section (7.17), not in this record. */
+    if (ph->computed & ~(NPSOFF_OFFB_COMPUTED_KNOWN | NPSOFF_COMPUTED_FRICTION)) w->invalid = true;
     p = put_opt_str(w, p, ir->physics_name);
     p = put_opt_str(w, p, ir->path);
-    p = put_u32(p, ph->computed);
+    p = put_u32(p, ph->computed & NPSOFF_OFFB_COMPUTED_KNOWN);
     p = put_u32(p, ph->closed ? NPSOFF_OFFB_PHYSICS_CLOSED : 0);
     p = put_f64s(w, p, ph->location, 3, false);
     p = put_f64s(w, p, ph->location_lower, 3, true);
@@ -811,6 +813,27 @@ static void write_dis(writer *w, unsigned char *p) {
         *p++ = (unsigned char)t[k];
 }
 
+/* The collision (version 2.2), present only when it is not what a reader without the section
+ * gives: no shape, the default friction (computed), not static. */
+static bool has_contact(const npsoff_ir *ir) {
+    const npsoff_physics *ph = &ir->physics;
+    bool friction_implied =
+        (ph->computed & NPSOFF_COMPUTED_FRICTION) && ph->friction == npsoff_default.friction;
+    return ph->collision_shape != NPSOFF_SHAPE_NONE || !friction_implied || ph->is_static;
+}
+
+static void write_contact(writer *w, unsigned char *p) {
+    const npsoff_physics *ph = &w->ir->physics;
+    if (!has_contact(w->ir)) return;
+    if ((unsigned)ph->collision_shape >= NPSOFF_SHAPE_COUNT) w->invalid = true;
+    if (!(ph->friction >= 0) || !isfinite(ph->friction)) w->invalid = true;
+    p[0] = (unsigned char)ph->collision_shape;
+    p[1] = (unsigned char)((ph->is_static ? NPSOFF_OFFB_CONTACT_STATIC : 0u) |
+                           ((ph->computed & NPSOFF_COMPUTED_FRICTION) ? NPSOFF_OFFB_CONTACT_FRICTION_COMPUTED
+                                                                      : 0u));
+    put_f64(w, p + 8, ph->friction, false);
+}
+
 static void write_lines(writer *w, unsigned char *p) {
     const npsoff_ir *ir = w->ir;
     for (size_t i = 0; i < ir->nlines; i++) {
@@ -926,6 +949,7 @@ static int plan_sections(const writer *w, section_plan s[NSECTIONS]) {
         {ir->nprimitives, 0, write_primitives},
         {w->nline_runs, 0, write_line_runs},
         {has_dis(ir) ? 1 : 0, 0, write_dis},
+        {has_contact(ir) ? 1 : 0, 0, write_contact},
     };
     static const struct {
         uint32_t type, size, csize, critical;
@@ -936,7 +960,9 @@ static int plan_sections(const writer *w, section_plan s[NSECTIONS]) {
     };
     int n = 0;
     for (int i = 0; i < NSECTIONS; i++) {
-        if (layout[i].type == NPSOFF_OFFB_SEC_DIS && what[i].count == 0) continue;
+        if ((layout[i].type == NPSOFF_OFFB_SEC_DIS || layout[i].type == NPSOFF_OFFB_SEC_CONTACT) &&
+            what[i].count == 0)
+            continue;
         s[n].type = layout[i].type;
         s[n].flags = (layout[i].critical ? NPSOFF_OFFB_SF_CRITICAL : 0u) | what[i].flags;
         s[n].count = what[i].count;
@@ -1028,8 +1054,9 @@ npsoff_status npsoff_write_binary(const npsoff_ir *ir, const npsoff_binary_optio
     unsigned char *h = out;
     memcpy(h, NPSOFF_OFFB_SIGNATURE, NPSOFF_OFFB_SIGNATURE_SIZE);
     put_u16(h + NPSOFF_OFFB_H_MAJOR, NPSOFF_OFFB_MAJOR);
-    /* The lowest minor version that says all the file holds: 2.0 unless a 2.1 section is in. */
-    put_u16(h + NPSOFF_OFFB_H_MINOR, (uint16_t)(has_dis(ir) ? NPSOFF_OFFB_MINOR : 0u));
+    /* The lowest minor version that says all the file holds: 2.2 with a contact section, 2.1
+     * with a dis section, else 2.0. */
+    put_u16(h + NPSOFF_OFFB_H_MINOR, (uint16_t)(has_contact(ir) ? 2u : has_dis(ir) ? 1u : 0u));
     put_u32(h + NPSOFF_OFFB_H_FLAGS, w.compact ? NPSOFF_OFFB_FILE_COMPACT : 0);
     put_u64(h + NPSOFF_OFFB_H_LENGTH, end);
     put_f64(&w, h + NPSOFF_OFFB_H_CHECK, NPSOFF_OFFB_CHECK_VALUE, false);

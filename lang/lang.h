@@ -60,7 +60,7 @@ typedef enum lang_slotkind {
     SLOT_FACES    /* count m, then m times: size k, k indices */
 } lang_slotkind;
 
-enum { LANG_MAX_SLOTS = 12, LANG_MAX_WORDS = 4 };
+enum { LANG_MAX_SLOTS = 12, LANG_MAX_WORDS = 8 };
 
 typedef struct lang_slot {
     lang_slotkind kind;

@@ -22,6 +22,7 @@
 
 #include "../common/alloc.h"
 #include "../common/crc32.h"
+#include "npsoff/defaults.h"
 #include "npsoff/ir.h"
 #include "npsoff/load.h"
 #include "npsoff/offb.h"
@@ -352,7 +353,7 @@ static npsoff_load_status check_table(loader *L, uint64_t table_end) {
             continue;
         }
         if ((t == NPSOFF_OFFB_SEC_UNITS || t == NPSOFF_OFFB_SEC_PHYSICS || t == NPSOFF_OFFB_SEC_POLYGONS ||
-             t == NPSOFF_OFFB_SEC_DIS) &&
+             t == NPSOFF_OFFB_SEC_DIS || t == NPSOFF_OFFB_SEC_CONTACT) &&
             s->count != 1)
             return fail(L, NPSOFF_LOAD_BAD_LENGTH, section_name[t], at,
                         "count %" PRIu32 ": this section holds one record", s->count);
@@ -1213,6 +1214,46 @@ static void decode_dis(loader *L, npsoff_view *v) {
         }
 }
 
+/* The collision (version 2.2).  Without the section (a 2.0 or 2.1 file, or an object without
+ * collision fields) the object has no shape, the default friction (computed) and is not
+ * static: what compiling its text gives. */
+static void decode_contact(loader *L, npsoff_view *v) {
+    npsoff_physics *ph = &v->physics;
+    const section *s = &L->sec[NPSOFF_OFFB_SEC_CONTACT];
+    if (!s->present) {
+        ph->collision_shape = NPSOFF_SHAPE_NONE;
+        ph->friction = npsoff_default.friction;
+        ph->is_static = false;
+        ph->computed |= NPSOFF_COMPUTED_FRICTION;
+        return;
+    }
+    cursor c = record_at(L, NPSOFF_OFFB_SEC_CONTACT, 0, NPSOFF_OFFB_SIZE_CONTACT);
+    const unsigned char *p = c.p;
+    if (p[0] >= NPSOFF_SHAPE_COUNT)
+        note(L, NPSOFF_LOAD_BAD_VALUE, c.off, "collision shape %u: not a shape (0 to %d)", p[0],
+             NPSOFF_SHAPE_COUNT - 1);
+    if (p[1] & ~NPSOFF_OFFB_CONTACT_KNOWN)
+        note(L, NPSOFF_LOAD_BAD_VALUE, c.off + 1, "contact flags 0x%02x: bits 2-7 are reserved and must be 0",
+             p[1]);
+    for (int k = 2; k < 8; k++)
+        if (p[k]) {
+            note(L, NPSOFF_LOAD_BAD_VALUE, c.off + (uint64_t)k,
+                 "the contact record's reserved byte %d is not zero", k);
+            break;
+        }
+    ph->collision_shape = p[0] < NPSOFF_SHAPE_COUNT ? (npsoff_shape_type)p[0] : NPSOFF_SHAPE_NONE;
+    ph->is_static = (p[1] & NPSOFF_OFFB_CONTACT_STATIC) != 0;
+    if (p[1] & NPSOFF_OFFB_CONTACT_FRICTION_COMPUTED) ph->computed |= NPSOFF_COMPUTED_FRICTION;
+    c.p += 8;
+    c.off += 8;
+    uint64_t at = c.off;
+    ph->friction = get_f64(L, &c, false, "friction");
+    if (!(ph->friction >= 0)) {
+        note(L, NPSOFF_LOAD_BAD_VALUE, at, "friction %g: must not be negative", ph->friction);
+        ph->friction = 0;
+    }
+}
+
 static void check_line_runs(loader *L) {
     const section *s = &L->sec[NPSOFF_OFFB_SEC_LINE_RUNS];
     if (!s->present) return;
@@ -1328,6 +1369,7 @@ static npsoff_load_status load_view(const void *data, size_t size, void *map, vo
     decode_primitives(&L, dec.primitives);
     check_line_runs(&L);
     decode_dis(&L, v);
+    decode_contact(&L, v);
     for (int k = 0; k < NKINDS; k++)
         if (L.first[k].status != NPSOFF_LOAD_OK) {
             *err = L.first[k];

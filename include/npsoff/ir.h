@@ -29,7 +29,10 @@ typedef enum npsoff_computed {
     NPSOFF_COMPUTED_DENSITY = 1u << 7, /* not stated: the default, or mass_amount over the volume weighed */
     /* Left out, so computed at run time for each bendable polygon (see npsoff_physics). */
     NPSOFF_COMPUTED_BEND_STIFFNESS = 1u << 8,
-    NPSOFF_COMPUTED_BEND_DAMPING = 1u << 9
+    NPSOFF_COMPUTED_BEND_DAMPING = 1u << 9,
+    /* Left out, the friction is the default (defaults.def).  Not in the .offb physics record
+     * but in its contact section (offb.md 7.17). */
+    NPSOFF_COMPUTED_FRICTION = 1u << 10
 } npsoff_computed;
 
 /* The units the file declared (as written), and their factors to SI. */
@@ -286,6 +289,16 @@ typedef struct npsoff_ir {
 
 /* Frees an IR however it was made (compiled or loaded).  NULL is harmless. */
 void npsoff_ir_free(npsoff_ir *ir);
+
+/* The collision shape 'collision_shape bounds' stands for (formats/npsoff.md 7.5): the tighter of its
+ * bounding sphere (sphere_radius) and its bounding box (box_min, box_max), by volume, the sphere on a tie;
+ * the sphere when the box is flat in some direction; NPSOFF_SHAPE_NONE when the sphere is not positive and
+ * finite either (an object without geometry).  The compiler's defaults and the binary loader both call it. */
+npsoff_shape_type npsoff_default_shape(const npsoff_physics *physics);
+/* The word of collision_shape ("none", "sphere", "box", "ellipsoid", "hull", "polygons",
+ * "plane"), NULL for a value outside the enum; and back, NPSOFF_SHAPE_COUNT for no such word. */
+const char *npsoff_shape_name(npsoff_shape_type shape);
+npsoff_shape_type npsoff_shape_from_name(const char *name);
 
 #ifdef __cplusplus
 }

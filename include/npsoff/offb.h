@@ -19,7 +19,9 @@ extern "C" {
 /* Version 2 stores the geometry lean (runs, normal exceptions); version 1 files are no longer
  * read (formats/offb.md, section 12). */
 #define NPSOFF_OFFB_MAJOR 2u
-#define NPSOFF_OFFB_MINOR 1u /* the highest this writer writes: 1 with a dis section, else 0 */
+/* The highest minor version this writer writes: 2 with a contact section, else 1 with a dis
+ * section, else 0 (the lowest that describes the file). */
+#define NPSOFF_OFFB_MINOR 2u
 
 /* A binary64 with bytes that any byte swap or non-IEEE layout changes (Lua's choice):
  * little-endian bytes 00 00 00 00 00 28 77 40. */
@@ -131,7 +133,11 @@ extern "C" {
  *               first_polygon + j came from source line base + j * step; not critical (16)
  *   dis         0 u8 kind, 1 u8 domain, 2 u16 country, 4 u8 category, 5 subcategory,
  *               6 specific, 7 extra, 8 reserved x8: the DIS entity type; version 2.1, not
- *               critical, written (count 1) only when the type is not all 0        (16) */
+ *               critical, written (count 1) only when the type is not all 0        (16)
+ *   contact     0 u8 collision shape (npsoff_shape_type), 1 u8 flags (CONTACT_*),
+ *               2 reserved x6, 8 f64 friction: the collision (formats/offb.md 7.17);
+ *               version 2.2, not critical, written (count 1) only when the object's
+ *               collision is not the default (no shape, default friction, moving) (16) */
 #define NPSOFF_OFFB_SECTIONS(X)                                                                              \
     X(STRINGS, 1, "strings", 0, 0, 1)                                                                        \
     X(UNITS, 2, "units", 64, 0, 1)                                                                           \
@@ -159,14 +165,15 @@ extern "C" {
     X(MESHES, 16, "meshes", 16, 0, 1)                                                                        \
     X(PRIMITIVES, 17, "primitives", 160, 0, 1)                                                               \
     X(LINE_RUNS, 29, "line_runs", 16, 0, 0)                                                                  \
-    X(DIS, 30, "dis", 16, 0, 0)
+    X(DIS, 30, "dis", 16, 0, 0)                                                                              \
+    X(CONTACT, 31, "contact", 16, 0, 0)
 
 enum npsoff_offb_section {
 #define NPSOFF_OFFB_X_ID(id, value, name, size, csize, critical) NPSOFF_OFFB_SEC_##id = value,
     NPSOFF_OFFB_SECTIONS(NPSOFF_OFFB_X_ID)
 #undef NPSOFF_OFFB_X_ID
-        NPSOFF_OFFB_SEC_LAST = 30, /* the highest type id version 2.1 defines */
-    NPSOFF_OFFB_SEC_COUNT = 27     /* how many it defines (ids 3, 11, 14 are retired) */
+        NPSOFF_OFFB_SEC_LAST = 31, /* the highest type id version 2.2 defines */
+    NPSOFF_OFFB_SEC_COUNT = 28     /* how many it defines (ids 3, 11, 14 are retired) */
 };
 
 /* Record sizes, for code that needs a constant expression. */
@@ -185,7 +192,12 @@ enum npsoff_offb_record_size {
 #define NPSOFF_OFFB_LMODEL_LOCAL_VIEWER 0x1u
 #define NPSOFF_OFFB_LMODEL_TWO_SIDE 0x2u
 #define NPSOFF_OFFB_COMPUTED_KNOWN 0x3FFu /* npsoff_computed bits version 2.0 defines */
-#define NPSOFF_OFFB_KEY_AXIS_LAST 6u      /* npsoff_key_axis: 0 none .. 6 translation z */
+/* The contact record's flags (version 2.2).  Without the section an object has no shape, the
+ * default friction (marked computed), and is not static. */
+#define NPSOFF_OFFB_CONTACT_STATIC 0x1u
+#define NPSOFF_OFFB_CONTACT_FRICTION_COMPUTED 0x2u
+#define NPSOFF_OFFB_CONTACT_KNOWN 0x3u
+#define NPSOFF_OFFB_KEY_AXIS_LAST 6u /* npsoff_key_axis: 0 none .. 6 translation z */
 
 /* normal_runs kinds. */
 #define NPSOFF_OFFB_NORMAL_EXACT 0u  /* f64x3 in `normals` (octahedral there when compact) */

@@ -1083,7 +1083,8 @@ static void test_given_and_computed_values(void **state) {
     const char *given = UNITS "defphysics mass_amount 1000 mass_center 0 0 0 density 1000 elasticity 0.5\n"
                               "  inertia 166.66666666666666 166.66666666666666 166.66666666666666 0 0 0\n"
                               "  bv_radius 0.8660254037844386 bv_longitude 2 setviewpoint 0 0.5 0\n"
-                              "  bend_stiffness 3.5e5 bend_damping 0 defend\n"
+                              "  bend_stiffness 3.5e5 bend_damping 0 collision_shape box friction 0.5\n"
+                              "  static yes defend\n"
                               "defbox size 1 1 1 defend\n";
     npsoff_ir *ir = compile_clean("given.off", given, strlen(given));
     assert_int_equal(ir->physics.computed, NPSOFF_COMPUTED_BOUNDING_BOX);
@@ -1097,7 +1098,10 @@ static void test_given_and_computed_values(void **state) {
                                          "bv_longitude 2",
                                          "setviewpoint 0 0.5 0",
                                          "bend_stiffness 350000",
-                                         "bend_damping 0"};
+                                         "bend_damping 0",
+                                         "collision_shape box",
+                                         "friction 0.5",
+                                         "static yes"};
     for (size_t i = 0; i < sizeof fields / sizeof *fields; i++)
         if (!strstr(out, fields[i])) fail_msg("'%s' missing from:\n%s", fields[i], out);
     npsoff_free(out);
@@ -1111,6 +1115,12 @@ static void test_given_and_computed_values(void **state) {
     out = write_text(ir, NULL);
     assert_null(strstr(out, "defphysics"));
     assert_null(strstr(out, "bend_"));
+    /* no shape, the default friction (computed), moving: nothing of contact is written */
+    assert_int_equal(ir->physics.collision_shape, NPSOFF_SHAPE_NONE);
+    assert_true(ir->physics.computed & NPSOFF_COMPUTED_FRICTION);
+    assert_true(ir->physics.friction == 0.5);
+    assert_false(ir->physics.is_static);
+    assert_null(strstr(out, "friction"));
     npsoff_free(out);
     npsoff_ir_free(ir);
 }

@@ -210,6 +210,7 @@ static void expect_same_ir(const npsoff_ir *a, const npsoff_ir *b, bool geometry
         SAME(box_min, 0), SAME(box_max, 0), SAME(bv_longitude, 0), SAME(bv_vertical, 0), SAME(bv_latitude, 0);
         SAME(viewpoint, 0), SAME(bend_stiffness, 0), SAME(bend_damping, 0);
         SAMEI(closed, 0), SAMEI(computed, 0);
+        SAMEI(collision_shape, 0), SAME(friction, 0), SAMEI(is_static, 0);
     }
     assert_int_equal(a->nforces, b->nforces);
     for (size_t i = 0; i < a->nforces; i++) {
@@ -441,8 +442,10 @@ static void test_examples_round_trip(void **state) {
 }
 
 /* The sections in offb.h's order, each on its boundary, padding zero, every one critical but
- * the source lines and the DIS type; the DIS type (version 2.1) only in a file that has one,
- * which is then minor version 1, and every other file 2.0 as before. */
+ * the source lines, the DIS type and the contact; the DIS type (version 2.1) only in a file
+ * that has one, the contact (version 2.2) only in a file whose object collides, is static or
+ * has its own friction; the minor version the lowest that has them, and every other file 2.0
+ * as before. */
 static void test_layout(void **state) {
     (void)state;
     static const struct {
@@ -453,25 +456,31 @@ static void test_layout(void **state) {
 #undef X_WANT
     };
     assert_int_equal(sizeof want / sizeof *want, NPSOFF_OFFB_SEC_COUNT);
-    bool some_typed = false, some_not = false;
+    bool some_typed = false, some_not = false, some_colliding = false;
     for (size_t x = 0; x < examples.gl_pathc; x++) {
         npsoff_ir *ir = compile_example(examples.gl_pathv[x]);
         bool typed = false;
         for (int k = 0; k < 7; k++)
             typed = typed || ir->physics.dis_entity_type[k] != 0;
+        bool contact = ir->physics.collision_shape != NPSOFF_SHAPE_NONE || ir->physics.is_static ||
+                       !(ir->physics.computed & NPSOFF_COMPUTED_FRICTION);
         some_typed = some_typed || typed;
         some_not = some_not || !typed;
+        some_colliding = some_colliding || contact;
         blob b = write_ir(ir, false, NULL, NULL);
         assert_memory_equal(b.p, NPSOFF_OFFB_SIGNATURE, NPSOFF_OFFB_SIGNATURE_SIZE);
         assert_int_equal(rd32(b.p + NPSOFF_OFFB_H_MAJOR) & 0xFFFF, 2);
-        assert_int_equal(rd32(b.p + NPSOFF_OFFB_H_MAJOR) >> 16, typed ? 1 : 0);
+        assert_int_equal(rd32(b.p + NPSOFF_OFFB_H_MAJOR) >> 16, contact ? 2 : typed ? 1 : 0);
         assert_int_equal(rd64(b.p + NPSOFF_OFFB_H_LENGTH), b.n);
-        assert_int_equal(nsections(&b), typed ? NPSOFF_OFFB_SEC_COUNT : NPSOFF_OFFB_SEC_COUNT - 1);
+        assert_int_equal(nsections(&b), NPSOFF_OFFB_SEC_COUNT - 2 + typed + contact);
         size_t end = NPSOFF_OFFB_HEADER_SIZE + nsections(&b) * NPSOFF_OFFB_ENTRY_SIZE;
-        for (uint32_t i = 0; i < nsections(&b); i++) {
+        size_t wi = 0;
+        for (uint32_t i = 0; i < nsections(&b); i++, wi++) {
             const unsigned char *e = b.p + NPSOFF_OFFB_HEADER_SIZE + (size_t)i * NPSOFF_OFFB_ENTRY_SIZE;
-            assert_int_equal(rd32(e + NPSOFF_OFFB_E_TYPE), want[i].type);
-            assert_int_equal(rd32(e + NPSOFF_OFFB_E_FLAGS), want[i].critical ? NPSOFF_OFFB_SF_CRITICAL : 0);
+            if (want[wi].type == NPSOFF_OFFB_SEC_DIS && !typed) wi++;
+            if (want[wi].type == NPSOFF_OFFB_SEC_CONTACT && !contact) wi++;
+            assert_int_equal(rd32(e + NPSOFF_OFFB_E_TYPE), want[wi].type);
+            assert_int_equal(rd32(e + NPSOFF_OFFB_E_FLAGS), want[wi].critical ? NPSOFF_OFFB_SF_CRITICAL : 0);
             size_t off = (size_t)rd64(e + NPSOFF_OFFB_E_OFFSET);
             assert_int_equal(off % NPSOFF_OFFB_ALIGN, 0);
             for (size_t k = end; k < off; k++)
@@ -485,11 +494,78 @@ static void test_layout(void **state) {
         assert_int_equal(load_blob(&b, &back, &lerr), NPSOFF_LOAD_OK);
         assert_memory_equal(back->physics.dis_entity_type, ir->physics.dis_entity_type,
                             sizeof ir->physics.dis_entity_type);
+        assert_int_equal(back->physics.collision_shape, ir->physics.collision_shape);
+        assert_true(back->physics.friction == ir->physics.friction);
+        assert_int_equal(back->physics.is_static, ir->physics.is_static);
         npsoff_ir_free(back);
         blob_free(&b);
         npsoff_ir_free(ir);
     }
-    assert_true(some_typed && some_not);
+    assert_true(some_typed && some_not && some_colliding);
+}
+
+/* The contact section (version 2.2): what it holds, read back; a file without it (a 2.1
+ * file: the same bytes with the section's table entry dropped) has no shape, the default
+ * friction and moves; a bad shape, reserved flags or bytes, a negative friction are bad
+ * values, a count other than 1 a bad length. */
+static void test_contact_section(void **state) {
+    (void)state;
+    const char *text = "defunits dimension meters defend\n"
+                       "defphysics wall mass_amount 10 collision_shape hull friction 0.75 static yes defend\n"
+                       "defbox size 1 2 3 defend\n";
+    npsoff_ir *ir = compile_text(text);
+    assert_int_equal(ir->physics.collision_shape, NPSOFF_SHAPE_HULL);
+    blob b = write_ir(ir, false, NULL, NULL);
+    assert_int_equal(rd32(b.p + NPSOFF_OFFB_H_MAJOR) >> 16, 2);
+    assert_int_equal(section_count(&b, NPSOFF_OFFB_SEC_CONTACT), 1);
+    assert_int_equal(section_length(&b, NPSOFF_OFFB_SEC_CONTACT), 16);
+    const unsigned char *d = section_data(&b, NPSOFF_OFFB_SEC_CONTACT);
+    static const unsigned char want[16] = {4, 1, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0xE8, 0x3F}; /* 0.75 */
+    assert_memory_equal(d, want, 16);
+    npsoff_ir *back = NULL;
+    npsoff_load_error lerr;
+    assert_int_equal(load_blob(&b, &back, &lerr), NPSOFF_LOAD_OK);
+    expect_same_ir(ir, back, true);
+    npsoff_ir_free(back);
+
+    struct {
+        int at;
+        unsigned char value;
+    } bad_values[] = {{0, 7}, {1, 4}, {3, 1}, {15, 0xBF} /* -0.75 */};
+    for (size_t k = 0; k < sizeof bad_values / sizeof *bad_values; k++) {
+        blob bad = copy_of(&b);
+        section_data(&bad, NPSOFF_OFFB_SEC_CONTACT)[bad_values[k].at] = bad_values[k].value;
+        fix_crcs(&bad);
+        expect_status(&bad, NPSOFF_LOAD_BAD_VALUE, "contact");
+        blob_free(&bad);
+    }
+    blob bad = copy_of(&b);
+    wr32(entry(&bad, NPSOFF_OFFB_SEC_CONTACT) + NPSOFF_OFFB_E_COUNT, 2);
+    fix_crcs(&bad);
+    expect_status(&bad, NPSOFF_LOAD_BAD_LENGTH, "contact");
+    blob_free(&bad);
+
+    /* An older file: the contact section is the last, in the table and in the file; drop its
+     * entry and cut the file where it started. */
+    blob old = copy_of(&b);
+    uint32_t n = nsections(&old);
+    unsigned char *last = old.p + NPSOFF_OFFB_HEADER_SIZE + (size_t)(n - 1) * NPSOFF_OFFB_ENTRY_SIZE;
+    assert_int_equal(rd32(last + NPSOFF_OFFB_E_TYPE), NPSOFF_OFFB_SEC_CONTACT);
+    old.n = (size_t)rd64(last + NPSOFF_OFFB_E_OFFSET);
+    wr64(old.p + NPSOFF_OFFB_H_LENGTH, old.n);
+    memset(last, 0, NPSOFF_OFFB_ENTRY_SIZE);
+    wr32(old.p + NPSOFF_OFFB_H_NSECTIONS, n - 1);
+    old.p[NPSOFF_OFFB_H_MINOR] = 1;
+    fix_crcs(&old);
+    assert_int_equal(load_blob(&old, &back, &lerr), NPSOFF_LOAD_OK);
+    assert_int_equal(back->physics.collision_shape, NPSOFF_SHAPE_NONE);
+    assert_true(back->physics.friction == 0.5);
+    assert_true(back->physics.computed & NPSOFF_COMPUTED_FRICTION);
+    assert_false(back->physics.is_static);
+    npsoff_ir_free(back);
+    blob_free(&old);
+    blob_free(&b);
+    npsoff_ir_free(ir);
 }
 
 /* The DIS type's section is checked like any other: a reserved byte set is a bad value, a
@@ -1469,6 +1545,7 @@ int main(void) {
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(test_examples_round_trip),
         cmocka_unit_test(test_layout),
+        cmocka_unit_test(test_contact_section),
         cmocka_unit_test(test_dis_section),
         cmocka_unit_test(test_compact),
         cmocka_unit_test(test_uniform_mesh_stores_runs),
