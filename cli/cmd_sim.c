@@ -24,6 +24,7 @@
 #include "render.h"
 #include "sim_budget.h"
 #include "sim_control.h"
+#include "sim_contact.h"
 #include "sim_dis.h"
 #include "sim_explode.h"
 #include "sim_globals.h"
@@ -171,7 +172,10 @@ static const char *const option_names[] = {"--duration",
                                            "--dis-interface",
                                            "--dis-threshold",
                                            "--dis-orientation-threshold",
-                                           "--dis-heartbeat"};
+                                           "--dis-heartbeat",
+                                           "--ground",
+                                           "--no-collisions",
+                                           "--contacts"};
 static const char *const format_names[] = {"csv", "json"};
 static const char *const color_names[] = {"auto", "always", "never"};
 static const char *const field_names[] = {"magnitude", "origin", "direction", "asleep"};
@@ -210,9 +214,10 @@ typedef struct sim_args {
     size_t nexplodes;
     sim_format format;
     int color;
-    uint64_t max_output; /* bytes of samples allowed (--max-output) */
-    sim_clock clock;     /* the time of each step, as printed */
-    sim_dis_args dis;    /* --dis and its options (sim_dis.c) */
+    uint64_t max_output;      /* bytes of samples allowed (--max-output) */
+    sim_clock clock;          /* the time of each step, as printed */
+    sim_dis_args dis;         /* --dis and its options (sim_dis.c) */
+    sim_contact_args contact; /* --ground, --no-collisions, --contacts (sim_contact.c) */
 } sim_args;
 
 /* One loaded object: its handle, its name in the output and the file it came from. */
@@ -232,6 +237,8 @@ typedef struct sim_run {
     sim_globals globals; /* which file brought each global force */
     cli_input *inputs;   /* one per file, open while the environment may point into them */
     sim_dis *dis;        /* the DIS session with --dis, else NULL */
+    sim_contact contact; /* the ground and the contact events */
+    sim_contact_name *contact_names;
 } sim_run;
 
 /* ---- options ---- */
@@ -416,6 +423,8 @@ static int parse_args(int argc, char **argv, sim_args *a) {
                     "--max-output takes a number of bytes, optionally followed by K, M, G or T, or none; "
                     "not '%s'",
                     value);
+        } else if (sim_contact_option(argc, argv, &i, &a->contact, &rc)) {
+            /* read by sim_contact.c; rc says how */
         } else if (sim_dis_option(argc, argv, &i, &a->dis, &rc)) {
             /* read by sim_dis.c; rc says how */
         } else if ((value = cli_option_value(argc, argv, &i, "--color")) != NULL) {
@@ -433,6 +442,10 @@ static int parse_args(int argc, char **argv, sim_args *a) {
         if (rc != CLI_EXIT_OK) return rc;
     }
     if (a->nfiles == 0) return usage("%s", "'sim' needs a FILE");
+    a->contact.json = a->format == SIM_JSON;
+    if (a->contact.ground && a->contact.no_collisions)
+        fputs("offc: warning: --ground with --no-collisions: nothing collides, so nothing meets the ground\n",
+              stderr);
     if (sim_dis_check(&a->dis) != CLI_EXIT_OK) return CLI_EXIT_USAGE;
     if (cli_input_count_stdin(a->files, a->nfiles) > 1)
         return usage("%s", "'-' is given twice, but standard input can be read only once");
@@ -874,6 +887,11 @@ static void json_head(const sim_run *run) {
     fputs(",\"duration\":", stdout);
     number(a->duration);
     printf(",\"steps\":%llu,\"every\":%lu", (unsigned long long)run->args.steps, a->every);
+    if (a->contact.ground) {
+        fputs(",\"ground\":", stdout);
+        number(a->contact.ground_y);
+    }
+    if (a->contact.no_collisions) fputs(",\"collisions\":false", stdout);
     fputs(",\"gravity\":", stdout);
     if (a->has_gravity)
         number(a->gravity);
@@ -1037,6 +1055,8 @@ static int simulate(sim_run *run) {
             sim_clock_print(&a->clock, stderr, k - 1);
             fputs(" s\n", stderr);
         }
+        if (rc == CLI_EXIT_OK) rc = sim_contact_step(&run->contact, run->env, &a->clock, k);
+        if (rc != CLI_EXIT_OK) break;
         if (k % a->every == 0 || k == run->args.steps) rc = print_samples(run, k, false);
         if (rc == CLI_EXIT_OK) rc = sim_dis_step(run->dis, run->env, (double)k * a->dt);
     }
@@ -1057,6 +1077,8 @@ static int simulate(sim_run *run) {
         fputs("}\n", stdout);
     }
     free(frozen_at);
+    int crc = sim_contact_finish(&run->contact);
+    if (rc == CLI_EXIT_OK) rc = crc;
     if (rc == CLI_EXIT_OK && any_frozen) rc = CLI_EXIT_ERRORS;
     return rc;
 }
@@ -1079,6 +1101,18 @@ static int start_dis(sim_run *run) {
     free(ids);
     free(labels);
     return rc;
+}
+
+/* --ground, --no-collisions, --contacts (sim_contact.c), the objects named by their labels. */
+static int start_contact(sim_run *run) {
+    run->contact_names = calloc(run->nobjects ? run->nobjects : 1, sizeof *run->contact_names);
+    if (!run->contact_names) {
+        fputs("offc: out of memory\n", stderr);
+        return CLI_EXIT_USAGE;
+    }
+    for (size_t i = 0; i < run->nobjects; i++)
+        run->contact_names[i] = (sim_contact_name){run->objects[i].id, run->objects[i].label};
+    return sim_contact_start(&run->contact, &run->args.contact, run->env, run->contact_names, run->nobjects);
 }
 
 static int sim(sim_run *run) {
@@ -1109,6 +1143,7 @@ static int sim(sim_run *run) {
     if (rc == CLI_EXIT_OK) sim_explode_schedule(run->args.explodes, run->args.nexplodes, &a->clock, a->steps);
     if (rc == CLI_EXIT_OK) rc = check_output_size(run);
     if (rc == CLI_EXIT_OK) rc = start_dis(run);
+    if (rc == CLI_EXIT_OK) rc = start_contact(run);
     if (rc == CLI_EXIT_OK) rc = simulate(run);
     return rc;
 }
@@ -1121,6 +1156,8 @@ int cmd_sim(int argc, char **argv) {
     int rc = parse_args(argc, argv, &run.args);
     if (rc == CLI_EXIT_OK) rc = sim(&run);
     sim_dis_finish(run.dis);
+    sim_contact_finish(&run.contact); /* when the run stopped before it ended */
+    free(run.contact_names);
     sim_labels_release(&run.labels);
     sim_globals_release(&run.globals);
     free(run.objects);
