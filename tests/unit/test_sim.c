@@ -1250,6 +1250,115 @@ static void test_output_size_limit(void **state) {
     free(out), free(err);
 }
 
+/* ---- contact: --ground, --no-collisions, --contacts ---- */
+
+/* A ball of radius 0.5 m, its centre 1 m up, e = 0: it falls 0.5 m onto the ground. */
+static const char ball_off[] = "defunits dimension meters defend\n"
+                               "defphysics ball location 0 1 0 collision_shape sphere elasticity 0\n"
+                               "  mass_amount 1 defend\n"
+                               "defglobalforce gravity force_type gravity defend\n"
+                               "defsphere radius 0.5 quality 16 defend\n";
+
+/* --ground: the ball lands at t = sqrt(2 h / g) with v = sqrt(2 g h) (the --contacts begin
+ * row, to 1e-9) and rests on the ground with its centre at the radius (1e-6); --ground=-2
+ * moves the ground; --no-collisions lets it fall through (free fall, to 1e-9). */
+static void test_ground_option(void **state) {
+    (void)state;
+    const char *ball = tcli_spit("ball.off", ball_off);
+    const char *events = at("ev.csv");
+    char opt[512];
+    snprintf(opt, sizeof opt, "--contacts=%s", events);
+    char *csv = SIM(ball, "--ground", "0", "--duration", "2", "--every", "100", opt);
+    const double g = 9.80665;
+    expect_near(field(row(csv, "2,ball"), 3), 0.5, 1e-6, "the ball rests on the ground");
+    expect_near(field(row(csv, "2,ball"), 9), 0, 1e-9, "at rest");
+    free(csv);
+    size_t n;
+    char *ev = tu_read_file(events, &n);
+    assert_non_null(ev);
+    assert_int_equal(count_lines(ev), 2); /* the header and one begin: it never leaves */
+    assert_true(strncmp(ev, "t,event,a,b,x,y,z,nx,ny,nz,impulse,speed,separation\n", 52) == 0);
+    const char *begin = strchr(ev, '\n') + 1;
+    char word[64];
+    field_text(begin, 1, word, sizeof word);
+    assert_string_equal(word, "begin");
+    field_text(begin, 2, word, sizeof word);
+    assert_string_equal(word, "ball");
+    field_text(begin, 3, word, sizeof word);
+    assert_string_equal(word, "ground");
+    expect_near(field(begin, 0), sqrt(2 * 0.5 / g), 1e-9, "the time of impact");
+    expect_near(field(begin, 11), sqrt(2 * g * 0.5), 1e-9, "the speed at impact");
+    expect_near(field(begin, 8), -1, 1e-12, "the normal points from the ball into the ground");
+    /* The step's impulse: the impact stops 1 kg at that speed, then holds its weight for the
+     * rest of the step (it ends at 0.32 s). */
+    double ti = sqrt(2 * 0.5 / g);
+    expect_near(field(begin, 10), sqrt(2 * g * 0.5) + g * (0.32 - ti), 1e-6, "e = 0: the step's impulse");
+    free(ev);
+
+    csv = SIM(ball, "--ground=-2", "--duration", "2", "--every", "100");
+    expect_near(field(row(csv, "2,ball"), 3), -1.5, 1e-6, "on the ground at -2");
+    free(csv);
+
+    char *out, *err;
+    assert_int_equal(TCLI_RUN(NULL, &out, &err, "sim", ball, "--ground", "--no-collisions", "--duration", "1",
+                              "--every", "100"),
+                     0);
+    assert_string_equal(err, "offc: warning: --ground with --no-collisions: nothing collides, so nothing meets "
+                             "the ground\n");
+    expect_near(field(row(out, "1,ball"), 3), 1 - g / 2, 1e-9, "falls through, freely");
+    free(out), free(err);
+}
+
+/* --contacts as JSON with --format=json, to standard error with '-'. */
+static void test_contacts_json(void **state) {
+    (void)state;
+    const char *ball = tcli_spit("ball.off", ball_off);
+    char *out, *err;
+    assert_int_equal(TCLI_RUN(NULL, &out, &err, "sim", ball, "--ground", "--format=json", "--contacts=-",
+                              "--duration", "1", "--every", "100"),
+                     0);
+    assert_non_null(strstr(out, "\"every\":100,\"ground\":0,"));
+    const char *head = "{\"units\":{\"t\":\"s\",\"point\":\"m\",\"impulse\":\"N s\",\"speed\":\"m/s\","
+                       "\"separation\":\"m\"},\n\"contacts\":[\n{\"t\":";
+    assert_true(strncmp(err, head, strlen(head)) == 0);
+    assert_non_null(strstr(err, ",\"event\":\"begin\",\"a\":\"ball\",\"b\":\"ground\",\"point\":[0,"));
+    assert_non_null(strstr(err, "\"normal\":[0,-1,0]"));
+    assert_int_equal(count_text(err, "\"event\""), 1);
+    assert_string_equal(err + strlen(err) - 3, "}]}\n" + 1);
+    free(out), free(err);
+}
+
+/* Bad values are refused with exit 2 and a message that says what is expected. */
+static void test_contact_usage(void **state) {
+    (void)state;
+    const char *ball = tcli_spit("ball.off", ball_off);
+    char *out, *err, want[512];
+    assert_int_equal(TCLI_RUN(NULL, &out, &err, "sim", ball, "--ground=1e999"), 2);
+    snprintf(want, sizeof want, "offc: --ground takes a finite height in metres (default 0), not '1e999'\n%s",
+             more_info);
+    assert_string_equal(err, want);
+    assert_string_equal(out, "");
+    free(out), free(err);
+    assert_int_equal(TCLI_RUN(NULL, &out, &err, "sim", ball, "--ground=up"), 2);
+    snprintf(want, sizeof want, "offc: --ground takes a finite height in metres (default 0), not 'up'\n%s",
+             more_info);
+    assert_string_equal(err, want);
+    free(out), free(err);
+    assert_int_equal(TCLI_RUN(NULL, &out, &err, "sim", ball, "--contacts"), 2);
+    snprintf(want, sizeof want, "offc: --contacts needs a FILE for the contact events ('-': standard error)\n%s",
+             more_info);
+    assert_string_equal(err, want);
+    free(out), free(err);
+    assert_int_equal(TCLI_RUN(NULL, &out, &err, "sim", ball, "--contacts=/nonexistent/ev.csv"), 2);
+    assert_string_equal(err, "offc: --contacts: cannot write '/nonexistent/ev.csv': No such file or directory\n");
+    free(out), free(err);
+    assert_int_equal(TCLI_RUN(NULL, &out, &err, "sim", ball, "--no-colisions"), 2);
+    snprintf(want, sizeof want, "offc: unknown option '--no-colisions'; did you mean '--no-collisions'?\n%s",
+             more_info);
+    assert_string_equal(err, want);
+    free(out), free(err);
+}
+
 int main(int argc, char **argv) {
     (void)argc;
     tcli_init(argv[0], "offc-sim");
@@ -1276,6 +1385,9 @@ int main(int argc, char **argv) {
         T(test_sample_times),
         T(test_many_objects_one_name),
         T(test_output_size_limit),
+        T(test_ground_option),
+        T(test_contacts_json),
+        T(test_contact_usage),
     };
 #undef T
     return cmocka_run_group_tests_name("sim", tests, NULL, NULL);
