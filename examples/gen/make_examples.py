@@ -1,5 +1,5 @@
 #!/usr/bin/env python3
-"""make_examples.py - writes examples/{su25,jet,cube,breakable_cube,auv,primitives}.off and
+"""make_examples.py - writes examples/{su25,jet,cube,breakable_cube,auv,primitives,car}.off and
 checker.rgb.
 
     python3 examples/gen/make_examples.py          (from anywhere)
@@ -848,6 +848,119 @@ def checker_rgb():
     return path
 
 
+# --------------------------------------------------------------------------- car.off
+
+def box_faces(m, lo, hi, tag):
+    c = [(x, y, z) for x in (lo[0], hi[0]) for y in (lo[1], hi[1]) for z in (lo[2], hi[2])]
+    for q in [(0, 1, 3, 2), (4, 6, 7, 5), (0, 4, 5, 1), (2, 3, 7, 6), (0, 2, 6, 4), (1, 5, 7, 3)]:
+        m.add([c[i] for i in q], tag)
+
+
+def wheel_faces(m, cx, cz, r, w, tag):
+    """An octagonal wheel about the Z axis through (cx, r', cz), its lowest side flat on y = 0."""
+    a0 = math.pi / 8
+    rc = r / math.cos(a0)          # the corner radius that puts the flat sides at r
+    ring = [(cx + rc * math.cos(a0 + k * math.pi / 4 - math.pi / 2), r + rc * math.sin(a0 + k * math.pi / 4 - math.pi / 2))
+            for k in range(8)]
+    z0, z1 = cz - w / 2, cz + w / 2
+    m.add([(x, y, z1) for x, y in ring], tag)
+    m.add([(x, y, z0) for x, y in reversed(ring)], tag)
+    for k in range(8):
+        (xa, ya), (xb, yb) = ring[k], ring[(k + 1) % 8]
+        m.add([(xa, ya, z0), (xb, yb, z0), (xb, yb, z1), (xa, ya, z1)], tag)
+
+
+def car():
+    """The car of the README's contact tour and of tests/unit/test_sim.c: a 1200 kg body on
+    four wheels whose lowest sides touch y = 0 of its frame, driven by an engine force at
+    axle height through a throttle."""
+    m = Mesh()
+    box_faces(m, (-2.0, 0.35, -0.8), (2.0, 1.35, 0.8), "body")
+    for cx in (-1.3, 1.3):
+        for cz in (-0.85, 0.85):
+            wheel_faces(m, cx, cz, 0.35, 0.25, "wheels")
+    m.flip_if_inside_out()
+    L = [
+        "/* car.off - a car on four wheels that drives on the ground and stops (issue 15).",
+        " *",
+        " * A 4 m x 1 m x 1.6 m body on four octagonal wheels (radius 0.35 m) whose lowest sides lie",
+        " * on y = 0 of the object frame, so on a ground plane at 0 (offc sim --ground) the origin",
+        " * stays at 0.  It collides as the convex hull of its vertices: the hull's bottom is the",
+        " * rectangle of the four wheels' lowest sides, so the car stands on four contact patches and",
+        " * an engine force at axle height pitches it onto them, not over.  The runtime has no wheel",
+        " * joints: the wheels do not turn, and 'friction' stands for what slows a rolling car",
+        " * (rolling resistance and brakes together, 0.1).  Full throttle, 4 kN, accelerates it at",
+        " * 4000 / 1200 - 0.1 g = 2.352 m/s^2; off, friction stops it at 0.1 g = 0.981 m/s^2:",
+        " *",
+        " *   offc sim examples/car.off --ground --control throttle.trans=1,0,0 \\",
+        " *       --control throttle.trans=0,0,0@4 --duration 16",
+        " *",
+        " * drives 4 s to 9.41 m/s and 18.8 m, then stops 45.1 m further on, at 63.9 m. */",
+        "",
+        "defunits",
+        "    dimension meters",
+        "    force newtons",
+        "    mass kilograms",
+        "    angle degrees",
+        "    time seconds",
+        "defend",
+        "",
+        "/* The mass is stated; its centre and inertia are computed from the geometry. */",
+        "defphysics car",
+        "    mass_amount 1200.0",
+        "    elasticity 0.0",
+        "    collision_shape hull",
+        "    friction 0.1",
+        "defend",
+        "",
+        "defglobalforce gravity",
+        "    force_type gravity",
+        "defend",
+        "",
+        "/* The engine pushes at the rear axle, at axle height; the throttle sets it. */",
+        "defforce engine",
+        "    force_origin -1.3 0.35 0.0",
+        "    force_direction 1.0 0.0 0.0",
+        "    force_magnitude 0.0",
+        "    force_magnitude_constraints 0.0 4000.0",
+        "defend",
+        "",
+        "/* The throttle pedal travels 0 (off) to 1 (full). */",
+        "defcontrol throttle",
+        "    translation 0.0 0.0 0.0",
+        "    translation_lower 0.0 0.0 0.0",
+        "    translation_upper 1.0 0.0 0.0",
+        "defend",
+        "",
+        "/* Full throttle is 4 kN forward. */",
+        "defmapping throttle_engine",
+        "    object throttle",
+        "    force engine",
+        "    trans_to_force_vector 4000.0 0.0 0.0  0.0 0.0 0.0  0.0 0.0 0.0",
+        "defend",
+        "",
+        "defmaterial car_paint",
+        "    ambient 0.10 0.02 0.02",
+        "    diffuse 0.70 0.10 0.10",
+        "    specular 0.50 0.50 0.50",
+        "    shininess 40.0",
+        "    alpha 1.0",
+        "defend",
+        "",
+        "defmaterial car_tyre",
+        "    ambient 0.02 0.02 0.02",
+        "    diffuse 0.10 0.10 0.10",
+        "    specular 0.05 0.05 0.05",
+        "    shininess 5.0",
+        "    alpha 1.0",
+        "defend",
+        "",
+    ]
+    n = write_polys(L, m, ["body", "wheels"],
+                    lambda t: "setmaterial car_paint" if t == "body" else "setmaterial car_tyre")
+    return write("car.off", L), n
+
+
 if __name__ == "__main__":
     print(su25())
     print(jet()[:2])
@@ -856,3 +969,4 @@ if __name__ == "__main__":
     print(auv())
     print(primitives())
     print(checker_rgb())
+    print(car())

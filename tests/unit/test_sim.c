@@ -1303,8 +1303,9 @@ static void test_ground_option(void **state) {
     assert_int_equal(TCLI_RUN(NULL, &out, &err, "sim", ball, "--ground", "--no-collisions", "--duration", "1",
                               "--every", "100"),
                      0);
-    assert_string_equal(err, "offc: warning: --ground with --no-collisions: nothing collides, so nothing meets "
-                             "the ground\n");
+    assert_string_equal(err,
+                        "offc: warning: --ground with --no-collisions: nothing collides, so nothing meets "
+                        "the ground\n");
     expect_near(field(row(out, "1,ball"), 3), 1 - g / 2, 1e-9, "falls through, freely");
     free(out), free(err);
 }
@@ -1328,6 +1329,37 @@ static void test_contacts_json(void **state) {
     free(out), free(err);
 }
 
+/* examples/car.off on --ground: full throttle for 4 s, then off.  It drives straight (z, roll,
+ * yaw within 1e-6), does not tip onto its nose or tail (pitch within 1e-6 degrees), stays on
+ * its wheels at y = 0 (within the contact slop, 1e-4 m), and stops where the closed form says:
+ * a = F/m - mu g for 4 s, then v^2 / (2 mu g) (1e-4 relative). */
+static void test_car_drives_and_stops(void **state) {
+    (void)state;
+    char *csv = SIM("examples/car.off", "--ground", "--control", "throttle.trans=1,0,0", "--control",
+                    "throttle.trans=0,0,0@4", "--duration", "16", "--every", "100");
+    const double g = 9.80665, mu = 0.1, a = 4000.0 / 1200.0 - mu * g, v = 4 * a;
+    const double x4 = a * 16 / 2, x_end = x4 + v * v / (2 * mu * g);
+    const char *r4 = row(csv, "4,car"), *r16 = row(csv, "16,car");
+    expect_near(field(r4, 8), v, 1e-4 * v, "speed at 4 s");
+    expect_near(field(r4, 2), x4, 1e-4 * x4, "distance at 4 s");
+    expect_near(field(r16, 2), x_end, 1e-4 * x_end, "where it stops");
+    expect_near(field(r16, 8), 0, 1e-9, "stopped");
+    for (int t = 1; t <= 16; t++) {
+        char key[16];
+        snprintf(key, sizeof key, "%d,car", t);
+        const char *r = row(csv, key);
+        expect_near(field(r, 3), 0, 1e-4, "on its wheels");
+        expect_near(field(r, 4), 0, 1e-6, "straight");
+        for (int k = 5; k <= 7; k++)
+            expect_near(field(r, k), 0, 1e-6, "level: no roll, yaw or pitch");
+    }
+    free(csv);
+    /* Without the ground it falls: nothing holds it up. */
+    csv = SIM("examples/car.off", "--duration", "1", "--every", "100");
+    expect_near(field(row(csv, "1,car"), 3), -g / 2, 1e-9, "falls without the ground");
+    free(csv);
+}
+
 /* Bad values are refused with exit 2 and a message that says what is expected. */
 static void test_contact_usage(void **state) {
     (void)state;
@@ -1345,12 +1377,13 @@ static void test_contact_usage(void **state) {
     assert_string_equal(err, want);
     free(out), free(err);
     assert_int_equal(TCLI_RUN(NULL, &out, &err, "sim", ball, "--contacts"), 2);
-    snprintf(want, sizeof want, "offc: --contacts needs a FILE for the contact events ('-': standard error)\n%s",
-             more_info);
+    snprintf(want, sizeof want,
+             "offc: --contacts needs a FILE for the contact events ('-': standard error)\n%s", more_info);
     assert_string_equal(err, want);
     free(out), free(err);
     assert_int_equal(TCLI_RUN(NULL, &out, &err, "sim", ball, "--contacts=/nonexistent/ev.csv"), 2);
-    assert_string_equal(err, "offc: --contacts: cannot write '/nonexistent/ev.csv': No such file or directory\n");
+    assert_string_equal(err,
+                        "offc: --contacts: cannot write '/nonexistent/ev.csv': No such file or directory\n");
     free(out), free(err);
     assert_int_equal(TCLI_RUN(NULL, &out, &err, "sim", ball, "--no-colisions"), 2);
     snprintf(want, sizeof want, "offc: unknown option '--no-colisions'; did you mean '--no-collisions'?\n%s",
@@ -1388,6 +1421,7 @@ int main(int argc, char **argv) {
         T(test_ground_option),
         T(test_contacts_json),
         T(test_contact_usage),
+        T(test_car_drives_and_stops),
     };
 #undef T
     return cmocka_run_group_tests_name("sim", tests, NULL, NULL);
