@@ -25,6 +25,7 @@
 #include "render.h"
 #include "sim_budget.h"
 #include "sim_control.h"
+#include "sim_contact.h"
 #include "sim_dis.h"
 #include "sim_explode.h"
 #include "sim_globals.h"
@@ -96,6 +97,14 @@ const char cmd_sim_usage[] =
     "                    moves, explosions, edits, velocities set, pushes) are applied at their\n"
     "                    steps, before each step's sample.  The states are the drive's, bit for\n"
     "                    bit.  Not with --control or --explode (put them in the script).\n"
+    "  --ground[=Y]      add a static ground plane at height Y m (default 0; '--ground Y'\n"
+    "                    when Y is a number), of elasticity 1 and friction 1, that objects\n"
+    "                    with a collision_shape land, rest and slide on; it is not sampled\n"
+    "  --no-collisions   turn contact off: nothing collides, whatever the files' shapes\n"
+    "  --contacts=FILE   write each contact's begin (at its time of impact) and end to FILE\n"
+    "                    ('-': standard error) as CSV (t,event,a,b,x,y,z,nx,ny,nz,impulse,\n"
+    "                    speed,separation; SI, the normal from a towards b) or, with\n"
+    "                    --format=json, a JSON document; persisting contacts are not written\n"
     "  --format=FORMAT   csv (default: a header row, then one row per object per sample) or\n"
     "                    json (one document: the run's settings, objects, global forces,\n"
     "                    samples and frozen objects)\n"
@@ -181,7 +190,11 @@ static const char *const option_names[] = {"--duration",
                                            "--dis-threshold",
                                            "--dis-orientation-threshold",
                                            "--dis-heartbeat",
-                                           "--script"};
+                                           "--script",
+
+                                           "--ground",
+                                           "--no-collisions",
+                                           "--contacts"};
 static const char *const format_names[] = {"csv", "json"};
 static const char *const color_names[] = {"auto", "always", "never"};
 static const char *const field_names[] = {"magnitude", "origin", "direction", "asleep"};
@@ -225,6 +238,7 @@ typedef struct sim_args {
     sim_dis_args dis;    /* --dis and its options (sim_dis.c) */
     const char *script;  /* --script */
     bool dt_given, duration_given, integrator_given;
+    sim_contact_args contact; /* --ground, --no-collisions, --contacts (sim_contact.c) */
 } sim_args;
 
 /* One loaded object: its handle, its name in the output and the file it came from. */
@@ -245,6 +259,8 @@ typedef struct sim_run {
     cli_input *inputs;     /* one per file, open while the environment may point into them */
     sim_dis *dis;          /* the DIS session with --dis, else NULL */
     sim_script script;     /* --script */
+    sim_contact contact;   /* the ground and the contact events */
+    sim_contact_name *contact_names;
 } sim_run;
 
 /* ---- options ---- */
@@ -499,6 +515,8 @@ static int parse_args(int argc, char **argv, sim_args *a, sim_script *sc) {
                     "--max-output takes a number of bytes, optionally followed by K, M, G or T, or none; "
                     "not '%s'",
                     value);
+        } else if (sim_contact_option(argc, argv, &i, &a->contact, &rc)) {
+            /* read by sim_contact.c; rc says how */
         } else if (sim_dis_option(argc, argv, &i, &a->dis, &rc)) {
             /* read by sim_dis.c; rc says how */
         } else if ((value = cli_option_value(argc, argv, &i, "--color")) != NULL) {
@@ -516,6 +534,10 @@ static int parse_args(int argc, char **argv, sim_args *a, sim_script *sc) {
         if (rc != CLI_EXIT_OK) return rc;
     }
     if (a->nfiles == 0) return usage("%s", "'sim' needs a FILE");
+    a->contact.json = a->format == SIM_JSON;
+    if (a->contact.ground && a->contact.no_collisions)
+        fputs("offc: warning: --ground with --no-collisions: nothing collides, so nothing meets the ground\n",
+              stderr);
     if (sim_dis_check(&a->dis) != CLI_EXIT_OK) return CLI_EXIT_USAGE;
     if (cli_input_count_stdin(a->files, a->nfiles) > 1)
         return usage("%s", "'-' is given twice, but standard input can be read only once");
@@ -936,6 +958,11 @@ static void json_head(const sim_run *run) {
     fputs(",\"duration\":", stdout);
     number(a->duration);
     printf(",\"steps\":%llu,\"every\":%lu", (unsigned long long)run->args.steps, a->every);
+    if (a->contact.ground) {
+        fputs(",\"ground\":", stdout);
+        number(a->contact.ground_y);
+    }
+    if (a->contact.no_collisions) fputs(",\"collisions\":false", stdout);
     fputs(",\"gravity\":", stdout);
     if (a->has_gravity)
         number(a->gravity);
@@ -1111,6 +1138,8 @@ static int simulate(sim_run *run) {
         if (scripted && k < run->args.steps &&
             (rc = sim_script_apply(&run->script, k, &a->clock)) != CLI_EXIT_OK)
             break;
+        if (rc == CLI_EXIT_OK) rc = sim_contact_step(&run->contact, run->env, &a->clock, k);
+        if (rc != CLI_EXIT_OK) break;
         if (k % a->every == 0 || k == run->args.steps) rc = print_samples(run, k, false);
         if (rc == CLI_EXIT_OK) rc = sim_dis_step(run->dis, run->env, (double)k * a->dt);
     }
@@ -1132,6 +1161,8 @@ static int simulate(sim_run *run) {
         fputs("}\n", stdout);
     }
     free(frozen_at);
+    int crc = sim_contact_finish(&run->contact);
+    if (rc == CLI_EXIT_OK) rc = crc;
     if (rc == CLI_EXIT_OK && any_frozen) rc = CLI_EXIT_ERRORS;
     return rc;
 }
@@ -1154,6 +1185,18 @@ static int start_dis(sim_run *run) {
     free(ids);
     free(labels);
     return rc;
+}
+
+/* --ground, --no-collisions, --contacts (sim_contact.c), the objects named by their labels. */
+static int start_contact(sim_run *run) {
+    run->contact_names = calloc(run->nobjects ? run->nobjects : 1, sizeof *run->contact_names);
+    if (!run->contact_names) {
+        fputs("offc: out of memory\n", stderr);
+        return CLI_EXIT_USAGE;
+    }
+    for (size_t i = 0; i < run->nobjects; i++)
+        run->contact_names[i] = (sim_contact_name){run->objects[i].id, run->objects[i].label};
+    return sim_contact_start(&run->contact, &run->args.contact, run->env, run->contact_names, run->nobjects);
 }
 
 static int sim(sim_run *run) {
@@ -1186,6 +1229,7 @@ static int sim(sim_run *run) {
     if (rc == CLI_EXIT_OK) sim_explode_schedule(run->args.explodes, run->args.nexplodes, &a->clock, a->steps);
     if (rc == CLI_EXIT_OK) rc = check_output_size(run);
     if (rc == CLI_EXIT_OK) rc = start_dis(run);
+    if (rc == CLI_EXIT_OK) rc = start_contact(run);
     if (rc == CLI_EXIT_OK) rc = simulate(run);
     return rc;
 }
@@ -1204,6 +1248,8 @@ int cmd_sim(int argc, char **argv) {
     sim_dis_finish(run.dis);
     sim_script_release(&run.script);
     npsoff_labels_free(run.labels);
+    sim_contact_finish(&run.contact); /* when the run stopped before it ended */
+    free(run.contact_names);
     sim_globals_release(&run.globals);
     free(run.objects);
     free(run.args.sets);
