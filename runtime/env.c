@@ -305,9 +305,13 @@ npsoff_status npsoff_env_create(const npsoff_env_def *def, npsoff_env **out) {
     if (!(d.shard_max_edge >= 0)) /* NaN or negative */
         return rt_fail(NPSOFF_ERR_ARGUMENT, "shard_max_edge %g m: must be >= 0 (0 = from each object's size)",
                        d.shard_max_edge);
+    npsoff_simd simd;
+    npsoff_status sst = rt_simd_choose(d.simd, &simd);
+    if (sst != NPSOFF_OK) return sst;
     npsoff_env *env = common_calloc(1, sizeof *env);
     if (!env) return rt_nomem("for the environment");
     env->integrator = d.integrator;
+    env->simd = simd;
     env->shard_max_edge = d.shard_max_edge;
     env->parallel_min = d.parallel_min;
     env->free_object = env->free_force = env->free_global = RT_NONE;

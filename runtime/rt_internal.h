@@ -185,6 +185,7 @@ typedef struct rt_ctl rt_ctl; /* controls and mappings: control.c */
 
 struct npsoff_env {
     npsoff_integrator integrator;
+    npsoff_simd simd; /* the kernels' variant (step.c), never NPSOFF_SIMD_AUTO */
     bool paused;
     uint64_t steps;
     double time;
@@ -351,6 +352,9 @@ void rt_deform_free(npsoff_env *env);
 /* step.c */
 void rt_resum(npsoff_env *env, uint32_t slot); /* the cached resultant of one object */
 void rt_prepare(npsoff_env *env);              /* dirty resultants and global sums */
+/* The variant `want` resolves to (AUTO: NPSOFF_SIMD, else the widest), or NPSOFF_ERR_ARGUMENT
+ * with the detail written when this build or processor cannot run it. */
+npsoff_status rt_simd_choose(npsoff_simd want, npsoff_simd *out);
 
 /* constrain.c: begin keeps a bounded object's state before the step; rt_constrain applies its
  * bounds after its update (not frozen) over that step of dt. */

@@ -9,6 +9,8 @@
  * that may set errno) and -ffp-contract=off (no fused multiply-adds: the same bits on every
  * machine and in every vector width). */
 #include <math.h>
+#include <stdio.h>
+#include <stdlib.h>
 #include <string.h>
 
 #include "rt_internal.h"
@@ -19,15 +21,20 @@
 #define RT_INLINE static inline
 #endif
 
-/* On x86-64 Linux with GCC each kernel is also compiled for AVX2 and AVX-512, and the loader
- * picks the widest the processor has.  The clones compute bit for bit the same results: every
- * operation is an IEEE-754 add, multiply, divide or square root, correctly rounded in every
- * width, and contraction is off.  Sanitizer builds keep the one portable version. */
-#if defined(__GNUC__) && !defined(__clang__) && defined(__x86_64__) && defined(__linux__) &&                 \
-    !defined(__SANITIZE_ADDRESS__) && !defined(__SANITIZE_THREAD__) && !defined(OFFC_NO_CLONES)
-#define RT_KERNEL __attribute__((target_clones("default", "avx2", "avx512f"))) static
+/* On x86-64 with GCC or Clang each kernel is compiled three times, for the SSE2 baseline, AVX2
+ * and AVX-512F, and the environment picks one (npsoff_env_set_simd, NPSOFF_SIMD; the widest
+ * by default).  The variants compute bit for bit the same results: every operation is an
+ * IEEE-754 add, multiply, divide or square root, correctly rounded in every width, and
+ * contraction is off (so AVX2's variant asks for no FMA).  The choice is a table of function
+ * pointers, not target_clones' ifunc, so that a variant can be forced at run time and the
+ * sanitizers see every one.  OFFC_NO_CLONES (make NO_CLONES=1) builds one portable kernel, as
+ * any other compiler or processor does. */
+#if (defined(__GNUC__) || defined(__clang__)) && defined(__x86_64__) && !defined(OFFC_NO_CLONES)
+#define RT_VARIANTS 1
+#define RT_TARGET_AVX2 __attribute__((target("avx2")))
+#define RT_TARGET_AVX512 __attribute__((target("avx512f")))
 #else
-#define RT_KERNEL static
+#define RT_VARIANTS 0
 #endif
 
 /* ---- the cached resultant ---- */
@@ -192,33 +199,6 @@ RT_INLINE void angular(const body *b, double wx, double wy, double wz, double ou
     out[2] = b->bz + b->gz * (wx * wy);
 }
 
-/* Twice dq/dt: q (0, w), w in the body's frame.  RK4 takes the 1/2 into its step sizes, which
- * gives the same bits (halving is exact) for 16 multiplies fewer an object. */
-RT_INLINE void qdot2(double qw, double qx, double qy, double qz, double wx, double wy, double wz,
-                     double out[4]) {
-    out[0] = -(qx * wx + qy * wy + qz * wz);
-    out[1] = qw * wx + (qy * wz - qz * wy);
-    out[2] = qw * wy + (qz * wx - qx * wz);
-    out[3] = qw * wz + (qx * wy - qy * wx);
-}
-
-RT_INLINE rate rates(const body *b, const rt_globals *g, const dyn *s, mode m) {
-    double a[3], dq[4], w[3];
-    accel(b, g, s, false, m, a);
-    qdot2(s->qw, s->qx, s->qy, s->qz, s->wx, s->wy, s->wz, dq);
-    angular(b, s->wx, s->wy, s->wz, w);
-    rate r = {a[0], a[1], a[2], dq[0], dq[1], dq[2], dq[3], w[0], w[1], w[2]};
-    return r;
-}
-
-/* s + h k, with hq = h / 2 for the quaternion (k holds twice its rate). */
-RT_INLINE dyn advance(const dyn *s, const rate *k, double h, double hq) {
-    dyn n = {s->vx + h * k->ax,   s->vy + h * k->ay,   s->vz + h * k->az,   s->qw + hq * k->dqw,
-             s->qx + hq * k->dqx, s->qy + hq * k->dqy, s->qz + hq * k->dqz, s->wx + h * k->bx,
-             s->wy + h * k->by,   s->wz + h * k->bz};
-    return n;
-}
-
 /* The new state of one object, before it is kept or refused. */
 typedef struct next {
     double px, py, pz, vx, vy, vz, qw, qx, qy, qz, wx, wy, wz;
@@ -236,11 +216,18 @@ RT_INLINE uint64_t commit(double *blk, unsigned l, double off, const next *n, do
     double z = sum - sum;
     uint64_t zb;
     memcpy(&zb, &z, sizeof zb);
-    const bool keep = z == 0;
+    /* The select as bit operations on an unconditional store: written as keep ? new : old,
+     * GCC turns it into a store of the new value where keep holds, which AVX2 can only do
+     * with vmaskmovpd (microcoded on AMD, a dozen cycles each: it made the AVX2 variant 3-5x
+     * slower than AVX-512's masked stores) and SSE2 not at all (its loop stayed scalar). */
+    const uint64_t keep = (uint64_t)0 - (uint64_t)(z == 0);
 #define RT_PICK(field, name)                                                                                 \
     do {                                                                                                     \
-        double o = AT(blk, field, l);                                                                        \
-        AT(blk, field, l) = keep ? n->name : o;                                                              \
+        uint64_t o, v;                                                                                       \
+        memcpy(&o, &AT(blk, field, l), sizeof o);                                                            \
+        memcpy(&v, &n->name, sizeof v);                                                                      \
+        v = (v & keep) | (o & ~keep);                                                                        \
+        memcpy(&AT(blk, field, l), &v, sizeof v);                                                            \
     } while (0)
     RT_PICK(RT_PX, px);
     RT_PICK(RT_PY, py);
@@ -285,66 +272,92 @@ RT_INLINE void prefetch_ahead(const double *blk) {
 #endif
 }
 
-/* Each kernel's loop over one lane is written once, as an inlined function taking the mode
- * as a constant, and compiled three times. */
-#define RT_KERNEL_SET(name, lane)                                                                            \
-    RT_INLINE uint64_t name##_loop(double *restrict hot, span sp, const rt_globals *g, double dt,            \
-                                   double *restrict chk, mode m) {                                           \
-        uint64_t bad = 0;                                                                                    \
-        for (size_t b = sp.b0; b < sp.b1; b++) {                                                             \
-            double *restrict blk = hot + b * (RT_NFIELDS * RT_LANES);                                        \
-            double *restrict z = chk + (b - sp.b0) * RT_LANES;                                               \
-            prefetch_ahead(blk);                                                                             \
-            for (unsigned l = 0; l < RT_LANES; l++)                                                          \
-                bad |= lane(blk, l, sp.off[l], g, dt, &z[l], m);                                             \
-        }                                                                                                    \
-        return bad;                                                                                          \
-    }                                                                                                        \
-    RT_KERNEL uint64_t name##_free(double *restrict hot, span sp, rt_globals g, double dt,                   \
-                                   double *restrict chk) {                                                   \
-        return name##_loop(hot, sp, &g, dt, chk, MODE_FREE);                                                 \
-    }                                                                                                        \
-    RT_KERNEL uint64_t name##_lin(double *restrict hot, span sp, rt_globals g, double dt,                    \
-                                  double *restrict chk) {                                                    \
-        return name##_loop(hot, sp, &g, dt, chk, MODE_LINEAR);                                               \
-    }                                                                                                        \
-    RT_KERNEL uint64_t name##_quad(double *restrict hot, span sp, rt_globals g, double dt,                   \
-                                   double *restrict chk) {                                                   \
-        return name##_loop(hot, sp, &g, dt, chk, MODE_QUADRATIC);                                            \
-    }
+/* ---- the variants' kernels ---- */
 
-/* Classical RK4 over (p, v, q, w).  For constant acceleration it is exact: the stage
- * velocities average to v0 + a dt / 2. */
-RT_INLINE uint64_t rk4_lane(double *blk, unsigned l, double off, const rt_globals *g, double dt, double *z,
-                            mode m) {
-    const double half = 0.5 * dt, quarter = 0.5 * half, sixth = dt / 6, twelfth = 0.5 * sixth;
-    const body b = body_at(blk, l, m);
-    const dyn s0 = dyn_at(blk, l);
-    const rate k1 = rates(&b, g, &s0, m);
-    const dyn s1 = advance(&s0, &k1, half, quarter);
-    const rate k2 = rates(&b, g, &s1, m);
-    const dyn s2 = advance(&s0, &k2, half, quarter);
-    const rate k3 = rates(&b, g, &s2, m);
-    const dyn s3 = advance(&s0, &k3, dt, half);
-    const rate k4 = rates(&b, g, &s3, m);
-    next n;
-    n.px = AT(blk, RT_PX, l) + sixth * ((s0.vx + s3.vx) + 2 * (s1.vx + s2.vx));
-    n.py = AT(blk, RT_PY, l) + sixth * ((s0.vy + s3.vy) + 2 * (s1.vy + s2.vy));
-    n.pz = AT(blk, RT_PZ, l) + sixth * ((s0.vz + s3.vz) + 2 * (s1.vz + s2.vz));
-    n.vx = s0.vx + sixth * ((k1.ax + k4.ax) + 2 * (k2.ax + k3.ax));
-    n.vy = s0.vy + sixth * ((k1.ay + k4.ay) + 2 * (k2.ay + k3.ay));
-    n.vz = s0.vz + sixth * ((k1.az + k4.az) + 2 * (k2.az + k3.az));
-    n.qw = s0.qw + twelfth * ((k1.dqw + k4.dqw) + 2 * (k2.dqw + k3.dqw));
-    n.qx = s0.qx + twelfth * ((k1.dqx + k4.dqx) + 2 * (k2.dqx + k3.dqx));
-    n.qy = s0.qy + twelfth * ((k1.dqy + k4.dqy) + 2 * (k2.dqy + k3.dqy));
-    n.qz = s0.qz + twelfth * ((k1.dqz + k4.dqz) + 2 * (k2.dqz + k3.dqz));
-    n.wx = s0.wx + sixth * ((k1.bx + k4.bx) + 2 * (k2.bx + k3.bx));
-    n.wy = s0.wy + sixth * ((k1.by + k4.by) + 2 * (k2.by + k3.by));
-    n.wz = s0.wz + sixth * ((k1.bz + k4.bz) + 2 * (k2.bz + k3.bz));
-    normalize4(&n.qw, &n.qx, &n.qy, &n.qz);
-    return commit(blk, l, off, &n, z);
-}
-RT_KERNEL_SET(kernel_rk4, rk4_lane)
+/* One kernel a variant, integrator and mode; step_kernel.h is the code, included once per
+ * variant with its vector width. */
+typedef uint64_t (*kernel_fn)(double *restrict hot, span sp, rt_globals g, double dt, double *restrict chk);
+
+#if RT_VARIANTS || (defined(__GNUC__) && defined(__SSE2__))
+#include <emmintrin.h>
+typedef double rt_v2 __attribute__((vector_size(16)));
+typedef uint64_t rt_m2 __attribute__((vector_size(16)));
+#define KW 2
+#define KV rt_v2
+#define KM rt_m2
+#define KSQRT(x) ((rt_v2)_mm_sqrt_pd((__m128d)(x)))
+#define KMASK(c) ((rt_m2)(c))
+#define KTARGET
+#if RT_VARIANTS
+#define KSUF sse2
+#else
+#define KSUF portable /* x86-64 without variants: its baseline is SSE2 */
+#endif
+#include "step_kernel.h"
+#undef KSUF
+#undef KTARGET
+#undef KW
+#undef KV
+#undef KM
+#undef KSQRT
+#undef KMASK
+#else
+/* Any other compiler or processor: scalars, one lane at a time. */
+#define KW 1
+#define KV double
+#define KM uint64_t
+#define KSQRT(x) sqrt(x)
+#define KMASK(c) ((uint64_t)0 - (uint64_t)(c))
+#define KTARGET
+#define KSUF portable
+#include "step_kernel.h"
+#undef KSUF
+#undef KTARGET
+#undef KW
+#undef KV
+#undef KM
+#undef KSQRT
+#undef KMASK
+#endif
+
+#if RT_VARIANTS
+#include <immintrin.h>
+typedef double rt_v4 __attribute__((vector_size(32)));
+typedef uint64_t rt_m4 __attribute__((vector_size(32)));
+#define KW 4
+#define KV rt_v4
+#define KM rt_m4
+#define KSQRT(x) ((rt_v4)_mm256_sqrt_pd((__m256d)(x)))
+#define KMASK(c) ((rt_m4)(c))
+#define KTARGET RT_TARGET_AVX2
+#define KSUF avx2
+#include "step_kernel.h"
+#undef KSUF
+#undef KTARGET
+#undef KW
+#undef KV
+#undef KM
+#undef KSQRT
+#undef KMASK
+
+typedef double rt_v8 __attribute__((vector_size(64)));
+typedef uint64_t rt_m8 __attribute__((vector_size(64)));
+#define KW 8
+#define KV rt_v8
+#define KM rt_m8
+#define KSQRT(x) ((rt_v8)_mm512_sqrt_pd((__m512d)(x)))
+#define KMASK(c) ((rt_m8)(c))
+#define KTARGET RT_TARGET_AVX512
+#define KSUF avx512
+#include "step_kernel.h"
+#undef KSUF
+#undef KTARGET
+#undef KW
+#undef KV
+#undef KM
+#undef KSQRT
+#undef KMASK
+#endif
 
 /* Where both Euler methods start: the old state, and its acceleration and angular
  * acceleration (q is unit there). */
@@ -355,36 +368,6 @@ RT_INLINE void euler_start(const double *blk, unsigned l, const rt_globals *g, m
     accel(&b, g, s0, true, m, a);
     angular(&b, s0->wx, s0->wy, s0->wz, al);
 }
-
-/* Semi-implicit Euler: the velocities from the old state, then the positions from the new
- * velocities; the orientation moves by the new angular velocity, q + dt q (0, w1) / 2,
- * normalised. */
-RT_INLINE uint64_t semi_lane(double *blk, unsigned l, double off, const rt_globals *g, double dt, double *z,
-                             mode m) {
-    const double hdt = 0.5 * dt;
-    dyn s0;
-    double a[3], al[3];
-    euler_start(blk, l, g, m, &s0, a, al);
-    next n;
-    n.vx = s0.vx + dt * a[0];
-    n.vy = s0.vy + dt * a[1];
-    n.vz = s0.vz + dt * a[2];
-    n.px = AT(blk, RT_PX, l) + dt * n.vx;
-    n.py = AT(blk, RT_PY, l) + dt * n.vy;
-    n.pz = AT(blk, RT_PZ, l) + dt * n.vz;
-    n.wx = s0.wx + dt * al[0];
-    n.wy = s0.wy + dt * al[1];
-    n.wz = s0.wz + dt * al[2];
-    /* q + dt qdot(q, w1), with qdot's 1/2 taken into dt/2 (exact: halving commutes with
-     * rounding), four multiplies fewer. */
-    n.qw = s0.qw - hdt * (s0.qx * n.wx + s0.qy * n.wy + s0.qz * n.wz);
-    n.qx = s0.qx + hdt * (s0.qw * n.wx + (s0.qy * n.wz - s0.qz * n.wy));
-    n.qy = s0.qy + hdt * (s0.qw * n.wy + (s0.qz * n.wx - s0.qx * n.wz));
-    n.qz = s0.qz + hdt * (s0.qw * n.wz + (s0.qx * n.wy - s0.qy * n.wx));
-    normalize4(&n.qw, &n.qx, &n.qy, &n.qz);
-    return commit(blk, l, off, &n, z);
-}
-RT_KERNEL_SET(kernel_semi, semi_lane)
 
 /* The paper's modified Euler as printed: v1 = v0 + a dt, p1 = p0 + v1 dt + a dt^2 / 2, and the
  * same for rotation in the body frame: w1 = w0 + alpha dt, theta = w1 dt + alpha dt^2 / 2,
@@ -435,22 +418,125 @@ static uint64_t kernel_paper(double *hot, span sp, const rt_globals *g, double d
     return bad;
 }
 
+/* ---- the variants ---- */
+
+/* One variant's kernels, [mode]. */
+typedef struct kernel_set {
+    kernel_fn rk4[3], semi[3];
+} kernel_set;
+
+#define RT_SET(variant)                                                                                      \
+    {                                                                                                        \
+        {kernel_rk4_free_##variant, kernel_rk4_lin_##variant, kernel_rk4_quad_##variant},                    \
+            {kernel_semi_free_##variant, kernel_semi_lin_##variant, kernel_semi_quad_##variant},             \
+    }
+
+/* [npsoff_simd]; a variant this build lacks has no kernels. */
+static const kernel_set kernel_sets[NPSOFF_SIMD_COUNT] = {
+#if RT_VARIANTS
+    [NPSOFF_SIMD_SSE2] = RT_SET(sse2),
+    [NPSOFF_SIMD_AVX2] = RT_SET(avx2),
+    [NPSOFF_SIMD_AVX512] = RT_SET(avx512),
+#else
+    [NPSOFF_SIMD_PORTABLE] = RT_SET(portable),
+#endif
+};
+
+static const char *const simd_names[NPSOFF_SIMD_COUNT] = {"auto", "portable", "sse2", "avx2", "avx512"};
+
+const char *npsoff_simd_name(npsoff_simd simd) {
+    return (unsigned)simd < NPSOFF_SIMD_COUNT ? simd_names[simd] : "?";
+}
+
+npsoff_status npsoff_simd_parse(const char *name, npsoff_simd *out) {
+    if (!name || !out) return rt_null(!name ? "the SIMD variant's name" : "the SIMD variant's out-pointer");
+    for (unsigned k = 0; k < NPSOFF_SIMD_COUNT; k++)
+        if (strcmp(name, simd_names[k]) == 0) {
+            *out = (npsoff_simd)k;
+            return NPSOFF_OK;
+        }
+    return rt_fail(NPSOFF_ERR_NOT_FOUND, "SIMD variant '%s': not one of auto, portable, sse2, avx2, avx512",
+                   name);
+}
+
+bool npsoff_simd_supported(npsoff_simd simd) {
+    if (simd == NPSOFF_SIMD_AUTO) return true;
+    if ((unsigned)simd >= NPSOFF_SIMD_COUNT || !kernel_sets[simd].rk4[0]) return false;
+#if RT_VARIANTS
+    __builtin_cpu_init();
+    if (simd == NPSOFF_SIMD_AVX2) return __builtin_cpu_supports("avx2");
+    if (simd == NPSOFF_SIMD_AVX512) return __builtin_cpu_supports("avx512f");
+#endif
+    return true;
+}
+
+/* What this build and processor run, for a refusal's detail: "avx512, avx2, sse2". */
+static void simd_list(char *out, size_t size) {
+    size_t at = 0;
+    out[0] = 0;
+    for (unsigned k = NPSOFF_SIMD_COUNT; k-- > 1;)
+        if (npsoff_simd_supported((npsoff_simd)k) && at < size)
+            at += (size_t)snprintf(out + at, size - at, "%s%s", at ? ", " : "", simd_names[k]);
+}
+
+npsoff_status rt_simd_choose(npsoff_simd want, npsoff_simd *out) {
+    char have[64];
+    if ((unsigned)want >= NPSOFF_SIMD_COUNT)
+        return rt_fail(NPSOFF_ERR_ARGUMENT, "SIMD variant %u: not an npsoff_simd", (unsigned)want);
+    if (want == NPSOFF_SIMD_AUTO) {
+        const char *var = getenv("NPSOFF_SIMD");
+        if (var && *var) {
+            npsoff_simd named;
+            if (npsoff_simd_parse(var, &named) != NPSOFF_OK) {
+                simd_list(have, sizeof have);
+                return rt_fail(NPSOFF_ERR_ARGUMENT,
+                               "NPSOFF_SIMD=%s: not a SIMD variant (this build and processor run auto, %s)",
+                               var, have);
+            }
+            if (named != NPSOFF_SIMD_AUTO && !npsoff_simd_supported(named)) {
+                simd_list(have, sizeof have);
+                return rt_fail(NPSOFF_ERR_ARGUMENT,
+                               "NPSOFF_SIMD=%s: this build or processor cannot run it (it runs auto, %s)", var,
+                               have);
+            }
+            want = named;
+        }
+    } else if (!npsoff_simd_supported(want)) {
+        simd_list(have, sizeof have);
+        return rt_fail(NPSOFF_ERR_ARGUMENT, "SIMD variant %s: this build or processor cannot run it (it runs %s)",
+                       simd_names[want], have);
+    }
+    if (want == NPSOFF_SIMD_AUTO)
+        for (unsigned k = NPSOFF_SIMD_COUNT; k-- > 1;)
+            if (npsoff_simd_supported((npsoff_simd)k)) {
+                want = (npsoff_simd)k;
+                break;
+            }
+    *out = want;
+    return NPSOFF_OK;
+}
+
+npsoff_simd npsoff_env_simd(const npsoff_env *env) { return env ? env->simd : NPSOFF_SIMD_AUTO; }
+
+npsoff_status npsoff_env_set_simd(npsoff_env *env, npsoff_simd simd) {
+    if (!env) return rt_null("the environment");
+    npsoff_simd chosen;
+    npsoff_status st = rt_simd_choose(simd, &chosen);
+    if (st == NPSOFF_OK) env->simd = chosen;
+    return st;
+}
+
 /* ---- the driver ---- */
 
-static uint64_t kernel_run(npsoff_integrator integrator, double *hot, span sp, const rt_globals *g, double dt,
+static uint64_t kernel_run(const npsoff_env *env, double *hot, span sp, const rt_globals *g, double dt,
                            double *chk) {
     const mode m = mode_of(g);
-    switch (integrator) {
-    case NPSOFF_INTEGRATOR_SEMI_IMPLICIT:
-        return m == MODE_FREE     ? kernel_semi_free(hot, sp, *g, dt, chk)
-               : m == MODE_LINEAR ? kernel_semi_lin(hot, sp, *g, dt, chk)
-                                  : kernel_semi_quad(hot, sp, *g, dt, chk);
+    const kernel_set *k = &kernel_sets[env->simd];
+    switch (env->integrator) {
+    case NPSOFF_INTEGRATOR_SEMI_IMPLICIT: return k->semi[m](hot, sp, *g, dt, chk);
     case NPSOFF_INTEGRATOR_PAPER: return kernel_paper(hot, sp, g, dt, chk, m);
     case NPSOFF_INTEGRATOR_RK4:
-    default:
-        return m == MODE_FREE     ? kernel_rk4_free(hot, sp, *g, dt, chk)
-               : m == MODE_LINEAR ? kernel_rk4_lin(hot, sp, *g, dt, chk)
-                                  : kernel_rk4_quad(hot, sp, *g, dt, chk);
+    default: return k->rk4[m](hot, sp, *g, dt, chk);
     }
 }
 
@@ -475,7 +561,7 @@ static size_t advance_range(npsoff_env *env, size_t lo, size_t hi, const rt_glob
         }
         for (size_t l = 0; l < RT_LANES; l++)
             sp.off[l] = start + l >= lo && start + l < end ? 0.0 : NAN;
-        if (kernel_run(env->integrator, env->hot, sp, g, dt, chk) != 0)
+        if (kernel_run(env, env->hot, sp, g, dt, chk) != 0)
             for (size_t i = lo; i < end; i++) {
                 uint64_t bits;
                 memcpy(&bits, &chk[i - start], sizeof bits);

@@ -85,6 +85,29 @@ typedef enum npsoff_integrator {
     NPSOFF_INTEGRATOR_COUNT
 } npsoff_integrator;
 
+/* The instruction set the step's kernels run with (docs/runtime.md, "Vectorisation").  On
+ * x86-64 each kernel is compiled for AVX-512, AVX2 and the SSE2 baseline, and every one
+ * computes the same bits; a build without them (make NO_CLONES=1, another compiler or
+ * processor) has one portable kernel, compiled for the compiler's default target. */
+typedef enum npsoff_simd {
+    NPSOFF_SIMD_AUTO = 0, /* the environment variable NPSOFF_SIMD if set (a name below, or
+                             "auto"), else the widest this build and processor run */
+    NPSOFF_SIMD_PORTABLE, /* "portable": the one kernel of a build without variants */
+    NPSOFF_SIMD_SSE2,     /* "sse2": x86-64's baseline, two doubles a vector */
+    NPSOFF_SIMD_AVX2,     /* "avx2": four doubles a vector (no fused multiply-add: the bits
+                             would differ) */
+    NPSOFF_SIMD_AVX512,   /* "avx512": AVX-512F, eight doubles a vector, one a block field */
+    NPSOFF_SIMD_COUNT
+} npsoff_simd;
+
+/* "auto", "portable", "sse2", "avx2", "avx512"; "?" for a value out of range. */
+const char *npsoff_simd_name(npsoff_simd simd);
+/* Parses a name as printed by npsoff_simd_name; NPSOFF_ERR_NOT_FOUND if unknown. */
+npsoff_status npsoff_simd_parse(const char *name, npsoff_simd *out);
+/* Whether this build has the variant and this processor (and its operating system) runs it.
+ * NPSOFF_SIMD_AUTO is always supported. */
+bool npsoff_simd_supported(npsoff_simd simd);
+
 typedef struct npsoff_env_def {
     npsoff_integrator integrator;
     unsigned threads;       /* worker threads for the step: 0 = as many as pay (at most
@@ -97,6 +120,10 @@ typedef struct npsoff_env_def {
     double shard_max_edge; /* m: the longest edge a shard of a broken polygon may have
                               (docs/deforming.md); 0 = half each object's bounding
                               radius, INFINITY = no limit (n - 2 shards per n-gon) */
+    npsoff_simd simd;      /* the kernels' instruction set: AUTO (the default) reads the
+                              environment variable NPSOFF_SIMD, else takes the widest.  A
+                              variant this build or processor cannot run, in the field or the
+                              variable, is NPSOFF_ERR_ARGUMENT: never a silent fallback */
 } npsoff_env_def;
 
 npsoff_env_def npsoff_env_default_def(void);
@@ -113,6 +140,14 @@ npsoff_integrator npsoff_env_integrator(const npsoff_env *env);
 const char *npsoff_integrator_name(npsoff_integrator integrator); /* "rk4", "semi-implicit", "paper" */
 /* Parses a name as printed by npsoff_integrator_name; NPSOFF_ERR_NOT_FOUND if unknown. */
 npsoff_status npsoff_integrator_parse(const char *name, npsoff_integrator *out);
+
+/* The kernels' instruction set: npsoff_env_simd says which variant the environment's step
+ * runs (never AUTO); npsoff_env_set_simd changes it (AUTO as at creation), refusing one that
+ * npsoff_simd_supported denies with NPSOFF_ERR_ARGUMENT and changing nothing.  Every variant
+ * gives the same bits (docs/runtime.md, "Determinism"): this changes the speed only.  The
+ * paper's integrator is scalar in every variant. */
+npsoff_simd npsoff_env_simd(const npsoff_env *env);
+npsoff_status npsoff_env_set_simd(npsoff_env *env, npsoff_simd simd);
 
 /* update_environment(): advances every awake object by dt seconds (dt > 0, finite).  Objects
  * whose state becomes non-finite are frozen at their last finite state and counted in the
