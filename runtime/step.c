@@ -347,6 +347,8 @@ typedef uint64_t rt_m8 __attribute__((vector_size(64)));
 #define KM rt_m8
 #define KSQRT(x) ((rt_v8)_mm512_sqrt_pd((__m512d)(x)))
 #define KMASK(c) ((rt_m8)(c))
+#define KKEEP_DECL(z) const __mmask8 keep_ = _mm512_cmpeq_pd_mask((__m512d)(z), _mm512_setzero_pd())
+#define KSTORE_KEEP(p, v) _mm512_mask_store_pd((void *)(p), keep_, (__m512d)(v))
 #define KTARGET RT_TARGET_AVX512
 #define KSUF avx512
 #include "step_kernel.h"
@@ -357,6 +359,8 @@ typedef uint64_t rt_m8 __attribute__((vector_size(64)));
 #undef KM
 #undef KSQRT
 #undef KMASK
+#undef KKEEP_DECL
+#undef KSTORE_KEEP
 #endif
 
 /* Where both Euler methods start: the old state, and its acceleration and angular

@@ -6,7 +6,10 @@
  *   KSUF     the variant's name, pasted onto the functions' names
  *   KTARGET  its target attribute (or nothing)
  *   KSQRT(x) the lanes' square roots
- * and KMASK(c), a comparison's result as a KM of all ones or zeros.
+ *   KMASK(c) a comparison's result as a KM of all ones or zeros
+ * and, for a variant whose masked stores are cheap, KKEEP_DECL(z) and KSTORE_KEEP(p, v): store
+ * v at p in the lanes where z is 0 (AVX-512's k-masks; AVX2's vmaskmovpd is microcoded on AMD,
+ * so AVX2 and SSE2 blend the old value in with bit operations and store every lane).
  *
  * Why not the vectoriser over a loop of lanes (as before): with AVX2 GCC turned the
  * finite-or-old choice into vmaskmovpd stores, microcoded on AMD and a dozen cycles each,
@@ -137,6 +140,11 @@ KTARGET RT_INLINE KM KN(kcommit)(double *blk, unsigned l, KV off, const KN(knext
     KV z = sum - sum;
     KM zb;
     memcpy(&zb, &z, sizeof zb);
+#ifdef KSTORE_KEEP
+    /* A variant with cheap masked stores (AVX-512) stores the new values where z is 0. */
+    KKEEP_DECL(z);
+#define KPICK(field, name) KSTORE_KEEP(&KF(blk, field, l), n->name)
+#else
     const KM keep = KMASK(z == 0);
 #define KPICK(field, name)                                                                                   \
     do {                                                                                                     \
@@ -146,6 +154,7 @@ KTARGET RT_INLINE KM KN(kcommit)(double *blk, unsigned l, KV off, const KN(knext
         v_ = (v_ & keep) | (o_ & ~keep);                                                                     \
         memcpy(&KF(blk, field, l), &v_, sizeof v_);                                                          \
     } while (0)
+#endif
     KPICK(RT_PX, px);
     KPICK(RT_PY, py);
     KPICK(RT_PZ, pz);
