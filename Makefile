@@ -10,7 +10,14 @@
 #   tests/      cmocka test programs
 # `make check` also builds the whole tree again under ASan+UBSan in build-asan/.
 
-BUILD    ?= build
+# NO_CLONES=1: the runtime's step without its SIMD variants (one portable kernel, as another
+# compiler or processor builds it; docs/runtime.md "Vectorisation"), in build-portable/.
+NO_CLONES ?=
+ifeq ($(NO_CLONES),1)
+  BUILD  ?= build-portable
+else
+  BUILD  ?= build
+endif
 PREFIX   ?= /usr/local
 DESTDIR  ?=
 CC       ?= cc
@@ -28,6 +35,9 @@ OPT      ?= -O2 -g
 # -ffp-contract=off: the binary format's polygon normal (common/normal.c) must come out bit for
 # bit the same from every compiler, so no multiply-add may be fused.
 CSTD     := -std=c11 -D_POSIX_C_SOURCE=200809L -D_FILE_OFFSET_BITS=64 -ffp-contract=off
+ifeq ($(NO_CLONES),1)
+  CSTD   += -DOFFC_NO_CLONES
+endif
 # UDUNITS-2 resolves unit words; Debian's header needs no -I, other systems may.
 UDUNITS_CFLAGS := $(shell pkg-config --cflags udunits 2>/dev/null)
 UDUNITS_LIBS   := $(shell pkg-config --libs udunits 2>/dev/null || echo -ludunits2)
@@ -606,10 +616,11 @@ ODE_CFLAGS   = $(shell pkg-config --cflags ode 2>/dev/null)
 ODE_LIBS     = $(shell pkg-config --libs ode 2>/dev/null || echo -lode)
 ODE_VERSION  = $(shell pkg-config --modversion ode 2>/dev/null)
 # Its arithmetic floor (bench/flopfloor.c) is built as runtime/step.c is: -fno-math-errno, and
-# the same target clones.
+# the same SIMD variants (none with NO_CLONES=1).
 $(BUILD)/bench/simbench: bench/simbench.c bench/simscene.h bench/flopfloor.c bench/flopfloor.h $(RTLIB)
 	@mkdir -p $(dir $@)
-	$(CC) $(CSTD) $(OPT) -fno-math-errno $(CFLAGS) $(WARN) -c -o $(BUILD)/bench/flopfloor.o bench/flopfloor.c
+	$(CC) $(CSTD) $(OPT) -fno-math-errno $(RT_INCLUDES) $(CFLAGS) $(WARN) -c -o $(BUILD)/bench/flopfloor.o \
+	    bench/flopfloor.c
 	$(CC) $(CSTD) $(OPT) -O3 -pthread $(RT_INCLUDES) $(CFLAGS) $(WARN) -o $@ $< $(BUILD)/bench/flopfloor.o $(RTLIB) \
 	    $(ZLIB_LIBS) -lm
 

@@ -1,22 +1,26 @@
-/* flopfloor.h - the arithmetic floor of a step kernel, measured: how long this processor takes
- * for a given number of vector multiplies, adds, divisions and square roots per object when
- * nothing else limits it (no memory, no dependences between the chains, the widest vectors
- * the runtime's kernels use).  simbench prints each kernel's time against it, as it prints the
- * step against the memory-bandwidth floor. */
+/* flopfloor.h - the arithmetic floor of a step kernel, measured per SIMD variant: how long this
+ * processor takes for a given number of vector multiplies, adds, divisions and square roots per
+ * object when nothing else limits it (no memory, no dependences between the chains, no spills),
+ * in the vector width of the variant.  simbench prints each kernel's time against it, as it
+ * prints the step against the memory-bandwidth floor; a kernel faster than its floor means the
+ * floor is wrong (simbench says FLOOR-BUG). */
 #ifndef OFFC_FLOPFLOOR_H
 #define OFFC_FLOPFLOOR_H
 
-/* What one object costs a kernel, counted from the loop of its AVX-512 clone (objdump of
- * build/obj/runtime/step.o; a division or root of the loop counts once per eight objects, as
- * does every other vector operation, so the counts are per object as they stand; the few
- * outside the loop are counted too).  Re-count
- * when the kernels change: the counts are only as good as that. */
+#include "npsoff/runtime.h"
+
+/* What one object costs a kernel, counted from the loop of the variant's own kernel (objdump of
+ * build/obj/runtime/step.o, bench/sim_bench.sh: one loop iteration steps as many objects as a
+ * vector has lanes, so its instruction counts are the operations per object).  The counts are
+ * only as good as that. */
 typedef struct flop_count {
     const char *name;
     int mul, add, div, sqrt; /* add counts subtractions too */
 } flop_count;
 
-/* Nanoseconds per object for `c`, best of several passes over 2^16 objects. */
-double flop_floor_ns(const flop_count *c);
+/* Nanoseconds per object for `c` in `simd`'s vectors (one of the variants npsoff_simd_supported
+ * accepts; AUTO is the widest), best of several passes over 2^16 objects; a negative value if
+ * this build has no floor for it. */
+double flop_floor_ns(const flop_count *c, npsoff_simd simd);
 
 #endif

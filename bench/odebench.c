@@ -112,10 +112,10 @@ static double run_steps(ode_scene *s, unsigned long nsteps) {
         if (s->since_reset >= SCENE_RESET_STEPS) scene_reset(s);
         unsigned long batch = SCENE_RESET_STEPS - s->since_reset;
         if (batch > nsteps) batch = nsteps;
-        double t0 = scene_now();
+        double t0 = scene_cpu_now(); /* one thread: its CPU time (simscene.h) */
         for (unsigned long k = 0; k < batch; k++)
             scene_step(s);
-        total += scene_now() - t0;
+        total += scene_cpu_now() - t0;
         s->since_reset += (unsigned)batch;
         nsteps -= batch;
     }

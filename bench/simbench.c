@@ -38,13 +38,24 @@
 #define FLOP_N 1000              /* the in-cache N whose step is set against the arithmetic floor */
 
 /* The kernels the scenes run (gravity only: the "free" mode of runtime/step.c), their vector
- * operations per object counted from the loops of the AVX-512 clones (see flopfloor.h).
+ * operations per object counted from the loop of each variant's kernel (see flopfloor.h).
  * sim_bench.sh counts them again from the build's step.o and passes them with --flops; these
- * are the counts of GCC 12 at the time of writing, for a run without it. */
-static flop_count kernel_flops[2] = {
-    {"rk4", 227, 228, 5, 1},
+ * are the counts of GCC 12 at the time of writing (the same in every variant: one expression
+ * tree, runtime/step_kernel.h), for a run without it.  [npsoff_simd][integrator] */
+static flop_count kernel_flops[NPSOFF_SIMD_COUNT][2];
+static const flop_count default_flops[2] = {
+    {"rk4", 211, 228, 5, 1},
     {"semi-implicit", 54, 59, 1, 1},
 };
+
+/* The issue-16 aims, for every SIMD variant (the issue sets them for AVX2). */
+#define AIM_SEMI_NS 6.0         /* semi-implicit, ns per body-step at N = 1000, 1 thread */
+#define AIM_RK4_NS 12.0         /* RK4, the same */
+#define AIM_ODE_SEMI 50.0       /* at least 50x ODE per body-step at every N >= 1000 */
+#define AIM_ODE_RK4 25.0        /* and 25x with RK4 */
+#define AIM_FLOOR_RATIO_V 1.5   /* 1M x 5 on 2 threads within 1.5x of the bandwidth floor */
+#define VAR_MIN_N 1000          /* every variant measured from this N */
+#define VAR_REPS 5              /* median of, interleaved between the variants */
 
 enum { INT_RK4, INT_SEMI, NINT };
 enum { THR_ONE, THR_AUTO, NTHR };
@@ -52,6 +63,8 @@ enum { REG_STATIC, REG_MODIFIED, NREG };
 static const npsoff_integrator integrators[NINT] = {NPSOFF_INTEGRATOR_RK4, NPSOFF_INTEGRATOR_SEMI_IMPLICIT};
 static const unsigned thread_counts[NTHR] = {1, 0};
 static const char *const thread_names[NTHR] = {"1", "auto"};
+
+static int variants_check(npsoff_integrator integ);
 
 static void die(const char *what, npsoff_status st) {
     fprintf(stderr, "simbench: %s: %s\n", what, npsoff_status_string(st));
@@ -83,6 +96,7 @@ typedef struct sim_scene {
     scene_object *init;      /* to put the objects back (see SCENE_RESET_STEPS) */
     unsigned since_reset;
     uint64_t throttle; /* steps of the modified regime so far */
+    int cpu_clock;     /* one thread: timed with its CPU time (simscene.h) */
 } sim_scene;
 
 static void set_state(sim_scene *s, size_t i) {
@@ -124,6 +138,7 @@ static void scene_build(sim_scene *s, size_t n, unsigned f, unsigned max_f, unsi
     memset(s, 0, sizeof *s);
     s->n = n;
     s->f = f;
+    s->cpu_clock = threads == 1;
     npsoff_env_def def = npsoff_env_default_def();
     def.threads = threads;
     def.object_capacity = n;
@@ -182,26 +197,27 @@ typedef struct timing {
 /* Seconds spent in nsteps frames; the resets are outside the timed region. */
 static double run_steps(sim_scene *s, int regime, unsigned long nsteps, double *set_s) {
     double total = 0, set = 0;
+    double (*now)(void) = s->cpu_clock ? scene_cpu_now : scene_now;
     while (nsteps > 0) {
         if (s->since_reset >= SCENE_RESET_STEPS) scene_reset(s);
         unsigned long batch = SCENE_RESET_STEPS - s->since_reset;
         if (batch > nsteps) batch = nsteps;
         if (regime == REG_STATIC) {
-            double t0 = scene_now();
+            double t0 = now();
             for (unsigned long k = 0; k < batch; k++)
                 check(npsoff_env_step(s->env, SCENE_DT), "step");
-            total += scene_now() - t0;
+            total += now() - t0;
         } else {
             size_t nf = s->n * s->f;
             for (unsigned long k = 0; k < batch; k++) {
-                double t0 = scene_now();
+                double t0 = now();
                 for (size_t j = 0; j < nf; j++)
                     check(npsoff_force_set_magnitude(s->env, s->forces[j],
                                                      scene_throttle(s->base[j], s->throttle)),
                           "set a magnitude");
-                double t1 = scene_now();
+                double t1 = now();
                 check(npsoff_env_step(s->env, SCENE_DT), "step");
-                total += scene_now() - t0;
+                total += now() - t0;
                 set += t1 - t0;
                 s->throttle++;
             }
@@ -270,6 +286,60 @@ static timing measure(sim_scene *s, int regime) {
     timing t;
     measure_group(s, 1, regime, &t);
     return t;
+}
+
+/* ---- the SIMD variants ---- */
+
+static npsoff_simd variants[NPSOFF_SIMD_COUNT]; /* what this build and processor run, widest first */
+static int nvariants;
+static npsoff_simd default_simd; /* what the tables above the variants' ran: NPSOFF_SIMD or the widest */
+
+static void find_variants(void) {
+    nvariants = 0;
+    for (unsigned k = NPSOFF_SIMD_COUNT; k-- > 1;)
+        if (npsoff_simd_supported((npsoff_simd)k)) variants[nvariants++] = (npsoff_simd)k;
+    npsoff_env *env;
+    check(npsoff_env_create(NULL, &env), "create the environment (NPSOFF_SIMD?)");
+    default_simd = npsoff_env_simd(env);
+    npsoff_env_destroy(env);
+}
+
+static int cmp_double(const void *a, const void *b) {
+    double x = *(const double *)a, y = *(const double *)b;
+    return x < y ? -1 : x > y;
+}
+
+/* [variant index][integrator][threads][N][F]: the median of VAR_REPS static repetitions. */
+static timing vres[NPSOFF_SIMD_COUNT][2][2][SCENE_NN][SCENE_NF];
+static double vmin_s[NPSOFF_SIMD_COUNT][2][2][SCENE_NN][SCENE_NF]; /* and the best */
+
+/* The scene stepped by every variant in turn, repetition by repetition (a burst of load then
+ * costs each variant one repetition); each variant's figure is the median.  The scene's own
+ * variant is put back afterwards.  Returns the figure of the default variant as `measure`
+ * gives it (the best repetition), for the tables. */
+static timing measure_variants(sim_scene *s, int ig, int th, size_t ni, size_t fi) {
+    unsigned long per_rep[NPSOFF_SIMD_COUNT];
+    double t[NPSOFF_SIMD_COUNT][VAR_REPS];
+    for (int v = 0; v < nvariants; v++) {
+        check(npsoff_env_set_simd(s->env, variants[v]), "set the SIMD variant");
+        per_rep[v] = warm_up(s, REG_STATIC);
+    }
+    for (int r = 0; r < VAR_REPS; r++)
+        for (int v = 0; v < nvariants; v++) {
+            check(npsoff_env_set_simd(s->env, variants[v]), "set the SIMD variant");
+            t[v][r] = run_steps(s, REG_STATIC, per_rep[v], NULL) / (double)per_rep[v];
+        }
+    timing best = {1e30, 0, 0};
+    for (int v = 0; v < nvariants; v++) {
+        qsort(t[v], VAR_REPS, sizeof t[v][0], cmp_double);
+        vres[v][ig][th][ni][fi] = (timing){t[v][VAR_REPS / 2], 0, 0};
+        vmin_s[v][ig][th][ni][fi] = t[v][0];
+        check(npsoff_env_set_simd(s->env, variants[v]), "set the SIMD variant");
+        validate(s, &vres[v][ig][th][ni][fi]);
+        if (variants[v] == default_simd) best = (timing){t[v][0], 0, vres[v][ig][th][ni][fi].valid};
+    }
+    check(npsoff_env_set_simd(s->env, default_simd), "set the SIMD variant");
+    return best;
 }
 
 /* ---- ODE's figures, from odebench ---- */
@@ -527,6 +597,7 @@ typedef struct run {
     double fit_a[NINT][NTHR], fit_b[NINT][NTHR], fit_r2[NINT][NTHR], ode_a, ode_b, ode_r2;
     int ode_fit; /* ODE's figures for the fit are all there */
     double ours_big[NINT], floor_best[NINT], flop_ns[NINT];
+    int variants_same; /* every variant's states equal the widest's */
 } run;
 
 /* The command line; nonzero (the exit status) when it is wrong. */
@@ -538,22 +609,41 @@ static int parse_args(int argc, char **argv, const char **ode_path, size_t *max_
             *max_n = (size_t)strtoull(argv[++i], NULL, 10);
         } else if (strcmp(argv[i], "--flops") == 0 && i + 1 < argc) {
             /* INTEGRATOR=MUL,ADD,DIV,SQRT */
+            /* INTEGRATOR[.VARIANT]=MUL,ADD,DIV,SQRT; without a variant, for every one */
             const char *arg = argv[++i];
-            int k = strncmp(arg, "rk4=", 4) == 0              ? INT_RK4
-                    : strncmp(arg, "semi-implicit=", 14) == 0 ? INT_SEMI
-                                                              : -1;
+            const char *eq = strchr(arg, '='), *dot = strchr(arg, '.');
+            size_t len = eq ? (size_t)(eq - arg) : 0, ilen = dot && dot < eq ? (size_t)(dot - arg) : len;
+            int k = ilen == 3 && strncmp(arg, "rk4", 3) == 0             ? INT_RK4
+                    : ilen == 13 && strncmp(arg, "semi-implicit", 13) == 0 ? INT_SEMI
+                                                                           : -1;
+            int v = -1; /* every variant */
+            if (eq && dot && dot < eq) {
+                char name[16];
+                size_t vl = (size_t)(eq - dot - 1);
+                npsoff_simd sv;
+                if (vl >= sizeof name) k = -1;
+                else {
+                    memcpy(name, dot + 1, vl);
+                    name[vl] = 0;
+                    if (npsoff_simd_parse(name, &sv) != NPSOFF_OK || sv == NPSOFF_SIMD_AUTO) k = -1;
+                    else v = (int)sv;
+                }
+            }
             flop_count c;
-            if (k < 0 || sscanf(strchr(arg, '=') + 1, "%d,%d,%d,%d", &c.mul, &c.add, &c.div, &c.sqrt) != 4 ||
-                c.mul < 0 || c.add < 0 || c.div < 0 || c.sqrt < 0 || c.mul + c.add > 100000) {
-                fprintf(stderr, "simbench: bad --flops %s (want rk4=M,A,D,S or semi-implicit=M,A,D,S)\n",
+            if (k < 0 || sscanf(eq + 1, "%d,%d,%d,%d", &c.mul, &c.add, &c.div, &c.sqrt) != 4 || c.mul < 0 ||
+                c.add < 0 || c.div < 0 || c.sqrt < 0 || c.mul + c.add > 100000) {
+                fprintf(stderr,
+                        "simbench: bad --flops %s (want rk4[.VARIANT]=M,A,D,S or "
+                        "semi-implicit[.VARIANT]=M,A,D,S)\n",
                         arg);
                 return 2;
             }
-            c.name = kernel_flops[k].name;
-            kernel_flops[k] = c;
+            c.name = default_flops[k].name;
+            for (unsigned sv = 1; sv < NPSOFF_SIMD_COUNT; sv++)
+                if (v < 0 || (int)sv == v) kernel_flops[sv][k] = c;
         } else {
             fprintf(stderr,
-                    "usage: simbench [--ode FILE] [--max-n N] [--flops INTEGRATOR=MUL,ADD,DIV,SQRT]...\n");
+                    "usage: simbench [--ode FILE] [--max-n N] [--flops INTEGRATOR[.VARIANT]=MUL,ADD,DIV,SQRT]...\n");
             return 2;
         }
     }
@@ -593,6 +683,9 @@ static void measure_all(run *st) {
                         for (size_t fi = 0; fi < SCENE_NF; fi++)
                             results[ig][th][reg][ni][fi] = t[fi];
                     }
+                    if (th == THR_ONE)
+                        for (size_t fi = 0; fi < SCENE_NF; fi++)
+                            measure_variants(&group[fi], ig, th, ni, fi);
                 }
                 t0 = scene_now();
                 for (size_t fi = 0; fi < SCENE_NF; fi++)
@@ -616,7 +709,12 @@ static void measure_all(run *st) {
                 st->t_build += scene_now() - t0;
                 for (int ig = 0; ig < NINT; ig++) {
                     check(npsoff_env_set_integrator(s.env, integrators[ig]), "set the integrator");
-                    results[ig][th][REG_STATIC][ni][fi] = measure(&s, REG_STATIC);
+                    /* From VAR_MIN_N every variant (one thread; two threads at a million x 5, for
+                     * the bandwidth floor), interleaved; the default variant's best is the table's. */
+                    if (n >= VAR_MIN_N && (th == THR_ONE || (n == FLOOR_N && scene_fs[fi] == 5)))
+                        results[ig][th][REG_STATIC][ni][fi] = measure_variants(&s, ig, th, ni, fi);
+                    else
+                        results[ig][th][REG_STATIC][ni][fi] = measure(&s, REG_STATIC);
                     bytes_per_object[ig][ni][fi] = npsoff_env_step_bytes_per_object(s.env);
                 }
             }
@@ -634,9 +732,12 @@ static void measure_checks(run *st) {
     st->have_fit = st->fit_ni >= 0 && (size_t)st->fit_ni < st->nn;
     for (int ig = 0; ig < NINT; ig++)
         st->det[ig] = 1;
+    st->variants_same = 1;
     if (st->max_n >= DET_N)
-        for (int ig = 0; ig < NINT; ig++)
+        for (int ig = 0; ig < NINT; ig++) {
             st->det[ig] = determinism_check(integrators[ig]);
+            st->variants_same &= variants_check(integrators[ig]);
+        }
 
     /* The floor for the bytes the 1,000,000 x 5 step moves (or the largest N measured). */
     st->fl_ni = st->have_big ? st->floor_ni : (int)st->nn - 1;
@@ -658,6 +759,14 @@ static void print_static(const run *st) {
            "of %d runs of >= %.1f s after a warm-up; objects put back to their initial state every %d steps "
            "(untimed)\n",
            SCENE_DT, SCENE_REPS, SCENE_MEASURE_S, SCENE_RESET_STEPS);
+    printf("SIMD variant of the tables down to the aims: %s (NPSOFF_SIMD=%s); every variant this machine "
+           "runs is measured\n"
+           "from N = %d (median of %d interleaved runs; the tables take the default variant's best). One-thread "
+           "figures, ODE's too,\n"
+           "are the thread's CPU time (the machine is shared); several threads' and the bandwidth floor's, wall "
+           "time.\n",
+           npsoff_simd_name(default_simd), getenv("NPSOFF_SIMD") ? getenv("NPSOFF_SIMD") : "unset", VAR_MIN_N,
+           VAR_REPS);
     printf("peer: the same bodies and forces in %s, one thread\n"
            "      (dBodyAddRelForceAtRelPos for each force every step, dWorldQuickStep; free bodies, no "
            "collision)\n\n",
@@ -855,12 +964,14 @@ static void print_flop_floor(run *st) {
     /* The arithmetic floor. */
     st->flop_ni = scene_index_n(FLOP_N);
     if (st->flop_ni >= 0 && (size_t)st->flop_ni < st->nn) {
-        printf("\narithmetic floor, measured in this run: each kernel's vector multiplies, adds, divisions "
-               "and roots\n"
-               "per object (counted from its AVX-512 loop), in independent chains with no memory traffic\n");
+        printf("\narithmetic floor (%s), measured in this run: each kernel's vector multiplies, adds, "
+               "divisions and roots\n"
+               "per object (counted from the variant's own loop), in independent chains with no memory traffic "
+               "(every variant below)\n",
+               npsoff_simd_name(default_simd));
         for (int ig = 0; ig < NINT; ig++) {
-            const flop_count *c = &kernel_flops[ig];
-            st->flop_ns[ig] = flop_floor_ns(c);
+            const flop_count *c = &kernel_flops[default_simd][ig];
+            st->flop_ns[ig] = flop_floor_ns(c, default_simd);
             const timing *t = &results[ig][THR_ONE][REG_STATIC][st->flop_ni][0];
             double ours = ns_body(t, FLOP_N);
             printf(
@@ -952,7 +1063,7 @@ static void print_limits(const run *st) {
                            "ODE's "
                            "best / %.0f is %.2f ns:\n"
                            "          %s\n",
-                           FLOP_N, kernel_flops[ig].name, st->flop_ns[ig], AIM_ODE_RATIO,
+                           FLOP_N, kernel_flops[default_simd][ig].name, st->flop_ns[ig], AIM_ODE_RATIO,
                            best / AIM_ODE_RATIO,
                            st->flop_ns[ig] > best / AIM_ODE_RATIO
                                ? "no implementation of these operations reaches the aim here"
@@ -1036,11 +1147,161 @@ static void print_aims(const run *st) {
                st->det[INT_RK4] ? "same" : "DIFFERENT", st->det[INT_SEMI] ? "same" : "DIFFERENT");
 }
 
+/* Every variant in the same run: ns per body-step, the arithmetic floor, the issue-16 aims. */
+static void print_variants(run *st) {
+    int n1000 = scene_index_n(VAR_MIN_N);
+    if (n1000 < 0 || (size_t)n1000 >= st->nn) {
+        printf("\nSIMD variants: not measured (--max-n below %d)\n", VAR_MIN_N);
+        return;
+    }
+    printf("\nSIMD variants, in the same run (1 thread, static forces; median of %d runs taken in turn, "
+           "best in brackets)\n",
+           VAR_REPS);
+    printf("        N   F  variant   rk4 ns/body           semi ns/body           ODE ns/body   ODE/ours rk4   "
+           "semi\n");
+    for (size_t ni = (size_t)n1000; ni < st->nn; ni++)
+        for (size_t fi = 0; fi < SCENE_NF; fi++)
+            for (int v = 0; v < nvariants; v++) {
+                const timing *r = &vres[v][INT_RK4][THR_ONE][ni][fi], *e = &vres[v][INT_SEMI][THR_ONE][ni][fi];
+                size_t n = scene_ns[ni];
+                printf("%9zu %3u  %-8s %7.2f (%6.2f)      %7.2f (%6.2f)  ", n, scene_fs[fi],
+                       npsoff_simd_name(variants[v]), ns_body(r, n), vmin_s[v][INT_RK4][THR_ONE][ni][fi] * 1e9 / (double)n,
+                       ns_body(e, n), vmin_s[v][INT_SEMI][THR_ONE][ni][fi] * 1e9 / (double)n);
+                if (ode[ni][fi].valid)
+                    printf("%12.1f  %12.0fx %6.0fx\n", ode[ni][fi].ns_body, ode[ni][fi].ns_body / ns_body(r, n),
+                           ode[ni][fi].ns_body / ns_body(e, n));
+                else
+                    printf("%12s  %13s %7s\n", "-", "-", "-");
+            }
+    /* The arithmetic floor of each variant, against its kernel at N = 1000, F = 1. */
+    printf("arithmetic floor per variant (its own vectors, no spills, no memory) against its kernel at N = %d, "
+           "F = 1:\n",
+           VAR_MIN_N);
+    double fl[NPSOFF_SIMD_COUNT][2];
+    for (int v = 0; v < nvariants; v++)
+        for (int ig = 0; ig < NINT; ig++) {
+            const flop_count *c = &kernel_flops[variants[v]][ig];
+            fl[v][ig] = flop_floor_ns(c, variants[v]);
+            double ours = ns_body(&vres[v][ig][THR_ONE][n1000][0], VAR_MIN_N);
+            printf("  %-8s %-13s %3d mul %3d add %d div %d sqrt: floor %6.2f ns, kernel %6.2f ns = %.2fx\n",
+                   npsoff_simd_name(variants[v]), c->name, c->mul, c->add, c->div, c->sqrt, fl[v][ig], ours,
+                   ours / fl[v][ig]);
+            /* A floor the kernel beats is not a floor: the floor is wrong, say so. */
+            if (fl[v][ig] > 0 && ours < fl[v][ig])
+                printf("FLOOR-BUG: %s %s: the kernel (%.2f ns) beats its arithmetic floor (%.2f ns)\n",
+                       npsoff_simd_name(variants[v]), c->name, ours, fl[v][ig]);
+        }
+    printf("\naims per SIMD variant (issue 16 sets them for AVX2; every variant is held to them)\n");
+    for (int v = 0; v < nvariants; v++) {
+        const char *vn = npsoff_simd_name(variants[v]);
+        double worst_ns[2] = {0, 0};
+        for (size_t fi = 0; fi < SCENE_NF; fi++)
+            for (int ig = 0; ig < NINT; ig++)
+                worst_ns[ig] = fmax(worst_ns[ig], ns_body(&vres[v][ig][THR_ONE][n1000][fi], VAR_MIN_N));
+        printf("  [%s] %-8s semi-implicit <= %.0f ns per body-step at N = %d (1 thread, worst F): %.2f ns\n",
+               pass(worst_ns[INT_SEMI] <= AIM_SEMI_NS), vn, AIM_SEMI_NS, VAR_MIN_N, worst_ns[INT_SEMI]);
+        printf("  [%s] %-8s rk4 <= %.0f ns per body-step at N = %d (1 thread, worst F): %.2f ns\n",
+               pass(worst_ns[INT_RK4] <= AIM_RK4_NS), vn, AIM_RK4_NS, VAR_MIN_N, worst_ns[INT_RK4]);
+        for (int ig = 0; ig < NINT; ig++) {
+            double aim = ig == INT_SEMI ? AIM_ODE_SEMI : AIM_ODE_RK4, worst = 1e30;
+            size_t wn = 0;
+            unsigned wf = 0;
+            int any = 0, ok = 1;
+            for (size_t ni = (size_t)n1000; ni < st->nn; ni++)
+                for (size_t fi = 0; fi < SCENE_NF; fi++) {
+                    const timing *t = &vres[v][ig][THR_ONE][ni][fi];
+                    if (!ode[ni][fi].valid) continue;
+                    double ratio = ode[ni][fi].ns_body / ns_body(t, scene_ns[ni]);
+                    any = 1;
+                    ok &= t->valid;
+                    if (ratio < worst) worst = ratio, wn = scene_ns[ni], wf = scene_fs[fi];
+                }
+            if (any)
+                printf("  [%s] %-8s >= %.0fx ODE per body-step (%s, 1 thread, every N >= %d, every F): worst %.1fx "
+                       "at N=%zu F=%u\n",
+                       pass(ok && worst >= aim), vn, aim, npsoff_integrator_name(integrators[ig]), VAR_MIN_N, worst,
+                       wn, wf);
+            else
+                printf("  [MISS] %-8s >= %.0fx ODE per body-step (%s): no ODE figures in this run\n", vn, aim,
+                       npsoff_integrator_name(integrators[ig]));
+            /* Where the arithmetic alone rules the ratio out: the variant's floor against ODE's
+             * fastest body-step (N >= 1000) over the aim. */
+            double ode_best = 1e30;
+            for (size_t ni = (size_t)n1000; ni < st->nn; ni++)
+                for (size_t fi = 0; fi < SCENE_NF; fi++)
+                    if (ode[ni][fi].valid) ode_best = fmin(ode_best, ode[ni][fi].ns_body);
+            if (ode_best < 1e30 && fl[v][ig] > 0 && fl[v][ig] > ode_best / aim)
+                printf("  [limit] %-8s %s: its arithmetic alone takes %.2f ns an object; ODE's fastest / %.0f is "
+                       "%.2f ns:\n"
+                       "          no implementation of these operations in this width reaches %.0fx on this "
+                       "machine\n",
+                       vn, npsoff_integrator_name(integrators[ig]), fl[v][ig], aim, ode_best / aim, aim);
+        }
+        for (int ig = 0; ig < NINT; ig++) {
+            if (!st->have_big) {
+                printf("  [MISS] %-8s 1,000,000 x 5 within %.1fx of the bandwidth floor (%s): not measured "
+                       "(--max-n)\n",
+                       vn, AIM_FLOOR_RATIO_V, npsoff_integrator_name(integrators[ig]));
+                continue;
+            }
+            const timing *ta = &vres[v][ig][THR_AUTO][st->floor_ni][st->f5];
+            double floor2 = st->floor_s[ig][1];
+            printf("  [%s] %-8s 1,000,000 x 5 on 2 threads within %.1fx of the bandwidth floor (%s): %.3f ms = "
+                   "%.2fx the 2-thread floor's %.3f ms\n",
+                   pass(ta->valid && ta->step_s <= AIM_FLOOR_RATIO_V * floor2), vn, AIM_FLOOR_RATIO_V,
+                   npsoff_integrator_name(integrators[ig]), ta->step_s * 1e3, ta->step_s / floor2, floor2 * 1e3);
+        }
+    }
+    if (st->max_n >= DET_N)
+        printf("  [%s] every variant gives bit-identical states (N = %d x %d, %d steps, rk4 and semi-implicit, "
+               "against %s)\n",
+               pass(st->variants_same), DET_N, DET_F, DET_STEPS, npsoff_simd_name(variants[0]));
+    else
+        printf("  [MISS] every variant gives bit-identical states: not measured (--max-n below %d)\n", DET_N);
+}
+
+/* The same scene stepped by every variant, compared bit for bit with the widest. */
+static int variants_check(npsoff_integrator integ) {
+    sim_scene ref, other;
+    scene_build(&ref, DET_N, DET_F, DET_F, 1, 0);
+    check(npsoff_env_set_integrator(ref.env, integ), "set the integrator");
+    check(npsoff_env_set_simd(ref.env, variants[0]), "set the SIMD variant");
+    for (int k = 0; k < DET_STEPS; k++)
+        check(npsoff_env_step(ref.env, SCENE_DT), "step");
+    int same = 1;
+    for (int v = 1; v < nvariants && same; v++) {
+        scene_build(&other, DET_N, DET_F, DET_F, 1, 0);
+        check(npsoff_env_set_integrator(other.env, integ), "set the integrator");
+        check(npsoff_env_set_simd(other.env, variants[v]), "set the SIMD variant");
+        for (int k = 0; k < DET_STEPS; k++)
+            check(npsoff_env_step(other.env, SCENE_DT), "step");
+        for (size_t i = 0; i < DET_N && same; i++) {
+            double a[4], b[4];
+            check(npsoff_object_get_quaternion(ref.env, ref.objects[i], a), "get quaternion");
+            check(npsoff_object_get_quaternion(other.env, other.objects[i], b), "get quaternion");
+            same = memcmp(a, b, sizeof a) == 0;
+            static const npsoff_object_param ps[] = {NPSOFF_POSITION, NPSOFF_LINEAR_VELOCITY,
+                                                     NPSOFF_ANGULAR_VELOCITY};
+            for (size_t p = 0; p < 3 && same; p++) {
+                check(npsoff_object_get(ref.env, ref.objects[i], ps[p], a), "get state");
+                check(npsoff_object_get(other.env, other.objects[i], ps[p], b), "get state");
+                same = memcmp(a, b, 3 * sizeof a[0]) == 0;
+            }
+        }
+        scene_free(&other);
+    }
+    scene_free(&ref);
+    return same;
+}
+
 int main(int argc, char **argv) {
     const char *ode_path = NULL;
     run st;
     memset(&st, 0, sizeof st);
     st.max_n = (size_t)-1;
+    for (unsigned v = 0; v < NPSOFF_SIMD_COUNT; v++)
+        memcpy(kernel_flops[v], default_flops, sizeof default_flops);
+    find_variants();
     int rc = parse_args(argc, argv, &ode_path, &st.max_n);
     if (rc) return rc;
     if (ode_path) read_ode(ode_path);
@@ -1056,6 +1317,7 @@ int main(int argc, char **argv) {
     print_floor(&st);
     print_flop_floor(&st);
     print_aims(&st);
+    print_variants(&st);
     char load_end[64];
     load_average(load_end, sizeof load_end);
     printf(

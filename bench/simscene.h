@@ -139,4 +139,14 @@ static inline double scene_now(void) {
     return (double)t.tv_sec + (double)t.tv_nsec / 1e9;
 }
 
+/* The calling thread's CPU time: what a single-threaded step is timed with.  The machine we
+ * measure on is shared, and the wall clock counts the time other programs had the core (the
+ * figures swung 2-4x with the load); the thread's CPU time does not.  Both engines' one-thread
+ * figures use it; a step on several threads, and the bandwidth floor, use the wall clock. */
+static inline double scene_cpu_now(void) {
+    struct timespec t;
+    clock_gettime(CLOCK_THREAD_CPUTIME_ID, &t);
+    return (double)t.tv_sec + (double)t.tv_nsec / 1e9;
+}
+
 #endif
