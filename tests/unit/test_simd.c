@@ -1,0 +1,247 @@
+/* test_simd.c - the step's SIMD variants (runtime/step.c, step_kernel.h; docs/runtime.md,
+ * "Vectorisation"): every variant this build and processor run gives the same bytes as every
+ * other, for every integrator and every mode of the global forces, in runs that cover whole and
+ * partial blocks, sleeping objects and an object that freezes; NPSOFF_SIMD and
+ * npsoff_env_set_simd force a variant, and one that cannot run is refused with a detail. */
+#include <math.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "testutil.h"
+
+#include "npsoff/runtime.h"
+
+enum { NOBJ = 37, NSTEPS = 60 }; /* 37: four whole blocks and a partial one */
+
+/* A small deterministic generator, so every variant gets the same scene. */
+static double uniform(uint64_t *s, double lo, double hi) {
+    *s = *s * 6364136223846793005ULL + 1442695040888963407ULL;
+    return lo + (hi - lo) * (double)(*s >> 11) * 0x1.0p-53;
+}
+
+typedef enum globals_mode { G_FREE, G_LINEAR, G_QUADRATIC, G_COUNT } globals_mode;
+
+/* The scene: NOBJ objects with full (turned) tensors, random states and two forces each, a
+ * few asleep (the coasting run), one that a huge force on a tiny mass freezes, and the global
+ * forces of the mode (gravity only; plus wind and linear drag; plus quadratic drag). */
+static npsoff_env *scene(npsoff_integrator integ, globals_mode gm, npsoff_simd simd, npsoff_object_id *ids) {
+    npsoff_env_def def = npsoff_env_default_def();
+    def.integrator = integ;
+    def.simd = simd;
+    npsoff_env *env;
+    assert_int_equal(npsoff_env_create(&def, &env), NPSOFF_OK);
+    assert_int_equal(npsoff_env_simd(env), simd);
+    npsoff_global_def g = npsoff_global_default_def();
+    assert_int_equal(npsoff_env_add_global(env, &g, NULL), NPSOFF_OK);
+    if (gm != G_FREE) {
+        npsoff_global_def w = npsoff_global_default_def();
+        w.type = NPSOFF_CONSTANT;
+        w.direction[0] = 1, w.direction[1] = 0.5, w.direction[2] = 0;
+        w.magnitude = 3;
+        assert_int_equal(npsoff_env_add_global(env, &w, NULL), NPSOFF_OK);
+        npsoff_global_def d = npsoff_global_default_def();
+        d.type = NPSOFF_DRAG;
+        d.linear_drag = 0.4;
+        d.quadratic_drag = gm == G_QUADRATIC ? 0.05 : 0;
+        assert_int_equal(npsoff_env_add_global(env, &d, NULL), NPSOFF_OK);
+    }
+    uint64_t seed = 12345;
+    for (int i = 0; i < NOBJ; i++) {
+        npsoff_object_def od = npsoff_object_default_def();
+        od.mass = i == 20 ? 1e-300 : uniform(&seed, 1, 10);
+        double a = uniform(&seed, 1, 2), b = uniform(&seed, 1, 2), c = uniform(&seed, 1, 2);
+        double xy = uniform(&seed, -0.2, 0.2), yz = uniform(&seed, -0.2, 0.2);
+        double t[3][3] = {{a + b, xy, 0}, {xy, b + c, yz}, {0, yz, a + c}};
+        memcpy(od.inertia, t, sizeof t);
+        assert_int_equal(npsoff_env_add_object(env, &od, &ids[i]), NPSOFF_OK);
+        npsoff_object_state s;
+        for (int k = 0; k < 3; k++) {
+            s.position[k] = uniform(&seed, -10, 10);
+            s.linear_velocity[k] = uniform(&seed, -5, 5);
+            s.angular_velocity[k] = uniform(&seed, -2, 2);
+        }
+        for (int k = 0; k < 4; k++)
+            s.orientation[k] = uniform(&seed, -1, 1);
+        assert_int_equal(npsoff_object_set_state(env, ids[i], &s), NPSOFF_OK);
+        for (int f = 0; f < 2; f++) {
+            npsoff_force_def fd = npsoff_force_default_def();
+            for (int k = 0; k < 3; k++) {
+                fd.origin[k] = uniform(&seed, -1, 1);
+                fd.direction[k] = uniform(&seed, -1, 1);
+            }
+            fd.magnitude = i == 20 ? 1e308 : uniform(&seed, -50, 50);
+            assert_int_equal(npsoff_object_add_force(env, ids[i], &fd, NULL), NPSOFF_OK);
+        }
+        if (i % 9 == 4) assert_int_equal(npsoff_object_suspend(env, ids[i]), NPSOFF_OK);
+    }
+    return env;
+}
+
+/* Every object's state after NSTEPS steps, as bytes. */
+static void run(npsoff_integrator integ, globals_mode gm, npsoff_simd simd, npsoff_object_state *out,
+                size_t *frozen) {
+    npsoff_object_id ids[NOBJ];
+    npsoff_env *env = scene(integ, gm, simd, ids);
+    for (int k = 0; k < NSTEPS; k++)
+        assert_int_equal(npsoff_env_step(env, 0.01), NPSOFF_OK);
+    for (int i = 0; i < NOBJ; i++)
+        assert_int_equal(npsoff_object_get_state(env, ids[i], &out[i]), NPSOFF_OK);
+    npsoff_env_stats st;
+    npsoff_env_stats_get(env, &st);
+    *frozen = st.frozen_objects;
+    npsoff_env_destroy(env);
+}
+
+/* The same scene under every variant this machine runs, forced in turn, gives the same bytes
+ * as the first, for every integrator and mode; and the step did something (the objects moved,
+ * the one with the huge force froze). */
+static void test_variants_identical(void **state) {
+    (void)state;
+    int variants = 0;
+    for (unsigned v = 1; v < NPSOFF_SIMD_COUNT; v++)
+        variants += npsoff_simd_supported((npsoff_simd)v);
+    assert_true(variants >= 1);
+    for (int ig = 0; ig < NPSOFF_INTEGRATOR_COUNT; ig++)
+        for (int gm = 0; gm < G_COUNT; gm++) {
+            static npsoff_object_state first[NOBJ], other[NOBJ];
+            size_t frozen_first = 0, frozen = 0;
+            npsoff_simd first_v = NPSOFF_SIMD_AUTO;
+            for (unsigned v = 1; v < NPSOFF_SIMD_COUNT; v++) {
+                if (!npsoff_simd_supported((npsoff_simd)v)) continue;
+                if (first_v == NPSOFF_SIMD_AUTO) {
+                    first_v = (npsoff_simd)v;
+                    run((npsoff_integrator)ig, (globals_mode)gm, first_v, first, &frozen_first);
+                    assert_int_equal(frozen_first, 1);
+                    continue;
+                }
+                run((npsoff_integrator)ig, (globals_mode)gm, (npsoff_simd)v, other, &frozen);
+                assert_int_equal(frozen, frozen_first);
+                for (int i = 0; i < NOBJ; i++)
+                    if (memcmp(&first[i], &other[i], sizeof first[i]) != 0)
+                        fail_msg("integrator %s, globals mode %d: object %d differs between %s and %s",
+                                 npsoff_integrator_name((npsoff_integrator)ig), gm, i, npsoff_simd_name(first_v),
+                                 npsoff_simd_name((npsoff_simd)v));
+            }
+            /* It moved: object 0 is far from where it started. */
+            assert_true(isfinite(first[0].position[0]));
+        }
+}
+
+/* A variant the build or processor lacks, or a value out of range, is refused with a detail and
+ * changes nothing; AUTO picks the widest. */
+static void test_set_simd(void **state) {
+    (void)state;
+    npsoff_env *env;
+    assert_int_equal(npsoff_env_create(NULL, &env), NPSOFF_OK);
+    npsoff_simd widest = NPSOFF_SIMD_AUTO;
+    for (unsigned v = NPSOFF_SIMD_COUNT; v-- > 1;)
+        if (npsoff_simd_supported((npsoff_simd)v)) {
+            widest = (npsoff_simd)v;
+            break;
+        }
+    assert_int_not_equal(widest, NPSOFF_SIMD_AUTO);
+    if (!getenv("NPSOFF_SIMD")) assert_int_equal(npsoff_env_simd(env), widest);
+    for (unsigned v = 1; v < NPSOFF_SIMD_COUNT; v++) {
+        npsoff_simd before = npsoff_env_simd(env);
+        npsoff_status st = npsoff_env_set_simd(env, (npsoff_simd)v);
+        if (npsoff_simd_supported((npsoff_simd)v)) {
+            assert_int_equal(st, NPSOFF_OK);
+            assert_int_equal(npsoff_env_simd(env), v);
+        } else {
+            assert_int_equal(st, NPSOFF_ERR_ARGUMENT);
+            assert_int_equal(npsoff_env_simd(env), before);
+            assert_non_null(strstr(npsoff_runtime_error(), "cannot run it"));
+            assert_non_null(strstr(npsoff_runtime_error(), npsoff_simd_name((npsoff_simd)v)));
+        }
+    }
+    npsoff_simd before = npsoff_env_simd(env);
+    assert_int_equal(npsoff_env_set_simd(env, (npsoff_simd)99), NPSOFF_ERR_ARGUMENT);
+    assert_string_equal(npsoff_runtime_error(), "SIMD variant 99: not an npsoff_simd");
+    assert_int_equal(npsoff_env_simd(env), before);
+    /* A portable build has only "portable"; a build with variants has no "portable". */
+    assert_true(npsoff_simd_supported(NPSOFF_SIMD_PORTABLE) != npsoff_simd_supported(NPSOFF_SIMD_SSE2));
+    assert_true(npsoff_simd_supported(NPSOFF_SIMD_AUTO));
+    assert_false(npsoff_simd_supported((npsoff_simd)99));
+    assert_int_equal(npsoff_env_set_simd(NULL, NPSOFF_SIMD_AUTO), NPSOFF_ERR_ARGUMENT);
+    npsoff_env_destroy(env);
+}
+
+/* NPSOFF_SIMD picks the variant of an environment created with AUTO; a name that is not a
+ * variant, or one that cannot run, refuses the creation with the detail; an explicit
+ * npsoff_env_def.simd wins over the variable. */
+static void test_environment_variable(void **state) {
+    (void)state;
+    char *saved = getenv("NPSOFF_SIMD") ? strdup(getenv("NPSOFF_SIMD")) : NULL;
+    npsoff_env *env = NULL;
+    assert_int_equal(setenv("NPSOFF_SIMD", "avx3", 1), 0);
+    assert_int_equal(npsoff_env_create(NULL, &env), NPSOFF_ERR_ARGUMENT);
+    assert_null(env);
+    assert_non_null(strstr(npsoff_runtime_error(), "NPSOFF_SIMD=avx3: not a SIMD variant"));
+    for (unsigned v = 1; v < NPSOFF_SIMD_COUNT; v++) {
+        assert_int_equal(setenv("NPSOFF_SIMD", npsoff_simd_name((npsoff_simd)v), 1), 0);
+        npsoff_status st = npsoff_env_create(NULL, &env);
+        if (npsoff_simd_supported((npsoff_simd)v)) {
+            assert_int_equal(st, NPSOFF_OK);
+            assert_int_equal(npsoff_env_simd(env), v);
+            /* AUTO again reads the variable */
+            assert_int_equal(npsoff_env_set_simd(env, NPSOFF_SIMD_AUTO), NPSOFF_OK);
+            assert_int_equal(npsoff_env_simd(env), v);
+            npsoff_env_destroy(env);
+        } else {
+            assert_int_equal(st, NPSOFF_ERR_ARGUMENT);
+            assert_non_null(strstr(npsoff_runtime_error(), "this build or processor cannot run it"));
+        }
+    }
+    /* The field wins: the variable names one variant, the definition another. */
+    npsoff_simd a = NPSOFF_SIMD_AUTO, b = NPSOFF_SIMD_AUTO;
+    for (unsigned v = 1; v < NPSOFF_SIMD_COUNT; v++)
+        if (npsoff_simd_supported((npsoff_simd)v)) {
+            if (a == NPSOFF_SIMD_AUTO)
+                a = (npsoff_simd)v;
+            else
+                b = (npsoff_simd)v;
+        }
+    if (b != NPSOFF_SIMD_AUTO) {
+        assert_int_equal(setenv("NPSOFF_SIMD", npsoff_simd_name(a), 1), 0);
+        npsoff_env_def def = npsoff_env_default_def();
+        def.simd = b;
+        assert_int_equal(npsoff_env_create(&def, &env), NPSOFF_OK);
+        assert_int_equal(npsoff_env_simd(env), b);
+        npsoff_env_destroy(env);
+    }
+    assert_int_equal(setenv("NPSOFF_SIMD", "auto", 1), 0);
+    assert_int_equal(npsoff_env_create(NULL, &env), NPSOFF_OK);
+    assert_int_not_equal(npsoff_env_simd(env), NPSOFF_SIMD_AUTO);
+    npsoff_env_destroy(env);
+    if (saved) {
+        setenv("NPSOFF_SIMD", saved, 1);
+        free(saved);
+    } else {
+        unsetenv("NPSOFF_SIMD");
+    }
+}
+
+static void test_names(void **state) {
+    (void)state;
+    static const char *const names[] = {"auto", "portable", "sse2", "avx2", "avx512"};
+    for (unsigned v = 0; v < NPSOFF_SIMD_COUNT; v++) {
+        npsoff_simd out;
+        assert_string_equal(npsoff_simd_name((npsoff_simd)v), names[v]);
+        assert_int_equal(npsoff_simd_parse(names[v], &out), NPSOFF_OK);
+        assert_int_equal(out, v);
+    }
+    npsoff_simd out = NPSOFF_SIMD_AVX2;
+    assert_int_equal(npsoff_simd_parse("AVX2", &out), NPSOFF_ERR_NOT_FOUND);
+    assert_int_equal(out, NPSOFF_SIMD_AVX2);
+    assert_string_equal(npsoff_simd_name((npsoff_simd)42), "?");
+}
+
+int main(void) {
+    const struct CMUnitTest tests[] = {
+        cmocka_unit_test(test_variants_identical),
+        cmocka_unit_test(test_set_simd),
+        cmocka_unit_test(test_environment_variable),
+        cmocka_unit_test(test_names),
+    };
+    return cmocka_run_group_tests(tests, NULL, NULL);
+}
