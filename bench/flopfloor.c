@@ -28,39 +28,39 @@ enum { FF_OBJECTS = 1 << 16 };
 
 /* FF_BODY(name, V, W, CHAINS, SQRT, TARGET): ff_run_name, the floor's loop in vectors V of W
  * doubles.  Returns a value that depends on every operation, so none can be dropped. */
-#define FF_BODY(fname, V, W, CHAINS, SQRT, TARGET)                                                            \
-    TARGET static double fname(const flop_count *c) {                                                         \
-        const V half = (V){0} + 0.5, one = (V){0} + 1, two = (V){0} + 2;                                      \
-        int pairs = c->mul < c->add ? c->mul : c->add;                                                        \
-        int extra_add = c->add - pairs, extra_mul = c->mul - pairs;                                           \
-        /* the sum is kept in memory, touched once a group: it takes no register from the chains */       \
-        volatile double total[W] = {0};                                                                       \
-        for (size_t g = 0; g < FF_OBJECTS / (W); g += (CHAINS)) {                                             \
-            V x[CHAINS];                                                                                      \
-            _Pragma("GCC unroll 16") for (int k = 0; k < (CHAINS); k++) x[k] =                                \
-                (V){0} + ((double)(g + (size_t)k) * 1e-9 + 1);                                                \
+#define FF_BODY(fname, V, W, CHAINS, SQRT, TARGET)                                                           \
+    TARGET static double fname(const flop_count *c) {                                                        \
+        const V half = (V){0} + 0.5, one = (V){0} + 1, two = (V){0} + 2;                                     \
+        int pairs = c->mul < c->add ? c->mul : c->add;                                                       \
+        int extra_add = c->add - pairs, extra_mul = c->mul - pairs;                                          \
+        /* the sum is kept in memory, touched once a group: it takes no register from the chains */          \
+        volatile double total[W] = {0};                                                                      \
+        for (size_t g = 0; g < FF_OBJECTS / (W); g += (CHAINS)) {                                            \
+            V x[CHAINS];                                                                                     \
+            _Pragma("GCC unroll 16") for (int k = 0; k < (CHAINS); k++) x[k] =                               \
+                (V){0} + ((double)(g + (size_t)k) * 1e-9 + 1);                                               \
             /* Each round is one operation on each chain: one per object of CHAINS x W. */                   \
-            for (int r = 0; r < pairs; r++)                                                                   \
-                _Pragma("GCC unroll 16") for (int k = 0; k < (CHAINS); k++) x[k] = x[k] * half + one;         \
-            for (int r = 0; r < extra_add; r++)                                                               \
-                _Pragma("GCC unroll 16") for (int k = 0; k < (CHAINS); k++) x[k] = x[k] + half;               \
-            for (int r = 0; r < extra_mul; r++)                                                               \
-                _Pragma("GCC unroll 16") for (int k = 0; k < (CHAINS); k++) x[k] = x[k] * half;               \
-            for (int r = 0; r < c->div; r++)                                                                  \
-                _Pragma("GCC unroll 16") for (int k = 0; k < (CHAINS); k++) x[k] = two / x[k];                \
-            for (int r = 0; r < c->sqrt; r++)                                                                 \
-                _Pragma("GCC unroll 16") for (int k = 0; k < (CHAINS); k++) x[k] = SQRT(x[k]);                \
-            V sum = x[0];                                                                                     \
-            _Pragma("GCC unroll 16") for (int k = 1; k < (CHAINS); k++) sum += x[k];                          \
-            double lanes[W];                                                                                  \
-            memcpy(lanes, &sum, sizeof lanes);                                                                \
-            for (int l = 0; l < (W); l++)                                                                     \
-                total[l] += lanes[l];                                                                         \
-        }                                                                                                     \
-        double s = 0;                                                                                         \
-        for (int l = 0; l < (W); l++)                                                                         \
-            s += total[l];                                                                                    \
-        return s;                                                                                             \
+            for (int r = 0; r < pairs; r++)                                                                  \
+                _Pragma("GCC unroll 16") for (int k = 0; k < (CHAINS); k++) x[k] = x[k] * half + one;        \
+            for (int r = 0; r < extra_add; r++)                                                              \
+                _Pragma("GCC unroll 16") for (int k = 0; k < (CHAINS); k++) x[k] = x[k] + half;              \
+            for (int r = 0; r < extra_mul; r++)                                                              \
+                _Pragma("GCC unroll 16") for (int k = 0; k < (CHAINS); k++) x[k] = x[k] * half;              \
+            for (int r = 0; r < c->div; r++)                                                                 \
+                _Pragma("GCC unroll 16") for (int k = 0; k < (CHAINS); k++) x[k] = two / x[k];               \
+            for (int r = 0; r < c->sqrt; r++)                                                                \
+                _Pragma("GCC unroll 16") for (int k = 0; k < (CHAINS); k++) x[k] = SQRT(x[k]);               \
+            V sum = x[0];                                                                                    \
+            _Pragma("GCC unroll 16") for (int k = 1; k < (CHAINS); k++) sum += x[k];                         \
+            double lanes[W];                                                                                 \
+            memcpy(lanes, &sum, sizeof lanes);                                                               \
+            for (int l = 0; l < (W); l++)                                                                    \
+                total[l] += lanes[l];                                                                        \
+        }                                                                                                    \
+        double s = 0;                                                                                        \
+        for (int l = 0; l < (W); l++)                                                                        \
+            s += total[l];                                                                                   \
+        return s;                                                                                            \
     }
 
 #if FF_VARIANTS || (defined(__GNUC__) && defined(__SSE2__))

@@ -49,13 +49,13 @@ static const flop_count default_flops[2] = {
 };
 
 /* The issue-16 aims, for every SIMD variant (the issue sets them for AVX2). */
-#define AIM_SEMI_NS 6.0         /* semi-implicit, ns per body-step at N = 1000, 1 thread */
-#define AIM_RK4_NS 12.0         /* RK4, the same */
-#define AIM_ODE_SEMI 50.0       /* at least 50x ODE per body-step at every N >= 1000 */
-#define AIM_ODE_RK4 25.0        /* and 25x with RK4 */
-#define AIM_FLOOR_RATIO_V 1.5   /* 1M x 5 on 2 threads within 1.5x of the bandwidth floor */
-#define VAR_MIN_N 1000          /* every variant measured from this N */
-#define VAR_REPS 5              /* median of, interleaved between the variants */
+#define AIM_SEMI_NS 6.0       /* semi-implicit, ns per body-step at N = 1000, 1 thread */
+#define AIM_RK4_NS 12.0       /* RK4, the same */
+#define AIM_ODE_SEMI 50.0     /* at least 50x ODE per body-step at every N >= 1000 */
+#define AIM_ODE_RK4 25.0      /* and 25x with RK4 */
+#define AIM_FLOOR_RATIO_V 1.5 /* 1M x 5 on 2 threads within 1.5x of the bandwidth floor */
+#define VAR_MIN_N 1000        /* every variant measured from this N */
+#define VAR_REPS 5            /* median of, interleaved between the variants */
 
 enum { INT_RK4, INT_SEMI, NINT };
 enum { THR_ONE, THR_AUTO, NTHR };
@@ -67,7 +67,7 @@ static const char *const thread_names[NTHR] = {"1", "auto"};
 static int variants_check(npsoff_integrator integ);
 
 static void die(const char *what, npsoff_status st) {
-    fprintf(stderr, "simbench: %s: %s\n", what, npsoff_status_string(st));
+    fprintf(stderr, "simbench: %s: %s (%s)\n", what, npsoff_status_string(st), npsoff_runtime_error());
     exit(1);
 }
 
@@ -613,7 +613,7 @@ static int parse_args(int argc, char **argv, const char **ode_path, size_t *max_
             const char *arg = argv[++i];
             const char *eq = strchr(arg, '='), *dot = strchr(arg, '.');
             size_t len = eq ? (size_t)(eq - arg) : 0, ilen = dot && dot < eq ? (size_t)(dot - arg) : len;
-            int k = ilen == 3 && strncmp(arg, "rk4", 3) == 0             ? INT_RK4
+            int k = ilen == 3 && strncmp(arg, "rk4", 3) == 0               ? INT_RK4
                     : ilen == 13 && strncmp(arg, "semi-implicit", 13) == 0 ? INT_SEMI
                                                                            : -1;
             int v = -1; /* every variant */
@@ -621,12 +621,15 @@ static int parse_args(int argc, char **argv, const char **ode_path, size_t *max_
                 char name[16];
                 size_t vl = (size_t)(eq - dot - 1);
                 npsoff_simd sv;
-                if (vl >= sizeof name) k = -1;
+                if (vl >= sizeof name)
+                    k = -1;
                 else {
                     memcpy(name, dot + 1, vl);
                     name[vl] = 0;
-                    if (npsoff_simd_parse(name, &sv) != NPSOFF_OK || sv == NPSOFF_SIMD_AUTO) k = -1;
-                    else v = (int)sv;
+                    if (npsoff_simd_parse(name, &sv) != NPSOFF_OK || sv == NPSOFF_SIMD_AUTO)
+                        k = -1;
+                    else
+                        v = (int)sv;
                 }
             }
             flop_count c;
@@ -642,8 +645,8 @@ static int parse_args(int argc, char **argv, const char **ode_path, size_t *max_
             for (unsigned sv = 1; sv < NPSOFF_SIMD_COUNT; sv++)
                 if (v < 0 || (int)sv == v) kernel_flops[sv][k] = c;
         } else {
-            fprintf(stderr,
-                    "usage: simbench [--ode FILE] [--max-n N] [--flops INTEGRATOR[.VARIANT]=MUL,ADD,DIV,SQRT]...\n");
+            fprintf(stderr, "usage: simbench [--ode FILE] [--max-n N] [--flops "
+                            "INTEGRATOR[.VARIANT]=MUL,ADD,DIV,SQRT]...\n");
             return 2;
         }
     }
@@ -759,14 +762,15 @@ static void print_static(const run *st) {
            "of %d runs of >= %.1f s after a warm-up; objects put back to their initial state every %d steps "
            "(untimed)\n",
            SCENE_DT, SCENE_REPS, SCENE_MEASURE_S, SCENE_RESET_STEPS);
-    printf("SIMD variant of the tables down to the aims: %s (NPSOFF_SIMD=%s); every variant this machine "
-           "runs is measured\n"
-           "from N = %d (median of %d interleaved runs; the tables take the default variant's best). One-thread "
-           "figures, ODE's too,\n"
-           "are the thread's CPU time (the machine is shared); several threads' and the bandwidth floor's, wall "
-           "time.\n",
-           npsoff_simd_name(default_simd), getenv("NPSOFF_SIMD") ? getenv("NPSOFF_SIMD") : "unset", VAR_MIN_N,
-           VAR_REPS);
+    printf(
+        "SIMD variant of the tables down to the aims: %s (NPSOFF_SIMD=%s); every variant this machine "
+        "runs is measured\n"
+        "from N = %d (median of %d interleaved runs; the tables take the default variant's best). One-thread "
+        "figures, ODE's too,\n"
+        "are the thread's CPU time (the machine is shared); several threads' and the bandwidth floor's, wall "
+        "time.\n",
+        npsoff_simd_name(default_simd), getenv("NPSOFF_SIMD") ? getenv("NPSOFF_SIMD") : "unset", VAR_MIN_N,
+        VAR_REPS);
     printf("peer: the same bodies and forces in %s, one thread\n"
            "      (dBodyAddRelForceAtRelPos for each force every step, dWorldQuickStep; free bodies, no "
            "collision)\n\n",
@@ -964,11 +968,12 @@ static void print_flop_floor(run *st) {
     /* The arithmetic floor. */
     st->flop_ni = scene_index_n(FLOP_N);
     if (st->flop_ni >= 0 && (size_t)st->flop_ni < st->nn) {
-        printf("\narithmetic floor (%s), measured in this run: each kernel's vector multiplies, adds, "
-               "divisions and roots\n"
-               "per object (counted from the variant's own loop), in independent chains with no memory traffic "
-               "(every variant below)\n",
-               npsoff_simd_name(default_simd));
+        printf(
+            "\narithmetic floor (%s), measured in this run: each kernel's vector multiplies, adds, "
+            "divisions and roots\n"
+            "per object (counted from the variant's own loop), in independent chains with no memory traffic "
+            "(every variant below)\n",
+            npsoff_simd_name(default_simd));
         for (int ig = 0; ig < NINT; ig++) {
             const flop_count *c = &kernel_flops[default_simd][ig];
             st->flop_ns[ig] = flop_floor_ns(c, default_simd);
@@ -1157,26 +1162,30 @@ static void print_variants(run *st) {
     printf("\nSIMD variants, in the same run (1 thread, static forces; median of %d runs taken in turn, "
            "best in brackets)\n",
            VAR_REPS);
-    printf("        N   F  variant   rk4 ns/body           semi ns/body           ODE ns/body   ODE/ours rk4   "
-           "semi\n");
+    printf(
+        "        N   F  variant   rk4 ns/body           semi ns/body           ODE ns/body   ODE/ours rk4   "
+        "semi\n");
     for (size_t ni = (size_t)n1000; ni < st->nn; ni++)
         for (size_t fi = 0; fi < SCENE_NF; fi++)
             for (int v = 0; v < nvariants; v++) {
-                const timing *r = &vres[v][INT_RK4][THR_ONE][ni][fi], *e = &vres[v][INT_SEMI][THR_ONE][ni][fi];
+                const timing *r = &vres[v][INT_RK4][THR_ONE][ni][fi],
+                             *e = &vres[v][INT_SEMI][THR_ONE][ni][fi];
                 size_t n = scene_ns[ni];
                 printf("%9zu %3u  %-8s %7.2f (%6.2f)      %7.2f (%6.2f)  ", n, scene_fs[fi],
-                       npsoff_simd_name(variants[v]), ns_body(r, n), vmin_s[v][INT_RK4][THR_ONE][ni][fi] * 1e9 / (double)n,
-                       ns_body(e, n), vmin_s[v][INT_SEMI][THR_ONE][ni][fi] * 1e9 / (double)n);
+                       npsoff_simd_name(variants[v]), ns_body(r, n),
+                       vmin_s[v][INT_RK4][THR_ONE][ni][fi] * 1e9 / (double)n, ns_body(e, n),
+                       vmin_s[v][INT_SEMI][THR_ONE][ni][fi] * 1e9 / (double)n);
                 if (ode[ni][fi].valid)
-                    printf("%12.1f  %12.0fx %6.0fx\n", ode[ni][fi].ns_body, ode[ni][fi].ns_body / ns_body(r, n),
-                           ode[ni][fi].ns_body / ns_body(e, n));
+                    printf("%12.1f  %12.0fx %6.0fx\n", ode[ni][fi].ns_body,
+                           ode[ni][fi].ns_body / ns_body(r, n), ode[ni][fi].ns_body / ns_body(e, n));
                 else
                     printf("%12s  %13s %7s\n", "-", "-", "-");
             }
     /* The arithmetic floor of each variant, against its kernel at N = 1000, F = 1. */
-    printf("arithmetic floor per variant (its own vectors, no spills, no memory) against its kernel at N = %d, "
-           "F = 1:\n",
-           VAR_MIN_N);
+    printf(
+        "arithmetic floor per variant (its own vectors, no spills, no memory) against its kernel at N = %d, "
+        "F = 1:\n",
+        VAR_MIN_N);
     double fl[NPSOFF_SIMD_COUNT][2];
     for (int v = 0; v < nvariants; v++)
         for (int ig = 0; ig < NINT; ig++) {
@@ -1217,10 +1226,11 @@ static void print_variants(run *st) {
                     if (ratio < worst) worst = ratio, wn = scene_ns[ni], wf = scene_fs[fi];
                 }
             if (any)
-                printf("  [%s] %-8s >= %.0fx ODE per body-step (%s, 1 thread, every N >= %d, every F): worst %.1fx "
+                printf("  [%s] %-8s >= %.0fx ODE per body-step (%s, 1 thread, every N >= %d, every F): worst "
+                       "%.1fx "
                        "at N=%zu F=%u\n",
-                       pass(ok && worst >= aim), vn, aim, npsoff_integrator_name(integrators[ig]), VAR_MIN_N, worst,
-                       wn, wf);
+                       pass(ok && worst >= aim), vn, aim, npsoff_integrator_name(integrators[ig]), VAR_MIN_N,
+                       worst, wn, wf);
             else
                 printf("  [MISS] %-8s >= %.0fx ODE per body-step (%s): no ODE figures in this run\n", vn, aim,
                        npsoff_integrator_name(integrators[ig]));
@@ -1231,7 +1241,8 @@ static void print_variants(run *st) {
                 for (size_t fi = 0; fi < SCENE_NF; fi++)
                     if (ode[ni][fi].valid) ode_best = fmin(ode_best, ode[ni][fi].ns_body);
             if (ode_best < 1e30 && fl[v][ig] > 0 && fl[v][ig] > ode_best / aim)
-                printf("  [limit] %-8s %s: its arithmetic alone takes %.2f ns an object; ODE's fastest / %.0f is "
+                printf("  [limit] %-8s %s: its arithmetic alone takes %.2f ns an object; ODE's fastest / "
+                       "%.0f is "
                        "%.2f ns:\n"
                        "          no implementation of these operations in this width reaches %.0fx on this "
                        "machine\n",
@@ -1246,16 +1257,18 @@ static void print_variants(run *st) {
             }
             const timing *ta = &vres[v][ig][THR_AUTO][st->floor_ni][st->f5];
             double floor2 = st->floor_s[ig][1];
-            printf("  [%s] %-8s 1,000,000 x 5 on 2 threads within %.1fx of the bandwidth floor (%s): %.3f ms = "
-                   "%.2fx the 2-thread floor's %.3f ms\n",
-                   pass(ta->valid && ta->step_s <= AIM_FLOOR_RATIO_V * floor2), vn, AIM_FLOOR_RATIO_V,
-                   npsoff_integrator_name(integrators[ig]), ta->step_s * 1e3, ta->step_s / floor2, floor2 * 1e3);
+            printf(
+                "  [%s] %-8s 1,000,000 x 5 on 2 threads within %.1fx of the bandwidth floor (%s): %.3f ms = "
+                "%.2fx the 2-thread floor's %.3f ms\n",
+                pass(ta->valid && ta->step_s <= AIM_FLOOR_RATIO_V * floor2), vn, AIM_FLOOR_RATIO_V,
+                npsoff_integrator_name(integrators[ig]), ta->step_s * 1e3, ta->step_s / floor2, floor2 * 1e3);
         }
     }
     if (st->max_n >= DET_N)
-        printf("  [%s] every variant gives bit-identical states (N = %d x %d, %d steps, rk4 and semi-implicit, "
-               "against %s)\n",
-               pass(st->variants_same), DET_N, DET_F, DET_STEPS, npsoff_simd_name(variants[0]));
+        printf(
+            "  [%s] every variant gives bit-identical states (N = %d x %d, %d steps, rk4 and semi-implicit, "
+            "against %s)\n",
+            pass(st->variants_same), DET_N, DET_F, DET_STEPS, npsoff_simd_name(variants[0]));
     else
         printf("  [MISS] every variant gives bit-identical states: not measured (--max-n below %d)\n", DET_N);
 }

@@ -98,10 +98,14 @@ static inline scene_rng scene_object_rng(size_t i) {
 static inline void scene_object_get(size_t index, scene_object *o, unsigned nforces, scene_force *f) {
     scene_rng rr = scene_object_rng(index), *r = &rr;
     o->mass = scene_uniform(r, 1, 10);
-    /* Diagonal 0.3..0.6 m (a body about 1.5 m across); products at most a tenth of that:
-     * diagonally dominant and within the triangle inequality, as a real body's are. */
+    /* Diagonal 0.4..0.6 m^2 per kg (a body about 1.5 m across); products at most 0.03: the
+     * principal moments are within 0.06 of the diagonal (Gershgorin), so the largest, at most
+     * 0.66, is below the sum of the other two, at least 0.68: the triangle inequality holds, as
+     * a real body's does, and the runtime accepts every one.  (The diagonal was 0.3..0.6, on the
+     * inequality's edge: object 184,907 broke it, and from the day the runtime learnt the rule
+     * every scene of a million objects was refused.) */
     for (int i = 0; i < 3; i++)
-        o->inertia[i][i] = o->mass * scene_uniform(r, 0.3, 0.6);
+        o->inertia[i][i] = o->mass * scene_uniform(r, 0.4, 0.6);
     for (int i = 0; i < 3; i++)
         for (int j = i + 1; j < 3; j++)
             o->inertia[i][j] = o->inertia[j][i] = o->mass * scene_uniform(r, -0.03, 0.03);

@@ -500,14 +500,15 @@ npsoff_status rt_simd_choose(npsoff_simd want, npsoff_simd *out) {
             if (named != NPSOFF_SIMD_AUTO && !npsoff_simd_supported(named)) {
                 simd_list(have, sizeof have);
                 return rt_fail(NPSOFF_ERR_ARGUMENT,
-                               "NPSOFF_SIMD=%s: this build or processor cannot run it (it runs auto, %s)", var,
-                               have);
+                               "NPSOFF_SIMD=%s: this build or processor cannot run it (it runs auto, %s)",
+                               var, have);
             }
             want = named;
         }
     } else if (!npsoff_simd_supported(want)) {
         simd_list(have, sizeof have);
-        return rt_fail(NPSOFF_ERR_ARGUMENT, "SIMD variant %s: this build or processor cannot run it (it runs %s)",
+        return rt_fail(NPSOFF_ERR_ARGUMENT,
+                       "SIMD variant %s: this build or processor cannot run it (it runs %s)",
                        simd_names[want], have);
     }
     if (want == NPSOFF_SIMD_AUTO)

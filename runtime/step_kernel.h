@@ -58,7 +58,8 @@ KTARGET RT_INLINE KN(kbody) KN(kbody_at)(const double *blk, unsigned l, mode m) 
 KTARGET RT_INLINE KN(kdyn) KN(kdyn_at)(const double *blk, unsigned l) {
     KN(kdyn) s;
     s.vx = KFC(blk, RT_VX, l), s.vy = KFC(blk, RT_VY, l), s.vz = KFC(blk, RT_VZ, l);
-    s.qw = KFC(blk, RT_QW, l), s.qx = KFC(blk, RT_QX, l), s.qy = KFC(blk, RT_QY, l), s.qz = KFC(blk, RT_QZ, l);
+    s.qw = KFC(blk, RT_QW, l), s.qx = KFC(blk, RT_QX, l), s.qy = KFC(blk, RT_QY, l),
+    s.qz = KFC(blk, RT_QZ, l);
     s.wx = KFC(blk, RT_WX, l), s.wy = KFC(blk, RT_WY, l), s.wz = KFC(blk, RT_WZ, l);
     return s;
 }
@@ -67,7 +68,8 @@ KTARGET RT_INLINE KN(kdyn) KN(kdyn_at)(const double *blk, unsigned l) {
  * taken as 1 when unit), then constant force / m, drag / m and gravity. */
 KTARGET RT_INLINE void KN(kaccel)(const KN(kbody) * b, const rt_globals *g, const KN(kdyn) * s, bool unit,
                                   mode m, KV a[3]) {
-    KV ux = s->qy * b->az - s->qz * b->ay, uy = s->qz * b->ax - s->qx * b->az, uz = s->qx * b->ay - s->qy * b->ax;
+    KV ux = s->qy * b->az - s->qz * b->ay, uy = s->qz * b->ax - s->qx * b->az,
+       uz = s->qx * b->ay - s->qy * b->ax;
     KV tx = s->qw * ux + (s->qy * uz - s->qz * uy), ty = s->qw * uy + (s->qz * ux - s->qx * uz),
        tz = s->qw * uz + (s->qx * uy - s->qy * ux);
     KV rx, ry, rz;
@@ -176,7 +178,8 @@ KTARGET RT_INLINE KM KN(kcommit)(double *blk, unsigned l, KV off, const KN(knext
 /* Classical RK4 over (p, v, q, w) on KW lanes: step.c's formula, with each sum of the last
  * line taken as soon as its terms exist (the same sums, so the same bits), so that fewer
  * values stay live across the four evaluations. */
-KTARGET RT_INLINE KM KN(krk4)(double *blk, unsigned l, KV off, const rt_globals *g, double dt, double *z, mode m) {
+KTARGET RT_INLINE KM KN(krk4)(double *blk, unsigned l, KV off, const rt_globals *g, double dt, double *z,
+                              mode m) {
     const double half = 0.5 * dt, quarter = 0.5 * half, sixth = dt / 6, twelfth = 0.5 * sixth;
     const KN(kbody) b = KN(kbody_at)(blk, l, m);
     const KN(kdyn) s0 = KN(kdyn_at)(blk, l);
@@ -189,7 +192,8 @@ KTARGET RT_INLINE KM KN(krk4)(double *blk, unsigned l, KV off, const rt_globals 
     const KN(kdyn) s3 = KN(kadvance)(&s0, &k3, dt, half);
     KN(krate) k23;
     k23.ax = k2.ax + k3.ax, k23.ay = k2.ay + k3.ay, k23.az = k2.az + k3.az;
-    k23.dqw = k2.dqw + k3.dqw, k23.dqx = k2.dqx + k3.dqx, k23.dqy = k2.dqy + k3.dqy, k23.dqz = k2.dqz + k3.dqz;
+    k23.dqw = k2.dqw + k3.dqw, k23.dqx = k2.dqx + k3.dqx, k23.dqy = k2.dqy + k3.dqy,
+    k23.dqz = k2.dqz + k3.dqz;
     k23.bx = k2.bx + k3.bx, k23.by = k2.by + k3.by, k23.bz = k2.bz + k3.bz;
     const KN(krate) k4 = KN(krates)(&b, g, &s3, m);
     KN(knext) n;
@@ -239,8 +243,8 @@ KTARGET RT_INLINE KM KN(ksemi)(double *blk, unsigned l, KV off, const rt_globals
 
 /* The loop over blocks [b0, b1): RT_LANES / KW slices a block. */
 #define KLOOP(kname, lanefn)                                                                                 \
-    KTARGET RT_INLINE uint64_t KN(kname##_loop)(double *restrict hot, span sp, const rt_globals *g, double dt, \
-                                                double *restrict chk, mode m) {                              \
+    KTARGET RT_INLINE uint64_t KN(kname##_loop)(double *restrict hot, span sp, const rt_globals *g,          \
+                                                double dt, double *restrict chk, mode m) {                   \
         KM bad;                                                                                              \
         memset(&bad, 0, sizeof bad);                                                                         \
         KV off[RT_LANES / KW];                                                                               \
@@ -258,15 +262,15 @@ KTARGET RT_INLINE KM KN(ksemi)(double *blk, unsigned l, KV off, const rt_globals
             any |= lanes[k];                                                                                 \
         return any;                                                                                          \
     }                                                                                                        \
-    KTARGET static uint64_t KN(kname##_free)(double *restrict hot, span sp, rt_globals g, double dt,        \
+    KTARGET static uint64_t KN(kname##_free)(double *restrict hot, span sp, rt_globals g, double dt,         \
                                              double *restrict chk) {                                         \
         return KN(kname##_loop)(hot, sp, &g, dt, chk, MODE_FREE);                                            \
     }                                                                                                        \
-    KTARGET static uint64_t KN(kname##_lin)(double *restrict hot, span sp, rt_globals g, double dt,         \
+    KTARGET static uint64_t KN(kname##_lin)(double *restrict hot, span sp, rt_globals g, double dt,          \
                                             double *restrict chk) {                                          \
         return KN(kname##_loop)(hot, sp, &g, dt, chk, MODE_LINEAR);                                          \
     }                                                                                                        \
-    KTARGET static uint64_t KN(kname##_quad)(double *restrict hot, span sp, rt_globals g, double dt,        \
+    KTARGET static uint64_t KN(kname##_quad)(double *restrict hot, span sp, rt_globals g, double dt,         \
                                              double *restrict chk) {                                         \
         return KN(kname##_loop)(hot, sp, &g, dt, chk, MODE_QUADRATIC);                                       \
     }

@@ -119,8 +119,8 @@ static void test_variants_identical(void **state) {
                 for (int i = 0; i < NOBJ; i++)
                     if (memcmp(&first[i], &other[i], sizeof first[i]) != 0)
                         fail_msg("integrator %s, globals mode %d: object %d differs between %s and %s",
-                                 npsoff_integrator_name((npsoff_integrator)ig), gm, i, npsoff_simd_name(first_v),
-                                 npsoff_simd_name((npsoff_simd)v));
+                                 npsoff_integrator_name((npsoff_integrator)ig), gm, i,
+                                 npsoff_simd_name(first_v), npsoff_simd_name((npsoff_simd)v));
             }
             /* It moved: object 0 is far from where it started. */
             assert_true(isfinite(first[0].position[0]));
