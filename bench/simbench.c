@@ -464,12 +464,15 @@ static double floor_measure(size_t bytes, unsigned threads) {
         exit(1);
     }
     double best = 1e30;
+    /* The clock of what the floor is set against: one thread's CPU time (as the one-thread
+     * steps are timed), the wall clock for two. */
+    double (*now)(void) = threads > 1 ? scene_now : scene_cpu_now;
     for (int r = 0; r < REPS; r++) {
         pthread_barrier_wait(&start);
-        double t0 = scene_now();
+        double t0 = now();
         floor_pass(parts[0].a, parts[0].b, parts[0].n);
         pthread_barrier_wait(&end);
-        double t = scene_now() - t0;
+        double t = now() - t0;
         if (r > 0 && t < best) best = t;
     }
     if (threads > 1) pthread_join(helper, NULL);
