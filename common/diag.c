@@ -250,3 +250,39 @@ void common_vreport(npsoff_diags *sink, npsoff_severity severity, npsoff_rule ru
     vsnprintf(buf, sizeof buf, fmt, ap);
     npsoff_diags_add(sink, severity, rule, file, span, "%s", buf);
 }
+
+npsoff_diags *common_diags_new_like(const npsoff_diags *like) {
+    npsoff_diags *s = npsoff_diags_new(like->limit);
+    if (s) memcpy(s->disabled, like->disabled, sizeof s->disabled);
+    return s;
+}
+
+static uint32_t shift_line(uint32_t line, int64_t delta) {
+    if (line == 0) return 0; /* the whole file */
+    int64_t l = (int64_t)line + delta;
+    return l < 1 ? 1 : l > UINT32_MAX ? UINT32_MAX : (uint32_t)l;
+}
+
+void common_diags_append(npsoff_diags *dst, const npsoff_diags *src, int64_t line_delta) {
+    uint32_t kept_errors = 0, kept_warnings = 0;
+    for (size_t i = 0; i < src->count; i++) {
+        const npsoff_diag *d = &src->items[i];
+        npsoff_span span = d->span;
+        span.line = shift_line(span.line, line_delta);
+        span.end_line = shift_line(span.end_line, line_delta);
+        if (d->attached) {
+            npsoff_diags_note(dst, d->file, span, "%s", d->message);
+            continue;
+        }
+        if (d->severity == NPSOFF_SEV_ERROR) kept_errors++;
+        if (d->severity == NPSOFF_SEV_WARNING) kept_warnings++;
+        if (npsoff_diags_add(dst, d->severity, d->rule, d->file, span, "%s", d->message) && d->hint)
+            npsoff_diags_hint(dst, "%s", d->hint);
+    }
+    /* What src dropped at its limit: dst would have dropped it too (dst holds at least as many). */
+    dst->errors += src->errors - kept_errors;
+    dst->warnings += src->warnings - kept_warnings;
+    dst->dropped += src->dropped;
+    if (src->dropped) dst->last_kept = false;
+    if (!src->ok) dst->ok = false;
+}

@@ -67,6 +67,63 @@ static void note_computed(defaults_ctx *d, const char *fmt, ...) {
     va_end(ap);
 }
 
+/* ---- the incremental compile's cache (compile.h) ---- */
+
+/* Whether the IR's geometry is, bit for bit, the one the cache's mass properties were computed
+ * from; when not, the cache takes a copy of it and forgets its results. */
+static bool cache_geometry(compile_cache *c, const npsoff_ir *ir) {
+    bool same =
+        c->mp_valid && c->nverts == ir->nvertices && c->ncorners == ir->ncorners &&
+        c->npolys == ir->npolygons &&
+        (ir->nvertices == 0 || memcmp(c->verts, ir->vertices, ir->nvertices * sizeof *c->verts) == 0) &&
+        (ir->ncorners == 0 || memcmp(c->corners, ir->corners, ir->ncorners * sizeof *c->corners) == 0);
+    for (size_t i = 0; same && i < ir->npolygons; i++)
+        same = c->poly_first[i] == ir->polygons[i].first && c->poly_count[i] == ir->polygons[i].count;
+    c->next_set = 0;
+    if (same) return true;
+    common_free(c->verts);
+    common_free(c->corners);
+    common_free(c->poly_first);
+    common_free(c->poly_count);
+    c->nsets = 0;
+    c->mp_valid = false;
+    c->verts = common_malloc((ir->nvertices ? ir->nvertices : 1) * sizeof *c->verts);
+    c->corners = common_malloc((ir->ncorners ? ir->ncorners : 1) * sizeof *c->corners);
+    c->poly_first = common_malloc((ir->npolygons ? ir->npolygons : 1) * sizeof *c->poly_first);
+    c->poly_count = common_malloc((ir->npolygons ? ir->npolygons : 1) * sizeof *c->poly_count);
+    if (!c->verts || !c->corners || !c->poly_first || !c->poly_count) return false; /* kept invalid */
+    if (ir->nvertices) memcpy(c->verts, ir->vertices, ir->nvertices * sizeof *c->verts);
+    if (ir->ncorners) memcpy(c->corners, ir->corners, ir->ncorners * sizeof *c->corners);
+    for (size_t i = 0; i < ir->npolygons; i++) {
+        c->poly_first[i] = ir->polygons[i].first;
+        c->poly_count[i] = ir->polygons[i].count;
+    }
+    c->nverts = ir->nvertices;
+    c->ncorners = ir->ncorners;
+    c->npolys = ir->npolygons;
+    c->mp_valid = true;
+    return false;
+}
+
+/* mp_analyse of one polygon set, or what it gave for the same set of the same geometry. */
+static bool analyse_set(defaults_ctx *d, size_t first, const mp_mesh *mesh, mp_solid *s) {
+    compile_cache *c = d->cc->cache;
+    size_t k = c ? c->next_set++ : 0;
+    if (c && c->mp_reusable && k < c->nsets && c->sets[k].first == first && c->sets[k].n == mesh->npolys) {
+        *s = c->sets[k].solid;
+        return true;
+    }
+    if (!mp_analyse(mesh, s)) return false;
+    if (c && !c->mp_reusable && c->mp_valid && k == c->nsets &&
+        common_grow((void **)&c->sets, &c->sets_cap, c->nsets + 1, sizeof *c->sets) == 0) {
+        c->sets[k].first = first;
+        c->sets[k].n = mesh->npolys;
+        c->sets[k].solid = *s;
+        c->nsets++;
+    }
+    return true;
+}
+
 /* Mass properties of one polygon set (polygons [first, first + n)), as a solid when closed and
  * as a shell otherwise.  *is_solid says which; returns false when memory runs out. */
 static bool polygon_set(defaults_ctx *d, size_t first, size_t n, const char *solid_name, bool plural,
@@ -86,7 +143,7 @@ static bool polygon_set(defaults_ctx *d, size_t first, size_t n, const char *sol
     }
     mp_mesh mesh = {(const double(*)[3])ir->vertices, ir->nvertices, ir->corners, starts, counts, n};
     mp_solid s;
-    bool ok = mp_analyse(&mesh, &s);
+    bool ok = analyse_set(d, first, &mesh, &s);
     common_free(starts);
     common_free(counts);
     if (!ok) return false;
@@ -505,7 +562,17 @@ static void geometry_bounds(defaults_ctx *d) {
             if (i == 0 || v < lo[k]) lo[k] = v;
             if (i == 0 || v > hi[k]) hi[k] = v;
         }
-    mp_bounding_sphere((const double(*)[3])ir->vertices, ir->nvertices, d->center, &d->radius);
+    compile_cache *c = d->cc->cache;
+    if (c && c->mp_reusable) {
+        memcpy(d->center, c->sphere_center, sizeof d->center);
+        d->radius = c->sphere_radius;
+    } else {
+        mp_bounding_sphere((const double(*)[3])ir->vertices, ir->nvertices, d->center, &d->radius);
+        if (c) {
+            memcpy(c->sphere_center, d->center, sizeof d->center);
+            c->sphere_radius = d->radius;
+        }
+    }
     d->any = ir->nvertices > 0;
     for (size_t i = 0; i < ir->nprimitives; i++) {
         const npsoff_primitive *p = &ir->primitives[i];
@@ -657,6 +724,7 @@ bool compute_defaults(compile_ctx *cc, npsoff_ir *ir) {
         }
     npsoff_physics *ph = &ir->physics;
     bool ok = true;
+    if (cc->cache) cc->cache->mp_reusable = cache_geometry(cc->cache, ir);
     geometry_bounds(&d);
     mass_properties(&d, &ok);
     if (!ok) return false;

@@ -32,6 +32,7 @@ struct npsoff_source {
     npsoff_source_state *states;
     size_t nstates, states_cap;
     const ast_node **block_nodes; /* blocks[i]'s node */
+    compile_cache cache;          /* the parts of the text and its mass properties, for the next compile */
 };
 
 /* ---- parsing ---- */
@@ -45,15 +46,17 @@ static bool on_statement(void *user, ast_file *file, ast_node *stmt) {
 
 static bool build_lines(npsoff_source *s) {
     size_t n = 1;
-    for (size_t i = 0; i < s->len; i++)
-        n += s->text[i] == '\n';
-    s->line_start = common_calloc(n + 2, sizeof *s->line_start);
+    const char *end = s->text + s->len;
+    for (const char *p = s->text; p < end && (p = memchr(p, '\n', (size_t)(end - p))) != NULL; p++)
+        n++;
+    s->line_start = common_malloc((n + 2) * sizeof *s->line_start);
     if (!s->line_start) return false;
     s->nlines = n;
-    size_t k = 1;
+    size_t k = 0;
+    s->line_start[k++] = 0;
     s->line_start[k++] = s->bom; /* the scanner skips a byte order mark */
-    for (size_t i = 0; i < s->len; i++)
-        if (s->text[i] == '\n') s->line_start[k++] = i + 1;
+    for (const char *p = s->text; p < end && (p = memchr(p, '\n', (size_t)(end - p))) != NULL; p++)
+        s->line_start[k++] = (size_t)(p - s->text) + 1;
     s->line_start[k] = s->len + 1;
     return true;
 }
@@ -221,13 +224,32 @@ static bool text_rule(npsoff_rule r) {
 npsoff_status npsoff_source_compile(const char *path, const char *text, size_t len,
                                     const npsoff_lint_options *options, npsoff_diags *sink,
                                     npsoff_source **src, npsoff_ir **ir) {
+    return npsoff_source_compile_again(path, text, len, options, sink, NULL, src, ir);
+}
+
+npsoff_status npsoff_source_compile_again(const char *path, const char *text, size_t len,
+                                          const npsoff_lint_options *options, npsoff_diags *sink,
+                                          npsoff_source *prev, npsoff_source **src, npsoff_ir **ir) {
     if (src) *src = NULL;
     if (ir) *ir = NULL;
-    if (!src || !sink || (!text && len)) return NPSOFF_ERR_ARGUMENT;
+    if (!src || !sink || (!text && len)) {
+        npsoff_source_free(prev);
+        return NPSOFF_ERR_ARGUMENT;
+    }
     npsoff_source *s = source_new(path, text, len);
-    if (!s) return NPSOFF_ERR_NOMEM;
+    if (!s) {
+        npsoff_source_free(prev);
+        return NPSOFF_ERR_NOMEM;
+    }
+    /* The previous version's parts and mass properties move to the new one (compile.c says
+     * which are used again); the rest of it goes. */
+    if (prev) {
+        s->cache = prev->cache;
+        compile_cache_init(&prev->cache);
+    }
     uint32_t first = npsoff_diags_count(sink), dropped = npsoff_diags_dropped(sink);
-    npsoff_status st = compile_buffer_ast(path, s->text, len, options, sink, ir, &s->ast);
+    npsoff_status st = compile_buffer_again(path, s->text, len, options, sink, ir, &s->ast, &s->cache);
+    npsoff_source_free(prev);
     bool editable = (st == NPSOFF_OK || st == NPSOFF_ERR_INVALID) && !s->ast.foreign &&
                     npsoff_diags_dropped(sink) == dropped;
     for (uint32_t i = first; editable && i < npsoff_diags_count(sink); i++) {
@@ -251,6 +273,7 @@ npsoff_status npsoff_source_compile(const char *path, const char *text, size_t l
 void npsoff_source_free(npsoff_source *s) {
     if (!s) return;
     ast_file_release(&s->ast);
+    compile_cache_release(&s->cache);
     common_free(s->text);
     common_free(s->line_start);
     common_free(s->blocks);

@@ -14,6 +14,11 @@ void irb_init(irb *b) {
     b->state_changed = true;
 }
 
+void irb_init_part(irb *b) {
+    irb_init(b);
+    b->current.inherit = IRB_INHERIT_ALL;
+}
+
 void irb_release(irb *b) {
     common_free(b->verts);
     common_free(b->slots);
@@ -90,18 +95,26 @@ static uint32_t hashed_index(irb *b, const double v[3]) {
     return (uint32_t)b->nverts++;
 }
 
-static void state_name(irb *b, const char **slot, const char *name) {
+static void state_name(irb *b, const char **slot, const char *name, unsigned bit) {
     *slot = name;
+    b->current.inherit &= ~bit;
     b->state_changed = true;
+    b->any_set = true;
 }
-void irb_set_material(irb *b, const char *name) { state_name(b, &b->current.material, name); }
-void irb_set_texture(irb *b, const char *name) { state_name(b, &b->current.texture, name); }
-void irb_set_light(irb *b, const char *name) { state_name(b, &b->current.light, name); }
-void irb_set_lmodel(irb *b, const char *name) { state_name(b, &b->current.lmodel, name); }
+void irb_set_material(irb *b, const char *name) {
+    state_name(b, &b->current.material, name, IRB_INHERIT_MATERIAL);
+}
+void irb_set_texture(irb *b, const char *name) {
+    state_name(b, &b->current.texture, name, IRB_INHERIT_TEXTURE);
+}
+void irb_set_light(irb *b, const char *name) { state_name(b, &b->current.light, name, IRB_INHERIT_LIGHT); }
+void irb_set_lmodel(irb *b, const char *name) { state_name(b, &b->current.lmodel, name, IRB_INHERIT_LMODEL); }
 void irb_set_thresholds(irb *b, double brk, double bend) {
     b->current.break_threshold = brk;
     b->current.bend_threshold = bend;
+    b->current.inherit &= ~(unsigned)IRB_INHERIT_THRESHOLDS;
     b->state_changed = true;
+    b->any_set = true;
 }
 
 /* The index of the current state, recording it once per change. */
@@ -111,6 +124,7 @@ static uint32_t state_index(irb *b) {
             b->nomem = true;
             return 0;
         }
+        if (b->nstates == 0) b->first_fresh = !b->any_set;
         b->states[b->nstates++] = b->current;
         b->state_changed = false;
     }
@@ -201,4 +215,99 @@ size_t irb_scale(irb *b, conv_factor factor) {
      * rebuild the table so later merges still find them. */
     if (b->slots_cap && !rehash(b, b->slots_cap)) b->nomem = true;
     return bad;
+}
+
+/* ---- joining parts ---- */
+
+void irb_resolve(const irb_state *in_force, irb_state *s) {
+    unsigned k = s->inherit;
+    if (k & IRB_INHERIT_MATERIAL) s->material = in_force->material;
+    if (k & IRB_INHERIT_TEXTURE) s->texture = in_force->texture;
+    if (k & IRB_INHERIT_LIGHT) s->light = in_force->light;
+    if (k & IRB_INHERIT_LMODEL) s->lmodel = in_force->lmodel;
+    if (k & IRB_INHERIT_THRESHOLDS) {
+        s->break_threshold = in_force->break_threshold;
+        s->bend_threshold = in_force->bend_threshold;
+    }
+    s->inherit = in_force->inherit & k;
+}
+
+static uint32_t shifted_line(uint32_t line, int64_t delta) {
+    int64_t l = (int64_t)line + delta;
+    return l < 0 ? 0 : l > UINT32_MAX ? UINT32_MAX : (uint32_t)l;
+}
+
+bool irb_append(irb *b, const irb *part, int64_t line_delta) {
+    if (b->nomem || part->nomem) {
+        b->nomem = true;
+        return false;
+    }
+    uint32_t *vmap = common_malloc((part->nverts ? part->nverts : 1) * sizeof *vmap);
+    uint32_t *smap = common_malloc((part->nstates ? part->nstates : 1) * sizeof *smap);
+    bool ok = vmap && smap;
+    /* Vertices in the order the part first used them: the order b would have met them in. */
+    for (size_t i = 0; ok && i < part->nverts; i++) {
+        vmap[i] = hashed_index(b, part->verts[i]);
+        ok = vmap[i] != UINT32_MAX;
+    }
+    /* The part's states, each recorded where b would have recorded it: its first one, made
+     * before any state token of the part, is b's state in force, which b recorded already
+     * unless a token changed it since. */
+    irb_state in_force = b->current;
+    for (size_t i = 0; ok && i < part->nstates; i++) {
+        irb_state st = part->states[i];
+        irb_resolve(&in_force, &st);
+        if (i == 0 && part->first_fresh && !b->state_changed && b->nstates > 0) {
+            smap[i] = (uint32_t)(b->nstates - 1);
+            continue;
+        }
+        ok = common_grow((void **)&b->states, &b->states_cap, b->nstates + 1, sizeof *b->states) == 0;
+        if (ok) {
+            b->states[b->nstates] = st;
+            smap[i] = (uint32_t)b->nstates++;
+        }
+    }
+    size_t base = b->ncorners;
+    ok = ok && part->ncorners <= UINT32_MAX - base;
+    ok = ok &&
+         common_grow((void **)&b->corners, &b->corners_cap, base + part->ncorners, sizeof *b->corners) == 0;
+    ok =
+        ok && common_grow((void **)&b->polys, &b->polys_cap, b->npolys + part->npolys, sizeof *b->polys) == 0;
+    ok =
+        ok && common_grow((void **)&b->lines, &b->lines_cap, b->nlines + part->nlines, sizeof *b->lines) == 0;
+    if (!ok) {
+        common_free(vmap);
+        common_free(smap);
+        b->nomem = true;
+        return false;
+    }
+    for (size_t i = 0; i < part->ncorners; i++)
+        b->corners[base + i] = vmap[part->corners[i]];
+    b->ncorners += part->ncorners;
+    for (size_t i = 0; i < part->npolys; i++) {
+        npsoff_polygon p = part->polys[i];
+        p.first += (uint32_t)base;
+        p.material = smap[p.material];
+        p.line = shifted_line(p.line, line_delta);
+        b->polys[b->npolys++] = p;
+    }
+    for (size_t i = 0; i < part->nlines; i++) {
+        npsoff_line l = part->lines[i];
+        l.first += (uint32_t)base;
+        l.material = smap[l.material];
+        l.line = shifted_line(l.line, line_delta);
+        b->lines[b->nlines++] = l;
+    }
+    /* The state in force after the part, and whether b must record it again. */
+    irb_state after = part->current;
+    irb_resolve(&in_force, &after);
+    b->current = after;
+    if (part->nstates == 0)
+        b->state_changed = b->state_changed || part->any_set;
+    else
+        b->state_changed = part->state_changed;
+    b->poly_start = b->ncorners;
+    common_free(vmap);
+    common_free(smap);
+    return true;
 }

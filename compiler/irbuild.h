@@ -14,7 +14,19 @@
 typedef struct irb_state {
     const char *material, *texture, *light, *lmodel;
     double break_threshold, bend_threshold; /* file units until scaled */
+    /* A part of a file parsed on its own (irb_init_part) starts with the state in force where it
+     * begins unknown: these bits mark the fields still that one (irb_resolve fills them in). */
+    unsigned inherit;
 } irb_state;
+
+enum {
+    IRB_INHERIT_MATERIAL = 1,
+    IRB_INHERIT_TEXTURE = 2,
+    IRB_INHERIT_LIGHT = 4,
+    IRB_INHERIT_LMODEL = 8,
+    IRB_INHERIT_THRESHOLDS = 16,
+    IRB_INHERIT_ALL = 31
+};
 
 typedef struct irb {
     double (*verts)[3];
@@ -34,10 +46,21 @@ typedef struct irb {
     irb_state current;
     bool state_changed;
     size_t poly_start; /* corners of the polygon being built start here */
+    bool any_set;      /* a state token came since irb_init_part */
+    bool first_fresh;  /* the first state recorded was made before any state token */
     bool nomem;
 } irb;
 
 void irb_init(irb *b);
+/* A builder for a part of a file that does not start at its beginning: the state in force is
+ * the one the parts before leave (every field inherited). */
+void irb_init_part(irb *b);
+/* s with its inherited fields taken from in_force. */
+void irb_resolve(const irb_state *in_force, irb_state *s);
+/* Appends part's geometry to b as if its statements had come to b in order: vertices merged
+ * with b's, corners renumbered, states resolved against b's state in force, source lines moved
+ * by line_delta.  part is not changed.  False when memory runs out (b->nomem is set). */
+bool irb_append(irb *b, const irb *part, int64_t line_delta);
 void irb_release(irb *b);
 
 /* State tokens, applied to the polygons that follow. */

@@ -29,6 +29,35 @@ npsoff_status grammar_parse_stream(FILE *fp, ast_file *out, npsoff_diags *sink,
 npsoff_status grammar_parse_buffer(const void *data, size_t size, ast_file *out, npsoff_diags *sink,
                                    const struct grammar_hook *hook);
 
+/* ---- segments: one file parsed in parts (the parallel and the incremental front end) ----
+ *
+ * A file may be cut at split points (grammar_split_point): the start of a line that begins with
+ * 'defpoly' or 'defline' and a blank.  Each part is parsed on its own, by a fresh parser, with
+ * its own AST and sink.  A part that is not the last stops at its end as if the file ended
+ * there, without any end-of-file diagnostic, and says whether it stopped clean: the lexer
+ * between tokens (no comment, string or long token open), no block open and no statement left
+ * pending a verdict.  Stopping clean at a split point means the whole file's parser stands there
+ * exactly as a fresh parser stands at the start of a file whose first token is that 'defpoly':
+ * the parts' ASTs, hook calls and diagnostics, joined in order, are those of one parse of the
+ * whole file.  When a part stops unclean, parse it again together with the part after it. */
+typedef struct grammar_segment {
+    uint64_t start, end; /* bytes [start, end) of the input */
+    uint32_t first_line; /* the line number of byte start (1 for the file's first part) */
+    bool split;          /* end is a split point, not the end of the file */
+    bool clean;          /* out: stopped clean at the split (always true for a file's last part) */
+} grammar_segment;
+
+/* Parses one part of a file of size bytes, from data (a buffer holding the whole file) when data
+ * is not NULL, else from the file descriptor fd with pread (the file must stay as it was).  The
+ * part that starts at byte 0 sniffs the file's first bytes for other formats and skips a byte
+ * order mark, as grammar_parse_buffer does. */
+npsoff_status grammar_parse_segment(const void *data, int fd, uint64_t size, grammar_segment *seg,
+                                    ast_file *out, npsoff_diags *sink, const struct grammar_hook *hook);
+/* Whether a part may start at byte at of text[0..size). */
+bool grammar_split_point(const unsigned char *text, size_t size, size_t at);
+/* The first split point at or after from in text[0..size), or size when there is none. */
+size_t grammar_next_split(const unsigned char *text, size_t size, size_t from);
+
 /* The second half of the front end: check every statement's arguments against its shape in
  * fields.def, and that every keyword stands where it may.  Marks each well-formed node
  * (ast_node.ok) so later passes can read its arguments without checking them again. */

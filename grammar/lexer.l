@@ -172,6 +172,7 @@ COMMAS  {PART}(,{PART}){1,7}
 [^\n]{1,255}            { }
 \n                      { lex_newline(yyextra); BEGIN(INITIAL); }
 <<EOF>>                 { BEGIN(INITIAL);
+                          if (yyextra->split) yyextra->unclean = true;
                           end_of_input(yyextra, yylloc);
                           return 0; }
 }
@@ -186,8 +187,9 @@ COMMAS  {PART}(,{PART}){1,7}
 "*"                     { }
 "/"                     { }
 \n                      { lex_newline(yyextra); }
-<<EOF>>                 { gr_error_at(yyextra, NPSOFF_RULE_UNTERMINATED_COMMENT, yyextra->comment_loc,
-                                      "comment opened here is never closed by '*/'");
+<<EOF>>                 { if (yyextra->split) yyextra->unclean = true; /* it goes on past the split */
+                          else gr_error_at(yyextra, NPSOFF_RULE_UNTERMINATED_COMMENT, yyextra->comment_loc,
+                                           "comment opened here is never closed by '*/'");
                           BEGIN(INITIAL);
                           yylloc->first_line = yylloc->last_line = yyextra->line;
                           yylloc->first_column = yylloc->last_column = yyextra->col;
@@ -204,6 +206,7 @@ COMMAS  {PART}(,{PART}){1,7}
                           int t = finish_long(yyextra, yylval, yylloc);
                           if (t) TOKEN(t); }
 <<EOF>>                 { BEGIN(INITIAL);
+                          if (yyextra->split) yyextra->unclean = true;
                           int t = finish_long(yyextra, yylval, yylloc);
                           if (t) TOKEN(t); }
 }
@@ -212,7 +215,8 @@ COMMAS  {PART}(,{PART}){1,7}
 [^"\n]{1,255}           { }
 \"                      { BEGIN(INITIAL); }
 \n                      { lex_newline(yyextra); BEGIN(INITIAL); }
-<<EOF>>                 { BEGIN(INITIAL); }
+<<EOF>>                 { BEGIN(INITIAL);
+                          if (yyextra->split) yyextra->unclean = true; }
 }
 
 %%

@@ -4,6 +4,8 @@
 
 #include <errno.h>
 #include <stdarg.h>
+#include <sys/types.h>
+#include <unistd.h>
 #include <stdlib.h>
 #include <string.h>
 
@@ -74,6 +76,26 @@ void gr_warning_at(parse_ctx *ctx, npsoff_rule rule, gr_loc loc, const char *fmt
 
 /* ---- input ---- */
 
+/* Up to max bytes from the descriptor at fd_pos, short only at fd_end, the file's end or an
+ * error (which is noted). */
+static size_t read_fd(parse_ctx *ctx, unsigned char *buf, size_t max) {
+    size_t n = 0;
+    while (n < max && ctx->fd_pos < ctx->fd_end) {
+        uint64_t left = ctx->fd_end - ctx->fd_pos;
+        size_t want = max - n < left ? max - n : (size_t)left;
+        ssize_t got = pread(ctx->fd, buf + n, want, (off_t)ctx->fd_pos);
+        if (got < 0 && errno == EINTR) continue;
+        if (got < 0) ctx->io_error = true;
+        if (got <= 0) {
+            ctx->fd_end = ctx->fd_pos; /* the file is shorter than it was: it ends here */
+            break;
+        }
+        n += (size_t)got;
+        ctx->fd_pos += (uint64_t)got;
+    }
+    return n;
+}
+
 size_t gr_read(parse_ctx *ctx, char *buf, size_t max) {
     size_t n = 0;
     if (ctx->prefix_pos < ctx->prefix_len) {
@@ -84,6 +106,8 @@ size_t gr_read(parse_ctx *ctx, char *buf, size_t max) {
     } else if (ctx->fp) {
         n = fread(buf, 1, max, ctx->fp);
         if (n < max && ferror(ctx->fp)) ctx->io_error = true;
+    } else if (ctx->use_fd) {
+        n = read_fd(ctx, (unsigned char *)buf, max);
     } else if (ctx->mem) {
         n = ctx->mem_len - ctx->mem_pos;
         if (n > max) n = max;
@@ -99,6 +123,8 @@ static void fill_prefix(parse_ctx *ctx) {
     if (ctx->fp) {
         ctx->prefix_len = fread(ctx->prefix, 1, sizeof ctx->prefix, ctx->fp);
         if (ctx->prefix_len < sizeof ctx->prefix && ferror(ctx->fp)) ctx->io_error = true;
+    } else if (ctx->use_fd) {
+        ctx->prefix_len = read_fd(ctx, ctx->prefix, sizeof ctx->prefix);
     } else {
         size_t n = ctx->mem_len < sizeof ctx->prefix ? ctx->mem_len : sizeof ctx->prefix;
         memcpy(ctx->prefix, ctx->mem, n);
@@ -106,7 +132,7 @@ static void fill_prefix(parse_ctx *ctx) {
         ctx->mem_pos = n;
     }
     /* A UTF-8 byte order mark is not part of the text. */
-    if (ctx->prefix_len >= 3 && memcmp(ctx->prefix, "\xEF\xBB\xBF", 3) == 0) {
+    if (!ctx->continuation && ctx->prefix_len >= 3 && memcmp(ctx->prefix, "\xEF\xBB\xBF", 3) == 0) {
         ctx->prefix_pos = 3;
         ctx->bytes = 3;
     }
@@ -355,6 +381,10 @@ void gr_block_opens(parse_ctx *ctx, lang_kw kw, gr_loc loc) {
 }
 
 void gr_missing_defend(parse_ctx *ctx) {
+    if (ctx->split && ctx->last_tok == -1) {
+        ctx->unclean = true; /* the block goes on past the split: this part cannot end here */
+        return;
+    }
     if (ctx->last_tok == TOK_TOP_KW) {
         ctx->defer_missing = true; /* gr_finish_block makes the block pending */
         return;
@@ -593,10 +623,12 @@ const char *grammar_sniff(const unsigned char *d, size_t n) {
 /* ---- the driver loop ---- */
 
 static npsoff_status run(parse_ctx *ctx) {
-    ctx->line = 1;
+    if (ctx->line == 0) ctx->line = 1;
     ctx->col = 1;
     fill_prefix(ctx);
-    const char *foreign = grammar_sniff(ctx->prefix, ctx->prefix_len);
+    const char *foreign = ctx->continuation  ? NULL
+                          : ctx->sniff_given ? ctx->sniffed
+                                             : grammar_sniff(ctx->prefix, ctx->prefix_len);
     if (foreign) {
         npsoff_span whole = {1, 1, 1, 1};
         npsoff_diags_add(ctx->sink, NPSOFF_SEV_ERROR, NPSOFF_RULE_FOREIGN_FORMAT, ctx->path, whole,
@@ -608,7 +640,9 @@ static npsoff_status run(parse_ctx *ctx) {
     yyscan_t scanner;
     if (gr_lex_init_extra(ctx, &scanner) != 0) return NPSOFF_ERR_NOMEM;
     int rc = gr_parse(scanner, ctx);
-    gr_flush_pending(ctx);
+    /* A statement pending its verdict at a split is decided by what follows: not this part's. */
+    if (ctx->split && (ctx->pending || ctx->unknown_block)) ctx->unclean = true;
+    if (!ctx->split) gr_flush_pending(ctx);
     gr_lex_destroy(scanner);
     common_free(ctx->spare.v);
     memset(&ctx->spare, 0, sizeof ctx->spare);
@@ -644,4 +678,71 @@ npsoff_status grammar_parse_buffer(const void *data, size_t size, ast_file *out,
     npsoff_status st = run(ctx);
     common_free(ctx);
     return st;
+}
+
+/* ---- segments ---- */
+
+npsoff_status grammar_parse_segment(const void *data, int fd, uint64_t size, grammar_segment *seg,
+                                    ast_file *out, npsoff_diags *sink, const grammar_hook *hook) {
+    if (!seg || !out || !sink || seg->end < seg->start || seg->end > size) return NPSOFF_ERR_ARGUMENT;
+    parse_ctx *ctx = common_calloc(1, sizeof *ctx);
+    if (!ctx) return NPSOFF_ERR_NOMEM;
+    if (seg->start == 0 && seg->split && seg->end < LEX_PREFIX) {
+        /* Sniff what a parse of the whole file sniffs: its first bytes, past this part's end. */
+        size_t n = size < LEX_PREFIX ? (size_t)size : LEX_PREFIX;
+        if (data) {
+            memcpy(ctx->prefix, data, n);
+        } else {
+            parse_ctx tmp;
+            memset(&tmp, 0, sizeof tmp);
+            tmp.use_fd = true;
+            tmp.fd = fd;
+            tmp.fd_end = n;
+            n = read_fd(&tmp, ctx->prefix, n);
+        }
+        ctx->sniff_given = true;
+        ctx->sniffed = grammar_sniff(ctx->prefix, n);
+    }
+    ctx->ast = out;
+    ctx->sink = sink;
+    ctx->path = out->path;
+    ctx->hook = hook;
+    if (data) {
+        if (seg->end - seg->start > SIZE_MAX) {
+            common_free(ctx);
+            return NPSOFF_ERR_ARGUMENT;
+        }
+        ctx->mem = (const unsigned char *)data + seg->start;
+        ctx->mem_len = (size_t)(seg->end - seg->start);
+    } else {
+        ctx->use_fd = true;
+        ctx->fd = fd;
+        ctx->fd_pos = seg->start;
+        ctx->fd_end = seg->end;
+    }
+    ctx->continuation = seg->start > 0;
+    ctx->split = seg->split;
+    ctx->line = seg->first_line ? seg->first_line : 1;
+    npsoff_status st = run(ctx);
+    seg->clean = !ctx->split || (!ctx->unclean && !ctx->io_error && !ctx->nomem && st == NPSOFF_OK);
+    common_free(ctx);
+    return st;
+}
+
+bool grammar_split_point(const unsigned char *t, size_t size, size_t at) {
+    if (at == 0 || at + 8 > size || t[at - 1] != '\n') return false;
+    if (memcmp(t + at, "defpoly", 7) != 0 && memcmp(t + at, "defline", 7) != 0) return false;
+    return t[at + 7] == ' ' || t[at + 7] == '\t';
+}
+
+size_t grammar_next_split(const unsigned char *t, size_t size, size_t from) {
+    if (from == 0) from = 1;
+    while (from < size) {
+        const unsigned char *nl = from > 0 ? memchr(t + from - 1, '\n', size - from + 1) : NULL;
+        if (!nl) break;
+        size_t at = (size_t)(nl - t) + 1;
+        if (grammar_split_point(t, size, at)) return at;
+        from = at + 1;
+    }
+    return size;
 }

@@ -34,10 +34,23 @@ typedef struct parse_ctx {
     npsoff_diags *sink;
     const char *path;
 
-    /* input: a FILE or a memory buffer; the first bytes are read early for sniffing */
+    /* input: a FILE, a memory buffer or a file descriptor read with pread from fd_pos to
+     * fd_end; the first bytes are read early for sniffing */
     FILE *fp;
     const unsigned char *mem;
     size_t mem_len, mem_pos;
+    int fd;
+    bool use_fd;
+    uint64_t fd_pos, fd_end;
+    /* One segment of a file (grammar_parse_segment): a continuation starts past the file's
+     * beginning (no sniffing, no byte order mark); a split ends at a split point, not at the
+     * end of the file, and unclean says the parse stopped there in a state that a fresh parse
+     * of the bytes after it would not continue from. */
+    bool continuation, split, unclean;
+    /* The first part of a file split after fewer bytes than sniffing reads was sniffed on the
+     * file's own first bytes: sniffed is the verdict (NULL: NPSOFF text). */
+    bool sniff_given;
+    const char *sniffed;
     unsigned char prefix[LEX_PREFIX];
     size_t prefix_len, prefix_pos;
     bool io_error;

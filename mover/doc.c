@@ -163,11 +163,13 @@ static void compute_reach(mover_doc *d) {
 static void compile(mover_doc *d) {
     double t0 = now_ms();
     npsoff_diags_clear(d->diags);
-    npsoff_source_free(d->src);
+    npsoff_source *prev = d->src;
     d->src = NULL;
     npsoff_ir *ir = NULL;
-    /* One parse for both: the compiled object and the source the next edit is made against. */
-    npsoff_status st = npsoff_source_compile(d->path, d->text, d->len, NULL, d->diags, &d->src, &ir);
+    /* One parse for both: the compiled object and the source the next edit is made against.
+     * What the edit left alone of the previous text is not parsed again (edit.h). */
+    npsoff_status st =
+        npsoff_source_compile_again(d->path, d->text, d->len, NULL, d->diags, prev, &d->src, &ir);
     npsoff_diags_sort(d->diags);
     d->stale = true;
     if (st == NPSOFF_OK && ir) {
@@ -265,9 +267,15 @@ static bool history_push(mover_history *h, mover_change c) {
 /* The smallest change that turns the current text into text[0..len). */
 static bool diff(const mover_doc *d, const char *text, size_t len, mover_change *c) {
     size_t pre = 0, max = d->len < len ? d->len : len;
+    enum { STEP = 256 }; /* a block at a time: a byte loop over a 100 MB text is noticeable */
+    while (pre + STEP <= max && memcmp(d->text + pre, text + pre, STEP) == 0)
+        pre += STEP;
     while (pre < max && d->text[pre] == text[pre])
         pre++;
     size_t suf = 0;
+    while (suf + STEP <= max - pre &&
+           memcmp(d->text + d->len - suf - STEP, text + len - suf - STEP, STEP) == 0)
+        suf += STEP;
     while (suf < max - pre && d->text[d->len - 1 - suf] == text[len - 1 - suf])
         suf++;
     c->off = pre;

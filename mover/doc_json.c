@@ -302,8 +302,12 @@ static json_t *appearance(const mover_doc *d, const npsoff_ir *ir, json_t *o) {
 /* 1-based line of byte offset off. */
 static uint32_t line_of(const char *text, size_t len, size_t off, size_t *cursor, uint32_t *line) {
     if (off > len) off = len;
-    while (*cursor < off)
-        *line += text[(*cursor)++] == '\n';
+    const char *p = text + *cursor, *end = text + off;
+    while (p < end && (p = memchr(p, '\n', (size_t)(end - p))) != NULL) {
+        ++*line;
+        p++;
+    }
+    *cursor = off;
     return *line;
 }
 
@@ -399,8 +403,9 @@ json_t *mover_doc_source_json(const mover_doc *d, size_t index) {
     json_object_set_new(o, "doc", json_integer((json_int_t)index));
     json_object_set_new(o, "revision", json_integer((json_int_t)d->revision));
     uint32_t nlines = 1;
-    for (size_t i = 0; i < d->len; i++)
-        nlines += d->text[i] == '\n';
+    const char *end = d->text + d->len;
+    for (const char *p = d->text; p < end && (p = memchr(p, '\n', (size_t)(end - p))) != NULL; p++)
+        nlines++;
     if (d->len > 0 && d->text[d->len - 1] == '\n') nlines--;
     json_object_set_new(o, "lines", json_integer(nlines));
     json_t *chunks = json_array();
@@ -416,8 +421,9 @@ json_t *mover_doc_source_json(const mover_doc *d, size_t index) {
         if (starts) {
             uint32_t k = 0;
             starts[k++] = 0;
-            for (size_t i = 0; i < d->len && k < nlines; i++)
-                if (d->text[i] == '\n') starts[k++] = i + 1;
+            for (const char *p = d->text;
+                 k < nlines && p < end && (p = memchr(p, '\n', (size_t)(end - p))) != NULL; p++)
+                starts[k++] = (size_t)(p - d->text) + 1;
             json_array_append_new(chunks, lines_chunk(d, 1, 200, starts, nlines));
             json_t *ch = changed_lines(d);
             size_t i;

@@ -19,6 +19,14 @@ extern "C" {
 /* Zero-initialised options mean the defaults. */
 typedef struct npsoff_lint_options {
     bool verbose; /* also report notes on what was computed or assumed */
+    /* Threads for a large file: 0 or 1 parse it in one pass on the calling thread.  More cut a
+     * file held in memory or a regular file (not a pipe) at top-level statements into parts
+     * parsed in parallel; diagnostics, statistics and the IR are byte for byte those of one
+     * thread (docs/compiler.md says how). */
+    unsigned threads;
+    /* The size of those parts in bytes; 0: the file's size over the threads (at least 1 MB).
+     * Small values are for tests. */
+    size_t part_bytes;
 } npsoff_lint_options;
 
 /* What a lint run saw, for summaries and benchmarks. */

@@ -43,6 +43,17 @@ npsoff_status npsoff_source_compile(const char *path, const char *text, size_t l
                                     const npsoff_lint_options *options, npsoff_diags *sink,
                                     npsoff_source **src, npsoff_ir **ir);
 
+/* npsoff_source_compile for the next version of a text whose earlier version prev was compiled
+ * (prev may be NULL; it is freed by the call, whatever the outcome).  The results are byte for
+ * byte those of npsoff_source_compile; only the time differs: the text is held in parts of
+ * about 256 kB, and a part whose bytes did not change is not parsed again (a part further on
+ * just moves with the edit), and mass properties and bounds are not computed again when the
+ * geometry is bit for bit the same.  An edit of a 100,000-polygon object's physics recompiles
+ * in a few milliseconds (docs/compiler.md). */
+npsoff_status npsoff_source_compile_again(const char *path, const char *text, size_t len,
+                                          const npsoff_lint_options *options, npsoff_diags *sink,
+                                          npsoff_source *prev, npsoff_source **src, npsoff_ir **ir);
+
 /* The text as parsed (NUL-terminated) and its length. */
 const char *npsoff_source_text(const npsoff_source *src, size_t *len);
 

@@ -1,0 +1,422 @@
+/* test_parts.c - a file compiled in parts (the parallel front end) and again after an edit (the
+ * incremental compile) gives, byte for byte, what one pass over the whole file gives: the same
+ * diagnostics in the same order, the same statistics, the same IR.  Every example and golden
+ * input is cut at every split point it has, and at a few sizes; generated files add parts that
+ * stop unclean (a comment, a block or a pending statement across the cut) and long runs of
+ * polygons with state changes, errors and meshes between them. */
+#define _GNU_SOURCE
+#include <glob.h>
+#include <math.h>
+#include <unistd.h>
+
+#include "npsoff/edit.h"
+#include "npsoff/formats.h"
+#include "npsoff/ir.h"
+#include "testutil.h"
+
+/* ---- what a compile gave, as bytes ---- */
+
+typedef struct buf {
+    char *p;
+    size_t n, cap;
+} buf;
+
+static void put(buf *b, const void *data, size_t n) {
+    if (b->n + n + 1 > b->cap) {
+        b->cap = (b->n + n + 1) * 2;
+        b->p = realloc(b->p, b->cap);
+        assert_non_null(b->p);
+    }
+    memcpy(b->p + b->n, data, n);
+    b->n += n;
+    b->p[b->n] = '\0';
+}
+
+static void putf(buf *b, const char *fmt, ...) {
+    char tmp[2048];
+    va_list ap;
+    va_start(ap, fmt);
+    int n = vsnprintf(tmp, sizeof tmp, fmt, ap);
+    va_end(ap);
+    put(b, tmp, (size_t)(n < (int)sizeof tmp ? n : (int)sizeof tmp - 1));
+}
+
+static void put_diags(buf *b, const npsoff_diags *s) {
+    putf(b, "errors %u warnings %u dropped %u ok %d\n", npsoff_diags_errors(s), npsoff_diags_warnings(s),
+         npsoff_diags_dropped(s), npsoff_diags_ok(s));
+    for (uint32_t i = 0; i < npsoff_diags_count(s); i++) {
+        const npsoff_diag *d = npsoff_diags_get(s, i);
+        putf(b, "%d %s %s %u:%u-%u:%u %d [%s] [%s]\n", (int)d->severity, npsoff_rule_name(d->rule), d->file,
+             d->span.line, d->span.col, d->span.end_line, d->span.end_col, d->attached, d->message,
+             d->hint ? d->hint : "-");
+    }
+}
+
+static void put_ir(buf *b, const npsoff_ir *ir) {
+    if (!ir) {
+        putf(b, "no IR\n");
+        return;
+    }
+    void *data = NULL;
+    size_t size = 0;
+    npsoff_status st = npsoff_write_binary(ir, NULL, &data, &size, NULL, NULL);
+    putf(b, "binary %d %zu\n", (int)st, size);
+    if (st == NPSOFF_OK) put(b, data, size);
+    npsoff_free(data);
+    /* What the binary format leaves out: where each polygon and line came from. */
+    for (size_t i = 0; i < ir->npolygons; i++) {
+        const npsoff_polygon *p = &ir->polygons[i];
+        putf(b, "p %u %u %u %u %u %u %d %u %u\n", p->first, p->count, p->material, p->texture, p->light,
+             p->lmodel, (int)p->source, p->group, p->line);
+    }
+    for (size_t i = 0; i < ir->nlines; i++)
+        putf(b, "l %u %u %u %u\n", ir->lines[i].first, ir->lines[i].count, ir->lines[i].material,
+             ir->lines[i].line);
+    const npsoff_physics *ph = &ir->physics;
+    putf(b, "mass %a com %a %a %a I %a %a %a %a sphere %a computed %u\n", ph->mass, ph->center_of_mass[0],
+         ph->center_of_mass[1], ph->center_of_mass[2], ph->inertia[0][0], ph->inertia[1][1],
+         ph->inertia[2][2], ph->inertia[0][1], ph->sphere_radius, (unsigned)ph->computed);
+}
+
+/* A compile of text[0..len) with these options, as bytes. */
+static char *compile_dump(const char *name, const char *text, size_t len, const npsoff_lint_options *o) {
+    buf b = {0};
+    npsoff_diags *s = npsoff_diags_new(0);
+    npsoff_ir *ir = NULL;
+    npsoff_status st = npsoff_compile_buffer(name, text, len, o, s, &ir);
+    putf(&b, "compile %d\n", (int)st);
+    put_diags(&b, s);
+    put_ir(&b, ir);
+    npsoff_ir_free(ir);
+    npsoff_diags_free(s);
+    /* lint: its statistics too, and a small limit so that the parts' sinks overflow */
+    s = npsoff_diags_new(3);
+    npsoff_diags_disable(s, NPSOFF_RULE_NON_PLANAR_POLYGON);
+    npsoff_lint_stats stats;
+    memset(&stats, 0, sizeof stats);
+    st = npsoff_lint_buffer(name, text, len, o, s, &stats);
+    putf(&b, "lint %d bytes %llu items %llu args %llu polygons %llu\n", (int)st,
+         (unsigned long long)stats.bytes, (unsigned long long)stats.items,
+         (unsigned long long)stats.arguments, (unsigned long long)stats.polygons);
+    put_diags(&b, s);
+    npsoff_diags_free(s);
+    return b.p;
+}
+
+static void assert_same(const char *what, const char *name, const char *want, const char *got) {
+    if (strcmp(want, got) == 0) return;
+    size_t i = 0;
+    while (want[i] && want[i] == got[i])
+        i++;
+    size_t from = i > 200 ? i - 200 : 0;
+    print_error("%s: %s differs at byte %zu:\n--- one pass:\n%.400s\n--- %s:\n%.400s\n", name, what, i,
+                want + from, what, got + from);
+    fail();
+}
+
+/* Every way of cutting the text gives the one-pass bytes. */
+static void check_text(const char *name, const char *text, size_t len) {
+    static const struct {
+        unsigned threads;
+        size_t part_bytes;
+    } cuts[] = {{2, 1}, {3, 1}, {2, 97}, {2, 4000}, {4, 20000}};
+    for (int verbose = 0; verbose < 2; verbose++) {
+        npsoff_lint_options one = {.verbose = verbose};
+        char *want = compile_dump(name, text, len, &one);
+        for (size_t c = 0; c < sizeof cuts / sizeof cuts[0]; c++) {
+            npsoff_lint_options o = {
+                .verbose = verbose, .threads = cuts[c].threads, .part_bytes = cuts[c].part_bytes};
+            char *got = compile_dump(name, text, len, &o);
+            char what[64];
+            snprintf(what, sizeof what, "%u threads, parts of %zu bytes", cuts[c].threads,
+                     cuts[c].part_bytes);
+            assert_same(what, name, want, got);
+            free(got);
+        }
+        free(want);
+    }
+}
+
+static void test_examples_and_goldens(void **state) {
+    (void)state;
+    glob_t g;
+    memset(&g, 0, sizeof g);
+    glob("examples/*.off", 0, NULL, &g);
+    glob("tests/golden/*.off", GLOB_APPEND, NULL, &g);
+    glob("tests/golden/*/*.off", GLOB_APPEND, NULL, &g);
+    assert_true(g.gl_pathc > 40);
+    for (size_t i = 0; i < g.gl_pathc; i++) {
+        size_t len = 0;
+        char *text = tu_read_file(g.gl_pathv[i], &len);
+        assert_non_null(text);
+        check_text(g.gl_pathv[i], text, len);
+        free(text);
+    }
+    globfree(&g);
+}
+
+/* ---- generated files ---- */
+
+/* A closed UV sphere of about 2 * nlat^2 triangles as defpoly statements, with what a real
+ * file has between them when extra is set: state changes, comments, blocks, mistakes. */
+static char *sphere(int nlat, bool extra, size_t *len) {
+    buf b = {0};
+    int nlon = 2 * nlat;
+    putf(&b, "/* a generated sphere */\ndefunits dimension meters force newtons mass kilos defend\n");
+    putf(&b, "defphysics density 1000 defend\n");
+    putf(&b, "defmaterial grey diffuse 0.5 0.5 0.5 defend\ndefmaterial red diffuse 1 0 0 defend\n");
+    putf(&b, "setmaterial grey\n");
+    int k = 0;
+    for (int i = 0; i < nlat; i++)
+        for (int j = 0; j < nlon; j++) {
+            double v[4][3];
+            for (int c = 0; c < 4; c++) {
+                int ii = i + (c >> 1), jj = j + (c & 1);
+                double th = acos(-1.0) * ii / nlat, ph = 2 * acos(-1.0) * jj / nlon;
+                v[c][0] = round(100 * sin(th) * cos(ph) * 1e6) / 1e6;
+                v[c][1] = round(100 * cos(th) * 1e6) / 1e6;
+                v[c][2] = round(-100 * sin(th) * sin(ph) * 1e6) / 1e6;
+            }
+            static const int tri[2][3] = {{0, 2, 1}, {1, 2, 3}};
+            for (int t = 0; t < 2; t++) {
+                if ((t == 0 && i == 0) || (t == 1 && i == nlat - 1)) continue;
+                const double *a = v[tri[t][0]], *p = v[tri[t][1]], *q = v[tri[t][2]];
+                double u[3] = {p[0] - a[0], p[1] - a[1], p[2] - a[2]},
+                       w[3] = {q[0] - a[0], q[1] - a[1], q[2] - a[2]};
+                double n[3] = {u[1] * w[2] - u[2] * w[1], u[2] * w[0] - u[0] * w[2],
+                               u[0] * w[1] - u[1] * w[0]};
+                double l = sqrt(n[0] * n[0] + n[1] * n[1] + n[2] * n[2]);
+                k++;
+                if (extra && k % 37 == 0) putf(&b, "setmaterial %s\n", k % 74 ? "red" : "grey");
+                if (extra && k % 101 == 0) putf(&b, "/* a comment\n   over lines */\n");
+                if (extra && k % 157 == 0) putf(&b, "setthreshold break %d bend %d\n", k, k / 2);
+                if (extra && k % 211 == 0) putf(&b, "defline 2 0 0 0 1 1 1\n");
+                putf(&b, "defpoly %.6f %.6f %.6f 3 %.6f %.6f %.6f %.6f %.6f %.6f %.6f %.6f %.6f\n", n[0] / l,
+                     n[1] / l, n[2] / l, a[0], a[1], a[2], p[0], p[1], p[2], q[0], q[1], q[2]);
+            }
+        }
+    if (extra) {
+        putf(&b, "defpmesh box vertices 4 0 0 0 1 0 0 0 1 0 0 0 1 faces 4 3 0 2 1 3 0 1 3 3 0 3 2 3 1 2 3 "
+                 "defend\n");
+        putf(&b, "defpoly 0 0 1 3 0 0 0 1 0 0 0 1 0\n");
+    }
+    *len = b.n;
+    return b.p;
+}
+
+static void test_generated(void **state) {
+    (void)state;
+    size_t len;
+    char *plain = sphere(12, false, &len);
+    check_text("plain.off", plain, len);
+    free(plain);
+    char *extra = sphere(14, true, &len);
+    check_text("extra.off", extra, len);
+    free(extra);
+}
+
+/* Cuts that must be parsed again with what follows: a comment, a block and a pending statement
+ * across a split point, mistakes on either side of one. */
+static void test_unclean_cuts(void **state) {
+    (void)state;
+    static const char *texts[] = {
+        UNITS "defphysics density 1 defend\n/* commented out:\ndefpoly 0 0 1 3 0 0 0 1 0 0 0 1 0\n*/\n"
+              "defpoly 0 0 1 3 0 0 0 1 0 0 0 1 0\n",
+        UNITS "defphysics density 1\ndefpoly 0 0 1 3 0 0 0 1 0 0 0 1 0\ndefpoly 0 0 1 3 0 0 0 1 0 0 0 1 0\n",
+        UNITS
+        "defphysics density 1\nsetmaterial m\ndefpoly 0 0 1 3 0 0 0 1 0 0 0 1 0\nmass_amount 3\ndefend\n"
+        "defmaterial m diffuse 1 1 1 defend\n",
+        UNITS "defbx\nsize 1 2 3\ndefpoly 0 0 1 3 0 0 0 1 0 0 0 1 0\ndefend\n",
+        UNITS "defphysics density 1 defend\ndefpoly 0 0 1 3 0 0 0 1 0 0 0 1 0\n\"open string\n"
+              "defpoly 0 0 1 3 0 0 0 1 0 0 0 1,5 0\ndefpoly 0 0 1 3 0 0 0 1 0 0 0 1 0 \x01\x02\n"
+              "defpoly 0 0 1 3 0 0 0 1 0 0 0 1 0\n/* never closed\ndefpoly 0 0 1 3 0 0 0 1 0 0 0 1 0\n",
+        "\xEF\xBB\xBF" UNITS "defpoly 0 0 1 3 0 0 0 1 0 0 0 1 0\ndefpoly 0 0 1 3 0 0 0 1 0 0 0 1 0\n",
+        "OFF\n3 1 0\ndefpoly 0 0 1 3 0 0 0 1 0 0 0 1 0\ndefpoly 0 0 1 3 0 0 0 1 0 0 0 1 0\n",
+        "",
+        "defpoly 0 0 1 3 0 0 0 1 0 0 0 1 0\n",
+    };
+    for (size_t i = 0; i < sizeof texts / sizeof texts[0]; i++) {
+        char name[32];
+        snprintf(name, sizeof name, "unclean-%zu.off", i);
+        check_text(name, texts[i], strlen(texts[i]));
+    }
+}
+
+/* The stream path reads a regular file in parts with pread. */
+static void test_stream_parts(void **state) {
+    (void)state;
+    size_t len;
+    char *text = sphere(14, true, &len);
+    char path[] = "/tmp/offc-parts-XXXXXX";
+    int fd = mkstemp(path);
+    assert_true(fd >= 0);
+    assert_int_equal(write(fd, text, len), (ssize_t)len);
+    close(fd);
+    char *dumps[2];
+    for (int k = 0; k < 2; k++) {
+        npsoff_lint_options o = {.threads = k ? 2 : 1, .part_bytes = k ? 700 : 0};
+        FILE *fp = fopen(path, "rb");
+        assert_non_null(fp);
+        npsoff_diags *s = npsoff_diags_new(0);
+        npsoff_lint_stats stats;
+        memset(&stats, 0, sizeof stats);
+        assert_int_equal(npsoff_lint_stream(path, fp, &o, s, &stats), NPSOFF_OK);
+        assert_int_equal(fgetc(fp), EOF); /* read to its end either way */
+        fclose(fp);
+        buf b = {0};
+        putf(&b, "bytes %llu items %llu polygons %llu\n", (unsigned long long)stats.bytes,
+             (unsigned long long)stats.items, (unsigned long long)stats.polygons);
+        put_diags(&b, s);
+        npsoff_diags_free(s);
+        fp = fopen(path, "rb");
+        s = npsoff_diags_new(0);
+        npsoff_ir *ir = NULL;
+        putf(&b, "compile %d\n", (int)npsoff_compile_stream(path, fp, &o, s, &ir));
+        fclose(fp);
+        put_ir(&b, ir);
+        npsoff_ir_free(ir);
+        npsoff_diags_free(s);
+        dumps[k] = b.p;
+    }
+    assert_same("the stream in parts", path, dumps[0], dumps[1]);
+    assert_non_null(strstr(dumps[0], "polygons 7"));
+    free(dumps[0]);
+    free(dumps[1]);
+    unlink(path);
+    free(text);
+}
+
+/* ---- the incremental compile ---- */
+
+/* A source compile as bytes: the compile and the outline the edits are made against. */
+static void put_source(buf *b, npsoff_status st, const npsoff_diags *s, const npsoff_source *src,
+                       const npsoff_ir *ir) {
+    putf(b, "status %d source %d\n", (int)st, src != NULL);
+    put_diags(b, s);
+    put_ir(b, ir);
+    if (!src) return;
+    size_t nb, ns;
+    const npsoff_source_block *blocks = npsoff_source_blocks(src, &nb);
+    for (size_t i = 0; i < nb; i++) {
+        putf(b, "block %s %s %u-%u\n", blocks[i].keyword, blocks[i].name ? blocks[i].name : "-",
+             blocks[i].line, blocks[i].end_line);
+        for (size_t f = 0; f < blocks[i].nfields; f++)
+            putf(b, "  %s %u-%u %u\n", blocks[i].fields[f].keyword, blocks[i].fields[f].line,
+                 blocks[i].fields[f].end_line, blocks[i].fields[f].occurrence);
+    }
+    const npsoff_source_state *states = npsoff_source_states(src, &ns);
+    for (size_t i = 0; i < ns; i++)
+        putf(b, "state %s %s %u\n", states[i].keyword, states[i].name ? states[i].name : "-", states[i].line);
+    double u[5];
+    npsoff_source_units(src, u);
+    putf(b, "units %a %a %a %a %a\n", u[0], u[1], u[2], u[3], u[4]);
+}
+
+/* text with bytes [off, off + cut) replaced by put. */
+static char *splice(const char *text, size_t len, size_t off, size_t cut, const char *put_text,
+                    size_t *out_len) {
+    size_t n = strlen(put_text);
+    char *t = malloc(len - cut + n + 1);
+    memcpy(t, text, off);
+    memcpy(t + off, put_text, n);
+    memcpy(t + off + n, text + off + cut, len - off - cut);
+    *out_len = len - cut + n;
+    t[*out_len] = '\0';
+    return t;
+}
+
+static size_t find(const char *text, const char *what, int nth) {
+    const char *p = text;
+    for (int i = 0; i <= nth; i++) {
+        p = strstr(i ? p + 1 : p, what);
+        assert_non_null(p);
+    }
+    return (size_t)(p - text);
+}
+
+static void test_again(void **state) {
+    (void)state;
+    size_t len;
+    char *text = sphere(14, true, &len);
+    /* Each edit of the text before it; the compile after each edit, from the previous one's
+     * source, against a compile from scratch. */
+    struct {
+        const char *at;
+        int nth;
+        size_t cut;
+        const char *put;
+    } edits[] = {
+        {"density 1000", 0, 12, "mass_amount 2500"},    /* physics: the geometry stays */
+        {"defphysics", 0, 0, "/* new line */\n"},       /* every later line moves */
+        {"setmaterial red", 3, 15, "setmaterial grey"}, /* a state change mid-file */
+        {"defpoly", 500, 0, "/* open\n"},               /* a comment across many parts */
+        {"/* open\n", 0, 8, ""},                        /* closed again */
+        {"defpoly", 300, 7, "defpolx"},                 /* an error mid-file */
+        {"defpolx", 0, 7, "defpoly"},
+        {"100.000000", 0, 10, "100.000001"},                       /* the geometry changes */
+        {"defpmesh", 0, 0, "defpoly 0 0 1 3 0 0 0 2 0 0 0 2 0\n"}, /* near the end */
+        {"defpoly", 0, 0, "defpoly 0 0 1 3 0 0 0 1 0 0 0 1 0\n"},  /* at the first split point */
+        {"/* a generated", 0, 0, "\xEF\xBB\xBF"},                  /* at the very start */
+    };
+    npsoff_source *src = NULL;
+    npsoff_diags *s = npsoff_diags_new(0);
+    npsoff_ir *ir = NULL;
+    npsoff_lint_options small = {.part_bytes = 3000};
+    npsoff_status st = npsoff_source_compile_again("e.off", text, len, &small, s, NULL, &src, &ir);
+    assert_int_equal(st, NPSOFF_OK);
+    assert_non_null(src);
+    npsoff_ir_free(ir);
+    for (size_t e = 0; e < sizeof edits / sizeof edits[0]; e++) {
+        size_t nlen;
+        char *next =
+            splice(text, len, find(text, edits[e].at, edits[e].nth), edits[e].cut, edits[e].put, &nlen);
+        free(text);
+        text = next;
+        len = nlen;
+        /* from scratch */
+        npsoff_diags *s1 = npsoff_diags_new(0);
+        npsoff_source *src1 = NULL;
+        npsoff_ir *ir1 = NULL;
+        npsoff_status st1 = npsoff_source_compile("e.off", text, len, NULL, s1, &src1, &ir1);
+        buf want = {0};
+        put_source(&want, st1, s1, src1, ir1);
+        /* again, from the previous source (which the call frees) */
+        npsoff_diags_clear(s);
+        ir = NULL;
+        npsoff_source *prev = src;
+        src = NULL;
+        st = npsoff_source_compile_again("e.off", text, len, &small, s, prev, &src, &ir);
+        buf got = {0};
+        put_source(&got, st, s, src, ir);
+        char what[64];
+        snprintf(what, sizeof what, "compile again after edit %zu", e);
+        assert_same(what, "e.off", want.p, got.p);
+        free(want.p);
+        free(got.p);
+        npsoff_ir_free(ir);
+        npsoff_ir_free(ir1);
+        npsoff_source_free(src1);
+        npsoff_diags_free(s1);
+        if (!src) { /* a text that does not parse starts the next compile from scratch */
+            st = npsoff_source_compile_again("e.off", text, len, &small, s, NULL, &src, &ir);
+            npsoff_ir_free(ir);
+            ir = NULL;
+        }
+    }
+    npsoff_source_free(src);
+    npsoff_diags_free(s);
+    free(text);
+}
+
+int main(void) {
+    const struct CMUnitTest tests[] = {
+        cmocka_unit_test(test_examples_and_goldens),
+        cmocka_unit_test(test_generated),
+        cmocka_unit_test(test_unclean_cuts),
+        cmocka_unit_test(test_stream_parts),
+        cmocka_unit_test(test_again),
+    };
+    int rc = cmocka_run_group_tests(tests, NULL, NULL);
+    npsoff_shutdown();
+    return rc;
+}
