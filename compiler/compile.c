@@ -96,6 +96,13 @@ static void on_block(void *user, ast_file *file, ast_node *block) {
     cc->nblock_states++;
 }
 
+/* A text of this many bytes holds at most about this many polygons: a 'defpoly' of a
+ * triangle with short numbers is some 40 bytes, with six decimals some 130. */
+static size_t polygons_hint(uint64_t bytes) {
+    uint64_t n = bytes / 64;
+    return n > SIZE_MAX / 4 ? SIZE_MAX / 4 : (size_t)n;
+}
+
 /* ---- the pipeline ---- */
 
 static void compile_init(compile_ctx *cc, ast_file *ast, npsoff_diags *sink,
@@ -220,6 +227,7 @@ static compile_part *part_parse(const source_input *in, grammar_segment range) {
     }
     compile_init(&p->cc, &p->ast, p->sink, in->options);
     if (range.start > 0) irb_init_part(&p->cc.geometry);
+    irb_reserve(&p->cc.geometry, polygons_hint(range.end - range.start));
     grammar_hook hook = {on_statement, on_block, &p->cc};
     p->status = grammar_parse_segment(in->data, in->fd, in->size, &p->range, &p->ast, p->sink, &hook);
     for (ast_node *n = p->ast.items; n; n = n->next)
@@ -530,6 +538,8 @@ static npsoff_status compile_stream(const char *name, FILE *fp, const npsoff_lin
     ast_file_init(&ast, name ? name : "<stream>");
     compile_ctx cc;
     compile_init(&cc, &ast, sink, options);
+    if (fd >= 0 && fstat(fd, &sb) == 0 && S_ISREG(sb.st_mode))
+        irb_reserve(&cc.geometry, polygons_hint((uint64_t)sb.st_size));
     grammar_hook hook = {on_statement, on_block, &cc};
     npsoff_status st = grammar_parse_stream(fp, &ast, sink, &hook);
     st = finish(&cc, st, stats, out);
@@ -562,6 +572,7 @@ static npsoff_status compile_memory(const char *name, const void *data, size_t s
     ast_file_init(&ast, name ? name : "<buffer>");
     compile_ctx cc;
     compile_init(&cc, &ast, sink, options);
+    irb_reserve(&cc.geometry, polygons_hint(size));
     grammar_hook hook = {on_statement, on_block, &cc};
     npsoff_status st = grammar_parse_buffer(data ? data : "", size, &ast, sink, &hook);
     st = finish(&cc, st, stats, out);

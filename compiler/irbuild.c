@@ -14,6 +14,20 @@ void irb_init(irb *b) {
     b->state_changed = true;
 }
 
+void irb_reserve(irb *b, size_t polygons) {
+    if (polygons < 4096 || polygons > SIZE_MAX / 3) return;
+    size_t cap;
+    cap = b->polys_cap;
+    (void)common_grow((void **)&b->polys, &cap, polygons, sizeof *b->polys);
+    b->polys_cap = cap;
+    cap = b->corners_cap;
+    (void)common_grow((void **)&b->corners, &cap, 3 * polygons, sizeof *b->corners);
+    b->corners_cap = cap;
+    cap = b->verts_cap;
+    (void)common_grow((void **)&b->verts, &cap, polygons / 2, sizeof *b->verts);
+    b->verts_cap = cap;
+}
+
 void irb_init_part(irb *b) {
     irb_init(b);
     b->current.inherit = IRB_INHERIT_ALL;

@@ -63,6 +63,11 @@ void irb_resolve(const irb_state *in_force, irb_state *s);
 bool irb_append(irb *b, const irb *part, int64_t line_delta);
 void irb_release(irb *b);
 
+/* Room for about this many polygons of three corners, from the size of the text they come
+ * from: growing by doubling copies a large array several times (and faults in its pages again
+ * each time).  Only a hint: a failure is ignored, and more still fit. */
+void irb_reserve(irb *b, size_t polygons);
+
 /* State tokens, applied to the polygons that follow. */
 void irb_set_material(irb *b, const char *name);
 void irb_set_texture(irb *b, const char *name);

@@ -4,6 +4,7 @@
 
 #include <float.h>
 #include <math.h>
+#include <stdlib.h>
 #include <string.h>
 
 #include "../common/alloc.h"
@@ -210,22 +211,9 @@ void mp_scale(mp_props *p, double factor) {
             p->inertia[i][j] *= factor;
 }
 
-/* ---- closure: the edge map ---- */
+/* ---- closure: edges grouped by their lower vertex ---- */
 
-/* An open-addressing table of undirected edges lo < hi.  Keys and use counts live in separate
- * arrays, 9 bytes a slot: at a million triangles the table's size, not the hashing, is the
- * cost (zeroing and first-touch page faults of a 64 MB table took longer than the inserts). */
-typedef struct edge_map {
-    uint64_t *keys; /* lo << 32 | hi; 0 is empty, which no edge can be since lo < hi */
-    uint8_t *uses;  /* bits 0-1: walks lo -> hi, bits 2-3: hi -> lo; each saturates at 3 */
-    size_t cap, used;
-} edge_map;
-
-/* The two use counts of a slot. */
-#define USES_UP(u) ((u)&3u)
-#define USES_DOWN(u) ((u) >> 2 & 3u)
-
-/* splitmix64's finaliser: neighbouring index pairs land far apart in the table. */
+/* splitmix64's finaliser (the bounding sphere's random order uses it). */
 static uint64_t mix64(uint64_t x) {
     x ^= x >> 30;
     x *= 0xbf58476d1ce4e5b9u;
@@ -235,61 +223,58 @@ static uint64_t mix64(uint64_t x) {
     return x;
 }
 
-static bool edge_map_alloc(edge_map *m, size_t cap) {
-    m->keys = common_calloc(cap, sizeof *m->keys);
-    m->uses = common_calloc(cap, sizeof *m->uses);
-    m->cap = cap;
-    m->used = 0;
-    if (m->keys && m->uses) return true;
-    common_free(m->keys);
-    common_free(m->uses);
-    return false;
+/* Every walk a -> b (a != b) is an edge {lo, hi} walked up (lo -> hi) or down.  The walks are
+ * grouped by lo with a counting sort (offsets per vertex, then each walk placed in its group),
+ * so a group holds the few edges of one vertex, and its walks are counted there.  Vertices
+ * are numbered in the order the polygons first use them, so the placing writes near where it
+ * wrote before: unlike a hash table of edges, memory is touched almost in order. */
+typedef struct edge_groups {
+    uint32_t *start; /* nverts + 1: the walks from lo are walk[start[lo] .. start[lo + 1]) */
+    uint64_t *walk;  /* hi << 1 | down */
+} edge_groups;
+
+static void edge_groups_release(edge_groups *g) {
+    common_free(g->start);
+    common_free(g->walk);
 }
 
-static void edge_map_release(edge_map *m) {
-    common_free(m->keys);
-    common_free(m->uses);
-}
-
-/* The slot of key, or the empty slot where it belongs.  The table is never more than 3/4
- * full, so the probe ends. */
-static size_t edge_find(const edge_map *m, uint64_t key) {
-    size_t i = (size_t)(mix64(key) % m->cap);
-    while (m->keys[i] != 0 && m->keys[i] != key)
-        i = i + 1 < m->cap ? i + 1 : 0;
-    return i;
-}
-
-/* Doubles the table and moves every edge into it. */
-static bool edge_map_grow(edge_map *m) {
-    edge_map bigger;
-    if (m->cap > SIZE_MAX / 2 / sizeof(uint64_t) || !edge_map_alloc(&bigger, 2 * m->cap)) return false;
-    for (size_t k = 0; k < m->cap; k++) {
-        if (m->keys[k] == 0) continue;
-        size_t i = edge_find(&bigger, m->keys[k]);
-        bigger.keys[i] = m->keys[k];
-        bigger.uses[i] = m->uses[k];
-    }
-    bigger.used = m->used;
-    edge_map_release(m);
-    *m = bigger;
-    return true;
-}
-
-/* Counts one walk a -> b (a != b). */
-static bool edge_walk(edge_map *m, uint32_t a, uint32_t b) {
-    uint64_t key = a < b ? (uint64_t)a << 32 | b : (uint64_t)b << 32 | a;
-    size_t i = edge_find(m, key);
-    if (m->keys[i] == 0) {
-        if (m->used + 1 > m->cap - m->cap / 4) {
-            if (!edge_map_grow(m)) return false;
-            i = edge_find(m, key);
+/* Up and down walks of the edge {lo, hi}. */
+static void edge_uses(const edge_groups *g, uint32_t lo, uint32_t hi, unsigned *up, unsigned *down) {
+    *up = *down = 0;
+    for (uint32_t k = g->start[lo]; k < g->start[lo + 1]; k++)
+        if (g->walk[k] >> 1 == hi) {
+            if (g->walk[k] & 1)
+                ++*down;
+            else
+                ++*up;
         }
-        m->keys[i] = key;
-        m->used++;
+}
+
+static int walk_cmp(const void *a, const void *b) {
+    uint64_t x = *(const uint64_t *)a, y = *(const uint64_t *)b;
+    return x < y ? -1 : x > y;
+}
+
+/* Whether every edge of the group is walked once up and once down. */
+static bool group_good(uint64_t *w, uint32_t n) {
+    if (n % 2) return false;
+    /* Insertion sort: a group holds a vertex's few edges (a big fan goes to qsort). */
+    if (n > 32) {
+        qsort(w, n, sizeof *w, walk_cmp);
+    } else {
+        for (uint32_t i = 1; i < n; i++) {
+            uint64_t v = w[i];
+            uint32_t j = i;
+            while (j > 0 && w[j - 1] > v) {
+                w[j] = w[j - 1];
+                j--;
+            }
+            w[j] = v;
+        }
     }
-    unsigned u = m->uses[i], shift = a < b ? 0 : 2;
-    if ((u >> shift & 3u) < 3) m->uses[i] = (uint8_t)(u + (1u << shift));
+    /* Sorted, an edge walked once each way is the pair (hi << 1, hi << 1 | 1). */
+    for (uint32_t i = 0; i < n; i += 2)
+        if (w[i] & 1 || w[i + 1] != (w[i] | 1)) return false;
     return true;
 }
 
@@ -303,32 +288,48 @@ static bool poly_valid(const mp_mesh *mesh, size_t i) {
     return true;
 }
 
-/* Counts each edge's uses, then walks the polygons again in order so that the edge reported is
- * the first bad one by polygon and corner, whatever the hash order.  Zero-length edges (a
- * corner repeated next to itself) close nothing and open nothing, so they are skipped. */
+/* Counts each edge's walks, then, unless every edge is walked once each way, walks the
+ * polygons again in order so that the edge reported is the first bad one by polygon and
+ * corner.  Zero-length edges (a corner repeated next to itself) close nothing and open
+ * nothing, so they are skipped. */
 static bool closure(const mp_mesh *mesh, const bool *valid, size_t nedges, mp_solid *out) {
-    edge_map m;
-    /* A closed surface has nedges / 2 undirected edges: room for those at 2/3 load, so only
-     * open surfaces (up to nedges distinct edges) ever grow the table. */
-    if (!edge_map_alloc(&m, nedges / 2 + nedges / 4 + 16)) return false;
+    out->closure = MP_CLOSED;
+    if (nedges > UINT32_MAX || mesh->nverts >= UINT32_MAX) return false;
+    edge_groups g;
+    g.start = common_calloc(mesh->nverts + 2, sizeof *g.start);
+    g.walk = common_malloc((nedges ? nedges : 1) * sizeof *g.walk);
+    if (!g.start || !g.walk) {
+        edge_groups_release(&g);
+        return false;
+    }
+    /* Counts per lower vertex, shifted by one so that the running sum leaves start[lo] at
+     * each group's first slot after placing. */
     for (size_t i = 0; i < mesh->npolys; i++) {
         if (!valid[i]) continue;
         const uint32_t *c = mesh->corners + mesh->first[i];
         uint32_t n = mesh->count[i];
         for (uint32_t j = 0; j < n; j++) {
             uint32_t a = c[j], b = c[j + 1 < n ? j + 1 : 0];
-            if (a != b && !edge_walk(&m, a, b)) {
-                edge_map_release(&m);
-                return false;
-            }
+            if (a != b) g.start[(a < b ? a : b) + 2]++;
         }
     }
-    /* A sequential sweep of the counts settles the common, closed case; only a bad slot
-     * justifies the second walk in polygon order, whose lookups are all cache misses. */
+    for (size_t v = 2; v < mesh->nverts + 2; v++)
+        g.start[v] += g.start[v - 1];
+    for (size_t i = 0; i < mesh->npolys; i++) {
+        if (!valid[i]) continue;
+        const uint32_t *c = mesh->corners + mesh->first[i];
+        uint32_t n = mesh->count[i];
+        for (uint32_t j = 0; j < n; j++) {
+            uint32_t a = c[j], b = c[j + 1 < n ? j + 1 : 0];
+            if (a == b) continue;
+            uint32_t lo = a < b ? a : b, hi = a < b ? b : a;
+            g.walk[g.start[lo + 1]++] = (uint64_t)hi << 1 | (a > b);
+        }
+    }
+    /* Now start[lo + 1] is the end of lo's group, start[lo] its beginning. */
     bool all_good = true;
-    for (size_t k = 0; k < m.cap && all_good; k++)
-        all_good = m.uses[k] == 0 || m.uses[k] == (1u | 1u << 2);
-    out->closure = MP_CLOSED;
+    for (size_t v = 0; v < mesh->nverts && all_good; v++)
+        all_good = group_good(g.walk + g.start[v], g.start[v + 1] - g.start[v]);
     for (size_t i = 0; i < mesh->npolys && !all_good && out->closure == MP_CLOSED; i++) {
         if (!valid[i]) continue;
         const uint32_t *c = mesh->corners + mesh->first[i];
@@ -336,8 +337,8 @@ static bool closure(const mp_mesh *mesh, const bool *valid, size_t nedges, mp_so
         for (uint32_t j = 0; j < n; j++) {
             uint32_t a = c[j], b = c[j + 1 < n ? j + 1 : 0];
             if (a == b) continue;
-            unsigned u = m.uses[edge_find(&m, a < b ? (uint64_t)a << 32 | b : (uint64_t)b << 32 | a)];
-            unsigned up = USES_UP(u), down = USES_DOWN(u);
+            unsigned up, down;
+            edge_uses(&g, a < b ? a : b, a < b ? b : a, &up, &down);
             if (up == 1 && down == 1) continue;
             out->closure = up + down == 1 ? MP_OPEN : up + down > 2 ? MP_NON_MANIFOLD : MP_INCONSISTENT;
             out->bad_edge[0] = a;
@@ -346,7 +347,7 @@ static bool closure(const mp_mesh *mesh, const bool *valid, size_t nedges, mp_so
             break;
         }
     }
-    edge_map_release(&m);
+    edge_groups_release(&g);
     return true;
 }
 

@@ -58,6 +58,10 @@ bool grammar_split_point(const unsigned char *text, size_t size, size_t at);
 /* The first split point at or after from in text[0..size), or size when there is none. */
 size_t grammar_next_split(const unsigned char *text, size_t size, size_t from);
 
+/* The fast path (parse.c) is on unless switched off: the results are the same bytes either
+ * way; the switch is for tests and benchmarks, which compare the two.  Process-wide. */
+void grammar_set_fast_path(bool on);
+
 /* The second half of the front end: check every statement's arguments against its shape in
  * fields.def, and that every keyword stands where it may.  Marks each well-formed node
  * (ast_node.ok) so later passes can read its arguments without checking them again. */

@@ -22,8 +22,12 @@
 #define YYSTYPE GR_STYPE
 #define YYLTYPE GR_LTYPE
 
-/* Input comes through parse.c, which serves the sniffed prefix first. */
-#define YY_INPUT(buf, result, max) ((result) = gr_read(yyextra, (buf), (size_t)(max)))
+/* Input comes through parse.c, which may take runs of plain geometry lines itself when the
+ * scanner asks at a line's start in its initial state (the fast path, parse.c). */
+#define YY_INPUT(buf, result, max) ((result) = gr_read(yyextra, (buf), (size_t)(max), YY_START == INITIAL))
+
+/* The scanner proper; gr_lex (below) puts the fast path's FAST_RUN token in its stream. */
+#define YY_DECL static int gr_lex_flex(GR_STYPE *yylval_param, GR_LTYPE *yylloc_param, yyscan_t yyscanner)
 
 /* Every match advances the column by its length; newline rules then reset it. */
 #define YY_USER_ACTION lex_step(yyextra, yylloc, (size_t)yyleng);
@@ -390,4 +394,53 @@ static int finish_long(parse_ctx *ctx, GR_STYPE *lval, GR_LTYPE *loc) {
     }
     ctx->last_arg = *a;
     return TOK_ARG;
+}
+
+/* The parser's scanner: the scanner's tokens, and a FAST_RUN token before the token after a run
+ * of fast lines (parse.c).  That token was scanned already (a keyword, or the end: nothing that
+ * reports) and is kept until the parser has taken the run; the run's lines are numbered back
+ * from its line. */
+int gr_lex(GR_STYPE *lval, GR_LTYPE *lloc, yyscan_t scanner) {
+    parse_ctx *ctx = gr_get_extra(scanner);
+    if (ctx->stash_ready) {
+        ctx->stash_ready = false;
+        *lloc = ctx->stash_loc;
+        switch (ctx->stash_tok) {
+        case TOK_BLOCK_KW: lval->TOK_BLOCK_KW = ctx->stash_kw; break;
+        case TOK_TOP_KW: lval->TOK_TOP_KW = ctx->stash_kw; break;
+        case TOK_FIELD_KW: lval->TOK_FIELD_KW = ctx->stash_kw; break;
+        case TOK_ARG: lval->TOK_ARG = ctx->stash_arg; break;
+        default: break;
+        }
+        ctx->last_tok = ctx->stash_last_tok;
+        ctx->last_kw = ctx->stash_last_kw;
+        ctx->last_arg = ctx->stash_last_arg;
+        ctx->last_loc = ctx->stash_last_loc;
+        return ctx->stash_tok;
+    }
+    int t = gr_lex_flex(lval, lloc, scanner);
+    if (!ctx->fast_pending) return t;
+    ctx->stash_ready = true;
+    ctx->stash_tok = t;
+    ctx->stash_loc = *lloc;
+    switch (t) {
+    case TOK_BLOCK_KW: ctx->stash_kw = lval->TOK_BLOCK_KW; break;
+    case TOK_TOP_KW: ctx->stash_kw = lval->TOK_TOP_KW; break;
+    case TOK_FIELD_KW: ctx->stash_kw = lval->TOK_FIELD_KW; break;
+    case TOK_ARG: ctx->stash_arg = lval->TOK_ARG; break;
+    default: break;
+    }
+    ctx->stash_last_tok = ctx->last_tok;
+    ctx->stash_last_kw = ctx->last_kw;
+    ctx->stash_last_arg = ctx->last_arg;
+    ctx->stash_last_loc = ctx->last_loc;
+    uint32_t n = (uint32_t)ctx->nfast_lines;
+    ctx->fast_base = lloc->first_line > n ? lloc->first_line - n : 1;
+    /* To the parser the run stands where its first keyword stands ('missing defend' says so). */
+    gr_loc at = {ctx->fast_base, 1, ctx->fast_base, 7};
+    ctx->last_tok = TOK_TOP_KW;
+    ctx->last_kw = ctx->fast_lines[0].kw;
+    ctx->last_loc = at;
+    *lloc = at;
+    return TOK_FAST_RUN;
 }

@@ -96,46 +96,253 @@ static size_t read_fd(parse_ctx *ctx, unsigned char *buf, size_t max) {
     return n;
 }
 
-size_t gr_read(parse_ctx *ctx, char *buf, size_t max) {
-    size_t n = 0;
-    if (ctx->prefix_pos < ctx->prefix_len) {
-        n = ctx->prefix_len - ctx->prefix_pos;
-        if (n > max) n = max;
-        memcpy(buf, ctx->prefix + ctx->prefix_pos, n);
-        ctx->prefix_pos += n;
-    } else if (ctx->fp) {
-        n = fread(buf, 1, max, ctx->fp);
-        if (n < max && ferror(ctx->fp)) ctx->io_error = true;
-    } else if (ctx->use_fd) {
-        n = read_fd(ctx, (unsigned char *)buf, max);
-    } else if (ctx->mem) {
-        n = ctx->mem_len - ctx->mem_pos;
-        if (n > max) n = max;
-        memcpy(buf, ctx->mem + ctx->mem_pos, n);
-        ctx->mem_pos += n;
+/* ---- the unread input ---- */
+
+/* A FILE or a descriptor is read a window at a time; a buffer is its own window. */
+enum { WINDOW = 1 << 18, FAST_MAX_LINES = 4096 };
+
+/* Reads more into the window, keeping its unread bytes. */
+static void window_fill(parse_ctx *ctx) {
+    if (ctx->input_end) return;
+    if (!ctx->win) {
+        ctx->win = common_malloc(WINDOW);
+        if (!ctx->win) {
+            ctx->nomem = true;
+            ctx->input_end = true;
+            return;
+        }
+        ctx->win_cap = WINDOW;
     }
+    if (ctx->win_pos > 0) {
+        memmove(ctx->win, ctx->win + ctx->win_pos, ctx->win_len - ctx->win_pos);
+        ctx->win_len -= ctx->win_pos;
+        ctx->win_pos = 0;
+    }
+    size_t want = ctx->win_cap - ctx->win_len, n = 0;
+    if (want == 0) return;
+    if (ctx->fp) {
+        n = fread(ctx->win + ctx->win_len, 1, want, ctx->fp);
+        if (n < want && ferror(ctx->fp)) ctx->io_error = true;
+    } else if (ctx->use_fd) {
+        n = read_fd(ctx, ctx->win + ctx->win_len, want);
+    }
+    if (n < want) ctx->input_end = true;
+    ctx->win_len += n;
+}
+
+/* The bytes not yet given to the scanner (at least one unless the input has ended). */
+static const unsigned char *unread(parse_ctx *ctx, size_t *n) {
+    if (ctx->mem) {
+        *n = ctx->mem_len - ctx->mem_pos;
+        return ctx->mem + ctx->mem_pos;
+    }
+    if (ctx->win_pos == ctx->win_len) window_fill(ctx);
+    *n = ctx->win_len - ctx->win_pos;
+    return ctx->win ? ctx->win + ctx->win_pos : (const unsigned char *)"";
+}
+
+/* Whether the unread bytes are all the input (of this part) there is. */
+static bool unread_is_all(const parse_ctx *ctx) { return ctx->mem || ctx->input_end; }
+
+static void consume(parse_ctx *ctx, size_t n) {
+    if (ctx->mem)
+        ctx->mem_pos += n;
+    else
+        ctx->win_pos += n;
     ctx->bytes += n;
+}
+
+/* ---- the fast path ----
+ *
+ * Most of a large file is lines such as "defpoly 0 0 1 3 0 0 0 1 0 0 0 1 0": a geometry
+ * keyword and plain numbers.  At the start of a line, with the scanner in its initial state,
+ * gr_read reads as many such lines as follow itself, checked as the scanner would check them,
+ * and hides them from the scanner; the parser gets them as one FAST_RUN token, which it takes
+ * where it would take the first line's keyword, so the statement before the run is complete
+ * first, and gr_fast_run makes each line's statement exactly as gr_top_statement would.  A line
+ * with anything else (a name, a comment, a comma, a malformed, huge or tiny number, a long
+ * token) ends the run and goes to the scanner, and so does the run's last line unless a
+ * keyword or the end follows it (a statement's arguments may go on over the next lines).  The
+ * tokens of a run are those the scanner would make, with the same positions: the output is the
+ * same bytes with or without the fast path (tests/unit/test_parts.c, test_frontend.c). */
+
+static bool blank(unsigned char c) { return c == ' ' || c == '\t' || c == '\r' || c == '\f' || c == '\v'; }
+static bool digit(unsigned char c) { return c >= '0' && c <= '9'; }
+static bool letter(unsigned char c) { return ((c | 0x20) >= 'a' && (c | 0x20) <= 'z') || c == '_'; }
+/* The bytes of a number token after its first (lexer.l's NUMBER). */
+static bool number_char(unsigned char c) { return digit(c) || letter(c) || c == '.' || c == '+' || c == '-'; }
+
+/* Reads one line (len bytes, without its newline) as a fast line; false when it is not one. */
+static bool fast_line_parse(parse_ctx *ctx, const unsigned char *s, size_t len, uint32_t rel) {
+    lang_kw kw;
+    if (len < 8 || !blank(s[7])) return false;
+    if (memcmp(s, "defpoly", 7) == 0)
+        kw = KW_DEFPOLY;
+    else if (memcmp(s, "defline", 7) == 0)
+        kw = KW_DEFLINE;
+    else
+        return false;
+    if (len >= UINT32_MAX) return false;
+    size_t first = ctx->nfast_args, i = 8;
+    for (;;) {
+        while (i < len && blank(s[i]))
+            i++;
+        if (i == len) break;
+        size_t start = i;
+        unsigned char c = s[i];
+        bool sign = c == '-' || c == '+';
+        if (!(digit(c) || c == '.' || (sign && i + 1 < len && (digit(s[i + 1]) || s[i + 1] == '.'))))
+            goto fail;
+        i += sign ? 2 : 1;
+        while (i < len && number_char(s[i]))
+            i++;
+        if (i < len && !blank(s[i])) goto fail;
+        size_t n = i - start;
+        double v;
+        bool integer;
+        if (n >= LEX_MAX_TOKEN || !gr_number((const char *)s + start, n, &v, &integer)) goto fail;
+        if (v - v != 0 || (v == 0 && gr_number_nonzero((const char *)s + start, n))) goto fail;
+        if (common_grow((void **)&ctx->fast_args, &ctx->fast_args_cap, ctx->nfast_args + 1,
+                        sizeof *ctx->fast_args) != 0) {
+            ctx->nomem = true;
+            goto fail;
+        }
+        ast_arg *a = &ctx->fast_args[ctx->nfast_args++];
+        memset(a, 0, sizeof *a);
+        a->kind = ARG_NUMBER;
+        a->col = (uint32_t)start + 1;
+        a->len = (uint32_t)n;
+        a->v.num = v;
+        a->is_integer = integer;
+    }
+    if (common_grow((void **)&ctx->fast_lines, &ctx->fast_lines_cap, ctx->nfast_lines + 1,
+                    sizeof *ctx->fast_lines) != 0) {
+        ctx->nomem = true;
+        goto fail;
+    }
+    fast_line *l = &ctx->fast_lines[ctx->nfast_lines++];
+    l->kw = kw;
+    l->line = rel;
+    l->first = first;
+    l->nargs = ctx->nfast_args - first;
+    return true;
+fail:
+    ctx->nfast_args = first;
+    return false;
+}
+
+/* Whether the token at p[pos] is a keyword (or the input ends there): a statement before it
+ * is complete. */
+static bool keyword_follows(const parse_ctx *ctx, const unsigned char *p, size_t avail, size_t pos) {
+    if (pos == avail) return unread_is_all(ctx);
+    if (!letter(p[pos])) return false;
+    size_t i = pos + 1;
+    while (i < avail && i - pos < LEX_MAX_TOKEN &&
+           (letter(p[i]) || digit(p[i]) || p[i] == '.' || p[i] == '-'))
+        i++;
+    if ((i == avail && !unread_is_all(ctx)) || i - pos >= LEX_MAX_TOKEN) return false;
+    return lang_keyword((const char *)p + pos, i - pos) != KW_NONE;
+}
+
+/* At a line's start in the scanner's initial state: reads the fast lines that follow. */
+static void try_fast(parse_ctx *ctx) {
+    if (!ctx->mem && !ctx->input_end && ctx->win_len - ctx->win_pos < WINDOW / 2) window_fill(ctx);
+    size_t avail;
+    const unsigned char *p = unread(ctx, &avail);
+    size_t pos = 0, last = 0;
+    ctx->nfast_lines = ctx->nfast_args = 0;
+    while (ctx->nfast_lines < FAST_MAX_LINES && pos < avail) {
+        const unsigned char *nl = memchr(p + pos, '\n', avail - pos);
+        if (!nl) break;
+        size_t len = (size_t)(nl - (p + pos));
+        if (!fast_line_parse(ctx, p + pos, len, (uint32_t)ctx->nfast_lines)) break;
+        last = pos;
+        pos += len + 1;
+    }
+    if (ctx->nfast_lines && !keyword_follows(ctx, p, avail, pos)) {
+        ctx->nfast_lines--;
+        ctx->nfast_args = ctx->fast_lines[ctx->nfast_lines].first;
+        pos = last;
+    }
+    if (!ctx->nfast_lines) return;
+    consume(ctx, pos);
+    /* The scanner's lines go on after the run (its newline before it may not be counted yet:
+     * the run's own line numbers come from the token after it, gr_lex). */
+    uint64_t line = (uint64_t)ctx->line + ctx->nfast_lines;
+    ctx->line = line > UINT32_MAX ? UINT32_MAX : (uint32_t)line;
+    ctx->fast_pending = true;
+}
+
+/* How much of the unread bytes to give the scanner now: after a run, only the line after it
+ * (its keyword ends the run's last statement); otherwise up to the next line that may start
+ * a run, so that the scanner asks again there. */
+static size_t delivery(const parse_ctx *ctx, const unsigned char *p, size_t take) {
+    const unsigned char *nl = memchr(p, '\n', take);
+    if (ctx->fast_pending) return nl ? (size_t)(nl - p) + 1 : take;
+    while (nl) {
+        size_t at = (size_t)(nl - p) + 1;
+        if (at >= take) return take;
+        if (p[at] == 'd' && take - at >= 8 &&
+            (memcmp(p + at, "defpoly", 7) == 0 || memcmp(p + at, "defline", 7) == 0))
+            return at;
+        nl = memchr(p + at, '\n', take - at);
+    }
+    return take;
+}
+
+static bool fast_path_on = true;
+
+void grammar_set_fast_path(bool on) { fast_path_on = on; }
+
+size_t gr_read(parse_ctx *ctx, char *buf, size_t max, bool initial) {
+    size_t n = 0;
+    if (fast_path_on && initial && ctx->at_line_start && !ctx->fast_pending) try_fast(ctx);
+    size_t avail;
+    const unsigned char *p = unread(ctx, &avail);
+    if (avail == 0) return 0;
+    n = delivery(ctx, p, avail < max ? avail : max);
+    memcpy(buf, p, n);
+    consume(ctx, n);
+    ctx->at_line_start = buf[n - 1] == '\n';
     return n;
 }
 
-/* Fills the prefix buffer with the first bytes, for sniffing; the scanner reads them again. */
-static void fill_prefix(parse_ctx *ctx) {
-    if (ctx->fp) {
-        ctx->prefix_len = fread(ctx->prefix, 1, sizeof ctx->prefix, ctx->fp);
-        if (ctx->prefix_len < sizeof ctx->prefix && ferror(ctx->fp)) ctx->io_error = true;
-    } else if (ctx->use_fd) {
-        ctx->prefix_len = read_fd(ctx, ctx->prefix, sizeof ctx->prefix);
+/* A fast line's statement, as gr_top_statement makes one (no argument is a name, so none
+ * starts a misspelt block). */
+static void fast_statement(parse_ctx *ctx, lang_kw kw, gr_loc kwloc, ast_arg *args, size_t n);
+
+void gr_fast_run(parse_ctx *ctx) {
+    for (size_t i = 0; i < ctx->nfast_lines; i++) {
+        const fast_line *l = &ctx->fast_lines[i];
+        uint64_t at = (uint64_t)ctx->fast_base + l->line;
+        uint32_t line = at > UINT32_MAX ? UINT32_MAX : (uint32_t)at;
+        ast_arg *a = ctx->fast_args + l->first;
+        for (size_t k = 0; k < l->nargs; k++)
+            a[k].line = line;
+        gr_loc kwloc = {line, 1, line, 7};
+        fast_statement(ctx, l->kw, kwloc, a, l->nargs);
+    }
+    ctx->nfast_lines = ctx->nfast_args = 0;
+    ctx->fast_pending = false;
+}
+
+/* Makes the first bytes ready for sniffing (*head, *nhead: up to LEX_PREFIX of them): a buffer
+ * is read in place, a FILE or a descriptor into the window, which the scanner reads on from.
+ * A UTF-8 byte order mark is not part of the text: it is skipped. */
+static void start_input(parse_ctx *ctx, const unsigned char **head, size_t *nhead) {
+    const unsigned char *p;
+    size_t n;
+    if (ctx->mem) {
+        p = ctx->mem;
+        n = ctx->mem_len;
     } else {
-        size_t n = ctx->mem_len < sizeof ctx->prefix ? ctx->mem_len : sizeof ctx->prefix;
-        memcpy(ctx->prefix, ctx->mem, n);
-        ctx->prefix_len = n;
-        ctx->mem_pos = n;
+        window_fill(ctx);
+        p = ctx->win ? ctx->win : (const unsigned char *)"";
+        n = ctx->win_len;
     }
-    /* A UTF-8 byte order mark is not part of the text. */
-    if (!ctx->continuation && ctx->prefix_len >= 3 && memcmp(ctx->prefix, "\xEF\xBB\xBF", 3) == 0) {
-        ctx->prefix_pos = 3;
-        ctx->bytes = 3;
-    }
+    *head = p;
+    *nhead = n < LEX_PREFIX ? n : LEX_PREFIX;
+    if (!ctx->continuation && n >= 3 && memcmp(p, "\xEF\xBB\xBF", 3) == 0) consume(ctx, 3);
 }
 
 /* ---- numbers ---- */
@@ -294,6 +501,29 @@ void gr_top_statement(parse_ctx *ctx, lang_kw kw, gr_loc kwloc, argvec *args) {
     }
     gr_loc unused = kwloc;
     gr_append_item(ctx, gr_node(ctx, NODE_STMT, kw, kwloc, unused, args));
+}
+
+static void fast_statement(parse_ctx *ctx, lang_kw kw, gr_loc kwloc, ast_arg *args, size_t n) {
+    ctx->unknown_block = false;
+    if (ctx->hook && ctx->hook->statement) {
+        ast_node tmp;
+        node_init(&tmp, NODE_STMT, kw, kwloc, args, n);
+        if (ctx->hook->statement(ctx->hook->user, ctx->ast, &tmp)) {
+            ctx->ast->nargs += n;
+            ctx->ast->nitems++;
+            return;
+        }
+    }
+    ast_node *node = arena_alloc(&ctx->ast->mem, sizeof *node);
+    ast_arg *copy = node && n ? arena_alloc_array(&ctx->ast->mem, n, sizeof *copy) : NULL;
+    if (!node || (n && !copy)) {
+        ctx->nomem = true;
+        return;
+    }
+    if (n) memcpy(copy, args, n * sizeof *copy);
+    node_init(node, NODE_STMT, kw, kwloc, copy, n);
+    ctx->ast->nargs += n;
+    gr_append_item(ctx, node);
 }
 
 ast_node *gr_node(parse_ctx *ctx, ast_nodekind kind, lang_kw kw, gr_loc kwloc, gr_loc loc, argvec *args) {
@@ -625,10 +855,13 @@ const char *grammar_sniff(const unsigned char *d, size_t n) {
 static npsoff_status run(parse_ctx *ctx) {
     if (ctx->line == 0) ctx->line = 1;
     ctx->col = 1;
-    fill_prefix(ctx);
+    ctx->at_line_start = true;
+    const unsigned char *head;
+    size_t nhead;
+    start_input(ctx, &head, &nhead);
     const char *foreign = ctx->continuation  ? NULL
                           : ctx->sniff_given ? ctx->sniffed
-                                             : grammar_sniff(ctx->prefix, ctx->prefix_len);
+                                             : grammar_sniff(head, nhead);
     if (foreign) {
         npsoff_span whole = {1, 1, 1, 1};
         npsoff_diags_add(ctx->sink, NPSOFF_SEV_ERROR, NPSOFF_RULE_FOREIGN_FORMAT, ctx->path, whole,
@@ -644,6 +877,9 @@ static npsoff_status run(parse_ctx *ctx) {
     if (ctx->split && (ctx->pending || ctx->unknown_block)) ctx->unclean = true;
     if (!ctx->split) gr_flush_pending(ctx);
     gr_lex_destroy(scanner);
+    common_free(ctx->win);
+    common_free(ctx->fast_lines);
+    common_free(ctx->fast_args);
     common_free(ctx->spare.v);
     memset(&ctx->spare, 0, sizeof ctx->spare);
     ctx->ast->bytes = ctx->bytes;

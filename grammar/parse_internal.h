@@ -35,13 +35,37 @@ typedef struct parse_ctx {
     const char *path;
 
     /* input: a FILE, a memory buffer or a file descriptor read with pread from fd_pos to
-     * fd_end; the first bytes are read early for sniffing */
+     * fd_end */
     FILE *fp;
     const unsigned char *mem;
     size_t mem_len, mem_pos;
     int fd;
     bool use_fd;
     uint64_t fd_pos, fd_end;
+    /* What a FILE or descriptor gave that the scanner has not taken yet: win[win_pos..win_len).
+     * A buffer's unread bytes are mem[mem_pos..mem_len) instead. */
+    unsigned char *win;
+    size_t win_pos, win_len, win_cap;
+    bool input_end;     /* nothing more comes after what was read */
+    bool at_line_start; /* the last byte given to the scanner was a newline */
+
+    /* The fast path (parse.c): whole lines of 'defpoly' or 'defline' and plain numbers, read
+     * without the scanner and handed to the parser as one FAST_RUN token. */
+    struct fast_line *fast_lines;
+    size_t nfast_lines, fast_lines_cap;
+    ast_arg *fast_args;
+    size_t nfast_args, fast_args_cap;
+    bool fast_pending;  /* a run was read; the parser has not taken it yet */
+    uint32_t fast_base; /* the line of its first line */
+    bool stash_ready;   /* the token after the run, kept until the run is taken */
+    int stash_tok;
+    lang_kw stash_kw;
+    ast_arg stash_arg;
+    gr_loc stash_loc;
+    int stash_last_tok;
+    lang_kw stash_last_kw;
+    ast_arg stash_last_arg;
+    gr_loc stash_last_loc;
     /* One segment of a file (grammar_parse_segment): a continuation starts past the file's
      * beginning (no sniffing, no byte order mark); a split ends at a split point, not at the
      * end of the file, and unclean says the parse stopped there in a state that a fresh parse
@@ -51,8 +75,7 @@ typedef struct parse_ctx {
      * file's own first bytes: sniffed is the verdict (NULL: NPSOFF text). */
     bool sniff_given;
     const char *sniffed;
-    unsigned char prefix[LEX_PREFIX];
-    size_t prefix_len, prefix_pos;
+    unsigned char prefix[LEX_PREFIX]; /* the file's first bytes, when sniffed apart (segments) */
     bool io_error;
     uint64_t bytes;
 
@@ -121,8 +144,17 @@ void gr_warning_at(parse_ctx *ctx, npsoff_rule rule, gr_loc loc, const char *fmt
 #endif
     ;
 
-/* Reads up to max bytes of input for the scanner; 0 at the end. */
-size_t gr_read(parse_ctx *ctx, char *buf, size_t max);
+/* Reads up to max bytes of input for the scanner; 0 at the end.  initial: the scanner is in its
+ * initial state, so a run of fast lines may be taken at a line's start (parse.c). */
+size_t gr_read(parse_ctx *ctx, char *buf, size_t max, bool initial);
+/* The parser took the FAST_RUN token: the run's statements, in order. */
+void gr_fast_run(parse_ctx *ctx);
+/* One fast line: its keyword, its line relative to the run's first, its arguments. */
+typedef struct fast_line {
+    lang_kw kw;
+    uint32_t line;
+    size_t first, nargs;
+} fast_line;
 
 /* Converts a number token; false when it is not a C decimal number (ARG_BADNUM). */
 bool gr_number(const char *s, size_t len, double *out, bool *is_integer);

@@ -40,6 +40,8 @@ static void gr_error(GR_LTYPE *loc, yyscan_t scanner, parse_ctx *ctx, const char
 %token <lang_kw> FIELD_KW "field keyword"
 %token DEFEND "'defend'"
 %token <ast_arg> ARG "argument"
+/* Lines of geometry statements the fast path read (parse.c): taken where a TOP_KW would be. */
+%token FAST_RUN "geometry statements"
 
 %type <argvec> args
 %type <node_list> body
@@ -90,6 +92,8 @@ item
         }
     | TOP_KW args
         { gr_top_statement(ctx, $1, @1, &$2); }
+    | FAST_RUN
+        { gr_fast_run(ctx); }
     | FIELD_KW args
         { gr_stray_field(ctx, gr_node(ctx, NODE_STMT, $1, @1, @$, &$2)); }
     | DEFEND args

@@ -598,8 +598,8 @@ static void test_degenerate_meshes(void **state) {
     tmesh_free(&m);
 }
 
-/* Many separate triangles: every edge distinct, so the edge map (sized for a closed surface)
- * has to grow, and the first edge of the first triangle is the one reported. */
+/* Many separate triangles: every edge distinct (every group holds edges walked once), and the
+ * first edge of the first triangle is the one reported. */
 static tmesh loose_triangles(int n) {
     tmesh m = {0};
     for (int i = 0; i < n; i++) {
@@ -624,7 +624,7 @@ static void test_analyse_out_of_memory(void **state) {
     tmesh m = unit_cube();
     mp_mesh v = tmesh_view(&m);
     mp_solid s;
-    for (long at = 0; at < 3; at++) { /* the polygon flags, the edge keys, their counts */
+    for (long at = 0; at < 3; at++) { /* the polygon flags, the edge groups' offsets, their walks */
         arm_failure(at);
         assert_false(mp_analyse(&v, &s));
     }
@@ -633,16 +633,17 @@ static void test_analyse_out_of_memory(void **state) {
     testutil_cmocka_alloc(state);
     tmesh_free(&m);
 
-    /* And when the edge map has to grow: the bigger keys, then the bigger counts. */
+    /* An open surface needs nothing more: the groups are sized by the walks counted. */
     m = loose_triangles(100);
     v = tmesh_view(&m);
-    for (long at = 3; at < 5; at++) {
+    for (long at = 0; at < 3; at++) {
         arm_failure(at);
         assert_false(mp_analyse(&v, &s));
     }
-    testutil_cmocka_alloc(state);
+    arm_failure(3);
     assert_true(mp_analyse(&v, &s));
     assert_int_equal(s.closure, MP_OPEN);
+    testutil_cmocka_alloc(state);
     tmesh_free(&m);
 }
 

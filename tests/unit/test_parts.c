@@ -9,6 +9,7 @@
 #include <math.h>
 #include <unistd.h>
 
+#include "grammar.h"
 #include "npsoff/edit.h"
 #include "npsoff/formats.h"
 #include "npsoff/ir.h"
@@ -122,7 +123,13 @@ static void check_text(const char *name, const char *text, size_t len) {
     } cuts[] = {{2, 1}, {3, 1}, {2, 97}, {2, 4000}, {4, 20000}};
     for (int verbose = 0; verbose < 2; verbose++) {
         npsoff_lint_options one = {.verbose = verbose};
+        /* The reference: one pass of the scanner, without the fast path. */
+        grammar_set_fast_path(false);
         char *want = compile_dump(name, text, len, &one);
+        grammar_set_fast_path(true);
+        char *fast = compile_dump(name, text, len, &one);
+        assert_same("the fast path", name, want, fast);
+        free(fast);
         for (size_t c = 0; c < sizeof cuts / sizeof cuts[0]; c++) {
             npsoff_lint_options o = {
                 .verbose = verbose, .threads = cuts[c].threads, .part_bytes = cuts[c].part_bytes};
@@ -255,6 +262,7 @@ static void test_stream_parts(void **state) {
     char *dumps[2];
     for (int k = 0; k < 2; k++) {
         npsoff_lint_options o = {.threads = k ? 2 : 1, .part_bytes = k ? 700 : 0};
+        grammar_set_fast_path(k == 1);
         FILE *fp = fopen(path, "rb");
         assert_non_null(fp);
         npsoff_diags *s = npsoff_diags_new(0);
@@ -373,13 +381,15 @@ static void test_again(void **state) {
         free(text);
         text = next;
         len = nlen;
-        /* from scratch */
+        /* from scratch, without the fast path */
+        grammar_set_fast_path(false);
         npsoff_diags *s1 = npsoff_diags_new(0);
         npsoff_source *src1 = NULL;
         npsoff_ir *ir1 = NULL;
         npsoff_status st1 = npsoff_source_compile("e.off", text, len, NULL, s1, &src1, &ir1);
         buf want = {0};
         put_source(&want, st1, s1, src1, ir1);
+        grammar_set_fast_path(true);
         /* again, from the previous source (which the call frees) */
         npsoff_diags_clear(s);
         ir = NULL;
