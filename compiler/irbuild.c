@@ -74,28 +74,23 @@ static bool rehash(irb *b, size_t cap) {
     return true;
 }
 
-static uint32_t hashed_index(irb *b, const double v[3]);
+static uint32_t hashed_index(irb *b, const double v[3], uint64_t h);
 
 /* The index of v in the pool, adding it if new.  UINT32_MAX when out of memory or when the
  * pool would pass 2^32 - 2 vertices (the IR's index width). */
 static uint32_t vertex_index(irb *b, const double v[3]) {
-    /* Neighbouring polygons share corners, so most lookups hit one of the last few vertices
-     * used; checking those first saves a cache miss in a table of millions. */
-    if (b->nverts >= 8)
-        for (unsigned k = 0; k < 8; k++)
-            if (same_point(b->verts[b->recent[k]], v)) return b->recent[k];
-    uint32_t i = hashed_index(b, v);
-    if (i != UINT32_MAX) {
-        b->recent[b->recent_next] = i;
-        b->recent_next = (b->recent_next + 1) & 7;
-    }
+    uint64_t h = vertex_hash(v);
+    uint32_t *r = &b->recent[h >> 50];
+    if (*r && same_point(b->verts[*r - 1], v)) return *r - 1;
+    uint32_t i = hashed_index(b, v, h);
+    if (i != UINT32_MAX) *r = i + 1;
     return i;
 }
 
-static uint32_t hashed_index(irb *b, const double v[3]) {
+static uint32_t hashed_index(irb *b, const double v[3], uint64_t h) {
     if ((b->nverts + 1) * 2 > b->slots_cap && !rehash(b, b->slots_cap ? b->slots_cap * 2 : 1024))
         return UINT32_MAX;
-    size_t s = (size_t)vertex_hash(v) & (b->slots_cap - 1);
+    size_t s = (size_t)h & (b->slots_cap - 1);
     while (b->slots[s]) {
         uint32_t i = b->slots[s] - 1;
         if (same_point(b->verts[i], v)) return i;
@@ -261,7 +256,7 @@ bool irb_append(irb *b, const irb *part, int64_t line_delta) {
     bool ok = vmap && smap;
     /* Vertices in the order the part first used them: the order b would have met them in. */
     for (size_t i = 0; ok && i < part->nverts; i++) {
-        vmap[i] = hashed_index(b, part->verts[i]);
+        vmap[i] = hashed_index(b, part->verts[i], vertex_hash(part->verts[i]));
         ok = vmap[i] != UINT32_MAX;
     }
     /* The part's states, each recorded where b would have recorded it: its first one, made

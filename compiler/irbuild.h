@@ -33,8 +33,10 @@ typedef struct irb {
     size_t nverts, verts_cap;
     uint32_t *slots; /* vertex hash: index + 1, 0 = empty */
     size_t slots_cap;
-    uint32_t recent[8]; /* the last vertices used, tried before the hash */
-    unsigned recent_next;
+    /* The vertices used last, by hash, tried before the table: a mesh uses a vertex again soon
+     * after it first did (the next strip of polygons), and the table's slots are cache misses.
+     * Index + 1, 0 = empty. */
+    uint32_t recent[1 << 14];
     uint32_t *corners;
     size_t ncorners, corners_cap;
     npsoff_polygon *polys; /* material holds the state index until irb_resolve */

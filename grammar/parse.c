@@ -96,6 +96,10 @@ static size_t read_fd(parse_ctx *ctx, unsigned char *buf, size_t max) {
     return n;
 }
 
+/* The powers of ten that are exact doubles. */
+static const double pow10_table[] = {1e0,  1e1,  1e2,  1e3,  1e4,  1e5,  1e6,  1e7,  1e8,  1e9,  1e10, 1e11,
+                                     1e12, 1e13, 1e14, 1e15, 1e16, 1e17, 1e18, 1e19, 1e20, 1e21, 1e22};
+
 /* ---- the unread input ---- */
 
 /* A FILE or a descriptor is read a window at a time; a buffer is its own window. */
@@ -193,27 +197,52 @@ static bool fast_line_parse(parse_ctx *ctx, const unsigned char *s, size_t len, 
         bool sign = c == '-' || c == '+';
         if (!(digit(c) || c == '.' || (sign && i + 1 < len && (digit(s[i + 1]) || s[i + 1] == '.'))))
             goto fail;
-        i += sign ? 2 : 1;
-        while (i < len && number_char(s[i]))
-            i++;
-        if (i < len && !blank(s[i])) goto fail;
-        size_t n = i - start;
-        double v;
-        bool integer;
-        if (n >= LEX_MAX_TOKEN || !gr_number((const char *)s + start, n, &v, &integer)) goto fail;
-        if (v - v != 0 || (v == 0 && gr_number_nonzero((const char *)s + start, n))) goto fail;
         if (common_grow((void **)&ctx->fast_args, &ctx->fast_args_cap, ctx->nfast_args + 1,
                         sizeof *ctx->fast_args) != 0) {
             ctx->nomem = true;
             goto fail;
         }
-        ast_arg *a = &ctx->fast_args[ctx->nfast_args++];
+        ast_arg *a = &ctx->fast_args[ctx->nfast_args];
         memset(a, 0, sizeof *a);
         a->kind = ARG_NUMBER;
         a->col = (uint32_t)start + 1;
-        a->len = (uint32_t)n;
-        a->v.num = v;
-        a->is_integer = integer;
+        /* The usual number, digits with a decimal point, read as it is scanned: what gr_number
+         * computes for it (its mantissa and power of ten are exact, so one division rounds). */
+        if (sign) i++;
+        uint64_t mant = 0;
+        int ndigits = 0, nfrac = 0;
+        bool dot = false;
+        for (; i < len; i++) {
+            unsigned char d = s[i];
+            if (digit(d)) {
+                mant = mant * 10 + (uint64_t)(d - '0');
+                ndigits++;
+                nfrac += dot;
+            } else if (d == '.' && !dot) {
+                dot = true;
+            } else {
+                break;
+            }
+        }
+        if (ndigits > 0 && ndigits <= 15 && (i == len || blank(s[i]))) {
+            double v = nfrac ? (double)mant / pow10_table[nfrac] : (double)mant;
+            a->v.num = c == '-' ? -v : v;
+            a->is_integer = !dot;
+        } else {
+            /* Anything else the scanner would take for one number: as gr_number reads it. */
+            while (i < len && number_char(s[i]))
+                i++;
+            if (i < len && !blank(s[i])) goto fail;
+            size_t n = i - start;
+            double v;
+            bool integer;
+            if (n >= LEX_MAX_TOKEN || !gr_number((const char *)s + start, n, &v, &integer)) goto fail;
+            if (v - v != 0 || (v == 0 && gr_number_nonzero((const char *)s + start, n))) goto fail;
+            a->v.num = v;
+            a->is_integer = integer;
+        }
+        a->len = (uint32_t)(i - start);
+        ctx->nfast_args++;
     }
     if (common_grow((void **)&ctx->fast_lines, &ctx->fast_lines_cap, ctx->nfast_lines + 1,
                     sizeof *ctx->fast_lines) != 0) {
@@ -353,8 +382,7 @@ static void start_input(parse_ctx *ctx, const unsigned char **head, size_t *nhea
  * faster than strtod.  Everything else goes to strtod. */
 bool gr_number(const char *s, size_t len, double *out, bool *is_integer) {
     if (len == 0 || len > LEX_MAX_TOKEN) return false;
-    static const double pow10[] = {1e0,  1e1,  1e2,  1e3,  1e4,  1e5,  1e6,  1e7,  1e8,  1e9,  1e10, 1e11,
-                                   1e12, 1e13, 1e14, 1e15, 1e16, 1e17, 1e18, 1e19, 1e20, 1e21, 1e22};
+    const double *pow10 = pow10_table;
     size_t i = 0;
     bool neg = false;
     if (i < len && (s[i] == '+' || s[i] == '-')) neg = s[i++] == '-';
