@@ -591,7 +591,8 @@ check: deps all layers-check format-check unit golden docs-check docs-outputs ru
 
 # ---- benchmarks ----
 BENCH_BIN := $(BUILD)/bench/genobj $(BUILD)/bench/measure $(BUILD)/bench/passes $(BUILD)/bench/loadbench \
-             $(BUILD)/bench/simbench $(BUILD)/bench/odebench $(BUILD)/bench/deformbench $(BUILD)/bench/disbench
+             $(BUILD)/bench/simbench $(BUILD)/bench/odebench $(BUILD)/bench/deformbench $(BUILD)/bench/disbench \
+             $(BUILD)/bench/tinyobjbench $(BUILD)/bench/assimpbench
 
 # The loader's benchmark links only the runtime library, as a simulator would.
 $(BUILD)/bench/loadbench: bench/loadbench.c $(RTLIB)
@@ -626,6 +627,19 @@ $(BUILD)/bench/disbench: bench/disbench.c $(DISLIB) $(RTLIB)
 $(BUILD)/bench/odebench: bench/odebench.c bench/simscene.h | deps
 	@mkdir -p $(dir $@)
 	$(CC) $(CSTD) $(OPT) $(ODE_CFLAGS) '-DODEBENCH_VERSION="$(ODE_VERSION)"' $(CFLAGS) $(WARN) -o $@ $< $(ODE_LIBS) -lm
+
+# The compiler's peers (lint_bench.sh): Debian's tinyobjloader (C++) and Assimp reading the same
+# triangles as OBJ, each a program of its own, so nothing of ours links with them.
+CXX ?= c++
+TINYOBJ_LIBS = $(shell pkg-config --libs tinyobjloader 2>/dev/null || echo -ltinyobjloader)
+ASSIMP_LIBS  = $(shell pkg-config --libs assimp 2>/dev/null || echo -lassimp)
+$(BUILD)/bench/tinyobjbench: bench/tinyobjbench.cc | deps
+	@mkdir -p $(dir $@)
+	$(CXX) -std=c++11 $(OPT) -Wall -Wextra $(if $(filter 1,$(WERROR)),-Werror) $(CFLAGS) -o $@ $< $(TINYOBJ_LIBS)
+
+$(BUILD)/bench/assimpbench: bench/assimpbench.c | deps
+	@mkdir -p $(dir $@)
+	$(CC) $(CSTD) $(OPT) $(CFLAGS) $(WARN) -o $@ $< $(ASSIMP_LIBS)
 
 # The pass timings call the grammar's entry points (SEES_bench); the other programs, the API.
 $(BUILD)/bench/passes: bench/passes.c $(LIB)

@@ -1,6 +1,11 @@
 #!/bin/sh
-# lint_bench.sh - lint throughput on a generated million-polygon object, beside the I/O floor
-# (cat and wc -l over the same bytes) measured in the same run, and peak memory at two sizes.
+# lint_bench.sh - the compiler's throughput on a generated million-polygon object (issue 16):
+# offc lint on one thread and on two, the front end and the whole compile alone, beside the
+# I/O floor (cat and wc -l over the same bytes) and the peers (Debian's tinyobjloader and
+# Assimp reading the same triangles as OBJ), all in this run; peak memory; the aims as PASS
+# or MISS.  Every figure is the median of five runs, in wall time and in CPU time (user and
+# system): on a shared machine the wall time includes waiting for a core, the CPU time is
+# what the work took on one.
 # usage: lint_bench.sh OFFC BUILD_BENCH_DIR
 set -eu
 offc=$1
@@ -8,44 +13,67 @@ dir=$2
 gen=$dir/genobj
 measure=$dir/measure
 big=$dir/large.off
+obj=$dir/large.obj
 half=$dir/half.off
 [ -f "$big" ] || "$gen" 1000000 > "$big"
+[ -f "$obj" ] || "$gen" 1000000 --obj > "$obj"
 [ -f "$half" ] || "$gen" 500000 > "$half"
 
-best() {   # best of 3: prints "seconds kilobytes"
-    b=""
-    for _ in 1 2 3; do
-        r=$("$measure" "$@")
-        s=${r%% *}
-        if [ -z "$b" ] || [ "$(echo "$s < ${b%% *}" | bc -l)" = 1 ]; then b=$r; fi
-    done
-    echo "$b"
+# median of 5: prints "WALL KILOBYTES CPU" (each the median of its own column)
+med() {
+    runs=$(for _ in 1 2 3 4 5; do "$measure" --cpu "$@"; done)
+    if echo "$runs" | awk '$4 != 0 { bad = 1 } END { exit !bad }'; then echo FAILED; return; fi
+    col() { echo "$runs" | awk -v c="$1" '{ print $c }' | sort -g | sed -n 3p; }
+    echo "$(col 1) $(col 2) $(col 3)"
 }
+f() { echo "$1" | cut -d' ' -f"$2"; }
+div() { echo "$1 / $2" | bc -l; }
+verdict() { if [ "$(echo "$1" | bc -l)" = 1 ]; then echo PASS; else echo MISS; fi; }
 
 bytes=$(wc -c < "$big")
-mb=$(echo "$bytes / 1000000" | bc -l)
+mb=$(div "$bytes" 1000000)
 polys=$(grep -c '^defpoly' "$big")
-cat_r=$(best cat "$big")
-wc_r=$(best wc -l "$big")
-lint_r=$(best "$offc" lint -q "$big")
-half_r=$(best "$offc" lint -q "$half")
-lint_status=${lint_r##* }
-[ "$lint_status" = 0 ] || { echo "bench: offc lint failed on the generated object (exit $lint_status)"; exit 1; }
+mpoly=$(div "$polys" 1000000)
+objmb=$(div "$(wc -c < "$obj")" 1000000)
+cat_r=$(med cat "$big")
+wc_r=$(med wc -l "$big")
+j1=$(med "$offc" lint -q -j1 "$big")
+j2=$(med "$offc" lint -q -j2 "$big")
+jh=$(med "$offc" lint -q -j1 "$half")
+case "$j1 $j2" in *FAILED*) echo "bench: offc lint failed on the generated object"; exit 1;; esac
+passes=$("$dir/passes" "$big" 2)
+tiny=$("$dir/tinyobjbench" "$obj" 5)
+assimp=$("$dir/assimpbench" "$obj" 5)
 
-t_cat=${cat_r%% *}; t_wc=${wc_r%% *}; t_lint=${lint_r%% *}
-rss_big=$(echo "$lint_r" | cut -d' ' -f2); rss_half=$(echo "$half_r" | cut -d' ' -f2)
-printf 'lint benchmark: %s polygons, %.1f MB of text\n' "$polys" "$mb"
-printf '  cat  > /dev/null  %8.3f s  %8.0f MB/s\n' "$t_cat" "$(echo "$mb / $t_cat" | bc -l)"
-printf '  wc -l             %8.3f s  %8.0f MB/s\n' "$t_wc" "$(echo "$mb / $t_wc" | bc -l)"
-printf '  offc lint         %8.3f s  %8.0f MB/s   (%.1fx cat, %.1fx wc -l)\n' "$t_lint" \
-    "$(echo "$mb / $t_lint" | bc -l)" "$(echo "$t_lint / $t_cat" | bc -l)" "$(echo "$t_lint / $t_wc" | bc -l)"
-passes_r=$("$dir/passes" "$big")
-t_fe=$(echo "$passes_r" | cut -d' ' -f1); t_all=$(echo "$passes_r" | cut -d' ' -f2)
-per_m=$(echo "$passes_r" | cut -d' ' -f4)
-printf '  front end alone   %8.3f s  %8.0f MB/s   (scan, parse, shape checks; %.1fx cat)\n' "$t_fe" \
-    "$(echo "$mb / $t_fe" | bc -l)" "$(echo "$t_fe / $t_cat" | bc -l)"
-printf '  compile (IR)      %8.3f s  %8.0f MB/s   (IR pass: %.3f s per million polygons)\n' "$t_all" \
-    "$(echo "$mb / $t_all" | bc -l)" "$per_m"
-printf '  peak memory       %8.0f MB at %.0f MB of text, %.0f MB at half that (%.2f bytes of memory per byte of text)\n' \
-    "$(echo "$rss_big / 1024" | bc -l)" "$mb" "$(echo "$rss_half / 1024" | bc -l)" \
-    "$(echo "($rss_big - $rss_half) * 1024 / ($bytes / 2)" | bc -l)"
+row() { # name wall cpu megabytes
+    printf '  %-26s %7.3f s %7.3f s CPU  %6.0f MB/s  %6.0f MB/s CPU  %6.3f s per million polygons (CPU)\n' \
+        "$1" "$2" "$3" "$(div "$4" "$2")" "$(div "$4" "$3")" "$(div "$3" "$mpoly")"
+}
+echo "lint benchmark: $polys polygons, $(printf '%.1f' "$mb") MB of text ($(printf '%.1f' "$objmb") MB as OBJ); medians of 5, measured under load"
+echo "                               wall       CPU          wall         CPU"
+row "cat > /dev/null" "$(f "$cat_r" 1)" "$(f "$cat_r" 3)" "$mb"
+row "wc -l" "$(f "$wc_r" 1)" "$(f "$wc_r" 3)" "$mb"
+row "offc lint -j1" "$(f "$j1" 1)" "$(f "$j1" 3)" "$mb"
+row "offc lint -j2" "$(f "$j2" 1)" "$(f "$j2" 3)" "$mb"
+row "front end alone" "$(f "$passes" 1)" "$(f "$passes" 2)" "$mb"
+row "compile (IR), 1 thread" "$(f "$passes" 3)" "$(f "$passes" 4)" "$mb"
+row "compile (IR), 2 threads" "$(f "$passes" 5)" "$(f "$passes" 6)" "$mb"
+row "tinyobjloader (OBJ)" "$(f "$tiny" 1)" "$(f "$tiny" 2)" "$objmb"
+row "Assimp (OBJ)" "$(f "$assimp" 1)" "$(f "$assimp" 2)" "$objmb"
+[ "$(f "$tiny" 3)" = "$polys" ] && [ "$(f "$assimp" 3)" = "$polys" ] ||
+    echo "  (the peers read $(f "$tiny" 3) and $(f "$assimp" 3) faces: not the same triangles?)"
+rss=$(f "$j1" 2); rss2=$(f "$j2" 2); rssh=$(f "$jh" 2)
+printf '  peak memory: %.0f MB on one thread, %.0f MB on two, at %.0f MB of text (%.2f and %.2f bytes per byte); %.0f MB at half the text (%.2f bytes per added byte)\n' \
+    "$(div "$rss" 1024)" "$(div "$rss2" 1024)" "$mb" "$(div "$rss * 1024" "$bytes")" "$(div "$rss2 * 1024" "$bytes")" \
+    "$(div "$rssh" 1024)" "$(div "($rss - $rssh) * 1024" "($bytes / 2)")"
+fe_cpu=$(div "$mb" "$(f "$passes" 2)"); fe_wall=$(div "$mb" "$(f "$passes" 1)")
+l1_cpu=$(div "$mb" "$(f "$j1" 3)"); l1_wall=$(div "$mb" "$(f "$j1" 1)")
+l2_wall=$(div "$mb" "$(f "$j2" 1)")
+printf '  aim: front end >= 300 MB/s on one core: %s (%.0f MB/s of CPU time; %.0f MB/s wall under load)\n' \
+    "$(verdict "$fe_cpu >= 300")" "$fe_cpu" "$fe_wall"
+printf '  aim: offc lint >= 150 MB/s on one core: %s (%.0f MB/s of CPU time; %.0f MB/s wall under load)\n' \
+    "$(verdict "$l1_cpu >= 150")" "$l1_cpu" "$l1_wall"
+printf '  aim: offc lint >= 250 MB/s on two cores: %s (%.0f MB/s wall, -j2, under load: the cores are shared)\n' \
+    "$(verdict "$l2_wall >= 250")" "$l2_wall"
+printf '  aim: peak memory about 1 byte per byte of text: %.2f bytes per byte (-j1), %.2f (-j2)\n' \
+    "$(div "$rss * 1024" "$bytes")" "$(div "$rss2 * 1024" "$bytes")"

@@ -430,8 +430,19 @@ static npsoff_status settle_parts(const source_input *in, compile_part **parts, 
 static void join_parts(compile_ctx *cc, compile_part **parts, size_t n, bool consume) {
     ast_file *ast = (ast_file *)cc->check.file;
     ast_node *tail = NULL;
+    /* Room for all of it at once: growing by doubling would copy the arrays again and again. */
+    size_t np = 0, nc = 0, nv = 0, nl = 0;
+    for (size_t i = consume ? 1 : 0; i < n; i++) {
+        const irb *g = &parts[i]->cc.geometry;
+        np += g->npolys;
+        nc += g->ncorners;
+        nv += g->nverts;
+        nl += g->nlines;
+    }
+    if (!consume) irb_reserve_exact(&cc->geometry, np, nc, nv, nl);
     for (size_t i = 0; i < n; i++) {
         compile_part *p = parts[i];
+        if (consume && i == 1) irb_reserve_exact(&cc->geometry, np, nc, nv, nl);
         if (p->ast.items) {
             if (tail)
                 tail->next = p->ast.items;

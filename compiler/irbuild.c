@@ -28,6 +28,21 @@ void irb_reserve(irb *b, size_t polygons) {
     b->verts_cap = cap;
 }
 
+void irb_reserve_exact(irb *b, size_t polygons, size_t corners, size_t vertices, size_t lines) {
+    size_t cap;
+    cap = b->polys_cap;
+    if (common_grow((void **)&b->polys, &cap, b->npolys + polygons, sizeof *b->polys) == 0)
+        b->polys_cap = cap;
+    cap = b->corners_cap;
+    if (common_grow((void **)&b->corners, &cap, b->ncorners + corners, sizeof *b->corners) == 0)
+        b->corners_cap = cap;
+    cap = b->verts_cap;
+    if (common_grow((void **)&b->verts, &cap, b->nverts + vertices, sizeof *b->verts) == 0)
+        b->verts_cap = cap;
+    cap = b->lines_cap;
+    if (common_grow((void **)&b->lines, &cap, b->nlines + lines, sizeof *b->lines) == 0) b->lines_cap = cap;
+}
+
 void irb_init_part(irb *b) {
     irb_init(b);
     b->current.inherit = IRB_INHERIT_ALL;

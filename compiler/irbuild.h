@@ -69,6 +69,8 @@ void irb_release(irb *b);
  * from: growing by doubling copies a large array several times (and faults in its pages again
  * each time).  Only a hint: a failure is ignored, and more still fit. */
 void irb_reserve(irb *b, size_t polygons);
+/* Room for exactly this many more of each (what parts about to be appended hold). */
+void irb_reserve_exact(irb *b, size_t polygons, size_t corners, size_t vertices, size_t lines);
 
 /* State tokens, applied to the polygons that follow. */
 void irb_set_material(irb *b, const char *name);

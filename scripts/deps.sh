@@ -8,12 +8,13 @@ set -eu
 # zlib (the CRC-32 of the binary format, in the writer and the runtime's loader).
 # PROJ (geodesy of the DIS library, libproj-dev; its data package comes with it).
 # Tests: cmocka, valgrind, clang with libFuzzer, clang-format 14 (make format-check), tshark
-# (Wireshark's DIS dissector, an oracle of the DIS tests).  Benchmarks: ODE, the simulation peer (libode-dev).
+# (Wireshark's DIS dissector, an oracle of the DIS tests).  Benchmarks: ODE, the simulation peer (libode-dev);
+# tinyobjloader (with g++ for its C++ header) and Assimp, the compiler's peers reading OBJ.
 # The Mover Tool: libwebsockets (its server), jansson (its JSON); chromium for its browser
 # test; node (and npm) to install the locked npm packages (three, lil-gui, playwright-core, and
 # open-dis, the DIS tests' other oracle).
 PACKAGES="make gcc flex bison libudunits2-dev zlib1g-dev libcmocka-dev pkg-config clang libclang-rt-14-dev clang-format-14 valgrind libode-dev
-libwebsockets-dev libjansson-dev chromium nodejs libproj-dev tshark"
+libwebsockets-dev libjansson-dev chromium nodejs libproj-dev tshark g++ libtinyobjloader-dev libassimp-dev"
 # Debian's nodejs comes without npm (a package of its own); NodeSource's nodejs bundles it.
 command -v npm > /dev/null 2>&1 || PACKAGES="$PACKAGES npm"
 
