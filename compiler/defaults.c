@@ -131,21 +131,17 @@ static bool polygon_set(defaults_ctx *d, size_t first, size_t n, const char *sol
     char what[160];
     snprintf(what, sizeof what, "%s %s", solid_name, plural ? "do not" : "does not");
     npsoff_ir *ir = d->ir;
-    uint32_t *starts = common_malloc(n * sizeof *starts), *counts = common_malloc(n * sizeof *counts);
-    if (!starts || !counts) {
-        common_free(starts);
-        common_free(counts);
-        return false;
-    }
-    for (size_t i = 0; i < n; i++) {
-        starts[i] = ir->polygons[first + i].first;
-        counts[i] = ir->polygons[first + i].count;
-    }
-    mp_mesh mesh = {(const double(*)[3])ir->vertices, ir->nvertices, ir->corners, starts, counts, n};
+    /* The IR's polygon records give first and count in place. */
+    const npsoff_polygon *set = ir->polygons + first;
+    mp_mesh mesh = {(const double(*)[3])ir->vertices,
+                    ir->nvertices,
+                    ir->corners,
+                    &set->first,
+                    &set->count,
+                    n,
+                    sizeof(npsoff_polygon)};
     mp_solid s;
     bool ok = analyse_set(d, first, &mesh, &s);
-    common_free(starts);
-    common_free(counts);
     if (!ok) return false;
     *area = s.area;
     if (s.closure == MP_CLOSED && s.volume != 0) {

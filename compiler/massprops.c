@@ -211,6 +211,14 @@ void mp_scale(mp_props *p, double factor) {
             p->inertia[i][j] *= factor;
 }
 
+/* Polygon i's first corner and corner count. */
+static uint32_t mp_field(const uint32_t *base, size_t stride, size_t i) {
+    return *(const uint32_t *)(const void *)((const unsigned char *)base +
+                                             i * (stride ? stride : sizeof *base));
+}
+#define MP_FIRST(m, i) mp_field((m)->first, (m)->stride, (i))
+#define MP_COUNT(m, i) mp_field((m)->count, (m)->stride, (i))
+
 /* ---- closure: edges grouped by their lower vertex ---- */
 
 /* splitmix64's finaliser (the bounding sphere's random order uses it). */
@@ -282,8 +290,8 @@ static bool group_good(uint64_t *w, uint32_t n) {
  * validates indices; a polygon that slips through is left out rather than read out of bounds,
  * so the surface reads as open around it. */
 static bool poly_valid(const mp_mesh *mesh, size_t i) {
-    const uint32_t *c = mesh->corners + mesh->first[i];
-    for (uint32_t j = 0; j < mesh->count[i]; j++)
+    const uint32_t *c = mesh->corners + MP_FIRST(mesh, i);
+    for (uint32_t j = 0; j < MP_COUNT(mesh, i); j++)
         if (c[j] >= mesh->nverts) return false;
     return true;
 }
@@ -306,8 +314,8 @@ static bool closure(const mp_mesh *mesh, const bool *valid, size_t nedges, mp_so
      * each group's first slot after placing. */
     for (size_t i = 0; i < mesh->npolys; i++) {
         if (!valid[i]) continue;
-        const uint32_t *c = mesh->corners + mesh->first[i];
-        uint32_t n = mesh->count[i];
+        const uint32_t *c = mesh->corners + MP_FIRST(mesh, i);
+        uint32_t n = MP_COUNT(mesh, i);
         for (uint32_t j = 0; j < n; j++) {
             uint32_t a = c[j], b = c[j + 1 < n ? j + 1 : 0];
             if (a != b) g.start[(a < b ? a : b) + 2]++;
@@ -317,8 +325,8 @@ static bool closure(const mp_mesh *mesh, const bool *valid, size_t nedges, mp_so
         g.start[v] += g.start[v - 1];
     for (size_t i = 0; i < mesh->npolys; i++) {
         if (!valid[i]) continue;
-        const uint32_t *c = mesh->corners + mesh->first[i];
-        uint32_t n = mesh->count[i];
+        const uint32_t *c = mesh->corners + MP_FIRST(mesh, i);
+        uint32_t n = MP_COUNT(mesh, i);
         for (uint32_t j = 0; j < n; j++) {
             uint32_t a = c[j], b = c[j + 1 < n ? j + 1 : 0];
             if (a == b) continue;
@@ -332,8 +340,8 @@ static bool closure(const mp_mesh *mesh, const bool *valid, size_t nedges, mp_so
         all_good = group_good(g.walk + g.start[v], g.start[v + 1] - g.start[v]);
     for (size_t i = 0; i < mesh->npolys && !all_good && out->closure == MP_CLOSED; i++) {
         if (!valid[i]) continue;
-        const uint32_t *c = mesh->corners + mesh->first[i];
-        uint32_t n = mesh->count[i];
+        const uint32_t *c = mesh->corners + MP_FIRST(mesh, i);
+        uint32_t n = MP_COUNT(mesh, i);
         for (uint32_t j = 0; j < n; j++) {
             uint32_t a = c[j], b = c[j + 1 < n ? j + 1 : 0];
             if (a == b) continue;
@@ -404,8 +412,8 @@ static void corner_rel(const mp_mesh *mesh, const uint32_t *c, uint32_t j, const
  * polygon (whose triangles may fold back over the outside) still integrates to the polygon. */
 static void add_polygon(const mp_mesh *mesh, size_t i, const double ref[3], moments *solid, double *solid_err,
                         moments *shell) {
-    const uint32_t *c = mesh->corners + mesh->first[i];
-    uint32_t n = mesh->count[i];
+    const uint32_t *c = mesh->corners + MP_FIRST(mesh, i);
+    uint32_t n = MP_COUNT(mesh, i);
     if (n < 3) return;
     double p0[3], p1[3], p2[3], e1[3], e2[3], cr[3], normal[3] = {0, 0, 0};
     corner_rel(mesh, c, 0, ref, p0);
@@ -468,9 +476,9 @@ bool mp_analyse(const mp_mesh *mesh, mp_solid *out) {
     for (size_t i = 0; i < mesh->npolys; i++) {
         valid[i] = poly_valid(mesh, i);
         if (!valid[i]) continue;
-        nedges += mesh->count[i];
-        const uint32_t *c = mesh->corners + mesh->first[i];
-        for (uint32_t j = 0; j < mesh->count[i]; j++)
+        nedges += MP_COUNT(mesh, i);
+        const uint32_t *c = mesh->corners + MP_FIRST(mesh, i);
+        for (uint32_t j = 0; j < MP_COUNT(mesh, i); j++)
             for (int k = 0; k < 3; k++)
                 sum[k] += mesh->verts[c[j]][k];
     }

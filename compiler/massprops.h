@@ -22,7 +22,9 @@ typedef struct mp_props {
 } mp_props;
 
 /* A set of polygons sharing one vertex pool: polygon i has count[i] corners, listed in
- * corners[first[i] .. first[i] + count[i] - 1] as indices into verts. */
+ * corners[first[i] .. first[i] + count[i] - 1] as indices into verts.  With stride (bytes; 0
+ * means packed arrays), polygon i's first and count are stride * i bytes on from first and
+ * count: they may be fields of an array of records, such as the IR's polygons. */
 typedef struct mp_mesh {
     const double (*verts)[3];
     size_t nverts;
@@ -30,6 +32,7 @@ typedef struct mp_mesh {
     const uint32_t *first;
     const uint32_t *count;
     size_t npolys;
+    size_t stride;
 } mp_mesh;
 
 typedef enum mp_closure {
