@@ -905,15 +905,20 @@ static npsoff_status run(parse_ctx *ctx) {
     if (ctx->split && (ctx->pending || ctx->unknown_block)) ctx->unclean = true;
     if (!ctx->split) gr_flush_pending(ctx);
     gr_lex_destroy(scanner);
-    common_free(ctx->win);
-    common_free(ctx->fast_lines);
-    common_free(ctx->fast_args);
     common_free(ctx->spare.v);
     memset(&ctx->spare, 0, sizeof ctx->spare);
     ctx->ast->bytes = ctx->bytes;
     if (ctx->io_error) return NPSOFF_ERR_IO;
     if (ctx->nomem || rc == 2) return NPSOFF_ERR_NOMEM;
     return NPSOFF_OK;
+}
+
+/* The parse's own buffers, however it ended (another format stops it before the scanner). */
+static void ctx_free(parse_ctx *ctx) {
+    common_free(ctx->win);
+    common_free(ctx->fast_lines);
+    common_free(ctx->fast_args);
+    common_free(ctx);
 }
 
 npsoff_status grammar_parse_stream(FILE *fp, ast_file *out, npsoff_diags *sink, const grammar_hook *hook) {
@@ -925,7 +930,7 @@ npsoff_status grammar_parse_stream(FILE *fp, ast_file *out, npsoff_diags *sink, 
     ctx->fp = fp;
     ctx->hook = hook;
     npsoff_status st = run(ctx);
-    common_free(ctx);
+    ctx_free(ctx);
     return st;
 }
 
@@ -940,7 +945,7 @@ npsoff_status grammar_parse_buffer(const void *data, size_t size, ast_file *out,
     ctx->mem_len = size;
     ctx->hook = hook;
     npsoff_status st = run(ctx);
-    common_free(ctx);
+    ctx_free(ctx);
     return st;
 }
 
@@ -989,7 +994,7 @@ npsoff_status grammar_parse_segment(const void *data, int fd, uint64_t size, gra
     ctx->line = seg->first_line ? seg->first_line : 1;
     npsoff_status st = run(ctx);
     seg->clean = !ctx->split || (!ctx->unclean && !ctx->io_error && !ctx->nomem && st == NPSOFF_OK);
-    common_free(ctx);
+    ctx_free(ctx);
     return st;
 }
 

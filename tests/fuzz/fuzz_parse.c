@@ -8,7 +8,9 @@
  *     node or argument outside the text, a keyword of the wrong class in a node;
  *   - any difference between reading the bytes from memory and from a FILE (the stream is
  *     what `offc lint file.off` reads; the sniffed prefix and the reads after it must join
- *     seamlessly): the same AST and the same diagnostics, byte for byte. */
+ *     seamlessly): the same AST and the same diagnostics, byte for byte;
+ *   - any difference between the front end with its fast path for plain geometry lines and
+ *     without it (docs/compiler.md): the same AST and diagnostics, byte for byte. */
 #include <math.h>
 #include <stdbool.h>
 #include <stdio.h>
@@ -108,6 +110,21 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size) {
         expect_same_diags(sink_mem, sink_stream);
         ast_file_release(&from_stream);
     }
+
+    /* The same bytes without the fast path. */
+    npsoff_diags *sink_slow = npsoff_diags_new(0);
+    EXPECT(sink_slow != NULL);
+    ast_file slow;
+    ast_file_init(&slow, path);
+    grammar_set_fast_path(false);
+    EXPECT(grammar_parse_buffer(data, size, &slow, sink_slow, NULL) == NPSOFF_OK);
+    grammar_set_fast_path(true);
+    EXPECT(slow.foreign == ast.foreign && slow.nitems == ast.nitems && slow.nargs == ast.nargs &&
+           slow.bytes == ast.bytes);
+    expect_same_nodes(ast.items, slow.items);
+    expect_same_diags(sink_mem, sink_slow);
+    ast_file_release(&slow);
+    npsoff_diags_free(sink_slow);
 
     if (!ast.foreign) grammar_check_shapes(&ast, sink_mem);
     fuzz_check_diags(sink_mem, path, lines);

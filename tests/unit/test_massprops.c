@@ -153,7 +153,7 @@ static void tmesh_free(tmesh *m) {
 }
 
 static mp_mesh tmesh_view(const tmesh *m) {
-    mp_mesh v = {(const double(*)[3])m->v, m->nv, m->corners, m->first, m->count, m->np};
+    mp_mesh v = {(const double(*)[3])m->v, m->nv, m->corners, m->first, m->count, m->np, 0};
     return v;
 }
 
@@ -550,7 +550,7 @@ static void test_closure_oracle(void **state) {
 static void test_degenerate_meshes(void **state) {
     (void)state;
     /* No polygons: nothing is open, nothing has mass. */
-    mp_mesh empty = {NULL, 0, NULL, NULL, NULL, 0};
+    mp_mesh empty = {NULL, 0, NULL, NULL, NULL, 0, 0};
     mp_solid s;
     assert_true(mp_analyse(&empty, &s));
     assert_int_equal(s.closure, MP_CLOSED);
