@@ -14,15 +14,29 @@
 typedef struct irb_state {
     const char *material, *texture, *light, *lmodel;
     double break_threshold, bend_threshold; /* file units until scaled */
+    /* A part of a file parsed on its own (irb_init_part) starts with the state in force where it
+     * begins unknown: these bits mark the fields still that one (irb_resolve fills them in). */
+    unsigned inherit;
 } irb_state;
+
+enum {
+    IRB_INHERIT_MATERIAL = 1,
+    IRB_INHERIT_TEXTURE = 2,
+    IRB_INHERIT_LIGHT = 4,
+    IRB_INHERIT_LMODEL = 8,
+    IRB_INHERIT_THRESHOLDS = 16,
+    IRB_INHERIT_ALL = 31
+};
 
 typedef struct irb {
     double (*verts)[3];
     size_t nverts, verts_cap;
     uint32_t *slots; /* vertex hash: index + 1, 0 = empty */
     size_t slots_cap;
-    uint32_t recent[8]; /* the last vertices used, tried before the hash */
-    unsigned recent_next;
+    /* The vertices used last, by hash, tried before the table: a mesh uses a vertex again soon
+     * after it first did (the next strip of polygons), and the table's slots are cache misses.
+     * Index + 1, 0 = empty. */
+    uint32_t recent[1 << 14];
     uint32_t *corners;
     size_t ncorners, corners_cap;
     npsoff_polygon *polys; /* material holds the state index until irb_resolve */
@@ -34,11 +48,29 @@ typedef struct irb {
     irb_state current;
     bool state_changed;
     size_t poly_start; /* corners of the polygon being built start here */
+    bool any_set;      /* a state token came since irb_init_part */
+    bool first_fresh;  /* the first state recorded was made before any state token */
     bool nomem;
 } irb;
 
 void irb_init(irb *b);
+/* A builder for a part of a file that does not start at its beginning: the state in force is
+ * the one the parts before leave (every field inherited). */
+void irb_init_part(irb *b);
+/* s with its inherited fields taken from in_force. */
+void irb_resolve(const irb_state *in_force, irb_state *s);
+/* Appends part's geometry to b as if its statements had come to b in order: vertices merged
+ * with b's, corners renumbered, states resolved against b's state in force, source lines moved
+ * by line_delta.  part is not changed.  False when memory runs out (b->nomem is set). */
+bool irb_append(irb *b, const irb *part, int64_t line_delta);
 void irb_release(irb *b);
+
+/* Room for about this many polygons of three corners, from the size of the text they come
+ * from: growing by doubling copies a large array several times (and faults in its pages again
+ * each time).  Only a hint: a failure is ignored, and more still fit. */
+void irb_reserve(irb *b, size_t polygons);
+/* Room for exactly this many more of each (what parts about to be appended hold). */
+void irb_reserve_exact(irb *b, size_t polygons, size_t corners, size_t vertices, size_t lines);
 
 /* State tokens, applied to the polygons that follow. */
 void irb_set_material(irb *b, const char *name);

@@ -9,7 +9,8 @@ set -eu
 # PROJ (geodesy of the DIS library, libproj-dev; its data package comes with it).
 # Tests: cmocka, valgrind, clang with libFuzzer, clang-format 14 (make format-check), tshark
 # (Wireshark's DIS dissector, an oracle of the DIS tests).  Benchmarks: ODE, the simulation and
-# contact peer (libode-dev); Bullet, the contact peer (libbullet-dev, with g++ for its C++).
+# contact peer (libode-dev); Bullet, the contact peer (libbullet-dev, with g++ for its C++);
+# tinyobjloader (libtinyobjloader-dev, C++) and Assimp, the compiler's peers reading OBJ.
 # The Mover Tool: libwebsockets (its server), jansson (its JSON); chromium for its browser
 # test; node (and npm) to install the locked npm packages (three, lil-gui, uPlot,
 # playwright-core, and open-dis, the DIS tests' other oracle); python3 for its example client.
@@ -17,7 +18,7 @@ set -eu
 # for the interop tests and the import benchmark; jansson (above) for glTF's JSON; the npm
 # gltf-validator checks every glTF offc exports.
 PACKAGES="make gcc flex bison libudunits2-dev zlib1g-dev libcmocka-dev pkg-config clang libclang-rt-14-dev clang-format-14 valgrind libode-dev
-libbullet-dev g++ libwebsockets-dev libjansson-dev chromium nodejs libproj-dev tshark libassimp-dev assimp-utils python3"
+libbullet-dev g++ libwebsockets-dev libjansson-dev chromium nodejs libproj-dev tshark libassimp-dev assimp-utils python3 libtinyobjloader-dev"
 # Debian's nodejs comes without npm (a package of its own); NodeSource's nodejs bundles it.
 command -v npm > /dev/null 2>&1 || PACKAGES="$PACKAGES npm"
 
