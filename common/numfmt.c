@@ -77,28 +77,80 @@ static size_t compact_exp(const char *e, char *out, size_t n) {
     return o;
 }
 
+/* printf's "%.*e" of v at n significant digits (1 to 17) into out, made from d17, v's own
+ * "%.16e" (17 digits): d17 rounded to n digits is v rounded to n digits unless the digits it
+ * drops are a 5 and zeros (then v's exact value may lie on either side of the halfway
+ * point), and then printf is asked.  One conversion of v then serves every digit count the
+ * search tries instead of one each (docs/interop.md, "Speed"). */
+static void exp_digits(double v, const char *d17, int n, char out[48]) {
+    const char *p = d17;
+    bool neg = *p == '-';
+    if (neg) p++;
+    char dig[17];
+    int nd = 0;
+    for (; *p && *p != 'e'; p++)
+        if (*p != '.') dig[nd++] = *p;
+    long x = strtol(p + 1, NULL, 10);
+    if (nd != 17 || n < 1 || n > 17) {
+        snprintf(out, 48, "%.*e", n - 1, v);
+        return;
+    }
+    if (n < 17) {
+        bool half = dig[n] == '5';
+        for (int i = n + 1; half && i < 17; i++)
+            half = dig[i] == '0';
+        if (half) {
+            snprintf(out, 48, "%.*e", n - 1, v);
+            return;
+        }
+        if (dig[n] >= '5') {
+            int i = n - 1;
+            while (i >= 0 && dig[i] == '9')
+                dig[i--] = '0';
+            if (i >= 0) {
+                dig[i]++;
+            } else { /* 9.99 -> 10.0: one more power of ten */
+                dig[0] = '1';
+                x++;
+            }
+        }
+    }
+    size_t o = 0;
+    if (neg) out[o++] = '-';
+    out[o++] = dig[0];
+    if (n > 1) out[o++] = '.';
+    for (int i = 1; i < n; i++)
+        out[o++] = dig[i];
+    long ax = x < 0 ? -x : x;
+    out[o++] = 'e';
+    out[o++] = x < 0 ? '-' : '+';
+    if (ax < 10) out[o++] = '0';
+    snprintf(out + o, 48 - o, "%ld", ax);
+}
+
 size_t npsoff_format_number(double v, char buf[32]) {
     if (v == 0.0) return (size_t)snprintf(buf, 32, "%s", signbit(v) ? "-0" : "0");
     if (!isfinite(v)) return (size_t)snprintf(buf, 32, "%s", "0"); /* callers never pass these */
     /* The fewest significant digits that read back exactly.  Reading back is monotone in the
      * digit count (a correctly rounded longer decimal is never farther from v), so a binary
      * search over 1..17 needs five conversions where a scan needs up to seventeen. */
-    char e[48], t[48];
+    char d17[48], e[48], t[48];
+    snprintf(d17, sizeof d17, "%.16e", v);
     int lo = 1, hi = 17;
     /* Most numbers a program computes or converts from single precision need 16 or 17
      * digits: try 15 first, and search below it only when 15 reads back (the same answer as
      * a search over 1..17, in two or three conversions instead of six for those). */
-    snprintf(e, sizeof e, "%.*e", 14, v);
+    exp_digits(v, d17, 15, e);
     if (strtod(e, NULL) == v) {
         hi = 15;
     } else {
-        snprintf(e, sizeof e, "%.*e", 15, v);
-        if (strtod(e, NULL) != v) snprintf(e, sizeof e, "%.*e", 16, v);
+        exp_digits(v, d17, 16, e);
+        if (strtod(e, NULL) != v) memcpy(e, d17, sizeof e);
         lo = hi; /* e holds the answer */
     }
     while (lo < hi) { /* e holds the rendering at hi, which reads back */
         int mid = (lo + hi) / 2;
-        snprintf(t, sizeof t, "%.*e", mid - 1, v);
+        exp_digits(v, d17, mid, t);
         if (strtod(t, NULL) == v) {
             hi = mid;
             memcpy(e, t, sizeof e);

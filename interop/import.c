@@ -31,6 +31,10 @@
 
 #define PI 3.14159265358979323846
 #define MAX_COLOUR_MATERIALS 1024
+/* An output of at most this many polygons and lines is compiled again before it is handed
+ * back (its errors would be offc's bug; its warnings become notes); a larger one is not, to
+ * keep the import's memory within its promise (docs/interop.md, "Memory"). */
+#define IMPORT_CHECK_LIMIT 50000
 
 void npsoff_interop_result_free(npsoff_interop_result *r) {
     if (!r) return;
@@ -132,9 +136,16 @@ static npsoff_status finish(im_model *m, const char *object_name, const char *pa
         for (size_t l = 0; l < m->nlines; l++)
             if (m->lines[l].material == IM_NONE) m->lines[l].material = def;
     }
-    /* The text goes to an unnamed temporary file as it is written, the geometry is freed,
-     * and the compiler reads the file back as a stream: the text, the model and the
-     * compiler's state are never in memory together (docs/interop.md, "Memory"). */
+    /* What is written, counted from the model (the compiler's IR of the text has the same
+     * polygons, lines and materials; the tests hold the two to each other). */
+    size_t npolygons = m->nfaces, nlines = m->nlines, nmaterials = 0;
+    for (size_t i = 0; i < m->nmaterials; i++)
+        nmaterials += m->materials[i].used;
+    bool check = npolygons + nlines <= IMPORT_CHECK_LIMIT;
+    /* The text goes to an unnamed temporary file as it is written and the geometry is freed;
+     * a small one is then compiled again from that file, as a stream (docs/interop.md,
+     * "Memory"), a large one is not: the compiler's syntax tree and IR of a mesh take some
+     * 450 bytes a polygon, ten times an ASCII PLY's own. */
     char why[256];
     FILE *tmp = tmpfile();
     if (!tmp)
@@ -152,9 +163,20 @@ static npsoff_status finish(im_model *m, const char *object_name, const char *pa
         if (st == NPSOFF_ERR_IO) return fail(r, st, "cannot import '%s': %s", path, why);
         return fail(r, st, "out of memory");
     }
-    npsoff_diags *sink = npsoff_diags_new(0);
+    r->npolygons = npolygons;
+    r->nlines = nlines;
+    r->nmaterials = nmaterials;
+    npsoff_diags *sink = NULL;
     npsoff_ir *ir = NULL;
-    st = sink ? npsoff_compile_stream(object_name, tmp, NULL, sink, &ir) : NPSOFF_ERR_NOMEM;
+    if (!check) {
+        im_note(m,
+                "not compiled again to check it (%zu polygons and lines, more than %d): run offc lint on the "
+                "output for lint's warnings",
+                npolygons + nlines, IMPORT_CHECK_LIMIT);
+    } else {
+        sink = npsoff_diags_new(0);
+        st = sink ? npsoff_compile_stream(object_name, tmp, NULL, sink, &ir) : NPSOFF_ERR_NOMEM;
+    }
     if (st == NPSOFF_ERR_INVALID) {
         const npsoff_diag *d = NULL;
         for (uint32_t i = 0; i < npsoff_diags_count(sink); i++)
@@ -162,15 +184,18 @@ static npsoff_status finish(im_model *m, const char *object_name, const char *pa
                 d = d ? d : npsoff_diags_get(sink, i);
         fail(r, st, "offc wrote text its own compiler refuses (a bug in offc import): line %u: %s [%s]",
              d ? d->span.line : 0, d ? d->message : "?", d ? npsoff_rule_name(d->rule) : "?");
-    } else if (st == NPSOFF_OK) {
+    } else if (st == NPSOFF_OK && check) {
         for (uint32_t i = 0; i < npsoff_diags_count(sink); i++) {
             const npsoff_diag *d = npsoff_diags_get(sink, i);
             if (d->severity == NPSOFF_SEV_WARNING && !d->attached)
                 im_note(m, "lint will warn: %s [%s]", d->message, npsoff_rule_name(d->rule));
         }
-        r->npolygons = ir->npolygons;
-        r->nlines = ir->nlines;
-        r->nmaterials = ir->nmaterials;
+        if (ir->npolygons != npolygons || ir->nlines != nlines || ir->nmaterials != nmaterials)
+            st =
+                fail(r, NPSOFF_ERR_INVALID,
+                     "offc wrote text whose counts are not its own (a bug in offc import): %zu polygons, %zu "
+                     "lines, %zu materials written, %zu, %zu, %zu compiled",
+                     npolygons, nlines, nmaterials, ir->npolygons, ir->nlines, ir->nmaterials);
     } else if (st == NPSOFF_ERR_IO) {
         fail(r, st, "cannot import '%s': cannot read the text back: %s", path, strerror(errno));
     }
