@@ -355,6 +355,7 @@ typedef struct walk {
     uint32_t ncolour;
     bool too_many_colours, tex_coords, normals, bones, morphs, points;
     bool stl; /* its normals are facet normals by definition, whatever their noise */
+    bool x3d; /* X3D's material terms (material_of) */
 } walk;
 
 static double clamp01(double v, bool *clamped) {
@@ -421,6 +422,7 @@ static void texture_of(walk *w, const struct aiMaterial *am, uint32_t k) {
         if (aiGetMaterialTexture(am, types[t], 0, &path, NULL, NULL, NULL, NULL, NULL, NULL) != AI_SUCCESS)
             continue;
         const char *p = path.data;
+        if (p[0] == '\0') continue; /* an image with no file (X3D's <ImageTexture/>): none */
         if (p[0] == '*' || strncmp(p, "data:", 5) == 0) {
             im_note(w->m, "embedded texture images not carried: NPSOFF textures are image files");
             return;
@@ -516,6 +518,21 @@ static uint32_t material_of(walk *w, unsigned int i) {
             mat->shininess = f < 0 ? 0 : f > 128 ? 128 : f;
         }
         if (aiGetMaterialFloat(am, AI_MATKEY_OPACITY, &f) == AI_SUCCESS) mat->alpha = clamp01(f, &clamped);
+        /* X3D's Material is not OpenGL's (X3D 3.3 section 17.2.2): its shininess in [0, 1] is
+         * the exponent over 128, and its ambient term is ambientIntensity times the diffuse
+         * colour (Assimp passes the intensity on as a grey). */
+        if (w->x3d) {
+            if (aiGetMaterialFloat(am, AI_MATKEY_SHININESS, &f) == AI_SUCCESS) {
+                double s = 128.0 * f;
+                if (s > 128 || s < 0) clamped = true;
+                mat->shininess = s < 0 ? 0 : s > 128 ? 128 : s;
+            }
+            if (aiGetMaterialColor(am, AI_MATKEY_COLOR_AMBIENT, &c) == AI_SUCCESS && c.r == c.g && c.g == c.b) {
+                double ai = clamp01(c.r, &clamped);
+                for (int j = 0; j < 3; j++)
+                    mat->ambient[j] = ai * mat->diffuse[j];
+            }
+        }
     }
     if (aiGetMaterialColor(am, AI_MATKEY_COLOR_EMISSIVE, &c) == AI_SUCCESS) {
         mat->emission[0] = clamp01(c.r, &clamped), mat->emission[1] = clamp01(c.g, &clamped),
@@ -933,6 +950,22 @@ npsoff_status npsoff_import_file(const char *path, const char *output, const nps
         dirname_abs("./x", out_dir, sizeof out_dir);
     w.src_dir = src_dir;
     w.stl = strcasecmp(ext, "stl") == 0;
+    w.x3d = strcasecmp(ext, "x3d") == 0 || strcasecmp(ext, "x3db") == 0;
+    /* An FBX file says its unit: UnitScaleFactor, centimetres per unit (100 for a file in
+     * metres); without --units it is taken, else FBX's default, centimetres. */
+    double fbx_unit = 0;
+    if (strcasecmp(ext, "fbx") == 0 && !(options && options->units) && sc->mMetaData) {
+        const struct aiMetadata *md = sc->mMetaData;
+        for (unsigned i = 0; i < md->mNumProperties; i++) {
+            if (strcmp(md->mKeys[i].data, "UnitScaleFactor") != 0 || !md->mValues[i].mData) continue;
+            if (md->mValues[i].mType == AI_FLOAT) fbx_unit = *(const float *)md->mValues[i].mData;
+            if (md->mValues[i].mType == AI_DOUBLE) fbx_unit = *(const double *)md->mValues[i].mData;
+        }
+        if (isfinite(fbx_unit) && fbx_unit > 0)
+            w.f.factor *= fbx_unit;
+        else if (fbx_unit != 0)
+            im_note(&m, "the FBX file's UnitScaleFactor %g is not a unit: centimetres assumed", fbx_unit);
+    }
     w.out_dir = out_dir;
     if (!w.materials) m.nomem = true;
     for (unsigned i = 0; i < sc->mNumMaterials && w.materials; i++)
