@@ -527,7 +527,8 @@ static uint32_t material_of(walk *w, unsigned int i) {
                 if (s > 128 || s < 0) clamped = true;
                 mat->shininess = s < 0 ? 0 : s > 128 ? 128 : s;
             }
-            if (aiGetMaterialColor(am, AI_MATKEY_COLOR_AMBIENT, &c) == AI_SUCCESS && c.r == c.g && c.g == c.b) {
+            if (aiGetMaterialColor(am, AI_MATKEY_COLOR_AMBIENT, &c) == AI_SUCCESS && c.r == c.g &&
+                c.g == c.b) {
                 double ai = clamp01(c.r, &clamped);
                 for (int j = 0; j < 3; j++)
                     mat->ambient[j] = ai * mat->diffuse[j];
@@ -930,12 +931,30 @@ npsoff_status npsoff_import_file(const char *path, const char *output, const nps
     const struct aiScene *sc = aiImportFile(path, aiProcess_ValidateDataStructure);
     if (!sc || (sc->mFlags & AI_SCENE_FLAGS_INCOMPLETE) || !sc->mRootNode) {
         const char *msg = aiGetErrorString();
+        char said[600];
+        snprintf(said, sizeof said, "%s",
+                 msg && msg[0] ? msg
+                 : sc          ? "the scene is incomplete"
+                               : "it cannot read the file");
         json_decref(w.gltf);
         if (sc) aiReleaseImport(sc);
-        return fail(r, NPSOFF_ERR_INVALID, "cannot import '%s' (%s): Assimp says: %s", path, r->format,
-                    msg && msg[0] ? msg
-                    : sc          ? "the scene is incomplete"
-                                  : "it cannot read the file");
+        char dotted[64];
+        snprintf(dotted, sizeof dotted, ".%s", ext);
+        /* What Assimp's words leave unclear: a format it has no reader for, and a reader that
+         * gave up without a word (Assimp 5.2's X3D reader on malformed XML) and left a scene
+         * with no meshes for the validation to refuse. */
+        if (ext[0] && !aiIsExtensionSupported(dotted))
+            return fail(r, NPSOFF_ERR_INVALID,
+                        "cannot import '%s' (%s): this Assimp build has no reader for .%s files (offc import "
+                        "--list names the formats it reads); Assimp says: %s",
+                        path, r->format, ext, said);
+        if (strstr(said, "mNumMeshes is 0"))
+            return fail(
+                r, NPSOFF_ERR_INVALID,
+                "cannot import '%s' (%s): Assimp found no geometry in it: the scene is empty, or the file "
+                "is malformed or truncated in a way its reader does not report; Assimp says: %s",
+                path, r->format, said);
+        return fail(r, NPSOFF_ERR_INVALID, "cannot import '%s' (%s): Assimp says: %s", path, r->format, said);
     }
     im_model m;
     im_init(&m);
