@@ -2,6 +2,7 @@
  * double, in the NPSOFF text's form and in printf's %g form (npsoff.h). */
 #include <math.h>
 #include <stdbool.h>
+#include <stdint.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
@@ -90,7 +91,13 @@ static void exp_digits(double v, const char *d17, int n, char out[48]) {
     int nd = 0;
     for (; *p && *p != 'e'; p++)
         if (*p != '.') dig[nd++] = *p;
-    long x = strtol(p + 1, NULL, 10);
+    long x = 0;
+    if (*p == 'e') {
+        bool xneg = p[1] == '-';
+        for (const char *q = p + 2; *q >= '0' && *q <= '9'; q++)
+            x = 10 * x + (*q - '0');
+        if (xneg) x = -x;
+    }
     if (nd != 17 || n < 1 || n > 17) {
         snprintf(out, 48, "%.*e", n - 1, v);
         return;
@@ -124,9 +131,123 @@ static void exp_digits(double v, const char *d17, int n, char out[48]) {
     long ax = x < 0 ? -x : x;
     out[o++] = 'e';
     out[o++] = x < 0 ? '-' : '+';
-    if (ax < 10) out[o++] = '0';
-    snprintf(out + o, 48 - o, "%ld", ax);
+    if (ax >= 100) out[o++] = (char)('0' + ax / 100);
+    out[o++] = (char)('0' + ax / 10 % 10);
+    out[o++] = (char)('0' + ax % 10);
+    out[o] = '\0';
 }
+
+#if defined(__SIZEOF_INT128__)
+__extension__ typedef unsigned __int128 u128;
+
+static const uint64_t pow10_u64[20] = {1ull,
+                                       10ull,
+                                       100ull,
+                                       1000ull,
+                                       10000ull,
+                                       100000ull,
+                                       1000000ull,
+                                       10000000ull,
+                                       100000000ull,
+                                       1000000000ull,
+                                       10000000000ull,
+                                       100000000000ull,
+                                       1000000000000ull,
+                                       10000000000000ull,
+                                       100000000000000ull,
+                                       1000000000000000ull,
+                                       10000000000000000ull,
+                                       100000000000000000ull,
+                                       1000000000000000000ull,
+                                       10000000000000000000ull};
+
+/* v's "%.16e" (17 significant digits, correctly rounded, ties to even as glibc's printf) by
+ * exact integer arithmetic when v = m 2^e fits it: v = N / D with N and D below 2^127, and
+ * v 10^(16-x) = N 10^(16-x) / D, or N / (D 10^(x-16)), too.  That covers every coordinate a
+ * model holds (magnitudes from about 1e-14 to 1e21 for single precision) at a fraction of
+ * printf's cost; false for the rest, which printf does. */
+static bool exact_e17(double v, char out[48]) {
+    int e2;
+    double f = frexp(fabs(v), &e2); /* |v| = f 2^e2, f in [0.5, 1) */
+    uint64_t m = (uint64_t)ldexp(f, 53);
+    int e = e2 - 53;
+    while (m && !(m & 1)) {
+        m >>= 1;
+        e++;
+    }
+    int mbits = 0;
+    for (uint64_t t = m; t; t >>= 1)
+        mbits++;
+    u128 n, d;
+    int nbits, dbits;
+    if (e >= 0) {
+        if (mbits + e > 126) return false;
+        n = (u128)m << (unsigned)e, d = 1, nbits = mbits + e, dbits = 1;
+    } else {
+        if (-e > 126) return false;
+        n = m, d = (u128)1 << (unsigned)-e, nbits = mbits, dbits = 1 - e;
+    }
+    int x = (int)floor(log10(fabs(v)));
+    static const u128 ten16 = (u128)10000000000000000ull, ten17 = (u128)100000000000000000ull;
+    for (int tries = 0; tries < 3; tries++) {
+        int k = 16 - x;
+        u128 num = n, den = d;
+        /* 10^k has at most 3.33 k bits: refuse what could overflow */
+        int kbits = (abs(k) * 3322 + 999) / 1000;
+        if ((k >= 0 ? nbits : dbits) + kbits > 126) return false;
+        u128 *scaled = k >= 0 ? &num : &den;
+        for (int left = abs(k); left > 0; left -= 19)
+            *scaled *= pow10_u64[left > 19 ? 19 : left];
+        u128 q, r;
+        if (k >= 0 && e < 0) { /* den is 2^-e: a shift */
+            q = num >> (unsigned)-e;
+            r = num & (den - 1);
+        } else {
+            q = num / den;
+            r = num - q * den;
+        }
+        if (q < ten16) {
+            x--;
+            continue;
+        }
+        if (q >= ten17) {
+            x++;
+            continue;
+        }
+        u128 twice = r * 2; /* r < den < 2^127 */
+        if (twice > den || (twice == den && (q & 1))) q++;
+        if (q == ten17) {
+            q = ten16;
+            x++;
+        }
+        char dig[17];
+        for (int i = 16; i >= 0; i--) {
+            dig[i] = (char)('0' + (int)(q % 10));
+            q /= 10;
+        }
+        size_t o = 0;
+        if (v < 0) out[o++] = '-';
+        out[o++] = dig[0];
+        out[o++] = '.';
+        memcpy(out + o, dig + 1, 16);
+        o += 16;
+        int ax = x < 0 ? -x : x;
+        out[o++] = 'e';
+        out[o++] = x < 0 ? '-' : '+';
+        if (ax >= 100) out[o++] = (char)('0' + ax / 100);
+        out[o++] = (char)('0' + ax / 10 % 10);
+        out[o++] = (char)('0' + ax % 10);
+        out[o] = '\0';
+        return true;
+    }
+    return false;
+}
+#else
+static bool exact_e17(double v, char out[48]) {
+    (void)v, (void)out;
+    return false;
+}
+#endif
 
 size_t npsoff_format_number(double v, char buf[32]) {
     if (v == 0.0) return (size_t)snprintf(buf, 32, "%s", signbit(v) ? "-0" : "0");
@@ -135,7 +256,7 @@ size_t npsoff_format_number(double v, char buf[32]) {
      * digit count (a correctly rounded longer decimal is never farther from v), so a binary
      * search over 1..17 needs five conversions where a scan needs up to seventeen. */
     char d17[48], e[48], t[48];
-    snprintf(d17, sizeof d17, "%.16e", v);
+    if (!exact_e17(v, d17)) snprintf(d17, sizeof d17, "%.16e", v);
     int lo = 1, hi = 17;
     /* Most numbers a program computes or converts from single precision need 16 or 17
      * digits: try 15 first, and search below it only when 15 reads back (the same answer as
