@@ -31,6 +31,10 @@
 
 #define PI 3.14159265358979323846
 #define MAX_COLOUR_MATERIALS 1024
+/* An output of at most this many polygons and lines is compiled again before it is handed
+ * back (its errors would be offc's bug; its warnings become notes); a larger one is not, to
+ * keep the import's memory within its promise (docs/interop.md, "Memory"). */
+#define IMPORT_CHECK_LIMIT 50000
 
 void npsoff_interop_result_free(npsoff_interop_result *r) {
     if (!r) return;
@@ -132,9 +136,16 @@ static npsoff_status finish(im_model *m, const char *object_name, const char *pa
         for (size_t l = 0; l < m->nlines; l++)
             if (m->lines[l].material == IM_NONE) m->lines[l].material = def;
     }
-    /* The text goes to an unnamed temporary file as it is written, the geometry is freed,
-     * and the compiler reads the file back as a stream: the text, the model and the
-     * compiler's state are never in memory together (docs/interop.md, "Memory"). */
+    /* What is written, counted from the model (the compiler's IR of the text has the same
+     * polygons, lines and materials; the tests hold the two to each other). */
+    size_t npolygons = m->nfaces, nlines = m->nlines, nmaterials = 0;
+    for (size_t i = 0; i < m->nmaterials; i++)
+        nmaterials += m->materials[i].used;
+    bool check = npolygons + nlines <= IMPORT_CHECK_LIMIT;
+    /* The text goes to an unnamed temporary file as it is written and the geometry is freed;
+     * a small one is then compiled again from that file, as a stream (docs/interop.md,
+     * "Memory"), a large one is not: the compiler's syntax tree and IR of a mesh take some
+     * 450 bytes a polygon, ten times an ASCII PLY's own. */
     char why[256];
     FILE *tmp = tmpfile();
     if (!tmp)
@@ -152,9 +163,20 @@ static npsoff_status finish(im_model *m, const char *object_name, const char *pa
         if (st == NPSOFF_ERR_IO) return fail(r, st, "cannot import '%s': %s", path, why);
         return fail(r, st, "out of memory");
     }
-    npsoff_diags *sink = npsoff_diags_new(0);
+    r->npolygons = npolygons;
+    r->nlines = nlines;
+    r->nmaterials = nmaterials;
+    npsoff_diags *sink = NULL;
     npsoff_ir *ir = NULL;
-    st = sink ? npsoff_compile_stream(object_name, tmp, NULL, sink, &ir) : NPSOFF_ERR_NOMEM;
+    if (!check) {
+        im_note(m,
+                "not compiled again to check it (%zu polygons and lines, more than %d): run offc lint on the "
+                "output for lint's warnings",
+                npolygons + nlines, IMPORT_CHECK_LIMIT);
+    } else {
+        sink = npsoff_diags_new(0);
+        st = sink ? npsoff_compile_stream(object_name, tmp, NULL, sink, &ir) : NPSOFF_ERR_NOMEM;
+    }
     if (st == NPSOFF_ERR_INVALID) {
         const npsoff_diag *d = NULL;
         for (uint32_t i = 0; i < npsoff_diags_count(sink); i++)
@@ -162,15 +184,18 @@ static npsoff_status finish(im_model *m, const char *object_name, const char *pa
                 d = d ? d : npsoff_diags_get(sink, i);
         fail(r, st, "offc wrote text its own compiler refuses (a bug in offc import): line %u: %s [%s]",
              d ? d->span.line : 0, d ? d->message : "?", d ? npsoff_rule_name(d->rule) : "?");
-    } else if (st == NPSOFF_OK) {
+    } else if (st == NPSOFF_OK && check) {
         for (uint32_t i = 0; i < npsoff_diags_count(sink); i++) {
             const npsoff_diag *d = npsoff_diags_get(sink, i);
             if (d->severity == NPSOFF_SEV_WARNING && !d->attached)
                 im_note(m, "lint will warn: %s [%s]", d->message, npsoff_rule_name(d->rule));
         }
-        r->npolygons = ir->npolygons;
-        r->nlines = ir->nlines;
-        r->nmaterials = ir->nmaterials;
+        if (ir->npolygons != npolygons || ir->nlines != nlines || ir->nmaterials != nmaterials)
+            st =
+                fail(r, NPSOFF_ERR_INVALID,
+                     "offc wrote text whose counts are not its own (a bug in offc import): %zu polygons, %zu "
+                     "lines, %zu materials written, %zu, %zu, %zu compiled",
+                     npolygons, nlines, nmaterials, ir->npolygons, ir->nlines, ir->nmaterials);
     } else if (st == NPSOFF_ERR_IO) {
         fail(r, st, "cannot import '%s': cannot read the text back: %s", path, strerror(errno));
     }
@@ -330,6 +355,7 @@ typedef struct walk {
     uint32_t ncolour;
     bool too_many_colours, tex_coords, normals, bones, morphs, points;
     bool stl; /* its normals are facet normals by definition, whatever their noise */
+    bool x3d; /* X3D's material terms (material_of) */
 } walk;
 
 static double clamp01(double v, bool *clamped) {
@@ -396,6 +422,7 @@ static void texture_of(walk *w, const struct aiMaterial *am, uint32_t k) {
         if (aiGetMaterialTexture(am, types[t], 0, &path, NULL, NULL, NULL, NULL, NULL, NULL) != AI_SUCCESS)
             continue;
         const char *p = path.data;
+        if (p[0] == '\0') continue; /* an image with no file (X3D's <ImageTexture/>): none */
         if (p[0] == '*' || strncmp(p, "data:", 5) == 0) {
             im_note(w->m, "embedded texture images not carried: NPSOFF textures are image files");
             return;
@@ -491,6 +518,22 @@ static uint32_t material_of(walk *w, unsigned int i) {
             mat->shininess = f < 0 ? 0 : f > 128 ? 128 : f;
         }
         if (aiGetMaterialFloat(am, AI_MATKEY_OPACITY, &f) == AI_SUCCESS) mat->alpha = clamp01(f, &clamped);
+        /* X3D's Material is not OpenGL's (X3D 3.3 section 17.2.2): its shininess in [0, 1] is
+         * the exponent over 128, and its ambient term is ambientIntensity times the diffuse
+         * colour (Assimp passes the intensity on as a grey). */
+        if (w->x3d) {
+            if (aiGetMaterialFloat(am, AI_MATKEY_SHININESS, &f) == AI_SUCCESS) {
+                double s = 128.0 * f;
+                if (s > 128 || s < 0) clamped = true;
+                mat->shininess = s < 0 ? 0 : s > 128 ? 128 : s;
+            }
+            if (aiGetMaterialColor(am, AI_MATKEY_COLOR_AMBIENT, &c) == AI_SUCCESS && c.r == c.g &&
+                c.g == c.b) {
+                double ai = clamp01(c.r, &clamped);
+                for (int j = 0; j < 3; j++)
+                    mat->ambient[j] = ai * mat->diffuse[j];
+            }
+        }
     }
     if (aiGetMaterialColor(am, AI_MATKEY_COLOR_EMISSIVE, &c) == AI_SUCCESS) {
         mat->emission[0] = clamp01(c.r, &clamped), mat->emission[1] = clamp01(c.g, &clamped),
@@ -888,12 +931,30 @@ npsoff_status npsoff_import_file(const char *path, const char *output, const nps
     const struct aiScene *sc = aiImportFile(path, aiProcess_ValidateDataStructure);
     if (!sc || (sc->mFlags & AI_SCENE_FLAGS_INCOMPLETE) || !sc->mRootNode) {
         const char *msg = aiGetErrorString();
+        char said[600];
+        snprintf(said, sizeof said, "%s",
+                 msg && msg[0] ? msg
+                 : sc          ? "the scene is incomplete"
+                               : "it cannot read the file");
         json_decref(w.gltf);
         if (sc) aiReleaseImport(sc);
-        return fail(r, NPSOFF_ERR_INVALID, "cannot import '%s' (%s): Assimp says: %s", path, r->format,
-                    msg && msg[0] ? msg
-                    : sc          ? "the scene is incomplete"
-                                  : "it cannot read the file");
+        char dotted[64];
+        snprintf(dotted, sizeof dotted, ".%s", ext);
+        /* What Assimp's words leave unclear: a format it has no reader for, and a reader that
+         * gave up without a word (Assimp 5.2's X3D reader on malformed XML) and left a scene
+         * with no meshes for the validation to refuse. */
+        if (ext[0] && !aiIsExtensionSupported(dotted))
+            return fail(r, NPSOFF_ERR_INVALID,
+                        "cannot import '%s' (%s): this Assimp build has no reader for .%s files (offc import "
+                        "--list names the formats it reads); Assimp says: %s",
+                        path, r->format, ext, said);
+        if (strstr(said, "mNumMeshes is 0"))
+            return fail(
+                r, NPSOFF_ERR_INVALID,
+                "cannot import '%s' (%s): Assimp found no geometry in it: the scene is empty, or the file "
+                "is malformed or truncated in a way its reader does not report; Assimp says: %s",
+                path, r->format, said);
+        return fail(r, NPSOFF_ERR_INVALID, "cannot import '%s' (%s): Assimp says: %s", path, r->format, said);
     }
     im_model m;
     im_init(&m);
@@ -908,6 +969,22 @@ npsoff_status npsoff_import_file(const char *path, const char *output, const nps
         dirname_abs("./x", out_dir, sizeof out_dir);
     w.src_dir = src_dir;
     w.stl = strcasecmp(ext, "stl") == 0;
+    w.x3d = strcasecmp(ext, "x3d") == 0 || strcasecmp(ext, "x3db") == 0;
+    /* An FBX file says its unit: UnitScaleFactor, centimetres per unit (100 for a file in
+     * metres); without --units it is taken, else FBX's default, centimetres. */
+    double fbx_unit = 0;
+    if (strcasecmp(ext, "fbx") == 0 && !(options && options->units) && sc->mMetaData) {
+        const struct aiMetadata *md = sc->mMetaData;
+        for (unsigned i = 0; i < md->mNumProperties; i++) {
+            if (strcmp(md->mKeys[i].data, "UnitScaleFactor") != 0 || !md->mValues[i].mData) continue;
+            if (md->mValues[i].mType == AI_FLOAT) fbx_unit = *(const float *)md->mValues[i].mData;
+            if (md->mValues[i].mType == AI_DOUBLE) fbx_unit = *(const double *)md->mValues[i].mData;
+        }
+        if (isfinite(fbx_unit) && fbx_unit > 0)
+            w.f.factor *= fbx_unit;
+        else if (fbx_unit != 0)
+            im_note(&m, "the FBX file's UnitScaleFactor %g is not a unit: centimetres assumed", fbx_unit);
+    }
     w.out_dir = out_dir;
     if (!w.materials) m.nomem = true;
     for (unsigned i = 0; i < sc->mNumMaterials && w.materials; i++)
