@@ -345,7 +345,8 @@ void gr_fast_run(parse_ctx *ctx) {
         const fast_line *l = &ctx->fast_lines[i];
         uint64_t at = (uint64_t)ctx->fast_base + l->line;
         uint32_t line = at > UINT32_MAX ? UINT32_MAX : (uint32_t)at;
-        ast_arg *a = ctx->fast_args + l->first;
+        /* No arguments yet, no array: a null pointer takes no offset, even 0. */
+        ast_arg *a = l->nargs ? ctx->fast_args + l->first : NULL;
         for (size_t k = 0; k < l->nargs; k++)
             a[k].line = line;
         gr_loc kwloc = {line, 1, line, 7};

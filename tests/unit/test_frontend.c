@@ -106,6 +106,18 @@ static void test_repeated_field_warns_with_note(void **state) {
                  "3:2: note: first given here [repeated-field]\n");
 }
 
+/* A fast line with no arguments, before any line with some (found by fuzz_write: the fast
+ * path's argument array did not exist yet, and UBSan refuses an offset of a null pointer):
+ * the same error as the scanner's path gives. */
+static void test_fast_line_without_arguments(void **state) {
+    (void)state;
+    expect_diags(UNITS "defpoly \n",
+                 "2:1: error: 'defpoly' needs a normal (3 numbers), a vertex count and the vertices "
+                 "[wrong-arg-count]\n");
+    expect_diags(UNITS "defpoly", "2:1: error: 'defpoly' needs a normal (3 numbers), a vertex count and "
+                                  "the vertices [wrong-arg-count]\n");
+}
+
 static void test_vertex_counts(void **state) {
     (void)state;
     expect_diags(UNITS "defpoly 0 0 1 4 0 0 0 1 0 0 0 1 0\n"
@@ -382,6 +394,7 @@ int main(void) {
         cmocka_unit_test(test_unknown_keyword_inside_block),
         cmocka_unit_test(test_argument_shapes),
         cmocka_unit_test(test_repeated_field_warns_with_note),
+        cmocka_unit_test(test_fast_line_without_arguments),
         cmocka_unit_test(test_vertex_counts),
         cmocka_unit_test(test_lexical_errors),
         cmocka_unit_test(test_nul_bytes),
