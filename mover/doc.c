@@ -198,26 +198,48 @@ const npsoff_ir *mover_doc_ir(const mover_doc *d) { return d->env ? npsoff_objec
 /* ---- changed lines ---- */
 
 /* Byte ranges [first, last) of the current text that differ from the disk's, kept through
- * every change (the line numbers are made from them when the state is sent). */
+ * every change (the line numbers are made from them when the state is sent).  The change
+ * replaced old_len bytes at off by new_len (d->text is the new text).  Each range knows how
+ * many bytes of the disk's text it stands for, so a range whose bytes are the disk's again (an
+ * edit undone inside a longer history, a value typed back) is trimmed to what still differs,
+ * and dropped when nothing does. */
 static void mark_change(mover_doc *d, size_t off, size_t old_len, size_t new_len) {
     size_t end_old = off + old_len;
     long long delta = (long long)new_len - (long long)old_len;
-    size_t first = off, last = off + new_len, k = 0;
+    size_t first = off, last_old = end_old, k = 0;
+    long long before = 0, merged = 0; /* (current - disk) lengths of the ranges before, merged */
     for (size_t i = 0; i < d->nchanged; i++) {
-        size_t a = d->changed[i].first, b = d->changed[i].last;
-        if (b < off) {
-            d->changed[k++] = d->changed[i];
-        } else if (a > end_old) {
-            d->changed[k].first = (uint32_t)((long long)a + delta);
-            d->changed[k].last = (uint32_t)((long long)b + delta);
-            k++;
+        mover_range x = d->changed[i];
+        long long grown = (long long)x.last - (long long)x.first - (long long)x.base_len;
+        if (x.last < off) {
+            d->changed[k++] = x;
+            before += grown;
+        } else if (x.first > end_old) {
+            x.first = (uint32_t)((long long)x.first + delta);
+            x.last = (uint32_t)((long long)x.last + delta);
+            d->changed[k++] = x;
         } else { /* overlaps the change: merged into it */
-            if (a < first) first = a;
-            size_t bb = b > end_old ? (size_t)((long long)b + delta) : off + new_len;
-            if (bb > last) last = bb;
+            if (x.first < first) first = x.first;
+            if (x.last > last_old) last_old = x.last;
+            merged += grown;
         }
     }
     d->nchanged = k;
+    size_t last = (size_t)((long long)last_old + delta);
+    size_t bfirst = (size_t)((long long)first - before);
+    size_t blen = (size_t)((long long)(last_old - first) - merged);
+    /* What still differs from the disk's text: the common ends trimmed. */
+    bool inside = bfirst <= d->base_len && blen <= d->base_len - bfirst; /* always, but never read past */
+    while (inside && first < last && blen > 0 && d->text[first] == d->base[bfirst]) {
+        first++;
+        bfirst++;
+        blen--;
+    }
+    while (inside && first < last && blen > 0 && d->text[last - 1] == d->base[bfirst + blen - 1]) {
+        last--;
+        blen--;
+    }
+    if (first == last && blen == 0) return;
     mover_range *r = realloc(d->changed, (d->nchanged + 1) * sizeof *r);
     if (!r) return;
     d->changed = r;
@@ -226,7 +248,7 @@ static void mark_change(mover_doc *d, size_t off, size_t old_len, size_t new_len
     while (at < d->nchanged && d->changed[at].first < first)
         at++;
     memmove(&d->changed[at + 1], &d->changed[at], (d->nchanged - at) * sizeof *r);
-    d->changed[at] = (mover_range){(uint32_t)first, (uint32_t)last};
+    d->changed[at] = (mover_range){(uint32_t)first, (uint32_t)last, (uint32_t)blen};
     d->nchanged++;
 }
 

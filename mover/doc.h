@@ -26,9 +26,11 @@ typedef struct mover_history {
     size_t n, cap;
 } mover_history;
 
-/* Bytes of the current text that differ from the text on disk, as ranges [first, last). */
+/* Bytes of the current text that differ from the text on disk, as ranges [first, last), each
+ * standing for base_len bytes of the disk's text (0 for an insertion; first == last for a
+ * deletion). */
 typedef struct mover_range {
-    uint32_t first, last;
+    uint32_t first, last, base_len;
 } mover_range;
 
 /* What one force applies with one control held at one end of its range (every component at

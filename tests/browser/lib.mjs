@@ -74,3 +74,35 @@ export async function nextFrame(page) {
   const n = await page.evaluate(() => window.mover.rendered());
   await page.waitForFunction((k) => window.mover.rendered() > k, n, { timeout: 20000 });
 }
+
+// Hand-computed fixed-function colour (docs/mover.md), toward the viewer along v
+// (the same v everywhere for an infinite viewer; toward the eye from p for a local one).
+// A light is {dir} (directional) or {pos, att: [c, l, q], spot: {dir, exponent, cutoff}}
+// (a point or spot light, at the surface point p).
+export function expected(mat, lmodelAmbient, lights, n, v, p) {
+  const dot = (a, b) => a[0] * b[0] + a[1] * b[1] + a[2] * b[2];
+  const norm = (a) => { const l = Math.hypot(...a); return a.map((x) => x / l); };
+  const N = norm(n), V = norm(v);
+  const c = [0, 1, 2].map((k) => mat.emission[k] + lmodelAmbient[k] * mat.ambient[k]);
+  for (const L0 of lights) {
+    let L, f = 1;
+    if (L0.pos) {
+      const d = [0, 1, 2].map((k) => L0.pos[k] - p[k]);
+      const dist = Math.hypot(...d);
+      L = d.map((x) => x / dist);
+      f = 1 / (L0.att[0] + L0.att[1] * dist + L0.att[2] * dist * dist);
+      if (L0.spot) {
+        const sd = -dot(L, norm(L0.spot.dir));
+        f *= sd < Math.cos(L0.spot.cutoff) ? 0 : Math.pow(Math.max(sd, 0), L0.spot.exponent);
+      }
+    } else {
+      L = norm(L0.dir);
+    }
+    const nl = dot(N, L);
+    const H = norm([L[0] + V[0], L[1] + V[1], L[2] + V[2]]);
+    const spec = nl > 0 ? Math.pow(Math.max(dot(N, H), 0), mat.shininess || 0) : 0;
+    for (let k = 0; k < 3; k++)
+      c[k] += f * (L0.ambient[k] * mat.ambient[k] + Math.max(nl, 0) * L0.color[k] * mat.diffuse[k] + spec * L0.color[k] * mat.specular[k]);
+  }
+  return c.map((x) => Math.round(Math.min(Math.max(x, 0), 1) * 255));
+}

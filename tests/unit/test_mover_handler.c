@@ -263,6 +263,47 @@ static void test_edit_undo_redo(void **state) {
     assert_memory_equal(d->text, original, original_len);
 }
 
+/* The changed lines the page highlights are those that differ from the file: an edit undone
+ * under another (a force added after the mass, then undone) leaves only the other's line, not
+ * the line where the undone text was; a value typed back leaves nothing. */
+static void test_changed_lines_after_undo(void **state) {
+    mover_app *app = *state;
+    mover_doc *d = app->docs[0];
+    mover_replies r = call(app, "{\"type\":\"edit\",\"doc\":0,\"edits\":[{\"op\":\"set\",\"block\":"
+                                "\"defphysics\",\"field\":\"mass_amount\",\"args\":[17500]}]}");
+    mover_replies_free(&r);
+    r = call(app, "{\"type\":\"edit\",\"doc\":0,\"edits\":[{\"op\":\"add_block\",\"block\":\"defforce\","
+                  "\"name\":\"brake\",\"fields\":[{\"field\":\"force_magnitude\",\"args\":[2500]}]}]}");
+    mover_replies_free(&r);
+    assert_int_equal(d->nchanged, 2);
+    r = call(app, "{\"type\":\"undo\",\"doc\":0}");
+    json_t *doc = reply_json(&r, 1);
+    json_t *changed = json_object_get(doc, "changed_lines");
+    assert_int_equal(json_array_size(changed), 1);
+    assert_int_equal(json_integer_value(json_array_get(json_array_get(changed, 0), 0)), mass_line());
+    assert_int_equal(json_integer_value(json_array_get(json_array_get(changed, 0), 1)), mass_line());
+    json_decref(doc);
+    mover_replies_free(&r);
+    /* The force added again and then deleted by an edit (not an undo): the text round it is
+     * the file's again, so only the mass line is left highlighted. */
+    r = call(app, "{\"type\":\"redo\",\"doc\":0}");
+    mover_replies_free(&r);
+    assert_int_equal(d->nchanged, 2);
+    r = call(app, "{\"type\":\"edit\",\"doc\":0,\"edits\":[{\"op\":\"remove_block\",\"block\":"
+                  "\"defforce\",\"name\":\"brake\"}]}");
+    mover_replies_free(&r);
+    assert_int_equal(d->len, original_len - 2);
+    assert_int_equal(d->nchanged, 1);
+    r = call(app, "{\"type\":\"undo\",\"doc\":0}");
+    mover_replies_free(&r);
+    r = call(app, "{\"type\":\"undo\",\"doc\":0}");
+    mover_replies_free(&r);
+    r = call(app, "{\"type\":\"undo\",\"doc\":0}");
+    mover_replies_free(&r);
+    assert_memory_equal(d->text, original, original_len);
+    assert_int_equal(d->nchanged, 0);
+}
+
 /* "Back to computed": removing mass_center makes the compiler compute it again. */
 static void test_back_to_computed(void **state) {
     mover_app *app = *state;
@@ -440,7 +481,8 @@ static void test_mass_moves_inertia(void **state) {
 int main(void) {
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(test_hello),          cmocka_unit_test(test_bad_messages),
-        cmocka_unit_test(test_edit_undo_redo), cmocka_unit_test(test_back_to_computed),
+        cmocka_unit_test(test_edit_undo_redo), cmocka_unit_test(test_changed_lines_after_undo),
+        cmocka_unit_test(test_back_to_computed),
         cmocka_unit_test(test_save),           cmocka_unit_test(test_conflict),
         cmocka_unit_test(test_save_as),        cmocka_unit_test(test_mass_moves_inertia),
     };
