@@ -2,54 +2,182 @@
 // to the first streamed state that reflects it, measured in headless chromium over loopback: the
 // page notes the key's event time and, when a state frame arrives carrying the id of the
 // set_control request that key sent, the time its handler ran (controls_input.js,
-// store.latency).  The drive plays at 1x meanwhile, streaming 60 frames a second, and the page
-// draws each.  Headless chromium draws with SwiftShader, on the CPU, so the time a frame takes
-// to draw is in the figure (a message waits for the drawing under way): it is measured at the
-// tests' window size and at a small one.  Median and 99th percentile of the presses; aim: p99 <
-// 50 ms.  bench/mover_drive_bench.py measures the server's part alone.  The machine is shared:
-// figures are measured under load.
+// store.latency: "received"), and the start of the frame after the one that drew that state
+// (store.latencyDrawn: "drawn", when the frame showing it has gone to the screen).  The drive
+// plays at 1x meanwhile, streaming 60 frames a second, and the page draws them.
+//
+// Headless chromium draws with SwiftShader, on the CPU, so the time a frame takes to draw is in
+// the figure, and on this shared machine the CPU time the browser gets.  So the same run
+// measures the page's floor: the echo page (below, embedded only in this benchmark), a canvas
+// of the view's size drawn with WebGL every animation frame (the same object's triangles, lit
+// per pixel, at the view's camera), where a key press changes the colour drawn at once, with no
+// server and no round trip: the key press to the start of the frame after the one that drew
+// it, measured as the tool's "drawn".  Ours is printed as a ratio to it.
+//
+// OFFC_BEFORE=path/to/other/offc measures that build too, in the same run, alternately with
+// OFFC (before, after, before, after): a change's effect, under the same load.  Median and 99th
+// percentile of the presses; aim: p99 < 50 ms.  bench/mover_drive_bench.py measures the server's
+// part alone.  The machine is shared: figures are measured under load (the load average is
+// printed with each).
+import { loadavg } from 'node:os';
 import { startMover, stopMover, launch, openPage } from '../tests/browser/lib.mjs';
 
 const OFFC = process.env.OFFC || 'build/offc';
+const BEFORE = process.env.OFFC_BEFORE || '';
 const N = Number(process.env.PRESSES || 200);
+const ROUNDS = Number(process.env.ROUNDS || (BEFORE ? 2 : 1));
 
-async function measure(width, height) {
-  const m = await startMover(OFFC, ['examples/jet.off']);
+const q = (a, p) => a[Math.min(a.length - 1, Math.floor(p * a.length))];
+const sorted = (a) => a.slice().sort((x, y) => x - y);
+const load = () => loadavg().map((x) => x.toFixed(1)).join(' ');
+
+// Presses alternately throttle up and down, so that every press changes the pose asked for.
+async function press(page) {
+  for (let i = 0; i < N; i++) {
+    const key = i % 2 ? 'KeyS' : 'KeyW';
+    await page.keyboard.down(key);
+    await page.waitForTimeout(30);
+    await page.keyboard.up(key);
+    await page.waitForTimeout(40 + (i % 7) * 5);
+  }
+  await page.waitForTimeout(500);
+}
+
+// The echo page: the floor.  A canvas where the view's is, WebGL2 as three.js makes it
+// (no antialiasing, the drawing buffer preserved), the object's triangles drawn with a
+// per-pixel lamp every animation frame; a key press changes their colour in its handler, and
+// the frame after the one that drew it is when it is seen.
+const ECHO = `<!doctype html><html><head><style>body{margin:0;background:#1b1f27;overflow:hidden}
+canvas{position:absolute}</style></head><body><canvas id="c"></canvas><script>
+window.echo = (box, positions, normals, eye, dir, radius) => {
+  const c = document.getElementById('c');
+  Object.assign(c.style, { left: box.x + 'px', top: box.y + 'px', width: box.w + 'px', height: box.h + 'px' });
+  c.width = box.w; c.height = box.h;
+  const gl = c.getContext('webgl2', { antialias: false, preserveDrawingBuffer: true });
+  const sh = (type, src) => { const s = gl.createShader(type); gl.shaderSource(s, src); gl.compileShader(s); return s; };
+  const prog = gl.createProgram();
+  gl.attachShader(prog, sh(gl.VERTEX_SHADER, '#version 300 es\\nin vec3 p; in vec3 n; uniform mat4 m; out vec3 vn;' +
+    'void main() { vn = n; gl_Position = m * vec4(p, 1.0); }'));
+  gl.attachShader(prog, sh(gl.FRAGMENT_SHADER, '#version 300 es\\nprecision highp float; in vec3 vn; uniform vec3 col, v;' +
+    'out vec4 o; void main() { vec3 n = normalize(vn); o = vec4(clamp(col * 0.2 + col * max(dot(n, v), 0.0), 0.0, 1.0), 1.0); }'));
+  gl.linkProgram(prog);
+  if (!gl.getProgramParameter(prog, gl.LINK_STATUS)) throw new Error(gl.getProgramInfoLog(prog));
+  gl.useProgram(prog);
+  const buf = (data, loc, type, norm) => {
+    gl.bindBuffer(gl.ARRAY_BUFFER, gl.createBuffer());
+    gl.bufferData(gl.ARRAY_BUFFER, data, gl.STATIC_DRAW);
+    gl.enableVertexAttribArray(loc);
+    gl.vertexAttribPointer(loc, 3, type, norm, 0, 0);
+  };
+  buf(new Float32Array(positions), gl.getAttribLocation(prog, 'p'), gl.FLOAT, false);
+  buf(new Int16Array(normals), gl.getAttribLocation(prog, 'n'), gl.SHORT, true);
+  // The view's camera: 45 degrees, its near and far planes, looking along dir from eye.
+  const f = 1 / Math.tan(Math.PI / 8), a = box.w / box.h, near = radius / 1000, far = radius * 1000;
+  const P = [f / a, 0, 0, 0, 0, f, 0, 0, 0, 0, (far + near) / (near - far), -1, 0, 0, (2 * far * near) / (near - far), 0];
+  const norm = (x) => { const l = Math.hypot(...x); return x.map((y) => y / l); };
+  const cross = (x, y) => [x[1] * y[2] - x[2] * y[1], x[2] * y[0] - x[0] * y[2], x[0] * y[1] - x[1] * y[0]];
+  const dot = (x, y) => x[0] * y[0] + x[1] * y[1] + x[2] * y[2];
+  const zc = norm(dir.map((x) => -x)), xc = norm(cross([0, 1, 0], zc)), yc = cross(zc, xc);
+  const V = [xc[0], yc[0], zc[0], 0, xc[1], yc[1], zc[1], 0, xc[2], yc[2], zc[2], 0, -dot(xc, eye), -dot(yc, eye), -dot(zc, eye), 1];
+  const M = new Float32Array(16);
+  for (let i = 0; i < 4; i++) for (let j = 0; j < 4; j++) { let s = 0; for (let k = 0; k < 4; k++) s += P[k * 4 + j] * V[i * 4 + k]; M[i * 4 + j] = s; }
+  gl.uniformMatrix4fv(gl.getUniformLocation(prog, 'm'), false, M);
+  gl.uniform3fv(gl.getUniformLocation(prog, 'v'), zc);
+  const colLoc = gl.getUniformLocation(prog, 'col');
+  gl.enable(gl.DEPTH_TEST);
+  gl.clearColor(0x1b / 255, 0x1f / 255, 0x27 / 255, 1);
+  let col = [0.8, 0.8, 0.8], waiting = [];
+  window.echoLatency = []; window.echoHandled = [];
+  addEventListener('keydown', (e) => {
+    window.echoHandled.push(performance.now() - e.timeStamp);
+    col = col[0] > 0.5 ? [0.3, 0.5, 0.9] : [0.8, 0.8, 0.8];
+    waiting.push(e.timeStamp);
+  });
+  const n = positions.length / 3;
+  const frame = () => {
+    gl.clear(gl.COLOR_BUFFER_BIT | gl.DEPTH_BUFFER_BIT);
+    gl.uniform3fv(colLoc, col);
+    gl.drawArrays(gl.TRIANGLES, 0, n);
+    if (waiting.length) {
+      const w = waiting; waiting = [];
+      requestAnimationFrame(() => { const t = performance.now(); for (const t0 of w) window.echoLatency.push(t - t0); });
+    }
+    requestAnimationFrame(frame);
+  };
+  requestAnimationFrame(frame);
+};
+</script></body></html>`;
+
+// One build's page and then the echo page, in one browser at one window size.
+async function measure(offc, width, height) {
+  const m = await startMover(offc, ['examples/jet.off']);
   const browser = await launch(width, height);
+  // The shader programs the page links (each one SwiftShader compiles then, a pause).
+  await browser.context.addInitScript(() => {
+    window.__links = 0;
+    const link = WebGL2RenderingContext.prototype.linkProgram;
+    WebGL2RenderingContext.prototype.linkProgram = function (p) { window.__links++; return link.call(this, p); };
+  });
   try {
     const errors = [];
     const page = await openPage(browser.context, m.url, errors);
     await page.waitForFunction(() => window.mover.store.state && window.mover.store.drive?.objects?.length);
+    const linked = await page.evaluate(() => window.__links);
     await page.evaluate(() => window.mover.drive.play());
     await page.evaluate(() => {
       window.mover.store.latency.length = 0;
-      // The main thread's long tasks (over 50 ms: mostly SwiftShader drawing a frame), which a
-      // key press or a frame waits behind.
+      if (window.mover.store.latencyDrawn) window.mover.store.latencyDrawn.length = 0;
+      // The main thread's long tasks (over 50 ms), which a key press or a frame waits behind.
       window.__long = [];
       new PerformanceObserver((l) => { for (const e of l.getEntries()) window.__long.push(e.duration); }).observe({ type: 'longtask' });
     });
-    for (let i = 0; i < N; i++) {
-      // Alternately throttle up and down: every press changes the pose asked for.
-      const key = i % 2 ? 'KeyS' : 'KeyW';
-      await page.keyboard.down(key);
-      await page.waitForTimeout(30);
-      await page.keyboard.up(key);
-      await page.waitForTimeout(40 + (i % 7) * 5);
-    }
-    await page.waitForTimeout(500);
-    const lat = (await page.evaluate(() => window.mover.store.latency.slice())).sort((a, b) => a - b);
-    const long = (await page.evaluate(() => window.__long.slice())).sort((a, b) => a - b);
+    const loadAt = load();
+    await press(page);
+    const got = await page.evaluate(() => ({ received: window.mover.store.latency.slice(), drawn: (window.mover.store.latencyDrawn || []).slice(),
+      long: window.__long.slice(), linkedDriving: window.__links }));
+    got.linkedDriving -= linked;
     if (errors.length) throw new Error(errors.join('\n'));
-    const q = (p) => lat[Math.min(lat.length - 1, Math.floor(p * lat.length))];
-    console.log(`  ${width}x${height} view: key press to the first streamed state that shows it: median ${q(0.5).toFixed(1)} ms, ` +
-      `p99 ${q(0.99).toFixed(1)} ms over ${lat.length} inputs (aim p99 < 50 ms): ${lat.length >= N / 2 && q(0.99) < 50 ? 'PASS' : 'MISS'}`);
-    console.log(`    the page's main thread meanwhile: ${long.length} tasks over 50 ms, the longest ${(long[long.length - 1] || 0).toFixed(0)} ms`);
+    // The same canvas, the same triangles from the same camera, in the echo page.
+    const scene = await page.evaluate(() => {
+      const r = document.querySelector('#view canvas').getBoundingClientRect();
+      const g = window.mover.store.geometry[0], d = window.mover.store.docs[0];
+      const cam = window.mover.camera(), pos = window.mover.drawnPosition();
+      return { box: { x: Math.round(r.left), y: Math.round(r.top), w: Math.round(r.width), h: Math.round(r.height) },
+        positions: Array.from(g.positions), normals: Array.from(g.normals),
+        eye: cam.position.map((x, k) => x - pos[k]), dir: cam.direction, radius: d.physics.sphere_radius };
+    });
+    await page.goto('about:blank');
+    await page.setContent(ECHO);
+    await page.evaluate((s) => window.echo(s.box, s.positions, s.normals, s.eye, s.dir, s.radius), scene);
+    await page.waitForTimeout(500);
+    const echoLoad = load();
+    await press(page);
+    const echo = await page.evaluate(() => ({ drawn: window.echoLatency.slice(), handled: window.echoHandled.slice() }));
+    return { ...got, echo, box: scene.box, loadAt, echoLoad };
   } finally {
     await browser.close();
     await stopMover(m);
   }
 }
 
+function report(label, r, width, height) {
+  const rec = sorted(r.received), drawn = sorted(r.drawn), echo = sorted(r.echo.drawn), long = sorted(r.long);
+  const f = (a, p) => (a.length ? q(a, p).toFixed(1) : '-');
+  const pass = rec.length >= N / 2 && q(rec, 0.99) < 50;
+  console.log(`  ${label}${width}x${height} window (view ${r.box.w}x${r.box.h}), load ${r.loadAt}: key press to the first streamed state that shows it: ` +
+    `received median ${f(rec, 0.5)} ms, p99 ${f(rec, 0.99)} ms; drawn median ${f(drawn, 0.5)} ms, p99 ${f(drawn, 0.99)} ms ` +
+    `over ${rec.length} inputs (aim p99 < 50 ms): ${pass ? 'PASS' : 'MISS'}`);
+  const ratio = (p) => (drawn.length && echo.length ? (q(drawn, p) / q(echo, p)).toFixed(1) : '-');
+  console.log(`    the echo page's floor (the same canvas and drawing, no server), load ${r.echoLoad}: key press to the frame showing it: ` +
+    `median ${f(echo, 0.5)} ms, p99 ${f(echo, 0.99)} ms over ${echo.length}; ours drawn / the floor: median ${ratio(0.5)}x, p99 ${ratio(0.99)}x`);
+  console.log(`    the page's main thread meanwhile: ${long.length} tasks over 50 ms, the longest ${(long[long.length - 1] || 0).toFixed(0)} ms; ` +
+    `shader programs linked once the drive played: ${r.linkedDriving}`);
+}
+
 console.log('Mover Tool input latency in the browser (headless chromium, SwiftShader; measured under load on a shared 2-core machine)');
-await measure(1280, 800);
-await measure(640, 360);
+for (const [w, h] of [[1280, 800], [640, 360]]) {
+  for (let round = 0; round < ROUNDS; round++) {
+    if (BEFORE) report('before: ', await measure(BEFORE, w, h), w, h);
+    report(BEFORE ? 'after:  ' : '', await measure(OFFC, w, h), w, h);
+  }
+}

@@ -41,6 +41,7 @@ const input = {
   generation: 0,     // counts the times the bindings were made anew (the panel's buttons hold them)
   last: 0,
   latencyWait: [],   // [{id, t0}] inputs sent from a key press, waiting for a frame showing them
+  drawWait: [],      // their key presses' times, once a state showing them came, till it is drawn
 };
 export { input };
 
@@ -233,6 +234,15 @@ function pollPad() {
   }
 }
 
+// The view drew the latest state: the key presses it shows are on the screen once that frame
+// has gone, at the start of the next one (the benchmark's "drawn").
+export function stateDrawn() {
+  if (!input.drawWait.length) return;
+  const waits = input.drawWait;
+  input.drawWait = [];
+  requestAnimationFrame(() => { const t = performance.now(); for (const t0 of waits) store.latencyDrawn.push(t - t0); });
+}
+
 export function controlsInput() {
   window.addEventListener('keydown', keyDown);
   window.addEventListener('keyup', keyUp);
@@ -247,7 +257,7 @@ export function controlsInput() {
       const f = store.state;
       const done = input.latencyWait.filter((w) => f.inputId >= w.id);
       input.latencyWait = input.latencyWait.filter((w) => f.inputId < w.id);
-      for (const w of done) store.latency.push(f.received - w.t0);
+      for (const w of done) { store.latency.push(f.received - w.t0); input.drawWait.push(w.t0); }
     }
   });
   requestAnimationFrame(frame);

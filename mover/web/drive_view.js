@@ -9,6 +9,7 @@ import { store, subscribe, currentDoc, currentGeometry } from './store.js';
 import { drive } from './actions.js';
 import { forceScale } from './forces_view.js';
 import { DEFAULT_MATERIAL } from './lighting.js';
+import { unlit, setUnlitColor } from './unlit.js';
 
 const q = new THREE.Quaternion(), p = new THREE.Vector3();
 
@@ -39,7 +40,10 @@ export class DriveView {
     this.grabArrow = new THREE.ArrowHelper(new THREE.Vector3(1, 0, 0), new THREE.Vector3(), 1, C.grab);
     this.grabArrow.visible = false;
     this.grabArrow.name = 'grab';
-    for (const m of [this.grabArrow.line.material, this.grabArrow.cone.material]) { m.depthTest = false; m.transparent = true; }
+    for (const m of [this.grabArrow.line.material, this.grabArrow.cone.material]) m.depthTest = false;
+    // The helpers draw with the page's one unlit program (unlit.js), compiled before the first
+    // frame, not with three.js's own, which would be compiled when the drive first shows them.
+    unlit(this.grabArrow);
     this.grabArrow.renderOrder = 20;
     this.world.add(this.grabArrow);
     // The testbed's and the shards' lamp (the designed object has its own lighting).
@@ -49,6 +53,7 @@ export class DriveView {
     this.world.add(sun);
     this.ground = new THREE.GridHelper(20000, 200, C.gridCenter, C.grid);
     this.ground.name = 'world-grid';
+    unlit(this.ground);
     this.ground.visible = false;
     this.world.add(this.ground);
     this.observer = null;
@@ -119,9 +124,9 @@ export class DriveView {
     const scale = forceScale(doc), r = doc.physics.sphere_radius || 1;
     while (arrows.length < det.forces.length) {
       const a = new THREE.ArrowHelper(new THREE.Vector3(1, 0, 0), new THREE.Vector3(), 1, C.force);
-      for (const m of [a.line.material, a.cone.material]) { m.depthTest = false; m.transparent = true; }
+      for (const m of [a.line.material, a.cone.material]) m.depthTest = false;
       a.renderOrder = 5;
-      this.live.add(a);
+      this.live.add(unlit(a));
     }
     arrows.forEach((a, i) => {
       const x = det.forces[i];
@@ -132,7 +137,7 @@ export class DriveView {
       a.position.set(...x.origin);
       a.setDirection(v.normalize());
       a.setLength(len, Math.min(len * 0.3, r * 0.1), Math.min(len * 0.15, r * 0.05));
-      a.setColor(x.asleep ? C.forceAsleep : x.atLimit ? C.forceLimit : C.force);
+      setUnlitColor(a, x.asleep ? C.forceAsleep : x.atLimit ? C.forceLimit : C.force);
     });
   }
 

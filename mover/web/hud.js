@@ -41,9 +41,16 @@ export function hud(container) {
     return { row, fill, value };
   };
 
+  let shown = 0;
   subscribe((what) => {
     if (what !== 'state' && what !== 'drive' && what !== 'view') return;
     const f = store.state, d = store.drive;
+    // While the drive plays, 20 times a second at most: the frames come 60 a second, and each
+    // change of the page's text costs the browser a style, layout and paint before it can draw
+    // the next frame (docs/mover.md, "Input latency").  Paused, stepped or sought: at once.
+    const now = performance.now();
+    if (what === 'state' && f?.playing && now - shown < 50) return;
+    shown = now;
     box.hidden = !store.driveView.hud || !f || !d?.objects?.length || d.doc !== store.current;
     if (box.hidden) return;
     const det = f.detail.find((x) => x.index === 0);

@@ -23,7 +23,7 @@ import { DriveView, driving } from './drive_view.js';
 import { hud } from './hud.js';
 import { Plots, seriesOf } from './plots.js';
 import { drivePanel } from './panel_drive.js';
-import { controlsInput, input } from './controls_input.js';
+import { controlsInput, input, stateDrawn } from './controls_input.js';
 
 performance.mark('mover:main');
 // The connection first: boot.js opened it and said hello while this bundle loaded; the
@@ -89,6 +89,7 @@ subscribe((what) => {
   }
 });
 
+view.onRender.push(stateDrawn);
 // The first frame with the object in it, for the benchmark and the tests.
 view.onRender.push(() => {
   if (window.mover.firstFrame || !objectView.mesh) return;

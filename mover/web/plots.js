@@ -106,13 +106,18 @@ export class Plots {
   onState() {
     const f = store.state;
     if (!f) return;
+    this.latest = Math.max(f.end, f.step);
+    // Playing, ten times a second at most, as the drive panel's text (the frames come 60 a
+    // second); paused, stepped or sought, at once.
+    const now = performance.now();
+    if (f.playing && now - (this.shown || 0) < 100) return;
+    this.shown = now;
     if (document.activeElement !== this.range) {
       this.range.max = String(f.end);
       this.range.value = String(f.step);
     }
     this.label.textContent = S.drive.status(f);
     this.timeline.classList.toggle('replaying', f.replaying);
-    this.latest = Math.max(f.end, f.step);
   }
 
   // The steps recorded since the last fetch (all of them, after a new drive).

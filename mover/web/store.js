@@ -25,7 +25,8 @@ export const store = {
   state: null,
   driveView: { camera: 'orbit', tool: 'none', explosion: 100000, hud: true, plots: [] },
   history: null,      // { revision, every, steps: [], values: {series: []} } for the plots
-  latency: [],        // key press to the first frame that shows it, ms (the benchmark)
+  latency: [],        // key press to the first state frame that shows it received, ms (the benchmark)
+  latencyDrawn: [],   // ... and to the start of the frame after the one that drew it
 };
 
 export function subscribe(fn) { listeners.add(fn); return () => listeners.delete(fn); }

@@ -40,6 +40,10 @@ export function unlit(object) {
     const m = o.material;
     if (!m || m.isShaderMaterial) return;
     const u = unlitMaterial({ color: m.color, opacity: m.opacity, depthTest: m.depthTest, depthWrite: m.depthWrite, side: m.side });
+    // An opaque helper is drawn without blending (the same program, and the same pixels as
+    // blending at an opacity of 1, without reading back what is under it: with SwiftShader a
+    // ground grid across the view costs as much as a frame's other pixels).
+    if (!m.transparent && m.opacity >= 1) u.blending = THREE.NoBlending;
     m.dispose();
     o.material = u;
   });

@@ -135,7 +135,8 @@ export class View3D {
     if (!store.frames) performance.mark('mover:first-render');
     this.renderer.render(this.scene, this.camera);
     for (const fn of this.onRender) fn();
+    // Counted, not written into the page: an attribute set on every frame would make the
+    // browser recompute the view's styles on every frame.
     store.frames++;
-    this.container.dataset.frames = String(store.frames);
   }
 }
