@@ -15,7 +15,8 @@
 // it, measured as the tool's "drawn".  Ours is printed as a ratio to it.
 //
 // OFFC_BEFORE=path/to/other/offc measures that build too, in the same run, alternately with
-// OFFC (before, after, before, after): a change's effect, under the same load.  Median and 99th
+// OFFC (before, after, then after, before; ROUNDS=2 of each by default): a change's effect,
+// under the same load.  Median and 99th
 // percentile of the presses; aim: p99 < 50 ms.  bench/mover_drive_bench.py measures the server's
 // part alone.  The machine is shared: figures are measured under load (the load average is
 // printed with each).
@@ -177,7 +178,8 @@ function report(label, r, width, height) {
 console.log('Mover Tool input latency in the browser (headless chromium, SwiftShader; measured under load on a shared 2-core machine)');
 for (const [w, h] of [[1280, 800], [640, 360]]) {
   for (let round = 0; round < ROUNDS; round++) {
-    if (BEFORE) report('before: ', await measure(BEFORE, w, h), w, h);
-    report(BEFORE ? 'after:  ' : '', await measure(OFFC, w, h), w, h);
+    // Before then after, then after then before: neither always has the later minutes' load.
+    const order = !BEFORE ? [['', OFFC]] : round % 2 ? [['after:  ', OFFC], ['before: ', BEFORE]] : [['before: ', BEFORE], ['after:  ', OFFC]];
+    for (const [label, offc] of order) report(label, await measure(offc, w, h), w, h);
   }
 }
