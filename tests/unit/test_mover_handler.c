@@ -480,11 +480,15 @@ static void test_mass_moves_inertia(void **state) {
 
 int main(void) {
     const struct CMUnitTest tests[] = {
-        cmocka_unit_test(test_hello),          cmocka_unit_test(test_bad_messages),
-        cmocka_unit_test(test_edit_undo_redo), cmocka_unit_test(test_changed_lines_after_undo),
+        cmocka_unit_test(test_hello),
+        cmocka_unit_test(test_bad_messages),
+        cmocka_unit_test(test_edit_undo_redo),
+        cmocka_unit_test(test_changed_lines_after_undo),
         cmocka_unit_test(test_back_to_computed),
-        cmocka_unit_test(test_save),           cmocka_unit_test(test_conflict),
-        cmocka_unit_test(test_save_as),        cmocka_unit_test(test_mass_moves_inertia),
+        cmocka_unit_test(test_save),
+        cmocka_unit_test(test_conflict),
+        cmocka_unit_test(test_save_as),
+        cmocka_unit_test(test_mass_moves_inertia),
     };
     return cmocka_run_group_tests(tests, setup, teardown);
 }
