@@ -19,6 +19,7 @@
 #include "npsoff/dis.h"
 #include "options.h"
 #include "render.h"
+#include "sim_dis.h"
 #include "suggest.h"
 
 const char cmd_dis_usage[] =
@@ -49,6 +50,15 @@ const char cmd_dis_usage[] =
     "  --max-entities=N  keep at most N entities (default 16384)\n"
     "  --dis-interface=ADDR\n"
     "                    the local IPv4 address to join a multicast group on\n"
+    "  --dis-aoi=CELL[,COLUMNS[,RADIUS]]\n"
+    "                    NPSNET-style areas of interest: the world's X-Z plane is cut into\n"
+    "                    cells of CELL metres, each a multicast group from ADDR on (row x\n"
+    "                    COLUMNS + column; COLUMNS default 16, rows and columns wrapping);\n"
+    "                    hear only the groups of the cells within RADIUS (0 or 1, default\n"
+    "                    1) of --dis-aoi-at.  Every program of the exercise must give the\n"
+    "                    same ADDR, CELL, COLUMNS and --origin\n"
+    "  --dis-aoi-at=X,Z  the world point (m, north and east of --origin) whose cells are\n"
+    "                    heard with --dis-aoi (default 0,0)\n"
     "  -h, --help        show this help\n"
     "\n"
     "Columns: t (s since listening began), site, application, entity, marking, force, kind,\n"
@@ -61,8 +71,9 @@ const char cmd_dis_usage[] =
     "Exit status: 0 when it listened (malformed PDUs are reported, not fatal), 2 for a usage\n"
     "error or a socket that could not be opened.\n";
 
-static const char *const option_names[] = {"--format",   "--duration",     "--every",         "--origin",
-                                           "--exercise", "--max-entities", "--dis-interface", "--help"};
+static const char *const option_names[] = {"--format",     "--duration",     "--every",         "--origin",
+                                           "--exercise",   "--max-entities", "--dis-interface", "--dis-aoi",
+                                           "--dis-aoi-at", "--help"};
 static const char *const format_names[] = {"csv", "json"};
 #define COUNT(a) (sizeof(a) / sizeof((a)[0]))
 
@@ -79,6 +90,10 @@ typedef struct listen_args {
     unsigned exercise;
     unsigned long max_entities;
     const char *interface;
+    bool has_aoi, has_aoi_at;
+    npsoff_dis_aoi aoi;
+    unsigned aoi_radius;
+    double aoi_at[2];
 } listen_args;
 
 static int usage(const char *fmt, const char *arg) {
@@ -146,6 +161,21 @@ static int parse(int argc, char **argv, listen_args *a) {
             a->max_entities = e;
         } else if ((v = cli_option_value(argc, argv, &i, "--dis-interface")) != NULL) {
             a->interface = v;
+        } else if ((v = cli_option_value(argc, argv, &i, "--dis-aoi-at")) != NULL) {
+            char *end;
+            errno = 0;
+            a->aoi_at[0] = strtod(v, &end);
+            bool ok = end != v && *end == ',' && isfinite(a->aoi_at[0]);
+            if (ok) {
+                const char *z = end + 1;
+                a->aoi_at[1] = strtod(z, &end);
+                ok = end != z && !*end && isfinite(a->aoi_at[1]) && !errno;
+            }
+            if (!ok) return usage("--dis-aoi-at takes X,Z: two finite numbers of metres, not '%s'", v);
+            a->has_aoi_at = true;
+        } else if ((v = cli_option_value(argc, argv, &i, "--dis-aoi")) != NULL) {
+            if (!sim_dis_parse_aoi("dis", v, &a->aoi, &a->aoi_radius)) return CLI_EXIT_USAGE;
+            a->has_aoi = true;
         } else {
             arg[strcspn(arg, "=")] = '\0';
             const char *guess = cli_suggest(arg, option_names, COUNT(option_names));
@@ -156,6 +186,8 @@ static int parse(int argc, char **argv, listen_args *a) {
         }
     }
     if (!a->address_text) return usage("%s", "'dis listen' needs ADDR[:PORT] (e.g. 239.1.2.3:3000)");
+    if (a->has_aoi_at && !a->has_aoi) return usage("%s", "--dis-aoi-at needs --dis-aoi");
+    if (a->has_aoi && sim_dis_aoi_check("dis", a->address, &a->aoi) != CLI_EXIT_OK) return CLI_EXIT_USAGE;
     return CLI_EXIT_OK;
 }
 
@@ -361,6 +393,36 @@ static void summary(const listener *l) {
     }
 }
 
+/* --dis-aoi: the groups of the cells around --dis-aoi-at, and not the first group (which the
+ * socket joined when it opened) unless it is one of them. */
+static int join_areas(listener *l) {
+    double at[3] = {l->a.aoi_at[0], 0, l->a.aoi_at[1]};
+    uint32_t groups[9];
+    size_t n = npsoff_dis_aoi_groups_near(&l->a.aoi, at, l->a.aoi_radius, groups, 9);
+    bool base = false;
+    for (size_t k = 0; k < n; k++) {
+        if (groups[k] == l->a.aoi.base) {
+            base = true;
+            continue;
+        }
+        if (npsoff_dis_socket_join(l->socket, groups[k]) != NPSOFF_OK) {
+            uint32_t g = groups[k];
+            fprintf(stderr, "offc: dis listen: cannot join the multicast group %u.%u.%u.%u: %s\n", g >> 24,
+                    (g >> 16) & 255, (g >> 8) & 255, g & 255, strerror(errno));
+            return CLI_EXIT_USAGE;
+        }
+    }
+    if (!base) npsoff_dis_socket_leave(l->socket, l->a.aoi.base);
+    fprintf(stderr,
+            "offc: dis: areas of interest: hearing the %zu groups of the cells within %u of %.9g,%.9g:", n,
+            l->a.aoi_radius, l->a.aoi_at[0], l->a.aoi_at[1]);
+    for (size_t k = 0; k < n; k++)
+        fprintf(stderr, " %u.%u.%u.%u", groups[k] >> 24, (groups[k] >> 16) & 255, (groups[k] >> 8) & 255,
+                groups[k] & 255);
+    fputc('\n', stderr);
+    return CLI_EXIT_OK;
+}
+
 static int run(listener *l) {
     npsoff_dis_socket_def sd = npsoff_dis_socket_default_def();
     sd.address = l->a.address;
@@ -383,6 +445,7 @@ static int run(listener *l) {
         fputs("offc: out of memory\n", stderr);
         return CLI_EXIT_USAGE;
     }
+    if (l->a.has_aoi && join_areas(l) != CLI_EXIT_OK) return CLI_EXIT_USAGE;
     npsoff_dis_gate_init(&l->reject_gate, 10, 5);
     npsoff_dis_gate_init(&l->event_gate, 10, 20);
     struct sigaction sa;

@@ -141,6 +141,14 @@ const char cmd_sim_usage[] =
     "  --dis-ttl=N       the multicast time to live (default 1: the local network)\n"
     "  --dis-interface=ADDR\n"
     "                    the local IPv4 address multicast goes out of and is joined on\n"
+    "  --dis-aoi=CELL[,COLUMNS[,RADIUS]]\n"
+    "                    NPSNET-style areas of interest: the world's X-Z plane is cut into\n"
+    "                    cells of CELL metres, each a multicast group from --dis's group on\n"
+    "                    (row x COLUMNS + column; COLUMNS default 16, rows and columns\n"
+    "                    wrapping); each object sends to its cell's group, and the run hears\n"
+    "                    the cells within RADIUS (0 or 1, default 1) of its objects.  Every\n"
+    "                    program of the exercise must give the same group, CELL, COLUMNS and\n"
+    "                    --origin\n"
     "  --color=WHEN      colour the diagnostics: auto (default), always, never\n"
     "  -h, --help        show this help\n"
     "\n"
@@ -190,6 +198,7 @@ static const char *const option_names[] = {"--duration",
                                            "--dis-threshold",
                                            "--dis-orientation-threshold",
                                            "--dis-heartbeat",
+                                           "--dis-aoi",
                                            "--script",
 
                                            "--ground",

@@ -124,18 +124,113 @@ bool sim_dis_option(int argc, char **argv, int *i, sim_dis_args *a, int *rc) {
     } else if ((v = cli_option_value(argc, argv, i, "--dis-interface")) != NULL) {
         note(a, "--dis-interface");
         a->interface = v;
+    } else if ((v = cli_option_value(argc, argv, i, "--dis-aoi")) != NULL) {
+        note(a, "--dis-aoi");
+        if (!sim_dis_parse_aoi("sim", v, &a->aoi, &a->aoi_radius))
+            *rc = CLI_EXIT_USAGE;
+        else
+            a->has_aoi = true;
     } else {
         return false;
     }
     return true;
 }
 
-int sim_dis_check(const sim_dis_args *a) {
+bool sim_dis_parse_aoi(const char *command, const char *v, npsoff_dis_aoi *aoi, unsigned *radius) {
+    char buf[128];
+    unsigned columns = 16, r = 1;
+    double cell = 0;
+    bool ok = strlen(v) < sizeof buf;
+    if (ok) {
+        snprintf(buf, sizeof buf, "%s", v);
+        char *parts[4] = {buf, NULL, NULL, NULL};
+        int n = 1;
+        for (char *c = buf; *c && ok; c++)
+            if (*c == ',') {
+                *c = '\0';
+                if (n == 3)
+                    ok = false;
+                else
+                    parts[n++] = c + 1;
+            }
+        ok = ok && cli_parse_number(parts[0], NULL, &cell) && cell > 0 && isfinite(cell);
+        ok = ok && (n < 2 || whole(parts[1], 1, 4096, &columns));
+        ok = ok && (n < 3 || whole(parts[2], 0, 1, &r));
+    }
+    if (!ok) {
+        fprintf(stderr,
+                "offc: --dis-aoi '%s': takes CELL[,COLUMNS[,RADIUS]]: the side of a cell in metres (> 0), "
+                "the cells per row (1 to 4096, default 16) and how many cells around to hear (0 or 1, "
+                "default 1)\nTry 'offc %s --help' for more information.\n",
+                v, command);
+        return false;
+    }
+    *aoi = (npsoff_dis_aoi){0, cell, columns};
+    *radius = r;
+    return true;
+}
+
+int sim_dis_aoi_check(const char *command, const char *address, npsoff_dis_aoi *aoi) {
+    unsigned ip[4] = {0, 0, 0, 0};
+    sscanf(address, "%u.%u.%u.%u", &ip[0], &ip[1], &ip[2], &ip[3]); /* parsed by --dis already */
+    uint32_t base = ip[0] << 24 | ip[1] << 16 | ip[2] << 8 | ip[3];
+    if (ip[0] < 224 || ip[0] > 239) {
+        fprintf(stderr,
+                "offc: --dis-aoi needs --dis to be a multicast group (224.0.0.0 to 239.255.255.255), the "
+                "first of the areas' groups, not '%s'\nTry 'offc %s --help' for more information.\n",
+                address, command);
+        return CLI_EXIT_USAGE;
+    }
+    uint64_t last = (uint64_t)base + (uint64_t)aoi->columns * aoi->columns - 1;
+    if (last > 0xEFFFFFFFu) {
+        fprintf(stderr,
+                "offc: --dis-aoi: %u x %u groups from %s pass 239.255.255.255: give fewer columns or a "
+                "lower first group\nTry 'offc %s --help' for more information.\n",
+                aoi->columns, aoi->columns, address, command);
+        return CLI_EXIT_USAGE;
+    }
+    aoi->base = base;
+    return CLI_EXIT_OK;
+}
+
+int sim_dis_check(sim_dis_args *a) {
     if (a->first_other && !a->text) {
         fprintf(stderr, "offc: %s needs --dis ADDR:PORT\n%s", a->first_other, more_info);
         return CLI_EXIT_USAGE;
     }
+    if (a->has_aoi && sim_dis_aoi_check("sim", a->address, &a->aoi) != CLI_EXIT_OK) return CLI_EXIT_USAGE;
     return CLI_EXIT_OK;
+}
+
+void sim_dis_session_def(const sim_dis_args *a, bool listen, npsoff_dis_def *def, bool *multicast,
+                         bool *broadcast) {
+    *def = npsoff_dis_default_def();
+    def->socket.address = a->address;
+    def->socket.port = a->port;
+    def->socket.ttl = a->ttl;
+    def->socket.interface = a->interface;
+    unsigned ip[4] = {0, 0, 0, 0};
+    sscanf(a->address, "%u.%u.%u.%u", &ip[0], &ip[1], &ip[2], &ip[3]); /* parsed by --dis already */
+    *multicast = ip[0] >= 224 && ip[0] <= 239;
+    *broadcast = ip[3] == 255; /* 255.255.255.255, or a subnet's x.y.z.255 */
+    /* Unicast goes to one listener, whose port a second socket here would share and steal
+     * from: offc sim only sends.  Broadcast and multicast are heard by all, so it listens too. */
+    def->socket.send_only = !listen && !*multicast && !*broadcast;
+    def->site = (uint16_t)a->site;
+    def->application = (uint16_t)a->application;
+    def->exercise = (uint8_t)a->exercise;
+    def->origin = a->origin;
+    def->absolute_time = a->realtime;
+    def->algorithm = a->algorithm;
+    def->timing = a->timing;
+    if (a->has_aoi) {
+        def->aoi = a->aoi;
+        def->aoi_radius = a->aoi_radius;
+    }
+}
+
+const char *sim_dis_mode(bool multicast, bool broadcast) {
+    return multicast ? "multicast" : broadcast ? "broadcast" : "unicast";
 }
 
 /* ---- the run ---- */
@@ -152,15 +247,6 @@ struct sim_dis {
 
 static double mono_seconds(const struct timespec *t) { return (double)t->tv_sec + (double)t->tv_nsec * 1e-9; }
 
-static void entity_type_of(const npsoff_env *env, npsoff_object_id id, npsoff_dis_entity_type *t) {
-    memset(t, 0, sizeof *t);
-    const npsoff_ir *ir = npsoff_object_ir(env, id);
-    if (!ir) return;
-    const uint16_t *e = ir->physics.dis_entity_type;
-    *t = (npsoff_dis_entity_type){(uint8_t)e[0], (uint8_t)e[1], e[2],         (uint8_t)e[3],
-                                  (uint8_t)e[4], (uint8_t)e[5], (uint8_t)e[6]};
-}
-
 int sim_dis_start(sim_dis **out, const sim_dis_args *a, npsoff_env *env, const npsoff_object_id *ids,
                   const char *const *labels, size_t n) {
     *out = NULL;
@@ -170,25 +256,9 @@ int sim_dis_start(sim_dis **out, const sim_dis_args *a, npsoff_env *env, const n
         fputs("offc: out of memory\n", stderr);
         return CLI_EXIT_USAGE;
     }
-    npsoff_dis_def def = npsoff_dis_default_def();
-    def.socket.address = a->address;
-    def.socket.port = a->port;
-    def.socket.ttl = a->ttl;
-    def.socket.interface = a->interface;
-    unsigned ip[4] = {0, 0, 0, 0};
-    sscanf(a->address, "%u.%u.%u.%u", &ip[0], &ip[1], &ip[2], &ip[3]); /* parsed by --dis already */
-    bool multicast = ip[0] >= 224 && ip[0] <= 239;
-    bool broadcast = ip[3] == 255; /* 255.255.255.255, or a subnet's x.y.z.255 */
-    /* Unicast goes to one listener, whose port a second socket here would share and steal
-     * from: the run only sends.  Broadcast and multicast are heard by all, so it listens too. */
-    def.socket.send_only = !multicast && !broadcast;
-    def.site = (uint16_t)a->site;
-    def.application = (uint16_t)a->application;
-    def.exercise = (uint8_t)a->exercise;
-    def.origin = a->origin;
-    def.absolute_time = a->realtime;
-    def.algorithm = a->algorithm;
-    def.timing = a->timing;
+    npsoff_dis_def def;
+    bool multicast, broadcast;
+    sim_dis_session_def(a, false, &def, &multicast, &broadcast);
     char msg[512];
     npsoff_status st = npsoff_dis_session_create(&def, &d->session, msg, sizeof msg);
     if (st != NPSOFF_OK) {
@@ -202,16 +272,22 @@ int sim_dis_start(sim_dis **out, const sim_dis_args *a, npsoff_env *env, const n
     fprintf(stderr,
             "offc: dis: publishing %zu object%s to %s (%s%s) as site %u application %u, exercise %u, "
             "origin %.9g,%.9g,%.9g, dead reckoning %s%s\n",
-            n, n == 1 ? "" : "s", d->where,
-            multicast   ? "multicast"
-            : broadcast ? "broadcast"
-                        : "unicast",
+            n, n == 1 ? "" : "s", d->where, sim_dis_mode(multicast, broadcast),
             def.socket.send_only ? ", sending only" : "", a->site, a->application, a->exercise,
             a->origin.latitude, a->origin.longitude, a->origin.altitude, npsoff_dis_dr_name(a->algorithm),
             a->realtime ? ", in real time" : ", timestamps from simulated time");
+    if (a->has_aoi) {
+        char base[16];
+        uint32_t b = a->aoi.base;
+        snprintf(base, sizeof base, "%u.%u.%u.%u", b >> 24, (b >> 16) & 255, (b >> 8) & 255, b & 255);
+        fprintf(stderr,
+                "offc: dis: areas of interest: cells of %.9g m, %u x %u groups from %s; each object sends to "
+                "its cell's group, the run hears the cells within %u of its objects\n",
+                a->aoi.cell, a->aoi.columns, a->aoi.columns, base, a->aoi_radius);
+    }
     for (size_t i = 0; i < n; i++) {
         npsoff_dis_entity_type t;
-        entity_type_of(env, ids[i], &t);
+        npsoff_dis_entity_type_of_ir(npsoff_object_ir(env, ids[i]), &t);
         npsoff_dis_entity_id id;
         st = npsoff_dis_session_publish(d->session, env, ids[i], 0, &t, labels[i], &id);
         if (st != NPSOFF_OK) {

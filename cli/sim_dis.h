@@ -21,17 +21,36 @@ typedef struct sim_dis_args {
     int ttl;
     const char *interface;
     npsoff_dis_timing timing; /* --dis-threshold, --dis-orientation-threshold, --dis-heartbeat */
-    const char *first_other;  /* the first --dis-* option given, for "needs --dis" */
+    bool has_aoi;             /* --dis-aoi CELL[,COLUMNS[,RADIUS]] */
+    npsoff_dis_aoi aoi;       /* base: --dis's group */
+    unsigned aoi_radius;
+    const char *first_other; /* the first --dis-* option given, for "needs --dis" */
 } sim_dis_args;
 
 void sim_dis_args_init(sim_dis_args *a);
 
 /* Reads a DIS option at argv[*i] (--dis, --dis-site, --dis-app, --exercise, --origin,
- * --realtime, --dis-dr, --dis-ttl, --dis-interface).  Returns false when argv[*i] is none of
+ * --realtime, --dis-dr, --dis-ttl, --dis-interface, --dis-threshold,
+ * --dis-orientation-threshold, --dis-heartbeat, --dis-aoi).  Returns false when argv[*i] is none of
  * them; otherwise true, with *rc CLI_EXIT_OK or CLI_EXIT_USAGE after a message. */
 bool sim_dis_option(int argc, char **argv, int *i, sim_dis_args *a, int *rc);
 /* After all options: the DIS options without --dis are a usage error. */
-int sim_dis_check(const sim_dis_args *a);
+int sim_dis_check(sim_dis_args *a);
+
+/* --dis-aoi's value: CELL[,COLUMNS[,RADIUS]] (metres > 0; 1 to 4096, default 16; 0 to 1,
+ * default 1).  False after a message naming `command` (sim, dis). */
+bool sim_dis_parse_aoi(const char *command, const char *v, npsoff_dis_aoi *aoi, unsigned *radius);
+/* The base group of --dis-aoi is --dis's address: a multicast group whose COLUMNS^2 groups stay
+ * within 239.255.255.255.  CLI_EXIT_OK, or CLI_EXIT_USAGE after a message naming `command`. */
+int sim_dis_aoi_check(const char *command, const char *address, npsoff_dis_aoi *aoi);
+
+/* The session's definition from the options (offc sim and offc mover share it); *multicast and
+ * *broadcast say what the address is.  listen: the session also listens to a unicast address
+ * (offc mover shows the others; offc sim only sends to one listener). */
+void sim_dis_session_def(const sim_dis_args *a, bool listen, npsoff_dis_def *def, bool *multicast,
+                         bool *broadcast);
+/* What --dis ADDR is, for the log lines: "multicast", "broadcast" or "unicast". */
+const char *sim_dis_mode(bool multicast, bool broadcast);
 
 typedef struct sim_dis sim_dis;
 

@@ -6,6 +6,7 @@
 #include <string.h>
 
 #include "dis_internal.h"
+#include "npsoff/contact.h"
 
 /* ---- models ---- */
 
@@ -86,6 +87,36 @@ static void ghost_def(const npsoff_dis_remote *r, const npsoff_dis_ghost_model *
     }
 }
 
+/* A ghost collides (docs/dis.md, "Ghosts"): with its model's shape when the model has one a
+ * moving body can have (sphere, box, ellipsoid, hull), else with the box of its bounding
+ * extents about its origin.  Elasticity 1 and friction 1, as the ground: two objects' values
+ * combine as the smaller (docs/contact.md 5), so a local object meets a ghost with its own. */
+static npsoff_status ghost_collision(npsoff_env *env, npsoff_object_id g, const npsoff_dis_ghost_model *m,
+                                     const npsoff_object_def *d) {
+    npsoff_collision_def c = npsoff_collision_default_def();
+    npsoff_status st = NPSOFF_OK;
+    if (m && m->ir) {
+        st = npsoff_collision_def_from_ir(m->ir, &c);
+        if (st != NPSOFF_OK) return st;
+        if (c.shape == NPSOFF_SHAPE_POLYGONS || c.shape == NPSOFF_SHAPE_PLANE) {
+            npsoff_collision_def_release(&c);
+            c = npsoff_collision_default_def();
+        }
+        c.is_static = false;
+    }
+    if (c.shape == NPSOFF_SHAPE_NONE) {
+        c.shape = NPSOFF_SHAPE_BOX;
+        memset(c.center, 0, sizeof c.center);
+        for (int k = 0; k < 3; k++)
+            c.half_extent[k] = d->bounding_extent[k] > 0 ? 0.5 * d->bounding_extent[k] : 0.5;
+    }
+    c.friction = 1;
+    st = npsoff_object_set_collision(env, g, &c);
+    npsoff_collision_def_release(&c);
+    if (st == NPSOFF_OK) st = npsoff_object_set_elasticity(env, g, 1);
+    return st;
+}
+
 /* The remote's state at `now` in the world frame, as the runtime takes it. */
 static bool world_state(const npsoff_dis_remote *r, const npsoff_dis_frame *frame, double now,
                         npsoff_object_state *s) {
@@ -119,6 +150,8 @@ npsoff_status npsoff_dis_ghosts_sync(npsoff_dis_table *table, npsoff_env *env, c
             d.name = name;
             npsoff_status st = npsoff_env_add_object(env, &d, &g);
             if (st == NPSOFF_OK) st = npsoff_object_set_kinematic(env, g, true);
+            if (st == NPSOFF_OK)
+                st = ghost_collision(env, g, npsoff_dis_ghost_model_find(models, nmodels, &r->type), &d);
             if (st != NPSOFF_OK) {
                 worst = st;
                 continue;

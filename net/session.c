@@ -7,6 +7,9 @@
 #include <string.h>
 #include <time.h>
 
+#include <arpa/inet.h>
+#include <netinet/in.h>
+
 #include "dis_internal.h"
 
 typedef struct published {
@@ -14,6 +17,9 @@ typedef struct published {
     npsoff_dis_local local;
     double last_t, last_v[3]; /* the origin's world velocity at the last poll */
     bool has_last;
+    bool still;      /* sent at rest (npsoff_dis_session_set_still) */
+    double world[3]; /* its origin at the last poll, world frame (areas of interest) */
+    bool has_world;
 } published;
 
 struct npsoff_dis_session {
@@ -27,6 +33,11 @@ struct npsoff_dis_session {
     uint16_t next_event;
     bool started;
     double wall0; /* real time: the wall clock at simulated time 0 */
+    /* areas of interest: the groups joined, and those wanted but not joined */
+    bool aoi;
+    uint32_t joined[NPSOFF_DIS_AOI_MAX_GROUPS];
+    size_t njoined;
+    uint64_t aoi_missed;
 };
 
 npsoff_dis_def npsoff_dis_default_def(void) {
@@ -61,9 +72,40 @@ npsoff_status npsoff_dis_session_create(const npsoff_dis_def *def, npsoff_dis_se
             snprintf(msg, cap, "a site and an application are 1 to 65534, and the algorithm 0 to 9");
         return NPSOFF_ERR_ARGUMENT;
     }
+    bool aoi = def->aoi.cell != 0;
+    if (aoi) {
+        struct in_addr a;
+        if (!(def->aoi.cell > 0) || !isfinite(def->aoi.cell) || !def->aoi.columns || !def->socket.address ||
+            inet_pton(AF_INET, def->socket.address, &a) != 1 || !IN_MULTICAST(ntohl(a.s_addr)) ||
+            def->aoi.base != ntohl(a.s_addr) || !isfinite(def->aoi_center[0]) ||
+            !isfinite(def->aoi_center[1])) {
+            if (msg && cap)
+                snprintf(msg, cap,
+                         "areas of interest need a multicast group as the address (their first group), a "
+                         "cell size > 0 m and at least one column");
+            return NPSOFF_ERR_ARGUMENT;
+        }
+        uint64_t last = (uint64_t)def->aoi.base + (uint64_t)def->aoi.columns * def->aoi.columns - 1;
+        if (last > 0xEFFFFFFFu) {
+            if (msg && cap)
+                snprintf(msg, cap, "%u x %u areas of interest from the group given pass 239.255.255.255",
+                         def->aoi.columns, def->aoi.columns);
+            return NPSOFF_ERR_ARGUMENT;
+        }
+        unsigned side = 2 * def->aoi_radius + 1;
+        if ((uint64_t)side * side > NPSOFF_DIS_AOI_MAX_GROUPS) {
+            if (msg && cap)
+                snprintf(msg, cap,
+                         "an area-of-interest radius of %u cells is %u groups to join, more than the %d a "
+                         "socket may join (Linux's net.ipv4.igmp_max_memberships)",
+                         def->aoi_radius, side * side, NPSOFF_DIS_AOI_MAX_GROUPS);
+            return NPSOFF_ERR_ARGUMENT;
+        }
+    }
     npsoff_dis_session *s = calloc(1, sizeof *s);
     if (!s) return NPSOFF_ERR_NOMEM;
     s->def = *def;
+    s->aoi = aoi;
     s->next_entity = 1;
     npsoff_status st = npsoff_dis_frame_create(&def->origin, &s->frame, msg, cap);
     if (st == NPSOFF_OK) {
@@ -80,6 +122,12 @@ npsoff_status npsoff_dis_session_create(const npsoff_dis_def *def, npsoff_dis_se
     if (st != NPSOFF_OK) {
         npsoff_dis_session_destroy(s);
         return st;
+    }
+    if (aoi && !def->socket.send_only) {
+        /* The socket joined the first group when it opened: that is the cell (0, 0), which the
+         * first poll leaves unless it is near. */
+        s->joined[0] = def->aoi.base;
+        s->njoined = 1;
     }
     s->def.socket.address = NULL; /* the caller's string: not needed past the open */
     s->def.socket.interface = NULL;
@@ -198,12 +246,129 @@ static npsoff_status truth_of(npsoff_dis_session *s, npsoff_env *env, published 
     memcpy(p->last_v, v, sizeof v);
     p->last_t = t;
     p->has_last = true;
+    memcpy(p->world, st.position, sizeof p->world);
+    p->has_world = true;
+    if (p->still) {
+        /* At rest where it is: what a paused simulation's receivers should extrapolate. */
+        memset(v, 0, sizeof v);
+        memset(a, 0, sizeof a);
+        memset(st.angular_velocity, 0, sizeof st.angular_velocity);
+        memset(p->last_v, 0, sizeof p->last_v);
+    }
     npsoff_dis_world_to_geocentric(s->frame, st.position, tr->position);
     npsoff_dis_world_vector_to_geocentric(s->frame, v, tr->velocity);
     npsoff_dis_world_vector_to_geocentric(s->frame, a, tr->acceleration);
     memcpy(tr->orientation, r, sizeof r);
     npsoff_dis_object_to_body(st.angular_velocity, tr->angular_velocity);
     return NPSOFF_OK;
+}
+
+/* ---- areas of interest ---- */
+
+static bool has_group(const uint32_t *g, size_t n, uint32_t x) {
+    for (size_t i = 0; i < n; i++)
+        if (g[i] == x) return true;
+    return false;
+}
+
+/* Joins the groups near the published objects (or the centre, with none) and leaves the rest. */
+static void aoi_update(npsoff_dis_session *s, npsoff_env *env) {
+    uint32_t want[NPSOFF_DIS_AOI_MAX_GROUPS], near[NPSOFF_DIS_AOI_MAX_GROUPS];
+    size_t nwant = 0;
+    uint64_t missed = 0;
+    bool any = false;
+    for (size_t i = 0; i <= s->npub; i++) {
+        double w[3];
+        if (i < s->npub) {
+            published *p = &s->pub[i];
+            if (env && npsoff_object_valid(env, p->object) &&
+                npsoff_object_get(env, p->object, NPSOFF_POSITION, w) == NPSOFF_OK)
+                ;
+            else if (p->has_world)
+                memcpy(w, p->world, sizeof w);
+            else
+                continue;
+        } else {
+            if (any) break;
+            w[0] = s->def.aoi_center[0], w[1] = 0, w[2] = s->def.aoi_center[1];
+        }
+        any = true;
+        size_t n =
+            npsoff_dis_aoi_groups_near(&s->def.aoi, w, s->def.aoi_radius, near, NPSOFF_DIS_AOI_MAX_GROUPS);
+        for (size_t k = 0; k < n; k++) {
+            if (has_group(want, nwant, near[k])) continue;
+            if (nwant < NPSOFF_DIS_AOI_MAX_GROUPS)
+                want[nwant++] = near[k];
+            else
+                missed++;
+        }
+    }
+    size_t kept = 0;
+    for (size_t i = 0; i < s->njoined; i++) {
+        if (has_group(want, nwant, s->joined[i]))
+            s->joined[kept++] = s->joined[i];
+        else
+            npsoff_dis_socket_leave(s->socket, s->joined[i]);
+    }
+    s->njoined = kept;
+    for (size_t k = 0; k < nwant; k++) {
+        if (has_group(s->joined, s->njoined, want[k])) continue;
+        if (npsoff_dis_socket_join(s->socket, want[k]) == NPSOFF_OK)
+            s->joined[s->njoined++] = want[k];
+        else
+            missed++;
+    }
+    s->aoi_missed += missed;
+}
+
+const uint32_t *npsoff_dis_session_aoi_groups(const npsoff_dis_session *s, size_t *n, uint64_t *missed) {
+    if (n) *n = s ? s->njoined : 0;
+    if (missed) *missed = s ? s->aoi_missed : 0;
+    return s ? s->joined : NULL;
+}
+
+npsoff_status npsoff_dis_session_rebind(npsoff_dis_session *s, size_t i, npsoff_object_id object,
+                                        const npsoff_dis_entity_type *type, const char *marking) {
+    if (!s || i >= s->npub) return NPSOFF_ERR_ARGUMENT;
+    published *p = &s->pub[i];
+    npsoff_dis_local_def d = p->local.def;
+    char keep[NPSOFF_DIS_MARKING_CHARS + 1];
+    snprintf(keep, sizeof keep, "%s", p->local.marking);
+    d.marking = marking ? marking : keep;
+    if (type) d.type = *type;
+    bool still = p->still;
+    npsoff_dis_local fresh;
+    npsoff_status st = npsoff_dis_local_init(&fresh, &d);
+    if (st != NPSOFF_OK) return st;
+    /* The receivers know the last PDU: the counts go on, and the next poll sends at once. */
+    fresh.pdus = p->local.pdus;
+    memcpy(fresh.by_reason, p->local.by_reason, sizeof fresh.by_reason);
+    memset(p, 0, sizeof *p);
+    p->object = object;
+    p->local = fresh;
+    p->local.def.marking = p->local.marking;
+    p->still = still;
+    npsoff_dis_local_force_send(&p->local);
+    return NPSOFF_OK;
+}
+
+npsoff_status npsoff_dis_session_set_still(npsoff_dis_session *s, size_t i, bool still) {
+    if (!s || i >= s->npub) return NPSOFF_ERR_ARGUMENT;
+    published *p = &s->pub[i];
+    if (p->still != still) {
+        p->still = still;
+        p->has_last = false;
+        npsoff_dis_local_force_send(&p->local); /* the receivers learn at once */
+    }
+    return NPSOFF_OK;
+}
+
+void npsoff_dis_session_forget_ghosts(npsoff_dis_session *s) {
+    if (!s) return;
+    size_t cursor = 0;
+    const npsoff_dis_remote *r;
+    while ((r = npsoff_dis_table_next(s->table, &cursor)) != NULL)
+        npsoff_dis_table_set_ghost(s->table, r->id, NPSOFF_NULL_OBJECT);
 }
 
 npsoff_status npsoff_dis_session_poll(npsoff_dis_session *s, npsoff_env *env, double t,
@@ -217,6 +382,7 @@ npsoff_status npsoff_dis_session_poll(npsoff_dis_session *s, npsoff_env *env, do
         s->started = true;
     }
     double now = npsoff_dis_session_clock(s, t);
+    if (s->aoi && !s->def.socket.send_only) aoi_update(s, env);
     poll_ctx c = {s, env, &rep, NPSOFF_OK};
     size_t before = npsoff_dis_table_count(s->table);
     npsoff_status io = NPSOFF_OK;
@@ -254,7 +420,11 @@ npsoff_status npsoff_dis_session_poll(npsoff_dis_session *s, npsoff_env *env, do
         uint8_t buf[NPSOFF_DIS_ENTITY_STATE_SIZE];
         size_t len = 0;
         if (npsoff_dis_local_update(&p->local, t, stamp, &tr, buf, &len) == NPSOFF_DIS_SEND_NONE) continue;
-        if (npsoff_dis_socket_send(s->socket, buf, len) == NPSOFF_OK)
+        npsoff_status sent =
+            s->aoi
+                ? npsoff_dis_socket_send_to(s->socket, npsoff_dis_aoi_group(&s->def.aoi, p->world), buf, len)
+                : npsoff_dis_socket_send(s->socket, buf, len);
+        if (sent == NPSOFF_OK)
             rep.sent++;
         else
             io = NPSOFF_ERR_IO;
@@ -287,7 +457,10 @@ npsoff_status npsoff_dis_session_send_detonation(npsoff_dis_session *s, double t
     uint8_t buf[NPSOFF_DIS_DETONATION_SIZE];
     size_t n = 0;
     npsoff_status st = npsoff_dis_encode_detonation(&d, buf, sizeof buf, &n);
-    return st == NPSOFF_OK ? npsoff_dis_socket_send(s->socket, buf, n) : st;
+    if (st != NPSOFF_OK) return st;
+    /* With areas of interest, to the group of the cell it is in. */
+    return s->aoi ? npsoff_dis_socket_send_to(s->socket, npsoff_dis_aoi_group(&s->def.aoi, world), buf, n)
+                  : npsoff_dis_socket_send(s->socket, buf, n);
 }
 
 const npsoff_dis_table *npsoff_dis_session_table(const npsoff_dis_session *s) { return s->table; }
@@ -296,4 +469,12 @@ npsoff_dis_socket *npsoff_dis_session_socket(npsoff_dis_session *s) { return s->
 
 const npsoff_dis_local *npsoff_dis_session_local(const npsoff_dis_session *s, size_t i) {
     return s && i < s->npub ? &s->pub[i].local : NULL;
+}
+
+void npsoff_dis_entity_type_of_ir(const npsoff_ir *ir, npsoff_dis_entity_type *t) {
+    memset(t, 0, sizeof *t);
+    if (!ir) return;
+    const uint16_t *e = ir->physics.dis_entity_type;
+    *t = (npsoff_dis_entity_type){(uint8_t)e[0], (uint8_t)e[1], e[2],         (uint8_t)e[3],
+                                  (uint8_t)e[4], (uint8_t)e[5], (uint8_t)e[6]};
 }

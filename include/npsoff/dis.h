@@ -584,6 +584,10 @@ void npsoff_dis_gate_init(npsoff_dis_gate *gate, double period, unsigned burst);
 /* Whether to print one more at time now; *suppressed gets the count held back before it. */
 bool npsoff_dis_gate_pass(npsoff_dis_gate *gate, double now, uint64_t *suppressed);
 
+/* An object's entity type: its IR's dis_entity_type (formats/npsoff.md 7.3); all 0 ("other")
+ * for a NULL IR. */
+void npsoff_dis_entity_type_of_ir(const npsoff_ir *ir, npsoff_dis_entity_type *out);
+
 /* ---- a session: a socket, a frame, published objects, remote entities and their ghosts ---- */
 
 typedef struct npsoff_dis_def {
@@ -601,6 +605,13 @@ typedef struct npsoff_dis_def {
     npsoff_dis_blast_def blast;
     const npsoff_dis_ghost_model *models;
     size_t nmodels;
+    /* Areas of interest (docs/dis.md, "Areas of interest"): with aoi.cell > 0 (the socket's
+     * address then a multicast group, aoi.base), each published entity's PDUs go to the group
+     * of its cell, and the session hears only the groups within aoi_radius cells of its
+     * published entities, or of aoi_center (world X, Z) when it publishes none. */
+    npsoff_dis_aoi aoi;
+    unsigned aoi_radius;
+    double aoi_center[2];
 } npsoff_dis_def;
 
 npsoff_dis_def npsoff_dis_default_def(void);
@@ -648,6 +659,26 @@ const npsoff_dis_frame *npsoff_dis_session_frame(const npsoff_dis_session *sessi
 npsoff_dis_socket *npsoff_dis_session_socket(npsoff_dis_session *session);
 /* The session's published entities, in the order published (NULL past the end). */
 const npsoff_dis_local *npsoff_dis_session_local(const npsoff_dis_session *session, size_t i);
+/* The most multicast groups a session with areas of interest joins at once: Linux's default
+ * limit of memberships per socket (net.ipv4.igmp_max_memberships). */
+#define NPSOFF_DIS_AOI_MAX_GROUPS 20
+/* The groups the session has joined for its areas of interest (host order), *n of them; and how
+ * many groups it wanted but could not join (past NPSOFF_DIS_AOI_MAX_GROUPS, or refused). */
+const uint32_t *npsoff_dis_session_aoi_groups(const npsoff_dis_session *session, size_t *n, uint64_t *missed);
+
+/* Published entity i is now `object` (of the environment the next polls are given), of the
+ * type and marking given (NULL: as before): for a program that made its environment again (a
+ * reset).  Its entity ID stays; its next poll sends a PDU.  NPSOFF_ERR_ARGUMENT past the end. */
+npsoff_status npsoff_dis_session_rebind(npsoff_dis_session *session, size_t i, npsoff_object_id object,
+                                        const npsoff_dis_entity_type *type, const char *marking);
+/* While still, published entity i is sent at rest (no velocity, acceleration or turn) wherever
+ * its object is: a program that pauses its simulation says so, or its receivers would dead-
+ * reckon it on. */
+npsoff_status npsoff_dis_session_set_still(npsoff_dis_session *session, size_t i, bool still);
+/* The ghosts' objects are forgotten (their environment is gone): the next poll makes them again
+ * in the environment it is given. */
+void npsoff_dis_session_forget_ghosts(npsoff_dis_session *session);
+
 /* The receiver's time (CLOCK_REALTIME seconds, or seconds past the hour consistent with the
  * PDUs' timestamps) that simulated time t maps to. */
 double npsoff_dis_session_clock(const npsoff_dis_session *session, double t);
