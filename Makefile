@@ -315,10 +315,11 @@ $(BUILD)/obj/cli/cmd_mover.o: cli/cmd_mover.c mover/mover.h | deps
 
 # The Mover Tool's tests link its library too (tests/unit/test_mover_*.c).
 MOVER_TEST_BIN := $(patsubst tests/unit/%.c,$(BUILD)/tests/%,$(wildcard tests/unit/test_mover*.c))
-$(MOVER_TEST_BIN): $(BUILD)/tests/%: tests/unit/%.c $(MOVERLIB) $(LIB) $(RTLIB) tests/unit/testutil.h tests/unit/mover_client.h
+$(MOVER_TEST_BIN): $(BUILD)/tests/%: tests/unit/%.c $(MOVERLIB) $(LIB) $(DISLIB) $(RTLIB) tests/unit/testutil.h \
+                   tests/unit/mover_client.h tests/unit/disnet.h
 	@mkdir -p $(dir $@)
-	$(CC) $(ALL_CFLAGS) $(MOVER_INCLUDES) $(WARN) -Itests/unit $(LDFLAGS) -o $@ $< $(MOVERLIB) $(LIB) $(RTLIB) \
-	  $(MOVER_LIBS) $(UDUNITS_LIBS) $(CMOCKA_LIBS) $(LDLIBS)
+	$(CC) $(ALL_CFLAGS) $(MOVER_INCLUDES) $(WARN) -Itests/unit $(LDFLAGS) -o $@ $< $(MOVERLIB) $(LIB) $(DISLIB) \
+	  $(RTLIB) $(MOVER_LIBS) $(UDUNITS_LIBS) $(CMOCKA_LIBS) $(PROJ_LIBS) $(LDLIBS)
 $(BUILD)/tests/test_mover_server: $(OFFC)
 $(BUILD)/tests/test_mover_drive: $(OFFC)
 
@@ -340,9 +341,10 @@ mover-bench: deps $(OFFC) $(NPM_STAMP) $(BUILD)/bench/genobj $(BUILD)/bench/move
 	OFFC=$(OFFC) node bench/mover_latency.mjs
 	python3 bench/mover_drive_bench.py $(OFFC)
 
-$(BUILD)/bench/moverbench: bench/moverbench.c $(MOVERLIB) $(LIB) $(RTLIB)
+$(BUILD)/bench/moverbench: bench/moverbench.c $(MOVERLIB) $(LIB) $(DISLIB) $(RTLIB)
 	@mkdir -p $(dir $@)
-	$(CC) $(ALL_CFLAGS) $(MOVER_INCLUDES) $(WARN) -o $@ $< $(MOVERLIB) $(LIB) $(RTLIB) $(MOVER_LIBS) $(UDUNITS_LIBS) $(LDLIBS)
+	$(CC) $(ALL_CFLAGS) $(MOVER_INCLUDES) $(WARN) -o $@ $< $(MOVERLIB) $(LIB) $(DISLIB) $(RTLIB) $(MOVER_LIBS) \
+	  $(UDUNITS_LIBS) $(PROJ_LIBS) $(LDLIBS)
 
 # ---- tests ----
 CMOCKA_LIBS := $(shell pkg-config --libs cmocka 2>/dev/null || echo -lcmocka)
@@ -565,11 +567,12 @@ fuzz-dis: deps $(FUZZ_DIR)/fuzz_dis $(SEEDS_DIS).stamp
 # The Mover Tool's message handler (mover/handler.c) as a libFuzzer target, against the jet.
 # A block of its own: a short run in mover-fuzz-smoke (make check), a long one in mover-fuzz.
 FUZZ_MOVER_SRC := tests/fuzz/fuzz_mover.c mover/doc.c mover/doc_json.c mover/geometry.c mover/handler.c \
-                  mover/textures.c mover/drive.c mover/drive_frames.c mover/drive_msgs.c $(BUILD)/mover/assets.c \
-                  $(COMMON_SRC) $(LANG_SRC) $(GRAMMAR_SRC) $(COMPILER_SRC) $(FORMATS_SRC) $(RUNTIME_SRC)
+                  mover/textures.c mover/drive.c mover/drive_frames.c mover/drive_msgs.c mover/drive_dis.c \
+                  $(BUILD)/mover/assets.c $(COMMON_SRC) $(LANG_SRC) $(GRAMMAR_SRC) $(COMPILER_SRC) $(FORMATS_SRC) \
+                  $(RUNTIME_SRC) $(NET_SRC)
 $(FUZZ_DIR)/fuzz_mover: $(FUZZ_MOVER_SRC) $(FUZZ_GEN_SRC) $(FUZZ_GEN_HDR) $(wildcard mover/*.h)
-	$(FUZZ_CC) $(FUZZ_CFLAGS) -Imover $(JANSSON_CFLAGS) -o $@ $(FUZZ_MOVER_SRC) $(FUZZ_DIR)/gen/parser.c \
-	  $(FUZZ_DIR)/gen/lexer.c $(JANSSON_LIBS) $(UDUNITS_LIBS) $(ZLIB_LIBS) -lm -pthread
+	$(FUZZ_CC) $(FUZZ_CFLAGS) -Imover $(JANSSON_CFLAGS) $(PROJ_CFLAGS) -o $@ $(FUZZ_MOVER_SRC) $(FUZZ_DIR)/gen/parser.c \
+	  $(FUZZ_DIR)/gen/lexer.c $(JANSSON_LIBS) $(UDUNITS_LIBS) $(PROJ_LIBS) $(ZLIB_LIBS) -lm -pthread
 
 mover-fuzz-smoke: deps $(FUZZ_DIR)/fuzz_mover
 	@mkdir -p $(FUZZ_DIR)/corpus-mover

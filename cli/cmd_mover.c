@@ -16,9 +16,10 @@
 #include "exitcodes.h"
 #include "mover.h"
 #include "options.h"
+#include "sim_dis.h"
 
 const char cmd_mover_usage[] =
-    "usage: offc mover [--port N] [--bind ADDR] [--no-open] FILE...\n"
+    "usage: offc mover [--port N] [--bind ADDR] [--no-open] [--dis ADDR[:PORT] [DIS options]] FILE...\n"
     "\n"
     "Open the Mover Tool on the files: see each object from every side (its own viewpoint\n"
     "too), tune what the compiler computed, place its forces, and save the edits back into\n"
@@ -32,10 +33,24 @@ const char cmd_mover_usage[] =
     "  --bind ADDR   listen on ADDR instead of the loopback addresses (a warning: anyone who\n"
     "                can reach it and has the token can edit the files)\n"
     "  --no-open     do not open a browser\n"
+    "  --dis=ADDR:PORT\n"
+    "                the test drive joins a DIS exercise (IEEE 1278.1, version 7;\n"
+    "                docs/dis.md, docs/mover.md): the driven object is published as an\n"
+    "                entity of its file's dis_entity_type, marked with its name, with dead\n"
+    "                reckoning (at rest while the drive is paused), to a unicast host, a\n"
+    "                broadcast address or a multicast group; PORT defaults to 3000 and is\n"
+    "                listened to as well.  The entities heard are ghosts in the drive: boxes\n"
+    "                of their size, labelled with their marking, that the driven object can\n"
+    "                collide with.  Timestamps are absolute (keep the clock synchronised)\n"
+    "  --dis-site=N, --dis-app=N, --exercise=N, --origin=LAT,LON,ALT, --dis-dr=NAME,\n"
+    "  --dis-threshold=M, --dis-orientation-threshold=DEG, --dis-heartbeat=S,\n"
+    "  --dis-ttl=N, --dis-interface=ADDR, --dis-aoi=CELL[,COLUMNS[,RADIUS]]\n"
+    "                as offc sim's (offc help sim)\n"
     "  -h, --help    show this help\n"
     "\n"
-    "Exit status: 0 after a clean stop, 2 for a usage error, a file that cannot be read or a\n"
-    "server that cannot start.  docs/mover.md tells what the page does.\n";
+    "Exit status: 0 after a clean stop, 2 for a usage error, a file that cannot be read, a\n"
+    "server that cannot start or a DIS socket that cannot be opened.  docs/mover.md tells what\n"
+    "the page does.\n";
 
 typedef struct run {
     bool open;
@@ -68,11 +83,25 @@ int cmd_mover(int argc, char **argv) {
     const char **files = calloc((size_t)argc, sizeof *files);
     if (!files) return CLI_EXIT_USAGE;
     size_t nfiles = 0;
-    mover_options o = {NULL, 0, 0, NULL};
+    mover_options o = {NULL, 0, 0, NULL, NULL};
     run r = {true};
+    sim_dis_args dis;
+    sim_dis_args_init(&dis);
     for (int i = 1; i < argc; i++) {
         char *v;
-        if (strcmp(argv[i], "--no-open") == 0) {
+        int drc = 0;
+        if (strcmp(argv[i], "--realtime") == 0) {
+            fprintf(stderr,
+                    "offc mover: --realtime is offc sim's: the Mover Tool's drive always runs in real "
+                    "time\n");
+            free(files);
+            return CLI_EXIT_USAGE;
+        } else if (sim_dis_option(argc, argv, &i, &dis, &drc)) {
+            if (drc != 0) {
+                free(files);
+                return CLI_EXIT_USAGE;
+            }
+        } else if (strcmp(argv[i], "--no-open") == 0) {
             r.open = false;
         } else if ((v = cli_option_value(argc, argv, &i, "--port"))) {
             char *end;
@@ -102,6 +131,24 @@ int cmd_mover(int argc, char **argv) {
         fprintf(stderr, "offc mover: no files; try 'offc mover --help'\n");
         free(files);
         return CLI_EXIT_USAGE;
+    }
+    if (sim_dis_check(&dis) != CLI_EXIT_OK) {
+        free(files);
+        return CLI_EXIT_USAGE;
+    }
+    npsoff_dis_def def;
+    if (dis.text) {
+        bool multicast, broadcast;
+        sim_dis_session_def(&dis, true, &def, &multicast, &broadcast);
+        def.absolute_time = true;
+        o.dis = &def;
+        fprintf(stderr,
+                "offc: dis: the driven object goes to %s:%u (%s) as site %u application %u, exercise %u, "
+                "origin %.9g,%.9g,%.9g, dead reckoning %s, in real time; the entities heard there are "
+                "drawn as ghosts\n",
+                dis.address, dis.port, sim_dis_mode(multicast, broadcast), dis.site, dis.application,
+                dis.exercise, dis.origin.latitude, dis.origin.longitude, dis.origin.altitude,
+                npsoff_dis_dr_name(dis.algorithm));
     }
     o.files = files;
     o.nfiles = nfiles;

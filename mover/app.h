@@ -19,6 +19,7 @@
 #define MOVER_MAX_FIELDS 32
 
 struct mover_drive;
+struct mover_dis;
 
 /* A client that asked for the drive's state frames (subscribe). */
 typedef struct mover_subscription {
@@ -48,6 +49,8 @@ typedef struct mover_app {
     size_t nsubs, subs_cap;
     uint32_t frame_seq;
     bool drive_dirty; /* the drive's state message is to be sent again */
+    /* The drive in a DIS exercise (drive_dis.h): NULL without --dis. */
+    struct mover_dis *dis;
 } mover_app;
 
 typedef enum mover_dest {

@@ -154,6 +154,7 @@ fail:
 /* ---- building the environment ---- */
 
 static void release_env(mover_drive *d) {
+    d->nghosts = 0; /* their objects go with the environment */
     npsoff_player_release(&d->player);
     npsoff_env_destroy(d->env);
     d->env = NULL;
@@ -509,6 +510,7 @@ void mover_drive_free(mover_drive *d) {
     free(d->testbed);
     free(d->rec);
     free(d->world);
+    free(d->ghosts);
     free(d);
 }
 

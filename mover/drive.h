@@ -59,6 +59,17 @@ typedef struct mover_drive_object {
  * physics that the environment now holds (docs/mover.md, "Live edits"). */
 typedef struct mover_shadow mover_shadow;
 
+/* A remote DIS entity in the drive's environment (drive_dis.c): a kinematic object the state
+ * frames draw as a box of its extents, labelled with its marking. */
+typedef struct mover_ghost {
+    npsoff_object_id id;
+    uint16_t site, application, entity;
+    uint8_t force;
+    uint8_t type[8]; /* kind, domain, country (low, high byte), category, subcategory, specific, extra */
+    char marking[12];
+    double extent[3]; /* X, Y, Z lengths of its box */
+} mover_ghost;
+
 typedef struct mover_drive {
     mover_drive_setup setup;
     mover_testbed *testbed;
@@ -100,6 +111,9 @@ typedef struct mover_drive {
     uint64_t changes;  /* counts changes a state frame shows (steps, inputs) */
     uint64_t input_id; /* the id of the last input message applied (for the latency benchmark) */
     char error[320];   /* why the drive could not be built, when env is NULL */
+    /* the DIS ghosts in env now (drive_dis.c fills them; empty without --dis) */
+    mover_ghost *ghosts;
+    size_t nghosts, ghosts_cap;
 } mover_drive;
 
 mover_drive_setup mover_drive_default_setup(void);

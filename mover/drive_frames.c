@@ -230,6 +230,31 @@ unsigned char *mover_state_frame(const mover_drive *d, const mover_subscription 
             written++;
         }
     }
+    /* The DIS ghosts (drive_dis.c): entity, force, type, marking, box, pose (always f64). */
+    align8(&b);
+    size_t nghosts = d->env && d->nghosts < MOVER_MAX_GHOSTS_SENT ? d->nghosts
+                     : d->env                                     ? MOVER_MAX_GHOSTS_SENT
+                                                                  : 0;
+    put_u32(&b, (uint32_t)nghosts);
+    put_u32(&b, 0);
+    for (size_t i = 0; i < nghosts; i++) {
+        const mover_ghost *g = &d->ghosts[i];
+        double p[3] = {0, 0, 0}, q[4] = {1, 0, 0, 0};
+        npsoff_object_get(d->env, g->id, NPSOFF_POSITION, p);
+        npsoff_object_get_quaternion(d->env, g->id, q);
+        put_u32(&b, g->site);
+        put_u32(&b, g->application);
+        put_u32(&b, g->entity);
+        put_u32(&b, g->force);
+        put(&b, g->type, 8);
+        put(&b, g->marking, 12);
+        for (int c = 0; c < 3; c++)
+            put_f32(&b, g->extent[c]);
+        for (int c = 0; c < 3; c++)
+            put_f64(&b, p[c]);
+        for (int c = 0; c < 4; c++)
+            put_f64(&b, q[c]);
+    }
     if (b.nomem) {
         free(b.p);
         return NULL;
@@ -273,7 +298,7 @@ unsigned char *mover_history_frame(const mover_drive *d, uint64_t from, uint64_t
     }
     wbuf b = {0};
     uint32_t hdr[16] = {MOVER_HISTORY_MAGIC,
-                        MOVER_STATE_VERSION,
+                        MOVER_HISTORY_VERSION,
                         (uint32_t)d->revision,
                         (uint32_t)from,
                         (uint32_t)(from >> 32),

@@ -11,9 +11,11 @@
 
 #define MOVER_STATE_MAGIC 0x5453464Fu   /* "OFST" */
 #define MOVER_HISTORY_MAGIC 0x5348464Fu /* "OFHS" */
-#define MOVER_STATE_VERSION 1u
+#define MOVER_STATE_VERSION 2u          /* 2: the DIS ghosts after the polygons */
+#define MOVER_HISTORY_VERSION 1u
 #define MOVER_MAX_DEFORM_ENTRIES 65536u /* broken and bent polygons in one frame */
 #define MOVER_MAX_SHARDS_SENT 262144u   /* shards in one frame */
+#define MOVER_MAX_GHOSTS_SENT 16384u    /* DIS ghosts in one frame (a session's table holds as many) */
 
 /* The state frame for one subscription, in a buffer the caller frees (NULL: out of memory). */
 unsigned char *mover_state_frame(const mover_drive *d, const mover_subscription *sub, uint32_t seq,

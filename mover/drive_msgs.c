@@ -10,6 +10,7 @@
 
 #include "assets.h"
 #include "drive.h"
+#include "drive_dis.h"
 #include "drive_frames.h"
 #include "msg.h"
 
@@ -165,10 +166,16 @@ static void send_frame(mover_app *app, mover_replies *out, mover_subscription *s
 
 int64_t mover_tick_drive(mover_app *app, int64_t now_ns, mover_replies *out) {
     mover_drive *d = app->drive;
-    int64_t next = now_ns + 1000000000LL;
-    if (!d) return next;
+    int64_t next = now_ns + (app->dis ? MOVER_DIS_POLL_NS : 1000000000LL);
+    if (!d) {
+        mover_dis_poll(app, now_ns);
+        return next;
+    }
     bool was = d->playing, behind = d->behind;
     if (d->playing) mover_drive_advance(d, now_ns);
+    /* The DIS exercise (with --dis): what came in, the ghosts moved, the driven object's PDU
+     * when its receivers need one; after the steps, before the frames. */
+    mover_dis_poll(app, now_ns);
     if (was != d->playing || behind != d->behind) app->drive_dirty = true;
     if (app->drive_dirty) mover_send_drive(app, out);
     for (size_t i = 0; i < app->nsubs; i++) {

@@ -11,6 +11,7 @@
 
 #include "app.h"
 #include "doc_json.h"
+#include "drive_dis.h"
 #include "drive.h"
 #include "geometry.h"
 #include "msg.h"
@@ -561,6 +562,7 @@ bool mover_app_add_doc(mover_app *app, mover_doc *d) {
 }
 
 void mover_app_release(mover_app *app) {
+    mover_dis_stop(app);
     mover_drive_free(app->drive);
     free(app->subs);
     for (size_t i = 0; i < app->ndocs; i++)

@@ -7,11 +7,15 @@
 #include <stdbool.h>
 #include <stddef.h>
 
+#include "npsoff/dis.h"
+
 typedef struct mover_options {
     const char *const *files;
     size_t nfiles;
     int port;         /* 0: a free port */
     const char *bind; /* NULL: 127.0.0.1 and ::1 */
+    /* --dis: the drive in a DIS exercise (docs/mover.md, "In a DIS exercise"); NULL: none */
+    const npsoff_dis_def *dis;
 } mover_options;
 
 /* What the tool tells its program (which prints it). */

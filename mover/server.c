@@ -22,6 +22,7 @@
 
 #include "app.h"
 #include "assets.h"
+#include "drive_dis.h"
 #include "mover.h"
 
 #define PROTOCOL_NAME "offc-mover-1"
@@ -460,6 +461,8 @@ static void lws_log(int level, const char *line) {
     logf_(log_target, level == LLL_ERR, "%s", buf);
 }
 
+static void dis_log(void *user, bool error, const char *line) { logf_(user, error, "%s", line); }
+
 static bool make_token(char out[33]) {
     unsigned char r[16];
     size_t got = 0;
@@ -517,6 +520,16 @@ int mover_run(const mover_options *o, const mover_hooks *hooks) {
         }
     }
     mover_app_init(&s->app, docs, o->nfiles);
+    if (o->dis) {
+        char why[512];
+        if (!mover_dis_start(&s->app, o->dis, now_ns(), dis_log, s, why, sizeof why)) {
+            logf_(s, true, "--dis '%s:%u': %s", o->dis->socket.address ? o->dis->socket.address : "",
+                  o->dis->socket.port, why);
+            mover_app_release(&s->app);
+            free(s);
+            return 2;
+        }
+    }
     if (!make_token(s->token)) {
         logf_(s, true, "cannot read random bytes for the token: %s", strerror(errno));
         mover_app_release(&s->app);

@@ -18,6 +18,8 @@ export const C = {
   forceLimit: 0xff3030,   // a force at one end of its magnitude constraints
   shard: 0xd08040,
   grab: 0x40ffff,         // the push's spring, from the grabbed point to where it pulls
+  // DIS ghosts by force ID, as on a situation map: other, friendly, opposing, neutral.
+  disForce: [0xc0c0c0, 0x4da3ff, 0xff4d4d, 0x4dff88],
   threshBreak: [0.55, 0.05, 0.05], threshBreakHigh: [1.0, 0.55, 0.55],
   threshBend: [1.0, 0.6, 0.1], threshNone: [0.45, 0.45, 0.45],
 };

@@ -51,6 +51,12 @@ export class DriveView {
     this.ground.name = 'world-grid';
     this.ground.visible = false;
     this.world.add(this.ground);
+    // The DIS ghosts (offc mover --dis): a translucent box of each remote entity's size, its
+    // edges, and its marking as a label above it, kept by entity ID.
+    this.ghostGroup = new THREE.Group();
+    this.ghostGroup.name = 'ghosts';
+    this.world.add(this.ghostGroup);
+    this.ghostMeshes = new Map();
     this.observer = null;
     this.grabbing = false;
     this.raycaster = new THREE.Raycaster();
@@ -92,6 +98,7 @@ export class DriveView {
     this.ground.visible = on && store.view.grid;
     this.liveForces(on ? f.detail.find((x) => x.index === 0) : null, doc);
     this.testbed(f, d);
+    this.ghosts(f);
     this.shardMesh(f);
     this.deform(f, drivenHere);
     const det = f.detail.find((x) => x.index === 0);
@@ -171,6 +178,61 @@ export class DriveView {
       });
       mesh.instanceMatrix.needsUpdate = true;
     }
+  }
+
+  // The remote entities of a DIS exercise: boxes of their extents at their dead-reckoned poses,
+  // coloured by force, labelled with their marking (docs/mover.md, "In a DIS exercise").
+  ghosts(f) {
+    const seen = new Set();
+    for (const g of f.ghosts || []) {
+      const key = g.id.join(':');
+      seen.add(key);
+      let e = this.ghostMeshes.get(key);
+      const size = g.extent.map((x) => (x > 0 ? x : 1));
+      const sizeKey = size.join(',') + ':' + g.force + ':' + g.marking;
+      if (!e || e.sizeKey !== sizeKey) {
+        if (e) this.ghostGroup.remove(e.group);
+        const color = C.disForce[g.force] ?? C.disForce[0];
+        const group = new THREE.Group();
+        group.name = `ghost:${key}`;
+        const geo = new THREE.BoxGeometry(...size);
+        const box = new THREE.Mesh(geo, new THREE.MeshLambertMaterial({ color, transparent: true, opacity: 0.45, side: THREE.DoubleSide }));
+        box.name = 'ghost-box';
+        const edges = new THREE.LineSegments(new THREE.EdgesGeometry(geo), new THREE.LineBasicMaterial({ color }));
+        edges.name = 'ghost-edges';
+        group.add(box, edges);
+        const canvas = document.createElement('canvas');
+        canvas.width = 256; canvas.height = 64;
+        const ctx = canvas.getContext('2d');
+        ctx.font = 'bold 40px sans-serif';
+        ctx.textAlign = 'center'; ctx.textBaseline = 'middle';
+        ctx.fillStyle = '#' + color.toString(16).padStart(6, '0');
+        ctx.fillText(g.marking || key, 128, 32);
+        const label = new THREE.Sprite(new THREE.SpriteMaterial({ map: new THREE.CanvasTexture(canvas), depthTest: false, transparent: true }));
+        label.name = 'ghost-label';
+        label.userData.text = g.marking || key;
+        const h = Math.max(...size) * 0.25;
+        label.scale.set(4 * h, h, 1);
+        label.renderOrder = 10;
+        this.ghostGroup.add(group, label);
+        e = { group, label, sizeKey, size, marking: g.marking };
+        this.ghostMeshes.set(key, e);
+      }
+      e.group.position.set(...g.position);
+      e.group.quaternion.set(g.quaternion[1], g.quaternion[2], g.quaternion[3], g.quaternion[0]);
+      e.label.position.set(g.position[0], g.position[1] + 0.5 * e.size[1] + e.label.scale.y, g.position[2]);
+    }
+    for (const [key, e] of this.ghostMeshes) {
+      if (seen.has(key)) continue;
+      this.ghostGroup.remove(e.group, e.label);
+      this.ghostMeshes.delete(key);
+    }
+  }
+
+  // What the ghosts look like now (for the tests): marking, entity, where, how big.
+  ghostsDrawn() {
+    return [...this.ghostMeshes.entries()].map(([key, e]) => ({ id: key, marking: e.marking, label: e.label.userData.text,
+      visible: e.group.visible && this.ghostGroup.visible, position: e.group.position.toArray(), size: e.size }));
   }
 
   // The shards: world-frame triangles, as the runtime has them.

@@ -60,7 +60,7 @@ export function polygonOfTriangle(g, tri) {
 export function decodeState(buf) {
   const dv = new DataView(buf);
   const u = (i) => dv.getUint32(4 * i, true);
-  if (u(0) !== STATE || u(1) !== 1) throw new Error('not a version 1 state frame');
+  if (u(0) !== STATE || u(1) !== 2) throw new Error('not a version 2 state frame');
   const f = {
     revision: u(2), flags: u(3), playing: !!(u(3) & 1), replaying: !!(u(3) & 2), behind: !!(u(3) & 4),
     recordingFull: !!(u(3) & 8), pending: !!(u(3) & 16),
@@ -102,6 +102,23 @@ export function decodeState(buf) {
   for (let k = 0; k < u(12); k++, off += 24)
     f.deform.push({ object: dv.getUint32(off, true), polygon: dv.getUint32(off + 4, true), state: dv.getUint32(off + 8, true),
       point: [dv.getFloat32(off + 12, true), dv.getFloat32(off + 16, true), dv.getFloat32(off + 20, true)] });
+  // The DIS ghosts (offc mover --dis): entity, force, type, marking, box, pose.
+  off = (off + 7) & ~7;
+  const nghosts = dv.getUint32(off, true);
+  off += 8;
+  f.ghosts = [];
+  for (let k = 0; k < nghosts; k++, off += 104) {
+    const b = new Uint8Array(buf, off + 16, 20);
+    let marking = '';
+    for (let i = 8; i < 19 && b[i]; i++) marking += String.fromCharCode(b[i] >= 32 && b[i] < 127 ? b[i] : 63);
+    f.ghosts.push({ id: [dv.getUint32(off, true), dv.getUint32(off + 4, true), dv.getUint32(off + 8, true)],
+      force: dv.getUint32(off + 12, true),
+      type: [b[0], b[1], b[2] | (b[3] << 8), b[4], b[5], b[6], b[7]], marking,
+      extent: [dv.getFloat32(off + 36, true), dv.getFloat32(off + 40, true), dv.getFloat32(off + 44, true)],
+      position: [dv.getFloat64(off + 48, true), dv.getFloat64(off + 56, true), dv.getFloat64(off + 64, true)],
+      quaternion: [dv.getFloat64(off + 72, true), dv.getFloat64(off + 80, true), dv.getFloat64(off + 88, true),
+        dv.getFloat64(off + 96, true)] });
+  }
   if (off !== buf.byteLength) throw new Error(`state frame: ${buf.byteLength} bytes, expected ${off}`);
   return f;
 }

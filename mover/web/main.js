@@ -133,6 +133,7 @@ window.mover = {
   testbedDrawn: () => [...driveView.instances.values()].reduce((n, m) => n + m.count, 0),
   drawnPosition: () => view.root.position.toArray(),
   grabDrawn: () => driveView.grabArrow.visible,
+  ghostsDrawn: () => driveView.ghostsDrawn(),
   shardsDrawn: () => (driveView.shards.visible ? driveView.shards.geometry.getAttribute('position').count / 3 : 0),
   // For the tests: where a point of the object's frame is in the window, and which axis of
   // the force gizmo is under the pointer (null: none, or no gizmo).
