@@ -148,7 +148,7 @@ static bool kinematic(const npsoff_env *env, const rt_contact_world *cw, uint32_
     return (env->objects[cw->col[c].slot].flags & RT_KINEMATIC) != 0;
 }
 
-static uint32_t body_add(npsoff_env *env, rt_contact_world *cw, rt_solver *s, uint32_t c) {
+static uint32_t body_add(npsoff_env *env, rt_contact_world *cw, rt_solver *s, uint32_t c, double dt) {
     uint32_t i = (uint32_t)s->nb++;
     sbody *b = &s->b[i];
     memset(b, 0, sizeof *b);
@@ -180,12 +180,16 @@ static uint32_t body_add(npsoff_env *env, rt_contact_world *cw, rt_solver *s, ui
     rt_v3 arm = v3_sub(k->shape.bcenter, v3_from(o->com));
     b->reach = v3_len(arm) + k->shape.bradius;
     if (o->flags & RT_KINEMATIC) {
-        /* It does not move in the step (the program moves it between steps), so its start is its
-         * end; it only carries its velocity. */
+        /* It does not move in the step: the program moves it between steps, at the velocity it
+         * carries.  So it came to where it is along that velocity over the step: its start is
+         * its end less v dt, and what it runs into meets an impact (the pair's elasticity at its
+         * closing speed), not a penetration for the resting solver to push apart, which would
+         * stop the other at its velocity whatever the elasticity. */
         b->kinematic = true;
         b->im = 0;
         memset(b->iw, 0, sizeof b->iw);
-        b->v0 = b->v, b->w0 = b->w, b->c0 = b->c1, b->r0 = b->r1;
+        b->v0 = b->v, b->w0 = b->w, b->r0 = b->r1;
+        b->c0 = v3_mad(b->c1, b->v, -dt);
     }
     cw->sb[c] = i;
     return i;
@@ -915,9 +919,9 @@ void rt_contact_solve(npsoff_env *env, rt_contact_world *cw, double dt) {
         const rt_manifold *mf = &cw->man[k][m];
         if (!mf->touching || mf->asleep || (!cw->moving[mf->a] && !cw->moving[mf->b])) continue;
         if ((cw->moving[mf->a] || kinematic(env, cw, mf->a)) && cw->sb[mf->a] == RT_NONE)
-            body_add(env, cw, s, mf->a);
+            body_add(env, cw, s, mf->a, dt);
         if ((cw->moving[mf->b] || kinematic(env, cw, mf->b)) && cw->sb[mf->b] == RT_NONE)
-            body_add(env, cw, s, mf->b);
+            body_add(env, cw, s, mf->b, dt);
     }
     for (size_t m = 0; m < cw->nman[k]; m++) {
         const rt_manifold *mf = &cw->man[k][m];

@@ -489,6 +489,42 @@ static void test_bullet_wall(void **state) {
     bullet(0);
 }
 
+/* ---- a kinematic body ---- */
+
+/* A kinematic box (a network ghost: infinite mass, moved by the program between steps at the
+ * velocity it carries) runs at 2 m/s into a ball at rest: the ball leaves at (1 + e) 2 m/s, e the
+ * smaller elasticity.  Before the solver took the kinematic body's approach over the step (its
+ * start its end less v dt), the overlap it was moved into was a penetration for the resting
+ * solver, and the ball left at the box's own 2 m/s whatever e. */
+static void kinematic_hit(double e, double want) {
+    npsoff_env *env = env_new(1, false);
+    const double pb[3] = {0, 0, 0}, zero[3] = {0, 0, 0}, pk[3] = {-1.9863, 0, 0}, h[3] = {1, 1, 1};
+    npsoff_object_id b = ball(env, pb, zero, 3, 0.5, e, 0), k = box(env, pk, NULL, h, 1, 1, 0);
+    assert_int_equal(npsoff_object_set_kinematic(env, k, true), NPSOFF_OK);
+    const double dt = 0.01;
+    for (int i = 0; i < 150; i++) {
+        npsoff_object_state st;
+        assert_int_equal(npsoff_object_get_state(env, k, &st), NPSOFF_OK);
+        st.position[0] = pk[0] + 2 * dt * i;
+        st.linear_velocity[0] = 2;
+        assert_int_equal(npsoff_object_set_state(env, k, &st), NPSOFF_OK);
+        assert_int_equal(npsoff_env_step(env, dt), NPSOFF_OK);
+    }
+    double v[3], w[3];
+    get(env, b, NPSOFF_WORLD_LINEAR_VELOCITY, v);
+    get(env, b, NPSOFF_ANGULAR_VELOCITY, w);
+    assert_true(fabs(v[0] - want) <= 1e-9);
+    assert_true(fabs(v[1]) + fabs(v[2]) + fabs(w[0]) + fabs(w[1]) + fabs(w[2]) <= 1e-12);
+    npsoff_env_destroy(env);
+}
+
+static void test_kinematic_hit(void **state) {
+    (void)state;
+    kinematic_hit(0.5, 3);
+    kinematic_hit(1, 4);
+    kinematic_hit(0, 2);
+}
+
 /* ---- a pile ---- */
 
 /* Under AddressSanitizer (make asan) the pile is smaller, so that the suite stays quick; the
@@ -784,6 +820,7 @@ int main(void) {
         cmocka_unit_test(test_off_centre),
         cmocka_unit_test(test_edge_tip),
         cmocka_unit_test(test_bullet_wall),
+        cmocka_unit_test(test_kinematic_hit),
         cmocka_unit_test(test_sphere_pile),
         cmocka_unit_test(test_threads_identical),
         cmocka_unit_test(test_oom_first_step),

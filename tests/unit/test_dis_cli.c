@@ -9,6 +9,8 @@
 #include <malloc.h>
 #include <math.h>
 #include <poll.h>
+#include <pthread.h>
+#include <stdatomic.h>
 #include <time.h>
 
 #include "disnet.h"
@@ -488,6 +490,116 @@ static void test_load(void **state) {
     npsoff_dis_socket_close(rx);
 }
 
+/* ---- collisions with ghosts ---- */
+
+/* A remote entity moving by dead reckoning: a thread sending the Entity State PDUs of a box
+ * (kind 0: the 5 m stand-in, docs/dis.md "Ghosts") gliding along world +X at `speed` m/s from
+ * x0 (FPW, absolute timestamps), as another simulator would, until told to stop. */
+typedef struct glider {
+    pthread_t thread;
+    atomic_bool stop;
+    double x0, speed, start;
+    const char *group;
+    unsigned port;
+    int sent;
+} glider;
+
+static void *glider_main(void *arg) {
+    glider *g = arg;
+    npsoff_dis_socket_def d = npsoff_dis_socket_default_def();
+    d.address = g->group;
+    d.port = (uint16_t)g->port;
+    d.interface = "127.0.0.1";
+    d.send_only = true;
+    npsoff_dis_socket *s;
+    npsoff_dis_frame *frame;
+    npsoff_dis_geodetic o = {0, 0, 0};
+    if (npsoff_dis_socket_open(&d, &s, NULL, 0) != NPSOFF_OK ||
+        npsoff_dis_frame_create(&o, &frame, NULL, 0) != NPSOFF_OK)
+        return NULL;
+    npsoff_dis_local_def ld = npsoff_dis_local_default_def();
+    ld.id = (npsoff_dis_entity_id){9, 9, 1};
+    ld.marking = "WALL";
+    ld.algorithm = NPSOFF_DIS_DR_FPW;
+    ld.timing.heartbeat = 0.2;
+    npsoff_dis_local l;
+    npsoff_dis_local_init(&l, &ld);
+    while (!atomic_load(&g->stop)) {
+        double now = wall(), w[3] = {g->x0 + g->speed * (now - g->start), 0, 0}, v[3] = {g->speed, 0, 0};
+        double q[4] = {1, 0, 0, 0};
+        npsoff_dis_truth tr;
+        memset(&tr, 0, sizeof tr);
+        npsoff_dis_world_to_geocentric(frame, w, tr.position);
+        npsoff_dis_world_vector_to_geocentric(frame, v, tr.velocity);
+        npsoff_dis_quat_to_geocentric(frame, q, tr.orientation);
+        uint8_t b[NPSOFF_DIS_ENTITY_STATE_SIZE];
+        size_t n = 0;
+        if (npsoff_dis_local_update(&l, now - g->start, npsoff_dis_timestamp(now, true), &tr, b, &n) !=
+                NPSOFF_DIS_SEND_NONE &&
+            npsoff_dis_socket_send(s, b, n) == NPSOFF_OK)
+            g->sent++;
+        usleep(5000);
+    }
+    npsoff_dis_frame_destroy(frame);
+    npsoff_dis_socket_close(s);
+    return NULL;
+}
+
+/* A ball (the cube's bounding sphere, elasticity 0.5, no gravity) at rest at the origin, and a
+ * remote entity's box gliding into it at 2 m/s: the contact solver takes the ghost as a body of
+ * infinite mass moving at its dead-reckoned velocity, so the ball leaves at (1 + e) 2 = 3 m/s
+ * along X (e the smaller elasticity: the ball's 0.5, the ghost's 1), and nothing else. */
+static void test_ghost_collision(void **state) {
+    (void)state;
+    if (!disnet_multicast) skip();
+    char *cube = tu_read_file("examples/cube.off", NULL);
+    char *p = strstr(cube, "defphysics\n");
+    assert_non_null(p);
+    FILE *f = fopen(at("ball.off"), "w");
+    assert_non_null(f);
+    fprintf(f, "%.*sdefphysics\n    collision_shape sphere\n%s", (int)(p - cube), cube, p + 11);
+    fclose(f);
+    free(cube);
+    char addr[32];
+    snprintf(addr, sizeof addr, "239.4.0.1:%u", disnet_port(15));
+    pid_t sim = SPAWN(at("ball.csv"), at("ball.err"), "sim", at("ball.off"), "--duration", "4", "--every",
+                      "10", "--dis", addr, "--dis-interface", "127.0.0.1", "--realtime", "--dis-site", "3");
+    wait_for(at("ball.err"), "publishing");
+    /* Its front face 2.6 m from the ball's surface when the sender starts: the two meet some 1.3
+     * s later, within the run whatever the load. */
+    glider g = {.x0 = -6, .speed = 2, .start = wall(), .group = "239.4.0.1", .port = disnet_port(15)};
+    atomic_store(&g.stop, false);
+    assert_int_equal(pthread_create(&g.thread, NULL, glider_main, &g), 0);
+    int rc = wait_exit(sim);
+    atomic_store(&g.stop, true);
+    pthread_join(g.thread, NULL);
+    char *out = tu_read_file(at("ball.csv"), NULL), *err = tu_read_file(at("ball.err"), NULL);
+    if (rc != 0) fail_msg("offc sim exited %d:\n%s", rc, err);
+    assert_true(g.sent >= 2);
+    /* The run heard the wall (one entity) and the ball left it. */
+    assert_non_null(strstr(err, "heard 1 entities"));
+    const char *last = out + strlen(out) - 1;
+    while (last > out && last[-1] != '\n')
+        last--;
+    double t, x, y, z, roll, yaw, pitch, vx, vy, vz, wx, wy, wz;
+    assert_int_equal(sscanf(last, "%lf,ball,%lf,%lf,%lf,%lf,%lf,%lf,%lf,%lf,%lf,%lf,%lf,%lf", &t, &x, &y, &z,
+                            &roll, &yaw, &pitch, &vx, &vy, &vz, &wx, &wy, &wz),
+                     13);
+    fprintf(stderr,
+            "ghost collision: at t=%g the ball is at x=%g moving at %.17g m/s (%d PDUs from the wall)\n", t,
+            x, vx, g.sent);
+    fprintf(stderr, "ghost collision: across %g %g, turning %g %g %g\n", vy, vz, wx, wy, wz);
+    assert_true(fabs(vx - 3) <= 1e-9);
+    /* Across and turning: only what the PDU's float32 velocity, turned from geocentric axes and
+     * back, leaves of the wall's (a few parts in 10^8 of 2 m/s). */
+    assert_true(fabs(vy) <= 1e-6 && fabs(vz) <= 1e-6);
+    assert_true(fabs(wx) <= 1e-6 && fabs(wy) <= 1e-6 && fabs(wz) <= 1e-6);
+    assert_true(fabs(y) <= 1e-5 && fabs(z) <= 1e-5);
+    assert_true(x > 0);
+    free(out);
+    free(err);
+}
+
 /* ---- the options ---- */
 
 static void test_options(void **state) {
@@ -542,6 +654,7 @@ int main(int argc, char **argv) {
         cmocka_unit_test_setup_teardown(test_loopback, tcli_scratch_setup, tcli_scratch_teardown),
         cmocka_unit_test_setup_teardown(test_faults, tcli_scratch_setup, tcli_scratch_teardown),
         cmocka_unit_test_setup_teardown(test_load, tcli_scratch_setup, tcli_scratch_teardown),
+        cmocka_unit_test_setup_teardown(test_ghost_collision, tcli_scratch_setup, tcli_scratch_teardown),
         cmocka_unit_test_setup_teardown(test_options, tcli_scratch_setup, tcli_scratch_teardown),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
