@@ -489,6 +489,8 @@ static int run(listener *l) {
             fflush(stdout);
         }
     }
+    /* Stopped (by --duration or a signal): what had arrived by then counts too. */
+    receive_all(l);
     summary(l);
     return CLI_EXIT_OK;
 }

@@ -57,9 +57,11 @@ static int wait_exit(pid_t pid) {
     return WEXITSTATUS(status);
 }
 
-/* Waits until a file holds a string (the listener saying it listens), at most 5 s. */
+/* Waits until a file holds a string (the listener saying it listens), at most 60 s: a loaded
+ * machine may take long to start a process, and waiting on the condition costs an idle one
+ * nothing. */
 static void wait_for(const char *path, const char *what) {
-    for (int i = 0; i < 500; i++) {
+    for (int i = 0; i < 6000; i++) {
         if (access(path, R_OK) != 0) {
             usleep(10000);
             continue;
@@ -118,15 +120,56 @@ static double start_stamp(const char *err) {
     return strtod(p + 10, NULL);
 }
 
+/* When each of the sender's PDUs arrived, as a socket beside the listener's heard it: its
+ * timestamp and the kernel's arrival time, both in seconds past the hour. */
+typedef struct arrivals {
+    double stamp[4096], at[4096];
+    int n;
+} arrivals;
+
+static void note_arrivals(arrivals *a, const npsoff_dis_datagram *dg, size_t n) {
+    for (size_t i = 0; i < n && a->n < 4096; i++) {
+        npsoff_dis_entity_state es;
+        if (npsoff_dis_decode_entity_state(dg[i].bytes, dg[i].size, &es) != NPSOFF_DIS_OK || es.id.site != 1)
+            continue;
+        a->stamp[a->n] = npsoff_dis_timestamp_seconds(es.header.timestamp);
+        a->at[a->n] = fmod(dg[i].received, 3600.0);
+        a->n++;
+    }
+}
+
+/* s - stamp0 across the hour's wrap. */
+static double since(double s, double stamp0) {
+    double t = s - stamp0;
+    if (t < -1800) t += 3600;
+    if (t >= 1800) t -= 3600;
+    return t;
+}
+
+/* Whether the listener had, at run time t, every PDU the sender had stamped by then: the newest
+ * PDU stamped at or before t arrived by t.  Under load the sender's step (and so a PDU it owes)
+ * can be late by more than the time its receivers' error takes to grow past the threshold: the
+ * rows before it arrives are not the dead reckoning's to answer for.  NULL: every row counts. */
+static bool had_pdus(const arrivals *a, double stamp0, double t) {
+    if (!a) return true;
+    int newest = -1;
+    for (int i = 0; i < a->n; i++)
+        if (since(a->stamp[i], stamp0) <= t && (newest < 0 || a->stamp[i] >= a->stamp[newest])) newest = i;
+    return newest < 0 || since(a->at[newest], stamp0) <= t;
+}
+
 typedef struct compare {
     int rows;           /* rows of the listener within the run */
-    double worst;       /* m, over the rows from `from` seconds on */
+    int checked;        /* of them, from `from` on, when the listener had the PDUs due */
+    int late;           /* ... and those when a PDU due was still on its way (not checked) */
+    double worst;       /* m, over the rows checked */
     double worst_pitch; /* degrees */
 } compare;
 
 /* Each CSV row of the listener against the truth at the same time of the run. */
-static compare compare_rows(const char *listener_csv, const truth *tr, double stamp0, double from) {
-    compare c = {0, 0, 0};
+static compare compare_rows(const char *listener_csv, const truth *tr, double stamp0, double from,
+                            const arrivals *arr) {
+    compare c = {0, 0, 0, 0, 0};
     const char *line = strchr(listener_csv, '\n');
     while (line && *++line) {
         /* t,site,application,entity,marking,force,kind..extra (7),algorithm,timestamp,age,lat,lon,alt,x,y,z,
@@ -151,6 +194,11 @@ static compare compare_rows(const char *listener_csv, const truth *tr, double st
         if (!truth_at(tr, t, p, &pitch)) continue;
         c.rows++;
         if (t < from) continue;
+        if (!had_pdus(arr, stamp0, t)) {
+            c.late++;
+            continue;
+        }
+        c.checked++;
         double d[3] = {strtod(f[19], NULL) - p[0], strtod(f[20], NULL) - p[1], strtod(f[21], NULL) - p[2]};
         double e = sqrt(d[0] * d[0] + d[1] * d[1] + d[2] * d[2]);
         if (e > c.worst) c.worst = e;
@@ -168,41 +216,103 @@ static const char *const drive[] = {"--control", "throttle.trans=0.1,0,0", "--co
  * it by what the error grows in that time: 25 cm allows for a late wake-up on a loaded machine. */
 #define TOLERANCE 1.25
 
+/* Sends SIGTERM and waits: the listener then drains what has arrived and says what it heard. */
+static int stop(pid_t pid) {
+    kill(pid, SIGTERM);
+    return wait_exit(pid);
+}
+
 static void test_loopback(void **state) {
     (void)state;
-    char port[32];
-    snprintf(port, sizeof port, "127.0.0.1:%u", disnet_port(10));
-    pid_t l = SPAWN(at("listen.csv"), at("listen.err"), "dis", "listen", port, "--every", "0.05",
-                    "--duration", "3.8");
+    /* In the test's own namespace the exercise is a multicast group, so a socket of the test
+     * hears every PDU beside the listener and notes when it came; on the host's loopback it is
+     * the listener's unicast port, and every row is checked (an idle machine is assumed). */
+    char addr[32];
+    if (disnet_multicast)
+        snprintf(addr, sizeof addr, "239.5.0.1:%u", disnet_port(10));
+    else
+        snprintf(addr, sizeof addr, "127.0.0.1:%u", disnet_port(10));
+    const char *iface = disnet_multicast ? "127.0.0.1" : "0.0.0.0";
+    npsoff_dis_socket *watch = NULL;
+    if (disnet_multicast) {
+        npsoff_dis_socket_def d = npsoff_dis_socket_default_def();
+        d.address = "239.5.0.1";
+        d.port = (uint16_t)disnet_port(10);
+        d.interface = "127.0.0.1";
+        char msg[256];
+        assert_int_equal(npsoff_dis_socket_open(&d, &watch, msg, sizeof msg), NPSOFF_OK);
+    }
+    /* The listener runs until told to stop, after the sender is done: however slowly the
+     * sender starts, the listener hears it all. */
+    pid_t l = disnet_multicast
+                  ? SPAWN(at("listen.csv"), at("listen.err"), "dis", "listen", addr, "--every", "0.05",
+                          "--dis-interface", iface)
+                  : SPAWN(at("listen.csv"), at("listen.err"), "dis", "listen", addr, "--every", "0.05");
     wait_for(at("listen.err"), "listening");
-    char *out, *err;
-    int rc = TCLI_RUN(NULL, &out, &err, "sim", "examples/jet.off", "--gravity", "9.80665", "--duration", "3",
-                      "--every", "1", "--dis", port, "--realtime", drive[0], drive[1], drive[2], drive[3],
-                      drive[4], drive[5]);
+    pid_t s = disnet_multicast
+                  ? SPAWN(at("sim.csv"), at("sim.err"), "sim", "examples/jet.off", "--gravity", "9.80665",
+                          "--duration", "3", "--every", "1", "--dis", addr, "--realtime", "--dis-interface",
+                          iface, drive[0], drive[1], drive[2], drive[3], drive[4], drive[5])
+                  : SPAWN(at("sim.csv"), at("sim.err"), "sim", "examples/jet.off", "--gravity", "9.80665",
+                          "--duration", "3", "--every", "1", "--dis", addr, "--realtime", drive[0], drive[1],
+                          drive[2], drive[3], drive[4], drive[5]);
+    static arrivals arr;
+    arr.n = 0;
+    int rc = -1;
+    for (;;) {
+        int status;
+        if (waitpid(s, &status, WNOHANG) == s) {
+            rc = WIFEXITED(status) ? WEXITSTATUS(status) : 128;
+            break;
+        }
+        if (!watch) {
+            usleep(20000);
+            continue;
+        }
+        struct pollfd p = {npsoff_dis_socket_fd(watch), POLLIN, 0};
+        poll(&p, 1, 20);
+        npsoff_dis_datagram dg[64];
+        size_t n = 0;
+        assert_int_equal(npsoff_dis_socket_receive(watch, dg, 64, &n), NPSOFF_OK);
+        note_arrivals(&arr, dg, n);
+    }
+    if (watch) {
+        npsoff_dis_datagram dg[64];
+        size_t n = 0;
+        assert_int_equal(npsoff_dis_socket_receive(watch, dg, 64, &n), NPSOFF_OK);
+        note_arrivals(&arr, dg, n);
+    }
+    char *out = tu_read_file(at("sim.csv"), NULL), *err = tu_read_file(at("sim.err"), NULL);
     if (rc != 0) fail_msg("offc sim --dis exited %d:\n%s", rc, err);
-    assert_int_equal(wait_exit(l), 0);
+    assert_int_equal(stop(l), 0);
     assert_non_null(strstr(err, "entity 1:1:1 'jet', type 1:2:225:1:0:0:0"));
     truth tr;
     read_truth(out, &tr);
     char *rows = tu_read_file(at("listen.csv"), NULL);
     char *lerr = tu_read_file(at("listen.err"), NULL);
-    compare c = compare_rows(rows, &tr, start_stamp(err), 0);
-    fprintf(stderr, "loopback: %d rows, worst position error %.3f m, pitch %.3f deg (measured under load)\n",
-            c.rows, c.worst, c.worst_pitch);
+    compare c = compare_rows(rows, &tr, start_stamp(err), 0, watch ? &arr : NULL);
+    fprintf(stderr,
+            "loopback: %d rows, %d checked, %d while a PDU due was on its way; worst position error %.3f m, "
+            "pitch %.3f deg (measured under load)\n",
+            c.rows, c.checked, c.late, c.worst, c.worst_pitch);
     assert_true(c.rows >= 40); /* 3 s at 20 rows a second, less the start */
+    /* Most rows are checked even on a loaded machine (a late PDU costs the rows of its delay). */
+    assert_true(c.checked >= 20 && c.checked * 2 >= c.rows);
     assert_true(c.worst <= TOLERANCE);
     assert_true(c.worst_pitch <= 3 + 0.25);
     /* The sender's own account: far fewer PDUs than steps, and the listener heard each. */
     unsigned long long sent = 0;
-    const char *s = strstr(err, "sent ");
-    assert_non_null(s);
-    sent = strtoull(s + 5, NULL, 10);
+    const char *p = strstr(err, "sent ");
+    assert_non_null(p);
+    sent = strtoull(p + 5, NULL, 10);
     assert_true(sent >= 2 && sent < 100);
+    if (watch) assert_int_equal(arr.n, (int)sent);
     assert_non_null(strstr(lerr, "heard 1:1:1 'jet', type 1:2:225:1:0:0:0"));
     char want[96];
     snprintf(want, sizeof want, "%llu Entity State applied", sent);
     if (!strstr(lerr, want)) fail_msg("the listener did not apply all %llu PDUs:\n%s", sent, lerr);
     assert_non_null(strstr(lerr, "0 rejected"));
+    npsoff_dis_socket_close(watch);
     free(rows);
     free(lerr);
     free(out);
@@ -222,13 +332,22 @@ static double shim_unit(void) {
     return (double)(shim_rng >> 11) / 9007199254740992.0;
 }
 
-/* Relays datagrams from in to out for as long as the sender runs: for `faulty` seconds with
- * faults, then cleanly. */
-static shim_counts run_shim(npsoff_dis_socket *in, npsoff_dis_socket *out, pid_t sender, double faulty) {
+/* Sends a whole datagram on, noting when: the listener has it from then on. */
+static void forward(npsoff_dis_socket *out, const uint8_t *bytes, size_t n, arrivals *arr) {
+    npsoff_dis_socket_send(out, bytes, n);
+    npsoff_dis_datagram dg = {bytes, n, false, 0, 0, wall()};
+    note_arrivals(arr, &dg, 1);
+}
+
+/* Relays datagrams from in to out for as long as the sender runs: for `faulty` seconds from the
+ * first datagram (however late the sender starts) with faults, then cleanly.  arr gets when each
+ * whole PDU went on. */
+static shim_counts run_shim(npsoff_dis_socket *in, npsoff_dis_socket *out, pid_t sender, double faulty,
+                            arrivals *arr) {
     shim_counts c = {0, 0, 0, 0, 0, 0, 0};
     uint8_t held[NPSOFF_DIS_MAX_PDU];
     size_t nheld = 0;
-    double start = wall();
+    double start = INFINITY;
     bool done = false;
     while (!done) {
         int status;
@@ -239,7 +358,8 @@ static shim_counts run_shim(npsoff_dis_socket *in, npsoff_dis_socket *out, pid_t
         npsoff_dis_datagram dg[64];
         size_t n = 0;
         assert_int_equal(npsoff_dis_socket_receive(in, dg, 64, &n), NPSOFF_OK);
-        bool impair = wall() - start < faulty;
+        if (n && start == INFINITY) start = wall();
+        bool impair = start == INFINITY || wall() - start < faulty;
         for (size_t i = 0; i < n; i++) {
             /* In every ten datagrams: two dropped, one duplicated, one held back and sent after
              * the next, one cut short, five passed. */
@@ -247,13 +367,13 @@ static shim_counts run_shim(npsoff_dis_socket *in, npsoff_dis_socket *out, pid_t
             double r = pattern[c.during % 10];
             c.during += impair;
             if (!impair || r >= 0.5) {
-                npsoff_dis_socket_send(out, dg[i].bytes, dg[i].size);
+                forward(out, dg[i].bytes, dg[i].size, arr);
                 c.passed++;
             } else if (r < 0.2) {
                 c.dropped++;
             } else if (r < 0.3) {
-                npsoff_dis_socket_send(out, dg[i].bytes, dg[i].size);
-                npsoff_dis_socket_send(out, dg[i].bytes, dg[i].size);
+                forward(out, dg[i].bytes, dg[i].size, arr);
+                forward(out, dg[i].bytes, dg[i].size, arr);
                 c.duplicated++;
                 continue;
             } else if (r < 0.4 && !nheld) {
@@ -267,12 +387,12 @@ static shim_counts run_shim(npsoff_dis_socket *in, npsoff_dis_socket *out, pid_t
                 c.truncated++;
             }
             if (nheld) {
-                npsoff_dis_socket_send(out, held, nheld);
+                forward(out, held, nheld, arr);
                 nheld = 0;
             }
         }
         if (!impair && nheld) {
-            npsoff_dis_socket_send(out, held, nheld);
+            forward(out, held, nheld, arr);
             nheld = 0;
         }
         /* Now and then a datagram of noise: no DIS version starts with 0xFF. */
@@ -310,18 +430,21 @@ static void test_faults(void **state) {
     d.port = (uint16_t)disnet_port(12);
     d.send_only = true;
     assert_int_equal(npsoff_dis_socket_open(&d, &out, msg, sizeof msg), NPSOFF_OK);
+    /* The listener runs until told to stop, after the sender is done. */
     pid_t l = SPAWN(at("listen.json"), at("listen.err"), "dis", "listen", out_port, "--every", "0.05",
-                    "--duration", "4.8", "--format", "json");
+                    "--format", "json");
     wait_for(at("listen.err"), "listening");
     /* First-order dead reckoning and a 2 cm threshold: some ten PDUs a second while the
      * trimmed jet speeds up at 5 m/s^2 (its full throttle), so that three seconds see every kind
      * of fault. */
     pid_t s = SPAWN(at("sim.csv"), at("sim.err"), "sim", "examples/jet.off", "--gravity", "9.80665",
-                    "--duration", "4", "--every", "1", "--dis", in_port, "--realtime", "--dis-heartbeat",
+                    "--duration", "5", "--every", "1", "--dis", in_port, "--realtime", "--dis-heartbeat",
                     "0.5", "--dis-threshold", "0.02", "--dis-dr", "fpw", drive[0], drive[1], drive[2],
                     drive[3], drive[4], drive[5]);
-    shim_counts c = run_shim(in, out, s, 3.0);
-    assert_int_equal(wait_exit(l), 0); /* it never crashed */
+    static arrivals arr;
+    arr.n = 0;
+    shim_counts c = run_shim(in, out, s, 3.0, &arr);
+    assert_int_equal(stop(l), 0); /* it never crashed */
     fprintf(stderr, "faults: %d passed, %d dropped, %d duplicated, %d reordered, %d truncated, %d noise\n",
             c.passed, c.dropped, c.duplicated, c.reordered, c.truncated, c.garbage);
     assert_true(c.dropped >= 2 && c.duplicated && c.reordered && c.truncated);
@@ -342,7 +465,7 @@ static void test_faults(void **state) {
     truth tr;
     read_truth(scsv, &tr);
     double stamp0 = start_stamp(serr), worst = 0;
-    int late = 0;
+    int late = 0, unchecked = 0;
     for (const char *p = json; (p = strstr(p, "{\"t\":")); p++) {
         const char *ts = strstr(p, "\"timestamp\":"), *w = strstr(p, "\"world\":[");
         if (!ts || !w) break;
@@ -351,14 +474,20 @@ static void test_faults(void **state) {
         if (sscanf(w + 9, "%lf,%lf,%lf", &x[0], &x[1], &x[2]) != 3 || t < 3.55 ||
             !truth_at(&tr, t, q, &pitch))
             continue;
+        if (!had_pdus(&arr, stamp0, t)) { /* a PDU due was still on its way (see had_pdus) */
+            unchecked++;
+            continue;
+        }
         double e = sqrt((x[0] - q[0]) * (x[0] - q[0]) + (x[1] - q[1]) * (x[1] - q[1]) +
                         (x[2] - q[2]) * (x[2] - q[2]));
         if (e > worst) worst = e;
         late++;
     }
-    fprintf(stderr,
-            "faults: %d rows after the faults and a heartbeat, worst error %.3f m (measured under load)\n",
-            late, worst);
+    fprintf(
+        stderr,
+        "faults: %d rows after the faults and a heartbeat (%d more while a PDU due was on its way), worst "
+        "error %.3f m (measured under load)\n",
+        late, unchecked, worst);
     assert_true(late >= 6);
     assert_true(worst <= 0.02 + (TOLERANCE - 1));
     free(json);
