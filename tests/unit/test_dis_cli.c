@@ -729,6 +729,89 @@ static void test_ghost_collision(void **state) {
     free(err);
 }
 
+/* ---- areas of interest ---- */
+
+/* Writes the cube at a location, named by its file. */
+static void cube_at(const char *name, const char *location) {
+    char *cube = tu_read_file("examples/cube.off", NULL);
+    char *p = strstr(cube, "defphysics\n");
+    assert_non_null(p);
+    FILE *f = fopen(at(name), "w");
+    assert_non_null(f);
+    fprintf(f, "%.*sdefphysics\n    location %s\n%s", (int)(p - cube), cube, location, p + 11);
+    fclose(f);
+    free(cube);
+}
+
+/* NPSNET-style areas of interest over loopback multicast: cells of 100 m from 239.6.0.0, two
+ * cubes 500 m apart (rows 2 and 7 of the grid: groups 239.6.0.32 and 239.6.0.112), a listener
+ * around each: each hears its own cube only; a listener of the first group alone (the cell at
+ * the origin) hears neither. */
+static void test_aoi(void **state) {
+    (void)state;
+    if (!disnet_multicast) skip();
+    cube_at("alpha.off", "250 0 0");
+    cube_at("bravo.off", "750 0 0");
+    char addr[32];
+    snprintf(addr, sizeof addr, "239.6.0.0:%u", disnet_port(16));
+    pid_t la = SPAWN(at("a.csv"), at("a.err"), "dis", "listen", addr, "--every", "0", "--dis-interface",
+                     "127.0.0.1", "--dis-aoi", "100", "--dis-aoi-at", "250,0");
+    pid_t lb = SPAWN(at("b.csv"), at("b.err"), "dis", "listen", addr, "--every", "0", "--dis-interface",
+                     "127.0.0.1", "--dis-aoi", "100,16,1", "--dis-aoi-at", "750,0");
+    pid_t l0 = SPAWN(at("0.csv"), at("0.err"), "dis", "listen", addr, "--every", "0", "--dis-interface",
+                     "127.0.0.1");
+    wait_for(at("a.err"), "listening");
+    wait_for(at("b.err"), "listening");
+    wait_for(at("0.err"), "listening");
+    char *out, *err;
+    int rc = TCLI_RUN(NULL, &out, &err, "sim", at("alpha.off"), at("bravo.off"), "--duration", "1.2",
+                      "--every", "100", "--dis", addr, "--dis-interface", "127.0.0.1", "--dis-aoi", "100",
+                      "--realtime", "--dis-heartbeat", "0.2");
+    if (rc != 0) fail_msg("offc sim --dis-aoi exited %d:\n%s", rc, err);
+    assert_non_null(strstr(err, "areas of interest: cells of 100 m, 16 x 16 groups from 239.6.0.0"));
+    assert_int_equal(stop(la), 0);
+    assert_int_equal(stop(lb), 0);
+    assert_int_equal(stop(l0), 0);
+    char *ea = tu_read_file(at("a.err"), NULL), *eb = tu_read_file(at("b.err"), NULL),
+         *e0 = tu_read_file(at("0.err"), NULL);
+    /* rows 1 to 3, columns 15, 0 and 1, around 250,0 */
+    assert_non_null(strstr(ea, "hearing the 9 groups of the cells within 1 of 250,0:"));
+    assert_non_null(strstr(ea, " 239.6.0.32"));
+    assert_non_null(strstr(ea, "heard 1:1:1 'alpha'"));
+    assert_null(strstr(ea, "'bravo'"));
+    assert_non_null(strstr(eb, " 239.6.0.112"));
+    assert_non_null(strstr(eb, "heard 1:1:2 'bravo'"));
+    assert_null(strstr(eb, "'alpha'"));
+    assert_non_null(strstr(e0, "0 datagrams"));
+    /* Every PDU reached its listener: the two cubes, alike, sent half the run's PDUs each (their
+     * first and their heartbeats, 0.2 s apart), and each listener applied those of its own. */
+    const char *sent = strstr(err, "offc: dis: sent ");
+    assert_non_null(sent);
+    unsigned long long n = strtoull(sent + 16, NULL, 10);
+    assert_true(n >= 6 && n % 2 == 0);
+    char want[64];
+    snprintf(want, sizeof want, "%llu Entity State applied", n / 2);
+    if (!strstr(ea, want) || !strstr(eb, want)) fail_msg("%s expected of each:\n%s\n%s", want, ea, eb);
+    fprintf(stderr, "aoi: %llu PDUs sent, half heard by each listener, none by the first group's\n", n);
+    free(ea), free(eb), free(e0), free(out), free(err);
+    /* The diagnostics: areas of interest need a multicast group, and a grid that fits. */
+    assert_int_equal(
+        TCLI_RUN(NULL, &out, &err, "sim", "examples/jet.off", "--dis", "127.0.0.1", "--dis-aoi", "100"), 2);
+    assert_non_null(strstr(err, "--dis-aoi needs --dis to be a multicast group"));
+    free(out), free(err);
+    assert_int_equal(TCLI_RUN(NULL, &out, &err, "dis", "listen", "239.255.255.0", "--dis-aoi", "100,32"), 2);
+    assert_non_null(strstr(err, "32 x 32 groups from 239.255.255.0 pass 239.255.255.255"));
+    free(out), free(err);
+    assert_int_equal(
+        TCLI_RUN(NULL, &out, &err, "sim", "examples/jet.off", "--dis", "239.1.0.0", "--dis-aoi", "100,16,2"),
+        2);
+    assert_non_null(strstr(err, "--dis-aoi '100,16,2': takes CELL[,COLUMNS[,RADIUS]]"));
+    free(out), free(err);
+    assert_int_equal(TCLI_RUN(NULL, &out, &err, "dis", "listen", "239.1.0.0", "--dis-aoi-at", "1,2"), 2);
+    assert_non_null(strstr(err, "--dis-aoi-at needs --dis-aoi"));
+    free(out), free(err);
+}
+
 /* ---- the options ---- */
 
 static void test_options(void **state) {
@@ -784,6 +867,7 @@ int main(int argc, char **argv) {
         cmocka_unit_test_setup_teardown(test_faults, tcli_scratch_setup, tcli_scratch_teardown),
         cmocka_unit_test_setup_teardown(test_load, tcli_scratch_setup, tcli_scratch_teardown),
         cmocka_unit_test_setup_teardown(test_ghost_collision, tcli_scratch_setup, tcli_scratch_teardown),
+        cmocka_unit_test_setup_teardown(test_aoi, tcli_scratch_setup, tcli_scratch_teardown),
         cmocka_unit_test_setup_teardown(test_options, tcli_scratch_setup, tcli_scratch_teardown),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
