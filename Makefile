@@ -647,12 +647,12 @@ runtime-demo: deps $(DEMO_BIN)
 	$(DEMO_BIN) examples/jet.off $(BUILD)/examples/jet.offb
 
 # The DIS library uses only the runtime's public API (DESIGN.md): its sources include no header
-# but the public runtime.h, load.h, ir.h, npsoff.h, defaults.h, its own dis.h, net/'s own
+# but the public runtime.h, contact.h, load.h, ir.h, npsoff.h, defaults.h, its own dis.h, net/'s own
 # headers and the system's (PROJ's among them); and its archive needs no symbol that neither it
 # nor libnpsoffrt.a defines, but libc's, libm's and PROJ's.
 net-check: $(DISLIB) $(RTLIB)
 	@bad=$$( { grep -HnE '^[[:space:]]*#[[:space:]]*include[[:space:]]*"' net/*.[ch] 2>/dev/null | \
-	  grep -vE '#[[:space:]]*include[[:space:]]*"(npsoff/(runtime|load|ir|npsoff|defaults|dis)\.h|[a-z0-9_]+\.h)"'; \
+	  grep -vE '#[[:space:]]*include[[:space:]]*"(npsoff/(runtime|contact|load|ir|npsoff|defaults|dis)\.h|[a-z0-9_]+\.h)"'; \
 	  grep -HnE '^[[:space:]]*#[[:space:]]*include[[:space:]]*<(npsoff/|udunits|cmocka)' net/*.[ch] 2>/dev/null; \
 	  grep -HnE '^[[:space:]]*#[[:space:]]*include[[:space:]]*"[a-z0-9_]+\.h"' net/*.[ch] 2>/dev/null | \
 	  while IFS= read -r line; do h=$$(printf '%s' "$$line" | sed -E 's/.*"([a-z0-9_]+\.h)".*/\1/'); \

@@ -230,8 +230,8 @@ unsigned char *mover_state_frame(const mover_drive *d, const mover_subscription 
             written++;
         }
     }
-    /* The DIS ghosts (drive_dis.c): entity, force, type, marking, box, pose (always f64). */
-    align8(&b);
+    /* The DIS ghosts (drive_dis.c): entity, force, type, marking, box, pose (always f64; not
+     * aligned: readers copy or use a DataView). */
     size_t nghosts = d->env && d->nghosts < MOVER_MAX_GHOSTS_SENT ? d->nghosts
                      : d->env                                     ? MOVER_MAX_GHOSTS_SENT
                                                                   : 0;

@@ -103,7 +103,6 @@ export function decodeState(buf) {
     f.deform.push({ object: dv.getUint32(off, true), polygon: dv.getUint32(off + 4, true), state: dv.getUint32(off + 8, true),
       point: [dv.getFloat32(off + 12, true), dv.getFloat32(off + 16, true), dv.getFloat32(off + 20, true)] });
   // The DIS ghosts (offc mover --dis): entity, force, type, marking, box, pose.
-  off = (off + 7) & ~7;
   const nghosts = dv.getUint32(off, true);
   off += 8;
   f.ghosts = [];

@@ -503,7 +503,7 @@ static void test_frames(void **state) {
     uint32_t h[16];
     memcpy(h, f, sizeof h);
     assert_int_equal(h[0], MOVER_STATE_MAGIC);
-    assert_int_equal(h[1], 1);
+    assert_int_equal(h[1], 2);   /* version 2: the DIS ghosts at the end */
     assert_int_equal(h[4], 3);   /* step */
     assert_int_equal(h[6], 3);   /* end */
     assert_int_equal(h[8], 1);   /* objects */
@@ -532,7 +532,13 @@ static void test_frames(void **state) {
     double control[7];
     memcpy(control, f + off + 7 * 8, sizeof control);  /* the second control, the throttle */
     assert_true(control[0] == 0.1 && control[6] == 1); /* clamped */
-    assert_int_equal(t.items[0].len, off + 3 * 7 * 8);
+    off += 3 * 7 * 8;
+    /* no shards, no polygons; the ghosts' section (offc mover --dis): none here */
+    uint32_t ghosts[2];
+    memcpy(ghosts, f + off, sizeof ghosts);
+    assert_int_equal(ghosts[0], 0);
+    assert_int_equal(ghosts[1], 0);
+    assert_int_equal(t.items[0].len, off + 8);
     mover_replies_free(&t);
     /* no change, no frame; an unsubscribed client gets none */
     mover_tick_drive(app, 2 * S_NS, &t);
@@ -579,7 +585,7 @@ static void test_explosion(void **state) {
     assert_int_equal(h[11], 32); /* shards */
     assert_int_equal(h[12], 1);  /* one broken polygon */
     uint32_t deform[3];
-    memcpy(deform, f + len - 24, sizeof deform);
+    memcpy(deform, f + len - 8 - 24, sizeof deform); /* before the (empty) DIS ghosts' section */
     assert_true(deform[0] == 0 && deform[1] == 5 && deform[2] == NPSOFF_POLYGON_BROKEN);
     free(f);
     const char *paths[1];
