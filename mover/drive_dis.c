@@ -8,6 +8,7 @@
 
 #include "drive_dis.h"
 
+#include <errno.h>
 #include <stdarg.h>
 #include <stdio.h>
 #include <stdlib.h>
@@ -25,7 +26,8 @@ typedef struct mover_dis {
     uint64_t revision;
     bool published;
     npsoff_dis_entity_id id;
-    npsoff_dis_gate gate; /* heard, gone and rejected lines: 20 in 10 s */
+    npsoff_dis_gate gate;      /* rejected datagrams: 20 lines in 10 s (their arrival times) */
+    npsoff_dis_gate send_gate; /* sends that failed: a line in 10 s (the session's t) */
     size_t heard, gone;
     char where[96];
 } mover_dis;
@@ -65,6 +67,7 @@ bool mover_dis_start(mover_app *app, const npsoff_dis_def *def, int64_t now_ns, 
     m->user = user;
     m->start_ns = now_ns;
     npsoff_dis_gate_init(&m->gate, 10, 20);
+    npsoff_dis_gate_init(&m->send_gate, 10, 1);
     app->dis = m;
     return true;
 }
@@ -157,7 +160,9 @@ void mover_dis_poll(mover_app *app, int64_t now_ns) {
     npsoff_status st = npsoff_dis_session_poll(m->session, env, t, on_reject, m, &rep);
     if (st == NPSOFF_ERR_IO) {
         uint64_t held = 0;
-        if (npsoff_dis_gate_pass(&m->gate, t, &held)) say(m, true, "dis: cannot send to %s", m->where);
+        if (npsoff_dis_gate_pass(&m->send_gate, t, &held))
+            say(m, true, "dis: cannot send to %s: %s%s", m->where, strerror(errno),
+                held ? " (and again since)" : "");
     }
     m->heard += rep.appeared;
     m->gone += rep.gone;

@@ -843,6 +843,25 @@ static void test_options(void **state) {
         TCLI_RUN(NULL, &out, &err, "sim", "examples/jet.off", "--dis", "127.0.0.1", "--origin", "91,0,0"), 2);
     assert_non_null(strstr(err, "--origin '91,0,0'"));
     free(out), free(err);
+    /* offc mover reads the same DIS options, but --realtime: its drive always is. */
+    assert_int_equal(TCLI_RUN(NULL, &out, &err, "mover", "--no-open", "--realtime", "--dis", "127.0.0.1",
+                              "examples/jet.off"),
+                     2);
+    assert_non_null(strstr(err, "--realtime is offc sim's: the Mover Tool's drive always runs in real time"));
+    free(out), free(err);
+    assert_int_equal(TCLI_RUN(NULL, &out, &err, "mover", "--no-open", "--dis-site", "3", "examples/jet.off"),
+                     2);
+    assert_non_null(strstr(err, "--dis-site needs --dis ADDR:PORT"));
+    free(out), free(err);
+    assert_int_equal(
+        TCLI_RUN(NULL, &out, &err, "mover", "--no-open", "--dis", "239.1.2.3:0", "examples/jet.off"), 2);
+    assert_non_null(strstr(err, "no port from 1 to 65535"));
+    free(out), free(err);
+    assert_int_equal(TCLI_RUN(NULL, &out, &err, "mover", "--no-open", "--dis", "127.0.0.1", "--dis-aoi", "50",
+                              "examples/jet.off"),
+                     2);
+    assert_non_null(strstr(err, "--dis-aoi needs --dis to be a multicast group"));
+    free(out), free(err);
     /* Without --realtime the run goes as fast as it can and says what it sent. */
     char port[32];
     snprintf(port, sizeof port, "127.0.0.1:%u", disnet_port(14));
