@@ -19,7 +19,7 @@
 #include "sim_dis.h"
 
 const char cmd_mover_usage[] =
-    "usage: offc mover [--port N] [--bind ADDR] [--no-open] [--dis ADDR[:PORT] [DIS options]] FILE...\n"
+    "usage: offc mover [--port N] [--bind ADDR] [--no-open] [--dis ADDR:PORT ...] FILE...\n"
     "\n"
     "Open the Mover Tool on the files: see each object from every side (its own viewpoint\n"
     "too), tune what the compiler computed, place its forces, and save the edits back into\n"
