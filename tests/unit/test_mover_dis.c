@@ -108,11 +108,13 @@ static int teardown(void **state) {
     return system(cmd) == 0 ? 0 : -1;
 }
 
+static const char error_type[] = "\"type\":\"error\"";
+
 static void send_msg(const char *msg) {
     mover_replies r = {0};
     mover_handle_client(&app, 1, mono_ns(), (const unsigned char *)msg, strlen(msg), false, &r);
     for (size_t i = 0; i < r.n; i++)
-        if (!r.items[i].binary && strstr((const char *)r.items[i].data, "\"type\":\"error\""))
+        if (!r.items[i].binary && memmem(r.items[i].data, r.items[i].len, error_type, sizeof error_type - 1))
             fail_msg("%s: %.*s", msg, (int)r.items[i].len, (const char *)r.items[i].data);
     mover_replies_free(&r);
 }
