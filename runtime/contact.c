@@ -857,15 +857,29 @@ npsoff_status rt_contact_before(npsoff_env *env, double dt) {
         }
     }
     sort_keys(cw);
-    /* Room for this step's manifolds: its pairs and the sleeping ones carried over. */
-    int nxt = 1 - cw->cur;
-    size_t nman = cw->npairs + cw->nman[cw->cur];
-    if ((st = grow((void **)&cw->man[nxt], &cw->man_cap[nxt], nman + 1, sizeof(rt_manifold),
-                   "for the contacts")) != NPSOFF_OK ||
-        (st = grow((void **)&cw->pts[nxt], &cw->pts_cap[nxt], 4 * nman + 1, sizeof(rt_mpoint),
-                   "for the contacts")) != NPSOFF_OK ||
-        (st = grow((void **)&cw->ev, &cw->ev_cap, nman + cw->nman[cw->cur] + 1, sizeof(npsoff_contact),
-                   "for the contact events")) != NPSOFF_OK ||
+    /* Room for this step's manifolds: its pairs and the sleeping ones carried over. Both
+     * buffers grow together (the last step's keeps its contents): growing only the one this
+     * step writes made the next step, which writes the other, allocate too, so a step after
+     * one that grew was never free of allocations. */
+    size_t nman = cw->npairs, nold = cw->nman[cw->cur];
+    for (size_t m = 0; m < nold; m++) {
+        /* Carried over (the merge in rt_contact_after) only when neither side moves: counting
+         * every old manifold made the bound, and the buffers, grow again in the second step
+         * of a scene that does not change. */
+        const rt_manifold *om = &cw->man[cw->cur][m];
+        nman += !cw->moving[om->a] && !cw->moving[om->b] && om->touching;
+    }
+    for (int b = 0; b < 2; b++)
+        if ((st = grow((void **)&cw->man[b], &cw->man_cap[b], nman + 1, sizeof(rt_manifold),
+                       "for the contacts")) != NPSOFF_OK ||
+            (st = grow((void **)&cw->pts[b], &cw->pts_cap[b], 4 * nman + 1, sizeof(rt_mpoint),
+                       "for the contacts")) != NPSOFF_OK)
+            return st;
+    /* Events: this step's manifolds and the old ones that ended. The next step's old ones are
+     * this step's, so room for as many again keeps a scene that does not change from growing
+     * in its second step. */
+    if ((st = grow((void **)&cw->ev, &cw->ev_cap, nman + (nold > nman ? nold : nman) + 1,
+                   sizeof(npsoff_contact), "for the contact events")) != NPSOFF_OK ||
         (st = grow((void **)&cw->evp, &cw->evp_cap, 4 * nman + 1, sizeof(npsoff_contact_point),
                    "for the contact events")) != NPSOFF_OK ||
         (st = grow((void **)&cw->pairs, &cw->pair_cap, cw->npairs + 1, sizeof(rt_pair),

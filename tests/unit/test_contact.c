@@ -697,6 +697,72 @@ static void test_oom_first_step(void **state) {
     assert_true(refused > 0);
 }
 
+/* Once warmed up, a step with contact allocates nothing, while contacts begin and end: a pile of
+ * 48 spheres and boxes on two threads, two balls bouncing on the ground outside its walls
+ * (e = 1: a contact begins and ends every bounce), and every 25 steps a body of the pile thrown
+ * up (its contacts end, its island wakes, it lands again). Four seconds settle it and run the
+ * throws once, so every buffer has grown; the same throws again then allocate nothing at all,
+ * nor does reading the contacts. Before that, a box resting on the ground: before the fix the
+ * step after one that grew the manifolds allocated too (the second of the two manifold buffers
+ * grew a step late), which the warm-up of a pile hides. */
+static void test_step_allocates_nothing(void **state) {
+    (void)state;
+    {
+        /* A box resting on the ground: its first step grows what contact needs, and then no
+         * step allocates (test_deform's step test saw the second step allocate). */
+        npsoff_env *env = env_new(1, true);
+        assert_int_equal(npsoff_env_add_ground(env, 0, NULL), NPSOFF_OK);
+        const double p[3] = {0, 0.1, 0}, h[3] = {0.1, 0.1, 0.1};
+        box(env, p, NULL, h, 1, 0, 0.5);
+        tu_oom_begin(false);
+        steps(env, 1, 0.01);
+        unsigned long first = tu_oom()->calls;
+        steps(env, 100, 0.01);
+        unsigned long calls = tu_oom()->calls - first;
+        npsoff_set_allocator(NULL);
+        npsoff_contact_stats cs;
+        npsoff_env_contact_stats_get(env, &cs);
+        npsoff_env_destroy(env);
+        assert_true(first > 0);
+        assert_int_equal(cs.touching, 1);
+        if (calls != 0) fail_msg("a box at rest: %lu allocations after its first step", calls);
+    }
+    enum { N = 48 };
+    npsoff_object_id ids[N];
+    npsoff_env *env = small_pile(2, ids, N);
+    const double p1[3] = {3, 1, 0}, p2[3] = {-3, 0.5, 1}, v0[3] = {0, 0, 0};
+    ball(env, p1, v0, 1, 0.1, 1, 0.5);
+    ball(env, p2, v0, 1, 0.1, 1, 0.5);
+    tu_oom_begin(false); /* counts the allocations, refuses none */
+    unsigned long before = 0, begins = 0, ends = 0, thrown = 0;
+    for (int s = 0; s < 800; s++) {
+        if (s == 600) before = tu_oom()->calls;
+        if (s >= 200 && s % 25 == 0) {
+            const double up[3] = {0.3, 2.5, 0};
+            assert_int_equal(npsoff_object_set(env, ids[(s / 25) % N], NPSOFF_LINEAR_VELOCITY, up),
+                             NPSOFF_OK);
+            if (s >= 600) thrown++;
+        }
+        assert_int_equal(npsoff_env_step(env, 0.01), NPSOFF_OK);
+        npsoff_contact_view cv;
+        assert_int_equal(npsoff_env_contacts(env, &cv), NPSOFF_OK);
+        if (s < 600) continue;
+        for (size_t k = 0; k < cv.count; k++) {
+            begins += cv.contacts[k].state == NPSOFF_CONTACT_BEGIN;
+            ends += cv.contacts[k].state == NPSOFF_CONTACT_END;
+        }
+    }
+    unsigned long calls = tu_oom()->calls - before;
+    npsoff_contact_stats cs;
+    npsoff_env_contact_stats_get(env, &cs);
+    npsoff_set_allocator(NULL);
+    npsoff_env_destroy(env);
+    if (calls != 0) fail_msg("200 warmed-up steps with contact made %lu allocations", calls);
+    assert_int_equal(thrown, 8);
+    assert_true(begins >= 20 && ends >= 20); /* contacts began and ended throughout */
+    assert_true(cs.touching > N);            /* and it is a pile */
+}
+
 /* ---- events and queries ---- */
 
 /* A ball dropped on the ground: its contact begins at the time of impact (from the closed form
@@ -787,6 +853,7 @@ int main(void) {
         cmocka_unit_test(test_sphere_pile),
         cmocka_unit_test(test_threads_identical),
         cmocka_unit_test(test_oom_first_step),
+        cmocka_unit_test(test_step_allocates_nothing),
         cmocka_unit_test(test_events_queries),
     };
     /* clang-format on */
