@@ -79,6 +79,7 @@ static void cmp_physics(ir_cmp *c, const npsoff_physics *x, const npsoff_physics
     D(volume), D(surface_area), U(closed);
     DV(sphere_center, 3), D(sphere_radius), DV(box_min, 3), DV(box_max, 3);
     D(bv_longitude), D(bv_vertical), D(bv_latitude), DV(viewpoint, 3), U(computed);
+    U(collision_shape), D(friction), U(is_static);
 }
 
 /* True when a and b are the same object; *why names the first difference otherwise. */
@@ -189,6 +190,31 @@ done:
 #undef DV
 #undef U
 #undef S
+
+/* The contact fields written back exactly (docs/contact.md 12): every word of collision_shape
+ * that can be written ("bounds" is resolved by the compiler, to the box of a box and the
+ * sphere of a sphere), a given friction even when it is the default's value, static; and
+ * nothing at all of contact for no shape, a computed friction and a moving object. The
+ * IR comparison of every round trip here and in test_roundtrip compares the three fields. */
+static const struct contact_case {
+    const char *given, *body, *block;
+} contact_cases[] = {
+    {"collision_shape sphere friction 0.5", "defbox size 1 2 3 defend\n",
+     "    collision_shape sphere\n    friction 0.5\n"},
+    {"collision_shape box friction 0", "defbox size 1 2 3 defend\n",
+     "    collision_shape box\n    friction 0\n"},
+    {"collision_shape ellipsoid", "defbox size 1 2 3 defend\n", "    collision_shape ellipsoid\n"},
+    {"collision_shape hull friction 1.25", "defbox size 1 2 3 defend\n",
+     "    collision_shape hull\n    friction 1.25\n"},
+    {"collision_shape bounds", "defbox size 1 2 3 defend\n", "    collision_shape box\n"},
+    {"collision_shape bounds", "defsphere radius 1 defend\n", "    collision_shape sphere\n"},
+    {"collision_shape polygons static yes", "defbox size 1 2 3 defend\n",
+     "    collision_shape polygons\n    static yes\n"},
+    {"collision_shape plane static yes friction 0.75", "defbox size 1 2 3 defend\n",
+     "    collision_shape plane\n    friction 0.75\n    static yes\n"},
+    {"static yes", "defbox size 1 2 3 defend\n", "    static yes\n"},
+    {"collision_shape none static no", "defbox size 1 2 3 defend\n", ""},
+};
 
 /* ---- compiling and writing ---- */
 
@@ -600,6 +626,10 @@ static void gen_physics(gen *g) {
     if (gen_chance(g, 0.2)) gen_printf(g, "    bv_longitude"), gen_num(g, 4 * far + 1), gen_printf(g, "\n");
     if (gen_chance(g, 0.2)) gen_printf(g, "    bv_vertical"), gen_num(g, 4 * far + 1), gen_printf(g, "\n");
     if (gen_chance(g, 0.3)) gen_field3(g, "setviewpoint", -5, 5);
+    /* Contact: a sphere (the one shape no random object can make flat) and a friction. */
+    if (gen_chance(g, 0.3)) gen_printf(g, "    collision_shape sphere\n");
+    if (gen_chance(g, 0.3))
+        gen_printf(g, "    friction"), gen_num(g, gen_range(g, 0, 2)), gen_printf(g, "\n");
     gen_printf(g, "defend\n");
 }
 
@@ -974,6 +1004,38 @@ static void test_small_object_exact_text(void **state) {
                         "        3  3 1 0\n"
                         "        3  3 2 1\n"
                         "defend\n");
+}
+
+static void test_contact_fields_exact_text(void **state) {
+    (void)state;
+    expect_text("defunits dimension feet defend\n"
+                "/* a wall */\n"
+                "defphysics wall mass_amount 10\n"
+                "    collision_shape hull  friction 0.75\n"
+                "    static yes\n"
+                "defend\n"
+                "defbox size 1 2 3 defend\n",
+                HEADER SI_UNITS "\n"
+                                "defphysics wall\n"
+                                "    mass_amount 10\n"
+                                "    collision_shape hull\n"
+                                "    friction 0.75\n"
+                                "    static yes\n"
+                                "defend\n"
+                                "\n"
+                                "defbox\n"
+                                "    size 0.3048 0.6096 0.9144\n"
+                                "defend\n");
+    for (size_t i = 0; i < sizeof contact_cases / sizeof *contact_cases; i++) {
+        const struct contact_case *c = &contact_cases[i];
+        char in[512], want[512];
+        snprintf(in, sizeof in, "defunits dimension meters defend\ndefphysics mass_amount 1 %s defend\n%s",
+                 c->given, c->body);
+        snprintf(want, sizeof want, "\ndefphysics\n    mass_amount 1\n%sdefend\n", c->block);
+        char *t = check_round_trip("contact.off", in, strlen(in));
+        if (!strstr(t, want)) fail_msg("'%s': the canonical text has no\n%s\nin\n%s", c->given, want, t);
+        npsoff_free(t);
+    }
 }
 
 /* One IR, one text: written twice, and from the IR its own text compiles to. */
@@ -1456,6 +1518,7 @@ static int teardown(void **state) {
 int main(void) {
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(test_small_object_exact_text),
+        cmocka_unit_test(test_contact_fields_exact_text),
         cmocka_unit_test(test_deterministic),
         cmocka_unit_test(test_examples_round_trip),
         cmocka_unit_test(test_examples_si_and_computed_bits),

@@ -384,6 +384,69 @@ static void test_cli_failed_write_leaves_original(void **state) {
     free(b.data);
 }
 
+/* The contact fields through .offb (section 7.17 of formats/offb.md): each case of
+ * test_ascii's table, its binary loaded and written as text, is byte for byte the text of
+ * its IR, with the fields it gave; and on the command line, `offc convert` and `offc
+ * normalise` of the .offb write them, as `offc normalise` of the text keeps them. */
+static void test_contact_fields_binary(void **state) {
+    (void)state;
+    for (size_t i = 0; i < sizeof contact_cases / sizeof *contact_cases; i++) {
+        const struct contact_case *c = &contact_cases[i];
+        char in[512], want[512];
+        snprintf(in, sizeof in, "defunits dimension meters defend\ndefphysics mass_amount 1 %s defend\n%s",
+                 c->given, c->body);
+        snprintf(want, sizeof want, "\ndefphysics\n    mass_amount 1\n%sdefend\n", c->block);
+        npsoff_ir *ir = compile_clean("contact.off", in, strlen(in));
+        size_t n0, n1;
+        char *t0 = write_text(ir, &n0);
+        blob b = write_binary(ir, false);
+        npsoff_ir *back = load_binary(c->given, &b);
+        expect_ir_equal(c->given, ir, back, CMP_ALL);
+        char *t1 = write_text(back, &n1);
+        expect_same_bytes(c->given, t0, n0, t1, n1);
+        if (!strstr(t1, want)) fail_msg("'%s': the text of its .offb has no\n%s\nin\n%s", c->given, want, t1);
+        npsoff_free(t0);
+        npsoff_free(t1);
+        npsoff_free(b.data);
+        npsoff_ir_free(back);
+        npsoff_ir_free(ir);
+    }
+}
+
+static void test_cli_contact_fields(void **state) {
+    (void)state;
+    const char *src = "defunits dimension feet defend\n"
+                      "defphysics wall mass_amount 10\n"
+                      "    collision_shape hull  friction 0.75\n"
+                      "    static yes\n"
+                      "defend\n"
+                      "defbox size 1 2 3 defend\n";
+    tcli_write_text(at("wall.off"), src);
+    free(expect_run(0, NULL, "convert", at("wall.off"), "-o", at("wall.offb"), NULL));
+    static const char block[] = "defphysics wall\n"
+                                "    mass_amount 10\n"
+                                "    collision_shape hull\n"
+                                "    friction 0.75\n"
+                                "    static yes\n"
+                                "defend\n";
+    char *out, *err;
+    assert_int_equal(TCLI_RUN(NULL, &out, &err, "convert", "--to=ascii", at("wall.offb"), "-o", "-"), 0);
+    if (!strstr(out, block)) fail_msg("offc convert of the .offb wrote:\n%s", out);
+    free(out), free(err);
+    assert_int_equal(TCLI_RUN(NULL, &out, &err, "normalise", at("wall.offb")), 0);
+    if (!strstr(out, block)) fail_msg("offc normalise of the .offb wrote:\n%s", out);
+    free(out), free(err);
+    /* The text keeps its layout: only the numbers with units change. */
+    assert_int_equal(TCLI_RUN(NULL, &out, &err, "normalise", at("wall.off")), 0);
+    assert_string_equal(out, "defunits dimension meters angle radians defend\n"
+                             "defphysics wall mass_amount 10\n"
+                             "    collision_shape hull  friction 0.75\n"
+                             "    static yes\n"
+                             "defend\n"
+                             "defbox size 0.3048 0.6096 0.9144 defend\n");
+    free(out), free(err);
+}
+
 /* lint and info read .offb files by content; the loader's verdict is the [bad-binary] rule. */
 static void test_cli_lint_and_info_on_binary(void **state) {
     (void)state;
@@ -482,6 +545,7 @@ int main(int argc, char **argv) {
         cmocka_unit_test(test_examples),
         cmocka_unit_test(test_random_objects),
         cmocka_unit_test(test_compact_examples),
+        cmocka_unit_test(test_contact_fields_binary),
     };
 #define CLI(test) cmocka_unit_test_setup_teardown(test, tcli_scratch_setup, tcli_scratch_teardown)
     const struct CMUnitTest commands[] = {
@@ -492,6 +556,7 @@ int main(int argc, char **argv) {
         CLI(test_cli_usage_errors),
         CLI(test_cli_failed_write_leaves_original),
         CLI(test_cli_lint_and_info_on_binary),
+        CLI(test_cli_contact_fields),
     };
 #undef CLI
     int failed = cmocka_run_group_tests_name("roundtrip", trips, setup, teardown);
