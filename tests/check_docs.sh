@@ -8,7 +8,10 @@
 #     each stating the rule's default severity, and no section for a rule that does not exist;
 #   - tests/golden/rules/ has RULE.off for every rule, each naming its rule on line 1, and no
 #     file that does not belong to a rule (RULE.off or RULE-variant.off);
-#   - formats/npsoff.md mentions every keyword as `keyword`.
+#   - formats/npsoff.md mentions every keyword as `keyword`;
+# and that every file examples/gen/make_examples.py writes (run in a scratch copy of
+# examples/gen) is byte for byte the committed one in examples/ (jet.off once lagged its
+# generator by a whole edit).
 # Run by 'make check'.  Exit status 0 when all is in step, 1 when something is not, 2 on misuse.
 
 set -euo pipefail
@@ -156,8 +159,33 @@ for kw in "${keywords[@]}"; do
     fi
 done
 
+# --- examples/ and their generator ---------------------------------------------------------
+examples=$root/examples
+n_examples=0
+if [[ -f $examples/gen/make_examples.py ]]; then
+    scratch=$(mktemp -d)
+    trap 'rm -rf "$scratch"' EXIT
+    cp -R "$examples/gen" "$scratch/gen"
+    if ! python3 "$scratch/gen/make_examples.py" >/dev/null 2>"$scratch/stderr"; then
+        fail "examples/gen/make_examples.py failed: $(head -c 2000 "$scratch/stderr")"
+    fi
+    for made in "$scratch"/*; do
+        [[ -f $made ]] || continue
+        name=$(basename "$made")
+        [[ $name == stderr ]] && continue
+        n_examples=$((n_examples + 1))
+        if [[ ! -f $examples/$name ]]; then
+            fail "examples/$name: written by examples/gen/make_examples.py but not committed"
+        elif ! cmp -s "$made" "$examples/$name"; then
+            fail "examples/$name differs from what examples/gen/make_examples.py writes (fix the generator or the file):
+$(diff "$examples/$name" "$made" | head -20)"
+        fi
+    done
+    if ((n_examples == 0)); then fail "examples/gen/make_examples.py wrote nothing"; fi
+fi
+
 if ((failures > 0)); then
     echo "check_docs: $failures problem(s): the docs are out of step with the code" >&2
     exit 1
 fi
-echo "check_docs: ok (${#rule_names[@]} rules, ${#keywords[@]} keywords)"
+echo "check_docs: ok (${#rule_names[@]} rules, ${#keywords[@]} keywords, $n_examples generated examples)"
