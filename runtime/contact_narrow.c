@@ -35,13 +35,30 @@ static double tri_area2(rt_v3 a, rt_v3 b, rt_v3 c) { return v3_len(v3_cross(v3_s
 
 /* At most four points that keep the manifold's extent: the deepest, the farthest from it, the
  * one making the largest triangle, and the one adding the most area; nearly coincident points
- * (two triangles of a mesh sharing an edge) count once. */
-static size_t reduce(const cands *c, double scale, rt_cpoint *out) {
+ * (two triangles of a mesh sharing an edge) count once.  "The deepest" is, of the points no
+ * more than `tol` (the margin, or a hundredth of the thinner shape) shallower than the
+ * deepest, the one farthest from the points' centre: the points of a face resting on a face are all about as
+ * deep, and which was deepest by a rounding changed from step to step, so the four kept jumped round the
+ * outline of two faces turned on each other (an octagon), the warm start lost them and a tower of such boxes
+ * swayed and never slept. */
+static size_t reduce(const cands *c, double scale, double tol, rt_cpoint *out) {
     if (c->n == 0) return 0;
     size_t pick[4], np = 0;
     size_t deep = 0;
     for (size_t i = 1; i < c->n; i++)
         if (c->p[i].d < c->p[deep].d) deep = i;
+    if (c->n > 4) {
+        rt_v3 mid = v3(0, 0, 0);
+        for (size_t i = 0; i < c->n; i++)
+            mid = v3_add(mid, c->p[i].p);
+        mid = v3_scale(mid, 1.0 / (double)c->n);
+        double least = c->p[deep].d, out2 = -1;
+        for (size_t i = 0; i < c->n; i++) {
+            if (!(c->p[i].d <= least + tol)) continue;
+            double r2 = v3_len2(v3_sub(c->p[i].p, mid));
+            if (r2 > out2) out2 = r2, deep = i;
+        }
+    }
     pick[np++] = deep;
     double best = 0;
     size_t far = SIZE_MAX;
@@ -546,7 +563,7 @@ size_t rt_collide(const rt_geom *a, const rt_xf *xa, const rt_geom *b, const rt_
         break;
     default: break; /* two static shapes never collide */
     }
-    size_t n = reduce(&c, scale, out);
+    size_t n = reduce(&c, scale, fmax(margin, 0.01 * scale), out);
     if (flip)
         for (size_t i = 0; i < n; i++)
             out[i].n = v3_neg(out[i].n);

@@ -266,6 +266,47 @@ static void test_box_stack(void **state) {
 
 /* ---- friction ---- */
 
+/* A tower of six boxes, each turned 0.3 rad about the vertical on the one below and dropped
+ * from 2 mm above it: the faces touch in octagons. It settles straight, at the slop, and
+ * sleeps within a second; ten seconds later nothing has moved. Before the manifolds kept the
+ * same four of an octagon's points from step to step (contact_narrow.c, reduce), it swayed at
+ * up to 0.1 m/s, never slept, and fell over after 9 s. */
+static void test_turned_tower(void **state) {
+    (void)state;
+    enum { N = 6 };
+    npsoff_env *env = env_new(1, true);
+    assert_int_equal(npsoff_env_add_ground(env, 0, NULL), NPSOFF_OK);
+    npsoff_object_id ids[N];
+    for (int i = 0; i < N; i++) {
+        const double p[3] = {0, 0.1 + 0.202 * i, 0}, h[3] = {0.1, 0.1, 0.1}, rpy[3] = {0, 0.3 * i, 0};
+        ids[i] = box(env, p, rpy, h, 1, 0.2, 0.5);
+    }
+    steps(env, 100, 0.01);
+    double top[3], now[3];
+    get(env, ids[N - 1], NPSOFF_POSITION, top);
+    for (int i = 0; i < N; i++)
+        if (!(npsoff_object_flags_get(env, ids[i]) & NPSOFF_OBJECT_RESTING))
+            fail_msg("box %d is awake after 1 s", i);
+    npsoff_contact_def cd;
+    assert_int_equal(npsoff_env_get_contact(env, &cd), NPSOFF_OK);
+    npsoff_contact_view cv;
+    assert_int_equal(npsoff_env_contacts(env, &cv), NPSOFF_OK);
+    assert_int_equal(cv.count, N);
+    for (size_t k = 0; k < cv.count; k++) {
+        assert_int_equal(cv.contacts[k].npoints, 4);
+        if (cv.contacts[k].separation < -1.5 * cd.slop)
+            fail_msg("contact %zu is %g m deep (the slop is %g)", k, -cv.contacts[k].separation, cd.slop);
+    }
+    /* Straight: the top box over the bottom one, its height the six boxes' less the slops. */
+    assert_true(fabs(top[0]) < 1e-3 && fabs(top[2]) < 1e-3);
+    assert_true(fabs(top[1] - (0.2 * N - 0.1)) < 2 * N * cd.slop);
+    steps(env, 1000, 0.01);
+    get(env, ids[N - 1], NPSOFF_POSITION, now);
+    for (int k = 0; k < 3; k++)
+        assert_true(fabs(now[k] - top[k]) < 1e-9);
+    npsoff_env_destroy(env);
+}
+
 /* A box sliding at v with friction mu stops after v^2 / (2 mu g), and does not tip. */
 static void test_box_slide(void **state) {
     (void)state;
@@ -845,6 +886,7 @@ int main(void) {
         cmocka_unit_test(test_ball_energy),
         cmocka_unit_test(test_box_rest),
         cmocka_unit_test(test_box_stack),
+        cmocka_unit_test(test_turned_tower),
         cmocka_unit_test(test_box_slide),
         cmocka_unit_test(test_slope),
         cmocka_unit_test(test_off_centre),
