@@ -590,20 +590,6 @@ static bool cholesky_solve(double a[BLOCK][BLOCK], const double *b, double *x, i
     return true;
 }
 
-/* K's entry for points p and q: the normal velocity at p a unit impulse at q makes. */
-static double coupling(const rt_solver *s, const spoint *p, const spoint *q) {
-    double k = 0;
-    if (p->ia != RT_NONE) {
-        const sbody *b = &s->b[p->ia];
-        k += b->im * v3_dot(p->n, q->n) + v3_dot(v3_cross(p->ra, p->n), s6_mul(b->iw, v3_cross(q->ra, q->n)));
-    }
-    if (p->ib != RT_NONE) {
-        const sbody *b = &s->b[p->ib];
-        k += b->im * v3_dot(p->n, q->n) + v3_dot(v3_cross(p->rb, p->n), s6_mul(b->iw, v3_cross(q->rb, q->n)));
-    }
-    return k;
-}
-
 /* The LCP of n points (K x + b0 >= 0, x >= 0, complementary) for their total impulses x, where
  * now[i] is what point i measures with the impulses old in place; false when K is not positive
  * definite (it is, but a point's own Gauss-Seidel is the fallback). */
@@ -611,9 +597,22 @@ static bool block_lcp(const rt_solver *s, spoint *const *pt, int n, const double
                       double *x) {
     double kk[BLOCK][BLOCK], b0[BLOCK];
     double trace = 0;
+    /* K's entry i j is the normal velocity at point i a unit impulse at j makes; each point's
+     * lever terms are made once, not once an entry (the points of a block share their bodies). */
+    rt_v3 ua[BLOCK], wa[BLOCK], ub[BLOCK], wb[BLOCK];
+    const sbody *ba = n && pt[0]->ia != RT_NONE ? &s->b[pt[0]->ia] : NULL;
+    const sbody *bb = n && pt[0]->ib != RT_NONE ? &s->b[pt[0]->ib] : NULL;
     for (int i = 0; i < n; i++) {
-        for (int j = 0; j < n; j++)
-            kk[i][j] = coupling(s, pt[i], pt[j]);
+        if (ba) ua[i] = v3_cross(pt[i]->ra, pt[i]->n), wa[i] = s6_mul(ba->iw, ua[i]);
+        if (bb) ub[i] = v3_cross(pt[i]->rb, pt[i]->n), wb[i] = s6_mul(bb->iw, ub[i]);
+    }
+    for (int i = 0; i < n; i++) {
+        for (int j = 0; j < n; j++) {
+            double k = 0, nn = v3_dot(pt[i]->n, pt[j]->n);
+            if (ba) k += ba->im * nn + v3_dot(ua[i], wa[j]);
+            if (bb) k += bb->im * nn + v3_dot(ub[i], wb[j]);
+            kk[i][j] = k;
+        }
         trace += kk[i][i];
     }
     for (int i = 0; i < n; i++) {
