@@ -45,7 +45,10 @@ void common_free(void *ptr) {
 void *common_calloc(size_t n, size_t size) {
     if (size != 0 && n > SIZE_MAX / size) return NULL;
     void *p = common_malloc(n * size);
-    if (p) memset(p, 0, n * size);
+    if (p) {
+        common_advise_huge(p, n * size); /* before the clearing faults the pages in */
+        memset(p, 0, n * size);
+    }
     return p;
 }
 

@@ -3,6 +3,7 @@
  * to compute); and the lint rules that compare what the author gave with what the geometry
  * says. */
 #include <math.h>
+#include <pthread.h>
 #include <stdarg.h>
 #include <stdio.h>
 #include <string.h>
@@ -35,6 +36,13 @@ typedef struct defaults_ctx {
      * comparisons with a stated tensor (valid when weighed). */
     bool weighed;
     double geometry_inertia[3][3];
+    unsigned threads; /* the options' threads, at least 1 */
+    /* The bounding sphere of the vertices, computed on a thread of its own while the geometry
+     * is weighed (sphere_start) and taken by geometry_bounds. */
+    pthread_t sphere_thread;
+    bool sphere_running;
+    double sphere_center[3], sphere_radius;
+    mp_scratch scratch; /* the weighing's and bounding's working memory, the same pages for both */
 } defaults_ctx;
 
 /* Whole-object findings point at the line of the polygon they concern (0: the whole file). */
@@ -113,7 +121,7 @@ static bool analyse_set(defaults_ctx *d, size_t first, const mp_mesh *mesh, mp_s
         *s = c->sets[k].solid;
         return true;
     }
-    if (!mp_analyse(mesh, s)) return false;
+    if (!mp_analyse_threads(mesh, d->threads, &d->scratch, s)) return false;
     if (c && !c->mp_reusable && c->mp_valid && k == c->nsets &&
         common_grow((void **)&c->sets, &c->sets_cap, c->nsets + 1, sizeof *c->sets) == 0) {
         c->sets[k].first = first;
@@ -416,15 +424,17 @@ static void geometry_inertia(defaults_ctx *d, const mp_props *body) {
 
 /* Mass, density, volume, surface area, centre of mass and inertia: what the file leaves out,
  * from the geometry weighed at the file's density or scaled to its mass. */
-static void mass_properties(defaults_ctx *d, bool *ok) {
+typedef struct weighed {
+    mp_props acc;
+    bool have, closed;
+    double volume, area;
+} weighed;
+
+static void mass_properties(defaults_ctx *d, const weighed *w) {
     npsoff_physics *ph = &d->ir->physics;
-    double volume = 0, area = 0;
-    bool closed = true, have = false;
-    mp_props acc = {0};
-    if (!weigh_geometry(d, &acc, &have, &volume, &area, &closed)) {
-        *ok = false;
-        return;
-    }
+    double volume = w->volume, area = w->area;
+    bool closed = w->closed, have = w->have;
+    mp_props acc = w->acc;
     ph->volume = volume;
     ph->surface_area = area;
     ph->closed = closed;
@@ -543,6 +553,23 @@ static double dist(const double a[3], const double b[3]) {
     return sqrt(v[0] * v[0] + v[1] * v[1] + v[2] * v[2]);
 }
 
+static void *sphere_worker(void *arg) {
+    defaults_ctx *d = arg;
+    mp_bounding_sphere((const double(*)[3])d->ir->vertices, d->ir->nvertices, d->sphere_center,
+                       &d->sphere_radius);
+    return NULL;
+}
+
+/* With more than one thread, the bounding sphere of a large geometry (a sequential algorithm,
+ * and as long as a third of the weighing) starts on a thread of its own.  The same function on
+ * the same vertices: the same sphere. */
+static void sphere_start(defaults_ctx *d) {
+    enum { SPHERE_THREAD_MIN_VERTICES = 1 << 16 };
+    compile_cache *c = d->cc->cache;
+    if (d->threads < 2 || d->ir->nvertices < SPHERE_THREAD_MIN_VERTICES || (c && c->mp_reusable)) return;
+    d->sphere_running = pthread_create(&d->sphere_thread, NULL, sphere_worker, d) == 0;
+}
+
 /* The bounds of the geometry: the drawn vertices, and the exact solid of every primitive (a
  * cylinder drawn at a low quality as a prism still weighs, and is bounded as, a cylinder).  The
  * sphere is the smallest enclosing the vertices (Welzl), grown about its centre where a
@@ -563,7 +590,15 @@ static void geometry_bounds(defaults_ctx *d) {
         memcpy(d->center, c->sphere_center, sizeof d->center);
         d->radius = c->sphere_radius;
     } else {
-        mp_bounding_sphere((const double(*)[3])ir->vertices, ir->nvertices, d->center, &d->radius);
+        if (d->sphere_running) {
+            pthread_join(d->sphere_thread, NULL);
+            d->sphere_running = false;
+            memcpy(d->center, d->sphere_center, sizeof d->center);
+            d->radius = d->sphere_radius;
+        } else {
+            mp_bounding_sphere_scratch((const double(*)[3])ir->vertices, ir->nvertices, &d->scratch, d->center,
+                                       &d->radius);
+        }
         if (c) {
             memcpy(c->sphere_center, d->center, sizeof d->center);
             c->sphere_radius = d->radius;
@@ -825,11 +860,23 @@ bool compute_defaults(compile_ctx *cc, npsoff_ir *ir) {
             break;
         }
     npsoff_physics *ph = &ir->physics;
-    bool ok = true;
+    d.threads = cc->check.options->threads > 1 ? cc->check.options->threads : 1;
     if (cc->cache) cc->cache->mp_reusable = cache_geometry(cc->cache, ir);
+    /* Weighing reads only the geometry and bounding only the vertices, and neither reports
+     * anything, so the one can run while the other does; what reads the bounds comes after. */
+    sphere_start(&d);
+    /* One block for the largest of what the weighing (a walk and an offset per corner and per
+     * vertex) and the bounding (a copy and two links per vertex) need: a block that grew would
+     * be fresh pages again. */
+    size_t need = ir->ncorners * 4 + 8 + (ir->nvertices + 2) * 4, sphere = ir->nvertices * 32;
+    if (!d.sphere_running && sphere > need) need = sphere;
+    if (ir->ncorners >= 4096) (void)mp_scratch_get(&d.scratch, need);
+    weighed w = {.closed = true};
+    bool ok = weigh_geometry(&d, &w.acc, &w.have, &w.volume, &w.area, &w.closed);
     geometry_bounds(&d);
-    mass_properties(&d, &ok);
+    mp_scratch_release(&d.scratch);
     if (!ok) return false;
+    mass_properties(&d, &w);
     bounds(&d);
     check_given_inertia(&d);
     check_product_signs(&d);

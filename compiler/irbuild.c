@@ -14,6 +14,8 @@ void irb_init(irb *b) {
     b->state_changed = true;
 }
 
+static bool rehash(irb *b, size_t cap);
+
 void irb_reserve(irb *b, size_t polygons) {
     if (polygons < 4096 || polygons > SIZE_MAX / 3) return;
     size_t cap;
@@ -26,6 +28,13 @@ void irb_reserve(irb *b, size_t polygons) {
     cap = b->verts_cap;
     (void)common_grow((void **)&b->verts, &cap, polygons / 2, sizeof *b->verts);
     b->verts_cap = cap;
+    /* The vertex table, for the vertices the arrays have room for at half load (the hint is
+     * generous: most texts have half as many polygons and a vertex per two of them): growing
+     * it by doubling hashes every vertex again each time. */
+    size_t slots = 1024;
+    while (slots < polygons / 2 && slots < ((size_t)1 << 31))
+        slots *= 2;
+    if (slots > b->slots_cap) (void)rehash(b, slots);
 }
 
 void irb_reserve_exact(irb *b, size_t polygons, size_t corners, size_t vertices, size_t lines) {

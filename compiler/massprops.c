@@ -8,6 +8,7 @@
 #include <string.h>
 
 #include "../common/alloc.h"
+#include "parallel.h"
 
 static const double PI = 3.14159265358979323846;
 
@@ -238,52 +239,59 @@ static uint64_t mix64(uint64_t x) {
  * wrote before: unlike a hash table of edges, memory is touched almost in order. */
 typedef struct edge_groups {
     uint32_t *start; /* nverts + 1: the walks from lo are walk[start[lo] .. start[lo + 1]) */
-    uint64_t *walk;  /* hi << 1 | down */
+    /* hi << 1 | down, in 32 bits while the vertices' indices fit 31 (half the memory to fault
+     * in), else in 64 */
+    uint32_t *walk32;
+    uint64_t *walk64;
 } edge_groups;
 
-static void edge_groups_release(edge_groups *g) {
-    common_free(g->start);
-    common_free(g->walk);
-}
+static uint64_t walk_at(const edge_groups *g, uint32_t k) { return g->walk32 ? g->walk32[k] : g->walk64[k]; }
 
 /* Up and down walks of the edge {lo, hi}. */
 static void edge_uses(const edge_groups *g, uint32_t lo, uint32_t hi, unsigned *up, unsigned *down) {
     *up = *down = 0;
     for (uint32_t k = g->start[lo]; k < g->start[lo + 1]; k++)
-        if (g->walk[k] >> 1 == hi) {
-            if (g->walk[k] & 1)
+        if (walk_at(g, k) >> 1 == hi) {
+            if (walk_at(g, k) & 1)
                 ++*down;
             else
                 ++*up;
         }
 }
 
-static int walk_cmp(const void *a, const void *b) {
-    uint64_t x = *(const uint64_t *)a, y = *(const uint64_t *)b;
-    return x < y ? -1 : x > y;
-}
-
-/* Whether every edge of the group is walked once up and once down. */
-static bool group_good(uint64_t *w, uint32_t n) {
-    if (n % 2) return false;
-    /* Insertion sort: a group holds a vertex's few edges (a big fan goes to qsort). */
-    if (n > 32) {
-        qsort(w, n, sizeof *w, walk_cmp);
-    } else {
-        for (uint32_t i = 1; i < n; i++) {
-            uint64_t v = w[i];
-            uint32_t j = i;
-            while (j > 0 && w[j - 1] > v) {
-                w[j] = w[j - 1];
-                j--;
-            }
-            w[j] = v;
-        }
+/* Whether every edge of a group is walked once up and once down: group_good32 and
+ * group_good64, the same for walks of either width. */
+#define GROUP_GOOD(NAME, CMP, T)                                                                          \
+    static int CMP(const void *a, const void *b) {                                                        \
+        T x = *(const T *)a, y = *(const T *)b;                                                           \
+        return x < y ? -1 : x > y;                                                                        \
+    }                                                                                                     \
+    static bool NAME(T *w, uint32_t n) {                                                                  \
+        if (n % 2) return false;                                                                          \
+        /* Insertion sort: a group holds a vertex's few edges (a big fan goes to qsort). */               \
+        if (n > 32) {                                                                                     \
+            qsort(w, n, sizeof *w, CMP);                                                                  \
+        } else {                                                                                          \
+            for (uint32_t i = 1; i < n; i++) {                                                            \
+                T v = w[i];                                                                               \
+                uint32_t j = i;                                                                           \
+                while (j > 0 && w[j - 1] > v) {                                                           \
+                    w[j] = w[j - 1];                                                                      \
+                    j--;                                                                                  \
+                }                                                                                         \
+                w[j] = v;                                                                                 \
+            }                                                                                             \
+        }                                                                                                 \
+        /* Sorted, an edge walked once each way is the pair (hi << 1, hi << 1 | 1). */                    \
+        for (uint32_t i = 0; i < n; i += 2)                                                               \
+            if (w[i] & 1 || w[i + 1] != (w[i] | 1)) return false;                                         \
+        return true;                                                                                      \
     }
-    /* Sorted, an edge walked once each way is the pair (hi << 1, hi << 1 | 1). */
-    for (uint32_t i = 0; i < n; i += 2)
-        if (w[i] & 1 || w[i + 1] != (w[i] | 1)) return false;
-    return true;
+GROUP_GOOD(group_good32, walk_cmp32, uint32_t)
+GROUP_GOOD(group_good64, walk_cmp64, uint64_t)
+
+static bool group_good(const edge_groups *g, uint32_t from, uint32_t n) {
+    return g->walk32 ? group_good32(g->walk32 + from, n) : group_good64(g->walk64 + from, n);
 }
 
 /* Whether polygon i can be used at all: its corners must index the pool.  The caller
@@ -296,48 +304,116 @@ static bool poly_valid(const mp_mesh *mesh, size_t i) {
     return true;
 }
 
-/* Counts each edge's walks, then, unless every edge is walked once each way, walks the
- * polygons again in order so that the edge reported is the first bad one by polygon and
- * corner.  Zero-length edges (a corner repeated next to itself) close nothing and open
- * nothing, so they are skipped. */
-static bool closure(const mp_mesh *mesh, const bool *valid, size_t nedges, mp_solid *out) {
-    out->closure = MP_CLOSED;
-    if (nedges > UINT32_MAX || mesh->nverts >= UINT32_MAX) return false;
+/* The work of one analysis, shared by its tasks (parallel.h).  The polygons are taken in
+ * chunks of MP_CHUNK, each summed on its own from zero and the chunks' sums added in order,
+ * so the sums are the same bits whatever the number of threads; the edge groups are split
+ * into ranges of lower vertices, one per thread, whose outcome (every group good or not)
+ * does not depend on the split. */
+enum { MP_CHUNK = 1 << 16, MP_MAX_RANGES = 64 };
+
+typedef struct moments moments;
+
+typedef struct analyse_job {
+    const mp_mesh *mesh;
+    bool *valid;
+    struct chunk_sums *chunks;
+    size_t nchunks;
+    double ref[3];
     edge_groups g;
-    g.start = common_calloc(mesh->nverts + 2, sizeof *g.start);
-    g.walk = common_malloc((nedges ? nedges : 1) * sizeof *g.walk);
-    if (!g.start || !g.walk) {
-        edge_groups_release(&g);
-        return false;
+    size_t nranges;
+    uint32_t range[MP_MAX_RANGES + 1]; /* range r is lower vertices [range[r], range[r + 1]) */
+    bool range_good[MP_MAX_RANGES];
+} analyse_job;
+
+/* Counts the walks of polygon i whose lower vertex is in [lo, hi), shifted by two (see below). */
+static void count_walks(const analyse_job *job, size_t i, uint32_t lo, uint32_t hi) {
+    const mp_mesh *mesh = job->mesh;
+    const uint32_t *c = mesh->corners + MP_FIRST(mesh, i);
+    uint32_t n = MP_COUNT(mesh, i);
+    for (uint32_t j = 0; j < n; j++) {
+        uint32_t a = c[j], b = c[j + 1 < n ? j + 1 : 0];
+        uint32_t m = a < b ? a : b;
+        if (a != b && m >= lo && m < hi) job->g.start[m + 2]++;
     }
-    /* Counts per lower vertex, shifted by one so that the running sum leaves start[lo] at
-     * each group's first slot after placing. */
+}
+
+static void task_count(void *user, size_t r) {
+    analyse_job *job = user;
+    uint32_t lo = job->range[r], hi = job->range[r + 1];
+    for (size_t i = 0; i < job->mesh->npolys; i++)
+        if (job->valid[i]) count_walks(job, i, lo, hi);
+}
+
+/* Places the walks of range r in their groups and judges the groups. */
+static void task_place(void *user, size_t r) {
+    analyse_job *job = user;
+    const mp_mesh *mesh = job->mesh;
+    uint32_t *start = job->g.start;
+    uint32_t lo_v = job->range[r], hi_v = job->range[r + 1];
+    /* The range's first group begins where the range before ends, a slot that range's task
+     * moves while it places: read it before placing starts. */
+    uint32_t begin = start[lo_v + 1];
     for (size_t i = 0; i < mesh->npolys; i++) {
-        if (!valid[i]) continue;
-        const uint32_t *c = mesh->corners + MP_FIRST(mesh, i);
-        uint32_t n = MP_COUNT(mesh, i);
-        for (uint32_t j = 0; j < n; j++) {
-            uint32_t a = c[j], b = c[j + 1 < n ? j + 1 : 0];
-            if (a != b) g.start[(a < b ? a : b) + 2]++;
-        }
-    }
-    for (size_t v = 2; v < mesh->nverts + 2; v++)
-        g.start[v] += g.start[v - 1];
-    for (size_t i = 0; i < mesh->npolys; i++) {
-        if (!valid[i]) continue;
+        if (!job->valid[i]) continue;
         const uint32_t *c = mesh->corners + MP_FIRST(mesh, i);
         uint32_t n = MP_COUNT(mesh, i);
         for (uint32_t j = 0; j < n; j++) {
             uint32_t a = c[j], b = c[j + 1 < n ? j + 1 : 0];
             if (a == b) continue;
             uint32_t lo = a < b ? a : b, hi = a < b ? b : a;
-            g.walk[g.start[lo + 1]++] = (uint64_t)hi << 1 | (a > b);
+            if (lo < lo_v || lo >= hi_v) continue;
+            uint32_t k = start[lo + 1]++;
+            if (job->g.walk32)
+                job->g.walk32[k] = hi << 1 | (a > b);
+            else
+                job->g.walk64[k] = (uint64_t)hi << 1 | (a > b);
         }
     }
     /* Now start[lo + 1] is the end of lo's group, start[lo] its beginning. */
+    bool good = true;
+    for (uint32_t v = lo_v; v < hi_v && good; v++) {
+        uint32_t from = v == lo_v ? begin : start[v];
+        good = group_good(&job->g, from, start[v + 1] - from);
+    }
+    job->range_good[r] = good;
+}
+
+/* Counts each edge's walks, then, unless every edge is walked once each way, walks the
+ * polygons again in order so that the edge reported is the first bad one by polygon and
+ * corner.  Zero-length edges (a corner repeated next to itself) close nothing and open
+ * nothing, so they are skipped. */
+static bool closure(analyse_job *job, size_t nedges, unsigned threads, mp_scratch *scratch, mp_solid *out) {
+    const mp_mesh *mesh = job->mesh;
+    const bool *valid = job->valid;
+    out->closure = MP_CLOSED;
+    if (nedges > UINT32_MAX || mesh->nverts >= UINT32_MAX) return false;
+    edge_groups *g = &job->g;
+    /* The walks, then the groups' offsets, in one block of working memory. */
+    bool narrow = mesh->nverts < ((size_t)1 << 31);
+    size_t walk_bytes = (nedges ? nedges : 1) * (narrow ? sizeof(uint32_t) : sizeof(uint64_t));
+    walk_bytes = (walk_bytes + 7) & ~(size_t)7;
+    size_t start_bytes = (mesh->nverts + 2) * sizeof *g->start;
+    unsigned char *block = mp_scratch_get(scratch, walk_bytes + start_bytes);
+    if (!block) return false;
+    g->walk32 = narrow ? (uint32_t *)(void *)block : NULL;
+    g->walk64 = narrow ? NULL : (uint64_t *)(void *)block;
+    g->start = (uint32_t *)(void *)(block + walk_bytes);
+    memset(g->start, 0, start_bytes);
+    /* Ranges of lower vertices, one per thread (a small mesh is one range). */
+    size_t nranges = threads > 1 && mesh->nverts >= MP_CHUNK ? threads : 1;
+    if (nranges > MP_MAX_RANGES) nranges = MP_MAX_RANGES;
+    job->nranges = nranges;
+    for (size_t r = 0; r <= nranges; r++)
+        job->range[r] = (uint32_t)((uint64_t)mesh->nverts * r / nranges);
+    /* Counts per lower vertex, shifted by one so that the running sum leaves start[lo] at
+     * each group's first slot after placing. */
+    par_run(nranges, threads, task_count, job);
+    for (size_t v = 2; v < mesh->nverts + 2; v++)
+        g->start[v] += g->start[v - 1];
+    par_run(nranges, threads, task_place, job);
     bool all_good = true;
-    for (size_t v = 0; v < mesh->nverts && all_good; v++)
-        all_good = group_good(g.walk + g.start[v], g.start[v + 1] - g.start[v]);
+    for (size_t r = 0; r < nranges; r++)
+        all_good = all_good && job->range_good[r];
     for (size_t i = 0; i < mesh->npolys && !all_good && out->closure == MP_CLOSED; i++) {
         if (!valid[i]) continue;
         const uint32_t *c = mesh->corners + MP_FIRST(mesh, i);
@@ -346,7 +422,7 @@ static bool closure(const mp_mesh *mesh, const bool *valid, size_t nedges, mp_so
             uint32_t a = c[j], b = c[j + 1 < n ? j + 1 : 0];
             if (a == b) continue;
             unsigned up, down;
-            edge_uses(&g, a < b ? a : b, a < b ? b : a, &up, &down);
+            edge_uses(g, a < b ? a : b, a < b ? b : a, &up, &down);
             if (up == 1 && down == 1) continue;
             out->closure = up + down == 1 ? MP_OPEN : up + down > 2 ? MP_NON_MANIFOLD : MP_INCONSISTENT;
             out->bad_edge[0] = a;
@@ -355,7 +431,6 @@ static bool closure(const mp_mesh *mesh, const bool *valid, size_t nedges, mp_so
             break;
         }
     }
-    edge_groups_release(&g);
     return true;
 }
 
@@ -363,9 +438,9 @@ static bool closure(const mp_mesh *mesh, const bool *valid, size_t nedges, mp_so
 
 /* Running sums of one body: mass, first moment and second moments (xx yy zz xy xz yz) about
  * the reference point. */
-typedef struct moments {
+struct moments {
     double m, m1[3], m2[6];
-} moments;
+};
 
 /* Adds w * (sum of p p^T over the corners + s s^T), s the sum of the corners: the shared shape
  * of a tetrahedron's (w = V/20, fourth corner at the reference) and a triangle's (w = A/12)
@@ -463,48 +538,140 @@ static void add_polygon(const mp_mesh *mesh, size_t i, const double ref[3], mome
  * |tetrahedron volumes| would fail when the reference point lies in the faces' plane. */
 #define ZERO_VOLUME_ULPS 64
 
-bool mp_analyse(const mp_mesh *mesh, mp_solid *out) {
+/* One chunk's sums: its edges (corners), the sum of its corners, and its integrals about the
+ * reference point. */
+typedef struct chunk_sums {
+    size_t nedges;
+    double sum[3];
+    moments solid, shell;
+    double solid_err;
+} chunk_sums;
+
+static void chunk_bounds(const analyse_job *job, size_t c, size_t *from, size_t *to) {
+    *from = c * MP_CHUNK;
+    *to = job->mesh->npolys - *from < MP_CHUNK ? job->mesh->npolys : *from + MP_CHUNK;
+}
+
+/* Which polygons can be used, their corners and the corners' sum, chunk c. */
+static void task_scan(void *user, size_t c) {
+    analyse_job *job = user;
+    const mp_mesh *mesh = job->mesh;
+    chunk_sums *cs = &job->chunks[c];
+    size_t from, to, nedges = 0;
+    double sum[3] = {0, 0, 0};
+    chunk_bounds(job, c, &from, &to);
+    for (size_t i = from; i < to; i++) {
+        job->valid[i] = poly_valid(mesh, i);
+        if (!job->valid[i]) continue;
+        nedges += MP_COUNT(mesh, i);
+        const uint32_t *cr = mesh->corners + MP_FIRST(mesh, i);
+        for (uint32_t j = 0; j < MP_COUNT(mesh, i); j++)
+            for (int k = 0; k < 3; k++)
+                sum[k] += mesh->verts[cr[j]][k];
+    }
+    cs->nedges = nedges;
+    memcpy(cs->sum, sum, sizeof sum);
+}
+
+/* The integrals of chunk c about the reference point. */
+static void task_integrate(void *user, size_t c) {
+    analyse_job *job = user;
+    chunk_sums *cs = &job->chunks[c];
+    size_t from, to;
+    chunk_bounds(job, c, &from, &to);
+    memset(&cs->solid, 0, sizeof cs->solid);
+    memset(&cs->shell, 0, sizeof cs->shell);
+    cs->solid_err = 0;
+    for (size_t i = from; i < to; i++)
+        if (job->valid[i]) add_polygon(job->mesh, i, job->ref, &cs->solid, &cs->solid_err, &cs->shell);
+}
+
+static void moments_add(moments *acc, const moments *m) {
+    acc->m += m->m;
+    for (int k = 0; k < 3; k++)
+        acc->m1[k] += m->m1[k];
+    for (int k = 0; k < 6; k++)
+        acc->m2[k] += m->m2[k];
+}
+
+void *mp_scratch_get(mp_scratch *s, size_t size) {
+    if (s->size >= size) return s->p;
+    common_free(s->p); /* not realloc: what it holds is not kept */
+    s->p = NULL;
+    s->size = 0;
+    void *p = common_malloc(size);
+    if (!p) return NULL;
+    common_advise_huge(p, size);
+    s->p = p;
+    s->size = size;
+    return p;
+}
+
+void mp_scratch_release(mp_scratch *s) {
+    common_free(s->p);
+    s->p = NULL;
+    s->size = 0;
+}
+
+bool mp_analyse(const mp_mesh *mesh, mp_solid *out) { return mp_analyse_threads(mesh, 1, NULL, out); }
+
+bool mp_analyse_threads(const mp_mesh *mesh, unsigned threads, mp_scratch *scratch, mp_solid *out) {
     memset(out, 0, sizeof *out);
     out->closure = MP_CLOSED;
-    bool *valid = common_calloc(mesh->npolys, sizeof *valid);
-    if (!valid) return false;
+    analyse_job job;
+    memset(&job, 0, sizeof job);
+    job.mesh = mesh;
+    job.valid = common_calloc(mesh->npolys, sizeof *job.valid);
+    if (!job.valid) return false;
+    /* One chunk (most objects) needs no memory for its sums. */
+    chunk_sums one;
+    job.nchunks = mesh->npolys ? (mesh->npolys - 1) / MP_CHUNK + 1 : 1;
+    job.chunks = job.nchunks == 1 ? &one : common_calloc(job.nchunks, sizeof *job.chunks);
+    if (!job.chunks) {
+        common_free(job.valid);
+        return false;
+    }
+    memset(job.chunks, 0, job.nchunks * sizeof *job.chunks);
 
     /* The reference point is the mean of the corners: inside the object's extent, so an
      * object far from the origin is integrated in small coordinates. */
-    size_t nedges = 0;
-    double ref[3] = {0, 0, 0}, sum[3] = {0, 0, 0};
-    for (size_t i = 0; i < mesh->npolys; i++) {
-        valid[i] = poly_valid(mesh, i);
-        if (!valid[i]) continue;
-        nedges += MP_COUNT(mesh, i);
-        const uint32_t *c = mesh->corners + MP_FIRST(mesh, i);
-        for (uint32_t j = 0; j < MP_COUNT(mesh, i); j++)
-            for (int k = 0; k < 3; k++)
-                sum[k] += mesh->verts[c[j]][k];
+    par_run(job.nchunks, threads, task_scan, &job);
+    size_t nedges = job.chunks[0].nedges;
+    double sum[3];
+    memcpy(sum, job.chunks[0].sum, sizeof sum);
+    for (size_t c = 1; c < job.nchunks; c++) {
+        nedges += job.chunks[c].nedges;
+        for (int k = 0; k < 3; k++)
+            sum[k] += job.chunks[c].sum[k];
     }
     if (nedges)
         for (int k = 0; k < 3; k++)
-            ref[k] = sum[k] / (double)nedges;
+            job.ref[k] = sum[k] / (double)nedges;
 
-    if (!closure(mesh, valid, nedges, out)) {
-        common_free(valid);
+    mp_scratch own = {NULL, 0};
+    bool ok = closure(&job, nedges, threads, scratch ? scratch : &own, out);
+    mp_scratch_release(&own);
+    if (ok) par_run(job.nchunks, threads, task_integrate, &job);
+    common_free(job.valid);
+    if (!ok) {
+        if (job.chunks != &one) common_free(job.chunks);
         return false;
     }
-
-    moments solid, shell;
-    memset(&solid, 0, sizeof solid);
-    memset(&shell, 0, sizeof shell);
-    double solid_err = 0;
-    for (size_t i = 0; i < mesh->npolys; i++)
-        if (valid[i]) add_polygon(mesh, i, ref, &solid, &solid_err, &shell);
-    common_free(valid);
+    moments solid = job.chunks[0].solid, shell = job.chunks[0].shell;
+    double solid_err = job.chunks[0].solid_err;
+    for (size_t c = 1; c < job.nchunks; c++) {
+        moments_add(&solid, &job.chunks[c].solid);
+        moments_add(&shell, &job.chunks[c].shell);
+        solid_err += job.chunks[c].solid_err;
+    }
+    if (job.chunks != &one) common_free(job.chunks);
 
     out->area = shell.m;
-    moments_finish(&shell, ref, &out->shell);
+    moments_finish(&shell, job.ref, &out->shell);
     if (out->closure == MP_CLOSED) {
         if (fabs(solid.m) <= ZERO_VOLUME_ULPS * DBL_EPSILON * solid_err) memset(&solid, 0, sizeof solid);
         out->volume = solid.m;
-        moments_finish(&solid, ref, &out->solid);
+        moments_finish(&solid, job.ref, &out->solid);
     }
     return true;
 }
@@ -701,16 +868,13 @@ static uint64_t rng_next(uint64_t *state) {
 
 /* Fills ball b by the move-to-front form over a shuffled copy; false when memory runs out or
  * there are too many points for 32-bit links (beyond 4e9 points, 96 GB of input). */
-static bool bounding_mtf(const double (*pts)[3], size_t n, ball *b) {
-    if ((uint64_t)n >= NIL || n > SIZE_MAX / sizeof(double[3])) return false;
-    double(*p)[3] = common_malloc(n * sizeof(double[3]));
-    uint32_t *next = common_malloc(n * sizeof *next), *prev = common_malloc(n * sizeof *prev);
-    if (!p || !next || !prev) {
-        common_free(p);
-        common_free(next);
-        common_free(prev);
-        return false;
-    }
+static bool bounding_mtf(const double (*pts)[3], size_t n, mp_scratch *scratch, ball *b) {
+    if ((uint64_t)n >= NIL || n > SIZE_MAX / (sizeof(double[3]) + 2 * sizeof(uint32_t))) return false;
+    /* One block for the copy and its links: fewer fresh pages to fault in, as huge pages. */
+    size_t bytes = n * (sizeof(double[3]) + 2 * sizeof(uint32_t));
+    double(*p)[3] = mp_scratch_get(scratch, bytes);
+    if (!p) return false;
+    uint32_t *next = (uint32_t *)(void *)(p + n), *prev = next + n;
     /* Fisher-Yates into a contiguous copy: the expected linear time needs a random order, and
      * the copy keeps the list walk sequential in memory. */
     memcpy(p, pts, n * sizeof *p);
@@ -729,9 +893,6 @@ static bool bounding_mtf(const double (*pts)[3], size_t n, ball *b) {
     mtf_ctx x = {(const double(*)[3])p, next, prev, 0, {NULL, NULL, NULL, NULL}, {{0, 0, 0}, -1}};
     mtf_ball(&x, NIL, 0);
     *b = x.b;
-    common_free(p);
-    common_free(next);
-    common_free(prev);
     return true;
 }
 
@@ -751,16 +912,25 @@ static void bounding_prefix(const double (*pts)[3], size_t n, ball *b) {
 }
 
 void mp_bounding_sphere(const double (*pts)[3], size_t n, double center[3], double *radius) {
+    mp_bounding_sphere_scratch(pts, n, NULL, center, radius);
+}
+
+void mp_bounding_sphere_scratch(const double (*pts)[3], size_t n, mp_scratch *scratch, double center[3],
+                                double *radius) {
     memset(center, 0, 3 * sizeof *center);
     *radius = 0;
     if (n == 0) return;
     ball b;
-    if (!bounding_mtf(pts, n, &b)) bounding_prefix(pts, n, &b);
+    mp_scratch own = {NULL, 0};
+    if (!bounding_mtf(pts, n, scratch ? scratch : &own, &b)) bounding_prefix(pts, n, &b);
+    mp_scratch_release(&own);
     /* The radius is measured, not taken from the support: the margin in ball_outside and the
      * rounding of the circumsphere would otherwise leave points a hair outside. */
     double r2 = 0;
-    for (size_t i = 0; i < n; i++)
-        r2 = fmax(r2, v_dist2(pts[i], b.c));
+    for (size_t i = 0; i < n; i++) {
+        double d2 = v_dist2(pts[i], b.c);
+        if (d2 > r2) r2 = d2; /* fmax(r2, d2), a NaN left out, without the call */
+    }
     memcpy(center, b.c, sizeof b.c);
     *radius = sqrt(r2);
 }

@@ -72,6 +72,22 @@ typedef struct mp_solid {
  * volume 0, solid mass and inertia 0 and com at the reference point.  The shell of a
  * surface with no area likewise has its com at the reference point (the corners' mean). */
 bool mp_analyse(const mp_mesh *mesh, mp_solid *out);
+/* Working memory that one analysis leaves to the next, so its pages are faulted in once (a
+ * fresh page costs the kernel more than the analysis spends on it).  Zero-initialised is
+ * empty; one scratch is for one thread at a time. */
+typedef struct mp_scratch {
+    void *p;
+    size_t size;
+} mp_scratch;
+/* At least size bytes of s (its contents are not kept), or NULL when memory runs out. */
+void *mp_scratch_get(mp_scratch *s, size_t size);
+void mp_scratch_release(mp_scratch *s);
+
+/* The same on up to threads threads: the same bits whatever the number.  Every sum is taken
+ * over fixed chunks of 65,536 polygons, each from zero, and the chunks added in order (so a
+ * mesh of one chunk sums exactly as one loop over its polygons would); closure is split over
+ * ranges of vertices, whose verdict does not depend on the split. */
+bool mp_analyse_threads(const mp_mesh *mesh, unsigned threads, mp_scratch *scratch, mp_solid *out);
 
 /* Analytic solids of density 1.  center is the base centre for cylinder and cone; axis is a
  * unit vector (base toward top/apex; it is normalised, and a zero axis means +Y); box
@@ -92,6 +108,9 @@ void mp_scale(mp_props *p, double factor);
  * gives radius 0 at the origin.  Never fails: without memory for its working copy it runs a
  * slower form of the same algorithm in place. */
 void mp_bounding_sphere(const double (*pts)[3], size_t n, double center[3], double *radius);
+/* The same with its working copy in scratch (NULL: its own). */
+void mp_bounding_sphere_scratch(const double (*pts)[3], size_t n, mp_scratch *scratch, double center[3],
+                                double *radius);
 
 /* The rotation matrix of (roll, yaw, pitch) about (X, Y, Z), radians: R = Ry(yaw) Rz(pitch) Rx(roll),
  * column vectors, object to parent. */
