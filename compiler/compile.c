@@ -635,14 +635,18 @@ static void move_span(npsoff_span *s, int64_t delta) {
     s->end_line = moved(s->end_line, delta);
 }
 
-static void move_nodes(ast_node *n, int64_t delta) {
+/* Moves the items from n through last (NULL: to the end of the list).  A part's items are
+ * linked on into the next part's by the joining, so a part's list ends at its tail, not at
+ * NULL: walking on would move the later parts' items too, once for every part moved. */
+static void move_nodes(ast_node *n, const ast_node *last, int64_t delta) {
     for (; n; n = n->next) {
         move_span(&n->kw_span, delta);
         move_span(&n->span, delta);
         move_span(&n->end_span, delta);
         for (uint32_t i = 0; i < n->nargs; i++)
             n->args[i].line = moved(n->args[i].line, delta);
-        if (n->kind == NODE_BLOCK) move_nodes(n->fields, delta);
+        if (n->kind == NODE_BLOCK) move_nodes(n->fields, NULL, delta);
+        if (n == last) break;
     }
 }
 
@@ -651,7 +655,7 @@ static void move_part(compile_part *p, int64_t bytes, int64_t lines) {
     p->range.end = (uint64_t)((int64_t)p->range.end + bytes);
     if (lines == 0) return;
     p->range.first_line = moved(p->range.first_line, lines);
-    move_nodes(p->ast.items, lines);
+    move_nodes(p->tail ? p->ast.items : NULL, p->tail, lines);
     irb *g = &p->cc.geometry;
     for (size_t i = 0; i < g->npolys; i++)
         g->polys[i].line = moved(g->polys[i].line, lines);

@@ -596,8 +596,8 @@ static void geometry_bounds(defaults_ctx *d) {
             memcpy(d->center, d->sphere_center, sizeof d->center);
             d->radius = d->sphere_radius;
         } else {
-            mp_bounding_sphere_scratch((const double(*)[3])ir->vertices, ir->nvertices, &d->scratch, d->center,
-                                       &d->radius);
+            mp_bounding_sphere_scratch((const double(*)[3])ir->vertices, ir->nvertices, &d->scratch,
+                                       d->center, &d->radius);
         }
         if (c) {
             memcpy(c->sphere_center, d->center, sizeof d->center);

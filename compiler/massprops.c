@@ -261,31 +261,31 @@ static void edge_uses(const edge_groups *g, uint32_t lo, uint32_t hi, unsigned *
 
 /* Whether every edge of a group is walked once up and once down: group_good32 and
  * group_good64, the same for walks of either width. */
-#define GROUP_GOOD(NAME, CMP, T)                                                                          \
-    static int CMP(const void *a, const void *b) {                                                        \
-        T x = *(const T *)a, y = *(const T *)b;                                                           \
-        return x < y ? -1 : x > y;                                                                        \
-    }                                                                                                     \
-    static bool NAME(T *w, uint32_t n) {                                                                  \
-        if (n % 2) return false;                                                                          \
-        /* Insertion sort: a group holds a vertex's few edges (a big fan goes to qsort). */               \
-        if (n > 32) {                                                                                     \
-            qsort(w, n, sizeof *w, CMP);                                                                  \
-        } else {                                                                                          \
-            for (uint32_t i = 1; i < n; i++) {                                                            \
-                T v = w[i];                                                                               \
-                uint32_t j = i;                                                                           \
-                while (j > 0 && w[j - 1] > v) {                                                           \
-                    w[j] = w[j - 1];                                                                      \
-                    j--;                                                                                  \
-                }                                                                                         \
-                w[j] = v;                                                                                 \
-            }                                                                                             \
-        }                                                                                                 \
-        /* Sorted, an edge walked once each way is the pair (hi << 1, hi << 1 | 1). */                    \
-        for (uint32_t i = 0; i < n; i += 2)                                                               \
-            if (w[i] & 1 || w[i + 1] != (w[i] | 1)) return false;                                         \
-        return true;                                                                                      \
+#define GROUP_GOOD(NAME, CMP, T)                                                                             \
+    static int CMP(const void *a, const void *b) {                                                           \
+        T x = *(const T *)a, y = *(const T *)b;                                                              \
+        return x < y ? -1 : x > y;                                                                           \
+    }                                                                                                        \
+    static bool NAME(T *w, uint32_t n) {                                                                     \
+        if (n % 2) return false;                                                                             \
+        /* Insertion sort: a group holds a vertex's few edges (a big fan goes to qsort). */                  \
+        if (n > 32) {                                                                                        \
+            qsort(w, n, sizeof *w, CMP);                                                                     \
+        } else {                                                                                             \
+            for (uint32_t i = 1; i < n; i++) {                                                               \
+                T v = w[i];                                                                                  \
+                uint32_t j = i;                                                                              \
+                while (j > 0 && w[j - 1] > v) {                                                              \
+                    w[j] = w[j - 1];                                                                         \
+                    j--;                                                                                     \
+                }                                                                                            \
+                w[j] = v;                                                                                    \
+            }                                                                                                \
+        }                                                                                                    \
+        /* Sorted, an edge walked once each way is the pair (hi << 1, hi << 1 | 1). */                       \
+        for (uint32_t i = 0; i < n; i += 2)                                                                  \
+            if (w[i] & 1 || w[i + 1] != (w[i] | 1)) return false;                                            \
+        return true;                                                                                         \
     }
 GROUP_GOOD(group_good32, walk_cmp32, uint32_t)
 GROUP_GOOD(group_good64, walk_cmp64, uint64_t)

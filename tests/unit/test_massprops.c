@@ -624,11 +624,11 @@ static void test_analyse_out_of_memory(void **state) {
     tmesh m = unit_cube();
     mp_mesh v = tmesh_view(&m);
     mp_solid s;
-    for (long at = 0; at < 3; at++) { /* the polygon flags, the edge groups' offsets, their walks */
+    for (long at = 0; at < 2; at++) { /* the polygon flags, the edge groups (walks and offsets) */
         arm_failure(at);
         assert_false(mp_analyse(&v, &s));
     }
-    arm_failure(3);
+    arm_failure(2);
     assert_true(mp_analyse(&v, &s));
     testutil_cmocka_alloc(state);
     tmesh_free(&m);
@@ -636,14 +636,101 @@ static void test_analyse_out_of_memory(void **state) {
     /* An open surface needs nothing more: the groups are sized by the walks counted. */
     m = loose_triangles(100);
     v = tmesh_view(&m);
-    for (long at = 0; at < 3; at++) {
+    for (long at = 0; at < 2; at++) {
         arm_failure(at);
         assert_false(mp_analyse(&v, &s));
     }
-    arm_failure(3);
+    arm_failure(2);
     assert_true(mp_analyse(&v, &s));
     assert_int_equal(s.closure, MP_OPEN);
     testutil_cmocka_alloc(state);
+    tmesh_free(&m);
+}
+
+/* ---- on several threads ---- */
+
+/* A closed torus of n x n quads, each split in two triangles: 2 n^2 polygons, n^2 vertices,
+ * far from the origin so the reference point matters. */
+static tmesh torus(int n) {
+    tmesh m = {0};
+    for (int i = 0; i < n; i++)
+        for (int j = 0; j < n; j++) {
+            uint32_t q[4];
+            for (int c = 0; c < 4; c++) {
+                int ii = (i + (c == 1 || c == 2)) % n, jj = (j + (c >= 2)) % n;
+                double u = 2 * PI * ii / n, v = 2 * PI * jj / n;
+                double p[3] = {1000 + (3 + cos(v)) * cos(u), 20 + (3 + cos(v)) * sin(u), -7 + sin(v)};
+                q[c] = tmesh_vertex(&m, p);
+            }
+            uint32_t t0[3] = {q[0], q[1], q[2]}, t1[3] = {q[0], q[2], q[3]};
+            tmesh_poly(&m, t0, 3);
+            tmesh_poly(&m, t1, 3);
+        }
+    return m;
+}
+
+static mp_solid analyse_on(const tmesh *m, unsigned threads, mp_scratch *scratch) {
+    mp_mesh v = tmesh_view(m);
+    mp_solid s;
+    assert_true(mp_analyse_threads(&v, threads, scratch, &s));
+    return s;
+}
+
+/* Bit for bit the same on 1, 2, 3 and 8 threads, with or without a scratch, on a mesh of several
+ * chunks of polygons and ranges of vertices: closed, then open (a triangle left out), then
+ * inconsistent (a triangle flipped): the bad edge is the first in polygon order each time. */
+static void test_analyse_threads(void **state) {
+    (void)state;
+    tmesh m = torus(300); /* 180,000 triangles (three chunks), 90,000 vertices */
+    assert_true(m.np > 2 * 65536 && m.nv > 65536);
+    mp_solid one = analyse_on(&m, 1, NULL);
+    assert_int_equal(one.closure, MP_CLOSED);
+    /* The torus of radii 3 and 1 holds 2 pi^2 R r^2 = 59.2; the triangles hold a little less. */
+    assert_close(one.volume, 2 * PI * PI * 3, 0.01);
+    assert_close(one.solid.com[0], 1000, 1e-9);
+    mp_scratch scratch = {NULL, 0};
+    static const unsigned threads[] = {2, 3, 8};
+    for (size_t t = 0; t < sizeof threads / sizeof threads[0]; t++) {
+        mp_solid got = analyse_on(&m, threads[t], t == 1 ? &scratch : NULL);
+        assert_memory_equal(&got, &one, sizeof one);
+    }
+    /* A mesh of one chunk sums as one loop: the same bits as its analysis before chunks, which
+     * the other tests pin. */
+    mp_solid again = analyse_on(&m, 1, &scratch);
+    assert_memory_equal(&again, &one, sizeof one);
+
+    /* Open: the triangle 100,000 is left out (no corners: it walks no edge). */
+    uint32_t gone = 100000;
+    m.count[gone] = 0;
+    mp_solid open1 = analyse_on(&m, 1, NULL);
+    assert_int_equal(open1.closure, MP_OPEN);
+    assert_true(open1.bad_poly < gone); /* a neighbour before it, walked in order */
+    for (size_t t = 0; t < sizeof threads / sizeof threads[0]; t++) {
+        mp_solid got = analyse_on(&m, threads[t], &scratch);
+        assert_memory_equal(&got, &open1, sizeof open1);
+    }
+    m.count[gone] = 3;
+
+    /* Inconsistent: triangle 150,000 flipped. */
+    uint32_t *c = m.corners + m.first[150000], tmp = c[1];
+    c[1] = c[2];
+    c[2] = tmp;
+    mp_solid flip1 = analyse_on(&m, 1, NULL);
+    assert_int_equal(flip1.closure, MP_INCONSISTENT);
+    for (size_t t = 0; t < sizeof threads / sizeof threads[0]; t++) {
+        mp_solid got = analyse_on(&m, threads[t], NULL);
+        assert_memory_equal(&got, &flip1, sizeof flip1);
+    }
+    mp_scratch_release(&scratch);
+
+    /* The bounding sphere with a scratch is the one without. */
+    double c0[3], c1[3], r0, r1;
+    mp_bounding_sphere((const double(*)[3])m.v, m.nv, c0, &r0);
+    mp_bounding_sphere_scratch((const double(*)[3])m.v, m.nv, &scratch, c1, &r1);
+    assert_memory_equal(c0, c1, sizeof c0);
+    assert_memory_equal(&r0, &r1, sizeof r0);
+    assert_close(r0, 4, 1e-9);
+    mp_scratch_release(&scratch);
     tmesh_free(&m);
 }
 
@@ -1320,6 +1407,7 @@ int main(void) {
         cmocka_unit_test(test_degenerate_meshes),
         cmocka_unit_test(test_edge_map_growth),
         cmocka_unit_test_teardown(test_analyse_out_of_memory, testutil_cmocka_alloc),
+        cmocka_unit_test(test_analyse_threads),
         cmocka_unit_test(test_shell_cube),
         cmocka_unit_test(test_shell_triangle),
         cmocka_unit_test(test_cylinder_analytic),

@@ -42,6 +42,19 @@ static void putf(buf *b, const char *fmt, ...) {
     put(b, tmp, (size_t)(n < (int)sizeof tmp ? n : (int)sizeof tmp - 1));
 }
 
+/* data with a NUL byte written as \0 and a backslash as \\. */
+static void put_escaped(buf *b, const void *data, size_t n) {
+    const unsigned char *p = data;
+    size_t from = 0;
+    for (size_t i = 0; i < n; i++) {
+        if (p[i] != 0 && p[i] != '\\') continue;
+        put(b, p + from, i - from);
+        put(b, p[i] ? "\\\\" : "\\0", 2);
+        from = i + 1;
+    }
+    put(b, p + from, n - from);
+}
+
 static void put_diags(buf *b, const npsoff_diags *s) {
     putf(b, "errors %u warnings %u dropped %u ok %d\n", npsoff_diags_errors(s), npsoff_diags_warnings(s),
          npsoff_diags_dropped(s), npsoff_diags_ok(s));
@@ -62,7 +75,9 @@ static void put_ir(buf *b, const npsoff_ir *ir) {
     size_t size = 0;
     npsoff_status st = npsoff_write_binary(ir, NULL, &data, &size, NULL, NULL);
     putf(b, "binary %d %zu\n", (int)st, size);
-    if (st == NPSOFF_OK) put(b, data, size);
+    /* Escaped, so the dump is a string that strcmp reads to its end: a NUL byte in the
+     * binary would otherwise end the comparison there. */
+    if (st == NPSOFF_OK) put_escaped(b, data, size);
     npsoff_free(data);
     /* What the binary format leaves out: where each polygon and line came from. */
     for (size_t i = 0; i < ir->npolygons; i++) {
@@ -110,6 +125,14 @@ static void assert_same(const char *what, const char *name, const char *want, co
     while (want[i] && want[i] == got[i])
         i++;
     size_t from = i > 200 ? i - 200 : 0;
+    {
+        FILE *f1 = fopen("/tmp/cs2_want.txt", "w");
+        fputs(want, f1);
+        fclose(f1);
+        f1 = fopen("/tmp/cs2_got.txt", "w");
+        fputs(got, f1);
+        fclose(f1);
+    }
     print_error("%s: %s differs at byte %zu:\n--- one pass:\n%.400s\n--- %s:\n%.400s\n", name, what, i,
                 want + from, what, got + from);
     fail();
@@ -220,6 +243,34 @@ static void test_generated(void **state) {
     char *extra = sphere(14, true, &len);
     check_text("extra.off", extra, len);
     free(extra);
+}
+
+/* The passes after parsing on several threads (mass properties in chunks, closure in ranges of
+ * vertices, the bounding sphere beside them: docs/compiler.md) give the bytes of one thread,
+ * mass properties and diagnostics included, on a file large enough to be split every way:
+ * 141,000 triangles (three chunks of polygons), 70,000 vertices, parts of 1 MB and more.  The
+ * plain sphere is closed (a solid); the one with extras is open (a stray triangle), so it
+ * reports its first bad edge and weighs a shell. */
+static void test_parallel_ir(void **state) {
+    (void)state;
+    for (int extra = 0; extra < 2; extra++) {
+        size_t len;
+        char *text = sphere(188, extra, &len);
+        npsoff_lint_options one = {.threads = 1};
+        char *want = compile_dump("big.off", text, len, &one);
+        assert_non_null(strstr(want, "compile 0\n"));
+        assert_non_null(strstr(want, extra ? " open-geometry big.off " : "\nmass 0x"));
+        for (unsigned t = 2; t <= 3; t++) {
+            npsoff_lint_options o = {.threads = t};
+            char *got = compile_dump("big.off", text, len, &o);
+            char what[32];
+            snprintf(what, sizeof what, "%u threads", t);
+            assert_same(what, "big.off", want, got);
+            free(got);
+        }
+        free(want);
+        free(text);
+    }
 }
 
 /* Cuts that must be parsed again with what follows: a comment, a block and a pending statement
@@ -420,11 +471,9 @@ static void test_again(void **state) {
 
 int main(void) {
     const struct CMUnitTest tests[] = {
-        cmocka_unit_test(test_examples_and_goldens),
-        cmocka_unit_test(test_generated),
-        cmocka_unit_test(test_unclean_cuts),
-        cmocka_unit_test(test_stream_parts),
-        cmocka_unit_test(test_again),
+        cmocka_unit_test(test_examples_and_goldens), cmocka_unit_test(test_generated),
+        cmocka_unit_test(test_parallel_ir),          cmocka_unit_test(test_unclean_cuts),
+        cmocka_unit_test(test_stream_parts),         cmocka_unit_test(test_again),
     };
     int rc = cmocka_run_group_tests(tests, NULL, NULL);
     npsoff_shutdown();
