@@ -30,6 +30,7 @@ f() { echo "$1" | cut -d' ' -f"$2"; }
 div() { echo "$1 / $2" | bc -l; }
 verdict() { if [ "$(echo "$1" | bc -l)" = 1 ]; then echo PASS; else echo MISS; fi; }
 
+la0=$(cut -d' ' -f1-3 /proc/loadavg)
 bytes=$(wc -c < "$big")
 mb=$(div "$bytes" 1000000)
 polys=$(grep -c '^defpoly' "$big")
@@ -49,7 +50,7 @@ row() { # name wall cpu megabytes
     printf '  %-26s %7.3f s %7.3f s CPU  %6.0f MB/s  %6.0f MB/s CPU  %6.3f s per million polygons (CPU)\n' \
         "$1" "$2" "$3" "$(div "$4" "$2")" "$(div "$4" "$3")" "$(div "$3" "$mpoly")"
 }
-echo "lint benchmark: $polys polygons, $(printf '%.1f' "$mb") MB of text ($(printf '%.1f' "$objmb") MB as OBJ); medians of 5, measured under load"
+echo "lint benchmark (load average at the start: $la0): $polys polygons, $(printf '%.1f' "$mb") MB of text ($(printf '%.1f' "$objmb") MB as OBJ); medians of 5, measured under load"
 echo "                               wall       CPU          wall         CPU"
 row "cat > /dev/null" "$(f "$cat_r" 1)" "$(f "$cat_r" 3)" "$mb"
 row "wc -l" "$(f "$wc_r" 1)" "$(f "$wc_r" 3)" "$mb"
@@ -58,6 +59,13 @@ row "offc lint -j2" "$(f "$j2" 1)" "$(f "$j2" 3)" "$mb"
 row "front end alone" "$(f "$passes" 1)" "$(f "$passes" 2)" "$mb"
 row "compile (IR), 1 thread" "$(f "$passes" 3)" "$(f "$passes" 4)" "$mb"
 row "compile (IR), 2 threads" "$(f "$passes" 5)" "$(f "$passes" 6)" "$mb"
+# The CPU split of the two-thread compile: what the calling thread did (its parts, the joining,
+# the serial passes, its share of the parallel ones) and what the other thread did.  Waiting
+# for a core is in neither, so on an idle machine the wall time is at least the calling
+# thread's CPU time: that is the estimate printed (an estimate, not a measurement).
+par_main=$(f "$passes" 9); par_other=$(echo "$(f "$passes" 6) - $par_main" | bc -l)
+printf '  %-26s calling thread %.3f s CPU, other thread %.3f s CPU: on an idle machine about %.3f s wall, %.0f MB/s (estimate)\n' \
+    "  split of 2 threads" "$par_main" "$par_other" "$par_main" "$(div "$mb" "$par_main")"
 row "tinyobjloader (OBJ)" "$(f "$tiny" 1)" "$(f "$tiny" 2)" "$objmb"
 row "Assimp (OBJ)" "$(f "$assimp" 1)" "$(f "$assimp" 2)" "$objmb"
 [ "$(f "$tiny" 3)" = "$polys" ] && [ "$(f "$assimp" 3)" = "$polys" ] ||
@@ -73,7 +81,8 @@ printf '  aim: front end >= 300 MB/s on one core: %s (%.0f MB/s of CPU time; %.0
     "$(verdict "$fe_cpu >= 300")" "$fe_cpu" "$fe_wall"
 printf '  aim: offc lint >= 150 MB/s on one core: %s (%.0f MB/s of CPU time; %.0f MB/s wall under load)\n' \
     "$(verdict "$l1_cpu >= 150")" "$l1_cpu" "$l1_wall"
-printf '  aim: offc lint >= 250 MB/s on two cores: %s (%.0f MB/s wall, -j2, under load: the cores are shared)\n' \
-    "$(verdict "$l2_wall >= 250")" "$l2_wall"
+printf '  aim: offc lint >= 250 MB/s on two cores: %s (%.0f MB/s wall, -j2, under load: the cores are shared; the idle-machine estimate from the CPU split is %.0f MB/s)\n' \
+    "$(verdict "$l2_wall >= 250")" "$l2_wall" "$(div "$mb" "$par_main")"
 printf '  aim: peak memory about 1 byte per byte of text: %.2f bytes per byte (-j1), %.2f (-j2)\n' \
     "$(div "$rss * 1024" "$bytes")" "$(div "$rss2 * 1024" "$bytes")"
+echo "  load average at the end: $(cut -d' ' -f1-3 /proc/loadavg) (the machine's 2 cores are shared)"

@@ -3,8 +3,11 @@
  *   front end  scan, parse, shape checks (every statement checked, nothing kept)
  *   compile    the whole pipeline: front end, lint passes, IR with computed defaults, on one
  *              thread and on THREADS threads (the file cut into parts, docs/compiler.md)
- * and checks that both compiles gave the same IR.  Prints one line:
- *   "FE_WALL FE_CPU ONE_WALL ONE_CPU PAR_WALL PAR_CPU POLYGONS THREADS"
+ * and checks that both compiles gave the same IR.  Of the compile on THREADS threads it also
+ * gives the calling thread's own CPU time (PAR_MAIN_CPU: the parts it parsed, the joining and
+ * every serial pass, its share of the parallel ones); the other threads had PAR_CPU less
+ * that.  Prints one line:
+ *   "FE_WALL FE_CPU ONE_WALL ONE_CPU PAR_WALL PAR_CPU POLYGONS THREADS PAR_MAIN_CPU"
  * usage: passes FILE [THREADS] */
 #include <stdio.h>
 #include <stdlib.h>
@@ -48,15 +51,17 @@ static bool front_end(const char *path, double *wall, double *cpu) {
 }
 
 /* One compile; *bytes gets the IR as .offb bytes (to compare), when wanted. */
-static bool compile(const char *path, unsigned threads, double *wall, double *cpu, size_t *polygons,
-                    void **bytes, size_t *size) {
+static bool compile(const char *path, unsigned threads, double *wall, double *cpu, double *main_cpu,
+                    size_t *polygons, void **bytes, size_t *size) {
     npsoff_diags *sink = npsoff_diags_new(0);
     npsoff_ir *ir = NULL;
     npsoff_lint_options o = {.threads = threads};
-    double w = clock_s(CLOCK_MONOTONIC), c = clock_s(CLOCK_PROCESS_CPUTIME_ID);
+    double w = clock_s(CLOCK_MONOTONIC), c = clock_s(CLOCK_PROCESS_CPUTIME_ID),
+           t = clock_s(CLOCK_THREAD_CPUTIME_ID);
     npsoff_status st = npsoff_compile_file(path, &o, sink, &ir);
     *wall = clock_s(CLOCK_MONOTONIC) - w;
     *cpu = clock_s(CLOCK_PROCESS_CPUTIME_ID) - c;
+    *main_cpu = clock_s(CLOCK_THREAD_CPUTIME_ID) - t;
     *polygons = ir ? ir->npolygons : 0;
     if (bytes && ir && npsoff_write_binary(ir, NULL, bytes, size, NULL, NULL) != NPSOFF_OK) *bytes = NULL;
     npsoff_ir_free(ir);
@@ -78,15 +83,15 @@ int main(int argc, char **argv) {
     if (argc < 2) return 2;
     unsigned threads = argc > 2 ? (unsigned)atoi(argv[2]) : 2;
     if (threads < 2) threads = 2;
-    double fw[RUNS], fc[RUNS], ow[RUNS], oc[RUNS], pw[RUNS], pc[RUNS];
+    double fw[RUNS], fc[RUNS], ow[RUNS], oc[RUNS], pw[RUNS], pc[RUNS], om[RUNS], pm[RUNS];
     size_t polygons = 0, p2 = 0;
     void *one = NULL, *par = NULL;
     size_t one_size = 0, par_size = 0;
     for (int i = 0; i < RUNS; i++) {
         bool last = i == RUNS - 1;
         if (!front_end(argv[1], &fw[i], &fc[i]) ||
-            !compile(argv[1], 1, &ow[i], &oc[i], &polygons, last ? &one : NULL, &one_size) ||
-            !compile(argv[1], threads, &pw[i], &pc[i], &p2, last ? &par : NULL, &par_size)) {
+            !compile(argv[1], 1, &ow[i], &oc[i], &om[i], &polygons, last ? &one : NULL, &one_size) ||
+            !compile(argv[1], threads, &pw[i], &pc[i], &pm[i], &p2, last ? &par : NULL, &par_size)) {
             fprintf(stderr, "passes: '%s' does not compile\n", argv[1]);
             return 1;
         }
@@ -97,8 +102,14 @@ int main(int argc, char **argv) {
     }
     npsoff_free(one);
     npsoff_free(par);
-    printf("%.6f %.6f %.6f %.6f %.6f %.6f %zu %u\n", median(fw), median(fc), median(ow), median(oc),
-           median(pw), median(pc), polygons, threads);
+    /* The calling thread's share in the run of the median CPU time, so the split adds up. */
+    double sorted[RUNS], main_at_median = pm[0];
+    memcpy(sorted, pc, sizeof sorted);
+    double pc_median = median(sorted);
+    for (int i = 0; i < RUNS; i++)
+        if (pc[i] == pc_median) main_at_median = pm[i];
+    printf("%.6f %.6f %.6f %.6f %.6f %.6f %zu %u %.6f\n", median(fw), median(fc), median(ow), median(oc),
+           median(pw), pc_median, polygons, threads, main_at_median);
     npsoff_shutdown();
     return 0;
 }

@@ -44,12 +44,23 @@ void common_free(void *ptr) {
 
 void *common_calloc(size_t n, size_t size) {
     if (size != 0 && n > SIZE_MAX / size) return NULL;
-    void *p = common_malloc(n * size);
+    void *p = common_malloc(common_huge_size(n * size));
     if (p) {
         common_advise_huge(p, n * size); /* before the clearing faults the pages in */
         memset(p, 0, n * size);
     }
     return p;
+}
+
+/* A large block asked of malloc in a size that makes its mapping a whole number of huge pages:
+ * glibc maps a large request with 16 bytes of header, to a page boundary, and Linux places
+ * a mapping of a whole number of 2 MB at a 2 MB boundary, so every page of the block can be
+ * huge.  Any other size leaves up to 2 MB at each end in 4 kB pages, which this machine's
+ * kernel fills at a few ms per MB.  Sizes below 4 MB are left as they are. */
+size_t common_huge_size(size_t size) {
+    const size_t huge = (size_t)2 << 20, header = 32;
+    if (size < 2 * huge || size > SIZE_MAX - 2 * huge) return size;
+    return ((size + header + huge - 1) & ~(huge - 1)) - header;
 }
 
 /* Page faults were a third of lint's time on a 130 MB file on a virtual machine: the kernel
@@ -75,6 +86,7 @@ int common_grow(void **buf, size_t *cap, size_t need, size_t size) {
         ncap *= 2;
     }
     if (size != 0 && ncap > SIZE_MAX / size) return -1;
+    if (size != 0) ncap = common_huge_size(ncap * size) / size; /* never fewer: it only rounds up */
     void *p = common_realloc(*buf, ncap * size);
     if (!p) return -1;
     common_advise_huge(p, ncap * size);

@@ -12,6 +12,9 @@ void *common_calloc(size_t n, size_t size);
 /* Large buffers that are filled front to back (an AST, a vertex pool) page-fault once per
  * 4 kB; on Linux this asks for transparent huge pages, one fault per 2 MB.  A hint only. */
 void common_advise_huge(void *p, size_t size);
+/* size, or a little more for a large block: what to ask for so that the whole block can be
+ * huge pages (alloc.c says why).  Asking for more is always safe. */
+size_t common_huge_size(size_t size);
 /* Grow *buf (holding *cap elements of `size` bytes) so it can hold `need`; doubles. */
 int common_grow(void **buf, size_t *cap, size_t need, size_t size);
 

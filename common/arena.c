@@ -38,6 +38,7 @@ void *arena_alloc(arena *a, size_t size) {
         size_t cap = a->total / 4 < ARENA_MIN_CHUNK ? ARENA_MIN_CHUNK : a->total / 4;
         if (cap > (size_t)1 << 26) cap = (size_t)1 << 26;
         if (cap < size) cap = size;
+        cap = common_huge_size(sizeof(arena_chunk) + cap) - sizeof(arena_chunk);
         arena_chunk *c = common_malloc(sizeof *c + cap);
         if (!c) return NULL;
         common_advise_huge(c, sizeof *c + cap);

@@ -599,6 +599,7 @@ void *mp_scratch_get(mp_scratch *s, size_t size) {
     common_free(s->p); /* not realloc: what it holds is not kept */
     s->p = NULL;
     s->size = 0;
+    size = common_huge_size(size);
     void *p = common_malloc(size);
     if (!p) return NULL;
     common_advise_huge(p, size);
