@@ -63,6 +63,23 @@ size_t common_huge_size(size_t size) {
     return ((size + header + huge - 1) & ~(huge - 1)) - header;
 }
 
+/* The pages wholly inside [p, p + size) of a block about to be freed go back to the kernel now,
+ * so the memory a copy of the block is growing into can take them: the block's peak and the
+ * copy's do not add up.  Only for the C library's allocator, whose blocks are private
+ * anonymous memory; another allocator's blocks are left alone. */
+void common_release_pages(void *p, size_t size) {
+#if defined(__linux__) && defined(MADV_DONTNEED)
+    if (current.malloc_fn != libc_malloc) return;
+    const uintptr_t page = 4096;
+    uintptr_t start = ((uintptr_t)p + page - 1) & ~(page - 1);
+    uintptr_t end = ((uintptr_t)p + size) & ~(page - 1);
+    if (end > start) (void)madvise((void *)start, end - start, MADV_DONTNEED);
+#else
+    (void)p;
+    (void)size;
+#endif
+}
+
 /* Page faults were a third of lint's time on a 130 MB file on a virtual machine: the kernel
  * clears and maps every fresh 4 kB page.  Huge pages cut that 512-fold where granted. */
 void common_advise_huge(void *p, size_t size) {

@@ -15,6 +15,10 @@ void common_advise_huge(void *p, size_t size);
 /* size, or a little more for a large block: what to ask for so that the whole block can be
  * huge pages (alloc.c says why).  Asking for more is always safe. */
 size_t common_huge_size(size_t size);
+/* Gives the whole pages inside [p, p + size) of a block back to the kernel: their contents are
+ * lost (read back as zeros).  For a block about to be freed whose copy is being made; a hint
+ * only (a no-op with an allocator set by npsoff_set_allocator). */
+void common_release_pages(void *p, size_t size);
 /* Grow *buf (holding *cap elements of `size` bytes) so it can hold `need`; doubles. */
 int common_grow(void **buf, size_t *cap, size_t need, size_t size);
 

@@ -462,8 +462,9 @@ static void join_parts(compile_ctx *cc, compile_part **parts, size_t n, bool con
             cc->geometry = p->cc.geometry;
             irb_init(&p->cc.geometry);
         } else {
-            if (!irb_append(&cc->geometry, &p->cc.geometry, 0)) cc->nomem = true;
-            if (consume) irb_release(&p->cc.geometry);
+            if (consume ? !irb_append_consume(&cc->geometry, &p->cc.geometry, 0)
+                        : !irb_append(&cc->geometry, &p->cc.geometry, 0))
+                cc->nomem = true;
         }
         for (size_t b = 0; b < p->cc.nblock_states; b++) {
             if (common_grow((void **)&cc->block_states, &cc->block_states_cap, cc->nblock_states + 1,

@@ -270,10 +270,40 @@ static uint32_t shifted_line(uint32_t line, int64_t delta) {
     return l < 0 ? 0 : l > UINT32_MAX ? UINT32_MAX : (uint32_t)l;
 }
 
+/* Copies n elements of `size` bytes from src to dst, in slices; with consume, each slice's
+ * pages of src go back to the kernel once copied (see irb_append_consume). */
+static void copy_released(void *dst, const void *src, size_t n, size_t size, bool consume) {
+    const size_t slice = (size_t)4 << 20;
+    size_t bytes = n * size, done = 0;
+    while (done < bytes) {
+        size_t k = bytes - done < slice ? bytes - done : slice;
+        memcpy((char *)dst + done, (const char *)src + done, k);
+        if (consume) common_release_pages((char *)src + done, k);
+        done += k;
+    }
+}
+
+static bool append(irb *b, irb *part, int64_t line_delta, bool consume);
+
 bool irb_append(irb *b, const irb *part, int64_t line_delta) {
+    return append(b, (irb *)part, line_delta, false); /* not changed without consume */
+}
+
+bool irb_append_consume(irb *b, irb *part, int64_t line_delta) {
+    bool ok = append(b, part, line_delta, true);
+    irb_release(part);
+    return ok;
+}
+
+static bool append(irb *b, irb *part, int64_t line_delta, bool consume) {
     if (b->nomem || part->nomem) {
         b->nomem = true;
         return false;
+    }
+    if (consume) { /* the part's vertex table is not needed to merge its vertices into b */
+        common_free(part->slots);
+        part->slots = NULL;
+        part->slots_cap = 0;
     }
     uint32_t *vmap = common_malloc((part->nverts ? part->nverts : 1) * sizeof *vmap);
     uint32_t *smap = common_malloc((part->nstates ? part->nstates : 1) * sizeof *smap);
@@ -314,16 +344,21 @@ bool irb_append(irb *b, const irb *part, int64_t line_delta) {
         b->nomem = true;
         return false;
     }
+    if (consume) common_release_pages(part->verts, part->nverts * sizeof *part->verts);
     for (size_t i = 0; i < part->ncorners; i++)
         b->corners[base + i] = vmap[part->corners[i]];
+    if (consume) common_release_pages(part->corners, part->ncorners * sizeof *part->corners);
     b->ncorners += part->ncorners;
+    /* The records as they are, then renumbered where they landed: the copy can give the
+     * part's pages back as it goes, so the two arrays' peaks do not add up. */
+    npsoff_polygon *to = b->polys + b->npolys;
+    copy_released(to, part->polys, part->npolys, sizeof *part->polys, consume);
     for (size_t i = 0; i < part->npolys; i++) {
-        npsoff_polygon p = part->polys[i];
-        p.first += (uint32_t)base;
-        p.material = smap[p.material];
-        p.line = shifted_line(p.line, line_delta);
-        b->polys[b->npolys++] = p;
+        to[i].first += (uint32_t)base;
+        to[i].material = smap[to[i].material];
+        to[i].line = shifted_line(to[i].line, line_delta);
     }
+    b->npolys += part->npolys;
     for (size_t i = 0; i < part->nlines; i++) {
         npsoff_line l = part->lines[i];
         l.first += (uint32_t)base;

@@ -63,6 +63,9 @@ void irb_resolve(const irb_state *in_force, irb_state *s);
  * with b's, corners renumbered, states resolved against b's state in force, source lines moved
  * by line_delta.  part is not changed.  False when memory runs out (b->nomem is set). */
 bool irb_append(irb *b, const irb *part, int64_t line_delta);
+/* The same, and part is let go (released, as irb_release) as it is copied: its memory goes
+ * back to the kernel a slice at a time, so b's growth can take the same pages. */
+bool irb_append_consume(irb *b, irb *part, int64_t line_delta);
 void irb_release(irb *b);
 
 /* Room for about this many polygons of three corners, from the size of the text they come

@@ -21,9 +21,11 @@ typedef struct npsoff_lint_options {
     bool verbose; /* also report notes on what was computed or assumed */
     /* Threads for a large file: 0 or 1 parse it in one pass on the calling thread.  More cut a
      * file held in memory or a regular file (not a pipe) at top-level statements into parts
-     * parsed in parallel; diagnostics, statistics and the IR are byte for byte those of one
-     * thread (docs/compiler.md says how).  With more than one, an allocator set with
-     * npsoff_set_allocator must be safe to call from several threads at once. */
+     * parsed in parallel, and share the passes after parsing (mass properties, closure, the
+     * bounding sphere) among them; diagnostics, statistics and the IR are byte for byte those
+     * of one thread, floating-point sums included (docs/compiler.md says how).  With more than
+     * one, an allocator set with npsoff_set_allocator must be safe to call from several
+     * threads at once. */
     unsigned threads;
     /* The size of those parts in bytes; 0: the file's size over the threads (at least 1 MB).
      * Small values are for tests. */
