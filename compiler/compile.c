@@ -462,7 +462,7 @@ static void join_parts(compile_ctx *cc, compile_part **parts, size_t n, bool con
             cc->geometry = p->cc.geometry;
             irb_init(&p->cc.geometry);
         } else {
-            if (consume ? !irb_append_consume(&cc->geometry, &p->cc.geometry, 0)
+            if (consume ? !irb_append_consume(&cc->geometry, &p->cc.geometry, 0, cc->check.options->threads)
                         : !irb_append(&cc->geometry, &p->cc.geometry, 0))
                 cc->nomem = true;
         }

@@ -2,6 +2,7 @@
 #include "irbuild.h"
 
 #include <math.h>
+#include <pthread.h>
 #include <string.h>
 
 #include "../common/alloc.h"
@@ -283,19 +284,42 @@ static void copy_released(void *dst, const void *src, size_t n, size_t size, boo
     }
 }
 
-static bool append(irb *b, irb *part, int64_t line_delta, bool consume);
+static bool append(irb *b, irb *part, int64_t line_delta, bool consume, unsigned threads);
 
 bool irb_append(irb *b, const irb *part, int64_t line_delta) {
-    return append(b, (irb *)part, line_delta, false); /* not changed without consume */
+    return append(b, (irb *)part, line_delta, false, 1); /* not changed without consume */
 }
 
-bool irb_append_consume(irb *b, irb *part, int64_t line_delta) {
-    bool ok = append(b, part, line_delta, true);
+bool irb_append_consume(irb *b, irb *part, int64_t line_delta, unsigned threads) {
+    bool ok = append(b, part, line_delta, true, threads);
     irb_release(part);
     return ok;
 }
 
-static bool append(irb *b, irb *part, int64_t line_delta, bool consume) {
+/* The part's polygon records copied to b, renumbered: the corners from base, the states
+ * through smap.  The copy can give the part's pages back as it goes (consume), so the two
+ * arrays' peaks do not add up. */
+typedef struct poly_copy {
+    npsoff_polygon *to;
+    const irb *part;
+    const uint32_t *smap;
+    size_t base;
+    int64_t line_delta;
+    bool consume;
+} poly_copy;
+
+static void *copy_polys(void *arg) {
+    const poly_copy *c = arg;
+    copy_released(c->to, c->part->polys, c->part->npolys, sizeof *c->part->polys, c->consume);
+    for (size_t i = 0; i < c->part->npolys; i++) {
+        c->to[i].first += (uint32_t)c->base;
+        c->to[i].material = c->smap[c->to[i].material];
+        c->to[i].line = shifted_line(c->to[i].line, c->line_delta);
+    }
+    return NULL;
+}
+
+static bool append(irb *b, irb *part, int64_t line_delta, bool consume, unsigned threads) {
     if (b->nomem || part->nomem) {
         b->nomem = true;
         return false;
@@ -308,11 +332,6 @@ static bool append(irb *b, irb *part, int64_t line_delta, bool consume) {
     uint32_t *vmap = common_malloc((part->nverts ? part->nverts : 1) * sizeof *vmap);
     uint32_t *smap = common_malloc((part->nstates ? part->nstates : 1) * sizeof *smap);
     bool ok = vmap && smap;
-    /* Vertices in the order the part first used them: the order b would have met them in. */
-    for (size_t i = 0; ok && i < part->nverts; i++) {
-        vmap[i] = hashed_index(b, part->verts[i], vertex_hash(part->verts[i]));
-        ok = vmap[i] != UINT32_MAX;
-    }
     /* The part's states, each recorded where b would have recorded it: its first one, made
      * before any state token of the part, is b's state in force, which b recorded already
      * unless a token changed it since. */
@@ -344,20 +363,34 @@ static bool append(irb *b, irb *part, int64_t line_delta, bool consume) {
         b->nomem = true;
         return false;
     }
-    if (consume) common_release_pages(part->verts, part->nverts * sizeof *part->verts);
-    for (size_t i = 0; i < part->ncorners; i++)
-        b->corners[base + i] = vmap[part->corners[i]];
-    if (consume) common_release_pages(part->corners, part->ncorners * sizeof *part->corners);
-    b->ncorners += part->ncorners;
-    /* The records as they are, then renumbered where they landed: the copy can give the
-     * part's pages back as it goes, so the two arrays' peaks do not add up. */
-    npsoff_polygon *to = b->polys + b->npolys;
-    copy_released(to, part->polys, part->npolys, sizeof *part->polys, consume);
-    for (size_t i = 0; i < part->npolys; i++) {
-        to[i].first += (uint32_t)base;
-        to[i].material = smap[to[i].material];
-        to[i].line = shifted_line(to[i].line, line_delta);
+    /* The polygon records need only base and the states: with threads to spare they are
+     * copied while the vertices are merged. */
+    poly_copy pc = {b->polys + b->npolys, part, smap, base, line_delta, consume};
+    pthread_t tid;
+    bool copying =
+        threads > 1 && part->npolys >= ((size_t)1 << 16) && pthread_create(&tid, NULL, copy_polys, &pc) == 0;
+    /* Vertices in the order the part first used them: the order b would have met them in. */
+    for (size_t i = 0; ok && i < part->nverts; i++) {
+        vmap[i] = hashed_index(b, part->verts[i], vertex_hash(part->verts[i]));
+        ok = vmap[i] != UINT32_MAX;
     }
+    if (ok) {
+        if (consume) common_release_pages(part->verts, part->nverts * sizeof *part->verts);
+        for (size_t i = 0; i < part->ncorners; i++)
+            b->corners[base + i] = vmap[part->corners[i]];
+        if (consume) common_release_pages(part->corners, part->ncorners * sizeof *part->corners);
+    }
+    if (copying)
+        pthread_join(tid, NULL);
+    else
+        copy_polys(&pc);
+    if (!ok) {
+        common_free(vmap);
+        common_free(smap);
+        b->nomem = true;
+        return false;
+    }
+    b->ncorners += part->ncorners;
     b->npolys += part->npolys;
     for (size_t i = 0; i < part->nlines; i++) {
         npsoff_line l = part->lines[i];

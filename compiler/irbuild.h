@@ -64,8 +64,10 @@ void irb_resolve(const irb_state *in_force, irb_state *s);
  * by line_delta.  part is not changed.  False when memory runs out (b->nomem is set). */
 bool irb_append(irb *b, const irb *part, int64_t line_delta);
 /* The same, and part is let go (released, as irb_release) as it is copied: its memory goes
- * back to the kernel a slice at a time, so b's growth can take the same pages. */
-bool irb_append_consume(irb *b, irb *part, int64_t line_delta);
+ * back to the kernel a slice at a time, so b's growth can take the same pages.  With threads
+ * > 1 a large part's polygon records are copied on a second thread while its vertices are
+ * merged (the result is the same). */
+bool irb_append_consume(irb *b, irb *part, int64_t line_delta, unsigned threads);
 void irb_release(irb *b);
 
 /* Room for about this many polygons of three corners, from the size of the text they come
