@@ -365,7 +365,7 @@ static bool append(irb *b, irb *part, int64_t line_delta, bool consume, unsigned
     }
     /* The polygon records need only base and the states: with threads to spare they are
      * copied while the vertices are merged. */
-    poly_copy pc = {b->polys + b->npolys, part, smap, base, line_delta, consume};
+    poly_copy pc = {b->polys ? b->polys + b->npolys : NULL, part, smap, base, line_delta, consume};
     pthread_t tid;
     bool copying =
         threads > 1 && part->npolys >= ((size_t)1 << 16) && pthread_create(&tid, NULL, copy_polys, &pc) == 0;
