@@ -2,6 +2,7 @@
 #include "irbuild.h"
 
 #include <math.h>
+#include <pthread.h>
 #include <string.h>
 
 #include "../common/alloc.h"
@@ -13,6 +14,8 @@ void irb_init(irb *b) {
     b->current.bend_threshold = INFINITY;
     b->state_changed = true;
 }
+
+static bool rehash(irb *b, size_t cap);
 
 void irb_reserve(irb *b, size_t polygons) {
     if (polygons < 4096 || polygons > SIZE_MAX / 3) return;
@@ -26,6 +29,13 @@ void irb_reserve(irb *b, size_t polygons) {
     cap = b->verts_cap;
     (void)common_grow((void **)&b->verts, &cap, polygons / 2, sizeof *b->verts);
     b->verts_cap = cap;
+    /* The vertex table, for the vertices the arrays have room for at half load (the hint is
+     * generous: most texts have half as many polygons and a vertex per two of them): growing
+     * it by doubling hashes every vertex again each time. */
+    size_t slots = 1024;
+    while (slots < polygons / 2 && slots < ((size_t)1 << 31))
+        slots *= 2;
+    if (slots > b->slots_cap) (void)rehash(b, slots);
 }
 
 void irb_reserve_exact(irb *b, size_t polygons, size_t corners, size_t vertices, size_t lines) {
@@ -261,19 +271,67 @@ static uint32_t shifted_line(uint32_t line, int64_t delta) {
     return l < 0 ? 0 : l > UINT32_MAX ? UINT32_MAX : (uint32_t)l;
 }
 
+/* Copies n elements of `size` bytes from src to dst, in slices; with consume, each slice's
+ * pages of src go back to the kernel once copied (see irb_append_consume). */
+static void copy_released(void *dst, const void *src, size_t n, size_t size, bool consume) {
+    const size_t slice = (size_t)4 << 20;
+    size_t bytes = n * size, done = 0;
+    while (done < bytes) {
+        size_t k = bytes - done < slice ? bytes - done : slice;
+        memcpy((char *)dst + done, (const char *)src + done, k);
+        if (consume) common_release_pages((char *)src + done, k);
+        done += k;
+    }
+}
+
+static bool append(irb *b, irb *part, int64_t line_delta, bool consume, unsigned threads);
+
 bool irb_append(irb *b, const irb *part, int64_t line_delta) {
+    return append(b, (irb *)part, line_delta, false, 1); /* not changed without consume */
+}
+
+bool irb_append_consume(irb *b, irb *part, int64_t line_delta, unsigned threads) {
+    bool ok = append(b, part, line_delta, true, threads);
+    irb_release(part);
+    return ok;
+}
+
+/* The part's polygon records copied to b, renumbered: the corners from base, the states
+ * through smap.  The copy can give the part's pages back as it goes (consume), so the two
+ * arrays' peaks do not add up. */
+typedef struct poly_copy {
+    npsoff_polygon *to;
+    const irb *part;
+    const uint32_t *smap;
+    size_t base;
+    int64_t line_delta;
+    bool consume;
+} poly_copy;
+
+static void *copy_polys(void *arg) {
+    const poly_copy *c = arg;
+    copy_released(c->to, c->part->polys, c->part->npolys, sizeof *c->part->polys, c->consume);
+    for (size_t i = 0; i < c->part->npolys; i++) {
+        c->to[i].first += (uint32_t)c->base;
+        c->to[i].material = c->smap[c->to[i].material];
+        c->to[i].line = shifted_line(c->to[i].line, c->line_delta);
+    }
+    return NULL;
+}
+
+static bool append(irb *b, irb *part, int64_t line_delta, bool consume, unsigned threads) {
     if (b->nomem || part->nomem) {
         b->nomem = true;
         return false;
     }
+    if (consume) { /* the part's vertex table is not needed to merge its vertices into b */
+        common_free(part->slots);
+        part->slots = NULL;
+        part->slots_cap = 0;
+    }
     uint32_t *vmap = common_malloc((part->nverts ? part->nverts : 1) * sizeof *vmap);
     uint32_t *smap = common_malloc((part->nstates ? part->nstates : 1) * sizeof *smap);
     bool ok = vmap && smap;
-    /* Vertices in the order the part first used them: the order b would have met them in. */
-    for (size_t i = 0; ok && i < part->nverts; i++) {
-        vmap[i] = hashed_index(b, part->verts[i], vertex_hash(part->verts[i]));
-        ok = vmap[i] != UINT32_MAX;
-    }
     /* The part's states, each recorded where b would have recorded it: its first one, made
      * before any state token of the part, is b's state in force, which b recorded already
      * unless a token changed it since. */
@@ -305,16 +363,35 @@ bool irb_append(irb *b, const irb *part, int64_t line_delta) {
         b->nomem = true;
         return false;
     }
-    for (size_t i = 0; i < part->ncorners; i++)
-        b->corners[base + i] = vmap[part->corners[i]];
-    b->ncorners += part->ncorners;
-    for (size_t i = 0; i < part->npolys; i++) {
-        npsoff_polygon p = part->polys[i];
-        p.first += (uint32_t)base;
-        p.material = smap[p.material];
-        p.line = shifted_line(p.line, line_delta);
-        b->polys[b->npolys++] = p;
+    /* The polygon records need only base and the states: with threads to spare they are
+     * copied while the vertices are merged. */
+    poly_copy pc = {b->polys ? b->polys + b->npolys : NULL, part, smap, base, line_delta, consume};
+    pthread_t tid;
+    bool copying =
+        threads > 1 && part->npolys >= ((size_t)1 << 16) && pthread_create(&tid, NULL, copy_polys, &pc) == 0;
+    /* Vertices in the order the part first used them: the order b would have met them in. */
+    for (size_t i = 0; ok && i < part->nverts; i++) {
+        vmap[i] = hashed_index(b, part->verts[i], vertex_hash(part->verts[i]));
+        ok = vmap[i] != UINT32_MAX;
     }
+    if (ok) {
+        if (consume) common_release_pages(part->verts, part->nverts * sizeof *part->verts);
+        for (size_t i = 0; i < part->ncorners; i++)
+            b->corners[base + i] = vmap[part->corners[i]];
+        if (consume) common_release_pages(part->corners, part->ncorners * sizeof *part->corners);
+    }
+    if (copying)
+        pthread_join(tid, NULL);
+    else
+        copy_polys(&pc);
+    if (!ok) {
+        common_free(vmap);
+        common_free(smap);
+        b->nomem = true;
+        return false;
+    }
+    b->ncorners += part->ncorners;
+    b->npolys += part->npolys;
     for (size_t i = 0; i < part->nlines; i++) {
         npsoff_line l = part->lines[i];
         l.first += (uint32_t)base;
