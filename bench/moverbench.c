@@ -1,7 +1,7 @@
 /* moverbench.c - the Mover Tool's server side, measured: the recompile after an edit (the
  * whole path of an edit message: the token edit, the compile, the new state and source as
  * JSON) and the geometry frame's size per polygon.
- * usage: moverbench FILE [EDITS]   prints one line per figure */
+ * usage: moverbench FILE [EDITS [THREADS]]   prints one line per figure */
 #ifndef _POSIX_C_SOURCE
 #define _POSIX_C_SOURCE 200809L
 #endif
@@ -34,24 +34,27 @@ static int cmp(const void *a, const void *b) {
 
 int main(int argc, char **argv) {
     if (argc < 2) {
-        fprintf(stderr, "usage: moverbench FILE [EDITS]\n");
+        fprintf(stderr, "usage: moverbench FILE [EDITS [THREADS]]\n");
         return 2;
     }
     int n = argc > 2 ? atoi(argv[2]) : 20;
     if (n < 1 || n > 10000) n = 20;
+    int threads = argc > 3 ? atoi(argv[3]) : 1;
+    if (threads < 1 || threads > 64) threads = 1;
     char why[512];
-    double t0 = now_ms();
-    mover_doc *d = mover_doc_open(argv[1], why, sizeof why);
+    double t0 = now_ms(), c0 = cpu_ms();
+    mover_doc *d = mover_doc_open_jobs(argv[1], (unsigned)threads, why, sizeof why);
     if (!d || !mover_doc_ir(d)) {
         fprintf(stderr, "moverbench: %s\n", d ? "the file does not compile" : why);
         return 1;
     }
-    double t_open = now_ms() - t0;
+    double t_open = now_ms() - t0, c_open = cpu_ms() - c0;
     size_t polys = mover_doc_ir(d)->npolygons;
     size_t len = 0;
     t0 = now_ms();
+    c0 = cpu_ms();
     unsigned char *g = mover_geometry_frame(d, 0, &len);
-    double t_frame = now_ms() - t0;
+    double t_frame = now_ms() - t0, c_frame = cpu_ms() - c0;
     free(g);
     mover_doc **docs = malloc(sizeof *docs);
     docs[0] = d;
@@ -78,9 +81,11 @@ int main(int argc, char **argv) {
     }
     qsort(t, (size_t)n, sizeof *t, cmp);
     qsort(c, (size_t)n, sizeof *c, cmp);
-    printf("  %-28s %zu polygons: open and compile %.1f ms, geometry frame %.1f ms, %zu bytes (%.1f "
-           "bytes/polygon)\n",
-           argv[1], polys, t_open, t_frame, len, (double)len / (double)(polys ? polys : 1));
+    printf(
+        "  %-28s %zu polygons: open and compile (%d thread%s) %.1f ms (%.1f ms of CPU, the compile %.1f ms), "
+        "geometry frame %.1f ms (%.1f ms of CPU), %zu bytes (%.1f bytes/polygon)\n",
+        argv[1], polys, threads, threads == 1 ? "" : "s", t_open, c_open, d->compile_ms, t_frame, c_frame,
+        len, (double)len / (double)(polys ? polys : 1));
     printf("  %-28s recompile after an edit: median %.1f ms, p90 %.1f ms, max %.1f ms wall; median %.1f ms "
            "of CPU "
            "(%d edits; aim < 100 ms)\n",

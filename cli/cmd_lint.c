@@ -238,35 +238,13 @@ static bool want_color(enum color_when when) {
            (when == COLOR_AUTO && isatty(fileno(stderr)) && !(no_color && no_color[0]));
 }
 
-/* -j N, -jN or --jobs=N: 1 to 64 threads. */
-static bool parse_jobs(const char *value, unsigned *out) {
-    char *end;
-    errno = 0;
-    long n = strtol(value, &end, 10);
-    if (errno || end == value || *end || n < 1 || n > 64) {
-        fprintf(stderr,
-                "offc: --jobs takes a number of threads from 1 to 64, not '%s'\n"
-                "Try 'offc lint --help' for more information.\n",
-                value);
-        return false;
-    }
-    *out = (unsigned)n;
-    return true;
-}
-
-/* The processors online, at most 8: a large file is cut into that many parts. */
-static unsigned default_jobs(void) {
-    long n = sysconf(_SC_NPROCESSORS_ONLN);
-    return n < 1 ? 1 : n > 8 ? 8 : (unsigned)n;
-}
-
 int cmd_lint(int argc, char **argv) {
     lint_run run;
     cli_render_options render = {CLI_FORMAT_TEXT, false, false, false};
     int color = COLOR_AUTO, nfiles = 0;
     bool options_done = false;
     memset(&run, 0, sizeof run);
-    run.options.threads = default_jobs();
+    run.options.threads = cli_default_jobs();
     /* Options may come between the files; the files are gathered at the front of argv. */
     for (int i = 1; i < argc; i++) {
         char *arg = argv[i];
@@ -282,11 +260,11 @@ int cmd_lint(int argc, char **argv) {
         else if (strcmp(arg, "-q") == 0 || strcmp(arg, "--quiet") == 0)
             render.quiet = true;
         else if (strcmp(arg, "-j") == 0 && i + 1 < argc) {
-            if (!parse_jobs(argv[++i], &run.options.threads)) return CLI_EXIT_USAGE;
+            if (!cli_parse_jobs("lint", argv[++i], &run.options.threads)) return CLI_EXIT_USAGE;
         } else if (strncmp(arg, "-j", 2) == 0 && arg[2] >= '0' && arg[2] <= '9') {
-            if (!parse_jobs(arg + 2, &run.options.threads)) return CLI_EXIT_USAGE;
+            if (!cli_parse_jobs("lint", arg + 2, &run.options.threads)) return CLI_EXIT_USAGE;
         } else if ((value = cli_option_value(argc, argv, &i, "--jobs")) != NULL) {
-            if (!parse_jobs(value, &run.options.threads)) return CLI_EXIT_USAGE;
+            if (!cli_parse_jobs("lint", value, &run.options.threads)) return CLI_EXIT_USAGE;
         } else if ((value = cli_option_value(argc, argv, &i, "--format")) != NULL) {
             int f = choose("format", value, format_names, COUNT(format_names));
             if (f < 0) return CLI_EXIT_USAGE;

@@ -18,7 +18,7 @@
 #include "options.h"
 
 const char cmd_mover_usage[] =
-    "usage: offc mover [--port N] [--bind ADDR] [--no-open] FILE...\n"
+    "usage: offc mover [--port N] [--bind ADDR] [--no-open] [-j N] FILE...\n"
     "\n"
     "Open the Mover Tool on the files: see each object from every side (its own viewpoint\n"
     "too), tune what the compiler computed, place its forces, and save the edits back into\n"
@@ -32,6 +32,8 @@ const char cmd_mover_usage[] =
     "  --bind ADDR   listen on ADDR instead of the loopback addresses (a warning: anyone who\n"
     "                can reach it and has the token can edit the files)\n"
     "  --no-open     do not open a browser\n"
+    "  -j, --jobs=N  compiler threads for a large file (default: the processors online,\n"
+    "                at most 8; the same results with any number, as offc lint -j)\n"
     "  -h, --help    show this help\n"
     "\n"
     "Exit status: 0 after a clean stop, 2 for a usage error, a file that cannot be read or a\n"
@@ -68,12 +70,27 @@ int cmd_mover(int argc, char **argv) {
     const char **files = calloc((size_t)argc, sizeof *files);
     if (!files) return CLI_EXIT_USAGE;
     size_t nfiles = 0;
-    mover_options o = {NULL, 0, 0, NULL};
+    mover_options o = {NULL, 0, 0, NULL, cli_default_jobs()};
     run r = {true};
     for (int i = 1; i < argc; i++) {
         char *v;
         if (strcmp(argv[i], "--no-open") == 0) {
             r.open = false;
+        } else if (strcmp(argv[i], "-j") == 0 && i + 1 < argc) {
+            if (!cli_parse_jobs("mover", argv[++i], &o.threads)) {
+                free(files);
+                return CLI_EXIT_USAGE;
+            }
+        } else if (strncmp(argv[i], "-j", 2) == 0 && argv[i][2] >= '0' && argv[i][2] <= '9') {
+            if (!cli_parse_jobs("mover", argv[i] + 2, &o.threads)) {
+                free(files);
+                return CLI_EXIT_USAGE;
+            }
+        } else if ((v = cli_option_value(argc, argv, &i, "--jobs"))) {
+            if (!cli_parse_jobs("mover", v, &o.threads)) {
+                free(files);
+                return CLI_EXIT_USAGE;
+            }
         } else if ((v = cli_option_value(argc, argv, &i, "--port"))) {
             char *end;
             long p = strtol(v, &end, 10);

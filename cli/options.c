@@ -1,10 +1,12 @@
 /* options.c - command-line option parsing shared by the offc commands. */
 #include "options.h"
 
+#include <errno.h>
 #include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+#include <unistd.h>
 
 #include "suggest.h"
 
@@ -50,4 +52,24 @@ bool cli_parse_vec3(const char *s, const char *end, double out[3]) {
         s = stop + 1;
     }
     return true;
+}
+
+bool cli_parse_jobs(const char *command, const char *value, unsigned *out) {
+    char *end;
+    errno = 0;
+    long n = strtol(value, &end, 10);
+    if (errno || end == value || *end || n < 1 || n > 64) {
+        fprintf(stderr,
+                "offc: --jobs takes a number of threads from 1 to 64, not '%s'\n"
+                "Try 'offc %s --help' for more information.\n",
+                value, command);
+        return false;
+    }
+    *out = (unsigned)n;
+    return true;
+}
+
+unsigned cli_default_jobs(void) {
+    long n = sysconf(_SC_NPROCESSORS_ONLN);
+    return n < 1 ? 1 : n > 8 ? 8 : (unsigned)n;
 }

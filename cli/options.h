@@ -21,4 +21,10 @@ bool cli_parse_number(const char *s, const char *end, double *out);
 /* [s, end) is "x,y,z": three finite numbers (end NULL: s to its terminator). */
 bool cli_parse_vec3(const char *s, const char *end, double out[3]);
 
+/* -j N, -jN or --jobs=N for `command`: 1 to 64 threads; false after telling stderr why. */
+bool cli_parse_jobs(const char *command, const char *value, unsigned *out);
+
+/* The processors online, at most 8: the default number of compiler threads. */
+unsigned cli_default_jobs(void);
+
 #endif

@@ -166,10 +166,12 @@ static void compile(mover_doc *d) {
     npsoff_source *prev = d->src;
     d->src = NULL;
     npsoff_ir *ir = NULL;
+    npsoff_lint_options opt = {0};
+    opt.threads = d->threads;
     /* One parse for both: the compiled object and the source the next edit is made against.
      * What the edit left alone of the previous text is not parsed again (edit.h). */
     npsoff_status st =
-        npsoff_source_compile_again(d->path, d->text, d->len, NULL, d->diags, prev, &d->src, &ir);
+        npsoff_source_compile_again(d->path, d->text, d->len, &opt, d->diags, prev, &d->src, &ir);
     npsoff_diags_sort(d->diags);
     d->stale = true;
     if (st == NPSOFF_OK && ir) {
@@ -386,6 +388,10 @@ static void set_base(mover_doc *d) {
 }
 
 mover_doc *mover_doc_open(const char *path, char *why, size_t nwhy) {
+    return mover_doc_open_jobs(path, 1, why, nwhy);
+}
+
+mover_doc *mover_doc_open_jobs(const char *path, unsigned threads, char *why, size_t nwhy) {
     struct stat st;
     size_t len = 0;
     char *text = read_all(path, &len, &st, why, nwhy);
@@ -419,6 +425,7 @@ mover_doc *mover_doc_open(const char *path, char *why, size_t nwhy) {
     }
     d->text = text;
     d->len = len;
+    d->threads = threads;
     set_base(d);
     compile(d);
     return d;

@@ -67,6 +67,7 @@ typedef struct mover_doc {
     double compile_ms;      /* the last recompile, for the status line and the benchmark */
     mover_reach *reach;     /* the controls' reach, for the last good compile */
     size_t nreach;
+    unsigned threads; /* the compiler's threads for a large text (npsoff_lint_options) */
 } mover_doc;
 
 /* Largest file the tool opens (a million-polygon object is ~120 MB of text). */
@@ -77,6 +78,9 @@ typedef struct mover_doc {
 /* Opens and compiles a file; NULL with why[] filled when it cannot be read (a file with lint
  * errors opens, with its diagnostics). */
 mover_doc *mover_doc_open(const char *path, char *why, size_t nwhy);
+/* The same, compiling with `threads` threads (0 or 1: one) now and at every recompile: a
+ * large text is cut into parts parsed in parallel, with the same results (docs/compiler.md). */
+mover_doc *mover_doc_open_jobs(const char *path, unsigned threads, char *why, size_t nwhy);
 void mover_doc_free(mover_doc *d);
 /* A bundled example from its embedded text: named `name` ("examples/cube.off"), read-only,
  * with `dir` the folder save as writes into (an opened file's). */

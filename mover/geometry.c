@@ -1,6 +1,7 @@
-/* geometry.c - the geometry frame: the runtime's triangles of the compiled object as float32
- * positions and int16 normals, so the page draws exactly the polygons the compiler measured,
- * with runs of one appearance and the lights each run is lit by. */
+/* geometry.c - the geometry frame: the compiled object's vertices once each (float32), the
+ * runtime's triangles as an index buffer into them, each polygon's normal (int16), so the page
+ * draws exactly the polygons the compiler measured, with runs of one appearance and the lights
+ * each run is lit by (docs/mover-protocol.md, "The geometry frame"). */
 #include "geometry.h"
 
 #include <math.h>
@@ -127,32 +128,42 @@ static void align(wbuf *b) {
         b->p[b->n++] = 0;
 }
 
+/* The corners of polygon p when the runtime draws it (npsoff_object_triangles): at least 3, all
+ * in range; NULL otherwise (a polygon the runtime gives no triangles). */
+static const uint32_t *polygon_corners(const npsoff_ir *ir, const npsoff_polygon *p) {
+    if (p->count < 3 || p->first > ir->ncorners || p->count > ir->ncorners - p->first) return NULL;
+    const uint32_t *c = ir->corners + p->first;
+    for (uint32_t i = 0; i < p->count; i++)
+        if (c[i] >= ir->nvertices) return NULL;
+    return c;
+}
+
+static int16_t snorm16(double x) { return (int16_t)lrint((x > 1 ? 1 : x < -1 ? -1 : x) * 32767.0); }
+
+static bool same_bits(double a, double b) { return memcmp(&a, &b, sizeof a) == 0; }
+
 unsigned char *mover_geometry_frame(const mover_doc *d, size_t index, size_t *len) {
     const npsoff_ir *ir = mover_doc_ir(d);
     if (!ir) return NULL;
-    size_t ntri = 0;
-    if (npsoff_object_triangles(d->env, d->obj, NPSOFF_FRAME_OBJECT, NULL, NULL, 0, &ntri) != NPSOFF_OK)
-        return NULL;
-    if (ntri > UINT32_MAX / 9 || ir->npolygons >= UINT32_MAX) return NULL;
-    double *xyz = malloc((ntri ? ntri : 1) * 9 * sizeof *xyz);
-    double *nrm = malloc((ntri ? ntri : 1) * 3 * sizeof *nrm);
-    uint32_t *first = malloc((ir->npolygons + 1) * sizeof *first);
-    lightsets ls = {0};
-    bool ok = xyz && nrm && first && lightsets_build(d, ir, &ls);
-    size_t got = 0;
-    if (ok)
-        ok =
-            npsoff_object_triangles(d->env, d->obj, NPSOFF_FRAME_OBJECT, xyz, nrm, ntri, &got) == NPSOFF_OK &&
-            got == ntri;
-    /* Each polygon's first triangle: an intact polygon of n >= 3 corners is n - 2 of them. */
-    size_t t = 0;
-    for (size_t i = 0; ok && i < ir->npolygons; i++) {
-        first[i] = (uint32_t)t;
-        uint32_t c = ir->polygons[i].count;
-        t += c >= 3 ? c - 2 : 0;
+    /* The triangles are the runtime's fans of the IR's polygons over the IR's vertices, drawn
+     * as they stand before any drive (npsoff_object_triangles, object frame, intact). */
+    if (ir->npolygons >= UINT32_MAX || ir->nvertices > UINT32_MAX / 3) return NULL;
+    size_t ntri = 0, nsizes = 0, nthr = 0;
+    uint32_t last_tris = UINT32_MAX;
+    for (size_t i = 0; i < ir->npolygons; i++) {
+        const npsoff_polygon *p = &ir->polygons[i];
+        uint32_t k = polygon_corners(ir, p) ? p->count - 2 : 0;
+        ntri += k;
+        if (i == 0 || k != last_tris) nsizes++;
+        last_tris = k;
+        if (i == 0 || !same_bits(p->break_threshold, ir->polygons[i - 1].break_threshold) ||
+            !same_bits(p->bend_threshold, ir->polygons[i - 1].bend_threshold))
+            nthr++;
     }
-    if (ok && t != ntri) ok = false; /* the runtime's fans and ours must agree */
-    if (ok) first[ir->npolygons] = (uint32_t)t;
+    if (ntri > UINT32_MAX / 3) return NULL;
+    const size_t iw = ir->nvertices <= 65536 ? 2 : 4; /* the index width */
+    lightsets ls = {0};
+    bool ok = lightsets_build(d, ir, &ls);
     /* Runs of polygons sharing material, texture, light model and lights. */
     uint32_t(*runs)[6] = NULL;
     size_t nruns = 0;
@@ -160,36 +171,39 @@ unsigned char *mover_geometry_frame(const mover_doc *d, size_t index, size_t *le
         runs = malloc((ir->npolygons ? ir->npolygons : 1) * sizeof *runs);
         ok = runs != NULL;
     }
+    uint32_t t = 0;
     for (size_t i = 0; ok && i < ir->npolygons; i++) {
         const npsoff_polygon *p = &ir->polygons[i];
+        uint32_t k = polygon_corners(ir, p) ? p->count - 2 : 0;
         uint32_t set = lightset_of(&ls, p->line);
         uint32_t key[4] = {p->material, p->texture, p->lmodel, set};
         if (nruns && runs[nruns - 1][2] == key[0] && runs[nruns - 1][3] == key[1] &&
             runs[nruns - 1][4] == key[2] && runs[nruns - 1][5] == key[3]) {
-            runs[nruns - 1][1] = first[i + 1] - runs[nruns - 1][0];
-            continue;
+            runs[nruns - 1][1] += k;
+        } else {
+            uint32_t *r = runs[nruns++];
+            r[0] = t;
+            r[1] = k;
+            r[2] = key[0];
+            r[3] = key[1];
+            r[4] = key[2];
+            r[5] = key[3];
         }
-        uint32_t *r = runs[nruns++];
-        r[0] = first[i];
-        r[1] = first[i + 1] - first[i];
-        r[2] = key[0];
-        r[3] = key[1];
-        r[4] = key[2];
-        r[5] = key[3];
+        t += k;
     }
     size_t nseg = 0;
     for (size_t i = 0; ok && i < ir->nlines; i++)
         nseg += ir->lines[i].count >= 2 ? ir->lines[i].count - 1 : 0;
     size_t size = 0;
-    if (ok) {
-        size = MOVER_GEOMETRY_HEADER + ntri * 36 + pad4(ntri * 18) + (ir->npolygons + 1) * 4 +
-               ir->npolygons * 8 + nruns * 24 + ((size_t)ls.nsets + 1) * 4 + (size_t)ls.nrefs * 4 + nseg * 28;
-    }
+    if (ok)
+        size = MOVER_GEOMETRY_HEADER + ir->nvertices * 12 + pad4(ntri * 3 * iw) + pad4(ir->npolygons * 6) +
+               nsizes * 8 + nthr * 12 + nruns * 24 + ((size_t)ls.nsets + 1) * 4 + (size_t)ls.nrefs * 4 +
+               nseg * 28;
     wbuf b = {ok ? malloc(size) : NULL, 0};
     if (!b.p) ok = false;
     if (ok) {
         uint32_t hdr[16] = {MOVER_GEOMETRY_MAGIC,
-                            MOVER_FRAME_VERSION,
+                            MOVER_GEOMETRY_VERSION,
                             (uint32_t)index,
                             d->geometry_hash,
                             (uint32_t)ntri,
@@ -198,28 +212,65 @@ unsigned char *mover_geometry_frame(const mover_doc *d, size_t index, size_t *le
                             (uint32_t)nseg,
                             ls.nsets,
                             ls.nrefs,
-                            0,
-                            0,
-                            0,
-                            0,
+                            (uint32_t)ir->nvertices,
+                            (uint32_t)iw,
+                            (uint32_t)nsizes,
+                            (uint32_t)nthr,
                             0,
                             0};
         put(&b, hdr, sizeof hdr);
-        for (size_t i = 0; i < ntri * 9; i++) {
-            float f = (float)xyz[i];
-            put(&b, &f, 4);
-        }
-        for (size_t i = 0; i < ntri; i++)
-            for (int v = 0; v < 3; v++)
-                for (int k = 0; k < 3; k++) {
-                    double x = nrm[3 * i + (size_t)k];
-                    int16_t s = (int16_t)lrint((x > 1 ? 1 : x < -1 ? -1 : x) * 32767.0);
-                    put(&b, &s, 2);
-                }
-        align(&b);
-        put(&b, first, (ir->npolygons + 1) * 4);
+        float *pos = (float *)(void *)(b.p + b.n);
+        for (size_t i = 0; i < ir->nvertices; i++)
+            for (int k = 0; k < 3; k++)
+                pos[3 * i + (size_t)k] = (float)ir->vertices[i][k];
+        b.n += ir->nvertices * 12;
+        /* Each intact polygon of n corners: the fan (c0, c(i+1), c(i+2)), i = 0 .. n - 3. */
+        unsigned char *idx = b.p + b.n;
+        size_t w = 0;
         for (size_t i = 0; i < ir->npolygons; i++) {
-            float br = (float)ir->polygons[i].break_threshold, be = (float)ir->polygons[i].bend_threshold;
+            const npsoff_polygon *p = &ir->polygons[i];
+            const uint32_t *c = polygon_corners(ir, p);
+            if (!c) continue;
+            for (uint32_t j = 1; j + 1 < p->count; j++) {
+                uint32_t tri[3] = {c[0], c[j], c[j + 1]};
+                if (iw == 2) {
+                    uint16_t *o = (uint16_t *)(void *)idx + 3 * w;
+                    for (int k = 0; k < 3; k++)
+                        o[k] = (uint16_t)tri[k];
+                } else {
+                    memcpy((uint32_t *)(void *)idx + 3 * w, tri, sizeof tri);
+                }
+                w++;
+            }
+        }
+        b.n += ntri * 3 * iw;
+        align(&b);
+        int16_t *nrm = (int16_t *)(void *)(b.p + b.n);
+        for (size_t i = 0; i < ir->npolygons; i++)
+            for (int k = 0; k < 3; k++)
+                nrm[3 * i + (size_t)k] = snorm16(ir->polygons[i].normal[k]);
+        b.n += ir->npolygons * 6;
+        align(&b);
+        /* Runs of polygons of one triangle count: (polygons, triangles each). */
+        for (size_t i = 0, n = 0; i < ir->npolygons; i++) {
+            const npsoff_polygon *p = &ir->polygons[i];
+            uint32_t k = polygon_corners(ir, p) ? p->count - 2 : 0;
+            n++;
+            const npsoff_polygon *q = i + 1 < ir->npolygons ? &ir->polygons[i + 1] : NULL;
+            if (!q || (polygon_corners(ir, q) ? q->count - 2 : 0) != k) {
+                put_u32(&b, (uint32_t)n);
+                put_u32(&b, k);
+                n = 0;
+            }
+        }
+        /* Runs of one break and bend threshold: (first polygon, break, bend). */
+        for (size_t i = 0; i < ir->npolygons; i++) {
+            const npsoff_polygon *p = &ir->polygons[i];
+            if (i && same_bits(p->break_threshold, ir->polygons[i - 1].break_threshold) &&
+                same_bits(p->bend_threshold, ir->polygons[i - 1].bend_threshold))
+                continue;
+            float br = (float)p->break_threshold, be = (float)p->bend_threshold;
+            put_u32(&b, (uint32_t)i);
             put(&b, &br, 4);
             put(&b, &be, 4);
         }
@@ -243,11 +294,8 @@ unsigned char *mover_geometry_frame(const mover_doc *d, size_t index, size_t *le
         for (size_t i = 0; i < ir->nlines; i++)
             for (uint32_t k = 0; k + 1 < ir->lines[i].count; k++)
                 put_u32(&b, ir->lines[i].material);
-        if (b.n != size) ok = false;
+        if (b.n != size || w != ntri) ok = false;
     }
-    free(xyz);
-    free(nrm);
-    free(first);
     free(runs);
     lightsets_free(&ls);
     if (!ok) {

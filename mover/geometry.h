@@ -1,8 +1,8 @@
 /* geometry.h - a document's geometry as one binary WebSocket frame (docs/mover-protocol.md,
- * "geometry"): the runtime's triangles (npsoff_object_triangles, the compiler's tessellation
- * and the polygons the mass properties were computed from), their normals, the polygons' first
- * triangles and thresholds, runs of one material, texture, light model and set of lights, and
- * the lines. */
+ * "The geometry frame"): the IR's vertices, the runtime's triangles (npsoff_object_triangles,
+ * the compiler's tessellation and the polygons the mass properties were computed from) as an
+ * index buffer into them, each polygon's normal, runs of polygons of one triangle count and of
+ * one threshold, runs of one material, texture, light model and set of lights, and the lines. */
 #ifndef MOVER_GEOMETRY_H
 #define MOVER_GEOMETRY_H
 
@@ -13,11 +13,12 @@
 
 #define MOVER_GEOMETRY_MAGIC 0x474D464Fu /* "OFMG" */
 #define MOVER_TEXTURE_MAGIC 0x5854464Fu  /* "OFTX" */
-#define MOVER_FRAME_VERSION 1u
+#define MOVER_FRAME_VERSION 1u           /* the texture frame */
+#define MOVER_GEOMETRY_VERSION 2u        /* shared vertices and an index buffer */
 #define MOVER_GEOMETRY_HEADER 64u
 
-/* The frame for document `index`, in a buffer the caller frees; NULL when the document has no
- * compiled object or memory ran out.  *bytes_per_polygon (may be NULL) for the benchmark. */
+/* The frame for document `index` (*len bytes), in a buffer the caller frees; NULL when the
+ * document has no compiled object or memory ran out. */
 unsigned char *mover_geometry_frame(const mover_doc *d, size_t index, size_t *len);
 
 /* A texture frame: header (magic, version, doc, texture, format, width, height, bytes), then

@@ -12,6 +12,7 @@ typedef struct mover_options {
     size_t nfiles;
     int port;         /* 0: a free port */
     const char *bind; /* NULL: 127.0.0.1 and ::1 */
+    unsigned threads; /* the compiler's threads for a large file (0 or 1: one) */
 } mover_options;
 
 /* What the tool tells its program (which prints it). */

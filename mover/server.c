@@ -506,7 +506,7 @@ int mover_run(const mover_options *o, const mover_hooks *hooks) {
     }
     for (size_t i = 0; i < o->nfiles; i++) {
         char why[512];
-        docs[i] = mover_doc_open(o->files[i], why, sizeof why);
+        docs[i] = mover_doc_open_jobs(o->files[i], o->threads, why, sizeof why);
         if (!docs[i]) {
             logf_(s, true, "%s", why);
             for (size_t k = 0; k < i; k++)

@@ -55,6 +55,7 @@ function receive(data) {
     if (kind === 'geometry') {
       performance.mark('mover:geometry');
       const g = decodeGeometry(data);
+      performance.mark('mover:decoded');
       const geometry = store.geometry.slice();
       geometry[g.doc] = g;
       update('geometry', { geometry });

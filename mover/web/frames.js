@@ -10,23 +10,60 @@ export function frameKind(buf) {
     : magic === HISTORY ? 'history' : null;
 }
 
+// The geometry frame, version 2 (docs/mover-protocol.md): the vertices once each and an index
+// buffer of the triangles, each polygon's normal once.  The views draw non-indexed triangles
+// with each polygon's normal on its corners (flat shading: docs/mover.md says why), so the
+// frame is expanded here into what version 1 sent: positions and normals per corner, each
+// polygon's first triangle and thresholds.  g.vertices and g.index stay, as sent.
 export function decodeGeometry(buf) {
   const h = new Uint32Array(buf, 0, 16);
-  if (h[0] !== GEOMETRY || h[1] !== 1) throw new Error('not a version 1 geometry frame');
-  const [ntri, npoly, nruns, nseg, nsets, nrefs] = [h[4], h[5], h[6], h[7], h[8], h[9]];
+  if (h[0] !== GEOMETRY || h[1] !== 2) throw new Error('not a version 2 geometry frame');
+  const [ntri, npoly, nruns, nseg, nsets, nrefs, nvert, iw, nsizes, nthr] = h.subarray(4, 14);
+  if (iw !== 2 && iw !== 4) throw new Error(`geometry frame: index width ${iw}`);
   let off = 64;
   const take = (Type, n, bytes) => { const a = new Type(buf, off, n); off += bytes; return a; };
-  const g = { doc: h[2], hash: h[3], ntri, npoly };
-  g.positions = take(Float32Array, ntri * 9, ntri * 36);
-  g.normals = take(Int16Array, ntri * 9, pad4(ntri * 18));
-  g.polyFirst = take(Uint32Array, npoly + 1, (npoly + 1) * 4);
-  g.thresholds = take(Float32Array, npoly * 2, npoly * 8);
+  const g = { doc: h[2], hash: h[3], ntri, npoly, nvert };
+  g.vertices = take(Float32Array, nvert * 3, nvert * 12);
+  g.index = take(iw === 2 ? Uint16Array : Uint32Array, ntri * 3, pad4(ntri * 3 * iw));
+  const pn = take(Int16Array, npoly * 3, pad4(npoly * 6));
+  const sizes = take(Uint32Array, nsizes * 2, nsizes * 8);
+  const thr = new DataView(buf, off, nthr * 12); off += nthr * 12;
   const runs = take(Uint32Array, nruns * 6, nruns * 24);
   g.setOffsets = take(Uint32Array, nsets + 1, (nsets + 1) * 4);
   g.setLights = take(Uint32Array, nrefs, nrefs * 4);
   g.segments = take(Float32Array, nseg * 6, nseg * 24);
   g.segMaterial = take(Uint32Array, nseg, nseg * 4);
   if (off !== buf.byteLength) throw new Error(`geometry frame: ${buf.byteLength} bytes, expected ${off}`);
+  // Each polygon's first triangle, from the runs of one triangle count.
+  g.polyFirst = new Uint32Array(npoly + 1);
+  let p = 0, t = 0;
+  for (let r = 0; r < nsizes; r++) {
+    const n = sizes[2 * r], k = sizes[2 * r + 1];
+    if (p + n > npoly) throw new Error('geometry frame: more polygons in the size runs than in the header');
+    for (let e = p + n; p < e; p++) { g.polyFirst[p] = t; t += k; }
+  }
+  if (p !== npoly || t !== ntri) throw new Error('geometry frame: the size runs do not add up to the header');
+  g.polyFirst[npoly] = t;
+  g.thresholds = new Float32Array(npoly * 2);
+  for (let r = 0; r < nthr; r++) {
+    const first = thr.getUint32(12 * r, true), end = r + 1 < nthr ? thr.getUint32(12 * (r + 1), true) : npoly;
+    if (first > end || end > npoly) throw new Error('geometry frame: threshold runs out of order');
+    const br = thr.getFloat32(12 * r + 4, true), be = thr.getFloat32(12 * r + 8, true);
+    for (let i = first; i < end; i++) { g.thresholds[2 * i] = br; g.thresholds[2 * i + 1] = be; }
+  }
+  // Per corner: the vertex's position and its polygon's normal.
+  const pos = new Float32Array(ntri * 9), nrm = new Int16Array(ntri * 9), v = g.vertices, idx = g.index;
+  for (let i = 0; i < npoly; i++) {
+    const nx = pn[3 * i], ny = pn[3 * i + 1], nz = pn[3 * i + 2];
+    for (let c = 3 * g.polyFirst[i], e = 3 * g.polyFirst[i + 1]; c < e; c++) {
+      const j = 3 * idx[c];
+      if (j >= v.length) throw new Error('geometry frame: an index past the vertices');
+      pos[3 * c] = v[j]; pos[3 * c + 1] = v[j + 1]; pos[3 * c + 2] = v[j + 2];
+      nrm[3 * c] = nx; nrm[3 * c + 1] = ny; nrm[3 * c + 2] = nz;
+    }
+  }
+  g.positions = pos;
+  g.normals = nrm;
   g.runs = [];
   for (let i = 0; i < nruns; i++) {
     const r = runs.subarray(6 * i, 6 * i + 6);

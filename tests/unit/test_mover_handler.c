@@ -169,7 +169,7 @@ static void test_hello(void **state) {
     uint32_t hdr[16];
     memcpy(hdr, r.items[3].data, sizeof hdr);
     assert_int_equal(hdr[0], MOVER_GEOMETRY_MAGIC);
-    assert_int_equal(hdr[1], 1);
+    assert_int_equal(hdr[1], MOVER_GEOMETRY_VERSION);
     assert_int_equal(hdr[5], 155);
     size_t tri = 0;
     const npsoff_ir *ir = mover_doc_ir(app->docs[0]);

@@ -1,0 +1,191 @@
+/* test_mover_geometry.c - the geometry frame's encoder (mover/geometry.c), byte for byte: a
+ * small object's frame against the bytes docs/mover-protocol.md ("The geometry frame") says it
+ * is, written out here by hand; the index width for a large vertex pool; the runs of triangle
+ * counts and thresholds. */
+#include <math.h>
+#include <setjmp.h>
+#include <stdarg.h>
+#include <stddef.h>
+#include <stdint.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include <cmocka.h>
+
+#include "doc.h"
+#include "geometry.h"
+
+/* Two polygons sharing an edge (a triangle, then a quad after a material and a threshold) and a
+ * polyline. */
+static const char SMALL[] = "defunits\n"
+                            "    dimension meters\n"
+                            "defend\n"
+                            "defmaterial red\n"
+                            "    diffuse 1 0 0\n"
+                            "defend\n"
+                            "defpoly 0 0 1 3  0 0 0  1 0 0  0 1 0\n"
+                            "setmaterial red\n"
+                            "setthreshold break 500 bend 250\n"
+                            "defpoly 0 0 1 4  1 0 0  2 0 0  2 1 0  0 1 0\n"
+                            "defline 3  0 0 1  1 0 1  1 1 1\n";
+
+typedef struct out {
+    unsigned char b[1024];
+    size_t n;
+} out;
+
+static void u32(out *o, uint32_t v) {
+    memcpy(o->b + o->n, &v, 4);
+    o->n += 4;
+}
+static void f32(out *o, float v) {
+    memcpy(o->b + o->n, &v, 4);
+    o->n += 4;
+}
+static void u16(out *o, uint16_t v) {
+    memcpy(o->b + o->n, &v, 2);
+    o->n += 2;
+}
+static void i16(out *o, int16_t v) {
+    memcpy(o->b + o->n, &v, 2);
+    o->n += 2;
+}
+static void pad(out *o) {
+    while (o->n & 3)
+        o->b[o->n++] = 0;
+}
+
+static mover_doc *open_text(const char *text) {
+    char why[256];
+    mover_doc *d = mover_doc_open_text("small.off", ".", text, strlen(text), why, sizeof why);
+    assert_non_null(d);
+    assert_non_null(mover_doc_ir(d));
+    return d;
+}
+
+static void test_small_object_bytes(void **state) {
+    (void)state;
+    mover_doc *d = open_text(SMALL);
+    const npsoff_ir *ir = mover_doc_ir(d);
+    assert_int_equal(ir->npolygons, 2);
+    uint32_t red = ir->polygons[1].material;
+    assert_int_not_equal(red, ir->polygons[0].material);
+    size_t len = 0;
+    unsigned char *g = mover_geometry_frame(d, 3, &len);
+    assert_non_null(g);
+
+    out w = {{0}, 0};
+    /* The header: 3 triangles, 2 polygons, 2 runs, 2 segments, one light set (the empty one, no
+     * setlight), no light references, 8 vertices (the polyline's 3 are in the pool too);
+     * 16-bit indices, 2 size runs, 2 threshold runs. */
+    assert_int_equal(ir->nvertices, 8);
+    const uint32_t hdr[16] = {0x474D464Fu, 2, 3, d->geometry_hash, 3, 2, 2, 2, 1, 0, 8, 2, 2, 2, 0, 0};
+    for (int i = 0; i < 16; i++)
+        u32(&w, hdr[i]);
+    assert_int_equal(d->geometry_hash, mover_geometry_signature(ir));
+    /* The vertices in the order the file first uses them, the polyline's last. */
+    const float v[8][3] = {{0, 0, 0}, {1, 0, 0}, {0, 1, 0}, {2, 0, 0},
+                           {2, 1, 0}, {0, 0, 1}, {1, 0, 1}, {1, 1, 1}};
+    for (int i = 0; i < 8; i++)
+        for (int k = 0; k < 3; k++)
+            f32(&w, v[i][k]);
+    /* The triangles: (0 1 2), then the quad's fan (1 3 4) (1 4 2); padded to 4 bytes. */
+    const uint16_t idx[9] = {0, 1, 2, 1, 3, 4, 1, 4, 2};
+    for (int i = 0; i < 9; i++)
+        u16(&w, idx[i]);
+    pad(&w);
+    /* Each polygon's normal x 32767. */
+    for (int p = 0; p < 2; p++) {
+        i16(&w, 0);
+        i16(&w, 0);
+        i16(&w, 32767);
+    }
+    pad(&w);
+    /* Size runs: (polygons, triangles each): one of 1, one of 2. */
+    u32(&w, 1);
+    u32(&w, 1);
+    u32(&w, 1);
+    u32(&w, 2);
+    /* Threshold runs: from polygon 0 none (infinite), from polygon 1 break 500 bend 250. */
+    u32(&w, 0);
+    f32(&w, (float)ir->polygons[0].break_threshold);
+    f32(&w, (float)ir->polygons[0].bend_threshold);
+    u32(&w, 1);
+    f32(&w, 500);
+    f32(&w, 250);
+    /* Runs: first triangle, triangles, material, texture, light model, light set. */
+    const uint32_t none = 0xFFFFFFFFu;
+    const uint32_t runs[2][6] = {{0, 1, ir->polygons[0].material, none, ir->polygons[0].lmodel, 0},
+                                 {1, 2, red, none, ir->polygons[1].lmodel, 0}};
+    for (int r = 0; r < 2; r++)
+        for (int k = 0; k < 6; k++)
+            u32(&w, runs[r][k]);
+    /* Light set 0 is empty: offsets 0 0. */
+    u32(&w, 0);
+    u32(&w, 0);
+    /* The polyline's two segments, then their materials. */
+    const float seg[2][6] = {{0, 0, 1, 1, 0, 1}, {1, 0, 1, 1, 1, 1}};
+    for (int s = 0; s < 2; s++)
+        for (int k = 0; k < 6; k++)
+            f32(&w, seg[s][k]);
+    u32(&w, red);
+    u32(&w, red);
+
+    assert_int_equal(len, w.n);
+    assert_memory_equal(g, w.b, w.n);
+    assert_true(isinf(ir->polygons[0].break_threshold));
+    free(g);
+    mover_doc_free(d);
+}
+
+/* More than 65,536 vertices: 32-bit indices; polygons of one triangle count are one size run,
+ * one threshold, one run. */
+static void test_large_index_width(void **state) {
+    (void)state;
+    size_t n = 70000, cap = 64 + n * 80;
+    char *text = malloc(cap);
+    assert_non_null(text);
+    size_t at = (size_t)snprintf(text, cap, "defunits\n    dimension meters\ndefend\n");
+    for (size_t i = 0; i < n; i++) { /* disjoint triangles on a plate: 3 new vertices each */
+        size_t x = i % 256, y = 2 * (i / 256);
+        at += (size_t)snprintf(text + at, cap - at, "defpoly 0 0 1 3  %zu %zu 0  %zu.5 %zu 0  %zu %zu.5 0\n",
+                               x, y, x, y, x, y);
+    }
+    mover_doc *d = open_text(text);
+    free(text);
+    size_t len = 0;
+    unsigned char *g = mover_geometry_frame(d, 0, &len);
+    assert_non_null(g);
+    uint32_t h[16];
+    memcpy(h, g, sizeof h);
+    assert_int_equal(h[1], MOVER_GEOMETRY_VERSION);
+    assert_int_equal(h[4], n);      /* triangles */
+    assert_int_equal(h[5], n);      /* polygons */
+    assert_int_equal(h[6], 1);      /* runs */
+    assert_int_equal(h[10], 3 * n); /* vertices */
+    assert_int_equal(h[11], 4);     /* index width */
+    assert_int_equal(h[12], 1);     /* size runs */
+    assert_int_equal(h[13], 1);     /* threshold runs */
+    /* The last triangle's indices, 32-bit, after the vertices. */
+    uint32_t last[3];
+    memcpy(last, g + 64 + 3 * n * 12 + (n - 1) * 12, sizeof last);
+    assert_int_equal(last[0], 3 * n - 3);
+    assert_int_equal(last[1], 3 * n - 2);
+    assert_int_equal(last[2], 3 * n - 1);
+    /* Header, vertices, indices, normals, one size run, one threshold run, one run, the empty
+     * light set's offsets. */
+    assert_int_equal(len, 64 + 3 * n * 12 + 3 * n * 4 + ((n * 6 + 3) & ~(size_t)3) + 8 + 12 + 24 + 8);
+    free(g);
+    mover_doc_free(d);
+}
+
+int main(void) {
+    const struct CMUnitTest tests[] = {
+        cmocka_unit_test(test_small_object_bytes),
+        cmocka_unit_test(test_large_index_width),
+    };
+    int rc = cmocka_run_group_tests(tests, NULL, NULL);
+    npsoff_shutdown();
+    return rc;
+}
