@@ -392,6 +392,20 @@ mover_doc *mover_doc_open(const char *path, char *why, size_t nwhy) {
 }
 
 mover_doc *mover_doc_open_jobs(const char *path, unsigned threads, char *why, size_t nwhy) {
+    mover_doc *d = mover_doc_read(path, threads, why, nwhy);
+    if (d) mover_doc_compile(d);
+    return d;
+}
+
+/* The copies of a text file's bytes (as on disk, and the text they stand for) are made here,
+ * not when it is read: offc mover prints its address between the two. */
+void mover_doc_compile(mover_doc *d) {
+    if (!d->disk && (d->disk = dup_bytes(d->text, d->len)) != NULL) d->disk_len = d->len;
+    if (!d->base) set_base(d);
+    compile(d);
+}
+
+mover_doc *mover_doc_read(const char *path, unsigned threads, char *why, size_t nwhy) {
     struct stat st;
     size_t len = 0;
     char *text = read_all(path, &len, &st, why, nwhy);
@@ -420,14 +434,14 @@ mover_doc *mover_doc_open_jobs(const char *path, unsigned threads, char *why, si
             mover_doc_free(d);
             return NULL;
         }
-    } else {
-        set_disk(d, text, len, &st);
+    } else { /* the bytes are copied by mover_doc_compile */
+        d->disk_mtime = st.st_mtim;
+        d->disk_size = (long long)st.st_size;
+        d->disk_changed = false;
     }
     d->text = text;
     d->len = len;
     d->threads = threads;
-    set_base(d);
-    compile(d);
     return d;
 }
 

@@ -81,6 +81,12 @@ mover_doc *mover_doc_open(const char *path, char *why, size_t nwhy);
 /* The same, compiling with `threads` threads (0 or 1: one) now and at every recompile: a
  * large text is cut into parts parsed in parallel, with the same results (docs/compiler.md). */
 mover_doc *mover_doc_open_jobs(const char *path, unsigned threads, char *why, size_t nwhy);
+/* mover_doc_open_jobs in two halves: reading the file (and a .offb's text), with every error
+ * that keeps it from opening; then compiling it, which cannot fail (a text with errors opens
+ * with its diagnostics).  Until mover_doc_compile, the document has no object and no source:
+ * offc mover reads the files, prints the address, and compiles while the page loads. */
+mover_doc *mover_doc_read(const char *path, unsigned threads, char *why, size_t nwhy);
+void mover_doc_compile(mover_doc *d);
 void mover_doc_free(mover_doc *d);
 /* A bundled example from its embedded text: named `name` ("examples/cube.off"), read-only,
  * with `dir` the folder save as writes into (an opened file's). */

@@ -1,7 +1,9 @@
 /* server.c - the Mover Tool's server: one libwebsockets event loop on the loopback addresses
  * that serves the embedded page and one WebSocket protocol, and refuses (403) every request
  * without the launch's token, with a foreign Host (DNS rebinding) or a foreign Origin.  The
- * messages themselves go to the pure handler (handler.c); this file only moves bytes. */
+ * messages themselves go to the pure handler (handler.c); this file only moves bytes.  The
+ * files are read before the address is printed and compiled after it, on a thread of their
+ * own, while the page loads: messages that come before the compile is done wait for it. */
 #ifndef _POSIX_C_SOURCE
 #define _POSIX_C_SOURCE 200809L
 #endif
@@ -10,6 +12,7 @@
 #endif
 
 #include <errno.h>
+#include <pthread.h>
 #include <signal.h>
 #include <stdarg.h>
 #include <stdio.h>
@@ -60,7 +63,20 @@ typedef struct client {
     size_t queued;
     uint64_t id; /* the handler's name for it (subscriptions) */
     struct client *next_ws;
+    /* Whole messages that came before the documents were compiled, in order. */
+    struct early *early_head, *early_tail;
+    size_t early_bytes;
 } client;
+
+typedef struct early {
+    struct early *next;
+    bool binary, oversize;
+    size_t len, seen;
+    unsigned char *data;
+} early;
+
+/* Messages a client may send before the compile is done (the page sends one: hello). */
+#define MAX_EARLY_BYTES ((size_t)4 << 20)
 
 typedef struct server {
     mover_app app;
@@ -75,6 +91,14 @@ typedef struct server {
     uint64_t next_client;
     lws_sorted_usec_list_t tick;
     lws_sorted_usec_list_t drive_tick;
+    /* The compile: docs read before the address was printed, compiled by `compiler`; the
+     * handler's state exists once `ready` (the loop's own flag) is set. */
+    mover_doc **docs;
+    size_t ndocs;
+    pthread_t compiler;
+    bool compiling;
+    volatile sig_atomic_t compiled; /* set by the compiler thread when it is done */
+    bool ready;
 } server;
 
 static volatile sig_atomic_t stop_requested;
@@ -323,7 +347,14 @@ static void remove_client(server *s, client *c) {
     drop_queue(c);
     free(c->rx);
     c->rx = NULL;
-    mover_client_gone(&s->app, c->id);
+    while (c->early_head) {
+        early *e = c->early_head;
+        c->early_head = e->next;
+        free(e->data);
+        free(e);
+    }
+    c->early_tail = NULL;
+    if (s->ready) mover_client_gone(&s->app, c->id);
 }
 
 static void on_drive_tick(lws_sorted_usec_list_t *sul);
@@ -332,7 +363,7 @@ static void on_drive_tick(lws_sorted_usec_list_t *sul);
 static void drive_tick(server *s) {
     mover_replies r = {0};
     int64_t now = now_ns();
-    int64_t next = mover_tick_drive(&s->app, now, &r);
+    int64_t next = s->ready ? mover_tick_drive(&s->app, now, &r) : now + 100000000;
     deliver(s, NULL, &r);
     mover_replies_free(&r);
     lws_usec_t us = (lws_usec_t)((next - now) / 1000);
@@ -364,6 +395,26 @@ static int ws_receive(server *s, client *c, struct lws *wsi, const void *in, siz
     }
     c->rx_seen += len;
     if (!lws_is_final_fragment(wsi) || lws_remaining_packet_payload(wsi) > 0) return 0;
+    if (!s->ready) { /* kept, in order, until the documents are compiled (take_early) */
+        early *e = calloc(1, sizeof *e);
+        if (!e || c->early_bytes + c->rx_len > MAX_EARLY_BYTES) {
+            free(e);
+            return -1;
+        }
+        *e = (early){NULL, lws_frame_is_binary(wsi) != 0, c->rx_oversize, c->rx_len, c->rx_seen, c->rx};
+        c->rx = NULL;
+        c->rx_cap = 0;
+        c->early_bytes += e->len;
+        if (c->early_tail)
+            c->early_tail->next = e;
+        else
+            c->early_head = e;
+        c->early_tail = e;
+        c->rx_len = 0;
+        c->rx_seen = 0;
+        c->rx_oversize = false;
+        return 0;
+    }
     mover_replies r = {0};
     if (c->rx_oversize)
         mover_handle_oversize(&s->app, c->rx_seen, &r);
@@ -392,6 +443,47 @@ static int ws_writeable(client *c, struct lws *wsi) {
     free(q);
     if (c->head) lws_callback_on_writable(wsi);
     return 0;
+}
+
+/* ---- the compile, while the page loads ---- */
+
+static void *compile_docs(void *arg) {
+    server *s = arg;
+    for (size_t i = 0; i < s->ndocs; i++)
+        mover_doc_compile(s->docs[i]);
+    mover_app_init(&s->app, s->docs, s->ndocs);
+    s->docs = NULL; /* the app's now */
+    __atomic_store_n(&s->compiled, 1, __ATOMIC_RELEASE);
+    struct lws_context *ctx = running_ctx;
+    if (ctx) lws_cancel_service(ctx);
+    return NULL;
+}
+
+/* In the loop, once the compiler thread is done: the handler's state is ready, and what the
+ * clients sent meanwhile is handled, in order. */
+static void take_compiled(server *s) {
+    if (s->ready || !s->compiling || !__atomic_load_n(&s->compiled, __ATOMIC_ACQUIRE)) return;
+    pthread_join(s->compiler, NULL);
+    s->compiling = false;
+    s->ready = true;
+    for (client *c = s->clients; c; c = c->next_ws) {
+        while (c->early_head) {
+            early *e = c->early_head;
+            c->early_head = e->next;
+            if (!c->early_head) c->early_tail = NULL;
+            c->early_bytes -= e->len;
+            mover_replies r = {0};
+            if (e->oversize)
+                mover_handle_oversize(&s->app, e->seen, &r);
+            else
+                mover_handle_client(&s->app, c->id, now_ns(), e->data, e->len, e->binary, &r);
+            free(e->data);
+            free(e);
+            deliver(s, c, &r);
+            mover_replies_free(&r);
+        }
+    }
+    drive_tick(s);
 }
 
 static int callback(struct lws *wsi, enum lws_callback_reasons reason, void *user, void *in, size_t len) {
@@ -427,6 +519,9 @@ static int callback(struct lws *wsi, enum lws_callback_reasons reason, void *use
         if (c->queued > MAX_QUEUED) return -1;
         return ws_writeable(c, wsi);
     case LWS_CALLBACK_CLOSED: remove_client(s, c); return 0;
+    case LWS_CALLBACK_EVENT_WAIT_CANCELLED:
+        if (s) take_compiled(s);
+        return 0;
     default: break;
     }
     return lws_callback_http_dummy(wsi, reason, user, in, len);
@@ -443,7 +538,7 @@ static const struct lws_protocols protocols[] = {
 static void on_tick(lws_sorted_usec_list_t *sul) {
     server *s = lws_container_of(sul, server, tick);
     mover_replies r = {0};
-    mover_tick(&s->app, &r);
+    if (s->ready) mover_tick(&s->app, &r);
     deliver(s, NULL, &r);
     mover_replies_free(&r);
     lws_sul_schedule(s->ctx, 0, &s->tick, on_tick, 1 * LWS_US_PER_SEC);
@@ -504,9 +599,11 @@ int mover_run(const mover_options *o, const mover_hooks *hooks) {
         free(s);
         return 2;
     }
+    /* Read now (a file that cannot be read stops here, before the address); compiled once
+     * the address is out (compile_docs). */
     for (size_t i = 0; i < o->nfiles; i++) {
         char why[512];
-        docs[i] = mover_doc_open_jobs(o->files[i], o->threads, why, sizeof why);
+        docs[i] = mover_doc_read(o->files[i], o->threads, why, sizeof why);
         if (!docs[i]) {
             logf_(s, true, "%s", why);
             for (size_t k = 0; k < i; k++)
@@ -516,10 +613,13 @@ int mover_run(const mover_options *o, const mover_hooks *hooks) {
             return 1;
         }
     }
-    mover_app_init(&s->app, docs, o->nfiles);
+    s->docs = docs;
+    s->ndocs = o->nfiles;
     if (!make_token(s->token)) {
         logf_(s, true, "cannot read random bytes for the token: %s", strerror(errno));
-        mover_app_release(&s->app);
+        for (size_t k = 0; k < o->nfiles; k++)
+            mover_doc_free(docs[k]);
+        free(docs);
         free(s);
         return 2;
     }
@@ -572,17 +672,35 @@ int mover_run(const mover_options *o, const mover_hooks *hooks) {
         running_ctx = s->ctx;
         lws_sul_schedule(s->ctx, 0, &s->tick, on_tick, 1 * LWS_US_PER_SEC);
         lws_sul_schedule(s->ctx, 0, &s->drive_tick, on_drive_tick, 1 * LWS_US_PER_SEC);
+        int e = pthread_create(&s->compiler, NULL, compile_docs, s);
+        if (e != 0) { /* no thread: compiled here, before the address */
+            logf_(s, false, "compiling before the page loads (no thread: %s)", strerror(e));
+            compile_docs(s);
+            s->ready = true;
+        } else {
+            s->compiling = true;
+        }
         if (hooks && hooks->ready) hooks->ready(hooks->user, url);
-        while (!stop_requested)
+        while (!stop_requested) {
             if (lws_service(s->ctx, 0) < 0) break;
+            take_compiled(s);
+        }
         running_ctx = NULL;
         lws_sul_cancel(&s->tick);
         lws_sul_cancel(&s->drive_tick);
     }
+    /* Stopped while compiling: the compile ends first (it owns the documents until then). */
+    if (s->compiling) pthread_join(s->compiler, NULL);
     if (s->ctx) lws_context_destroy(s->ctx);
     log_target = NULL;
     stop_requested = 0;
-    mover_app_release(&s->app);
+    if (s->docs) { /* never compiled: the server did not start */
+        for (size_t k = 0; k < s->ndocs; k++)
+            mover_doc_free(s->docs[k]);
+        free(s->docs);
+    } else {
+        mover_app_release(&s->app);
+    }
     free(s);
     return rc;
 }
