@@ -1,14 +1,19 @@
 // mover_bench.mjs - `make bench` for the Mover Tool: the time from starting `offc mover` to
 // the first rendered frame in headless chromium (already running: its own start is not the
-// tool's), for the jet and the generated million-polygon object; then the server's figures
-// (bytes per polygon, recompile latency) from moverbench.  Figures on a shared machine are
-// noisy: they are printed as measured, with the aims beside them.
+// tool's), for the jet and the generated million-polygon object, with the geometry frame's
+// bytes per polygon as the page received them; then the server's figures (bytes per polygon,
+// recompile latency) from moverbench.  With OFFC_BEFORE=path (an earlier offc binary: the
+// page is embedded in it) the same runs are made with it too, taking turns, so that the two
+// are compared under the same load.  Figures on a shared machine are noisy: they are printed
+// as measured, with the load average and the aims beside them.
 import { execFileSync } from 'node:child_process';
 import { existsSync, writeFileSync } from 'node:fs';
+import { loadavg } from 'node:os';
 import path from 'node:path';
 import { startMover, stopMover, launch, openPage } from '../tests/browser/lib.mjs';
 
 const OFFC = process.env.OFFC || 'build/offc';
+const BEFORE = process.env.OFFC_BEFORE || '';
 const OUT = process.env.OUT || 'build/bench';
 const GENOBJ = process.env.GENOBJ || path.join(OUT, 'genobj');
 const MOVERBENCH = process.env.MOVERBENCH || path.join(OUT, 'moverbench');
@@ -20,25 +25,35 @@ function generate(n, file) {
 
 const median = (xs, key) => xs.slice().sort((a, b) => key(a) - key(b))[Math.floor(xs.length / 2)];
 
-async function firstFrame(browser, file, runs) {
-  const times = [];
+// offcs: the binaries to time, taking turns run by run; the median of each.
+async function firstFrame(browser, file, runs, offcs = [OFFC]) {
+  const times = offcs.map(() => []);
   for (let i = 0; i < runs; i++) {
-    const errors = [];
-    // The tab is open before offc starts: the browser's own start is not the tool's.
-    const page = await browser.context.newPage();
-    page.on('pageerror', (e) => errors.push(e.message));
-    const m = await startMover(OFFC, [file]);
-    const printed = Date.now() - m.startedAt;
-    await page.goto(m.url);
-    await page.waitForFunction(() => window.mover && window.mover.firstFrame > 0, null, { timeout: 600000 });
-    const t = await page.evaluate(() => ({ first: window.mover.firstFrame, origin: performance.timeOrigin,
-      marks: Object.fromEntries(performance.getEntriesByType('mark').map((k) => [k.name, k.startTime])) }));
-    times.push({ total: t.first - m.startedAt, printed, url: t.origin - m.startedAt, marks: t.marks });
-    await page.close();
-    await stopMover(m);
-    if (errors.length) throw new Error(errors.join('\n'));
+    for (let b = 0; b < offcs.length; b++) {
+      const errors = [];
+      // The tab is open before offc starts: the browser's own start is not the tool's.
+      const page = await browser.context.newPage();
+      page.on('pageerror', (e) => errors.push(e.message));
+      // The geometry frame as the page received it (the largest binary message before the first frame).
+      let frameBytes = 0;
+      page.on('websocket', (ws) => ws.on('framereceived', (f) => {
+        if (typeof f.payload !== 'string') frameBytes = Math.max(frameBytes, f.payload.length);
+      }));
+      const m = await startMover(offcs[b], [file]);
+      const printed = Date.now() - m.startedAt;
+      await page.goto(m.url);
+      await page.waitForFunction(() => window.mover && window.mover.firstFrame > 0, null, { timeout: 600000 });
+      const t = await page.evaluate(() => ({ first: window.mover.firstFrame, origin: performance.timeOrigin,
+        npoly: window.mover.store.geometry[0]?.npoly || 0,
+        marks: Object.fromEntries(performance.getEntriesByType('mark').map((k) => [k.name, k.startTime])) }));
+      times[b].push({ total: t.first - m.startedAt, printed, url: t.origin - m.startedAt, marks: t.marks,
+        perPolygon: t.npoly ? frameBytes / t.npoly : 0 });
+      await page.close();
+      await stopMover(m);
+      if (errors.length) throw new Error(errors.join('\n'));
+    }
   }
-  return median(times, (x) => x.total);
+  return times.map((x) => median(x, (y) => y.total));
 }
 
 // The floor: headless chromium's own time to a first frame of a page as small as WebGL gets,
@@ -81,19 +96,24 @@ const big = generate(1000000, path.join(OUT, 'large.off'));
 const mid = generate(100000, path.join(OUT, 'mover-100k.off'));
 const browser = await launch(1280, 800);
 try {
-  console.log('Mover Tool benchmark (measured under load on a shared 2-core machine)');
+  const load = () => loadavg().map((x) => x.toFixed(2)).join(', ');
+  console.log(`Mover Tool benchmark (measured under load on a shared 2-core machine; load average ${load()})`);
   const sec = (ms) => `${(ms / 1000).toFixed(2)} s`;
   const mark = (x, k) => (x.marks[`mover:${k}`] === undefined ? '-' : sec(x.url + x.marks[`mover:${k}`]));
   const detail = (x) => `[URL printed ${sec(x.printed)}, page asked for ${sec(x.url)}, WebSocket open ${mark(x, 'ws-open')}, ` +
-    `bundle run ${mark(x, 'main')}, shaders ready ${mark(x, 'warm')}, geometry in ${mark(x, 'geometry')}; all from offc's start]`;
+    `bundle run ${mark(x, 'main')}, shaders ready ${mark(x, 'warm')}, welcome ${mark(x, 'welcome')}, geometry in ${mark(x, 'geometry')}, ` +
+    `decoded ${mark(x, 'decoded')}; all from offc's start; geometry frame ${x.perPolygon.toFixed(1)} bytes/polygon]`;
+  const offcs = BEFORE ? [OFFC, BEFORE] : [OFFC];
+  const label = (b) => (BEFORE ? (b === 0 ? ' (this offc)' : ' (OFFC_BEFORE)') : '');
   const f1 = await floor(browser, 3);
-  const j = await firstFrame(browser, jet, 5);
+  const j = await firstFrame(browser, jet, 5, offcs);
   const f2 = await floor(browser, 3);
   const fl = Math.min(f1, f2);
   console.log(`  floor: chromium's own first WebGL frame (one program, one triangle): ${sec(fl)} from asking for the page (median of 3, before and after the jet: ${sec(f1)}, ${sec(f2)})`);
-  console.log(`  first frame, jet:              ${sec(j.total)} after offc mover starts (median of 5; aim < 0.5 s; ${sec(j.total - j.url - fl)} above the floor)  ${detail(j)}`);
-  const b = await firstFrame(browser, big, 1);
-  console.log(`  first frame, 1M polygons:      ${sec(b.total)} after offc mover starts (aim < 3 s; of which offc's compile before the URL ${sec(b.printed)})  ${detail(b)}`);
+  j.forEach((x, b) => console.log(`  first frame, jet${label(b)}: ${sec(x.total)} after offc mover starts (median of 5; aim < 0.5 s; ${sec(x.total - x.url - fl)} above the floor)  ${detail(x)}`));
+  const big1 = await firstFrame(browser, big, 1, offcs);
+  big1.forEach((x, b) => console.log(`  first frame, 1M polygons${label(b)}: ${sec(x.total)} after offc mover starts (aim < 3 s)  ${detail(x)}`));
+  console.log(`  load average after: ${load()}`);
 } finally {
   await browser.close();
 }

@@ -48,6 +48,9 @@ typedef struct mover_app {
     size_t nsubs, subs_cap;
     uint32_t frame_seq;
     bool drive_dirty; /* the drive's state message is to be sent again */
+    /* The drive is being built elsewhere (offc mover's compile thread): only hellos are
+     * handled until mover_app_set_drive, and their welcome has no drive message. */
+    bool drive_pending;
 } mover_app;
 
 typedef enum mover_dest {
@@ -76,6 +79,11 @@ void mover_replies_free(mover_replies *r);
 
 /* The app over already opened documents (it owns them from here). */
 void mover_app_init(mover_app *app, mover_doc **docs, size_t ndocs);
+/* The same without the drive (drive_pending set): mover_drive_new(docs, ndocs, default setup)
+ * may then be built from the documents on another thread while this app answers hellos, which
+ * only read them, and is handed over with mover_app_set_drive, which broadcasts its state. */
+void mover_app_init_pending(mover_app *app, mover_doc **docs, size_t ndocs);
+void mover_app_set_drive(mover_app *app, struct mover_drive *drive, mover_replies *out);
 void mover_app_release(mover_app *app);
 /* Adds a document (a bundled example opened); false when memory runs out. */
 bool mover_app_add_doc(mover_app *app, mover_doc *d);

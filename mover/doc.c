@@ -370,7 +370,7 @@ bool mover_doc_redo(mover_doc *d) { return history_step(d, &d->redo, &d->undo, f
 static void set_disk(mover_doc *d, const char *bytes, size_t len, const struct stat *st) {
     char *copy = dup_bytes(bytes, len);
     if (copy) {
-        free(d->disk);
+        if (d->disk != d->base) free(d->disk); /* else the base holds it still */
         d->disk = copy;
         d->disk_len = len;
     }
@@ -382,7 +382,7 @@ static void set_disk(mover_doc *d, const char *bytes, size_t len, const struct s
 static void set_base(mover_doc *d) {
     char *copy = dup_bytes(d->text, d->len);
     if (!copy) return;
-    free(d->base);
+    if (d->base != d->disk) free(d->base);
     d->base = copy;
     d->base_len = d->len;
 }
@@ -397,10 +397,15 @@ mover_doc *mover_doc_open_jobs(const char *path, unsigned threads, char *why, si
     return d;
 }
 
-/* The copies of a text file's bytes (as on disk, and the text they stand for) are made here,
- * not when it is read: offc mover prints its address between the two. */
+/* The copy of a text file's bytes as on disk is made here, not when it is read: offc mover
+ * prints its address between the two.  The text they stand for is the same bytes, one
+ * buffer until either changes (a million-polygon text is 130 MB a copy). */
 void mover_doc_compile(mover_doc *d) {
     if (!d->disk && (d->disk = dup_bytes(d->text, d->len)) != NULL) d->disk_len = d->len;
+    if (!d->base && d->disk && !d->binary) {
+        d->base = d->disk;
+        d->base_len = d->disk_len;
+    }
     if (!d->base) set_base(d);
     compile(d);
 }
@@ -481,8 +486,8 @@ void mover_doc_free(mover_doc *d) {
     free(d->changed);
     free(d->reach);
     free(d->text);
+    if (d->base != d->disk) free(d->base);
     free(d->disk);
-    free(d->base);
     free(d->path);
     free(d->dir);
     free(d);

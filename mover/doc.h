@@ -49,7 +49,7 @@ typedef struct mover_doc {
     size_t len;
     char *disk; /* the file's bytes as last read or written */
     size_t disk_len;
-    char *base; /* the text they stand for (the canonical text of a .offb) */
+    char *base; /* the text they stand for (the canonical text of a .offb); may be disk itself */
     size_t base_len;
     struct timespec disk_mtime; /* the file as last read or written */
     long long disk_size;

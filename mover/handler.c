@@ -357,7 +357,7 @@ static void welcome(mover_app *app, mover_replies *out, json_t *id) {
     mover_send_json(app, out, MOVER_TO_SENDER, j);
     for (size_t i = 0; i < app->ndocs; i++)
         mover_send_doc(app, out, MOVER_TO_SENDER, i, true, true);
-    mover_send_drive(app, out);
+    if (!app->drive_pending) mover_send_drive(app, out);
 }
 
 static bool dispatch(msg_ctx *m, json_t *o, const char *type) {
@@ -528,16 +528,28 @@ void mover_tick(mover_app *app, mover_replies *out) {
     }
 }
 
-void mover_app_init(mover_app *app, mover_doc **docs, size_t ndocs) {
+void mover_app_init_pending(mover_app *app, mover_doc **docs, size_t ndocs) {
     memset(app, 0, sizeof *app);
     app->docs = docs;
     app->ndocs = app->docs_cap = ndocs;
     app->geometry_sent = calloc(ndocs ? ndocs : 1, sizeof *app->geometry_sent);
     app->geometry_valid = calloc(ndocs ? ndocs : 1, sizeof *app->geometry_valid);
+    app->drive_pending = ndocs > 0;
+}
+
+void mover_app_set_drive(mover_app *app, struct mover_drive *drive, mover_replies *out) {
+    app->drive = drive;
+    app->drive_pending = false;
+    mover_send_drive(app, out);
+}
+
+void mover_app_init(mover_app *app, mover_doc **docs, size_t ndocs) {
+    mover_app_init_pending(app, docs, ndocs);
     if (ndocs) {
         mover_drive_setup s = mover_drive_default_setup();
         app->drive = mover_drive_new(docs, ndocs, &s);
     }
+    app->drive_pending = false;
 }
 
 bool mover_app_add_doc(mover_app *app, mover_doc *d) {

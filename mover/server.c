@@ -21,10 +21,12 @@
 #include <sys/random.h>
 #include <time.h>
 
+#include <jansson.h>
 #include <libwebsockets.h>
 
 #include "app.h"
 #include "assets.h"
+#include "drive.h"
 #include "mover.h"
 
 #define PROTOCOL_NAME "offc-mover-1"
@@ -91,14 +93,16 @@ typedef struct server {
     uint64_t next_client;
     lws_sorted_usec_list_t tick;
     lws_sorted_usec_list_t drive_tick;
-    /* The compile: docs read before the address was printed, compiled by `compiler`; the
-     * handler's state exists once `ready` (the loop's own flag) is set. */
+    /* The compile: docs read before the address was printed, compiled by the thread
+     * `compiler`, which then builds the drive from them.  The handler's state exists once
+     * `ready` (the loop's own flag) is set; until `drive_ready` only hellos are handled. */
     mover_doc **docs;
     size_t ndocs;
     pthread_t compiler;
     bool compiling;
-    volatile sig_atomic_t compiled; /* set by the compiler thread when it is done */
-    bool ready;
+    int compiled, drove; /* set by the compiler thread (atomics) */
+    struct mover_drive *built;
+    bool ready, drive_ready;
 } server;
 
 static volatile sig_atomic_t stop_requested;
@@ -363,7 +367,7 @@ static void on_drive_tick(lws_sorted_usec_list_t *sul);
 static void drive_tick(server *s) {
     mover_replies r = {0};
     int64_t now = now_ns();
-    int64_t next = s->ready ? mover_tick_drive(&s->app, now, &r) : now + 100000000;
+    int64_t next = s->drive_ready ? mover_tick_drive(&s->app, now, &r) : now + 100000000;
     deliver(s, NULL, &r);
     mover_replies_free(&r);
     lws_usec_t us = (lws_usec_t)((next - now) / 1000);
@@ -373,6 +377,16 @@ static void drive_tick(server *s) {
 
 static void on_drive_tick(lws_sorted_usec_list_t *sul) {
     drive_tick(lws_container_of(sul, server, drive_tick));
+}
+
+/* A whole message that is a hello (the one request handled before the drive is built). */
+static bool is_hello(const unsigned char *data, size_t len, bool oversize) {
+    if (oversize || !data) return false;
+    json_t *j = json_loadb((const char *)data, len, JSON_REJECT_DUPLICATES, NULL);
+    const char *type = json_string_value(json_object_get(j, "type"));
+    bool hello = type && strcmp(type, "hello") == 0;
+    json_decref(j);
+    return hello;
 }
 
 static int ws_receive(server *s, client *c, struct lws *wsi, const void *in, size_t len) {
@@ -395,7 +409,8 @@ static int ws_receive(server *s, client *c, struct lws *wsi, const void *in, siz
     }
     c->rx_seen += len;
     if (!lws_is_final_fragment(wsi) || lws_remaining_packet_payload(wsi) > 0) return 0;
-    if (!s->ready) { /* kept, in order, until the documents are compiled (take_early) */
+    if (!s->drive_ready && !(s->ready && !c->early_head && is_hello(c->rx, c->rx_len, c->rx_oversize))) {
+        /* Kept, in order, until the documents are compiled and the drive built (take_compiled). */
         early *e = calloc(1, sizeof *e);
         if (!e || c->early_bytes + c->rx_len > MAX_EARLY_BYTES) {
             free(e);
@@ -449,41 +464,67 @@ static int ws_writeable(client *c, struct lws *wsi) {
 
 static void *compile_docs(void *arg) {
     server *s = arg;
-    for (size_t i = 0; i < s->ndocs; i++)
-        mover_doc_compile(s->docs[i]);
-    mover_app_init(&s->app, s->docs, s->ndocs);
+    mover_doc **docs = s->docs;
+    size_t n = s->ndocs;
+    for (size_t i = 0; i < n; i++)
+        mover_doc_compile(docs[i]);
+    mover_app_init_pending(&s->app, docs, n);
     s->docs = NULL; /* the app's now */
     __atomic_store_n(&s->compiled, 1, __ATOMIC_RELEASE);
     struct lws_context *ctx = running_ctx;
     if (ctx) lws_cancel_service(ctx);
+    /* The drive reads the documents (it compiles their texts again, as offc sim would); the
+     * loop meanwhile only answers hellos, which read them too. */
+    mover_drive_setup setup = mover_drive_default_setup();
+    s->built = n ? mover_drive_new(docs, n, &setup) : NULL;
+    __atomic_store_n(&s->drove, 1, __ATOMIC_RELEASE);
+    if ((ctx = running_ctx) != NULL) lws_cancel_service(ctx);
     return NULL;
 }
 
-/* In the loop, once the compiler thread is done: the handler's state is ready, and what the
- * clients sent meanwhile is handled, in order. */
-static void take_compiled(server *s) {
-    if (s->ready || !s->compiling || !__atomic_load_n(&s->compiled, __ATOMIC_ACQUIRE)) return;
-    pthread_join(s->compiler, NULL);
-    s->compiling = false;
-    s->ready = true;
-    for (client *c = s->clients; c; c = c->next_ws) {
-        while (c->early_head) {
-            early *e = c->early_head;
-            c->early_head = e->next;
-            if (!c->early_head) c->early_tail = NULL;
-            c->early_bytes -= e->len;
-            mover_replies r = {0};
-            if (e->oversize)
-                mover_handle_oversize(&s->app, e->seen, &r);
-            else
-                mover_handle_client(&s->app, c->id, now_ns(), e->data, e->len, e->binary, &r);
-            free(e->data);
-            free(e);
-            deliver(s, c, &r);
-            mover_replies_free(&r);
-        }
+/* Handles a client's waiting messages in order: all of them, or (only_hello) those up to the
+ * first that is not a hello. */
+static void take_early(server *s, client *c, bool only_hello) {
+    while (c->early_head) {
+        early *e = c->early_head;
+        if (only_hello && !is_hello(e->data, e->len, e->oversize)) return;
+        c->early_head = e->next;
+        if (!c->early_head) c->early_tail = NULL;
+        c->early_bytes -= e->len;
+        mover_replies r = {0};
+        if (e->oversize)
+            mover_handle_oversize(&s->app, e->seen, &r);
+        else
+            mover_handle_client(&s->app, c->id, now_ns(), e->data, e->len, e->binary, &r);
+        free(e->data);
+        free(e);
+        deliver(s, c, &r);
+        mover_replies_free(&r);
     }
-    drive_tick(s);
+}
+
+/* In the loop, as the compiler thread gets on: the documents compiled (the handler's state is
+ * ready, the waiting hellos are answered), then the drive built (everything else that waited
+ * is handled, in order). */
+static void take_compiled(server *s) {
+    if (!s->ready && __atomic_load_n(&s->compiled, __ATOMIC_ACQUIRE)) {
+        s->ready = true;
+        for (client *c = s->clients; c; c = c->next_ws)
+            take_early(s, c, true);
+    }
+    if (s->ready && !s->drive_ready && __atomic_load_n(&s->drove, __ATOMIC_ACQUIRE)) {
+        if (s->compiling) pthread_join(s->compiler, NULL);
+        s->compiling = false;
+        s->drive_ready = true;
+        mover_replies r = {0};
+        mover_app_set_drive(&s->app, s->built, &r);
+        s->built = NULL;
+        deliver(s, NULL, &r);
+        mover_replies_free(&r);
+        for (client *c = s->clients; c; c = c->next_ws)
+            take_early(s, c, false);
+        drive_tick(s);
+    }
 }
 
 static int callback(struct lws *wsi, enum lws_callback_reasons reason, void *user, void *in, size_t len) {
@@ -538,7 +579,7 @@ static const struct lws_protocols protocols[] = {
 static void on_tick(lws_sorted_usec_list_t *sul) {
     server *s = lws_container_of(sul, server, tick);
     mover_replies r = {0};
-    if (s->ready) mover_tick(&s->app, &r);
+    if (s->drive_ready) mover_tick(&s->app, &r);
     deliver(s, NULL, &r);
     mover_replies_free(&r);
     lws_sul_schedule(s->ctx, 0, &s->tick, on_tick, 1 * LWS_US_PER_SEC);
@@ -676,7 +717,7 @@ int mover_run(const mover_options *o, const mover_hooks *hooks) {
         if (e != 0) { /* no thread: compiled here, before the address */
             logf_(s, false, "compiling before the page loads (no thread: %s)", strerror(e));
             compile_docs(s);
-            s->ready = true;
+            take_compiled(s);
         } else {
             s->compiling = true;
         }
@@ -691,6 +732,10 @@ int mover_run(const mover_options *o, const mover_hooks *hooks) {
     }
     /* Stopped while compiling: the compile ends first (it owns the documents until then). */
     if (s->compiling) pthread_join(s->compiler, NULL);
+    if (s->built) { /* built but never handed over: the app frees it */
+        s->app.drive = s->built;
+        s->built = NULL;
+    }
     if (s->ctx) lws_context_destroy(s->ctx);
     log_target = NULL;
     stop_requested = 0;

@@ -20,6 +20,9 @@ export function decodeGeometry(buf) {
   if (h[0] !== GEOMETRY || h[1] !== 2) throw new Error('not a version 2 geometry frame');
   const [ntri, npoly, nruns, nseg, nsets, nrefs, nvert, iw, nsizes, nthr] = h.subarray(4, 14);
   if (iw !== 2 && iw !== 4) throw new Error(`geometry frame: index width ${iw}`);
+  const expected = 64 + nvert * 12 + pad4(ntri * 3 * iw) + pad4(npoly * 6) + nsizes * 8 + nthr * 12 + nruns * 24 +
+    (nsets + 1) * 4 + nrefs * 4 + nseg * 28;
+  if (expected !== buf.byteLength) throw new Error(`geometry frame: ${buf.byteLength} bytes, expected ${expected}`);
   let off = 64;
   const take = (Type, n, bytes) => { const a = new Type(buf, off, n); off += bytes; return a; };
   const g = { doc: h[2], hash: h[3], ntri, npoly, nvert };
@@ -33,7 +36,6 @@ export function decodeGeometry(buf) {
   g.setLights = take(Uint32Array, nrefs, nrefs * 4);
   g.segments = take(Float32Array, nseg * 6, nseg * 24);
   g.segMaterial = take(Uint32Array, nseg, nseg * 4);
-  if (off !== buf.byteLength) throw new Error(`geometry frame: ${buf.byteLength} bytes, expected ${off}`);
   // Each polygon's first triangle, from the runs of one triangle count.
   g.polyFirst = new Uint32Array(npoly + 1);
   let p = 0, t = 0;

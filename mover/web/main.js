@@ -18,7 +18,7 @@ import { forcesPanel } from './panel_forces.js';
 import { controlsPanel } from './panel_controls.js';
 import { diagnosticsView } from './diagnostics_view.js';
 import { SourceView } from './source_view.js';
-import { polygonOfTriangle } from './frames.js';
+import { polygonOfTriangle, decodeGeometry } from './frames.js';
 import { DriveView, driving } from './drive_view.js';
 import { hud } from './hud.js';
 import { Plots, seriesOf } from './plots.js';
@@ -98,7 +98,7 @@ view.onRender.push(() => {
 });
 
 window.mover = {
-  store, request, actions, firstFrame: 0,
+  store, request, actions, firstFrame: 0, decodeGeometry,
   setView: (changes) => setView(view, changes),
   select: (kind, name) => update('selection', { selection: { ...store.selection, [kind]: name } }),
   gizmo: (mode) => update('gizmo', { gizmo: mode }),

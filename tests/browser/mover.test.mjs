@@ -603,6 +603,53 @@ test('a sphere lit by one light: every pixel within 3 levels of the equation', a
   await shot('mover-sphere-lit.png');
 });
 
+// The geometry frame, version 2 (docs/mover-protocol.md): a quad's four vertices once each and
+// its two triangles as 16-bit indices, expanded by the page into each corner's position and the
+// polygon's normal; then the same bytes altered, each way a frame can be wrong, refused.
+test('the geometry frame decoded: shared vertices and an index buffer, each corner its polygon\'s normal', async () => {
+  const g = await page.evaluate(() => {
+    const x = window.mover.store.geometry[3];
+    return { ntri: x.ntri, npoly: x.npoly, nvert: x.nvert, indexType: x.index.constructor.name, index: Array.from(x.index),
+      vertices: Array.from(x.vertices), positions: Array.from(x.positions), normals: Array.from(x.normals),
+      polyFirst: Array.from(x.polyFirst), thresholds: Array.from(x.thresholds), bytes: x.vertices.buffer.byteLength };
+  });
+  assert.deepEqual([g.ntri, g.npoly, g.nvert, g.indexType], [2, 1, 4, 'Uint16Array']);
+  assert.deepEqual(g.vertices, [0, -1, -1, 0, 1, -1, 0, 1, 1, 0, -1, 1]);
+  assert.deepEqual(g.index, [0, 1, 2, 0, 2, 3]);
+  assert.deepEqual(g.positions, [0, -1, -1, 0, 1, -1, 0, 1, 1, 0, -1, -1, 0, 1, 1, 0, -1, 1]);
+  assert.deepEqual(g.normals, [32767, 0, 0, 32767, 0, 0, 32767, 0, 0, 32767, 0, 0, 32767, 0, 0, 32767, 0, 0]);
+  assert.deepEqual(g.polyFirst, [0, 2]);
+  assert.deepEqual(g.thresholds, [Infinity, Infinity]);
+  // Header 64, vertices 48, indices 12, normal 6 + 2, one size run 8, one threshold run 12,
+  // one run 24, one light set's offsets 8.
+  assert.equal(g.bytes, 64 + 48 + 12 + 8 + 8 + 12 + 24 + 8);
+  const refused = await page.evaluate(() => {
+    const buf = window.mover.store.geometry[3].vertices.buffer;
+    const attempt = (change) => {
+      const b = buf.slice(0);
+      const u8 = new Uint8Array(b), u32 = new Uint32Array(b);
+      const out = change(b, u8, u32);
+      try { window.mover.decodeGeometry(out || b); return 'decoded'; } catch (e) { return e.message; }
+    };
+    return {
+      same: attempt(() => {}),
+      version: attempt((b, u8, u32) => { u32[1] = 1; }),
+      width: attempt((b, u8, u32) => { u32[11] = 3; }),
+      index: attempt((b, u8) => { new Uint16Array(b, 64 + 48, 6)[4] = 4; }),
+      sizes: attempt((b, u8, u32) => { u32[(64 + 48 + 12 + 8) / 4] = 2; }),
+      short: attempt((b) => b.slice(0, b.byteLength - 4)),
+    };
+  });
+  assert.deepEqual(refused, {
+    same: 'decoded',
+    version: 'not a version 2 geometry frame',
+    width: 'geometry frame: index width 3',
+    index: 'geometry frame: an index past the vertices',
+    sizes: 'geometry frame: more polygons in the size runs than in the header',
+    short: 'geometry frame: 180 bytes, expected 184',
+  });
+});
+
 test('no console errors', () => {
   assert.deepEqual(errors, []);
 });
