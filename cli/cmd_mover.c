@@ -19,13 +19,14 @@
 #include "sim_dis.h"
 
 const char cmd_mover_usage[] =
-    "usage: offc mover [--port N] [--bind ADDR] [--no-open] [--dis ADDR:PORT ...] FILE...\n"
+    "usage: offc mover [--port N] [--bind ADDR] [--no-open] [-j N] [--dis ADDR:PORT ...] FILE...\n"
     "\n"
     "Open the Mover Tool on the files: see each object from every side (its own viewpoint\n"
     "too), tune what the compiler computed, place its forces, and save the edits back into\n"
-    "the file with every comment kept.  offc compiles the files, serves the page from inside\n"
+    "the file with every comment kept.  offc reads the files, serves the page from inside\n"
     "itself on 127.0.0.1 and ::1, and prints its address, with a fresh token, alone on the\n"
-    "first line of standard output; then it opens it with xdg-open when there is a display.\n"
+    "first line of standard output; then it opens it with xdg-open when there is a display,\n"
+    "and compiles the files while the page loads.\n"
     "Ctrl-C or SIGTERM stops it.  A .offb file opens read-only (save as writes its text).\n"
     "\n"
     "Options:\n"
@@ -33,6 +34,8 @@ const char cmd_mover_usage[] =
     "  --bind ADDR   listen on ADDR instead of the loopback addresses (a warning: anyone who\n"
     "                can reach it and has the token can edit the files)\n"
     "  --no-open     do not open a browser\n"
+    "  -j, --jobs=N  compiler threads for a large file (default: the processors online,\n"
+    "                at most 8; the same results with any number, as offc lint -j)\n"
     "  --dis=ADDR:PORT\n"
     "                the test drive joins a DIS exercise (IEEE 1278.1, version 7;\n"
     "                docs/dis.md, docs/mover.md): the driven object is published as an\n"
@@ -83,7 +86,7 @@ int cmd_mover(int argc, char **argv) {
     const char **files = calloc((size_t)argc, sizeof *files);
     if (!files) return CLI_EXIT_USAGE;
     size_t nfiles = 0;
-    mover_options o = {NULL, 0, 0, NULL, NULL};
+    mover_options o = {NULL, 0, 0, NULL, NULL, cli_default_jobs()};
     run r = {true};
     sim_dis_args dis;
     sim_dis_args_init(&dis);
@@ -103,6 +106,21 @@ int cmd_mover(int argc, char **argv) {
             }
         } else if (strcmp(argv[i], "--no-open") == 0) {
             r.open = false;
+        } else if (strcmp(argv[i], "-j") == 0 && i + 1 < argc) {
+            if (!cli_parse_jobs("mover", argv[++i], &o.threads)) {
+                free(files);
+                return CLI_EXIT_USAGE;
+            }
+        } else if (strncmp(argv[i], "-j", 2) == 0 && argv[i][2] >= '0' && argv[i][2] <= '9') {
+            if (!cli_parse_jobs("mover", argv[i] + 2, &o.threads)) {
+                free(files);
+                return CLI_EXIT_USAGE;
+            }
+        } else if ((v = cli_option_value(argc, argv, &i, "--jobs"))) {
+            if (!cli_parse_jobs("mover", v, &o.threads)) {
+                free(files);
+                return CLI_EXIT_USAGE;
+            }
         } else if ((v = cli_option_value(argc, argv, &i, "--port"))) {
             char *end;
             long p = strtol(v, &end, 10);

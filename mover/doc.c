@@ -166,10 +166,12 @@ static void compile(mover_doc *d) {
     npsoff_source *prev = d->src;
     d->src = NULL;
     npsoff_ir *ir = NULL;
+    npsoff_lint_options opt = {0};
+    opt.threads = d->threads;
     /* One parse for both: the compiled object and the source the next edit is made against.
      * What the edit left alone of the previous text is not parsed again (edit.h). */
     npsoff_status st =
-        npsoff_source_compile_again(d->path, d->text, d->len, NULL, d->diags, prev, &d->src, &ir);
+        npsoff_source_compile_again(d->path, d->text, d->len, &opt, d->diags, prev, &d->src, &ir);
     npsoff_diags_sort(d->diags);
     d->stale = true;
     if (st == NPSOFF_OK && ir) {
@@ -390,7 +392,7 @@ bool mover_doc_redo(mover_doc *d) { return history_step(d, &d->redo, &d->undo, f
 static void set_disk(mover_doc *d, const char *bytes, size_t len, const struct stat *st) {
     char *copy = dup_bytes(bytes, len);
     if (copy) {
-        free(d->disk);
+        if (d->disk != d->base) free(d->disk); /* else the base holds it still */
         d->disk = copy;
         d->disk_len = len;
     }
@@ -402,12 +404,35 @@ static void set_disk(mover_doc *d, const char *bytes, size_t len, const struct s
 static void set_base(mover_doc *d) {
     char *copy = dup_bytes(d->text, d->len);
     if (!copy) return;
-    free(d->base);
+    if (d->base != d->disk) free(d->base);
     d->base = copy;
     d->base_len = d->len;
 }
 
 mover_doc *mover_doc_open(const char *path, char *why, size_t nwhy) {
+    return mover_doc_open_jobs(path, 1, why, nwhy);
+}
+
+mover_doc *mover_doc_open_jobs(const char *path, unsigned threads, char *why, size_t nwhy) {
+    mover_doc *d = mover_doc_read(path, threads, why, nwhy);
+    if (d) mover_doc_compile(d);
+    return d;
+}
+
+/* The copy of a text file's bytes as on disk is made here, not when it is read: offc mover
+ * prints its address between the two.  The text they stand for is the same bytes, one
+ * buffer until either changes (a million-polygon text is 130 MB a copy). */
+void mover_doc_compile(mover_doc *d) {
+    if (!d->disk && (d->disk = dup_bytes(d->text, d->len)) != NULL) d->disk_len = d->len;
+    if (!d->base && d->disk && !d->binary) {
+        d->base = d->disk;
+        d->base_len = d->disk_len;
+    }
+    if (!d->base) set_base(d);
+    compile(d);
+}
+
+mover_doc *mover_doc_read(const char *path, unsigned threads, char *why, size_t nwhy) {
     struct stat st;
     size_t len = 0;
     char *text = read_all(path, &len, &st, why, nwhy);
@@ -436,13 +461,14 @@ mover_doc *mover_doc_open(const char *path, char *why, size_t nwhy) {
             mover_doc_free(d);
             return NULL;
         }
-    } else {
-        set_disk(d, text, len, &st);
+    } else { /* the bytes are copied by mover_doc_compile */
+        d->disk_mtime = st.st_mtim;
+        d->disk_size = (long long)st.st_size;
+        d->disk_changed = false;
     }
     d->text = text;
     d->len = len;
-    set_base(d);
-    compile(d);
+    d->threads = threads;
     return d;
 }
 
@@ -482,8 +508,8 @@ void mover_doc_free(mover_doc *d) {
     free(d->changed);
     free(d->reach);
     free(d->text);
+    if (d->base != d->disk) free(d->base);
     free(d->disk);
-    free(d->base);
     free(d->path);
     free(d->dir);
     free(d);

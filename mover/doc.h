@@ -51,7 +51,7 @@ typedef struct mover_doc {
     size_t len;
     char *disk; /* the file's bytes as last read or written */
     size_t disk_len;
-    char *base; /* the text they stand for (the canonical text of a .offb) */
+    char *base; /* the text they stand for (the canonical text of a .offb); may be disk itself */
     size_t base_len;
     struct timespec disk_mtime; /* the file as last read or written */
     long long disk_size;
@@ -69,6 +69,7 @@ typedef struct mover_doc {
     double compile_ms;      /* the last recompile, for the status line and the benchmark */
     mover_reach *reach;     /* the controls' reach, for the last good compile */
     size_t nreach;
+    unsigned threads; /* the compiler's threads for a large text (npsoff_lint_options) */
 } mover_doc;
 
 /* Largest file the tool opens (a million-polygon object is ~120 MB of text). */
@@ -79,6 +80,15 @@ typedef struct mover_doc {
 /* Opens and compiles a file; NULL with why[] filled when it cannot be read (a file with lint
  * errors opens, with its diagnostics). */
 mover_doc *mover_doc_open(const char *path, char *why, size_t nwhy);
+/* The same, compiling with `threads` threads (0 or 1: one) now and at every recompile: a
+ * large text is cut into parts parsed in parallel, with the same results (docs/compiler.md). */
+mover_doc *mover_doc_open_jobs(const char *path, unsigned threads, char *why, size_t nwhy);
+/* mover_doc_open_jobs in two halves: reading the file (and a .offb's text), with every error
+ * that keeps it from opening; then compiling it, which cannot fail (a text with errors opens
+ * with its diagnostics).  Until mover_doc_compile, the document has no object and no source:
+ * offc mover reads the files, prints the address, and compiles while the page loads. */
+mover_doc *mover_doc_read(const char *path, unsigned threads, char *why, size_t nwhy);
+void mover_doc_compile(mover_doc *d);
 void mover_doc_free(mover_doc *d);
 /* A bundled example from its embedded text: named `name` ("examples/cube.off"), read-only,
  * with `dir` the folder save as writes into (an opened file's). */

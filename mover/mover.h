@@ -16,6 +16,7 @@ typedef struct mover_options {
     const char *bind; /* NULL: 127.0.0.1 and ::1 */
     /* --dis: the drive in a DIS exercise (docs/mover.md, "In a DIS exercise"); NULL: none */
     const npsoff_dis_def *dis;
+    unsigned threads; /* the compiler's threads for a large file (0 or 1: one) */
 } mover_options;
 
 /* What the tool tells its program (which prints it). */
