@@ -89,7 +89,7 @@ int cmd_mover(int argc, char **argv) {
     mover_options o = {NULL, 0, 0, NULL, NULL, cli_default_jobs()};
     run r = {true};
     sim_dis_args dis;
-    sim_dis_args_init(&dis);
+    sim_dis_args_init(&dis, "mover");
     for (int i = 1; i < argc; i++) {
         char *v;
         int drc = 0;

@@ -446,7 +446,7 @@ static int parse_args(int argc, char **argv, sim_args *a, sim_script *sc) {
     a->every = 10;
     a->integrator = NPSOFF_INTEGRATOR_RK4;
     a->max_output = SIM_MAX_OUTPUT_DEFAULT;
-    sim_dis_args_init(&a->dis);
+    sim_dis_args_init(&a->dis, "sim");
     a->files = (const char **)argv; /* the files are gathered at the front of argv */
     a->sets = malloc((size_t)argc * sizeof *a->sets);
     a->controls = malloc((size_t)argc * sizeof *a->controls);

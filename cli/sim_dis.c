@@ -17,15 +17,15 @@
 #include "exitcodes.h"
 #include "options.h"
 
-static const char more_info[] = "Try 'offc sim --help' for more information.\n";
-
-static int usage(const char *option, const char *value, const char *what) {
-    fprintf(stderr, "offc: %s '%s': %s\n%s", option, value, what, more_info);
+static int usage(const sim_dis_args *a, const char *option, const char *value, const char *what) {
+    fprintf(stderr, "offc: %s '%s': %s\nTry 'offc %s --help' for more information.\n", option, value, what,
+            a->command);
     return CLI_EXIT_USAGE;
 }
 
-void sim_dis_args_init(sim_dis_args *a) {
+void sim_dis_args_init(sim_dis_args *a, const char *command) {
     memset(a, 0, sizeof *a);
+    a->command = command;
     a->site = 1;
     a->application = 1;
     a->exercise = 1;
@@ -59,7 +59,7 @@ bool sim_dis_option(int argc, char **argv, int *i, sim_dis_args *a, int *rc) {
         npsoff_dis_socket_def d = npsoff_dis_socket_default_def();
         char msg[256];
         if (npsoff_dis_parse_address(v, a->address, sizeof a->address, &d, msg, sizeof msg) != NPSOFF_OK) {
-            fprintf(stderr, "offc: --dis: %s\n%s", msg, more_info);
+            fprintf(stderr, "offc: --dis: %s\nTry 'offc %s --help' for more information.\n", msg, a->command);
             *rc = CLI_EXIT_USAGE;
         } else {
             a->text = v;
@@ -68,21 +68,21 @@ bool sim_dis_option(int argc, char **argv, int *i, sim_dis_args *a, int *rc) {
     } else if ((v = cli_option_value(argc, argv, i, "--dis-site")) != NULL) {
         note(a, "--dis-site");
         if (!whole(v, 1, 65534, &a->site))
-            *rc = usage("--dis-site", v, "takes a site number from 1 to 65534");
+            *rc = usage(a, "--dis-site", v, "takes a site number from 1 to 65534");
     } else if ((v = cli_option_value(argc, argv, i, "--dis-app")) != NULL) {
         note(a, "--dis-app");
         if (!whole(v, 1, 65534, &a->application))
-            *rc = usage("--dis-app", v, "takes an application number from 1 to 65534");
+            *rc = usage(a, "--dis-app", v, "takes an application number from 1 to 65534");
     } else if ((v = cli_option_value(argc, argv, i, "--exercise")) != NULL) {
         note(a, "--exercise");
         if (!whole(v, 1, 255, &a->exercise))
-            *rc = usage("--exercise", v, "takes an exercise number from 1 to 255");
+            *rc = usage(a, "--exercise", v, "takes an exercise number from 1 to 255");
     } else if ((v = cli_option_value(argc, argv, i, "--origin")) != NULL) {
         note(a, "--origin");
         double o[3];
         if (!cli_parse_vec3(v, NULL, o) || fabs(o[0]) > 90 || o[1] < -180 || o[1] > 360)
             *rc = usage(
-                "--origin", v,
+                a, "--origin", v,
                 "takes LAT,LON,ALT: a latitude from -90 to 90 and a longitude from -180 to 360 (degrees, "
                 "WGS-84), an altitude in metres above the ellipsoid");
         else
@@ -93,7 +93,8 @@ bool sim_dis_option(int argc, char **argv, int *i, sim_dis_args *a, int *rc) {
             const char *names[NPSOFF_DIS_DR_COUNT - 1];
             for (int k = 1; k < NPSOFF_DIS_DR_COUNT; k++)
                 names[k - 1] = npsoff_dis_dr_name((npsoff_dis_dr)k);
-            int k = cli_option_choose("sim", "dead-reckoning algorithm", v, names, NPSOFF_DIS_DR_COUNT - 1);
+            int k =
+                cli_option_choose(a->command, "dead-reckoning algorithm", v, names, NPSOFF_DIS_DR_COUNT - 1);
             if (k < 0)
                 *rc = CLI_EXIT_USAGE;
             else
@@ -103,30 +104,30 @@ bool sim_dis_option(int argc, char **argv, int *i, sim_dis_args *a, int *rc) {
         note(a, "--dis-ttl");
         unsigned ttl;
         if (!whole(v, 0, 255, &ttl))
-            *rc = usage("--dis-ttl", v, "takes a multicast time to live from 0 to 255");
+            *rc = usage(a, "--dis-ttl", v, "takes a multicast time to live from 0 to 255");
         else
             a->ttl = (int)ttl;
     } else if ((v = cli_option_value(argc, argv, i, "--dis-threshold")) != NULL) {
         note(a, "--dis-threshold");
         if (!cli_parse_number(v, NULL, &a->timing.position_threshold) || !(a->timing.position_threshold > 0))
-            *rc = usage("--dis-threshold", v, "takes a finite number of metres > 0");
+            *rc = usage(a, "--dis-threshold", v, "takes a finite number of metres > 0");
     } else if ((v = cli_option_value(argc, argv, i, "--dis-orientation-threshold")) != NULL) {
         note(a, "--dis-orientation-threshold");
         double deg;
         if (!cli_parse_number(v, NULL, &deg) || !(deg > 0) || deg > 180)
-            *rc = usage("--dis-orientation-threshold", v, "takes a number of degrees > 0 and at most 180");
+            *rc = usage(a, "--dis-orientation-threshold", v, "takes a number of degrees > 0 and at most 180");
         else
             a->timing.orientation_threshold = deg * (3.14159265358979323846 / 180);
     } else if ((v = cli_option_value(argc, argv, i, "--dis-heartbeat")) != NULL) {
         note(a, "--dis-heartbeat");
         if (!cli_parse_number(v, NULL, &a->timing.heartbeat) || !(a->timing.heartbeat > 0))
-            *rc = usage("--dis-heartbeat", v, "takes a finite number of seconds > 0");
+            *rc = usage(a, "--dis-heartbeat", v, "takes a finite number of seconds > 0");
     } else if ((v = cli_option_value(argc, argv, i, "--dis-interface")) != NULL) {
         note(a, "--dis-interface");
         a->interface = v;
     } else if ((v = cli_option_value(argc, argv, i, "--dis-aoi")) != NULL) {
         note(a, "--dis-aoi");
-        if (!sim_dis_parse_aoi("sim", v, &a->aoi, &a->aoi_radius))
+        if (!sim_dis_parse_aoi(a->command, v, &a->aoi, &a->aoi_radius))
             *rc = CLI_EXIT_USAGE;
         else
             a->has_aoi = true;
@@ -195,10 +196,12 @@ int sim_dis_aoi_check(const char *command, const char *address, npsoff_dis_aoi *
 
 int sim_dis_check(sim_dis_args *a) {
     if (a->first_other && !a->text) {
-        fprintf(stderr, "offc: %s needs --dis ADDR:PORT\n%s", a->first_other, more_info);
+        fprintf(stderr, "offc: %s needs --dis ADDR:PORT\nTry 'offc %s --help' for more information.\n",
+                a->first_other, a->command);
         return CLI_EXIT_USAGE;
     }
-    if (a->has_aoi && sim_dis_aoi_check("sim", a->address, &a->aoi) != CLI_EXIT_OK) return CLI_EXIT_USAGE;
+    if (a->has_aoi && sim_dis_aoi_check(a->command, a->address, &a->aoi) != CLI_EXIT_OK)
+        return CLI_EXIT_USAGE;
     return CLI_EXIT_OK;
 }
 

@@ -25,9 +25,11 @@ typedef struct sim_dis_args {
     npsoff_dis_aoi aoi;       /* base: --dis's group */
     unsigned aoi_radius;
     const char *first_other; /* the first --dis-* option given, for "needs --dis" */
+    const char *command;     /* the command whose options these are ("sim", "mover"): its help */
 } sim_dis_args;
 
-void sim_dis_args_init(sim_dis_args *a);
+/* The defaults, for `command`'s options (its messages point at `offc COMMAND --help`). */
+void sim_dis_args_init(sim_dis_args *a, const char *command);
 
 /* Reads a DIS option at argv[*i] (--dis, --dis-site, --dis-app, --exercise, --origin,
  * --realtime, --dis-dr, --dis-ttl, --dis-interface, --dis-threshold,

@@ -851,11 +851,20 @@ static void test_options(void **state) {
     free(out), free(err);
     assert_int_equal(TCLI_RUN(NULL, &out, &err, "mover", "--no-open", "--dis-site", "3", "examples/jet.off"),
                      2);
-    assert_non_null(strstr(err, "--dis-site needs --dis ADDR:PORT"));
+    assert_string_equal(err, "offc: --dis-site needs --dis ADDR:PORT\n"
+                             "Try 'offc mover --help' for more information.\n");
     free(out), free(err);
     assert_int_equal(
         TCLI_RUN(NULL, &out, &err, "mover", "--no-open", "--dis", "239.1.2.3:0", "examples/jet.off"), 2);
     assert_non_null(strstr(err, "no port from 1 to 65535"));
+    /* its messages point at its own help, not offc sim's */
+    assert_non_null(strstr(err, "\nTry 'offc mover --help' for more information.\n"));
+    free(out), free(err);
+    assert_int_equal(TCLI_RUN(NULL, &out, &err, "mover", "--no-open", "--dis", "127.0.0.1", "--dis-site", "0",
+                              "examples/jet.off"),
+                     2);
+    assert_string_equal(err, "offc: --dis-site '0': takes a site number from 1 to 65534\n"
+                             "Try 'offc mover --help' for more information.\n");
     free(out), free(err);
     assert_int_equal(TCLI_RUN(NULL, &out, &err, "mover", "--no-open", "--dis", "127.0.0.1", "--dis-aoi", "50",
                               "examples/jet.off"),
