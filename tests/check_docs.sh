@@ -184,8 +184,24 @@ $(diff "$examples/$name" "$made" | head -20)"
     if ((n_examples == 0)); then fail "examples/gen/make_examples.py wrote nothing"; fi
 fi
 
+# --- README's package list is scripts/deps.sh's ---------------------------------------------
+# deps.sh's PACKAGES (two lines) against the words between "which installs `" and the next
+# backquote in README.md: the same packages, in any order and line breaks.
+n_packages=0
+if [[ -f $root/scripts/deps.sh && -f $root/README.md ]]; then
+    deps_pkgs=$(sed -n '/^PACKAGES="/,/"$/p' "$root/scripts/deps.sh" | tr -d '"' | sed 's/^PACKAGES=//' |
+        tr ' ' '\n' | sed '/^$/d' | sort)
+    readme_pkgs=$(tr '\n' ' ' < "$root/README.md" | sed -n 's/.*which installs `\([^`]*\)`.*/\1/p' |
+        tr ' ' '\n' | sed '/^$/d' | sort)
+    n_packages=$(echo "$deps_pkgs" | wc -l)
+    if [[ $deps_pkgs != "$readme_pkgs" ]]; then
+        fail "README.md's package list differs from scripts/deps.sh's PACKAGES:
+$(diff <(echo "$deps_pkgs") <(echo "$readme_pkgs"))"
+    fi
+fi
+
 if ((failures > 0)); then
     echo "check_docs: $failures problem(s): the docs are out of step with the code" >&2
     exit 1
 fi
-echo "check_docs: ok (${#rule_names[@]} rules, ${#keywords[@]} keywords, $n_examples generated examples)"
+echo "check_docs: ok (${#rule_names[@]} rules, ${#keywords[@]} keywords, $n_examples generated examples, $n_packages packages)"
