@@ -8,56 +8,10 @@
 
 #include <math.h>
 
-#include "npsoff/formats.h"
-#include "npsoff/interop.h"
+#include "interop_util.h"
 
 static const char *const examples[] = {"auv", "breakable_cube", "cube", "jet", "primitives", "su25"};
 #define NEXAMPLES (sizeof examples / sizeof examples[0])
-
-static npsoff_ir *compile_text(const char *name, const void *text, size_t size, uint32_t *warnings) {
-    npsoff_diags *sink = npsoff_diags_new(0);
-    npsoff_ir *ir = NULL;
-    npsoff_status st = npsoff_compile_buffer(name, text, size, NULL, sink, &ir);
-    if (st != NPSOFF_OK) {
-        char buf[4096];
-        render_all(sink, buf, sizeof buf);
-        fail_msg("%s does not compile: %s", name, buf);
-    }
-    assert_int_equal(npsoff_diags_errors(sink), 0);
-    if (warnings) *warnings = npsoff_diags_warnings(sink);
-    npsoff_diags_free(sink);
-    return ir;
-}
-
-static npsoff_ir *compile_path(const char *path) {
-    npsoff_diags *sink = npsoff_diags_new(0);
-    npsoff_ir *ir = NULL;
-    assert_int_equal(npsoff_compile_file(path, NULL, sink, &ir), NPSOFF_OK);
-    npsoff_diags_free(sink);
-    return ir;
-}
-
-/* Imports a file; it must succeed, and its text compile without an error. */
-static npsoff_ir *import_ok(const char *path, const npsoff_interop_options *o, npsoff_interop_result *r,
-                            uint32_t *warnings) {
-    npsoff_status st = npsoff_import_file(path, NULL, o, r);
-    if (st != NPSOFF_OK) fail_msg("import of %s failed: %s", path, r->error);
-    return compile_text(path, r->data, r->size, warnings);
-}
-
-static void import_fails(const char *path, const char *expect) {
-    npsoff_interop_result r;
-    assert_int_equal(npsoff_import_file(path, NULL, NULL, &r), NPSOFF_ERR_INVALID);
-    if (!strstr(r.error, expect)) fail_msg("'%s' does not contain '%s'", r.error, expect);
-    assert_null(r.data);
-    npsoff_interop_result_free(&r);
-}
-
-static bool has_note(const npsoff_interop_result *r, const char *text) {
-    for (size_t i = 0; i < r->nnotes; i++)
-        if (strstr(r->notes[i], text)) return true;
-    return false;
-}
 
 /* ---- the Geomview OFF reader ---- */
 
