@@ -295,13 +295,6 @@ typedef uint64_t rt_m2 __attribute__((vector_size(16)));
 #define KSUF portable /* x86-64 without variants: its baseline is SSE2 */
 #endif
 #include "step_kernel.h"
-#undef KSUF
-#undef KTARGET
-#undef KW
-#undef KV
-#undef KM
-#undef KSQRT
-#undef KMASK
 #else
 /* Any other compiler or processor: scalars, one lane at a time. */
 #define KW 1
@@ -312,13 +305,6 @@ typedef uint64_t rt_m2 __attribute__((vector_size(16)));
 #define KTARGET
 #define KSUF portable
 #include "step_kernel.h"
-#undef KSUF
-#undef KTARGET
-#undef KW
-#undef KV
-#undef KM
-#undef KSQRT
-#undef KMASK
 #endif
 
 #if RT_VARIANTS
@@ -333,13 +319,6 @@ typedef uint64_t rt_m4 __attribute__((vector_size(32)));
 #define KTARGET RT_TARGET_AVX2
 #define KSUF avx2
 #include "step_kernel.h"
-#undef KSUF
-#undef KTARGET
-#undef KW
-#undef KV
-#undef KM
-#undef KSQRT
-#undef KMASK
 
 typedef double rt_v8 __attribute__((vector_size(64)));
 typedef uint64_t rt_m8 __attribute__((vector_size(64)));
@@ -353,15 +332,6 @@ typedef uint64_t rt_m8 __attribute__((vector_size(64)));
 #define KTARGET RT_TARGET_AVX512
 #define KSUF avx512
 #include "step_kernel.h"
-#undef KSUF
-#undef KTARGET
-#undef KW
-#undef KV
-#undef KM
-#undef KSQRT
-#undef KMASK
-#undef KKEEP_DECL
-#undef KSTORE_KEEP
 #endif
 
 /* Where both Euler methods start: the old state, and its acceleration and angular

@@ -10,6 +10,7 @@
  * and, for a variant whose masked stores are cheap, KKEEP_DECL(z) and KSTORE_KEEP(p, v): store
  * v at p in the lanes where z is 0 (AVX-512's k-masks; AVX2's vmaskmovpd is microcoded on AMD,
  * so AVX2 and SSE2 blend the old value in with bit operations and store every lane).
+ * It undefines them all at its end.
  *
  * Why not the vectoriser over a loop of lanes (as before): with AVX2 GCC turned the
  * finite-or-old choice into vmaskmovpd stores, microcoded on AMD and a dozen cycles each,
@@ -284,3 +285,14 @@ KLOOP(kernel_semi, KN(ksemi))
 #undef KN
 #undef KCAT
 #undef KCAT2
+
+/* The variant's parameters too: the next variant defines its own. */
+#undef KSUF
+#undef KTARGET
+#undef KW
+#undef KV
+#undef KM
+#undef KSQRT
+#undef KMASK
+#undef KKEEP_DECL
+#undef KSTORE_KEEP
