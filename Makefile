@@ -362,7 +362,7 @@ $(BUILD)/tests/test_dis%: tests/unit/test_dis%.c $(DISLIB) $(LIB) $(RTLIB) tests
 
 # test_normalise runs the driver too (exit codes, atomic writes), so it needs offc built first.
 $(BUILD)/tests/test_normalise: $(OFFC)
-$(BUILD)/tests/test_roundtrip: $(OFFC)
+$(BUILD)/tests/test_roundtrip: $(OFFC) tests/unit/test_ascii.c
 $(BUILD)/tests/test_sim: $(OFFC)
 $(BUILD)/tests/test_drive: $(OFFC)
 $(BUILD)/tests/test_refusals: $(OFFC)

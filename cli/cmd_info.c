@@ -61,6 +61,7 @@ static const struct {
     {NPSOFF_COMPUTED_BEND_STIFFNESS, "bend_stiffness"},
     {NPSOFF_COMPUTED_BEND_DAMPING, "bend_damping"},
     {NPSOFF_COMPUTED_FRICTION, "friction"},
+    {NPSOFF_COMPUTED_COLLISION_SHAPE, "collision_shape"},
 };
 
 static const char *const global_types[] = {"gravity", "constant", "drag"};
@@ -572,7 +573,7 @@ static void print_text(const npsoff_ir *ir, const char *path) {
                t[0], t[1], t[2], t[3], t[4], t[5], t[6]);
     }
     const char *shape = npsoff_shape_name(p->collision_shape);
-    printf("  collision shape  %s\n", shape ? shape : "none");
+    printf("  collision shape  %s%s\n", shape ? shape : "none", mark(p, NPSOFF_COMPUTED_COLLISION_SHAPE));
     printf("  friction         %.6g%s\n", p->friction, mark(p, NPSOFF_COMPUTED_FRICTION));
     printf("  static           %s\n", p->is_static ? "yes: it never moves" : "no");
     if (p->computed & NPSOFF_COMPUTED_BEND_STIFFNESS)

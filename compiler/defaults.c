@@ -892,9 +892,9 @@ bool compute_defaults(compile_ctx *cc, npsoff_ir *ir) {
         ph->elasticity = npsoff_default.elasticity;
         ph->computed |= NPSOFF_COMPUTED_ELASTICITY;
     }
-    if (ph->collision_shape == NPSOFF_SHAPE_COUNT) { /* 'collision_shape bounds' */
+    if (ph->collision_shape == NPSOFF_SHAPE_COUNT) { /* 'collision_shape bounds', or left out */
         ph->collision_shape = npsoff_default_shape(ph);
-        if (ph->collision_shape == NPSOFF_SHAPE_NONE)
+        if (ph->collision_shape == NPSOFF_SHAPE_NONE && !(ph->computed & NPSOFF_COMPUTED_COLLISION_SHAPE))
             check_report(&d.cc->check, NPSOFF_RULE_BAD_COLLISION_SHAPE, field_span(&d, KW_COLLISION_SHAPE),
                          "'collision_shape bounds' but the object has no bounding volume (no geometry)");
     }

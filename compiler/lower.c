@@ -133,8 +133,9 @@ static void lower_physics(lower_ctx *l, const ast_node *b) {
     p->sphere_radius = NAN;
     p->bv_longitude = p->bv_vertical = p->bv_latitude = NAN;
     fill(p->viewpoint, 3, NAN);
-    /* Left out, the friction is the default (defaults.c); no shape is no collision. */
-    p->collision_shape = NPSOFF_SHAPE_NONE;
+    /* Left out, the friction is the default and the shape the bounding volume (defaults.c). */
+    p->collision_shape = NPSOFF_SHAPE_COUNT;
+    p->computed |= NPSOFF_COMPUTED_COLLISION_SHAPE;
     p->friction = NAN;
     if (!b) {
         fill(p->location_lower, 3, -INFINITY), fill(p->location_upper, 3, INFINITY);
@@ -186,7 +187,10 @@ static void lower_physics(lower_ctx *l, const ast_node *b) {
     const char *shape = word(b, KW_COLLISION_SHAPE);
     /* The shape checker knows the words; "bounds" (NPSOFF_SHAPE_COUNT here) becomes the tighter
      * bounding volume once the bounds are computed (defaults.c). */
-    if (shape) p->collision_shape = npsoff_shape_from_name(shape);
+    if (shape) {
+        p->collision_shape = npsoff_shape_from_name(shape);
+        p->computed &= ~(unsigned)NPSOFF_COMPUTED_COLLISION_SHAPE;
+    }
     nums(l, b, KW_FRICTION, &p->friction, 1);
     p->is_static = yes(b, KW_STATIC, false);
 }

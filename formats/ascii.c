@@ -385,9 +385,9 @@ static void write_physics(writer *w, const npsoff_ir *ir) {
             count(w, p->dis_entity_type[k]);
         end_line(w);
     }
-    /* Contact: the words of collision_shape are in the enum's order (lang/fields.def); none,
-     * the default, is left out. */
-    if (p->collision_shape != NPSOFF_SHAPE_NONE)
+    /* Contact: the words of collision_shape are in the enum's order (lang/fields.def); a
+     * computed shape (the bounding volume, the default) is left out. */
+    if (!(computed & NPSOFF_COMPUTED_COLLISION_SHAPE))
         field_word(w, KW_DEFPHYSICS, KW_COLLISION_SHAPE, (unsigned)p->collision_shape);
     if (!(computed & NPSOFF_COMPUTED_FRICTION)) field(w, KW_FRICTION, &p->friction, 1);
     field_yes(w, KW_STATIC, p->is_static);

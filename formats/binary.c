@@ -245,7 +245,9 @@ static void write_physics(writer *w, unsigned char *p) {
     const npsoff_ir *ir = w->ir;
     const npsoff_physics *ph = &ir->physics;
     /* The contact bits travel in the contact section (7.17), not in this record. */
-    if (ph->computed & ~(NPSOFF_OFFB_COMPUTED_KNOWN | NPSOFF_COMPUTED_FRICTION)) w->invalid = true;
+    if (ph->computed &
+        ~(NPSOFF_OFFB_COMPUTED_KNOWN | NPSOFF_COMPUTED_FRICTION | NPSOFF_COMPUTED_COLLISION_SHAPE))
+        w->invalid = true;
     p = put_opt_str(w, p, ir->physics_name);
     p = put_opt_str(w, p, ir->path);
     p = put_u32(p, ph->computed & NPSOFF_OFFB_COMPUTED_KNOWN);
@@ -1054,10 +1056,15 @@ npsoff_status npsoff_write_binary(const npsoff_ir *ir, const npsoff_binary_optio
     unsigned char *h = out;
     memcpy(h, NPSOFF_OFFB_SIGNATURE, NPSOFF_OFFB_SIGNATURE_SIZE);
     put_u16(h + NPSOFF_OFFB_H_MAJOR, NPSOFF_OFFB_MAJOR);
-    /* The lowest minor version that says all the file holds: 2.2 with a contact section, 2.1
-     * with a dis section, else 2.0. */
-    put_u16(h + NPSOFF_OFFB_H_MINOR, (uint16_t)(has_contact(ir) ? 2u : has_dis(ir) ? 1u : 0u));
-    put_u32(h + NPSOFF_OFFB_H_FLAGS, w.compact ? NPSOFF_OFFB_FILE_COMPACT : 0);
+    /* The lowest minor version that says all the file holds: 2.3 when the collision shape was
+     * computed (a file flag), 2.2 with a contact section, 2.1 with a dis section, else 2.0. */
+    bool shape_computed = (ir->physics.computed & NPSOFF_COMPUTED_COLLISION_SHAPE) != 0;
+    put_u16(h + NPSOFF_OFFB_H_MINOR, (uint16_t)(shape_computed    ? 3u
+                                                : has_contact(ir) ? 2u
+                                                : has_dis(ir)     ? 1u
+                                                                  : 0u));
+    put_u32(h + NPSOFF_OFFB_H_FLAGS, (w.compact ? NPSOFF_OFFB_FILE_COMPACT : 0u) |
+                                         (shape_computed ? NPSOFF_OFFB_FILE_SHAPE_COMPUTED : 0u));
     put_u64(h + NPSOFF_OFFB_H_LENGTH, end);
     put_f64(&w, h + NPSOFF_OFFB_H_CHECK, NPSOFF_OFFB_CHECK_VALUE, false);
     put_u32(h + NPSOFF_OFFB_H_NSECTIONS, (uint32_t)nsec);

@@ -146,7 +146,8 @@ typedef struct loader {
     const char *strings;
     size_t nstrings;
     bool strings_ok;
-    uint32_t npolygons; /* from the polygons record */
+    uint32_t npolygons;  /* from the polygons record */
+    uint32_t file_flags; /* the header's, once checked */
     /* The earliest problem of each kind found after the CRCs passed. */
     npsoff_load_error first[NKINDS];
 } loader;
@@ -256,6 +257,7 @@ static npsoff_load_status check_header(loader *L, uint64_t *table_end) {
     if (flags & NPSOFF_OFFB_FILE_RESERVED)
         return fail(L, NPSOFF_LOAD_BAD_HEADER, "header", NPSOFF_OFFB_H_FLAGS,
                     "reserved file flags 0x%08" PRIx32 " set", flags & NPSOFF_OFFB_FILE_RESERVED);
+    L->file_flags = flags;
     *table_end = end;
     return NPSOFF_LOAD_OK;
 }
@@ -1215,11 +1217,13 @@ static void decode_dis(loader *L, npsoff_view *v) {
 }
 
 /* The collision (version 2.2).  Without the section (a 2.0 or 2.1 file, or an object without
- * collision fields) the object has no shape, the default friction (computed) and is not
- * static: what compiling its text gives. */
+ * shape, friction or static) the object has no shape, the default friction (computed) and is
+ * not static.  The file flag of version 2.3 says the shape was left out of the text (the
+ * bounding volume the compiler chose, or none). */
 static void decode_contact(loader *L, npsoff_view *v) {
     npsoff_physics *ph = &v->physics;
     const section *s = &L->sec[NPSOFF_OFFB_SEC_CONTACT];
+    if (L->file_flags & NPSOFF_OFFB_FILE_SHAPE_COMPUTED) ph->computed |= NPSOFF_COMPUTED_COLLISION_SHAPE;
     if (!s->present) {
         ph->collision_shape = NPSOFF_SHAPE_NONE;
         ph->friction = npsoff_default.friction;

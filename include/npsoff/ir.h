@@ -32,7 +32,11 @@ typedef enum npsoff_computed {
     NPSOFF_COMPUTED_BEND_DAMPING = 1u << 9,
     /* Left out, the friction is the default (defaults.def).  Not in the .offb physics record
      * but in its contact section (offb.md 7.17). */
-    NPSOFF_COMPUTED_FRICTION = 1u << 10
+    NPSOFF_COMPUTED_FRICTION = 1u << 10,
+    /* Left out, the collision shape is the tighter bounding volume (npsoff_default_shape), or
+     * none for an object without one.  Not in the .offb physics record but in its file flags
+     * (offb.md 4, NPSOFF_OFFB_FILE_SHAPE_COMPUTED). */
+    NPSOFF_COMPUTED_COLLISION_SHAPE = 1u << 11
 } npsoff_computed;
 
 /* The units the file declared (as written), and their factors to SI. */

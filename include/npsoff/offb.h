@@ -19,9 +19,10 @@ extern "C" {
 /* Version 2 stores the geometry lean (runs, normal exceptions); version 1 files are no longer
  * read (formats/offb.md, section 12). */
 #define NPSOFF_OFFB_MAJOR 2u
-/* The highest minor version this writer writes: 2 with a contact section, else 1 with a dis
- * section, else 0 (the lowest that describes the file). */
-#define NPSOFF_OFFB_MINOR 2u
+/* The highest minor version this writer writes: 3 when the collision shape was computed, else
+ * 2 with a contact section, else 1 with a dis section, else 0 (the lowest that describes the
+ * file). */
+#define NPSOFF_OFFB_MINOR 3u
 
 /* A binary64 with bytes that any byte swap or non-IEEE layout changes (Lua's choice):
  * little-endian bytes 00 00 00 00 00 28 77 40. */
@@ -46,7 +47,11 @@ extern "C" {
 #define NPSOFF_OFFB_H_NSECTIONS 32u
 #define NPSOFF_OFFB_H_CRC 36u
 
-#define NPSOFF_OFFB_FILE_COMPACT 0x00000001u  /* some section uses its compact encoding */
+#define NPSOFF_OFFB_FILE_COMPACT 0x00000001u /* some section uses its compact encoding */
+/* Version 2.3: the collision shape was left out of the text, so it is the bounding volume the
+ * compiler chose (the contact section's shape, or none without the section).  In the bits
+ * 16-31 that a reader of an earlier minor version ignores: it sees the shape as given. */
+#define NPSOFF_OFFB_FILE_SHAPE_COMPUTED 0x00010000u
 #define NPSOFF_OFFB_FILE_RESERVED 0x0000FFFEu /* must be zero; bits 16-31 are ignored */
 
 /* ---- section table: 32 bytes per entry, right after the header ----

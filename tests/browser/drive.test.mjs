@@ -515,7 +515,8 @@ test('testbed objects from the bundled examples fly in the same environment, dra
   assert.ok(examples.includes('cube.off'), examples.join(' '));
   await page.evaluate(async () => {
     const { doc } = await window.mover.drive.openExample('cube.off');
-    await window.mover.drive.addObject(doc, { copies: 3, location: [30, 0, 0], spacing: [0, 0, 4] });
+    // beside the jet's path: every object collides as its bounding volume
+    await window.mover.drive.addObject(doc, { copies: 3, location: [30, 0, 40], spacing: [0, 0, 4] });
   });
   await page.waitForFunction(() => window.mover.store.drive.objects.length === 4);
   await page.evaluate(() => window.mover.drive.step(50));

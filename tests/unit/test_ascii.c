@@ -213,7 +213,9 @@ static const struct contact_case {
     {"collision_shape plane static yes friction 0.75", "defbox size 1 2 3 defend\n",
      "    collision_shape plane\n    friction 0.75\n    static yes\n"},
     {"static yes", "defbox size 1 2 3 defend\n", "    static yes\n"},
-    {"collision_shape none static no", "defbox size 1 2 3 defend\n", ""},
+    {"collision_shape none static no", "defbox size 1 2 3 defend\n", "    collision_shape none\n"},
+    /* left out, the shape is the bounding volume, computed, and stays left out */
+    {"friction 0.5", "defbox size 1 2 3 defend\n", "    friction 0.5\n"},
 };
 
 /* ---- compiling and writing ---- */
@@ -1177,8 +1179,11 @@ static void test_given_and_computed_values(void **state) {
     out = write_text(ir, NULL);
     assert_null(strstr(out, "defphysics"));
     assert_null(strstr(out, "bend_"));
-    /* no shape, the default friction (computed), moving: nothing of contact is written */
-    assert_int_equal(ir->physics.collision_shape, NPSOFF_SHAPE_NONE);
+    /* the bounding volume (a cube: the box), the default friction, both computed, moving:
+     * nothing of contact is written */
+    assert_int_equal(ir->physics.collision_shape, NPSOFF_SHAPE_BOX);
+    assert_true(ir->physics.computed & NPSOFF_COMPUTED_COLLISION_SHAPE);
+    assert_null(strstr(out, "collision_shape"));
     assert_true(ir->physics.computed & NPSOFF_COMPUTED_FRICTION);
     assert_true(ir->physics.friction == 0.5);
     assert_false(ir->physics.is_static);

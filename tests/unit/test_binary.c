@@ -470,7 +470,13 @@ static void test_layout(void **state) {
         blob b = write_ir(ir, false, NULL, NULL);
         assert_memory_equal(b.p, NPSOFF_OFFB_SIGNATURE, NPSOFF_OFFB_SIGNATURE_SIZE);
         assert_int_equal(rd32(b.p + NPSOFF_OFFB_H_MAJOR) & 0xFFFF, 2);
-        assert_int_equal(rd32(b.p + NPSOFF_OFFB_H_MAJOR) >> 16, contact ? 2 : typed ? 1 : 0);
+        bool shape_computed = (ir->physics.computed & NPSOFF_COMPUTED_COLLISION_SHAPE) != 0;
+        assert_int_equal(rd32(b.p + NPSOFF_OFFB_H_MAJOR) >> 16, shape_computed ? 3
+                                                                : contact      ? 2
+                                                                : typed        ? 1
+                                                                               : 0);
+        assert_int_equal(rd32(b.p + NPSOFF_OFFB_H_FLAGS) & NPSOFF_OFFB_FILE_SHAPE_COMPUTED,
+                         shape_computed ? NPSOFF_OFFB_FILE_SHAPE_COMPUTED : 0);
         assert_int_equal(rd64(b.p + NPSOFF_OFFB_H_LENGTH), b.n);
         assert_int_equal(nsections(&b), NPSOFF_OFFB_SEC_COUNT - 2 + typed + contact);
         size_t end = NPSOFF_OFFB_HEADER_SIZE + nsections(&b) * NPSOFF_OFFB_ENTRY_SIZE;
@@ -568,6 +574,74 @@ static void test_contact_section(void **state) {
     npsoff_ir_free(ir);
 }
 
+/* A shape left out of the text is the bounding volume, computed: version 2.3's file flag bit 16
+ * says so, beside the contact section's shape.  Without the flag (a 2.2 file) the same bytes
+ * are a shape the text gave; without flag and section (a file of an older default) no shape,
+ * given.  A flag the loader does not know in bits 17-31 is still ignored. */
+static void test_computed_shape_flag(void **state) {
+    (void)state;
+    npsoff_ir *ir = compile_text("defunits dimension meters defend\ndefbox size 1 2 3 defend\n");
+    assert_int_equal(ir->physics.collision_shape, NPSOFF_SHAPE_BOX);
+    assert_true(ir->physics.computed & NPSOFF_COMPUTED_COLLISION_SHAPE);
+    blob b = write_ir(ir, false, NULL, NULL);
+    assert_int_equal(rd32(b.p + NPSOFF_OFFB_H_MAJOR) >> 16, 3);
+    assert_int_equal(rd32(b.p + NPSOFF_OFFB_H_FLAGS), NPSOFF_OFFB_FILE_SHAPE_COMPUTED);
+    assert_int_equal(section_count(&b, NPSOFF_OFFB_SEC_CONTACT), 1);
+    assert_int_equal(section_data(&b, NPSOFF_OFFB_SEC_CONTACT)[0], NPSOFF_SHAPE_BOX);
+    npsoff_ir *back = NULL;
+    npsoff_load_error lerr;
+    assert_int_equal(load_blob(&b, &back, &lerr), NPSOFF_LOAD_OK);
+    assert_int_equal(back->physics.collision_shape, NPSOFF_SHAPE_BOX);
+    assert_true(back->physics.computed & NPSOFF_COMPUTED_COLLISION_SHAPE);
+    npsoff_ir_free(back);
+
+    blob given = copy_of(&b);
+    wr32(given.p + NPSOFF_OFFB_H_FLAGS, 0);
+    given.p[NPSOFF_OFFB_H_MINOR] = 2;
+    fix_crcs(&given);
+    assert_int_equal(load_blob(&given, &back, &lerr), NPSOFF_LOAD_OK);
+    assert_int_equal(back->physics.collision_shape, NPSOFF_SHAPE_BOX);
+    assert_false(back->physics.computed & NPSOFF_COMPUTED_COLLISION_SHAPE);
+    npsoff_ir_free(back);
+    wr32(given.p + NPSOFF_OFFB_H_FLAGS, 0x80000000u | NPSOFF_OFFB_FILE_SHAPE_COMPUTED);
+    fix_crcs(&given);
+    assert_int_equal(load_blob(&given, &back, &lerr), NPSOFF_LOAD_OK);
+    assert_true(back->physics.computed & NPSOFF_COMPUTED_COLLISION_SHAPE);
+    npsoff_ir_free(back);
+    blob_free(&given);
+    blob_free(&b);
+    npsoff_ir_free(ir);
+
+    /* 'collision_shape none': no section, no flag, 2.0; loaded back, a none the text gave */
+    ir = compile_text("defunits dimension meters defend\ndefphysics collision_shape none defend\n"
+                      "defbox size 1 2 3 defend\n");
+    assert_int_equal(ir->physics.collision_shape, NPSOFF_SHAPE_NONE);
+    assert_false(ir->physics.computed & NPSOFF_COMPUTED_COLLISION_SHAPE);
+    b = write_ir(ir, false, NULL, NULL);
+    assert_int_equal(rd32(b.p + NPSOFF_OFFB_H_MAJOR) >> 16, 0);
+    assert_int_equal(rd32(b.p + NPSOFF_OFFB_H_FLAGS), 0);
+    assert_int_equal(nsections(&b), NPSOFF_OFFB_SEC_COUNT - 2); /* neither dis nor contact */
+    assert_int_equal(load_blob(&b, &back, &lerr), NPSOFF_LOAD_OK);
+    assert_int_equal(back->physics.collision_shape, NPSOFF_SHAPE_NONE);
+    assert_false(back->physics.computed & NPSOFF_COMPUTED_COLLISION_SHAPE);
+    npsoff_ir_free(back);
+    blob_free(&b);
+    npsoff_ir_free(ir);
+
+    /* no geometry and no radius: no bounding volume, so no shape, computed, and no diagnostic */
+    ir = compile_text("defunits dimension meters defend\ndefphysics mass_amount 1 defend\n");
+    assert_true(ir->physics.computed & NPSOFF_COMPUTED_COLLISION_SHAPE);
+    b = write_ir(ir, false, NULL, NULL);
+    assert_int_equal(rd32(b.p + NPSOFF_OFFB_H_FLAGS) & NPSOFF_OFFB_FILE_SHAPE_COMPUTED,
+                     NPSOFF_OFFB_FILE_SHAPE_COMPUTED);
+    assert_int_equal(load_blob(&b, &back, &lerr), NPSOFF_LOAD_OK);
+    assert_int_equal(back->physics.collision_shape, ir->physics.collision_shape);
+    assert_true(back->physics.computed & NPSOFF_COMPUTED_COLLISION_SHAPE);
+    npsoff_ir_free(back);
+    blob_free(&b);
+    npsoff_ir_free(ir);
+}
+
 /* The DIS type's section is checked like any other: a reserved byte set is a bad value, a
  * count other than 1 a bad length. */
 static void test_dis_section(void **state) {
@@ -608,7 +682,8 @@ static void test_compact(void **state) {
         blob exact = write_ir(ir, false, NULL, NULL);
         blob b = write_ir(ir, true, &err, &nerr);
         assert_true(b.n < exact.n || ir->nvertices == 0);
-        assert_int_equal(rd32(b.p + NPSOFF_OFFB_H_FLAGS), NPSOFF_OFFB_FILE_COMPACT);
+        assert_int_equal(rd32(b.p + NPSOFF_OFFB_H_FLAGS) & ~NPSOFF_OFFB_FILE_SHAPE_COMPUTED,
+                         NPSOFF_OFFB_FILE_COMPACT);
         assert_int_equal(section_count(&b, NPSOFF_OFFB_SEC_PACKED_NORMALS), 0);
         double bound = 0;
         for (size_t i = 0; i < ir->nvertices; i++)
@@ -1080,7 +1155,10 @@ static void test_every_status(void **state) {
         c.p[NPSOFF_OFFB_H_MAJOR] = 1;
         expect_status(&c, NPSOFF_LOAD_BAD_VERSION, "header");
         assert_int_equal(load_blob(&c, &back, &err), NPSOFF_LOAD_BAD_VERSION);
-        assert_non_null(strstr(err.message, "format version 1.0; this reader knows 2.x"));
+        char want[64];
+        snprintf(want, sizeof want, "format version 1.%u; this reader knows 2.x",
+                 rd32(c.p + NPSOFF_OFFB_H_MAJOR) >> 16);
+        assert_non_null(strstr(err.message, want));
         blob_free(&c);
     }
 
@@ -1546,6 +1624,7 @@ int main(void) {
         cmocka_unit_test(test_examples_round_trip),
         cmocka_unit_test(test_layout),
         cmocka_unit_test(test_contact_section),
+        cmocka_unit_test(test_computed_shape_flag),
         cmocka_unit_test(test_dis_section),
         cmocka_unit_test(test_compact),
         cmocka_unit_test(test_uniform_mesh_stores_runs),

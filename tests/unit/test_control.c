@@ -945,7 +945,15 @@ static int oom_scenario(npsoff_ir *ir) {
          !npsoff_control_is_null(c); c = npsoff_object_next_control(env, obj, c))
         counted++;
     assert_int_equal(counted, ncontrols);
-    assert_int_equal(npsoff_env_step(env, 0.01), NPSOFF_OK);
+    /* The object collides as its bounding volume: the contact's first step reserves its
+     * buffers (docs/contact.md section 1), and refused, it moves nothing. */
+    st = npsoff_env_step(env, 0.01);
+    if (st != NPSOFF_OK) {
+        assert_int_equal(st, NPSOFF_ERR_NOMEM), failures++;
+        npsoff_env_stats es;
+        npsoff_env_stats_get(env, &es);
+        assert_int_equal(es.steps, 0);
+    }
     npsoff_env_destroy(env);
     return failures;
 }

@@ -1503,7 +1503,8 @@ static void test_invalid_and_removal(void **state) {
 /* An explosion with the Nth allocation and all after it refused, for N = 1, 2, ... until one
  * needs no refusal: it either succeeds or returns NPSOFF_ERR_NOMEM having changed nothing (no
  * shard, no polygon state, the same mass), and nothing leaks.  Then the same for a deforming
- * force firing in a step: the step fails before anything moves and the next one fires it. */
+ * force firing in a step: the step fails before anything moves and the next one fires it (or,
+ * when the contact's reservation was the one refused, has fired it). */
 static void test_out_of_memory(void **state) {
     (void)state;
     char *text = cube_text("", blast_force);
@@ -1564,10 +1565,14 @@ static void test_out_of_memory(void **state) {
         npsoff_env_deform_stats_get(env, &ds);
         assert_int_equal(npsoff_object_get(env, id, NPSOFF_POSITION, p1), NPSOFF_OK);
         if (st != NPSOFF_OK) {
+            /* Nothing has moved.  The force fires first, then the contact reserves (the cube
+             * collides as its box): refused there, the explosion has happened and the next
+             * step does not fire it again (docs/contact.md section 1). */
             assert_int_equal(st, NPSOFF_ERR_NOMEM);
             assert_int_equal(es.steps, 0);
-            assert_int_equal(ds.explosions, 0);
-            assert_int_equal(npsoff_env_step(env, 0.01), NPSOFF_OK); /* fires now */
+            assert_memory_equal(p0, p1, sizeof p0);
+            assert_true(ds.explosions <= 1);
+            assert_int_equal(npsoff_env_step(env, 0.01), NPSOFF_OK); /* fires now, or has */
             npsoff_env_deform_stats_get(env, &ds);
         }
         assert_int_equal(ds.explosions, 1);

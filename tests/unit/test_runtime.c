@@ -2073,7 +2073,16 @@ static int oom_scenario(npsoff_ir *ir) {
     npsoff_env_stats_get(env, &s);
     assert_int_equal(s.objects, added);
     assert_int_equal(s.forces, forces);
-    assert_int_equal(npsoff_env_step(env, 0.01), NPSOFF_OK); /* the step never allocates */
+    /* The AUV collides as its bounding volume: the contact's first step reserves its buffers
+     * (docs/contact.md section 1), and refused, it moves nothing; nothing else in a step
+     * allocates. */
+    st = npsoff_env_step(env, 0.01);
+    if (st != NPSOFF_OK) {
+        assert_int_equal(st, NPSOFF_ERR_NOMEM), failures++;
+        npsoff_env_stats_get(env, &s);
+        assert_int_equal(s.steps, 0);
+        assert_true(s.time == 0);
+    }
     npsoff_env_destroy(env);
     return failures;
 }

@@ -379,15 +379,16 @@ static void test_set_names(void **state) {
     free(out);
     free(err);
 
-    /* with every other force asleep on both, only jet#2 has thrust: 16 kN on 16 t is 1 m/s^2 */
+    /* with every other force asleep on both, only jet#2 has thrust: 16 kN on 16 t is 1 m/s^2
+     * (two jets loaded at one place would collide: the test is of names, so no collisions) */
     double len = sqrt(5.41 * 5.41 + 0.15 * 0.15 + 0.55 * 0.55);
     char direction[128];
     snprintf(direction, sizeof direction, "jet#2/left_engine.direction=%.17g,%.17g,%.17g", 5.41 / len,
              0.15 / len, 0.55 / len);
-    char *csv = SIM("examples/jet.off", "examples/jet.off", "--duration", "1", "--every", "100", "--gravity",
-                    "0", "--set", "jet#2/left_engine.magnitude=16000", "--set", direction, "--set",
-                    "jet/left_aileron.asleep=true", "--set", "jet/right_aileron.asleep=true", "--set",
-                    "jet/stabilizer.asleep=true", "--set", "jet#2/left_aileron.asleep=true", "--set",
+    char *csv = SIM("examples/jet.off", "examples/jet.off", "--no-collisions", "--duration", "1", "--every",
+                    "100", "--gravity", "0", "--set", "jet#2/left_engine.magnitude=16000", "--set", direction,
+                    "--set", "jet/left_aileron.asleep=true", "--set", "jet/right_aileron.asleep=true",
+                    "--set", "jet/stabilizer.asleep=true", "--set", "jet#2/left_aileron.asleep=true", "--set",
                     "jet#2/right_aileron.asleep=true", "--set", "jet#2/stabilizer.asleep=true", "--set",
                     "jet/left_engine.asleep=true", "--set", "jet/right_engine.asleep=true", "--set",
                     "jet#2/right_engine.asleep=true", "--set", "jet/wing_lift.asleep=true", "--set",
@@ -691,8 +692,10 @@ static void test_control_option(void **state) {
              more_info);
     assert_string_equal(err, want);
     free(out), free(err);
-    char *csv = SIM("examples/jet.off", "examples/jet.off", "--duration", "0.01", "--gravity", "0",
-                    "--integrator", "semi-implicit", "--control", "jet#2/throttle.trans=0.1,0,0");
+    /* (two jets at one place would collide: the test is of controls, so no collisions) */
+    char *csv =
+        SIM("examples/jet.off", "examples/jet.off", "--no-collisions", "--duration", "0.01", "--gravity", "0",
+            "--integrator", "semi-implicit", "--control", "jet#2/throttle.trans=0.1,0,0");
     expect_near(field(row(csv, "0.01,jet#2"), 8) - field(row(csv, "0.01,jet"), 8), 0.05, 1e-12,
                 "jet#2 at full throttle: 80 kN more than cruise, / 16 t, for one step of 0.01 s");
     free(csv);
@@ -1186,6 +1189,7 @@ static void test_many_objects_one_name(void **state) {
     argv[n++] = tcli_offc;
     argv[n++] = "sim";
     argv[n++] = "--duration=0.01";
+    argv[n++] = "--no-collisions"; /* 20,000 boxes at one place: the test is of names */
     argv[n++] = cb;
     argv[n++] = c3b;
     for (int i = 1; i < N; i++)
