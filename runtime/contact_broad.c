@@ -1,38 +1,74 @@
-/* contact_broad.c - the broadphase: every pair of moving boxes that overlap, rebuilt each step
- * from scratch as a hierarchy of sorted uniform grids (docs/contact.md section 2, which says
- * why not a dynamic tree or sweep-and-prune).
+/* contact_broad.c - the broadphase: every pair of boxes that overlap (one of them moving), as
+ * sweep and prune along one axis inside columns of a grid over the other two, kept sorted from
+ * one call to the next (docs/contact.md section 2 says why).
  *
- * Each box goes to the grid whose cells are the smallest power of two no smaller than its
- * largest side (a "level"), in the cell of its centre.  Two boxes of one level that overlap
- * have centres in the same or neighbouring cells, so each cell is compared with itself and its
- * 13 neighbours that come after it: the cells are sorted (a radix sort of packed keys) and
- * walked in order with one cursor per neighbouring row, which only moves forwards, so the walk
- * is one pass over memory.  A box of a finer level is then compared with the 27 cells around it
- * in each coarser level, found by binary search.  Static shapes are not here: contact.c keeps
- * them in a bounding volume hierarchy built once.
+ * Each box belongs to a level, the power of two 2^e just above its largest side, and in its
+ * level to a column: the cell of its low corner on the two column axes (y, z below; the sweep
+ * axis is x).  Two boxes of one level that overlap are in the same column or in neighbouring
+ * ones, and the lower end of either on x lies less than 2^e before the other's.  The boxes are
+ * kept sorted by (level, column, low x, index), which is a function of the boxes alone, so
+ * that a box finds its partners in its own column after it (up to its high x) and in the four
+ * neighbouring columns that come after its own (a window from its low x less 2^e): one pass
+ * over memory, each window one or two blocks of sixteen lanes on AVX-512.  A box of a finer
+ * level then looks into the nine columns around it in each coarser one.
  *
- * The work is cut into eight fixed ranges of cells, shared out between the environment's
- * threads; each part writes into a buffer of its own, sized from the last step, and the parts
- * are concatenated in order, so the pairs and their order do not depend on the number of
- * threads.  A part that
- * runs out of room counts what it could not write; the caller grows its buffer and runs that
- * part again alone, so steady steps allocate nothing. */
+ * The order is kept between calls: a call reads the boxes in last call's order; a box whose
+ * column did not change goes back by insertion (a few places at most, or it counts as moved),
+ * the boxes that changed column are sorted alone (a radix sort) and merged in.  A call with
+ * another number of boxes sorts them all.  Boxes with a bound that is not finite are compared
+ * with every box; a box with NaN or a low bound above its high one overlaps nothing.
+ *
+ * Every pass is cut into PARTS fixed ranges (parts are taken by the threads as they come), each
+ * writing into buffers of its own, so the pairs and their order do not depend on the number of
+ * threads.  A part that runs out of room counts what it could not write; the caller grows its
+ * buffer and runs that part again alone, so steady calls allocate nothing. */
+#include <stdatomic.h>
 #include <string.h>
 #include <time.h>
 
 #include "../common/alloc.h"
 #include "contact_internal.h"
 
-/* The walk is cut into a fixed number of parts whatever the threads, so that the pairs come
- * out in the same order on any machine. */
-enum { MAX_LEVELS = 64, PARTS = 8 };
+#if defined(__GNUC__) && !defined(__clang__) && defined(__x86_64__) && !defined(OFFC_NO_CLONES)
+#define BROAD_AVX512 1
+#include <immintrin.h>
+#else
+#define BROAD_AVX512 0
+#endif
+
+#define ALWAYS static inline __attribute__((always_inline))
+
+enum {
+    PARTS = 16,       /* fixed parts of every pass, whatever the threads */
+    SHIFT_LIMIT = 16, /* a box that would go back further than this counts as moved */
+    EXP_MIN = -60,    /* levels: 2^EXP_MIN .. 2^EXP_MAX, and EXP_HUGE for the unbounded */
+    EXP_MAX = 129,
+    EXP_HUGE = 130,
+    EXP_BIAS = 64,
+    NBEXP = 256
+};
+#define COL_SHIFT 28
+#define COL_HALF ((int64_t)1 << 27)
+#define ROW ((uint64_t)1 << COL_SHIFT) /* the key from one column to the one at z + 1 */
+
+/* A box as the sort sees it: its key (level and column), its index (bit 31: moving) and its
+ * bounds on the sweep axis, then the two column axes. */
+typedef struct rec {
+    uint64_t key;
+    uint32_t id;
+    uint32_t pad;
+    float b[6]; /* lx hx ly hy lz hz */
+} rec;
+
+typedef struct tag {
+    uint64_t hi, lo; /* key; low x (ordered) << 32 | index */
+} tag;
 
 typedef struct level {
-    int exp; /* cell side 2^exp */
-    double h, inv;
-    size_t first, count; /* its boxes in sorted order: keys[first .. first + count) */
-    int64_t min[3];      /* lowest cell coordinate - 1 */
-    uint64_t n[3];       /* cells per axis, with a cell of room on either side */
+    int exp;
+    float c;             /* cell side 2^exp (inf for EXP_HUGE) */
+    double cd;           /* the same in double */
+    size_t first, count; /* its boxes in sorted order */
 } level;
 
 typedef struct part_out {
@@ -41,16 +77,24 @@ typedef struct part_out {
 } part_out;
 
 struct rt_broad {
-    size_t cap;
-    uint64_t *key, *key2; /* sort keys and scratch */
-    uint32_t *idx, *idx2;
-    int16_t *exp; /* per box */
-    /* The boxes and their moving flags in sorted order, so that the walk reads memory in
-     * order (through idx it missed the cache on nearly every box of a million). */
-    float (*sbox)[6];
-    uint8_t *smov;
-    level lv[MAX_LEVELS];
+    size_t cap;  /* boxes the buffers hold */
+    size_t n;    /* boxes of the last call that left a valid order (0: none) */
+    int axis[3]; /* the sweep axis, then the two column axes, chosen when all are sorted */
+    bool simd;   /* AVX-512 sweep when the processor has it */
+    /* the sorted boxes, structure of arrays; id and key are also next call's order */
+    float *lx, *hx, *ly, *hy, *lz, *hz;
+    uint32_t *id;
+    uint8_t *mv;
+    uint64_t *key;
+    /* this call's stays (per part, at the part's first position) and movers (likewise) */
+    rec *S, *M;
+    tag *t, *t2;
+    uint32_t *slot, *slot2;
+    size_t ns[PARTS], nm[PARTS], sfirst[PARTS], mb[PARTS + 1], out_at[PARTS];
+    size_t hist[PARTS][NBEXP];
+    level lv[NBEXP];
     unsigned nlevels;
+    uint8_t level_of[NBEXP]; /* biased exponent to level */
     part_out out[PARTS];
     rt_pair *pairs;
     size_t npairs, pair_cap;
@@ -59,18 +103,25 @@ struct rt_broad {
 
 npsoff_status rt_broad_new(rt_broad **out) {
     *out = common_calloc(1, sizeof **out);
-    return *out ? NPSOFF_OK : NPSOFF_ERR_NOMEM;
+    if (!*out) return NPSOFF_ERR_NOMEM;
+#if BROAD_AVX512
+    __builtin_cpu_init();
+    (*out)->simd = __builtin_cpu_supports("avx512f") && __builtin_cpu_supports("avx512vl") &&
+                   __builtin_cpu_supports("avx512bw");
+#endif
+    return NPSOFF_OK;
+}
+
+static void free_boxes(rt_broad *bp) {
+    void *p[] = {bp->lx, bp->hx, bp->ly, bp->hy, bp->lz, bp->hz, bp->id,   bp->mv,
+                 bp->key, bp->S, bp->M, bp->t,  bp->t2, bp->slot, bp->slot2};
+    for (size_t i = 0; i < sizeof p / sizeof p[0]; i++)
+        common_free(p[i]);
 }
 
 void rt_broad_free(rt_broad *bp) {
     if (!bp) return;
-    common_free(bp->key);
-    common_free(bp->key2);
-    common_free(bp->idx);
-    common_free(bp->idx2);
-    common_free(bp->exp);
-    common_free(bp->sbox);
-    common_free(bp->smov);
+    free_boxes(bp);
     for (unsigned p = 0; p < PARTS; p++)
         common_free(bp->out[p].p);
     common_free(bp->pairs);
@@ -79,6 +130,18 @@ void rt_broad_free(rt_broad *bp) {
 
 void rt_broad_times(const rt_broad *bp, double t[3]) { memcpy(t, bp->times, sizeof bp->times); }
 unsigned rt_broad_levels(const rt_broad *bp) { return bp->nlevels; }
+bool rt_broad_set_simd(rt_broad *bp, bool on) {
+    bool was = bp->simd;
+#if BROAD_AVX512
+    if (!on) bp->simd = false;
+    else
+        bp->simd = __builtin_cpu_supports("avx512f") && __builtin_cpu_supports("avx512vl") &&
+                   __builtin_cpu_supports("avx512bw");
+#else
+    (void)on;
+#endif
+    return was;
+}
 
 static double now(void) {
     struct timespec ts;
@@ -86,103 +149,303 @@ static double now(void) {
     return (double)ts.tv_sec + 1e-9 * (double)ts.tv_nsec;
 }
 
-static bool overlap(const float *a, const float *b) {
-    return a[0] <= b[3] && b[0] <= a[3] && a[1] <= b[4] && b[1] <= a[4] && a[2] <= b[5] && b[2] <= a[5];
+/* A large buffer, in huge pages where the system gives them (its contents are not kept). */
+static void *big(size_t n, size_t size) {
+    size_t bytes = n * size;
+    void *p = common_malloc(common_huge_size(bytes));
+    if (p) common_advise_huge(p, bytes);
+    return p;
 }
 
-static inline void emit(part_out *o, uint32_t a, uint32_t b) {
-    if (o->n < o->cap) {
-        rt_pair *p = &o->p[o->n++];
-        p->a = a < b ? a : b;
-        p->b = a < b ? b : a;
+static npsoff_status reserve(rt_broad *bp, size_t n) {
+    if (n <= bp->cap) return NPSOFF_OK;
+    size_t cap = bp->cap ? bp->cap : 64;
+    while (cap < n)
+        cap *= 2;
+    /* Everything new first, so that running out leaves the last result as it was. */
+    rt_broad nb = *bp;
+    nb.lx = big(cap, sizeof(float)), nb.hx = big(cap, sizeof(float)), nb.ly = big(cap, sizeof(float));
+    nb.hy = big(cap, sizeof(float)), nb.lz = big(cap, sizeof(float)), nb.hz = big(cap, sizeof(float));
+    nb.id = big(cap, sizeof(uint32_t)), nb.mv = big(cap + 16, 1), /* slack: 8-byte loads */ nb.key = big(cap, sizeof(uint64_t));
+    nb.S = big(cap, sizeof(rec)), nb.M = big(cap, sizeof(rec)), nb.t = big(cap, sizeof(tag));
+    nb.t2 = big(cap, sizeof(tag)), nb.slot = big(cap, sizeof(uint32_t)), nb.slot2 = big(cap, sizeof(uint32_t));
+    if (!nb.lx || !nb.hx || !nb.ly || !nb.hy || !nb.lz || !nb.hz || !nb.id || !nb.mv || !nb.key || !nb.S ||
+        !nb.M || !nb.t || !nb.t2 || !nb.slot || !nb.slot2) {
+        free_boxes(&nb);
+        return NPSOFF_ERR_NOMEM;
     }
-    o->want++;
+    free_boxes(bp);
+    *bp = nb;
+    bp->cap = cap;
+    bp->n = 0; /* the order is gone */
+    return NPSOFF_OK;
 }
 
 /* ---- keys ---- */
 
-static int64_t cell_of(double c, double inv) {
-    double f = floor(c * inv);
-    return f < -4e15 ? (int64_t)-4e15 : f > 4e15 ? (int64_t)4e15 : (int64_t)f;
+static inline uint32_t ordered(float f) {
+    uint32_t u;
+    memcpy(&u, &f, sizeof u);
+    return u ^ ((uint32_t)((int32_t)u >> 31) | 0x80000000u);
 }
 
-static uint64_t key_of(const level *L, int64_t x, int64_t y, int64_t z) {
-    return ((uint64_t)(z - L->min[2]) * L->n[1] + (uint64_t)(y - L->min[1])) * L->n[0] +
-           (uint64_t)(x - L->min[0]);
+static inline bool rec_less(const rec *a, const rec *b) {
+    if (a->key != b->key) return a->key < b->key;
+    uint64_t la = (uint64_t)ordered(a->b[0]) << 32 | (a->id & 0x7fffffffu);
+    uint64_t lb = (uint64_t)ordered(b->b[0]) << 32 | (b->id & 0x7fffffffu);
+    return la < lb;
 }
 
-/* The cell ranges of one level: lowest and highest cell of its boxes; the cell side doubles
- * while the packed key would not fit in 62 bits (boxes spread far apart for their size). */
-static void level_frame(level *L, const float (*box)[6], const uint32_t *idx) {
-    for (;;) {
-        int64_t lo[3] = {INT64_MAX, INT64_MAX, INT64_MAX}, hi[3] = {INT64_MIN, INT64_MIN, INT64_MIN};
-        for (size_t i = 0; i < L->count; i++) {
-            const float *b = box[idx[L->first + i]];
-            for (int k = 0; k < 3; k++) {
-                int64_t c = cell_of(0.5 * ((double)b[k] + (double)b[k + 3]), L->inv);
-                if (c < lo[k]) lo[k] = c;
-                if (c > hi[k]) hi[k] = c;
-            }
+static inline bool tag_less(const tag *a, const tag *b) { return a->hi != b->hi ? a->hi < b->hi : a->lo < b->lo; }
+static inline tag tag_of(const rec *r) {
+    tag t = {r->key, (uint64_t)ordered(r->b[0]) << 32 | (r->id & 0x7fffffffu)};
+    return t;
+}
+
+/* floor(v * 2^-e) clamped to the columns' range (clamping keeps neighbours neighbours). */
+static inline int64_t cell(double v, double inv) {
+    double f = v * inv;
+    f = f < (double)(1 - COL_HALF) ? (double)(1 - COL_HALF) : f;
+    f = f > (double)(COL_HALF - 2) ? (double)(COL_HALF - 2) : f;
+    int64_t t = (int64_t)f;
+    return t - (f < (double)t);
+}
+
+/* The sort record of box `in` (x y z lo, x y z hi). */
+static inline void make_rec(const float *in, bool moving, uint32_t id, const int ax[3], rec *r) {
+    float lx = in[ax[0]], hx = in[ax[0] + 3], ly = in[ax[1]], hy = in[ax[1] + 3], lz = in[ax[2]],
+          hz = in[ax[2] + 3];
+    int e;
+    int64_t cy = 0, cz = 0;
+    if (!(lx <= hx && ly <= hy && lz <= hz)) { /* NaN, or empty: overlaps nothing */
+        lx = ly = lz = INFINITY;
+        hx = hy = hz = -INFINITY;
+        e = EXP_MIN;
+    } else if (!(lx > -INFINITY && hx < INFINITY && ly > -INFINITY && hy < INFINITY && lz > -INFINITY &&
+                 hz < INFINITY)) { /* (lo <= hi: lo is not +inf, hi not -inf) */
+        e = EXP_HUGE;
+    } else {
+        double wx = (double)hx - (double)lx, wy = (double)hy - (double)ly, wz = (double)hz - (double)lz;
+        double w = wx > wy ? wx : wy;
+        w = w > wz ? w : wz;
+        if (w > 0) {
+            uint64_t bits;
+            memcpy(&bits, &w, sizeof bits);
+            e = (int)((bits >> 52) & 0x7ff) - 1022; /* w < 2^e (w is normal: floats' differences are) */
+            e = e < EXP_MIN ? EXP_MIN : e > EXP_MAX ? EXP_MAX : e;
+        } else {
+            e = EXP_MIN;
         }
-        double cells = 1;
-        for (int k = 0; k < 3; k++) {
-            L->min[k] = lo[k] - 1;
-            L->n[k] = (uint64_t)(hi[k] - lo[k]) + 3;
-            cells *= (double)L->n[k];
-        }
-        if (cells < 4e18) return;
-        L->exp++;
-        L->h *= 2;
-        L->inv *= 0.5;
+        uint64_t ib = (uint64_t)(1023 - e) << 52;
+        double inv;
+        memcpy(&inv, &ib, sizeof inv);
+        cy = cell((double)ly, inv);
+        cz = cell((double)lz, inv);
     }
+    r->key = (uint64_t)(e + EXP_BIAS) << 56 | (uint64_t)(cz + COL_HALF) << COL_SHIFT | (uint64_t)(cy + COL_HALF);
+    r->id = id | (moving ? 0x80000000u : 0);
+    r->pad = 0;
+    r->b[0] = lx, r->b[1] = hx, r->b[2] = ly, r->b[3] = hy, r->b[4] = lz, r->b[5] = hz;
 }
 
-/* LSD radix sort of (key, idx) in [first, first + n) by the low `bits` bits, 11 at a time;
- * stable, so boxes of one cell stay in index order. */
-static void radix(rt_broad *bp, size_t first, size_t n, unsigned bits) {
-    uint64_t *k = bp->key + first, *k2 = bp->key2 + first;
-    uint32_t *v = bp->idx + first, *v2 = bp->idx2 + first;
-    size_t count[2048];
-    for (unsigned shift = 0; shift < bits; shift += 11) {
-        memset(count, 0, sizeof count);
-        for (size_t i = 0; i < n; i++)
-            count[(k[i] >> shift) & 2047]++;
-        size_t sum = 0;
-        for (size_t d = 0; d < 2048; d++) {
-            size_t c = count[d];
-            count[d] = sum;
-            sum += c;
-        }
-        for (size_t i = 0; i < n; i++) {
-            size_t d = count[(k[i] >> shift) & 2047]++;
-            k2[d] = k[i];
-            v2[d] = v[i];
-        }
-        uint64_t *tk = k;
-        k = k2, k2 = tk;
-        uint32_t *tv = v;
-        v = v2, v2 = tv;
-    }
-    if (k != bp->key + first) {
-        memcpy(bp->key + first, k, n * sizeof *k);
-        memcpy(bp->idx + first, v, n * sizeof *v);
-    }
-}
-
-/* ---- the walk ---- */
+/* ---- the jobs ---- */
 
 typedef struct job {
     rt_broad *bp;
-    const float (*box)[6]; /* in sorted order (bp->sbox) */
-    const uint8_t *moving; /* in sorted order (bp->smov) */
-    unsigned nparts;       /* fixed parts: PARTS, or 1 for a small n */
+    const float (*box)[6];
+    const uint8_t *moving;
+    size_t n;
+    unsigned nparts;
+    bool rebuild;
+    atomic_uint next; /* the next part to take */
 } job;
 
-/* The position of the first key >= k in [lo, hi). */
-static size_t lower(const uint64_t *keys, size_t lo, size_t hi, uint64_t k) {
+static void run_parts(rt_pool *pool, job *j, void (*fn)(void *, unsigned, unsigned)) {
+    atomic_store(&j->next, 0);
+    if (pool && j->nparts > 1)
+        rt_pool_run(pool, fn, j);
+    else
+        fn(j, 0, 1);
+}
+
+static inline size_t part_start(size_t n, unsigned p, unsigned nparts) {
+    return n * p / nparts; /* n < 2^31 */
+}
+
+/* Pass 1, part p: the boxes in last call's order; a box whose key did not change goes back by
+ * insertion among the part's stays, any other to the part's movers.  Counts the levels. */
+static void order_part(const job *j, unsigned p) {
+    rt_broad *bp = j->bp;
+    const size_t s = part_start(j->n, p, j->nparts), e = part_start(j->n, p + 1, j->nparts);
+    rec *restrict S = bp->S + s, *restrict M = bp->M + s;
+    const uint32_t *restrict id = bp->id;
+    const uint64_t *restrict okey = bp->key;
+    const float(*box)[6] = j->box;
+    const uint8_t *moving = j->moving;
+    const bool rebuild = j->rebuild;
+    const int ax[3] = {bp->axis[0], bp->axis[1], bp->axis[2]};
+    size_t ns = 0, nm = 0;
+    size_t hist[NBEXP] = {0};
+    /* The boxes are read in last call's order, not in memory order: a chunk of them is copied
+     * first, in a loop short enough for the processor to have all of its reads in flight. */
+    enum { CHUNK = 128 };
+    float in[CHUNK][6];
+    uint32_t ids[CHUNK];
+    uint8_t mov[CHUNK];
+    for (size_t c0 = s; c0 < e; c0 += CHUNK) {
+        const size_t cn = e - c0 < CHUNK ? e - c0 : CHUNK;
+        for (size_t k = 0; k < cn; k++) {
+            uint32_t i = rebuild ? (uint32_t)(c0 + k) : id[c0 + k];
+            ids[k] = i;
+            memcpy(in[k], box[i], sizeof in[k]);
+            mov[k] = moving[i];
+        }
+        for (size_t k = 0; k < cn; k++) {
+            rec r;
+            make_rec(in[k], mov[k] != 0, ids[k], ax, &r);
+            hist[r.key >> 56]++;
+            if (!rebuild && r.key == okey[c0 + k]) {
+                size_t q = ns, lim = ns > SHIFT_LIMIT ? ns - SHIFT_LIMIT : 0;
+                while (q > lim && rec_less(&r, &S[q - 1]))
+                    q--;
+                if (q == lim && q > 0 && rec_less(&r, &S[q - 1])) {
+                    M[nm++] = r; /* too far back */
+                    continue;
+                }
+                for (size_t t = ns; t > q; t--)
+                    S[t] = S[t - 1];
+                S[q] = r;
+                ns++;
+            } else {
+                M[nm++] = r;
+            }
+        }
+    }
+    memcpy(bp->hist[p], hist, sizeof hist);
+    bp->ns[p] = ns;
+    bp->nm[p] = nm;
+    bp->sfirst[p] = 0;
+}
+
+static void order_fn(void *ctx, unsigned thread, unsigned nthreads) {
+    job *j = ctx;
+    (void)thread, (void)nthreads;
+    for (unsigned p; (p = atomic_fetch_add(&j->next, 1)) < j->nparts;)
+        order_part(j, p);
+}
+
+/* LSD radix sort of the movers' tags (and their slots), 11 bits a digit, skipping digits in
+ * which all agree; `by_index` says they are in index order already (a stable sort keeps it). */
+static void sort_tags(rt_broad *bp, size_t n, bool by_index) {
+    if (n < 2) return;
+    tag *t = bp->t, *t2 = bp->t2;
+    uint32_t *s = bp->slot, *s2 = bp->slot2;
+    uint64_t dhi = 0, dlo = 0;
+    for (size_t i = 1; i < n; i++)
+        dhi |= t[i].hi ^ t[0].hi, dlo |= t[i].lo ^ t[0].lo;
+    if (by_index) dlo &= ~(uint64_t)0xffffffffu;
+    size_t count[2048];
+    for (unsigned shift = 0; shift < 128; shift += 11) {
+        uint64_t d = shift < 64 ? dlo >> shift | (shift ? dhi << (64 - shift) : 0) : dhi >> (shift - 64);
+        if (!(d & 2047)) continue;
+        memset(count, 0, sizeof count);
+#define DIGIT(x) ((shift < 64 ? ((x).lo >> shift | (shift ? (x).hi << (64 - shift) : 0)) : (x).hi >> (shift - 64)) & 2047)
+        for (size_t i = 0; i < n; i++)
+            count[DIGIT(t[i])]++;
+        size_t sum = 0;
+        for (size_t k = 0; k < 2048; k++) {
+            size_t c = count[k];
+            count[k] = sum;
+            sum += c;
+        }
+        for (size_t i = 0; i < n; i++) {
+            size_t at = count[DIGIT(t[i])]++;
+            t2[at] = t[i];
+            s2[at] = s[i];
+        }
+#undef DIGIT
+        tag *tt = t;
+        t = t2, t2 = tt;
+        uint32_t *ss = s;
+        s = s2, s2 = ss;
+    }
+    if (t != bp->t) {
+        memcpy(bp->t, t, n * sizeof *t);
+        memcpy(bp->slot, s, n * sizeof *s);
+    }
+}
+
+static inline void put(rt_broad *bp, size_t at, const rec *r) {
+    bp->lx[at] = r->b[0], bp->hx[at] = r->b[1], bp->ly[at] = r->b[2];
+    bp->hy[at] = r->b[3], bp->lz[at] = r->b[4], bp->hz[at] = r->b[5];
+    bp->id[at] = r->id & 0x7fffffffu;
+    bp->mv[at] = (uint8_t)(r->id >> 31);
+    bp->key[at] = r->key;
+}
+
+/* Pass 2, part p: its stays merged with its share of the sorted movers, into the sorted
+ * arrays from out_at[p]. */
+static void merge_part(const job *j, unsigned p) {
+    rt_broad *bp = j->bp;
+    size_t s = part_start(j->n, p, j->nparts);
+    const rec *S = bp->S + s + bp->sfirst[p];
+    size_t ns = bp->ns[p] - bp->sfirst[p], a = 0, m = bp->mb[p], mend = bp->mb[p + 1];
+    size_t at = bp->out_at[p];
+    while (a < ns && m < mend) {
+        const rec *r = &bp->M[bp->slot[m]];
+        if (rec_less(r, &S[a]))
+            put(bp, at++, r), m++;
+        else
+            put(bp, at++, &S[a++]);
+    }
+    while (a < ns)
+        put(bp, at++, &S[a++]);
+    while (m < mend)
+        put(bp, at++, &bp->M[bp->slot[m++]]);
+}
+
+static void merge_fn(void *ctx, unsigned thread, unsigned nthreads) {
+    job *j = ctx;
+    (void)thread, (void)nthreads;
+    for (unsigned p; (p = atomic_fetch_add(&j->next, 1)) < j->nparts;)
+        merge_part(j, p);
+}
+
+/* ---- the sweep ---- */
+
+static inline void emit(part_out *o, uint32_t a, uint32_t b) {
+    if (o->n < o->cap) {
+        rt_pair *q = &o->p[o->n++];
+        q->a = a < b ? a : b;
+        q->b = a < b ? b : a;
+    }
+    o->want++;
+}
+
+/* The first position in [lo, hi) whose key is >= k, searching forwards from lo (galloping). */
+static size_t key_lower(const uint64_t *key, size_t lo, size_t hi, uint64_t k) {
+    size_t step = 1, prev = lo;
+    while (lo < hi && key[lo] < k) {
+        prev = lo + 1;
+        lo = hi - lo > step ? lo + step : hi;
+        step *= 2;
+    }
+    /* key[prev - 1] < k <= key[lo] (or lo == hi): binary search in [prev, lo) */
+    size_t l = prev, h = lo;
+    while (l < h) {
+        size_t mid = l + (h - l) / 2;
+        if (key[mid] < k)
+            l = mid + 1;
+        else
+            h = mid;
+    }
+    return l;
+}
+
+static size_t x_lower(const float *lx, size_t lo, size_t hi, float v) {
     while (lo < hi) {
         size_t mid = lo + (hi - lo) / 2;
-        if (keys[mid] < k)
+        if (lx[mid] < v)
             lo = mid + 1;
         else
             hi = mid;
@@ -190,219 +453,277 @@ static size_t lower(const uint64_t *keys, size_t lo, size_t hi, uint64_t k) {
     return lo;
 }
 
-/* Sorted positions [s, e) of level L, s and e on cell boundaries. */
-static void sweep(const job *j, const level *L, size_t s, size_t e, part_out *o) {
-    const rt_broad *bp = j->bp;
-    const uint64_t *keys = bp->key;
-    const uint32_t *idx = bp->idx;
-    const size_t end = L->first + L->count;
-    const uint64_t nx = L->n[0], nxy = L->n[0] * L->n[1];
-    /* The rows after this one that hold neighbours: (dy, dz) = (1, 0), (-1, 1), (0, 1), (1, 1). */
-    const uint64_t row[4] = {nx, nxy - nx, nxy, nxy + nx};
-    size_t cur[4];
-    if (s >= e) return;
-    for (int r = 0; r < 4; r++)
-        cur[r] = lower(keys, s, end, keys[s] + row[r] - 1);
-    size_t i = s;
-    while (i < e) {
-        uint64_t k = keys[i];
-        size_t ce = i + 1;
-        while (ce < end && keys[ce] == k)
-            ce++;
-        /* Within the cell, and with the cell after it in its row. */
-        size_t ne = ce;
-        while (ne < end && keys[ne] == k + 1)
-            ne++;
-        for (size_t a = i; a < ce; a++) {
-            const float *ba = j->box[a];
-            for (size_t b = a + 1; b < ne; b++)
-                if ((j->moving[a] | j->moving[b]) && overlap(ba, j->box[b])) emit(o, idx[a], idx[b]);
-        }
-        /* The three cells x - 1 .. x + 1 of each following row. */
-        for (int r = 0; r < 4; r++) {
-            uint64_t from = k + row[r] - 1, to = k + row[r] + 1;
-            while (cur[r] < end && keys[cur[r]] < from)
-                cur[r]++;
-            for (size_t b = cur[r]; b < end && keys[b] <= to; b++) {
-                const float *bb = j->box[b];
-                for (size_t a = i; a < ce; a++)
-                    if ((j->moving[a] | j->moving[b]) && overlap(j->box[a], bb)) emit(o, idx[a], idx[b]);
-            }
-        }
-        i = ce;
+/* The largest float not above a - c (a float, c a power of two or inf). */
+static inline float below(float a, double c) {
+    double t = (double)a - c;
+    float f = (float)t;
+    if ((double)f > t) { /* one float down */
+        uint32_t u;
+        memcpy(&u, &f, sizeof u);
+        u = f > 0 ? u - 1 : f < 0 ? u + 1 : 0x80000001u;
+        memcpy(&f, &u, sizeof f);
+    }
+    return f;
+}
+
+typedef struct col {
+    size_t s, e, cur; /* the column's range, and the window's first box */
+} col;
+
+/* The sorted arrays, copied into locals so that the pairs' stores are not taken to change them. */
+typedef struct view {
+    const float *lx, *hx, *ly, *hy, *lz, *hz;
+    const uint32_t *id;
+    const uint8_t *mv;
+} view;
+
+static inline view view_of(const rt_broad *bp) {
+    view v = {bp->lx, bp->hx, bp->ly, bp->hy, bp->lz, bp->hz, bp->id, bp->mv};
+    return v;
+}
+
+static inline bool overlaps(const view *v, size_t a, size_t b) {
+    return v->lx[b] <= v->hx[a] && v->hx[b] >= v->lx[a] && v->ly[b] <= v->hy[a] && v->hy[b] >= v->ly[a] &&
+           v->lz[b] <= v->hz[a] && v->hz[b] >= v->lz[a] && (v->mv[a] || v->mv[b]);
+}
+
+/* Box a against positions [b, end) while their low x is at most a's high x; `two_sided`:
+ * test the high x too (another column: b may lie before a). */
+ALWAYS void scan_scalar(const view *v, size_t a, size_t b, size_t end, bool two_sided, part_out *o) {
+    const float ahx = v->hx[a], alx = v->lx[a], aly = v->ly[a], ahy = v->hy[a], alz = v->lz[a], ahz = v->hz[a];
+    const bool am = v->mv[a];
+    const uint32_t ia = v->id[a];
+    for (; b < end && v->lx[b] <= ahx; b++)
+        if ((!two_sided || v->hx[b] >= alx) && v->ly[b] <= ahy && v->hy[b] >= aly && v->lz[b] <= ahz &&
+            v->hz[b] >= alz && (am || v->mv[b]))
+            emit(o, ia, v->id[b]);
+}
+
+/* The first position from cur whose low x is not below thr (they are sorted). */
+ALWAYS size_t skip_scalar(const view *v, size_t cur, size_t end, float thr) {
+    while (cur < end && v->lx[cur] < thr)
+        cur++;
+    return cur;
+}
+
+#if BROAD_AVX512
+#define AVX512 __attribute__((target("avx512f,avx512vl,avx512bw,bmi,bmi2,popcnt")))
+
+AVX512 ALWAYS __mmask8 lanes(size_t left) { return left >= 8 ? (__mmask8)0xff : (__mmask8)((1u << left) - 1); }
+
+/* The pairs (a, b) of the lanes of m, each (smaller, larger) index, after the part's pairs. */
+AVX512 ALWAYS void emit8(part_out *o, __mmask8 m, __m256i ia, __m256i ib) {
+    unsigned cnt = (unsigned)__builtin_popcount(m);
+    o->want += cnt;
+    __m256i lo = _mm256_min_epu32(ia, ib), hi = _mm256_max_epu32(ia, ib);
+    if (o->n + 8 <= o->cap) {
+        __m256i cl = _mm256_maskz_compress_epi32(m, lo), ch = _mm256_maskz_compress_epi32(m, hi);
+        const __m512i mix = _mm512_setr_epi32(0, 8, 1, 9, 2, 10, 3, 11, 4, 12, 5, 13, 6, 14, 7, 15);
+        __m512i both = _mm512_inserti64x4(_mm512_castsi256_si512(cl), ch, 1);
+        _mm512_storeu_si512((void *)(o->p + o->n), _mm512_permutexvar_epi32(mix, both));
+        o->n += cnt;
+    } else if (cnt) {
+        uint32_t l[8], h[8];
+        _mm256_storeu_si256((void *)l, lo);
+        _mm256_storeu_si256((void *)h, hi);
+        o->want -= cnt;
+        for (unsigned k = 0; k < 8; k++)
+            if (m >> k & 1) emit(o, l[k], h[k]);
     }
 }
 
-/* Boxes [s, e) of level F (positions) against every cell of coarser level C near them. */
-static void cross(const job *j, const level *C, size_t s, size_t e, part_out *o) {
-    const rt_broad *bp = j->bp;
-    const size_t cend = C->first + C->count;
-    for (size_t a = s; a < e; a++) {
-        const float *ba = j->box[a];
-        int64_t c[3];
-        for (int k = 0; k < 3; k++) {
-            c[k] = cell_of(0.5 * ((double)ba[k] + (double)ba[k + 3]), C->inv);
-            /* Outside the coarse level's frame by more than a cell: no neighbour there. */
-            if (c[k] < C->min[k]) c[k] = C->min[k];
-            if (c[k] > C->min[k] + (int64_t)C->n[k] - 1) c[k] = C->min[k] + (int64_t)C->n[k] - 1;
+/* Box a against a column from cur to end, eight lanes a block: the boxes whose low x is below
+ * thr are passed over (they cannot reach a: returns the first that is not), the window is
+ * up to a's high x; `two_sided` tests the high x too (another column). */
+AVX512 ALWAYS size_t scan_avx(const view *v, size_t a, size_t cur, size_t end, float thr, bool two_sided,
+                              part_out *o) {
+    const __m256 ahx = _mm256_set1_ps(v->hx[a]), alx = _mm256_set1_ps(v->lx[a]), aly = _mm256_set1_ps(v->ly[a]),
+                 ahy = _mm256_set1_ps(v->hy[a]), alz = _mm256_set1_ps(v->lz[a]), ahz = _mm256_set1_ps(v->hz[a]),
+                 t = _mm256_set1_ps(thr);
+    const __m256i ia = _mm256_set1_epi32((int)v->id[a]);
+    const bool am = v->mv[a];
+    size_t first = end;
+    bool found = false;
+    for (size_t b = cur; b < end; b += 8) {
+        const __mmask8 valid = lanes(end - b);
+        const __m256 vlx = _mm256_maskz_loadu_ps(valid, v->lx + b);
+        const __mmask8 lt = two_sided ? _mm256_mask_cmp_ps_mask(valid, vlx, t, _CMP_LT_OQ) : 0;
+        if (!found) {
+            first = b + (unsigned)__builtin_popcount(lt);
+            if (lt == valid) continue; /* all before the window */
+            found = true;
         }
-        for (int64_t dz = -1; dz <= 1; dz++)
-            for (int64_t dy = -1; dy <= 1; dy++) {
-                int64_t y = c[1] + dy, z = c[2] + dz;
-                if (y < C->min[1] || z < C->min[2] || y >= C->min[1] + (int64_t)C->n[1] ||
-                    z >= C->min[2] + (int64_t)C->n[2])
-                    continue;
-                int64_t x0 = c[0] - 1 < C->min[0] ? C->min[0] : c[0] - 1;
-                int64_t x1 =
-                    c[0] + 1 >= C->min[0] + (int64_t)C->n[0] ? C->min[0] + (int64_t)C->n[0] - 1 : c[0] + 1;
-                uint64_t from = key_of(C, x0, y, z), to = key_of(C, x1, y, z);
-                for (size_t b = lower(bp->key, C->first, cend, from); b < cend && bp->key[b] <= to; b++)
-                    if ((j->moving[a] | j->moving[b]) && overlap(ba, j->box[b]))
-                        emit(o, bp->idx[a], bp->idx[b]);
-            }
+        const __mmask8 win = _mm256_mask_cmp_ps_mask((__mmask8)(valid & ~lt), vlx, ahx, _CMP_LE_OQ);
+        __mmask8 m = win;
+        if (two_sided) m = _mm256_mask_cmp_ps_mask(m, _mm256_maskz_loadu_ps(valid, v->hx + b), alx, _CMP_GE_OQ);
+        m = _mm256_mask_cmp_ps_mask(m, _mm256_maskz_loadu_ps(valid, v->ly + b), ahy, _CMP_LE_OQ);
+        m = _mm256_mask_cmp_ps_mask(m, _mm256_maskz_loadu_ps(valid, v->hy + b), aly, _CMP_GE_OQ);
+        m = _mm256_mask_cmp_ps_mask(m, _mm256_maskz_loadu_ps(valid, v->lz + b), ahz, _CMP_LE_OQ);
+        m = _mm256_mask_cmp_ps_mask(m, _mm256_maskz_loadu_ps(valid, v->hz + b), alz, _CMP_GE_OQ);
+        __m128i mv8 = _mm_loadl_epi64((const void *)(v->mv + b)); /* 8 bytes: the arrays have slack */
+        __mmask8 mm = (__mmask8)(m & _mm_test_epi8_mask(mv8, _mm_set1_epi8(1)));
+        m = am ? m : mm;
+        emit8(o, m, ia, _mm256_maskz_loadu_epi32(valid, v->id + b));
+        if ((__mmask8)(win | lt) != 0xff) break; /* the window or the column ended in this block */
     }
+    return first;
 }
+#endif
 
-/* Part p of nparts: its share of every level's cells, then of every finer level's boxes. */
-static void run_part(const job *j, unsigned p, unsigned nparts, part_out *o) {
-    const rt_broad *bp = j->bp;
+#define BNAME(x) x##_scalar
+#define BATTR
+#define BAVX 0
+#include "contact_broad_sweep.h"
+#if BROAD_AVX512
+#define BNAME(x) x##_avx
+#define BATTR AVX512
+#define BAVX 1
+#include "contact_broad_sweep.h"
+#endif
+
+/* Part p of the sweep. */
+static void sweep_part(const job *j, unsigned p) {
+    rt_broad *bp = j->bp;
+    part_out *o = &bp->out[p];
     o->n = 0;
     o->want = 0;
-    for (unsigned l = 0; l < bp->nlevels; l++) {
-        const level *L = &bp->lv[l];
-        size_t s = L->first + L->count * p / nparts, e = L->first + L->count * (p + 1) / nparts;
-        const size_t end = L->first + L->count;
-        /* Cut on cell boundaries: a part starts at the first box of a cell. */
-        while (s > L->first && s < end && bp->key[s] == bp->key[s - 1])
-            s++;
-        while (e > L->first && e < end && bp->key[e] == bp->key[e - 1])
-            e++;
-        sweep(j, L, s, e, o);
+    size_t s = part_start(j->n, p, j->nparts), e = part_start(j->n, p + 1, j->nparts);
+#if BROAD_AVX512
+    if (bp->simd) {
+        sweep_avx(bp, s, e, o);
+        return;
     }
-    for (unsigned f = 0; f < bp->nlevels; f++)
-        for (unsigned c = f + 1; c < bp->nlevels; c++) {
-            const level *F = &bp->lv[f];
-            size_t s = F->first + F->count * p / nparts, e = F->first + F->count * (p + 1) / nparts;
-            cross(j, &bp->lv[c], s, e, o);
-        }
+#endif
+    sweep_scalar(bp, s, e, o);
 }
 
-static void part_fn(void *ctx, unsigned thread, unsigned nthreads) {
-    const job *j = ctx;
-    for (unsigned p = thread; p < j->nparts; p += nthreads)
-        run_part(j, p, j->nparts, &j->bp->out[p]);
+static void sweep_fn(void *ctx, unsigned thread, unsigned nthreads) {
+    job *j = ctx;
+    (void)thread, (void)nthreads;
+    for (unsigned p; (p = atomic_fetch_add(&j->next, 1)) < j->nparts;)
+        sweep_part(j, p);
+}
+
+static void concat_fn(void *ctx, unsigned thread, unsigned nthreads) {
+    job *j = ctx;
+    (void)thread, (void)nthreads;
+    rt_broad *bp = j->bp;
+    for (unsigned p; (p = atomic_fetch_add(&j->next, 1)) < j->nparts;)
+        if (bp->out[p].n) memcpy(bp->pairs + bp->out_at[p], bp->out[p].p, bp->out[p].n * sizeof *bp->pairs);
+}
+
+/* The sweep axis: the one along which the boxes' centres spread the most. */
+static void choose_axes(rt_broad *bp, const float (*box)[6], size_t n) {
+    double lo[3] = {INFINITY, INFINITY, INFINITY}, hi[3] = {-INFINITY, -INFINITY, -INFINITY};
+    for (size_t i = 0; i < n; i++)
+        for (int k = 0; k < 3; k++) {
+            double c = 0.5 * ((double)box[i][k] + (double)box[i][k + 3]);
+            if (c < lo[k]) lo[k] = c; /* NaN and inf are left out by the comparisons or do no harm */
+            if (c > hi[k]) hi[k] = c;
+        }
+    int best = 0;
+    double span[3];
+    for (int k = 0; k < 3; k++)
+        span[k] = isfinite(hi[k] - lo[k]) ? hi[k] - lo[k] : 0;
+    for (int k = 1; k < 3; k++)
+        if (span[k] > span[best]) best = k;
+    bp->axis[0] = best;
+    bp->axis[1] = (best + 1) % 3;
+    bp->axis[2] = (best + 2) % 3;
 }
 
 npsoff_status rt_broad_pairs(rt_broad *bp, const float (*box)[6], const uint8_t *moving, size_t n,
                              rt_pool *pool, const rt_pair **pairs, size_t *npairs) {
     double t0 = now();
-    if (n > UINT32_MAX) return NPSOFF_ERR_LIMIT;
-    if (n > bp->cap) {
-        size_t cap = bp->cap ? bp->cap : 64;
-        while (cap < n)
-            cap *= 2;
-        uint64_t *k = common_realloc(bp->key, cap * sizeof *k);
-        if (k) bp->key = k;
-        uint64_t *k2 = common_realloc(bp->key2, cap * sizeof *k2);
-        if (k2) bp->key2 = k2;
-        uint32_t *i1 = common_realloc(bp->idx, cap * sizeof *i1);
-        if (i1) bp->idx = i1;
-        uint32_t *i2 = common_realloc(bp->idx2, cap * sizeof *i2);
-        if (i2) bp->idx2 = i2;
-        int16_t *ex = common_realloc(bp->exp, cap * sizeof *ex);
-        if (ex) bp->exp = ex;
-        float(*sb)[6] = common_realloc(bp->sbox, cap * sizeof *sb);
-        if (sb) bp->sbox = sb;
-        uint8_t *sm = common_realloc(bp->smov, cap * sizeof *sm);
-        if (sm) bp->smov = sm;
-        if (!k || !k2 || !i1 || !i2 || !ex || !sb || !sm) return NPSOFF_ERR_NOMEM;
-        bp->cap = cap;
+    if (n > INT32_MAX) return NPSOFF_ERR_LIMIT;
+    if (reserve(bp, n) != NPSOFF_OK) return NPSOFF_ERR_NOMEM;
+    job j = {.bp = bp, .box = box, .moving = moving, .n = n, .nparts = n >= 4096 ? PARTS : 1};
+    j.rebuild = bp->n != n;
+    if (j.rebuild) choose_axes(bp, box, n);
+    bp->n = 0; /* until this call's order is complete */
+    /* Pass 1: stays and movers. */
+    run_parts(pool, &j, order_fn);
+    /* A part's first stays that come before the last part's last stay join the movers. */
+    const rec *last = NULL;
+    for (unsigned p = 0; p < j.nparts; p++) {
+        size_t s = part_start(n, p, j.nparts);
+        rec *S = bp->S + s;
+        while (last && bp->sfirst[p] < bp->ns[p] && rec_less(&S[bp->sfirst[p]], last))
+            bp->M[s + bp->nm[p]++] = S[bp->sfirst[p]++];
+        if (bp->sfirst[p] < bp->ns[p]) last = &S[bp->ns[p] - 1];
     }
-    /* Levels: the exponent of each box's largest side. */
-    size_t hist[1200];
-    memset(hist, 0, sizeof hist);
-    for (size_t i = 0; i < n; i++) {
-        const float *b = box[i];
-        double e = fmax((double)b[3] - b[0], fmax((double)b[4] - b[1], (double)b[5] - b[2]));
-        int x = -60;
-        if (e > 0) {
-            (void)frexp(e, &x); /* e < 2^x */
-            if (x < -60) x = -60;
-            if (x > 1100) x = 1100;
-        }
-        bp->exp[i] = (int16_t)x;
-        hist[x + 64]++;
-    }
-    bp->nlevels = 0;
-    size_t first = 0, slot_of_exp[1200];
-    for (int x = 0; x < 1200; x++) {
-        if (!hist[x]) continue;
-        if (bp->nlevels == MAX_LEVELS) { /* cannot happen: at most 1160 exponents, but bounded */
-            bp->lv[bp->nlevels - 1].count += hist[x];
-            slot_of_exp[x] = bp->nlevels - 1;
-            continue;
-        }
-        level *L = &bp->lv[bp->nlevels];
-        L->exp = x - 64;
-        L->h = ldexp(1, L->exp);
-        L->inv = 1 / L->h;
-        L->first = first;
-        L->count = hist[x];
-        slot_of_exp[x] = bp->nlevels++;
-        first += hist[x];
-    }
-    /* Bucket the boxes by level (stable: index order within a level). */
-    size_t fill[MAX_LEVELS];
-    for (unsigned l = 0; l < bp->nlevels; l++)
-        fill[l] = bp->lv[l].first;
-    for (size_t i = 0; i < n; i++)
-        bp->idx[fill[slot_of_exp[bp->exp[i] + 64]]++] = (uint32_t)i;
-    for (unsigned l = 0; l < bp->nlevels; l++) {
-        level *L = &bp->lv[l];
-        level_frame(L, box, bp->idx);
-        for (size_t i = 0; i < L->count; i++) {
-            const float *b = box[bp->idx[L->first + i]];
-            int64_t c[3];
-            for (int k = 0; k < 3; k++)
-                c[k] = cell_of(0.5 * ((double)b[k] + (double)b[k + 3]), L->inv);
-            bp->key[L->first + i] = key_of(L, c[0], c[1], c[2]);
+    /* The movers, sorted. */
+    size_t nm = 0;
+    for (unsigned p = 0; p < j.nparts; p++) {
+        size_t s = part_start(n, p, j.nparts);
+        for (size_t i = 0; i < bp->nm[p]; i++) {
+            bp->t[nm] = tag_of(&bp->M[s + i]);
+            bp->slot[nm++] = (uint32_t)(s + i);
         }
     }
+    sort_tags(bp, nm, j.rebuild);
+    /* Each part's share of them: those up to its last stay (the last part: the rest). */
+    size_t at = 0, m = 0;
+    for (unsigned p = 0; p < j.nparts; p++) {
+        size_t s = part_start(n, p, j.nparts);
+        bp->mb[p] = m;
+        if (p + 1 == j.nparts) {
+            m = nm;
+        } else if (bp->sfirst[p] < bp->ns[p]) {
+            tag u = tag_of(&bp->S[s + bp->ns[p] - 1]);
+            size_t lo = m, hi = nm;
+            while (lo < hi) {
+                size_t mid = lo + (hi - lo) / 2;
+                if (tag_less(&bp->t[mid], &u))
+                    lo = mid + 1;
+                else
+                    hi = mid;
+            }
+            m = lo;
+        }
+        bp->out_at[p] = at;
+        at += bp->ns[p] - bp->sfirst[p] + (m - bp->mb[p]);
+    }
+    bp->mb[j.nparts] = nm;
     double t1 = now();
-    for (unsigned l = 0; l < bp->nlevels; l++) {
-        level *L = &bp->lv[l];
-        double cells = (double)L->n[0] * (double)L->n[1] * (double)L->n[2];
-        unsigned bits = 1;
-        while (bits < 63 && ldexp(1, (int)bits) < cells)
-            bits++;
-        radix(bp, L->first, L->count, bits);
+    run_parts(pool, &j, merge_fn);
+    /* The levels. */
+    bp->nlevels = 0;
+    size_t first = 0;
+    for (unsigned x = 0; x < NBEXP; x++) {
+        size_t c = 0;
+        for (unsigned p = 0; p < j.nparts; p++)
+            c += bp->hist[p][x];
+        if (!c) continue;
+        level *L = &bp->lv[bp->nlevels];
+        L->exp = (int)x - EXP_BIAS;
+        L->cd = L->exp == EXP_HUGE ? INFINITY : ldexp(1, L->exp);
+        L->c = (float)L->cd;
+        L->first = first;
+        L->count = c;
+        bp->level_of[x] = (uint8_t)bp->nlevels++;
+        first += c;
     }
-    for (size_t i = 0; i < n; i++) {
-        memcpy(bp->sbox[i], box[bp->idx[i]], sizeof bp->sbox[i]);
-        bp->smov[i] = moving[bp->idx[i]];
-    }
+    bp->n = n;
     double t2 = now();
-    /* The walk, in parts. */
-    unsigned nparts = n >= 4096 ? PARTS : 1;
-    job j = {bp, (const float(*)[6])bp->sbox, bp->smov, nparts};
-    if (pool && nparts > 1)
-        rt_pool_run(pool, part_fn, &j);
-    else
-        part_fn(&j, 0, 1);
+    /* The sweep, in parts. */
+    run_parts(pool, &j, sweep_fn);
     size_t total = 0;
-    for (unsigned p = 0; p < nparts; p++) {
+    for (unsigned p = 0; p < j.nparts; p++) {
         part_out *o = &bp->out[p];
         if (o->want > o->n) {
-            /* Out of room: grow and run this part again alone. */
+            /* Out of room: grow and run this part again alone (16 pairs of slack for the
+             * vector stores). */
             size_t cap = o->cap ? o->cap : 256;
-            while (cap < o->want)
+            while (cap < o->want + 16)
                 cap *= 2;
             rt_pair *q = common_realloc(o->p, cap * sizeof *q);
             if (!q) return NPSOFF_ERR_NOMEM;
             o->p = q;
             o->cap = cap;
-            run_part(&j, p, nparts, o);
+            sweep_part(&j, p);
         }
+        bp->out_at[p] = total;
         total += o->n;
     }
     if (total > bp->pair_cap) {
@@ -414,11 +735,7 @@ npsoff_status rt_broad_pairs(rt_broad *bp, const float (*box)[6], const uint8_t 
         bp->pairs = q;
         bp->pair_cap = cap;
     }
-    size_t at = 0;
-    for (unsigned p = 0; p < nparts; p++) {
-        if (bp->out[p].n) memcpy(bp->pairs + at, bp->out[p].p, bp->out[p].n * sizeof *bp->pairs);
-        at += bp->out[p].n;
-    }
+    run_parts(pool, &j, concat_fn);
     bp->npairs = total;
     *pairs = bp->pairs;
     *npairs = total;

@@ -194,12 +194,19 @@ typedef struct rt_broad rt_broad;
 npsoff_status rt_broad_new(rt_broad **out);
 void rt_broad_free(rt_broad *bp);
 /* Every overlapping pair of the n boxes (lo x y z, hi x y z; floats rounded outwards) of which
- * at least one is moving, in an order that depends only on the boxes (not on the threads).
- * Allocates only to grow; NPSOFF_ERR_NOMEM leaves the last result.  The pairs live in bp. */
+ * at least one is moving, each once.  Their order depends only on the boxes and on the sweep
+ * axis, chosen (the widest spread of the centres) by the first call and any call with another
+ * n; never on the threads nor the instruction set.  A box with NaN or with a low bound above
+ * its high one overlaps nothing.  Allocates only to grow; NPSOFF_ERR_NOMEM leaves the last
+ * result.  The pairs live in bp. */
 npsoff_status rt_broad_pairs(rt_broad *bp, const float (*box)[6], const uint8_t *moving, size_t n,
                              rt_pool *pool, const rt_pair **pairs, size_t *npairs);
-/* Timings of the last call's phases, for the benchmark: keys, sort, sweep (seconds). */
+/* Timings of the last call's phases, for the benchmark: reading and sorting the boxes that
+ * moved, the merge, the sweep (seconds). */
 void rt_broad_times(const rt_broad *bp, double t[3]);
+/* The AVX-512 sweep on (where the processor has it) or off; returns the last setting.  For the
+ * tests: both give the same pairs in the same order. */
+bool rt_broad_set_simd(rt_broad *bp, bool on);
 unsigned rt_broad_levels(const rt_broad *bp);
 
 /* ---- colliders and the contact world (contact.c) ---- */

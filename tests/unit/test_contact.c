@@ -10,6 +10,8 @@
 #include "npsoff/contact.h"
 #include "npsoff/runtime.h"
 
+#include "../../runtime/contact_internal.h"
+
 #define G0 9.80665
 #define RT_HALF_PI 1.57079632679489661923
 
@@ -840,6 +842,133 @@ static void test_step_allocates_nothing(void **state) {
     assert_true(cs.touching > N);            /* and it is a pile */
 }
 
+/* ---- the broadphase alone ---- */
+
+static uint64_t bp_rng(uint64_t *s) { /* splitmix64 */
+    uint64_t z = (*s += 0x9e3779b97f4a7c15ULL);
+    z = (z ^ (z >> 30)) * 0xbf58476d1ce4e5b9ULL;
+    z = (z ^ (z >> 27)) * 0x94d049bb133111ebULL;
+    return z ^ (z >> 31);
+}
+static double bp_uniform(uint64_t *s, double lo, double hi) {
+    return lo + (hi - lo) * ((double)(bp_rng(s) >> 11) * 0x1.0p-53);
+}
+
+static int pair_cmp(const void *x, const void *y) {
+    const rt_pair *a = x, *b = y;
+    return a->a != b->a ? (a->a < b->a ? -1 : 1) : a->b != b->b ? (a->b < b->b ? -1 : 1) : 0;
+}
+
+/* Every pair by brute force, sorted. */
+static size_t brute_pairs(const float (*box)[6], const uint8_t *mv, size_t n, rt_pair *out) {
+    size_t k = 0;
+    for (size_t i = 0; i < n; i++) {
+        const float *a = box[i];
+        if (!(a[0] <= a[3] && a[1] <= a[4] && a[2] <= a[5])) continue;
+        for (size_t j = i + 1; j < n; j++) {
+            const float *b = box[j];
+            if (!(b[0] <= b[3] && b[1] <= b[4] && b[2] <= b[5])) continue;
+            if ((mv[i] || mv[j]) && a[0] <= b[3] && b[0] <= a[3] && a[1] <= b[4] && b[1] <= a[4] && a[2] <= b[5] &&
+                b[2] <= a[5])
+                out[k].a = (uint32_t)i, out[k].b = (uint32_t)j, k++;
+        }
+    }
+    return k;
+}
+
+/* The broadphase against brute force on 6,000 boxes of sizes from 1 cm to 4 m (many levels),
+ * some still, some touching exactly, some on a grid (equal low ends: the ties of the sort), a
+ * few unbounded, NaN or empty, over calls that move them a little (the kept order: boxes go
+ * back a few places or change columns) and a lot (teleports): each call's pairs are every
+ * overlapping pair once, with a < b; one thread and two, and the scalar and AVX-512 sweeps, give
+ * the same pairs in the same order; and a fresh broadphase on the same boxes (which sorts them
+ * all) gives that order too. */
+static void test_broadphase(void **state) {
+    (void)state;
+    enum { N = 6000, CALLS = 12 };
+    float(*box)[6] = malloc(N * sizeof *box);
+    double(*c)[4] = malloc(N * sizeof *c);
+    uint8_t *mv = malloc(N);
+    rt_pair *want = malloc(4000000 * sizeof *want), *got = malloc(4000000 * sizeof *got);
+    assert_non_null(box);
+    assert_non_null(c);
+    assert_non_null(mv);
+    assert_non_null(want);
+    assert_non_null(got);
+    uint64_t r = 0x15c0ffee;
+    for (size_t i = 0; i < N; i++) {
+        c[i][0] = bp_uniform(&r, -40, 40);
+        c[i][1] = bp_uniform(&r, 0, 6);
+        c[i][2] = bp_uniform(&r, -10, 10);
+        c[i][3] = exp(bp_uniform(&r, log(0.005), log(2.0))); /* half size */
+        if (i % 7 == 0) /* on a grid: equal low ends */
+            for (int k = 0; k < 3; k++)
+                c[i][k] = 0.25 * floor(c[i][k] * 4);
+        mv[i] = (uint8_t)(i % 5 != 0);
+    }
+    rt_pool *pool;
+    assert_int_equal(rt_pool_create(1, &pool), NPSOFF_OK);
+    rt_broad *b1, *b2, *b3;
+    assert_int_equal(rt_broad_new(&b1), NPSOFF_OK);
+    assert_int_equal(rt_broad_new(&b2), NPSOFF_OK);
+    rt_broad_set_simd(b2, false);
+    size_t total = 0;
+    for (int call = 0; call < CALLS; call++) {
+        for (size_t i = 0; i < N; i++) {
+            double h = c[i][3];
+            for (int k = 0; k < 3; k++) {
+                box[i][k] = (float)(c[i][k] - h);
+                box[i][k + 3] = (float)(c[i][k] + h);
+            }
+            if (i % 997 == 1) /* unbounded */
+                box[i][i % 3] = -INFINITY;
+            if (i % 1499 == 2) box[i][4] = NAN;
+            if (i % 1499 == 3) box[i][3] = box[i][0] - 1; /* low above high: empty */
+            if (i % 11 == 4 && i > 0) /* touching the last box exactly along x */
+                memcpy(box[i], box[i - 1], sizeof box[i]), box[i][0] = box[i - 1][3], box[i][3] = box[i][0] + 0.1f;
+        }
+        size_t nw = brute_pairs((const float(*)[6])box, mv, N, want);
+        const rt_pair *p1, *p2, *p3;
+        size_t n1, n2, n3;
+        assert_int_equal(rt_broad_pairs(b1, (const float(*)[6])box, mv, N, pool, &p1, &n1), NPSOFF_OK);
+        assert_int_equal(rt_broad_pairs(b2, (const float(*)[6])box, mv, N, NULL, &p2, &n2), NPSOFF_OK);
+        assert_int_equal(rt_broad_new(&b3), NPSOFF_OK);
+        assert_int_equal(rt_broad_pairs(b3, (const float(*)[6])box, mv, N, NULL, &p3, &n3), NPSOFF_OK);
+        if (n1 != nw) fail_msg("call %d: %zu pairs, brute force %zu", call, n1, nw);
+        assert_int_equal(n2, n1);
+        assert_int_equal(n3, n1);
+        assert_memory_equal(p1, p2, n1 * sizeof *p1);
+        assert_memory_equal(p1, p3, n1 * sizeof *p1);
+        rt_broad_free(b3);
+        for (size_t i = 0; i < n1; i++)
+            assert_true(p1[i].a < p1[i].b);
+        memcpy(got, p1, n1 * sizeof *got);
+        qsort(got, n1, sizeof *got, pair_cmp);
+        for (size_t i = 0; i < n1; i++)
+            if (got[i].a != want[i].a || got[i].b != want[i].b)
+                fail_msg("call %d: pair %zu is %u %u, brute force %u %u", call, i, got[i].a, got[i].b, want[i].a,
+                         want[i].b);
+        total += n1;
+        /* Move: most a little, every 50th far; sizes change too (other levels). */
+        for (size_t i = 0; i < N; i++) {
+            if (!mv[i]) continue;
+            double step = i % 50 == (size_t)call % 50 ? 20 : 0.05;
+            for (int k = 0; k < 3; k++)
+                c[i][k] += bp_uniform(&r, -step, step);
+            if (i % 13 == 0) c[i][3] *= bp_uniform(&r, 0.6, 1.6);
+        }
+    }
+    assert_true(total > 50000); /* the scene has pairs to find */
+    rt_broad_free(b1);
+    rt_broad_free(b2);
+    rt_pool_destroy(pool);
+    free(box);
+    free(c);
+    free(mv);
+    free(want);
+    free(got);
+}
+
 /* ---- events and queries ---- */
 
 /* A ball dropped on the ground: its contact begins at the time of impact (from the closed form
@@ -933,6 +1062,7 @@ int main(void) {
         cmocka_unit_test(test_threads_identical),
         cmocka_unit_test(test_oom_first_step),
         cmocka_unit_test(test_step_allocates_nothing),
+        cmocka_unit_test(test_broadphase),
         cmocka_unit_test(test_events_queries),
     };
     /* clang-format on */
