@@ -4,8 +4,13 @@
  * moving boxes.  Links only libnpsoffrt.a, as a simulator would (the broadphase alone is timed
  * through the runtime's internal header, runtime/contact_internal.h, as no public call runs it
  * by itself).  Prints one PILE_LINE per scene (the peers print the same lines) and
- *   broad N SECONDS_PER_CALL PAIRS
+ *   broad N SECONDS_PER_CALL PAIRS CPU_SECONDS_PER_CALL ORDER_S MERGE_S SWEEP_S
+ *   floor N STREAM_S GATHER_S WRITE_S
  *   simd VARIANT
+ * (the broadphase's best call of 18 on the wall clock, the CPU time of all threads in that
+ * call and its phases; the floor, in the same run on one thread, best of 5: one pass reading
+ * the N boxes in memory order, one reading them in the broadphase's spatial order, as it must,
+ * and writing that many pairs)
  * (the widest of the step kernels' clones this processor runs: runtime/step.c; the contact
  * code itself is scalar C).
  * usage: contactbench pile N THREADS | contactbench broad N THREADS | contactbench simd */
@@ -107,6 +112,49 @@ static int pile(size_t n, unsigned threads) {
 /* The broadphase alone: n boxes of a sphere's size spread at the pile's density over a slab,
  * all moving, each call after moving every box a little (so its sorts start from last call's
  * order, as in a step). */
+static double cpu_now(void) {
+    struct timespec t;
+    clock_gettime(CLOCK_PROCESS_CPUTIME_ID, &t);
+    return (double)t.tv_sec + 1e-9 * (double)t.tv_nsec;
+}
+
+/* What no broadphase of these boxes can beat on this machine: read the boxes once in memory
+ * order, once in a spatial order (the order of the first members of the pairs, which is the
+ * broadphase's), and write npairs pairs. */
+static void floor_of(const float (*box)[6], size_t n, const rt_pair *pairs, size_t npairs) {
+    uint32_t *order = malloc(n * sizeof *order);
+    rt_pair *out = malloc((npairs + 1) * sizeof *out);
+    uint8_t *seen = calloc(n, 1);
+    if (!order || !out || !seen) return;
+    size_t k = 0;
+    for (size_t i = 0; i < npairs; i++)
+        if (!seen[pairs[i].a]) seen[pairs[i].a] = 1, order[k++] = pairs[i].a;
+    for (size_t i = 0; i < n; i++)
+        if (!seen[i]) order[k++] = (uint32_t)i;
+    double best[3] = {INFINITY, INFINITY, INFINITY};
+    volatile float sink = 0;
+    for (int rep = 0; rep < 5; rep++) {
+        double t0 = pile_now();
+        float acc = 0;
+        for (size_t i = 0; i < n; i++)
+            acc += box[i][0] + box[i][5];
+        double t1 = pile_now();
+        for (size_t i = 0; i < n; i++)
+            acc += box[order[i]][0] + box[order[i]][5];
+        double t2 = pile_now();
+        for (size_t i = 0; i < npairs; i++)
+            out[i].a = (uint32_t)i, out[i].b = (uint32_t)(i + 1);
+        double t3 = pile_now();
+        sink = acc + (float)out[npairs / 2].b;
+        best[0] = fmin(best[0], t1 - t0), best[1] = fmin(best[1], t2 - t1), best[2] = fmin(best[2], t3 - t2);
+    }
+    (void)sink;
+    printf("floor %zu %.6g %.6g %.6g\n", n, best[0], best[1], best[2]);
+    free(order);
+    free(out);
+    free(seen);
+}
+
 static int broad(size_t n, unsigned threads) {
     rt_broad *bp;
     rt_pool *pool = NULL;
@@ -125,8 +173,9 @@ static int broad(size_t n, unsigned threads) {
         moving[i] = 1;
     }
     const int calls = 20;
-    double best = INFINITY;
+    double best = INFINITY, best_cpu = 0, phases[3] = {0, 0, 0};
     size_t npairs = 0;
+    const rt_pair *pairs = NULL;
     for (int k = 0; k < calls; k++) {
         for (size_t i = 0; i < n; i++) {
             for (int j = 0; j < 3; j++) {
@@ -135,14 +184,24 @@ static int broad(size_t n, unsigned threads) {
                 box[i][3 + j] = (float)(c[i][j] + PILE_RADIUS);
             }
         }
-        const rt_pair *pairs;
-        double t0 = pile_now();
+        double t0 = pile_now(), c0 = cpu_now();
         if (rt_broad_pairs(bp, (const float(*)[6])box, moving, n, pool, &pairs, &npairs) != NPSOFF_OK)
             return 1;
-        double t = pile_now() - t0;
-        if (k >= 2 && t < best) best = t;
+        double t = pile_now() - t0, ct = cpu_now() - c0;
+        if (k >= 2 && t < best) {
+            best = t;
+            best_cpu = ct;
+            rt_broad_times(bp, phases);
+        }
     }
-    printf("broad %zu %.6g %zu\n", n, best, npairs);
+    printf("broad %zu %.6g %zu %.6g %.6g %.6g %.6g\n", n, best, npairs, best_cpu, phases[0], phases[1], phases[2]);
+    /* The pairs in the order of their first members' first appearance: the spatial order. */
+    rt_pair *copy = malloc((npairs + 1) * sizeof *copy);
+    if (copy) {
+        memcpy(copy, pairs, npairs * sizeof *copy);
+        floor_of((const float(*)[6])box, n, copy, npairs);
+        free(copy);
+    }
     rt_broad_free(bp);
     if (pool) rt_pool_destroy(pool);
     free(box);

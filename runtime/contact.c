@@ -63,6 +63,8 @@ void rt_contact_free(npsoff_env *env) {
     common_free(cw->col);
     rt_bvh_free(&cw->sbvh);
     common_free(cw->sitem);
+    common_free(cw->slo);
+    common_free(cw->shi);
     common_free(cw->planes);
     common_free(cw->moving);
     common_free(cw->s0);
@@ -214,7 +216,7 @@ void rt_contact_moved(npsoff_env *env, uint32_t slot) {
     rt_object *o = &env->objects[slot];
     if (o->collider == RT_NONE || !env->contact) return;
     rt_contact_world *cw = env->contact;
-    if (o->flags & RT_STATIC) cw->static_dirty = true;
+    if (o->flags & RT_STATIC) cw->static_moved = true; /* the same shapes: a refit */
     rt_contact_wake(env, slot);
     wake_partners(env, o->collider);
     cw->stepped = false;
@@ -693,42 +695,59 @@ static void still_box(const rt_contact_world *cw, uint32_t c, const rt_xf *x, fl
     out[3] = up(hi.x + pad), out[4] = up(hi.y + pad), out[5] = up(hi.z + pad);
 }
 
+/* The world box of static collider c at its pose now. */
+static void static_box(npsoff_env *env, const rt_collider *c, rt_v3 *lo, rt_v3 *hi) {
+    const rt_object *o = &env->objects[c->slot];
+    double s[RT_NSTATE];
+    hot_state(env, o->dense, s);
+    rt_xf x;
+    pose_of(o, s, &x);
+    rt_geom_aabb(&c->shape, &x, lo, hi);
+}
+
 static npsoff_status rebuild_statics(npsoff_env *env, rt_contact_world *cw) {
     size_t n = 0;
     for (size_t i = 0; i < cw->ncol; i++)
         if ((cw->col[i].flags & (RT_C_LIVE | RT_C_STATIC)) == (RT_C_LIVE | RT_C_STATIC) &&
             !is_plane(&cw->col[i]))
             n++;
-    if (common_grow((void **)&cw->sitem, &cw->sitem_cap, n + 1, sizeof *cw->sitem) != 0)
+    if (common_grow((void **)&cw->sitem, &cw->sitem_cap, n + 1, sizeof *cw->sitem) != 0 ||
+        common_grow((void **)&cw->slo, &cw->slo_cap, n + 1, sizeof *cw->slo) != 0 ||
+        common_grow((void **)&cw->shi, &cw->shi_cap, n + 1, sizeof *cw->shi) != 0)
         return rt_nomem("for the static shapes");
-    rt_v3 *lo = common_calloc(n + 1, sizeof *lo), *hi = common_calloc(n + 1, sizeof *hi);
-    if (!lo || !hi) {
-        common_free(lo);
-        common_free(hi);
-        return rt_nomem("for the static shapes");
-    }
+    /* The items' boxes are kept: a static that moves refits the hierarchy to them. */
+    rt_v3 *lo = cw->slo, *hi = cw->shi;
     size_t k = 0;
     for (size_t i = 0; i < cw->ncol; i++) {
         const rt_collider *c = &cw->col[i];
         if ((c->flags & (RT_C_LIVE | RT_C_STATIC)) != (RT_C_LIVE | RT_C_STATIC) || is_plane(c)) continue;
-        const rt_object *o = &env->objects[c->slot];
-        double s[RT_NSTATE];
-        hot_state(env, o->dense, s);
-        rt_xf x;
-        pose_of(o, s, &x);
-        rt_geom_aabb(&c->shape, &x, &lo[k], &hi[k]);
-        cw->sitem[k++] = (uint32_t)i;
+        static_box(env, c, &lo[k], &hi[k]);
+        k++;
     }
     rt_bvh t;
     npsoff_status st = rt_bvh_build(&t, lo, hi, n);
-    common_free(lo);
-    common_free(hi);
     if (st != NPSOFF_OK) return rt_nomem("for the static shapes");
+    /* Only now that nothing can fail: the items' colliders. */
+    k = 0;
+    for (size_t i = 0; i < cw->ncol; i++) {
+        const rt_collider *c = &cw->col[i];
+        if ((c->flags & (RT_C_LIVE | RT_C_STATIC)) != (RT_C_LIVE | RT_C_STATIC) || is_plane(c)) continue;
+        cw->sitem[k++] = (uint32_t)i;
+    }
     rt_bvh_free(&cw->sbvh);
     cw->sbvh = t;
     cw->nsitem = n;
     cw->static_dirty = false;
+    cw->static_moved = false;
     return NPSOFF_OK;
+}
+
+/* A static moved (none was added or removed): the hierarchy refitted, allocating nothing. */
+static void refit_statics(npsoff_env *env, rt_contact_world *cw) {
+    for (size_t k = 0; k < cw->nsitem; k++)
+        static_box(env, &cw->col[cw->sitem[k]], &cw->slo[k], &cw->shi[k]);
+    rt_bvh_refit(&cw->sbvh, cw->slo, cw->shi);
+    cw->static_moved = false;
 }
 
 static bool filter_ok(const rt_collider *a, const rt_collider *b) {
@@ -789,6 +808,7 @@ npsoff_status rt_contact_before(npsoff_env *env, double dt) {
     rt_contact_world *cw = env->contact;
     npsoff_status st;
     if (cw->static_dirty && (st = rebuild_statics(env, cw)) != NPSOFF_OK) return st;
+    if (cw->static_moved) refit_statics(env, cw);
     cw->nproxy = 0;
     for (size_t i = 0; i < cw->ncol; i++) {
         rt_collider *k = &cw->col[i];

@@ -154,6 +154,9 @@ npsoff_status rt_hull_box(rt_v3 center, rt_v3 half, rt_hull **out);
 void rt_hull_free(rt_hull *h);
 /* A BVH over n boxes (lo[i], hi[i]); leaves of at most 4. */
 npsoff_status rt_bvh_build(rt_bvh *t, const rt_v3 *lo, const rt_v3 *hi, size_t n);
+/* The same hierarchy fitted to its items' new boxes (as many as it was built with): every node
+ * the union of its items'.  Allocates nothing; the tree may be looser than a new build. */
+void rt_bvh_refit(rt_bvh *t, const rt_v3 *lo, const rt_v3 *hi);
 void rt_bvh_free(rt_bvh *t);
 
 /* ---- narrowphase ---- */
@@ -269,9 +272,12 @@ typedef struct rt_contact_world {
     rt_collider *col;
     size_t ncol, col_cap, nlive, nstatic;
     uint32_t free_col;
-    /* static shapes: a hierarchy over their boxes (planes apart), rebuilt when one changes */
-    bool static_dirty;
+    /* static shapes: a hierarchy over their boxes (planes apart), rebuilt when one is added or
+     * removed (static_dirty), refitted to its items' boxes slo/shi when one moves */
+    bool static_dirty, static_moved;
     rt_bvh sbvh;
+    rt_v3 *slo, *shi;
+    size_t slo_cap, shi_cap;
     uint32_t *sitem; /* the collider of each hierarchy item */
     size_t nsitem, sitem_cap;
     uint32_t *planes;

@@ -450,6 +450,23 @@ npsoff_status rt_bvh_build(rt_bvh *t, const rt_v3 *lo, const rt_v3 *hi, size_t n
     return NPSOFF_OK;
 }
 
+/* Children come after their parent (rt_bvh_build numbers them so): from the last node back,
+ * every child is done before its parent. */
+void rt_bvh_refit(rt_bvh *t, const rt_v3 *lo, const rt_v3 *hi) {
+    for (size_t k = t->nnodes; k-- > 0;) {
+        rt_bvh_node *nd = &t->nodes[k];
+        if (nd->count) {
+            bvh_node_box(nd, lo, hi, t->order + nd->first, nd->count);
+            continue;
+        }
+        const rt_bvh_node *l = &t->nodes[nd->first], *r = &t->nodes[nd->first + 1];
+        for (int i = 0; i < 3; i++) {
+            nd->lo[i] = fmin(l->lo[i], r->lo[i]);
+            nd->hi[i] = fmax(l->hi[i], r->hi[i]);
+        }
+    }
+}
+
 /* ---- meshes ---- */
 
 static void mesh_free(rt_mesh *m) {

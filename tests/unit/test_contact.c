@@ -842,6 +842,48 @@ static void test_step_allocates_nothing(void **state) {
     assert_true(cs.touching > N);            /* and it is a pile */
 }
 
+/* Moving a static object between steps refits the static shapes' hierarchy and allocates
+ * nothing (it rebuilt the hierarchy, allocating, in the next step): twelve static slabs, three
+ * balls resting on three of them; once warmed up, one ball is lifted far away and the last slab
+ * moved under it, and in the 150 steps that follow nothing is allocated while the ball falls
+ * onto the slab at its new place (and rests on it, not through it). */
+static void test_static_move_allocates_nothing(void **state) {
+    (void)state;
+    npsoff_env *env = env_new(1, true);
+    enum { SLABS = 12 };
+    npsoff_object_id slab[SLABS], balls[3];
+    const double r = 0.2, half[3] = {0.5, 0.1, 0.5};
+    for (int i = 0; i < SLABS; i++) {
+        npsoff_object_def d = npsoff_object_default_def();
+        d.position[0] = 3.0 * i;
+        assert_int_equal(npsoff_env_add_object(env, &d, &slab[i]), NPSOFF_OK);
+        npsoff_collision_def c = npsoff_collision_default_def();
+        c.shape = NPSOFF_SHAPE_BOX;
+        memcpy(c.half_extent, half, sizeof c.half_extent);
+        c.is_static = true;
+        assert_int_equal(npsoff_object_set_collision(env, slab[i], &c), NPSOFF_OK);
+    }
+    for (int i = 0; i < 3; i++) {
+        const double p[3] = {3.0 * i, half[1] + r, 0}, v[3] = {0, 0, 0};
+        balls[i] = ball(env, p, v, 1, r, 0, 0.5);
+    }
+    tu_oom_begin(false); /* counts the allocations, refuses none */
+    steps(env, 100, 0.01);
+    unsigned long before = tu_oom()->calls;
+    const double up[3] = {100, 3, 0}, under[3] = {100, 0, 0};
+    assert_int_equal(npsoff_object_set(env, balls[2], NPSOFF_POSITION, up), NPSOFF_OK);
+    assert_int_equal(npsoff_object_set(env, slab[SLABS - 1], NPSOFF_POSITION, under), NPSOFF_OK);
+    steps(env, 150, 0.01);
+    unsigned long calls = tu_oom()->calls - before;
+    npsoff_set_allocator(NULL);
+    double p[3];
+    get(env, balls[2], NPSOFF_POSITION, p);
+    npsoff_env_destroy(env);
+    if (calls != 0) fail_msg("moving a static object: %lu allocations in the steps after", calls);
+    if (fabs(p[0] - 100) > 1e-9 || fabs(p[1] - (half[1] + r)) > 1e-3)
+        fail_msg("the ball is at %g %g, not on the moved slab", p[0], p[1]);
+}
+
 /* ---- the broadphase alone ---- */
 
 static uint64_t bp_rng(uint64_t *s) { /* splitmix64 */
@@ -1062,6 +1104,7 @@ int main(void) {
         cmocka_unit_test(test_threads_identical),
         cmocka_unit_test(test_oom_first_step),
         cmocka_unit_test(test_step_allocates_nothing),
+        cmocka_unit_test(test_static_move_allocates_nothing),
         cmocka_unit_test(test_broadphase),
         cmocka_unit_test(test_events_queries),
     };
