@@ -194,7 +194,8 @@ static int broad(size_t n, unsigned threads) {
             rt_broad_times(bp, phases);
         }
     }
-    printf("broad %zu %.6g %zu %.6g %.6g %.6g %.6g\n", n, best, npairs, best_cpu, phases[0], phases[1], phases[2]);
+    printf("broad %zu %.6g %zu %.6g %.6g %.6g %.6g\n", n, best, npairs, best_cpu, phases[0], phases[1],
+           phases[2]);
     /* The pairs in the order of their first members' first appearance: the spatial order. */
     rt_pair *copy = malloc((npairs + 1) * sizeof *copy);
     if (copy) {

@@ -113,8 +113,8 @@ npsoff_status rt_broad_new(rt_broad **out) {
 }
 
 static void free_boxes(rt_broad *bp) {
-    void *p[] = {bp->lx, bp->hx, bp->ly, bp->hy, bp->lz, bp->hz, bp->id,   bp->mv,
-                 bp->key, bp->S, bp->M, bp->t,  bp->t2, bp->slot, bp->slot2};
+    void *p[] = {bp->lx,  bp->hx, bp->ly, bp->hy, bp->lz, bp->hz,   bp->id,   bp->mv,
+                 bp->key, bp->S,  bp->M,  bp->t,  bp->t2, bp->slot, bp->slot2};
     for (size_t i = 0; i < sizeof p / sizeof p[0]; i++)
         common_free(p[i]);
 }
@@ -133,7 +133,8 @@ unsigned rt_broad_levels(const rt_broad *bp) { return bp->nlevels; }
 bool rt_broad_set_simd(rt_broad *bp, bool on) {
     bool was = bp->simd;
 #if BROAD_AVX512
-    if (!on) bp->simd = false;
+    if (!on)
+        bp->simd = false;
     else
         bp->simd = __builtin_cpu_supports("avx512f") && __builtin_cpu_supports("avx512vl") &&
                    __builtin_cpu_supports("avx512bw");
@@ -166,9 +167,11 @@ static npsoff_status reserve(rt_broad *bp, size_t n) {
     rt_broad nb = *bp;
     nb.lx = big(cap, sizeof(float)), nb.hx = big(cap, sizeof(float)), nb.ly = big(cap, sizeof(float));
     nb.hy = big(cap, sizeof(float)), nb.lz = big(cap, sizeof(float)), nb.hz = big(cap, sizeof(float));
-    nb.id = big(cap, sizeof(uint32_t)), nb.mv = big(cap + 16, 1), /* slack: 8-byte loads */ nb.key = big(cap, sizeof(uint64_t));
+    nb.id = big(cap, sizeof(uint32_t)), nb.mv = big(cap + 16, 1),
+    /* slack: 8-byte loads */ nb.key = big(cap, sizeof(uint64_t));
     nb.S = big(cap, sizeof(rec)), nb.M = big(cap, sizeof(rec)), nb.t = big(cap, sizeof(tag));
-    nb.t2 = big(cap, sizeof(tag)), nb.slot = big(cap, sizeof(uint32_t)), nb.slot2 = big(cap, sizeof(uint32_t));
+    nb.t2 = big(cap, sizeof(tag)), nb.slot = big(cap, sizeof(uint32_t)),
+    nb.slot2 = big(cap, sizeof(uint32_t));
     if (!nb.lx || !nb.hx || !nb.ly || !nb.hy || !nb.lz || !nb.hz || !nb.id || !nb.mv || !nb.key || !nb.S ||
         !nb.M || !nb.t || !nb.t2 || !nb.slot || !nb.slot2) {
         free_boxes(&nb);
@@ -196,7 +199,9 @@ static inline bool rec_less(const rec *a, const rec *b) {
     return la < lb;
 }
 
-static inline bool tag_less(const tag *a, const tag *b) { return a->hi != b->hi ? a->hi < b->hi : a->lo < b->lo; }
+static inline bool tag_less(const tag *a, const tag *b) {
+    return a->hi != b->hi ? a->hi < b->hi : a->lo < b->lo;
+}
 static inline tag tag_of(const rec *r) {
     tag t = {r->key, (uint64_t)ordered(r->b[0]) << 32 | (r->id & 0x7fffffffu)};
     return t;
@@ -242,7 +247,8 @@ static inline void make_rec(const float *in, bool moving, uint32_t id, const int
         cy = cell((double)ly, inv);
         cz = cell((double)lz, inv);
     }
-    r->key = (uint64_t)(e + EXP_BIAS) << 56 | (uint64_t)(cz + COL_HALF) << COL_SHIFT | (uint64_t)(cy + COL_HALF);
+    r->key =
+        (uint64_t)(e + EXP_BIAS) << 56 | (uint64_t)(cz + COL_HALF) << COL_SHIFT | (uint64_t)(cy + COL_HALF);
     r->id = id | (moving ? 0x80000000u : 0);
     r->pad = 0;
     r->b[0] = lx, r->b[1] = hx, r->b[2] = ly, r->b[3] = hy, r->b[4] = lz, r->b[5] = hz;
@@ -349,7 +355,8 @@ static void sort_tags(rt_broad *bp, size_t n, bool by_index) {
         uint64_t d = shift < 64 ? dlo >> shift | (shift ? dhi << (64 - shift) : 0) : dhi >> (shift - 64);
         if (!(d & 2047)) continue;
         memset(count, 0, sizeof count);
-#define DIGIT(x) ((shift < 64 ? ((x).lo >> shift | (shift ? (x).hi << (64 - shift) : 0)) : (x).hi >> (shift - 64)) & 2047)
+#define DIGIT(x)                                                                                             \
+    ((shift < 64 ? ((x).lo >> shift | (shift ? (x).hi << (64 - shift) : 0)) : (x).hi >> (shift - 64)) & 2047)
         for (size_t i = 0; i < n; i++)
             count[DIGIT(t[i])]++;
         size_t sum = 0;
@@ -490,7 +497,8 @@ static inline bool overlaps(const view *v, size_t a, size_t b) {
 /* Box a against positions [b, end) while their low x is at most a's high x; `two_sided`:
  * test the high x too (another column: b may lie before a). */
 ALWAYS void scan_scalar(const view *v, size_t a, size_t b, size_t end, bool two_sided, part_out *o) {
-    const float ahx = v->hx[a], alx = v->lx[a], aly = v->ly[a], ahy = v->hy[a], alz = v->lz[a], ahz = v->hz[a];
+    const float ahx = v->hx[a], alx = v->lx[a], aly = v->ly[a], ahy = v->hy[a], alz = v->lz[a],
+                ahz = v->hz[a];
     const bool am = v->mv[a];
     const uint32_t ia = v->id[a];
     for (; b < end && v->lx[b] <= ahx; b++)
@@ -509,7 +517,7 @@ ALWAYS size_t skip_scalar(const view *v, size_t cur, size_t end, float thr) {
 #if BROAD_AVX512
 #define AVX512 __attribute__((target("avx512f,avx512vl,avx512bw,bmi,bmi2,popcnt")))
 
-AVX512 ALWAYS __mmask8 lanes(size_t left) { return left >= 8 ? (__mmask8)0xff : (__mmask8)((1u << left) - 1); }
+AVX512 ALWAYS __mmask8 lanes(size_t left) { return (__mmask8)(left >= 8 ? 0xffu : (1u << left) - 1u); }
 
 /* The pairs (a, b) of the lanes of m, each (smaller, larger) index, after the part's pairs. */
 AVX512 ALWAYS void emit8(part_out *o, __mmask8 m, __m256i ia, __m256i ib) {
@@ -537,9 +545,9 @@ AVX512 ALWAYS void emit8(part_out *o, __mmask8 m, __m256i ia, __m256i ib) {
  * up to a's high x; `two_sided` tests the high x too (another column). */
 AVX512 ALWAYS size_t scan_avx(const view *v, size_t a, size_t cur, size_t end, float thr, bool two_sided,
                               part_out *o) {
-    const __m256 ahx = _mm256_set1_ps(v->hx[a]), alx = _mm256_set1_ps(v->lx[a]), aly = _mm256_set1_ps(v->ly[a]),
-                 ahy = _mm256_set1_ps(v->hy[a]), alz = _mm256_set1_ps(v->lz[a]), ahz = _mm256_set1_ps(v->hz[a]),
-                 t = _mm256_set1_ps(thr);
+    const __m256 ahx = _mm256_set1_ps(v->hx[a]), alx = _mm256_set1_ps(v->lx[a]),
+                 aly = _mm256_set1_ps(v->ly[a]), ahy = _mm256_set1_ps(v->hy[a]),
+                 alz = _mm256_set1_ps(v->lz[a]), ahz = _mm256_set1_ps(v->hz[a]), t = _mm256_set1_ps(thr);
     const __m256i ia = _mm256_set1_epi32((int)v->id[a]);
     const bool am = v->mv[a];
     size_t first = end;
@@ -555,14 +563,15 @@ AVX512 ALWAYS size_t scan_avx(const view *v, size_t a, size_t cur, size_t end, f
         }
         const __mmask8 win = _mm256_mask_cmp_ps_mask((__mmask8)(valid & ~lt), vlx, ahx, _CMP_LE_OQ);
         __mmask8 m = win;
-        if (two_sided) m = _mm256_mask_cmp_ps_mask(m, _mm256_maskz_loadu_ps(valid, v->hx + b), alx, _CMP_GE_OQ);
+        if (two_sided)
+            m = _mm256_mask_cmp_ps_mask(m, _mm256_maskz_loadu_ps(valid, v->hx + b), alx, _CMP_GE_OQ);
         m = _mm256_mask_cmp_ps_mask(m, _mm256_maskz_loadu_ps(valid, v->ly + b), ahy, _CMP_LE_OQ);
         m = _mm256_mask_cmp_ps_mask(m, _mm256_maskz_loadu_ps(valid, v->hy + b), aly, _CMP_GE_OQ);
         m = _mm256_mask_cmp_ps_mask(m, _mm256_maskz_loadu_ps(valid, v->lz + b), ahz, _CMP_LE_OQ);
         m = _mm256_mask_cmp_ps_mask(m, _mm256_maskz_loadu_ps(valid, v->hz + b), alz, _CMP_GE_OQ);
         __m128i mv8 = _mm_loadl_epi64((const void *)(v->mv + b)); /* 8 bytes: the arrays have slack */
         __mmask8 mm = (__mmask8)(m & _mm_test_epi8_mask(mv8, _mm_set1_epi8(1)));
-        m = am ? m : mm;
+        m = (__mmask8)(am ? m : mm);
         emit8(o, m, ia, _mm256_maskz_loadu_epi32(valid, v->id + b));
         if ((__mmask8)(win | lt) != 0xff) break; /* the window or the column ended in this block */
     }

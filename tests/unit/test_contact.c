@@ -910,8 +910,8 @@ static size_t brute_pairs(const float (*box)[6], const uint8_t *mv, size_t n, rt
         for (size_t j = i + 1; j < n; j++) {
             const float *b = box[j];
             if (!(b[0] <= b[3] && b[1] <= b[4] && b[2] <= b[5])) continue;
-            if ((mv[i] || mv[j]) && a[0] <= b[3] && b[0] <= a[3] && a[1] <= b[4] && b[1] <= a[4] && a[2] <= b[5] &&
-                b[2] <= a[5])
+            if ((mv[i] || mv[j]) && a[0] <= b[3] && b[0] <= a[3] && a[1] <= b[4] && b[1] <= a[4] &&
+                a[2] <= b[5] && b[2] <= a[5])
                 out[k].a = (uint32_t)i, out[k].b = (uint32_t)j, k++;
         }
     }
@@ -943,7 +943,7 @@ static void test_broadphase(void **state) {
         c[i][1] = bp_uniform(&r, 0, 6);
         c[i][2] = bp_uniform(&r, -10, 10);
         c[i][3] = exp(bp_uniform(&r, log(0.005), log(2.0))); /* half size */
-        if (i % 7 == 0) /* on a grid: equal low ends */
+        if (i % 7 == 0)                                      /* on a grid: equal low ends */
             for (int k = 0; k < 3; k++)
                 c[i][k] = 0.25 * floor(c[i][k] * 4);
         mv[i] = (uint8_t)(i % 5 != 0);
@@ -966,8 +966,9 @@ static void test_broadphase(void **state) {
                 box[i][i % 3] = -INFINITY;
             if (i % 1499 == 2) box[i][4] = NAN;
             if (i % 1499 == 3) box[i][3] = box[i][0] - 1; /* low above high: empty */
-            if (i % 11 == 4 && i > 0) /* touching the last box exactly along x */
-                memcpy(box[i], box[i - 1], sizeof box[i]), box[i][0] = box[i - 1][3], box[i][3] = box[i][0] + 0.1f;
+            if (i % 11 == 4 && i > 0)                     /* touching the last box exactly along x */
+                memcpy(box[i], box[i - 1], sizeof box[i]), box[i][0] = box[i - 1][3],
+                                                           box[i][3] = box[i][0] + 0.1f;
         }
         size_t nw = brute_pairs((const float(*)[6])box, mv, N, want);
         const rt_pair *p1, *p2, *p3;
@@ -988,8 +989,8 @@ static void test_broadphase(void **state) {
         qsort(got, n1, sizeof *got, pair_cmp);
         for (size_t i = 0; i < n1; i++)
             if (got[i].a != want[i].a || got[i].b != want[i].b)
-                fail_msg("call %d: pair %zu is %u %u, brute force %u %u", call, i, got[i].a, got[i].b, want[i].a,
-                         want[i].b);
+                fail_msg("call %d: pair %zu is %u %u, brute force %u %u", call, i, got[i].a, got[i].b,
+                         want[i].a, want[i].b);
         total += n1;
         /* Move: most a little, every 50th far; sizes change too (other levels). */
         for (size_t i = 0; i < N; i++) {
