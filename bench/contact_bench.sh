@@ -30,7 +30,7 @@ $1 == "pile" { key = $2 " " $3; ms[key] = $5; depth[key] = $6; mean[key] = $7; d
                       1e3 * $6, 1e3 * $7, 1e3 * $8, $9, $10 }
 $1 == "broad" { bn = $2; bs = $3; bp = $4; bc = $5; b0 = $6; b1 = $7; b2 = $8 }
 $1 == "floor" { fs = $3; fg = $4; fw = $5 }
-$1 == "simd" { simd = $2 }
+$1 == "simd" { simd = $2; bsimd = $3 }
 BEGIN { printf "contact: the pile (measured under load; wall clock)\n"
         printf "%-8s %7s %10s %10s %10s %10s %10s %7s %5s\n", "engine", "N", "ms/step", "ns/body", \
                "depth mm", "mean mm", "drift mm", "asleep", "out" }
@@ -38,7 +38,7 @@ END {
     printf "broadphase alone: %d moving boxes, 2 threads: %.2f ms a call (CPU %.2f ms in all threads), %d pairs\n", bn, 1e3 * bs, 1e3 * bc, bp
     printf "  phases: read and sort %.2f ms, merge %.2f ms, sweep %.2f ms (wall)\n", 1e3 * b0, 1e3 * b1, 1e3 * b2
     printf "  floor (one thread): read the boxes %.2f ms in memory order, %.2f ms in spatial order; write the pairs %.2f ms\n", 1e3 * fs, 1e3 * fg, 1e3 * fw
-    printf "simd: the step kernels ran their %s clone; the contact code is scalar\n", simd
+    printf "simd: the step kernels ran their %s clone, the broadphase its %s sweep; the rest of the contact code is scalar\n", simd, bsimd
     k = "offc-2 10000"; b = "bullet 10000"
     if ((k in ms) && (b in ms)) {
         ok = ms[b] >= 3 * ms[k]

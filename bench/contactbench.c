@@ -6,13 +6,13 @@
  * by itself).  Prints one PILE_LINE per scene (the peers print the same lines) and
  *   broad N SECONDS_PER_CALL PAIRS CPU_SECONDS_PER_CALL ORDER_S MERGE_S SWEEP_S
  *   floor N STREAM_S GATHER_S WRITE_S
- *   simd VARIANT
+ *   simd VARIANT BROADPHASE_SWEEP
  * (the broadphase's best call of 18 on the wall clock, the CPU time of all threads in that
  * call and its phases; the floor, in the same run on one thread, best of 5: one pass reading
  * the N boxes in memory order, one reading them in the broadphase's spatial order, as it must,
  * and writing that many pairs)
- * (the widest of the step kernels' clones this processor runs: runtime/step.c; the contact
- * code itself is scalar C).
+ * (the widest of the step kernels' clones this processor runs: runtime/step.c; and the
+ * broadphase's sweep, avx512 or scalar; the rest of the contact code is scalar C).
  * usage: contactbench pile N THREADS | contactbench broad N THREADS | contactbench simd */
 #include <stdio.h>
 #include <stdlib.h>
@@ -214,9 +214,15 @@ static int broad(size_t n, unsigned threads) {
 int main(int argc, char **argv) {
     if (argc == 2 && !strcmp(argv[1], "simd")) {
         __builtin_cpu_init();
-        printf("simd %s\n", __builtin_cpu_supports("avx512f") ? "avx512f"
-                            : __builtin_cpu_supports("avx2")  ? "avx2"
-                                                              : "default");
+        rt_broad *bp;
+        if (rt_broad_new(&bp) != NPSOFF_OK) return 1;
+        bool avx = rt_broad_set_simd(bp, true); /* the sweep's own choice, for this processor */
+        rt_broad_free(bp);
+        printf("simd %s %s\n",
+               __builtin_cpu_supports("avx512f") ? "avx512f"
+               : __builtin_cpu_supports("avx2")  ? "avx2"
+                                                 : "default",
+               avx ? "avx512" : "scalar");
         return 0;
     }
     if (argc != 4) {
