@@ -154,6 +154,9 @@ npsoff_status rt_hull_box(rt_v3 center, rt_v3 half, rt_hull **out);
 void rt_hull_free(rt_hull *h);
 /* A BVH over n boxes (lo[i], hi[i]); leaves of at most 4. */
 npsoff_status rt_bvh_build(rt_bvh *t, const rt_v3 *lo, const rt_v3 *hi, size_t n);
+/* The same hierarchy fitted to its items' new boxes (as many as it was built with): every node
+ * the union of its items'.  Allocates nothing; the tree may be looser than a new build. */
+void rt_bvh_refit(rt_bvh *t, const rt_v3 *lo, const rt_v3 *hi);
 void rt_bvh_free(rt_bvh *t);
 
 /* ---- narrowphase ---- */
@@ -194,12 +197,19 @@ typedef struct rt_broad rt_broad;
 npsoff_status rt_broad_new(rt_broad **out);
 void rt_broad_free(rt_broad *bp);
 /* Every overlapping pair of the n boxes (lo x y z, hi x y z; floats rounded outwards) of which
- * at least one is moving, in an order that depends only on the boxes (not on the threads).
- * Allocates only to grow; NPSOFF_ERR_NOMEM leaves the last result.  The pairs live in bp. */
+ * at least one is moving, each once.  Their order depends only on the boxes and on the sweep
+ * axis, chosen (the widest spread of the centres) by the first call and any call with another
+ * n; never on the threads nor the instruction set.  A box with NaN or with a low bound above
+ * its high one overlaps nothing.  Allocates only to grow; NPSOFF_ERR_NOMEM leaves the last
+ * result.  The pairs live in bp. */
 npsoff_status rt_broad_pairs(rt_broad *bp, const float (*box)[6], const uint8_t *moving, size_t n,
                              rt_pool *pool, const rt_pair **pairs, size_t *npairs);
-/* Timings of the last call's phases, for the benchmark: keys, sort, sweep (seconds). */
+/* Timings of the last call's phases, for the benchmark: reading and sorting the boxes that
+ * moved, the merge, the sweep (seconds). */
 void rt_broad_times(const rt_broad *bp, double t[3]);
+/* The AVX-512 sweep on (where the processor has it) or off; returns the last setting.  For the
+ * tests: both give the same pairs in the same order. */
+bool rt_broad_set_simd(rt_broad *bp, bool on);
 unsigned rt_broad_levels(const rt_broad *bp);
 
 /* ---- colliders and the contact world (contact.c) ---- */
@@ -262,9 +272,12 @@ typedef struct rt_contact_world {
     rt_collider *col;
     size_t ncol, col_cap, nlive, nstatic;
     uint32_t free_col;
-    /* static shapes: a hierarchy over their boxes (planes apart), rebuilt when one changes */
-    bool static_dirty;
+    /* static shapes: a hierarchy over their boxes (planes apart), rebuilt when one is added or
+     * removed (static_dirty), refitted to its items' boxes slo/shi when one moves */
+    bool static_dirty, static_moved;
     rt_bvh sbvh;
+    rt_v3 *slo, *shi;
+    size_t slo_cap, shi_cap;
     uint32_t *sitem; /* the collider of each hierarchy item */
     size_t nsitem, sitem_cap;
     uint32_t *planes;
