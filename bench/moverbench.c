@@ -49,6 +49,8 @@ int main(int argc, char **argv) {
         return 1;
     }
     double t_open = now_ms() - t0, c_open = cpu_ms() - c0;
+    /* The open's own compile (d->compile_ms is the last compile's: after the edits below, an edit's). */
+    double open_compile = d->compile_ms;
     size_t polys = mover_doc_ir(d)->npolygons;
     size_t len = 0;
     t0 = now_ms();
@@ -73,6 +75,7 @@ int main(int argc, char **argv) {
         mover_handle(&app, (const unsigned char *)msg, strlen(msg), false, &r);
         t[i] = now_ms() - a;
         c[i] = cpu_ms() - ca;
+        if (getenv("MOVERBENCH_EACH")) fprintf(stderr, "edit %d: %.1f ms wall, %.1f ms CPU, compile %.1f ms\n", i, t[i], c[i], d->compile_ms);
         if (r.n < 2 || strstr((const char *)r.items[0].data, "\"ok\":true") == NULL) {
             fprintf(stderr, "moverbench: the edit was refused: %.*s\n", (int)r.items[0].len, r.items[0].data);
             return 1;
@@ -84,7 +87,7 @@ int main(int argc, char **argv) {
     printf(
         "  %-28s %zu polygons: open and compile (%d thread%s) %.1f ms (%.1f ms of CPU, the compile %.1f ms), "
         "geometry frame %.1f ms (%.1f ms of CPU), %zu bytes (%.1f bytes/polygon)\n",
-        argv[1], polys, threads, threads == 1 ? "" : "s", t_open, c_open, d->compile_ms, t_frame, c_frame,
+        argv[1], polys, threads, threads == 1 ? "" : "s", t_open, c_open, open_compile, t_frame, c_frame,
         len, (double)len / (double)(polys ? polys : 1));
     printf("  %-28s recompile after an edit: median %.1f ms, p90 %.1f ms, max %.1f ms wall; median %.1f ms "
            "of CPU "

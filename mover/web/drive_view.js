@@ -36,6 +36,7 @@ export class DriveView {
     this.shards = new THREE.Mesh(new THREE.BufferGeometry(), new THREE.MeshLambertMaterial({ color: C.shard, side: THREE.DoubleSide }));
     this.shards.name = 'shards';
     this.shards.frustumCulled = false;
+    this.shards.visible = false; // until there are shards: its program is linked when the drive first shows them
     this.world.add(this.shards);
     this.grabArrow = new THREE.ArrowHelper(new THREE.Vector3(1, 0, 0), new THREE.Vector3(), 1, C.grab);
     this.grabArrow.visible = false;

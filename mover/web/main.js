@@ -37,6 +37,8 @@ const forces = new ForcesView(view);
 const driveView = new DriveView(view, objectView, forces);
 hud(document.getElementById('view'));
 const plots = new Plots(document.getElementById('plots'), document.getElementById('timeline'));
+// Every view has put its things in the scene: the programs of the first frame, compiled now.
+view.warmUp();
 // The panels, the source and the diagnostics are built after the first frame (or at once when
 // the document did not compile and no geometry is coming): the object is on the screen first.
 let panelsBuilt = false;
@@ -94,12 +96,13 @@ view.onRender.push(stateDrawn);
 view.onRender.push(() => {
   if (window.mover.firstFrame || !objectView.mesh) return;
   window.mover.firstFrame = performance.timeOrigin + performance.now();
+  window.mover.firstFramePrograms = view.renderer.info.programs.length;
   performance.mark('mover:first-frame');
   setTimeout(buildPanels, 0);
 });
 
 window.mover = {
-  store, request, actions, firstFrame: 0, decodeGeometry,
+  store, request, actions, firstFrame: 0, firstFramePrograms: 0, decodeGeometry,
   setView: (changes) => setView(view, changes),
   select: (kind, name) => update('selection', { selection: { ...store.selection, [kind]: name } }),
   gizmo: (mode) => update('gizmo', { gizmo: mode }),
@@ -117,6 +120,8 @@ window.mover = {
   },
   camera: () => ({ position: view.camera.position.toArray(), direction: view.camera.getWorldDirection(new THREE.Vector3()).toArray() }),
   rendered: () => store.frames,
+  // The programs three.js has linked, and how many the warm-up had linked (view3d.js).
+  programs: () => ({ now: view.renderer.info.programs.length, warm: view.warmPrograms }),
   // The drive, for scripts and the tests: its state, the cameras and tools as the panel sets
   // them, the plots, the inputs the page holds.
   drive: actions.drive,

@@ -3,7 +3,8 @@
 // three.js's own LineBasicMaterial and MeshBasicMaterial are one program per variant (vertex
 // colours or not, see-through or not, normals or not), each a long shader that SwiftShader
 // takes about 150 ms to compile and prepare under load; this is one short program for all,
-// so the first frame waits for two programs (this and the lit one), not six.
+// so the first frame waits for two programs (this and the lit one), not six: lines and
+// meshes alike, a helper's mesh having its normals taken away (the shader reads none).
 import * as THREE from '/vendor/three.module.js';
 
 const vertexShader = `
@@ -44,6 +45,9 @@ export function unlit(object) {
     // blending at an opacity of 1, without reading back what is under it: with SwiftShader a
     // ground grid across the view costs as much as a frame's other pixels).
     if (!m.transparent && m.opacity >= 1) u.blending = THREE.NoBlending;
+    // The unlit shader reads no normals; a geometry with them would be a program of its own
+    // (three.js defines HAS_NORMAL), linked for the first frame beside the lines' one.
+    if (o.isMesh && o.geometry?.hasAttribute('normal')) o.geometry.deleteAttribute('normal');
     m.dispose();
     o.material = u;
   });

@@ -34,8 +34,8 @@ export class View3D {
     this.beforeRender = [];  // the drive's cameras
     this.cockpit = false;    // the drive's cockpit camera: inside the hull, as the viewpoint preset
     new ResizeObserver(() => this.resize()).observe(container);
-    this.resize();   // the canvas at its size before the warm-up, which then draws into it
-    this.warmUp();
+    this.resize();   // the canvas at its size before the warm-up (main.js), which then draws into it
+    this.warmPrograms = 0;
     const loop = () => { if (this.needsRender) this.render(); requestAnimationFrame(loop); };
     requestAnimationFrame(loop);
     subscribe((what) => { if (what === 'view' || what === 'doc' || what === 'geometry') this.requestRender(); });
@@ -43,23 +43,33 @@ export class View3D {
 
   requestRender() { this.needsRender = true; }
 
-  // The two programs every frame draws with, the lit shader (lighting.js) and the helpers'
-  // (unlit.js), compiled and drawn once now, on one pixel, while the object is on its way:
+  // The programs every frame draws with, the lit shader (lighting.js) and the helpers'
+  // (unlit.js), compiled and drawn once, on one pixel, while the object is on its way:
   // SwiftShader compiles a program when it is linked and its draw routines when it is first
-  // drawn with, and the first frame would wait for both.
+  // drawn with, and the first frame would wait for both.  Called once every view has put its
+  // things in the scene (main.js), and drawn in the scene itself: three.js keys a program by
+  // the scene's lights too (the drive's lamp is in it), so a program warmed in another scene
+  // would be linked again for the first frame.  warmPrograms: how many programs there are
+  // after it (the first frame links no more: tests/browser/mover.test.mjs).
   warmUp() {
     const tri = new THREE.BufferGeometry()
       .setAttribute('position', new THREE.BufferAttribute(new Float32Array([-1, -1, -2, 1, -1, -2, 0, 1, -2]), 3))
       .setAttribute('normal', new THREE.BufferAttribute(new Int16Array([0, 0, 32767, 0, 0, 32767, 0, 0, 32767]), 3, true));
-    const scene = new THREE.Scene();
-    scene.add(new THREE.Mesh(tri, litMaterial(null, null, [], null)), unlit(new THREE.AxesHelper(1)),
+    const lit = new THREE.Mesh(tri, litMaterial(null, null, [], null));
+    lit.frustumCulled = false;
+    const warm = new THREE.Group();
+    warm.add(lit, unlit(new THREE.AxesHelper(1)),
       unlit(new THREE.ArrowHelper(new THREE.Vector3(0, 0, -1), new THREE.Vector3(0, 0, -1))));
+    this.scene.add(warm);
     const camera = new THREE.PerspectiveCamera(45, 1, 0.1, 10);
     const r = this.renderer;
     r.setScissorTest(true);
     r.setScissor(0, 0, 1, 1);
-    r.render(scene, camera);
+    r.render(this.scene, camera);
     r.setScissorTest(false);
+    this.scene.remove(warm);
+    tri.dispose();
+    this.warmPrograms = r.info.programs.length;
     performance.mark('mover:warm');
   }
 

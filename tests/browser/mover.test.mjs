@@ -230,6 +230,16 @@ function assertLit(samples, doc, lightsFor, what) {
 
 const doc = (i) => page.evaluate((k) => window.mover.store.docs[k], i);
 
+// The warm-up (view3d.js) links, in the scene itself, every program the first frame draws
+// with: the first frame waits for no compile (three.js keys a program by the scene's lights,
+// so programs warmed in a scene of their own were linked again; the drive's empty shards
+// mesh linked a Lambert program).
+test('the first frame links no program the warm-up had not linked', async () => {
+  const p = await page.evaluate(() => ({ ...window.mover.programs(), first: window.mover.firstFramePrograms }));
+  assert.equal(p.warm, 2, 'the warm-up links two programs: the lit one and the unlit one (lines and meshes alike)');
+  assert.equal(p.first, p.warm, `the first frame had ${p.first} programs, the warm-up ${p.warm}`);
+});
+
 test('the jet from the front: its materials where it is, the background elsewhere', async () => {
   await overlays(false);
   await setView({ preset: 'front' });
