@@ -45,8 +45,9 @@ async function firstFrame(browser, file, runs, offcs = [OFFC]) {
       await page.waitForFunction(() => window.mover && window.mover.firstFrame > 0, null, { timeout: 600000 });
       const t = await page.evaluate(() => ({ first: window.mover.firstFrame, origin: performance.timeOrigin,
         npoly: window.mover.store.geometry[0]?.npoly || 0,
+        programs: window.mover.programs ? `${window.mover.programs().warm} by the warm-up, ${window.mover.firstFramePrograms} at the first frame` : '-',
         marks: Object.fromEntries(performance.getEntriesByType('mark').map((k) => [k.name, k.startTime])) }));
-      times[b].push({ total: t.first - m.startedAt, printed, url: t.origin - m.startedAt, marks: t.marks,
+      times[b].push({ total: t.first - m.startedAt, printed, url: t.origin - m.startedAt, marks: t.marks, programs: t.programs,
         perPolygon: t.npoly ? frameBytes / t.npoly : 0 });
       await page.close();
       await stopMover(m);
@@ -101,8 +102,9 @@ try {
   const sec = (ms) => `${(ms / 1000).toFixed(2)} s`;
   const mark = (x, k) => (x.marks[`mover:${k}`] === undefined ? '-' : sec(x.url + x.marks[`mover:${k}`]));
   const detail = (x) => `[URL printed ${sec(x.printed)}, page asked for ${sec(x.url)}, WebSocket open ${mark(x, 'ws-open')}, ` +
-    `bundle run ${mark(x, 'main')}, shaders ready ${mark(x, 'warm')}, welcome ${mark(x, 'welcome')}, geometry in ${mark(x, 'geometry')}, ` +
-    `decoded ${mark(x, 'decoded')}; all from offc's start; geometry frame ${x.perPolygon.toFixed(1)} bytes/polygon]`;
+    `bundle run ${mark(x, 'main')}, views built ${mark(x, 'views')}, shaders ready ${mark(x, 'warm')}, welcome ${mark(x, 'welcome')}, ` +
+    `geometry in ${mark(x, 'geometry')}, decoded ${mark(x, 'decoded')}, object built ${mark(x, 'object-built')}, drawn ${sec(x.total)}; ` +
+    `all from offc's start; programs linked: ${x.programs}; geometry frame ${x.perPolygon.toFixed(1)} bytes/polygon]`;
   const offcs = BEFORE ? [OFFC, BEFORE] : [OFFC];
   const label = (b) => (BEFORE ? (b === 0 ? ' (this offc)' : ' (OFFC_BEFORE)') : '');
   const f1 = await floor(browser, 3);

@@ -42,6 +42,7 @@ int main(int argc, char **argv) {
     int threads = argc > 3 ? atoi(argv[3]) : 1;
     if (threads < 1 || threads > 64) threads = 1;
     char why[512];
+    mover_keep_memory(); /* as offc mover does */
     double t0 = now_ms(), c0 = cpu_ms();
     mover_doc *d = mover_doc_open_jobs(argv[1], (unsigned)threads, why, sizeof why);
     if (!d || !mover_doc_ir(d)) {
@@ -57,6 +58,12 @@ int main(int argc, char **argv) {
     c0 = cpu_ms();
     unsigned char *g = mover_geometry_frame(d, 0, &len);
     double t_frame = now_ms() - t0, c_frame = cpu_ms() - c0;
+    const char *dump = getenv("MOVERBENCH_FRAME"); /* the frame's bytes, for a look at the page's decoding */
+    FILE *f = dump ? fopen(dump, "wb") : NULL;
+    if (f) {
+        fwrite(g, 1, len, f);
+        fclose(f);
+    }
     free(g);
     mover_doc **docs = malloc(sizeof *docs);
     docs[0] = d;
@@ -75,7 +82,9 @@ int main(int argc, char **argv) {
         mover_handle(&app, (const unsigned char *)msg, strlen(msg), false, &r);
         t[i] = now_ms() - a;
         c[i] = cpu_ms() - ca;
-        if (getenv("MOVERBENCH_EACH")) fprintf(stderr, "edit %d: %.1f ms wall, %.1f ms CPU, compile %.1f ms\n", i, t[i], c[i], d->compile_ms);
+        if (getenv("MOVERBENCH_EACH"))
+            fprintf(stderr, "edit %d: %.1f ms wall, %.1f ms CPU, compile %.1f ms\n", i, t[i], c[i],
+                    d->compile_ms);
         if (r.n < 2 || strstr((const char *)r.items[0].data, "\"ok\":true") == NULL) {
             fprintf(stderr, "moverbench: the edit was refused: %.*s\n", (int)r.items[0].len, r.items[0].data);
             return 1;
@@ -87,8 +96,8 @@ int main(int argc, char **argv) {
     printf(
         "  %-28s %zu polygons: open and compile (%d thread%s) %.1f ms (%.1f ms of CPU, the compile %.1f ms), "
         "geometry frame %.1f ms (%.1f ms of CPU), %zu bytes (%.1f bytes/polygon)\n",
-        argv[1], polys, threads, threads == 1 ? "" : "s", t_open, c_open, open_compile, t_frame, c_frame,
-        len, (double)len / (double)(polys ? polys : 1));
+        argv[1], polys, threads, threads == 1 ? "" : "s", t_open, c_open, open_compile, t_frame, c_frame, len,
+        (double)len / (double)(polys ? polys : 1));
     printf("  %-28s recompile after an edit: median %.1f ms, p90 %.1f ms, max %.1f ms wall; median %.1f ms "
            "of CPU "
            "(%d edits; aim < 100 ms)\n",

@@ -8,6 +8,9 @@
 
 #include <errno.h>
 #include <fcntl.h>
+#ifdef __GLIBC__
+#include <malloc.h>
+#endif
 #include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
@@ -19,6 +22,15 @@
 #include "geometry.h"
 #include "npsoff/formats.h"
 #include "npsoff/load.h"
+
+/* ---- memory ---- */
+
+void mover_keep_memory(void) {
+#ifdef __GLIBC__
+    mallopt(M_MMAP_MAX, 0);             /* every block from the heap, reused once freed */
+    mallopt(M_TRIM_THRESHOLD, 1 << 30); /* and the heap's top kept, up to 1 GiB */
+#endif
+}
 
 /* ---- files ---- */
 
@@ -319,14 +331,18 @@ static bool apply_change(mover_doc *d, const mover_change *c, bool reverse) {
     const char *put = reverse ? c->old_bytes : c->new_bytes;
     size_t put_len = reverse ? c->old_len : c->new_len, cut_len = reverse ? c->new_len : c->old_len;
     if (c->off > d->len || cut_len > d->len - c->off) return false;
-    size_t len = d->len - cut_len + put_len;
-    char *t = malloc(len + 1);
-    if (!t) return false;
-    memcpy(t, d->text, c->off);
+    size_t len = d->len - cut_len + put_len, tail = d->len - c->off - cut_len;
+    /* In place: the bytes after the change move, the rest stays.  A new buffer of a large
+     * text is fresh memory, every page of it a fault (a million-polygon text is 130 MB). */
+    char *t = d->text;
+    if (len > d->len && (t = realloc(d->text, len + 1)) == NULL) return false;
+    memmove(t + c->off + put_len, t + c->off + cut_len, tail);
     memcpy(t + c->off, put, put_len);
-    memcpy(t + c->off + put_len, d->text + c->off + cut_len, d->len - c->off - cut_len);
     t[len] = '\0';
-    free(d->text);
+    if (len < d->len) {
+        char *shrunk = realloc(t, len + 1);
+        if (shrunk) t = shrunk;
+    }
     d->text = t;
     d->len = len;
     mark_change(d, c->off, cut_len, put_len);

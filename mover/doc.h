@@ -77,6 +77,14 @@ typedef struct mover_doc {
 /* The history keeps this many steps. */
 #define MOVER_MAX_HISTORY 500
 
+/* Makes the process keep the memory it frees for its next allocations (glibc: no allocation
+ * of its own mapping, the heap's top not given back).  Each edit of a large text allocates
+ * buffers of its size again (the edited text, the compiler's copy of it); from fresh mappings,
+ * every page of them was a fault: a million-polygon object's recompile took 1.2 s of CPU, a
+ * quarter of that with the memory kept (docs/mover.md).  offc mover calls it once, at its
+ * start; elsewhere a no-op. */
+void mover_keep_memory(void);
+
 /* Opens and compiles a file; NULL with why[] filled when it cannot be read (a file with lint
  * errors opens, with its diagnostics). */
 mover_doc *mover_doc_open(const char *path, char *why, size_t nwhy);

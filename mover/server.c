@@ -638,6 +638,7 @@ static bool is_loopback(const char *a) {
 }
 
 int mover_run(const mover_options *o, const mover_hooks *hooks) {
+    mover_keep_memory();
     server *s = calloc(1, sizeof *s);
     if (!s) return 2;
     s->hooks = hooks;

@@ -1,7 +1,8 @@
 // boot.js - the page's first script, a classic one run as soon as it arrives: it opens the
 // WebSocket and says hello while the browser still fetches and parses the page's bundle, so
 // the server's state and geometry are on their way (or already here) when the views are
-// built.  What comes before connection.js takes the socket over is kept, in order.
+// built.  What comes before connection.js takes the socket over is kept, in order.  It makes
+// the view's WebGL context as well.
 'use strict';
 (() => {
   const s = new WebSocket(`ws://${location.host}/`, 'offc-mover-1');
@@ -15,5 +16,14 @@
   };
   s.onmessage = (ev) => boot.queued.push(ev.data);
   s.onclose = () => { boot.closed = true; };
+  // The view's WebGL context, made now too (the browser's GPU side starts while the bundle
+  // loads); view3d.js gives it to three.js, with the attributes three.js would ask for.
+  boot.canvas = document.createElement('canvas');
+  try {
+    boot.gl = boot.canvas.getContext('webgl2', { alpha: true, depth: true, stencil: false, antialias: false,
+      premultipliedAlpha: true, preserveDrawingBuffer: true, powerPreference: 'default', failIfMajorPerformanceCaveat: false });
+  } catch {
+    boot.gl = null; // three.js makes its own, and says why it cannot
+  }
   window.moverBoot = boot;
 })();

@@ -37,6 +37,7 @@ const forces = new ForcesView(view);
 const driveView = new DriveView(view, objectView, forces);
 hud(document.getElementById('view'));
 const plots = new Plots(document.getElementById('plots'), document.getElementById('timeline'));
+performance.mark('mover:views');
 // Every view has put its things in the scene: the programs of the first frame, compiled now.
 view.warmUp();
 // The panels, the source and the diagnostics are built after the first frame (or at once when
@@ -122,6 +123,8 @@ window.mover = {
   rendered: () => store.frames,
   // The programs three.js has linked, and how many the warm-up had linked (view3d.js).
   programs: () => ({ now: view.renderer.info.programs.length, warm: view.warmPrograms }),
+  // Whether the view draws with the WebGL context boot.js made before the bundle ran.
+  earlyContext: () => !!window.moverBoot?.gl && view.renderer.getContext() === window.moverBoot.gl,
   // The drive, for scripts and the tests: its state, the cameras and tools as the panel sets
   // them, the plots, the inputs the page holds.
   drive: actions.drive,

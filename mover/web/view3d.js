@@ -14,7 +14,10 @@ THREE.ColorManagement.enabled = false;
 export class View3D {
   constructor(container) {
     this.container = container;
-    this.renderer = new THREE.WebGLRenderer({ antialias: false, preserveDrawingBuffer: true });
+    // The context boot.js made while the bundle loaded, when it could.
+    const boot = window.moverBoot;
+    const early = boot?.gl ? { canvas: boot.canvas, context: boot.gl } : {};
+    this.renderer = new THREE.WebGLRenderer({ antialias: false, preserveDrawingBuffer: true, ...early });
     // The lighting equation's values go to the screen as they are: no colour management.
     this.renderer.outputColorSpace = THREE.LinearSRGBColorSpace;
     this.renderer.toneMapping = THREE.NoToneMapping;

@@ -240,6 +240,11 @@ test('the first frame links no program the warm-up had not linked', async () => 
   assert.equal(p.first, p.warm, `the first frame had ${p.first} programs, the warm-up ${p.warm}`);
 });
 
+// boot.js makes the view's WebGL context while the bundle loads; three.js draws with it.
+test('the view draws with the WebGL context boot.js made', async () => {
+  assert.equal(await page.evaluate(() => window.mover.earlyContext()), true);
+});
+
 test('the jet from the front: its materials where it is, the background elsewhere', async () => {
   await overlays(false);
   await setView({ preset: 'front' });

@@ -14,6 +14,9 @@
 #include <unistd.h>
 
 #include <cmocka.h>
+#ifdef __GLIBC__
+#include <malloc.h>
+#endif
 
 #include "app.h"
 #include "doc.h"
@@ -478,8 +481,25 @@ static void test_mass_moves_inertia(void **state) {
     mover_app_release(&app);
 }
 
+/* offc mover keeps the memory it frees (mover_keep_memory): a block the size of a large text
+ * comes from the heap, reused after it is freed, not from a mapping of its own, every page of
+ * which faults again (the sanitizers and valgrind have allocators of their own: glibc only). */
+static void test_keep_memory(void **state) {
+    (void)state;
+#if defined(__GLIBC__) && !defined(__SANITIZE_ADDRESS__)
+    mover_keep_memory();
+    size_t mapped = mallinfo2().hblks;
+    char *p = malloc((size_t)64 << 20);
+    assert_non_null(p);
+    p[0] = 1;
+    assert_int_equal(mallinfo2().hblks, mapped);
+    free(p);
+#endif
+}
+
 int main(void) {
     const struct CMUnitTest tests[] = {
+        cmocka_unit_test(test_keep_memory),
         cmocka_unit_test(test_hello),
         cmocka_unit_test(test_bad_messages),
         cmocka_unit_test(test_edit_undo_redo),
