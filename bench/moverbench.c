@@ -69,6 +69,18 @@ int main(int argc, char **argv) {
     docs[0] = d;
     mover_app app;
     mover_app_init(&app, docs, 1);
+    /* The page's hello, answered: the welcome, the document, its source and its geometry frame. */
+    const char *hello = "{\"v\":1,\"id\":0,\"type\":\"hello\"}";
+    mover_replies hr = {0};
+    t0 = now_ms();
+    c0 = cpu_ms();
+    mover_handle(&app, (const unsigned char *)hello, strlen(hello), false, &hr);
+    double t_hello = now_ms() - t0, c_hello = cpu_ms() - c0;
+    size_t hello_bytes = 0;
+    for (size_t i = 0; i < hr.n; i++)
+        hello_bytes += hr.items[i].len;
+    size_t hello_n = hr.n;
+    mover_replies_free(&hr);
     double *t = malloc((size_t)n * sizeof *t), *c = malloc((size_t)n * sizeof *c);
     for (int i = 0; i < n; i++) {
         char msg[256];
@@ -98,6 +110,8 @@ int main(int argc, char **argv) {
         "geometry frame %.1f ms (%.1f ms of CPU), %zu bytes (%.1f bytes/polygon)\n",
         argv[1], polys, threads, threads == 1 ? "" : "s", t_open, c_open, open_compile, t_frame, c_frame, len,
         (double)len / (double)(polys ? polys : 1));
+    printf("  %-28s the page's hello answered: %.1f ms (%.1f ms of CPU), %zu messages, %zu bytes\n", argv[1],
+           t_hello, c_hello, hello_n, hello_bytes);
     printf("  %-28s recompile after an edit: median %.1f ms, p90 %.1f ms, max %.1f ms wall; median %.1f ms "
            "of CPU "
            "(%d edits; aim < 100 ms)\n",

@@ -123,6 +123,16 @@ window.mover = {
   rendered: () => store.frames,
   // The programs three.js has linked, and how many the warm-up had linked (view3d.js).
   programs: () => ({ now: view.renderer.info.programs.length, warm: view.warmPrograms }),
+  // The object's bounding sphere as the view has it (object_view.js), three.js's over every
+  // corner, and the corners' farthest distance from the view's centre.
+  objectSphere() {
+    const g = objectView.mesh.geometry, ours = g.boundingSphere, c = g.clone();
+    c.computeBoundingSphere();
+    const p = g.getAttribute('position').array;
+    let far = 0;
+    for (let i = 0; i < p.length; i += 3) far = Math.max(far, Math.hypot(p[i] - ours.center.x, p[i + 1] - ours.center.y, p[i + 2] - ours.center.z));
+    return { ours: [...ours.center.toArray(), ours.radius], three: [...c.boundingSphere.center.toArray(), c.boundingSphere.radius], far };
+  },
   // Whether the view draws with the WebGL context boot.js made before the bundle ran.
   earlyContext: () => !!window.moverBoot?.gl && view.renderer.getContext() === window.moverBoot.gl,
   // The drive, for scripts and the tests: its state, the cameras and tools as the panel sets

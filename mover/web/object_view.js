@@ -89,7 +89,8 @@ export class ObjectView {
         geom.addGroup(r.first * 3, r.count * 3, cache.get(k));
       }
     }
-    geom.computeBoundingSphere();
+    geom.boundingSphere = vertexSphere(g);
+    if (!geom.boundingSphere) geom.computeBoundingSphere();
     this.mesh = new THREE.Mesh(geom, materials);
     this.mesh.name = 'object';
     this.group.add(this.mesh);
@@ -109,6 +110,30 @@ export class ObjectView {
     // Drawn at once, before the panels waiting behind this message are built.
     this.view.render();
   }
+}
+
+// The mesh's bounding sphere (for culling and picking) as three.js computes it, the centre of
+// the box and the farthest point from it, over the frame's vertices, each once, rather than
+// over every corner (three times as many in a closed mesh; 50 to 80 ms of a million
+// polygons' first frame).  The corners are the vertices the triangles use, so it holds them
+// all; a vertex no triangle uses (a line's) can only make it larger.
+export function vertexSphere(g) {
+  const v = g.vertices, n = v.length;
+  if (n === 0 || g.ntri === 0) return null; // three.js's own, of no corners
+  let x0 = Infinity, y0 = Infinity, z0 = Infinity, x1 = -Infinity, y1 = -Infinity, z1 = -Infinity;
+  for (let i = 0; i < n; i += 3) {
+    const x = v[i], y = v[i + 1], z = v[i + 2];
+    if (x < x0) x0 = x; if (x > x1) x1 = x;
+    if (y < y0) y0 = y; if (y > y1) y1 = y;
+    if (z < z0) z0 = z; if (z > z1) z1 = z;
+  }
+  const cx = (x0 + x1) / 2, cy = (y0 + y1) / 2, cz = (z0 + z1) / 2;
+  let r2 = 0;
+  for (let i = 0; i < n; i += 3) {
+    const dx = v[i] - cx, dy = v[i + 1] - cy, dz = v[i + 2] - cz, d = dx * dx + dy * dy + dz * dz;
+    if (d > r2) r2 = d;
+  }
+  return new THREE.Sphere(new THREE.Vector3(cx, cy, cz), Math.sqrt(r2));
 }
 
 // Per vertex: red for a polygon that breaks (darker: a lower threshold, the more fragile),

@@ -240,6 +240,14 @@ test('the first frame links no program the warm-up had not linked', async () => 
   assert.equal(p.first, p.warm, `the first frame had ${p.first} programs, the warm-up ${p.warm}`);
 });
 
+// The object's bounding sphere is made from the frame's vertices, each once (object_view.js):
+// every corner is inside it, and where every vertex is a corner it is three.js's own.
+test('the object\'s bounding sphere holds every corner; of the jet it is three.js\'s own', async () => {
+  const s = await page.evaluate(() => window.mover.objectSphere());
+  assert.ok(s.far <= s.ours[3] * (1 + 1e-6), `a corner ${s.far} from the centre, the radius ${s.ours[3]}`);
+  for (let k = 0; k < 4; k++) assert.ok(Math.abs(s.ours[k] - s.three[k]) <= 1e-5 * s.three[3], `${s.ours} against three.js's ${s.three}`);
+});
+
 // boot.js makes the view's WebGL context while the bundle loads; three.js draws with it.
 test('the view draws with the WebGL context boot.js made', async () => {
   assert.equal(await page.evaluate(() => window.mover.earlyContext()), true);
@@ -461,14 +469,15 @@ test('two tabs see the same state: an edit in either is in both', async () => {
   await same();
   const mass = async (p) => p.evaluate(() => window.mover.store.docs[0].physics.fields.find((f) => f.field === 'mass_amount').value[0]);
   let rev = (await doc(0)).revision;
-  const seen = tab.waitForFunction((r) => window.mover.store.docs[0].revision > r, rev, { timeout: 30000 });
+  // Both tabs: under load the one that made the edit may have its own broadcast after the other.
+  const seen = Promise.all([tab, page].map((p) => p.waitForFunction((r) => window.mover.store.docs[0].revision > r, rev, { timeout: 30000 })));
   await page.evaluate(() => window.mover.actions.setField('defphysics', null, 'mass_amount', [18250]));
   await seen;
   assert.equal(await mass(tab), 18250);
   await same();
   rev = (await doc(0)).revision;
   await tab.evaluate(() => window.mover.actions.undo());
-  await nextRevision(rev);
+  await Promise.all([nextRevision(rev), tab.waitForFunction((r) => window.mover.store.docs[0].revision > r, rev, { timeout: 30000 })]);
   assert.equal(await mass(page), 17500, 'the undo in the second tab is in the first');
   await same();
   await tab.close();
