@@ -8,22 +8,30 @@
   const s = new WebSocket(`ws://${location.host}/`, 'offc-mover-1');
   s.binaryType = 'arraybuffer';
   const boot = { socket: s, queued: [], opened: false, closed: false };
+  // The view's WebGL context, made while the bundle loads, once the hello is out (making it
+  // holds this thread until the browser's GPU side has it); view3d.js gives it to three.js,
+  // with the attributes three.js would ask for, or makes its own when the bundle came first.
+  boot.canvas = null;
+  boot.gl = null;
+  boot.taken = false;
+  const context = () => {
+    if (boot.taken || boot.gl) return;
+    boot.canvas = document.createElement('canvas');
+    try {
+      boot.gl = boot.canvas.getContext('webgl2', { alpha: true, depth: true, stencil: false, antialias: false,
+        premultipliedAlpha: true, preserveDrawingBuffer: true, powerPreference: 'default', failIfMajorPerformanceCaveat: false });
+    } catch {
+      boot.gl = null; // three.js makes its own, and says why it cannot
+    }
+  };
   s.onopen = () => {
     boot.opened = true;
     performance.mark('mover:ws-open');
     // The hello's id is 0: connection.js settles it (docs/mover-protocol.md).
     s.send(JSON.stringify({ v: 1, id: 0, type: 'hello' }));
+    context();
   };
   s.onmessage = (ev) => boot.queued.push(ev.data);
-  s.onclose = () => { boot.closed = true; };
-  // The view's WebGL context, made now too (the browser's GPU side starts while the bundle
-  // loads); view3d.js gives it to three.js, with the attributes three.js would ask for.
-  boot.canvas = document.createElement('canvas');
-  try {
-    boot.gl = boot.canvas.getContext('webgl2', { alpha: true, depth: true, stencil: false, antialias: false,
-      premultipliedAlpha: true, preserveDrawingBuffer: true, powerPreference: 'default', failIfMajorPerformanceCaveat: false });
-  } catch {
-    boot.gl = null; // three.js makes its own, and says why it cannot
-  }
+  s.onclose = () => { boot.closed = true; context(); };
   window.moverBoot = boot;
 })();

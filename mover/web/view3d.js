@@ -14,9 +14,10 @@ THREE.ColorManagement.enabled = false;
 export class View3D {
   constructor(container) {
     this.container = container;
-    // The context boot.js made while the bundle loaded, when it could.
+    // The context boot.js made while the bundle loaded, when it could (else none is made now).
     const boot = window.moverBoot;
     const early = boot?.gl ? { canvas: boot.canvas, context: boot.gl } : {};
+    if (boot) boot.taken = true;
     this.renderer = new THREE.WebGLRenderer({ antialias: false, preserveDrawingBuffer: true, ...early });
     // The lighting equation's values go to the screen as they are: no colour management.
     this.renderer.outputColorSpace = THREE.LinearSRGBColorSpace;

@@ -248,9 +248,15 @@ test('the object\'s bounding sphere holds every corner; of the jet it is three.j
   for (let k = 0; k < 4; k++) assert.ok(Math.abs(s.ours[k] - s.three[k]) <= 1e-5 * s.three[3], `${s.ours} against three.js's ${s.three}`);
 });
 
-// boot.js makes the view's WebGL context while the bundle loads; three.js draws with it.
+// boot.js makes the view's WebGL context while the bundle loads, once its hello is out;
+// three.js draws with it (when the bundle ran before the socket opened, it makes its own).
 test('the view draws with the WebGL context boot.js made', async () => {
-  assert.equal(await page.evaluate(() => window.mover.earlyContext()), true);
+  const r = await page.evaluate(() => {
+    const at = (name) => performance.getEntriesByName(name)[0]?.startTime ?? Infinity;
+    return { early: window.mover.earlyContext(), open: at('mover:ws-open'), main: at('mover:main') };
+  });
+  assert.ok(r.open < r.main, `the socket opened at ${r.open} ms, the bundle ran at ${r.main} ms: boot.js had no time`);
+  assert.equal(r.early, true);
 });
 
 test('the jet from the front: its materials where it is, the background elsewhere', async () => {
