@@ -112,10 +112,10 @@ int main(int argc, char **argv) {
         (double)len / (double)(polys ? polys : 1));
     printf("  %-28s the page's hello answered: %.1f ms (%.1f ms of CPU), %zu messages, %zu bytes\n", argv[1],
            t_hello, c_hello, hello_n, hello_bytes);
-    printf("  %-28s recompile after an edit: median %.1f ms, p90 %.1f ms, max %.1f ms wall; median %.1f ms "
-           "of CPU "
-           "(%d edits; aim < 100 ms)\n",
-           argv[1], t[n / 2], t[(n * 9) / 10 < n ? (n * 9) / 10 : n - 1], t[n - 1], c[n / 2], n);
+    int p90 = (n * 9) / 10 < n ? (n * 9) / 10 : n - 1;
+    printf("  %-28s recompile after an edit: median %.1f ms, p90 %.1f ms, max %.1f ms wall; median %.1f ms, "
+           "p90 %.1f ms, max %.1f ms of CPU (%d edits; aim < 100 ms)\n",
+           argv[1], t[n / 2], t[p90], t[n - 1], c[n / 2], c[p90], c[n - 1], n);
     free(t);
     free(c);
     mover_app_release(&app);

@@ -34,8 +34,13 @@ void mover_keep_memory(void) {
 
 /* ---- files ---- */
 
-/* The whole file; NULL with why[] when it cannot be read or is too large. */
-static char *read_all(const char *path, size_t *len, struct stat *st, char *why, size_t nwhy) {
+/* Room a text is read with for the edits to grow into in place: memory never touched until
+ * an edit needs it, so it costs no page. */
+static size_t text_slack(size_t n) { return n / 64 + 4096; }
+
+/* The whole file, in a buffer of *cap bytes; NULL with why[] when it cannot be read or is
+ * too large. */
+static char *read_all(const char *path, size_t *len, size_t *cap, struct stat *st, char *why, size_t nwhy) {
     int fd = open(path, O_RDONLY);
     if (fd < 0) {
         snprintf(why, nwhy, "cannot open '%s': %s", path, strerror(errno));
@@ -52,7 +57,8 @@ static char *read_all(const char *path, size_t *len, struct stat *st, char *why,
         return NULL;
     }
     size_t n = (size_t)st->st_size, got = 0;
-    char *buf = malloc(n + 1);
+    *cap = n + 1 + text_slack(n); /* n is at most MOVER_MAX_FILE: no overflow */
+    char *buf = malloc(*cap);
     if (!buf) {
         snprintf(why, nwhy, "out of memory reading '%s'", path);
         close(fd);
@@ -335,14 +341,16 @@ static bool apply_change(mover_doc *d, const mover_change *c, bool reverse) {
     /* In place: the bytes after the change move, the rest stays.  A new buffer of a large
      * text is fresh memory, every page of it a fault (a million-polygon text is 130 MB). */
     char *t = d->text;
-    if (len > d->len && (t = realloc(d->text, len + 1)) == NULL) return false;
+    size_t cap = d->cap > d->len ? d->cap : d->len + 1;
+    if (len + 1 > cap) {
+        if (len > MOVER_MAX_FILE) return false;
+        cap = len + 1 + text_slack(len);
+        if ((t = realloc(d->text, cap)) == NULL) return false;
+        d->cap = cap;
+    }
     memmove(t + c->off + put_len, t + c->off + cut_len, tail);
     memcpy(t + c->off, put, put_len);
     t[len] = '\0';
-    if (len < d->len) {
-        char *shrunk = realloc(t, len + 1);
-        if (shrunk) t = shrunk;
-    }
     d->text = t;
     d->len = len;
     mark_change(d, c->off, cut_len, put_len);
@@ -450,8 +458,8 @@ void mover_doc_compile(mover_doc *d) {
 
 mover_doc *mover_doc_read(const char *path, unsigned threads, char *why, size_t nwhy) {
     struct stat st;
-    size_t len = 0;
-    char *text = read_all(path, &len, &st, why, nwhy);
+    size_t len = 0, cap = 0;
+    char *text = read_all(path, &len, &cap, &st, why, nwhy);
     if (!text) return NULL;
     mover_doc *d = calloc(1, sizeof *d);
     if (!d) {
@@ -472,6 +480,7 @@ mover_doc *mover_doc_read(const char *path, unsigned threads, char *why, size_t 
         d->binary = true;
         set_disk(d, text, len, &st);
         free(text);
+        cap = 0;
         text = binary_text(path, &len, why, nwhy);
         if (!text) {
             mover_doc_free(d);
@@ -484,6 +493,7 @@ mover_doc *mover_doc_read(const char *path, unsigned threads, char *why, size_t 
     }
     d->text = text;
     d->len = len;
+    d->cap = cap;
     d->threads = threads;
     return d;
 }
@@ -544,8 +554,8 @@ bool mover_doc_check_disk(mover_doc *d) {
         (long long)st.st_size == d->disk_size)
         return d->disk_changed;
     char why[256];
-    size_t len;
-    char *now = read_all(d->path, &len, &st, why, sizeof why);
+    size_t len, cap;
+    char *now = read_all(d->path, &len, &cap, &st, why, sizeof why);
     if (!now) {
         d->disk_changed = true;
         return true;
@@ -705,12 +715,13 @@ bool mover_doc_reload(mover_doc *d, char *why, size_t nwhy) {
         snprintf(why, nwhy, "'%s' is a bundled example: there is no file to read again", d->path);
         return false;
     }
-    size_t len = 0;
-    char *text = read_all(d->path, &len, &st, why, nwhy);
+    size_t len = 0, cap = 0;
+    char *text = read_all(d->path, &len, &cap, &st, why, nwhy);
     if (!text) return false;
     if (npsoff_is_offb(text, len)) {
         set_disk(d, text, len, &st);
         free(text);
+        cap = 0;
         text = binary_text(d->path, &len, why, nwhy);
         if (!text) return false;
     } else {
@@ -721,6 +732,7 @@ bool mover_doc_reload(mover_doc *d, char *why, size_t nwhy) {
     free(d->text);
     d->text = text;
     d->len = len;
+    d->cap = cap;
     set_base(d);
     d->nchanged = 0;
     d->revision++;
