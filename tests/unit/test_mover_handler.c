@@ -497,9 +497,37 @@ static void test_keep_memory(void **state) {
 #endif
 }
 
+/* The text is edited in place (no fresh buffer of its size, every page of which faults), also
+ * when an edit lengthens it: a file is read with room to grow.  An edit and its undo give back
+ * the file's bytes, in the same buffer. */
+static void test_edit_grows_in_place(void **state) {
+    (void)state;
+    char grow[300], why[256];
+    snprintf(grow, sizeof grow, "%s/grow.off", dir);
+    write_file(grow, original, original_len);
+    mover_doc *d = mover_doc_open(grow, why, sizeof why);
+    assert_non_null(d);
+    const char *buf = d->text;
+    npsoff_edit_arg a = {false, 16000.125, NULL};
+    npsoff_edit e = {NPSOFF_EDIT_SET_FIELD, "defphysics", NULL, "mass_amount", 0, &a, 1, NULL, 0};
+    assert_true(mover_doc_edit(d, &e, 1, why, sizeof why));
+    assert_ptr_equal(d->text, buf);
+    assert_int_equal(d->len, original_len + 2); /* "16000.0" became "16000.125" */
+    assert_non_null(strstr(d->text, "    mass_amount 16000.125\n"));
+    assert_true(mover_doc_undo(d));
+    assert_ptr_equal(d->text, buf);
+    assert_int_equal(d->len, original_len);
+    assert_memory_equal(d->text, original, original_len);
+    assert_true(mover_doc_redo(d));
+    assert_non_null(strstr(d->text, "    mass_amount 16000.125\n"));
+    mover_doc_free(d);
+    remove(grow);
+}
+
 int main(void) {
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(test_keep_memory),
+        cmocka_unit_test(test_edit_grows_in_place),
         cmocka_unit_test(test_hello),
         cmocka_unit_test(test_bad_messages),
         cmocka_unit_test(test_edit_undo_redo),
