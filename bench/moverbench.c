@@ -42,6 +42,7 @@ int main(int argc, char **argv) {
     int threads = argc > 3 ? atoi(argv[3]) : 1;
     if (threads < 1 || threads > 64) threads = 1;
     char why[512];
+    mover_keep_memory(); /* as offc mover does */
     double t0 = now_ms(), c0 = cpu_ms();
     mover_doc *d = mover_doc_open_jobs(argv[1], (unsigned)threads, why, sizeof why);
     if (!d || !mover_doc_ir(d)) {
@@ -49,17 +50,37 @@ int main(int argc, char **argv) {
         return 1;
     }
     double t_open = now_ms() - t0, c_open = cpu_ms() - c0;
+    /* The open's own compile (d->compile_ms is the last compile's: after the edits below, an edit's). */
+    double open_compile = d->compile_ms;
     size_t polys = mover_doc_ir(d)->npolygons;
     size_t len = 0;
     t0 = now_ms();
     c0 = cpu_ms();
     unsigned char *g = mover_geometry_frame(d, 0, &len);
     double t_frame = now_ms() - t0, c_frame = cpu_ms() - c0;
+    const char *dump = getenv("MOVERBENCH_FRAME"); /* the frame's bytes, for a look at the page's decoding */
+    FILE *f = dump ? fopen(dump, "wb") : NULL;
+    if (f) {
+        fwrite(g, 1, len, f);
+        fclose(f);
+    }
     free(g);
     mover_doc **docs = malloc(sizeof *docs);
     docs[0] = d;
     mover_app app;
     mover_app_init(&app, docs, 1);
+    /* The page's hello, answered: the welcome, the document, its source and its geometry frame. */
+    const char *hello = "{\"v\":1,\"id\":0,\"type\":\"hello\"}";
+    mover_replies hr = {0};
+    t0 = now_ms();
+    c0 = cpu_ms();
+    mover_handle(&app, (const unsigned char *)hello, strlen(hello), false, &hr);
+    double t_hello = now_ms() - t0, c_hello = cpu_ms() - c0;
+    size_t hello_bytes = 0;
+    for (size_t i = 0; i < hr.n; i++)
+        hello_bytes += hr.items[i].len;
+    size_t hello_n = hr.n;
+    mover_replies_free(&hr);
     double *t = malloc((size_t)n * sizeof *t), *c = malloc((size_t)n * sizeof *c);
     for (int i = 0; i < n; i++) {
         char msg[256];
@@ -73,6 +94,9 @@ int main(int argc, char **argv) {
         mover_handle(&app, (const unsigned char *)msg, strlen(msg), false, &r);
         t[i] = now_ms() - a;
         c[i] = cpu_ms() - ca;
+        if (getenv("MOVERBENCH_EACH"))
+            fprintf(stderr, "edit %d: %.1f ms wall, %.1f ms CPU, compile %.1f ms\n", i, t[i], c[i],
+                    d->compile_ms);
         if (r.n < 2 || strstr((const char *)r.items[0].data, "\"ok\":true") == NULL) {
             fprintf(stderr, "moverbench: the edit was refused: %.*s\n", (int)r.items[0].len, r.items[0].data);
             return 1;
@@ -84,12 +108,14 @@ int main(int argc, char **argv) {
     printf(
         "  %-28s %zu polygons: open and compile (%d thread%s) %.1f ms (%.1f ms of CPU, the compile %.1f ms), "
         "geometry frame %.1f ms (%.1f ms of CPU), %zu bytes (%.1f bytes/polygon)\n",
-        argv[1], polys, threads, threads == 1 ? "" : "s", t_open, c_open, d->compile_ms, t_frame, c_frame,
-        len, (double)len / (double)(polys ? polys : 1));
-    printf("  %-28s recompile after an edit: median %.1f ms, p90 %.1f ms, max %.1f ms wall; median %.1f ms "
-           "of CPU "
-           "(%d edits; aim < 100 ms)\n",
-           argv[1], t[n / 2], t[(n * 9) / 10 < n ? (n * 9) / 10 : n - 1], t[n - 1], c[n / 2], n);
+        argv[1], polys, threads, threads == 1 ? "" : "s", t_open, c_open, open_compile, t_frame, c_frame, len,
+        (double)len / (double)(polys ? polys : 1));
+    printf("  %-28s the page's hello answered: %.1f ms (%.1f ms of CPU), %zu messages, %zu bytes\n", argv[1],
+           t_hello, c_hello, hello_n, hello_bytes);
+    int p90 = (n * 9) / 10 < n ? (n * 9) / 10 : n - 1;
+    printf("  %-28s recompile after an edit: median %.1f ms, p90 %.1f ms, max %.1f ms wall; median %.1f ms, "
+           "p90 %.1f ms, max %.1f ms of CPU (%d edits; aim < 100 ms)\n",
+           argv[1], t[n / 2], t[p90], t[n - 1], c[n / 2], c[p90], c[n - 1], n);
     free(t);
     free(c);
     mover_app_release(&app);

@@ -49,6 +49,7 @@ typedef struct mover_doc {
     bool builtin; /* a bundled example (embedded in offc): read-only, never on disk */
     char *text;   /* the current text, NUL-terminated */
     size_t len;
+    size_t cap; /* bytes allocated for it (0: len + 1); an edit that grows it within stays in place */
     char *disk; /* the file's bytes as last read or written */
     size_t disk_len;
     char *base; /* the text they stand for (the canonical text of a .offb); may be disk itself */
@@ -76,6 +77,14 @@ typedef struct mover_doc {
 #define MOVER_MAX_FILE ((size_t)1 << 30)
 /* The history keeps this many steps. */
 #define MOVER_MAX_HISTORY 500
+
+/* Makes the process keep the memory it frees for its next allocations (glibc: no allocation
+ * of its own mapping, the heap's top not given back).  Each edit of a large text allocates
+ * buffers of its size again (the edited text, the compiler's copy of it); from fresh mappings,
+ * every page of them was a fault: a million-polygon object's recompile took 1.2 s of CPU, a
+ * quarter of that with the memory kept (docs/mover.md).  offc mover calls it once, at its
+ * start; elsewhere a no-op. */
+void mover_keep_memory(void);
 
 /* Opens and compiles a file; NULL with why[] filled when it cannot be read (a file with lint
  * errors opens, with its diagnostics). */

@@ -230,6 +230,35 @@ function assertLit(samples, doc, lightsFor, what) {
 
 const doc = (i) => page.evaluate((k) => window.mover.store.docs[k], i);
 
+// The warm-up (view3d.js) links, in the scene itself, every program the first frame draws
+// with: the first frame waits for no compile (three.js keys a program by the scene's lights,
+// so programs warmed in a scene of their own were linked again; the drive's empty shards
+// mesh linked a Lambert program).
+test('the first frame links no program the warm-up had not linked', async () => {
+  const p = await page.evaluate(() => ({ ...window.mover.programs(), first: window.mover.firstFramePrograms }));
+  assert.equal(p.warm, 2, 'the warm-up links two programs: the lit one and the unlit one (lines and meshes alike)');
+  assert.equal(p.first, p.warm, `the first frame had ${p.first} programs, the warm-up ${p.warm}`);
+});
+
+// The object's bounding sphere is made from the frame's vertices, each once (object_view.js):
+// every corner is inside it, and where every vertex is a corner it is three.js's own.
+test('the object\'s bounding sphere holds every corner; of the jet it is three.js\'s own', async () => {
+  const s = await page.evaluate(() => window.mover.objectSphere());
+  assert.ok(s.far <= s.ours[3] * (1 + 1e-6), `a corner ${s.far} from the centre, the radius ${s.ours[3]}`);
+  for (let k = 0; k < 4; k++) assert.ok(Math.abs(s.ours[k] - s.three[k]) <= 1e-5 * s.three[3], `${s.ours} against three.js's ${s.three}`);
+});
+
+// boot.js makes the view's WebGL context while the bundle loads, once its hello is out;
+// three.js draws with it (when the bundle ran before the socket opened, it makes its own).
+test('the view draws with the WebGL context boot.js made', async () => {
+  const r = await page.evaluate(() => {
+    const at = (name) => performance.getEntriesByName(name)[0]?.startTime ?? Infinity;
+    return { early: window.mover.earlyContext(), open: at('mover:ws-open'), main: at('mover:main') };
+  });
+  assert.ok(r.open < r.main, `the socket opened at ${r.open} ms, the bundle ran at ${r.main} ms: boot.js had no time`);
+  assert.equal(r.early, true);
+});
+
 test('the jet from the front: its materials where it is, the background elsewhere', async () => {
   await overlays(false);
   await setView({ preset: 'front' });
@@ -446,14 +475,15 @@ test('two tabs see the same state: an edit in either is in both', async () => {
   await same();
   const mass = async (p) => p.evaluate(() => window.mover.store.docs[0].physics.fields.find((f) => f.field === 'mass_amount').value[0]);
   let rev = (await doc(0)).revision;
-  const seen = tab.waitForFunction((r) => window.mover.store.docs[0].revision > r, rev, { timeout: 30000 });
+  // Both tabs: under load the one that made the edit may have its own broadcast after the other.
+  const seen = Promise.all([tab, page].map((p) => p.waitForFunction((r) => window.mover.store.docs[0].revision > r, rev, { timeout: 30000 })));
   await page.evaluate(() => window.mover.actions.setField('defphysics', null, 'mass_amount', [18250]));
   await seen;
   assert.equal(await mass(tab), 18250);
   await same();
   rev = (await doc(0)).revision;
   await tab.evaluate(() => window.mover.actions.undo());
-  await nextRevision(rev);
+  await Promise.all([nextRevision(rev), tab.waitForFunction((r) => window.mover.store.docs[0].revision > r, rev, { timeout: 30000 })]);
   assert.equal(await mass(page), 17500, 'the undo in the second tab is in the first');
   await same();
   await tab.close();

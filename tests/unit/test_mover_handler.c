@@ -14,6 +14,9 @@
 #include <unistd.h>
 
 #include <cmocka.h>
+#ifdef __GLIBC__
+#include <malloc.h>
+#endif
 
 #include "app.h"
 #include "doc.h"
@@ -478,8 +481,53 @@ static void test_mass_moves_inertia(void **state) {
     mover_app_release(&app);
 }
 
+/* offc mover keeps the memory it frees (mover_keep_memory): a block the size of a large text
+ * comes from the heap, reused after it is freed, not from a mapping of its own, every page of
+ * which faults again (the sanitizers and valgrind have allocators of their own: glibc only). */
+static void test_keep_memory(void **state) {
+    (void)state;
+#if defined(__GLIBC__) && !defined(__SANITIZE_ADDRESS__)
+    mover_keep_memory();
+    size_t mapped = mallinfo2().hblks;
+    char *p = malloc((size_t)64 << 20);
+    assert_non_null(p);
+    p[0] = 1;
+    assert_int_equal(mallinfo2().hblks, mapped);
+    free(p);
+#endif
+}
+
+/* The text is edited in place (no fresh buffer of its size, every page of which faults), also
+ * when an edit lengthens it: a file is read with room to grow.  An edit and its undo give back
+ * the file's bytes, in the same buffer. */
+static void test_edit_grows_in_place(void **state) {
+    (void)state;
+    char grow[300], why[256];
+    snprintf(grow, sizeof grow, "%s/grow.off", dir);
+    write_file(grow, original, original_len);
+    mover_doc *d = mover_doc_open(grow, why, sizeof why);
+    assert_non_null(d);
+    const char *buf = d->text;
+    npsoff_edit_arg a = {false, 16000.125, NULL};
+    npsoff_edit e = {NPSOFF_EDIT_SET_FIELD, "defphysics", NULL, "mass_amount", 0, &a, 1, NULL, 0};
+    assert_true(mover_doc_edit(d, &e, 1, why, sizeof why));
+    assert_ptr_equal(d->text, buf);
+    assert_int_equal(d->len, original_len + 2); /* "16000.0" became "16000.125" */
+    assert_non_null(strstr(d->text, "    mass_amount 16000.125\n"));
+    assert_true(mover_doc_undo(d));
+    assert_ptr_equal(d->text, buf);
+    assert_int_equal(d->len, original_len);
+    assert_memory_equal(d->text, original, original_len);
+    assert_true(mover_doc_redo(d));
+    assert_non_null(strstr(d->text, "    mass_amount 16000.125\n"));
+    mover_doc_free(d);
+    remove(grow);
+}
+
 int main(void) {
     const struct CMUnitTest tests[] = {
+        cmocka_unit_test(test_keep_memory),
+        cmocka_unit_test(test_edit_grows_in_place),
         cmocka_unit_test(test_hello),
         cmocka_unit_test(test_bad_messages),
         cmocka_unit_test(test_edit_undo_redo),
