@@ -2,11 +2,11 @@
 #include "irbuild.h"
 
 #include <math.h>
-#include <pthread.h>
 #include <string.h>
 
 #include "../common/alloc.h"
 #include "../common/normal.h"
+#include "parallel.h"
 
 void irb_init(irb *b) {
     memset(b, 0, sizeof *b);
@@ -16,6 +16,7 @@ void irb_init(irb *b) {
 }
 
 static bool rehash(irb *b, size_t cap);
+static uint64_t vertex_hash(const double v[3]);
 
 void irb_reserve(irb *b, size_t polygons) {
     if (polygons < 4096 || polygons > SIZE_MAX / 3) return;
@@ -84,19 +85,57 @@ static bool same_point(const double a[3], const double b[3]) {
     return a[0] == b[0] && a[1] == b[1] && a[2] == b[2];
 }
 
-static bool rehash(irb *b, size_t cap) {
-    uint32_t *slots = common_calloc(cap, sizeof *slots);
-    if (!slots) return false;
-    for (size_t i = 0; i < b->nverts; i++) {
-        size_t s = (size_t)vertex_hash(b->verts[i]) & (cap - 1);
-        while (slots[s])
-            s = (s + 1) & (cap - 1);
-        slots[s] = (uint32_t)(i + 1);
+/* A slot or a recent entry: the index + 1 below, 32 bits of the hash above. */
+static uint64_t slot_of(size_t i, uint64_t h) { return (h & 0xFFFFFFFF00000000ull) | (uint64_t)(i + 1); }
+static uint32_t slot_index(uint64_t slot) { return (uint32_t)slot - 1; }
+static bool slot_tag_is(uint64_t slot, uint64_t h) { return ((slot ^ h) >> 32) == 0; }
+
+/* Puts vertices [from, to) into the table, which has room for them and holds none of them. */
+static void index_range(irb *b, size_t from, size_t to) {
+    size_t mask = b->slots_cap - 1;
+    for (size_t i = from; i < to; i++) {
+        uint64_t h = vertex_hash(b->verts[i]);
+        size_t s = (size_t)h & mask;
+        while (b->slots[s])
+            s = (s + 1) & mask;
+        b->slots[s] = slot_of(i, h);
     }
+}
+
+static bool rehash(irb *b, size_t cap) {
+    uint64_t *slots = common_calloc(cap, sizeof *slots);
+    if (!slots) return false;
     common_free(b->slots);
     b->slots = slots;
     b->slots_cap = cap;
+    index_range(b, 0, b->nverts);
+    b->nindexed = b->nverts;
     return true;
+}
+
+/* A table size (a power of two) that holds n vertices at most half full, from cap up. */
+static size_t table_cap(size_t cap, size_t n) {
+    if (!cap) cap = 1024;
+    while ((n + 1) * 2 > cap)
+        cap *= 2;
+    return cap;
+}
+
+/* Makes the table hold every vertex, at most half full.  False when out of memory. */
+static bool index_rest(irb *b) {
+    if ((b->nverts + 1) * 2 > b->slots_cap) return rehash(b, table_cap(b->slots_cap, b->nverts));
+    index_range(b, b->nindexed, b->nverts);
+    b->nindexed = b->nverts;
+    return true;
+}
+
+/* The index of v (of hash h) among the vertices the table holds, or UINT32_MAX. */
+static uint32_t find_indexed(const irb *b, const double v[3], uint64_t h) {
+    if (!b->slots_cap) return UINT32_MAX;
+    size_t mask = b->slots_cap - 1, s = (size_t)h & mask;
+    for (uint64_t e; (e = b->slots[s]) != 0; s = (s + 1) & mask)
+        if (slot_tag_is(e, h) && same_point(b->verts[slot_index(e)], v)) return slot_index(e);
+    return UINT32_MAX;
 }
 
 static uint32_t hashed_index(irb *b, const double v[3], uint64_t h);
@@ -105,27 +144,25 @@ static uint32_t hashed_index(irb *b, const double v[3], uint64_t h);
  * pool would pass 2^32 - 2 vertices (the IR's index width). */
 static uint32_t vertex_index(irb *b, const double v[3]) {
     uint64_t h = vertex_hash(v);
-    uint32_t *r = &b->recent[h >> 50];
-    if (*r && same_point(b->verts[*r - 1], v)) return *r - 1;
+    /* The recent entry's tag is the hash's low bits: its position is the high ones. */
+    uint64_t *r = &b->recent[h >> 50], tag = h << 32;
+    if (*r && slot_tag_is(*r, tag) && same_point(b->verts[slot_index(*r)], v)) return slot_index(*r);
     uint32_t i = hashed_index(b, v, h);
-    if (i != UINT32_MAX) *r = i + 1;
+    if (i != UINT32_MAX) *r = slot_of(i, tag);
     return i;
 }
 
 static uint32_t hashed_index(irb *b, const double v[3], uint64_t h) {
-    if ((b->nverts + 1) * 2 > b->slots_cap && !rehash(b, b->slots_cap ? b->slots_cap * 2 : 1024))
-        return UINT32_MAX;
-    size_t s = (size_t)h & (b->slots_cap - 1);
-    while (b->slots[s]) {
-        uint32_t i = b->slots[s] - 1;
-        if (same_point(b->verts[i], v)) return i;
-        s = (s + 1) & (b->slots_cap - 1);
-    }
+    if ((b->nindexed < b->nverts || (b->nverts + 1) * 2 > b->slots_cap) && !index_rest(b)) return UINT32_MAX;
+    size_t mask = b->slots_cap - 1, s = (size_t)h & mask;
+    for (uint64_t e; (e = b->slots[s]) != 0; s = (s + 1) & mask)
+        if (slot_tag_is(e, h) && same_point(b->verts[slot_index(e)], v)) return slot_index(e);
     if (b->nverts >= UINT32_MAX - 2) return UINT32_MAX;
     if (common_grow((void **)&b->verts, &b->verts_cap, b->nverts + 1, sizeof *b->verts) != 0)
         return UINT32_MAX;
     memcpy(b->verts[b->nverts], v, sizeof b->verts[0]);
-    b->slots[s] = (uint32_t)(b->nverts + 1);
+    b->slots[s] = slot_of(b->nverts, h);
+    b->nindexed = b->nverts + 1;
     return (uint32_t)b->nverts++;
 }
 
@@ -247,7 +284,7 @@ size_t irb_scale(irb *b, conv_factor factor) {
         }
     /* Scaling by a non-zero factor keeps distinct points distinct, but their hashes change:
      * rebuild the table so later merges still find them. */
-    if (b->slots_cap && !rehash(b, b->slots_cap)) b->nomem = true;
+    if (b->slots_cap && !rehash(b, table_cap(b->slots_cap, b->nverts))) b->nomem = true;
     return bad;
 }
 
@@ -296,27 +333,63 @@ bool irb_append_consume(irb *b, irb *part, int64_t line_delta, unsigned threads)
     return ok;
 }
 
-/* The part's polygon records copied to b, renumbered: the corners from base, the states
- * through smap.  The copy can give the part's pages back as it goes (consume), so the two
- * arrays' peaks do not add up. */
-typedef struct poly_copy {
-    npsoff_polygon *to;
+/* Joining a part is three steps, the first and the last in numbered tasks (parallel.h) when
+ * threads are given, each task writing its own slice:
+ *  1. each of the part's vertices is looked up among b's (b's table is only read), and its
+ *     polygon records are copied, renumbered (the corners from base, the states through
+ *     smap), a slice at a time; with consume each slice's pages go back to the kernel once
+ *     copied, so the two arrays' peaks do not add up;
+ *  2. the vertices not found are added to b's pool, in the order the part first used them,
+ *     which is the order b would have met them in (a part's vertices are distinct: its own
+ *     builder merged them, so none of them can match another);
+ *  3. the part's corners are renumbered into b's.
+ * The indices are the ones b would have given one vertex after the other, whatever the number
+ * of threads.  The vertices added in step 2 go into b's table when it is next needed
+ * (index_rest): after the file's last part, usually never. */
+enum { JOIN_VERTS = 1 << 16, JOIN_POLYS = 1 << 16, JOIN_CORNERS = 1 << 18 };
+
+typedef struct join_work {
+    irb *b;
     const irb *part;
+    uint32_t *vmap;
     const uint32_t *smap;
+    npsoff_polygon *to;
     size_t base;
     int64_t line_delta;
     bool consume;
-} poly_copy;
+    size_t nvtasks, nptasks;
+} join_work;
 
-static void *copy_polys(void *arg) {
-    const poly_copy *c = arg;
-    copy_released(c->to, c->part->polys, c->part->npolys, sizeof *c->part->polys, c->consume);
-    for (size_t i = 0; i < c->part->npolys; i++) {
-        c->to[i].first += (uint32_t)c->base;
-        c->to[i].material = c->smap[c->to[i].material];
-        c->to[i].line = shifted_line(c->to[i].line, c->line_delta);
+static size_t tasks_of(size_t n, size_t each) { return (n + each - 1) / each; }
+
+static void join_lookup_or_copy(void *user, size_t task) {
+    const join_work *w = user;
+    const irb *part = w->part;
+    if (task < w->nvtasks) {
+        size_t from = task * JOIN_VERTS,
+               to = from + JOIN_VERTS < part->nverts ? from + JOIN_VERTS : part->nverts;
+        for (size_t i = from; i < to; i++)
+            w->vmap[i] = find_indexed(w->b, part->verts[i], vertex_hash(part->verts[i]));
+        return;
     }
-    return NULL;
+    size_t from = (task - w->nvtasks) * JOIN_POLYS;
+    size_t to = from + JOIN_POLYS < part->npolys ? from + JOIN_POLYS : part->npolys;
+    npsoff_polygon *dst = w->to + from;
+    copy_released(dst, part->polys + from, to - from, sizeof *part->polys, w->consume);
+    for (size_t i = 0; i < to - from; i++) {
+        dst[i].first += (uint32_t)w->base;
+        dst[i].material = w->smap[dst[i].material];
+        dst[i].line = shifted_line(dst[i].line, w->line_delta);
+    }
+}
+
+static void join_corners(void *user, size_t task) {
+    const join_work *w = user;
+    size_t from = task * JOIN_CORNERS;
+    size_t to = from + JOIN_CORNERS < w->part->ncorners ? from + JOIN_CORNERS : w->part->ncorners;
+    uint32_t *dst = w->b->corners + w->base;
+    for (size_t i = from; i < to; i++)
+        dst[i] = w->vmap[w->part->corners[i]];
 }
 
 static bool append(irb *b, irb *part, int64_t line_delta, bool consume, unsigned threads) {
@@ -357,33 +430,50 @@ static bool append(irb *b, irb *part, int64_t line_delta, bool consume, unsigned
         ok && common_grow((void **)&b->polys, &b->polys_cap, b->npolys + part->npolys, sizeof *b->polys) == 0;
     ok =
         ok && common_grow((void **)&b->lines, &b->lines_cap, b->nlines + part->nlines, sizeof *b->lines) == 0;
+    ok =
+        ok && common_grow((void **)&b->verts, &b->verts_cap, b->nverts + part->nverts, sizeof *b->verts) == 0;
+    /* Step 1 reads b's table: it must hold every vertex of b. */
+    ok = ok && index_rest(b);
     if (!ok) {
         common_free(vmap);
         common_free(smap);
         b->nomem = true;
         return false;
     }
-    /* The polygon records need only base and the states: with threads to spare they are
-     * copied while the vertices are merged. */
-    poly_copy pc = {b->polys ? b->polys + b->npolys : NULL, part, smap, base, line_delta, consume};
-    pthread_t tid;
-    bool copying =
-        threads > 1 && part->npolys >= ((size_t)1 << 16) && pthread_create(&tid, NULL, copy_polys, &pc) == 0;
-    /* Vertices in the order the part first used them: the order b would have met them in. */
+    join_work w = {b,
+                   part,
+                   vmap,
+                   smap,
+                   b->polys ? b->polys + b->npolys : NULL,
+                   base,
+                   line_delta,
+                   consume,
+                   tasks_of(part->nverts, JOIN_VERTS),
+                   tasks_of(part->npolys, JOIN_POLYS)};
+    if (threads <= 1) {
+        /* One thread: each vertex looked up and added in one probe, the table kept whole. */
+        for (size_t i = 0; ok && i < part->nverts; i++) {
+            vmap[i] = hashed_index(b, part->verts[i], vertex_hash(part->verts[i]));
+            ok = vmap[i] != UINT32_MAX;
+        }
+        for (size_t t = 0; t < w.nptasks; t++)
+            join_lookup_or_copy(&w, w.nvtasks + t);
+    } else
+        par_run(w.nvtasks + w.nptasks, threads, join_lookup_or_copy, &w);
     for (size_t i = 0; ok && i < part->nverts; i++) {
-        vmap[i] = hashed_index(b, part->verts[i], vertex_hash(part->verts[i]));
-        ok = vmap[i] != UINT32_MAX;
+        if (vmap[i] != UINT32_MAX) continue;
+        if (b->nverts >= UINT32_MAX - 2) {
+            ok = false;
+            break;
+        }
+        memcpy(b->verts[b->nverts], part->verts[i], sizeof b->verts[0]);
+        vmap[i] = (uint32_t)b->nverts++;
     }
     if (ok) {
         if (consume) common_release_pages(part->verts, part->nverts * sizeof *part->verts);
-        for (size_t i = 0; i < part->ncorners; i++)
-            b->corners[base + i] = vmap[part->corners[i]];
+        par_run(tasks_of(part->ncorners, JOIN_CORNERS), threads, join_corners, &w);
         if (consume) common_release_pages(part->corners, part->ncorners * sizeof *part->corners);
     }
-    if (copying)
-        pthread_join(tid, NULL);
-    else
-        copy_polys(&pc);
     if (!ok) {
         common_free(vmap);
         common_free(smap);

@@ -31,12 +31,18 @@ enum {
 typedef struct irb {
     double (*verts)[3];
     size_t nverts, verts_cap;
-    uint32_t *slots; /* vertex hash: index + 1, 0 = empty */
+    /* The vertex hash table: each slot is the vertex's index + 1 in its low 32 bits (0 = empty)
+     * and 32 bits of its hash in its high ones, compared before the vertex itself is: a probe
+     * past another vertex's slot then costs no cache miss in verts. */
+    uint64_t *slots;
     size_t slots_cap;
+    /* The table holds the vertices before this one; those from here on (appended by joining)
+     * are put in when the table is next needed (index_rest). */
+    size_t nindexed;
     /* The vertices used last, by hash, tried before the table: a mesh uses a vertex again soon
      * after it first did (the next strip of polygons), and the table's slots are cache misses.
-     * Index + 1, 0 = empty. */
-    uint32_t recent[1 << 14];
+     * The same form as a slot: index + 1 (0 = empty), 32 bits of the hash. */
+    uint64_t recent[1 << 14];
     uint32_t *corners;
     size_t ncorners, corners_cap;
     npsoff_polygon *polys; /* material holds the state index until irb_resolve */
