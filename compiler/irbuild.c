@@ -85,10 +85,20 @@ static bool same_point(const double a[3], const double b[3]) {
     return a[0] == b[0] && a[1] == b[1] && a[2] == b[2];
 }
 
-/* A slot or a recent entry: the index + 1 below, 32 bits of the hash above. */
+/* A recent entry: the index + 1 below, 32 bits of the hash above. */
 static uint64_t slot_of(size_t i, uint64_t h) { return (h & 0xFFFFFFFF00000000ull) | (uint64_t)(i + 1); }
 static uint32_t slot_index(uint64_t slot) { return (uint32_t)slot - 1; }
 static bool slot_tag_is(uint64_t slot, uint64_t h) { return ((slot ^ h) >> 32) == 0; }
+
+/* A table slot (irbuild.h): index + 1 in the bits below tag_mask, the hash's bits under the
+ * mask (taken from its high half: the position is its low bits) above. */
+static uint32_t table_slot(const irb *b, size_t i, uint64_t h) {
+    return (uint32_t)(i + 1) | ((uint32_t)(h >> 32) & b->tag_mask);
+}
+static uint32_t table_index(const irb *b, uint32_t slot) { return (slot & ~b->tag_mask) - 1; }
+static bool table_tag_is(const irb *b, uint32_t slot, uint64_t h) {
+    return ((slot ^ (uint32_t)(h >> 32)) & b->tag_mask) == 0;
+}
 
 /* Puts vertices [from, to) into the table, which has room for them and holds none of them. */
 static void index_range(irb *b, size_t from, size_t to) {
@@ -98,16 +108,22 @@ static void index_range(irb *b, size_t from, size_t to) {
         size_t s = (size_t)h & mask;
         while (b->slots[s])
             s = (s + 1) & mask;
-        b->slots[s] = slot_of(i, h);
+        b->slots[s] = table_slot(b, i, h);
     }
 }
 
 static bool rehash(irb *b, size_t cap) {
-    uint64_t *slots = common_calloc(cap, sizeof *slots);
+    uint32_t *slots = common_calloc(cap, sizeof *slots);
     if (!slots) return false;
     common_free(b->slots);
     b->slots = slots;
     b->slots_cap = cap;
+    /* cap = 2^k holds indices + 1 below 2^k (it is at most half full): the bits from k up are
+     * the tag's. */
+    unsigned k = 0;
+    while (k < 32 && ((size_t)1 << k) < cap)
+        k++;
+    b->tag_mask = k < 32 ? ~(((uint32_t)1 << k) - 1) : 0;
     index_range(b, 0, b->nverts);
     b->nindexed = b->nverts;
     return true;
@@ -133,8 +149,8 @@ static bool index_rest(irb *b) {
 static uint32_t find_indexed(const irb *b, const double v[3], uint64_t h) {
     if (!b->slots_cap) return UINT32_MAX;
     size_t mask = b->slots_cap - 1, s = (size_t)h & mask;
-    for (uint64_t e; (e = b->slots[s]) != 0; s = (s + 1) & mask)
-        if (slot_tag_is(e, h) && same_point(b->verts[slot_index(e)], v)) return slot_index(e);
+    for (uint32_t e; (e = b->slots[s]) != 0; s = (s + 1) & mask)
+        if (table_tag_is(b, e, h) && same_point(b->verts[table_index(b, e)], v)) return table_index(b, e);
     return UINT32_MAX;
 }
 
@@ -155,13 +171,14 @@ static uint32_t vertex_index(irb *b, const double v[3]) {
 static uint32_t hashed_index(irb *b, const double v[3], uint64_t h) {
     if ((b->nindexed < b->nverts || (b->nverts + 1) * 2 > b->slots_cap) && !index_rest(b)) return UINT32_MAX;
     size_t mask = b->slots_cap - 1, s = (size_t)h & mask;
-    for (uint64_t e; (e = b->slots[s]) != 0; s = (s + 1) & mask)
-        if (slot_tag_is(e, h) && same_point(b->verts[slot_index(e)], v)) return slot_index(e);
+    for (uint32_t e; (e = b->slots[s]) != 0; s = (s + 1) & mask)
+        if (table_tag_is(b, e, h) && same_point(b->verts[table_index(b, e)], v)) return table_index(b, e);
     if (b->nverts >= UINT32_MAX - 2) return UINT32_MAX;
-    if (common_grow((void **)&b->verts, &b->verts_cap, b->nverts + 1, sizeof *b->verts) != 0)
+    if (b->nverts == b->verts_cap &&
+        common_grow((void **)&b->verts, &b->verts_cap, b->nverts + 1, sizeof *b->verts) != 0)
         return UINT32_MAX;
     memcpy(b->verts[b->nverts], v, sizeof b->verts[0]);
-    b->slots[s] = slot_of(b->nverts, h);
+    b->slots[s] = table_slot(b, b->nverts, h);
     b->nindexed = b->nverts + 1;
     return (uint32_t)b->nverts++;
 }
@@ -209,7 +226,8 @@ void irb_begin(irb *b) { b->poly_start = b->ncorners; }
 void irb_corner(irb *b, const double v[3]) {
     uint32_t i = vertex_index(b, v);
     if (i == UINT32_MAX ||
-        common_grow((void **)&b->corners, &b->corners_cap, b->ncorners + 1, sizeof *b->corners) != 0) {
+        (b->ncorners == b->corners_cap &&
+         common_grow((void **)&b->corners, &b->corners_cap, b->ncorners + 1, sizeof *b->corners) != 0)) {
         b->nomem = true;
         return;
     }
@@ -223,7 +241,8 @@ void irb_end_polygon(irb *b, const double normal[3], npsoff_poly_source source, 
         b->nomem = true;
         return;
     }
-    if (common_grow((void **)&b->polys, &b->polys_cap, b->npolys + 1, sizeof *b->polys) != 0) {
+    if (b->npolys == b->polys_cap &&
+        common_grow((void **)&b->polys, &b->polys_cap, b->npolys + 1, sizeof *b->polys) != 0) {
         b->nomem = true;
         return;
     }

@@ -31,11 +31,13 @@ enum {
 typedef struct irb {
     double (*verts)[3];
     size_t nverts, verts_cap;
-    /* The vertex hash table: each slot is the vertex's index + 1 in its low 32 bits (0 = empty)
-     * and 32 bits of its hash in its high ones, compared before the vertex itself is: a probe
-     * past another vertex's slot then costs no cache miss in verts. */
-    uint64_t *slots;
+    /* The vertex hash table, at most half full: each slot is the vertex's index + 1 (0 =
+     * empty), which fits the low k bits of a table of 2^k slots; the bits above (tag_mask)
+     * hold bits of its hash, compared before the vertex itself is, so a probe past another
+     * vertex's slot costs no cache miss in verts (a table of 2^20 slots: 12 bits). */
+    uint32_t *slots;
     size_t slots_cap;
+    uint32_t tag_mask;
     /* The table holds the vertices before this one; those from here on (appended by joining)
      * are put in when the table is next needed (index_rest). */
     size_t nindexed;

@@ -188,6 +188,12 @@ static bool fast_line_parse(parse_ctx *ctx, const unsigned char *s, size_t len, 
         return false;
     if (len >= UINT32_MAX) return false;
     size_t first = ctx->nfast_args, i = 8;
+    /* Room for every number the line can hold (each is a byte and a blank at least). */
+    if (common_grow((void **)&ctx->fast_args, &ctx->fast_args_cap, ctx->nfast_args + len / 2 + 1,
+                    sizeof *ctx->fast_args) != 0) {
+        ctx->nomem = true;
+        return false;
+    }
     for (;;) {
         while (i < len && blank(s[i]))
             i++;
@@ -197,11 +203,6 @@ static bool fast_line_parse(parse_ctx *ctx, const unsigned char *s, size_t len, 
         bool sign = c == '-' || c == '+';
         if (!(digit(c) || c == '.' || (sign && i + 1 < len && (digit(s[i + 1]) || s[i + 1] == '.'))))
             goto fail;
-        if (common_grow((void **)&ctx->fast_args, &ctx->fast_args_cap, ctx->nfast_args + 1,
-                        sizeof *ctx->fast_args) != 0) {
-            ctx->nomem = true;
-            goto fail;
-        }
         ast_arg *a = &ctx->fast_args[ctx->nfast_args];
         memset(a, 0, sizeof *a);
         a->kind = ARG_NUMBER;
@@ -210,19 +211,17 @@ static bool fast_line_parse(parse_ctx *ctx, const unsigned char *s, size_t len, 
          * computes for it (its mantissa and power of ten are exact, so one division rounds). */
         if (sign) i++;
         uint64_t mant = 0;
-        int ndigits = 0, nfrac = 0;
-        bool dot = false;
-        for (; i < len; i++) {
-            unsigned char d = s[i];
-            if (digit(d)) {
-                mant = mant * 10 + (uint64_t)(d - '0');
-                ndigits++;
-                nfrac += dot;
-            } else if (d == '.' && !dot) {
-                dot = true;
-            } else {
-                break;
-            }
+        size_t int_start = i;
+        for (; i < len && digit(s[i]); i++)
+            mant = mant * 10 + (uint64_t)(s[i] - '0');
+        size_t ndigits = i - int_start, nfrac = 0;
+        bool dot = i < len && s[i] == '.';
+        if (dot) {
+            size_t frac_start = ++i;
+            for (; i < len && digit(s[i]); i++)
+                mant = mant * 10 + (uint64_t)(s[i] - '0');
+            nfrac = i - frac_start;
+            ndigits += nfrac;
         }
         if (ndigits > 0 && ndigits <= 15 && (i == len || blank(s[i]))) {
             double v = nfrac ? (double)mant / pow10_table[nfrac] : (double)mant;
