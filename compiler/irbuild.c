@@ -366,6 +366,10 @@ bool irb_append_consume(irb *b, irb *part, int64_t line_delta, unsigned threads)
  * of threads.  The vertices added in step 2 go into b's table when it is next needed
  * (index_rest): after the file's last part, usually never. */
 enum { JOIN_VERTS = 1 << 16, JOIN_POLYS = 1 << 16, JOIN_CORNERS = 1 << 18 };
+static size_t join_task_size; /* 0: the sizes above */
+
+void irb_set_join_task_size(size_t n) { join_task_size = n; }
+static size_t task_size(size_t usual) { return join_task_size ? join_task_size : usual; }
 
 typedef struct join_work {
     irb *b;
@@ -385,14 +389,14 @@ static void join_lookup_or_copy(void *user, size_t task) {
     const join_work *w = user;
     const irb *part = w->part;
     if (task < w->nvtasks) {
-        size_t from = task * JOIN_VERTS,
-               to = from + JOIN_VERTS < part->nverts ? from + JOIN_VERTS : part->nverts;
+        size_t each = task_size(JOIN_VERTS), from = task * each;
+        size_t to = from + each < part->nverts ? from + each : part->nverts;
         for (size_t i = from; i < to; i++)
             w->vmap[i] = find_indexed(w->b, part->verts[i], vertex_hash(part->verts[i]));
         return;
     }
-    size_t from = (task - w->nvtasks) * JOIN_POLYS;
-    size_t to = from + JOIN_POLYS < part->npolys ? from + JOIN_POLYS : part->npolys;
+    size_t each = task_size(JOIN_POLYS), from = (task - w->nvtasks) * each;
+    size_t to = from + each < part->npolys ? from + each : part->npolys;
     npsoff_polygon *dst = w->to + from;
     copy_released(dst, part->polys + from, to - from, sizeof *part->polys, w->consume);
     for (size_t i = 0; i < to - from; i++) {
@@ -404,8 +408,8 @@ static void join_lookup_or_copy(void *user, size_t task) {
 
 static void join_corners(void *user, size_t task) {
     const join_work *w = user;
-    size_t from = task * JOIN_CORNERS;
-    size_t to = from + JOIN_CORNERS < w->part->ncorners ? from + JOIN_CORNERS : w->part->ncorners;
+    size_t each = task_size(JOIN_CORNERS), from = task * each;
+    size_t to = from + each < w->part->ncorners ? from + each : w->part->ncorners;
     uint32_t *dst = w->b->corners + w->base;
     for (size_t i = from; i < to; i++)
         dst[i] = w->vmap[w->part->corners[i]];
@@ -467,8 +471,8 @@ static bool append(irb *b, irb *part, int64_t line_delta, bool consume, unsigned
                    base,
                    line_delta,
                    consume,
-                   tasks_of(part->nverts, JOIN_VERTS),
-                   tasks_of(part->npolys, JOIN_POLYS)};
+                   tasks_of(part->nverts, task_size(JOIN_VERTS)),
+                   tasks_of(part->npolys, task_size(JOIN_POLYS))};
     if (threads <= 1) {
         /* One thread: each vertex looked up and added in one probe, the table kept whole. */
         for (size_t i = 0; ok && i < part->nverts; i++) {
@@ -490,7 +494,7 @@ static bool append(irb *b, irb *part, int64_t line_delta, bool consume, unsigned
     }
     if (ok) {
         if (consume) common_release_pages(part->verts, part->nverts * sizeof *part->verts);
-        par_run(tasks_of(part->ncorners, JOIN_CORNERS), threads, join_corners, &w);
+        par_run(tasks_of(part->ncorners, task_size(JOIN_CORNERS)), threads, join_corners, &w);
         if (consume) common_release_pages(part->corners, part->ncorners * sizeof *part->corners);
     }
     if (!ok) {

@@ -77,6 +77,10 @@ bool irb_append(irb *b, const irb *part, int64_t line_delta);
  * merged (the result is the same). */
 bool irb_append_consume(irb *b, irb *part, int64_t line_delta, unsigned threads);
 void irb_release(irb *b);
+/* For tests: the joining's tasks (irbuild.c) take n vertices, polygons or corners each
+ * instead of the usual 65,536 to 262,144, so that small inputs are split too; 0 restores them.
+ * The result is the same bytes whatever the size. */
+void irb_set_join_task_size(size_t n);
 
 /* Room for about this many polygons of three corners, from the size of the text they come
  * from: growing by doubling copies a large array several times (and faults in its pages again

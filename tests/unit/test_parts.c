@@ -10,6 +10,7 @@
 #include <unistd.h>
 
 #include "grammar.h"
+#include "irbuild.h"
 #include "npsoff/edit.h"
 #include "npsoff/formats.h"
 #include "npsoff/ir.h"
@@ -273,6 +274,75 @@ static void test_parallel_ir(void **state) {
     }
 }
 
+/* Joining a part's geometry (irbuild.c): its vertices looked up in the pool before it in
+ * numbered tasks, the new ones added in the order the part first used them, its polygons and
+ * corners copied in tasks, the new vertices put into the table only when it is next needed.
+ * With tasks of 1, 7 and 64 vertices, polygons or corners (the usual ones are 65,536 and more)
+ * every small text is split too, each task ending anywhere in a polygon; the bytes (IR with its
+ * vertex order, diagnostics, statistics) are the one pass's on 2, 3 and 4 threads, in parts of
+ * 1 byte and more.  The texts: vertices shared across a split point (a strip of triangles cut
+ * between its two polygons of a quad), a part all of whose vertices are old, one all new, -0
+ * and +0 as one vertex in two parts (the first spelling kept), a mesh and a primitive after
+ * the parts (the pool's table must then hold the joined vertices), a file unit that scales
+ * every vertex after the joining (the table built again), and the generated spheres. */
+/* A failed assertion leaves the test early: the usual task sizes come back all the same. */
+static int join_teardown(void **state) {
+    (void)state;
+    irb_set_join_task_size(0);
+    return 0;
+}
+
+static void test_join_tasks(void **state) {
+    (void)state;
+    static const char *texts[] = {
+        UNITS "defphysics density 1 defend\n"
+              "defpoly 0 0 1 3 0 0 0 1 0 0 0 1 0\ndefpoly 0 0 1 3 1 0 0 1 1 0 0 1 0\n"
+              "defpoly 0 0 1 3 1 0 0 2 0 0 1 1 0\ndefpoly 0 0 1 3 2 0 0 2 1 0 1 1 0\n"
+              "defpoly 0 0 -1 3 0 0 0 0 1 0 1 0 0\ndefpoly 0 0 -1 3 1 0 0 0 1 0 1 1 0\n",
+        UNITS "defpoly 0 0 1 3 0 0 0 1 0 0 0 1 0\ndefpoly 0 0 1 3 0 0 0 1 0 0 0 1 0\n"
+              "defpoly 0 0 1 3 0 1 0 0 0 0 1 0 0\n",
+        UNITS "defpoly 0 0 1 3 0 0 0 1 0 0 0 1 0\ndefpoly 0 0 1 3 5 5 5 6 5 5 5 6 5\n"
+              "defpoly 0 0 1 3 7 7 7 8 7 7 7 8 7\n",
+        UNITS "defpoly 0 0 1 3 -0 0 0 1 0 0 0 1 -0\ndefpoly 0 0 1 3 0 -0 -0 1 -0 0 -0 1 0\n"
+              "defline 2 0 0 -0 1 0 0\n",
+        UNITS "defphysics density 1 defend\n"
+              "defpoly 0 0 1 3 0 0 0 1 0 0 0 1 0\ndefpoly 0 0 1 3 1 0 0 1 1 0 0 1 0\n"
+              "defpmesh m vertices 4 0 0 0 1 0 0 0 1 0 0 0 1 faces 4 3 0 2 1 3 0 1 3 3 0 3 2 3 1 2 3 "
+              "defend\ndefbox b size 1 1 1 defend\ndefpoly 0 0 1 3 1 1 0 0 1 0 1 0 0\n",
+        "defunits dimension centimeters force newtons mass kilos defend\ndefphysics density 1 defend\n"
+        "defpoly 0 0 1 3 0 0 0 1 0 0 0 1 0\ndefpoly 0 0 1 3 1 0 0 1 1 0 0 1 0\n"
+        "defpoly 0 0 1 3 0 0 0 1 0 0 0 1 0\n"
+        "defpmesh m vertices 3 0 0 0 1 0 0 0 1 0 faces 1 3 0 1 2 defend\n",
+    };
+    static const size_t sizes[] = {1, 7, 64};
+    size_t plain_len, extra_len;
+    char *plain = sphere(12, false, &plain_len), *extra = sphere(14, true, &extra_len);
+    for (size_t k = 0; k < sizeof sizes / sizeof sizes[0]; k++) {
+        irb_set_join_task_size(sizes[k]);
+        for (size_t i = 0; i < sizeof texts / sizeof texts[0]; i++) {
+            char name[32];
+            snprintf(name, sizeof name, "join-%zu.off", i);
+            check_text(name, texts[i], strlen(texts[i]));
+        }
+        check_text("plain.off", plain, plain_len);
+        check_text("extra.off", extra, extra_len);
+    }
+    irb_set_join_task_size(0);
+    /* -0 and +0 in two parts are one vertex, the first one's spelling: (-0, 0, 0). */
+    npsoff_lint_options o = {.threads = 2, .part_bytes = 1};
+    npsoff_diags *s = npsoff_diags_new(0);
+    npsoff_ir *ir = NULL;
+    assert_int_equal(npsoff_compile_buffer("z.off", texts[3], strlen(texts[3]), &o, s, &ir), NPSOFF_OK);
+    assert_non_null(ir);
+    assert_int_equal(ir->nvertices, 3);
+    assert_true(ir->vertices[0][0] == 0 && signbit(ir->vertices[0][0]));
+    assert_int_equal(ir->corners[3], 0);
+    npsoff_ir_free(ir);
+    npsoff_diags_free(s);
+    free(plain);
+    free(extra);
+}
+
 /* Cuts that must be parsed again with what follows: a comment, a block and a pending statement
  * across a split point, mistakes on either side of one. */
 static void test_unclean_cuts(void **state) {
@@ -471,9 +541,13 @@ static void test_again(void **state) {
 
 int main(void) {
     const struct CMUnitTest tests[] = {
-        cmocka_unit_test(test_examples_and_goldens), cmocka_unit_test(test_generated),
-        cmocka_unit_test(test_parallel_ir),          cmocka_unit_test(test_unclean_cuts),
-        cmocka_unit_test(test_stream_parts),         cmocka_unit_test(test_again),
+        cmocka_unit_test(test_examples_and_goldens),
+        cmocka_unit_test(test_generated),
+        cmocka_unit_test(test_parallel_ir),
+        cmocka_unit_test_teardown(test_join_tasks, join_teardown),
+        cmocka_unit_test(test_unclean_cuts),
+        cmocka_unit_test(test_stream_parts),
+        cmocka_unit_test(test_again),
     };
     int rc = cmocka_run_group_tests(tests, NULL, NULL);
     npsoff_shutdown();
