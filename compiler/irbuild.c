@@ -302,8 +302,12 @@ size_t irb_scale(irb *b, conv_factor factor) {
             b->verts[i][k] = r;
         }
     /* Scaling by a non-zero factor keeps distinct points distinct, but their hashes change:
-     * rebuild the table so later merges still find them. */
-    if (b->slots_cap && !rehash(b, table_cap(b->slots_cap, b->nverts))) b->nomem = true;
+     * the table is built again when it is next needed (index_rest), usually never (meshes and
+     * primitives are merged after scaling). */
+    common_free(b->slots);
+    b->slots = NULL;
+    b->slots_cap = 0;
+    b->nindexed = 0;
     return bad;
 }
 

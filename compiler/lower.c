@@ -9,6 +9,7 @@
 #include "convert.h"
 #include "massprops.h"
 #include "npsoff/defaults.h"
+#include "parallel.h"
 
 typedef struct lower_ctx {
     compile_ctx *cc;
@@ -506,14 +507,27 @@ static void lower_primitive(lower_ctx *l, const ast_node *b, const irb_state *st
 
 /* Polygons carry builder state indices until here: turn them into definition indices, and
  * thresholds into SI. */
-static void resolve_states(lower_ctx *l) {
-    npsoff_ir *ir = l->ir;
-    irb *g = &l->cc->geometry;
-    conv_factor pressure = factor(l, DIM_PRESSURE);
+/* The polygons' states resolved to table indices and SI thresholds, in chunks of polygons
+ * (numbered tasks on the compile's threads: each polygon's result depends on its own state
+ * only, so the chunks give the same bytes on any number of threads). */
+enum { RESOLVE_CHUNK = 1 << 16 };
+
+typedef struct resolve_work {
+    const npsoff_ir *ir;
+    irb *g;
+    conv_factor pressure;
+} resolve_work;
+
+static void resolve_chunk(void *user, size_t task) {
+    const resolve_work *w = user;
+    const npsoff_ir *ir = w->ir;
+    irb *g = w->g;
+    size_t from = task * RESOLVE_CHUNK,
+           to = from + RESOLVE_CHUNK < g->npolys ? from + RESOLVE_CHUNK : g->npolys;
     /* Polygons come in long runs under one state: resolve each state once per run. */
     uint32_t last = UINT32_MAX;
     npsoff_polygon resolved = {0};
-    for (size_t i = 0; i < g->npolys; i++) {
+    for (size_t i = from; i < to; i++) {
         npsoff_polygon *p = &g->polys[i];
         if (p->material != last) {
             last = p->material;
@@ -523,8 +537,8 @@ static void resolve_states(lower_ctx *l) {
             resolved.texture = find_named(ir->textures, ir->ntextures, sizeof *ir->textures, s->texture);
             resolved.light = find_named(ir->lights, ir->nlights, sizeof *ir->lights, s->light);
             resolved.lmodel = find_named(ir->lmodels, ir->nlmodels, sizeof *ir->lmodels, s->lmodel);
-            resolved.break_threshold = conv_apply(s->break_threshold, pressure);
-            resolved.bend_threshold = conv_apply(s->bend_threshold, pressure);
+            resolved.break_threshold = conv_apply(s->break_threshold, w->pressure);
+            resolved.bend_threshold = conv_apply(s->bend_threshold, w->pressure);
         }
         p->material = resolved.material;
         p->texture = resolved.texture;
@@ -533,6 +547,14 @@ static void resolve_states(lower_ctx *l) {
         p->break_threshold = resolved.break_threshold;
         p->bend_threshold = resolved.bend_threshold;
     }
+}
+
+static void resolve_states(lower_ctx *l) {
+    npsoff_ir *ir = l->ir;
+    irb *g = &l->cc->geometry;
+    resolve_work w = {ir, g, factor(l, DIM_PRESSURE)};
+    unsigned threads = l->cc->check.options->threads;
+    par_run((g->npolys + RESOLVE_CHUNK - 1) / RESOLVE_CHUNK, threads, resolve_chunk, &w);
     for (size_t i = 0; i < g->nlines; i++) {
         const irb_state *s = irb_state_of(g, g->lines[i].material);
         g->lines[i].material =
