@@ -31,12 +31,20 @@ enum {
 typedef struct irb {
     double (*verts)[3];
     size_t nverts, verts_cap;
-    uint32_t *slots; /* vertex hash: index + 1, 0 = empty */
+    /* The vertex hash table, at most half full: each slot is the vertex's index + 1 (0 =
+     * empty), which fits the low k bits of a table of 2^k slots; the bits above (tag_mask)
+     * hold bits of its hash, compared before the vertex itself is, so a probe past another
+     * vertex's slot costs no cache miss in verts (a table of 2^20 slots: 12 bits). */
+    uint32_t *slots;
     size_t slots_cap;
+    uint32_t tag_mask;
+    /* The table holds the vertices before this one; those from here on (appended by joining)
+     * are put in when the table is next needed (index_rest). */
+    size_t nindexed;
     /* The vertices used last, by hash, tried before the table: a mesh uses a vertex again soon
      * after it first did (the next strip of polygons), and the table's slots are cache misses.
-     * Index + 1, 0 = empty. */
-    uint32_t recent[1 << 14];
+     * The same form as a slot: index + 1 (0 = empty), 32 bits of the hash. */
+    uint64_t recent[1 << 14];
     uint32_t *corners;
     size_t ncorners, corners_cap;
     npsoff_polygon *polys; /* material holds the state index until irb_resolve */
@@ -69,6 +77,10 @@ bool irb_append(irb *b, const irb *part, int64_t line_delta);
  * merged (the result is the same). */
 bool irb_append_consume(irb *b, irb *part, int64_t line_delta, unsigned threads);
 void irb_release(irb *b);
+/* For tests: the joining's tasks (irbuild.c) take n vertices, polygons or corners each
+ * instead of the usual 65,536 to 262,144, so that small inputs are split too; 0 restores them.
+ * The result is the same bytes whatever the size. */
+void irb_set_join_task_size(size_t n);
 
 /* Room for about this many polygons of three corners, from the size of the text they come
  * from: growing by doubling copies a large array several times (and faults in its pages again
