@@ -30,16 +30,32 @@ export function hud(container) {
   let layout = '';
   const rows = { forces: [], controls: [] };
 
-  // A bar: its label, a track with a fill, and a value.
+  // A bar: its label, a track with a fill, and a value.  The page writes only what changed:
+  // the value's text node's data, the fill's width and the row's marks, each when it differs
+  // from what is shown (an unchanged write still costs the browser a style and layout pass).
   const bar = (parent, label) => {
     const row = el('div', 'hud-row');
     const name = el('span', 'hud-name', label), track = el('span', 'hud-track'), fill = el('span', 'hud-fill');
     const value = el('span', 'hud-value');
+    const text = document.createTextNode('');
+    value.appendChild(text);
     track.appendChild(fill);
     row.append(name, track, value);
     parent.appendChild(row);
-    return { row, fill, value };
+    return { row, fill, value, text, width: '', hidden: false, marks: '' };
   };
+  const setText = (node, s) => { if (node.data !== s) node.data = s; };
+  const setWidth = (b, w) => { if (b.width !== w) { b.width = w; b.fill.style.width = w; } };
+  const setHidden = (b, h) => { if (b.hidden !== h) { b.hidden = h; b.row.hidden = h; } };
+  const setMarks = (b, limit, asleep) => {
+    const k = `${+limit}${+asleep}`;
+    if (b.marks === k) return;
+    b.marks = k;
+    b.row.classList.toggle('limit', limit);
+    b.row.classList.toggle('asleep', asleep);
+  };
+  const topText = document.createTextNode('');
+  top.appendChild(topText);
 
   let shown = 0;
   subscribe((what) => {
@@ -51,8 +67,9 @@ export function hud(container) {
     const now = performance.now();
     if (what === 'state' && f?.playing && now - shown < 50) return;
     shown = now;
-    box.hidden = !store.driveView.hud || !f || !d?.objects?.length || d.doc !== store.current;
-    if (box.hidden) return;
+    const hide = !store.driveView.hud || !f || !d?.objects?.length || d.doc !== store.current;
+    if (box.hidden !== hide) box.hidden = hide;
+    if (hide) return;
     const det = f.detail.find((x) => x.index === 0);
     const o = d.objects[0];
     if (!det || !o) return;
@@ -70,21 +87,20 @@ export function hud(container) {
     // Heading: the compass bearing of the nose, yaw turning it left (positive yaw) from +X.
     const heading = ((-yaw % 360) + 360) % 360;
     const gload = det.specific[1] / G0;
-    top.textContent = [
+    setText(topText, [
       `${S.hud.speed} ${fmt(speed)} m/s`, `${S.hud.altitude} ${fmt(pos[1])} m`, `${S.hud.heading} ${fmt(heading)}°`,
       `${S.hud.attitude} ${fmt(roll)}° / ${fmt(pitch)}°`,
       `${S.hud.rates} ${det.angular.map((x) => fmt(x * DEG)).join(' ')} °/s`, `${S.hud.gload} ${fmt(gload, 2)} g`,
       det.frozen ? S.hud.frozen : '', det.asleep ? S.hud.kinematic : '', f.behind ? 'behind real time' : '',
-    ].filter(Boolean).join('\n');
+    ].filter(Boolean).join('\n'));
     det.forces.forEach((x, i) => {
       const r = rows.forces[i];
       if (!r) return;
       const range = o.forces[i]?.magnitude_range || [null, null];
       const top = Math.max(Math.abs(range[0] ?? 0), Math.abs(range[1] ?? 0), Math.abs(x.magnitude), 1);
-      r.fill.style.width = `${Math.min(100, (100 * x.magnitude) / top)}%`;
-      r.value.textContent = `${fmt(x.magnitude / 1000, 1)} kN${x.atLimit ? ` (${S.hud.atLimit})` : ''}`;
-      r.row.classList.toggle('limit', x.atLimit);
-      r.row.classList.toggle('asleep', x.asleep);
+      setWidth(r, `${Math.min(100, (100 * x.magnitude) / top)}%`);
+      setText(r.text, `${fmt(x.magnitude / 1000, 1)} kN${x.atLimit ? ` (${S.hud.atLimit})` : ''}`);
+      setMarks(r, x.atLimit, x.asleep);
     });
     det.controls.forEach((x, i) => {
       const r = rows.controls[i];
@@ -93,11 +109,11 @@ export function hud(container) {
       const lo = [...r.def.translation_lower, ...r.def.rotation_lower], hi = [...r.def.translation_upper, ...r.def.rotation_upper];
       r.axes.forEach((b, a) => {
         const span = (hi[a] ?? 0) - (lo[a] ?? 0);
-        b.row.hidden = !(span > 0 && Number.isFinite(span));
-        if (b.row.hidden) return;
-        b.fill.style.width = `${(100 * (pose[a] - lo[a])) / span}%`;
-        b.value.textContent = `${fmt(a >= 3 ? pose[a] * DEG : pose[a], a >= 3 ? 1 : 3)}${a >= 3 ? '°' : ' m'}${x.clamped ? ` (${S.hud.clamped})` : ''}`;
-        b.row.classList.toggle('limit', x.clamped);
+        setHidden(b, !(span > 0 && Number.isFinite(span)));
+        if (b.hidden) return;
+        setWidth(b, `${(100 * (pose[a] - lo[a])) / span}%`);
+        setText(b.text, `${fmt(a >= 3 ? pose[a] * DEG : pose[a], a >= 3 ? 1 : 3)}${a >= 3 ? '°' : ' m'}${x.clamped ? ` (${S.hud.clamped})` : ''}`);
+        setMarks(b, x.clamped, false);
       });
     });
     box.classList.toggle('live', driving());

@@ -264,14 +264,17 @@ test('between frames the page moves the jet smoothly (10 frames a second, drawn 
   await page.evaluate(() => window.mover.drive.subscribe({ rate: 10, detail: [0] }));
   await page.evaluate(() => window.mover.drive.play());
   await waitStep(() => window.mover.store.state.step > 20);
+  // The frames as they arrive (counted from the stream, not sampled at display frames: a loaded
+  // machine draws a display frame or two a second, and sampling then saw "2 frames in 1.5 s"),
+  // and the position drawn at every display frame.
   const seen = await page.evaluate(() => new Promise((resolve) => {
     const drawn = [], frames = new Set();
     const t0 = performance.now();
+    const stop = window.mover.subscribe((what) => { if (what === 'state') frames.add(window.mover.store.state.poses[0]); });
     const tick = () => {
       drawn.push(window.mover.drawnPosition()[0]);
-      frames.add(window.mover.store.state.poses[0]);
       if (performance.now() - t0 < 1500) requestAnimationFrame(tick);
-      else resolve({ drawn, frames: [...frames] });
+      else { stop(); resolve({ drawn, frames: [...frames] }); }
     };
     requestAnimationFrame(tick);
   }));
