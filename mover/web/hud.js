@@ -57,16 +57,27 @@ export function hud(container) {
   const topText = document.createTextNode('');
   top.appendChild(topText);
 
-  let shown = 0;
+  let shown = 0, scheduled = false;
   subscribe((what) => {
     if (what !== 'state' && what !== 'drive' && what !== 'view') return;
-    const f = store.state, d = store.drive;
     // While the drive plays, 20 times a second at most: the frames come 60 a second, and each
     // change of the page's text costs the browser a style, layout and paint before it can draw
-    // the next frame (docs/mover.md, "Input latency").  Paused, stepped or sought: at once.
-    const now = performance.now();
-    if (what === 'state' && f?.playing && now - shown < 50) return;
-    shown = now;
+    // the next frame (docs/mover.md, "Input latency").  And then at the next animation frame,
+    // with the latest state: the text changes in the task whose frame lays it out, so a key
+    // pressed between frames does not find it changed and wait for a layout first.  Paused,
+    // stepped or sought: at once.
+    if (what === 'state' && store.state?.playing) {
+      if (scheduled || performance.now() - shown < 50) return;
+      scheduled = true;
+      requestAnimationFrame(() => { scheduled = false; draw(); });
+      return;
+    }
+    draw();
+  });
+
+  function draw() {
+    const f = store.state, d = store.drive;
+    shown = performance.now();
     const hide = !store.driveView.hud || !f || !d?.objects?.length || d.doc !== store.current;
     if (box.hidden !== hide) box.hidden = hide;
     if (hide) return;
@@ -117,5 +128,5 @@ export function hud(container) {
       });
     });
     box.classList.toggle('live', driving());
-  });
+  }
 }

@@ -171,7 +171,7 @@ export function drivePanel(gui, view, plots) {
   exportF.add({ script: () => doExport('script', 'offdrive') }, 'script').name(S.drive.script);
   exportF.add(ex, 'replay').name('replay').disable();
 
-  let built = '', shown = 0;
+  let built = '', shown = 0, scheduled = false;
   const onUpdate = (what) => {
     if (what === 'drive' || what === 'doc' || what === 'bindings') {
       const d = store.drive;
@@ -193,8 +193,13 @@ export function drivePanel(gui, view, plots) {
       }
     }
     // A tenth of a second apart at most: the panel's text is for a person, the frames come 60
-    // a second.
-    if ((what === 'state' || what === 'drive') && (what === 'drive' || performance.now() - shown > 100)) {
+    // a second.  While the drive plays, at the next animation frame (as the HUD, hud.js).
+    if (what === 'state' && store.state?.playing) {
+      if (!scheduled && performance.now() - shown > 100) {
+        scheduled = true;
+        requestAnimationFrame(() => { scheduled = false; onUpdate('shown-state'); });
+      }
+    } else if (what === 'shown-state' || ((what === 'state' || what === 'drive') && (what === 'drive' || performance.now() - shown > 100))) {
       shown = performance.now();
       const f = store.state, d = store.drive;
       info.status = d?.error ? d.error : f ? S.drive.status(f) + (d?.pending ? ` — ${S.drive.pending(d.pending)}` : '') : '';

@@ -108,15 +108,27 @@ export class Plots {
     if (!f) return;
     this.latest = Math.max(f.end, f.step);
     // Playing, ten times a second at most, as the drive panel's text (the frames come 60 a
-    // second); paused, stepped or sought, at once.
-    const now = performance.now();
-    if (f.playing && now - (this.shown || 0) < 100) return;
-    this.shown = now;
-    if (document.activeElement !== this.range) {
-      this.range.max = String(f.end);
-      this.range.value = String(f.step);
+    // second), and at the next animation frame (as the HUD, hud.js); paused, stepped or
+    // sought, at once.
+    if (f.playing) {
+      if (this.scheduled || performance.now() - (this.shown || 0) < 100) return;
+      this.scheduled = true;
+      requestAnimationFrame(() => { this.scheduled = false; this.showState(); });
+      return;
     }
-    this.label.textContent = S.drive.status(f);
+    this.showState();
+  }
+
+  showState() {
+    const f = store.state;
+    this.shown = performance.now();
+    // Only what changed: an unchanged write still costs a style and layout pass.
+    if (document.activeElement !== this.range) {
+      if (this.range.max !== String(f.end)) this.range.max = String(f.end);
+      if (this.range.value !== String(f.step)) this.range.value = String(f.step);
+    }
+    const text = S.drive.status(f);
+    if (this.label.textContent !== text) this.label.textContent = text;
     this.timeline.classList.toggle('replaying', f.replaying);
   }
 
