@@ -31,6 +31,7 @@ npsoff_contact_def npsoff_contact_default_def(void) {
     d.sleep_time = npsoff_default.contact_sleep_time;
     d.slop = npsoff_default.contact_slop;
     d.push_speed = npsoff_default.contact_push_speed;
+    d.rolling_resistance = npsoff_default.contact_rolling_resistance;
     d.velocity_iterations = (unsigned)npsoff_default.contact_velocity_iterations;
     d.position_iterations = (unsigned)npsoff_default.contact_position_iterations;
     d.continuous = true;
@@ -602,7 +603,8 @@ npsoff_status npsoff_env_set_contact(npsoff_env *env, const npsoff_contact_def *
         bool zero_ok;
     } pos[] = {{"bounce_speed", def->bounce_speed, true}, {"sleep_speed", def->sleep_speed, true},
                {"sleep_time", def->sleep_time, true},     {"slop", def->slop, true},
-               {"push_speed", def->push_speed, false},    {"impact_duration", def->impact_duration, false}};
+               {"push_speed", def->push_speed, false},    {"impact_duration", def->impact_duration, false},
+               {"rolling_resistance", def->rolling_resistance, true}};
     for (size_t i = 0; i < sizeof pos / sizeof pos[0]; i++)
         if (!isfinite(pos[i].v) || pos[i].v < 0 || (!pos[i].zero_ok && pos[i].v == 0))
             return rt_fail(NPSOFF_ERR_ARGUMENT, "contact %s %g: must be finite and %s", pos[i].name, pos[i].v,
@@ -1069,7 +1071,7 @@ static void narrow(npsoff_env *env, rt_contact_world *cw, uint32_t a, uint32_t b
     if (old)
         for (uint32_t i = 0; i < m->count; i++) {
             const rt_mpoint *was = same_point(&pts[i], m->count, old, old_pts, size);
-            if (was) pts[i].ln = was->ln, pts[i].lt = was->lt;
+            if (was) pts[i].ln = was->ln, pts[i].lt = was->lt, pts[i].lr = was->lr;
         }
 }
 

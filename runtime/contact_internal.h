@@ -227,6 +227,7 @@ typedef struct rt_mpoint {
     double d;          /* separation at the end of the step, after the solve */
     double ln;         /* resting normal impulse, N s (warm start) */
     rt_v3 lt;          /* resting friction impulse on a, world (warm start) */
+    rt_v3 lr;          /* rolling resistance's angular impulse on a, world (warm start) */
     double li;         /* impact impulse this step */
     rt_v3 fi;          /* all friction impulse on a this step */
     double speed, tau; /* approach speed at the time of impact tau (s into the step) */

@@ -33,6 +33,8 @@ typedef struct sbody {
     double reach;         /* the farthest point of its shape from its centre of mass */
     double wrest;         /* the position its resting impulses buy, per unit velocity (s) */
     bool kinematic;       /* moved by the program: infinite mass, never written */
+    bool round;           /* a sphere or an ellipsoid: it rolls, and rolling resistance holds it */
+    double moved;         /* how fast it moved over the step (m/s, its farthest point) */
 } sbody;
 
 typedef struct spoint {
@@ -57,6 +59,10 @@ typedef struct spoint {
     bool act, impact;
     bool rests;   /* at or below zero separation after the impacts: it holds */
     bool patched; /* its friction is its manifold's patch's */
+    bool spec;    /* apart at the end of the step: held only from going below zero (speculative) */
+    double roll;  /* rolling resistance times the rolling body's lever (m), 0 for none */
+    rt_v3 lr;     /* rolling resistance's angular impulse on a, world (N m s) */
+    double rk[6]; /* the inverse of the two bodies' inverse inertias summed (symmetric) */
 } spoint;
 
 /* Resting friction of a manifold of two or more points, at their centre: two directions and a
@@ -191,6 +197,7 @@ static uint32_t body_add(npsoff_env *env, rt_contact_world *cw, rt_solver *s, ui
         b->v0 = b->v, b->w0 = b->w, b->r0 = b->r1;
         b->c0 = v3_mad(b->c1, b->v, -dt);
     }
+    b->round = k->shape.type == NPSOFF_SHAPE_SPHERE || k->shape.type == NPSOFF_SHAPE_ELLIPSOID;
     cw->sb[c] = i;
     return i;
 }
@@ -261,6 +268,65 @@ static void shift(rt_solver *s, const spoint *p, rt_v3 j) {
         b->dx = v3_mad(b->dx, j, -b->im);
         b->dth = v3_sub(b->dth, s6_mul(b->iw, v3_cross(p->rb, j)));
     }
+}
+
+/* ---- rolling resistance ---- */
+
+/* Rolling resistance (docs/contact.md 5): an angular impulse between the two bodies against
+ * their relative turning (rolling and spinning alike), at most coefficient times the rolling
+ * body's lever (from its centre of mass to the point; the longer, when both roll) times the
+ * point's normal impulse.  Only a sphere or an ellipsoid rolls: a face on a face resists it by
+ * its corners. */
+static void roll_setup(rt_solver *s, spoint *p, double coefficient, rt_v3 warm) {
+    double lever = 0;
+    if (p->ia != RT_NONE && s->b[p->ia].round) lever = fmax(lever, v3_len(p->ra));
+    if (p->ib != RT_NONE && s->b[p->ib].round) lever = fmax(lever, v3_len(p->rb));
+    p->roll = 0, p->lr = v3(0, 0, 0);
+    if (!(coefficient > 0) || !(lever > 0)) return;
+    double k[6] = {0, 0, 0, 0, 0, 0};
+    for (int side = 0; side < 2; side++) {
+        uint32_t i = side ? p->ib : p->ia;
+        if (i == RT_NONE) continue;
+        for (int q = 0; q < 6; q++)
+            k[q] += s->b[i].iw[q];
+    }
+    /* k: xx xy xz yy yz zz; its inverse by cofactors. */
+    double c0 = k[3] * k[5] - k[4] * k[4], c1 = k[2] * k[4] - k[1] * k[5], c2 = k[1] * k[4] - k[2] * k[3];
+    double det = k[0] * c0 + k[1] * c1 + k[2] * c2;
+    if (!(det > 0)) return;
+    p->rk[0] = c0 / det, p->rk[1] = c1 / det, p->rk[2] = c2 / det;
+    p->rk[3] = (k[0] * k[5] - k[2] * k[2]) / det;
+    p->rk[4] = (k[1] * k[2] - k[0] * k[4]) / det;
+    p->rk[5] = (k[0] * k[3] - k[1] * k[1]) / det;
+    p->roll = coefficient * lever;
+    p->lr = warm;
+}
+
+/* An angular impulse j on a (and -j on b), moving their orientations by their resting weights. */
+static void roll_apply(rt_solver *s, const spoint *p, rt_v3 j) {
+    for (int side = 0; side < 2; side++) {
+        uint32_t i = side ? p->ib : p->ia;
+        if (i == RT_NONE) continue;
+        sbody *b = &s->b[i];
+        rt_v3 dw = s6_mul(b->iw, side ? v3_neg(j) : j);
+        b->w = v3_add(b->w, dw);
+        b->dth = v3_mad(b->dth, dw, b->wrest);
+    }
+}
+
+static void roll_clamp(rt_v3 *j, double limit) {
+    double l = v3_len(*j);
+    if (l > limit) *j = limit > 0 ? v3_scale(*j, limit / l) : v3(0, 0, 0);
+}
+
+static void roll_solve(rt_solver *s, spoint *p) {
+    rt_v3 w = v3(0, 0, 0);
+    if (p->ia != RT_NONE) w = s->b[p->ia].w;
+    if (p->ib != RT_NONE) w = v3_sub(w, s->b[p->ib].w);
+    rt_v3 j = v3_sub(p->lr, s6_mul(p->rk, w));
+    roll_clamp(&j, p->roll * p->ln);
+    roll_apply(s, p, v3_sub(j, p->lr));
+    p->lr = j;
 }
 
 /* ---- a point's time of impact ---- */
@@ -369,7 +435,7 @@ static void impacts(rt_solver *s, rt_contact_world *cw, double dt) {
             bool found = false;
             for (uint32_t q = f; q < f + c; q++) {
                 spoint *p = &s->p[q];
-                p->act = vn_now(s, p) - p->offn < -p->still;
+                p->act = !p->spec && vn_now(s, p) - p->offn < -p->still;
                 found |= p->act;
             }
             if (!found) continue;
@@ -536,7 +602,7 @@ static void patches(rt_solver *s, const rt_contact_world *cw) {
 static double patch_normal(const rt_solver *s, const spatch *t) {
     double sum = 0;
     for (uint32_t q = t->first; q < t->first + t->count; q++)
-        if (s->p[q].rests) sum += s->p[q].ln;
+        if (s->p[q].rests || s->p[q].spec) sum += s->p[q].ln;
     return sum;
 }
 
@@ -670,10 +736,18 @@ static bool block_lcp(const rt_solver *s, spoint *const *pt, int n, const double
     return false;
 }
 
+/* What a resting point holds at zero: its normal velocity; a speculative one's, its separation
+ * over the position a unit of velocity buys it (so that an impulse holds it at zero separation). */
+static double hold_now(const rt_solver *s, const spoint *p) {
+    if (!p->spec) return vn_now(s, p);
+    double w = fmax(p->ia != RT_NONE ? s->b[p->ia].wrest : 0, p->ib != RT_NONE ? s->b[p->ib].wrest : 0);
+    return w > 0 ? sep_now(s, p) / w : 0;
+}
+
 static int block_points(rt_solver *s, uint32_t first, uint32_t count, spoint **pt) {
     int n = 0;
     for (uint32_t q = first; q < first + count && n < BLOCK; q++)
-        if (s->p[q].rests) pt[n++] = &s->p[q];
+        if (s->p[q].rests || s->p[q].spec) pt[n++] = &s->p[q];
     return n;
 }
 
@@ -682,10 +756,10 @@ static void block_normal(rt_solver *s, uint32_t first, uint32_t count) {
     int n = block_points(s, first, count, pt);
     double now[BLOCK], old[BLOCK], x[BLOCK];
     for (int i = 0; i < n; i++)
-        now[i] = vn_now(s, pt[i]), old[i] = pt[i]->ln;
+        now[i] = hold_now(s, pt[i]), old[i] = pt[i]->ln;
     if (!block_lcp(s, pt, n, now, old, x)) {
         for (int i = 0; i < n; i++) {
-            double nl = fmax(0, pt[i]->ln - pt[i]->mn * vn_now(s, pt[i]));
+            double nl = fmax(0, pt[i]->ln - pt[i]->mn * hold_now(s, pt[i]));
             apply_rest(s, pt[i], v3_scale(pt[i]->n, nl - pt[i]->ln));
             pt[i]->ln = nl;
         }
@@ -714,7 +788,9 @@ static void resting(rt_solver *s, const rt_contact_world *cw, double dt, double 
             double d = sep_now(s, p), vn = vn_now(s, p);
             p->rests = d <= 0;
             p->patched = false;
+            p->spec = p->spec && !p->rests;
             if (!p->rests) {
+                if (p->spec) continue;
                 p->ln = p->lt1 = p->lt2 = 0;
                 continue;
             }
@@ -739,15 +815,27 @@ static void resting(rt_solver *s, const rt_contact_world *cw, double dt, double 
         if (p0->ia != RT_NONE) s->b[p0->ia].wrest = fmax(s->b[p0->ia].wrest, sum / n);
         if (p0->ib != RT_NONE) s->b[p0->ib].wrest = fmax(s->b[p0->ib].wrest, sum / n);
     }
+    /* A body held only by speculative points moves by the whole step's arc. */
+    for (size_t q = 0; q < s->np; q++) {
+        const spoint *p = &s->p[q];
+        if (!p->spec) continue;
+        if (p->ia != RT_NONE && s->b[p->ia].wrest == 0) s->b[p->ia].wrest = arc * dt;
+        if (p->ib != RT_NONE && s->b[p->ib].wrest == 0) s->b[p->ib].wrest = arc * dt;
+    }
     patches(s, cw);
     /* Warm start: last step's impulses, scaled to this step's length. */
     for (size_t q = 0; q < s->np; q++) {
         spoint *p = &s->p[q];
-        if (!p->rests) continue;
+        if (!p->rests && !p->spec) continue;
         p->ln *= ratio, p->lt1 *= ratio, p->lt2 *= ratio;
         friction_clamp(&p->lt1, &p->lt2, p->mu * p->ln);
         apply_rest(s, p,
                    v3_add(v3_scale(p->n, p->ln), v3_add(v3_scale(p->t1, p->lt1), v3_scale(p->t2, p->lt2))));
+        if (p->roll > 0) {
+            p->lr = v3_scale(p->lr, ratio);
+            roll_clamp(&p->lr, p->roll * p->ln);
+            roll_apply(s, p, p->lr);
+        }
     }
     for (size_t i = 0; i < s->npatch; i++) {
         spatch *t = &s->patch[i];
@@ -759,18 +847,21 @@ static void resting(rt_solver *s, const rt_contact_world *cw, double dt, double 
             uint32_t m = s->order[oi];
             if (s->mpatch[m] != RT_NONE) patch_solve(s, &s->patch[s->mpatch[m]]);
             if (s->mpatch[m] != RT_NONE) {
+                for (uint32_t q = s->mfirst[m]; q < s->mfirst[m] + s->mcount[m]; q++)
+                    if (s->p[q].roll > 0 && (s->p[q].rests || s->p[q].spec)) roll_solve(s, &s->p[q]);
                 block_normal(s, s->mfirst[m], s->mcount[m]);
                 continue;
             }
             for (uint32_t q = s->mfirst[m]; q < s->mfirst[m] + s->mcount[m]; q++) {
                 spoint *p = &s->p[q];
-                if (!p->rests) continue;
+                if (!p->rests && !p->spec) continue;
                 rt_v3 rv = rel_vel(s, p);
                 double a1 = p->lt1 - p->mt1 * v3_dot(p->t1, rv), a2 = p->lt2 - p->mt2 * v3_dot(p->t2, rv);
                 friction_clamp(&a1, &a2, p->mu * p->ln);
                 apply_rest(s, p, v3_add(v3_scale(p->t1, a1 - p->lt1), v3_scale(p->t2, a2 - p->lt2)));
                 p->lt1 = a1, p->lt2 = a2;
-                double nl = fmax(0, p->ln - p->mn * vn_now(s, p));
+                if (p->roll > 0) roll_solve(s, p);
+                double nl = fmax(0, p->ln - p->mn * hold_now(s, p));
                 apply_rest(s, p, v3_scale(p->n, nl - p->ln));
                 p->ln = nl;
             }
@@ -932,12 +1023,9 @@ void rt_contact_solve(npsoff_env *env, rt_contact_world *cw, double dt) {
         for (uint32_t q = 0; q < mf->count; q++) {
             rt_mpoint *mp = &cw->pts[k][mf->first + q];
             mp->li = 0, mp->fi = v3(0, 0, 0), mp->impact = false, mp->speed = 0, mp->tau = 0;
-            if (mp->d > 0) {
-                mp->ln = 0, mp->lt = v3(0, 0, 0);
-                continue;
-            }
             spoint *p = &s->p[s->np++];
             memset(p, 0, sizeof *p);
+            p->spec = mp->d > 0;
             p->ia = ia, p->ib = ib;
             p->pt = mf->first + q;
             p->n = mp->n;
@@ -961,6 +1049,7 @@ void rt_contact_solve(npsoff_env *env, rt_contact_world *cw, double dt) {
             p->mt2 = k2 > 0 ? 1 / k2 : 0;
             p->e = mf->e;
             p->mu = mf->mu;
+            roll_setup(s, p, cw->def.rolling_resistance, mp->lr);
             kinematics(s, p, dt, cw->def.bounce_speed);
             /* The resting lever arms and masses kept; the impact's put in their place. */
             p->rra = p->ra, p->rrb = p->rb, p->rmn = p->mn, p->rmt1 = p->mt1, p->rmt2 = p->mt2;
@@ -995,6 +1084,7 @@ void rt_contact_solve(npsoff_env *env, rt_contact_world *cw, double dt) {
         rt_mpoint *mp = &cw->pts[k][p->pt];
         mp->d = sep_now(s, p);
         mp->ln = p->ln;
+        mp->lr = p->lr;
         mp->lt = v3_add(v3_scale(p->t1, p->lt1), v3_scale(p->t2, p->lt2));
         mp->li = p->ai;
         mp->fi = v3_add(mp->lt, v3_add(v3_scale(p->t1, p->ait1), v3_scale(p->t2, p->ait2)));
@@ -1027,6 +1117,20 @@ static uint32_t find(uint32_t *parent, uint32_t i) {
     return i;
 }
 
+/* How fast a body moved over the step: its centre's displacement and its turn times its reach,
+ * from its state before the kernels to its state after the solve, over dt. */
+static double moved_speed(const npsoff_env *env, const rt_contact_world *cw, const sbody *b, double dt) {
+    const rt_object *o = &env->objects[cw->col[b->col].slot];
+    uint32_t d = o->dense;
+    const double *s0 = cw->s0[b->col];
+    rt_v3 dx = v3(*rt_hot(env, RT_PX, d) - s0[RT_PX], *rt_hot(env, RT_PY, d) - s0[RT_PY],
+                  *rt_hot(env, RT_PZ, d) - s0[RT_PZ]);
+    double dot = 0;
+    for (int q = 0; q < 4; q++)
+        dot += s0[RT_QW + q] * *rt_hot(env, RT_QW + q, d);
+    return (v3_len(dx) + 2 * acos(fmin(1, fabs(dot))) * b->reach) / dt;
+}
+
 void rt_contact_sleep(npsoff_env *env, rt_contact_world *cw, double dt) {
     rt_solver *s = cw->solver;
     int k = cw->cur;
@@ -1038,9 +1142,8 @@ void rt_contact_sleep(npsoff_env *env, rt_contact_world *cw, double dt) {
         rt_collider *c = &cw->col[b->col];
         s->parent[i] = (uint32_t)i;
         if (b->kinematic) continue;
-        double speed = v3_len(b->v) + v3_len(b->w) * b->reach;
-        c->still_time = speed < cw->def.sleep_speed ? c->still_time + dt : 0;
-        s->parent[i] = (uint32_t)i;
+        s->b[i].moved = moved_speed(env, cw, b, dt);
+        c->still_time = s->b[i].moved < cw->def.sleep_speed ? c->still_time + dt : 0;
     }
     /* Islands: bodies joined by touching contacts (what does not move joins none). */
     for (size_t m = 0; m < cw->nman[k]; m++) {
@@ -1103,7 +1206,7 @@ void rt_contact_sleep(npsoff_env *env, rt_contact_world *cw, double dt) {
             uint32_t i = cw->sb[other];
             if (!hit && i != RT_NONE && !s->b[i].kinematic) {
                 const sbody *b = &s->b[i];
-                if (v3_len(b->v) + v3_len(b->w) * b->reach < cw->def.sleep_speed) continue;
+                if (b->moved < cw->def.sleep_speed) continue;
             }
             rt_contact_wake(env, cw->col[c].slot);
         }

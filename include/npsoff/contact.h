@@ -34,6 +34,10 @@ typedef struct npsoff_contact_def {
     double sleep_time;   /* s: ... for this long, while it touches something, sleeps */
     double slop;         /* m: the penetration left for the next step to settle; deeper is pushed out */
     double push_speed;   /* m/s: the fastest a penetration is pushed out */
+    /* >= 0, dimensionless: a sphere or ellipsoid meets a torque against its turning on what it
+     * touches of at most this times its lever times the normal force (docs/contact.md 5); a
+     * sphere rolling on a level floor stops after 7 v^2 / (10 c g).  0: it rolls for ever. */
+    double rolling_resistance;
     unsigned velocity_iterations; /* of the resting-contact solver, per step (>= 1) */
     unsigned position_iterations; /* of the penetration pass, per step (>= 1) */
     bool continuous;              /* continuous collision for fast bodies against what does not move */
