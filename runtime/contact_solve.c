@@ -751,24 +751,29 @@ static int block_points(rt_solver *s, uint32_t first, uint32_t count, spoint **p
     return n;
 }
 
-static void block_normal(rt_solver *s, uint32_t first, uint32_t count) {
+/* The largest change of a normal velocity the manifold's impulses made, m/s. */
+static double block_normal(rt_solver *s, uint32_t first, uint32_t count) {
     spoint *pt[BLOCK];
     int n = block_points(s, first, count, pt);
     double now[BLOCK], old[BLOCK], x[BLOCK];
     for (int i = 0; i < n; i++)
         now[i] = hold_now(s, pt[i]), old[i] = pt[i]->ln;
+    double change = 0;
     if (!block_lcp(s, pt, n, now, old, x)) {
         for (int i = 0; i < n; i++) {
             double nl = fmax(0, pt[i]->ln - pt[i]->mn * hold_now(s, pt[i]));
             apply_rest(s, pt[i], v3_scale(pt[i]->n, nl - pt[i]->ln));
+            if (pt[i]->mn > 0) change = fmax(change, fabs(nl - pt[i]->ln) / pt[i]->mn);
             pt[i]->ln = nl;
         }
-        return;
+        return change;
     }
     for (int i = 0; i < n; i++) {
         apply_rest(s, pt[i], v3_scale(pt[i]->n, x[i] - pt[i]->ln));
+        if (pt[i]->mn > 0) change = fmax(change, fabs(x[i] - pt[i]->ln) / pt[i]->mn);
         pt[i]->ln = x[i];
     }
+    return change;
 }
 
 static void resting(rt_solver *s, const rt_contact_world *cw, double dt, double arc) {
@@ -842,14 +847,21 @@ static void resting(rt_solver *s, const rt_contact_world *cw, double dt, double 
         t->lt1 *= ratio, t->lt2 *= ratio, t->ltw *= ratio;
         patch_apply(s, t, v3_add(v3_scale(t->t1, t->lt1), v3_scale(t->t2, t->lt2)), t->ltw);
     }
-    for (unsigned it = 0; it < cw->def.velocity_iterations; it++)
+    /* velocity_iterations sweeps, and up to as many again while a sweep still changes a point's
+     * normal velocity by more than 1e-4 m/s: a leaning tower of eight boxes swayed at 0.14 m/s
+     * with ten sweeps a step and sleeps within a second with twenty (docs/contact.md 5); a pile
+     * that has converged stops at the least. */
+    const unsigned least = cw->def.velocity_iterations, most = 2 * least;
+    const double tol = 1e-4;
+    for (unsigned it = 0; it < most; it++) {
+        double change = 0;
         for (size_t oi = 0; oi < cw->nman[k]; oi++) {
             uint32_t m = s->order[oi];
             if (s->mpatch[m] != RT_NONE) patch_solve(s, &s->patch[s->mpatch[m]]);
             if (s->mpatch[m] != RT_NONE) {
                 for (uint32_t q = s->mfirst[m]; q < s->mfirst[m] + s->mcount[m]; q++)
                     if (s->p[q].roll > 0 && (s->p[q].rests || s->p[q].spec)) roll_solve(s, &s->p[q]);
-                block_normal(s, s->mfirst[m], s->mcount[m]);
+                change = fmax(change, block_normal(s, s->mfirst[m], s->mcount[m]));
                 continue;
             }
             for (uint32_t q = s->mfirst[m]; q < s->mfirst[m] + s->mcount[m]; q++) {
@@ -863,9 +875,12 @@ static void resting(rt_solver *s, const rt_contact_world *cw, double dt, double 
                 if (p->roll > 0) roll_solve(s, p);
                 double nl = fmax(0, p->ln - p->mn * hold_now(s, p));
                 apply_rest(s, p, v3_scale(p->n, nl - p->ln));
+                if (p->mn > 0) change = fmax(change, fabs(nl - p->ln) / p->mn);
                 p->ln = nl;
             }
         }
+        if (it + 1 >= least && change <= tol) break;
+    }
 }
 
 static double sep_now(const rt_solver *s, const spoint *p) {

@@ -307,6 +307,79 @@ static void test_turned_tower(void **state) {
     npsoff_env_destroy(env);
 }
 
+/* A leaning tower: eight boxes, each 1 cm further along X than the one below (and 3 mm along
+ * Z every other one), dropped 0.5 mm onto each other.  It is stable (every box's load is
+ * within the face below), it sleeps within 1 s, and 5 s later its top has not moved.  With ten
+ * velocity sweeps a step and no more (before docs/contact.md 5's convergence test), the
+ * iterations did not converge down the tower: it swayed at 0.1 to 0.14 m/s and never slept. */
+static void test_leaning_tower(void **state) {
+    (void)state;
+    enum { N = 8 };
+    npsoff_env *env = env_new(1, true);
+    assert_int_equal(npsoff_env_add_ground(env, 0, NULL), NPSOFF_OK);
+    npsoff_object_id ids[N];
+    for (int i = 0; i < N; i++) {
+        const double p[3] = {0.01 * i, 0.1 + 0.2005 * i, 0.003 * (i % 2)}, h[3] = {0.1, 0.1, 0.1};
+        ids[i] = box(env, p, NULL, h, 1, 0.2, 0.5);
+    }
+    steps(env, 100, 0.01);
+    for (int i = 0; i < N; i++)
+        if (!(npsoff_object_flags_get(env, ids[i]) & NPSOFF_OBJECT_RESTING))
+            fail_msg("box %d is awake after 1 s", i);
+    double top[3], now[3];
+    get(env, ids[N - 1], NPSOFF_POSITION, top);
+    /* Where it was put, less the drops and the slops. */
+    if (fabs(top[0] - 0.07) > 5e-3 || fabs(top[1] - (0.2 * N - 0.1)) > 2e-3)
+        fail_msg("the top box is at %g %g", top[0], top[1]);
+    steps(env, 500, 0.01);
+    get(env, ids[N - 1], NPSOFF_POSITION, now);
+    for (int k = 0; k < 3; k++)
+        assert_true(fabs(now[k] - top[k]) < 1e-9);
+    npsoff_env_destroy(env);
+}
+
+/* A solid sphere rolling without slipping on a level floor at v0 with rolling resistance c
+ * meets a torque c r N against its turning, so it slows at 5 c g / 7 (docs/contact.md 5) and
+ * stops after 7 v0^2 / (10 c g); then it stays and sleeps.  The default is 0.01.  Without
+ * rolling resistance (before it) the sphere rolled on at v0 for ever. */
+static double roll_run(double c, double v0, double seconds, bool *asleep, double *spin) {
+    npsoff_env *env = env_new(1, true);
+    assert_int_equal(npsoff_env_add_ground(env, 0, NULL), NPSOFF_OK);
+    npsoff_contact_def cd;
+    assert_int_equal(npsoff_env_get_contact(env, &cd), NPSOFF_OK);
+    cd.rolling_resistance = c;
+    assert_int_equal(npsoff_env_set_contact(env, &cd), NPSOFF_OK);
+    const double r = 0.1, p[3] = {0, r, 0}, v[3] = {v0, 0, 0}, w[3] = {0, 0, -v0 / r};
+    npsoff_object_id id = ball(env, p, v, 1, r, 0, 0.5);
+    assert_int_equal(npsoff_object_set(env, id, NPSOFF_ANGULAR_VELOCITY, w), NPSOFF_OK);
+    steps(env, (int)lround(seconds / 0.01), 0.01);
+    double x[3], u[3];
+    get(env, id, NPSOFF_POSITION, x);
+    get(env, id, NPSOFF_ANGULAR_VELOCITY, u);
+    *asleep = (npsoff_object_flags_get(env, id) & NPSOFF_OBJECT_RESTING) != 0;
+    *spin = sqrt(u[0] * u[0] + u[1] * u[1] + u[2] * u[2]);
+    if (fabs(x[1] - r) > 2e-4 || fabs(x[2]) > 1e-9) fail_msg("it left its line: y %g, z %g", x[1] - r, x[2]);
+    npsoff_env_destroy(env);
+    return x[0];
+}
+
+static void test_rolling_stops(void **state) {
+    (void)state;
+    npsoff_contact_def cd = npsoff_contact_default_def();
+    assert_true(cd.rolling_resistance == 0.01);
+    const double c[2] = {0.05, 0.01}, v0 = 1;
+    for (int k = 0; k < 2; k++) {
+        const double want = 7 * v0 * v0 / (10 * c[k] * G0), stop = 7 * v0 / (5 * c[k] * G0);
+        bool asleep;
+        double spin, x = roll_run(c[k], v0, stop + 1, &asleep, &spin);
+        if (fabs(x - want) > 1e-3 * want) fail_msg("c %g: rolled %.6f m, want %.6f", c[k], x, want);
+        if (!asleep || spin != 0) fail_msg("c %g: awake or turning (%g rad/s) 1 s after it stopped", c[k], spin);
+    }
+    bool asleep;
+    double spin, x = roll_run(0, v0, 2, &asleep, &spin);
+    if (fabs(x - 2 * v0) > 5e-3) fail_msg("without rolling resistance it rolled %g m in 2 s, want %g", x, 2 * v0);
+}
+
 /* A box sliding at v with friction mu stops after v^2 / (2 mu g), and does not tip. */
 static void test_box_slide(void **state) {
     (void)state;
@@ -726,6 +799,42 @@ static void test_threads_identical(void **state) {
     if (memcmp(got[0], got[2], sizeof got[0]) != 0) fail_msg("the same run twice differs");
 }
 
+/* The mixed pile of 216 (spheres and boxes in turn, small_pile) with the default settings:
+ * within 5 s every body sleeps, none has left the walls, no contact is deeper than twice the
+ * slop, and 2 s later nothing has moved.  Before the speculative points, rolling resistance
+ * and the sleep measure of docs/contact.md 5 and 7, 2 or 3 of the 216 slept at 12 s: towers of
+ * boxes swayed and spheres rolled on (section 11). */
+static void test_mixed_pile(void **state) {
+    (void)state;
+    enum { N = 216 };
+    npsoff_object_id ids[N];
+    npsoff_env *env = small_pile(1, ids, N);
+    steps(env, 500, 0.01);
+    npsoff_contact_def cd;
+    assert_int_equal(npsoff_env_get_contact(env, &cd), NPSOFF_OK);
+    int asleep = 0;
+    static body_state at[N], later[N];
+    states(env, ids, N, at);
+    for (int i = 0; i < N; i++) {
+        if (npsoff_object_flags_get(env, ids[i]) & NPSOFF_OBJECT_RESTING) asleep++;
+        if (!(at[i].x[1] > 0 && fabs(at[i].x[0]) < 1 && fabs(at[i].x[2]) < 1))
+            fail_msg("body %d left the walls: at %g %g %g", i, at[i].x[0], at[i].x[1], at[i].x[2]);
+    }
+    if (asleep != N) fail_msg("%d of %d bodies sleep after 5 s", asleep, N);
+    npsoff_contact_view cv;
+    assert_int_equal(npsoff_env_contacts(env, &cv), NPSOFF_OK);
+    assert_true(cv.count > N);
+    for (size_t k = 0; k < cv.count; k++)
+        if (cv.contacts[k].separation < -2 * cd.slop)
+            fail_msg("contact %zu is %g m deep (the slop is %g)", k, -cv.contacts[k].separation, cd.slop);
+    steps(env, 200, 0.01);
+    states(env, ids, N, later);
+    for (int i = 0; i < N; i++)
+        for (int k = 0; k < 3; k++)
+            if (later[i].x[k] != at[i].x[k]) fail_msg("body %d moved after it slept", i);
+    npsoff_env_destroy(env);
+}
+
 /* Out of memory during the first step with contact: every allocation it makes refused in turn,
  * the step returns NPSOFF_ERR_NOMEM and nothing has moved (no time, no state, no contacts);
  * with memory back it runs as if nothing had happened; nothing leaks. */
@@ -923,6 +1032,8 @@ int main(void) {
         cmocka_unit_test(test_box_rest),
         cmocka_unit_test(test_box_stack),
         cmocka_unit_test(test_turned_tower),
+        cmocka_unit_test(test_leaning_tower),
+        cmocka_unit_test(test_rolling_stops),
         cmocka_unit_test(test_box_slide),
         cmocka_unit_test(test_slope),
         cmocka_unit_test(test_off_centre),
@@ -930,6 +1041,7 @@ int main(void) {
         cmocka_unit_test(test_bullet_wall),
         cmocka_unit_test(test_kinematic_hit),
         cmocka_unit_test(test_sphere_pile),
+        cmocka_unit_test(test_mixed_pile),
         cmocka_unit_test(test_threads_identical),
         cmocka_unit_test(test_oom_first_step),
         cmocka_unit_test(test_step_allocates_nothing),
