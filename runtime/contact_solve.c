@@ -35,6 +35,7 @@ typedef struct sbody {
     bool kinematic;       /* moved by the program: infinite mass, never written */
     bool round;           /* a sphere or an ellipsoid: it rolls, and rolling resistance holds it */
     double moved;         /* how fast it moved over the step (m/s, its farthest point) */
+    unsigned busy;        /* 1 + the last velocity sweep in which its impulses still changed */
 } sbody;
 
 typedef struct spoint {
@@ -857,13 +858,18 @@ static void resting(rt_solver *s, const rt_contact_world *cw, double dt, double 
         double change = 0;
         for (size_t oi = 0; oi < cw->nman[k]; oi++) {
             uint32_t m = s->order[oi];
-            if (s->mpatch[m] != RT_NONE) patch_solve(s, &s->patch[s->mpatch[m]]);
+            if (!s->mcount[m]) continue;
+            uint32_t ia = s->p[s->mfirst[m]].ia, ib = s->p[s->mfirst[m]].ib;
+            /* Past the least sweeps, only where something changed in the last one. */
+            if (it >= least && !(ia != RT_NONE && s->b[ia].busy >= it) && !(ib != RT_NONE && s->b[ib].busy >= it))
+                continue;
+            double mc = 0;
             if (s->mpatch[m] != RT_NONE) {
+                patch_solve(s, &s->patch[s->mpatch[m]]);
                 for (uint32_t q = s->mfirst[m]; q < s->mfirst[m] + s->mcount[m]; q++)
                     if (s->p[q].roll > 0 && (s->p[q].rests || s->p[q].spec)) roll_solve(s, &s->p[q]);
-                change = fmax(change, block_normal(s, s->mfirst[m], s->mcount[m]));
-                continue;
-            }
+                mc = block_normal(s, s->mfirst[m], s->mcount[m]);
+            } else {
             for (uint32_t q = s->mfirst[m]; q < s->mfirst[m] + s->mcount[m]; q++) {
                 spoint *p = &s->p[q];
                 if (!p->rests && !p->spec) continue;
@@ -875,9 +881,15 @@ static void resting(rt_solver *s, const rt_contact_world *cw, double dt, double 
                 if (p->roll > 0) roll_solve(s, p);
                 double nl = fmax(0, p->ln - p->mn * hold_now(s, p));
                 apply_rest(s, p, v3_scale(p->n, nl - p->ln));
-                if (p->mn > 0) change = fmax(change, fabs(nl - p->ln) / p->mn);
+                if (p->mn > 0) mc = fmax(mc, fabs(nl - p->ln) / p->mn);
                 p->ln = nl;
             }
+            }
+            if (mc > tol) {
+                if (ia != RT_NONE) s->b[ia].busy = it + 1;
+                if (ib != RT_NONE) s->b[ib].busy = it + 1;
+            }
+            change = fmax(change, mc);
         }
         if (it + 1 >= least && change <= tol) break;
     }
