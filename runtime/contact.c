@@ -601,9 +601,12 @@ npsoff_status npsoff_env_set_contact(npsoff_env *env, const npsoff_contact_def *
         const char *name;
         double v;
         bool zero_ok;
-    } pos[] = {{"bounce_speed", def->bounce_speed, true}, {"sleep_speed", def->sleep_speed, true},
-               {"sleep_time", def->sleep_time, true},     {"slop", def->slop, true},
-               {"push_speed", def->push_speed, false},    {"impact_duration", def->impact_duration, false},
+    } pos[] = {{"bounce_speed", def->bounce_speed, true},
+               {"sleep_speed", def->sleep_speed, true},
+               {"sleep_time", def->sleep_time, true},
+               {"slop", def->slop, true},
+               {"push_speed", def->push_speed, false},
+               {"impact_duration", def->impact_duration, false},
                {"rolling_resistance", def->rolling_resistance, true}};
     for (size_t i = 0; i < sizeof pos / sizeof pos[0]; i++)
         if (!isfinite(pos[i].v) || pos[i].v < 0 || (!pos[i].zero_ok && pos[i].v == 0))

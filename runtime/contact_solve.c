@@ -36,6 +36,7 @@ typedef struct sbody {
     bool round;           /* a sphere or an ellipsoid: it rolls, and rolling resistance holds it */
     double moved;         /* how fast it moved over the step (m/s, its farthest point) */
     unsigned busy;        /* 1 + the last velocity sweep in which its impulses still changed */
+    bool near_rest;       /* it started the step slower than ten times sleep_speed */
 } sbody;
 
 typedef struct spoint {
@@ -199,6 +200,7 @@ static uint32_t body_add(npsoff_env *env, rt_contact_world *cw, rt_solver *s, ui
         b->c0 = v3_mad(b->c1, b->v, -dt);
     }
     b->round = k->shape.type == NPSOFF_SHAPE_SPHERE || k->shape.type == NPSOFF_SHAPE_ELLIPSOID;
+    b->near_rest = v3_len(b->v0) + v3_len(b->w0) * b->reach < 10 * cw->def.sleep_speed;
     cw->sb[c] = i;
     return i;
 }
@@ -861,7 +863,8 @@ static void resting(rt_solver *s, const rt_contact_world *cw, double dt, double 
             if (!s->mcount[m]) continue;
             uint32_t ia = s->p[s->mfirst[m]].ia, ib = s->p[s->mfirst[m]].ib;
             /* Past the least sweeps, only where something changed in the last one. */
-            if (it >= least && !(ia != RT_NONE && s->b[ia].busy >= it) && !(ib != RT_NONE && s->b[ib].busy >= it))
+            if (it >= least && !(ia != RT_NONE && s->b[ia].busy >= it) &&
+                !(ib != RT_NONE && s->b[ib].busy >= it))
                 continue;
             double mc = 0;
             if (s->mpatch[m] != RT_NONE) {
@@ -870,24 +873,24 @@ static void resting(rt_solver *s, const rt_contact_world *cw, double dt, double 
                     if (s->p[q].roll > 0 && (s->p[q].rests || s->p[q].spec)) roll_solve(s, &s->p[q]);
                 mc = block_normal(s, s->mfirst[m], s->mcount[m]);
             } else {
-            for (uint32_t q = s->mfirst[m]; q < s->mfirst[m] + s->mcount[m]; q++) {
-                spoint *p = &s->p[q];
-                if (!p->rests && !p->spec) continue;
-                rt_v3 rv = rel_vel(s, p);
-                double a1 = p->lt1 - p->mt1 * v3_dot(p->t1, rv), a2 = p->lt2 - p->mt2 * v3_dot(p->t2, rv);
-                friction_clamp(&a1, &a2, p->mu * p->ln);
-                apply_rest(s, p, v3_add(v3_scale(p->t1, a1 - p->lt1), v3_scale(p->t2, a2 - p->lt2)));
-                p->lt1 = a1, p->lt2 = a2;
-                if (p->roll > 0) roll_solve(s, p);
-                double nl = fmax(0, p->ln - p->mn * hold_now(s, p));
-                apply_rest(s, p, v3_scale(p->n, nl - p->ln));
-                if (p->mn > 0) mc = fmax(mc, fabs(nl - p->ln) / p->mn);
-                p->ln = nl;
-            }
+                for (uint32_t q = s->mfirst[m]; q < s->mfirst[m] + s->mcount[m]; q++) {
+                    spoint *p = &s->p[q];
+                    if (!p->rests && !p->spec) continue;
+                    rt_v3 rv = rel_vel(s, p);
+                    double a1 = p->lt1 - p->mt1 * v3_dot(p->t1, rv), a2 = p->lt2 - p->mt2 * v3_dot(p->t2, rv);
+                    friction_clamp(&a1, &a2, p->mu * p->ln);
+                    apply_rest(s, p, v3_add(v3_scale(p->t1, a1 - p->lt1), v3_scale(p->t2, a2 - p->lt2)));
+                    p->lt1 = a1, p->lt2 = a2;
+                    if (p->roll > 0) roll_solve(s, p);
+                    double nl = fmax(0, p->ln - p->mn * hold_now(s, p));
+                    apply_rest(s, p, v3_scale(p->n, nl - p->ln));
+                    if (p->mn > 0) mc = fmax(mc, fabs(nl - p->ln) / p->mn);
+                    p->ln = nl;
+                }
             }
             if (mc > tol) {
-                if (ia != RT_NONE) s->b[ia].busy = it + 1;
-                if (ib != RT_NONE) s->b[ib].busy = it + 1;
+                if (ia != RT_NONE && s->b[ia].near_rest) s->b[ia].busy = it + 1;
+                if (ib != RT_NONE && s->b[ib].near_rest) s->b[ib].busy = it + 1;
             }
             change = fmax(change, mc);
         }

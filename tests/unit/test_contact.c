@@ -373,11 +373,13 @@ static void test_rolling_stops(void **state) {
         bool asleep;
         double spin, x = roll_run(c[k], v0, stop + 1, &asleep, &spin);
         if (fabs(x - want) > 1e-3 * want) fail_msg("c %g: rolled %.6f m, want %.6f", c[k], x, want);
-        if (!asleep || spin != 0) fail_msg("c %g: awake or turning (%g rad/s) 1 s after it stopped", c[k], spin);
+        if (!asleep || spin != 0)
+            fail_msg("c %g: awake or turning (%g rad/s) 1 s after it stopped", c[k], spin);
     }
     bool asleep;
     double spin, x = roll_run(0, v0, 2, &asleep, &spin);
-    if (fabs(x - 2 * v0) > 5e-3) fail_msg("without rolling resistance it rolled %g m in 2 s, want %g", x, 2 * v0);
+    if (fabs(x - 2 * v0) > 5e-3)
+        fail_msg("without rolling resistance it rolled %g m in 2 s, want %g", x, 2 * v0);
 }
 
 /* A box sliding at v with friction mu stops after v^2 / (2 mu g), and does not tip. */
