@@ -1,7 +1,8 @@
 /* test_contact.c - contact and collisions against closed forms (docs/contact.md section 10):
  * head-on spheres, Newton's cradle, a bouncing ball's apexes and energy, resting, stacking,
  * sliding and slopes, momentum in an off-centre impact, a box tipping on its edge, continuous
- * collision, a pile of spheres, determinism across threads and runs, and out-of-memory. */
+ * collision, a leaning tower, a sphere stopped by rolling resistance, a pile of spheres and a
+ * mixed pile that sleep, determinism across threads and runs, and out-of-memory. */
 #include <float.h>
 #include <math.h>
 
@@ -367,6 +368,19 @@ static void test_rolling_stops(void **state) {
     (void)state;
     npsoff_contact_def cd = npsoff_contact_default_def();
     assert_true(cd.rolling_resistance == 0.01);
+    /* A negative or non-finite coefficient is refused, naming the field; nothing changes. */
+    npsoff_env *env = env_new(1, false);
+    const double bad[2] = {-0.01, NAN};
+    for (int k = 0; k < 2; k++) {
+        npsoff_contact_def b = cd;
+        b.rolling_resistance = bad[k];
+        assert_int_equal(npsoff_env_set_contact(env, &b), NPSOFF_ERR_ARGUMENT);
+        assert_non_null(strstr(npsoff_runtime_error(), "contact rolling_resistance"));
+    }
+    npsoff_contact_def now;
+    assert_int_equal(npsoff_env_get_contact(env, &now), NPSOFF_OK);
+    assert_true(now.rolling_resistance == 0.01);
+    npsoff_env_destroy(env);
     const double c[2] = {0.05, 0.01}, v0 = 1;
     for (int k = 0; k < 2; k++) {
         const double want = 7 * v0 * v0 / (10 * c[k] * G0), stop = 7 * v0 / (5 * c[k] * G0);
