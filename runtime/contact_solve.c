@@ -851,11 +851,11 @@ static void resting(rt_solver *s, const rt_contact_world *cw, double dt, double 
         patch_apply(s, t, v3_add(v3_scale(t->t1, t->lt1), v3_scale(t->t2, t->lt2)), t->ltw);
     }
     /* velocity_iterations sweeps, and up to as many again while a sweep still changes a point's
-     * normal velocity by more than 1e-4 m/s: a leaning tower of eight boxes swayed at 0.14 m/s
+     * normal velocity by more than 1e-3 m/s: a leaning tower of eight boxes swayed at 0.14 m/s
      * with ten sweeps a step and sleeps within a second with twenty (docs/contact.md 5); a pile
      * that has converged stops at the least. */
     const unsigned least = cw->def.velocity_iterations, most = 2 * least;
-    const double tol = 1e-4;
+    const double tol = 1e-3;
     for (unsigned it = 0; it < most; it++) {
         double change = 0;
         for (size_t oi = 0; oi < cw->nman[k]; oi++) {

@@ -48,7 +48,7 @@ typedef struct npsoff_contact_def {
 /* The defaults of include/npsoff/defaults.def (contact_*): on, 0.01 m/s, 0.05 m/s for 0.5 s,
  * 1e-4 m, 2 m/s, rolling resistance 0.01, 10 and 4 iterations, continuous, damage, 0.01 s.
  * velocity_iterations is the least number of sweeps: up to twice as many run while a sweep
- * still changes a normal velocity by more than 1e-4 m/s (docs/contact.md 5). */
+ * still changes a normal velocity by more than 1e-3 m/s (docs/contact.md 5). */
 npsoff_contact_def npsoff_contact_default_def(void);
 
 /* Validated as a whole (NPSOFF_ERR_ARGUMENT names the field; nothing changes).  Turning contact
