@@ -34,6 +34,10 @@ typedef struct npsoff_contact_def {
     double sleep_time;   /* s: ... for this long, while it touches something, sleeps */
     double slop;         /* m: the penetration left for the next step to settle; deeper is pushed out */
     double push_speed;   /* m/s: the fastest a penetration is pushed out */
+    /* >= 0, dimensionless: a sphere or ellipsoid meets a torque against its turning on what it
+     * touches of at most this times its lever times the normal force (docs/contact.md 5); a
+     * sphere rolling on a level floor stops after 7 v^2 / (10 c g).  0: it rolls for ever. */
+    double rolling_resistance;
     unsigned velocity_iterations; /* of the resting-contact solver, per step (>= 1) */
     unsigned position_iterations; /* of the penetration pass, per step (>= 1) */
     bool continuous;              /* continuous collision for fast bodies against what does not move */
@@ -42,7 +46,9 @@ typedef struct npsoff_contact_def {
 } npsoff_contact_def;
 
 /* The defaults of include/npsoff/defaults.def (contact_*): on, 0.01 m/s, 0.05 m/s for 0.5 s,
- * 1e-4 m, 2 m/s, 10 and 4 iterations, continuous, damage, 0.01 s. */
+ * 1e-4 m, 2 m/s, rolling resistance 0.01, 10 and 4 iterations, continuous, damage, 0.01 s.
+ * velocity_iterations is the least number of sweeps: up to twice as many run while a sweep
+ * still changes a normal velocity by more than 1e-3 m/s (docs/contact.md 5). */
 npsoff_contact_def npsoff_contact_default_def(void);
 
 /* Validated as a whole (NPSOFF_ERR_ARGUMENT names the field; nothing changes).  Turning contact
