@@ -288,6 +288,7 @@ typedef uint64_t rt_m2 __attribute__((vector_size(16)));
 #define KM rt_m2
 #define KSQRT(x) ((rt_v2)_mm_sqrt_pd((__m128d)(x)))
 #define KMASK(c) ((rt_m2)(c))
+#define KALL_ZERO(z, zb) (_mm_movemask_pd(_mm_cmpeq_pd((__m128d)(z), _mm_setzero_pd())) == 3)
 #define KTARGET
 #if RT_VARIANTS
 #define KSUF sse2
@@ -302,6 +303,7 @@ typedef uint64_t rt_m2 __attribute__((vector_size(16)));
 #define KM uint64_t
 #define KSQRT(x) sqrt(x)
 #define KMASK(c) ((uint64_t)0 - (uint64_t)(c))
+#define KALL_ZERO(z, zb) ((zb) == 0)
 #define KTARGET
 #define KSUF portable
 #include "step_kernel.h"
@@ -316,6 +318,7 @@ typedef uint64_t rt_m4 __attribute__((vector_size(32)));
 #define KM rt_m4
 #define KSQRT(x) ((rt_v4)_mm256_sqrt_pd((__m256d)(x)))
 #define KMASK(c) ((rt_m4)(c))
+#define KALL_ZERO(z, zb) _mm256_testz_si256((__m256i)(zb), (__m256i)(zb))
 #define KTARGET RT_TARGET_AVX2
 #define KSUF avx2
 #include "step_kernel.h"
@@ -327,6 +330,7 @@ typedef uint64_t rt_m8 __attribute__((vector_size(64)));
 #define KM rt_m8
 #define KSQRT(x) ((rt_v8)_mm512_sqrt_pd((__m512d)(x)))
 #define KMASK(c) ((rt_m8)(c))
+#define KALL_ZERO(z, zb) (_mm512_cmpeq_pd_mask((__m512d)(z), _mm512_setzero_pd()) == 0xff)
 #define KKEEP_DECL(z) const __mmask8 keep_ = _mm512_cmpeq_pd_mask((__m512d)(z), _mm512_setzero_pd())
 #define KSTORE_KEEP(p, v) _mm512_mask_store_pd((void *)(p), keep_, (__m512d)(v))
 #define KTARGET RT_TARGET_AVX512

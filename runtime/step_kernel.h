@@ -135,14 +135,15 @@ KTARGET RT_INLINE void KN(knormalize)(KN(knext) * n) {
     n->qw *= r, n->qx *= r, n->qy *= r, n->qz *= r;
 }
 
-/* step.c's commit: keeps the new state where it is finite and the lane in the span (off 0),
- * the old one elsewhere; writes z = sum - sum for the caller and returns its bits, OR-ed. */
-KTARGET RT_INLINE KM KN(kcommit)(double *blk, unsigned l, KV off, const KN(knext) * n, double *z_out) {
-    KV sum = ((n->px + n->py) + (n->pz + n->vx)) + ((n->vy + n->vz) + (n->qw + n->qx)) +
-             (((n->qy + n->qz) + (n->wx + n->wy)) + (n->wz + off));
-    KV z = sum - sum;
-    KM zb;
-    memcpy(&zb, &z, sizeof zb);
+/* The lanes of a commit where some new value is not finite or the lane is outside the span
+ * (z, in chk, not 0): each field keeps its old value there and takes the new one elsewhere.
+ * Out of line and cold: a state that stops being finite and a run's partial first or last
+ * block are rare, and the common block then stores its new state with no old value read, no
+ * blend and no mask. */
+KTARGET __attribute__((noinline, cold)) static void KN(kcommit_some)(double *blk, unsigned l,
+                                                                     const KN(knext) * n, const double *zp) {
+    KV z;
+    memcpy(&z, zp, sizeof z);
 #ifdef KSTORE_KEEP
     /* A variant with cheap masked stores (AVX-512) stores the new values where z is 0. */
     KKEEP_DECL(z);
@@ -172,7 +173,33 @@ KTARGET RT_INLINE KM KN(kcommit)(double *blk, unsigned l, KV off, const KN(knext
     KPICK(RT_WY, wy);
     KPICK(RT_WZ, wz);
 #undef KPICK
-    memcpy(z_out, &z, sizeof z);
+}
+
+/* step.c's commit: keeps the new state where it is finite and the lane in the span (off 0),
+ * the old one elsewhere; writes z = sum - sum for the caller and returns its bits.  z is +0
+ * in every lane of nearly every call: then the new state is stored as it is (one test and a
+ * branch the processor predicts, where a blend of the old value cost a load and three bit
+ * operations a field, a third of the semi-implicit step), and chk gets zeros (z's bits). */
+KTARGET RT_INLINE KM KN(kcommit)(double *blk, unsigned l, KV off, const KN(knext) * n, double *z_out) {
+    KV sum = ((n->px + n->py) + (n->pz + n->vx)) + ((n->vy + n->vz) + (n->qw + n->qx)) +
+             (((n->qy + n->qz) + (n->wx + n->wy)) + (n->wz + off));
+    KV z = sum - sum;
+    KM zb;
+    memcpy(&zb, &z, sizeof zb);
+    if (__builtin_expect(KALL_ZERO(z, zb), 1)) {
+        KF(blk, RT_PX, l) = n->px, KF(blk, RT_PY, l) = n->py, KF(blk, RT_PZ, l) = n->pz;
+        KF(blk, RT_VX, l) = n->vx, KF(blk, RT_VY, l) = n->vy, KF(blk, RT_VZ, l) = n->vz;
+        KF(blk, RT_QW, l) = n->qw, KF(blk, RT_QX, l) = n->qx, KF(blk, RT_QY, l) = n->qy;
+        KF(blk, RT_QZ, l) = n->qz;
+        KF(blk, RT_WX, l) = n->wx, KF(blk, RT_WY, l) = n->wy, KF(blk, RT_WZ, l) = n->wz;
+        const KV zero = {0};
+        memcpy(z_out, &zero, sizeof zero);
+        memset(&zb, 0, sizeof zb);
+    } else {
+        memcpy(z_out, &z, sizeof z);
+        const KN(knext) copy = *n; /* only here does the new state go through memory */
+        KN(kcommit_some)(blk, l, &copy, z_out);
+    }
     return zb;
 }
 
@@ -254,8 +281,8 @@ KTARGET RT_INLINE KM KN(ksemi)(double *blk, unsigned l, KV off, const rt_globals
             double *restrict blk = hot + b * (RT_NFIELDS * RT_LANES);                                        \
             double *restrict z = chk + (b - sp.b0) * RT_LANES;                                               \
             prefetch_ahead(blk);                                                                             \
-            for (unsigned l = 0; l < RT_LANES; l += KW)                                                      \
-                bad |= lanefn(blk, l, off[l / KW], g, dt, &z[l], m);                                         \
+            _Pragma("GCC unroll 8") for (unsigned l = 0; l < RT_LANES; l += KW) bad |=                       \
+                lanefn(blk, l, off[l / KW], g, dt, &z[l], m);                                                \
         }                                                                                                    \
         uint64_t lanes[KW], any = 0;                                                                         \
         memcpy(lanes, &bad, sizeof lanes);                                                                   \
@@ -296,3 +323,4 @@ KLOOP(kernel_semi, KN(ksemi))
 #undef KMASK
 #undef KKEEP_DECL
 #undef KSTORE_KEEP
+#undef KALL_ZERO
