@@ -205,84 +205,157 @@ KTARGET RT_INLINE KM KN(kcommit)(double *blk, unsigned l, KV off, const KN(knext
 
 /* Classical RK4 over (p, v, q, w) on KW lanes: step.c's formula, with each sum of the last
  * line taken as soon as its terms exist (the same sums, so the same bits), so that fewer
- * values stay live across the four evaluations. */
+ * values stay live across the four evaluations.  Written as four stages on the variables of
+ * one slot (a KW-lane slice of a block, its names suffixed with X), so that the loop can step
+ * two slots with their stages interleaved (below). */
+#define KRK4_1(X, blk, l)                                                                                    \
+    const KN(kbody) b##X = KN(kbody_at)(blk, l, m);                                                          \
+    const KN(kdyn) s0##X = KN(kdyn_at)(blk, l);                                                              \
+    const KN(krate) k1##X = KN(krates)(&b##X, g, &s0##X, m);                                                 \
+    const KN(kdyn) s1##X = KN(kadvance)(&s0##X, &k1##X, half, quarter)
+#define KRK4_2(X)                                                                                            \
+    const KN(krate) k2##X = KN(krates)(&b##X, g, &s1##X, m);                                                 \
+    const KN(kdyn) s2##X = KN(kadvance)(&s0##X, &k2##X, half, quarter);                                      \
+    const KV v12x##X = s1##X.vx + s2##X.vx, v12y##X = s1##X.vy + s2##X.vy, v12z##X = s1##X.vz + s2##X.vz
+#define KRK4_3(X)                                                                                            \
+    const KN(krate) k3##X = KN(krates)(&b##X, g, &s2##X, m);                                                 \
+    const KN(kdyn) s3##X = KN(kadvance)(&s0##X, &k3##X, dt, half);                                           \
+    KN(krate) k23##X;                                                                                        \
+    k23##X.ax = k2##X.ax + k3##X.ax, k23##X.ay = k2##X.ay + k3##X.ay, k23##X.az = k2##X.az + k3##X.az;       \
+    k23##X.dqw = k2##X.dqw + k3##X.dqw, k23##X.dqx = k2##X.dqx + k3##X.dqx,                                  \
+    k23##X.dqy = k2##X.dqy + k3##X.dqy, k23##X.dqz = k2##X.dqz + k3##X.dqz;                                  \
+    k23##X.bx = k2##X.bx + k3##X.bx, k23##X.by = k2##X.by + k3##X.by, k23##X.bz = k2##X.bz + k3##X.bz
+#define KRK4_4(X, blk, l)                                                                                    \
+    const KN(krate) k4##X = KN(krates)(&b##X, g, &s3##X, m);                                                 \
+    KN(knext) n##X;                                                                                          \
+    n##X.px = KFC(blk, RT_PX, l) + sixth * ((s0##X.vx + s3##X.vx) + 2 * v12x##X);                            \
+    n##X.py = KFC(blk, RT_PY, l) + sixth * ((s0##X.vy + s3##X.vy) + 2 * v12y##X);                            \
+    n##X.pz = KFC(blk, RT_PZ, l) + sixth * ((s0##X.vz + s3##X.vz) + 2 * v12z##X);                            \
+    n##X.vx = s0##X.vx + sixth * ((k1##X.ax + k4##X.ax) + 2 * k23##X.ax);                                    \
+    n##X.vy = s0##X.vy + sixth * ((k1##X.ay + k4##X.ay) + 2 * k23##X.ay);                                    \
+    n##X.vz = s0##X.vz + sixth * ((k1##X.az + k4##X.az) + 2 * k23##X.az);                                    \
+    n##X.qw = s0##X.qw + twelfth * ((k1##X.dqw + k4##X.dqw) + 2 * k23##X.dqw);                               \
+    n##X.qx = s0##X.qx + twelfth * ((k1##X.dqx + k4##X.dqx) + 2 * k23##X.dqx);                               \
+    n##X.qy = s0##X.qy + twelfth * ((k1##X.dqy + k4##X.dqy) + 2 * k23##X.dqy);                               \
+    n##X.qz = s0##X.qz + twelfth * ((k1##X.dqz + k4##X.dqz) + 2 * k23##X.dqz);                               \
+    n##X.wx = s0##X.wx + sixth * ((k1##X.bx + k4##X.bx) + 2 * k23##X.bx);                                    \
+    n##X.wy = s0##X.wy + sixth * ((k1##X.by + k4##X.by) + 2 * k23##X.by);                                    \
+    n##X.wz = s0##X.wz + sixth * ((k1##X.bz + k4##X.bz) + 2 * k23##X.bz);                                    \
+    KN(knormalize)(&n##X)
+#define KRK4_CONSTS const double half = 0.5 * dt, quarter = 0.5 * half, sixth = dt / 6, twelfth = 0.5 * sixth
+
 KTARGET RT_INLINE KM KN(krk4)(double *blk, unsigned l, KV off, const rt_globals *g, double dt, double *z,
                               mode m) {
-    const double half = 0.5 * dt, quarter = 0.5 * half, sixth = dt / 6, twelfth = 0.5 * sixth;
-    const KN(kbody) b = KN(kbody_at)(blk, l, m);
-    const KN(kdyn) s0 = KN(kdyn_at)(blk, l);
-    const KN(krate) k1 = KN(krates)(&b, g, &s0, m);
-    const KN(kdyn) s1 = KN(kadvance)(&s0, &k1, half, quarter);
-    const KN(krate) k2 = KN(krates)(&b, g, &s1, m);
-    const KN(kdyn) s2 = KN(kadvance)(&s0, &k2, half, quarter);
-    const KV v12x = s1.vx + s2.vx, v12y = s1.vy + s2.vy, v12z = s1.vz + s2.vz;
-    const KN(krate) k3 = KN(krates)(&b, g, &s2, m);
-    const KN(kdyn) s3 = KN(kadvance)(&s0, &k3, dt, half);
-    KN(krate) k23;
-    k23.ax = k2.ax + k3.ax, k23.ay = k2.ay + k3.ay, k23.az = k2.az + k3.az;
-    k23.dqw = k2.dqw + k3.dqw, k23.dqx = k2.dqx + k3.dqx, k23.dqy = k2.dqy + k3.dqy,
-    k23.dqz = k2.dqz + k3.dqz;
-    k23.bx = k2.bx + k3.bx, k23.by = k2.by + k3.by, k23.bz = k2.bz + k3.bz;
-    const KN(krate) k4 = KN(krates)(&b, g, &s3, m);
-    KN(knext) n;
-    n.px = KFC(blk, RT_PX, l) + sixth * ((s0.vx + s3.vx) + 2 * v12x);
-    n.py = KFC(blk, RT_PY, l) + sixth * ((s0.vy + s3.vy) + 2 * v12y);
-    n.pz = KFC(blk, RT_PZ, l) + sixth * ((s0.vz + s3.vz) + 2 * v12z);
-    n.vx = s0.vx + sixth * ((k1.ax + k4.ax) + 2 * k23.ax);
-    n.vy = s0.vy + sixth * ((k1.ay + k4.ay) + 2 * k23.ay);
-    n.vz = s0.vz + sixth * ((k1.az + k4.az) + 2 * k23.az);
-    n.qw = s0.qw + twelfth * ((k1.dqw + k4.dqw) + 2 * k23.dqw);
-    n.qx = s0.qx + twelfth * ((k1.dqx + k4.dqx) + 2 * k23.dqx);
-    n.qy = s0.qy + twelfth * ((k1.dqy + k4.dqy) + 2 * k23.dqy);
-    n.qz = s0.qz + twelfth * ((k1.dqz + k4.dqz) + 2 * k23.dqz);
-    n.wx = s0.wx + sixth * ((k1.bx + k4.bx) + 2 * k23.bx);
-    n.wy = s0.wy + sixth * ((k1.by + k4.by) + 2 * k23.by);
-    n.wz = s0.wz + sixth * ((k1.bz + k4.bz) + 2 * k23.bz);
-    KN(knormalize)(&n);
-    return KN(kcommit)(blk, l, off, &n, z);
+    KRK4_CONSTS;
+    KRK4_1(a, blk, l);
+    KRK4_2(a);
+    KRK4_3(a);
+    KRK4_4(a, blk, l);
+    return KN(kcommit)(blk, l, off, &na, z);
 }
 
-/* Semi-implicit Euler on KW lanes (step.c's semi_lane). */
+/* Two slots, stage by stage.  One slot's RK4 is a chain of some 300 cycles of latency (four
+ * evaluations, a division in each) and 550 instructions, more than the processor's window
+ * holds, so one slot after another left the multiply and add pipes idle for much of each
+ * chain; interleaved, one slot's stage fills the other's waits.  The operations and their
+ * order within a slot are the same, so are the bits. */
+KTARGET RT_INLINE KM KN(krk4_2)(double *blka, unsigned la, double *blkb, unsigned lb, KV offa, KV offb,
+                                const rt_globals *g, double dt, double *za, double *zb, mode m) {
+    KRK4_CONSTS;
+    KRK4_1(a, blka, la);
+    KRK4_1(b, blkb, lb);
+    KRK4_2(a);
+    KRK4_2(b);
+    KRK4_3(a);
+    KRK4_3(b);
+    KRK4_4(a, blka, la);
+    KRK4_4(b, blkb, lb);
+    return KN(kcommit)(blka, la, offa, &na, za) | KN(kcommit)(blkb, lb, offb, &nb, zb);
+}
+
+/* Semi-implicit Euler on KW lanes (step.c's semi_lane), in two stages the same way. */
+#define KSEMI_1(X, blk, l)                                                                                   \
+    const KN(kbody) b##X = KN(kbody_at)(blk, l, m);                                                          \
+    const KN(kdyn) s0##X = KN(kdyn_at)(blk, l);                                                              \
+    KV a##X[3], al##X[3];                                                                                    \
+    KN(kaccel)(&b##X, g, &s0##X, true, m, a##X);                                                             \
+    KN(kangular)(&b##X, s0##X.wx, s0##X.wy, s0##X.wz, al##X);                                                \
+    KN(knext) n##X;                                                                                          \
+    n##X.vx = s0##X.vx + dt * a##X[0];                                                                       \
+    n##X.vy = s0##X.vy + dt * a##X[1];                                                                       \
+    n##X.vz = s0##X.vz + dt * a##X[2];                                                                       \
+    n##X.px = KFC(blk, RT_PX, l) + dt * n##X.vx;                                                             \
+    n##X.py = KFC(blk, RT_PY, l) + dt * n##X.vy;                                                             \
+    n##X.pz = KFC(blk, RT_PZ, l) + dt * n##X.vz;                                                             \
+    n##X.wx = s0##X.wx + dt * al##X[0];                                                                      \
+    n##X.wy = s0##X.wy + dt * al##X[1];                                                                      \
+    n##X.wz = s0##X.wz + dt * al##X[2]
+#define KSEMI_2(X)                                                                                           \
+    n##X.qw = s0##X.qw - hdt * (s0##X.qx * n##X.wx + s0##X.qy * n##X.wy + s0##X.qz * n##X.wz);               \
+    n##X.qx = s0##X.qx + hdt * (s0##X.qw * n##X.wx + (s0##X.qy * n##X.wz - s0##X.qz * n##X.wy));             \
+    n##X.qy = s0##X.qy + hdt * (s0##X.qw * n##X.wy + (s0##X.qz * n##X.wx - s0##X.qx * n##X.wz));             \
+    n##X.qz = s0##X.qz + hdt * (s0##X.qw * n##X.wz + (s0##X.qx * n##X.wy - s0##X.qy * n##X.wx));             \
+    KN(knormalize)(&n##X)
+
 KTARGET RT_INLINE KM KN(ksemi)(double *blk, unsigned l, KV off, const rt_globals *g, double dt, double *z,
                                mode m) {
     const double hdt = 0.5 * dt;
-    const KN(kbody) b = KN(kbody_at)(blk, l, m);
-    const KN(kdyn) s0 = KN(kdyn_at)(blk, l);
-    KV a[3], al[3];
-    KN(kaccel)(&b, g, &s0, true, m, a);
-    KN(kangular)(&b, s0.wx, s0.wy, s0.wz, al);
-    KN(knext) n;
-    n.vx = s0.vx + dt * a[0];
-    n.vy = s0.vy + dt * a[1];
-    n.vz = s0.vz + dt * a[2];
-    n.px = KFC(blk, RT_PX, l) + dt * n.vx;
-    n.py = KFC(blk, RT_PY, l) + dt * n.vy;
-    n.pz = KFC(blk, RT_PZ, l) + dt * n.vz;
-    n.wx = s0.wx + dt * al[0];
-    n.wy = s0.wy + dt * al[1];
-    n.wz = s0.wz + dt * al[2];
-    n.qw = s0.qw - hdt * (s0.qx * n.wx + s0.qy * n.wy + s0.qz * n.wz);
-    n.qx = s0.qx + hdt * (s0.qw * n.wx + (s0.qy * n.wz - s0.qz * n.wy));
-    n.qy = s0.qy + hdt * (s0.qw * n.wy + (s0.qz * n.wx - s0.qx * n.wz));
-    n.qz = s0.qz + hdt * (s0.qw * n.wz + (s0.qx * n.wy - s0.qy * n.wx));
-    KN(knormalize)(&n);
-    return KN(kcommit)(blk, l, off, &n, z);
+    KSEMI_1(a, blk, l);
+    KSEMI_2(a);
+    return KN(kcommit)(blk, l, off, &na, z);
 }
 
-/* The loop over blocks [b0, b1): RT_LANES / KW slices a block. */
-#define KLOOP(kname, lanefn)                                                                                 \
+KTARGET RT_INLINE KM KN(ksemi_2)(double *blka, unsigned la, double *blkb, unsigned lb, KV offa, KV offb,
+                                 const rt_globals *g, double dt, double *za, double *zb, mode m) {
+    const double hdt = 0.5 * dt;
+    KSEMI_1(a, blka, la);
+    KSEMI_1(b, blkb, lb);
+    KSEMI_2(a);
+    KSEMI_2(b);
+    return KN(kcommit)(blka, la, offa, &na, za) | KN(kcommit)(blkb, lb, offb, &nb, zb);
+}
+
+/* The loop over blocks [b0, b1), two slots at a time: the two halves of a block (or quarters,
+ * with SSE2), or with AVX-512, one vector a block, two blocks; an odd last block alone.  A
+ * span of several blocks has every lane in (off 0 everywhere), so one off serves both. */
+#define KLOOP(kname, lanefn, pairfn, pair)                                                                   \
     KTARGET RT_INLINE uint64_t KN(kname##_loop)(double *restrict hot, span sp, const rt_globals *g,          \
                                                 double dt, double *restrict chk, mode m) {                   \
         KM bad;                                                                                              \
         memset(&bad, 0, sizeof bad);                                                                         \
         KV off[RT_LANES / KW];                                                                               \
         memcpy(off, sp.off, sizeof off);                                                                     \
-        for (size_t b = sp.b0; b < sp.b1; b++) {                                                             \
-            double *restrict blk = hot + b * (RT_NFIELDS * RT_LANES);                                        \
-            double *restrict z = chk + (b - sp.b0) * RT_LANES;                                               \
-            prefetch_ahead(blk);                                                                             \
-            _Pragma("GCC unroll 8") for (unsigned l = 0; l < RT_LANES; l += KW) bad |=                       \
-                lanefn(blk, l, off[l / KW], g, dt, &z[l], m);                                                \
+        size_t b = sp.b0;                                                                                    \
+        if (!(pair)) {                                                                                       \
+            for (; b < sp.b1; b++) {                                                                         \
+                double *restrict blk = hot + b * (RT_NFIELDS * RT_LANES);                                    \
+                double *restrict z = chk + (b - sp.b0) * RT_LANES;                                           \
+                prefetch_ahead(blk);                                                                         \
+                _Pragma("GCC unroll 8") for (unsigned l = 0; l < RT_LANES; l += KW) bad |=                   \
+                    lanefn(blk, l, off[l / KW], g, dt, &z[l], m);                                            \
+            }                                                                                                \
+        } else if (RT_LANES / KW >= 2) {                                                                     \
+            for (; b < sp.b1; b++) {                                                                         \
+                double *restrict blk = hot + b * (RT_NFIELDS * RT_LANES);                                    \
+                double *restrict z = chk + (b - sp.b0) * RT_LANES;                                           \
+                prefetch_ahead(blk);                                                                         \
+                _Pragma("GCC unroll 4") for (unsigned l = 0; l < RT_LANES; l += 2 * KW) bad |=               \
+                    pairfn(blk, l, blk, l + KW, off[l / KW], off[l / KW + 1], g, dt, &z[l], &z[l + KW], m);  \
+            }                                                                                                \
+        } else {                                                                                             \
+            for (; b + 1 < sp.b1; b += 2) {                                                                  \
+                double *restrict blk = hot + b * (RT_NFIELDS * RT_LANES);                                    \
+                double *restrict z = chk + (b - sp.b0) * RT_LANES;                                           \
+                prefetch_ahead(blk);                                                                         \
+                prefetch_ahead(blk + RT_NFIELDS * RT_LANES);                                                 \
+                bad |= pairfn(blk, 0, blk + RT_NFIELDS * RT_LANES, 0, off[0], off[0], g, dt, z,              \
+                              z + RT_LANES, m);                                                              \
+            }                                                                                                \
+            if (b < sp.b1) {                                                                                 \
+                double *restrict blk = hot + b * (RT_NFIELDS * RT_LANES);                                    \
+                prefetch_ahead(blk);                                                                         \
+                bad |= lanefn(blk, 0, off[0], g, dt, chk + (b - sp.b0) * RT_LANES, m);                       \
+            }                                                                                                \
         }                                                                                                    \
         uint64_t lanes[KW], any = 0;                                                                         \
         memcpy(lanes, &bad, sizeof lanes);                                                                   \
@@ -303,8 +376,15 @@ KTARGET RT_INLINE KM KN(ksemi)(double *blk, unsigned l, KV off, const rt_globals
         return KN(kname##_loop)(hot, sp, &g, dt, chk, MODE_QUADRATIC);                                       \
     }
 
-KLOOP(kernel_rk4, KN(krk4))
-KLOOP(kernel_semi, KN(ksemi))
+KLOOP(kernel_rk4, KN(krk4), KN(krk4_2), KPAIR_RK4)
+KLOOP(kernel_semi, KN(ksemi), KN(ksemi_2), KPAIR_SEMI)
+#undef KRK4_1
+#undef KRK4_2
+#undef KRK4_3
+#undef KRK4_4
+#undef KRK4_CONSTS
+#undef KSEMI_1
+#undef KSEMI_2
 
 #undef KLOOP
 #undef KF
@@ -324,3 +404,5 @@ KLOOP(kernel_semi, KN(ksemi))
 #undef KKEEP_DECL
 #undef KSTORE_KEEP
 #undef KALL_ZERO
+#undef KPAIR_RK4
+#undef KPAIR_SEMI
