@@ -36,25 +36,6 @@
 #else
 #define RT_VARIANTS 0
 #endif
-#ifndef RT_PAIR_SSE2_RK4
-#define RT_PAIR_SSE2_RK4 0
-#endif
-#ifndef RT_PAIR_SSE2_SEMI
-#define RT_PAIR_SSE2_SEMI 1
-#endif
-#ifndef RT_PAIR_AVX2_RK4
-#define RT_PAIR_AVX2_RK4 1
-#endif
-#ifndef RT_PAIR_AVX2_SEMI
-#define RT_PAIR_AVX2_SEMI 1
-#endif
-#ifndef RT_PAIR_AVX512_RK4
-#define RT_PAIR_AVX512_RK4 1
-#endif
-#ifndef RT_PAIR_AVX512_SEMI
-#define RT_PAIR_AVX512_SEMI 0
-#endif
-
 /* ---- the cached resultant ---- */
 
 void rt_resum(npsoff_env *env, uint32_t slot) {
@@ -310,12 +291,12 @@ typedef uint64_t rt_m2 __attribute__((vector_size(16)));
 #define KTARGET
 #if RT_VARIANTS
 #define KSUF sse2
-#define KPAIR_RK4 RT_PAIR_SSE2_RK4
-#define KPAIR_SEMI RT_PAIR_SSE2_SEMI
+#define KPAIR_RK4 1
+#define KPAIR_SEMI 1
 #else
 #define KSUF portable /* x86-64 without variants: its baseline is SSE2 */
-#define KPAIR_RK4 RT_PAIR_SSE2_RK4
-#define KPAIR_SEMI RT_PAIR_SSE2_SEMI
+#define KPAIR_RK4 1
+#define KPAIR_SEMI 1
 #endif
 #include "step_kernel.h"
 #else
@@ -345,8 +326,8 @@ typedef uint64_t rt_m4 __attribute__((vector_size(32)));
 #define KALL_ZERO(z, zb) _mm256_testz_si256((__m256i)(zb), (__m256i)(zb))
 #define KTARGET RT_TARGET_AVX2
 #define KSUF avx2
-#define KPAIR_RK4 RT_PAIR_AVX2_RK4
-#define KPAIR_SEMI RT_PAIR_AVX2_SEMI
+#define KPAIR_RK4 1
+#define KPAIR_SEMI 1
 #include "step_kernel.h"
 
 typedef double rt_v8 __attribute__((vector_size(64)));
@@ -356,13 +337,12 @@ typedef uint64_t rt_m8 __attribute__((vector_size(64)));
 #define KM rt_m8
 #define KSQRT(x) ((rt_v8)_mm512_sqrt_pd((__m512d)(x)))
 #define KMASK(c) ((rt_m8)(c))
-#define KALL_ZERO(z, zb) (_mm512_cmpeq_pd_mask((__m512d)(z), _mm512_setzero_pd()) == 0xff)
 #define KKEEP_DECL(z) const __mmask8 keep_ = _mm512_cmpeq_pd_mask((__m512d)(z), _mm512_setzero_pd())
 #define KSTORE_KEEP(p, v) _mm512_mask_store_pd((void *)(p), keep_, (__m512d)(v))
 #define KTARGET RT_TARGET_AVX512
 #define KSUF avx512
-#define KPAIR_RK4 RT_PAIR_AVX512_RK4
-#define KPAIR_SEMI RT_PAIR_AVX512_SEMI
+#define KPAIR_RK4 1
+#define KPAIR_SEMI 0 /* one block at a time: two were 3-5% slower, measured under load */
 #include "step_kernel.h"
 #endif
 

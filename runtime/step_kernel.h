@@ -7,17 +7,21 @@
  *   KTARGET  its target attribute (or nothing)
  *   KSQRT(x) the lanes' square roots
  *   KMASK(c) a comparison's result as a KM of all ones or zeros
- * and, for a variant whose masked stores are cheap, KKEEP_DECL(z) and KSTORE_KEEP(p, v): store
- * v at p in the lanes where z is 0 (AVX-512's k-masks; AVX2's vmaskmovpd is microcoded on AMD,
- * so AVX2 and SSE2 blend the old value in with bit operations and store every lane).
+ *   KPAIR_RK4, KPAIR_SEMI  1: the loop steps two slots at a time, their stages interleaved
+ * and either, for a variant whose masked stores are cheap, KKEEP_DECL(z) and KSTORE_KEEP(p, v):
+ * store v at p in the lanes where z is 0 (AVX-512's k-masks), or KALL_ZERO(z, zb): whether
+ * every lane of z (zb its bits) is +0, so that the new state is stored as it is (AVX2's
+ * vmaskmovpd is microcoded on AMD; AVX2 and SSE2 blend the old value in, with bit operations,
+ * only in a call where some lane keeps it).
  * It undefines them all at its end.
  *
  * Why not the vectoriser over a loop of lanes (as before): with AVX2 GCC turned the
  * finite-or-old choice into vmaskmovpd stores, microcoded on AMD and a dozen cycles each,
  * which made the AVX2 kernels 3-5x slower than AVX-512's rather than 2x, and for SSE2 it did
- * not vectorise at all.  Written out, every variant is one vector a KW lanes of a field, the
- * choice is bit operations and a store, and the arithmetic is the same expression tree in
- * every variant, operation for operation, so the variants give the same bits.
+ * not vectorise at all.  Written out, every variant is one vector a KW lanes of a field (a
+ * slot), the choice is a masked store or a predicted branch, and the arithmetic is the same
+ * expression tree in every variant, operation for operation, so the variants give the same
+ * bits.
  *
  * Every expression below is the one the scalar formula of docs/runtime.md gives, in the same
  * order of operations; what changes between variants is only how many lanes an operation
@@ -135,20 +139,51 @@ KTARGET RT_INLINE void KN(knormalize)(KN(knext) * n) {
     n->qw *= r, n->qx *= r, n->qy *= r, n->qz *= r;
 }
 
-/* The lanes of a commit where some new value is not finite or the lane is outside the span
- * (z, in chk, not 0): each field keeps its old value there and takes the new one elsewhere.
- * Out of line and cold: a state that stops being finite and a run's partial first or last
- * block are rare, and the common block then stores its new state with no old value read, no
- * blend and no mask. */
+#define KPICK_ALL                                                                                            \
+    KPICK(RT_PX, px);                                                                                        \
+    KPICK(RT_PY, py);                                                                                        \
+    KPICK(RT_PZ, pz);                                                                                        \
+    KPICK(RT_VX, vx);                                                                                        \
+    KPICK(RT_VY, vy);                                                                                        \
+    KPICK(RT_VZ, vz);                                                                                        \
+    KPICK(RT_QW, qw);                                                                                        \
+    KPICK(RT_QX, qx);                                                                                        \
+    KPICK(RT_QY, qy);                                                                                        \
+    KPICK(RT_QZ, qz);                                                                                        \
+    KPICK(RT_WX, wx);                                                                                        \
+    KPICK(RT_WY, wy);                                                                                        \
+    KPICK(RT_WZ, wz)
+
+/* step.c's commit: keeps the new state where it is finite and the lane in the span (off 0),
+ * the old one elsewhere; writes z = sum - sum for the caller (+0 exactly where the lane keeps
+ * its new state, NaN elsewhere) and returns its bits. */
+#ifdef KSTORE_KEEP
+/* A variant with cheap masked stores (AVX-512's k-masks) stores the new values where z is 0,
+ * with no branch. */
+KTARGET RT_INLINE KM KN(kcommit)(double *blk, unsigned l, KV off, const KN(knext) * n, double *z_out) {
+    KV sum = ((n->px + n->py) + (n->pz + n->vx)) + ((n->vy + n->vz) + (n->qw + n->qx)) +
+             (((n->qy + n->qz) + (n->wx + n->wy)) + (n->wz + off));
+    KV z = sum - sum;
+    KM zb;
+    memcpy(&zb, &z, sizeof zb);
+    KKEEP_DECL(z);
+#define KPICK(field, name) KSTORE_KEEP(&KF(blk, field, l), n->name)
+    KPICK_ALL;
+#undef KPICK
+    memcpy(z_out, &z, sizeof z);
+    return zb;
+}
+#else
+/* The others have no cheap masked store (AVX2's vmaskmovpd is microcoded on AMD), and the
+ * blend of the old value, a load and three bit operations a field, was a third of the
+ * semi-implicit step.  But z is +0 in every lane of nearly every call: then the new state is
+ * stored as it is, after one test and a branch the processor predicts, and chk gets zeros
+ * (z's bits).  A call with a lane not finite or outside the span (a run's partial first or
+ * last block) takes kcommit_some, out of line, which blends each field. */
 KTARGET __attribute__((noinline, cold)) static void KN(kcommit_some)(double *blk, unsigned l,
                                                                      const KN(knext) * n, const double *zp) {
     KV z;
     memcpy(&z, zp, sizeof z);
-#ifdef KSTORE_KEEP
-    /* A variant with cheap masked stores (AVX-512) stores the new values where z is 0. */
-    KKEEP_DECL(z);
-#define KPICK(field, name) KSTORE_KEEP(&KF(blk, field, l), n->name)
-#else
     const KM keep = KMASK(z == 0);
 #define KPICK(field, name)                                                                                   \
     do {                                                                                                     \
@@ -158,28 +193,10 @@ KTARGET __attribute__((noinline, cold)) static void KN(kcommit_some)(double *blk
         v_ = (v_ & keep) | (o_ & ~keep);                                                                     \
         memcpy(&KF(blk, field, l), &v_, sizeof v_);                                                          \
     } while (0)
-#endif
-    KPICK(RT_PX, px);
-    KPICK(RT_PY, py);
-    KPICK(RT_PZ, pz);
-    KPICK(RT_VX, vx);
-    KPICK(RT_VY, vy);
-    KPICK(RT_VZ, vz);
-    KPICK(RT_QW, qw);
-    KPICK(RT_QX, qx);
-    KPICK(RT_QY, qy);
-    KPICK(RT_QZ, qz);
-    KPICK(RT_WX, wx);
-    KPICK(RT_WY, wy);
-    KPICK(RT_WZ, wz);
+    KPICK_ALL;
 #undef KPICK
 }
 
-/* step.c's commit: keeps the new state where it is finite and the lane in the span (off 0),
- * the old one elsewhere; writes z = sum - sum for the caller and returns its bits.  z is +0
- * in every lane of nearly every call: then the new state is stored as it is (one test and a
- * branch the processor predicts, where a blend of the old value cost a load and three bit
- * operations a field, a third of the semi-implicit step), and chk gets zeros (z's bits). */
 KTARGET RT_INLINE KM KN(kcommit)(double *blk, unsigned l, KV off, const KN(knext) * n, double *z_out) {
     KV sum = ((n->px + n->py) + (n->pz + n->vx)) + ((n->vy + n->vz) + (n->qw + n->qx)) +
              (((n->qy + n->qz) + (n->wx + n->wy)) + (n->wz + off));
@@ -187,11 +204,9 @@ KTARGET RT_INLINE KM KN(kcommit)(double *blk, unsigned l, KV off, const KN(knext
     KM zb;
     memcpy(&zb, &z, sizeof zb);
     if (__builtin_expect(KALL_ZERO(z, zb), 1)) {
-        KF(blk, RT_PX, l) = n->px, KF(blk, RT_PY, l) = n->py, KF(blk, RT_PZ, l) = n->pz;
-        KF(blk, RT_VX, l) = n->vx, KF(blk, RT_VY, l) = n->vy, KF(blk, RT_VZ, l) = n->vz;
-        KF(blk, RT_QW, l) = n->qw, KF(blk, RT_QX, l) = n->qx, KF(blk, RT_QY, l) = n->qy;
-        KF(blk, RT_QZ, l) = n->qz;
-        KF(blk, RT_WX, l) = n->wx, KF(blk, RT_WY, l) = n->wy, KF(blk, RT_WZ, l) = n->wz;
+#define KPICK(field, name) (KF(blk, field, l) = n->name)
+        KPICK_ALL;
+#undef KPICK
         const KV zero = {0};
         memcpy(z_out, &zero, sizeof zero);
         memset(&zb, 0, sizeof zb);
@@ -202,6 +217,8 @@ KTARGET RT_INLINE KM KN(kcommit)(double *blk, unsigned l, KV off, const KN(knext
     }
     return zb;
 }
+#endif
+#undef KPICK_ALL
 
 /* Classical RK4 over (p, v, q, w) on KW lanes: step.c's formula, with each sum of the last
  * line taken as soon as its terms exist (the same sums, so the same bits), so that fewer
