@@ -15,7 +15,10 @@ obj=${2:-$dir/../obj/runtime/step.o}
 ode=$dir/ode.txt
 max=${SIM_BENCH_MAX_N:-1000000}
 start=$(date +%s)
-# counts KERNEL: "MUL,ADD,DIV,SQRT" of one function's disassembly (VEX or legacy SSE), or nothing
+# counts KERNEL: "MUL,ADD,DIV,SQRT" per slot (a vector's lanes) of one function's disassembly
+# (VEX or legacy SSE), or nothing.  The function holds the slot's code several times over (the
+# lane loop unrolled, two slots interleaved, a lone last one), and each copy has the one square
+# root of the normalisation: the counts are divided by the number of roots.
 counts() {
     objdump -d --no-show-raw-insn "$obj" 2>/dev/null | awk -v fn="<$1>:" '
         index($0, fn) { on = 1; next }
@@ -23,7 +26,8 @@ counts() {
         on { n = split($0, f, "\t"); split(f[n], w, " "); op = w[1]; sub(/^v/, "", op)
              if (op == "mulpd") m++; else if (op == "addpd" || op == "subpd") a++
              else if (op == "divpd") d++; else if (op == "sqrtpd") s++ }
-        END { if (m + a > 0) printf "%d,%d,%d,%d", m, a, d, s }'
+        END { if (m + a > 0 && s > 0)
+                  printf "%d,%d,%d,%d", int(m / s + 0.5), int(a / s + 0.5), int(d / s + 0.5), 1 }'
 }
 flops=""
 for v in avx512 avx2 sse2 portable; do

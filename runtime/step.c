@@ -341,8 +341,10 @@ typedef uint64_t rt_m8 __attribute__((vector_size(64)));
 #define KSTORE_KEEP(p, v) _mm512_mask_store_pd((void *)(p), keep_, (__m512d)(v))
 #define KTARGET RT_TARGET_AVX512
 #define KSUF avx512
-#define KPAIR_RK4 1
-#define KPAIR_SEMI 0 /* one block at a time: two were 3-5% slower, measured under load */
+/* One block at a time: two blocks interleaved were 3-5% slower with semi-implicit Euler at
+ * N = 1000, and 25-40% slower with RK4 at N = 1,000,000 (measured under load). */
+#define KPAIR_RK4 0
+#define KPAIR_SEMI 0
 #include "step_kernel.h"
 #endif
 
