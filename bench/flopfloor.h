@@ -9,10 +9,10 @@
 
 #include "npsoff/runtime.h"
 
-/* What one object costs a kernel, counted from the loop of the variant's own kernel (objdump of
- * build/obj/runtime/step.o, bench/sim_bench.sh: one loop iteration steps as many objects as a
- * vector has lanes, so its instruction counts are the operations per object).  The counts are
- * only as good as that. */
+/* What one object costs a kernel, counted from the variant's own kernel (objdump of
+ * build/obj/runtime/step.o, bench/sim_bench.sh: the function holds one slot's code, a vector's
+ * lanes, as many times as it has square roots, so its counts divided by them are the
+ * operations per object).  The counts are only as good as that. */
 typedef struct flop_count {
     const char *name;
     int mul, add, div, sqrt; /* add counts subtractions too */
