@@ -36,7 +36,6 @@
 #else
 #define RT_VARIANTS 0
 #endif
-
 /* ---- the cached resultant ---- */
 
 void rt_resum(npsoff_env *env, uint32_t slot) {
@@ -288,11 +287,16 @@ typedef uint64_t rt_m2 __attribute__((vector_size(16)));
 #define KM rt_m2
 #define KSQRT(x) ((rt_v2)_mm_sqrt_pd((__m128d)(x)))
 #define KMASK(c) ((rt_m2)(c))
+#define KALL_ZERO(z, zb) (_mm_movemask_pd(_mm_cmpeq_pd((__m128d)(z), _mm_setzero_pd())) == 3)
 #define KTARGET
 #if RT_VARIANTS
 #define KSUF sse2
+#define KPAIR_RK4 1
+#define KPAIR_SEMI 1
 #else
 #define KSUF portable /* x86-64 without variants: its baseline is SSE2 */
+#define KPAIR_RK4 1
+#define KPAIR_SEMI 1
 #endif
 #include "step_kernel.h"
 #else
@@ -302,8 +306,11 @@ typedef uint64_t rt_m2 __attribute__((vector_size(16)));
 #define KM uint64_t
 #define KSQRT(x) sqrt(x)
 #define KMASK(c) ((uint64_t)0 - (uint64_t)(c))
+#define KALL_ZERO(z, zb) ((zb) == 0)
 #define KTARGET
 #define KSUF portable
+#define KPAIR_RK4 1
+#define KPAIR_SEMI 1
 #include "step_kernel.h"
 #endif
 
@@ -316,8 +323,11 @@ typedef uint64_t rt_m4 __attribute__((vector_size(32)));
 #define KM rt_m4
 #define KSQRT(x) ((rt_v4)_mm256_sqrt_pd((__m256d)(x)))
 #define KMASK(c) ((rt_m4)(c))
+#define KALL_ZERO(z, zb) _mm256_testz_si256((__m256i)(zb), (__m256i)(zb))
 #define KTARGET RT_TARGET_AVX2
 #define KSUF avx2
+#define KPAIR_RK4 1
+#define KPAIR_SEMI 1
 #include "step_kernel.h"
 
 typedef double rt_v8 __attribute__((vector_size(64)));
@@ -331,6 +341,10 @@ typedef uint64_t rt_m8 __attribute__((vector_size(64)));
 #define KSTORE_KEEP(p, v) _mm512_mask_store_pd((void *)(p), keep_, (__m512d)(v))
 #define KTARGET RT_TARGET_AVX512
 #define KSUF avx512
+/* One block at a time: two blocks interleaved were 3-5% slower with semi-implicit Euler at
+ * N = 1000, and 25-40% slower with RK4 at N = 1,000,000 (measured under load). */
+#define KPAIR_RK4 0
+#define KPAIR_SEMI 0
 #include "step_kernel.h"
 #endif
 
