@@ -23,6 +23,14 @@ npsoff_shape_type npsoff_default_shape(const npsoff_physics *ph) {
     return box < 4.0 / 3.0 * pi * r * r * r ? NPSOFF_SHAPE_BOX : NPSOFF_SHAPE_SPHERE;
 }
 
+const uint32_t *npsoff_polygon_corners(const npsoff_ir *ir, const npsoff_polygon *p) {
+    if (p->count < 3 || p->first > ir->ncorners || p->count > ir->ncorners - p->first) return NULL;
+    const uint32_t *c = ir->corners + p->first;
+    for (uint32_t i = 0; i < p->count; i++)
+        if (c[i] >= ir->nvertices) return NULL;
+    return c;
+}
+
 static const char *const shape_names[NPSOFF_SHAPE_COUNT] = {"none", "sphere",   "box",  "ellipsoid",
                                                             "hull", "polygons", "plane"};
 

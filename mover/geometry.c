@@ -128,16 +128,6 @@ static void align(wbuf *b) {
         b->p[b->n++] = 0;
 }
 
-/* The corners of polygon p when the runtime draws it (npsoff_object_triangles): at least 3, all
- * in range; NULL otherwise (a polygon the runtime gives no triangles). */
-static const uint32_t *polygon_corners(const npsoff_ir *ir, const npsoff_polygon *p) {
-    if (p->count < 3 || p->first > ir->ncorners || p->count > ir->ncorners - p->first) return NULL;
-    const uint32_t *c = ir->corners + p->first;
-    for (uint32_t i = 0; i < p->count; i++)
-        if (c[i] >= ir->nvertices) return NULL;
-    return c;
-}
-
 static int16_t snorm16(double x) { return (int16_t)lrint((x > 1 ? 1 : x < -1 ? -1 : x) * 32767.0); }
 
 static bool same_bits(double a, double b) { return memcmp(&a, &b, sizeof a) == 0; }
@@ -152,7 +142,7 @@ unsigned char *mover_geometry_frame(const mover_doc *d, size_t index, size_t *le
     uint32_t last_tris = UINT32_MAX;
     for (size_t i = 0; i < ir->npolygons; i++) {
         const npsoff_polygon *p = &ir->polygons[i];
-        uint32_t k = polygon_corners(ir, p) ? p->count - 2 : 0;
+        uint32_t k = npsoff_polygon_corners(ir, p) ? p->count - 2 : 0;
         ntri += k;
         if (i == 0 || k != last_tris) nsizes++;
         last_tris = k;
@@ -174,7 +164,7 @@ unsigned char *mover_geometry_frame(const mover_doc *d, size_t index, size_t *le
     uint32_t t = 0;
     for (size_t i = 0; ok && i < ir->npolygons; i++) {
         const npsoff_polygon *p = &ir->polygons[i];
-        uint32_t k = polygon_corners(ir, p) ? p->count - 2 : 0;
+        uint32_t k = npsoff_polygon_corners(ir, p) ? p->count - 2 : 0;
         uint32_t set = lightset_of(&ls, p->line);
         uint32_t key[4] = {p->material, p->texture, p->lmodel, set};
         if (nruns && runs[nruns - 1][2] == key[0] && runs[nruns - 1][3] == key[1] &&
@@ -229,7 +219,7 @@ unsigned char *mover_geometry_frame(const mover_doc *d, size_t index, size_t *le
         size_t w = 0;
         for (size_t i = 0; i < ir->npolygons; i++) {
             const npsoff_polygon *p = &ir->polygons[i];
-            const uint32_t *c = polygon_corners(ir, p);
+            const uint32_t *c = npsoff_polygon_corners(ir, p);
             if (!c) continue;
             for (uint32_t j = 1; j + 1 < p->count; j++) {
                 uint32_t tri[3] = {c[0], c[j], c[j + 1]};
@@ -254,10 +244,10 @@ unsigned char *mover_geometry_frame(const mover_doc *d, size_t index, size_t *le
         /* Runs of polygons of one triangle count: (polygons, triangles each). */
         for (size_t i = 0, n = 0; i < ir->npolygons; i++) {
             const npsoff_polygon *p = &ir->polygons[i];
-            uint32_t k = polygon_corners(ir, p) ? p->count - 2 : 0;
+            uint32_t k = npsoff_polygon_corners(ir, p) ? p->count - 2 : 0;
             n++;
             const npsoff_polygon *q = i + 1 < ir->npolygons ? &ir->polygons[i + 1] : NULL;
-            if (!q || (polygon_corners(ir, q) ? q->count - 2 : 0) != k) {
+            if (!q || (npsoff_polygon_corners(ir, q) ? q->count - 2 : 0) != k) {
                 put_u32(&b, (uint32_t)n);
                 put_u32(&b, k);
                 n = 0;

@@ -263,15 +263,25 @@ typedef struct job {
     size_t n;
     unsigned nparts;
     bool rebuild;
-    atomic_uint next; /* the next part to take */
+    atomic_uint next;                           /* the next part to take */
+    void (*part)(const struct job *, unsigned); /* what run_parts does to each */
 } job;
 
-static void run_parts(rt_pool *pool, job *j, void (*fn)(void *, unsigned, unsigned)) {
+/* Each thread takes the next part until none is left. */
+static void claim_parts(void *ctx, unsigned thread, unsigned nthreads) {
+    job *j = ctx;
+    (void)thread, (void)nthreads;
+    for (unsigned p; (p = atomic_fetch_add(&j->next, 1)) < j->nparts;)
+        j->part(j, p);
+}
+
+static void run_parts(rt_pool *pool, job *j, void (*part)(const job *, unsigned)) {
     atomic_store(&j->next, 0);
+    j->part = part;
     if (pool && j->nparts > 1)
-        rt_pool_run(pool, fn, j);
+        rt_pool_run(pool, claim_parts, j);
     else
-        fn(j, 0, 1);
+        claim_parts(j, 0, 1);
 }
 
 static inline size_t part_start(size_t n, unsigned p, unsigned nparts) {
@@ -331,13 +341,6 @@ static void order_part(const job *j, unsigned p) {
     bp->ns[p] = ns;
     bp->nm[p] = nm;
     bp->sfirst[p] = 0;
-}
-
-static void order_fn(void *ctx, unsigned thread, unsigned nthreads) {
-    job *j = ctx;
-    (void)thread, (void)nthreads;
-    for (unsigned p; (p = atomic_fetch_add(&j->next, 1)) < j->nparts;)
-        order_part(j, p);
 }
 
 /* LSD radix sort of the movers' tags (and their slots), 11 bits a digit, skipping digits in
@@ -409,13 +412,6 @@ static void merge_part(const job *j, unsigned p) {
         put(bp, at++, &S[a++]);
     while (m < mend)
         put(bp, at++, &bp->M[bp->slot[m++]]);
-}
-
-static void merge_fn(void *ctx, unsigned thread, unsigned nthreads) {
-    job *j = ctx;
-    (void)thread, (void)nthreads;
-    for (unsigned p; (p = atomic_fetch_add(&j->next, 1)) < j->nparts;)
-        merge_part(j, p);
 }
 
 /* ---- the sweep ---- */
@@ -606,19 +602,9 @@ static void sweep_part(const job *j, unsigned p) {
     sweep_scalar(bp, s, e, o);
 }
 
-static void sweep_fn(void *ctx, unsigned thread, unsigned nthreads) {
-    job *j = ctx;
-    (void)thread, (void)nthreads;
-    for (unsigned p; (p = atomic_fetch_add(&j->next, 1)) < j->nparts;)
-        sweep_part(j, p);
-}
-
-static void concat_fn(void *ctx, unsigned thread, unsigned nthreads) {
-    job *j = ctx;
-    (void)thread, (void)nthreads;
+static void concat_part(const job *j, unsigned p) {
     rt_broad *bp = j->bp;
-    for (unsigned p; (p = atomic_fetch_add(&j->next, 1)) < j->nparts;)
-        if (bp->out[p].n) memcpy(bp->pairs + bp->out_at[p], bp->out[p].p, bp->out[p].n * sizeof *bp->pairs);
+    if (bp->out[p].n) memcpy(bp->pairs + bp->out_at[p], bp->out[p].p, bp->out[p].n * sizeof *bp->pairs);
 }
 
 /* The sweep axis: the one along which the boxes' centres spread the most. */
@@ -651,7 +637,7 @@ npsoff_status rt_broad_pairs(rt_broad *bp, const float (*box)[6], const uint8_t 
     if (j.rebuild) choose_axes(bp, box, n);
     bp->n = 0; /* until this call's order is complete */
     /* Pass 1: stays and movers. */
-    run_parts(pool, &j, order_fn);
+    run_parts(pool, &j, order_part);
     /* A part's first stays that come before the last part's last stay join the movers. */
     const rec *last = NULL;
     for (unsigned p = 0; p < j.nparts; p++) {
@@ -695,7 +681,7 @@ npsoff_status rt_broad_pairs(rt_broad *bp, const float (*box)[6], const uint8_t 
     }
     bp->mb[j.nparts] = nm;
     double t1 = now();
-    run_parts(pool, &j, merge_fn);
+    run_parts(pool, &j, merge_part);
     /* The levels. */
     bp->nlevels = 0;
     size_t first = 0;
@@ -716,7 +702,7 @@ npsoff_status rt_broad_pairs(rt_broad *bp, const float (*box)[6], const uint8_t 
     bp->n = n;
     double t2 = now();
     /* The sweep, in parts. */
-    run_parts(pool, &j, sweep_fn);
+    run_parts(pool, &j, sweep_part);
     size_t total = 0;
     for (unsigned p = 0; p < j.nparts; p++) {
         part_out *o = &bp->out[p];
@@ -744,7 +730,7 @@ npsoff_status rt_broad_pairs(rt_broad *bp, const float (*box)[6], const uint8_t 
         bp->pairs = q;
         bp->pair_cap = cap;
     }
-    run_parts(pool, &j, concat_fn);
+    run_parts(pool, &j, concat_part);
     bp->npairs = total;
     *pairs = bp->pairs;
     *npairs = total;

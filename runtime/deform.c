@@ -142,20 +142,10 @@ static npsoff_status reserve_shards(rt_deform_env *de, size_t more) {
 
 /* ---- an object's polygons ---- */
 
-/* The corners of polygon p, or NULL when it has fewer than 3 or one out of range: such a
- * polygon is never hit and is drawn as nothing. */
-static const uint32_t *polygon_corners(const npsoff_ir *ir, const npsoff_polygon *p) {
-    if (p->count < 3 || p->first > ir->ncorners || p->count > ir->ncorners - p->first) return NULL;
-    const uint32_t *c = ir->corners + p->first;
-    for (uint32_t i = 0; i < p->count; i++)
-        if (c[i] >= ir->nvertices) return NULL;
-    return c;
-}
-
 /* The area of polygon p: half its Newell vector, taken about its first corner so that
  * far-away polygons keep their digits; 0 when it has fewer than 3 corners or one out of range. */
 static double polygon_area(const npsoff_ir *ir, const npsoff_polygon *p) {
-    const uint32_t *c = polygon_corners(ir, p);
+    const uint32_t *c = npsoff_polygon_corners(ir, p);
     if (!c) return 0;
     const double *o = ir->vertices[c[0]];
     double n[3] = {0, 0, 0};
@@ -314,7 +304,7 @@ static double sat(double x) { return x > DBL_MAX ? DBL_MAX : x < -DBL_MAX ? -DBL
 static void polygon_moments(const npsoff_ir *ir, uint32_t p, const double c[3], double *area, double first[3],
                             double second[3][3]) {
     const npsoff_polygon *poly = &ir->polygons[p];
-    const uint32_t *cr = polygon_corners(ir, poly);
+    const uint32_t *cr = npsoff_polygon_corners(ir, poly);
     *area = 0;
     memset(first, 0, 3 * sizeof(double));
     memset(second, 0, 9 * sizeof(double));
@@ -859,7 +849,7 @@ npsoff_status npsoff_object_geometry(const npsoff_env *env, npsoff_object_id id,
 static size_t polygon_triangles(const npsoff_ir *ir, const rt_deform *d, uint32_t p) {
     uint8_t st = d ? d->state[p] : NPSOFF_POLYGON_INTACT;
     const npsoff_polygon *poly = &ir->polygons[p];
-    if (st == NPSOFF_POLYGON_BROKEN || !polygon_corners(ir, poly)) return 0;
+    if (st == NPSOFF_POLYGON_BROKEN || !npsoff_polygon_corners(ir, poly)) return 0;
     return st == NPSOFF_POLYGON_BENT ? poly->count : poly->count - 2;
 }
 

@@ -299,6 +299,11 @@ void npsoff_ir_free(npsoff_ir *ir);
  * the sphere when the box is flat in some direction; NPSOFF_SHAPE_NONE when the sphere is not positive and
  * finite either (an object without geometry).  The compiler's defaults and the binary loader both call it. */
 npsoff_shape_type npsoff_default_shape(const npsoff_physics *physics);
+
+/* The corners of polygon p of ir, or NULL when it has fewer than 3 or one out of range (of the
+ * corner array or of the vertices): a polygon the runtime gives no triangles, never hits and
+ * that the Mover Tool draws as nothing. */
+const uint32_t *npsoff_polygon_corners(const npsoff_ir *ir, const npsoff_polygon *p);
 /* The word of collision_shape ("none", "sphere", "box", "ellipsoid", "hull", "polygons",
  * "plane"), NULL for a value outside the enum; and back, NPSOFF_SHAPE_COUNT for no such word. */
 const char *npsoff_shape_name(npsoff_shape_type shape);
