@@ -4,15 +4,17 @@
  * moving boxes.  Links only libnpsoffrt.a, as a simulator would (the broadphase alone is timed
  * through the runtime's internal header, runtime/contact_internal.h, as no public call runs it
  * by itself).  Prints one PILE_LINE per scene (the peers print the same lines) and
- *   broad N SECONDS_PER_CALL PAIRS CPU_SECONDS_PER_CALL ORDER_S MERGE_S SWEEP_S
+ *   broad N SECONDS_PER_CALL PAIRS CPU_SECONDS_PER_CALL ORDER_S MERGE_S SWEEP_S ORDER_CPU_S
+ *         MERGE_CPU_S SWEEP_CPU_S SWEEP_VARIANT
  *   floor N STREAM_S GATHER_S WRITE_S
  *   simd VARIANT BROADPHASE_SWEEP
  * (the broadphase's best call of 18 on the wall clock, the CPU time of all threads in that
- * call and its phases; the floor, in the same run on one thread, best of 5: one pass reading
+ * call, its phases on the wall clock and in CPU time, and the sweep that ran: the widest
+ * this processor runs, or the one NPSOFF_SIMD names; the floor, in the same run on one thread, best of 5: one pass reading
  * the N boxes in memory order, one reading them in the broadphase's spatial order, as it must,
  * and writing that many pairs)
  * (the widest of the step kernels' clones this processor runs: runtime/step.c; and the
- * broadphase's sweep, avx512 or scalar; the rest of the contact code is scalar C).
+ * broadphase's sweep, avx512, avx2 or scalar; the rest of the contact code is scalar C).
  * usage: contactbench pile N THREADS | contactbench broad N THREADS | contactbench simd */
 #include <stdio.h>
 #include <stdlib.h>
@@ -173,7 +175,7 @@ static int broad(size_t n, unsigned threads) {
         moving[i] = 1;
     }
     const int calls = 20;
-    double best = INFINITY, best_cpu = 0, phases[3] = {0, 0, 0};
+    double best = INFINITY, best_cpu = 0, phases[6] = {0, 0, 0, 0, 0, 0};
     size_t npairs = 0;
     const rt_pair *pairs = NULL;
     for (int k = 0; k < calls; k++) {
@@ -194,8 +196,8 @@ static int broad(size_t n, unsigned threads) {
             rt_broad_times(bp, phases);
         }
     }
-    printf("broad %zu %.6g %zu %.6g %.6g %.6g %.6g\n", n, best, npairs, best_cpu, phases[0], phases[1],
-           phases[2]);
+    printf("broad %zu %.6g %zu %.6g %.6g %.6g %.6g %.6g %.6g %.6g %s\n", n, best, npairs, best_cpu, phases[0],
+           phases[1], phases[2], phases[3], phases[4], phases[5], rt_broad_variant(bp));
     /* The pairs in the order of their first members' first appearance: the spatial order. */
     rt_pair *copy = malloc((npairs + 1) * sizeof *copy);
     if (copy) {
@@ -216,13 +218,12 @@ int main(int argc, char **argv) {
         __builtin_cpu_init();
         rt_broad *bp;
         if (rt_broad_new(&bp) != NPSOFF_OK) return 1;
-        bool avx = rt_broad_set_simd(bp, true); /* the sweep's own choice, for this processor */
-        rt_broad_free(bp);
         printf("simd %s %s\n",
                __builtin_cpu_supports("avx512f") ? "avx512f"
                : __builtin_cpu_supports("avx2")  ? "avx2"
                                                  : "default",
-               avx ? "avx512" : "scalar");
+               rt_broad_variant(bp)); /* the sweep's own choice, for this processor */
+        rt_broad_free(bp);
         return 0;
     }
     if (argc != 4) {

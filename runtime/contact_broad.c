@@ -23,6 +23,7 @@
  * threads.  A part that runs out of room counts what it could not write; the caller grows its
  * buffer and runs that part again alone, so steady calls allocate nothing. */
 #include <stdatomic.h>
+#include <stdlib.h>
 #include <string.h>
 #include <time.h>
 
@@ -30,10 +31,10 @@
 #include "contact_internal.h"
 
 #if defined(__GNUC__) && !defined(__clang__) && defined(__x86_64__) && !defined(OFFC_NO_CLONES)
-#define BROAD_AVX512 1
+#define BROAD_SIMD 1
 #include <immintrin.h>
 #else
-#define BROAD_AVX512 0
+#define BROAD_SIMD 0
 #endif
 
 #define ALWAYS static inline __attribute__((always_inline))
@@ -76,11 +77,14 @@ typedef struct part_out {
     size_t n, cap, want; /* want: the pairs it found (n < want: ran out of room) */
 } part_out;
 
+/* The sweep's variants; each gives the same pairs in the same order. */
+typedef enum sweep_kind { SWEEP_SCALAR, SWEEP_AVX2, SWEEP_AVX512 } sweep_kind;
+
 struct rt_broad {
     size_t cap;  /* boxes the buffers hold */
     size_t n;    /* boxes of the last call that left a valid order (0: none) */
     int axis[3]; /* the sweep axis, then the two column axes, chosen when all are sorted */
-    bool simd;   /* AVX-512 sweep when the processor has it */
+    sweep_kind sweep; /* the sweep's instruction set */
     /* the sorted boxes, structure of arrays; id and key are also next call's order */
     float *lx, *hx, *ly, *hy, *lz, *hz;
     uint32_t *id;
@@ -98,17 +102,36 @@ struct rt_broad {
     part_out out[PARTS];
     rt_pair *pairs;
     size_t npairs, pair_cap;
-    double times[3];
+    double times[6]; /* the last call's phases: wall clock, then the process's CPU time */
 };
+
+/* The widest sweep this processor runs, or the one NPSOFF_SIMD names (portable and sse2: the
+ * scalar sweep; a variant the processor cannot run, or another name, leaves the widest: the
+ * environment's creation diagnoses such a name). */
+static bool can_run(sweep_kind k) {
+#if BROAD_SIMD
+    __builtin_cpu_init();
+    if (k == SWEEP_AVX512)
+        return __builtin_cpu_supports("avx512f") && __builtin_cpu_supports("avx512vl") &&
+               __builtin_cpu_supports("avx512bw") && __builtin_cpu_supports("popcnt");
+    if (k == SWEEP_AVX2) return __builtin_cpu_supports("avx2") && __builtin_cpu_supports("popcnt");
+#endif
+    return k == SWEEP_SCALAR;
+}
+
+static sweep_kind widest(void) {
+    return can_run(SWEEP_AVX512) ? SWEEP_AVX512 : can_run(SWEEP_AVX2) ? SWEEP_AVX2 : SWEEP_SCALAR;
+}
 
 npsoff_status rt_broad_new(rt_broad **out) {
     *out = common_calloc(1, sizeof **out);
     if (!*out) return NPSOFF_ERR_NOMEM;
-#if BROAD_AVX512
-    __builtin_cpu_init();
-    (*out)->simd = __builtin_cpu_supports("avx512f") && __builtin_cpu_supports("avx512vl") &&
-                   __builtin_cpu_supports("avx512bw");
-#endif
+    (*out)->sweep = widest();
+    const char *var = getenv("NPSOFF_SIMD");
+    if (var) {
+        if (!strcmp(var, "portable") || !strcmp(var, "sse2")) (*out)->sweep = SWEEP_SCALAR;
+        if (!strcmp(var, "avx2") && can_run(SWEEP_AVX2)) (*out)->sweep = SWEEP_AVX2;
+    }
     return NPSOFF_OK;
 }
 
@@ -128,25 +151,37 @@ void rt_broad_free(rt_broad *bp) {
     common_free(bp);
 }
 
-void rt_broad_times(const rt_broad *bp, double t[3]) { memcpy(t, bp->times, sizeof bp->times); }
+void rt_broad_times(const rt_broad *bp, double t[6]) { memcpy(t, bp->times, sizeof bp->times); }
 unsigned rt_broad_levels(const rt_broad *bp) { return bp->nlevels; }
 bool rt_broad_set_simd(rt_broad *bp, bool on) {
-    bool was = bp->simd;
-#if BROAD_AVX512
-    if (!on)
-        bp->simd = false;
-    else
-        bp->simd = __builtin_cpu_supports("avx512f") && __builtin_cpu_supports("avx512vl") &&
-                   __builtin_cpu_supports("avx512bw");
-#else
-    (void)on;
-#endif
+    bool was = bp->sweep != SWEEP_SCALAR;
+    bp->sweep = on ? widest() : SWEEP_SCALAR;
     return was;
+}
+
+bool rt_broad_set_variant(rt_broad *bp, npsoff_simd v) {
+    sweep_kind k = v == NPSOFF_SIMD_AUTO     ? widest()
+                   : v == NPSOFF_SIMD_AVX512 ? SWEEP_AVX512
+                   : v == NPSOFF_SIMD_AVX2   ? SWEEP_AVX2
+                                             : SWEEP_SCALAR;
+    if (!can_run(k)) return false;
+    bp->sweep = k;
+    return true;
+}
+
+const char *rt_broad_variant(const rt_broad *bp) {
+    return bp->sweep == SWEEP_AVX512 ? "avx512" : bp->sweep == SWEEP_AVX2 ? "avx2" : "scalar";
 }
 
 static double now(void) {
     struct timespec ts;
     clock_gettime(CLOCK_MONOTONIC, &ts);
+    return (double)ts.tv_sec + 1e-9 * (double)ts.tv_nsec;
+}
+
+static double cpu_now(void) {
+    struct timespec ts;
+    clock_gettime(CLOCK_PROCESS_CPUTIME_ID, &ts);
     return (double)ts.tv_sec + 1e-9 * (double)ts.tv_nsec;
 }
 
@@ -165,9 +200,12 @@ static npsoff_status reserve(rt_broad *bp, size_t n) {
         cap *= 2;
     /* Everything new first, so that running out leaves the last result as it was. */
     rt_broad nb = *bp;
-    nb.lx = big(cap, sizeof(float)), nb.hx = big(cap, sizeof(float)), nb.ly = big(cap, sizeof(float));
-    nb.hy = big(cap, sizeof(float)), nb.lz = big(cap, sizeof(float)), nb.hz = big(cap, sizeof(float));
-    nb.id = big(cap, sizeof(uint32_t)), nb.mv = big(cap + 16, 1),
+    /* The sorted arrays have 16 elements of slack: the AVX2 sweep loads eight lanes past a
+     * column's end (and masks them off). */
+    const size_t sl = cap + 16;
+    nb.lx = big(sl, sizeof(float)), nb.hx = big(sl, sizeof(float)), nb.ly = big(sl, sizeof(float));
+    nb.hy = big(sl, sizeof(float)), nb.lz = big(sl, sizeof(float)), nb.hz = big(sl, sizeof(float));
+    nb.id = big(sl, sizeof(uint32_t)), nb.mv = big(sl, 1),
     /* slack: 8-byte loads */ nb.key = big(cap, sizeof(uint64_t));
     nb.S = big(cap, sizeof(rec)), nb.M = big(cap, sizeof(rec)), nb.t = big(cap, sizeof(tag));
     nb.t2 = big(cap, sizeof(tag)), nb.slot = big(cap, sizeof(uint32_t)),
@@ -177,6 +215,11 @@ static npsoff_status reserve(rt_broad *bp, size_t n) {
         free_boxes(&nb);
         return NPSOFF_ERR_NOMEM;
     }
+    float *f[] = {nb.lx, nb.hx, nb.ly, nb.hy, nb.lz, nb.hz};
+    for (size_t k = 0; k < 6; k++)
+        memset(f[k], 0, sl * sizeof(float));
+    memset(nb.id, 0, sl * sizeof(uint32_t));
+    memset(nb.mv, 0, sl);
     free_boxes(bp);
     *bp = nb;
     bp->cap = cap;
@@ -510,8 +553,9 @@ ALWAYS size_t skip_scalar(const view *v, size_t cur, size_t end, float thr) {
     return cur;
 }
 
-#if BROAD_AVX512
-#define AVX512 __attribute__((target("avx512f,avx512vl,avx512bw,bmi,bmi2,popcnt")))
+#if BROAD_SIMD
+#define AVX512 __attribute__((target("avx512f,avx512vl,avx512bw,bmi,popcnt")))
+#define AVX2 __attribute__((target("avx2,bmi,popcnt")))
 
 AVX512 ALWAYS __mmask8 lanes(size_t left) { return (__mmask8)(left >= 8 ? 0xffu : (1u << left) - 1u); }
 
@@ -532,6 +576,30 @@ AVX512 ALWAYS void emit8(part_out *o, __mmask8 m, __m256i ia, __m256i ib) {
         _mm256_storeu_si256((void *)h, hi);
         o->want -= cnt;
         for (unsigned k = 0; k < 8; k++)
+            if (m >> k & 1) emit(o, l[k], h[k]);
+    }
+}
+
+/* The same for sixteen lanes. */
+AVX512 ALWAYS void emit16(part_out *o, __mmask16 m, __m512i ia, __m512i ib) {
+    unsigned cnt = (unsigned)__builtin_popcount(m);
+    o->want += cnt;
+    __m512i lo = _mm512_min_epu32(ia, ib), hi = _mm512_max_epu32(ia, ib);
+    if (o->n + 16 <= o->cap) {
+        __m512i cl = _mm512_maskz_compress_epi32(m, lo), ch = _mm512_maskz_compress_epi32(m, hi);
+        const __m512i i0 = _mm512_setr_epi32(0, 16, 1, 17, 2, 18, 3, 19, 4, 20, 5, 21, 6, 22, 7, 23);
+        _mm512_storeu_si512((void *)(o->p + o->n), _mm512_permutex2var_epi32(cl, i0, ch));
+        if (cnt > 8) {
+            const __m512i i1 = _mm512_setr_epi32(8, 24, 9, 25, 10, 26, 11, 27, 12, 28, 13, 29, 14, 30, 15, 31);
+            _mm512_storeu_si512((void *)(o->p + o->n + 8), _mm512_permutex2var_epi32(cl, i1, ch));
+        }
+        o->n += cnt;
+    } else if (cnt) {
+        uint32_t l[16], h[16];
+        _mm512_storeu_si512((void *)l, lo);
+        _mm512_storeu_si512((void *)h, hi);
+        o->want -= cnt;
+        for (unsigned k = 0; k < 16; k++)
             if (m >> k & 1) emit(o, l[k], h[k]);
     }
 }
@@ -573,16 +641,220 @@ AVX512 ALWAYS size_t scan_avx(const view *v, size_t a, size_t cur, size_t end, f
     }
     return first;
 }
+
+/* Box a, broadcast. */
+typedef struct abox {
+    __m512 lx, hx, ly, hy, lz, hz, thr;
+    __m512i id;
+    bool mv;
+} abox;
+
+/* Eight floats from x (valid lanes vx) and eight from y (vy), as one vector of sixteen. */
+AVX512 ALWAYS __m512 join(const float *f, size_t x, __mmask8 vx, size_t y, __mmask8 vy) {
+    __m256i lo = _mm256_castps_si256(_mm256_maskz_loadu_ps(vx, f + x)),
+            hi = _mm256_castps_si256(_mm256_maskz_loadu_ps(vy, f + y));
+    return _mm512_castsi512_ps(_mm512_inserti64x4(_mm512_castsi256_si512(lo), hi, 1));
+}
+
+/* Box a against two windows at once, one block of eight lanes each in one vector of sixteen:
+ * X from x to xe, then Y from y to ye, each up to a's high x and testing the high x too (which
+ * in a's own column changes nothing: there every box after a in the window has a low x, so a
+ * high x, not below a's low x; the boxes whose low x is below thr cannot reach a, so they
+ * fail it).  False, having emitted nothing, when either window or its boxes below thr may go
+ * on past its eight lanes: the caller scans the two one after the other (the same pairs in
+ * the same order).  Else *fx and *fy: the first position from x and from y whose low x is not
+ * below thr (as scan_avx returns). */
+AVX512 ALWAYS bool scan2_avx(const view *v, const abox *A, size_t x, size_t xe, size_t y, size_t ye, size_t *fx,
+                             size_t *fy, part_out *o) {
+    const __mmask8 vx = lanes(xe - x), vy = lanes(ye - y);
+    const __mmask16 valid = (__mmask16)(vx | (unsigned)vy << 8);
+    const __m512 vlx = join(v->lx, x, vx, y, vy);
+    const __mmask16 lt = _mm512_mask_cmp_ps_mask(valid, vlx, A->thr, _CMP_LT_OQ);
+    const __mmask16 win = _mm512_mask_cmp_ps_mask(valid, vlx, A->hx, _CMP_LE_OQ);
+    const unsigned wl = (unsigned)(win | lt);
+    if (((wl & 0x80u) && xe - x > 8) || ((wl & 0x8000u) && ye - y > 8)) return false;
+    __mmask16 m = _mm512_mask_cmp_ps_mask(win, join(v->hx, x, vx, y, vy), A->lx, _CMP_GE_OQ);
+    m = _mm512_mask_cmp_ps_mask(m, join(v->ly, x, vx, y, vy), A->hy, _CMP_LE_OQ);
+    m = _mm512_mask_cmp_ps_mask(m, join(v->hy, x, vx, y, vy), A->ly, _CMP_GE_OQ);
+    m = _mm512_mask_cmp_ps_mask(m, join(v->lz, x, vx, y, vy), A->hz, _CMP_LE_OQ);
+    m = _mm512_mask_cmp_ps_mask(m, join(v->hz, x, vx, y, vy), A->lz, _CMP_GE_OQ);
+    if (!A->mv) {
+        __m128i mv16 = _mm_unpacklo_epi64(_mm_loadl_epi64((const void *)(v->mv + x)),
+                                          _mm_loadl_epi64((const void *)(v->mv + y))); /* slack */
+        m = (__mmask16)(m & _mm_test_epi8_mask(mv16, _mm_set1_epi8(1)));
+    }
+    __m256i ix = _mm256_maskz_loadu_epi32(vx, v->id + x), iy = _mm256_maskz_loadu_epi32(vy, v->id + y);
+    emit16(o, m, A->id, _mm512_inserti64x4(_mm512_castsi256_si512(ix), iy, 1));
+    *fx = x + (unsigned)__builtin_popcount((unsigned)lt & 0xffu);
+    *fy = y + (unsigned)__builtin_popcount((unsigned)lt >> 8);
+    return true;
+}
+
+/* Box a's five windows (its own column after it, then the four columns after its own), two to
+ * a vector of sixteen lanes where they fit. */
+AVX512 ALWAYS void box_avx(const view *v, size_t a, size_t ce, col *c, float thr, part_out *o) {
+    abox A;
+    A.lx = _mm512_set1_ps(v->lx[a]), A.hx = _mm512_set1_ps(v->hx[a]), A.ly = _mm512_set1_ps(v->ly[a]);
+    A.hy = _mm512_set1_ps(v->hy[a]), A.lz = _mm512_set1_ps(v->lz[a]), A.hz = _mm512_set1_ps(v->hz[a]);
+    A.thr = _mm512_set1_ps(thr), A.id = _mm512_set1_epi32((int)v->id[a]), A.mv = v->mv[a];
+    size_t f0, f1, f2, f3, unused;
+    if (!scan2_avx(v, &A, a + 1, ce, c[0].cur, c[0].e, &unused, &f0, o)) {
+        (void)scan_avx(v, a, a + 1, ce, -INFINITY, false, o);
+        f0 = scan_avx(v, a, c[0].cur, c[0].e, thr, true, o);
+    }
+    c[0].cur = f0;
+    if (!scan2_avx(v, &A, c[1].cur, c[1].e, c[2].cur, c[2].e, &f1, &f2, o)) {
+        f1 = scan_avx(v, a, c[1].cur, c[1].e, thr, true, o);
+        f2 = scan_avx(v, a, c[2].cur, c[2].e, thr, true, o);
+    }
+    c[1].cur = f1, c[2].cur = f2;
+    if (!scan2_avx(v, &A, c[3].cur, c[3].e, c[3].e, c[3].e, &f3, &unused, o))
+        f3 = scan_avx(v, a, c[3].cur, c[3].e, thr, true, o);
+    c[3].cur = f3;
+}
+
+/* AVX2: the lanes of each 8-bit mask, packed in bytes (for the pairs' compression). */
+static const uint64_t compress8[256] = {
+    0x0000000000000000u, 0x0000000000000000u, 0x0000000000000001u, 0x0000000000000100u,
+    0x0000000000000002u, 0x0000000000000200u, 0x0000000000000201u, 0x0000000000020100u,
+    0x0000000000000003u, 0x0000000000000300u, 0x0000000000000301u, 0x0000000000030100u,
+    0x0000000000000302u, 0x0000000000030200u, 0x0000000000030201u, 0x0000000003020100u,
+    0x0000000000000004u, 0x0000000000000400u, 0x0000000000000401u, 0x0000000000040100u,
+    0x0000000000000402u, 0x0000000000040200u, 0x0000000000040201u, 0x0000000004020100u,
+    0x0000000000000403u, 0x0000000000040300u, 0x0000000000040301u, 0x0000000004030100u,
+    0x0000000000040302u, 0x0000000004030200u, 0x0000000004030201u, 0x0000000403020100u,
+    0x0000000000000005u, 0x0000000000000500u, 0x0000000000000501u, 0x0000000000050100u,
+    0x0000000000000502u, 0x0000000000050200u, 0x0000000000050201u, 0x0000000005020100u,
+    0x0000000000000503u, 0x0000000000050300u, 0x0000000000050301u, 0x0000000005030100u,
+    0x0000000000050302u, 0x0000000005030200u, 0x0000000005030201u, 0x0000000503020100u,
+    0x0000000000000504u, 0x0000000000050400u, 0x0000000000050401u, 0x0000000005040100u,
+    0x0000000000050402u, 0x0000000005040200u, 0x0000000005040201u, 0x0000000504020100u,
+    0x0000000000050403u, 0x0000000005040300u, 0x0000000005040301u, 0x0000000504030100u,
+    0x0000000005040302u, 0x0000000504030200u, 0x0000000504030201u, 0x0000050403020100u,
+    0x0000000000000006u, 0x0000000000000600u, 0x0000000000000601u, 0x0000000000060100u,
+    0x0000000000000602u, 0x0000000000060200u, 0x0000000000060201u, 0x0000000006020100u,
+    0x0000000000000603u, 0x0000000000060300u, 0x0000000000060301u, 0x0000000006030100u,
+    0x0000000000060302u, 0x0000000006030200u, 0x0000000006030201u, 0x0000000603020100u,
+    0x0000000000000604u, 0x0000000000060400u, 0x0000000000060401u, 0x0000000006040100u,
+    0x0000000000060402u, 0x0000000006040200u, 0x0000000006040201u, 0x0000000604020100u,
+    0x0000000000060403u, 0x0000000006040300u, 0x0000000006040301u, 0x0000000604030100u,
+    0x0000000006040302u, 0x0000000604030200u, 0x0000000604030201u, 0x0000060403020100u,
+    0x0000000000000605u, 0x0000000000060500u, 0x0000000000060501u, 0x0000000006050100u,
+    0x0000000000060502u, 0x0000000006050200u, 0x0000000006050201u, 0x0000000605020100u,
+    0x0000000000060503u, 0x0000000006050300u, 0x0000000006050301u, 0x0000000605030100u,
+    0x0000000006050302u, 0x0000000605030200u, 0x0000000605030201u, 0x0000060503020100u,
+    0x0000000000060504u, 0x0000000006050400u, 0x0000000006050401u, 0x0000000605040100u,
+    0x0000000006050402u, 0x0000000605040200u, 0x0000000605040201u, 0x0000060504020100u,
+    0x0000000006050403u, 0x0000000605040300u, 0x0000000605040301u, 0x0000060504030100u,
+    0x0000000605040302u, 0x0000060504030200u, 0x0000060504030201u, 0x0006050403020100u,
+    0x0000000000000007u, 0x0000000000000700u, 0x0000000000000701u, 0x0000000000070100u,
+    0x0000000000000702u, 0x0000000000070200u, 0x0000000000070201u, 0x0000000007020100u,
+    0x0000000000000703u, 0x0000000000070300u, 0x0000000000070301u, 0x0000000007030100u,
+    0x0000000000070302u, 0x0000000007030200u, 0x0000000007030201u, 0x0000000703020100u,
+    0x0000000000000704u, 0x0000000000070400u, 0x0000000000070401u, 0x0000000007040100u,
+    0x0000000000070402u, 0x0000000007040200u, 0x0000000007040201u, 0x0000000704020100u,
+    0x0000000000070403u, 0x0000000007040300u, 0x0000000007040301u, 0x0000000704030100u,
+    0x0000000007040302u, 0x0000000704030200u, 0x0000000704030201u, 0x0000070403020100u,
+    0x0000000000000705u, 0x0000000000070500u, 0x0000000000070501u, 0x0000000007050100u,
+    0x0000000000070502u, 0x0000000007050200u, 0x0000000007050201u, 0x0000000705020100u,
+    0x0000000000070503u, 0x0000000007050300u, 0x0000000007050301u, 0x0000000705030100u,
+    0x0000000007050302u, 0x0000000705030200u, 0x0000000705030201u, 0x0000070503020100u,
+    0x0000000000070504u, 0x0000000007050400u, 0x0000000007050401u, 0x0000000705040100u,
+    0x0000000007050402u, 0x0000000705040200u, 0x0000000705040201u, 0x0000070504020100u,
+    0x0000000007050403u, 0x0000000705040300u, 0x0000000705040301u, 0x0000070504030100u,
+    0x0000000705040302u, 0x0000070504030200u, 0x0000070504030201u, 0x0007050403020100u,
+    0x0000000000000706u, 0x0000000000070600u, 0x0000000000070601u, 0x0000000007060100u,
+    0x0000000000070602u, 0x0000000007060200u, 0x0000000007060201u, 0x0000000706020100u,
+    0x0000000000070603u, 0x0000000007060300u, 0x0000000007060301u, 0x0000000706030100u,
+    0x0000000007060302u, 0x0000000706030200u, 0x0000000706030201u, 0x0000070603020100u,
+    0x0000000000070604u, 0x0000000007060400u, 0x0000000007060401u, 0x0000000706040100u,
+    0x0000000007060402u, 0x0000000706040200u, 0x0000000706040201u, 0x0000070604020100u,
+    0x0000000007060403u, 0x0000000706040300u, 0x0000000706040301u, 0x0000070604030100u,
+    0x0000000706040302u, 0x0000070604030200u, 0x0000070604030201u, 0x0007060403020100u,
+    0x0000000000070605u, 0x0000000007060500u, 0x0000000007060501u, 0x0000000706050100u,
+    0x0000000007060502u, 0x0000000706050200u, 0x0000000706050201u, 0x0000070605020100u,
+    0x0000000007060503u, 0x0000000706050300u, 0x0000000706050301u, 0x0000070605030100u,
+    0x0000000706050302u, 0x0000070605030200u, 0x0000070605030201u, 0x0007060503020100u,
+    0x0000000007060504u, 0x0000000706050400u, 0x0000000706050401u, 0x0000070605040100u,
+    0x0000000706050402u, 0x0000070605040200u, 0x0000070605040201u, 0x0007060504020100u,
+    0x0000000706050403u, 0x0000070605040300u, 0x0000070605040301u, 0x0007060504030100u,
+    0x0000070605040302u, 0x0007060504030200u, 0x0007060504030201u, 0x0706050403020100u,
+};
+
+/* The pairs (a, b) of the lanes of m (AVX2), as emit8. */
+AVX2 ALWAYS void emit8_avx2(part_out *o, unsigned m, __m256i ia, __m256i ib) {
+    unsigned cnt = (unsigned)__builtin_popcount(m);
+    o->want += cnt;
+    if (!cnt) return;
+    __m256i lo = _mm256_min_epu32(ia, ib), hi = _mm256_max_epu32(ia, ib);
+    if (o->n + 8 <= o->cap) {
+        __m256i idx = _mm256_cvtepu8_epi32(_mm_loadl_epi64((const void *)&compress8[m]));
+        __m256i cl = _mm256_permutevar8x32_epi32(lo, idx), ch = _mm256_permutevar8x32_epi32(hi, idx);
+        __m256i u0 = _mm256_unpacklo_epi32(cl, ch), u1 = _mm256_unpackhi_epi32(cl, ch);
+        _mm256_storeu_si256((void *)(o->p + o->n), _mm256_permute2x128_si256(u0, u1, 0x20));
+        if (cnt > 4) _mm256_storeu_si256((void *)(o->p + o->n + 4), _mm256_permute2x128_si256(u0, u1, 0x31));
+        o->n += cnt;
+    } else {
+        uint32_t l[8], h[8];
+        _mm256_storeu_si256((void *)l, lo);
+        _mm256_storeu_si256((void *)h, hi);
+        o->want -= cnt;
+        for (unsigned k = 0; k < 8; k++)
+            if (m >> k & 1) emit(o, l[k], h[k]);
+    }
+}
+
+/* scan_avx in AVX2: whole loads (the sorted arrays have 16 elements of slack), the lanes past
+ * the end masked off. */
+AVX2 ALWAYS size_t scan_avx2(const view *v, size_t a, size_t cur, size_t end, float thr, bool two_sided,
+                             part_out *o) {
+    const __m256 ahx = _mm256_set1_ps(v->hx[a]), alx = _mm256_set1_ps(v->lx[a]),
+                 aly = _mm256_set1_ps(v->ly[a]), ahy = _mm256_set1_ps(v->hy[a]),
+                 alz = _mm256_set1_ps(v->lz[a]), ahz = _mm256_set1_ps(v->hz[a]), t = _mm256_set1_ps(thr);
+    const __m256i ia = _mm256_set1_epi32((int)v->id[a]);
+    const bool am = v->mv[a];
+    size_t first = end;
+    bool found = false;
+    for (size_t b = cur; b < end; b += 8) {
+        const unsigned valid = end - b >= 8 ? 0xffu : (1u << (end - b)) - 1u;
+        const __m256 vlx = _mm256_loadu_ps(v->lx + b);
+        const unsigned lt =
+            two_sided ? (unsigned)_mm256_movemask_ps(_mm256_cmp_ps(vlx, t, _CMP_LT_OQ)) & valid : 0u;
+        if (!found) {
+            first = b + (unsigned)__builtin_popcount(lt);
+            if (lt == valid) continue; /* all before the window */
+            found = true;
+        }
+        const unsigned win = (unsigned)_mm256_movemask_ps(_mm256_cmp_ps(vlx, ahx, _CMP_LE_OQ)) & valid & ~lt;
+        __m256 ok = _mm256_and_ps(_mm256_cmp_ps(_mm256_loadu_ps(v->ly + b), ahy, _CMP_LE_OQ),
+                                  _mm256_cmp_ps(_mm256_loadu_ps(v->hy + b), aly, _CMP_GE_OQ));
+        ok = _mm256_and_ps(ok, _mm256_and_ps(_mm256_cmp_ps(_mm256_loadu_ps(v->lz + b), ahz, _CMP_LE_OQ),
+                                             _mm256_cmp_ps(_mm256_loadu_ps(v->hz + b), alz, _CMP_GE_OQ)));
+        if (two_sided) ok = _mm256_and_ps(ok, _mm256_cmp_ps(_mm256_loadu_ps(v->hx + b), alx, _CMP_GE_OQ));
+        unsigned m = win & (unsigned)_mm256_movemask_ps(ok);
+        if (!am) {
+            __m128i still = _mm_cmpeq_epi8(_mm_loadl_epi64((const void *)(v->mv + b)), _mm_setzero_si128());
+            m &= ~(unsigned)_mm_movemask_epi8(still);
+        }
+        emit8_avx2(o, m & 0xffu, ia, _mm256_loadu_si256((const void *)(v->id + b)));
+        if ((win | lt) != 0xffu) break; /* the window or the column ended in this block */
+    }
+    return first;
+}
 #endif
 
 #define BNAME(x) x##_scalar
 #define BATTR
-#define BAVX 0
+#define BVAR 0
 #include "contact_broad_sweep.h"
-#if BROAD_AVX512
-#define BNAME(x) x##_avx
+#if BROAD_SIMD
+#define BNAME(x) x##_avx2
+#define BATTR AVX2
+#define BVAR 1
+#include "contact_broad_sweep.h"
+#define BNAME(x) x##_avx512
 #define BATTR AVX512
-#define BAVX 1
+#define BVAR 2
 #include "contact_broad_sweep.h"
 #endif
 
@@ -593,9 +865,13 @@ static void sweep_part(const job *j, unsigned p) {
     o->n = 0;
     o->want = 0;
     size_t s = part_start(j->n, p, j->nparts), e = part_start(j->n, p + 1, j->nparts);
-#if BROAD_AVX512
-    if (bp->simd) {
-        sweep_avx(bp, s, e, o);
+#if BROAD_SIMD
+    if (bp->sweep == SWEEP_AVX512) {
+        sweep_avx512(bp, s, e, o);
+        return;
+    }
+    if (bp->sweep == SWEEP_AVX2) {
+        sweep_avx2(bp, s, e, o);
         return;
     }
 #endif
@@ -629,7 +905,7 @@ static void choose_axes(rt_broad *bp, const float (*box)[6], size_t n) {
 
 npsoff_status rt_broad_pairs(rt_broad *bp, const float (*box)[6], const uint8_t *moving, size_t n,
                              rt_pool *pool, const rt_pair **pairs, size_t *npairs) {
-    double t0 = now();
+    double t0 = now(), c0 = cpu_now();
     if (n > INT32_MAX) return NPSOFF_ERR_LIMIT;
     if (reserve(bp, n) != NPSOFF_OK) return NPSOFF_ERR_NOMEM;
     job j = {.bp = bp, .box = box, .moving = moving, .n = n, .nparts = n >= 4096 ? PARTS : 1};
@@ -680,7 +956,7 @@ npsoff_status rt_broad_pairs(rt_broad *bp, const float (*box)[6], const uint8_t 
         at += bp->ns[p] - bp->sfirst[p] + (m - bp->mb[p]);
     }
     bp->mb[j.nparts] = nm;
-    double t1 = now();
+    double t1 = now(), c1 = cpu_now();
     run_parts(pool, &j, merge_part);
     /* The levels. */
     bp->nlevels = 0;
@@ -700,7 +976,7 @@ npsoff_status rt_broad_pairs(rt_broad *bp, const float (*box)[6], const uint8_t 
         first += c;
     }
     bp->n = n;
-    double t2 = now();
+    double t2 = now(), c2 = cpu_now();
     /* The sweep, in parts. */
     run_parts(pool, &j, sweep_part);
     size_t total = 0;
@@ -734,9 +1010,8 @@ npsoff_status rt_broad_pairs(rt_broad *bp, const float (*box)[6], const uint8_t 
     bp->npairs = total;
     *pairs = bp->pairs;
     *npairs = total;
-    double t3 = now();
-    bp->times[0] = t1 - t0;
-    bp->times[1] = t2 - t1;
-    bp->times[2] = t3 - t2;
+    double t3 = now(), c3 = cpu_now();
+    bp->times[0] = t1 - t0, bp->times[1] = t2 - t1, bp->times[2] = t3 - t2;
+    bp->times[3] = c1 - c0, bp->times[4] = c2 - c1, bp->times[5] = c3 - c2;
     return NPSOFF_OK;
 }

@@ -1,6 +1,6 @@
 /* contact_broad_sweep.h - the broadphase's sweep (contact_broad.c), included once for each
- * instruction set: BNAME(x) names its functions, BATTR gives their target, BAVX says
- * whether the windows are scanned with AVX-512.  Both instances give the same pairs in the same order. */
+ * instruction set: BNAME(x) names its functions, BATTR gives their target, BVAR says how the
+ * windows are scanned (0 scalar, 1 AVX2, 2 AVX-512).  All give the same pairs in the same order. */
 
 /* Box a of a finer level against coarser level C: the nine columns around it there. */
 BATTR static void BNAME(cross)(const rt_broad *bp, const view *v, size_t a, const level *C, part_out *o) {
@@ -29,8 +29,10 @@ BATTR static void BNAME(cross)(const rt_broad *bp, const view *v, size_t a, cons
         while (r < cend && bp->key[r] <= k1) {
             size_t ce = key_lower(bp->key, r, cend, bp->key[r] + 1);
             size_t b = x_lower(bp->lx, r, ce, thr);
-#if BAVX
+#if BVAR == 2
             (void)scan_avx(v, a, b, ce, thr, true, o);
+#elif BVAR == 1
+            (void)scan_avx2(v, a, b, ce, thr, true, o);
 #else
             scan_scalar(v, a, b, ce, true, o);
 #endif
@@ -75,10 +77,12 @@ BATTR static void BNAME(sweep)(const rt_broad *bp, size_t s, size_t e, part_out 
         const size_t stop = ce < e ? ce : e;
         for (; a < stop; a++) {
             const float thr = below(v->lx[a], cd);
-#if BAVX
-            (void)scan_avx(v, a, a + 1, ce, -INFINITY, false, o);
+#if BVAR == 2
+            box_avx(v, a, ce, c, thr, o);
+#elif BVAR == 1
+            (void)scan_avx2(v, a, a + 1, ce, -INFINITY, false, o);
             for (unsigned q = 0; q < 4; q++)
-                c[q].cur = scan_avx(v, a, c[q].cur, c[q].e, thr, true, o);
+                c[q].cur = scan_avx2(v, a, c[q].cur, c[q].e, thr, true, o);
 #else
             scan_scalar(v, a, a + 1, ce, false, o);
             for (unsigned q = 0; q < 4; q++) {
@@ -95,4 +99,4 @@ BATTR static void BNAME(sweep)(const rt_broad *bp, size_t s, size_t e, part_out 
 
 #undef BNAME
 #undef BATTR
-#undef BAVX
+#undef BVAR

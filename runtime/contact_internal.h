@@ -205,11 +205,17 @@ void rt_broad_free(rt_broad *bp);
 npsoff_status rt_broad_pairs(rt_broad *bp, const float (*box)[6], const uint8_t *moving, size_t n,
                              rt_pool *pool, const rt_pair **pairs, size_t *npairs);
 /* Timings of the last call's phases, for the benchmark: reading and sorting the boxes that
- * moved, the merge, the sweep (seconds). */
-void rt_broad_times(const rt_broad *bp, double t[3]);
-/* The AVX-512 sweep on (where the processor has it) or off; returns the last setting.  For the
- * tests: both give the same pairs in the same order. */
+ * moved, the merge, the sweep (seconds on the wall clock, then the same in the process's CPU
+ * time, all threads). */
+void rt_broad_times(const rt_broad *bp, double t[6]);
+/* The widest SIMD sweep on (where the processor has one) or off (scalar); returns whether the
+ * last was SIMD.  For the tests: every sweep gives the same pairs in the same order. */
 bool rt_broad_set_simd(rt_broad *bp, bool on);
+/* The sweep of a variant (AUTO: the widest; PORTABLE and SSE2: scalar); false, leaving the
+ * last, when this build or processor cannot run it.  A new broadphase runs the widest, or the
+ * one NPSOFF_SIMD names. */
+bool rt_broad_set_variant(rt_broad *bp, npsoff_simd v);
+const char *rt_broad_variant(const rt_broad *bp); /* "avx512", "avx2" or "scalar" */
 unsigned rt_broad_levels(const rt_broad *bp);
 
 /* ---- colliders and the contact world (contact.c) ---- */

@@ -1043,50 +1043,43 @@ static size_t brute_pairs(const float (*box)[6], const uint8_t *mv, size_t n, rt
     return k;
 }
 
-/* The broadphase against brute force on 6,000 boxes of sizes from 1 cm to 4 m (many levels),
- * some still, some touching exactly, some on a grid (equal low ends: the ties of the sort), a
- * few unbounded, NaN or empty, over calls that move them a little (the kept order: boxes go
- * back a few places or change columns) and a lot (teleports): each call's pairs are every
- * overlapping pair once, with a < b; one thread and two, and the scalar and AVX-512 sweeps, give
- * the same pairs in the same order; and a fresh broadphase on the same boxes (which sorts them
- * all) gives that order too. */
-static void test_broadphase(void **state) {
-    (void)state;
-    enum { N = 6000, CALLS = 12 };
-    float(*box)[6] = malloc(N * sizeof *box);
-    double(*c)[4] = malloc(N * sizeof *c);
-    uint8_t *mv = malloc(N);
+/* The broadphase against brute force over CALLS calls that move the boxes a little (the kept
+ * order: boxes go back a few places or change columns) and a lot (teleports): each call's pairs
+ * are every overlapping pair once, with a < b; one thread and two, and the scalar, AVX2 and
+ * AVX-512 sweeps (those the processor runs), give the same pairs in the same order; and a
+ * fresh broadphase on the same boxes (which sorts them all) gives that order too.  c: the
+ * centres and half sizes; `odd`: unbounded, NaN, empty and touching boxes too.  Returns the
+ * pairs found in all calls. */
+static size_t broad_check(double (*c)[4], const uint8_t *mv, size_t n, bool odd, double near, double far,
+                          uint64_t *r) {
+    enum { CALLS = 12 };
+    float(*box)[6] = malloc(n * sizeof *box);
     rt_pair *want = malloc(4000000 * sizeof *want), *got = malloc(4000000 * sizeof *got);
     assert_non_null(box);
-    assert_non_null(c);
-    assert_non_null(mv);
     assert_non_null(want);
     assert_non_null(got);
-    uint64_t r = 0x15c0ffee;
-    for (size_t i = 0; i < N; i++) {
-        c[i][0] = bp_uniform(&r, -40, 40);
-        c[i][1] = bp_uniform(&r, 0, 6);
-        c[i][2] = bp_uniform(&r, -10, 10);
-        c[i][3] = exp(bp_uniform(&r, log(0.005), log(2.0))); /* half size */
-        if (i % 7 == 0)                                      /* on a grid: equal low ends */
-            for (int k = 0; k < 3; k++)
-                c[i][k] = 0.25 * floor(c[i][k] * 4);
-        mv[i] = (uint8_t)(i % 5 != 0);
-    }
     rt_pool *pool;
     assert_int_equal(rt_pool_create(1, &pool), NPSOFF_OK);
-    rt_broad *b1, *b2, *b3;
+    rt_broad *b1, *b2, *b3, *b4;
     assert_int_equal(rt_broad_new(&b1), NPSOFF_OK);
     assert_int_equal(rt_broad_new(&b2), NPSOFF_OK);
-    rt_broad_set_simd(b2, false);
+    assert_int_equal(rt_broad_new(&b4), NPSOFF_OK);
+    assert_true(rt_broad_set_variant(b1, NPSOFF_SIMD_AUTO));
+    assert_true(rt_broad_set_variant(b2, NPSOFF_SIMD_PORTABLE));
+    assert_string_equal(rt_broad_variant(b2), "scalar");
+    if (!rt_broad_set_variant(b4, NPSOFF_SIMD_AVX2)) rt_broad_set_variant(b4, NPSOFF_SIMD_PORTABLE);
+    if (__builtin_cpu_supports("avx512f") && __builtin_cpu_supports("avx512vl") &&
+        __builtin_cpu_supports("avx512bw"))
+        assert_string_equal(rt_broad_variant(b1), "avx512");
     size_t total = 0;
     for (int call = 0; call < CALLS; call++) {
-        for (size_t i = 0; i < N; i++) {
+        for (size_t i = 0; i < n; i++) {
             double h = c[i][3];
             for (int k = 0; k < 3; k++) {
                 box[i][k] = (float)(c[i][k] - h);
                 box[i][k + 3] = (float)(c[i][k] + h);
             }
+            if (!odd) continue;
             if (i % 997 == 1) /* unbounded */
                 box[i][i % 3] = -INFINITY;
             if (i % 1499 == 2) box[i][4] = NAN;
@@ -1095,18 +1088,21 @@ static void test_broadphase(void **state) {
                 memcpy(box[i], box[i - 1], sizeof box[i]), box[i][0] = box[i - 1][3],
                                                            box[i][3] = box[i][0] + 0.1f;
         }
-        size_t nw = brute_pairs((const float(*)[6])box, mv, N, want);
-        const rt_pair *p1, *p2, *p3;
-        size_t n1, n2, n3;
-        assert_int_equal(rt_broad_pairs(b1, (const float(*)[6])box, mv, N, pool, &p1, &n1), NPSOFF_OK);
-        assert_int_equal(rt_broad_pairs(b2, (const float(*)[6])box, mv, N, NULL, &p2, &n2), NPSOFF_OK);
+        size_t nw = brute_pairs((const float(*)[6])box, mv, n, want);
+        const rt_pair *p1, *p2, *p3, *p4;
+        size_t n1, n2, n3, n4;
+        assert_int_equal(rt_broad_pairs(b1, (const float(*)[6])box, mv, n, pool, &p1, &n1), NPSOFF_OK);
+        assert_int_equal(rt_broad_pairs(b2, (const float(*)[6])box, mv, n, NULL, &p2, &n2), NPSOFF_OK);
+        assert_int_equal(rt_broad_pairs(b4, (const float(*)[6])box, mv, n, pool, &p4, &n4), NPSOFF_OK);
         assert_int_equal(rt_broad_new(&b3), NPSOFF_OK);
-        assert_int_equal(rt_broad_pairs(b3, (const float(*)[6])box, mv, N, NULL, &p3, &n3), NPSOFF_OK);
+        assert_int_equal(rt_broad_pairs(b3, (const float(*)[6])box, mv, n, NULL, &p3, &n3), NPSOFF_OK);
         if (n1 != nw) fail_msg("call %d: %zu pairs, brute force %zu", call, n1, nw);
         assert_int_equal(n2, n1);
         assert_int_equal(n3, n1);
+        assert_int_equal(n4, n1);
         assert_memory_equal(p1, p2, n1 * sizeof *p1);
         assert_memory_equal(p1, p3, n1 * sizeof *p1);
+        assert_memory_equal(p1, p4, n1 * sizeof *p1);
         rt_broad_free(b3);
         for (size_t i = 0; i < n1; i++)
             assert_true(p1[i].a < p1[i].b);
@@ -1118,23 +1114,75 @@ static void test_broadphase(void **state) {
                          want[i].a, want[i].b);
         total += n1;
         /* Move: most a little, every 50th far; sizes change too (other levels). */
-        for (size_t i = 0; i < N; i++) {
+        for (size_t i = 0; i < n; i++) {
             if (!mv[i]) continue;
-            double step = i % 50 == (size_t)call % 50 ? 20 : 0.05;
+            double step = i % 50 == (size_t)call % 50 ? far : near;
             for (int k = 0; k < 3; k++)
-                c[i][k] += bp_uniform(&r, -step, step);
-            if (i % 13 == 0) c[i][3] *= bp_uniform(&r, 0.6, 1.6);
+                c[i][k] += bp_uniform(r, -step, step);
+            if (odd && i % 13 == 0) c[i][3] *= bp_uniform(r, 0.6, 1.6);
         }
     }
-    assert_true(total > 50000); /* the scene has pairs to find */
     rt_broad_free(b1);
     rt_broad_free(b2);
+    rt_broad_free(b4);
     rt_pool_destroy(pool);
     free(box);
-    free(c);
-    free(mv);
     free(want);
     free(got);
+    return total;
+}
+
+/* 6,000 boxes of sizes from 1 cm to 4 m (many levels), some still, some touching exactly, some
+ * on a grid (equal low ends: the ties of the sort), a few unbounded, NaN or empty. */
+static void test_broadphase(void **state) {
+    (void)state;
+    enum { N = 6000 };
+    double(*c)[4] = malloc(N * sizeof *c);
+    uint8_t *mv = malloc(N);
+    assert_non_null(c);
+    assert_non_null(mv);
+    uint64_t r = 0x15c0ffee;
+    for (size_t i = 0; i < N; i++) {
+        c[i][0] = bp_uniform(&r, -40, 40);
+        c[i][1] = bp_uniform(&r, 0, 6);
+        c[i][2] = bp_uniform(&r, -10, 10);
+        c[i][3] = exp(bp_uniform(&r, log(0.005), log(2.0))); /* half size */
+        if (i % 7 == 0)                                      /* on a grid: equal low ends */
+            for (int k = 0; k < 3; k++)
+                c[i][k] = 0.25 * floor(c[i][k] * 4);
+        mv[i] = (uint8_t)(i % 5 != 0);
+    }
+    assert_true(broad_check(c, mv, N, true, 0.05, 20, &r) > 50000); /* the scene has pairs to find */
+    free(c);
+    free(mv);
+}
+
+/* Boxes of about one size, as the benchmark's: 3,500 at the density of a pile, whose windows mostly
+ * fit in one block of eight lanes (the AVX-512 sweep takes two windows at once), and a cluster
+ * of 700 ten times denser, whose windows run over it (the sweep falls back to one window at a
+ * time); a tenth of them still, some on a grid. */
+static void test_broadphase_dense(void **state) {
+    (void)state;
+    enum { N = 4200 };
+    double(*c)[4] = malloc(N * sizeof *c);
+    uint8_t *mv = malloc(N);
+    assert_non_null(c);
+    assert_non_null(mv);
+    uint64_t r = 0xdec0de15;
+    for (size_t i = 0; i < N; i++) {
+        double s = i < 3500 ? 3 : 0.6; /* x spreads the most (the sweep axis stays x) */
+        c[i][0] = bp_uniform(&r, -2 * s, 2 * s);
+        c[i][1] = bp_uniform(&r, 0, i < 3500 ? 0.6 : 0.3);
+        c[i][2] = bp_uniform(&r, -s, s);
+        c[i][3] = 0.1 * (1 + 0.1 * (double)(i % 3)); /* half size */
+        if (i % 9 == 0)
+            for (int k = 0; k < 3; k++)
+                c[i][k] = 0.125 * floor(c[i][k] * 8);
+        mv[i] = (uint8_t)(i % 10 != 0);
+    }
+    assert_true(broad_check(c, mv, N, false, 0.01, 2, &r) > 100000);
+    free(c);
+    free(mv);
 }
 
 /* ---- events and queries ---- */
@@ -1235,6 +1283,7 @@ int main(void) {
         cmocka_unit_test(test_step_allocates_nothing),
         cmocka_unit_test(test_static_move_allocates_nothing),
         cmocka_unit_test(test_broadphase),
+        cmocka_unit_test(test_broadphase_dense),
         cmocka_unit_test(test_events_queries),
     };
     /* clang-format on */
