@@ -22,13 +22,19 @@ for n in 1000 10000 100000; do
     "$dir/contactbench" pile "$n" 2 >> "$out" || { echo "bench: contactbench $n failed"; exit 1; }
 done
 "$dir/contactbench" broad 1000000 2 >> "$out" || { echo "bench: contactbench broad failed"; exit 1; }
+# the AVX2 sweep too, where the processor runs it (what most users' machines run)
+if NPSOFF_SIMD=avx2 "$dir/contactbench" simd | grep -q ' avx2$'; then
+    NPSOFF_SIMD=avx2 "$dir/contactbench" broad 1000000 2 | sed 's/^broad /broad2 /' >> "$out" ||
+        { echo "bench: contactbench broad (avx2) failed"; exit 1; }
+fi
 "$dir/contactbench" simd >> "$out"
 awk '
 $1 == "pile" { key = $2 " " $3; ms[key] = $5; depth[key] = $6; mean[key] = $7; drift[key] = $8
                asleep[key] = $9; esc[key] = $10
                printf "%-8s %7d %10.2f %10.1f %10.2f %10.3f %10.2f %7d %5d\n", $2, $3, $5, 1e6 * $5 / $3, \
                       1e3 * $6, 1e3 * $7, 1e3 * $8, $9, $10 }
-$1 == "broad" { bn = $2; bs = $3; bp = $4; bc = $5; b0 = $6; b1 = $7; b2 = $8 }
+$1 == "broad" { bn = $2; bs = $3; bp = $4; bc = $5; b0 = $6; b1 = $7; b2 = $8; c0 = $9; c1 = $10; c2 = $11; bv = $12 }
+$1 == "broad2" { a2 = 1; as = $3; ac = $5; a0 = $9; a1 = $10; aw = $11; av = $12 }
 $1 == "floor" { fs = $3; fg = $4; fw = $5 }
 $1 == "simd" { simd = $2; bsimd = $3 }
 BEGIN { printf "contact: the pile (measured under load; wall clock)\n"
@@ -36,7 +42,8 @@ BEGIN { printf "contact: the pile (measured under load; wall clock)\n"
                "depth mm", "mean mm", "drift mm", "asleep", "out" }
 END {
     printf "broadphase alone: %d moving boxes, 2 threads: %.2f ms a call (CPU %.2f ms in all threads), %d pairs\n", bn, 1e3 * bs, 1e3 * bc, bp
-    printf "  phases: read and sort %.2f ms, merge %.2f ms, sweep %.2f ms (wall)\n", 1e3 * b0, 1e3 * b1, 1e3 * b2
+    printf "  phases (%s sweep): read and sort %.2f ms, merge %.2f ms, sweep %.2f ms (wall); CPU %.2f, %.2f, %.2f ms\n", bv, 1e3 * b0, 1e3 * b1, 1e3 * b2, 1e3 * c0, 1e3 * c1, 1e3 * c2
+    if (a2) printf "  with the %s sweep: %.2f ms a call (CPU %.2f ms); CPU of the phases %.2f, %.2f, %.2f ms\n", av, 1e3 * as, 1e3 * ac, 1e3 * a0, 1e3 * a1, 1e3 * aw
     printf "  floor (one thread): read the boxes %.2f ms in memory order, %.2f ms in spatial order; write the pairs %.2f ms\n", 1e3 * fs, 1e3 * fg, 1e3 * fw
     printf "simd: the step kernels ran their %s clone, the broadphase its %s sweep; the rest of the contact code is scalar\n", simd, bsimd
     k = "offc-2 10000"; b = "bullet 10000"

@@ -10,8 +10,8 @@
  *   simd VARIANT BROADPHASE_SWEEP
  * (the broadphase's best call of 18 on the wall clock, the CPU time of all threads in that
  * call, its phases on the wall clock and in CPU time, and the sweep that ran: the widest
- * this processor runs, or the one NPSOFF_SIMD names; the floor, in the same run on one thread, best of 5: one pass reading
- * the N boxes in memory order, one reading them in the broadphase's spatial order, as it must,
+ * this processor runs, or the one NPSOFF_SIMD names; the floor, in the same run on one thread, best of 5: one
+ * pass reading the N boxes in memory order, one reading them in the broadphase's spatial order, as it must,
  * and writing that many pairs)
  * (the widest of the step kernels' clones this processor runs: runtime/step.c; and the
  * broadphase's sweep, avx512, avx2 or scalar; the rest of the contact code is scalar C).

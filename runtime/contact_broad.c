@@ -81,9 +81,9 @@ typedef struct part_out {
 typedef enum sweep_kind { SWEEP_SCALAR, SWEEP_AVX2, SWEEP_AVX512 } sweep_kind;
 
 struct rt_broad {
-    size_t cap;  /* boxes the buffers hold */
-    size_t n;    /* boxes of the last call that left a valid order (0: none) */
-    int axis[3]; /* the sweep axis, then the two column axes, chosen when all are sorted */
+    size_t cap;       /* boxes the buffers hold */
+    size_t n;         /* boxes of the last call that left a valid order (0: none) */
+    int axis[3];      /* the sweep axis, then the two column axes, chosen when all are sorted */
     sweep_kind sweep; /* the sweep's instruction set */
     /* the sorted boxes, structure of arrays; id and key are also next call's order */
     float *lx, *hx, *ly, *hy, *lz, *hz;
@@ -590,7 +590,8 @@ AVX512 ALWAYS void emit16(part_out *o, __mmask16 m, __m512i ia, __m512i ib) {
         const __m512i i0 = _mm512_setr_epi32(0, 16, 1, 17, 2, 18, 3, 19, 4, 20, 5, 21, 6, 22, 7, 23);
         _mm512_storeu_si512((void *)(o->p + o->n), _mm512_permutex2var_epi32(cl, i0, ch));
         if (cnt > 8) {
-            const __m512i i1 = _mm512_setr_epi32(8, 24, 9, 25, 10, 26, 11, 27, 12, 28, 13, 29, 14, 30, 15, 31);
+            const __m512i i1 =
+                _mm512_setr_epi32(8, 24, 9, 25, 10, 26, 11, 27, 12, 28, 13, 29, 14, 30, 15, 31);
             _mm512_storeu_si512((void *)(o->p + o->n + 8), _mm512_permutex2var_epi32(cl, i1, ch));
         }
         o->n += cnt;
@@ -664,8 +665,8 @@ AVX512 ALWAYS __m512 join(const float *f, size_t x, __mmask8 vx, size_t y, __mma
  * on past its eight lanes: the caller scans the two one after the other (the same pairs in
  * the same order).  Else *fx and *fy: the first position from x and from y whose low x is not
  * below thr (as scan_avx returns). */
-AVX512 ALWAYS bool scan2_avx(const view *v, const abox *A, size_t x, size_t xe, size_t y, size_t ye, size_t *fx,
-                             size_t *fy, part_out *o) {
+AVX512 ALWAYS bool scan2_avx(const view *v, const abox *A, size_t x, size_t xe, size_t y, size_t ye,
+                             size_t *fx, size_t *fy, part_out *o) {
     const __mmask8 vx = lanes(xe - x), vy = lanes(ye - y);
     const __mmask16 valid = (__mmask16)(vx | (unsigned)vy << 8);
     const __m512 vlx = join(v->lx, x, vx, y, vy);
@@ -714,6 +715,7 @@ AVX512 ALWAYS void box_avx(const view *v, size_t a, size_t ce, col *c, float thr
 }
 
 /* AVX2: the lanes of each 8-bit mask, packed in bytes (for the pairs' compression). */
+/* clang-format off */
 static const uint64_t compress8[256] = {
     0x0000000000000000u, 0x0000000000000000u, 0x0000000000000001u, 0x0000000000000100u,
     0x0000000000000002u, 0x0000000000000200u, 0x0000000000000201u, 0x0000000000020100u,
@@ -780,6 +782,7 @@ static const uint64_t compress8[256] = {
     0x0000000706050403u, 0x0000070605040300u, 0x0000070605040301u, 0x0007060504030100u,
     0x0000070605040302u, 0x0007060504030200u, 0x0007060504030201u, 0x0706050403020100u,
 };
+/* clang-format on */
 
 /* The pairs (a, b) of the lanes of m (AVX2), as emit8. */
 AVX2 ALWAYS void emit8_avx2(part_out *o, unsigned m, __m256i ia, __m256i ib) {
