@@ -35,7 +35,7 @@ $1 == "pile" { key = $2 " " $3; ms[key] = $5; depth[key] = $6; mean[key] = $7; d
                       1e3 * $6, 1e3 * $7, 1e3 * $8, $9, $10 }
 $1 == "broad" { bn = $2; bs = $3; bp = $4; bc = $5; b0 = $6; b1 = $7; b2 = $8; c0 = $9; c1 = $10; c2 = $11; bv = $12 }
 $1 == "broad2" { a2 = 1; as = $3; ac = $5; a0 = $9; a1 = $10; aw = $11; av = $12 }
-$1 == "floor" { fs = $3; fg = $4; fw = $5 }
+$1 == "floor" { fs = $3; fg = $4; fw = $5; gc = $7; wc = $8 }
 $1 == "simd" { simd = $2; bsimd = $3 }
 BEGIN { printf "contact: the pile (measured under load; wall clock)\n"
         printf "%-8s %7s %10s %10s %10s %10s %10s %7s %5s\n", "engine", "N", "ms/step", "ns/body", \
@@ -45,6 +45,7 @@ END {
     printf "  phases (%s sweep): read and sort %.2f ms, merge %.2f ms, sweep %.2f ms (wall); CPU %.2f, %.2f, %.2f ms\n", bv, 1e3 * b0, 1e3 * b1, 1e3 * b2, 1e3 * c0, 1e3 * c1, 1e3 * c2
     if (a2) printf "  with the %s sweep: %.2f ms a call (CPU %.2f ms); CPU of the phases %.2f, %.2f, %.2f ms\n", av, 1e3 * as, 1e3 * ac, 1e3 * a0, 1e3 * a1, 1e3 * aw
     printf "  floor (one thread): read the boxes %.2f ms in memory order, %.2f ms in spatial order; write the pairs %.2f ms\n", 1e3 * fs, 1e3 * fg, 1e3 * fw
+    printf "  floor in CPU time: read in spatial order and write the pairs %.2f ms (against the call'\''s %.2f ms of CPU)\n", 1e3 * (gc + wc), 1e3 * bc
     printf "simd: the step kernels ran their %s clone, the broadphase its %s sweep; the rest of the contact code is scalar\n", simd, bsimd
     k = "offc-2 10000"; b = "bullet 10000"
     if ((k in ms) && (b in ms)) {

@@ -6,13 +6,13 @@
  * by itself).  Prints one PILE_LINE per scene (the peers print the same lines) and
  *   broad N SECONDS_PER_CALL PAIRS CPU_SECONDS_PER_CALL ORDER_S MERGE_S SWEEP_S ORDER_CPU_S
  *         MERGE_CPU_S SWEEP_CPU_S SWEEP_VARIANT
- *   floor N STREAM_S GATHER_S WRITE_S
+ *   floor N STREAM_S GATHER_S WRITE_S STREAM_CPU_S GATHER_CPU_S WRITE_CPU_S
  *   simd VARIANT BROADPHASE_SWEEP
  * (the broadphase's best call of 18 on the wall clock, the CPU time of all threads in that
  * call, its phases on the wall clock and in CPU time, and the sweep that ran: the widest
- * this processor runs, or the one NPSOFF_SIMD names; the floor, in the same run on one thread, best of 5: one
- * pass reading the N boxes in memory order, one reading them in the broadphase's spatial order, as it must,
- * and writing that many pairs)
+ * this processor runs, or the one NPSOFF_SIMD names; the floor, in the same run on one thread,
+ * best of 5 on the wall clock and in CPU time: one pass reading the N boxes in memory order,
+ * one reading them in the broadphase's spatial order, as it must, and writing that many pairs)
  * (the widest of the step kernels' clones this processor runs: runtime/step.c; and the
  * broadphase's sweep, avx512, avx2 or scalar; the rest of the contact code is scalar C).
  * usage: contactbench pile N THREADS | contactbench broad N THREADS | contactbench simd */
@@ -133,25 +133,27 @@ static void floor_of(const float (*box)[6], size_t n, const rt_pair *pairs, size
         if (!seen[pairs[i].a]) seen[pairs[i].a] = 1, order[k++] = pairs[i].a;
     for (size_t i = 0; i < n; i++)
         if (!seen[i]) order[k++] = (uint32_t)i;
-    double best[3] = {INFINITY, INFINITY, INFINITY};
+    double best[6] = {INFINITY, INFINITY, INFINITY, INFINITY, INFINITY, INFINITY};
     volatile float sink = 0;
     for (int rep = 0; rep < 5; rep++) {
-        double t0 = pile_now();
+        double t0 = pile_now(), c0 = cpu_now();
         float acc = 0;
         for (size_t i = 0; i < n; i++)
             acc += box[i][0] + box[i][5];
-        double t1 = pile_now();
+        double t1 = pile_now(), c1 = cpu_now();
         for (size_t i = 0; i < n; i++)
             acc += box[order[i]][0] + box[order[i]][5];
-        double t2 = pile_now();
+        double t2 = pile_now(), c2 = cpu_now();
         for (size_t i = 0; i < npairs; i++)
             out[i].a = (uint32_t)i, out[i].b = (uint32_t)(i + 1);
-        double t3 = pile_now();
+        double t3 = pile_now(), c3 = cpu_now();
         sink = acc + (float)out[npairs / 2].b;
         best[0] = fmin(best[0], t1 - t0), best[1] = fmin(best[1], t2 - t1), best[2] = fmin(best[2], t3 - t2);
+        best[3] = fmin(best[3], c1 - c0), best[4] = fmin(best[4], c2 - c1), best[5] = fmin(best[5], c3 - c2);
     }
     (void)sink;
-    printf("floor %zu %.6g %.6g %.6g\n", n, best[0], best[1], best[2]);
+    printf("floor %zu %.6g %.6g %.6g %.6g %.6g %.6g\n", n, best[0], best[1], best[2], best[3], best[4],
+           best[5]);
     free(order);
     free(out);
     free(seen);
