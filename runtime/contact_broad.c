@@ -353,6 +353,12 @@ static void order_part(const job *j, unsigned p) {
     uint8_t mov[CHUNK];
     for (size_t c0 = s; c0 < e; c0 += CHUNK) {
         const size_t cn = e - c0 < CHUNK ? e - c0 : CHUNK;
+        if (!rebuild) /* the next chunk's boxes, on their way while this one is sorted */
+            for (size_t k = c0 + CHUNK; k < c0 + 2 * CHUNK && k < e; k++) {
+                __builtin_prefetch(&box[id[k]][0]);
+                __builtin_prefetch(&box[id[k]][5]);
+                __builtin_prefetch(&moving[id[k]]);
+            }
         for (size_t k = 0; k < cn; k++) {
             uint32_t i = rebuild ? (uint32_t)(c0 + k) : id[c0 + k];
             ids[k] = i;
