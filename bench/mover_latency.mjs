@@ -49,7 +49,10 @@ async function press(page) {
 // per-pixel lamp every animation frame; a key press changes their colour in its handler, and
 // the frame after the one that drew it is when it is seen.
 const ECHO = `<!doctype html><html><head><style>body{margin:0;background:#1b1f27;overflow:hidden}
-canvas{position:absolute}</style></head><body><canvas id="c"></canvas><script>
+canvas{position:absolute}</style></head><body><canvas id="c"></canvas></body></html>`;
+// Its script, run through the debugger's evaluate (the page is of the tool's origin, whose
+// Content-Security-Policy refuses inline scripts).
+const ECHO_SCRIPT = `
 window.echo = (box, positions, normals, eye, dir, radius) => {
   const c = document.getElementById('c');
   Object.assign(c.style, { left: box.x + 'px', top: box.y + 'px', width: box.w + 'px', height: box.h + 'px' });
@@ -88,11 +91,13 @@ window.echo = (box, positions, normals, eye, dir, radius) => {
   gl.enable(gl.DEPTH_TEST);
   gl.clearColor(0x1b / 255, 0x1f / 255, 0x27 / 255, 1);
   let col = [0.8, 0.8, 0.8], waiting = [];
-  window.echoLatency = []; window.echoHandled = [];
+  window.echoLatency = []; window.echoHandled = []; window.echoReceived = [];
   addEventListener('keydown', (e) => {
+    if (e.repeat) return;
     window.echoHandled.push(performance.now() - e.timeStamp);
     col = col[0] > 0.5 ? [0.3, 0.5, 0.9] : [0.8, 0.8, 0.8];
     waiting.push(e.timeStamp);
+    window.echoSend?.(e.timeStamp, col[0] > 0.5);
   });
   const n = positions.length / 3;
   const frame = () => {
@@ -107,7 +112,40 @@ window.echo = (box, positions, normals, eye, dir, radius) => {
   };
   requestAnimationFrame(frame);
 };
-</script></body></html>`;
+// The round trip's floor: the same server, the same drive playing and streamed at 60 frames a
+// second as the tool subscribes to it, and a key press sends the control's pose from its
+// handler as the tool does; timed to the first state frame carrying its request's id.
+window.echoSocket = (ctl) => new Promise((resolve, reject) => {
+  const s = new WebSocket('ws://' + location.host + '/', 'offc-mover-1');
+  s.binaryType = 'arraybuffer';
+  let id = 1;
+  const waits = [];
+  s.onerror = () => reject(new Error('the echo page socket failed'));
+  s.onopen = () => s.send(JSON.stringify({ v: 1, id: 0, type: 'hello' }));
+  s.onmessage = (ev) => {
+    if (typeof ev.data === 'string') {
+      const m = JSON.parse(ev.data);
+      if (m.type === 'welcome') {
+        s.send(JSON.stringify({ v: 2, id: id++, type: 'subscribe', rate: 60, precision: 64, detail: [0] }));
+        s.send(JSON.stringify({ v: 2, id: id++, type: 'play' }));
+        resolve();
+      }
+      return;
+    }
+    const now = performance.now(), dv = new DataView(ev.data);
+    if (dv.byteLength < 64 || dv.getUint32(0, true) !== 0x5453464f) return;
+    const input = dv.getUint32(56, true) + dv.getUint32(60, true) * 2 ** 32;
+    while (waits.length && input >= waits[0].id) window.echoReceived.push(now - waits.shift().t0);
+  };
+  window.echoSend = (t0, up) => {
+    const pose = ctl.pose.slice();
+    pose[ctl.k] = ctl.lower + (up ? 0.6 : 0.3) * ctl.span;
+    waits.push({ id, t0 });
+    s.send(JSON.stringify({ v: 2, id: id++, type: 'set_control', object: 0, control: ctl.name,
+      translation: pose.slice(0, 3), rotation: pose.slice(3) }));
+  };
+});
+`;
 
 // One build's page and then the echo page, in one browser at one window size.
 async function measure(offc, width, height) {
@@ -147,13 +185,24 @@ async function measure(offc, width, height) {
         positions: Array.from(g.positions), normals: Array.from(g.normals),
         eye: cam.position.map((x, k) => x - pos[k]), dir: cam.direction, radius: d.physics.sphere_radius };
     });
-    await page.goto('about:blank');
+    // The control W moves, for the echo page's round trip.
+    const ctl = await page.evaluate(() => {
+      const inp = window.mover.input, b = inp.bindings.find((x) => x.plus === 'KeyW');
+      const ci = inp.controls.findIndex((c) => c.name === b.c), c = inp.controls[ci], k = ['t0', 't1', 't2', 'r0', 'r1', 'r2'].indexOf(b.axis);
+      return { name: c.name, k, pose: inp.sent[ci].slice(), lower: c.lower[k], span: c.upper[k] - c.lower[k] };
+    });
+    // The echo page written into a document of the tool's own origin (its style sheet, shown as
+    // text), so that its WebSocket is the tool's origin's, with the tool's cookie.
+    await page.goto(new URL('/style.css', page.url()).href);
     await page.setContent(ECHO);
+    await page.evaluate(ECHO_SCRIPT);
     await page.evaluate((s) => window.echo(s.box, s.positions, s.normals, s.eye, s.dir, s.radius), scene);
+    await page.evaluate((c) => window.echoSocket(c), ctl);
     await page.waitForTimeout(500);
     const echoLoad = load();
     await press(page);
-    const echo = await page.evaluate(() => ({ drawn: window.echoLatency.slice(), handled: window.echoHandled.slice() }));
+    const echo = await page.evaluate(() => ({ drawn: window.echoLatency.slice(), handled: window.echoHandled.slice(),
+      received: window.echoReceived.slice() }));
     return { ...got, echo, box: scene.box, loadAt, echoLoad };
   } finally {
     await browser.close();
@@ -163,6 +212,7 @@ async function measure(offc, width, height) {
 
 function report(label, r, width, height) {
   const rec = sorted(r.received), drawn = sorted(r.drawn), echo = sorted(r.echo.drawn), long = sorted(r.long);
+  const echoRec = sorted(r.echo.received);
   const f = (a, p) => (a.length ? q(a, p).toFixed(1) : '-');
   const pass = rec.length >= N / 2 && q(rec, 0.99) < 50;
   console.log(`  ${label}${width}x${height} window (view ${r.box.w}x${r.box.h}), load ${r.loadAt}: key press to the first streamed state that shows it: ` +
@@ -171,6 +221,8 @@ function report(label, r, width, height) {
   const ratio = (p) => (drawn.length && echo.length ? (q(drawn, p) / q(echo, p)).toFixed(1) : '-');
   console.log(`    the echo page's floor (the same canvas and drawing, no server), load ${r.echoLoad}: key press to the frame showing it: ` +
     `median ${f(echo, 0.5)} ms, p99 ${f(echo, 0.99)} ms over ${echo.length}; ours drawn / the floor: median ${ratio(0.5)}x, p99 ${ratio(0.99)}x`);
+  console.log(`    the echo page's round trip (the same canvas drawn, the same server and stream, no tool): key press to the first ` +
+    `state carrying it: median ${f(echoRec, 0.5)} ms, p99 ${f(echoRec, 0.99)} ms over ${echoRec.length} (the floor of received)`);
   console.log(`    the page's main thread meanwhile: ${long.length} tasks over 50 ms, the longest ${(long[long.length - 1] || 0).toFixed(0)} ms; ` +
     `shader programs linked once the drive played: ${r.linkedDriving}`);
 }
