@@ -12,7 +12,12 @@
 // of the view's size drawn with WebGL every animation frame (the same object's triangles, lit
 // per pixel, at the view's camera), where a key press changes the colour drawn at once, with no
 // server and no round trip: the key press to the start of the frame after the one that drew
-// it, measured as the tool's "drawn".  Ours is printed as a ratio to it.
+// it, measured as the tool's "drawn".  Ours is printed as a ratio to it.  The same echo page
+// also opens a WebSocket to the same server, subscribes to the same drive's stream (60 frames a
+// second, as the tool does) and sends the control's new pose from its key handler: the key
+// press to the first state frame carrying that request's id is the floor of "received" (the
+// loopback, the server, the browser's network side and IPC while such a canvas is drawn, and
+// nothing of the tool's page).
 //
 // OFFC_BEFORE=path/to/other/offc measures that build too, in the same run, alternately with
 // OFFC (before, after, then after, before; ROUNDS=2 of each by default): a change's effect,

@@ -12,6 +12,11 @@ import { DEFAULT_MATERIAL } from './lighting.js';
 import { unlit, setUnlitColor } from './unlit.js';
 
 const q = new THREE.Quaternion(), p = new THREE.Vector3();
+// While the drive plays, the view draws at most this many frames a second, but a frame that
+// shows a new input (a key, the gamepad, a slider, a push) is drawn at the next animation frame:
+// each drawn frame costs the browser a composite of the whole page (docs/mover.md, "Input
+// latency"), and the CPU it takes is what the browser's network side waits for.
+const PLAYING_FPS = 30;
 
 // Whether the drive has moved anything: the view then follows it.
 export function driving() {
@@ -76,6 +81,23 @@ export class DriveView {
     el.addEventListener('pointermove', (e) => this.pointerMove(e));
     el.addEventListener('pointerup', (e) => this.pointerUp(e));
     view.beforeRender.push(() => { this.interpolate(); this.camera(); });
+    this.lastDrawn = 0;
+    this.drawnInput = 0;
+    this.timer = 0;
+    view.onRender.push(() => { this.lastDrawn = performance.now(); });
+  }
+
+  // A frame of the drive wanted: at the next animation frame when it shows a new input or the
+  // drive is not playing, else no sooner than 1/PLAYING_FPS after the last one drawn.
+  draw(urgent) {
+    const wait = this.lastDrawn + 1000 / PLAYING_FPS - 4 - performance.now();
+    if (urgent || wait <= 0 || !store.state?.playing) {
+      clearTimeout(this.timer);
+      this.timer = 0;
+      this.view.requestRender();
+    } else if (!this.timer) {
+      this.timer = setTimeout(() => { this.timer = 0; this.view.requestRender(); }, wait);
+    }
   }
 
   // The driven object's pose from the frame (its origin and orientation in the world).
@@ -121,7 +143,9 @@ export class DriveView {
     } else {
       this.grabArrow.visible = false;
     }
-    this.view.requestRender();
+    const input = f.inputId !== this.drawnInput;
+    this.drawnInput = f.inputId;
+    this.draw(input);
   }
 
   // The forces as they act now (after their mappings and constraints), at the legend's scale;
@@ -311,7 +335,6 @@ export class DriveView {
       root.quaternion.copy(quaternion);
     }
     this.lastArrival = now;
-    this.view.requestRender();
   }
 
   interpolate() {
@@ -321,7 +344,7 @@ export class DriveView {
     root.position.lerpVectors(this.from.position, this.to.position, a);
     root.quaternion.slerpQuaternions(this.from.quaternion, this.to.quaternion, a);
     root.updateMatrixWorld(true);
-    if (a < 1) this.view.requestRender();
+    if (a < 1) this.draw(false);
     else this.from = null;
   }
 

@@ -9,6 +9,8 @@ import { input, AXES, AXIS_NAMES, setAxis, rebind, resetBindings } from './contr
 import { seriesOf } from './plots.js';
 
 const DEG = 180 / Math.PI;
+// While the drive plays, the panel's text changes at most this often (ms).
+const PLAYING_MS = 250;
 
 function download(name, text) {
   const url = URL.createObjectURL(new Blob([text], { type: 'text/plain' }));
@@ -192,25 +194,36 @@ export function drivePanel(gui, view, plots) {
         buildPlots();
       }
     }
-    // A tenth of a second apart at most: the panel's text is for a person, the frames come 60
-    // a second.  While the drive plays, at the next animation frame (as the HUD, hud.js).
+    // A quarter of a second apart at most: the panel's text is for a person, the frames come 60
+    // a second, and every change of it costs the browser a layout, a paint and a raster of the
+    // panel's tiles (docs/mover.md, "Input latency").  While the drive plays, at the next
+    // animation frame (as the HUD, hud.js).
     if (what === 'state' && store.state?.playing) {
-      if (!scheduled && performance.now() - shown > 100) {
+      if (!scheduled && performance.now() - shown > PLAYING_MS) {
         scheduled = true;
         requestAnimationFrame(() => { scheduled = false; onUpdate('shown-state'); });
       }
     } else if (what === 'shown-state' || ((what === 'state' || what === 'drive') && (what === 'drive' || performance.now() - shown > 100))) {
       shown = performance.now();
       const f = store.state, d = store.drive;
-      info.status = d?.error ? d.error : f ? S.drive.status(f) + (d?.pending ? ` — ${S.drive.pending(d.pending)}` : '') : '';
-      statusC.updateDisplay();
-      playC.name(f?.playing ? S.drive.pause : S.drive.play);
+      // Only what changed: lil-gui writes the page's text (a name's, an input's value, a
+      // slider's fill) whenever asked, changed or not, and each write costs a layout.
+      const status = d?.error ? d.error : f ? S.drive.status(f) + (d?.pending ? ` — ${S.drive.pending(d.pending)}` : '') : '';
+      if (status !== info.status) { info.status = status; statusC.updateDisplay(); }
+      const label = f?.playing ? S.drive.pause : S.drive.play;
+      if (playC._name !== label) playC.name(label);
       // The sliders follow what is asked (keys, gamepad), unless one is being dragged.
       input.controls.forEach((c, ci) => AXES.forEach((axis, k) => {
         const s = sliders[`${c.name}.${axis}`];
-        if (s) s.v = input.desired[ci][k] * (k >= 3 ? DEG : 1);
+        if (!s) return;
+        const v = input.desired[ci][k] * (k >= 3 ? DEG : 1);
+        if (v !== s.v) { s.v = v; s.stale = true; }
       }));
-      inputsF.controllers.forEach((c) => { if (!c.domElement.contains(document.activeElement)) c.updateDisplay(); });
+      inputsF.controllers.forEach((c) => {
+        if (!(c.object?.stale) || c.domElement.contains(document.activeElement)) return;
+        c.object.stale = false;
+        c.updateDisplay();
+      });
     }
     // The camera, the tool and the HUD as a script (window.mover.driveView) set them.
     if (what === 'view') for (const c of [cameraC, toolC, hudC]) c.updateDisplay();

@@ -107,11 +107,11 @@ export class Plots {
     const f = store.state;
     if (!f) return;
     this.latest = Math.max(f.end, f.step);
-    // Playing, ten times a second at most, as the drive panel's text (the frames come 60 a
-    // second), and at the next animation frame (as the HUD, hud.js); paused, stepped or
-    // sought, at once.
+    // Playing, four times a second at most, as the drive panel's text (the frames come 60 a
+    // second; each change of the text costs a layout, a paint and a raster), and at the next
+    // animation frame (as the HUD, hud.js); paused, stepped or sought, at once.
     if (f.playing) {
-      if (this.scheduled || performance.now() - (this.shown || 0) < 100) return;
+      if (this.scheduled || performance.now() - (this.shown || 0) < 250) return;
       this.scheduled = true;
       requestAnimationFrame(() => { this.scheduled = false; this.showState(); });
       return;
@@ -129,7 +129,7 @@ export class Plots {
     }
     const text = S.drive.status(f);
     if (this.label.textContent !== text) this.label.textContent = text;
-    this.timeline.classList.toggle('replaying', f.replaying);
+    if (this.timeline.classList.contains('replaying') !== f.replaying) this.timeline.classList.toggle('replaying', f.replaying);
   }
 
   // The steps recorded since the last fetch (all of them, after a new drive).
