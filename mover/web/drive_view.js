@@ -84,7 +84,9 @@ export class DriveView {
     this.lastDrawn = 0;
     this.drawnInput = 0;
     this.timer = 0;
-    view.onRender.push(() => { this.lastDrawn = performance.now(); });
+    this.moving = false;
+    // After the frame is drawn: the next one of an unfinished move, no sooner than the cap.
+    view.onRender.push(() => { this.lastDrawn = performance.now(); if (this.moving) this.draw(false); });
   }
 
   // A frame of the drive wanted: at the next animation frame when it shows a new input or the
@@ -338,14 +340,15 @@ export class DriveView {
   }
 
   interpolate() {
+    this.moving = false;
     if (!this.from) return;
     const root = this.view.root;
     const a = Math.min(1, (performance.now() - this.lastArrival) / this.interval);
     root.position.lerpVectors(this.from.position, this.to.position, a);
     root.quaternion.slerpQuaternions(this.from.quaternion, this.to.quaternion, a);
     root.updateMatrixWorld(true);
-    if (a < 1) this.draw(false);
-    else this.from = null;
+    this.moving = a < 1;
+    if (!this.moving) this.from = null;
   }
 
   // ---- the cameras ----
@@ -413,7 +416,11 @@ export class DriveView {
     this.view.camera.position.add(delta);
     this.view.camera.far = Math.max(this.view.camera.far, 1e5);
     this.view.camera.updateProjectionMatrix();
+    // Called while the frame is drawn: the controls' "change" would ask for another frame at
+    // once (the view drew at every display frame while the drive played, whatever the cap).
+    const asked = this.view.needsRender;
     ctl.update();
+    this.view.needsRender = asked;
   }
 
   // ---- the mouse's tools ----
