@@ -8,9 +8,10 @@
   const s = new WebSocket(`ws://${location.host}/`, 'offc-mover-1');
   s.binaryType = 'arraybuffer';
   const boot = { socket: s, queued: [], opened: false, closed: false };
-  // The view's WebGL context, made while the bundle loads, once the hello is out (making it
-  // holds this thread until the browser's GPU side has it); view3d.js gives it to three.js,
-  // with the attributes three.js would ask for, or makes its own when the bundle came first.
+  // The view's WebGL context, made at once, while the socket's handshake is under way and the
+  // bundle is fetched (making it holds this thread until the browser's GPU side has it, and
+  // the thread would otherwise wait idle for the socket); view3d.js gives it to three.js,
+  // with the attributes three.js would ask for.
   boot.canvas = null;
   boot.gl = null;
   boot.taken = false;
@@ -29,9 +30,10 @@
     performance.mark('mover:ws-open');
     // The hello's id is 0: connection.js settles it (docs/mover-protocol.md).
     s.send(JSON.stringify({ v: 1, id: 0, type: 'hello' }));
-    context();
   };
   s.onmessage = (ev) => boot.queued.push(ev.data);
-  s.onclose = () => { boot.closed = true; context(); };
+  s.onclose = () => { boot.closed = true; };
   window.moverBoot = boot;
+  context();
+  performance.mark('mover:context');
 })();

@@ -1,6 +1,7 @@
 // main.js - starts the page: the connection, the store's views (3-D view, overlays, forces,
 // panels, diagnostics, source) and a small scripting hook (window.mover) that speaks the same
 // protocol, for scripts and the browser tests.
+import './started.js';
 import * as THREE from '/vendor/three.module.js';
 import GUI from '/vendor/lil-gui.esm.js';
 import { S } from './strings.js';
@@ -31,6 +32,9 @@ performance.mark('mover:main');
 const connecting = connect();
 const view = new View3D(document.getElementById('view'));
 performance.mark('mover:view');
+// The programs of the first frame, linked and drawn once now (view3d.js): the browser's GPU
+// process compiles their draw routines while the views and the object are built.
+view.warmUp();
 const objectView = new ObjectView(view);
 new Overlays(view);
 const forces = new ForcesView(view);
@@ -38,8 +42,6 @@ const driveView = new DriveView(view, objectView, forces);
 hud(document.getElementById('view'));
 const plots = new Plots(document.getElementById('plots'), document.getElementById('timeline'));
 performance.mark('mover:views');
-// Every view has put its things in the scene: the programs of the first frame, compiled now.
-view.warmUp();
 // The panels, the source and the diagnostics are built after the first frame (or at once when
 // the document did not compile and no geometry is coming): the object is on the screen first.
 let panelsBuilt = false;

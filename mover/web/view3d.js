@@ -20,6 +20,7 @@ export class View3D {
     if (boot) boot.taken = true;
     this.renderer = new THREE.WebGLRenderer({ antialias: false, preserveDrawingBuffer: true, ...early });
     // The lighting equation's values go to the screen as they are: no colour management.
+    performance.mark('mover:renderer');
     this.renderer.outputColorSpace = THREE.LinearSRGBColorSpace;
     this.renderer.toneMapping = THREE.NoToneMapping;
     this.renderer.setPixelRatio(1);
@@ -48,13 +49,16 @@ export class View3D {
   requestRender() { this.needsRender = true; }
 
   // The programs every frame draws with, the lit shader (lighting.js) and the helpers'
-  // (unlit.js), compiled and drawn once, on one pixel, while the object is on its way:
-  // SwiftShader compiles a program when it is linked and its draw routines when it is first
-  // drawn with, and the first frame would wait for both.  Called once every view has put its
-  // things in the scene (main.js), and drawn in the scene itself: three.js keys a program by
-  // the scene's lights too (the drive's lamp is in it), so a program warmed in another scene
-  // would be linked again for the first frame.  warmPrograms: how many programs there are
-  // after it (the first frame links no more: tests/browser/mover.test.mjs).
+  // (unlit.js), linked and drawn once, on one pixel, as soon as the renderer is made (main.js
+  // calls this before it builds the other views): SwiftShader compiles a program when it is
+  // linked and its draw routines when it is first drawn with, in the browser's GPU process,
+  // and the first frame would wait for both.  The page's thread waits only for the links
+  // (three.js reads each program's uniforms before its first draw, so both are linked before
+  // either is drawn); the draws' routines are then compiled by the GPU process while this
+  // thread builds the views and the object.  Drawn in the scene itself with a lamp of the
+  // drive's shape (drive_view.js: one directional light and an ambient one, which three.js
+  // keys a program by, even a ShaderMaterial's), so the first frame finds every program
+  // linked (tests/browser/mover.test.mjs).  warmPrograms: how many programs there are after it.
   warmUp() {
     const tri = new THREE.BufferGeometry()
       .setAttribute('position', new THREE.BufferAttribute(new Float32Array([-1, -1, -2, 1, -1, -2, 0, 1, -2]), 3))
@@ -64,9 +68,15 @@ export class View3D {
     const warm = new THREE.Group();
     warm.add(lit, unlit(new THREE.AxesHelper(1)),
       unlit(new THREE.ArrowHelper(new THREE.Vector3(0, 0, -1), new THREE.Vector3(0, 0, -1))));
+    // The drive's lamp's shape, while the drive view has not put its own in the scene.
+    const lamp = this.scene.getObjectsByProperty('isLight', true).length === 0;
+    if (lamp) warm.add(new THREE.AmbientLight(0xffffff, 0.6), new THREE.DirectionalLight(0xffffff, 1.0));
     this.scene.add(warm);
     const camera = new THREE.PerspectiveCamera(45, 1, 0.1, 10);
     const r = this.renderer;
+    // Every program linked and its uniforms read (the only waits) before any is drawn with.
+    r.compile(this.scene, camera);
+    for (const p of r.info.programs) { p.getUniforms(); p.getAttributes(); }
     r.setScissorTest(true);
     r.setScissor(0, 0, 1, 1);
     r.render(this.scene, camera);
