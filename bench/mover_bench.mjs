@@ -39,6 +39,21 @@ async function firstFrame(browser, file, runs, offcs = [OFFC]) {
       page.on('websocket', (ws) => ws.on('framereceived', (f) => {
         if (typeof f.payload !== 'string') frameBytes = Math.max(frameBytes, f.payload.length);
       }));
+      // When the first frame's pixels are there: the page marks the frame when three.js has
+      // issued its draws; the browser's GPU process draws them afterwards (and compiles what
+      // it has not yet), so a pixel read back right then waits for the frame itself.
+      await page.addInitScript(() => {
+        const mark = performance.mark.bind(performance);
+        performance.mark = (name, ...rest) => {
+          const r = mark(name, ...rest);
+          if (name === 'mover:first-frame') {
+            const gl = document.querySelector('#view canvas')?.getContext('webgl2');
+            if (gl) gl.readPixels(0, 0, 1, 1, gl.RGBA, gl.UNSIGNED_BYTE, new Uint8Array(4));
+            mark('mover:pixels');
+          }
+          return r;
+        };
+      });
       const m = await startMover(offcs[b], [file]);
       const printed = Date.now() - m.startedAt;
       await page.goto(m.url);
@@ -47,7 +62,9 @@ async function firstFrame(browser, file, runs, offcs = [OFFC]) {
         npoly: window.mover.store.geometry[0]?.npoly || 0,
         programs: window.mover.programs ? `${window.mover.programs().warm} by the warm-up, ${window.mover.firstFramePrograms} at the first frame` : '-',
         marks: Object.fromEntries(performance.getEntriesByType('mark').map((k) => [k.name, k.startTime])) }));
-      times[b].push({ total: t.first - m.startedAt, printed, url: t.origin - m.startedAt, marks: t.marks, programs: t.programs,
+      const pixels = t.marks['mover:pixels'];
+      times[b].push({ total: pixels === undefined ? t.first - m.startedAt : t.origin + pixels - m.startedAt,
+        drawn: t.first - m.startedAt, printed, url: t.origin - m.startedAt, marks: t.marks, programs: t.programs,
         perPolygon: t.npoly ? frameBytes / t.npoly : 0 });
       await page.close();
       await stopMover(m);
@@ -59,8 +76,9 @@ async function firstFrame(browser, file, runs, offcs = [OFFC]) {
 
 // The floor: headless chromium's own time to a first frame of a page as small as WebGL gets,
 // from asking for the page: a canvas the size of the tool's view, a WebGL2 context, one short
-// program compiled, linked and checked, one triangle drawn (what the tool's first frame cannot
-// do without).  Measured in the same browser, between the tool's runs, so under the same load.
+// program compiled, linked and checked, one triangle drawn and a pixel of it read back (what
+// the tool's first frame cannot do without; read back as the tool's is).  Measured in the same
+// browser, between the tool's runs, so under the same load.
 const FLOOR_PAGE = 'data:text/html,' + encodeURIComponent(`<!doctype html><body style="margin:0">
 <canvas id="c" width="940" height="549"></canvas><script>
 const gl = document.getElementById('c').getContext('webgl2', { antialias: false, preserveDrawingBuffer: true });
@@ -76,6 +94,7 @@ gl.bufferData(gl.ARRAY_BUFFER, new Float32Array([-0.5, -0.5, 0.5, -0.5, 0, 0.5])
 gl.enableVertexAttribArray(0);
 gl.vertexAttribPointer(0, 2, gl.FLOAT, false, 0, 0);
 gl.clearColor(0.1, 0.12, 0.15, 1); gl.clear(gl.COLOR_BUFFER_BIT); gl.drawArrays(gl.TRIANGLES, 0, 3);
+gl.readPixels(0, 0, 1, 1, gl.RGBA, gl.UNSIGNED_BYTE, new Uint8Array(4));
 window.firstFrame = performance.timeOrigin + performance.now();
 </script>`);
 
@@ -101,9 +120,11 @@ try {
   console.log(`Mover Tool benchmark (measured under load on a shared 2-core machine; load average ${load()})`);
   const sec = (ms) => `${(ms / 1000).toFixed(2)} s`;
   const mark = (x, k) => (x.marks[`mover:${k}`] === undefined ? '-' : sec(x.url + x.marks[`mover:${k}`]));
-  const detail = (x) => `[URL printed ${sec(x.printed)}, page asked for ${sec(x.url)}, WebSocket open ${mark(x, 'ws-open')}, ` +
-    `bundle run ${mark(x, 'main')}, views built ${mark(x, 'views')}, shaders ready ${mark(x, 'warm')}, welcome ${mark(x, 'welcome')}, ` +
-    `geometry in ${mark(x, 'geometry')}, decoded ${mark(x, 'decoded')}, object built ${mark(x, 'object-built')}, drawn ${sec(x.total)}; ` +
+  const detail = (x) => `[URL printed ${sec(x.printed)}, page asked for ${sec(x.url)}, WebGL context ${mark(x, 'context')}, ` +
+    `WebSocket open ${mark(x, 'ws-open')}, bundle parsed ${mark(x, 'bundle')}, bundle run ${mark(x, 'main')}, renderer ${mark(x, 'renderer')}, ` +
+    `programs linked and drawn ${mark(x, 'warm')}, views built ${mark(x, 'views')}, welcome ${mark(x, 'welcome')}, ` +
+    `geometry in ${mark(x, 'geometry')}, decoded ${mark(x, 'decoded')}, object built ${mark(x, 'object-built')}, drawn ${sec(x.drawn)}, ` +
+    `its pixels ${sec(x.total)}; ` +
     `all from offc's start; programs linked: ${x.programs}; geometry frame ${x.perPolygon.toFixed(1)} bytes/polygon]`;
   const offcs = BEFORE ? [OFFC, BEFORE] : [OFFC];
   const label = (b) => (BEFORE ? (b === 0 ? ' (this offc)' : ' (OFFC_BEFORE)') : '');
@@ -111,7 +132,7 @@ try {
   const j = await firstFrame(browser, jet, 5, offcs);
   const f2 = await floor(browser, 3);
   const fl = Math.min(f1, f2);
-  console.log(`  floor: chromium's own first WebGL frame (one program, one triangle): ${sec(fl)} from asking for the page (median of 3, before and after the jet: ${sec(f1)}, ${sec(f2)})`);
+  console.log(`  floor: chromium's own first WebGL frame (one program, one triangle, read back): ${sec(fl)} from asking for the page (median of 3, before and after the jet: ${sec(f1)}, ${sec(f2)})`);
   j.forEach((x, b) => console.log(`  first frame, jet${label(b)}: ${sec(x.total)} after offc mover starts (median of 5; aim < 0.5 s; ${sec(x.total - x.url - fl)} above the floor)  ${detail(x)}`));
   const big1 = await firstFrame(browser, big, 1, offcs);
   big1.forEach((x, b) => console.log(`  first frame, 1M polygons${label(b)}: ${sec(x.total)} after offc mover starts (aim < 3 s)  ${detail(x)}`));

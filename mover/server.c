@@ -505,6 +505,29 @@ static void take_early(server *s, client *c, bool only_hello) {
     }
 }
 
+/* An upgrade to "/?hello=1" (the page's) is greeted as if its first message were the hello
+ * below (docs/mover-protocol.md), so the answer is on its way while the page's thread is busy
+ * loading: the hello waits with the client's other messages, or is answered now. */
+static int greet(server *s, client *c, struct lws *wsi) {
+    static const char hello[] = "{\"v\":1,\"id\":0,\"type\":\"hello\"}";
+    char arg[16];
+    const char *v = lws_get_urlarg_by_name(wsi, "hello=", arg, sizeof arg);
+    if (!v || strcmp(v, "1") != 0) return 0;
+    early *e = calloc(1, sizeof *e);
+    unsigned char *d = malloc(sizeof hello - 1);
+    if (!e || !d) {
+        free(e);
+        free(d);
+        return -1;
+    }
+    memcpy(d, hello, sizeof hello - 1);
+    *e = (early){NULL, false, false, sizeof hello - 1, sizeof hello - 1, d};
+    c->early_bytes += e->len;
+    c->early_head = c->early_tail = e;
+    if (s->ready) take_early(s, c, !s->drive_ready);
+    return 0;
+}
+
 /* In the loop, as the compiler thread gets on: the documents compiled (the handler's state is
  * ready, the waiting hellos are answered), then the drive built (everything else that waited
  * is handled, in order). */
@@ -558,7 +581,7 @@ static int callback(struct lws *wsi, enum lws_callback_reasons reason, void *use
         c->id = ++s->next_client;
         c->next_ws = s->clients;
         s->clients = c;
-        return 0;
+        return greet(s, c, wsi);
     case LWS_CALLBACK_RECEIVE: return ws_receive(s, c, wsi, in, len);
     case LWS_CALLBACK_SERVER_WRITEABLE:
         if (c->queued > MAX_QUEUED) return -1;

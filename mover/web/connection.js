@@ -9,7 +9,7 @@ let nextId = 1;
 const pending = new Map();
 
 export function connect() {
-  // boot.js has opened the socket and sent the hello (id 0) while the bundle loaded; its
+  // boot.js has opened the socket, greeted by the server (the hello, id 0), while the bundle loaded; its
   // queued messages are handled after this module's caller has run, when every view listens.
   const boot = window.moverBoot;
   if (!boot || boot.closed) return Promise.reject(new Error(S.disconnected));

@@ -88,17 +88,17 @@ static inline int mc_get(int port, const char *path, const char *host, const cha
 
 /* A WebSocket upgrade; returns the connected socket with *status 101, or -1 (status: the
  * HTTP status the server answered, or -1 when it hung up). */
-static inline int mc_ws_open(int port, const char *host, const char *origin, const char *cookie,
-                             int *status) {
+static inline int mc_ws_open_at(int port, const char *path, const char *host, const char *origin,
+                                const char *cookie, int *status) {
     int fd = mc_connect(port);
     *status = -1;
     if (fd < 0) return -1;
     char req[4096];
     int k = snprintf(req, sizeof req,
-                     "GET / HTTP/1.1\r\nHost: %s\r\nUpgrade: websocket\r\nConnection: Upgrade\r\n"
+                     "GET %s HTTP/1.1\r\nHost: %s\r\nUpgrade: websocket\r\nConnection: Upgrade\r\n"
                      "Sec-WebSocket-Key: dGhlIHNhbXBsZSBub25jZQ==\r\nSec-WebSocket-Version: 13\r\n"
                      "Sec-WebSocket-Protocol: offc-mover-1\r\n",
-                     host);
+                     path, host);
     if (origin) k += snprintf(req + k, sizeof req - (size_t)k, "Origin: %s\r\n", origin);
     if (cookie) k += snprintf(req + k, sizeof req - (size_t)k, "Cookie: %s\r\n", cookie);
     snprintf(req + k, sizeof req - (size_t)k, "\r\n");
@@ -108,6 +108,12 @@ static inline int mc_ws_open(int port, const char *host, const char *origin, con
         return -1;
     }
     return fd;
+}
+
+/* The same, to "/" (the path the page's own socket does not use: it asks to be greeted). */
+static inline int mc_ws_open(int port, const char *host, const char *origin, const char *cookie,
+                             int *status) {
+    return mc_ws_open_at(port, "/", host, origin, cookie, status);
 }
 
 /* Sends one frame (masked, as a client must).  fin false: a first fragment. */

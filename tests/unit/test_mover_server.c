@@ -261,6 +261,48 @@ static void test_two_clients(void **state) {
     close(b);
 }
 
+/* An upgrade to "/?hello=1" (the page's) is greeted without asking: the hello's answer, its
+ * welcome (id 0) first, then the document, its source and its geometry frame; "/?hello=0"
+ * (or "/") is not: its first answer is the one to its own request. */
+static void test_greeted(void **state) {
+    (void)state;
+    int st;
+    int fd = mc_ws_open_at(port, "/?hello=1", host, origin, cookie, &st);
+    assert_int_equal(st, 101);
+    bool bin = true;
+    char *m = mc_ws_recv(fd, &bin, NULL, 10000);
+    assert_non_null(m);
+    assert_false(bin);
+    assert_non_null(strstr(m, "\"type\":\"welcome\""));
+    assert_non_null(strstr(m, "\"id\":0,"));
+    free(m);
+    m = mc_ws_recv(fd, &bin, NULL, 10000);
+    assert_non_null(m);
+    assert_false(bin);
+    assert_non_null(strstr(m, "\"type\":\"doc\""));
+    free(m);
+    m = mc_ws_recv(fd, &bin, NULL, 10000);
+    assert_non_null(m);
+    assert_non_null(strstr(m, "\"type\":\"source\""));
+    free(m);
+    size_t len = 0;
+    m = mc_ws_recv(fd, &bin, &len, 10000);
+    assert_non_null(m);
+    assert_true(bin);
+    assert_true(len > 16);
+    free(m);
+    close(fd);
+    fd = mc_ws_open_at(port, "/?hello=0", host, origin, cookie, &st);
+    assert_int_equal(st, 101);
+    assert_true(mc_ws_text(fd, "{\"type\":\"ping\",\"id\":9}"));
+    m = mc_ws_recv(fd, &bin, NULL, 10000);
+    assert_non_null(m);
+    assert_null(strstr(m, "\"type\":\"welcome\""));
+    assert_non_null(strstr(m, "\"id\":9,"));
+    free(m);
+    close(fd);
+}
+
 /* SIGTERM: a clean stop, exit status 0. */
 static void test_sigterm(void **state) {
     (void)state;
@@ -313,6 +355,7 @@ int main(int argc, char **argv) {
         cmocka_unit_test(test_bad_messages_keep_connection),
         cmocka_unit_test(test_vanish_mid_message),
         cmocka_unit_test(test_two_clients),
+        cmocka_unit_test(test_greeted),
         cmocka_unit_test(test_sigterm),
         cmocka_unit_test(test_usage),
     };
