@@ -232,12 +232,15 @@ const doc = (i) => page.evaluate((k) => window.mover.store.docs[k], i);
 
 // The warm-up (view3d.js) links, in the scene itself, every program the first frame draws
 // with: the first frame waits for no compile (three.js keys a program by the scene's lights,
-// so programs warmed in a scene of their own were linked again; the drive's empty shards
-// mesh linked a Lambert program).
+// so programs warmed in a scene of their own were linked again, and the warm-up, made before
+// the drive view puts its lamp in the scene, has a lamp of its shape; the drive's empty
+// shards mesh linked a Lambert program).  It runs before the other views are built.
 test('the first frame links no program the warm-up had not linked', async () => {
   const p = await page.evaluate(() => ({ ...window.mover.programs(), first: window.mover.firstFramePrograms }));
   assert.equal(p.warm, 2, 'the warm-up links two programs: the lit one and the unlit one (lines and meshes alike)');
   assert.equal(p.first, p.warm, `the first frame had ${p.first} programs, the warm-up ${p.warm}`);
+  const at = await page.evaluate(() => ['warm', 'views'].map((k) => performance.getEntriesByName(`mover:${k}`)[0]?.startTime));
+  assert.ok(at[0] < at[1], `the warm-up at ${at[0]} ms, the views built at ${at[1]} ms`);
 });
 
 // The object's bounding sphere is made from the frame's vertices, each once (object_view.js):
@@ -248,15 +251,19 @@ test('the object\'s bounding sphere holds every corner; of the jet it is three.j
   for (let k = 0; k < 4; k++) assert.ok(Math.abs(s.ours[k] - s.three[k]) <= 1e-5 * s.three[3], `${s.ours} against three.js's ${s.three}`);
 });
 
-// boot.js makes the view's WebGL context while the bundle loads, once its hello is out;
-// three.js draws with it (when the bundle ran before the socket opened, it makes its own).
+// boot.js makes the view's WebGL context as it runs, while the socket opens and the bundle
+// loads; three.js draws with it.  The socket is the page's own, greeted by the server without
+// a hello from the page: the welcome settles the hello's id 0.
 test('the view draws with the WebGL context boot.js made', async () => {
   const r = await page.evaluate(() => {
     const at = (name) => performance.getEntriesByName(name)[0]?.startTime ?? Infinity;
-    return { early: window.mover.earlyContext(), open: at('mover:ws-open'), main: at('mover:main') };
+    return { early: window.mover.earlyContext(), context: at('mover:context'), main: at('mover:main'),
+      url: window.moverBoot.socket.url, welcome: window.mover.store.welcome?.id };
   });
-  assert.ok(r.open < r.main, `the socket opened at ${r.open} ms, the bundle ran at ${r.main} ms: boot.js had no time`);
+  assert.ok(r.context < r.main, `the context made at ${r.context} ms, the bundle ran at ${r.main} ms`);
   assert.equal(r.early, true);
+  assert.match(r.url, /\/\?hello=1$/);
+  assert.equal(r.welcome, 0);
 });
 
 test('the jet from the front: its materials where it is, the background elsewhere', async () => {
