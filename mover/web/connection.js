@@ -9,8 +9,9 @@ let nextId = 1;
 const pending = new Map();
 
 export function connect() {
-  // boot.js has opened the socket, greeted by the server (the hello, id 0), while the bundle loaded; its
-  // queued messages are handled after this module's caller has run, when every view listens.
+  // boot.js has opened the socket, on which the server greeted the page (its hello, id 0),
+  // while the bundle loaded; its queued messages are handled after this module's caller has
+  // run, when every view listens.
   const boot = window.moverBoot;
   if (!boot || boot.closed) return Promise.reject(new Error(S.disconnected));
   socket = boot.socket;
