@@ -163,6 +163,7 @@ static npsoff_status finish(compile_ctx *cc, npsoff_status st, npsoff_lint_stats
         } else {
             ir->internal = in;
             ir->release = release_compiled;
+            in->refs = 1;
             arena_init(&in->mem);
             /* A number that overflows in SI stops here: what is computed from it means nothing. */
             if (!lower_ir(cc, ir))
@@ -813,12 +814,89 @@ npsoff_status npsoff_compile_buffer(const char *name, const void *data, size_t s
 
 void npsoff_shutdown(void) { units_shutdown(); }
 
+/* Drops one IR's hold on the memory; the last one frees it.  Atomic: a share may be freed on
+ * another thread than the IR it was made from. */
+static void internal_unref(ir_internal *in) {
+    if (!in || __atomic_sub_fetch(&in->refs, 1, __ATOMIC_ACQ_REL) != 0) return;
+    arena_release(&in->mem);
+    irb_release(&in->geometry);
+    common_free(in);
+}
+
 static void release_compiled(npsoff_ir *ir) {
-    ir_internal *in = ir->internal;
-    if (in) {
-        arena_release(&in->mem);
-        irb_release(&in->geometry);
-        common_free(in);
+    internal_unref(ir->internal);
+    common_free(ir);
+}
+
+/* ---- sharing a compiled IR (npsoff_ir_share) ---- */
+
+/* A share's own memory: its copies of the small arrays, in one block, and the compiled IR's
+ * memory it holds. */
+typedef struct share_internal {
+    ir_internal *origin;
+    void *block;
+} share_internal;
+
+static void release_share(npsoff_ir *ir) {
+    share_internal *sh = ir->internal;
+    if (sh) {
+        internal_unref(sh->origin);
+        common_free(sh->block);
+        common_free(sh);
     }
     common_free(ir);
+}
+
+/* Room for n elements of size bytes at *at in the block, 8-byte aligned (every element has a
+ * double or a pointer, or is a uint32_t); *at advances. */
+static size_t share_room(size_t *at, size_t n, size_t size) {
+    size_t off = (*at + 7) & ~(size_t)7;
+    *at = off + n * size;
+    return off;
+}
+
+npsoff_status npsoff_ir_share(const npsoff_ir *ir, npsoff_ir **out) {
+    if (out) *out = NULL;
+    if (!ir || !out) return NPSOFF_ERR_ARGUMENT;
+    ir_internal *origin = NULL;
+    if (ir->release == release_compiled)
+        origin = ir->internal;
+    else if (ir->release == release_share)
+        origin = ((const share_internal *)ir->internal)->origin;
+    if (!origin) return NPSOFF_ERR_ARGUMENT;
+        /* The small arrays: copied into one block, so the share's owner may change them. */
+#define SHARED_ARRAYS(X)                                                                                     \
+    X(forces, nforces)                                                                                       \
+    X(global_forces, nglobal_forces) X(materials, nmaterials) X(lights, nlights) X(lmodels, nlmodels)        \
+        X(textures, ntextures) X(controls, ncontrols) X(mappings, nmappings) X(keys, nkeys)                  \
+            X(meshes, nmeshes) X(primitives, nprimitives)
+    size_t at = 0;
+    /* Counts of arrays an IR holds in memory: their sizes cannot overflow. */
+#define ROOM(a, n) size_t off_##a = share_room(&at, ir->n, sizeof *ir->a);
+    SHARED_ARRAYS(ROOM)
+#undef ROOM
+    npsoff_ir *s = common_calloc(1, sizeof *s);
+    share_internal *sh = s ? common_calloc(1, sizeof *sh) : NULL;
+    char *block = sh ? common_malloc(at ? at : 1) : NULL;
+    if (!block) {
+        common_free(sh);
+        common_free(s);
+        return NPSOFF_ERR_NOMEM;
+    }
+    *s = *ir;
+#define COPY(a, n)                                                                                           \
+    if (ir->a) {                                                                                             \
+        s->a = (void *)(block + off_##a);                                                                    \
+        if (ir->n) memcpy(s->a, ir->a, ir->n * sizeof *ir->a);                                               \
+    }
+    SHARED_ARRAYS(COPY)
+#undef COPY
+#undef SHARED_ARRAYS
+    __atomic_add_fetch(&origin->refs, 1, __ATOMIC_RELAXED);
+    sh->origin = origin;
+    sh->block = block;
+    s->internal = sh;
+    s->release = release_share;
+    *out = s;
+    return NPSOFF_OK;
 }

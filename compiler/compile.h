@@ -73,10 +73,12 @@ typedef struct compile_cache {
 void compile_cache_init(compile_cache *c);
 void compile_cache_release(compile_cache *c);
 
-/* The IR's private memory. */
+/* The IR's private memory.  refs counts the IRs that use it: the compiled one and its shares
+ * (npsoff_ir_share); it goes with the last of them. */
 typedef struct ir_internal {
     arena mem;    /* names, files and the small arrays */
     irb geometry; /* owns vertices, corners, polygons, lines */
+    unsigned long refs;
 } ir_internal;
 
 /* AST (checked, without errors) to IR: every definition converted to SI, names resolved,

@@ -171,15 +171,18 @@ static void release_env(mover_drive *d) {
 
 static void release_start(mover_drive *d) {
     for (size_t i = 0; i < d->nstart; i++) {
+        npsoff_ir_free(d->start_ir[i]);
         free(d->start_text[i]);
         free(d->start_path[i]);
         shadow_free(d->shadow[i]);
     }
+    free(d->start_ir);
     free(d->start_text);
     free(d->start_len);
     free(d->start_path);
     free(d->start_crc);
     free(d->shadow);
+    d->start_ir = NULL;
     d->start_text = NULL;
     d->start_len = NULL;
     d->start_path = NULL;
@@ -288,30 +291,53 @@ static void record(mover_drive *d) {
     }
 }
 
-/* Takes the documents' texts as they are now: what the drive begins from, and replays from. */
+/* Takes the documents as they are now: what the drive begins from, and replays from.  A
+ * document whose text compiled is taken as its object, shared (the object a compile of the
+ * text gives, bit for bit: npsoff_source_compile_again's promise); one whose text has errors
+ * as its text, which build() compiles to say so, as offc sim would. */
 static bool take_start(mover_drive *d, mover_doc *const *docs, size_t ndocs) {
     release_start(d);
+    d->start_ir = calloc(ndocs + 1, sizeof *d->start_ir);
     d->start_text = calloc(ndocs + 1, sizeof *d->start_text);
     d->start_len = calloc(ndocs + 1, sizeof *d->start_len);
     d->start_path = calloc(ndocs + 1, sizeof *d->start_path);
     d->start_crc = calloc(ndocs + 1, sizeof *d->start_crc);
     d->shadow = calloc(ndocs + 1, sizeof *d->shadow);
-    if (!d->start_text || !d->start_len || !d->start_path || !d->start_crc || !d->shadow) return false;
+    if (!d->start_ir || !d->start_text || !d->start_len || !d->start_path || !d->start_crc || !d->shadow)
+        return false;
     d->nstart = ndocs;
     for (size_t i = 0; i < 1 + d->ntestbed; i++) {
         size_t doc = i == 0 ? d->setup.doc : d->testbed[i - 1].doc;
-        if (doc >= ndocs || d->start_text[doc]) continue;
+        if (doc >= ndocs || d->start_ir[doc] || d->start_text[doc]) continue;
         const mover_doc *dd = docs[doc];
-        d->start_text[doc] = copy_bytes(dd->text, dd->len);
+        const npsoff_ir *now = dd->stale ? NULL : mover_doc_ir(dd);
+        if (now) {
+            if (npsoff_ir_share(now, &d->start_ir[doc]) != NPSOFF_OK) return false;
+        } else if (!(d->start_text[doc] = copy_bytes(dd->text, dd->len))) {
+            return false;
+        }
         d->start_path[doc] = copy_bytes(dd->path, strlen(dd->path));
-        if (!d->start_text[doc] || !d->start_path[doc]) return false;
+        if (!d->start_path[doc]) return false;
         d->start_len[doc] = dd->len;
         d->start_crc[doc] = text_crc(dd, dd->text, dd->len);
     }
     return true;
 }
 
-/* Builds the environment from the texts the drive began from (take_start). */
+/* The object the drive began from for a document (take_start): a share of the one it took,
+ * or its text compiled. */
+static npsoff_status start_object(const mover_drive *d, size_t doc, npsoff_ir **ir) {
+    *ir = NULL;
+    if (d->start_ir[doc]) return npsoff_ir_share(d->start_ir[doc], ir);
+    npsoff_diags *sink = npsoff_diags_new(0);
+    npsoff_status st = sink ? npsoff_compile_buffer(d->start_path[doc], d->start_text[doc], d->start_len[doc],
+                                                    NULL, sink, ir)
+                            : NPSOFF_ERR_NOMEM;
+    npsoff_diags_free(sink);
+    return st;
+}
+
+/* Builds the environment from the objects the drive began from (take_start). */
 static bool build(mover_drive *d, bool take_shadows) {
     release_env(d);
     d->error[0] = '\0';
@@ -326,16 +352,13 @@ static bool build(mover_drive *d, bool take_shadows) {
     if (npsoff_env_create(&def, &d->env) != NPSOFF_OK) goto nomem;
     for (size_t i = 0; i < n; i++) {
         size_t doc = i == 0 ? d->setup.doc : d->testbed[i - 1].doc;
-        if (doc >= d->nstart || !d->start_text[doc]) {
+        if (doc >= d->nstart || (!d->start_ir[doc] && !d->start_text[doc])) {
             snprintf(d->error, sizeof d->error, "no document %zu", doc);
             goto fail;
         }
-        const char *text = d->start_text[doc], *path = d->start_path[doc];
-        size_t len = d->start_len[doc];
-        npsoff_diags *sink = npsoff_diags_new(0);
+        const char *path = d->start_path[doc];
         npsoff_ir *ir = NULL;
-        npsoff_status st = sink ? npsoff_compile_buffer(path, text, len, NULL, sink, &ir) : NPSOFF_ERR_NOMEM;
-        npsoff_diags_free(sink);
+        npsoff_status st = start_object(d, doc, &ir);
         if (st == NPSOFF_ERR_NOMEM) goto nomem;
         if (st != NPSOFF_OK || !ir) {
             snprintf(d->error, sizeof d->error,

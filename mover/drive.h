@@ -74,13 +74,18 @@ typedef struct mover_drive {
     mover_drive_setup setup;
     mover_testbed *testbed;
     size_t ntestbed, testbed_cap;
-    /* the environment, made from the documents' texts at the drive's start */
+    /* the environment, made from the documents' objects at the drive's start */
     npsoff_env *env;
     mover_drive_object *objects;
     npsoff_player_object *pobjects;
     size_t nobjects;
     npsoff_labels *labels;
-    char **start_text; /* per document: its text when the drive began (NULL: not in the drive) */
+    /* per document in the drive: its compiled object when the drive began, shared with the
+     * document (npsoff_ir_share: no second compile, no copy of the geometry); or, when the
+     * document's text had no object of its own then (errors), that text, compiled by the drive
+     * to say why it cannot be driven.  Both NULL: not in the drive. */
+    npsoff_ir **start_ir;
+    char **start_text;
     size_t *start_len;
     char **start_path;   /* ... its path then */
     uint32_t *start_crc; /* ... and the CRC-32 the script names it by */

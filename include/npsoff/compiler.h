@@ -68,6 +68,17 @@ npsoff_status npsoff_lint_stream(const char *name, FILE *fp, const npsoff_lint_o
 npsoff_status npsoff_compile_stream(const char *name, FILE *fp, const npsoff_lint_options *options,
                                     npsoff_diags *sink, npsoff_ir **out);
 
+/* A second IR equal to ir bit for bit, for a second owner (an environment of its own), without
+ * a copy of the geometry: the new IR's struct and small arrays (forces, global forces,
+ * materials, lights, light models, textures, controls, mappings, keys, meshes, primitives) are
+ * its own, and its owner may change them; its geometry (vertices, corners, polygons, lines)
+ * and every string are ir's, shared, and must not be changed through either.  ir is an IR the
+ * compiler made (npsoff_compile_*, npsoff_source_compile*) or a share of one; any other
+ * (a loaded .offb) is NPSOFF_ERR_ARGUMENT.  ir and its shares are freed with npsoff_ir_free, in
+ * any order and on any thread: the memory they share goes with the last.  NPSOFF_ERR_NOMEM
+ * when memory runs out (*out NULL). */
+npsoff_status npsoff_ir_share(const npsoff_ir *ir, npsoff_ir **out);
+
 /* ---- normalise: the same file in other units (`offc normalise`) ---- */
 
 /* The five base quantities a file declares units for (defunits), in this order wherever the

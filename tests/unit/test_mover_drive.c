@@ -22,6 +22,7 @@
 #include "drive.h"
 #include "drive_frames.h"
 #include "npsoff/compiler.h"
+#include "npsoff/formats.h"
 #include "npsoff/script.h"
 #include "testutil.h"
 
@@ -455,6 +456,89 @@ static void test_live_edits(void **state) {
     assert_int_equal(d->objects[0].nforces, 8);
 }
 
+/* The drive's object is the document's compiled object, shared (no second compile, no copy of
+ * the geometry), and bit for bit what compiling the text gives; an edit of the document leaves
+ * it as it was (the document's own object goes, the drive's stays whole) until the reset. */
+static char *binary_of(const npsoff_ir *ir, size_t *size) {
+    void *data = NULL;
+    assert_int_equal(npsoff_write_binary(ir, NULL, &data, size, NULL, NULL), NPSOFF_OK);
+    char *copy = malloc(*size);
+    memcpy(copy, data, *size);
+    npsoff_free(data);
+    return copy;
+}
+
+static char *compiled_binary(const mover_doc *doc, size_t *size) {
+    npsoff_diags *s = npsoff_diags_new(0);
+    npsoff_ir *ir = NULL;
+    assert_int_equal(npsoff_compile_buffer(doc->path, doc->text, doc->len, NULL, s, &ir), NPSOFF_OK);
+    char *b = binary_of(ir, size);
+    npsoff_ir_free(ir);
+    npsoff_diags_free(s);
+    return b;
+}
+
+static void assert_drive_object(const mover_drive *d, const char *want, size_t nwant) {
+    size_t n = 0;
+    char *got = binary_of(npsoff_object_ir(d->env, d->objects[0].id), &n);
+    assert_int_equal(n, nwant);
+    assert_memory_equal(got, want, n);
+    free(got);
+}
+
+static void test_drive_shares_the_object(void **state) {
+    mover_app *app = *state;
+    mover_drive *d = app->drive;
+    mover_doc *doc = app->docs[0];
+    ok0(app, 0, "{\"type\":\"reset\"}");
+    size_t n0 = 0;
+    char *before = compiled_binary(doc, &n0);
+    assert_drive_object(d, before, n0);
+    const npsoff_ir *mine = npsoff_object_ir(d->env, d->objects[0].id);
+    assert_ptr_equal(mine->vertices, mover_doc_ir(doc)->vertices);
+    assert_ptr_equal(mine->polygons, mover_doc_ir(doc)->polygons);
+    assert_non_null(d->start_ir[0]);
+    assert_null(d->start_text[0]);
+    /* an edit the drive cannot take live (the initial position), then a step: the document has
+     * a new object, its old one is gone, the drive's is still the one it began from */
+    ok0(app, 0,
+        "{\"type\":\"edit\",\"doc\":0,\"edits\":[{\"op\":\"set\",\"block\":\"defphysics\","
+        "\"field\":\"location\",\"args\":[0,750,0]}]}");
+    assert_ptr_not_equal(mover_doc_ir(doc), mine);
+    ok0(app, 0, "{\"type\":\"step\",\"n\":3}");
+    assert_drive_object(d, before, n0);
+    assert_true(npsoff_object_ir(d->env, d->objects[0].id)->physics.location[1] != 750);
+    /* seeking back rebuilds from the object the drive began from */
+    ok0(app, 0, "{\"type\":\"seek\",\"step\":1}");
+    assert_drive_object(d, before, n0);
+    /* the reset takes the edited document's object */
+    ok0(app, 0, "{\"type\":\"reset\"}");
+    size_t n1 = 0;
+    char *after = compiled_binary(doc, &n1);
+    assert_drive_object(d, after, n1);
+    assert_true(npsoff_object_ir(d->env, d->objects[0].id)->physics.location[1] == 750);
+    /* a text with errors: the drive takes the text and compiles it to say why it cannot drive it */
+    size_t len = doc->len;
+    char *bad = malloc(len + 16);
+    memcpy(bad, doc->text, len);
+    memcpy(bad + len, "\ndefpolx 1 2\n", 14);
+    assert_true(mover_doc_set_text(doc, bad, len + 14, true));
+    free(bad);
+    assert_true(doc->stale);
+    assert_false(mover_drive_reset(d, app->docs, app->ndocs));
+    assert_null(d->env);
+    assert_null(d->start_ir[0]);
+    assert_non_null(d->start_text[0]);
+    assert_non_null(strstr(d->error, "has errors: fix them to drive it"));
+    /* undone twice: the text the drive began from, its object again */
+    assert_true(mover_doc_undo(doc));
+    assert_true(mover_doc_undo(doc));
+    assert_true(mover_drive_reset(d, app->docs, app->ndocs));
+    assert_drive_object(d, before, n0);
+    free(before);
+    free(after);
+}
+
 /* Set initial state from now: the pose and velocity go into the file's initial conditions. */
 static void test_set_initial(void **state) {
     mover_app *app = *state;
@@ -822,7 +906,7 @@ int main(void) {
         cmocka_unit_test(test_set_initial),         cmocka_unit_test(test_frames),
         cmocka_unit_test(test_explosion),           cmocka_unit_test(test_testbed),
         cmocka_unit_test(test_offc_sim_replays_it), cmocka_unit_test(test_setup_and_rate),
-        cmocka_unit_test(test_bad_drive_messages),
+        cmocka_unit_test(test_bad_drive_messages),  cmocka_unit_test(test_drive_shares_the_object),
     };
     return cmocka_run_group_tests_name("mover drive", tests, setup, teardown);
 }

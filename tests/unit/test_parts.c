@@ -14,6 +14,7 @@
 #include "npsoff/edit.h"
 #include "npsoff/formats.h"
 #include "npsoff/ir.h"
+#include "npsoff/load.h"
 #include "testutil.h"
 
 /* ---- what a compile gave, as bytes ---- */
@@ -539,6 +540,79 @@ static void test_again(void **state) {
     free(text);
 }
 
+/* npsoff_ir_share: the same IR bit for bit without a copy of the geometry; the share's small
+ * arrays are its own; either may go first (a sanitizer or valgrind sees a use after free). */
+static char *ir_dump(const npsoff_ir *ir) {
+    buf b = {0};
+    put_ir(&b, ir);
+    putf(&b, "forces %zu globals %zu controls %zu mappings %zu keys %zu materials %zu path %s name %s\n",
+         ir->nforces, ir->nglobal_forces, ir->ncontrols, ir->nmappings, ir->nkeys, ir->nmaterials,
+         ir->path ? ir->path : "-", ir->physics_name ? ir->physics_name : "-");
+    for (size_t i = 0; i < ir->nforces; i++)
+        putf(&b, "force %s %a\n", ir->forces[i].name ? ir->forces[i].name : "-", ir->forces[i].magnitude);
+    for (size_t i = 0; i < ir->nglobal_forces; i++)
+        putf(&b, "global %s\n", ir->global_forces[i].name ? ir->global_forces[i].name : "-");
+    return b.p;
+}
+
+static void test_share(void **state) {
+    (void)state;
+    static const char *const files[] = {"examples/jet.off", "examples/breakable_cube.off"};
+    for (size_t f = 0; f < sizeof files / sizeof files[0]; f++) {
+        size_t len;
+        char *text = tu_read_file(files[f], &len);
+        npsoff_diags *s = npsoff_diags_new(0);
+        npsoff_ir *ir = NULL;
+        assert_int_equal(npsoff_compile_buffer(files[f], text, len, NULL, s, &ir), NPSOFF_OK);
+        char *want = ir_dump(ir);
+        npsoff_ir *a = NULL, *b = NULL;
+        assert_int_equal(npsoff_ir_share(ir, &a), NPSOFF_OK);
+        char *got = ir_dump(a);
+        assert_same("a share", files[f], want, got);
+        free(got);
+        /* the geometry is the same memory; the small arrays are the share's own */
+        assert_ptr_equal(a->vertices, ir->vertices);
+        assert_ptr_equal(a->polygons, ir->polygons);
+        assert_ptr_equal(a->corners, ir->corners);
+        assert_true(f > 0 || ir->nforces > 0); /* the jet's forces */
+        if (ir->nforces) {
+            assert_ptr_not_equal(a->forces, ir->forces);
+            a->forces[0].magnitude = 12345;
+        }
+        a->nglobal_forces = 0;
+        got = ir_dump(ir);
+        assert_same("the IR after its share changed", files[f], want, got);
+        free(got);
+        /* a share of a share, then the compiled IR goes first, then the first share */
+        if (ir->nforces) a->forces[0].magnitude = ir->forces[0].magnitude;
+        a->nglobal_forces = ir->nglobal_forces;
+        assert_int_equal(npsoff_ir_share(a, &b), NPSOFF_OK);
+        npsoff_ir_free(ir);
+        got = ir_dump(b);
+        assert_same("a share of a share, its IR freed", files[f], want, got);
+        free(got);
+        npsoff_ir_free(a);
+        got = ir_dump(b);
+        assert_same("the last share", files[f], want, got);
+        free(got);
+        /* a loaded IR is not the compiler's: refused */
+        void *data = NULL;
+        size_t size = 0;
+        assert_int_equal(npsoff_write_binary(b, NULL, &data, &size, NULL, NULL), NPSOFF_OK);
+        npsoff_ir *loaded = NULL, *c = b;
+        assert_int_equal(npsoff_load_memory(data, size, &loaded, NULL), NPSOFF_LOAD_OK);
+        assert_int_equal(npsoff_ir_share(loaded, &c), NPSOFF_ERR_ARGUMENT);
+        assert_null(c);
+        assert_int_equal(npsoff_ir_share(NULL, &c), NPSOFF_ERR_ARGUMENT);
+        npsoff_ir_free(loaded);
+        npsoff_free(data);
+        npsoff_ir_free(b);
+        free(want);
+        npsoff_diags_free(s);
+        free(text);
+    }
+}
+
 int main(void) {
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(test_examples_and_goldens),
@@ -548,6 +622,7 @@ int main(void) {
         cmocka_unit_test(test_unclean_cuts),
         cmocka_unit_test(test_stream_parts),
         cmocka_unit_test(test_again),
+        cmocka_unit_test(test_share),
     };
     int rc = cmocka_run_group_tests(tests, NULL, NULL);
     npsoff_shutdown();
