@@ -77,6 +77,14 @@ static void note_computed(defaults_ctx *d, const char *fmt, ...) {
 
 /* ---- the incremental compile's cache (compile.h) ---- */
 
+/* A block for the cache's copy of the geometry, as huge pages where granted (fresh 4 kB pages
+ * are a fault each). */
+static void *cache_block(size_t size) {
+    void *p = common_malloc(common_huge_size(size));
+    if (p) common_advise_huge(p, size);
+    return p;
+}
+
 /* Whether the IR's geometry is, bit for bit, the one the cache's mass properties were computed
  * from; when not, the cache takes a copy of it and forgets its results. */
 static bool cache_geometry(compile_cache *c, const npsoff_ir *ir) {
@@ -95,10 +103,10 @@ static bool cache_geometry(compile_cache *c, const npsoff_ir *ir) {
     common_free(c->poly_count);
     c->nsets = 0;
     c->mp_valid = false;
-    c->verts = common_malloc((ir->nvertices ? ir->nvertices : 1) * sizeof *c->verts);
-    c->corners = common_malloc((ir->ncorners ? ir->ncorners : 1) * sizeof *c->corners);
-    c->poly_first = common_malloc((ir->npolygons ? ir->npolygons : 1) * sizeof *c->poly_first);
-    c->poly_count = common_malloc((ir->npolygons ? ir->npolygons : 1) * sizeof *c->poly_count);
+    c->verts = cache_block((ir->nvertices ? ir->nvertices : 1) * sizeof *c->verts);
+    c->corners = cache_block((ir->ncorners ? ir->ncorners : 1) * sizeof *c->corners);
+    c->poly_first = cache_block((ir->npolygons ? ir->npolygons : 1) * sizeof *c->poly_first);
+    c->poly_count = cache_block((ir->npolygons ? ir->npolygons : 1) * sizeof *c->poly_count);
     if (!c->verts || !c->corners || !c->poly_first || !c->poly_count) return false; /* kept invalid */
     if (ir->nvertices) memcpy(c->verts, ir->vertices, ir->nvertices * sizeof *c->verts);
     if (ir->ncorners) memcpy(c->corners, ir->corners, ir->ncorners * sizeof *c->corners);

@@ -37,6 +37,16 @@ struct npsoff_source {
 
 /* ---- parsing ---- */
 
+/* A block of a text's size, asked for as huge pages where the system grants them: a fresh
+ * 4 kB page costs a fault on this kind of virtual machine (a few ms per MB), and the source's
+ * copy of the text, its line table and an edit's new text are each as large as the text
+ * (docs/mover.md, "How fast an edit recompiles"). */
+static void *text_block(size_t size) {
+    void *p = common_malloc(common_huge_size(size));
+    if (p) common_advise_huge(p, size);
+    return p;
+}
+
 /* Polygons and lines are let go as they are parsed: nothing edits them. */
 static bool on_statement(void *user, ast_file *file, ast_node *stmt) {
     (void)user;
@@ -49,7 +59,7 @@ static bool build_lines(npsoff_source *s) {
     const char *end = s->text + s->len;
     for (const char *p = s->text; p < end && (p = memchr(p, '\n', (size_t)(end - p))) != NULL; p++)
         n++;
-    s->line_start = common_malloc((n + 2) * sizeof *s->line_start);
+    s->line_start = text_block((n + 2) * sizeof *s->line_start);
     if (!s->line_start) return false;
     s->nlines = n;
     size_t k = 0;
@@ -140,7 +150,7 @@ static long double extended_factor(double f) {
 static npsoff_source *source_new(const char *path, const char *text, size_t len) {
     npsoff_source *s = common_calloc(1, sizeof *s);
     if (!s) return NULL;
-    s->text = common_malloc(len + 1);
+    s->text = text_block(len + 1);
     if (!s->text) {
         common_free(s);
         return NULL;
@@ -1021,7 +1031,7 @@ npsoff_status npsoff_source_edit(const npsoff_source *s, const npsoff_edit *edit
     }
     char *buf = NULL;
     if (e.st == NPSOFF_OK) {
-        buf = common_malloc(size + 1);
+        buf = text_block(size + 1);
         if (!buf) say(&e, NPSOFF_ERR_NOMEM, "out of memory");
     }
     if (e.st == NPSOFF_OK) {

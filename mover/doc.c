@@ -3,6 +3,7 @@
 #ifndef _POSIX_C_SOURCE
 #define _POSIX_C_SOURCE 200809L
 #endif
+#define _DEFAULT_SOURCE /* madvise's MADV_HUGEPAGE, which the strict POSIX mode we build in hides */
 
 #include "doc.h"
 
@@ -15,6 +16,7 @@
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+#include <sys/mman.h>
 #include <sys/stat.h>
 #include <time.h>
 #include <unistd.h>
@@ -30,6 +32,28 @@ void mover_keep_memory(void) {
     mallopt(M_MMAP_MAX, 0);             /* every block from the heap, reused once freed */
     mallopt(M_TRIM_THRESHOLD, 1 << 30); /* and the heap's top kept, up to 1 GiB */
 #endif
+}
+
+/* A large block asked for as transparent huge pages where the system grants them: every fresh
+ * 4 kB page is a fault, and on the virtual machines we measure on a fault costs a few ms per MB
+ * (a million-polygon text is 131 MB, read once and copied once).  A hint only. */
+static void advise_huge(void *p, size_t size) {
+#if defined(__linux__) && defined(MADV_HUGEPAGE)
+    const uintptr_t huge = (uintptr_t)2 << 20;
+    if (size < 2 * huge) return;
+    uintptr_t start = ((uintptr_t)p + huge - 1) & ~(huge - 1);
+    uintptr_t end = ((uintptr_t)p + size) & ~(huge - 1);
+    if (end > start) (void)madvise((void *)start, end - start, MADV_HUGEPAGE);
+#else
+    (void)p;
+    (void)size;
+#endif
+}
+
+static void *big_malloc(size_t size) {
+    void *p = malloc(size);
+    if (p) advise_huge(p, size);
+    return p;
 }
 
 /* ---- files ---- */
@@ -58,7 +82,7 @@ static char *read_all(const char *path, size_t *len, size_t *cap, struct stat *s
     }
     size_t n = (size_t)st->st_size, got = 0;
     *cap = n + 1 + text_slack(n); /* n is at most MOVER_MAX_FILE: no overflow */
-    char *buf = malloc(*cap);
+    char *buf = big_malloc(*cap);
     if (!buf) {
         snprintf(why, nwhy, "out of memory reading '%s'", path);
         close(fd);
@@ -82,7 +106,7 @@ static char *read_all(const char *path, size_t *len, size_t *cap, struct stat *s
 }
 
 static char *dup_bytes(const char *s, size_t n) {
-    char *p = malloc(n + 1);
+    char *p = big_malloc(n + 1);
     if (!p) return NULL;
     if (n) memcpy(p, s, n);
     p[n] = '\0';
@@ -346,6 +370,7 @@ static bool apply_change(mover_doc *d, const mover_change *c, bool reverse) {
         if (len > MOVER_MAX_FILE) return false;
         cap = len + 1 + text_slack(len);
         if ((t = realloc(d->text, cap)) == NULL) return false;
+        advise_huge(t, cap);
         d->cap = cap;
     }
     memmove(t + c->off + put_len, t + c->off + cut_len, tail);
