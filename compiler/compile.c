@@ -671,19 +671,9 @@ static bool part_spoke(const compile_part *p) {
            npsoff_diags_dropped(p->sink);
 }
 
-npsoff_status compile_buffer_again(const char *name, const void *data, size_t size,
-                                   const npsoff_lint_options *options, npsoff_diags *sink, npsoff_ir **out,
-                                   ast_file *ast, compile_cache *cache) {
-    if (out) *out = NULL;
-    if (!sink || !ast || !cache || (!data && size)) return NPSOFF_ERR_ARGUMENT;
-    const unsigned char *text = data ? data : (const unsigned char *)"";
-    source_input in = {name ? name : "<buffer>", text, -1, size, options, sink};
-    /* Parts of about this size: an edit parses one of them again. */
-    const uint64_t part_bytes = options && options->part_bytes ? options->part_bytes : (uint64_t)1 << 18;
-
-    /* What changed: the bytes between the common prefix and the common suffix. */
-    const unsigned char *old = (const unsigned char *)cache->text;
-    size_t oldlen = cache->nparts ? cache->len : 0, nold = cache->nparts;
+void compile_text_change(const char *old_text, size_t oldlen, const char *new_text, size_t size,
+                         size_t *pre_out, size_t *suf_out) {
+    const unsigned char *old = (const unsigned char *)old_text, *text = (const unsigned char *)new_text;
     size_t max = oldlen < size ? oldlen : size, pre = 0, suf = 0;
     enum { STEP = 256 }; /* memcmp a block at a time: a byte loop over 100 MB is noticeable */
     while (pre + STEP <= max && memcmp(old + pre, text + pre, STEP) == 0)
@@ -694,6 +684,29 @@ npsoff_status compile_buffer_again(const char *name, const void *data, size_t si
         suf += STEP;
     while (suf < max - pre && old[oldlen - 1 - suf] == text[size - 1 - suf])
         suf++;
+    *pre_out = pre;
+    *suf_out = suf;
+}
+
+npsoff_status compile_buffer_again(const char *name, const void *data, size_t size,
+                                   const npsoff_lint_options *options, npsoff_diags *sink, npsoff_ir **out,
+                                   ast_file *ast, compile_cache *cache, const size_t *change) {
+    if (out) *out = NULL;
+    if (!sink || !ast || !cache || (!data && size)) return NPSOFF_ERR_ARGUMENT;
+    const unsigned char *text = data ? data : (const unsigned char *)"";
+    source_input in = {name ? name : "<buffer>", text, -1, size, options, sink};
+    /* Parts of about this size: an edit parses one of them again. */
+    const uint64_t part_bytes = options && options->part_bytes ? options->part_bytes : (uint64_t)1 << 18;
+
+    /* What changed: the bytes between the common prefix and the common suffix. */
+    size_t oldlen = cache->nparts ? cache->len : 0, nold = cache->nparts;
+    size_t pre = 0, suf = 0;
+    if (change && nold) {
+        pre = change[0];
+        suf = change[1];
+    } else if (nold) {
+        compile_text_change(cache->text, oldlen, (const char *)text, size, &pre, &suf);
+    }
     int64_t delta = (int64_t)size - (int64_t)oldlen;
     bool same = nold && oldlen == size && pre == size;
 
@@ -867,9 +880,10 @@ npsoff_status npsoff_ir_share(const npsoff_ir *ir, npsoff_ir **out) {
         /* The small arrays: copied into one block, so the share's owner may change them. */
 #define SHARED_ARRAYS(X)                                                                                     \
     X(forces, nforces)                                                                                       \
-    X(global_forces, nglobal_forces) X(materials, nmaterials) X(lights, nlights) X(lmodels, nlmodels)        \
-        X(textures, ntextures) X(controls, ncontrols) X(mappings, nmappings) X(keys, nkeys)                  \
-            X(meshes, nmeshes) X(primitives, nprimitives)
+    X(global_forces, nglobal_forces)                                                                         \
+    X(materials, nmaterials) X(lights, nlights) X(lmodels, nlmodels) X(textures, ntextures)                  \
+        X(controls, ncontrols) X(mappings, nmappings) X(keys, nkeys) X(meshes, nmeshes)                      \
+            X(primitives, nprimitives)
     size_t at = 0;
     /* Counts of arrays an IR holds in memory: their sizes cannot overflow. */
 #define ROOM(a, n) size_t off_##a = share_room(&at, ir->n, sizeof *ir->a);

@@ -102,6 +102,12 @@ npsoff_status compile_buffer_ast(const char *name, const void *data, size_t size
  * (and the text is data's), so the caller keeps cache alive as long as *ast. */
 npsoff_status compile_buffer_again(const char *name, const void *data, size_t size,
                                    const npsoff_lint_options *options, npsoff_diags *sink, npsoff_ir **out,
-                                   ast_file *ast, compile_cache *cache);
+                                   ast_file *ast, compile_cache *cache, const size_t *change);
+/* What compile_buffer_again compares: the lengths of the longest common prefix of the two
+ * texts and of their longest common suffix that does not overlap it.  A caller that computed
+ * them already (edit.c, which then writes the new text over the old one) passes them in
+ * `change` ({prefix, suffix}); NULL: compared from cache->text. */
+void compile_text_change(const char *old_text, size_t oldlen, const char *new_text, size_t size, size_t *pre,
+                         size_t *suf);
 
 #endif

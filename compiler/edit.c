@@ -18,6 +18,7 @@
 struct npsoff_source {
     char *text;
     size_t len;
+    size_t cap; /* bytes allocated for text: the next version is written over it when it fits */
     size_t bom;
     const char *eol;
     ast_file ast;
@@ -146,23 +147,56 @@ static long double extended_factor(double f) {
     return strtold(buf, NULL);
 }
 
-/* A source with its text copied, ready for a parse into s->ast. */
-static npsoff_source *source_new(const char *path, const char *text, size_t len) {
+/* Room a source's text has for the next versions to be written over it (an edit lengthens a
+ * text by a few bytes): never touched until used, so it costs no page. */
+static size_t text_room(size_t len) { return len + 1 + len / 64 + 4096; }
+
+/* A source over the text in buf (len bytes, cap allocated; it owns buf), ready for a parse into
+ * s->ast; NULL (buf freed) when memory runs out. */
+static npsoff_source *source_over(const char *path, char *buf, size_t len, size_t cap) {
     npsoff_source *s = common_calloc(1, sizeof *s);
-    if (!s) return NULL;
-    s->text = text_block(len + 1);
-    if (!s->text) {
-        common_free(s);
+    if (!s) {
+        common_free(buf);
         return NULL;
     }
-    if (len) memcpy(s->text, text, len);
+    s->text = buf;
     s->text[len] = '\0';
     s->len = len;
+    s->cap = cap;
     s->bom = len >= 3 && memcmp(s->text, "\xEF\xBB\xBF", 3) == 0 ? 3 : 0;
     const char *nl = memchr(s->text, '\n', len);
     s->eol = nl && nl > s->text && nl[-1] == '\r' ? "\r\n" : "\n";
     ast_file_init(&s->ast, path ? path : "<buffer>");
     return s;
+}
+
+/* A source with its text copied. */
+static npsoff_source *source_new(const char *path, const char *text, size_t len) {
+    size_t cap = len < SIZE_MAX / 2 ? text_room(len) : len + 1;
+    char *buf = text_block(cap);
+    if (!buf) return NULL;
+    if (len) memcpy(buf, text, len);
+    return source_over(path, buf, len, cap);
+}
+
+/* The source for the next version of prev's text, written over prev's own copy when it fits
+ * (the bytes after the change move, the change is copied in: no new buffer of the text's
+ * size, whose every page would be a fault), else a copy.  When prev's copy was used, change[]
+ * holds the two versions' common prefix and suffix (compile_text_change) and *known is set. */
+static npsoff_source *source_next(const char *path, const char *text, size_t len, npsoff_source *prev,
+                                  size_t change[2], bool *known) {
+    *known = false;
+    uintptr_t buf = prev ? (uintptr_t)prev->text : 0, at = (uintptr_t)text;
+    bool apart = buf && (at + len <= buf || at >= buf + prev->cap);
+    if (!prev || !prev->cache.nparts || !apart || len >= prev->cap) return source_new(path, text, len);
+    compile_text_change(prev->text, prev->len, text, len, &change[0], &change[1]);
+    size_t pre = change[0], suf = change[1];
+    memmove(prev->text + len - suf, prev->text + prev->len - suf, suf);
+    memcpy(prev->text + pre, text + pre, len - suf - pre);
+    *known = true;
+    char *mine = prev->text;
+    prev->text = NULL; /* the new source's now */
+    return source_over(path, mine, len, prev->cap);
 }
 
 /* The unit factors of a parsed, shape-checked AST. */
@@ -246,7 +280,9 @@ npsoff_status npsoff_source_compile_again(const char *path, const char *text, si
         npsoff_source_free(prev);
         return NPSOFF_ERR_ARGUMENT;
     }
-    npsoff_source *s = source_new(path, text, len);
+    size_t change[2] = {0, 0};
+    bool known = false;
+    npsoff_source *s = source_next(path, text, len, prev, change, &known);
     if (!s) {
         npsoff_source_free(prev);
         return NPSOFF_ERR_NOMEM;
@@ -258,7 +294,8 @@ npsoff_status npsoff_source_compile_again(const char *path, const char *text, si
         compile_cache_init(&prev->cache);
     }
     uint32_t first = npsoff_diags_count(sink), dropped = npsoff_diags_dropped(sink);
-    npsoff_status st = compile_buffer_again(path, s->text, len, options, sink, ir, &s->ast, &s->cache);
+    npsoff_status st = compile_buffer_again(path, s->text, len, options, sink, ir, &s->ast, &s->cache,
+                                            known ? change : NULL);
     npsoff_source_free(prev);
     bool editable = (st == NPSOFF_OK || st == NPSOFF_ERR_INVALID) && !s->ast.foreign &&
                     npsoff_diags_dropped(sink) == dropped;
@@ -999,6 +1036,56 @@ static int repl_order(const void *pa, const void *pb) {
     return a->seq < b->seq ? -1 : a->seq > b->seq;
 }
 
+/* The edits as replacements of s's text, in text order, checked not to overlap; *size the
+ * edited text's length.  e->st says whether they were made. */
+static void plan_edits(editor *e, const npsoff_edit *edits, size_t nedits, size_t *size_out) {
+    const npsoff_source *s = e->s;
+    for (size_t i = 0; i < nedits && e->st == NPSOFF_OK; i++)
+        do_edit(e, &edits[i]);
+    if (e->st == NPSOFF_OK && e->nr > 1) qsort(e->r, e->nr, sizeof *e->r, repl_order);
+    size_t size = s->len, prev_end = 0;
+    for (size_t i = 0; i < e->nr && e->st == NPSOFF_OK; i++) {
+        const repl *r = &e->r[i];
+        if (r->off < prev_end || r->off > s->len || r->len > s->len - r->off) {
+            say(e, NPSOFF_ERR_ARGUMENT, "two edits touch the same place; make them one at a time");
+            break;
+        }
+        /* Two insertions at one place from different edits would interleave unpredictably. */
+        if (i > 0 && r->len == 0 && e->r[i - 1].len == 0 && e->r[i - 1].off == r->off) {
+            say(e, NPSOFF_ERR_ARGUMENT, "two edits insert at the same place; make them one at a time");
+            break;
+        }
+        prev_end = r->off + r->len;
+        size -= r->len;
+        if (r->rep_len > SIZE_MAX - 1 - size) {
+            say(e, NPSOFF_ERR_LIMIT, "the edited text is too large");
+            break;
+        }
+        size += r->rep_len;
+    }
+    *size_out = size;
+}
+
+/* s's text from `from` with the replacements r[0..n) made, up to `to`, into buf; its length. */
+static size_t compose(const npsoff_source *s, const repl *r, size_t n, size_t from, size_t to, char *buf) {
+    size_t o = 0;
+    for (size_t i = 0; i < n; i++) {
+        memcpy(buf + o, s->text + from, r[i].off - from);
+        o += r[i].off - from;
+        if (r[i].rep_len) memcpy(buf + o, r[i].rep, r[i].rep_len);
+        o += r[i].rep_len;
+        from = r[i].off + r[i].len;
+    }
+    memcpy(buf + o, s->text + from, to - from);
+    return o + (to - from);
+}
+
+static void editor_release(editor *e) {
+    for (size_t i = 0; i < e->nr; i++)
+        common_free(e->r[i].rep);
+    common_free(e->r);
+}
+
 npsoff_status npsoff_source_edit(const npsoff_source *s, const npsoff_edit *edits, size_t nedits, char **out,
                                  size_t *out_len, char *why, size_t nwhy) {
     if (why && nwhy) why[0] = '\0';
@@ -1006,54 +1093,67 @@ npsoff_status npsoff_source_edit(const npsoff_source *s, const npsoff_edit *edit
     *out = NULL;
     *out_len = 0;
     editor e = {s, NULL, 0, 0, why, nwhy, NPSOFF_OK};
-    for (size_t i = 0; i < nedits && e.st == NPSOFF_OK; i++)
-        do_edit(&e, &edits[i]);
-    if (e.st == NPSOFF_OK && e.nr > 1) qsort(e.r, e.nr, sizeof *e.r, repl_order);
-    size_t size = s->len, prev_end = 0;
-    for (size_t i = 0; i < e.nr && e.st == NPSOFF_OK; i++) {
-        const repl *r = &e.r[i];
-        if (r->off < prev_end || r->off > s->len || r->len > s->len - r->off) {
-            say(&e, NPSOFF_ERR_ARGUMENT, "two edits touch the same place; make them one at a time");
-            break;
-        }
-        /* Two insertions at one place from different edits would interleave unpredictably. */
-        if (i > 0 && r->len == 0 && e.r[i - 1].len == 0 && e.r[i - 1].off == r->off) {
-            say(&e, NPSOFF_ERR_ARGUMENT, "two edits insert at the same place; make them one at a time");
-            break;
-        }
-        prev_end = r->off + r->len;
-        size -= r->len;
-        if (r->rep_len > SIZE_MAX - 1 - size) {
-            say(&e, NPSOFF_ERR_LIMIT, "the edited text is too large");
-            break;
-        }
-        size += r->rep_len;
-    }
+    size_t size = 0;
+    plan_edits(&e, edits, nedits, &size);
     char *buf = NULL;
     if (e.st == NPSOFF_OK) {
         buf = text_block(size + 1);
         if (!buf) say(&e, NPSOFF_ERR_NOMEM, "out of memory");
     }
     if (e.st == NPSOFF_OK) {
-        size_t o = 0, from = 0;
-        for (size_t i = 0; i < e.nr; i++) {
-            const repl *r = &e.r[i];
-            memcpy(buf + o, s->text + from, r->off - from);
-            o += r->off - from;
-            if (r->rep_len) memcpy(buf + o, r->rep, r->rep_len);
-            o += r->rep_len;
-            from = r->off + r->len;
-        }
-        memcpy(buf + o, s->text + from, s->len - from);
-        o += s->len - from;
+        size_t o = compose(s, e.r, e.nr, 0, s->len, buf);
         buf[o] = '\0';
         *out = buf;
         *out_len = o;
     }
-    for (size_t i = 0; i < e.nr; i++)
-        common_free(e.r[i].rep);
-    common_free(e.r);
+    editor_release(&e);
     return e.st;
+}
+
+npsoff_status npsoff_source_edit_span(const npsoff_source *s, const npsoff_edit *edits, size_t nedits,
+                                      npsoff_edit_span *span, char *why, size_t nwhy) {
+    if (why && nwhy) why[0] = '\0';
+    if (!s || !span || (!edits && nedits)) return NPSOFF_ERR_ARGUMENT;
+    memset(span, 0, sizeof *span);
+    editor e = {s, NULL, 0, 0, why, nwhy, NPSOFF_OK};
+    size_t size = 0;
+    plan_edits(&e, edits, nedits, &size);
+    if (e.st == NPSOFF_OK && e.nr > 0) {
+        /* From the first replacement to the end of the last, then the bytes both ends share
+         * trimmed away (a value set to what it was changes nothing). */
+        size_t from = e.r[0].off, to = e.r[e.nr - 1].off + e.r[e.nr - 1].len;
+        size_t n = size - (s->len - (to - from)); /* the new bytes of [from, to) */
+        char *buf = common_malloc(n + 1);
+        if (!buf) {
+            say(&e, NPSOFF_ERR_NOMEM, "out of memory");
+        } else {
+            n = compose(s, e.r, e.nr, from, to, buf);
+            size_t old = to - from, pre = 0, suf = 0;
+            while (pre < n && pre < old && buf[pre] == s->text[from + pre])
+                pre++;
+            while (suf < n - pre && suf < old - pre && buf[n - 1 - suf] == s->text[to - 1 - suf])
+                suf++;
+            memmove(buf, buf + pre, n - pre - suf);
+            buf[n - pre - suf] = '\0';
+            span->offset = from + pre;
+            span->length = old - pre - suf;
+            span->bytes = buf;
+            span->nbytes = n - pre - suf;
+        }
+    }
+    if (e.st == NPSOFF_OK && !span->bytes) {
+        span->offset = 0;
+        span->bytes = common_calloc(1, 1);
+        if (!span->bytes) say(&e, NPSOFF_ERR_NOMEM, "out of memory");
+    }
+    editor_release(&e);
+    return e.st;
+}
+
+void npsoff_edit_span_free(npsoff_edit_span *span) {
+    if (!span) return;
+    common_free(span->bytes);
+    span->bytes = NULL;
 }
 
 void npsoff_edit_free(char *text) { common_free(text); }

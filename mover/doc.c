@@ -405,21 +405,77 @@ bool mover_doc_set_text(mover_doc *d, const char *text, size_t len, bool record)
     return true;
 }
 
+/* Byte k of the text the span makes of the current one (the current text with bytes
+ * [offset, offset + length) replaced by the span's). */
+static char spanned(const mover_doc *d, const npsoff_edit_span *sp, size_t k) {
+    if (k < sp->offset) return d->text[k];
+    if (k - sp->offset < sp->nbytes) return sp->bytes[k - sp->offset];
+    return d->text[k - sp->nbytes + sp->length];
+}
+
+/* The change the span makes, exactly as diff() finds it between the current text and the one
+ * the span makes (the longest common prefix, then the longest common suffix that does not
+ * overlap it), without making that text: outside the span the two are the same bytes. */
+static bool span_change(const mover_doc *d, const npsoff_edit_span *sp, mover_change *c) {
+    size_t len = d->len - sp->length + sp->nbytes, max = d->len < len ? d->len : len;
+    size_t pre = sp->offset < max ? sp->offset : max;
+    while (pre < max && d->text[pre] == spanned(d, sp, pre))
+        pre++;
+    size_t tail = d->len - sp->offset - sp->length; /* the bytes after the span, the same in both */
+    size_t suf = tail < max - pre ? tail : max - pre;
+    while (suf < max - pre && d->text[d->len - 1 - suf] == spanned(d, sp, len - 1 - suf))
+        suf++;
+    c->off = pre;
+    c->old_len = d->len - pre - suf;
+    c->new_len = len - pre - suf;
+    c->old_bytes = dup_bytes(d->text + pre, c->old_len);
+    c->new_bytes = malloc(c->new_len + 1);
+    if (!c->old_bytes || !c->new_bytes) {
+        change_free(c);
+        return false;
+    }
+    for (size_t k = 0; k < c->new_len; k++)
+        c->new_bytes[k] = spanned(d, sp, pre + k);
+    c->new_bytes[c->new_len] = '\0';
+    return true;
+}
+
+/* The edits are made on the text where it is (npsoff_source_edit_span: a few bytes), not as a
+ * new text of the file's size compared with it: the result is the one mover_doc_set_text gives
+ * the edited text, bytes, history and all. */
 bool mover_doc_edit(mover_doc *d, const npsoff_edit *edits, size_t n, char *why, size_t nwhy) {
     if (!d->src) {
         snprintf(why, nwhy,
                  "the text does not parse: fix the errors listed (undo, or reload) before editing");
         return false;
     }
-    char *out = NULL;
-    size_t len = 0;
-    npsoff_status st = npsoff_source_edit(d->src, edits, n, &out, &len, why, nwhy);
+    size_t slen = 0;
+    (void)npsoff_source_text(d->src, &slen);
+    if (slen != d->len) { /* never: compile() makes the source of the text as it is */
+        snprintf(why, nwhy, "the text changed since it was compiled: reload it");
+        return false;
+    }
+    npsoff_edit_span sp;
+    npsoff_status st = npsoff_source_edit_span(d->src, edits, n, &sp, why, nwhy);
     if (st != NPSOFF_OK) {
         if (!why[0]) snprintf(why, nwhy, "%s", npsoff_status_string(st));
         return false;
     }
-    bool ok = mover_doc_set_text(d, out, len, true);
-    npsoff_edit_free(out);
+    mover_change c;
+    bool ok = span_change(d, &sp, &c);
+    npsoff_edit_span_free(&sp);
+    if (ok && c.old_len == 0 && c.new_len == 0) {
+        change_free(&c);
+        return true;
+    }
+    if (ok && !apply_change(d, &c, false)) {
+        change_free(&c);
+        ok = false;
+    }
+    if (ok) {
+        history_clear(&d->redo);
+        if (!history_push(&d->undo, c)) change_free(&c);
+    }
     if (!ok) snprintf(why, nwhy, "out of memory");
     return ok;
 }

@@ -149,6 +149,22 @@ npsoff_status npsoff_source_edit(const npsoff_source *src, const npsoff_edit *ed
                                  char **out, size_t *out_len, char *why, size_t nwhy);
 void npsoff_edit_free(char *text);
 
+/* What npsoff_source_edit makes of the edits, as one replacement of src's text: bytes
+ * [offset, offset + length) of it become bytes[0..nbytes) (NUL-terminated), the smallest span
+ * that does it (the edited text is the same bytes outside it; edits that change nothing give
+ * length and nbytes 0).  For an editor that changes its own copy of the text in place, so that
+ * no new text of the file's size is made (the Mover Tool: a million-polygon text is 131 MB).
+ * The same checks and statuses as npsoff_source_edit; free with npsoff_edit_span_free. */
+typedef struct npsoff_edit_span {
+    size_t offset, length;
+    char *bytes;
+    size_t nbytes;
+} npsoff_edit_span;
+
+npsoff_status npsoff_source_edit_span(const npsoff_source *src, const npsoff_edit *edits, size_t nedits,
+                                      npsoff_edit_span *span, char *why, size_t nwhy);
+void npsoff_edit_span_free(npsoff_edit_span *span);
+
 /* Numbers are written as npsoff_format_number (npsoff.h) writes them. */
 
 #ifdef __cplusplus
