@@ -43,16 +43,74 @@ static npsoff_source *parse(const char *text) {
     return src;
 }
 
-/* Applies one edit and returns the new text (the caller frees it); st is what must come back. */
+/* What npsoff_source_edit_span gives for the edits, applied to the text: the same status and
+ * message as npsoff_source_edit, and the same text, from the smallest span that makes it. */
+static void check_span(const npsoff_source *src, const char *text, const npsoff_edit *e, size_t ne,
+                       npsoff_status want, const char *want_why, const char *want_text) {
+    npsoff_edit_span sp;
+    char why[256];
+    assert_int_equal(npsoff_source_edit_span(src, e, ne, &sp, why, sizeof why), want);
+    assert_string_equal(why, want_why);
+    if (want != NPSOFF_OK) {
+        assert_null(sp.bytes);
+        return;
+    }
+    size_t len = strlen(text);
+    assert_true(sp.offset <= len && sp.length <= len - sp.offset);
+    assert_int_equal(strlen(sp.bytes), sp.nbytes);
+    size_t n = len - sp.length + sp.nbytes;
+    char *got = malloc(n + 1);
+    memcpy(got, text, sp.offset);
+    memcpy(got + sp.offset, sp.bytes, sp.nbytes);
+    memcpy(got + sp.offset + sp.nbytes, text + sp.offset + sp.length, len - sp.offset - sp.length);
+    got[n] = '\0';
+    assert_string_equal(got, want_text);
+    /* the smallest: its ends differ from the text's bytes they replace */
+    if (sp.length && sp.nbytes) {
+        assert_true(sp.bytes[0] != text[sp.offset]);
+        assert_true(sp.bytes[sp.nbytes - 1] != text[sp.offset + sp.length - 1]);
+    }
+    free(got);
+    npsoff_edit_span_free(&sp);
+    assert_null(sp.bytes);
+}
+
+/* Applies one edit and returns the new text (the caller frees it); st is what must come back.
+ * Every edit is made as a span too (check_span). */
 static char *edit1(const char *text, const npsoff_edit *e, npsoff_status want, char *why) {
     npsoff_source *src = parse(text);
     char *out = NULL;
     size_t n = 0;
     char buf[256];
     assert_int_equal(npsoff_source_edit(src, e, 1, &out, &n, why ? why : buf, 256), want);
+    check_span(src, text, e, 1, want, why ? why : buf, out);
     npsoff_source_free(src);
     if (want == NPSOFF_OK) assert_int_equal(strlen(out), n);
     return out;
+}
+
+/* Edits far apart are one span from the first to the last; an edit that changes nothing is an
+ * empty span. */
+static void test_span(void **state) {
+    (void)state;
+    npsoff_source *src = parse(crate);
+    npsoff_edit_arg m = {false, 3, NULL}, same = {false, 2.5, NULL};
+    npsoff_edit two[2] = {{NPSOFF_EDIT_SET_FIELD, "defphysics", NULL, "mass_amount", 0, &m, 1, NULL, 0},
+                          {NPSOFF_EDIT_REMOVE_BLOCK, "defforce", "push", NULL, 0, NULL, 0, NULL, 0}};
+    char *out = NULL;
+    size_t n = 0;
+    assert_int_equal(npsoff_source_edit(src, two, 2, &out, &n, NULL, 0), NPSOFF_OK);
+    check_span(src, crate, two, 2, NPSOFF_OK, "", out);
+    npsoff_edit_free(out);
+    npsoff_edit one = {NPSOFF_EDIT_SET_FIELD, "defphysics", NULL, "mass_amount", 0, &same, 1, NULL, 0};
+    npsoff_edit_span sp;
+    assert_int_equal(npsoff_source_edit_span(src, &one, 1, &sp, NULL, 0), NPSOFF_OK);
+    assert_int_equal(sp.length, 0);
+    assert_int_equal(sp.nbytes, 0);
+    assert_string_equal(sp.bytes, "");
+    npsoff_edit_span_free(&sp);
+    assert_int_equal(npsoff_source_edit_span(NULL, &one, 1, &sp, NULL, 0), NPSOFF_ERR_ARGUMENT);
+    npsoff_source_free(src);
 }
 
 static npsoff_edit_arg num(double v) { return (npsoff_edit_arg){false, v, NULL}; }
@@ -319,6 +377,7 @@ int main(void) {
         cmocka_unit_test_setup(test_outline, testutil_cmocka_alloc),
         cmocka_unit_test_setup(test_jet_compiles_after_edit, testutil_cmocka_alloc),
         cmocka_unit_test_setup(test_source_compile, testutil_cmocka_alloc),
+        cmocka_unit_test_setup(test_span, testutil_cmocka_alloc),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }

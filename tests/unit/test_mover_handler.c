@@ -524,10 +524,65 @@ static void test_edit_grows_in_place(void **state) {
     remove(grow);
 }
 
+/* mover_doc_edit makes the edit where the text is (npsoff_source_edit_span) and records the
+ * change diff() finds between the text and the edited one: the same history, changed lines
+ * and bytes as the edited text given whole to mover_doc_set_text, also where the new bytes
+ * begin like the ones after them (a new field's indent before the next field's). */
+static void test_edit_as_span(void **state) {
+    (void)state;
+    char pa[300], pb[300], why[256];
+    snprintf(pa, sizeof pa, "%s/span_a.off", dir);
+    snprintf(pb, sizeof pb, "%s/span_b.off", dir);
+    write_file(pa, original, original_len);
+    write_file(pb, original, original_len);
+    mover_doc *a = mover_doc_open(pa, why, sizeof why), *b = mover_doc_open(pb, why, sizeof why);
+    assert_non_null(a);
+    assert_non_null(b);
+    npsoff_edit_arg c[3] = {{false, 1, NULL}, {false, 0.5, NULL}, {false, 0, NULL}}, m = {false, 16000, NULL};
+    /* a field removed (its line and the next begin alike), added again (a new line), a value */
+    npsoff_edit edits[3] = {
+        {NPSOFF_EDIT_REMOVE_FIELD, "defphysics", NULL, "mass_center", 0, NULL, 0, NULL, 0},
+        {NPSOFF_EDIT_SET_FIELD, "defphysics", NULL, "mass_center", 0, c, 3, NULL, 0},
+        {NPSOFF_EDIT_SET_FIELD, "defphysics", NULL, "mass_amount", 0, &m, 1, NULL, 0}};
+    for (size_t k = 0; k < 3; k++) {
+        char *out = NULL;
+        size_t n = 0;
+        assert_int_equal(npsoff_source_edit(b->src, &edits[k], 1, &out, &n, why, sizeof why), NPSOFF_OK);
+        assert_true(mover_doc_set_text(b, out, n, true));
+        npsoff_edit_free(out);
+        assert_true(mover_doc_edit(a, &edits[k], 1, why, sizeof why));
+        assert_int_equal(a->len, b->len);
+        assert_memory_equal(a->text, b->text, a->len);
+        assert_int_equal(a->undo.n, b->undo.n);
+        assert_int_equal(a->revision, b->revision);
+        if (a->undo.n) {
+            const mover_change *x = &a->undo.items[a->undo.n - 1], *y = &b->undo.items[b->undo.n - 1];
+            assert_int_equal(x->off, y->off);
+            assert_int_equal(x->old_len, y->old_len);
+            assert_int_equal(x->new_len, y->new_len);
+            assert_memory_equal(x->old_bytes, y->old_bytes, x->old_len);
+            assert_memory_equal(x->new_bytes, y->new_bytes, x->new_len);
+        }
+        assert_int_equal(a->nchanged, b->nchanged);
+        if (a->nchanged) assert_memory_equal(a->changed, b->changed, a->nchanged * sizeof *a->changed);
+    }
+    /* the value it has already: no change, nothing recorded */
+    size_t n = a->undo.n;
+    uint64_t rev = a->revision;
+    assert_true(mover_doc_edit(a, &edits[2], 1, why, sizeof why));
+    assert_int_equal(a->undo.n, n);
+    assert_int_equal(a->revision, rev);
+    mover_doc_free(a);
+    mover_doc_free(b);
+    remove(pa);
+    remove(pb);
+}
+
 int main(void) {
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(test_keep_memory),
         cmocka_unit_test(test_edit_grows_in_place),
+        cmocka_unit_test(test_edit_as_span),
         cmocka_unit_test(test_hello),
         cmocka_unit_test(test_bad_messages),
         cmocka_unit_test(test_edit_undo_redo),

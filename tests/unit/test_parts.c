@@ -487,7 +487,15 @@ static void test_again(void **state) {
         {"defpmesh", 0, 0, "defpoly 0 0 1 3 0 0 0 2 0 0 0 2 0\n"}, /* near the end */
         {"defpoly", 0, 0, "defpoly 0 0 1 3 0 0 0 1 0 0 0 1 0\n"},  /* at the first split point */
         {"/* a generated", 0, 0, "\xEF\xBB\xBF"},                  /* at the very start */
+        {"defpoly", 0, 0, NULL}, /* longer than the room the source's copy has: a new one */
     };
+    /* A comment of 70 kB: more than the 4 kB and 1/64 of the text a source's copy grows into. */
+    static char big[70000];
+    memset(big, 'x', sizeof big - 1);
+    memcpy(big, "/* ", 3);
+    memcpy(big + sizeof big - 5, " */\n", 4);
+    big[sizeof big - 1] = '\0';
+    edits[sizeof edits / sizeof edits[0] - 1].put = big;
     npsoff_source *src = NULL;
     npsoff_diags *s = npsoff_diags_new(0);
     npsoff_ir *ir = NULL;
