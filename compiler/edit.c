@@ -18,7 +18,8 @@
 struct npsoff_source {
     char *text;
     size_t len;
-    size_t cap; /* bytes allocated for text: the next version is written over it when it fits */
+    size_t cap;    /* bytes allocated for text: the next version is written over it when it fits */
+    bool borrowed; /* text is the caller's (npsoff_source_compile_borrowed) */
     size_t bom;
     const char *eol;
     ast_file ast;
@@ -160,9 +161,10 @@ static npsoff_source *source_over(const char *path, char *buf, size_t len, size_
         return NULL;
     }
     s->text = buf;
-    s->text[len] = '\0';
+    if (cap) s->text[len] = '\0'; /* else borrowed: the caller's, NUL-terminated already */
     s->len = len;
     s->cap = cap;
+    s->borrowed = cap == 0;
     s->bom = len >= 3 && memcmp(s->text, "\xEF\xBB\xBF", 3) == 0 ? 3 : 0;
     const char *nl = memchr(s->text, '\n', len);
     s->eol = nl && nl > s->text && nl[-1] == '\r' ? "\r\n" : "\n";
@@ -188,7 +190,8 @@ static npsoff_source *source_next(const char *path, const char *text, size_t len
     *known = false;
     uintptr_t buf = prev ? (uintptr_t)prev->text : 0, at = (uintptr_t)text;
     bool apart = buf && (at + len <= buf || at >= buf + prev->cap);
-    if (!prev || !prev->cache.nparts || !apart || len >= prev->cap) return source_new(path, text, len);
+    if (!prev || prev->borrowed || !prev->cache.nparts || !apart || len >= prev->cap)
+        return source_new(path, text, len);
     compile_text_change(prev->text, prev->len, text, len, &change[0], &change[1]);
     size_t pre = change[0], suf = change[1];
     memmove(prev->text + len - suf, prev->text + prev->len - suf, suf);
@@ -271,18 +274,40 @@ npsoff_status npsoff_source_compile(const char *path, const char *text, size_t l
     return npsoff_source_compile_again(path, text, len, options, sink, NULL, src, ir);
 }
 
-npsoff_status npsoff_source_compile_again(const char *path, const char *text, size_t len,
-                                          const npsoff_lint_options *options, npsoff_diags *sink,
-                                          npsoff_source *prev, npsoff_source **src, npsoff_ir **ir) {
+/* npsoff_source_compile_again and npsoff_source_compile_borrowed: borrow says which; given,
+ * the change the caller says it made (borrowed only). */
+static npsoff_status compile_next(const char *path, const char *text, size_t len,
+                                  const npsoff_lint_options *options, npsoff_diags *sink, npsoff_source *prev,
+                                  bool borrow, const npsoff_text_change *given, npsoff_source **src,
+                                  npsoff_ir **ir) {
     if (src) *src = NULL;
     if (ir) *ir = NULL;
-    if (!src || !sink || (!text && len)) {
+    if (!src || !sink || (!text && len) || (borrow && (!text || text[len] != '\0'))) {
         npsoff_source_free(prev);
         return NPSOFF_ERR_ARGUMENT;
     }
     size_t change[2] = {0, 0};
     bool known = false;
-    npsoff_source *s = source_next(path, text, len, prev, change, &known);
+    if (given && prev) { /* checked against the lengths: a change that does not fit is refused */
+        if (given->offset > prev->len || given->old_length > prev->len - given->offset ||
+            len != prev->len - given->old_length + given->new_length) {
+            npsoff_source_free(prev);
+            return NPSOFF_ERR_ARGUMENT;
+        }
+        change[0] = given->offset;
+        change[1] = prev->len - given->offset - given->old_length;
+        known = true;
+    } else if (prev && prev->borrowed) {
+        known = true; /* its text is the caller's, changed since: every byte counts as changed */
+    }
+    npsoff_source *s = NULL;
+    if (borrow) {
+        s = source_over(path, (char *)(uintptr_t)text, len, 0);
+    } else {
+        bool reused = false;
+        s = source_next(path, text, len, prev, change, &reused);
+        known = known || reused;
+    }
     if (!s) {
         npsoff_source_free(prev);
         return NPSOFF_ERR_NOMEM;
@@ -317,11 +342,24 @@ npsoff_status npsoff_source_compile_again(const char *path, const char *text, si
     return st;
 }
 
+npsoff_status npsoff_source_compile_again(const char *path, const char *text, size_t len,
+                                          const npsoff_lint_options *options, npsoff_diags *sink,
+                                          npsoff_source *prev, npsoff_source **src, npsoff_ir **ir) {
+    return compile_next(path, text, len, options, sink, prev, false, NULL, src, ir);
+}
+
+npsoff_status npsoff_source_compile_borrowed(const char *path, const char *text, size_t len,
+                                             const npsoff_lint_options *options, npsoff_diags *sink,
+                                             npsoff_source *prev, const npsoff_text_change *change,
+                                             npsoff_source **src, npsoff_ir **ir) {
+    return compile_next(path, text, len, options, sink, prev, true, change, src, ir);
+}
+
 void npsoff_source_free(npsoff_source *s) {
     if (!s) return;
     ast_file_release(&s->ast);
     compile_cache_release(&s->cache);
-    common_free(s->text);
+    if (!s->borrowed) common_free(s->text);
     common_free(s->line_start);
     common_free(s->blocks);
     common_free(s->block_nodes);

@@ -202,7 +202,8 @@ static void compute_reach(mover_doc *d) {
     free(neutral);
 }
 
-static void compile(mover_doc *d) {
+/* change: what the last change of the text did to it (NULL: the text is new, or unknown). */
+static void compile(mover_doc *d, const npsoff_text_change *change) {
     double t0 = now_ms();
     npsoff_diags_clear(d->diags);
     npsoff_source *prev = d->src;
@@ -210,10 +211,11 @@ static void compile(mover_doc *d) {
     npsoff_ir *ir = NULL;
     npsoff_lint_options opt = {0};
     opt.threads = d->threads;
-    /* One parse for both: the compiled object and the source the next edit is made against.
-     * What the edit left alone of the previous text is not parsed again (edit.h). */
+    /* One parse for both: the compiled object and the source the next edit is made against,
+     * which refers to the text here (no copy of it: a million-polygon text is 131 MB).  What
+     * the change left alone of the previous text is not parsed again (edit.h). */
     npsoff_status st =
-        npsoff_source_compile_again(d->path, d->text, d->len, &opt, d->diags, prev, &d->src, &ir);
+        npsoff_source_compile_borrowed(d->path, d->text, d->len, &opt, d->diags, prev, change, &d->src, &ir);
     npsoff_diags_sort(d->diags);
     d->stale = true;
     if (st == NPSOFF_OK && ir) {
@@ -381,7 +383,8 @@ static bool apply_change(mover_doc *d, const mover_change *c, bool reverse) {
     mark_change(d, c->off, cut_len, put_len);
     clear_changes_if_clean(d);
     d->revision++;
-    compile(d);
+    npsoff_text_change change = {c->off, cut_len, put_len};
+    compile(d, &change);
     return true;
 }
 
@@ -534,7 +537,7 @@ void mover_doc_compile(mover_doc *d) {
         d->base_len = d->disk_len;
     }
     if (!d->base) set_base(d);
-    compile(d);
+    compile(d, NULL);
 }
 
 mover_doc *mover_doc_read(const char *path, unsigned threads, char *why, size_t nwhy) {
@@ -599,7 +602,7 @@ mover_doc *mover_doc_open_text(const char *name, const char *dir, const char *te
     }
     d->len = d->disk_len = len;
     set_base(d);
-    compile(d);
+    compile(d, NULL);
     return d;
 }
 
@@ -817,6 +820,6 @@ bool mover_doc_reload(mover_doc *d, char *why, size_t nwhy) {
     set_base(d);
     d->nchanged = 0;
     d->revision++;
-    compile(d);
+    compile(d, NULL);
     return true;
 }

@@ -54,6 +54,27 @@ npsoff_status npsoff_source_compile_again(const char *path, const char *text, si
                                           const npsoff_lint_options *options, npsoff_diags *sink,
                                           npsoff_source *prev, npsoff_source **src, npsoff_ir **ir);
 
+/* What changed between two versions of a text: bytes [offset, offset + old_length) of the
+ * earlier became new_length bytes. */
+typedef struct npsoff_text_change {
+    size_t offset, old_length, new_length;
+} npsoff_text_change;
+
+/* npsoff_source_compile_again for an editor that holds the text itself: the same results, but
+ * the source keeps no copy of the text.  It refers to text[0..len] (text[len] must be '\0',
+ * else NPSOFF_ERR_ARGUMENT), which the caller keeps alive and unchanged as long as the source
+ * lives, and changes only just before passing the source as prev to the next call, saying
+ * what it changed in `change` (the text may also have moved).  A change that does not fit
+ * prev's length and len is NPSOFF_ERR_ARGUMENT (prev is freed, as always); change NULL, or a
+ * prev of npsoff_source_compile_again, are fine (a borrowed prev with change NULL parses the
+ * whole text again).  Only the parts the change touched are parsed again, as with
+ * npsoff_source_compile_again.  The Mover Tool's documents compile this way: a million-polygon
+ * text is 131 MB a copy. */
+npsoff_status npsoff_source_compile_borrowed(const char *path, const char *text, size_t len,
+                                             const npsoff_lint_options *options, npsoff_diags *sink,
+                                             npsoff_source *prev, const npsoff_text_change *change,
+                                             npsoff_source **src, npsoff_ir **ir);
+
 /* The text as parsed (NUL-terminated) and its length. */
 const char *npsoff_source_text(const npsoff_source *src, size_t *len);
 

@@ -504,11 +504,21 @@ static void test_again(void **state) {
     assert_int_equal(st, NPSOFF_OK);
     assert_non_null(src);
     npsoff_ir_free(ir);
+    /* The same edits compiled with the text borrowed (the source keeps no copy; told what
+     * changed), from the previous borrowed source: the same results again. */
+    npsoff_source *bsrc = NULL;
+    npsoff_diags *bs = npsoff_diags_new(0);
+    npsoff_ir *bir = NULL;
+    assert_int_equal(npsoff_source_compile_borrowed("e.off", text, len, &small, bs, NULL, NULL, &bsrc, &bir),
+                     NPSOFF_OK);
+    assert_non_null(bsrc);
+    assert_ptr_equal(npsoff_source_text(bsrc, NULL), text); /* no copy */
+    npsoff_ir_free(bir);
     for (size_t e = 0; e < sizeof edits / sizeof edits[0]; e++) {
-        size_t nlen;
-        char *next =
-            splice(text, len, find(text, edits[e].at, edits[e].nth), edits[e].cut, edits[e].put, &nlen);
-        free(text);
+        size_t nlen, at = find(text, edits[e].at, edits[e].nth);
+        char *next = splice(text, len, at, edits[e].cut, edits[e].put, &nlen);
+        npsoff_text_change change = {at, edits[e].cut, strlen(edits[e].put)};
+        free(text); /* the borrowed source's text: it is told what changed, and never reads it */
         text = next;
         len = nlen;
         /* from scratch, without the fast path */
@@ -531,8 +541,26 @@ static void test_again(void **state) {
         char what[64];
         snprintf(what, sizeof what, "compile again after edit %zu", e);
         assert_same(what, "e.off", want.p, got.p);
-        free(want.p);
         free(got.p);
+        /* borrowed; edit 3 without its change (the whole text parsed again) */
+        npsoff_diags_clear(bs);
+        bir = NULL;
+        npsoff_source *bprev = bsrc;
+        bsrc = NULL;
+        st = npsoff_source_compile_borrowed("e.off", text, len, &small, bs, bprev, e == 3 ? NULL : &change,
+                                            &bsrc, &bir);
+        buf got2 = {0};
+        put_source(&got2, st, bs, bsrc, bir);
+        snprintf(what, sizeof what, "compile borrowed after edit %zu", e);
+        assert_same(what, "e.off", want.p, got2.p);
+        if (bsrc) assert_ptr_equal(npsoff_source_text(bsrc, NULL), text);
+        free(got2.p);
+        npsoff_ir_free(bir);
+        if (!bsrc) {
+            st = npsoff_source_compile_borrowed("e.off", text, len, &small, bs, NULL, NULL, &bsrc, &bir);
+            npsoff_ir_free(bir);
+        }
+        free(want.p);
         npsoff_ir_free(ir);
         npsoff_ir_free(ir1);
         npsoff_source_free(src1);
@@ -544,6 +572,21 @@ static void test_again(void **state) {
         }
     }
     npsoff_source_free(src);
+    src = NULL;
+    /* a change that does not fit the lengths is refused (the source given is freed) */
+    npsoff_text_change wrong = {len, 5, 0};
+    bir = NULL;
+    assert_int_equal(npsoff_source_compile_borrowed("e.off", text, len, &small, bs, bsrc, &wrong, &src, &bir),
+                     NPSOFF_ERR_ARGUMENT);
+    assert_null(src);
+    assert_null(bir);
+    /* a text not NUL-terminated where it ends cannot be borrowed */
+    assert_int_equal(
+        npsoff_source_compile_borrowed("e.off", text, len - 1, &small, bs, NULL, NULL, &src, &bir),
+        text[len - 1] ? NPSOFF_ERR_ARGUMENT : NPSOFF_OK);
+    npsoff_source_free(src);
+    npsoff_ir_free(bir);
+    npsoff_diags_free(bs);
     npsoff_diags_free(s);
     free(text);
 }
