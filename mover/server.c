@@ -475,7 +475,7 @@ static void *compile_docs(void *arg) {
     __atomic_store_n(&s->compiled, 1, __ATOMIC_RELEASE);
     struct lws_context *ctx = running_ctx;
     if (ctx) lws_cancel_service(ctx);
-    /* The drive reads the documents (it compiles their texts again, as offc sim would); the
+    /* The drive reads the documents (it shares their compiled objects: npsoff_ir_share); the
      * loop meanwhile only answers hellos, which read them too. */
     mover_drive_setup setup = mover_drive_default_setup();
     s->built = n ? mover_drive_new(docs, n, &setup) : NULL;
