@@ -877,17 +877,21 @@ npsoff_status npsoff_ir_share(const npsoff_ir *ir, npsoff_ir **out) {
     else if (ir->release == release_share)
         origin = ((const share_internal *)ir->internal)->origin;
     if (!origin) return NPSOFF_ERR_ARGUMENT;
-        /* The small arrays: copied into one block, so the share's owner may change them. */
-#define SHARED_ARRAYS(X)                                                                                     \
-    X(forces, nforces)                                                                                       \
-    X(global_forces, nglobal_forces)                                                                         \
-    X(materials, nmaterials) X(lights, nlights) X(lmodels, nlmodels) X(textures, ntextures)                  \
-        X(controls, ncontrols) X(mappings, nmappings) X(keys, nkeys) X(meshes, nmeshes)                      \
-            X(primitives, nprimitives)
+    /* The small arrays: copied into one block, so the share's owner may change them.  Counts
+     * of arrays an IR holds in memory: their sizes cannot overflow. */
     size_t at = 0;
-    /* Counts of arrays an IR holds in memory: their sizes cannot overflow. */
-#define ROOM(a, n) size_t off_##a = share_room(&at, ir->n, sizeof *ir->a);
-    SHARED_ARRAYS(ROOM)
+#define ROOM(a, n) const size_t off_##a = share_room(&at, ir->n, sizeof *ir->a)
+    ROOM(forces, nforces);
+    ROOM(global_forces, nglobal_forces);
+    ROOM(materials, nmaterials);
+    ROOM(lights, nlights);
+    ROOM(lmodels, nlmodels);
+    ROOM(textures, ntextures);
+    ROOM(controls, ncontrols);
+    ROOM(mappings, nmappings);
+    ROOM(keys, nkeys);
+    ROOM(meshes, nmeshes);
+    ROOM(primitives, nprimitives);
 #undef ROOM
     npsoff_ir *s = common_calloc(1, sizeof *s);
     share_internal *sh = s ? common_calloc(1, sizeof *sh) : NULL;
@@ -899,13 +903,24 @@ npsoff_status npsoff_ir_share(const npsoff_ir *ir, npsoff_ir **out) {
     }
     *s = *ir;
 #define COPY(a, n)                                                                                           \
-    if (ir->a) {                                                                                             \
-        s->a = (void *)(block + off_##a);                                                                    \
-        if (ir->n) memcpy(s->a, ir->a, ir->n * sizeof *ir->a);                                               \
-    }
-    SHARED_ARRAYS(COPY)
+    do {                                                                                                     \
+        if (ir->a) {                                                                                         \
+            s->a = (void *)(block + off_##a);                                                                \
+            if (ir->n) memcpy(s->a, ir->a, ir->n * sizeof *ir->a);                                           \
+        }                                                                                                    \
+    } while (0)
+    COPY(forces, nforces);
+    COPY(global_forces, nglobal_forces);
+    COPY(materials, nmaterials);
+    COPY(lights, nlights);
+    COPY(lmodels, nlmodels);
+    COPY(textures, ntextures);
+    COPY(controls, ncontrols);
+    COPY(mappings, nmappings);
+    COPY(keys, nkeys);
+    COPY(meshes, nmeshes);
+    COPY(primitives, nprimitives);
 #undef COPY
-#undef SHARED_ARRAYS
     __atomic_add_fetch(&origin->refs, 1, __ATOMIC_RELAXED);
     sh->origin = origin;
     sh->block = block;
