@@ -163,6 +163,7 @@ static npsoff_status finish(compile_ctx *cc, npsoff_status st, npsoff_lint_stats
         } else {
             ir->internal = in;
             ir->release = release_compiled;
+            in->refs = 1;
             arena_init(&in->mem);
             /* A number that overflows in SI stops here: what is computed from it means nothing. */
             if (!lower_ir(cc, ir))
@@ -670,19 +671,9 @@ static bool part_spoke(const compile_part *p) {
            npsoff_diags_dropped(p->sink);
 }
 
-npsoff_status compile_buffer_again(const char *name, const void *data, size_t size,
-                                   const npsoff_lint_options *options, npsoff_diags *sink, npsoff_ir **out,
-                                   ast_file *ast, compile_cache *cache) {
-    if (out) *out = NULL;
-    if (!sink || !ast || !cache || (!data && size)) return NPSOFF_ERR_ARGUMENT;
-    const unsigned char *text = data ? data : (const unsigned char *)"";
-    source_input in = {name ? name : "<buffer>", text, -1, size, options, sink};
-    /* Parts of about this size: an edit parses one of them again. */
-    const uint64_t part_bytes = options && options->part_bytes ? options->part_bytes : (uint64_t)1 << 18;
-
-    /* What changed: the bytes between the common prefix and the common suffix. */
-    const unsigned char *old = (const unsigned char *)cache->text;
-    size_t oldlen = cache->nparts ? cache->len : 0, nold = cache->nparts;
+void compile_text_change(const char *old_text, size_t oldlen, const char *new_text, size_t size,
+                         size_t *pre_out, size_t *suf_out) {
+    const unsigned char *old = (const unsigned char *)old_text, *text = (const unsigned char *)new_text;
     size_t max = oldlen < size ? oldlen : size, pre = 0, suf = 0;
     enum { STEP = 256 }; /* memcmp a block at a time: a byte loop over 100 MB is noticeable */
     while (pre + STEP <= max && memcmp(old + pre, text + pre, STEP) == 0)
@@ -693,6 +684,29 @@ npsoff_status compile_buffer_again(const char *name, const void *data, size_t si
         suf += STEP;
     while (suf < max - pre && old[oldlen - 1 - suf] == text[size - 1 - suf])
         suf++;
+    *pre_out = pre;
+    *suf_out = suf;
+}
+
+npsoff_status compile_buffer_again(const char *name, const void *data, size_t size,
+                                   const npsoff_lint_options *options, npsoff_diags *sink, npsoff_ir **out,
+                                   ast_file *ast, compile_cache *cache, const size_t *change) {
+    if (out) *out = NULL;
+    if (!sink || !ast || !cache || (!data && size)) return NPSOFF_ERR_ARGUMENT;
+    const unsigned char *text = data ? data : (const unsigned char *)"";
+    source_input in = {name ? name : "<buffer>", text, -1, size, options, sink};
+    /* Parts of about this size: an edit parses one of them again. */
+    const uint64_t part_bytes = options && options->part_bytes ? options->part_bytes : (uint64_t)1 << 18;
+
+    /* What changed: the bytes between the common prefix and the common suffix. */
+    size_t oldlen = cache->nparts ? cache->len : 0, nold = cache->nparts;
+    size_t pre = 0, suf = 0;
+    if (change && nold) {
+        pre = change[0];
+        suf = change[1];
+    } else if (nold) {
+        compile_text_change(cache->text, oldlen, (const char *)text, size, &pre, &suf);
+    }
     int64_t delta = (int64_t)size - (int64_t)oldlen;
     bool same = nold && oldlen == size && pre == size;
 
@@ -813,12 +827,105 @@ npsoff_status npsoff_compile_buffer(const char *name, const void *data, size_t s
 
 void npsoff_shutdown(void) { units_shutdown(); }
 
+/* Drops one IR's hold on the memory; the last one frees it.  Atomic: a share may be freed on
+ * another thread than the IR it was made from. */
+static void internal_unref(ir_internal *in) {
+    if (!in || __atomic_sub_fetch(&in->refs, 1, __ATOMIC_ACQ_REL) != 0) return;
+    arena_release(&in->mem);
+    irb_release(&in->geometry);
+    common_free(in);
+}
+
 static void release_compiled(npsoff_ir *ir) {
-    ir_internal *in = ir->internal;
-    if (in) {
-        arena_release(&in->mem);
-        irb_release(&in->geometry);
-        common_free(in);
+    internal_unref(ir->internal);
+    common_free(ir);
+}
+
+/* ---- sharing a compiled IR (npsoff_ir_share) ---- */
+
+/* A share's own memory: its copies of the small arrays, in one block, and the compiled IR's
+ * memory it holds. */
+typedef struct share_internal {
+    ir_internal *origin;
+    void *block;
+} share_internal;
+
+static void release_share(npsoff_ir *ir) {
+    share_internal *sh = ir->internal;
+    if (sh) {
+        internal_unref(sh->origin);
+        common_free(sh->block);
+        common_free(sh);
     }
     common_free(ir);
+}
+
+/* Room for n elements of size bytes at *at in the block, 8-byte aligned (every element has a
+ * double or a pointer, or is a uint32_t); *at advances. */
+static size_t share_room(size_t *at, size_t n, size_t size) {
+    size_t off = (*at + 7) & ~(size_t)7;
+    *at = off + n * size;
+    return off;
+}
+
+npsoff_status npsoff_ir_share(const npsoff_ir *ir, npsoff_ir **out) {
+    if (out) *out = NULL;
+    if (!ir || !out) return NPSOFF_ERR_ARGUMENT;
+    ir_internal *origin = NULL;
+    if (ir->release == release_compiled)
+        origin = ir->internal;
+    else if (ir->release == release_share)
+        origin = ((const share_internal *)ir->internal)->origin;
+    if (!origin) return NPSOFF_ERR_ARGUMENT;
+    /* The small arrays: copied into one block, so the share's owner may change them.  Counts
+     * of arrays an IR holds in memory: their sizes cannot overflow. */
+    size_t at = 0;
+#define ROOM(a, n) const size_t off_##a = share_room(&at, ir->n, sizeof *ir->a)
+    ROOM(forces, nforces);
+    ROOM(global_forces, nglobal_forces);
+    ROOM(materials, nmaterials);
+    ROOM(lights, nlights);
+    ROOM(lmodels, nlmodels);
+    ROOM(textures, ntextures);
+    ROOM(controls, ncontrols);
+    ROOM(mappings, nmappings);
+    ROOM(keys, nkeys);
+    ROOM(meshes, nmeshes);
+    ROOM(primitives, nprimitives);
+#undef ROOM
+    npsoff_ir *s = common_calloc(1, sizeof *s);
+    share_internal *sh = s ? common_calloc(1, sizeof *sh) : NULL;
+    char *block = sh ? common_malloc(at ? at : 1) : NULL;
+    if (!block) {
+        common_free(sh);
+        common_free(s);
+        return NPSOFF_ERR_NOMEM;
+    }
+    *s = *ir;
+#define COPY(a, n)                                                                                           \
+    do {                                                                                                     \
+        if (ir->a) {                                                                                         \
+            s->a = (void *)(block + off_##a);                                                                \
+            if (ir->n) memcpy(s->a, ir->a, ir->n * sizeof *ir->a);                                           \
+        }                                                                                                    \
+    } while (0)
+    COPY(forces, nforces);
+    COPY(global_forces, nglobal_forces);
+    COPY(materials, nmaterials);
+    COPY(lights, nlights);
+    COPY(lmodels, nlmodels);
+    COPY(textures, ntextures);
+    COPY(controls, ncontrols);
+    COPY(mappings, nmappings);
+    COPY(keys, nkeys);
+    COPY(meshes, nmeshes);
+    COPY(primitives, nprimitives);
+#undef COPY
+    __atomic_add_fetch(&origin->refs, 1, __ATOMIC_RELAXED);
+    sh->origin = origin;
+    sh->block = block;
+    s->internal = sh;
+    s->release = release_share;
+    *out = s;
+    return NPSOFF_OK;
 }

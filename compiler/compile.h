@@ -73,10 +73,12 @@ typedef struct compile_cache {
 void compile_cache_init(compile_cache *c);
 void compile_cache_release(compile_cache *c);
 
-/* The IR's private memory. */
+/* The IR's private memory.  refs counts the IRs that use it: the compiled one and its shares
+ * (npsoff_ir_share); it goes with the last of them. */
 typedef struct ir_internal {
     arena mem;    /* names, files and the small arrays */
     irb geometry; /* owns vertices, corners, polygons, lines */
+    unsigned long refs;
 } ir_internal;
 
 /* AST (checked, without errors) to IR: every definition converted to SI, names resolved,
@@ -100,6 +102,12 @@ npsoff_status compile_buffer_ast(const char *name, const void *data, size_t size
  * (and the text is data's), so the caller keeps cache alive as long as *ast. */
 npsoff_status compile_buffer_again(const char *name, const void *data, size_t size,
                                    const npsoff_lint_options *options, npsoff_diags *sink, npsoff_ir **out,
-                                   ast_file *ast, compile_cache *cache);
+                                   ast_file *ast, compile_cache *cache, const size_t *change);
+/* What compile_buffer_again compares: the lengths of the longest common prefix of the two
+ * texts and of their longest common suffix that does not overlap it.  A caller that computed
+ * them already (edit.c, which then writes the new text over the old one) passes them in
+ * `change` ({prefix, suffix}); NULL: compared from cache->text. */
+void compile_text_change(const char *old_text, size_t oldlen, const char *new_text, size_t size, size_t *pre,
+                         size_t *suf);
 
 #endif

@@ -3,6 +3,7 @@
 #ifndef _POSIX_C_SOURCE
 #define _POSIX_C_SOURCE 200809L
 #endif
+#define _DEFAULT_SOURCE /* madvise's MADV_HUGEPAGE, which the strict POSIX mode we build in hides */
 
 #include "doc.h"
 
@@ -15,6 +16,7 @@
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+#include <sys/mman.h>
 #include <sys/stat.h>
 #include <time.h>
 #include <unistd.h>
@@ -30,6 +32,28 @@ void mover_keep_memory(void) {
     mallopt(M_MMAP_MAX, 0);             /* every block from the heap, reused once freed */
     mallopt(M_TRIM_THRESHOLD, 1 << 30); /* and the heap's top kept, up to 1 GiB */
 #endif
+}
+
+/* A large block asked for as transparent huge pages where the system grants them: every fresh
+ * 4 kB page is a fault, and on the virtual machines we measure on a fault costs a few ms per MB
+ * (a million-polygon text is 131 MB, read once and copied once).  A hint only. */
+static void advise_huge(void *p, size_t size) {
+#if defined(__linux__) && defined(MADV_HUGEPAGE)
+    const uintptr_t huge = (uintptr_t)2 << 20;
+    if (size < 2 * huge) return;
+    uintptr_t start = ((uintptr_t)p + huge - 1) & ~(huge - 1);
+    uintptr_t end = ((uintptr_t)p + size) & ~(huge - 1);
+    if (end > start) (void)madvise((void *)start, end - start, MADV_HUGEPAGE);
+#else
+    (void)p;
+    (void)size;
+#endif
+}
+
+static void *big_malloc(size_t size) {
+    void *p = malloc(size);
+    if (p) advise_huge(p, size);
+    return p;
 }
 
 /* ---- files ---- */
@@ -58,7 +82,7 @@ static char *read_all(const char *path, size_t *len, size_t *cap, struct stat *s
     }
     size_t n = (size_t)st->st_size, got = 0;
     *cap = n + 1 + text_slack(n); /* n is at most MOVER_MAX_FILE: no overflow */
-    char *buf = malloc(*cap);
+    char *buf = big_malloc(*cap);
     if (!buf) {
         snprintf(why, nwhy, "out of memory reading '%s'", path);
         close(fd);
@@ -82,7 +106,7 @@ static char *read_all(const char *path, size_t *len, size_t *cap, struct stat *s
 }
 
 static char *dup_bytes(const char *s, size_t n) {
-    char *p = malloc(n + 1);
+    char *p = big_malloc(n + 1);
     if (!p) return NULL;
     if (n) memcpy(p, s, n);
     p[n] = '\0';
@@ -178,7 +202,8 @@ static void compute_reach(mover_doc *d) {
     free(neutral);
 }
 
-static void compile(mover_doc *d) {
+/* change: what the last change of the text did to it (NULL: the text is new, or unknown). */
+static void compile(mover_doc *d, const npsoff_text_change *change) {
     double t0 = now_ms();
     npsoff_diags_clear(d->diags);
     npsoff_source *prev = d->src;
@@ -186,10 +211,11 @@ static void compile(mover_doc *d) {
     npsoff_ir *ir = NULL;
     npsoff_lint_options opt = {0};
     opt.threads = d->threads;
-    /* One parse for both: the compiled object and the source the next edit is made against.
-     * What the edit left alone of the previous text is not parsed again (edit.h). */
+    /* One parse for both: the compiled object and the source the next edit is made against,
+     * which refers to the text here (no copy of it: a million-polygon text is 131 MB).  What
+     * the change left alone of the previous text is not parsed again (edit.h). */
     npsoff_status st =
-        npsoff_source_compile_again(d->path, d->text, d->len, &opt, d->diags, prev, &d->src, &ir);
+        npsoff_source_compile_borrowed(d->path, d->text, d->len, &opt, d->diags, prev, change, &d->src, &ir);
     npsoff_diags_sort(d->diags);
     d->stale = true;
     if (st == NPSOFF_OK && ir) {
@@ -346,6 +372,7 @@ static bool apply_change(mover_doc *d, const mover_change *c, bool reverse) {
         if (len > MOVER_MAX_FILE) return false;
         cap = len + 1 + text_slack(len);
         if ((t = realloc(d->text, cap)) == NULL) return false;
+        advise_huge(t, cap);
         d->cap = cap;
     }
     memmove(t + c->off + put_len, t + c->off + cut_len, tail);
@@ -356,7 +383,8 @@ static bool apply_change(mover_doc *d, const mover_change *c, bool reverse) {
     mark_change(d, c->off, cut_len, put_len);
     clear_changes_if_clean(d);
     d->revision++;
-    compile(d);
+    npsoff_text_change change = {c->off, cut_len, put_len};
+    compile(d, &change);
     return true;
 }
 
@@ -380,21 +408,77 @@ bool mover_doc_set_text(mover_doc *d, const char *text, size_t len, bool record)
     return true;
 }
 
+/* Byte k of the text the span makes of the current one (the current text with bytes
+ * [offset, offset + length) replaced by the span's). */
+static char spanned(const mover_doc *d, const npsoff_edit_span *sp, size_t k) {
+    if (k < sp->offset) return d->text[k];
+    if (k - sp->offset < sp->nbytes) return sp->bytes[k - sp->offset];
+    return d->text[k - sp->nbytes + sp->length];
+}
+
+/* The change the span makes, exactly as diff() finds it between the current text and the one
+ * the span makes (the longest common prefix, then the longest common suffix that does not
+ * overlap it), without making that text: outside the span the two are the same bytes. */
+static bool span_change(const mover_doc *d, const npsoff_edit_span *sp, mover_change *c) {
+    size_t len = d->len - sp->length + sp->nbytes, max = d->len < len ? d->len : len;
+    size_t pre = sp->offset < max ? sp->offset : max;
+    while (pre < max && d->text[pre] == spanned(d, sp, pre))
+        pre++;
+    size_t tail = d->len - sp->offset - sp->length; /* the bytes after the span, the same in both */
+    size_t suf = tail < max - pre ? tail : max - pre;
+    while (suf < max - pre && d->text[d->len - 1 - suf] == spanned(d, sp, len - 1 - suf))
+        suf++;
+    c->off = pre;
+    c->old_len = d->len - pre - suf;
+    c->new_len = len - pre - suf;
+    c->old_bytes = dup_bytes(d->text + pre, c->old_len);
+    c->new_bytes = malloc(c->new_len + 1);
+    if (!c->old_bytes || !c->new_bytes) {
+        change_free(c);
+        return false;
+    }
+    for (size_t k = 0; k < c->new_len; k++)
+        c->new_bytes[k] = spanned(d, sp, pre + k);
+    c->new_bytes[c->new_len] = '\0';
+    return true;
+}
+
+/* The edits are made on the text where it is (npsoff_source_edit_span: a few bytes), not as a
+ * new text of the file's size compared with it: the result is the one mover_doc_set_text gives
+ * the edited text, bytes, history and all. */
 bool mover_doc_edit(mover_doc *d, const npsoff_edit *edits, size_t n, char *why, size_t nwhy) {
     if (!d->src) {
         snprintf(why, nwhy,
                  "the text does not parse: fix the errors listed (undo, or reload) before editing");
         return false;
     }
-    char *out = NULL;
-    size_t len = 0;
-    npsoff_status st = npsoff_source_edit(d->src, edits, n, &out, &len, why, nwhy);
+    size_t slen = 0;
+    (void)npsoff_source_text(d->src, &slen);
+    if (slen != d->len) { /* never: compile() makes the source of the text as it is */
+        snprintf(why, nwhy, "the text changed since it was compiled: reload it");
+        return false;
+    }
+    npsoff_edit_span sp;
+    npsoff_status st = npsoff_source_edit_span(d->src, edits, n, &sp, why, nwhy);
     if (st != NPSOFF_OK) {
         if (!why[0]) snprintf(why, nwhy, "%s", npsoff_status_string(st));
         return false;
     }
-    bool ok = mover_doc_set_text(d, out, len, true);
-    npsoff_edit_free(out);
+    mover_change c;
+    bool ok = span_change(d, &sp, &c);
+    npsoff_edit_span_free(&sp);
+    if (ok && c.old_len == 0 && c.new_len == 0) {
+        change_free(&c);
+        return true;
+    }
+    if (ok && !apply_change(d, &c, false)) {
+        change_free(&c);
+        ok = false;
+    }
+    if (ok) {
+        history_clear(&d->redo);
+        if (!history_push(&d->undo, c)) change_free(&c);
+    }
     if (!ok) snprintf(why, nwhy, "out of memory");
     return ok;
 }
@@ -453,7 +537,7 @@ void mover_doc_compile(mover_doc *d) {
         d->base_len = d->disk_len;
     }
     if (!d->base) set_base(d);
-    compile(d);
+    compile(d, NULL);
 }
 
 mover_doc *mover_doc_read(const char *path, unsigned threads, char *why, size_t nwhy) {
@@ -518,7 +602,7 @@ mover_doc *mover_doc_open_text(const char *name, const char *dir, const char *te
     }
     d->len = d->disk_len = len;
     set_base(d);
-    compile(d);
+    compile(d, NULL);
     return d;
 }
 
@@ -736,6 +820,6 @@ bool mover_doc_reload(mover_doc *d, char *why, size_t nwhy) {
     set_base(d);
     d->nchanged = 0;
     d->revision++;
-    compile(d);
+    compile(d, NULL);
     return true;
 }

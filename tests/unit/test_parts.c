@@ -14,6 +14,7 @@
 #include "npsoff/edit.h"
 #include "npsoff/formats.h"
 #include "npsoff/ir.h"
+#include "npsoff/load.h"
 #include "testutil.h"
 
 /* ---- what a compile gave, as bytes ---- */
@@ -486,7 +487,15 @@ static void test_again(void **state) {
         {"defpmesh", 0, 0, "defpoly 0 0 1 3 0 0 0 2 0 0 0 2 0\n"}, /* near the end */
         {"defpoly", 0, 0, "defpoly 0 0 1 3 0 0 0 1 0 0 0 1 0\n"},  /* at the first split point */
         {"/* a generated", 0, 0, "\xEF\xBB\xBF"},                  /* at the very start */
+        {"defpoly", 0, 0, NULL}, /* longer than the room the source's copy has: a new one */
     };
+    /* A comment of 70 kB: more than the 4 kB and 1/64 of the text a source's copy grows into. */
+    static char big[70000];
+    memset(big, 'x', sizeof big - 1);
+    memcpy(big, "/* ", 3);
+    memcpy(big + sizeof big - 5, " */\n", 4);
+    big[sizeof big - 1] = '\0';
+    edits[sizeof edits / sizeof edits[0] - 1].put = big;
     npsoff_source *src = NULL;
     npsoff_diags *s = npsoff_diags_new(0);
     npsoff_ir *ir = NULL;
@@ -495,11 +504,21 @@ static void test_again(void **state) {
     assert_int_equal(st, NPSOFF_OK);
     assert_non_null(src);
     npsoff_ir_free(ir);
+    /* The same edits compiled with the text borrowed (the source keeps no copy; told what
+     * changed), from the previous borrowed source: the same results again. */
+    npsoff_source *bsrc = NULL;
+    npsoff_diags *bs = npsoff_diags_new(0);
+    npsoff_ir *bir = NULL;
+    assert_int_equal(npsoff_source_compile_borrowed("e.off", text, len, &small, bs, NULL, NULL, &bsrc, &bir),
+                     NPSOFF_OK);
+    assert_non_null(bsrc);
+    assert_ptr_equal(npsoff_source_text(bsrc, NULL), text); /* no copy */
+    npsoff_ir_free(bir);
     for (size_t e = 0; e < sizeof edits / sizeof edits[0]; e++) {
-        size_t nlen;
-        char *next =
-            splice(text, len, find(text, edits[e].at, edits[e].nth), edits[e].cut, edits[e].put, &nlen);
-        free(text);
+        size_t nlen, at = find(text, edits[e].at, edits[e].nth);
+        char *next = splice(text, len, at, edits[e].cut, edits[e].put, &nlen);
+        npsoff_text_change change = {at, edits[e].cut, strlen(edits[e].put)};
+        free(text); /* the borrowed source's text: it is told what changed, and never reads it */
         text = next;
         len = nlen;
         /* from scratch, without the fast path */
@@ -522,8 +541,26 @@ static void test_again(void **state) {
         char what[64];
         snprintf(what, sizeof what, "compile again after edit %zu", e);
         assert_same(what, "e.off", want.p, got.p);
-        free(want.p);
         free(got.p);
+        /* borrowed; edit 3 without its change (the whole text parsed again) */
+        npsoff_diags_clear(bs);
+        bir = NULL;
+        npsoff_source *bprev = bsrc;
+        bsrc = NULL;
+        st = npsoff_source_compile_borrowed("e.off", text, len, &small, bs, bprev, e == 3 ? NULL : &change,
+                                            &bsrc, &bir);
+        buf got2 = {0};
+        put_source(&got2, st, bs, bsrc, bir);
+        snprintf(what, sizeof what, "compile borrowed after edit %zu", e);
+        assert_same(what, "e.off", want.p, got2.p);
+        if (bsrc) assert_ptr_equal(npsoff_source_text(bsrc, NULL), text);
+        free(got2.p);
+        npsoff_ir_free(bir);
+        if (!bsrc) {
+            st = npsoff_source_compile_borrowed("e.off", text, len, &small, bs, NULL, NULL, &bsrc, &bir);
+            npsoff_ir_free(bir);
+        }
+        free(want.p);
         npsoff_ir_free(ir);
         npsoff_ir_free(ir1);
         npsoff_source_free(src1);
@@ -535,8 +572,96 @@ static void test_again(void **state) {
         }
     }
     npsoff_source_free(src);
+    src = NULL;
+    /* a change that does not fit the lengths is refused (the source given is freed) */
+    npsoff_text_change wrong = {len, 5, 0};
+    bir = NULL;
+    assert_int_equal(npsoff_source_compile_borrowed("e.off", text, len, &small, bs, bsrc, &wrong, &src, &bir),
+                     NPSOFF_ERR_ARGUMENT);
+    assert_null(src);
+    assert_null(bir);
+    /* a text not NUL-terminated where it ends cannot be borrowed */
+    assert_int_equal(
+        npsoff_source_compile_borrowed("e.off", text, len - 1, &small, bs, NULL, NULL, &src, &bir),
+        text[len - 1] ? NPSOFF_ERR_ARGUMENT : NPSOFF_OK);
+    npsoff_source_free(src);
+    npsoff_ir_free(bir);
+    npsoff_diags_free(bs);
     npsoff_diags_free(s);
     free(text);
+}
+
+/* npsoff_ir_share: the same IR bit for bit without a copy of the geometry; the share's small
+ * arrays are its own; either may go first (a sanitizer or valgrind sees a use after free). */
+static char *ir_dump(const npsoff_ir *ir) {
+    buf b = {0};
+    put_ir(&b, ir);
+    putf(&b, "forces %zu globals %zu controls %zu mappings %zu keys %zu materials %zu path %s name %s\n",
+         ir->nforces, ir->nglobal_forces, ir->ncontrols, ir->nmappings, ir->nkeys, ir->nmaterials,
+         ir->path ? ir->path : "-", ir->physics_name ? ir->physics_name : "-");
+    for (size_t i = 0; i < ir->nforces; i++)
+        putf(&b, "force %s %a\n", ir->forces[i].name ? ir->forces[i].name : "-", ir->forces[i].magnitude);
+    for (size_t i = 0; i < ir->nglobal_forces; i++)
+        putf(&b, "global %s\n", ir->global_forces[i].name ? ir->global_forces[i].name : "-");
+    return b.p;
+}
+
+static void test_share(void **state) {
+    (void)state;
+    static const char *const files[] = {"examples/jet.off", "examples/breakable_cube.off"};
+    for (size_t f = 0; f < sizeof files / sizeof files[0]; f++) {
+        size_t len;
+        char *text = tu_read_file(files[f], &len);
+        npsoff_diags *s = npsoff_diags_new(0);
+        npsoff_ir *ir = NULL;
+        assert_int_equal(npsoff_compile_buffer(files[f], text, len, NULL, s, &ir), NPSOFF_OK);
+        char *want = ir_dump(ir);
+        npsoff_ir *a = NULL, *b = NULL;
+        assert_int_equal(npsoff_ir_share(ir, &a), NPSOFF_OK);
+        char *got = ir_dump(a);
+        assert_same("a share", files[f], want, got);
+        free(got);
+        /* the geometry is the same memory; the small arrays are the share's own */
+        assert_ptr_equal(a->vertices, ir->vertices);
+        assert_ptr_equal(a->polygons, ir->polygons);
+        assert_ptr_equal(a->corners, ir->corners);
+        assert_true(f > 0 || ir->nforces > 0); /* the jet's forces */
+        if (ir->nforces) {
+            assert_ptr_not_equal(a->forces, ir->forces);
+            a->forces[0].magnitude = 12345;
+        }
+        a->nglobal_forces = 0;
+        got = ir_dump(ir);
+        assert_same("the IR after its share changed", files[f], want, got);
+        free(got);
+        /* a share of a share, then the compiled IR goes first, then the first share */
+        if (ir->nforces) a->forces[0].magnitude = ir->forces[0].magnitude;
+        a->nglobal_forces = ir->nglobal_forces;
+        assert_int_equal(npsoff_ir_share(a, &b), NPSOFF_OK);
+        npsoff_ir_free(ir);
+        got = ir_dump(b);
+        assert_same("a share of a share, its IR freed", files[f], want, got);
+        free(got);
+        npsoff_ir_free(a);
+        got = ir_dump(b);
+        assert_same("the last share", files[f], want, got);
+        free(got);
+        /* a loaded IR is not the compiler's: refused */
+        void *data = NULL;
+        size_t size = 0;
+        assert_int_equal(npsoff_write_binary(b, NULL, &data, &size, NULL, NULL), NPSOFF_OK);
+        npsoff_ir *loaded = NULL, *c = b;
+        assert_int_equal(npsoff_load_memory(data, size, &loaded, NULL), NPSOFF_LOAD_OK);
+        assert_int_equal(npsoff_ir_share(loaded, &c), NPSOFF_ERR_ARGUMENT);
+        assert_null(c);
+        assert_int_equal(npsoff_ir_share(NULL, &c), NPSOFF_ERR_ARGUMENT);
+        npsoff_ir_free(loaded);
+        npsoff_free(data);
+        npsoff_ir_free(b);
+        free(want);
+        npsoff_diags_free(s);
+        free(text);
+    }
 }
 
 int main(void) {
@@ -548,6 +673,7 @@ int main(void) {
         cmocka_unit_test(test_unclean_cuts),
         cmocka_unit_test(test_stream_parts),
         cmocka_unit_test(test_again),
+        cmocka_unit_test(test_share),
     };
     int rc = cmocka_run_group_tests(tests, NULL, NULL);
     npsoff_shutdown();
