@@ -99,6 +99,10 @@ typedef struct sim_scene {
     int cpu_clock;     /* one thread: timed with its CPU time (simscene.h) */
 } sim_scene;
 
+/* The precision of the scenes built: AUTO (NPSOFF_PRECISION, double when unset) for the main
+ * tables, SINGLE for the single-precision option's section. */
+static npsoff_precision scene_precision = NPSOFF_PRECISION_AUTO;
+
 static void set_state(sim_scene *s, size_t i) {
     const scene_object *o = &s->init[i];
     npsoff_object_id id = s->objects[i];
@@ -141,6 +145,7 @@ static void scene_build(sim_scene *s, size_t n, unsigned f, unsigned max_f, unsi
     s->cpu_clock = threads == 1;
     npsoff_env_def def = npsoff_env_default_def();
     def.threads = threads;
+    def.precision = scene_precision;
     def.object_capacity = n;
     def.force_capacity = n * max_f;
     check(npsoff_env_create(&def, &s->env), "create the environment");
@@ -293,14 +298,16 @@ static timing measure(sim_scene *s, int regime) {
 static npsoff_simd variants[NPSOFF_SIMD_COUNT]; /* what this build and processor run, widest first */
 static int nvariants;
 static npsoff_simd default_simd; /* what the tables above the variants' ran: NPSOFF_SIMD or the widest */
+static npsoff_precision default_precision; /* and their precision: NPSOFF_PRECISION or double */
 
 static void find_variants(void) {
     nvariants = 0;
     for (unsigned k = NPSOFF_SIMD_COUNT; k-- > 1;)
         if (npsoff_simd_supported((npsoff_simd)k)) variants[nvariants++] = (npsoff_simd)k;
     npsoff_env *env;
-    check(npsoff_env_create(NULL, &env), "create the environment (NPSOFF_SIMD?)");
+    check(npsoff_env_create(NULL, &env), "create the environment (NPSOFF_SIMD? NPSOFF_PRECISION?)");
     default_simd = npsoff_env_simd(env);
+    default_precision = npsoff_env_precision(env);
     npsoff_env_destroy(env);
 }
 
@@ -774,6 +781,10 @@ static void print_static(const run *st) {
         "time.\n",
         npsoff_simd_name(default_simd), getenv("NPSOFF_SIMD") ? getenv("NPSOFF_SIMD") : "unset", VAR_MIN_N,
         VAR_REPS);
+    printf("Precision of the tables down to the single-precision section: %s (NPSOFF_PRECISION=%s)%s.\n",
+           npsoff_precision_name(default_precision),
+           getenv("NPSOFF_PRECISION") ? getenv("NPSOFF_PRECISION") : "unset",
+           default_precision == NPSOFF_PRECISION_SINGLE ? ": THE SINGLE-PRECISION OPTION, NOT THE DEFAULT" : "");
     printf("peer: the same bodies and forces in %s, one thread\n"
            "      (dBodyAddRelForceAtRelPos for each force every step, dWorldQuickStep; free bodies, no "
            "collision)\n\n",
@@ -1310,6 +1321,174 @@ static int variants_check(npsoff_integrator integ) {
     return same;
 }
 
+/* ---- the single-precision option ----
+ * NPSOFF_PRECISION_SINGLE (docs/runtime.md, "Single precision"): explicit, never the default.
+ * At N = 1,000,000 (where the double step is memory-bound), F = 1 and 5, one thread, every
+ * variant in turn (median of VAR_REPS), beside ODE and beside the bandwidth floor of its own
+ * bytes (npsoff_env_step_bytes_per_object: 144, half the double's); and 1,000,000 x 5 on two
+ * threads against the two-thread floor. */
+#define SINGLE_N 1000000
+static timing sres[NPSOFF_SIMD_COUNT][2][2][SCENE_NF]; /* [variant][integrator][threads][F] */
+static double smin_s[NPSOFF_SIMD_COUNT][2][2][SCENE_NF];
+static double single_floor_s[2]; /* its bytes with 1 and 2 threads */
+static size_t single_bytes;
+static int single_measured, single_same;
+
+static void measure_single_scene(sim_scene *s, int th, size_t fi) {
+    for (int ig = 0; ig < NINT; ig++) {
+        check(npsoff_env_set_integrator(s->env, integrators[ig]), "set the integrator");
+        single_bytes = npsoff_env_step_bytes_per_object(s->env);
+        unsigned long per_rep[NPSOFF_SIMD_COUNT];
+        double t[NPSOFF_SIMD_COUNT][VAR_REPS];
+        for (int v = 0; v < nvariants; v++) {
+            check(npsoff_env_set_simd(s->env, variants[v]), "set the SIMD variant");
+            per_rep[v] = warm_up(s, REG_STATIC);
+        }
+        for (int r = 0; r < VAR_REPS; r++)
+            for (int v = 0; v < nvariants; v++) {
+                check(npsoff_env_set_simd(s->env, variants[v]), "set the SIMD variant");
+                t[v][r] = run_steps(s, REG_STATIC, per_rep[v], NULL) / (double)per_rep[v];
+            }
+        for (int v = 0; v < nvariants; v++) {
+            qsort(t[v], VAR_REPS, sizeof t[v][0], cmp_double);
+            sres[v][ig][th][fi] = (timing){t[v][VAR_REPS / 2], 0, 0};
+            smin_s[v][ig][th][fi] = t[v][0];
+            check(npsoff_env_set_simd(s->env, variants[v]), "set the SIMD variant");
+            validate(s, &sres[v][ig][th][fi]);
+        }
+    }
+}
+
+/* The single-precision states of every variant against the widest's, bit for bit (N = DET_N x
+ * DET_F, DET_STEPS steps, both integrators). */
+static int single_variants_check(void) {
+    int same = 1;
+    for (int ig = 0; ig < NINT && same; ig++) {
+        sim_scene ref, other;
+        scene_build(&ref, DET_N, DET_F, DET_F, 1, 0);
+        check(npsoff_env_set_integrator(ref.env, integrators[ig]), "set the integrator");
+        check(npsoff_env_set_simd(ref.env, variants[0]), "set the SIMD variant");
+        for (int k = 0; k < DET_STEPS; k++)
+            check(npsoff_env_step(ref.env, SCENE_DT), "step");
+        for (int v = 1; v < nvariants && same; v++) {
+            scene_build(&other, DET_N, DET_F, DET_F, 1, 0);
+            check(npsoff_env_set_integrator(other.env, integrators[ig]), "set the integrator");
+            check(npsoff_env_set_simd(other.env, variants[v]), "set the SIMD variant");
+            for (int k = 0; k < DET_STEPS; k++)
+                check(npsoff_env_step(other.env, SCENE_DT), "step");
+            for (size_t i = 0; i < DET_N && same; i++) {
+                npsoff_object_state a, b;
+                check(npsoff_object_get_state(ref.env, ref.objects[i], &a), "get the state");
+                check(npsoff_object_get_state(other.env, other.objects[i], &b), "get the state");
+                same = memcmp(&a, &b, sizeof a) == 0;
+            }
+            scene_free(&other);
+        }
+        scene_free(&ref);
+    }
+    return same;
+}
+
+static void measure_single(run *st) {
+    if (st->max_n < SINGLE_N) return;
+    scene_precision = NPSOFF_PRECISION_SINGLE;
+    double t0 = scene_now();
+    sim_scene s;
+    int f5 = scene_index_f(5);
+    scene_build(&s, SINGLE_N, 1, 5, 1, 0);
+    st->t_build += scene_now() - t0;
+    measure_single_scene(&s, THR_ONE, 0);
+    t0 = scene_now();
+    scene_grow(&s, 5);
+    st->t_build += scene_now() - t0;
+    measure_single_scene(&s, THR_ONE, (size_t)f5);
+    t0 = scene_now();
+    scene_free(&s);
+    scene_build(&s, SINGLE_N, 5, 5, 0, 0);
+    st->t_build += scene_now() - t0;
+    measure_single_scene(&s, THR_AUTO, (size_t)f5);
+    t0 = scene_now();
+    scene_free(&s);
+    st->t_build += scene_now() - t0;
+    single_floor_s[0] = floor_measure(single_bytes * SINGLE_N, 1);
+    single_floor_s[1] = floor_measure(single_bytes * SINGLE_N, 2);
+    single_same = single_variants_check();
+    scene_precision = NPSOFF_PRECISION_AUTO;
+    single_measured = 1;
+}
+
+static void print_single(void) {
+    printf("\nTHE SINGLE-PRECISION OPTION (NPSOFF_PRECISION=single / npsoff_env_def.precision: explicit, not the "
+           "default;\nfloat32 state and arithmetic, docs/runtime.md \"Single precision\"), N = %d, static forces, "
+           "median of %d runs\ntaken in turn, best in brackets\n",
+           SINGLE_N, VAR_REPS);
+    if (!single_measured) {
+        printf("  not measured (--max-n below %d)\n", SINGLE_N);
+        return;
+    }
+    int ni = scene_index_n(SINGLE_N), f5 = scene_index_f(5);
+    double mb = (double)(single_bytes * SINGLE_N) / 1e6;
+    printf("  its bandwidth floor: %zu bytes per body-step (double: %zu) = %.1f MB per step; %.3f ms with 1 "
+           "thread (%.1f GB/s), %.3f ms with 2 (%.1f GB/s)\n",
+           single_bytes, bytes_per_object[INT_SEMI][ni][f5], mb, single_floor_s[0] * 1e3,
+           mb / 1e3 / single_floor_s[0], single_floor_s[1] * 1e3, mb / 1e3 / single_floor_s[1]);
+    printf("        N   F  thr variant   rk4 ns/body          semi ns/body          ODE ns/body  ODE/ours rk4   "
+           "semi  semi/floor\n");
+    for (int th = 0; th < 2; th++)
+        for (size_t fi = 0; fi < SCENE_NF; fi++) {
+            if (fi != 0 && (int)fi != f5) continue;
+            if (th == THR_AUTO && (int)fi != f5) continue;
+            for (int v = 0; v < nvariants; v++) {
+                const timing *r = &sres[v][INT_RK4][th][fi], *e = &sres[v][INT_SEMI][th][fi];
+                printf("%9d %3u  %-3s %-8s %7.2f (%6.2f)     %7.2f (%6.2f)  ", SINGLE_N, scene_fs[fi],
+                       th == THR_ONE ? "1" : "2", npsoff_simd_name(variants[v]), ns_body(r, SINGLE_N),
+                       smin_s[v][INT_RK4][th][fi] * 1e9 / SINGLE_N, ns_body(e, SINGLE_N),
+                       smin_s[v][INT_SEMI][th][fi] * 1e9 / SINGLE_N);
+                if (th == THR_ONE && ode[ni][fi].valid)
+                    printf("%11.1f  %11.0fx %6.0fx", ode[ni][fi].ns_body,
+                           ode[ni][fi].ns_body / ns_body(r, SINGLE_N), ode[ni][fi].ns_body / ns_body(e, SINGLE_N));
+                else
+                    printf("%11s  %12s %7s", "-", "-", "-");
+                printf("  %8.2fx\n", e->step_s / single_floor_s[th]);
+            }
+        }
+    printf("aims of the single-precision option (issue 16's, set for AVX2, held to every variant; the double "
+           "aims above are unchanged)\n");
+    for (int v = 0; v < nvariants; v++) {
+        const char *vn = npsoff_simd_name(variants[v]);
+        double worst = 1e30;
+        unsigned wf = 0;
+        int any = 0, ok = 1;
+        for (size_t fi = 0; fi < SCENE_NF; fi++) {
+            if (fi != 0 && (int)fi != f5) continue;
+            if (!ode[ni][fi].valid) continue;
+            const timing *e = &sres[v][INT_SEMI][THR_ONE][fi];
+            double ratio = ode[ni][fi].ns_body / ns_body(e, SINGLE_N);
+            any = 1;
+            ok &= e->valid;
+            if (ratio < worst) worst = ratio, wf = scene_fs[fi];
+        }
+        if (any)
+            printf("  [%s] %-8s single precision: semi-implicit >= %.0fx ODE per body-step at N = %d (1 thread, "
+                   "F = 1 and 5): worst %.1fx at F=%u\n",
+                   pass(ok && worst >= AIM_ODE_SEMI), vn, AIM_ODE_SEMI, SINGLE_N, worst, wf);
+        else
+            printf("  [MISS] %-8s single precision: semi-implicit >= %.0fx ODE: no ODE figures in this run\n", vn,
+                   AIM_ODE_SEMI);
+        for (int ig = 0; ig < NINT; ig++) {
+            const timing *ta = &sres[v][ig][THR_AUTO][f5];
+            printf("  [%s] %-8s single precision: 1,000,000 x 5 on 2 threads within %.1fx of its bandwidth "
+                   "floor (%s): %.3f ms = %.2fx the 2-thread floor's %.3f ms\n",
+                   pass(ta->valid && ta->step_s <= AIM_FLOOR_RATIO_V * single_floor_s[1]), vn,
+                   AIM_FLOOR_RATIO_V, npsoff_integrator_name(integrators[ig]), ta->step_s * 1e3,
+                   ta->step_s / single_floor_s[1], single_floor_s[1] * 1e3);
+        }
+    }
+    printf("  [%s] single precision: every variant gives bit-identical states (N = %d x %d, %d steps, rk4 and "
+           "semi-implicit, against %s)\n",
+           pass(single_same), DET_N, DET_F, DET_STEPS, npsoff_simd_name(variants[0]));
+}
+
 int main(int argc, char **argv) {
     const char *ode_path = NULL;
     run st;
@@ -1326,6 +1505,7 @@ int main(int argc, char **argv) {
 
     measure_all(&st);
     measure_checks(&st);
+    measure_single(&st);
     print_static(&st);
     print_threads(&st);
     print_fits(&st);
@@ -1334,6 +1514,7 @@ int main(int argc, char **argv) {
     print_flop_floor(&st);
     print_aims(&st);
     print_variants(&st);
+    print_single();
     char load_end[64];
     load_average(load_end, sizeof load_end);
     printf(

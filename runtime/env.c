@@ -9,6 +9,7 @@
 #include "../common/alloc.h"
 #include "../common/inertia.h"
 #include "rt_internal.h"
+#include "single.h"
 
 /* ---- small helpers ---- */
 
@@ -148,9 +149,23 @@ static npsoff_status reserve_objects(npsoff_env *env, size_t more) {
         size_t bytes = cap * RT_NFIELDS * sizeof(double);
         void *block = common_malloc(bytes + 64);
         if (!block) return rt_nomem("for the objects");
+        /* With single precision, the float32 record grows too (the state brought into the
+         * doubles first: they are what is copied; all of it is rounded again at the next
+         * step). */
+        rt_single grown;
+        memset(&grown, 0, sizeof grown);
+        if (env->single) {
+            npsoff_status sst = rt_single_alloc(cap, &grown);
+            if (sst != NPSOFF_OK) {
+                common_free(block);
+                return sst;
+            }
+            rt_single_up(env);
+        }
         uint32_t *map = common_realloc(env->dense_slot, cap * sizeof *map);
         if (!map) {
             common_free(block);
+            rt_single_release(&grown);
             return rt_nomem("for the objects");
         }
         env->dense_slot = map;
@@ -163,6 +178,10 @@ static npsoff_status reserve_objects(npsoff_env *env, size_t more) {
         env->hot_block = block;
         env->hot = hot;
         env->capacity = cap;
+        if (env->single) {
+            rt_single_release(env->single);
+            *env->single = grown;
+        }
         for (size_t d = env->nobjects; d < cap; d++)
             lane_clear(env, d);
     }
@@ -314,6 +333,8 @@ npsoff_status npsoff_env_create(const npsoff_env_def *def, npsoff_env **out) {
     npsoff_simd simd;
     npsoff_status sst = rt_simd_choose(d.simd, &simd);
     if (sst != NPSOFF_OK) return sst;
+    npsoff_precision precision;
+    if ((sst = rt_precision_choose(d.precision, &precision)) != NPSOFF_OK) return sst;
     npsoff_env *env = common_calloc(1, sizeof *env);
     if (!env) return rt_nomem("for the environment");
     env->integrator = d.integrator;
@@ -324,7 +345,8 @@ npsoff_status npsoff_env_create(const npsoff_env_def *def, npsoff_env **out) {
     env->head = env->tail = env->global_head = env->global_tail = RT_NONE;
     env->threads = 1;
     npsoff_status st = NPSOFF_OK;
-    if (d.object_capacity) st = reserve_objects(env, d.object_capacity);
+    if (precision == NPSOFF_PRECISION_SINGLE) st = rt_single_start(env);
+    if (st == NPSOFF_OK && d.object_capacity) st = reserve_objects(env, d.object_capacity);
     if (st == NPSOFF_OK && d.force_capacity) st = rt_reserve_forces(env, d.force_capacity);
     unsigned threads = d.threads == 0 ? cores() : d.threads;
     if (st == NPSOFF_OK && threads > 1 && (st = rt_pool_create(threads - 1, &env->pool)) != NPSOFF_OK)
@@ -371,6 +393,10 @@ void npsoff_env_destroy(npsoff_env *env) {
     common_free(env->bounded);
     common_free(env->dense_slot);
     common_free(env->hot_block);
+    if (env->single) {
+        rt_single_release(env->single);
+        common_free(env->single);
+    }
     common_free(env);
 }
 

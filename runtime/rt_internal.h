@@ -188,9 +188,29 @@ typedef struct rt_globals {
 typedef struct rt_pool rt_pool;
 typedef struct rt_ctl rt_ctl; /* controls and mappings: control.c */
 
+/* ---- the single-precision option (single.c; docs/runtime.md, "Single precision") ----
+ * An environment with NPSOFF_PRECISION_SINGLE keeps beside the hot record a float32 copy of
+ * it, block for block, which the vector kernels step.  Each block says which copy is current:
+ * the kernels leave their blocks RT_SYNC_FLOAT (the doubles' state is stale); any access
+ * through rt_hot first brings a block's state back into the doubles and leaves it
+ * RT_SYNC_DOUBLE (the caller may write: the float32 copy is stale) on a list; the step
+ * rounds the listed blocks into the floats before its kernels (RT_SYNC_SAME: the floats are
+ * the doubles rounded). */
+enum { RT_SYNC_SAME = 0, RT_SYNC_FLOAT = 1, RT_SYNC_DOUBLE = 2 };
+typedef struct rt_single {
+    float *hot;       /* the float32 record: capacity / RT_LANES blocks, 64-byte aligned */
+    void *hot_block;  /* the allocation behind it */
+    uint8_t *sync;    /* per block, RT_SYNC_* */
+    uint32_t *listed; /* the RT_SYNC_DOUBLE blocks, to round before the next kernels */
+    size_t nlisted;
+    size_t nblocks; /* of hot, sync and listed */
+    bool all;       /* every block is to be rounded (listed is not kept) */
+} rt_single;
+
 struct npsoff_env {
     npsoff_integrator integrator;
     npsoff_simd simd; /* the kernels' variant (step.c), never NPSOFF_SIMD_AUTO */
+    rt_single *single; /* the float32 record (single.c); NULL with double precision */
     bool paused;
     uint64_t steps;
     double time;
@@ -250,8 +270,14 @@ struct npsoff_env {
 
 /* ---- shared between the runtime's files ---- */
 
-/* Field f of the object at dense index d. */
+/* single.c: brings block b's state into the doubles (once after a step) and lists it to be
+ * rounded into the float32 record before the next kernels. */
+void rt_single_touch(const npsoff_env *env, size_t b);
+
+/* Field f of the object at dense index d.  With single precision the block's doubles are
+ * brought up to date first (and taken as written: rt_single). */
 static inline double *rt_hot(const npsoff_env *env, int f, size_t d) {
+    if (env->single && env->single->sync[d / RT_LANES] != RT_SYNC_DOUBLE) rt_single_touch(env, d / RT_LANES);
     return env->hot + (d / RT_LANES) * (RT_NFIELDS * RT_LANES) + (size_t)f * RT_LANES + d % RT_LANES;
 }
 

@@ -14,6 +14,7 @@
 #include <string.h>
 
 #include "rt_internal.h"
+#include "single.h"
 
 #if defined(__GNUC__)
 #define RT_INLINE static inline __attribute__((always_inline))
@@ -348,6 +349,92 @@ typedef uint64_t rt_m8 __attribute__((vector_size(64)));
 #include "step_kernel.h"
 #endif
 
+/* ---- the single-precision kernels (step_kernel_f32.h; docs/runtime.md "Single precision") ----
+ * The same kernels over the float32 copy of the hot record (rt_single), one set a variant. */
+typedef struct span_f {
+    size_t b0, b1;
+    float off[RT_LANES];
+} span_f;
+typedef struct rt_globals_f {
+    float gx, gy, gz, cx, cy, cz, k1, k2;
+} rt_globals_f;
+/* dt in float32, and its fractions as RK4 and semi-implicit Euler use them. */
+typedef struct rt_dt_f {
+    float dt, half, quarter, sixth, twelfth;
+} rt_dt_f;
+
+/* A float32 block is 736 bytes, 11.5 lines: the one RT_AHEAD_F blocks on (the same distance in
+ * bytes as the doubles' RT_AHEAD), its 12 lines, the state's 7 for writing. */
+enum { RT_AHEAD_F = 12 };
+RT_INLINE void prefetch_ahead_f(const float *blk) {
+#if defined(__GNUC__)
+    const char *ahead = (const char *)(blk + RT_AHEAD_F * (RT_NFIELDS * RT_LANES));
+#pragma GCC unroll 16
+    for (int k = 0; k < 7; k++)
+        __builtin_prefetch(ahead + 64 * k, 1, 3);
+#pragma GCC unroll 16
+    for (int k = 7; k < 12; k++)
+        __builtin_prefetch(ahead + 64 * k, 0, 3);
+#else
+    (void)blk;
+#endif
+}
+
+typedef uint32_t (*kernel_f32_fn)(float *restrict hot, span_f sp, rt_globals_f g, rt_dt_f h,
+                                  float *restrict chk);
+
+#if RT_VARIANTS || (defined(__GNUC__) && defined(__SSE2__))
+typedef float rt_f4 __attribute__((vector_size(16)));
+typedef uint32_t rt_u4 __attribute__((vector_size(16)));
+#define FW 4
+#define FV rt_f4
+#define FM rt_u4
+#define FSQRT(x) ((rt_f4)_mm_sqrt_ps((__m128)(x)))
+#define FMASK(c) ((rt_u4)(c))
+#define FALL_ZERO(z, zb) (_mm_movemask_ps(_mm_cmpeq_ps((__m128)(z), _mm_setzero_ps())) == 15)
+#define FTARGET
+#if RT_VARIANTS
+#define FSUF sse2
+#else
+#define FSUF portable
+#endif
+#include "step_kernel_f32.h"
+#else
+#define FW 1
+#define FV float
+#define FM uint32_t
+#define FSQRT(x) sqrtf(x)
+#define FMASK(c) ((uint32_t)0 - (uint32_t)(c))
+#define FALL_ZERO(z, zb) ((zb) == 0)
+#define FTARGET
+#define FSUF portable
+#include "step_kernel_f32.h"
+#endif
+
+#if RT_VARIANTS
+typedef float rt_f8 __attribute__((vector_size(32)));
+typedef uint32_t rt_u8 __attribute__((vector_size(32)));
+#define FW 8
+#define FV rt_f8
+#define FM rt_u8
+#define FSQRT(x) ((rt_f8)_mm256_sqrt_ps((__m256)(x)))
+#define FMASK(c) ((rt_u8)(c))
+#define FALL_ZERO(z, zb) _mm256_testz_si256((__m256i)(zb), (__m256i)(zb))
+#define FTARGET RT_TARGET_AVX2
+#define FSUF avx2
+#include "step_kernel_f32.h"
+
+#define FW 8
+#define FV rt_f8
+#define FM rt_u8
+#define FSQRT(x) ((rt_f8)_mm256_sqrt_ps((__m256)(x)))
+#define FMASK(c) ((rt_u8)(c))
+#define FALL_ZERO(z, zb) _mm256_testz_si256((__m256i)(zb), (__m256i)(zb))
+#define FTARGET RT_TARGET_AVX512
+#define FSUF avx512
+#include "step_kernel_f32.h"
+#endif
+
 /* Where both Euler methods start: the old state, and its acceleration and angular
  * acceleration (q is unit there). */
 RT_INLINE void euler_start(const double *blk, unsigned l, const rt_globals *g, mode m, dyn *s0, double a[3],
@@ -412,12 +499,15 @@ static uint64_t kernel_paper(double *hot, span sp, const rt_globals *g, double d
 /* One variant's kernels, [mode]. */
 typedef struct kernel_set {
     kernel_fn rk4[3], semi[3];
+    kernel_f32_fn rk4_f32[3], semi_f32[3];
 } kernel_set;
 
 #define RT_SET(variant)                                                                                      \
     {                                                                                                        \
         {kernel_rk4_free_##variant, kernel_rk4_lin_##variant, kernel_rk4_quad_##variant},                    \
             {kernel_semi_free_##variant, kernel_semi_lin_##variant, kernel_semi_quad_##variant},             \
+            {kernel_f32_rk4_free_##variant, kernel_f32_rk4_lin_##variant, kernel_f32_rk4_quad_##variant},    \
+            {kernel_f32_semi_free_##variant, kernel_f32_semi_lin_##variant, kernel_f32_semi_quad_##variant}, \
     }
 
 /* [npsoff_simd]; a variant this build lacks has no kernels. */
@@ -533,7 +623,11 @@ static uint64_t kernel_run(const npsoff_env *env, double *hot, span sp, const rt
 /* Advances dense [lo, hi): a partial block alone, whole blocks RT_BLOCK objects at a time.
  * Marks (but does not yet move) the objects whose new state was not finite and kept their
  * old one.  Returns how many. */
+static size_t advance_range_f32(npsoff_env *env, size_t lo, size_t hi, const rt_globals *g, double dt);
+static bool single_steps(const npsoff_env *env);
+
 static size_t advance_range(npsoff_env *env, size_t lo, size_t hi, const rt_globals *g, double dt) {
+    if (single_steps(env)) return advance_range_f32(env, lo, hi, g, dt);
     size_t frozen = 0;
     double chk[RT_BLOCK];
     while (lo < hi) {
@@ -563,6 +657,76 @@ static size_t advance_range(npsoff_env *env, size_t lo, size_t hi, const rt_glob
         lo = end;
     }
     return frozen;
+}
+
+/* Whether the float32 kernels step this environment: single precision, and an integrator
+ * with vector kernels (the paper's scalar one steps the doubles in either precision). */
+static bool single_steps(const npsoff_env *env) {
+    return env->single && env->integrator != NPSOFF_INTEGRATOR_PAPER;
+}
+
+/* advance_range over the float32 record: the same spans, the globals and dt rounded to float32. */
+static size_t advance_range_f32(npsoff_env *env, size_t lo, size_t hi, const rt_globals *g, double dt) {
+    const mode m = mode_of(g);
+    const rt_globals_f gf = {(float)g->gx, (float)g->gy, (float)g->gz, (float)g->cx,
+                             (float)g->cy, (float)g->cz, (float)g->k1, (float)g->k2};
+    rt_dt_f h;
+    h.dt = (float)dt;
+    h.half = 0.5f * h.dt;
+    h.quarter = 0.5f * h.half;
+    h.sixth = h.dt / 6;
+    h.twelfth = 0.5f * h.sixth;
+    const kernel_set *k = &kernel_sets[env->simd];
+    const kernel_f32_fn fn = env->integrator == NPSOFF_INTEGRATOR_SEMI_IMPLICIT ? k->semi_f32[m] : k->rk4_f32[m];
+    float *hot = env->single->hot;
+    size_t frozen = 0;
+    float chk[RT_BLOCK];
+    while (lo < hi) {
+        span_f sp;
+        sp.b0 = lo / RT_LANES;
+        size_t start = sp.b0 * RT_LANES, end;
+        if (lo != start || hi - lo < RT_LANES) {
+            end = hi - start < RT_LANES ? hi : start + RT_LANES;
+            sp.b1 = sp.b0 + 1;
+        } else {
+            size_t blocks = (hi - lo) / RT_LANES;
+            if (blocks > RT_BLOCK / RT_LANES) blocks = RT_BLOCK / RT_LANES;
+            sp.b1 = sp.b0 + blocks;
+            end = sp.b1 * RT_LANES;
+        }
+        for (size_t l = 0; l < RT_LANES; l++)
+            sp.off[l] = start + l >= lo && start + l < end ? 0.0f : NAN;
+        if (fn(hot, sp, gf, h, chk) != 0)
+            for (size_t i = lo; i < end; i++) {
+                uint32_t bits;
+                memcpy(&bits, &chk[i - start], sizeof bits);
+                if (bits) {
+                    env->objects[env->dense_slot[i]].flags |= RT_FROZEN;
+                    frozen++;
+                }
+            }
+        lo = end;
+    }
+    return frozen;
+}
+
+/* Before the kernels, with single precision: what the API wrote rounded into float32 (or, for
+ * the paper's kernel, every block's state brought into the doubles); after them, blocks
+ * [b0, b1) marked stepped (or, after the paper's, all of them as written in the doubles). */
+static void single_before(npsoff_env *env) {
+    if (!env->single) return;
+    if (single_steps(env))
+        rt_single_down(env);
+    else
+        rt_single_up(env);
+}
+
+static void single_after(npsoff_env *env, size_t b0, size_t b1) {
+    if (!env->single) return;
+    if (single_steps(env))
+        rt_single_stepped(env, b0, b1);
+    else
+        rt_single_written(env);
 }
 
 /* The k-th of n cut points of [lo, hi), on a block boundary, so that two threads never write
@@ -624,9 +788,15 @@ static void constrain_part(void *ctx, unsigned part, unsigned nparts) {
 static void constrain_all(npsoff_env *env, double dt, bool after) {
     if (!env->nbounded) return;
     constrain_job job = {env, dt, after};
-    if (env->pool && env->nbounded >= RT_PARALLEL_MIN)
+    if (env->pool && env->nbounded >= RT_PARALLEL_MIN) {
+        /* With single precision rt_hot may write a block's sync state: every bounded object's
+         * block is brought into the doubles here, on one thread, so that the parts only read
+         * it. */
+        if (env->single)
+            for (size_t i = 0; i < env->nbounded; i++)
+                (void)rt_hot(env, RT_PX, env->objects[env->bounded[i]].dense);
         rt_pool_run(env->pool, constrain_part, &job);
-    else
+    } else
         constrain_part(&job, 0, 1);
 }
 
@@ -662,6 +832,7 @@ npsoff_status npsoff_env_step(npsoff_env *env, double dt) {
         if ((st = rt_contact_before(env, dt)) != NPSOFF_OK) return st;
     }
     constrain_all(env, dt, false);
+    single_before(env);
     step_job job;
     memset(&job, 0, sizeof job);
     job.env = env;
@@ -683,6 +854,7 @@ npsoff_status npsoff_env_step(npsoff_env *env, double dt) {
     }
     for (unsigned p = 0; p < RT_MAX_THREADS; p++)
         frozen += job.frozen[p];
+    single_after(env, 0, round_up(env->nmoving) / RT_LANES);
     /* Rare: move the newly frozen to the frozen run.  Every element a move brings to index i
      * comes from above i, so i is looked at again rather than passed. */
     if (frozen)
@@ -721,7 +893,10 @@ npsoff_status npsoff_object_step(npsoff_env *env, npsoff_object_id id, double dt
     memset(&none, 0, sizeof none);
     size_t d = o->dense;
     if (o->flags & RT_BOUND_ANY) rt_constrain_begin(env, slot);
-    if (advance_range(env, d, d + 1, (o->flags & RT_ASLEEP) ? &none : &env->sums, dt)) {
+    single_before(env);
+    size_t nfrozen = advance_range(env, d, d + 1, (o->flags & RT_ASLEEP) ? &none : &env->sums, dt);
+    single_after(env, d / RT_LANES, d / RT_LANES + 1);
+    if (nfrozen) {
         rt_place(env, slot);
         return frozen(o);
     }
@@ -733,6 +908,7 @@ npsoff_status npsoff_object_step(npsoff_env *env, npsoff_object_id id, double dt
  * run of cache lines) and writes the state back (RT_NSTATE doubles); the finiteness record
  * stays in L1 and the cached resultants are only rewritten for objects whose forces changed. */
 size_t npsoff_env_step_bytes_per_object(const npsoff_env *env) {
+    if (env && single_steps(env)) return (RT_NFIELDS + RT_NSTATE) * sizeof(float);
     switch (env ? env->integrator : NPSOFF_INTEGRATOR_RK4) {
     case NPSOFF_INTEGRATOR_RK4:
     case NPSOFF_INTEGRATOR_SEMI_IMPLICIT:

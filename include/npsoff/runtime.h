@@ -108,6 +108,25 @@ npsoff_status npsoff_simd_parse(const char *name, npsoff_simd *out);
  * NPSOFF_SIMD_AUTO is always supported. */
 bool npsoff_simd_supported(npsoff_simd simd);
 
+/* The precision the step keeps the objects' state in (docs/runtime.md, "Single precision").
+ * Double is the default and the reference; single is an explicit, opt-in choice for large
+ * crowds, where the step is bound by memory bandwidth: the semi-implicit and RK4 kernels then
+ * step float32 state (half the bytes a body-step) with float32 arithmetic, and the accuracy is
+ * float32's (the bounds are documented and tested).  The API stays double: a getter returns the
+ * float32 state converted exactly, a value set is kept as given until the next step rounds it. */
+typedef enum npsoff_precision {
+    NPSOFF_PRECISION_AUTO = 0, /* the environment variable NPSOFF_PRECISION if set ("double",
+                                  "single" or "auto"), else double */
+    NPSOFF_PRECISION_DOUBLE,   /* "double": float64 state and arithmetic (the default) */
+    NPSOFF_PRECISION_SINGLE,   /* "single": float32 state and arithmetic in the vector kernels */
+    NPSOFF_PRECISION_COUNT
+} npsoff_precision;
+
+/* "auto", "double", "single"; "?" for a value out of range. */
+const char *npsoff_precision_name(npsoff_precision precision);
+/* Parses a name as printed by npsoff_precision_name; NPSOFF_ERR_NOT_FOUND if unknown. */
+npsoff_status npsoff_precision_parse(const char *name, npsoff_precision *out);
+
 typedef struct npsoff_env_def {
     npsoff_integrator integrator;
     unsigned threads;       /* worker threads for the step: 0 = as many as pay (at most
@@ -124,6 +143,9 @@ typedef struct npsoff_env_def {
                               environment variable NPSOFF_SIMD, else takes the widest.  A
                               variant this build or processor cannot run, in the field or the
                               variable, is NPSOFF_ERR_ARGUMENT: never a silent fallback */
+    npsoff_precision precision; /* the state's precision: AUTO (the default) reads the
+                                   environment variable NPSOFF_PRECISION, else double; a name
+                                   in the variable that is none is NPSOFF_ERR_ARGUMENT */
 } npsoff_env_def;
 
 npsoff_env_def npsoff_env_default_def(void);
@@ -148,6 +170,14 @@ npsoff_status npsoff_integrator_parse(const char *name, npsoff_integrator *out);
  * paper's integrator is scalar in every variant. */
 npsoff_simd npsoff_env_simd(const npsoff_env *env);
 npsoff_status npsoff_env_set_simd(npsoff_env *env, npsoff_simd simd);
+
+/* The state's precision: npsoff_env_precision says which one the environment keeps (never
+ * AUTO); npsoff_env_set_precision changes it (AUTO as at creation).  Going to single rounds
+ * every object's state at the next step; going back to double keeps the rounded values.  The
+ * paper's integrator always steps in double (its kernel is scalar): with it, single changes
+ * nothing.  NPSOFF_ERR_NOMEM if the float32 record cannot be allocated (nothing changes). */
+npsoff_precision npsoff_env_precision(const npsoff_env *env);
+npsoff_status npsoff_env_set_precision(npsoff_env *env, npsoff_precision precision);
 
 /* update_environment(): advances every awake object by dt seconds (dt > 0, finite).  Objects
  * whose state becomes non-finite are frozen at their last finite state and counted in the
