@@ -784,7 +784,8 @@ static void print_static(const run *st) {
     printf("Precision of the tables down to the single-precision section: %s (NPSOFF_PRECISION=%s)%s.\n",
            npsoff_precision_name(default_precision),
            getenv("NPSOFF_PRECISION") ? getenv("NPSOFF_PRECISION") : "unset",
-           default_precision == NPSOFF_PRECISION_SINGLE ? ": THE SINGLE-PRECISION OPTION, NOT THE DEFAULT" : "");
+           default_precision == NPSOFF_PRECISION_SINGLE ? ": THE SINGLE-PRECISION OPTION, NOT THE DEFAULT"
+                                                        : "");
     printf("peer: the same bodies and forces in %s, one thread\n"
            "      (dBodyAddRelForceAtRelPos for each force every step, dWorldQuickStep; free bodies, no "
            "collision)\n\n",
@@ -1418,8 +1419,10 @@ static void measure_single(run *st) {
 }
 
 static void print_single(void) {
-    printf("\nTHE SINGLE-PRECISION OPTION (NPSOFF_PRECISION=single / npsoff_env_def.precision: explicit, not the "
-           "default;\nfloat32 state and arithmetic, docs/runtime.md \"Single precision\"), N = %d, static forces, "
+    printf("\nTHE SINGLE-PRECISION OPTION (NPSOFF_PRECISION=single / npsoff_env_def.precision: explicit, not "
+           "the "
+           "default;\nfloat32 state and arithmetic, docs/runtime.md \"Single precision\"), N = %d, static "
+           "forces, "
            "median of %d runs\ntaken in turn, best in brackets\n",
            SINGLE_N, VAR_REPS);
     if (!single_measured) {
@@ -1432,8 +1435,9 @@ static void print_single(void) {
            "thread (%.1f GB/s), %.3f ms with 2 (%.1f GB/s)\n",
            single_bytes, bytes_per_object[INT_SEMI][ni][f5], mb, single_floor_s[0] * 1e3,
            mb / 1e3 / single_floor_s[0], single_floor_s[1] * 1e3, mb / 1e3 / single_floor_s[1]);
-    printf("        N   F  thr variant   rk4 ns/body          semi ns/body          ODE ns/body  ODE/ours rk4   "
-           "semi  semi/floor\n");
+    printf(
+        "        N   F  thr variant   rk4 ns/body          semi ns/body          ODE ns/body  ODE/ours rk4   "
+        "semi  semi/floor\n");
     for (int th = 0; th < 2; th++)
         for (size_t fi = 0; fi < SCENE_NF; fi++) {
             if (fi != 0 && (int)fi != f5) continue;
@@ -1446,7 +1450,8 @@ static void print_single(void) {
                        smin_s[v][INT_SEMI][th][fi] * 1e9 / SINGLE_N);
                 if (th == THR_ONE && ode[ni][fi].valid)
                     printf("%11.1f  %11.0fx %6.0fx", ode[ni][fi].ns_body,
-                           ode[ni][fi].ns_body / ns_body(r, SINGLE_N), ode[ni][fi].ns_body / ns_body(e, SINGLE_N));
+                           ode[ni][fi].ns_body / ns_body(r, SINGLE_N),
+                           ode[ni][fi].ns_body / ns_body(e, SINGLE_N));
                 else
                     printf("%11s  %12s %7s", "-", "-", "-");
                 printf("  %8.2fx\n", e->step_s / single_floor_s[th]);
@@ -1469,12 +1474,13 @@ static void print_single(void) {
             if (ratio < worst) worst = ratio, wf = scene_fs[fi];
         }
         if (any)
-            printf("  [%s] %-8s single precision: semi-implicit >= %.0fx ODE per body-step at N = %d (1 thread, "
-                   "F = 1 and 5): worst %.1fx at F=%u\n",
-                   pass(ok && worst >= AIM_ODE_SEMI), vn, AIM_ODE_SEMI, SINGLE_N, worst, wf);
+            printf(
+                "  [%s] %-8s single precision: semi-implicit >= %.0fx ODE per body-step at N = %d (1 thread, "
+                "F = 1 and 5): worst %.1fx at F=%u\n",
+                pass(ok && worst >= AIM_ODE_SEMI), vn, AIM_ODE_SEMI, SINGLE_N, worst, wf);
         else
-            printf("  [MISS] %-8s single precision: semi-implicit >= %.0fx ODE: no ODE figures in this run\n", vn,
-                   AIM_ODE_SEMI);
+            printf("  [MISS] %-8s single precision: semi-implicit >= %.0fx ODE: no ODE figures in this run\n",
+                   vn, AIM_ODE_SEMI);
         for (int ig = 0; ig < NINT; ig++) {
             const timing *ta = &sres[v][ig][THR_AUTO][f5];
             printf("  [%s] %-8s single precision: 1,000,000 x 5 on 2 threads within %.1fx of its bandwidth "
@@ -1484,9 +1490,10 @@ static void print_single(void) {
                    ta->step_s / single_floor_s[1], single_floor_s[1] * 1e3);
         }
     }
-    printf("  [%s] single precision: every variant gives bit-identical states (N = %d x %d, %d steps, rk4 and "
-           "semi-implicit, against %s)\n",
-           pass(single_same), DET_N, DET_F, DET_STEPS, npsoff_simd_name(variants[0]));
+    printf(
+        "  [%s] single precision: every variant gives bit-identical states (N = %d x %d, %d steps, rk4 and "
+        "semi-implicit, against %s)\n",
+        pass(single_same), DET_N, DET_F, DET_STEPS, npsoff_simd_name(variants[0]));
 }
 
 int main(int argc, char **argv) {

@@ -1051,14 +1051,17 @@ npsoff_status npsoff_object_get(const npsoff_env *env, npsoff_object_id id, npso
  * allocates the object's bound record (the only allocation an object parameter needs). */
 static npsoff_status set_bound(npsoff_env *env, rt_object *o, npsoff_object_param param, int kind, bool upper,
                                const double v[3]) {
-    char a[RT_FMT3], b[RT_FMT3];
-    rt_fmt3(a, sizeof a, v);
-    if (!no_nan3(v)) return rt_fail(NPSOFF_ERR_ARGUMENT, "%s %s: NaN is no bound", param_name(param), a);
+    char a[RT_FMT3], b[RT_FMT3]; /* formatted only for a refusal */
+    if (!no_nan3(v)) {
+        rt_fmt3(a, sizeof a, v);
+        return rt_fail(NPSOFF_ERR_ARGUMENT, "%s %s: NaN is no bound", param_name(param), a);
+    }
     double other[3];
     for (int k = 0; k < 3; k++)
         other[k] = o->bounds ? (upper ? o->bounds->lower[kind][k] : o->bounds->upper[kind][k])
                              : (upper ? -INFINITY : INFINITY);
     if (upper ? !ordered3(other, v) : !ordered3(v, other)) {
+        rt_fmt3(a, sizeof a, v);
         rt_fmt3(b, sizeof b, other);
         return rt_fail(NPSOFF_ERR_ARGUMENT, "%s %s: %s the %s bound %s", param_name(param), a,
                        upper ? "below" : "above", upper ? "lower" : "upper", b);
@@ -1086,12 +1089,15 @@ npsoff_status npsoff_object_set(npsoff_env *env, npsoff_object_id id, npsoff_obj
     bool upper;
     int kind = bound_kind(param, &upper);
     if (kind >= 0) return set_bound(env, o, param, kind, upper, value);
+    /* The value is formatted only for a refusal: an snprintf a call was 30% of a scene reset. */
     char b[RT_FMT3];
-    rt_fmt3(b, sizeof b, value);
     if (param == NPSOFF_BOUNDING_EXTENT) {
-        if (!size_ok(value[0]) || !size_ok(value[1]) || !size_ok(value[2]))
+        if (!size_ok(value[0]) || !size_ok(value[1]) || !size_ok(value[2])) {
+            rt_fmt3(b, sizeof b, value);
             return rt_fail(NPSOFF_ERR_ARGUMENT, "bounding_extent %s m: must be finite and >= 0", b);
+        }
     } else if (!rt_finite3(value)) {
+        rt_fmt3(b, sizeof b, value);
         return rt_fail(NPSOFF_ERR_ARGUMENT, "%s %s: must be finite", param_name(param), b);
     }
     /* Placed or set moving: a resting body wakes, and so do those resting on it. */

@@ -209,7 +209,7 @@ typedef struct rt_single {
 
 struct npsoff_env {
     npsoff_integrator integrator;
-    npsoff_simd simd; /* the kernels' variant (step.c), never NPSOFF_SIMD_AUTO */
+    npsoff_simd simd;  /* the kernels' variant (step.c), never NPSOFF_SIMD_AUTO */
     rt_single *single; /* the float32 record (single.c); NULL with double precision */
     bool paused;
     uint64_t steps;

@@ -677,7 +677,8 @@ static size_t advance_range_f32(npsoff_env *env, size_t lo, size_t hi, const rt_
     h.sixth = h.dt / 6;
     h.twelfth = 0.5f * h.sixth;
     const kernel_set *k = &kernel_sets[env->simd];
-    const kernel_f32_fn fn = env->integrator == NPSOFF_INTEGRATOR_SEMI_IMPLICIT ? k->semi_f32[m] : k->rk4_f32[m];
+    const kernel_f32_fn fn =
+        env->integrator == NPSOFF_INTEGRATOR_SEMI_IMPLICIT ? k->semi_f32[m] : k->rk4_f32[m];
     float *hot = env->single->hot;
     size_t frozen = 0;
     float chk[RT_BLOCK];

@@ -95,7 +95,8 @@ FTARGET RT_INLINE void FN(fangular)(const FN(fbody) * b, FV wx, FV wy, FV wz, FV
     out[2] = b->bz + b->gz * (wx * wy);
 }
 
-FTARGET RT_INLINE FN(frate) FN(frates)(const FN(fbody) * b, const rt_globals_f *g, const FN(fdyn) * s, mode m) {
+FTARGET RT_INLINE FN(frate)
+    FN(frates)(const FN(fbody) * b, const rt_globals_f *g, const FN(fdyn) * s, mode m) {
     FV a[3], w[3];
     FN(faccel)(b, g, s, false, m, a);
     FN(fangular)(b, s->wx, s->wy, s->wz, w);
@@ -143,8 +144,8 @@ FTARGET RT_INLINE void FN(fnormalize)(FN(fnext) * n) {
     FPICK(RT_WZ, wz)
 
 /* step_kernel.h's kcommit, in floats: z = sum - sum is +0 where the lane keeps its new state. */
-FTARGET __attribute__((noinline, cold)) static void FN(fcommit_some)(float *blk, unsigned l, const FN(fnext) * n,
-                                                                     const float *zp) {
+FTARGET __attribute__((noinline, cold)) static void FN(fcommit_some)(float *blk, unsigned l,
+                                                                     const FN(fnext) * n, const float *zp) {
     FV z;
     memcpy(&z, zp, sizeof z);
     const FM keep = FMASK(z == 0);
@@ -217,8 +218,8 @@ FTARGET RT_INLINE FM FN(fcommit)(float *blk, unsigned l, FV off, const FN(fnext)
     n##X.wz = s0##X.wz + sixth * ((k1##X.bz + k4##X.bz) + 2 * k23##X.bz);                                    \
     FN(fnormalize)(&n##X)
 
-FTARGET RT_INLINE FM FN(frk4)(float *blk, unsigned l, FV off, const rt_globals_f *g, const rt_dt_f *h, float *z,
-                              mode m) {
+FTARGET RT_INLINE FM FN(frk4)(float *blk, unsigned l, FV off, const rt_globals_f *g, const rt_dt_f *h,
+                              float *z, mode m) {
     const float dt = h->dt, half = h->half, quarter = h->quarter, sixth = h->sixth, twelfth = h->twelfth;
     FRK4_1(a, blk, l);
     FRK4_2(a);
@@ -264,8 +265,8 @@ FTARGET RT_INLINE FM FN(frk4_2)(float *blka, unsigned la, float *blkb, unsigned 
     n##X.qz = s0##X.qz + hdt * (s0##X.qw * n##X.wz + (s0##X.qx * n##X.wy - s0##X.qy * n##X.wx));             \
     FN(fnormalize)(&n##X)
 
-FTARGET RT_INLINE FM FN(fsemi)(float *blk, unsigned l, FV off, const rt_globals_f *g, const rt_dt_f *h, float *z,
-                               mode m) {
+FTARGET RT_INLINE FM FN(fsemi)(float *blk, unsigned l, FV off, const rt_globals_f *g, const rt_dt_f *h,
+                               float *z, mode m) {
     const float dt = h->dt, hdt = h->half;
     FSEMI_1(a, blk, l);
     FSEMI_2(a);
@@ -306,8 +307,8 @@ FTARGET RT_INLINE FM FN(fsemi_2)(float *blka, unsigned la, float *blkb, unsigned
                 float *restrict z = chk + (b - sp.b0) * RT_LANES;                                            \
                 prefetch_ahead_f(blk);                                                                       \
                 prefetch_ahead_f(blk + RT_NFIELDS * RT_LANES);                                               \
-                bad |= pairfn(blk, 0, blk + RT_NFIELDS * RT_LANES, 0, off[0], off[0], g, h, z,               \
-                              z + RT_LANES, m);                                                              \
+                bad |= pairfn(blk, 0, blk + RT_NFIELDS * RT_LANES, 0, off[0], off[0], g, h, z, z + RT_LANES, \
+                              m);                                                                            \
             }                                                                                                \
             if (b < sp.b1) {                                                                                 \
                 float *restrict blk = hot + b * (RT_NFIELDS * RT_LANES);                                     \

@@ -143,9 +143,10 @@ typedef struct npsoff_env_def {
                               environment variable NPSOFF_SIMD, else takes the widest.  A
                               variant this build or processor cannot run, in the field or the
                               variable, is NPSOFF_ERR_ARGUMENT: never a silent fallback */
-    npsoff_precision precision; /* the state's precision: AUTO (the default) reads the
-                                   environment variable NPSOFF_PRECISION, else double; a name
-                                   in the variable that is none is NPSOFF_ERR_ARGUMENT */
+    /* The state's precision: AUTO (the default) reads the environment variable
+     * NPSOFF_PRECISION, else double; a name in the variable that is none is
+     * NPSOFF_ERR_ARGUMENT. */
+    npsoff_precision precision;
 } npsoff_env_def;
 
 npsoff_env_def npsoff_env_default_def(void);
@@ -201,8 +202,9 @@ typedef struct npsoff_env_stats {
 
 void npsoff_env_stats_get(const npsoff_env *env, npsoff_env_stats *out);
 
-/* The bytes one step reads plus writes per awake object with the current integrator: the hot
- * state it streams through (docs/runtime.md, "Data layout").  Times the number of objects,
+/* The bytes one step reads plus writes per awake object with the current integrator and
+ * precision: the hot state it streams through (docs/runtime.md, "Data layout"; 288, or 144
+ * with single precision and a vector integrator).  Times the number of objects,
  * over the memory bandwidth, it is the floor a step's time is measured against. */
 size_t npsoff_env_step_bytes_per_object(const npsoff_env *env);
 

@@ -28,7 +28,8 @@ static npsoff_env *make(npsoff_integrator integ, npsoff_precision prec, npsoff_s
     if (threads != 1) def.parallel_min = 64; /* split even small scenes between the threads */
     npsoff_env *env;
     assert_int_equal(npsoff_env_create(&def, &env), NPSOFF_OK);
-    assert_int_equal(npsoff_env_precision(env), prec == NPSOFF_PRECISION_AUTO ? NPSOFF_PRECISION_DOUBLE : prec);
+    assert_int_equal(npsoff_env_precision(env),
+                     prec == NPSOFF_PRECISION_AUTO ? NPSOFF_PRECISION_DOUBLE : prec);
     return env;
 }
 
@@ -103,8 +104,8 @@ static void fall(npsoff_integrator integ, double k, double *err_p, double *err_v
     }
     double bp = bound_p(k, n, P, V, t, dt), bv = bound_v(k, n, V, G, t, dt);
     if (*err_p > bp || *err_v > bv)
-        fail_msg("%s free fall: |dp| %g (bound %g), |dv| %g (bound %g)", npsoff_integrator_name(integ), *err_p,
-                 bp, *err_v, bv);
+        fail_msg("%s free fall: |dp| %g (bound %g), |dv| %g (bound %g)", npsoff_integrator_name(integ),
+                 *err_p, bp, *err_v, bv);
     npsoff_env_destroy(env);
 }
 
@@ -188,8 +189,8 @@ static void push(npsoff_integrator integ, double k) {
     }
     double bp = bound_p(k, n, P, V, t, dt), bv = bound_v(k, n, V, A, t, dt);
     if (ep > bp || ev > bv)
-        fail_msg("%s constant force: |dp| %g (bound %g), |dv| %g (bound %g)", npsoff_integrator_name(integ), ep,
-                 bp, ev, bv);
+        fail_msg("%s constant force: |dp| %g (bound %g), |dv| %g (bound %g)", npsoff_integrator_name(integ),
+                 ep, bp, ev, bv);
     assert_true(ep > 0); /* float32 arithmetic: not the double's bits */
     npsoff_env_destroy(env);
 }
@@ -223,8 +224,8 @@ static void spin(npsoff_integrator integ) {
     double got = 2 * atan2(s.orientation[3], s.orientation[0]);
     double err = fabs(remainder(got - want, 2 * PI));
     if (err > 4 * n * U)
-        fail_msg("%s spin: angle %.9g, closed form %.9g: error %g (bound %g)", npsoff_integrator_name(integ), got,
-                 want, err, 4 * n * U);
+        fail_msg("%s spin: angle %.9g, closed form %.9g: error %g (bound %g)", npsoff_integrator_name(integ),
+                 got, want, err, 4 * n * U);
     assert_true(fabs(s.orientation[1]) < 1e-6 && fabs(s.orientation[2]) < 1e-6);
     double norm = sqrt(s.orientation[0] * s.orientation[0] + s.orientation[3] * s.orientation[3]);
     assert_true(fabs(norm - 1) < 4 * U);
@@ -371,28 +372,30 @@ static void test_threads_identical(void **state) {
     }
 }
 
-/* The option off gives the bits it gave before it existed: the hashes of the scene's states,
- * recorded with main at 01340ed (before the option), for every integrator and mode, with the
- * precision left to AUTO (NPSOFF_PRECISION unset) and with DOUBLE given; and single gives
- * other bits (so the comparison would see a change). */
+/* The option off gives the bits it gave before it existed: the FNV-1a hashes of the scene's
+ * states, recorded with main at 01340ed (before the option; the same under every SIMD variant
+ * there), for every integrator and mode, with the precision left to AUTO (NPSOFF_PRECISION
+ * unset) and with DOUBLE given; and single gives other bits (so the comparison would see a
+ * change).  A deliberate change to the double step changes these: record them again then,
+ * saying why. */
 static void test_double_unchanged(void **state) {
     (void)state;
     static const uint64_t before[NPSOFF_INTEGRATOR_COUNT][G_COUNT] = {
-        {0, 0, 0},
-        {0, 0, 0},
-        {0, 0, 0},
+        {0x6a2ddbd7086b63c0ULL, 0xbdc37d920779127cULL, 0xe322b51ed2d78d9bULL},
+        {0xc9dc8284b0eb41f2ULL, 0x1f76182940515172ULL, 0x7bc0141105b4b5b0ULL},
+        {0xb471711160712131ULL, 0x98d55da35d0d12e2ULL, 0xde5d4495ecd9d5f5ULL},
     };
     char *saved = getenv("NPSOFF_PRECISION") ? strdup(getenv("NPSOFF_PRECISION")) : NULL;
     unsetenv("NPSOFF_PRECISION");
     for (int ig = 0; ig < NPSOFF_INTEGRATOR_COUNT; ig++)
         for (int gm = 0; gm < G_COUNT; gm++) {
             size_t frozen;
-            uint64_t a = run((npsoff_integrator)ig, (globals_mode)gm, NPSOFF_PRECISION_AUTO, NPSOFF_SIMD_AUTO, 1,
-                             NOBJ, &frozen, NULL);
-            uint64_t d = run((npsoff_integrator)ig, (globals_mode)gm, NPSOFF_PRECISION_DOUBLE, NPSOFF_SIMD_AUTO,
+            uint64_t a = run((npsoff_integrator)ig, (globals_mode)gm, NPSOFF_PRECISION_AUTO, NPSOFF_SIMD_AUTO,
                              1, NOBJ, &frozen, NULL);
-            uint64_t s = run((npsoff_integrator)ig, (globals_mode)gm, NPSOFF_PRECISION_SINGLE, NPSOFF_SIMD_AUTO,
-                             1, NOBJ, &frozen, NULL);
+            uint64_t d = run((npsoff_integrator)ig, (globals_mode)gm, NPSOFF_PRECISION_DOUBLE,
+                             NPSOFF_SIMD_AUTO, 1, NOBJ, &frozen, NULL);
+            uint64_t s = run((npsoff_integrator)ig, (globals_mode)gm, NPSOFF_PRECISION_SINGLE,
+                             NPSOFF_SIMD_AUTO, 1, NOBJ, &frozen, NULL);
             if (a != before[ig][gm] || d != before[ig][gm])
                 fail_msg("%s mode %d: double hashes 0x%016llx (auto), 0x%016llx (double), before 0x%016llx",
                          npsoff_integrator_name((npsoff_integrator)ig), gm, (unsigned long long)a,
@@ -576,7 +579,8 @@ static void test_setting(void **state) {
     env = NULL;
     assert_int_equal(npsoff_env_create(NULL, &env), NPSOFF_ERR_ARGUMENT);
     assert_null(env);
-    assert_string_equal(npsoff_runtime_error(), "NPSOFF_PRECISION=half: not a precision (one of auto, double, single)");
+    assert_string_equal(npsoff_runtime_error(),
+                        "NPSOFF_PRECISION=half: not a precision (one of auto, double, single)");
     def.precision = (npsoff_precision)5;
     assert_int_equal(npsoff_env_create(&def, &env), NPSOFF_ERR_ARGUMENT);
     assert_int_equal(npsoff_env_set_precision(NULL, NPSOFF_PRECISION_SINGLE), NPSOFF_ERR_ARGUMENT);
@@ -588,17 +592,65 @@ static void test_setting(void **state) {
         unsetenv("NPSOFF_PRECISION");
 }
 
+/* npsoff_object_set keeps the value it was given (an object with its origin at the centre of
+ * mass, unturned, so that no conversion rounds), in both precisions before a step; a refusal
+ * still says what it refused (the value is formatted only then: runtime/env.c). */
+static void test_set_values_unchanged(void **state) {
+    (void)state;
+    static const npsoff_object_param params[] = {
+        NPSOFF_POSITION,       NPSOFF_WORLD_LINEAR_VELOCITY, NPSOFF_LINEAR_VELOCITY, NPSOFF_ANGULAR_VELOCITY,
+        NPSOFF_VIEWPOINT,      NPSOFF_BOUNDING_EXTENT,       NPSOFF_POSITION_LOWER,  NPSOFF_POSITION_UPPER,
+        NPSOFF_CENTER_OF_MASS,
+    };
+    const double vals[][3] = {{1.0 / 3, 12345.678, 1e-300}, {-7.25, 0.1, 2.0 / 7}, {0, 1e-5, 1e5}};
+    for (int pr = 0; pr < 2; pr++) {
+        npsoff_env *env = make(NPSOFF_INTEGRATOR_RK4, pr ? NPSOFF_PRECISION_SINGLE : NPSOFF_PRECISION_DOUBLE,
+                               NPSOFF_SIMD_AUTO, 1);
+        npsoff_object_def od = npsoff_object_default_def();
+        npsoff_object_id id;
+        assert_int_equal(npsoff_env_add_object(env, &od, &id), NPSOFF_OK);
+        for (size_t p = 0; p < sizeof params / sizeof params[0]; p++)
+            for (size_t k = 0; k < sizeof vals / sizeof vals[0]; k++) {
+                double v[3], got[3];
+                memcpy(v, vals[k], sizeof v);
+                if (params[p] == NPSOFF_BOUNDING_EXTENT || params[p] == NPSOFF_POSITION_UPPER)
+                    for (int c = 0; c < 3; c++)
+                        v[c] = fabs(v[c]) + 1e6;
+                if (params[p] == NPSOFF_POSITION_LOWER)
+                    for (int c = 0; c < 3; c++)
+                        v[c] = -fabs(v[c]) - 1e6;
+                assert_int_equal(npsoff_object_set(env, id, params[p], v), NPSOFF_OK);
+                assert_int_equal(npsoff_object_get(env, id, params[p], got), NPSOFF_OK);
+                if (memcmp(got, v, sizeof v) != 0)
+                    fail_msg(
+                        "parameter %d, values %zu: (%.17g, %.17g, %.17g) came back as (%.17g, %.17g, %.17g)",
+                        (int)params[p], k, v[0], v[1], v[2], got[0], got[1], got[2]);
+                if (params[p] == NPSOFF_CENTER_OF_MASS) { /* put it back: the position is the origin's */
+                    const double zero[3] = {0, 0, 0};
+                    assert_int_equal(npsoff_object_set(env, id, params[p], zero), NPSOFF_OK);
+                }
+            }
+        const double bad[3] = {NAN, 0, 1}, neg[3] = {1, -2, 3}, up[3] = {-1e9, 0, 0};
+        assert_int_equal(npsoff_object_set(env, id, NPSOFF_POSITION, bad), NPSOFF_ERR_ARGUMENT);
+        assert_string_equal(npsoff_runtime_error(), "position (nan, 0, 1): must be finite");
+        assert_int_equal(npsoff_object_set(env, id, NPSOFF_BOUNDING_EXTENT, neg), NPSOFF_ERR_ARGUMENT);
+        assert_string_equal(npsoff_runtime_error(), "bounding_extent (1, -2, 3) m: must be finite and >= 0");
+        assert_int_equal(npsoff_object_set(env, id, NPSOFF_POSITION_UPPER, bad), NPSOFF_ERR_ARGUMENT);
+        assert_string_equal(npsoff_runtime_error(), "position_upper (nan, 0, 1): NaN is no bound");
+        assert_int_equal(npsoff_object_set(env, id, NPSOFF_POSITION_UPPER, up), NPSOFF_ERR_ARGUMENT);
+        assert_non_null(
+            strstr(npsoff_runtime_error(), "position_upper (-1e+09, 0, 0): below the lower bound ("));
+        npsoff_env_destroy(env);
+    }
+}
+
 int main(void) {
     const struct CMUnitTest tests[] = {
-        cmocka_unit_test(test_free_fall),
-        cmocka_unit_test(test_constant_force),
-        cmocka_unit_test(test_spinning_body),
-        cmocka_unit_test(test_variants_identical),
-        cmocka_unit_test(test_threads_identical),
-        cmocka_unit_test(test_double_unchanged),
-        cmocka_unit_test(test_boundary),
-        cmocka_unit_test(test_growth_and_freezing),
-        cmocka_unit_test(test_setting),
+        cmocka_unit_test(test_free_fall),         cmocka_unit_test(test_constant_force),
+        cmocka_unit_test(test_spinning_body),     cmocka_unit_test(test_variants_identical),
+        cmocka_unit_test(test_threads_identical), cmocka_unit_test(test_double_unchanged),
+        cmocka_unit_test(test_boundary),          cmocka_unit_test(test_growth_and_freezing),
+        cmocka_unit_test(test_setting),           cmocka_unit_test(test_set_values_unchanged),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }
