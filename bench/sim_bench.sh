@@ -7,7 +7,10 @@
 # loop of each SIMD variant's gravity-only kernels: one iteration steps a vector's lanes, so
 # its counts are per object); without objdump simbench uses the counts it was written with.
 # Every variant the machine runs is measured; NPSOFF_SIMD picks the one of the main tables.  SIM_BENCH_MAX_N (default: every N, up to
-# 1,000,000) caps the scenes.
+# 1,000,000) caps the scenes.  The tables are double precision (NPSOFF_PRECISION=single would
+# make them the single-precision option's, and simbench says so in its header); the last
+# section, headed THE SINGLE-PRECISION OPTION, always measures that option at N = 1,000,000
+# (every variant, beside ODE and beside its own bandwidth floor of 144 bytes a body-step).
 # usage: sim_bench.sh BUILD_BENCH_DIR [STEP_OBJECT]
 set -eu
 dir=$1
