@@ -644,6 +644,76 @@ static void test_set_values_unchanged(void **state) {
     }
 }
 
+/* Out of memory (testutil.h's failing allocator, each allocation refused in turn, alone): the
+ * environment's creation, the growth of both records and the switch to single either succeed
+ * or fail with NPSOFF_ERR_NOMEM having changed nothing: retried, the run ends with the bytes
+ * of a run that never failed, and nothing leaks. */
+enum { OOM_N = 40 };
+static uint64_t oom_stage(bool *failed) {
+    npsoff_env_def def = npsoff_env_default_def();
+    def.integrator = NPSOFF_INTEGRATOR_SEMI_IMPLICIT;
+    def.precision = NPSOFF_PRECISION_SINGLE;
+    def.threads = 1;
+    npsoff_env *env = NULL;
+    npsoff_status st;
+    while ((st = npsoff_env_create(&def, &env)) == NPSOFF_ERR_NOMEM)
+        *failed = true;
+    assert_int_equal(st, NPSOFF_OK);
+    npsoff_global_def gd = npsoff_global_default_def();
+    while ((st = npsoff_env_add_global(env, &gd, NULL)) == NPSOFF_ERR_NOMEM)
+        *failed = true;
+    assert_int_equal(st, NPSOFF_OK);
+    npsoff_object_id ids[OOM_N];
+    for (int i = 0; i < OOM_N; i++) {
+        npsoff_object_def od = npsoff_object_default_def();
+        od.position[0] = i, od.linear_velocity[1] = 0.1 * i, od.angular_velocity[2] = 0.3;
+        while ((st = npsoff_env_add_object(env, &od, &ids[i])) == NPSOFF_ERR_NOMEM)
+            *failed = true;
+        assert_int_equal(st, NPSOFF_OK);
+        if (i == OOM_N / 2) {
+            assert_int_equal(npsoff_env_step(env, 0.01), NPSOFF_OK);
+            assert_int_equal(npsoff_env_set_precision(env, NPSOFF_PRECISION_DOUBLE), NPSOFF_OK);
+            while ((st = npsoff_env_set_precision(env, NPSOFF_PRECISION_SINGLE)) == NPSOFF_ERR_NOMEM) {
+                *failed = true;
+                assert_int_equal(npsoff_env_precision(env), NPSOFF_PRECISION_DOUBLE);
+            }
+            assert_int_equal(st, NPSOFF_OK);
+        }
+    }
+    for (int k = 0; k < 3; k++)
+        assert_int_equal(npsoff_env_step(env, 0.01), NPSOFF_OK);
+    uint64_t h = 14695981039346656037ULL;
+    for (int i = 0; i < OOM_N; i++) {
+        npsoff_object_state s;
+        assert_int_equal(npsoff_object_get_state(env, ids[i], &s), NPSOFF_OK);
+        h = fnv(h, &s, sizeof s);
+    }
+    npsoff_env_destroy(env);
+    return h;
+}
+
+static void test_out_of_memory(void **state) {
+    (void)state;
+    bool failed = false;
+    const uint64_t want = oom_stage(&failed);
+    assert_false(failed);
+    unsigned long n;
+    for (n = 1; n < 10000; n++) {
+        tu_oom_begin(false);
+        tu_oom()->persistent = false;
+        tu_oom_refuse_from(n);
+        failed = false;
+        uint64_t h = oom_stage(&failed);
+        npsoff_set_allocator(NULL);
+        if (tu_oom()->live != 0) fail_msg("allocation %lu refused: %ld blocks leaked", n, tu_oom()->live);
+        if (h != want)
+            fail_msg("allocation %lu refused: the states differ from the run that never failed", n);
+        if (tu_oom()->failures == 0) break;
+        assert_true(failed);
+    }
+    assert_true(n > 5 && n < 10000);
+}
+
 int main(void) {
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(test_free_fall),         cmocka_unit_test(test_constant_force),
@@ -651,6 +721,7 @@ int main(void) {
         cmocka_unit_test(test_threads_identical), cmocka_unit_test(test_double_unchanged),
         cmocka_unit_test(test_boundary),          cmocka_unit_test(test_growth_and_freezing),
         cmocka_unit_test(test_setting),           cmocka_unit_test(test_set_values_unchanged),
+        cmocka_unit_test(test_out_of_memory),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }
