@@ -13,7 +13,9 @@
  * and writing that many pairs)
  * (the widest of the step kernels' clones this processor runs: runtime/step.c; and the
  * broadphase's sweep, avx512 or scalar; the rest of the contact code is scalar C).
- * usage: contactbench pile N THREADS | contactbench broad N THREADS | contactbench simd */
+ * and, for the Mover drive's scene of free-falling cubes that never touch, the free line below.
+ * usage: contactbench pile N THREADS | contactbench broad N THREADS | contactbench simd |
+ *        contactbench free N THREADS box|none */
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
@@ -211,6 +213,66 @@ static int broad(size_t n, unsigned threads) {
     return 0;
 }
 
+/* The Mover drive bench's scene without the Mover: n cubes of 1 m (700 kg) on a square grid
+ * 3 m apart in X and Z, spinning, falling under gravity, never touching; collision shape the
+ * box of their bounds (or none).  CPU time per step of all threads (best of 5 runs of 100
+ * steps after 20 to warm up) and a hash of the final states (to check that a change to the
+ * contact pipeline changes no result):
+ *   free N THREADS SHAPE WALL_MS_PER_STEP CPU_MS_PER_STEP HASH */
+static int free_fall(size_t n, unsigned threads, bool shape) {
+    npsoff_env_def ed = npsoff_env_default_def();
+    ed.threads = threads;
+    npsoff_env *env;
+    npsoff_status st = npsoff_env_create(&ed, &env);
+    if (st != NPSOFF_OK) die("env", st);
+    npsoff_global_def g = npsoff_global_default_def();
+    if ((st = npsoff_env_add_global(env, &g, NULL)) != NPSOFF_OK) die("gravity", st);
+    npsoff_object_id *ids = malloc(n * sizeof *ids);
+    if (!ids) return 1;
+    size_t side = (size_t)ceil(sqrt((double)n));
+    for (size_t i = 0; i < n; i++) {
+        npsoff_object_def d = npsoff_object_default_def();
+        d.position[0] = 3.0 * (double)(i % side);
+        d.position[2] = 3.0 * (double)(i / side);
+        d.angular_velocity[0] = 0.3, d.angular_velocity[1] = 0.2, d.angular_velocity[2] = 0.1;
+        d.mass = 700;
+        d.elasticity = 0.5;
+        for (int k = 0; k < 3; k++)
+            d.inertia[k][k] = 700.0 / 6;
+        if ((st = npsoff_env_add_object(env, &d, &ids[i])) != NPSOFF_OK) die("body", st);
+        if (!shape) continue;
+        npsoff_collision_def c = npsoff_collision_default_def();
+        c.shape = NPSOFF_SHAPE_BOX;
+        c.half_extent[0] = c.half_extent[1] = c.half_extent[2] = 0.5;
+        if ((st = npsoff_object_set_collision(env, ids[i], &c)) != NPSOFF_OK) die("body shape", st);
+    }
+    double best_wall = INFINITY, best_cpu = INFINITY;
+    for (int k = 0; k < 20; k++)
+        if ((st = npsoff_env_step(env, 0.01)) != NPSOFF_OK) die("step", st);
+    for (int rep = 0; rep < 5; rep++) {
+        double t0 = pile_now(), c0 = cpu_now();
+        for (int k = 0; k < 100; k++)
+            if ((st = npsoff_env_step(env, 0.01)) != NPSOFF_OK) die("step", st);
+        best_wall = fmin(best_wall, (pile_now() - t0) / 100);
+        best_cpu = fmin(best_cpu, (cpu_now() - c0) / 100);
+    }
+    uint64_t h = 1469598103934665603u;
+    for (size_t i = 0; i < n; i++) {
+        double s[7];
+        npsoff_object_get(env, ids[i], NPSOFF_POSITION, s);
+        npsoff_object_get_quaternion(env, ids[i], s + 3);
+        unsigned char b[sizeof s];
+        memcpy(b, s, sizeof s);
+        for (size_t j = 0; j < sizeof b; j++)
+            h = (h ^ b[j]) * 1099511628211u;
+    }
+    printf("free %zu %u %s %.4f %.4f %016llx\n", n, threads, shape ? "box" : "none", 1e3 * best_wall,
+           1e3 * best_cpu, (unsigned long long)h);
+    npsoff_env_destroy(env);
+    free(ids);
+    return 0;
+}
+
 int main(int argc, char **argv) {
     if (argc == 2 && !strcmp(argv[1], "simd")) {
         __builtin_cpu_init();
@@ -225,8 +287,11 @@ int main(int argc, char **argv) {
                avx ? "avx512" : "scalar");
         return 0;
     }
+    if (argc == 5 && !strcmp(argv[1], "free"))
+        return free_fall((size_t)strtoull(argv[2], NULL, 10), (unsigned)strtoul(argv[3], NULL, 10),
+                         strcmp(argv[4], "none") != 0);
     if (argc != 4) {
-        fprintf(stderr, "usage: contactbench pile|broad N THREADS\n");
+        fprintf(stderr, "usage: contactbench pile|broad N THREADS | contactbench free N THREADS box|none\n");
         return 2;
     }
     size_t n = (size_t)strtoull(argv[2], NULL, 10);

@@ -74,6 +74,8 @@ void rt_contact_free(npsoff_env *env) {
     common_free(cw->xd);
     common_free(cw->tccd);
     common_free(cw->sb);
+    common_free(cw->act);
+    common_free(cw->seen);
     common_free(cw->proxy);
     common_free(cw->box);
     common_free(cw->pmoving);
@@ -124,7 +126,11 @@ static npsoff_status reserve_colliders(rt_contact_world *cw, size_t need) {
     GROW(cw->proxy, cap);
     GROW(cw->box, cap);
     GROW(cw->pmoving, cap);
+    GROW(cw->act, cap);
+    GROW(cw->seen, cap);
 #undef GROW
+    /* Never the stamp (which is never 0): not in this step's act. */
+    memset(cw->seen + cw->col_cap, 0, (cap - cw->col_cap) * sizeof *cw->seen);
     cw->col_cap = cap;
     return NPSOFF_OK;
 }
@@ -641,34 +647,48 @@ npsoff_status npsoff_env_get_contact(const npsoff_env *env, npsoff_contact_def *
 
 /* ---- before the kernels ---- */
 
+/* From how many non-static colliders the box pass is split between the threads. */
+enum { RT_CONTACT_PARALLEL_BOXES = 2048 };
+
 static bool active(const npsoff_env *env) {
     const rt_contact_world *cw = env->contact;
     return cw && cw->def.enabled && cw->nlive > 0;
 }
 
-/* Rounds outwards to floats. */
-static float down(double x) {
-    float f = (float)x;
-    if ((double)f > x) f = nextafterf(f, -INFINITY);
-    return f;
-}
-static float up(double x) {
-    float f = (float)x;
-    if ((double)f < x) f = nextafterf(f, INFINITY);
-    return f;
-}
+/* fmin and fmax of two numbers that are not NaN (as every box's are), without the call. */
+static double lesser(double a, double b) { return b < a ? b : a; }
+static double greater(double a, double b) { return b > a ? b : a; }
 
-/* The box that holds the shape over the step it is about to take: its box now, swept by its
- * velocity, grown by what acceleration and turning can add (bounds, not estimates: a pair the
- * broadphase misses is a contact missed). */
-static void swept_box(const npsoff_env *env, const rt_contact_world *cw, uint32_t c, double dt,
-                      float out[6]) {
-    const rt_collider *k = &cw->col[c];
+/* The broadphase box of non-static collider c, in one pass over its object's hot record: its
+ * world box at its pose now, and, when it moves, that box swept by its velocity over the step
+ * it is about to take and grown by what acceleration and turning can add (bounds, not
+ * estimates: a pair the broadphase misses is a contact missed).  A collider in no pair needs
+ * nothing else of contact in the step. */
+typedef struct box_job {
+    const npsoff_env *env;
+    rt_contact_world *cw;
+    double dt;
+    double gravity, uniform; /* |g| and |c| of the global forces' sums: the same for every body */
+} box_job;
+
+static void body_box(const box_job *job, const rt_collider *k, bool moves, float out[6]) {
+    const npsoff_env *env = job->env;
+    const rt_contact_world *cw = job->cw;
+    double dt = job->dt;
     const rt_object *o = &env->objects[k->slot];
-    const double *s = cw->s0[c];
     uint32_t d = o->dense;
+    double s[RT_NSTATE];
+    hot_state(env, d, s);
+    rt_xf x;
+    pose_of(o, s, &x);
     rt_v3 lo, hi;
-    rt_geom_aabb(&k->shape, &cw->x0[c], &lo, &hi);
+    if (!rt_geom_aabb_simple(&k->shape, &x, &lo, &hi)) rt_geom_aabb(&k->shape, &x, &lo, &hi);
+    if (!moves) {
+        double pad = 2 * cw->def.slop + 1e-9 * k->shape.bradius;
+        out[0] = rt_float_down(lo.x - pad), out[1] = rt_float_down(lo.y - pad), out[2] = rt_float_down(lo.z - pad);
+        out[3] = rt_float_up(hi.x + pad), out[4] = rt_float_up(hi.y + pad), out[5] = rt_float_up(hi.z + pad);
+        return;
+    }
     rt_v3 v = v3(s[RT_VX], s[RT_VY], s[RT_VZ]);
     double im = *rt_hot(env, RT_IM, d);
     bool awake = d < env->nawake;
@@ -676,8 +696,7 @@ static void swept_box(const npsoff_env *env, const rt_contact_world *cw, uint32_
     double acc = v3_len(v3(*rt_hot(env, RT_AX, d), *rt_hot(env, RT_AY, d), *rt_hot(env, RT_AZ, d)));
     if (awake) {
         double vv = v3_len(v);
-        acc += v3_len(v3(g->gx, g->gy, g->gz)) +
-               im * (v3_len(v3(g->cx, g->cy, g->cz)) + g->k1 * vv + g->k2 * vv * vv);
+        acc += job->gravity + im * (job->uniform + g->k1 * vv + g->k2 * vv * vv);
     }
     double w = v3_len(v3(s[RT_WX], s[RT_WY], s[RT_WZ]));
     double alpha = v3_len(v3(*rt_hot(env, RT_BX, d), *rt_hot(env, RT_BY, d), *rt_hot(env, RT_BZ, d))) + w * w;
@@ -685,19 +704,33 @@ static void swept_box(const npsoff_env *env, const rt_contact_world *cw, uint32_
     rt_v3 arm = v3_sub(k->shape.bcenter, v3_from(o->com));
     double reach = k->shape.type == NPSOFF_SHAPE_SPHERE ? v3_len(arm) : v3_len(arm) + k->shape.bradius;
     double pad =
-        1.6 * acc * dt * dt + reach * fmin(turn, 2.0) + 2 * cw->def.slop + 1e-9 * (reach + v3_len(v));
-    rt_v3 mv = v3_scale(v, dt);
-    rt_v3 l = v3_min(lo, v3_add(lo, mv)), h = v3_max(hi, v3_add(hi, mv));
-    out[0] = down(l.x - pad), out[1] = down(l.y - pad), out[2] = down(l.z - pad);
-    out[3] = up(h.x + pad), out[4] = up(h.y + pad), out[5] = up(h.z + pad);
+        1.6 * acc * dt * dt + reach * lesser(turn, 2.0) + 2 * cw->def.slop + 1e-9 * (reach + v3_len(v));
+    rt_v3 mv = v3_scale(v, dt), le = v3_add(lo, mv), he = v3_add(hi, mv);
+    out[0] = rt_float_down(lesser(lo.x, le.x) - pad), out[1] = rt_float_down(lesser(lo.y, le.y) - pad),
+    out[2] = rt_float_down(lesser(lo.z, le.z) - pad);
+    out[3] = rt_float_up(greater(hi.x, he.x) + pad), out[4] = rt_float_up(greater(hi.y, he.y) + pad),
+    out[5] = rt_float_up(greater(hi.z, he.z) + pad);
 }
 
-static void still_box(const rt_contact_world *cw, uint32_t c, const rt_xf *x, float out[6]) {
-    rt_v3 lo, hi;
-    rt_geom_aabb(&cw->col[c].shape, x, &lo, &hi);
-    double pad = 2 * cw->def.slop + 1e-9 * cw->col[c].shape.bradius;
-    out[0] = down(lo.x - pad), out[1] = down(lo.y - pad), out[2] = down(lo.z - pad);
-    out[3] = up(hi.x + pad), out[4] = up(hi.y + pad), out[5] = up(hi.z + pad);
+/* The boxes of proxies [n part / nparts, n (part + 1) / nparts): each on its own, so any
+ * number of parts gives the same bits. */
+static void box_part(void *ctx, unsigned part, unsigned nparts) {
+    const box_job *job = ctx;
+    rt_contact_world *cw = job->cw;
+    size_t n = cw->nproxy, lo = n * part / nparts, hi = n * (part + 1) / nparts;
+    const npsoff_env *env = job->env;
+    for (size_t px = lo; px < hi; px++) {
+#if defined(__GNUC__)
+        /* The colliders and objects are far apart in memory: ask for the ones a few bodies on. */
+        if (px + 16 < hi) __builtin_prefetch(&cw->col[cw->proxy[px + 16]]);
+        if (px + 8 < hi) {
+            const rt_object *o = &env->objects[cw->col[cw->proxy[px + 8]].slot];
+            __builtin_prefetch(o);
+            __builtin_prefetch(o->com);
+        }
+#endif
+        body_box(job, &cw->col[cw->proxy[px]], cw->pmoving[px], cw->box[px]);
+    }
 }
 
 /* The world box of static collider c at its pose now. */
@@ -816,25 +849,22 @@ npsoff_status rt_contact_before(npsoff_env *env, double dt) {
     if (cw->static_moved) refit_statics(env, cw);
     cw->nproxy = 0;
     for (size_t i = 0; i < cw->ncol; i++) {
-        rt_collider *k = &cw->col[i];
+        const rt_collider *k = &cw->col[i];
         cw->moving[i] = 0;
-        if (!(k->flags & RT_C_LIVE)) continue;
-        const rt_object *o = &env->objects[k->slot];
-        hot_state(env, o->dense, cw->s0[i]);
-        pose_of(o, cw->s0[i], &cw->x0[i]);
-        cw->tccd[i] = dt;
-        cw->sb[i] = RT_NONE;
-        if (k->flags & RT_C_STATIC) continue;
-        bool moves = o->dense < env->nmoving;
+        if ((k->flags & (RT_C_LIVE | RT_C_STATIC)) != RT_C_LIVE) continue;
+        bool moves = env->objects[k->slot].dense < env->nmoving;
         cw->moving[i] = moves;
         uint32_t px = (uint32_t)cw->nproxy++;
         cw->proxy[px] = (uint32_t)i;
         cw->pmoving[px] = moves;
-        if (moves)
-            swept_box(env, cw, (uint32_t)i, dt, cw->box[px]);
-        else
-            still_box(cw, (uint32_t)i, &cw->x0[i], cw->box[px]);
     }
+    /* Their boxes, split between the threads when there are enough of them. */
+    const rt_globals *g = &env->sums;
+    box_job job = {env, cw, dt, v3_len(v3(g->gx, g->gy, g->gz)), v3_len(v3(g->cx, g->cy, g->cz))};
+    if (env->pool && cw->nproxy >= RT_CONTACT_PARALLEL_BOXES)
+        rt_pool_run(env->pool, box_part, &job);
+    else
+        box_part(&job, 0, 1);
     const rt_pair *bp;
     size_t nbp;
     if ((st = rt_broad_pairs(cw->broad, (const float(*)[6])cw->box, cw->pmoving, cw->nproxy, env->pool, &bp,
@@ -843,41 +873,45 @@ npsoff_status rt_contact_before(npsoff_env *env, double dt) {
     cw->npairs = 0;
     for (size_t i = 0; i < nbp; i++)
         if ((st = pair_push(cw, cw->proxy[bp[i].a], cw->proxy[bp[i].b])) != NPSOFF_OK) return st;
-    /* Moving shapes against static ones: the hierarchy, and every plane. */
-    for (size_t px = 0; px < cw->nproxy; px++) {
+    /* Moving shapes against static ones: the hierarchy, then each plane (its pose once) against
+     * every moving shape.  The order they are found in does not matter: sort_keys orders them. */
+    for (size_t px = 0; cw->sbvh.nnodes && px < cw->nproxy; px++) {
         if (!cw->pmoving[px]) continue;
         uint32_t c = cw->proxy[px];
         const float *b = cw->box[px];
-        if (cw->sbvh.nnodes) {
-            uint32_t stack[128];
-            int top = 0;
-            stack[top++] = 0;
-            while (top) {
-                const rt_bvh_node *nd = &cw->sbvh.nodes[stack[--top]];
-                if (!(b[0] <= nd->hi[0] && b[3] >= nd->lo[0] && b[1] <= nd->hi[1] && b[4] >= nd->lo[1] &&
-                      b[2] <= nd->hi[2] && b[5] >= nd->lo[2]))
-                    continue;
-                if (nd->count == 0) {
-                    if (top < 126) stack[top++] = nd->first, stack[top++] = nd->first + 1;
-                    continue;
-                }
-                for (uint32_t i = 0; i < nd->count; i++) {
-                    uint32_t s = cw->sitem[cw->sbvh.order[nd->first + i]];
-                    if ((st = pair_push(cw, c, s)) != NPSOFF_OK) return st;
-                }
+        uint32_t stack[128];
+        int top = 0;
+        stack[top++] = 0;
+        while (top) {
+            const rt_bvh_node *nd = &cw->sbvh.nodes[stack[--top]];
+            if (!(b[0] <= nd->hi[0] && b[3] >= nd->lo[0] && b[1] <= nd->hi[1] && b[4] >= nd->lo[1] &&
+                  b[2] <= nd->hi[2] && b[5] >= nd->lo[2]))
+                continue;
+            if (nd->count == 0) {
+                if (top < 126) stack[top++] = nd->first, stack[top++] = nd->first + 1;
+                continue;
+            }
+            for (uint32_t i = 0; i < nd->count; i++) {
+                uint32_t s = cw->sitem[cw->sbvh.order[nd->first + i]];
+                if ((st = pair_push(cw, c, s)) != NPSOFF_OK) return st;
             }
         }
-        for (size_t p = 0; p < cw->nplanes; p++) {
-            uint32_t s = cw->planes[p];
-            const rt_object *po = &env->objects[cw->col[s].slot];
-            double ps[RT_NSTATE];
-            hot_state(env, po->dense, ps);
-            rt_xf x;
-            pose_of(po, ps, &x);
-            rt_v3 n = m3_col(&x.r, 1);
+    }
+    for (size_t p = 0; p < cw->nplanes; p++) {
+        uint32_t s = cw->planes[p];
+        const rt_object *po = &env->objects[cw->col[s].slot];
+        double ps[RT_NSTATE];
+        hot_state(env, po->dense, ps);
+        rt_xf x;
+        pose_of(po, ps, &x);
+        rt_v3 n = m3_col(&x.r, 1);
+        double at = v3_dot(n, x.p);
+        for (size_t px = 0; px < cw->nproxy; px++) {
+            if (!cw->pmoving[px]) continue;
+            const float *b = cw->box[px];
             double low = (n.x >= 0 ? b[0] : b[3]) * n.x + (n.y >= 0 ? b[1] : b[4]) * n.y +
                          (n.z >= 0 ? b[2] : b[5]) * n.z;
-            if (low - v3_dot(n, x.p) <= 2 * cw->def.slop && (st = pair_push(cw, c, s)) != NPSOFF_OK)
+            if (low - at <= 2 * cw->def.slop && (st = pair_push(cw, cw->proxy[px], s)) != NPSOFF_OK)
                 return st;
         }
     }
@@ -918,6 +952,23 @@ npsoff_status rt_contact_before(npsoff_env *env, double dt) {
     for (size_t i = 0; i < cw->npairs; i++) {
         cw->pairs[i].a = (uint32_t)(cw->pkey[i] >> 32);
         cw->pairs[i].b = (uint32_t)(cw->pkey[i] & 0xffffffffu);
+    }
+    /* The colliders in a pair, each once: their state and pose before the kernels, and their
+     * time of impact.  No other collider is looked at again in the step. */
+    if (++cw->stamp == 0) { /* after 2^32 steps: no collider's mark may equal the new stamp */
+        memset(cw->seen, 0, cw->col_cap * sizeof *cw->seen);
+        cw->stamp = 1;
+    }
+    cw->nact = 0;
+    for (size_t i = 0; i < 2 * cw->npairs; i++) {
+        uint32_t c = i & 1 ? cw->pairs[i / 2].b : cw->pairs[i / 2].a;
+        if (cw->seen[c] == cw->stamp) continue;
+        cw->seen[c] = cw->stamp;
+        cw->act[cw->nact++] = c;
+        const rt_object *o = &env->objects[cw->col[c].slot];
+        hot_state(env, o->dense, cw->s0[c]);
+        pose_of(o, cw->s0[c], &cw->x0[c]);
+        cw->tccd[c] = dt;
     }
     return NPSOFF_OK;
 }
@@ -1014,11 +1065,12 @@ static double toi(const npsoff_env *env, const rt_contact_world *cw, uint32_t a,
  * (pose x1): the same point of the body. */
 static rt_v3 carry(const rt_xf *xd, const rt_xf *x1, rt_v3 p) { return xf_apply(x1, xf_inv(xd, p)); }
 
-/* The step's continuous collision: each fast moving body against what does not move. */
+/* The step's continuous collision: each fast moving body against what does not move; then
+ * where the narrowphase looks at each moving body in a pair (its time of impact, else the end
+ * of the step; with continuous collision off, always the end). */
 static void continuous(npsoff_env *env, rt_contact_world *cw, double dt) {
     cw->stats.continuous = 0;
-    if (!cw->def.continuous) return;
-    for (size_t i = 0; i < cw->npairs; i++) {
+    for (size_t i = 0; cw->def.continuous && i < cw->npairs; i++) {
         uint32_t a = cw->pairs[i].a, b = cw->pairs[i].b;
         /* One moves and is fast, the other stands still. */
         uint32_t m = cw->moving[a] && !cw->moving[b] ? a : cw->moving[b] && !cw->moving[a] ? b : RT_NONE;
@@ -1028,10 +1080,11 @@ static void continuous(npsoff_env *env, rt_contact_world *cw, double dt) {
         double t = toi(env, cw, m, s, dt, target);
         if (t < cw->tccd[m]) cw->tccd[m] = t;
     }
-    for (size_t c = 0; c < cw->ncol; c++) {
+    for (size_t a = 0; a < cw->nact; a++) {
+        uint32_t c = cw->act[a];
         if (!cw->moving[c]) continue;
         if (cw->tccd[c] < dt) {
-            pose_at(env, cw, (uint32_t)c, cw->tccd[c], dt, &cw->xd[c]);
+            pose_at(env, cw, c, cw->tccd[c], dt, &cw->xd[c]);
             cw->stats.continuous++;
         } else {
             cw->xd[c] = cw->x1[c];
@@ -1244,19 +1297,20 @@ npsoff_status rt_contact_fire(npsoff_env *env) {
     return NPSOFF_OK;
 }
 
-void rt_contact_after(npsoff_env *env, double dt) {
+void rt_contact_after(npsoff_env *env, double dt, size_t frozen) {
     if (!active(env)) return;
     rt_contact_world *cw = env->contact;
     cw->dt_step = dt;
-    /* End poses, and which bodies move fast enough for continuous collision. */
-    for (size_t i = 0; i < cw->ncol; i++) {
+    /* Rare: a body whose state stopped being finite in this step stands. */
+    for (size_t i = 0; frozen && i < cw->ncol; i++)
+        if (cw->moving[i] && (env->objects[cw->col[i].slot].flags & RT_FROZEN)) cw->moving[i] = 0;
+    /* End poses, and which bodies move fast enough for continuous collision: of the bodies in a
+     * pair, the only ones the rest of the step looks at. */
+    for (size_t a = 0; a < cw->nact; a++) {
+        uint32_t i = cw->act[a];
         if (!cw->moving[i]) continue;
         rt_collider *k = &cw->col[i];
         const rt_object *o = &env->objects[k->slot];
-        if (o->flags & RT_FROZEN) { /* its state stopped being finite in this step: it stands */
-            cw->moving[i] = 0;
-            continue;
-        }
         double s1[RT_NSTATE];
         hot_state(env, o->dense, s1);
         pose_of(o, s1, &cw->x1[i]);

@@ -4,10 +4,12 @@
 #ifndef OFFC_CONTACT_INTERNAL_H
 #define OFFC_CONTACT_INTERNAL_H
 
+#include <float.h>
 #include <math.h>
 #include <stdbool.h>
 #include <stddef.h>
 #include <stdint.h>
+#include <string.h>
 
 #include "npsoff/contact.h"
 #include "rt_internal.h"
@@ -81,7 +83,41 @@ typedef struct rt_xf {
 
 static inline rt_v3 xf_apply(const rt_xf *x, rt_v3 v) { return v3_add(m3_mul(&x->r, v), x->p); }
 static inline rt_v3 xf_inv(const rt_xf *x, rt_v3 v) { return m3_tmul(&x->r, v3_sub(v, x->p)); }
-void rt_xf_from_quat(rt_xf *x, const double q[4], rt_v3 p); /* rotation of the unit quaternion q */
+/* The rotation of the unit quaternion q, and p: rt_quat_to_matrix's arithmetic (the same
+ * operations in the same order, so the same bits), inline for the per-body passes of the step. */
+static inline void rt_xf_from_quat(rt_xf *x, const double q[4], rt_v3 p) {
+    double w = q[0], a = q[1], b = q[2], c = q[3];
+    x->r.m[0][0] = 1 - 2 * (b * b + c * c);
+    x->r.m[0][1] = 2 * (a * b - w * c);
+    x->r.m[0][2] = 2 * (a * c + w * b);
+    x->r.m[1][0] = 2 * (a * b + w * c);
+    x->r.m[1][1] = 1 - 2 * (a * a + c * c);
+    x->r.m[1][2] = 2 * (b * c - w * a);
+    x->r.m[2][0] = 2 * (a * c - w * b);
+    x->r.m[2][1] = 2 * (b * c + w * a);
+    x->r.m[2][2] = 1 - 2 * (a * a + b * b);
+    x->p = p;
+}
+
+/* x rounded outwards to a float: the float nearest x, or the next one out (down: below, up:
+ * above) when that is on the wrong side; the next float by its bits, as nextafterf gives it,
+ * without the call (the broadphase boxes of every body, every step). */
+static inline float rt_float_next(float f, bool up) {
+    if (f == 0) return up ? FLT_TRUE_MIN : -FLT_TRUE_MIN;
+    uint32_t u;
+    memcpy(&u, &f, sizeof u);
+    u = (f > 0) == up ? u + 1 : u - 1;
+    memcpy(&f, &u, sizeof f);
+    return f;
+}
+static inline float rt_float_down(double x) {
+    float f = (float)x;
+    return (double)f > x ? rt_float_next(f, false) : f;
+}
+static inline float rt_float_up(double x) {
+    float f = (float)x;
+    return (double)f < x ? rt_float_next(f, true) : f;
+}
 
 /* ---- shapes ---- */
 
@@ -146,6 +182,28 @@ npsoff_status rt_geom_make(const npsoff_collision_def *def, rt_geom *out);
 void rt_geom_free(rt_geom *s);
 /* The world box of a shape at x (the object frame's pose). */
 void rt_geom_aabb(const rt_geom *s, const rt_xf *x, rt_v3 *lo, rt_v3 *hi);
+/* The same for a sphere, a box or an ellipsoid (false, nothing written, for another shape):
+ * inline, for the per-body box pass of the step; rt_geom_aabb is this for them. */
+static inline bool rt_geom_aabb_simple(const rt_geom *s, const rt_xf *x, rt_v3 *lo, rt_v3 *hi) {
+    if (s->type == NPSOFF_SHAPE_SPHERE) {
+        rt_v3 c = xf_apply(x, s->center), r = v3(s->radius, s->radius, s->radius);
+        *lo = v3_sub(c, r), *hi = v3_add(c, r);
+        return true;
+    }
+    if (s->type != NPSOFF_SHAPE_BOX && s->type != NPSOFF_SHAPE_ELLIPSOID) return false;
+    rt_v3 c = xf_apply(x, s->center);
+    double h[3] = {s->half.x, s->half.y, s->half.z}, ex[3];
+    for (int i = 0; i < 3; i++) {
+        if (s->type == NPSOFF_SHAPE_BOX)
+            ex[i] = fabs(x->r.m[i][0]) * h[0] + fabs(x->r.m[i][1]) * h[1] + fabs(x->r.m[i][2]) * h[2];
+        else
+            ex[i] = sqrt(x->r.m[i][0] * h[0] * x->r.m[i][0] * h[0] + x->r.m[i][1] * h[1] * x->r.m[i][1] * h[1] +
+                         x->r.m[i][2] * h[2] * x->r.m[i][2] * h[2]);
+    }
+    rt_v3 e = v3(ex[0], ex[1], ex[2]);
+    *lo = v3_sub(c, e), *hi = v3_add(c, e);
+    return true;
+}
 /* The support point of the shape at x in world direction d: the point farthest along d. */
 rt_v3 rt_geom_support(const rt_geom *s, const rt_xf *x, rt_v3 d);
 /* The convex hull of points (quickhull); NPSOFF_ERR_ARGUMENT when they span no volume. */
@@ -283,12 +341,17 @@ typedef struct rt_contact_world {
     size_t nsitem, sitem_cap;
     uint32_t *planes;
     size_t nplanes, planes_cap;
-    /* per collider, this step */
+    /* per collider, this step: moving for every one; the rest only for the colliders in a pair
+     * (act), the only ones the narrowphase, continuous collision and the solver look at */
     uint8_t *moving;         /* awake or coasting: the kernels move it */
     double (*s0)[RT_NSTATE]; /* its hot state before the kernels */
     rt_xf *x0, *x1, *xd;     /* object frame at the start, at the end, where the narrowphase looks */
     double *tccd;            /* continuous collision: its time of impact, or dt */
-    uint32_t *sb;            /* its solver body, or RT_NONE */
+    uint32_t *sb;            /* its solver body, or RT_NONE (the solver sets every one) */
+    uint32_t *act;           /* this step's colliders in a pair, each once, nact of them */
+    size_t nact;
+    uint32_t *seen; /* == stamp: the collider is in act this step */
+    uint32_t stamp;
     /* the broadphase's proxies: the colliders that are not static */
     uint32_t *proxy;
     float (*box)[6];

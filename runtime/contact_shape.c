@@ -8,13 +8,6 @@
 #include "../common/alloc.h"
 #include "contact_internal.h"
 
-void rt_xf_from_quat(rt_xf *x, const double q[4], rt_v3 p) {
-    double r[3][3];
-    rt_quat_to_matrix(q, r);
-    memcpy(x->r.m, r, sizeof r);
-    x->p = p;
-}
-
 /* ---- hulls ---- */
 
 void rt_hull_free(rt_hull *h) {
@@ -585,28 +578,8 @@ npsoff_status rt_geom_make(const npsoff_collision_def *def, rt_geom *out) {
 }
 
 void rt_geom_aabb(const rt_geom *s, const rt_xf *x, rt_v3 *lo, rt_v3 *hi) {
+    if (rt_geom_aabb_simple(s, x, lo, hi)) return;
     switch (s->type) {
-    case NPSOFF_SHAPE_SPHERE: {
-        rt_v3 c = xf_apply(x, s->center), r = v3(s->radius, s->radius, s->radius);
-        *lo = v3_sub(c, r), *hi = v3_add(c, r);
-        return;
-    }
-    case NPSOFF_SHAPE_BOX:
-    case NPSOFF_SHAPE_ELLIPSOID: {
-        rt_v3 c = xf_apply(x, s->center), e;
-        double h[3] = {s->half.x, s->half.y, s->half.z}, ex[3];
-        for (int i = 0; i < 3; i++) {
-            if (s->type == NPSOFF_SHAPE_BOX)
-                ex[i] = fabs(x->r.m[i][0]) * h[0] + fabs(x->r.m[i][1]) * h[1] + fabs(x->r.m[i][2]) * h[2];
-            else
-                ex[i] = sqrt(x->r.m[i][0] * h[0] * x->r.m[i][0] * h[0] +
-                             x->r.m[i][1] * h[1] * x->r.m[i][1] * h[1] +
-                             x->r.m[i][2] * h[2] * x->r.m[i][2] * h[2]);
-        }
-        e = v3(ex[0], ex[1], ex[2]);
-        *lo = v3_sub(c, e), *hi = v3_add(c, e);
-        return;
-    }
     case NPSOFF_SHAPE_HULL: {
         const rt_hull *h = s->hull;
         rt_v3 l = v3(INFINITY, INFINITY, INFINITY), g = v3(-INFINITY, -INFINITY, -INFINITY);

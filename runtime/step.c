@@ -693,7 +693,7 @@ npsoff_status npsoff_env_step(npsoff_env *env, double dt) {
             else
                 i++;
         }
-    if (env->contact) rt_contact_after(env, dt);
+    if (env->contact) rt_contact_after(env, dt, frozen);
     constrain_all(env, dt, true);
     env->steps++;
     env->time += dt;
