@@ -685,7 +685,8 @@ static void body_box(const box_job *job, const rt_collider *k, bool moves, float
     if (!rt_geom_aabb_simple(&k->shape, &x, &lo, &hi)) rt_geom_aabb(&k->shape, &x, &lo, &hi);
     if (!moves) {
         double pad = 2 * cw->def.slop + 1e-9 * k->shape.bradius;
-        out[0] = rt_float_down(lo.x - pad), out[1] = rt_float_down(lo.y - pad), out[2] = rt_float_down(lo.z - pad);
+        out[0] = rt_float_down(lo.x - pad), out[1] = rt_float_down(lo.y - pad),
+        out[2] = rt_float_down(lo.z - pad);
         out[3] = rt_float_up(hi.x + pad), out[4] = rt_float_up(hi.y + pad), out[5] = rt_float_up(hi.z + pad);
         return;
     }

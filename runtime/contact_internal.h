@@ -197,8 +197,9 @@ static inline bool rt_geom_aabb_simple(const rt_geom *s, const rt_xf *x, rt_v3 *
         if (s->type == NPSOFF_SHAPE_BOX)
             ex[i] = fabs(x->r.m[i][0]) * h[0] + fabs(x->r.m[i][1]) * h[1] + fabs(x->r.m[i][2]) * h[2];
         else
-            ex[i] = sqrt(x->r.m[i][0] * h[0] * x->r.m[i][0] * h[0] + x->r.m[i][1] * h[1] * x->r.m[i][1] * h[1] +
-                         x->r.m[i][2] * h[2] * x->r.m[i][2] * h[2]);
+            ex[i] =
+                sqrt(x->r.m[i][0] * h[0] * x->r.m[i][0] * h[0] + x->r.m[i][1] * h[1] * x->r.m[i][1] * h[1] +
+                     x->r.m[i][2] * h[2] * x->r.m[i][2] * h[2]);
     }
     rt_v3 e = v3(ex[0], ex[1], ex[2]);
     *lo = v3_sub(c, e), *hi = v3_add(c, e);

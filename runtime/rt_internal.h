@@ -366,11 +366,11 @@ void rt_deform_free(npsoff_env *env);
 
 /* contact.c: contact and collisions, for the environment and the step. */
 npsoff_status rt_contact_before(npsoff_env *env,
-                                double dt);        /* before the kernels: may fail, then nothing moved */
+                                double dt); /* before the kernels: may fail, then nothing moved */
 /* After the kernels, before the bounds: never fails.  frozen: how many objects the kernels
  * froze in this step (their state stopped being finite). */
 void rt_contact_after(npsoff_env *env, double dt, size_t frozen);
-npsoff_status rt_contact_fire(npsoff_env *env);    /* the impact damage the last step queued */
+npsoff_status rt_contact_fire(npsoff_env *env);                 /* the impact damage the last step queued */
 void rt_contact_object_release(npsoff_env *env, uint32_t slot); /* the object goes: its collider, and its
                                                                    contacts end */
 void rt_contact_wake(npsoff_env *env, uint32_t slot);           /* it was changed: it and its island wake */

@@ -853,6 +853,177 @@ static void test_mixed_pile(void **state) {
     npsoff_env_destroy(env);
 }
 
+/* ---- bodies that touch nothing ---- */
+
+/* With continuous collision off, a ball dropped on the ground still bounces and comes to rest
+ * on it.  Before, the narrowphase looked at a moving body through its pose at its time of
+ * impact, which only continuous collision wrote: off, it was memory never written, and the
+ * ball fell through the ground or stopped in the air. */
+static void test_continuous_off(void **state) {
+    (void)state;
+    const double r = 0.5, dt = 0.01;
+    npsoff_env *env = env_new(1, true);
+    npsoff_contact_def cd = npsoff_contact_default_def();
+    cd.continuous = false;
+    assert_int_equal(npsoff_env_set_contact(env, &cd), NPSOFF_OK);
+    assert_int_equal(npsoff_env_add_ground(env, 0, NULL), NPSOFF_OK);
+    const double p[3] = {0, 1 + r, 0}, v[3] = {0, 0, 0};
+    npsoff_object_id id = ball(env, p, v, 1, r, 0.5, 0.5);
+    bool bounced = false;
+    double lowest = INFINITY;
+    for (int i = 0; i < 600; i++) {
+        assert_int_equal(npsoff_env_step(env, dt), NPSOFF_OK);
+        double x[3], u[3];
+        get(env, id, NPSOFF_POSITION, x);
+        get(env, id, NPSOFF_WORLD_LINEAR_VELOCITY, u);
+        lowest = fmin(lowest, x[1]);
+        bounced |= u[1] > 1;
+    }
+    double x[3];
+    get(env, id, NPSOFF_POSITION, x);
+    if (!bounced) fail_msg("the ball never bounced");
+    if (!(lowest > r - 0.05)) fail_msg("the ball sank to %g m (radius %g)", lowest, r);
+    if (!(fabs(x[1] - r) <= cd.slop)) fail_msg("the ball ended at %.9f m, want %g", x[1], r);
+    npsoff_env_destroy(env);
+}
+
+/* The Mover drive's scene in small: FREE_N boxes falling and spinning 3 m apart, never
+ * touching one another nor the ground far below, beside a ball bouncing on the ground and two
+ * spheres meeting head on.  FREE_N is above the count from which the box pass is split between
+ * the threads.  Run with the boxes' collision shapes and without, on one thread and two. */
+enum { FREE_N = 2100 };
+
+typedef struct free_run {
+    body_state box[FREE_N], other[3];
+    size_t most_pairs, colliders;
+} free_run;
+
+static void free_scene(unsigned threads, bool shapes, free_run *out) {
+    npsoff_env_def d = npsoff_env_default_def();
+    d.threads = threads;
+    d.parallel_min = 1;
+    npsoff_env *env;
+    assert_int_equal(npsoff_env_create(&d, &env), NPSOFF_OK);
+    npsoff_global_def g = npsoff_global_default_def();
+    assert_int_equal(npsoff_env_add_global(env, &g, NULL), NPSOFF_OK);
+    assert_int_equal(npsoff_env_add_ground(env, 0, NULL), NPSOFF_OK);
+    static npsoff_object_id ids[FREE_N];
+    for (int i = 0; i < FREE_N; i++) {
+        npsoff_object_def od = npsoff_object_default_def();
+        od.position[0] = 10 + 3.0 * (i % 46), od.position[1] = 100, od.position[2] = 3.0 * (i / 46);
+        od.angular_velocity[0] = 0.3, od.angular_velocity[1] = 0.2 + 0.001 * i, od.angular_velocity[2] = 0.1;
+        od.linear_velocity[0] = 0.01 * (i % 7);
+        od.mass = 700;
+        for (int k = 0; k < 3; k++)
+            od.inertia[k][k] = 700.0 / 6;
+        assert_int_equal(npsoff_env_add_object(env, &od, &ids[i]), NPSOFF_OK);
+        if (!shapes) continue;
+        npsoff_collision_def c = npsoff_collision_default_def();
+        c.shape = i % 3 ? NPSOFF_SHAPE_BOX : NPSOFF_SHAPE_SPHERE;
+        c.half_extent[0] = c.half_extent[1] = c.half_extent[2] = 0.5;
+        c.radius = 0.7;
+        assert_int_equal(npsoff_object_set_collision(env, ids[i], &c), NPSOFF_OK);
+    }
+    const double pb[3] = {0, 0.8, -5}, zero[3] = {0, 0, 0}, pa[3] = {-1.0037, 20, -10}, pc[3] = {1, 20, -10},
+                 ua[3] = {1, 0, 0}, uc[3] = {-1, 0, 0};
+    npsoff_object_id other[3] = {ball(env, pb, zero, 1, 0.5, 0.2, 0.5), ball(env, pa, ua, 2, 0.5, 1, 0),
+                                 ball(env, pc, uc, 2, 0.5, 1, 0)};
+    out->most_pairs = 0;
+    for (int i = 0; i < 150; i++) {
+        assert_int_equal(npsoff_env_step(env, 0.01), NPSOFF_OK);
+        npsoff_contact_stats cs;
+        npsoff_env_contact_stats_get(env, &cs);
+        if (cs.pairs > out->most_pairs) out->most_pairs = cs.pairs;
+        out->colliders = cs.colliders;
+    }
+    states(env, ids, FREE_N, out->box);
+    states(env, other, 3, out->other);
+    npsoff_env_destroy(env);
+}
+
+/* Contact changes nothing for a body that touches nothing: the boxes fall and spin to the same
+ * bits with their shapes as without, and the bouncing ball and the spheres that meet end the
+ * same with the boxes' shapes as without; one thread and two give the same bits; and no box
+ * is ever in a pair (the ball on the ground and the two spheres: two pairs at most). */
+static void test_free_bodies(void **state) {
+    (void)state;
+    static free_run run[3];
+    free_scene(1, true, &run[0]);
+    free_scene(2, true, &run[1]);
+    free_scene(1, false, &run[2]);
+    assert_int_equal(run[0].colliders, FREE_N + 4);
+    assert_int_equal(run[2].colliders, 4);
+    if (run[0].most_pairs > 2) fail_msg("%zu pairs in a step: the boxes touch nothing", run[0].most_pairs);
+    assert_int_equal(run[0].most_pairs, 2);
+    if (memcmp(&run[0], &run[1], sizeof run[0]) != 0) fail_msg("one thread and two differ");
+    if (memcmp(run[0].box, run[2].box, sizeof run[0].box) != 0)
+        fail_msg("the boxes' shapes changed how they fall");
+    if (memcmp(run[0].other, run[2].other, sizeof run[0].other) != 0)
+        fail_msg("the boxes' shapes changed the bodies that touch");
+    /* And the ones that touch did touch: the ball rests on the ground, the spheres parted. */
+    assert_true(fabs(run[0].other[0].x[1] - 0.5) <= npsoff_contact_default_def().slop + 0.05);
+    assert_true(run[0].other[1].v[0] < -0.99 && run[0].other[2].v[0] > 0.99);
+}
+
+/* The boxes' outward rounding to floats (rt_float_down, rt_float_up) gives the bits nextafterf
+ * gives, for zeros, denormals, the float range's ends, infinities and numbers of every size. */
+static float down_ref(double x) {
+    float f = (float)x;
+    return (double)f > x ? nextafterf(f, -INFINITY) : f;
+}
+static float up_ref(double x) {
+    float f = (float)x;
+    return (double)f < x ? nextafterf(f, INFINITY) : f;
+}
+
+static void test_float_rounding(void **state) {
+    (void)state;
+    double v[4096];
+    size_t n = 0;
+    const double fixed[] = {0.0,
+                            -0.0,
+                            1e-50,
+                            -1e-50,
+                            1e-45,
+                            -1e-45,
+                            1.4e-45,
+                            -1.4e-45,
+                            1e-40,
+                            -1e-40,
+                            1.0,
+                            -1.0,
+                            1.0 + 1e-12,
+                            -1 - 1e-12,
+                            0.1,
+                            -0.1,
+                            (double)FLT_MAX,
+                            -(double)FLT_MAX,
+                            3.4028235e38,
+                            -3.4028235e38,
+                            3.5e38,
+                            -3.5e38,
+                            DBL_MAX,
+                            -DBL_MAX,
+                            INFINITY,
+                            -INFINITY};
+    for (size_t i = 0; i < sizeof fixed / sizeof fixed[0]; i++)
+        v[n++] = fixed[i];
+    uint64_t seed = 0x5eed;
+    while (n < sizeof v / sizeof v[0]) {
+        seed = seed * 6364136223846793005ULL + 1442695040888963407ULL;
+        double m = (double)(seed >> 11) * 0x1.0p-53;
+        int e = (int)((seed >> 3) % 300) - 150;
+        v[n++] = (seed & 1 ? -1 : 1) * ldexp(m, e);
+    }
+    for (size_t i = 0; i < n; i++) {
+        float d = rt_float_down(v[i]), u = rt_float_up(v[i]), dr = down_ref(v[i]), ur = up_ref(v[i]);
+        if (memcmp(&d, &dr, sizeof d) != 0 || memcmp(&u, &ur, sizeof u) != 0)
+            fail_msg("%.17g: down %a up %a, nextafterf gives %a and %a", v[i], (double)d, (double)u,
+                     (double)dr, (double)ur);
+        assert_true((double)d <= v[i] && (double)u >= v[i]);
+    }
+}
+
 /* Out of memory during the first step with contact: every allocation it makes refused in turn,
  * the step returns NPSOFF_ERR_NOMEM and nothing has moved (no time, no state, no contacts);
  * with memory back it runs as if nothing had happened; nothing leaks. */
@@ -1231,6 +1402,9 @@ int main(void) {
         cmocka_unit_test(test_sphere_pile),
         cmocka_unit_test(test_mixed_pile),
         cmocka_unit_test(test_threads_identical),
+        cmocka_unit_test(test_continuous_off),
+        cmocka_unit_test(test_free_bodies),
+        cmocka_unit_test(test_float_rounding),
         cmocka_unit_test(test_oom_first_step),
         cmocka_unit_test(test_step_allocates_nothing),
         cmocka_unit_test(test_static_move_allocates_nothing),
