@@ -659,11 +659,7 @@ static bool active(const npsoff_env *env) {
 static double lesser(double a, double b) { return b < a ? b : a; }
 static double greater(double a, double b) { return b > a ? b : a; }
 
-/* The broadphase box of non-static collider c, in one pass over its object's hot record: its
- * world box at its pose now, and, when it moves, that box swept by its velocity over the step
- * it is about to take and grown by what acceleration and turning can add (bounds, not
- * estimates: a pair the broadphase misses is a contact missed).  A collider in no pair needs
- * nothing else of contact in the step. */
+/* What every body's box needs of the step. */
 typedef struct box_job {
     const npsoff_env *env;
     rt_contact_world *cw;
@@ -671,6 +667,11 @@ typedef struct box_job {
     double gravity, uniform; /* |g| and |c| of the global forces' sums: the same for every body */
 } box_job;
 
+/* The broadphase box of non-static collider c, in one pass over its object's hot record: its
+ * world box at its pose now, and, when it moves, that box swept by its velocity over the step
+ * it is about to take and grown by what acceleration and turning can add (bounds, not
+ * estimates: a pair the broadphase misses is a contact missed).  A collider in no pair needs
+ * nothing else of contact in the step. */
 static void body_box(const box_job *job, const rt_collider *k, bool moves, float out[6]) {
     const npsoff_env *env = job->env;
     const rt_contact_world *cw = job->cw;
