@@ -863,9 +863,12 @@ npsoff_status rt_contact_before(npsoff_env *env, double dt) {
     /* Their boxes, split between the threads when there are enough of them. */
     const rt_globals *g = &env->sums;
     box_job job = {env, cw, dt, v3_len(v3(g->gx, g->gy, g->gz)), v3_len(v3(g->cx, g->cy, g->cz))};
-    if (env->pool && cw->nproxy >= RT_CONTACT_PARALLEL_BOXES)
+    if (env->pool && cw->nproxy >= RT_CONTACT_PARALLEL_BOXES) {
+        /* With single precision, rt_hot's first read of a block lists it (single.c): done
+         * here for all of them, so that the threads' reads change nothing they share. */
+        if (env->single) rt_single_all_double(env);
         rt_pool_run(env->pool, box_part, &job);
-    else
+    } else
         box_part(&job, 0, 1);
     const rt_pair *bp;
     size_t nbp;

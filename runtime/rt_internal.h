@@ -273,6 +273,10 @@ struct npsoff_env {
 /* single.c: brings block b's state into the doubles (once after a step) and lists it to be
  * rounded into the float32 record before the next kernels. */
 void rt_single_touch(const npsoff_env *env, size_t b);
+/* single.c: every block's state brought into the doubles and taken as written, so that
+ * several threads may then read and write the doubles through rt_hot (which then changes
+ * nothing shared): contact.c does this before its box pass runs on the pool. */
+void rt_single_all_double(const npsoff_env *env);
 
 /* Field f of the object at dense index d.  With single precision the block's doubles are
  * brought up to date first (and taken as written: rt_single). */

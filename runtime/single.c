@@ -147,6 +147,11 @@ void rt_single_written(const npsoff_env *env) {
     s->nlisted = 0;
 }
 
+void rt_single_all_double(const npsoff_env *env) {
+    rt_single_up(env);
+    rt_single_written(env);
+}
+
 /* ---- the setting ---- */
 
 npsoff_precision npsoff_env_precision(const npsoff_env *env) {

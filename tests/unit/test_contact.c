@@ -898,9 +898,10 @@ typedef struct free_run {
     size_t most_pairs, colliders;
 } free_run;
 
-static void free_scene(unsigned threads, bool shapes, free_run *out) {
+static void free_scene(unsigned threads, bool shapes, npsoff_precision prec, free_run *out) {
     npsoff_env_def d = npsoff_env_default_def();
     d.threads = threads;
+    d.precision = prec;
     d.parallel_min = 1;
     npsoff_env *env;
     assert_int_equal(npsoff_env_create(&d, &env), NPSOFF_OK);
@@ -948,9 +949,9 @@ static void free_scene(unsigned threads, bool shapes, free_run *out) {
 static void test_free_bodies(void **state) {
     (void)state;
     static free_run run[3];
-    free_scene(1, true, &run[0]);
-    free_scene(2, true, &run[1]);
-    free_scene(1, false, &run[2]);
+    free_scene(1, true, NPSOFF_PRECISION_DOUBLE, &run[0]);
+    free_scene(2, true, NPSOFF_PRECISION_DOUBLE, &run[1]);
+    free_scene(1, false, NPSOFF_PRECISION_DOUBLE, &run[2]);
     assert_int_equal(run[0].colliders, FREE_N + 4);
     assert_int_equal(run[2].colliders, 4);
     if (run[0].most_pairs > 2) fail_msg("%zu pairs in a step: the boxes touch nothing", run[0].most_pairs);
@@ -963,6 +964,26 @@ static void test_free_bodies(void **state) {
     /* And the ones that touch did touch: the ball rests on the ground, the spheres parted. */
     assert_true(fabs(run[0].other[0].x[1] - 0.5) <= npsoff_contact_default_def().slop + 0.05);
     assert_true(run[0].other[1].v[0] < -0.99 && run[0].other[2].v[0] > 0.99);
+}
+
+/* The same with the single-precision option (docs/runtime.md): the box pass, split between the
+ * threads, reads the float32-stepped state through rt_hot, which lists what it reads; done
+ * for every block before the threads start, so one thread and two still give the same bits. */
+static void test_free_bodies_single(void **state) {
+    (void)state;
+    static free_run run[3];
+    free_scene(1, true, NPSOFF_PRECISION_SINGLE, &run[0]);
+    free_scene(2, true, NPSOFF_PRECISION_SINGLE, &run[1]);
+    free_scene(2, false, NPSOFF_PRECISION_SINGLE, &run[2]);
+    assert_int_equal(run[1].colliders, FREE_N + 4);
+    assert_int_equal(run[1].most_pairs, 2);
+    if (memcmp(&run[0], &run[1], sizeof run[0]) != 0) fail_msg("one thread and two differ");
+    if (memcmp(run[1].box, run[2].box, sizeof run[1].box) != 0)
+        fail_msg("the boxes' shapes changed how they fall");
+    /* The boxes were stepped in float32: every coordinate is a float. */
+    for (int i = 0; i < FREE_N; i++)
+        for (int k = 0; k < 3; k++)
+            if ((double)(float)run[1].box[i].x[k] != run[1].box[i].x[k]) fail_msg("box %d not stepped in float32", i);
 }
 
 /* The boxes' outward rounding to floats (rt_float_down, rt_float_up) gives the bits nextafterf
@@ -1452,6 +1473,7 @@ int main(void) {
         cmocka_unit_test(test_threads_identical),
         cmocka_unit_test(test_continuous_off),
         cmocka_unit_test(test_free_bodies),
+        cmocka_unit_test(test_free_bodies_single),
         cmocka_unit_test(test_float_rounding),
         cmocka_unit_test(test_oom_first_step),
         cmocka_unit_test(test_step_allocates_nothing),
