@@ -17,6 +17,8 @@
  * Bodies use their full inertia tensors in the world (from the principal frame the step keeps
  * them in). */
 #include <float.h>
+#include <sched.h>
+#include <stdatomic.h>
 #include <string.h>
 
 #include "../common/alloc.h"
@@ -94,6 +96,22 @@ struct rt_solver {
     size_t mcap;
     uint32_t *parent; /* islands: union-find over bodies */
     double *island_still;
+    /* The sweeps on several threads (waves_build): the manifolds of s->order in waves, each
+     * after every earlier manifold of order that shares a body with it, and the waves in
+     * phases (a wave of many, split between the threads; or a run of small waves on one). */
+    rt_pool *pool;
+    bool waves;       /* this step's sweeps run by phases */
+    uint32_t *wlist;  /* the manifolds wave by wave, each wave in the order of s->order */
+    uint32_t *wlevel; /* per place in s->order: its wave, or RT_NONE (no points) */
+    uint32_t *wstart; /* wave w is wlist[wstart[w], wstart[w + 1]) */
+    uint32_t *wcur;   /* scratch of the bucketing */
+    struct wphase {
+        uint32_t lo, hi; /* of wlist */
+        bool split;      /* one wave, split between the threads; else part 0 runs it */
+    } * phase;
+    size_t nwave, nphase;
+    uint32_t *wlast; /* per body: 1 + the last wave that touched it */
+    size_t wcaps[6]; /* of the six arrays above (each grows on its own) */
 };
 
 npsoff_status rt_solver_reserve(rt_solver **sp, size_t bodies, size_t points, size_t manifolds) {
@@ -115,6 +133,13 @@ npsoff_status rt_solver_reserve(rt_solver **sp, size_t bodies, size_t points, si
         common_grow((void **)&s->p, &pc, points + 1, sizeof *s->p) != 0 ||
         common_grow((void **)&s->mfirst, &mc, manifolds + 1, sizeof *s->mfirst) != 0 ||
         common_grow((void **)&s->mcount, &mc2, manifolds + 1, sizeof *s->mcount) != 0)
+        return NPSOFF_ERR_NOMEM;
+    if (common_grow((void **)&s->wlist, &s->wcaps[0], manifolds + 1, sizeof *s->wlist) != 0 ||
+        common_grow((void **)&s->wlevel, &s->wcaps[1], manifolds + 1, sizeof *s->wlevel) != 0 ||
+        common_grow((void **)&s->wstart, &s->wcaps[2], manifolds + 2, sizeof *s->wstart) != 0 ||
+        common_grow((void **)&s->wcur, &s->wcaps[3], manifolds + 2, sizeof *s->wcur) != 0 ||
+        common_grow((void **)&s->phase, &s->wcaps[4], manifolds + 1, sizeof *s->phase) != 0 ||
+        common_grow((void **)&s->wlast, &s->wcaps[5], bodies + 1, sizeof *s->wlast) != 0)
         return NPSOFF_ERR_NOMEM;
     s->bcap = bc < bc2 ? (bc < bc3 ? bc : bc3) : (bc2 < bc3 ? bc2 : bc3);
     s->pcap = pc;
@@ -139,6 +164,12 @@ void rt_solver_free(rt_solver *s) {
     common_free(s->height);
     common_free(s->parent);
     common_free(s->island_still);
+    common_free(s->wlist);
+    common_free(s->wlevel);
+    common_free(s->wstart);
+    common_free(s->wcur);
+    common_free(s->phase);
+    common_free(s->wlast);
     common_free(s);
 }
 
@@ -758,7 +789,7 @@ static int block_points(rt_solver *s, uint32_t first, uint32_t count, spoint **p
 static double block_normal(rt_solver *s, uint32_t first, uint32_t count) {
     spoint *pt[BLOCK];
     int n = block_points(s, first, count, pt);
-    double now[BLOCK], old[BLOCK], x[BLOCK];
+    double now[BLOCK] = {0}, old[BLOCK] = {0}, x[BLOCK];
     for (int i = 0; i < n; i++)
         now[i] = hold_now(s, pt[i]), old[i] = pt[i]->ln;
     double change = 0;
@@ -777,6 +808,57 @@ static double block_normal(rt_solver *s, uint32_t first, uint32_t count) {
         pt[i]->ln = x[i];
     }
     return change;
+}
+
+/* velocity_iterations sweeps, and up to as many again while a sweep still changes a point's
+ * normal velocity by more than REST_TOL: a leaning tower of eight boxes swayed at 0.14 m/s with
+ * ten sweeps a step and sleeps within a second with twenty (docs/contact.md 5); a pile that has
+ * converged stops at the least. */
+#define REST_TOL 1e-3
+
+enum {
+    WAVE_SPLIT = 24,      /* a wave of at least this many manifolds is split between the threads */
+    WAVE_MANIFOLDS = 512, /* the least manifolds for which the sweeps run by waves */
+    WAVE_REST = 0,
+    WAVE_PUSH = 1
+};
+
+static void waves_run(rt_solver *s, int kind, unsigned least, unsigned most, double done);
+
+/* Sweep it of the resting pass over manifold m: its largest change of a normal velocity. */
+static double rest_manifold(rt_solver *s, uint32_t m, unsigned it, unsigned least) {
+    if (!s->mcount[m]) return 0;
+    uint32_t ia = s->p[s->mfirst[m]].ia, ib = s->p[s->mfirst[m]].ib;
+    /* Past the least sweeps, only where something changed in the last one. */
+    if (it >= least && !(ia != RT_NONE && s->b[ia].busy >= it) && !(ib != RT_NONE && s->b[ib].busy >= it))
+        return 0;
+    double mc = 0;
+    if (s->mpatch[m] != RT_NONE) {
+        patch_solve(s, &s->patch[s->mpatch[m]]);
+        for (uint32_t q = s->mfirst[m]; q < s->mfirst[m] + s->mcount[m]; q++)
+            if (s->p[q].roll > 0 && (s->p[q].rests || s->p[q].spec)) roll_solve(s, &s->p[q]);
+        mc = block_normal(s, s->mfirst[m], s->mcount[m]);
+    } else {
+        for (uint32_t q = s->mfirst[m]; q < s->mfirst[m] + s->mcount[m]; q++) {
+            spoint *p = &s->p[q];
+            if (!p->rests && !p->spec) continue;
+            rt_v3 rv = rel_vel(s, p);
+            double a1 = p->lt1 - p->mt1 * v3_dot(p->t1, rv), a2 = p->lt2 - p->mt2 * v3_dot(p->t2, rv);
+            friction_clamp(&a1, &a2, p->mu * p->ln);
+            apply_rest(s, p, v3_add(v3_scale(p->t1, a1 - p->lt1), v3_scale(p->t2, a2 - p->lt2)));
+            p->lt1 = a1, p->lt2 = a2;
+            if (p->roll > 0) roll_solve(s, p);
+            double nl = fmax(0, p->ln - p->mn * hold_now(s, p));
+            apply_rest(s, p, v3_scale(p->n, nl - p->ln));
+            if (p->mn > 0) mc = fmax(mc, fabs(nl - p->ln) / p->mn);
+            p->ln = nl;
+        }
+    }
+    if (mc > REST_TOL) {
+        if (ia != RT_NONE && s->b[ia].near_rest) s->b[ia].busy = it + 1;
+        if (ib != RT_NONE && s->b[ib].near_rest) s->b[ib].busy = it + 1;
+    }
+    return mc;
 }
 
 static void resting(rt_solver *s, const rt_contact_world *cw, double dt, double arc) {
@@ -854,47 +936,16 @@ static void resting(rt_solver *s, const rt_contact_world *cw, double dt, double 
      * normal velocity by more than 1e-3 m/s: a leaning tower of eight boxes swayed at 0.14 m/s
      * with ten sweeps a step and sleeps within a second with twenty (docs/contact.md 5); a pile
      * that has converged stops at the least. */
-    const unsigned least = cw->def.velocity_iterations, most = 2 * least;
-    const double tol = 1e-3;
-    for (unsigned it = 0; it < most; it++) {
+    const unsigned least = cw->def.velocity_iterations;
+    if (s->waves) {
+        waves_run(s, WAVE_REST, least, 2 * least, REST_TOL);
+        return;
+    }
+    for (unsigned it = 0; it < 2 * least; it++) {
         double change = 0;
-        for (size_t oi = 0; oi < cw->nman[k]; oi++) {
-            uint32_t m = s->order[oi];
-            if (!s->mcount[m]) continue;
-            uint32_t ia = s->p[s->mfirst[m]].ia, ib = s->p[s->mfirst[m]].ib;
-            /* Past the least sweeps, only where something changed in the last one. */
-            if (it >= least && !(ia != RT_NONE && s->b[ia].busy >= it) &&
-                !(ib != RT_NONE && s->b[ib].busy >= it))
-                continue;
-            double mc = 0;
-            if (s->mpatch[m] != RT_NONE) {
-                patch_solve(s, &s->patch[s->mpatch[m]]);
-                for (uint32_t q = s->mfirst[m]; q < s->mfirst[m] + s->mcount[m]; q++)
-                    if (s->p[q].roll > 0 && (s->p[q].rests || s->p[q].spec)) roll_solve(s, &s->p[q]);
-                mc = block_normal(s, s->mfirst[m], s->mcount[m]);
-            } else {
-                for (uint32_t q = s->mfirst[m]; q < s->mfirst[m] + s->mcount[m]; q++) {
-                    spoint *p = &s->p[q];
-                    if (!p->rests && !p->spec) continue;
-                    rt_v3 rv = rel_vel(s, p);
-                    double a1 = p->lt1 - p->mt1 * v3_dot(p->t1, rv), a2 = p->lt2 - p->mt2 * v3_dot(p->t2, rv);
-                    friction_clamp(&a1, &a2, p->mu * p->ln);
-                    apply_rest(s, p, v3_add(v3_scale(p->t1, a1 - p->lt1), v3_scale(p->t2, a2 - p->lt2)));
-                    p->lt1 = a1, p->lt2 = a2;
-                    if (p->roll > 0) roll_solve(s, p);
-                    double nl = fmax(0, p->ln - p->mn * hold_now(s, p));
-                    apply_rest(s, p, v3_scale(p->n, nl - p->ln));
-                    if (p->mn > 0) mc = fmax(mc, fabs(nl - p->ln) / p->mn);
-                    p->ln = nl;
-                }
-            }
-            if (mc > tol) {
-                if (ia != RT_NONE && s->b[ia].near_rest) s->b[ia].busy = it + 1;
-                if (ib != RT_NONE && s->b[ib].near_rest) s->b[ib].busy = it + 1;
-            }
-            change = fmax(change, mc);
-        }
-        if (it + 1 >= least && change <= tol) break;
+        for (size_t oi = 0; oi < cw->nman[k]; oi++)
+            change = fmax(change, rest_manifold(s, s->order[oi], it, least));
+        if (it + 1 >= least && change <= REST_TOL) break;
     }
 }
 
@@ -945,6 +996,170 @@ static void order_manifolds(rt_solver *s, const npsoff_env *env, const rt_contac
     }
 }
 
+/* A sweep of the position pass over manifold m: its largest correction, m. */
+static double push_manifold(rt_solver *s, uint32_t m) {
+    double moved = 0;
+    if (s->mpatch[m] != RT_NONE) {
+        /* A face on a face: its points' pushes solved together, as its normal impulses are
+         * (block_normal), so that pushing out does not turn it. */
+        spoint *pt[BLOCK];
+        int n = block_points(s, s->mfirst[m], s->mcount[m], pt);
+        double now[BLOCK] = {0}, old[BLOCK] = {0}, x[BLOCK];
+        bool deep = false;
+        for (int i = 0; i < n; i++) {
+            now[i] = sep_now(s, pt[i]) - pt[i]->goal, old[i] = pt[i]->lp;
+            deep |= now[i] < 0 || old[i] > 0;
+        }
+        if (!deep) return 0;
+        if (block_lcp(s, pt, n, now, old, x)) {
+            for (int i = 0; i < n; i++) {
+                double dl = x[i] - pt[i]->lp;
+                pt[i]->lp = x[i];
+                shift(s, pt[i], v3_scale(pt[i]->n, dl));
+                if (pt[i]->mn > 0) moved = fmax(moved, fabs(dl) / pt[i]->mn);
+            }
+            return moved;
+        }
+        /* not positive definite: point by point below */
+    }
+    for (uint32_t q = s->mfirst[m]; q < s->mfirst[m] + s->mcount[m]; q++) {
+        spoint *p = &s->p[q];
+        double c = sep_now(s, p) - p->goal;
+        if (c >= 0 && p->lp == 0) continue;
+        double nl = fmax(0, p->lp - p->mn * c), dl = nl - p->lp;
+        p->lp = nl;
+        shift(s, p, v3_scale(p->n, dl));
+        if (p->mn > 0) moved = fmax(moved, fabs(dl) / p->mn);
+    }
+    return moved;
+}
+
+/* ---- the sweeps on several threads ----
+ *
+ * A sweep visits the manifolds in s->order, each reading and writing only its own points and
+ * its two bodies.  So a manifold need only wait for the earlier manifolds of the order that
+ * share a body with it: waves_build puts each in the wave after the last of those, and the
+ * manifolds of one wave share no body.  Run wave by wave, a wave's manifolds in any order and
+ * on any thread, a sweep reads and writes exactly what the sweep in order does, so every
+ * result is the one thread's bit for bit (not a graph colouring, which would change the
+ * order and so the results).  Consecutive waves too small to split are run together by part
+ * 0 (a phase); the threads wait for each other after each phase. */
+static void waves_build(rt_solver *s, const rt_contact_world *cw, unsigned parts, size_t least) {
+    size_t n = cw->nman[cw->cur];
+    s->waves = false;
+    s->nwave = s->nphase = 0;
+    if (parts < 2 || n < least) return;
+    for (size_t i = 0; i < s->nb; i++)
+        s->wlast[i] = 0;
+    uint32_t top = 0;
+    for (size_t oi = 0; oi < n; oi++) {
+        uint32_t m = s->order[oi];
+        s->wlevel[oi] = RT_NONE;
+        if (!s->mcount[m]) continue;
+        uint32_t ia = s->p[s->mfirst[m]].ia, ib = s->p[s->mfirst[m]].ib, w = 0;
+        if (ia != RT_NONE && s->wlast[ia] > w) w = s->wlast[ia];
+        if (ib != RT_NONE && s->wlast[ib] > w) w = s->wlast[ib];
+        s->wlevel[oi] = w;
+        if (ia != RT_NONE) s->wlast[ia] = w + 1;
+        if (ib != RT_NONE) s->wlast[ib] = w + 1;
+        if (w + 1 > top) top = w + 1;
+    }
+    for (uint32_t w = 0; w <= top; w++)
+        s->wstart[w] = 0;
+    for (size_t oi = 0; oi < n; oi++)
+        if (s->wlevel[oi] != RT_NONE) s->wstart[s->wlevel[oi] + 1]++;
+    for (uint32_t w = 0; w < top; w++)
+        s->wstart[w + 1] += s->wstart[w];
+    for (uint32_t w = 0; w < top; w++)
+        s->wcur[w] = s->wstart[w];
+    for (size_t oi = 0; oi < n; oi++)
+        if (s->wlevel[oi] != RT_NONE) s->wlist[s->wcur[s->wlevel[oi]]++] = s->order[oi];
+    for (uint32_t w = 0; w < top; w++) {
+        uint32_t lo = s->wstart[w], hi = s->wstart[w + 1];
+        bool split = hi - lo >= (least < WAVE_SPLIT ? least : WAVE_SPLIT);
+        if (!split && s->nphase && !s->phase[s->nphase - 1].split) {
+            s->phase[s->nphase - 1].hi = hi;
+            continue;
+        }
+        struct wphase *ph = &s->phase[s->nphase++];
+        ph->lo = lo, ph->hi = hi, ph->split = split;
+    }
+    s->nwave = top;
+    s->waves = true;
+}
+
+/* A barrier of the parts of one pool run: spins a little, then yields (the machine may have
+ * fewer free cores than threads). */
+typedef struct wave_barrier {
+    atomic_uint arrived, gen;
+    unsigned n;
+} wave_barrier;
+
+static void barrier_wait(wave_barrier *b) {
+    unsigned gen = atomic_load_explicit(&b->gen, memory_order_acquire);
+    if (atomic_fetch_add_explicit(&b->arrived, 1, memory_order_acq_rel) + 1 == b->n) {
+        atomic_store_explicit(&b->arrived, 0, memory_order_relaxed);
+        atomic_store_explicit(&b->gen, gen + 1, memory_order_release);
+        return;
+    }
+    for (unsigned spin = 0; atomic_load_explicit(&b->gen, memory_order_acquire) == gen; spin++)
+        if (spin >= 256) sched_yield();
+}
+
+typedef struct wave_job {
+    rt_solver *s;
+    int kind;             /* WAVE_REST or WAVE_PUSH */
+    unsigned least, most; /* sweeps */
+    double done;          /* the pass stops when a sweep's largest change is at most this */
+    wave_barrier bar;
+    double part[2][RT_MAX_THREADS]; /* each part's largest change, by sweep parity */
+} wave_job;
+
+static void wave_part(void *ctx, unsigned part, unsigned nparts) {
+    wave_job *job = ctx;
+    rt_solver *s = job->s;
+    for (unsigned it = 0; it < job->most; it++) {
+        double mine = 0;
+        for (size_t f = 0; f < s->nphase; f++) {
+            const struct wphase *ph = &s->phase[f];
+            size_t lo = ph->lo, hi = ph->hi;
+            if (ph->split) {
+                size_t span = hi - lo;
+                hi = lo + span * (part + 1) / nparts;
+                lo = lo + span * part / nparts;
+            } else if (part != 0) {
+                lo = hi;
+            }
+            for (size_t i = lo; i < hi; i++)
+                mine = fmax(mine, job->kind == WAVE_REST ? rest_manifold(s, s->wlist[i], it, job->least)
+                                                         : push_manifold(s, s->wlist[i]));
+            if (f + 1 < s->nphase) barrier_wait(&job->bar);
+        }
+        job->part[it & 1][part] = mine;
+        barrier_wait(&job->bar);
+        double all = 0;
+        for (unsigned p = 0; p < nparts; p++)
+            all = fmax(all, job->part[it & 1][p]);
+        if (it + 1 >= job->least && all <= job->done) break;
+    }
+}
+
+/* The sweeps of a pass by waves on the pool's threads (resting: least to twice least sweeps;
+ * position: up to most). */
+static void waves_run(rt_solver *s, int kind, unsigned least, unsigned most, double done) {
+    wave_job job;
+    memset(&job, 0, sizeof job);
+    job.s = s;
+    job.kind = kind;
+    job.least = least;
+    job.most = most;
+    job.done = done;
+    atomic_init(&job.bar.arrived, 0);
+    atomic_init(&job.bar.gen, 0);
+    job.bar.n = rt_pool_parts(s->pool);
+    rt_pool_run(s->pool, wave_part, &job);
+}
+
 static void penetration(rt_solver *s, const rt_contact_world *cw, double dt) {
     const double slop = cw->def.slop, most = cw->def.push_speed * dt;
     int k = cw->cur;
@@ -955,45 +1170,14 @@ static void penetration(rt_solver *s, const rt_contact_world *cw, double dt) {
      * (docs/contact.md 5). */
     for (size_t q = 0; q < s->np; q++)
         s->p[q].goal = fmin(-slop, sep_now(s, &s->p[q]) + most);
+    if (s->waves) {
+        waves_run(s, WAVE_PUSH, 0, cw->def.position_iterations, 0.1 * slop);
+        return;
+    }
     for (unsigned it = 0; it < cw->def.position_iterations; it++) {
         double moved = 0; /* the largest correction of this sweep, m */
-        for (size_t oi = 0; oi < cw->nman[k]; oi++) {
-            uint32_t m = s->order[oi];
-            if (s->mpatch[m] != RT_NONE) {
-                /* A face on a face: its points' pushes solved together, as its normal impulses
-                 * are (block_normal), so that pushing out does not turn it. */
-                spoint *pt[BLOCK];
-                int n = block_points(s, s->mfirst[m], s->mcount[m], pt);
-                double now[BLOCK], old[BLOCK], x[BLOCK];
-                bool deep = false;
-                for (int i = 0; i < n; i++) {
-                    now[i] = sep_now(s, pt[i]) - pt[i]->goal, old[i] = pt[i]->lp;
-                    deep |= now[i] < 0 || old[i] > 0;
-                }
-                if (deep && block_lcp(s, pt, n, now, old, x)) {
-                    for (int i = 0; i < n; i++) {
-                        double dl = x[i] - pt[i]->lp;
-                        pt[i]->lp = x[i];
-                        shift(s, pt[i], v3_scale(pt[i]->n, dl));
-                        if (pt[i]->mn > 0) moved = fmax(moved, fabs(dl) / pt[i]->mn);
-                    }
-                    continue;
-                }
-                if (deep)
-                    (void)0; /* not positive definite: point by point below */
-                else
-                    continue;
-            }
-            for (uint32_t q = s->mfirst[m]; q < s->mfirst[m] + s->mcount[m]; q++) {
-                spoint *p = &s->p[q];
-                double c = sep_now(s, p) - p->goal;
-                if (c >= 0 && p->lp == 0) continue;
-                double nl = fmax(0, p->lp - p->mn * c), dl = nl - p->lp;
-                p->lp = nl;
-                shift(s, p, v3_scale(p->n, dl));
-                if (p->mn > 0) moved = fmax(moved, fabs(dl) / p->mn);
-            }
-        }
+        for (size_t oi = 0; oi < cw->nman[k]; oi++)
+            moved = fmax(moved, push_manifold(s, s->order[oi]));
         /* Converged: no point moved by more than a tenth of the slop (a pile that has settled
          * stops after one sweep that finds nothing to do). */
         if (moved <= 0.1 * slop) break;
@@ -1105,6 +1289,10 @@ void rt_contact_solve(npsoff_env *env, rt_contact_world *cw, double dt) {
         p->ra = p->rra, p->rb = p->rrb, p->mn = p->rmn, p->mt1 = p->rmt1, p->mt2 = p->rmt2;
     }
     order_manifolds(s, env, cw);
+    s->pool = env->pool;
+    /* By waves from WAVE_MANIFOLDS manifolds, or from the environment's parallel_min (the tests
+     * run small piles by waves with it). */
+    waves_build(s, cw, rt_pool_parts(env->pool), env->parallel_min ? env->parallel_min : WAVE_MANIFOLDS);
     resting(s, cw, dt, integrator_arc(env->integrator));
     penetration(s, cw, dt);
     write_back(env, cw, s);
@@ -1134,7 +1322,7 @@ void rt_contact_solve(npsoff_env *env, rt_contact_world *cw, double dt) {
         mf->plt = v3_add(v3_scale(t->t1, t->lt1), v3_scale(t->t2, t->lt2));
         mf->ptw = t->ltw;
     }
-    cw->stats.colors = 1;
+    cw->stats.colors = s->waves ? (unsigned)s->nwave : 1;
 }
 
 /* ---- sleep ---- */

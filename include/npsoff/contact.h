@@ -165,7 +165,7 @@ typedef struct npsoff_contact_stats {
     size_t islands, sleeping_bodies;
     size_t continuous;     /* bodies moved back to their time of impact by continuous collision */
     uint64_t damage_fired; /* impacts that fired the deforming machinery, since creation */
-    unsigned colors;       /* of the solver's graph colouring */
+    unsigned colors;       /* waves of the solver's sweeps on several threads (1: one thread) */
 } npsoff_contact_stats;
 
 void npsoff_env_contact_stats_get(const npsoff_env *env, npsoff_contact_stats *out);

@@ -113,8 +113,9 @@ typedef struct npsoff_env_def {
     unsigned threads;       /* worker threads for the step: 0 = as many as pay (at most
                                the cores), 1 = the caller's thread only */
     size_t parallel_min;    /* split a step between the threads from this many moving
-                               objects; 0 = the runtime's break-even for the integrator
-                               (docs/runtime.md, "Threads") */
+                               objects, and the contact solver's sweeps from this many
+                               manifolds; 0 = the runtime's break-evens (docs/runtime.md,
+                               "Threads"; docs/contact.md 5) */
     size_t object_capacity; /* hints: storage reserved up front (0 = grow as needed) */
     size_t force_capacity;
     double shard_max_edge; /* m: the longest edge a shard of a broken polygon may have

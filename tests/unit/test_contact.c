@@ -810,6 +810,11 @@ static void test_threads_identical(void **state) {
         npsoff_contact_stats cs;
         npsoff_env_contact_stats_get(env, &cs);
         assert_true(cs.touching > PILE_SMALL); /* it is a pile: the bodies touch */
+        /* On two threads the solver's sweeps ran by waves (docs/contact.md 5). */
+        if (threads[r] == 2)
+            assert_true(cs.colors > 1);
+        else
+            assert_int_equal(cs.colors, 1);
         states(env, ids, PILE_SMALL, got[r]);
         npsoff_env_destroy(env);
     }
