@@ -25,51 +25,48 @@
 #include "contact_internal.h"
 
 typedef struct sbody {
-    /* What the sweeps read and write first, together (three cache lines). */
-    rt_v3 v, w;       /* velocity and angular velocity at the end of the step, world */
-    rt_v3 dx, dth;    /* position and orientation (rotation vector, world) corrections */
-    double im, iw[6]; /* inverse mass, inverse inertia (world, symmetric) */
-    double wrest;     /* the position its resting impulses buy, per unit velocity (s) */
     uint32_t col;
-    bool kinematic;       /* moved by the program: infinite mass, never written */
-    bool round;           /* a sphere or an ellipsoid: it rolls, and rolling resistance holds it */
-    bool near_rest;       /* it started the step slower than ten times sleep_speed */
+    double im, iw[6];     /* inverse mass, inverse inertia (world, symmetric) */
+    rt_v3 v, w;           /* velocity and angular velocity at the end of the step, world */
     rt_v3 v0, w0, c0, c1; /* at the start; centres of mass at the start and the end */
     rt_m3 r0, r1;         /* world from principal at the start and the end */
+    rt_v3 dx, dth;        /* position and orientation (rotation vector, world) corrections */
     double timp;          /* the latest time of impact that changed it this step */
     double reach;         /* the farthest point of its shape from its centre of mass */
+    double wrest;         /* the position its resting impulses buy, per unit velocity (s) */
+    bool kinematic;       /* moved by the program: infinite mass, never written */
+    bool round;           /* a sphere or an ellipsoid: it rolls, and rolling resistance holds it */
     double moved;         /* how fast it moved over the step (m/s, its farthest point) */
+    unsigned busy;        /* 1 + the last velocity sweep in which its impulses still changed */
+    bool near_rest;       /* it started the step slower than ten times sleep_speed */
 } sbody;
 
 typedef struct spoint {
-    /* What the resting and position sweeps read, first and together. */
     uint32_t ia, ib; /* solver bodies, RT_NONE for one that does not move */
-    bool rests;      /* at or below zero separation after the impacts: it holds */
-    bool spec;       /* apart at the end of the step: held only from going below zero (speculative) */
-    bool patched;    /* its friction is its manifold's patch's */
-    bool act, impact;
+    uint32_t pt;     /* its point in pts[cur] */
     rt_v3 ra, rb, n, t1, t2;
     double mn, mt1, mt2; /* effective masses */
-    double ln, lt1, lt2; /* resting impulses */
-    double mu;
-    double d1;    /* separation at the end of the free step */
-    double lp;    /* penetration's pseudo-impulse */
-    double goal;  /* the separation the position pass pushes it to (<= -slop) */
-    double roll;  /* rolling resistance times the rolling body's lever (m), 0 for none */
-    rt_v3 lr;     /* rolling resistance's angular impulse on a, world (N m s) */
-    double rk[6]; /* the inverse of the two bodies' inverse inertias summed (symmetric) */
-    /* The rest: the impacts and the setup. */
-    uint32_t pt; /* its point in pts[cur] */
+    double d1;           /* separation at the end of the free step */
     double tau, speed, still;
     double offn, offt1, offt2; /* end velocity less the velocity at tau, of the free motion */
     /* The lever arms and effective masses of the impact, at its time (the two bodies' points
      * meet there, so the impulse keeps angular momentum) and of resting contact, at the end. */
     rt_v3 ira, irb, rra, rrb;
     double imn, imt1, imt2, rmn, rmt1, rmt2;
-    double e, wrest;       /* the pair's elasticity (0 when its hops end within the step) */
+    double e, mu, wrest;   /* the pair's elasticity (0 when its hops end within the step) */
     double taue;           /* the impulse's time: its tau, or a later impact of either body */
+    double ln, lt1, lt2;   /* resting impulses */
     double li, lit1, lit2; /* impact impulses (this round's) */
     double ai, ait1, ait2; /* and their sums over the rounds */
+    double lp;             /* penetration's pseudo-impulse */
+    double goal;           /* the separation the position pass pushes it to (<= -slop) */
+    bool act, impact;
+    bool rests;   /* at or below zero separation after the impacts: it holds */
+    bool patched; /* its friction is its manifold's patch's */
+    bool spec;    /* apart at the end of the step: held only from going below zero (speculative) */
+    double roll;  /* rolling resistance times the rolling body's lever (m), 0 for none */
+    rt_v3 lr;     /* rolling resistance's angular impulse on a, world (N m s) */
+    double rk[6]; /* the inverse of the two bodies' inverse inertias summed (symmetric) */
 } spoint;
 
 /* Resting friction of a manifold of two or more points, at their centre: two directions and a
@@ -97,9 +94,6 @@ struct rt_solver {
     uint32_t *order, *order2; /* the manifolds in the order the passes visit them */
     double *height;
     size_t mcap;
-    uint32_t *busy;   /* per body: 1 + the last velocity sweep in which its impulses still changed */
-    spoint *p2;       /* the points' second buffer: they are copied into the sweeps' order */
-    size_t busy_cap, p2_cap;
     uint32_t *parent; /* islands: union-find over bodies */
     double *island_still;
     /* The sweeps on several threads (waves_build): the manifolds of s->order in waves, each
@@ -140,9 +134,6 @@ npsoff_status rt_solver_reserve(rt_solver **sp, size_t bodies, size_t points, si
         common_grow((void **)&s->mfirst, &mc, manifolds + 1, sizeof *s->mfirst) != 0 ||
         common_grow((void **)&s->mcount, &mc2, manifolds + 1, sizeof *s->mcount) != 0)
         return NPSOFF_ERR_NOMEM;
-    if (common_grow((void **)&s->busy, &s->busy_cap, bodies + 1, sizeof *s->busy) != 0 ||
-        common_grow((void **)&s->p2, &s->p2_cap, points + 1, sizeof *s->p2) != 0)
-        return NPSOFF_ERR_NOMEM;
     if (common_grow((void **)&s->wlist, &s->wcaps[0], manifolds + 1, sizeof *s->wlist) != 0 ||
         common_grow((void **)&s->wlevel, &s->wcaps[1], manifolds + 1, sizeof *s->wlevel) != 0 ||
         common_grow((void **)&s->wstart, &s->wcaps[2], manifolds + 2, sizeof *s->wstart) != 0 ||
@@ -173,8 +164,6 @@ void rt_solver_free(rt_solver *s) {
     common_free(s->height);
     common_free(s->parent);
     common_free(s->island_still);
-    common_free(s->busy);
-    common_free(s->p2);
     common_free(s->wlist);
     common_free(s->wlevel);
     common_free(s->wstart);
@@ -243,7 +232,6 @@ static uint32_t body_add(npsoff_env *env, rt_contact_world *cw, rt_solver *s, ui
     }
     b->round = k->shape.type == NPSOFF_SHAPE_SPHERE || k->shape.type == NPSOFF_SHAPE_ELLIPSOID;
     b->near_rest = v3_len(b->v0) + v3_len(b->w0) * b->reach < 10 * cw->def.sleep_speed;
-    s->busy[i] = 0;
     cw->sb[c] = i;
     return i;
 }
@@ -842,7 +830,7 @@ static double rest_manifold(rt_solver *s, uint32_t m, unsigned it, unsigned leas
     if (!s->mcount[m]) return 0;
     uint32_t ia = s->p[s->mfirst[m]].ia, ib = s->p[s->mfirst[m]].ib;
     /* Past the least sweeps, only where something changed in the last one. */
-    if (it >= least && !(ia != RT_NONE && s->busy[ia] >= it) && !(ib != RT_NONE && s->busy[ib] >= it))
+    if (it >= least && !(ia != RT_NONE && s->b[ia].busy >= it) && !(ib != RT_NONE && s->b[ib].busy >= it))
         return 0;
     double mc = 0;
     if (s->mpatch[m] != RT_NONE) {
@@ -867,8 +855,8 @@ static double rest_manifold(rt_solver *s, uint32_t m, unsigned it, unsigned leas
         }
     }
     if (mc > REST_TOL) {
-        if (ia != RT_NONE && s->b[ia].near_rest) s->busy[ia] = it + 1;
-        if (ib != RT_NONE && s->b[ib].near_rest) s->busy[ib] = it + 1;
+        if (ia != RT_NONE && s->b[ia].near_rest) s->b[ia].busy = it + 1;
+        if (ib != RT_NONE && s->b[ib].near_rest) s->b[ib].busy = it + 1;
     }
     return mc;
 }
@@ -1225,25 +1213,6 @@ static void write_back(npsoff_env *env, const rt_contact_world *cw, const rt_sol
     }
 }
 
-/* The points copied into the order the sweeps visit their manifolds, so that each sweep reads
- * them from one end of memory to the other (visited in place, a pile's sweeps waited on
- * memory for each manifold's first point). */
-static void points_in_order(rt_solver *s, size_t nman) {
-    size_t at = 0;
-    for (size_t oi = 0; oi < nman; oi++) {
-        uint32_t m = s->order[oi], c = s->mcount[m];
-        if (c) memcpy(&s->p2[at], &s->p[s->mfirst[m]], c * sizeof *s->p);
-        s->mfirst[m] = (uint32_t)at;
-        at += c;
-    }
-    spoint *t = s->p;
-    s->p = s->p2;
-    s->p2 = t;
-    size_t tc = s->pcap;
-    s->pcap = s->p2_cap;
-    s->p2_cap = tc;
-}
-
 void rt_contact_solve(npsoff_env *env, rt_contact_world *cw, double dt) {
     rt_solver *s = cw->solver;
     int k = cw->cur;
@@ -1320,7 +1289,6 @@ void rt_contact_solve(npsoff_env *env, rt_contact_world *cw, double dt) {
         p->ra = p->rra, p->rb = p->rrb, p->mn = p->rmn, p->mt1 = p->rmt1, p->mt2 = p->rmt2;
     }
     order_manifolds(s, env, cw);
-    points_in_order(s, cw->nman[k]);
     s->pool = env->pool;
     /* By waves from WAVE_MANIFOLDS manifolds, or from the environment's parallel_min (the tests
      * run small piles by waves with it). */
