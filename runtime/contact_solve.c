@@ -100,11 +100,13 @@ struct rt_solver {
      * after every earlier manifold of order that shares a body with it, and the waves in
      * phases (a wave of many, split between the threads; or a run of small waves on one). */
     rt_pool *pool;
-    bool waves;       /* this step's sweeps run by phases */
-    uint32_t *wlist;  /* the manifolds wave by wave, each wave in the order of s->order */
-    uint32_t *wlevel; /* per place in s->order: its wave, or RT_NONE (no points) */
-    uint32_t *wstart; /* wave w is wlist[wstart[w], wstart[w + 1]) */
-    uint32_t *wcur;   /* scratch of the bucketing */
+    bool waves;            /* this step's sweeps run by phases */
+    bool forced;           /* by npsoff_env_def.parallel_min: never backs off */
+    unsigned wave_backoff; /* steps left that sweep on one thread (the threads were late) */
+    uint32_t *wlist;       /* the manifolds wave by wave, each wave in the order of s->order */
+    uint32_t *wlevel;      /* per place in s->order: its wave, or RT_NONE (no points) */
+    uint32_t *wstart;      /* wave w is wlist[wstart[w], wstart[w + 1]) */
+    uint32_t *wcur;        /* scratch of the bucketing */
     struct wphase {
         uint32_t lo, hi; /* of wlist */
         bool split;      /* one wave, split between the threads; else part 0 runs it */
@@ -819,6 +821,8 @@ static double block_normal(rt_solver *s, uint32_t first, uint32_t count) {
 enum {
     WAVE_SPLIT = 24,      /* a wave of at least this many manifolds is split between the threads */
     WAVE_MANIFOLDS = 512, /* the least manifolds for which the sweeps run by waves */
+    WAVE_LATE = 16,       /* more waits than this that had to yield in a pass, and ... */
+    WAVE_BACKOFF = 64,    /* ... this many steps sweep on one thread */
     WAVE_REST = 0,
     WAVE_PUSH = 1
 };
@@ -1049,6 +1053,10 @@ static void waves_build(rt_solver *s, const rt_contact_world *cw, unsigned parts
     s->waves = false;
     s->nwave = s->nphase = 0;
     if (parts < 2 || n < least) return;
+    if (s->wave_backoff && !s->forced) {
+        s->wave_backoff--;
+        return;
+    }
     for (size_t i = 0; i < s->nb; i++)
         s->wlast[i] = 0;
     uint32_t top = 0;
@@ -1095,15 +1103,18 @@ typedef struct wave_barrier {
     unsigned n;
 } wave_barrier;
 
-static void barrier_wait(wave_barrier *b) {
+/* Returns whether it had to yield: the other threads were late. */
+static bool barrier_wait(wave_barrier *b) {
     unsigned gen = atomic_load_explicit(&b->gen, memory_order_acquire);
     if (atomic_fetch_add_explicit(&b->arrived, 1, memory_order_acq_rel) + 1 == b->n) {
         atomic_store_explicit(&b->arrived, 0, memory_order_relaxed);
         atomic_store_explicit(&b->gen, gen + 1, memory_order_release);
-        return;
+        return false;
     }
+    bool yielded = false;
     for (unsigned spin = 0; atomic_load_explicit(&b->gen, memory_order_acquire) == gen; spin++)
-        if (spin >= 256) sched_yield();
+        if (spin >= 256) sched_yield(), yielded = true;
+    return yielded;
 }
 
 typedef struct wave_job {
@@ -1113,6 +1124,7 @@ typedef struct wave_job {
     double done;          /* the pass stops when a sweep's largest change is at most this */
     wave_barrier bar;
     double part[2][RT_MAX_THREADS]; /* each part's largest change, by sweep parity */
+    unsigned late[RT_MAX_THREADS];  /* each part's waits that had to yield */
 } wave_job;
 
 static void wave_part(void *ctx, unsigned part, unsigned nparts) {
@@ -1133,10 +1145,10 @@ static void wave_part(void *ctx, unsigned part, unsigned nparts) {
             for (size_t i = lo; i < hi; i++)
                 mine = fmax(mine, job->kind == WAVE_REST ? rest_manifold(s, s->wlist[i], it, job->least)
                                                          : push_manifold(s, s->wlist[i]));
-            if (f + 1 < s->nphase) barrier_wait(&job->bar);
+            if (f + 1 < s->nphase) job->late[part] += barrier_wait(&job->bar);
         }
         job->part[it & 1][part] = mine;
-        barrier_wait(&job->bar);
+        job->late[part] += barrier_wait(&job->bar);
         double all = 0;
         for (unsigned p = 0; p < nparts; p++)
             all = fmax(all, job->part[it & 1][p]);
@@ -1158,6 +1170,12 @@ static void waves_run(rt_solver *s, int kind, unsigned least, unsigned most, dou
     atomic_init(&job.bar.gen, 0);
     job.bar.n = rt_pool_parts(s->pool);
     rt_pool_run(s->pool, wave_part, &job);
+    /* The threads kept waiting for each other (a machine with fewer free cores than threads):
+     * the next WAVE_BACKOFF steps sweep on one thread, which gives the same results. */
+    unsigned late = 0;
+    for (unsigned p = 0; p < job.bar.n; p++)
+        late += job.late[p];
+    if (late > WAVE_LATE) s->wave_backoff = WAVE_BACKOFF;
 }
 
 static void penetration(rt_solver *s, const rt_contact_world *cw, double dt) {
@@ -1292,6 +1310,7 @@ void rt_contact_solve(npsoff_env *env, rt_contact_world *cw, double dt) {
     s->pool = env->pool;
     /* By waves from WAVE_MANIFOLDS manifolds, or from the environment's parallel_min (the tests
      * run small piles by waves with it). */
+    s->forced = env->parallel_min != 0;
     waves_build(s, cw, rt_pool_parts(env->pool), env->parallel_min ? env->parallel_min : WAVE_MANIFOLDS);
     resting(s, cw, dt, integrator_arc(env->integrator));
     penetration(s, cw, dt);
