@@ -819,10 +819,10 @@ static double block_normal(rt_solver *s, uint32_t first, uint32_t count) {
 #define REST_TOL 1e-3
 
 enum {
-    WAVE_SPLIT = 24,      /* a wave of at least this many manifolds is split between the threads */
-    WAVE_MANIFOLDS = 512, /* the least manifolds for which the sweeps run by waves */
-    WAVE_LATE = 16,       /* more waits than this that had to yield in a pass, and ... */
-    WAVE_BACKOFF = 64,    /* ... this many steps sweep on one thread */
+    WAVE_SPLIT = 24,     /* a wave of at least this many manifolds is split between the threads */
+    WAVE_POINTS = 16384, /* the least points for which the sweeps run by waves */
+    WAVE_LATE = 16,      /* more waits than this that had to yield in a pass, and ... */
+    WAVE_BACKOFF = 64,   /* ... this many steps sweep on one thread */
     WAVE_REST = 0,
     WAVE_PUSH = 1
 };
@@ -1052,7 +1052,7 @@ static void waves_build(rt_solver *s, const rt_contact_world *cw, unsigned parts
     size_t n = cw->nman[cw->cur];
     s->waves = false;
     s->nwave = s->nphase = 0;
-    if (parts < 2 || n < least) return;
+    if (parts < 2 || s->np < least) return;
     if (s->wave_backoff && !s->forced) {
         s->wave_backoff--;
         return;
@@ -1308,10 +1308,10 @@ void rt_contact_solve(npsoff_env *env, rt_contact_world *cw, double dt) {
     }
     order_manifolds(s, env, cw);
     s->pool = env->pool;
-    /* By waves from WAVE_MANIFOLDS manifolds, or from the environment's parallel_min (the tests
-     * run small piles by waves with it). */
+    /* By waves from WAVE_POINTS points, or from the environment's parallel_min (the tests run
+     * small piles by waves with it). */
     s->forced = env->parallel_min != 0;
-    waves_build(s, cw, rt_pool_parts(env->pool), env->parallel_min ? env->parallel_min : WAVE_MANIFOLDS);
+    waves_build(s, cw, rt_pool_parts(env->pool), env->parallel_min ? env->parallel_min : WAVE_POINTS);
     resting(s, cw, dt, integrator_arc(env->integrator));
     penetration(s, cw, dt);
     write_back(env, cw, s);

@@ -114,7 +114,7 @@ typedef struct npsoff_env_def {
                                the cores), 1 = the caller's thread only */
     size_t parallel_min;    /* split a step between the threads from this many moving
                                objects, and the contact solver's sweeps from this many
-                               manifolds; 0 = the runtime's break-evens (docs/runtime.md,
+                               contact points; 0 = the runtime's break-evens (docs/runtime.md,
                                "Threads"; docs/contact.md 5) */
     size_t object_capacity; /* hints: storage reserved up front (0 = grow as needed) */
     size_t force_capacity;
