@@ -810,6 +810,11 @@ static void test_threads_identical(void **state) {
         npsoff_contact_stats cs;
         npsoff_env_contact_stats_get(env, &cs);
         assert_true(cs.touching > PILE_SMALL); /* it is a pile: the bodies touch */
+        /* On two threads the solver's sweeps ran by waves (docs/contact.md 5). */
+        if (threads[r] == 2)
+            assert_true(cs.colors > 1);
+        else
+            assert_int_equal(cs.colors, 1);
         states(env, ids, PILE_SMALL, got[r]);
         npsoff_env_destroy(env);
     }
@@ -983,7 +988,8 @@ static void test_free_bodies_single(void **state) {
     /* The boxes were stepped in float32: every coordinate is a float. */
     for (int i = 0; i < FREE_N; i++)
         for (int k = 0; k < 3; k++)
-            if ((double)(float)run[1].box[i].x[k] != run[1].box[i].x[k]) fail_msg("box %d not stepped in float32", i);
+            if ((double)(float)run[1].box[i].x[k] != run[1].box[i].x[k])
+                fail_msg("box %d not stepped in float32", i);
 }
 
 /* The boxes' outward rounding to floats (rt_float_down, rt_float_up) gives the bits nextafterf
