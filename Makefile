@@ -22,6 +22,9 @@ endif
 PREFIX   ?= /usr/local
 DESTDIR  ?=
 CC       ?= cc
+# The compiler of the programs the build runs itself (mover/tools/embed.c): CC, unless CC makes
+# programs for another machine (make arm-check).
+HOST_CC  ?= $(CC)
 FUZZ_CC  ?= clang
 BISON    ?= bison
 FLEX     ?= flex
@@ -90,6 +93,9 @@ CFLAGS   ?=
 ALL_CFLAGS = $(CSTD) $(OPT) $(INCLUDES) $(CFLAGS)
 # zlib's crc32 guards the binary format (the writer and the runtime's loader).
 ZLIB_LIBS := $(shell pkg-config --libs zlib 2>/dev/null || echo -lz)
+HOST_ZLIB_LIBS ?= $(ZLIB_LIBS)
+# The machine CC makes programs for ("x86_64-linux-gnu", "aarch64-linux-gnu").
+TARGET_MACHINE := $(shell $(CC) -dumpmachine 2>/dev/null)
 # -pthread: the runtime's step runs on a pool of worker threads (runtime/pool.c).
 LDLIBS   += $(ZLIB_LIBS) -lm -pthread
 
@@ -130,7 +136,8 @@ GOLDEN_BIN := $(BUILD)/tests/golden
 
 .PHONY: all demo check test unit golden golden-update asan fuzz fuzz-smoke bench deps \
         install uninstall clean docs-check docs-outputs docs-outputs-update valgrind runtime-check \
-        runtime-demo browser-test mover-bench mover-fuzz-smoke mover-fuzz mover-client layers-check format-check format net-check fuzz-dis gltf-check import-bench
+        runtime-demo browser-test mover-bench mover-fuzz-smoke mover-fuzz mover-client layers-check format-check format net-check fuzz-dis gltf-check import-bench \
+        arm-check arm-run
 
 all: $(OFFC)
 
@@ -191,6 +198,12 @@ $(BUILD)/obj/runtime/%.o: runtime/%.c | deps
 $(BUILD)/obj/runtime/step.o: RT_FILE_CFLAGS := -fno-math-errno -ftree-vectorize -fvect-cost-model=dynamic
 # The shards' kernels (runtime/deform.c) are written the same way.
 $(BUILD)/obj/runtime/deform.o: RT_FILE_CFLAGS := -fno-math-errno -ftree-vectorize -fvect-cost-model=dynamic
+# GCC 12's aarch64 loop vectoriser stops with an internal compiler error (in
+# vect_transform_reduction) on the fmin/fmax reductions of rt_geom_aabb: that file's loops are
+# not vectorised there (min and max are exact, so the bits are the same).
+ifneq ($(filter aarch64%,$(TARGET_MACHINE)),)
+$(BUILD)/obj/runtime/contact_shape.o: RT_FILE_CFLAGS := -fno-tree-loop-vectorize
+endif
 
 $(RTLIB): $(RT_OBJ)
 	@rm -f $@
@@ -281,7 +294,7 @@ $(BUILD)/obj/mover/%.o: mover/%.c | deps
 
 $(BUILD)/mover/embed: mover/tools/embed.c | deps
 	@mkdir -p $(dir $@)
-	$(CC) $(CSTD) -O2 $(WARN) -o $@ $< $(ZLIB_LIBS)
+	$(HOST_CC) $(CSTD) -O2 $(WARN) -o $@ $< $(HOST_ZLIB_LIBS)
 
 # The page's script is one bundle (mover/tools/bundle.mjs, esbuild from npm): main.js, every
 # module it imports and the npm modules, minified; boot.js (a classic script that opens the
@@ -408,6 +421,60 @@ valgrind: $(OFFC)
 	  valgrind -q --error-exitcode=99 --leak-check=full --errors-for-leak-kinds=definite,indirect \
 	    $(OFFC) lint --format=json $$f > /dev/null 2>&1 || [ $$? -ne 99 ] || { echo "valgrind: $$f"; exit 1; }; \
 	done; echo "valgrind: clean on examples and golden inputs"
+
+# ---- aarch64: cross-compiled, run under qemu-aarch64 (docs/runtime.md, "Portability") ----
+# make arm-check builds the whole tree again for aarch64 in build-arm/ (Debian's cross GCC,
+# against Debian's arm64 libraries unpacked in build-arm/sysroot by scripts/arm_sysroot.sh),
+# runs the unit suites under qemu-aarch64 (user-mode emulation: no ARM machine is needed, and
+# no timing it takes says anything of ARM's speed), and compares every example's trajectory
+# with the x86-64 build's.  Not part of make check: it installs packages check does not need
+# (scripts/deps.sh arm) and takes several minutes (README.md, "Testing").
+ARM_BUILD   := build-arm
+ARM_SYSROOT := $(CURDIR)/$(ARM_BUILD)/sysroot
+ARM_CC      ?= aarch64-linux-gnu-gcc
+ARM_QEMU    := qemu-aarch64 -L $(ARM_SYSROOT)
+ARM_PKG     := PKG_CONFIG_LIBDIR=$(ARM_SYSROOT)/usr/lib/aarch64-linux-gnu/pkgconfig:$(ARM_SYSROOT)/usr/share/pkgconfig \
+               PKG_CONFIG_SYSROOT_DIR=$(ARM_SYSROOT)
+# The suites that run there: every unit suite but those that need a browser, a network
+# peer or a tool of their own (ARM_SKIP); the ones that run offc run the aarch64 offc, through
+# $(ARM_BUILD)/offc, a script that starts it under qemu-aarch64 (a program under qemu-user
+# that starts another runs it on the machine itself, so the script is an x86-64 shell).
+ARM_SKIP    ?= $(wildcard tests/unit/test_mover*.c tests/unit/test_interop*.c tests/unit/test_dis*.c)
+ARM_TEST_BIN = $(patsubst tests/unit/%.c,$(ARM_BUILD)/tests/%,$(filter-out $(ARM_SKIP),$(UNIT_SRC)))
+# Trajectories compared, bit for bit, with the x86-64 build's (scripts/sim_capture.sh).
+ARM_TRAJ    := $(ARM_BUILD)/traj
+
+arm-check: $(OFFC)
+	@sh scripts/deps.sh arm
+	@sh scripts/arm_sysroot.sh $(ARM_SYSROOT)
+	@rm -f $(ARM_BUILD)/tests/*.qemu $(ARM_BUILD)/examples/*.qemu
+	@$(ARM_PKG) $(MAKE) --no-print-directory BUILD=$(ARM_BUILD) CC="$(ARM_CC) --sysroot=$(ARM_SYSROOT)" \
+	  HOST_CC="$(CC)" HOST_ZLIB_LIBS="$(ZLIB_LIBS)" OFFC=$(ARM_BUILD)/offc-aarch64 WERROR=$(WERROR) arm-run
+	@rm -rf $(ARM_TRAJ) && mkdir -p $(ARM_TRAJ)
+	NPSOFF_SIMD=sse2 sh scripts/sim_capture.sh $(OFFC) $(ARM_TRAJ)/x86-64-sse2
+	sh scripts/sim_capture.sh $(ARM_BUILD)/offc $(ARM_TRAJ)/aarch64
+	@diff -r $(ARM_TRAJ)/x86-64-sse2 $(ARM_TRAJ)/aarch64 > $(ARM_TRAJ)/diff.txt && \
+	  echo "arm-check: every trajectory of scripts/sim_capture.sh is bit for bit the x86-64 build's" || \
+	  { echo "arm-check: aarch64 trajectories differ from x86-64's (diff in $(ARM_TRAJ)/diff.txt):"; \
+	    diff -rq $(ARM_TRAJ)/x86-64-sse2 $(ARM_TRAJ)/aarch64; exit 1; }
+
+# Run by arm-check inside the aarch64 build (BUILD=build-arm, CC the cross compiler): each
+# suite is a target of its own (SUITE.qemu, its output in SUITE.qemu.log), so make -j runs them
+# side by side; arm-check deletes them first, so every suite runs every time.
+arm-run: $(patsubst %,%.qemu,$(ARM_TEST_BIN)) $(ARM_BUILD)/examples/runtime_demo.qemu
+	@echo "arm-run: $(words $^) programs passed under qemu-aarch64"
+
+$(ARM_BUILD)/offc: $(OFFC)
+	@test "$(BUILD)" = "$(ARM_BUILD)" || { echo "$@: run make arm-check"; exit 1; }
+	@printf '#!/bin/sh\nexec %s "$$(dirname "$$0")/offc-aarch64" "$$@"\n' "$(ARM_QEMU)" > $@ && chmod +x $@
+
+$(ARM_BUILD)/tests/%.qemu: $(ARM_BUILD)/tests/% $(ARM_BUILD)/offc
+	@if $(ARM_QEMU) $< > $@.log 2>&1; then tail -1 $@.log | sed 's|^|$(notdir $<) (qemu-aarch64): |'; touch $@; \
+	else cat $@.log; echo "arm-run: $< failed under qemu-aarch64"; exit 1; fi
+
+$(ARM_BUILD)/examples/runtime_demo.qemu: $(DEMO_BIN)
+	@$(ARM_QEMU) $< examples/jet.off $(ARM_BUILD)/examples/jet.offb > $@.log 2>&1 || { cat $@.log; exit 1; }
+	@echo "runtime_demo (qemu-aarch64): $$(tail -1 $@.log)"; touch $@
 
 # ---- fuzzing (libFuzzer, clang) ----
 # One target per stage (docs/fuzzing.md): fuzz_parse (scanner, parser, shapes), fuzz_compile

@@ -17,6 +17,38 @@ set -eu
 # Import and export (interop/): Assimp (libassimp-dev), and its command-line tool (assimp-utils)
 # for the interop tests and the import benchmark; jansson (above) for glTF's JSON; the npm
 # gltf-validator checks every glTF offc exports.
+#
+# `deps.sh arm` (make arm-check, not make check): Debian's cross compiler for aarch64
+# (gcc-aarch64-linux-gnu, with libc6-dev-arm64-cross) and qemu-user (qemu-aarch64, which runs
+# the aarch64 programs here), and arm64 among dpkg's foreign architectures, so that apt has the
+# arm64 package lists scripts/arm_sysroot.sh downloads the libraries from (it installs none).
+if [ "${1:-}" = arm ]; then
+    if ! dpkg --print-foreign-architectures | grep -qx arm64; then
+        if [ "$(id -u)" -ne 0 ]; then
+            echo "deps: run: sudo dpkg --add-architecture arm64 && sudo apt-get update" >&2
+            exit 1
+        fi
+        echo "deps: adding arm64 to dpkg's foreign architectures"
+        dpkg --add-architecture arm64
+        apt-get update
+    fi
+    PACKAGES="gcc-aarch64-linux-gnu qemu-user"
+    missing=""
+    for p in $PACKAGES; do
+        dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing="$missing $p"
+    done
+    [ -z "$missing" ] && exit 0
+    if [ "$(id -u)" -ne 0 ]; then
+        echo "deps: missing Debian packages:$missing" >&2
+        echo "deps: run: sudo apt-get update && sudo apt-get install -y$missing" >&2
+        exit 1
+    fi
+    echo "deps: installing:$missing"
+    apt-get update
+    # shellcheck disable=SC2086
+    DEBIAN_FRONTEND=noninteractive apt-get install -y --no-install-recommends $missing
+    exit 0
+fi
 PACKAGES="make gcc flex bison libudunits2-dev zlib1g-dev libcmocka-dev pkg-config clang libclang-rt-14-dev clang-format-14 valgrind libode-dev
 libbullet-dev g++ libwebsockets-dev libjansson-dev chromium nodejs libproj-dev tshark libassimp-dev assimp-utils python3 libtinyobjloader-dev"
 # Debian's nodejs comes without npm (a package of its own); NodeSource's nodejs bundles it.
