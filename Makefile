@@ -451,8 +451,8 @@ arm-check: $(OFFC)
 	@$(ARM_PKG) $(MAKE) --no-print-directory BUILD=$(ARM_BUILD) CC="$(ARM_CC) --sysroot=$(ARM_SYSROOT)" \
 	  HOST_CC="$(CC)" HOST_ZLIB_LIBS="$(ZLIB_LIBS)" OFFC=$(ARM_BUILD)/offc-aarch64 WERROR=$(WERROR) arm-run
 	@rm -rf $(ARM_TRAJ) && mkdir -p $(ARM_TRAJ)
-	NPSOFF_SIMD=sse2 sh scripts/sim_capture.sh $(OFFC) $(ARM_TRAJ)/x86-64-sse2
-	sh scripts/sim_capture.sh $(ARM_BUILD)/offc $(ARM_TRAJ)/aarch64
+	NPSOFF_SIMD=sse2 sh scripts/sim_capture.sh $(OFFC) $(ARM_TRAJ)/x86-64-sse2 & \
+	  sh scripts/sim_capture.sh $(ARM_BUILD)/offc $(ARM_TRAJ)/aarch64; s=$$?; wait $$! && [ $$s -eq 0 ]
 	@diff -r $(ARM_TRAJ)/x86-64-sse2 $(ARM_TRAJ)/aarch64 > $(ARM_TRAJ)/diff.txt && \
 	  echo "arm-check: every trajectory of scripts/sim_capture.sh is bit for bit the x86-64 build's" || \
 	  { echo "arm-check: aarch64 trajectories differ from x86-64's (diff in $(ARM_TRAJ)/diff.txt):"; \
@@ -461,7 +461,7 @@ arm-check: $(OFFC)
 # Run by arm-check inside the aarch64 build (BUILD=build-arm, CC the cross compiler): each
 # suite is a target of its own (SUITE.qemu, its output in SUITE.qemu.log), so make -j runs them
 # side by side; arm-check deletes them first, so every suite runs every time.
-arm-run: $(patsubst %,%.qemu,$(ARM_TEST_BIN)) $(ARM_BUILD)/examples/runtime_demo.qemu
+arm-run: $(patsubst %,%.qemu,$(ARM_TEST_BIN)) $(ARM_BUILD)/tests/golden.qemu $(ARM_BUILD)/examples/runtime_demo.qemu
 	@echo "arm-run: $(words $^) programs passed under qemu-aarch64"
 
 $(ARM_BUILD)/offc: $(OFFC)
@@ -472,7 +472,12 @@ $(ARM_BUILD)/tests/%.qemu: $(ARM_BUILD)/tests/% $(ARM_BUILD)/offc
 	@if $(ARM_QEMU) $< > $@.log 2>&1; then tail -1 $@.log | sed 's|^|$(notdir $<) (qemu-aarch64): |'; touch $@; \
 	else cat $@.log; echo "arm-run: $< failed under qemu-aarch64"; exit 1; fi
 
-$(ARM_BUILD)/examples/runtime_demo.qemu: $(DEMO_BIN)
+# The golden suite: the aarch64 offc's every output against the reviewed files of tests/golden.
+$(ARM_BUILD)/tests/golden.qemu: $(GOLDEN_BIN) $(ARM_BUILD)/offc
+	@if $(ARM_QEMU) $< $(ARM_BUILD)/offc tests/golden > $@.log 2>&1; then tail -1 $@.log | sed 's|^|golden (qemu-aarch64): |'; \
+	  touch $@; else cat $@.log; echo "arm-run: the golden suite failed under qemu-aarch64"; exit 1; fi
+
+$(ARM_BUILD)/examples/runtime_demo.qemu: $(BUILD)/examples/runtime_demo
 	@$(ARM_QEMU) $< examples/jet.off $(ARM_BUILD)/examples/jet.offb > $@.log 2>&1 || { cat $@.log; exit 1; }
 	@echo "runtime_demo (qemu-aarch64): $$(tail -1 $@.log)"; touch $@
 
