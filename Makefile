@@ -855,6 +855,6 @@ uninstall:
 	rm -rf $(DESTDIR)$(PREFIX)/include/npsoff
 
 clean:
-	rm -rf $(BUILD) build-asan $(FUZZ_DIR)
+	rm -rf $(BUILD) build-asan $(FUZZ_DIR) $(ARM_BUILD)
 
 -include $(shell find $(BUILD)/obj -name '*.d' 2>/dev/null)
