@@ -74,9 +74,7 @@ static bool stands_in(const npsoff_ir *ir) {
 }
 
 /* The stand-in sphere's radius: of its mass at its density. */
-static double standin_radius(const npsoff_physics *p) {
-    return cbrt(3 * p->mass / (4 * 3.14159265358979323846 * p->density));
-}
+static double standin_radius(const npsoff_physics *p) { return npsoff_standin_radius(p->mass, p->density); }
 
 static bool bounded3(const double lo[3], const double hi[3]) {
     for (int k = 0; k < 3; k++)

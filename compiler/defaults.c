@@ -288,7 +288,7 @@ static void stand_in(defaults_ctx *d, bool mass_given) {
     npsoff_physics *ph = &ir->physics;
     double rho = ph->density, r;
     if (mass_given) {
-        r = cbrt(3 * ph->mass / (4 * PI * rho));
+        r = npsoff_standin_radius(ph->mass, rho);
     } else {
         r = npsoff_default.standin_radius;
         ph->mass = 4 * PI * r * r * r / 3 * rho;

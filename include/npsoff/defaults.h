@@ -21,6 +21,12 @@ typedef struct npsoff_defaults {
 
 extern const npsoff_defaults npsoff_default;
 
+/* The radius of the sphere that stands in for an object with nothing to weigh: a uniform solid
+ * of MASS at DENSITY, the cube root of 3 m / (4 pi rho) nearest the exact one, so the same on
+ * every machine (libm's cbrt is not correctly rounded, and glibc's aarch64 and x86-64 builds
+ * differ by an ulp for some arguments).  The compiler and `offc info` both use it. */
+double npsoff_standin_radius(double mass, double density);
+
 #ifdef __cplusplus
 }
 #endif

@@ -7,6 +7,7 @@
 #include "testutil.h"
 
 #include "massprops.h"
+#include "npsoff/defaults.h"
 
 static const double PI = 3.14159265358979323846;
 
@@ -1392,6 +1393,31 @@ static void test_default_axis(void **state) {
     assert_close(p.com[1], 1, 1e-15);
 }
 
+/* The stand-in sphere's radius (npsoff_standin_radius): the cube root nearest the exact one,
+ * so the same on every machine (glibc's cbrt is up to two ulps off).  Its aarch64 build gave 0.10000000000000002 for the mass
+ * of tests/golden/info/empty.off where its x86-64 build gave 0.1; for a spread of masses no
+ * neighbour of the answer cubes nearer to 3 m / (4 pi rho) (residuals in long double, which
+ * has room for the cube's error terms here). */
+static long double cube_err(double r, double c) {
+    long double lr = r;
+    return fabsl(lr * lr * lr - (long double)c);
+}
+
+static void test_standin_radius_nearest(void **state) {
+    (void)state;
+    assert_true(npsoff_standin_radius(4.188790204786391, 1000) == 0.1);
+    uint64_t seed = 42;
+    for (int i = 0; i < 2000; i++) {
+        seed = seed * 6364136223846793005ULL + 1442695040888963407ULL;
+        double mass = ldexp((double)(seed >> 11) * 0x1.0p-53 + 0.5, (int)(seed % 40) - 20);
+        double rho = 1000, c = 3 * mass / (4 * 3.14159265358979323846 * rho);
+        double r = npsoff_standin_radius(mass, rho);
+        long double e = cube_err(r, c);
+        assert_true(e <= cube_err(nextafter(r, 0), c));
+        assert_true(e <= cube_err(nextafter(r, INFINITY), c));
+    }
+}
+
 int main(void) {
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(test_unit_cube),
@@ -1424,6 +1450,7 @@ int main(void) {
         cmocka_unit_test(test_tessellate_convergence),
         cmocka_unit_test_teardown(test_tessellate_failures, testutil_cmocka_alloc),
         cmocka_unit_test(test_default_axis),
+        cmocka_unit_test(test_standin_radius_nearest),
     };
     return cmocka_run_group_tests(tests, testutil_cmocka_alloc, testutil_libc_alloc);
 }
