@@ -1394,10 +1394,10 @@ static void test_default_axis(void **state) {
 }
 
 /* The stand-in sphere's radius (npsoff_standin_radius): the cube root nearest the exact one,
- * so the same on every machine (glibc's cbrt is up to two ulps off).  Its aarch64 build gave 0.10000000000000002 for the mass
- * of tests/golden/info/empty.off where its x86-64 build gave 0.1; for a spread of masses no
- * neighbour of the answer cubes nearer to 3 m / (4 pi rho) (residuals in long double, which
- * has room for the cube's error terms here). */
+ * so the same on every machine (glibc's cbrt is up to two ulps off).  Its aarch64 build gave
+ * 0.10000000000000002 for the mass of tests/golden/info/empty.off where its x86-64 build gave 0.1; for a
+ * spread of masses no neighbour of the answer cubes nearer to 3 m / (4 pi rho) (residuals in long double,
+ * which has room for the cube's error terms here). */
 static long double cube_err(double r, double c) {
     long double lr = r;
     return fabsl(lr * lr * lr - (long double)c);
