@@ -1266,9 +1266,13 @@ static size_t broad_check(double (*c)[4], const uint8_t *mv, size_t n, bool odd,
     assert_true(rt_broad_set_variant(b2, NPSOFF_SIMD_PORTABLE));
     assert_string_equal(rt_broad_variant(b2), "scalar");
     if (!rt_broad_set_variant(b4, NPSOFF_SIMD_AVX2)) rt_broad_set_variant(b4, NPSOFF_SIMD_PORTABLE);
+#if defined(__x86_64__) || defined(__i386__)
     if (__builtin_cpu_supports("avx512f") && __builtin_cpu_supports("avx512vl") &&
         __builtin_cpu_supports("avx512bw"))
         assert_string_equal(rt_broad_variant(b1), "avx512");
+#else
+    assert_string_equal(rt_broad_variant(b1), "scalar"); /* the vector sweeps are x86-64's */
+#endif
     size_t total = 0;
     for (int call = 0; call < CALLS; call++) {
         for (size_t i = 0; i < n; i++) {
