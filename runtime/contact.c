@@ -849,6 +849,9 @@ npsoff_status rt_contact_before(npsoff_env *env, double dt) {
     npsoff_status st;
     if (cw->static_dirty && (st = rebuild_statics(env, cw)) != NPSOFF_OK) return st;
     if (cw->static_moved) refit_statics(env, cw);
+    /* The sweep of the environment's variant (npsoff_env_set_simd, NPSOFF_SIMD at creation):
+     * one a processor cannot run leaves the widest it can. */
+    (void)rt_broad_set_variant(cw->broad, env->simd);
     cw->nproxy = 0;
     for (size_t i = 0; i < cw->ncol; i++) {
         const rt_collider *k = &cw->col[i];

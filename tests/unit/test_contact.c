@@ -1363,6 +1363,29 @@ static void test_broadphase(void **state) {
  * fit in one block of eight lanes (the AVX-512 sweep takes two windows at once), and a cluster
  * of 700 ten times denser, whose windows run over it (the sweep falls back to one window at a
  * time); a tenth of them still, some on a grid. */
+/* The environment's SIMD variant picks the broadphase's sweep too, at creation and when
+ * npsoff_env_set_simd changes it. */
+static void test_broadphase_follows_env(void **state) {
+    (void)state;
+    npsoff_env_def d = npsoff_env_default_def();
+    d.simd = NPSOFF_SIMD_SSE2;
+    npsoff_env *env;
+    if (npsoff_env_create(&d, &env) != NPSOFF_OK) { /* a build without the clones */
+        d.simd = NPSOFF_SIMD_PORTABLE;
+        assert_int_equal(npsoff_env_create(&d, &env), NPSOFF_OK);
+    }
+    assert_int_equal(npsoff_env_add_ground(env, 0, NULL), NPSOFF_OK);
+    const double p[3] = {0, 2, 0}, zero[3] = {0, 0, 0};
+    (void)ball(env, p, zero, 1, 0.5, 0.5, 0.5);
+    assert_int_equal(npsoff_env_step(env, 0.01), NPSOFF_OK);
+    assert_string_equal(rt_broad_variant(env->contact->broad), "scalar");
+    if (npsoff_env_set_simd(env, NPSOFF_SIMD_AVX2) == NPSOFF_OK) {
+        assert_int_equal(npsoff_env_step(env, 0.01), NPSOFF_OK);
+        assert_string_equal(rt_broad_variant(env->contact->broad), "avx2");
+    }
+    npsoff_env_destroy(env);
+}
+
 static void test_broadphase_dense(void **state) {
     (void)state;
     enum { N = 4200 };
@@ -1490,6 +1513,7 @@ int main(void) {
         cmocka_unit_test(test_static_move_allocates_nothing),
         cmocka_unit_test(test_broadphase),
         cmocka_unit_test(test_broadphase_dense),
+        cmocka_unit_test(test_broadphase_follows_env),
         cmocka_unit_test(test_events_queries),
     };
     /* clang-format on */
