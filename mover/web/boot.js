@@ -27,6 +27,19 @@
     } catch {
       boot.gl = null; // three.js makes its own, and says why it cannot
     }
+    // What three.js's renderer asks of a new context first (the extensions it enables, the
+    // shaders' precisions), asked now, while the page waits for its bundle: each first answer
+    // is a round trip to the browser's GPU process (three of them the extensions' list, read
+    // again after each is enabled), which the browser then keeps, so the renderer is made
+    // without waiting for them (view3d.js).
+    const gl = boot.gl;
+    if (!gl) return;
+    for (const name of ['EXT_color_buffer_float', 'WEBGL_clip_cull_distance', 'OES_texture_float_linear', 'EXT_color_buffer_half_float',
+      'WEBGL_multisampled_render_to_texture', 'WEBGL_render_shared_exponent', 'EXT_texture_filter_anisotropic', 'KHR_parallel_shader_compile']) {
+      gl.getExtension(name);
+    }
+    for (const shader of [gl.VERTEX_SHADER, gl.FRAGMENT_SHADER])
+      for (const precision of [gl.HIGH_FLOAT, gl.MEDIUM_FLOAT]) gl.getShaderPrecisionFormat(shader, precision);
   };
   s.onopen = () => {
     boot.opened = true;

@@ -22,7 +22,7 @@ import { SourceView } from './source_view.js';
 import { polygonOfTriangle, decodeGeometry } from './frames.js';
 import { DriveView, driving } from './drive_view.js';
 import { hud } from './hud.js';
-import { Plots, seriesOf } from './plots.js';
+import { Plots, seriesOf, loadPlotting } from './plots.js';
 import { drivePanel } from './panel_drive.js';
 import { controlsInput, input, stateDrawn } from './controls_input.js';
 
@@ -48,6 +48,7 @@ let panelsBuilt = false;
 function buildPanels() {
   if (panelsBuilt) return;
   panelsBuilt = true;
+  loadPlotting();
   const gui = new GUI({ container: document.getElementById('side'), title: S.title });
   drivePanel(gui, view, plots);
   filePanel(gui);

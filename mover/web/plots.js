@@ -2,10 +2,21 @@
 // pose of the driven object against time, several at once, from the server's recording of
 // every step (the history frames); and the timeline, which scrubs the recorded run (the server
 // replays it to the step asked for) and replays it at the drive's speed.
-import uPlot from '/vendor/uPlot.esm.js';
 import { S } from './strings.js';
 import { store, update, subscribe } from './store.js';
 import { drive } from './actions.js';
+
+// uPlot, evaluated only once the first frame is drawn (main.js calls loadPlotting with the
+// panels): its module asks, as it is evaluated, for the local time zone
+// (Intl.DateTimeFormat().resolvedOptions()), which loads the time zone data into each new
+// page, tens of milliseconds before the first frame, for plots that no first frame has.
+// The bundle keeps it (one file, bundle.mjs); import() only defers its evaluation.
+let uPlot = null;
+let loading = null;
+export function loadPlotting() {
+  loading ||= import('/vendor/uPlot.esm.js').then((m) => { uPlot = m.default; });
+  return loading;
+}
 
 const DEG = 180 / Math.PI, G0 = 9.80665;
 // Plotted at most this many points: longer recordings are sampled every N steps.
@@ -51,6 +62,7 @@ export class Plots {
 
   // A plot of one series more.
   add(name) {
+    if (!uPlot) { loadPlotting().then(() => this.add(name)); return; }
     const s = seriesOf(store.drive).find((x) => x.name === name);
     if (!s || this.plots.some((p) => p.series.name === name)) return;
     const el = document.createElement('div');

@@ -41,10 +41,15 @@ export function unlit(object) {
     const m = o.material;
     if (!m || m.isShaderMaterial) return;
     const u = unlitMaterial({ color: m.color, opacity: m.opacity, depthTest: m.depthTest, depthWrite: m.depthWrite, side: m.side });
-    // An opaque helper is drawn without blending (the same program, and the same pixels as
-    // blending at an opacity of 1, without reading back what is under it: with SwiftShader a
-    // ground grid across the view costs as much as a frame's other pixels).
-    if (!m.transparent && m.opacity >= 1) u.blending = THREE.NoBlending;
+    // An opaque helper that is depth-tested (the ground grid, the axes) is drawn without
+    // blending (the same program, and the same pixels as blending at an opacity of 1, without
+    // reading back what is under it: with SwiftShader a ground grid across the view costs as
+    // much as a frame's other pixels).  One drawn over everything (depthTest false: the force
+    // arrows, their origin boxes, the markers) blends, opaque or not, so that it and the
+    // see-through ones (the ghost arrows) are drawn in one state: SwiftShader compiles the
+    // draw routines of a program once for each depth test and blending it is drawn with, and
+    // each is one more for the first frame to wait for (view3d.js, warmUp).
+    if (!m.transparent && m.opacity >= 1 && m.depthTest) u.blending = THREE.NoBlending;
     // The unlit shader reads no normals; a geometry with them would be a program of its own
     // (three.js defines HAS_NORMAL), linked for the first frame beside the lines' one.
     if (o.isMesh && o.geometry?.hasAttribute('normal')) o.geometry.deleteAttribute('normal');

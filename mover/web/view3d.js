@@ -51,14 +51,20 @@ export class View3D {
   // The programs every frame draws with, the lit shader (lighting.js) and the helpers'
   // (unlit.js), linked and drawn once, on one pixel, as soon as the renderer is made (main.js
   // calls this before it builds the other views): SwiftShader compiles a program when it is
-  // linked and its draw routines when it is first drawn with, in the browser's GPU process,
-  // and the first frame would wait for both.  The page's thread waits only for the links
-  // (three.js reads each program's uniforms before its first draw, so both are linked before
-  // either is drawn); the draws' routines are then compiled by the GPU process while this
-  // thread builds the views and the object.  Drawn in the scene itself with a lamp of the
-  // drive's shape (drive_view.js: one directional light and an ambient one, which three.js
-  // keys a program by, even a ShaderMaterial's), so the first frame finds every program
-  // linked (tests/browser/mover.test.mjs).  warmPrograms: how many programs there are after it.
+  // linked, and the draw routines of each state it is drawn with (its depth test and its
+  // blending; the primitive, lines or triangles, costs next to nothing) when it is first
+  // drawn so, in the browser's GPU process, and the first frame would wait for all of them.
+  // The page's thread waits only for the links (three.js reads each program's uniforms
+  // before its first draw, so both are linked before either is drawn); the draws are then
+  // sent to the GPU process and submitted at once (flush: ANGLE would otherwise hold them
+  // until the first frame's own), so it compiles their routines while this thread builds the
+  // views and the object.  Drawn in the scene itself with a lamp of the drive's shape
+  // (drive_view.js: one directional light and an ambient one, which three.js keys a program
+  // by, even a ShaderMaterial's), in every state the first frame draws in: the lit object
+  // (depth-tested, opaque), depth-tested opaque helpers (grid, axes: lines and triangles) and
+  // the helpers drawn over everything (force arrows, boxes, markers: blended, unlit.js), so
+  // the first frame finds every program linked and every routine built
+  // (tests/browser/mover.test.mjs).  warmPrograms: how many programs there are after it.
   warmUp() {
     const tri = new THREE.BufferGeometry()
       .setAttribute('position', new THREE.BufferAttribute(new Float32Array([-1, -1, -2, 1, -1, -2, 0, 1, -2]), 3))
@@ -66,8 +72,13 @@ export class View3D {
     const lit = new THREE.Mesh(tri, litMaterial(null, null, [], null));
     lit.frustumCulled = false;
     const warm = new THREE.Group();
-    warm.add(lit, unlit(new THREE.AxesHelper(1)),
-      unlit(new THREE.ArrowHelper(new THREE.Vector3(0, 0, -1), new THREE.Vector3(0, 0, -1))));
+    warm.add(lit, unlit(new THREE.AxesHelper(1)));
+    for (const depthTest of [true, false]) {
+      const arrow = new THREE.ArrowHelper(new THREE.Vector3(0, 0, -1), new THREE.Vector3(0, 0, -1));
+      const box = new THREE.Box3Helper(new THREE.Box3(new THREE.Vector3(-1, -1, -3), new THREE.Vector3(1, 1, -2)));
+      for (const m of [arrow.line.material, arrow.cone.material, box.material]) m.depthTest = depthTest;
+      warm.add(unlit(arrow), unlit(box));
+    }
     // The drive's lamp's shape, while the drive view has not put its own in the scene.
     const lamp = this.scene.getObjectsByProperty('isLight', true).length === 0;
     if (lamp) warm.add(new THREE.AmbientLight(0xffffff, 0.6), new THREE.DirectionalLight(0xffffff, 1.0));
@@ -77,12 +88,17 @@ export class View3D {
     // Every program linked and its uniforms read (the only waits) before any is drawn with.
     r.compile(this.scene, camera);
     for (const p of r.info.programs) { p.getUniforms(); p.getAttributes(); }
+    // On one pixel, and not cleared (a clear of part of the canvas is a draw of ANGLE's own,
+    // with routines of its own that no frame uses).
     r.setScissorTest(true);
     r.setScissor(0, 0, 1, 1);
+    r.autoClear = false;
     r.render(this.scene, camera);
+    r.autoClear = true;
     r.setScissorTest(false);
+    r.getContext().flush();
     this.scene.remove(warm);
-    tri.dispose();
+    warm.traverse((o) => { if (o.geometry) o.geometry.dispose(); });
     this.warmPrograms = r.info.programs.length;
     performance.mark('mover:warm');
   }

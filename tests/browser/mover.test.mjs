@@ -243,6 +243,63 @@ test('the first frame links no program the warm-up had not linked', async () => 
   assert.ok(at[0] < at[1], `the warm-up at ${at[0]} ms, the views built at ${at[1]} ms`);
 });
 
+// The warm-up draws in every state the first frame draws in (view3d.js): SwiftShader builds
+// a program's draw routines for each depth test and blending it is drawn with, so a state
+// the warm-up did not draw in is compiled while the first frame waits.  Its draws are
+// submitted (flushed) before the page goes on to build the views, and it clears nothing.
+// And uPlot, whose module asks for the local time zone as it is evaluated, is evaluated only
+// after the first frame (plots.js).  A page of its own, on a server of its own, with every
+// draw and flush recorded from the page's start.
+test('the warm-up draws in every state of the first frame, flushed; uPlot waits for the first frame', async () => {
+  const m = await startMover(OFFC, [jet]);
+  const p = await browser.context.newPage();
+  try {
+    await p.addInitScript(() => {
+      const log = (window.drawLog = []);
+      const P = WebGL2RenderingContext.prototype, ids = new WeakMap();
+      let program = null, n = 0;
+      const use = P.useProgram;
+      P.useProgram = function (pr) { if (pr && !ids.has(pr)) ids.set(pr, ++n); program = pr; return use.call(this, pr); };
+      for (const f of ['drawArrays', 'drawElements', 'clear', 'flush']) {
+        const o = P[f];
+        P[f] = function (...a) {
+          const g = this;
+          const blend = g.isEnabled(g.BLEND) ? ['SRC_RGB', 'DST_RGB', 'SRC_ALPHA', 'DST_ALPHA'].map((k) => g.getParameter(g[`BLEND_${k}`])).join('/') : 'none';
+          const state = f === 'flush' || f === 'clear' ? f
+            : `program ${ids.get(program)}, blending ${blend}, depth test ${g.isEnabled(g.DEPTH_TEST) ? g.getParameter(g.DEPTH_FUNC) : 'off'}, ` +
+              `depth writes ${g.getParameter(g.DEPTH_WRITEMASK)}, culling ${g.isEnabled(g.CULL_FACE)}`;
+          log.push({ f, state, at: performance.now() });
+          return o.apply(this, a);
+        };
+      }
+      const ro = Intl.DateTimeFormat.prototype.resolvedOptions;
+      Intl.DateTimeFormat.prototype.resolvedOptions = function (...a) {
+        if (!window.timeZoneAt) window.timeZoneAt = performance.now();
+        return ro.apply(this, a);
+      };
+    });
+    await p.goto(m.url);
+    await p.waitForFunction(() => window.mover && window.mover.firstFrame > 0, null, { timeout: 60000 });
+    const r = await p.evaluate(() => {
+      const at = (k) => performance.getEntriesByName(`mover:${k}`)[0]?.startTime;
+      return { log: window.drawLog, warm: at('warm'), first: at('first-frame'), timeZone: window.timeZoneAt };
+    });
+    const warm = r.log.filter((e) => e.at <= r.warm), first = r.log.filter((e) => e.at > r.warm && e.at <= r.first);
+    const draws = (es) => new Set(es.filter((e) => e.f.startsWith('draw')).map((e) => e.state));
+    const warmed = draws(warm), drawn = draws(first);
+    assert.ok(drawn.size >= 3, `the first frame drew in ${[...drawn].join('; ')}`);
+    for (const s of drawn) assert.ok(warmed.has(s), `the first frame draws in a state the warm-up did not: ${s} (warmed: ${[...warmed].join('; ')})`);
+    const lastDraw = warm.map((e) => e.f.startsWith('draw')).lastIndexOf(true);
+    assert.ok(lastDraw >= 0 && warm.slice(lastDraw).some((e) => e.f === 'flush'), 'the warm-up\'s draws are flushed before the views are built');
+    assert.ok(!warm.some((e) => e.f === 'clear'), 'the warm-up clears nothing');
+    assert.ok(r.timeZone === undefined || r.timeZone > r.first,
+      `the local time zone asked for at ${r.timeZone} ms, before the first frame at ${r.first} ms`);
+  } finally {
+    await p.close();
+    await stopMover(m);
+  }
+});
+
 // The object's bounding sphere is made from the frame's vertices, each once (object_view.js):
 // every corner is inside it, and where every vertex is a corner it is three.js's own.
 test('the object\'s bounding sphere holds every corner; of the jet it is three.js\'s own', async () => {
