@@ -60,7 +60,7 @@ async function firstFrame(browser, file, runs, offcs = [OFFC]) {
       await page.waitForFunction(() => window.mover && window.mover.firstFrame > 0, null, { timeout: 600000 });
       const t = await page.evaluate(() => ({ first: window.mover.firstFrame, origin: performance.timeOrigin,
         npoly: window.mover.store.geometry[0]?.npoly || 0,
-        programs: window.mover.programs ? `${window.mover.programs().warm} by the warm-up, ${window.mover.firstFramePrograms} at the first frame` : '-',
+        programs: window.mover.programs ? `${window.mover.programs().warm} by the warm-up, ${window.mover.firstFramePrograms} in all at the first frame` : '-',
         marks: Object.fromEntries(performance.getEntriesByType('mark').map((k) => [k.name, k.startTime])) }));
       const pixels = t.marks['mover:pixels'];
       times[b].push({ total: pixels === undefined ? t.first - m.startedAt : t.origin + pixels - m.startedAt,
