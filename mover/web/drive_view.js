@@ -114,6 +114,7 @@ export class DriveView {
     const doc = currentDoc();
     const root = this.view.root;
     const drivenHere = d.doc === store.current;
+    this.view.setPlaying(f.playing);
     if (drivenHere && f.nobjects > 0) {
       const { position, quaternion } = this.pose(f, 0);
       this.moveTo(position, quaternion, f.playing);

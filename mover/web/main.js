@@ -137,6 +137,10 @@ window.mover = {
   },
   // Whether the view draws with the WebGL context boot.js made before the bundle ran.
   earlyContext: () => !!window.moverBoot?.gl && view.renderer.getContext() === window.moverBoot.gl,
+  // Whether the view's WebGL is drawn on the CPU, and its drawing buffer's scale of its size on the
+  // page (view3d.js: SOFTWARE_PLAYING_SCALE while the drive plays there, else 1).
+  softwareRenderer: () => view.software,
+  drawingScale: () => view.renderer.getPixelRatio(),
   // The drive, for scripts and the tests: its state, the cameras and tools as the panel sets
   // them, the plots, the inputs the page holds.
   drive: actions.drive,

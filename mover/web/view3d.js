@@ -11,6 +11,26 @@ import { unlit } from './unlit.js';
 // Colours are the file's and the lighting equation's numbers as they are: no conversion.
 THREE.ColorManagement.enabled = false;
 
+// While the drive plays on a software renderer (SwiftShader, llvmpipe: WebGL drawn on the CPU),
+// the view's drawing buffer has this scale of its size on the page, stretched to fill it; paused,
+// stepped or sought it is drawn at full size again (docs/mover.md, "Input latency").  A GPU
+// always draws at full size.
+export const SOFTWARE_PLAYING_SCALE = 0.5;
+
+// Whether a WebGL context is drawn on the CPU, from its renderer's name (the unmasked one where
+// the browser masks it): read once, when the view is made.
+export function softwareRenderer(gl) {
+  const soft = (name) => /swiftshader|llvmpipe|softpipe|software rasterizer|microsoft basic render/i.test(String(name || ''));
+  try {
+    const plain = gl.getParameter(gl.RENDERER);
+    if (soft(plain)) return true;
+    const ext = gl.getExtension('WEBGL_debug_renderer_info');
+    return !!ext && soft(gl.getParameter(ext.UNMASKED_RENDERER_WEBGL));
+  } catch {
+    return false;
+  }
+}
+
 export class View3D {
   constructor(container) {
     this.container = container;
@@ -24,6 +44,8 @@ export class View3D {
     this.renderer.outputColorSpace = THREE.LinearSRGBColorSpace;
     this.renderer.toneMapping = THREE.NoToneMapping;
     this.renderer.setPixelRatio(1);
+    this.software = softwareRenderer(this.renderer.getContext());
+    this.playing = false;
     this.renderer.setClearColor(C.background, 1);
     container.appendChild(this.renderer.domElement);
     this.scene = new THREE.Scene();
@@ -85,6 +107,18 @@ export class View3D {
     tri.dispose();
     this.warmPrograms = r.info.programs.length;
     performance.mark('mover:warm');
+  }
+
+  // The drive plays or stops: on a software renderer the drawing buffer shrinks to
+  // SOFTWARE_PLAYING_SCALE of the view while it plays and is full size again when it stops.
+  setPlaying(on) {
+    on = !!on;
+    if (on === this.playing) return;
+    this.playing = on;
+    const ratio = on && this.software ? SOFTWARE_PLAYING_SCALE : 1;
+    if (ratio === this.renderer.getPixelRatio()) return;
+    this.renderer.setPixelRatio(ratio);
+    this.resize();
   }
 
   resize() {

@@ -255,8 +255,23 @@ test('the chase, cockpit, ground observer and orbit cameras render the jet in fl
   await page.waitForTimeout(300);
   await shot('drive-orbit.png');
   assert.ok(await nearMiddle(), 'the jet near the middle of the orbit view');
+  // Headless chromium draws WebGL with SwiftShader: while the drive plays the view's drawing
+  // buffer is half its size on the page (view3d.js, docs/mover.md "Input latency"), stretched
+  // over the same box; paused it is full size again and drawn so.
+  const size = () => page.evaluate(() => {
+    const c = document.querySelector('#view canvas'), r = c.getBoundingClientRect();
+    return { software: window.mover.softwareRenderer(), scale: window.mover.drawingScale(), w: c.width, h: c.height, cssW: Math.round(r.width), cssH: Math.round(r.height) };
+  });
+  const playing = await size();
+  assert.equal(playing.software, true, 'SwiftShader is recognised as a software renderer');
+  assert.equal(playing.scale, 0.5);
+  assert.deepEqual([playing.w, playing.h], [Math.floor(playing.cssW * 0.5), Math.floor(playing.cssH * 0.5)], `playing: ${JSON.stringify(playing)}`);
   await page.evaluate(() => window.mover.drive.pause());
   await waitStep(() => !window.mover.store.state.playing);
+  await waitStep(() => window.mover.drawingScale() === 1);
+  const paused = await size();
+  assert.deepEqual([paused.w, paused.h], [paused.cssW, paused.cssH], `paused: ${JSON.stringify(paused)}`);
+  assert.ok(await nearMiddle(), 'paused, the jet drawn at full size near the middle of the view');
 });
 
 test('between frames the page moves the jet smoothly (10 frames a second, drawn at every display frame)', async () => {
