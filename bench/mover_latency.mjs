@@ -161,6 +161,19 @@ async function measure(offc, width, height) {
     window.__links = 0;
     const link = WebGL2RenderingContext.prototype.linkProgram;
     WebGL2RenderingContext.prototype.linkProgram = function (p) { window.__links++; return link.call(this, p); };
+    // When each state frame reached the page's thread (a diagnostic: frames the browser held
+    // back arrive together, at once after one another).
+    window.__arrivals = [];
+    const WS = window.WebSocket;
+    window.WebSocket = class extends WS {
+      constructor(...a) {
+        super(...a);
+        this.addEventListener('message', (ev) => {
+          if (ev.data instanceof ArrayBuffer && ev.data.byteLength >= 64 && new DataView(ev.data).getUint32(0, true) === 0x5453464f)
+            window.__arrivals.push(performance.now());
+        });
+      }
+    };
   });
   try {
     const errors = [];
@@ -169,6 +182,7 @@ async function measure(offc, width, height) {
     const linked = await page.evaluate(() => window.__links);
     await page.evaluate(() => window.mover.drive.play());
     await page.evaluate(() => {
+      window.__arrivals.length = 0;
       window.mover.store.latency.length = 0;
       if (window.mover.store.latencyDrawn) window.mover.store.latencyDrawn.length = 0;
       // The main thread's long tasks (over 50 ms), which a key press or a frame waits behind.
@@ -178,7 +192,7 @@ async function measure(offc, width, height) {
     const loadAt = load();
     await press(page);
     const got = await page.evaluate(() => ({ received: window.mover.store.latency.slice(), drawn: (window.mover.store.latencyDrawn || []).slice(),
-      long: window.__long.slice(), linkedDriving: window.__links }));
+      long: window.__long.slice(), linkedDriving: window.__links, arrivals: window.__arrivals.slice() }));
     got.linkedDriving -= linked;
     if (errors.length) throw new Error(errors.join('\n'));
     // The same canvas, the same triangles from the same camera, in the echo page.
@@ -204,10 +218,11 @@ async function measure(offc, width, height) {
     await page.evaluate((s) => window.echo(s.box, s.positions, s.normals, s.eye, s.dir, s.radius), scene);
     await page.evaluate((c) => window.echoSocket(c), ctl);
     await page.waitForTimeout(500);
+    await page.evaluate(() => { window.__arrivals.length = 0; });
     const echoLoad = load();
     await press(page);
     const echo = await page.evaluate(() => ({ drawn: window.echoLatency.slice(), handled: window.echoHandled.slice(),
-      received: window.echoReceived.slice() }));
+      received: window.echoReceived.slice(), arrivals: window.__arrivals.slice() }));
     return { ...got, echo, box: scene.box, loadAt, echoLoad };
   } finally {
     await browser.close();
@@ -228,6 +243,16 @@ function report(label, r, width, height) {
     `median ${f(echo, 0.5)} ms, p99 ${f(echo, 0.99)} ms over ${echo.length}; ours drawn / the floor: median ${ratio(0.5)}x, p99 ${ratio(0.99)}x`);
   console.log(`    the echo page's round trip (the same canvas drawn, the same server and stream, no tool): key press to the first ` +
     `state carrying it: median ${f(echoRec, 0.5)} ms, p99 ${f(echoRec, 0.99)} ms over ${echoRec.length} (the floor of received)`);
+  // Frames are streamed 60 a second: one that reaches the page under 1 ms after the one before
+  // it was held back by the browser (docs/mover.md, "Input latency": after each key event
+  // Chrome defers the page's network tasks until its next main frame, up to 50 ms).
+  const arrivals = (a) => {
+    const gaps = a.slice(1).map((t, i) => t - a[i]);
+    const held = gaps.filter((g) => g < 1).length;
+    return `${a.length} frames, ${gaps.length ? ((100 * held) / gaps.length).toFixed(0) : '-'}% of them held back and delivered at once ` +
+      `after the one before, the longest gap ${gaps.length ? Math.max(...gaps).toFixed(0) : '-'} ms`;
+  };
+  console.log(`    state frames reaching the page's thread while the keys were pressed: ours ${arrivals(r.arrivals)}; the echo page's ${arrivals(r.echo.arrivals)}`);
   console.log(`    the page's main thread meanwhile: ${long.length} tasks over 50 ms, the longest ${(long[long.length - 1] || 0).toFixed(0)} ms; ` +
     `shader programs linked once the drive played: ${r.linkedDriving}`);
 }

@@ -8,9 +8,11 @@ import path from 'node:path';
 import { chromium } from 'playwright-core';
 
 export const CHROMIUM = process.env.CHROMIUM || '/usr/bin/chromium';
+// CHROMIUM_EXTRA_ARGS (space-separated) are added for a diagnosis, e.g. the latency bench run with
+// --disable-features=DeferRendererTasksAfterInput (docs/mover.md, "Input latency").
 export const CHROMIUM_ARGS = ['--no-sandbox', '--use-angle=swiftshader', '--enable-unsafe-swiftshader',
   '--disable-gpu-sandbox', '--no-first-run', '--disable-background-networking', '--disable-component-update',
-  '--disable-sync', '--disable-quic'];
+  '--disable-sync', '--disable-quic', ...(process.env.CHROMIUM_EXTRA_ARGS || '').split(' ').filter(Boolean)];
 
 // Starts offc mover on files; resolves {proc, url, startedAt} once the URL line is printed.
 export function startMover(offc, files, extra = []) {
