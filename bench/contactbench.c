@@ -161,10 +161,24 @@ static void floor_of(const float (*box)[6], size_t n, const rt_pair *pairs, size
     free(seen);
 }
 
-static int broad(size_t n, unsigned threads) {
+/* A broadphase with the sweep the runtime would give it: the variant an environment resolves
+ * (rt_simd_choose: NPSOFF_SIMD, else the widest), as rt_contact_before sets it each step. */
+static rt_broad *broad_new(void) {
+    npsoff_simd v;
+    npsoff_status st = rt_simd_choose(NPSOFF_SIMD_AUTO, &v);
+    if (st != NPSOFF_OK) {
+        fprintf(stderr, "contactbench: %s\n", npsoff_runtime_error());
+        exit(2);
+    }
     rt_broad *bp;
+    if (rt_broad_new(&bp) != NPSOFF_OK) die("broadphase", NPSOFF_ERR_NOMEM);
+    (void)rt_broad_set_variant(bp, v); /* one it cannot run leaves the widest, as in a step */
+    return bp;
+}
+
+static int broad(size_t n, unsigned threads) {
+    rt_broad *bp = broad_new();
     rt_pool *pool = NULL;
-    if (rt_broad_new(&bp) != NPSOFF_OK) return 1;
     if (threads > 1 && rt_pool_create(threads - 1, &pool) != NPSOFF_OK) return 1;
     float(*box)[6] = malloc(n * sizeof *box);
     uint8_t *moving = malloc(n);
@@ -280,13 +294,12 @@ static int free_fall(size_t n, unsigned threads, bool shape) {
 int main(int argc, char **argv) {
     if (argc == 2 && !strcmp(argv[1], "simd")) {
         __builtin_cpu_init();
-        rt_broad *bp;
-        if (rt_broad_new(&bp) != NPSOFF_OK) return 1;
+        rt_broad *bp = broad_new();
         printf("simd %s %s\n",
                __builtin_cpu_supports("avx512f") ? "avx512f"
                : __builtin_cpu_supports("avx2")  ? "avx2"
                                                  : "default",
-               rt_broad_variant(bp)); /* the sweep's own choice, for this processor */
+               rt_broad_variant(bp)); /* the sweep a step would run */
         rt_broad_free(bp);
         return 0;
     }

@@ -105,9 +105,8 @@ struct rt_broad {
     double times[6]; /* the last call's phases: wall clock, then the process's CPU time */
 };
 
-/* The widest sweep this processor runs, or the one NPSOFF_SIMD names (portable and sse2: the
- * scalar sweep; a variant the processor cannot run, or another name, leaves the widest: the
- * environment's creation diagnoses such a name). */
+/* Whether this build and processor run a sweep (the environment resolves NPSOFF_SIMD and
+ * the names: rt_simd_choose in step.c; rt_contact_before gives the broadphase its choice). */
 static bool can_run(sweep_kind k) {
 #if BROAD_SIMD
     __builtin_cpu_init();
@@ -127,11 +126,6 @@ npsoff_status rt_broad_new(rt_broad **out) {
     *out = common_calloc(1, sizeof **out);
     if (!*out) return NPSOFF_ERR_NOMEM;
     (*out)->sweep = widest();
-    const char *var = getenv("NPSOFF_SIMD");
-    if (var) {
-        if (!strcmp(var, "portable") || !strcmp(var, "sse2")) (*out)->sweep = SWEEP_SCALAR;
-        if (!strcmp(var, "avx2") && can_run(SWEEP_AVX2)) (*out)->sweep = SWEEP_AVX2;
-    }
     return NPSOFF_OK;
 }
 

@@ -271,8 +271,9 @@ void rt_broad_times(const rt_broad *bp, double t[6]);
  * last was SIMD.  For the tests: every sweep gives the same pairs in the same order. */
 bool rt_broad_set_simd(rt_broad *bp, bool on);
 /* The sweep of a variant (AUTO: the widest; PORTABLE and SSE2: scalar); false, leaving the
- * last, when this build or processor cannot run it.  A new broadphase runs the widest, or the
- * one NPSOFF_SIMD names. */
+ * last, when this build or processor cannot run it.  A new broadphase runs the widest; the
+ * world's is given the environment's variant every step (rt_contact_before), which
+ * rt_simd_choose resolved from npsoff_env_def.simd or NPSOFF_SIMD. */
 bool rt_broad_set_variant(rt_broad *bp, npsoff_simd v);
 const char *rt_broad_variant(const rt_broad *bp); /* "avx512", "avx2" or "scalar" */
 unsigned rt_broad_levels(const rt_broad *bp);
