@@ -195,7 +195,6 @@ static int broad(size_t n, unsigned threads) {
     const int calls = 20;
     double best = INFINITY, best_cpu = 0, phases[6] = {0, 0, 0, 0, 0, 0};
     size_t npairs = 0;
-    const rt_pair *pairs = NULL;
     for (int k = 0; k < calls; k++) {
         for (size_t i = 0; i < n; i++) {
             for (int j = 0; j < 3; j++) {
@@ -205,8 +204,8 @@ static int broad(size_t n, unsigned threads) {
             }
         }
         double t0 = pile_now(), c0 = cpu_now();
-        if (rt_broad_pairs(bp, (const float(*)[6])box, moving, n, pool, &pairs, &npairs) != NPSOFF_OK)
-            return 1;
+        /* as a step calls it: the pairs left in the sweep's parts */
+        if (rt_broad_find(bp, (const float(*)[6])box, moving, n, pool) != NPSOFF_OK) return 1;
         double t = pile_now() - t0, ct = cpu_now() - c0;
         if (k >= 2 && t < best) {
             best = t;
@@ -214,12 +213,24 @@ static int broad(size_t n, unsigned threads) {
             rt_broad_times(bp, phases);
         }
     }
+    npairs = 0;
+    for (unsigned p = 0; p < rt_broad_nparts(bp); p++) {
+        size_t np;
+        (void)rt_broad_part(bp, p, &np);
+        npairs += np;
+    }
     printf("broad %zu %.6g %zu %.6g %.6g %.6g %.6g %.6g %.6g %.6g %s\n", n, best, npairs, best_cpu, phases[0],
            phases[1], phases[2], phases[3], phases[4], phases[5], rt_broad_variant(bp));
     /* The pairs in the order of their first members' first appearance: the spatial order. */
     rt_pair *copy = malloc((npairs + 1) * sizeof *copy);
     if (copy) {
-        memcpy(copy, pairs, npairs * sizeof *copy);
+        size_t at = 0;
+        for (unsigned p = 0; p < rt_broad_nparts(bp); p++) {
+            size_t np;
+            const rt_pair *pp = rt_broad_part(bp, p, &np);
+            if (np) memcpy(copy + at, pp, np * sizeof *copy);
+            at += np;
+        }
         floor_of((const float(*)[6])box, n, copy, npairs);
         free(copy);
     }

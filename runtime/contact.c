@@ -873,14 +873,16 @@ npsoff_status rt_contact_before(npsoff_env *env, double dt) {
         rt_pool_run(env->pool, box_part, &job);
     } else
         box_part(&job, 0, 1);
-    const rt_pair *bp;
-    size_t nbp;
-    if ((st = rt_broad_pairs(cw->broad, (const float(*)[6])cw->box, cw->pmoving, cw->nproxy, env->pool, &bp,
-                             &nbp)) != NPSOFF_OK)
+    if ((st = rt_broad_find(cw->broad, (const float(*)[6])cw->box, cw->pmoving, cw->nproxy, env->pool)) !=
+        NPSOFF_OK)
         return rt_nomem("for the broadphase");
     cw->npairs = 0;
-    for (size_t i = 0; i < nbp; i++)
-        if ((st = pair_push(cw, cw->proxy[bp[i].a], cw->proxy[bp[i].b])) != NPSOFF_OK) return st;
+    for (unsigned part = 0; part < rt_broad_nparts(cw->broad); part++) { /* read where the sweep left them */
+        size_t nbp;
+        const rt_pair *bp = rt_broad_part(cw->broad, part, &nbp);
+        for (size_t i = 0; i < nbp; i++)
+            if ((st = pair_push(cw, cw->proxy[bp[i].a], cw->proxy[bp[i].b])) != NPSOFF_OK) return st;
+    }
     /* Moving shapes against static ones: the hierarchy, then each plane (its pose once) against
      * every moving shape.  The order they are found in does not matter: sort_keys orders them. */
     for (size_t px = 0; cw->sbvh.nnodes && px < cw->nproxy; px++) {

@@ -102,8 +102,9 @@ struct rt_broad {
     unsigned nlevels;
     uint8_t level_of[NBEXP]; /* biased exponent to level */
     part_out out[PARTS];
-    rt_pair *pairs;
+    rt_pair *pairs; /* rt_broad_pairs: the parts' pairs, one after the other */
     size_t npairs, pair_cap;
+    unsigned nparts; /* the parts of the last call's pairs (0: none found) */
     double times[6]; /* the last call's phases: wall clock, then the process's CPU time */
 };
 
@@ -916,11 +917,12 @@ static void choose_axes(rt_broad *bp, const float (*box)[6], size_t n) {
     bp->axis[2] = (best + 2) % 3;
 }
 
-npsoff_status rt_broad_pairs(rt_broad *bp, const float (*box)[6], const uint8_t *moving, size_t n,
-                             rt_pool *pool, const rt_pair **pairs, size_t *npairs) {
+npsoff_status rt_broad_find(rt_broad *bp, const float (*box)[6], const uint8_t *moving, size_t n,
+                            rt_pool *pool) {
     double t0 = now(), c0 = cpu_now();
     if (n > INT32_MAX) return NPSOFF_ERR_LIMIT;
     if (reserve(bp, n) != NPSOFF_OK) return NPSOFF_ERR_NOMEM;
+    bp->nparts = 0; /* until this call's pairs are found */
     job j = {.bp = bp, .box = box, .moving = moving, .n = n, .nparts = n >= 4096 ? PARTS : 1};
     j.rebuild = bp->n != n;
     if (j.rebuild) choose_axes(bp, box, n);
@@ -1018,6 +1020,26 @@ npsoff_status rt_broad_pairs(rt_broad *bp, const float (*box)[6], const uint8_t 
         bp->out_at[p] = total;
         total += o->n;
     }
+    bp->nparts = j.nparts;
+    bp->npairs = total;
+    double t3 = now(), c3 = cpu_now();
+    bp->times[0] = t1 - t0, bp->times[1] = t2 - t1, bp->times[2] = t3 - t2;
+    bp->times[3] = c1 - c0, bp->times[4] = c2 - c1, bp->times[5] = c3 - c2;
+    return NPSOFF_OK;
+}
+
+unsigned rt_broad_nparts(const rt_broad *bp) { return bp->nparts; }
+
+const rt_pair *rt_broad_part(const rt_broad *bp, unsigned p, size_t *n) {
+    *n = bp->out[p].n;
+    return bp->out[p].p;
+}
+
+npsoff_status rt_broad_pairs(rt_broad *bp, const float (*box)[6], const uint8_t *moving, size_t n,
+                             rt_pool *pool, const rt_pair **pairs, size_t *npairs) {
+    npsoff_status st = rt_broad_find(bp, box, moving, n, pool);
+    if (st != NPSOFF_OK) return st;
+    const size_t total = bp->npairs;
     if (total > bp->pair_cap) {
         size_t cap = bp->pair_cap ? bp->pair_cap : 256;
         while (cap < total)
@@ -1027,12 +1049,9 @@ npsoff_status rt_broad_pairs(rt_broad *bp, const float (*box)[6], const uint8_t 
         bp->pairs = q;
         bp->pair_cap = cap;
     }
+    job j = {.bp = bp, .nparts = bp->nparts};
     run_parts(pool, &j, concat_part);
-    bp->npairs = total;
     *pairs = bp->pairs;
     *npairs = total;
-    double t3 = now(), c3 = cpu_now();
-    bp->times[0] = t1 - t0, bp->times[1] = t2 - t1, bp->times[2] = t3 - t2;
-    bp->times[3] = c1 - c0, bp->times[4] = c2 - c1, bp->times[5] = c3 - c2;
     return NPSOFF_OK;
 }

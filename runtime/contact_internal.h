@@ -263,6 +263,13 @@ void rt_broad_free(rt_broad *bp);
  * result.  The pairs live in bp. */
 npsoff_status rt_broad_pairs(rt_broad *bp, const float (*box)[6], const uint8_t *moving, size_t n,
                              rt_pool *pool, const rt_pair **pairs, size_t *npairs);
+/* The same pairs left in the sweep's parts (no copy into one array: what a step reads):
+ * rt_broad_part(bp, 0 .. rt_broad_nparts(bp) - 1) one after the other are rt_broad_pairs'
+ * pairs in its order.  A failed call leaves no parts. */
+npsoff_status rt_broad_find(rt_broad *bp, const float (*box)[6], const uint8_t *moving, size_t n,
+                            rt_pool *pool);
+unsigned rt_broad_nparts(const rt_broad *bp);
+const rt_pair *rt_broad_part(const rt_broad *bp, unsigned p, size_t *n);
 /* Timings of the last call's phases, for the benchmark: reading and sorting the boxes that
  * moved, the merge, the sweep (seconds on the wall clock, then the same in the process's CPU
  * time, all threads). */

@@ -1245,7 +1245,8 @@ static size_t brute_pairs(const float (*box)[6], const uint8_t *mv, size_t n, rt
  * order: boxes go back a few places or change columns) and a lot (teleports): each call's pairs
  * are every overlapping pair once, with a < b; one thread and two, and the scalar, AVX2 and
  * AVX-512 sweeps (those the processor runs), give the same pairs in the same order; and a
- * fresh broadphase on the same boxes (which sorts them all) gives that order too.  c: the
+ * fresh broadphase on the same boxes (which sorts them all) gives that order too, in the parts
+ * where its sweep leaves them (rt_broad_find, as a step reads them).  c: the
  * centres and half sizes; `odd`: unbounded, NaN, empty and touching boxes too.  Returns the
  * pairs found in all calls. */
 static size_t broad_check(double (*c)[4], const uint8_t *mv, size_t n, bool odd, double near, double far,
@@ -1291,20 +1292,28 @@ static size_t broad_check(double (*c)[4], const uint8_t *mv, size_t n, bool odd,
                                                            box[i][3] = box[i][0] + 0.1f;
         }
         size_t nw = brute_pairs((const float(*)[6])box, mv, n, want);
-        const rt_pair *p1, *p2, *p3, *p4;
-        size_t n1, n2, n3, n4;
+        const rt_pair *p1, *p2, *p4;
+        size_t n1, n2, n4;
         assert_int_equal(rt_broad_pairs(b1, (const float(*)[6])box, mv, n, pool, &p1, &n1), NPSOFF_OK);
         assert_int_equal(rt_broad_pairs(b2, (const float(*)[6])box, mv, n, NULL, &p2, &n2), NPSOFF_OK);
         assert_int_equal(rt_broad_pairs(b4, (const float(*)[6])box, mv, n, pool, &p4, &n4), NPSOFF_OK);
         assert_int_equal(rt_broad_new(&b3), NPSOFF_OK);
-        assert_int_equal(rt_broad_pairs(b3, (const float(*)[6])box, mv, n, NULL, &p3, &n3), NPSOFF_OK);
+        assert_int_equal(rt_broad_find(b3, (const float(*)[6])box, mv, n, NULL), NPSOFF_OK);
         if (n1 != nw) fail_msg("call %d: %zu pairs, brute force %zu", call, n1, nw);
         assert_int_equal(n2, n1);
-        assert_int_equal(n3, n1);
         assert_int_equal(n4, n1);
         assert_memory_equal(p1, p2, n1 * sizeof *p1);
-        assert_memory_equal(p1, p3, n1 * sizeof *p1);
         assert_memory_equal(p1, p4, n1 * sizeof *p1);
+        /* a fresh broadphase's parts (rt_broad_find: what a step reads) are those pairs, in that order */
+        size_t at = 0;
+        for (unsigned part = 0; part < rt_broad_nparts(b3); part++) {
+            size_t np;
+            const rt_pair *pp = rt_broad_part(b3, part, &np);
+            assert_true(at + np <= n1);
+            if (np) assert_memory_equal(pp, p1 + at, np * sizeof *pp);
+            at += np;
+        }
+        assert_int_equal(at, n1);
         rt_broad_free(b3);
         for (size_t i = 0; i < n1; i++)
             assert_true(p1[i].a < p1[i].b);
