@@ -69,7 +69,6 @@ typedef struct level {
     int exp;
     float c;             /* cell side 2^exp (inf for EXP_HUGE) */
     double cd;           /* the same in double */
-    double w[3];         /* the widest of its boxes on each axis (sweep, y, z), a little over */
     size_t first, count; /* its boxes in sorted order */
 } level;
 
@@ -97,7 +96,6 @@ struct rt_broad {
     uint32_t *slot, *slot2;
     size_t ns[PARTS], nm[PARTS], sfirst[PARTS], mb[PARTS + 1], out_at[PARTS];
     size_t hist[PARTS][NBEXP];
-    double wide[PARTS][NBEXP][3]; /* each part's widest box of each level on each axis */
     level lv[NBEXP];
     unsigned nlevels;
     uint8_t level_of[NBEXP]; /* biased exponent to level */
@@ -342,9 +340,6 @@ static void order_part(const job *j, unsigned p) {
     const int ax[3] = {bp->axis[0], bp->axis[1], bp->axis[2]};
     size_t ns = 0, nm = 0;
     size_t hist[NBEXP] = {0};
-    double wide[NBEXP][3];
-    for (unsigned x = 0; x < NBEXP; x++)
-        wide[x][0] = wide[x][1] = wide[x][2] = 0;
     /* The boxes are read in last call's order, not in memory order: a chunk of them is copied
      * first, in a loop short enough for the processor to have all of its reads in flight. */
     enum { CHUNK = 128 };
@@ -369,10 +364,6 @@ static void order_part(const job *j, unsigned p) {
             rec r;
             make_rec(in[k], mov[k] != 0, ids[k], ax, &r);
             hist[r.key >> 56]++;
-            double *w = wide[r.key >> 56]; /* (NaN and empty boxes: -inf, left out) */
-            const double w0 = (double)r.b[1] - (double)r.b[0], w1 = (double)r.b[3] - (double)r.b[2],
-                         w2 = (double)r.b[5] - (double)r.b[4];
-            w[0] = w0 > w[0] ? w0 : w[0], w[1] = w1 > w[1] ? w1 : w[1], w[2] = w2 > w[2] ? w2 : w[2];
             if (!rebuild && r.key == okey[c0 + k]) {
                 size_t q = ns, lim = ns > SHIFT_LIMIT ? ns - SHIFT_LIMIT : 0;
                 while (q > lim && rec_less(&r, &S[q - 1]))
@@ -391,7 +382,6 @@ static void order_part(const job *j, unsigned p) {
         }
     }
     memcpy(bp->hist[p], hist, sizeof hist);
-    memcpy(bp->wide[p], wide, sizeof wide);
     bp->ns[p] = ns;
     bp->nm[p] = nm;
     bp->sfirst[p] = 0;
@@ -985,14 +975,6 @@ npsoff_status rt_broad_find(rt_broad *bp, const float (*box)[6], const uint8_t *
         L->exp = (int)x - EXP_BIAS;
         L->cd = L->exp == EXP_HUGE ? INFINITY : ldexp(1, L->exp);
         L->c = (float)L->cd;
-        /* A box's width is at most the rounded difference of its bounds times 1 + 2^-52;
-         * 2^-20 more covers that and the roundings of the tests that use it. */
-        for (int k = 0; k < 3; k++) {
-            double w = 0;
-            for (unsigned p = 0; p < j.nparts; p++)
-                w = bp->wide[p][x][k] > w ? bp->wide[p][x][k] : w;
-            L->w[k] = w * (1 + 0x1p-20);
-        }
         L->first = first;
         L->count = c;
         bp->level_of[x] = (uint8_t)bp->nlevels++;

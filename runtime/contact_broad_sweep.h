@@ -15,7 +15,7 @@ BATTR static void BNAME(cross)(const rt_broad *bp, const view *v, size_t a, cons
     memcpy(&inv, &ib, sizeof inv);
     int64_t cy = cell((double)bp->ly[a], inv), cz = cell((double)bp->lz[a], inv);
     const uint64_t base = (uint64_t)(C->exp + EXP_BIAS) << 56;
-    const float thr = below(bp->lx[a], C->w[0]);
+    const float thr = below(bp->lx[a], C->cd);
     size_t from = C->first;
     for (int64_t dz = -1; dz <= 1; dz++) {
         int64_t z = cz + dz;
@@ -70,13 +70,13 @@ BATTR static void BNAME(sweep)(const rt_broad *bp, size_t s, size_t e, part_out 
             c[q].s = r;
             r = c[q].e = key_lower(key, r, lend, k + ROW - 1 + q);
         }
-        const double wx = L->w[0]; /* a box of L whose low x is below a's less wx ends before a */
-        const float thr0 = below(v->lx[a], wx);
+        const double cd = L->cd;
+        const float thr0 = below(v->lx[a], cd);
         for (unsigned q = 0; q < 4; q++)
             c[q].cur = x_lower(v->lx, c[q].s, c[q].e, thr0);
         const size_t stop = ce < e ? ce : e;
         for (; a < stop; a++) {
-            const float thr = below(v->lx[a], wx);
+            const float thr = below(v->lx[a], cd);
 #if BVAR == 2
             box_avx(v, a, ce, c, thr, o);
 #elif BVAR == 1
