@@ -57,8 +57,8 @@ enum {
 typedef struct rec {
     uint64_t key;
     uint32_t id;
-    uint32_t pad;
-    float b[6]; /* lx hx ly hy lz hz */
+    uint32_t ox; /* ordered(b[0]): what the sort compares after the key */
+    float b[6];  /* lx hx ly hy lz hz */
 } rec;
 
 typedef struct tag {
@@ -232,8 +232,8 @@ static inline uint32_t ordered(float f) {
 
 static inline bool rec_less(const rec *a, const rec *b) {
     if (a->key != b->key) return a->key < b->key;
-    uint64_t la = (uint64_t)ordered(a->b[0]) << 32 | (a->id & 0x7fffffffu);
-    uint64_t lb = (uint64_t)ordered(b->b[0]) << 32 | (b->id & 0x7fffffffu);
+    uint64_t la = (uint64_t)a->ox << 32 | (a->id & 0x7fffffffu);
+    uint64_t lb = (uint64_t)b->ox << 32 | (b->id & 0x7fffffffu);
     return la < lb;
 }
 
@@ -241,7 +241,7 @@ static inline bool tag_less(const tag *a, const tag *b) {
     return a->hi != b->hi ? a->hi < b->hi : a->lo < b->lo;
 }
 static inline tag tag_of(const rec *r) {
-    tag t = {r->key, (uint64_t)ordered(r->b[0]) << 32 | (r->id & 0x7fffffffu)};
+    tag t = {r->key, (uint64_t)r->ox << 32 | (r->id & 0x7fffffffu)};
     return t;
 }
 
@@ -288,7 +288,7 @@ static inline void make_rec(const float *in, bool moving, uint32_t id, const int
     r->key =
         (uint64_t)(e + EXP_BIAS) << 56 | (uint64_t)(cz + COL_HALF) << COL_SHIFT | (uint64_t)(cy + COL_HALF);
     r->id = id | (moving ? 0x80000000u : 0);
-    r->pad = 0;
+    r->ox = ordered(lx);
     r->b[0] = lx, r->b[1] = hx, r->b[2] = ly, r->b[3] = hy, r->b[4] = lz, r->b[5] = hz;
 }
 
@@ -652,10 +652,11 @@ typedef struct abox {
 } abox;
 
 /* Eight floats from x (valid lanes vx) and eight from y (vy), as one vector of sixteen. */
-AVX512 ALWAYS __m512 join(const float *f, size_t x, __mmask8 vx, size_t y, __mmask8 vy) {
-    __m256i lo = _mm256_castps_si256(_mm256_maskz_loadu_ps(vx, f + x)),
-            hi = _mm256_castps_si256(_mm256_maskz_loadu_ps(vy, f + y));
-    return _mm512_castsi512_ps(_mm512_inserti64x4(_mm512_castsi256_si512(lo), hi, 1));
+AVX512 ALWAYS __m512 join(const float *f, size_t x, size_t y) {
+    /* whole loads: the sorted arrays have 16 elements of slack, and the lanes past a window's
+     * end are masked off by the comparisons that follow */
+    const __m512d lo = _mm512_castps_pd(_mm512_castps256_ps512(_mm256_loadu_ps(f + x)));
+    return _mm512_castpd_ps(_mm512_insertf64x4(lo, _mm256_castps_pd(_mm256_loadu_ps(f + y)), 1));
 }
 
 /* Box a against two windows at once, one block of eight lanes each in one vector of sixteen:
@@ -670,23 +671,26 @@ AVX512 ALWAYS bool scan2_avx(const view *v, const abox *A, size_t x, size_t xe, 
                              size_t *fx, size_t *fy, part_out *o) {
     const __mmask8 vx = lanes(xe - x), vy = lanes(ye - y);
     const __mmask16 valid = (__mmask16)(vx | (unsigned)vy << 8);
-    const __m512 vlx = join(v->lx, x, vx, y, vy);
+    const __m512 vlx = join(v->lx, x, y);
     const __mmask16 lt = _mm512_mask_cmp_ps_mask(valid, vlx, A->thr, _CMP_LT_OQ);
     const __mmask16 win = _mm512_mask_cmp_ps_mask(valid, vlx, A->hx, _CMP_LE_OQ);
     const unsigned wl = (unsigned)(win | lt);
     if (((wl & 0x80u) && xe - x > 8) || ((wl & 0x8000u) && ye - y > 8)) return false;
-    __mmask16 m = _mm512_mask_cmp_ps_mask(win, join(v->hx, x, vx, y, vy), A->lx, _CMP_GE_OQ);
-    m = _mm512_mask_cmp_ps_mask(m, join(v->ly, x, vx, y, vy), A->hy, _CMP_LE_OQ);
-    m = _mm512_mask_cmp_ps_mask(m, join(v->hy, x, vx, y, vy), A->ly, _CMP_GE_OQ);
-    m = _mm512_mask_cmp_ps_mask(m, join(v->lz, x, vx, y, vy), A->hz, _CMP_LE_OQ);
-    m = _mm512_mask_cmp_ps_mask(m, join(v->hz, x, vx, y, vy), A->lz, _CMP_GE_OQ);
+    /* (independent comparisons, then their and: a shorter chain than masking each by the last) */
+    const __mmask16 m0 = _mm512_cmp_ps_mask(join(v->hx, x, y), A->lx, _CMP_GE_OQ),
+                    m1 = _mm512_cmp_ps_mask(join(v->ly, x, y), A->hy, _CMP_LE_OQ),
+                    m2 = _mm512_cmp_ps_mask(join(v->hy, x, y), A->ly, _CMP_GE_OQ),
+                    m3 = _mm512_cmp_ps_mask(join(v->lz, x, y), A->hz, _CMP_LE_OQ),
+                    m4 = _mm512_cmp_ps_mask(join(v->hz, x, y), A->lz, _CMP_GE_OQ);
+    __mmask16 m = (__mmask16)(win & m0 & m1 & m2 & m3 & m4);
     if (!A->mv) {
         __m128i mv16 = _mm_unpacklo_epi64(_mm_loadl_epi64((const void *)(v->mv + x)),
                                           _mm_loadl_epi64((const void *)(v->mv + y))); /* slack */
         m = (__mmask16)(m & _mm_test_epi8_mask(mv16, _mm_set1_epi8(1)));
     }
-    __m256i ix = _mm256_maskz_loadu_epi32(vx, v->id + x), iy = _mm256_maskz_loadu_epi32(vy, v->id + y);
-    emit16(o, m, A->id, _mm512_inserti64x4(_mm512_castsi256_si512(ix), iy, 1));
+    __m256i ix = _mm256_loadu_si256((const void *)(v->id + x)),
+            iy = _mm256_loadu_si256((const void *)(v->id + y));
+    emit16(o, m, A->id, _mm512_inserti64x4(_mm512_castsi256_si512(ix), iy, 1)); /* (lanes outside m unused) */
     *fx = x + (unsigned)__builtin_popcount((unsigned)lt & 0xffu);
     *fy = y + (unsigned)__builtin_popcount((unsigned)lt >> 8);
     return true;
