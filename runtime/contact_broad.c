@@ -13,8 +13,9 @@
  * level then looks into the nine columns around it in each coarser one.
  *
  * The order is kept between calls: a call reads the boxes in last call's order; a box whose
- * column did not change goes back by insertion (a few places at most, or it counts as moved),
- * the boxes that changed column are sorted alone (a radix sort) and merged in.  A call with
+ * column did not change and that still comes after the last such box stays (written straight
+ * into the arrays of the stays), the others (those that changed column or order) are sorted
+ * alone (a radix sort) and merged in, the runs of stays between them copied whole.  A call with
  * another number of boxes sorts them all.  Boxes with a bound that is not finite are compared
  * with every box; a box with NaN or a low bound above its high one overlaps nothing.
  *
@@ -40,9 +41,8 @@
 #define ALWAYS static inline __attribute__((always_inline))
 
 enum {
-    PARTS = 16,       /* fixed parts of every pass, whatever the threads */
-    SHIFT_LIMIT = 16, /* a box that would go back further than this counts as moved */
-    EXP_MIN = -60,    /* levels: 2^EXP_MIN .. 2^EXP_MAX, and EXP_HUGE for the unbounded */
+    PARTS = 16,    /* fixed parts of every pass, whatever the threads */
+    EXP_MIN = -60, /* levels: 2^EXP_MIN .. 2^EXP_MAX, and EXP_HUGE for the unbounded */
     EXP_MAX = 129,
     EXP_HUGE = 130,
     EXP_BIAS = 64,
@@ -90,8 +90,13 @@ struct rt_broad {
     uint32_t *id;
     uint8_t *mv;
     uint64_t *key;
-    /* this call's stays (per part, at the part's first position) and movers (likewise) */
-    rec *S, *M;
+    /* this call's stays, structure of arrays as the sorted ones (per part, from the part's first
+     * position), and its movers (likewise) */
+    float *sf[6];
+    uint32_t *sid;
+    uint8_t *smv;
+    uint64_t *skey;
+    rec *M;
     tag *t, *t2;
     uint32_t *slot, *slot2;
     size_t ns[PARTS], nm[PARTS], sfirst[PARTS], mb[PARTS + 1], out_at[PARTS];
@@ -131,8 +136,9 @@ npsoff_status rt_broad_new(rt_broad **out) {
 }
 
 static void free_boxes(rt_broad *bp) {
-    void *p[] = {bp->lx,  bp->hx, bp->ly, bp->hy, bp->lz, bp->hz,   bp->id,   bp->mv,
-                 bp->key, bp->S,  bp->M,  bp->t,  bp->t2, bp->slot, bp->slot2};
+    void *p[] = {bp->lx,  bp->hx,    bp->ly,    bp->hy,    bp->lz,    bp->hz,    bp->id,    bp->mv,
+                 bp->key, bp->sf[0], bp->sf[1], bp->sf[2], bp->sf[3], bp->sf[4], bp->sf[5], bp->sid,
+                 bp->smv, bp->skey,  bp->M,     bp->t,     bp->t2,    bp->slot,  bp->slot2};
     for (size_t i = 0; i < sizeof p / sizeof p[0]; i++)
         common_free(p[i]);
 }
@@ -202,11 +208,15 @@ static npsoff_status reserve(rt_broad *bp, size_t n) {
     nb.hy = big(sl, sizeof(float)), nb.lz = big(sl, sizeof(float)), nb.hz = big(sl, sizeof(float));
     nb.id = big(sl, sizeof(uint32_t)), nb.mv = big(sl, 1),
     /* slack: 8-byte loads */ nb.key = big(cap, sizeof(uint64_t));
-    nb.S = big(cap, sizeof(rec)), nb.M = big(cap, sizeof(rec)), nb.t = big(cap, sizeof(tag));
+    for (int k = 0; k < 6; k++)
+        nb.sf[k] = big(cap, sizeof(float));
+    nb.sid = big(cap, sizeof(uint32_t)), nb.smv = big(cap, 1), nb.skey = big(cap, sizeof(uint64_t));
+    nb.M = big(cap, sizeof(rec)), nb.t = big(cap, sizeof(tag));
     nb.t2 = big(cap, sizeof(tag)), nb.slot = big(cap, sizeof(uint32_t)),
     nb.slot2 = big(cap, sizeof(uint32_t));
-    if (!nb.lx || !nb.hx || !nb.ly || !nb.hy || !nb.lz || !nb.hz || !nb.id || !nb.mv || !nb.key || !nb.S ||
-        !nb.M || !nb.t || !nb.t2 || !nb.slot || !nb.slot2) {
+    if (!nb.lx || !nb.hx || !nb.ly || !nb.hy || !nb.lz || !nb.hz || !nb.id || !nb.mv || !nb.key ||
+        !nb.sf[0] || !nb.sf[1] || !nb.sf[2] || !nb.sf[3] || !nb.sf[4] || !nb.sf[5] || !nb.sid || !nb.smv ||
+        !nb.skey || !nb.M || !nb.t || !nb.t2 || !nb.slot || !nb.slot2) {
         free_boxes(&nb);
         return NPSOFF_ERR_NOMEM;
     }
@@ -230,19 +240,26 @@ static inline uint32_t ordered(float f) {
     return u ^ ((uint32_t)((int32_t)u >> 31) | 0x80000000u);
 }
 
-static inline bool rec_less(const rec *a, const rec *b) {
-    if (a->key != b->key) return a->key < b->key;
-    uint64_t la = (uint64_t)a->ox << 32 | (a->id & 0x7fffffffu);
-    uint64_t lb = (uint64_t)b->ox << 32 | (b->id & 0x7fffffffu);
-    return la < lb;
-}
-
 static inline bool tag_less(const tag *a, const tag *b) {
     return a->hi != b->hi ? a->hi < b->hi : a->lo < b->lo;
 }
 static inline tag tag_of(const rec *r) {
     tag t = {r->key, (uint64_t)r->ox << 32 | (r->id & 0x7fffffffu)};
     return t;
+}
+static inline bool tag_lt(tag a, tag b) { return a.hi != b.hi ? a.hi < b.hi : a.lo < b.lo; }
+
+/* The stay at position i, as a tag and as a record. */
+static inline tag stay_tag(const rt_broad *bp, size_t i) {
+    tag t = {bp->skey[i], (uint64_t)ordered(bp->sf[0][i]) << 32 | bp->sid[i]};
+    return t;
+}
+static inline void stay_rec(const rt_broad *bp, size_t i, rec *r) {
+    r->key = bp->skey[i];
+    r->id = bp->sid[i] | (uint32_t)bp->smv[i] << 31;
+    r->ox = ordered(bp->sf[0][i]);
+    for (int k = 0; k < 6; k++)
+        r->b[k] = bp->sf[k][i];
 }
 
 /* floor(v * 2^-e) clamped to the columns' range (clamping keeps neighbours neighbours). */
@@ -326,12 +343,21 @@ static inline size_t part_start(size_t n, unsigned p, unsigned nparts) {
     return n * p / nparts; /* n < 2^31 */
 }
 
-/* Pass 1, part p: the boxes in last call's order; a box whose key did not change goes back by
- * insertion among the part's stays, any other to the part's movers.  Counts the levels. */
+/* Pass 1, part p: the boxes in last call's order; a box whose key did not change and that comes
+ * after the part's last stay is written as a stay (in the arrays of the stays, the sorted
+ * arrays' layout), any other goes to the part's movers, as does the last stay when it alone is
+ * out of place (a box that went forwards: the one before it comes before this box).  Counts
+ * the levels. */
 static void order_part(const job *j, unsigned p) {
     rt_broad *bp = j->bp;
     const size_t s = part_start(j->n, p, j->nparts), e = part_start(j->n, p + 1, j->nparts);
-    rec *restrict S = bp->S + s, *restrict M = bp->M + s;
+    rec *restrict M = bp->M + s;
+    float *restrict f0 = bp->sf[0] + s, *restrict f1 = bp->sf[1] + s, *restrict f2 = bp->sf[2] + s,
+                    *restrict f3 = bp->sf[3] + s, *restrict f4 = bp->sf[4] + s, *restrict f5 = bp->sf[5] + s;
+    uint32_t *restrict sid = bp->sid + s;
+    uint8_t *restrict smv = bp->smv + s;
+    uint64_t *restrict skey = bp->skey + s;
+    tag last = {0, 0}, prev = {0, 0}; /* the last two stays */
     const uint32_t *restrict id = bp->id;
     const uint64_t *restrict okey = bp->key;
     const float(*box)[6] = j->box;
@@ -364,21 +390,27 @@ static void order_part(const job *j, unsigned p) {
             rec r;
             make_rec(in[k], mov[k] != 0, ids[k], ax, &r);
             hist[r.key >> 56]++;
-            if (!rebuild && r.key == okey[c0 + k]) {
-                size_t q = ns, lim = ns > SHIFT_LIMIT ? ns - SHIFT_LIMIT : 0;
-                while (q > lim && rec_less(&r, &S[q - 1]))
-                    q--;
-                if (q == lim && q > 0 && rec_less(&r, &S[q - 1])) {
-                    M[nm++] = r; /* too far back */
+            if (rebuild || r.key != okey[c0 + k]) {
+                M[nm++] = r;
+                continue;
+            }
+            const tag t = tag_of(&r);
+            if (ns && tag_lt(t, last)) {
+                if (ns < 2 || !tag_lt(prev, t)) {
+                    M[nm++] = r;
                     continue;
                 }
-                for (size_t t = ns; t > q; t--)
-                    S[t] = S[t - 1];
-                S[q] = r;
-                ns++;
-            } else {
-                M[nm++] = r;
+                stay_rec(bp, s + --ns, &M[nm++]); /* the last stay alone was out of place */
+                last = prev;
             }
+            f0[ns] = r.b[0], f1[ns] = r.b[1], f2[ns] = r.b[2], f3[ns] = r.b[3], f4[ns] = r.b[4],
+            f5[ns] = r.b[5];
+            sid[ns] = r.id & 0x7fffffffu;
+            smv[ns] = (uint8_t)(r.id >> 31);
+            skey[ns] = r.key;
+            ns++;
+            prev = last;
+            last = t;
         }
     }
     memcpy(bp->hist[p], hist, sizeof hist);
@@ -437,25 +469,34 @@ static inline void put(rt_broad *bp, size_t at, const rec *r) {
     bp->key[at] = r->key;
 }
 
+/* Stays [from, from + len) to the sorted arrays at `at`. */
+static void copy_stays(rt_broad *bp, size_t from, size_t at, size_t len) {
+    if (!len) return;
+    float *f[6] = {bp->lx, bp->hx, bp->ly, bp->hy, bp->lz, bp->hz};
+    for (int k = 0; k < 6; k++)
+        memcpy(f[k] + at, bp->sf[k] + from, len * sizeof(float));
+    memcpy(bp->id + at, bp->sid + from, len * sizeof *bp->id);
+    memcpy(bp->mv + at, bp->smv + from, len);
+    memcpy(bp->key + at, bp->skey + from, len * sizeof *bp->key);
+}
+
 /* Pass 2, part p: its stays merged with its share of the sorted movers, into the sorted
- * arrays from out_at[p]. */
+ * arrays from out_at[p]: the runs of stays between two movers are copied whole. */
 static void merge_part(const job *j, unsigned p) {
     rt_broad *bp = j->bp;
-    size_t s = part_start(j->n, p, j->nparts);
-    const rec *S = bp->S + s + bp->sfirst[p];
-    size_t ns = bp->ns[p] - bp->sfirst[p], a = 0, m = bp->mb[p], mend = bp->mb[p + 1];
-    size_t at = bp->out_at[p];
-    while (a < ns && m < mend) {
-        const rec *r = &bp->M[bp->slot[m]];
-        if (rec_less(r, &S[a]))
-            put(bp, at++, r), m++;
-        else
-            put(bp, at++, &S[a++]);
+    const size_t base = part_start(j->n, p, j->nparts) + bp->sfirst[p];
+    const size_t ns = part_start(j->n, p, j->nparts) + bp->ns[p] - base;
+    size_t a = 0, at = bp->out_at[p];
+    for (size_t m = bp->mb[p]; m < bp->mb[p + 1]; m++) {
+        const tag tm = bp->t[m];
+        const size_t a0 = a;
+        while (a < ns && tag_lt(stay_tag(bp, base + a), tm))
+            a++;
+        copy_stays(bp, base + a0, at, a - a0);
+        at += a - a0;
+        put(bp, at++, &bp->M[bp->slot[m]]);
     }
-    while (a < ns)
-        put(bp, at++, &S[a++]);
-    while (m < mend)
-        put(bp, at++, &bp->M[bp->slot[m++]]);
+    copy_stays(bp, base + a, at, ns - a);
 }
 
 /* ---- the sweep ---- */
@@ -924,13 +965,13 @@ npsoff_status rt_broad_find(rt_broad *bp, const float (*box)[6], const uint8_t *
     /* Pass 1: stays and movers. */
     run_parts(pool, &j, order_part);
     /* A part's first stays that come before the last part's last stay join the movers. */
-    const rec *last = NULL;
+    bool have = false;
+    tag last = {0, 0};
     for (unsigned p = 0; p < j.nparts; p++) {
         size_t s = part_start(n, p, j.nparts);
-        rec *S = bp->S + s;
-        while (last && bp->sfirst[p] < bp->ns[p] && rec_less(&S[bp->sfirst[p]], last))
-            bp->M[s + bp->nm[p]++] = S[bp->sfirst[p]++];
-        if (bp->sfirst[p] < bp->ns[p]) last = &S[bp->ns[p] - 1];
+        while (have && bp->sfirst[p] < bp->ns[p] && tag_lt(stay_tag(bp, s + bp->sfirst[p]), last))
+            stay_rec(bp, s + bp->sfirst[p]++, &bp->M[s + bp->nm[p]++]);
+        if (bp->sfirst[p] < bp->ns[p]) last = stay_tag(bp, s + bp->ns[p] - 1), have = true;
     }
     /* The movers, sorted. */
     size_t nm = 0;
@@ -950,7 +991,7 @@ npsoff_status rt_broad_find(rt_broad *bp, const float (*box)[6], const uint8_t *
         if (p + 1 == j.nparts) {
             m = nm;
         } else if (bp->sfirst[p] < bp->ns[p]) {
-            tag u = tag_of(&bp->S[s + bp->ns[p] - 1]);
+            tag u = stay_tag(bp, s + bp->ns[p] - 1);
             size_t lo = m, hi = nm;
             while (lo < hi) {
                 size_t mid = lo + (hi - lo) / 2;

@@ -1241,6 +1241,48 @@ static size_t brute_pairs(const float (*box)[6], const uint8_t *mv, size_t n, rt
     return k;
 }
 
+/* One call of the broadphases b1 (two threads, the widest sweep), b2 (one thread, scalar) and b4
+ * (two threads, AVX2 where the processor runs it) and of a fresh one (one thread, all sorted, its
+ * pairs read from its parts) on the same boxes: each gives every overlapping pair once (brute
+ * force), with a < b, all in the same order.  want and got: room for the pairs.  Returns them. */
+static size_t broad_compare(const float (*box)[6], const uint8_t *mv, size_t n, rt_pool *pool, rt_broad *b1,
+                            rt_broad *b2, rt_broad *b4, rt_pair *want, rt_pair *got, int call) {
+    rt_broad *b3;
+    size_t nw = brute_pairs(box, mv, n, want);
+    const rt_pair *p1, *p2, *p4;
+    size_t n1, n2, n4;
+    assert_int_equal(rt_broad_pairs(b1, box, mv, n, pool, &p1, &n1), NPSOFF_OK);
+    assert_int_equal(rt_broad_pairs(b2, box, mv, n, NULL, &p2, &n2), NPSOFF_OK);
+    assert_int_equal(rt_broad_pairs(b4, box, mv, n, pool, &p4, &n4), NPSOFF_OK);
+    assert_int_equal(rt_broad_new(&b3), NPSOFF_OK);
+    assert_int_equal(rt_broad_find(b3, box, mv, n, NULL), NPSOFF_OK);
+    if (n1 != nw) fail_msg("call %d: %zu pairs, brute force %zu", call, n1, nw);
+    assert_int_equal(n2, n1);
+    assert_int_equal(n4, n1);
+    assert_memory_equal(p1, p2, n1 * sizeof *p1);
+    assert_memory_equal(p1, p4, n1 * sizeof *p1);
+    /* a fresh broadphase's parts (rt_broad_find: what a step reads) are those pairs, in that order */
+    size_t at = 0;
+    for (unsigned part = 0; part < rt_broad_nparts(b3); part++) {
+        size_t np;
+        const rt_pair *pp = rt_broad_part(b3, part, &np);
+        assert_true(at + np <= n1);
+        if (np) assert_memory_equal(pp, p1 + at, np * sizeof *pp);
+        at += np;
+    }
+    assert_int_equal(at, n1);
+    rt_broad_free(b3);
+    for (size_t i = 0; i < n1; i++)
+        assert_true(p1[i].a < p1[i].b);
+    memcpy(got, p1, n1 * sizeof *got);
+    qsort(got, n1, sizeof *got, pair_cmp);
+    for (size_t i = 0; i < n1; i++)
+        if (got[i].a != want[i].a || got[i].b != want[i].b)
+            fail_msg("call %d: pair %zu is %u %u, brute force %u %u", call, i, got[i].a, got[i].b, want[i].a,
+                     want[i].b);
+    return n1;
+}
+
 /* The broadphase against brute force over CALLS calls that move the boxes a little (the kept
  * order: boxes go back a few places or change columns) and a lot (teleports): each call's pairs
  * are every overlapping pair once, with a < b; one thread and two, and the scalar, AVX2 and
@@ -1259,7 +1301,7 @@ static size_t broad_check(double (*c)[4], const uint8_t *mv, size_t n, bool odd,
     assert_non_null(got);
     rt_pool *pool;
     assert_int_equal(rt_pool_create(1, &pool), NPSOFF_OK);
-    rt_broad *b1, *b2, *b3, *b4;
+    rt_broad *b1, *b2, *b4;
     assert_int_equal(rt_broad_new(&b1), NPSOFF_OK);
     assert_int_equal(rt_broad_new(&b2), NPSOFF_OK);
     assert_int_equal(rt_broad_new(&b4), NPSOFF_OK);
@@ -1291,39 +1333,7 @@ static size_t broad_check(double (*c)[4], const uint8_t *mv, size_t n, bool odd,
                 memcpy(box[i], box[i - 1], sizeof box[i]), box[i][0] = box[i - 1][3],
                                                            box[i][3] = box[i][0] + 0.1f;
         }
-        size_t nw = brute_pairs((const float(*)[6])box, mv, n, want);
-        const rt_pair *p1, *p2, *p4;
-        size_t n1, n2, n4;
-        assert_int_equal(rt_broad_pairs(b1, (const float(*)[6])box, mv, n, pool, &p1, &n1), NPSOFF_OK);
-        assert_int_equal(rt_broad_pairs(b2, (const float(*)[6])box, mv, n, NULL, &p2, &n2), NPSOFF_OK);
-        assert_int_equal(rt_broad_pairs(b4, (const float(*)[6])box, mv, n, pool, &p4, &n4), NPSOFF_OK);
-        assert_int_equal(rt_broad_new(&b3), NPSOFF_OK);
-        assert_int_equal(rt_broad_find(b3, (const float(*)[6])box, mv, n, NULL), NPSOFF_OK);
-        if (n1 != nw) fail_msg("call %d: %zu pairs, brute force %zu", call, n1, nw);
-        assert_int_equal(n2, n1);
-        assert_int_equal(n4, n1);
-        assert_memory_equal(p1, p2, n1 * sizeof *p1);
-        assert_memory_equal(p1, p4, n1 * sizeof *p1);
-        /* a fresh broadphase's parts (rt_broad_find: what a step reads) are those pairs, in that order */
-        size_t at = 0;
-        for (unsigned part = 0; part < rt_broad_nparts(b3); part++) {
-            size_t np;
-            const rt_pair *pp = rt_broad_part(b3, part, &np);
-            assert_true(at + np <= n1);
-            if (np) assert_memory_equal(pp, p1 + at, np * sizeof *pp);
-            at += np;
-        }
-        assert_int_equal(at, n1);
-        rt_broad_free(b3);
-        for (size_t i = 0; i < n1; i++)
-            assert_true(p1[i].a < p1[i].b);
-        memcpy(got, p1, n1 * sizeof *got);
-        qsort(got, n1, sizeof *got, pair_cmp);
-        for (size_t i = 0; i < n1; i++)
-            if (got[i].a != want[i].a || got[i].b != want[i].b)
-                fail_msg("call %d: pair %zu is %u %u, brute force %u %u", call, i, got[i].a, got[i].b,
-                         want[i].a, want[i].b);
-        total += n1;
+        total += broad_compare((const float(*)[6])box, mv, n, pool, b1, b2, b4, want, got, call);
         /* Move: most a little, every 50th far; sizes change too (other levels). */
         for (size_t i = 0; i < n; i++) {
             if (!mv[i]) continue;
@@ -1372,6 +1382,189 @@ static void test_broadphase(void **state) {
  * fit in one block of eight lanes (the AVX-512 sweep takes two windows at once), and a cluster
  * of 700 ten times denser, whose windows run over it (the sweep falls back to one window at a
  * time); a tenth of them still, some on a grid. */
+/* Broadphases for broad_compare: b[0] the widest sweep, b[1] scalar, b[2] AVX2 where it runs. */
+static void broad_three(rt_broad *b[3]) {
+    for (int k = 0; k < 3; k++)
+        assert_int_equal(rt_broad_new(&b[k]), NPSOFF_OK);
+    assert_true(rt_broad_set_variant(b[1], NPSOFF_SIMD_PORTABLE));
+    if (!rt_broad_set_variant(b[2], NPSOFF_SIMD_AVX2))
+        assert_true(rt_broad_set_variant(b[2], NPSOFF_SIMD_PORTABLE));
+}
+
+/* Moves that break the kept order: every third call, every moving box is thrown anywhere in the
+ * scene (every one changes column, or its place in it), then two calls of small moves (the order
+ * kept again).  (x spreads the most, always: a fresh broadphase sweeps the same axis.) */
+static void test_broadphase_teleport(void **state) {
+    (void)state;
+    enum { N = 3000, CALLS = 9 };
+    float(*box)[6] = malloc(N * sizeof *box);
+    uint8_t *mv = malloc(N);
+    rt_pair *want = malloc(1000000 * sizeof *want), *got = malloc(1000000 * sizeof *got);
+    assert_non_null(box);
+    assert_non_null(mv);
+    assert_non_null(want);
+    assert_non_null(got);
+    rt_pool *pool;
+    assert_int_equal(rt_pool_create(1, &pool), NPSOFF_OK);
+    rt_broad *b[3];
+    broad_three(b);
+    uint64_t r = 0x7e1e9047;
+    double c[N][3];
+    for (size_t i = 0; i < N; i++)
+        mv[i] = (uint8_t)(i % 8 != 0);
+    size_t total = 0;
+    for (int call = 0; call < CALLS; call++) {
+        for (size_t i = 0; i < N; i++) {
+            if (call == 0 || (call % 3 == 0 && mv[i])) { /* anywhere */
+                c[i][0] = bp_uniform(&r, -6, 6), c[i][1] = bp_uniform(&r, 0, 1),
+                c[i][2] = bp_uniform(&r, -1.5, 1.5);
+            } else if (mv[i]) {
+                for (int k = 0; k < 3; k++)
+                    c[i][k] += bp_uniform(&r, -0.01, 0.01);
+            }
+            for (int k = 0; k < 3; k++)
+                box[i][k] = (float)(c[i][k] - 0.15), box[i][k + 3] = (float)(c[i][k] + 0.15);
+        }
+        total += broad_compare((const float(*)[6])box, mv, N, pool, b[0], b[1], b[2], want, got, call);
+    }
+    assert_true(total > 100000); /* about 9 partners a box */
+    for (int k = 0; k < 3; k++)
+        rt_broad_free(b[k]);
+    rt_pool_destroy(pool);
+    free(box);
+    free(mv);
+    free(want);
+    free(got);
+}
+
+/* Boxes added and removed between calls (another number of boxes: all sorted again, the sweep
+ * axis chosen again), the same broadphases throughout; then steady calls at the last number,
+ * which allocate nothing once warmed up. */
+static void test_broadphase_resize(void **state) {
+    (void)state;
+    enum { MAXN = 2600 };
+    static const size_t sizes[] = {2000, 1500, 2600, 2600, 40, 0, 900, 2600, 2600};
+    float(*box)[6] = malloc(MAXN * sizeof *box);
+    uint8_t *mv = malloc(MAXN);
+    rt_pair *want = malloc(1000000 * sizeof *want), *got = malloc(1000000 * sizeof *got);
+    assert_non_null(box);
+    assert_non_null(mv);
+    assert_non_null(want);
+    assert_non_null(got);
+    rt_pool *pool;
+    assert_int_equal(rt_pool_create(1, &pool), NPSOFF_OK);
+    rt_broad *b[3];
+    broad_three(b);
+    uint64_t r = 0xadd5e7;
+    for (size_t i = 0; i < MAXN; i++) {
+        double x = bp_uniform(&r, -4, 4), y = bp_uniform(&r, 0, 1), z = bp_uniform(&r, -2, 2);
+        double h = bp_uniform(&r, 0.05, 0.2);
+        box[i][0] = (float)(x - h), box[i][1] = (float)(y - h), box[i][2] = (float)(z - h);
+        box[i][3] = (float)(x + h), box[i][4] = (float)(y + h), box[i][5] = (float)(z + h);
+        mv[i] = (uint8_t)(i % 6 != 0);
+    }
+    size_t total = 0;
+    for (size_t k = 0; k < sizeof sizes / sizeof sizes[0]; k++) {
+        total +=
+            broad_compare((const float(*)[6])box, mv, sizes[k], pool, b[0], b[1], b[2], want, got, (int)k);
+        for (size_t i = 0; i < MAXN; i++) /* a little move: the order kept where n is */
+            for (int a = 0; a < 3; a++) {
+                float d = (float)bp_uniform(&r, -0.005, 0.005);
+                if (mv[i]) box[i][a] += d, box[i][a + 3] += d;
+            }
+    }
+    assert_true(total > 20000);
+    /* Warmed up at 2,600 boxes: calls that move them a little allocate nothing. */
+    tu_oom_begin(false); /* counts the allocations, refuses none */
+    for (int call = 0; call < 5; call++) {
+        for (size_t i = 0; i < MAXN; i++)
+            for (int a = 0; a < 3; a++) {
+                float d = (float)bp_uniform(&r, -0.002, 0.002);
+                if (mv[i]) box[i][a] += d, box[i][a + 3] += d;
+            }
+        for (int k = 0; k < 3; k++)
+            assert_int_equal(rt_broad_find(b[k], (const float(*)[6])box, mv, MAXN, k == 1 ? NULL : pool),
+                             NPSOFF_OK);
+    }
+    unsigned long calls = tu_oom()->calls;
+    npsoff_set_allocator(NULL);
+    if (calls != 0) fail_msg("warmed-up broadphase calls made %lu allocations", calls);
+    for (int k = 0; k < 3; k++)
+        rt_broad_free(b[k]);
+    rt_pool_destroy(pool);
+    free(box);
+    free(mv);
+    free(want);
+    free(got);
+}
+
+/* Degenerate sizes: points (all sides zero), boxes flat on one axis, tiny ones (1e-7 m), huge
+ * ones (20 to 300 m: many cells of the small ones' levels), long thin rods along each axis, and
+ * clusters far out (1e6 m, and at 1e30 m, where the columns' cells are clamped), among boxes of
+ * 0.1 to 0.5 m; all moving a little each call, some far. */
+static void test_broadphase_degenerate(void **state) {
+    (void)state;
+    enum { N = 3000, CALLS = 6 };
+    float(*box)[6] = malloc(N * sizeof *box);
+    uint8_t *mv = malloc(N);
+    double(*c)[6] = malloc(N * sizeof *c); /* centre, half sizes */
+    rt_pair *want = malloc(2000000 * sizeof *want), *got = malloc(2000000 * sizeof *got);
+    assert_non_null(box);
+    assert_non_null(mv);
+    assert_non_null(c);
+    assert_non_null(want);
+    assert_non_null(got);
+    rt_pool *pool;
+    assert_int_equal(rt_pool_create(1, &pool), NPSOFF_OK);
+    rt_broad *b[3];
+    broad_three(b);
+    uint64_t r = 0xde9e7a7e;
+    for (size_t i = 0; i < N; i++) {
+        double off = i % 50 == 7 ? 1e6 : i % 50 == 9 ? -1e30 : i % 50 == 11 ? 1e30 : 0;
+        c[i][0] = off + bp_uniform(&r, -6, 6), c[i][1] = bp_uniform(&r, 0, 2),
+        c[i][2] = bp_uniform(&r, -6, 6);
+        if (fabs(off) >= 1e30) c[i][0] = off * (1 + 1e-7 * bp_uniform(&r, -1, 1)); /* a few ulps apart */
+        double h = bp_uniform(&r, 0.05, 0.25);
+        c[i][3] = c[i][4] = c[i][5] = h;
+        switch (i % 10) {
+        case 0: c[i][3] = c[i][4] = c[i][5] = 0; break;    /* a point */
+        case 1: c[i][3 + i / 10 % 3] = 0; break;           /* flat */
+        case 2: c[i][3] = c[i][4] = c[i][5] = 1e-7; break; /* tiny */
+        case 3:
+            if (i % 30 == 3) c[i][3] = c[i][4] = c[i][5] = bp_uniform(&r, 10, 150); /* huge */
+            break;
+        case 4: c[i][3 + i / 10 % 3] = 8; break; /* a rod */
+        default: break;
+        }
+        if (fabs(off) >= 1e30) c[i][3] = fabs(off) * 1e-7; /* wide enough to meet its neighbours there */
+        mv[i] = (uint8_t)(i % 7 != 0);
+    }
+    size_t total = 0;
+    for (int call = 0; call < CALLS; call++) {
+        for (size_t i = 0; i < N; i++)
+            for (int k = 0; k < 3; k++) {
+                box[i][k] = (float)(c[i][k] - c[i][k + 3]);
+                box[i][k + 3] = (float)(c[i][k] + c[i][k + 3]);
+            }
+        total += broad_compare((const float(*)[6])box, mv, N, pool, b[0], b[1], b[2], want, got, call);
+        for (size_t i = 0; i < N; i++) {
+            if (!mv[i]) continue;
+            double step = i % 40 == (size_t)call ? 5 : 0.02;
+            for (int k = 0; k < 3; k++)
+                c[i][k] += fabs(c[i][k]) >= 1e30 ? 0 : bp_uniform(&r, -step, step);
+        }
+    }
+    assert_true(total > 100000);
+    for (int k = 0; k < 3; k++)
+        rt_broad_free(b[k]);
+    rt_pool_destroy(pool);
+    free(box);
+    free(mv);
+    free(c);
+    free(want);
+    free(got);
+}
+
 /* The environment's SIMD variant picks the broadphase's sweep too, at creation and when
  * npsoff_env_set_simd changes it. */
 static void test_broadphase_follows_env(void **state) {
@@ -1523,6 +1716,9 @@ int main(void) {
         cmocka_unit_test(test_broadphase),
         cmocka_unit_test(test_broadphase_dense),
         cmocka_unit_test(test_broadphase_follows_env),
+        cmocka_unit_test(test_broadphase_teleport),
+        cmocka_unit_test(test_broadphase_resize),
+        cmocka_unit_test(test_broadphase_degenerate),
         cmocka_unit_test(test_events_queries),
     };
     /* clang-format on */
