@@ -1566,7 +1566,7 @@ static void test_broadphase_degenerate(void **state) {
 }
 
 /* The environment's SIMD variant picks the broadphase's sweep too, at creation and when
- * npsoff_env_set_simd changes it. */
+ * npsoff_env_set_simd changes it; NPSOFF_SIMD reaches it only through the environment. */
 static void test_broadphase_follows_env(void **state) {
     (void)state;
     npsoff_env_def d = npsoff_env_default_def();
@@ -1586,6 +1586,28 @@ static void test_broadphase_follows_env(void **state) {
         assert_string_equal(rt_broad_variant(env->contact->broad), "avx2");
     }
     npsoff_env_destroy(env);
+    /* NPSOFF_SIMD reaches the sweep through the environment only (rt_simd_choose): a broadphase
+     * alone runs the widest whatever it says; an environment that resolves it gives it on. */
+    rt_broad *alone, *widest;
+    assert_int_equal(rt_broad_new(&widest), NPSOFF_OK);
+    assert_int_equal(setenv("NPSOFF_SIMD", "sse2", 1), 0);
+    assert_int_equal(rt_broad_new(&alone), NPSOFF_OK);
+    assert_string_equal(rt_broad_variant(alone), rt_broad_variant(widest));
+    d = npsoff_env_default_def();
+    npsoff_status st = npsoff_env_create(&d, &env);
+    if (st != NPSOFF_OK) { /* a build without the clones */
+        assert_int_equal(setenv("NPSOFF_SIMD", "portable", 1), 0);
+        st = npsoff_env_create(&d, &env);
+    }
+    assert_int_equal(unsetenv("NPSOFF_SIMD"), 0);
+    assert_int_equal(st, NPSOFF_OK);
+    assert_int_equal(npsoff_env_add_ground(env, 0, NULL), NPSOFF_OK);
+    (void)ball(env, p, zero, 1, 0.5, 0.5, 0.5);
+    assert_int_equal(npsoff_env_step(env, 0.01), NPSOFF_OK);
+    assert_string_equal(rt_broad_variant(env->contact->broad), "scalar");
+    npsoff_env_destroy(env);
+    rt_broad_free(alone);
+    rt_broad_free(widest);
 }
 
 static void test_broadphase_dense(void **state) {
