@@ -263,6 +263,13 @@ void rt_broad_free(rt_broad *bp);
  * result.  The pairs live in bp. */
 npsoff_status rt_broad_pairs(rt_broad *bp, const float (*box)[6], const uint8_t *moving, size_t n,
                              rt_pool *pool, const rt_pair **pairs, size_t *npairs);
+/* The same pairs left in the sweep's parts (no copy into one array: what a step reads):
+ * rt_broad_part(bp, 0 .. rt_broad_nparts(bp) - 1) one after the other are rt_broad_pairs'
+ * pairs in its order.  A failed call leaves no parts. */
+npsoff_status rt_broad_find(rt_broad *bp, const float (*box)[6], const uint8_t *moving, size_t n,
+                            rt_pool *pool);
+unsigned rt_broad_nparts(const rt_broad *bp);
+const rt_pair *rt_broad_part(const rt_broad *bp, unsigned p, size_t *n);
 /* Timings of the last call's phases, for the benchmark: reading and sorting the boxes that
  * moved, the merge, the sweep (seconds on the wall clock, then the same in the process's CPU
  * time, all threads). */
@@ -271,8 +278,9 @@ void rt_broad_times(const rt_broad *bp, double t[6]);
  * last was SIMD.  For the tests: every sweep gives the same pairs in the same order. */
 bool rt_broad_set_simd(rt_broad *bp, bool on);
 /* The sweep of a variant (AUTO: the widest; PORTABLE and SSE2: scalar); false, leaving the
- * last, when this build or processor cannot run it.  A new broadphase runs the widest, or the
- * one NPSOFF_SIMD names. */
+ * last, when this build or processor cannot run it.  A new broadphase runs the widest; the
+ * world's is given the environment's variant every step (rt_contact_before), which
+ * rt_simd_choose resolved from npsoff_env_def.simd or NPSOFF_SIMD. */
 bool rt_broad_set_variant(rt_broad *bp, npsoff_simd v);
 const char *rt_broad_variant(const rt_broad *bp); /* "avx512", "avx2" or "scalar" */
 unsigned rt_broad_levels(const rt_broad *bp);
