@@ -98,6 +98,77 @@ gl.readPixels(0, 0, 1, 1, gl.RGBA, gl.UNSIGNED_BYTE, new Uint8Array(4));
 window.firstFrame = performance.timeOrigin + performance.now();
 </script>`);
 
+// The same floor with a million triangles: what SwiftShader's rasterising of the tool's
+// million-polygon object costs at the least, so that the tool's "drawn to its pixels" can be
+// read against it.  The triangles are a sphere of 500 x 1000 quads (999,000 triangles after
+// the poles' degenerate ones are left out, about as many as build/bench/large.off's), drawn
+// as the tool draws its object: not indexed, a float32 position and an int16 normal per
+// corner, one directional light in a short shader, depth tested, filling about the part of
+// the view the tool's front view gives the sphere.  The page times its own parts: making the
+// triangles in script (not the tool's cost: its decoder does that from the frame), the
+// upload (bufferData), and the draw with its read-back (the floor of the tool's "drawn to its
+// pixels"; the program's first draw routine is compiled then too, as the tool's is).
+const FLOOR_1M_PAGE = 'data:text/html,' + encodeURIComponent(`<!doctype html><body style="margin:0">
+<canvas id="c" width="940" height="549"></canvas><script>
+const t0 = performance.now();
+const gl = document.getElementById('c').getContext('webgl2', { antialias: false, preserveDrawingBuffer: true });
+const sh = (type, src) => { const s = gl.createShader(type); gl.shaderSource(s, src); gl.compileShader(s); return s; };
+const p = gl.createProgram();
+gl.attachShader(p, sh(gl.VERTEX_SHADER, '#version 300 es\\nin vec3 a; in vec3 n; out vec3 vn; void main() { vn = n; gl_Position = vec4(a.x * 0.58, a.y, -a.z * 0.5, 1.0); }'));
+gl.attachShader(p, sh(gl.FRAGMENT_SHADER, '#version 300 es\\nprecision highp float; in vec3 vn; out vec4 o; void main() { float d = max(dot(normalize(vn), normalize(vec3(0.3, 0.5, 0.8))), 0.0); o = vec4(vec3(0.2) + vec3(0.6, 0.3, 0.1) * d, 1.0); }'));
+gl.bindAttribLocation(p, 0, 'a');
+gl.bindAttribLocation(p, 1, 'n');
+gl.linkProgram(p);
+if (!gl.getProgramParameter(p, gl.LINK_STATUS)) throw new Error(gl.getProgramInfoLog(p));
+const t1 = performance.now();
+const NU = 1000, NV = 500, R = 0.8;
+const pos = new Float32Array(NU * NV * 18), nrm = new Int16Array(NU * NV * 18);
+let k = 0;
+const corner = (u, v) => { const th = (2 * Math.PI * u) / NU, ph = (Math.PI * v) / NV;
+  const x = Math.sin(ph) * Math.cos(th), y = Math.cos(ph), z = Math.sin(ph) * Math.sin(th);
+  pos[k] = R * x; pos[k + 1] = R * y; pos[k + 2] = R * z; nrm[k] = x * 32767; nrm[k + 1] = y * 32767; nrm[k + 2] = z * 32767; k += 3; };
+for (let v = 0; v < NV; v++) for (let u = 0; u < NU; u++) {
+  if (v > 0) { corner(u, v); corner(u + 1, v); corner(u + 1, v + 1); }
+  if (v < NV - 1) { corner(u, v); corner(u + 1, v + 1); corner(u, v + 1); }
+}
+const ncorners = k / 3;
+const t2 = performance.now();
+gl.useProgram(p);
+gl.bindBuffer(gl.ARRAY_BUFFER, gl.createBuffer());
+gl.bufferData(gl.ARRAY_BUFFER, pos.subarray(0, k), gl.STATIC_DRAW);
+gl.enableVertexAttribArray(0);
+gl.vertexAttribPointer(0, 3, gl.FLOAT, false, 0, 0);
+gl.bindBuffer(gl.ARRAY_BUFFER, gl.createBuffer());
+gl.bufferData(gl.ARRAY_BUFFER, nrm.subarray(0, k), gl.STATIC_DRAW);
+gl.enableVertexAttribArray(1);
+gl.vertexAttribPointer(1, 3, gl.SHORT, true, 0, 0);
+gl.enable(gl.DEPTH_TEST);
+const t3 = performance.now();
+gl.clearColor(0.1, 0.12, 0.15, 1); gl.clear(gl.COLOR_BUFFER_BIT | gl.DEPTH_BUFFER_BIT); gl.drawArrays(gl.TRIANGLES, 0, ncorners);
+const px = new Uint8Array(4);
+gl.readPixels(470, 274, 1, 1, gl.RGBA, gl.UNSIGNED_BYTE, px);
+const t4 = performance.now();
+window.floor1m = { triangles: ncorners / 3, link: t1 - t0, make: t2 - t1, upload: t3 - t2, draw: t4 - t3, pixel: Array.from(px) };
+window.firstFrame = performance.timeOrigin + t4;
+</script>`);
+
+// The million-triangle floor: its first frame from asking for the page, less the script's
+// making of the triangles; and its parts (the median run's).
+async function floor1m(browser, runs) {
+  const times = [];
+  for (let i = 0; i < runs; i++) {
+    const page = await browser.context.newPage();
+    const t0 = Date.now();
+    await page.goto(FLOOR_1M_PAGE);
+    await page.waitForFunction(() => window.firstFrame > 0, null, { timeout: 600000 });
+    const r = await page.evaluate(() => ({ first: window.firstFrame, ...window.floor1m }));
+    if (r.pixel[0] <= r.pixel[2]) throw new Error(`the million-triangle floor drew no sphere at the centre: ${r.pixel}`);
+    times.push({ ...r, total: r.first - t0 - r.make });
+    await page.close();
+  }
+  return median(times, (x) => x.total);
+}
+
 async function floor(browser, runs) {
   const times = [];
   for (let i = 0; i < runs; i++) {
@@ -133,6 +204,8 @@ try {
   const f2 = await floor(browser, 3);
   const fl = Math.min(f1, f2);
   console.log(`  floor: chromium's own first WebGL frame (one program, one triangle, read back): ${sec(fl)} from asking for the page (median of 3, before and after the jet: ${sec(f1)}, ${sec(f2)})`);
+  const fm = await floor1m(browser, 3);
+  console.log(`  floor, 1M triangles: the same page drawing ${fm.triangles.toLocaleString('en')} triangles as the tool draws its object (not indexed, position and normal per corner, one light): ${sec(fm.total)} from asking for the page, less making them in script (median of 3; link ${sec(fm.link)}, upload ${sec(fm.upload)}, draw and read back ${sec(fm.draw)}: the floor of the tool's "drawn" to "its pixels")`);
   j.forEach((x, b) => console.log(`  first frame, jet${label(b)}: ${sec(x.total)} after offc mover starts (median of 5; aim < 0.5 s; ${sec(x.total - x.url - fl)} above the floor)  ${detail(x)}`));
   const big1 = await firstFrame(browser, big, 1, offcs);
   big1.forEach((x, b) => console.log(`  first frame, 1M polygons${label(b)}: ${sec(x.total)} after offc mover starts (aim < 3 s)  ${detail(x)}`));

@@ -202,6 +202,19 @@ static void compute_reach(mover_doc *d) {
     free(neutral);
 }
 
+/* The parts the incremental compile cuts a text into (npsoff_lint_options.part_bytes): the
+ * compiler's 256 kB up to 16 MB of text, a 64th of it beyond.  Small parts make an edit
+ * parse little again, but each costs the open: its own syntax tree, vertex table and builder,
+ * joined by copying.  A million polygons (131 MB) in 256 kB parts took 1.5 to 2 times the CPU
+ * of the same text in 2 MB parts (measured under load; docs/mover.md, "How fast it opens"),
+ * where an edit then parses 2 MB again (about 15 ms) of the 0.35 s of CPU it costs.  The
+ * parts change nothing else: the object, the diagnostics and the outline are byte for byte
+ * those of any other cut (docs/compiler.md; test_mover_doc checks the Mover's). */
+size_t mover_part_bytes(size_t len) {
+    const size_t least = (size_t)256 << 10;
+    return len / 64 > least ? len / 64 : least;
+}
+
 /* change: what the last change of the text did to it (NULL: the text is new, or unknown). */
 static void compile(mover_doc *d, const npsoff_text_change *change) {
     double t0 = now_ms();
@@ -211,6 +224,7 @@ static void compile(mover_doc *d, const npsoff_text_change *change) {
     npsoff_ir *ir = NULL;
     npsoff_lint_options opt = {0};
     opt.threads = d->threads;
+    opt.part_bytes = mover_part_bytes(d->len);
     /* One parse for both: the compiled object and the source the next edit is made against,
      * which refers to the text here (no copy of it: a million-polygon text is 131 MB).  What
      * the change left alone of the previous text is not parsed again (edit.h). */

@@ -92,6 +92,9 @@ mover_doc *mover_doc_open(const char *path, char *why, size_t nwhy);
 /* The same, compiling with `threads` threads (0 or 1: one) now and at every recompile: a
  * large text is cut into parts parsed in parallel, with the same results (docs/compiler.md). */
 mover_doc *mover_doc_open_jobs(const char *path, unsigned threads, char *why, size_t nwhy);
+/* The part size the document's compiles ask for (npsoff_lint_options.part_bytes) for a text
+ * of len bytes. */
+size_t mover_part_bytes(size_t len);
 /* mover_doc_open_jobs in two halves: reading the file (and a .offb's text), with every error
  * that keeps it from opening; then compiling it, which cannot fail (a text with errors opens
  * with its diagnostics).  Until mover_doc_compile, the document has no object and no source:

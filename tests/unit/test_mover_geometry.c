@@ -1,7 +1,8 @@
 /* test_mover_geometry.c - the geometry frame's encoder (mover/geometry.c), byte for byte: a
  * small object's frame against the bytes docs/mover-protocol.md ("The geometry frame") says it
  * is, written out here by hand; the index width for a large vertex pool; the runs of triangle
- * counts and thresholds. */
+ * counts and thresholds.  And the open's compile (mover/doc.c): a document opened on two
+ * threads in the Mover's parts is the one-thread, one-part compile's object, bit for bit. */
 #include <math.h>
 #include <setjmp.h>
 #include <stdarg.h>
@@ -12,9 +13,14 @@
 #include <string.h>
 
 #include <cmocka.h>
+#include <jansson.h>
+#include <unistd.h>
 
 #include "doc.h"
+#include "doc_json.h"
 #include "geometry.h"
+#include "npsoff/compiler.h"
+#include "npsoff/formats.h"
 
 /* Two polygons sharing an edge (a triangle, then a quad after a material and a threshold) and a
  * polyline. */
@@ -180,10 +186,139 @@ static void test_large_index_width(void **state) {
     mover_doc_free(d);
 }
 
+/* The parts the Mover's compiles ask for: the compiler's 256 kB up to 16 MB, a 64th beyond. */
+static void test_part_bytes(void **state) {
+    (void)state;
+    assert_int_equal(mover_part_bytes(0), 256 << 10);
+    assert_int_equal(mover_part_bytes((size_t)16 << 20), 256 << 10);
+    assert_int_equal(mover_part_bytes(((size_t)16 << 20) + 64), (256 << 10) + 1);
+    assert_int_equal(mover_part_bytes((size_t)131419701), (size_t)131419701 / 64);
+}
+
+/* A grid of n x n quads sharing their corners under a physics block, a material, a light and a
+ * threshold halfway: about 52 bytes a quad. */
+static char *grid_text(size_t n, size_t *len) {
+    size_t cap = 4096 + n * n * 120;
+    char *t = malloc(cap);
+    assert_non_null(t);
+    size_t at = (size_t)snprintf(t, cap,
+                                 "/* a grid */\ndefunits\n    dimension meters\ndefend\ndefphysics grid\n"
+                                 "    mass_amount 12.5\n    elasticity 0.5\ndefend\ndefmaterial red\n"
+                                 "    diffuse 1 0 0\ndefend\ndeflight sun\n    position 0 1 0 0\ndefend\n"
+                                 "setmaterial red\nsetlight sun\n");
+    for (size_t i = 0; i < n; i++) {
+        if (i == n / 2) at += (size_t)snprintf(t + at, cap - at, "setthreshold break 500 bend 250\n");
+        for (size_t j = 0; j < n; j++)
+            at += (size_t)snprintf(t + at, cap - at, "defpoly 0 0 1 4  %zu %zu 0  %zu %zu 0  %zu %zu 0  %zu %zu 0\n",
+                                   i, j, i + 1, j, i + 1, j + 1, i, j + 1);
+    }
+    *len = at;
+    return t;
+}
+
+static unsigned char *binary_of(const npsoff_ir *ir, size_t *len) {
+    void *b = NULL;
+    assert_int_equal(npsoff_write_binary(ir, NULL, &b, len, NULL, NULL), NPSOFF_OK);
+    return b;
+}
+
+static char *doc_json_text(const mover_doc *d) {
+    json_t *j = mover_doc_json(d, 0);
+    assert_non_null(j);
+    /* compile_ms is a time: the only field that may differ. */
+    json_object_del(j, "compile_ms");
+    char *s = json_dumps(j, JSON_SORT_KEYS | JSON_COMPACT);
+    json_decref(j);
+    assert_non_null(s);
+    return s;
+}
+
+static void assert_same_doc(const mover_doc *a, const mover_doc *b) {
+    assert_non_null(mover_doc_ir(a));
+    assert_non_null(mover_doc_ir(b));
+    size_t la = 0, lb = 0;
+    unsigned char *ba = binary_of(mover_doc_ir(a), &la), *bb = binary_of(mover_doc_ir(b), &lb);
+    assert_int_equal(la, lb);
+    assert_memory_equal(ba, bb, la);
+    npsoff_free(ba);
+    npsoff_free(bb);
+    unsigned char *ga = mover_geometry_frame(a, 0, &la), *gb = mover_geometry_frame(b, 0, &lb);
+    assert_non_null(ga);
+    assert_non_null(gb);
+    assert_int_equal(la, lb);
+    assert_memory_equal(ga, gb, la);
+    free(ga);
+    free(gb);
+    char *ja = doc_json_text(a), *jb = doc_json_text(b);
+    assert_string_equal(ja, jb);
+    free(ja);
+    free(jb);
+}
+
+/* The open on two threads (offc mover's default here) cuts the text into the Mover's parts and
+ * parses them in parallel: its object (as .offb bytes), its geometry frame and its state message
+ * are those of the one-thread open, and the object is npsoff_compile_buffer's (one part, one
+ * thread); so after an edit too. */
+static void test_open_threads_same_object(void **state) {
+    (void)state;
+    size_t len = 0;
+    char *text = grid_text(170, &len); /* 28,900 quads, about 1.5 MB: four or more parts */
+    assert_true(len > 4 * mover_part_bytes(len));
+    char path[] = "/tmp/test_mover_geometry_XXXXXX";
+    int fd = mkstemp(path);
+    assert_true(fd >= 0);
+    assert_int_equal(write(fd, text, len), (ssize_t)len);
+    close(fd);
+    char why[256];
+    mover_doc *one = mover_doc_open_jobs(path, 1, why, sizeof why);
+    mover_doc *two = mover_doc_open_jobs(path, 2, why, sizeof why);
+    assert_non_null(one);
+    assert_non_null(two);
+    assert_int_equal(mover_doc_ir(one)->npolygons, 170 * 170);
+    assert_same_doc(one, two);
+
+    npsoff_diags *sink = npsoff_diags_new(0);
+    npsoff_ir *whole = NULL;
+    assert_int_equal(npsoff_compile_buffer(path, text, len, NULL, sink, &whole), NPSOFF_OK);
+    size_t lw = 0, l2 = 0;
+    /* The runtime's object of the document is the compiled IR as it was given. */
+    npsoff_ir *again = NULL;
+    npsoff_lint_options two_threads = {0};
+    two_threads.threads = 2;
+    two_threads.part_bytes = mover_part_bytes(len);
+    assert_int_equal(npsoff_compile_buffer(path, text, len, &two_threads, sink, &again), NPSOFF_OK);
+    unsigned char *bw = binary_of(whole, &lw), *b2 = binary_of(mover_doc_ir(two), &l2);
+    assert_int_equal(lw, l2);
+    assert_memory_equal(bw, b2, lw);
+    npsoff_free(bw);
+    bw = binary_of(again, &lw);
+    assert_int_equal(lw, l2);
+    assert_memory_equal(bw, b2, lw);
+    npsoff_free(bw);
+    npsoff_free(b2);
+    npsoff_ir_free(whole);
+    npsoff_ir_free(again);
+    npsoff_diags_free(sink);
+
+    /* An edit: the part it touches is parsed again, the others are kept. */
+    npsoff_edit_arg a = {false, 20.25, NULL};
+    npsoff_edit e = {NPSOFF_EDIT_SET_FIELD, "defphysics", "grid", "mass_amount", 0, &a, 1, NULL, 0};
+    assert_true(mover_doc_edit(one, &e, 1, why, sizeof why));
+    assert_true(mover_doc_edit(two, &e, 1, why, sizeof why));
+    assert_true(mover_doc_ir(two)->physics.mass == 20.25);
+    assert_same_doc(one, two);
+    mover_doc_free(one);
+    mover_doc_free(two);
+    unlink(path);
+    free(text);
+}
+
 int main(void) {
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(test_small_object_bytes),
         cmocka_unit_test(test_large_index_width),
+        cmocka_unit_test(test_part_bytes),
+        cmocka_unit_test(test_open_threads_same_object),
     };
     int rc = cmocka_run_group_tests(tests, NULL, NULL);
     npsoff_shutdown();
