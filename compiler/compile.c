@@ -754,7 +754,8 @@ npsoff_status compile_buffer_again(const char *name, const void *data, size_t si
     npsoff_status st = NPSOFF_OK;
     if ((from < to || size == 0) && !plan_parts(&in, from, to, tail < nold, part_bytes, &ranges, &nr, &cap))
         st = NPSOFF_ERR_NOMEM;
-    if (st == NPSOFF_OK && !number_lines(&in, ranges, nr, from_line, option_threads(options))) st = NPSOFF_ERR_IO;
+    if (st == NPSOFF_OK && !number_lines(&in, ranges, nr, from_line, option_threads(options)))
+        st = NPSOFF_ERR_IO;
     size_t n = head + nr + (nold - tail);
     compile_part **parts = st == NPSOFF_OK ? common_calloc(n ? n : 1, sizeof *parts) : NULL;
     if (st == NPSOFF_OK && !parts) st = NPSOFF_ERR_NOMEM;

@@ -209,8 +209,9 @@ static char *grid_text(size_t n, size_t *len) {
     for (size_t i = 0; i < n; i++) {
         if (i == n / 2) at += (size_t)snprintf(t + at, cap - at, "setthreshold break 500 bend 250\n");
         for (size_t j = 0; j < n; j++)
-            at += (size_t)snprintf(t + at, cap - at, "defpoly 0 0 1 4  %zu %zu 0  %zu %zu 0  %zu %zu 0  %zu %zu 0\n",
-                                   i, j, i + 1, j, i + 1, j + 1, i, j + 1);
+            at += (size_t)snprintf(t + at, cap - at,
+                                   "defpoly 0 0 1 4  %zu %zu 0  %zu %zu 0  %zu %zu 0  %zu %zu 0\n", i, j,
+                                   i + 1, j, i + 1, j + 1, i, j + 1);
     }
     *len = at;
     return t;
