@@ -214,3 +214,6 @@ try {
   await browser.close();
 }
 for (const f of [jet, mid, big]) process.stdout.write(execFileSync(MOVERBENCH, [f, f === big ? '5' : '20'], { encoding: 'utf8' }));
+// The million polygons' open again on two threads, as offc mover opens it on this machine (its
+// -j default: the processors online, here 2).
+process.stdout.write(execFileSync(MOVERBENCH, [big, '5', '2'], { encoding: 'utf8' }));
