@@ -5,9 +5,14 @@
  * thread and auto, static forces and every force modified every step (with the linear fit
  * over F), the paper's frame rates, the floor, a check that both engines step the same scene
  * and that the thread count does not change the result.  Links only libnpsoffrt.a, as a
- * simulator would.  usage: simbench [--ode FILE] [--max-n N] [--flops INTEGRATOR=MUL,ADD,DIV,SQRT]... */
+ * simulator would.  usage: simbench [--ode FILE] [--max-n N] [--flops INTEGRATOR=MUL,ADD,DIV,SQRT]...
+ * or simbench --floors: only the floors (both bandwidth floors at a million objects, every
+ * variant's arithmetic floor), for a look at the machine in a few seconds. */
 #define _DEFAULT_SOURCE /* madvise's MADV_HUGEPAGE */
 #include <math.h>
+#if defined(__SSE2__)
+#include <emmintrin.h> /* the floor's non-temporal stores */
+#endif
 #include <pthread.h>
 #include <stdio.h>
 #include <stdlib.h>
@@ -47,6 +52,18 @@ static const flop_count default_flops[2] = {
     {"rk4", 211, 228, 5, 1},
     {"semi-implicit", 54, 59, 1, 1},
 };
+
+/* Each variant's peak operation rates (flopfloor.h), measured once a run, when first needed. */
+static flop_rates variant_rates[NPSOFF_SIMD_COUNT];
+static int variant_rates_state[NPSOFF_SIMD_COUNT]; /* 0 not measured, 1 measured, -1 no floor */
+
+/* The arithmetic floor of c in simd's vectors, ns per object (negative: none), and its bound. */
+static double variant_floor(const flop_count *c, npsoff_simd simd, flop_bound *bound) {
+    if (!variant_rates_state[simd])
+        variant_rates_state[simd] = flop_rates_measure(simd, &variant_rates[simd]) == 0 ? 1 : -1;
+    *bound = FLOP_MUL;
+    return variant_rates_state[simd] > 0 ? flop_floor_of(c, &variant_rates[simd], bound) : -1;
+}
 
 /* The issue-16 aims, for every SIMD variant (the issue sets them for AVX2). */
 #define AIM_SEMI_NS 6.0       /* semi-implicit, ns per body-step at N = 1000, 1 thread */
@@ -405,33 +422,171 @@ static void read_ode(const char *path) {
     fclose(fp);
 }
 
-/* ---- the memory-bandwidth floor ---- */
+/* ---- the memory-bandwidth floor ----
+ * The time this machine needs to move the step's bytes (npsoff_env_step_bytes_per_object:
+ * each byte of the hot record read, and each byte of its state written back), with nothing
+ * else to do: the best of several passes that each move exactly those bytes, taken in turn
+ * pass by pass (a burst of load then costs each one pass), best of FLOOR_REPS each:
+ *   stream   a[i] = a[i] * k + b[i] over two arrays: 16 bytes read and 8 written an element,
+ *            the step's two to one (what it writes it has read, so no read for ownership);
+ *   record   the step's own traffic without its arithmetic: one array shaped as the hot
+ *            record (blocks of REC_FIELDS fields of REC_LANES lanes, docs/runtime.md), each
+ *            block read from end to end and its first REC_STATE fields written back in place;
+ *   record-nt  the same with the state written by non-temporal stores.
+ * The floor is the fastest of them.  It was the stream pass alone, and the double
+ * semi-implicit step on two threads came out at 0.70x it: two arrays 2 MB-aligned alike, read
+ * in step, are two streams to the memory where the step is one, and the stream pass is the
+ * slower (docs/runtime.md, "Measuring the step").  Beside the floor, for information, the
+ * same machine's read-only, write-only and non-temporal write rates over the record's bytes. */
+#define REC_FIELDS 23 /* the hot record's fields an object: the state, then what the step reads */
+#define REC_STATE 13  /* p, v, q, w: read and written */
+#define REC_LANES 8   /* objects a block */
+#define FLOOR_REPS 11 /* the first pass is the warm-up */
+#define FLOOR_AHEAD 6 /* blocks: the record-pf pass prefetches as far ahead as the kernels do */
+enum {
+    FL_STREAM,
+    FL_RECORD,
+    FL_RECORD_PF,
+    FL_RECORD_NT,
+    FL_NFLOOR,
+    FL_READ = FL_NFLOOR,
+    FL_READ_PF,
+    FL_WRITE,
+    FL_WRITE_NT,
+    FL_NKIND
+};
+static const char *const floor_kind_names[FL_NKIND] = {"stream", "record",  "record-pf", "record-nt",
+                                                       "read",   "read-pf", "write",     "write-nt"};
 
-/* The STREAM-like pass a[i] = a[i] * k + b[i]: per element it reads 16 bytes and writes 8,
- * and what it writes it has read, as the step updates its state in place, so the write needs
- * no extra read for ownership.  24 bytes of traffic an element, counted as the runtime counts
- * its bytes per object (each byte read and each byte written). */
+typedef struct floor_detail {
+    double s[FL_NKIND];     /* best seconds of each pass */
+    double bytes[FL_NKIND]; /* the bytes each one moves */
+    int best;               /* the floor's pass */
+} floor_detail;
+
 typedef struct floor_part {
-    double *restrict a;
+    double *restrict a; /* stream: a and b, n elements */
     const double *restrict b;
     size_t n;
+    uint64_t *restrict rec; /* record: nblk blocks of blk words, the first st written */
+    size_t nblk, blk, st;
     pthread_barrier_t *start, *end;
-    int reps;
+    uint64_t sum;
 } floor_part;
 
-static void floor_pass(double *restrict a, const double *restrict b, size_t n) {
+static void floor_stream(double *restrict a, const double *restrict b, size_t n) {
     const double k = 0.999;
     for (size_t i = 0; i < n; i++)
         a[i] = a[i] * k + b[i];
 }
 
+/* The record passes move bits, not numbers, 16 bytes at a time (SSE2, every x86-64; 8 where
+ * there is none): integer operations with four sums, which no chain of adds holds back (the
+ * compiler may not reorder a sum of doubles, and two chains of scalar adds held the read to
+ * 20 GB/s).  floor_mask is 0, read at run time so that no store can be dropped.  A block's
+ * blk words, the first st of them the state (even counts: 184 and 104 for doubles, 92 and 52
+ * for float32). */
+static volatile uint64_t floor_mask = 0;
+
+#if defined(__SSE2__)
+typedef __m128i floor_unit;
+#define FU_LOAD(p) _mm_load_si128((const __m128i *)(const void *)(p))
+#define FU_STORE(p, v) _mm_store_si128((__m128i *)(void *)(p), v)
+#define FU_STREAM(p, v) _mm_stream_si128((__m128i *)(void *)(p), v)
+#define FU_XOR(a, b) _mm_xor_si128(a, b)
+#define FU_ADD(a, b) _mm_add_epi64(a, b)
+#define FU_SET(m) _mm_set1_epi64x((long long)(m))
+#define FU_WORDS 2
+static uint64_t fu_fold(floor_unit v) {
+    uint64_t w[2];
+    memcpy(w, &v, sizeof w);
+    return w[0] + w[1];
+}
+#else
+typedef uint64_t floor_unit;
+#define FU_LOAD(p) (*(p))
+#define FU_STORE(p, v) (*(p) = (v))
+#define FU_STREAM(p, v) (*(p) = (v))
+#define FU_XOR(a, b) ((a) ^ (b))
+#define FU_ADD(a, b) ((a) + (b))
+#define FU_SET(m) ((uint64_t)(m))
+#define FU_WORDS 1
+static uint64_t fu_fold(floor_unit v) { return v; }
+#endif
+
+/* The read-only words [from, to) of p into the four sums. */
+static inline void floor_read(const uint64_t *p, size_t from, size_t to, floor_unit s[4]) {
+    size_t i = from;
+    for (; i + 4 * FU_WORDS <= to; i += 4 * FU_WORDS) {
+        s[0] = FU_ADD(s[0], FU_LOAD(p + i));
+        s[1] = FU_ADD(s[1], FU_LOAD(p + i + FU_WORDS));
+        s[2] = FU_ADD(s[2], FU_LOAD(p + i + 2 * FU_WORDS));
+        s[3] = FU_ADD(s[3], FU_LOAD(p + i + 3 * FU_WORDS));
+    }
+    for (; i < to; i += FU_WORDS)
+        s[0] = FU_ADD(s[0], FU_LOAD(p + i));
+}
+
+static uint64_t floor_record(uint64_t *restrict rec, size_t nblk, size_t blk, size_t st, int kind) {
+    const floor_unit m = FU_SET(floor_mask);
+    floor_unit s[4] = {FU_SET(0), FU_SET(0), FU_SET(0), FU_SET(0)};
+    for (size_t b = 0; b < nblk; b++) {
+        uint64_t *restrict p = rec + b * blk;
+        if (kind == FL_RECORD_PF || kind == FL_READ_PF) {
+            /* every line of the block FLOOR_AHEAD on, the state's for writing, as the kernels do */
+            const char *ahead = (const char *)(p + FLOOR_AHEAD * blk);
+            size_t w = kind == FL_RECORD_PF ? st * 8 : 0;
+            for (size_t i = 0; i < w; i += 64)
+                __builtin_prefetch(ahead + i, 1, 3);
+            for (size_t i = w; i < blk * 8; i += 64)
+                __builtin_prefetch(ahead + i, 0, 3);
+        }
+        switch (kind) {
+        case FL_RECORD:
+        case FL_RECORD_PF:
+            for (size_t i = 0; i < st; i += FU_WORDS)
+                FU_STORE(p + i, FU_XOR(FU_LOAD(p + i), m));
+            floor_read(p, st, blk, s);
+            break;
+        case FL_RECORD_NT:
+            for (size_t i = 0; i < st; i += FU_WORDS)
+                FU_STREAM(p + i, FU_XOR(FU_LOAD(p + i), m));
+            floor_read(p, st, blk, s);
+            break;
+        case FL_READ:
+        case FL_READ_PF: floor_read(p, 0, blk, s); break;
+        case FL_WRITE:
+            for (size_t i = 0; i < blk; i += FU_WORDS)
+                FU_STORE(p + i, m);
+            break;
+        case FL_WRITE_NT:
+            for (size_t i = 0; i < blk; i += FU_WORDS)
+                FU_STREAM(p + i, m);
+            break;
+        default: break;
+        }
+    }
+#if defined(__SSE2__)
+    _mm_sfence();
+#endif
+    return fu_fold(s[0]) + fu_fold(s[1]) + fu_fold(s[2]) + fu_fold(s[3]);
+}
+
+static void floor_run(floor_part *p, int kind) {
+    if (kind == FL_STREAM)
+        floor_stream(p->a, p->b, p->n);
+    else
+        p->sum += floor_record(p->rec, p->nblk, p->blk, p->st, kind);
+}
+
 static void *floor_worker(void *arg) {
     floor_part *p = arg;
-    for (int r = 0; r < p->reps; r++) {
-        pthread_barrier_wait(p->start);
-        floor_pass(p->a, p->b, p->n);
-        pthread_barrier_wait(p->end);
-    }
+    for (int r = 0; r < FLOOR_REPS; r++)
+        for (int kind = 0; kind < FL_NKIND; kind++) {
+            pthread_barrier_wait(p->start);
+            floor_run(p, kind);
+            pthread_barrier_wait(p->end);
+        }
     return NULL;
 }
 
@@ -448,48 +603,71 @@ static double *floor_alloc(size_t n) {
     return p;
 }
 
-/* Best of 10 passes moving `bytes` bytes, with `threads` threads (1 or 2): seconds. */
-static double floor_measure(size_t bytes, unsigned threads) {
-    size_t n = bytes / 24;
-    double *a = floor_alloc(n);
-    double *b = floor_alloc(n);
+/* The floor for `bytes` bytes an object of `n` objects, with `threads` threads (1 or 2):
+ * seconds; *d (if not NULL) every pass's figure. */
+static double floor_measure(size_t bpo, size_t nobj, unsigned threads, floor_detail *d) {
+    floor_detail dd;
+    if (!d) d = &dd;
+    size_t bytes = bpo * nobj, n = bytes / 24;
+    /* The record's shape in 8-byte words: an element of bpo / (fields + state) bytes (8 or 4). */
+    size_t elem = bpo % (REC_FIELDS + REC_STATE) == 0 ? bpo / (REC_FIELDS + REC_STATE) : 8;
+    size_t blk = REC_FIELDS * REC_LANES * elem / 8, st = REC_STATE * REC_LANES * elem / 8;
+    size_t nblk = (nobj + REC_LANES - 1) / REC_LANES;
+    uint64_t *rec = (uint64_t *)(void *)floor_alloc((nblk + FLOOR_AHEAD) * blk); /* what is prefetched too */
+    double *a = floor_alloc(n), *b = floor_alloc(n);
     for (size_t i = 0; i < n; i++) {
         a[i] = 1;
         b[i] = 1e-3;
     }
-    enum { REPS = 11 }; /* the first pass is the warm-up */
+    memset(rec, 0, (nblk + FLOOR_AHEAD) * blk * sizeof *rec);
     pthread_barrier_t start, end;
     pthread_barrier_init(&start, NULL, threads);
     pthread_barrier_init(&end, NULL, threads);
     floor_part parts[2];
-    size_t half = threads > 1 ? n / 2 : n;
-    parts[0] = (floor_part){a, b, half, &start, &end, REPS};
-    parts[1] = (floor_part){a + half, b + half, n - half, &start, &end, REPS};
+    size_t half = threads > 1 ? n / 2 : n, bhalf = threads > 1 ? nblk / 2 : nblk;
+    parts[0] = (floor_part){a, b, half, rec, bhalf, blk, st, &start, &end, 0};
+    parts[1] =
+        (floor_part){a + half, b + half, n - half, rec + bhalf * blk, nblk - bhalf, blk, st, &start, &end, 0};
     pthread_t helper;
     if (threads > 1 && pthread_create(&helper, NULL, floor_worker, &parts[1]) != 0) {
         fprintf(stderr, "simbench: cannot start a thread\n");
         exit(1);
     }
-    double best = 1e30;
+    for (int kind = 0; kind < FL_NKIND; kind++)
+        d->s[kind] = 1e30;
     /* The clock of what the floor is set against: one thread's CPU time (as the one-thread
      * steps are timed), the wall clock for two. */
     double (*now)(void) = threads > 1 ? scene_now : scene_cpu_now;
-    for (int r = 0; r < REPS; r++) {
-        pthread_barrier_wait(&start);
-        double t0 = now();
-        floor_pass(parts[0].a, parts[0].b, parts[0].n);
-        pthread_barrier_wait(&end);
-        double t = now() - t0;
-        if (r > 0 && t < best) best = t;
-    }
+    for (int r = 0; r < FLOOR_REPS; r++)
+        for (int kind = 0; kind < FL_NKIND; kind++) {
+            pthread_barrier_wait(&start);
+            double t0 = now();
+            floor_run(&parts[0], kind);
+            pthread_barrier_wait(&end);
+            double t = now() - t0;
+            if (r > 0 && t < d->s[kind]) d->s[kind] = t;
+        }
     if (threads > 1) pthread_join(helper, NULL);
     pthread_barrier_destroy(&start);
     pthread_barrier_destroy(&end);
-    /* Read the result so the passes cannot be optimised away. */
-    volatile double sink = a[n / 3];
+    /* Read the results so the passes cannot be optimised away. */
+    volatile double sink = a[n / 3] + (double)(parts[0].sum + parts[1].sum);
     (void)sink;
     free(a);
     free(b);
+    free(rec);
+    double rec_bytes = (double)(nblk * blk * sizeof *rec);
+    d->bytes[FL_STREAM] = (double)(n * 24);
+    d->bytes[FL_RECORD] = d->bytes[FL_RECORD_PF] = d->bytes[FL_RECORD_NT] =
+        rec_bytes * (REC_FIELDS + REC_STATE) / REC_FIELDS;
+    d->bytes[FL_READ] = d->bytes[FL_READ_PF] = d->bytes[FL_WRITE] = d->bytes[FL_WRITE_NT] = rec_bytes;
+    /* Each floor pass's time for exactly `bytes`, the fastest one the floor. */
+    d->best = FL_STREAM;
+    double best = 1e30;
+    for (int kind = 0; kind < FL_NFLOOR; kind++) {
+        double t = d->s[kind] * (double)bytes / d->bytes[kind];
+        if (t < best) best = t, d->best = kind;
+    }
     return best;
 }
 
@@ -604,6 +782,9 @@ typedef struct run {
     size_t fl_n;
     int det[NINT];           /* the determinism check passed */
     double floor_s[NINT][2]; /* the memory floor with 1 and 2 threads */
+    floor_detail floor_d[NINT][2];
+    double floor_near[2]; /* the double floor measured beside the 1,000,000 x 5 step (0: not) */
+    floor_detail floor_near_d[2];
     double fit_a[NINT][NTHR], fit_b[NINT][NTHR], fit_r2[NINT][NTHR], ode_a, ode_b, ode_r2;
     int ode_fit; /* ODE's figures for the fit are all there */
     double ours_big[NINT], floor_best[NINT], flop_ns[NINT];
@@ -611,9 +792,13 @@ typedef struct run {
 } run;
 
 /* The command line; nonzero (the exit status) when it is wrong. */
+static int floors_only; /* --floors */
+
 static int parse_args(int argc, char **argv, const char **ode_path, size_t *max_n) {
     for (int i = 1; i < argc; i++) {
-        if (strcmp(argv[i], "--ode") == 0 && i + 1 < argc) {
+        if (strcmp(argv[i], "--floors") == 0) {
+            floors_only = 1;
+        } else if (strcmp(argv[i], "--ode") == 0 && i + 1 < argc) {
             *ode_path = argv[++i];
         } else if (strcmp(argv[i], "--max-n") == 0 && i + 1 < argc) {
             *max_n = (size_t)strtoull(argv[++i], NULL, 10);
@@ -656,7 +841,7 @@ static int parse_args(int argc, char **argv, const char **ode_path, size_t *max_
                 if (v < 0 || (int)sv == v) kernel_flops[sv][k] = c;
         } else {
             fprintf(stderr, "usage: simbench [--ode FILE] [--max-n N] [--flops "
-                            "INTEGRATOR[.VARIANT]=MUL,ADD,DIV,SQRT]...\n");
+                            "INTEGRATOR[.VARIANT]=MUL,ADD,DIV,SQRT]... | --floors\n");
             return 2;
         }
     }
@@ -730,6 +915,13 @@ static void measure_all(run *st) {
                         results[ig][th][REG_STATIC][ni][fi] = measure(&s, REG_STATIC);
                     bytes_per_object[ig][ni][fi] = npsoff_env_step_bytes_per_object(s.env);
                 }
+                /* The floor is measured here too, in the minutes of the step it is set against
+                 * (a floor from another moment of a shared memory system was beaten), and again
+                 * after the scenes: the faster of the two is the floor. */
+                if (n == FLOOR_N && scene_fs[fi] == 5 && th == THR_AUTO)
+                    for (unsigned t = 1; t <= 2; t++)
+                        st->floor_near[t - 1] =
+                            floor_measure(bytes_per_object[0][ni][fi], n, t, &st->floor_near_d[t - 1]);
             }
             double t0 = scene_now();
             scene_free(&s);
@@ -757,10 +949,18 @@ static void measure_checks(run *st) {
     st->fl_n = scene_ns[st->fl_ni];
     for (int ig = 0; ig < NINT; ig++)
         for (unsigned t = 1; t <= 2; t++)
-            st->floor_s[ig][t - 1] =
-                ig > 0 && bytes_per_object[ig][st->fl_ni][st->f5] == bytes_per_object[0][st->fl_ni][st->f5]
-                    ? st->floor_s[0][t - 1]
-                    : floor_measure(bytes_per_object[ig][st->fl_ni][st->f5] * st->fl_n, t);
+            if (ig > 0 && bytes_per_object[ig][st->fl_ni][st->f5] == bytes_per_object[0][st->fl_ni][st->f5]) {
+                st->floor_s[ig][t - 1] = st->floor_s[0][t - 1];
+                st->floor_d[ig][t - 1] = st->floor_d[0][t - 1];
+            } else {
+                st->floor_s[ig][t - 1] = floor_measure(bytes_per_object[ig][st->fl_ni][st->f5], st->fl_n, t,
+                                                       &st->floor_d[ig][t - 1]);
+                if (st->floor_near[t - 1] > 0 && st->floor_near[t - 1] < st->floor_s[ig][t - 1] &&
+                    bytes_per_object[ig][st->fl_ni][st->f5] == bytes_per_object[0][st->fl_ni][st->f5]) {
+                    st->floor_s[ig][t - 1] = st->floor_near[t - 1];
+                    st->floor_d[ig][t - 1] = st->floor_near_d[t - 1];
+                }
+            }
 }
 
 /* ---- the tables ---- */
@@ -951,13 +1151,24 @@ static void print_paper(const run *st) {
     }
 }
 
+/* Every pass of a floor: the floor's three, and the read, write and non-temporal write rates. */
+static void print_floor_detail(const floor_detail *d, int threads) {
+    printf("    %d thread%s, GB/s:", threads, threads > 1 ? "s" : " ");
+    for (int k = 0; k < FL_NKIND; k++)
+        printf(" %s %.1f%s", floor_kind_names[k], d->bytes[k] / d->s[k] / 1e9,
+               k == d->best ? " (the floor)" : "");
+    printf("\n");
+}
+
 /* The memory-bandwidth floor against our largest step. */
 static void print_floor(run *st) {
     /* The floor. */
-    printf("\nmemory-bandwidth floor, measured in this run: a[i] = a[i] * k + b[i] over two arrays moving as "
-           "many\n"
-           "bytes as the step of N = %zu x F = 5 (static forces) reads and writes "
-           "(npsoff_env_step_bytes_per_object)\n",
+    printf("\nmemory-bandwidth floor, measured in this run: the fastest of three passes moving as many bytes "
+           "as the step\n"
+           "of N = %zu x F = 5 (static forces) reads and writes (npsoff_env_step_bytes_per_object): stream "
+           "a[i] = a[i] k + b[i],\n"
+           "record (the hot record's blocks read, their state written in place), record-nt (non-temporal "
+           "stores)\n",
            st->fl_n);
     for (int ig = 0; ig < NINT; ig++) {
         size_t bpo = bytes_per_object[ig][st->fl_ni][st->f5];
@@ -975,6 +1186,9 @@ static void print_floor(run *st) {
                mb / 1e3 / st->floor_s[ig][0], st->floor_s[ig][1] * 1e3, mb / 1e3 / st->floor_s[ig][1]);
         printf("  %-13s ours %.3f ms per step (best of threads=1 and auto) = %.2fx the floor (%.3f ms)\n", "",
                st->ours_big[ig] * 1e3, st->ours_big[ig] / st->floor_best[ig], st->floor_best[ig] * 1e3);
+        if (ig == 0 || st->floor_s[ig][0] != st->floor_s[0][0])
+            for (int t = 0; t < 2; t++)
+                print_floor_detail(&st->floor_d[ig][t], t + 1);
     }
 }
 
@@ -986,19 +1200,20 @@ static void print_flop_floor(run *st) {
         printf(
             "\narithmetic floor (%s), measured in this run: each kernel's vector multiplies, adds, "
             "divisions and roots\n"
-            "per object (counted from the variant's own loop), in independent chains with no memory traffic "
-            "(every variant below)\n",
+            "per slot (counted from the variant's own loop) times the processor's peak time for each kind "
+            "alone,\n"
+            "the largest of them (the bound in brackets); no memory, no dependences (every variant below)\n",
             npsoff_simd_name(default_simd));
         for (int ig = 0; ig < NINT; ig++) {
             const flop_count *c = &kernel_flops[default_simd][ig];
-            st->flop_ns[ig] = flop_floor_ns(c, default_simd);
+            flop_bound bound;
+            st->flop_ns[ig] = variant_floor(c, default_simd, &bound);
             const timing *t = &results[ig][THR_ONE][REG_STATIC][st->flop_ni][0];
             double ours = ns_body(t, FLOP_N);
-            printf(
-                "  %-13s %3d mul %3d add %d div %d sqrt: floor %.2f ns per object; ours at N = %d, 1 thread: "
-                "%.2f ns = %.2fx\n",
-                c->name, c->mul, c->add, c->div, c->sqrt, st->flop_ns[ig], FLOP_N, ours,
-                ours / st->flop_ns[ig]);
+            printf("  %-13s %3d mul %3d add %d div %d sqrt: floor %.2f ns per object (%s); ours at N = %d, 1 "
+                   "thread: %.2f ns = %.2fx\n",
+                   c->name, c->mul, c->add, c->div, c->sqrt, st->flop_ns[ig], flop_bound_name(bound), FLOP_N,
+                   ours, ours / st->flop_ns[ig]);
         }
     }
 }
@@ -1198,23 +1413,34 @@ static void print_variants(run *st) {
             }
     /* The arithmetic floor of each variant, against its kernel at N = 1000, F = 1. */
     printf(
-        "arithmetic floor per variant (its own vectors, no spills, no memory) against its kernel at N = %d, "
-        "F = 1:\n",
+        "arithmetic floor per variant (its own vectors and peak rates; the bound that sets it in brackets) "
+        "against its kernel at N = %d, F = 1:\n",
         VAR_MIN_N);
     double fl[NPSOFF_SIMD_COUNT][2];
-    for (int v = 0; v < nvariants; v++)
+    for (int v = 0; v < nvariants; v++) {
+        flop_bound bound;
+        (void)variant_floor(&kernel_flops[variants[v]][0], variants[v], &bound);
+        if (variant_rates_state[variants[v]] > 0) {
+            const flop_rates *r = &variant_rates[variants[v]];
+            printf("  %-8s peak, ns per vector operation alone: mul %.4f add %.4f mul+add %.4f div %.4f "
+                   "sqrt %.4f\n",
+                   npsoff_simd_name(variants[v]), r->ns[FLOP_MUL], r->ns[FLOP_ADD], r->ns[FLOP_MIX],
+                   r->ns[FLOP_DIV], r->ns[FLOP_SQRT]);
+        }
         for (int ig = 0; ig < NINT; ig++) {
             const flop_count *c = &kernel_flops[variants[v]][ig];
-            fl[v][ig] = flop_floor_ns(c, variants[v]);
+            fl[v][ig] = variant_floor(c, variants[v], &bound);
             double ours = ns_body(&vres[v][ig][THR_ONE][n1000][0], VAR_MIN_N);
-            printf("  %-8s %-13s %3d mul %3d add %d div %d sqrt: floor %6.2f ns, kernel %6.2f ns = %.2fx\n",
-                   npsoff_simd_name(variants[v]), c->name, c->mul, c->add, c->div, c->sqrt, fl[v][ig], ours,
-                   ours / fl[v][ig]);
+            printf("  %-8s %-13s %3d mul %3d add %d div %d sqrt: floor %6.2f ns (%s), kernel %6.2f ns = "
+                   "%.2fx\n",
+                   npsoff_simd_name(variants[v]), c->name, c->mul, c->add, c->div, c->sqrt, fl[v][ig],
+                   flop_bound_name(bound), ours, ours / fl[v][ig]);
             /* A floor the kernel beats is not a floor: the floor is wrong, say so. */
             if (fl[v][ig] > 0 && ours < fl[v][ig])
                 printf("FLOOR-BUG: %s %s: the kernel (%.2f ns) beats its arithmetic floor (%.2f ns)\n",
                        npsoff_simd_name(variants[v]), c->name, ours, fl[v][ig]);
         }
+    }
     printf("\naims per SIMD variant (issue 16 sets them for AVX2; every variant is held to them)\n");
     for (int v = 0; v < nvariants; v++) {
         const char *vn = npsoff_simd_name(variants[v]);
@@ -1332,6 +1558,7 @@ static int variants_check(npsoff_integrator integ) {
 static timing sres[NPSOFF_SIMD_COUNT][2][2][SCENE_NF]; /* [variant][integrator][threads][F] */
 static double smin_s[NPSOFF_SIMD_COUNT][2][2][SCENE_NF];
 static double single_floor_s[2]; /* its bytes with 1 and 2 threads */
+static floor_detail single_floor_d[2];
 static size_t single_bytes;
 static int single_measured, single_same;
 
@@ -1411,8 +1638,8 @@ static void measure_single(run *st) {
     t0 = scene_now();
     scene_free(&s);
     st->t_build += scene_now() - t0;
-    single_floor_s[0] = floor_measure(single_bytes * SINGLE_N, 1);
-    single_floor_s[1] = floor_measure(single_bytes * SINGLE_N, 2);
+    single_floor_s[0] = floor_measure(single_bytes, SINGLE_N, 1, &single_floor_d[0]);
+    single_floor_s[1] = floor_measure(single_bytes, SINGLE_N, 2, &single_floor_d[1]);
     single_same = single_variants_check();
     scene_precision = NPSOFF_PRECISION_AUTO;
     single_measured = 1;
@@ -1435,6 +1662,8 @@ static void print_single(void) {
            "thread (%.1f GB/s), %.3f ms with 2 (%.1f GB/s)\n",
            single_bytes, bytes_per_object[INT_SEMI][ni][f5], mb, single_floor_s[0] * 1e3,
            mb / 1e3 / single_floor_s[0], single_floor_s[1] * 1e3, mb / 1e3 / single_floor_s[1]);
+    for (int t = 0; t < 2; t++)
+        print_floor_detail(&single_floor_d[t], t + 1);
     printf(
         "        N   F  thr variant   rk4 ns/body          semi ns/body          ODE ns/body  ODE/ours rk4   "
         "semi  semi/floor\n");
@@ -1496,6 +1725,37 @@ static void print_single(void) {
         pass(single_same), DET_N, DET_F, DET_STEPS, npsoff_simd_name(variants[0]));
 }
 
+/* --floors: both precisions' bandwidth floors at FLOOR_N objects and every variant's arithmetic
+ * floor, without the scenes. */
+static int print_floors_only(void) {
+    static const npsoff_precision precs[2] = {NPSOFF_PRECISION_DOUBLE, NPSOFF_PRECISION_SINGLE};
+    for (int p = 0; p < 2; p++) {
+        npsoff_env_def def = npsoff_env_default_def();
+        def.precision = precs[p];
+        npsoff_env *env;
+        check(npsoff_env_create(&def, &env), "create the environment");
+        size_t bpo = npsoff_env_step_bytes_per_object(env);
+        npsoff_env_destroy(env);
+        for (unsigned t = 1; t <= 2; t++) {
+            floor_detail d;
+            double f = floor_measure(bpo, FLOOR_N, t, &d);
+            printf("%s, %zu bytes an object, N = %d: floor %.3f ms (%.1f GB/s)\n",
+                   npsoff_precision_name(precs[p]), bpo, FLOOR_N, f * 1e3, (double)(bpo * FLOOR_N) / f / 1e9);
+            print_floor_detail(&d, (int)t);
+        }
+    }
+    for (int v = 0; v < nvariants; v++)
+        for (int ig = 0; ig < NINT; ig++) {
+            flop_bound bound;
+            const flop_count *c = &kernel_flops[variants[v]][ig];
+            double f = variant_floor(c, variants[v], &bound);
+            printf("%-8s %-13s %3d mul %3d add %d div %d sqrt: arithmetic floor %6.2f ns an object (%s)\n",
+                   npsoff_simd_name(variants[v]), c->name, c->mul, c->add, c->div, c->sqrt, f,
+                   flop_bound_name(bound));
+        }
+    return 0;
+}
+
 int main(int argc, char **argv) {
     const char *ode_path = NULL;
     run st;
@@ -1506,6 +1766,7 @@ int main(int argc, char **argv) {
     find_variants();
     int rc = parse_args(argc, argv, &ode_path, &st.max_n);
     if (rc) return rc;
+    if (floors_only) return print_floors_only();
     if (ode_path) read_ode(ode_path);
     st.t_start = scene_now();
     load_average(st.load_start, sizeof st.load_start);
