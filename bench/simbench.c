@@ -1151,7 +1151,8 @@ static void print_paper(const run *st) {
     }
 }
 
-/* Every pass of a floor: the floor's three, and the read, write and non-temporal write rates. */
+/* Every pass of a floor: the floor's four, and the read (plain and prefetched), write and non-temporal write
+ * rates. */
 static void print_floor_detail(const floor_detail *d, int threads) {
     printf("    %d thread%s, GB/s:", threads, threads > 1 ? "s" : " ");
     for (int k = 0; k < FL_NKIND; k++)
@@ -1163,12 +1164,13 @@ static void print_floor_detail(const floor_detail *d, int threads) {
 /* The memory-bandwidth floor against our largest step. */
 static void print_floor(run *st) {
     /* The floor. */
-    printf("\nmemory-bandwidth floor, measured in this run: the fastest of three passes moving as many bytes "
+    printf("\nmemory-bandwidth floor, measured in this run: the fastest of four passes moving as many bytes "
            "as the step\n"
            "of N = %zu x F = 5 (static forces) reads and writes (npsoff_env_step_bytes_per_object): stream "
            "a[i] = a[i] k + b[i],\n"
-           "record (the hot record's blocks read, their state written in place), record-nt (non-temporal "
-           "stores)\n",
+           "record (the hot record's blocks read, their state written in place), record-pf (and prefetched "
+           "as the kernels do),\nrecord-nt (non-temporal stores); then the read, write and non-temporal "
+           "write rates over the record, for information\n",
            st->fl_n);
     for (int ig = 0; ig < NINT; ig++) {
         size_t bpo = bytes_per_object[ig][st->fl_ni][st->f5];
