@@ -620,43 +620,76 @@ static uint64_t kernel_run(const npsoff_env *env, double *hot, span sp, const rt
     }
 }
 
-/* Advances dense [lo, hi): a partial block alone, whole blocks RT_BLOCK objects at a time.
- * Marks (but does not yet move) the objects whose new state was not finite and kept their
- * old one.  Returns how many. */
-static size_t advance_range_f32(npsoff_env *env, size_t lo, size_t hi, const rt_globals *g, double dt);
-static bool single_steps(const npsoff_env *env);
+/* The spans of dense [lo, hi): a partial block alone, whole blocks RT_BLOCK objects at a time
+ * (so that a kernel's finiteness record stays in L1).  For each span, step steps blocks
+ * [b0, b1), the lanes [lo, end) of them (dense index start is the first block's first lane),
+ * and returns nonzero if some lane's new state was not finite; then frozen says, for each of
+ * those lanes (k = index - start), whether it kept its old state.  Both precisions' drivers
+ * (advance_range, advance_range_f32) walk their spans here. */
+typedef struct span_walk {
+    uint64_t (*step)(void *ctx, size_t b0, size_t b1, size_t start, size_t lo, size_t end);
+    bool (*frozen)(const void *ctx, size_t k);
+} span_walk;
 
-static size_t advance_range(npsoff_env *env, size_t lo, size_t hi, const rt_globals *g, double dt) {
-    if (single_steps(env)) return advance_range_f32(env, lo, hi, g, dt);
+/* Marks (but does not yet move) the objects whose new state was not finite and kept their old
+ * one.  Returns how many. */
+static size_t walk_spans(npsoff_env *env, size_t lo, size_t hi, const span_walk *w, void *ctx) {
     size_t frozen = 0;
-    double chk[RT_BLOCK];
     while (lo < hi) {
-        span sp;
-        sp.b0 = lo / RT_LANES;
-        size_t start = sp.b0 * RT_LANES, end;
+        size_t b0 = lo / RT_LANES, b1, start = b0 * RT_LANES, end;
         if (lo != start || hi - lo < RT_LANES) {
             end = hi - start < RT_LANES ? hi : start + RT_LANES;
-            sp.b1 = sp.b0 + 1;
+            b1 = b0 + 1;
         } else {
             size_t blocks = (hi - lo) / RT_LANES;
             if (blocks > RT_BLOCK / RT_LANES) blocks = RT_BLOCK / RT_LANES;
-            sp.b1 = sp.b0 + blocks;
-            end = sp.b1 * RT_LANES;
+            b1 = b0 + blocks;
+            end = b1 * RT_LANES;
         }
-        for (size_t l = 0; l < RT_LANES; l++)
-            sp.off[l] = start + l >= lo && start + l < end ? 0.0 : NAN;
-        if (kernel_run(env, env->hot, sp, g, dt, chk) != 0)
-            for (size_t i = lo; i < end; i++) {
-                uint64_t bits;
-                memcpy(&bits, &chk[i - start], sizeof bits);
-                if (bits) {
+        if (w->step(ctx, b0, b1, start, lo, end) != 0)
+            for (size_t i = lo; i < end; i++)
+                if (w->frozen(ctx, i - start)) {
                     env->objects[env->dense_slot[i]].flags |= RT_FROZEN;
                     frozen++;
                 }
-            }
         lo = end;
     }
     return frozen;
+}
+
+/* The double record's spans. */
+typedef struct walk_f64 {
+    const npsoff_env *env;
+    const rt_globals *g;
+    double dt;
+    double chk[RT_BLOCK];
+} walk_f64;
+
+static uint64_t step_f64(void *ctx, size_t b0, size_t b1, size_t start, size_t lo, size_t end) {
+    walk_f64 *w = ctx;
+    span sp;
+    sp.b0 = b0, sp.b1 = b1;
+    for (size_t l = 0; l < RT_LANES; l++)
+        sp.off[l] = start + l >= lo && start + l < end ? 0.0 : NAN;
+    return kernel_run(w->env, w->env->hot, sp, w->g, w->dt, w->chk);
+}
+
+static bool frozen_f64(const void *ctx, size_t k) {
+    uint64_t bits;
+    memcpy(&bits, &((const walk_f64 *)ctx)->chk[k], sizeof bits);
+    return bits != 0;
+}
+
+static size_t advance_range_f32(npsoff_env *env, size_t lo, size_t hi, const rt_globals *g, double dt);
+static bool single_steps(const npsoff_env *env);
+
+/* Advances dense [lo, hi); returns how many objects froze (walk_spans). */
+static size_t advance_range(npsoff_env *env, size_t lo, size_t hi, const rt_globals *g, double dt) {
+    if (single_steps(env)) return advance_range_f32(env, lo, hi, g, dt);
+    static const span_walk walk = {step_f64, frozen_f64};
+    walk_f64 w;
+    w.env = env, w.g = g, w.dt = dt;
+    return walk_spans(env, lo, hi, &walk, &w);
 }
 
 /* Whether the float32 kernels step this environment: single precision, and an integrator
@@ -665,50 +698,46 @@ static bool single_steps(const npsoff_env *env) {
     return env->single && env->integrator != NPSOFF_INTEGRATOR_PAPER;
 }
 
-/* advance_range over the float32 record: the same spans, the globals and dt rounded to float32. */
+/* The float32 record's spans: the globals and dt rounded to float32. */
+typedef struct walk_f32 {
+    kernel_f32_fn fn;
+    float *hot;
+    rt_globals_f g;
+    rt_dt_f h;
+    float chk[RT_BLOCK];
+} walk_f32;
+
+static uint64_t step_f32(void *ctx, size_t b0, size_t b1, size_t start, size_t lo, size_t end) {
+    walk_f32 *w = ctx;
+    span_f sp;
+    sp.b0 = b0, sp.b1 = b1;
+    for (size_t l = 0; l < RT_LANES; l++)
+        sp.off[l] = start + l >= lo && start + l < end ? 0.0f : NAN;
+    return w->fn(w->hot, sp, w->g, w->h, w->chk);
+}
+
+static bool frozen_f32(const void *ctx, size_t k) {
+    uint32_t bits;
+    memcpy(&bits, &((const walk_f32 *)ctx)->chk[k], sizeof bits);
+    return bits != 0;
+}
+
+/* advance_range over the float32 record. */
 static size_t advance_range_f32(npsoff_env *env, size_t lo, size_t hi, const rt_globals *g, double dt) {
     const mode m = mode_of(g);
-    const rt_globals_f gf = {(float)g->gx, (float)g->gy, (float)g->gz, (float)g->cx,
-                             (float)g->cy, (float)g->cz, (float)g->k1, (float)g->k2};
-    rt_dt_f h;
-    h.dt = (float)dt;
-    h.half = 0.5f * h.dt;
-    h.quarter = 0.5f * h.half;
-    h.sixth = h.dt / 6;
-    h.twelfth = 0.5f * h.sixth;
+    static const span_walk walk = {step_f32, frozen_f32};
+    walk_f32 w;
+    w.g = (rt_globals_f){(float)g->gx, (float)g->gy, (float)g->gz, (float)g->cx,
+                         (float)g->cy, (float)g->cz, (float)g->k1, (float)g->k2};
+    w.h.dt = (float)dt;
+    w.h.half = 0.5f * w.h.dt;
+    w.h.quarter = 0.5f * w.h.half;
+    w.h.sixth = w.h.dt / 6;
+    w.h.twelfth = 0.5f * w.h.sixth;
     const kernel_set *k = &kernel_sets[env->simd];
-    const kernel_f32_fn fn =
-        env->integrator == NPSOFF_INTEGRATOR_SEMI_IMPLICIT ? k->semi_f32[m] : k->rk4_f32[m];
-    float *hot = env->single->hot;
-    size_t frozen = 0;
-    float chk[RT_BLOCK];
-    while (lo < hi) {
-        span_f sp;
-        sp.b0 = lo / RT_LANES;
-        size_t start = sp.b0 * RT_LANES, end;
-        if (lo != start || hi - lo < RT_LANES) {
-            end = hi - start < RT_LANES ? hi : start + RT_LANES;
-            sp.b1 = sp.b0 + 1;
-        } else {
-            size_t blocks = (hi - lo) / RT_LANES;
-            if (blocks > RT_BLOCK / RT_LANES) blocks = RT_BLOCK / RT_LANES;
-            sp.b1 = sp.b0 + blocks;
-            end = sp.b1 * RT_LANES;
-        }
-        for (size_t l = 0; l < RT_LANES; l++)
-            sp.off[l] = start + l >= lo && start + l < end ? 0.0f : NAN;
-        if (fn(hot, sp, gf, h, chk) != 0)
-            for (size_t i = lo; i < end; i++) {
-                uint32_t bits;
-                memcpy(&bits, &chk[i - start], sizeof bits);
-                if (bits) {
-                    env->objects[env->dense_slot[i]].flags |= RT_FROZEN;
-                    frozen++;
-                }
-            }
-        lo = end;
-    }
-    return frozen;
+    w.fn = env->integrator == NPSOFF_INTEGRATOR_SEMI_IMPLICIT ? k->semi_f32[m] : k->rk4_f32[m];
+    w.hot = env->single->hot;
+    return walk_spans(env, lo, hi, &walk, &w);
 }
 
 /* Before the kernels, with single precision: what the API wrote rounded into float32 (or, for
