@@ -442,7 +442,9 @@ static void read_ode(const char *path) {
 #define REC_STATE 13  /* p, v, q, w: read and written */
 #define REC_LANES 8   /* objects a block */
 #define FLOOR_REPS 11 /* the first pass is the warm-up */
-#define FLOOR_AHEAD 6 /* blocks: the record-pf pass prefetches as far ahead as the kernels do */
+/* Bytes: the record-pf pass prefetches as far ahead as the kernels do (six double blocks,
+ * twelve float32 ones: runtime/step.c's RT_AHEAD and RT_AHEAD_F) */
+#define FLOOR_AHEAD (6 * REC_FIELDS * REC_LANES * 8)
 enum {
     FL_STREAM,
     FL_RECORD,
@@ -533,8 +535,8 @@ static uint64_t floor_record(uint64_t *restrict rec, size_t nblk, size_t blk, si
     for (size_t b = 0; b < nblk; b++) {
         uint64_t *restrict p = rec + b * blk;
         if (kind == FL_RECORD_PF || kind == FL_READ_PF) {
-            /* every line of the block FLOOR_AHEAD on, the state's for writing, as the kernels do */
-            const char *ahead = (const char *)(p + FLOOR_AHEAD * blk);
+            /* every line of the block FLOOR_AHEAD bytes on, the state's for writing, as the kernels do */
+            const char *ahead = (const char *)p + FLOOR_AHEAD;
             size_t w = kind == FL_RECORD_PF ? st * 8 : 0;
             for (size_t i = 0; i < w; i += 64)
                 __builtin_prefetch(ahead + i, 1, 3);
@@ -613,13 +615,14 @@ static double floor_measure(size_t bpo, size_t nobj, unsigned threads, floor_det
     size_t elem = bpo % (REC_FIELDS + REC_STATE) == 0 ? bpo / (REC_FIELDS + REC_STATE) : 8;
     size_t blk = REC_FIELDS * REC_LANES * elem / 8, st = REC_STATE * REC_LANES * elem / 8;
     size_t nblk = (nobj + REC_LANES - 1) / REC_LANES;
-    uint64_t *rec = (uint64_t *)(void *)floor_alloc((nblk + FLOOR_AHEAD) * blk); /* what is prefetched too */
+    const size_t padded = nblk * blk + FLOOR_AHEAD / 8 + blk; /* what is prefetched too */
+    uint64_t *rec = (uint64_t *)(void *)floor_alloc(padded);
     double *a = floor_alloc(n), *b = floor_alloc(n);
     for (size_t i = 0; i < n; i++) {
         a[i] = 1;
         b[i] = 1e-3;
     }
-    memset(rec, 0, (nblk + FLOOR_AHEAD) * blk * sizeof *rec);
+    memset(rec, 0, padded * sizeof *rec);
     pthread_barrier_t start, end;
     pthread_barrier_init(&start, NULL, threads);
     pthread_barrier_init(&end, NULL, threads);
