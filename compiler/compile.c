@@ -3,7 +3,7 @@
  * Lint is this pipeline with the IR thrown away. */
 #include <errno.h>
 #include <math.h>
-#include <pthread.h>
+#include <stdatomic.h>
 #include <stdio.h>
 #include <string.h>
 #include <sys/stat.h>
@@ -17,6 +17,7 @@
 #include "grammar.h"
 #include "npsoff/compiler.h"
 #include "npsoff/ir.h"
+#include "parallel.h"
 #include "units.h"
 
 /* ---- the parser hooks ---- */
@@ -317,34 +318,17 @@ typedef struct part_work {
     const source_input *in;
     const grammar_segment *ranges;
     compile_part **parts;
-    size_t n, next;
-    pthread_mutex_t lock;
 } part_work;
 
-static void *part_worker(void *arg) {
-    part_work *w = arg;
-    for (;;) {
-        pthread_mutex_lock(&w->lock);
-        size_t i = w->next++;
-        pthread_mutex_unlock(&w->lock);
-        if (i >= w->n) break;
-        w->parts[i] = part_parse(w->in, w->ranges[i]);
-    }
-    return NULL;
+static void part_task(void *user, size_t i) {
+    part_work *w = user;
+    w->parts[i] = part_parse(w->in, w->ranges[i]);
 }
 
 static void parse_parallel(const source_input *in, const grammar_segment *ranges, compile_part **parts,
                            size_t n, unsigned threads) {
-    part_work w = {in, ranges, parts, n, 0, PTHREAD_MUTEX_INITIALIZER};
-    enum { MAX_THREADS = 64 };
-    pthread_t tid[MAX_THREADS];
-    size_t started = 0;
-    if (threads > MAX_THREADS) threads = MAX_THREADS;
-    for (unsigned t = 1; t < threads && t < n; t++)
-        if (pthread_create(&tid[started], NULL, part_worker, &w) == 0) started++;
-    part_worker(&w);
-    for (size_t t = 0; t < started; t++)
-        pthread_join(tid[t], NULL);
+    part_work w = {in, ranges, parts};
+    par_run(n, threads, part_task, &w);
 }
 
 /* Sets each range's first line from the newlines before it: the ranges are counted in parallel
@@ -353,46 +337,30 @@ typedef struct line_work {
     const source_input *in;
     grammar_segment *ranges;
     uint64_t *counts;
-    size_t n, next;
-    bool io_error;
-    pthread_mutex_t lock;
+    atomic_bool io_error;
 } line_work;
 
-static void *line_worker(void *arg) {
-    line_work *w = arg;
-    for (;;) {
-        pthread_mutex_lock(&w->lock);
-        size_t i = w->next++;
-        pthread_mutex_unlock(&w->lock);
-        if (i >= w->n) break;
-        bool err = false;
-        w->counts[i] = count_newlines(w->in, w->ranges[i].start, w->ranges[i].end, &err);
-        if (err) w->io_error = true;
-    }
-    return NULL;
+static void line_task(void *user, size_t i) {
+    line_work *w = user;
+    bool err = false;
+    w->counts[i] = count_newlines(w->in, w->ranges[i].start, w->ranges[i].end, &err);
+    if (err) atomic_store(&w->io_error, true);
 }
 
 static bool number_lines(const source_input *in, grammar_segment *ranges, size_t n, uint32_t first_line,
                          unsigned threads) {
     uint64_t *counts = common_calloc(n ? n : 1, sizeof *counts);
     if (!counts) return false;
-    line_work w = {in, ranges, counts, n, 0, false, PTHREAD_MUTEX_INITIALIZER};
-    enum { MAX_THREADS = 64 };
-    pthread_t tid[MAX_THREADS];
-    size_t started = 0;
-    if (threads > MAX_THREADS) threads = MAX_THREADS;
-    for (unsigned t = 1; t < threads && t < n; t++)
-        if (pthread_create(&tid[started], NULL, line_worker, &w) == 0) started++;
-    line_worker(&w);
-    for (size_t t = 0; t < started; t++)
-        pthread_join(tid[t], NULL);
+    line_work w = {in, ranges, counts, false};
+    atomic_init(&w.io_error, false);
+    par_run(n, threads, line_task, &w);
     uint64_t line = first_line;
     for (size_t i = 0; i < n; i++) {
         ranges[i].first_line = line > UINT32_MAX ? UINT32_MAX : (uint32_t)line;
         line += counts[i];
     }
     common_free(counts);
-    return !w.io_error;
+    return !atomic_load(&w.io_error);
 }
 
 /* Makes every boundary clean: a part that stopped unclean is parsed again with the part after
@@ -825,7 +793,10 @@ npsoff_status npsoff_compile_buffer(const char *name, const void *data, size_t s
     return compile_memory(name, data, size, options, sink, NULL, out);
 }
 
-void npsoff_shutdown(void) { units_shutdown(); }
+void npsoff_shutdown(void) {
+    units_shutdown();
+    par_shutdown();
+}
 
 /* Drops one IR's hold on the memory; the last one frees it.  Atomic: a share may be freed on
  * another thread than the IR it was made from. */

@@ -3,7 +3,6 @@
  * to compute); and the lint rules that compare what the author gave with what the geometry
  * says. */
 #include <math.h>
-#include <pthread.h>
 #include <stdarg.h>
 #include <stdio.h>
 #include <string.h>
@@ -14,6 +13,7 @@
 #include "compile.h"
 #include "massprops.h"
 #include "npsoff/defaults.h"
+#include "parallel.h"
 
 /* Open geometry gets a thin-shell model: a skin npsoff_default.shell_thickness thick, of the
  * object's density (the defaults table, include/npsoff/defaults.def). */
@@ -37,9 +37,9 @@ typedef struct defaults_ctx {
     bool weighed;
     double geometry_inertia[3][3];
     unsigned threads; /* the options' threads, at least 1 */
-    /* The bounding sphere of the vertices, computed on a thread of its own while the geometry
+    /* The bounding sphere of the vertices, computed on a worker of its own while the geometry
      * is weighed (sphere_start) and taken by geometry_bounds. */
-    pthread_t sphere_thread;
+    par_async sphere_task;
     bool sphere_running;
     double sphere_center[3], sphere_radius;
     mp_scratch scratch; /* the weighing's and bounding's working memory, the same pages for both */
@@ -561,21 +561,21 @@ static double dist(const double a[3], const double b[3]) {
     return sqrt(v[0] * v[0] + v[1] * v[1] + v[2] * v[2]);
 }
 
-static void *sphere_worker(void *arg) {
-    defaults_ctx *d = arg;
+static void sphere_task(void *user, size_t task) {
+    defaults_ctx *d = user;
+    (void)task;
     mp_bounding_sphere((const double(*)[3])d->ir->vertices, d->ir->nvertices, d->sphere_center,
                        &d->sphere_radius);
-    return NULL;
 }
 
 /* With more than one thread, the bounding sphere of a large geometry (a sequential algorithm,
- * and as long as a third of the weighing) starts on a thread of its own.  The same function on
+ * and as long as a third of the weighing) starts on a worker of its own (parallel.h).  The same function on
  * the same vertices: the same sphere. */
 static void sphere_start(defaults_ctx *d) {
     enum { SPHERE_THREAD_MIN_VERTICES = 1 << 16 };
     compile_cache *c = d->cc->cache;
     if (d->threads < 2 || d->ir->nvertices < SPHERE_THREAD_MIN_VERTICES || (c && c->mp_reusable)) return;
-    d->sphere_running = pthread_create(&d->sphere_thread, NULL, sphere_worker, d) == 0;
+    d->sphere_running = par_start(&d->sphere_task, sphere_task, d);
 }
 
 /* The bounds of the geometry: the drawn vertices, and the exact solid of every primitive (a
@@ -599,7 +599,7 @@ static void geometry_bounds(defaults_ctx *d) {
         d->radius = c->sphere_radius;
     } else {
         if (d->sphere_running) {
-            pthread_join(d->sphere_thread, NULL);
+            par_wait(&d->sphere_task);
             d->sphere_running = false;
             memcpy(d->center, d->sphere_center, sizeof d->center);
             d->radius = d->sphere_radius;

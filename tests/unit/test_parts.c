@@ -7,10 +7,13 @@
 #define _GNU_SOURCE
 #include <glob.h>
 #include <math.h>
+#include <pthread.h>
+#include <stdatomic.h>
 #include <unistd.h>
 
 #include "grammar.h"
 #include "irbuild.h"
+#include "parallel.h"
 #include "npsoff/edit.h"
 #include "npsoff/formats.h"
 #include "npsoff/ir.h"
@@ -664,6 +667,158 @@ static void test_share(void **state) {
     }
 }
 
+/* ---- the worker pool (compiler/parallel.c) ---- */
+
+/* Each task writes its own slot once: every task runs, and runs once, whatever the threads
+ * (more than PAR_MAX_THREADS are as many), and what a worker wrote is seen after par_run. */
+static void count_task(void *user, size_t i) { ((atomic_uint *)user)[i]++; }
+
+static void test_pool_tasks(void **state) {
+    (void)state;
+    enum { N = 1000 };
+    static atomic_uint seen[N];
+    static const size_t ntasks[] = {0, 1, 2, 7, N};
+    static const unsigned threads[] = {0, 1, 2, 3, 8, 200};
+    for (size_t a = 0; a < sizeof ntasks / sizeof ntasks[0]; a++)
+        for (size_t t = 0; t < sizeof threads / sizeof threads[0]; t++) {
+            for (size_t i = 0; i < N; i++)
+                atomic_init(&seen[i], 0);
+            par_run(ntasks[a], threads[t], count_task, seen);
+            for (size_t i = 0; i < N; i++)
+                if (atomic_load(&seen[i]) != (i < ntasks[a] ? 1u : 0u))
+                    fail_msg("%zu tasks on %u threads: task %zu ran %u times", ntasks[a], threads[t], i,
+                             atomic_load(&seen[i]));
+            par_stats st = par_get_stats();
+            assert_true(st.alive <= PAR_MAX_THREADS);
+            assert_int_equal(st.idle, st.alive); /* every worker parked again */
+        }
+    /* a task beside the caller's own work, then par_run while it runs */
+    for (size_t i = 0; i < N; i++)
+        atomic_init(&seen[i], 0);
+    par_async a;
+    bool started = par_start(&a, count_task, seen + N - 1);
+    par_run(N - 1, 4, count_task, seen);
+    par_wait(&a);
+    if (!started) count_task(seen + N - 1, 0);
+    for (size_t i = 0; i < N; i++)
+        assert_int_equal(atomic_load(&seen[i]), 1);
+}
+
+/* The workers are kept between calls: compiling a text in parts many times on 3 threads
+ * starts at most 2 threads (the caller is the third), where starting them on every call made
+ * one of each pass, part and object (a joining of a part alone started two).  npsoff_shutdown
+ * joins them all; the next compile starts them again and gives the same bytes. */
+static void test_pool_kept(void **state) {
+    (void)state;
+    size_t len;
+    char *text = sphere(14, true, &len);
+    npsoff_lint_options one = {.threads = 1};
+    char *want = compile_dump("extra.off", text, len, &one);
+    npsoff_shutdown();
+    par_stats before = par_get_stats();
+    assert_int_equal(before.alive, 0);
+    for (int k = 0; k < 20; k++) {
+        npsoff_lint_options o = {.threads = 3, .part_bytes = (size_t)97 + (size_t)k * 500};
+        char *got = compile_dump("extra.off", text, len, &o);
+        assert_same("3 threads, again and again", "extra.off", want, got);
+        free(got);
+    }
+    par_stats after = par_get_stats();
+    assert_true(after.started - before.started >= 1); /* the parts did run in parallel */
+    assert_true(after.started - before.started <= 2);
+    assert_int_equal(after.alive, after.started - before.started);
+    assert_int_equal(after.idle, after.alive);
+    npsoff_shutdown();
+    assert_int_equal(par_get_stats().alive, 0);
+    npsoff_lint_options o = {.threads = 3, .part_bytes = 97};
+    char *got = compile_dump("extra.off", text, len, &o);
+    assert_same("3 threads after npsoff_shutdown", "extra.off", want, got);
+    free(got);
+    assert_true(par_get_stats().alive >= 1);
+    free(want);
+    free(text);
+}
+
+/* A thread the system refuses (pthread_create failing) means fewer threads, never another
+ * result or a crash: with no worker at all, and with one (which the bounding sphere of the
+ * large text takes, so that the passes beside it get none), the bytes are one thread's. */
+static int pool_teardown(void **state) {
+    (void)state;
+    par_set_thread_limit(PAR_NO_LIMIT);
+    return 0;
+}
+
+static void test_pool_refused(void **state) {
+    (void)state;
+    size_t small_len, big_len;
+    char *small = sphere(14, true, &small_len), *big = sphere(188, false, &big_len);
+    npsoff_lint_options one = {.threads = 1};
+    char *want_small = compile_dump("extra.off", small, small_len, &one);
+    char *want_big = compile_dump("big.off", big, big_len, &one);
+    for (unsigned limit = 0; limit < 2; limit++) {
+        npsoff_shutdown();
+        par_set_thread_limit(limit);
+        npsoff_lint_options o = {.threads = 4, .part_bytes = 97};
+        char *got = compile_dump("extra.off", small, small_len, &o);
+        char what[64];
+        snprintf(what, sizeof what, "4 threads, %u of them to be had", limit);
+        assert_same(what, "extra.off", want_small, got);
+        free(got);
+        npsoff_lint_options ob = {.threads = 3};
+        got = compile_dump("big.off", big, big_len, &ob);
+        assert_same(what, "big.off", want_big, got);
+        free(got);
+        par_stats st = par_get_stats();
+        assert_int_equal(st.alive, limit);
+    }
+    par_set_thread_limit(PAR_NO_LIMIT);
+    free(want_small);
+    free(want_big);
+    free(small);
+    free(big);
+}
+
+/* Two users in one process: two threads compile at once, each on 3 threads, each taking
+ * workers of its own; both get one thread's bytes, every time. */
+typedef struct pool_user {
+    const char *text;
+    size_t len;
+    char *got[4];
+} pool_user;
+
+static void *pool_user_main(void *arg) {
+    pool_user *u = arg;
+    for (int k = 0; k < 4; k++) {
+        npsoff_lint_options o = {.threads = 3, .part_bytes = (size_t)97 + (size_t)k * 1000};
+        u->got[k] = compile_dump("extra.off", u->text, u->len, &o);
+    }
+    return NULL;
+}
+
+static void test_pool_two_users(void **state) {
+    (void)state;
+    size_t len;
+    char *text = sphere(14, true, &len);
+    npsoff_lint_options one = {.threads = 1};
+    char *want = compile_dump("extra.off", text, len, &one);
+    par_stats before = par_get_stats();
+    pool_user u[2] = {{text, len, {NULL}}, {text, len, {NULL}}};
+    pthread_t t;
+    assert_int_equal(pthread_create(&t, NULL, pool_user_main, &u[1]), 0);
+    pool_user_main(&u[0]);
+    assert_int_equal(pthread_join(t, NULL), 0);
+    for (int i = 0; i < 2; i++)
+        for (int k = 0; k < 4; k++) {
+            assert_same("two compiles at once", "extra.off", want, u[i].got[k]);
+            free(u[i].got[k]);
+        }
+    par_stats after = par_get_stats();
+    assert_true(after.alive <= before.alive + 4); /* two callers, two workers each at most */
+    assert_int_equal(after.idle, after.alive);
+    free(want);
+    free(text);
+}
+
 int main(void) {
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(test_examples_and_goldens),
@@ -674,6 +829,10 @@ int main(void) {
         cmocka_unit_test(test_stream_parts),
         cmocka_unit_test(test_again),
         cmocka_unit_test(test_share),
+        cmocka_unit_test(test_pool_tasks),
+        cmocka_unit_test(test_pool_kept),
+        cmocka_unit_test_teardown(test_pool_refused, pool_teardown),
+        cmocka_unit_test(test_pool_two_users),
     };
     int rc = cmocka_run_group_tests(tests, NULL, NULL);
     npsoff_shutdown();
