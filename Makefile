@@ -383,6 +383,8 @@ $(BUILD)/tests/test_stages: $(OFFC)
 $(BUILD)/tests/test_commands: $(OFFC)
 $(BUILD)/tests/test_io: $(OFFC)
 $(BUILD)/tests/test_dis_cli: $(OFFC)
+# The step's byte-for-byte suites share their scene.
+$(BUILD)/tests/test_simd $(BUILD)/tests/test_single: tests/unit/stepscene.h
 
 $(GOLDEN_BIN): tests/golden/golden.c tests/unit/testutil.h | deps
 	@mkdir -p $(dir $@)
