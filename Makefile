@@ -137,7 +137,7 @@ GOLDEN_BIN := $(BUILD)/tests/golden
 .PHONY: all demo check test unit golden golden-update asan fuzz fuzz-smoke bench deps \
         install uninstall clean docs-check docs-outputs docs-outputs-update valgrind runtime-check \
         runtime-demo browser-test mover-bench mover-fuzz-smoke mover-fuzz mover-client layers-check format-check format net-check fuzz-dis gltf-check import-bench \
-        arm-check arm-run
+        arm-check arm-run test-env-check test-env-print
 
 all: $(OFFC)
 
@@ -255,8 +255,8 @@ GLTF_OUT := $(BUILD)/gltf-check
 gltf-check: deps $(OFFC) $(NPM_STAMP)
 	@rm -rf $(GLTF_OUT) && mkdir -p $(GLTF_OUT)
 	@set -e; for f in examples/*.off; do b=$$(basename $$f .off); \
-	  $(OFFC) export -q $$f -o $(GLTF_OUT)/$$b.glb; $(OFFC) export -q $$f -o $(GLTF_OUT)/$$b.gltf; \
-	  $(OFFC) export -q $$f --no-physics -o $(GLTF_OUT)/$$b-nophysics.glb; done
+	  $(TEST_ENV) $(OFFC) export -q $$f -o $(GLTF_OUT)/$$b.glb; $(TEST_ENV) $(OFFC) export -q $$f -o $(GLTF_OUT)/$$b.gltf; \
+	  $(TEST_ENV) $(OFFC) export -q $$f --no-physics -o $(GLTF_OUT)/$$b-nophysics.glb; done
 	node tests/interop/validate.mjs $(GLTF_OUT)/*.glb $(GLTF_OUT)/*.gltf tests/interop/*.gltf
 
 # ---- the Mover Tool (mover/, docs/mover.md) ----
@@ -341,11 +341,11 @@ $(BUILD)/tests/test_mover_drive: $(OFFC)
 BROWSER_OUT := $(BUILD)/browser
 browser-test: deps $(OFFC) $(NPM_STAMP)
 	@mkdir -p $(BROWSER_OUT)
-	OFFC=$(OFFC) OUT=$(BROWSER_OUT) node --test --test-concurrency=1 tests/browser/
+	$(TEST_ENV) OFFC=$(OFFC) OUT=$(BROWSER_OUT) node --test --test-concurrency=1 tests/browser/
 
 # The protocol's example client (examples/mover_client.py) against a real offc mover.
 mover-client: deps $(OFFC)
-	sh tests/mover_client.sh $(OFFC)
+	$(TEST_ENV) sh tests/mover_client.sh $(OFFC)
 
 # The Mover Tool's benchmark: first frame in headless chromium, bytes per polygon, recompile.
 mover-bench: deps $(OFFC) $(NPM_STAMP) $(BUILD)/bench/genobj $(BUILD)/bench/moverbench
@@ -360,6 +360,24 @@ $(BUILD)/bench/moverbench: bench/moverbench.c $(MOVERLIB) $(LIB) $(DISLIB) $(RTL
 	  $(UDUNITS_LIBS) $(PROJ_LIBS) $(LDLIBS)
 
 # ---- tests ----
+# Every suite make check runs (unit, golden, asan, valgrind, docs-outputs, runtime-demo,
+# gltf-check, mover-client, browser-test, the fuzz smoke runs, and arm-check's) runs under
+# $(TEST_ENV): without any NPSOFF_* variable of the caller's, from the environment or make's
+# command line.  The runtime reads NPSOFF_PRECISION and NPSOFF_SIMD (docs/runtime.md), so an
+# exported NPSOFF_PRECISION=single failed the double tests' 1e-12 tolerances, and NPSOFF_SIMD
+# forced every suite onto one variant.  A test that wants one sets it itself (test_single and
+# test_simd with setenv, arm-check's NPSOFF_SIMD=sse2 run of the x86-64 trajectories).
+TEST_ENV = env $(foreach v,$(sort $(filter NPSOFF_%,$(.VARIABLES))),-u $(v))
+
+# TEST_ENV's own check (part of make check): a make run with NPSOFF_* variables in its
+# environment and on its command line leaves none of them to what it runs under TEST_ENV.
+test-env-check:
+	@left=$$(NPSOFF_PRECISION=single NPSOFF_SIMD=sse2 $(MAKE) --no-print-directory -s NPSOFF_TEST_ENV=1 \
+	  test-env-print) || exit 1; \
+	if [ -n "$$left" ]; then echo "test-env-check: the tests would see $$left"; exit 1; fi; \
+	echo "test-env-check: the tests run without the caller's NPSOFF_* variables"
+test-env-print:
+	@$(TEST_ENV) env | grep '^NPSOFF_' || true
 CMOCKA_LIBS := $(shell pkg-config --libs cmocka 2>/dev/null || echo -lcmocka)
 
 $(BUILD)/tests/%: tests/unit/%.c $(LIB) $(RTLIB) tests/unit/testutil.h tests/unit/testcli.h
@@ -391,15 +409,15 @@ $(GOLDEN_BIN): tests/golden/golden.c tests/unit/testutil.h | deps
 	$(CC) $(ALL_CFLAGS) $(WARN) -Itests/unit $(LDFLAGS) -o $@ $< $(CMOCKA_LIBS) $(LDLIBS)
 
 unit: deps $(UNIT_BIN) $(NPM_STAMP)
-	@set -e; for t in $(UNIT_BIN); do echo "== $$t"; $$t; done
+	@set -e; for t in $(UNIT_BIN); do echo "== $$t"; $(TEST_ENV) $$t; done
 
 golden: deps $(OFFC) $(GOLDEN_BIN)
-	$(GOLDEN_BIN) $(OFFC) tests/golden
+	$(TEST_ENV) $(GOLDEN_BIN) $(OFFC) tests/golden
 
 # Rewrites the expected outputs from the current offc.  Review every change with git diff
 # before committing: golden files are checked by hand, never regenerated blindly.
 golden-update: $(OFFC) $(GOLDEN_BIN)
-	GOLDEN_UPDATE=1 $(GOLDEN_BIN) $(OFFC) tests/golden
+	$(TEST_ENV) GOLDEN_UPDATE=1 $(GOLDEN_BIN) $(OFFC) tests/golden
 
 docs-check:
 	bash tests/check_docs.sh .
@@ -408,10 +426,10 @@ docs-check:
 # (tests/check_outputs.sh says how blocks are marked).  docs-outputs-update rewrites README's
 # shown outputs from the current offc: review every changed line with git diff before committing.
 docs-outputs: $(OFFC)
-	bash tests/check_outputs.sh $(OFFC)
+	$(TEST_ENV) bash tests/check_outputs.sh $(OFFC)
 
 docs-outputs-update: $(OFFC)
-	bash tests/check_outputs.sh --update $(OFFC)
+	$(TEST_ENV) bash tests/check_outputs.sh --update $(OFFC)
 
 # The unit and golden suites again, built with AddressSanitizer and UndefinedBehaviorSanitizer.
 asan: deps
@@ -420,7 +438,7 @@ asan: deps
 # Valgrind over the driver on every example and golden input (memcheck, leaks are errors).
 valgrind: $(OFFC)
 	@set -e; for f in examples/*.off tests/golden/*.off; do \
-	  valgrind -q --error-exitcode=99 --leak-check=full --errors-for-leak-kinds=definite,indirect \
+	  $(TEST_ENV) valgrind -q --error-exitcode=99 --leak-check=full --errors-for-leak-kinds=definite,indirect \
 	    $(OFFC) lint --format=json $$f > /dev/null 2>&1 || [ $$? -ne 99 ] || { echo "valgrind: $$f"; exit 1; }; \
 	done; echo "valgrind: clean on examples and golden inputs"
 
@@ -457,8 +475,8 @@ arm-check: $(OFFC)
 	@$(ARM_PKG) $(MAKE) --no-print-directory BUILD=$(ARM_BUILD) CC="$(ARM_CC) --sysroot=$(ARM_SYSROOT)" \
 	  HOST_CC="$(CC)" HOST_ZLIB_LIBS="$(ZLIB_LIBS)" OFFC=$(ARM_BUILD)/offc-aarch64 WERROR=$(WERROR) arm-run
 	@rm -rf $(ARM_TRAJ) && mkdir -p $(ARM_TRAJ)
-	NPSOFF_SIMD=sse2 sh scripts/sim_capture.sh $(OFFC) $(ARM_TRAJ)/x86-64-sse2 & \
-	  sh scripts/sim_capture.sh $(ARM_BUILD)/offc $(ARM_TRAJ)/aarch64; s=$$?; wait $$! && [ $$s -eq 0 ]
+	$(TEST_ENV) NPSOFF_SIMD=sse2 sh scripts/sim_capture.sh $(OFFC) $(ARM_TRAJ)/x86-64-sse2 & \
+	  $(TEST_ENV) sh scripts/sim_capture.sh $(ARM_BUILD)/offc $(ARM_TRAJ)/aarch64; s=$$?; wait $$! && [ $$s -eq 0 ]
 	@diff -r $(ARM_TRAJ)/x86-64-sse2 $(ARM_TRAJ)/aarch64 > $(ARM_TRAJ)/diff.txt && \
 	  echo "arm-check: every trajectory of scripts/sim_capture.sh is bit for bit the x86-64 build's" || \
 	  { echo "arm-check: aarch64 trajectories differ from x86-64's (diff in $(ARM_TRAJ)/diff.txt):"; \
@@ -475,16 +493,16 @@ $(ARM_BUILD)/offc: $(OFFC)
 	@printf '#!/bin/sh\nexec %s "$$(dirname "$$0")/offc-aarch64" "$$@"\n' "$(ARM_QEMU)" > $@ && chmod +x $@
 
 $(ARM_BUILD)/tests/%.qemu: $(ARM_BUILD)/tests/% $(ARM_BUILD)/offc
-	@if $(ARM_QEMU) $< > $@.log 2>&1; then tail -1 $@.log | sed 's|^|$(notdir $<) (qemu-aarch64): |'; touch $@; \
+	@if $(TEST_ENV) $(ARM_QEMU) $< > $@.log 2>&1; then tail -1 $@.log | sed 's|^|$(notdir $<) (qemu-aarch64): |'; touch $@; \
 	else cat $@.log; echo "arm-run: $< failed under qemu-aarch64"; exit 1; fi
 
 # The golden suite: the aarch64 offc's every output against the reviewed files of tests/golden.
 $(ARM_BUILD)/tests/golden.qemu: $(GOLDEN_BIN) $(ARM_BUILD)/offc
-	@if $(ARM_QEMU) $< $(ARM_BUILD)/offc tests/golden > $@.log 2>&1; then tail -1 $@.log | sed 's|^|golden (qemu-aarch64): |'; \
+	@if $(TEST_ENV) $(ARM_QEMU) $< $(ARM_BUILD)/offc tests/golden > $@.log 2>&1; then tail -1 $@.log | sed 's|^|golden (qemu-aarch64): |'; \
 	  touch $@; else cat $@.log; echo "arm-run: the golden suite failed under qemu-aarch64"; exit 1; fi
 
 $(ARM_BUILD)/examples/runtime_demo.qemu: $(BUILD)/examples/runtime_demo
-	@$(ARM_QEMU) $< examples/jet.off $(ARM_BUILD)/examples/jet.offb > $@.log 2>&1 || { cat $@.log; exit 1; }
+	@$(TEST_ENV) $(ARM_QEMU) $< examples/jet.off $(ARM_BUILD)/examples/jet.offb > $@.log 2>&1 || { cat $@.log; exit 1; }
 	@echo "runtime_demo (qemu-aarch64): $$(tail -1 $@.log)"; touch $@
 
 # ---- fuzzing (libFuzzer, clang) ----
@@ -628,7 +646,7 @@ FUZZ_INPUTS := $(addprefix $(FUZZ_DIR)/fuzz_,$(FUZZ_ALL)) $(SEEDS_LOAD).stamp $(
 # `make check`.  Any crash, leak, hang or sanitizer report fails the build; each target's
 # executions and executions a second are printed.
 fuzz-smoke: deps $(FUZZ_INPUTS)
-	@sh tests/fuzz/run.sh --fresh $(FUZZ_DIR) $(FUZZ_SMOKE_SECONDS) $(FUZZ_ALL)
+	@$(TEST_ENV) sh tests/fuzz/run.sh --fresh $(FUZZ_DIR) $(FUZZ_SMOKE_SECONDS) $(FUZZ_ALL)
 
 # The long runs: FUZZ_SECONDS (default 600) each, from the seeds and the corpus earlier runs
 # kept in $(FUZZ_DIR)/corpus-TARGET, then a table of what each did; the Mover Tool's message
@@ -654,7 +672,7 @@ $(FUZZ_DIR)/fuzz_mover: $(FUZZ_MOVER_SRC) $(FUZZ_GEN_SRC) $(FUZZ_GEN_HDR) $(wild
 
 mover-fuzz-smoke: deps $(FUZZ_DIR)/fuzz_mover
 	@mkdir -p $(FUZZ_DIR)/corpus-mover
-	@rc=0; $(FUZZ_DIR)/fuzz_mover -max_total_time=10 -max_len=8192 -timeout=10 -rss_limit_mb=2048 \
+	@rc=0; $(TEST_ENV) $(FUZZ_DIR)/fuzz_mover -max_total_time=10 -max_len=8192 -timeout=10 -rss_limit_mb=2048 \
 	  -print_final_stats=1 $(FUZZ_DIR)/corpus-mover tests/fuzz/mover-seeds \
 	  > $(FUZZ_DIR)/smoke-mover.log 2>&1 || rc=$$?; tail -8 $(FUZZ_DIR)/smoke-mover.log; \
 	  [ $$rc -eq 0 ] || { echo "mover-fuzz-smoke: the fuzzer failed (exit $$rc); see $(FUZZ_DIR)/smoke-mover.log"; exit 1; }
@@ -722,7 +740,7 @@ $(DEMO_BIN): examples/runtime_demo.c $(LIB) $(RTLIB)
 	$(CC) $(CSTD) $(OPT) -Iinclude $(CFLAGS) $(WARN) $(LDFLAGS) -o $@ $< $(LIB) $(RTLIB) $(UDUNITS_LIBS) $(LDLIBS)
 
 runtime-demo: deps $(DEMO_BIN)
-	$(DEMO_BIN) examples/jet.off $(BUILD)/examples/jet.offb
+	$(TEST_ENV) $(DEMO_BIN) examples/jet.off $(BUILD)/examples/jet.offb
 
 # The DIS library uses only the runtime's public API (DESIGN.md): its sources include no header
 # but the public runtime.h, contact.h, load.h, ir.h, npsoff.h, defaults.h, its own dis.h, net/'s own
@@ -745,7 +763,7 @@ net-check: $(DISLIB) $(RTLIB)
 	if [ -n "$$bad" ]; then echo "net-check: libnpsoffdis.a defines symbols without the npsoff_dis_ or dis_ prefix:"; echo "$$bad"; exit 1; fi
 	@echo "net-check: the DIS library uses only the runtime's public API"
 
-check: deps all layers-check format-check unit golden docs-check docs-outputs runtime-check net-check runtime-demo gltf-check asan valgrind fuzz-smoke \
+check: deps all layers-check format-check test-env-check unit golden docs-check docs-outputs runtime-check net-check runtime-demo gltf-check asan valgrind fuzz-smoke \
        mover-fuzz-smoke mover-client browser-test
 	@echo "check: all suites passed"
 
