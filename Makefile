@@ -459,11 +459,11 @@ ARM_PKG     := PKG_CONFIG_LIBDIR=$(ARM_SYSROOT)/usr/lib/aarch64-linux-gnu/pkgcon
 # peer or a tool of their own (ARM_SKIP); the ones that run offc run the aarch64 offc, through
 # $(ARM_BUILD)/offc, a script that starts it under qemu-aarch64 (a program under qemu-user
 # that starts another runs it on the machine itself, so the script is an x86-64 shell).
-# test_parts is left out too: its test_join_tasks starts threads for thousands of small joins,
-# and qemu-user keeps about 280 kB for every thread ever started, so it grew to 24 GB until the
-# kernel killed it (docs/runtime.md, "Portability").
-ARM_SKIP    ?= $(wildcard tests/unit/test_mover*.c tests/unit/test_interop*.c tests/unit/test_dis*.c) \
-               tests/unit/test_parts.c
+# test_parts runs there again: qemu-user keeps about 280 kB for every thread a program ever
+# started, and the compiler's threads are now a pool kept between calls (docs/compiler.md,
+# "The worker threads"), so it starts a handful instead of some 95,000 (24 GB until the kernel
+# killed it; docs/runtime.md, "Portability").
+ARM_SKIP    ?= $(wildcard tests/unit/test_mover*.c tests/unit/test_interop*.c tests/unit/test_dis*.c)
 ARM_TEST_BIN = $(patsubst tests/unit/%.c,$(ARM_BUILD)/tests/%,$(filter-out $(ARM_SKIP),$(UNIT_SRC)))
 # Trajectories compared, bit for bit, with the x86-64 build's (scripts/sim_capture.sh).
 ARM_TRAJ    := $(ARM_BUILD)/traj
