@@ -158,7 +158,16 @@ static void send_frame(mover_app *app, mover_replies *out, mover_subscription *s
     }
     app->frame_bytes += len;
     mover_reply_add(out, MOVER_TO_CLIENT, s->client, true, true, f, len);
-    s->next_ns = now_ns + 1000000000LL / (int64_t)s->rate;
+    /* The next frame's time on a fixed grid of the rate's period: a tick late by less than a
+     * period (timers wake late on a loaded machine) does not push every later frame back, which
+     * streamed fewer than `rate` frames a second.  Late by more, or a frame sent before its time
+     * (an input, a reset: `due`), and the grid starts again from now: never more than `rate`
+     * frames in a second. */
+    int64_t period = 1000000000LL / (int64_t)s->rate;
+    if (s->next_ns != 0 && now_ns >= s->next_ns && now_ns <= s->next_ns + period)
+        s->next_ns += period;
+    else
+        s->next_ns = now_ns + period;
     s->sent_changes = app->drive->changes;
     s->sent_revision = app->drive->revision;
     s->due = false;

@@ -857,6 +857,42 @@ static void test_setup_and_rate(void **state) {
     ok0(app, 0, "{\"type\":\"unsubscribe\"}");
 }
 
+/* The frames keep their rate when the server's ticks come late: a loaded machine wakes the
+ * timer a little after the time asked for (here always 3 ms late), and a frame's time is a
+ * grid of the rate's period, not "a period after the last frame", which streamed about 55
+ * frames a second at 60 (the drive benchmark's frames lost).  Never more than the rate. */
+static void test_rate_with_late_ticks(void **state) {
+    mover_app *app = *state;
+    const int64_t t0 = 100 * S_NS, late = 3000000;
+    ok0(app, t0, "{\"type\":\"drive\",\"dt\":0.01}");
+    ok0(app, t0, "{\"type\":\"subscribe\",\"rate\":60}");
+    ok0(app, t0, "{\"type\":\"play\"}");
+    size_t frames = 0, ticks = 0;
+    int64_t now = t0, last = 0, min_gap = S_NS;
+    while (now < t0 + 3 * S_NS) {
+        mover_replies r = {0};
+        int64_t next = mover_tick_drive(app, now, &r);
+        for (size_t i = 0; i < r.n; i++)
+            if (r.items[i].binary && now >= t0 + S_NS && now < t0 + 3 * S_NS) {
+                if (frames && now - last < min_gap) min_gap = now - last;
+                last = now;
+                frames++;
+            }
+        mover_replies_free(&r);
+        assert_true(next > now);
+        now = next + late;
+        ticks++;
+    }
+    /* 2 s: 120 frames (one either way at the window's edges), none closer than the 10 ms step */
+    if (frames < 119 || frames > 121) fail_msg("%zu frames in 2 s at 60 a second (%zu ticks)", frames, ticks);
+    assert_true(min_gap >= 10000000);
+    /* the steps kept real time too: 3 s of 0.01 s steps, the last one taken at most a tick late */
+    uint64_t step = app->drive->step;
+    if (step < 299 || step > 300) fail_msg("%llu steps in 3 s", (unsigned long long)step);
+    ok0(app, now, "{\"type\":\"pause\"}");
+    ok0(app, now, "{\"type\":\"unsubscribe\"}");
+}
+
 /* ---- bad messages ---- */
 
 static void test_bad_drive_messages(void **state) {
@@ -906,6 +942,7 @@ int main(void) {
         cmocka_unit_test(test_set_initial),         cmocka_unit_test(test_frames),
         cmocka_unit_test(test_explosion),           cmocka_unit_test(test_testbed),
         cmocka_unit_test(test_offc_sim_replays_it), cmocka_unit_test(test_setup_and_rate),
+        cmocka_unit_test(test_rate_with_late_ticks),
         cmocka_unit_test(test_bad_drive_messages),  cmocka_unit_test(test_drive_shares_the_object),
     };
     return cmocka_run_group_tests_name("mover drive", tests, setup, teardown);
