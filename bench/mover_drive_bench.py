@@ -24,6 +24,17 @@ sys.path.insert(0, os.path.join(os.path.dirname(__file__), "..", "examples"))
 from mover_client import Mover  # noqa: E402
 
 
+def cpu_seconds(pid):
+    """The server's user + system CPU time so far (Linux /proc; 0 elsewhere): the figure the
+    machine's load disturbs least."""
+    try:
+        with open("/proc/%d/stat" % pid) as f:
+            fields = f.read().rsplit(")", 1)[1].split()
+        return (int(fields[11]) + int(fields[12])) / os.sysconf("SC_CLK_TCK")
+    except (OSError, ValueError, IndexError):
+        return 0.0
+
+
 def run(offc, n, seconds):
     p = subprocess.Popen([offc, "mover", "--no-open", "examples/cube.off"], stdout=subprocess.PIPE,
                          stderr=subprocess.DEVNULL, text=True)
@@ -32,13 +43,21 @@ def run(offc, n, seconds):
         m = Mover(url)
         m.request({"type": "hello"})
         m.request({"type": "drive", "gravity": 9.80665, "record": False})
+        t_add = time.monotonic()
         if n > 1:
+            # The add builds the drive again with every copy: on a loaded machine that takes
+            # longer than the client's usual 30 s for a reply (about 40 us a copy when quiet),
+            # so its wait is sized to the copies; the table prints how long it took.
+            m.sock.settimeout(60 + 0.005 * n)
             m.request({"type": "add_object", "doc": 0, "copies": n - 1, "location": [3, 0, 0],
                        "spacing": [3, 0, 3], "angular": [0.3, 0.2, 0.1]})
+            m.sock.settimeout(30)
+        t_add = time.monotonic() - t_add
         m.request({"type": "subscribe", "rate": 60, "precision": 32, "detail": [0]})
         m.frames.clear()
         m.request({"type": "play"})
         t0 = time.monotonic()
+        cpu0 = cpu_seconds(p.pid)
         first = None
         frames, nbytes, behind, last_step = 0, 0, False, 0
         while time.monotonic() - t0 < seconds:
@@ -57,11 +76,16 @@ def run(offc, n, seconds):
             nbytes += len(data)
             behind |= bool(h[3] & 4)
             last_step = step
+        cpu = cpu_seconds(p.pid) - cpu0
+        wall = time.monotonic() - t0
         m.request({"type": "pause"})
+        if first is None or frames == 0:  # no frame of N objects came: nothing kept time
+            return {"n": n, "fps": 0.0, "bytes": 0.0, "ratio": 0.0, "behind": True, "frame": 0.0,
+                    "add": t_add, "cpu": cpu / wall}
         elapsed = now - first[0]
         steps = last_step - first[1]
         return {"n": n, "fps": frames / elapsed, "bytes": nbytes / elapsed, "ratio": steps / (elapsed / 0.01),
-                "behind": behind, "frame": nbytes / max(frames, 1)}
+                "behind": behind, "frame": nbytes / max(frames, 1), "add": t_add, "cpu": cpu / wall}
     finally:
         p.terminate()
         p.wait()
@@ -109,8 +133,10 @@ def main(argv):
     while n <= 80000:
         r = run(offc, n, seconds)
         real = r["ratio"] >= 0.97 and not r["behind"] and r["fps"] >= 54
-        print("  %6d objects: %4.1f frames/s of %7.0f bytes, %6.2f MB/s streamed; simulated/real time %.3f%s"
-              % (r["n"], r["fps"], r["frame"], r["bytes"] / 1e6, r["ratio"], "" if real else "  (not real time)"))
+        print("  %6d objects: %4.1f frames/s of %7.0f bytes, %6.2f MB/s streamed; simulated/real time %.3f; "
+              "server CPU %.2f s a second; added in %.2f s%s"
+              % (r["n"], r["fps"], r["frame"], r["bytes"] / 1e6, r["ratio"], r["cpu"], r["add"],
+                 "" if real else "  (not real time)"))
         if real:
             best, best_bytes = n, r["bytes"]
         else:
