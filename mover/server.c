@@ -29,27 +29,12 @@
 #include "drive_dis.h"
 #include "drive.h"
 #include "mover.h"
+#include "sendq.h"
 
 #define PROTOCOL_NAME "offc-mover-1"
 /* A client whose unsent messages pass this is too slow (or not reading): it is dropped. */
 #define MAX_QUEUED ((size_t)1 << 30)
 #define HTTP_CHUNK 65536
-/* A state frame is not queued for a client with this much still unsent: it would only show a
- * past state late (the next frame supersedes it). */
-#define MAX_QUEUED_FRAMES ((size_t)4 << 20)
-
-/* A message queued for one or more clients: LWS_PRE bytes of headroom, then the bytes. */
-typedef struct shared_msg {
-    int refs;
-    bool binary;
-    size_t len;
-    unsigned char *buf; /* LWS_PRE + len */
-} shared_msg;
-
-typedef struct qnode {
-    struct qnode *next;
-    shared_msg *m;
-} qnode;
 
 typedef struct client {
     struct lws *wsi;
@@ -62,9 +47,8 @@ typedef struct client {
     size_t rx_len, rx_cap;
     bool rx_oversize;
     size_t rx_seen;
-    qnode *head, *tail;
-    size_t queued;
-    uint64_t id; /* the handler's name for it (subscriptions) */
+    mover_sendq out; /* at most one state frame waits in it: the newest (sendq.h) */
+    uint64_t id;     /* the handler's name for it (subscriptions) */
     struct client *next_ws;
     /* Whole messages that came before the documents were compiled, in order. */
     struct early *early_head, *early_tail;
@@ -273,37 +257,8 @@ static int http_writeable(client *c, struct lws *wsi) {
 
 /* ---- WebSocket ---- */
 
-static void msg_unref(shared_msg *m) {
-    if (--m->refs == 0) {
-        free(m->buf);
-        free(m);
-    }
-}
-
-static void queue(client *c, shared_msg *m) {
-    qnode *q = malloc(sizeof *q);
-    if (!q) return;
-    q->next = NULL;
-    q->m = m;
-    m->refs++;
-    if (c->tail)
-        c->tail->next = q;
-    else
-        c->head = q;
-    c->tail = q;
-    c->queued += m->len;
-    lws_callback_on_writable(c->wsi);
-}
-
-static void drop_queue(client *c) {
-    while (c->head) {
-        qnode *q = c->head;
-        c->head = q->next;
-        msg_unref(q->m);
-        free(q);
-    }
-    c->tail = NULL;
-    c->queued = 0;
+static void queue(client *c, mover_msg *m) {
+    if (mover_sendq_push(&c->out, m)) lws_callback_on_writable(c->wsi);
 }
 
 static int64_t now_ns(void) {
@@ -320,16 +275,13 @@ static void deliver(server *s, client *sender, mover_replies *r) {
         if (rep->to == MOVER_TO_CLIENT) {
             for (client *c = s->clients; c && !target; c = c->next_ws)
                 if (c->id == rep->client) target = c;
-            if (!target || (rep->droppable && target->queued > MAX_QUEUED_FRAMES)) continue;
+            if (!target) continue;
         }
-        shared_msg *m = malloc(sizeof *m);
-        unsigned char *buf = m ? malloc(LWS_PRE + rep->len) : NULL;
-        if (!buf) {
-            free(m);
+        mover_msg *m = mover_msg_new(rep->data, rep->len, LWS_PRE, rep->binary, rep->droppable);
+        if (!m) {
+            r->nomem = true;
             continue;
         }
-        memcpy(buf + LWS_PRE, rep->data, rep->len);
-        *m = (shared_msg){1, rep->binary, rep->len, buf};
         if (rep->to == MOVER_TO_SENDER) {
             if (sender) queue(sender, m);
         } else if (rep->to == MOVER_TO_CLIENT) {
@@ -338,7 +290,7 @@ static void deliver(server *s, client *sender, mover_replies *r) {
             for (client *c = s->clients; c; c = c->next_ws)
                 queue(c, m);
         }
-        msg_unref(m);
+        mover_msg_unref(m);
     }
     if (r->nomem) logf_(s, true, "out of memory building a reply");
     mover_replies_clear(r);
@@ -350,7 +302,7 @@ static void remove_client(server *s, client *c) {
             *pp = c->next_ws;
             break;
         }
-    drop_queue(c);
+    mover_sendq_clear(&c->out);
     free(c->rx);
     c->rx = NULL;
     while (c->early_head) {
@@ -447,18 +399,15 @@ static int ws_receive(server *s, client *c, struct lws *wsi, const void *in, siz
     return 0;
 }
 
+/* One whole message a callback: what the socket does not take at once, libwebsockets keeps and
+ * sends before it calls again. */
 static int ws_writeable(client *c, struct lws *wsi) {
-    if (!c->head) return 0;
-    qnode *q = c->head;
-    shared_msg *m = q->m;
+    mover_msg *m = mover_sendq_head(&c->out);
+    if (!m) return 0;
     if (lws_write(wsi, m->buf + LWS_PRE, m->len, m->binary ? LWS_WRITE_BINARY : LWS_WRITE_TEXT) < (int)m->len)
         return -1;
-    c->head = q->next;
-    if (!c->head) c->tail = NULL;
-    c->queued -= m->len;
-    msg_unref(m);
-    free(q);
-    if (c->head) lws_callback_on_writable(wsi);
+    mover_sendq_pop(&c->out);
+    if (mover_sendq_head(&c->out)) lws_callback_on_writable(wsi);
     return 0;
 }
 
@@ -584,7 +533,7 @@ static int callback(struct lws *wsi, enum lws_callback_reasons reason, void *use
         return greet(s, c, wsi);
     case LWS_CALLBACK_RECEIVE: return ws_receive(s, c, wsi, in, len);
     case LWS_CALLBACK_SERVER_WRITEABLE:
-        if (c->queued > MAX_QUEUED) return -1;
+        if (c->out.queued > MAX_QUEUED) return -1;
         return ws_writeable(c, wsi);
     case LWS_CALLBACK_CLOSED: remove_client(s, c); return 0;
     case LWS_CALLBACK_EVENT_WAIT_CANCELLED:

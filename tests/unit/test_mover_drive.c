@@ -937,13 +937,19 @@ static void test_bad_drive_messages(void **state) {
 
 int main(void) {
     const struct CMUnitTest tests[] = {
-        cmocka_unit_test(test_time_is_exact),       cmocka_unit_test(test_inputs_and_replay),
-        cmocka_unit_test(test_seek_and_take_over),  cmocka_unit_test(test_live_edits),
-        cmocka_unit_test(test_set_initial),         cmocka_unit_test(test_frames),
-        cmocka_unit_test(test_explosion),           cmocka_unit_test(test_testbed),
-        cmocka_unit_test(test_offc_sim_replays_it), cmocka_unit_test(test_setup_and_rate),
+        cmocka_unit_test(test_time_is_exact),
+        cmocka_unit_test(test_inputs_and_replay),
+        cmocka_unit_test(test_seek_and_take_over),
+        cmocka_unit_test(test_live_edits),
+        cmocka_unit_test(test_set_initial),
+        cmocka_unit_test(test_frames),
+        cmocka_unit_test(test_explosion),
+        cmocka_unit_test(test_testbed),
+        cmocka_unit_test(test_offc_sim_replays_it),
+        cmocka_unit_test(test_setup_and_rate),
         cmocka_unit_test(test_rate_with_late_ticks),
-        cmocka_unit_test(test_bad_drive_messages),  cmocka_unit_test(test_drive_shares_the_object),
+        cmocka_unit_test(test_bad_drive_messages),
+        cmocka_unit_test(test_drive_shares_the_object),
     };
     return cmocka_run_group_tests_name("mover drive", tests, setup, teardown);
 }
