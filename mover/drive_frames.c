@@ -35,6 +35,21 @@ static void put(wbuf *b, const void *src, size_t n) {
     memcpy(b->p + b->n, src, n);
     b->n += n;
 }
+/* Room for n more bytes at once (a frame's poses are written in one pass); false: no memory. */
+static bool reserve(wbuf *b, size_t n) {
+    if (b->nomem) return false;
+    if (n <= b->cap - b->n) return true;
+    size_t cap = b->cap ? b->cap : 4096;
+    while (cap - b->n < n) {
+        if (cap > SIZE_MAX / 2) return !(b->nomem = true);
+        cap *= 2;
+    }
+    unsigned char *p = realloc(b->p, cap);
+    if (!p) return !(b->nomem = true);
+    b->p = p;
+    b->cap = cap;
+    return true;
+}
 static void put_u32(wbuf *b, uint32_t v) { put(b, &v, 4); }
 static void put_f64(wbuf *b, double v) { put(b, &v, 8); }
 static void put_f32(wbuf *b, double v) {
@@ -195,17 +210,31 @@ unsigned char *mover_state_frame(const mover_drive *d, const mover_subscription 
                         (uint32_t)ndetail,     (uint32_t)nshards,
                         (uint32_t)ndeform,     seq,
                         (uint32_t)d->input_id, (uint32_t)(d->input_id >> 32)};
+    /* The header, the times and the poses in one allocation: the frame's bulk. */
+    reserve(&b, sizeof hdr + 16 + (f32 ? 28 : 56) * (d->env ? d->nobjects : 0) + 16);
     put(&b, hdr, sizeof hdr);
     put_f64(&b, (double)d->step * d->setup.dt);
     put_f64(&b, d->speed);
-    for (size_t i = 0; d->env && i < d->nobjects; i++) {
-        double p[3] = {0}, q[4] = {1, 0, 0, 0};
-        npsoff_object_get(d->env, d->objects[i].id, NPSOFF_POSITION, p);
-        npsoff_object_get_quaternion(d->env, d->objects[i].id, q);
-        for (int c = 0; c < 3; c++)
-            f32 ? put_f32(&b, p[c]) : put_f64(&b, p[c]);
-        for (int c = 0; c < 4; c++)
-            f32 ? put_f32(&b, q[c]) : put_f64(&b, q[c]);
+    /* The poses, straight into the buffer (7 values an object; the most objects a drive holds
+     * keep this far from overflow). */
+    size_t width = f32 ? 4 : 8, nposes = d->env ? d->nobjects : 0;
+    if (reserve(&b, 7 * width * nposes + 8)) {
+        unsigned char *w = b.p + b.n;
+        for (size_t i = 0; i < nposes; i++) {
+            double v[7] = {0, 0, 0, 1, 0, 0, 0};
+            npsoff_object_get(d->env, d->objects[i].id, NPSOFF_POSITION, v);
+            npsoff_object_get_quaternion(d->env, d->objects[i].id, v + 3);
+            if (f32) {
+                float f[7];
+                for (int c = 0; c < 7; c++)
+                    f[c] = (float)v[c];
+                memcpy(w, f, sizeof f);
+            } else {
+                memcpy(w, v, sizeof v);
+            }
+            w += 7 * width;
+        }
+        b.n += 7 * width * nposes;
     }
     align8(&b);
     for (size_t i = 0; d->env && i < d->nobjects; i++)

@@ -601,6 +601,9 @@ static void test_frames(void **state) {
     memcpy(q, f + 104, sizeof q);
     npsoff_sample s = sample_of(d, 0);
     assert_memory_equal(pos, s.position, sizeof pos);
+    double want_q[4];
+    assert_int_equal(npsoff_object_get_quaternion(d->env, d->objects[0].id, want_q), NPSOFF_OK);
+    assert_memory_equal(q, want_q, sizeof q);
     size_t off = 80 + 56; /* the detail: index, forces, controls, flags */
     uint32_t det[4];
     memcpy(det, f + off, sizeof det);
@@ -666,6 +669,15 @@ static void test_explosion(void **state) {
     uint32_t h[16];
     memcpy(h, f, sizeof h);
     assert_int_equal(h[9], 32);
+    /* the pose as float32: position x y z, quaternion w x y z, each the value rounded */
+    double pv[7];
+    assert_int_equal(npsoff_object_get(d->env, d->objects[0].id, NPSOFF_POSITION, pv), NPSOFF_OK);
+    assert_int_equal(npsoff_object_get_quaternion(d->env, d->objects[0].id, pv + 3), NPSOFF_OK);
+    float pf[7], want_f[7];
+    memcpy(pf, f + 80, sizeof pf);
+    for (int c = 0; c < 7; c++)
+        want_f[c] = (float)pv[c];
+    assert_memory_equal(pf, want_f, sizeof pf);
     assert_int_equal(h[11], 32); /* shards */
     assert_int_equal(h[12], 1);  /* one broken polygon */
     uint32_t deform[3];
