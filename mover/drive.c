@@ -442,13 +442,23 @@ static bool script_head(mover_drive *d) {
     return true;
 }
 
+/* The world's text comes a few bytes a write (a word, a number): the buffer doubles, where it
+ * grew by each write's bytes (a realloc, often a copy or an mremap, every few bytes: seconds
+ * for 10,000 testbed copies, minutes under a sanitizer). */
 static void sink_buffer(void *user, const char *bytes, size_t n) {
     mover_drive *d = user;
-    if (!n || !bytes) return;
-    char *p = realloc(d->world, d->world_len + n + 1);
-    if (!p) return;
-    memcpy(p + d->world_len, bytes, n);
-    d->world = p;
+    if (!n || !bytes || n > SIZE_MAX / 2 - d->world_len - 1) return;
+    if (d->world_len + n + 1 > d->world_cap) {
+        size_t cap = d->world_cap ? d->world_cap : 4096;
+        while (cap < d->world_len + n + 1)
+            cap *= 2;
+        char *p = realloc(d->world, cap);
+        if (!p) return;
+        d->world = p;
+        d->world_cap = cap;
+        d->world_grows++;
+    }
+    memcpy(d->world + d->world_len, bytes, n);
     d->world_len += n;
     d->world[d->world_len] = '\0';
 }
@@ -461,7 +471,8 @@ static bool start(mover_drive *d, bool keep_recording) {
         return false;
     free(d->world);
     d->world = NULL;
-    d->world_len = 0;
+    d->world_len = d->world_cap = 0;
+    d->world_grows = 0;
     npsoff_trace_object *to = calloc(d->nobjects + 1, sizeof *to);
     if (!to) return false;
     for (size_t i = 0; i < d->nobjects; i++)

@@ -110,12 +110,13 @@ typedef struct mover_drive {
     bool rec_partial; /* more objects than MOVER_RECORD_OBJECTS: not all are recorded */
     /* the JSON head's objects and global forces as they were at the start */
     char *world;
-    size_t world_len;
-    char pending[320]; /* an edit that takes effect at the next reset, or "" */
-    uint64_t revision; /* counts the drive's rebuilds: the page starts its views again */
-    uint64_t changes;  /* counts changes a state frame shows (steps, inputs) */
-    uint64_t input_id; /* the id of the last input message applied (for the latency benchmark) */
-    char error[320];   /* why the drive could not be built, when env is NULL */
+    size_t world_len, world_cap;
+    unsigned world_grows; /* times its buffer grew (geometrically: a few dozen at most) */
+    char pending[320];    /* an edit that takes effect at the next reset, or "" */
+    uint64_t revision;    /* counts the drive's rebuilds: the page starts its views again */
+    uint64_t changes;     /* counts changes a state frame shows (steps, inputs) */
+    uint64_t input_id;    /* the id of the last input message applied (for the latency benchmark) */
+    char error[320];      /* why the drive could not be built, when env is NULL */
     /* the DIS ghosts in env now (drive_dis.c fills them; empty without --dis) */
     mover_ghost *ghosts;
     size_t nghosts, ghosts_cap;

@@ -700,6 +700,26 @@ static void test_explosion(void **state) {
 
 /* ---- the testbed ---- */
 
+/* Many copies: the JSON head's world (every object as offc sim prints it) is written a few
+ * bytes at a time, and its buffer grew by each write's bytes, a realloc every few bytes: the
+ * add of 10,000 copies took seconds (minutes under ASan), the bench's client timed out.  It
+ * doubles now: a few dozen growths for any number of objects. */
+static void test_many_copies(void **state) {
+    mover_app *app = *state;
+    mover_drive *d = app->drive;
+    ok0(app, 0,
+        "{\"type\":\"add_object\",\"doc\":1,\"copies\":3000,\"location\":[0,1000,1000],\"spacing\":[3,0,3]}");
+    assert_int_equal(d->nobjects, 3001);
+    assert_non_null(d->world);
+    assert_true(d->world_len > 3000 * 20 && d->world_len < d->world_cap);
+    assert_int_equal(strlen(d->world), d->world_len);
+    assert_non_null(strstr(d->world, "breakable_cube#3000"));
+    if (d->world_grows > 32)
+        fail_msg("the world's buffer grew %u times for %zu bytes", d->world_grows, d->world_len);
+    ok0(app, 0, "{\"type\":\"remove_object\",\"all\":true}");
+    assert_int_equal(d->nobjects, 1);
+}
+
 static void test_testbed(void **state) {
     mover_app *app = *state;
     mover_drive *d = app->drive;
@@ -962,6 +982,7 @@ int main(void) {
         cmocka_unit_test(test_rate_with_late_ticks),
         cmocka_unit_test(test_bad_drive_messages),
         cmocka_unit_test(test_drive_shares_the_object),
+        cmocka_unit_test(test_many_copies), /* last: a failure leaves the copies in the drive */
     };
     return cmocka_run_group_tests_name("mover drive", tests, setup, teardown);
 }
