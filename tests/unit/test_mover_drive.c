@@ -601,6 +601,9 @@ static void test_frames(void **state) {
     memcpy(q, f + 104, sizeof q);
     npsoff_sample s = sample_of(d, 0);
     assert_memory_equal(pos, s.position, sizeof pos);
+    double want_q[4];
+    assert_int_equal(npsoff_object_get_quaternion(d->env, d->objects[0].id, want_q), NPSOFF_OK);
+    assert_memory_equal(q, want_q, sizeof q);
     size_t off = 80 + 56; /* the detail: index, forces, controls, flags */
     uint32_t det[4];
     memcpy(det, f + off, sizeof det);
@@ -666,6 +669,15 @@ static void test_explosion(void **state) {
     uint32_t h[16];
     memcpy(h, f, sizeof h);
     assert_int_equal(h[9], 32);
+    /* the pose as float32: position x y z, quaternion w x y z, each the value rounded */
+    double pv[7];
+    assert_int_equal(npsoff_object_get(d->env, d->objects[0].id, NPSOFF_POSITION, pv), NPSOFF_OK);
+    assert_int_equal(npsoff_object_get_quaternion(d->env, d->objects[0].id, pv + 3), NPSOFF_OK);
+    float pf[7], want_f[7];
+    memcpy(pf, f + 80, sizeof pf);
+    for (int c = 0; c < 7; c++)
+        want_f[c] = (float)pv[c];
+    assert_memory_equal(pf, want_f, sizeof pf);
     assert_int_equal(h[11], 32); /* shards */
     assert_int_equal(h[12], 1);  /* one broken polygon */
     uint32_t deform[3];
@@ -687,6 +699,26 @@ static void test_explosion(void **state) {
 }
 
 /* ---- the testbed ---- */
+
+/* Many copies: the JSON head's world (every object as offc sim prints it) is written a few
+ * bytes at a time, and its buffer grew by each write's bytes, a realloc every few bytes: the
+ * add of 10,000 copies took seconds (minutes under ASan), the bench's client timed out.  It
+ * doubles now: a few dozen growths for any number of objects. */
+static void test_many_copies(void **state) {
+    mover_app *app = *state;
+    mover_drive *d = app->drive;
+    ok0(app, 0,
+        "{\"type\":\"add_object\",\"doc\":1,\"copies\":3000,\"location\":[0,1000,1000],\"spacing\":[3,0,3]}");
+    assert_int_equal(d->nobjects, 3001);
+    assert_non_null(d->world);
+    assert_true(d->world_len > 3000 * 20 && d->world_len < d->world_cap);
+    assert_int_equal(strlen(d->world), d->world_len);
+    assert_non_null(strstr(d->world, "breakable_cube#3000"));
+    if (d->world_grows > 32)
+        fail_msg("the world's buffer grew %u times for %zu bytes", d->world_grows, d->world_len);
+    ok0(app, 0, "{\"type\":\"remove_object\",\"all\":true}");
+    assert_int_equal(d->nobjects, 1);
+}
 
 static void test_testbed(void **state) {
     mover_app *app = *state;
@@ -857,6 +889,42 @@ static void test_setup_and_rate(void **state) {
     ok0(app, 0, "{\"type\":\"unsubscribe\"}");
 }
 
+/* The frames keep their rate when the server's ticks come late: a loaded machine wakes the
+ * timer a little after the time asked for (here always 3 ms late), and a frame's time is a
+ * grid of the rate's period, not "a period after the last frame", which streamed about 55
+ * frames a second at 60 (the drive benchmark's frames lost).  Never more than the rate. */
+static void test_rate_with_late_ticks(void **state) {
+    mover_app *app = *state;
+    const int64_t t0 = 100 * S_NS, late = 3000000;
+    ok0(app, t0, "{\"type\":\"drive\",\"dt\":0.01}");
+    ok0(app, t0, "{\"type\":\"subscribe\",\"rate\":60}");
+    ok0(app, t0, "{\"type\":\"play\"}");
+    size_t frames = 0, ticks = 0;
+    int64_t now = t0, last = 0, min_gap = S_NS;
+    while (now < t0 + 3 * S_NS) {
+        mover_replies r = {0};
+        int64_t next = mover_tick_drive(app, now, &r);
+        for (size_t i = 0; i < r.n; i++)
+            if (r.items[i].binary && now >= t0 + S_NS && now < t0 + 3 * S_NS) {
+                if (frames && now - last < min_gap) min_gap = now - last;
+                last = now;
+                frames++;
+            }
+        mover_replies_free(&r);
+        assert_true(next > now);
+        now = next + late;
+        ticks++;
+    }
+    /* 2 s: 120 frames (one either way at the window's edges), none closer than the 10 ms step */
+    if (frames < 119 || frames > 121) fail_msg("%zu frames in 2 s at 60 a second (%zu ticks)", frames, ticks);
+    assert_true(min_gap >= 10000000);
+    /* the steps kept real time too: 3 s of 0.01 s steps, the last one taken at most a tick late */
+    uint64_t step = app->drive->step;
+    if (step < 299 || step > 300) fail_msg("%llu steps in 3 s", (unsigned long long)step);
+    ok0(app, now, "{\"type\":\"pause\"}");
+    ok0(app, now, "{\"type\":\"unsubscribe\"}");
+}
+
 /* ---- bad messages ---- */
 
 static void test_bad_drive_messages(void **state) {
@@ -901,12 +969,20 @@ static void test_bad_drive_messages(void **state) {
 
 int main(void) {
     const struct CMUnitTest tests[] = {
-        cmocka_unit_test(test_time_is_exact),       cmocka_unit_test(test_inputs_and_replay),
-        cmocka_unit_test(test_seek_and_take_over),  cmocka_unit_test(test_live_edits),
-        cmocka_unit_test(test_set_initial),         cmocka_unit_test(test_frames),
-        cmocka_unit_test(test_explosion),           cmocka_unit_test(test_testbed),
-        cmocka_unit_test(test_offc_sim_replays_it), cmocka_unit_test(test_setup_and_rate),
-        cmocka_unit_test(test_bad_drive_messages),  cmocka_unit_test(test_drive_shares_the_object),
+        cmocka_unit_test(test_time_is_exact),
+        cmocka_unit_test(test_inputs_and_replay),
+        cmocka_unit_test(test_seek_and_take_over),
+        cmocka_unit_test(test_live_edits),
+        cmocka_unit_test(test_set_initial),
+        cmocka_unit_test(test_frames),
+        cmocka_unit_test(test_explosion),
+        cmocka_unit_test(test_testbed),
+        cmocka_unit_test(test_offc_sim_replays_it),
+        cmocka_unit_test(test_setup_and_rate),
+        cmocka_unit_test(test_rate_with_late_ticks),
+        cmocka_unit_test(test_bad_drive_messages),
+        cmocka_unit_test(test_drive_shares_the_object),
+        cmocka_unit_test(test_many_copies), /* last: a failure leaves the copies in the drive */
     };
     return cmocka_run_group_tests_name("mover drive", tests, setup, teardown);
 }
