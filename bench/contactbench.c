@@ -33,6 +33,12 @@ static void die(const char *what, npsoff_status st) {
     exit(1);
 }
 
+static double cpu_now(void) {
+    struct timespec t;
+    clock_gettime(CLOCK_PROCESS_CPUTIME_ID, &t);
+    return (double)t.tv_sec + 1e-9 * (double)t.tv_nsec;
+}
+
 static int pile(size_t n, unsigned threads) {
     pile_scene s;
     pile_make(&s, n);
@@ -87,13 +93,28 @@ static int pile(size_t n, unsigned threads) {
     }
     int nsteps = (int)lround(PILE_SETTLE_S / PILE_DT),
         drift_at = nsteps - (int)lround(PILE_DRIFT_S / PILE_DT);
-    double t0 = pile_now();
+    /* CONTACT_BENCH_TRACE=K: every K steps, the contact's statistics and the CPU time of those
+     * steps on standard error (where the pile is in its settling, and what a step then costs). */
+    const char *trace_env = getenv("CONTACT_BENCH_TRACE");
+    int trace = trace_env ? atoi(trace_env) : 0;
+    double t0 = pile_now(), tc = cpu_now();
     for (int k = 0; k < nsteps; k++) {
         if (k == drift_at)
             for (size_t i = 0; i < n; i++)
                 if ((st = npsoff_object_get(env, ids[i], NPSOFF_POSITION, before[i].position)) != NPSOFF_OK)
                     die("get", st);
         if ((st = npsoff_env_step(env, PILE_DT)) != NPSOFF_OK) die("step", st);
+        if (trace > 0 && (k + 1) % trace == 0) {
+            npsoff_contact_stats ts;
+            npsoff_env_contact_stats_get(env, &ts);
+            double c = cpu_now();
+            fprintf(stderr,
+                    "trace step %d t %.2f cpu_ms %.2f pairs %zu touching %zu points %zu impacts %zu "
+                    "islands %zu asleep %zu rest_sweeps %u push_sweeps %u\n",
+                    k + 1, (k + 1) * PILE_DT, 1e3 * (c - tc) / trace, ts.pairs, ts.touching, ts.points,
+                    ts.impacts, ts.islands, ts.sleeping_bodies, ts.rest_sweeps, ts.push_sweeps);
+            tc = c;
+        }
     }
     double ms = 1e3 * (pile_now() - t0) / nsteps;
     for (size_t i = 0; i < n; i++) {
@@ -116,12 +137,6 @@ static int pile(size_t n, unsigned threads) {
 /* The broadphase alone: n boxes of a sphere's size spread at the pile's density over a slab,
  * all moving, each call after moving every box a little (so its sorts start from last call's
  * order, as in a step). */
-static double cpu_now(void) {
-    struct timespec t;
-    clock_gettime(CLOCK_PROCESS_CPUTIME_ID, &t);
-    return (double)t.tv_sec + 1e-9 * (double)t.tv_nsec;
-}
-
 /* What no broadphase of these boxes can beat on this machine: read the boxes once in memory
  * order, once in a spatial order (the order of the first members of the pairs, which is the
  * broadphase's), and write npairs pairs. */

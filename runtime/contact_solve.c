@@ -827,7 +827,7 @@ enum {
     WAVE_PUSH = 1
 };
 
-static void waves_run(rt_solver *s, int kind, unsigned least, unsigned most, double done);
+static unsigned waves_run(rt_solver *s, int kind, unsigned least, unsigned most, double done);
 
 /* Sweep it of the resting pass over manifold m: its largest change of a normal velocity. */
 static double rest_manifold(rt_solver *s, uint32_t m, unsigned it, unsigned least) {
@@ -865,7 +865,7 @@ static double rest_manifold(rt_solver *s, uint32_t m, unsigned it, unsigned leas
     return mc;
 }
 
-static void resting(rt_solver *s, const rt_contact_world *cw, double dt, double arc) {
+static unsigned resting(rt_solver *s, const rt_contact_world *cw, double dt, double arc) {
     double ratio = cw->dt_prev > 0 ? dt / cw->dt_prev : 1;
     /* The position a resting impulse buys, one weight for each manifold: enough that its
      * points end the step at zero separation as their velocity there ends at zero (d / vn: dt / 2
@@ -941,16 +941,16 @@ static void resting(rt_solver *s, const rt_contact_world *cw, double dt, double 
      * with ten sweeps a step and sleeps within a second with twenty (docs/contact.md 5); a pile
      * that has converged stops at the least. */
     const unsigned least = cw->def.velocity_iterations;
-    if (s->waves) {
-        waves_run(s, WAVE_REST, least, 2 * least, REST_TOL);
-        return;
-    }
-    for (unsigned it = 0; it < 2 * least; it++) {
+    if (s->waves) return waves_run(s, WAVE_REST, least, 2 * least, REST_TOL);
+    unsigned it = 0;
+    while (it < 2 * least) {
         double change = 0;
         for (size_t oi = 0; oi < cw->nman[k]; oi++)
             change = fmax(change, rest_manifold(s, s->order[oi], it, least));
-        if (it + 1 >= least && change <= REST_TOL) break;
+        it++;
+        if (it >= least && change <= REST_TOL) break;
     }
+    return it;
 }
 
 static double sep_now(const rt_solver *s, const spoint *p) {
@@ -1125,6 +1125,7 @@ typedef struct wave_job {
     wave_barrier bar;
     double part[2][RT_MAX_THREADS]; /* each part's largest change, by sweep parity */
     unsigned late[RT_MAX_THREADS];  /* each part's waits that had to yield */
+    unsigned sweeps;                /* the sweeps run (part 0's count: all parts run the same) */
 } wave_job;
 
 static void wave_part(void *ctx, unsigned part, unsigned nparts) {
@@ -1152,13 +1153,14 @@ static void wave_part(void *ctx, unsigned part, unsigned nparts) {
         double all = 0;
         for (unsigned p = 0; p < nparts; p++)
             all = fmax(all, job->part[it & 1][p]);
+        if (part == 0) job->sweeps = it + 1;
         if (it + 1 >= job->least && all <= job->done) break;
     }
 }
 
 /* The sweeps of a pass by waves on the pool's threads (resting: least to twice least sweeps;
  * position: up to most). */
-static void waves_run(rt_solver *s, int kind, unsigned least, unsigned most, double done) {
+static unsigned waves_run(rt_solver *s, int kind, unsigned least, unsigned most, double done) {
     wave_job job;
     memset(&job, 0, sizeof job);
     job.s = s;
@@ -1176,9 +1178,10 @@ static void waves_run(rt_solver *s, int kind, unsigned least, unsigned most, dou
     for (unsigned p = 0; p < job.bar.n; p++)
         late += job.late[p];
     if (late > WAVE_LATE) s->wave_backoff = WAVE_BACKOFF;
+    return job.sweeps;
 }
 
-static void penetration(rt_solver *s, const rt_contact_world *cw, double dt) {
+static unsigned penetration(rt_solver *s, const rt_contact_world *cw, double dt) {
     const double slop = cw->def.slop, most = cw->def.push_speed * dt;
     int k = cw->cur;
     /* Each point's goal: the slop, or push_speed dt out from where it is now when that is
@@ -1188,18 +1191,18 @@ static void penetration(rt_solver *s, const rt_contact_world *cw, double dt) {
      * (docs/contact.md 5). */
     for (size_t q = 0; q < s->np; q++)
         s->p[q].goal = fmin(-slop, sep_now(s, &s->p[q]) + most);
-    if (s->waves) {
-        waves_run(s, WAVE_PUSH, 0, cw->def.position_iterations, 0.1 * slop);
-        return;
-    }
-    for (unsigned it = 0; it < cw->def.position_iterations; it++) {
+    if (s->waves) return waves_run(s, WAVE_PUSH, 0, cw->def.position_iterations, 0.1 * slop);
+    unsigned it = 0;
+    while (it < cw->def.position_iterations) {
         double moved = 0; /* the largest correction of this sweep, m */
         for (size_t oi = 0; oi < cw->nman[k]; oi++)
             moved = fmax(moved, push_manifold(s, s->order[oi]));
+        it++;
         /* Converged: no point moved by more than a tenth of the slop (a pile that has settled
          * stops after one sweep that finds nothing to do). */
         if (moved <= 0.1 * slop) break;
     }
+    return it;
 }
 
 /* The bodies' new state into the hot record. */
@@ -1312,8 +1315,8 @@ void rt_contact_solve(npsoff_env *env, rt_contact_world *cw, double dt) {
      * small piles by waves with it). */
     s->forced = env->parallel_min != 0;
     waves_build(s, cw, rt_pool_parts(env->pool), env->parallel_min ? env->parallel_min : WAVE_POINTS);
-    resting(s, cw, dt, integrator_arc(env->integrator));
-    penetration(s, cw, dt);
+    cw->stats.rest_sweeps = resting(s, cw, dt, integrator_arc(env->integrator));
+    cw->stats.push_sweeps = penetration(s, cw, dt);
     write_back(env, cw, s);
     /* What each point did, for the events, warm starting and damage. */
     for (size_t q = 0; q < s->np; q++) {

@@ -166,6 +166,8 @@ typedef struct npsoff_contact_stats {
     size_t continuous;     /* bodies moved back to their time of impact by continuous collision */
     uint64_t damage_fired; /* impacts that fired the deforming machinery, since creation */
     unsigned colors;       /* waves of the solver's sweeps on several threads (1: one thread) */
+    unsigned rest_sweeps;  /* sweeps of the resting solve in the last step (docs/contact.md 5) */
+    unsigned push_sweeps;  /* sweeps of the position pass in the last step */
 } npsoff_contact_stats;
 
 void npsoff_env_contact_stats_get(const npsoff_env *env, npsoff_contact_stats *out);
