@@ -110,9 +110,10 @@ static int pile(size_t n, unsigned threads) {
             double c = cpu_now();
             fprintf(stderr,
                     "trace step %d t %.2f cpu_ms %.2f pairs %zu touching %zu points %zu impacts %zu "
-                    "islands %zu asleep %zu rest_sweeps %u push_sweeps %u\n",
+                    "islands %zu asleep %zu rest_sweeps %u push_sweeps %u manifolds %zu rest_visits %zu\n",
                     k + 1, (k + 1) * PILE_DT, 1e3 * (c - tc) / trace, ts.pairs, ts.touching, ts.points,
-                    ts.impacts, ts.islands, ts.sleeping_bodies, ts.rest_sweeps, ts.push_sweeps);
+                    ts.impacts, ts.islands, ts.sleeping_bodies, ts.rest_sweeps, ts.push_sweeps, ts.manifolds,
+                    ts.rest_visits);
             tc = c;
         }
     }

@@ -24,50 +24,62 @@
 #include "../common/alloc.h"
 #include "contact_internal.h"
 
+/* A body of the solver.  The fields the sweeps read and write come first, together (two cache
+ * lines); the sweeps visit the bodies in no memory order. */
 typedef struct sbody {
+    double im, iw[6]; /* inverse mass, inverse inertia (world, symmetric) */
+    rt_v3 v, w;       /* velocity and angular velocity at the end of the step, world */
+    rt_v3 dx, dth;    /* position and orientation (rotation vector, world) corrections */
+    double wrest;     /* the position its resting impulses buy, per unit velocity (s) */
+    bool near_rest;   /* it started the step slower than ten times sleep_speed */
+    bool kinematic;   /* moved by the program: infinite mass, never written */
+    bool round;       /* a sphere or an ellipsoid: it rolls, and rolling resistance holds it */
     uint32_t col;
-    double im, iw[6];     /* inverse mass, inverse inertia (world, symmetric) */
-    rt_v3 v, w;           /* velocity and angular velocity at the end of the step, world */
     rt_v3 v0, w0, c0, c1; /* at the start; centres of mass at the start and the end */
     rt_m3 r0, r1;         /* world from principal at the start and the end */
-    rt_v3 dx, dth;        /* position and orientation (rotation vector, world) corrections */
     double timp;          /* the latest time of impact that changed it this step */
     double reach;         /* the farthest point of its shape from its centre of mass */
-    double wrest;         /* the position its resting impulses buy, per unit velocity (s) */
-    bool kinematic;       /* moved by the program: infinite mass, never written */
-    bool round;           /* a sphere or an ellipsoid: it rolls, and rolling resistance holds it */
     double moved;         /* how fast it moved over the step (m/s, its farthest point) */
-    unsigned busy;        /* 1 + the last velocity sweep in which its impulses still changed */
-    bool near_rest;       /* it started the step slower than ten times sleep_speed */
 } sbody;
 
+/* A contact point of the solver.  The fields the resting and position sweeps use come first,
+ * together (five cache lines of its nine); the impacts' and the set-up's after them. */
 typedef struct spoint {
     uint32_t ia, ib; /* solver bodies, RT_NONE for one that does not move */
-    uint32_t pt;     /* its point in pts[cur] */
+    bool rests;      /* at or below zero separation after the impacts: it holds */
+    bool spec;       /* apart at the end of the step: held only from going below zero (speculative) */
+    bool patched;    /* its friction is its manifold's patch's */
+    bool act, impact;
     rt_v3 ra, rb, n, t1, t2;
     double mn, mt1, mt2; /* effective masses */
+    double mu;
+    double ln, lt1, lt2; /* resting impulses */
     double d1;           /* separation at the end of the free step */
+    double lp;           /* penetration's pseudo-impulse */
+    double goal;         /* the separation the position pass pushes it to (<= -slop) */
+    double roll;         /* rolling resistance times the rolling body's lever (m), 0 for none */
+    rt_v3 lr;            /* rolling resistance's angular impulse on a, world (N m s) */
+    double rk[6];        /* the inverse of the two bodies' inverse inertias summed (symmetric) */
+    uint32_t pt;         /* its point in pts[cur] */
     double tau, speed, still;
     double offn, offt1, offt2; /* end velocity less the velocity at tau, of the free motion */
     /* The lever arms and effective masses of the impact, at its time (the two bodies' points
      * meet there, so the impulse keeps angular momentum) and of resting contact, at the end. */
     rt_v3 ira, irb, rra, rrb;
     double imn, imt1, imt2, rmn, rmt1, rmt2;
-    double e, mu, wrest;   /* the pair's elasticity (0 when its hops end within the step) */
+    double e, wrest;       /* the pair's elasticity (0 when its hops end within the step) */
     double taue;           /* the impulse's time: its tau, or a later impact of either body */
-    double ln, lt1, lt2;   /* resting impulses */
     double li, lit1, lit2; /* impact impulses (this round's) */
     double ai, ait1, ait2; /* and their sums over the rounds */
-    double lp;             /* penetration's pseudo-impulse */
-    double goal;           /* the separation the position pass pushes it to (<= -slop) */
-    bool act, impact;
-    bool rests;   /* at or below zero separation after the impacts: it holds */
-    bool patched; /* its friction is its manifold's patch's */
-    bool spec;    /* apart at the end of the step: held only from going below zero (speculative) */
-    double roll;  /* rolling resistance times the rolling body's lever (m), 0 for none */
-    rt_v3 lr;     /* rolling resistance's angular impulse on a, world (N m s) */
-    double rk[6]; /* the inverse of the two bodies' inverse inertias summed (symmetric) */
 } spoint;
+
+/* A manifold as the sweeps visit it: its points, its bodies and its patch, in one record, the
+ * records in the sweeps' order (the manifolds' own arrays are in key order, which is not). */
+typedef struct sman {
+    uint32_t first, count; /* its points in s->p */
+    uint32_t ia, ib;       /* its bodies (RT_NONE for one that does not move) */
+    uint32_t patch;        /* its patch, or RT_NONE */
+} sman;
 
 /* Resting friction of a manifold of two or more points, at their centre: two directions and a
  * twist about the normal, bounded by mu times the points' normal impulses (the twist by that
@@ -103,7 +115,7 @@ struct rt_solver {
     bool waves;            /* this step's sweeps run by phases */
     bool forced;           /* by npsoff_env_def.parallel_min: never backs off */
     unsigned wave_backoff; /* steps left that sweep on one thread (the threads were late) */
-    uint32_t *wlist;       /* the manifolds wave by wave, each wave in the order of s->order */
+    uint32_t *wlist;       /* places in s->order (of s->seq) wave by wave, each wave in that order */
     uint32_t *wlevel;      /* per place in s->order: its wave, or RT_NONE (no points) */
     uint32_t *wstart;      /* wave w is wlist[wstart[w], wstart[w + 1]) */
     uint32_t *wcur;        /* scratch of the bucketing */
@@ -114,6 +126,10 @@ struct rt_solver {
     size_t nwave, nphase;
     uint32_t *wlast; /* per body: 1 + the last wave that touched it */
     size_t wcaps[6]; /* of the six arrays above (each grows on its own) */
+    sman *seq;       /* the manifolds in s->order (resting builds it) */
+    uint32_t *busy;  /* per body: 1 + the last velocity sweep in which its impulses still changed */
+    size_t visits;   /* manifolds visited by this step's resting sweeps */
+    size_t seq_cap, busy_cap;
 };
 
 npsoff_status rt_solver_reserve(rt_solver **sp, size_t bodies, size_t points, size_t manifolds) {
@@ -141,7 +157,9 @@ npsoff_status rt_solver_reserve(rt_solver **sp, size_t bodies, size_t points, si
         common_grow((void **)&s->wstart, &s->wcaps[2], manifolds + 2, sizeof *s->wstart) != 0 ||
         common_grow((void **)&s->wcur, &s->wcaps[3], manifolds + 2, sizeof *s->wcur) != 0 ||
         common_grow((void **)&s->phase, &s->wcaps[4], manifolds + 1, sizeof *s->phase) != 0 ||
-        common_grow((void **)&s->wlast, &s->wcaps[5], bodies + 1, sizeof *s->wlast) != 0)
+        common_grow((void **)&s->wlast, &s->wcaps[5], bodies + 1, sizeof *s->wlast) != 0 ||
+        common_grow((void **)&s->seq, &s->seq_cap, manifolds + 1, sizeof *s->seq) != 0 ||
+        common_grow((void **)&s->busy, &s->busy_cap, bodies + 1, sizeof *s->busy) != 0)
         return NPSOFF_ERR_NOMEM;
     s->bcap = bc < bc2 ? (bc < bc3 ? bc : bc3) : (bc2 < bc3 ? bc2 : bc3);
     s->pcap = pc;
@@ -172,6 +190,8 @@ void rt_solver_free(rt_solver *s) {
     common_free(s->wcur);
     common_free(s->phase);
     common_free(s->wlast);
+    common_free(s->seq);
+    common_free(s->busy);
     common_free(s);
 }
 
@@ -829,21 +849,22 @@ enum {
 
 static unsigned waves_run(rt_solver *s, int kind, unsigned least, unsigned most, double done);
 
-/* Sweep it of the resting pass over manifold m: its largest change of a normal velocity. */
-static double rest_manifold(rt_solver *s, uint32_t m, unsigned it, unsigned least) {
-    if (!s->mcount[m]) return 0;
-    uint32_t ia = s->p[s->mfirst[m]].ia, ib = s->p[s->mfirst[m]].ib;
+/* Sweep it of the resting pass over a manifold: its largest change of a normal velocity. */
+static double rest_manifold(rt_solver *s, const sman *mm, unsigned it, unsigned least, size_t *visits) {
+    if (!mm->count) return 0;
+    uint32_t ia = mm->ia, ib = mm->ib;
     /* Past the least sweeps, only where something changed in the last one. */
-    if (it >= least && !(ia != RT_NONE && s->b[ia].busy >= it) && !(ib != RT_NONE && s->b[ib].busy >= it))
+    if (it >= least && !(ia != RT_NONE && s->busy[ia] >= it) && !(ib != RT_NONE && s->busy[ib] >= it))
         return 0;
+    ++*visits;
     double mc = 0;
-    if (s->mpatch[m] != RT_NONE) {
-        patch_solve(s, &s->patch[s->mpatch[m]]);
-        for (uint32_t q = s->mfirst[m]; q < s->mfirst[m] + s->mcount[m]; q++)
+    if (mm->patch != RT_NONE) {
+        patch_solve(s, &s->patch[mm->patch]);
+        for (uint32_t q = mm->first; q < mm->first + mm->count; q++)
             if (s->p[q].roll > 0 && (s->p[q].rests || s->p[q].spec)) roll_solve(s, &s->p[q]);
-        mc = block_normal(s, s->mfirst[m], s->mcount[m]);
+        mc = block_normal(s, mm->first, mm->count);
     } else {
-        for (uint32_t q = s->mfirst[m]; q < s->mfirst[m] + s->mcount[m]; q++) {
+        for (uint32_t q = mm->first; q < mm->first + mm->count; q++) {
             spoint *p = &s->p[q];
             if (!p->rests && !p->spec) continue;
             rt_v3 rv = rel_vel(s, p);
@@ -859,8 +880,8 @@ static double rest_manifold(rt_solver *s, uint32_t m, unsigned it, unsigned leas
         }
     }
     if (mc > REST_TOL) {
-        if (ia != RT_NONE && s->b[ia].near_rest) s->b[ia].busy = it + 1;
-        if (ib != RT_NONE && s->b[ib].near_rest) s->b[ib].busy = it + 1;
+        if (ia != RT_NONE && s->b[ia].near_rest) s->busy[ia] = it + 1;
+        if (ib != RT_NONE && s->b[ib].near_rest) s->busy[ib] = it + 1;
     }
     return mc;
 }
@@ -917,6 +938,15 @@ static unsigned resting(rt_solver *s, const rt_contact_world *cw, double dt, dou
         if (p->ib != RT_NONE && s->b[p->ib].wrest == 0) s->b[p->ib].wrest = arc * dt;
     }
     patches(s, cw);
+    for (size_t oi = 0; oi < cw->nman[k]; oi++) {
+        uint32_t m = s->order[oi];
+        sman *mm = &s->seq[oi];
+        mm->first = s->mfirst[m], mm->count = s->mcount[m], mm->patch = s->mpatch[m];
+        mm->ia = mm->count ? s->p[mm->first].ia : RT_NONE;
+        mm->ib = mm->count ? s->p[mm->first].ib : RT_NONE;
+    }
+    for (size_t i = 0; i < s->nb; i++)
+        s->busy[i] = 0;
     /* Warm start: last step's impulses, scaled to this step's length. */
     for (size_t q = 0; q < s->np; q++) {
         spoint *p = &s->p[q];
@@ -946,7 +976,7 @@ static unsigned resting(rt_solver *s, const rt_contact_world *cw, double dt, dou
     while (it < 2 * least) {
         double change = 0;
         for (size_t oi = 0; oi < cw->nman[k]; oi++)
-            change = fmax(change, rest_manifold(s, s->order[oi], it, least));
+            change = fmax(change, rest_manifold(s, &s->seq[oi], it, least, &s->visits));
         it++;
         if (it >= least && change <= REST_TOL) break;
     }
@@ -1000,14 +1030,14 @@ static void order_manifolds(rt_solver *s, const npsoff_env *env, const rt_contac
     }
 }
 
-/* A sweep of the position pass over manifold m: its largest correction, m. */
-static double push_manifold(rt_solver *s, uint32_t m) {
+/* A sweep of the position pass over a manifold: its largest correction, m. */
+static double push_manifold(rt_solver *s, const sman *mm) {
     double moved = 0;
-    if (s->mpatch[m] != RT_NONE) {
+    if (mm->patch != RT_NONE) {
         /* A face on a face: its points' pushes solved together, as its normal impulses are
          * (block_normal), so that pushing out does not turn it. */
         spoint *pt[BLOCK];
-        int n = block_points(s, s->mfirst[m], s->mcount[m], pt);
+        int n = block_points(s, mm->first, mm->count, pt);
         double now[BLOCK] = {0}, old[BLOCK] = {0}, x[BLOCK];
         bool deep = false;
         for (int i = 0; i < n; i++) {
@@ -1026,7 +1056,7 @@ static double push_manifold(rt_solver *s, uint32_t m) {
         }
         /* not positive definite: point by point below */
     }
-    for (uint32_t q = s->mfirst[m]; q < s->mfirst[m] + s->mcount[m]; q++) {
+    for (uint32_t q = mm->first; q < mm->first + mm->count; q++) {
         spoint *p = &s->p[q];
         double c = sep_now(s, p) - p->goal;
         if (c >= 0 && p->lp == 0) continue;
@@ -1081,7 +1111,7 @@ static void waves_build(rt_solver *s, const rt_contact_world *cw, unsigned parts
     for (uint32_t w = 0; w < top; w++)
         s->wcur[w] = s->wstart[w];
     for (size_t oi = 0; oi < n; oi++)
-        if (s->wlevel[oi] != RT_NONE) s->wlist[s->wcur[s->wlevel[oi]]++] = s->order[oi];
+        if (s->wlevel[oi] != RT_NONE) s->wlist[s->wcur[s->wlevel[oi]]++] = (uint32_t)oi;
     for (uint32_t w = 0; w < top; w++) {
         uint32_t lo = s->wstart[w], hi = s->wstart[w + 1];
         bool split = hi - lo >= (least < WAVE_SPLIT ? least : WAVE_SPLIT);
@@ -1126,6 +1156,7 @@ typedef struct wave_job {
     double part[2][RT_MAX_THREADS]; /* each part's largest change, by sweep parity */
     unsigned late[RT_MAX_THREADS];  /* each part's waits that had to yield */
     unsigned sweeps;                /* the sweeps run (part 0's count: all parts run the same) */
+    size_t visits[RT_MAX_THREADS];  /* each part's manifolds visited by the resting sweeps */
 } wave_job;
 
 static void wave_part(void *ctx, unsigned part, unsigned nparts) {
@@ -1144,8 +1175,9 @@ static void wave_part(void *ctx, unsigned part, unsigned nparts) {
                 lo = hi;
             }
             for (size_t i = lo; i < hi; i++)
-                mine = fmax(mine, job->kind == WAVE_REST ? rest_manifold(s, s->wlist[i], it, job->least)
-                                                         : push_manifold(s, s->wlist[i]));
+                mine = fmax(mine, job->kind == WAVE_REST ? rest_manifold(s, &s->seq[s->wlist[i]], it,
+                                                                         job->least, &job->visits[part])
+                                                         : push_manifold(s, &s->seq[s->wlist[i]]));
             if (f + 1 < s->nphase) job->late[part] += barrier_wait(&job->bar);
         }
         job->part[it & 1][part] = mine;
@@ -1178,6 +1210,8 @@ static unsigned waves_run(rt_solver *s, int kind, unsigned least, unsigned most,
     for (unsigned p = 0; p < job.bar.n; p++)
         late += job.late[p];
     if (late > WAVE_LATE) s->wave_backoff = WAVE_BACKOFF;
+    for (unsigned p = 0; p < job.bar.n; p++)
+        s->visits += job.visits[p];
     return job.sweeps;
 }
 
@@ -1196,7 +1230,7 @@ static unsigned penetration(rt_solver *s, const rt_contact_world *cw, double dt)
     while (it < cw->def.position_iterations) {
         double moved = 0; /* the largest correction of this sweep, m */
         for (size_t oi = 0; oi < cw->nman[k]; oi++)
-            moved = fmax(moved, push_manifold(s, s->order[oi]));
+            moved = fmax(moved, push_manifold(s, &s->seq[oi]));
         it++;
         /* Converged: no point moved by more than a tenth of the slop (a pile that has settled
          * stops after one sweep that finds nothing to do). */
@@ -1315,6 +1349,7 @@ void rt_contact_solve(npsoff_env *env, rt_contact_world *cw, double dt) {
      * small piles by waves with it). */
     s->forced = env->parallel_min != 0;
     waves_build(s, cw, rt_pool_parts(env->pool), env->parallel_min ? env->parallel_min : WAVE_POINTS);
+    s->visits = 0;
     cw->stats.rest_sweeps = resting(s, cw, dt, integrator_arc(env->integrator));
     cw->stats.push_sweeps = penetration(s, cw, dt);
     write_back(env, cw, s);
@@ -1345,6 +1380,8 @@ void rt_contact_solve(npsoff_env *env, rt_contact_world *cw, double dt) {
         mf->ptw = t->ltw;
     }
     cw->stats.colors = s->waves ? (unsigned)s->nwave : 1;
+    cw->stats.rest_visits = s->visits;
+    cw->stats.manifolds = cw->nman[k];
 }
 
 /* ---- sleep ---- */

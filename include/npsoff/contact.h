@@ -168,6 +168,8 @@ typedef struct npsoff_contact_stats {
     unsigned colors;       /* waves of the solver's sweeps on several threads (1: one thread) */
     unsigned rest_sweeps;  /* sweeps of the resting solve in the last step (docs/contact.md 5) */
     unsigned push_sweeps;  /* sweeps of the position pass in the last step */
+    size_t manifolds;      /* the solver's manifolds in the last step (asleep or not) */
+    size_t rest_visits;    /* manifolds visited by its resting sweeps (at most manifolds x rest_sweeps) */
 } npsoff_contact_stats;
 
 void npsoff_env_contact_stats_get(const npsoff_env *env, npsoff_contact_stats *out);
