@@ -127,8 +127,10 @@ struct rt_solver {
     uint32_t *wlast; /* per body: 1 + the last wave that touched it */
     size_t wcaps[6]; /* of the six arrays above (each grows on its own) */
     sman *seq;       /* the manifolds in s->order (resting builds it) */
-    uint32_t *busy;  /* per body: 1 + the last velocity sweep in which its impulses still changed */
-    size_t visits;   /* manifolds visited by this step's resting sweeps */
+    spoint *p2;      /* the points copied into the sweeps' order (then swapped with p) */
+    size_t p2_cap;
+    uint32_t *busy; /* per body: 1 + the last velocity sweep in which its impulses still changed */
+    size_t visits;  /* manifolds visited by this step's resting sweeps */
     size_t seq_cap, busy_cap;
 };
 
@@ -159,7 +161,8 @@ npsoff_status rt_solver_reserve(rt_solver **sp, size_t bodies, size_t points, si
         common_grow((void **)&s->phase, &s->wcaps[4], manifolds + 1, sizeof *s->phase) != 0 ||
         common_grow((void **)&s->wlast, &s->wcaps[5], bodies + 1, sizeof *s->wlast) != 0 ||
         common_grow((void **)&s->seq, &s->seq_cap, manifolds + 1, sizeof *s->seq) != 0 ||
-        common_grow((void **)&s->busy, &s->busy_cap, bodies + 1, sizeof *s->busy) != 0)
+        common_grow((void **)&s->busy, &s->busy_cap, bodies + 1, sizeof *s->busy) != 0 ||
+        common_grow((void **)&s->p2, &s->p2_cap, points + 1, sizeof *s->p2) != 0)
         return NPSOFF_ERR_NOMEM;
     s->bcap = bc < bc2 ? (bc < bc3 ? bc : bc3) : (bc2 < bc3 ? bc2 : bc3);
     s->pcap = pc;
@@ -192,6 +195,7 @@ void rt_solver_free(rt_solver *s) {
     common_free(s->wlast);
     common_free(s->seq);
     common_free(s->busy);
+    common_free(s->p2);
     common_free(s);
 }
 
@@ -947,20 +951,24 @@ static unsigned resting(rt_solver *s, const rt_contact_world *cw, double dt, dou
     }
     for (size_t i = 0; i < s->nb; i++)
         s->busy[i] = 0;
-    /* Warm start: last step's impulses, scaled to this step's length. */
-    for (size_t q = 0; q < s->np; q++) {
-        spoint *p = &s->p[q];
-        if (!p->rests && !p->spec) continue;
-        p->ln *= ratio, p->lt1 *= ratio, p->lt2 *= ratio;
-        friction_clamp(&p->lt1, &p->lt2, p->mu * p->ln);
-        apply_rest(s, p,
-                   v3_add(v3_scale(p->n, p->ln), v3_add(v3_scale(p->t1, p->lt1), v3_scale(p->t2, p->lt2))));
-        if (p->roll > 0) {
-            p->lr = v3_scale(p->lr, ratio);
-            roll_clamp(&p->lr, p->roll * p->ln);
-            roll_apply(s, p, p->lr);
+    /* Warm start: last step's impulses, scaled to this step's length, in the manifolds' key
+     * order (their points lie in the sweeps' order: sweep_order), as the impulses' sums on each
+     * body depend on the order they are added in. */
+    for (size_t m = 0, q = 0; m < cw->nman[k]; m++)
+        for (q = s->mfirst[m]; q < s->mfirst[m] + s->mcount[m]; q++) {
+            spoint *p = &s->p[q];
+            if (!p->rests && !p->spec) continue;
+            p->ln *= ratio, p->lt1 *= ratio, p->lt2 *= ratio;
+            friction_clamp(&p->lt1, &p->lt2, p->mu * p->ln);
+            apply_rest(
+                s, p,
+                v3_add(v3_scale(p->n, p->ln), v3_add(v3_scale(p->t1, p->lt1), v3_scale(p->t2, p->lt2))));
+            if (p->roll > 0) {
+                p->lr = v3_scale(p->lr, ratio);
+                roll_clamp(&p->lr, p->roll * p->ln);
+                roll_apply(s, p, p->lr);
+            }
         }
-    }
     for (size_t i = 0; i < s->npatch; i++) {
         spatch *t = &s->patch[i];
         t->lt1 *= ratio, t->lt2 *= ratio, t->ltw *= ratio;
@@ -1028,6 +1036,25 @@ static void order_manifolds(rt_solver *s, const npsoff_env *env, const rt_contac
         s->order = s->order2;
         s->order2 = t;
     }
+}
+
+/* The points copied into the order the sweeps visit their manifolds, so that a sweep reads
+ * them in memory order.  Nothing the solver computes depends on where a point lies: the passes
+ * visit points manifold by manifold, in s->order or (the warm start) in key order. */
+static void sweep_order(rt_solver *s, const rt_contact_world *cw) {
+    size_t n = cw->nman[cw->cur], at = 0;
+    for (size_t oi = 0; oi < n; oi++) {
+        uint32_t m = s->order[oi], c = s->mcount[m];
+        memcpy(&s->p2[at], &s->p[s->mfirst[m]], c * sizeof *s->p2);
+        s->mfirst[m] = (uint32_t)at;
+        at += c;
+    }
+    spoint *t = s->p;
+    s->p = s->p2;
+    s->p2 = t;
+    size_t tc = s->pcap;
+    s->pcap = s->p2_cap;
+    s->p2_cap = tc;
 }
 
 /* A sweep of the position pass over a manifold: its largest correction, m. */
@@ -1344,6 +1371,7 @@ void rt_contact_solve(npsoff_env *env, rt_contact_world *cw, double dt) {
         p->ra = p->rra, p->rb = p->rrb, p->mn = p->rmn, p->mt1 = p->rmt1, p->mt2 = p->rmt2;
     }
     order_manifolds(s, env, cw);
+    sweep_order(s, cw);
     s->pool = env->pool;
     /* By waves from WAVE_POINTS points, or from the environment's parallel_min (the tests run
      * small piles by waves with it). */
