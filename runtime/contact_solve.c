@@ -76,6 +76,7 @@ typedef struct spoint {
 /* A manifold as the sweeps visit it: its points, its bodies and its patch, in one record, the
  * records in the sweeps' order (the manifolds' own arrays are in key order, which is not). */
 typedef struct sman {
+    uint32_t m;            /* the manifold */
     uint32_t first, count; /* its points in s->p */
     uint32_t ia, ib;       /* its bodies (RT_NONE for one that does not move) */
     uint32_t patch;        /* its patch, or RT_NONE */
@@ -115,8 +116,8 @@ struct rt_solver {
     bool waves;            /* this step's sweeps run by phases */
     bool forced;           /* by npsoff_env_def.parallel_min: never backs off */
     unsigned wave_backoff; /* steps left that sweep on one thread (the threads were late) */
-    uint32_t *wlist;       /* places in s->order (of s->seq) wave by wave, each wave in that order */
-    uint32_t *wlevel;      /* per place in s->order: its wave, or RT_NONE (no points) */
+    uint32_t *wlist;       /* places in s->seq wave by wave, each wave in the order of s->seq */
+    uint32_t *wlevel;      /* per place in s->seq: its wave */
     uint32_t *wstart;      /* wave w is wlist[wstart[w], wstart[w + 1]) */
     uint32_t *wcur;        /* scratch of the bucketing */
     struct wphase {
@@ -126,8 +127,9 @@ struct rt_solver {
     size_t nwave, nphase;
     uint32_t *wlast; /* per body: 1 + the last wave that touched it */
     size_t wcaps[6]; /* of the six arrays above (each grows on its own) */
-    sman *seq;       /* the manifolds in s->order (resting builds it) */
-    spoint *p2;      /* the points copied into the sweeps' order (then swapped with p) */
+    sman *seq;       /* the manifolds with points, in s->order (sweep_order builds it) */
+    size_t nseq;
+    spoint *p2; /* the points copied into the sweeps' order (then swapped with p) */
     size_t p2_cap;
     uint32_t *busy; /* per body: 1 + the last velocity sweep in which its impulses still changed */
     size_t visits;  /* manifolds visited by this step's resting sweeps */
@@ -942,13 +944,8 @@ static unsigned resting(rt_solver *s, const rt_contact_world *cw, double dt, dou
         if (p->ib != RT_NONE && s->b[p->ib].wrest == 0) s->b[p->ib].wrest = arc * dt;
     }
     patches(s, cw);
-    for (size_t oi = 0; oi < cw->nman[k]; oi++) {
-        uint32_t m = s->order[oi];
-        sman *mm = &s->seq[oi];
-        mm->first = s->mfirst[m], mm->count = s->mcount[m], mm->patch = s->mpatch[m];
-        mm->ia = mm->count ? s->p[mm->first].ia : RT_NONE;
-        mm->ib = mm->count ? s->p[mm->first].ib : RT_NONE;
-    }
+    for (size_t j = 0; j < s->nseq; j++)
+        s->seq[j].patch = s->mpatch[s->seq[j].m];
     for (size_t i = 0; i < s->nb; i++)
         s->busy[i] = 0;
     /* Warm start: last step's impulses, scaled to this step's length, in the manifolds' key
@@ -983,8 +980,8 @@ static unsigned resting(rt_solver *s, const rt_contact_world *cw, double dt, dou
     unsigned it = 0;
     while (it < 2 * least) {
         double change = 0;
-        for (size_t oi = 0; oi < cw->nman[k]; oi++)
-            change = fmax(change, rest_manifold(s, &s->seq[oi], it, least, &s->visits));
+        for (size_t j = 0; j < s->nseq; j++)
+            change = fmax(change, rest_manifold(s, &s->seq[j], it, least, &s->visits));
         it++;
         if (it >= least && change <= REST_TOL) break;
     }
@@ -1043,10 +1040,17 @@ static void order_manifolds(rt_solver *s, const npsoff_env *env, const rt_contac
  * visit points manifold by manifold, in s->order or (the warm start) in key order. */
 static void sweep_order(rt_solver *s, const rt_contact_world *cw) {
     size_t n = cw->nman[cw->cur], at = 0;
+    s->nseq = 0;
     for (size_t oi = 0; oi < n; oi++) {
         uint32_t m = s->order[oi], c = s->mcount[m];
         memcpy(&s->p2[at], &s->p[s->mfirst[m]], c * sizeof *s->p2);
         s->mfirst[m] = (uint32_t)at;
+        if (c) {
+            /* The sweeps' record of it (its patch is known after the resting pass's set-up). */
+            sman *mm = &s->seq[s->nseq++];
+            mm->m = m, mm->first = (uint32_t)at, mm->count = c, mm->patch = RT_NONE;
+            mm->ia = s->p2[at].ia, mm->ib = s->p2[at].ib;
+        }
         at += c;
     }
     spoint *t = s->p;
@@ -1105,8 +1109,7 @@ static double push_manifold(rt_solver *s, const sman *mm) {
  * result is the one thread's bit for bit (not a graph colouring, which would change the
  * order and so the results).  Consecutive waves too small to split are run together by part
  * 0 (a phase); the threads wait for each other after each phase. */
-static void waves_build(rt_solver *s, const rt_contact_world *cw, unsigned parts, size_t least) {
-    size_t n = cw->nman[cw->cur];
+static void waves_build(rt_solver *s, unsigned parts, size_t least) {
     s->waves = false;
     s->nwave = s->nphase = 0;
     if (parts < 2 || s->np < least) return;
@@ -1117,11 +1120,9 @@ static void waves_build(rt_solver *s, const rt_contact_world *cw, unsigned parts
     for (size_t i = 0; i < s->nb; i++)
         s->wlast[i] = 0;
     uint32_t top = 0;
+    size_t n = s->nseq;
     for (size_t oi = 0; oi < n; oi++) {
-        uint32_t m = s->order[oi];
-        s->wlevel[oi] = RT_NONE;
-        if (!s->mcount[m]) continue;
-        uint32_t ia = s->p[s->mfirst[m]].ia, ib = s->p[s->mfirst[m]].ib, w = 0;
+        uint32_t ia = s->seq[oi].ia, ib = s->seq[oi].ib, w = 0;
         if (ia != RT_NONE && s->wlast[ia] > w) w = s->wlast[ia];
         if (ib != RT_NONE && s->wlast[ib] > w) w = s->wlast[ib];
         s->wlevel[oi] = w;
@@ -1244,7 +1245,6 @@ static unsigned waves_run(rt_solver *s, int kind, unsigned least, unsigned most,
 
 static unsigned penetration(rt_solver *s, const rt_contact_world *cw, double dt) {
     const double slop = cw->def.slop, most = cw->def.push_speed * dt;
-    int k = cw->cur;
     /* Each point's goal: the slop, or push_speed dt out from where it is now when that is
      * deeper.  The goal bounds how fast a point comes out, not the impulse it may use: a bound
      * on the impulse (as this pass had) lets the pushes of a pile's other contacts win over a
@@ -1256,8 +1256,8 @@ static unsigned penetration(rt_solver *s, const rt_contact_world *cw, double dt)
     unsigned it = 0;
     while (it < cw->def.position_iterations) {
         double moved = 0; /* the largest correction of this sweep, m */
-        for (size_t oi = 0; oi < cw->nman[k]; oi++)
-            moved = fmax(moved, push_manifold(s, &s->seq[oi]));
+        for (size_t j = 0; j < s->nseq; j++)
+            moved = fmax(moved, push_manifold(s, &s->seq[j]));
         it++;
         /* Converged: no point moved by more than a tenth of the slop (a pile that has settled
          * stops after one sweep that finds nothing to do). */
@@ -1376,7 +1376,7 @@ void rt_contact_solve(npsoff_env *env, rt_contact_world *cw, double dt) {
     /* By waves from WAVE_POINTS points, or from the environment's parallel_min (the tests run
      * small piles by waves with it). */
     s->forced = env->parallel_min != 0;
-    waves_build(s, cw, rt_pool_parts(env->pool), env->parallel_min ? env->parallel_min : WAVE_POINTS);
+    waves_build(s, rt_pool_parts(env->pool), env->parallel_min ? env->parallel_min : WAVE_POINTS);
     s->visits = 0;
     cw->stats.rest_sweeps = resting(s, cw, dt, integrator_arc(env->integrator));
     cw->stats.push_sweeps = penetration(s, cw, dt);
