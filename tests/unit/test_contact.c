@@ -234,6 +234,44 @@ static void test_box_rest(void **state) {
     npsoff_env_destroy(env);
 }
 
+/* The solver's statistics of a step (npsoff_contact_stats: rest_sweeps, push_sweeps,
+ * manifolds, rest_visits).  A box resting on the ground, before it sleeps: one manifold,
+ * velocity_iterations sweeps (converged: no extra ones), one position sweep (nothing to push),
+ * and every sweep visits its manifold.  Ten stacked boxes: at least the least sweeps and at
+ * most twice, each visiting at least every touching manifold. */
+static void test_solver_stats(void **state) {
+    (void)state;
+    const npsoff_contact_def cd = npsoff_contact_default_def();
+    npsoff_env *env = env_new(1, true);
+    assert_int_equal(npsoff_env_add_ground(env, 0, NULL), NPSOFF_OK);
+    const double h[3] = {0.5, 0.25, 0.4}, p[3] = {1, 0.25, -2};
+    box(env, p, NULL, h, 10, 0.5, 0.5);
+    steps(env, 20, 0.01);
+    npsoff_contact_stats st;
+    npsoff_env_contact_stats_get(env, &st);
+    assert_int_equal(st.manifolds, 1);
+    assert_int_equal(st.rest_sweeps, cd.velocity_iterations);
+    assert_int_equal(st.push_sweeps, 1);
+    assert_int_equal(st.rest_visits, cd.velocity_iterations);
+    npsoff_env_destroy(env);
+    env = env_new(1, true);
+    assert_int_equal(npsoff_env_add_ground(env, 0, NULL), NPSOFF_OK);
+    const double hs[3] = {0.5, 0.25, 0.5};
+    for (int i = 0; i < 10; i++) {
+        const double ps[3] = {0, 0.25 + 0.5 * i, 0};
+        box(env, ps, NULL, hs, 5, 0.3, 0.6);
+    }
+    steps(env, 5, 0.01);
+    npsoff_env_contact_stats_get(env, &st);
+    assert_true(st.touching >= 10);
+    assert_true(st.manifolds >= st.touching);
+    assert_true(st.rest_sweeps >= cd.velocity_iterations && st.rest_sweeps <= 2 * cd.velocity_iterations);
+    assert_true(st.push_sweeps >= 1 && st.push_sweeps <= cd.position_iterations);
+    assert_true(st.rest_visits >= (size_t)cd.velocity_iterations * st.touching);
+    assert_true(st.rest_visits <= (size_t)st.rest_sweeps * st.manifolds);
+    npsoff_env_destroy(env);
+}
+
 /* Ten boxes stacked on the ground stay stacked for 10 s: none moves sideways more than 1 mm
  * or sinks more than the slop of each contact below it and 1 mm, the stack sleeps, and from 1 s
  * on nothing moves. */
@@ -1491,6 +1529,7 @@ int main(void) {
         cmocka_unit_test(test_ball_apex),
         cmocka_unit_test(test_ball_energy),
         cmocka_unit_test(test_box_rest),
+        cmocka_unit_test(test_solver_stats),
         cmocka_unit_test(test_box_stack),
         cmocka_unit_test(test_turned_tower),
         cmocka_unit_test(test_leaning_tower),
