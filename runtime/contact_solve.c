@@ -24,50 +24,63 @@
 #include "../common/alloc.h"
 #include "contact_internal.h"
 
+/* A body of the solver.  The fields the sweeps read and write come first, together (two cache
+ * lines); the sweeps visit the bodies in no memory order. */
 typedef struct sbody {
+    double im, iw[6]; /* inverse mass, inverse inertia (world, symmetric) */
+    rt_v3 v, w;       /* velocity and angular velocity at the end of the step, world */
+    rt_v3 dx, dth;    /* position and orientation (rotation vector, world) corrections */
+    double wrest;     /* the position its resting impulses buy, per unit velocity (s) */
+    bool near_rest;   /* it started the step slower than ten times sleep_speed */
+    bool kinematic;   /* moved by the program: infinite mass, never written */
+    bool round;       /* a sphere or an ellipsoid: it rolls, and rolling resistance holds it */
     uint32_t col;
-    double im, iw[6];     /* inverse mass, inverse inertia (world, symmetric) */
-    rt_v3 v, w;           /* velocity and angular velocity at the end of the step, world */
     rt_v3 v0, w0, c0, c1; /* at the start; centres of mass at the start and the end */
     rt_m3 r0, r1;         /* world from principal at the start and the end */
-    rt_v3 dx, dth;        /* position and orientation (rotation vector, world) corrections */
     double timp;          /* the latest time of impact that changed it this step */
     double reach;         /* the farthest point of its shape from its centre of mass */
-    double wrest;         /* the position its resting impulses buy, per unit velocity (s) */
-    bool kinematic;       /* moved by the program: infinite mass, never written */
-    bool round;           /* a sphere or an ellipsoid: it rolls, and rolling resistance holds it */
     double moved;         /* how fast it moved over the step (m/s, its farthest point) */
-    unsigned busy;        /* 1 + the last velocity sweep in which its impulses still changed */
-    bool near_rest;       /* it started the step slower than ten times sleep_speed */
 } sbody;
 
+/* A contact point of the solver.  The fields the resting and position sweeps use come first,
+ * together (five cache lines of its nine); the impacts' and the set-up's after them. */
 typedef struct spoint {
     uint32_t ia, ib; /* solver bodies, RT_NONE for one that does not move */
-    uint32_t pt;     /* its point in pts[cur] */
+    bool rests;      /* at or below zero separation after the impacts: it holds */
+    bool spec;       /* apart at the end of the step: held only from going below zero (speculative) */
+    bool patched;    /* its friction is its manifold's patch's */
+    bool act, impact;
     rt_v3 ra, rb, n, t1, t2;
     double mn, mt1, mt2; /* effective masses */
+    double mu;
+    double ln, lt1, lt2; /* resting impulses */
     double d1;           /* separation at the end of the free step */
+    double lp;           /* penetration's pseudo-impulse */
+    double goal;         /* the separation the position pass pushes it to (<= -slop) */
+    double roll;         /* rolling resistance times the rolling body's lever (m), 0 for none */
+    rt_v3 lr;            /* rolling resistance's angular impulse on a, world (N m s) */
+    double rk[6];        /* the inverse of the two bodies' inverse inertias summed (symmetric) */
+    uint32_t pt;         /* its point in pts[cur] */
     double tau, speed, still;
     double offn, offt1, offt2; /* end velocity less the velocity at tau, of the free motion */
     /* The lever arms and effective masses of the impact, at its time (the two bodies' points
      * meet there, so the impulse keeps angular momentum) and of resting contact, at the end. */
     rt_v3 ira, irb, rra, rrb;
     double imn, imt1, imt2, rmn, rmt1, rmt2;
-    double e, mu, wrest;   /* the pair's elasticity (0 when its hops end within the step) */
+    double e, wrest;       /* the pair's elasticity (0 when its hops end within the step) */
     double taue;           /* the impulse's time: its tau, or a later impact of either body */
-    double ln, lt1, lt2;   /* resting impulses */
     double li, lit1, lit2; /* impact impulses (this round's) */
     double ai, ait1, ait2; /* and their sums over the rounds */
-    double lp;             /* penetration's pseudo-impulse */
-    double goal;           /* the separation the position pass pushes it to (<= -slop) */
-    bool act, impact;
-    bool rests;   /* at or below zero separation after the impacts: it holds */
-    bool patched; /* its friction is its manifold's patch's */
-    bool spec;    /* apart at the end of the step: held only from going below zero (speculative) */
-    double roll;  /* rolling resistance times the rolling body's lever (m), 0 for none */
-    rt_v3 lr;     /* rolling resistance's angular impulse on a, world (N m s) */
-    double rk[6]; /* the inverse of the two bodies' inverse inertias summed (symmetric) */
 } spoint;
+
+/* A manifold as the sweeps visit it: its points, its bodies and its patch, in one record, the
+ * records in the sweeps' order (the manifolds' own arrays are in key order, which is not). */
+typedef struct sman {
+    uint32_t m;            /* the manifold */
+    uint32_t first, count; /* its points in s->p */
+    uint32_t ia, ib;       /* its bodies (RT_NONE for one that does not move) */
+    uint32_t patch;        /* its patch, or RT_NONE */
+} sman;
 
 /* Resting friction of a manifold of two or more points, at their centre: two directions and a
  * twist about the normal, bounded by mu times the points' normal impulses (the twist by that
@@ -103,8 +116,8 @@ struct rt_solver {
     bool waves;            /* this step's sweeps run by phases */
     bool forced;           /* by npsoff_env_def.parallel_min: never backs off */
     unsigned wave_backoff; /* steps left that sweep on one thread (the threads were late) */
-    uint32_t *wlist;       /* the manifolds wave by wave, each wave in the order of s->order */
-    uint32_t *wlevel;      /* per place in s->order: its wave, or RT_NONE (no points) */
+    uint32_t *wlist;       /* places in s->seq wave by wave, each wave in the order of s->seq */
+    uint32_t *wlevel;      /* per place in s->seq: its wave */
     uint32_t *wstart;      /* wave w is wlist[wstart[w], wstart[w + 1]) */
     uint32_t *wcur;        /* scratch of the bucketing */
     struct wphase {
@@ -114,6 +127,13 @@ struct rt_solver {
     size_t nwave, nphase;
     uint32_t *wlast; /* per body: 1 + the last wave that touched it */
     size_t wcaps[6]; /* of the six arrays above (each grows on its own) */
+    sman *seq;       /* the manifolds with points, in s->order (sweep_order builds it) */
+    size_t nseq;
+    spoint *p2; /* the points copied into the sweeps' order (then swapped with p) */
+    size_t p2_cap;
+    uint32_t *busy; /* per body: 1 + the last velocity sweep in which its impulses still changed */
+    size_t visits;  /* manifolds visited by this step's resting sweeps */
+    size_t seq_cap, busy_cap;
 };
 
 npsoff_status rt_solver_reserve(rt_solver **sp, size_t bodies, size_t points, size_t manifolds) {
@@ -141,7 +161,10 @@ npsoff_status rt_solver_reserve(rt_solver **sp, size_t bodies, size_t points, si
         common_grow((void **)&s->wstart, &s->wcaps[2], manifolds + 2, sizeof *s->wstart) != 0 ||
         common_grow((void **)&s->wcur, &s->wcaps[3], manifolds + 2, sizeof *s->wcur) != 0 ||
         common_grow((void **)&s->phase, &s->wcaps[4], manifolds + 1, sizeof *s->phase) != 0 ||
-        common_grow((void **)&s->wlast, &s->wcaps[5], bodies + 1, sizeof *s->wlast) != 0)
+        common_grow((void **)&s->wlast, &s->wcaps[5], bodies + 1, sizeof *s->wlast) != 0 ||
+        common_grow((void **)&s->seq, &s->seq_cap, manifolds + 1, sizeof *s->seq) != 0 ||
+        common_grow((void **)&s->busy, &s->busy_cap, bodies + 1, sizeof *s->busy) != 0 ||
+        common_grow((void **)&s->p2, &s->p2_cap, points + 1, sizeof *s->p2) != 0)
         return NPSOFF_ERR_NOMEM;
     s->bcap = bc < bc2 ? (bc < bc3 ? bc : bc3) : (bc2 < bc3 ? bc2 : bc3);
     s->pcap = pc;
@@ -172,6 +195,9 @@ void rt_solver_free(rt_solver *s) {
     common_free(s->wcur);
     common_free(s->phase);
     common_free(s->wlast);
+    common_free(s->seq);
+    common_free(s->busy);
+    common_free(s->p2);
     common_free(s);
 }
 
@@ -827,23 +853,24 @@ enum {
     WAVE_PUSH = 1
 };
 
-static void waves_run(rt_solver *s, int kind, unsigned least, unsigned most, double done);
+static unsigned waves_run(rt_solver *s, int kind, unsigned least, unsigned most, double done);
 
-/* Sweep it of the resting pass over manifold m: its largest change of a normal velocity. */
-static double rest_manifold(rt_solver *s, uint32_t m, unsigned it, unsigned least) {
-    if (!s->mcount[m]) return 0;
-    uint32_t ia = s->p[s->mfirst[m]].ia, ib = s->p[s->mfirst[m]].ib;
+/* Sweep it of the resting pass over a manifold: its largest change of a normal velocity. */
+static double rest_manifold(rt_solver *s, const sman *mm, unsigned it, unsigned least, size_t *visits) {
+    if (!mm->count) return 0;
+    uint32_t ia = mm->ia, ib = mm->ib;
     /* Past the least sweeps, only where something changed in the last one. */
-    if (it >= least && !(ia != RT_NONE && s->b[ia].busy >= it) && !(ib != RT_NONE && s->b[ib].busy >= it))
+    if (it >= least && !(ia != RT_NONE && s->busy[ia] >= it) && !(ib != RT_NONE && s->busy[ib] >= it))
         return 0;
+    ++*visits;
     double mc = 0;
-    if (s->mpatch[m] != RT_NONE) {
-        patch_solve(s, &s->patch[s->mpatch[m]]);
-        for (uint32_t q = s->mfirst[m]; q < s->mfirst[m] + s->mcount[m]; q++)
+    if (mm->patch != RT_NONE) {
+        patch_solve(s, &s->patch[mm->patch]);
+        for (uint32_t q = mm->first; q < mm->first + mm->count; q++)
             if (s->p[q].roll > 0 && (s->p[q].rests || s->p[q].spec)) roll_solve(s, &s->p[q]);
-        mc = block_normal(s, s->mfirst[m], s->mcount[m]);
+        mc = block_normal(s, mm->first, mm->count);
     } else {
-        for (uint32_t q = s->mfirst[m]; q < s->mfirst[m] + s->mcount[m]; q++) {
+        for (uint32_t q = mm->first; q < mm->first + mm->count; q++) {
             spoint *p = &s->p[q];
             if (!p->rests && !p->spec) continue;
             rt_v3 rv = rel_vel(s, p);
@@ -859,13 +886,13 @@ static double rest_manifold(rt_solver *s, uint32_t m, unsigned it, unsigned leas
         }
     }
     if (mc > REST_TOL) {
-        if (ia != RT_NONE && s->b[ia].near_rest) s->b[ia].busy = it + 1;
-        if (ib != RT_NONE && s->b[ib].near_rest) s->b[ib].busy = it + 1;
+        if (ia != RT_NONE && s->b[ia].near_rest) s->busy[ia] = it + 1;
+        if (ib != RT_NONE && s->b[ib].near_rest) s->busy[ib] = it + 1;
     }
     return mc;
 }
 
-static void resting(rt_solver *s, const rt_contact_world *cw, double dt, double arc) {
+static unsigned resting(rt_solver *s, const rt_contact_world *cw, double dt, double arc) {
     double ratio = cw->dt_prev > 0 ? dt / cw->dt_prev : 1;
     /* The position a resting impulse buys, one weight for each manifold: enough that its
      * points end the step at zero separation as their velocity there ends at zero (d / vn: dt / 2
@@ -917,20 +944,28 @@ static void resting(rt_solver *s, const rt_contact_world *cw, double dt, double 
         if (p->ib != RT_NONE && s->b[p->ib].wrest == 0) s->b[p->ib].wrest = arc * dt;
     }
     patches(s, cw);
-    /* Warm start: last step's impulses, scaled to this step's length. */
-    for (size_t q = 0; q < s->np; q++) {
-        spoint *p = &s->p[q];
-        if (!p->rests && !p->spec) continue;
-        p->ln *= ratio, p->lt1 *= ratio, p->lt2 *= ratio;
-        friction_clamp(&p->lt1, &p->lt2, p->mu * p->ln);
-        apply_rest(s, p,
-                   v3_add(v3_scale(p->n, p->ln), v3_add(v3_scale(p->t1, p->lt1), v3_scale(p->t2, p->lt2))));
-        if (p->roll > 0) {
-            p->lr = v3_scale(p->lr, ratio);
-            roll_clamp(&p->lr, p->roll * p->ln);
-            roll_apply(s, p, p->lr);
+    for (size_t j = 0; j < s->nseq; j++)
+        s->seq[j].patch = s->mpatch[s->seq[j].m];
+    for (size_t i = 0; i < s->nb; i++)
+        s->busy[i] = 0;
+    /* Warm start: last step's impulses, scaled to this step's length, in the manifolds' key
+     * order (their points lie in the sweeps' order: sweep_order), as the impulses' sums on each
+     * body depend on the order they are added in. */
+    for (size_t m = 0, q = 0; m < cw->nman[k]; m++)
+        for (q = s->mfirst[m]; q < s->mfirst[m] + s->mcount[m]; q++) {
+            spoint *p = &s->p[q];
+            if (!p->rests && !p->spec) continue;
+            p->ln *= ratio, p->lt1 *= ratio, p->lt2 *= ratio;
+            friction_clamp(&p->lt1, &p->lt2, p->mu * p->ln);
+            apply_rest(
+                s, p,
+                v3_add(v3_scale(p->n, p->ln), v3_add(v3_scale(p->t1, p->lt1), v3_scale(p->t2, p->lt2))));
+            if (p->roll > 0) {
+                p->lr = v3_scale(p->lr, ratio);
+                roll_clamp(&p->lr, p->roll * p->ln);
+                roll_apply(s, p, p->lr);
+            }
         }
-    }
     for (size_t i = 0; i < s->npatch; i++) {
         spatch *t = &s->patch[i];
         t->lt1 *= ratio, t->lt2 *= ratio, t->ltw *= ratio;
@@ -941,16 +976,16 @@ static void resting(rt_solver *s, const rt_contact_world *cw, double dt, double 
      * with ten sweeps a step and sleeps within a second with twenty (docs/contact.md 5); a pile
      * that has converged stops at the least. */
     const unsigned least = cw->def.velocity_iterations;
-    if (s->waves) {
-        waves_run(s, WAVE_REST, least, 2 * least, REST_TOL);
-        return;
-    }
-    for (unsigned it = 0; it < 2 * least; it++) {
+    if (s->waves) return waves_run(s, WAVE_REST, least, 2 * least, REST_TOL);
+    unsigned it = 0;
+    while (it < 2 * least) {
         double change = 0;
-        for (size_t oi = 0; oi < cw->nman[k]; oi++)
-            change = fmax(change, rest_manifold(s, s->order[oi], it, least));
-        if (it + 1 >= least && change <= REST_TOL) break;
+        for (size_t j = 0; j < s->nseq; j++)
+            change = fmax(change, rest_manifold(s, &s->seq[j], it, least, &s->visits));
+        it++;
+        if (it >= least && change <= REST_TOL) break;
     }
+    return it;
 }
 
 static double sep_now(const rt_solver *s, const spoint *p) {
@@ -1000,14 +1035,40 @@ static void order_manifolds(rt_solver *s, const npsoff_env *env, const rt_contac
     }
 }
 
-/* A sweep of the position pass over manifold m: its largest correction, m. */
-static double push_manifold(rt_solver *s, uint32_t m) {
+/* The points copied into the order the sweeps visit their manifolds, so that a sweep reads
+ * them in memory order.  Nothing the solver computes depends on where a point lies: the passes
+ * visit points manifold by manifold, in s->order or (the warm start) in key order. */
+static void sweep_order(rt_solver *s, const rt_contact_world *cw) {
+    size_t n = cw->nman[cw->cur], at = 0;
+    s->nseq = 0;
+    for (size_t oi = 0; oi < n; oi++) {
+        uint32_t m = s->order[oi], c = s->mcount[m];
+        memcpy(&s->p2[at], &s->p[s->mfirst[m]], c * sizeof *s->p2);
+        s->mfirst[m] = (uint32_t)at;
+        if (c) {
+            /* The sweeps' record of it (its patch is known after the resting pass's set-up). */
+            sman *mm = &s->seq[s->nseq++];
+            mm->m = m, mm->first = (uint32_t)at, mm->count = c, mm->patch = RT_NONE;
+            mm->ia = s->p2[at].ia, mm->ib = s->p2[at].ib;
+        }
+        at += c;
+    }
+    spoint *t = s->p;
+    s->p = s->p2;
+    s->p2 = t;
+    size_t tc = s->pcap;
+    s->pcap = s->p2_cap;
+    s->p2_cap = tc;
+}
+
+/* A sweep of the position pass over a manifold: its largest correction, m. */
+static double push_manifold(rt_solver *s, const sman *mm) {
     double moved = 0;
-    if (s->mpatch[m] != RT_NONE) {
+    if (mm->patch != RT_NONE) {
         /* A face on a face: its points' pushes solved together, as its normal impulses are
          * (block_normal), so that pushing out does not turn it. */
         spoint *pt[BLOCK];
-        int n = block_points(s, s->mfirst[m], s->mcount[m], pt);
+        int n = block_points(s, mm->first, mm->count, pt);
         double now[BLOCK] = {0}, old[BLOCK] = {0}, x[BLOCK];
         bool deep = false;
         for (int i = 0; i < n; i++) {
@@ -1026,7 +1087,7 @@ static double push_manifold(rt_solver *s, uint32_t m) {
         }
         /* not positive definite: point by point below */
     }
-    for (uint32_t q = s->mfirst[m]; q < s->mfirst[m] + s->mcount[m]; q++) {
+    for (uint32_t q = mm->first; q < mm->first + mm->count; q++) {
         spoint *p = &s->p[q];
         double c = sep_now(s, p) - p->goal;
         if (c >= 0 && p->lp == 0) continue;
@@ -1048,8 +1109,7 @@ static double push_manifold(rt_solver *s, uint32_t m) {
  * result is the one thread's bit for bit (not a graph colouring, which would change the
  * order and so the results).  Consecutive waves too small to split are run together by part
  * 0 (a phase); the threads wait for each other after each phase. */
-static void waves_build(rt_solver *s, const rt_contact_world *cw, unsigned parts, size_t least) {
-    size_t n = cw->nman[cw->cur];
+static void waves_build(rt_solver *s, unsigned parts, size_t least) {
     s->waves = false;
     s->nwave = s->nphase = 0;
     if (parts < 2 || s->np < least) return;
@@ -1060,11 +1120,9 @@ static void waves_build(rt_solver *s, const rt_contact_world *cw, unsigned parts
     for (size_t i = 0; i < s->nb; i++)
         s->wlast[i] = 0;
     uint32_t top = 0;
+    size_t n = s->nseq;
     for (size_t oi = 0; oi < n; oi++) {
-        uint32_t m = s->order[oi];
-        s->wlevel[oi] = RT_NONE;
-        if (!s->mcount[m]) continue;
-        uint32_t ia = s->p[s->mfirst[m]].ia, ib = s->p[s->mfirst[m]].ib, w = 0;
+        uint32_t ia = s->seq[oi].ia, ib = s->seq[oi].ib, w = 0;
         if (ia != RT_NONE && s->wlast[ia] > w) w = s->wlast[ia];
         if (ib != RT_NONE && s->wlast[ib] > w) w = s->wlast[ib];
         s->wlevel[oi] = w;
@@ -1081,7 +1139,7 @@ static void waves_build(rt_solver *s, const rt_contact_world *cw, unsigned parts
     for (uint32_t w = 0; w < top; w++)
         s->wcur[w] = s->wstart[w];
     for (size_t oi = 0; oi < n; oi++)
-        if (s->wlevel[oi] != RT_NONE) s->wlist[s->wcur[s->wlevel[oi]]++] = s->order[oi];
+        if (s->wlevel[oi] != RT_NONE) s->wlist[s->wcur[s->wlevel[oi]]++] = (uint32_t)oi;
     for (uint32_t w = 0; w < top; w++) {
         uint32_t lo = s->wstart[w], hi = s->wstart[w + 1];
         bool split = hi - lo >= (least < WAVE_SPLIT ? least : WAVE_SPLIT);
@@ -1125,6 +1183,8 @@ typedef struct wave_job {
     wave_barrier bar;
     double part[2][RT_MAX_THREADS]; /* each part's largest change, by sweep parity */
     unsigned late[RT_MAX_THREADS];  /* each part's waits that had to yield */
+    unsigned sweeps;                /* the sweeps run (part 0's count: all parts run the same) */
+    size_t visits[RT_MAX_THREADS];  /* each part's manifolds visited by the resting sweeps */
 } wave_job;
 
 static void wave_part(void *ctx, unsigned part, unsigned nparts) {
@@ -1143,8 +1203,9 @@ static void wave_part(void *ctx, unsigned part, unsigned nparts) {
                 lo = hi;
             }
             for (size_t i = lo; i < hi; i++)
-                mine = fmax(mine, job->kind == WAVE_REST ? rest_manifold(s, s->wlist[i], it, job->least)
-                                                         : push_manifold(s, s->wlist[i]));
+                mine = fmax(mine, job->kind == WAVE_REST ? rest_manifold(s, &s->seq[s->wlist[i]], it,
+                                                                         job->least, &job->visits[part])
+                                                         : push_manifold(s, &s->seq[s->wlist[i]]));
             if (f + 1 < s->nphase) job->late[part] += barrier_wait(&job->bar);
         }
         job->part[it & 1][part] = mine;
@@ -1152,13 +1213,14 @@ static void wave_part(void *ctx, unsigned part, unsigned nparts) {
         double all = 0;
         for (unsigned p = 0; p < nparts; p++)
             all = fmax(all, job->part[it & 1][p]);
+        if (part == 0) job->sweeps = it + 1;
         if (it + 1 >= job->least && all <= job->done) break;
     }
 }
 
 /* The sweeps of a pass by waves on the pool's threads (resting: least to twice least sweeps;
  * position: up to most). */
-static void waves_run(rt_solver *s, int kind, unsigned least, unsigned most, double done) {
+static unsigned waves_run(rt_solver *s, int kind, unsigned least, unsigned most, double done) {
     wave_job job;
     memset(&job, 0, sizeof job);
     job.s = s;
@@ -1176,11 +1238,13 @@ static void waves_run(rt_solver *s, int kind, unsigned least, unsigned most, dou
     for (unsigned p = 0; p < job.bar.n; p++)
         late += job.late[p];
     if (late > WAVE_LATE) s->wave_backoff = WAVE_BACKOFF;
+    for (unsigned p = 0; p < job.bar.n; p++)
+        s->visits += job.visits[p];
+    return job.sweeps;
 }
 
-static void penetration(rt_solver *s, const rt_contact_world *cw, double dt) {
+static unsigned penetration(rt_solver *s, const rt_contact_world *cw, double dt) {
     const double slop = cw->def.slop, most = cw->def.push_speed * dt;
-    int k = cw->cur;
     /* Each point's goal: the slop, or push_speed dt out from where it is now when that is
      * deeper.  The goal bounds how fast a point comes out, not the impulse it may use: a bound
      * on the impulse (as this pass had) lets the pushes of a pile's other contacts win over a
@@ -1188,18 +1252,18 @@ static void penetration(rt_solver *s, const rt_contact_world *cw, double dt) {
      * (docs/contact.md 5). */
     for (size_t q = 0; q < s->np; q++)
         s->p[q].goal = fmin(-slop, sep_now(s, &s->p[q]) + most);
-    if (s->waves) {
-        waves_run(s, WAVE_PUSH, 0, cw->def.position_iterations, 0.1 * slop);
-        return;
-    }
-    for (unsigned it = 0; it < cw->def.position_iterations; it++) {
+    if (s->waves) return waves_run(s, WAVE_PUSH, 0, cw->def.position_iterations, 0.1 * slop);
+    unsigned it = 0;
+    while (it < cw->def.position_iterations) {
         double moved = 0; /* the largest correction of this sweep, m */
-        for (size_t oi = 0; oi < cw->nman[k]; oi++)
-            moved = fmax(moved, push_manifold(s, s->order[oi]));
+        for (size_t j = 0; j < s->nseq; j++)
+            moved = fmax(moved, push_manifold(s, &s->seq[j]));
+        it++;
         /* Converged: no point moved by more than a tenth of the slop (a pile that has settled
          * stops after one sweep that finds nothing to do). */
         if (moved <= 0.1 * slop) break;
     }
+    return it;
 }
 
 /* The bodies' new state into the hot record. */
@@ -1307,13 +1371,15 @@ void rt_contact_solve(npsoff_env *env, rt_contact_world *cw, double dt) {
         p->ra = p->rra, p->rb = p->rrb, p->mn = p->rmn, p->mt1 = p->rmt1, p->mt2 = p->rmt2;
     }
     order_manifolds(s, env, cw);
+    sweep_order(s, cw);
     s->pool = env->pool;
     /* By waves from WAVE_POINTS points, or from the environment's parallel_min (the tests run
      * small piles by waves with it). */
     s->forced = env->parallel_min != 0;
-    waves_build(s, cw, rt_pool_parts(env->pool), env->parallel_min ? env->parallel_min : WAVE_POINTS);
-    resting(s, cw, dt, integrator_arc(env->integrator));
-    penetration(s, cw, dt);
+    waves_build(s, rt_pool_parts(env->pool), env->parallel_min ? env->parallel_min : WAVE_POINTS);
+    s->visits = 0;
+    cw->stats.rest_sweeps = resting(s, cw, dt, integrator_arc(env->integrator));
+    cw->stats.push_sweeps = penetration(s, cw, dt);
     write_back(env, cw, s);
     /* What each point did, for the events, warm starting and damage. */
     for (size_t q = 0; q < s->np; q++) {
@@ -1342,6 +1408,8 @@ void rt_contact_solve(npsoff_env *env, rt_contact_world *cw, double dt) {
         mf->ptw = t->ltw;
     }
     cw->stats.colors = s->waves ? (unsigned)s->nwave : 1;
+    cw->stats.rest_visits = s->visits;
+    cw->stats.manifolds = cw->nman[k];
 }
 
 /* ---- sleep ---- */
