@@ -531,6 +531,7 @@ mover_drive *mover_drive_new(mover_doc *const *docs, size_t ndocs, const mover_d
     if (!d) return NULL;
     d->setup = setup ? *setup : mover_drive_default_setup();
     d->speed = 1;
+    d->budget_ns = MOVER_STEP_BUDGET_NS;
     npsoff_script_init(&d->script);
     fresh(d, docs, ndocs);
     return d;
@@ -656,9 +657,9 @@ uint64_t mover_drive_advance(mover_drive *d, int64_t now_ns) {
     while (d->step < want) {
         if (!mover_drive_step(d, 1, why, sizeof why)) break;
         done++;
-        /* A step slower than real time cannot catch up: after 50 ms in one call, it lets the
-         * server breathe, and plays from here as if no time had passed. */
-        if ((done & 15) == 0 && wall_ns() - t0 > 50000000LL) {
+        /* A step slower than real time cannot catch up: after the budget in one call, it lets
+         * the server breathe, and plays from here as if no time had passed. */
+        if (d->budget_ns > 0 && (done & 15) == 0 && wall_ns() - t0 > d->budget_ns) {
             d->behind = true;
             break;
         }

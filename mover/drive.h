@@ -26,6 +26,9 @@
 /* How far a drive may fall behind real time before it stops catching up (it then says so): a
  * process stopped for a while plays on from where it was, not at once through the time missed. */
 #define MOVER_MAX_LAG_NS 1000000000LL
+/* The wall time one advance may spend stepping before it lets the server breathe (a step slower
+ * than real time cannot catch up; the drive then plays from there as if no time had passed). */
+#define MOVER_STEP_BUDGET_NS 50000000LL
 
 typedef struct mover_drive_setup {
     size_t doc; /* the driven document */
@@ -101,7 +104,8 @@ typedef struct mover_drive {
     double speed;
     int64_t anchor_ns;
     uint64_t anchor_step;
-    bool behind; /* could not keep up with real time (it then plays slower) */
+    bool behind;       /* could not keep up with real time (it then plays slower) */
+    int64_t budget_ns; /* MOVER_STEP_BUDGET_NS; 0: none (a caller that sets the time itself) */
     /* the recording of states: per step, per recorded object, its sample and detail */
     double *rec;
     size_t rec_stride; /* doubles per step */

@@ -55,6 +55,9 @@ static int setup(void **state) {
     }
     mover_app_init(&app, docs, 2);
     if (!app.drive || !app.drive->env) return -1;
+    /* The tests set the time themselves: no wall-clock budget may cut an advance short (under
+     * load, a budget of 50 ms took 64 steps of 100; test_step_budget tests the budget). */
+    app.drive->budget_ns = 0;
     *state = &app;
     return 0;
 }
@@ -126,6 +129,33 @@ static npsoff_sample sample_of(const mover_drive *d, size_t obj) {
 }
 
 /* ---- the clock ---- */
+
+/* The wall-clock budget of one advance: with 1 ns, the advance stops at its first check (16
+ * steps), says it fell behind, and plays on from there as if no time had passed; with none, a
+ * second is 100 steps. */
+static void test_step_budget(void **state) {
+    mover_app *app = *state;
+    mover_drive *d = app->drive;
+    ok0(app, 0, "{\"type\":\"reset\"}");
+    assert_int_equal(d->budget_ns, 0);
+    d->budget_ns = 1;
+    ok0(app, 5 * S_NS, "{\"type\":\"play\"}");
+    tick(app, 6 * S_NS);
+    assert_int_equal(d->step, 16);
+    assert_true(d->behind);
+    assert_int_equal(d->anchor_step, 16);
+    d->budget_ns = 0;
+    tick(app, 7 * S_NS);
+    assert_int_equal(d->step, 116);
+    ok0(app, 7 * S_NS, "{\"type\":\"pause\"}");
+    ok0(app, 0, "{\"type\":\"reset\"}");
+    assert_int_equal(d->step, 0);
+    assert_int_equal(d->budget_ns, 0);
+    mover_drive *fresh = mover_drive_new(app->docs, app->ndocs, NULL);
+    assert_non_null(fresh);
+    assert_int_equal(fresh->budget_ns, MOVER_STEP_BUDGET_NS);
+    mover_drive_free(fresh);
+}
 
 static void test_time_is_exact(void **state) {
     mover_app *app = *state;
@@ -969,6 +999,7 @@ static void test_bad_drive_messages(void **state) {
 
 int main(void) {
     const struct CMUnitTest tests[] = {
+        cmocka_unit_test(test_step_budget),
         cmocka_unit_test(test_time_is_exact),
         cmocka_unit_test(test_inputs_and_replay),
         cmocka_unit_test(test_seek_and_take_over),
