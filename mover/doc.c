@@ -209,7 +209,8 @@ static void compute_reach(mover_doc *d) {
  * of the same text in 2 MB parts (measured under load; docs/mover.md, "How fast it opens"),
  * where an edit then parses 2 MB again (about 15 ms) of the 0.35 s of CPU it costs.  The
  * parts change nothing else: the object, the diagnostics and the outline are byte for byte
- * those of any other cut (docs/compiler.md; test_mover_doc checks the Mover's). */
+ * those of any other cut (docs/compiler.md; test_mover_geometry:test_open_threads_same_object checks the
+ * Mover's). */
 size_t mover_part_bytes(size_t len) {
     const size_t least = (size_t)256 << 10;
     return len / 64 > least ? len / 64 : least;

@@ -210,8 +210,6 @@ unsigned char *mover_state_frame(const mover_drive *d, const mover_subscription 
                         (uint32_t)ndetail,     (uint32_t)nshards,
                         (uint32_t)ndeform,     seq,
                         (uint32_t)d->input_id, (uint32_t)(d->input_id >> 32)};
-    /* The header, the times and the poses in one allocation: the frame's bulk. */
-    reserve(&b, sizeof hdr + 16 + (f32 ? 28 : 56) * (d->env ? d->nobjects : 0) + 16);
     put(&b, hdr, sizeof hdr);
     put_f64(&b, (double)d->step * d->setup.dt);
     put_f64(&b, d->speed);

@@ -951,8 +951,8 @@ static unsigned resting(rt_solver *s, const rt_contact_world *cw, double dt, dou
     /* Warm start: last step's impulses, scaled to this step's length, in the manifolds' key
      * order (their points lie in the sweeps' order: sweep_order), as the impulses' sums on each
      * body depend on the order they are added in. */
-    for (size_t m = 0, q = 0; m < cw->nman[k]; m++)
-        for (q = s->mfirst[m]; q < s->mfirst[m] + s->mcount[m]; q++) {
+    for (size_t m = 0; m < cw->nman[k]; m++)
+        for (uint32_t q = s->mfirst[m]; q < s->mfirst[m] + s->mcount[m]; q++) {
             spoint *p = &s->p[q];
             if (!p->rests && !p->spec) continue;
             p->ln *= ratio, p->lt1 *= ratio, p->lt2 *= ratio;
