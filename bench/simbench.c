@@ -1508,6 +1508,18 @@ static void print_variants(run *st) {
                 "%.2fx the 2-thread floor's %.3f ms\n",
                 pass(ta->valid && ta->step_s <= AIM_FLOOR_RATIO_V * floor2), vn, AIM_FLOOR_RATIO_V,
                 npsoff_integrator_name(integrators[ig]), ta->step_s * 1e3, ta->step_s / floor2, floor2 * 1e3);
+            /* Where the arithmetic alone rules the aim out in this run: the variant's floor on
+             * two threads (the one-thread floor's N objects shared by two cores, both at their
+             * peak: a bound, as two cores do no better than twice one) above the aim's time. */
+            double arith2 = fl[v][ig] * 1e-9 * (double)FLOOR_N / 2;
+            if (fl[v][ig] > 0 && arith2 > AIM_FLOOR_RATIO_V * floor2)
+                printf(
+                    "  [limit] %-8s %s: its arithmetic alone on 2 threads takes %.3f ms (%.2f ns an object "
+                    "x %d / 2, both cores at peak);\n"
+                    "          %.1fx the 2-thread bandwidth floor is %.3f ms: no kernel meets this aim in "
+                    "this run\n",
+                    vn, npsoff_integrator_name(integrators[ig]), arith2 * 1e3, fl[v][ig], FLOOR_N,
+                    AIM_FLOOR_RATIO_V, AIM_FLOOR_RATIO_V * floor2 * 1e3);
         }
     }
     if (st->max_n >= DET_N)
