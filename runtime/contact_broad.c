@@ -271,15 +271,16 @@ static inline int64_t cell(double v, double inv) {
     return t - (f < (double)t);
 }
 
-/* The sort record of box `in` (x y z lo, x y z hi). */
-static inline void make_rec(const float *in, bool moving, uint32_t id, const int ax[3], rec *r) {
-    float lx = in[ax[0]], hx = in[ax[0] + 3], ly = in[ax[1]], hy = in[ax[1] + 3], lz = in[ax[2]],
-          hz = in[ax[2] + 3];
+/* The key of a box whose bounds b are lx hx ly hy lz hz (the sweep axis, then the two column
+ * axes): its level and column; an empty one (or one with NaN) gets the bounds that overlap
+ * nothing. */
+static inline uint64_t box_key(float b[6]) {
+    const float lx = b[0], hx = b[1], ly = b[2], hy = b[3], lz = b[4], hz = b[5];
     int e;
     int64_t cy = 0, cz = 0;
     if (!(lx <= hx && ly <= hy && lz <= hz)) { /* NaN, or empty: overlaps nothing */
-        lx = ly = lz = INFINITY;
-        hx = hy = hz = -INFINITY;
+        b[0] = b[2] = b[4] = INFINITY;
+        b[1] = b[3] = b[5] = -INFINITY;
         e = EXP_MIN;
     } else if (!(lx > -INFINITY && hx < INFINITY && ly > -INFINITY && hy < INFINITY && lz > -INFINITY &&
                  hz < INFINITY)) { /* (lo <= hi: lo is not +inf, hi not -inf) */
@@ -302,12 +303,84 @@ static inline void make_rec(const float *in, bool moving, uint32_t id, const int
         cy = cell((double)ly, inv);
         cz = cell((double)lz, inv);
     }
-    r->key =
-        (uint64_t)(e + EXP_BIAS) << 56 | (uint64_t)(cz + COL_HALF) << COL_SHIFT | (uint64_t)(cy + COL_HALF);
-    r->id = id | (moving ? 0x80000000u : 0);
-    r->ox = ordered(lx);
-    r->b[0] = lx, r->b[1] = hx, r->b[2] = ly, r->b[3] = hy, r->b[4] = lz, r->b[5] = hz;
+    return (uint64_t)(e + EXP_BIAS) << 56 | (uint64_t)(cz + COL_HALF) << COL_SHIFT |
+           (uint64_t)(cy + COL_HALF);
 }
+
+/* ---- the keys of a chunk of boxes ---- */
+
+enum { CHUNK = 128 }; /* boxes read at a time by the order pass */
+
+/* Box k of a chunk (its bounds lx hx ly hy lz hz, one array each): its key, as box_key. */
+static inline uint64_t chunk_key(float in[6][CHUNK], size_t k) {
+    float b[6] = {in[0][k], in[1][k], in[2][k], in[3][k], in[4][k], in[5][k]};
+    const uint64_t key = box_key(b);
+    for (int c = 0; c < 6; c++)
+        in[c][k] = b[c];
+    return key;
+}
+
+static void chunk_keys_scalar(float in[6][CHUNK], uint64_t *key, size_t cn) {
+    for (size_t k = 0; k < cn; k++)
+        key[k] = chunk_key(in, k);
+}
+
+#if BROAD_SIMD
+/* The same, eight boxes at a time in double precision (the same operations as box_key, so the
+ * same keys), where all eight are bounded and not empty; any other eight go through chunk_key. */
+__attribute__((target("avx512f,avx512vl"))) static void chunk_keys_avx512(float in[6][CHUNK], uint64_t *key,
+                                                                          size_t cn) {
+    const __m256 pinf = _mm256_set1_ps(INFINITY), ninf = _mm256_set1_ps(-INFINITY);
+    const __m512i emin = _mm512_set1_epi64(EXP_MIN), emax = _mm512_set1_epi64(EXP_MAX),
+                  k1022 = _mm512_set1_epi64(1022), k1023 = _mm512_set1_epi64(1023),
+                  bias = _mm512_set1_epi64(EXP_BIAS), half = _mm512_set1_epi64(COL_HALF);
+    const __m512d clo = _mm512_set1_pd((double)(1 - COL_HALF)), chi = _mm512_set1_pd((double)(COL_HALF - 2));
+    size_t k = 0;
+    for (; k + 8 <= cn; k += 8) {
+        const __m256 lx = _mm256_loadu_ps(&in[0][k]), hx = _mm256_loadu_ps(&in[1][k]),
+                     ly = _mm256_loadu_ps(&in[2][k]), hy = _mm256_loadu_ps(&in[3][k]),
+                     lz = _mm256_loadu_ps(&in[4][k]), hz = _mm256_loadu_ps(&in[5][k]);
+        __mmask8 ok = _mm256_cmp_ps_mask(lx, hx, _CMP_LE_OQ);
+        ok = _mm256_mask_cmp_ps_mask(ok, ly, hy, _CMP_LE_OQ);
+        ok = _mm256_mask_cmp_ps_mask(ok, lz, hz, _CMP_LE_OQ);
+        ok = _mm256_mask_cmp_ps_mask(ok, lx, ninf, _CMP_GT_OQ);
+        ok = _mm256_mask_cmp_ps_mask(ok, ly, ninf, _CMP_GT_OQ);
+        ok = _mm256_mask_cmp_ps_mask(ok, lz, ninf, _CMP_GT_OQ);
+        ok = _mm256_mask_cmp_ps_mask(ok, hx, pinf, _CMP_LT_OQ);
+        ok = _mm256_mask_cmp_ps_mask(ok, hy, pinf, _CMP_LT_OQ);
+        ok = _mm256_mask_cmp_ps_mask(ok, hz, pinf, _CMP_LT_OQ);
+        if (ok != 0xff) {
+            for (size_t q = k; q < k + 8; q++)
+                key[q] = chunk_key(in, q);
+            continue;
+        }
+        const __m512d dly = _mm512_cvtps_pd(ly), dlz = _mm512_cvtps_pd(lz);
+        const __m512d wx = _mm512_sub_pd(_mm512_cvtps_pd(hx), _mm512_cvtps_pd(lx)),
+                      wy = _mm512_sub_pd(_mm512_cvtps_pd(hy), dly),
+                      wz = _mm512_sub_pd(_mm512_cvtps_pd(hz), dlz);
+        /* w >= 0 and exact; w = 0 has the exponent field 0, which the clamp makes EXP_MIN as
+         * box_key does */
+        const __m512d w = _mm512_max_pd(_mm512_max_pd(wx, wy), wz);
+        __m512i e = _mm512_sub_epi64(_mm512_srli_epi64(_mm512_castpd_si512(w), 52), k1022);
+        e = _mm512_min_epi64(_mm512_max_epi64(e, emin), emax);
+        const __m512d inv = _mm512_castsi512_pd(_mm512_slli_epi64(_mm512_sub_epi64(k1023, e), 52));
+        /* floor of the clamped product: an integer below 2^27 in size, exact in int32 */
+        const __m512d fy = _mm512_min_pd(_mm512_max_pd(_mm512_mul_pd(dly, inv), clo), chi),
+                      fz = _mm512_min_pd(_mm512_max_pd(_mm512_mul_pd(dlz, inv), clo), chi);
+        const __m512i cy = _mm512_cvtepi32_epi64(_mm512_cvtpd_epi32(
+                          _mm512_roundscale_pd(fy, _MM_FROUND_TO_NEG_INF | _MM_FROUND_NO_EXC))),
+                      cz = _mm512_cvtepi32_epi64(_mm512_cvtpd_epi32(
+                          _mm512_roundscale_pd(fz, _MM_FROUND_TO_NEG_INF | _MM_FROUND_NO_EXC)));
+        const __m512i kk =
+            _mm512_or_si512(_mm512_slli_epi64(_mm512_add_epi64(e, bias), 56),
+                            _mm512_or_si512(_mm512_slli_epi64(_mm512_add_epi64(cz, half), COL_SHIFT),
+                                            _mm512_add_epi64(cy, half)));
+        _mm512_storeu_si512((void *)(key + k), kk);
+    }
+    for (; k < cn; k++)
+        key[k] = chunk_key(in, k);
+}
+#endif
 
 /* ---- the jobs ---- */
 
@@ -368,10 +441,13 @@ static void order_part(const job *j, unsigned p) {
     size_t hist[NBEXP] = {0};
     /* The boxes are read in last call's order, not in memory order: a chunk of them is copied
      * first, in a loop short enough for the processor to have all of its reads in flight. */
-    enum { CHUNK = 128 };
-    float in[CHUNK][6];
+    float in[6][CHUNK];
+    uint64_t keys[CHUNK];
     uint32_t ids[CHUNK];
     uint8_t mov[CHUNK];
+#if BROAD_SIMD
+    const bool vkeys = bp->sweep == SWEEP_AVX512;
+#endif
     for (size_t c0 = s; c0 < e; c0 += CHUNK) {
         const size_t cn = e - c0 < CHUNK ? e - c0 : CHUNK;
         if (!rebuild) /* the next chunk's boxes, on their way while this one is sorted */
@@ -382,13 +458,25 @@ static void order_part(const job *j, unsigned p) {
             }
         for (size_t k = 0; k < cn; k++) {
             uint32_t i = rebuild ? (uint32_t)(c0 + k) : id[c0 + k];
+            const float *b = box[i];
             ids[k] = i;
-            memcpy(in[k], box[i], sizeof in[k]);
+            in[0][k] = b[ax[0]], in[1][k] = b[ax[0] + 3], in[2][k] = b[ax[1]];
+            in[3][k] = b[ax[1] + 3], in[4][k] = b[ax[2]], in[5][k] = b[ax[2] + 3];
             mov[k] = moving[i];
         }
+#if BROAD_SIMD
+        if (vkeys)
+            chunk_keys_avx512(in, keys, cn);
+        else
+#endif
+            chunk_keys_scalar(in, keys, cn);
         for (size_t k = 0; k < cn; k++) {
             rec r;
-            make_rec(in[k], mov[k] != 0, ids[k], ax, &r);
+            r.key = keys[k];
+            r.id = ids[k] | (mov[k] ? 0x80000000u : 0);
+            r.ox = ordered(in[0][k]);
+            for (int c = 0; c < 6; c++)
+                r.b[c] = in[c][k];
             hist[r.key >> 56]++;
             if (rebuild || r.key != okey[c0 + k]) {
                 M[nm++] = r;
