@@ -382,6 +382,44 @@ __attribute__((target("avx512f,avx512vl"))) static void chunk_keys_avx512(float 
 }
 #endif
 
+#if BROAD_SIMD
+/* Boxes k .. k + 7 of a chunk as stays, when all eight are: their keys unchanged (okey: the
+ * last call's, from box k's position on), each after the one before and the first after the
+ * last stay; then written at position ns of the stays' arrays, and last and prev are the last
+ * two.  Else false, having written nothing (the order pass takes them one at a time). */
+__attribute__((target("avx512f,avx512vl"))) static bool
+stays8_avx512(float in[6][CHUNK], const uint64_t *keys, const uint32_t *ids, const uint8_t *mov, size_t k,
+              const uint64_t *okey, tag *last, tag *prev, float *const f[6], uint32_t *sid, uint8_t *smv,
+              uint64_t *skey, size_t ns) {
+    const __m512i kk = _mm512_loadu_si512((const void *)(keys + k));
+    if (_mm512_cmpneq_epu64_mask(kk, _mm512_loadu_si512((const void *)okey))) return false;
+    /* the tags' low halves: ordered(lx) << 32 | index */
+    const __m256i u = _mm256_castps_si256(_mm256_loadu_ps(&in[0][k]));
+    const __m256i ord =
+        _mm256_xor_si256(u, _mm256_or_si256(_mm256_srai_epi32(u, 31), _mm256_set1_epi32((int)0x80000000u)));
+    const __m256i vid = _mm256_loadu_si256((const void *)(ids + k));
+    const __m512i lo =
+        _mm512_or_si512(_mm512_slli_epi64(_mm512_cvtepu32_epi64(ord), 32), _mm512_cvtepu32_epi64(vid));
+    /* each against the one before it (the first against the last stay) */
+    const __m512i hp = _mm512_alignr_epi64(kk, _mm512_set1_epi64((long long)last->hi), 7),
+                  lp = _mm512_alignr_epi64(lo, _mm512_set1_epi64((long long)last->lo), 7);
+    const __mmask8 after = (__mmask8)(_mm512_cmpgt_epu64_mask(kk, hp) |
+                                      (_mm512_cmpeq_epu64_mask(kk, hp) & _mm512_cmpgt_epu64_mask(lo, lp)));
+    if (after != 0xff) return false;
+    for (int c = 0; c < 6; c++)
+        _mm256_storeu_ps(f[c] + ns, _mm256_loadu_ps(&in[c][k]));
+    _mm256_storeu_si256((void *)(sid + ns), vid);
+    _mm_storel_epi64((void *)(smv + ns),
+                     _mm_min_epu8(_mm_loadl_epi64((const void *)(mov + k)), _mm_set1_epi8(1)));
+    _mm512_storeu_si512((void *)(skey + ns), kk);
+    uint64_t l[8];
+    _mm512_storeu_si512((void *)l, lo);
+    prev->hi = keys[k + 6], prev->lo = l[6];
+    last->hi = keys[k + 7], last->lo = l[7];
+    return true;
+}
+#endif
+
 /* ---- the jobs ---- */
 
 typedef struct job {
@@ -447,6 +485,7 @@ static void order_part(const job *j, unsigned p) {
     uint8_t mov[CHUNK];
 #if BROAD_SIMD
     const bool vkeys = bp->sweep == SWEEP_AVX512;
+    float *const fs[6] = {f0, f1, f2, f3, f4, f5};
 #endif
     for (size_t c0 = s; c0 < e; c0 += CHUNK) {
         const size_t cn = e - c0 < CHUNK ? e - c0 : CHUNK;
@@ -471,6 +510,16 @@ static void order_part(const job *j, unsigned p) {
 #endif
             chunk_keys_scalar(in, keys, cn);
         for (size_t k = 0; k < cn; k++) {
+#if BROAD_SIMD
+            if (vkeys && !rebuild && ns && !(k & 7) && k + 8 <= cn &&
+                stays8_avx512(in, keys, ids, mov, k, okey + c0 + k, &last, &prev, fs, sid, smv, skey, ns)) {
+                for (size_t q = k; q < k + 8; q++)
+                    hist[keys[q] >> 56]++;
+                ns += 8;
+                k += 7;
+                continue;
+            }
+#endif
             rec r;
             r.key = keys[k];
             r.id = ids[k] | (mov[k] ? 0x80000000u : 0);
