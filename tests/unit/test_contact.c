@@ -1603,6 +1603,65 @@ static void test_broadphase_degenerate(void **state) {
     free(got);
 }
 
+/* Boxes whose keys sit on the edges of their computation: low corners on the cells' bounds
+ * (positive, negative and -0), sides exactly a power of two (a box of side 2^k is of the
+ * level above), points, subnormal sides (the finest level), and boxes moved by exact steps so
+ * that they stay on the bounds or cross them.  The AVX-512 order pass computes the keys of
+ * eight such boxes at once and writes eight stays at once: its pairs and their order must be
+ * the scalar ones (and brute force's pairs), on one thread and two.  (x spreads the most,
+ * always: a fresh broadphase sweeps the same axis.) */
+static void test_broadphase_exact_keys(void **state) {
+    (void)state;
+    enum { N = 4800, CALLS = 6 };
+    float(*box)[6] = malloc(N * sizeof *box);
+    uint8_t *mv = malloc(N);
+    rt_pair *want = malloc(1000000 * sizeof *want), *got = malloc(1000000 * sizeof *got);
+    assert_non_null(box);
+    assert_non_null(mv);
+    assert_non_null(want);
+    assert_non_null(got);
+    rt_pool *pool;
+    assert_int_equal(rt_pool_create(1, &pool), NPSOFF_OK);
+    rt_broad *b[3];
+    broad_three(b);
+    static const float side[] = {0.25f, 0.5f, 0.125f, 0, 1e-40f, 0.2f, 0.0625f, 1};
+    uint64_t r = 0xed9e5;
+    float lo[N][3];
+    for (size_t i = 0; i < N; i++) {
+        for (int k = 0; k < 3; k++)
+            lo[i][k] = 0.25f * (float)floor(bp_uniform(&r,
+                                                       k == 1   ? -4
+                                                       : k == 0 ? -64
+                                                                : -40,
+                                                       k == 1   ? 4
+                                                       : k == 0 ? 64
+                                                                : 40));
+        if (i % 17 == 5) lo[i][1] = -0.0f;
+        mv[i] = (uint8_t)(i % 9 != 0);
+    }
+    size_t total = 0;
+    for (int call = 0; call < CALLS; call++) {
+        for (size_t i = 0; i < N; i++) {
+            float w = side[(i / 3 + (size_t)call) % 8];
+            for (int k = 0; k < 3; k++) {
+                box[i][k] = lo[i][k];
+                box[i][k + 3] = lo[i][k] + (k == (int)(i % 3) ? w : w * 0.5f);
+            }
+        }
+        total += broad_compare((const float(*)[6])box, mv, N, pool, b[0], b[1], b[2], want, got, call);
+        for (size_t i = 0; i < N; i++) /* exact steps: most stay on a bound, some cross one */
+            if (mv[i] && i % 4 == (size_t)call % 4) lo[i][i % 3] += i % 8 < 4 ? 0.125f : -0.25f;
+    }
+    assert_true(total > 10000);
+    for (int k = 0; k < 3; k++)
+        rt_broad_free(b[k]);
+    rt_pool_destroy(pool);
+    free(box);
+    free(mv);
+    free(want);
+    free(got);
+}
+
 /* The environment's SIMD variant picks the broadphase's sweep too, at creation and when
  * npsoff_env_set_simd changes it; NPSOFF_SIMD reaches it only through the environment. */
 static void test_broadphase_follows_env(void **state) {
@@ -1778,6 +1837,7 @@ int main(void) {
         cmocka_unit_test(test_broadphase_dense),
         cmocka_unit_test(test_broadphase_follows_env),
         cmocka_unit_test(test_broadphase_teleport),
+        cmocka_unit_test(test_broadphase_exact_keys),
         cmocka_unit_test(test_broadphase_resize),
         cmocka_unit_test(test_broadphase_degenerate),
         cmocka_unit_test(test_events_queries),
