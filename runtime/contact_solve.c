@@ -27,6 +27,7 @@
 /* A body of the solver.  The fields the sweeps read and write come first, together (two cache
  * lines); the sweeps visit the bodies in no memory order. */
 typedef struct sbody {
+    atomic_uint done; /* on several threads: its manifolds' visits finished in this pass */
     double im, iw[6]; /* inverse mass, inverse inertia (world, symmetric) */
     rt_v3 v, w;       /* velocity and angular velocity at the end of the step, world */
     rt_v3 dx, dth;    /* position and orientation (rotation vector, world) corrections */
@@ -109,24 +110,22 @@ struct rt_solver {
     size_t mcap;
     uint32_t *parent; /* islands: union-find over bodies */
     double *island_still;
-    /* The sweeps on several threads (waves_build): the manifolds of s->order in waves, each
-     * after every earlier manifold of order that shares a body with it, and the waves in
-     * phases (a wave of many, split between the threads; or a run of small waves on one). */
+    /* The sweeps on several threads (flow_build): the manifolds of s->seq split into slabs
+     * across the pile, one a thread, each thread visiting its own in the order of s->seq and
+     * each manifold waiting until every earlier manifold of that order that shares a body
+     * with it is done (the bodies' counters). */
     rt_pool *pool;
-    bool waves;            /* this step's sweeps run by phases */
+    bool waves;            /* this step's sweeps run on several threads */
     bool forced;           /* by npsoff_env_def.parallel_min: never backs off */
     unsigned wave_backoff; /* steps left that sweep on one thread (the threads were late) */
-    uint32_t *wlist;       /* places in s->seq wave by wave, each wave in the order of s->seq */
-    uint32_t *wlevel;      /* per place in s->seq: its wave */
-    uint32_t *wstart;      /* wave w is wlist[wstart[w], wstart[w + 1]) */
-    uint32_t *wcur;        /* scratch of the bucketing */
-    struct wphase {
-        uint32_t lo, hi; /* of wlist */
-        bool split;      /* one wave, split between the threads; else part 0 runs it */
-    } * phase;
-    size_t nwave, nphase;
-    uint32_t *wlast; /* per body: 1 + the last wave that touched it */
-    size_t wcaps[6]; /* of the six arrays above (each grows on its own) */
+    uint32_t *rank_a;      /* per place in s->seq: the earlier places that share its body a */
+    uint32_t *rank_b;      /* and its body b */
+    uint32_t *plist;       /* places in s->seq part by part, each part's in the order of s->seq */
+    uint32_t *spart;       /* per place in s->seq: its part */
+    uint32_t *deg;         /* per body: its places in s->seq */
+    size_t wcaps[5];       /* of the five arrays above (each grows on its own) */
+    uint32_t pstart[RT_MAX_THREADS + 1]; /* part p is plist[pstart[p], pstart[p + 1]) */
+    unsigned nparts;
     sman *seq;       /* the manifolds with points, in s->order (sweep_order builds it) */
     size_t nseq;
     spoint *p2; /* the points copied into the sweeps' order (then swapped with p) */
@@ -156,12 +155,11 @@ npsoff_status rt_solver_reserve(rt_solver **sp, size_t bodies, size_t points, si
         common_grow((void **)&s->mfirst, &mc, manifolds + 1, sizeof *s->mfirst) != 0 ||
         common_grow((void **)&s->mcount, &mc2, manifolds + 1, sizeof *s->mcount) != 0)
         return NPSOFF_ERR_NOMEM;
-    if (common_grow((void **)&s->wlist, &s->wcaps[0], manifolds + 1, sizeof *s->wlist) != 0 ||
-        common_grow((void **)&s->wlevel, &s->wcaps[1], manifolds + 1, sizeof *s->wlevel) != 0 ||
-        common_grow((void **)&s->wstart, &s->wcaps[2], manifolds + 2, sizeof *s->wstart) != 0 ||
-        common_grow((void **)&s->wcur, &s->wcaps[3], manifolds + 2, sizeof *s->wcur) != 0 ||
-        common_grow((void **)&s->phase, &s->wcaps[4], manifolds + 1, sizeof *s->phase) != 0 ||
-        common_grow((void **)&s->wlast, &s->wcaps[5], bodies + 1, sizeof *s->wlast) != 0 ||
+    if (common_grow((void **)&s->rank_a, &s->wcaps[0], manifolds + 1, sizeof *s->rank_a) != 0 ||
+        common_grow((void **)&s->rank_b, &s->wcaps[1], manifolds + 1, sizeof *s->rank_b) != 0 ||
+        common_grow((void **)&s->plist, &s->wcaps[2], manifolds + 1, sizeof *s->plist) != 0 ||
+        common_grow((void **)&s->spart, &s->wcaps[4], manifolds + 1, sizeof *s->spart) != 0 ||
+        common_grow((void **)&s->deg, &s->wcaps[3], bodies + 1, sizeof *s->deg) != 0 ||
         common_grow((void **)&s->seq, &s->seq_cap, manifolds + 1, sizeof *s->seq) != 0 ||
         common_grow((void **)&s->busy, &s->busy_cap, bodies + 1, sizeof *s->busy) != 0 ||
         common_grow((void **)&s->p2, &s->p2_cap, points + 1, sizeof *s->p2) != 0)
@@ -189,12 +187,11 @@ void rt_solver_free(rt_solver *s) {
     common_free(s->height);
     common_free(s->parent);
     common_free(s->island_still);
-    common_free(s->wlist);
-    common_free(s->wlevel);
-    common_free(s->wstart);
-    common_free(s->wcur);
-    common_free(s->phase);
-    common_free(s->wlast);
+    common_free(s->rank_a);
+    common_free(s->rank_b);
+    common_free(s->plist);
+    common_free(s->spart);
+    common_free(s->deg);
     common_free(s->seq);
     common_free(s->busy);
     common_free(s->p2);
@@ -219,6 +216,7 @@ static uint32_t body_add(npsoff_env *env, rt_contact_world *cw, rt_solver *s, ui
     uint32_t i = (uint32_t)s->nb++;
     sbody *b = &s->b[i];
     memset(b, 0, sizeof *b);
+    atomic_init(&b->done, 0);
     const rt_collider *k = &cw->col[c];
     const rt_object *o = &env->objects[k->slot];
     uint32_t d = o->dense;
@@ -845,8 +843,7 @@ static double block_normal(rt_solver *s, uint32_t first, uint32_t count) {
 #define REST_TOL 1e-3
 
 enum {
-    WAVE_SPLIT = 24,     /* a wave of at least this many manifolds is split between the threads */
-    WAVE_POINTS = 16384, /* the least points for which the sweeps run by waves */
+    WAVE_POINTS = 16384, /* the least points for which the sweeps run on several threads */
     WAVE_LATE = 16,      /* more waits than this that had to yield in a pass, and ... */
     WAVE_BACKOFF = 64,   /* ... this many steps sweep on one thread */
     WAVE_REST = 0,
@@ -1101,61 +1098,98 @@ static double push_manifold(rt_solver *s, const sman *mm) {
 
 /* ---- the sweeps on several threads ----
  *
- * A sweep visits the manifolds in s->order, each reading and writing only its own points and
- * its two bodies.  So a manifold need only wait for the earlier manifolds of the order that
- * share a body with it: waves_build puts each in the wave after the last of those, and the
- * manifolds of one wave share no body.  Run wave by wave, a wave's manifolds in any order and
- * on any thread, a sweep reads and writes exactly what the sweep in order does, so every
- * result is the one thread's bit for bit (not a graph colouring, which would change the
- * order and so the results).  Consecutive waves too small to split are run together by part
- * 0 (a phase); the threads wait for each other after each phase. */
-static void waves_build(rt_solver *s, unsigned parts, size_t least) {
+ * A sweep visits the manifolds in s->seq's order, each reading and writing only its own points
+ * and its two bodies.  So a manifold need only wait for the earlier manifolds of that order
+ * that share a body with it, and nothing else.  flow_build splits the manifolds into one slab
+ * of the pile a thread (across it, so that few manifolds of one slab share a body with
+ * another's), each slab's in the order of s->seq, and counts for each manifold the earlier
+ * ones on each of its bodies (its rank there).  A thread visits its slab in order; before a
+ * manifold it waits until each of its bodies' counters says that all the earlier manifolds on
+ * it are done in this sweep (the sweep's start on that body, sweep times the body's manifolds,
+ * plus the rank), and after it, moves the counters on.  So every body is read and written by
+ * the manifolds on it in exactly the order of the sweep on one thread: every result is that
+ * thread's, bit for bit, whatever the slabs and however the threads are scheduled.  The threads
+ * meet only at the end of the sweeps that decide whether the pass goes on (the waves this
+ * replaced met after each of hundreds of waves a sweep, and a wave of the pile of 10,000 held
+ * a few manifolds).  No deadlock: the earliest manifold not yet done in the order is the next
+ * of its own thread, and every manifold it waits for is earlier. */
+static void flow_build(rt_solver *s, const npsoff_env *env, unsigned parts, size_t least) {
     s->waves = false;
-    s->nwave = s->nphase = 0;
-    if (parts < 2 || s->np < least) return;
+    s->nparts = 1;
+    if (parts < 2 || s->np < least || s->nseq < 2) return;
     if (s->wave_backoff && !s->forced) {
         s->wave_backoff--;
         return;
     }
+    if (parts > RT_MAX_THREADS) parts = RT_MAX_THREADS;
     for (size_t i = 0; i < s->nb; i++)
-        s->wlast[i] = 0;
-    uint32_t top = 0;
+        s->deg[i] = 0;
     size_t n = s->nseq;
-    for (size_t oi = 0; oi < n; oi++) {
-        uint32_t ia = s->seq[oi].ia, ib = s->seq[oi].ib, w = 0;
-        if (ia != RT_NONE && s->wlast[ia] > w) w = s->wlast[ia];
-        if (ib != RT_NONE && s->wlast[ib] > w) w = s->wlast[ib];
-        s->wlevel[oi] = w;
-        if (ia != RT_NONE) s->wlast[ia] = w + 1;
-        if (ib != RT_NONE) s->wlast[ib] = w + 1;
-        if (w + 1 > top) top = w + 1;
+    /* The axis across the pile: of the two least along gravity, the one the manifolds spread
+     * along the most (without gravity, of all three). */
+    rt_v3 lo = v3(INFINITY, INFINITY, INFINITY), hi = v3(-INFINITY, -INFINITY, -INFINITY);
+    for (size_t j = 0; j < n; j++) {
+        const sman *mm = &s->seq[j];
+        s->rank_a[j] = mm->ia != RT_NONE ? s->deg[mm->ia]++ : 0;
+        s->rank_b[j] = mm->ib != RT_NONE ? s->deg[mm->ib]++ : 0;
+        rt_v3 at = point_at(s, &s->p[mm->first]);
+        lo = v3_min(lo, at), hi = v3_max(hi, at);
     }
-    for (uint32_t w = 0; w <= top; w++)
-        s->wstart[w] = 0;
-    for (size_t oi = 0; oi < n; oi++)
-        if (s->wlevel[oi] != RT_NONE) s->wstart[s->wlevel[oi] + 1]++;
-    for (uint32_t w = 0; w < top; w++)
-        s->wstart[w + 1] += s->wstart[w];
-    for (uint32_t w = 0; w < top; w++)
-        s->wcur[w] = s->wstart[w];
-    for (size_t oi = 0; oi < n; oi++)
-        if (s->wlevel[oi] != RT_NONE) s->wlist[s->wcur[s->wlevel[oi]]++] = (uint32_t)oi;
-    for (uint32_t w = 0; w < top; w++) {
-        uint32_t lo = s->wstart[w], hi = s->wstart[w + 1];
-        bool split = hi - lo >= (least < WAVE_SPLIT ? least : WAVE_SPLIT);
-        if (!split && s->nphase && !s->phase[s->nphase - 1].split) {
-            s->phase[s->nphase - 1].hi = hi;
-            continue;
-        }
-        struct wphase *ph = &s->phase[s->nphase++];
-        ph->lo = lo, ph->hi = hi, ph->split = split;
+    const double g[3] = {fabs(env->sums.gx), fabs(env->sums.gy), fabs(env->sums.gz)};
+    int down = g[0] >= g[1] && g[0] >= g[2] ? 0 : g[1] >= g[2] ? 1 : 2;
+    if (!(g[down] > 0)) down = -1;
+    int axis = -1;
+    double best = -1;
+    for (int a = 0; a < 3; a++) {
+        double w = v3_get(hi, a) - v3_get(lo, a);
+        if (a != down && isfinite(w) && w > best) best = w, axis = a;
     }
-    s->nwave = top;
+    /* The slabs: equal shares of the manifolds, by a histogram along the axis. */
+    enum { BINS = 1024 };
+    uint32_t hist[BINS];
+    memset(hist, 0, sizeof hist);
+    double base = axis >= 0 ? v3_get(lo, axis) : 0, scale = best > 0 ? BINS / best : 0;
+    for (size_t j = 0; j < n; j++) {
+        double x = axis >= 0 ? (v3_get(point_at(s, &s->p[s->seq[j].first]), axis) - base) * scale : 0;
+        uint32_t bin = x >= 0 && x < BINS ? (uint32_t)x : x >= BINS ? BINS - 1 : 0;
+        s->spart[j] = bin; /* its bin, for now */
+        hist[bin]++;
+    }
+    uint32_t cut[BINS];
+    size_t run = 0;
+    for (unsigned b = 0; b < BINS; b++) {
+        cut[b] = (uint32_t)(run * parts / n);
+        run += hist[b];
+    }
+    /* Each slab's places in the order of s->seq. */
+    uint32_t at[RT_MAX_THREADS + 1];
+    memset(at, 0, sizeof at);
+    for (size_t j = 0; j < n; j++) {
+        s->spart[j] = cut[s->spart[j]];
+        at[s->spart[j] + 1]++;
+    }
+    for (unsigned p = 0; p < parts; p++)
+        at[p + 1] += at[p];
+    memcpy(s->pstart, at, (parts + 1) * sizeof *at);
+    for (size_t j = 0; j < n; j++)
+        s->plist[at[s->spart[j]]++] = (uint32_t)j;
+    s->nparts = parts;
     s->waves = true;
 }
 
-/* A barrier of the parts of one pool run: spins a little, then yields (the machine may have
- * fewer free cores than threads). */
+/* Waits until a body's counter reaches want; counts the waits that had to yield (the other
+ * thread was not running: a machine with fewer free cores than threads). */
+static void flow_wait(atomic_uint *c, unsigned want, unsigned *late) {
+    if (atomic_load_explicit(c, memory_order_acquire) >= want) return;
+    for (unsigned spin = 0; atomic_load_explicit(c, memory_order_acquire) < want; spin++)
+        if (spin >= 1024) {
+            sched_yield();
+            ++*late;
+            spin = 0;
+        }
+}
+
+/* A barrier of the parts of one pool run: spins a little, then yields. */
 typedef struct wave_barrier {
     atomic_uint arrived, gen;
     unsigned n;
@@ -1171,7 +1205,7 @@ static bool barrier_wait(wave_barrier *b) {
     }
     bool yielded = false;
     for (unsigned spin = 0; atomic_load_explicit(&b->gen, memory_order_acquire) == gen; spin++)
-        if (spin >= 256) sched_yield(), yielded = true;
+        if (spin >= 1024) sched_yield(), yielded = true;
     return yielded;
 }
 
@@ -1190,36 +1224,44 @@ typedef struct wave_job {
 static void wave_part(void *ctx, unsigned part, unsigned nparts) {
     wave_job *job = ctx;
     rt_solver *s = job->s;
+    if (part >= s->nparts) return; /* (the pool has more parts than the slabs) */
+    const uint32_t *list = s->plist + s->pstart[part];
+    size_t n = s->pstart[part + 1] - s->pstart[part];
     for (unsigned it = 0; it < job->most; it++) {
         double mine = 0;
-        for (size_t f = 0; f < s->nphase; f++) {
-            const struct wphase *ph = &s->phase[f];
-            size_t lo = ph->lo, hi = ph->hi;
-            if (ph->split) {
-                size_t span = hi - lo;
-                hi = lo + span * (part + 1) / nparts;
-                lo = lo + span * part / nparts;
-            } else if (part != 0) {
-                lo = hi;
+        for (size_t i = 0; i < n; i++) {
+            uint32_t j = list[i];
+            const sman *mm = &s->seq[j];
+            unsigned wa = 0, wb = 0;
+            if (mm->ia != RT_NONE) {
+                wa = it * s->deg[mm->ia] + s->rank_a[j];
+                flow_wait(&s->b[mm->ia].done, wa, &job->late[part]);
             }
-            for (size_t i = lo; i < hi; i++)
-                mine = fmax(mine, job->kind == WAVE_REST ? rest_manifold(s, &s->seq[s->wlist[i]], it,
-                                                                         job->least, &job->visits[part])
-                                                         : push_manifold(s, &s->seq[s->wlist[i]]));
-            if (f + 1 < s->nphase) job->late[part] += barrier_wait(&job->bar);
+            if (mm->ib != RT_NONE) {
+                wb = it * s->deg[mm->ib] + s->rank_b[j];
+                flow_wait(&s->b[mm->ib].done, wb, &job->late[part]);
+            }
+            mine = fmax(mine, job->kind == WAVE_REST ? rest_manifold(s, mm, it, job->least, &job->visits[part])
+                                                     : push_manifold(s, mm));
+            /* Only this manifold may move these counters now: the next on each body waits
+             * for the value it stores. */
+            if (mm->ia != RT_NONE) atomic_store_explicit(&s->b[mm->ia].done, wa + 1, memory_order_release);
+            if (mm->ib != RT_NONE) atomic_store_explicit(&s->b[mm->ib].done, wb + 1, memory_order_release);
         }
+        if (part == 0) job->sweeps = it + 1;
+        if (it + 1 < job->least) continue; /* the pass goes on whatever this sweep changed */
         job->part[it & 1][part] = mine;
         job->late[part] += barrier_wait(&job->bar);
         double all = 0;
-        for (unsigned p = 0; p < nparts; p++)
+        for (unsigned p = 0; p < s->nparts; p++)
             all = fmax(all, job->part[it & 1][p]);
-        if (part == 0) job->sweeps = it + 1;
-        if (it + 1 >= job->least && all <= job->done) break;
+        if (all <= job->done) break;
     }
+    (void)nparts;
 }
 
-/* The sweeps of a pass by waves on the pool's threads (resting: least to twice least sweeps;
- * position: up to most). */
+/* The sweeps of a pass on the pool's threads (resting: least to twice least sweeps; position:
+ * up to most). */
 static unsigned waves_run(rt_solver *s, int kind, unsigned least, unsigned most, double done) {
     wave_job job;
     memset(&job, 0, sizeof job);
@@ -1230,15 +1272,17 @@ static unsigned waves_run(rt_solver *s, int kind, unsigned least, unsigned most,
     job.done = done;
     atomic_init(&job.bar.arrived, 0);
     atomic_init(&job.bar.gen, 0);
-    job.bar.n = rt_pool_parts(s->pool);
+    job.bar.n = s->nparts;
+    for (size_t i = 0; i < s->nb; i++)
+        atomic_store_explicit(&s->b[i].done, 0, memory_order_relaxed);
     rt_pool_run(s->pool, wave_part, &job);
     /* The threads kept waiting for each other (a machine with fewer free cores than threads):
      * the next WAVE_BACKOFF steps sweep on one thread, which gives the same results. */
     unsigned late = 0;
-    for (unsigned p = 0; p < job.bar.n; p++)
+    for (unsigned p = 0; p < s->nparts; p++)
         late += job.late[p];
     if (late > WAVE_LATE) s->wave_backoff = WAVE_BACKOFF;
-    for (unsigned p = 0; p < job.bar.n; p++)
+    for (unsigned p = 0; p < s->nparts; p++)
         s->visits += job.visits[p];
     return job.sweeps;
 }
@@ -1376,7 +1420,7 @@ void rt_contact_solve(npsoff_env *env, rt_contact_world *cw, double dt) {
     /* By waves from WAVE_POINTS points, or from the environment's parallel_min (the tests run
      * small piles by waves with it). */
     s->forced = env->parallel_min != 0;
-    waves_build(s, rt_pool_parts(env->pool), env->parallel_min ? env->parallel_min : WAVE_POINTS);
+    flow_build(s, env, rt_pool_parts(env->pool), env->parallel_min ? env->parallel_min : WAVE_POINTS);
     s->visits = 0;
     cw->stats.rest_sweeps = resting(s, cw, dt, integrator_arc(env->integrator));
     cw->stats.push_sweeps = penetration(s, cw, dt);
@@ -1407,7 +1451,7 @@ void rt_contact_solve(npsoff_env *env, rt_contact_world *cw, double dt) {
         mf->plt = v3_add(v3_scale(t->t1, t->lt1), v3_scale(t->t2, t->lt2));
         mf->ptw = t->ltw;
     }
-    cw->stats.colors = s->waves ? (unsigned)s->nwave : 1;
+    cw->stats.colors = s->nparts;
     cw->stats.rest_visits = s->visits;
     cw->stats.manifolds = cw->nman[k];
 }
