@@ -1163,6 +1163,37 @@ static void narrow(npsoff_env *env, rt_contact_world *cw, uint32_t a, uint32_t b
 
 static double mix_min(double a, double b) { return a < b ? a : b; }
 
+/* The narrowphase from this many manifolds on the pool's threads. */
+enum { RT_CONTACT_PARALLEL_NARROW = 512 };
+
+typedef struct narrow_job {
+    npsoff_env *env;
+    rt_contact_world *cw;
+    size_t n; /* this step's manifolds */
+} narrow_job;
+
+/* The narrowphase of manifolds [n part / nparts, n (part + 1) / nparts), each pair's points
+ * into slot 4 m of this step's points; the carried ones (asleep) are left to the caller. */
+static void narrow_part(void *ctx, unsigned part, unsigned nparts) {
+    const narrow_job *job = ctx;
+    npsoff_env *env = job->env;
+    rt_contact_world *cw = job->cw;
+    int k = cw->cur, o = 1 - k;
+    rt_manifold *nm = cw->man[k];
+    const rt_manifold *om = cw->man[o];
+    size_t lo = job->n * part / nparts, hi = job->n * (part + 1) / nparts;
+    for (size_t m = lo; m < hi; m++) {
+        rt_manifold *mf = &nm[m];
+        if (!(mf->count & 0x80000000u)) {
+            const rt_manifold *old = mf->first == RT_NONE ? NULL : &om[mf->first];
+            narrow(env, cw, mf->a, mf->b, mf, &cw->pts[k][4 * m], old, old ? &cw->pts[o][old->first] : NULL);
+        }
+        const rt_collider *ca = &cw->col[mf->a], *cb = &cw->col[mf->b];
+        mf->e = mix_min(env->objects[ca->slot].elasticity, env->objects[cb->slot].elasticity);
+        mf->mu = mix_min(ca->friction, cb->friction);
+    }
+}
+
 /* The events: this step's manifolds (by key) against the last's. */
 static void events(npsoff_env *env, rt_contact_world *cw, double dt) {
     int k = cw->cur, o = 1 - k;
@@ -1384,7 +1415,14 @@ void rt_contact_after(npsoff_env *env, double dt, size_t frozen) {
         }
     }
     cw->nman[k] = n;
-    /* Second pass: the narrowphase of each pair into its slot, old points copied. */
+    /* Second pass: the narrowphase of each pair into slot 4 m of the points (split between
+     * the threads: each manifold on its own, so any split gives the same bits), then the points
+     * moved together in order, old points copied for the carried ones. */
+    narrow_job job = {env, cw, n};
+    if (env->pool && n >= RT_CONTACT_PARALLEL_NARROW)
+        rt_pool_run(env->pool, narrow_part, &job);
+    else
+        narrow_part(&job, 0, 1);
     size_t np = 0;
     for (size_t m = 0; m < n; m++) {
         rt_manifold *mf = &nm[m];
@@ -1394,15 +1432,11 @@ void rt_contact_after(npsoff_env *env, double dt, size_t frozen) {
             const rt_manifold *src = &om[mf->first];
             memcpy(dst, &cw->pts[o][src->first], cnt * sizeof *dst);
             mf->count = cnt;
-        } else {
-            const rt_manifold *old = mf->first == RT_NONE ? NULL : &om[mf->first];
-            uint32_t a = mf->a, b = mf->b;
-            narrow(env, cw, a, b, mf, dst, old, old ? &cw->pts[o][old->first] : NULL);
+        } else if (np != 4 * m && mf->count) {
+            /* np <= 4 m, and what lies below 4 m + 4 belongs to this manifold or earlier ones. */
+            memmove(dst, &cw->pts[k][4 * m], mf->count * sizeof *dst);
         }
         mf->first = (uint32_t)np;
-        const rt_collider *ca = &cw->col[mf->a], *cb = &cw->col[mf->b];
-        mf->e = mix_min(env->objects[ca->slot].elasticity, env->objects[cb->slot].elasticity);
-        mf->mu = mix_min(ca->friction, cb->friction);
         np += mf->count;
     }
     cw->npts[k] = np;
