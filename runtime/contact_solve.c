@@ -105,7 +105,8 @@ struct rt_solver {
     size_t np, pcap;
     uint32_t *mfirst, *mcount;
     uint32_t *mpatch;         /* per manifold: its patch, or RT_NONE */
-    uint32_t *order, *order2; /* the manifolds in the order the passes visit them */
+    uint32_t *order, *order2; /* the manifolds with points in the order the passes visit them */
+    size_t norder;
     double *height;
     size_t mcap;
     uint32_t *parent; /* islands: union-find over bodies */
@@ -995,24 +996,29 @@ static double sep_now(const rt_solver *s, const spoint *p) {
 /* The order the resting and position passes visit the manifolds: from the highest against
  * gravity down, so that a stack's weight passes down it in one sweep (Gauss-Seidel's error
  * along a chain solved the other way round dies one link per sweep); ties, and everything
- * without gravity, in key order.  A merge sort: stable and deterministic. */
+ * without gravity, in key order.  A merge sort: stable and deterministic.  Only the manifolds
+ * with points are ordered (the passes visit no other; in the pile of 10,000 they are a third):
+ * a stable sort of a part of the manifolds puts them in the order it puts them in among all. */
 static void order_manifolds(rt_solver *s, const npsoff_env *env, const rt_contact_world *cw) {
     int k = cw->cur;
-    size_t n = cw->nman[k];
+    size_t n = 0;
     rt_v3 g = v3(env->sums.gx, env->sums.gy, env->sums.gz);
     double gl = v3_len(g);
-    for (size_t m = 0; m < n; m++) {
-        s->order[m] = (uint32_t)m;
-        double h = 0;
+    for (size_t m = 0; m < cw->nman[k]; m++) {
         uint32_t c = s->mcount[m];
-        if (gl > 0 && c) {
+        if (!c) continue;
+        s->order[n] = (uint32_t)m;
+        double h = 0;
+        if (gl > 0) {
             rt_v3 at = v3(0, 0, 0);
             for (uint32_t q = s->mfirst[m]; q < s->mfirst[m] + c; q++)
                 at = v3_add(at, point_at(s, &s->p[q]));
             h = -v3_dot(at, g) / (gl * c);
         }
         s->height[m] = h;
+        n++;
     }
+    s->norder = n;
     if (!(gl > 0)) return;
     for (size_t width = 1; width < n; width *= 2) {
         for (size_t lo = 0; lo < n; lo += 2 * width) {
@@ -1035,8 +1041,8 @@ static void order_manifolds(rt_solver *s, const npsoff_env *env, const rt_contac
 /* The points copied into the order the sweeps visit their manifolds, so that a sweep reads
  * them in memory order.  Nothing the solver computes depends on where a point lies: the passes
  * visit points manifold by manifold, in s->order or (the warm start) in key order. */
-static void sweep_order(rt_solver *s, const rt_contact_world *cw) {
-    size_t n = cw->nman[cw->cur], at = 0;
+static void sweep_order(rt_solver *s) {
+    size_t n = s->norder, at = 0;
     s->nseq = 0;
     for (size_t oi = 0; oi < n; oi++) {
         uint32_t m = s->order[oi], c = s->mcount[m];
@@ -1339,31 +1345,31 @@ static void write_back(npsoff_env *env, const rt_contact_world *cw, const rt_sol
     }
 }
 
-void rt_contact_solve(npsoff_env *env, rt_contact_world *cw, double dt) {
+/* The set-up of this step's points, from SETUP_PARALLEL points on the pool's threads. */
+enum { SETUP_PARALLEL = 4096 };
+
+typedef struct setup_job {
+    npsoff_env *env;
+    rt_contact_world *cw;
+    double dt;
+} setup_job;
+
+/* The points of manifolds [n part / nparts, n (part + 1) / nparts). */
+static void setup_part(void *ctx, unsigned part, unsigned nparts) {
+    const setup_job *job = ctx;
+    rt_contact_world *cw = job->cw;
     rt_solver *s = cw->solver;
+    double dt = job->dt;
     int k = cw->cur;
-    s->nb = s->np = 0;
-    for (size_t c = 0; c < cw->ncol; c++)
-        cw->sb[c] = RT_NONE;
-    for (size_t m = 0; m < cw->nman[k]; m++) {
+    size_t n = cw->nman[k], lo = n * part / nparts, hi = n * (part + 1) / nparts;
+    for (size_t m = lo; m < hi; m++) {
         const rt_manifold *mf = &cw->man[k][m];
-        if (!mf->touching || mf->asleep || (!cw->moving[mf->a] && !cw->moving[mf->b])) continue;
-        if ((cw->moving[mf->a] || kinematic(env, cw, mf->a)) && cw->sb[mf->a] == RT_NONE)
-            body_add(env, cw, s, mf->a, dt);
-        if ((cw->moving[mf->b] || kinematic(env, cw, mf->b)) && cw->sb[mf->b] == RT_NONE)
-            body_add(env, cw, s, mf->b, dt);
-    }
-    for (size_t m = 0; m < cw->nman[k]; m++) {
-        const rt_manifold *mf = &cw->man[k][m];
-        s->mfirst[m] = (uint32_t)s->np;
-        s->mcount[m] = 0;
-        if (!mf->touching || mf->asleep) continue;
+        if (!s->mcount[m]) continue;
         uint32_t ia = cw->sb[mf->a], ib = cw->sb[mf->b];
-        if (!cw->moving[mf->a] && !cw->moving[mf->b]) continue;
         for (uint32_t q = 0; q < mf->count; q++) {
             rt_mpoint *mp = &cw->pts[k][mf->first + q];
             mp->li = 0, mp->fi = v3(0, 0, 0), mp->impact = false, mp->speed = 0, mp->tau = 0;
-            spoint *p = &s->p[s->np++];
+            spoint *p = &s->p[s->mfirst[m] + q];
             memset(p, 0, sizeof *p);
             p->spec = mp->d > 0;
             p->ia = ia, p->ib = ib;
@@ -1406,16 +1412,47 @@ void rt_contact_solve(npsoff_env *env, rt_contact_world *cw, double dt) {
             p->ln = mp->ln;
             p->lt1 = v3_dot(mp->lt, p->t1);
             p->lt2 = v3_dot(mp->lt, p->t2);
-            s->mcount[m]++;
         }
     }
+    (void)job->env;
+}
+
+void rt_contact_solve(npsoff_env *env, rt_contact_world *cw, double dt) {
+    rt_solver *s = cw->solver;
+    int k = cw->cur;
+    s->nb = s->np = 0;
+    for (size_t c = 0; c < cw->ncol; c++)
+        cw->sb[c] = RT_NONE;
+    for (size_t m = 0; m < cw->nman[k]; m++) {
+        const rt_manifold *mf = &cw->man[k][m];
+        if (!mf->touching || mf->asleep || (!cw->moving[mf->a] && !cw->moving[mf->b])) continue;
+        if ((cw->moving[mf->a] || kinematic(env, cw, mf->a)) && cw->sb[mf->a] == RT_NONE)
+            body_add(env, cw, s, mf->a, dt);
+        if ((cw->moving[mf->b] || kinematic(env, cw, mf->b)) && cw->sb[mf->b] == RT_NONE)
+            body_add(env, cw, s, mf->b, dt);
+    }
+    /* Each manifold's points: where they go, then their set-up (split between the threads:
+     * each point on its own, reading the bodies only, so any split gives the same bits). */
+    for (size_t m = 0; m < cw->nman[k]; m++) {
+        const rt_manifold *mf = &cw->man[k][m];
+        s->mfirst[m] = (uint32_t)s->np;
+        s->mcount[m] = 0;
+        if (!mf->touching || mf->asleep || (!cw->moving[mf->a] && !cw->moving[mf->b])) continue;
+        s->mcount[m] = mf->count;
+        s->np += mf->count;
+    }
+    setup_job job = {env, cw, dt};
+    if (env->pool && s->np >= SETUP_PARALLEL)
+        rt_pool_run(env->pool, setup_part, &job);
+    else
+        setup_part(&job, 0, 1);
     impacts(s, cw, dt);
     for (size_t q = 0; q < s->np; q++) {
         spoint *p = &s->p[q];
         p->ra = p->rra, p->rb = p->rrb, p->mn = p->rmn, p->mt1 = p->rmt1, p->mt2 = p->rmt2;
     }
     order_manifolds(s, env, cw);
-    sweep_order(s, cw);
+    sweep_order(s);
     s->pool = env->pool;
     /* By waves from WAVE_POINTS points, or from the environment's parallel_min (the tests run
      * small piles by waves with it). */
