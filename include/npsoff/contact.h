@@ -165,7 +165,7 @@ typedef struct npsoff_contact_stats {
     size_t islands, sleeping_bodies;
     size_t continuous;     /* bodies moved back to their time of impact by continuous collision */
     uint64_t damage_fired; /* impacts that fired the deforming machinery, since creation */
-    unsigned colors;       /* waves of the solver's sweeps on several threads (1: one thread) */
+    unsigned colors;       /* slabs the solver's sweeps ran in, one a thread (1: one thread) */
     unsigned rest_sweeps;  /* sweeps of the resting solve in the last step (docs/contact.md 5) */
     unsigned push_sweeps;  /* sweeps of the position pass in the last step */
     size_t manifolds;      /* the solver's manifolds in the last step (asleep or not) */
