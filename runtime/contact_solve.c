@@ -127,7 +127,7 @@ struct rt_solver {
     size_t wcaps[5];       /* of the five arrays above (each grows on its own) */
     uint32_t pstart[RT_MAX_THREADS + 1]; /* part p is plist[pstart[p], pstart[p + 1]) */
     unsigned nparts;
-    sman *seq;       /* the manifolds with points, in s->order (sweep_order builds it) */
+    sman *seq; /* the manifolds with points, in s->order (sweep_order builds it) */
     size_t nseq;
     spoint *p2; /* the points copied into the sweeps' order (then swapped with p) */
     size_t p2_cap;
@@ -1247,8 +1247,9 @@ static void wave_part(void *ctx, unsigned part, unsigned nparts) {
                 wb = it * s->deg[mm->ib] + s->rank_b[j];
                 flow_wait(&s->b[mm->ib].done, wb, &job->late[part]);
             }
-            mine = fmax(mine, job->kind == WAVE_REST ? rest_manifold(s, mm, it, job->least, &job->visits[part])
-                                                     : push_manifold(s, mm));
+            mine =
+                fmax(mine, job->kind == WAVE_REST ? rest_manifold(s, mm, it, job->least, &job->visits[part])
+                                                  : push_manifold(s, mm));
             /* Only this manifold may move these counters now: the next on each body waits
              * for the value it stores. */
             if (mm->ia != RT_NONE) atomic_store_explicit(&s->b[mm->ia].done, wa + 1, memory_order_release);
