@@ -1172,6 +1172,19 @@ typedef struct narrow_job {
     size_t n; /* this step's manifolds */
 } narrow_job;
 
+/* Manifold mf's narrowphase into dst (unless it is carried: asleep), and its pair's
+ * elasticity and friction. */
+static void narrow_one(npsoff_env *env, rt_contact_world *cw, rt_manifold *mf, rt_mpoint *dst,
+                       const rt_manifold *om, const rt_mpoint *opts) {
+    if (!(mf->count & 0x80000000u)) {
+        const rt_manifold *old = mf->first == RT_NONE ? NULL : &om[mf->first];
+        narrow(env, cw, mf->a, mf->b, mf, dst, old, old ? &opts[old->first] : NULL);
+    }
+    const rt_collider *ca = &cw->col[mf->a], *cb = &cw->col[mf->b];
+    mf->e = mix_min(env->objects[ca->slot].elasticity, env->objects[cb->slot].elasticity);
+    mf->mu = mix_min(ca->friction, cb->friction);
+}
+
 /* The narrowphase of manifolds [n part / nparts, n (part + 1) / nparts), each pair's points
  * into slot 4 m of this step's points; the carried ones (asleep) are left to the caller. */
 static void narrow_part(void *ctx, unsigned part, unsigned nparts) {
@@ -1182,16 +1195,8 @@ static void narrow_part(void *ctx, unsigned part, unsigned nparts) {
     rt_manifold *nm = cw->man[k];
     const rt_manifold *om = cw->man[o];
     size_t lo = job->n * part / nparts, hi = job->n * (part + 1) / nparts;
-    for (size_t m = lo; m < hi; m++) {
-        rt_manifold *mf = &nm[m];
-        if (!(mf->count & 0x80000000u)) {
-            const rt_manifold *old = mf->first == RT_NONE ? NULL : &om[mf->first];
-            narrow(env, cw, mf->a, mf->b, mf, &cw->pts[k][4 * m], old, old ? &cw->pts[o][old->first] : NULL);
-        }
-        const rt_collider *ca = &cw->col[mf->a], *cb = &cw->col[mf->b];
-        mf->e = mix_min(env->objects[ca->slot].elasticity, env->objects[cb->slot].elasticity);
-        mf->mu = mix_min(ca->friction, cb->friction);
-    }
+    for (size_t m = lo; m < hi; m++)
+        narrow_one(env, cw, &nm[m], &cw->pts[k][4 * m], om, cw->pts[o]);
 }
 
 /* The events: this step's manifolds (by key) against the last's. */
@@ -1419,20 +1424,19 @@ void rt_contact_after(npsoff_env *env, double dt, size_t frozen) {
      * the threads: each manifold on its own, so any split gives the same bits), then the points
      * moved together in order, old points copied for the carried ones. */
     narrow_job job = {env, cw, n};
-    if (env->pool && n >= RT_CONTACT_PARALLEL_NARROW)
-        rt_pool_run(env->pool, narrow_part, &job);
-    else
-        narrow_part(&job, 0, 1);
+    bool split = env->pool && n >= RT_CONTACT_PARALLEL_NARROW;
+    if (split) rt_pool_run(env->pool, narrow_part, &job);
     size_t np = 0;
     for (size_t m = 0; m < n; m++) {
         rt_manifold *mf = &nm[m];
         rt_mpoint *dst = &cw->pts[k][np];
+        if (!split) narrow_one(env, cw, mf, dst, om, cw->pts[o]); /* on one thread: in place */
         if (mf->count & 0x80000000u) {
             uint32_t cnt = mf->count & 0x7fffffffu;
             const rt_manifold *src = &om[mf->first];
             memcpy(dst, &cw->pts[o][src->first], cnt * sizeof *dst);
             mf->count = cnt;
-        } else if (np != 4 * m && mf->count) {
+        } else if (split && np != 4 * m && mf->count) {
             /* np <= 4 m, and what lies below 4 m + 4 belongs to this manifold or earlier ones. */
             memmove(dst, &cw->pts[k][4 * m], mf->count * sizeof *dst);
         }
