@@ -129,6 +129,15 @@ IO_OBJ     := $(patsubst %.c,$(BUILD)/obj/%.o,$(INTEROP_SRC))
 # PROJ (Debian libproj-dev) does the DIS library's geodesy: geodetic <-> geocentric.
 PROJ_CFLAGS := $(shell pkg-config --cflags proj 2>/dev/null)
 PROJ_LIBS   := $(shell pkg-config --libs proj 2>/dev/null || echo -lproj)
+# offc loads PROJ and Assimp when a command first needs them (dlopen: net/geo.c,
+# interop/assimp_dl.c), not at its start: with their own libraries behind them they were most
+# of every command's start-up (offc --version 117 ms, 25 ms without them, under load).  Their
+# names are the shared libraries' SONAMEs as this build finds them.
+soname = $(or $(shell objdump -p $(1) 2>/dev/null | awk '$$1 == "SONAME" {print $$2}'),$(notdir $(1)))
+PROJ_SONAME    = $(call soname,$(shell pkg-config --variable=libdir proj 2>/dev/null)/libproj.so)
+ASSIMP_SONAME  = $(call soname,$(shell pkg-config --variable=libdir assimp 2>/dev/null)/libassimp.so)
+PROJ_DL_CFLAGS   = -DNPSOFF_PROJ_SONAME='"$(PROJ_SONAME)"'
+ASSIMP_DL_CFLAGS = -DNPSOFF_ASSIMP_SONAME='"$(ASSIMP_SONAME)"'
 
 UNIT_SRC   := $(wildcard tests/unit/test_*.c)
 UNIT_BIN   := $(patsubst tests/unit/%.c,$(BUILD)/tests/%,$(UNIT_SRC))
@@ -175,7 +184,7 @@ $(BUILD)/obj/formats/%.o:  SEES = $(SEES_formats)
 $(BUILD)/obj/cli/%.o:      SEES = $(SEES_cli)
 # Import and export: Assimp's and jansson's headers too (pkg-config, expanded after deps.sh).
 $(BUILD)/obj/interop/%.o:  SEES = $(SEES_interop)
-$(BUILD)/obj/interop/%.o:  ROOM_CFLAGS = $(ASSIMP_CFLAGS) $(JANSSON_CFLAGS)
+$(BUILD)/obj/interop/%.o:  ROOM_CFLAGS = $(ASSIMP_CFLAGS) $(JANSSON_CFLAGS) $(ASSIMP_DL_CFLAGS)
 $(BUILD)/obj/%.o: %.c $(GEN_HDR)
 	@mkdir -p $(dir $@)
 	$(CC) $(CSTD) $(OPT) $(call incflags,$(SEES)) $(ROOM_CFLAGS) $(CFLAGS) $(WARN) -MMD -MP -c $< -o $@
@@ -211,7 +220,7 @@ $(RTLIB): $(RT_OBJ)
 
 # The DIS library sees only the public headers (SEES_net; net-check holds it to the runtime's):
 # it is a program of the runtime's API, as any simulator is, and PROJ's header.
-NET_INCLUDES := $(call incflags,$(SEES_net)) $(PROJ_CFLAGS)
+NET_INCLUDES := $(call incflags,$(SEES_net)) $(PROJ_CFLAGS) $(PROJ_DL_CFLAGS)
 $(BUILD)/obj/net/%.o: net/%.c | deps
 	@mkdir -p $(dir $@)
 	$(CC) $(CSTD) $(OPT) $(NET_INCLUDES) $(CFLAGS) $(WARN) -MMD -MP -c $< -o $@
@@ -221,8 +230,8 @@ $(DISLIB): $(NET_OBJ)
 	ar rcs $@ $^
 
 $(OFFC): $(CLI_OBJ) $(MOVERLIB) $(IOLIB) $(LIB) $(DISLIB) $(RTLIB)
-	$(CC) $(LDFLAGS) -o $@ $(CLI_OBJ) $(MOVERLIB) $(IOLIB) $(LIB) $(DISLIB) $(RTLIB) $(MOVER_LIBS) $(IO_LIBS) \
-	  $(UDUNITS_LIBS) $(PROJ_LIBS) $(LDLIBS)
+	$(CC) $(LDFLAGS) -o $@ $(CLI_OBJ) $(MOVERLIB) $(IOLIB) $(LIB) $(DISLIB) $(RTLIB) $(MOVER_LIBS) $(JANSSON_LIBS) \
+	  $(UDUNITS_LIBS) $(LDLIBS) -ldl
 
 # ---- import and export (interop/, docs/interop.md) ----
 # A library of its own, libnpsoffio.a, so that only what imports or exports links Assimp (a
@@ -607,7 +616,7 @@ SEEDS_DIS    := $(FUZZ_DIR)/seeds-dis
 $(FUZZ_DIR)/fuzz_dis: $(FUZZ_DIS_SRC) $(wildcard net/*.h common/*.h runtime/*.h) include/npsoff/dis.h
 	@mkdir -p $(FUZZ_DIR)
 	$(FUZZ_CC) -std=c11 -D_POSIX_C_SOURCE=200809L -ffp-contract=off -g -O1 -fsanitize=fuzzer,address,undefined \
-	  -Iinclude -Icommon $(PROJ_CFLAGS) -o $@ $(FUZZ_DIS_SRC) $(PROJ_LIBS) $(ZLIB_LIBS) -lm -pthread
+	  -Iinclude -Icommon $(PROJ_CFLAGS) $(PROJ_DL_CFLAGS) -o $@ $(FUZZ_DIS_SRC) $(PROJ_LIBS) $(ZLIB_LIBS) -lm -pthread
 
 $(BUILD)/fuzz/seeds_dis: tests/fuzz/seeds_dis.c $(DISLIB) $(RTLIB)
 	@mkdir -p $(dir $@)
@@ -667,7 +676,7 @@ FUZZ_MOVER_SRC := tests/fuzz/fuzz_mover.c mover/doc.c mover/doc_json.c mover/geo
                   $(BUILD)/mover/assets.c $(COMMON_SRC) $(LANG_SRC) $(GRAMMAR_SRC) $(COMPILER_SRC) $(FORMATS_SRC) \
                   $(RUNTIME_SRC) $(NET_SRC)
 $(FUZZ_DIR)/fuzz_mover: $(FUZZ_MOVER_SRC) $(FUZZ_GEN_SRC) $(FUZZ_GEN_HDR) $(wildcard mover/*.h)
-	$(FUZZ_CC) $(FUZZ_CFLAGS) -Imover $(JANSSON_CFLAGS) $(PROJ_CFLAGS) -o $@ $(FUZZ_MOVER_SRC) $(FUZZ_DIR)/gen/parser.c \
+	$(FUZZ_CC) $(FUZZ_CFLAGS) -Imover $(JANSSON_CFLAGS) $(PROJ_CFLAGS) $(PROJ_DL_CFLAGS) -o $@ $(FUZZ_MOVER_SRC) $(FUZZ_DIR)/gen/parser.c \
 	  $(FUZZ_DIR)/gen/lexer.c $(JANSSON_LIBS) $(UDUNITS_LIBS) $(PROJ_LIBS) $(ZLIB_LIBS) -lm -pthread
 
 mover-fuzz-smoke: deps $(FUZZ_DIR)/fuzz_mover

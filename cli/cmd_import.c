@@ -68,8 +68,11 @@ static int usage(const char *fmt, const char *arg) {
 static int list(void) {
     char *text = NULL;
     size_t size = 0;
-    if (npsoff_import_formats(&text, &size) != NPSOFF_OK) {
-        fputs("offc: out of memory\n", stderr);
+    npsoff_status st = npsoff_import_formats(&text, &size);
+    if (st != NPSOFF_OK) {
+        fputs(st == NPSOFF_ERR_IO ? "offc: Assimp, which reads the formats, could not be loaded\n"
+                                  : "offc: out of memory\n",
+              stderr);
         return CLI_EXIT_USAGE;
     }
     fwrite(text, 1, size, stdout);

@@ -15,6 +15,7 @@
 #include <stdlib.h>
 #include <string.h>
 
+#include "assimp_dl.h"
 #include "export_internal.h"
 #include "model.h"
 
@@ -348,5 +349,6 @@ npsoff_status npsoff_export(const npsoff_ir *ir, const npsoff_export_options *o,
         npsoff_status st = export_gltf(ir, o, &f, name, o->format == NPSOFF_EXPORT_GLB, r);
         return st;
     }
+    if (!assimp_load(r->error, sizeof r->error)) return NPSOFF_ERR_IO;
     return export_assimp(ir, o, &f, name, r);
 }

@@ -21,6 +21,7 @@
 #include <sys/stat.h>
 
 #include "../grammar/geomview.h"
+#include "assimp_dl.h"
 #include "frame.h"
 #include "gltf_read.h"
 #include "model.h"
@@ -904,6 +905,11 @@ npsoff_status npsoff_import_file(const char *path, const char *output, const nps
         free(data);
         return st;
     }
+    char unloaded[512];
+    if (!assimp_load(unloaded, sizeof unloaded)) {
+        free(data);
+        return fail(r, NPSOFF_ERR_IO, "cannot import '%s': %s", path, unloaded);
+    }
     format_name(ext, r->format, sizeof r->format);
     const frame_convention *conv = frame_convention_of(ext);
     walk w;
@@ -1029,6 +1035,7 @@ static int cmp_str(const void *a, const void *b) { return strcmp(*(char *const *
 npsoff_status npsoff_import_formats(char **text, size_t *size) {
     *text = NULL;
     *size = 0;
+    if (!assimp_load(NULL, 0)) return NPSOFF_ERR_IO;
     size_t n = aiGetImportFormatCount();
     char **lines = calloc(n + 1, sizeof *lines);
     if (!lines) return NPSOFF_ERR_NOMEM;

@@ -4,10 +4,15 @@
  * is a rigid transform of the geocentric frame, the one PROJ's topocentric conversion applies
  * (IOGP 373-7-2, EPSG method 9837), so positions, vectors and orientations go through one
  * rotation and one translation. */
+#include <dlfcn.h>
 #include <math.h>
 #include <proj.h>
+#include <pthread.h>
+#include <stdbool.h>
+#include <stddef.h>
 #include <stdio.h>
 #include <stdlib.h>
+#include <string.h>
 
 #include "dis_internal.h"
 #include "npsoff/npsoff.h"
@@ -21,6 +26,62 @@ struct npsoff_dis_frame {
 };
 
 static const double PI = 3.14159265358979323846;
+
+/* ---- PROJ, loaded when the first frame is made ----
+ * Not when the program starts: PROJ brings two dozen libraries of its own (curl, TLS, SQLite,
+ * TIFF, Kerberos, LDAP...), and the dynamic loader's work on them was most of the start-up of
+ * a program linked with it (offc mover's address printed 0.09 s after its start; docs/dis.md,
+ * "PROJ").  NPSOFF_PROJ_SONAME is the shared library's name as the build found it. */
+#ifndef NPSOFF_PROJ_SONAME
+#define NPSOFF_PROJ_SONAME "libproj.so"
+#endif
+
+static struct {
+    __typeof__(proj_context_create) *context_create;
+    __typeof__(proj_context_destroy) *context_destroy;
+    __typeof__(proj_context_errno) *context_errno;
+    __typeof__(proj_context_errno_string) *context_errno_string;
+    __typeof__(proj_log_level) *log_level;
+    __typeof__(proj_create) *create;
+    __typeof__(proj_destroy) *destroy;
+    __typeof__(proj_coord) *coord;
+    __typeof__(proj_trans) *trans;
+    __typeof__(proj_torad) *torad;
+    __typeof__(proj_todeg) *todeg;
+} pj;
+static pthread_once_t pj_once = PTHREAD_ONCE_INIT;
+static bool pj_loaded;
+static char pj_why[512];
+
+#define PJ_FN(name)                                                                                          \
+    { "proj_" #name, offsetof(__typeof__(pj), name) }
+
+static void pj_load(void) {
+    void *h = dlopen(NPSOFF_PROJ_SONAME, RTLD_NOW | RTLD_LOCAL);
+    if (!h) {
+        const char *e = dlerror();
+        snprintf(pj_why, sizeof pj_why, "PROJ (%s) could not be loaded: %s", NPSOFF_PROJ_SONAME, e ? e : "?");
+        return;
+    }
+    static const struct {
+        const char *name;
+        size_t offset;
+    } fns[] = {
+        PJ_FN(context_create), PJ_FN(context_destroy), PJ_FN(context_errno), PJ_FN(context_errno_string),
+        PJ_FN(log_level),      PJ_FN(create),          PJ_FN(destroy),       PJ_FN(coord),
+        PJ_FN(trans),          PJ_FN(torad),           PJ_FN(todeg)};
+    for (size_t i = 0; i < sizeof fns / sizeof fns[0]; i++) {
+        void *p = dlsym(h, fns[i].name);
+        if (!p) {
+            snprintf(pj_why, sizeof pj_why, "PROJ (%s) has no %s", NPSOFF_PROJ_SONAME, fns[i].name);
+            dlclose(h);
+            return;
+        }
+        /* POSIX: a function's address from dlsym is stored as the pointer it is. */
+        memcpy((char *)&pj + fns[i].offset, &p, sizeof p);
+    }
+    pj_loaded = true; /* the handle is kept: frames use it until the program ends */
+}
 
 static void copy_msg(char *msg, size_t cap, const char *text) {
     if (msg && cap) snprintf(msg, cap, "%s", text);
@@ -38,18 +99,23 @@ npsoff_status npsoff_dis_frame_create(const npsoff_dis_geodetic *origin, npsoff_
                  "finite altitude");
         return NPSOFF_ERR_ARGUMENT;
     }
+    pthread_once(&pj_once, pj_load);
+    if (!pj_loaded) {
+        copy_msg(msg, cap, pj_why);
+        return NPSOFF_ERR_IO;
+    }
     npsoff_dis_frame *f = calloc(1, sizeof *f);
     if (!f) return NPSOFF_ERR_NOMEM;
     f->origin = *origin;
-    f->ctx = proj_context_create();
+    f->ctx = pj.context_create();
     if (f->ctx) {
         /* PROJ prints its errors to stderr unless told otherwise; a library must not. */
-        proj_log_level(f->ctx, PJ_LOG_NONE);
-        f->cart = proj_create(f->ctx, "+proj=cart +ellps=WGS84");
+        pj.log_level(f->ctx, PJ_LOG_NONE);
+        f->cart = pj.create(f->ctx, "+proj=cart +ellps=WGS84");
     }
     if (!f->cart) {
         copy_msg(msg, cap,
-                 f->ctx ? proj_context_errno_string(f->ctx, proj_context_errno(f->ctx))
+                 f->ctx ? pj.context_errno_string(f->ctx, pj.context_errno(f->ctx))
                         : "PROJ could not make a context");
         npsoff_dis_frame_destroy(f);
         return NPSOFF_ERR_IO;
@@ -76,8 +142,8 @@ npsoff_status npsoff_dis_frame_create(const npsoff_dis_geodetic *origin, npsoff_
 
 void npsoff_dis_frame_destroy(npsoff_dis_frame *f) {
     if (!f) return;
-    if (f->cart) proj_destroy(f->cart);
-    if (f->ctx) proj_context_destroy(f->ctx);
+    if (f->cart) pj.destroy(f->cart);
+    if (f->ctx) pj.context_destroy(f->ctx);
     free(f);
 }
 
@@ -197,8 +263,8 @@ npsoff_status npsoff_dis_geodetic_to_geocentric(const npsoff_dis_frame *f, const
     if (!f || !g || !isfinite(g->latitude) || !isfinite(g->longitude) || !isfinite(g->altitude) ||
         fabs(g->latitude) > 90)
         return NPSOFF_ERR_ARGUMENT;
-    PJ_COORD c = proj_coord(proj_torad(g->longitude), proj_torad(g->latitude), g->altitude, 0);
-    PJ_COORD x = proj_trans(f->cart, PJ_FWD, c);
+    PJ_COORD c = pj.coord(pj.torad(g->longitude), pj.torad(g->latitude), g->altitude, 0);
+    PJ_COORD x = pj.trans(f->cart, PJ_FWD, c);
     if (!isfinite(x.xyz.x) || !isfinite(x.xyz.y) || !isfinite(x.xyz.z)) return NPSOFF_ERR_ARGUMENT;
     ecef[0] = x.xyz.x, ecef[1] = x.xyz.y, ecef[2] = x.xyz.z;
     return NPSOFF_OK;
@@ -207,11 +273,11 @@ npsoff_status npsoff_dis_geodetic_to_geocentric(const npsoff_dis_frame *f, const
 npsoff_status npsoff_dis_geocentric_to_geodetic(const npsoff_dis_frame *f, const double ecef[3],
                                                 npsoff_dis_geodetic *g) {
     if (!f || !ecef || !g || !dis_finite3(ecef)) return NPSOFF_ERR_ARGUMENT;
-    PJ_COORD c = proj_coord(ecef[0], ecef[1], ecef[2], 0);
-    PJ_COORD x = proj_trans(f->cart, PJ_INV, c);
+    PJ_COORD c = pj.coord(ecef[0], ecef[1], ecef[2], 0);
+    PJ_COORD x = pj.trans(f->cart, PJ_INV, c);
     if (!isfinite(x.lpz.lam) || !isfinite(x.lpz.phi) || !isfinite(x.lpz.z)) return NPSOFF_ERR_ARGUMENT;
-    g->longitude = proj_todeg(x.lpz.lam);
-    g->latitude = proj_todeg(x.lpz.phi);
+    g->longitude = pj.todeg(x.lpz.lam);
+    g->latitude = pj.todeg(x.lpz.phi);
     g->altitude = x.lpz.z;
     return NPSOFF_OK;
 }

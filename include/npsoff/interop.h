@@ -73,7 +73,7 @@ npsoff_status npsoff_import_geomview(const char *name, const void *data, size_t 
                                      const npsoff_interop_options *options, npsoff_interop_result *result);
 
 /* The formats the import reads, one "ext  description" line each, sorted: NUL-terminated,
- * free with free(). */
+ * free with free().  NPSOFF_ERR_IO when Assimp (loaded when first needed) cannot be loaded. */
 npsoff_status npsoff_import_formats(char **text, size_t *size);
 
 typedef enum npsoff_export_format {
