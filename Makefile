@@ -299,7 +299,12 @@ $(NPM_STAMP): package-lock.json package.json | deps
 
 $(BUILD)/obj/mover/%.o: mover/%.c | deps
 	@mkdir -p $(dir $@)
-	$(CC) $(CSTD) $(OPT) $(MOVER_INCLUDES) $(CFLAGS) $(WARN) -MMD -MP -c $< -o $@
+	$(CC) $(CSTD) $(OPT) $(MOVER_INCLUDES) $(MOVER_FILE_CFLAGS) $(CFLAGS) $(WARN) -MMD -MP -c $< -o $@
+
+# The server's Content-Security-Policy allows the page's one inline script, boot.js, by its
+# hash (mover/tools/inline.mjs writes it beside the page it inlines it in).
+$(BUILD)/obj/mover/server.o: $(BUILD)/mover/boot.csp
+$(BUILD)/obj/mover/server.o: MOVER_FILE_CFLAGS = -DMOVER_BOOT_SCRIPT_CSP="\"$$(cat $(BUILD)/mover/boot.csp)\""
 
 $(BUILD)/mover/embed: mover/tools/embed.c | deps
 	@mkdir -p $(dir $@)
@@ -307,19 +312,25 @@ $(BUILD)/mover/embed: mover/tools/embed.c | deps
 
 # The page's script is one bundle (mover/tools/bundle.mjs, esbuild from npm): main.js, every
 # module it imports and the npm modules, minified; boot.js (a classic script that opens the
-# WebSocket while the bundle loads), the HTML and the CSS are embedded as they are, and of
-# MOVER_VENDOR only what is not a script (style sheets).
+# WebSocket while the bundle loads) is inlined in the HTML (mover/tools/inline.mjs: no request
+# of its own), the CSS is embedded as it is, and of MOVER_VENDOR only what is not a script
+# (style sheets).
 MOVER_BOOT     := mover/web/boot.js
 MOVER_BUNDLE   := $(BUILD)/mover/app.js
-MOVER_PLAIN    := $(filter-out %.js,$(MOVER_WEB)) $(MOVER_BOOT)
+MOVER_HTML     := $(BUILD)/mover/index.html
+MOVER_PLAIN    := $(filter %.css,$(MOVER_WEB))
+$(MOVER_HTML): mover/tools/inline.mjs mover/web/index.html $(MOVER_BOOT)
+	@mkdir -p $(dir $@)
+	node mover/tools/inline.mjs $@ $(BUILD)/mover/boot.csp mover/web/index.html $(MOVER_BOOT)
+$(BUILD)/mover/boot.csp: $(MOVER_HTML)
 $(MOVER_BUNDLE): mover/tools/bundle.mjs $(filter-out $(MOVER_BOOT),$(MOVER_WEB)) $(NPM_STAMP)
 	@mkdir -p $(dir $@)
 	node mover/tools/bundle.mjs $@ mover/web/main.js $(MOVER_VENDOR)
 
 # The bundled examples, for the drive's testbed (docs/mover.md): /examples/NAME.off.
 MOVER_EXAMPLES := $(sort $(wildcard examples/*.off))
-$(BUILD)/mover/assets.c: $(BUILD)/mover/embed $(MOVER_WEB) $(MOVER_BUNDLE) $(NPM_STAMP) $(MOVER_EXAMPLES)
-	$(BUILD)/mover/embed $@ $(foreach f,$(MOVER_PLAIN),/$(notdir $(f))=$(f)) /app.js=$(MOVER_BUNDLE) \
+$(BUILD)/mover/assets.c: $(BUILD)/mover/embed $(MOVER_WEB) $(MOVER_HTML) $(MOVER_BUNDLE) $(NPM_STAMP) $(MOVER_EXAMPLES)
+	$(BUILD)/mover/embed $@ /index.html=$(MOVER_HTML) $(foreach f,$(MOVER_PLAIN),/$(notdir $(f))=$(f)) /app.js=$(MOVER_BUNDLE) \
 	  $(filter-out %.js,$(MOVER_VENDOR)) $(foreach f,$(MOVER_EXAMPLES),/examples/$(notdir $(f))=$(f))
 
 $(BUILD)/obj/mover/assets.o: $(BUILD)/mover/assets.c mover/assets.h

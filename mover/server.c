@@ -31,6 +31,10 @@
 #include "mover.h"
 #include "sendq.h"
 
+#ifndef MOVER_BOOT_SCRIPT_CSP
+#error "the build defines MOVER_BOOT_SCRIPT_CSP, the CSP source of the page's inline script (mover/tools/inline.mjs)"
+#endif
+
 #define PROTOCOL_NAME "offc-mover-1"
 /* A client whose unsent messages pass this is too slow (or not reading): it is dropped. */
 #define MAX_QUEUED ((size_t)1 << 30)
@@ -187,9 +191,10 @@ static int add_header(struct lws *wsi, const char *name, const char *value, unsi
 }
 
 static int common_headers(const server *s, struct lws *wsi, unsigned char **p, unsigned char *end) {
-    char csp[400];
+    char csp[500];
+    /* Scripts: the embedded bundle and the one inline script of the page (boot.js), by its hash. */
     snprintf(csp, sizeof csp,
-             "default-src 'self'; script-src 'self'; connect-src 'self' ws://localhost:%d ws://127.0.0.1:%d; "
+             "default-src 'self'; script-src 'self' " MOVER_BOOT_SCRIPT_CSP "; connect-src 'self' ws://localhost:%d ws://127.0.0.1:%d; "
              "img-src 'self' blob: data:; font-src data:; style-src 'self' 'unsafe-inline'; frame-ancestors "
              "'none'; "
              "base-uri 'none'; form-action 'none'",
