@@ -404,6 +404,18 @@ $(BUILD)/tests/%: tests/unit/%.c $(LIB) $(RTLIB) tests/unit/testutil.h tests/uni
 	@mkdir -p $(dir $@)
 	$(CC) $(ALL_CFLAGS) $(WARN) -Itests/unit $(LDFLAGS) -o $@ $< $(LIB) $(RTLIB) $(UDUNITS_LIBS) $(CMOCKA_LIBS) $(LDLIBS)
 
+# The loaders of the libraries offc loads when first needed (PROJ, Assimp) compiled with names
+# that do not exist, so that test_lazy_libs sees what a missing one does.
+LAZY_MISSING := -DNPSOFF_PROJ_SONAME='"libnpsoff-missing-proj.so.0"' \
+                -DNPSOFF_ASSIMP_SONAME='"libnpsoff-missing-assimp.so.0"'
+$(BUILD)/tests/test_lazy_libs: tests/unit/test_lazy_libs.c net/geo.c interop/assimp_dl.c interop/assimp_dl.h $(IOLIB) \
+                               $(DISLIB) $(LIB) $(RTLIB) tests/unit/testutil.h tests/unit/testcli.h \
+                               tests/unit/interop_util.h
+	@mkdir -p $(dir $@)
+	$(CC) $(ALL_CFLAGS) $(PROJ_CFLAGS) $(ASSIMP_CFLAGS) $(JANSSON_CFLAGS) $(LAZY_MISSING) $(WARN) -Itests/unit $(LDFLAGS) \
+	  -o $@ $< net/geo.c interop/assimp_dl.c $(IOLIB) $(DISLIB) $(LIB) $(RTLIB) $(JANSSON_LIBS) $(UDUNITS_LIBS) \
+	  $(CMOCKA_LIBS) $(LDLIBS) -ldl
+
 # The DIS suites link the DIS library and PROJ as well.
 $(BUILD)/tests/test_dis%: tests/unit/test_dis%.c $(DISLIB) $(LIB) $(RTLIB) tests/unit/testutil.h tests/unit/testcli.h \
                           $(wildcard tests/unit/dis*.h)
