@@ -32,7 +32,8 @@
 #include "sendq.h"
 
 #ifndef MOVER_BOOT_SCRIPT_CSP
-#error "the build defines MOVER_BOOT_SCRIPT_CSP, the CSP source of the page's inline script (mover/tools/inline.mjs)"
+/* The CSP source of the page's inline script, its hash (mover/tools/inline.mjs; the Makefile). */
+#error "the build defines MOVER_BOOT_SCRIPT_CSP"
 #endif
 
 #define PROTOCOL_NAME "offc-mover-1"
@@ -194,7 +195,8 @@ static int common_headers(const server *s, struct lws *wsi, unsigned char **p, u
     char csp[500];
     /* Scripts: the embedded bundle and the one inline script of the page (boot.js), by its hash. */
     snprintf(csp, sizeof csp,
-             "default-src 'self'; script-src 'self' " MOVER_BOOT_SCRIPT_CSP "; connect-src 'self' ws://localhost:%d ws://127.0.0.1:%d; "
+             "default-src 'self'; script-src 'self' " MOVER_BOOT_SCRIPT_CSP
+             "; connect-src 'self' ws://localhost:%d ws://127.0.0.1:%d; "
              "img-src 'self' blob: data:; font-src data:; style-src 'self' 'unsafe-inline'; frame-ancestors "
              "'none'; "
              "base-uri 'none'; form-action 'none'",

@@ -120,6 +120,15 @@ static void test_http_needs_token(void **state) {
     snprintf(h, sizeof h, "Cookie: other=1; %s\r\n", cookie);
     assert_int_equal(mc_get(port, "/", host, h, head, sizeof head), 200);
     assert_non_null(strstr(head, "content-security-policy: default-src 'self'"));
+    /* Scripts: the embedded ones and one inline script, the page's boot.js, by its SHA-256
+     * (44 characters of base64); boot.js is no file of its own. */
+    const char *src = strstr(head, "script-src 'self' 'sha256-");
+    assert_non_null(src);
+    src += strlen("script-src 'self' 'sha256-");
+    size_t b64 = strspn(src, "ABCDEFGHIJKLMNOPQRSTUVWXYZabcdefghijklmnopqrstuvwxyz0123456789+/=");
+    assert_int_equal(b64, 44);
+    assert_int_equal(strncmp(src + b64, "'; connect-src", 14), 0);
+    assert_int_equal(mc_get(port, "/boot.js", host, h, head, sizeof head), 404);
     /* Only the embedded files: no paths from the request reach the disk. */
     assert_int_equal(mc_get(port, "/../../etc/passwd", host, h, head, sizeof head), 404);
     assert_int_equal(mc_get(port, "/jet.off", host, h, head, sizeof head), 404);
