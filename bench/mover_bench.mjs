@@ -34,11 +34,15 @@ async function firstFrame(browser, file, runs, offcs = [OFFC]) {
       // The tab is open before offc starts: the browser's own start is not the tool's.
       const page = await browser.context.newPage();
       page.on('pageerror', (e) => errors.push(e.message));
-      // The geometry frame as the page received it (the largest binary message before the first frame).
+      // The geometry frame as the page received it: the largest binary message before the
+      // first frame, or the fetched frame (GET /geometry/N, its length as the server sent it).
       let frameBytes = 0;
       page.on('websocket', (ws) => ws.on('framereceived', (f) => {
         if (typeof f.payload !== 'string') frameBytes = Math.max(frameBytes, f.payload.length);
       }));
+      page.on('response', (r) => {
+        if (new URL(r.url()).pathname.startsWith('/geometry/')) frameBytes = Math.max(frameBytes, Number(r.headers()['content-length'] || 0));
+      });
       // When the first frame's pixels are there: the page marks the frame when three.js has
       // issued its draws; the browser's GPU process draws them afterwards (and compiles what
       // it has not yet), so a pixel read back right then waits for the frame itself.

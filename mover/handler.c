@@ -91,9 +91,19 @@ void mover_send_ok(mover_app *app, mover_replies *r, json_t *id, json_t *extra) 
     mover_send_json(app, r, MOVER_TO_SENDER, j);
 }
 
+static void send_doc(mover_app *app, mover_replies *r, mover_dest to, size_t i, bool source, bool force,
+                     bool by_http);
+
 /* The document's state, its source when asked, its geometry and textures when they changed
  * (or always, with force). */
 void mover_send_doc(mover_app *app, mover_replies *r, mover_dest to, size_t i, bool source, bool force) {
+    send_doc(app, r, to, i, source, force, false);
+}
+
+/* by_http: the geometry frame is left out, the client fetching it (GET /geometry/N, the
+ * server's); it counts as sent, as the frame it would have been. */
+static void send_doc(mover_app *app, mover_replies *r, mover_dest to, size_t i, bool source, bool force,
+                     bool by_http) {
     mover_doc *d = app->docs[i];
     mover_send_json(app, r, to, mover_doc_json(d, i));
     if (source) mover_send_json(app, r, to, mover_doc_source_json(d, i));
@@ -104,12 +114,14 @@ void mover_send_doc(mover_app *app, mover_replies *r, mover_dest to, size_t i, b
     bool changed = !known || !app->geometry_valid[i] || app->geometry_sent[i] != d->geometry_hash;
     if (!force && !changed) return;
     size_t len = 0;
-    unsigned char *g = mover_geometry_frame(d, i, &len);
-    if (!g) {
-        r->nomem = true;
-        return;
+    if (!by_http) {
+        unsigned char *g = mover_geometry_frame(d, i, &len);
+        if (!g) {
+            r->nomem = true;
+            return;
+        }
+        mover_reply_add(r, force && !changed ? to : MOVER_TO_ALL, 0, true, false, g, len);
     }
-    mover_reply_add(r, force && !changed ? to : MOVER_TO_ALL, 0, true, false, g, len);
     if (known) {
         app->geometry_sent[i] = d->geometry_hash;
         app->geometry_valid[i] = true;
@@ -347,7 +359,7 @@ static void do_save_reply(msg_ctx *m, size_t i, mover_save_status st, const char
     mover_send_doc(m->app, m->out, MOVER_TO_ALL, i, false, false);
 }
 
-static void welcome(mover_app *app, mover_replies *out, json_t *id) {
+static void welcome(mover_app *app, mover_replies *out, json_t *id, bool by_http) {
     json_t *j = json_object();
     json_object_set_new(j, "type", json_string("welcome"));
     json_object_set_new(j, "id", id ? json_incref(id) : json_null());
@@ -357,7 +369,7 @@ static void welcome(mover_app *app, mover_replies *out, json_t *id) {
     json_object_set_new(j, "max_message", json_integer((json_int_t)MOVER_MAX_MESSAGE));
     mover_send_json(app, out, MOVER_TO_SENDER, j);
     for (size_t i = 0; i < app->ndocs; i++)
-        mover_send_doc(app, out, MOVER_TO_SENDER, i, true, true);
+        send_doc(app, out, MOVER_TO_SENDER, i, true, true, by_http);
     if (!app->drive_pending) mover_send_drive(app, out);
 }
 
@@ -366,10 +378,16 @@ static bool dispatch(msg_ctx *m, json_t *o, const char *type) {
     size_t i = 0;
     char why[512] = "";
     if (strcmp(type, "hello") == 0 || strcmp(type, "ping") == 0) {
-        static const char *const keys[] = {"type", "v", "id", NULL};
-        if (!mover_only_keys(m, o, type, keys)) return false;
+        static const char *const keys[] = {"type", "v", "id", "geometry", NULL};
+        static const char *const ping_keys[] = {"type", "v", "id", NULL};
+        if (!mover_only_keys(m, o, type, type[0] == 'h' ? keys : ping_keys)) return false;
+        /* "geometry": "http": the client fetches the geometry frames (GET /geometry/N). */
+        json_t *how = json_object_get(o, "geometry");
+        const char *by = how ? json_string_value(how) : "frame";
+        if (!by || (strcmp(by, "frame") != 0 && strcmp(by, "http") != 0))
+            return mover_bad(m, "hello: \"geometry\" is \"frame\" or \"http\"");
         if (type[0] == 'h')
-            welcome(app, m->out, m->id);
+            welcome(app, m->out, m->id, by[0] == 'h');
         else
             mover_send_ok(app, m->out, m->id, NULL);
         return true;

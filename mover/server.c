@@ -28,6 +28,7 @@
 #include "assets.h"
 #include "drive_dis.h"
 #include "drive.h"
+#include "geometry.h"
 #include "mover.h"
 #include "sendq.h"
 
@@ -42,6 +43,10 @@ typedef struct client {
     /* HTTP: the asset being sent. */
     const mover_asset *asset;
     size_t sent;
+    /* HTTP: a geometry frame being sent (GET /geometry/N), or waited for (the compile). */
+    struct body *body;
+    size_t want_doc;
+    struct client *next_wait;
     /* WebSocket: the message being received, and what waits to be sent. */
     unsigned char *rx;
     size_t rx_len, rx_cap;
@@ -54,6 +59,16 @@ typedef struct client {
     struct early *early_head, *early_tail;
     size_t early_bytes;
 } client;
+
+/* A geometry frame for HTTP responses, shared by the requests that send it. */
+typedef struct body {
+    int refs;
+    const mover_doc *doc; /* what it was built from: the document, its revision, its geometry */
+    uint64_t revision;
+    uint32_t hash;
+    size_t len;
+    unsigned char *data;
+} body;
 
 typedef struct early {
     struct early *next;
@@ -89,6 +104,12 @@ typedef struct server {
     struct mover_drive *built;
     struct mover_dis *dis; /* --dis: opened before the address, the app's once compiled */
     bool ready, drive_ready;
+    /* The geometry frames for GET /geometry/N: built by the compiler thread after the compile
+     * (`framed`), while the loop answers the hellos; then on demand, one kept per document. */
+    body **frames;
+    size_t nframes;
+    int framed;               /* set by the compiler thread (atomics) */
+    client *geometry_waiting; /* requests that came before the frames were built */
 } server;
 
 static volatile sig_atomic_t stop_requested;
@@ -215,6 +236,92 @@ static int redirect_with_cookie(server *s, struct lws *wsi) {
     return lws_http_transaction_completed(wsi) ? -1 : 0;
 }
 
+static void body_unref(body *b) {
+    if (b && --b->refs == 0) {
+        free(b->data);
+        free(b);
+    }
+}
+
+static body *body_build(const mover_doc *d, size_t index) {
+    body *b = calloc(1, sizeof *b);
+    if (!b) return NULL;
+    b->data = mover_geometry_frame(d, index, &b->len);
+    if (!b->data) {
+        free(b);
+        return NULL;
+    }
+    b->refs = 1;
+    b->doc = d;
+    b->revision = d->revision;
+    b->hash = d->geometry_hash;
+    return b;
+}
+
+/* Starts the response to GET /geometry/N (once the frames are built): the frame of document N
+ * as it stands, or 404 when there is no such document or it has no compiled object. */
+static int geometry_respond(server *s, client *c, struct lws *wsi) {
+    size_t i = c->want_doc;
+    const mover_doc *d = i < s->app.ndocs ? s->app.docs[i] : NULL;
+    if (!d || !mover_doc_ir(d)) {
+        if (lws_return_http_status(wsi, HTTP_STATUS_NOT_FOUND, "404 Not Found")) return -1;
+        return lws_http_transaction_completed(wsi) ? -1 : 0;
+    }
+    if (i >= s->nframes) {
+        body **f = realloc(s->frames, (i + 1) * sizeof *f);
+        if (!f) return -1;
+        for (size_t k = s->nframes; k <= i; k++)
+            f[k] = NULL;
+        s->frames = f;
+        s->nframes = i + 1;
+    }
+    body *b = s->frames[i];
+    if (!b || b->doc != d || b->revision != d->revision || b->hash != d->geometry_hash) {
+        body_unref(b);
+        s->frames[i] = b = body_build(d, i);
+        if (!b) return -1;
+    }
+    unsigned char buf[LWS_PRE + 2048], *start = buf + LWS_PRE, *p = start, *end = buf + sizeof buf - 1;
+    if (lws_add_http_common_headers(wsi, HTTP_STATUS_OK, "application/octet-stream", (lws_filepos_t)b->len,
+                                    &p, end) ||
+        common_headers(s, wsi, &p, end) || lws_finalize_write_http_header(wsi, start, &p, end))
+        return -1;
+    b->refs++;
+    c->body = b;
+    c->sent = 0;
+    lws_callback_on_writable(wsi);
+    return 0;
+}
+
+/* GET /geometry/N: N a document's index in decimal, nothing else. */
+static int geometry_request(server *s, client *c, struct lws *wsi, const char *arg) {
+    size_t n = 0, k = 0;
+    for (; arg[k] >= '0' && arg[k] <= '9' && k < 9; k++)
+        n = n * 10 + (size_t)(arg[k] - '0');
+    if (k == 0 || arg[k] != '\0' || (k > 1 && arg[0] == '0')) {
+        if (lws_return_http_status(wsi, HTTP_STATUS_NOT_FOUND, "404 Not Found")) return -1;
+        return lws_http_transaction_completed(wsi) ? -1 : 0;
+    }
+    c->want_doc = n;
+    if (__atomic_load_n(&s->framed, __ATOMIC_ACQUIRE) && s->ready) return geometry_respond(s, c, wsi);
+    /* Before the compile's frames: answered when they are (take_compiled). */
+    c->wsi = wsi;
+    c->next_wait = s->geometry_waiting;
+    s->geometry_waiting = c;
+    lws_set_timeout(wsi, NO_PENDING_TIMEOUT, 0); /* however long the compile takes */
+    return 0;
+}
+
+static void geometry_forget(server *s, client *c) {
+    for (client **pp = &s->geometry_waiting; *pp; pp = &(*pp)->next_wait)
+        if (*pp == c) {
+            *pp = c->next_wait;
+            break;
+        }
+    body_unref(c->body);
+    c->body = NULL;
+}
+
 static int serve_http(server *s, client *c, struct lws *wsi, const char *uri) {
     if (!request_host_ok(s, wsi)) return forbid(wsi, "host");
     char arg[96];
@@ -223,6 +330,7 @@ static int serve_http(server *s, client *c, struct lws *wsi, const char *uri) {
     bool authorised = cookie_ok(s, wsi);
     if (tok && same_secret(tok, s->token)) return redirect_with_cookie(s, wsi);
     if (!authorised) return forbid(wsi, "token");
+    if (strncmp(uri, "/geometry/", 10) == 0) return geometry_request(s, c, wsi, uri + 10);
     const mover_asset *a = mover_asset_find(uri);
     if (!a) {
         if (lws_return_http_status(wsi, HTTP_STATUS_NOT_FOUND, "404 Not Found")) return -1;
@@ -239,7 +347,28 @@ static int serve_http(server *s, client *c, struct lws *wsi, const char *uri) {
     return 0;
 }
 
+/* A geometry frame goes in pieces of this size, each offered to the socket whole (the
+ * protocol's tx_packet_size), not in the 4 kB pieces libwebsockets would cut it into. */
+#define BODY_CHUNK ((size_t)1 << 20)
+static int body_writeable(client *c, struct lws *wsi) {
+    static unsigned char buf[LWS_PRE + BODY_CHUNK];
+    body *b = c->body;
+    size_t left = b->len - c->sent, n = left < BODY_CHUNK ? left : BODY_CHUNK;
+    memcpy(buf + LWS_PRE, b->data + c->sent, n);
+    bool last = n == left;
+    if (lws_write(wsi, buf + LWS_PRE, n, last ? LWS_WRITE_HTTP_FINAL : LWS_WRITE_HTTP) != (int)n) return -1;
+    c->sent += n;
+    if (last) {
+        body_unref(b);
+        c->body = NULL;
+        return lws_http_transaction_completed(wsi) ? -1 : 0;
+    }
+    lws_callback_on_writable(wsi);
+    return 0;
+}
+
 static int http_writeable(client *c, struct lws *wsi) {
+    if (c->body) return body_writeable(c, wsi);
     if (!c->asset) return 0;
     static unsigned char buf[LWS_PRE + HTTP_CHUNK];
     size_t left = c->asset->len - c->sent, n = left < HTTP_CHUNK ? left : HTTP_CHUNK;
@@ -424,6 +553,15 @@ static void *compile_docs(void *arg) {
     __atomic_store_n(&s->compiled, 1, __ATOMIC_RELEASE);
     struct lws_context *ctx = running_ctx;
     if (ctx) lws_cancel_service(ctx);
+    /* The geometry frames the page fetches (GET /geometry/N), built here while the loop
+     * answers the hellos (both only read the documents); the loop owns them once `framed`. */
+    body **frames = calloc(n ? n : 1, sizeof *frames);
+    for (size_t i = 0; frames && i < n; i++)
+        if (mover_doc_ir(docs[i])) frames[i] = body_build(docs[i], i); /* NULL: built on demand */
+    s->frames = frames;
+    s->nframes = frames ? n : 0;
+    __atomic_store_n(&s->framed, 1, __ATOMIC_RELEASE);
+    if ((ctx = running_ctx) != NULL) lws_cancel_service(ctx);
     /* The drive reads the documents (it shares their compiled objects: npsoff_ir_share); the
      * loop meanwhile only answers hellos, which read them too. */
     mover_drive_setup setup = mover_drive_default_setup();
@@ -458,19 +596,26 @@ static void take_early(server *s, client *c, bool only_hello) {
  * below (docs/mover-protocol.md), so the answer is on its way while the page's thread is busy
  * loading: the hello waits with the client's other messages, or is answered now. */
 static int greet(server *s, client *c, struct lws *wsi) {
-    static const char hello[] = "{\"v\":1,\"id\":0,\"type\":\"hello\"}";
+    static const char frames[] = "{\"v\":1,\"id\":0,\"type\":\"hello\"}";
+    static const char fetched[] = "{\"v\":1,\"id\":0,\"type\":\"hello\",\"geometry\":\"http\"}";
     char arg[16];
     const char *v = lws_get_urlarg_by_name(wsi, "hello=", arg, sizeof arg);
     if (!v || strcmp(v, "1") != 0) return 0;
+    /* "&geometry=http": the page fetches the geometry (GET /geometry/N) instead. */
+    char how[16];
+    const char *g = lws_get_urlarg_by_name(wsi, "geometry=", how, sizeof how);
+    bool by_http = g && strcmp(g, "http") == 0;
+    const char *hello = by_http ? fetched : frames;
+    size_t n = by_http ? sizeof fetched - 1 : sizeof frames - 1;
     early *e = calloc(1, sizeof *e);
-    unsigned char *d = malloc(sizeof hello - 1);
+    unsigned char *d = malloc(n);
     if (!e || !d) {
         free(e);
         free(d);
         return -1;
     }
-    memcpy(d, hello, sizeof hello - 1);
-    *e = (early){NULL, false, false, sizeof hello - 1, sizeof hello - 1, d};
+    memcpy(d, hello, n);
+    *e = (early){NULL, false, false, n, n, d};
     c->early_bytes += e->len;
     c->early_head = c->early_tail = e;
     if (s->ready) take_early(s, c, !s->drive_ready);
@@ -487,6 +632,17 @@ static void take_compiled(server *s) {
         s->dis = NULL;
         for (client *c = s->clients; c; c = c->next_ws)
             take_early(s, c, true);
+    }
+    if (s->ready && s->geometry_waiting && __atomic_load_n(&s->framed, __ATOMIC_ACQUIRE)) {
+        client *w = s->geometry_waiting;
+        s->geometry_waiting = NULL;
+        while (w) {
+            client *next = w->next_wait;
+            w->next_wait = NULL;
+            if (geometry_respond(s, w, w->wsi) != 0)
+                lws_set_timeout(w->wsi, PENDING_TIMEOUT_KILLED_BY_PARENT, LWS_TO_KILL_ASYNC);
+            w = next;
+        }
     }
     if (s->ready && !s->drive_ready && __atomic_load_n(&s->drove, __ATOMIC_ACQUIRE)) {
         if (s->compiling) pthread_join(s->compiler, NULL);
@@ -536,6 +692,9 @@ static int callback(struct lws *wsi, enum lws_callback_reasons reason, void *use
         if (c->out.queued > MAX_QUEUED) return -1;
         return ws_writeable(c, wsi);
     case LWS_CALLBACK_CLOSED: remove_client(s, c); return 0;
+    case LWS_CALLBACK_CLOSED_HTTP:
+        if (c && !c->websocket) geometry_forget(s, c);
+        break;
     case LWS_CALLBACK_EVENT_WAIT_CANCELLED:
         if (s) take_compiled(s);
         return 0;
@@ -545,7 +704,7 @@ static int callback(struct lws *wsi, enum lws_callback_reasons reason, void *use
 }
 
 static const struct lws_protocols protocols[] = {
-    {"http", callback, sizeof(client), 0, 0, NULL, 0},
+    {"http", callback, sizeof(client), 0, 0, NULL, BODY_CHUNK},
     {PROTOCOL_NAME, callback, sizeof(client), 65536, 0, NULL, 0},
     {NULL, NULL, 0, 0, 0, NULL, 0},
 };
@@ -739,6 +898,9 @@ int mover_run(const mover_options *o, const mover_hooks *hooks) {
         mover_dis_stop(&opened);
     }
     if (s->ctx) lws_context_destroy(s->ctx);
+    for (size_t i = 0; i < s->nframes; i++)
+        body_unref(s->frames[i]);
+    free(s->frames);
     log_target = NULL;
     stop_requested = 0;
     if (s->docs) { /* never compiled: the server did not start */

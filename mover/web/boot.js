@@ -8,9 +8,11 @@
   // "?hello=1": the server greets the page as if its first message were the hello (id 0,
   // which connection.js settles; docs/mover-protocol.md), as soon as the socket is open,
   // whatever this thread is doing then.
-  const s = new WebSocket(`ws://${location.host}/?hello=1`, 'offc-mover-1');
+  // "&geometry=http": the geometry frames are fetched, the first one now (geometry_fetch.js).
+  const s = new WebSocket(`ws://${location.host}/?hello=1&geometry=http`, 'offc-mover-1');
   s.binaryType = 'arraybuffer';
-  const boot = { socket: s, queued: [], opened: false, closed: false };
+  const geometry = fetch('/geometry/0').then((r) => (r.ok ? r.arrayBuffer() : null)).catch(() => null);
+  const boot = { socket: s, queued: [], opened: false, closed: false, geometry };
   // The view's WebGL context, made at once, while the socket's handshake is under way and the
   // bundle is fetched (making it holds this thread until the browser's GPU side has it, and
   // the thread would otherwise wait idle for the socket); view3d.js gives it to three.js,

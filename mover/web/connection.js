@@ -3,8 +3,10 @@
 import { store, update } from './store.js';
 import { frameKind, decodeGeometry, decodeTexture, decodeState, decodeHistory } from './frames.js';
 import { S } from './strings.js';
+import { fetchGeometries, stateCame } from './geometry_fetch.js';
 
 let socket = null;
+let boot = null;
 let nextId = 1;
 const pending = new Map();
 
@@ -12,7 +14,7 @@ export function connect() {
   // boot.js has opened the socket, on which the server greeted the page (its hello, id 0),
   // while the bundle loaded; its queued messages are handled after this module's caller has
   // run, when every view listens.
-  const boot = window.moverBoot;
+  boot = window.moverBoot;
   if (!boot || boot.closed) return Promise.reject(new Error(S.disconnected));
   socket = boot.socket;
   const welcome = new Promise((resolve, reject) => pending.set(0, { resolve, reject }));
@@ -77,8 +79,8 @@ function receive(data) {
   }
   const m = JSON.parse(data);
   switch (m.type) {
-    case 'welcome': performance.mark('mover:welcome'); update('welcome', { welcome: m }); settle(m); break;
-    case 'doc': { if (!store.docs.length) performance.mark('mover:doc'); const docs = store.docs.slice(); docs[m.doc] = m; update('doc', { docs }); break; }
+    case 'welcome': performance.mark('mover:welcome'); update('welcome', { welcome: m }); settle(m); fetchGeometries(m.docs, boot, receive); break;
+    case 'doc': { if (!store.docs.length) performance.mark('mover:doc'); const docs = store.docs.slice(); docs[m.doc] = m; update('doc', { docs }); stateCame(m.doc, receive); break; }
     case 'source': { const sources = store.sources.slice(); sources[m.doc] = m; update('source', { sources }); break; }
     case 'drive': update('drive', { drive: m }); break;
     case 'reply': case 'error': settle(m); break;

@@ -319,7 +319,7 @@ test('the view draws with the WebGL context boot.js made', async () => {
   });
   assert.ok(r.context < r.main, `the context made at ${r.context} ms, the bundle ran at ${r.main} ms`);
   assert.equal(r.early, true);
-  assert.match(r.url, /\/\?hello=1$/);
+  assert.match(r.url, /\/\?hello=1&geometry=http$/);
   assert.equal(r.welcome, 0);
 });
 

@@ -21,6 +21,7 @@
 #include "app.h"
 #include "doc.h"
 #include "geometry.h"
+#include "msg.h"
 #include "npsoff/compiler.h"
 #include "testutil.h"
 
@@ -180,6 +181,46 @@ static void test_hello(void **state) {
         tri += ir->polygons[i].count - 2;
     assert_int_equal(hdr[4], tri);
     mover_replies_free(&r);
+}
+
+/* hello with "geometry": "http": the same answer without the geometry frame (the client
+ * fetches it, GET /geometry/N); and it counts as sent: a later doc message does not send it
+ * to every client. A "geometry" other than "frame" or "http" is refused. */
+static void test_hello_geometry_by_http(void **state) {
+    (void)state;
+    static mover_app fresh; /* no geometry sent yet */
+    mover_app *app = &fresh;
+    char why[256];
+    mover_doc **docs = calloc(1, sizeof *docs);
+    assert_non_null(docs);
+    docs[0] = mover_doc_open(path, why, sizeof why);
+    assert_non_null(docs[0]);
+    mover_app_init(app, docs, 1);
+    mover_replies r = call(app, "{\"type\":\"hello\",\"v\":1,\"id\":1,\"geometry\":\"http\"}");
+    assert_true(r.n >= 3);
+    const char *types[] = {"welcome", "doc", "source"};
+    for (size_t i = 0; i < 3; i++) {
+        json_t *j = reply_json(&r, i);
+        assert_string_equal(type_of(j), types[i]);
+        json_decref(j);
+    }
+    for (size_t i = 0; i < r.n; i++)
+        assert_false(r.items[i].binary);
+    mover_replies_free(&r);
+    mover_replies out = {0};
+    mover_send_doc(app, &out, MOVER_TO_ALL, 0, false, false);
+    assert_int_equal(out.n, 1);
+    assert_false(out.items[0].binary);
+    mover_replies_free(&out);
+    r = call(app, "{\"type\":\"hello\",\"v\":1,\"id\":2,\"geometry\":\"frame\"}");
+    assert_true(r.n >= 4);
+    assert_true(r.items[3].binary);
+    assert_int_equal(r.items[3].to, MOVER_TO_SENDER);
+    mover_replies_free(&r);
+    expect_error(app, "{\"type\":\"hello\",\"v\":1,\"id\":3,\"geometry\":\"udp\"}", "bad-message");
+    expect_error(app, "{\"type\":\"hello\",\"v\":1,\"id\":3,\"geometry\":1}", "bad-message");
+    expect_error(app, "{\"type\":\"ping\",\"v\":1,\"id\":3,\"geometry\":\"http\"}", "bad-message");
+    mover_app_release(app);
 }
 
 /* Malformed, unknown and oversized messages: an error reply each, nothing changed. */
@@ -584,6 +625,7 @@ int main(void) {
         cmocka_unit_test(test_edit_grows_in_place),
         cmocka_unit_test(test_edit_as_span),
         cmocka_unit_test(test_hello),
+        cmocka_unit_test(test_hello_geometry_by_http),
         cmocka_unit_test(test_bad_messages),
         cmocka_unit_test(test_edit_undo_redo),
         cmocka_unit_test(test_changed_lines_after_undo),

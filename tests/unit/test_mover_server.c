@@ -303,6 +303,63 @@ static void test_greeted(void **state) {
     close(fd);
 }
 
+/* GET /geometry/N: the document's geometry frame, byte for byte the one the socket sends, under
+ * the same rules as every request (the cookie, our Host); 404 for anything but a document's
+ * index.  A greeting with "&geometry=http" leaves the frame out of the socket. */
+static void test_geometry_over_http(void **state) {
+    (void)state;
+    int st;
+    int fd = mc_ws_open_at(port, "/?hello=1", host, origin, cookie, &st);
+    assert_int_equal(st, 101);
+    bool bin = false;
+    size_t len = 0;
+    char *frame = NULL;
+    for (int i = 0; i < 4; i++) {
+        free(frame);
+        frame = mc_ws_recv(fd, &bin, &len, 10000);
+        assert_non_null(frame);
+    }
+    assert_true(bin); /* welcome, doc, source, then the geometry frame */
+    close(fd);
+    char head[4096], h[300];
+    snprintf(h, sizeof h, "Cookie: %s\r\n", cookie);
+    assert_int_equal(mc_get(port, "/geometry/0", host, NULL, head, sizeof head), 403);
+    assert_int_equal(mc_get(port, "/geometry/0", "evil.example:80", h, head, sizeof head), 403);
+    static const char *const bad[] = {"/geometry/1",  "/geometry/",   "/geometry/00",
+                                      "/geometry/0x", "/geometry/-1", "/geometry/99999999999999999999"};
+    for (size_t i = 0; i < sizeof bad / sizeof *bad; i++)
+        assert_int_equal(mc_get(port, bad[i], host, h, head, sizeof head), 404);
+    int c = mc_connect(port);
+    assert_true(c >= 0);
+    char req[600];
+    snprintf(req, sizeof req, "GET /geometry/0 HTTP/1.1\r\nHost: %s\r\n%sConnection: close\r\n\r\n", host, h);
+    assert_true(mc_write(c, req, strlen(req)));
+    assert_int_equal(mc_read_head(c, head, sizeof head), 200);
+    assert_non_null(strcasestr(head, "content-type: application/octet-stream"));
+    assert_non_null(strcasestr(head, "x-content-type-options: nosniff"));
+    const char *cl = strcasestr(head, "content-length:");
+    assert_non_null(cl);
+    assert_int_equal(strtoul(cl + 15, NULL, 10), len);
+    char *body = malloc(len);
+    assert_non_null(body);
+    assert_true(mc_read(c, body, len, 10000));
+    assert_memory_equal(body, frame, len);
+    free(body);
+    close(c);
+    free(frame);
+    /* The page's greeting: welcome, doc, source and then no geometry frame (the drive next). */
+    fd = mc_ws_open_at(port, "/?hello=1&geometry=http", host, origin, cookie, &st);
+    assert_int_equal(st, 101);
+    for (int i = 0; i < 4; i++) {
+        char *m = mc_ws_recv(fd, &bin, NULL, 10000);
+        assert_non_null(m);
+        assert_false(bin);
+        if (i == 3) assert_non_null(strstr(m, "\"type\":\"drive\""));
+        free(m);
+    }
+    close(fd);
+}
+
 /* SIGTERM: a clean stop, exit status 0. */
 static void test_sigterm(void **state) {
     (void)state;
@@ -356,6 +413,7 @@ int main(int argc, char **argv) {
         cmocka_unit_test(test_vanish_mid_message),
         cmocka_unit_test(test_two_clients),
         cmocka_unit_test(test_greeted),
+        cmocka_unit_test(test_geometry_over_http),
         cmocka_unit_test(test_sigterm),
         cmocka_unit_test(test_usage),
     };
