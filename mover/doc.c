@@ -373,8 +373,21 @@ static bool diff(const mover_doc *d, const char *text, size_t len, mover_change 
     return true;
 }
 
+/* Until the text first changes, the disk's bytes (and the base's) are the text's own buffer:
+ * a million-polygon file is one 131 MB buffer, not two, and no copy on the way to the first
+ * frame.  The copy is made here, before the text changes or is replaced. */
+static bool unshare(mover_doc *d) {
+    if (d->disk != d->text) return true;
+    char *copy = dup_bytes(d->text, d->len);
+    if (!copy) return false;
+    if (d->base == d->disk) d->base = copy;
+    d->disk = copy;
+    return true;
+}
+
 /* Applies c (or its reverse) to the text. */
 static bool apply_change(mover_doc *d, const mover_change *c, bool reverse) {
+    if (!unshare(d)) return false;
     const char *put = reverse ? c->old_bytes : c->new_bytes;
     size_t put_len = reverse ? c->old_len : c->new_len, cut_len = reverse ? c->new_len : c->old_len;
     if (c->off > d->len || cut_len > d->len - c->off) return false;
@@ -542,11 +555,14 @@ mover_doc *mover_doc_open_jobs(const char *path, unsigned threads, char *why, si
     return d;
 }
 
-/* The copy of a text file's bytes as on disk is made here, not when it is read: offc mover
- * prints its address between the two.  The text they stand for is the same bytes, one
- * buffer until either changes (a million-polygon text is 130 MB a copy). */
+/* The text's bytes as on disk are the text's own buffer until the text changes (unshare); the
+ * base is the disk's bytes, one buffer until either changes (a million-polygon text is 130 MB
+ * a copy). */
 void mover_doc_compile(mover_doc *d) {
-    if (!d->disk && (d->disk = dup_bytes(d->text, d->len)) != NULL) d->disk_len = d->len;
+    if (!d->disk) {
+        d->disk = d->text;
+        d->disk_len = d->len;
+    }
     if (!d->base && d->disk && !d->binary) {
         d->base = d->disk;
         d->base_len = d->disk_len;
@@ -623,6 +639,8 @@ mover_doc *mover_doc_open_text(const char *name, const char *dir, const char *te
 
 void mover_doc_free(mover_doc *d) {
     if (!d) return;
+    if (d->disk == d->text) d->disk = NULL; /* shared (unshare): freed as the text */
+    if (d->base == d->text) d->base = NULL;
     history_clear(&d->undo);
     history_clear(&d->redo);
     free(d->undo.items);
@@ -716,6 +734,7 @@ static mover_save_status lint_gate(const mover_doc *d, char *why, size_t nwhy) {
 
 static void saved(mover_doc *d) {
     struct stat st;
+    if (!unshare(d)) return; /* the disk's bytes stay the old ones: a later save compares them */
     if (stat(d->path, &st) == 0) set_disk(d, d->text, d->len, &st);
     set_base(d);
     d->nchanged = 0;
@@ -815,6 +834,10 @@ bool mover_doc_reload(mover_doc *d, char *why, size_t nwhy) {
         return false;
     }
     size_t len = 0, cap = 0;
+    if (!unshare(d)) {
+        snprintf(why, nwhy, "out of memory");
+        return false;
+    }
     char *text = read_all(d->path, &len, &cap, &st, why, nwhy);
     if (!text) return false;
     if (npsoff_is_offb(text, len)) {

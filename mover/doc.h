@@ -50,7 +50,7 @@ typedef struct mover_doc {
     char *text;   /* the current text, NUL-terminated */
     size_t len;
     size_t cap; /* bytes allocated for it (0: len + 1); an edit that grows it within stays in place */
-    char *disk; /* the file's bytes as last read or written */
+    char *disk; /* the file's bytes as last read or written; the text itself until it changes */
     size_t disk_len;
     char *base; /* the text they stand for (the canonical text of a .offb); may be disk itself */
     size_t base_len;

@@ -359,7 +359,8 @@ json_t *mover_doc_json(const mover_doc *d, size_t index) {
     json_object_set_new(o, "compiled", json_boolean(d->env != NULL));
     json_object_set_new(o, "disk_changed", json_boolean(d->disk_changed));
     json_object_set_new(o, "dirty",
-                        json_boolean(!(d->len == d->base_len && memcmp(d->text, d->base, d->len) == 0)));
+                        json_boolean(!(d->len == d->base_len &&
+                                       (d->text == d->base || memcmp(d->text, d->base, d->len) == 0))));
     json_object_set_new(o, "can_undo", json_boolean(d->undo.n > 0));
     json_object_set_new(o, "can_redo", json_boolean(d->redo.n > 0));
     json_object_set_new(o, "compile_ms", json_real(d->compile_ms));
