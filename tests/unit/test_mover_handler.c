@@ -565,6 +565,46 @@ static void test_edit_grows_in_place(void **state) {
     remove(grow);
 }
 
+/* The file's bytes as read are the text's own buffer until the text changes (no copy of a
+ * large file before its first frame); the first edit copies them, and they stay the file's:
+ * the edit shows as a change, undo makes the text the file's again, a reload and a second
+ * document freed while shared leave nothing behind (ASan). */
+static void test_disk_shared_until_edit(void **state) {
+    (void)state;
+    char p[300], why[256];
+    snprintf(p, sizeof p, "%s/shared.off", dir);
+    write_file(p, original, original_len);
+    mover_doc *d = mover_doc_open(p, why, sizeof why);
+    assert_non_null(d);
+    assert_ptr_equal(d->disk, d->text);
+    assert_ptr_equal(d->base, d->text);
+    assert_false(mover_doc_check_disk(d));
+    npsoff_edit_arg a = {false, 16000.125, NULL};
+    npsoff_edit e = {NPSOFF_EDIT_SET_FIELD, "defphysics", NULL, "mass_amount", 0, &a, 1, NULL, 0};
+    assert_true(mover_doc_edit(d, &e, 1, why, sizeof why));
+    assert_true(d->disk != d->text);
+    assert_int_equal(d->disk_len, original_len);
+    assert_memory_equal(d->disk, original, original_len);
+    assert_ptr_equal(d->base, d->disk);
+    assert_true(d->nchanged > 0);
+    assert_false(mover_doc_check_disk(d));
+    assert_true(mover_doc_undo(d));
+    assert_int_equal(d->nchanged, 0);
+    assert_memory_equal(d->text, original, original_len);
+    assert_true(mover_doc_reload(d, why, sizeof why));
+    assert_memory_equal(d->text, original, original_len);
+    mover_doc_free(d);
+    mover_doc *shared = mover_doc_open(p, why, sizeof why);
+    assert_non_null(shared);
+    assert_true(mover_doc_reload(shared, why, sizeof why)); /* a reload while shared */
+    assert_memory_equal(shared->disk, original, original_len);
+    mover_doc_free(shared);
+    shared = mover_doc_open(p, why, sizeof why);
+    assert_non_null(shared);
+    mover_doc_free(shared); /* freed while shared */
+    remove(p);
+}
+
 /* mover_doc_edit makes the edit where the text is (npsoff_source_edit_span) and records the
  * change diff() finds between the text and the edited one: the same history, changed lines
  * and bytes as the edited text given whole to mover_doc_set_text, also where the new bytes
@@ -623,6 +663,7 @@ int main(void) {
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(test_keep_memory),
         cmocka_unit_test(test_edit_grows_in_place),
+        cmocka_unit_test(test_disk_shared_until_edit),
         cmocka_unit_test(test_edit_as_span),
         cmocka_unit_test(test_hello),
         cmocka_unit_test(test_hello_geometry_by_http),
