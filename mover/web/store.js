@@ -27,6 +27,8 @@ export const store = {
   history: null,      // { revision, every, steps: [], values: {series: []} } for the plots
   latency: [],        // key press to the first state frame that shows it received, ms (the benchmark)
   latencyDrawn: [],   // ... and to the start of the frame after the one that drew it
+  latencySeen: [],    // ... and to when that state was first in this thread (a diagnostic)
+  arrivals: null,     // an array: each state frame's {n, at (at the worker), seen (here), how} (connection.js)
 };
 
 export function subscribe(fn) { listeners.add(fn); return () => listeners.delete(fn); }

@@ -428,6 +428,61 @@ test('a key rebound in the panel drives its control, and is kept in this browser
   await resetDrive();
 });
 
+// The page's WebSocket is in a worker (socket_worker.js, connection.js; docs/mover.md, "Input
+// latency"): the page is cross-origin isolated, each state frame reaches the store once, in
+// order, by message and (when the page's frame comes first) through the shared buffer, timed
+// at the worker before the page's thread sees it; a key press goes to the drive through it.
+test('the socket\'s worker delivers the states, and a key press through it reaches the drive', async () => {
+  await resetDrive();
+  const c = await page.evaluate(() => ({ isolated: crossOriginIsolated, ...window.mover.connection() }));
+  assert.equal(c.isolated, true);
+  assert.equal(c.shared, true, 'the states are shared with the page');
+  assert.equal(c.open, true);
+  assert.equal(c.closed, false);
+  assert.match(c.url, /^ws:\/\/127\.0\.0\.1:\d+\/\?hello=1$/);
+  const throttle = await range('throttle');
+  const ci = await page.evaluate(() => window.mover.input.controls.findIndex((x) => x.name === 'throttle'));
+  assert.equal(await page.evaluate((i) => window.mover.input.sent[i][0], ci), throttle.neutral[0]);
+  await page.evaluate(() => {
+    const st = window.mover.store;
+    st.arrivals = []; st.latency.length = 0; st.latencySeen.length = 0;
+  });
+  await page.evaluate(() => window.mover.drive.play());
+  await waitStep(() => window.mover.store.arrivals.filter((a) => a.how === 'posted').length >= 20);
+  // W: the throttle a tenth of its range (and what the 1 s sweep adds while it is down).
+  await page.keyboard.press('KeyW');
+  await page.waitForFunction(() => window.mover.store.latency.length >= 1, null, { timeout: 20000 });
+  const span = throttle.upper[0] - throttle.lower[0];
+  const sent = await page.evaluate((i) => window.mover.input.sent[i][0], ci);
+  assert.ok(sent >= throttle.neutral[0] + 0.1 * span - 1e-12 && sent < throttle.neutral[0] + 0.2 * span, `throttle sent ${sent}`);
+  await waitStep((v) => {
+    const f = window.mover.store.state, d = window.mover.store.drive;
+    const i = d.objects[0].controls.findIndex((x) => x.name === 'throttle');
+    return f.detail.find((x) => x.index === 0).controls[i].translation[0] === v;
+  }, sent);
+  const r = await page.evaluate(() => {
+    const st = window.mover.store;
+    return { arrivals: st.arrivals.slice(), latency: st.latency.slice(), seen: st.latencySeen.slice(),
+      state: { inputId: st.state.inputId, n: window.mover.connection().lastState, received: st.state.received, seen: st.state.seen } };
+  });
+  await page.evaluate(() => window.mover.drive.pause());
+  await waitStep(() => !window.mover.store.state.playing);
+  // Every frame posted once, in the order the worker numbered them; none taken twice.
+  const posted = r.arrivals.filter((a) => a.how === 'posted').map((a) => a.n);
+  assert.ok(posted.length >= 20);
+  posted.forEach((n, i) => { if (i) assert.equal(n, posted[i - 1] + 1, `frame ${n} after ${posted[i - 1]}`); });
+  const shared = r.arrivals.filter((a) => a.how === 'shared').map((a) => a.n);
+  shared.forEach((n, i) => assert.ok(n >= posted[0] && (!i || n > shared[i - 1]), `shared frame ${n} after ${shared[i - 1]}`));
+  // Each arrived at the worker before this thread had it (one clock for both).
+  for (const a of r.arrivals) assert.ok(a.at <= a.seen + 0.5, `frame ${a.n} at ${a.at}, seen ${a.seen}`);
+  assert.ok(r.state.received <= r.state.seen + 0.5);
+  // The key press timed: received (at the worker) no later than seen (here), both after it.
+  assert.equal(r.latency.length, 1);
+  assert.ok(r.latency[0] > 0 && r.latency[0] <= r.seen[0] + 0.5, `received ${r.latency[0]} ms, seen ${r.seen[0]} ms`);
+  assert.ok(r.state.inputId > 0);
+  await resetDrive();
+});
+
 test('the push tool pulls the jet by a spring at the grabbed point, drawn as an arrow', async () => {
   await resetDrive();
   await page.evaluate(() => window.mover.setView({ preset: 'side' }));
@@ -597,6 +652,26 @@ test('an explosion on the breakable cube breaks a polygon and draws its shards',
   const n = await shardPixels();
   assert.ok(n > before + 100, `${n} pixels of the shards' colour after the explosion, ${before} before`);
   await page.evaluate(() => window.mover.driveView({ tool: 'none' }));
+});
+
+// When the socket closes, the page says the server is gone and every request is refused.
+test('a closed socket: the page says so and refuses requests', async () => {
+  const other = await browser.context.newPage();
+  await other.goto(mover.url);
+  await other.waitForFunction(() => window.mover?.store?.welcome && window.mover.connection().open, null, { timeout: 60000 });
+  await other.evaluate(() => window.moverBoot.worker.postMessage({ t: 'close' }));
+  await other.waitForFunction(() => window.mover.connection().closed, null, { timeout: 20000 });
+  const r = await other.evaluate(async () => {
+    const status = document.getElementById('status');
+    let refused = '';
+    try { await window.mover.actions.info(); } catch (e) { refused = e.message; }
+    return { text: status.textContent, error: status.classList.contains('error'), connected: window.mover.store.connected, refused };
+  });
+  await other.close();
+  assert.equal(r.text, 'the server is gone: restart offc mover and reload this page');
+  assert.equal(r.error, true);
+  assert.equal(r.connected, false);
+  assert.equal(r.refused, r.text);
 });
 
 test('no console errors', () => {

@@ -120,6 +120,15 @@ static void test_http_needs_token(void **state) {
     snprintf(h, sizeof h, "Cookie: other=1; %s\r\n", cookie);
     assert_int_equal(mc_get(port, "/", host, h, head, sizeof head), 200);
     assert_non_null(strstr(head, "content-security-policy: default-src 'self'"));
+    /* Cross-origin isolated, for the socket worker's shared state (docs/mover.md). */
+    assert_non_null(strstr(head, "cross-origin-opener-policy: same-origin\r\n"));
+    assert_non_null(strstr(head, "cross-origin-embedder-policy: require-corp\r\n"));
+    assert_non_null(strstr(head, "cross-origin-resource-policy: same-origin\r\n"));
+    /* The socket's worker is one of the embedded files, a script, with the same headers. */
+    assert_int_equal(mc_get(port, "/socket.js", host, h, head, sizeof head), 200);
+    assert_non_null(strstr(head, "content-type: text/javascript"));
+    assert_non_null(strstr(head, "cross-origin-embedder-policy: require-corp\r\n"));
+    assert_non_null(strstr(head, "content-security-policy: default-src 'self'"));
     /* Only the embedded files: no paths from the request reach the disk. */
     assert_int_equal(mc_get(port, "/../../etc/passwd", host, h, head, sizeof head), 404);
     assert_int_equal(mc_get(port, "/jet.off", host, h, head, sizeof head), 404);
