@@ -197,13 +197,15 @@ async function measure(offc, width, height) {
     await press(page);
     const got = await page.evaluate(() => {
       // The page's socket is in a worker (connection.js): each frame's arrival there, and when
-      // it was posted on to the page's thread; an older page's own socket, as the echo page's.
+      // it was put into the page's store (taken from the shared buffer at an animation frame, or
+      // posted); an older page's own socket, as the echo page's.
       const a = window.mover.connection ? window.mover.store.arrivals : null;
-      const posted = a ? a.filter((x) => x.how === 'posted') : null;
+      const page = a ? a.filter((x) => x.how !== 'worker') : null;
       return { received: window.mover.store.latency.slice(), drawn: (window.mover.store.latencyDrawn || []).slice(),
         seen: (window.mover.store.latencySeen || []).slice(), long: window.__long.slice(), linkedDriving: window.__links,
-        arrivals: posted ? posted.map((x) => x.seen) : window.__arrivals.slice(), worker: posted ? posted.map((x) => x.at) : null,
-        shared: a ? a.filter((x) => x.how === 'shared').length : 0 };
+        arrivals: page ? page.map((x) => x.seen) : window.__arrivals.slice(),
+        worker: a ? a.filter((x) => x.how === 'worker').map((x) => x.at) : null,
+        shared: page ? page.filter((x) => x.how === 'shared').length : 0, posted: page ? page.filter((x) => x.how === 'posted').length : 0 };
     });
     got.linkedDriving -= linked;
     if (errors.length) throw new Error(errors.join('\n'));
@@ -265,7 +267,7 @@ function report(label, r, width, height) {
       `after the one before, the longest gap ${gaps.length ? Math.max(...gaps).toFixed(0) : '-'} ms`;
   };
   console.log(`    state frames reaching the page's thread while the keys were pressed: ours ${arrivals(r.arrivals)}; the echo page's ${arrivals(r.echo.arrivals)}`);
-  if (r.worker) console.log(`    ours reaching its socket's worker: ${arrivals(r.worker)}; taken from the shared buffer before their message: ${r.shared}`);
+  if (r.worker) console.log(`    ours reaching its socket's worker: ${arrivals(r.worker)}; put in the page's store: ${r.shared} from the shared buffer, ${r.posted} posted`);
   console.log(`    the page's main thread meanwhile: ${long.length} tasks over 50 ms, the longest ${(long[long.length - 1] || 0).toFixed(0)} ms; ` +
     `shader programs linked once the drive played: ${r.linkedDriving}`);
 }

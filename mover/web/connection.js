@@ -4,7 +4,7 @@
 // message here; a state frame is also in the shared buffer (shared_state.js), read at each
 // animation frame, so that it is in the store at the page's next frame even while Chrome holds
 // the page's posted messages after a key event (docs/mover.md, "Input latency").
-import { store, update } from './store.js';
+import { store, update, inFrame } from './store.js';
 import { decodeState } from './frames.js';
 import { makeShared, readState } from './shared_state.js';
 import { S } from './strings.js';
@@ -42,7 +42,7 @@ export function connect() {
   });
   // The shared state, first of each animation frame (connect() runs before the views ask for
   // theirs, and each asks again in its own: so the state is in the store before they draw).
-  const poll = () => { if (shared) take(); requestAnimationFrame(poll); };
+  const poll = () => { if (shared) inFrame(take); requestAnimationFrame(poll); };
   requestAnimationFrame(poll);
   return welcome;
 }
@@ -62,6 +62,18 @@ export function request(msg) {
 // For scripts and the tests: the socket's address, whether states come through the shared
 // buffer, and whether it is open.
 export function connection() { return { url, shared: !!shared, open: isOpen, closed: isClosed, lastState }; }
+
+// For the tests: the state in the shared buffer, as the page would take it next (or null).
+export function peekShared() {
+  if (!shared) return null;
+  const seen = shared.seen;
+  shared.seen = -1;
+  const s = readState(shared, 0, Infinity);
+  shared.seen = seen;
+  if (!s) return null;
+  const f = decodeState(s.buf);
+  return { n: s.n, step: f.step, playing: f.playing, inputId: f.inputId, at: local(s.at) };
+}
 
 // When the first state frame carrying input `id` (or a later one) reached the worker, on this
 // page's clock, if after `since`.
@@ -97,8 +109,9 @@ function closed() {
 // it reached this thread (both on this page's clock).
 function putState(buf, n, at, how) {
   const seen = performance.now();
-  if (store.arrivals) store.arrivals.push({ n, at: local(at), seen, how });
-  if (n <= lastState) return;
+  const stored = n > lastState;
+  if (store.arrivals) store.arrivals.push({ n, at: local(at), seen, how, stored });
+  if (!stored) return;
   lastState = n;
   const f = decodeState(buf);
   f.received = local(at);
@@ -124,7 +137,10 @@ function receive(m) {
       update('connection', { connected: true, status: S.connected });
       return;
     case 'close': closed(m); return;
-    case 'shared': shared = makeShared(0, m.sab); return;
+    case 'shared':
+      shared = makeShared(0, m.sab);
+      return;
+    case 'arrivals': if (store.arrivals) for (const [n, at] of m.list) store.arrivals.push({ n, at: local(at), how: 'worker' }); return;
     case 'state':
       noteInput(m.k, m.id, m.tat);
       putState(m.buf, m.n, m.at, 'posted');
@@ -132,7 +148,8 @@ function receive(m) {
     case 'bad': reportError(new Error(`${m.kind} frame: ${m.message}`)); return; // as a throw would, the next message still handled
     case 'geometry': {
       handled++;
-      performance.mark('mover:geometry', { startTime: Math.max(0, local(m.at)) });
+      // When it reached the worker and was decoded there (the benchmark's marks), its size.
+      performance.mark('mover:geometry', { startTime: Math.max(0, local(m.at)), detail: { bytes: m.bytes } });
       performance.mark('mover:decoded', { startTime: Math.max(0, local(m.decoded)) });
       const geometry = store.geometry.slice();
       geometry[m.x.doc] = m.x;

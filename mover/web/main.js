@@ -6,7 +6,7 @@ import * as THREE from '/vendor/three.module.js';
 import GUI from '/vendor/lil-gui.esm.js';
 import { S } from './strings.js';
 import { store, update, subscribe, currentDoc, currentGeometry } from './store.js';
-import { connect, request, connection } from './connection.js';
+import { connect, request, connection, peekShared } from './connection.js';
 import * as actions from './actions.js';
 import { View3D } from './view3d.js';
 import { ObjectView } from './object_view.js';
@@ -107,7 +107,7 @@ view.onRender.push(() => {
 });
 
 window.mover = {
-  store, request, connection, actions, firstFrame: 0, firstFramePrograms: 0, decodeGeometry,
+  store, request, connection, peekShared, actions, firstFrame: 0, firstFramePrograms: 0, decodeGeometry,
   setView: (changes) => setView(view, changes),
   select: (kind, name) => update('selection', { selection: { ...store.selection, [kind]: name } }),
   gizmo: (mode) => update('gizmo', { gizmo: mode }),

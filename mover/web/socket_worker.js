@@ -9,10 +9,13 @@
 //   {t: 'open', url, at}                  the socket is open
 //   {t: 'close', code, reason, at}        it closed (or never opened)
 //   {t: 'json', m}                        a JSON message, parsed
-//   {t: 'geometry' | 'texture' | 'history', x, at}   a binary frame, decoded (frames.js)
+//   {t: 'geometry' | 'texture' | 'history', x, at, decoded, bytes}   a binary frame, decoded
+//                                         (frames.js), when, and its size
+//   {t: 'bad', kind, message, at}         a binary frame that did not decode
 //   {t: 'state', buf, n, at, k, id, tat}  a state frame as sent (the page decodes it), its number
 //                                         n, its arrival; k, id, tat: the newest input change
 //   {t: 'shared', sab}                    the shared buffer holding the newest state (below)
+//   {t: 'arrivals', list: [[n, at]...]}   each state's arrival, twice a second
 // From the page: {t: 'send', data} (a JSON request, sent in order; queued until the socket is
 // open, dropped once it has closed) and {t: 'close'}.
 //
@@ -33,6 +36,7 @@ const waiting = [];          // requests asked before the socket opened
 let barrier = 0, n = 0;      // messages posted that a state must not overtake; states received
 let lastInput = -1, k = 0, lastAt = 0;  // input changes: the newest id, how many, its arrival
 let shared = null;           // shared_state.js
+let arrivals = [];           // [n, at] of each state, posted to the page twice a second
 
 // The ArrayBuffers under a decoded frame's typed arrays, to transfer them.
 function buffers(x, out = new Set()) {
@@ -64,6 +68,8 @@ function state(buf, at) {
     }
   }
   share(buf, at);
+  arrivals.push([n, at]);
+  if (arrivals.length > 4096) arrivals = arrivals.slice(-2048);
   postMessage({ t: 'state', buf, n, at, k, id: lastInput, tat: lastAt }, [buf]);
 }
 
@@ -88,7 +94,7 @@ function receive(data) {
     return;
   }
   barrier++;
-  postMessage({ t: kind, x, at, decoded: now() }, buffers(x));
+  postMessage({ t: kind, x, at, decoded: now(), bytes: data.byteLength }, buffers(x));
 }
 
 function start() {
@@ -130,3 +136,9 @@ self.onmessage = (ev) => {
 };
 
 start();
+// Each state's arrival, for the benchmark's diagnostics (store.arrivals).
+setInterval(() => {
+  if (!arrivals.length) return;
+  postMessage({ t: 'arrivals', list: arrivals });
+  arrivals = [];
+}, 500);

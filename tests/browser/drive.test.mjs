@@ -429,9 +429,9 @@ test('a key rebound in the panel drives its control, and is kept in this browser
 });
 
 // The page's WebSocket is in a worker (socket_worker.js, connection.js; docs/mover.md, "Input
-// latency"): the page is cross-origin isolated, each state frame reaches the store once, in
-// order, by message and (when the page's frame comes first) through the shared buffer, timed
-// at the worker before the page's thread sees it; a key press goes to the drive through it.
+// latency"): the page is cross-origin isolated, the state frames reach the store through the
+// shared buffer, each once, in order, timed at the worker before the page's thread sees them;
+// a key press goes to the drive through it.
 test('the socket\'s worker delivers the states, and a key press through it reaches the drive', async () => {
   await resetDrive();
   const c = await page.evaluate(() => ({ isolated: crossOriginIsolated, ...window.mover.connection() }));
@@ -448,7 +448,7 @@ test('the socket\'s worker delivers the states, and a key press through it reach
     st.arrivals = []; st.latency.length = 0; st.latencySeen.length = 0;
   });
   await page.evaluate(() => window.mover.drive.play());
-  await waitStep(() => window.mover.store.arrivals.filter((a) => a.how === 'posted').length >= 20);
+  await waitStep(() => window.mover.store.arrivals.filter((a) => a.how === 'worker').length >= 20);
   // W: the throttle a tenth of its range (and what the 1 s sweep adds while it is down).
   await page.keyboard.press('KeyW');
   await page.waitForFunction(() => window.mover.store.latency.length >= 1, null, { timeout: 20000 });
@@ -467,14 +467,33 @@ test('the socket\'s worker delivers the states, and a key press through it reach
   });
   await page.evaluate(() => window.mover.drive.pause());
   await waitStep(() => !window.mover.store.state.playing);
-  // Every frame posted once, in the order the worker numbered them; none taken twice.
+  // Paused: the shared buffer holds the newest state, the store's.
+  await page.waitForFunction(() => window.mover.peekShared()?.n === window.mover.connection().lastState, null, { timeout: 20000 });
+  const peek = await page.evaluate(() => ({ shared: window.mover.peekShared(), step: window.mover.store.state.step,
+    inputId: window.mover.store.state.inputId, received: window.mover.store.state.received }));
+  assert.equal(peek.shared.step, peek.step);
+  assert.equal(peek.shared.playing, false);
+  assert.equal(peek.shared.inputId, peek.inputId);
+  assert.equal(peek.shared.at, peek.received);
+  // The worker numbered every frame it received and posted each, in order; the page took
+  // frames from the shared buffer too, each once, newer each time, with the worker's arrival
+  // time, after it; no frame went into the store twice.
+  const worker = new Map(r.arrivals.filter((a) => a.how === 'worker').map((a) => [a.n, a.at]));
+  const ns = [...worker.keys()];
+  assert.ok(ns.length >= 20);
+  ns.forEach((n, i) => { if (i) assert.equal(n, ns[i - 1] + 1, `frame ${n} after ${ns[i - 1]}`); });
+  const taken = r.arrivals.filter((a) => a.how === 'shared');
   const posted = r.arrivals.filter((a) => a.how === 'posted').map((a) => a.n);
   assert.ok(posted.length >= 20);
-  posted.forEach((n, i) => { if (i) assert.equal(n, posted[i - 1] + 1, `frame ${n} after ${posted[i - 1]}`); });
-  const shared = r.arrivals.filter((a) => a.how === 'shared').map((a) => a.n);
-  shared.forEach((n, i) => assert.ok(n >= posted[0] && (!i || n > shared[i - 1]), `shared frame ${n} after ${shared[i - 1]}`));
-  // Each arrived at the worker before this thread had it (one clock for both).
-  for (const a of r.arrivals) assert.ok(a.at <= a.seen + 0.5, `frame ${a.n} at ${a.at}, seen ${a.seen}`);
+  posted.forEach((n, i) => { if (i) assert.equal(n, posted[i - 1] + 1, `posted frame ${n} after ${posted[i - 1]}`); });
+  for (const n of posted) assert.ok(worker.has(n) || n < ns[0] || n > ns[ns.length - 1], `posted frame ${n} the worker did not number`);
+  const stored = r.arrivals.filter((a) => a.how !== 'worker' && a.stored).map((a) => a.n);
+  assert.equal(new Set(stored).size, stored.length, 'a frame went into the store twice');
+  taken.forEach((a, i) => {
+    assert.ok(!i || a.n > taken[i - 1].n, `frame ${a.n} after ${taken[i - 1]?.n}`);
+    if (worker.has(a.n)) assert.equal(a.at, worker.get(a.n));
+    assert.ok(a.at <= a.seen + 0.5, `frame ${a.n} at ${a.at}, seen ${a.seen}`);
+  });
   assert.ok(r.state.received <= r.state.seen + 0.5);
   // The key press timed: received (at the worker) no later than seen (here), both after it.
   assert.equal(r.latency.length, 1);
