@@ -205,7 +205,7 @@ async function measure(offc, width, height) {
         seen: (window.mover.store.latencySeen || []).slice(), long: window.__long.slice(), linkedDriving: window.__links,
         arrivals: page ? page.map((x) => x.seen) : window.__arrivals.slice(),
         worker: a ? a.filter((x) => x.how === 'worker').map((x) => x.at) : null,
-        shared: page ? page.filter((x) => x.how === 'shared').length : 0, posted: page ? page.filter((x) => x.how === 'posted').length : 0 };
+        shared: page ? page.filter((x) => x.how === 'shared').length : 0, posted: page ? page.filter((x) => x.how === 'posted' && x.stored).length : 0 };
     });
     got.linkedDriving -= linked;
     if (errors.length) throw new Error(errors.join('\n'));

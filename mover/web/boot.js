@@ -13,7 +13,8 @@
   try {
     boot.worker = new Worker('/socket.js', { type: 'module', name: 'offc-mover-socket' });
     boot.worker.onmessage = (ev) => boot.queued.push(ev.data);
-    boot.worker.onerror = () => { boot.failed = true; };
+    // Its script did not load or run (a later error, once the socket is open, is reported as any).
+    boot.worker.onerror = () => { if (!boot.queued.some((m) => m.t === 'open')) boot.failed = true; };
   } catch {
     boot.failed = true;
   }

@@ -36,9 +36,11 @@ export function connect() {
     const queued = boot.queued;
     boot.queued = null;
     worker.onmessage = (ev) => receive(ev.data);
-    worker.onerror = () => closed({ t: 'close', code: 0, reason: 'the socket worker failed' });
+    // The worker's script failing before its socket opened is a connection that never was; an
+    // error after it is reported by the browser as any script's.
+    worker.onerror = () => { if (!isOpen) closed(); };
     for (const m of queued) receive(m);
-    if (boot.failed) closed({ t: 'close', code: 0, reason: 'the socket worker failed' });
+    if (boot.failed) closed();
   });
   // The shared state, first of each animation frame (connect() runs before the views ask for
   // theirs, and each asks again in its own: so the state is in the store before they draw).
@@ -136,7 +138,7 @@ function receive(m) {
       performance.mark('mover:ws-open', { startTime: Math.max(0, local(m.at)) });
       update('connection', { connected: true, status: S.connected });
       return;
-    case 'close': closed(m); return;
+    case 'close': closed(); return;
     case 'shared':
       shared = makeShared(0, m.sab);
       return;
