@@ -449,17 +449,18 @@ test('the socket\'s worker delivers the states, and a key press through it reach
   });
   await page.evaluate(() => window.mover.drive.play());
   await waitStep(() => window.mover.store.arrivals.filter((a) => a.how === 'worker').length >= 20);
-  // W: the throttle a tenth of its range (and what the 1 s sweep adds while it is down).
+  // W: the throttle a tenth of its range at once (and what the 1 s sweep adds while it is
+  // down, as long as the browser takes to see it up: not bounded here, the machine's load).
   await page.keyboard.press('KeyW');
   await page.waitForFunction(() => window.mover.store.latency.length >= 1, null, { timeout: 20000 });
   const span = throttle.upper[0] - throttle.lower[0];
   const sent = await page.evaluate((i) => window.mover.input.sent[i][0], ci);
-  assert.ok(sent >= throttle.neutral[0] + 0.1 * span - 1e-12 && sent < throttle.neutral[0] + 0.2 * span, `throttle sent ${sent}`);
+  assert.ok(sent >= throttle.neutral[0] + 0.1 * span - 1e-12, `throttle sent ${sent}`);
   await waitStep((v) => {
     const f = window.mover.store.state, d = window.mover.store.drive;
     const i = d.objects[0].controls.findIndex((x) => x.name === 'throttle');
     return f.detail.find((x) => x.index === 0).controls[i].translation[0] === v;
-  }, sent);
+  }, Math.min(sent, throttle.upper[0])); // the server clamps into the range
   const r = await page.evaluate(() => {
     const st = window.mover.store;
     return { arrivals: st.arrivals.slice(), latency: st.latency.slice(), seen: st.latencySeen.slice(),
