@@ -160,10 +160,7 @@ KTARGET RT_INLINE void KN(knormalize)(KN(knext) * n) {
 #ifdef KSTORE_KEEP
 /* A variant with cheap masked stores (AVX-512's k-masks) stores the new values where z is 0,
  * with no branch. */
-KTARGET RT_INLINE KM KN(kcommit)(double *blk, unsigned l, KV off, const KN(knext) * n, double *z_out) {
-    KV sum = ((n->px + n->py) + (n->pz + n->vx)) + ((n->vy + n->vz) + (n->qw + n->qx)) +
-             (((n->qy + n->qz) + (n->wx + n->wy)) + (n->wz + off));
-    KV z = sum - sum;
+KTARGET RT_INLINE KM KN(kcommit_z)(double *blk, unsigned l, KV z, const KN(knext) * n, double *z_out) {
     KM zb;
     memcpy(&zb, &z, sizeof zb);
     KKEEP_DECL(z);
@@ -197,10 +194,7 @@ KTARGET __attribute__((noinline, cold)) static void KN(kcommit_some)(double *blk
 #undef KPICK
 }
 
-KTARGET RT_INLINE KM KN(kcommit)(double *blk, unsigned l, KV off, const KN(knext) * n, double *z_out) {
-    KV sum = ((n->px + n->py) + (n->pz + n->vx)) + ((n->vy + n->vz) + (n->qw + n->qx)) +
-             (((n->qy + n->qz) + (n->wx + n->wy)) + (n->wz + off));
-    KV z = sum - sum;
+KTARGET RT_INLINE KM KN(kcommit_z)(double *blk, unsigned l, KV z, const KN(knext) * n, double *z_out) {
     KM zb;
     memcpy(&zb, &z, sizeof zb);
     if (__builtin_expect(KALL_ZERO(z, zb), 1)) {
@@ -219,6 +213,13 @@ KTARGET RT_INLINE KM KN(kcommit)(double *blk, unsigned l, KV off, const KN(knext
 }
 #endif
 #undef KPICK_ALL
+
+/* The finiteness test of a new state: z = sum - sum over the thirteen values and off. */
+KTARGET RT_INLINE KM KN(kcommit)(double *blk, unsigned l, KV off, const KN(knext) * n, double *z_out) {
+    KV sum = ((n->px + n->py) + (n->pz + n->vx)) + ((n->vy + n->vz) + (n->qw + n->qx)) +
+             (((n->qy + n->qz) + (n->wx + n->wy)) + (n->wz + off));
+    return KN(kcommit_z)(blk, l, sum - sum, n, z_out);
+}
 
 /* Classical RK4 over (p, v, q, w) on KW lanes: step.c's formula, with each sum of the last
  * line taken as soon as its terms exist (the same sums, so the same bits), so that fewer
@@ -312,14 +313,29 @@ KTARGET RT_INLINE KM KN(krk4_2)(double *blka, unsigned la, double *blkb, unsigne
     n##X.qx = s0##X.qx + hdt * (s0##X.qw * n##X.wx + (s0##X.qy * n##X.wz - s0##X.qz * n##X.wy));             \
     n##X.qy = s0##X.qy + hdt * (s0##X.qw * n##X.wy + (s0##X.qz * n##X.wx - s0##X.qx * n##X.wz));             \
     n##X.qz = s0##X.qz + hdt * (s0##X.qw * n##X.wz + (s0##X.qx * n##X.wy - s0##X.qy * n##X.wx));             \
-    KN(knormalize)(&n##X)
+    const KV qq##X = n##X.qw * n##X.qw + n##X.qx * n##X.qx + n##X.qy * n##X.qy + n##X.qz * n##X.qz;          \
+    const KV r##X = 1 / KSQRT(qq##X);                                                                        \
+    n##X.qw *= r##X, n##X.qx *= r##X, n##X.qy *= r##X, n##X.qz *= r##X
+
+/* Semi-implicit Euler's finiteness test (docs/runtime.md, "The finiteness test"): p and
+ * |q|^2 / |q| stand for the thirteen values.  A v not finite makes p + dt v not finite; a w
+ * not finite makes every component of the new q before its normalisation not finite (each has
+ * a product of a component of the old, unit q with each component of w), and so |q|^2; and
+ * |q|^2 (1 / |q|) is finite exactly when |q|^2 is finite and not 0, which holds exactly when q
+ * and its normalisation are finite.  Five adds and a multiply instead of fourteen adds. */
+#define KSEMI_COMMIT(X, blk, l, off, z)                                                                      \
+    KN(kcommit_z)                                                                                            \
+    (blk, l,                                                                                                 \
+     (((n##X.px + n##X.py) + (n##X.pz + qq##X * r##X)) + (off)) -                                            \
+         (((n##X.px + n##X.py) + (n##X.pz + qq##X * r##X)) + (off)),                                         \
+     &n##X, z)
 
 KTARGET RT_INLINE KM KN(ksemi)(double *blk, unsigned l, KV off, const rt_globals *g, double dt, double *z,
                                mode m) {
     const double hdt = 0.5 * dt;
     KSEMI_1(a, blk, l);
     KSEMI_2(a);
-    return KN(kcommit)(blk, l, off, &na, z);
+    return KSEMI_COMMIT(a, blk, l, off, z);
 }
 
 KTARGET RT_INLINE KM KN(ksemi_2)(double *blka, unsigned la, double *blkb, unsigned lb, KV offa, KV offb,
@@ -329,7 +345,7 @@ KTARGET RT_INLINE KM KN(ksemi_2)(double *blka, unsigned la, double *blkb, unsign
     KSEMI_1(b, blkb, lb);
     KSEMI_2(a);
     KSEMI_2(b);
-    return KN(kcommit)(blka, la, offa, &na, za) | KN(kcommit)(blkb, lb, offb, &nb, zb);
+    return KSEMI_COMMIT(a, blka, la, offa, za) | KSEMI_COMMIT(b, blkb, lb, offb, zb);
 }
 
 /* The loop over blocks [b0, b1), two slots at a time: the two halves of a block (or quarters,
@@ -402,6 +418,7 @@ KLOOP(kernel_semi, KN(ksemi), KN(ksemi_2), KPAIR_SEMI)
 #undef KRK4_CONSTS
 #undef KSEMI_1
 #undef KSEMI_2
+#undef KSEMI_COMMIT
 
 #undef KLOOP
 #undef KF
