@@ -1205,6 +1205,49 @@ static void test_freeze(void **state) {
     npsoff_env_destroy(env);
 }
 
+/* Semi-implicit Euler tests p and |q|^2 / |q| for finiteness, not all thirteen values
+ * (docs/runtime.md, "The finiteness test"): a v that overflows reaches it through p, a w that
+ * overflows through q, and a w so large that |q|^2 overflows (while every value stays finite)
+ * freezes the object too, where the sum of the thirteen values kept the quaternion
+ * (0, 0, 0, 0) that 1 / |q| = 0 made of it.  In every case, and in every variant, the object
+ * freezes at the state it had before the step, and the other object moves on. */
+static void test_semi_freeze_parts(void **state) {
+    (void)state;
+    for (unsigned v = 1; v < NPSOFF_SIMD_COUNT; v++) {
+        if (!npsoff_simd_supported((npsoff_simd)v)) continue;
+        for (int c = 0; c < 3; c++) {
+            npsoff_env *env = env_new(NPSOFF_INTEGRATOR_SEMI_IMPLICIT, 1);
+            assert_int_equal(npsoff_env_set_simd(env, (npsoff_simd)v), NPSOFF_OK);
+            npsoff_object_def d = npsoff_object_default_def();
+            d.linear_velocity[0] = 3;
+            d.angular_velocity[2] = 0.5;
+            npsoff_object_id good = add(env, &d);
+            if (c == 0) d.mass = 1e-300;
+            npsoff_object_id bad = add(env, &d);
+            steps(env, 2, 0.01);
+            const double centre[3] = {0, 0, 0}, up[3] = {0, 1, 0}, down[3] = {0, -1, 0};
+            const double east[3] = {1, 0, 0}, west[3] = {-1, 0, 0};
+            if (c == 0) {
+                add_force(env, bad, centre, east, DBL_MAX); /* v overflows, w does not change */
+            } else {
+                double m = c == 1 ? DBL_MAX : 1e300; /* a couple: no force, a torque about Z */
+                add_force(env, bad, up, east, m);
+                add_force(env, bad, down, west, m);
+            }
+            snap before = state_of(env, bad), good_before = state_of(env, good);
+            steps(env, 1, 0.01);
+            snap after = state_of(env, bad), good_after = state_of(env, good);
+            if (!(npsoff_object_flags_get(env, bad) & NPSOFF_OBJECT_FROZEN) || !state_equal(&before, &after))
+                fail_msg("%s, case %d: not frozen at its last state (q %g %g %g %g, w %g %g %g)",
+                         npsoff_simd_name((npsoff_simd)v), c, after.q[0], after.q[1], after.q[2], after.q[3],
+                         after.w[0], after.w[1], after.w[2]);
+            assert_int_equal(npsoff_object_flags_get(env, good), 0);
+            assert_true(good_after.p[0] > good_before.p[0]);
+            npsoff_env_destroy(env);
+        }
+    }
+}
+
 /* ---- determinism ---- */
 
 /* A mixed scene: varied masses, tensors, forces (some asleep, some deforming), some objects
@@ -2132,6 +2175,7 @@ int main(void) {
         cmocka_unit_test(test_stale_handles),
         cmocka_unit_test(test_invalid_input),
         cmocka_unit_test(test_freeze),
+        cmocka_unit_test(test_semi_freeze_parts),
         cmocka_unit_test(test_deterministic_runs),
         cmocka_unit_test(test_threads_bit_identical),
         cmocka_unit_test(test_lanes_independent),
