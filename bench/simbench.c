@@ -50,7 +50,7 @@
 static flop_count kernel_flops[NPSOFF_SIMD_COUNT][2];
 static const flop_count default_flops[2] = {
     {"rk4", 211, 228, 5, 1},
-    {"semi-implicit", 54, 59, 1, 1},
+    {"semi-implicit", 55, 50, 1, 1},
 };
 
 /* Each variant's peak operation rates (flopfloor.h), measured once a run, when first needed. */
