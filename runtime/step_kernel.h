@@ -154,9 +154,10 @@ KTARGET RT_INLINE void KN(knormalize)(KN(knext) * n) {
     KPICK(RT_WY, wy);                                                                                        \
     KPICK(RT_WZ, wz)
 
-/* step.c's commit: keeps the new state where it is finite and the lane in the span (off 0),
- * the old one elsewhere; writes z = sum - sum for the caller (+0 exactly where the lane keeps
- * its new state, NaN elsewhere) and returns its bits. */
+/* step.c's commit, given the finiteness test's z = sum - sum (+0 exactly where the new state is
+ * finite and the lane in the span, off 0; NaN elsewhere): keeps the new state where z is +0,
+ * the old one elsewhere; writes z for the caller and returns its bits.  kcommit (below) sums
+ * the thirteen values; semi-implicit Euler sums four (KSEMI_COMMIT). */
 #ifdef KSTORE_KEEP
 /* A variant with cheap masked stores (AVX-512's k-masks) stores the new values where z is 0,
  * with no branch. */
