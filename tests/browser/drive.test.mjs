@@ -591,12 +591,14 @@ test('the timeline scrubs the recorded run and replays it', async () => {
   const same = (st, r) => { for (let k = 0; k < 3; k++) assert.equal(st.position[k], r.values[k], `step ${st.step}, position ${k}`); };
   same(await state(), recorded[40]);
   // Played on, the recording is replayed (its inputs, not the page's): the states recorded.
-  await page.evaluate(() => window.mover.drive.play(0.5));
-  await waitStep(() => window.mover.store.state.step >= 70);
+  // At a tenth of real time (ten steps a second) the pause has 5.5 s to land before the
+  // recording's end at step 100, which a loaded machine needs (at half speed it had 0.6 s).
+  await page.evaluate(() => window.mover.drive.play(0.1));
+  await waitStep(() => window.mover.store.state.step >= 45);
   await page.evaluate(() => window.mover.drive.pause());
   await waitStep(() => !window.mover.store.state.playing);
   const s = await state();
-  assert.ok(s.step >= 70 && s.step <= 100, `step ${s.step}`);
+  assert.ok(s.step >= 45 && s.step <= 100, `step ${s.step}`);
   same(s, recorded[s.step]);
   await page.evaluate(() => window.mover.drive.speed(1));
   await resetDrive();
