@@ -327,17 +327,10 @@ $(MOVER_BUNDLE): mover/tools/bundle.mjs $(filter-out $(MOVER_BOOT),$(MOVER_WEB))
 	@mkdir -p $(dir $@)
 	node mover/tools/bundle.mjs $@ mover/web/main.js $(MOVER_VENDOR)
 
-# The WebSocket's worker (boot.js starts it; docs/mover.md, "Input latency"), bundled alone
-# with the decoders it imports: /socket.js.
-MOVER_WORKER   := $(BUILD)/mover/socket.js
-$(MOVER_WORKER): mover/tools/bundle.mjs mover/web/socket_worker.js mover/web/frames.js mover/web/shared_state.js $(NPM_STAMP)
-	@mkdir -p $(dir $@)
-	node mover/tools/bundle.mjs $@ mover/web/socket_worker.js
-
 # The bundled examples, for the drive's testbed (docs/mover.md): /examples/NAME.off.
 MOVER_EXAMPLES := $(sort $(wildcard examples/*.off))
-$(BUILD)/mover/assets.c: $(BUILD)/mover/embed $(MOVER_WEB) $(MOVER_HTML) $(MOVER_BUNDLE) $(MOVER_WORKER) $(NPM_STAMP) $(MOVER_EXAMPLES)
-	$(BUILD)/mover/embed $@ /index.html=$(MOVER_HTML) $(foreach f,$(MOVER_PLAIN),/$(notdir $(f))=$(f)) /app.js=$(MOVER_BUNDLE) /socket.js=$(MOVER_WORKER) \
+$(BUILD)/mover/assets.c: $(BUILD)/mover/embed $(MOVER_WEB) $(MOVER_HTML) $(MOVER_BUNDLE) $(NPM_STAMP) $(MOVER_EXAMPLES)
+	$(BUILD)/mover/embed $@ /index.html=$(MOVER_HTML) $(foreach f,$(MOVER_PLAIN),/$(notdir $(f))=$(f)) /app.js=$(MOVER_BUNDLE) \
 	  $(filter-out %.js,$(MOVER_VENDOR)) $(foreach f,$(MOVER_EXAMPLES),/examples/$(notdir $(f))=$(f))
 
 $(BUILD)/obj/mover/assets.o: $(BUILD)/mover/assets.c mover/assets.h

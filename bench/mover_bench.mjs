@@ -65,14 +65,11 @@ async function firstFrame(browser, file, runs, offcs = [OFFC]) {
       const t = await page.evaluate(() => ({ first: window.mover.firstFrame, origin: performance.timeOrigin,
         npoly: window.mover.store.geometry[0]?.npoly || 0,
         programs: window.mover.programs ? `${window.mover.programs().warm} by the warm-up, ${window.mover.firstFramePrograms} in all at the first frame` : '-',
-        marks: Object.fromEntries(performance.getEntriesByType('mark').map((k) => [k.name, k.startTime])),
-        // The page's socket is in a worker, whose frames the page's 'websocket' events do not show:
-        // the geometry frame's size as the worker had it (connection.js).
-        geometryBytes: performance.getEntriesByName('mover:geometry')[0]?.detail?.bytes || 0 }));
+        marks: Object.fromEntries(performance.getEntriesByType('mark').map((k) => [k.name, k.startTime])) }));
       const pixels = t.marks['mover:pixels'];
       times[b].push({ total: pixels === undefined ? t.first - m.startedAt : t.origin + pixels - m.startedAt,
         drawn: t.first - m.startedAt, printed, url: t.origin - m.startedAt, marks: t.marks, programs: t.programs,
-        perPolygon: t.npoly ? Math.max(frameBytes, t.geometryBytes) / t.npoly : 0 });
+        perPolygon: t.npoly ? frameBytes / t.npoly : 0 });
       await page.close();
       await stopMover(m);
       if (errors.length) throw new Error(errors.join('\n'));

@@ -1,11 +1,9 @@
 // mover_latency.mjs - `make bench`: the Mover Tool's input latency, from a key press in the page
 // to the first streamed state that reflects it, measured in headless chromium over loopback: the
 // page notes the key's event time and, when a state frame arrives carrying the id of the
-// set_control request that key sent, the time it reached the page (its socket's worker,
-// connection.js, on the page's clock: store.latency, "received"; and the time that state was
-// first in the page's main thread, store.latencySeen, "seen"), and the start of the frame after
-// the one that drew that state (store.latencyDrawn: "drawn", when the frame showing it has gone
-// to the screen).  The drive
+// set_control request that key sent, the time its handler ran (controls_input.js,
+// store.latency: "received"), and the start of the frame after the one that drew that state
+// (store.latencyDrawn: "drawn", when the frame showing it has gone to the screen).  The drive
 // plays at 1x meanwhile, streaming 60 frames a second, and the page draws them.
 //
 // Headless chromium draws with SwiftShader, on the CPU, so the time a frame takes to draw is in
@@ -185,9 +183,7 @@ async function measure(offc, width, height) {
     await page.evaluate(() => window.mover.drive.play());
     await page.evaluate(() => {
       window.__arrivals.length = 0;
-      window.mover.store.arrivals = [];
       window.mover.store.latency.length = 0;
-      if (window.mover.store.latencySeen) window.mover.store.latencySeen.length = 0;
       if (window.mover.store.latencyDrawn) window.mover.store.latencyDrawn.length = 0;
       // The main thread's long tasks (over 50 ms), which a key press or a frame waits behind.
       window.__long = [];
@@ -195,18 +191,8 @@ async function measure(offc, width, height) {
     });
     const loadAt = load();
     await press(page);
-    const got = await page.evaluate(() => {
-      // The page's socket is in a worker (connection.js): each frame's arrival there, and when
-      // it was put into the page's store (taken from the shared buffer at an animation frame, or
-      // posted); an older page's own socket, as the echo page's.
-      const a = window.mover.connection ? window.mover.store.arrivals : null;
-      const page = a ? a.filter((x) => x.how !== 'worker') : null;
-      return { received: window.mover.store.latency.slice(), drawn: (window.mover.store.latencyDrawn || []).slice(),
-        seen: (window.mover.store.latencySeen || []).slice(), long: window.__long.slice(), linkedDriving: window.__links,
-        arrivals: page ? page.map((x) => x.seen) : window.__arrivals.slice(),
-        worker: a ? a.filter((x) => x.how === 'worker').map((x) => x.at) : null,
-        shared: page ? page.filter((x) => x.how === 'shared').length : 0, posted: page ? page.filter((x) => x.how === 'posted' && x.stored).length : 0 };
-    });
+    const got = await page.evaluate(() => ({ received: window.mover.store.latency.slice(), drawn: (window.mover.store.latencyDrawn || []).slice(),
+      long: window.__long.slice(), linkedDriving: window.__links, arrivals: window.__arrivals.slice() }));
     got.linkedDriving -= linked;
     if (errors.length) throw new Error(errors.join('\n'));
     // The same canvas, the same triangles from the same camera, in the echo page.
@@ -245,12 +231,12 @@ async function measure(offc, width, height) {
 }
 
 function report(label, r, width, height) {
-  const rec = sorted(r.received), drawn = sorted(r.drawn), seen = sorted(r.seen || []), echo = sorted(r.echo.drawn), long = sorted(r.long);
+  const rec = sorted(r.received), drawn = sorted(r.drawn), echo = sorted(r.echo.drawn), long = sorted(r.long);
   const echoRec = sorted(r.echo.received);
   const f = (a, p) => (a.length ? q(a, p).toFixed(1) : '-');
   const pass = rec.length >= N / 2 && q(rec, 0.99) < 50;
   console.log(`  ${label}${width}x${height} window (view ${r.box.w}x${r.box.h}), load ${r.loadAt}: key press to the first streamed state that shows it: ` +
-    `received median ${f(rec, 0.5)} ms, p99 ${f(rec, 0.99)} ms; seen by the page's thread median ${f(seen, 0.5)} ms, p99 ${f(seen, 0.99)} ms; drawn median ${f(drawn, 0.5)} ms, p99 ${f(drawn, 0.99)} ms ` +
+    `received median ${f(rec, 0.5)} ms, p99 ${f(rec, 0.99)} ms; drawn median ${f(drawn, 0.5)} ms, p99 ${f(drawn, 0.99)} ms ` +
     `over ${rec.length} inputs (aim p99 < 50 ms): ${pass ? 'PASS' : 'MISS'}`);
   const ratio = (p) => (drawn.length && echo.length ? (q(drawn, p) / q(echo, p)).toFixed(1) : '-');
   console.log(`    the echo page's floor (the same canvas and drawing, no server), load ${r.echoLoad}: key press to the frame showing it: ` +
@@ -267,7 +253,6 @@ function report(label, r, width, height) {
       `after the one before, the longest gap ${gaps.length ? Math.max(...gaps).toFixed(0) : '-'} ms`;
   };
   console.log(`    state frames reaching the page's thread while the keys were pressed: ours ${arrivals(r.arrivals)}; the echo page's ${arrivals(r.echo.arrivals)}`);
-  if (r.worker) console.log(`    ours reaching its socket's worker: ${arrivals(r.worker)}; put in the page's store: ${r.shared} from the shared buffer, ${r.posted} posted`);
   console.log(`    the page's main thread meanwhile: ${long.length} tasks over 50 ms, the longest ${(long[long.length - 1] || 0).toFixed(0)} ms; ` +
     `shader programs linked once the drive played: ${r.linkedDriving}`);
 }

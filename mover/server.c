@@ -226,13 +226,7 @@ static int common_headers(const server *s, struct lws *wsi, unsigned char **p, u
            add_header(wsi, "x-content-type-options:", "nosniff", p, end) ||
            add_header(wsi, "referrer-policy:", "no-referrer", p, end) ||
            add_header(wsi, "x-frame-options:", "DENY", p, end) ||
-           add_header(wsi, "content-security-policy:", csp, p, end) ||
-           /* Cross-origin isolated (docs/mover.md, "Input latency"): the socket's worker shares
-            * the newest state with the page in a SharedArrayBuffer.  Every file is the server's
-            * own, so same-origin is all it serves and all it lets embed it. */
-           add_header(wsi, "cross-origin-opener-policy:", "same-origin", p, end) ||
-           add_header(wsi, "cross-origin-embedder-policy:", "require-corp", p, end) ||
-           add_header(wsi, "cross-origin-resource-policy:", "same-origin", p, end);
+           add_header(wsi, "content-security-policy:", csp, p, end);
 }
 
 /* The first request carries the token in its URL: it is answered with the cookie and a

@@ -1,26 +1,18 @@
-// boot.js - the page's first script, a classic one run as soon as it arrives: it starts the
-// worker that opens the WebSocket, on which the server greets it (its hello), while the browser
-// still fetches and parses the page's bundle, so the server's state and geometry are on their
-// way (or already here) when the views are built.  What comes before connection.js takes the
-// worker over is kept, in order.  It makes the view's WebGL context as well.
+// boot.js - the page's first script, a classic one run as soon as it arrives: it opens the
+// WebSocket, on which the server greets it (its hello), while the browser still fetches and
+// parses the page's bundle, so the server's state and geometry are on their way (or already
+// here) when the views are built.  What comes before connection.js takes the socket over is
+// kept, in order.  It makes the view's WebGL context as well.
 'use strict';
 (() => {
-  // The WebSocket is opened by its worker (socket_worker.js: "?hello=1", the server greets
-  // the page as if its first message were the hello, id 0, which connection.js settles), off
-  // this thread, whatever it is doing then; what it posts is kept until connection.js takes
-  // the worker over.
-  const boot = { worker: null, queued: [], failed: false };
-  try {
-    boot.worker = new Worker('/socket.js', { type: 'module', name: 'offc-mover-socket' });
-    boot.worker.onmessage = (ev) => boot.queued.push(ev.data);
-    // Its script did not load or run (a later error, once the socket is open, is reported as any).
-    boot.worker.onerror = () => { if (!boot.queued.some((m) => m.t === 'open')) boot.failed = true; };
-  } catch {
-    boot.failed = true;
-  }
-  // The first document's geometry frame comes by HTTP (the worker greets the server with
-  // "&geometry=http"), asked for now; geometry_fetch.js takes it.
-  boot.geometry = fetch('/geometry/0').then((r) => (r.ok ? r.arrayBuffer() : null)).catch(() => null);
+  // "?hello=1": the server greets the page as if its first message were the hello (id 0,
+  // which connection.js settles; docs/mover-protocol.md), as soon as the socket is open,
+  // whatever this thread is doing then.
+  // "&geometry=http": the geometry frames are fetched, the first one now (geometry_fetch.js).
+  const s = new WebSocket(`ws://${location.host}/?hello=1&geometry=http`, 'offc-mover-1');
+  s.binaryType = 'arraybuffer';
+  const geometry = fetch('/geometry/0').then((r) => (r.ok ? r.arrayBuffer() : null)).catch(() => null);
+  const boot = { socket: s, queued: [], opened: false, closed: false, geometry };
   // The view's WebGL context, made at once, while the socket's handshake is under way and the
   // bundle is fetched (making it holds this thread until the browser's GPU side has it, and
   // the thread would otherwise wait idle for the socket); view3d.js gives it to three.js,
@@ -51,6 +43,12 @@
     for (const shader of [gl.VERTEX_SHADER, gl.FRAGMENT_SHADER])
       for (const precision of [gl.HIGH_FLOAT, gl.MEDIUM_FLOAT]) gl.getShaderPrecisionFormat(shader, precision);
   };
+  s.onopen = () => {
+    boot.opened = true;
+    performance.mark('mover:ws-open');
+  };
+  s.onmessage = (ev) => boot.queued.push(ev.data);
+  s.onclose = () => { boot.closed = true; };
   window.moverBoot = boot;
   context();
   performance.mark('mover:context');

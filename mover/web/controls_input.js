@@ -5,7 +5,6 @@
 // it into the control's range and the HUD shows when it did.
 import { store, update, subscribe } from './store.js';
 import { drive } from './actions.js';
-import { inputArrival } from './connection.js';
 
 // The six axes of a control: its translation along X, Y, Z and its rotation roll, yaw, pitch.
 export const AXES = ['t0', 't1', 't2', 'r0', 'r1', 'r2'];
@@ -258,13 +257,7 @@ export function controlsInput() {
       const f = store.state;
       const done = input.latencyWait.filter((w) => f.inputId >= w.id);
       input.latencyWait = input.latencyWait.filter((w) => f.inputId < w.id);
-      // received: when the first frame carrying it reached the page (its socket's worker,
-      // connection.js), which may be before this one; seen: this frame here.
-      for (const w of done) {
-        store.latency.push((inputArrival(w.id, w.t0) ?? f.received) - w.t0);
-        store.latencySeen.push(f.seen - w.t0);
-        input.drawWait.push(w.t0);
-      }
+      for (const w of done) { store.latency.push(f.received - w.t0); input.drawWait.push(w.t0); }
     }
   });
   requestAnimationFrame(frame);

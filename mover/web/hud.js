@@ -3,7 +3,7 @@
 // (red when it is at one end of its constraints); each control's pose (marked when the
 // server clamped what was asked into its range).
 import { S } from './strings.js';
-import { store, subscribe, atNextFrame } from './store.js';
+import { store, subscribe } from './store.js';
 import { driving } from './drive_view.js';
 
 const DEG = 180 / Math.PI, G0 = 9.80665;
@@ -69,7 +69,7 @@ export function hud(container) {
     if (what === 'state' && store.state?.playing) {
       if (scheduled || performance.now() - shown < 50) return;
       scheduled = true;
-      atNextFrame(() => { scheduled = false; draw(); });
+      requestAnimationFrame(() => { scheduled = false; draw(); });
       return;
     }
     draw();

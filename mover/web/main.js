@@ -6,7 +6,7 @@ import * as THREE from '/vendor/three.module.js';
 import GUI from '/vendor/lil-gui.esm.js';
 import { S } from './strings.js';
 import { store, update, subscribe, currentDoc, currentGeometry } from './store.js';
-import { connect, request, connection, peekShared } from './connection.js';
+import { connect, request } from './connection.js';
 import * as actions from './actions.js';
 import { View3D } from './view3d.js';
 import { ObjectView } from './object_view.js';
@@ -27,9 +27,8 @@ import { drivePanel } from './panel_drive.js';
 import { controlsInput, input, stateDrawn } from './controls_input.js';
 
 performance.mark('mover:main');
-// The connection first: boot.js's worker opened it and said hello while this bundle loaded;
-// the messages are handled once this script has run, when every view is listening (and its
-// poll of the shared state is the first of each animation frame, before the view's).
+// The connection first: boot.js opened it and said hello while this bundle loaded; the
+// messages are handled once this script has run, when every view is listening.
 const connecting = connect();
 const view = new View3D(document.getElementById('view'));
 performance.mark('mover:view');
@@ -107,7 +106,7 @@ view.onRender.push(() => {
 });
 
 window.mover = {
-  store, request, connection, peekShared, actions, firstFrame: 0, firstFramePrograms: 0, decodeGeometry,
+  store, request, actions, firstFrame: 0, firstFramePrograms: 0, decodeGeometry,
   setView: (changes) => setView(view, changes),
   select: (kind, name) => update('selection', { selection: { ...store.selection, [kind]: name } }),
   gizmo: (mode) => update('gizmo', { gizmo: mode }),

@@ -27,30 +27,7 @@ export const store = {
   history: null,      // { revision, every, steps: [], values: {series: []} } for the plots
   latency: [],        // key press to the first state frame that shows it received, ms (the benchmark)
   latencyDrawn: [],   // ... and to the start of the frame after the one that drew it
-  latencySeen: [],    // ... and to when that state was first in this thread (a diagnostic)
-  arrivals: null,     // an array: each state frame's {n, at (at the worker), seen (here), how} (connection.js)
 };
-
-// Work for the next animation frame (the HUD's and the panels' writes while the drive plays).
-// Asked for while the page takes a state at the start of a frame (connection.js reads the
-// shared state first in each animation frame), it runs in this frame, after that state is in
-// the store, so the page's text changes in the frame the view draws the state in, not in one
-// more frame of its own (each costs the browser a composite; docs/mover.md, "Input latency").
-let framing = null;
-export function atNextFrame(fn) {
-  if (framing) framing.push(fn);
-  else requestAnimationFrame(fn);
-}
-export function inFrame(fn) {
-  framing = [];
-  try {
-    fn();
-  } finally {
-    const q = framing;
-    framing = null;
-    for (const f of q) f(performance.now());
-  }
-}
 
 export function subscribe(fn) { listeners.add(fn); return () => listeners.delete(fn); }
 

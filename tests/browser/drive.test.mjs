@@ -428,81 +428,6 @@ test('a key rebound in the panel drives its control, and is kept in this browser
   await resetDrive();
 });
 
-// The page's WebSocket is in a worker (socket_worker.js, connection.js; docs/mover.md, "Input
-// latency"): the page is cross-origin isolated, the state frames reach the store through the
-// shared buffer, each once, in order, timed at the worker before the page's thread sees them;
-// a key press goes to the drive through it.
-test('the socket\'s worker delivers the states, and a key press through it reaches the drive', async () => {
-  await resetDrive();
-  const c = await page.evaluate(() => ({ isolated: crossOriginIsolated, ...window.mover.connection() }));
-  assert.equal(c.isolated, true);
-  assert.equal(c.shared, true, 'the states are shared with the page');
-  assert.equal(c.open, true);
-  assert.equal(c.closed, false);
-  assert.match(c.url, /^ws:\/\/127\.0\.0\.1:\d+\/\?hello=1&geometry=http$/);
-  const throttle = await range('throttle');
-  const ci = await page.evaluate(() => window.mover.input.controls.findIndex((x) => x.name === 'throttle'));
-  assert.equal(await page.evaluate((i) => window.mover.input.sent[i][0], ci), throttle.neutral[0]);
-  await page.evaluate(() => {
-    const st = window.mover.store;
-    st.arrivals = []; st.latency.length = 0; st.latencySeen.length = 0;
-  });
-  await page.evaluate(() => window.mover.drive.play());
-  await waitStep(() => window.mover.store.arrivals.filter((a) => a.how === 'worker').length >= 20);
-  // W: the throttle a tenth of its range at once (and what the 1 s sweep adds while it is
-  // down, as long as the browser takes to see it up: not bounded here, the machine's load).
-  await page.keyboard.press('KeyW');
-  await page.waitForFunction(() => window.mover.store.latency.length >= 1, null, { timeout: 20000 });
-  const span = throttle.upper[0] - throttle.lower[0];
-  const sent = await page.evaluate((i) => window.mover.input.sent[i][0], ci);
-  assert.ok(sent >= throttle.neutral[0] + 0.1 * span - 1e-12, `throttle sent ${sent}`);
-  await waitStep((v) => {
-    const f = window.mover.store.state, d = window.mover.store.drive;
-    const i = d.objects[0].controls.findIndex((x) => x.name === 'throttle');
-    return f.detail.find((x) => x.index === 0).controls[i].translation[0] === v;
-  }, Math.min(sent, throttle.upper[0])); // the server clamps into the range
-  const r = await page.evaluate(() => {
-    const st = window.mover.store;
-    return { arrivals: st.arrivals.slice(), latency: st.latency.slice(), seen: st.latencySeen.slice(),
-      state: { inputId: st.state.inputId, n: window.mover.connection().lastState, received: st.state.received, seen: st.state.seen } };
-  });
-  await page.evaluate(() => window.mover.drive.pause());
-  await waitStep(() => !window.mover.store.state.playing);
-  // Paused: the shared buffer holds the newest state, the store's.
-  await page.waitForFunction(() => window.mover.peekShared()?.n === window.mover.connection().lastState, null, { timeout: 20000 });
-  const peek = await page.evaluate(() => ({ shared: window.mover.peekShared(), step: window.mover.store.state.step,
-    inputId: window.mover.store.state.inputId, received: window.mover.store.state.received }));
-  assert.equal(peek.shared.step, peek.step);
-  assert.equal(peek.shared.playing, false);
-  assert.equal(peek.shared.inputId, peek.inputId);
-  assert.equal(peek.shared.at, peek.received);
-  // The worker numbered every frame it received and posted each, in order; the page took
-  // frames from the shared buffer too, each once, newer each time, with the worker's arrival
-  // time, after it; no frame went into the store twice.
-  const worker = new Map(r.arrivals.filter((a) => a.how === 'worker').map((a) => [a.n, a.at]));
-  const ns = [...worker.keys()];
-  assert.ok(ns.length >= 20);
-  ns.forEach((n, i) => { if (i) assert.equal(n, ns[i - 1] + 1, `frame ${n} after ${ns[i - 1]}`); });
-  const taken = r.arrivals.filter((a) => a.how === 'shared');
-  const posted = r.arrivals.filter((a) => a.how === 'posted').map((a) => a.n);
-  assert.ok(posted.length >= 20);
-  posted.forEach((n, i) => { if (i) assert.equal(n, posted[i - 1] + 1, `posted frame ${n} after ${posted[i - 1]}`); });
-  for (const n of posted) assert.ok(worker.has(n) || n < ns[0] || n > ns[ns.length - 1], `posted frame ${n} the worker did not number`);
-  const stored = r.arrivals.filter((a) => a.how !== 'worker' && a.stored).map((a) => a.n);
-  assert.equal(new Set(stored).size, stored.length, 'a frame went into the store twice');
-  taken.forEach((a, i) => {
-    assert.ok(!i || a.n > taken[i - 1].n, `frame ${a.n} after ${taken[i - 1]?.n}`);
-    if (worker.has(a.n)) assert.equal(a.at, worker.get(a.n));
-    assert.ok(a.at <= a.seen + 0.5, `frame ${a.n} at ${a.at}, seen ${a.seen}`);
-  });
-  assert.ok(r.state.received <= r.state.seen + 0.5);
-  // The key press timed: received (at the worker) no later than seen (here), both after it.
-  assert.equal(r.latency.length, 1);
-  assert.ok(r.latency[0] > 0 && r.latency[0] <= r.seen[0] + 0.5, `received ${r.latency[0]} ms, seen ${r.seen[0]} ms`);
-  assert.ok(r.state.inputId > 0);
-  await resetDrive();
-});
-
 test('the push tool pulls the jet by a spring at the grabbed point, drawn as an arrow', async () => {
   await resetDrive();
   await page.evaluate(() => window.mover.setView({ preset: 'side' }));
@@ -674,26 +599,6 @@ test('an explosion on the breakable cube breaks a polygon and draws its shards',
   const n = await shardPixels();
   assert.ok(n > before + 100, `${n} pixels of the shards' colour after the explosion, ${before} before`);
   await page.evaluate(() => window.mover.driveView({ tool: 'none' }));
-});
-
-// When the socket closes, the page says the server is gone and every request is refused.
-test('a closed socket: the page says so and refuses requests', async () => {
-  const other = await browser.context.newPage();
-  await other.goto(mover.url);
-  await other.waitForFunction(() => window.mover?.store?.welcome && window.mover.connection().open, null, { timeout: 60000 });
-  await other.evaluate(() => window.moverBoot.worker.postMessage({ t: 'close' }));
-  await other.waitForFunction(() => window.mover.connection().closed, null, { timeout: 20000 });
-  const r = await other.evaluate(async () => {
-    const status = document.getElementById('status');
-    let refused = '';
-    try { await window.mover.actions.info(); } catch (e) { refused = e.message; }
-    return { text: status.textContent, error: status.classList.contains('error'), connected: window.mover.store.connected, refused };
-  });
-  await other.close();
-  assert.equal(r.text, 'the server is gone: restart offc mover and reload this page');
-  assert.equal(r.error, true);
-  assert.equal(r.connected, false);
-  assert.equal(r.refused, r.text);
 });
 
 test('no console errors', () => {

@@ -308,14 +308,14 @@ test('the object\'s bounding sphere holds every corner; of the jet it is three.j
   for (let k = 0; k < 4; k++) assert.ok(Math.abs(s.ours[k] - s.three[k]) <= 1e-5 * s.three[3], `${s.ours} against three.js's ${s.three}`);
 });
 
-// boot.js makes the view's WebGL context as it runs, while the socket opens (in its worker)
-// and the bundle loads; three.js draws with it.  The socket is the page's own, greeted by the
-// server without a hello from the page: the welcome settles the hello's id 0.
+// boot.js makes the view's WebGL context as it runs, while the socket opens and the bundle
+// loads; three.js draws with it.  The socket is the page's own, greeted by the server without
+// a hello from the page: the welcome settles the hello's id 0.
 test('the view draws with the WebGL context boot.js made', async () => {
   const r = await page.evaluate(() => {
     const at = (name) => performance.getEntriesByName(name)[0]?.startTime ?? Infinity;
     return { early: window.mover.earlyContext(), context: at('mover:context'), main: at('mover:main'),
-      url: window.mover.connection().url, welcome: window.mover.store.welcome?.id };
+      url: window.moverBoot.socket.url, welcome: window.mover.store.welcome?.id };
   });
   assert.ok(r.context < r.main, `the context made at ${r.context} ms, the bundle ran at ${r.main} ms`);
   assert.equal(r.early, true);

@@ -128,15 +128,6 @@ static void test_http_needs_token(void **state) {
     size_t b64 = strspn(src, "ABCDEFGHIJKLMNOPQRSTUVWXYZabcdefghijklmnopqrstuvwxyz0123456789+/=");
     assert_int_equal(b64, 44);
     assert_int_equal(strncmp(src + b64, "'; connect-src", 14), 0);
-    /* Cross-origin isolated, for the socket worker's shared state (docs/mover.md). */
-    assert_non_null(strstr(head, "cross-origin-opener-policy: same-origin\r\n"));
-    assert_non_null(strstr(head, "cross-origin-embedder-policy: require-corp\r\n"));
-    assert_non_null(strstr(head, "cross-origin-resource-policy: same-origin\r\n"));
-    /* The socket's worker is one of the embedded files, a script, with the same headers. */
-    assert_int_equal(mc_get(port, "/socket.js", host, h, head, sizeof head), 200);
-    assert_non_null(strstr(head, "content-type: text/javascript"));
-    assert_non_null(strstr(head, "cross-origin-embedder-policy: require-corp\r\n"));
-    assert_non_null(strstr(head, "content-security-policy: default-src 'self'"));
     assert_int_equal(mc_get(port, "/boot.js", host, h, head, sizeof head), 404);
     /* Only the embedded files: no paths from the request reach the disk. */
     assert_int_equal(mc_get(port, "/../../etc/passwd", host, h, head, sizeof head), 404);
