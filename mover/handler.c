@@ -377,19 +377,21 @@ static bool dispatch(msg_ctx *m, json_t *o, const char *type) {
     mover_app *app = m->app;
     size_t i = 0;
     char why[512] = "";
-    if (strcmp(type, "hello") == 0 || strcmp(type, "ping") == 0) {
+    if (strcmp(type, "ping") == 0) {
+        static const char *const keys[] = {"type", "v", "id", NULL};
+        if (!mover_only_keys(m, o, type, keys)) return false;
+        mover_send_ok(app, m->out, m->id, NULL);
+        return true;
+    }
+    if (strcmp(type, "hello") == 0) {
         static const char *const keys[] = {"type", "v", "id", "geometry", NULL};
-        static const char *const ping_keys[] = {"type", "v", "id", NULL};
-        if (!mover_only_keys(m, o, type, type[0] == 'h' ? keys : ping_keys)) return false;
+        if (!mover_only_keys(m, o, type, keys)) return false;
         /* "geometry": "http": the client fetches the geometry frames (GET /geometry/N). */
         json_t *how = json_object_get(o, "geometry");
         const char *by = how ? json_string_value(how) : "frame";
         if (!by || (strcmp(by, "frame") != 0 && strcmp(by, "http") != 0))
             return mover_bad(m, "hello: \"geometry\" is \"frame\" or \"http\"");
-        if (type[0] == 'h')
-            welcome(app, m->out, m->id, by[0] == 'h');
-        else
-            mover_send_ok(app, m->out, m->id, NULL);
+        welcome(app, m->out, m->id, strcmp(by, "http") == 0);
         return true;
     }
     static const char *const doc_keys[] = {"type", "v", "id", "doc", NULL};
