@@ -116,9 +116,9 @@ struct rt_solver {
      * each manifold waiting until every earlier manifold of that order that shares a body
      * with it is done (the bodies' counters). */
     rt_pool *pool;
-    bool waves;            /* this step's sweeps run on several threads */
+    bool slabs;            /* this step's sweeps run on several threads */
     bool forced;           /* by npsoff_env_def.parallel_min: never backs off */
-    unsigned wave_backoff; /* steps left that sweep on one thread (the threads were late) */
+    unsigned slab_backoff; /* steps left that sweep on one thread (the threads were late) */
     uint32_t *rank_a;      /* per place in s->seq: the earlier places that share its body a */
     uint32_t *rank_b;      /* and its body b */
     uint32_t *plist;       /* places in s->seq part by part, each part's in the order of s->seq */
@@ -844,14 +844,14 @@ static double block_normal(rt_solver *s, uint32_t first, uint32_t count) {
 #define REST_TOL 1e-3
 
 enum {
-    WAVE_POINTS = 16384, /* the least points for which the sweeps run on several threads */
-    WAVE_LATE = 16,      /* more waits than this that had to yield in a pass, and ... */
-    WAVE_BACKOFF = 64,   /* ... this many steps sweep on one thread */
-    WAVE_REST = 0,
-    WAVE_PUSH = 1
+    SLAB_POINTS = 16384, /* the least points for which the sweeps run on several threads */
+    SLAB_LATE = 16,      /* more waits than this that had to yield in a pass, and ... */
+    SLAB_BACKOFF = 64,   /* ... this many steps sweep on one thread */
+    SLAB_REST = 0,
+    SLAB_PUSH = 1
 };
 
-static unsigned waves_run(rt_solver *s, int kind, unsigned least, unsigned most, double done);
+static unsigned slabs_run(rt_solver *s, int kind, unsigned least, unsigned most, double done);
 
 /* Sweep it of the resting pass over a manifold: its largest change of a normal velocity. */
 static double rest_manifold(rt_solver *s, const sman *mm, unsigned it, unsigned least, size_t *visits) {
@@ -974,7 +974,7 @@ static unsigned resting(rt_solver *s, const rt_contact_world *cw, double dt, dou
      * with ten sweeps a step and sleeps within a second with twenty (docs/contact.md 5); a pile
      * that has converged stops at the least. */
     const unsigned least = cw->def.velocity_iterations;
-    if (s->waves) return waves_run(s, WAVE_REST, least, 2 * least, REST_TOL);
+    if (s->slabs) return slabs_run(s, SLAB_REST, least, 2 * least, REST_TOL);
     unsigned it = 0;
     while (it < 2 * least) {
         double change = 0;
@@ -1120,11 +1120,11 @@ static double push_manifold(rt_solver *s, const sman *mm) {
  * a few manifolds).  No deadlock: the earliest manifold not yet done in the order is the next
  * of its own thread, and every manifold it waits for is earlier. */
 static void flow_build(rt_solver *s, const npsoff_env *env, unsigned parts, size_t least) {
-    s->waves = false;
+    s->slabs = false;
     s->nparts = 1;
     if (parts < 2 || s->np < least || s->nseq < 2) return;
-    if (s->wave_backoff && !s->forced) {
-        s->wave_backoff--;
+    if (s->slab_backoff && !s->forced) {
+        s->slab_backoff--;
         return;
     }
     if (parts > RT_MAX_THREADS) parts = RT_MAX_THREADS;
@@ -1180,7 +1180,7 @@ static void flow_build(rt_solver *s, const npsoff_env *env, unsigned parts, size
     for (size_t j = 0; j < n; j++)
         s->plist[at[s->spart[j]]++] = (uint32_t)j;
     s->nparts = parts;
-    s->waves = true;
+    s->slabs = true;
 }
 
 /* Waits until a body's counter reaches want; counts the waits that had to yield (the other
@@ -1196,13 +1196,13 @@ static void flow_wait(atomic_uint *c, unsigned want, unsigned *late) {
 }
 
 /* A barrier of the parts of one pool run: spins a little, then yields. */
-typedef struct wave_barrier {
+typedef struct slab_barrier {
     atomic_uint arrived, gen;
     unsigned n;
-} wave_barrier;
+} slab_barrier;
 
 /* Returns whether it had to yield: the other threads were late. */
-static bool barrier_wait(wave_barrier *b) {
+static bool barrier_wait(slab_barrier *b) {
     unsigned gen = atomic_load_explicit(&b->gen, memory_order_acquire);
     if (atomic_fetch_add_explicit(&b->arrived, 1, memory_order_acq_rel) + 1 == b->n) {
         atomic_store_explicit(&b->arrived, 0, memory_order_relaxed);
@@ -1215,20 +1215,20 @@ static bool barrier_wait(wave_barrier *b) {
     return yielded;
 }
 
-typedef struct wave_job {
+typedef struct slab_job {
     rt_solver *s;
-    int kind;             /* WAVE_REST or WAVE_PUSH */
+    int kind;             /* SLAB_REST or SLAB_PUSH */
     unsigned least, most; /* sweeps */
     double done;          /* the pass stops when a sweep's largest change is at most this */
-    wave_barrier bar;
+    slab_barrier bar;
     double part[2][RT_MAX_THREADS]; /* each part's largest change, by sweep parity */
     unsigned late[RT_MAX_THREADS];  /* each part's waits that had to yield */
     unsigned sweeps;                /* the sweeps run (part 0's count: all parts run the same) */
     size_t visits[RT_MAX_THREADS];  /* each part's manifolds visited by the resting sweeps */
-} wave_job;
+} slab_job;
 
-static void wave_part(void *ctx, unsigned part, unsigned nparts) {
-    wave_job *job = ctx;
+static void slab_part(void *ctx, unsigned part, unsigned nparts) {
+    slab_job *job = ctx;
     rt_solver *s = job->s;
     if (part >= s->nparts) return; /* (the pool has more parts than the slabs) */
     const uint32_t *list = s->plist + s->pstart[part];
@@ -1248,7 +1248,7 @@ static void wave_part(void *ctx, unsigned part, unsigned nparts) {
                 flow_wait(&s->b[mm->ib].done, wb, &job->late[part]);
             }
             mine =
-                fmax(mine, job->kind == WAVE_REST ? rest_manifold(s, mm, it, job->least, &job->visits[part])
+                fmax(mine, job->kind == SLAB_REST ? rest_manifold(s, mm, it, job->least, &job->visits[part])
                                                   : push_manifold(s, mm));
             /* Only this manifold may move these counters now: the next on each body waits
              * for the value it stores. */
@@ -1269,8 +1269,8 @@ static void wave_part(void *ctx, unsigned part, unsigned nparts) {
 
 /* The sweeps of a pass on the pool's threads (resting: least to twice least sweeps; position:
  * up to most). */
-static unsigned waves_run(rt_solver *s, int kind, unsigned least, unsigned most, double done) {
-    wave_job job;
+static unsigned slabs_run(rt_solver *s, int kind, unsigned least, unsigned most, double done) {
+    slab_job job;
     memset(&job, 0, sizeof job);
     job.s = s;
     job.kind = kind;
@@ -1282,13 +1282,13 @@ static unsigned waves_run(rt_solver *s, int kind, unsigned least, unsigned most,
     job.bar.n = s->nparts;
     for (size_t i = 0; i < s->nb; i++)
         atomic_store_explicit(&s->b[i].done, 0, memory_order_relaxed);
-    rt_pool_run(s->pool, wave_part, &job);
+    rt_pool_run(s->pool, slab_part, &job);
     /* The threads kept waiting for each other (a machine with fewer free cores than threads):
-     * the next WAVE_BACKOFF steps sweep on one thread, which gives the same results. */
+     * the next SLAB_BACKOFF steps sweep on one thread, which gives the same results. */
     unsigned late = 0;
     for (unsigned p = 0; p < s->nparts; p++)
         late += job.late[p];
-    if (late > WAVE_LATE) s->wave_backoff = WAVE_BACKOFF;
+    if (late > SLAB_LATE) s->slab_backoff = SLAB_BACKOFF;
     for (unsigned p = 0; p < s->nparts; p++)
         s->visits += job.visits[p];
     return job.sweeps;
@@ -1303,7 +1303,7 @@ static unsigned penetration(rt_solver *s, const rt_contact_world *cw, double dt)
      * (docs/contact.md 5). */
     for (size_t q = 0; q < s->np; q++)
         s->p[q].goal = fmin(-slop, sep_now(s, &s->p[q]) + most);
-    if (s->waves) return waves_run(s, WAVE_PUSH, 0, cw->def.position_iterations, 0.1 * slop);
+    if (s->slabs) return slabs_run(s, SLAB_PUSH, 0, cw->def.position_iterations, 0.1 * slop);
     unsigned it = 0;
     while (it < cw->def.position_iterations) {
         double moved = 0; /* the largest correction of this sweep, m */
@@ -1455,10 +1455,10 @@ void rt_contact_solve(npsoff_env *env, rt_contact_world *cw, double dt) {
     order_manifolds(s, env, cw);
     sweep_order(s);
     s->pool = env->pool;
-    /* By waves from WAVE_POINTS points, or from the environment's parallel_min (the tests run
-     * small piles by waves with it). */
+    /* In slabs from SLAB_POINTS points, or from the environment's parallel_min (the tests run
+     * small piles in slabs with it). */
     s->forced = env->parallel_min != 0;
-    flow_build(s, env, rt_pool_parts(env->pool), env->parallel_min ? env->parallel_min : WAVE_POINTS);
+    flow_build(s, env, rt_pool_parts(env->pool), env->parallel_min ? env->parallel_min : SLAB_POINTS);
     s->visits = 0;
     cw->stats.rest_sweeps = resting(s, cw, dt, integrator_arc(env->integrator));
     cw->stats.push_sweeps = penetration(s, cw, dt);

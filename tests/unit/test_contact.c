@@ -848,7 +848,7 @@ static void test_threads_identical(void **state) {
         npsoff_contact_stats cs;
         npsoff_env_contact_stats_get(env, &cs);
         assert_true(cs.touching > PILE_SMALL); /* it is a pile: the bodies touch */
-        /* On two threads the solver's sweeps ran by waves (docs/contact.md 5). */
+        /* On two threads the solver's sweeps ran in slabs (docs/contact.md 5). */
         if (threads[r] == 2)
             assert_true(cs.colors > 1);
         else
