@@ -10,6 +10,14 @@ export function frameKind(buf) {
     : magic === HISTORY ? 'history' : null;
 }
 
+// The hash of the geometry a version 2 geometry frame holds (its header's fourth word, the one
+// a document's state names), without decoding it; -1 for what is not such a frame.
+export function geometryHash(buf) {
+  if (buf.byteLength < 64) return -1;
+  const h = new Uint32Array(buf, 0, 4);
+  return h[0] === GEOMETRY && h[1] === 2 ? h[3] : -1;
+}
+
 // The geometry frame, version 2 (docs/mover-protocol.md): the vertices once each and an index
 // buffer of the triangles, each polygon's normal once.  The views draw non-indexed triangles
 // with each polygon's normal on its corners (flat shading: docs/mover.md says why), so the

@@ -6,16 +6,16 @@
 // thread (docs/mover.md, "How fast it opens").  A fetched frame is handled only if it is the
 // geometry the document's state names (its hash): a newer one comes on the socket.
 import { store } from './store.js';
+import { geometryHash } from './frames.js';
 
 const early = new Map(); // doc -> a frame that came before the document's state
 
 const get = (i) => fetch(`/geometry/${i}`).then((r) => (r.ok ? r.arrayBuffer() : null)).catch(() => null);
-const hashOf = (buf) => (buf.byteLength >= 64 ? new Uint32Array(buf, 0, 4)[3] : -1);
 
 function offer(i, buf, handle) {
   const d = store.docs[i];
   if (!d) { early.set(i, buf); return; }
-  const hash = hashOf(buf);
+  const hash = geometryHash(buf);
   if (d.geometry && d.geometry.hash === hash && store.geometry[i]?.hash !== hash) handle(buf);
 }
 
