@@ -694,7 +694,7 @@ fuzz-dis: deps $(FUZZ_DIR)/fuzz_dis $(SEEDS_DIS).stamp
 
 # The Mover Tool's message handler (mover/handler.c) as a libFuzzer target, against the jet.
 # A block of its own: a short run in mover-fuzz-smoke (make check), a long one in mover-fuzz.
-FUZZ_MOVER_SRC := tests/fuzz/fuzz_mover.c mover/doc.c mover/doc_json.c mover/geometry.c mover/handler.c \
+FUZZ_MOVER_SRC := tests/fuzz/fuzz_mover.c mover/doc.c mover/doc_json.c mover/geometry.c mover/handler.c mover/sendq.c \
                   mover/textures.c mover/drive.c mover/drive_frames.c mover/drive_msgs.c mover/drive_dis.c \
                   $(BUILD)/mover/assets.c $(COMMON_SRC) $(LANG_SRC) $(GRAMMAR_SRC) $(COMPILER_SRC) $(FORMATS_SRC) \
                   $(RUNTIME_SRC) $(NET_SRC)

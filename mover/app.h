@@ -20,6 +20,15 @@
 
 struct mover_drive;
 struct mover_dis;
+struct mover_msg;
+
+/* A document's geometry frame as the app keeps it (mover_app_geometry): built once for each
+ * revision of the document, and shared by every reply and HTTP response that sends it. */
+typedef struct mover_kept_frame {
+    struct mover_msg *msg; /* its bytes after the app's frame_pre of headroom; NULL: none yet */
+    uint64_t revision;
+    uint32_t hash;
+} mover_kept_frame;
 
 /* A client that asked for the drive's state frames (subscribe). */
 typedef struct mover_subscription {
@@ -40,6 +49,12 @@ typedef struct mover_app {
     size_t ndocs, docs_cap;
     uint32_t *geometry_sent; /* per document: the geometry signature last broadcast */
     bool *geometry_valid;    /* ... and whether one was */
+    /* Per document: its geometry frame, kept and shared (mover_app_geometry); each is built
+     * with frame_pre bytes of headroom (the server's WebSocket library's; 0 elsewhere).
+     * frames_built counts the builds (one per change of a document, not one per client). */
+    mover_kept_frame *frames;
+    size_t frame_pre;
+    uint64_t frames_built;
     /* Every text frame the handler sends is counted here, for the benchmark. */
     uint64_t bytes_out;
     uint64_t frame_bytes; /* ... and every state frame */
@@ -67,8 +82,9 @@ typedef struct mover_reply {
     uint64_t client; /* MOVER_TO_CLIENT */
     bool binary;
     bool droppable;      /* a state frame: a slow client may miss it (the next one supersedes it) */
-    unsigned char *data; /* owned */
+    unsigned char *data; /* owned, or (shared) the bytes of that message */
     size_t len;
+    struct mover_msg *shared; /* a kept geometry frame: one reference held, not copied */
 } mover_reply;
 
 typedef struct mover_replies {
@@ -88,6 +104,18 @@ void mover_app_init(mover_app *app, mover_doc **docs, size_t ndocs);
 void mover_app_init_pending(mover_app *app, mover_doc **docs, size_t ndocs);
 void mover_app_set_drive(mover_app *app, struct mover_drive *drive, mover_replies *out);
 void mover_app_release(mover_app *app);
+/* Document i's geometry frame as it stands: the one kept, or one built now and kept in its
+ * place (the one it replaces lives on in the replies and responses that hold it).  Borrowed
+ * (take a reference to keep it); NULL when the document has no compiled object or memory ran
+ * out. */
+struct mover_msg *mover_app_geometry(mover_app *app, size_t i);
+/* The frame of document d (index i) with pre bytes of headroom, built without the app (the
+ * server's compile thread, while the app answers hellos), for mover_app_keep_geometry; false
+ * when d has no compiled object or memory ran out. */
+bool mover_geometry_build(const mover_doc *d, size_t i, size_t pre, mover_kept_frame *out);
+/* Keeps f (built with the app's frame_pre) as document i's frame, unless the app already keeps
+ * one for the document as it stands: then f is dropped. */
+void mover_app_keep_geometry(mover_app *app, size_t i, mover_kept_frame f);
 /* Adds a document (a bundled example opened); false when memory runs out. */
 bool mover_app_add_doc(mover_app *app, mover_doc *d);
 

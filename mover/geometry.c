@@ -133,6 +133,10 @@ static int16_t snorm16(double x) { return (int16_t)lrint((x > 1 ? 1 : x < -1 ? -
 static bool same_bits(double a, double b) { return memcmp(&a, &b, sizeof a) == 0; }
 
 unsigned char *mover_geometry_frame(const mover_doc *d, size_t index, size_t *len) {
+    return mover_geometry_frame_pre(d, index, 0, len);
+}
+
+unsigned char *mover_geometry_frame_pre(const mover_doc *d, size_t index, size_t pre, size_t *len) {
     const npsoff_ir *ir = mover_doc_ir(d);
     if (!ir) return NULL;
     /* The triangles are the runtime's fans of the IR's polygons over the IR's vertices, drawn
@@ -189,7 +193,8 @@ unsigned char *mover_geometry_frame(const mover_doc *d, size_t index, size_t *le
         size = MOVER_GEOMETRY_HEADER + ir->nvertices * 12 + pad4(ntri * 3 * iw) + pad4(ir->npolygons * 6) +
                nsizes * 8 + nthr * 12 + nruns * 24 + ((size_t)ls.nsets + 1) * 4 + (size_t)ls.nrefs * 4 +
                nseg * 28;
-    wbuf b = {ok ? malloc(size) : NULL, 0};
+    unsigned char *base = ok && size <= SIZE_MAX - pre ? malloc(pre + size) : NULL;
+    wbuf b = {base ? base + pre : NULL, 0};
     if (!b.p) ok = false;
     if (ok) {
         uint32_t hdr[16] = {MOVER_GEOMETRY_MAGIC,
@@ -289,11 +294,11 @@ unsigned char *mover_geometry_frame(const mover_doc *d, size_t index, size_t *le
     free(runs);
     lightsets_free(&ls);
     if (!ok) {
-        free(b.p);
+        free(base);
         return NULL;
     }
     *len = b.n;
-    return b.p;
+    return base;
 }
 
 unsigned char *mover_texture_frame(const mover_doc *d, size_t index, size_t texture, size_t *len) {

@@ -20,6 +20,9 @@
 /* The frame for document `index` (*len bytes), in a buffer the caller frees; NULL when the
  * document has no compiled object or memory ran out. */
 unsigned char *mover_geometry_frame(const mover_doc *d, size_t index, size_t *len);
+/* The same after `pre` bytes of headroom (a WebSocket library's, sendq.h): the frame's *len
+ * bytes start at the buffer + pre. */
+unsigned char *mover_geometry_frame_pre(const mover_doc *d, size_t index, size_t pre, size_t *len);
 
 /* A texture frame: header (magic, version, doc, texture, format, width, height, bytes), then
  * the bytes.  NULL when the texture cannot be read (the doc message says why). */

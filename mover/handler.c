@@ -15,8 +15,24 @@
 #include "drive.h"
 #include "geometry.h"
 #include "msg.h"
+#include "sendq.h"
 
 /* ---- replies ---- */
+
+/* Room for one more reply; false (and nomem) when memory runs out. */
+static bool reply_room(mover_replies *r) {
+    if (r->n == r->cap) {
+        size_t cap = r->cap ? 2 * r->cap : 8;
+        mover_reply *p = realloc(r->items, cap * sizeof *p);
+        if (!p) {
+            r->nomem = true;
+            return false;
+        }
+        r->items = p;
+        r->cap = cap;
+    }
+    return true;
+}
 
 void mover_reply_add(mover_replies *r, mover_dest to, uint64_t client, bool binary, bool droppable,
                      unsigned char *data, size_t len) {
@@ -24,23 +40,26 @@ void mover_reply_add(mover_replies *r, mover_dest to, uint64_t client, bool bina
         r->nomem = true;
         return;
     }
-    if (r->n == r->cap) {
-        size_t cap = r->cap ? 2 * r->cap : 8;
-        mover_reply *p = realloc(r->items, cap * sizeof *p);
-        if (!p) {
-            free(data);
-            r->nomem = true;
-            return;
-        }
-        r->items = p;
-        r->cap = cap;
+    if (!reply_room(r)) {
+        free(data);
+        return;
     }
-    r->items[r->n++] = (mover_reply){to, client, binary, droppable, data, len};
+    r->items[r->n++] = (mover_reply){to, client, binary, droppable, data, len, NULL};
+}
+
+void mover_reply_add_shared(mover_replies *r, mover_dest to, mover_msg *m, size_t pre) {
+    if (!reply_room(r)) return;
+    m->refs++;
+    r->items[r->n++] = (mover_reply){to, 0, m->binary, m->frame, m->buf + pre, m->len, m};
 }
 
 void mover_replies_clear(mover_replies *r) {
-    for (size_t i = 0; i < r->n; i++)
-        free(r->items[i].data);
+    for (size_t i = 0; i < r->n; i++) {
+        if (r->items[i].shared)
+            mover_msg_unref(r->items[i].shared);
+        else
+            free(r->items[i].data);
+    }
     r->n = 0;
     r->nomem = false;
 }
@@ -115,12 +134,13 @@ static void send_doc(mover_app *app, mover_replies *r, mover_dest to, size_t i, 
     if (!force && !changed) return;
     size_t len = 0;
     if (!by_http) {
-        unsigned char *g = mover_geometry_frame(d, i, &len);
+        /* The frame the app keeps (the one GET /geometry/N sends), shared, not built again. */
+        mover_msg *g = mover_app_geometry(app, i);
         if (!g) {
             r->nomem = true;
             return;
         }
-        mover_reply_add(r, force && !changed ? to : MOVER_TO_ALL, 0, true, false, g, len);
+        mover_reply_add_shared(r, force && !changed ? to : MOVER_TO_ALL, g, app->frame_pre);
     }
     if (known) {
         app->geometry_sent[i] = d->geometry_hash;
@@ -549,12 +569,52 @@ void mover_tick(mover_app *app, mover_replies *out) {
     }
 }
 
+/* ---- the kept geometry frames ---- */
+
+bool mover_geometry_build(const mover_doc *d, size_t i, size_t pre, mover_kept_frame *out) {
+    size_t len = 0;
+    unsigned char *g = mover_doc_ir(d) ? mover_geometry_frame_pre(d, i, pre, &len) : NULL;
+    mover_msg *m = g ? mover_msg_adopt(g, len, true, false) : NULL;
+    *out = (mover_kept_frame){m, d->revision, d->geometry_hash};
+    return m != NULL;
+}
+
+/* Whether k is the frame of d as it stands. */
+static bool kept_current(const mover_kept_frame *k, const mover_doc *d) {
+    return k->msg && k->revision == d->revision && k->hash == d->geometry_hash;
+}
+
+mover_msg *mover_app_geometry(mover_app *app, size_t i) {
+    if (i >= app->ndocs || !app->frames) return NULL;
+    mover_kept_frame *k = &app->frames[i];
+    if (kept_current(k, app->docs[i])) return k->msg;
+    mover_kept_frame f;
+    if (!mover_geometry_build(app->docs[i], i, app->frame_pre, &f)) return NULL;
+    app->frames_built++;
+    mover_msg_unref(k->msg);
+    *k = f;
+    return k->msg;
+}
+
+void mover_app_keep_geometry(mover_app *app, size_t i, mover_kept_frame f) {
+    if (!f.msg) return;
+    if (i >= app->ndocs || !app->frames || kept_current(&app->frames[i], app->docs[i]) ||
+        f.revision != app->docs[i]->revision || f.hash != app->docs[i]->geometry_hash) {
+        mover_msg_unref(f.msg);
+        return;
+    }
+    app->frames_built++;
+    mover_msg_unref(app->frames[i].msg);
+    app->frames[i] = f;
+}
+
 void mover_app_init_pending(mover_app *app, mover_doc **docs, size_t ndocs) {
     memset(app, 0, sizeof *app);
     app->docs = docs;
     app->ndocs = app->docs_cap = ndocs;
     app->geometry_sent = calloc(ndocs ? ndocs : 1, sizeof *app->geometry_sent);
     app->geometry_valid = calloc(ndocs ? ndocs : 1, sizeof *app->geometry_valid);
+    app->frames = calloc(ndocs ? ndocs : 1, sizeof *app->frames);
     app->drive_pending = ndocs > 0;
 }
 
@@ -585,8 +645,13 @@ bool mover_app_add_doc(mover_app *app, mover_doc *d) {
         bool *valid = realloc(app->geometry_valid, cap * sizeof *valid);
         if (!valid) return false;
         app->geometry_valid = valid;
+        mover_kept_frame *frames = realloc(app->frames, cap * sizeof *frames);
+        if (!frames) return false;
+        if (!app->frames) memset(frames, 0, cap * sizeof *frames); /* its calloc had failed */
+        app->frames = frames;
         app->docs_cap = cap;
     }
+    if (app->frames) app->frames[app->ndocs] = (mover_kept_frame){NULL, 0, 0};
     app->geometry_valid[app->ndocs] = false;
     app->geometry_sent[app->ndocs] = 0;
     app->docs[app->ndocs++] = d;
@@ -602,5 +667,8 @@ void mover_app_release(mover_app *app) {
     free(app->docs);
     free(app->geometry_sent);
     free(app->geometry_valid);
+    for (size_t i = 0; app->frames && i < app->ndocs; i++)
+        mover_msg_unref(app->frames[i].msg);
+    free(app->frames);
     memset(app, 0, sizeof *app);
 }

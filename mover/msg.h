@@ -31,6 +31,8 @@ typedef struct msg_ctx {
  * here), an error to the sender, a reply to the sender (extra's keys added). */
 void mover_reply_add(mover_replies *r, mover_dest to, uint64_t client, bool binary, bool droppable,
                      unsigned char *data, size_t len);
+/* A reply of a shared message's bytes (after pre bytes of headroom): it takes a reference. */
+void mover_reply_add_shared(mover_replies *r, mover_dest to, struct mover_msg *m, size_t pre);
 void mover_send_json(mover_app *app, mover_replies *r, mover_dest to, json_t *j);
 void mover_send_error(mover_app *app, mover_replies *r, json_t *id, const char *code, const char *fmt, ...)
     MOVER_PRINTF(5, 6);

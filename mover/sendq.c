@@ -18,6 +18,16 @@ mover_msg *mover_msg_new(const void *data, size_t len, size_t pre, bool binary, 
     return m;
 }
 
+mover_msg *mover_msg_adopt(unsigned char *buf, size_t len, bool binary, bool frame) {
+    mover_msg *m = buf ? malloc(sizeof *m) : NULL;
+    if (!m) {
+        free(buf);
+        return NULL;
+    }
+    *m = (mover_msg){1, binary, frame, len, buf};
+    return m;
+}
+
 void mover_msg_unref(mover_msg *m) {
     if (m && --m->refs == 0) {
         free(m->buf);

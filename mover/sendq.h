@@ -31,6 +31,9 @@ typedef struct mover_sendq {
 /* A message of len bytes copied from data after pre bytes of headroom, one reference held by
  * the caller; NULL when memory runs out. */
 mover_msg *mover_msg_new(const void *data, size_t len, size_t pre, bool binary, bool frame);
+/* The same over buf, which already holds the headroom and then the len bytes: owned by the
+ * message from here (freed here when memory runs out). */
+mover_msg *mover_msg_adopt(unsigned char *buf, size_t len, bool binary, bool frame);
 void mover_msg_unref(mover_msg *m);
 
 /* Queues m (taking a reference of its own); a state frame replaces the one waiting.  False

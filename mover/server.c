@@ -48,8 +48,9 @@ typedef struct client {
     /* HTTP: the asset being sent. */
     const mover_asset *asset;
     size_t sent;
-    /* HTTP: a geometry frame being sent (GET /geometry/N), or waited for (the compile). */
-    struct body *body;
+    /* HTTP: a geometry frame being sent (GET /geometry/N: the app's kept frame, shared), or
+     * waited for (the compile). */
+    mover_msg *body;
     size_t want_doc;
     struct client *next_wait;
     /* WebSocket: the message being received, and what waits to be sent. */
@@ -64,16 +65,6 @@ typedef struct client {
     struct early *early_head, *early_tail;
     size_t early_bytes;
 } client;
-
-/* A geometry frame for HTTP responses, shared by the requests that send it. */
-typedef struct body {
-    int refs;
-    const mover_doc *doc; /* what it was built from: the document, its revision, its geometry */
-    uint64_t revision;
-    uint32_t hash;
-    size_t len;
-    unsigned char *data;
-} body;
 
 typedef struct early {
     struct early *next;
@@ -109,9 +100,11 @@ typedef struct server {
     struct mover_drive *built;
     struct mover_dis *dis; /* --dis: opened before the address, the app's once compiled */
     bool ready, drive_ready;
-    /* The geometry frames for GET /geometry/N: built by the compiler thread after the compile
-     * (`framed`), while the loop answers the hellos; then on demand, one kept per document. */
-    body **frames;
+    /* The geometry frames: built by the compiler thread after the compile (`framed`), while the
+     * loop answers the hellos, and then kept by the app (keep_frames), which sends the one it
+     * keeps for a document to the sockets and GET /geometry/N alike, and builds it again only
+     * when the document changes (mover_app_geometry). */
+    mover_kept_frame *frames;
     size_t nframes;
     int framed;               /* set by the compiler thread (atomics) */
     client *geometry_waiting; /* requests that came before the frames were built */
@@ -243,26 +236,14 @@ static int redirect_with_cookie(server *s, struct lws *wsi) {
     return lws_http_transaction_completed(wsi) ? -1 : 0;
 }
 
-static void body_unref(body *b) {
-    if (b && --b->refs == 0) {
-        free(b->data);
-        free(b);
-    }
-}
-
-static body *body_build(const mover_doc *d, size_t index) {
-    body *b = calloc(1, sizeof *b);
-    if (!b) return NULL;
-    b->data = mover_geometry_frame(d, index, &b->len);
-    if (!b->data) {
-        free(b);
-        return NULL;
-    }
-    b->refs = 1;
-    b->doc = d;
-    b->revision = d->revision;
-    b->hash = d->geometry_hash;
-    return b;
+/* The compiler thread's frames, handed to the app (in the loop, once they are built): a frame
+ * the app has built meanwhile (a hello that wanted it) stays, the thread's is dropped. */
+static void keep_frames(server *s) {
+    for (size_t i = 0; i < s->nframes; i++)
+        mover_app_keep_geometry(&s->app, i, s->frames[i]);
+    free(s->frames);
+    s->frames = NULL;
+    s->nframes = 0;
 }
 
 /* Starts the response to GET /geometry/N (once the frames are built): the frame of document N
@@ -274,20 +255,9 @@ static int geometry_respond(server *s, client *c, struct lws *wsi) {
         if (lws_return_http_status(wsi, HTTP_STATUS_NOT_FOUND, "404 Not Found")) return -1;
         return lws_http_transaction_completed(wsi) ? -1 : 0;
     }
-    if (i >= s->nframes) {
-        body **f = realloc(s->frames, (i + 1) * sizeof *f);
-        if (!f) return -1;
-        for (size_t k = s->nframes; k <= i; k++)
-            f[k] = NULL;
-        s->frames = f;
-        s->nframes = i + 1;
-    }
-    body *b = s->frames[i];
-    if (!b || b->doc != d || b->revision != d->revision || b->hash != d->geometry_hash) {
-        body_unref(b);
-        s->frames[i] = b = body_build(d, i);
-        if (!b) return -1;
-    }
+    keep_frames(s);
+    mover_msg *b = mover_app_geometry(&s->app, i);
+    if (!b) return -1;
     unsigned char buf[LWS_PRE + 2048], *start = buf + LWS_PRE, *p = start, *end = buf + sizeof buf - 1;
     if (lws_add_http_common_headers(wsi, HTTP_STATUS_OK, "application/octet-stream", (lws_filepos_t)b->len,
                                     &p, end) ||
@@ -325,7 +295,7 @@ static void geometry_forget(server *s, client *c) {
             *pp = c->next_wait;
             break;
         }
-    body_unref(c->body);
+    mover_msg_unref(c->body);
     c->body = NULL;
 }
 
@@ -359,14 +329,14 @@ static int serve_http(server *s, client *c, struct lws *wsi, const char *uri) {
 #define BODY_CHUNK ((size_t)1 << 20)
 static int body_writeable(client *c, struct lws *wsi) {
     static unsigned char buf[LWS_PRE + BODY_CHUNK];
-    body *b = c->body;
+    mover_msg *b = c->body;
     size_t left = b->len - c->sent, n = left < BODY_CHUNK ? left : BODY_CHUNK;
-    memcpy(buf + LWS_PRE, b->data + c->sent, n);
+    memcpy(buf + LWS_PRE, b->buf + LWS_PRE + c->sent, n);
     bool last = n == left;
     if (lws_write(wsi, buf + LWS_PRE, n, last ? LWS_WRITE_HTTP_FINAL : LWS_WRITE_HTTP) != (int)n) return -1;
     c->sent += n;
     if (last) {
-        body_unref(b);
+        mover_msg_unref(b);
         c->body = NULL;
         return lws_http_transaction_completed(wsi) ? -1 : 0;
     }
@@ -413,7 +383,10 @@ static void deliver(server *s, client *sender, mover_replies *r) {
                 if (c->id == rep->client) target = c;
             if (!target) continue;
         }
-        mover_msg *m = mover_msg_new(rep->data, rep->len, LWS_PRE, rep->binary, rep->droppable);
+        /* A kept geometry frame goes as it is (the app builds it with LWS_PRE of headroom). */
+        mover_msg *m = rep->shared ? rep->shared
+                                   : mover_msg_new(rep->data, rep->len, LWS_PRE, rep->binary, rep->droppable);
+        if (m && rep->shared) m->refs++;
         if (!m) {
             r->nomem = true;
             continue;
@@ -556,15 +529,17 @@ static void *compile_docs(void *arg) {
     for (size_t i = 0; i < n; i++)
         mover_doc_compile(docs[i]);
     mover_app_init_pending(&s->app, docs, n);
-    s->docs = NULL; /* the app's now */
+    s->app.frame_pre = LWS_PRE; /* its kept frames go to the sockets as they are (deliver) */
+    s->docs = NULL;             /* the app's now */
     __atomic_store_n(&s->compiled, 1, __ATOMIC_RELEASE);
     struct lws_context *ctx = running_ctx;
     if (ctx) lws_cancel_service(ctx);
     /* The geometry frames the page fetches (GET /geometry/N), built here while the loop
-     * answers the hellos (both only read the documents); the loop owns them once `framed`. */
-    body **frames = calloc(n ? n : 1, sizeof *frames);
+     * answers the hellos (both only read the documents); the loop hands them to the app once
+     * `framed` (keep_frames). */
+    mover_kept_frame *frames = calloc(n ? n : 1, sizeof *frames);
     for (size_t i = 0; frames && i < n; i++)
-        if (mover_doc_ir(docs[i])) frames[i] = body_build(docs[i], i); /* NULL: built on demand */
+        mover_geometry_build(docs[i], i, LWS_PRE, &frames[i]); /* none: built on demand */
     s->frames = frames;
     s->nframes = frames ? n : 0;
     __atomic_store_n(&s->framed, 1, __ATOMIC_RELEASE);
@@ -640,6 +615,7 @@ static void take_compiled(server *s) {
         for (client *c = s->clients; c; c = c->next_ws)
             take_early(s, c, true);
     }
+    if (s->ready && __atomic_load_n(&s->framed, __ATOMIC_ACQUIRE) && s->frames) keep_frames(s);
     if (s->ready && s->geometry_waiting && __atomic_load_n(&s->framed, __ATOMIC_ACQUIRE)) {
         client *w = s->geometry_waiting;
         s->geometry_waiting = NULL;
@@ -905,8 +881,8 @@ int mover_run(const mover_options *o, const mover_hooks *hooks) {
         mover_dis_stop(&opened);
     }
     if (s->ctx) lws_context_destroy(s->ctx);
-    for (size_t i = 0; i < s->nframes; i++)
-        body_unref(s->frames[i]);
+    for (size_t i = 0; i < s->nframes; i++) /* built, never handed to the app */
+        mover_msg_unref(s->frames[i].msg);
     free(s->frames);
     log_target = NULL;
     stop_requested = 0;

@@ -22,6 +22,7 @@
 #include "doc.h"
 #include "geometry.h"
 #include "msg.h"
+#include "sendq.h"
 #include "npsoff/compiler.h"
 #include "testutil.h"
 
@@ -220,6 +221,79 @@ static void test_hello_geometry_by_http(void **state) {
     expect_error(app, "{\"type\":\"hello\",\"v\":1,\"id\":3,\"geometry\":\"udp\"}", "bad-message");
     expect_error(app, "{\"type\":\"hello\",\"v\":1,\"id\":3,\"geometry\":1}", "bad-message");
     expect_error(app, "{\"type\":\"ping\",\"v\":1,\"id\":3,\"geometry\":\"http\"}", "bad-message");
+    mover_app_release(app);
+}
+
+/* The geometry frame index of replies r (the first binary reply with the geometry's magic). */
+static size_t geometry_reply(const mover_replies *r) {
+    for (size_t i = 0; i < r->n; i++) {
+        uint32_t magic = 0;
+        if (r->items[i].binary && r->items[i].len >= 4) memcpy(&magic, r->items[i].data, 4);
+        if (magic == MOVER_GEOMETRY_MAGIC) return i;
+    }
+    fail_msg("no geometry frame among %zu replies", r->n);
+    return 0;
+}
+
+/* A client whose hello does not ask for "geometry": "http" gets the frame the app keeps, the
+ * one GET /geometry/N sends (mover_app_geometry), shared and not built again: one frame for
+ * every client until the document changes, and then one new one, while the replies that hold
+ * the old one still have its bytes (the server's write queues hold them so). */
+static void test_geometry_kept_and_shared(void **state) {
+    (void)state;
+    static mover_app fresh;
+    mover_app *app = &fresh;
+    char why[256];
+    mover_doc **docs = calloc(1, sizeof *docs);
+    assert_non_null(docs);
+    docs[0] = mover_doc_open(path, why, sizeof why);
+    assert_non_null(docs[0]);
+    mover_app_init(app, docs, 1);
+    app->frame_pre = 16; /* headroom, as the server's (LWS_PRE) */
+    assert_int_equal(app->frames_built, 0);
+    size_t want_len = 0;
+    unsigned char *want = mover_geometry_frame(app->docs[0], 0, &want_len);
+    assert_non_null(want);
+    mover_replies a = {0}, b = {0};
+    const char hello[] = "{\"type\":\"hello\",\"v\":1,\"id\":1}";
+    mover_handle_client(app, 1, 0, (const unsigned char *)hello, sizeof hello - 1, false, &a);
+    mover_handle_client(app, 2, 0, (const unsigned char *)hello, sizeof hello - 1, false, &b);
+    assert_false(a.nomem || b.nomem);
+    const mover_reply *ga = &a.items[geometry_reply(&a)], *gb = &b.items[geometry_reply(&b)];
+    /* The bytes of GET /geometry/0: the frame the app keeps for document 0. */
+    struct mover_msg *kept = mover_app_geometry(app, 0);
+    assert_non_null(kept);
+    assert_int_equal(ga->len, want_len);
+    assert_memory_equal(ga->data, want, want_len);
+    /* One frame: built once, kept once, and both clients' replies are it (a reference each). */
+    assert_int_equal(app->frames_built, 1);
+    assert_ptr_equal(app->frames[0].msg, kept);
+    assert_ptr_equal(ga->shared, kept);
+    assert_ptr_equal(gb->shared, kept);
+    assert_ptr_equal(ga->data, kept->buf + 16);
+    assert_ptr_equal(gb->data, ga->data);
+    assert_int_equal(kept->refs, 3);
+    /* The document changes (an edit: its revision): the next frame asked for is built again and
+     * kept instead; the replies still waiting keep the old one's bytes. */
+    mover_replies e = call(app, "{\"type\":\"edit\",\"id\":5,\"doc\":0,\"edits\":[{\"op\":\"set\",\"block\":"
+                                "\"defphysics\",\"field\":\"mass_amount\",\"args\":[17500]}]}");
+    mover_replies_free(&e);
+    mover_replies c = {0};
+    mover_handle_client(app, 3, 0, (const unsigned char *)hello, sizeof hello - 1, false, &c);
+    assert_false(c.nomem);
+    const mover_reply *gc = &c.items[geometry_reply(&c)];
+    assert_int_equal(app->frames_built, 2);
+    assert_ptr_equal(gc->shared, app->frames[0].msg);
+    assert_ptr_not_equal(gc->shared, kept);
+    assert_int_equal(kept->refs, 2); /* a's and b's: no longer the app's */
+    assert_memory_equal(ga->data, want, want_len);
+    assert_memory_equal(gc->data, want, want_len); /* the geometry itself did not change */
+    mover_replies_free(&a);
+    assert_int_equal(kept->refs, 1);
+    assert_memory_equal(gb->data, want, want_len);
+    mover_replies_free(&b); /* the old frame goes with its last holder (ASan: no leak) */
+    mover_replies_free(&c);
+    free(want);
     mover_app_release(app);
 }
 
@@ -667,6 +741,7 @@ int main(void) {
         cmocka_unit_test(test_edit_as_span),
         cmocka_unit_test(test_hello),
         cmocka_unit_test(test_hello_geometry_by_http),
+        cmocka_unit_test(test_geometry_kept_and_shared),
         cmocka_unit_test(test_bad_messages),
         cmocka_unit_test(test_edit_undo_redo),
         cmocka_unit_test(test_changed_lines_after_undo),
