@@ -146,7 +146,7 @@ GOLDEN_BIN := $(BUILD)/tests/golden
 .PHONY: all demo check test unit golden golden-update asan fuzz fuzz-smoke bench deps \
         install uninstall clean docs-check docs-outputs docs-outputs-update valgrind runtime-check \
         runtime-demo browser-test mover-bench mover-fuzz-smoke mover-fuzz mover-client layers-check format-check format net-check fuzz-dis gltf-check import-bench \
-        arm-check arm-run test-env-check test-env-print
+        arm-check arm-run test-env-check test-env-print bench-simd-check
 
 all: $(OFFC)
 
@@ -796,7 +796,7 @@ net-check: $(DISLIB) $(RTLIB)
 	@echo "net-check: the DIS library uses only the runtime's public API"
 
 check: deps all layers-check format-check test-env-check unit golden docs-check docs-outputs runtime-check net-check runtime-demo gltf-check asan valgrind fuzz-smoke \
-       mover-fuzz-smoke mover-client browser-test
+       mover-fuzz-smoke mover-client browser-test bench-simd-check
 	@echo "check: all suites passed"
 
 # ---- benchmarks ----
@@ -850,6 +850,12 @@ CXX          ?= g++
 $(BUILD)/bench/contactbench: bench/contactbench.c bench/pilescene.h $(RTLIB)
 	@mkdir -p $(dir $@)
 	$(CC) $(CSTD) $(OPT) -pthread $(RT_INCLUDES) $(CFLAGS) $(WARN) -o $@ $< $(RTLIB) $(ZLIB_LIBS) -lm
+
+# `contactbench simd` names the step kernels' clone and the broadphase's sweep that ran, under
+# every NPSOFF_SIMD this machine runs (bench/contact_simd_check.sh): run by make check, the
+# bench binary being quick to build and the check quick to run.
+bench-simd-check: $(BUILD)/bench/contactbench
+	$(TEST_ENV) sh bench/contact_simd_check.sh $(BUILD)/bench/contactbench
 
 $(BUILD)/bench/bulletpile: bench/bulletpile.cpp bench/pilescene.h
 	@mkdir -p $(dir $@)

@@ -13,6 +13,8 @@ dir=$1
 max=${CONTACT_BENCH_MAX_N:-100000}
 out=$dir/contact.txt
 start=$(date +%s)
+# the simd line below names the variants that ran (under a forced NPSOFF_SIMD too)
+sh "$(dirname "$0")/contact_simd_check.sh" "$dir/contactbench" || { echo "bench: contactbench simd misnames a variant"; exit 1; }
 : > "$out"
 for n in 1000 10000 100000; do
     [ "$n" -le "$max" ] || continue

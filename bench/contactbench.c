@@ -13,8 +13,9 @@
  * this processor runs, or the one NPSOFF_SIMD names; the floor, in the same run on one thread,
  * best of 5 on the wall clock and in CPU time: one pass reading the N boxes in memory order,
  * one reading them in the broadphase's spatial order, as it must, and writing that many pairs)
- * (the widest of the step kernels' clones this processor runs: runtime/step.c; and the
- * broadphase's sweep, avx512, avx2 or scalar; the rest of the contact code is scalar C),
+ * (the step kernels' clone the runtime runs, npsoff_simd_name's: the one NPSOFF_SIMD names,
+ * else the widest this build and processor run, runtime/step.c; and the broadphase's sweep,
+ * avx512, avx2 or scalar; the rest of the contact code is scalar C),
  * and, for the Mover drive's scene of free-falling cubes that never touch, the free line below.
  * usage: contactbench pile N THREADS | contactbench broad N THREADS | contactbench simd |
  *        contactbench free N THREADS box|none */
@@ -320,13 +321,16 @@ static int free_fall(size_t n, unsigned threads, bool shape) {
 
 int main(int argc, char **argv) {
     if (argc == 2 && !strcmp(argv[1], "simd")) {
-        __builtin_cpu_init();
+        /* The step kernels' clone as the runtime chooses it for an environment (rt_simd_choose:
+         * NPSOFF_SIMD when it names one, else the widest this build and processor run), not
+         * the processor's widest: a forced variant is named as the one that ran. */
+        npsoff_simd v;
+        if (rt_simd_choose(NPSOFF_SIMD_AUTO, &v) != NPSOFF_OK) {
+            fprintf(stderr, "contactbench: %s\n", npsoff_runtime_error());
+            return 2;
+        }
         rt_broad *bp = broad_new();
-        printf("simd %s %s\n",
-               __builtin_cpu_supports("avx512f") ? "avx512f"
-               : __builtin_cpu_supports("avx2")  ? "avx2"
-                                                 : "default",
-               rt_broad_variant(bp)); /* the sweep a step would run */
+        printf("simd %s %s\n", npsoff_simd_name(v), rt_broad_variant(bp)); /* the sweep a step would run */
         rt_broad_free(bp);
         return 0;
     }
