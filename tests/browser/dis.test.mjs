@@ -8,7 +8,7 @@ import { spawn } from 'node:child_process';
 import { mkdtempSync, readFileSync, writeFileSync, copyFileSync, rmSync, mkdirSync } from 'node:fs';
 import { tmpdir } from 'node:os';
 import path from 'node:path';
-import { startMover, stopMover, launch, openPage, pixels } from './lib.mjs';
+import { startMover, stopMover, launch, openPage, pixels, nextFrame } from './lib.mjs';
 
 const OFFC = process.env.OFFC || 'build/offc';
 const OUT = process.env.OUT || 'build/browser';
@@ -45,8 +45,11 @@ after(async () => {
 });
 
 test('a remote entity heard over DIS is drawn as a ghost, labelled with its marking, and goes when it times out', async () => {
-  // Another simulator in the exercise: offc sim publishing the cube (site 2), in real time.
-  sim = spawn(OFFC, ['sim', cube, '--duration', '6', '--every', '1', '--dis', `127.0.0.1:${PORT}`, '--dis-site', '2',
+  // Another simulator in the exercise: offc sim publishing the cube (site 2), in real time,
+  // until the test has seen what it wants of the ghost and stops it.  (It ran for a fixed 6 s:
+  // on a loaded machine the sim's start and the page's checks below took longer than that, the
+  // cube stopped being published mid-way and its ghost timed out before the pixel was read.)
+  sim = spawn(OFFC, ['sim', cube, '--duration', '600', '--every', '1', '--dis', `127.0.0.1:${PORT}`, '--dis-site', '2',
     '--realtime', '--dis-heartbeat', '0.5'], { stdio: ['ignore', 'ignore', 'pipe'] });
   let simErr = '';
   sim.stderr.on('data', (d) => { simErr += d; });
@@ -64,8 +67,12 @@ test('a remote entity heard over DIS is drawn as a ghost, labelled with its mark
   assert.equal(fg.length, 1);
   assert.equal(fg[0].marking, 'cube');
   assert.deepEqual(fg[0].type, [0, 0, 0, 0, 0, 0, 0]);
-  // It covers pixels of its own: its centre is not the background.
-  await page.waitForTimeout(300);
+  // It covers pixels of its own: its centre is not the background, once the view has drawn a
+  // frame with it.  The box joins the scene when the state frame comes; the view draws it at
+  // its next animation frame, which a loaded machine's renderer may take much longer than any
+  // fixed wait to reach (a wait of 300 ms here read the background under load), so the test
+  // waits for a frame drawn after the ghost was in the scene.
+  await nextFrame(page);
   const at = await page.evaluate(() => window.mover.toScreen([0, 9, 0]));
   const canvas = await page.evaluate(() => { const r = document.querySelector('#view canvas').getBoundingClientRect(); return [r.left, r.top, r.width, r.height]; });
   await page.screenshot({ path: path.join(OUT, 'dis-ghost.png') });
@@ -77,9 +84,15 @@ test('a remote entity heard over DIS is drawn as a ghost, labelled with its mark
   // offc sim's entities are friendly (force 1): the box is blue at 45 % over the background
   assert.equal(fg[0].force, 1);
   assert.ok(px[2] > BACKGROUND[2] + 25 && px[2] > px[0] + 25, `pixel ${px}`);
-  // The sender stops: 2.4 heartbeats later (the mover's --dis-heartbeat 0.5 s) the ghost goes.
-  await new Promise((resolve) => { if (sim.exitCode !== null) resolve(); else sim.on('exit', resolve); });
-  assert.equal(sim.exitCode, 0, simErr);
+  // The sender was publishing all along (it has not stopped of itself, nor failed to send)...
+  assert.equal(sim.exitCode, null, simErr);
+  assert.match(simErr, /offc: dis: publishing 1 object to 127\.0\.0\.1:\d+ \(unicast, sending only\) as site 2 /);
+  assert.doesNotMatch(simErr, /cannot send|rejected/);
+  // ... and stops: 2.4 heartbeats later (the mover's --dis-heartbeat 0.5 s) the ghost goes.
+  const stopped = new Promise((resolve) => sim.on('exit', resolve));
+  sim.kill('SIGTERM');
+  await stopped;
+  assert.equal(sim.signalCode, 'SIGTERM', simErr);
   await page.waitForFunction(() => window.mover.ghostsDrawn().length === 0, null, { timeout: 30000 });
   assert.deepEqual(errors, []);
 });
