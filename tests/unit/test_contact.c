@@ -1279,14 +1279,80 @@ static size_t brute_pairs(const float (*box)[6], const uint8_t *mv, size_t n, rt
     return k;
 }
 
-/* One call of the broadphases b1 (two threads, the widest sweep), b2 (one thread, scalar) and b4
- * (two threads, AVX2 where the processor runs it) and of a fresh one (one thread, all sorted, its
- * pairs read from its parts) on the same boxes: each gives every overlapping pair once (brute
- * force), with a < b, all in the same order.  want and got: room for the pairs.  Returns them. */
-static size_t broad_compare(const float (*box)[6], const uint8_t *mv, size_t n, rt_pool *pool, rt_broad *b1,
-                            rt_broad *b2, rt_broad *b4, rt_pair *want, rt_pair *got, int call) {
-    rt_broad *b3;
+/* What the broadphase tests share (broad_setup, broad_teardown): the boxes and whether each
+ * moves, room for the pairs (brute force's, and a sorted copy of the broadphases'), a pool of
+ * one worker (two threads), and the three broadphases broad_compare calls: b[0] the widest
+ * sweep, b[1] the scalar one, b[2] AVX2 where the processor runs it (else scalar).  A test's
+ * prestate (cmocka_unit_test_prestate_setup_teardown) is a broad_fixture that gives n (the
+ * most boxes it uses) and npairs (the most pairs a call finds); the setup makes the rest. */
+typedef struct broad_fixture {
+    size_t n, npairs;
+    float (*box)[6];
+    uint8_t *mv;
+    rt_pair *want, *got;
+    rt_pool *pool;
+    rt_broad *b[3];
+} broad_fixture;
+
+static int broad_setup(void **state) {
+    const broad_fixture *sizes = *state;
+    broad_fixture *f = calloc(1, sizeof *f);
+    assert_non_null(f);
+    *state = f; /* the teardown frees what was made, whatever fails below */
+    f->n = sizes->n;
+    f->npairs = sizes->npairs;
+    f->box = malloc(f->n * sizeof *f->box);
+    f->mv = malloc(f->n);
+    f->want = malloc(f->npairs * sizeof *f->want);
+    f->got = malloc(f->npairs * sizeof *f->got);
+    assert_non_null(f->box);
+    assert_non_null(f->mv);
+    assert_non_null(f->want);
+    assert_non_null(f->got);
+    assert_int_equal(rt_pool_create(1, &f->pool), NPSOFF_OK);
+    for (int k = 0; k < 3; k++)
+        assert_int_equal(rt_broad_new(&f->b[k]), NPSOFF_OK);
+    assert_true(rt_broad_set_variant(f->b[0], NPSOFF_SIMD_AUTO));
+    assert_true(rt_broad_set_variant(f->b[1], NPSOFF_SIMD_PORTABLE));
+    assert_string_equal(rt_broad_variant(f->b[1]), "scalar");
+    if (!rt_broad_set_variant(f->b[2], NPSOFF_SIMD_AVX2))
+        assert_true(rt_broad_set_variant(f->b[2], NPSOFF_SIMD_PORTABLE));
+#if defined(__x86_64__) || defined(__i386__)
+    if (__builtin_cpu_supports("avx512f") && __builtin_cpu_supports("avx512vl") &&
+        __builtin_cpu_supports("avx512bw"))
+        assert_string_equal(rt_broad_variant(f->b[0]), "avx512");
+#else
+    assert_string_equal(rt_broad_variant(f->b[0]), "scalar"); /* the vector sweeps are x86-64's */
+#endif
+    return 0;
+}
+
+static int broad_teardown(void **state) {
+    broad_fixture *f = *state;
+    for (int k = 0; k < 3; k++)
+        rt_broad_free(f->b[k]);
+    if (f->pool) rt_pool_destroy(f->pool);
+    free(f->box);
+    free(f->mv);
+    free(f->want);
+    free(f->got);
+    free(f);
+    return 0;
+}
+
+/* One call, on the first n of f's boxes, of its broadphases b[0] (two threads, the widest
+ * sweep), b[1] (one thread, scalar) and b[2] (two threads, AVX2 where the processor runs it)
+ * and of a fresh one (one thread, all sorted, its pairs read from its parts): each gives every
+ * overlapping pair once (brute force), with a < b, all in the same order.  Returns them. */
+static size_t broad_compare(broad_fixture *f, size_t n, int call) {
+    const float(*box)[6] = (const float(*)[6])f->box;
+    const uint8_t *mv = f->mv;
+    rt_pool *pool = f->pool;
+    rt_broad *b1 = f->b[0], *b2 = f->b[1], *b4 = f->b[2], *b3;
+    rt_pair *want = f->want, *got = f->got;
+    assert_true(n <= f->n);
     size_t nw = brute_pairs(box, mv, n, want);
+    assert_true(nw <= f->npairs);
     const rt_pair *p1, *p2, *p4;
     size_t n1, n2, n4;
     assert_int_equal(rt_broad_pairs(b1, box, mv, n, pool, &p1, &n1), NPSOFF_OK);
@@ -1329,31 +1395,11 @@ static size_t broad_compare(const float (*box)[6], const uint8_t *mv, size_t n, 
  * where its sweep leaves them (rt_broad_find, as a step reads them).  c: the
  * centres and half sizes; `odd`: unbounded, NaN, empty and touching boxes too.  Returns the
  * pairs found in all calls. */
-static size_t broad_check(double (*c)[4], const uint8_t *mv, size_t n, bool odd, double near, double far,
-                          uint64_t *r) {
+static size_t broad_check(broad_fixture *f, double (*c)[4], bool odd, double near, double far, uint64_t *r) {
     enum { CALLS = 12 };
-    float(*box)[6] = malloc(n * sizeof *box);
-    rt_pair *want = malloc(4000000 * sizeof *want), *got = malloc(4000000 * sizeof *got);
-    assert_non_null(box);
-    assert_non_null(want);
-    assert_non_null(got);
-    rt_pool *pool;
-    assert_int_equal(rt_pool_create(1, &pool), NPSOFF_OK);
-    rt_broad *b1, *b2, *b4;
-    assert_int_equal(rt_broad_new(&b1), NPSOFF_OK);
-    assert_int_equal(rt_broad_new(&b2), NPSOFF_OK);
-    assert_int_equal(rt_broad_new(&b4), NPSOFF_OK);
-    assert_true(rt_broad_set_variant(b1, NPSOFF_SIMD_AUTO));
-    assert_true(rt_broad_set_variant(b2, NPSOFF_SIMD_PORTABLE));
-    assert_string_equal(rt_broad_variant(b2), "scalar");
-    if (!rt_broad_set_variant(b4, NPSOFF_SIMD_AVX2)) rt_broad_set_variant(b4, NPSOFF_SIMD_PORTABLE);
-#if defined(__x86_64__) || defined(__i386__)
-    if (__builtin_cpu_supports("avx512f") && __builtin_cpu_supports("avx512vl") &&
-        __builtin_cpu_supports("avx512bw"))
-        assert_string_equal(rt_broad_variant(b1), "avx512");
-#else
-    assert_string_equal(rt_broad_variant(b1), "scalar"); /* the vector sweeps are x86-64's */
-#endif
+    size_t n = f->n;
+    float(*box)[6] = f->box;
+    const uint8_t *mv = f->mv;
     size_t total = 0;
     for (int call = 0; call < CALLS; call++) {
         for (size_t i = 0; i < n; i++) {
@@ -1371,7 +1417,7 @@ static size_t broad_check(double (*c)[4], const uint8_t *mv, size_t n, bool odd,
                 memcpy(box[i], box[i - 1], sizeof box[i]), box[i][0] = box[i - 1][3],
                                                            box[i][3] = box[i][0] + 0.1f;
         }
-        total += broad_compare((const float(*)[6])box, mv, n, pool, b1, b2, b4, want, got, call);
+        total += broad_compare(f, n, call);
         /* Move: most a little, every 50th far; sizes change too (other levels). */
         for (size_t i = 0; i < n; i++) {
             if (!mv[i]) continue;
@@ -1381,25 +1427,18 @@ static size_t broad_check(double (*c)[4], const uint8_t *mv, size_t n, bool odd,
             if (odd && i % 13 == 0) c[i][3] *= bp_uniform(r, 0.6, 1.6);
         }
     }
-    rt_broad_free(b1);
-    rt_broad_free(b2);
-    rt_broad_free(b4);
-    rt_pool_destroy(pool);
-    free(box);
-    free(want);
-    free(got);
     return total;
 }
 
 /* 6,000 boxes of sizes from 1 cm to 4 m (many levels), some still, some touching exactly, some
  * on a grid (equal low ends: the ties of the sort), a few unbounded, NaN or empty. */
+static broad_fixture broadphase_sizes = {.n = 6000, .npairs = 4000000};
 static void test_broadphase(void **state) {
-    (void)state;
+    broad_fixture *f = *state;
     enum { N = 6000 };
     double(*c)[4] = malloc(N * sizeof *c);
-    uint8_t *mv = malloc(N);
+    uint8_t *mv = f->mv;
     assert_non_null(c);
-    assert_non_null(mv);
     uint64_t r = 0x15c0ffee;
     for (size_t i = 0; i < N; i++) {
         c[i][0] = bp_uniform(&r, -40, 40);
@@ -1411,41 +1450,19 @@ static void test_broadphase(void **state) {
                 c[i][k] = 0.25 * floor(c[i][k] * 4);
         mv[i] = (uint8_t)(i % 5 != 0);
     }
-    assert_true(broad_check(c, mv, N, true, 0.05, 20, &r) > 50000); /* the scene has pairs to find */
+    assert_true(broad_check(f, c, true, 0.05, 20, &r) > 50000); /* the scene has pairs to find */
     free(c);
-    free(mv);
-}
-
-/* Boxes of about one size, as the benchmark's: 3,500 at the density of a pile, whose windows mostly
- * fit in one block of eight lanes (the AVX-512 sweep takes two windows at once), and a cluster
- * of 700 ten times denser, whose windows run over it (the sweep falls back to one window at a
- * time); a tenth of them still, some on a grid. */
-/* Broadphases for broad_compare: b[0] the widest sweep, b[1] scalar, b[2] AVX2 where it runs. */
-static void broad_three(rt_broad *b[3]) {
-    for (int k = 0; k < 3; k++)
-        assert_int_equal(rt_broad_new(&b[k]), NPSOFF_OK);
-    assert_true(rt_broad_set_variant(b[1], NPSOFF_SIMD_PORTABLE));
-    if (!rt_broad_set_variant(b[2], NPSOFF_SIMD_AVX2))
-        assert_true(rt_broad_set_variant(b[2], NPSOFF_SIMD_PORTABLE));
 }
 
 /* Moves that break the kept order: every third call, every moving box is thrown anywhere in the
  * scene (every one changes column, or its place in it), then two calls of small moves (the order
  * kept again).  (x spreads the most, always: a fresh broadphase sweeps the same axis.) */
+static broad_fixture teleport_sizes = {.n = 3000, .npairs = 1000000};
 static void test_broadphase_teleport(void **state) {
-    (void)state;
+    broad_fixture *f = *state;
     enum { N = 3000, CALLS = 9 };
-    float(*box)[6] = malloc(N * sizeof *box);
-    uint8_t *mv = malloc(N);
-    rt_pair *want = malloc(1000000 * sizeof *want), *got = malloc(1000000 * sizeof *got);
-    assert_non_null(box);
-    assert_non_null(mv);
-    assert_non_null(want);
-    assert_non_null(got);
-    rt_pool *pool;
-    assert_int_equal(rt_pool_create(1, &pool), NPSOFF_OK);
-    rt_broad *b[3];
-    broad_three(b);
+    float(*box)[6] = f->box;
+    uint8_t *mv = f->mv;
     uint64_t r = 0x7e1e9047;
     double c[N][3];
     for (size_t i = 0; i < N; i++)
@@ -1463,36 +1480,23 @@ static void test_broadphase_teleport(void **state) {
             for (int k = 0; k < 3; k++)
                 box[i][k] = (float)(c[i][k] - 0.15), box[i][k + 3] = (float)(c[i][k] + 0.15);
         }
-        total += broad_compare((const float(*)[6])box, mv, N, pool, b[0], b[1], b[2], want, got, call);
+        total += broad_compare(f, N, call);
     }
     assert_true(total > 100000); /* about 9 partners a box */
-    for (int k = 0; k < 3; k++)
-        rt_broad_free(b[k]);
-    rt_pool_destroy(pool);
-    free(box);
-    free(mv);
-    free(want);
-    free(got);
 }
 
 /* Boxes added and removed between calls (another number of boxes: all sorted again, the sweep
  * axis chosen again), the same broadphases throughout; then steady calls at the last number,
  * which allocate nothing once warmed up. */
+static broad_fixture resize_sizes = {.n = 2600, .npairs = 1000000};
 static void test_broadphase_resize(void **state) {
-    (void)state;
+    broad_fixture *f = *state;
     enum { MAXN = 2600 };
     static const size_t sizes[] = {2000, 1500, 2600, 2600, 40, 0, 900, 2600, 2600};
-    float(*box)[6] = malloc(MAXN * sizeof *box);
-    uint8_t *mv = malloc(MAXN);
-    rt_pair *want = malloc(1000000 * sizeof *want), *got = malloc(1000000 * sizeof *got);
-    assert_non_null(box);
-    assert_non_null(mv);
-    assert_non_null(want);
-    assert_non_null(got);
-    rt_pool *pool;
-    assert_int_equal(rt_pool_create(1, &pool), NPSOFF_OK);
-    rt_broad *b[3];
-    broad_three(b);
+    float(*box)[6] = f->box;
+    uint8_t *mv = f->mv;
+    rt_pool *pool = f->pool;
+    rt_broad **b = f->b;
     uint64_t r = 0xadd5e7;
     for (size_t i = 0; i < MAXN; i++) {
         double x = bp_uniform(&r, -4, 4), y = bp_uniform(&r, 0, 1), z = bp_uniform(&r, -2, 2);
@@ -1503,8 +1507,7 @@ static void test_broadphase_resize(void **state) {
     }
     size_t total = 0;
     for (size_t k = 0; k < sizeof sizes / sizeof sizes[0]; k++) {
-        total +=
-            broad_compare((const float(*)[6])box, mv, sizes[k], pool, b[0], b[1], b[2], want, got, (int)k);
+        total += broad_compare(f, sizes[k], (int)k);
         for (size_t i = 0; i < MAXN; i++) /* a little move: the order kept where n is */
             for (int a = 0; a < 3; a++) {
                 float d = (float)bp_uniform(&r, -0.005, 0.005);
@@ -1527,35 +1530,20 @@ static void test_broadphase_resize(void **state) {
     unsigned long calls = tu_oom()->calls;
     npsoff_set_allocator(NULL);
     if (calls != 0) fail_msg("warmed-up broadphase calls made %lu allocations", calls);
-    for (int k = 0; k < 3; k++)
-        rt_broad_free(b[k]);
-    rt_pool_destroy(pool);
-    free(box);
-    free(mv);
-    free(want);
-    free(got);
 }
 
 /* Degenerate sizes: points (all sides zero), boxes flat on one axis, tiny ones (1e-7 m), huge
  * ones (20 to 300 m: many cells of the small ones' levels), long thin rods along each axis, and
  * clusters far out (1e6 m, and at 1e30 m, where the columns' cells are clamped), among boxes of
  * 0.1 to 0.5 m; all moving a little each call, some far. */
+static broad_fixture degenerate_sizes = {.n = 3000, .npairs = 2000000};
 static void test_broadphase_degenerate(void **state) {
-    (void)state;
+    broad_fixture *f = *state;
     enum { N = 3000, CALLS = 6 };
-    float(*box)[6] = malloc(N * sizeof *box);
-    uint8_t *mv = malloc(N);
+    float(*box)[6] = f->box;
+    uint8_t *mv = f->mv;
     double(*c)[6] = malloc(N * sizeof *c); /* centre, half sizes */
-    rt_pair *want = malloc(2000000 * sizeof *want), *got = malloc(2000000 * sizeof *got);
-    assert_non_null(box);
-    assert_non_null(mv);
     assert_non_null(c);
-    assert_non_null(want);
-    assert_non_null(got);
-    rt_pool *pool;
-    assert_int_equal(rt_pool_create(1, &pool), NPSOFF_OK);
-    rt_broad *b[3];
-    broad_three(b);
     uint64_t r = 0xde9e7a7e;
     for (size_t i = 0; i < N; i++) {
         double off = i % 50 == 7 ? 1e6 : i % 50 == 9 ? -1e30 : i % 50 == 11 ? 1e30 : 0;
@@ -1584,7 +1572,7 @@ static void test_broadphase_degenerate(void **state) {
                 box[i][k] = (float)(c[i][k] - c[i][k + 3]);
                 box[i][k + 3] = (float)(c[i][k] + c[i][k + 3]);
             }
-        total += broad_compare((const float(*)[6])box, mv, N, pool, b[0], b[1], b[2], want, got, call);
+        total += broad_compare(f, N, call);
         for (size_t i = 0; i < N; i++) {
             if (!mv[i]) continue;
             double step = i % 40 == (size_t)call ? 5 : 0.02;
@@ -1593,14 +1581,7 @@ static void test_broadphase_degenerate(void **state) {
         }
     }
     assert_true(total > 100000);
-    for (int k = 0; k < 3; k++)
-        rt_broad_free(b[k]);
-    rt_pool_destroy(pool);
-    free(box);
-    free(mv);
     free(c);
-    free(want);
-    free(got);
 }
 
 /* Boxes whose keys sit on the edges of their computation: low corners on the cells' bounds
@@ -1610,20 +1591,12 @@ static void test_broadphase_degenerate(void **state) {
  * eight such boxes at once and writes eight stays at once: its pairs and their order must be
  * the scalar ones (and brute force's pairs), on one thread and two.  (x spreads the most,
  * always: a fresh broadphase sweeps the same axis.) */
+static broad_fixture exact_keys_sizes = {.n = 4800, .npairs = 1000000};
 static void test_broadphase_exact_keys(void **state) {
-    (void)state;
+    broad_fixture *f = *state;
     enum { N = 4800, CALLS = 6 };
-    float(*box)[6] = malloc(N * sizeof *box);
-    uint8_t *mv = malloc(N);
-    rt_pair *want = malloc(1000000 * sizeof *want), *got = malloc(1000000 * sizeof *got);
-    assert_non_null(box);
-    assert_non_null(mv);
-    assert_non_null(want);
-    assert_non_null(got);
-    rt_pool *pool;
-    assert_int_equal(rt_pool_create(1, &pool), NPSOFF_OK);
-    rt_broad *b[3];
-    broad_three(b);
+    float(*box)[6] = f->box;
+    uint8_t *mv = f->mv;
     static const float side[] = {0.25f, 0.5f, 0.125f, 0, 1e-40f, 0.2f, 0.0625f, 1};
     uint64_t r = 0xed9e5;
     float lo[N][3];
@@ -1648,18 +1621,11 @@ static void test_broadphase_exact_keys(void **state) {
                 box[i][k + 3] = lo[i][k] + (k == (int)(i % 3) ? w : w * 0.5f);
             }
         }
-        total += broad_compare((const float(*)[6])box, mv, N, pool, b[0], b[1], b[2], want, got, call);
+        total += broad_compare(f, N, call);
         for (size_t i = 0; i < N; i++) /* exact steps: most stay on a bound, some cross one */
             if (mv[i] && i % 4 == (size_t)call % 4) lo[i][i % 3] += i % 8 < 4 ? 0.125f : -0.25f;
     }
     assert_true(total > 10000);
-    for (int k = 0; k < 3; k++)
-        rt_broad_free(b[k]);
-    rt_pool_destroy(pool);
-    free(box);
-    free(mv);
-    free(want);
-    free(got);
 }
 
 /* The environment's SIMD variant picks the broadphase's sweep too, at creation and when
@@ -1707,13 +1673,17 @@ static void test_broadphase_follows_env(void **state) {
     rt_broad_free(widest);
 }
 
+/* Boxes of about one size, as the benchmark's: 3,500 at the density of a pile, whose windows mostly
+ * fit in one block of eight lanes (the AVX-512 sweep takes two windows at once), and a cluster
+ * of 700 ten times denser, whose windows run over it (the sweep falls back to one window at a
+ * time); a tenth of them still, some on a grid. */
+static broad_fixture dense_sizes = {.n = 4200, .npairs = 4000000};
 static void test_broadphase_dense(void **state) {
-    (void)state;
+    broad_fixture *f = *state;
     enum { N = 4200 };
     double(*c)[4] = malloc(N * sizeof *c);
-    uint8_t *mv = malloc(N);
+    uint8_t *mv = f->mv;
     assert_non_null(c);
-    assert_non_null(mv);
     uint64_t r = 0xdec0de15;
     for (size_t i = 0; i < N; i++) {
         double s = i < 3500 ? 3 : 0.6; /* x spreads the most (the sweep axis stays x) */
@@ -1726,9 +1696,8 @@ static void test_broadphase_dense(void **state) {
                 c[i][k] = 0.125 * floor(c[i][k] * 8);
         mv[i] = (uint8_t)(i % 10 != 0);
     }
-    assert_true(broad_check(c, mv, N, false, 0.01, 2, &r) > 100000);
+    assert_true(broad_check(f, c, false, 0.01, 2, &r) > 100000);
     free(c);
-    free(mv);
 }
 
 /* ---- events and queries ---- */
@@ -1833,13 +1802,13 @@ int main(void) {
         cmocka_unit_test(test_oom_first_step),
         cmocka_unit_test(test_step_allocates_nothing),
         cmocka_unit_test(test_static_move_allocates_nothing),
-        cmocka_unit_test(test_broadphase),
-        cmocka_unit_test(test_broadphase_dense),
+        cmocka_unit_test_prestate_setup_teardown(test_broadphase, broad_setup, broad_teardown, &broadphase_sizes),
+        cmocka_unit_test_prestate_setup_teardown(test_broadphase_dense, broad_setup, broad_teardown, &dense_sizes),
         cmocka_unit_test(test_broadphase_follows_env),
-        cmocka_unit_test(test_broadphase_teleport),
-        cmocka_unit_test(test_broadphase_exact_keys),
-        cmocka_unit_test(test_broadphase_resize),
-        cmocka_unit_test(test_broadphase_degenerate),
+        cmocka_unit_test_prestate_setup_teardown(test_broadphase_teleport, broad_setup, broad_teardown, &teleport_sizes),
+        cmocka_unit_test_prestate_setup_teardown(test_broadphase_exact_keys, broad_setup, broad_teardown, &exact_keys_sizes),
+        cmocka_unit_test_prestate_setup_teardown(test_broadphase_resize, broad_setup, broad_teardown, &resize_sizes),
+        cmocka_unit_test_prestate_setup_teardown(test_broadphase_degenerate, broad_setup, broad_teardown, &degenerate_sizes),
         cmocka_unit_test(test_events_queries),
     };
     /* clang-format on */
