@@ -101,6 +101,8 @@ struct rt_solver {
     size_t npatch, patch_cap;
     sbody *b;
     size_t nb, bcap;
+    sbody *b2;             /* the bodies copied into the sweeps' order (then swapped with b) */
+    size_t b_cap, b2_cap;  /* of b and b2 on their own (bcap: the least of b's and its kin's) */
     spoint *p;
     size_t np, pcap;
     uint32_t *mfirst, *mcount;
@@ -139,7 +141,7 @@ struct rt_solver {
 npsoff_status rt_solver_reserve(rt_solver **sp, size_t bodies, size_t points, size_t manifolds) {
     if (!*sp && !(*sp = common_calloc(1, sizeof **sp))) return NPSOFF_ERR_NOMEM;
     rt_solver *s = *sp;
-    size_t bc = s->bcap, pc = s->pcap, mc = s->mcap, bc2 = s->bcap, bc3 = s->bcap, mc2 = s->mcap;
+    size_t pc = s->pcap, mc = s->mcap, bc2 = s->bcap, bc3 = s->bcap, mc2 = s->mcap;
     size_t oc = s->mcap, oc2 = s->mcap, oc3 = s->mcap, oc4 = s->mcap;
     if (common_grow((void **)&s->mpatch, &oc, manifolds + 1, sizeof *s->mpatch) != 0 ||
         common_grow((void **)&s->order, &oc2, manifolds + 1, sizeof *s->order) != 0 ||
@@ -149,7 +151,8 @@ npsoff_status rt_solver_reserve(rt_solver **sp, size_t bodies, size_t points, si
     size_t tc = s->patch_cap;
     if (common_grow((void **)&s->patch, &tc, manifolds + 1, sizeof *s->patch) != 0) return NPSOFF_ERR_NOMEM;
     s->patch_cap = tc;
-    if (common_grow((void **)&s->b, &bc, bodies + 1, sizeof *s->b) != 0 ||
+    if (common_grow((void **)&s->b, &s->b_cap, bodies + 1, sizeof *s->b) != 0 ||
+        common_grow((void **)&s->b2, &s->b2_cap, bodies + 1, sizeof *s->b2) != 0 ||
         common_grow((void **)&s->parent, &bc2, bodies + 1, sizeof *s->parent) != 0 ||
         common_grow((void **)&s->island_still, &bc3, bodies + 1, sizeof *s->island_still) != 0 ||
         common_grow((void **)&s->p, &pc, points + 1, sizeof *s->p) != 0 ||
@@ -165,6 +168,7 @@ npsoff_status rt_solver_reserve(rt_solver **sp, size_t bodies, size_t points, si
         common_grow((void **)&s->busy, &s->busy_cap, bodies + 1, sizeof *s->busy) != 0 ||
         common_grow((void **)&s->p2, &s->p2_cap, points + 1, sizeof *s->p2) != 0)
         return NPSOFF_ERR_NOMEM;
+    size_t bc = s->b_cap < s->b2_cap ? s->b_cap : s->b2_cap;
     s->bcap = bc < bc2 ? (bc < bc3 ? bc : bc3) : (bc2 < bc3 ? bc2 : bc3);
     s->pcap = pc;
     size_t least = mc < mc2 ? mc : mc2;
@@ -178,6 +182,7 @@ npsoff_status rt_solver_reserve(rt_solver **sp, size_t bodies, size_t points, si
 void rt_solver_free(rt_solver *s) {
     if (!s) return;
     common_free(s->b);
+    common_free(s->b2);
     common_free(s->patch);
     common_free(s->p);
     common_free(s->mfirst);
@@ -1064,6 +1069,45 @@ static void sweep_order(rt_solver *s) {
     s->p2_cap = tc;
 }
 
+/* The bodies renumbered in the order the sweeps first visit them (then the others, in their
+ * order), so that a sweep, visiting manifolds from the top of a pile down, reads and writes
+ * its bodies in about memory order rather than in the order the manifolds' keys added them.
+ * Nothing the solver computes depends on a body's number: every sum over bodies' impulses is
+ * taken manifold by manifold (the warm start in key order, the sweeps in s->seq's). */
+static void body_order(rt_solver *s, rt_contact_world *cw) {
+    uint32_t *map = s->busy; /* old number to new (busy is set afresh by the resting pass) */
+    for (size_t i = 0; i < s->nb; i++)
+        map[i] = RT_NONE;
+    uint32_t n = 0;
+    for (size_t j = 0; j < s->nseq; j++) {
+        const sman *mm = &s->seq[j];
+        if (mm->ia != RT_NONE && map[mm->ia] == RT_NONE) map[mm->ia] = n++;
+        if (mm->ib != RT_NONE && map[mm->ib] == RT_NONE) map[mm->ib] = n++;
+    }
+    for (size_t i = 0; i < s->nb; i++)
+        if (map[i] == RT_NONE) map[i] = n++;
+    for (size_t i = 0; i < s->nb; i++)
+        memcpy(&s->b2[map[i]], &s->b[i], sizeof *s->b);
+    sbody *t = s->b;
+    s->b = s->b2;
+    s->b2 = t;
+    size_t tc = s->b_cap;
+    s->b_cap = s->b2_cap;
+    s->b2_cap = tc;
+    for (size_t q = 0; q < s->np; q++) {
+        spoint *p = &s->p[q];
+        if (p->ia != RT_NONE) p->ia = map[p->ia];
+        if (p->ib != RT_NONE) p->ib = map[p->ib];
+    }
+    for (size_t j = 0; j < s->nseq; j++) {
+        sman *mm = &s->seq[j];
+        if (mm->ia != RT_NONE) mm->ia = map[mm->ia];
+        if (mm->ib != RT_NONE) mm->ib = map[mm->ib];
+    }
+    for (size_t i = 0; i < s->nb; i++)
+        cw->sb[s->b[i].col] = (uint32_t)i;
+}
+
 /* A sweep of the position pass over a manifold: its largest correction, m. */
 static double push_manifold(rt_solver *s, const sman *mm) {
     double moved = 0;
@@ -1454,6 +1498,7 @@ void rt_contact_solve(npsoff_env *env, rt_contact_world *cw, double dt) {
     }
     order_manifolds(s, env, cw);
     sweep_order(s);
+    body_order(s, cw);
     s->pool = env->pool;
     /* In slabs from SLAB_POINTS points, or from the environment's parallel_min (the tests run
      * small piles in slabs with it). */
