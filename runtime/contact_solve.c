@@ -24,24 +24,28 @@
 #include "../common/alloc.h"
 #include "contact_internal.h"
 
-/* A body of the solver.  The fields the sweeps read and write come first, together (two cache
- * lines); the sweeps visit the bodies in no memory order. */
+/* A body of the solver: what the sweeps read and write (sbody, 168 bytes, three cache lines),
+ * and what only the set-up, the impacts and sleep read (sbcold), in two arrays of the same
+ * numbering, so that the sweeps' bodies are dense in memory. */
 typedef struct sbody {
     atomic_uint done; /* on several threads: its manifolds' visits finished in this pass */
+    bool near_rest;   /* it started the step slower than ten times sleep_speed */
+    bool kinematic;   /* moved by the program: infinite mass, never written */
+    bool round;       /* a sphere or an ellipsoid: it rolls, and rolling resistance holds it */
     double im, iw[6]; /* inverse mass, inverse inertia (world, symmetric) */
     rt_v3 v, w;       /* velocity and angular velocity at the end of the step, world */
     rt_v3 dx, dth;    /* position and orientation (rotation vector, world) corrections */
     double wrest;     /* the position its resting impulses buy, per unit velocity (s) */
-    bool near_rest;   /* it started the step slower than ten times sleep_speed */
-    bool kinematic;   /* moved by the program: infinite mass, never written */
-    bool round;       /* a sphere or an ellipsoid: it rolls, and rolling resistance holds it */
-    uint32_t col;
+} sbody;
+
+typedef struct sbcold {
     rt_v3 v0, w0, c0, c1; /* at the start; centres of mass at the start and the end */
     rt_m3 r0, r1;         /* world from principal at the start and the end */
     double timp;          /* the latest time of impact that changed it this step */
     double reach;         /* the farthest point of its shape from its centre of mass */
     double moved;         /* how fast it moved over the step (m/s, its farthest point) */
-} sbody;
+    uint32_t col;
+} sbcold;
 
 /* A contact point of the solver.  The fields the resting and position sweeps use come first,
  * together (five cache lines of its nine); the impacts' and the set-up's after them. */
@@ -101,8 +105,10 @@ struct rt_solver {
     size_t npatch, patch_cap;
     sbody *b;
     size_t nb, bcap;
+    sbcold *bc;            /* the bodies' other fields, numbered as b */
     sbody *b2;             /* the bodies copied into the sweeps' order (then swapped with b) */
-    size_t b_cap, b2_cap;  /* of b and b2 on their own (bcap: the least of b's and its kin's) */
+    sbcold *bc2;           /* and their other fields */
+    size_t b_cap, b2_cap, bc_cap, bc2_cap; /* of b, b2, bc, bc2 on their own (bcap: the least of all) */
     spoint *p;
     size_t np, pcap;
     uint32_t *mfirst, *mcount;
@@ -153,6 +159,8 @@ npsoff_status rt_solver_reserve(rt_solver **sp, size_t bodies, size_t points, si
     s->patch_cap = tc;
     if (common_grow((void **)&s->b, &s->b_cap, bodies + 1, sizeof *s->b) != 0 ||
         common_grow((void **)&s->b2, &s->b2_cap, bodies + 1, sizeof *s->b2) != 0 ||
+        common_grow((void **)&s->bc, &s->bc_cap, bodies + 1, sizeof *s->bc) != 0 ||
+        common_grow((void **)&s->bc2, &s->bc2_cap, bodies + 1, sizeof *s->bc2) != 0 ||
         common_grow((void **)&s->parent, &bc2, bodies + 1, sizeof *s->parent) != 0 ||
         common_grow((void **)&s->island_still, &bc3, bodies + 1, sizeof *s->island_still) != 0 ||
         common_grow((void **)&s->p, &pc, points + 1, sizeof *s->p) != 0 ||
@@ -169,6 +177,8 @@ npsoff_status rt_solver_reserve(rt_solver **sp, size_t bodies, size_t points, si
         common_grow((void **)&s->p2, &s->p2_cap, points + 1, sizeof *s->p2) != 0)
         return NPSOFF_ERR_NOMEM;
     size_t bc = s->b_cap < s->b2_cap ? s->b_cap : s->b2_cap;
+    bc = bc < s->bc_cap ? bc : s->bc_cap;
+    bc = bc < s->bc2_cap ? bc : s->bc2_cap;
     s->bcap = bc < bc2 ? (bc < bc3 ? bc : bc3) : (bc2 < bc3 ? bc2 : bc3);
     s->pcap = pc;
     size_t least = mc < mc2 ? mc : mc2;
@@ -183,6 +193,8 @@ void rt_solver_free(rt_solver *s) {
     if (!s) return;
     common_free(s->b);
     common_free(s->b2);
+    common_free(s->bc);
+    common_free(s->bc2);
     common_free(s->patch);
     common_free(s->p);
     common_free(s->mfirst);
@@ -221,35 +233,37 @@ static bool kinematic(const npsoff_env *env, const rt_contact_world *cw, uint32_
 static uint32_t body_add(npsoff_env *env, rt_contact_world *cw, rt_solver *s, uint32_t c, double dt) {
     uint32_t i = (uint32_t)s->nb++;
     sbody *b = &s->b[i];
+    sbcold *o1 = &s->bc[i];
     memset(b, 0, sizeof *b);
+    memset(o1, 0, sizeof *o1);
     atomic_init(&b->done, 0);
     const rt_collider *k = &cw->col[c];
     const rt_object *o = &env->objects[k->slot];
     uint32_t d = o->dense;
-    b->col = c;
+    o1->col = c;
     b->im = 1 / o->mass;
     double q1[4] = {*rt_hot(env, RT_QW, d), *rt_hot(env, RT_QX, d), *rt_hot(env, RT_QY, d),
                     *rt_hot(env, RT_QZ, d)};
     const double *s0 = cw->s0[c];
     double q0[4] = {s0[RT_QW], s0[RT_QX], s0[RT_QY], s0[RT_QZ]};
-    m3_from_quat(q1, &b->r1);
-    m3_from_quat(q0, &b->r0);
+    m3_from_quat(q1, &o1->r1);
+    m3_from_quat(q0, &o1->r0);
     /* R diag(1 / I) R^T */
     double inv[3] = {1 / o->moment[0], 1 / o->moment[1], 1 / o->moment[2]};
-    const double(*r)[3] = (const double(*)[3])b->r1.m;
+    const double(*r)[3] = (const double(*)[3])o1->r1.m;
     int at = 0;
     for (int row = 0; row < 3; row++)
         for (int col = row; col < 3; col++)
             b->iw[at++] = r[row][0] * inv[0] * r[col][0] + r[row][1] * inv[1] * r[col][1] +
                           r[row][2] * inv[2] * r[col][2];
     b->v = v3(*rt_hot(env, RT_VX, d), *rt_hot(env, RT_VY, d), *rt_hot(env, RT_VZ, d));
-    b->w = m3_mul(&b->r1, v3(*rt_hot(env, RT_WX, d), *rt_hot(env, RT_WY, d), *rt_hot(env, RT_WZ, d)));
-    b->c1 = v3(*rt_hot(env, RT_PX, d), *rt_hot(env, RT_PY, d), *rt_hot(env, RT_PZ, d));
-    b->v0 = v3(s0[RT_VX], s0[RT_VY], s0[RT_VZ]);
-    b->w0 = m3_mul(&b->r0, v3(s0[RT_WX], s0[RT_WY], s0[RT_WZ]));
-    b->c0 = v3(s0[RT_PX], s0[RT_PY], s0[RT_PZ]);
+    b->w = m3_mul(&o1->r1, v3(*rt_hot(env, RT_WX, d), *rt_hot(env, RT_WY, d), *rt_hot(env, RT_WZ, d)));
+    o1->c1 = v3(*rt_hot(env, RT_PX, d), *rt_hot(env, RT_PY, d), *rt_hot(env, RT_PZ, d));
+    o1->v0 = v3(s0[RT_VX], s0[RT_VY], s0[RT_VZ]);
+    o1->w0 = m3_mul(&o1->r0, v3(s0[RT_WX], s0[RT_WY], s0[RT_WZ]));
+    o1->c0 = v3(s0[RT_PX], s0[RT_PY], s0[RT_PZ]);
     rt_v3 arm = v3_sub(k->shape.bcenter, v3_from(o->com));
-    b->reach = v3_len(arm) + k->shape.bradius;
+    o1->reach = v3_len(arm) + k->shape.bradius;
     if (o->flags & RT_KINEMATIC) {
         /* It does not move in the step: the program moves it between steps, at the velocity it
          * carries.  So it came to where it is along that velocity over the step: its start is
@@ -259,11 +273,11 @@ static uint32_t body_add(npsoff_env *env, rt_contact_world *cw, rt_solver *s, ui
         b->kinematic = true;
         b->im = 0;
         memset(b->iw, 0, sizeof b->iw);
-        b->v0 = b->v, b->w0 = b->w, b->r0 = b->r1;
-        b->c0 = v3_mad(b->c1, b->v, -dt);
+        o1->v0 = b->v, o1->w0 = b->w, o1->r0 = o1->r1;
+        o1->c0 = v3_mad(o1->c1, b->v, -dt);
     }
     b->round = k->shape.type == NPSOFF_SHAPE_SPHERE || k->shape.type == NPSOFF_SHAPE_ELLIPSOID;
-    b->near_rest = v3_len(b->v0) + v3_len(b->w0) * b->reach < 10 * cw->def.sleep_speed;
+    b->near_rest = v3_len(o1->v0) + v3_len(o1->w0) * o1->reach < 10 * cw->def.sleep_speed;
     cw->sb[c] = i;
     return i;
 }
@@ -414,17 +428,19 @@ static void kinematics(const rt_solver *s, spoint *p, double dt, double bounce) 
     rt_v3 ve = v3(0, 0, 0), vs = v3(0, 0, 0), disp = v3(0, 0, 0);
     if (p->ia != RT_NONE) {
         const sbody *b = &s->b[p->ia];
-        rt_v3 r0 = m3_mul(&b->r0, m3_tmul(&b->r1, p->ra));
+        const sbcold *o = &s->bc[p->ia];
+        rt_v3 r0 = m3_mul(&o->r0, m3_tmul(&o->r1, p->ra));
         ve = v3_add(ve, v3_add(b->v, v3_cross(b->w, p->ra)));
-        vs = v3_add(vs, v3_add(b->v0, v3_cross(b->w0, r0)));
-        disp = v3_add(disp, v3_add(v3_sub(b->c1, b->c0), v3_sub(p->ra, r0)));
+        vs = v3_add(vs, v3_add(o->v0, v3_cross(o->w0, r0)));
+        disp = v3_add(disp, v3_add(v3_sub(o->c1, o->c0), v3_sub(p->ra, r0)));
     }
     if (p->ib != RT_NONE) {
         const sbody *b = &s->b[p->ib];
-        rt_v3 r0 = m3_mul(&b->r0, m3_tmul(&b->r1, p->rb));
+        const sbcold *o = &s->bc[p->ib];
+        rt_v3 r0 = m3_mul(&o->r0, m3_tmul(&o->r1, p->rb));
         ve = v3_sub(ve, v3_add(b->v, v3_cross(b->w, p->rb)));
-        vs = v3_sub(vs, v3_add(b->v0, v3_cross(b->w0, r0)));
-        disp = v3_sub(disp, v3_add(v3_sub(b->c1, b->c0), v3_sub(p->rb, r0)));
+        vs = v3_sub(vs, v3_add(o->v0, v3_cross(o->w0, r0)));
+        disp = v3_sub(disp, v3_add(v3_sub(o->c1, o->c0), v3_sub(p->rb, r0)));
     }
     double vn1 = v3_dot(p->n, ve), vn0 = v3_dot(p->n, vs), big = v3_dot(p->n, disp);
     double d0 = p->d1 - big;
@@ -444,8 +460,8 @@ static void kinematics(const rt_solver *s, spoint *p, double dt, double bounce) 
      * steps of resting contact, and such an "impact" is the resting solver's to hold, not a
      * bounce. */
     double gained = 0;
-    if (p->ia != RT_NONE) gained += v3_len(v3_sub(s->b[p->ia].v, s->b[p->ia].v0));
-    if (p->ib != RT_NONE) gained += v3_len(v3_sub(s->b[p->ib].v, s->b[p->ib].v0));
+    if (p->ia != RT_NONE) gained += v3_len(v3_sub(s->b[p->ia].v, s->bc[p->ia].v0));
+    if (p->ib != RT_NONE) gained += v3_len(v3_sub(s->b[p->ib].v, s->bc[p->ib].v0));
     p->still = fabs(lag) + 8 * DBL_EPSILON * (fabs(u0) + fabs(vn0) + fabs(a) * dt) + bounce + gained;
     p->offn = vn1 - (u0 + a * tau);
     double f = (dt - tau) / dt;
@@ -457,17 +473,18 @@ static void kinematics(const rt_solver *s, spoint *p, double dt, double bounce) 
     p->ira = p->ra, p->irb = p->rb;
     if (tau < dt) {
         const uint32_t who[2] = {p->ia, p->ib};
-        rt_v3 pm = p->ia != RT_NONE ? v3_add(s->b[p->ia].c1, p->ra) : v3_add(s->b[p->ib].c1, p->rb);
+        rt_v3 pm = p->ia != RT_NONE ? v3_add(s->bc[p->ia].c1, p->ra) : v3_add(s->bc[p->ib].c1, p->rb);
         const rt_v3 own[2] = {v3_mad(pm, p->n, 0.5 * p->d1), v3_mad(pm, p->n, -0.5 * p->d1)};
         rt_v3 then[2], centre[2] = {v3(0, 0, 0), v3(0, 0, 0)};
         for (int k = 0; k < 2; k++) {
             then[k] = own[k];
             if (who[k] == RT_NONE) continue;
             const sbody *b = &s->b[who[k]];
-            rt_v3 acc = v3_scale(v3_sub(b->v, b->v0), 1 / dt);
-            rt_v3 u = v3_mad(v3_scale(v3_sub(b->c1, b->c0), 1 / dt), acc, -0.5 * dt);
-            centre[k] = v3_add(b->c0, v3_add(v3_scale(u, tau), v3_scale(acc, 0.5 * tau * tau)));
-            rt_v3 r1 = v3_sub(own[k], b->c1), r0 = m3_mul(&b->r0, m3_tmul(&b->r1, r1));
+            const sbcold *o = &s->bc[who[k]];
+            rt_v3 acc = v3_scale(v3_sub(b->v, o->v0), 1 / dt);
+            rt_v3 u = v3_mad(v3_scale(v3_sub(o->c1, o->c0), 1 / dt), acc, -0.5 * dt);
+            centre[k] = v3_add(o->c0, v3_add(v3_scale(u, tau), v3_scale(acc, 0.5 * tau * tau)));
+            rt_v3 r1 = v3_sub(own[k], o->c1), r0 = m3_mul(&o->r0, m3_tmul(&o->r1, r1));
             then[k] = v3_add(centre[k], v3_add(r0, v3_scale(v3_sub(r1, r0), tau / dt)));
         }
         rt_v3 mid = v3_scale(v3_add(then[0], then[1]), 0.5);
@@ -512,8 +529,8 @@ static void impacts(rt_solver *s, rt_contact_world *cw, double dt) {
                 if (!p->act) continue;
                 double approach = -(vn_now(s, p) - p->offn);
                 tgt[q - f] = (inelastic ? 0 : p->e) * approach;
-                double ta = p->ia != RT_NONE ? s->b[p->ia].timp : 0,
-                       tb = p->ib != RT_NONE ? s->b[p->ib].timp : 0;
+                double ta = p->ia != RT_NONE ? s->bc[p->ia].timp : 0,
+                       tb = p->ib != RT_NONE ? s->bc[p->ib].timp : 0;
                 p->taue = fmax(p->tau, fmax(ta, tb));
                 wgt[q - f] = dt - p->taue;
                 p->li = p->lit1 = p->lit2 = 0;
@@ -544,8 +561,8 @@ static void impacts(rt_solver *s, rt_contact_world *cw, double dt) {
                 spoint *p = &s->p[q];
                 if (!p->act) continue;
                 p->ai += p->li, p->ait1 += p->lit1, p->ait2 += p->lit2;
-                if (p->ia != RT_NONE) s->b[p->ia].timp = fmax(s->b[p->ia].timp, p->taue);
-                if (p->ib != RT_NONE) s->b[p->ib].timp = fmax(s->b[p->ib].timp, p->taue);
+                if (p->ia != RT_NONE) s->bc[p->ia].timp = fmax(s->bc[p->ia].timp, p->taue);
+                if (p->ib != RT_NONE) s->bc[p->ib].timp = fmax(s->bc[p->ib].timp, p->taue);
             }
         }
         if (!any) break;
@@ -610,7 +627,7 @@ static double patch_twist_inv(const rt_solver *s, const spatch *t) {
 }
 
 static rt_v3 point_at(const rt_solver *s, const spoint *p) {
-    return p->ia != RT_NONE ? v3_add(s->b[p->ia].c1, p->ra) : v3_add(s->b[p->ib].c1, p->rb);
+    return p->ia != RT_NONE ? v3_add(s->bc[p->ia].c1, p->ra) : v3_add(s->bc[p->ib].c1, p->rb);
 }
 
 /* The patches of this step: every manifold with two resting points or more. */
@@ -636,8 +653,8 @@ static void patches(rt_solver *s, const rt_contact_world *cw) {
         t->ia = p0->ia, t->ib = p0->ib;
         centre = v3_scale(centre, 1.0 / n);
         t->n = v3_norm(normal);
-        t->ra = t->ia != RT_NONE ? v3_sub(centre, s->b[t->ia].c1) : v3(0, 0, 0);
-        t->rb = t->ib != RT_NONE ? v3_sub(centre, s->b[t->ib].c1) : v3(0, 0, 0);
+        t->ra = t->ia != RT_NONE ? v3_sub(centre, s->bc[t->ia].c1) : v3(0, 0, 0);
+        t->rb = t->ib != RT_NONE ? v3_sub(centre, s->bc[t->ib].c1) : v3(0, 0, 0);
         t->reach = 0;
         for (uint32_t q = f; q < f + c; q++) {
             spoint *p = &s->p[q];
@@ -1086,14 +1103,22 @@ static void body_order(rt_solver *s, rt_contact_world *cw) {
     }
     for (size_t i = 0; i < s->nb; i++)
         if (map[i] == RT_NONE) map[i] = n++;
-    for (size_t i = 0; i < s->nb; i++)
+    for (size_t i = 0; i < s->nb; i++) {
         memcpy(&s->b2[map[i]], &s->b[i], sizeof *s->b);
+        s->bc2[map[i]] = s->bc[i];
+    }
     sbody *t = s->b;
     s->b = s->b2;
     s->b2 = t;
+    sbcold *tb = s->bc;
+    s->bc = s->bc2;
+    s->bc2 = tb;
     size_t tc = s->b_cap;
     s->b_cap = s->b2_cap;
     s->b2_cap = tc;
+    tc = s->bc_cap;
+    s->bc_cap = s->bc2_cap;
+    s->bc2_cap = tc;
     for (size_t q = 0; q < s->np; q++) {
         spoint *p = &s->p[q];
         if (p->ia != RT_NONE) p->ia = map[p->ia];
@@ -1105,7 +1130,7 @@ static void body_order(rt_solver *s, rt_contact_world *cw) {
         if (mm->ib != RT_NONE) mm->ib = map[mm->ib];
     }
     for (size_t i = 0; i < s->nb; i++)
-        cw->sb[s->b[i].col] = (uint32_t)i;
+        cw->sb[s->bc[i].col] = (uint32_t)i;
 }
 
 /* A sweep of the position pass over a manifold: its largest correction, m. */
@@ -1366,7 +1391,7 @@ static void write_back(npsoff_env *env, const rt_contact_world *cw, const rt_sol
     for (size_t i = 0; i < s->nb; i++) {
         const sbody *b = &s->b[i];
         if (b->kinematic) continue;
-        const rt_object *o = &env->objects[cw->col[b->col].slot];
+        const rt_object *o = &env->objects[cw->col[s->bc[i].col].slot];
         uint32_t d = o->dense;
         double q[4] = {*rt_hot(env, RT_QW, d), *rt_hot(env, RT_QX, d), *rt_hot(env, RT_QY, d),
                        *rt_hot(env, RT_QZ, d)};
@@ -1421,12 +1446,12 @@ static void setup_part(void *ctx, unsigned part, unsigned nparts) {
             p->pt = mf->first + q;
             p->n = mp->n;
             p->d1 = mp->d;
-            if (ia != RT_NONE) p->ra = v3_sub(mp->p, s->b[ia].c1);
-            if (ib != RT_NONE) p->rb = v3_sub(mp->p, s->b[ib].c1);
+            if (ia != RT_NONE) p->ra = v3_sub(mp->p, s->bc[ia].c1);
+            if (ib != RT_NONE) p->rb = v3_sub(mp->p, s->bc[ib].c1);
             /* Friction's first direction along the sliding, so that sliding friction opposes it
              * exactly. */
             rt_v3 rv = rel_vel(s, p), vt = v3_mad(rv, p->n, -v3_dot(rv, p->n));
-            double reach = (ia != RT_NONE ? s->b[ia].reach : 0) + (ib != RT_NONE ? s->b[ib].reach : 0);
+            double reach = (ia != RT_NONE ? s->bc[ia].reach : 0) + (ib != RT_NONE ? s->bc[ib].reach : 0);
             if (v3_len(vt) > 1e-9 * (1 + reach)) {
                 p->t1 = v3_norm(vt);
                 p->t2 = v3_cross(p->n, p->t1);
@@ -1551,7 +1576,7 @@ static uint32_t find(uint32_t *parent, uint32_t i) {
 
 /* How fast a body moved over the step: its centre's displacement and its turn times its reach,
  * from its state before the kernels to its state after the solve, over dt. */
-static double moved_speed(const npsoff_env *env, const rt_contact_world *cw, const sbody *b, double dt) {
+static double moved_speed(const npsoff_env *env, const rt_contact_world *cw, const sbcold *b, double dt) {
     const rt_object *o = &env->objects[cw->col[b->col].slot];
     uint32_t d = o->dense;
     const double *s0 = cw->s0[b->col];
@@ -1571,11 +1596,11 @@ void rt_contact_sleep(npsoff_env *env, rt_contact_world *cw, double dt) {
         if (cw->moving[c] && cw->sb[c] == RT_NONE) cw->col[c].still_time = 0;
     for (size_t i = 0; i < s->nb; i++) {
         const sbody *b = &s->b[i];
-        rt_collider *c = &cw->col[b->col];
+        rt_collider *c = &cw->col[s->bc[i].col];
         s->parent[i] = (uint32_t)i;
         if (b->kinematic) continue;
-        s->b[i].moved = moved_speed(env, cw, b, dt);
-        c->still_time = s->b[i].moved < cw->def.sleep_speed ? c->still_time + dt : 0;
+        s->bc[i].moved = moved_speed(env, cw, &s->bc[i], dt);
+        c->still_time = s->bc[i].moved < cw->def.sleep_speed ? c->still_time + dt : 0;
     }
     /* Islands: bodies joined by touching contacts (what does not move joins none). */
     for (size_t m = 0; m < cw->nman[k]; m++) {
@@ -1593,7 +1618,7 @@ void rt_contact_sleep(npsoff_env *env, rt_contact_world *cw, double dt) {
         if (s->b[i].kinematic) continue;
         uint32_t r = find(s->parent, (uint32_t)i);
         if (r == i) islands++;
-        s->island_still[r] = fmin(s->island_still[r], cw->col[s->b[i].col].still_time);
+        s->island_still[r] = fmin(s->island_still[r], cw->col[s->bc[i].col].still_time);
     }
     cw->stats.islands = islands;
     if (cw->def.sleep_time <= 0 && cw->def.sleep_speed <= 0) return;
@@ -1601,7 +1626,7 @@ void rt_contact_sleep(npsoff_env *env, rt_contact_world *cw, double dt) {
     for (size_t i = 0; i < s->nb; i++) {
         uint32_t r = find(s->parent, (uint32_t)i);
         if (s->b[i].kinematic || !(s->island_still[r] >= cw->def.sleep_time)) continue;
-        uint32_t c = s->b[i].col, root = s->b[r].col;
+        uint32_t c = s->bc[i].col, root = s->bc[r].col;
         rt_object *o = &env->objects[cw->col[c].slot];
         uint32_t d = o->dense;
         for (int q = 0; q < 3; q++)
@@ -1617,8 +1642,8 @@ void rt_contact_sleep(npsoff_env *env, rt_contact_world *cw, double dt) {
         o->flags |= RT_RESTING;
     }
     for (size_t i = 0; i < s->nb; i++) {
-        const rt_object *o = &env->objects[cw->col[s->b[i].col].slot];
-        if (o->flags & RT_RESTING) rt_place(env, cw->col[s->b[i].col].slot);
+        const rt_object *o = &env->objects[cw->col[s->bc[i].col].slot];
+        if (o->flags & RT_RESTING) rt_place(env, cw->col[s->bc[i].col].slot);
     }
     /* A sleeping body that a moving one touches wakes, with its ring, unless the moving one is
      * itself still (slower than sleep_speed, and it did not hit): that one rests on the
@@ -1637,8 +1662,7 @@ void rt_contact_sleep(npsoff_env *env, rt_contact_world *cw, double dt) {
                 hit |= cw->pts[k][q].impact;
             uint32_t i = cw->sb[other];
             if (!hit && i != RT_NONE && !s->b[i].kinematic) {
-                const sbody *b = &s->b[i];
-                if (b->moved < cw->def.sleep_speed) continue;
+                if (s->bc[i].moved < cw->def.sleep_speed) continue;
             }
             rt_contact_wake(env, cw->col[c].slot);
         }
