@@ -919,10 +919,12 @@ static unsigned resting(rt_solver *s, const rt_contact_world *cw, double dt, dou
      * for a body at rest under gravity with RK4, the integrator's own arc, see integrator_arc;
      * less for a point that bounced and came down again inside the step), averaged over the
      * manifold's points, so that the weights do not turn a body whose corners differ by a
-     * rounding.  A point that is not approaching takes the arc from its time of impact. */
+     * rounding.  A point that is not approaching takes the arc from its time of impact.  In the
+     * sweeps' order, which is the points' memory order (each manifold's weights are its own, and
+     * a body's the largest of its manifolds': the same in any order). */
     int k = cw->cur;
-    for (size_t m = 0; m < cw->nman[k]; m++) {
-        uint32_t f = s->mfirst[m], c = s->mcount[m], n = 0;
+    for (size_t j = 0; j < s->nseq; j++) {
+        uint32_t f = s->seq[j].first, c = s->seq[j].count, n = 0;
         double sum = 0;
         for (uint32_t q = f; q < f + c; q++) {
             spoint *p = &s->p[q];
