@@ -1090,16 +1090,18 @@ static void sweep_order(rt_solver *s) {
 
 /* The bodies renumbered in the order the sweeps first visit them (then the others, in their
  * order), so that a sweep, visiting manifolds from the top of a pile down, reads and writes
- * its bodies in about memory order rather than in the order the manifolds' keys added them.
- * Nothing the solver computes depends on a body's number: every sum over bodies' impulses is
- * taken manifold by manifold (the warm start in key order, the sweeps in s->seq's). */
+ * its bodies in about memory order rather than in the order the manifolds' keys added them;
+ * on several threads slab by slab, so that each thread's bodies lie together and two threads
+ * seldom write one cache line.  Nothing the solver or sleep computes depends on a body's
+ * number: every sum over bodies' impulses is taken manifold by manifold (the warm start in key
+ * order, the sweeps in s->seq's), and sleep visits the bodies in their colliders' order. */
 static void body_order(rt_solver *s, rt_contact_world *cw) {
     uint32_t *map = s->busy; /* old number to new (busy is set afresh by the resting pass) */
     for (size_t i = 0; i < s->nb; i++)
         map[i] = RT_NONE;
     uint32_t n = 0;
-    for (size_t j = 0; j < s->nseq; j++) {
-        const sman *mm = &s->seq[j];
+    for (size_t at = 0; at < s->nseq; at++) {
+        const sman *mm = &s->seq[s->slabs ? s->plist[at] : at];
         if (mm->ia != RT_NONE && map[mm->ia] == RT_NONE) map[mm->ia] = n++;
         if (mm->ib != RT_NONE && map[mm->ib] == RT_NONE) map[mm->ib] = n++;
     }
@@ -1133,6 +1135,10 @@ static void body_order(rt_solver *s, rt_contact_world *cw) {
     }
     for (size_t i = 0; i < s->nb; i++)
         cw->sb[s->bc[i].col] = (uint32_t)i;
+    if (!s->slabs) return;
+    for (size_t i = 0; i < s->nb; i++) /* (parent is set afresh by sleep) */
+        s->parent[map[i]] = s->deg[i];
+    memcpy(s->deg, s->parent, s->nb * sizeof *s->deg);
 }
 
 /* A sweep of the position pass over a manifold: its largest correction, m. */
@@ -1525,12 +1531,12 @@ void rt_contact_solve(npsoff_env *env, rt_contact_world *cw, double dt) {
     }
     order_manifolds(s, env, cw);
     sweep_order(s);
-    body_order(s, cw);
     s->pool = env->pool;
     /* In slabs from SLAB_POINTS points, or from the environment's parallel_min (the tests run
      * small piles in slabs with it). */
     s->forced = env->parallel_min != 0;
     flow_build(s, env, rt_pool_parts(env->pool), env->parallel_min ? env->parallel_min : SLAB_POINTS);
+    body_order(s, cw);
     s->visits = 0;
     cw->stats.rest_sweeps = resting(s, cw, dt, integrator_arc(env->integrator));
     cw->stats.push_sweeps = penetration(s, cw, dt);
@@ -1611,7 +1617,11 @@ void rt_contact_sleep(npsoff_env *env, rt_contact_world *cw, double dt) {
         uint32_t a = cw->sb[mf->a], b = cw->sb[mf->b];
         if (a == RT_NONE || b == RT_NONE || s->b[a].kinematic || s->b[b].kinematic) continue;
         uint32_t ra = find(s->parent, a), rb = find(s->parent, b);
-        if (ra != rb) s->parent[ra > rb ? ra : rb] = ra < rb ? ra : rb;
+        /* The root: the body of the least collider, whatever the bodies' numbers. */
+        if (ra != rb) {
+            bool first = s->bc[ra].col < s->bc[rb].col;
+            s->parent[first ? rb : ra] = first ? ra : rb;
+        }
     }
     size_t islands = 0;
     for (size_t i = 0; i < s->nb; i++)
@@ -1624,9 +1634,12 @@ void rt_contact_sleep(npsoff_env *env, rt_contact_world *cw, double dt) {
     }
     cw->stats.islands = islands;
     if (cw->def.sleep_time <= 0 && cw->def.sleep_speed <= 0) return;
-    /* An island that has been still long enough sleeps, as a ring. */
-    for (size_t i = 0; i < s->nb; i++) {
-        uint32_t r = find(s->parent, (uint32_t)i);
+    /* An island that has been still long enough sleeps, as a ring (its bodies in their
+     * colliders' order). */
+    for (size_t cc = 0; cc < cw->ncol; cc++) {
+        uint32_t i = cw->sb[cc];
+        if (i == RT_NONE) continue;
+        uint32_t r = find(s->parent, i);
         if (s->b[i].kinematic || !(s->island_still[r] >= cw->def.sleep_time)) continue;
         uint32_t c = s->bc[i].col, root = s->bc[r].col;
         rt_object *o = &env->objects[cw->col[c].slot];
@@ -1643,9 +1656,9 @@ void rt_contact_sleep(npsoff_env *env, rt_contact_world *cw, double dt) {
         }
         o->flags |= RT_RESTING;
     }
-    for (size_t i = 0; i < s->nb; i++) {
-        const rt_object *o = &env->objects[cw->col[s->bc[i].col].slot];
-        if (o->flags & RT_RESTING) rt_place(env, cw->col[s->bc[i].col].slot);
+    for (size_t cc = 0; cc < cw->ncol; cc++) {
+        if (cw->sb[cc] == RT_NONE) continue;
+        if (env->objects[cw->col[cc].slot].flags & RT_RESTING) rt_place(env, cw->col[cc].slot);
     }
     /* A sleeping body that a moving one touches wakes, with its ring, unless the moving one is
      * itself still (slower than sleep_speed, and it did not hit): that one rests on the
