@@ -105,9 +105,9 @@ struct rt_solver {
     size_t npatch, patch_cap;
     sbody *b;
     size_t nb, bcap;
-    sbcold *bc;            /* the bodies' other fields, numbered as b */
-    sbody *b2;             /* the bodies copied into the sweeps' order (then swapped with b) */
-    sbcold *bc2;           /* and their other fields */
+    sbcold *bc;  /* the bodies' other fields, numbered as b */
+    sbody *b2;   /* the bodies copied into the sweeps' order (then swapped with b) */
+    sbcold *bc2; /* and their other fields */
     size_t b_cap, b2_cap, bc_cap, bc2_cap; /* of b, b2, bc, bc2 on their own (bcap: the least of all) */
     spoint *p;
     size_t np, pcap;
