@@ -233,37 +233,37 @@ static bool kinematic(const npsoff_env *env, const rt_contact_world *cw, uint32_
 static uint32_t body_add(npsoff_env *env, rt_contact_world *cw, rt_solver *s, uint32_t c, double dt) {
     uint32_t i = (uint32_t)s->nb++;
     sbody *b = &s->b[i];
-    sbcold *o1 = &s->bc[i];
+    sbcold *cold = &s->bc[i];
     memset(b, 0, sizeof *b);
-    memset(o1, 0, sizeof *o1);
+    memset(cold, 0, sizeof *cold);
     atomic_init(&b->done, 0);
     const rt_collider *k = &cw->col[c];
     const rt_object *o = &env->objects[k->slot];
     uint32_t d = o->dense;
-    o1->col = c;
+    cold->col = c;
     b->im = 1 / o->mass;
     double q1[4] = {*rt_hot(env, RT_QW, d), *rt_hot(env, RT_QX, d), *rt_hot(env, RT_QY, d),
                     *rt_hot(env, RT_QZ, d)};
     const double *s0 = cw->s0[c];
     double q0[4] = {s0[RT_QW], s0[RT_QX], s0[RT_QY], s0[RT_QZ]};
-    m3_from_quat(q1, &o1->r1);
-    m3_from_quat(q0, &o1->r0);
+    m3_from_quat(q1, &cold->r1);
+    m3_from_quat(q0, &cold->r0);
     /* R diag(1 / I) R^T */
     double inv[3] = {1 / o->moment[0], 1 / o->moment[1], 1 / o->moment[2]};
-    const double(*r)[3] = (const double(*)[3])o1->r1.m;
+    const double(*r)[3] = (const double(*)[3])cold->r1.m;
     int at = 0;
     for (int row = 0; row < 3; row++)
         for (int col = row; col < 3; col++)
             b->iw[at++] = r[row][0] * inv[0] * r[col][0] + r[row][1] * inv[1] * r[col][1] +
                           r[row][2] * inv[2] * r[col][2];
     b->v = v3(*rt_hot(env, RT_VX, d), *rt_hot(env, RT_VY, d), *rt_hot(env, RT_VZ, d));
-    b->w = m3_mul(&o1->r1, v3(*rt_hot(env, RT_WX, d), *rt_hot(env, RT_WY, d), *rt_hot(env, RT_WZ, d)));
-    o1->c1 = v3(*rt_hot(env, RT_PX, d), *rt_hot(env, RT_PY, d), *rt_hot(env, RT_PZ, d));
-    o1->v0 = v3(s0[RT_VX], s0[RT_VY], s0[RT_VZ]);
-    o1->w0 = m3_mul(&o1->r0, v3(s0[RT_WX], s0[RT_WY], s0[RT_WZ]));
-    o1->c0 = v3(s0[RT_PX], s0[RT_PY], s0[RT_PZ]);
+    b->w = m3_mul(&cold->r1, v3(*rt_hot(env, RT_WX, d), *rt_hot(env, RT_WY, d), *rt_hot(env, RT_WZ, d)));
+    cold->c1 = v3(*rt_hot(env, RT_PX, d), *rt_hot(env, RT_PY, d), *rt_hot(env, RT_PZ, d));
+    cold->v0 = v3(s0[RT_VX], s0[RT_VY], s0[RT_VZ]);
+    cold->w0 = m3_mul(&cold->r0, v3(s0[RT_WX], s0[RT_WY], s0[RT_WZ]));
+    cold->c0 = v3(s0[RT_PX], s0[RT_PY], s0[RT_PZ]);
     rt_v3 arm = v3_sub(k->shape.bcenter, v3_from(o->com));
-    o1->reach = v3_len(arm) + k->shape.bradius;
+    cold->reach = v3_len(arm) + k->shape.bradius;
     if (o->flags & RT_KINEMATIC) {
         /* It does not move in the step: the program moves it between steps, at the velocity it
          * carries.  So it came to where it is along that velocity over the step: its start is
@@ -273,11 +273,11 @@ static uint32_t body_add(npsoff_env *env, rt_contact_world *cw, rt_solver *s, ui
         b->kinematic = true;
         b->im = 0;
         memset(b->iw, 0, sizeof b->iw);
-        o1->v0 = b->v, o1->w0 = b->w, o1->r0 = o1->r1;
-        o1->c0 = v3_mad(o1->c1, b->v, -dt);
+        cold->v0 = b->v, cold->w0 = b->w, cold->r0 = cold->r1;
+        cold->c0 = v3_mad(cold->c1, b->v, -dt);
     }
     b->round = k->shape.type == NPSOFF_SHAPE_SPHERE || k->shape.type == NPSOFF_SHAPE_ELLIPSOID;
-    b->near_rest = v3_len(o1->v0) + v3_len(o1->w0) * o1->reach < 10 * cw->def.sleep_speed;
+    b->near_rest = v3_len(cold->v0) + v3_len(cold->w0) * cold->reach < 10 * cw->def.sleep_speed;
     cw->sb[c] = i;
     return i;
 }
