@@ -860,6 +860,31 @@ static void test_threads_identical(void **state) {
     if (memcmp(got[0], got[2], sizeof got[0]) != 0) fail_msg("the same run twice differs");
 }
 
+/* The same through sleep: the mixed pile of 216 until it sleeps (test_mixed_pile), on one
+ * thread and on two, bit for bit and the same bodies asleep.  On two threads the solver numbers
+ * its bodies slab by slab, on one in the order of its sweeps (docs/contact.md 5): the islands,
+ * their rings and the order bodies are put to sleep must not depend on those numbers. */
+static void test_threads_identical_asleep(void **state) {
+    (void)state;
+    enum { N = 216 };
+    static body_state got[2][N];
+    unsigned asleep[2][N];
+    for (int r = 0; r < 2; r++) {
+        npsoff_object_id ids[N];
+        npsoff_env *env = small_pile(r ? 2 : 1, ids, N);
+        steps(env, 500, 0.01);
+        npsoff_contact_stats cs;
+        npsoff_env_contact_stats_get(env, &cs);
+        assert_true(cs.sleeping_bodies > N / 2); /* sleep ran: most of the pile sleeps */
+        states(env, ids, N, got[r]);
+        for (int i = 0; i < N; i++)
+            asleep[r][i] = (npsoff_object_flags_get(env, ids[i]) & NPSOFF_OBJECT_RESTING) != 0;
+        npsoff_env_destroy(env);
+    }
+    if (memcmp(got[0], got[1], sizeof got[0]) != 0) fail_msg("one thread and two differ through sleep");
+    if (memcmp(asleep[0], asleep[1], sizeof asleep[0]) != 0) fail_msg("different bodies sleep");
+}
+
 /* The mixed pile of 216 (spheres and boxes in turn, small_pile) with the default settings:
  * within 5 s every body sleeps, none has left the walls, no contact is deeper than twice the
  * slop, and 2 s later nothing has moved.  Before the speculative points, rolling resistance
@@ -1826,6 +1851,7 @@ int main(void) {
         cmocka_unit_test(test_sphere_pile),
         cmocka_unit_test(test_mixed_pile),
         cmocka_unit_test(test_threads_identical),
+        cmocka_unit_test(test_threads_identical_asleep),
         cmocka_unit_test(test_continuous_off),
         cmocka_unit_test(test_free_bodies),
         cmocka_unit_test(test_free_bodies_single),
