@@ -39,7 +39,8 @@ const input = {
   capture: null,     // a binding waiting for its key: {binding, which}
   revision: -1,
   generation: 0,     // counts the times the bindings were made anew (the panel's buttons hold them)
-  last: 0,
+  last: 0,          // the last animation frame's time, 0 when none runs
+  frameAsked: false, // an animation frame asked for (wantFrames)
   latencyWait: [],   // [{id, t0}] inputs sent from a key press, waiting for a frame showing them
   drawWait: [],      // their key presses' times, once a state showing them came, till it is drawn
 };
@@ -165,6 +166,10 @@ function keyDown(e) {
     e.preventDefault();
   }
   flush(true, e.timeStamp || performance.now());
+  // The held key's frames start after this task, not from it: a main frame asked for while a
+  // key event is handled makes Chrome hold the page's network tasks, the state frame that
+  // answers this key among them, until that frame has run (docs/mover.md, "Input latency").
+  if (input.held.size) setTimeout(wantFrames, 0);
 }
 
 function keyUp(e) {
@@ -184,8 +189,12 @@ function nudge(ci, k, dir, seconds) {
 // Each animation frame: held keys move their axes; a released rotation springs back to
 // neutral (a stick, pedals); a released translation stays (a throttle); a gamepad's axes set
 // theirs through the ranges.
+// They run only while there is something to move: a key held, an axis springing back, a
+// gamepad connected; an animation frame asked for at every display frame whatever the page
+// does would hold the stream back after every key (wantFrames).
 function frame(now) {
-  const dt = input.last ? Math.min(0.1, (now - input.last) / 1000) : 0;
+  input.frameAsked = false;
+  const dt = input.last ? Math.min(0.1, Math.max(0, now - input.last) / 1000) : 0;
   input.last = now;
   if (store.drive && input.controls.length) {
     const heldAxes = new Set();
@@ -205,6 +214,25 @@ function frame(now) {
     pollPad();
     flush(false);
   }
+  if (moving()) wantFrames();
+  else input.last = 0;
+}
+
+// Whether the next animation frame has anything to move.
+function moving() {
+  if (!store.drive || !input.controls.length) return false;
+  if (input.held.size || input.padId !== null) return true;
+  return input.controls.some((c, ci) => {
+    for (let k = 3; k < 6; k++)
+      if (!input.fromSlider[ci][k] && movable(c, k) && input.desired[ci][k] !== c.neutral[k]) return true;
+    return false;
+  });
+}
+
+function wantFrames() {
+  if (input.frameAsked) return;
+  input.frameAsked = true;
+  if (!input.last) input.last = performance.now();
   requestAnimationFrame(frame);
 }
 
@@ -247,11 +275,14 @@ export function controlsInput() {
   window.addEventListener('keydown', keyDown);
   window.addEventListener('keyup', keyUp);
   window.addEventListener('blur', () => input.held.clear());
+  // A gamepad is polled at every animation frame while one is connected (pollPad).
+  window.addEventListener('gamepadconnected', () => wantFrames());
   subscribe((what) => {
     if (what === 'drive' && store.drive && store.drive.revision !== input.revision) {
       input.revision = store.drive.revision;
       fromDrive();
       update('bindings');
+      wantFrames(); // a gamepad connected before the drive, the axes' spring back
     }
     if (what === 'state' && input.latencyWait.length) {
       const f = store.state;
@@ -260,5 +291,5 @@ export function controlsInput() {
       for (const w of done) { store.latency.push(f.received - w.t0); input.drawWait.push(w.t0); }
     }
   });
-  requestAnimationFrame(frame);
+  wantFrames();
 }

@@ -17,6 +17,10 @@ const q = new THREE.Quaternion(), p = new THREE.Vector3();
 // each drawn frame costs the browser a composite of the whole page (docs/mover.md, "Input
 // latency"), and the CPU it takes is what the browser's network side waits for.
 const PLAYING_FPS = 30;
+// The display's frame period (60 a second; a longer one only makes the asks earlier than need
+// be), and how long before the display frame a capped frame asks for its animation frame.
+const DISPLAY_MS = 1000 / 60;
+const ASK_BEFORE_MS = 4;
 
 // Whether the drive has moved anything: the view then follows it.
 export function driving() {
@@ -92,7 +96,16 @@ export class DriveView {
   // A frame of the drive wanted: at the next animation frame when it shows a new input or the
   // drive is not playing, else no sooner than 1/PLAYING_FPS after the last one drawn.
   draw(urgent) {
-    const wait = this.lastDrawn + 1000 / PLAYING_FPS - 4 - performance.now();
+    const now = performance.now();
+    let wait = this.lastDrawn + 1000 / PLAYING_FPS - 4 - now;
+    // The animation frame is asked for shortly before the display frame it is drawn in, not up
+    // to a display frame before it: while one is asked for, a key event makes Chrome hold the
+    // stream until it has run (docs/mover.md, "Input latency").
+    const t0 = this.view.frameTime;
+    if (wait > 0 && t0 > 0) {
+      const due = t0 + Math.ceil((now + wait - t0) / DISPLAY_MS) * DISPLAY_MS;
+      wait = due - ASK_BEFORE_MS - now;
+    }
     if (urgent || wait <= 0 || !store.state?.playing) {
       clearTimeout(this.timer);
       this.timer = 0;

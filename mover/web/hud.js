@@ -3,7 +3,7 @@
 // (red when it is at one end of its constraints); each control's pose (marked when the
 // server clamped what was asked into its range).
 import { S } from './strings.js';
-import { store, subscribe } from './store.js';
+import { store, subscribe, atViewFrame } from './store.js';
 import { driving } from './drive_view.js';
 
 const DEG = 180 / Math.PI, G0 = 9.80665;
@@ -64,12 +64,13 @@ export function hud(container) {
     // change of the page's text costs the browser a style, layout and paint before it can draw
     // the next frame (docs/mover.md, "Input latency").  And then at the next animation frame,
     // with the latest state: the text changes in the task whose frame lays it out, so a key
-    // pressed between frames does not find it changed and wait for a layout first.  Paused,
+    // pressed between frames does not find it changed and wait for a layout first (the view's
+    // next frame: store.js, atViewFrame).  Paused,
     // stepped or sought: at once.
     if (what === 'state' && store.state?.playing) {
       if (scheduled || performance.now() - shown < 50) return;
       scheduled = true;
-      requestAnimationFrame(() => { scheduled = false; draw(); });
+      atViewFrame(() => { scheduled = false; draw(); });
       return;
     }
     draw();

@@ -3,7 +3,7 @@
 // now"; the setup (dt, integrator, gravity); the controls' sliders and key bindings; the
 // testbed; the plots; the exports.
 import { S } from './strings.js';
-import { store, update, subscribe } from './store.js';
+import { store, update, subscribe, atViewFrame } from './store.js';
 import { drive } from './actions.js';
 import { input, AXES, AXIS_NAMES, setAxis, rebind, resetBindings } from './controls_input.js';
 import { seriesOf } from './plots.js';
@@ -201,7 +201,7 @@ export function drivePanel(gui, view, plots) {
     if (what === 'state' && store.state?.playing) {
       if (!scheduled && performance.now() - shown > PLAYING_MS) {
         scheduled = true;
-        requestAnimationFrame(() => { scheduled = false; onUpdate('shown-state'); });
+        atViewFrame(() => { scheduled = false; onUpdate('shown-state'); });
       }
     } else if (what === 'shown-state' || ((what === 'state' || what === 'drive') && (what === 'drive' || performance.now() - shown > 100))) {
       shown = performance.now();

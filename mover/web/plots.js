@@ -3,7 +3,7 @@
 // every step (the history frames); and the timeline, which scrubs the recorded run (the server
 // replays it to the step asked for) and replays it at the drive's speed.
 import { S } from './strings.js';
-import { store, update, subscribe } from './store.js';
+import { store, update, subscribe, atViewFrame } from './store.js';
 import { drive } from './actions.js';
 
 // uPlot, evaluated only once the first frame is drawn (main.js calls loadPlotting with the
@@ -125,7 +125,7 @@ export class Plots {
     if (f.playing) {
       if (this.scheduled || performance.now() - (this.shown || 0) < 250) return;
       this.scheduled = true;
-      requestAnimationFrame(() => { this.scheduled = false; this.showState(); });
+      atViewFrame(() => { this.scheduled = false; this.showState(); });
       return;
     }
     this.showState();

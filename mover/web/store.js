@@ -42,3 +42,23 @@ export function currentGeometry() { return store.geometry[store.current] || null
 
 // The named field of a block descriptor ({fields: [...]}).
 export function fieldOf(block, name) { return block ? block.fields.find((f) => f.field === name) : undefined; }
+
+// Work for the view's next frame (the HUD's, the timeline's and the drive panel's text while
+// the drive plays): run in the animation frame the view draws in (view3d.js), asking for no
+// animation frame of its own, so that the page asks for as few as it draws; while one is asked
+// for, Chrome holds the stream after each key event (docs/mover.md, "Input latency").  If the
+// view has not drawn within FRAME_WORK_MS, at an animation frame of its own.
+const FRAME_WORK_MS = 100;
+const frameWork = new Set();
+let frameWorkTimer = 0;
+export function atViewFrame(fn) {
+  frameWork.add(fn);
+  if (!frameWorkTimer) frameWorkTimer = setTimeout(() => requestAnimationFrame(runFrameWork), FRAME_WORK_MS);
+}
+export function runFrameWork() {
+  clearTimeout(frameWorkTimer);
+  frameWorkTimer = 0;
+  const fns = [...frameWork];
+  frameWork.clear();
+  for (const fn of fns) fn();
+}

@@ -4,7 +4,7 @@
 import * as THREE from '/vendor/three.module.js';
 import { OrbitControls } from '/vendor/addons/controls/OrbitControls.js';
 import { C } from './colors.js';
-import { store, subscribe, currentDoc } from './store.js';
+import { store, subscribe, currentDoc, runFrameWork } from './store.js';
 import { sharedUniforms, updateLamp, litMaterial } from './lighting.js';
 import { unlit } from './unlit.js';
 
@@ -63,12 +63,24 @@ export class View3D {
     new ResizeObserver(() => this.resize()).observe(container);
     this.resize();   // the canvas at its size before the warm-up (main.js), which then draws into it
     this.warmPrograms = 0;
-    const loop = () => { if (this.needsRender) this.render(); requestAnimationFrame(loop); };
-    requestAnimationFrame(loop);
+    // An animation frame only when one is wanted, never one at every display frame: while a
+    // main frame is requested, Chrome holds the page's network tasks (the drive's stream)
+    // after each key event until that frame has run (docs/mover.md, "Input latency").
+    this.frameAsked = false;
+    this.inRender = false;
+    this.frameTime = 0; // the last animation frame's time (its display frame's start)
+    this.requestRender();
     subscribe((what) => { if (what === 'view' || what === 'doc' || what === 'geometry') this.requestRender(); });
   }
 
-  requestRender() { this.needsRender = true; }
+  requestRender() {
+    this.needsRender = true;
+    // Asked while a frame is drawn: at its end, if it is still wanted then (drive_view.js's
+    // follow() takes back the orbit controls' own ask).
+    if (this.frameAsked || this.inRender) return;
+    this.frameAsked = true;
+    requestAnimationFrame((t) => { this.frameAsked = false; this.frameTime = t; if (this.needsRender) this.render(); });
+  }
 
   // The programs every frame draws with, the lit shader (lighting.js) and the helpers'
   // (unlit.js), linked and drawn once, on one pixel, as soon as the renderer is made (main.js
@@ -189,6 +201,13 @@ export class View3D {
 
   render() {
     this.needsRender = false;
+    this.inRender = true;
+    try { this.draw(); } finally { this.inRender = false; }
+    if (this.needsRender) this.requestRender();
+  }
+
+  draw() {
+    runFrameWork();
     for (const fn of this.beforeRender) fn();
     // The viewer in the object's frame, for the lighting (the object is at the origin).
     this.root.updateMatrixWorld();
