@@ -25,6 +25,7 @@ const PAD_DEFAULTS = [{ axis: 'r0', sign: 1 }, { axis: 'r2', sign: 1 }, { axis: 
 const SWEEP_S = 1.0;
 const OVERSHOOT = 0.25;
 const STORAGE = 'offc-mover-bindings';
+const PAD_LOOK_MS = 250;
 
 const input = {
   controls: [],      // per control of the driven object: {name, neutral[6], lower[6], upper[6]}
@@ -275,8 +276,13 @@ export function controlsInput() {
   window.addEventListener('keydown', keyDown);
   window.addEventListener('keyup', keyUp);
   window.addEventListener('blur', () => input.held.clear());
-  // A gamepad is polled at every animation frame while one is connected (pollPad).
+  // A gamepad is polled at every animation frame while one is connected (pollPad); one that
+  // comes is seen by its event, or within PAD_LOOK_MS (a timer asks for no frame).
   window.addEventListener('gamepadconnected', () => wantFrames());
+  setInterval(() => {
+    if (input.frameAsked || input.padId !== null || !navigator.getGamepads) return;
+    if (Array.from(navigator.getGamepads() || []).some((p) => p && p.connected)) wantFrames();
+  }, PAD_LOOK_MS);
   subscribe((what) => {
     if (what === 'drive' && store.drive && store.drive.revision !== input.revision) {
       input.revision = store.drive.revision;

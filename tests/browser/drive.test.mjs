@@ -428,6 +428,40 @@ test('a key rebound in the panel drives its control, and is kept in this browser
   await resetDrive();
 });
 
+// While an animation frame is asked for, Chrome holds the page's network tasks (the stream)
+// after every key event until that frame has run (docs/mover.md, "Input latency"): at rest the
+// page asks for none, a key press finds none asked for, and a held key's frames end when the
+// stick has sprung back.
+test('at rest the page asks for no animation frame, and a key press finds none asked for', async () => {
+  await resetDrive();
+  await page.evaluate(() => {
+    const r = (window.__raf = { asked: 0, outstanding: 0, last: performance.now(), atKey: [], orig: window.requestAnimationFrame });
+    window.requestAnimationFrame = (cb) => {
+      r.asked++; r.outstanding++; r.last = performance.now();
+      return r.orig.call(window, (t) => { r.outstanding--; cb(t); });
+    };
+    r.onKey = (e) => { if (!e.repeat) r.atKey.push(r.outstanding); };
+    window.addEventListener('keydown', r.onKey, true);
+  });
+  // None asked for in half a second (the page had two asked for at every display frame).
+  const quiet = () => page.waitForFunction(() => performance.now() - window.__raf.last > 500 && window.__raf.outstanding === 0,
+    null, { timeout: 20000 });
+  await quiet();
+  const sent0 = await page.evaluate(() => window.mover.input.sent[0][3]);
+  await page.keyboard.down('ArrowRight');
+  await page.waitForTimeout(200);
+  await page.keyboard.up('ArrowRight');
+  const r = await page.evaluate(() => ({ atKey: window.__raf.atKey.slice(), asked: window.__raf.asked, desired: window.mover.input.desired[0][3] }));
+  assert.deepEqual(r.atKey, [0], 'no animation frame asked for when the key was pressed');
+  assert.ok(r.asked > 0, 'the held key moved the stick at animation frames');
+  assert.ok(await page.evaluate((s) => window.mover.input.sent[0][3] !== s, sent0), 'the key sent the stick\'s pose');
+  // Sprung back to neutral, and then no frame asked for again.
+  await quiet();
+  const stick = await range('stick');
+  assert.equal(await page.evaluate(() => window.mover.input.desired[0][3]), stick.neutral[3]);
+  await page.evaluate(() => { window.removeEventListener('keydown', window.__raf.onKey, true); window.requestAnimationFrame = window.__raf.orig; });
+});
+
 test('the push tool pulls the jet by a spring at the grabbed point, drawn as an arrow', async () => {
   await resetDrive();
   await page.evaluate(() => window.mover.setView({ preset: 'side' }));
