@@ -841,19 +841,19 @@ AVX512 ALWAYS __m512 join(const float *f, size_t x, size_t y) {
  * X from x to xe, then Y from y to ye, each up to a's high x and testing the high x too (which
  * in a's own column changes nothing: there every box after a in the window has a low x, so a
  * high x, not below a's low x; the boxes whose low x is below thr cannot reach a, so they
- * fail it).  False, having emitted nothing, when either window or its boxes below thr may go
- * on past its eight lanes: the caller scans the two one after the other (the same pairs in
- * the same order).  Else *fx and *fy: the first position from x and from y whose low x is not
- * below thr (as scan_avx returns). */
-AVX512 ALWAYS bool scan2_avx(const view *v, const abox *A, size_t x, size_t xe, size_t y, size_t ye,
-                             size_t *fx, size_t *fy, part_out *o) {
+ * fail it).  When either window or its boxes below thr may go on past its eight lanes, the
+ * block's pairs of X are emitted, X is scanned on from its ninth lane, then likewise Y: the
+ * same pairs in the same order as scanning the two one after the other, without testing the
+ * first eight lanes of each again.  `own`: X is a's own column after a.  *fx and *fy: the
+ * first position from x and from y whose low x is not below thr (as scan_avx returns). */
+AVX512 ALWAYS void scan2_avx(const view *v, const abox *A, size_t a, bool own, float thr, size_t x, size_t xe,
+                             size_t y, size_t ye, size_t *fx, size_t *fy, part_out *o) {
     const __mmask8 vx = lanes(xe - x), vy = lanes(ye - y);
     const __mmask16 valid = (__mmask16)(vx | (unsigned)vy << 8);
     const __m512 vlx = join(v->lx, x, y);
     const __mmask16 lt = _mm512_mask_cmp_ps_mask(valid, vlx, A->thr, _CMP_LT_OQ);
     const __mmask16 win = _mm512_mask_cmp_ps_mask(valid, vlx, A->hx, _CMP_LE_OQ);
     const unsigned wl = (unsigned)(win | lt);
-    if (((wl & 0x80u) && xe - x > 8) || ((wl & 0x8000u) && ye - y > 8)) return false;
     /* (independent comparisons, then their and: a shorter chain than masking each by the last) */
     const __mmask16 m0 = _mm512_cmp_ps_mask(join(v->hx, x, y), A->lx, _CMP_GE_OQ),
                     m1 = _mm512_cmp_ps_mask(join(v->ly, x, y), A->hy, _CMP_LE_OQ),
@@ -868,33 +868,38 @@ AVX512 ALWAYS bool scan2_avx(const view *v, const abox *A, size_t x, size_t xe, 
     }
     __m256i ix = _mm256_loadu_si256((const void *)(v->id + x)),
             iy = _mm256_loadu_si256((const void *)(v->id + y));
-    emit16(o, m, A->id, _mm512_inserti64x4(_mm512_castsi256_si512(ix), iy, 1)); /* (lanes outside m unused) */
     *fx = x + (unsigned)__builtin_popcount((unsigned)lt & 0xffu);
     *fy = y + (unsigned)__builtin_popcount((unsigned)lt >> 8);
-    return true;
+    const bool xmore = (wl & 0x80u) && xe - x > 8, ymore = (wl & 0x8000u) && ye - y > 8;
+    if (!xmore && !ymore) {
+        emit16(o, m, A->id,
+               _mm512_inserti64x4(_mm512_castsi256_si512(ix), iy, 1)); /* (lanes outside m unused) */
+        return;
+    }
+    const __m256i ia = _mm512_castsi512_si256(A->id);
+    emit8(o, (__mmask8)m, ia, ix);
+    if (xmore) {
+        const size_t r =
+            own ? scan_avx(v, a, x + 8, xe, -INFINITY, false, o) : scan_avx(v, a, x + 8, xe, thr, true, o);
+        if (((unsigned)lt & 0xffu) == 0xffu) *fx = r; /* else the first is in the first block */
+    }
+    emit8(o, (__mmask8)(m >> 8), ia, iy);
+    if (ymore) {
+        const size_t r = scan_avx(v, a, y + 8, ye, thr, true, o);
+        if (((unsigned)lt >> 8) == 0xffu) *fy = r;
+    }
 }
 
 /* Box a's five windows (its own column after it, then the four columns after its own), two to
- * a vector of sixteen lanes where they fit. */
+ * a vector of sixteen lanes. */
 AVX512 ALWAYS void box_avx(const view *v, size_t a, size_t ce, col *c, float thr, part_out *o) {
     abox A;
     A.lx = _mm512_set1_ps(v->lx[a]), A.hx = _mm512_set1_ps(v->hx[a]), A.ly = _mm512_set1_ps(v->ly[a]);
     A.hy = _mm512_set1_ps(v->hy[a]), A.lz = _mm512_set1_ps(v->lz[a]), A.hz = _mm512_set1_ps(v->hz[a]);
     A.thr = _mm512_set1_ps(thr), A.id = _mm512_set1_epi32((int)v->id[a]), A.mv = v->mv[a];
-    size_t f0, f1, f2, f3, unused;
-    if (!scan2_avx(v, &A, a + 1, ce, c[0].cur, c[0].e, &unused, &f0, o)) {
-        (void)scan_avx(v, a, a + 1, ce, -INFINITY, false, o);
-        f0 = scan_avx(v, a, c[0].cur, c[0].e, thr, true, o);
-    }
-    c[0].cur = f0;
-    if (!scan2_avx(v, &A, c[1].cur, c[1].e, c[2].cur, c[2].e, &f1, &f2, o)) {
-        f1 = scan_avx(v, a, c[1].cur, c[1].e, thr, true, o);
-        f2 = scan_avx(v, a, c[2].cur, c[2].e, thr, true, o);
-    }
-    c[1].cur = f1, c[2].cur = f2;
-    if (!scan2_avx(v, &A, c[3].cur, c[3].e, c[3].e, c[3].e, &f3, &unused, o))
-        f3 = scan_avx(v, a, c[3].cur, c[3].e, thr, true, o);
-    c[3].cur = f3;
+    (void)scan_avx(v, a, a + 1, ce, -INFINITY, false, o);
+    scan2_avx(v, &A, a, false, thr, c[0].cur, c[0].e, c[1].cur, c[1].e, &c[0].cur, &c[1].cur, o);
+    scan2_avx(v, &A, a, false, thr, c[2].cur, c[2].e, c[3].cur, c[3].e, &c[2].cur, &c[3].cur, o);
 }
 
 /* AVX2: the lanes of each 8-bit mask, packed in bytes (for the pairs' compression). */
