@@ -1733,6 +1733,75 @@ static void test_broadphase_dense(void **state) {
 
 /* ---- events and queries ---- */
 
+/* Windows that begin with many boxes that can no longer reach the box being swept (their low x
+ * is below its low x less the cell side: left there by the box before it in its column, which
+ * lay far behind), then its partners: box a0 of a group, then a1 ten metres on in the same
+ * column, and in each of the four neighbouring columns 0 to 27 boxes between the two, then 0
+ * to 5 partners of a1.  The AVX-512 sweep scans such a window on from its ninth lane (its
+ * first block held only boxes below the window), in either half of a vector of two windows;
+ * its pairs and their order must be brute force's and the other sweeps', one thread and two,
+ * some boxes still. */
+static void test_broadphase_stale_windows(void **state) {
+    (void)state;
+    enum { G = 60, CALLS = 3, MAXN = G * (2 + 4 * (27 + 5)) };
+    float(*box)[6] = malloc(MAXN * sizeof *box);
+    uint8_t *mv = malloc(MAXN);
+    rt_pair *want = malloc(200000 * sizeof *want), *got = malloc(200000 * sizeof *got);
+    assert_non_null(box);
+    assert_non_null(mv);
+    assert_non_null(want);
+    assert_non_null(got);
+    rt_pool *pool;
+    assert_int_equal(rt_pool_create(1, &pool), NPSOFF_OK);
+    rt_broad *b[3];
+    broad_three(b);
+    /* boxes of side 0.2 (cells of 0.25): a's column (0, 0) and its four neighbours after it,
+     * (1, 0) and (-1 .. 1, 1), by the low corners (y, z) below; each neighbour meets a in y, z */
+    const double ay = 0.1, az = 0.1, ny[4] = {0.27, -0.05, 0.05, 0.27}, nz[4] = {0.1, 0.27, 0.27, 0.27};
+    uint64_t r = 0x57a1e;
+    size_t n = 0;
+    for (int g = 0; g < G; g++) {
+        const double x0 = 20.0 * g;
+        double lo[2] = {x0, x0 + 10};
+        for (int k = 0; k < 2; k++) {
+            box[n][0] = (float)lo[k], box[n][1] = (float)ay, box[n][2] = (float)az;
+            mv[n++] = 1;
+        }
+        for (int q = 0; q < 4; q++) {
+            const int stale = (g + 7 * q) % 28, partners = (g / 3 + q) % 6;
+            for (int k = 0; k < stale; k++) {
+                box[n][0] = (float)(x0 + 0.3 + 9.3 * (k + bp_uniform(&r, 0, 0.5)) / (stale + 1));
+                box[n][1] = (float)ny[q], box[n][2] = (float)nz[q];
+                mv[n++] = (uint8_t)(k % 5 != 2);
+            }
+            for (int k = 0; k < partners; k++) {
+                box[n][0] = (float)(x0 + 9.82 + bp_uniform(&r, 0, 0.35));
+                box[n][1] = (float)ny[q], box[n][2] = (float)nz[q];
+                mv[n++] = (uint8_t)(k % 3 != 1);
+            }
+        }
+    }
+    for (size_t i = 0; i < n; i++)
+        for (int k = 0; k < 3; k++)
+            box[i][k + 3] = box[i][k] + 0.2f;
+    size_t total = 0;
+    for (int call = 0; call < CALLS; call++) {
+        total += broad_compare((const float(*)[6])box, mv, n, pool, b[0], b[1], b[2], want, got, call);
+        for (size_t i = 0; i < n; i++) { /* a little along x: the same columns */
+            float d = (float)bp_uniform(&r, -0.004, 0.004);
+            box[i][0] += d, box[i][3] += d;
+        }
+    }
+    assert_true(total > 1000);
+    for (int k = 0; k < 3; k++)
+        rt_broad_free(b[k]);
+    rt_pool_destroy(pool);
+    free(box);
+    free(mv);
+    free(want);
+    free(got);
+}
+
 /* A ball dropped on the ground: its contact begins at the time of impact (from the closed form
  * of the drop), persists while it rests, and ends when it is lifted away; a ray cast straight
  * down finds its top, and an overlap test around it finds it and the ground. */
@@ -1835,6 +1904,7 @@ int main(void) {
         cmocka_unit_test(test_static_move_allocates_nothing),
         cmocka_unit_test(test_broadphase),
         cmocka_unit_test(test_broadphase_dense),
+        cmocka_unit_test(test_broadphase_stale_windows),
         cmocka_unit_test(test_broadphase_follows_env),
         cmocka_unit_test(test_broadphase_teleport),
         cmocka_unit_test(test_broadphase_exact_keys),
