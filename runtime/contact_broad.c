@@ -383,6 +383,52 @@ __attribute__((target("avx512f,avx512vl"))) static void chunk_keys_avx512(float 
 #endif
 
 #if BROAD_SIMD
+/* The same in AVX2, four boxes at a time (AVX2 has no 64-bit min and max: compares and blends). */
+__attribute__((target("avx2"))) static void chunk_keys_avx2(float in[6][CHUNK], uint64_t *key, size_t cn) {
+    const __m128 pinf = _mm_set1_ps(INFINITY), ninf = _mm_set1_ps(-INFINITY);
+    const __m256i emin = _mm256_set1_epi64x(EXP_MIN), emax = _mm256_set1_epi64x(EXP_MAX),
+                  k1022 = _mm256_set1_epi64x(1022), k1023 = _mm256_set1_epi64x(1023),
+                  bias = _mm256_set1_epi64x(EXP_BIAS), half = _mm256_set1_epi64x(COL_HALF);
+    const __m256d clo = _mm256_set1_pd((double)(1 - COL_HALF)), chi = _mm256_set1_pd((double)(COL_HALF - 2));
+    size_t k = 0;
+    for (; k + 4 <= cn; k += 4) {
+        const __m128 lx = _mm_loadu_ps(&in[0][k]), hx = _mm_loadu_ps(&in[1][k]), ly = _mm_loadu_ps(&in[2][k]),
+                     hy = _mm_loadu_ps(&in[3][k]), lz = _mm_loadu_ps(&in[4][k]), hz = _mm_loadu_ps(&in[5][k]);
+        __m128 ok = _mm_and_ps(_mm_cmp_ps(lx, hx, _CMP_LE_OQ), _mm_cmp_ps(ly, hy, _CMP_LE_OQ));
+        ok = _mm_and_ps(ok, _mm_cmp_ps(lz, hz, _CMP_LE_OQ));
+        ok = _mm_and_ps(ok, _mm_and_ps(_mm_cmp_ps(lx, ninf, _CMP_GT_OQ), _mm_cmp_ps(ly, ninf, _CMP_GT_OQ)));
+        ok = _mm_and_ps(ok, _mm_and_ps(_mm_cmp_ps(lz, ninf, _CMP_GT_OQ), _mm_cmp_ps(hx, pinf, _CMP_LT_OQ)));
+        ok = _mm_and_ps(ok, _mm_and_ps(_mm_cmp_ps(hy, pinf, _CMP_LT_OQ), _mm_cmp_ps(hz, pinf, _CMP_LT_OQ)));
+        if (_mm_movemask_ps(ok) != 0xf) {
+            for (size_t q = k; q < k + 4; q++)
+                key[q] = chunk_key(in, q);
+            continue;
+        }
+        const __m256d dly = _mm256_cvtps_pd(ly), dlz = _mm256_cvtps_pd(lz);
+        const __m256d wx = _mm256_sub_pd(_mm256_cvtps_pd(hx), _mm256_cvtps_pd(lx)),
+                      wy = _mm256_sub_pd(_mm256_cvtps_pd(hy), dly),
+                      wz = _mm256_sub_pd(_mm256_cvtps_pd(hz), dlz);
+        const __m256d w = _mm256_max_pd(_mm256_max_pd(wx, wy), wz); /* as chunk_keys_avx512 */
+        __m256i e = _mm256_sub_epi64(_mm256_srli_epi64(_mm256_castpd_si256(w), 52), k1022);
+        e = _mm256_blendv_epi8(e, emin, _mm256_cmpgt_epi64(emin, e));
+        e = _mm256_blendv_epi8(e, emax, _mm256_cmpgt_epi64(e, emax));
+        const __m256d inv = _mm256_castsi256_pd(_mm256_slli_epi64(_mm256_sub_epi64(k1023, e), 52));
+        const __m256d fy = _mm256_floor_pd(_mm256_min_pd(_mm256_max_pd(_mm256_mul_pd(dly, inv), clo), chi)),
+                      fz = _mm256_floor_pd(_mm256_min_pd(_mm256_max_pd(_mm256_mul_pd(dlz, inv), clo), chi));
+        const __m256i cy = _mm256_cvtepi32_epi64(_mm256_cvtpd_epi32(fy)),
+                      cz = _mm256_cvtepi32_epi64(_mm256_cvtpd_epi32(fz));
+        const __m256i kk =
+            _mm256_or_si256(_mm256_slli_epi64(_mm256_add_epi64(e, bias), 56),
+                            _mm256_or_si256(_mm256_slli_epi64(_mm256_add_epi64(cz, half), COL_SHIFT),
+                                            _mm256_add_epi64(cy, half)));
+        _mm256_storeu_si256((void *)(key + k), kk);
+    }
+    for (; k < cn; k++)
+        key[k] = chunk_key(in, k);
+}
+#endif
+
+#if BROAD_SIMD
 /* Boxes k .. k + 7 of a chunk as stays, when all eight are: their keys unchanged (okey: the
  * last call's, from box k's position on), each after the one before and the first after the
  * last stay; then written at position ns of the stays' arrays, and last and prev are the last
@@ -506,6 +552,8 @@ static void order_part(const job *j, unsigned p) {
 #if BROAD_SIMD
         if (vkeys)
             chunk_keys_avx512(in, keys, cn);
+        else if (bp->sweep == SWEEP_AVX2)
+            chunk_keys_avx2(in, keys, cn);
         else
 #endif
             chunk_keys_scalar(in, keys, cn);
