@@ -466,6 +466,47 @@ stays8_avx512(float in[6][CHUNK], const uint64_t *keys, const uint32_t *ids, con
 }
 #endif
 
+#if BROAD_SIMD
+/* stays8_avx512 in AVX2, four boxes at a time (unsigned 64-bit order: the sign bits flipped). */
+__attribute__((target("avx2"))) static bool stays4_avx2(float in[6][CHUNK], const uint64_t *keys,
+                                                        const uint32_t *ids, const uint8_t *mov, size_t k,
+                                                        const uint64_t *okey, tag *last, tag *prev,
+                                                        float *const f[6], uint32_t *sid, uint8_t *smv,
+                                                        uint64_t *skey, size_t ns) {
+    const __m256i kk = _mm256_loadu_si256((const void *)(keys + k));
+    if (_mm256_movemask_epi8(_mm256_cmpeq_epi64(kk, _mm256_loadu_si256((const void *)okey))) != -1)
+        return false;
+    const __m128i u = _mm_castps_si128(_mm_loadu_ps(&in[0][k]));
+    const __m128i ord =
+        _mm_xor_si128(u, _mm_or_si128(_mm_srai_epi32(u, 31), _mm_set1_epi32((int)0x80000000u)));
+    const __m128i vid = _mm_loadu_si128((const void *)(ids + k));
+    const __m256i lo =
+        _mm256_or_si256(_mm256_slli_epi64(_mm256_cvtepu32_epi64(ord), 32), _mm256_cvtepu32_epi64(vid));
+    /* each against the one before it (the first against the last stay) */
+    const __m256i hp = _mm256_blend_epi32(_mm256_permute4x64_epi64(kk, 0x90),
+                                          _mm256_set1_epi64x((long long)last->hi), 0x03),
+                  lp = _mm256_blend_epi32(_mm256_permute4x64_epi64(lo, 0x90),
+                                          _mm256_set1_epi64x((long long)last->lo), 0x03);
+    const __m256i sign = _mm256_set1_epi64x((long long)0x8000000000000000ull);
+    const __m256i after = _mm256_or_si256(
+        _mm256_cmpgt_epi64(_mm256_xor_si256(kk, sign), _mm256_xor_si256(hp, sign)),
+        _mm256_and_si256(_mm256_cmpeq_epi64(kk, hp),
+                         _mm256_cmpgt_epi64(_mm256_xor_si256(lo, sign), _mm256_xor_si256(lp, sign))));
+    if (_mm256_movemask_epi8(after) != -1) return false;
+    for (int c = 0; c < 6; c++)
+        _mm_storeu_ps(f[c] + ns, _mm_loadu_ps(&in[c][k]));
+    _mm_storeu_si128((void *)(sid + ns), vid);
+    for (size_t q = 0; q < 4; q++)
+        smv[ns + q] = mov[k + q] ? 1 : 0;
+    _mm256_storeu_si256((void *)(skey + ns), kk);
+    uint64_t l[4];
+    _mm256_storeu_si256((void *)l, lo);
+    prev->hi = keys[k + 2], prev->lo = l[2];
+    last->hi = keys[k + 3], last->lo = l[3];
+    return true;
+}
+#endif
+
 /* ---- the jobs ---- */
 
 typedef struct job {
@@ -530,7 +571,7 @@ static void order_part(const job *j, unsigned p) {
     uint32_t ids[CHUNK];
     uint8_t mov[CHUNK];
 #if BROAD_SIMD
-    const bool vkeys = bp->sweep == SWEEP_AVX512;
+    const bool vkeys = bp->sweep == SWEEP_AVX512, vstays4 = bp->sweep == SWEEP_AVX2;
     float *const fs[6] = {f0, f1, f2, f3, f4, f5};
 #endif
     for (size_t c0 = s; c0 < e; c0 += CHUNK) {
@@ -565,6 +606,14 @@ static void order_part(const job *j, unsigned p) {
                     hist[keys[q] >> 56]++;
                 ns += 8;
                 k += 7;
+                continue;
+            }
+            if (vstays4 && !rebuild && ns && !(k & 3) && k + 4 <= cn &&
+                stays4_avx2(in, keys, ids, mov, k, okey + c0 + k, &last, &prev, fs, sid, smv, skey, ns)) {
+                for (size_t q = k; q < k + 4; q++)
+                    hist[keys[q] >> 56]++;
+                ns += 4;
+                k += 3;
                 continue;
             }
 #endif
