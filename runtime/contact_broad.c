@@ -383,6 +383,52 @@ __attribute__((target("avx512f,avx512vl"))) static void chunk_keys_avx512(float 
 #endif
 
 #if BROAD_SIMD
+/* The same in AVX2, four boxes at a time (AVX2 has no 64-bit min and max: compares and blends). */
+__attribute__((target("avx2"))) static void chunk_keys_avx2(float in[6][CHUNK], uint64_t *key, size_t cn) {
+    const __m128 pinf = _mm_set1_ps(INFINITY), ninf = _mm_set1_ps(-INFINITY);
+    const __m256i emin = _mm256_set1_epi64x(EXP_MIN), emax = _mm256_set1_epi64x(EXP_MAX),
+                  k1022 = _mm256_set1_epi64x(1022), k1023 = _mm256_set1_epi64x(1023),
+                  bias = _mm256_set1_epi64x(EXP_BIAS), half = _mm256_set1_epi64x(COL_HALF);
+    const __m256d clo = _mm256_set1_pd((double)(1 - COL_HALF)), chi = _mm256_set1_pd((double)(COL_HALF - 2));
+    size_t k = 0;
+    for (; k + 4 <= cn; k += 4) {
+        const __m128 lx = _mm_loadu_ps(&in[0][k]), hx = _mm_loadu_ps(&in[1][k]), ly = _mm_loadu_ps(&in[2][k]),
+                     hy = _mm_loadu_ps(&in[3][k]), lz = _mm_loadu_ps(&in[4][k]), hz = _mm_loadu_ps(&in[5][k]);
+        __m128 ok = _mm_and_ps(_mm_cmp_ps(lx, hx, _CMP_LE_OQ), _mm_cmp_ps(ly, hy, _CMP_LE_OQ));
+        ok = _mm_and_ps(ok, _mm_cmp_ps(lz, hz, _CMP_LE_OQ));
+        ok = _mm_and_ps(ok, _mm_and_ps(_mm_cmp_ps(lx, ninf, _CMP_GT_OQ), _mm_cmp_ps(ly, ninf, _CMP_GT_OQ)));
+        ok = _mm_and_ps(ok, _mm_and_ps(_mm_cmp_ps(lz, ninf, _CMP_GT_OQ), _mm_cmp_ps(hx, pinf, _CMP_LT_OQ)));
+        ok = _mm_and_ps(ok, _mm_and_ps(_mm_cmp_ps(hy, pinf, _CMP_LT_OQ), _mm_cmp_ps(hz, pinf, _CMP_LT_OQ)));
+        if (_mm_movemask_ps(ok) != 0xf) {
+            for (size_t q = k; q < k + 4; q++)
+                key[q] = chunk_key(in, q);
+            continue;
+        }
+        const __m256d dly = _mm256_cvtps_pd(ly), dlz = _mm256_cvtps_pd(lz);
+        const __m256d wx = _mm256_sub_pd(_mm256_cvtps_pd(hx), _mm256_cvtps_pd(lx)),
+                      wy = _mm256_sub_pd(_mm256_cvtps_pd(hy), dly),
+                      wz = _mm256_sub_pd(_mm256_cvtps_pd(hz), dlz);
+        const __m256d w = _mm256_max_pd(_mm256_max_pd(wx, wy), wz); /* as chunk_keys_avx512 */
+        __m256i e = _mm256_sub_epi64(_mm256_srli_epi64(_mm256_castpd_si256(w), 52), k1022);
+        e = _mm256_blendv_epi8(e, emin, _mm256_cmpgt_epi64(emin, e));
+        e = _mm256_blendv_epi8(e, emax, _mm256_cmpgt_epi64(e, emax));
+        const __m256d inv = _mm256_castsi256_pd(_mm256_slli_epi64(_mm256_sub_epi64(k1023, e), 52));
+        const __m256d fy = _mm256_floor_pd(_mm256_min_pd(_mm256_max_pd(_mm256_mul_pd(dly, inv), clo), chi)),
+                      fz = _mm256_floor_pd(_mm256_min_pd(_mm256_max_pd(_mm256_mul_pd(dlz, inv), clo), chi));
+        const __m256i cy = _mm256_cvtepi32_epi64(_mm256_cvtpd_epi32(fy)),
+                      cz = _mm256_cvtepi32_epi64(_mm256_cvtpd_epi32(fz));
+        const __m256i kk =
+            _mm256_or_si256(_mm256_slli_epi64(_mm256_add_epi64(e, bias), 56),
+                            _mm256_or_si256(_mm256_slli_epi64(_mm256_add_epi64(cz, half), COL_SHIFT),
+                                            _mm256_add_epi64(cy, half)));
+        _mm256_storeu_si256((void *)(key + k), kk);
+    }
+    for (; k < cn; k++)
+        key[k] = chunk_key(in, k);
+}
+#endif
+
+#if BROAD_SIMD
 /* Boxes k .. k + 7 of a chunk as stays, when all eight are: their keys unchanged (okey: the
  * last call's, from box k's position on), each after the one before and the first after the
  * last stay; then written at position ns of the stays' arrays, and last and prev are the last
@@ -416,6 +462,47 @@ stays8_avx512(float in[6][CHUNK], const uint64_t *keys, const uint32_t *ids, con
     _mm512_storeu_si512((void *)l, lo);
     prev->hi = keys[k + 6], prev->lo = l[6];
     last->hi = keys[k + 7], last->lo = l[7];
+    return true;
+}
+#endif
+
+#if BROAD_SIMD
+/* stays8_avx512 in AVX2, four boxes at a time (unsigned 64-bit order: the sign bits flipped). */
+__attribute__((target("avx2"))) static bool stays4_avx2(float in[6][CHUNK], const uint64_t *keys,
+                                                        const uint32_t *ids, const uint8_t *mov, size_t k,
+                                                        const uint64_t *okey, tag *last, tag *prev,
+                                                        float *const f[6], uint32_t *sid, uint8_t *smv,
+                                                        uint64_t *skey, size_t ns) {
+    const __m256i kk = _mm256_loadu_si256((const void *)(keys + k));
+    if (_mm256_movemask_epi8(_mm256_cmpeq_epi64(kk, _mm256_loadu_si256((const void *)okey))) != -1)
+        return false;
+    const __m128i u = _mm_castps_si128(_mm_loadu_ps(&in[0][k]));
+    const __m128i ord =
+        _mm_xor_si128(u, _mm_or_si128(_mm_srai_epi32(u, 31), _mm_set1_epi32((int)0x80000000u)));
+    const __m128i vid = _mm_loadu_si128((const void *)(ids + k));
+    const __m256i lo =
+        _mm256_or_si256(_mm256_slli_epi64(_mm256_cvtepu32_epi64(ord), 32), _mm256_cvtepu32_epi64(vid));
+    /* each against the one before it (the first against the last stay) */
+    const __m256i hp = _mm256_blend_epi32(_mm256_permute4x64_epi64(kk, 0x90),
+                                          _mm256_set1_epi64x((long long)last->hi), 0x03),
+                  lp = _mm256_blend_epi32(_mm256_permute4x64_epi64(lo, 0x90),
+                                          _mm256_set1_epi64x((long long)last->lo), 0x03);
+    const __m256i sign = _mm256_set1_epi64x((long long)0x8000000000000000ull);
+    const __m256i after = _mm256_or_si256(
+        _mm256_cmpgt_epi64(_mm256_xor_si256(kk, sign), _mm256_xor_si256(hp, sign)),
+        _mm256_and_si256(_mm256_cmpeq_epi64(kk, hp),
+                         _mm256_cmpgt_epi64(_mm256_xor_si256(lo, sign), _mm256_xor_si256(lp, sign))));
+    if (_mm256_movemask_epi8(after) != -1) return false;
+    for (int c = 0; c < 6; c++)
+        _mm_storeu_ps(f[c] + ns, _mm_loadu_ps(&in[c][k]));
+    _mm_storeu_si128((void *)(sid + ns), vid);
+    for (size_t q = 0; q < 4; q++)
+        smv[ns + q] = mov[k + q] ? 1 : 0;
+    _mm256_storeu_si256((void *)(skey + ns), kk);
+    uint64_t l[4];
+    _mm256_storeu_si256((void *)l, lo);
+    prev->hi = keys[k + 2], prev->lo = l[2];
+    last->hi = keys[k + 3], last->lo = l[3];
     return true;
 }
 #endif
@@ -484,7 +571,7 @@ static void order_part(const job *j, unsigned p) {
     uint32_t ids[CHUNK];
     uint8_t mov[CHUNK];
 #if BROAD_SIMD
-    const bool vkeys = bp->sweep == SWEEP_AVX512;
+    const bool vkeys = bp->sweep == SWEEP_AVX512, vstays4 = bp->sweep == SWEEP_AVX2;
     float *const fs[6] = {f0, f1, f2, f3, f4, f5};
 #endif
     for (size_t c0 = s; c0 < e; c0 += CHUNK) {
@@ -506,6 +593,8 @@ static void order_part(const job *j, unsigned p) {
 #if BROAD_SIMD
         if (vkeys)
             chunk_keys_avx512(in, keys, cn);
+        else if (bp->sweep == SWEEP_AVX2)
+            chunk_keys_avx2(in, keys, cn);
         else
 #endif
             chunk_keys_scalar(in, keys, cn);
@@ -517,6 +606,14 @@ static void order_part(const job *j, unsigned p) {
                     hist[keys[q] >> 56]++;
                 ns += 8;
                 k += 7;
+                continue;
+            }
+            if (vstays4 && !rebuild && ns && !(k & 3) && k + 4 <= cn &&
+                stays4_avx2(in, keys, ids, mov, k, okey + c0 + k, &last, &prev, fs, sid, smv, skey, ns)) {
+                for (size_t q = k; q < k + 4; q++)
+                    hist[keys[q] >> 56]++;
+                ns += 4;
+                k += 3;
                 continue;
             }
 #endif
@@ -841,19 +938,19 @@ AVX512 ALWAYS __m512 join(const float *f, size_t x, size_t y) {
  * X from x to xe, then Y from y to ye, each up to a's high x and testing the high x too (which
  * in a's own column changes nothing: there every box after a in the window has a low x, so a
  * high x, not below a's low x; the boxes whose low x is below thr cannot reach a, so they
- * fail it).  False, having emitted nothing, when either window or its boxes below thr may go
- * on past its eight lanes: the caller scans the two one after the other (the same pairs in
- * the same order).  Else *fx and *fy: the first position from x and from y whose low x is not
- * below thr (as scan_avx returns). */
-AVX512 ALWAYS bool scan2_avx(const view *v, const abox *A, size_t x, size_t xe, size_t y, size_t ye,
-                             size_t *fx, size_t *fy, part_out *o) {
+ * fail it).  When either window or its boxes below thr may go on past its eight lanes, the
+ * block's pairs of X are emitted, X is scanned on from its ninth lane, then likewise Y: the
+ * same pairs in the same order as scanning the two one after the other, without testing the
+ * first eight lanes of each again.  `own`: X is a's own column after a.  *fx and *fy: the
+ * first position from x and from y whose low x is not below thr (as scan_avx returns). */
+AVX512 ALWAYS void scan2_avx(const view *v, const abox *A, size_t a, bool own, float thr, size_t x, size_t xe,
+                             size_t y, size_t ye, size_t *fx, size_t *fy, part_out *o) {
     const __mmask8 vx = lanes(xe - x), vy = lanes(ye - y);
     const __mmask16 valid = (__mmask16)(vx | (unsigned)vy << 8);
     const __m512 vlx = join(v->lx, x, y);
     const __mmask16 lt = _mm512_mask_cmp_ps_mask(valid, vlx, A->thr, _CMP_LT_OQ);
     const __mmask16 win = _mm512_mask_cmp_ps_mask(valid, vlx, A->hx, _CMP_LE_OQ);
     const unsigned wl = (unsigned)(win | lt);
-    if (((wl & 0x80u) && xe - x > 8) || ((wl & 0x8000u) && ye - y > 8)) return false;
     /* (independent comparisons, then their and: a shorter chain than masking each by the last) */
     const __mmask16 m0 = _mm512_cmp_ps_mask(join(v->hx, x, y), A->lx, _CMP_GE_OQ),
                     m1 = _mm512_cmp_ps_mask(join(v->ly, x, y), A->hy, _CMP_LE_OQ),
@@ -868,33 +965,38 @@ AVX512 ALWAYS bool scan2_avx(const view *v, const abox *A, size_t x, size_t xe, 
     }
     __m256i ix = _mm256_loadu_si256((const void *)(v->id + x)),
             iy = _mm256_loadu_si256((const void *)(v->id + y));
-    emit16(o, m, A->id, _mm512_inserti64x4(_mm512_castsi256_si512(ix), iy, 1)); /* (lanes outside m unused) */
     *fx = x + (unsigned)__builtin_popcount((unsigned)lt & 0xffu);
     *fy = y + (unsigned)__builtin_popcount((unsigned)lt >> 8);
-    return true;
+    const bool xmore = (wl & 0x80u) && xe - x > 8, ymore = (wl & 0x8000u) && ye - y > 8;
+    if (!xmore && !ymore) {
+        emit16(o, m, A->id,
+               _mm512_inserti64x4(_mm512_castsi256_si512(ix), iy, 1)); /* (lanes outside m unused) */
+        return;
+    }
+    const __m256i ia = _mm512_castsi512_si256(A->id);
+    emit8(o, (__mmask8)m, ia, ix);
+    if (xmore) {
+        const size_t r =
+            own ? scan_avx(v, a, x + 8, xe, -INFINITY, false, o) : scan_avx(v, a, x + 8, xe, thr, true, o);
+        if (((unsigned)lt & 0xffu) == 0xffu) *fx = r; /* else the first is in the first block */
+    }
+    emit8(o, (__mmask8)(m >> 8), ia, iy);
+    if (ymore) {
+        const size_t r = scan_avx(v, a, y + 8, ye, thr, true, o);
+        if (((unsigned)lt >> 8) == 0xffu) *fy = r;
+    }
 }
 
 /* Box a's five windows (its own column after it, then the four columns after its own), two to
- * a vector of sixteen lanes where they fit. */
+ * a vector of sixteen lanes. */
 AVX512 ALWAYS void box_avx(const view *v, size_t a, size_t ce, col *c, float thr, part_out *o) {
     abox A;
     A.lx = _mm512_set1_ps(v->lx[a]), A.hx = _mm512_set1_ps(v->hx[a]), A.ly = _mm512_set1_ps(v->ly[a]);
     A.hy = _mm512_set1_ps(v->hy[a]), A.lz = _mm512_set1_ps(v->lz[a]), A.hz = _mm512_set1_ps(v->hz[a]);
     A.thr = _mm512_set1_ps(thr), A.id = _mm512_set1_epi32((int)v->id[a]), A.mv = v->mv[a];
-    size_t f0, f1, f2, f3, unused;
-    if (!scan2_avx(v, &A, a + 1, ce, c[0].cur, c[0].e, &unused, &f0, o)) {
-        (void)scan_avx(v, a, a + 1, ce, -INFINITY, false, o);
-        f0 = scan_avx(v, a, c[0].cur, c[0].e, thr, true, o);
-    }
-    c[0].cur = f0;
-    if (!scan2_avx(v, &A, c[1].cur, c[1].e, c[2].cur, c[2].e, &f1, &f2, o)) {
-        f1 = scan_avx(v, a, c[1].cur, c[1].e, thr, true, o);
-        f2 = scan_avx(v, a, c[2].cur, c[2].e, thr, true, o);
-    }
-    c[1].cur = f1, c[2].cur = f2;
-    if (!scan2_avx(v, &A, c[3].cur, c[3].e, c[3].e, c[3].e, &f3, &unused, o))
-        f3 = scan_avx(v, a, c[3].cur, c[3].e, thr, true, o);
-    c[3].cur = f3;
+    (void)scan_avx(v, a, a + 1, ce, -INFINITY, false, o);
+    scan2_avx(v, &A, a, false, thr, c[0].cur, c[0].e, c[1].cur, c[1].e, &c[0].cur, &c[1].cur, o);
+    scan2_avx(v, &A, a, false, thr, c[2].cur, c[2].e, c[3].cur, c[3].e, &c[2].cur, &c[3].cur, o);
 }
 
 /* AVX2: the lanes of each 8-bit mask, packed in bytes (for the pairs' compression). */
