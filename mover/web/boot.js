@@ -55,6 +55,7 @@
     }
     for (const shader of [gl.VERTEX_SHADER, gl.FRAGMENT_SHADER])
       for (const precision of [gl.HIGH_FLOAT, gl.MEDIUM_FLOAT]) gl.getShaderPrecisionFormat(shader, precision);
+    gl.getParameter(gl.VERSION); // three.js's WebGLState asks it first (a string the browser keeps once read)
   };
   s.onopen = () => {
     boot.opened = true;

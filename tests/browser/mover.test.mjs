@@ -331,10 +331,16 @@ test('the view draws with the WebGL context boot.js made', async () => {
   const r = await page.evaluate(() => {
     const at = (name) => performance.getEntriesByName(name)[0]?.startTime ?? Infinity;
     return { early: window.mover.earlyContext(), context: at('mover:context'), main: at('mover:main'),
-      url: window.moverBoot.socket.url, welcome: window.mover.store.welcome?.id };
+      url: window.moverBoot.socket.url, welcome: window.mover.store.welcome?.id, made: window.moverBoot.size,
+      view: [document.getElementById('view').clientWidth, document.getElementById('view').clientHeight],
+      now: [window.moverBoot.canvas.width, window.moverBoot.canvas.height] };
   });
   assert.ok(r.context < r.main, `the context made at ${r.context} ms, the bundle ran at ${r.main} ms`);
   assert.equal(r.early, true);
+  // boot.js made the canvas at the view's size as style.css lays it out: its drawing buffer
+  // was never made again (three.js's setSize found it at that size).
+  assert.deepEqual(r.made, r.view, 'the canvas made at the size of the view');
+  assert.deepEqual(r.now, r.view, 'the canvas at the size of the view');
   assert.match(r.url, /\/\?hello=1&geometry=http$/);
   assert.equal(r.welcome, 0);
 });
