@@ -28,14 +28,6 @@
   const context = () => {
     if (boot.taken || boot.gl) return;
     boot.canvas = document.createElement('canvas');
-    // At the view's size as style.css lays it out (the window less the side panel's 340 px
-    // across, less the bar's 27 px, the timeline's 25 px and the bottom's 28vh down): the
-    // drawing buffer is made at that size now, and three.js's first setSize (view3d.js) finds
-    // it so, where a canvas made at the default 300 x 150 had its drawing buffer made again,
-    // each of its width and height a reallocation with round trips to the GPU process
-    // (docs/mover.md, "How fast it opens").  A size that comes out otherwise is only resized.
-    boot.size = [Math.max(1, innerWidth - 340), Math.max(1, innerHeight - 27 - 25 - Math.round(0.28 * innerHeight))];
-    [boot.canvas.width, boot.canvas.height] = boot.size;
     try {
       boot.gl = boot.canvas.getContext('webgl2', { alpha: true, depth: true, stencil: false, antialias: false,
         premultipliedAlpha: true, preserveDrawingBuffer: true, powerPreference: 'default', failIfMajorPerformanceCaveat: false });
