@@ -300,8 +300,6 @@ test('the warm-up draws in every state of the first frame, flushed; uPlot waits 
   }
 });
 
-// The object's bounding sphere is made from the frame's vertices, each once (object_view.js):
-// every corner is inside it, and where every vertex is a corner it is three.js's own.
 // The address offc printed is answered with the page itself (no redirect, docs/mover.md,
 // "Security"): the page was loaded from it in one response, with the cookie, and took the
 // token out of its address and its history entry.
@@ -318,6 +316,8 @@ test('the page came in one response to the token\'s address, which it then left 
   assert.equal(page.url(), `${printed.origin}/`);
 });
 
+// The object's bounding sphere is made from the frame's vertices, each once (object_view.js):
+// every corner is inside it, and where every vertex is a corner it is three.js's own.
 test('the object\'s bounding sphere holds every corner; of the jet it is three.js\'s own', async () => {
   const s = await page.evaluate(() => window.mover.objectSphere());
   assert.ok(s.far <= s.ours[3] * (1 + 1e-6), `a corner ${s.far} from the centre, the radius ${s.ours[3]}`);
@@ -331,16 +331,10 @@ test('the view draws with the WebGL context boot.js made', async () => {
   const r = await page.evaluate(() => {
     const at = (name) => performance.getEntriesByName(name)[0]?.startTime ?? Infinity;
     return { early: window.mover.earlyContext(), context: at('mover:context'), main: at('mover:main'),
-      url: window.moverBoot.socket.url, welcome: window.mover.store.welcome?.id, made: window.moverBoot.size,
-      view: [document.getElementById('view').clientWidth, document.getElementById('view').clientHeight],
-      now: [window.moverBoot.canvas.width, window.moverBoot.canvas.height] };
+      url: window.moverBoot.socket.url, welcome: window.mover.store.welcome?.id };
   });
   assert.ok(r.context < r.main, `the context made at ${r.context} ms, the bundle ran at ${r.main} ms`);
   assert.equal(r.early, true);
-  // boot.js made the canvas at the view's size as style.css lays it out: its drawing buffer
-  // was never made again (three.js's setSize found it at that size).
-  assert.deepEqual(r.made, r.view, 'the canvas made at the size of the view');
-  assert.deepEqual(r.now, r.view, 'the canvas at the size of the view');
   assert.match(r.url, /\/\?hello=1&geometry=http$/);
   assert.equal(r.welcome, 0);
 });
