@@ -258,18 +258,21 @@ RT_INLINE void normalize4(double *w, double *x, double *y, double *z) {
  * blocks further on, every line of it, the state lines for writing.  (A prefetch past the
  * end of the record is harmless: it never faults.) */
 enum { RT_AHEAD = 6 };
-RT_INLINE void prefetch_ahead(const double *blk) {
+RT_INLINE void prefetch_ahead(const double *blk, mode m) {
 #if defined(__GNUC__)
     const double *ahead = blk + RT_AHEAD * (RT_NFIELDS * RT_LANES);
     /* unrolled: a loop of prefetches costs a counter and a branch a line */
 #pragma GCC unroll 32
     for (int f = 0; f < RT_NSTATE; f++)
         __builtin_prefetch(ahead + f * RT_LANES, 1, 3);
+    /* 1 / m only where the global forces use it: the free kernels never read it, and its line
+     * is 8 of the 288 bytes an object the step would otherwise bring from memory. */
+    const int fields = m == MODE_FREE ? RT_IM : RT_NFIELDS;
 #pragma GCC unroll 32
-    for (int f = RT_NSTATE; f < RT_NFIELDS; f++)
+    for (int f = RT_NSTATE; f < fields; f++)
         __builtin_prefetch(ahead + f * RT_LANES, 0, 3);
 #else
-    (void)blk;
+    (void)blk, (void)m;
 #endif
 }
 
@@ -934,15 +937,18 @@ npsoff_status npsoff_object_step(npsoff_env *env, npsoff_object_id id, double dt
     return NPSOFF_OK;
 }
 
-/* Every kernel streams the whole hot record (RT_NFIELDS doubles: one block is one sequential
- * run of cache lines) and writes the state back (RT_NSTATE doubles); the finiteness record
- * stays in L1 and the cached resultants are only rewritten for objects whose forces changed. */
+/* Every kernel streams the hot record (one block is one sequential run of cache lines) and
+ * writes the state back (RT_NSTATE doubles); the finiteness record stays in L1 and the cached
+ * resultants are only rewritten for objects whose forces changed.  The vector kernels of an
+ * environment with no constant force and no drag (gravity at most: MODE_FREE) neither read nor
+ * prefetch 1 / m, so they stream RT_NFIELDS - 1 doubles; the paper's scalar kernel, which does
+ * not prefetch, is counted with the whole record. */
+_Static_assert(RT_IM == RT_NFIELDS - 1, "1 / m is the record's last field");
 size_t npsoff_env_step_bytes_per_object(const npsoff_env *env) {
     if (env && single_steps(env)) return (RT_NFIELDS + RT_NSTATE) * sizeof(float);
-    switch (env ? env->integrator : NPSOFF_INTEGRATOR_RK4) {
-    case NPSOFF_INTEGRATOR_RK4:
-    case NPSOFF_INTEGRATOR_SEMI_IMPLICIT:
-    case NPSOFF_INTEGRATOR_PAPER:
-    default: return (RT_NFIELDS + RT_NSTATE) * sizeof(double);
-    }
+    if (!env || env->integrator == NPSOFF_INTEGRATOR_PAPER) return (RT_NFIELDS + RT_NSTATE) * sizeof(double);
+    rt_globals g;
+    rt_globals_sum(env, &g); /* env->sums may be stale until the next step's rt_prepare */
+    const size_t read = mode_of(&g) == MODE_FREE ? RT_NFIELDS - 1 : RT_NFIELDS;
+    return (read + RT_NSTATE) * sizeof(double);
 }

@@ -203,9 +203,10 @@ typedef struct npsoff_env_stats {
 
 void npsoff_env_stats_get(const npsoff_env *env, npsoff_env_stats *out);
 
-/* The bytes one step reads plus writes per awake object with the current integrator and
- * precision: the hot state it streams through (docs/runtime.md, "Data layout"; 288, or 144
- * with single precision and a vector integrator).  Times the number of objects,
+/* The bytes one step reads plus writes per awake object with the current integrator,
+ * precision and global forces: the hot state it streams through (docs/runtime.md, "Data
+ * layout"; 288, or 280 with RK4 or semi-implicit Euler and no active constant force or drag,
+ * or 144 with single precision and a vector integrator).  Times the number of objects,
  * over the memory bandwidth, it is the floor a step's time is measured against. */
 size_t npsoff_env_step_bytes_per_object(const npsoff_env *env);
 

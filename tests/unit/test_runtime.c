@@ -1802,6 +1802,30 @@ static void test_iteration_and_names(void **state) {
     npsoff_env_destroy(env);
 }
 
+/* The bytes a step moves an object: the vector kernels with gravity alone (or no global
+ * force) neither read nor prefetch 1 / m, 8 of the 288 bytes; constant force or drag, awake,
+ * brings it back; the paper's scalar kernel is counted with the whole record. */
+static void test_step_bytes_per_object(void **state) {
+    (void)state;
+    npsoff_env *env = env_new(NPSOFF_INTEGRATOR_SEMI_IMPLICIT, 1);
+    assert_int_equal(npsoff_env_step_bytes_per_object(env), 280);
+    add_gravity(env);
+    assert_int_equal(npsoff_env_step_bytes_per_object(env), 280);
+    npsoff_global_def drag = npsoff_global_default_def();
+    drag.type = NPSOFF_DRAG;
+    drag.linear_drag = 0.05;
+    npsoff_global_id gid;
+    assert_int_equal(npsoff_env_add_global(env, &drag, &gid), NPSOFF_OK);
+    assert_int_equal(npsoff_env_step_bytes_per_object(env), 288); /* before any step */
+    assert_int_equal(npsoff_env_set_integrator(env, NPSOFF_INTEGRATOR_RK4), NPSOFF_OK);
+    assert_int_equal(npsoff_env_step_bytes_per_object(env), 288);
+    assert_int_equal(npsoff_global_suspend(env, gid), NPSOFF_OK);
+    assert_int_equal(npsoff_env_step_bytes_per_object(env), 280);
+    assert_int_equal(npsoff_env_set_integrator(env, NPSOFF_INTEGRATOR_PAPER), NPSOFF_OK);
+    assert_int_equal(npsoff_env_step_bytes_per_object(env), 288);
+    npsoff_env_destroy(env);
+}
+
 static void test_integrator_names_and_pause(void **state) {
     (void)state;
     for (int i = 0; i < NPSOFF_INTEGRATOR_COUNT; i++) {
@@ -2186,6 +2210,7 @@ int main(void) {
         cmocka_unit_test(test_object_parameters),
         cmocka_unit_test(test_deforming_not_applied),
         cmocka_unit_test(test_iteration_and_names),
+        cmocka_unit_test(test_step_bytes_per_object),
         cmocka_unit_test(test_integrator_names_and_pause),
         cmocka_unit_test(test_add_ir),
         cmocka_unit_test(test_global_force_names),

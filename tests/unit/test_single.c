@@ -405,7 +405,7 @@ static void test_boundary(void **state) {
     assert_int_equal(npsoff_env_precision(env), NPSOFF_PRECISION_DOUBLE);
     assert_int_equal(npsoff_object_get_state(env, id, &s), NPSOFF_OK);
     assert_true(memcmp(&s, &before, sizeof s) == 0);
-    assert_int_equal(npsoff_env_step_bytes_per_object(env), 288);
+    assert_int_equal(npsoff_env_step_bytes_per_object(env), 280); /* no global force: no 1 / m */
     assert_int_equal(npsoff_env_step(env, 0.01), NPSOFF_OK);
     assert_int_equal(npsoff_object_get_state(env, id, &s), NPSOFF_OK);
     assert_false(is_float(s.position[0]) && is_float(s.position[1]) && is_float(s.position[2]) &&
