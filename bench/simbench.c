@@ -1486,6 +1486,38 @@ static void print_variants(run *st) {
             for (size_t ni = (size_t)n1000; ni < st->nn; ni++)
                 for (size_t fi = 0; fi < SCENE_NF; fi++)
                     if (ode[ni][fi].valid) ode_best = fmin(ode_best, ode[ni][fi].ns_body);
+            /* Where the memory rules the ratio out at N = 1,000,000: the bytes the step must
+             * move an object (npsoff_env_step_bytes_per_object) at this run's one-thread
+             * bandwidth floor, against ODE's fastest body-step there over the aim.  Printed only
+             * where the floor is above that and the kernel does not beat it (a floor the kernel
+             * beats is a wrong floor: said so instead). */
+            if (st->have_big && st->floor_s[ig][0] > 0) {
+                const size_t bi = (size_t)st->floor_ni;
+                const double mem_ns = st->floor_s[ig][0] * 1e9 / (double)FLOOR_N;
+                double ode_big = 1e30, ours_big = 1e30;
+                unsigned of = 0;
+                for (size_t fi = 0; fi < SCENE_NF; fi++) {
+                    if (ode[bi][fi].valid && ode[bi][fi].ns_body < ode_big)
+                        ode_big = ode[bi][fi].ns_body, of = scene_fs[fi];
+                    if (vres[v][ig][THR_ONE][bi][fi].valid)
+                        ours_big = fmin(ours_big, ns_body(&vres[v][ig][THR_ONE][bi][fi], FLOOR_N));
+                }
+                if (ode_big < 1e30 && ours_big < mem_ns)
+                    printf("FLOOR-BUG: %s %s: the kernel (%.2f ns an object at N = %d) beats its one-thread "
+                           "bandwidth floor (%.2f ns)\n",
+                           vn, npsoff_integrator_name(integrators[ig]), ours_big, FLOOR_N, mem_ns);
+                else if (ode_big < 1e30 && mem_ns > ode_big / aim)
+                    printf("  [limit] %-8s %s: at N = %d its %zu bytes an object take %.2f ns at this run's "
+                           "one-thread\n"
+                           "          bandwidth floor (%.1f GB/s); ODE's fastest there (F=%u) / %.0f is %.2f ns: "
+                           "no step that\n"
+                           "          moves these bytes reaches %.0fx at that N on one thread here (the kernel: "
+                           "%.2f ns, %.2fx the floor)\n",
+                           vn, npsoff_integrator_name(integrators[ig]), FLOOR_N,
+                           bytes_per_object[ig][bi][st->f5], mem_ns,
+                           (double)bytes_per_object[ig][bi][st->f5] / mem_ns, of, aim, ode_big / aim, aim,
+                           ours_big, ours_big / mem_ns);
+            }
             if (ode_best < 1e30 && fl[v][ig] > 0 && fl[v][ig] > ode_best / aim)
                 printf("  [limit] %-8s %s: its arithmetic alone takes %.2f ns an object; ODE's fastest / "
                        "%.0f is "

@@ -319,26 +319,17 @@ KTARGET RT_INLINE KM KN(krk4_2)(double *blka, unsigned la, double *blkb, unsigne
     n##X.qw *= r##X, n##X.qx *= r##X, n##X.qy *= r##X, n##X.qz *= r##X
 
 /* Semi-implicit Euler's finiteness test (docs/runtime.md, "The finiteness test"): p and
- * |q'|^2 stand for the thirteen values, q' the new q before its normalisation.  A v not finite
- * makes p + dt v not finite; a w not finite makes every component of q' not finite (each has a
- * product of a component of the old, unit q with each component of w), and so |q'|^2; and q'
- * and its normalisation q' (1 / |q'|) are finite exactly when |q'|^2 is finite and not 0.  So
- * z = s - s, s = (p_x + p_y) + (p_z + |q'|^2) + off, with the lanes where |q'|^2 is 0 set to
- * all ones (a NaN) by a compare: the test waits for no root and no division, so the branch on
- * it (or AVX-512's masked stores) resolves while the root and the division of the
- * normalisation are still running, instead of some 20 cycles after them. */
-#define KSEMI_Z(X, off)                                                                                      \
-    KN(ksemi_z)((((n##X.px + n##X.py) + (n##X.pz + qq##X)) + (off)), qq##X)
-KTARGET RT_INLINE KV KN(ksemi_z)(KV s, KV qq) {
-    const KV z = s - s;
-    KM zb;
-    memcpy(&zb, &z, sizeof zb);
-    zb |= KMASK(qq == 0);
-    KV out;
-    memcpy(&out, &zb, sizeof out);
-    return out;
-}
-#define KSEMI_COMMIT(X, blk, l, off, z) KN(kcommit_z)(blk, l, KSEMI_Z(X, off), &n##X, z)
+ * |q|^2 / |q| stand for the thirteen values.  A v not finite makes p + dt v not finite; a w
+ * not finite makes every component of the new q before its normalisation not finite (each has
+ * a product of a component of the old, unit q with each component of w), and so |q|^2; and
+ * |q|^2 (1 / |q|) is finite exactly when |q|^2 is finite and not 0, which holds exactly when q
+ * and its normalisation are finite.  Five adds and a multiply instead of fourteen adds. */
+#define KSEMI_COMMIT(X, blk, l, off, z)                                                                      \
+    KN(kcommit_z)                                                                                            \
+    (blk, l,                                                                                                 \
+     (((n##X.px + n##X.py) + (n##X.pz + qq##X * r##X)) + (off)) -                                            \
+         (((n##X.px + n##X.py) + (n##X.pz + qq##X * r##X)) + (off)),                                         \
+     &n##X, z)
 
 KTARGET RT_INLINE KM KN(ksemi)(double *blk, unsigned l, KV off, const rt_globals *g, double dt, double *z,
                                mode m) {
@@ -429,7 +420,6 @@ KLOOP(kernel_semi, KN(ksemi), KN(ksemi_2), KPAIR_SEMI)
 #undef KSEMI_1
 #undef KSEMI_2
 #undef KSEMI_COMMIT
-#undef KSEMI_Z
 
 #undef KLOOP
 #undef KF
