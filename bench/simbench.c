@@ -1507,16 +1507,18 @@ static void print_variants(run *st) {
                            "bandwidth floor (%.2f ns)\n",
                            vn, npsoff_integrator_name(integrators[ig]), ours_big, FLOOR_N, mem_ns);
                 else if (ode_big < 1e30 && mem_ns > ode_big / aim)
-                    printf("  [limit] %-8s %s: at N = %d its %zu bytes an object take %.2f ns at this run's "
-                           "one-thread\n"
-                           "          bandwidth floor (%.1f GB/s); ODE's fastest there (F=%u) / %.0f is %.2f ns: "
-                           "no step that\n"
-                           "          moves these bytes reaches %.0fx at that N on one thread here (the kernel: "
-                           "%.2f ns, %.2fx the floor)\n",
-                           vn, npsoff_integrator_name(integrators[ig]), FLOOR_N,
-                           bytes_per_object[ig][bi][st->f5], mem_ns,
-                           (double)bytes_per_object[ig][bi][st->f5] / mem_ns, of, aim, ode_big / aim, aim,
-                           ours_big, ours_big / mem_ns);
+                    printf(
+                        "  [limit] %-8s %s: at N = %d its %zu bytes an object take %.2f ns at this run's "
+                        "one-thread\n"
+                        "          bandwidth floor (%.1f GB/s); ODE's fastest there (F=%u) / %.0f is %.2f "
+                        "ns: "
+                        "no step that\n"
+                        "          moves these bytes reaches %.0fx at that N on one thread here (the kernel: "
+                        "%.2f ns, %.2fx the floor)\n",
+                        vn, npsoff_integrator_name(integrators[ig]), FLOOR_N,
+                        bytes_per_object[ig][bi][st->f5], mem_ns,
+                        (double)bytes_per_object[ig][bi][st->f5] / mem_ns, of, aim, ode_big / aim, aim,
+                        ours_big, ours_big / mem_ns);
             }
             if (ode_best < 1e30 && fl[v][ig] > 0 && fl[v][ig] > ode_best / aim)
                 printf("  [limit] %-8s %s: its arithmetic alone takes %.2f ns an object; ODE's fastest / "

@@ -364,7 +364,7 @@ KTARGET RT_INLINE KM KN(ksemi_2)(double *blka, unsigned la, double *blkb, unsign
             for (; b < sp.b1; b++) {                                                                         \
                 double *restrict blk = hot + b * (RT_NFIELDS * RT_LANES);                                    \
                 double *restrict z = chk + (b - sp.b0) * RT_LANES;                                           \
-                prefetch_ahead(blk, m);                                                                         \
+                prefetch_ahead(blk, m);                                                                      \
                 _Pragma("GCC unroll 8") for (unsigned l = 0; l < RT_LANES; l += KW) bad |=                   \
                     lanefn(blk, l, off[l / KW], g, dt, &z[l], m);                                            \
             }                                                                                                \
@@ -372,7 +372,7 @@ KTARGET RT_INLINE KM KN(ksemi_2)(double *blka, unsigned la, double *blkb, unsign
             for (; b < sp.b1; b++) {                                                                         \
                 double *restrict blk = hot + b * (RT_NFIELDS * RT_LANES);                                    \
                 double *restrict z = chk + (b - sp.b0) * RT_LANES;                                           \
-                prefetch_ahead(blk, m);                                                                         \
+                prefetch_ahead(blk, m);                                                                      \
                 _Pragma("GCC unroll 4") for (unsigned l = 0; l < RT_LANES; l += 2 * KW) bad |=               \
                     pairfn(blk, l, blk, l + KW, off[l / KW], off[l / KW + 1], g, dt, &z[l], &z[l + KW], m);  \
             }                                                                                                \
@@ -380,14 +380,14 @@ KTARGET RT_INLINE KM KN(ksemi_2)(double *blka, unsigned la, double *blkb, unsign
             for (; b + 1 < sp.b1; b += 2) {                                                                  \
                 double *restrict blk = hot + b * (RT_NFIELDS * RT_LANES);                                    \
                 double *restrict z = chk + (b - sp.b0) * RT_LANES;                                           \
-                prefetch_ahead(blk, m);                                                                         \
-                prefetch_ahead(blk + RT_NFIELDS * RT_LANES, m);                                                 \
+                prefetch_ahead(blk, m);                                                                      \
+                prefetch_ahead(blk + RT_NFIELDS * RT_LANES, m);                                              \
                 bad |= pairfn(blk, 0, blk + RT_NFIELDS * RT_LANES, 0, off[0], off[0], g, dt, z,              \
                               z + RT_LANES, m);                                                              \
             }                                                                                                \
             if (b < sp.b1) {                                                                                 \
                 double *restrict blk = hot + b * (RT_NFIELDS * RT_LANES);                                    \
-                prefetch_ahead(blk, m);                                                                         \
+                prefetch_ahead(blk, m);                                                                      \
                 bad |= lanefn(blk, 0, off[0], g, dt, chk + (b - sp.b0) * RT_LANES, m);                       \
             }                                                                                                \
         }                                                                                                    \
