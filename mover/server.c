@@ -222,31 +222,18 @@ static int common_headers(const server *s, struct lws *wsi, unsigned char **p, u
            add_header(wsi, "content-security-policy:", csp, p, end);
 }
 
-/* Starts sending an embedded file (headers now, the body when the socket is writeable); the
- * first request's answer (the page, with the token in its URL) carries the cookie too. */
-static int asset_respond(server *s, client *c, struct lws *wsi, const mover_asset *a, const char *cookie) {
+/* The first request carries the token in its URL: it is answered with the cookie and a
+ * redirect to the same page without it, so the token leaves the address bar. */
+static int redirect_with_cookie(server *s, struct lws *wsi) {
     unsigned char buf[LWS_PRE + 2048], *start = buf + LWS_PRE, *p = start, *end = buf + sizeof buf - 1;
-    if (lws_add_http_common_headers(wsi, HTTP_STATUS_OK, a->type, (lws_filepos_t)a->len, &p, end) ||
-        add_header(wsi, "content-encoding:", "gzip", &p, end) ||
-        (cookie && add_header(wsi, "set-cookie:", cookie, &p, end)) || common_headers(s, wsi, &p, end) ||
-        lws_finalize_write_http_header(wsi, start, &p, end))
-        return -1;
-    c->asset = a;
-    c->sent = 0;
-    lws_callback_on_writable(wsi);
-    return 0;
-}
-
-/* The first request carries the token in its URL (GET /?token=...): it is answered with the
- * page itself and the cookie, and the page takes the token out of the address bar
- * (history.replaceState, boot.js).  No redirect: a second request before the page's first
- * byte cost the first frame a round trip through the browser (docs/mover.md, "Security"). */
-static int page_with_cookie(server *s, client *c, struct lws *wsi) {
-    const mover_asset *a = mover_asset_find("/");
-    if (!a) return -1;
     char cookie[200];
     snprintf(cookie, sizeof cookie, "%s=%s; HttpOnly; SameSite=Strict; Path=/", s->cookie_name, s->token);
-    return asset_respond(s, c, wsi, a, cookie);
+    if (lws_add_http_header_status(wsi, HTTP_STATUS_SEE_OTHER, &p, end) ||
+        add_header(wsi, "location:", "/", &p, end) || add_header(wsi, "set-cookie:", cookie, &p, end) ||
+        common_headers(s, wsi, &p, end) || lws_add_http_header_content_length(wsi, 0, &p, end) ||
+        lws_finalize_write_http_header(wsi, start, &p, end))
+        return -1;
+    return lws_http_transaction_completed(wsi) ? -1 : 0;
 }
 
 /* The compiler thread's frames, handed to the app (in the loop, once they are built): a frame
@@ -318,8 +305,7 @@ static int serve_http(server *s, client *c, struct lws *wsi, const char *uri) {
     /* The value follows "token=" in arg; lws returns where. */
     const char *tok = lws_get_urlarg_by_name(wsi, "token=", arg, sizeof arg);
     bool authorised = cookie_ok(s, wsi);
-    /* The token is taken in the page's own URL only: "/", the address offc prints. */
-    if (tok && strcmp(uri, "/") == 0 && same_secret(tok, s->token)) return page_with_cookie(s, c, wsi);
+    if (tok && same_secret(tok, s->token)) return redirect_with_cookie(s, wsi);
     if (!authorised) return forbid(wsi, "token");
     if (strncmp(uri, "/geometry/", 10) == 0) return geometry_request(s, c, wsi, uri + 10);
     const mover_asset *a = mover_asset_find(uri);
@@ -327,7 +313,15 @@ static int serve_http(server *s, client *c, struct lws *wsi, const char *uri) {
         if (lws_return_http_status(wsi, HTTP_STATUS_NOT_FOUND, "404 Not Found")) return -1;
         return lws_http_transaction_completed(wsi) ? -1 : 0;
     }
-    return asset_respond(s, c, wsi, a, NULL);
+    unsigned char buf[LWS_PRE + 2048], *start = buf + LWS_PRE, *p = start, *end = buf + sizeof buf - 1;
+    if (lws_add_http_common_headers(wsi, HTTP_STATUS_OK, a->type, (lws_filepos_t)a->len, &p, end) ||
+        add_header(wsi, "content-encoding:", "gzip", &p, end) || common_headers(s, wsi, &p, end) ||
+        lws_finalize_write_http_header(wsi, start, &p, end))
+        return -1;
+    c->asset = a;
+    c->sent = 0;
+    lws_callback_on_writable(wsi);
+    return 0;
 }
 
 /* A geometry frame goes in pieces of this size, each offered to the socket whole (the

@@ -2,14 +2,9 @@
 // WebSocket, on which the server greets it (its hello), while the browser still fetches and
 // parses the page's bundle, so the server's state and geometry are on their way (or already
 // here) when the views are built.  What comes before connection.js takes the socket over is
-// kept, in order.  It makes the view's WebGL context as well, and takes the token out of the
-// page's address.
+// kept, in order.  It makes the view's WebGL context as well.
 'use strict';
 (() => {
-  // The server answered the address offc printed (/?token=...) with this page and the cookie
-  // that stands for the token from now on: the token leaves the address bar (and the history
-  // entry) at once: the address is the page's path alone (docs/mover.md, "Security").
-  if (new URLSearchParams(location.search).has('token')) history.replaceState(history.state, '', location.pathname + location.hash);
   // "?hello=1": the server greets the page as if its first message were the hello (id 0,
   // which connection.js settles; docs/mover-protocol.md), as soon as the socket is open,
   // whatever this thread is doing then.
@@ -47,7 +42,6 @@
     }
     for (const shader of [gl.VERTEX_SHADER, gl.FRAGMENT_SHADER])
       for (const precision of [gl.HIGH_FLOAT, gl.MEDIUM_FLOAT]) gl.getShaderPrecisionFormat(shader, precision);
-    gl.getParameter(gl.VERSION); // three.js's WebGLState asks it first (a string the browser keeps once read)
   };
   s.onopen = () => {
     boot.opened = true;

@@ -48,7 +48,6 @@ let panelsBuilt = false;
 function buildPanels() {
   if (panelsBuilt) return;
   panelsBuilt = true;
-  view.checkWarmPrograms();
   loadPlotting();
   const gui = new GUI({ container: document.getElementById('side'), title: S.title });
   drivePanel(gui, view, plots);

@@ -120,15 +120,8 @@ export class View3D {
     const camera = new THREE.PerspectiveCamera(45, 1, 0.1, 10);
     const r = this.renderer;
     // Every program linked and its uniforms read (the only waits) before any is drawn with.
-    // Without three.js's checks of each program's and shader's logs there: three round trips
-    // to the GPU process a program, each waiting behind whatever it is doing; the programs'
-    // link status is read after the first frame instead (checkWarmPrograms).
     r.compile(this.scene, camera);
-    const check = r.debug.checkShaderErrors;
-    r.debug.checkShaderErrors = false;
     for (const p of r.info.programs) { p.getUniforms(); p.getAttributes(); }
-    r.debug.checkShaderErrors = check;
-    this.warmed = r.info.programs.slice();
     // On one pixel, and not cleared (a clear of part of the canvas is a draw of ANGLE's own,
     // with routines of its own that no frame uses).
     r.setScissorTest(true);
@@ -142,19 +135,6 @@ export class View3D {
     warm.traverse((o) => { if (o.geometry) o.geometry.dispose(); });
     this.warmPrograms = r.info.programs.length;
     performance.mark('mover:warm');
-  }
-
-  // The warm-up's programs, linked without three.js's checks: one that did not link is an
-  // error on the console, with its log, as three.js would have said it (main.js calls this
-  // when it builds the panels, after the first frame; the link status came with the uniforms,
-  // no round trip).
-  checkWarmPrograms() {
-    const gl = this.renderer.getContext();
-    for (const p of this.warmed || []) {
-      if (p.program && gl.getProgramParameter(p.program, gl.LINK_STATUS) === false)
-        console.error(`WebGLProgram: a program of the view did not link (${p.name}): ${gl.getProgramInfoLog(p.program)}`);
-    }
-    this.warmed = [];
   }
 
   // The drive plays or stops: on a software renderer the drawing buffer shrinks to

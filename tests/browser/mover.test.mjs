@@ -300,22 +300,6 @@ test('the warm-up draws in every state of the first frame, flushed; uPlot waits 
   }
 });
 
-// The address offc printed is answered with the page itself (no redirect, docs/mover.md,
-// "Security"): the page was loaded from it in one response, with the cookie, and took the
-// token out of its address and its history entry.
-test('the page came in one response to the token\'s address, which it then left for /', async () => {
-  const r = await page.evaluate(() => {
-    const nav = performance.getEntriesByType('navigation')[0];
-    return { href: location.href, redirects: nav.redirectCount, name: nav.name };
-  });
-  const printed = new URL(mover.url);
-  assert.match(printed.search, /^\?token=[0-9a-f]{32}$/);
-  assert.equal(r.redirects, 0, 'no redirect before the page');
-  assert.equal(r.name, mover.url, 'the page is the answer to the address offc printed');
-  assert.equal(r.href, `${printed.origin}/`, 'the token is out of the address');
-  assert.equal(page.url(), `${printed.origin}/`);
-});
-
 // The object's bounding sphere is made from the frame's vertices, each once (object_view.js):
 // every corner is inside it, and where every vertex is a corner it is three.js's own.
 test('the object\'s bounding sphere holds every corner; of the jet it is three.js\'s own', async () => {

@@ -101,28 +101,6 @@ static void state_of(int fd, long *revision, double *mass) {
         free(mc_ws_recv(fd, &bin, NULL, 5000));
 }
 
-/* GET path (with the extra header lines), its head into head and its body (content-length
- * bytes) returned, malloc'd, its length in *len; NULL when either is not there whole. */
-static unsigned char *get_body(const char *path, const char *headers, char *head, size_t cap, size_t *len) {
-    int fd = mc_connect(port);
-    if (fd < 0) return NULL;
-    char req[4096];
-    snprintf(req, sizeof req, "GET %s HTTP/1.1\r\nHost: %s\r\n%sConnection: close\r\n\r\n", path, host,
-             headers ? headers : "");
-    unsigned char *b = NULL;
-    const char *cl;
-    unsigned long n;
-    if (mc_write(fd, req, strlen(req)) && mc_read_head(fd, head, cap) > 0 &&
-        (cl = strstr(head, "content-length: ")) && sscanf(cl + 16, "%lu", &n) == 1 && n > 0 &&
-        n < (1ul << 24) && (b = malloc(n)) && !mc_read(fd, b, n, 5000)) {
-        free(b);
-        b = NULL;
-    }
-    if (b) *len = (size_t)n;
-    close(fd);
-    return b;
-}
-
 static void test_http_needs_token(void **state) {
     (void)state;
     char head[4096], h[300], path[128];
@@ -132,40 +110,14 @@ static void test_http_needs_token(void **state) {
                      403);
     snprintf(h, sizeof h, "Cookie: offc_mover_%d=0123456789abcdef0123456789abcdef\r\n", port);
     assert_int_equal(mc_get(port, "/", host, h, head, sizeof head), 403);
-    /* The right token, in the address offc prints: the page itself (no redirect: the page
-     * takes the token out of the address bar), with the cookie, HttpOnly and SameSite=Strict,
-     * never cached and never sent on as a referrer. */
+    /* The right token: the cookie, HttpOnly and SameSite=Strict, and a redirect without it. */
     snprintf(path, sizeof path, "/?token=%s", token);
-    size_t first_len = 0, page_len = 0;
-    unsigned char *first = get_body(path, NULL, head, sizeof head, &first_len);
-    assert_non_null(first);
-    assert_int_equal(strncmp(head, "HTTP/1.1 200", 12), 0);
+    assert_int_equal(mc_get(port, path, host, NULL, head, sizeof head), 303);
     char want[200];
-    snprintf(want, sizeof want, "set-cookie: %s; HttpOnly; SameSite=Strict; Path=/\r\n", cookie);
+    snprintf(want, sizeof want, "set-cookie: %s; HttpOnly; SameSite=Strict; Path=/", cookie);
     assert_non_null(strstr(head, want));
-    assert_null(strstr(head, "location:"));
-    assert_non_null(strstr(head, "content-type: text/html"));
-    assert_non_null(strstr(head, "referrer-policy: no-referrer\r\n"));
-    assert_non_null(strstr(head, "cache-control: no-store\r\n"));
-    assert_non_null(strstr(head, "content-security-policy: default-src 'self'"));
-    /* The token is taken in the page's own address only; elsewhere it is no cookie. */
-    snprintf(path, sizeof path, "/index.html?token=%s", token);
-    assert_int_equal(mc_get(port, path, host, NULL, head, sizeof head), 403);
-    snprintf(path, sizeof path, "/app.js?token=%s", token);
-    assert_int_equal(mc_get(port, path, host, NULL, head, sizeof head), 403);
-    snprintf(path, sizeof path, "/geometry/0?token=%s", token);
-    assert_int_equal(mc_get(port, path, host, NULL, head, sizeof head), 403);
+    assert_non_null(strstr(head, "location: /\r\n"));
     snprintf(h, sizeof h, "Cookie: other=1; %s\r\n", cookie);
-    /* With the cookie: the same page, byte for byte, and no cookie set again. */
-    unsigned char *again = get_body("/", h, head, sizeof head, &page_len);
-    assert_non_null(again);
-    assert_int_equal(strncmp(head, "HTTP/1.1 200", 12), 0);
-    assert_null(strstr(head, "set-cookie:"));
-    assert_true(first_len > 100);
-    assert_int_equal(first_len, page_len);
-    assert_memory_equal(first, again, page_len);
-    free(first);
-    free(again);
     assert_int_equal(mc_get(port, "/", host, h, head, sizeof head), 200);
     assert_non_null(strstr(head, "content-security-policy: default-src 'self'"));
     /* Scripts: the embedded ones and one inline script, the page's boot.js, by its SHA-256
