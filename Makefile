@@ -322,7 +322,9 @@ MOVER_PLAIN    := $(filter %.css,$(MOVER_WEB))
 $(MOVER_HTML): mover/tools/inline.mjs mover/web/index.html $(MOVER_BOOT)
 	@mkdir -p $(dir $@)
 	node mover/tools/inline.mjs $@ $(BUILD)/mover/boot.csp mover/web/index.html $(MOVER_BOOT)
-$(BUILD)/mover/boot.csp: $(MOVER_HTML)
+# An empty recipe: make then looks at the hash's file again once the HTML's recipe has written
+# it, so server.o is rebuilt in the same run (with no recipe it was rebuilt only by the next make).
+$(BUILD)/mover/boot.csp: $(MOVER_HTML) ;
 $(MOVER_BUNDLE): mover/tools/bundle.mjs $(filter-out $(MOVER_BOOT),$(MOVER_WEB)) $(NPM_STAMP)
 	@mkdir -p $(dir $@)
 	node mover/tools/bundle.mjs $@ mover/web/main.js $(MOVER_VENDOR)
