@@ -1017,6 +1017,19 @@ static double sep_now(const rt_solver *s, const spoint *p) {
     return p->d1 + v3_dot(p->n, d);
 }
 
+/* A buffer and its spare swapped, with their capacities (cap_a and cap_b NULL for none): what
+ * was copied into the spare, in a new order, becomes the buffer, and the old buffer the spare
+ * the next copy goes into. */
+static void swap_buffers(void **a, void **b, size_t *cap_a, size_t *cap_b) {
+    void *t = *a;
+    *a = *b;
+    *b = t;
+    if (!cap_a) return;
+    size_t c = *cap_a;
+    *cap_a = *cap_b;
+    *cap_b = c;
+}
+
 /* The order the resting and position passes visit the manifolds: from the highest against
  * gravity down, so that a stack's weight passes down it in one sweep (Gauss-Seidel's error
  * along a chain solved the other way round dies one link per sweep); ties, and everything
@@ -1056,9 +1069,7 @@ static void order_manifolds(rt_solver *s, const npsoff_env *env, const rt_contac
             while (j < hi)
                 s->order2[o++] = s->order[j++];
         }
-        uint32_t *t = s->order;
-        s->order = s->order2;
-        s->order2 = t;
+        swap_buffers((void **)&s->order, (void **)&s->order2, NULL, NULL);
     }
 }
 
@@ -1080,12 +1091,7 @@ static void sweep_order(rt_solver *s) {
         }
         at += c;
     }
-    spoint *t = s->p;
-    s->p = s->p2;
-    s->p2 = t;
-    size_t tc = s->pcap;
-    s->pcap = s->p2_cap;
-    s->p2_cap = tc;
+    swap_buffers((void **)&s->p, (void **)&s->p2, &s->pcap, &s->p2_cap);
 }
 
 /* The bodies renumbered in the order the sweeps first visit them (then the others, in their
@@ -1111,18 +1117,8 @@ static void body_order(rt_solver *s, rt_contact_world *cw) {
         memcpy(&s->b2[map[i]], &s->b[i], sizeof *s->b);
         s->bc2[map[i]] = s->bc[i];
     }
-    sbody *t = s->b;
-    s->b = s->b2;
-    s->b2 = t;
-    sbcold *tb = s->bc;
-    s->bc = s->bc2;
-    s->bc2 = tb;
-    size_t tc = s->b_cap;
-    s->b_cap = s->b2_cap;
-    s->b2_cap = tc;
-    tc = s->bc_cap;
-    s->bc_cap = s->bc2_cap;
-    s->bc2_cap = tc;
+    swap_buffers((void **)&s->b, (void **)&s->b2, &s->b_cap, &s->b2_cap);
+    swap_buffers((void **)&s->bc, (void **)&s->bc2, &s->bc_cap, &s->bc2_cap);
     for (size_t q = 0; q < s->np; q++) {
         spoint *p = &s->p[q];
         if (p->ia != RT_NONE) p->ia = map[p->ia];

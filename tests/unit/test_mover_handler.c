@@ -38,6 +38,19 @@ static void write_file(const char *p, const char *text, size_t n) {
     fclose(f);
 }
 
+/* The scratch copy of the jet (path) opened in a fresh app, as the server opens its files;
+ * false if it cannot be. */
+static bool open_app(mover_app *app) {
+    char why[256];
+    mover_doc **docs = calloc(1, sizeof *docs);
+    if (!docs || !(docs[0] = mover_doc_open(path, why, sizeof why))) {
+        free(docs);
+        return false;
+    }
+    mover_app_init(app, docs, 1);
+    return true;
+}
+
 /* A fresh copy of the jet in a scratch folder, opened in an app. */
 static int setup(void **state) {
     static mover_app app;
@@ -46,11 +59,7 @@ static int setup(void **state) {
     snprintf(path, sizeof path, "%s/jet.off", dir);
     original = tu_read_file("examples/jet.off", &original_len);
     write_file(path, original, original_len);
-    char why[256];
-    mover_doc **docs = calloc(1, sizeof *docs);
-    docs[0] = mover_doc_open(path, why, sizeof why);
-    if (!docs[0]) return -1;
-    mover_app_init(&app, docs, 1);
+    if (!open_app(&app)) return -1;
     *state = &app;
     return 0;
 }
@@ -191,12 +200,7 @@ static void test_hello_geometry_by_http(void **state) {
     (void)state;
     static mover_app fresh; /* no geometry sent yet */
     mover_app *app = &fresh;
-    char why[256];
-    mover_doc **docs = calloc(1, sizeof *docs);
-    assert_non_null(docs);
-    docs[0] = mover_doc_open(path, why, sizeof why);
-    assert_non_null(docs[0]);
-    mover_app_init(app, docs, 1);
+    assert_true(open_app(app));
     mover_replies r = call(app, "{\"type\":\"hello\",\"v\":1,\"id\":1,\"geometry\":\"http\"}");
     assert_true(r.n >= 3);
     const char *types[] = {"welcome", "doc", "source"};
@@ -243,12 +247,7 @@ static void test_geometry_kept_and_shared(void **state) {
     (void)state;
     static mover_app fresh;
     mover_app *app = &fresh;
-    char why[256];
-    mover_doc **docs = calloc(1, sizeof *docs);
-    assert_non_null(docs);
-    docs[0] = mover_doc_open(path, why, sizeof why);
-    assert_non_null(docs[0]);
-    mover_app_init(app, docs, 1);
+    assert_true(open_app(app));
     app->frame_pre = 16; /* headroom, as the server's (LWS_PRE) */
     assert_int_equal(app->frames_built, 0);
     size_t want_len = 0;
