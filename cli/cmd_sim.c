@@ -30,6 +30,7 @@
 #include "sim_explode.h"
 #include "sim_globals.h"
 #include "sim_script.h"
+#include "sim_stop.h"
 #include "suggest.h"
 
 /* The help is longer than the 4095 characters C guarantees a literal may be (-Woverlength-
@@ -1108,7 +1109,11 @@ static int simulate(sim_run *run) {
     if (rc == CLI_EXIT_OK) rc = sim_dis_step(run->dis, run->env, 0);
     bool any_frozen = false;
     size_t next_control = 0, next_explode = 0;
-    for (uint64_t k = 1; k <= run->args.steps && rc == CLI_EXIT_OK; k++) {
+    /* A SIGINT or SIGTERM (sim_stop.c) is looked at after each step's sample: the run stops
+     * there, its output ending with that step's sample. */
+    int stop = rc == CLI_EXIT_OK ? sim_stop_signal() : 0;
+    uint64_t stopped_at = 0;
+    for (uint64_t k = 1; k <= run->args.steps && rc == CLI_EXIT_OK && !stop; k++) {
         /* The controls due by the time this step starts ((k - 1) dt). */
         rc = sim_control_apply(run->env, a->controls, a->ncontrols, k - 1, &next_control);
         if (rc != CLI_EXIT_OK) break;
@@ -1149,8 +1154,13 @@ static int simulate(sim_run *run) {
             break;
         if (rc == CLI_EXIT_OK) rc = sim_contact_step(&run->contact, run->env, &a->clock, k);
         if (rc != CLI_EXIT_OK) break;
-        if (k % a->every == 0 || k == run->args.steps) rc = print_samples(run, k, false);
+        bool sampled = k % a->every == 0 || k == run->args.steps;
+        if (sampled) rc = print_samples(run, k, false);
         if (rc == CLI_EXIT_OK) rc = sim_dis_step(run->dis, run->env, (double)k * a->dt);
+        if (rc == CLI_EXIT_OK && (stop = sim_stop_signal()) != 0) {
+            stopped_at = k;
+            if (!sampled) rc = print_samples(run, k, false);
+        }
     }
     if (a->format == SIM_JSON) {
         fputs("],\n\"frozen\":[", stdout);
@@ -1167,12 +1177,26 @@ static int simulate(sim_run *run) {
         putchar(']');
         if (a->nexplodes) sim_explode_json(a->explodes, a->nexplodes, &a->clock);
         if (scripted) sim_script_json(&run->script, &a->clock);
+        if (stop) {
+            printf(",\n\"stopped\":{\"signal\":\"%s\",\"step\":%llu,\"t\":", sim_stop_name(stop),
+                   (unsigned long long)stopped_at);
+            sim_clock_print(&a->clock, stdout, stopped_at);
+            putchar('}');
+        }
         fputs("}\n", stdout);
     }
     free(frozen_at);
     int crc = sim_contact_finish(&run->contact);
     if (rc == CLI_EXIT_OK) rc = crc;
     if (rc == CLI_EXIT_OK && any_frozen) rc = CLI_EXIT_ERRORS;
+    if (stop) {
+        fprintf(stderr, "offc: stopped by %s after step %llu of %llu, at t=", sim_stop_name(stop),
+                (unsigned long long)stopped_at, (unsigned long long)a->steps);
+        sim_clock_print(&a->clock, stderr, stopped_at);
+        fputs(" s: the output ends with its sample\n", stderr);
+        /* A stop is not a completed run; a failure to write (2) still says more. */
+        if (rc != CLI_EXIT_USAGE) rc = CLI_EXIT_SIGNAL + stop;
+    }
     return rc;
 }
 
@@ -1237,6 +1261,9 @@ static int sim(sim_run *run) {
     free(named);
     if (rc == CLI_EXIT_OK) sim_explode_schedule(run->args.explodes, run->args.nexplodes, &a->clock, a->steps);
     if (rc == CLI_EXIT_OK) rc = check_output_size(run);
+    /* From here a SIGINT or SIGTERM stops the run cleanly (simulate); before, while the files
+     * load (perhaps from a terminal), they act as usual and nothing has been printed. */
+    if (rc == CLI_EXIT_OK) sim_stop_arm();
     if (rc == CLI_EXIT_OK) rc = start_dis(run);
     if (rc == CLI_EXIT_OK) rc = start_contact(run);
     if (rc == CLI_EXIT_OK) rc = simulate(run);
@@ -1268,5 +1295,6 @@ int cmd_sim(int argc, char **argv) {
     for (int i = 0; run.inputs && i < run.args.nfiles; i++)
         cli_input_close(&run.inputs[i]);
     free(run.inputs);
+    sim_stop_disarm();
     return rc;
 }

@@ -16,6 +16,7 @@
 
 #include "exitcodes.h"
 #include "options.h"
+#include "sim_stop.h"
 
 static int usage(const sim_dis_args *a, const char *option, const char *value, const char *what) {
     fprintf(stderr, "offc: %s '%s': %s\nTry 'offc %s --help' for more information.\n", option, value, what,
@@ -326,7 +327,8 @@ int sim_dis_step(sim_dis *d, npsoff_env *env, double t) {
          * step is not added to the next. */
         double due = mono_seconds(&d->start) + t;
         struct timespec ts = {(time_t)floor(due), (long)((due - floor(due)) * 1e9)};
-        while (clock_nanosleep(CLOCK_MONOTONIC, TIMER_ABSTIME, &ts, NULL) == EINTR) {
+        /* A SIGINT or SIGTERM (sim_stop.c) ends the wait: the run stops after this step. */
+        while (clock_nanosleep(CLOCK_MONOTONIC, TIMER_ABSTIME, &ts, NULL) == EINTR && !sim_stop_signal()) {
         }
     }
     npsoff_dis_poll_report r;

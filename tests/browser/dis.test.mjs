@@ -89,10 +89,13 @@ test('a remote entity heard over DIS is drawn as a ghost, labelled with its mark
   assert.match(simErr, /offc: dis: publishing 1 object to 127\.0\.0\.1:\d+ \(unicast, sending only\) as site 2 /);
   assert.doesNotMatch(simErr, /cannot send|rejected/);
   // ... and stops: 2.4 heartbeats later (the mover's --dis-heartbeat 0.5 s) the ghost goes.
-  const stopped = new Promise((resolve) => sim.on('exit', resolve));
+  // SIGTERM stops offc sim at its next step, cleanly: exit status 143 (128 + 15) and a line
+  // naming the step (docs/offc.1, sim), its real-time wait for the step cut short.
+  const stopped = new Promise((resolve) => sim.on('close', resolve)); // exited, and stderr read to its end
   sim.kill('SIGTERM');
   await stopped;
-  assert.equal(sim.signalCode, 'SIGTERM', simErr);
+  assert.equal(sim.exitCode, 143, simErr);
+  assert.match(simErr, /\noffc: stopped by SIGTERM after step \d+ of 60000, at t=[0-9.]+ s: the output ends with its sample\n/);
   await page.waitForFunction(() => window.mover.ghostsDrawn().length === 0, null, { timeout: 30000 });
   assert.deepEqual(errors, []);
 });

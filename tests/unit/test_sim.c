@@ -7,6 +7,7 @@
 #include "testcli.h"
 
 #include <math.h>
+#include <time.h>
 
 /* A 1 kg body with no forces and no geometry: only what the runtime does moves it. */
 static const char box_off[] =
@@ -1144,20 +1145,32 @@ static void test_sample_times(void **state) {
     free(out), free(err);
 }
 
+/* Starts offc with argv (argv[0] the driver, NULL-terminated): stdout and stderr on fo and fe,
+ * stdin from /dev/null, and SIGINT and SIGTERM as on a fresh start, but for `ignored` (0:
+ * none), which it starts ignoring.  (A background job's SIGINT may be ignored, and an ignored
+ * signal stays so over exec.)  Returns the child's pid. */
+static pid_t spawn_offc(int fo, int fe, int ignored, const char *const *argv) {
+    pid_t pid = fork();
+    assert_true(pid >= 0);
+    if (pid == 0) {
+        dup2(fo, 1);
+        dup2(fe, 2);
+        dup2(open("/dev/null", O_RDONLY), 0);
+        signal(SIGINT, ignored == SIGINT ? SIG_IGN : SIG_DFL);
+        signal(SIGTERM, ignored == SIGTERM ? SIG_IGN : SIG_DFL);
+        execv(tcli_offc, (char *const *)argv);
+        _exit(127);
+    }
+    return pid;
+}
+
 /* Runs offc with any number of arguments (tcli_run takes 62): stdout into *out; stderr must
  * be empty and the exit status 0. */
 static char *run_many(const char *const *argv) {
     char out_path[] = "/tmp/offc-sim-many-XXXXXX", err_path[] = "/tmp/offc-sim-many-err-XXXXXX";
     int fo = mkstemp(out_path), fe = mkstemp(err_path);
     assert_true(fo >= 0 && fe >= 0);
-    pid_t pid = fork();
-    assert_true(pid >= 0);
-    if (pid == 0) {
-        dup2(fo, 1);
-        dup2(fe, 2);
-        execv(tcli_offc, (char *const *)argv);
-        _exit(127);
-    }
+    pid_t pid = spawn_offc(fo, fe, 0, argv);
     int status;
     assert_int_equal(waitpid(pid, &status, 0), pid);
     close(fo), close(fe);
@@ -1503,6 +1516,162 @@ static void test_contact_usage(void **state) {
     free(out), free(err);
 }
 
+/* ---- stopped by a signal ---- */
+
+/* Starts offc with argv, its stdout and stderr in scratch files; once its stdout has at least
+ * `bytes` (so the run is inside its loop, stdout buffered), sends `sig` (and first SIGTERM,
+ * which the child ignores, with ignore_term); returns the exit status, which must be a normal
+ * exit, with stdout and stderr in *out and *err.  A run that never writes that much fails. */
+static int sim_signalled(int sig, bool ignore_term, off_t bytes, char **out, char **err,
+                         const char *const *argv) {
+    const char *args[32];
+    int n = 0;
+    args[n++] = tcli_offc;
+    for (; argv[n - 1]; n++) {
+        assert_true(n < 31);
+        args[n] = argv[n - 1];
+    }
+    args[n] = NULL;
+    const char *out_path = at("stdout"), *err_path = at("stderr");
+    int fo = open(out_path, O_WRONLY | O_CREAT | O_TRUNC, 0600),
+        fe = open(err_path, O_WRONLY | O_CREAT | O_TRUNC, 0600);
+    assert_true(fo >= 0 && fe >= 0);
+    pid_t pid = spawn_offc(fo, fe, ignore_term ? SIGTERM : 0, args);
+    close(fo);
+    close(fe);
+    struct stat st;
+    const struct timespec tick = {0, 5 * 1000 * 1000};
+    for (int waited = 0; stat(out_path, &st) == 0 && st.st_size < bytes; waited++) {
+        if (waited == 12000 || waitpid(pid, NULL, WNOHANG) == pid) { /* a minute, or it ended */
+            kill(pid, SIGKILL);
+            waitpid(pid, NULL, 0);
+            fail_msg("offc sim wrote %lld bytes, not %lld, before it was stopped", (long long)st.st_size,
+                     (long long)bytes);
+        }
+        nanosleep(&tick, NULL);
+    }
+    if (ignore_term) assert_int_equal(kill(pid, SIGTERM), 0);
+    assert_int_equal(kill(pid, sig), 0);
+    int status;
+    assert_int_equal(waitpid(pid, &status, 0), pid);
+    if (!WIFEXITED(status))
+        fail_msg("offc sim did not exit: signal %d", WIFSIGNALED(status) ? WTERMSIG(status) : 0);
+    *out = tu_read_file(out_path, NULL);
+    *err = tu_read_file(err_path, NULL);
+    assert_true(*out && *err);
+    return WEXITSTATUS(status);
+}
+
+/* The stop's line on stderr, which must be all of it: the step it names and its time as text. */
+static uint64_t stopped_line(const char *err, const char *signame, char *t, size_t tn) {
+    char name[16], rest[128];
+    unsigned long long k, steps;
+    int end = 0;
+    if (sscanf(err, "offc: stopped by %15s after step %llu of %llu, at t=%31s s: %127[^\n]\n%n", name, &k,
+               &steps, t, rest, &end) != 5 ||
+        err[end] != '\0')
+        fail_msg("not the stop's one line:\n%s", err);
+    assert_true(tn > 31);
+    assert_string_equal(name, signame);
+    assert_int_equal(steps, 100000000);
+    assert_string_equal(rest, "the output ends with its sample");
+    return (uint64_t)k;
+}
+
+/* Brackets and braces outside strings balance, and nothing follows the document's end. */
+static void expect_json_closed(const char *s) {
+    int depth = 0;
+    bool in_string = false;
+    const char *p = s;
+    for (; *p; p++) {
+        if (in_string) {
+            if (*p == '\\' && p[1])
+                p++;
+            else if (*p == '"')
+                in_string = false;
+        } else if (*p == '"') {
+            in_string = true;
+        } else if (*p == '{' || *p == '[') {
+            depth++;
+        } else if (*p == '}' || *p == ']') {
+            assert_true(--depth >= 0);
+            if (depth == 0) break;
+        }
+    }
+    assert_int_equal(depth, 0);
+    assert_false(in_string);
+    assert_string_equal(p, "}\n");
+}
+
+/* SIGTERM stops a long CSV run at a step boundary: exit 143, one line on stderr naming the
+ * step, every row whole and in order, the last that step's sample (printed though it is not
+ * one of --every's), and the --contacts file closed with what happened up to then. */
+static void test_sigterm_stops_csv(void **state) {
+    (void)state;
+    const char *ball = tcli_spit("ball.off", ball_off);
+    char opt[512], *out, *err, t[64];
+    snprintf(opt, sizeof opt, "--contacts=%s", at("ev.csv"));
+    int rc =
+        sim_signalled(SIGTERM, false, 16384, &out, &err,
+                      (const char *const[]){"sim", ball, "--ground", "--dt", "0.001", "--duration", "100000",
+                                            "--every", "7", "--max-output", "none", opt, NULL});
+    assert_int_equal(rc, 143);
+    uint64_t k = stopped_line(err, "SIGTERM", t, sizeof t);
+    expect_near(strtod(t, NULL), (double)k * 0.001, 1e-9, "the time of the step it stopped after");
+    assert_true(strncmp(out, csv_header, strlen(csv_header)) == 0);
+    assert_int_equal(out[strlen(out) - 1], '\n');
+    size_t rows = count_lines(out) - 1;
+    assert_int_equal(rows, 1 + k / 7 + (k % 7 != 0));
+    const char *line = out + strlen(csv_header);
+    for (size_t r = 0; r < rows; r++) {
+        uint64_t step = r * 7 < k ? r * 7 : k;
+        expect_near(field(line, 0), (double)step * 0.001, 1e-9, "each row at its step");
+        const char *nl = strchr(line, '\n');
+        size_t commas = 0;
+        for (const char *c = line; c < nl; c++)
+            commas += *c == ',';
+        assert_int_equal(commas, 13);
+        if (r + 1 == rows) {
+            char last[64];
+            field_text(line, 0, last, sizeof last);
+            assert_string_equal(last, t);
+        }
+        line = nl + 1;
+    }
+    /* 16 KB of rows is more than 0.32 s of steps: the ball has landed, and the file says so. */
+    assert_true(k > 320);
+    char *ev = tu_read_file(at("ev.csv"), NULL);
+    assert_non_null(ev);
+    assert_int_equal(count_lines(ev), 2);
+    assert_non_null(strstr(ev, ",begin,ball,ground,"));
+    assert_int_equal(ev[strlen(ev) - 1], '\n');
+    free(ev), free(out), free(err);
+}
+
+/* SIGINT stops a JSON run: exit 130, the samples array and the document closed, the stop
+ * recorded in it ("stopped": the signal, the step and its time) and on stderr; a SIGTERM the
+ * run was started ignoring stays ignored. */
+static void test_sigint_stops_json(void **state) {
+    (void)state;
+    const char *box = tcli_spit("box.off", box_off);
+    char *out, *err, t[64], want[256];
+    int rc = sim_signalled(SIGINT, true, 16384, &out, &err,
+                           (const char *const[]){"sim", box, "--format=json", "--duration", "1000000",
+                                                 "--every", "3", "--max-output", "none", NULL});
+    assert_int_equal(rc, 130);
+    uint64_t k = stopped_line(err, "SIGINT", t, sizeof t);
+    expect_near(strtod(t, NULL), (double)k * 0.01, 1e-6, "the time of the step it stopped after");
+    expect_json_closed(out);
+    snprintf(want, sizeof want,
+             "],\n\"frozen\":[],\n\"stopped\":{\"signal\":\"SIGINT\",\"step\":%llu,\"t\":%s}}\n",
+             (unsigned long long)k, t);
+    assert_string_equal(out + strlen(out) - strlen(want), want);
+    assert_int_equal(count_text(out, "\n{\"t\":"), 1 + k / 3 + (k % 3 != 0)); /* the samples */
+    snprintf(want, sizeof want, "\n{\"t\":%s,\"object\":\"box\",", t);
+    assert_non_null(strstr(out, want));
+    free(out), free(err);
+}
+
 int main(int argc, char **argv) {
     (void)argc;
     tcli_init(argv[0], "offc-sim");
@@ -1534,6 +1703,8 @@ int main(int argc, char **argv) {
         T(test_contacts_json),
         T(test_contact_usage),
         T(test_car_drives_and_stops),
+        T(test_sigterm_stops_csv),
+        T(test_sigint_stops_json),
     };
 #undef T
     return cmocka_run_group_tests_name("sim", tests, NULL, NULL);
