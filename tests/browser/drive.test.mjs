@@ -60,6 +60,24 @@ const state = () => page.evaluate(() => {
     velocity: f.detail.find((x) => x.index === 0)?.velocity };
 });
 const waitStep = (pred, arg) => page.waitForFunction(pred, arg, { timeout: 60000 });
+// The waits below are on what a fixed sleep stood for, so that a loaded machine neither fails
+// them nor an idle one waits them out:
+// every request the page sent before this one has been handled (the server answers one
+// socket's requests in order, so the pong comes after their replies) ...
+const handled = () => page.evaluate(() => window.mover.request({ type: 'ping' }));
+// ... n of the page's animation frames have run (each moves the held keys' controls and
+// springs released ones back) ...
+// ... and the view has drawn a frame after now, from what the page holds now: asked to draw
+// again by an empty view change (at rest it draws only when something changes, so a frame
+// counted after a change could have been drawn before the count was read).
+async function redrawn() {
+  const n = await page.evaluate(() => { window.mover.setView({}); return window.mover.rendered(); });
+  await page.waitForFunction((k) => window.mover.rendered() > k, n, { timeout: 20000 });
+}
+const animationFrames = (n) => page.evaluate((k) => new Promise((resolve) => {
+  const f = () => (--k <= 0 ? resolve() : requestAnimationFrame(f));
+  requestAnimationFrame(f);
+}), n);
 
 function offc(args) {
   const r = spawnSync(OFFC, args, { encoding: 'utf8', maxBuffer: 1 << 28 });
@@ -84,8 +102,15 @@ test('hold full throttle by the keyboard for two simulated seconds and pull the 
   await page.keyboard.down('KeyW');
   await waitStep(() => window.mover.store.state.step >= 200);
   // ... and the stick pulled back (the arrow down), for a moment.
+  // Held until the streamed state has the stick at its back end (as the 400 ms this was did,
+  // at the keys' sweep of the whole range in 1 s), however late the frames come.
   await page.keyboard.down('ArrowDown');
-  await page.waitForTimeout(400);
+  await waitStep(() => {
+    const d = window.mover.store.drive, f = window.mover.store.state;
+    const i = d.objects[0].controls.findIndex((c) => c.name === 'stick'), c = window.mover.input.controls[i];
+    const r = f.detail?.find((x) => x.index === 0)?.controls?.[i]?.rotation;
+    return r && r[2] >= c.upper[5];
+  });
   await page.keyboard.up('ArrowDown');
   await waitStep(() => window.mover.store.state.step >= 320);
   await page.keyboard.up('KeyW');
@@ -164,7 +189,11 @@ test('pause stops simulated time; reset returns to the initial state', async () 
   await page.evaluate(() => window.mover.drive.pause());
   await waitStep(() => !window.mover.store.state.playing);
   const a = await state();
-  await page.waitForTimeout(600);
+  // As long as 30 steps take at the speed it played (real time, 10 ms a step), then every frame
+  // the server sent by then: a drive that went on would show a later step.
+  const pausedAt = await page.evaluate(() => performance.now());
+  await page.waitForFunction((t) => performance.now() - t >= 300, pausedAt, { timeout: 20000 });
+  await handled();
   const b = await state();
   assert.equal(b.step, a.step);
   assert.deepEqual(b.position, a.position);
@@ -223,7 +252,7 @@ test('the chase, cockpit, ground observer and orbit cameras render the jet in fl
   await page.evaluate(() => window.mover.drive.play());
   await waitStep(() => window.mover.store.state.step > 260);
   await page.evaluate(() => window.mover.driveView({ camera: 'chase', hud: false }));
-  await page.waitForTimeout(300);
+  await redrawn(); // from the camera chosen (set at each frame, not eased)
   await shot('drive-chase.png');
   const chase = await drawn();
   assert.ok(chase > 0.02 && chase < 0.9, `chase camera: ${(chase * 100).toFixed(1)}% of the view drawn`);
@@ -232,7 +261,7 @@ test('the chase, cockpit, ground observer and orbit cameras render the jet in fl
   // The panel shows the camera a script chose.
   assert.equal(await page.locator('#drive-panel select').first().inputValue(), 'chase');
   await page.evaluate(() => window.mover.driveView({ camera: 'cockpit' }));
-  await page.waitForTimeout(300);
+  await redrawn();
   await shot('drive-cockpit.png');
   const cockpit = await drawn();
   assert.ok(cockpit > 0.01, `cockpit camera: ${(cockpit * 100).toFixed(1)}% of the view drawn`);
@@ -241,9 +270,10 @@ test('the chase, cockpit, ground observer and orbit cameras render the jet in fl
   assert.ok(eye.cam.direction[0] > 0.9, `cockpit looks forward: ${eye.cam.direction}`);
   // The ground observer stays where it stands and turns to follow the jet.
   await page.evaluate(() => window.mover.driveView({ camera: 'ground' }));
-  await page.waitForTimeout(300);
+  await redrawn();
   const g1 = await page.evaluate(() => window.mover.camera());
-  await page.waitForTimeout(400);
+  // Until the camera has turned as the jet flew on (a timeout if it never does).
+  await page.waitForFunction((d) => window.mover.camera().direction.some((x, k) => x !== d[k]), g1.direction, { timeout: 20000 });
   const g2 = await page.evaluate(() => window.mover.camera());
   await shot('drive-ground.png');
   assert.deepEqual(g2.position, g1.position, 'the observer stands still');
@@ -252,7 +282,7 @@ test('the chase, cockpit, ground observer and orbit cameras render the jet in fl
   assert.ok(ground > 0.0005, `ground observer: ${(ground * 100).toFixed(2)}% of the view drawn`);
   // Orbit follows the jet: it stays in the middle of the view as it flies.
   await page.evaluate(() => window.mover.driveView({ camera: 'orbit', hud: true }));
-  await page.waitForTimeout(300);
+  await redrawn();
   await shot('drive-orbit.png');
   assert.ok(await nearMiddle(), 'the jet near the middle of the orbit view');
   // Headless chromium draws WebGL with SwiftShader: while the drive plays the view's drawing
@@ -302,8 +332,8 @@ test('between frames the page moves the jet smoothly (10 frames a second, drawn 
   // (without the interpolation there are none; a loaded machine draws fewer display frames)
   assert.ok(between.size >= 3, `${between.size} positions drawn between ${seen.frames.length} frames`);
   for (let i = 1; i < seen.drawn.length; i++) assert.ok(seen.drawn[i] >= seen.drawn[i - 1], 'never backwards');
-  // paused, it is drawn at the frame's pose
-  await page.waitForTimeout(200);
+  // paused, it is drawn at the frame's pose (once the view has put it there: a timeout if never)
+  await page.waitForFunction(() => window.mover.drawnPosition()[0] === window.mover.store.state.poses[0], null, { timeout: 20000 });
   assert.equal(await page.evaluate(() => window.mover.drawnPosition()[0]), await page.evaluate(() => window.mover.store.state.poses[0]));
 });
 
@@ -348,8 +378,9 @@ test('a gamepad\'s axes move the controls through their ranges, and hold them th
   near(p.r[2], stick.neutral[5] + 0.5 * (stick.upper[5] - stick.neutral[5]), 'pitch: half way back');
   near((await pose('throttle')).t[0], throttle.upper[0], 'throttle: full');
   assert.equal(p.clamped, false);
-  // Held, it stays (no spring back as from a released key).
-  await page.waitForTimeout(300);
+  // Held, it stays (no spring back as from a released key) over the animation frames that
+  // would have sprung it back.
+  await animationFrames(20);
   const held = await page.evaluate(() => window.mover.input.desired[0][3]);
   near(held, stick.upper[3], 'the stick held right');
   // Back to rest: the stick to neutral, the throttle lever to the middle of its travel.
@@ -413,11 +444,11 @@ test('a key rebound in the panel drives its control, and is kept in this browser
   // Z now opens the throttle, W does nothing.
   const throttle = await range('throttle');
   await page.keyboard.down('KeyW');
-  await page.waitForTimeout(150);
+  await animationFrames(10); // the frames at which a bound key would move the throttle
   await page.keyboard.up('KeyW');
   assert.equal(await page.evaluate(() => window.mover.input.desired[1][0]), throttle.neutral[0]);
   await page.keyboard.down('KeyZ');
-  await page.waitForTimeout(150);
+  await page.waitForFunction(() => window.mover.input.sent[1][0] > 0.05, null, { timeout: 20000 });
   await page.keyboard.up('KeyZ');
   await sentThenStep(() => window.mover.input.sent[1][0] > 0.05);
   assert.ok((await pose('throttle')).t[0] > throttle.neutral[0]);
@@ -449,12 +480,17 @@ test('at rest the page asks for no animation frame, and a key press finds none a
   await quiet();
   const sent0 = await page.evaluate(() => window.mover.input.sent[0][3]);
   await page.keyboard.down('ArrowRight');
-  await page.waitForTimeout(200);
+  // Held until animation frames have moved the stick and sent it a quarter of its way to its
+  // end (the 200 ms this was took it about there: a tenth at the press, a fifth more held).
+  const stickRange = await range('stick');
+  await page.waitForFunction(([s0, q]) => window.__raf.asked > 0 && window.mover.input.sent[0][3] - s0 >= q, [sent0,
+    (stickRange.upper[3] - stickRange.neutral[3]) / 4], { timeout: 20000 });
+  const sentHeld = await page.evaluate(() => window.mover.input.sent[0][3]);
   await page.keyboard.up('ArrowRight');
   const r = await page.evaluate(() => ({ atKey: window.__raf.atKey.slice(), asked: window.__raf.asked, desired: window.mover.input.desired[0][3] }));
   assert.deepEqual(r.atKey, [0], 'no animation frame asked for when the key was pressed');
   assert.ok(r.asked > 0, 'the held key moved the stick at animation frames');
-  assert.ok(await page.evaluate((s) => window.mover.input.sent[0][3] !== s, sent0), 'the key sent the stick\'s pose');
+  assert.ok(sentHeld !== sent0, 'the key sent the stick\'s pose');
   // Sprung back to neutral, and then no frame asked for again.
   await quiet();
   const stick = await range('stick');
@@ -465,7 +501,7 @@ test('at rest the page asks for no animation frame, and a key press finds none a
 test('the push tool pulls the jet by a spring at the grabbed point, drawn as an arrow', async () => {
   await resetDrive();
   await page.evaluate(() => window.mover.setView({ preset: 'side' }));
-  await page.waitForTimeout(200);
+  await redrawn(); // from the side, so that pick sees the jet there
   const at = await page.evaluate(() => {
     const r = document.querySelector('#view canvas').getBoundingClientRect();
     const cx = r.left + r.width / 2, cy = r.top + r.height / 2;
@@ -488,7 +524,7 @@ test('the push tool pulls the jet by a spring at the grabbed point, drawn as an 
   await page.mouse.move(at.x, at.y);
   await page.mouse.down();
   await page.mouse.move(at.x, at.y - 120, { steps: 6 });
-  await page.waitForTimeout(100);
+  await handled(); // the grab and the drags, before the steps
   await page.evaluate(() => window.mover.drive.step(20));
   await waitStep(() => window.mover.store.state.step === 20);
   const det = await page.evaluate(() => window.mover.store.state.detail.find((x) => x.index === 0));
@@ -496,7 +532,7 @@ test('the push tool pulls the jet by a spring at the grabbed point, drawn as an 
   assert.ok(det.grab.target[1] > det.grab.point[1] + 1, `pulled up: ${det.grab.point} to ${det.grab.target}`);
   assert.ok(det.velocity[1] > 0.01, `the spring lifts the jet: vy ${det.velocity[1]}`);
   await page.waitForFunction(() => window.mover.grabDrawn());
-  await page.waitForTimeout(100);
+  await redrawn(); // with the arrow
   await shot('drive-push.png');
   const during = await cyan();
   assert.ok(during > before + 30, `${during} pixels of the spring's arrow, ${before} before`);
@@ -518,7 +554,7 @@ test('the kinematic mode from the panel: the velocities set directly, the forces
   await row('linear velocity').locator('input').fill('100 0 0');
   await row('angular velocity').locator('input').fill('0 0 0');
   await page.locator('#drive-panel button', { hasText: 'set the velocities' }).click();
-  await page.waitForTimeout(200);
+  await handled(); // the kinematic mode and the velocities, before the steps
   await page.evaluate(() => window.mover.drive.step(10));
   await waitStep(() => window.mover.store.state.step === 10);
   const s = await state();
@@ -527,7 +563,7 @@ test('the kinematic mode from the panel: the velocities set directly, the forces
   assert.deepEqual(s.velocity, [100, 0, 0]);
   assert.match(await page.evaluate(() => document.getElementById('hud').innerText), /kinematic/);
   await row('kinematic (forces off)').locator('input').uncheck();
-  await page.waitForTimeout(200);
+  await handled();
   await resetDrive();
 });
 
@@ -537,7 +573,12 @@ test('the timeline scrubs the recorded run and replays it', async () => {
   await page.evaluate(() => window.mover.drive.step(100));
   await waitStep(() => window.mover.store.state.step === 100);
   await page.keyboard.up('ArrowDown');
-  await page.waitForTimeout(600); // the stick springs back
+  // The stick springs back: to neutral, and that sent (the recording's last input).
+  await page.waitForFunction(() => {
+    const i = window.mover.input, c = i.controls.findIndex((x) => x.name === 'stick');
+    return i.desired[c][5] === i.controls[c].neutral[5] && i.sent[c][5] === i.controls[c].neutral[5];
+  }, null, { timeout: 20000 });
+  await handled();
   const script = path.join(dir, 'timeline.offdrive');
   writeFileSync(script, (await page.evaluate(() => window.mover.drive.exportAs('script', 1))).text);
   const recorded = rows(offc(['sim', '--script', script, '--every', '1', jet]), 0.01);
@@ -628,7 +669,7 @@ test('an explosion on the breakable cube breaks a polygon and draws its shards',
   await page.waitForFunction(() => window.mover.shardsDrawn() > 0);
   const shards = await page.evaluate(() => window.mover.shardsDrawn());
   assert.equal(shards, report.shards_made);
-  await page.waitForTimeout(200);
+  await redrawn(); // with the shards
   await shot('drive-explosion.png');
   const n = await shardPixels();
   assert.ok(n > before + 100, `${n} pixels of the shards' colour after the explosion, ${before} before`);
