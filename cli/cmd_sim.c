@@ -170,9 +170,16 @@ const char cmd_sim_usage[] =
     "An object whose state becomes non-finite is frozen at its last finite state: stderr\n"
     "says when, and it is sampled as it stands.\n"
     "\n"
+    "SIGINT (Ctrl-C) or SIGTERM, once the run has begun, stops it after the step under way:\n"
+    "that step's sample is printed, the output ends whole (a JSON document is closed, with\n"
+    "\"stopped\": the signal, the step and its time), the --contacts file is closed with the\n"
+    "events so far, and a line on stderr says where it stopped.  A second one of the kind ends\n"
+    "offc at once, as without.\n"
+    "\n"
     "Exit status: 0 the run completed, 1 a file has errors, its global forces conflict with\n"
     "another file's, or an object froze, 2 a usage error (an output past --max-output too) or\n"
-    "a file that could not be read.\n";
+    "a file that could not be read or written, 130 (SIGINT) or 143 (SIGTERM) a run stopped by\n"
+    "that signal (over 1; 2 wins over it).\n";
 #pragma GCC diagnostic pop
 
 static const char *const option_names[] = {"--duration",

@@ -760,6 +760,9 @@ static void test_help(void **state) {
     assert_int_equal(TCLI_RUN(NULL, &out, &err, "help", "sim"), 0);
     assert_memory_equal(out, "usage: offc sim [options] FILE...\n", 34);
     assert_non_null(strstr(out, "vx vy vz (m/s, world frame), wx wy wz (rad/s,\nobject frame)"));
+    assert_non_null(strstr(out,
+                           "a file that could not be read or written, 130 (SIGINT) or 143 (SIGTERM) a run "
+                           "stopped by\nthat signal (over 1; 2 wins over it).\n"));
     free(out), free(err);
     assert_int_equal(TCLI_RUN(NULL, &out, &err, "sim", "--dt", "5", "--help"), 0);
     assert_memory_equal(out, "usage: offc sim", 15);
