@@ -74,6 +74,15 @@ async function redrawn() {
   const n = await page.evaluate(() => { window.mover.setView({}); return window.mover.rendered(); });
   await page.waitForFunction((k) => window.mover.rendered() > k, n, { timeout: 20000 });
 }
+// A released stick springs back at animation frames: until it is at neutral, that sent, and
+// the server has it (so the spring-back is recorded before whatever the test does next).
+async function stickSprungBack() {
+  await page.waitForFunction(() => {
+    const i = window.mover.input, c = i.controls.findIndex((x) => x.name === 'stick');
+    return i.desired[c][5] === i.controls[c].neutral[5] && i.sent[c][5] === i.controls[c].neutral[5];
+  }, null, { timeout: 20000 });
+  await handled();
+}
 const animationFrames = (n) => page.evaluate((k) => new Promise((resolve) => {
   const f = () => (--k <= 0 ? resolve() : requestAnimationFrame(f));
   requestAnimationFrame(f);
@@ -112,7 +121,11 @@ test('hold full throttle by the keyboard for two simulated seconds and pull the 
     return r && r[2] >= c.upper[5];
   });
   await page.keyboard.up('ArrowDown');
-  await waitStep(() => window.mover.store.state.step >= 320);
+  // Sprung back, then at least a step more: a move recorded at the drive's last step would be
+  // one that never acts, which the script refuses.
+  await stickSprungBack();
+  const sprung = await page.evaluate(() => window.mover.store.state.step);
+  await waitStep((k) => window.mover.store.state.step >= Math.max(320, k + 1), sprung);
   await page.keyboard.up('KeyW');
   await page.evaluate(() => window.mover.drive.pause());
   await waitStep(() => !window.mover.store.state.playing);
@@ -573,12 +586,7 @@ test('the timeline scrubs the recorded run and replays it', async () => {
   await page.evaluate(() => window.mover.drive.step(100));
   await waitStep(() => window.mover.store.state.step === 100);
   await page.keyboard.up('ArrowDown');
-  // The stick springs back: to neutral, and that sent (the recording's last input).
-  await page.waitForFunction(() => {
-    const i = window.mover.input, c = i.controls.findIndex((x) => x.name === 'stick');
-    return i.desired[c][5] === i.controls[c].neutral[5] && i.sent[c][5] === i.controls[c].neutral[5];
-  }, null, { timeout: 20000 });
-  await handled();
+  await stickSprungBack(); // paused: the recording's last input, at step 100
   const script = path.join(dir, 'timeline.offdrive');
   writeFileSync(script, (await page.evaluate(() => window.mover.drive.exportAs('script', 1))).text);
   const recorded = rows(offc(['sim', '--script', script, '--every', '1', jet]), 0.01);
