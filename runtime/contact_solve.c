@@ -1019,11 +1019,16 @@ static double sep_now(const rt_solver *s, const spoint *p) {
 
 /* A buffer and its spare swapped, with their capacities (cap_a and cap_b NULL for none): what
  * was copied into the spare, in a new order, becomes the buffer, and the old buffer the spare
- * the next copy goes into. */
-static void swap_buffers(void **a, void **b, size_t *cap_a, size_t *cap_b) {
-    void *t = *a;
-    *a = *b;
-    *b = t;
+ * the next copy goes into.  a and b point to two pointers of one type, swapped byte for byte
+ * (not through a void *, which would write them as another type). */
+_Static_assert(sizeof(uint32_t *) == sizeof(void *) && sizeof(spoint *) == sizeof(void *) &&
+                   sizeof(sbody *) == sizeof(void *) && sizeof(sbcold *) == sizeof(void *),
+               "swap_buffers swaps pointers of sizeof(void *) bytes");
+static void swap_buffers(void *a, void *b, size_t *cap_a, size_t *cap_b) {
+    unsigned char t[sizeof(void *)];
+    memcpy(t, a, sizeof t);
+    memcpy(a, b, sizeof t);
+    memcpy(b, t, sizeof t);
     if (!cap_a) return;
     size_t c = *cap_a;
     *cap_a = *cap_b;
@@ -1069,7 +1074,7 @@ static void order_manifolds(rt_solver *s, const npsoff_env *env, const rt_contac
             while (j < hi)
                 s->order2[o++] = s->order[j++];
         }
-        swap_buffers((void **)&s->order, (void **)&s->order2, NULL, NULL);
+        swap_buffers(&s->order, &s->order2, NULL, NULL);
     }
 }
 
@@ -1091,7 +1096,7 @@ static void sweep_order(rt_solver *s) {
         }
         at += c;
     }
-    swap_buffers((void **)&s->p, (void **)&s->p2, &s->pcap, &s->p2_cap);
+    swap_buffers(&s->p, &s->p2, &s->pcap, &s->p2_cap);
 }
 
 /* The bodies renumbered in the order the sweeps first visit them (then the others, in their
@@ -1117,8 +1122,8 @@ static void body_order(rt_solver *s, rt_contact_world *cw) {
         memcpy(&s->b2[map[i]], &s->b[i], sizeof *s->b);
         s->bc2[map[i]] = s->bc[i];
     }
-    swap_buffers((void **)&s->b, (void **)&s->b2, &s->b_cap, &s->b2_cap);
-    swap_buffers((void **)&s->bc, (void **)&s->bc2, &s->bc_cap, &s->bc2_cap);
+    swap_buffers(&s->b, &s->b2, &s->b_cap, &s->b2_cap);
+    swap_buffers(&s->bc, &s->bc2, &s->bc_cap, &s->bc2_cap);
     for (size_t q = 0; q < s->np; q++) {
         spoint *p = &s->p[q];
         if (p->ia != RT_NONE) p->ia = map[p->ia];
