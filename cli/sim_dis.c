@@ -328,8 +328,7 @@ int sim_dis_step(sim_dis *d, npsoff_env *env, double t) {
         double due = mono_seconds(&d->start) + t;
         struct timespec ts = {(time_t)floor(due), (long)((due - floor(due)) * 1e9)};
         /* A SIGINT or SIGTERM (sim_stop.c) ends the wait: the run stops after this step. */
-        while (clock_nanosleep(CLOCK_MONOTONIC, TIMER_ABSTIME, &ts, NULL) == EINTR && !sim_stop_signal()) {
-        }
+        sim_stop_sleep_until(&ts);
     }
     npsoff_dis_poll_report r;
     npsoff_status st = npsoff_dis_session_poll(d->session, env, t, on_reject, d, &r);

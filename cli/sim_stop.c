@@ -9,6 +9,8 @@
 #include <signal.h>
 #include <stdbool.h>
 #include <string.h>
+#include <sys/select.h>
+#include <time.h>
 
 static const int stops[] = {SIGINT, SIGTERM};
 #define NSTOPS (sizeof stops / sizeof stops[0])
@@ -36,6 +38,33 @@ void sim_stop_arm(void) {
 }
 
 int sim_stop_signal(void) { return noted; }
+
+static sigset_t stop_set(void) {
+    sigset_t set;
+    sigemptyset(&set);
+    for (size_t i = 0; i < NSTOPS; i++)
+        sigaddset(&set, stops[i]);
+    return set;
+}
+
+void sim_stop_sleep_until(const struct timespec *due) {
+    sigset_t held = stop_set(), old;
+    sigprocmask(SIG_BLOCK, &held, &old);
+    while (!noted) {
+        struct timespec now, left;
+        clock_gettime(CLOCK_MONOTONIC, &now);
+        left.tv_sec = due->tv_sec - now.tv_sec;
+        left.tv_nsec = due->tv_nsec - now.tv_nsec;
+        if (left.tv_nsec < 0) {
+            left.tv_nsec += 1000000000L;
+            left.tv_sec--;
+        }
+        if (left.tv_sec < 0 || (left.tv_sec == 0 && left.tv_nsec == 0)) break;
+        /* The old mask inside the wait: a signal held since the note was read ends it at once. */
+        pselect(0, NULL, NULL, NULL, &left, &old);
+    }
+    sigprocmask(SIG_SETMASK, &old, NULL);
+}
 
 void sim_stop_disarm(void) {
     for (size_t i = 0; i < NSTOPS; i++)

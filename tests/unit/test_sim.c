@@ -1521,12 +1521,39 @@ static void test_contact_usage(void **state) {
 
 /* ---- stopped by a signal ---- */
 
-/* Starts offc with argv, its stdout and stderr in scratch files; once its stdout has at least
- * `bytes` (so the run is inside its loop, stdout buffered), sends `sig` (and first SIGTERM,
- * which the child ignores, with ignore_term); returns the exit status, which must be a normal
- * exit, with stdout and stderr in *out and *err.  A run that never writes that much fails. */
-static int sim_signalled(int sig, bool ignore_term, off_t bytes, char **out, char **err,
-                         const char *const *argv) {
+/* How sim_signalled stops a run: the signal, one the child starts ignoring (0: none, else
+ * sent first), and when: once stdout has `bytes` (so the run is inside its loop, stdout
+ * buffered), or once stderr has `ready` when it is not NULL.  `seconds` is set to the wall
+ * time from the signal to the exit. */
+typedef struct stop_plan {
+    int sig, ignored;
+    off_t bytes;
+    const char *ready;
+    double seconds;
+} stop_plan;
+
+static double wall_seconds(void) {
+    struct timespec t;
+    clock_gettime(CLOCK_MONOTONIC, &t);
+    return (double)t.tv_sec + 1e-9 * (double)t.tv_nsec;
+}
+
+/* Whether the run has got as far as the plan waits for. */
+static bool run_ready(const stop_plan *plan, const char *out_path, const char *err_path) {
+    if (!plan->ready) {
+        struct stat st;
+        return stat(out_path, &st) == 0 && st.st_size >= plan->bytes;
+    }
+    char *err = tu_read_file(err_path, NULL);
+    bool ready = err && strstr(err, plan->ready);
+    free(err);
+    return ready;
+}
+
+/* Starts offc with argv, its stdout and stderr in scratch files, stops it as the plan says,
+ * and returns the exit status, which must be a normal exit, with stdout and stderr in *out and
+ * *err.  A run that never gets that far (a minute), or ends first, fails the test. */
+static int sim_signalled(stop_plan *plan, char **out, char **err, const char *const *argv) {
     const char *args[32];
     int n = 0;
     args[n++] = tcli_offc;
@@ -1539,24 +1566,24 @@ static int sim_signalled(int sig, bool ignore_term, off_t bytes, char **out, cha
     int fo = open(out_path, O_WRONLY | O_CREAT | O_TRUNC, 0600),
         fe = open(err_path, O_WRONLY | O_CREAT | O_TRUNC, 0600);
     assert_true(fo >= 0 && fe >= 0);
-    pid_t pid = spawn_offc(fo, fe, ignore_term ? SIGTERM : 0, args);
+    pid_t pid = spawn_offc(fo, fe, plan->ignored, args);
     close(fo);
     close(fe);
-    struct stat st;
     const struct timespec tick = {0, 5 * 1000 * 1000};
-    for (int waited = 0; stat(out_path, &st) == 0 && st.st_size < bytes; waited++) {
+    for (int waited = 0; !run_ready(plan, out_path, err_path); waited++) {
         if (waited == 12000 || waitpid(pid, NULL, WNOHANG) == pid) { /* a minute, or it ended */
             kill(pid, SIGKILL);
             waitpid(pid, NULL, 0);
-            fail_msg("offc sim wrote %lld bytes, not %lld, before it was stopped", (long long)st.st_size,
-                     (long long)bytes);
+            fail_msg("offc sim did not get as far as the test waits for before it was stopped");
         }
         nanosleep(&tick, NULL);
     }
-    if (ignore_term) assert_int_equal(kill(pid, SIGTERM), 0);
-    assert_int_equal(kill(pid, sig), 0);
+    if (plan->ignored) assert_int_equal(kill(pid, plan->ignored), 0);
+    double t0 = wall_seconds();
+    assert_int_equal(kill(pid, plan->sig), 0);
     int status;
     assert_int_equal(waitpid(pid, &status, 0), pid);
+    plan->seconds = wall_seconds() - t0;
     if (!WIFEXITED(status))
         fail_msg("offc sim did not exit: signal %d", WIFSIGNALED(status) ? WTERMSIG(status) : 0);
     *out = tu_read_file(out_path, NULL);
@@ -1614,8 +1641,9 @@ static void test_sigterm_stops_csv(void **state) {
     const char *ball = tcli_spit("ball.off", ball_off);
     char opt[512], *out, *err, t[64];
     snprintf(opt, sizeof opt, "--contacts=%s", at("ev.csv"));
+    stop_plan plan = {SIGTERM, 0, 16384, NULL, 0};
     int rc =
-        sim_signalled(SIGTERM, false, 16384, &out, &err,
+        sim_signalled(&plan, &out, &err,
                       (const char *const[]){"sim", ball, "--ground", "--dt", "0.001", "--duration", "100000",
                                             "--every", "7", "--max-output", "none", opt, NULL});
     assert_int_equal(rc, 143);
@@ -1658,7 +1686,8 @@ static void test_sigint_stops_json(void **state) {
     (void)state;
     const char *box = tcli_spit("box.off", box_off);
     char *out, *err, t[64], want[256];
-    int rc = sim_signalled(SIGINT, true, 16384, &out, &err,
+    stop_plan plan = {SIGINT, SIGTERM, 16384, NULL, 0};
+    int rc = sim_signalled(&plan, &out, &err,
                            (const char *const[]){"sim", box, "--format=json", "--duration", "1000000",
                                                  "--every", "3", "--max-output", "none", NULL});
     assert_int_equal(rc, 130);
@@ -1672,6 +1701,27 @@ static void test_sigint_stops_json(void **state) {
     assert_int_equal(count_text(out, "\n{\"t\":"), 1 + k / 3 + (k % 3 != 0)); /* the samples */
     snprintf(want, sizeof want, "\n{\"t\":%s,\"object\":\"box\",", t);
     assert_non_null(strstr(out, want));
+    free(out), free(err);
+}
+
+/* A --realtime run waits for the wall clock at each step: SIGTERM cuts the wait short, so a
+ * run of 5 s steps stops at once (after step 0 or 1), not when its step is due. */
+static void test_sigterm_stops_realtime(void **state) {
+    (void)state;
+    const char *box = tcli_spit("box.off", box_off);
+    char *out, *err;
+    stop_plan plan = {SIGTERM, 0, 0, "offc: dis: t=0 is ", 0};
+    int rc = sim_signalled(&plan, &out, &err,
+                           (const char *const[]){"sim", box, "--dt", "5", "--duration", "1000", "--every",
+                                                 "1", "--dis", "127.0.0.1:9", "--realtime", NULL});
+    assert_int_equal(rc, 143);
+    if (!(plan.seconds < 4)) fail_msg("stopped %.3f s after SIGTERM: it waited for the step", plan.seconds);
+    const char *line = strstr(err, "\noffc: stopped by SIGTERM after step ");
+    assert_non_null(line);
+    unsigned long long k;
+    assert_int_equal(sscanf(line, "\noffc: stopped by SIGTERM after step %llu of 200,", &k), 1);
+    assert_true(k <= 1);
+    assert_int_equal(count_lines(out), 1 + 1 + k); /* the header, t=0 and the step it stopped after */
     free(out), free(err);
 }
 
@@ -1708,6 +1758,7 @@ int main(int argc, char **argv) {
         T(test_car_drives_and_stops),
         T(test_sigterm_stops_csv),
         T(test_sigint_stops_json),
+        T(test_sigterm_stops_realtime),
     };
 #undef T
     return cmocka_run_group_tests_name("sim", tests, NULL, NULL);
