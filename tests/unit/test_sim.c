@@ -1,7 +1,8 @@
 /* test_sim.c - `offc sim`, run as a user runs it: the CSV header and row counts, free fall
  * against the closed form for each integrator, JSON carrying the same numbers as CSV, --set on
  * the jet's forces (F/m), --gravity replacing a file's gravity, .offb input printing exactly
- * what its text prints, frozen objects, and every usage error with its exact message. */
+ * what its text prints, frozen objects, every usage error with its exact message, and runs
+ * stopped by SIGTERM and SIGINT (exit 143 and 130, the output whole up to the step). */
 #define _GNU_SOURCE
 #include "testutil.h"
 #include "testcli.h"
