@@ -429,16 +429,19 @@ __attribute__((target("avx2"))) static void chunk_keys_avx2(float in[6][CHUNK], 
 #endif
 
 #if BROAD_SIMD
-/* Boxes k .. k + 7 of a chunk as stays, when all eight are: their keys unchanged (okey: the
+/* The leading boxes of k .. k + 7 of a chunk that are stays: their keys unchanged (okey: the
  * last call's, from box k's position on), each after the one before and the first after the
- * last stay; then written at position ns of the stays' arrays, and last and prev are the last
- * two.  Else false, having written nothing (the order pass takes them one at a time). */
-__attribute__((target("avx512f,avx512vl"))) static bool
+ * last stay.  All eight lanes are written at position ns of the stays' arrays (those past the
+ * stays are written over later or never read), last and prev become the last two stays, and
+ * the count (0 to 8) is returned: the box after them goes one at a time, as before them the
+ * order pass would have taken each of them, to the same result. */
+__attribute__((target("avx512f,avx512vl,bmi"))) static unsigned
 stays8_avx512(float in[6][CHUNK], const uint64_t *keys, const uint32_t *ids, const uint8_t *mov, size_t k,
               const uint64_t *okey, tag *last, tag *prev, float *const f[6], uint32_t *sid, uint8_t *smv,
               uint64_t *skey, size_t ns) {
     const __m512i kk = _mm512_loadu_si512((const void *)(keys + k));
-    if (_mm512_cmpneq_epu64_mask(kk, _mm512_loadu_si512((const void *)okey))) return false;
+    const __mmask8 same = _mm512_cmpeq_epu64_mask(kk, _mm512_loadu_si512((const void *)okey));
+    if (!(same & 1)) return 0;
     /* the tags' low halves: ordered(lx) << 32 | index */
     const __m256i u = _mm256_castps_si256(_mm256_loadu_ps(&in[0][k]));
     const __m256i ord =
@@ -451,7 +454,8 @@ stays8_avx512(float in[6][CHUNK], const uint64_t *keys, const uint32_t *ids, con
                   lp = _mm512_alignr_epi64(lo, _mm512_set1_epi64((long long)last->lo), 7);
     const __mmask8 after = (__mmask8)(_mm512_cmpgt_epu64_mask(kk, hp) |
                                       (_mm512_cmpeq_epu64_mask(kk, hp) & _mm512_cmpgt_epu64_mask(lo, lp)));
-    if (after != 0xff) return false;
+    const unsigned got = (unsigned)__builtin_ctz(~(unsigned)(same & after)); /* 8 when all are */
+    if (!got) return 0;
     for (int c = 0; c < 6; c++)
         _mm256_storeu_ps(f[c] + ns, _mm256_loadu_ps(&in[c][k]));
     _mm256_storeu_si256((void *)(sid + ns), vid);
@@ -460,22 +464,25 @@ stays8_avx512(float in[6][CHUNK], const uint64_t *keys, const uint32_t *ids, con
     _mm512_storeu_si512((void *)(skey + ns), kk);
     uint64_t l[8];
     _mm512_storeu_si512((void *)l, lo);
-    prev->hi = keys[k + 6], prev->lo = l[6];
-    last->hi = keys[k + 7], last->lo = l[7];
-    return true;
+    if (got > 1)
+        prev->hi = keys[k + got - 2], prev->lo = l[got - 2];
+    else
+        *prev = *last;
+    last->hi = keys[k + got - 1], last->lo = l[got - 1];
+    return got;
 }
 #endif
 
 #if BROAD_SIMD
 /* stays8_avx512 in AVX2, four boxes at a time (unsigned 64-bit order: the sign bits flipped). */
-__attribute__((target("avx2"))) static bool stays4_avx2(float in[6][CHUNK], const uint64_t *keys,
-                                                        const uint32_t *ids, const uint8_t *mov, size_t k,
-                                                        const uint64_t *okey, tag *last, tag *prev,
-                                                        float *const f[6], uint32_t *sid, uint8_t *smv,
-                                                        uint64_t *skey, size_t ns) {
+__attribute__((target("avx2,bmi"))) static unsigned stays4_avx2(float in[6][CHUNK], const uint64_t *keys,
+                                                                const uint32_t *ids, const uint8_t *mov,
+                                                                size_t k, const uint64_t *okey, tag *last,
+                                                                tag *prev, float *const f[6], uint32_t *sid,
+                                                                uint8_t *smv, uint64_t *skey, size_t ns) {
     const __m256i kk = _mm256_loadu_si256((const void *)(keys + k));
-    if (_mm256_movemask_epi8(_mm256_cmpeq_epi64(kk, _mm256_loadu_si256((const void *)okey))) != -1)
-        return false;
+    const __m256i same = _mm256_cmpeq_epi64(kk, _mm256_loadu_si256((const void *)okey));
+    if (!(_mm256_movemask_pd(_mm256_castsi256_pd(same)) & 1)) return 0;
     const __m128i u = _mm_castps_si128(_mm_loadu_ps(&in[0][k]));
     const __m128i ord =
         _mm_xor_si128(u, _mm_or_si128(_mm_srai_epi32(u, 31), _mm_set1_epi32((int)0x80000000u)));
@@ -492,7 +499,9 @@ __attribute__((target("avx2"))) static bool stays4_avx2(float in[6][CHUNK], cons
         _mm256_cmpgt_epi64(_mm256_xor_si256(kk, sign), _mm256_xor_si256(hp, sign)),
         _mm256_and_si256(_mm256_cmpeq_epi64(kk, hp),
                          _mm256_cmpgt_epi64(_mm256_xor_si256(lo, sign), _mm256_xor_si256(lp, sign))));
-    if (_mm256_movemask_epi8(after) != -1) return false;
+    const unsigned good = (unsigned)_mm256_movemask_pd(_mm256_castsi256_pd(_mm256_and_si256(same, after)));
+    const unsigned got = (unsigned)__builtin_ctz(~good); /* 4 when all are */
+    if (!got) return 0;
     for (int c = 0; c < 6; c++)
         _mm_storeu_ps(f[c] + ns, _mm_loadu_ps(&in[c][k]));
     _mm_storeu_si128((void *)(sid + ns), vid);
@@ -501,9 +510,12 @@ __attribute__((target("avx2"))) static bool stays4_avx2(float in[6][CHUNK], cons
     _mm256_storeu_si256((void *)(skey + ns), kk);
     uint64_t l[4];
     _mm256_storeu_si256((void *)l, lo);
-    prev->hi = keys[k + 2], prev->lo = l[2];
-    last->hi = keys[k + 3], last->lo = l[3];
-    return true;
+    if (got > 1)
+        prev->hi = keys[k + got - 2], prev->lo = l[got - 2];
+    else
+        *prev = *last;
+    last->hi = keys[k + got - 1], last->lo = l[got - 1];
+    return got;
 }
 #endif
 
@@ -600,21 +612,28 @@ static void order_part(const job *j, unsigned p) {
             chunk_keys_scalar(in, keys, cn);
         for (size_t k = 0; k < cn; k++) {
 #if BROAD_SIMD
-            if (vkeys && !rebuild && ns && !(k & 7) && k + 8 <= cn &&
-                stays8_avx512(in, keys, ids, mov, k, okey + c0 + k, &last, &prev, fs, sid, smv, skey, ns)) {
-                for (size_t q = k; q < k + 8; q++)
-                    hist[keys[q] >> 56]++;
-                ns += 8;
-                k += 7;
-                continue;
-            }
-            if (vstays4 && !rebuild && ns && !(k & 3) && k + 4 <= cn &&
-                stays4_avx2(in, keys, ids, mov, k, okey + c0 + k, &last, &prev, fs, sid, smv, skey, ns)) {
-                for (size_t q = k; q < k + 4; q++)
-                    hist[keys[q] >> 56]++;
-                ns += 4;
-                k += 3;
-                continue;
+            /* The leading stays of the next eight (four) boxes at once; the first box that is
+             * not one goes one at a time below, and the blocks go on from the box after it. */
+            const unsigned w = vkeys ? 8 : vstays4 ? 4 : 0;
+            if (w && !rebuild && ns && k + w <= cn) {
+                const unsigned got = vkeys ? stays8_avx512(in, keys, ids, mov, k, okey + c0 + k, &last, &prev,
+                                                           fs, sid, smv, skey, ns)
+                                           : stays4_avx2(in, keys, ids, mov, k, okey + c0 + k, &last, &prev,
+                                                         fs, sid, smv, skey, ns);
+                if (got) {
+                    /* the stays' keys ascend, so the first and the last of one level are all of it */
+                    if (keys[k] >> 56 == keys[k + got - 1] >> 56)
+                        hist[keys[k] >> 56] += got;
+                    else
+                        for (size_t q = k; q < k + got; q++)
+                            hist[keys[q] >> 56]++;
+                    ns += got;
+                    k += got;
+                    if (got == w) {
+                        k--;
+                        continue;
+                    }
+                }
             }
 #endif
             rec r;
