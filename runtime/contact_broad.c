@@ -90,6 +90,7 @@ struct rt_broad {
     uint32_t *id;
     uint8_t *mv;
     uint64_t *key;
+    uint8_t *kmv; /* the last call's moving flags, by index (unchanged: mv is this call's too) */
     /* this call's stays, structure of arrays as the sorted ones (per part, from the part's first
      * position), and its movers (likewise) */
     float *sf[6];
@@ -138,7 +139,7 @@ npsoff_status rt_broad_new(rt_broad **out) {
 static void free_boxes(rt_broad *bp) {
     void *p[] = {bp->lx,  bp->hx,    bp->ly,    bp->hy,    bp->lz,    bp->hz,    bp->id,    bp->mv,
                  bp->key, bp->sf[0], bp->sf[1], bp->sf[2], bp->sf[3], bp->sf[4], bp->sf[5], bp->sid,
-                 bp->smv, bp->skey,  bp->M,     bp->t,     bp->t2,    bp->slot,  bp->slot2};
+                 bp->smv, bp->skey,  bp->M,     bp->t,     bp->t2,    bp->slot,  bp->slot2, bp->kmv};
     for (size_t i = 0; i < sizeof p / sizeof p[0]; i++)
         common_free(p[i]);
 }
@@ -211,12 +212,13 @@ static npsoff_status reserve(rt_broad *bp, size_t n) {
     for (int k = 0; k < 6; k++)
         nb.sf[k] = big(cap, sizeof(float));
     nb.sid = big(cap, sizeof(uint32_t)), nb.smv = big(cap, 1), nb.skey = big(cap, sizeof(uint64_t));
+    nb.kmv = big(cap, 1);
     nb.M = big(cap, sizeof(rec)), nb.t = big(cap, sizeof(tag));
     nb.t2 = big(cap, sizeof(tag)), nb.slot = big(cap, sizeof(uint32_t)),
     nb.slot2 = big(cap, sizeof(uint32_t));
     if (!nb.lx || !nb.hx || !nb.ly || !nb.hy || !nb.lz || !nb.hz || !nb.id || !nb.mv || !nb.key ||
         !nb.sf[0] || !nb.sf[1] || !nb.sf[2] || !nb.sf[3] || !nb.sf[4] || !nb.sf[5] || !nb.sid || !nb.smv ||
-        !nb.skey || !nb.M || !nb.t || !nb.t2 || !nb.slot || !nb.slot2) {
+        !nb.skey || !nb.M || !nb.t || !nb.t2 || !nb.slot || !nb.slot2 || !nb.kmv) {
         free_boxes(&nb);
         return NPSOFF_ERR_NOMEM;
     }
@@ -528,7 +530,8 @@ typedef struct job {
     size_t n;
     unsigned nparts;
     bool rebuild;
-    atomic_uint next;                           /* the next part to take */
+    bool same_moving; /* the moving flags are the last call's: read them from its order */
+    atomic_uint next; /* the next part to take */
     void (*part)(const struct job *, unsigned); /* what run_parts does to each */
 } job;
 
@@ -572,7 +575,8 @@ static void order_part(const job *j, unsigned p) {
     const uint64_t *restrict okey = bp->key;
     const float(*box)[6] = j->box;
     const uint8_t *moving = j->moving;
-    const bool rebuild = j->rebuild;
+    const bool rebuild = j->rebuild, same_moving = j->same_moving;
+    const uint8_t *restrict omv = bp->mv; /* the last call's flags in its order (the merge rewrites it) */
     const int ax[3] = {bp->axis[0], bp->axis[1], bp->axis[2]};
     size_t ns = 0, nm = 0;
     size_t hist[NBEXP] = {0};
@@ -592,7 +596,7 @@ static void order_part(const job *j, unsigned p) {
             for (size_t k = c0 + CHUNK; k < c0 + 2 * CHUNK && k < e; k++) {
                 __builtin_prefetch(&box[id[k]][0]);
                 __builtin_prefetch(&box[id[k]][5]);
-                __builtin_prefetch(&moving[id[k]]);
+                if (!same_moving) __builtin_prefetch(&moving[id[k]]);
             }
         for (size_t k = 0; k < cn; k++) {
             uint32_t i = rebuild ? (uint32_t)(c0 + k) : id[c0 + k];
@@ -600,7 +604,7 @@ static void order_part(const job *j, unsigned p) {
             ids[k] = i;
             in[0][k] = b[ax[0]], in[1][k] = b[ax[0] + 3], in[2][k] = b[ax[1]];
             in[3][k] = b[ax[1] + 3], in[4][k] = b[ax[2]], in[5][k] = b[ax[2] + 3];
-            mov[k] = moving[i];
+            mov[k] = same_moving ? omv[c0 + k] : moving[i];
         }
 #if BROAD_SIMD
         if (vkeys)
@@ -740,10 +744,15 @@ static void merge_part(const job *j, unsigned p) {
     const size_t base = part_start(j->n, p, j->nparts) + bp->sfirst[p];
     const size_t ns = part_start(j->n, p, j->nparts) + bp->ns[p] - base;
     size_t a = 0, at = bp->out_at[p];
+    const uint64_t *sk = bp->skey + base;
     for (size_t m = bp->mb[p]; m < bp->mb[p + 1]; m++) {
         const tag tm = bp->t[m];
         const size_t a0 = a;
-        while (a < ns && tag_lt(stay_tag(bp, base + a), tm))
+        /* the stays before the mover: those of a lower key, then those of its key whose low x
+         * and index come first (the stays are in tag order; most differ in the key alone) */
+        while (a < ns && sk[a] < tm.hi)
+            a++;
+        while (a < ns && sk[a] == tm.hi && tag_lt(stay_tag(bp, base + a), tm))
             a++;
         copy_stays(bp, base + a0, at, a - a0);
         at += a - a0;
@@ -1219,6 +1228,10 @@ npsoff_status rt_broad_find(rt_broad *bp, const float (*box)[6], const uint8_t *
     job j = {.bp = bp, .box = box, .moving = moving, .n = n, .nparts = n >= 4096 ? PARTS : 1};
     j.rebuild = bp->n != n;
     if (j.rebuild) choose_axes(bp, box, n);
+    /* Flags that did not change are read in the last call's order (in memory order, from the
+     * sorted array) instead of one random byte a box. */
+    j.same_moving = !j.rebuild && n && !memcmp(moving, bp->kmv, n);
+    if (!j.same_moving && n) memcpy(bp->kmv, moving, n);
     bp->n = 0; /* until this call's order is complete */
     /* Pass 1: stays and movers. */
     run_parts(pool, &j, order_part);

@@ -1725,6 +1725,46 @@ static void test_broadphase_dense(void **state) {
     free(c);
 }
 
+/* Moving flags that change between calls with the same boxes: a call whose flags are the last
+ * call's reads them in the last call's order (the broadphase keeps a copy to tell), one whose
+ * flags changed reads each box's own.  3,000 boxes at a pile's density, all moving a little
+ * every call; every third call a seventh of them change their flag (some back to what they
+ * were), and the pairs (one of the two moving) are brute force's and the other sweeps'. */
+static broad_fixture moving_flags_sizes = {.n = 3000, .npairs = 2000000};
+static void test_broadphase_moving_flags(void **state) {
+    broad_fixture *f = *state;
+    enum { N = 3000, CALLS = 12 };
+    double(*c)[3] = malloc(N * sizeof *c);
+    uint8_t *mv = f->mv;
+    assert_non_null(c);
+    uint64_t r = 0xf1a95;
+    for (size_t i = 0; i < N; i++) {
+        c[i][0] = bp_uniform(&r, -6, 6);
+        c[i][1] = bp_uniform(&r, 0, 0.6);
+        c[i][2] = bp_uniform(&r, -3, 3);
+        mv[i] = (uint8_t)(i % 4 != 0);
+    }
+    size_t total = 0, still_pairs = 0;
+    for (int call = 0; call < CALLS; call++) {
+        if (call % 3 == 2)
+            for (size_t i = (size_t)call % 7; i < N; i += 7)
+                mv[i] = (uint8_t)!mv[i];
+        for (size_t i = 0; i < N; i++)
+            for (int k = 0; k < 3; k++) {
+                c[i][k] += bp_uniform(&r, -0.005, 0.005);
+                f->box[i][k] = (float)(c[i][k] - 0.1);
+                f->box[i][k + 3] = (float)(c[i][k] + 0.1);
+            }
+        size_t np = broad_compare(f, N, call);
+        total += np;
+        for (size_t i = 0; i < np; i++)
+            still_pairs += !mv[f->want[i].a] || !mv[f->want[i].b];
+    }
+    assert_true(total > 30000);
+    assert_true(still_pairs > 1000); /* pairs of a still box with a moving one, whose flags change */
+    free(c);
+}
+
 /* ---- events and queries ---- */
 
 /* Windows that begin with many boxes that can no longer reach the box being swept (their low x
@@ -1884,6 +1924,8 @@ int main(void) {
         cmocka_unit_test(test_static_move_allocates_nothing),
         cmocka_unit_test_prestate_setup_teardown(test_broadphase, broad_setup, broad_teardown, &broadphase_sizes),
         cmocka_unit_test_prestate_setup_teardown(test_broadphase_dense, broad_setup, broad_teardown, &dense_sizes),
+        cmocka_unit_test_prestate_setup_teardown(test_broadphase_moving_flags, broad_setup, broad_teardown,
+                                                 &moving_flags_sizes),
         cmocka_unit_test_prestate_setup_teardown(test_broadphase_stale_windows, broad_setup, broad_teardown, &stale_windows_sizes),
         cmocka_unit_test(test_broadphase_follows_env),
         cmocka_unit_test_prestate_setup_teardown(test_broadphase_teleport, broad_setup, broad_teardown, &teleport_sizes),
