@@ -744,15 +744,10 @@ static void merge_part(const job *j, unsigned p) {
     const size_t base = part_start(j->n, p, j->nparts) + bp->sfirst[p];
     const size_t ns = part_start(j->n, p, j->nparts) + bp->ns[p] - base;
     size_t a = 0, at = bp->out_at[p];
-    const uint64_t *sk = bp->skey + base;
     for (size_t m = bp->mb[p]; m < bp->mb[p + 1]; m++) {
         const tag tm = bp->t[m];
         const size_t a0 = a;
-        /* the stays before the mover: those of a lower key, then those of its key whose low x
-         * and index come first (the stays are in tag order; most differ in the key alone) */
-        while (a < ns && sk[a] < tm.hi)
-            a++;
-        while (a < ns && sk[a] == tm.hi && tag_lt(stay_tag(bp, base + a), tm))
+        while (a < ns && tag_lt(stay_tag(bp, base + a), tm))
             a++;
         copy_stays(bp, base + a0, at, a - a0);
         at += a - a0;
