@@ -604,8 +604,13 @@ static void order_part(const job *j, unsigned p) {
             ids[k] = i;
             in[0][k] = b[ax[0]], in[1][k] = b[ax[0] + 3], in[2][k] = b[ax[1]];
             in[3][k] = b[ax[1] + 3], in[4][k] = b[ax[2]], in[5][k] = b[ax[2] + 3];
-            mov[k] = same_moving ? omv[c0 + k] : moving[i];
         }
+        const uint8_t *movp = mov; /* the chunk's flags */
+        if (same_moving)
+            movp = omv + c0;
+        else
+            for (size_t k = 0; k < cn; k++)
+                mov[k] = moving[ids[k]];
 #if BROAD_SIMD
         if (vkeys)
             chunk_keys_avx512(in, keys, cn);
@@ -620,9 +625,9 @@ static void order_part(const job *j, unsigned p) {
              * not one goes one at a time below, and the blocks go on from the box after it. */
             const unsigned w = vkeys ? 8 : vstays4 ? 4 : 0;
             if (w && !rebuild && ns && k + w <= cn) {
-                const unsigned got = vkeys ? stays8_avx512(in, keys, ids, mov, k, okey + c0 + k, &last, &prev,
+                const unsigned got = vkeys ? stays8_avx512(in, keys, ids, movp, k, okey + c0 + k, &last, &prev,
                                                            fs, sid, smv, skey, ns)
-                                           : stays4_avx2(in, keys, ids, mov, k, okey + c0 + k, &last, &prev,
+                                           : stays4_avx2(in, keys, ids, movp, k, okey + c0 + k, &last, &prev,
                                                          fs, sid, smv, skey, ns);
                 if (got) {
                     /* the stays' keys ascend, so the first and the last of one level are all of it */
@@ -640,31 +645,33 @@ static void order_part(const job *j, unsigned p) {
                 }
             }
 #endif
-            rec r;
-            r.key = keys[k];
-            r.id = ids[k] | (mov[k] ? 0x80000000u : 0);
-            r.ox = ordered(in[0][k]);
-            for (int c = 0; c < 6; c++)
-                r.b[c] = in[c][k];
-            hist[r.key >> 56]++;
-            if (rebuild || r.key != okey[c0 + k]) {
-                M[nm++] = r;
+            /* One at a time: a mover's record is written field by field where it goes (built
+             * on the stack and copied whole, its loads waited for the stores just made). */
+            const uint64_t key = keys[k];
+            hist[key >> 56]++;
+            const tag t = {key, (uint64_t)ordered(in[0][k]) << 32 | ids[k]};
+            bool moves = rebuild || key != okey[c0 + k];
+            if (!moves && ns && tag_lt(t, last)) {
+                moves = ns < 2 || !tag_lt(prev, t);
+                if (!moves) {
+                    stay_rec(bp, s + --ns, &M[nm++]); /* the last stay alone was out of place */
+                    last = prev;
+                }
+            }
+            if (moves) {
+                rec *r = &M[nm++];
+                r->key = key;
+                r->id = ids[k] | (movp[k] ? 0x80000000u : 0);
+                r->ox = (uint32_t)(t.lo >> 32);
+                for (int c = 0; c < 6; c++)
+                    r->b[c] = in[c][k];
                 continue;
             }
-            const tag t = tag_of(&r);
-            if (ns && tag_lt(t, last)) {
-                if (ns < 2 || !tag_lt(prev, t)) {
-                    M[nm++] = r;
-                    continue;
-                }
-                stay_rec(bp, s + --ns, &M[nm++]); /* the last stay alone was out of place */
-                last = prev;
-            }
-            f0[ns] = r.b[0], f1[ns] = r.b[1], f2[ns] = r.b[2], f3[ns] = r.b[3], f4[ns] = r.b[4],
-            f5[ns] = r.b[5];
-            sid[ns] = r.id & 0x7fffffffu;
-            smv[ns] = (uint8_t)(r.id >> 31);
-            skey[ns] = r.key;
+            f0[ns] = in[0][k], f1[ns] = in[1][k], f2[ns] = in[2][k], f3[ns] = in[3][k], f4[ns] = in[4][k],
+            f5[ns] = in[5][k];
+            sid[ns] = ids[k];
+            smv[ns] = movp[k] ? 1 : 0;
+            skey[ns] = key;
             ns++;
             prev = last;
             last = t;
