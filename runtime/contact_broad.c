@@ -330,8 +330,8 @@ static void chunk_keys_scalar(float in[6][CHUNK], uint64_t *key, size_t cn) {
 #if BROAD_SIMD
 /* The same, eight boxes at a time in double precision (the same operations as box_key, so the
  * same keys), where all eight are bounded and not empty; any other eight go through chunk_key. */
-__attribute__((target("avx512f,avx512vl"))) static void chunk_keys_avx512(float in[6][CHUNK], uint64_t *key,
-                                                                          size_t cn) {
+__attribute__((target("avx512f,avx512vl"))) static inline void chunk_keys_avx512(float in[6][CHUNK],
+                                                                                 uint64_t *key, size_t cn) {
     const __m256 pinf = _mm256_set1_ps(INFINITY), ninf = _mm256_set1_ps(-INFINITY);
     const __m512i emin = _mm512_set1_epi64(EXP_MIN), emax = _mm512_set1_epi64(EXP_MAX),
                   k1022 = _mm512_set1_epi64(1022), k1023 = _mm512_set1_epi64(1023),
@@ -386,7 +386,8 @@ __attribute__((target("avx512f,avx512vl"))) static void chunk_keys_avx512(float 
 
 #if BROAD_SIMD
 /* The same in AVX2, four boxes at a time (AVX2 has no 64-bit min and max: compares and blends). */
-__attribute__((target("avx2"))) static void chunk_keys_avx2(float in[6][CHUNK], uint64_t *key, size_t cn) {
+__attribute__((target("avx2"))) static inline void chunk_keys_avx2(float in[6][CHUNK], uint64_t *key,
+                                                                   size_t cn) {
     const __m128 pinf = _mm_set1_ps(INFINITY), ninf = _mm_set1_ps(-INFINITY);
     const __m256i emin = _mm256_set1_epi64x(EXP_MIN), emax = _mm256_set1_epi64x(EXP_MAX),
                   k1022 = _mm256_set1_epi64x(1022), k1023 = _mm256_set1_epi64x(1023),
@@ -437,7 +438,7 @@ __attribute__((target("avx2"))) static void chunk_keys_avx2(float in[6][CHUNK], 
  * stays are written over later or never read), last and prev become the last two stays, and
  * the count (0 to 8) is returned: the box after them goes one at a time, as before them the
  * order pass would have taken each of them, to the same result. */
-__attribute__((target("avx512f,avx512vl,bmi"))) static unsigned
+__attribute__((target("avx512f,avx512vl,bmi"))) static inline unsigned
 stays8_avx512(float in[6][CHUNK], const uint64_t *keys, const uint32_t *ids, const uint8_t *mov, size_t k,
               const uint64_t *okey, tag *last, tag *prev, float *const f[6], uint32_t *sid, uint8_t *smv,
               uint64_t *skey, size_t ns) {
@@ -477,11 +478,10 @@ stays8_avx512(float in[6][CHUNK], const uint64_t *keys, const uint32_t *ids, con
 
 #if BROAD_SIMD
 /* stays8_avx512 in AVX2, four boxes at a time (unsigned 64-bit order: the sign bits flipped). */
-__attribute__((target("avx2,bmi"))) static unsigned stays4_avx2(float in[6][CHUNK], const uint64_t *keys,
-                                                                const uint32_t *ids, const uint8_t *mov,
-                                                                size_t k, const uint64_t *okey, tag *last,
-                                                                tag *prev, float *const f[6], uint32_t *sid,
-                                                                uint8_t *smv, uint64_t *skey, size_t ns) {
+__attribute__((target("avx2,bmi"))) static inline unsigned
+stays4_avx2(float in[6][CHUNK], const uint64_t *keys, const uint32_t *ids, const uint8_t *mov, size_t k,
+            const uint64_t *okey, tag *last, tag *prev, float *const f[6], uint32_t *sid, uint8_t *smv,
+            uint64_t *skey, size_t ns) {
     const __m256i kk = _mm256_loadu_si256((const void *)(keys + k));
     const __m256i same = _mm256_cmpeq_epi64(kk, _mm256_loadu_si256((const void *)okey));
     if (!(_mm256_movemask_pd(_mm256_castsi256_pd(same)) & 1)) return 0;
@@ -561,7 +561,7 @@ static inline size_t part_start(size_t n, unsigned p, unsigned nparts) {
  * arrays' layout), any other goes to the part's movers, as does the last stay when it alone is
  * out of place (a box that went forwards: the one before it comes before this box).  Counts
  * the levels. */
-static void order_part(const job *j, unsigned p) {
+ALWAYS void order_body(const job *j, unsigned p, sweep_kind kind) {
     rt_broad *bp = j->bp;
     const size_t s = part_start(j->n, p, j->nparts), e = part_start(j->n, p + 1, j->nparts);
     rec *restrict M = bp->M + s;
@@ -587,7 +587,7 @@ static void order_part(const job *j, unsigned p) {
     uint32_t ids[CHUNK];
     uint8_t mov[CHUNK];
 #if BROAD_SIMD
-    const bool vkeys = bp->sweep == SWEEP_AVX512, vstays4 = bp->sweep == SWEEP_AVX2;
+    const bool vkeys = kind == SWEEP_AVX512, vstays4 = kind == SWEEP_AVX2;
     float *const fs[6] = {f0, f1, f2, f3, f4, f5};
 #endif
     for (size_t c0 = s; c0 < e; c0 += CHUNK) {
@@ -614,7 +614,7 @@ static void order_part(const job *j, unsigned p) {
 #if BROAD_SIMD
         if (vkeys)
             chunk_keys_avx512(in, keys, cn);
-        else if (bp->sweep == SWEEP_AVX2)
+        else if (vstays4)
             chunk_keys_avx2(in, keys, cn);
         else
 #endif
@@ -625,8 +625,8 @@ static void order_part(const job *j, unsigned p) {
              * not one goes one at a time below, and the blocks go on from the box after it. */
             const unsigned w = vkeys ? 8 : vstays4 ? 4 : 0;
             if (w && !rebuild && ns && k + w <= cn) {
-                const unsigned got = vkeys ? stays8_avx512(in, keys, ids, movp, k, okey + c0 + k, &last, &prev,
-                                                           fs, sid, smv, skey, ns)
+                const unsigned got = vkeys ? stays8_avx512(in, keys, ids, movp, k, okey + c0 + k, &last,
+                                                           &prev, fs, sid, smv, skey, ns)
                                            : stays4_avx2(in, keys, ids, movp, k, okey + c0 + k, &last, &prev,
                                                          fs, sid, smv, skey, ns);
                 if (got) {
@@ -681,6 +681,33 @@ static void order_part(const job *j, unsigned p) {
     bp->ns[p] = ns;
     bp->nm[p] = nm;
     bp->sfirst[p] = 0;
+}
+
+/* order_body for each instruction set, so that its key and stay helpers are inlined (a call
+ * to each of them passed last and prev through memory, and half its arguments on the stack). */
+static void order_part_scalar(const job *j, unsigned p) { order_body(j, p, SWEEP_SCALAR); }
+#if BROAD_SIMD
+__attribute__((target("avx512f,avx512vl,avx512bw,bmi,popcnt"))) static void order_part_avx512(const job *j,
+                                                                                              unsigned p) {
+    order_body(j, p, SWEEP_AVX512);
+}
+__attribute__((target("avx2,bmi,popcnt"))) static void order_part_avx2(const job *j, unsigned p) {
+    order_body(j, p, SWEEP_AVX2);
+}
+#endif
+
+static void order_part(const job *j, unsigned p) {
+#if BROAD_SIMD
+    if (j->bp->sweep == SWEEP_AVX512) {
+        order_part_avx512(j, p);
+        return;
+    }
+    if (j->bp->sweep == SWEEP_AVX2) {
+        order_part_avx2(j, p);
+        return;
+    }
+#endif
+    order_part_scalar(j, p);
 }
 
 /* LSD radix sort of the movers' tags (and their slots), 11 bits a digit, skipping digits in
