@@ -1149,15 +1149,27 @@ AVX2 ALWAYS void emit8_avx2(part_out *o, unsigned m, __m256i ia, __m256i ib) {
     }
 }
 
-/* scan_avx in AVX2: whole loads (the sorted arrays have 16 elements of slack), the lanes past
- * the end masked off. */
-AVX2 ALWAYS size_t scan_avx2(const view *v, size_t a, size_t cur, size_t end, float thr, bool two_sided,
-                             part_out *o) {
-    const __m256 ahx = _mm256_set1_ps(v->hx[a]), alx = _mm256_set1_ps(v->lx[a]),
-                 aly = _mm256_set1_ps(v->ly[a]), ahy = _mm256_set1_ps(v->hy[a]),
-                 alz = _mm256_set1_ps(v->lz[a]), ahz = _mm256_set1_ps(v->hz[a]), t = _mm256_set1_ps(thr);
-    const __m256i ia = _mm256_set1_epi32((int)v->id[a]);
-    const bool am = v->mv[a];
+/* Box a, broadcast (AVX2). */
+typedef struct abox2 {
+    __m256 lx, hx, ly, hy, lz, hz, thr;
+    __m256i id;
+    bool mv;
+} abox2;
+
+AVX2 ALWAYS abox2 abox2_of(const view *v, size_t a, float thr) {
+    abox2 A = {_mm256_set1_ps(v->lx[a]), _mm256_set1_ps(v->hx[a]),         _mm256_set1_ps(v->ly[a]),
+               _mm256_set1_ps(v->hy[a]), _mm256_set1_ps(v->lz[a]),         _mm256_set1_ps(v->hz[a]),
+               _mm256_set1_ps(thr),      _mm256_set1_epi32((int)v->id[a]), v->mv[a] != 0};
+    return A;
+}
+
+/* scan_avx in AVX2, box a broadcast once for all its windows: whole loads (the sorted arrays
+ * have 16 elements of slack), the lanes past the end masked off. */
+AVX2 ALWAYS size_t scan_avx2_of(const view *v, const abox2 *A, size_t cur, size_t end, bool two_sided,
+                                part_out *o) {
+    const __m256 ahx = A->hx, alx = A->lx, aly = A->ly, ahy = A->hy, alz = A->lz, ahz = A->hz, t = A->thr;
+    const __m256i ia = A->id;
+    const bool am = A->mv;
     size_t first = end;
     bool found = false;
     for (size_t b = cur; b < end; b += 8) {
@@ -1185,6 +1197,20 @@ AVX2 ALWAYS size_t scan_avx2(const view *v, size_t a, size_t cur, size_t end, fl
         if ((win | lt) != 0xffu) break; /* the window or the column ended in this block */
     }
     return first;
+}
+
+AVX2 ALWAYS size_t scan_avx2(const view *v, size_t a, size_t cur, size_t end, float thr, bool two_sided,
+                             part_out *o) {
+    const abox2 A = abox2_of(v, a, thr);
+    return scan_avx2_of(v, &A, cur, end, two_sided, o);
+}
+
+/* Box a's five windows (its own column after it, then the four columns after its own). */
+AVX2 ALWAYS void box_avx2(const view *v, size_t a, size_t ce, col *c, float thr, part_out *o) {
+    const abox2 A = abox2_of(v, a, thr);
+    (void)scan_avx2_of(v, &A, a + 1, ce, false, o);
+    for (unsigned q = 0; q < 4; q++)
+        c[q].cur = scan_avx2_of(v, &A, c[q].cur, c[q].e, true, o);
 }
 #endif
 

@@ -80,9 +80,7 @@ BATTR static void BNAME(sweep)(const rt_broad *bp, size_t s, size_t e, part_out 
 #if BVAR == 2
             box_avx(v, a, ce, c, thr, o);
 #elif BVAR == 1
-            (void)scan_avx2(v, a, a + 1, ce, -INFINITY, false, o);
-            for (unsigned q = 0; q < 4; q++)
-                c[q].cur = scan_avx2(v, a, c[q].cur, c[q].e, thr, true, o);
+            box_avx2(v, a, ce, c, thr, o);
 #else
             scan_scalar(v, a, a + 1, ce, false, o);
             for (unsigned q = 0; q < 4; q++) {
