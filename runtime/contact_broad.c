@@ -938,16 +938,25 @@ AVX512 ALWAYS void emit16(part_out *o, __mmask16 m, __m512i ia, __m512i ib) {
     }
 }
 
+/* Box a, broadcast. */
+typedef struct abox {
+    __m512 lx, hx, ly, hy, lz, hz, thr;
+    __m512i id;
+    bool mv;
+} abox;
+
 /* Box a against a column from cur to end, eight lanes a block: the boxes whose low x is below
  * thr are passed over (they cannot reach a: returns the first that is not), the window is
  * up to a's high x; `two_sided` tests the high x too (another column). */
-AVX512 ALWAYS size_t scan_avx(const view *v, size_t a, size_t cur, size_t end, float thr, bool two_sided,
-                              part_out *o) {
-    const __m256 ahx = _mm256_set1_ps(v->hx[a]), alx = _mm256_set1_ps(v->lx[a]),
-                 aly = _mm256_set1_ps(v->ly[a]), ahy = _mm256_set1_ps(v->hy[a]),
-                 alz = _mm256_set1_ps(v->lz[a]), ahz = _mm256_set1_ps(v->hz[a]), t = _mm256_set1_ps(thr);
-    const __m256i ia = _mm256_set1_epi32((int)v->id[a]);
-    const bool am = v->mv[a];
+AVX512 ALWAYS size_t scan_avx_of(const view *v, const abox *A, size_t cur, size_t end, bool two_sided,
+                                 part_out *o) {
+    /* the low halves of box a's broadcasts (thr: A->thr) */
+    const __m256 ahx = _mm512_castps512_ps256(A->hx), alx = _mm512_castps512_ps256(A->lx),
+                 aly = _mm512_castps512_ps256(A->ly), ahy = _mm512_castps512_ps256(A->hy),
+                 alz = _mm512_castps512_ps256(A->lz), ahz = _mm512_castps512_ps256(A->hz),
+                 t = _mm512_castps512_ps256(A->thr);
+    const __m256i ia = _mm512_castsi512_si256(A->id);
+    const bool am = A->mv;
     size_t first = end;
     bool found = false;
     for (size_t b = cur; b < end; b += 8) {
@@ -976,12 +985,19 @@ AVX512 ALWAYS size_t scan_avx(const view *v, size_t a, size_t cur, size_t end, f
     return first;
 }
 
-/* Box a, broadcast. */
-typedef struct abox {
-    __m512 lx, hx, ly, hy, lz, hz, thr;
-    __m512i id;
-    bool mv;
-} abox;
+AVX512 ALWAYS abox abox_of(const view *v, size_t a, float thr) {
+    abox A;
+    A.lx = _mm512_set1_ps(v->lx[a]), A.hx = _mm512_set1_ps(v->hx[a]), A.ly = _mm512_set1_ps(v->ly[a]);
+    A.hy = _mm512_set1_ps(v->hy[a]), A.lz = _mm512_set1_ps(v->lz[a]), A.hz = _mm512_set1_ps(v->hz[a]);
+    A.thr = _mm512_set1_ps(thr), A.id = _mm512_set1_epi32((int)v->id[a]), A.mv = v->mv[a];
+    return A;
+}
+
+AVX512 ALWAYS size_t scan_avx(const view *v, size_t a, size_t cur, size_t end, float thr, bool two_sided,
+                              part_out *o) {
+    const abox A = abox_of(v, a, thr);
+    return scan_avx_of(v, &A, cur, end, two_sided, o);
+}
 
 /* Eight floats from x (valid lanes vx) and eight from y (vy), as one vector of sixteen. */
 AVX512 ALWAYS __m512 join(const float *f, size_t x, size_t y) {
@@ -1000,8 +1016,8 @@ AVX512 ALWAYS __m512 join(const float *f, size_t x, size_t y) {
  * same pairs in the same order as scanning the two one after the other, without testing the
  * first eight lanes of each again.  `own`: X is a's own column after a.  *fx and *fy: the
  * first position from x and from y whose low x is not below thr (as scan_avx returns). */
-AVX512 ALWAYS void scan2_avx(const view *v, const abox *A, size_t a, bool own, float thr, size_t x, size_t xe,
-                             size_t y, size_t ye, size_t *fx, size_t *fy, part_out *o) {
+AVX512 ALWAYS void scan2_avx(const view *v, const abox *A, bool own, size_t x, size_t xe, size_t y, size_t ye,
+                             size_t *fx, size_t *fy, part_out *o) {
     const __mmask8 vx = lanes(xe - x), vy = lanes(ye - y);
     const __mmask16 valid = (__mmask16)(vx | (unsigned)vy << 8);
     const __m512 vlx = join(v->lx, x, y);
@@ -1033,13 +1049,12 @@ AVX512 ALWAYS void scan2_avx(const view *v, const abox *A, size_t a, bool own, f
     const __m256i ia = _mm512_castsi512_si256(A->id);
     emit8(o, (__mmask8)m, ia, ix);
     if (xmore) {
-        const size_t r =
-            own ? scan_avx(v, a, x + 8, xe, -INFINITY, false, o) : scan_avx(v, a, x + 8, xe, thr, true, o);
+        const size_t r = own ? scan_avx_of(v, A, x + 8, xe, false, o) : scan_avx_of(v, A, x + 8, xe, true, o);
         if (((unsigned)lt & 0xffu) == 0xffu) *fx = r; /* else the first is in the first block */
     }
     emit8(o, (__mmask8)(m >> 8), ia, iy);
     if (ymore) {
-        const size_t r = scan_avx(v, a, y + 8, ye, thr, true, o);
+        const size_t r = scan_avx_of(v, A, y + 8, ye, true, o);
         if (((unsigned)lt >> 8) == 0xffu) *fy = r;
     }
 }
@@ -1047,13 +1062,10 @@ AVX512 ALWAYS void scan2_avx(const view *v, const abox *A, size_t a, bool own, f
 /* Box a's five windows (its own column after it, then the four columns after its own), two to
  * a vector of sixteen lanes. */
 AVX512 ALWAYS void box_avx(const view *v, size_t a, size_t ce, col *c, float thr, part_out *o) {
-    abox A;
-    A.lx = _mm512_set1_ps(v->lx[a]), A.hx = _mm512_set1_ps(v->hx[a]), A.ly = _mm512_set1_ps(v->ly[a]);
-    A.hy = _mm512_set1_ps(v->hy[a]), A.lz = _mm512_set1_ps(v->lz[a]), A.hz = _mm512_set1_ps(v->hz[a]);
-    A.thr = _mm512_set1_ps(thr), A.id = _mm512_set1_epi32((int)v->id[a]), A.mv = v->mv[a];
-    (void)scan_avx(v, a, a + 1, ce, -INFINITY, false, o);
-    scan2_avx(v, &A, a, false, thr, c[0].cur, c[0].e, c[1].cur, c[1].e, &c[0].cur, &c[1].cur, o);
-    scan2_avx(v, &A, a, false, thr, c[2].cur, c[2].e, c[3].cur, c[3].e, &c[2].cur, &c[3].cur, o);
+    const abox A = abox_of(v, a, thr);
+    (void)scan_avx_of(v, &A, a + 1, ce, false, o);
+    scan2_avx(v, &A, false, c[0].cur, c[0].e, c[1].cur, c[1].e, &c[0].cur, &c[1].cur, o);
+    scan2_avx(v, &A, false, c[2].cur, c[2].e, c[3].cur, c[3].e, &c[2].cur, &c[3].cur, o);
 }
 
 /* AVX2: the lanes of each 8-bit mask, packed in bytes (for the pairs' compression). */
