@@ -589,6 +589,8 @@ ALWAYS void order_body(const job *j, unsigned p, sweep_kind kind) {
 #if BROAD_SIMD
     const bool vkeys = kind == SWEEP_AVX512, vstays4 = kind == SWEEP_AVX2;
     float *const fs[6] = {f0, f1, f2, f3, f4, f5};
+#else
+    (void)kind;
 #endif
     for (size_t c0 = s; c0 < e; c0 += CHUNK) {
         const size_t cn = e - c0 < CHUNK ? e - c0 : CHUNK;
