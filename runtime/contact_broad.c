@@ -90,6 +90,7 @@ struct rt_broad {
     uint32_t *id;
     uint8_t *mv;
     uint64_t *key;
+    uint8_t *kmv; /* the last call's moving flags, by index (unchanged: mv is this call's too) */
     /* this call's stays, structure of arrays as the sorted ones (per part, from the part's first
      * position), and its movers (likewise) */
     float *sf[6];
@@ -138,7 +139,7 @@ npsoff_status rt_broad_new(rt_broad **out) {
 static void free_boxes(rt_broad *bp) {
     void *p[] = {bp->lx,  bp->hx,    bp->ly,    bp->hy,    bp->lz,    bp->hz,    bp->id,    bp->mv,
                  bp->key, bp->sf[0], bp->sf[1], bp->sf[2], bp->sf[3], bp->sf[4], bp->sf[5], bp->sid,
-                 bp->smv, bp->skey,  bp->M,     bp->t,     bp->t2,    bp->slot,  bp->slot2};
+                 bp->smv, bp->skey,  bp->M,     bp->t,     bp->t2,    bp->slot,  bp->slot2, bp->kmv};
     for (size_t i = 0; i < sizeof p / sizeof p[0]; i++)
         common_free(p[i]);
 }
@@ -211,12 +212,13 @@ static npsoff_status reserve(rt_broad *bp, size_t n) {
     for (int k = 0; k < 6; k++)
         nb.sf[k] = big(cap, sizeof(float));
     nb.sid = big(cap, sizeof(uint32_t)), nb.smv = big(cap, 1), nb.skey = big(cap, sizeof(uint64_t));
+    nb.kmv = big(cap, 1);
     nb.M = big(cap, sizeof(rec)), nb.t = big(cap, sizeof(tag));
     nb.t2 = big(cap, sizeof(tag)), nb.slot = big(cap, sizeof(uint32_t)),
     nb.slot2 = big(cap, sizeof(uint32_t));
     if (!nb.lx || !nb.hx || !nb.ly || !nb.hy || !nb.lz || !nb.hz || !nb.id || !nb.mv || !nb.key ||
         !nb.sf[0] || !nb.sf[1] || !nb.sf[2] || !nb.sf[3] || !nb.sf[4] || !nb.sf[5] || !nb.sid || !nb.smv ||
-        !nb.skey || !nb.M || !nb.t || !nb.t2 || !nb.slot || !nb.slot2) {
+        !nb.skey || !nb.M || !nb.t || !nb.t2 || !nb.slot || !nb.slot2 || !nb.kmv) {
         free_boxes(&nb);
         return NPSOFF_ERR_NOMEM;
     }
@@ -328,8 +330,8 @@ static void chunk_keys_scalar(float in[6][CHUNK], uint64_t *key, size_t cn) {
 #if BROAD_SIMD
 /* The same, eight boxes at a time in double precision (the same operations as box_key, so the
  * same keys), where all eight are bounded and not empty; any other eight go through chunk_key. */
-__attribute__((target("avx512f,avx512vl"))) static void chunk_keys_avx512(float in[6][CHUNK], uint64_t *key,
-                                                                          size_t cn) {
+__attribute__((target("avx512f,avx512vl"))) static inline void chunk_keys_avx512(float in[6][CHUNK],
+                                                                                 uint64_t *key, size_t cn) {
     const __m256 pinf = _mm256_set1_ps(INFINITY), ninf = _mm256_set1_ps(-INFINITY);
     const __m512i emin = _mm512_set1_epi64(EXP_MIN), emax = _mm512_set1_epi64(EXP_MAX),
                   k1022 = _mm512_set1_epi64(1022), k1023 = _mm512_set1_epi64(1023),
@@ -384,7 +386,8 @@ __attribute__((target("avx512f,avx512vl"))) static void chunk_keys_avx512(float 
 
 #if BROAD_SIMD
 /* The same in AVX2, four boxes at a time (AVX2 has no 64-bit min and max: compares and blends). */
-__attribute__((target("avx2"))) static void chunk_keys_avx2(float in[6][CHUNK], uint64_t *key, size_t cn) {
+__attribute__((target("avx2"))) static inline void chunk_keys_avx2(float in[6][CHUNK], uint64_t *key,
+                                                                   size_t cn) {
     const __m128 pinf = _mm_set1_ps(INFINITY), ninf = _mm_set1_ps(-INFINITY);
     const __m256i emin = _mm256_set1_epi64x(EXP_MIN), emax = _mm256_set1_epi64x(EXP_MAX),
                   k1022 = _mm256_set1_epi64x(1022), k1023 = _mm256_set1_epi64x(1023),
@@ -429,16 +432,19 @@ __attribute__((target("avx2"))) static void chunk_keys_avx2(float in[6][CHUNK], 
 #endif
 
 #if BROAD_SIMD
-/* Boxes k .. k + 7 of a chunk as stays, when all eight are: their keys unchanged (okey: the
+/* The leading boxes of k .. k + 7 of a chunk that are stays: their keys unchanged (okey: the
  * last call's, from box k's position on), each after the one before and the first after the
- * last stay; then written at position ns of the stays' arrays, and last and prev are the last
- * two.  Else false, having written nothing (the order pass takes them one at a time). */
-__attribute__((target("avx512f,avx512vl"))) static bool
+ * last stay.  All eight lanes are written at position ns of the stays' arrays (those past the
+ * stays are written over later or never read), last and prev become the last two stays, and
+ * the count (0 to 8) is returned: the box after them goes one at a time, as before them the
+ * order pass would have taken each of them, to the same result. */
+__attribute__((target("avx512f,avx512vl,bmi"))) static inline unsigned
 stays8_avx512(float in[6][CHUNK], const uint64_t *keys, const uint32_t *ids, const uint8_t *mov, size_t k,
               const uint64_t *okey, tag *last, tag *prev, float *const f[6], uint32_t *sid, uint8_t *smv,
               uint64_t *skey, size_t ns) {
     const __m512i kk = _mm512_loadu_si512((const void *)(keys + k));
-    if (_mm512_cmpneq_epu64_mask(kk, _mm512_loadu_si512((const void *)okey))) return false;
+    const __mmask8 same = _mm512_cmpeq_epu64_mask(kk, _mm512_loadu_si512((const void *)okey));
+    if (!(same & 1)) return 0;
     /* the tags' low halves: ordered(lx) << 32 | index */
     const __m256i u = _mm256_castps_si256(_mm256_loadu_ps(&in[0][k]));
     const __m256i ord =
@@ -451,7 +457,8 @@ stays8_avx512(float in[6][CHUNK], const uint64_t *keys, const uint32_t *ids, con
                   lp = _mm512_alignr_epi64(lo, _mm512_set1_epi64((long long)last->lo), 7);
     const __mmask8 after = (__mmask8)(_mm512_cmpgt_epu64_mask(kk, hp) |
                                       (_mm512_cmpeq_epu64_mask(kk, hp) & _mm512_cmpgt_epu64_mask(lo, lp)));
-    if (after != 0xff) return false;
+    const unsigned got = (unsigned)__builtin_ctz(~(unsigned)(same & after)); /* 8 when all are */
+    if (!got) return 0;
     for (int c = 0; c < 6; c++)
         _mm256_storeu_ps(f[c] + ns, _mm256_loadu_ps(&in[c][k]));
     _mm256_storeu_si256((void *)(sid + ns), vid);
@@ -460,22 +467,24 @@ stays8_avx512(float in[6][CHUNK], const uint64_t *keys, const uint32_t *ids, con
     _mm512_storeu_si512((void *)(skey + ns), kk);
     uint64_t l[8];
     _mm512_storeu_si512((void *)l, lo);
-    prev->hi = keys[k + 6], prev->lo = l[6];
-    last->hi = keys[k + 7], last->lo = l[7];
-    return true;
+    if (got > 1)
+        prev->hi = keys[k + got - 2], prev->lo = l[got - 2];
+    else
+        *prev = *last;
+    last->hi = keys[k + got - 1], last->lo = l[got - 1];
+    return got;
 }
 #endif
 
 #if BROAD_SIMD
 /* stays8_avx512 in AVX2, four boxes at a time (unsigned 64-bit order: the sign bits flipped). */
-__attribute__((target("avx2"))) static bool stays4_avx2(float in[6][CHUNK], const uint64_t *keys,
-                                                        const uint32_t *ids, const uint8_t *mov, size_t k,
-                                                        const uint64_t *okey, tag *last, tag *prev,
-                                                        float *const f[6], uint32_t *sid, uint8_t *smv,
-                                                        uint64_t *skey, size_t ns) {
+__attribute__((target("avx2,bmi"))) static inline unsigned
+stays4_avx2(float in[6][CHUNK], const uint64_t *keys, const uint32_t *ids, const uint8_t *mov, size_t k,
+            const uint64_t *okey, tag *last, tag *prev, float *const f[6], uint32_t *sid, uint8_t *smv,
+            uint64_t *skey, size_t ns) {
     const __m256i kk = _mm256_loadu_si256((const void *)(keys + k));
-    if (_mm256_movemask_epi8(_mm256_cmpeq_epi64(kk, _mm256_loadu_si256((const void *)okey))) != -1)
-        return false;
+    const __m256i same = _mm256_cmpeq_epi64(kk, _mm256_loadu_si256((const void *)okey));
+    if (!(_mm256_movemask_pd(_mm256_castsi256_pd(same)) & 1)) return 0;
     const __m128i u = _mm_castps_si128(_mm_loadu_ps(&in[0][k]));
     const __m128i ord =
         _mm_xor_si128(u, _mm_or_si128(_mm_srai_epi32(u, 31), _mm_set1_epi32((int)0x80000000u)));
@@ -492,7 +501,9 @@ __attribute__((target("avx2"))) static bool stays4_avx2(float in[6][CHUNK], cons
         _mm256_cmpgt_epi64(_mm256_xor_si256(kk, sign), _mm256_xor_si256(hp, sign)),
         _mm256_and_si256(_mm256_cmpeq_epi64(kk, hp),
                          _mm256_cmpgt_epi64(_mm256_xor_si256(lo, sign), _mm256_xor_si256(lp, sign))));
-    if (_mm256_movemask_epi8(after) != -1) return false;
+    const unsigned good = (unsigned)_mm256_movemask_pd(_mm256_castsi256_pd(_mm256_and_si256(same, after)));
+    const unsigned got = (unsigned)__builtin_ctz(~good); /* 4 when all are */
+    if (!got) return 0;
     for (int c = 0; c < 6; c++)
         _mm_storeu_ps(f[c] + ns, _mm_loadu_ps(&in[c][k]));
     _mm_storeu_si128((void *)(sid + ns), vid);
@@ -501,9 +512,12 @@ __attribute__((target("avx2"))) static bool stays4_avx2(float in[6][CHUNK], cons
     _mm256_storeu_si256((void *)(skey + ns), kk);
     uint64_t l[4];
     _mm256_storeu_si256((void *)l, lo);
-    prev->hi = keys[k + 2], prev->lo = l[2];
-    last->hi = keys[k + 3], last->lo = l[3];
-    return true;
+    if (got > 1)
+        prev->hi = keys[k + got - 2], prev->lo = l[got - 2];
+    else
+        *prev = *last;
+    last->hi = keys[k + got - 1], last->lo = l[got - 1];
+    return got;
 }
 #endif
 
@@ -516,7 +530,8 @@ typedef struct job {
     size_t n;
     unsigned nparts;
     bool rebuild;
-    atomic_uint next;                           /* the next part to take */
+    bool same_moving; /* the moving flags are the last call's: read them from its order */
+    atomic_uint next; /* the next part to take */
     void (*part)(const struct job *, unsigned); /* what run_parts does to each */
 } job;
 
@@ -546,7 +561,7 @@ static inline size_t part_start(size_t n, unsigned p, unsigned nparts) {
  * arrays' layout), any other goes to the part's movers, as does the last stay when it alone is
  * out of place (a box that went forwards: the one before it comes before this box).  Counts
  * the levels. */
-static void order_part(const job *j, unsigned p) {
+ALWAYS void order_body(const job *j, unsigned p, sweep_kind kind) {
     rt_broad *bp = j->bp;
     const size_t s = part_start(j->n, p, j->nparts), e = part_start(j->n, p + 1, j->nparts);
     rec *restrict M = bp->M + s;
@@ -560,7 +575,8 @@ static void order_part(const job *j, unsigned p) {
     const uint64_t *restrict okey = bp->key;
     const float(*box)[6] = j->box;
     const uint8_t *moving = j->moving;
-    const bool rebuild = j->rebuild;
+    const bool rebuild = j->rebuild, same_moving = j->same_moving;
+    const uint8_t *restrict omv = bp->mv; /* the last call's flags in its order (the merge rewrites it) */
     const int ax[3] = {bp->axis[0], bp->axis[1], bp->axis[2]};
     size_t ns = 0, nm = 0;
     size_t hist[NBEXP] = {0};
@@ -571,8 +587,10 @@ static void order_part(const job *j, unsigned p) {
     uint32_t ids[CHUNK];
     uint8_t mov[CHUNK];
 #if BROAD_SIMD
-    const bool vkeys = bp->sweep == SWEEP_AVX512, vstays4 = bp->sweep == SWEEP_AVX2;
+    const bool vkeys = kind == SWEEP_AVX512, vstays4 = kind == SWEEP_AVX2;
     float *const fs[6] = {f0, f1, f2, f3, f4, f5};
+#else
+    (void)kind;
 #endif
     for (size_t c0 = s; c0 < e; c0 += CHUNK) {
         const size_t cn = e - c0 < CHUNK ? e - c0 : CHUNK;
@@ -580,7 +598,7 @@ static void order_part(const job *j, unsigned p) {
             for (size_t k = c0 + CHUNK; k < c0 + 2 * CHUNK && k < e; k++) {
                 __builtin_prefetch(&box[id[k]][0]);
                 __builtin_prefetch(&box[id[k]][5]);
-                __builtin_prefetch(&moving[id[k]]);
+                if (!same_moving) __builtin_prefetch(&moving[id[k]]);
             }
         for (size_t k = 0; k < cn; k++) {
             uint32_t i = rebuild ? (uint32_t)(c0 + k) : id[c0 + k];
@@ -588,60 +606,74 @@ static void order_part(const job *j, unsigned p) {
             ids[k] = i;
             in[0][k] = b[ax[0]], in[1][k] = b[ax[0] + 3], in[2][k] = b[ax[1]];
             in[3][k] = b[ax[1] + 3], in[4][k] = b[ax[2]], in[5][k] = b[ax[2] + 3];
-            mov[k] = moving[i];
         }
+        const uint8_t *movp = mov; /* the chunk's flags */
+        if (same_moving)
+            movp = omv + c0;
+        else
+            for (size_t k = 0; k < cn; k++)
+                mov[k] = moving[ids[k]];
 #if BROAD_SIMD
         if (vkeys)
             chunk_keys_avx512(in, keys, cn);
-        else if (bp->sweep == SWEEP_AVX2)
+        else if (vstays4)
             chunk_keys_avx2(in, keys, cn);
         else
 #endif
             chunk_keys_scalar(in, keys, cn);
         for (size_t k = 0; k < cn; k++) {
 #if BROAD_SIMD
-            if (vkeys && !rebuild && ns && !(k & 7) && k + 8 <= cn &&
-                stays8_avx512(in, keys, ids, mov, k, okey + c0 + k, &last, &prev, fs, sid, smv, skey, ns)) {
-                for (size_t q = k; q < k + 8; q++)
-                    hist[keys[q] >> 56]++;
-                ns += 8;
-                k += 7;
-                continue;
-            }
-            if (vstays4 && !rebuild && ns && !(k & 3) && k + 4 <= cn &&
-                stays4_avx2(in, keys, ids, mov, k, okey + c0 + k, &last, &prev, fs, sid, smv, skey, ns)) {
-                for (size_t q = k; q < k + 4; q++)
-                    hist[keys[q] >> 56]++;
-                ns += 4;
-                k += 3;
-                continue;
+            /* The leading stays of the next eight (four) boxes at once; the first box that is
+             * not one goes one at a time below, and the blocks go on from the box after it. */
+            const unsigned w = vkeys ? 8 : vstays4 ? 4 : 0;
+            if (w && !rebuild && ns && k + w <= cn) {
+                const unsigned got = vkeys ? stays8_avx512(in, keys, ids, movp, k, okey + c0 + k, &last,
+                                                           &prev, fs, sid, smv, skey, ns)
+                                           : stays4_avx2(in, keys, ids, movp, k, okey + c0 + k, &last, &prev,
+                                                         fs, sid, smv, skey, ns);
+                if (got) {
+                    /* the stays' keys ascend, so the first and the last of one level are all of it */
+                    if (keys[k] >> 56 == keys[k + got - 1] >> 56)
+                        hist[keys[k] >> 56] += got;
+                    else
+                        for (size_t q = k; q < k + got; q++)
+                            hist[keys[q] >> 56]++;
+                    ns += got;
+                    k += got;
+                    if (got == w) {
+                        k--;
+                        continue;
+                    }
+                }
             }
 #endif
-            rec r;
-            r.key = keys[k];
-            r.id = ids[k] | (mov[k] ? 0x80000000u : 0);
-            r.ox = ordered(in[0][k]);
-            for (int c = 0; c < 6; c++)
-                r.b[c] = in[c][k];
-            hist[r.key >> 56]++;
-            if (rebuild || r.key != okey[c0 + k]) {
-                M[nm++] = r;
+            /* One at a time: a mover's record is written field by field where it goes (built
+             * on the stack and copied whole, its loads waited for the stores just made). */
+            const uint64_t key = keys[k];
+            hist[key >> 56]++;
+            const tag t = {key, (uint64_t)ordered(in[0][k]) << 32 | ids[k]};
+            bool moves = rebuild || key != okey[c0 + k];
+            if (!moves && ns && tag_lt(t, last)) {
+                moves = ns < 2 || !tag_lt(prev, t);
+                if (!moves) {
+                    stay_rec(bp, s + --ns, &M[nm++]); /* the last stay alone was out of place */
+                    last = prev;
+                }
+            }
+            if (moves) {
+                rec *r = &M[nm++];
+                r->key = key;
+                r->id = ids[k] | (movp[k] ? 0x80000000u : 0);
+                r->ox = (uint32_t)(t.lo >> 32);
+                for (int c = 0; c < 6; c++)
+                    r->b[c] = in[c][k];
                 continue;
             }
-            const tag t = tag_of(&r);
-            if (ns && tag_lt(t, last)) {
-                if (ns < 2 || !tag_lt(prev, t)) {
-                    M[nm++] = r;
-                    continue;
-                }
-                stay_rec(bp, s + --ns, &M[nm++]); /* the last stay alone was out of place */
-                last = prev;
-            }
-            f0[ns] = r.b[0], f1[ns] = r.b[1], f2[ns] = r.b[2], f3[ns] = r.b[3], f4[ns] = r.b[4],
-            f5[ns] = r.b[5];
-            sid[ns] = r.id & 0x7fffffffu;
-            smv[ns] = (uint8_t)(r.id >> 31);
-            skey[ns] = r.key;
+            f0[ns] = in[0][k], f1[ns] = in[1][k], f2[ns] = in[2][k], f3[ns] = in[3][k], f4[ns] = in[4][k],
+            f5[ns] = in[5][k];
+            sid[ns] = ids[k];
+            smv[ns] = movp[k] ? 1 : 0;
+            skey[ns] = key;
             ns++;
             prev = last;
             last = t;
@@ -651,6 +683,33 @@ static void order_part(const job *j, unsigned p) {
     bp->ns[p] = ns;
     bp->nm[p] = nm;
     bp->sfirst[p] = 0;
+}
+
+/* order_body for each instruction set, so that its key and stay helpers are inlined (a call
+ * to each of them passed last and prev through memory, and half its arguments on the stack). */
+static void order_part_scalar(const job *j, unsigned p) { order_body(j, p, SWEEP_SCALAR); }
+#if BROAD_SIMD
+__attribute__((target("avx512f,avx512vl,avx512bw,bmi,popcnt"))) static void order_part_avx512(const job *j,
+                                                                                              unsigned p) {
+    order_body(j, p, SWEEP_AVX512);
+}
+__attribute__((target("avx2,bmi,popcnt"))) static void order_part_avx2(const job *j, unsigned p) {
+    order_body(j, p, SWEEP_AVX2);
+}
+#endif
+
+static void order_part(const job *j, unsigned p) {
+#if BROAD_SIMD
+    if (j->bp->sweep == SWEEP_AVX512) {
+        order_part_avx512(j, p);
+        return;
+    }
+    if (j->bp->sweep == SWEEP_AVX2) {
+        order_part_avx2(j, p);
+        return;
+    }
+#endif
+    order_part_scalar(j, p);
 }
 
 /* LSD radix sort of the movers' tags (and their slots), 11 bits a digit, skipping digits in
@@ -881,16 +940,25 @@ AVX512 ALWAYS void emit16(part_out *o, __mmask16 m, __m512i ia, __m512i ib) {
     }
 }
 
+/* Box a, broadcast. */
+typedef struct abox {
+    __m512 lx, hx, ly, hy, lz, hz, thr;
+    __m512i id;
+    bool mv;
+} abox;
+
 /* Box a against a column from cur to end, eight lanes a block: the boxes whose low x is below
  * thr are passed over (they cannot reach a: returns the first that is not), the window is
  * up to a's high x; `two_sided` tests the high x too (another column). */
-AVX512 ALWAYS size_t scan_avx(const view *v, size_t a, size_t cur, size_t end, float thr, bool two_sided,
-                              part_out *o) {
-    const __m256 ahx = _mm256_set1_ps(v->hx[a]), alx = _mm256_set1_ps(v->lx[a]),
-                 aly = _mm256_set1_ps(v->ly[a]), ahy = _mm256_set1_ps(v->hy[a]),
-                 alz = _mm256_set1_ps(v->lz[a]), ahz = _mm256_set1_ps(v->hz[a]), t = _mm256_set1_ps(thr);
-    const __m256i ia = _mm256_set1_epi32((int)v->id[a]);
-    const bool am = v->mv[a];
+AVX512 ALWAYS size_t scan_avx_of(const view *v, const abox *A, size_t cur, size_t end, bool two_sided,
+                                 part_out *o) {
+    /* the low halves of box a's broadcasts (thr: A->thr) */
+    const __m256 ahx = _mm512_castps512_ps256(A->hx), alx = _mm512_castps512_ps256(A->lx),
+                 aly = _mm512_castps512_ps256(A->ly), ahy = _mm512_castps512_ps256(A->hy),
+                 alz = _mm512_castps512_ps256(A->lz), ahz = _mm512_castps512_ps256(A->hz),
+                 t = _mm512_castps512_ps256(A->thr);
+    const __m256i ia = _mm512_castsi512_si256(A->id);
+    const bool am = A->mv;
     size_t first = end;
     bool found = false;
     for (size_t b = cur; b < end; b += 8) {
@@ -919,12 +987,19 @@ AVX512 ALWAYS size_t scan_avx(const view *v, size_t a, size_t cur, size_t end, f
     return first;
 }
 
-/* Box a, broadcast. */
-typedef struct abox {
-    __m512 lx, hx, ly, hy, lz, hz, thr;
-    __m512i id;
-    bool mv;
-} abox;
+AVX512 ALWAYS abox abox_of(const view *v, size_t a, float thr) {
+    abox A;
+    A.lx = _mm512_set1_ps(v->lx[a]), A.hx = _mm512_set1_ps(v->hx[a]), A.ly = _mm512_set1_ps(v->ly[a]);
+    A.hy = _mm512_set1_ps(v->hy[a]), A.lz = _mm512_set1_ps(v->lz[a]), A.hz = _mm512_set1_ps(v->hz[a]);
+    A.thr = _mm512_set1_ps(thr), A.id = _mm512_set1_epi32((int)v->id[a]), A.mv = v->mv[a];
+    return A;
+}
+
+AVX512 ALWAYS size_t scan_avx(const view *v, size_t a, size_t cur, size_t end, float thr, bool two_sided,
+                              part_out *o) {
+    const abox A = abox_of(v, a, thr);
+    return scan_avx_of(v, &A, cur, end, two_sided, o);
+}
 
 /* Eight floats from x (valid lanes vx) and eight from y (vy), as one vector of sixteen. */
 AVX512 ALWAYS __m512 join(const float *f, size_t x, size_t y) {
@@ -943,8 +1018,8 @@ AVX512 ALWAYS __m512 join(const float *f, size_t x, size_t y) {
  * same pairs in the same order as scanning the two one after the other, without testing the
  * first eight lanes of each again.  `own`: X is a's own column after a.  *fx and *fy: the
  * first position from x and from y whose low x is not below thr (as scan_avx returns). */
-AVX512 ALWAYS void scan2_avx(const view *v, const abox *A, size_t a, bool own, float thr, size_t x, size_t xe,
-                             size_t y, size_t ye, size_t *fx, size_t *fy, part_out *o) {
+AVX512 ALWAYS void scan2_avx(const view *v, const abox *A, bool own, size_t x, size_t xe, size_t y, size_t ye,
+                             size_t *fx, size_t *fy, part_out *o) {
     const __mmask8 vx = lanes(xe - x), vy = lanes(ye - y);
     const __mmask16 valid = (__mmask16)(vx | (unsigned)vy << 8);
     const __m512 vlx = join(v->lx, x, y);
@@ -976,13 +1051,12 @@ AVX512 ALWAYS void scan2_avx(const view *v, const abox *A, size_t a, bool own, f
     const __m256i ia = _mm512_castsi512_si256(A->id);
     emit8(o, (__mmask8)m, ia, ix);
     if (xmore) {
-        const size_t r =
-            own ? scan_avx(v, a, x + 8, xe, -INFINITY, false, o) : scan_avx(v, a, x + 8, xe, thr, true, o);
+        const size_t r = own ? scan_avx_of(v, A, x + 8, xe, false, o) : scan_avx_of(v, A, x + 8, xe, true, o);
         if (((unsigned)lt & 0xffu) == 0xffu) *fx = r; /* else the first is in the first block */
     }
     emit8(o, (__mmask8)(m >> 8), ia, iy);
     if (ymore) {
-        const size_t r = scan_avx(v, a, y + 8, ye, thr, true, o);
+        const size_t r = scan_avx_of(v, A, y + 8, ye, true, o);
         if (((unsigned)lt >> 8) == 0xffu) *fy = r;
     }
 }
@@ -990,13 +1064,10 @@ AVX512 ALWAYS void scan2_avx(const view *v, const abox *A, size_t a, bool own, f
 /* Box a's five windows (its own column after it, then the four columns after its own), two to
  * a vector of sixteen lanes. */
 AVX512 ALWAYS void box_avx(const view *v, size_t a, size_t ce, col *c, float thr, part_out *o) {
-    abox A;
-    A.lx = _mm512_set1_ps(v->lx[a]), A.hx = _mm512_set1_ps(v->hx[a]), A.ly = _mm512_set1_ps(v->ly[a]);
-    A.hy = _mm512_set1_ps(v->hy[a]), A.lz = _mm512_set1_ps(v->lz[a]), A.hz = _mm512_set1_ps(v->hz[a]);
-    A.thr = _mm512_set1_ps(thr), A.id = _mm512_set1_epi32((int)v->id[a]), A.mv = v->mv[a];
-    (void)scan_avx(v, a, a + 1, ce, -INFINITY, false, o);
-    scan2_avx(v, &A, a, false, thr, c[0].cur, c[0].e, c[1].cur, c[1].e, &c[0].cur, &c[1].cur, o);
-    scan2_avx(v, &A, a, false, thr, c[2].cur, c[2].e, c[3].cur, c[3].e, &c[2].cur, &c[3].cur, o);
+    const abox A = abox_of(v, a, thr);
+    (void)scan_avx_of(v, &A, a + 1, ce, false, o);
+    scan2_avx(v, &A, false, c[0].cur, c[0].e, c[1].cur, c[1].e, &c[0].cur, &c[1].cur, o);
+    scan2_avx(v, &A, false, c[2].cur, c[2].e, c[3].cur, c[3].e, &c[2].cur, &c[3].cur, o);
 }
 
 /* AVX2: the lanes of each 8-bit mask, packed in bytes (for the pairs' compression). */
@@ -1092,15 +1163,27 @@ AVX2 ALWAYS void emit8_avx2(part_out *o, unsigned m, __m256i ia, __m256i ib) {
     }
 }
 
-/* scan_avx in AVX2: whole loads (the sorted arrays have 16 elements of slack), the lanes past
- * the end masked off. */
-AVX2 ALWAYS size_t scan_avx2(const view *v, size_t a, size_t cur, size_t end, float thr, bool two_sided,
-                             part_out *o) {
-    const __m256 ahx = _mm256_set1_ps(v->hx[a]), alx = _mm256_set1_ps(v->lx[a]),
-                 aly = _mm256_set1_ps(v->ly[a]), ahy = _mm256_set1_ps(v->hy[a]),
-                 alz = _mm256_set1_ps(v->lz[a]), ahz = _mm256_set1_ps(v->hz[a]), t = _mm256_set1_ps(thr);
-    const __m256i ia = _mm256_set1_epi32((int)v->id[a]);
-    const bool am = v->mv[a];
+/* Box a, broadcast (AVX2). */
+typedef struct abox2 {
+    __m256 lx, hx, ly, hy, lz, hz, thr;
+    __m256i id;
+    bool mv;
+} abox2;
+
+AVX2 ALWAYS abox2 abox2_of(const view *v, size_t a, float thr) {
+    abox2 A = {_mm256_set1_ps(v->lx[a]), _mm256_set1_ps(v->hx[a]),         _mm256_set1_ps(v->ly[a]),
+               _mm256_set1_ps(v->hy[a]), _mm256_set1_ps(v->lz[a]),         _mm256_set1_ps(v->hz[a]),
+               _mm256_set1_ps(thr),      _mm256_set1_epi32((int)v->id[a]), v->mv[a] != 0};
+    return A;
+}
+
+/* scan_avx in AVX2, box a broadcast once for all its windows: whole loads (the sorted arrays
+ * have 16 elements of slack), the lanes past the end masked off. */
+AVX2 ALWAYS size_t scan_avx2_of(const view *v, const abox2 *A, size_t cur, size_t end, bool two_sided,
+                                part_out *o) {
+    const __m256 ahx = A->hx, alx = A->lx, aly = A->ly, ahy = A->hy, alz = A->lz, ahz = A->hz, t = A->thr;
+    const __m256i ia = A->id;
+    const bool am = A->mv;
     size_t first = end;
     bool found = false;
     for (size_t b = cur; b < end; b += 8) {
@@ -1128,6 +1211,20 @@ AVX2 ALWAYS size_t scan_avx2(const view *v, size_t a, size_t cur, size_t end, fl
         if ((win | lt) != 0xffu) break; /* the window or the column ended in this block */
     }
     return first;
+}
+
+AVX2 ALWAYS size_t scan_avx2(const view *v, size_t a, size_t cur, size_t end, float thr, bool two_sided,
+                             part_out *o) {
+    const abox2 A = abox2_of(v, a, thr);
+    return scan_avx2_of(v, &A, cur, end, two_sided, o);
+}
+
+/* Box a's five windows (its own column after it, then the four columns after its own). */
+AVX2 ALWAYS void box_avx2(const view *v, size_t a, size_t ce, col *c, float thr, part_out *o) {
+    const abox2 A = abox2_of(v, a, thr);
+    (void)scan_avx2_of(v, &A, a + 1, ce, false, o);
+    for (unsigned q = 0; q < 4; q++)
+        c[q].cur = scan_avx2_of(v, &A, c[q].cur, c[q].e, true, o);
 }
 #endif
 
@@ -1200,6 +1297,10 @@ npsoff_status rt_broad_find(rt_broad *bp, const float (*box)[6], const uint8_t *
     job j = {.bp = bp, .box = box, .moving = moving, .n = n, .nparts = n >= 4096 ? PARTS : 1};
     j.rebuild = bp->n != n;
     if (j.rebuild) choose_axes(bp, box, n);
+    /* Flags that did not change are read in the last call's order (in memory order, from the
+     * sorted array) instead of one random byte a box. */
+    j.same_moving = !j.rebuild && n && !memcmp(moving, bp->kmv, n);
+    if (!j.same_moving && n) memcpy(bp->kmv, moving, n);
     bp->n = 0; /* until this call's order is complete */
     /* Pass 1: stays and movers. */
     run_parts(pool, &j, order_part);
