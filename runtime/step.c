@@ -296,10 +296,12 @@ typedef uint64_t rt_m2 __attribute__((vector_size(16)));
 #if RT_VARIANTS
 #define KSUF sse2
 #define KPAIR_RK4 1
+#define KPAIR_RK4_FREE 1
 #define KPAIR_SEMI 1
 #else
 #define KSUF portable /* x86-64 without variants: its baseline is SSE2 */
 #define KPAIR_RK4 1
+#define KPAIR_RK4_FREE 1
 #define KPAIR_SEMI 1
 #endif
 #include "step_kernel.h"
@@ -314,6 +316,7 @@ typedef uint64_t rt_m2 __attribute__((vector_size(16)));
 #define KTARGET
 #define KSUF portable
 #define KPAIR_RK4 1
+#define KPAIR_RK4_FREE 1
 #define KPAIR_SEMI 1
 #include "step_kernel.h"
 #endif
@@ -331,6 +334,9 @@ typedef uint64_t rt_m4 __attribute__((vector_size(32)));
 #define KTARGET RT_TARGET_AVX2
 #define KSUF avx2
 #define KPAIR_RK4 1
+/* The free RK4 kernel one slot after the other: with its 16 registers AVX2 spilled more with
+ * two slots' stages interleaved, and was 2-3% slower (ninth session, docs/runtime.md). */
+#define KPAIR_RK4_FREE 0
 #define KPAIR_SEMI 1
 #include "step_kernel.h"
 
@@ -348,6 +354,7 @@ typedef uint64_t rt_m8 __attribute__((vector_size(64)));
 /* One block at a time: two blocks interleaved were 3-5% slower with semi-implicit Euler at
  * N = 1000, and 25-40% slower with RK4 at N = 1,000,000 (measured under load). */
 #define KPAIR_RK4 0
+#define KPAIR_RK4_FREE 0
 #define KPAIR_SEMI 0
 #include "step_kernel.h"
 #endif

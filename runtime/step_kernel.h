@@ -8,6 +8,8 @@
  *   KSQRT(x) the lanes' square roots
  *   KMASK(c) a comparison's result as a KM of all ones or zeros
  *   KPAIR_RK4, KPAIR_SEMI  1: the loop steps two slots at a time, their stages interleaved
+ *   KPAIR_RK4_FREE  with KPAIR_RK4 1, whether the free RK4 kernel interleaves the two slots'
+ *            stages too (0: one slot after the other)
  * and either, for a variant whose masked stores are cheap, KKEEP_DECL(z) and KSTORE_KEEP(p, v):
  * store v at p in the lanes where z is 0 (AVX-512's k-masks), or KALL_ZERO(z, zb): whether
  * every lane of z (zb its bits) is +0, so that the new state is stored as it is (AVX2's
@@ -263,9 +265,163 @@ KTARGET RT_INLINE KM KN(kcommit)(double *blk, unsigned l, KV off, const KN(knext
     KN(knormalize)(&n##X)
 #define KRK4_CONSTS const double half = 0.5 * dt, quarter = 0.5 * half, sixth = dt / 6, twelfth = 0.5 * sixth
 
+/* RK4 with gravity only (MODE_FREE, the bench's scenes and every asleep run): the same
+ * classical RK4, with its translational half taken in closed form.  With no drag nothing
+ * depends on v, so the stage velocities are never needed: the world acceleration of stage i is
+ * r_i + g, with r_i = R(q_i) a = a + k_i t_i (t_i as in kaccel, k_i = 2 / |q_i|^2), and RK4's
+ * sums are
+ *   v1 = (v0 + dt (a + g)) + (dt / 6) (2 t_1 + 2 k_2 t_2 + 2 k_3 t_3 + k_4 t_4)
+ *   p1 = p0 + dt ((v0 + (dt / 2) (a + g)) + (dt / 6) (2 t_1 + k_2 t_2 + k_3 t_3))
+ * (p1 = p0 + (dt / 6) (v0 + 2 s_1 + 2 s_2 + s_3) with s_i = v0 + c_i (r_i + g)).  Stage 1's
+ * quaternion is the state's, unit (normalised at the end of the last step, or when set, as
+ * semi-implicit Euler takes it), so k_1 = 2: no division there.  The rotation's "a +" and the
+ * "+ g" of every stage, the stage velocities, their sums and the 1/|q|^2 of stage 1 go: 175
+ * adds and subtractions a slot instead of 228 (runtime/step.o, AVX2), and fewer values live
+ * across the stages.  q and w are stepped as before, operation for operation (twice q''s w
+ * component is kept negated, the sums subtract it: the same bits); p and v round differently
+ * from the general kernel's (a few ulps), in every variant alike. */
+typedef struct KN(kspin) {
+    KV qw, qx, qy, qz, wx, wy, wz;
+} KN(kspin);
+
+typedef struct KN(kspinrate) {
+    KV nqw, dqx, dqy, dqz, bx, by, bz;
+} KN(kspinrate); /* twice q', its w component negated; w' */
+
+KTARGET RT_INLINE KN(kspin) KN(kspin_at)(const double *blk, unsigned l) {
+    KN(kspin) s;
+    s.qw = KFC(blk, RT_QW, l), s.qx = KFC(blk, RT_QX, l), s.qy = KFC(blk, RT_QY, l),
+    s.qz = KFC(blk, RT_QZ, l);
+    s.wx = KFC(blk, RT_WX, l), s.wy = KFC(blk, RT_WY, l), s.wz = KFC(blk, RT_WZ, l);
+    return s;
+}
+
+/* t = qw u + qv x u with u = qv x a: R(q) a = a + (2 / |q|^2) t (kaccel's terms). */
+KTARGET RT_INLINE void KN(kturn)(const KN(kbody) * b, const KN(kspin) * s, KV t[3]) {
+    KV ux = s->qy * b->az - s->qz * b->ay, uy = s->qz * b->ax - s->qx * b->az,
+       uz = s->qx * b->ay - s->qy * b->ax;
+    t[0] = s->qw * ux + (s->qy * uz - s->qz * uy);
+    t[1] = s->qw * uy + (s->qz * ux - s->qx * uz);
+    t[2] = s->qw * uz + (s->qx * uy - s->qy * ux);
+}
+
+/* (dt / 6) (r - a) of a stage: (dt / 6) k t = ((dt / 3) / |q|^2) t, with num = dt / 3. */
+KTARGET RT_INLINE void KN(kturn_c)(const KN(kbody) * b, const KN(kspin) * s, double num, KV ct[3]) {
+    KV t[3];
+    KN(kturn)(b, s, t);
+    KV c = num / (s->qw * s->qw + s->qx * s->qx + s->qy * s->qy + s->qz * s->qz);
+    ct[0] = c * t[0], ct[1] = c * t[1], ct[2] = c * t[2];
+}
+
+KTARGET RT_INLINE KN(kspinrate) KN(kspin_rates)(const KN(kbody) * b, const KN(kspin) * s) {
+    KV w[3];
+    KN(kangular)(b, s->wx, s->wy, s->wz, w);
+    KN(kspinrate) r;
+    r.nqw = s->qx * s->wx + s->qy * s->wy + s->qz * s->wz;
+    r.dqx = s->qw * s->wx + (s->qy * s->wz - s->qz * s->wy);
+    r.dqy = s->qw * s->wy + (s->qz * s->wx - s->qx * s->wz);
+    r.dqz = s->qw * s->wz + (s->qx * s->wy - s->qy * s->wx);
+    r.bx = w[0], r.by = w[1], r.bz = w[2];
+    return r;
+}
+
+KTARGET RT_INLINE KN(kspin)
+    KN(kspin_advance)(const KN(kspin) * s, const KN(kspinrate) * k, double h, double hq) {
+    KN(kspin) n;
+    n.qw = s->qw - hq * k->nqw, n.qx = s->qx + hq * k->dqx, n.qy = s->qy + hq * k->dqy;
+    n.qz = s->qz + hq * k->dqz;
+    n.wx = s->wx + h * k->bx, n.wy = s->wy + h * k->by, n.wz = s->wz + h * k->bz;
+    return n;
+}
+
+/* The normalisation, returning |q|^2 / |q| for the finiteness test. */
+KTARGET RT_INLINE KV KN(knormalize_qq)(KN(knext) * n) {
+    KV qq = n->qw * n->qw + n->qx * n->qx + n->qy * n->qy + n->qz * n->qz;
+    KV r = 1 / KSQRT(qq);
+    n->qw *= r, n->qx *= r, n->qy *= r, n->qz *= r;
+    return qq * r;
+}
+
+/* The free kernel's finiteness test, as semi-implicit Euler's (KSEMI_COMMIT): p, v, w and
+ * |q|^2 / |q| stand for the thirteen values (|q|^2 / |q| is finite exactly when |q|^2 is finite
+ * and not 0, which holds exactly when q and its normalisation are finite).  Eleven adds
+ * instead of fourteen. */
+#define KRK4F_COMMIT(X, blk, l, off, z)                                                                      \
+    KN(kcommit_z)                                                                                            \
+    (blk, l,                                                                                                 \
+     ((((n##X.px + n##X.py) + (n##X.pz + n##X.vx)) + ((n##X.vy + n##X.vz) + (n##X.wx + n##X.wy))) +          \
+      ((n##X.wz + qr##X) + (off))) -                                                                         \
+         ((((n##X.px + n##X.py) + (n##X.pz + n##X.vx)) + ((n##X.vy + n##X.vz) + (n##X.wx + n##X.wy))) +      \
+          ((n##X.wz + qr##X) + (off))),                                                                      \
+     &n##X, z)
+
+/* The free kernel's stages, on one slot's variables (suffix X) as KRK4_1..4.  y = (dt/3) t_1,
+ * T = k t; after stage 3, pv = y + (dt/6)(T_2 + T_3) (p's) and vv = y + (dt/3)(T_2 + T_3) (v's
+ * without T_4). */
+#define KRK4F_1(X, blk, l)                                                                                   \
+    const KN(kbody) b##X = KN(kbody_at)(blk, l, m);                                                          \
+    const KN(kspin) s0##X = KN(kspin_at)(blk, l);                                                            \
+    KV y##X[3];                                                                                              \
+    KN(kturn)(&b##X, &s0##X, y##X);                                                                          \
+    y##X[0] *= third, y##X[1] *= third, y##X[2] *= third;                                                    \
+    const KN(kspinrate) k1##X = KN(kspin_rates)(&b##X, &s0##X);                                              \
+    const KN(kspin) s1##X = KN(kspin_advance)(&s0##X, &k1##X, half, quarter)
+#define KRK4F_2(X)                                                                                           \
+    KV tt##X[3];                                                                                             \
+    KN(kturn_c)(&b##X, &s1##X, third, tt##X);                                                                \
+    const KN(kspinrate) k2##X = KN(kspin_rates)(&b##X, &s1##X);                                              \
+    const KN(kspin) s2##X = KN(kspin_advance)(&s0##X, &k2##X, half, quarter)
+#define KRK4F_3(X)                                                                                           \
+    KV pv##X[3], vv##X[3];                                                                                   \
+    {                                                                                                        \
+        KV t3_[3];                                                                                           \
+        KN(kturn_c)(&b##X, &s2##X, third, t3_);                                                              \
+        const KV t23x_ = tt##X[0] + t3_[0], t23y_ = tt##X[1] + t3_[1], t23z_ = tt##X[2] + t3_[2];            \
+        pv##X[0] = y##X[0] + t23x_, pv##X[1] = y##X[1] + t23y_, pv##X[2] = y##X[2] + t23z_;                  \
+        vv##X[0] = pv##X[0] + t23x_, vv##X[1] = pv##X[1] + t23y_, vv##X[2] = pv##X[2] + t23z_;               \
+    }                                                                                                        \
+    const KN(kspinrate) k3##X = KN(kspin_rates)(&b##X, &s2##X);                                              \
+    const KN(kspin) s3##X = KN(kspin_advance)(&s0##X, &k3##X, dt, half);                                     \
+    KN(kspinrate) k23##X;                                                                                    \
+    k23##X.nqw = k2##X.nqw + k3##X.nqw, k23##X.dqx = k2##X.dqx + k3##X.dqx,                                  \
+    k23##X.dqy = k2##X.dqy + k3##X.dqy, k23##X.dqz = k2##X.dqz + k3##X.dqz;                                  \
+    k23##X.bx = k2##X.bx + k3##X.bx, k23##X.by = k2##X.by + k3##X.by, k23##X.bz = k2##X.bz + k3##X.bz
+#define KRK4F_4(X, blk, l)                                                                                   \
+    KN(kturn_c)(&b##X, &s3##X, third, tt##X);                                                                \
+    const KN(kspinrate) k4##X = KN(kspin_rates)(&b##X, &s3##X);                                              \
+    KN(knext) n##X;                                                                                          \
+    {                                                                                                        \
+        const KV agx_ = b##X.ax + g->gx, agy_ = b##X.ay + g->gy, agz_ = b##X.az + g->gz;                     \
+        const KV v0x_ = KFC(blk, RT_VX, l), v0y_ = KFC(blk, RT_VY, l), v0z_ = KFC(blk, RT_VZ, l);            \
+        const KV hx_ = half * agx_, hy_ = half * agy_, hz_ = half * agz_;                                    \
+        const KV vhx_ = v0x_ + hx_, vhy_ = v0y_ + hy_, vhz_ = v0z_ + hz_;                                    \
+        n##X.px = KFC(blk, RT_PX, l) + dt * (vhx_ + pv##X[0]);                                               \
+        n##X.py = KFC(blk, RT_PY, l) + dt * (vhy_ + pv##X[1]);                                               \
+        n##X.pz = KFC(blk, RT_PZ, l) + dt * (vhz_ + pv##X[2]);                                               \
+        n##X.vx = (vhx_ + hx_) + (vv##X[0] + tt##X[0]);                                                      \
+        n##X.vy = (vhy_ + hy_) + (vv##X[1] + tt##X[1]);                                                      \
+        n##X.vz = (vhz_ + hz_) + (vv##X[2] + tt##X[2]);                                                      \
+    }                                                                                                        \
+    n##X.qw = s0##X.qw - twelfth * ((k1##X.nqw + k4##X.nqw) + 2 * k23##X.nqw);                               \
+    n##X.qx = s0##X.qx + twelfth * ((k1##X.dqx + k4##X.dqx) + 2 * k23##X.dqx);                               \
+    n##X.qy = s0##X.qy + twelfth * ((k1##X.dqy + k4##X.dqy) + 2 * k23##X.dqy);                               \
+    n##X.qz = s0##X.qz + twelfth * ((k1##X.dqz + k4##X.dqz) + 2 * k23##X.dqz);                               \
+    n##X.wx = s0##X.wx + sixth * ((k1##X.bx + k4##X.bx) + 2 * k23##X.bx);                                    \
+    n##X.wy = s0##X.wy + sixth * ((k1##X.by + k4##X.by) + 2 * k23##X.by);                                    \
+    n##X.wz = s0##X.wz + sixth * ((k1##X.bz + k4##X.bz) + 2 * k23##X.bz);                                    \
+    const KV qr##X = KN(knormalize_qq)(&n##X)
+
 KTARGET RT_INLINE KM KN(krk4)(double *blk, unsigned l, KV off, const rt_globals *g, double dt, double *z,
                               mode m) {
     KRK4_CONSTS;
+    if (m == MODE_FREE) {
+        const double third = dt / 3;
+        KRK4F_1(a, blk, l);
+        KRK4F_2(a);
+        KRK4F_3(a);
+        KRK4F_4(a, blk, l);
+        return KRK4F_COMMIT(a, blk, l, off, z);
+    }
     KRK4_1(a, blk, l);
     KRK4_2(a);
     KRK4_3(a);
@@ -281,6 +437,22 @@ KTARGET RT_INLINE KM KN(krk4)(double *blk, unsigned l, KV off, const rt_globals 
 KTARGET RT_INLINE KM KN(krk4_2)(double *blka, unsigned la, double *blkb, unsigned lb, KV offa, KV offb,
                                 const rt_globals *g, double dt, double *za, double *zb, mode m) {
     KRK4_CONSTS;
+    if (m == MODE_FREE) {
+#if KPAIR_RK4_FREE
+        const double third = dt / 3;
+        KRK4F_1(a, blka, la);
+        KRK4F_1(b, blkb, lb);
+        KRK4F_2(a);
+        KRK4F_2(b);
+        KRK4F_3(a);
+        KRK4F_3(b);
+        KRK4F_4(a, blka, la);
+        KRK4F_4(b, blkb, lb);
+        return KRK4F_COMMIT(a, blka, la, offa, za) | KRK4F_COMMIT(b, blkb, lb, offb, zb);
+#else
+        return KN(krk4)(blka, la, offa, g, dt, za, m) | KN(krk4)(blkb, lb, offb, g, dt, zb, m);
+#endif
+    }
     KRK4_1(a, blka, la);
     KRK4_1(b, blkb, lb);
     KRK4_2(a);
@@ -417,6 +589,11 @@ KLOOP(kernel_semi, KN(ksemi), KN(ksemi_2), KPAIR_SEMI)
 #undef KRK4_3
 #undef KRK4_4
 #undef KRK4_CONSTS
+#undef KRK4F_1
+#undef KRK4F_2
+#undef KRK4F_3
+#undef KRK4F_4
+#undef KRK4F_COMMIT
 #undef KSEMI_1
 #undef KSEMI_2
 #undef KSEMI_COMMIT
@@ -440,4 +617,5 @@ KLOOP(kernel_semi, KN(ksemi), KN(ksemi_2), KPAIR_SEMI)
 #undef KSTORE_KEEP
 #undef KALL_ZERO
 #undef KPAIR_RK4
+#undef KPAIR_RK4_FREE
 #undef KPAIR_SEMI
