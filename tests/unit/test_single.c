@@ -329,14 +329,15 @@ static void test_threads_identical(void **state) {
  * there), for every integrator and mode, with the precision left to AUTO (NPSOFF_PRECISION
  * unset) and with DOUBLE given; and single gives other bits (so the comparison would see a
  * change).  A deliberate change to the double step changes these: record them again then,
- * saying why.  RK4 with gravity only (mode 0) was recorded again in the ninth session: its
- * kernel takes the translational sums in closed form and stage 1's |q|^2 as 1
- * (runtime/step_kernel.h, KRK4F_*), which rounds p and v differently (q and w are the same
- * bits); the same under every SIMD variant (test_simd). */
+ * saying why.  RK4's were recorded again in the ninth session: its kernel with gravity only
+ * (mode 0, and every mode's asleep objects, which step with the sums at zero) takes the
+ * translational sums in closed form and stage 1's |q|^2 as 1 (runtime/step_kernel.h,
+ * KRK4F_*), which rounds p and v differently (q and w are the same bits); the same under
+ * every SIMD variant (test_simd). */
 static void test_double_unchanged(void **state) {
     (void)state;
     static const uint64_t before[NPSOFF_INTEGRATOR_COUNT][G_COUNT] = {
-        {0xe6f5eaced056cf73ULL, 0xbdc37d920779127cULL, 0xe322b51ed2d78d9bULL},
+        {0xe6f5eaced056cf73ULL, 0xbdb7b949d1641399ULL, 0xf6218c33ef299db6ULL},
         {0xc9dc8284b0eb41f2ULL, 0x1f76182940515172ULL, 0x7bc0141105b4b5b0ULL},
         {0xb471711160712131ULL, 0x98d55da35d0d12e2ULL, 0xde5d4495ecd9d5f5ULL},
     };
