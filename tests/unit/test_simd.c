@@ -185,8 +185,55 @@ static void test_names(void **state) {
     assert_string_equal(npsoff_simd_name((npsoff_simd)42), "?");
 }
 
+/* RK4's free kernel tests the new quaternion by |q|^2 / |q| (step_kernel.h, KRK4F_COMMIT): a
+ * spin so fast that the new |q|^2 overflows (1e53 rad/s: the new q's components near 1e201,
+ * finite) freezes the object, its state kept, under every variant (the general kernel's sum of
+ * the thirteen values kept it, normalised to a zero quaternion); one at 1e30 rad/s steps, q unit.  About x
+ * only, with no force, so the gyroscopic products and the turned resultant stay 0 and only q can overflow. */
+static void test_rk4_spin_overflow(void **state) {
+    (void)state;
+    for (unsigned v = 1; v < NPSOFF_SIMD_COUNT; v++) {
+        if (!npsoff_simd_supported((npsoff_simd)v)) continue;
+        for (int k = 0; k < 2; k++) {
+            const double spin = k ? 1e53 : 1e30;
+            npsoff_env_def def = npsoff_env_default_def();
+            def.simd = (npsoff_simd)v;
+            npsoff_env *env;
+            assert_int_equal(npsoff_env_create(&def, &env), NPSOFF_OK);
+            npsoff_global_def g = npsoff_global_default_def();
+            assert_int_equal(npsoff_env_add_global(env, &g, NULL), NPSOFF_OK);
+            npsoff_object_def od = npsoff_object_default_def();
+            npsoff_object_id id;
+            assert_int_equal(npsoff_env_add_object(env, &od, &id), NPSOFF_OK);
+            npsoff_object_state s0 = {.position = {1, 2, 3},
+                                      .orientation = {1, 0, 0, 0},
+                                      .linear_velocity = {0.5, 0, 0},
+                                      .angular_velocity = {spin, 0, 0}};
+            assert_int_equal(npsoff_object_set_state(env, id, &s0), NPSOFF_OK);
+            assert_int_equal(npsoff_env_step(env, 0.01), NPSOFF_OK);
+            npsoff_object_state s1;
+            assert_int_equal(npsoff_object_get_state(env, id, &s1), NPSOFF_OK);
+            npsoff_env_stats st;
+            npsoff_env_stats_get(env, &st);
+            if (k) {
+                assert_int_equal(st.frozen_objects, 1);
+                assert_memory_equal(&s1, &s0, sizeof s0);
+            } else {
+                assert_int_equal(st.frozen_objects, 0);
+                const double qq =
+                    s1.orientation[0] * s1.orientation[0] + s1.orientation[1] * s1.orientation[1] +
+                    s1.orientation[2] * s1.orientation[2] + s1.orientation[3] * s1.orientation[3];
+                assert_true(fabs(qq - 1) < 1e-12);
+                assert_true(fabs(s1.position[0] - 1.005) < 1e-12);
+            }
+            npsoff_env_destroy(env);
+        }
+    }
+}
+
 int main(void) {
     const struct CMUnitTest tests[] = {
+        cmocka_unit_test(test_rk4_spin_overflow),
         cmocka_unit_test(test_variants_identical),
         cmocka_unit_test(test_set_simd),
         cmocka_unit_test(test_environment_variable),
