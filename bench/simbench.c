@@ -49,7 +49,7 @@
  * tree, runtime/step_kernel.h), for a run without it.  [npsoff_simd][integrator] */
 static flop_count kernel_flops[NPSOFF_SIMD_COUNT][2];
 static const flop_count default_flops[2] = {
-    {"rk4", 199, 189, 4, 1},
+    {"rk4", 202, 189, 4, 1},
     {"semi-implicit", 55, 50, 1, 1},
 };
 

@@ -270,16 +270,19 @@ KTARGET RT_INLINE KM KN(kcommit)(double *blk, unsigned l, KV off, const KN(knext
  * depends on v, so the stage velocities are never needed: the world acceleration of stage i is
  * r_i + g, with r_i = R(q_i) a = a + k_i t_i (t_i as in kaccel, k_i = 2 / |q_i|^2), and RK4's
  * sums are
- *   v1 = (v0 + dt (a + g)) + (dt / 6) (2 t_1 + 2 k_2 t_2 + 2 k_3 t_3 + k_4 t_4)
- *   p1 = p0 + dt ((v0 + (dt / 2) (a + g)) + (dt / 6) (2 t_1 + k_2 t_2 + k_3 t_3))
+ *   v1 = v0 + (dt (a + g) + (dt / 6) (2 t_1 + 2 k_2 t_2 + 2 k_3 t_3 + k_4 t_4))
+ *   p1 = p0 + dt (v0 + ((dt / 2) (a + g) + (dt / 6) (2 t_1 + k_2 t_2 + k_3 t_3)))
  * (p1 = p0 + (dt / 6) (v0 + 2 s_1 + 2 s_2 + s_3) with s_i = v0 + c_i (r_i + g)).  Stage 1's
  * quaternion is the state's, unit (normalised at the end of the last step, or when set, as
  * semi-implicit Euler takes it), so k_1 = 2: no division there.  The rotation's "a +" and the
- * "+ g" of every stage, the stage velocities, their sums and the 1/|q|^2 of stage 1 go: 175
- * adds and subtractions a slot instead of 228 (runtime/step.o, AVX2), and fewer values live
- * across the stages.  q and w are stepped as before, operation for operation (twice q''s w
- * component is kept negated, the sums subtract it: the same bits); p and v round differently
- * from the general kernel's (a few ulps), in every variant alike. */
+ * "+ g" of every stage, the stage velocities, their sums and the 1/|q|^2 of stage 1 go: 189
+ * adds and 202 multiplies a slot instead of 228 and 211 (runtime/step.o), and fewer values
+ * live across the stages.  The increments are summed before v0 (and p0) is added, once: a
+ * + g mixes the body frame and the world, and v0 + dt (a + g) would round at v0's size what
+ * the rotation's terms then take back (a trimmed jet lost an ulp of v a step so).  q and w
+ * are stepped as before, operation for operation (twice q''s w component is kept negated, the
+ * sums subtract it: the same bits); p and v round differently from the general kernel's (a
+ * few ulps), in every variant alike. */
 typedef struct KN(kspin) {
     KV qw, qx, qy, qz, wx, wy, wz;
 } KN(kspin);
@@ -393,14 +396,12 @@ KTARGET RT_INLINE KV KN(knormalize_qq)(KN(knext) * n) {
     {                                                                                                        \
         const KV agx_ = b##X.ax + g->gx, agy_ = b##X.ay + g->gy, agz_ = b##X.az + g->gz;                     \
         const KV v0x_ = KFC(blk, RT_VX, l), v0y_ = KFC(blk, RT_VY, l), v0z_ = KFC(blk, RT_VZ, l);            \
-        const KV hx_ = half * agx_, hy_ = half * agy_, hz_ = half * agz_;                                    \
-        const KV vhx_ = v0x_ + hx_, vhy_ = v0y_ + hy_, vhz_ = v0z_ + hz_;                                    \
-        n##X.px = KFC(blk, RT_PX, l) + dt * (vhx_ + pv##X[0]);                                               \
-        n##X.py = KFC(blk, RT_PY, l) + dt * (vhy_ + pv##X[1]);                                               \
-        n##X.pz = KFC(blk, RT_PZ, l) + dt * (vhz_ + pv##X[2]);                                               \
-        n##X.vx = (vhx_ + hx_) + (vv##X[0] + tt##X[0]);                                                      \
-        n##X.vy = (vhy_ + hy_) + (vv##X[1] + tt##X[1]);                                                      \
-        n##X.vz = (vhz_ + hz_) + (vv##X[2] + tt##X[2]);                                                      \
+        n##X.px = KFC(blk, RT_PX, l) + dt * (v0x_ + (half * agx_ + pv##X[0]));                               \
+        n##X.py = KFC(blk, RT_PY, l) + dt * (v0y_ + (half * agy_ + pv##X[1]));                               \
+        n##X.pz = KFC(blk, RT_PZ, l) + dt * (v0z_ + (half * agz_ + pv##X[2]));                               \
+        n##X.vx = v0x_ + (dt * agx_ + (vv##X[0] + tt##X[0]));                                                \
+        n##X.vy = v0y_ + (dt * agy_ + (vv##X[1] + tt##X[1]));                                                \
+        n##X.vz = v0z_ + (dt * agz_ + (vv##X[2] + tt##X[2]));                                                \
     }                                                                                                        \
     n##X.qw = s0##X.qw - twelfth * ((k1##X.nqw + k4##X.nqw) + 2 * k23##X.nqw);                               \
     n##X.qx = s0##X.qx + twelfth * ((k1##X.dqx + k4##X.dqx) + 2 * k23##X.dqx);                               \

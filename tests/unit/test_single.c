@@ -337,7 +337,7 @@ static void test_threads_identical(void **state) {
 static void test_double_unchanged(void **state) {
     (void)state;
     static const uint64_t before[NPSOFF_INTEGRATOR_COUNT][G_COUNT] = {
-        {0xe6f5eaced056cf73ULL, 0xbdb7b949d1641399ULL, 0xf6218c33ef299db6ULL},
+        {0x8489a3c76c2d872bULL, 0xbdb7b949d1641399ULL, 0xf6218c33ef299db6ULL},
         {0xc9dc8284b0eb41f2ULL, 0x1f76182940515172ULL, 0x7bc0141105b4b5b0ULL},
         {0xb471711160712131ULL, 0x98d55da35d0d12e2ULL, 0xde5d4495ecd9d5f5ULL},
     };
