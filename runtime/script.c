@@ -971,6 +971,9 @@ void npsoff_script_write(const npsoff_script *s, npsoff_sink k) {
     npsoff_clock_init(&clock, s->dt);
     for (size_t i = 0; i < s->nevents; i++) {
         const npsoff_script_event *e = &s->events[i];
+        /* An event at the drive's end (an input given while the drive was paused there) has not
+         * acted on any step, and the reader refuses it: it is written as a comment. */
+        if (e->step >= s->steps) npsoff_sink_puts(k, "# not yet acted, at the drive's end: ");
         npsoff_sink_puts(k, "@");
         npsoff_sink_time(k, &clock, e->step);
         wword(k, kind_names[e->kind]);

@@ -368,6 +368,15 @@ static void test_inputs_and_replay(void **state) {
     assert_non_null(strstr(json, "\n\"events\":[\n{\"t\":0,\"type\":\"control\",\"target\":\"jet/throttle\","
                                  "\"translation\":[0.1,0,0],\"clamped\":false},"));
     free(json);
+    /* A control given while the drive is paused at its end has acted on no step: the script
+     * keeps it as a comment, so that it still reads and replays (it was refused). */
+    ok0(app, 0, "{\"type\":\"set_control\",\"control\":\"throttle\",\"translation\":[0.05,0,0]}");
+    assert_int_equal(d->script.nevents, 10);
+    script = export_of(d, MOVER_EXPORT_SCRIPT, 1);
+    assert_non_null(strstr(script, "\n@1.05 wake jet\n# not yet acted, at the drive's end: @1.2 control "
+                                   "jet/throttle translation 0.05 0 0\n"));
+    free(script);
+    check_replay(d, paths, 1);
     ok0(app, 0, "{\"type\":\"reset\"}");
 }
 
