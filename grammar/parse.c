@@ -621,6 +621,12 @@ void gr_syntax_error(parse_ctx *ctx, gr_loc loc, const char *bison_message) {
 
 static void report_missing_defend(parse_ctx *ctx, lang_kw block, gr_loc opened, gr_loc at, int before_tok,
                                   lang_kw before_kw) {
+    if (ctx->split && before_tok == -1) {
+        /* The part ends at a split: what the block stands before is the next part's first
+         * statement, so this part cannot end here (it is parsed again with the next). */
+        ctx->unclean = true;
+        return;
+    }
     char before[96];
     if (before_tok == TOK_BLOCK_KW || before_tok == TOK_TOP_KW)
         snprintf(before, sizeof before, "'%s'", lang_kw_spelling(before_kw));

@@ -366,6 +366,12 @@ static void test_unclean_cuts(void **state) {
         "OFF\n3 1 0\ndefpoly 0 0 1 3 0 0 0 1 0 0 0 1 0\ndefpoly 0 0 1 3 0 0 0 1 0 0 0 1 0\n",
         "",
         "defpoly 0 0 1 3 0 0 0 1 0 0 0 1 0\n",
+        /* A block whose 'defend' is missing, a statement taken back into it, and a statement
+         * of no block at a split point: the block's missing 'defend' is reported before what
+         * comes after the split, which is the next part's (libFuzzer's fuzz_compile found the
+         * part reporting "before the end of the file"). */
+        "defunits\n dimension meters\n mass kilograms\n\ndefpoly 0 0 1 4 mass kilograms\ndensity 1\n"
+        "defpoly 0 0 1 3 0 0 0 1 0 0 2 0 0\n",
     };
     for (size_t i = 0; i < sizeof texts / sizeof texts[0]; i++) {
         char name[32];
