@@ -1156,9 +1156,8 @@ static int simulate(sim_run *run) {
             sim_clock_print(&a->clock, stderr, k - 1);
             fputs(" s\n", stderr);
         }
-        if (scripted && k < run->args.steps &&
-            (rc = sim_script_apply(&run->script, k, &a->clock)) != CLI_EXIT_OK)
-            break;
+        /* The events at k, the drive's end too, act before k's sample (docs/drive-script.md). */
+        if (scripted && (rc = sim_script_apply(&run->script, k, &a->clock)) != CLI_EXIT_OK) break;
         if (rc == CLI_EXIT_OK) rc = sim_contact_step(&run->contact, run->env, &a->clock, k);
         if (rc != CLI_EXIT_OK) break;
         bool sampled = k % a->every == 0 || k == run->args.steps;

@@ -583,7 +583,7 @@ static bool step_one(mover_drive *d, char *why, size_t nwhy) {
     d->step++;
     npsoff_env_stats_get(d->env, &st);
     if (st.frozen_objects != frozen_before) note_frozen(d);
-    if (d->step < NPSOFF_SCRIPT_MAX_STEPS && npsoff_player_apply_due(&d->player, d->step) != NPSOFF_OK) {
+    if (npsoff_player_apply_due(&d->player, d->step) != NPSOFF_OK) {
         snprintf(why, nwhy, "an input at step %llu failed: %s", (unsigned long long)d->step,
                  npsoff_runtime_error());
         d->playing = false;
@@ -697,10 +697,6 @@ bool mover_drive_input(mover_drive *d, const npsoff_script_event *in, char *why,
         return false;
     }
     if (!npsoff_player_check_event(&d->player, in, why, nwhy)) return false;
-    if (d->step >= NPSOFF_SCRIPT_MAX_STEPS) {
-        snprintf(why, nwhy, "the drive has reached its limit of %llu steps", NPSOFF_SCRIPT_MAX_STEPS);
-        return false;
-    }
     npsoff_script_event e = *in;
     e.step = d->step;
     e.time = (double)d->step * d->setup.dt;

@@ -618,11 +618,10 @@ static void parse_event(reader *r, const tokens *t) {
             return;
         }
         e.step = npsoff_clock_step_at(&r->clock, time);
-        if (e.step >= s->steps) {
+        if (e.step > s->steps) {
             char end[NPSOFF_TIME_CHARS];
             npsoff_clock_format(&r->clock, s->steps, end);
-            error_at(r, r->line,
-                     "@%s is at or after the drive's end (%llu steps end at %s s): it would never act",
+            error_at(r, r->line, "@%s is after the drive's end (%llu steps end at %s s): it would never act",
                      quote(t->p[0] + 1, t->n[0] - 1, b), (unsigned long long)s->steps, end);
             return;
         }
@@ -971,9 +970,10 @@ void npsoff_script_write(const npsoff_script *s, npsoff_sink k) {
     npsoff_clock_init(&clock, s->dt);
     for (size_t i = 0; i < s->nevents; i++) {
         const npsoff_script_event *e = &s->events[i];
-        /* An event at the drive's end (an input given while the drive was paused there) has not
-         * acted on any step, and the reader refuses it: it is written as a comment. */
-        if (e->step >= s->steps) npsoff_sink_puts(k, "# not yet acted, at the drive's end: ");
+        /* An event at the drive's end (an input given while the drive was paused there) acts
+         * before the last sample, as one at any other step does before its own; one after the
+         * end never acts, and the reader refuses it: a program that made one gets a comment. */
+        if (e->step > s->steps) npsoff_sink_puts(k, "# after the drive's end, never acted: ");
         npsoff_sink_puts(k, "@");
         npsoff_sink_time(k, &clock, e->step);
         wword(k, kind_names[e->kind]);

@@ -217,7 +217,9 @@ bool npsoff_player_check_event(const npsoff_player *p, const npsoff_script_event
 npsoff_status npsoff_player_apply_due(npsoff_player *p, uint64_t step);
 
 /* One step of the drive: the events due now, the grabs' springs for the state as it stands,
- * then npsoff_env_step(dt).  NPSOFF_OK, or what failed. */
+ * then npsoff_env_step(dt).  NPSOFF_OK, or what failed.  A replay takes step k's sample after
+ * npsoff_player_apply_due(p, k), for every k from 0 to the drive's `steps`: the events at k act
+ * before its sample (docs/drive-script.md), those at the drive's end too. */
 npsoff_status npsoff_player_step(npsoff_player *p);
 
 /* The JSON of the events as played, for a run's document: ',\n"events":[...]'. */

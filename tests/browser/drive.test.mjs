@@ -121,8 +121,8 @@ test('hold full throttle by the keyboard for two simulated seconds and pull the 
     return r && r[2] >= c.upper[5];
   });
   await page.keyboard.up('ArrowDown');
-  // Sprung back, then at least a step more: a move recorded at the drive's last step would be
-  // one that never acts, which the script refuses.
+  // Sprung back, then at least a step more, so that the spring-back acts on a step (a move at
+  // the drive's last step replays too, acting before the last sample: docs/drive-script.md).
   await stickSprungBack();
   const sprung = await page.evaluate(() => window.mover.store.state.step);
   await waitStep((k) => window.mover.store.state.step >= Math.max(320, k + 1), sprung);

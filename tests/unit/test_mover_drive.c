@@ -282,7 +282,8 @@ static void check_replay(const mover_drive *d, const char *const *paths, size_t 
     assert_int_equal(s.steps, d->end_step);
     for (uint64_t k = 0; k <= s.steps; k++) {
         if (k > 0) assert_int_equal(npsoff_player_step(&p), NPSOFF_OK);
-        if (k < s.steps) assert_int_equal(npsoff_player_apply_due(&p, k), NPSOFF_OK);
+        /* the events at k act before k's sample, at the drive's end too */
+        assert_int_equal(npsoff_player_apply_due(&p, k), NPSOFF_OK);
         const double *rec = mover_drive_recorded(d, k);
         assert_non_null(rec);
         for (size_t i = 0; i < n; i++) {
@@ -368,13 +369,12 @@ static void test_inputs_and_replay(void **state) {
     assert_non_null(strstr(json, "\n\"events\":[\n{\"t\":0,\"type\":\"control\",\"target\":\"jet/throttle\","
                                  "\"translation\":[0.1,0,0],\"clamped\":false},"));
     free(json);
-    /* A control given while the drive is paused at its end has acted on no step: the script
-     * keeps it as a comment, so that it still reads and replays (it was refused). */
+    /* A control given while the drive is paused at its end acts there, before the last sample,
+     * as an event at any step does before its own (test_inputs_at_the_end has more). */
     ok0(app, 0, "{\"type\":\"set_control\",\"control\":\"throttle\",\"translation\":[0.05,0,0]}");
     assert_int_equal(d->script.nevents, 10);
     script = export_of(d, MOVER_EXPORT_SCRIPT, 1);
-    assert_non_null(strstr(script, "\n@1.05 wake jet\n# not yet acted, at the drive's end: @1.2 control "
-                                   "jet/throttle translation 0.05 0 0\n"));
+    assert_non_null(strstr(script, "\n@1.05 wake jet\n@1.2 control jet/throttle translation 0.05 0 0\n"));
     free(script);
     check_replay(d, paths, 1);
     ok0(app, 0, "{\"type\":\"reset\"}");
@@ -880,6 +880,122 @@ static void test_offc_sim_replays_it(void **state) {
     ok0(app, 0, "{\"type\":\"remove_object\",\"all\":true}");
 }
 
+/* The drive's script replayed by `offc sim --script` over the scratch jet: its CSV of every step
+ * and its JSON document (every 5) are the tool's exports, byte for byte; the CSV, which the
+ * caller frees. */
+static char *offc_sim_equals_exports(const mover_drive *d) {
+    char *script = export_of(d, MOVER_EXPORT_SCRIPT, 1), *csv = export_of(d, MOVER_EXPORT_CSV, 1),
+         *json = export_of(d, MOVER_EXPORT_JSON, 5);
+    char sp[400], cmd[2000];
+    snprintf(sp, sizeof sp, "%s/end.offdrive", dir);
+    write_file(sp, script, strlen(script));
+    snprintf(cmd, sizeof cmd, "build/offc sim --script '%s' --every 1 '%s/jet.off' 2>/dev/null", sp, dir);
+    char *out = run_cmd(cmd);
+    if (strcmp(out, csv) != 0) fail_msg("offc sim's CSV is not the tool's, for:\n%s", script);
+    free(out);
+    snprintf(cmd, sizeof cmd, "build/offc sim --script '%s' --every 5 --format=json '%s/jet.off' 2>/dev/null",
+             sp, dir);
+    out = run_cmd(cmd);
+    if (strcmp(out, json) != 0) fail_msg("offc sim's JSON is not the tool's, for:\n%s", script);
+    free(out);
+    free(script);
+    free(json);
+    return csv;
+}
+
+/* The last row of a CSV of one object: its 12 numbers. */
+static void last_row(const char *csv, double v[12]) {
+    size_t n = strlen(csv);
+    assert_true(n > 1 && csv[n - 1] == '\n');
+    const char *p = csv + n - 1;
+    while (p > csv && p[-1] != '\n')
+        p--;
+    p = strchr(strchr(p, ',') + 1, ','); /* past t and the object */
+    for (int k = 0; k < 12; k++) {
+        assert_non_null(p);
+        char *end;
+        v[k] = strtod(p + 1, &end);
+        p = *end == ',' ? end : NULL;
+    }
+}
+
+/* What the tool streams now (a state frame at full precision, the jet in detail): its position
+ * and its velocities (world linear, object angular) are the row's, bit for bit. */
+static void streamed_is_row(const mover_drive *d, const double row[12]) {
+    mover_subscription sub = {.client = 9, .rate = 60, .precision = 64, .ndetail = 1};
+    size_t len;
+    unsigned char *f = mover_state_frame(d, &sub, 1, &len);
+    assert_non_null(f);
+    assert_true(len > 152 + 72);
+    double pos[3], vel[6];
+    memcpy(pos, f + 80, sizeof pos);       /* the pose: after the 64-byte head, time and speed */
+    memcpy(vel, f + 152 + 24, sizeof vel); /* the detail: 16 bytes, the orientation, v, w */
+    free(f);
+    assert_memory_equal(pos, row, sizeof pos);
+    assert_memory_equal(vel, row + 6, sizeof vel);
+}
+
+/* A set and a control given while the drive is paused, at its end and after a seek back into
+ * it: one rule for every step, the events at k acting before k's sample.  The tool records and
+ * streams the state the set made at once; `offc sim --script` gives that state at k, bit for
+ * bit, whether the drive ends there or goes on. */
+static void test_inputs_at_the_end(void **state) {
+    mover_app *app = *state;
+    mover_drive *d = app->drive;
+    ok0(app, 0, "{\"type\":\"reset\"}");
+    ok0(app, 0, "{\"type\":\"set_control\",\"control\":\"throttle\",\"translation\":[0.1,0,0]}");
+    ok0(app, 0, "{\"type\":\"step\",\"n\":30}");
+    /* paused at its end, step 30: a set and a control */
+    ok0(app, 0, "{\"type\":\"set_state\",\"location\":[1,2,3],\"linear_world\":[140,5,0]}");
+    ok0(app, 0, "{\"type\":\"set_control\",\"control\":\"stick\",\"rotation\":[0,0,0.2]}");
+    assert_int_equal(d->end_step, 30);
+    npsoff_sample now = sample_of(d, 0);
+    assert_true(now.position[0] == 1 && now.position[1] == 2 && now.position[2] == 3);
+    assert_memory_equal(&now, mover_drive_recorded(d, 30), 12 * sizeof(double));
+    char *script = export_of(d, MOVER_EXPORT_SCRIPT, 1);
+    assert_non_null(strstr(script, "\nsteps 30\n@0 control jet/throttle translation 0.1 0 0\n"
+                                   "@0.3 set jet location 1 2 3\n@0.3 set jet linear_world 140 5 0\n"
+                                   "@0.3 control jet/stick rotation 0 0 0.2\n"));
+    assert_null(strstr(script, "never acted"));
+    free(script);
+    char *csv = offc_sim_equals_exports(d);
+    double row[12];
+    last_row(csv, row);
+    assert_true(row[0] == 1 && row[1] == 2 && row[2] == 3 && row[6] == 140 && row[7] == 5);
+    streamed_is_row(d, row);
+    free(csv);
+    /* on from there: the same events, now inside the drive */
+    ok0(app, 0, "{\"type\":\"step\",\"n\":20}");
+    csv = offc_sim_equals_exports(d);
+    assert_non_null(strstr(csv, "\n0.3,jet,1,2,3,"));
+    last_row(csv, row);
+    streamed_is_row(d, row);
+    free(csv);
+    /* paused after a seek back to step 40: the input takes the drive over there, and is again
+     * at its end */
+    ok0(app, 0, "{\"type\":\"seek\",\"step\":40}");
+    ok0(app, 0, "{\"type\":\"set_state\",\"angular\":[0.1,0,0.05]}");
+    ok0(app, 0, "{\"type\":\"set_control\",\"control\":\"throttle\",\"translation\":[0,0,0]}");
+    assert_int_equal(d->end_step, 40);
+    csv = offc_sim_equals_exports(d);
+    last_row(csv, row);
+    /* the set's angular velocity, to the rounding of its turn into the world frame and back */
+    if (!(fabs(row[9] - 0.1) < 1e-12 && fabs(row[10]) < 1e-12 && fabs(row[11] - 0.05) < 1e-12))
+        fail_msg("angular %.17g %.17g %.17g", row[9], row[10], row[11]);
+    streamed_is_row(d, row);
+    free(csv);
+    char path[400];
+    snprintf(path, sizeof path, "%s/jet.off", dir);
+    const char *paths[] = {path};
+    check_replay(d, paths, 1); /* the player, every step */
+    ok0(app, 0, "{\"type\":\"step\",\"n\":10}");
+    csv = offc_sim_equals_exports(d);
+    last_row(csv, row);
+    streamed_is_row(d, row);
+    free(csv);
+    ok0(app, 0, "{\"type\":\"reset\"}");
+}
+
 /* The setup as in offc sim: another integrator and dt, kept exact at 10x; the state frames at
  * the subscription's rate (at most 60 a second) however often the server ticks; the CSV the
  * tool exports is `offc sim --integrator semi-implicit --dt 0.02`'s, from the options alone. */
@@ -1018,6 +1134,7 @@ int main(void) {
         cmocka_unit_test(test_explosion),
         cmocka_unit_test(test_testbed),
         cmocka_unit_test(test_offc_sim_replays_it),
+        cmocka_unit_test(test_inputs_at_the_end),
         cmocka_unit_test(test_setup_and_rate),
         cmocka_unit_test(test_rate_with_late_ticks),
         cmocka_unit_test(test_bad_drive_messages),

@@ -180,8 +180,8 @@ static void test_event_times(void **state) {
     expect_event_error("@soon control jet/stick rotation 0 0 0", "'@soon' is not a time");
     expect_event_error("@-1 wake jet", "'@-1' is not a time");
     expect_event_error("@ wake jet", "'@' is not a time");
-    expect_event_error("@1 wake jet",
-                       "@1 is at or after the drive's end (100 steps end at 1 s): it would never act");
+    expect_event_error("@1.001 wake jet",
+                       "@1.001 is after the drive's end (100 steps end at 1 s): it would never act");
     expect_event_error("@0.5", "@0.5: what happens then is missing");
     expect_error("offc-drive 1\ndt 0.01\nobject jet\nsteps 100\n@0.5 wake jet\n@0.25 wake jet\n", 6,
                  "@0.25 is before the event above it: events are in the order of their times");
@@ -196,6 +196,14 @@ static void test_event_times(void **state) {
     assert_int_equal(s.events[1].step, 51);
     assert_int_equal(s.events[2].step, 99);
     assert_int_equal(s.events[2].line, 7);
+    npsoff_script_release(&s);
+    /* at the drive's end: it acts before the last sample (an input given while paused there) */
+    s = parse_ok("offc-drive 1\ndt 0.01\nobject jet\nsteps 100\n@0.99 wake jet\n@1 set jet linear 1 2 3\n"
+                 "@1 control jet/stick rotation 0 0 0.1\n");
+    assert_int_equal(s.nevents, 3);
+    assert_int_equal(s.events[1].step, 100);
+    assert_int_equal(s.events[2].step, 100);
+    assert_int_equal(s.events[2].kind, NPSOFF_EVENT_CONTROL);
     npsoff_script_release(&s);
 }
 
@@ -417,6 +425,41 @@ static void test_write_read(void **state) {
     npsoff_script_release(&s);
     free(a.p);
     free(b.p);
+}
+
+/* An event at the drive's end is written as any other, and reads back at that step; one after
+ * the end (which only a program can make: the reader refuses it) is written as a comment, so
+ * that what is written still reads. */
+static void test_write_at_the_end(void **state) {
+    (void)state;
+    npsoff_script s;
+    npsoff_script_init(&s);
+    s.steps = 10;
+    assert_true(npsoff_script_add_object(&s, "jet", false, 0));
+    const npsoff_script_event ev[] = {
+        {.step = 10,
+         .kind = NPSOFF_EVENT_SET,
+         .target = "jet",
+         .field = NPSOFF_LINEAR_VELOCITY,
+         .v = {1, -0.0, 3}},
+        {.step = 10, .kind = NPSOFF_EVENT_WAKE, .target = "jet"},
+        {.step = 11, .kind = NPSOFF_EVENT_SUSPEND, .target = "jet"},
+    };
+    for (size_t i = 0; i < sizeof ev / sizeof ev[0]; i++)
+        assert_true(npsoff_script_add_event(&s, &ev[i]));
+    buf a = {0};
+    npsoff_script_write(&s, sink_of(&a));
+    assert_non_null(strstr(a.p, "\nsteps 10\n@0.1 set jet linear 1 -0 3\n@0.1 wake jet\n"
+                                "# after the drive's end, never acted: @0.11 suspend jet\n"));
+    npsoff_script r = parse_ok(a.p);
+    assert_int_equal(r.nevents, 2);
+    assert_int_equal(r.events[0].step, 10);
+    assert_int_equal(r.events[0].field, NPSOFF_LINEAR_VELOCITY);
+    assert_memory_equal(r.events[0].v, ev[0].v, 3 * sizeof(double));
+    assert_int_equal(r.events[1].step, 10);
+    npsoff_script_release(&r);
+    npsoff_script_release(&s);
+    free(a.p);
 }
 
 /* ---- playing ---- */
@@ -682,6 +725,7 @@ int main(void) {
         cmocka_unit_test(test_event_forms),
         cmocka_unit_test(test_all_errors),
         cmocka_unit_test(test_write_read),
+        cmocka_unit_test(test_write_at_the_end),
         cmocka_unit_test(test_player_check),
         cmocka_unit_test(test_player_equals_calls),
         cmocka_unit_test(test_player_clamped),
