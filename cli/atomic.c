@@ -18,6 +18,8 @@
 #include <time.h>
 #include <unistd.h>
 
+#include "signals.h"
+
 cli_atomic_step cli_atomic_fail_at = CLI_ATOMIC_NONE;
 bool cli_atomic_named_only = false;
 cli_atomic_step cli_atomic_raise_at = CLI_ATOMIC_NONE;
@@ -73,16 +75,8 @@ static void on_signal(int sig) {
     errno = e;
 }
 
-static sigset_t held_set(void) {
-    sigset_t set;
-    sigemptyset(&set);
-    for (size_t i = 0; i < NHELD; i++)
-        sigaddset(&set, held[i]);
-    return set;
-}
-
 static void hold(sigset_t *old) {
-    sigset_t set = held_set();
+    sigset_t set = cli_signal_set(held, NHELD);
     sigprocmask(SIG_BLOCK, &set, old);
 }
 
@@ -94,7 +88,7 @@ static void arm(void) {
     struct sigaction sa;
     memset(&sa, 0, sizeof sa);
     sa.sa_handler = on_signal;
-    sa.sa_mask = held_set();
+    sa.sa_mask = cli_signal_set(held, NHELD);
     for (size_t i = 0; i < NHELD; i++) {
         if (sigaction(held[i], NULL, &saved[i]) != 0 || saved[i].sa_handler == SIG_IGN) continue;
         installed[i] = sigaction(held[i], &sa, NULL) == 0;

@@ -12,6 +12,8 @@
 #include <sys/select.h>
 #include <time.h>
 
+#include "signals.h"
+
 static const int stops[] = {SIGINT, SIGTERM};
 #define NSTOPS (sizeof stops / sizeof stops[0])
 static struct sigaction saved[NSTOPS];
@@ -39,16 +41,8 @@ void sim_stop_arm(void) {
 
 int sim_stop_signal(void) { return noted; }
 
-static sigset_t stop_set(void) {
-    sigset_t set;
-    sigemptyset(&set);
-    for (size_t i = 0; i < NSTOPS; i++)
-        sigaddset(&set, stops[i]);
-    return set;
-}
-
 void sim_stop_sleep_until(const struct timespec *due) {
-    sigset_t held = stop_set(), old;
+    sigset_t held = cli_signal_set(stops, NSTOPS), old;
     sigprocmask(SIG_BLOCK, &held, &old);
     while (!noted) {
         struct timespec now, left;
