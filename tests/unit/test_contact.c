@@ -1282,6 +1282,22 @@ static double bp_uniform(uint64_t *s, double lo, double hi) {
     return lo + (hi - lo) * ((double)(bp_rng(s) >> 11) * 0x1.0p-53);
 }
 
+/* The broadphase tests' scenes: a centre drawn from r in [-x, x] x [0, y] x [-z, z] (x first,
+ * then y, then z), and the box of half size h about it as the broadphase reads it (its low
+ * corner, then its high one, in float). */
+static void bp_scatter(double c[3], uint64_t *r, double x, double y, double z) {
+    c[0] = bp_uniform(r, -x, x);
+    c[1] = bp_uniform(r, 0, y);
+    c[2] = bp_uniform(r, -z, z);
+}
+
+static void bp_box_about(float box[6], const double c[3], double h) {
+    for (int k = 0; k < 3; k++) {
+        box[k] = (float)(c[k] - h);
+        box[k + 3] = (float)(c[k] + h);
+    }
+}
+
 static int pair_cmp(const void *x, const void *y) {
     const rt_pair *a = x, *b = y;
     return a->a != b->a ? (a->a < b->a ? -1 : 1) : a->b != b->b ? (a->b < b->b ? -1 : 1) : 0;
@@ -1428,11 +1444,7 @@ static size_t broad_check(broad_fixture *f, double (*c)[4], bool odd, double nea
     size_t total = 0;
     for (int call = 0; call < CALLS; call++) {
         for (size_t i = 0; i < n; i++) {
-            double h = c[i][3];
-            for (int k = 0; k < 3; k++) {
-                box[i][k] = (float)(c[i][k] - h);
-                box[i][k + 3] = (float)(c[i][k] + h);
-            }
+            bp_box_about(box[i], c[i], c[i][3]);
             if (!odd) continue;
             if (i % 997 == 1) /* unbounded */
                 box[i][i % 3] = -INFINITY;
@@ -1466,9 +1478,7 @@ static void test_broadphase(void **state) {
     assert_non_null(c);
     uint64_t r = 0x15c0ffee;
     for (size_t i = 0; i < N; i++) {
-        c[i][0] = bp_uniform(&r, -40, 40);
-        c[i][1] = bp_uniform(&r, 0, 6);
-        c[i][2] = bp_uniform(&r, -10, 10);
+        bp_scatter(c[i], &r, 40, 6, 10);
         c[i][3] = exp(bp_uniform(&r, log(0.005), log(2.0))); /* half size */
         if (i % 7 == 0)                                      /* on a grid: equal low ends */
             for (int k = 0; k < 3; k++)
@@ -1496,14 +1506,12 @@ static void test_broadphase_teleport(void **state) {
     for (int call = 0; call < CALLS; call++) {
         for (size_t i = 0; i < N; i++) {
             if (call == 0 || (call % 3 == 0 && mv[i])) { /* anywhere */
-                c[i][0] = bp_uniform(&r, -6, 6), c[i][1] = bp_uniform(&r, 0, 1),
-                c[i][2] = bp_uniform(&r, -1.5, 1.5);
+                bp_scatter(c[i], &r, 6, 1, 1.5);
             } else if (mv[i]) {
                 for (int k = 0; k < 3; k++)
                     c[i][k] += bp_uniform(&r, -0.01, 0.01);
             }
-            for (int k = 0; k < 3; k++)
-                box[i][k] = (float)(c[i][k] - 0.15), box[i][k + 3] = (float)(c[i][k] + 0.15);
+            bp_box_about(box[i], c[i], 0.15);
         }
         total += broad_compare(f, N, call);
     }
@@ -1524,10 +1532,9 @@ static void test_broadphase_resize(void **state) {
     rt_broad **b = f->b;
     uint64_t r = 0xadd5e7;
     for (size_t i = 0; i < MAXN; i++) {
-        double x = bp_uniform(&r, -4, 4), y = bp_uniform(&r, 0, 1), z = bp_uniform(&r, -2, 2);
-        double h = bp_uniform(&r, 0.05, 0.2);
-        box[i][0] = (float)(x - h), box[i][1] = (float)(y - h), box[i][2] = (float)(z - h);
-        box[i][3] = (float)(x + h), box[i][4] = (float)(y + h), box[i][5] = (float)(z + h);
+        double c[3];
+        bp_scatter(c, &r, 4, 1, 2);
+        bp_box_about(box[i], c, bp_uniform(&r, 0.05, 0.2));
         mv[i] = (uint8_t)(i % 6 != 0);
     }
     size_t total = 0;
@@ -1712,9 +1719,7 @@ static void test_broadphase_dense(void **state) {
     uint64_t r = 0xdec0de15;
     for (size_t i = 0; i < N; i++) {
         double s = i < 3500 ? 3 : 0.6; /* x spreads the most (the sweep axis stays x) */
-        c[i][0] = bp_uniform(&r, -2 * s, 2 * s);
-        c[i][1] = bp_uniform(&r, 0, i < 3500 ? 0.6 : 0.3);
-        c[i][2] = bp_uniform(&r, -s, s);
+        bp_scatter(c[i], &r, 2 * s, i < 3500 ? 0.6 : 0.3, s);
         c[i][3] = 0.1 * (1 + 0.1 * (double)(i % 3)); /* half size */
         if (i % 9 == 0)
             for (int k = 0; k < 3; k++)
@@ -1739,9 +1744,7 @@ static void test_broadphase_moving_flags(void **state) {
     assert_non_null(c);
     uint64_t r = 0xf1a95;
     for (size_t i = 0; i < N; i++) {
-        c[i][0] = bp_uniform(&r, -6, 6);
-        c[i][1] = bp_uniform(&r, 0, 0.6);
-        c[i][2] = bp_uniform(&r, -3, 3);
+        bp_scatter(c[i], &r, 6, 0.6, 3);
         mv[i] = (uint8_t)(i % 4 != 0);
     }
     size_t total = 0, still_pairs = 0;
@@ -1749,12 +1752,11 @@ static void test_broadphase_moving_flags(void **state) {
         if (call % 3 == 2)
             for (size_t i = (size_t)call % 7; i < N; i += 7)
                 mv[i] = (uint8_t)!mv[i];
-        for (size_t i = 0; i < N; i++)
-            for (int k = 0; k < 3; k++) {
+        for (size_t i = 0; i < N; i++) {
+            for (int k = 0; k < 3; k++)
                 c[i][k] += bp_uniform(&r, -0.005, 0.005);
-                f->box[i][k] = (float)(c[i][k] - 0.1);
-                f->box[i][k + 3] = (float)(c[i][k] + 0.1);
-            }
+            bp_box_about(f->box[i], c[i], 0.1);
+        }
         size_t np = broad_compare(f, N, call);
         total += np;
         for (size_t i = 0; i < np; i++)
