@@ -832,6 +832,33 @@ static char *run_cmd(const char *cmd) {
     return t.p ? t.p : calloc(1, 1);
 }
 
+/* The drive's script replayed by `offc sim --script` over the scratch jet (and the breakable
+ * cube, when it is in the drive): its CSV of every step and its JSON document (every 5) are the
+ * tool's exports, byte for byte.  Returns the CSV, which the caller frees. */
+static char *offc_sim_equals_exports(const mover_drive *d, bool with_cube) {
+    char *script = export_of(d, MOVER_EXPORT_SCRIPT, 1), *csv = export_of(d, MOVER_EXPORT_CSV, 1),
+         *json = export_of(d, MOVER_EXPORT_JSON, 5);
+    char sp[400], files[1000], cmd[2000];
+    snprintf(sp, sizeof sp, "%s/drive.offdrive", dir);
+    write_file(sp, script, strlen(script));
+    if (with_cube)
+        snprintf(files, sizeof files, "'%s/jet.off' '%s/breakable_cube.off'", dir, dir);
+    else
+        snprintf(files, sizeof files, "'%s/jet.off'", dir);
+    snprintf(cmd, sizeof cmd, "build/offc sim --script '%s' --every 1 %s 2>/dev/null", sp, files);
+    char *out = run_cmd(cmd);
+    if (strcmp(out, csv) != 0) fail_msg("offc sim's CSV is not the tool's, for:\n%s", script);
+    free(out);
+    snprintf(cmd, sizeof cmd, "build/offc sim --script '%s' --every 5 --format=json %s 2>/dev/null", sp,
+             files);
+    out = run_cmd(cmd);
+    if (strcmp(out, json) != 0) fail_msg("offc sim's JSON is not the tool's, for:\n%s", script);
+    free(out);
+    free(script);
+    free(json);
+    return csv;
+}
+
 /* A drive through the message handler, with every kind of input, and `offc sim --script`
  * replaying its script: the CSV and the JSON document of every step are the ones the tool
  * exports from what it streamed, byte for byte. */
@@ -855,52 +882,9 @@ static void test_offc_sim_replays_it(void **state) {
         "\"field\":\"force_magnitude\",\"args\":[150000]}]}");
     ok0(app, 0, "{\"type\":\"step\",\"n\":40}");
     assert_int_equal(d->end_step, 85);
-    char *script = export_of(d, MOVER_EXPORT_SCRIPT, 1), *csv = export_of(d, MOVER_EXPORT_CSV, 1),
-         *json = export_of(d, MOVER_EXPORT_JSON, 5);
-    char sp[400], cmd[2000];
-    snprintf(sp, sizeof sp, "%s/drive.offdrive", dir);
-    write_file(sp, script, strlen(script));
-    snprintf(cmd, sizeof cmd,
-             "build/offc sim --script '%s' --every 1 '%s/jet.off' '%s/breakable_cube.off' 2>/dev/null", sp,
-             dir, dir);
-    char *out = run_cmd(cmd);
-    assert_string_equal(out, csv);
-    free(out);
-    snprintf(cmd, sizeof cmd,
-             "build/offc sim --script '%s' --every 5 --format=json '%s/jet.off' '%s/breakable_cube.off' "
-             "2>/dev/null",
-             sp, dir, dir);
-    out = run_cmd(cmd);
-    assert_string_equal(out, json);
-    free(out);
-    free(script);
-    free(csv);
-    free(json);
+    free(offc_sim_equals_exports(d, true));
     ok0(app, 0, "{\"type\":\"undo\",\"doc\":0}");
     ok0(app, 0, "{\"type\":\"remove_object\",\"all\":true}");
-}
-
-/* The drive's script replayed by `offc sim --script` over the scratch jet: its CSV of every step
- * and its JSON document (every 5) are the tool's exports, byte for byte; the CSV, which the
- * caller frees. */
-static char *offc_sim_equals_exports(const mover_drive *d) {
-    char *script = export_of(d, MOVER_EXPORT_SCRIPT, 1), *csv = export_of(d, MOVER_EXPORT_CSV, 1),
-         *json = export_of(d, MOVER_EXPORT_JSON, 5);
-    char sp[400], cmd[2000];
-    snprintf(sp, sizeof sp, "%s/end.offdrive", dir);
-    write_file(sp, script, strlen(script));
-    snprintf(cmd, sizeof cmd, "build/offc sim --script '%s' --every 1 '%s/jet.off' 2>/dev/null", sp, dir);
-    char *out = run_cmd(cmd);
-    if (strcmp(out, csv) != 0) fail_msg("offc sim's CSV is not the tool's, for:\n%s", script);
-    free(out);
-    snprintf(cmd, sizeof cmd, "build/offc sim --script '%s' --every 5 --format=json '%s/jet.off' 2>/dev/null",
-             sp, dir);
-    out = run_cmd(cmd);
-    if (strcmp(out, json) != 0) fail_msg("offc sim's JSON is not the tool's, for:\n%s", script);
-    free(out);
-    free(script);
-    free(json);
-    return csv;
 }
 
 /* The last row of a CSV of one object: its 12 numbers. */
@@ -958,7 +942,7 @@ static void test_inputs_at_the_end(void **state) {
                                    "@0.3 control jet/stick rotation 0 0 0.2\n"));
     assert_null(strstr(script, "never acted"));
     free(script);
-    char *csv = offc_sim_equals_exports(d);
+    char *csv = offc_sim_equals_exports(d, false);
     double row[12];
     last_row(csv, row);
     assert_true(row[0] == 1 && row[1] == 2 && row[2] == 3 && row[6] == 140 && row[7] == 5);
@@ -966,7 +950,7 @@ static void test_inputs_at_the_end(void **state) {
     free(csv);
     /* on from there: the same events, now inside the drive */
     ok0(app, 0, "{\"type\":\"step\",\"n\":20}");
-    csv = offc_sim_equals_exports(d);
+    csv = offc_sim_equals_exports(d, false);
     assert_non_null(strstr(csv, "\n0.3,jet,1,2,3,"));
     last_row(csv, row);
     streamed_is_row(d, row);
@@ -977,7 +961,7 @@ static void test_inputs_at_the_end(void **state) {
     ok0(app, 0, "{\"type\":\"set_state\",\"angular\":[0.1,0,0.05]}");
     ok0(app, 0, "{\"type\":\"set_control\",\"control\":\"throttle\",\"translation\":[0,0,0]}");
     assert_int_equal(d->end_step, 40);
-    csv = offc_sim_equals_exports(d);
+    csv = offc_sim_equals_exports(d, false);
     last_row(csv, row);
     /* the set's angular velocity, to the rounding of its turn into the world frame and back */
     if (!(fabs(row[9] - 0.1) < 1e-12 && fabs(row[10]) < 1e-12 && fabs(row[11] - 0.05) < 1e-12))
@@ -989,7 +973,7 @@ static void test_inputs_at_the_end(void **state) {
     const char *paths[] = {path};
     check_replay(d, paths, 1); /* the player, every step */
     ok0(app, 0, "{\"type\":\"step\",\"n\":10}");
-    csv = offc_sim_equals_exports(d);
+    csv = offc_sim_equals_exports(d, false);
     last_row(csv, row);
     streamed_is_row(d, row);
     free(csv);
