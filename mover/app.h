@@ -23,10 +23,12 @@ struct mover_dis;
 struct mover_msg;
 
 /* A document's geometry frame as the app keeps it (mover_app_geometry): built once for each
- * revision of the document, and shared by every reply and HTTP response that sends it. */
+ * revision of what the frame is made from (mover_doc.geometry_revision: an edit of the mass
+ * keeps it, one of a vertex does not), and shared by every reply and HTTP response that sends
+ * it. */
 typedef struct mover_kept_frame {
     struct mover_msg *msg; /* its bytes after the app's frame_pre of headroom; NULL: none yet */
-    uint64_t revision;
+    uint64_t revision;     /* the document's geometry_revision it was built for */
     uint32_t hash;
 } mover_kept_frame;
 

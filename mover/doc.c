@@ -216,6 +216,24 @@ size_t mover_part_bytes(size_t len) {
     return len / 64 > least ? len / 64 : least;
 }
 
+/* After a compile: whether the geometry frame it gives is the one before's (the object then,
+ * with the setlight statements then), bit for bit; geometry_revision counts it when not, so
+ * the app builds the frame again only then.  The signatures tell most changes at once; equal
+ * ones are checked in full (mover_geometry_same), so that a collision keeps no stale frame. */
+static void note_geometry(mover_doc *d, const npsoff_ir *before, uint32_t before_hash) {
+    const npsoff_ir *now = mover_doc_ir(d);
+    mover_setlight *sl = NULL;
+    size_t n = 0;
+    bool known = mover_geometry_setlights(d->src, now, &sl, &n);
+    bool same = known && d->setlights_known && before && now && before_hash == d->geometry_hash &&
+                mover_geometry_same(before, d->setlights, d->nsetlights, now, sl, n);
+    if (!same) d->geometry_revision++;
+    free(d->setlights);
+    d->setlights = sl;
+    d->nsetlights = n;
+    d->setlights_known = known;
+}
+
 /* change: what the last change of the text did to it (NULL: the text is new, or unknown). */
 static void compile(mover_doc *d, const npsoff_text_change *change) {
     double t0 = now_ms();
@@ -233,13 +251,16 @@ static void compile(mover_doc *d, const npsoff_text_change *change) {
         npsoff_source_compile_borrowed(d->path, d->text, d->len, &opt, d->diags, prev, change, &d->src, &ir);
     npsoff_diags_sort(d->diags);
     d->stale = true;
+    /* The object before, kept until the new one is compared with it (note_geometry). */
+    npsoff_env *before = d->env;
+    npsoff_object_id before_obj = d->obj;
+    uint32_t before_hash = d->geometry_hash;
     if (st == NPSOFF_OK && ir) {
         npsoff_env_def def = npsoff_env_default_def();
         def.threads = 1;
         npsoff_env *env = NULL;
         npsoff_object_id obj;
         if (npsoff_env_create(&def, &env) == NPSOFF_OK && npsoff_env_add_ir(env, ir, 0, &obj) == NPSOFF_OK) {
-            npsoff_env_destroy(d->env);
             d->env = env;
             d->obj = obj;
             d->stale = false;
@@ -251,6 +272,8 @@ static void compile(mover_doc *d, const npsoff_text_change *change) {
         }
     }
     npsoff_ir_free(ir);
+    note_geometry(d, before ? npsoff_object_ir(before, before_obj) : NULL, before_hash);
+    if (before != d->env) npsoff_env_destroy(before);
     d->compile_ms = now_ms() - t0;
 }
 
@@ -648,6 +671,7 @@ void mover_doc_free(mover_doc *d) {
     npsoff_env_destroy(d->env);
     npsoff_source_free(d->src);
     npsoff_diags_free(d->diags);
+    free(d->setlights);
     free(d->changed);
     free(d->reach);
     free(d->text);

@@ -42,6 +42,12 @@ typedef struct mover_reach {
     double origin[3], vector[3];
 } mover_reach;
 
+/* A setlight statement as the geometry frame reads it (geometry.c): the light it turns on (its
+ * index in the object's lights, NPSOFF_NONE when there is none of that name) and its line. */
+typedef struct mover_setlight {
+    uint32_t light, line;
+} mover_setlight;
+
 typedef struct mover_doc {
     char *path;   /* as given on the command line */
     char *dir;    /* its folder: textures and "save as" are relative to it */
@@ -67,8 +73,14 @@ typedef struct mover_doc {
     size_t nchanged;
     uint64_t revision;      /* counts every change of the text */
     uint32_t geometry_hash; /* of what geometry.c sends: resent only when it changes */
-    double compile_ms;      /* the last recompile, for the status line and the benchmark */
-    mover_reach *reach;     /* the controls' reach, for the last good compile */
+    /* Counts the changes of what the geometry frame is made from (mover_geometry_same): an
+     * edit of the physics, a force or a comment keeps it, and the app its kept frame. */
+    uint64_t geometry_revision;
+    mover_setlight *setlights; /* the frame's setlight statements as of the last compile */
+    size_t nsetlights;
+    bool setlights_known; /* false: memory ran out reading them (the next compile rebuilds) */
+    double compile_ms;    /* the last recompile, for the status line and the benchmark */
+    mover_reach *reach;   /* the controls' reach, for the last good compile */
     size_t nreach;
     unsigned threads; /* the compiler's threads for a large text (npsoff_lint_options) */
 } mover_doc;

@@ -58,13 +58,30 @@ static uint32_t light_index(const npsoff_ir *ir, const char *name) {
     return NPSOFF_NONE;
 }
 
-static bool lightsets_build(const mover_doc *d, const npsoff_ir *ir, lightsets *ls) {
-    memset(ls, 0, sizeof *ls);
-    size_t ns = 0;
-    const npsoff_source_state *st = d->src ? npsoff_source_states(d->src, &ns) : NULL;
-    uint32_t nset = 0;
+bool mover_geometry_setlights(const npsoff_source *src, const npsoff_ir *ir, mover_setlight **out,
+                              size_t *n) {
+    *out = NULL;
+    *n = 0;
+    size_t ns = 0, k = 0;
+    const npsoff_source_state *st = src && ir ? npsoff_source_states(src, &ns) : NULL;
     for (size_t i = 0; i < ns; i++)
-        nset += strcmp(st[i].keyword, "setlight") == 0;
+        k += strcmp(st[i].keyword, "setlight") == 0;
+    if (!k) return true;
+    mover_setlight *l = malloc(k * sizeof *l);
+    if (!l) return false;
+    k = 0;
+    for (size_t i = 0; i < ns; i++)
+        if (strcmp(st[i].keyword, "setlight") == 0)
+            l[k++] = (mover_setlight){light_index(ir, st[i].name), st[i].line};
+    *out = l;
+    *n = k;
+    return true;
+}
+
+static bool lightsets_build(const npsoff_ir *ir, const mover_setlight *sl, size_t nset_statements,
+                            lightsets *ls) {
+    memset(ls, 0, sizeof *ls);
+    uint32_t nset = (uint32_t)nset_statements;
     ls->nsets = nset + 1;
     ls->offsets = calloc((size_t)ls->nsets + 1, sizeof *ls->offsets);
     ls->set_lines = calloc((size_t)nset + 1, sizeof *ls->set_lines);
@@ -72,23 +89,21 @@ static bool lightsets_build(const mover_doc *d, const npsoff_ir *ir, lightsets *
     size_t cap = (size_t)ls->nsets * (ir->nlights < nset ? ir->nlights : nset) + 1;
     ls->lights = calloc(cap, sizeof *ls->lights);
     if (!ls->offsets || !ls->set_lines || !ls->lights) return false;
-    uint32_t k = 0, on_n = 0;
+    uint32_t on_n = 0;
     uint32_t *on = calloc(ir->nlights + 1, sizeof *on);
     if (!on) return false;
-    for (size_t i = 0; i < ns; i++) {
-        if (strcmp(st[i].keyword, "setlight") != 0) continue;
-        uint32_t li = light_index(ir, st[i].name);
+    for (uint32_t k = 0; k < nset; k++) {
+        uint32_t li = sl[k].light;
         bool have = li == NPSOFF_NONE;
         for (uint32_t j = 0; j < on_n && !have; j++)
             have = on[j] == li;
         if (!have && on_n < ir->nlights) on[on_n++] = li;
-        ls->set_lines[k] = st[i].line;
-        k++;
-        /* Set k is lights[offsets[k] .. offsets[k + 1]); set 0 is empty. */
-        ls->offsets[k] = ls->nrefs;
+        ls->set_lines[k] = sl[k].line;
+        /* Set k + 1 is lights[offsets[k + 1] .. offsets[k + 2]); set 0 is empty. */
+        ls->offsets[k + 1] = ls->nrefs;
         for (uint32_t j = 0; j < on_n && ls->nrefs < cap; j++)
             ls->lights[ls->nrefs++] = on[j];
-        ls->offsets[k + 1] = ls->nrefs;
+        ls->offsets[k + 2] = ls->nrefs;
     }
     free(on);
     return true;
@@ -113,6 +128,52 @@ static uint32_t lightset_of(const lightsets *ls, uint32_t line) {
     return lo;
 }
 
+static bool same_bits(double a, double b) { return memcmp(&a, &b, sizeof a) == 0; }
+
+/* The light set of each polygon: how many setlight statements stand before its line. */
+static size_t setlights_before(const mover_setlight *sl, size_t n, uint32_t line) {
+    size_t lo = 0, hi = n;
+    while (lo < hi) {
+        size_t mid = lo + (hi - lo) / 2;
+        if (sl[mid].line < line)
+            lo = mid + 1;
+        else
+            hi = mid;
+    }
+    return lo;
+}
+
+bool mover_geometry_same(const npsoff_ir *a, const mover_setlight *la, size_t na, const npsoff_ir *b,
+                         const mover_setlight *lb, size_t nb) {
+    if (!a || !b) return false;
+    if (a->nvertices != b->nvertices || a->ncorners != b->ncorners || a->npolygons != b->npolygons ||
+        a->nlines != b->nlines || a->nlights != b->nlights || na != nb)
+        return false;
+    /* The lights the setlight statements turn on (their indices: the frame sends no names). */
+    for (size_t i = 0; i < na; i++)
+        if (la[i].light != lb[i].light) return false;
+    if (a == b && la == lb) return true;
+    if (a->nvertices && memcmp(a->vertices, b->vertices, a->nvertices * sizeof *a->vertices) != 0)
+        return false;
+    if (a->ncorners && memcmp(a->corners, b->corners, a->ncorners * sizeof *a->corners) != 0) return false;
+    for (size_t i = 0; i < a->npolygons; i++) {
+        const npsoff_polygon *p = &a->polygons[i], *q = &b->polygons[i];
+        if (p->first != q->first || p->count != q->count || p->material != q->material ||
+            p->texture != q->texture || p->lmodel != q->lmodel || !same_bits(p->normal[0], q->normal[0]) ||
+            !same_bits(p->normal[1], q->normal[1]) || !same_bits(p->normal[2], q->normal[2]) ||
+            !same_bits(p->break_threshold, q->break_threshold) ||
+            !same_bits(p->bend_threshold, q->bend_threshold))
+            return false;
+        /* Its light set (the lines may have moved: an edit above added or took lines). */
+        if (na && setlights_before(la, na, p->line) != setlights_before(lb, nb, q->line)) return false;
+    }
+    for (size_t i = 0; i < a->nlines; i++) {
+        const npsoff_line *p = &a->lines[i], *q = &b->lines[i];
+        if (p->first != q->first || p->count != q->count || p->material != q->material) return false;
+    }
+    return true;
+}
+
 typedef struct wbuf {
     unsigned char *p;
     size_t n;
@@ -129,8 +190,6 @@ static void align(wbuf *b) {
 }
 
 static int16_t snorm16(double x) { return (int16_t)lrint((x > 1 ? 1 : x < -1 ? -1 : x) * 32767.0); }
-
-static bool same_bits(double a, double b) { return memcmp(&a, &b, sizeof a) == 0; }
 
 unsigned char *mover_geometry_frame(const mover_doc *d, size_t index, size_t *len) {
     return mover_geometry_frame_pre(d, index, 0, len);
@@ -157,7 +216,10 @@ unsigned char *mover_geometry_frame_pre(const mover_doc *d, size_t index, size_t
     if (ntri > UINT32_MAX / 3) return NULL;
     const size_t iw = ir->nvertices <= 65536 ? 2 : 4; /* the index width */
     lightsets ls = {0};
-    bool ok = lightsets_build(d, ir, &ls);
+    mover_setlight *sl = NULL;
+    size_t nsl = 0;
+    bool ok = mover_geometry_setlights(d->src, ir, &sl, &nsl) && lightsets_build(ir, sl, nsl, &ls);
+    free(sl);
     /* Runs of polygons sharing material, texture, light model and lights. */
     uint32_t(*runs)[6] = NULL;
     size_t nruns = 0;

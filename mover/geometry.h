@@ -6,6 +6,7 @@
 #ifndef MOVER_GEOMETRY_H
 #define MOVER_GEOMETRY_H
 
+#include <stdbool.h>
 #include <stddef.h>
 #include <stdint.h>
 
@@ -31,5 +32,18 @@ unsigned char *mover_texture_frame(const mover_doc *d, size_t index, size_t text
 /* A cheap signature of the geometry (counts and CRC-32 of vertices and corners): the frame is
  * sent again only when it changes. */
 uint32_t mover_geometry_signature(const npsoff_ir *ir);
+
+/* The setlight statements of a source as the frame's light sets read them, in file order:
+ * *n of them in *out (malloc'd; NULL when none), each light's index in ir (NPSOFF_NONE for a
+ * name it has not) and its line.  None for a NULL source.  False when memory ran out. */
+bool mover_geometry_setlights(const npsoff_source *src, const npsoff_ir *ir, mover_setlight **out, size_t *n);
+
+/* Whether object a with its setlight statements la and object b with lb give the same frame
+ * bytes: the same vertices, polygons (corners, normals, thresholds, material, texture, light
+ * model, light set), lines and lights, bit for bit; their source lines may differ (an edit
+ * above them moved them).  False when either is NULL.  The document keeps its frame through an
+ * edit for which this holds (mover_doc.geometry_revision). */
+bool mover_geometry_same(const npsoff_ir *a, const mover_setlight *la, size_t na, const npsoff_ir *b,
+                         const mover_setlight *lb, size_t nb);
 
 #endif

@@ -575,13 +575,14 @@ bool mover_geometry_build(const mover_doc *d, size_t i, size_t pre, mover_kept_f
     size_t len = 0;
     unsigned char *g = mover_doc_ir(d) ? mover_geometry_frame_pre(d, i, pre, &len) : NULL;
     mover_msg *m = g ? mover_msg_adopt(g, len, true, false) : NULL;
-    *out = (mover_kept_frame){m, d->revision, d->geometry_hash};
+    *out = (mover_kept_frame){m, d->geometry_revision, d->geometry_hash};
     return m != NULL;
 }
 
-/* Whether k is the frame of d as it stands. */
+/* Whether k is the frame of d as it stands: an edit that changed nothing the frame is made
+ * from (the mass, a force, a comment: mover_geometry_same) keeps it. */
 static bool kept_current(const mover_kept_frame *k, const mover_doc *d) {
-    return k->msg && k->revision == d->revision && k->hash == d->geometry_hash;
+    return k->msg && k->revision == d->geometry_revision && k->hash == d->geometry_hash;
 }
 
 mover_msg *mover_app_geometry(mover_app *app, size_t i) {
@@ -599,7 +600,7 @@ mover_msg *mover_app_geometry(mover_app *app, size_t i) {
 void mover_app_keep_geometry(mover_app *app, size_t i, mover_kept_frame f) {
     if (!f.msg) return;
     if (i >= app->ndocs || !app->frames || kept_current(&app->frames[i], app->docs[i]) ||
-        f.revision != app->docs[i]->revision || f.hash != app->docs[i]->geometry_hash) {
+        f.revision != app->docs[i]->geometry_revision || f.hash != app->docs[i]->geometry_hash) {
         mover_msg_unref(f.msg);
         return;
     }

@@ -145,6 +145,88 @@ static void test_small_object_bytes(void **state) {
     mover_doc_free(d);
 }
 
+/* The frame is kept through an edit exactly when its bytes would not change: the document's
+ * geometry_revision stays for an edit of the mass or a comment above (every line moves), and
+ * counts one for a vertex, a threshold, a material, and a setlight moved past a polygon (its
+ * light set) or naming another light; the frame then is the new one. */
+static void test_kept_when_the_bytes_are(void **state) {
+    (void)state;
+    static const char *const texts[] = {
+        /* 0: the start */
+        "defunits\n    dimension meters\ndefend\ndeflight sun\n    color 1 1 1\ndefend\n"
+        "deflight lamp\n    color 1 0.9 0.7\ndefend\ndefmaterial red\n    diffuse 1 0 0\ndefend\n"
+        "defphysics\n    mass_amount 10\ndefend\n"
+        "defpoly 0 0 1 3  0 0 0  1 0 0  0 1 0\nsetlight sun\nsetmaterial red\n"
+        "defpoly 0 0 1 4  1 0 0  2 0 0  2 1 0  0 1 0\n",
+        /* 1: the mass: kept */
+        "defunits\n    dimension meters\ndefend\ndeflight sun\n    color 1 1 1\ndefend\n"
+        "deflight lamp\n    color 1 0.9 0.7\ndefend\ndefmaterial red\n    diffuse 1 0 0\ndefend\n"
+        "defphysics\n    mass_amount 12\ndefend\n"
+        "defpoly 0 0 1 3  0 0 0  1 0 0  0 1 0\nsetlight sun\nsetmaterial red\n"
+        "defpoly 0 0 1 4  1 0 0  2 0 0  2 1 0  0 1 0\n",
+        /* 2: a comment at the top, every line one further on: kept */
+        "/* a note */\ndefunits\n    dimension meters\ndefend\ndeflight sun\n    color 1 1 1\ndefend\n"
+        "deflight lamp\n    color 1 0.9 0.7\ndefend\ndefmaterial red\n    diffuse 1 0 0\ndefend\n"
+        "defphysics\n    mass_amount 12\ndefend\n"
+        "defpoly 0 0 1 3  0 0 0  1 0 0  0 1 0\nsetlight sun\nsetmaterial red\n"
+        "defpoly 0 0 1 4  1 0 0  2 0 0  2 1 0  0 1 0\n",
+        /* 3: the setlight before the first polygon: its light set changes */
+        "/* a note */\ndefunits\n    dimension meters\ndefend\ndeflight sun\n    color 1 1 1\ndefend\n"
+        "deflight lamp\n    color 1 0.9 0.7\ndefend\ndefmaterial red\n    diffuse 1 0 0\ndefend\n"
+        "defphysics\n    mass_amount 12\ndefend\nsetlight sun\n"
+        "defpoly 0 0 1 3  0 0 0  1 0 0  0 1 0\nsetmaterial red\n"
+        "defpoly 0 0 1 4  1 0 0  2 0 0  2 1 0  0 1 0\n",
+        /* 4: another light */
+        "/* a note */\ndefunits\n    dimension meters\ndefend\ndeflight sun\n    color 1 1 1\ndefend\n"
+        "deflight lamp\n    color 1 0.9 0.7\ndefend\ndefmaterial red\n    diffuse 1 0 0\ndefend\n"
+        "defphysics\n    mass_amount 12\ndefend\nsetlight lamp\n"
+        "defpoly 0 0 1 3  0 0 0  1 0 0  0 1 0\nsetmaterial red\n"
+        "defpoly 0 0 1 4  1 0 0  2 0 0  2 1 0  0 1 0\n",
+        /* 5: a threshold (the vertices and corners, and so the signature, as they were) */
+        "/* a note */\ndefunits\n    dimension meters\ndefend\ndeflight sun\n    color 1 1 1\ndefend\n"
+        "deflight lamp\n    color 1 0.9 0.7\ndefend\ndefmaterial red\n    diffuse 1 0 0\ndefend\n"
+        "defphysics\n    mass_amount 12\ndefend\nsetlight lamp\n"
+        "defpoly 0 0 1 3  0 0 0  1 0 0  0 1 0\nsetmaterial red\nsetthreshold break 500 bend 250\n"
+        "defpoly 0 0 1 4  1 0 0  2 0 0  2 1 0  0 1 0\n",
+        /* 6: no material for the quad */
+        "/* a note */\ndefunits\n    dimension meters\ndefend\ndeflight sun\n    color 1 1 1\ndefend\n"
+        "deflight lamp\n    color 1 0.9 0.7\ndefend\ndefmaterial red\n    diffuse 1 0 0\ndefend\n"
+        "defphysics\n    mass_amount 12\ndefend\nsetlight lamp\n"
+        "defpoly 0 0 1 3  0 0 0  1 0 0  0 1 0\nsetthreshold break 500 bend 250\n"
+        "defpoly 0 0 1 4  1 0 0  2 0 0  2 1 0  0 1 0\n",
+        /* 7: a vertex */
+        "/* a note */\ndefunits\n    dimension meters\ndefend\ndeflight sun\n    color 1 1 1\ndefend\n"
+        "deflight lamp\n    color 1 0.9 0.7\ndefend\ndefmaterial red\n    diffuse 1 0 0\ndefend\n"
+        "defphysics\n    mass_amount 12\ndefend\nsetlight lamp\n"
+        "defpoly 0 0 1 3  0 0 0  1 0 0  0 1 0\nsetthreshold break 500 bend 250\n"
+        "defpoly 0 0 1 4  1 0 0  2.5 0 0  2 1 0  0 1 0\n",
+    };
+    static const bool kept[] = {false, true, true, false, false, false, false, false};
+    mover_doc *d = open_text(texts[0]);
+    assert_int_equal(d->nsetlights, 1);
+    size_t was_len = 0;
+    unsigned char *was = mover_geometry_frame(d, 0, &was_len);
+    assert_non_null(was);
+    for (size_t i = 1; i < sizeof texts / sizeof texts[0]; i++) {
+        uint64_t rev = d->geometry_revision;
+        assert_true(mover_doc_set_text(d, texts[i], strlen(texts[i]), true));
+        assert_false(d->stale);
+        size_t len = 0;
+        unsigned char *g = mover_geometry_frame(d, 0, &len);
+        assert_non_null(g);
+        bool same_bytes = len == was_len && memcmp(g, was, len) == 0;
+        if (same_bytes != kept[i] || (d->geometry_revision == rev) != kept[i])
+            fail_msg("text %zu: the bytes %s, the revision %s (expected %s)", i,
+                     same_bytes ? "kept" : "changed", d->geometry_revision == rev ? "kept" : "counted",
+                     kept[i] ? "kept" : "changed");
+        free(was);
+        was = g;
+        was_len = len;
+    }
+    free(was);
+    mover_doc_free(d);
+}
+
 /* More than 65,536 vertices: 32-bit indices; polygons of one triangle count are one size run,
  * one threshold, one run. */
 static void test_large_index_width(void **state) {
@@ -316,9 +398,8 @@ static void test_open_threads_same_object(void **state) {
 
 int main(void) {
     const struct CMUnitTest tests[] = {
-        cmocka_unit_test(test_small_object_bytes),
-        cmocka_unit_test(test_large_index_width),
-        cmocka_unit_test(test_part_bytes),
+        cmocka_unit_test(test_small_object_bytes),       cmocka_unit_test(test_kept_when_the_bytes_are),
+        cmocka_unit_test(test_large_index_width),        cmocka_unit_test(test_part_bytes),
         cmocka_unit_test(test_open_threads_same_object),
     };
     int rc = cmocka_run_group_tests(tests, NULL, NULL);

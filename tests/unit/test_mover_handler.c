@@ -272,26 +272,66 @@ static void test_geometry_kept_and_shared(void **state) {
     assert_ptr_equal(ga->data, kept->buf + 16);
     assert_ptr_equal(gb->data, ga->data);
     assert_int_equal(kept->refs, 3);
-    /* The document changes (an edit: its revision): the next frame asked for is built again and
-     * kept instead; the replies still waiting keep the old one's bytes. */
+    /* An edit of the mass changes nothing the frame is made from: the frame is kept (not built
+     * again), and the next client is sent the same bytes, the same message. */
+    uint64_t rev = app->docs[0]->revision, grev = app->docs[0]->geometry_revision;
     mover_replies e = call(app, "{\"type\":\"edit\",\"id\":5,\"doc\":0,\"edits\":[{\"op\":\"set\",\"block\":"
                                 "\"defphysics\",\"field\":\"mass_amount\",\"args\":[17500]}]}");
     mover_replies_free(&e);
+    assert_int_equal(app->docs[0]->revision, rev + 1);
+    assert_int_equal(app->docs[0]->geometry_revision, grev);
     mover_replies c = {0};
     mover_handle_client(app, 3, 0, (const unsigned char *)hello, sizeof hello - 1, false, &c);
     assert_false(c.nomem);
     const mover_reply *gc = &c.items[geometry_reply(&c)];
+    assert_int_equal(app->frames_built, 1);
+    assert_ptr_equal(app->frames[0].msg, kept);
+    assert_ptr_equal(gc->shared, kept);
+    assert_int_equal(kept->refs, 4);
+    assert_memory_equal(gc->data, want, want_len);
+    /* Nor does a comment above the geometry, which moves every polygon's line. */
+    mover_doc *d = app->docs[0];
+    const char note[] = "/* a note */\n";
+    size_t at = (size_t)(strstr(d->text, "defunits") - d->text), n = d->len + sizeof note - 1;
+    char *t = malloc(n + 1);
+    assert_non_null(t);
+    memcpy(t, d->text, at);
+    memcpy(t + at, note, sizeof note - 1);
+    memcpy(t + at + sizeof note - 1, d->text + at, d->len - at + 1);
+    assert_true(mover_doc_set_text(d, t, n, true));
+    assert_int_equal(d->geometry_revision, grev);
+    assert_ptr_equal(mover_app_geometry(app, 0), kept);
+    assert_int_equal(app->frames_built, 1);
+    /* A vertex moved: the geometry changed, and the next frame asked for is built again and
+     * kept instead; the replies still waiting keep the old one's bytes. */
+    char *v = strstr(t, "    9.64 -0.15 0.0\n");
+    assert_non_null(v);
+    v[7] = '5'; /* 9.65 */
+    assert_true(mover_doc_set_text(d, t, n, true));
+    free(t);
+    assert_int_equal(d->geometry_revision, grev + 1);
+    mover_replies g = {0};
+    mover_handle_client(app, 4, 0, (const unsigned char *)hello, sizeof hello - 1, false, &g);
+    assert_false(g.nomem);
+    const mover_reply *gg = &g.items[geometry_reply(&g)];
     assert_int_equal(app->frames_built, 2);
-    assert_ptr_equal(gc->shared, app->frames[0].msg);
-    assert_ptr_not_equal(gc->shared, kept);
-    assert_int_equal(kept->refs, 2); /* a's and b's: no longer the app's */
+    assert_ptr_equal(gg->shared, app->frames[0].msg);
+    assert_ptr_not_equal(gg->shared, kept);
+    assert_int_equal(kept->refs, 3); /* a's, b's and c's: no longer the app's */
+    assert_true(gg->len != want_len || memcmp(gg->data, want, want_len) != 0);
+    size_t now_len = 0;
+    unsigned char *now = mover_geometry_frame(d, 0, &now_len);
+    assert_non_null(now);
+    assert_int_equal(gg->len, now_len);
+    assert_memory_equal(gg->data, now, now_len);
+    free(now);
     assert_memory_equal(ga->data, want, want_len);
-    assert_memory_equal(gc->data, want, want_len); /* the geometry itself did not change */
     mover_replies_free(&a);
+    mover_replies_free(&c);
     assert_int_equal(kept->refs, 1);
     assert_memory_equal(gb->data, want, want_len);
     mover_replies_free(&b); /* the old frame goes with its last holder (ASan: no leak) */
-    mover_replies_free(&c);
+    mover_replies_free(&g);
     free(want);
     mover_app_release(app);
 }
