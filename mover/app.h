@@ -29,7 +29,6 @@ struct mover_msg;
 typedef struct mover_kept_frame {
     struct mover_msg *msg; /* its bytes after the app's frame_pre of headroom; NULL: none yet */
     uint64_t revision;     /* the document's geometry_revision it was built for */
-    uint32_t hash;
 } mover_kept_frame;
 
 /* A client that asked for the drive's state frames (subscribe). */
@@ -49,7 +48,7 @@ typedef struct mover_subscription {
 typedef struct mover_app {
     mover_doc **docs;
     size_t ndocs, docs_cap;
-    uint32_t *geometry_sent; /* per document: the geometry signature last broadcast */
+    uint64_t *geometry_sent; /* per document: the geometry_revision last broadcast */
     bool *geometry_valid;    /* ... and whether one was */
     /* Per document: its geometry frame, kept and shared (mover_app_geometry); each is built
      * with frame_pre bytes of headroom (the server's WebSocket library's; 0 elsewhere).

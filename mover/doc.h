@@ -71,10 +71,14 @@ typedef struct mover_doc {
     mover_history undo, redo;
     mover_range *changed; /* lines changed against the disk text */
     size_t nchanged;
-    uint64_t revision;      /* counts every change of the text */
-    uint32_t geometry_hash; /* of what geometry.c sends: resent only when it changes */
+    uint64_t revision; /* counts every change of the text */
+    /* The vertices' and corners' signature (mover_geometry_signature): the quick first test
+     * of whether an edit changed the geometry frame (doc.c, note_geometry). */
+    uint32_t geometry_hash;
     /* Counts the changes of what the geometry frame is made from (mover_geometry_same): an
-     * edit of the physics, a force or a comment keeps it, and the app its kept frame. */
+     * edit of the physics, a force or a comment keeps it, and the app its kept frame; one of a
+     * vertex, a polygon's material, thresholds or light set counts one, and the frame (whose
+     * key is its low 32 bits, as the doc message's geometry.revision) goes to every client. */
     uint64_t geometry_revision;
     mover_setlight *setlights; /* the frame's setlight statements as of the last compile */
     size_t nsetlights;

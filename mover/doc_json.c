@@ -294,7 +294,8 @@ static json_t *appearance(const mover_doc *d, const npsoff_ir *ir, json_t *o) {
     json_object_set_new(g, "lines", json_integer((json_int_t)ir->nlines));
     json_object_set_new(g, "primitives", json_integer((json_int_t)ir->nprimitives));
     json_object_set_new(g, "meshes", json_integer((json_int_t)ir->nmeshes));
-    json_object_set_new(g, "hash", json_integer(d->geometry_hash));
+    /* The geometry frame's key (its header's fourth word): it changes when the frame does. */
+    json_object_set_new(g, "revision", json_integer((json_int_t)(uint32_t)d->geometry_revision));
     json_object_set_new(o, "geometry", g);
     return o;
 }

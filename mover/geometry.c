@@ -262,7 +262,7 @@ unsigned char *mover_geometry_frame_pre(const mover_doc *d, size_t index, size_t
         uint32_t hdr[16] = {MOVER_GEOMETRY_MAGIC,
                             MOVER_GEOMETRY_VERSION,
                             (uint32_t)index,
-                            d->geometry_hash,
+                            (uint32_t)d->geometry_revision, /* its key: the page's, the doc's */
                             (uint32_t)ntri,
                             (uint32_t)ir->npolygons,
                             (uint32_t)nruns,

@@ -29,8 +29,9 @@ unsigned char *mover_geometry_frame_pre(const mover_doc *d, size_t index, size_t
  * the bytes.  NULL when the texture cannot be read (the doc message says why). */
 unsigned char *mover_texture_frame(const mover_doc *d, size_t index, size_t texture, size_t *len);
 
-/* A cheap signature of the geometry (counts and CRC-32 of vertices and corners): the frame is
- * sent again only when it changes. */
+/* A cheap signature of the geometry (counts and CRC-32 of vertices and corners): when it
+ * changes, so does the frame; when it does not, mover_geometry_same tells (a polygon's
+ * material, thresholds or light set may have changed). */
 uint32_t mover_geometry_signature(const npsoff_ir *ir);
 
 /* The setlight statements of a source as the frame's light sets read them, in file order:

@@ -130,7 +130,9 @@ static void send_doc(mover_app *app, mover_replies *r, mover_dest to, size_t i, 
     if (!ir) return;
     /* Without the record (its allocation failed) every geometry counts as changed. */
     bool known = app->geometry_valid && app->geometry_sent;
-    bool changed = !known || !app->geometry_valid[i] || app->geometry_sent[i] != d->geometry_hash;
+    /* Keyed on the revision, not on the vertices' signature: an edit of a polygon's material,
+     * thresholds or light set changes the frame (its runs) and leaves the vertices as they were. */
+    bool changed = !known || !app->geometry_valid[i] || app->geometry_sent[i] != d->geometry_revision;
     if (!force && !changed) return;
     size_t len = 0;
     if (!by_http) {
@@ -143,7 +145,7 @@ static void send_doc(mover_app *app, mover_replies *r, mover_dest to, size_t i, 
         mover_reply_add_shared(r, force && !changed ? to : MOVER_TO_ALL, g, app->frame_pre);
     }
     if (known) {
-        app->geometry_sent[i] = d->geometry_hash;
+        app->geometry_sent[i] = d->geometry_revision;
         app->geometry_valid[i] = true;
     }
     for (size_t t = 0; t < ir->ntextures; t++) {
@@ -575,14 +577,14 @@ bool mover_geometry_build(const mover_doc *d, size_t i, size_t pre, mover_kept_f
     size_t len = 0;
     unsigned char *g = mover_doc_ir(d) ? mover_geometry_frame_pre(d, i, pre, &len) : NULL;
     mover_msg *m = g ? mover_msg_adopt(g, len, true, false) : NULL;
-    *out = (mover_kept_frame){m, d->geometry_revision, d->geometry_hash};
+    *out = (mover_kept_frame){m, d->geometry_revision};
     return m != NULL;
 }
 
 /* Whether k is the frame of d as it stands: an edit that changed nothing the frame is made
  * from (the mass, a force, a comment: mover_geometry_same) keeps it. */
 static bool kept_current(const mover_kept_frame *k, const mover_doc *d) {
-    return k->msg && k->revision == d->geometry_revision && k->hash == d->geometry_hash;
+    return k->msg && k->revision == d->geometry_revision;
 }
 
 mover_msg *mover_app_geometry(mover_app *app, size_t i) {
@@ -600,7 +602,7 @@ mover_msg *mover_app_geometry(mover_app *app, size_t i) {
 void mover_app_keep_geometry(mover_app *app, size_t i, mover_kept_frame f) {
     if (!f.msg) return;
     if (i >= app->ndocs || !app->frames || kept_current(&app->frames[i], app->docs[i]) ||
-        f.revision != app->docs[i]->geometry_revision || f.hash != app->docs[i]->geometry_hash) {
+        f.revision != app->docs[i]->geometry_revision) {
         mover_msg_unref(f.msg);
         return;
     }
@@ -640,7 +642,7 @@ bool mover_app_add_doc(mover_app *app, mover_doc *d) {
         mover_doc **docs = realloc(app->docs, cap * sizeof *docs);
         if (!docs) return false;
         app->docs = docs;
-        uint32_t *sent = realloc(app->geometry_sent, cap * sizeof *sent);
+        uint64_t *sent = realloc(app->geometry_sent, cap * sizeof *sent);
         if (!sent) return false;
         app->geometry_sent = sent;
         bool *valid = realloc(app->geometry_valid, cap * sizeof *valid);
@@ -652,7 +654,7 @@ bool mover_app_add_doc(mover_app *app, mover_doc *d) {
         app->frames = frames;
         app->docs_cap = cap;
     }
-    if (app->frames) app->frames[app->ndocs] = (mover_kept_frame){NULL, 0, 0};
+    if (app->frames) app->frames[app->ndocs] = (mover_kept_frame){NULL, 0};
     app->geometry_valid[app->ndocs] = false;
     app->geometry_sent[app->ndocs] = 0;
     app->docs[app->ndocs++] = d;

@@ -193,7 +193,7 @@ export class DriveView {
   // colour of their first material under a plain lamp.
   testbed(f, d) {
     const docs = d.object_docs || [];
-    const key = `${d.revision}:${docs.length}:${store.geometry.map((g) => g?.hash).join(',')}`;
+    const key = `${d.revision}:${docs.length}:${store.geometry.map((g) => g?.revision).join(',')}`;
     if (key !== this.instanceKey) {
       this.instanceKey = key;
       for (const m of this.instances.values()) this.world.remove(m);

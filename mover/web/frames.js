@@ -10,9 +10,10 @@ export function frameKind(buf) {
     : magic === HISTORY ? 'history' : null;
 }
 
-// The hash of the geometry a version 2 geometry frame holds (its header's fourth word, the one
-// a document's state names), without decoding it; -1 for what is not such a frame.
-export function geometryHash(buf) {
+// The key of the geometry a version 2 geometry frame holds (its header's fourth word, the
+// document's geometry revision, which its state names as geometry.revision: it changes with
+// any of the frame's bytes), without decoding it; -1 for what is not such a frame.
+export function geometryKey(buf) {
   if (buf.byteLength < 64) return -1;
   const h = new Uint32Array(buf, 0, 4);
   return h[0] === GEOMETRY && h[1] === 2 ? h[3] : -1;
@@ -33,7 +34,7 @@ export function decodeGeometry(buf) {
   if (expected !== buf.byteLength) throw new Error(`geometry frame: ${buf.byteLength} bytes, expected ${expected}`);
   let off = 64;
   const take = (Type, n, bytes) => { const a = new Type(buf, off, n); off += bytes; return a; };
-  const g = { doc: h[2], hash: h[3], ntri, npoly, nvert };
+  const g = { doc: h[2], revision: h[3], ntri, npoly, nvert };
   g.vertices = take(Float32Array, nvert * 3, nvert * 12);
   g.index = take(iw === 2 ? Uint16Array : Uint32Array, ntri * 3, pad4(ntri * 3 * iw));
   const pn = take(Int16Array, npoly * 3, pad4(npoly * 6));

@@ -4,9 +4,9 @@
 // answers as soon as the compile has built it.  A large frame comes through a fetch in a few
 // large reads, where on the socket it comes in many small ones, each a task of the page's
 // thread (docs/mover.md, "How fast it opens").  A fetched frame is handled only if it is the
-// geometry the document's state names (its hash): a newer one comes on the socket.
+// geometry the document's state names (its geometry revision): a newer one comes on the socket.
 import { store } from './store.js';
-import { geometryHash } from './frames.js';
+import { geometryKey } from './frames.js';
 
 const early = new Map(); // doc -> a frame that came before the document's state
 
@@ -15,8 +15,8 @@ const get = (i) => fetch(`/geometry/${i}`).then((r) => (r.ok ? r.arrayBuffer() :
 function offer(i, buf, handle) {
   const d = store.docs[i];
   if (!d) { early.set(i, buf); return; }
-  const hash = geometryHash(buf);
-  if (d.geometry && d.geometry.hash === hash && store.geometry[i]?.hash !== hash) handle(buf);
+  const key = geometryKey(buf);
+  if (d.geometry && d.geometry.revision === key && store.geometry[i]?.revision !== key) handle(buf);
 }
 
 // After the welcome: each of the `count` documents' frames (the first one boot.js's).

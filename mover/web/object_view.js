@@ -57,7 +57,7 @@ export class ObjectView {
   sync() {
     const doc = currentDoc(), g = currentGeometry();
     if (!doc || !g || !doc.physics) return;
-    const key = `${g.hash}:${doc.revision}:${store.view.thresholds}:${store.view.wireframe}:${store.current}:` +
+    const key = `${g.revision}:${doc.revision}:${store.view.thresholds}:${store.view.wireframe}:${store.current}:` +
       `${(store.textures[store.current] || []).length}`;
     if (key === this.builtFor) return;
     this.builtFor = key;

@@ -21,7 +21,7 @@ export class Overlays {
     const doc = currentDoc(), g = currentGeometry();
     if (!doc || !doc.physics) return;
     const v = store.view;
-    const key = JSON.stringify([doc.revision, store.current, g?.hash, v]);
+    const key = JSON.stringify([doc.revision, store.current, g?.revision, v]);
     if (key === this.key) return;
     this.key = key;
     this.group.clear();

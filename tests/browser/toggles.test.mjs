@@ -23,6 +23,7 @@ const level = (c) => c.map((x) => Math.round(x * 255));
 const THRESH = { none: level([0.45, 0.45, 0.45]), low: level([0.55, 0.05, 0.05]), high: level([1.0, 0.55, 0.55]),
   bend: level([1.0, 0.6, 0.1]) };
 const INK = [0.2, 0.9, 0.6];
+const S_RELOAD = 'reload from disk'; // mover/web/strings.js, S.file.reload
 
 // A 2 m square facing +X (or -X, wound the other way) in the plane x = 0.
 const quad = (y0, z0, z1, back = false) => (back
@@ -62,6 +63,34 @@ setthreshold break 1e300 bend 1000
 ${quad(-1, 2.5, 4.5)}
 setmaterial ink
 defline 2  0 -2.5 -5  0 -2.5 4.5
+`;
+
+// Two squares in one material; RECOLOURED gives the second another (and then a break
+// threshold), the file changed on disk and reloaded: the vertices stay as they were.
+const RECOLOUR = (extra = '') => `/* recolour.off - the toggles test: a polygon's material edited. */
+defunits
+    dimension meters
+defend
+
+defmaterial matte
+    ambient 0 0 0
+    diffuse 0.8 0.8 0.8
+    specular 0 0 0
+defend
+
+defmaterial ink
+    ambient 0 0 0
+    diffuse ${INK.join(' ')}
+    specular 0 0 0
+defend
+
+defphysics
+    mass_amount 10
+defend
+
+setmaterial matte
+${quad(-1, -5, -1)}
+${extra}${quad(-1, 1, 5)}
 `;
 
 // Light models side by side: a local viewer's specular beside an infinite one's, and squares
@@ -125,8 +154,9 @@ before(async () => {
   dir = mkdtempSync(path.join(tmpdir(), 'offc-toggles-'));
   writeFileSync(path.join(dir, 'panels.off'), PANELS);
   writeFileSync(path.join(dir, 'lmodels.off'), LMODELS);
+  writeFileSync(path.join(dir, 'recolour.off'), RECOLOUR());
   browser = await launch(1280, 800);
-  mover = await startMover(OFFC, [path.join(dir, 'panels.off'), path.join(dir, 'lmodels.off')]);
+  mover = await startMover(OFFC, [path.join(dir, 'panels.off'), path.join(dir, 'lmodels.off'), path.join(dir, 'recolour.off')]);
   page = await openPage(browser.context, mover.url, errors);
 });
 
@@ -432,6 +462,53 @@ test('the source panel highlights exactly the edited lines', async () => {
   assert.deepEqual(await highlighted(), [[massLine, '    mass_amount 12.5']]);
   await edited(() => window.mover.actions.undo());
   assert.deepEqual(await highlighted(), []);
+});
+
+// The file changed on disk and reloaded (the page's "reload from disk"; the page itself is not
+// reloaded): the pixels of the page already open change with it.
+async function reloadedAs(text) {
+  const rev = (await doc(2)).revision;
+  writeFileSync(path.join(dir, 'recolour.off'), text);
+  await page.getByText(S_RELOAD, { exact: true }).click();
+  await page.waitForFunction((r) => window.mover.store.docs[2].revision > r, rev, { timeout: 20000 });
+}
+
+// Waits (up to 10 s: the frame and its drawing) until the pixel at xy is within tol of rgb;
+// what it is then.
+async function settlesTo(xy, rgb, tol) {
+  const t0 = Date.now();
+  let got = await rgbAt(xy);
+  while (!close(got, rgb, tol) && Date.now() - t0 < 10000) {
+    await new Promise((r) => setTimeout(r, 100));
+    got = await rgbAt(xy);
+  }
+  return got;
+}
+
+test('a polygon\'s material and threshold edited: the open page redraws it in the new ones', async () => {
+  await showDoc(2, 'front');
+  const page0 = await page.evaluate(() => { window.notReloaded = true; return window.mover.firstFrame; });
+  const [a, b] = await Promise.all([onCanvas([0, 0, -3]), onCanvas([0, 0, 3])]);
+  const matte = [204, 204, 204], ink = level(INK);
+  assert.deepEqual(await rgbAt(a), matte);
+  assert.deepEqual(await rgbAt(b), matte);
+  // Only the second square's material: the same vertices, corners and normals.
+  await reloadedAs(RECOLOUR('setmaterial ink\n'));
+  const now = await settlesTo(b, ink, 1);
+  await shot('mover-recoloured.png');
+  assert.ok(close(now, ink, 1), `the second square is ${now}, its new material's ${ink}`);
+  assert.deepEqual(await rgbAt(a), matte, 'the first square as it was');
+  assert.ok((await count(ink, 1)) > 2000, 'the new colour fills the square');
+  // Its threshold, in the thresholds' colours: breakable now (a red), the first one not.
+  await setView({ thresholds: true });
+  assert.deepEqual(await rgbAt(b), THRESH.none);
+  await reloadedAs(RECOLOUR('setmaterial ink\nsetthreshold break 1000 bend 1e9\n'));
+  const red = await settlesTo(b, THRESH.low, 1);
+  assert.ok(close(red, THRESH.low, 1), `the second square is ${red} in the thresholds' colours, breakable: ${THRESH.low}`);
+  assert.deepEqual(await rgbAt(a), THRESH.none);
+  await setView({ thresholds: false });
+  assert.ok(await page.evaluate((f) => window.notReloaded === true && window.mover.firstFrame === f, page0),
+    'the same page throughout');
 });
 
 test('no console errors', () => {

@@ -84,9 +84,11 @@ static void test_small_object_bytes(void **state) {
     out w = {{0}, 0};
     /* The header: 3 triangles, 2 polygons, 2 runs, 2 segments, one light set (the empty one, no
      * setlight), no light references, 8 vertices (the polyline's 3 are in the pool too);
-     * 16-bit indices, 2 size runs, 2 threshold runs. */
+     * 16-bit indices, 2 size runs, 2 threshold runs.  Its key: the document's first geometry
+     * revision (its first compile). */
     assert_int_equal(ir->nvertices, 8);
-    const uint32_t hdr[16] = {0x474D464Fu, 2, 3, d->geometry_hash, 3, 2, 2, 2, 1, 0, 8, 2, 2, 2, 0, 0};
+    assert_int_equal(d->geometry_revision, 1);
+    const uint32_t hdr[16] = {0x474D464Fu, 2, 3, 1, 3, 2, 2, 2, 1, 0, 8, 2, 2, 2, 0, 0};
     for (int i = 0; i < 16; i++)
         u32(&w, hdr[i]);
     assert_int_equal(d->geometry_hash, mover_geometry_signature(ir));

@@ -336,6 +336,181 @@ static void test_geometry_kept_and_shared(void **state) {
     mover_app_release(app);
 }
 
+/* A small object for the geometry-only edits: two lights, two materials, a triangle and a
+ * square; VARIANT is put before the square (a setmaterial, a setthreshold, a setlight). */
+#define APPEARANCE_TEXT(VARIANT)                                                                             \
+    "defunits\n    dimension meters\ndefend\ndeflight sun\n    color 1 1 1\ndefend\n"                        \
+    "deflight lamp\n    color 1 0.9 0.7\ndefend\ndefmaterial red\n    diffuse 1 0 0\ndefend\n"               \
+    "defmaterial blue\n    diffuse 0 0 1\ndefend\ndefphysics\n    mass_amount 10\ndefend\n"                  \
+    "setlight sun\nsetmaterial red\ndefpoly 0 0 1 3  0 0 0  1 0 0  0 1 0\n" VARIANT                          \
+    "defpoly 0 0 1 4  1 0 0  2 0 0  2 1 0  1 1 0\n"
+
+/* What a geometry frame says of its polygons' appearance: each run's material and light set,
+ * each polygon's break and bend threshold, the lights of each set (docs/mover-protocol.md). */
+typedef struct frame_look {
+    uint32_t key, nruns, run_material[4], run_set[4], nsets, set_lights[8][4], set_n[8];
+    float brk[4], bend[4];
+} frame_look;
+
+static size_t pad4(size_t n) { return (n + 3) & ~(size_t)3; }
+
+static frame_look look_of(const unsigned char *f, size_t len) {
+    frame_look l;
+    memset(&l, 0, sizeof l);
+    uint32_t h[16];
+    assert_true(len >= sizeof h);
+    memcpy(h, f, sizeof h);
+    assert_int_equal(h[0], MOVER_GEOMETRY_MAGIC);
+    uint32_t ntri = h[4], npoly = h[5], nruns = h[6], nsets = h[8], nvert = h[10], iw = h[11], nsizes = h[12],
+             nthr = h[13];
+    assert_true(npoly <= 4 && nruns <= 4 && nsets <= 8);
+    size_t off = 64 + (size_t)nvert * 12 + pad4((size_t)ntri * 3 * iw) + pad4((size_t)npoly * 6) + nsizes * 8;
+    l.key = h[3];
+    for (uint32_t t = 0; t < nthr; t++) {
+        uint32_t first, end = npoly;
+        memcpy(&first, f + off + 12 * t, 4);
+        if (t + 1 < nthr) memcpy(&end, f + off + 12 * (t + 1), 4);
+        float br, be;
+        memcpy(&br, f + off + 12 * t + 4, 4);
+        memcpy(&be, f + off + 12 * t + 8, 4);
+        assert_true(first <= end && end <= npoly);
+        for (uint32_t p = first; p < end; p++)
+            l.brk[p] = br, l.bend[p] = be;
+    }
+    off += nthr * 12;
+    l.nruns = nruns;
+    for (uint32_t r = 0; r < nruns; r++) {
+        memcpy(&l.run_material[r], f + off + 24 * r + 8, 4);
+        memcpy(&l.run_set[r], f + off + 24 * r + 20, 4);
+    }
+    off += nruns * 24;
+    uint32_t offsets[9];
+    memcpy(offsets, f + off, (nsets + 1) * 4);
+    off += (nsets + 1) * 4;
+    l.nsets = nsets;
+    for (uint32_t s = 0; s < nsets; s++) {
+        l.set_n[s] = offsets[s + 1] - offsets[s];
+        assert_true(l.set_n[s] <= 4);
+        memcpy(l.set_lights[s], f + off + 4 * offsets[s], 4 * l.set_n[s]);
+    }
+    return l;
+}
+
+/* The replies' doc message for document 0 (to every client). */
+static json_t *doc_reply(const mover_replies *r) {
+    for (size_t k = 0; k < r->n; k++) {
+        if (r->items[k].binary) continue;
+        json_t *j = reply_json(r, k);
+        if (strcmp(type_of(j), "doc") == 0) {
+            assert_int_equal(r->items[k].to, MOVER_TO_ALL);
+            return j;
+        }
+        json_decref(j);
+    }
+    fail_msg("no doc message among %zu replies", r->n);
+    return NULL;
+}
+
+/* An edit that changes only a polygon's appearance (its material, its break and bend
+ * thresholds, its light set: the file changed on disk, then reloaded, the one way to edit
+ * them) reaches every open page: the new geometry frame goes to every client, its runs,
+ * thresholds and light sets the new ones, its key the one the doc message names; one that
+ * changes nothing the frame holds (a comment) sends none. */
+static void test_appearance_edit_reaches_clients(void **state) {
+    (void)state;
+    char p[300], why[256];
+    snprintf(p, sizeof p, "%s/appearance.off", dir);
+    static const char *const texts[] = {
+        APPEARANCE_TEXT(""),
+        APPEARANCE_TEXT("setmaterial blue\n"),
+        APPEARANCE_TEXT("setmaterial blue\nsetthreshold break 500 bend 250\n"),
+        APPEARANCE_TEXT("setmaterial blue\nsetthreshold break 500 bend 250\nsetlight lamp\n"),
+        APPEARANCE_TEXT("setmaterial blue\nsetthreshold break 500 bend 250\nsetlight lamp\n/* a note */\n"),
+    };
+    write_file(p, texts[0], strlen(texts[0]));
+    static mover_app fresh;
+    mover_app *app = &fresh;
+    mover_doc **docs = calloc(1, sizeof *docs);
+    assert_non_null(docs);
+    docs[0] = mover_doc_open(p, why, sizeof why);
+    assert_non_null(docs[0]);
+    mover_app_init(app, docs, 1);
+    const char hello[] = "{\"type\":\"hello\",\"v\":1,\"id\":1}";
+    uint32_t key = 0;
+    for (uint64_t c = 1; c <= 2; c++) {
+        mover_replies h = {0};
+        mover_handle_client(app, c, 0, (const unsigned char *)hello, sizeof hello - 1, false, &h);
+        assert_false(h.nomem);
+        const mover_reply *g = &h.items[geometry_reply(&h)];
+        frame_look l = look_of(g->data, g->len);
+        key = l.key;
+        assert_int_equal(l.nruns, 1); /* both polygons red, lit by the sun */
+        assert_int_equal(l.run_material[0], 0);
+        mover_replies_free(&h);
+    }
+    for (size_t i = 1; i < sizeof texts / sizeof texts[0]; i++) {
+        write_file(p, texts[i], strlen(texts[i]));
+        mover_replies r = {0};
+        const char reload[] = "{\"type\":\"reload\",\"v\":1,\"id\":2,\"doc\":0}";
+        mover_handle_client(app, 1, 0, (const unsigned char *)reload, sizeof reload - 1, false, &r);
+        assert_false(r.nomem);
+        mover_doc *d = app->docs[0];
+        assert_false(d->stale);
+        json_t *dm = doc_reply(&r);
+        json_int_t named = json_integer_value(json_object_get(json_object_get(dm, "geometry"), "revision"));
+        json_decref(dm);
+        if (i == 4) {
+            assert_int_equal(named, key);
+            /* A comment: the frame is as it was, and not sent again. */
+            for (size_t k = 0; k < r.n; k++)
+                if (r.items[k].binary && r.items[k].len >= 4) {
+                    uint32_t magic;
+                    memcpy(&magic, r.items[k].data, 4);
+                    assert_int_not_equal(magic, MOVER_GEOMETRY_MAGIC);
+                }
+            mover_replies_free(&r);
+            continue;
+        }
+        const mover_reply *g = &r.items[geometry_reply(&r)];
+        assert_int_equal(g->to, MOVER_TO_ALL);
+        size_t now_len = 0;
+        unsigned char *now = mover_geometry_frame(d, 0, &now_len);
+        assert_non_null(now);
+        assert_int_equal(g->len, now_len);
+        assert_memory_equal(g->data, now, now_len);
+        free(now);
+        frame_look l = look_of(g->data, g->len);
+        assert_int_not_equal(l.key, key); /* a new key, the one the doc message names */
+        assert_int_equal(l.key, named);
+        key = l.key;
+        /* The square: blue from text 1 on, its thresholds from text 2, lit by both lights from
+         * text 3 (the triangle is red, unbreakable, lit by the sun throughout). */
+        assert_int_equal(l.nruns, 2);
+        assert_int_equal(l.run_material[0], 0);
+        assert_int_equal(l.run_material[1], 1);
+        assert_true(isinf(l.brk[0]) && isinf(l.bend[0]));
+        if (i >= 2) {
+            assert_true(l.brk[1] == 500.0f && l.bend[1] == 250.0f);
+        } else {
+            assert_true(isinf(l.brk[1]) && isinf(l.bend[1]));
+        }
+        uint32_t s0 = l.run_set[0], s1 = l.run_set[1];
+        assert_true(s0 < l.nsets && s1 < l.nsets);
+        assert_int_equal(l.set_n[s0], 1);
+        assert_int_equal(l.set_lights[s0][0], 0);
+        if (i >= 3) {
+            assert_int_equal(l.set_n[s1], 2);
+            assert_int_equal(l.set_lights[s1][0], 0);
+            assert_int_equal(l.set_lights[s1][1], 1);
+        } else {
+            assert_int_equal(s1, s0);
+        }
+        mover_replies_free(&r);
+    }
+    mover_app_release(app);
+    remove(p);
+}
+
 /* Malformed, unknown and oversized messages: an error reply each, nothing changed. */
 static void test_bad_messages(void **state) {
     mover_app *app = *state;
@@ -781,6 +956,7 @@ int main(void) {
         cmocka_unit_test(test_hello),
         cmocka_unit_test(test_hello_geometry_by_http),
         cmocka_unit_test(test_geometry_kept_and_shared),
+        cmocka_unit_test(test_appearance_edit_reaches_clients),
         cmocka_unit_test(test_bad_messages),
         cmocka_unit_test(test_edit_undo_redo),
         cmocka_unit_test(test_changed_lines_after_undo),

@@ -369,6 +369,121 @@ static void test_geometry_over_http(void **state) {
     close(fd);
 }
 
+/* GET path with these headers: its 200 body (malloc'd, *len bytes), sent no-store. */
+static char *get_body(const char *path, const char *headers, size_t *len) {
+    int c = mc_connect(port);
+    assert_true(c >= 0);
+    char req[600], head[4096];
+    snprintf(req, sizeof req, "GET %s HTTP/1.1\r\nHost: %s\r\n%sConnection: close\r\n\r\n", path, host,
+             headers);
+    assert_true(mc_write(c, req, strlen(req)));
+    assert_int_equal(mc_read_head(c, head, sizeof head), 200);
+    assert_non_null(strcasestr(head, "cache-control: no-store"));
+    const char *cl = strcasestr(head, "content-length:");
+    assert_non_null(cl);
+    *len = strtoul(cl + 15, NULL, 10);
+    assert_true(*len >= 64);
+    char *body = malloc(*len);
+    assert_non_null(body);
+    assert_true(mc_read(c, body, *len, 10000));
+    close(c);
+    return body;
+}
+
+/* The geometry key a doc message names (its geometry's "revision"); -1 if none. */
+static long named_key(const char *m) {
+    const char *g = strstr(m, "\"geometry\":{");
+    const char *r = g ? strstr(g, "\"revision\":") : NULL;
+    return r ? strtol(r + 11, NULL, 10) : -1;
+}
+
+/* After a reload: the doc message's key and the geometry frame that follows it on the socket
+ * (malloc'd, *len bytes); the frame NULL if none came before the drive's message. */
+static char *reloaded(int fd, int id, long *key, size_t *len) {
+    char req[80];
+    snprintf(req, sizeof req, "{\"type\":\"reload\",\"id\":%d,\"doc\":0}", id);
+    char *ok = mc_ws_call(fd, req, id, NULL);
+    assert_non_null(ok);
+    assert_non_null(strstr(ok, "\"ok\":true"));
+    free(ok);
+    *key = -1;
+    for (int i = 0; i < 16; i++) {
+        bool bin = false;
+        char *m = mc_ws_recv(fd, &bin, len, 10000);
+        assert_non_null(m);
+        if (bin && *len >= 64 && memcmp(m, "OFMG", 4) == 0) return m;
+        bool drive = !bin && strstr(m, "\"type\":\"drive\"");
+        if (!bin && strstr(m, "\"type\":\"doc\"")) *key = named_key(m);
+        free(m);
+        if (drive) return NULL; /* the reload's last message */
+    }
+    fail_msg("no geometry frame and no drive message after the reload");
+    return NULL;
+}
+
+/* A file changed on disk in one polygon's material only (the vertices as they were), reloaded:
+ * the page's socket (its geometry fetched) is sent the new frame, its key the one the doc
+ * message names, and GET /geometry/0 answers that frame, not the one it answered before. */
+static void test_geometry_after_reload(void **state) {
+    (void)state;
+    int st;
+    int fd = mc_ws_open_at(port, "/?hello=1&geometry=http", host, origin, cookie, &st);
+    assert_int_equal(st, 101);
+    long key = -1;
+    for (int i = 0; i < 4; i++) {
+        bool bin = false;
+        char *m = mc_ws_recv(fd, &bin, NULL, 10000);
+        assert_non_null(m);
+        assert_false(bin);
+        if (strstr(m, "\"type\":\"doc\"")) key = named_key(m);
+        free(m);
+    }
+    assert_true(key > 0);
+    char h[300];
+    snprintf(h, sizeof h, "Cookie: %s\r\n", cookie);
+    size_t was_len = 0;
+    char *was = get_body("/geometry/0", h, &was_len);
+    uint32_t w;
+    memcpy(&w, was + 12, 4);
+    assert_int_equal(w, key);
+    size_t n;
+    char *text = tu_read_file(file, &n);
+    char *at = strstr(text, "setmaterial jet_surfaces\n");
+    assert_non_null(at);
+    memcpy(at, "setmaterial jet_airframe\n", 25); /* as long: the same bytes but one word */
+    tcli_write(file, text, n);
+    size_t len = 0;
+    long now = -1;
+    char *frame = reloaded(fd, 91, &now, &len);
+    assert_non_null(frame);
+    memcpy(&w, frame + 12, 4);
+    assert_true(now > key);
+    assert_int_equal(w, now);
+    assert_true(len != was_len || memcmp(frame, was, len) != 0);
+    size_t got_len = 0;
+    char *got = get_body("/geometry/0", h, &got_len);
+    assert_int_equal(got_len, len);
+    assert_memory_equal(got, frame, len);
+    free(got);
+    free(frame);
+    /* The file as it was (test_sigterm checks it): the first frame's bytes but for its key. */
+    char *orig = tu_read_file("examples/jet.off", &n);
+    tcli_write(file, orig, n);
+    free(orig);
+    frame = reloaded(fd, 92, &key, &len);
+    assert_non_null(frame);
+    assert_int_equal(len, was_len);
+    memcpy(&w, frame + 12, 4);
+    assert_int_equal(w, key);
+    assert_true(key > now);
+    assert_memory_equal(frame, was, 12);
+    assert_memory_equal(frame + 16, was + 16, len - 16);
+    free(frame);
+    free(was);
+    free(text);
+    close(fd);
+}
+
 /* SIGTERM: a clean stop, exit status 0. */
 static void test_sigterm(void **state) {
     (void)state;
@@ -423,6 +538,7 @@ int main(int argc, char **argv) {
         cmocka_unit_test(test_two_clients),
         cmocka_unit_test(test_greeted),
         cmocka_unit_test(test_geometry_over_http),
+        cmocka_unit_test(test_geometry_after_reload),
         cmocka_unit_test(test_sigterm),
         cmocka_unit_test(test_usage),
     };
