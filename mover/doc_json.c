@@ -296,6 +296,9 @@ static json_t *appearance(const mover_doc *d, const npsoff_ir *ir, json_t *o) {
     json_object_set_new(g, "meshes", json_integer((json_int_t)ir->nmeshes));
     /* The geometry frame's key (its header's fourth word): it changes when the frame does. */
     json_object_set_new(g, "revision", json_integer((json_int_t)(uint32_t)d->geometry_revision));
+    /* Version 1's name for the same key: a client that compares it with the frame's fourth
+     * word, as before the tenth session, keeps working (docs/mover-protocol.md). */
+    json_object_set_new(g, "hash", json_integer((json_int_t)(uint32_t)d->geometry_revision));
     json_object_set_new(o, "geometry", g);
     return o;
 }

@@ -458,6 +458,8 @@ static void test_appearance_edit_reaches_clients(void **state) {
         assert_false(d->stale);
         json_t *dm = doc_reply(&r);
         json_int_t named = json_integer_value(json_object_get(json_object_get(dm, "geometry"), "revision"));
+        /* Version 1's name for the key carries the same number. */
+        assert_int_equal(json_integer_value(json_object_get(json_object_get(dm, "geometry"), "hash")), named);
         json_decref(dm);
         if (i == 4) {
             assert_int_equal(named, key);
