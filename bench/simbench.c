@@ -310,62 +310,6 @@ static timing measure(sim_scene *s, int regime) {
     return t;
 }
 
-/* ---- the SIMD variants ---- */
-
-static npsoff_simd variants[NPSOFF_SIMD_COUNT]; /* what this build and processor run, widest first */
-static int nvariants;
-static npsoff_simd default_simd; /* what the tables above the variants' ran: NPSOFF_SIMD or the widest */
-static npsoff_precision default_precision; /* and their precision: NPSOFF_PRECISION or double */
-
-static void find_variants(void) {
-    nvariants = 0;
-    for (unsigned k = NPSOFF_SIMD_COUNT; k-- > 1;)
-        if (npsoff_simd_supported((npsoff_simd)k)) variants[nvariants++] = (npsoff_simd)k;
-    npsoff_env *env;
-    check(npsoff_env_create(NULL, &env), "create the environment (NPSOFF_SIMD? NPSOFF_PRECISION?)");
-    default_simd = npsoff_env_simd(env);
-    default_precision = npsoff_env_precision(env);
-    npsoff_env_destroy(env);
-}
-
-static int cmp_double(const void *a, const void *b) {
-    double x = *(const double *)a, y = *(const double *)b;
-    return x < y ? -1 : x > y;
-}
-
-/* [variant index][integrator][threads][N][F]: the median of VAR_REPS static repetitions. */
-static timing vres[NPSOFF_SIMD_COUNT][2][2][SCENE_NN][SCENE_NF];
-static double vmin_s[NPSOFF_SIMD_COUNT][2][2][SCENE_NN][SCENE_NF]; /* and the best */
-
-/* The scene stepped by every variant in turn, repetition by repetition (a burst of load then
- * costs each variant one repetition); each variant's figure is the median.  The scene's own
- * variant is put back afterwards.  Returns the figure of the default variant as `measure`
- * gives it (the best repetition), for the tables. */
-static timing measure_variants(sim_scene *s, int ig, int th, size_t ni, size_t fi) {
-    unsigned long per_rep[NPSOFF_SIMD_COUNT];
-    double t[NPSOFF_SIMD_COUNT][VAR_REPS];
-    for (int v = 0; v < nvariants; v++) {
-        check(npsoff_env_set_simd(s->env, variants[v]), "set the SIMD variant");
-        per_rep[v] = warm_up(s, REG_STATIC);
-    }
-    for (int r = 0; r < VAR_REPS; r++)
-        for (int v = 0; v < nvariants; v++) {
-            check(npsoff_env_set_simd(s->env, variants[v]), "set the SIMD variant");
-            t[v][r] = run_steps(s, REG_STATIC, per_rep[v], NULL) / (double)per_rep[v];
-        }
-    timing best = {1e30, 0, 0};
-    for (int v = 0; v < nvariants; v++) {
-        qsort(t[v], VAR_REPS, sizeof t[v][0], cmp_double);
-        vres[v][ig][th][ni][fi] = (timing){t[v][VAR_REPS / 2], 0, 0};
-        vmin_s[v][ig][th][ni][fi] = t[v][0];
-        check(npsoff_env_set_simd(s->env, variants[v]), "set the SIMD variant");
-        validate(s, &vres[v][ig][th][ni][fi]);
-        if (variants[v] == default_simd) best = (timing){t[v][0], 0, vres[v][ig][th][ni][fi].valid};
-    }
-    check(npsoff_env_set_simd(s->env, default_simd), "set the SIMD variant");
-    return best;
-}
-
 /* ---- ODE's figures, from odebench ---- */
 
 typedef struct ode_figure {
@@ -450,6 +394,7 @@ enum {
     FL_RECORD,
     FL_RECORD_PF,
     FL_RECORD_NT,
+    FL_RECORD_K,
     FL_NFLOOR,
     FL_READ = FL_NFLOOR,
     FL_READ_PF,
@@ -457,12 +402,13 @@ enum {
     FL_WRITE_NT,
     FL_NKIND
 };
-static const char *const floor_kind_names[FL_NKIND] = {"stream", "record",  "record-pf", "record-nt",
-                                                       "read",   "read-pf", "write",     "write-nt"};
+static const char *const floor_kind_names[FL_NKIND] = {
+    "stream", "record", "record-pf", "record-nt", "record-k", "read", "read-pf", "write", "write-nt"};
 
 typedef struct floor_detail {
     double s[FL_NKIND];     /* best seconds of each pass */
     double bytes[FL_NKIND]; /* the bytes each one moves */
+    int passes;             /* how many passes of each were taken (the warm-up's not counted) */
     int best;               /* the floor's pass */
 } floor_detail;
 
@@ -470,8 +416,8 @@ typedef struct floor_part {
     double *restrict a; /* stream: a and b, n elements */
     const double *restrict b;
     size_t n;
-    uint64_t *restrict rec; /* record: nblk blocks of blk words, the first st written */
-    size_t nblk, blk, st;
+    uint64_t *restrict rec;   /* record: nblk blocks of blk words, the first st written */
+    size_t nblk, blk, st, rd; /* record-k reads the first rd words of a block, as the kernels */
     pthread_barrier_t *start, *end;
     uint64_t sum;
 } floor_part;
@@ -529,18 +475,24 @@ static inline void floor_read(const uint64_t *p, size_t from, size_t to, floor_u
         s[0] = FU_ADD(s[0], FU_LOAD(p + i));
 }
 
-static uint64_t floor_record(uint64_t *restrict rec, size_t nblk, size_t blk, size_t st, int kind) {
+/* One pass of `kind` over nblk blocks.  record-k is the kernels' own traffic, line for line:
+ * of each block only the rd words they read (the free kernels leave 1 / m, the last field,
+ * alone), prefetched FLOOR_AHEAD bytes on as they prefetch them (the state's lines for
+ * writing), read before the state is written back, as a kernel's slot reads its fields and
+ * then commits. */
+static uint64_t floor_record(uint64_t *restrict rec, size_t nblk, size_t blk, size_t st, size_t rd,
+                             int kind) {
     const floor_unit m = FU_SET(floor_mask);
     floor_unit s[4] = {FU_SET(0), FU_SET(0), FU_SET(0), FU_SET(0)};
     for (size_t b = 0; b < nblk; b++) {
         uint64_t *restrict p = rec + b * blk;
-        if (kind == FL_RECORD_PF || kind == FL_READ_PF) {
+        if (kind == FL_RECORD_PF || kind == FL_READ_PF || kind == FL_RECORD_K) {
             /* every line of the block FLOOR_AHEAD bytes on, the state's for writing, as the kernels do */
             const char *ahead = (const char *)p + FLOOR_AHEAD;
-            size_t w = kind == FL_RECORD_PF ? st * 8 : 0;
+            size_t w = kind == FL_READ_PF ? 0 : st * 8, end = kind == FL_RECORD_K ? rd * 8 : blk * 8;
             for (size_t i = 0; i < w; i += 64)
                 __builtin_prefetch(ahead + i, 1, 3);
-            for (size_t i = w; i < blk * 8; i += 64)
+            for (size_t i = w; i < end; i += 64)
                 __builtin_prefetch(ahead + i, 0, 3);
         }
         switch (kind) {
@@ -554,6 +506,11 @@ static uint64_t floor_record(uint64_t *restrict rec, size_t nblk, size_t blk, si
             for (size_t i = 0; i < st; i += FU_WORDS)
                 FU_STREAM(p + i, FU_XOR(FU_LOAD(p + i), m));
             floor_read(p, st, blk, s);
+            break;
+        case FL_RECORD_K:
+            floor_read(p, st, rd, s);
+            for (size_t i = 0; i < st; i += FU_WORDS)
+                FU_STORE(p + i, FU_XOR(FU_LOAD(p + i), m));
             break;
         case FL_READ:
         case FL_READ_PF: floor_read(p, 0, blk, s); break;
@@ -578,17 +535,33 @@ static void floor_run(floor_part *p, int kind) {
     if (kind == FL_STREAM)
         floor_stream(p->a, p->b, p->n);
     else
-        p->sum += floor_record(p->rec, p->nblk, p->blk, p->st, kind);
+        p->sum += floor_record(p->rec, p->nblk, p->blk, p->st, p->rd, kind);
 }
 
+/* The floor's buffers and (with two threads) its helper thread, kept between rounds of passes
+ * so that the passes can be taken in turn with the steps they are set against. */
+typedef struct floor_ctx {
+    size_t bpo, nobj, n, nblk, blk, st, rd;
+    unsigned threads;
+    uint64_t *rec;
+    double *a, *b;
+    pthread_barrier_t start, end;
+    pthread_t helper;
+    floor_part parts[2];
+    int kind;   /* the helper's next pass, or -1: stop */
+    int rounds; /* rounds of passes taken, the warm-up's included */
+    floor_detail d;
+} floor_ctx;
+
 static void *floor_worker(void *arg) {
-    floor_part *p = arg;
-    for (int r = 0; r < FLOOR_REPS; r++)
-        for (int kind = 0; kind < FL_NKIND; kind++) {
-            pthread_barrier_wait(p->start);
-            floor_run(p, kind);
-            pthread_barrier_wait(p->end);
-        }
+    floor_ctx *c = arg;
+    for (;;) {
+        pthread_barrier_wait(&c->start);
+        int kind = c->kind;
+        if (kind < 0) break;
+        floor_run(&c->parts[1], kind);
+        pthread_barrier_wait(&c->end);
+    }
     return NULL;
 }
 
@@ -605,72 +578,176 @@ static double *floor_alloc(size_t n) {
     return p;
 }
 
-/* The floor for `bytes` bytes an object of `n` objects, with `threads` threads (1 or 2):
- * seconds; *d (if not NULL) every pass's figure. */
-static double floor_measure(size_t bpo, size_t nobj, unsigned threads, floor_detail *d) {
-    floor_detail dd;
-    if (!d) d = &dd;
+/* The floor for `bpo` bytes an object of `nobj` objects, with `threads` threads (1 or 2). */
+static void floor_open(floor_ctx *c, size_t bpo, size_t nobj, unsigned threads) {
+    memset(c, 0, sizeof *c);
+    c->bpo = bpo, c->nobj = nobj, c->threads = threads;
     size_t bytes = bpo * nobj, n = bytes / 24;
-    /* The record's shape in 8-byte words: an element of bpo / (fields + state) bytes (8 or 4). */
+    c->n = n;
+    /* The record's shape in 8-byte words: an element of bpo / (fields + state) bytes (8 or 4);
+     * bpo one field short of that (the free kernels' 280 bytes: 1 / m not read) is doubles. */
     size_t elem = bpo % (REC_FIELDS + REC_STATE) == 0 ? bpo / (REC_FIELDS + REC_STATE) : 8;
     size_t blk = REC_FIELDS * REC_LANES * elem / 8, st = REC_STATE * REC_LANES * elem / 8;
-    size_t nblk = (nobj + REC_LANES - 1) / REC_LANES;
-    const size_t padded = nblk * blk + FLOOR_AHEAD / 8 + blk; /* what is prefetched too */
-    uint64_t *rec = (uint64_t *)(void *)floor_alloc(padded);
-    double *a = floor_alloc(n), *b = floor_alloc(n);
+    size_t read_fields = bpo % elem == 0 && bpo / elem > REC_STATE ? bpo / elem - REC_STATE : REC_FIELDS;
+    if (read_fields > REC_FIELDS) read_fields = REC_FIELDS;
+    c->blk = blk, c->st = st, c->rd = read_fields * REC_LANES * elem / 8;
+    c->nblk = (nobj + REC_LANES - 1) / REC_LANES;
+    const size_t padded = c->nblk * blk + FLOOR_AHEAD / 8 + blk; /* what is prefetched too */
+    c->rec = (uint64_t *)(void *)floor_alloc(padded);
+    c->a = floor_alloc(n), c->b = floor_alloc(n);
     for (size_t i = 0; i < n; i++) {
-        a[i] = 1;
-        b[i] = 1e-3;
+        c->a[i] = 1;
+        c->b[i] = 1e-3;
     }
-    memset(rec, 0, padded * sizeof *rec);
-    pthread_barrier_t start, end;
-    pthread_barrier_init(&start, NULL, threads);
-    pthread_barrier_init(&end, NULL, threads);
-    floor_part parts[2];
-    size_t half = threads > 1 ? n / 2 : n, bhalf = threads > 1 ? nblk / 2 : nblk;
-    parts[0] = (floor_part){a, b, half, rec, bhalf, blk, st, &start, &end, 0};
-    parts[1] =
-        (floor_part){a + half, b + half, n - half, rec + bhalf * blk, nblk - bhalf, blk, st, &start, &end, 0};
-    pthread_t helper;
-    if (threads > 1 && pthread_create(&helper, NULL, floor_worker, &parts[1]) != 0) {
+    memset(c->rec, 0, padded * sizeof *c->rec);
+    pthread_barrier_init(&c->start, NULL, threads);
+    pthread_barrier_init(&c->end, NULL, threads);
+    size_t half = threads > 1 ? n / 2 : n, bhalf = threads > 1 ? c->nblk / 2 : c->nblk;
+    c->parts[0] = (floor_part){c->a, c->b, half, c->rec, bhalf, blk, st, c->rd, &c->start, &c->end, 0};
+    c->parts[1] = (floor_part){c->a + half,     c->b + half, n - half, c->rec + bhalf * blk,
+                               c->nblk - bhalf, blk,         st,       c->rd,
+                               &c->start,       &c->end,     0};
+    if (threads > 1 && pthread_create(&c->helper, NULL, floor_worker, c) != 0) {
         fprintf(stderr, "simbench: cannot start a thread\n");
         exit(1);
     }
     for (int kind = 0; kind < FL_NKIND; kind++)
-        d->s[kind] = 1e30;
-    /* The clock of what the floor is set against: one thread's CPU time (as the one-thread
-     * steps are timed), the wall clock for two. */
-    double (*now)(void) = threads > 1 ? scene_now : scene_cpu_now;
-    for (int r = 0; r < FLOOR_REPS; r++)
-        for (int kind = 0; kind < FL_NKIND; kind++) {
-            pthread_barrier_wait(&start);
-            double t0 = now();
-            floor_run(&parts[0], kind);
-            pthread_barrier_wait(&end);
-            double t = now() - t0;
-            if (r > 0 && t < d->s[kind]) d->s[kind] = t;
-        }
-    if (threads > 1) pthread_join(helper, NULL);
-    pthread_barrier_destroy(&start);
-    pthread_barrier_destroy(&end);
-    /* Read the results so the passes cannot be optimised away. */
-    volatile double sink = a[n / 3] + (double)(parts[0].sum + parts[1].sum);
-    (void)sink;
-    free(a);
-    free(b);
-    free(rec);
-    double rec_bytes = (double)(nblk * blk * sizeof *rec);
-    d->bytes[FL_STREAM] = (double)(n * 24);
-    d->bytes[FL_RECORD] = d->bytes[FL_RECORD_PF] = d->bytes[FL_RECORD_NT] =
+        c->d.s[kind] = 1e30;
+    double rec_bytes = (double)(c->nblk * blk * sizeof *c->rec);
+    c->d.bytes[FL_STREAM] = (double)(n * 24);
+    c->d.bytes[FL_RECORD] = c->d.bytes[FL_RECORD_PF] = c->d.bytes[FL_RECORD_NT] =
         rec_bytes * (REC_FIELDS + REC_STATE) / REC_FIELDS;
-    d->bytes[FL_READ] = d->bytes[FL_READ_PF] = d->bytes[FL_WRITE] = d->bytes[FL_WRITE_NT] = rec_bytes;
-    /* Each floor pass's time for exactly `bytes`, the fastest one the floor. */
-    d->best = FL_STREAM;
-    double best = 1e30;
-    for (int kind = 0; kind < FL_NFLOOR; kind++) {
-        double t = d->s[kind] * (double)bytes / d->bytes[kind];
-        if (t < best) best = t, d->best = kind;
+    c->d.bytes[FL_RECORD_K] = (double)(c->nblk * (c->rd + st) * sizeof *c->rec);
+    c->d.bytes[FL_READ] = c->d.bytes[FL_READ_PF] = c->d.bytes[FL_WRITE] = c->d.bytes[FL_WRITE_NT] = rec_bytes;
+}
+
+/* One round: one pass of every kind, in turn (the first round is the warm-up and not kept).
+ * The clock of what the floor is set against: one thread's CPU time (as the one-thread steps
+ * are timed), the wall clock for two. */
+static void floor_round(floor_ctx *c) {
+    double (*now)(void) = c->threads > 1 ? scene_now : scene_cpu_now;
+    for (int kind = 0; kind < FL_NKIND; kind++) {
+        c->kind = kind;
+        pthread_barrier_wait(&c->start);
+        double t0 = now();
+        floor_run(&c->parts[0], kind);
+        pthread_barrier_wait(&c->end);
+        double t = now() - t0;
+        if (c->rounds > 0 && t < c->d.s[kind]) c->d.s[kind] = t;
     }
+    if (c->rounds > 0) c->d.passes++;
+    c->rounds++;
+}
+
+/* The floor so far: each floor pass's best time scaled to exactly bpo x nobj bytes, the
+ * fastest one; *d (if not NULL) every pass's figure. */
+static double floor_result(floor_ctx *c, floor_detail *d) {
+    double bytes = (double)(c->bpo * c->nobj), best = 1e30;
+    c->d.best = FL_STREAM;
+    for (int kind = 0; kind < FL_NFLOOR; kind++) {
+        double t = c->d.s[kind] * bytes / c->d.bytes[kind];
+        if (t < best) best = t, c->d.best = kind;
+    }
+    if (d) *d = c->d;
+    return best;
+}
+
+static void floor_close(floor_ctx *c) {
+    if (c->threads > 1) {
+        c->kind = -1;
+        pthread_barrier_wait(&c->start);
+        pthread_join(c->helper, NULL);
+    }
+    pthread_barrier_destroy(&c->start);
+    pthread_barrier_destroy(&c->end);
+    /* Read the results so the passes cannot be optimised away. */
+    volatile double sink = c->a[c->n / 3] + (double)(c->parts[0].sum + c->parts[1].sum);
+    (void)sink;
+    free(c->a);
+    free(c->b);
+    free(c->rec);
+}
+
+/* The floor measured alone: FLOOR_REPS rounds (the first the warm-up); seconds. */
+static double floor_measure(size_t bpo, size_t nobj, unsigned threads, floor_detail *d) {
+    floor_ctx *c = xmalloc(sizeof *c);
+    floor_open(c, bpo, nobj, threads);
+    for (int r = 0; r < FLOOR_REPS; r++)
+        floor_round(c);
+    double f = floor_result(c, d);
+    floor_close(c);
+    free(c);
+    return f;
+}
+
+/* The faster of two floors (of the same bytes, threads and clock), with its detail. */
+static void floor_keep_faster(double *f, floor_detail *d, double g, const floor_detail *gd) {
+    if (g > 0 && (*f <= 0 || g < *f)) {
+        *f = g;
+        *d = *gd;
+    }
+}
+
+/* ---- the SIMD variants ---- */
+
+static npsoff_simd variants[NPSOFF_SIMD_COUNT]; /* what this build and processor run, widest first */
+static int nvariants;
+static npsoff_simd default_simd; /* what the tables above the variants' ran: NPSOFF_SIMD or the widest */
+static npsoff_precision default_precision; /* and their precision: NPSOFF_PRECISION or double */
+
+static void find_variants(void) {
+    nvariants = 0;
+    for (unsigned k = NPSOFF_SIMD_COUNT; k-- > 1;)
+        if (npsoff_simd_supported((npsoff_simd)k)) variants[nvariants++] = (npsoff_simd)k;
+    npsoff_env *env;
+    check(npsoff_env_create(NULL, &env), "create the environment (NPSOFF_SIMD? NPSOFF_PRECISION?)");
+    default_simd = npsoff_env_simd(env);
+    default_precision = npsoff_env_precision(env);
+    npsoff_env_destroy(env);
+}
+
+static int cmp_double(const void *a, const void *b) {
+    double x = *(const double *)a, y = *(const double *)b;
+    return x < y ? -1 : x > y;
+}
+
+/* [variant index][integrator][threads][N][F]: the median of VAR_REPS static repetitions. */
+static timing vres[NPSOFF_SIMD_COUNT][2][2][SCENE_NN][SCENE_NF];
+static double vmin_s[NPSOFF_SIMD_COUNT][2][2][SCENE_NN][SCENE_NF]; /* and the best */
+
+/* The scene stepped by every variant in turn, repetition by repetition (a burst of load then
+ * costs each variant one repetition); each variant's figure is the median, and the best is
+ * kept too.  With a floor (fc not NULL: the scene of a million objects x 5, which the
+ * bandwidth floor is set against), each round of the variants' repetitions is followed by a
+ * round of the floor's passes, so that the floor and the kernels share the same minutes and
+ * the same count of repetitions (the floor's warm-up round is taken after the variants').
+ * The scene's own variant is put back afterwards.  Returns the figure of the default variant
+ * as `measure` gives it (the best repetition), for the tables. */
+static timing measure_variants(sim_scene *s, int ig, int th, size_t ni, size_t fi, floor_ctx *fc) {
+    unsigned long per_rep[NPSOFF_SIMD_COUNT];
+    double t[NPSOFF_SIMD_COUNT][VAR_REPS];
+    for (int v = 0; v < nvariants; v++) {
+        check(npsoff_env_set_simd(s->env, variants[v]), "set the SIMD variant");
+        per_rep[v] = warm_up(s, REG_STATIC);
+    }
+    if (fc) floor_round(fc);
+    for (int r = 0; r < VAR_REPS; r++) {
+        for (int v = 0; v < nvariants; v++) {
+            check(npsoff_env_set_simd(s->env, variants[v]), "set the SIMD variant");
+            t[v][r] = run_steps(s, REG_STATIC, per_rep[v], NULL) / (double)per_rep[v];
+        }
+        if (fc) floor_round(fc);
+    }
+    timing best = {1e30, 0, 0};
+    for (int v = 0; v < nvariants; v++) {
+        qsort(t[v], VAR_REPS, sizeof t[v][0], cmp_double);
+        vres[v][ig][th][ni][fi] = (timing){t[v][VAR_REPS / 2], 0, 0};
+        vmin_s[v][ig][th][ni][fi] = t[v][0];
+        check(npsoff_env_set_simd(s->env, variants[v]), "set the SIMD variant");
+        validate(s, &vres[v][ig][th][ni][fi]);
+        if (variants[v] == default_simd) best = (timing){t[v][0], 0, vres[v][ig][th][ni][fi].valid};
+    }
+    check(npsoff_env_set_simd(s->env, default_simd), "set the SIMD variant");
     return best;
 }
 
@@ -788,6 +865,8 @@ typedef struct run {
     floor_detail floor_d[NINT][2];
     double floor_near[2]; /* the double floor measured beside the 1,000,000 x 5 step (0: not) */
     floor_detail floor_near_d[2];
+    double floor_turn[NINT][2]; /* and taken in turn with its repetitions, per integrator (0: not) */
+    floor_detail floor_turn_d[NINT][2];
     double fit_a[NINT][NTHR], fit_b[NINT][NTHR], fit_r2[NINT][NTHR], ode_a, ode_b, ode_r2;
     int ode_fit; /* ODE's figures for the fit are all there */
     double ours_big[NINT], floor_best[NINT], flop_ns[NINT];
@@ -795,12 +874,15 @@ typedef struct run {
 } run;
 
 /* The command line; nonzero (the exit status) when it is wrong. */
-static int floors_only; /* --floors */
+static int floors_only;  /* --floors */
+static int million_only; /* --million */
 
 static int parse_args(int argc, char **argv, const char **ode_path, size_t *max_n) {
     for (int i = 1; i < argc; i++) {
         if (strcmp(argv[i], "--floors") == 0) {
             floors_only = 1;
+        } else if (strcmp(argv[i], "--million") == 0) {
+            million_only = 1;
         } else if (strcmp(argv[i], "--ode") == 0 && i + 1 < argc) {
             *ode_path = argv[++i];
         } else if (strcmp(argv[i], "--max-n") == 0 && i + 1 < argc) {
@@ -844,7 +926,7 @@ static int parse_args(int argc, char **argv, const char **ode_path, size_t *max_
                 if (v < 0 || (int)sv == v) kernel_flops[sv][k] = c;
         } else {
             fprintf(stderr, "usage: simbench [--ode FILE] [--max-n N] [--flops "
-                            "INTEGRATOR[.VARIANT]=MUL,ADD,DIV,SQRT]... | --floors\n");
+                            "INTEGRATOR[.VARIANT]=MUL,ADD,DIV,SQRT]... | --floors | --million\n");
             return 2;
         }
     }
@@ -886,7 +968,7 @@ static void measure_all(run *st) {
                     }
                     if (th == THR_ONE)
                         for (size_t fi = 0; fi < SCENE_NF; fi++)
-                            measure_variants(&group[fi], ig, th, ni, fi);
+                            measure_variants(&group[fi], ig, th, ni, fi, NULL);
                 }
                 t0 = scene_now();
                 for (size_t fi = 0; fi < SCENE_NF; fi++)
@@ -912,11 +994,21 @@ static void measure_all(run *st) {
                     check(npsoff_env_set_integrator(s.env, integrators[ig]), "set the integrator");
                     /* From VAR_MIN_N every variant (one thread; two threads at a million x 5, for
                      * the bandwidth floor), interleaved; the default variant's best is the table's. */
-                    if (n >= VAR_MIN_N && (th == THR_ONE || (n == FLOOR_N && scene_fs[fi] == 5)))
-                        results[ig][th][REG_STATIC][ni][fi] = measure_variants(&s, ig, th, ni, fi);
+                    bytes_per_object[ig][ni][fi] = npsoff_env_step_bytes_per_object(s.env);
+                    if (n == FLOOR_N && scene_fs[fi] == 5) {
+                        /* The scene the bandwidth floor is set against: its passes (with this
+                         * scene's threads) taken in turn with the variants' repetitions. */
+                        unsigned ft = th == THR_ONE ? 1 : 2;
+                        floor_ctx *fc = xmalloc(sizeof *fc);
+                        floor_open(fc, bytes_per_object[ig][ni][fi], n, ft);
+                        results[ig][th][REG_STATIC][ni][fi] = measure_variants(&s, ig, th, ni, fi, fc);
+                        st->floor_turn[ig][ft - 1] = floor_result(fc, &st->floor_turn_d[ig][ft - 1]);
+                        floor_close(fc);
+                        free(fc);
+                    } else if (n >= VAR_MIN_N && th == THR_ONE)
+                        results[ig][th][REG_STATIC][ni][fi] = measure_variants(&s, ig, th, ni, fi, NULL);
                     else
                         results[ig][th][REG_STATIC][ni][fi] = measure(&s, REG_STATIC);
-                    bytes_per_object[ig][ni][fi] = npsoff_env_step_bytes_per_object(s.env);
                 }
                 /* The floor is measured here too, in the minutes of the step it is set against
                  * (a floor from another moment of a shared memory system was beaten), and again
@@ -958,11 +1050,19 @@ static void measure_checks(run *st) {
             } else {
                 st->floor_s[ig][t - 1] = floor_measure(bytes_per_object[ig][st->fl_ni][st->f5], st->fl_n, t,
                                                        &st->floor_d[ig][t - 1]);
-                if (st->floor_near[t - 1] > 0 && st->floor_near[t - 1] < st->floor_s[ig][t - 1] &&
-                    bytes_per_object[ig][st->fl_ni][st->f5] == bytes_per_object[0][st->fl_ni][st->f5]) {
-                    st->floor_s[ig][t - 1] = st->floor_near[t - 1];
-                    st->floor_d[ig][t - 1] = st->floor_near_d[t - 1];
-                }
+                if (bytes_per_object[ig][st->fl_ni][st->f5] == bytes_per_object[0][st->fl_ni][st->f5])
+                    floor_keep_faster(&st->floor_s[ig][t - 1], &st->floor_d[ig][t - 1], st->floor_near[t - 1],
+                                      &st->floor_near_d[t - 1]);
+            }
+    /* The passes taken in turn with the step's repetitions: the floor is the fastest of all. */
+    if (st->have_big)
+        for (int ig = 0; ig < NINT; ig++)
+            for (unsigned t = 1; t <= 2; t++) {
+                /* another integrator's turn of the same bytes counts too */
+                for (int jg = 0; jg < NINT; jg++)
+                    if (bytes_per_object[jg][st->fl_ni][st->f5] == bytes_per_object[ig][st->fl_ni][st->f5])
+                        floor_keep_faster(&st->floor_s[ig][t - 1], &st->floor_d[ig][t - 1],
+                                          st->floor_turn[jg][t - 1], &st->floor_turn_d[jg][t - 1]);
             }
 }
 
@@ -1447,6 +1547,15 @@ static void print_variants(run *st) {
         }
     }
     printf("\naims per SIMD variant (issue 16 sets them for AVX2; every variant is held to them)\n");
+    if (st->have_big)
+        printf(
+            "  (at N = %d x 5 each figure is the best of %d repetitions of >= %.1f s, every variant's and a "
+            "round of the\n"
+            "  floor's passes taken in turn; the bandwidth floor is the best single pass of %d such rounds "
+            "and of the floors\n"
+            "  measured alone; one thread: CPU time, two: wall time. At N = %d the in-cache aims take the "
+            "median.)\n",
+            FLOOR_N, VAR_REPS, SCENE_MEASURE_S, VAR_REPS, VAR_MIN_N);
     for (int v = 0; v < nvariants; v++) {
         const char *vn = npsoff_simd_name(variants[v]);
         double worst_ns[2] = {0, 0};
@@ -1499,8 +1608,8 @@ static void print_variants(run *st) {
                 for (size_t fi = 0; fi < SCENE_NF; fi++) {
                     if (ode[bi][fi].valid && ode[bi][fi].ns_body < ode_big)
                         ode_big = ode[bi][fi].ns_body, of = scene_fs[fi];
-                    if (vres[v][ig][THR_ONE][bi][fi].valid)
-                        ours_big = fmin(ours_big, ns_body(&vres[v][ig][THR_ONE][bi][fi], FLOOR_N));
+                    if (vres[v][ig][THR_ONE][bi][fi].valid) /* its best repetition: the floor's too */
+                        ours_big = fmin(ours_big, vmin_s[v][ig][THR_ONE][bi][fi] * 1e9 / (double)FLOOR_N);
                 }
                 if (ode_big < 1e30 && ours_big < mem_ns)
                     printf("FLOOR-BUG: %s %s: the kernel (%.2f ns an object at N = %d) beats its one-thread "
@@ -1535,13 +1644,17 @@ static void print_variants(run *st) {
                        vn, AIM_FLOOR_RATIO_V, npsoff_integrator_name(integrators[ig]));
                 continue;
             }
+            /* The best of the VAR_REPS repetitions, as the main table's figure and the floor's
+             * (the best of its passes) are taken; the median beside it. */
             const timing *ta = &vres[v][ig][THR_AUTO][st->floor_ni][st->f5];
+            const double best2 = vmin_s[v][ig][THR_AUTO][st->floor_ni][st->f5];
             double floor2 = st->floor_s[ig][1];
             printf(
                 "  [%s] %-8s 1,000,000 x 5 on 2 threads within %.1fx of the bandwidth floor (%s): %.3f ms = "
-                "%.2fx the 2-thread floor's %.3f ms\n",
-                pass(ta->valid && ta->step_s <= AIM_FLOOR_RATIO_V * floor2), vn, AIM_FLOOR_RATIO_V,
-                npsoff_integrator_name(integrators[ig]), ta->step_s * 1e3, ta->step_s / floor2, floor2 * 1e3);
+                "%.2fx the 2-thread floor's %.3f ms (median %.3f ms = %.2fx)\n",
+                pass(ta->valid && best2 <= AIM_FLOOR_RATIO_V * floor2), vn, AIM_FLOOR_RATIO_V,
+                npsoff_integrator_name(integrators[ig]), best2 * 1e3, best2 / floor2, floor2 * 1e3,
+                ta->step_s * 1e3, ta->step_s / floor2);
             /* Where the arithmetic alone rules the aim out in this run: the variant's floor on
              * two threads (the one-thread floor's N objects shared by two cores, both at their
              * peak: a bound, as two cores do no better than twice one) above the aim's time. */
@@ -1807,6 +1920,88 @@ static int print_floors_only(void) {
     return 0;
 }
 
+/* --million: only the step the bandwidth floor is set against, N = 1,000,000 x 5 with one
+ * thread and with auto, every variant and integrator, the floor's passes taken in turn with
+ * the repetitions (as the full run takes them), in about a minute on the quiet machine: a
+ * look at the aim of 1.5x the two-thread floor without the rest of the run.  The two-thread
+ * step's process CPU time a step is printed beside its wall time (what the threads spend,
+ * parked or not). */
+static double process_cpu_now(void) {
+    struct timespec t;
+    clock_gettime(CLOCK_PROCESS_CPUTIME_ID, &t);
+    return (double)t.tv_sec + (double)t.tv_nsec / 1e9;
+}
+
+static int print_million(void) {
+    const int ni = scene_index_n(FLOOR_N), fi = scene_index_f(5);
+    sim_scene sc[NTHR];
+    for (int th = 0; th < NTHR; th++)
+        scene_build(&sc[th], FLOOR_N, 5, 5, thread_counts[th], 0);
+    double fl[NINT][2];
+    floor_detail fd[NINT][2];
+    double cpu2[NINT], wall2[NINT];
+    for (int ig = 0; ig < NINT; ig++)
+        for (int th = 0; th < NTHR; th++) {
+            check(npsoff_env_set_integrator(sc[th].env, integrators[ig]), "set the integrator");
+            size_t bpo = npsoff_env_step_bytes_per_object(sc[th].env);
+            floor_ctx *fc = xmalloc(sizeof *fc);
+            floor_open(fc, bpo, FLOOR_N, (unsigned)th + 1);
+            (void)measure_variants(&sc[th], ig, th, (size_t)ni, (size_t)fi, fc);
+            fl[ig][th] = floor_result(fc, &fd[ig][th]);
+            floor_close(fc);
+            free(fc);
+            if (th == THR_AUTO) {
+                /* The default variant's wall and process CPU time over the same steps. */
+                unsigned long k = 0;
+                double w0 = scene_now(), c0 = process_cpu_now();
+                while (k < 20 || scene_now() - w0 < SCENE_MEASURE_S) {
+                    if (sc[th].since_reset >= SCENE_RESET_STEPS) {
+                        wall2[ig] = scene_now() - w0, cpu2[ig] = process_cpu_now() - c0;
+                        scene_reset(&sc[th]);
+                        w0 = scene_now() - wall2[ig], c0 = process_cpu_now() - cpu2[ig];
+                    }
+                    check(npsoff_env_step(sc[th].env, SCENE_DT), "step");
+                    sc[th].since_reset++;
+                    k++;
+                }
+                wall2[ig] = (scene_now() - w0) / (double)k, cpu2[ig] = (process_cpu_now() - c0) / (double)k;
+            }
+        }
+    printf("the step at N = %d x F = 5, static forces: every variant, best (median) of %d repetitions of >= "
+           "%.1f s taken\n"
+           "in turn, each round followed by a round of the bandwidth floor's passes (the floor: the best "
+           "single pass of %d rounds);\n"
+           "one thread: thread CPU time, ns an object; two threads: wall time, ms a step\n",
+           FLOOR_N, VAR_REPS, SCENE_MEASURE_S, VAR_REPS);
+    for (int ig = 0; ig < NINT; ig++) {
+        printf("%s: floor %.3f ms with 1 thread (%.2f ns an object), %.3f ms with 2\n",
+               npsoff_integrator_name(integrators[ig]), fl[ig][0] * 1e3, fl[ig][0] * 1e9 / FLOOR_N,
+               fl[ig][1] * 1e3);
+        for (int t = 0; t < 2; t++)
+            print_floor_detail(&fd[ig][t], t + 1);
+        for (int v = 0; v < nvariants; v++) {
+            double b1 = vmin_s[v][ig][THR_ONE][ni][fi], m1 = vres[v][ig][THR_ONE][ni][fi].step_s;
+            double b2 = vmin_s[v][ig][THR_AUTO][ni][fi], m2 = vres[v][ig][THR_AUTO][ni][fi].step_s;
+            printf(
+                "  %-8s 1 thread %6.2f (%6.2f) ns = %.2fx (%.2fx) the floor;  2 threads %6.3f (%6.3f) ms = "
+                "%.2fx (%.2fx) the floor%s\n",
+                npsoff_simd_name(variants[v]), b1 * 1e9 / FLOOR_N, m1 * 1e9 / FLOOR_N, b1 / fl[ig][0],
+                m1 / fl[ig][0], b2 * 1e3, m2 * 1e3, b2 / fl[ig][1], m2 / fl[ig][1],
+                b1 < fl[ig][0]   ? "  FLOOR-BUG (1 thread)"
+                : b2 < fl[ig][1] ? "  FLOOR-BUG (2 threads)"
+                                 : "");
+        }
+        printf("  %-8s 2 threads, %.3f ms wall a step, %.3f ms process CPU (%.2f threads busy)\n",
+               npsoff_simd_name(default_simd), wall2[ig] * 1e3, cpu2[ig] * 1e3, cpu2[ig] / wall2[ig]);
+    }
+    for (int th = 0; th < NTHR; th++)
+        scene_free(&sc[th]);
+    char load[64];
+    load_average(load, sizeof load);
+    printf("(load average %s at the end)\n", load);
+    return 0;
+}
+
 int main(int argc, char **argv) {
     const char *ode_path = NULL;
     run st;
@@ -1818,6 +2013,7 @@ int main(int argc, char **argv) {
     int rc = parse_args(argc, argv, &ode_path, &st.max_n);
     if (rc) return rc;
     if (floors_only) return print_floors_only();
+    if (million_only) return print_million();
     if (ode_path) read_ode(ode_path);
     st.t_start = scene_now();
     load_average(st.load_start, sizeof st.load_start);
