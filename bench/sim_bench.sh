@@ -11,6 +11,9 @@
 # make them the single-precision option's, and simbench says so in its header); the last
 # section, headed THE SINGLE-PRECISION OPTION, always measures that option at N = 1,000,000
 # (every variant, beside ODE and beside its own bandwidth floor of 144 bytes a body-step).
+# At N = 1,000,000 x 5 the floor's passes are taken in turn with the step's repetitions, and the
+# aims against the floor take the best repetition, as the floor takes its best pass;
+# `simbench --million` measures that step and its floors alone, in about a minute.
 # usage: sim_bench.sh BUILD_BENCH_DIR [STEP_OBJECT]
 set -eu
 dir=$1

@@ -7,7 +7,8 @@
  * and that the thread count does not change the result.  Links only libnpsoffrt.a, as a
  * simulator would.  usage: simbench [--ode FILE] [--max-n N] [--flops INTEGRATOR=MUL,ADD,DIV,SQRT]...
  * or simbench --floors: only the floors (both bandwidth floors at a million objects, every
- * variant's arithmetic floor), for a look at the machine in a few seconds. */
+ * variant's arithmetic floor), for a look at the machine in a few seconds; or simbench
+ * --million: only the step of a million objects x 5 against the bandwidth floor (print_million). */
 #define _DEFAULT_SOURCE /* madvise's MADV_HUGEPAGE */
 #include <math.h>
 #if defined(__SSE2__)
@@ -376,12 +377,16 @@ static void read_ode(const char *path) {
  *   record   the step's own traffic without its arithmetic: one array shaped as the hot
  *            record (blocks of REC_FIELDS fields of REC_LANES lanes, docs/runtime.md), each
  *            block read from end to end and its first REC_STATE fields written back in place;
- *   record-nt  the same with the state written by non-temporal stores.
- * The floor is the fastest of them.  It was the stream pass alone, and the double
- * semi-implicit step on two threads came out at 0.70x it: two arrays 2 MB-aligned alike, read
- * in step, are two streams to the memory where the step is one, and the stream pass is the
- * slower (docs/runtime.md, "Measuring the step").  Beside the floor, for information, the
- * same machine's read-only, write-only and non-temporal write rates over the record's bytes. */
+ *   record-pf  the same with every line of the block FLOOR_AHEAD bytes on prefetched;
+ *   record-nt  the same with the state written by non-temporal stores;
+ *   record-k   the kernels' own traffic, line for line (floor_record);
+ * The floor is the fastest of them.  At N = 1,000,000 x 5 the rounds of passes are also
+ * taken in turn with the step's repetitions (measure_variants), and the floor is the fastest
+ * pass of all its rounds: a floor measured in other minutes than the step was beaten.  It was the stream pass
+ * alone, and the double semi-implicit step on two threads came out at 0.70x it: two arrays 2 MB-aligned
+ * alike, read in step, are two streams to the memory where the step is one, and the stream pass is the slower
+ * (docs/runtime.md, "Measuring the step").  Beside the floor, for information, the same machine's read-only,
+ * write-only and non-temporal write rates over the record's bytes. */
 #define REC_FIELDS 23 /* the hot record's fields an object: the state, then what the step reads */
 #define REC_STATE 13  /* p, v, q, w: read and written */
 #define REC_LANES 8   /* objects a block */
@@ -1267,13 +1272,16 @@ static void print_floor_detail(const floor_detail *d, int threads) {
 /* The memory-bandwidth floor against our largest step. */
 static void print_floor(run *st) {
     /* The floor. */
-    printf("\nmemory-bandwidth floor, measured in this run: the fastest of four passes moving as many bytes "
+    printf("\nmemory-bandwidth floor, measured in this run: the fastest of five passes moving as many bytes "
            "as the step\n"
            "of N = %zu x F = 5 (static forces) reads and writes (npsoff_env_step_bytes_per_object): stream "
            "a[i] = a[i] k + b[i],\n"
            "record (the hot record's blocks read, their state written in place), record-pf (and prefetched "
-           "as the kernels do),\nrecord-nt (non-temporal stores); then the read, write and non-temporal "
-           "write rates over the record, for information\n",
+           "as the kernels do),\nrecord-nt (non-temporal stores), record-k (the kernels' lines only, "
+           "prefetched as they do, read before the write-back);\n"
+           "the best single pass of the rounds taken in turn with that step's repetitions and of those "
+           "measured alone;\nthen the read, write and non-temporal write rates over the record, for "
+           "information\n",
            st->fl_n);
     for (int ig = 0; ig < NINT; ig++) {
         size_t bpo = bytes_per_object[ig][st->fl_ni][st->f5];
@@ -1655,6 +1663,10 @@ static void print_variants(run *st) {
                 pass(ta->valid && best2 <= AIM_FLOOR_RATIO_V * floor2), vn, AIM_FLOOR_RATIO_V,
                 npsoff_integrator_name(integrators[ig]), best2 * 1e3, best2 / floor2, floor2 * 1e3,
                 ta->step_s * 1e3, ta->step_s / floor2);
+            if (ta->valid && best2 < floor2)
+                printf("FLOOR-BUG: %s %s: the step on 2 threads (%.3f ms) beats its 2-thread bandwidth floor "
+                       "(%.3f ms)\n",
+                       vn, npsoff_integrator_name(integrators[ig]), best2 * 1e3, floor2 * 1e3);
             /* Where the arithmetic alone rules the aim out in this run: the variant's floor on
              * two threads (the one-thread floor's N objects shared by two cores, both at their
              * peak: a bound, as two cores do no better than twice one) above the aim's time. */
