@@ -626,21 +626,26 @@ static void floor_open(floor_ctx *c, size_t bpo, size_t nobj, unsigned threads) 
     c->d.bytes[FL_READ] = c->d.bytes[FL_READ_PF] = c->d.bytes[FL_WRITE] = c->d.bytes[FL_WRITE_NT] = rec_bytes;
 }
 
-/* One round: one pass of every kind, in turn (the first round is the warm-up and not kept).
- * The clock of what the floor is set against: one thread's CPU time (as the one-thread steps
- * are timed), the wall clock for two. */
-static void floor_round(floor_ctx *c) {
+/* One round: a pass of every kind, in turn, and again until `seconds` of wall time have gone
+ * (the first round is the warm-up and not kept).  Taken beside a step's repetition, a round
+ * lasts as long as one, so that a burst of load costs both alike; each pass counts alone, so
+ * more passes only give the floor more chances.  The clock of what the floor is set against:
+ * one thread's CPU time (as the one-thread steps are timed), the wall clock for two. */
+static void floor_round(floor_ctx *c, double seconds) {
     double (*now)(void) = c->threads > 1 ? scene_now : scene_cpu_now;
-    for (int kind = 0; kind < FL_NKIND; kind++) {
-        c->kind = kind;
-        pthread_barrier_wait(&c->start);
-        double t0 = now();
-        floor_run(&c->parts[0], kind);
-        pthread_barrier_wait(&c->end);
-        double t = now() - t0;
-        if (c->rounds > 0 && t < c->d.s[kind]) c->d.s[kind] = t;
-    }
-    if (c->rounds > 0) c->d.passes++;
+    const double until = scene_now() + seconds;
+    do {
+        for (int kind = 0; kind < FL_NKIND; kind++) {
+            c->kind = kind;
+            pthread_barrier_wait(&c->start);
+            double t0 = now();
+            floor_run(&c->parts[0], kind);
+            pthread_barrier_wait(&c->end);
+            double t = now() - t0;
+            if (c->rounds > 0 && t < c->d.s[kind]) c->d.s[kind] = t;
+        }
+        if (c->rounds > 0) c->d.passes++;
+    } while (c->rounds > 0 && scene_now() < until);
     c->rounds++;
 }
 
@@ -678,7 +683,7 @@ static double floor_measure(size_t bpo, size_t nobj, unsigned threads, floor_det
     floor_ctx *c = xmalloc(sizeof *c);
     floor_open(c, bpo, nobj, threads);
     for (int r = 0; r < FLOOR_REPS; r++)
-        floor_round(c);
+        floor_round(c, 0);
     double f = floor_result(c, d);
     floor_close(c);
     free(c);
@@ -735,13 +740,13 @@ static timing measure_variants(sim_scene *s, int ig, int th, size_t ni, size_t f
         check(npsoff_env_set_simd(s->env, variants[v]), "set the SIMD variant");
         per_rep[v] = warm_up(s, REG_STATIC);
     }
-    if (fc) floor_round(fc);
+    if (fc) floor_round(fc, 0);
     for (int r = 0; r < VAR_REPS; r++) {
         for (int v = 0; v < nvariants; v++) {
             check(npsoff_env_set_simd(s->env, variants[v]), "set the SIMD variant");
             t[v][r] = run_steps(s, REG_STATIC, per_rep[v], NULL) / (double)per_rep[v];
         }
-        if (fc) floor_round(fc);
+        if (fc) floor_round(fc, SCENE_MEASURE_S);
     }
     timing best = {1e30, 0, 0};
     for (int v = 0; v < nvariants; v++) {
@@ -1266,7 +1271,7 @@ static void print_floor_detail(const floor_detail *d, int threads) {
     for (int k = 0; k < FL_NKIND; k++)
         printf(" %s %.1f%s", floor_kind_names[k], d->bytes[k] / d->s[k] / 1e9,
                k == d->best ? " (the floor)" : "");
-    printf("\n");
+    printf("; best of %d passes each\n", d->passes);
 }
 
 /* The memory-bandwidth floor against our largest step. */
@@ -1559,9 +1564,10 @@ static void print_variants(run *st) {
         printf(
             "  (at N = %d x 5 each figure is the best of %d repetitions of >= %.1f s, every variant's and a "
             "round of the\n"
-            "  floor's passes taken in turn; the bandwidth floor is the best single pass of %d such rounds "
-            "and of the floors\n"
-            "  measured alone; one thread: CPU time, two: wall time. At N = %d the in-cache aims take the "
+            "  floor's passes (as long as a repetition) taken in turn; the bandwidth floor is the best "
+            "single "
+            "pass of %d such\n  rounds and of the floors "
+            "measured alone; one thread: CPU time, two: wall time. At N = %d the in-cache aims take the "
             "median.)\n",
             FLOOR_N, VAR_REPS, SCENE_MEASURE_S, VAR_REPS, VAR_MIN_N);
     for (int v = 0; v < nvariants; v++) {
@@ -1981,8 +1987,8 @@ static int print_million(void) {
         }
     printf("the step at N = %d x F = 5, static forces: every variant, best (median) of %d repetitions of >= "
            "%.1f s taken\n"
-           "in turn, each round followed by a round of the bandwidth floor's passes (the floor: the best "
-           "single pass of %d rounds);\n"
+           "in turn, each round followed by a round of the bandwidth floor's passes as long as a repetition "
+           "(the floor:\nthe best single pass of %d such rounds);\n"
            "one thread: thread CPU time, ns an object; two threads: wall time, ms a step\n",
            FLOOR_N, VAR_REPS, SCENE_MEASURE_S, VAR_REPS);
     for (int ig = 0; ig < NINT; ig++) {
