@@ -1741,6 +1741,8 @@ static timing sres[NPSOFF_SIMD_COUNT][2][2][SCENE_NF]; /* [variant][integrator][
 static double smin_s[NPSOFF_SIMD_COUNT][2][2][SCENE_NF];
 static double single_floor_s[2]; /* its bytes with 1 and 2 threads */
 static floor_detail single_floor_d[2];
+static double single_turn_s[2]; /* and taken in turn with the F = 5 scenes' repetitions (0: not) */
+static floor_detail single_turn_d[2];
 static size_t single_bytes;
 static int single_measured, single_same;
 
@@ -1754,11 +1756,28 @@ static void measure_single_scene(sim_scene *s, int th, size_t fi) {
             check(npsoff_env_set_simd(s->env, variants[v]), "set the SIMD variant");
             per_rep[v] = warm_up(s, REG_STATIC);
         }
-        for (int r = 0; r < VAR_REPS; r++)
+        /* At F = 5 the floor's passes (its bytes, this scene's threads) in turn with the
+         * repetitions, as measure_variants takes them for the doubles. */
+        floor_ctx *fc = NULL;
+        if (fi == (size_t)scene_index_f(5)) {
+            fc = xmalloc(sizeof *fc);
+            floor_open(fc, single_bytes, SINGLE_N, th == THR_ONE ? 1 : 2);
+            floor_round(fc, 0);
+        }
+        for (int r = 0; r < VAR_REPS; r++) {
             for (int v = 0; v < nvariants; v++) {
                 check(npsoff_env_set_simd(s->env, variants[v]), "set the SIMD variant");
                 t[v][r] = run_steps(s, REG_STATIC, per_rep[v], NULL) / (double)per_rep[v];
             }
+            if (fc) floor_round(fc, SCENE_MEASURE_S);
+        }
+        if (fc) {
+            floor_detail d;
+            double f = floor_result(fc, &d);
+            floor_keep_faster(&single_turn_s[th], &single_turn_d[th], f, &d);
+            floor_close(fc);
+            free(fc);
+        }
         for (int v = 0; v < nvariants; v++) {
             qsort(t[v], VAR_REPS, sizeof t[v][0], cmp_double);
             sres[v][ig][th][fi] = (timing){t[v][VAR_REPS / 2], 0, 0};
@@ -1822,6 +1841,8 @@ static void measure_single(run *st) {
     st->t_build += scene_now() - t0;
     single_floor_s[0] = floor_measure(single_bytes, SINGLE_N, 1, &single_floor_d[0]);
     single_floor_s[1] = floor_measure(single_bytes, SINGLE_N, 2, &single_floor_d[1]);
+    for (int t = 0; t < 2; t++)
+        floor_keep_faster(&single_floor_s[t], &single_floor_d[t], single_turn_s[t], &single_turn_d[t]);
     single_same = single_variants_check();
     scene_precision = NPSOFF_PRECISION_AUTO;
     single_measured = 1;
@@ -1893,12 +1914,19 @@ static void print_single(void) {
             printf("  [MISS] %-8s single precision: semi-implicit >= %.0fx ODE: no ODE figures in this run\n",
                    vn, AIM_ODE_SEMI);
         for (int ig = 0; ig < NINT; ig++) {
+            /* the best repetition, as for the doubles; the median beside it */
             const timing *ta = &sres[v][ig][THR_AUTO][f5];
+            const double best2 = smin_s[v][ig][THR_AUTO][f5];
             printf("  [%s] %-8s single precision: 1,000,000 x 5 on 2 threads within %.1fx of its bandwidth "
-                   "floor (%s): %.3f ms = %.2fx the 2-thread floor's %.3f ms\n",
-                   pass(ta->valid && ta->step_s <= AIM_FLOOR_RATIO_V * single_floor_s[1]), vn,
-                   AIM_FLOOR_RATIO_V, npsoff_integrator_name(integrators[ig]), ta->step_s * 1e3,
-                   ta->step_s / single_floor_s[1], single_floor_s[1] * 1e3);
+                   "floor (%s): %.3f ms = %.2fx the 2-thread floor's %.3f ms (median %.3f ms = %.2fx)\n",
+                   pass(ta->valid && best2 <= AIM_FLOOR_RATIO_V * single_floor_s[1]), vn, AIM_FLOOR_RATIO_V,
+                   npsoff_integrator_name(integrators[ig]), best2 * 1e3, best2 / single_floor_s[1],
+                   single_floor_s[1] * 1e3, ta->step_s * 1e3, ta->step_s / single_floor_s[1]);
+            if (ta->valid && best2 < single_floor_s[1])
+                printf(
+                    "FLOOR-BUG: %s single precision %s: the step on 2 threads (%.3f ms) beats its 2-thread "
+                    "floor (%.3f ms)\n",
+                    vn, npsoff_integrator_name(integrators[ig]), best2 * 1e3, single_floor_s[1] * 1e3);
         }
     }
     printf(
