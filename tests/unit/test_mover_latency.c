@@ -31,7 +31,7 @@ static bool kernel_takes_slices(void) {
 }
 
 typedef struct {
-    uint64_t ask;  /* 0: ask for nothing */
+    uint64_t ask; /* 0: ask for nothing */
     bool took;
     uint64_t slice;
     int nice_before, nice_after, policy_before, policy_after;
