@@ -86,7 +86,7 @@ int cmd_mover(int argc, char **argv) {
     const char **files = calloc((size_t)argc, sizeof *files);
     if (!files) return CLI_EXIT_USAGE;
     size_t nfiles = 0;
-    mover_options o = {NULL, 0, 0, NULL, NULL, cli_default_jobs()};
+    mover_options o = {NULL, 0, 0, NULL, NULL, cli_default_jobs(), getenv("OFFC_MOVER_TIMES")};
     run r = {true};
     sim_dis_args dis;
     sim_dis_args_init(&dis, "mover");

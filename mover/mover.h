@@ -17,6 +17,10 @@ typedef struct mover_options {
     /* --dis: the drive in a DIS exercise (docs/mover.md, "In a DIS exercise"); NULL: none */
     const npsoff_dis_def *dis;
     unsigned threads; /* the compiler's threads for a large file (0 or 1: one) */
+    /* OFFC_MOVER_TIMES: a file the server writes, for a diagnosis, each request's receipt and
+     * each state frame's write with the wall clock's time (docs/mover.md, "Input latency");
+     * NULL: none */
+    const char *times;
 } mover_options;
 
 /* What the tool tells its program (which prints it). */

@@ -12,6 +12,7 @@
 #endif
 
 #include <errno.h>
+#include <inttypes.h>
 #include <pthread.h>
 #include <signal.h>
 #include <stdarg.h>
@@ -90,6 +91,7 @@ typedef struct server {
     uint64_t next_client;
     lws_sorted_usec_list_t tick;
     lws_sorted_usec_list_t drive_tick;
+    FILE *times; /* OFFC_MOVER_TIMES (times_request, times_frame); NULL: none */
     /* The compile: docs read before the address was printed, compiled by the thread
      * `compiler`, which then builds the drive from them.  The handler's state exists once
      * `ready` (the loop's own flag) is set; until `drive_ready` only hellos are handled. */
@@ -368,6 +370,40 @@ static void queue(client *c, mover_msg *m) {
     if (mover_sendq_push(&c->out, m)) lws_callback_on_writable(c->wsi);
 }
 
+/* ---- the times of requests and frames, for a diagnosis (OFFC_MOVER_TIMES) ---- */
+
+/* The wall clock (CLOCK_REALTIME) in milliseconds: the page's performance.timeOrigin +
+ * performance.now() is on it too, so a benchmark can set the two side by side. */
+static double wall_ms(void) {
+    struct timespec t;
+    clock_gettime(CLOCK_REALTIME, &t);
+    return (double)t.tv_sec * 1e3 + (double)t.tv_nsec / 1e6;
+}
+
+/* "request MS TYPE ID" as a whole message is read, before it is handled (a message that is
+ * not a JSON object with a string type and an integer id is written as "? -1"). */
+static void times_request(server *s, const unsigned char *data, size_t len, bool binary) {
+    double t = wall_ms();
+    json_t *j = binary ? NULL : json_loadb((const char *)data, len, 0, NULL);
+    const char *type = json_string_value(json_object_get(j, "type"));
+    json_t *id = json_object_get(j, "id");
+    fprintf(s->times, "request %.3f %s %" JSON_INTEGER_FORMAT "\n", t,
+            type && !strpbrk(type, " \n") ? type : "?", json_is_integer(id) ? json_integer_value(id) : -1);
+    json_decref(j);
+}
+
+/* "frame MS INPUT" once a state frame has been handed to the socket: INPUT is the id of the last
+ * input request it shows (its header's u32 14 and 15, docs/mover-protocol.md). */
+static void times_frame(server *s, const mover_msg *m) {
+    uint32_t magic, lo, hi;
+    if (!m->binary || m->len < 64) return;
+    memcpy(&magic, m->buf + LWS_PRE, 4);
+    if (magic != 0x5453464Fu) return;
+    memcpy(&lo, m->buf + LWS_PRE + 56, 4);
+    memcpy(&hi, m->buf + LWS_PRE + 60, 4);
+    fprintf(s->times, "frame %.3f %" PRIu64 "\n", wall_ms(), (uint64_t)hi << 32 | lo);
+}
+
 static int64_t now_ns(void) {
     struct timespec t;
     clock_gettime(CLOCK_MONOTONIC, &t);
@@ -497,8 +533,10 @@ static int ws_receive(server *s, client *c, struct lws *wsi, const void *in, siz
     mover_replies r = {0};
     if (c->rx_oversize)
         mover_handle_oversize(&s->app, c->rx_seen, &r);
-    else
+    else {
+        if (s->times) times_request(s, c->rx, c->rx_len, lws_frame_is_binary(wsi) != 0);
         mover_handle_client(&s->app, c->id, now_ns(), c->rx, c->rx_len, lws_frame_is_binary(wsi), &r);
+    }
     c->rx_len = 0;
     c->rx_seen = 0;
     c->rx_oversize = false;
@@ -511,11 +549,12 @@ static int ws_receive(server *s, client *c, struct lws *wsi, const void *in, siz
 
 /* One whole message a callback: what the socket does not take at once, libwebsockets keeps and
  * sends before it calls again. */
-static int ws_writeable(client *c, struct lws *wsi) {
+static int ws_writeable(server *s, client *c, struct lws *wsi) {
     mover_msg *m = mover_sendq_head(&c->out);
     if (!m) return 0;
     if (lws_write(wsi, m->buf + LWS_PRE, m->len, m->binary ? LWS_WRITE_BINARY : LWS_WRITE_TEXT) < (int)m->len)
         return -1;
+    if (s->times) times_frame(s, m);
     mover_sendq_pop(&c->out);
     if (mover_sendq_head(&c->out)) lws_callback_on_writable(wsi);
     return 0;
@@ -674,7 +713,7 @@ static int callback(struct lws *wsi, enum lws_callback_reasons reason, void *use
     case LWS_CALLBACK_RECEIVE: return ws_receive(s, c, wsi, in, len);
     case LWS_CALLBACK_SERVER_WRITEABLE:
         if (c->out.queued > MAX_QUEUED) return -1;
-        return ws_writeable(c, wsi);
+        return ws_writeable(s, c, wsi);
     case LWS_CALLBACK_CLOSED: remove_client(s, c); return 0;
     case LWS_CALLBACK_CLOSED_HTTP:
         if (c && !c->websocket) geometry_forget(s, c);
@@ -803,6 +842,14 @@ int mover_run(const mover_options *o, const mover_hooks *hooks) {
         free(s);
         return 2;
     }
+    if (o->times && *o->times && !(s->times = fopen(o->times, "w"))) {
+        logf_(s, true, "OFFC_MOVER_TIMES '%s': %s", o->times, strerror(errno));
+        for (size_t k = 0; k < o->nfiles; k++)
+            mover_doc_free(docs[k]);
+        free(docs);
+        free(s);
+        return 2;
+    }
     log_target = s;
     lws_set_log_level(LLL_ERR, lws_log);
     struct lws_context_creation_info info;
@@ -888,6 +935,7 @@ int mover_run(const mover_options *o, const mover_hooks *hooks) {
     for (size_t i = 0; i < s->nframes; i++) /* built, never handed to the app */
         mover_msg_unref(s->frames[i].msg);
     free(s->frames);
+    if (s->times) fclose(s->times);
     log_target = NULL;
     stop_requested = 0;
     if (s->docs) { /* never compiled: the server did not start */

@@ -14,6 +14,7 @@
 #include <sys/syscall.h>
 #include <sys/utsname.h>
 #include <sys/wait.h>
+#include <time.h>
 #include <unistd.h>
 
 #include <cmocka.h>
@@ -341,6 +342,89 @@ static void test_loop_slice(void **state) {
 #endif
 }
 
+static double wall_ms(void) {
+    struct timespec t;
+    clock_gettime(CLOCK_REALTIME, &t);
+    return (double)t.tv_sec * 1e3 + (double)t.tv_nsec / 1e6;
+}
+
+/* OFFC_MOVER_TIMES=FILE: the server writes each request as it reads it ("request MS TYPE ID")
+ * and each state frame it hands to a socket ("frame MS INPUT"), on the wall clock: a
+ * set_control's line comes between the test's times around it, and a frame showing it after. */
+static void test_times(void **state) {
+    (void)state;
+    char path[PATH_MAX];
+    snprintf(path, sizeof path, "%s", at("times.txt"));
+    int out[2];
+    assert_int_equal(pipe(out), 0);
+    pid_t pid = fork();
+    if (pid == 0) {
+        setenv("OFFC_MOVER_TIMES", path, 1);
+        dup2(out[1], 1);
+        close(out[0]);
+        execl(tcli_offc, tcli_offc, "mover", "--no-open", file, (char *)NULL);
+        _exit(127);
+    }
+    close(out[1]);
+    char line[256];
+    size_t k = 0;
+    while (k + 1 < sizeof line && read(out[0], line + k, 1) == 1 && line[k] != '\n')
+        k++;
+    line[k] = '\0';
+    close(out[0]);
+    int p2;
+    char tok[64], ck[128], hs[64], org[96];
+    assert_int_equal(sscanf(line, "http://127.0.0.1:%d/?token=%63s", &p2, tok), 2);
+    snprintf(ck, sizeof ck, "offc_mover_%d=%s", p2, tok);
+    snprintf(hs, sizeof hs, "127.0.0.1:%d", p2);
+    snprintf(org, sizeof org, "http://127.0.0.1:%d", p2);
+    int st;
+    int fd = mc_ws_open(p2, hs, org, ck, &st);
+    assert_int_equal(st, 101);
+    free(mc_ws_call(fd, "{\"v\":2,\"type\":\"subscribe\",\"id\":5,\"rate\":60}", 5, NULL));
+    double t0 = wall_ms();
+    char *m = mc_ws_call(
+        fd, "{\"v\":2,\"type\":\"set_control\",\"id\":6,\"control\":\"throttle\",\"translation\":[0.1,0,0]}",
+        6, NULL);
+    double t1 = wall_ms();
+    assert_non_null(m);
+    assert_non_null(strstr(m, "\"type\":\"reply\""));
+    free(m);
+    bool shown = false;
+    for (int i = 0; i < 50 && !shown; i++) {
+        bool bin = false;
+        size_t len = 0;
+        m = mc_ws_recv(fd, &bin, &len, 5000);
+        assert_non_null(m);
+        uint32_t input = 0;
+        if (bin && len >= 64) memcpy(&input, m + 56, 4);
+        shown = bin && len >= 64 && input == 6;
+        free(m);
+    }
+    assert_true(shown);
+    close(fd);
+    assert_int_equal(kill(pid, SIGTERM), 0);
+    assert_int_equal(waitpid(pid, &st, 0), pid);
+    assert_true(WIFEXITED(st) && WEXITSTATUS(st) == 0);
+    size_t n;
+    char *t = tu_read_file(path, &n);
+    assert_non_null(t);
+    double req = -1, frame = -1;
+    for (char *l = t; l && *l; l = strchr(l, '\n') ? strchr(l, '\n') + 1 : NULL) {
+        double ms;
+        char type[32];
+        long long id;
+        if (sscanf(l, "request %lf %31s %lld", &ms, type, &id) == 3 && strcmp(type, "set_control") == 0 &&
+            id == 6)
+            req = ms;
+        else if (sscanf(l, "frame %lf %lld", &ms, &id) == 2 && id == 6 && frame < 0)
+            frame = ms;
+    }
+    free(t);
+    assert_true(req >= t0 - 1 && req <= t1 + 1);
+    assert_true(frame >= req && frame <= t1 + 5000);
+}
+
 /* GET /geometry/N: the document's geometry frame, byte for byte the one the socket sends, under
  * the same rules as every request (the cookie, our Host); 404 for anything but a document's
  * index.  A greeting with "&geometry=http" leaves the frame out of the socket. */
@@ -453,6 +537,7 @@ int main(int argc, char **argv) {
         cmocka_unit_test(test_greeted),
         cmocka_unit_test(test_geometry_over_http),
         cmocka_unit_test(test_loop_slice),
+        cmocka_unit_test(test_times),
         cmocka_unit_test(test_sigterm),
         cmocka_unit_test(test_usage),
     };
