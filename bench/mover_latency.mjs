@@ -25,7 +25,9 @@
 // percentile of the presses; aim: p99 < 50 ms.  bench/mover_drive_bench.py measures the server's
 // part alone.  The machine is shared: figures are measured under load (the load average is
 // printed with each).
-import { loadavg } from 'node:os';
+import { existsSync, mkdtempSync, readFileSync, rmSync } from 'node:fs';
+import { loadavg, tmpdir } from 'node:os';
+import path from 'node:path';
 import { startMover, stopMover, launch, openPage } from '../tests/browser/lib.mjs';
 
 const OFFC = process.env.OFFC || 'build/offc';
@@ -154,7 +156,14 @@ window.echoSocket = (ctl) => new Promise((resolve, reject) => {
 
 // One build's page and then the echo page, in one browser at one window size.
 async function measure(offc, width, height) {
-  const m = await startMover(offc, ['examples/jet.off']);
+  // The server's own times of each request it reads and each state frame it writes
+  // (OFFC_MOVER_TIMES, on the wall clock; a build without it writes none): where a press's time
+  // goes (split, below).
+  const timesDir = mkdtempSync(path.join(tmpdir(), 'offc-latency-'));
+  const times = path.join(timesDir, 'times.txt');
+  process.env.OFFC_MOVER_TIMES = times;
+  const m = await startMover(offc, ['examples/jet.off']).finally(() => { delete process.env.OFFC_MOVER_TIMES; });
+  let result = null;
   const browser = await launch(width, height);
   // The shader programs the page links (each one SwiftShader compiles then, a pause).
   await browser.context.addInitScript(() => {
@@ -164,13 +173,26 @@ async function measure(offc, width, height) {
     // When each state frame reached the page's thread (a diagnostic: frames the browser held
     // back arrive together, at once after one another).
     window.__arrivals = [];
+    // ... and for the split: each key down's event time and the time its handlers began (this
+    // listener is the window's first), each set_control sent (its id and time), and each state
+    // frame's input id.
+    window.__split = { keys: [], sends: [], frames: [] };
+    addEventListener('keydown', (e) => { if (!e.repeat) window.__split.keys.push([e.timeStamp, performance.now()]); }, true);
     const WS = window.WebSocket;
+    const send = WS.prototype.send;
+    WS.prototype.send = function (d) {
+      const m = typeof d === 'string' && d.includes('"set_control"') ? /"id":(\d+)/.exec(d) : null;
+      if (m) window.__split.sends.push([Number(m[1]), performance.now()]);
+      return send.call(this, d);
+    };
     window.WebSocket = class extends WS {
       constructor(...a) {
         super(...a);
         this.addEventListener('message', (ev) => {
-          if (ev.data instanceof ArrayBuffer && ev.data.byteLength >= 64 && new DataView(ev.data).getUint32(0, true) === 0x5453464f)
+          if (ev.data instanceof ArrayBuffer && ev.data.byteLength >= 64 && new DataView(ev.data).getUint32(0, true) === 0x5453464f) {
             window.__arrivals.push(performance.now());
+            window.__split.frames.push([performance.now(), new DataView(ev.data).getUint32(56, true)]);
+          }
         });
       }
     };
@@ -183,6 +205,7 @@ async function measure(offc, width, height) {
     await page.evaluate(() => window.mover.drive.play());
     await page.evaluate(() => {
       window.__arrivals.length = 0;
+      for (const a of Object.values(window.__split)) a.length = 0;
       window.mover.store.latency.length = 0;
       if (window.mover.store.latencyDrawn) window.mover.store.latencyDrawn.length = 0;
       // The main thread's long tasks (over 50 ms), which a key press or a frame waits behind.
@@ -192,7 +215,8 @@ async function measure(offc, width, height) {
     const loadAt = load();
     await press(page);
     const got = await page.evaluate(() => ({ received: window.mover.store.latency.slice(), drawn: (window.mover.store.latencyDrawn || []).slice(),
-      long: window.__long.slice(), linkedDriving: window.__links, arrivals: window.__arrivals.slice() }));
+      long: window.__long.slice(), linkedDriving: window.__links, arrivals: window.__arrivals.slice(),
+      split: window.__split, origin: performance.timeOrigin }));
     got.linkedDriving -= linked;
     if (errors.length) throw new Error(errors.join('\n'));
     // The same canvas, the same triangles from the same camera, in the echo page.
@@ -223,11 +247,47 @@ async function measure(offc, width, height) {
     await press(page);
     const echo = await page.evaluate(() => ({ drawn: window.echoLatency.slice(), handled: window.echoHandled.slice(),
       received: window.echoReceived.slice(), arrivals: window.__arrivals.slice() }));
-    return { ...got, echo, box: scene.box, loadAt, echoLoad };
+    result = { ...got, echo, box: scene.box, loadAt, echoLoad, times: '' };
+    return result;
   } finally {
     await browser.close();
     await stopMover(m);
+    // The server has written its times once it has stopped.
+    if (result) result.times = existsSync(times) ? readFileSync(times, 'utf8') : '';
+    rmSync(timesDir, { recursive: true, force: true });
   }
+}
+
+// Each press's "received" in four parts, from the page's times and the server's (its requests
+// read and frames written, on the wall clock, which the page's performance.timeOrigin + now()
+// is on too, to a millisecond or two): (a) the key event to its handler, (b) the handler's send
+// to the server reading it, (c) the server's reading to its writing the first frame that shows
+// it, (d) that write to the frame's arrival on the page's thread.  Null when the server wrote no
+// times (a build before OFFC_MOVER_TIMES).
+function split(r, text) {
+  const reads = new Map(), writes = [];
+  for (const line of text.split('\n')) {
+    const f = line.split(' ');
+    if (f[0] === 'request' && f[2] === 'set_control' && !reads.has(Number(f[3]))) reads.set(Number(f[3]), Number(f[1]) - r.origin);
+    else if (f[0] === 'frame') writes.push([Number(f[1]) - r.origin, Number(f[2])]);
+  }
+  if (!reads.size) return null;
+  const { keys, sends, frames } = r.split;
+  const rows = [];
+  let si = 0, wi = 0, fi = 0;
+  for (const [ts, handled] of keys) {
+    while (si < sends.length && sends[si][1] < handled) si++;
+    if (si >= sends.length) break;
+    const [id, sent] = sends[si];
+    const read = reads.get(id);
+    while (wi < writes.length && writes[wi][1] < id) wi++;
+    while (fi < frames.length && frames[fi][1] < id) fi++;
+    if (read === undefined || wi >= writes.length || fi >= frames.length) continue;
+    rows.push({ total: frames[fi][0] - ts, a: handled - ts, b: read - sent, c: writes[wi][0] - read, d: frames[fi][0] - writes[wi][0] });
+  }
+  const gap = (t) => Math.max(0, ...t.slice(1).map((x, i) => x - t[i]));
+  const during = (t) => t.filter((x) => keys.length && x >= keys[0][0] && x <= keys[keys.length - 1][0]);
+  return { rows, serverGap: gap(during(writes.map((w) => w[0]))), pageGap: gap(during(frames.map((f) => f[0]))) };
 }
 
 function report(label, r, width, height) {
@@ -255,6 +315,19 @@ function report(label, r, width, height) {
   console.log(`    state frames reaching the page's thread while the keys were pressed: ours ${arrivals(r.arrivals)}; the echo page's ${arrivals(r.echo.arrivals)}`);
   console.log(`    the page's main thread meanwhile: ${long.length} tasks over 50 ms, the longest ${(long[long.length - 1] || 0).toFixed(0)} ms; ` +
     `shader programs linked once the drive played: ${r.linkedDriving}`);
+  const sp = r.times ? split(r, r.times) : null;
+  if (!sp || !sp.rows.length) return;
+  const rows = sp.rows.slice().sort((x, y) => y.total - x.total);
+  const slow = rows.slice(0, Math.max(2, Math.ceil(rows.length * 0.02)));
+  const med = (list, k) => f(sorted(list.map((x) => x[k])), 0.5);
+  const parts = ['a', 'b', 'c', 'd'];
+  const most = Object.fromEntries(parts.map((k) => [k, 0]));
+  for (const x of slow) most[parts.reduce((best, k) => (x[k] > x[best] ? k : best), 'a')]++;
+  console.log(`    where the time went (the server's OFFC_MOVER_TIMES beside the page's times): (a) key to handler, (b) send to the server's read, ` +
+    `(c) read to the frame's write, (d) write to the page: medians of all ${rows.length} presses ${parts.map((k) => med(rows, k)).join(' / ')} ms; ` +
+    `of the slowest ${slow.length} (from ${slow[slow.length - 1].total.toFixed(1)} ms) ${parts.map((k) => med(slow, k)).join(' / ')} ms, ` +
+    `the largest part ${parts.map((k) => `${k} in ${most[k]}`).join(', ')}; the server's longest pause between frames ${sp.serverGap.toFixed(0)} ms, ` +
+    `the page's longest gap ${sp.pageGap.toFixed(0)} ms`);
 }
 
 console.log('Mover Tool input latency in the browser (headless chromium, SwiftShader; measured under load on a shared 2-core machine)');
