@@ -30,7 +30,6 @@
 #include "drive_dis.h"
 #include "drive.h"
 #include "geometry.h"
-#include "latency.h"
 #include "mover.h"
 #include "sendq.h"
 
@@ -907,9 +906,6 @@ int mover_run(const mover_options *o, const mover_hooks *hooks) {
         } else {
             s->compiling = true;
         }
-        /* This thread only from here: the compiler thread keeps the default slice.  Where the
-         * kernel takes no slice the loop runs as before. */
-        (void)mover_short_slice(MOVER_LOOP_SLICE_NS);
         if (hooks && hooks->ready) hooks->ready(hooks->user, url);
         while (!stop_requested) {
             if (lws_service(s->ctx, 0) < 0) break;

@@ -11,8 +11,6 @@
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
-#include <sys/syscall.h>
-#include <sys/utsname.h>
 #include <sys/wait.h>
 #include <time.h>
 #include <unistd.h>
@@ -315,33 +313,6 @@ static void test_greeted(void **state) {
     close(fd);
 }
 
-/* The server's loop runs with a 0.1 ms time slice where the kernel takes one (Linux 6.12 and
- * later): its main thread, the one the URL came from, reports it (mover/latency.c). */
-static void test_loop_slice(void **state) {
-    (void)state;
-#if defined(__linux__) && defined(SYS_sched_getattr)
-    struct utsname u;
-    int major = 0, minor = 0;
-    assert_int_equal(uname(&u), 0);
-    if (sscanf(u.release, "%d.%d", &major, &minor) != 2 || major < 6 || (major == 6 && minor < 12)) skip();
-    struct {
-        uint32_t size, policy;
-        uint64_t flags;
-        int32_t nice;
-        uint32_t priority;
-        uint64_t runtime, deadline, period;
-        uint32_t util_min, util_max;
-    } a;
-    memset(&a, 0, sizeof a);
-    assert_int_equal(syscall(SYS_sched_getattr, server_pid, &a, (unsigned)sizeof a, 0u), 0);
-    assert_int_equal(a.policy, 0); /* SCHED_OTHER, as it was */
-    assert_int_equal(a.nice, 0);
-    assert_int_equal(a.runtime, 100000);
-#else
-    skip();
-#endif
-}
-
 static double wall_ms(void) {
     struct timespec t;
     clock_gettime(CLOCK_REALTIME, &t);
@@ -536,7 +507,6 @@ int main(int argc, char **argv) {
         cmocka_unit_test(test_two_clients),
         cmocka_unit_test(test_greeted),
         cmocka_unit_test(test_geometry_over_http),
-        cmocka_unit_test(test_loop_slice),
         cmocka_unit_test(test_times),
         cmocka_unit_test(test_sigterm),
         cmocka_unit_test(test_usage),
