@@ -22,8 +22,9 @@
 // OFFC_BEFORE=path/to/other/offc measures that build too, in the same run, alternately with
 // OFFC (before, after, then after, before; ROUNDS=2 of each by default): a change's effect,
 // under the same load.  Median and 99th
-// percentile of the presses; aim: p99 < 50 ms.  bench/mover_drive_bench.py measures the server's
-// part alone.  The machine is shared: figures are measured under load (the load average is
+// percentile of the presses; aim: p99 < 50 ms.  A build whose server writes its own times
+// (OFFC_MOVER_TIMES) has each press's "received" split in four, and the slowest presses' parts
+// printed (split, below).  bench/mover_drive_bench.py measures the server's part alone.  The machine is shared: figures are measured under load (the load average is
 // printed with each).
 import { existsSync, mkdtempSync, readFileSync, rmSync } from 'node:fs';
 import { loadavg, tmpdir } from 'node:os';
