@@ -3,9 +3,12 @@
 // tool's), for the jet and the generated million-polygon object, with the geometry frame's
 // bytes per polygon as the page received them; then the server's figures (bytes per polygon,
 // recompile latency) from moverbench.  With OFFC_BEFORE=path (an earlier offc binary: the
-// page is embedded in it) the same runs are made with it too, taking turns, so that the two
-// are compared under the same load.  Figures on a shared machine are noisy: they are printed
-// as measured, with the load average and the aims beside them.
+// page is embedded in it) the same runs are made with it too, taking turns in the order
+// A B B A A B ... (the one that went first in a turn came out slower in every ninth-session
+// run: the previous open's teardown is still on the machine), each open after the last one's
+// page and browser have settled, so that the two are compared under the same load.  Figures
+// on a shared machine are noisy: they are printed as measured, medians with how many runs
+// each is of, with the load average and the aims beside them.
 import { execFileSync } from 'node:child_process';
 import { existsSync, writeFileSync } from 'node:fs';
 import { loadavg } from 'node:os';
@@ -25,11 +28,22 @@ function generate(n, file) {
 
 const median = (xs, key) => xs.slice().sort((a, b) => key(a) - key(b))[Math.floor(xs.length / 2)];
 
-// offcs: the binaries to time, taking turns run by run; the median of each.
-async function firstFrame(browser, file, runs, offcs = [OFFC]) {
+const sleep = (ms) => new Promise((r) => setTimeout(r, ms));
+
+// A closed page's renderer tears its compositor down about a second after it is closed (a
+// delayed task), and offc's exit and the browser's clean-up of the page follow: the next open
+// waits this long, so that it does not share the machine with the last one's leavings.
+const SETTLE_MS = 1500;
+
+// offcs: the binaries to time, taking turns run by run, the first of a turn alternating
+// (A B, B A, A B, ...); warmups: opens of each made first and not counted (the file's pages
+// and the binary's not yet in the page cache).  The median of each, with its run count.
+async function firstFrame(browser, file, runs, offcs = [OFFC], warmups = 0) {
   const times = offcs.map(() => []);
-  for (let i = 0; i < runs; i++) {
-    for (let b = 0; b < offcs.length; b++) {
+  for (let i = -warmups; i < runs; i++) {
+    const order = offcs.map((_, b) => b);
+    if (i % 2 !== 0) order.reverse();
+    for (const b of order) {
       const errors = [];
       // The tab is open before offc starts: the browser's own start is not the tool's.
       const page = await browser.context.newPage();
@@ -58,6 +72,7 @@ async function firstFrame(browser, file, runs, offcs = [OFFC]) {
           return r;
         };
       });
+      await sleep(300); // the new tab's own start is over
       const m = await startMover(offcs[b], [file]);
       const printed = Date.now() - m.startedAt;
       await page.goto(m.url);
@@ -67,15 +82,16 @@ async function firstFrame(browser, file, runs, offcs = [OFFC]) {
         programs: window.mover.programs ? `${window.mover.programs().warm} by the warm-up, ${window.mover.firstFramePrograms} in all at the first frame` : '-',
         marks: Object.fromEntries(performance.getEntriesByType('mark').map((k) => [k.name, k.startTime])) }));
       const pixels = t.marks['mover:pixels'];
-      times[b].push({ total: pixels === undefined ? t.first - m.startedAt : t.origin + pixels - m.startedAt,
+      if (i >= 0) times[b].push({ total: pixels === undefined ? t.first - m.startedAt : t.origin + pixels - m.startedAt,
         drawn: t.first - m.startedAt, printed, url: t.origin - m.startedAt, marks: t.marks, programs: t.programs,
         perPolygon: t.npoly ? frameBytes / t.npoly : 0 });
       await page.close();
       await stopMover(m);
+      await sleep(SETTLE_MS);
       if (errors.length) throw new Error(errors.join('\n'));
     }
   }
-  return times.map((x) => median(x, (y) => y.total));
+  return times.map((x) => ({ ...median(x, (y) => y.total), runs: x.length }));
 }
 
 // The floor: headless chromium's own time to a first frame of a page as small as WebGL gets,
@@ -169,6 +185,7 @@ async function floor1m(browser, runs) {
     if (r.pixel[0] <= r.pixel[2]) throw new Error(`the million-triangle floor drew no sphere at the centre: ${r.pixel}`);
     times.push({ ...r, total: r.first - t0 - r.make });
     await page.close();
+    await sleep(SETTLE_MS);
   }
   return median(times, (x) => x.total);
 }
@@ -182,6 +199,7 @@ async function floor(browser, runs) {
     await page.waitForFunction(() => window.firstFrame > 0, null, { timeout: 60000 });
     times.push((await page.evaluate(() => window.firstFrame)) - t0);
     await page.close();
+    await sleep(SETTLE_MS);
   }
   return median(times, (x) => x);
 }
@@ -210,9 +228,9 @@ try {
   console.log(`  floor: chromium's own first WebGL frame (one program, one triangle, read back): ${sec(fl)} from asking for the page (median of 3, before and after the jet: ${sec(f1)}, ${sec(f2)})`);
   const fm = await floor1m(browser, 3);
   console.log(`  floor, 1M triangles: the same page drawing ${fm.triangles.toLocaleString('en')} triangles as the tool draws its object (not indexed, position and normal per corner, one light): ${sec(fm.total)} from asking for the page, less making them in script (median of 3; link ${sec(fm.link)}, upload ${sec(fm.upload)}, draw and read back ${sec(fm.draw)}: the floor of the tool's "drawn" to "its pixels")`);
-  j.forEach((x, b) => console.log(`  first frame, jet${label(b)}: ${sec(x.total)} after offc mover starts (median of 5; aim < 0.5 s; ${sec(x.total - x.url - fl)} above the floor)  ${detail(x)}`));
-  const big1 = await firstFrame(browser, big, 1, offcs);
-  big1.forEach((x, b) => console.log(`  first frame, 1M polygons${label(b)}: ${sec(x.total)} after offc mover starts (aim < 3 s)  ${detail(x)}`));
+  j.forEach((x, b) => console.log(`  first frame, jet${label(b)}: ${sec(x.total)} after offc mover starts (median of ${x.runs}; aim < 0.5 s; ${sec(x.total - x.url - fl)} above the floor)  ${detail(x)}`));
+  const big1 = await firstFrame(browser, big, 3, offcs, 1);
+  big1.forEach((x, b) => console.log(`  first frame, 1M polygons${label(b)}: ${sec(x.total)} after offc mover starts (median of ${x.runs}, after one open not counted; aim < 3 s)  ${detail(x)}`));
   console.log(`  load average after: ${load()}`);
 } finally {
   await browser.close();
