@@ -14,25 +14,12 @@ export const DEFAULT_MATERIAL = { emission: [0, 0, 0], ambient: [0.2, 0.2, 0.2],
   specular: [0, 0, 0], shininess: 0, alpha: 1 };
 export const DEFAULT_LMODEL = { ambient: [0.2, 0.2, 0.2], local_viewer: false, two_side: false, attenuation: [1, 0, 0] };
 
-// The one vertex shader of every lit and unlit material.  Raw (three.js adds nothing to it),
-// so that three.js keys its program by the shaders' text alone, not by the scene's lights, the
-// geometry's attributes or the material's sides: the helpers (unlit.js) then draw with the
-// lit program of the viewer's lamp, and the first frame has one program, not two
-// (docs/mover.md, "How fast it opens", tenth session).  vColor: the helpers' vertex colours
-// (white where the geometry has none: defaultAttributeValues).
-export const vertexShader = `precision highp float;
-uniform mat4 modelViewMatrix;
-uniform mat4 projectionMatrix;
-attribute vec3 position;
-attribute vec3 normal;
-attribute vec3 color;
+const vertexShader = `
 varying vec3 vPos;
 varying vec3 vNormal;
-varying vec3 vColor;
 void main() {
   vPos = position;
   vNormal = normal;
-  vColor = color;
   gl_Position = projectionMatrix * modelViewMatrix * vec4(position, 1.0);
 }`;
 
@@ -43,8 +30,7 @@ void main() {
 // here, runs every pixel through each branch of a loop over all MAX_LIGHTS lights, and the one
 // program for every shape cost the jet 5 to 7 times the pixels of a plain shader (docs/mover.md,
 // "Input latency").  Programs are shared by the materials of one shape: a file that switches on
-// no light (the viewer's lamp, one directional light) draws with the program view3d.js warms up,
-// and so does every helper (uUnlit: its colour times its vertex colour, its opacity; unlit.js).
+// no light (the viewer's lamp, one directional light) draws with the program view3d.js warms up.
 function fragmentShader(shape) {
   const n = shape.lights.length;
   let sum = '';
@@ -68,10 +54,7 @@ function fragmentShader(shape) {
       '    c += att * term;\n  }\n';
   });
   const size = Math.max(n, 1);
-  return `precision highp float;
-uniform float uUnlit;
-uniform vec3 uColor;
-uniform float uOpacity;
+  return `
 uniform vec3 uEmission, uAmbient, uDiffuse, uSpecular;
 uniform float uShininess, uAlpha;
 uniform vec3 uSceneAmbient;
@@ -88,7 +71,6 @@ uniform sampler2D uTexture;
 uniform vec3 uBoxMin, uBoxSize;
 varying vec3 vPos;
 varying vec3 vNormal;
-varying vec3 vColor;
 
 vec2 boxUV(vec3 p, vec3 n) {
   vec3 a = abs(n);
@@ -99,10 +81,6 @@ vec2 boxUV(vec3 p, vec3 n) {
 }
 
 void main() {
-  if (uUnlit > 0.5) {
-    gl_FragColor = vec4(uColor * vColor, uOpacity);
-    return;
-  }
   vec3 n = normalize(vNormal);
 ${shape.twoSide ? '  if (!gl_FrontFacing) n = -n;\n' : ''}  vec3 c = uEmission + uSceneAmbient * uAmbient;
   vec3 v = ${shape.localViewer ? 'normalize(uEye - vPos)' : 'normalize(uViewDir)'};
@@ -121,28 +99,20 @@ export const sharedUniforms = {
   uBoxSize: { value: new THREE.Vector3(1, 1, 1) },
 };
 
-// The viewer's lamp: one white directional light, its direction set each frame (updateLamp).
-const LAMP = [{ color: [1, 1, 1], ambient: [0, 0, 0], position: [0, 0, 1, 0], spot_direction: [0, 0, -1], spot_exponent: 0,
-  spot_cutoff: Math.PI }];
-const spot = (l) => l.spot_cutoff < Math.PI - 1e-9;
-const shapeOf = (L, lm, texture) => ({ lights: L.map((l) => ({ positional: l.position[3] !== 0, spot: spot(l) })),
-  localViewer: !!lm.local_viewer, twoSide: !!lm.two_side, textured: !!texture });
-
-// The fragment shader of the viewer's lamp and the default light model, untextured: the
-// program of a file that switches on no light, and of every helper (unlit.js).
-export const lampFragmentShader = fragmentShader(shapeOf(LAMP, DEFAULT_LMODEL, null));
-
 // lights: the IR's lights (object frame) that are on; none: the viewer's lamp, a white
 // directional light from the camera (docs/mover.md).
 export function litMaterial(material, lmodel, lights, texture) {
   const m = material || DEFAULT_MATERIAL, lm = lmodel || DEFAULT_LMODEL;
   const lamp = lights.length === 0;
-  const L = lamp ? LAMP : lights.slice(0, MAX_LIGHTS);
-  const shape = shapeOf(L, lm, texture);
+  // The viewer's lamp: one white directional light, its direction set each frame (updateLamp).
+  const L = lamp ? [{ color: [1, 1, 1], ambient: [0, 0, 0], position: [0, 0, 1, 0], spot_direction: [0, 0, -1], spot_exponent: 0,
+    spot_cutoff: Math.PI }] : lights.slice(0, MAX_LIGHTS);
+  const spot = (l) => l.spot_cutoff < Math.PI - 1e-9;
+  const shape = { lights: L.map((l) => ({ positional: l.position[3] !== 0, spot: spot(l) })), localViewer: !!lm.local_viewer,
+    twoSide: !!lm.two_side, textured: !!texture };
   const arr = (f) => (L.length ? L.map(f) : [f(null)]);
   const uniforms = {
     ...sharedUniforms,
-    uUnlit: { value: 0 }, // set: a helper drawn with the same program before this one left it 1
     uEmission: { value: v3(m.emission) }, uAmbient: { value: v3(m.ambient) }, uDiffuse: { value: v3(m.diffuse) },
     uSpecular: { value: v3(m.specular) }, uShininess: { value: m.shininess }, uAlpha: { value: m.alpha },
     uSceneAmbient: { value: v3(lm.ambient) }, uAttenuation: { value: v3(lm.attenuation) },
@@ -154,11 +124,10 @@ export function litMaterial(material, lmodel, lights, texture) {
     uSpotCosCutoff: { value: arr((l) => (l && spot(l) ? Math.cos(l.spot_cutoff) : -2)) },
     uTexture: { value: texture || null },
   };
-  const mat = new THREE.RawShaderMaterial({
+  const mat = new THREE.ShaderMaterial({
     uniforms, vertexShader, fragmentShader: fragmentShader(shape), side: THREE.DoubleSide,
     transparent: m.alpha < 1, depthWrite: m.alpha >= 1,
   });
-  mat.defaultAttributeValues = { ...mat.defaultAttributeValues, color: [1, 1, 1] };
   mat.userData.lamp = lamp;
   return mat;
 }

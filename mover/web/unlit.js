@@ -1,24 +1,35 @@
-// unlit.js - the helpers' material (grid, axes, arrows, boxes, markers): a colour, an opacity
-// and the vertex colours if the geometry has them, drawn with the lit program of the viewer's
-// lamp (lighting.js) told to draw unlit (uUnlit).  three.js's own LineBasicMaterial and
-// MeshBasicMaterial are one program per variant (vertex colours or not, see-through or not,
-// normals or not), each a long shader that SwiftShader takes about 150 ms to compile and
-// prepare under load; until the tenth session this was a small shader of its own, a second
-// program beside the lit one; now the first frame has one program for all (docs/mover.md,
-// "How fast it opens"): lines and meshes alike, a helper's mesh having its normals taken away
-// (the unlit branch reads none, and the geometry is uploaded without them).
+// unlit.js - one small unlit shader for everything that helps the eye (grid, axes, arrows,
+// boxes, markers): a colour, an opacity and the vertex colours if the geometry has them.
+// three.js's own LineBasicMaterial and MeshBasicMaterial are one program per variant (vertex
+// colours or not, see-through or not, normals or not), each a long shader that SwiftShader
+// takes about 150 ms to compile and prepare under load; this is one short program for all,
+// so the first frame waits for two programs (this and the lit one), not six: lines and
+// meshes alike, a helper's mesh having its normals taken away (the shader reads none).
 import * as THREE from '/vendor/three.module.js';
-import { vertexShader, lampFragmentShader } from './lighting.js';
+
+const vertexShader = `
+attribute vec3 color;   // white where the geometry has no colours (defaultAttributeValues)
+varying vec3 vColor;
+void main() {
+  vColor = color;
+  gl_Position = projectionMatrix * modelViewMatrix * vec4(position, 1.0);
+}`;
+
+const fragmentShader = `
+uniform vec3 uColor;
+uniform float uOpacity;
+varying vec3 vColor;
+void main() { gl_FragColor = vec4(uColor * vColor, uOpacity); }`;
 
 // An unlit material like a LineBasicMaterial or MeshBasicMaterial's options: color,
 // opacity, depthTest, depthWrite, side.  Every one is "transparent" (blended), so that
-// opaque and see-through helpers are drawn in one state; an opacity of 1 blends to the colour.
+// opaque and see-through helpers share the program; an opacity of 1 blends to the colour.
 export function unlitMaterial({ color = 0xffffff, opacity = 1, depthTest = true, depthWrite = true, side = THREE.FrontSide } = {}) {
-  const m = new THREE.RawShaderMaterial({
-    uniforms: { uUnlit: { value: 1 }, uColor: { value: new THREE.Color(color) }, uOpacity: { value: opacity } },
-    vertexShader, fragmentShader: lampFragmentShader, transparent: true, depthTest, depthWrite, side,
+  const m = new THREE.ShaderMaterial({
+    uniforms: { uColor: { value: new THREE.Color(color) }, uOpacity: { value: opacity } },
+    vertexShader, fragmentShader, transparent: true, depthTest, depthWrite, side,
   });
-  m.defaultAttributeValues = { ...m.defaultAttributeValues, color: [1, 1, 1], normal: [0, 0, 1] };
+  m.defaultAttributeValues = { ...m.defaultAttributeValues, color: [1, 1, 1] };
   return m;
 }
 
@@ -39,11 +50,8 @@ export function unlit(object) {
     // draw routines of a program once for each depth test and blending it is drawn with, and
     // each is one more for the first frame to wait for (view3d.js, warmUp).
     if (!m.transparent && m.opacity >= 1 && m.depthTest) u.blending = THREE.NoBlending;
-    // A line is drawn without culling, as the object is (its material is two-sided): culling
-    // means nothing to a line, and the depth-tested opaque lines (grid, axes) are then drawn
-    // in the very state of the object, routines and all.
-    if (o.isLine) u.side = THREE.DoubleSide;
-    // The unlit branch reads no normals (and uploading a helper's would be for nothing).
+    // The unlit shader reads no normals; a geometry with them would be a program of its own
+    // (three.js defines HAS_NORMAL), linked for the first frame beside the lines' one.
     if (o.isMesh && o.geometry?.hasAttribute('normal')) o.geometry.deleteAttribute('normal');
     m.dispose();
     o.material = u;

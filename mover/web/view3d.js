@@ -82,23 +82,23 @@ export class View3D {
     requestAnimationFrame((t) => { this.frameAsked = false; this.frameTime = t; if (this.needsRender) this.render(); });
   }
 
-  // The program every frame draws with, the lit shader of the viewer's lamp (lighting.js),
-  // which the helpers (unlit.js) draw with too, linked and drawn once, on one pixel, as soon as
-  // the renderer is made (main.js calls this before it builds the other views): SwiftShader
-  // compiles a program when it is linked, and the draw routines of each state it is drawn
-  // with (its depth test and its blending; the primitive, lines or triangles, costs next to
-  // nothing) when it is first drawn so, in the browser's GPU process, and the first frame
-  // would wait for all of them.  The page's thread waits only for the link (three.js reads
-  // the program's uniforms before its first draw); the draws are then sent to the GPU process
-  // and submitted at once (flush: ANGLE would otherwise hold them until the first frame's
-  // own), so it compiles their routines while this thread builds the views and the object.
-  // Drawn in every state the first frame draws in: the lit object and the depth-tested opaque
-  // helpers (grid, axes: lines and triangles), one state since the tenth session, and the
-  // helpers drawn over everything (force arrows, boxes, markers: blended, unlit.js), so the
-  // first frame finds its program linked and every routine built
-  // (tests/browser/mover.test.mjs).  The materials are raw (lighting.js): three.js keys their
-  // program by the shaders alone, not by the scene's lights, so no lamp is needed here for
-  // the drive's lights to find it.  warmPrograms: how many programs there are after it.
+  // The programs every frame draws with, the lit shader (lighting.js) and the helpers'
+  // (unlit.js), linked and drawn once, on one pixel, as soon as the renderer is made (main.js
+  // calls this before it builds the other views): SwiftShader compiles a program when it is
+  // linked, and the draw routines of each state it is drawn with (its depth test and its
+  // blending; the primitive, lines or triangles, costs next to nothing) when it is first
+  // drawn so, in the browser's GPU process, and the first frame would wait for all of them.
+  // The page's thread waits only for the links (three.js reads each program's uniforms
+  // before its first draw, so both are linked before either is drawn); the draws are then
+  // sent to the GPU process and submitted at once (flush: ANGLE would otherwise hold them
+  // until the first frame's own), so it compiles their routines while this thread builds the
+  // views and the object.  Drawn in the scene itself with a lamp of the drive's shape
+  // (drive_view.js: one directional light and an ambient one, which three.js keys a program
+  // by, even a ShaderMaterial's), in every state the first frame draws in: the lit object
+  // (depth-tested, opaque), depth-tested opaque helpers (grid, axes: lines and triangles) and
+  // the helpers drawn over everything (force arrows, boxes, markers: blended, unlit.js), so
+  // the first frame finds every program linked and every routine built
+  // (tests/browser/mover.test.mjs).  warmPrograms: how many programs there are after it.
   warmUp() {
     const tri = new THREE.BufferGeometry()
       .setAttribute('position', new THREE.BufferAttribute(new Float32Array([-1, -1, -2, 1, -1, -2, 0, 1, -2]), 3))
@@ -113,6 +113,9 @@ export class View3D {
       for (const m of [arrow.line.material, arrow.cone.material, box.material]) m.depthTest = depthTest;
       warm.add(unlit(arrow), unlit(box));
     }
+    // The drive's lamp's shape, while the drive view has not put its own in the scene.
+    const lamp = this.scene.getObjectsByProperty('isLight', true).length === 0;
+    if (lamp) warm.add(new THREE.AmbientLight(0xffffff, 0.6), new THREE.DirectionalLight(0xffffff, 1.0));
     this.scene.add(warm);
     const camera = new THREE.PerspectiveCamera(45, 1, 0.1, 10);
     const r = this.renderer;

@@ -231,14 +231,13 @@ function assertLit(samples, doc, lightsFor, what) {
 const doc = (i) => page.evaluate((k) => window.mover.store.docs[k], i);
 
 // The warm-up (view3d.js) links, in the scene itself, every program the first frame draws
-// with: the first frame waits for no compile (the drive's empty shards mesh linked a Lambert
-// program).  Since the tenth session that is one program: the helpers draw with the lit one
-// (unlit.js), its materials raw, so that three.js keys it by its shaders alone (not by the
-// scene's lights, which the drive view puts in the scene after the warm-up, nor by the
-// geometry's normals or the material's sides).  It runs before the other views are built.
+// with: the first frame waits for no compile (three.js keys a program by the scene's lights,
+// so programs warmed in a scene of their own were linked again, and the warm-up, made before
+// the drive view puts its lamp in the scene, has a lamp of its shape; the drive's empty
+// shards mesh linked a Lambert program).  It runs before the other views are built.
 test('the first frame links no program the warm-up had not linked', async () => {
   const p = await page.evaluate(() => ({ ...window.mover.programs(), first: window.mover.firstFramePrograms }));
-  assert.equal(p.warm, 1, 'the warm-up links one program: the lit one, which the helpers draw with too (lines and meshes alike)');
+  assert.equal(p.warm, 2, 'the warm-up links two programs: the lit one and the unlit one (lines and meshes alike)');
   assert.equal(p.first, p.warm, `the first frame had ${p.first} programs, the warm-up ${p.warm}`);
   const at = await page.evaluate(() => ['warm', 'views'].map((k) => performance.getEntriesByName(`mover:${k}`)[0]?.startTime));
   assert.ok(at[0] < at[1], `the warm-up at ${at[0]} ms, the views built at ${at[1]} ms`);
