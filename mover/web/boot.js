@@ -50,6 +50,9 @@
   s.onmessage = (ev) => boot.queued.push(ev.data);
   s.onclose = () => { boot.closed = true; };
   window.moverBoot = boot;
+  // The page is hidden until its first frame (main.js, show()); shown in any case after this
+  // long, should the bundle never run.
+  setTimeout(() => document.body?.classList.remove('booting'), 5000);
   context();
   performance.mark('mover:context');
 })();

@@ -45,9 +45,15 @@ performance.mark('mover:views');
 // The panels, the source and the diagnostics are built after the first frame (or at once when
 // the document did not compile and no geometry is coming): the object is on the screen first.
 let panelsBuilt = false;
+// The page is shown (index.html's "booting" taken away) in the task that draws its first frame
+// with the object, or when the panels are built without one (the document did not compile)
+// or the connection fails: until then nothing on it is composited, so the first frame's
+// pixels do not wait behind the browser's compositing of the page as it is built.
+const show = () => document.body.classList.remove('booting');
 function buildPanels() {
   if (panelsBuilt) return;
   panelsBuilt = true;
+  show();
   loadPlotting();
   const gui = new GUI({ container: document.getElementById('side'), title: S.title });
   drivePanel(gui, view, plots);
@@ -85,6 +91,7 @@ subscribe((what) => {
   if (what === 'status' || what === 'connection') {
     statusEl.textContent = store.status;
     statusEl.classList.toggle('error', store.statusError);
+    if (store.statusError) show();
   }
   if (what === 'doc' || what === 'welcome') {
     const names = store.docs.map((d, i) => `<option value="${i}">${(d?.path || '').replace(/[<&>"]/g, '')}</option>`);
@@ -102,6 +109,7 @@ view.onRender.push(() => {
   window.mover.firstFrame = performance.timeOrigin + performance.now();
   window.mover.firstFramePrograms = view.renderer.info.programs.length;
   performance.mark('mover:first-frame');
+  show();
   setTimeout(buildPanels, 0);
 });
 

@@ -300,6 +300,52 @@ test('the warm-up draws in every state of the first frame, flushed; uPlot waits 
   }
 });
 
+// The page is hidden (index.html's "booting") until its first frame with the object, and
+// shown in the very task that draws it (main.js, show()): nothing of it is composited before,
+// so the first frame's pixels do not wait behind the browser's compositing of the page as it
+// is built.  A document that does not compile has no first frame: the page is shown with its
+// panels and diagnostics at once.  Pages of their own, on servers of their own.
+test('the page is shown in the task of its first frame, and at once when its document does not compile', async () => {
+  const record = () => {
+    window.booting = {};
+    const mark = performance.mark.bind(performance);
+    performance.mark = (name, ...more) => {
+      const r = mark(name, ...more);
+      const hidden = () => document.body.classList.contains('booting') && getComputedStyle(document.body).visibility === 'hidden';
+      if (name === 'mover:views' || name === 'mover:first-frame' || name === 'mover:panels') window.booting[name] = hidden();
+      if (name === 'mover:first-frame') queueMicrotask(() => { window.booting.afterFirstFrame = hidden(); });
+      return r;
+    };
+  };
+  const broken = path.join(dir, 'broken.off');
+  writeFileSync(broken, 'defobj broken\n  this is not a statement\n');
+  for (const [file, ok] of [[jet, true], [broken, false]]) {
+    const m = await startMover(OFFC, [file]);
+    const p = await browser.context.newPage();
+    try {
+      await p.addInitScript(record);
+      await p.goto(m.url);
+      await p.waitForFunction(() => window.booting && 'mover:panels' in window.booting, null, { timeout: 60000 });
+      const r = await p.evaluate(() => ({ ...window.booting, first: window.mover.firstFrame,
+        visible: getComputedStyle(document.body).visibility, diagnostics: document.querySelectorAll('#diagnostics li').length }));
+      if (ok) {
+        assert.ok(r.first > 0, 'the jet has a first frame');
+        assert.equal(r['mover:views'], true, 'the page is hidden while the views are built');
+        assert.equal(r['mover:first-frame'], true, 'the page is hidden as its first frame is drawn');
+        assert.equal(r.afterFirstFrame, false, 'the page is shown in the task that drew its first frame');
+      } else {
+        assert.equal(r.first, 0, 'a document that does not compile has no first frame');
+        assert.ok(r.diagnostics > 0, 'its diagnostics are listed');
+      }
+      assert.equal(r['mover:panels'], false, `${file}: the page is shown when its panels are built`);
+      assert.equal(r.visible, 'visible', `${file}: the page is shown`);
+    } finally {
+      await p.close();
+      await stopMover(m);
+    }
+  }
+});
+
 // The object's bounding sphere is made from the frame's vertices, each once (object_view.js):
 // every corner is inside it, and where every vertex is a corner it is three.js's own.
 test('the object\'s bounding sphere holds every corner; of the jet it is three.js\'s own', async () => {
