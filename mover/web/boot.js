@@ -50,9 +50,10 @@
   s.onmessage = (ev) => boot.queued.push(ev.data);
   s.onclose = () => { boot.closed = true; };
   window.moverBoot = boot;
-  // The page is hidden until its first frame (main.js, show()); shown in any case after this
-  // long, should the bundle never run.
-  setTimeout(() => document.body?.classList.remove('booting'), 5000);
+  // The page is hidden until its first frame (main.js, show()); shown in any case after 1.5 s:
+  // a large object's geometry takes seconds to come, and meanwhile the page says what it is
+  // doing (and should the bundle never run, the page is not left blank).
+  setTimeout(() => document.body?.classList.remove('booting'), 1500);
   context();
   performance.mark('mover:context');
 })();

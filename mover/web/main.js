@@ -47,8 +47,9 @@ performance.mark('mover:views');
 let panelsBuilt = false;
 // The page is shown (index.html's "booting" taken away) in the task that draws its first frame
 // with the object, or when the panels are built without one (the document did not compile)
-// or the connection fails: until then nothing on it is composited, so the first frame's
-// pixels do not wait behind the browser's compositing of the page as it is built.
+// or the connection fails (or 1.5 s after boot.js ran, whichever is first: boot.js): until then
+// nothing on it is composited, so the first frame's pixels do not wait behind the browser's
+// compositing of the page as it is built.
 const show = () => document.body.classList.remove('booting');
 function buildPanels() {
   if (panelsBuilt) return;
