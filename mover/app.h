@@ -13,6 +13,11 @@
 #define MOVER_PROTOCOL 2
 /* The largest message the server reads; a longer one is refused with an error reply. */
 #define MOVER_MAX_MESSAGE ((size_t)256 << 10)
+/* The most bytes of one request's header lines the server keeps (libwebsockets'
+ * max_http_header_data, 4 kB by default): a browser sends a host every cookie it holds for it,
+ * up to 180 in Chromium, and each `offc mover` it has opened left one of 51 bytes with its
+ * separator (9.2 kB in all); a request's other headers are under 2 kB. */
+#define MOVER_MAX_HEADERS 16384
 /* Edits in one message, arguments in one field, fields in one new block. */
 #define MOVER_MAX_EDITS 64
 #define MOVER_MAX_ARGS 16

@@ -175,10 +175,8 @@ static bool origin_ok(const server *s, struct lws *wsi) {
     return host_ok(s, origin + 7);
 }
 
-/* Our cookie, with the token, among the request's cookies. */
-static bool cookie_ok(const server *s, struct lws *wsi) {
-    char c[2048];
-    if (!header(wsi, WSI_TOKEN_HTTP_COOKIE, c, sizeof c)) return false;
+/* Whether the Cookie header c (its text, written on) holds our cookie with our token. */
+static bool cookie_in(const server *s, char *c) {
     size_t nlen = strlen(s->cookie_name);
     for (char *p = c; *p;) {
         while (*p == ' ' || *p == ';')
@@ -191,6 +189,20 @@ static bool cookie_ok(const server *s, struct lws *wsi) {
         p = end + 1;
     }
     return false;
+}
+
+/* The request's cookies carry ours.  Each `offc mover` names its cookie after its port and
+ * cookies are not kept apart by port, so a browser sends every session's it has seen to this
+ * host: the whole header is read (as long as libwebsockets' MOVER_MAX_HEADERS allows), not a
+ * fixed part of it, so that the 41st session of a long-lived browser is not refused. */
+static bool cookie_ok(const server *s, struct lws *wsi) {
+    int len = lws_hdr_total_length(wsi, WSI_TOKEN_HTTP_COOKIE);
+    if (len <= 0 || len > MOVER_MAX_HEADERS) return false;
+    char *c = malloc((size_t)len + 1);
+    if (!c) return false;
+    bool ok = header(wsi, WSI_TOKEN_HTTP_COOKIE, c, len + 1) && cookie_in(s, c);
+    free(c);
+    return ok;
 }
 
 static int forbid(struct lws *wsi, const char *why) {
@@ -855,6 +867,7 @@ int mover_run(const mover_options *o, const mover_hooks *hooks) {
     memset(&info, 0, sizeof info);
     info.options = LWS_SERVER_OPTION_EXPLICIT_VHOSTS;
     info.user = s;
+    info.max_http_header_data = MOVER_MAX_HEADERS;
     s->ctx = lws_create_context(&info);
     int rc = 0;
     const char *bind = o->bind && !is_loopback(o->bind) ? o->bind : NULL;

@@ -77,7 +77,7 @@ static inline int mc_get(int port, const char *path, const char *host, const cha
                          size_t cap) {
     int fd = mc_connect(port);
     if (fd < 0) return -1;
-    char req[4096];
+    char req[16384]; /* a browser's many cookies fit */
     snprintf(req, sizeof req, "GET %s HTTP/1.1\r\nHost: %s\r\n%sConnection: close\r\n\r\n", path, host,
              headers ? headers : "");
     int st = -1;
@@ -93,7 +93,7 @@ static inline int mc_ws_open_at(int port, const char *path, const char *host, co
     int fd = mc_connect(port);
     *status = -1;
     if (fd < 0) return -1;
-    char req[4096];
+    char req[16384]; /* a browser's many cookies fit */
     int k = snprintf(req, sizeof req,
                      "GET %s HTTP/1.1\r\nHost: %s\r\nUpgrade: websocket\r\nConnection: Upgrade\r\n"
                      "Sec-WebSocket-Key: dGhlIHNhbXBsZSBub25jZQ==\r\nSec-WebSocket-Version: 13\r\n"

@@ -136,6 +136,36 @@ static void test_http_needs_token(void **state) {
     assert_int_equal(mc_get(port, "/vendor/", host, h, head, sizeof head), 404);
 }
 
+/* A long-lived browser sends every session's cookie it holds for the host (each `offc mover`
+ * names its own after its port, and cookies are not kept apart by port): ours among 180 others
+ * (Chromium's most for one host) still lets the page and its socket in; the same cookies
+ * without ours do not.  With a fixed 2 kB copy of the header the 41st session was refused. */
+static void test_many_sessions_cookies(void **state) {
+    (void)state;
+    static char others[180 * 64], h[sizeof others + 200], all[sizeof others + 200];
+    size_t k = 0;
+    for (int i = 0; i < 180; i++)
+        k += (size_t)snprintf(others + k, sizeof others - k, "offc_mover_%d=%032x; ", 40000 + i,
+                              (unsigned)i * 2654435761u);
+    char head[4096];
+    snprintf(h, sizeof h, "Cookie: %s%s\r\n", others, cookie);
+    assert_true(strlen(h) > 9000);
+    assert_int_equal(mc_get(port, "/", host, h, head, sizeof head), 200);
+    snprintf(h, sizeof h, "Cookie: %soffc_mover_1=x\r\n", others);
+    assert_int_equal(mc_get(port, "/", host, h, head, sizeof head), 403);
+    /* The socket: ours first, then the others; then ours missing. */
+    snprintf(all, sizeof all, "%s; %s", cookie, others);
+    all[strlen(all) - 2] = '\0';
+    int st;
+    int fd = mc_ws_open(port, host, origin, all, &st);
+    assert_int_equal(st, 101);
+    assert_true(fd >= 0);
+    close(fd);
+    others[strlen(others) - 2] = '\0';
+    assert_int_equal(mc_ws_open(port, host, origin, others, &st), -1);
+    assert_int_equal(st, 403);
+}
+
 static void test_http_host(void **state) {
     (void)state;
     char head[4096], h[300], path[128];
@@ -616,6 +646,7 @@ int main(int argc, char **argv) {
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(test_http_needs_token),
         cmocka_unit_test(test_http_host),
+        cmocka_unit_test(test_many_sessions_cookies),
         cmocka_unit_test(test_websocket_refusals),
         cmocka_unit_test(test_bad_messages_keep_connection),
         cmocka_unit_test(test_vanish_mid_message),
