@@ -28,6 +28,28 @@ static char host[64];
 static char origin[96];
 static char file[PATH_MAX];
 
+/* Starts `offc mover --no-open` on the test's file, with OFFC_MOVER_TIMES set to times unless
+ * NULL; its first line of stdout (the URL) into line.  The child's pid, or -1. */
+static pid_t spawn(const char *times, char *line, size_t cap) {
+    int out[2];
+    if (pipe(out) != 0) return -1;
+    pid_t pid = fork();
+    if (pid == 0) {
+        if (times) setenv("OFFC_MOVER_TIMES", times, 1);
+        dup2(out[1], 1);
+        close(out[0]);
+        execl(tcli_offc, tcli_offc, "mover", "--no-open", file, (char *)NULL);
+        _exit(127);
+    }
+    close(out[1]);
+    size_t k = 0;
+    while (pid > 0 && k + 1 < cap && read(out[0], line + k, 1) == 1 && line[k] != '\n')
+        k++;
+    line[k] = '\0';
+    close(out[0]);
+    return pid;
+}
+
 /* Starts offc mover on a copy of the jet; reads the URL from the first line of stdout. */
 static int start(void **state) {
     tcli_scratch_setup(state);
@@ -36,22 +58,8 @@ static int start(void **state) {
     char *t = tu_read_file("examples/jet.off", &n);
     tcli_write(file, t, n);
     free(t);
-    int out[2];
-    if (pipe(out) != 0) return -1;
-    server_pid = fork();
-    if (server_pid == 0) {
-        dup2(out[1], 1);
-        close(out[0]);
-        execl(tcli_offc, tcli_offc, "mover", "--no-open", file, (char *)NULL);
-        _exit(127);
-    }
-    close(out[1]);
     char line[256];
-    size_t k = 0;
-    while (k + 1 < sizeof line && read(out[0], line + k, 1) == 1 && line[k] != '\n')
-        k++;
-    line[k] = '\0';
-    close(out[0]);
+    if ((server_pid = spawn(NULL, line, sizeof line)) < 0) return -1;
     if (sscanf(line, "http://127.0.0.1:%d/?token=%63s", &port, token) != 2) {
         fprintf(stderr, "unexpected first line: '%s'\n", line);
         return -1;
@@ -356,23 +364,9 @@ static void test_times(void **state) {
     (void)state;
     char path[PATH_MAX];
     snprintf(path, sizeof path, "%s", at("times.txt"));
-    int out[2];
-    assert_int_equal(pipe(out), 0);
-    pid_t pid = fork();
-    if (pid == 0) {
-        setenv("OFFC_MOVER_TIMES", path, 1);
-        dup2(out[1], 1);
-        close(out[0]);
-        execl(tcli_offc, tcli_offc, "mover", "--no-open", file, (char *)NULL);
-        _exit(127);
-    }
-    close(out[1]);
     char line[256];
-    size_t k = 0;
-    while (k + 1 < sizeof line && read(out[0], line + k, 1) == 1 && line[k] != '\n')
-        k++;
-    line[k] = '\0';
-    close(out[0]);
+    pid_t pid = spawn(path, line, sizeof line);
+    assert_true(pid > 0);
     int p2;
     char tok[64], ck[128], hs[64], org[96];
     assert_int_equal(sscanf(line, "http://127.0.0.1:%d/?token=%63s", &p2, tok), 2);
