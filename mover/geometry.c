@@ -216,10 +216,13 @@ unsigned char *mover_geometry_frame_pre(const mover_doc *d, size_t index, size_t
     if (ntri > UINT32_MAX / 3) return NULL;
     const size_t iw = ir->nvertices <= 65536 ? 2 : 4; /* the index width */
     lightsets ls = {0};
-    mover_setlight *sl = NULL;
-    size_t nsl = 0;
-    bool ok = mover_geometry_setlights(d->src, ir, &sl, &nsl) && lightsets_build(ir, sl, nsl, &ls);
-    free(sl);
+    /* The setlight statements as the last compile read them (doc.c, note_geometry), from the
+     * same source and object; read again only where that ran out of memory. */
+    mover_setlight *own = NULL;
+    size_t nsl = d->nsetlights;
+    bool ok = d->setlights_known || mover_geometry_setlights(d->src, ir, &own, &nsl);
+    ok = ok && lightsets_build(ir, d->setlights_known ? d->setlights : own, nsl, &ls);
+    free(own);
     /* Runs of polygons sharing material, texture, light model and lights. */
     uint32_t(*runs)[6] = NULL;
     size_t nruns = 0;
