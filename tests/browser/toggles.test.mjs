@@ -30,9 +30,8 @@ const quad = (y0, z0, z1, back = false) => (back
   ? `defpoly -1 0 0 4  0 ${y0} ${z1}  0 ${y0 + 2} ${z1}  0 ${y0 + 2} ${z0}  0 ${y0} ${z0}`
   : `defpoly 1 0 0 4  0 ${y0} ${z0}  0 ${y0 + 2} ${z0}  0 ${y0 + 2} ${z1}  0 ${y0} ${z1}`);
 
-// Four squares in a row, each with other thresholds, and a line below them.
-const PANELS = `/* panels.off - the toggles test: thresholds, normals, lines, markers. */
-defunits
+// The units and the two materials the panels and the recoloured squares share.
+const MATTE_AND_INK = `defunits
     dimension meters
 defend
 
@@ -47,7 +46,11 @@ defmaterial ink
     diffuse ${INK.join(' ')}
     specular 0 0 0
 defend
+`;
 
+// Four squares in a row, each with other thresholds, and a line below them.
+const PANELS = `/* panels.off - the toggles test: thresholds, normals, lines, markers. */
+${MATTE_AND_INK}
 defphysics
     mass_amount 10
     setviewpoint 0.5 1.5 0
@@ -68,22 +71,7 @@ defline 2  0 -2.5 -5  0 -2.5 4.5
 // Two squares in one material; RECOLOURED gives the second another (and then a break
 // threshold), the file changed on disk and reloaded: the vertices stay as they were.
 const RECOLOUR = (extra = '') => `/* recolour.off - the toggles test: a polygon's material edited. */
-defunits
-    dimension meters
-defend
-
-defmaterial matte
-    ambient 0 0 0
-    diffuse 0.8 0.8 0.8
-    specular 0 0 0
-defend
-
-defmaterial ink
-    ambient 0 0 0
-    diffuse ${INK.join(' ')}
-    specular 0 0 0
-defend
-
+${MATTE_AND_INK}
 defphysics
     mass_amount 10
 defend
